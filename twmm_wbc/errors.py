@@ -1,0 +1,23 @@
+"""Exceptions raised by twmm-wbc.
+
+Every error that comes from bad user input derives from :class:`TwmmInputError` (itself a
+:class:`ValueError`), so callers can catch one type and the CLI can map it to exit status 2.
+"""
+
+from __future__ import annotations
+
+
+class TwmmError(Exception):
+    """Base class of all twmm-wbc errors."""
+
+
+class TwmmInputError(TwmmError, ValueError):
+    """Bad input: a wrong shape, a non-finite number, an out-of-range parameter, a bad file."""
+
+
+class RobotDescriptionError(TwmmInputError):
+    """The URDF is missing, malformed, or lacks the body / wheel / arm structure."""
+
+
+class FallDetected(TwmmError):
+    """The passive pitch left its allowed range."""

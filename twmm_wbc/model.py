@@ -1,0 +1,487 @@
+"""The Pinocchio model of the full floating-pitch robot and the quantities the controller needs.
+
+The URDF describes the physical robot with the body as its root link (origin on the wheel axle).
+:func:`load_robot` adds the floating-pitch root that Pinocchio needs: a prismatic joint
+``base_x`` along world x (the axle position) carrying the frame ``axle``, and on it a revolute
+joint ``pitch`` about +y (the passive pitch q0) that carries the URDF's body.
+The wheels are children of the body, so a wheel joint measures the angle of the wheel
+*relative to the body*, phi = theta_w - q0, and the motor torque acts on that joint; Pinocchio
+then accounts for the reaction on the body by itself.
+
+Rolling without slip (x = R theta_w) removes one coordinate. The controller works in the paper's
+reduced coordinates ``qr = [theta_w, q0, q1..qn]`` (eq. 1); the map ``v = S vr`` takes reduced
+rates to Pinocchio's, and the reduced dynamics are ``S^T M S``, ``S^T h`` (Lagrange's equations
+restricted to the constraint manifold; exact because S is constant).
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import RobotDescriptionError
+from .state import PhysicalState
+from .validation import as_vector
+from .vdip import VDIPState
+
+BODY_LINK = "body"
+WHEEL_JOINTS = ("left_wheel_joint", "right_wheel_joint")
+BASE_JOINT = "base_x"
+PITCH_JOINT = "pitch"
+AXLE_FRAME = "axle"
+EE_FRAME = "ee"
+
+
+def default_urdf_path() -> Path:
+    """Path of the shipped robot description ``twmm.urdf``."""
+    try:
+        ref = resources.files("twmm_wbc.robot") / "twmm.urdf"
+        if ref.is_file():
+            return Path(str(ref))
+    except (ModuleNotFoundError, FileNotFoundError, TypeError):
+        pass
+    here = Path(__file__).resolve().parent.parent / "robot" / "twmm.urdf"
+    if here.is_file():
+        return here
+    raise RobotDescriptionError("the shipped robot/twmm.urdf was not found in the installation")
+
+
+@dataclass
+class ArmCoG:
+    """Arm centre of gravity in the vehicle frame (eq. 7-8) and its kinematics.
+
+    Attributes:
+        pos: (x_cog, z_cog) [m], relative to the wheel axle, world-parallel axes.
+        vel: its rate [m/s].
+        J: 2 x (1 + n_arm) Jacobian J_w, columns (q0, q1..qn) (eq. 46-48).
+        dJdq: drift dJ_w/dt * dq [m/s^2].
+        mass: arm mass m_d [kg].
+    """
+
+    pos: np.ndarray
+    vel: np.ndarray
+    J: np.ndarray
+    dJdq: np.ndarray
+    mass: float
+
+
+@dataclass
+class RobotTerms:
+    """Everything the controller reads from the model in one tick (reduced coordinates)."""
+
+    M: np.ndarray
+    h: np.ndarray
+    cog: ArmCoG
+    vdip: VDIPState
+
+
+def _parse_urdf(path: Path) -> tuple[str, float, float, dict[str, np.ndarray]]:
+    """Check the URDF's structure; return (xml text, wheel radius, tread, link CoMs)."""
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise RobotDescriptionError(f"urdf: cannot read {str(path)!r}: {exc.strerror}") from exc
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise RobotDescriptionError(f"urdf: {path} is not valid XML ({exc})") from exc
+    if root.tag != "robot":
+        raise RobotDescriptionError(f"urdf: root element must be <robot>, got <{root.tag}>")
+    links = {link.get("name") for link in root.findall("link")}
+    if BODY_LINK not in links:
+        raise RobotDescriptionError(
+            f"urdf: {path} has no link named {BODY_LINK!r} (the body, origin on the wheel axle)"
+        )
+    joints = {j.get("name"): j for j in root.findall("joint")}
+    children = {j.find("child").get("link") for j in joints.values() if j.find("child") is not None}
+    if BODY_LINK in children:
+        raise RobotDescriptionError(f"urdf: link {BODY_LINK!r} must be the root link")
+    radii, ys = [], []
+    for name in WHEEL_JOINTS:
+        j = joints.get(name)
+        if j is None:
+            raise RobotDescriptionError(
+                f"urdf: missing wheel joint {name!r}; a two-wheeled robot needs both of "
+                f"{list(WHEEL_JOINTS)} (continuous, axis 0 1 0, parent {BODY_LINK!r})"
+            )
+        if j.find("parent") is None or j.find("parent").get("link") != BODY_LINK:
+            raise RobotDescriptionError(
+                f"urdf: wheel joint {name!r} must have parent {BODY_LINK!r}"
+            )
+        child = j.find("child").get("link")
+        cyl = root.find(f"./link[@name='{child}']/collision/geometry/cylinder")
+        if cyl is None:
+            cyl = root.find(f"./link[@name='{child}']/visual/geometry/cylinder")
+        if cyl is None or cyl.get("radius") is None:
+            raise RobotDescriptionError(
+                f"urdf: wheel link {child!r} needs a <cylinder radius=...> collision or visual "
+                "geometry (the wheel radius is read from it)"
+            )
+        radii.append(float(cyl.get("radius")))
+        origin = j.find("origin")
+        xyz = [0.0, 0.0, 0.0] if origin is None else [float(v) for v in origin.get("xyz").split()]
+        if abs(xyz[0]) > 1e-12 or abs(xyz[2]) > 1e-12:
+            raise RobotDescriptionError(
+                f"urdf: wheel joint {name!r} must sit on the axle (the body origin), got xyz={xyz}"
+            )
+        ys.append(xyz[1])
+    if abs(radii[0] - radii[1]) > 1e-12 or radii[0] <= 0:
+        raise RobotDescriptionError(f"urdf: wheel radii must be equal and > 0, got {radii}")
+    coms = {}
+    for link in root.findall("link"):
+        origin = link.find("inertial/origin")
+        xyz = origin.get("xyz") if origin is not None else None
+        coms[link.get("name")] = np.array([float(v) for v in xyz.split()]) if xyz else np.zeros(3)
+    return text, radii[0], abs(ys[0] - ys[1]), coms
+
+
+class Robot:
+    """A planar two-wheeled mobile manipulator on Pinocchio.
+
+    Attributes:
+        model, data: the Pinocchio model (root: x translation + pitch) and its data.
+        R: wheel radius [m]. tread: wheel separation W [m].
+        n_arm: number of arm joints; ``arm_joint_names`` their URDF names.
+        n: reduced dimension, 2 + n_arm.
+        S: nv x n map from reduced rates to Pinocchio's velocity.
+        wheel_mass, body_mass, arm_mass, total_mass: [kg].
+        l0: distance from the axle to arm joint 1 [m] (the VDIP's body length).
+        wheel_effort: wheel motor torque limit, both wheels [N m]; arm_effort: per arm joint.
+        lower, upper: arm position limits [rad]; velocity_limit: arm rate limits [rad/s].
+        urdf_path: where the model came from.
+        link_coms: each URDF link's CoM in its own frame [m].
+    """
+
+    def __init__(
+        self,
+        urdf_path: Path,
+        urdf_text: str,
+        R: float,
+        tread: float,
+        link_coms: dict[str, np.ndarray] | None = None,
+    ):
+        self.urdf_path = urdf_path
+        self.link_coms = link_coms or {}
+        self.R = R
+        self.tread = tread
+        # Root: a prismatic x joint carrying the axle frame, then the URDF on a pitch joint.
+        # (Two joints rather than one composite: Pinocchio 4.1's computeCoriolisMatrix is wrong
+        # for a composite root, see tests/test_model.py::test_reduced_dynamics_properties.)
+        base = pin.Model()
+        jx = base.addJoint(0, pin.JointModelPX(), pin.SE3.Identity(), BASE_JOINT)
+        base.addJointFrame(jx)
+        axle = base.addBodyFrame(AXLE_FRAME, jx, pin.SE3.Identity(), -1)
+        try:
+            arm = pin.buildModelFromXML(urdf_text, pin.JointModelRY(), PITCH_JOINT)
+        except (RuntimeError, ValueError) as exc:
+            raise RobotDescriptionError(f"urdf: Pinocchio cannot build {urdf_path}: {exc}") from exc
+        self.model = pin.appendModel(base, arm, axle, pin.SE3.Identity())
+        self.data = self.model.createData()
+        m = self.model
+        self.base_id = m.getJointId(BASE_JOINT)
+        self.root_id = m.getJointId(PITCH_JOINT)
+        self.wheel_ids = [m.getJointId(n) for n in WHEEL_JOINTS]
+        self._find_arm()
+        nv = m.nv
+        self.n = 2 + self.n_arm
+        self.idx_x = m.joints[self.base_id].idx_v
+        self.idx_pitch = m.joints[self.root_id].idx_v
+        self.idx_wheels = np.array([m.joints[j].idx_v for j in self.wheel_ids])
+        self.idx_arm = np.array([m.joints[j].idx_v for j in self.arm_ids])
+        S = np.zeros((nv, self.n))
+        S[self.idx_x, 0] = R
+        S[self.idx_pitch, 1] = 1.0
+        S[self.idx_wheels, 0] = 1.0
+        S[self.idx_wheels, 1] = -1.0
+        S[self.idx_arm, 2 + np.arange(self.n_arm)] = 1.0
+        self.S = S
+        self._chart_setup()
+        # Masses and geometry.
+        self.wheel_mass = float(sum(m.inertias[j].mass for j in self.wheel_ids))
+        self.body_mass = float(m.inertias[self.root_id].mass)
+        self.arm_mass = float(sum(m.inertias[j].mass for j in self.arm_ids))
+        self.total_mass = float(sum(inert.mass for inert in m.inertias))
+        self.l0 = float(np.linalg.norm(m.jointPlacements[self.arm_ids[0]].translation))
+        self.body_com_height = float(m.inertias[self.root_id].lever[2])
+        eff = m.effortLimit
+        self.wheel_effort = float(sum(eff[i] for i in self.idx_wheels))
+        self.arm_effort = np.array([eff[i] for i in self.idx_arm])
+        qidx = np.array([m.joints[j].idx_q for j in self.arm_ids])
+        self.lower = np.array(m.lowerPositionLimit[qidx])
+        self.upper = np.array(m.upperPositionLimit[qidx])
+        self.velocity_limit = np.array(m.velocityLimit[self.idx_arm])
+        self.ee_frame = m.getFrameId(EE_FRAME) if m.existFrame(EE_FRAME) else None
+        self._a0 = np.zeros(nv)
+        self._cols = np.concatenate(([self.idx_pitch], self.idx_arm))
+        self.gravity = float(-m.gravity.linear[2])
+
+    # ------------------------------------------------------------------ structure
+    def _find_arm(self) -> None:
+        m = self.model
+        arm = [
+            j
+            for j in range(1, m.njoints)
+            if m.parents[j] == self.root_id and j not in self.wheel_ids
+        ]
+        if len(arm) != 1:
+            raise RobotDescriptionError(
+                f"urdf: the body must carry exactly one arm joint besides the wheels, found "
+                f"{[m.names[j] for j in arm]}"
+            )
+        chain = arm
+        while True:
+            kids = [j for j in range(1, m.njoints) if m.parents[j] == chain[-1]]
+            if not kids:
+                break
+            if len(kids) > 1:
+                raise RobotDescriptionError(
+                    f"urdf: the arm must be a serial chain; joint {m.names[chain[-1]]!r} has "
+                    f"children {[m.names[j] for j in kids]}"
+                )
+            chain.append(kids[0])
+        for j in chain + self.wheel_ids:
+            kind = m.joints[j].shortname()
+            if kind not in ("JointModelRY", "JointModelRUBY"):
+                raise RobotDescriptionError(
+                    f"urdf: joint {m.names[j]!r} must be revolute about +y (axis 0 1 0) for the "
+                    f"sagittal model, Pinocchio parsed it as {kind}"
+                )
+        self.arm_ids = chain
+        self.n_arm = len(chain)
+        self.arm_joint_names = [m.names[j] for j in chain]
+
+    def _chart_setup(self) -> None:
+        """Index maps from a flat chart y (one angle per DOF) to Pinocchio's q."""
+        m = self.model
+        sq, sv, cq, cv = [], [], [], []
+        for j in range(1, m.njoints):
+            jm = m.joints[j]
+            if jm.nq == jm.nv:
+                sq.extend(range(jm.idx_q, jm.idx_q + jm.nq))
+                sv.extend(range(jm.idx_v, jm.idx_v + jm.nv))
+            elif jm.nq == 2 and jm.nv == 1:
+                cq.append(jm.idx_q)
+                cv.append(jm.idx_v)
+            else:
+                raise RobotDescriptionError(f"urdf: unsupported joint type {jm.shortname()}")
+        self._sq, self._sv = np.array(sq, dtype=int), np.array(sv, dtype=int)
+        self._cq, self._cv = np.array(cq, dtype=int), np.array(cv, dtype=int)
+        self._q = np.zeros(m.nq)
+
+    # ------------------------------------------------------------------ coordinates
+    def chart_to_q(self, y: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """Pinocchio configuration from a chart ``y`` (nv angles/positions, one per DOF)."""
+        q = np.empty(self.model.nq) if out is None else out
+        q[self._sq] = y[self._sv]
+        ang = y[self._cv]
+        q[self._cq] = np.cos(ang)
+        q[self._cq + 1] = np.sin(ang)
+        return q
+
+    def chart_from_reduced(self, qr: np.ndarray) -> np.ndarray:
+        """Chart y of the reduced configuration ``[theta_w, q0, q...]`` (x = R theta_w)."""
+        return self.S @ qr
+
+    def q_pin(self, qr: np.ndarray) -> np.ndarray:
+        """Pinocchio configuration of the reduced configuration ``qr``."""
+        return self.chart_to_q(self.S @ qr)
+
+    def check_reduced(self, qr, vr=None) -> tuple[np.ndarray, np.ndarray | None]:
+        """Validate reduced coordinates (shape n, finite); errors name ``qr`` / ``vr``."""
+        qr = as_vector("qr", qr, self.n)
+        if vr is not None:
+            vr = as_vector("vr", vr, self.n)
+        return qr, vr
+
+    def reduced(self, state: PhysicalState) -> tuple[np.ndarray, np.ndarray]:
+        """Reduced coordinates of a physical state (checks the arm size)."""
+        if state.n_arm != self.n_arm:
+            raise RobotDescriptionError(
+                f"state.q: the robot has {self.n_arm} arm joints, the state {state.n_arm}"
+            )
+        return state.reduced(self.R)
+
+    # ------------------------------------------------------------------ dynamics
+    def mass_matrix(self, qr: np.ndarray) -> np.ndarray:
+        """Reduced inertia matrix S^T M S [kg m^2] (CRBA)."""
+        M = pin.crba(self.model, self.data, self.q_pin(qr))
+        M = np.triu(M) + np.triu(M, 1).T
+        return self.S.T @ M @ self.S
+
+    def nonlinear_effects(self, qr: np.ndarray, vr: np.ndarray) -> np.ndarray:
+        """Reduced Coriolis + centrifugal + gravity vector S^T h [N m] (RNEA)."""
+        h = pin.nonLinearEffects(self.model, self.data, self.q_pin(qr), self.S @ vr)
+        return self.S.T @ h
+
+    def generalized_gravity(self, qr: np.ndarray) -> np.ndarray:
+        """Reduced gravity vector S^T g [N m]."""
+        return self.S.T @ pin.computeGeneralizedGravity(self.model, self.data, self.q_pin(qr))
+
+    def coriolis_matrix(self, qr: np.ndarray, vr: np.ndarray) -> np.ndarray:
+        """Reduced Coriolis matrix S^T C S (Christoffel form, so Mdot - 2C is skew)."""
+        C = pin.computeCoriolisMatrix(self.model, self.data, self.q_pin(qr), self.S @ vr)
+        return self.S.T @ C @ self.S
+
+    def generalized_torque(self, tau_w: float, tau_arm: np.ndarray) -> np.ndarray:
+        """Reduced generalized force of the motors: [tau_w, -tau_w, tau_arm] (motor reaction)."""
+        return np.concatenate(([tau_w, -tau_w], tau_arm))
+
+    def total_com(self, qr: np.ndarray) -> np.ndarray:
+        """Centre of mass of the whole robot in the world frame [m]."""
+        return pin.centerOfMass(self.model, self.data, self.q_pin(qr), False).copy()
+
+    # ------------------------------------------------------------------ arm CoG, VDIP
+    def arm_cog(self, qr: np.ndarray, vr: np.ndarray) -> ArmCoG:
+        """Arm CoG in the vehicle frame with Jacobian and drift (eq. 7-8, 46)."""
+        q = self.q_pin(qr)
+        v = self.S @ vr
+        return self._arm_cog(q, v)
+
+    def _arm_cog(self, q: np.ndarray, v: np.ndarray) -> ArmCoG:
+        m, d, j1 = self.model, self.data, self.arm_ids[0]
+        pin.centerOfMass(m, d, q, v, self._a0, True)
+        # Pinocchio keeps subtree CoM quantities (joint j > 0) in the frame of joint j.
+        oMj = d.oMi[j1]
+        R = oMj.rotation
+        p = oMj.act(d.com[j1])
+        vw = R @ d.vcom[j1]
+        aw = R @ d.acom[j1]
+        axle = d.oMi[self.base_id].translation
+        pos = np.array([p[0] - axle[0], p[2] - axle[2]])
+        vel = np.array([vw[0] - v[self.idx_x], vw[2]])
+        # (called after reading data.com: it rewrites the subtree CoMs in data)
+        Jsub = pin.jacobianSubtreeCenterOfMass(m, d, j1)
+        J = Jsub[[0, 2]][:, self._cols]
+        dJdq = np.array([aw[0], aw[2]])  # a = 0: the acceleration is the drift J-dot v
+        return ArmCoG(pos=pos, vel=vel, J=J, dJdq=dJdq, mass=float(d.mass[j1]))
+
+    def vdip(self, qr: np.ndarray, vr: np.ndarray, cog: ArmCoG | None = None) -> VDIPState:
+        """The virtual double inverted pendulum of this configuration (eq. 7-11, errata)."""
+        if cog is None:
+            cog = self.arm_cog(qr, vr)
+        return self._vdip(qr, vr, cog)
+
+    def _vdip(self, qr: np.ndarray, vr: np.ndarray, cog: ArmCoG) -> VDIPState:
+        q0, dq0 = qr[1], vr[1]
+        s0, c0 = math.sin(q0), math.cos(q0)
+        x0, z0 = self.l0 * s0, self.l0 * c0  # arm joint 1 in the vehicle frame
+        dx, dz = cog.pos[0] - x0, cog.pos[1] - z0
+        l_d2 = dx * dx + dz * dz
+        # Jacobian of (dx, dz) over (q0, arm): joint 1 moves with q0 only.
+        Jdx = cog.J[0].copy()
+        Jdz = cog.J[1].copy()
+        Jdx[0] -= z0
+        Jdz[0] += x0
+        J_qd = (dz * Jdx - dx * Jdz) / l_d2  # q_d = atan2(dx, dz): absolute (errata to eq. 11)
+        return VDIPState(
+            wheel_mass=self.wheel_mass,
+            body_mass=self.body_mass,
+            l0=self.l0,
+            R=self.R,
+            g=self.gravity,
+            m_d=cog.mass,
+            l_d=math.sqrt(l_d2),
+            q_d=math.atan2(dx, dz),
+            dq_d=float(J_qd @ vr[1:]),
+            J_qd=J_qd,
+            q0=q0,
+            dq0=dq0,
+        )
+
+    def terms(self, qr: np.ndarray, vr: np.ndarray) -> RobotTerms:
+        """All per-tick model quantities, each Pinocchio algorithm run once."""
+        m, d = self.model, self.data
+        q = self.chart_to_q(self.S @ qr, self._q)
+        v = self.S @ vr
+        M = pin.crba(m, d, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        h = pin.nonLinearEffects(m, d, q, v)
+        cog = self._arm_cog(q, v)
+        St = self.S.T
+        return RobotTerms(M=St @ M @ self.S, h=St @ h, cog=cog, vdip=self._vdip(qr, vr, cog))
+
+    # ------------------------------------------------------------------ statics
+    def static_equilibrium_pitch(self, q_arm) -> float:
+        """Pitch [rad] at which the robot balances with zero wheel torque and the arm held.
+
+        With the arm held, body and arm pitch as one rigid body about the axle, and the reduced
+        gravity torque on the pitch vanishes when their joint CoM is straight above the axle:
+        q0* = -atan2(x_c, z_c) with (x_c, z_c) that CoM at q0 = 0.
+        """
+        q_arm = as_vector("q_arm", q_arm, self.n_arm)
+        com = self.total_com(np.concatenate(([0.0, 0.0], q_arm)))
+        # The wheels' CoMs lie on the axle (the origin here), so they only rescale the CoM.
+        return -math.atan2(com[0], com[2])
+
+    def parameter_table(self) -> list[tuple[str, str, str]]:
+        """(name, value, unit) rows describing the robot."""
+        m = self.model
+        rows = [
+            ("wheel radius R", f"{self.R:.4g}", "m"),
+            ("tread W", f"{self.tread:.4g}", "m"),
+            ("wheels mass M (both)", f"{self.wheel_mass:.4g}", "kg"),
+            (
+                "wheel axle inertia (each)",
+                f"{m.inertias[self.wheel_ids[0]].inertia[1, 1]:.4g}",
+                "kg m^2",
+            ),
+            ("body mass m0", f"{self.body_mass:.4g}", "kg"),
+            ("body CoM height", f"{self.body_com_height:.4g}", "m"),
+            ("l0 (axle to joint 1)", f"{self.l0:.4g}", "m"),
+        ]
+        for k, j in enumerate(self.arm_ids, start=1):
+            inert = m.inertias[j]
+            nxt = self.arm_ids[k] if k < self.n_arm else None
+            if nxt is not None:
+                length = float(np.linalg.norm(m.jointPlacements[nxt].translation))
+            elif self.ee_frame is not None:
+                length = float(np.linalg.norm(m.frames[self.ee_frame].placement.translation))
+            else:
+                length = float("nan")
+            lo, hi = np.degrees(self.lower[k - 1]), np.degrees(self.upper[k - 1])
+            rows.append((f"link {k} mass / length", f"{inert.mass:.4g} / {length:.4g}", "kg / m"))
+            rows.append(
+                (
+                    f"joint {k} limits",
+                    f"[{lo:.0f}, {hi:.0f}] deg, {self.arm_effort[k - 1]:.3g}",
+                    "N m",
+                )
+            )
+        rows.append(("wheel torque limit", f"{self.wheel_effort:.4g}", "N m"))
+        rows.append(("total mass", f"{self.total_mass:.6g}", "kg"))
+        return rows
+
+
+def load_robot(urdf: str | Path | None = None) -> Robot:
+    """Load a robot description (default: the shipped paper robot ``robot/twmm.urdf``).
+
+    Args:
+        urdf: path to a URDF following the conventions of ``robot/README.md``.
+
+    Raises:
+        RobotDescriptionError: the file is missing or malformed, or lacks the body link, the two
+            wheel joints, or a serial arm of revolute +y joints.
+    """
+    path = default_urdf_path() if urdf is None else Path(urdf)
+    if not path.exists():
+        raise RobotDescriptionError(f"urdf: no such file {str(path)!r}")
+    text, R, tread, coms = _parse_urdf(path)
+    return Robot(path, text, R, tread, coms)
+
+
+def robot_from_params(params) -> Robot:
+    """Build a robot from :class:`~twmm_wbc.params.RobotParams` (no file needed)."""
+    import tempfile
+
+    from .params import make_urdf
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / f"{params.name}.urdf"
+        path.write_text(make_urdf(params))
+        return load_robot(path)
