@@ -188,3 +188,20 @@ def test_other_arm_lengths_are_read_from_the_urdf():
     r2 = robot_from_params(RobotParams(l0=0.09))
     assert r2.l0 == pytest.approx(0.09)
     assert r2.body_com_height == pytest.approx(0.09)
+
+
+@pytest.mark.parametrize(
+    "mutate",
+    [
+        lambda s: s.replace('<child link="left_wheel"/>', "", 1),
+        lambda s: s.replace('<cylinder radius="0.2"', '<cylinder radius="abc"'),
+        lambda s: s.replace('<origin xyz="0 0.43 0"', '<origin xyz="0 left 0"', 1),
+    ],
+)
+def test_malformed_elements_raise_description_error(tmp_path, mutate):
+    path = tmp_path / "bad.urdf"
+    text = mutate(make_urdf())
+    assert text != make_urdf()
+    path.write_text(text)
+    with pytest.raises(RobotDescriptionError, match="urdf"):
+        load_robot(path)

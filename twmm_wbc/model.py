@@ -84,6 +84,17 @@ class RobotTerms:
 def _parse_urdf(path: Path) -> tuple[str, float, float, dict[str, np.ndarray]]:
     """Check the URDF's structure; return (xml text, wheel radius, tread, link CoMs)."""
     try:
+        return _parse_urdf_unchecked(path)
+    except (AttributeError, ValueError, TypeError, IndexError) as exc:
+        if isinstance(exc, RobotDescriptionError):
+            raise
+        raise RobotDescriptionError(
+            f"urdf: {path} has a malformed element or attribute ({type(exc).__name__}: {exc})"
+        ) from exc
+
+
+def _parse_urdf_unchecked(path: Path) -> tuple[str, float, float, dict[str, np.ndarray]]:
+    try:
         text = path.read_text()
     except OSError as exc:
         raise RobotDescriptionError(f"urdf: cannot read {str(path)!r}: {exc.strerror}") from exc
@@ -125,7 +136,8 @@ def _parse_urdf(path: Path) -> tuple[str, float, float, dict[str, np.ndarray]]:
             )
         radii.append(float(cyl.get("radius")))
         origin = j.find("origin")
-        xyz = [0.0, 0.0, 0.0] if origin is None else [float(v) for v in origin.get("xyz").split()]
+        xyz_text = None if origin is None else origin.get("xyz")
+        xyz = [0.0, 0.0, 0.0] if xyz_text is None else [float(v) for v in xyz_text.split()]
         if abs(xyz[0]) > 1e-12 or abs(xyz[2]) > 1e-12:
             raise RobotDescriptionError(
                 f"urdf: wheel joint {name!r} must sit on the axle (the body origin), got xyz={xyz}"
@@ -405,6 +417,19 @@ class Robot:
         cog = self._arm_cog(q, v)
         St = self.S.T
         return RobotTerms(M=St @ M @ self.S, h=St @ h, cog=cog, vdip=self._vdip(qr, vr, cog))
+
+    def yaw_inertia(self, qr: np.ndarray) -> float:
+        """Inertia of the whole robot about the vertical axis through the axle [kg m^2]."""
+        m, d = self.model, self.data
+        pin.forwardKinematics(m, d, self.q_pin(qr))
+        axle = d.oMi[self.base_id].translation
+        total = 0.0
+        for j in range(1, m.njoints):
+            inert = m.inertias[j]
+            Rj = d.oMi[j].rotation
+            c = d.oMi[j].act(inert.lever) - axle
+            total += (Rj @ inert.inertia @ Rj.T)[2, 2] + inert.mass * (c[0] ** 2 + c[1] ** 2)
+        return float(total)
 
     # ------------------------------------------------------------------ statics
     def static_equilibrium_pitch(self, q_arm) -> float:

@@ -1,0 +1,403 @@
+"""Micro-benchmarks behind ``twmm bench`` and ``bench/bench_plant.py``.
+
+Each entry of :data:`BENCHMARKS` is a :class:`Benchmark`: a name, a description and a factory
+that, given the shared :class:`BenchContext`, returns a :class:`Case` — an untimed ``prepare``
+run before every round and a timed ``run`` that makes ``calls`` calls. Every benchmark is timed
+over several rounds with :func:`time.perf_counter`; the report gives the median and the minimum
+time per call over the rounds. Add an entry (controller step, CoG task, ...) by appending to
+:data:`BENCHMARKS`.
+
+The numbers are for people: nothing here asserts a time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import statistics
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.state import PhysicalState
+
+from .cli import TABLE4_POSTURE_DEG  # the paper's Table 4 arm posture [deg], for 3 joints
+from .plant import Plant
+
+#: Pitch the plant is reset to before each timed round [rad]: near upright, so the robot does
+#: not fall within a round and the plant keeps its minimum number of sub-steps.
+RESET_PITCH = 0.01
+
+
+def _noop() -> None:
+    return None
+
+
+@dataclass
+class BenchContext:
+    """Objects shared by the benchmarks (built once per run).
+
+    Attributes:
+        plant: the default plant (dt = 1 ms).
+        state0: the physical state every plant round starts from.
+        q, v, tau: a Pinocchio configuration, velocity and torque of that state.
+    """
+
+    plant: Plant
+    state0: PhysicalState
+    q: np.ndarray
+    v: np.ndarray
+    tau: np.ndarray
+
+    @staticmethod
+    def default(dt: float = 1e-3) -> BenchContext:
+        plant = Plant(dt=dt)
+        n = plant.robot.n_arm
+        q_arm = np.radians(TABLE4_POSTURE_DEG) if n == 3 else np.zeros(n)
+        state0 = PhysicalState(q0=RESET_PITCH, q=q_arm, dq=np.zeros(n))
+        plant.reset(state0)
+        q = plant.robot.chart_to_q(plant.y).copy()
+        v = plant.v.copy()
+        tau = np.zeros(plant.model.nv)
+        return BenchContext(plant=plant, state0=state0, q=q, v=v, tau=tau)
+
+
+@dataclass
+class Case:
+    """One prepared benchmark.
+
+    Attributes:
+        run: the timed work of one round; makes ``calls`` calls of the thing measured.
+        calls: calls per round.
+        prepare: untimed set-up before every round (e.g. a plant reset).
+        extra: called once after all rounds; its dict goes into the report (e.g. sub-steps).
+    """
+
+    run: Callable[[], None]
+    calls: int
+    prepare: Callable[[], None] = _noop
+    extra: Callable[[], dict] | None = None
+
+
+@dataclass(frozen=True)
+class Benchmark:
+    """A named benchmark.
+
+    Attributes:
+        name: key in the report and the JSON file.
+        description: what one call is.
+        make: builds the :class:`Case` from the shared context; ``quick`` asks for few calls.
+    """
+
+    name: str
+    description: str
+    make: Callable[[BenchContext, bool], Case]
+
+
+# ---------------------------------------------------------------------------------- entries
+def _plant_step(ctx: BenchContext, quick: bool) -> Case:
+    plant = ctx.plant
+    steps = 50 if quick else 200
+    tau_arm = np.zeros(plant.robot.n_arm)
+    step = plant.step
+
+    def prepare() -> None:
+        plant.reset(ctx.state0)
+
+    def run() -> None:
+        for _ in range(steps):
+            step(0.0, tau_arm)
+
+    def extra() -> dict:
+        # One untimed round to report the sub-steps the timed rounds used.
+        plant.reset(ctx.state0)
+        most = 0
+        for _ in range(steps):
+            step(0.0, tau_arm)
+            most = max(most, plant.last_substeps)
+        return {
+            "max_substeps": most,
+            "q0_end_deg": math.degrees(plant.state.q0),
+            "dt": plant.dt,
+        }
+
+    return Case(run=run, calls=steps, prepare=prepare, extra=extra)
+
+
+def _pin_aba(ctx: BenchContext, quick: bool) -> Case:
+    m, d = ctx.plant.model, ctx.plant.data
+    q, v, tau = ctx.q, ctx.v, ctx.tau
+    n = 200 if quick else 2000
+    world = pin.Convention.WORLD
+
+    def run() -> None:
+        for _ in range(n):
+            pin.aba(m, d, q, v, tau, world)
+
+    return Case(run=run, calls=n)
+
+
+def _pin_minverse(ctx: BenchContext, quick: bool) -> Case:
+    m, d, q = ctx.plant.model, ctx.plant.data, ctx.q
+    n = 200 if quick else 2000
+
+    def run() -> None:
+        for _ in range(n):
+            pin.computeMinverse(m, d, q)
+
+    return Case(run=run, calls=n)
+
+
+BENCHMARKS: list[Benchmark] = [
+    Benchmark(
+        "plant_step",
+        "Plant.step, default robot, dt = 1 ms, zero torques, from q0 = 0.01 rad and the Table 4 "
+        "arm posture (4 RK4 stages of ABA + M^-1 + rolling constraint)",
+        _plant_step,
+    ),
+    Benchmark(
+        "pin_aba",
+        "one pin.aba(model, data, q, v, tau, WORLD) on the plant's model",
+        _pin_aba,
+    ),
+    Benchmark(
+        "pin_computeMinverse",
+        "one pin.computeMinverse(model, data, q) on the plant's model",
+        _pin_minverse,
+    ),
+]
+
+#: (numerator, denominator) pairs of benchmark names whose median ratio is reported.
+RATIOS: list[tuple[str, str]] = [("plant_step", "pin_aba")]
+
+
+# ---------------------------------------------------------------------------------- timing
+@dataclass
+class Result:
+    """Timing of one benchmark; times per call in microseconds."""
+
+    name: str
+    description: str
+    rounds: int
+    calls: int
+    per_call_us: list[float] = field(default_factory=list)
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def median_us(self) -> float:
+        return statistics.median(self.per_call_us)
+
+    @property
+    def min_us(self) -> float:
+        return min(self.per_call_us)
+
+    def as_dict(self) -> dict:
+        return {
+            "description": self.description,
+            "median_us": self.median_us,
+            "min_us": self.min_us,
+            "rounds": self.rounds,
+            "calls_per_round": self.calls,
+            "per_call_us": self.per_call_us,
+            **self.extra,
+        }
+
+
+def time_case(bench: Benchmark, case: Case, rounds: int) -> Result:
+    """Time ``case`` over ``rounds`` rounds after one untimed warm-up round."""
+    res = Result(bench.name, bench.description, rounds, case.calls)
+    clock = time.perf_counter
+    case.prepare()
+    case.run()  # warm-up
+    for _ in range(rounds):
+        case.prepare()
+        t0 = clock()
+        case.run()
+        elapsed = clock() - t0
+        res.per_call_us.append(1e6 * elapsed / case.calls)
+    if case.extra is not None:
+        res.extra = case.extra()
+    return res
+
+
+def _versions() -> dict:
+    import twmm_wbc
+
+    return {
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "pinocchio": pin.__version__,
+        "twmm_wbc": twmm_wbc.__version__,
+    }
+
+
+def run(
+    quick: bool = False,
+    rounds: int | None = None,
+    benchmarks: Sequence[Benchmark] | None = None,
+) -> dict:
+    """Run the benchmarks and return the report (the dict that ``--json`` writes)."""
+    rounds = (3 if quick else 20) if rounds is None else rounds
+    if not isinstance(rounds, int) or isinstance(rounds, bool) or rounds < 1:
+        raise TwmmInputError(f"rounds: must be an integer >= 1, got {rounds!r}")
+    ctx = BenchContext.default()
+    results = {}
+    for b in BENCHMARKS if benchmarks is None else benchmarks:
+        results[b.name] = time_case(b, b.make(ctx, quick), rounds)
+    ratios = {
+        f"{a}/{b}": results[a].median_us / results[b].median_us
+        for a, b in RATIOS
+        if a in results and b in results
+    }
+    report = {
+        "quick": quick,
+        "rounds": rounds,
+        "benchmarks": {k: r.as_dict() for k, r in results.items()},
+        "ratios_of_medians": ratios,
+        "versions": _versions(),
+        "machine": {
+            "platform": platform.platform(),
+            "processor": platform.processor() or platform.machine(),
+            "cpu_count": os.cpu_count(),
+            "OPENBLAS_CORETYPE": os.environ.get("OPENBLAS_CORETYPE"),
+        },
+    }
+    if "plant_step" in results:
+        dt = results["plant_step"].extra.get("dt", 1e-3)
+        report["plant_real_time_factor"] = dt / (1e-6 * results["plant_step"].median_us)
+    return report
+
+
+def format_report(report: dict) -> str:
+    """The report as an aligned text table."""
+    header = ("benchmark", "median [us]", "min [us]", "rounds x calls")
+    rows = [
+        (
+            name,
+            f"{b['median_us']:.2f}",
+            f"{b['min_us']:.2f}",
+            f"{b['rounds']} x {b['calls_per_round']}",
+        )
+        for name, b in report["benchmarks"].items()
+    ]
+    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
+
+    def line(cells):
+        return "  ".join(
+            c.ljust(w) if i == 0 else c.rjust(w)
+            for i, (c, w) in enumerate(zip(cells, widths, strict=True))
+        )
+
+    v = report["versions"]
+    out = [
+        f"twmm bench{' (quick)' if report['quick'] else ''}: python {v['python']}, "
+        f"numpy {v['numpy']}, pinocchio {v['pinocchio']}, twmm_wbc {v['twmm_wbc']}",
+        "",
+        line(header),
+        "  ".join("-" * w for w in widths),
+        *(line(r) for r in rows),
+        "",
+    ]
+    for key, value in report["ratios_of_medians"].items():
+        out.append(f"ratio {key.replace('/', ' / ')} (medians): {value:.1f}")
+    if "plant_real_time_factor" in report:
+        ps = report["benchmarks"]["plant_step"]
+        out.append(
+            f"plant: {report['plant_real_time_factor']:.1f}x real time at dt = "
+            f"{1e3 * ps['dt']:g} ms; max sub-steps per step {ps['max_substeps']}"
+        )
+    out.append("")
+    out.extend(f"{name}: {b['description']}" for name, b in report["benchmarks"].items())
+    return "\n".join(out)
+
+
+def write_json(report: dict, path: str | os.PathLike) -> None:
+    """Write ``report`` to ``path`` atomically (a temporary file, then a rename)."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(report, fh, indent=2)
+            fh.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _check_output_path(path: str | None) -> None:
+    if path is None:
+        return
+    p = Path(path)
+    if p.is_dir():
+        raise TwmmInputError(f"--json: {str(p)!r} is a directory; give a file name")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise TwmmInputError(f"--json: directory {str(parent)!r} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise TwmmInputError(f"--json: directory {str(parent)!r} is not writable")
+
+
+# ---------------------------------------------------------------------------------- command line
+def _positive_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {n}")
+    return n
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the benchmark options (shared by ``twmm bench`` and ``bench/bench_plant.py``)."""
+    parser.add_argument(
+        "--quick", action="store_true", help="few rounds and calls (a smoke run, ~1 s)"
+    )
+    parser.add_argument("--json", metavar="FILE", help="also write the numbers to FILE as JSON")
+    parser.add_argument(
+        "--rounds",
+        type=_positive_int,
+        metavar="N",
+        help="timed rounds per benchmark (default 20, or 3 with --quick)",
+    )
+
+
+def run_args(args: argparse.Namespace) -> int:
+    """Run from parsed arguments: print the table, write ``--json``; return 0.
+
+    Raises:
+        TwmmInputError: the ``--json`` file cannot be written there.
+    """
+    _check_output_path(args.json)
+    report = run(quick=args.quick, rounds=args.rounds)
+    if args.json is not None:
+        write_json(report, args.json)
+    print(format_report(report))
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Stand-alone entry point (``python bench/bench_plant.py``); returns the exit status."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        return run_args(args)
+    except TwmmInputError as exc:
+        print(f"{parser.prog}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

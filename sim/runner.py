@@ -1,0 +1,96 @@
+"""Closed-loop runs: controller + plant at the control rate, with a log of every tick."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from twmm_wbc.controller import Command, WholeBodyController
+from twmm_wbc.state import PhysicalState
+
+from .plant import Plant
+from .sensors import PitchSensor
+
+
+@dataclass
+class RunLog:
+    """Trajectory of a run, one row per control tick (SI units, angles in rad).
+
+    Attributes:
+        columns: name -> array. Always: t, the state names (x, theta_w, q0, q1.., dx, dq0,
+            dq1..), tau_w, tau1.., q0_cmd, x_cog, z_cog, x_cog_cmd, z_cog_cmd, v_cmd.
+        fallen: whether the run ended with the robot fallen; t_end: last time [s].
+        saturated_steps: ticks in which a torque limit clipped.
+    """
+
+    columns: dict[str, np.ndarray] = field(default_factory=dict)
+    fallen: bool = False
+    t_end: float = 0.0
+    saturated_steps: int = 0
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.columns[name]
+
+
+def run_closed_loop(
+    plant: Plant,
+    controller: WholeBodyController,
+    initial: PhysicalState,
+    duration: float,
+    command: Callable[[float], Command],
+    sensor: PitchSensor | None = None,
+    cog_command: Callable[[float], tuple[float, float]] | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> RunLog:
+    """Run ``duration`` seconds; ``command(t)`` gives the command of each tick.
+
+    The run stops early, without raising, when the controller reports a fall.
+    """
+    plant.reset(initial)
+    sensor = sensor or PitchSensor(dt=controller.dt)
+    sensor.reset()
+    meas = sensor.measure(0.0, initial)
+    controller.reset(meas)
+    n_steps = round(duration / controller.dt)
+    n_arm = plant.robot.n_arm
+    names = initial.names()
+    rows: dict[str, list[float]] = {k: [] for k in ["t", *names, "tau_w"]}
+    for i in range(1, n_arm + 1):
+        rows[f"tau{i}"] = []
+    for k in ("q0_cmd", "x_cog", "z_cog", "x_cog_cmd", "z_cog_cmd", "v_cmd"):
+        rows[k] = []
+    fallen = False
+    saturated = 0
+    t = 0.0
+    for k in range(n_steps + 1):
+        t = k * controller.dt
+        state = plant.state
+        meas = sensor.measure(t, state) if k else meas
+        cmd = command(t)
+        tau = controller.step(meas, cmd)
+        log = controller.log()
+        fallen = fallen or controller.fallen or abs(state.q0) > math.radians(30.0)
+        rows["t"].append(t)
+        for name, value in state.as_dict().items():
+            rows[name].append(value)
+        rows["tau_w"].append(tau.tau_w)
+        for i in range(n_arm):
+            rows[f"tau{i + 1}"].append(float(tau.tau_arm[i]))
+        rows["q0_cmd"].append(log.get("q0_cmd", math.nan))
+        rows["x_cog"].append(log.get("x_cog", math.nan))
+        rows["z_cog"].append(log.get("z_cog", math.nan))
+        xc, zc = cog_command(t) if cog_command else (math.nan, math.nan)
+        rows["x_cog_cmd"].append(xc)
+        rows["z_cog_cmd"].append(zc)
+        rows["v_cmd"].append(math.nan if cmd.v is None else cmd.v)
+        if controller.fallen or k == n_steps:
+            break
+        info = plant.step(tau.tau_w, tau.tau_arm)
+        saturated += int(info.saturated)
+        if progress is not None and k % 100 == 0:
+            progress(t / duration)
+    cols = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
+    return RunLog(columns=cols, fallen=fallen, t_end=t, saturated_steps=saturated)

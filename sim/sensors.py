@@ -1,0 +1,80 @@
+"""Sensor models: sample rate (zero-order hold), white noise and delay on measured signals."""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from twmm_wbc.state import PhysicalState
+from twmm_wbc.validation import non_negative, positive
+
+
+@dataclass(frozen=True)
+class SignalSpec:
+    """How one signal is measured.
+
+    Attributes:
+        rate: sample rate [Hz]; None = every control tick.
+        noise: white-noise standard deviation (in the signal's unit: rad or rad/s).
+        delay: transport delay [s].
+    """
+
+    rate: float | None = None
+    noise: float = 0.0
+    delay: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.rate is not None:
+            positive("rate", self.rate)
+        non_negative("noise", self.noise)
+        non_negative("delay", self.delay)
+
+
+class PitchSensor:
+    """The pitch sensor (the paper's robot: a 60 Hz inclinometer, angle and rate).
+
+    Encoders (wheels, arm) are exact at the control rate; q0 and dq0 go through this model:
+    delayed by ``delay``, sampled at ``rate`` and held, with white noise added at each sample.
+
+    Args:
+        q0, dq0: the specs of the angle and rate channels.
+        dt: control period [s]; seed: noise seed.
+    """
+
+    def __init__(self, q0: SignalSpec | None = None, dq0: SignalSpec | None = None,
+                 dt: float = 1e-3, seed: int = 0):  # fmt: skip
+        self.specs = {"q0": q0 or SignalSpec(), "dq0": dq0 or SignalSpec()}
+        self.dt = positive("dt", dt)
+        self.rng = np.random.default_rng(seed)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget held samples and the delay line."""
+        self._held: dict[str, float | None] = {"q0": None, "dq0": None}
+        self._next: dict[str, float] = {"q0": 0.0, "dq0": 0.0}
+        self._lines = {
+            k: deque(maxlen=max(1, round(s.delay / self.dt)) + 1) for k, s in self.specs.items()
+        }
+
+    def measure(self, t: float, state: PhysicalState) -> PhysicalState:
+        """The measurement at time ``t`` [s] of the true ``state``."""
+        out = PhysicalState(
+            x=state.x, theta_w=state.theta_w, q0=state.q0, q=state.q, dx=state.dx,
+            dq0=state.dq0, dq=state.dq,
+        )  # fmt: skip
+        for name, spec in self.specs.items():
+            line = self._lines[name]
+            line.append(getattr(state, name))
+            value = line[0]
+            if spec.rate is None:
+                sample = value + (self.rng.normal(0.0, spec.noise) if spec.noise else 0.0)
+            else:
+                if self._held[name] is None or t >= self._next[name] - 1e-12:
+                    noise = self.rng.normal(0.0, spec.noise) if spec.noise else 0.0
+                    self._held[name] = value + noise
+                    self._next[name] = t + 1.0 / spec.rate
+                sample = self._held[name]
+            setattr(out, name, float(sample))
+        return out

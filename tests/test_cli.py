@@ -1,0 +1,163 @@
+"""The ``twmm`` command line: output of ``twmm model``, exit status 2 on bad input, ``bench``."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+
+import numpy as np
+import pytest
+
+from sim.cli import STATIC_PITCH_LABEL, main
+from twmm_wbc import load_robot, make_urdf
+
+TABLE4 = np.radians([-30.0, 88.0, 55.0])
+
+
+def _field(out: str, label: str) -> str:
+    """The text after ``label:`` on its line of the ``twmm model`` output."""
+    m = re.search(rf"^{re.escape(label)}:\s*(.+)$", out, re.MULTILINE)
+    assert m, f"no line {label!r} in:\n{out}"
+    return m.group(1)
+
+
+def test_model_prints_mass_cog_and_static_pitch(capsys):
+    assert main(["model"]) == 0
+    out, err = capsys.readouterr()
+    assert err == ""
+    assert _field(out, "total mass") == "11.35 kg"
+    robot = load_robot()
+    pitch = _field(out, STATIC_PITCH_LABEL)
+    m = re.fullmatch(r"(-?\d+\.\d+) deg", pitch)
+    assert m, pitch
+    expected = math.degrees(robot.static_equilibrium_pitch(TABLE4))
+    assert float(m.group(1)) == pytest.approx(expected, abs=1e-4)
+    # the parameter table: aligned rows, ending in the total mass
+    assert re.search(r"^wheel radius R\s+0\.2\s+m$", out, re.MULTILINE)
+    assert re.search(r"^total mass\s+11\.35\s+kg$", out, re.MULTILINE)
+    # the arm CoG of the Table 4 posture is 15 mm behind joint 1 (DESIGN.md section 3)
+    arm = _field(out, "arm CoG (vehicle frame x_cog, z_cog)")
+    x = float(re.match(r"x = (-?[\d.]+) mm", arm).group(1))
+    assert x == pytest.approx(-15.0, abs=0.05)
+
+
+def test_model_json(capsys):
+    assert main(["model", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    robot = load_robot()
+    assert rep["total_mass_kg"] == pytest.approx(11.35)
+    assert rep["n_arm"] == 3
+    assert rep["posture"]["q_arm_deg"] == [-30.0, 88.0, 55.0]
+    sp = rep["static_equilibrium_pitch"]
+    assert sp["label"] == STATIC_PITCH_LABEL
+    assert sp["rad"] == pytest.approx(robot.static_equilibrium_pitch(TABLE4), abs=1e-12)
+    qr = np.concatenate(([0.0, 0.0], TABLE4))
+    com = robot.total_com(qr)
+    assert rep["com_world_mm"]["x"] == pytest.approx(1e3 * com[0])
+    assert rep["com_world_mm"]["z"] == pytest.approx(1e3 * com[2])
+    cog = robot.arm_cog(qr, np.zeros(robot.n)).pos
+    assert rep["arm_cog_mm"]["x_cog"] == pytest.approx(1e3 * cog[0])
+    assert rep["arm_cog_mm"]["z_cog"] == pytest.approx(1e3 * cog[1])
+    assert {"name": "total mass", "value": "11.35", "unit": "kg"} in rep["parameters"]
+
+
+def test_model_posture_option(capsys):
+    assert main(["model", "--json", "--posture", "-10,20,30"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    expected = load_robot().static_equilibrium_pitch(np.radians([-10.0, 20.0, 30.0]))
+    assert rep["static_equilibrium_pitch"]["rad"] == pytest.approx(expected, abs=1e-12)
+    assert rep["posture"]["source"] == "--posture"
+
+
+def test_model_other_arm_defaults_to_zeros(tmp_path, capsys):
+    from twmm_wbc import RobotParams
+
+    path = tmp_path / "arm5.urdf"
+    path.write_text(make_urdf(RobotParams.with_arm(5)))
+    assert main(["model", "--json", "--urdf", str(path)]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["n_arm"] == 5
+    assert rep["posture"]["q_arm_deg"] == [0.0] * 5
+    assert rep["static_equilibrium_pitch"]["rad"] == pytest.approx(0.0, abs=1e-12)
+
+
+def _error_line(capsys) -> str:
+    out, err = capsys.readouterr()
+    assert out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("twmm: error: ")
+    assert "Traceback" not in err
+    return lines[0]
+
+
+def test_missing_urdf_exits_2_and_names_the_path(capsys):
+    assert main(["model", "--urdf", "/nonexistent.urdf"]) == 2
+    assert "/nonexistent.urdf" in _error_line(capsys)
+
+
+def test_malformed_urdf_exits_2(tmp_path, capsys):
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot name='x'><link name='body'>")  # truncated XML
+    assert main(["model", "--urdf", str(bad)]) == 2
+    assert str(bad) in _error_line(capsys)
+
+
+def test_urdf_without_wheels_exits_2(tmp_path, capsys):
+    bad = tmp_path / "nowheels.urdf"
+    bad.write_text("<robot name='x'><link name='body'/></robot>")
+    assert main(["model", "--urdf", str(bad)]) == 2
+    assert "left_wheel_joint" in _error_line(capsys)
+
+
+@pytest.mark.parametrize(
+    ("posture", "needle"),
+    [
+        ("1,2", "3 arm joints"),
+        ("1,2,3,4", "3 arm joints"),
+        ("0,nan,0", "finite"),
+        ("0,inf,0", "finite"),
+        ("0,abc,0", "'abc'"),
+        ("0,200,0", "limits"),
+    ],
+)
+def test_bad_posture_exits_2(posture, needle, capsys):
+    assert main(["model", "--posture", posture]) == 2
+    assert needle in _error_line(capsys)
+
+
+@pytest.mark.parametrize(
+    "argv", [[], ["nosuchcommand"], ["model", "--nosuchoption"], ["model", "--posture"]]
+)
+def test_usage_errors_exit_2(argv, capsys):
+    assert main(argv) == 2
+    _error_line(capsys)
+
+
+def test_help_exits_0(capsys):
+    assert main(["--help"]) == 0
+    out = capsys.readouterr().out
+    assert "model" in out and "bench" in out
+
+
+def test_bench_quick_writes_json(tmp_path, capsys):
+    path = tmp_path / "b.json"
+    assert main(["bench", "--quick", "--json", str(path)]) == 0
+    rep = json.loads(path.read_text())
+    for name in ("plant_step", "pin_aba", "pin_computeMinverse"):
+        b = rep["benchmarks"][name]
+        assert b["median_us"] > 0 and b["min_us"] > 0
+        assert b["min_us"] <= b["median_us"]
+    assert rep["ratios_of_medians"]["plant_step/pin_aba"] > 0
+    assert rep["benchmarks"]["plant_step"]["max_substeps"] >= 1
+    out = capsys.readouterr().out
+    assert "plant_step" in out and "pin_aba" in out
+    assert [p.name for p in tmp_path.iterdir()] == ["b.json"]  # no temporary file left
+
+
+def test_bench_json_into_missing_directory_exits_2(tmp_path, capsys):
+    path = tmp_path / "missing" / "b.json"
+    assert main(["bench", "--quick", "--json", str(path)]) == 2
+    assert "does not exist" in _error_line(capsys)
+    assert not path.parent.exists()

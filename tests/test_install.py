@@ -1,0 +1,121 @@
+"""A regular (non-editable) install works outside the checkout and ships robot/twmm.urdf.
+
+Offline and quick: the test makes a fresh venv without pip, lets it see this interpreter's
+site-packages (pinocchio, numpy, pip, setuptools, ...) through a ``.pth`` file, builds and installs
+a copy of the repository into it with ``pip install --no-deps --no-build-isolation --no-index``,
+then runs ``twmm model`` and imports ``twmm_wbc`` from another directory.
+
+A ``.pth`` file only adds the directories it lists to ``sys.path``; the ``.pth`` files inside
+those directories (such as setuptools' finder of this checkout's editable install) are not run,
+so the new venv imports its own installed copy of twmm_wbc — checked below by its path.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+
+# Left out of the copy that gets built: VCS data, virtual environments, build outputs, caches.
+_SKIP = {".git", "build", "dist", "__pycache__", ".pytest_cache", ".ruff_cache", "node_modules"}
+
+
+def _ignore(directory: str, names: list[str]) -> set[str]:
+    skip = set()
+    for name in names:
+        path = Path(directory) / name
+        if (
+            name in _SKIP
+            or name.endswith(".egg-info")
+            or name.startswith(".venv")
+            or (path / "pyvenv.cfg").exists()
+        ):
+            skip.add(name)
+    return skip
+
+
+def _outer_site_dirs() -> list[str]:
+    """This interpreter's site-packages and the sys.path entries below them (cmeel's prefix)."""
+    paths = sysconfig.get_paths()
+    roots = [Path(paths["purelib"]).resolve(), Path(paths["platlib"]).resolve()]
+    dirs: list[str] = []
+    for root in roots:
+        if str(root) not in dirs:
+            dirs.append(str(root))
+    for entry in sys.path:
+        p = Path(entry).resolve() if entry else None
+        if p is None or not p.is_dir() or str(p) in dirs:
+            continue
+        if any(p.is_relative_to(root) for root in roots):
+            dirs.append(str(p))
+    return dirs
+
+
+def _run(cmd: list[str], cwd: Path, env: dict) -> subprocess.CompletedProcess:
+    res = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, (
+        f"{cmd} failed ({res.returncode}):\n--- stdout\n{res.stdout}\n--- stderr\n{res.stderr}"
+    )
+    return res
+
+
+def test_non_editable_install_works_from_another_directory(tmp_path):
+    if importlib.util.find_spec("setuptools.command.bdist_wheel") is None:
+        pytest.skip(
+            "building a wheel offline needs setuptools >= 70.1 in this environment "
+            "(pip install -e '.[test]')"
+        )
+    src = tmp_path / "src"
+    shutil.copytree(REPO, src, ignore=_ignore)  # builds write build/ and *.egg-info in-tree
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
+    bindir = venv / ("Scripts" if os.name == "nt" else "bin")
+    python = bindir / "python"
+    site = subprocess.run(
+        [str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout.strip()
+    Path(site, "_outer_site_packages.pth").write_text("\n".join(_outer_site_dirs()) + "\n")
+
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+    env.update(PYTHONNOUSERSITE="1", PIP_DISABLE_PIP_VERSION_CHECK="1", PIP_NO_INPUT="1")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    _run(
+        [
+            str(python),
+            "-m",
+            "pip",
+            "install",
+            "--no-deps",
+            "--no-build-isolation",
+            "--no-index",
+            "--no-cache-dir",
+            "--quiet",
+            str(src),
+        ],
+        cwd=elsewhere,
+        env=env,
+    )
+
+    res = _run([str(bindir / "twmm"), "model"], cwd=elsewhere, env=env)
+    assert "11.35" in res.stdout
+
+    code = "import twmm_wbc; print(twmm_wbc.default_urdf_path()); print(twmm_wbc.__file__)"
+    res = _run([str(python), "-c", code], cwd=elsewhere, env=env)
+    urdf, init = (Path(line) for line in res.stdout.split())
+    venv_root = venv.resolve()
+    assert urdf.resolve().is_relative_to(venv_root), urdf
+    assert urdf.name == "twmm.urdf" and urdf.is_file()
+    assert init.resolve().is_relative_to(venv_root), init
+    assert urdf.resolve() != (REPO / "robot" / "twmm.urdf").resolve(), urdf

@@ -1,0 +1,295 @@
+"""The whole-body controller: one ``step(measurement, command) -> torques`` per control tick.
+
+Composition (DESIGN.md section 1): the model terms once per tick; the balance layer turns the
+pitch command into a wheel acceleration reference; the wheel DOB makes it real; the arm is
+acceleration-controlled by a joint-space DOB. Arm mode ``"hold"`` keeps a joint posture (the
+paper's experiment 2). A velocity mode turns a base velocity command into the pitch command so
+the base tracks it and keeps station instead of drifting (the paper has no such loop).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .balance import BacksteppingBalancer, BalanceGains, PitchModel
+from .baselines import LQRBalancer, LQRWeights, PDBalancer, PDGains
+from .model import Robot
+from .observers import DisturbanceObserver, WheelDOB, wheel_nominal_inertia
+from .state import PhysicalState
+from .validation import as_scalar, as_vector, one_of, positive, positive_vector
+
+BALANCERS = ("backstepping", "pd", "lqr")
+ARM_MODES = ("hold",)
+
+
+@dataclass
+class Command:
+    """What a planner asks for in one tick.
+
+    Attributes:
+        q0, dq0, ddq0: pitch command [rad, rad/s, rad/s^2] (ignored in velocity mode).
+        v: base velocity command [m/s]; None = pitch mode (the paper's).
+        w: yaw-rate command [rad/s] (0 on the planar plant).
+        q_arm: arm posture to hold [rad] in arm mode "hold" (None = the posture at reset).
+    """
+
+    q0: float = 0.0
+    dq0: float = 0.0
+    ddq0: float = 0.0
+    v: float | None = None
+    w: float = 0.0
+    q_arm: np.ndarray | None = None
+
+
+@dataclass
+class Torques:
+    """Controller output.
+
+    Attributes:
+        tau_w: wheel motor torque, both wheels [N m]; tau_r, tau_l: per wheel [N m];
+        tau_arm: arm joint torques [N m].
+    """
+
+    tau_w: float
+    tau_r: float
+    tau_l: float
+    tau_arm: np.ndarray
+
+
+@dataclass(frozen=True)
+class VelocityGains:
+    """Outer loop of velocity mode.
+
+    A reference model moves v_ref towards v_cmd with at most ``max_accel`` and integrates
+    x_ref; the desired base acceleration
+    ``a_des = a_ref + kv (v_ref - dx) + kx (x_ref - x) + ki * integral(x_ref - x)``
+    becomes a lean ``q0_cmd = q0_eq + atan(a_des / g)``, smoothed by a critically damped
+    second-order filter of bandwidth ``omega_f`` that also gives the command's rate and
+    acceleration.
+
+    Attributes:
+        kx [1/s^2], kv [1/s], ki [1/s^3], omega_f [rad/s], max_lean [rad],
+        max_accel [m/s^2].
+    """
+
+    kx: float = 0.3
+    kv: float = 4.0
+    ki: float = 0.02
+    omega_f: float = 15.0
+    max_lean: float = math.radians(12.0)
+    max_accel: float = 0.6
+
+    def __post_init__(self) -> None:
+        for name in ("kx", "kv", "ki", "omega_f", "max_lean", "max_accel"):
+            positive(name, getattr(self, name))
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Settings of the whole-body controller (defaults: Table 4).
+
+    Attributes:
+        balancer: "backstepping" | "pd" | "lqr".
+        arm_mode: "hold" (joint-space posture hold).
+        dt: control period [s].
+        balance: backstepping gains; pd: PD gains; lqr: LQR weights.
+        arm_kp [1/s^2], arm_kv [1/s]: joint-space PD of the posture hold.
+        cutoff_joint [rad/s]: joint-space DOB (Table 4: 80).
+        cutoff_translational, cutoff_rotational [rad/s]: wheel DOBs (Table 4: 400, 400).
+        wheel_nominal: "model" (effective inertia from Pinocchio) or "paper" ((M+m0+m_d) R^2).
+        velocity: outer-loop gains of velocity mode.
+        fall_limit [rad]: |q0| beyond it marks the controller fallen (zero torque from then on).
+    """
+
+    balancer: str = "backstepping"
+    arm_mode: str = "hold"
+    dt: float = 1e-3
+    balance: BalanceGains = field(default_factory=BalanceGains)
+    pd: PDGains = field(default_factory=PDGains)
+    lqr: LQRWeights = field(default_factory=LQRWeights)
+    arm_kp: float = 225.0
+    arm_kv: float = 30.0
+    cutoff_joint: float = 80.0
+    cutoff_translational: float = 400.0
+    cutoff_rotational: float = 400.0
+    wheel_nominal: str = "model"
+    velocity: VelocityGains = field(default_factory=VelocityGains)
+    fall_limit: float = math.radians(30.0)
+
+    def __post_init__(self) -> None:
+        one_of("balancer", self.balancer, BALANCERS)
+        one_of("arm_mode", self.arm_mode, ARM_MODES)
+        one_of("wheel_nominal", self.wheel_nominal, ("model", "paper"))
+        for name in (
+            "dt",
+            "arm_kp",
+            "arm_kv",
+            "cutoff_joint",
+            "cutoff_translational",
+            "cutoff_rotational",
+            "fall_limit",
+        ):
+            positive(name, getattr(self, name))
+
+
+class WholeBodyController:
+    """Balance + arm control of a two-wheeled mobile manipulator.
+
+    Args:
+        robot: the controller's model of the robot (may differ from the plant's).
+        config: settings; keyword arguments override its fields.
+
+    Call :meth:`reset` with the initial measurement, then :meth:`step` every ``dt``.
+    """
+
+    def __init__(self, robot: Robot, config: ControllerConfig | None = None, **overrides):
+        base = config or ControllerConfig()
+        if overrides:
+            known = set(ControllerConfig.__dataclass_fields__)
+            unknown = sorted(set(overrides) - known)
+            if unknown:
+                from .errors import TwmmInputError
+
+                raise TwmmInputError(
+                    f"unknown controller option(s) {unknown}; allowed: {sorted(known)}"
+                )
+            values = {k: getattr(base, k) for k in known}
+            values.update(overrides)
+            base = ControllerConfig(**values)
+        self.robot = robot
+        self.config = base
+        self.dt = base.dt
+        self.fallen = False
+        self._log: dict[str, float] = {}
+
+    # ------------------------------------------------------------------ setup
+    def reset(self, meas: PhysicalState, q_arm_hold=None) -> None:
+        """Initialise observers and integrators at the measured state."""
+        r, c = self.robot, self.config
+        qr, vr = r.reduced(meas)
+        self.q_hold = (
+            meas.q.copy() if q_arm_hold is None else as_vector("q_arm_hold", q_arm_hold, r.n_arm)
+        )
+        terms = r.terms(qr, vr)
+        M = terms.M
+        if c.balancer == "backstepping":
+            self.balancer = BacksteppingBalancer(c.balance, c.dt)
+        elif c.balancer == "pd":
+            self.balancer = PDBalancer(c.pd, c.dt)
+        else:
+            self.balancer = LQRBalancer(r, self.q_hold, c.lqr, c.dt)
+        j_eff, self.beta_true = wheel_nominal_inertia(M)
+        if c.wheel_nominal == "paper":
+            j_eff = (r.wheel_mass + r.body_mass + r.arm_mass) * r.R**2
+        self.wheel_nominal_inertia = j_eff
+        rot = (
+            2.0 * r.model.inertias[r.wheel_ids[0]].inertia[1, 1]
+            + r.yaw_inertia(qr) * (2.0 * r.R / r.tread) ** 2
+        )
+        self.wheel_dob = WheelDOB(
+            r.R, r.tread, j_eff, rot, c.cutoff_translational, c.cutoff_rotational, c.dt
+        )
+        self.wheel_dob.reset(vr[0], 0.0)
+        self.arm_nominal = positive_vector("arm nominal inertia", np.diag(M)[2:].copy())
+        self.arm_dob = DisturbanceObserver(self.arm_nominal, c.cutoff_joint, c.dt)
+        self.arm_dob.reset(vr[2:])
+        self.fallen = False
+        self.q0_eq = r.static_equilibrium_pitch(self.q_hold)
+        # velocity mode state
+        self._x_ref = meas.x
+        self._v_ref = meas.dx
+        self._v_int = 0.0
+        self._lean = np.array([meas.q0, 0.0])  # filtered lean and its rate
+        self._ddq_arm = np.zeros(r.n_arm)
+        self.t = 0.0
+
+    # ------------------------------------------------------------------ per tick
+    def _pitch_command(self, meas: PhysicalState, cmd: Command) -> tuple[float, float, float]:
+        if cmd.v is None:
+            return (
+                as_scalar("command.q0", cmd.q0),
+                as_scalar("command.dq0", cmd.dq0),
+                as_scalar("command.ddq0", cmd.ddq0),
+            )
+        g = self.config.velocity
+        v_cmd = as_scalar("command.v", cmd.v)
+        dv = v_cmd - self._v_ref
+        step = g.max_accel * self.dt
+        a_ref = (max(-step, min(step, dv))) / self.dt
+        self._v_ref += a_ref * self.dt
+        self._x_ref += self._v_ref * self.dt
+        ex = self._x_ref - meas.x
+        self._v_int += ex * self.dt
+        a_des = a_ref + g.kx * ex + g.kv * (self._v_ref - meas.dx) + g.ki * self._v_int
+        target = self.q0_eq + max(-g.max_lean, min(g.max_lean, math.atan(a_des / 9.81)))
+        w = g.omega_f
+        lean, dlean = self._lean
+        ddlean = w * w * (target - lean) - 2.0 * w * dlean
+        dlean_new = dlean + ddlean * self.dt
+        lean_new = lean + dlean_new * self.dt
+        self._lean[:] = (lean_new, dlean_new)
+        return lean_new, dlean_new, ddlean
+
+    def step(self, meas: PhysicalState, cmd: Command | None = None) -> Torques:
+        """Torques for one tick from the measured state and the command."""
+        r, c = self.robot, self.config
+        cmd = cmd or Command()
+        n = r.n_arm
+        if self.fallen or abs(meas.q0) > c.fall_limit:
+            self.fallen = True
+            self._log = {"fallen": 1.0}
+            return Torques(0.0, 0.0, 0.0, np.zeros(n))
+        qr, vr = r.reduced(meas)
+        terms = r.terms(qr, vr)
+        # arm: joint-space PD posture hold -> acceleration reference
+        q_cmd = self.q_hold if cmd.q_arm is None else as_vector("command.q_arm", cmd.q_arm, n)
+        ddq_arm = c.arm_kp * (q_cmd - meas.q) - c.arm_kv * meas.dq
+        # balance layer
+        q0c, dq0c, ddq0c = self._pitch_command(meas, cmd)
+        pm = self._pitch_model(terms, ddq_arm)
+        ddqw = self.balancer.wheel_acceleration(meas.q0, meas.dq0, q0c, dq0c, ddq0c, pm)
+        # wheel DOB: (dv, dw) -> per-wheel torques
+        dth = vr[0]
+        tau_r, tau_l = self.wheel_dob.torques(r.R * ddqw, 0.0, dth, dth)
+        lim = 0.5 * r.wheel_effort
+        tau_r = min(lim, max(-lim, tau_r))
+        tau_l = min(lim, max(-lim, tau_l))
+        self.wheel_dob.applied(tau_r, tau_l)
+        # arm joint-space DOB
+        tau_arm = self.arm_dob.command(ddq_arm, meas.dq)
+        tau_arm = np.clip(tau_arm, -r.arm_effort, r.arm_effort)
+        self.arm_dob.applied(tau_arm)
+        self._ddq_arm = ddq_arm
+        self._log = {
+            "q0_cmd": q0c,
+            "ddqw_ref": ddqw,
+            "gamma": pm.gamma,
+            "beta": pm.beta,
+            "eta": pm.eta,
+            "x_cog": terms.cog.pos[0],
+            "z_cog": terms.cog.pos[1],
+            "fallen": 0.0,
+            **self.balancer.log(),
+        }
+        return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
+
+    def _pitch_model(self, terms, ddq_arm: np.ndarray) -> PitchModel:
+        """gamma, beta, eta of eq. 32 from the VDIP (paper) or the exact model."""
+        if self.config.balance.coupling == "vdip":
+            vd = terms.vdip
+            ddq_d = float(vd.J_qd[1:] @ ddq_arm)  # from the arm's reference (errata)
+            return PitchModel(vd.gamma(), vd.beta(), vd.eta(ddq_d))
+        M, h = terms.M, terms.h
+        # Sum of rows theta_w and q0: the motor torque cancels (it reacts on the body).
+        denom = M[0, 1] + M[1, 1]
+        beta = (M[0, 0] + M[1, 0]) / denom
+        gamma = -(h[0] + h[1]) / denom
+        eta = float((M[0, 2:] + M[1, 2:]) @ ddq_arm) / denom
+        return PitchModel(gamma, beta, eta)
+
+    def log(self) -> dict[str, float]:
+        """Internals of the last tick (pitch command, model terms, z1, sigma, V2, arm CoG)."""
+        return dict(self._log)

@@ -1,0 +1,146 @@
+"""Disturbance observers (eq. 45) that make a joint acceleration-controlled.
+
+A DOB with nominal inertia ``Mn`` and cut-off ``g`` outputs ``tau = Mn a_ref + d_hat`` with
+``d_hat = g / (s + g) (tau - Mn a)``. Discretisation at sample time dt: the acceleration is the
+backward difference of the measured rate, ``(v_k - v_{k-1}) / dt`` (the same pseudo-derivative
+the velocity form ``g/(s+g) (tau + Mn g v) - Mn g v`` realises), and the low-pass filter is the
+exact ZOH one, ``d_k = e^{-g dt} d_{k-1} + (1 - e^{-g dt}) (tau_{k-1} - Mn a_k)``. Unlike a
+naive discretisation of the velocity form, this has no bias while the joint accelerates.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .validation import as_vector, positive, positive_vector
+
+
+class DisturbanceObserver:
+    """Vector DOB, one independent channel per coordinate.
+
+    Args:
+        nominal: nominal inertia per channel [kg m^2] (or [kg] for a translational channel).
+        cutoff: low-pass cut-off per channel (or one for all) [rad/s].
+        dt: sample time [s].
+    """
+
+    def __init__(self, nominal, cutoff, dt: float):
+        self.nominal = positive_vector("nominal", np.atleast_1d(nominal))
+        n = self.nominal.shape[0]
+        cut = np.broadcast_to(np.atleast_1d(np.asarray(cutoff, dtype=float)), (n,)).copy()
+        self.cutoff = positive_vector("cutoff", cut, n)
+        self.dt = positive("dt", dt)
+        self._alpha = np.exp(-self.cutoff * self.dt)
+        self.n = n
+        self.reset()
+
+    def reset(self, v=None, d_hat=None) -> None:
+        """Start with rate ``v`` and a disturbance estimate ``d_hat`` (default zeros)."""
+        self._v_last = np.zeros(self.n) if v is None else as_vector("v", v, self.n).copy()
+        d = np.zeros(self.n) if d_hat is None else as_vector("d_hat", d_hat, self.n)
+        self.d_hat = d.copy()
+        self._tau_prev = d.copy()
+        self._started = False
+
+    def estimate(self, v: np.ndarray) -> np.ndarray:
+        """Update with the measured rate ``v`` [rad/s]; return the disturbance estimate."""
+        if self._started:
+            a = self._alpha
+            acc = (v - self._v_last) / self.dt
+            self.d_hat = a * self.d_hat + (1.0 - a) * (self._tau_prev - self.nominal * acc)
+        self._started = True
+        self._v_last = np.array(v, dtype=float)
+        return self.d_hat
+
+    def command(self, a_ref: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Torque for the acceleration reference ``a_ref`` [rad/s^2] at rate ``v``."""
+        d = self.estimate(v)
+        return self.nominal * a_ref + d
+
+    def applied(self, tau: np.ndarray) -> None:
+        """Tell the observer the torque actually applied (after saturation) this tick."""
+        self._tau_prev = np.array(tau, dtype=float)
+
+
+class WheelDOB:
+    """Wheel acceleration control by DOB in translational and rotational motion (eq. 5-6).
+
+    References ``(dv, dw)`` [m/s^2, rad/s^2] are mapped to per-wheel accelerations by eq. 6;
+    the translational channel (common-mode wheel rotation) and the rotational channel
+    (differential) each have their own DOB, and the result is split into right/left torques.
+
+    Args:
+        R: wheel radius [m]; tread: W [m].
+        nominal_translational: inertia the common-mode wheel rotation feels [kg m^2], taken from
+            the model (see :func:`wheel_nominal_inertia`), not the paper's (M + m0 + m_d) R^2.
+        nominal_rotational: inertia of the differential wheel motion [kg m^2].
+        cutoff_translational, cutoff_rotational: [rad/s] (Table 4: 400, 400).
+        dt: sample time [s].
+    """
+
+    def __init__(
+        self,
+        R: float,
+        tread: float,
+        nominal_translational: float,
+        nominal_rotational: float,
+        cutoff_translational: float = 400.0,
+        cutoff_rotational: float = 400.0,
+        dt: float = 1e-3,
+    ):
+        self.R = positive("R", R)
+        self.tread = positive("tread", tread)
+        self.dob = DisturbanceObserver(
+            [
+                positive("nominal_translational", nominal_translational),
+                positive("nominal_rotational", nominal_rotational),
+            ],
+            [
+                positive("cutoff_translational", cutoff_translational),
+                positive("cutoff_rotational", cutoff_rotational),
+            ],
+            dt,
+        )
+        self._v = np.zeros(2)
+        self._a = np.zeros(2)
+
+    def reset(self, dtheta_common: float = 0.0, dtheta_diff: float = 0.0) -> None:
+        """Reset with the wheels' common and differential rates [rad/s]."""
+        self.dob.reset([dtheta_common, dtheta_diff])
+
+    def torques(self, dv: float, dw: float, dtheta_r: float, dtheta_l: float) -> np.ndarray:
+        """Per-wheel torques ``[tau_r, tau_l]`` [N m] for the references (dv, dw).
+
+        The channel coordinates are the common wheel rotation (q_r + q_l)/2, with acceleration
+        dv / R, and the half difference (q_r - q_l)/2, with acceleration W dw / (2 R) (eq. 6).
+        """
+        R, W = self.R, self.tread
+        self._a[0] = dv / R
+        self._a[1] = W * dw / (2.0 * R)
+        self._v[0] = 0.5 * (dtheta_r + dtheta_l)
+        self._v[1] = 0.5 * (dtheta_r - dtheta_l)
+        tau = self.dob.command(self._a, self._v)  # (common torque, differential torque)
+        return np.array([0.5 * (tau[0] + tau[1]), 0.5 * (tau[0] - tau[1])])
+
+    def applied(self, tau_r: float, tau_l: float) -> None:
+        """Feed back the torques actually applied [N m]."""
+        self.dob.applied(np.array([tau_r + tau_l, tau_r - tau_l]))
+
+
+def wheel_nominal_inertia(M: np.ndarray) -> tuple[float, float]:
+    """Effective inertia the wheels feel, and the true wheel-to-pitch coupling, from the model.
+
+    With the arm acceleration-controlled, rows theta_w and q0 of the reduced dynamics are
+    ``M_ww a_w + M_w0 a_0 = tau_w + ...`` and ``M_0w a_w + M_00 a_0 = -tau_w + ...`` (the motor
+    reacts on the body). Their sum gives ``a_0 = -beta a_w + ...`` with
+    ``beta = (M_ww + M_w0) / (M_w0 + M_00)``, and then ``tau_w = (M_ww - M_w0 beta) a_w + ...``.
+
+    Args:
+        M: reduced inertia matrix (theta_w, q0, arm...).
+
+    Returns:
+        (J_n [kg m^2], beta [-]).
+    """
+    mww, mw0, m00 = M[0, 0], M[0, 1], M[1, 1]
+    beta = (mww + mw0) / (mw0 + m00)
+    return mww - mw0 * beta, beta
