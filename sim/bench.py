@@ -158,7 +158,94 @@ def _pin_minverse(ctx: BenchContext, quick: bool) -> Case:
     return Case(run=run, calls=n)
 
 
+def _controller(ctx: BenchContext):
+    from twmm_wbc.controller import WholeBodyController
+
+    ctrl = WholeBodyController(ctx.plant.robot)
+    ctrl.reset(ctx.state0)
+    return ctrl
+
+
+def _balance_step(ctx: BenchContext, quick: bool) -> Case:
+    from twmm_wbc.balance import BacksteppingBalancer, PitchModel
+
+    robot = ctx.plant.robot
+    qr, vr = robot.reduced(ctx.state0)
+    vd = robot.vdip(qr, vr)
+    bal = BacksteppingBalancer()
+    n = 200 if quick else 2000
+    st = ctx.state0
+
+    def run() -> None:
+        for _ in range(n):
+            pm = PitchModel(vd.gamma(), vd.beta(), vd.eta(0.0))
+            bal.wheel_acceleration(st.q0, st.dq0, 0.0, 0.0, 0.0, pm)
+
+    return Case(run=run, calls=n, prepare=bal.reset)
+
+
+def _robot_terms(ctx: BenchContext, quick: bool) -> Case:
+    robot = ctx.plant.robot
+    qr, vr = robot.reduced(ctx.state0)
+    n = 100 if quick else 1000
+
+    def run() -> None:
+        for _ in range(n):
+            robot.terms(qr, vr)
+
+    return Case(run=run, calls=n)
+
+
+def _controller_step(ctx: BenchContext, quick: bool) -> Case:
+    from twmm_wbc.controller import Command
+
+    ctrl = _controller(ctx)
+    cmd = Command()
+    n = 100 if quick else 1000
+    st = ctx.state0
+
+    def run() -> None:
+        for _ in range(n):
+            ctrl.step(st, cmd)
+
+    return Case(run=run, calls=n, prepare=lambda: ctrl.reset(st))
+
+
+def _pin_all_terms(ctx: BenchContext, quick: bool) -> Case:
+    m, d = ctx.plant.robot.model, ctx.plant.robot.data
+    q, v = ctx.q, ctx.v
+    n = 200 if quick else 2000
+
+    def run() -> None:
+        for _ in range(n):
+            pin.computeAllTerms(m, d, q, v)
+
+    return Case(run=run, calls=n)
+
+
 BENCHMARKS: list[Benchmark] = [
+    Benchmark(
+        "balance_step",
+        "the balance layer alone: eq. 33-35 from a VDIP state + BacksteppingBalancer "
+        "(eq. 14-36, 44)",
+        _balance_step,
+    ),
+    Benchmark(
+        "robot_terms",
+        "Robot.terms: reduced M, h, arm CoG + Jacobian + drift, VDIP (CRBA, RNEA, CoM, "
+        "subtree CoM Jacobian)",
+        _robot_terms,
+    ),
+    Benchmark(
+        "controller_step",
+        "WholeBodyController.step: backstepping balance, wheel DOB, arm hold + joint DOB",
+        _controller_step,
+    ),
+    Benchmark(
+        "pin_computeAllTerms",
+        "one pin.computeAllTerms(model, data, q, v) on the controller's model (the floor)",
+        _pin_all_terms,
+    ),
     Benchmark(
         "plant_step",
         "Plant.step, default robot, dt = 1 ms, zero torques, from q0 = 0.01 rad and the Table 4 "
@@ -178,7 +265,11 @@ BENCHMARKS: list[Benchmark] = [
 ]
 
 #: (numerator, denominator) pairs of benchmark names whose median ratio is reported.
-RATIOS: list[tuple[str, str]] = [("plant_step", "pin_aba")]
+RATIOS: list[tuple[str, str]] = [
+    ("plant_step", "pin_aba"),
+    ("controller_step", "pin_computeAllTerms"),
+    ("balance_step", "pin_computeAllTerms"),
+]
 
 
 # ---------------------------------------------------------------------------------- timing

@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.model import Robot, load_robot
+from twmm_wbc.model import Robot, UpperToSymmetric, load_robot
 from twmm_wbc.state import PhysicalState
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
 
@@ -125,6 +125,7 @@ class Plant:
             A[i, r.idx_pitch] = -r.R
             A[i, iw] = -r.R
         self.A = A
+        self._sym = UpperToSymmetric(nv)
         self.forces: list[ExternalForce] = []
         self._fext = [pin.Force.Zero() for _ in range(self.model.njoints)]
         self._q = np.zeros(self.model.nq)
@@ -240,7 +241,7 @@ class Plant:
             # computeMinverse(model, data) reuses the factorisation of a WORLD-convention ABA
             a = pin.aba(m, d, q, v, tau, pin.Convention.WORLD).copy()
             Minv = pin.computeMinverse(m, d)
-        Minv = np.triu(Minv) + np.triu(Minv, 1).T
+        Minv = self._sym(Minv)
         MiAt = Minv @ self.A.T
         G = self.A @ MiAt
         rhs = -(self.A @ a)

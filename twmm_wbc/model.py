@@ -38,6 +38,22 @@ AXLE_FRAME = "axle"
 EE_FRAME = "ee"
 
 
+class UpperToSymmetric:
+    """Fill the strict lower triangle of a square matrix from its upper one, in place.
+
+    Pinocchio's CRBA and computeMinverse fill only the upper triangle; precomputed indices make
+    this ~10x cheaper than ``np.triu(A) + np.triu(A, 1).T``.
+    """
+
+    def __init__(self, n: int):
+        self.lower = np.tril_indices(n, -1)
+        self.upper = (self.lower[1], self.lower[0])
+
+    def __call__(self, A: np.ndarray) -> np.ndarray:
+        A[self.lower] = A[self.upper]
+        return A
+
+
 def default_urdf_path() -> Path:
     """Path of the shipped robot description ``twmm.urdf``."""
     try:
@@ -230,6 +246,7 @@ class Robot:
         self.velocity_limit = np.array(m.velocityLimit[self.idx_arm])
         self.ee_frame = m.getFrameId(EE_FRAME) if m.existFrame(EE_FRAME) else None
         self._a0 = np.zeros(nv)
+        self.symmetric = UpperToSymmetric(nv)
         self._cols = np.concatenate(([self.idx_pitch], self.idx_arm))
         self.gravity = float(-m.gravity.linear[2])
 
@@ -323,7 +340,7 @@ class Robot:
     def mass_matrix(self, qr: np.ndarray) -> np.ndarray:
         """Reduced inertia matrix S^T M S [kg m^2] (CRBA)."""
         M = pin.crba(self.model, self.data, self.q_pin(qr))
-        M = np.triu(M) + np.triu(M, 1).T
+        M = self.symmetric(M)
         return self.S.T @ M @ self.S
 
     def nonlinear_effects(self, qr: np.ndarray, vr: np.ndarray) -> np.ndarray:
@@ -412,7 +429,7 @@ class Robot:
         q = self.chart_to_q(self.S @ qr, self._q)
         v = self.S @ vr
         M = pin.crba(m, d, q)
-        M = np.triu(M) + np.triu(M, 1).T
+        M = self.symmetric(M)
         h = pin.nonLinearEffects(m, d, q, v)
         cog = self._arm_cog(q, v)
         St = self.S.T

@@ -1,0 +1,86 @@
+"""The whole-body controller's interface: configuration, commands, fall detection, log."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from twmm_wbc import PhysicalState, TwmmInputError
+from twmm_wbc.balance import BalanceGains
+from twmm_wbc.controller import Command, ControllerConfig, VelocityGains, WholeBodyController
+
+
+@pytest.fixture
+def ctrl(robot, table4):
+    c = WholeBodyController(robot)
+    c.reset(PhysicalState(q=table4, dq=np.zeros(3)))
+    return c
+
+
+def test_step_returns_finite_torques_within_limits(ctrl, table4):
+    tau = ctrl.step(PhysicalState(q0=0.02, q=table4, dq=np.zeros(3)), Command())
+    assert np.isfinite(tau.tau_w) and np.all(np.isfinite(tau.tau_arm))
+    assert abs(tau.tau_w) <= 10.0
+    assert tau.tau_w == pytest.approx(tau.tau_r + tau.tau_l)
+    log = ctrl.log()
+    for key in ("z1", "sigma", "V2", "ddqw_ref", "gamma", "beta", "eta", "x_cog", "q0_cmd"):
+        assert key in log
+    assert log["z1"] == pytest.approx(0.02)
+
+
+def test_leaning_forward_drives_the_wheels_forward(ctrl, table4):
+    ctrl.step(PhysicalState(q0=0.05, q=table4, dq=np.zeros(3)))
+    assert ctrl.log()["ddqw_ref"] > 0.0
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"dt": 0.0}, "dt"),
+        ({"arm_kp": -1.0}, "arm_kp"),
+        ({"cutoff_joint": float("nan")}, "cutoff_joint"),
+        ({"fall_limit": 0.0}, "fall_limit"),
+        ({"arm_mode": "dance"}, "arm_mode"),
+        ({"wheel_nominal": "guess"}, "wheel_nominal"),
+    ],
+)
+def test_bad_config_is_named(kwargs, match):
+    with pytest.raises(TwmmInputError, match=match):
+        ControllerConfig(**kwargs)
+
+
+def test_unknown_option_lists_allowed(robot):
+    with pytest.raises(TwmmInputError, match="allowed"):
+        WholeBodyController(robot, gain=3.0)
+
+
+def test_bad_velocity_gain_named():
+    with pytest.raises(TwmmInputError, match="kv"):
+        VelocityGains(kv=0.0)
+
+
+def test_bad_command_is_named(ctrl, table4):
+    st = PhysicalState(q=table4, dq=np.zeros(3))
+    with pytest.raises(TwmmInputError, match=r"command\.q0"):
+        ctrl.step(st, Command(q0=float("nan")))
+    with pytest.raises(TwmmInputError, match=r"command\.v"):
+        ctrl.step(st, Command(v=float("inf")))
+    with pytest.raises(TwmmInputError, match=r"command\.q_arm"):
+        ctrl.step(st, Command(q_arm=np.zeros(2)))
+
+
+def test_fall_detection_zero_torque_and_latched(ctrl, table4):
+    tau = ctrl.step(PhysicalState(q0=math.radians(31.0), q=table4, dq=np.zeros(3)))
+    assert ctrl.fallen
+    assert tau.tau_w == 0.0 and np.all(tau.tau_arm == 0.0)
+    tau = ctrl.step(PhysicalState(q0=0.0, q=table4, dq=np.zeros(3)))
+    assert ctrl.fallen and tau.tau_w == 0.0  # stays fallen until reset
+
+
+def test_model_coupling_option(robot, table4):
+    c = WholeBodyController(robot, balance=BalanceGains(coupling="model"))
+    c.reset(PhysicalState(q=table4, dq=np.zeros(3)))
+    c.step(PhysicalState(q0=0.01, q=table4, dq=np.zeros(3)))
+    assert c.log()["beta"] == pytest.approx(c.beta_true, rel=1e-3)
