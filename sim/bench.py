@@ -29,9 +29,9 @@ import numpy as np
 import pinocchio as pin
 
 from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.params import TABLE4_POSTURE_DEG
 from twmm_wbc.state import PhysicalState
 
-from .cli import TABLE4_POSTURE_DEG  # the paper's Table 4 arm posture [deg], for 3 joints
 from .plant import Plant
 
 #: Pitch the plant is reset to before each timed round [rad]: near upright, so the robot does

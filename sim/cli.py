@@ -23,11 +23,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.params import TABLE4_POSTURE_DEG
 
 PROG = "twmm"
 
 #: Initial arm posture of the paper (Table 4), degrees, for the 3-joint arm.
-TABLE4_POSTURE_DEG = (-30.0, 88.0, 55.0)
 
 STATIC_PITCH_LABEL = "static-equilibrium pitch (wheel torque 0, arm held)"
 

@@ -13,6 +13,7 @@ import numpy as np
 
 from twmm_wbc.controller import Command, WholeBodyController
 from twmm_wbc.model import Robot, load_robot
+from twmm_wbc.params import TABLE4_POSTURE_DEG
 from twmm_wbc.state import PhysicalState
 
 from .metrics import compute_metrics
@@ -20,7 +21,7 @@ from .plant import Plant
 from .runner import RunLog, run_closed_loop
 from .sensors import PitchSensor, SignalSpec
 
-TABLE4_POSTURE = np.radians([-30.0, 88.0, 55.0])
+TABLE4_POSTURE = np.radians(TABLE4_POSTURE_DEG)
 
 
 def windowed_sine(amplitude: float, freq_hz: float, start: float, stop: float):

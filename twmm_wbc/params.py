@@ -22,6 +22,9 @@ from .validation import as_scalar, positive, positive_vector
 
 DEG = math.pi / 180.0
 
+#: The paper's initial arm posture (Table 4) [deg]: q1, q2, q3.
+TABLE4_POSTURE_DEG: tuple[float, float, float] = (-30.0, 88.0, 55.0)
+
 
 @dataclass(frozen=True)
 class RobotParams:
