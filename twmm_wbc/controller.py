@@ -16,6 +16,7 @@ import numpy as np
 
 from .balance import BacksteppingBalancer, BalanceGains, PitchModel
 from .baselines import LQRBalancer, LQRWeights, PDBalancer, PDGains
+from .errors import TwmmInputError
 from .model import Robot
 from .observers import DisturbanceObserver, WheelDOB, wheel_nominal_inertia
 from .state import PhysicalState
@@ -151,8 +152,6 @@ class WholeBodyController:
             known = set(ControllerConfig.__dataclass_fields__)
             unknown = sorted(set(overrides) - known)
             if unknown:
-                from .errors import TwmmInputError
-
                 raise TwmmInputError(
                     f"unknown controller option(s) {unknown}; allowed: {sorted(known)}"
                 )
@@ -173,8 +172,7 @@ class WholeBodyController:
         self.q_hold = (
             meas.q.copy() if q_arm_hold is None else as_vector("q_arm_hold", q_arm_hold, r.n_arm)
         )
-        terms = r.terms(qr, vr)
-        M = terms.M
+        M = r.mass_matrix(qr)
         if c.balancer == "backstepping":
             self.balancer = BacksteppingBalancer(c.balance, c.dt)
         elif c.balancer == "pd":
@@ -203,8 +201,6 @@ class WholeBodyController:
         self._v_ref = meas.dx
         self._v_int = 0.0
         self._lean = np.array([meas.q0, 0.0])  # filtered lean and its rate
-        self._ddq_arm = np.zeros(r.n_arm)
-        self.t = 0.0
 
     # ------------------------------------------------------------------ per tick
     def _pitch_command(self, meas: PhysicalState, cmd: Command) -> tuple[float, float, float]:
@@ -224,7 +220,9 @@ class WholeBodyController:
         ex = self._x_ref - meas.x
         self._v_int += ex * self.dt
         a_des = a_ref + g.kx * ex + g.kv * (self._v_ref - meas.dx) + g.ki * self._v_int
-        target = self.q0_eq + max(-g.max_lean, min(g.max_lean, math.atan(a_des / 9.81)))
+        target = self.q0_eq + max(
+            -g.max_lean, min(g.max_lean, math.atan(a_des / self.robot.gravity))
+        )
         w = g.omega_f
         lean, dlean = self._lean
         ddlean = w * w * (target - lean) - 2.0 * w * dlean
@@ -262,7 +260,6 @@ class WholeBodyController:
         tau_arm = self.arm_dob.command(ddq_arm, meas.dq)
         tau_arm = np.clip(tau_arm, -r.arm_effort, r.arm_effort)
         self.arm_dob.applied(tau_arm)
-        self._ddq_arm = ddq_arm
         self._log = {
             "q0_cmd": q0c,
             "ddqw_ref": ddqw,
@@ -284,8 +281,8 @@ class WholeBodyController:
             return PitchModel(vd.gamma(), vd.beta(), vd.eta(ddq_d))
         M, h = terms.M, terms.h
         # Sum of rows theta_w and q0: the motor torque cancels (it reacts on the body).
+        _, beta = wheel_nominal_inertia(M)
         denom = M[0, 1] + M[1, 1]
-        beta = (M[0, 0] + M[1, 0]) / denom
         gamma = -(h[0] + h[1]) / denom
         eta = float((M[0, 2:] + M[1, 2:]) @ ddq_arm) / denom
         return PitchModel(gamma, beta, eta)

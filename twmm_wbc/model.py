@@ -101,9 +101,9 @@ def _parse_urdf(path: Path) -> tuple[str, float, float, dict[str, np.ndarray]]:
     """Check the URDF's structure; return (xml text, wheel radius, tread, link CoMs)."""
     try:
         return _parse_urdf_unchecked(path)
+    except RobotDescriptionError:
+        raise
     except (AttributeError, ValueError, TypeError, IndexError) as exc:
-        if isinstance(exc, RobotDescriptionError):
-            raise
         raise RobotDescriptionError(
             f"urdf: {path} has a malformed element or attribute ({type(exc).__name__}: {exc})"
         ) from exc
