@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .validation import one_of, positive
+from .validation import one_of, positive, positive_fields
 
 COUPLINGS = ("vdip", "model")
 
@@ -42,8 +42,7 @@ class BalanceGains:
     coupling: str = "vdip"
 
     def __post_init__(self) -> None:
-        for name in ("lam", "c1", "c2", "K", "phi"):
-            positive(name, getattr(self, name))
+        positive_fields(self, "lam", "c1", "c2", "K", "phi")
         one_of("coupling", self.coupling, COUPLINGS)
 
 

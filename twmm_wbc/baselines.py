@@ -13,7 +13,7 @@ import pinocchio as pin
 
 from .balance import PitchModel
 from .observers import wheel_nominal_inertia
-from .validation import positive
+from .validation import positive, positive_fields
 
 
 @dataclass(frozen=True)
@@ -28,8 +28,7 @@ class PDGains:
     kd: float = 14.0  # [1/s]
 
     def __post_init__(self) -> None:
-        positive("kp", self.kp)
-        positive("kd", self.kd)
+        positive_fields(self, "kp", "kd")
 
 
 class PDBalancer:
@@ -85,8 +84,7 @@ class LQRWeights:
     r: float = 1e-3
 
     def __post_init__(self) -> None:
-        for name in ("q_xi", "q_z1", "q_dz1", "r"):
-            positive(name, getattr(self, name))
+        positive_fields(self, "q_xi", "q_z1", "q_dz1", "r")
 
 
 class LQRBalancer:

@@ -16,11 +16,17 @@ import numpy as np
 
 from .balance import BacksteppingBalancer, BalanceGains, PitchModel
 from .baselines import LQRBalancer, LQRWeights, PDBalancer, PDGains
-from .errors import TwmmInputError
 from .model import Robot
 from .observers import DisturbanceObserver, WheelDOB, wheel_nominal_inertia
 from .state import PhysicalState
-from .validation import as_scalar, as_vector, one_of, positive, positive_vector
+from .validation import (
+    as_scalar,
+    as_vector,
+    one_of,
+    positive_fields,
+    positive_vector,
+    replace_fields,
+)
 
 BALANCERS = ("backstepping", "pd", "lqr")
 ARM_MODES = ("hold",)
@@ -84,8 +90,7 @@ class VelocityGains:
     max_accel: float = 0.6
 
     def __post_init__(self) -> None:
-        for name in ("kx", "kv", "ki", "omega_f", "max_lean", "max_accel"):
-            positive(name, getattr(self, name))
+        positive_fields(self, "kx", "kv", "ki", "omega_f", "max_lean", "max_accel")
 
 
 @dataclass(frozen=True)
@@ -124,7 +129,8 @@ class ControllerConfig:
         one_of("balancer", self.balancer, BALANCERS)
         one_of("arm_mode", self.arm_mode, ARM_MODES)
         one_of("wheel_nominal", self.wheel_nominal, ("model", "paper"))
-        for name in (
+        positive_fields(
+            self,
             "dt",
             "arm_kp",
             "arm_kv",
@@ -132,8 +138,7 @@ class ControllerConfig:
             "cutoff_translational",
             "cutoff_rotational",
             "fall_limit",
-        ):
-            positive(name, getattr(self, name))
+        )
 
 
 class WholeBodyController:
@@ -149,15 +154,7 @@ class WholeBodyController:
     def __init__(self, robot: Robot, config: ControllerConfig | None = None, **overrides):
         base = config or ControllerConfig()
         if overrides:
-            known = set(ControllerConfig.__dataclass_fields__)
-            unknown = sorted(set(overrides) - known)
-            if unknown:
-                raise TwmmInputError(
-                    f"unknown controller option(s) {unknown}; allowed: {sorted(known)}"
-                )
-            values = {k: getattr(base, k) for k in known}
-            values.update(overrides)
-            base = ControllerConfig(**values)
+            base = replace_fields(base, overrides, "controller option")
         self.robot = robot
         self.config = base
         self.dt = base.dt

@@ -15,10 +15,10 @@ longer arms) the same way, so every robot in the project follows one set of conv
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 from .errors import TwmmInputError
-from .validation import as_scalar, positive, positive_vector
+from .validation import as_scalar, positive, positive_fields, positive_vector, replace_fields
 
 DEG = math.pi / 180.0
 
@@ -63,8 +63,9 @@ class RobotParams:
     name: str = field(default="twmm")
 
     def __post_init__(self) -> None:
-        for f in ("wheel_radius", "tread", "wheel_mass", "body_mass", "l0", "link_radius"):
-            positive(f, getattr(self, f))
+        positive_fields(
+            self, "wheel_radius", "tread", "wheel_mass", "body_mass", "l0", "link_radius"
+        )
         positive("velocity_limit", self.velocity_limit)
         positive("wheel_effort", self.wheel_effort)
         positive_vector("body_size", self.body_size, 3)
@@ -91,13 +92,7 @@ class RobotParams:
 
     def replace(self, **changes) -> RobotParams:
         """Return a copy with some fields changed (validated again)."""
-        known = {f.name for f in fields(self)}
-        unknown = sorted(set(changes) - known)
-        if unknown:
-            raise TwmmInputError(f"unknown robot parameter(s) {unknown}; allowed: {sorted(known)}")
-        values = {f.name: getattr(self, f.name) for f in fields(self)}
-        values.update(changes)
-        return RobotParams(**values)
+        return replace_fields(self, changes, "robot parameter")
 
     @staticmethod
     def with_arm(n: int, **changes) -> RobotParams:

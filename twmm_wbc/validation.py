@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 
@@ -75,3 +76,23 @@ def one_of(name: str, value: str, allowed: Sequence[str]) -> str:
     if value not in allowed:
         raise TwmmInputError(f"{name}: {value!r} is not one of {', '.join(map(repr, allowed))}")
     return value
+
+
+def positive_fields(obj, *names: str) -> None:
+    """Check that each named attribute of ``obj`` is a finite number > 0."""
+    for name in names:
+        positive(name, getattr(obj, name))
+
+
+def replace_fields(obj, changes: dict, what: str):
+    """A copy of the dataclass ``obj`` with ``changes`` applied (its checks run again).
+
+    Raises:
+        TwmmInputError: listing the allowed names when ``changes`` has an unknown one; ``what``
+            names the kind of thing (e.g. "robot parameter").
+    """
+    known = set(obj.__dataclass_fields__)
+    unknown = sorted(set(changes) - known)
+    if unknown:
+        raise TwmmInputError(f"unknown {what}(s) {unknown}; allowed: {sorted(known)}")
+    return dataclasses.replace(obj, **changes)
