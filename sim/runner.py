@@ -55,6 +55,7 @@ def run_closed_loop(
     meas = sensor.measure(0.0, initial)
     controller.reset(meas)
     n_steps = round(duration / controller.dt)
+    fall_limit = controller.config.fall_limit
     n_arm = plant.robot.n_arm
     names = initial.names()
     rows: dict[str, list[float]] = {k: [] for k in ["t", *names, "tau_w"]}
@@ -72,7 +73,7 @@ def run_closed_loop(
         cmd = command(t)
         tau = controller.step(meas, cmd)
         log = controller.log()
-        fallen = fallen or controller.fallen or abs(state.q0) > math.radians(30.0)
+        fallen = fallen or controller.fallen or abs(state.q0) > fall_limit
         rows["t"].append(t)
         for name, value in state.as_dict().items():
             rows[name].append(value)
