@@ -48,6 +48,46 @@ def exp2_command():
     return command
 
 
+def cog_sine_command(amplitude: float, robot: Robot | None = None, initial=None):
+    """Experiments 1 and 3: x_cog_cmd = A sin(0.2 pi (t - 3)) on 3 <= t < 8 s (eq. 55, 57).
+
+    z_cog_cmd holds the initial arm CoG height of the (true) robot.
+    """
+    robot = robot or load_robot()
+    init = initial or PhysicalState(q=TABLE4_POSTURE.copy(), dq=np.zeros(3))
+    z0 = float(robot.arm_cog(*robot.reduced(init)).pos[1])
+    f = windowed_sine(amplitude, 0.1, 3.0, 8.0)
+
+    def command(t: float) -> Command:
+        x, dx, ddx = f(t)
+        return Command(x_cog=x, dx_cog=dx, ddx_cog=ddx, z_cog=z0)
+
+    return command
+
+
+def exp1(**options) -> ExperimentResult:
+    """Experiment 1: pitch held at 0, CoG x sine of 48 mm, exact model (12 s)."""
+    return run_experiment(cog_sine_command(0.048), 12.0, arm_mode="cog", **options)
+
+
+def exp3(**options) -> ExperimentResult:
+    """Experiment 3: as exp1 with 35 mm, and the controller believes l0 = 0.09 m."""
+    from twmm_wbc.model import robot_from_params
+    from twmm_wbc.params import RobotParams
+
+    plant_robot = load_robot()
+    wrong = robot_from_params(RobotParams(l0=0.09))
+    return run_experiment(
+        cog_sine_command(0.035, plant_robot), 12.0, robot=wrong, plant_robot=plant_robot,
+        arm_mode="cog", **options,
+    )  # fmt: skip
+
+
+def exp2(**options) -> ExperimentResult:
+    """Experiment 2: 6 deg pitch sine, arm held at Table 4 (25 s)."""
+    return run_experiment(exp2_command(), 25.0, **options)
+
+
 def velocity_step_command(v: float = 0.5, start: float = 1.0, stop: float = 6.0):
     """Velocity mode: v_cmd = v on [start, stop), else 0 [m/s]."""
 

@@ -70,8 +70,8 @@ class Plant:
     """The simulated robot.
 
     Args:
-        robot: the plant's model (default: the shipped robot). It is copied when a payload is
-            added, so the caller's robot object is left as it was.
+        robot: the plant's model (default: the shipped robot). With a payload the plant uses
+            ``robot.with_payload(payload)``, so the caller's robot object is left as it was.
         dt: step [s] (default 1 ms).
         substeps: minimum number of RK4 sub-steps per :meth:`step`.
         max_step_angle: accuracy guard [rad]: a step is split into more sub-steps so that no
@@ -106,16 +106,13 @@ class Plant:
         self.limit_torques = bool(limit_torques)
         self.arm_damping = non_negative("arm_damping", arm_damping)
         self.wheel_damping = non_negative("wheel_damping", wheel_damping)
-        r = self.robot
-        self.model = r.model.copy() if payload else r.model
         self.payload = non_negative("payload", payload)
         if self.payload > 0.0:
-            if r.ee_frame is None:
+            if self.robot.ee_frame is None:
                 raise TwmmInputError("payload: the robot has no 'ee' frame to carry it")
-            frame = self.model.frames[r.ee_frame]
-            point = pin.Inertia(self.payload, frame.placement.translation, np.zeros((3, 3)))
-            j = frame.parentJoint
-            self.model.inertias[j] = self.model.inertias[j] + point
+            self.robot = self.robot.with_payload(self.payload)
+        r = self.robot
+        self.model = r.model
         self.data = self.model.createData()
         nv = self.model.nv
         k = len(r.wheel_ids)
@@ -182,6 +179,10 @@ class Plant:
         qr = np.concatenate(([y[r.idx_pitch] + y[iw], y[r.idx_pitch]], y[r.idx_arm]))
         vr = np.concatenate(([v[r.idx_x] / r.R, v[r.idx_pitch]], v[r.idx_arm]))
         return qr, vr
+
+    def arm_cog(self):
+        """The true arm CoG of the current state (payload included), see Robot.arm_cog."""
+        return self.robot.arm_cog(*self.reduced_state())
 
     def rolling_residual(self) -> float:
         """Largest |x - R theta_w| over the wheels [m] (zero when rolling without slip)."""

@@ -42,12 +42,13 @@ def run_closed_loop(
     duration: float,
     command: Callable[[float], Command],
     sensor: PitchSensor | None = None,
-    cog_command: Callable[[float], tuple[float, float]] | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> RunLog:
     """Run ``duration`` seconds; ``command(t)`` gives the command of each tick.
 
-    The run stops early, without raising, when the controller reports a fall.
+    The run stops early, without raising, when the controller reports a fall. x_cog, z_cog
+    are the plant's true arm CoG; the commands come from the controller's log (NaN when the
+    arm holds a joint posture).
     """
     plant.reset(initial)
     sensor = sensor or PitchSensor(dt=controller.dt)
@@ -81,11 +82,11 @@ def run_closed_loop(
         for i in range(n_arm):
             rows[f"tau{i + 1}"].append(float(tau.tau_arm[i]))
         rows["q0_cmd"].append(log.get("q0_cmd", math.nan))
-        rows["x_cog"].append(log.get("x_cog", math.nan))
-        rows["z_cog"].append(log.get("z_cog", math.nan))
-        xc, zc = cog_command(t) if cog_command else (math.nan, math.nan)
-        rows["x_cog_cmd"].append(xc)
-        rows["z_cog_cmd"].append(zc)
+        true_cog = plant.arm_cog().pos  # the plant's, not the controller's belief
+        rows["x_cog"].append(float(true_cog[0]))
+        rows["z_cog"].append(float(true_cog[1]))
+        rows["x_cog_cmd"].append(log.get("x_cog_cmd", math.nan))
+        rows["z_cog_cmd"].append(log.get("z_cog_cmd", math.nan))
         rows["v_cmd"].append(math.nan if cmd.v is None else cmd.v)
         if controller.fallen or k == n_steps:
             break

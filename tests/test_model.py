@@ -205,3 +205,28 @@ def test_malformed_elements_raise_description_error(tmp_path, mutate):
     path.write_text(text)
     with pytest.raises(RobotDescriptionError, match="urdf"):
         load_robot(path)
+
+
+def test_cog_hessian_matches_finite_differences_of_jacobian(robot):
+    eps = 1e-6
+    for _ in range(20):
+        qr, vr = random_state(robot)
+        H = robot.arm_cog(qr, vr).H
+        assert H.shape == (4, 4, 2)
+        for k in range(1, robot.n):
+            dq = np.zeros(robot.n)
+            dq[k] = eps
+            dJ = (robot.arm_cog(qr + dq, vr).J - robot.arm_cog(qr - dq, vr).J) / (2 * eps)
+            np.testing.assert_allclose(H[:, k - 1, :], dJ.T, atol=1e-6)
+        np.testing.assert_allclose(H, H.transpose(1, 0, 2), atol=1e-14)
+
+
+def test_seven_dof_hessian(tmp_path):
+    r = robot_from_params(RobotParams.with_arm(7))
+    qr = RNG.uniform(-1, 1, r.n)
+    eps = 1e-6
+    H = r.arm_cog(qr, np.zeros(r.n)).H
+    dq = np.zeros(r.n)
+    dq[5] = eps
+    dJ = (r.arm_cog(qr + dq, np.zeros(r.n)).J - r.arm_cog(qr - dq, np.zeros(r.n)).J) / (2 * eps)
+    np.testing.assert_allclose(H[:, 4, :], dJ.T, atol=1e-6)

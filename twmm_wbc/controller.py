@@ -16,6 +16,7 @@ import numpy as np
 
 from .balance import BacksteppingBalancer, BalanceGains, PitchModel
 from .baselines import LQRBalancer, LQRWeights, PDBalancer, PDGains
+from .cog_task import CoGGains, CoGTask
 from .model import Robot
 from .observers import DisturbanceObserver, WheelDOB, wheel_nominal_inertia
 from .state import PhysicalState
@@ -29,7 +30,7 @@ from .validation import (
 )
 
 BALANCERS = ("backstepping", "pd", "lqr")
-ARM_MODES = ("hold",)
+ARM_MODES = ("hold", "cog")
 
 
 @dataclass
@@ -41,6 +42,8 @@ class Command:
         v: base velocity command [m/s]; None = pitch mode (the paper's).
         w: yaw-rate command [rad/s] (0 on the planar plant).
         q_arm: arm posture to hold [rad] in arm mode "hold" (None = the posture at reset).
+        x_cog, z_cog: arm CoG command in the vehicle frame [m] in arm mode "cog" (None = the
+            CoG at reset); dx_cog, dz_cog [m/s] and ddx_cog, ddz_cog [m/s^2] their rates.
     """
 
     q0: float = 0.0
@@ -49,6 +52,12 @@ class Command:
     v: float | None = None
     w: float = 0.0
     q_arm: np.ndarray | None = None
+    x_cog: float | None = None
+    z_cog: float | None = None
+    dx_cog: float = 0.0
+    dz_cog: float = 0.0
+    ddx_cog: float = 0.0
+    ddz_cog: float = 0.0
 
 
 @dataclass
@@ -99,7 +108,12 @@ class ControllerConfig:
 
     Attributes:
         balancer: "backstepping" | "pd" | "lqr".
-        arm_mode: "hold" (joint-space posture hold).
+        arm_mode: "hold" (joint-space posture hold) or "cog" (the CoG task, section 3.2).
+        cog: CoG-task gains (arm mode "cog").
+        cog_solver: "wpi" (weighted pseudo-inverse) or "qp:<backend>" / "qp-fast:<backend>".
+        joint_lower, joint_upper: position limits [rad] the QP enforces instead of the URDF's
+            (e.g. a tightened limit); the pseudo-inverse has no limits.
+        limit_horizon [s]: braking horizon of the QP's position bounds.
         dt: control period [s].
         balance: backstepping gains; pd: PD gains; lqr: LQR weights.
         arm_kp [1/s^2], arm_kv [1/s]: joint-space PD of the posture hold.
@@ -116,6 +130,11 @@ class ControllerConfig:
     balance: BalanceGains = field(default_factory=BalanceGains)
     pd: PDGains = field(default_factory=PDGains)
     lqr: LQRWeights = field(default_factory=LQRWeights)
+    cog: CoGGains = field(default_factory=CoGGains)
+    cog_solver: str = "wpi"
+    joint_lower: tuple[float, ...] | None = None
+    joint_upper: tuple[float, ...] | None = None
+    limit_horizon: float = 0.1
     arm_kp: float = 225.0
     arm_kv: float = 30.0
     cutoff_joint: float = 80.0
@@ -128,6 +147,8 @@ class ControllerConfig:
     def __post_init__(self) -> None:
         one_of("balancer", self.balancer, BALANCERS)
         one_of("arm_mode", self.arm_mode, ARM_MODES)
+        kind, _, _ = self.cog_solver.partition(":")
+        one_of("cog_solver", kind, ("wpi", "qp", "qp-fast"))
         one_of("wheel_nominal", self.wheel_nominal, ("model", "paper"))
         positive_fields(
             self,
@@ -138,6 +159,7 @@ class ControllerConfig:
             "cutoff_translational",
             "cutoff_rotational",
             "fall_limit",
+            "limit_horizon",
         )
 
 
@@ -193,6 +215,12 @@ class WholeBodyController:
         self.arm_dob.reset(vr[2:])
         self.fallen = False
         self.q0_eq = r.static_equilibrium_pitch(self.q_hold)
+        cog = r.arm_cog(qr, vr)
+        self.cog_hold = cog.pos.copy()
+        self._no_cog_cmd = np.full(2, np.nan)
+        self.cog_task = self._make_cog_task() if c.arm_mode == "cog" else None
+        if self.cog_task is not None:
+            self.cog_task.reset(cog)
         # velocity mode state
         self._x_ref = meas.x
         self._v_ref = meas.dx
@@ -239,12 +267,13 @@ class WholeBodyController:
             return Torques(0.0, 0.0, 0.0, np.zeros(n))
         qr, vr = r.reduced(meas)
         terms = r.terms(qr, vr)
-        # arm: joint-space PD posture hold -> acceleration reference
-        q_cmd = self.q_hold if cmd.q_arm is None else as_vector("command.q_arm", cmd.q_arm, n)
-        ddq_arm = c.arm_kp * (q_cmd - meas.q) - c.arm_kv * meas.dq
+        # arm: acceleration reference over (q0, arm); the q0 entry is what the arm's solution
+        # implies for the passive pitch (~0 with w11 large), used only in eta
+        ddq_ref = self._arm_reference(terms, meas, qr, vr, cmd)
+        ddq_arm = ddq_ref[1:]
         # balance layer
         q0c, dq0c, ddq0c = self._pitch_command(meas, cmd)
-        pm = self._pitch_model(terms, ddq_arm)
+        pm = self._pitch_model(terms, ddq_ref)
         ddqw = self.balancer.wheel_acceleration(meas.q0, meas.dq0, q0c, dq0c, ddq0c, pm)
         # wheel DOB: (dv, dw) -> per-wheel torques
         dth = vr[0]
@@ -265,16 +294,62 @@ class WholeBodyController:
             "eta": pm.eta,
             "x_cog": terms.cog.pos[0],
             "z_cog": terms.cog.pos[1],
+            "x_cog_cmd": self._cog_cmd[0],
+            "z_cog_cmd": self._cog_cmd[1],
             "fallen": 0.0,
             **self.balancer.log(),
+            **(self.cog_task.log() if self.cog_task is not None else {}),
         }
         return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
 
-    def _pitch_model(self, terms, ddq_arm: np.ndarray) -> PitchModel:
+    def _make_cog_task(self):
+        c = self.config
+        if c.cog_solver == "wpi":
+            return CoGTask(self.robot.n_arm, c.cog, c.dt)
+        from .qp import QPCoGTask
+
+        kind, _, backend = c.cog_solver.partition(":")
+        return QPCoGTask(
+            self.robot,
+            c.cog,
+            c.dt,
+            backend=backend or "osqp",
+            fast=kind == "qp-fast",
+            lower=c.joint_lower,
+            upper=c.joint_upper,
+            limit_horizon=c.limit_horizon,
+        )
+
+    def _arm_reference(self, terms, meas: PhysicalState, qr, vr, cmd: Command) -> np.ndarray:
+        """Joint acceleration reference over (q0, arm) [rad/s^2]."""
+        c, n = self.config, self.robot.n_arm
+        if self.cog_task is None:
+            q_cmd = self.q_hold if cmd.q_arm is None else as_vector("command.q_arm", cmd.q_arm, n)
+            self._cog_cmd = self._no_cog_cmd
+            out = np.empty(1 + n)
+            out[0] = 0.0
+            out[1:] = c.arm_kp * (q_cmd - meas.q) - c.arm_kv * meas.dq
+            return out
+        x = self.cog_hold[0] if cmd.x_cog is None else as_scalar("command.x_cog", cmd.x_cog)
+        z = self.cog_hold[1] if cmd.z_cog is None else as_scalar("command.z_cog", cmd.z_cog)
+        self._cog_cmd = np.array([x, z])
+        if hasattr(self.cog_task, "set_torque_bounds"):
+            # torque limits through the joint DOB's model tau = Mn a + d_hat
+            d, mn, lim = self.arm_dob.d_hat, self.arm_nominal, self.robot.arm_effort
+            self.cog_task.set_torque_bounds((-lim - d) / mn, (lim - d) / mn)
+        dx = np.array([as_scalar("command.dx_cog", cmd.dx_cog),
+                       as_scalar("command.dz_cog", cmd.dz_cog)])  # fmt: skip
+        ddx = np.array([as_scalar("command.ddx_cog", cmd.ddx_cog),
+                        as_scalar("command.ddz_cog", cmd.ddz_cog)])  # fmt: skip
+        return self.cog_task.step(terms.cog, qr, vr, self._cog_cmd, dx, ddx)
+
+    def _pitch_model(self, terms, ddq_ref: np.ndarray) -> PitchModel:
         """gamma, beta, eta of eq. 32 from the VDIP (paper) or the exact model."""
+        ddq_arm = ddq_ref[1:]
         if self.config.balance.coupling == "vdip":
             vd = terms.vdip
-            ddq_d = float(vd.J_qd[1:] @ ddq_arm)  # from the arm's reference (errata)
+            # from the arm's commanded accelerations (errata); the pitch is not commanded
+            ddq_d = float(vd.J_qd[1:] @ ddq_arm)
             return PitchModel(vd.gamma(), vd.beta(), vd.eta(ddq_d))
         M, h = terms.M, terms.h
         # Sum of rows theta_w and q0: the motor torque cancels (it reacts on the body).

@@ -1,0 +1,307 @@
+"""The CoG task as a QP with joint limits (the design card's alternative to eq. 46).
+
+Decision variable: the joint accelerations over (q0, arm), as for the pseudo-inverse.
+
+    minimise    1/2 (qdd - qdd_null)^T W (qdd - qdd_null)
+    subject to  J_w qdd = xdd_ref - J_w_dot q_dot          (the CoG task, eq. 46)
+                lb <= qdd_arm <= ub                          (limits, below)
+
+Without an active bound its minimiser is exactly the weighted pseudo-inverse solution
+J+ b + (I - J+ J) qdd_null of eq. 46 (the W-weighted least-distance solution of J qdd = b).
+The arm bounds are the tightest of
+  * position limits as braking bounds: where active, the joint follows the critically damped
+    approach a = (limit - q) / T^2 - 2 dq / T (time constant T = ``limit_horizon``), so it
+    brakes before the limit without overshoot (the bound q + dq T + a T^2 / 2 <= limit
+    would approach it with damping 1/sqrt(2) and overshoot);
+  * velocity limits: dq + a T_v stays inside +-velocity_limit;
+  * torque limits through the joint DOB's model tau = Mn a + d_hat (set by the controller).
+If the bounds cross, the position bound wins. If the QP is infeasible (the task cannot be met
+inside the bounds) the documented fallback is the soft task: the same QP with the equality
+turned into ``rho/2 |J qdd - b|^2`` (status "soft"); if that fails too, the pseudo-inverse
+solution clipped to the bounds (status "clipped"). The output is never NaN.
+
+Backends: any qpsolvers name that is installed (osqp, daqp, proxqp, quadprog, ...), or the
+fast path ``fast=True`` that keeps one solver across ticks: a persistent ``osqp.OSQP`` updated
+in place with warm start, or DAQP / ProxQP called directly on preallocated dense arrays.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .cog_task import CoGGains, CoGTask, weighted_pinv
+from .errors import TwmmInputError
+from .validation import positive
+
+FAST_BACKENDS = ("osqp", "daqp", "proxqp")
+BIG = 1e6  # stands for an absent bound [rad/s^2]
+
+
+def installed_backends() -> list[str]:
+    """qpsolvers backends importable here."""
+    import qpsolvers
+
+    return list(qpsolvers.available_solvers)
+
+
+class _OSQPFast:
+    """A persistent OSQP problem with the sparsity of [J; I_arm] fixed at setup."""
+
+    def __init__(self, P: np.ndarray, n1: int, eps: float, pitch_bound: float):
+        self.pitch_bound = pitch_bound
+        import osqp
+        from scipy import sparse
+
+        n = n1 - 1
+        self.n1 = n1
+        A = np.zeros((3 + n, n1))
+        A[:2] = 1.0  # dense J pattern (values updated every tick)
+        A[2 : 2 + n, 1:] = np.eye(n)
+        A[2 + n, 0] = 1.0  # the passive pitch's bound
+        self.A_csc = sparse.csc_matrix(A)
+        # order of the CSC data: column-major over the pattern; J entries are rows 0-1
+        self._j_pos = []
+        indptr, indices = self.A_csc.indptr, self.A_csc.indices
+        for col in range(n1):
+            for k in range(indptr[col], indptr[col + 1]):
+                if indices[k] < 2:
+                    self._j_pos.append((k, indices[k], col))
+        self.Ax = self.A_csc.data.copy()
+        self.prob = osqp.OSQP()
+        self.prob.setup(
+            sparse.csc_matrix(np.triu(P)),
+            np.zeros(n1),
+            self.A_csc,
+            -BIG * np.ones(3 + n),
+            BIG * np.ones(3 + n),
+            eps_abs=eps,
+            eps_rel=eps,
+            polishing=True,
+            warm_starting=True,
+            verbose=False,
+            max_iter=20000,
+        )
+        self._l = np.empty(3 + n)
+        self._u = np.empty(3 + n)
+
+    def solve(self, q, J, b, lb, ub):
+        for k, r, c in self._j_pos:
+            self.Ax[k] = J[r, c]
+        self._l[:2] = b
+        self._u[:2] = b
+        self._l[2 : 2 + len(lb)] = lb
+        self._u[2 : 2 + len(lb)] = ub
+        self._l[2 + len(lb) :] = -self.pitch_bound
+        self._u[2 + len(lb) :] = self.pitch_bound
+        self.prob.update(q=q, l=self._l, u=self._u, Ax=self.Ax)
+        res = self.prob.solve()
+        if res.info.status_val not in (1, 2):  # solved, solved inaccurate
+            return None
+        return res.x
+
+
+class _DAQPFast:
+    """DAQP called directly on preallocated dense arrays (bounds first, then J rows)."""
+
+    def __init__(self, P: np.ndarray, n1: int, eps: float, pitch_bound: float):
+        self.pitch_bound = pitch_bound
+        import daqp
+
+        self.daqp = daqp
+        self.P = np.ascontiguousarray(P)
+        n = n1 - 1
+        self.A = np.zeros((2, n1))
+        self.bu = np.empty(n1 + 2)
+        self.bl = np.empty(n1 + 2)
+        self.sense = np.zeros(n1 + 2, dtype=np.int32)
+        self.sense[n1:] = 5  # the two task rows are equalities
+        self.n = n
+
+    def solve(self, q, J, b, lb, ub):
+        self.A[:] = J
+        self.bu[0], self.bl[0] = self.pitch_bound, -self.pitch_bound
+        self.bu[1 : self.n + 1] = ub
+        self.bl[1 : self.n + 1] = lb
+        self.bu[self.n + 1 :] = b
+        self.bl[self.n + 1 :] = b
+        x, _, flag, _ = self.daqp.solve(self.P, q, self.A, self.bu, self.bl, self.sense)
+        return x if flag >= 1 else None
+
+
+class _ProxQPFast:
+    """A ProxQP dense solver with box constraints, initialised once and updated."""
+
+    def __init__(self, P: np.ndarray, n1: int, eps: float, pitch_bound: float):
+        self.pitch_bound = pitch_bound
+        import proxsuite
+
+        self.qp = proxsuite.proxqp.dense.QP(n1, 2, 0, True)
+        self.qp.settings.eps_abs = eps
+        self.qp.settings.verbose = False
+        self.P = P
+        self.n1 = n1
+        self._lb = np.empty(n1)
+        self._ub = np.empty(n1)
+        self._init = False
+
+    def solve(self, q, J, b, lb, ub):
+        self._lb[0], self._ub[0] = -self.pitch_bound, self.pitch_bound
+        self._lb[1:], self._ub[1:] = lb, ub
+        if not self._init:
+            self.qp.init(self.P, q, J, b, None, None, None, self._lb, self._ub)
+            self._init = True
+        else:
+            self.qp.update(None, q, J, b, None, None, None, self._lb, self._ub)
+        self.qp.solve()
+        status = self.qp.results.info.status
+        import proxsuite
+
+        if status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
+            return None
+        return self.qp.results.x
+
+
+_FAST = {"osqp": _OSQPFast, "daqp": _DAQPFast, "proxqp": _ProxQPFast}
+
+
+class QPCoGTask(CoGTask):
+    """The CoG task solved as a QP with joint position, velocity and torque limits.
+
+    Args:
+        robot: the controller's model (limits from its URDF).
+        gains: CoG-task gains (as for the pseudo-inverse).
+        dt: sample time [s].
+        backend: qpsolvers name, or for ``fast=True`` one of osqp, daqp, proxqp.
+        fast: keep one solver across ticks instead of calling qpsolvers.
+        limit_horizon: T of the braking bound [s]; velocity_horizon: T_v [s].
+        eps: solver tolerance (OSQP needs ~1e-7 or tighter, with polishing, to agree with
+            the active-set solvers).
+        rho: task weight of the soft fallback.
+        lower, upper: override the position limits [rad] (e.g. a tightened limit).
+        pitch_accel_bound: bound on the passive pitch's entry of the solution [rad/s^2]. The
+            pseudo-inverse gives it ~1/w11 of the task (a few 0.01 rad/s^2), so the bound is
+            inactive in normal operation; when the limits block the task it stops the QP from
+            loading the task onto the passive joint, which nothing actuates.
+    """
+
+    def __init__(
+        self,
+        robot,
+        gains: CoGGains | None = None,
+        dt: float = 1e-3,
+        backend: str = "osqp",
+        fast: bool = False,
+        limit_horizon: float = 0.1,
+        velocity_horizon: float = 0.05,
+        eps: float = 1e-9,
+        rho: float = 1e6,
+        lower=None,
+        upper=None,
+        pitch_accel_bound: float = 1.0,
+    ):
+        super().__init__(robot.n_arm, gains, dt)
+        installed = installed_backends()
+        allowed = FAST_BACKENDS if fast else installed
+        if backend not in allowed or backend not in installed:
+            raise TwmmInputError(
+                f"backend: {backend!r} is not available{' for the fast path' if fast else ''};"
+                f" installed: {installed}" + (f", fast path: {list(FAST_BACKENDS)}" if fast else "")
+            )
+        self.backend = backend
+        self.fast = fast
+        self.name = f"qp-fast:{backend}" if fast else f"qp:{backend}"
+        self.T = positive("limit_horizon", limit_horizon)
+        self.Tv = positive("velocity_horizon", velocity_horizon)
+        self.eps = positive("eps", eps)
+        self.rho = positive("rho", rho)
+        self.lower = np.array(robot.lower if lower is None else lower, dtype=float)
+        self.upper = np.array(robot.upper if upper is None else upper, dtype=float)
+        self.vmax = np.array(robot.velocity_limit, dtype=float)
+        self.pitch_bound = positive("pitch_accel_bound", pitch_accel_bound)
+        n1 = 1 + robot.n_arm
+        self.W = np.diag(1.0 / self.w_inv)
+        self._solver = _FAST[backend](self.W, n1, self.eps, self.pitch_bound) if fast else None
+        self.torque_lb = np.full(robot.n_arm, -BIG)
+        self.torque_ub = np.full(robot.n_arm, BIG)
+        self.status = "optimal"
+        self._qr = None
+        self._vr = None
+
+    def set_torque_bounds(self, lb: np.ndarray, ub: np.ndarray) -> None:
+        """Acceleration bounds [rad/s^2] that keep the joint torques within their limits."""
+        self.torque_lb, self.torque_ub = lb, ub
+
+    def bounds(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Acceleration bounds of the arm joints at (q, dq) [rad/s^2]."""
+        T, Tv = self.T, self.Tv
+        # critically damped approach to the limit: a = (limit - q) / T^2 - 2 dq / T
+        lb_pos = (self.lower - q) / (T * T) - 2.0 * dq / T
+        ub_pos = (self.upper - q) / (T * T) - 2.0 * dq / T
+        lb = np.maximum.reduce([lb_pos, (-self.vmax - dq) / Tv, self.torque_lb])
+        ub = np.minimum.reduce([ub_pos, (self.vmax - dq) / Tv, self.torque_ub])
+        crossed = lb > ub
+        if crossed.any():  # position safety first
+            lb = np.where(crossed, np.minimum(lb_pos, ub_pos), lb)
+            ub = np.where(crossed, np.maximum(lb_pos, ub_pos), ub)
+            lb, ub = np.minimum(lb, ub), np.maximum(lb, ub)
+        return lb, ub
+
+    def step(self, cog, qr, vr, x_cmd, dx_cmd, ddx_cmd) -> np.ndarray:
+        """One tick; as :meth:`CoGTask.step` with the joint limits enforced."""
+        self._qr, self._vr = qr, vr
+        return super().step(cog, qr, vr, x_cmd, dx_cmd, ddx_cmd)
+
+    def accelerations(self, cog, x_ddot, dq) -> np.ndarray:
+        """Solve the QP for the task acceleration ``x_ddot`` (falls back as documented)."""
+        J = cog.J
+        b = x_ddot - cog.dJdq if self.gains.drift else x_ddot
+        qn = self.null_reference(cog, dq)
+        lb, ub = self.bounds(self._qr[2:], self._vr[2:])
+        q = -self.W @ qn
+        x = self._solve(q, J, b, lb, ub)
+        self.status = "optimal"
+        if x is None or not np.all(np.isfinite(x)):
+            x = self._soft(qn, J, b, lb, ub)
+            self.status = "soft"
+        if x is None or not np.all(np.isfinite(x)):
+            Jp = weighted_pinv(J, self.w_inv)
+            x = Jp @ (b - J @ qn) + qn
+            x[1:] = np.clip(x[1:], lb, ub)
+            self.status = "clipped"
+        return x
+
+    def _solve(self, q, J, b, lb, ub):
+        if self._solver is not None:
+            return self._solver.solve(q, J, b, lb, ub)
+        import qpsolvers
+
+        n1 = J.shape[1]
+        lo = np.concatenate(([-self.pitch_bound], lb))
+        hi = np.concatenate(([self.pitch_bound], ub))
+        P, A = self.W, J
+        opts: dict = {}
+        if self.backend == "osqp":
+            from scipy import sparse
+
+            P, A = sparse.csc_matrix(P), sparse.csc_matrix(A)
+            opts = {"eps_abs": self.eps, "eps_rel": self.eps, "polish": True}
+        elif self.backend == "proxqp":
+            opts = {"eps_abs": self.eps, "eps_rel": 0.0}
+        return qpsolvers.solve_qp(P, q, A=A, b=b, lb=lo, ub=hi, solver=self.backend,
+                                  initvals=np.zeros(n1), **opts)  # fmt: skip
+
+    def _soft(self, qn, J, b, lb, ub):
+        import qpsolvers
+
+        P = self.W + self.rho * J.T @ J
+        q = -self.W @ qn - self.rho * J.T @ b
+        lo = np.concatenate(([-self.pitch_bound], lb))
+        hi = np.concatenate(([self.pitch_bound], ub))
+        solver = "daqp" if "daqp" in installed_backends() else self.backend
+        return qpsolvers.solve_qp(P, q, lb=lo, ub=hi, solver=solver)
+
+    def log(self) -> dict:
+        """As the pseudo-inverse's, plus the QP status (optimal | soft | clipped)."""
+        out = super().log()
+        out["qp_status"] = {"optimal": 0.0, "soft": 1.0, "clipped": 2.0}[self.status]
+        return out
