@@ -42,7 +42,7 @@ class CoGGains:
     kp: float = 225.0
     kv: float = 30.0
     w11: float = 1000.0
-    knp: float = 50.0
+    knp: float = 2000.0
     knv: tuple[float, ...] = (80.0, 20.0, 20.0)
     cutoff_workspace: float = 5.0
     project_null: bool = True

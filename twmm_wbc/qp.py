@@ -94,7 +94,7 @@ class _OSQPFast:
         self._l[2 + len(lb) :] = -self.pitch_bound
         self._u[2 + len(lb) :] = self.pitch_bound
         self.prob.update(q=q, l=self._l, u=self._u, Ax=self.Ax)
-        res = self.prob.solve()
+        res = self.prob.solve(raise_error=False)
         if res.info.status_val not in (1, 2):  # solved, solved inaccurate
             return None
         return res.x
@@ -284,7 +284,7 @@ class QPCoGTask(CoGTask):
             from scipy import sparse
 
             P, A = sparse.csc_matrix(P), sparse.csc_matrix(A)
-            opts = {"eps_abs": self.eps, "eps_rel": self.eps, "polish": True}
+            opts = {"eps_abs": self.eps, "eps_rel": self.eps, "polishing": True}
         elif self.backend == "proxqp":
             opts = {"eps_abs": self.eps, "eps_rel": 0.0}
         return qpsolvers.solve_qp(P, q, A=A, b=b, lb=lo, ub=hi, solver=self.backend,

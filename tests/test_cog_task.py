@@ -1,0 +1,93 @@
+"""The pseudo-inverse CoG task (eq. 46-51, 54)."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from twmm_wbc import TwmmInputError
+from twmm_wbc.cog_task import (
+    CoGGains,
+    CoGTask,
+    manipulability,
+    manipulability_gradient,
+    weighted_pinv,
+)
+
+RNG = np.random.default_rng(11)
+
+
+def random_cog(robot):
+    qr = np.concatenate((RNG.uniform(-0.4, 0.4, 2), RNG.uniform(-1.2, 1.2, 3)))
+    vr = RNG.normal(size=5) * 0.3
+    return qr, vr, robot.arm_cog(qr, vr)
+
+
+def test_weighted_pinv_is_eq47(robot):
+    w_inv = np.array([1e-3, 1.0, 1.0, 1.0])
+    for _ in range(20):
+        _, _, cog = random_cog(robot)
+        J = cog.J
+        Jp = weighted_pinv(J, w_inv)
+        Winv = np.diag(w_inv)
+        expected = Winv @ J.T @ np.linalg.inv(J @ Winv @ J.T)
+        np.testing.assert_allclose(Jp, expected, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(J @ Jp, np.eye(2), atol=1e-10)
+    # with W = I it is the Moore-Penrose pseudo-inverse
+    np.testing.assert_allclose(weighted_pinv(J, np.ones(4)), np.linalg.pinv(J), atol=1e-10)
+
+
+def test_singular_jacobian_raises():
+    J = np.array([[1.0, 2.0, 3.0, 4.0], [2.0, 4.0, 6.0, 8.0]])
+    with pytest.raises(np.linalg.LinAlgError, match="singular"):
+        weighted_pinv(J, np.ones(4))
+
+
+def test_pitch_component_vanishes_as_w11_grows(robot, table4):
+    cog = robot.arm_cog(np.concatenate(([0.0, 0.05], table4)), np.zeros(5))
+    b = np.array([0.3, -0.2])
+    comps = []
+    for w11 in (1.0, 10.0, 1e3, 1e6):
+        x = weighted_pinv(cog.J, np.array([1 / w11, 1, 1, 1])) @ b
+        comps.append(abs(x[0]))
+        np.testing.assert_allclose(cog.J @ x, b, atol=1e-9)  # the task is met every time
+    assert all(a > b for a, b in itertools.pairwise(comps))
+    assert comps[-1] < 1e-5 * comps[0]
+
+
+def test_manipulability_gradient_matches_finite_differences(robot):
+    eps = 1e-6
+    for _ in range(20):
+        qr, vr, cog = random_cog(robot)
+        grad = manipulability_gradient(cog.J, cog.H)
+        fd = np.zeros(4)
+        for k in range(1, 5):
+            d = np.zeros(5)
+            d[k] = eps
+            vp = manipulability(robot.arm_cog(qr + d, vr).J)
+            vm = manipulability(robot.arm_cog(qr - d, vr).J)
+            fd[k - 1] = (vp - vm) / (2 * eps)
+        np.testing.assert_allclose(grad, fd, atol=1e-8)
+
+
+def test_task_is_met_with_the_null_space_term(robot):
+    task = CoGTask(3)
+    for _ in range(10):
+        _, vr, cog = random_cog(robot)
+        xdd = RNG.normal(size=2)
+        qdd = task.accelerations(cog, xdd, vr[1:])
+        # eq. 46: J qdd + Jdot qdot = xdd, whatever the null-space motion
+        np.testing.assert_allclose(cog.J @ qdd + cog.dJdq, xdd, atol=1e-9)
+        assert task.V > 0
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [("kp", 0.0), ("kv", -1.0), ("w11", 0.0), ("knp", float("nan")),
+     ("cutoff_workspace", -5.0), ("knv", (80.0, 0.0, 20.0))],
+)  # fmt: skip
+def test_bad_gains_are_named(field, value):
+    with pytest.raises(TwmmInputError, match=field):
+        CoGGains(**{field: value})
