@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -24,12 +25,21 @@ class RunLog:
             dq1..), tau_w, tau1.., q0_cmd, x_cog, z_cog, x_cog_cmd, z_cog_cmd, v_cmd.
         fallen: whether the run ended with the robot fallen; t_end: last time [s].
         saturated_steps: ticks in which a torque limit clipped.
+        controller_time, controller_calls: wall time spent in ``controller.step`` [s] and the
+            number of calls.
     """
 
     columns: dict[str, np.ndarray] = field(default_factory=dict)
     fallen: bool = False
     t_end: float = 0.0
     saturated_steps: int = 0
+    controller_time: float = 0.0
+    controller_calls: int = 0
+
+    @property
+    def mean_step_time(self) -> float:
+        """Mean wall time of one controller step [s]."""
+        return self.controller_time / max(1, self.controller_calls)
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.columns[name]
@@ -66,13 +76,16 @@ def run_closed_loop(
         rows[k] = []
     fallen = False
     saturated = 0
+    ctrl_time = 0.0
     t = 0.0
     for k in range(n_steps + 1):
         t = k * controller.dt
         state = plant.state
         meas = sensor.measure(t, state) if k else meas
         cmd = command(t)
+        t0 = time.perf_counter()
         tau = controller.step(meas, cmd)
+        ctrl_time += time.perf_counter() - t0
         log = controller.log()
         fallen = fallen or controller.fallen or abs(state.q0) > fall_limit
         rows["t"].append(t)
@@ -95,4 +108,11 @@ def run_closed_loop(
         if progress is not None and k % 100 == 0:
             progress(t / duration)
     cols = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
-    return RunLog(columns=cols, fallen=fallen, t_end=t, saturated_steps=saturated)
+    return RunLog(
+        columns=cols,
+        fallen=fallen,
+        t_end=t,
+        saturated_steps=saturated,
+        controller_time=ctrl_time,
+        controller_calls=len(cols["t"]),
+    )

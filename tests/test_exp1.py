@@ -49,6 +49,11 @@ def test_qp_respects_a_limit_the_pseudo_inverse_violates():
     assert np.max(wpi.log["q1"]) - TIGHT_UPPER[0] > 1e-3  # the pseudo-inverse has no limits
     assert np.max(qp.log["q1"]) - TIGHT_UPPER[0] < 1e-3
     assert not qp.metrics["fallen"]
+    # no windup: once the command is back within reach (from ~7 s) the CoG tracks again
+    t = qp.log["t"]
+    late = t >= 7.5
+    err = np.abs(qp.log["x_cog"] - qp.log["x_cog_cmd"])[late]
+    assert np.max(err) < 2e-3
 
 
 def test_null_space_raises_manipulability_near_singular_arm():

@@ -127,9 +127,7 @@ class CoGTask:
         g = self.gains
         ref = ddx_cmd + g.kp * (x_cmd - cog.pos) + g.kv * (dx_cmd - cog.vel)  # eq. 50
         self.x_ddot_ref = ref
-        out = self.wdob.command(ref, cog.vel)
-        self.wdob.applied(out)  # unit nominal mass: the commanded CoG acceleration
-        return out
+        return self.wdob.command(ref, cog.vel)
 
     def null_reference(self, cog: ArmCoG, dq: np.ndarray) -> np.ndarray:
         """q_ddot_null of eq. 51 over (q0, arm); the passive pitch gets none [rad/s^2]."""
@@ -157,7 +155,15 @@ class CoGTask:
             x_cmd [m], dx_cmd [m/s], ddx_cmd [m/s^2]: the CoG command (x, z).
         """
         x_ddot = self.workspace_reference(cog, x_cmd, dx_cmd, ddx_cmd)
-        return self.accelerations(cog, x_ddot, vr[1:])
+        qdd = self.accelerations(cog, x_ddot, vr[1:])
+        # Anti-windup: the workspace DOB (unit nominal mass) is told the CoG acceleration the
+        # solution commands, J qdd + Jdot qdot. It equals x_ddot for the pseudo-inverse; under a
+        # QP's active limits it is what the arm can do, so the DOB does not integrate the rest.
+        achieved = cog.J @ qdd
+        if self.gains.drift:
+            achieved += cog.dJdq
+        self.wdob.applied(achieved)
+        return qdd
 
     def log(self) -> dict[str, float]:
         """Manipulability and the workspace reference of the last tick."""
