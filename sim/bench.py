@@ -211,6 +211,43 @@ def _controller_step(ctx: BenchContext, quick: bool) -> Case:
     return Case(run=run, calls=n, prepare=lambda: ctrl.reset(st))
 
 
+def _cog_step(solver: str):
+    """WholeBodyController.step in arm mode "cog" with the given CoG solver."""
+
+    def make(ctx: BenchContext, quick: bool) -> Case:
+        from twmm_wbc.controller import Command, WholeBodyController
+
+        ctrl = WholeBodyController(ctx.plant.robot, arm_mode="cog", cog_solver=solver)
+        st = ctx.state0
+        ctrl.reset(st)
+        cmd = Command(x_cog=0.01, z_cog=0.30)
+        n = 50 if quick else 500
+
+        def run() -> None:
+            for _ in range(n):
+                ctrl.step(st, cmd)
+
+        return Case(run=run, calls=n, prepare=lambda: ctrl.reset(st))
+
+    return make
+
+
+def _cog_benchmarks() -> list[Benchmark]:
+    from twmm_wbc.qp import FAST_BACKENDS, installed_backends
+
+    inst = installed_backends()
+    solvers = ["wpi"] + [f"qp-fast:{b}" for b in FAST_BACKENDS if b in inst]
+    solvers += [f"qp:{b}" for b in inst]
+    return [
+        Benchmark(
+            f"controller_step_cog_{s.replace(':', '_').replace('-', '_')}",
+            f"WholeBodyController.step, arm mode 'cog', CoG solver {s}",
+            _cog_step(s),
+        )
+        for s in solvers
+    ]
+
+
 def _pin_all_terms(ctx: BenchContext, quick: bool) -> Case:
     m, d = ctx.plant.robot.model, ctx.plant.robot.data
     q, v = ctx.q, ctx.v
@@ -241,6 +278,7 @@ BENCHMARKS: list[Benchmark] = [
         "WholeBodyController.step: backstepping balance, wheel DOB, arm hold + joint DOB",
         _controller_step,
     ),
+    *_cog_benchmarks(),
     Benchmark(
         "pin_computeAllTerms",
         "one pin.computeAllTerms(model, data, q, v) on the controller's model (the floor)",
@@ -268,6 +306,9 @@ BENCHMARKS: list[Benchmark] = [
 RATIOS: list[tuple[str, str]] = [
     ("plant_step", "pin_aba"),
     ("controller_step", "pin_computeAllTerms"),
+    ("controller_step_cog_wpi", "pin_computeAllTerms"),
+    ("controller_step_cog_qp_fast_daqp", "controller_step_cog_wpi"),
+    ("controller_step_cog_qp_fast_osqp", "controller_step_cog_wpi"),
     ("balance_step", "pin_computeAllTerms"),
 ]
 

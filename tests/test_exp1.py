@@ -22,8 +22,9 @@ def _after(log, t0=1.0):
     return log["t"] >= t0
 
 
-def test_exp1_dob_1khz():
-    res = exp1()
+@pytest.mark.parametrize("arm_torque", ["dob", "id"])
+def test_exp1_dob_1khz(arm_torque):
+    res = exp1(arm_torque=arm_torque)
     log, m = res.log, res.metrics
     assert not m["fallen"]
     assert np.degrees(np.max(np.abs(log["q0"][_after(log)]))) < 0.3

@@ -114,6 +114,9 @@ class ControllerConfig:
         joint_lower, joint_upper: position limits [rad] the QP enforces instead of the URDF's
             (e.g. a tightened limit); the pseudo-inverse has no limits.
         limit_horizon [s]: braking horizon of the QP's position bounds.
+        arm_torque: "dob" (the paper: tau = Mn qdd_ref + d_hat, Mn the diagonal of the arm's
+            inertia) or "id" (Pinocchio inverse dynamics of the whole reduced model, with the
+            predicted pitch and wheel accelerations, plus a DOB on the residual).
         dt: control period [s].
         balance: backstepping gains; pd: PD gains; lqr: LQR weights.
         arm_kp [1/s^2], arm_kv [1/s]: joint-space PD of the posture hold.
@@ -135,6 +138,7 @@ class ControllerConfig:
     joint_lower: tuple[float, ...] | None = None
     joint_upper: tuple[float, ...] | None = None
     limit_horizon: float = 0.1
+    arm_torque: str = "dob"
     arm_kp: float = 225.0
     arm_kv: float = 30.0
     cutoff_joint: float = 80.0
@@ -150,6 +154,7 @@ class ControllerConfig:
         kind, _, _ = self.cog_solver.partition(":")
         one_of("cog_solver", kind, ("wpi", "qp", "qp-fast"))
         one_of("wheel_nominal", self.wheel_nominal, ("model", "paper"))
+        one_of("arm_torque", self.arm_torque, ("dob", "id"))
         positive_fields(
             self,
             "dt",
@@ -218,6 +223,7 @@ class WholeBodyController:
         cog = r.arm_cog(qr, vr)
         self.cog_hold = cog.pos.copy()
         self._no_cog_cmd = np.full(2, np.nan)
+        self._ddq_full = np.zeros(r.n)
         self.cog_task = self._make_cog_task() if c.arm_mode == "cog" else None
         if self.cog_task is not None:
             self.cog_task.reset(cog)
@@ -282,10 +288,18 @@ class WholeBodyController:
         tau_r = min(lim, max(-lim, tau_r))
         tau_l = min(lim, max(-lim, tau_l))
         self.wheel_dob.applied(tau_r, tau_l)
-        # arm joint-space DOB
-        tau_arm = self.arm_dob.command(ddq_arm, meas.dq)
+        # arm joint-space DOB, alone (the paper) or on the residual of inverse dynamics
+        if c.arm_torque == "id":
+            ddq_full = self._ddq_full
+            ddq_full[0] = ddqw
+            ddq_full[1] = pm.gamma - pm.beta * ddqw - pm.eta  # predicted pitch (eq. 32)
+            ddq_full[2:] = ddq_arm
+            tau_ff = terms.M[2:] @ ddq_full + terms.h[2:] - self.arm_nominal * ddq_arm
+        else:
+            tau_ff = 0.0
+        tau_arm = self.arm_dob.command(ddq_arm, meas.dq) + tau_ff
         tau_arm = np.clip(tau_arm, -r.arm_effort, r.arm_effort)
-        self.arm_dob.applied(tau_arm)
+        self.arm_dob.applied(tau_arm - tau_ff)
         self._log = {
             "q0_cmd": q0c,
             "ddqw_ref": ddqw,

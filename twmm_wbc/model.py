@@ -253,7 +253,6 @@ class Robot:
         self.symmetric = UpperToSymmetric(nv)
         self._cols = np.concatenate(([self.idx_pitch], self.idx_arm))
         n1 = 1 + self.n_arm
-        self._hess_rel = np.zeros((n1, 2))
         ii = np.arange(n1)
         self._hess_idx = np.maximum(ii[:, None], ii[None, :])
         self.gravity = float(-m.gravity.linear[2])
@@ -392,34 +391,26 @@ class Robot:
         axle = d.oMi[self.base_id].translation
         pos = np.array([p[0] - axle[0], p[2] - axle[2]])
         vel = np.array([vw[0] - v[self.idx_x], vw[2]])
-        H = self._cog_hessian(axle)
         # (called after reading data.com: it rewrites the subtree CoMs in data)
         Jsub = pin.jacobianSubtreeCenterOfMass(m, d, j1)
         J = Jsub[[0, 2]][:, self._cols]
+        H = self._cog_hessian(J)
         dJdq = np.array([aw[0], aw[2]])  # a = 0: the acceleration is the drift J-dot v
         return ArmCoG(pos=pos, vel=vel, J=J, dJdq=dJdq, mass=float(d.mass[j1]), H=H)
 
-    def _cog_hessian(self, axle: np.ndarray) -> np.ndarray:
+    def _cog_hessian(self, J: np.ndarray) -> np.ndarray:
         """Analytic Hessian of the arm CoG for the planar chain (all joints about +y).
 
         Column j of J_w is (m_j / m) E (c_j - p_j): the CoM c_j of the subtree beyond joint j
         (mass m_j) turning about the joint's position p_j (index 0: the pitch, about the axle,
         carrying the whole arm); E rotates (x, z) to (z, -x). Turning joint k moves that
         vector by E again when k <= j, or moves only the part beyond k when k > j; with
-        E^2 = -I both cases give H[j, k] = -(m_s / m) (c_s - p_s), s = max(j, k).
-        Needs the subtree CoMs of the last ``centerOfMass`` call (joint frames).
+        E^2 = -I both cases give H[j, k] = -(m_s / m) (c_s - p_s) = E J[:, s], s = max(j, k).
         """
-        d = self.data
-        n1 = 1 + self.n_arm
-        rel = self._hess_rel
-        m_arm = d.mass[self.arm_ids[0]]
-        for i, j in enumerate(self.arm_ids, start=1):
-            oMj = d.oMi[j]
-            c = oMj.act(d.com[j])
-            if i == 1:
-                rel[0] = (c - axle)[[0, 2]]
-            rel[i] = (d.mass[j] / m_arm) * (c - oMj.translation)[[0, 2]]
-        return -rel[self._hess_idx.reshape(-1)].reshape(n1, n1, 2)
+        EJ = np.empty((J.shape[1], 2))
+        EJ[:, 0] = J[1]
+        EJ[:, 1] = -J[0]
+        return EJ[self._hess_idx]
 
     def vdip(self, qr: np.ndarray, vr: np.ndarray, cog: ArmCoG | None = None) -> VDIPState:
         """The virtual double inverted pendulum of this configuration (eq. 7-11, errata)."""
@@ -493,7 +484,6 @@ class Robot:
         new.total_mass = self.total_mass + mass
         new.arm_mass = self.arm_mass + mass
         new._q = np.zeros(new.model.nq)
-        new._hess_rel = np.zeros_like(self._hess_rel)
         return new
 
     # ------------------------------------------------------------------ statics
