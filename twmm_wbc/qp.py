@@ -136,6 +136,7 @@ class _ProxQPFast:
         import proxsuite
 
         self.qp = proxsuite.proxqp.dense.QP(n1, 2, 0, True)
+        self._solved = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
         self.qp.settings.eps_abs = eps
         self.qp.settings.verbose = False
         self.P = P
@@ -153,10 +154,7 @@ class _ProxQPFast:
         else:
             self.qp.update(None, q, J, b, None, None, None, self._lb, self._ub)
         self.qp.solve()
-        status = self.qp.results.info.status
-        import proxsuite
-
-        if status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
+        if self.qp.results.info.status != self._solved:
             return None
         return self.qp.results.x
 
