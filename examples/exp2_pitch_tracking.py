@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 
-from sim.experiments import exp2_command, pitch_sensor, run_experiment
+from sim.experiments import exp2, pitch_sensor
 from twmm_wbc.balance import BalanceGains
 
 CASES = [
@@ -31,7 +31,7 @@ def main() -> None:
     print(f"{'':32s} {'[deg]':>9s} {'[deg]':>9s} {'[N m]':>10s} {'[m]':>8s}")
     for name, opts in CASES:
         sensor = pitch_sensor(60.0, 0.02, seed=1) if args.sensor_60hz else None
-        res = run_experiment(exp2_command(), 25.0, sensor=sensor, **opts)
+        res = exp2(sensor=sensor, **opts)
         m = res.metrics
         fell = "  FALLEN" if m["fallen"] else ""
         print(

@@ -11,81 +11,127 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from twmm_wbc.balance import BalanceGains
 from twmm_wbc.controller import Command, WholeBodyController
-from twmm_wbc.model import Robot, load_robot
-from twmm_wbc.params import TABLE4_POSTURE_DEG
+from twmm_wbc.model import Robot, load_robot, robot_from_params
+from twmm_wbc.params import TABLE4_POSTURE_DEG, RobotParams
 from twmm_wbc.state import PhysicalState
 
 from .metrics import compute_metrics
-from .plant import Plant
+from .plant import ExternalForce, Plant
 from .runner import RunLog, run_closed_loop
+from .scenario import Scenario, ScenarioError, load_scenario
 from .sensors import PitchSensor, SignalSpec
 
 TABLE4_POSTURE = np.radians(TABLE4_POSTURE_DEG)
 
 
-def windowed_sine(amplitude: float, freq_hz: float, start: float, stop: float):
-    """f(t) = A sin(2 pi f (t - start)) on [start, stop), else 0; returns (f, df, ddf)."""
-    w = 2.0 * math.pi * freq_hz
-
-    def f(t: float) -> tuple[float, float, float]:
-        if start <= t < stop:
-            s, c = math.sin(w * (t - start)), math.cos(w * (t - start))
-            return amplitude * s, amplitude * w * c, -amplitude * w * w * s
-        return 0.0, 0.0, 0.0
-
-    return f
-
-
-def exp2_command():
-    """Experiment 2: q0_cmd = 6 deg sin(0.2 pi (t - 3)) on 3 <= t < 18 s (eq. 56)."""
-    f = windowed_sine(math.radians(6.0), 0.1, 3.0, 18.0)
-
-    def command(t: float) -> Command:
-        q, dq, ddq = f(t)
-        return Command(q0=q, dq0=dq, ddq0=ddq)
-
-    return command
-
-
-def cog_sine_command(amplitude: float, robot: Robot | None = None, initial=None):
-    """Experiments 1 and 3: x_cog_cmd = A sin(0.2 pi (t - 3)) on 3 <= t < 8 s (eq. 55, 57).
-
-    z_cog_cmd holds the initial arm CoG height of the (true) robot.
-    """
-    robot = robot or load_robot()
-    init = initial or PhysicalState(q=TABLE4_POSTURE.copy(), dq=np.zeros(3))
-    z0 = float(robot.arm_cog(*robot.reduced(init)).pos[1])
-    f = windowed_sine(amplitude, 0.1, 3.0, 8.0)
-
-    def command(t: float) -> Command:
-        x, dx, ddx = f(t)
-        return Command(x_cog=x, dx_cog=dx, ddx_cog=ddx, z_cog=z0)
-
-    return command
-
-
 def exp1(**options) -> ExperimentResult:
-    """Experiment 1: pitch held at 0, CoG x sine of 48 mm, exact model (12 s)."""
-    return run_experiment(cog_sine_command(0.048), 12.0, arm_mode="cog", **options)
-
-
-def exp3(**options) -> ExperimentResult:
-    """Experiment 3: as exp1 with 35 mm, and the controller believes l0 = 0.09 m."""
-    from twmm_wbc.model import robot_from_params
-    from twmm_wbc.params import RobotParams
-
-    plant_robot = load_robot()
-    wrong = robot_from_params(RobotParams(l0=0.09))
-    return run_experiment(
-        cog_sine_command(0.035, plant_robot), 12.0, robot=wrong, plant_robot=plant_robot,
-        arm_mode="cog", **options,
-    )  # fmt: skip
+    """Experiment 1 (built-in scenario ``exp1``): CoG x half-sine of 48 mm, pitch held at 0."""
+    return run_scenario(load_scenario("exp1"), **options)
 
 
 def exp2(**options) -> ExperimentResult:
-    """Experiment 2: 6 deg pitch sine, arm held at Table 4 (25 s)."""
-    return run_experiment(exp2_command(), 25.0, **options)
+    """Experiment 2 (built-in scenario ``exp2``): 6 deg pitch sine, arm held at Table 4."""
+    return run_scenario(load_scenario("exp2"), **options)
+
+
+def exp3(**options) -> ExperimentResult:
+    """Experiment 3 (built-in scenario ``exp3``): as exp1 with 35 mm; the controller believes
+    l0 = 0.09 m."""
+    return run_scenario(load_scenario("exp3"), **options)
+
+
+def controller_options(sc: Scenario) -> dict:
+    """WholeBodyController options of a scenario's [controller] table."""
+    c = sc.controller
+    if c["cog"] == "wpi":
+        solver = "wpi"
+    else:
+        solver = f"{'qp-fast' if c['fast'] else 'qp'}:{c['backend']}"
+    return {
+        "balancer": c["balancer"],
+        "balance": BalanceGains(coupling=c["coupling"]),
+        "arm_mode": c["arm"],
+        "cog_solver": solver,
+        "arm_torque": c["arm_torque"],
+        "fall_limit": math.radians(c["fall_limit_deg"]),
+        "dt": sc.dt,
+    }
+
+
+def scenario_command(sc: Scenario):
+    """The per-tick command function of a scenario."""
+    cmds = sc.commands
+    q0 = cmds.get("q0")
+    v = cmds.get("v")
+    xs, zs = cmds.get("x_cog"), cmds.get("z_cog")
+    x_sig = None if xs is None or xs.kind == "hold" else xs
+    z_sig = None if zs is None or zs.kind == "hold" else zs
+
+    def command(t: float) -> Command:
+        cmd = Command()
+        if q0 is not None:
+            cmd.q0, cmd.dq0, cmd.ddq0 = q0(t)
+        if v is not None:
+            cmd.v = v(t)[0]
+        if x_sig is not None:
+            cmd.x_cog, cmd.dx_cog, cmd.ddx_cog = x_sig(t)
+        if z_sig is not None:
+            cmd.z_cog, cmd.dz_cog, cmd.ddz_cog = z_sig(t)
+        return cmd
+
+    return command
+
+
+def build_robots(sc: Scenario) -> tuple[Robot, Robot]:
+    """(plant's robot, controller's robot); the controller's carries the model errors."""
+    plant_robot = load_robot()
+    if not sc.model_errors:
+        return plant_robot, plant_robot
+    n = plant_robot.n_arm
+    for key, value in sc.model_errors.items():
+        if isinstance(value, tuple) and len(value) != n:
+            raise ScenarioError(f"scenario.model_errors.{key}: expected {n} values, one per link")
+    believed = RobotParams().replace(**sc.model_errors)
+    return plant_robot, robot_from_params(believed)
+
+
+def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
+                 **controller_overrides) -> ExperimentResult:  # fmt: skip
+    """Run a validated scenario on the exact plant; keyword arguments override controller
+    options (see :class:`~twmm_wbc.controller.ControllerConfig`)."""
+    plant_robot, ctrl_robot = build_robots(sc)
+    n = plant_robot.n_arm
+    if len(sc.initial["q"]) != n:
+        raise ScenarioError(f"scenario.initial.q_deg: expected {n} angles, one per arm joint")
+    plant = Plant(plant_robot, dt=sc.dt, payload=sc.payload)
+    for i, d in enumerate(sc.disturbances):
+        if not plant.model.existFrame(d.link):
+            raise ScenarioError(f"scenario.disturbances[{i}].link: unknown link {d.link!r}")
+        plant.add_force(ExternalForce(d.link, d.force, d.start, d.duration))
+    if sensor is None and sc.sensors:
+        specs = {
+            k: SignalSpec(rate=s.rate, noise=math.radians(s.noise), delay=s.delay)
+            for k, s in sc.sensors.items()
+        }
+        sensor = PitchSensor(q0=specs.get("q0"), dq0=specs.get("dq0"), dt=sc.dt)
+    init = PhysicalState(
+        x=sc.initial["x"], theta_w=sc.initial["x"] / plant_robot.R, q0=sc.initial["q0"],
+        q=np.array(sc.initial["q"]), dx=sc.initial["dx"], dq0=sc.initial["dq0"], dq=np.zeros(n),
+    )  # fmt: skip
+    options = controller_options(sc)
+    options.update(controller_overrides)
+    ctrl = WholeBodyController(ctrl_robot, **options)
+    log = run_closed_loop(plant, ctrl, init, sc.duration, scenario_command(sc), sensor=sensor,
+                          progress=progress)  # fmt: skip
+    # "hold": the controller keeps its own estimate from reset; the log's command is where the
+    # (true) CoG started, so the error measures how far the real CoG moved.
+    for key, col in (("x_cog", "x_cog_cmd"), ("z_cog", "z_cog_cmd")):
+        spec = sc.commands.get(key)
+        if spec is not None and spec.kind == "hold":
+            log.columns[col][:] = log.columns[key][0]
+    return ExperimentResult(log, compute_metrics(log))
 
 
 def velocity_step_command(v: float = 0.5, start: float = 1.0, stop: float = 6.0):

@@ -9,7 +9,7 @@ import pytest
 
 from sim.experiments import (
     TABLE4_POSTURE,
-    exp2_command,
+    exp2,
     pitch_sensor,
     run_experiment,
     velocity_step_command,
@@ -21,7 +21,7 @@ pytestmark = pytest.mark.slow
 
 
 def test_exp2_backstepping_dob_1khz():
-    res = run_experiment(exp2_command(), 25.0)
+    res = exp2()
     m = res.metrics
     assert not m["fallen"] and not res.log.fallen
     assert res.log.t_end == pytest.approx(25.0)
@@ -34,7 +34,7 @@ def test_exp2_backstepping_dob_1khz():
 
 
 def test_exp2_with_60hz_noisy_pitch_sensor():
-    res = run_experiment(exp2_command(), 25.0, sensor=pitch_sensor(60.0, 0.02, seed=1))
+    res = exp2(sensor=pitch_sensor(60.0, 0.02, seed=1))
     m = res.metrics
     assert not m["fallen"]
     assert m["pitch_err_max_deg"] < 0.5
@@ -42,7 +42,7 @@ def test_exp2_with_60hz_noisy_pitch_sensor():
 
 @pytest.mark.parametrize("balancer", ["pd", "lqr"])
 def test_exp2_baselines_run(balancer):
-    res = run_experiment(exp2_command(), 25.0, balancer=balancer)
+    res = exp2(balancer=balancer)
     m = res.metrics
     assert not m["fallen"]
     assert m["pitch_err_max_deg"] < 6.0  # they balance; how well is for the comparison table
