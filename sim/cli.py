@@ -236,6 +236,30 @@ def run_bench(args: argparse.Namespace) -> int:
 
 
 # ---------------------------------------------------------------------------------- main
+def _run_arguments(p: argparse.ArgumentParser) -> None:
+    from .run_cli import add_run_arguments
+
+    add_run_arguments(p)
+
+
+def _run_run(args: argparse.Namespace) -> int:
+    from .run_cli import run_run
+
+    return run_run(args)
+
+
+def _compare_arguments(p: argparse.ArgumentParser) -> None:
+    from .run_cli import add_compare_arguments
+
+    add_compare_arguments(p)
+
+
+def _run_compare(args: argparse.Namespace) -> int:
+    from .run_cli import run_compare
+
+    return run_compare(args)
+
+
 COMMANDS: list[Command] = [
     Command(
         "model",
@@ -244,8 +268,20 @@ COMMANDS: list[Command] = [
         run_model,
     ),
     Command(
+        "run",
+        "run a scenario (exp1 | exp2 | exp3 | FILE.toml): CSV, JSON, figure",
+        _run_arguments,
+        _run_run,
+    ),
+    Command(
+        "compare",
+        "run a scenario with several controllers / CoG solvers; table and overlay plot",
+        _compare_arguments,
+        _run_compare,
+    ),
+    Command(
         "bench",
-        "time Plant.step against pin.aba and pin.computeMinverse",
+        "time the controller, the plant and their Pinocchio floor",
         _bench_arguments,
         run_bench,
     ),

@@ -97,7 +97,7 @@ def build_robots(sc: Scenario) -> tuple[Robot, Robot]:
     return plant_robot, robot_from_params(believed)
 
 
-def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
+def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None, on_tick=None,
                  **controller_overrides) -> ExperimentResult:  # fmt: skip
     """Run a validated scenario on the exact plant; keyword arguments override controller
     options (see :class:`~twmm_wbc.controller.ControllerConfig`)."""
@@ -124,14 +124,14 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
     options.update(controller_overrides)
     ctrl = WholeBodyController(ctrl_robot, **options)
     log = run_closed_loop(plant, ctrl, init, sc.duration, scenario_command(sc), sensor=sensor,
-                          progress=progress)  # fmt: skip
+                          progress=progress, on_tick=on_tick)  # fmt: skip
     # "hold": the controller keeps its own estimate from reset; the log's command is where the
     # (true) CoG started, so the error measures how far the real CoG moved.
     for key, col in (("x_cog", "x_cog_cmd"), ("z_cog", "z_cog_cmd")):
         spec = sc.commands.get(key)
         if spec is not None and spec.kind == "hold":
             log.columns[col][:] = log.columns[key][0]
-    return ExperimentResult(log, compute_metrics(log))
+    return ExperimentResult(log, compute_metrics(log), ctrl, plant_robot)
 
 
 def velocity_step_command(v: float = 0.5, start: float = 1.0, stop: float = 6.0):
@@ -149,6 +149,8 @@ class ExperimentResult:
 
     log: RunLog
     metrics: dict
+    controller: WholeBodyController | None = None
+    plant_robot: Robot | None = None
 
 
 def pitch_sensor(rate_hz: float | None, noise_deg: float = 0.0, seed: int = 0) -> PitchSensor:

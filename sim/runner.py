@@ -53,12 +53,14 @@ def run_closed_loop(
     command: Callable[[float], Command],
     sensor: PitchSensor | None = None,
     progress: Callable[[float], None] | None = None,
+    on_tick: Callable[[dict], None] | None = None,
 ) -> RunLog:
     """Run ``duration`` seconds; ``command(t)`` gives the command of each tick.
 
     The run stops early, without raising, when the controller reports a fall. x_cog, z_cog
     are the plant's true arm CoG; the commands come from the controller's log (NaN when the
-    arm holds a joint posture).
+    arm holds a joint posture). ``progress(fraction)`` is called every 100 ticks;
+    ``on_tick(row)`` every tick with that tick's logged values (e.g. a live viewer).
     """
     plant.reset(initial)
     sensor = sensor or PitchSensor(dt=controller.dt)
@@ -101,6 +103,8 @@ def run_closed_loop(
         rows["x_cog_cmd"].append(log.get("x_cog_cmd", math.nan))
         rows["z_cog_cmd"].append(log.get("z_cog_cmd", math.nan))
         rows["v_cmd"].append(math.nan if cmd.v is None else cmd.v)
+        if on_tick is not None:
+            on_tick({name: col[-1] for name, col in rows.items()})
         if controller.fallen or k == n_steps:
             break
         info = plant.step(tau.tau_w, tau.tau_arm)

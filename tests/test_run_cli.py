@@ -1,0 +1,69 @@
+"""``twmm run`` / ``twmm compare`` end to end (issue 5 acceptance)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from sim.cli import main
+from sim.logio import read_csv
+from sim.metrics import compute_metrics
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.mark.parametrize("name", ["exp1", "exp2", "exp3"])
+def test_run_builtin_writes_outputs_and_metrics_match(tmp_path, capsys, name):
+    out = tmp_path / name
+    assert main(["run", name, "--out", str(out)]) == 0
+    for f in ("trajectory.csv", "run.json", "figure.png"):
+        assert (out / f).stat().st_size > 0
+    info = json.loads((out / "run.json").read_text())
+    again = compute_metrics(read_csv(out / "trajectory.csv"))
+    for key, value in again.items():
+        if isinstance(value, float) and value != value:
+            assert info["metrics"][key] == "nan"
+        else:
+            assert info["metrics"][key] == pytest.approx(value, rel=1e-12), key
+    assert info["scenario"]["name"] == name and "pin" in info["versions"]
+    line = capsys.readouterr().out.strip().splitlines()[-1]
+    assert line.startswith(f"{name}: balanced;") and "pitch max" in line
+
+
+@pytest.mark.parametrize(
+    "text, path",
+    [
+        ('duration = 5\n[controller]\nbalancr = "pd"\n', "scenario.controller"),
+        ("duration = -5\n", "scenario.duration"),
+        ('duration = 5\n[commands]\nq0 = { kind = "sine", amplitude = "big", unit = "deg", '
+         "frequency = 0.1 }\n", "scenario.commands.q0.amplitude"),
+    ],
+)  # fmt: skip
+def test_bad_scenario_exits_2_and_writes_nothing(tmp_path, capsys, text, path):
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    out = tmp_path / "out"
+    assert main(["run", str(f), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("twmm: error: ") and path in err
+    assert not out.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]
+
+
+def test_bad_options_exit_2(tmp_path):
+    assert main(["run", "exp1", "--controller", "mpc", "--out", str(tmp_path / "o")]) == 2
+    (tmp_path / "taken").mkdir()
+    assert main(["run", "exp1", "--out", str(tmp_path / "taken")]) == 2
+    assert main(["compare", "exp1", "--cog", "wpi,mpc", "--out", str(tmp_path / "c")]) == 2
+    assert not (tmp_path / "o").exists() and not (tmp_path / "c").exists()
+
+
+def test_compare_writes_table_and_plot(tmp_path):
+    out = tmp_path / "cmp"
+    assert main(["compare", "exp1", "--cog", "wpi,qp", "--out", str(out)]) == 0
+    md = (out / "comparison.md").read_text()
+    assert "backstepping/wpi" in md and "backstepping/qp" in md
+    rows = (out / "comparison.csv").read_text().strip().splitlines()
+    assert len(rows) == 3 and rows[0].startswith("run,")
+    assert (out / "overlay.png").stat().st_size > 10_000
