@@ -16,9 +16,13 @@ pytestmark = pytest.mark.slow
 @pytest.mark.parametrize("name", ["exp1", "exp2", "exp3"])
 def test_run_builtin_writes_outputs_and_metrics_match(tmp_path, capsys, name):
     out = tmp_path / name
-    assert main(["run", name, "--out", str(out)]) == 0
+    html = tmp_path / f"{name}.html"
+    extra = ["--html", str(html)] if name == "exp1" else []
+    assert main(["run", name, "--out", str(out), *extra]) == 0
     for f in ("trajectory.csv", "run.json", "figure.png"):
         assert (out / f).stat().st_size > 0
+    if extra:
+        assert "MeshCat.Viewer" in html.read_text()
     info = json.loads((out / "run.json").read_text())
     again = compute_metrics(read_csv(out / "trajectory.csv"))
     for key, value in again.items():
