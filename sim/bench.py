@@ -248,6 +248,83 @@ def _cog_benchmarks() -> list[Benchmark]:
     ]
 
 
+def _pink_solve_ik(ctx: BenchContext, quick: bool) -> Case | None:
+    """The peer: Pink's solve_ik with a ComTask and a PostureTask on the same robot (DAQP)."""
+    try:
+        import pink
+        from pink.tasks import ComTask, PostureTask
+    except ImportError:
+        return None
+    import qpsolvers
+
+    solver = "daqp" if "daqp" in qpsolvers.available_solvers else "osqp"
+    robot = ctx.plant.robot
+    q = ctx.q.copy()
+    conf = pink.Configuration(robot.model, robot.model.createData(), q)
+    com = ComTask(cost=1.0)
+    com.set_target(pin.centerOfMass(robot.model, robot.model.createData(), q) + [0.01, 0, 0])
+    posture = PostureTask(cost=1e-3)
+    posture.set_target(q)
+    tasks = [com, posture]
+    n = 50 if quick else 500
+
+    def run() -> None:
+        for _ in range(n):
+            pink.solve_ik(conf, tasks, 1e-3, solver=solver)
+
+    return Case(run=run, calls=n, extra=lambda: {"solver": solver})
+
+
+def _closed_loop_exp1(ctx: BenchContext, quick: bool) -> Case:
+    """One control tick of exp1: WholeBodyController (CoG, WPI) + Plant.step (RK4)."""
+    from twmm_wbc.controller import Command, WholeBodyController
+
+    robot = ctx.plant.robot
+    plant = Plant(robot)
+    ctrl = WholeBodyController(robot, arm_mode="cog")
+    st0 = ctx.state0
+    n = 100 if quick else 1000
+    cmd = Command(x_cog=0.01)
+
+    def prepare() -> None:
+        plant.reset(st0)
+        ctrl.reset(st0)
+
+    def run() -> None:
+        for _ in range(n):
+            tau = ctrl.step(plant.state, cmd)
+            plant.step(tau.tau_w, tau.tau_arm)
+
+    return Case(run=run, calls=n, prepare=prepare, extra=lambda: {"dt": plant.dt})
+
+
+def _cog_step_7dof(ctx: BenchContext, quick: bool) -> Case:
+    """The CoG-mode controller step with a 7-DOF arm on the same base (scaling)."""
+    from twmm_wbc.controller import Command, WholeBodyController
+    from twmm_wbc.model import robot_from_params
+    from twmm_wbc.params import RobotParams
+
+    robot = robot_from_params(RobotParams.with_arm(7))
+    st = PhysicalState(q0=RESET_PITCH, q=np.radians([-20, 30, 30, 25, 20, 15, 10]),
+                       dq=np.zeros(7))  # fmt: skip
+    ctrl = WholeBodyController(robot, arm_mode="cog", cog=_knv_gains(7))
+    ctrl.reset(st)
+    cmd = Command()
+    n = 50 if quick else 500
+
+    def run() -> None:
+        for _ in range(n):
+            ctrl.step(st, cmd)
+
+    return Case(run=run, calls=n, prepare=lambda: ctrl.reset(st))
+
+
+def _knv_gains(n: int):
+    from twmm_wbc.cog_task import CoGGains
+
+    return CoGGains(knv=(80.0, *((20.0,) * (n - 1))))
+
+
 def _pin_all_terms(ctx: BenchContext, quick: bool) -> Case:
     m, d = ctx.plant.robot.model, ctx.plant.robot.data
     q, v = ctx.q, ctx.v
@@ -280,6 +357,22 @@ BENCHMARKS: list[Benchmark] = [
     ),
     *_cog_benchmarks(),
     Benchmark(
+        "controller_step_cog_wpi_7dof",
+        "as controller_step_cog_wpi with a 7-DOF arm on the same base (scaling)",
+        _cog_step_7dof,
+    ),
+    Benchmark(
+        "pink_solve_ik_daqp",
+        "the peer: pink.solve_ik with ComTask + PostureTask on the same robot and solver "
+        "(daqp; needs the 'bench' extra, pin-pink)",
+        _pink_solve_ik,
+    ),
+    Benchmark(
+        "closed_loop_exp1_tick",
+        "one exp1 control tick: WholeBodyController (CoG, WPI) + Plant.step (RK4) at 1 kHz",
+        _closed_loop_exp1,
+    ),
+    Benchmark(
         "pin_computeAllTerms",
         "one pin.computeAllTerms(model, data, q, v) on the controller's model (the floor)",
         _pin_all_terms,
@@ -307,6 +400,9 @@ RATIOS: list[tuple[str, str]] = [
     ("plant_step", "pin_aba"),
     ("controller_step", "pin_computeAllTerms"),
     ("controller_step_cog_wpi", "pin_computeAllTerms"),
+    ("controller_step_cog_wpi", "pink_solve_ik_daqp"),
+    ("controller_step_cog_qp_fast_daqp", "pink_solve_ik_daqp"),
+    ("controller_step_cog_wpi_7dof", "controller_step_cog_wpi"),
     ("controller_step_cog_qp_fast_daqp", "controller_step_cog_wpi"),
     ("controller_step_cog_qp_fast_osqp", "controller_step_cog_wpi"),
     ("balance_step", "pin_computeAllTerms"),
@@ -384,8 +480,13 @@ def run(
         raise TwmmInputError(f"rounds: must be an integer >= 1, got {rounds!r}")
     ctx = BenchContext.default()
     results = {}
+    skipped = {}
     for b in BENCHMARKS if benchmarks is None else benchmarks:
-        results[b.name] = time_case(b, b.make(ctx, quick), rounds)
+        case = b.make(ctx, quick)
+        if case is None:  # an optional peer that is not installed
+            skipped[b.name] = b.description
+            continue
+        results[b.name] = time_case(b, case, rounds)
     ratios = {
         f"{a}/{b}": results[a].median_us / results[b].median_us
         for a, b in RATIOS
@@ -396,6 +497,7 @@ def run(
         "rounds": rounds,
         "benchmarks": {k: r.as_dict() for k, r in results.items()},
         "ratios_of_medians": ratios,
+        "skipped": skipped,
         "versions": _versions(),
         "machine": {
             "platform": platform.platform(),
@@ -407,6 +509,10 @@ def run(
     if "plant_step" in results:
         dt = results["plant_step"].extra.get("dt", 1e-3)
         report["plant_real_time_factor"] = dt / (1e-6 * results["plant_step"].median_us)
+    if "closed_loop_exp1_tick" in results:
+        dt = results["closed_loop_exp1_tick"].extra.get("dt", 1e-3)
+        tick = 1e-6 * results["closed_loop_exp1_tick"].median_us
+        report["closed_loop_real_time_factor"] = dt / tick
     return report
 
 
@@ -448,6 +554,13 @@ def format_report(report: dict) -> str:
             f"plant: {report['plant_real_time_factor']:.1f}x real time at dt = "
             f"{1e3 * ps['dt']:g} ms; max sub-steps per step {ps['max_substeps']}"
         )
+    if "closed_loop_real_time_factor" in report:
+        out.append(
+            f"closed loop (exp1, controller + RK4 plant): "
+            f"{report['closed_loop_real_time_factor']:.1f}x real time"
+        )
+    for name in report.get("skipped", {}):
+        out.append(f"skipped {name}: not installed (pip install -e '.[bench]')")
     out.append("")
     out.extend(f"{name}: {b['description']}" for name, b in report["benchmarks"].items())
     return "\n".join(out)
