@@ -262,7 +262,9 @@ def _pink_solve_ik(ctx: BenchContext, quick: bool) -> Case | None:
     q = ctx.q.copy()
     conf = pink.Configuration(robot.model, robot.model.createData(), q)
     com = ComTask(cost=1.0)
-    com.set_target(pin.centerOfMass(robot.model, robot.model.createData(), q) + [0.01, 0, 0])
+    com.set_target(
+        pin.centerOfMass(robot.model, robot.model.createData(), q) + np.array([0.01, 0, 0])
+    )
     posture = PostureTask(cost=1e-3)
     posture.set_target(q)
     tasks = [com, posture]
