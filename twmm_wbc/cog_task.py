@@ -60,14 +60,13 @@ def weighted_pinv(J: np.ndarray, w_inv: np.ndarray) -> np.ndarray:
         J: 2 x n; w_inv: the diagonal of W^-1 (n).
     """
     JW = J * w_inv  # J W^-1
-    a = JW[0] @ J[0]
-    b = JW[0] @ J[1]
-    d = JW[1] @ J[1]
+    A = JW @ J.T
+    a, b, d = A[0, 0], A[0, 1], A[1, 1]
     det = a * d - b * b
     if not det > 1e-18:
         raise np.linalg.LinAlgError(f"weighted_pinv: J W^-1 J^T is singular (det = {det:.3g})")
     # (J W^-1 J^T)^-1 = [[d, -b], [-b, a]] / det
-    return (JW.T @ np.array([[d, -b], [-b, a]])) / det
+    return JW.T @ np.array([[d / det, -b / det], [-b / det, a / det]])
 
 
 def manipulability(J: np.ndarray) -> float:
@@ -79,20 +78,24 @@ def manipulability(J: np.ndarray) -> float:
 def manipulability_gradient(J: np.ndarray, H: np.ndarray) -> np.ndarray:
     """dV/dq from the CoG Hessian: dV/dq_k = V/2 tr(A^-1 dA/dq_k), A = J J^T.
 
+    With dA/dq_k = D_k J^T + J D_k^T (D_k = dJ/dq_k) the trace is 2 tr(A^-1 J D_k^T), so
+    dV/dq_k = V sum_j (A^-1 J)[:, j] . H[j, k].
+
     Args:
         J: 2 x n; H: (n, n, 2) with H[j, k] = d J[:, j] / d q_k.
     """
-    a, b, d = J[0] @ J[0], J[0] @ J[1], J[1] @ J[1]
+    return _manipulability_and_gradient(J, H)[1]
+
+
+def _manipulability_and_gradient(J: np.ndarray, H: np.ndarray) -> tuple[float, np.ndarray]:
+    A = J @ J.T
+    a, b, d = A[0, 0], A[0, 1], A[1, 1]
     det = a * d - b * b
     if det <= 0.0:
-        return np.zeros(J.shape[1])
-    # dJ/dq_k as (2, n): D[k] = H[:, k, :].T ; dA/dq_k = D J^T + J D^T
-    D = np.transpose(H, (1, 2, 0))  # (k, row, column)
-    DJ = D @ J.T  # (k, 2, 2)
-    dA = DJ + np.transpose(DJ, (0, 2, 1))
-    inv = np.array([[d, -b], [-b, a]]) / det
-    tr = np.einsum("ij,kji->k", inv, dA)
-    return 0.5 * math.sqrt(det) * tr
+        return 0.0, np.zeros(J.shape[1])
+    V = math.sqrt(det)
+    B = np.array([[d, -b], [-b, a]]) @ J  # det * A^-1 J
+    return V, np.einsum("aj,jka->k", B, H) * (V / det)
 
 
 class CoGTask:
@@ -131,8 +134,7 @@ class CoGTask:
 
     def null_reference(self, cog: ArmCoG, dq: np.ndarray) -> np.ndarray:
         """q_ddot_null of eq. 51 over (q0, arm); the passive pitch gets none [rad/s^2]."""
-        self.V = manipulability(cog.J)
-        grad = manipulability_gradient(cog.J, cog.H)
+        self.V, grad = _manipulability_and_gradient(cog.J, cog.H)
         out = np.zeros(1 + self.n_arm)
         # ascend V (the paper writes -K_np dV/dq with V as a cost; here V is maximised)
         out[1:] = self.gains.knp * grad[1:] - self.knv * dq[1:]

@@ -168,6 +168,18 @@ class ControllerConfig:
         )
 
 
+def _command_values(cmd: Command, names: tuple[str, ...]) -> list[float]:
+    """The named command fields as floats; one finiteness check per call on the hot path,
+    and the field-by-field check (naming the bad field) only when something is wrong."""
+    try:
+        values = [float(getattr(cmd, n)) for n in names]
+        if math.isfinite(sum(values)):
+            return values
+    except (TypeError, ValueError):
+        pass
+    return [as_scalar(f"command.{n}", getattr(cmd, n)) for n in names]
+
+
 class WholeBodyController:
     """Balance + arm control of a two-wheeled mobile manipulator.
 
@@ -186,7 +198,7 @@ class WholeBodyController:
         self.config = base
         self.dt = base.dt
         self.fallen = False
-        self._log: dict[str, float] = {}
+        self._log: dict[str, float] | None = {}
 
     # ------------------------------------------------------------------ setup
     def reset(self, meas: PhysicalState, q_arm_hold=None) -> None:
@@ -224,6 +236,7 @@ class WholeBodyController:
         self.cog_hold = cog.pos.copy()
         self._no_cog_cmd = np.full(2, np.nan)
         self._ddq_full = np.zeros(r.n)
+        self._neg_effort = -r.arm_effort
         self.cog_task = self._make_cog_task() if c.arm_mode == "cog" else None
         if self.cog_task is not None:
             self.cog_task.reset(cog)
@@ -236,11 +249,7 @@ class WholeBodyController:
     # ------------------------------------------------------------------ per tick
     def _pitch_command(self, meas: PhysicalState, cmd: Command) -> tuple[float, float, float]:
         if cmd.v is None:
-            return (
-                as_scalar("command.q0", cmd.q0),
-                as_scalar("command.dq0", cmd.dq0),
-                as_scalar("command.ddq0", cmd.ddq0),
-            )
+            return _command_values(cmd, ("q0", "dq0", "ddq0"))
         g = self.config.velocity
         v_cmd = as_scalar("command.v", cmd.v)
         dv = v_cmd - self._v_ref
@@ -298,22 +307,10 @@ class WholeBodyController:
         else:
             tau_ff = 0.0
         tau_arm = self.arm_dob.command(ddq_arm, meas.dq) + tau_ff
-        tau_arm = np.clip(tau_arm, -r.arm_effort, r.arm_effort)
+        tau_arm = np.clip(tau_arm, self._neg_effort, r.arm_effort)
         self.arm_dob.applied(tau_arm - tau_ff)
-        self._log = {
-            "q0_cmd": q0c,
-            "ddqw_ref": ddqw,
-            "gamma": pm.gamma,
-            "beta": pm.beta,
-            "eta": pm.eta,
-            "x_cog": terms.cog.pos[0],
-            "z_cog": terms.cog.pos[1],
-            "x_cog_cmd": self._cog_cmd[0],
-            "z_cog_cmd": self._cog_cmd[1],
-            "fallen": 0.0,
-            **self.balancer.log(),
-            **(self.cog_task.log() if self.cog_task is not None else {}),
-        }
+        self._last = (q0c, ddqw, pm, terms.cog.pos, self._cog_cmd)  # log() builds the dict
+        self._log = None
         return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
 
     def _make_cog_task(self):
@@ -344,17 +341,16 @@ class WholeBodyController:
             out[0] = 0.0
             out[1:] = c.arm_kp * (q_cmd - meas.q) - c.arm_kv * meas.dq
             return out
-        x = self.cog_hold[0] if cmd.x_cog is None else as_scalar("command.x_cog", cmd.x_cog)
-        z = self.cog_hold[1] if cmd.z_cog is None else as_scalar("command.z_cog", cmd.z_cog)
+        x = self.cog_hold[0] if cmd.x_cog is None else _command_values(cmd, ("x_cog",))[0]
+        z = self.cog_hold[1] if cmd.z_cog is None else _command_values(cmd, ("z_cog",))[0]
         self._cog_cmd = np.array([x, z])
         if hasattr(self.cog_task, "set_torque_bounds"):
             # torque limits through the joint DOB's model tau = Mn a + d_hat
             d, mn, lim = self.arm_dob.d_hat, self.arm_nominal, self.robot.arm_effort
             self.cog_task.set_torque_bounds((-lim - d) / mn, (lim - d) / mn)
-        dx = np.array([as_scalar("command.dx_cog", cmd.dx_cog),
-                       as_scalar("command.dz_cog", cmd.dz_cog)])  # fmt: skip
-        ddx = np.array([as_scalar("command.ddx_cog", cmd.ddx_cog),
-                        as_scalar("command.ddz_cog", cmd.ddz_cog)])  # fmt: skip
+        rates = _command_values(cmd, ("dx_cog", "dz_cog", "ddx_cog", "ddz_cog"))
+        dx = np.array(rates[:2])
+        ddx = np.array(rates[2:])
         return self.cog_task.step(terms.cog, qr, vr, self._cog_cmd, dx, ddx)
 
     def _pitch_model(self, terms, ddq_ref: np.ndarray) -> PitchModel:
@@ -375,4 +371,20 @@ class WholeBodyController:
 
     def log(self) -> dict[str, float]:
         """Internals of the last tick (pitch command, model terms, z1, sigma, V2, arm CoG)."""
+        if self._log is None:
+            q0c, ddqw, pm, cog, cog_cmd = self._last
+            self._log = {
+                "q0_cmd": q0c,
+                "ddqw_ref": ddqw,
+                "gamma": pm.gamma,
+                "beta": pm.beta,
+                "eta": pm.eta,
+                "x_cog": float(cog[0]),
+                "z_cog": float(cog[1]),
+                "x_cog_cmd": float(cog_cmd[0]),
+                "z_cog_cmd": float(cog_cmd[1]),
+                "fallen": 0.0,
+                **self.balancer.log(),
+                **(self.cog_task.log() if self.cog_task is not None else {}),
+            }
         return dict(self._log)

@@ -252,6 +252,8 @@ class Robot:
         self._a0 = np.zeros(nv)
         self.symmetric = UpperToSymmetric(nv)
         self._cols = np.concatenate(([self.idx_pitch], self.idx_arm))
+        self._j_ix = np.ix_([0, 2], self._cols)
+        self._xz = [0, 2]
         n1 = 1 + self.n_arm
         ii = np.arange(n1)
         self._hess_idx = np.maximum(ii[:, None], ii[None, :])
@@ -382,21 +384,20 @@ class Robot:
     def _arm_cog(self, q: np.ndarray, v: np.ndarray) -> ArmCoG:
         m, d, j1 = self.model, self.data, self.arm_ids[0]
         pin.centerOfMass(m, d, q, v, self._a0, True)
-        # Pinocchio keeps subtree CoM quantities (joint j > 0) in the frame of joint j.
+        # Pinocchio keeps subtree CoM quantities (joint j > 0) in the frame of joint j: rotate
+        # position, velocity and acceleration (= drift, a = 0) to the world in one product.
         oMj = d.oMi[j1]
-        R = oMj.rotation
-        p = oMj.act(d.com[j1])
-        vw = R @ d.vcom[j1]
-        aw = R @ d.acom[j1]
-        axle = d.oMi[self.base_id].translation
-        pos = np.array([p[0] - axle[0], p[2] - axle[2]])
-        vel = np.array([vw[0] - v[self.idx_x], vw[2]])
+        C = oMj.rotation[self._xz] @ np.column_stack((d.com[j1], d.vcom[j1], d.acom[j1]))
+        t = oMj.translation
+        pos = C[:, 0]
+        pos[0] += t[0] - d.oMi[self.base_id].translation[0]
+        pos[1] += t[2]
+        vel = C[:, 1]
+        vel[0] -= v[self.idx_x]
         # (called after reading data.com: it rewrites the subtree CoMs in data)
-        Jsub = pin.jacobianSubtreeCenterOfMass(m, d, j1)
-        J = Jsub[[0, 2]][:, self._cols]
-        H = self._cog_hessian(J)
-        dJdq = np.array([aw[0], aw[2]])  # a = 0: the acceleration is the drift J-dot v
-        return ArmCoG(pos=pos, vel=vel, J=J, dJdq=dJdq, mass=float(d.mass[j1]), H=H)
+        J = pin.jacobianSubtreeCenterOfMass(m, d, j1)[self._j_ix]
+        return ArmCoG(pos=pos, vel=vel, J=J, dJdq=C[:, 2], mass=float(d.mass[j1]),
+                      H=self._cog_hessian(J))  # fmt: skip
 
     def _cog_hessian(self, J: np.ndarray) -> np.ndarray:
         """Analytic Hessian of the arm CoG for the planar chain (all joints about +y).
@@ -419,17 +420,17 @@ class Robot:
         return self._vdip(qr, vr, cog)
 
     def _vdip(self, qr: np.ndarray, vr: np.ndarray, cog: ArmCoG) -> VDIPState:
-        q0, dq0 = qr[1], vr[1]
-        s0, c0 = math.sin(q0), math.cos(q0)
-        x0, z0 = self.l0 * s0, self.l0 * c0  # arm joint 1 in the vehicle frame
-        dx, dz = cog.pos[0] - x0, cog.pos[1] - z0
+        q0, dq0 = float(qr[1]), float(vr[1])
+        x0, z0 = self.l0 * math.sin(q0), self.l0 * math.cos(q0)  # arm joint 1, vehicle frame
+        px, pz = cog.pos
+        dx, dz = float(px) - x0, float(pz) - z0
         l_d2 = dx * dx + dz * dz
-        # Jacobian of (dx, dz) over (q0, arm): joint 1 moves with q0 only.
-        Jdx = cog.J[0].copy()
-        Jdz = cog.J[1].copy()
-        Jdx[0] -= z0
-        Jdz[0] += x0
-        J_qd = (dz * Jdx - dx * Jdz) / l_d2  # q_d = atan2(dx, dz): absolute (errata to eq. 11)
+        # q_d = atan2(dx, dz), absolute (errata to eq. 11). Its Jacobian over (q0, arm):
+        # (dz d(dx) - dx d(dz)) / l_d^2, where joint 1 moves with q0 only:
+        # d(x0, z0)/dq0 = (z0, -x0).
+        J = cog.J
+        J_qd = (dz * J[0] - dx * J[1]) / l_d2
+        J_qd[0] -= (dz * z0 + dx * x0) / l_d2
         return VDIPState(
             wheel_mass=self.wheel_mass,
             body_mass=self.body_mass,

@@ -31,6 +31,9 @@ class DisturbanceObserver:
         self.cutoff = positive_vector("cutoff", cut, n)
         self.dt = positive("dt", dt)
         self._alpha = np.exp(-self.cutoff * self.dt)
+        # d_k = alpha d_{k-1} + (1 - alpha) tau_{k-1} - (1 - alpha) Mn (v_k - v_{k-1}) / dt
+        self._beta = 1.0 - self._alpha
+        self._gain = self._beta * self.nominal / self.dt
         self.n = n
         self.reset()
 
@@ -45,9 +48,11 @@ class DisturbanceObserver:
     def estimate(self, v: np.ndarray) -> np.ndarray:
         """Update with the measured rate ``v`` [rad/s]; return the disturbance estimate."""
         if self._started:
-            a = self._alpha
-            acc = (v - self._v_last) / self.dt
-            self.d_hat = a * self.d_hat + (1.0 - a) * (self._tau_prev - self.nominal * acc)
+            self.d_hat = (
+                self._alpha * self.d_hat
+                + self._beta * self._tau_prev
+                - self._gain * (v - self._v_last)
+            )
         self._started = True
         self._v_last = np.array(v, dtype=float)
         return self.d_hat
