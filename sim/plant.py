@@ -1,29 +1,107 @@
 """The exact planar plant: Pinocchio's ABA with rolling without slip, integrated by RK4.
 
-State: a flat chart ``y`` of the Pinocchio model (axle x, pitch q0, each wheel's angle relative
-to the body, arm angles) and its velocity ``v``. Every wheel contributes the holonomic rolling
-constraint ``x - R (q0 + phi_k) = 0``, written ``A v = 0`` with a constant ``A``. The constrained
-acceleration is found from Gauss's principle on top of ABA:
+Two formulations of the same dynamics (``Plant(method=...)``):
+
+``"rolling"`` (default, fast): the rolling constraint is built into the model. Each wheel's
+angle is tied to the axle, theta_w = x / R, so a wheel contributes its mass to the axle's
+translation and its axial inertia I_w to x as the armature I_w / R^2; the rest of the wheel's
+inertia tensor plays no part in planar motion (its angular velocity stays along y, about which
+I_yy is invariant). The wheels are locked onto the body with Pinocchio's ``buildReducedModel``
+and their rotational inertia moved from the body to that armature. One ABA per RK4 stage then
+gives the constrained motion; the motor torque tau_m acts on theta_w - q0 and so enters as the
+generalized forces (tau_m / R on x, -tau_m on q0). This is exact when every wheel's CoM lies on
+its axis (checked at construction).
+
+``"constrained"`` (the reference): the full model, with each wheel's angle relative to the body
+as its own coordinate, and every wheel's holonomic rolling constraint ``x - R (q0 + phi_k) = 0``,
+``A v = 0``, enforced by Gauss's principle on top of ABA:
 
     a_free = ABA(q, v, tau, f_ext),   a = a_free + M^-1 A^T lambda,
     lambda = -(A M^-1 A^T)^-1 A a_free,
 
-with ``M^-1`` from Pinocchio's ABA-based ``computeMinverse``. Because the constraint is linear in
-the chart, RK4 keeps it to rounding error; x and the wheel angles are integrated independently, so
-the rolling residual ``x - R theta_w`` is a real check of the constraint force.
+with ``M^-1`` from Pinocchio's ABA-based ``computeMinverse``. x and the wheel angles are
+integrated independently, so the rolling residual ``x - R theta_w`` checks the constraint force.
+
+The two agree to rounding (tests/test_plant.py); either way the state is exposed in the full
+model's chart ``y`` / ``v`` (axle x, pitch, wheel angles relative to the body, arm angles).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.errors import RobotDescriptionError, TwmmInputError
+from twmm_wbc.jit import kernel
 from twmm_wbc.model import Robot, UpperToSymmetric, load_robot
 from twmm_wbc.state import PhysicalState
-from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
+from twmm_wbc.validation import as_scalar, as_vector, non_negative, one_of, positive
+
+METHODS = ("rolling", "constrained")
+
+
+@kernel
+def _rk4_stage(y, v, ys, vs, a, w, c, acc_y, acc_v, tau0, D, tau):
+    """One RK4 stage of y' = v, v' = a(y, v) in place.
+
+    (ys, vs) is the stage state whose acceleration is ``a``: it is added to the weighted sums
+    (acc_y += w vs, acc_v += w a), then replaced by the next stage state y + c vs,
+    v + c a, whose torque ``tau = tau0 + D vs`` (viscous friction is linear in v) is returned
+    in ``tau``.
+    """
+    n = y.shape[0]
+    for i in range(n):
+        acc_y[i] += w * vs[i]
+        acc_v[i] += w * a[i]
+        ys[i] = y[i] + c * vs[i]
+        vs[i] = v[i] + c * a[i]
+    for i in range(n):
+        t = tau0[i]
+        for j in range(n):
+            t += D[i, j] * vs[j]
+        tau[i] = t
+
+
+@kernel
+def _rk4_begin(y, v, ys, vs, acc_y, acc_v, tau0, D, tau):
+    """Start an RK4 step: stage state = (y, v), zero sums, its torque tau = tau0 + D v."""
+    n = y.shape[0]
+    for i in range(n):
+        ys[i] = y[i]
+        vs[i] = v[i]
+        acc_y[i] = 0.0
+        acc_v[i] = 0.0
+    for i in range(n):
+        t = tau0[i]
+        for j in range(n):
+            t += D[i, j] * v[j]
+        tau[i] = t
+
+
+@kernel
+def _rk4_finish(y, v, acc_y, acc_v, h6, angular):
+    """y += h/6 acc_y, v += h/6 acc_v; returns the largest |v| over the ``angular`` indices."""
+    for i in range(y.shape[0]):
+        y[i] += h6 * acc_y[i]
+        v[i] += h6 * acc_v[i]
+    fastest = 0.0
+    for k in range(angular.shape[0]):
+        fastest = max(fastest, abs(v[angular[k]]))
+    return fastest
+
+
+@kernel
+def _torque0(tau_w, tau_arm, w_idx, w_gain, arm_idx, tau0):
+    """The torque vector without friction: tau0[w_idx[k]] = w_gain[k] tau_w, tau0[arm] = tau_arm."""
+    for i in range(tau0.shape[0]):
+        tau0[i] = 0.0
+    for k in range(w_idx.shape[0]):
+        tau0[w_idx[k]] += w_gain[k] * tau_w
+    for k in range(arm_idx.shape[0]):
+        tau0[arm_idx[k]] = tau_arm[k]
 
 
 @dataclass
@@ -82,6 +160,9 @@ class Plant:
         limit_torques: saturate the motor torques at the URDF effort limits.
         arm_damping: viscous friction on the arm joints [N m s/rad] (default none).
         wheel_damping: viscous friction of the wheel motor, on the body-wheel rate [N m s/rad].
+        method: ``"rolling"`` (one ABA per RK4 stage on the model with the rolling constraint
+            built in) or ``"constrained"`` (the full model with the constraint force); see the
+            module docstring. Both are exact; ``"rolling"`` is about 5x faster.
     """
 
     def __init__(
@@ -94,6 +175,7 @@ class Plant:
         arm_damping: float = 0.0,
         wheel_damping: float = 0.0,
         max_step_angle: float | None = 0.05,
+        method: str = "rolling",
     ):
         self.robot = robot if robot is not None else load_robot()
         self.dt = positive("dt", dt)
@@ -107,11 +189,13 @@ class Plant:
         self.arm_damping = non_negative("arm_damping", arm_damping)
         self.wheel_damping = non_negative("wheel_damping", wheel_damping)
         self.payload = non_negative("payload", payload)
+        self.method = one_of("method", method, METHODS)
         if self.payload > 0.0:
             if self.robot.ee_frame is None:
                 raise TwmmInputError("payload: the robot has no 'ee' frame to carry it")
             self.robot = self.robot.with_payload(self.payload)
         r = self.robot
+        #: the full model (wheels as joints): energy, the chart y / v, the viewer
         self.model = r.model
         self.data = self.model.createData()
         nv = self.model.nv
@@ -124,15 +208,93 @@ class Plant:
         self.A = A
         self._sym = UpperToSymmetric(nv)
         self.forces: list[ExternalForce] = []
-        self._fext = [pin.Force.Zero() for _ in range(self.model.njoints)]
         self._q = np.zeros(self.model.nq)
-        self._tau = np.zeros(nv)
+        if self.method == "rolling":
+            self._setup_rolling()
+        else:
+            self._setup_constrained()
+        self._fext = [pin.Force.Zero() for _ in range(self._model.njoints)]
+        n = self._model.nv
+        self._y = np.zeros(n)
+        self._v = np.zeros(n)
+        self._ys = np.zeros(n)
+        self._vs = np.zeros(n)
+        self._acc_y = np.zeros(n)
+        self._acc_v = np.zeros(n)
+        self._tau0 = np.zeros(n)
+        self._tau = np.zeros(n)
+        self._angular = np.array([i for i in range(n) if i != self._ix], dtype=np.int64)
+        self._fastest = 0.0
         self.t = 0.0
-        self.y = np.zeros(nv)
-        self.v = np.zeros(nv)
         self.n_saturated = 0
         self.last_substeps = 0
-        self._angular = np.array([i for i in range(nv) if i != r.idx_x])
+
+    # ------------------------------------------------------------------ the two formulations
+    def _setup_constrained(self) -> None:
+        r = self.robot
+        self._model, self._data = self.model, self.data
+        nv = self.model.nv
+        self._ix = r.idx_x
+        # tau = tau0 + D v: the motor torque split over the wheels, the friction on their rates
+        k = len(r.idx_wheels)
+        self._w_idx = np.asarray(r.idx_wheels, dtype=np.int64)
+        self._w_gain = np.full(k, 1.0 / k)
+        self._arm_idx = np.asarray(r.idx_arm, dtype=np.int64)
+        D = np.zeros((nv, nv))
+        for iw in r.idx_wheels:
+            D[iw, iw] = -self.wheel_damping / k
+        for ia in r.idx_arm:
+            D[ia, ia] = -self.arm_damping
+        self._D = D
+        self._accel = self._accel_constrained
+
+    def _setup_rolling(self) -> None:
+        r, m = self.robot, self.model
+        for j in r.wheel_ids:
+            c = m.inertias[j].lever
+            if np.linalg.norm(c) > 1e-12:
+                raise RobotDescriptionError(
+                    f"urdf: wheel {m.names[j]!r} has its CoM off its axis ({c.tolist()} m); "
+                    "use Plant(method='constrained')"
+                )
+        red = pin.buildReducedModel(m, list(r.wheel_ids), pin.neutral(m))
+        if red.nq != red.nv:
+            raise RobotDescriptionError(
+                "urdf: Plant(method='rolling') needs one configuration per arm joint (revolute "
+                "joints); use Plant(method='constrained')"
+            )
+        pitch = red.getJointId("pitch")
+        # buildReducedModel merged each wheel, inertia and all, into the body: keep its mass on
+        # the axle and move its axial inertia to the armature of x (theta_w = x / R).
+        params = red.inertias[pitch].toDynamicParameters()
+        armature = 0.0
+        for j in r.wheel_ids:
+            wheel = m.jointPlacements[j].act(m.inertias[j])
+            point = pin.Inertia(wheel.mass, wheel.lever, np.zeros((3, 3)))
+            params = params - wheel.toDynamicParameters() + point.toDynamicParameters()
+            armature += m.inertias[j].inertia[1, 1] / r.R**2
+        red.inertias[pitch] = pin.Inertia.FromDynamicParameters(params)
+        ix = red.joints[red.getJointId("base_x")].idx_v
+        ip = red.joints[pitch].idx_v
+        red.armature[ix] += armature
+        self._model, self._data = red, red.createData()
+        self._ix, self._ip = ix, ip
+        self._arm_idx = np.array([red.joints[red.getJointId(n)].idx_v for n in r.arm_joint_names],
+                                 dtype=np.int64)  # fmt: skip
+        # motor torque tau_m on theta_w - q0 = x / R - q0: (tau_m / R) on x, -tau_m on q0;
+        # tau_m = tau_w - c (dx / R - dq0)
+        self._w_idx = np.array([ix, ip], dtype=np.int64)
+        self._w_gain = np.array([1.0 / r.R, -1.0])
+        n = red.nv
+        D = np.zeros((n, n))
+        rel = np.zeros(n)
+        rel[ix], rel[ip] = 1.0 / r.R, -1.0
+        D[:] = -self.wheel_damping * np.outer(rel, rel)
+        for ia in self._arm_idx:
+            D[ia, ia] = -self.arm_damping
+        self._D = D
+        self._rel = rel
+        self._accel = self._accel_rolling
 
     # ------------------------------------------------------------------ state
     def reset(self, state: PhysicalState | dict | None = None, t: float = 0.0) -> None:
@@ -152,43 +314,85 @@ class Plant:
                 f"state: x = {state.x} and theta_w = {state.theta_w} do not roll (x = R theta_w)"
             )
         qr, vr = r.reduced(state)
-        self.y = r.S @ qr
-        self.v = r.S @ vr
+        self._set_chart(r.S @ qr, r.S @ vr)
         self.t = as_scalar("t", t)
         self.n_saturated = 0
+
+    def _set_chart(self, y: np.ndarray, v: np.ndarray) -> None:
+        r = self.robot
+        if self.method == "constrained":
+            self._y[:] = y
+            self._v[:] = v
+        else:
+            for src, dst in ((y, self._y), (v, self._v)):
+                dst[self._ix] = src[r.idx_x]
+                dst[self._ip] = src[r.idx_pitch]
+                dst[self._arm_idx] = src[r.idx_arm]
+        self._fastest = float(np.max(np.abs(self._v[self._angular]), initial=0.0))
+
+    def _full_chart(self, z: np.ndarray, wheels: np.ndarray) -> np.ndarray:
+        r = self.robot
+        out = np.empty(self.model.nv)
+        out[r.idx_x] = z[self._ix]
+        out[r.idx_pitch] = z[self._ip]
+        out[r.idx_wheels] = wheels
+        out[r.idx_arm] = z[self._arm_idx]
+        return out
+
+    @property
+    def y(self) -> np.ndarray:
+        """Configuration in the full model's chart (x, pitch, wheels relative to the body, arm)
+        [m, rad]; a copy. Assigning a rolling chart moves the plant there."""
+        if self.method == "constrained":
+            return self._y.copy()
+        z = self._y
+        return self._full_chart(z, z[self._ix] / self.robot.R - z[self._ip])
+
+    @y.setter
+    def y(self, value) -> None:
+        self._set_chart(as_vector("y", value, self.model.nv), self.v)
+
+    @property
+    def v(self) -> np.ndarray:
+        """Velocity in the full model's chart [m/s, rad/s]; a copy (assignable, as ``y``)."""
+        if self.method == "constrained":
+            return self._v.copy()
+        z = self._v
+        return self._full_chart(z, z[self._ix] / self.robot.R - z[self._ip])
+
+    @v.setter
+    def v(self, value) -> None:
+        self._set_chart(self.y, as_vector("v", value, self.model.nv))
 
     @property
     def state(self) -> PhysicalState:
         """The current physical state (theta_w from the left wheel)."""
-        r, y, v = self.robot, self.y, self.v
-        iw = r.idx_wheels[0]
-        return PhysicalState(
-            x=y[r.idx_x],
-            theta_w=y[r.idx_pitch] + y[iw],
-            q0=y[r.idx_pitch],
-            q=y[r.idx_arm].copy(),
-            dx=v[r.idx_x],
-            dq0=v[r.idx_pitch],
-            dq=v[r.idx_arm].copy(),
-        )
+        r, y, v = self.robot, self._y, self._v
+        if self.method == "constrained":
+            ix, ip, arm = r.idx_x, r.idx_pitch, r.idx_arm
+            theta_w = y[ip] + y[r.idx_wheels[0]]
+        else:
+            ix, ip, arm = self._ix, self._ip, self._arm_idx
+            theta_w = y[ix] / r.R
+        return PhysicalState.trusted(
+            float(y[ix]), float(theta_w), float(y[ip]), y[arm], float(v[ix]), float(v[ip]),
+            v[arm],
+        )  # fmt: skip
 
     def reduced_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Current ``(qr, vr)`` in the reduced coordinates ``[theta_w, q0, q...]``."""
-        r, y, v = self.robot, self.y, self.v
-        iw = r.idx_wheels[0]
-        qr = np.concatenate(([y[r.idx_pitch] + y[iw], y[r.idx_pitch]], y[r.idx_arm]))
-        vr = np.concatenate(([v[r.idx_x] / r.R, v[r.idx_pitch]], v[r.idx_arm]))
-        return qr, vr
+        st = self.state
+        return st.reduced(self.robot.R)
 
-    def arm_cog(self):
+    def arm_cog(self, out=None):
         """The true arm CoG of the current state (payload included), see Robot.arm_cog."""
-        return self.robot.arm_cog(*self.reduced_state())
+        return self.robot.arm_cog(*self.reduced_state(), out=out)
 
     def rolling_residual(self) -> float:
         """Largest |x - R theta_w| over the wheels [m] (zero when rolling without slip)."""
-        r = self.robot
-        th = self.y[r.idx_pitch] + self.y[r.idx_wheels]
-        return float(np.max(np.abs(self.y[r.idx_x] - r.R * th)))
+        r, y = self.robot, self.y
+        th = y[r.idx_pitch] + y[r.idx_wheels]
+        return float(np.max(np.abs(y[r.idx_x] - r.R * th)))
 
     # ------------------------------------------------------------------ forces
     def add_force(self, force: ExternalForce) -> None:
@@ -203,39 +407,63 @@ class Plant:
             as_vector("force.point", force.point, 3)
         self.forces.append(force)
 
-    def _fill_fext(self, q: np.ndarray, t: float) -> bool:
+    def _fill_fext(self, q: np.ndarray, t: float, tau: np.ndarray) -> bool:
+        """Joint-frame forces of the active external forces into self._fext (and, on the
+        rolling model, the part of a force on a wheel that turns the wheel into ``tau``)."""
         active = [f for f in self.forces if f.active(t)]
         if not active:
             return False
-        m, d = self.model, self.data
+        m, d = self._model, self._data
         for f in self._fext:
             f.setZero()
         pin.forwardKinematics(m, d, q)
+        wheel_links = self._wheel_links()
         for f in active:
             fid = m.getFrameId(f.link)
             jid = m.frames[fid].parentJoint
             point = self.robot.link_coms.get(f.link, np.zeros(3)) if f.point is None else f.point
             p_joint = m.frames[fid].placement.act(np.asarray(point, dtype=float))
             R = d.oMi[jid].rotation
-            f_local = R.T @ np.array([f.force[0], 0.0, f.force[1]])
+            f_world = np.array([f.force[0], 0.0, f.force[1]])
+            if self.method == "rolling" and f.link in wheel_links:
+                # The wheel turns with theta_w = x / R: the moment of the force about the axle
+                # is a generalized force on x of moment / R, and the force itself acts at the
+                # axle. The point turns with the wheel: find it on the full model.
+                p_axle, lever = self._wheel_lever(q, f.link, point)
+                moment = lever[2] * f_world[0] - lever[0] * f_world[2]
+                tau[self._ix] += moment / self.robot.R
+                p_joint = p_axle
+            f_local = R.T @ f_world
             self._fext[jid] += pin.Force(f_local, np.cross(p_joint, f_local))
         return True
 
-    # ------------------------------------------------------------------ dynamics
-    def _torque_vector(self, tau_w: float, tau_arm: np.ndarray, v: np.ndarray) -> np.ndarray:
-        r = self.robot
-        tau = self._tau
-        tau[:] = 0.0
-        k = len(r.idx_wheels)
-        tau[r.idx_wheels] = tau_w / k - self.wheel_damping / k * v[r.idx_wheels]
-        tau[r.idx_arm] = tau_arm - self.arm_damping * v[r.idx_arm]
-        return tau
+    def _wheel_lever(self, y: np.ndarray, link: str, point) -> tuple[np.ndarray, np.ndarray]:
+        """For a point on a wheel link at the rolling model's configuration ``y``: the wheel's
+        axle point in the body's joint frame, and the world vector from the axle to the point."""
+        m, d, r = self.model, self.data, self.robot
+        full = self._full_chart(y, y[self._ix] / r.R - y[self._ip])
+        pin.forwardKinematics(m, d, r.chart_to_q(full, self._q))
+        fid = m.getFrameId(link)
+        jw = m.frames[fid].parentJoint
+        oMf = pin.updateFramePlacement(m, d, fid)
+        lever = oMf.act(np.asarray(point, dtype=float)) - d.oMi[jw].translation
+        return m.jointPlacements[jw].translation.copy(), lever
 
-    def _accel(self, y: np.ndarray, v: np.ndarray, tau_w: float, tau_arm: np.ndarray, t: float):
+    def _wheel_links(self) -> set[str]:
+        m, wheels = self.model, set(self.robot.wheel_ids)
+        return {f.name for f in m.frames if f.parentJoint in wheels}
+
+    # ------------------------------------------------------------------ dynamics
+    def _accel_rolling(self, y: np.ndarray, v: np.ndarray, tau: np.ndarray, t: float):
+        m, d = self._model, self._data
+        if self.forces and self._fill_fext(y, t, tau):
+            return pin.aba(m, d, y, v, tau, self._fext)
+        return pin.aba(m, d, y, v, tau)
+
+    def _accel_constrained(self, y: np.ndarray, v: np.ndarray, tau: np.ndarray, t: float):
         m, d = self.model, self.data
         q = self.robot.chart_to_q(y, self._q)
-        tau = self._torque_vector(tau_w, tau_arm, v)
-        if self.forces and self._fill_fext(q, t):
+        if self.forces and self._fill_fext(q, t, tau):
             a = pin.aba(m, d, q, v, tau, self._fext).copy()  # fext in the joint frames
             Minv = pin.computeMinverse(m, d, q)
         else:
@@ -256,28 +484,47 @@ class Plant:
             lam = np.linalg.solve(G, rhs)
         return a + MiAt @ lam
 
+    def _torque(self, tau_w: float, tau_arm: np.ndarray, v: np.ndarray) -> np.ndarray:
+        _torque0(tau_w, tau_arm, self._w_idx, self._w_gain, self._arm_idx, self._tau0)
+        np.matmul(self._D, v, out=self._tau)
+        self._tau += self._tau0
+        return self._tau
+
     def saturate(self, tau_w: float, tau_arm: np.ndarray) -> StepInfo:
         """Validate and clip the torques at the actuator limits."""
         r = self.robot
-        tau_w = as_scalar("tau_w", tau_w)
-        tau_arm = as_vector("tau_arm", tau_arm, r.n_arm)
+        if not (type(tau_w) is float and math.isfinite(tau_w)):
+            tau_w = as_scalar("tau_w", tau_w)
+        if not (
+            type(tau_arm) is np.ndarray
+            and tau_arm.dtype == np.float64
+            and tau_arm.shape == (r.n_arm,)
+            and math.isfinite(tau_arm.sum())
+        ):
+            tau_arm = as_vector("tau_arm", tau_arm, r.n_arm)
         if not self.limit_torques:
             return StepInfo(tau_w, tau_arm, False, False, np.zeros(r.n_arm, dtype=bool))
         lim = r.wheel_effort
         sat_w = abs(tau_w) > lim
         sat_a = np.abs(tau_arm) > r.arm_effort
+        any_a = bool(sat_a.any())
         if sat_w:
-            tau_w = float(np.clip(tau_w, -lim, lim))
-        if sat_a.any():
+            tau_w = max(-lim, min(lim, tau_w))
+        if any_a:
             tau_arm = np.clip(tau_arm, -r.arm_effort, r.arm_effort)
-        return StepInfo(tau_w, tau_arm, bool(sat_w or sat_a.any()), bool(sat_w), sat_a)
+        return StepInfo(tau_w, tau_arm, sat_w or any_a, sat_w, sat_a)
 
     def acceleration(self, tau_w: float, tau_arm) -> np.ndarray:
         """Reduced accelerations ``[ddtheta_w, ddq0, ddq...]`` at the current state [rad/s^2]."""
         info = self.saturate(tau_w, tau_arm)
-        a = self._accel(self.y, self.v, info.tau_w, info.tau_arm, self.t)
+        tau = self._torque(info.tau_w, info.tau_arm, self._v).copy()
+        a = np.array(self._accel(self._y, self._v, tau, self.t))
         r = self.robot
-        return np.concatenate(([a[r.idx_x] / r.R, a[r.idx_pitch]], a[r.idx_arm]))
+        if self.method == "constrained":
+            ix, ip, arm = r.idx_x, r.idx_pitch, r.idx_arm
+        else:
+            ix, ip, arm = self._ix, self._ip, self._arm_idx
+        return np.concatenate(([a[ix] / r.R, a[ip]], a[arm]))
 
     def step(self, tau_w: float, tau_arm) -> StepInfo:
         """Advance by ``dt`` with the motor torques held constant (zero-order hold).
@@ -295,30 +542,32 @@ class Plant:
             self.n_saturated += 1
         n_sub = self.substeps
         if self.max_step_angle is not None:
-            fastest = float(np.max(np.abs(self.v[self._angular])))
-            n_sub = max(n_sub, int(np.ceil(fastest * self.dt / self.max_step_angle)))
+            n_sub = max(n_sub, math.ceil(self._fastest * self.dt / self.max_step_angle))
         self.last_substeps = n_sub
         h = self.dt / n_sub
-        y, v = self.y, self.v
-        tw, ta = info.tau_w, info.tau_arm
+        y, v, ys, vs = self._y, self._v, self._ys, self._vs
+        acc_y, acc_v, tau0, D, tau = self._acc_y, self._acc_v, self._tau0, self._D, self._tau
+        accel = self._accel
+        _torque0(info.tau_w, info.tau_arm, self._w_idx, self._w_gain, self._arm_idx, tau0)
         t = self.t
         for _ in range(n_sub):
-            a1 = self._accel(y, v, tw, ta, t)
-            y2, v2 = y + 0.5 * h * v, v + 0.5 * h * a1
-            a2 = self._accel(y2, v2, tw, ta, t + 0.5 * h)
-            y3, v3 = y + 0.5 * h * v2, v + 0.5 * h * a2
-            a3 = self._accel(y3, v3, tw, ta, t + 0.5 * h)
-            y4, v4 = y + h * v3, v + h * a3
-            a4 = self._accel(y4, v4, tw, ta, t + h)
-            y = y + (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4)
-            v = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+            _rk4_begin(y, v, ys, vs, acc_y, acc_v, tau0, D, tau)
+            a = accel(y, v, tau, t)
+            _rk4_stage(y, v, ys, vs, a, 1.0, 0.5 * h, acc_y, acc_v, tau0, D, tau)
+            a = accel(ys, vs, tau, t + 0.5 * h)
+            _rk4_stage(y, v, ys, vs, a, 2.0, 0.5 * h, acc_y, acc_v, tau0, D, tau)
+            a = accel(ys, vs, tau, t + 0.5 * h)
+            _rk4_stage(y, v, ys, vs, a, 2.0, h, acc_y, acc_v, tau0, D, tau)
+            a = accel(ys, vs, tau, t + h)
+            _rk4_stage(y, v, ys, vs, a, 1.0, 0.0, acc_y, acc_v, tau0, D, tau)
+            self._fastest = _rk4_finish(y, v, acc_y, acc_v, h / 6.0, self._angular)
             t += h
-        self.y, self.v, self.t = y, v, t
+        self.t = t
         return info
 
     # ------------------------------------------------------------------ energy
     def energy(self) -> tuple[float, float]:
-        """(kinetic, potential) energy [J] of the current state."""
+        """(kinetic, potential) energy [J] of the current state, on the full model."""
         q = self.robot.chart_to_q(self.y, self._q)
         ke = pin.computeKineticEnergy(self.model, self.data, q, self.v)
         pe = pin.computePotentialEnergy(self.model, self.data, q)

@@ -10,14 +10,18 @@ from twmm_wbc import PhysicalState, TwmmInputError
 
 RNG = np.random.default_rng(99)
 
+#: both formulations of the plant must pass the physics checks
+methods = pytest.mark.parametrize("method", ["rolling", "constrained"])
+
 
 def table4_state(table4, q0=0.0):
     return PhysicalState(q0=q0, q=table4, dq=np.zeros(3))
 
 
-def test_energy_conserved_free_fall_10s(table4):
+@methods
+def test_energy_conserved_free_fall_10s(table4, method):
     """Zero torque, q0 = 0.3 rad, arm free: |E - E0| / |E0| < 1e-4 over 10 s at dt = 1 ms."""
-    p = Plant(dt=1e-3)
+    p = Plant(dt=1e-3, method=method)
     p.reset(table4_state(table4, 0.3))
     e0 = sum(p.energy())
     worst_e, worst_roll = 0.0, 0.0
@@ -31,11 +35,12 @@ def test_energy_conserved_free_fall_10s(table4):
     assert abs(p.state.q0) > 1.0
 
 
-def test_rk4_converges_at_fourth_order(table4):
+@methods
+def test_rk4_converges_at_fourth_order(table4, method):
     """Halving the step cuts the energy error ~16x: the integrator, not the model, limits it."""
     errs = []
     for sub in (1, 2):
-        p = Plant(dt=2e-3, substeps=sub, max_step_angle=None)
+        p = Plant(dt=2e-3, substeps=sub, max_step_angle=None, method=method)
         p.reset(table4_state(table4, 0.3))
         e0 = sum(p.energy())
         for _ in range(500):
@@ -45,10 +50,10 @@ def test_rk4_converges_at_fourth_order(table4):
 
 
 def _energy_rate(p, tau_w, tau_arm, delta=1e-6):
-    """dE/dt along the plant's own vector field, by a central difference of E."""
-    y, v = p.y.copy(), p.v.copy()
-    info = p.saturate(tau_w, tau_arm)
-    a = p._accel(y, v, info.tau_w, info.tau_arm, p.t)
+    """dE/dt along the plant's own vector field, by a central difference of E (on the full
+    model, whatever the plant integrates)."""
+    y, v = p.y, p.v
+    a = p.robot.S @ p.acceleration(tau_w, tau_arm)  # the full chart's acceleration
     es = []
     for s in (+delta, -delta):
         p.y, p.v = y + s * v, v + s * a
@@ -57,9 +62,10 @@ def _energy_rate(p, tau_w, tau_arm, delta=1e-6):
     return (es[0] - es[1]) / (2 * delta)
 
 
-def test_power_balance_random_torques(table4):
+@methods
+def test_power_balance_random_torques(table4, method):
     """dE/dt = tau_w (dtheta_w - dq0) + sum tau_i dq_i: the motor reacts on the body."""
-    p = Plant()
+    p = Plant(method=method)
     for trial in range(5):
         p.reset(PhysicalState(q0=RNG.uniform(-0.3, 0.3), q=table4, dq=RNG.normal(size=3),
                               dx=RNG.normal(), dq0=RNG.normal()))  # fmt: skip
@@ -75,9 +81,10 @@ def test_power_balance_random_torques(table4):
     assert abs(p.motor_power(1.0, np.zeros(3)) - p.state.dx / 0.2) > 1e-3
 
 
-def test_energy_budget_over_a_run(table4):
+@methods
+def test_energy_budget_over_a_run(table4, method):
     """E(T) - E(0) = integral of the motor power over a run with constant torques."""
-    p = Plant(max_step_angle=None)
+    p = Plant(max_step_angle=None, method=method)
     p.reset(table4_state(table4, 0.05))
     tau_w, tau_arm = 0.8, np.array([0.5, -0.3, 0.1])
     e0 = sum(p.energy())
@@ -91,9 +98,10 @@ def test_energy_budget_over_a_run(table4):
     assert de == pytest.approx(work, rel=1e-4)
 
 
-def test_constrained_aba_equals_reduced_dynamics(robot, table4):
-    """The plant (ABA + rolling constraint force) and S^T M S qdd = S^T (tau - h) agree."""
-    p = Plant(robot)
+@methods
+def test_constrained_aba_equals_reduced_dynamics(robot, table4, method):
+    """The plant (either formulation) and S^T M S qdd = S^T (tau - h) agree."""
+    p = Plant(robot, method=method)
     for _ in range(20):
         st = PhysicalState(
             theta_w=RNG.normal(), x=0.0, q0=RNG.uniform(-1, 1), q=RNG.uniform(-1.5, 1.5, 3),
@@ -108,11 +116,12 @@ def test_constrained_aba_equals_reduced_dynamics(robot, table4):
         np.testing.assert_allclose(p.acceleration(tau_w, tau_arm), expected, atol=1e-9)
 
 
-def test_static_equilibrium_pitch(robot, table4):
+@methods
+def test_static_equilibrium_pitch(robot, table4, method):
     """At the equilibrium pitch, with zero wheel torque and the arm held, ddq0 = 0."""
     q0 = robot.static_equilibrium_pitch(table4)
     assert 0.0 < q0 < 0.1  # the arm CoG is behind joint 1, so the robot leans forward a little
-    p = Plant(robot)
+    p = Plant(robot, method=method)
     p.reset(table4_state(table4, q0))
     qr, _ = p.reduced_state()
     hold = robot.generalized_gravity(qr)[2:]  # arm torques that hold the posture
@@ -146,9 +155,10 @@ def test_payload_adds_mass_at_the_end_effector(robot, table4):
     assert not np.allclose(p.acceleration(0, np.zeros(3)), p0.acceleration(0, np.zeros(3)))
 
 
-def test_external_force_equals_generalized_force(robot, table4):
+@methods
+def test_external_force_equals_generalized_force(robot, table4, method):
     """A horizontal push at the body CoM acts like J^T f on the reduced dynamics."""
-    p = Plant(robot)
+    p = Plant(robot, method=method)
     st = table4_state(table4, 0.1)
     p.reset(st)
     base = p.acceleration(0.0, np.zeros(3))
@@ -195,3 +205,84 @@ def test_bad_reset_and_options():
         Plant(substeps=0)
     with pytest.raises(TwmmInputError, match="link"):
         p.add_force(ExternalForce("nolink", (1.0, 0.0), 0.0, 1.0))
+    with pytest.raises(TwmmInputError, match="method"):
+        Plant(method="fast")
+
+
+def _random_rolling_state(robot):
+    st = PhysicalState(
+        theta_w=RNG.normal(), x=0.0, q0=RNG.uniform(-1, 1), q=RNG.uniform(-1.5, 1.5, 3),
+        dx=RNG.normal(), dq0=RNG.normal() * 2, dq=RNG.normal(size=3) * 2,
+    )  # fmt: skip
+    st.x = robot.R * st.theta_w
+    return st
+
+
+def test_rolling_model_equals_constrained_plant(robot):
+    """The rolling model (wheels' inertia as armature on x) and the constrained full model give
+    the same accelerations, with friction, payload and external forces, one on a wheel rim."""
+    forces = [
+        ExternalForce("link3", (2.0, -3.0), 0.0, 1.0),
+        ExternalForce("body", (-4.0, 1.0), 0.0, 1.0, point=(0.02, 0.1, 0.3)),
+        ExternalForce("left_wheel", (3.0, 2.0), 0.0, 1.0, point=(0.0, 0.0, -0.2)),
+    ]
+    for opts in ({}, {"wheel_damping": 0.3, "arm_damping": 0.05}, {"payload": 0.4}):
+        pr = Plant(robot, method="rolling", **opts)
+        pc = Plant(robot, method="constrained", **opts)
+        for _ in range(10):
+            st = _random_rolling_state(robot)
+            tau_w, tau_arm = RNG.uniform(-8, 8), RNG.uniform(-2, 2, 3)
+            for p in (pr, pc):
+                p.reset(st)
+            np.testing.assert_allclose(pr.acceleration(tau_w, tau_arm),
+                                       pc.acceleration(tau_w, tau_arm), atol=1e-9)  # fmt: skip
+    # each force alone, so one wrong mapping cannot hide behind another
+    for f in forces:
+        pr, pc = Plant(robot, method="rolling"), Plant(robot, method="constrained")
+        st = _random_rolling_state(robot)
+        accs = []
+        for p in (pr, pc):
+            p.reset(st)
+            free = p.acceleration(1.0, np.zeros(3))
+            p.add_force(f)
+            accs.append(p.acceleration(1.0, np.zeros(3)))
+            assert np.abs(accs[-1] - free).max() > 1e-3, f.link  # the force does something
+        np.testing.assert_allclose(accs[0], accs[1], atol=1e-9, err_msg=f.link)
+
+
+def test_rolling_and_constrained_trajectories_agree(robot, table4):
+    """Two simulated seconds under torques and a push: the two plants stay within 1e-9."""
+    pr, pc = Plant(robot, method="rolling"), Plant(robot, method="constrained")
+    st = table4_state(table4, 0.05)
+    for p in (pr, pc):
+        p.reset(st)
+        p.add_force(ExternalForce("link2", (3.0, 0.0), 0.5, 0.2))
+    for k in range(2000):
+        tau_w = 2.0 * np.sin(3e-3 * k)
+        tau_arm = np.array([0.3, -0.2, 0.1]) * np.cos(2e-3 * k)
+        pr.step(tau_w, tau_arm)
+        pc.step(tau_w, tau_arm)
+    np.testing.assert_allclose(pr.y, pc.y, atol=1e-9)
+    np.testing.assert_allclose(pr.v, pc.v, atol=1e-8)
+    assert abs(pr.state.q0 - 0.05) > 0.01  # it moved
+
+
+def test_rolling_model_rejects_an_off_axis_wheel(tmp_path):
+    """A wheel whose CoM is off its axis is not a pure armature: the fast method says so."""
+    from twmm_wbc import RobotDescriptionError, load_robot
+    from twmm_wbc.model import default_urdf_path
+
+    text = default_urdf_path().read_text()
+    import re
+
+    # move the left wheel's inertial origin 1 cm off the axle
+    start = text.index('<link name="left_wheel"')
+    link = text[start : text.index("</link>", start)]
+    moved = re.sub(r'<origin xyz="[^"]*"', '<origin xyz="0.01 0 0"', link, count=1)
+    assert moved != link
+    path = tmp_path / "offaxis.urdf"
+    path.write_text(text.replace(link, moved))
+    robot = load_robot(path)
+    with pytest.raises(RobotDescriptionError, match="constrained"):
+        Plant(robot)
+    Plant(robot, method="constrained")  # the reference formulation handles it

@@ -19,9 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .jit import kernel
 from .model import ArmCoG
-from .observers import DisturbanceObserver
-from .validation import positive, positive_fields, positive_vector
+from .observers import DisturbanceObserver, dob_update
+from .validation import as_vector, positive, positive_fields, positive_vector
 
 
 @dataclass(frozen=True)
@@ -98,6 +99,104 @@ def _manipulability_and_gradient(J: np.ndarray, H: np.ndarray) -> tuple[float, n
     return V, np.einsum("aj,jka->k", B, H) * (V / det)
 
 
+@kernel
+def planar_manipulability_gradient(J, grad):
+    """V (eq. 54) and dV/dq into ``grad`` for the planar chain, whose CoG Hessian is
+    H[j, k] = E J[:, max(j, k)] (see ArmCoG.H), in O(n).
+
+    With B = det(A) A^-1 J, dV/dq_k = V/det sum_j B[:, j] . E J[:, max(j, k)]; E J[:, s] is
+    (J[1, s], -J[0, s]). The terms j < k use column k, the terms j >= k their own column j.
+    """
+    n1 = J.shape[1]
+    a = 0.0
+    b = 0.0
+    d = 0.0
+    for k in range(n1):
+        a += J[0, k] * J[0, k]
+        b += J[0, k] * J[1, k]
+        d += J[1, k] * J[1, k]
+    det = a * d - b * b
+    if det <= 0.0:
+        for k in range(n1):
+            grad[k] = 0.0
+        return 0.0
+    V = math.sqrt(det)
+    scale = V / det
+    # tail[k] = sum_{j >= k} B[:, j] . E J[:, j]
+    tail = 0.0
+    for k in range(n1 - 1, -1, -1):
+        b0 = d * J[0, k] - b * J[1, k]
+        b1 = a * J[1, k] - b * J[0, k]
+        tail += b0 * J[1, k] - b1 * J[0, k]
+        grad[k] = tail
+    p0 = 0.0  # sum_{j < k} B[:, j]
+    p1 = 0.0
+    for k in range(n1):
+        grad[k] = scale * (grad[k] + p0 * J[1, k] - p1 * J[0, k])
+        p0 += d * J[0, k] - b * J[1, k]
+        p1 += a * J[1, k] - b * J[0, k]
+    return V
+
+
+@kernel
+def null_space_reference(J, knp, knv, dq, qn):
+    """q_ddot_null of eq. 51 over (q0, arm) into ``qn``, ascending V: the pitch gets none,
+    arm joint k gets ``knp dV/dq_k - knv_k dq_k``. Returns V."""
+    V = planar_manipulability_gradient(J, qn)
+    qn[0] = 0.0
+    for k in range(1, qn.shape[0]):
+        qn[k] = knp * qn[k] - knv[k - 1] * dq[k]
+    return V
+
+
+@kernel
+def wpi_solve(J, w_inv, b, qn, project, out):
+    """out = J+ (b - J qn) + qn (eq. 46), or J+ b + qn without the projection, with the
+    weighted pseudo-inverse J+ = W^-1 J^T (J W^-1 J^T)^-1 of eq. 47 in closed form.
+    Returns det(J W^-1 J^T); the caller rejects a singular one."""
+    n1 = J.shape[1]
+    a = 0.0
+    c = 0.0
+    d = 0.0
+    r0 = b[0]
+    r1 = b[1]
+    for k in range(n1):
+        a += J[0, k] * w_inv[k] * J[0, k]
+        c += J[0, k] * w_inv[k] * J[1, k]
+        d += J[1, k] * w_inv[k] * J[1, k]
+        if project:
+            r0 -= J[0, k] * qn[k]
+            r1 -= J[1, k] * qn[k]
+    det = a * d - c * c
+    y0 = (d * r0 - c * r1) / det
+    y1 = (a * r1 - c * r0) / det
+    for k in range(n1):
+        out[k] = w_inv[k] * (J[0, k] * y0 + J[1, k] * y1) + qn[k]
+    return det
+
+
+@kernel
+def workspace_command(kp, kv, x_cmd, dx_cmd, ddx_cmd, pos, vel, ref, alpha, beta, gain,
+                      d_hat, tau_prev, v_last, started, out):  # fmt: skip
+    """x_ddot_ref of eq. 50 into ``ref``, and ``out = ref + d_hat`` with the workspace DOB
+    (unit nominal mass) updated with the CoG velocity."""
+    for i in range(2):
+        ref[i] = ddx_cmd[i] + kp * (x_cmd[i] - pos[i]) + kv * (dx_cmd[i] - vel[i])
+    dob_update(alpha, beta, gain, d_hat, tau_prev, v_last, vel, started)
+    for i in range(2):
+        out[i] = ref[i] + d_hat[i]
+
+
+@kernel
+def achieved_task(J, qdd, dJdq, drift, out):
+    """The CoG acceleration a solution commands, J qdd (+ J_dot q_dot) [m/s^2]."""
+    for i in range(2):
+        acc = dJdq[i] if drift else 0.0
+        for k in range(J.shape[1]):
+            acc += J[i, k] * qdd[k]
+        out[i] = acc
+
+
 class CoGTask:
     """The pseudo-inverse CoG controller with null-space manipulability.
 
@@ -120,51 +219,75 @@ class CoGTask:
         self.wdob = DisturbanceObserver([1.0, 1.0], self.gains.cutoff_workspace, dt)
         self.V = 0.0
         self.x_ddot_ref = np.zeros(2)
+        self._xdd = np.zeros(2)
+        self._b = np.zeros(2)
+        self._qn = np.zeros(1 + n_arm)
 
     def reset(self, cog: ArmCoG) -> None:
         """Start the workspace DOB at the CoG velocity."""
         self.wdob.reset(cog.vel)
 
+    def _workspace(self, cog: ArmCoG, x_cmd, dx_cmd, ddx_cmd) -> np.ndarray:
+        g, w = self.gains, self.wdob
+        workspace_command(g.kp, g.kv, x_cmd, dx_cmd, ddx_cmd, cog.pos, cog.vel, self.x_ddot_ref,
+                          w._alpha, w._beta, w._gain, w.d_hat, w._tau_prev, w._v_last,
+                          w._started, self._xdd)  # fmt: skip
+        w._started = True
+        return self._xdd
+
     def workspace_reference(self, cog: ArmCoG, x_cmd, dx_cmd, ddx_cmd) -> np.ndarray:
-        """x_ddot_ref of eq. 50 plus the workspace DOB's estimate [m/s^2]."""
-        g = self.gains
-        ref = ddx_cmd + g.kp * (x_cmd - cog.pos) + g.kv * (dx_cmd - cog.vel)  # eq. 50
-        self.x_ddot_ref = ref
-        return self.wdob.command(ref, cog.vel)
+        """x_ddot_ref of eq. 50 plus the workspace DOB's estimate [m/s^2] (updates the DOB).
+
+        Args:
+            x_cmd [m], dx_cmd [m/s], ddx_cmd [m/s^2]: the CoG command (x, z).
+        """
+        x_cmd = as_vector("x_cmd", x_cmd, 2)
+        dx_cmd = as_vector("dx_cmd", dx_cmd, 2)
+        ddx_cmd = as_vector("ddx_cmd", ddx_cmd, 2)
+        return self._workspace(cog, x_cmd, dx_cmd, ddx_cmd).copy()
+
+    def _null(self, cog: ArmCoG, dq: np.ndarray) -> np.ndarray:
+        self.V = null_space_reference(cog.J, self.gains.knp, self.knv, dq, self._qn)
+        return self._qn
 
     def null_reference(self, cog: ArmCoG, dq: np.ndarray) -> np.ndarray:
-        """q_ddot_null of eq. 51 over (q0, arm); the passive pitch gets none [rad/s^2]."""
-        self.V, grad = _manipulability_and_gradient(cog.J, cog.H)
-        out = np.zeros(1 + self.n_arm)
-        # ascend V (the paper writes -K_np dV/dq with V as a cost; here V is maximised)
-        out[1:] = self.gains.knp * grad[1:] - self.knv * dq[1:]
-        return out
+        """q_ddot_null of eq. 51 over (q0, arm); the passive pitch gets none [rad/s^2].
+
+        The null-space term ascends V (the paper writes -K_np dV/dq with V as a cost).
+        """
+        return self._null(cog, as_vector("dq", dq, 1 + self.n_arm)).copy()
+
+    def _task_rhs(self, cog: ArmCoG, x_ddot: np.ndarray) -> np.ndarray:
+        """b = x_ddot - J_dot q_dot (eq. 46), or x_ddot without the drift term (eq. 49)."""
+        b = self._b
+        b[:] = x_ddot
+        if self.gains.drift:
+            b -= cog.dJdq
+        return b
 
     def accelerations(self, cog: ArmCoG, x_ddot: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """q_ddot_ref over (q0, arm) for the task acceleration ``x_ddot`` (eq. 46 / 49)."""
-        Jp = weighted_pinv(cog.J, self.w_inv)
-        b = x_ddot - cog.dJdq if self.gains.drift else x_ddot
-        qn = self.null_reference(cog, dq)
-        if self.gains.project_null:
-            return Jp @ (b - cog.J @ qn) + qn
-        return Jp @ b + qn
+        qn = self._null(cog, dq)
+        out = np.empty(1 + self.n_arm)
+        det = wpi_solve(cog.J, self.w_inv, self._task_rhs(cog, x_ddot), qn,
+                        self.gains.project_null, out)  # fmt: skip
+        if not det > 1e-18:
+            raise np.linalg.LinAlgError(f"weighted_pinv: J W^-1 J^T is singular (det = {det:.3g})")
+        return out
 
     def step(self, cog: ArmCoG, qr, vr, x_cmd, dx_cmd, ddx_cmd) -> np.ndarray:
-        """One tick: joint accelerations over (q0, arm) [rad/s^2].
+        """One tick: joint accelerations over (q0, arm) [rad/s^2] (a new array).
 
         Args:
             cog: the arm CoG terms of this tick; qr, vr: reduced state (theta_w, q0, arm);
-            x_cmd [m], dx_cmd [m/s], ddx_cmd [m/s^2]: the CoG command (x, z).
+            x_cmd [m], dx_cmd [m/s], ddx_cmd [m/s^2]: the CoG command (x, z), float arrays.
         """
-        x_ddot = self.workspace_reference(cog, x_cmd, dx_cmd, ddx_cmd)
+        x_ddot = self._workspace(cog, x_cmd, dx_cmd, ddx_cmd)
         qdd = self.accelerations(cog, x_ddot, vr[1:])
         # Anti-windup: the workspace DOB (unit nominal mass) is told the CoG acceleration the
         # solution commands, J qdd + Jdot qdot. It equals x_ddot for the pseudo-inverse; under a
         # QP's active limits it is what the arm can do, so the DOB does not integrate the rest.
-        achieved = cog.J @ qdd
-        if self.gains.drift:
-            achieved += cog.dJdq
-        self.wdob.applied(achieved)
+        achieved_task(cog.J, qdd, cog.dJdq, self.gains.drift, self.wdob._tau_prev)
         return qdd
 
     def log(self) -> dict[str, float]:

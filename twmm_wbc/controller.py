@@ -17,8 +17,9 @@ import numpy as np
 from .balance import BacksteppingBalancer, BalanceGains, PitchModel
 from .baselines import LQRBalancer, LQRWeights, PDBalancer, PDGains
 from .cog_task import CoGGains, CoGTask
+from .jit import kernel
 from .model import Robot
-from .observers import DisturbanceObserver, WheelDOB, wheel_nominal_inertia
+from .observers import DisturbanceObserver, WheelDOB, dob_update, wheel_nominal_inertia
 from .state import PhysicalState
 from .validation import (
     as_scalar,
@@ -28,6 +29,7 @@ from .validation import (
     positive_vector,
     replace_fields,
 )
+from .vdip import vdip_pitch_model
 
 BALANCERS = ("backstepping", "pd", "lqr")
 ARM_MODES = ("hold", "cog")
@@ -180,6 +182,20 @@ def _command_values(cmd: Command, names: tuple[str, ...]) -> list[float]:
     return [as_scalar(f"command.{n}", getattr(cmd, n)) for n in names]
 
 
+@kernel
+def _arm_torques(alpha, beta, gain, nominal, d_hat, tau_prev, v_last, dq, started, ddq_arm,
+                 tau_ff, effort, out):  # fmt: skip
+    """Joint-space DOB torque (eq. 45) plus a feed-forward, clipped at the effort limits:
+    ``out = clip(Mn ddq_arm + d_hat + tau_ff)``; the DOB is told ``out - tau_ff``."""
+    dob_update(alpha, beta, gain, d_hat, tau_prev, v_last, dq, started)
+    for i in range(out.shape[0]):
+        t = nominal[i] * ddq_arm[i] + d_hat[i] + tau_ff[i]
+        lim = effort[i]
+        t = lim if t > lim else (-lim if t < -lim else t)
+        out[i] = t
+        tau_prev[i] = t - tau_ff[i]
+
+
 class WholeBodyController:
     """Balance + arm control of a two-wheeled mobile manipulator.
 
@@ -240,6 +256,23 @@ class WholeBodyController:
         self.cog_task = self._make_cog_task() if c.arm_mode == "cog" else None
         if self.cog_task is not None:
             self.cog_task.reset(cog)
+            if hasattr(self.cog_task, "use_torque_model"):
+                # torque limits through the joint DOB's model tau = Mn a + d_hat (d_hat is
+                # updated in place, so the task reads the current estimate every tick)
+                self.cog_task.use_torque_model(self.arm_dob.d_hat, self.arm_nominal,
+                                               r.arm_effort)  # fmt: skip
+        # per-tick buffers (the hot path allocates only its outputs)
+        self._qr = np.zeros(r.n)
+        self._vr = np.zeros(r.n)
+        self._dq_view = self._vr[1:]  # rates over (q0, arm)
+        self._terms = r.new_terms()
+        self._J_qd = np.zeros(1 + r.n_arm)
+        self._cog_cmd = self._no_cog_cmd
+        self._cog_buf = np.zeros(6)  # CoG command: (x, z), rates, accelerations
+        self._cog_views = (self._cog_buf[0:2], self._cog_buf[2:4], self._cog_buf[4:6])
+        self._tau_ff = np.zeros(r.n_arm)
+        self._hold_ref = np.zeros(1 + r.n_arm)
+        self._default_cmd = Command()
         # velocity mode state
         self._x_ref = meas.x
         self._v_ref = meas.dx
@@ -271,44 +304,59 @@ class WholeBodyController:
         self._lean[:] = (lean_new, dlean_new)
         return lean_new, dlean_new, ddlean
 
+    def _reduced(self, meas: PhysicalState) -> tuple[np.ndarray, np.ndarray]:
+        """The measurement in reduced coordinates, in the controller's own buffers."""
+        r = self.robot
+        if meas.q.shape[0] != r.n_arm:
+            r.reduced(meas)  # raises, naming the mismatch
+        qr, vr = self._qr, self._vr
+        qr[0] = meas.theta_w
+        qr[1] = meas.q0
+        qr[2:] = meas.q
+        vr[0] = meas.dx / r.R
+        vr[1] = meas.dq0
+        vr[2:] = meas.dq
+        return qr, vr
+
     def step(self, meas: PhysicalState, cmd: Command | None = None) -> Torques:
         """Torques for one tick from the measured state and the command."""
         r, c = self.robot, self.config
-        cmd = cmd or Command()
-        n = r.n_arm
+        if cmd is None:
+            cmd = self._default_cmd
         if self.fallen or abs(meas.q0) > c.fall_limit:
             self.fallen = True
             self._log = {"fallen": 1.0}
-            return Torques(0.0, 0.0, 0.0, np.zeros(n))
-        qr, vr = r.reduced(meas)
-        terms = r.terms(qr, vr)
+            return Torques(0.0, 0.0, 0.0, np.zeros(r.n_arm))
+        qr, vr = self._reduced(meas)
+        terms = r.terms(qr, vr, self._terms)
         # arm: acceleration reference over (q0, arm); the q0 entry is what the arm's solution
         # implies for the passive pitch (~0 with w11 large), used only in eta
-        ddq_ref = self._arm_reference(terms, meas, qr, vr, cmd)
+        ddq_ref = self._arm_reference(terms, meas, cmd)
         ddq_arm = ddq_ref[1:]
         # balance layer
         q0c, dq0c, ddq0c = self._pitch_command(meas, cmd)
-        pm = self._pitch_model(terms, ddq_ref)
+        pm = self._pitch_model(terms, ddq_arm)
         ddqw = self.balancer.wheel_acceleration(meas.q0, meas.dq0, q0c, dq0c, ddq0c, pm)
         # wheel DOB: (dv, dw) -> per-wheel torques
         dth = vr[0]
-        tau_r, tau_l = self.wheel_dob.torques(r.R * ddqw, 0.0, dth, dth)
+        tau_r, tau_l = self.wheel_dob.torque_pair(r.R * ddqw, 0.0, dth, dth)
         lim = 0.5 * r.wheel_effort
         tau_r = min(lim, max(-lim, tau_r))
         tau_l = min(lim, max(-lim, tau_l))
         self.wheel_dob.applied(tau_r, tau_l)
         # arm joint-space DOB, alone (the paper) or on the residual of inverse dynamics
+        tau_ff = self._tau_ff
         if c.arm_torque == "id":
             ddq_full = self._ddq_full
             ddq_full[0] = ddqw
             ddq_full[1] = pm.gamma - pm.beta * ddqw - pm.eta  # predicted pitch (eq. 32)
             ddq_full[2:] = ddq_arm
-            tau_ff = terms.M[2:] @ ddq_full + terms.h[2:] - self.arm_nominal * ddq_arm
-        else:
-            tau_ff = 0.0
-        tau_arm = self.arm_dob.command(ddq_arm, meas.dq) + tau_ff
-        tau_arm = np.clip(tau_arm, self._neg_effort, r.arm_effort)
-        self.arm_dob.applied(tau_arm - tau_ff)
+            tau_ff[:] = terms.M[2:] @ ddq_full + terms.h[2:] - self.arm_nominal * ddq_arm
+        d = self.arm_dob
+        tau_arm = np.empty(r.n_arm)
+        _arm_torques(d._alpha, d._beta, d._gain, d.nominal, d.d_hat, d._tau_prev, d._v_last,
+                     meas.dq, d._started, ddq_arm, tau_ff, r.arm_effort, tau_arm)  # fmt: skip
+        d._started = True
         self._last = (q0c, ddqw, pm, terms.cog.pos, self._cog_cmd)  # log() builds the dict
         self._log = None
         return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
@@ -331,36 +379,38 @@ class WholeBodyController:
             limit_horizon=c.limit_horizon,
         )
 
-    def _arm_reference(self, terms, meas: PhysicalState, qr, vr, cmd: Command) -> np.ndarray:
+    def _arm_reference(self, terms, meas: PhysicalState, cmd: Command) -> np.ndarray:
         """Joint acceleration reference over (q0, arm) [rad/s^2]."""
         c, n = self.config, self.robot.n_arm
         if self.cog_task is None:
             q_cmd = self.q_hold if cmd.q_arm is None else as_vector("command.q_arm", cmd.q_arm, n)
             self._cog_cmd = self._no_cog_cmd
-            out = np.empty(1 + n)
-            out[0] = 0.0
+            out = self._hold_ref
             out[1:] = c.arm_kp * (q_cmd - meas.q) - c.arm_kv * meas.dq
             return out
-        x = self.cog_hold[0] if cmd.x_cog is None else _command_values(cmd, ("x_cog",))[0]
-        z = self.cog_hold[1] if cmd.z_cog is None else _command_values(cmd, ("z_cog",))[0]
-        self._cog_cmd = np.array([x, z])
-        if hasattr(self.cog_task, "set_torque_bounds"):
-            # torque limits through the joint DOB's model tau = Mn a + d_hat
-            d, mn, lim = self.arm_dob.d_hat, self.arm_nominal, self.robot.arm_effort
-            self.cog_task.set_torque_bounds((-lim - d) / mn, (lim - d) / mn)
-        rates = _command_values(cmd, ("dx_cog", "dz_cog", "ddx_cog", "ddz_cog"))
-        dx = np.array(rates[:2])
-        ddx = np.array(rates[2:])
-        return self.cog_task.step(terms.cog, qr, vr, self._cog_cmd, dx, ddx)
+        buf = self._cog_buf
+        x, z = cmd.x_cog, cmd.z_cog
+        buf[0] = self.cog_hold[0] if x is None else x
+        buf[1] = self.cog_hold[1] if z is None else z
+        buf[2] = cmd.dx_cog
+        buf[3] = cmd.dz_cog
+        buf[4] = cmd.ddx_cog
+        buf[5] = cmd.ddz_cog
+        if not math.isfinite(buf.sum()):  # a field-by-field check names the bad one
+            _command_values(cmd, ("x_cog", "z_cog") if x is not None and z is not None else ())
+            _command_values(cmd, ("dx_cog", "dz_cog", "ddx_cog", "ddz_cog"))
+        xc, dxc, ddxc = self._cog_views
+        self._cog_cmd = xc
+        return self.cog_task.step(terms.cog, self._qr, self._vr, xc, dxc, ddxc)
 
-    def _pitch_model(self, terms, ddq_ref: np.ndarray) -> PitchModel:
+    def _pitch_model(self, terms, ddq_arm: np.ndarray) -> PitchModel:
         """gamma, beta, eta of eq. 32 from the VDIP (paper) or the exact model."""
-        ddq_arm = ddq_ref[1:]
         if self.config.balance.coupling == "vdip":
-            vd = terms.vdip
-            # from the arm's commanded accelerations (errata); the pitch is not commanded
-            ddq_d = float(vd.J_qd[1:] @ ddq_arm)
-            return PitchModel(vd.gamma(), vd.beta(), vd.eta(ddq_d))
+            r, cog = self.robot, terms.cog
+            # eta from the arm's commanded accelerations (errata); the pitch is not commanded
+            return PitchModel(*vdip_pitch_model(r.l0, r.body_mass, r.gravity, r.R, cog.mass,
+                                                self._qr[1], cog.pos, cog.J, self._dq_view,
+                                                ddq_arm, self._J_qd))  # fmt: skip
         M, h = terms.M, terms.h
         # Sum of rows theta_w and q0: the motor torque cancels (it reacts on the body).
         _, beta = wheel_nominal_inertia(M)

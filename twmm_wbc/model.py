@@ -27,9 +27,10 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import RobotDescriptionError
+from .jit import kernel
 from .state import PhysicalState
 from .validation import as_vector
-from .vdip import VDIPState
+from .vdip import VDIPState, virtual_link
 
 BODY_LINK = "body"
 WHEEL_JOINTS = ("left_wheel_joint", "right_wheel_joint")
@@ -79,8 +80,6 @@ class ArmCoG:
         J: 2 x (1 + n_arm) Jacobian J_w, columns (q0, q1..qn) (eq. 46-48).
         dJdq: drift dJ_w/dt * dq [m/s^2].
         mass: arm mass m_d [kg].
-        H: second derivatives, ``H[j, k] = d^2 (x_cog, z_cog) / dq_j dq_k`` over
-            (q0, q1..qn), shape (1 + n, 1 + n, 2) [m/rad^2].
     """
 
     pos: np.ndarray
@@ -88,17 +87,137 @@ class ArmCoG:
     J: np.ndarray
     dJdq: np.ndarray
     mass: float
-    H: np.ndarray
+
+    @property
+    def H(self) -> np.ndarray:
+        """Second derivatives ``H[j, k] = d^2 (x_cog, z_cog) / dq_j dq_k`` over (q0, q1..qn),
+        shape (1 + n, 1 + n, 2) [m/rad^2].
+
+        For the planar chain (every joint about +y) column j of J_w is (m_j / m) E (c_j - p_j):
+        the CoM c_j of the subtree beyond joint j (mass m_j) turning about the joint's position
+        p_j (index 0: the pitch, about the axle, carrying the whole arm); E rotates (x, z) to
+        (z, -x). Turning joint k moves that vector by E again when k <= j, or moves only the
+        part beyond k when k > j; with E^2 = -I both cases give
+        H[j, k] = -(m_s / m) (c_s - p_s) = E J[:, s], s = max(j, k).
+        """
+        J = self.J
+        n1 = J.shape[1]
+        ii = np.arange(n1)
+        EJ = np.empty((n1, 2))
+        EJ[:, 0] = J[1]
+        EJ[:, 1] = -J[0]
+        return EJ[np.maximum(ii[:, None], ii[None, :])]
+
+    def copy(self) -> ArmCoG:
+        """An independent copy (the controller's own terms are refilled every tick)."""
+        return ArmCoG(self.pos.copy(), self.vel.copy(), self.J.copy(), self.dJdq.copy(),
+                      self.mass)  # fmt: skip
 
 
-@dataclass
 class RobotTerms:
-    """Everything the controller reads from the model in one tick (reduced coordinates)."""
+    """Everything the controller reads from the model in one tick (reduced coordinates).
 
-    M: np.ndarray
-    h: np.ndarray
-    cog: ArmCoG
-    vdip: VDIPState
+    Attributes:
+        M: reduced inertia matrix S^T M S [kg m^2], n x n.
+        h: reduced Coriolis + centrifugal + gravity vector S^T h [N m].
+        cog: the arm CoG, its Jacobian and drift.
+        qr, vr: the reduced state these terms belong to.
+    """
+
+    def __init__(self, robot: Robot, M, h, cog: ArmCoG, qr, vr):
+        self._robot = robot
+        self.M, self.h, self.cog, self.qr, self.vr = M, h, cog, qr, vr
+
+    @property
+    def vdip(self) -> VDIPState:
+        """The virtual double inverted pendulum of this configuration (eq. 7-11)."""
+        return self._robot._vdip(self.qr, self.vr, self.cog)
+
+    def copy(self) -> RobotTerms:
+        """An independent copy."""
+        qr, vr = np.array(self.qr, dtype=float), np.array(self.vr, dtype=float)
+        return RobotTerms(self._robot, self.M.copy(), self.h.copy(), self.cog.copy(), qr, vr)
+
+
+@kernel
+def _pin_configuration(S, qr, vr, sq, sv, cq, cv, q, v):
+    """Pinocchio's q and v of the reduced state: chart y = S qr, v = S vr; joints with a
+    (cos, sin) configuration get it from their chart angle."""
+    nv, n = S.shape
+    y = np.empty(nv)
+    for i in range(nv):
+        yi = 0.0
+        vi = 0.0
+        for a in range(n):
+            yi += S[i, a] * qr[a]
+            vi += S[i, a] * vr[a]
+        y[i] = yi
+        v[i] = vi
+    for k in range(sq.shape[0]):
+        q[sq[k]] = y[sv[k]]
+    for k in range(cq.shape[0]):
+        q[cq[k]] = math.cos(y[cv[k]])
+        q[cq[k] + 1] = math.sin(y[cv[k]])
+
+
+@kernel
+def _reduce_dynamics(M, nle, s_row, s_col, s_val, Mr, hr):
+    """Reduced dynamics ``Mr = S^T M S`` and ``hr = S^T h`` over the nonzeros (s_row, s_col,
+    s_val) of S, reading only the upper triangle of M (as CRBA fills it)."""
+    n = Mr.shape[0]
+    for a in range(n):
+        hr[a] = 0.0
+        for b in range(n):
+            Mr[a, b] = 0.0
+    nnz = s_row.shape[0]
+    for p in range(nnz):
+        i = s_row[p]
+        a = s_col[p]
+        sa = s_val[p]
+        hr[a] += sa * nle[i]
+        for r in range(nnz):
+            j = s_row[r]
+            mij = M[i, j] if i <= j else M[j, i]
+            Mr[a, s_col[r]] += sa * s_val[r] * mij
+
+
+@kernel
+def _cog_kinematics(Js, com, x_axle, cols, vr, J, pos, vel, drift):
+    """The arm CoG in the vehicle frame from its subtree CoM and CoM Jacobian (world).
+
+    Args:
+        Js: the arm subtree's CoM Jacobian, 3 x nv; com: its CoM [m]; x_axle: axle x [m].
+        cols: velocity indices of (pitch, arm joints); vr: reduced rates.
+        J, pos, vel, drift: outputs J_w (2 x (1 + n_arm)), (x, z) [m], their rate [m/s] and
+            dJ_w/dt dq [m/s^2].
+
+    J_w's columns (q0, arm) leave out the axle's own motion, so J_w dq is the rate relative to
+    the axle. The drift uses the planar chain's Hessian H[j, k] = E J[:, max(j, k)] (ArmCoG.H):
+    sum_jk H[j, k] dq_j dq_k = E sum_s J[:, s] dq_s (dq_s + 2 sum_{j<s} dq_j).
+    """
+    vx = 0.0
+    vz = 0.0
+    ax = 0.0
+    az = 0.0
+    prefix = 0.0
+    for s in range(cols.shape[0]):
+        jx = Js[0, cols[s]]
+        jz = Js[2, cols[s]]
+        J[0, s] = jx
+        J[1, s] = jz
+        w = vr[1 + s]
+        vx += jx * w
+        vz += jz * w
+        ws = w * (w + 2.0 * prefix)
+        prefix += w
+        ax += ws * jz
+        az -= ws * jx
+    pos[0] = com[0] - x_axle
+    pos[1] = com[2]
+    vel[0] = vx
+    vel[1] = vz
+    drift[0] = ax
+    drift[1] = az
 
 
 def _parse_urdf(path: Path) -> tuple[str, float, float, dict[str, np.ndarray]]:
@@ -249,14 +368,13 @@ class Robot:
         self.upper = np.array(m.upperPositionLimit[qidx])
         self.velocity_limit = np.array(m.velocityLimit[self.idx_arm])
         self.ee_frame = m.getFrameId(EE_FRAME) if m.existFrame(EE_FRAME) else None
-        self._a0 = np.zeros(nv)
         self.symmetric = UpperToSymmetric(nv)
-        self._cols = np.concatenate(([self.idx_pitch], self.idx_arm))
-        self._j_ix = np.ix_([0, 2], self._cols)
-        self._xz = [0, 2]
-        n1 = 1 + self.n_arm
-        ii = np.arange(n1)
-        self._hess_idx = np.maximum(ii[:, None], ii[None, :])
+        self._cols = np.concatenate(([self.idx_pitch], self.idx_arm)).astype(np.int64)
+        nz = np.nonzero(S)
+        self._s_row, self._s_col = nz[0].astype(np.int64), nz[1].astype(np.int64)
+        self._s_val = S[nz].astype(float)
+        self._iq_x = m.joints[self.base_id].idx_q
+        self._allocate()
         self.gravity = float(-m.gravity.linear[2])
 
     # ------------------------------------------------------------------ structure
@@ -308,9 +426,14 @@ class Robot:
                 cv.append(jm.idx_v)
             else:
                 raise RobotDescriptionError(f"urdf: unsupported joint type {jm.shortname()}")
-        self._sq, self._sv = np.array(sq, dtype=int), np.array(sv, dtype=int)
-        self._cq, self._cv = np.array(cq, dtype=int), np.array(cv, dtype=int)
-        self._q = np.zeros(m.nq)
+        self._sq, self._sv = np.array(sq, dtype=np.int64), np.array(sv, dtype=np.int64)
+        self._cq, self._cv = np.array(cq, dtype=np.int64), np.array(cv, dtype=np.int64)
+
+    def _allocate(self) -> None:
+        """Per-instance work arrays of the hot path (Pinocchio's q and v)."""
+        self._q = np.zeros(self.model.nq)
+        self._qbuf = np.zeros(self.model.nq)
+        self._vbuf = np.zeros(self.model.nv)
 
     # ------------------------------------------------------------------ coordinates
     def chart_to_q(self, y: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
@@ -335,6 +458,16 @@ class Robot:
         qr = as_vector("qr", qr, self.n)
         if vr is not None:
             vr = as_vector("vr", vr, self.n)
+        return qr, vr
+
+    def _coerce(self, qr, vr) -> tuple[np.ndarray, np.ndarray]:
+        """qr, vr as float vectors of size n: a type check on the hot path, a full one (naming
+        the field) when that fails (the compiled kernels need exact shapes)."""
+        n = self.n
+        if not (type(qr) is np.ndarray and qr.dtype == np.float64 and qr.shape == (n,)):
+            qr = as_vector("qr", qr, n)
+        if not (type(vr) is np.ndarray and vr.dtype == np.float64 and vr.shape == (n,)):
+            vr = as_vector("vr", vr, n)
         return qr, vr
 
     def reduced(self, state: PhysicalState) -> tuple[np.ndarray, np.ndarray]:
@@ -375,43 +508,30 @@ class Robot:
         return pin.centerOfMass(self.model, self.data, self.q_pin(qr), False).copy()
 
     # ------------------------------------------------------------------ arm CoG, VDIP
-    def arm_cog(self, qr: np.ndarray, vr: np.ndarray) -> ArmCoG:
-        """Arm CoG in the vehicle frame with Jacobian and drift (eq. 7-8, 46)."""
-        q = self.q_pin(qr)
-        v = self.S @ vr
-        return self._arm_cog(q, v)
+    def arm_cog(self, qr: np.ndarray, vr: np.ndarray, out: ArmCoG | None = None) -> ArmCoG:
+        """Arm CoG in the vehicle frame with Jacobian and drift (eq. 7-8, 46).
 
-    def _arm_cog(self, q: np.ndarray, v: np.ndarray) -> ArmCoG:
-        m, d, j1 = self.model, self.data, self.arm_ids[0]
-        pin.centerOfMass(m, d, q, v, self._a0, True)
-        # Pinocchio keeps subtree CoM quantities (joint j > 0) in the frame of joint j: rotate
-        # position, velocity and acceleration (= drift, a = 0) to the world in one product.
-        oMj = d.oMi[j1]
-        C = oMj.rotation[self._xz] @ np.column_stack((d.com[j1], d.vcom[j1], d.acom[j1]))
-        t = oMj.translation
-        pos = C[:, 0]
-        pos[0] += t[0] - d.oMi[self.base_id].translation[0]
-        pos[1] += t[2]
-        vel = C[:, 1]
-        vel[0] -= v[self.idx_x]
-        # (called after reading data.com: it rewrites the subtree CoMs in data)
-        J = pin.jacobianSubtreeCenterOfMass(m, d, j1)[self._j_ix]
-        return ArmCoG(pos=pos, vel=vel, J=J, dJdq=C[:, 2], mass=float(d.mass[j1]),
-                      H=self._cog_hessian(J))  # fmt: skip
-
-    def _cog_hessian(self, J: np.ndarray) -> np.ndarray:
-        """Analytic Hessian of the arm CoG for the planar chain (all joints about +y).
-
-        Column j of J_w is (m_j / m) E (c_j - p_j): the CoM c_j of the subtree beyond joint j
-        (mass m_j) turning about the joint's position p_j (index 0: the pitch, about the axle,
-        carrying the whole arm); E rotates (x, z) to (z, -x). Turning joint k moves that
-        vector by E again when k <= j, or moves only the part beyond k when k > j; with
-        E^2 = -I both cases give H[j, k] = -(m_s / m) (c_s - p_s) = E J[:, s], s = max(j, k).
+        Args:
+            qr, vr: reduced state (trusted: see :meth:`check_reduced`).
+            out: an ArmCoG to refill in place instead of a new one.
         """
-        EJ = np.empty((J.shape[1], 2))
-        EJ[:, 0] = J[1]
-        EJ[:, 1] = -J[0]
-        return EJ[self._hess_idx]
+        qr, vr = self._coerce(qr, vr)
+        out = self._new_cog() if out is None else out
+        q, v = self._qbuf, self._vbuf
+        _pin_configuration(self.S, qr, vr, self._sq, self._sv, self._cq, self._cv, q, v)
+        self._fill_cog(q, vr, out)
+        return out
+
+    def _new_cog(self) -> ArmCoG:
+        n1 = 1 + self.n_arm
+        return ArmCoG(np.zeros(2), np.zeros(2), np.zeros((2, n1)), np.zeros(2), self.arm_mass)
+
+    def _fill_cog(self, q: np.ndarray, vr: np.ndarray, out: ArmCoG) -> None:
+        m, d, j1 = self.model, self.data, self.arm_ids[0]
+        # with q, Pinocchio runs its own kinematics and leaves the subtree CoM in data.com
+        Js = pin.jacobianSubtreeCenterOfMass(m, d, q, j1)
+        _cog_kinematics(Js, d.com[j1], q[self._iq_x], self._cols, vr, out.J, out.pos, out.vel,
+                        out.dJdq)  # fmt: skip
 
     def vdip(self, qr: np.ndarray, vr: np.ndarray, cog: ArmCoG | None = None) -> VDIPState:
         """The virtual double inverted pendulum of this configuration (eq. 7-11, errata)."""
@@ -420,17 +540,9 @@ class Robot:
         return self._vdip(qr, vr, cog)
 
     def _vdip(self, qr: np.ndarray, vr: np.ndarray, cog: ArmCoG) -> VDIPState:
-        q0, dq0 = float(qr[1]), float(vr[1])
-        x0, z0 = self.l0 * math.sin(q0), self.l0 * math.cos(q0)  # arm joint 1, vehicle frame
-        px, pz = cog.pos
-        dx, dz = float(px) - x0, float(pz) - z0
-        l_d2 = dx * dx + dz * dz
-        # q_d = atan2(dx, dz), absolute (errata to eq. 11). Its Jacobian over (q0, arm):
-        # (dz d(dx) - dx d(dz)) / l_d^2, where joint 1 moves with q0 only:
-        # d(x0, z0)/dq0 = (z0, -x0).
-        J = cog.J
-        J_qd = (dz * J[0] - dx * J[1]) / l_d2
-        J_qd[0] -= (dz * z0 + dx * x0) / l_d2
+        q0 = float(qr[1])
+        J_qd = np.empty(1 + self.n_arm)
+        l_d, q_d, dq_d = virtual_link(self.l0, q0, cog.pos, cog.J, vr[1:], J_qd)
         return VDIPState(
             wheel_mass=self.wheel_mass,
             body_mass=self.body_mass,
@@ -438,25 +550,38 @@ class Robot:
             R=self.R,
             g=self.gravity,
             m_d=cog.mass,
-            l_d=math.sqrt(l_d2),
-            q_d=math.atan2(dx, dz),
-            dq_d=float(J_qd @ vr[1:]),
+            l_d=l_d,
+            q_d=q_d,
+            dq_d=dq_d,
             J_qd=J_qd,
             q0=q0,
-            dq0=dq0,
+            dq0=float(vr[1]),
         )
 
-    def terms(self, qr: np.ndarray, vr: np.ndarray) -> RobotTerms:
-        """All per-tick model quantities, each Pinocchio algorithm run once."""
+    def new_terms(self) -> RobotTerms:
+        """Zeroed buffers for :meth:`terms` ``(..., out=)``."""
+        n = self.n
+        return RobotTerms(self, np.zeros((n, n)), np.zeros(n), self._new_cog(), None, None)
+
+    def terms(self, qr: np.ndarray, vr: np.ndarray, out: RobotTerms | None = None) -> RobotTerms:
+        """All per-tick model quantities: CRBA, RNEA and the subtree CoM Jacobian, once each.
+
+        Args:
+            qr, vr: reduced state (trusted: see :meth:`check_reduced`); kept by reference.
+            out: buffers from :meth:`new_terms` to refill in place (the controller's hot path:
+                no allocation); None returns new ones.
+        """
+        qr, vr = self._coerce(qr, vr)
+        out = self.new_terms() if out is None else out
         m, d = self.model, self.data
-        q = self.chart_to_q(self.S @ qr, self._q)
-        v = self.S @ vr
+        q, v = self._qbuf, self._vbuf
+        _pin_configuration(self.S, qr, vr, self._sq, self._sv, self._cq, self._cv, q, v)
         M = pin.crba(m, d, q)
-        M = self.symmetric(M)
         h = pin.nonLinearEffects(m, d, q, v)
-        cog = self._arm_cog(q, v)
-        St = self.S.T
-        return RobotTerms(M=St @ M @ self.S, h=St @ h, cog=cog, vdip=self._vdip(qr, vr, cog))
+        _reduce_dynamics(M, h, self._s_row, self._s_col, self._s_val, out.M, out.h)
+        self._fill_cog(q, vr, out.cog)
+        out.qr, out.vr = qr, vr
+        return out
 
     def yaw_inertia(self, qr: np.ndarray) -> float:
         """Inertia of the whole robot about the vertical axis through the axle [kg m^2]."""
@@ -484,7 +609,7 @@ class Robot:
         new.data = new.model.createData()
         new.total_mass = self.total_mass + mass
         new.arm_mass = self.arm_mass + mass
-        new._q = np.zeros(new.model.nq)
+        new._allocate()
         return new
 
     # ------------------------------------------------------------------ statics

@@ -12,7 +12,27 @@ from __future__ import annotations
 
 import numpy as np
 
+from .jit import kernel
 from .validation import as_vector, positive, positive_vector
+
+
+@kernel
+def dob_update(alpha, beta, gain, d_hat, tau_prev, v_last, v, started):
+    """One observer update in place (eq. 45, exact ZOH low-pass on the backward difference):
+    ``d_k = alpha d_{k-1} + beta tau_{k-1} - gain (v_k - v_{k-1})``, then ``v_last = v``.
+    Before the first rate is seen (``started`` False) only ``v_last`` is set."""
+    for i in range(d_hat.shape[0]):
+        if started:
+            d_hat[i] = alpha[i] * d_hat[i] + beta[i] * tau_prev[i] - gain[i] * (v[i] - v_last[i])
+        v_last[i] = v[i]
+
+
+@kernel
+def dob_command(alpha, beta, gain, nominal, d_hat, tau_prev, v_last, v, started, a_ref, out):
+    """Update the estimate with the rate ``v``, then ``out = Mn a_ref + d_hat``."""
+    dob_update(alpha, beta, gain, d_hat, tau_prev, v_last, v, started)
+    for i in range(d_hat.shape[0]):
+        out[i] = nominal[i] * a_ref[i] + d_hat[i]
 
 
 class DisturbanceObserver:
@@ -41,30 +61,37 @@ class DisturbanceObserver:
         """Start with rate ``v`` and a disturbance estimate ``d_hat`` (default zeros)."""
         self._v_last = np.zeros(self.n) if v is None else as_vector("v", v, self.n).copy()
         d = np.zeros(self.n) if d_hat is None else as_vector("d_hat", d_hat, self.n)
+        #: the current disturbance estimate [N m] (or [N]); updated in place every tick
         self.d_hat = d.copy()
         self._tau_prev = d.copy()
         self._started = False
 
+    def _vec(self, name: str, x) -> np.ndarray:
+        # the kernels index without bounds checks: a type check here, the full one on failure
+        if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (self.n,):
+            return x
+        return as_vector(name, x, self.n)
+
     def estimate(self, v: np.ndarray) -> np.ndarray:
-        """Update with the measured rate ``v`` [rad/s]; return the disturbance estimate."""
-        if self._started:
-            self.d_hat = (
-                self._alpha * self.d_hat
-                + self._beta * self._tau_prev
-                - self._gain * (v - self._v_last)
-            )
+        """Update with the measured rate ``v`` [rad/s]; return (a copy of) the estimate."""
+        dob_update(self._alpha, self._beta, self._gain, self.d_hat, self._tau_prev,
+                   self._v_last, self._vec("v", v), self._started)  # fmt: skip
         self._started = True
-        self._v_last = np.array(v, dtype=float)
-        return self.d_hat
+        return self.d_hat.copy()
 
     def command(self, a_ref: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Torque for the acceleration reference ``a_ref`` [rad/s^2] at rate ``v``."""
-        d = self.estimate(v)
-        return self.nominal * a_ref + d
+        """Torque ``Mn a_ref + d_hat`` for the acceleration reference ``a_ref`` [rad/s^2] at
+        the measured rate ``v`` [rad/s]; a new array."""
+        out = np.empty(self.n)
+        dob_command(self._alpha, self._beta, self._gain, self.nominal, self.d_hat,
+                    self._tau_prev, self._v_last, self._vec("v", v), self._started,
+                    self._vec("a_ref", a_ref), out)  # fmt: skip
+        self._started = True
+        return out
 
     def applied(self, tau: np.ndarray) -> None:
         """Tell the observer the torque actually applied (after saturation) this tick."""
-        self._tau_prev = np.array(tau, dtype=float)
+        self._tau_prev[:] = self._vec("tau", tau)
 
 
 class WheelDOB:
@@ -108,6 +135,7 @@ class WheelDOB:
         )
         self._v = np.zeros(2)
         self._a = np.zeros(2)
+        self._tau = np.zeros(2)
 
     def reset(self, dtheta_common: float = 0.0, dtheta_diff: float = 0.0) -> None:
         """Reset with the wheels' common and differential rates [rad/s]."""
@@ -119,17 +147,29 @@ class WheelDOB:
         The channel coordinates are the common wheel rotation (q_r + q_l)/2, with acceleration
         dv / R, and the half difference (q_r - q_l)/2, with acceleration W dw / (2 R) (eq. 6).
         """
-        R, W = self.R, self.tread
-        self._a[0] = dv / R
-        self._a[1] = W * dw / (2.0 * R)
-        self._v[0] = 0.5 * (dtheta_r + dtheta_l)
-        self._v[1] = 0.5 * (dtheta_r - dtheta_l)
-        tau = self.dob.command(self._a, self._v)  # (common torque, differential torque)
-        return np.array([0.5 * (tau[0] + tau[1]), 0.5 * (tau[0] - tau[1])])
+        return np.array(self.torque_pair(dv, dw, dtheta_r, dtheta_l))
+
+    def torque_pair(
+        self, dv: float, dw: float, dtheta_r: float, dtheta_l: float
+    ) -> tuple[float, float]:
+        """As :meth:`torques`, as a tuple of floats (the controller's hot path)."""
+        R = self.R
+        a, v, tau, d = self._a, self._v, self._tau, self.dob
+        a[0] = dv / R
+        a[1] = self.tread * dw / (2.0 * R)
+        v[0] = 0.5 * (dtheta_r + dtheta_l)
+        v[1] = 0.5 * (dtheta_r - dtheta_l)
+        # (common torque, differential torque)
+        dob_command(d._alpha, d._beta, d._gain, d.nominal, d.d_hat, d._tau_prev, d._v_last, v,
+                    d._started, a, tau)  # fmt: skip
+        d._started = True
+        return 0.5 * (tau[0] + tau[1]), 0.5 * (tau[0] - tau[1])
 
     def applied(self, tau_r: float, tau_l: float) -> None:
         """Feed back the torques actually applied [N m]."""
-        self.dob.applied(np.array([tau_r + tau_l, tau_r - tau_l]))
+        prev = self.dob._tau_prev
+        prev[0] = tau_r + tau_l
+        prev[1] = tau_r - tau_l
 
 
 def wheel_nominal_inertia(M: np.ndarray) -> tuple[float, float]:

@@ -31,10 +31,39 @@ import numpy as np
 
 from .cog_task import CoGGains, CoGTask, weighted_pinv
 from .errors import TwmmInputError
-from .validation import positive
+from .jit import kernel
+from .validation import as_vector, positive
 
 FAST_BACKENDS = ("osqp", "daqp", "proxqp")
 BIG = 1e6  # stands for an absent bound [rad/s^2]
+
+
+@kernel
+def acceleration_bounds(q, dq, lower, upper, vmax, T, Tv, torque_lb, torque_ub, d_hat, nominal,
+                        effort, use_model, lb, ub):  # fmt: skip
+    """Arm acceleration bounds [rad/s^2] into ``lb``, ``ub`` (see the module docstring).
+
+    The torque bounds come from ``torque_lb``/``torque_ub`` or, with ``use_model``, from the
+    joint DOB's model tau = Mn a + d_hat within +-effort. Where the bounds cross, the position
+    bound wins.
+    """
+    for i in range(q.shape[0]):
+        # critically damped approach to the limit: a = (limit - q) / T^2 - 2 dq / T
+        lp = (lower[i] - q[i]) / (T * T) - 2.0 * dq[i] / T
+        up = (upper[i] - q[i]) / (T * T) - 2.0 * dq[i] / T
+        if use_model:
+            tl = (-effort[i] - d_hat[i]) / nominal[i]
+            tu = (effort[i] - d_hat[i]) / nominal[i]
+        else:
+            tl = torque_lb[i]
+            tu = torque_ub[i]
+        lo = max(lp, max((-vmax[i] - dq[i]) / Tv, tl))
+        hi = min(up, min((vmax[i] - dq[i]) / Tv, tu))
+        if lo > hi:  # position safety first
+            lo = min(lp, up)
+            hi = max(lp, up)
+        lb[i] = lo
+        ub[i] = hi
 
 
 def installed_backends() -> list[str]:
@@ -218,31 +247,46 @@ class QPCoGTask(CoGTask):
         self.pitch_bound = positive("pitch_accel_bound", pitch_accel_bound)
         n1 = 1 + robot.n_arm
         self.W = np.diag(1.0 / self.w_inv)
+        self._neg_w = -1.0 / self.w_inv
         self._solver = _FAST[backend](self.W, n1, self.eps, self.pitch_bound) if fast else None
-        self.torque_lb = np.full(robot.n_arm, -BIG)
-        self.torque_ub = np.full(robot.n_arm, BIG)
+        n = robot.n_arm
+        self.torque_lb = np.full(n, -BIG)
+        self.torque_ub = np.full(n, BIG)
+        self._torque_model = (np.zeros(n), np.ones(n), np.ones(n))
+        self._use_model = False
         self.status = "optimal"
         self._qr = None
         self._vr = None
+        self._lb = np.zeros(n)
+        self._ub = np.zeros(n)
+        self._q = np.zeros(n1)
 
     def set_torque_bounds(self, lb: np.ndarray, ub: np.ndarray) -> None:
         """Acceleration bounds [rad/s^2] that keep the joint torques within their limits."""
-        self.torque_lb, self.torque_ub = lb, ub
+        n = self.n_arm
+        self.torque_lb, self.torque_ub = as_vector("lb", lb, n), as_vector("ub", ub, n)
+        self._use_model = False
+
+    def use_torque_model(self, d_hat: np.ndarray, nominal: np.ndarray, effort: np.ndarray):
+        """Torque bounds from a joint DOB's model tau = Mn a + d_hat within +-effort [N m],
+        read every tick (``d_hat`` is the DOB's own array, updated in place)."""
+        n = self.n_arm
+        self._torque_model = (d_hat, as_vector("nominal", nominal, n),
+                              as_vector("effort", effort, n))  # fmt: skip
+        self._use_model = True
+
+    def _bounds(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        d_hat, nominal, effort = self._torque_model
+        acceleration_bounds(q, dq, self.lower, self.upper, self.vmax, self.T, self.Tv,
+                            self.torque_lb, self.torque_ub, d_hat, nominal, effort,
+                            self._use_model, self._lb, self._ub)  # fmt: skip
+        return self._lb, self._ub
 
     def bounds(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Acceleration bounds of the arm joints at (q, dq) [rad/s^2]."""
-        T, Tv = self.T, self.Tv
-        # critically damped approach to the limit: a = (limit - q) / T^2 - 2 dq / T
-        lb_pos = (self.lower - q) / (T * T) - 2.0 * dq / T
-        ub_pos = (self.upper - q) / (T * T) - 2.0 * dq / T
-        lb = np.maximum.reduce([lb_pos, (-self.vmax - dq) / Tv, self.torque_lb])
-        ub = np.minimum.reduce([ub_pos, (self.vmax - dq) / Tv, self.torque_ub])
-        crossed = lb > ub
-        if crossed.any():  # position safety first
-            lb = np.where(crossed, np.minimum(lb_pos, ub_pos), lb)
-            ub = np.where(crossed, np.maximum(lb_pos, ub_pos), ub)
-            lb, ub = np.minimum(lb, ub), np.maximum(lb, ub)
-        return lb, ub
+        """Acceleration bounds of the arm joints at (q, dq) [rad/s^2] (new arrays)."""
+        n = self.n_arm
+        lb, ub = self._bounds(as_vector("q", q, n), as_vector("dq", dq, n))
+        return lb.copy(), ub.copy()
 
     def step(self, cog, qr, vr, x_cmd, dx_cmd, ddx_cmd) -> np.ndarray:
         """One tick; as :meth:`CoGTask.step` with the joint limits enforced."""
@@ -252,10 +296,11 @@ class QPCoGTask(CoGTask):
     def accelerations(self, cog, x_ddot, dq) -> np.ndarray:
         """Solve the QP for the task acceleration ``x_ddot`` (falls back as documented)."""
         J = cog.J
-        b = x_ddot - cog.dJdq if self.gains.drift else x_ddot
-        qn = self.null_reference(cog, dq)
-        lb, ub = self.bounds(self._qr[2:], self._vr[2:])
-        q = -self.W @ qn
+        b = self._task_rhs(cog, x_ddot)
+        qn = self._null(cog, dq)
+        lb, ub = self._bounds(self._qr[2:], self._vr[2:])
+        q = self._q
+        np.multiply(self._neg_w, qn, out=q)  # -W qn (W diagonal)
         x = self._solve(q, J, b, lb, ub)
         self.status = "optimal"
         if x is None or not np.all(np.isfinite(x)):

@@ -43,6 +43,14 @@ class PhysicalState:
         self.q = as_vector("q", self.q)
         self.dq = as_vector("dq", self.dq, self.q.shape[0])
 
+    @classmethod
+    def trusted(cls, x, theta_w, q0, q, dx, dq0, dq) -> PhysicalState:
+        """Build a state from values known to be valid (floats, float arrays of one length)
+        without the checks; the simulator's hot path. Anything else: use the constructor."""
+        self = object.__new__(cls)
+        self.__dict__.update(x=x, theta_w=theta_w, q0=q0, q=q, dx=dx, dq0=dq0, dq=dq)
+        return self
+
     @property
     def n_arm(self) -> int:
         """Number of arm joints."""

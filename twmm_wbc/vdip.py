@@ -13,6 +13,63 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .jit import kernel
+
+
+@kernel
+def virtual_link(l0, q0, pos, J, dq, J_qd):
+    """The virtual link from arm joint 1 to the arm CoG (eq. 9-11, errata: absolute angle).
+
+    Args:
+        l0: body length, axle to joint 1 [m]; q0: pitch [rad].
+        pos: arm CoG (x, z) in the vehicle frame [m]; J: its Jacobian over (q0, arm).
+        dq: rates over (q0, arm) [rad/s].
+        J_qd: output, d q_d / d(q0, arm).
+
+    Returns:
+        (l_d [m], q_d [rad], dq_d [rad/s]).
+    """
+    x0 = l0 * math.sin(q0)  # arm joint 1 in the vehicle frame
+    z0 = l0 * math.cos(q0)
+    dx = pos[0] - x0
+    dz = pos[1] - z0
+    l_d2 = dx * dx + dz * dz
+    # q_d = atan2(dx, dz); its Jacobian (dz d(dx) - dx d(dz)) / l_d^2, where joint 1 moves
+    # with q0 only: d(x0, z0)/dq0 = (z0, -x0).
+    dq_d = 0.0
+    for k in range(J.shape[1]):
+        jk = (dz * J[0, k] - dx * J[1, k]) / l_d2
+        if k == 0:
+            jk -= (dz * z0 + dx * x0) / l_d2
+        J_qd[k] = jk
+        dq_d += jk * dq[k]
+    return math.sqrt(l_d2), math.atan2(dx, dz), dq_d
+
+
+@kernel
+def vdip_eta(m_d, l_d, q_d, dq_d, q0, body_mass, l0, ddq_d):
+    """eta of eq. 35 with the squared rate (errata) [1/s^2]."""
+    s = math.sin(q0 - q_d)
+    c = math.cos(q0 - q_d)
+    return m_d * l_d * (c * ddq_d + dq_d * dq_d * s) / ((body_mass + m_d) * l0)
+
+
+@kernel
+def vdip_pitch_model(l0, body_mass, g, R, m_d, q0, pos, J, dq, ddq_arm, J_qd):
+    """(gamma, beta, eta) of eq. 33-35 in one call, the controller's hot path.
+
+    Args: as :func:`virtual_link`, plus body_mass m0 [kg], g [m/s^2], R [m], m_d [kg] and the
+    arm's commanded accelerations ``ddq_arm`` [rad/s^2], which give q_d's acceleration (errata:
+    the pitch is not commanded).
+    """
+    l_d, q_d, dq_d = virtual_link(l0, q0, pos, J, dq, J_qd)
+    ddq_d = 0.0
+    for k in range(ddq_arm.shape[0]):
+        ddq_d += J_qd[1 + k] * ddq_arm[k]
+    gamma = g * math.sin(q0) / l0  # eq. 33
+    beta = R * math.cos(q0) / l0  # eq. 34
+    return gamma, beta, vdip_eta(m_d, l_d, q_d, dq_d, q0, body_mass, l0, ddq_d)
+
 
 @dataclass
 class VDIPState:
@@ -92,6 +149,5 @@ class VDIPState:
         Args:
             ddq_d: virtual-link angular acceleration [rad/s^2], from the arm's reference.
         """
-        s, c = math.sin(self.q0 - self.q_d), math.cos(self.q0 - self.q_d)
-        num = self.m_d * self.l_d * (c * ddq_d + self.dq_d**2 * s)
-        return num / ((self.body_mass + self.m_d) * self.l0)
+        return vdip_eta(self.m_d, self.l_d, self.q_d, self.dq_d, self.q0, self.body_mass,
+                        self.l0, float(ddq_d))  # fmt: skip
