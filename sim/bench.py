@@ -158,14 +158,6 @@ def _pin_minverse(ctx: BenchContext, quick: bool) -> Case:
     return Case(run=run, calls=n)
 
 
-def _controller(ctx: BenchContext):
-    from twmm_wbc.controller import WholeBodyController
-
-    ctrl = WholeBodyController(ctx.plant.robot)
-    ctrl.reset(ctx.state0)
-    return ctrl
-
-
 def _balance_step(ctx: BenchContext, quick: bool) -> Case:
     from twmm_wbc.balance import BacksteppingBalancer, PitchModel
 
@@ -196,38 +188,90 @@ def _robot_terms(ctx: BenchContext, quick: bool) -> Case:
     return Case(run=run, calls=n)
 
 
-def _controller_step(ctx: BenchContext, quick: bool) -> Case:
+def _cog_command(x0: float, z0: float):
+    """A CoG command that keeps the task busy: x sways +-20 mm at 0.5 Hz, z holds."""
     from twmm_wbc.controller import Command
 
-    ctrl = _controller(ctx)
-    cmd = Command()
-    n = 100 if quick else 1000
-    st = ctx.state0
+    w = math.pi
+
+    def command(t: float) -> Command:
+        s, c = math.sin(w * t), math.cos(w * t)
+        return Command(x_cog=x0 + 0.02 * s, dx_cog=0.02 * w * c, ddx_cog=-0.02 * w * w * s,
+                       z_cog=z0)  # fmt: skip
+
+    return command
+
+
+def _record(robot, state0: PhysicalState, ticks: int, cog_mode: bool, **options):
+    """Measurements and commands of a closed-loop run (controller + plant), to replay.
+
+    Replaying them into a fresh controller with the same options reproduces the run's
+    internal states exactly (everything is deterministic), so a timed replay measures the
+    controller on its normal path, observers and QP included, without the plant.
+    """
+    from twmm_wbc.controller import Command, WholeBodyController
+
+    plant = Plant(robot)
+    ctrl = WholeBodyController(robot, arm_mode="cog" if cog_mode else "hold", **options)
+    plant.reset(state0)
+    ctrl.reset(state0)
+    if cog_mode:
+        x0, z0 = robot.arm_cog(*robot.reduced(state0)).pos
+        command = _cog_command(float(x0), float(z0))
+    else:
+        cmd0 = Command()
+
+        def command(t: float) -> Command:
+            return cmd0
+
+    ticks_out = []
+    for k in range(ticks):
+        meas = plant.state
+        cmd = command(k * plant.dt)
+        ticks_out.append((meas, cmd))
+        tau = ctrl.step(meas, cmd)
+        plant.step(tau.tau_w, tau.tau_arm)
+    return ctrl, ticks_out
+
+
+def _replay_case(robot, state0: PhysicalState, quick: bool, cog_mode: bool, **options) -> Case:
+    ctrl, ticks = _record(robot, state0, 50 if quick else 500, cog_mode, **options)
+    if ctrl.fallen:  # the zero-torque path of a fallen robot is not worth timing
+        raise RuntimeError(f"bench: the recorded run fell (options {options}); fix the setup")
+    step = ctrl.step
+    first = ticks[0][0]
+
+    def prepare() -> None:
+        ctrl.reset(first)
 
     def run() -> None:
-        for _ in range(n):
-            ctrl.step(st, cmd)
+        for meas, cmd in ticks:
+            step(meas, cmd)
 
-    return Case(run=run, calls=n, prepare=lambda: ctrl.reset(st))
+    def extra() -> dict:
+        out = {"ticks": len(ticks), "fallen": bool(ctrl.fallen)}
+        task = ctrl.cog_task
+        if task is not None and hasattr(task, "status"):
+            ctrl.reset(first)
+            counts: dict[str, int] = {}
+            for meas, cmd in ticks:
+                step(meas, cmd)
+                counts[task.status] = counts.get(task.status, 0) + 1
+            out["qp_status"] = counts
+        return out
+
+    return Case(run=run, calls=len(ticks), prepare=prepare, extra=extra)
+
+
+def _controller_step(ctx: BenchContext, quick: bool) -> Case:
+    return _replay_case(ctx.plant.robot, ctx.state0, quick, cog_mode=False)
 
 
 def _cog_step(solver: str):
     """WholeBodyController.step in arm mode "cog" with the given CoG solver."""
 
     def make(ctx: BenchContext, quick: bool) -> Case:
-        from twmm_wbc.controller import Command, WholeBodyController
-
-        ctrl = WholeBodyController(ctx.plant.robot, arm_mode="cog", cog_solver=solver)
-        st = ctx.state0
-        ctrl.reset(st)
-        cmd = Command(x_cog=0.01, z_cog=0.30)
-        n = 50 if quick else 500
-
-        def run() -> None:
-            for _ in range(n):
-                ctrl.step(st, cmd)
-
-        return Case(run=run, calls=n, prepare=lambda: ctrl.reset(st))
+        return _replay_case(ctx.plant.robot, ctx.state0, quick, cog_mode=True, cog_solver=solver)
 
     return make
 
@@ -278,47 +322,89 @@ def _pink_solve_ik(ctx: BenchContext, quick: bool) -> Case | None:
 
 
 def _closed_loop_exp1(ctx: BenchContext, quick: bool) -> Case:
-    """One control tick of exp1: WholeBodyController (CoG, WPI) + Plant.step (RK4)."""
-    from twmm_wbc.controller import Command, WholeBodyController
+    """Ticks of exp1 in sequence: its command, WholeBodyController.step, Plant.step.
 
-    robot = ctx.plant.robot
-    plant = Plant(robot)
-    ctrl = WholeBodyController(robot, arm_mode="cog")
-    st0 = ctx.state0
-    n = 100 if quick else 1000
-    cmd = Command(x_cog=0.01)
+    The rounds continue one run (no reset), so they cover exp1's hold and its CoG sine.
+    """
+    from twmm_wbc.controller import WholeBodyController
 
-    def prepare() -> None:
-        plant.reset(st0)
-        ctrl.reset(st0)
+    from .experiments import build_robots, controller_options, scenario_command
+    from .scenario import load_scenario
 
-    def run() -> None:
-        for _ in range(n):
-            tau = ctrl.step(plant.state, cmd)
-            plant.step(tau.tau_w, tau.tau_arm)
-
-    return Case(run=run, calls=n, prepare=prepare, extra=lambda: {"dt": plant.dt})
-
-
-def _cog_step_7dof(ctx: BenchContext, quick: bool) -> Case:
-    """The CoG-mode controller step with a 7-DOF arm on the same base (scaling)."""
-    from twmm_wbc.controller import Command, WholeBodyController
-    from twmm_wbc.model import robot_from_params
-    from twmm_wbc.params import RobotParams
-
-    robot = robot_from_params(RobotParams.with_arm(7))
-    st = PhysicalState(q0=RESET_PITCH, q=np.radians([-20, 30, 30, 25, 20, 15, 10]),
-                       dq=np.zeros(7))  # fmt: skip
-    ctrl = WholeBodyController(robot, arm_mode="cog", cog=_knv_gains(7))
-    ctrl.reset(st)
-    cmd = Command()
-    n = 50 if quick else 500
+    sc = load_scenario("exp1")
+    plant_robot, ctrl_robot = build_robots(sc)
+    plant = Plant(plant_robot, dt=sc.dt)
+    ctrl = WholeBodyController(ctrl_robot, **controller_options(sc))
+    n = plant_robot.n_arm
+    init = PhysicalState(q0=sc.initial["q0"], q=np.array(sc.initial["q"]), dq=np.zeros(n))
+    plant.reset(init)
+    ctrl.reset(init)
+    command = scenario_command(sc)
+    ticks = 100 if quick else 1000
+    k0 = [0]
+    worst = [0.0]
 
     def run() -> None:
-        for _ in range(n):
-            ctrl.step(st, cmd)
+        step, pstep, dt = ctrl.step, plant.step, plant.dt
+        k = k0[0]
+        for _ in range(ticks):
+            meas = plant.state
+            tau = step(meas, command(k * dt))
+            pstep(tau.tau_w, tau.tau_arm)
+            k += 1
+        k0[0] = k
+        worst[0] = max(worst[0], abs(plant.state.q0))
 
-    return Case(run=run, calls=n, prepare=lambda: ctrl.reset(st))
+    def extra() -> dict:
+        return {"dt": plant.dt, "simulated_s": k0[0] * plant.dt, "fallen": bool(ctrl.fallen),
+                "max_abs_q0_deg_at_round_ends": math.degrees(worst[0])}  # fmt: skip
+
+    return Case(run=run, calls=ticks, extra=extra)
+
+
+def _runner_exp1(ctx: BenchContext, quick: bool) -> Case:
+    """exp1 through run_closed_loop (the loop of ``twmm run``: sensor, logging, true CoG)."""
+    from twmm_wbc.controller import WholeBodyController
+
+    from .experiments import build_robots, controller_options, scenario_command
+    from .runner import run_closed_loop
+    from .scenario import load_scenario
+
+    sc = load_scenario("exp1")
+    plant_robot, ctrl_robot = build_robots(sc)
+    plant = Plant(plant_robot, dt=sc.dt)
+    ctrl = WholeBodyController(ctrl_robot, **controller_options(sc))
+    n = plant_robot.n_arm
+    init = PhysicalState(q0=sc.initial["q0"], q=np.array(sc.initial["q"]), dq=np.zeros(n))
+    duration = 0.2 if quick else 2.0
+
+    def run() -> None:
+        run_closed_loop(plant, ctrl, init, duration, scenario_command(sc))
+
+    return Case(run=run, calls=round(duration / sc.dt) + 1, extra=lambda: {"dt": sc.dt})
+
+
+#: Controller options of the scaling pair. With a diagonal joint DOB (the paper's, cut-off
+#: 80 rad/s) an arm of five or more links of this mass split does not balance: the light distal
+#: links feel an effective inertia 1/(M^-1)_ii tens of times below M_ii, and the discrete DOB
+#: loop goes unstable. Inverse dynamics with a slow DOB on the residual balances both arms.
+SCALING_OPTIONS = {"arm_torque": "id", "cutoff_joint": 1.0}
+
+
+def _cog_step_arm(n: int):
+    """The CoG-mode controller step (WPI) with an n-link arm on the same base (scaling)."""
+
+    def make(ctx: BenchContext, quick: bool) -> Case:
+        from twmm_wbc.model import robot_from_params
+        from twmm_wbc.params import RobotParams
+
+        robot = robot_from_params(RobotParams.with_arm(n))
+        q = np.radians([-20, 30, 30, 25, 20, 15, 10, 5, 5, 5][:n]) if n != 3 else ctx.state0.q
+        st = PhysicalState(q0=RESET_PITCH, q=q, dq=np.zeros(n))
+        return _replay_case(robot, st, quick, cog_mode=True, cog=_knv_gains(n),
+                            **SCALING_OPTIONS)  # fmt: skip
+
+    return make
 
 
 def _knv_gains(n: int):
@@ -354,14 +440,21 @@ BENCHMARKS: list[Benchmark] = [
     ),
     Benchmark(
         "controller_step",
-        "WholeBodyController.step: backstepping balance, wheel DOB, arm hold + joint DOB",
+        "WholeBodyController.step: backstepping balance, wheel DOB, arm hold + joint DOB "
+        "(a recorded closed-loop run replayed, as for every controller_step_*)",
         _controller_step,
     ),
     *_cog_benchmarks(),
     Benchmark(
-        "controller_step_cog_wpi_7dof",
-        "as controller_step_cog_wpi with a 7-DOF arm on the same base (scaling)",
-        _cog_step_7dof,
+        "scaling_cog_wpi_3dof",
+        "CoG-mode step (WPI) of the 3-link arm with SCALING_OPTIONS (inverse dynamics + a "
+        "1 rad/s joint DOB), the reference of the scaling pair",
+        _cog_step_arm(3),
+    ),
+    Benchmark(
+        "scaling_cog_wpi_7dof",
+        "the same with a 7-link arm of the same mass and reach on the same base",
+        _cog_step_arm(7),
     ),
     Benchmark(
         "pink_solve_ik_daqp",
@@ -371,8 +464,15 @@ BENCHMARKS: list[Benchmark] = [
     ),
     Benchmark(
         "closed_loop_exp1_tick",
-        "one exp1 control tick: WholeBodyController (CoG, WPI) + Plant.step (RK4) at 1 kHz",
+        "one exp1 control tick: the scenario's command, WholeBodyController.step (CoG, WPI), "
+        "Plant.step (RK4) at 1 kHz",
         _closed_loop_exp1,
+    ),
+    Benchmark(
+        "runner_exp1_tick",
+        "one tick of sim.runner.run_closed_loop on exp1: the loop of `twmm run` (sensor, "
+        "controller, plant, the per-tick log with the plant's true CoG)",
+        _runner_exp1,
     ),
     Benchmark(
         "pin_computeAllTerms",
@@ -404,7 +504,7 @@ RATIOS: list[tuple[str, str]] = [
     ("controller_step_cog_wpi", "pin_computeAllTerms"),
     ("controller_step_cog_wpi", "pink_solve_ik_daqp"),
     ("controller_step_cog_qp_fast_daqp", "pink_solve_ik_daqp"),
-    ("controller_step_cog_wpi_7dof", "controller_step_cog_wpi"),
+    ("scaling_cog_wpi_7dof", "scaling_cog_wpi_3dof"),
     ("controller_step_cog_qp_fast_daqp", "controller_step_cog_wpi"),
     ("controller_step_cog_qp_fast_osqp", "controller_step_cog_wpi"),
     ("balance_step", "pin_computeAllTerms"),
@@ -515,6 +615,9 @@ def run(
         dt = results["closed_loop_exp1_tick"].extra.get("dt", 1e-3)
         tick = 1e-6 * results["closed_loop_exp1_tick"].median_us
         report["closed_loop_real_time_factor"] = dt / tick
+    if "runner_exp1_tick" in results:
+        dt = results["runner_exp1_tick"].extra.get("dt", 1e-3)
+        report["runner_real_time_factor"] = dt / (1e-6 * results["runner_exp1_tick"].median_us)
     return report
 
 
@@ -560,6 +663,11 @@ def format_report(report: dict) -> str:
         out.append(
             f"closed loop (exp1, controller + RK4 plant): "
             f"{report['closed_loop_real_time_factor']:.1f}x real time"
+        )
+    if "runner_real_time_factor" in report:
+        out.append(
+            f"run_closed_loop (exp1, with sensor and per-tick log): "
+            f"{report['runner_real_time_factor']:.1f}x real time"
         )
     for name in report.get("skipped", {}):
         out.append(f"skipped {name}: not installed (pip install -e '.[bench]')")

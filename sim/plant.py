@@ -82,11 +82,12 @@ def _rk4_begin(y, v, ys, vs, acc_y, acc_v, tau0, D, tau):
 
 
 @kernel
-def _rk4_finish(y, v, acc_y, acc_v, h6, angular):
-    """y += h/6 acc_y, v += h/6 acc_v; returns the largest |v| over the ``angular`` indices."""
+def _rk4_last(y, v, vs, a, acc_y, acc_v, h6, angular):
+    """The last stage (weight 1) and the update y += h/6 acc_y, v += h/6 acc_v; returns the
+    largest |v| over the ``angular`` indices (for the next step's sub-steps)."""
     for i in range(y.shape[0]):
-        y[i] += h6 * acc_y[i]
-        v[i] += h6 * acc_v[i]
+        y[i] += h6 * (acc_y[i] + vs[i])
+        v[i] += h6 * (acc_v[i] + a[i])
     fastest = 0.0
     for k in range(angular.shape[0]):
         fastest = max(fastest, abs(v[angular[k]]))
@@ -102,6 +103,29 @@ def _torque0(tau_w, tau_arm, w_idx, w_gain, arm_idx, tau0):
         tau0[w_idx[k]] += w_gain[k] * tau_w
     for k in range(arm_idx.shape[0]):
         tau0[arm_idx[k]] = tau_arm[k]
+
+
+@kernel
+def _saturate(tau_w, tau_arm, wheel_limit, arm_effort, limit, out_arm, sat_arm, w_idx, w_gain,
+              arm_idx, tau0):  # fmt: skip
+    """Clip the torques at the actuator limits (when ``limit``) and fill the plant's torque
+    vector without friction (:func:`_torque0`); returns (tau_w applied, wheel clipped,
+    any arm clipped, all finite)."""
+    finite = math.isfinite(tau_w)
+    any_arm = False
+    for i in range(tau_arm.shape[0]):
+        t = tau_arm[i]
+        finite = finite and math.isfinite(t)
+        lim = arm_effort[i]
+        s = limit and abs(t) > lim
+        sat_arm[i] = s
+        any_arm = any_arm or s
+        out_arm[i] = (lim if t > 0 else -lim) if s else t
+    sat_w = limit and abs(tau_w) > wheel_limit
+    if sat_w:
+        tau_w = wheel_limit if tau_w > 0 else -wheel_limit
+    _torque0(tau_w, out_arm, w_idx, w_gain, arm_idx, tau0)
+    return tau_w, sat_w, any_arm, finite
 
 
 @dataclass
@@ -294,6 +318,9 @@ class Plant:
             D[ia, ia] = -self.arm_damping
         self._D = D
         self._rel = rel
+        arm = self._arm_idx
+        contiguous = len(arm) and np.array_equal(arm, np.arange(arm[0], arm[0] + len(arm)))
+        self._arm_slice = slice(arm[0], arm[0] + len(arm)) if contiguous else arm
         self._accel = self._accel_rolling
 
     # ------------------------------------------------------------------ state
@@ -372,11 +399,11 @@ class Plant:
             ix, ip, arm = r.idx_x, r.idx_pitch, r.idx_arm
             theta_w = y[ip] + y[r.idx_wheels[0]]
         else:
-            ix, ip, arm = self._ix, self._ip, self._arm_idx
+            ix, ip, arm = self._ix, self._ip, self._arm_slice
             theta_w = y[ix] / r.R
         return PhysicalState.trusted(
-            float(y[ix]), float(theta_w), float(y[ip]), y[arm], float(v[ix]), float(v[ip]),
-            v[arm],
+            float(y[ix]), float(theta_w), float(y[ip]), y[arm].copy(), float(v[ix]),
+            float(v[ip]), v[arm].copy(),
         )  # fmt: skip
 
     def reduced_state(self) -> tuple[np.ndarray, np.ndarray]:
@@ -486,33 +513,30 @@ class Plant:
 
     def _torque(self, tau_w: float, tau_arm: np.ndarray, v: np.ndarray) -> np.ndarray:
         _torque0(tau_w, tau_arm, self._w_idx, self._w_gain, self._arm_idx, self._tau0)
-        np.matmul(self._D, v, out=self._tau)
+        np.matmul(self._D, v, out=self._tau)  # friction
         self._tau += self._tau0
         return self._tau
 
     def saturate(self, tau_w: float, tau_arm: np.ndarray) -> StepInfo:
         """Validate and clip the torques at the actuator limits."""
         r = self.robot
-        if not (type(tau_w) is float and math.isfinite(tau_w)):
+        if type(tau_w) is not float:
             tau_w = as_scalar("tau_w", tau_w)
         if not (
             type(tau_arm) is np.ndarray
             and tau_arm.dtype == np.float64
             and tau_arm.shape == (r.n_arm,)
-            and math.isfinite(tau_arm.sum())
         ):
             tau_arm = as_vector("tau_arm", tau_arm, r.n_arm)
-        if not self.limit_torques:
-            return StepInfo(tau_w, tau_arm, False, False, np.zeros(r.n_arm, dtype=bool))
-        lim = r.wheel_effort
-        sat_w = abs(tau_w) > lim
-        sat_a = np.abs(tau_arm) > r.arm_effort
-        any_a = bool(sat_a.any())
-        if sat_w:
-            tau_w = max(-lim, min(lim, tau_w))
-        if any_a:
-            tau_arm = np.clip(tau_arm, -r.arm_effort, r.arm_effort)
-        return StepInfo(tau_w, tau_arm, sat_w or any_a, sat_w, sat_a)
+        out = np.empty(r.n_arm)
+        sat_a = np.empty(r.n_arm, dtype=np.bool_)
+        tw, sat_w, any_a, finite = _saturate(tau_w, tau_arm, r.wheel_effort, r.arm_effort,
+                                             self.limit_torques, out, sat_a, self._w_idx,
+                                             self._w_gain, self._arm_idx, self._tau0)  # fmt: skip
+        if not finite:  # the full checks name the field
+            as_scalar("tau_w", tau_w)
+            as_vector("tau_arm", tau_arm, r.n_arm)
+        return StepInfo(tw, out, sat_w or any_a, sat_w, sat_a)
 
     def acceleration(self, tau_w: float, tau_arm) -> np.ndarray:
         """Reduced accelerations ``[ddtheta_w, ddq0, ddq...]`` at the current state [rad/s^2]."""
@@ -548,19 +572,31 @@ class Plant:
         y, v, ys, vs = self._y, self._v, self._ys, self._vs
         acc_y, acc_v, tau0, D, tau = self._acc_y, self._acc_v, self._tau0, self._D, self._tau
         accel = self._accel
-        _torque0(info.tau_w, info.tau_arm, self._w_idx, self._w_gain, self._arm_idx, tau0)
-        t = self.t
+        t = self.t  # (saturate filled tau0)
+        h2, h6, angular = 0.5 * h, h / 6.0, self._angular
+        if self.method == "rolling" and not self.forces:
+            # the hot path: ABA itself, straight on the rolling model
+            m, d, aba = self._model, self._data, pin.aba
+            for _ in range(n_sub):
+                _rk4_begin(y, v, ys, vs, acc_y, acc_v, tau0, D, tau)
+                _rk4_stage(y, v, ys, vs, aba(m, d, y, v, tau), 1.0, h2, acc_y, acc_v, tau0, D, tau)
+                _rk4_stage(y, v, ys, vs, aba(m, d, ys, vs, tau), 2.0, h2, acc_y, acc_v, tau0, D,
+                           tau)  # fmt: skip
+                _rk4_stage(y, v, ys, vs, aba(m, d, ys, vs, tau), 2.0, h, acc_y, acc_v, tau0, D, tau)
+                self._fastest = _rk4_last(y, v, vs, aba(m, d, ys, vs, tau), acc_y, acc_v, h6,
+                                          angular)  # fmt: skip
+            self.t = t + self.dt
+            return info
         for _ in range(n_sub):
             _rk4_begin(y, v, ys, vs, acc_y, acc_v, tau0, D, tau)
             a = accel(y, v, tau, t)
-            _rk4_stage(y, v, ys, vs, a, 1.0, 0.5 * h, acc_y, acc_v, tau0, D, tau)
-            a = accel(ys, vs, tau, t + 0.5 * h)
-            _rk4_stage(y, v, ys, vs, a, 2.0, 0.5 * h, acc_y, acc_v, tau0, D, tau)
-            a = accel(ys, vs, tau, t + 0.5 * h)
+            _rk4_stage(y, v, ys, vs, a, 1.0, h2, acc_y, acc_v, tau0, D, tau)
+            a = accel(ys, vs, tau, t + h2)
+            _rk4_stage(y, v, ys, vs, a, 2.0, h2, acc_y, acc_v, tau0, D, tau)
+            a = accel(ys, vs, tau, t + h2)
             _rk4_stage(y, v, ys, vs, a, 2.0, h, acc_y, acc_v, tau0, D, tau)
             a = accel(ys, vs, tau, t + h)
-            _rk4_stage(y, v, ys, vs, a, 1.0, 0.0, acc_y, acc_v, tau0, D, tau)
-            self._fastest = _rk4_finish(y, v, acc_y, acc_v, h / 6.0, self._angular)
+            self._fastest = _rk4_last(y, v, vs, a, acc_y, acc_v, h6, angular)
             t += h
         self.t = t
         return info

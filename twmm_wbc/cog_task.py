@@ -197,6 +197,22 @@ def achieved_task(J, qdd, dJdq, drift, out):
         out[i] = acc
 
 
+@kernel
+def wpi_tick(kp, kv, x_cmd, dx_cmd, ddx_cmd, pos, vel, J, dJdq, dq, w_inv, knp, knv, drift,
+             project, alpha, beta, gain, d_hat, tau_prev, v_last, started, ref, xdd, b, qn,
+             out):  # fmt: skip
+    """One pseudo-inverse tick in one call: eq. 50 + workspace DOB, eq. 51, eq. 46-47 and the
+    anti-windup feedback (see CoGTask.step). Returns (V, det(J W^-1 J^T))."""
+    workspace_command(kp, kv, x_cmd, dx_cmd, ddx_cmd, pos, vel, ref, alpha, beta, gain, d_hat,
+                      tau_prev, v_last, started, xdd)  # fmt: skip
+    V = null_space_reference(J, knp, knv, dq, qn)
+    for i in range(2):
+        b[i] = xdd[i] - dJdq[i] if drift else xdd[i]
+    det = wpi_solve(J, w_inv, b, qn, project, out)
+    achieved_task(J, out, dJdq, drift, tau_prev)
+    return V, det
+
+
 class CoGTask:
     """The pseudo-inverse CoG controller with null-space manipulability.
 
@@ -282,6 +298,20 @@ class CoGTask:
             cog: the arm CoG terms of this tick; qr, vr: reduced state (theta_w, q0, arm);
             x_cmd [m], dx_cmd [m/s], ddx_cmd [m/s^2]: the CoG command (x, z), float arrays.
         """
+        if type(self) is CoGTask:  # the pseudo-inverse: one compiled call
+            g, w = self.gains, self.wdob
+            qdd = np.empty(1 + self.n_arm)
+            self.V, det = wpi_tick(g.kp, g.kv, x_cmd, dx_cmd, ddx_cmd, cog.pos, cog.vel, cog.J,
+                                   cog.dJdq, vr[1:], self.w_inv, g.knp, self.knv, g.drift,
+                                   g.project_null, w._alpha, w._beta, w._gain, w.d_hat,
+                                   w._tau_prev, w._v_last, w._started, self.x_ddot_ref,
+                                   self._xdd, self._b, self._qn, qdd)  # fmt: skip
+            w._started = True
+            if not det > 1e-18:
+                raise np.linalg.LinAlgError(
+                    f"weighted_pinv: J W^-1 J^T is singular (det = {det:.3g})"
+                )
+            return qdd
         x_ddot = self._workspace(cog, x_cmd, dx_cmd, ddx_cmd)
         qdd = self.accelerations(cog, x_ddot, vr[1:])
         # Anti-windup: the workspace DOB (unit nominal mass) is told the CoG acceleration the

@@ -250,6 +250,7 @@ class WholeBodyController:
         self.q0_eq = r.static_equilibrium_pitch(self.q_hold)
         cog = r.arm_cog(qr, vr)
         self.cog_hold = cog.pos.copy()
+        self._x_hold, self._z_hold = float(cog.pos[0]), float(cog.pos[1])
         self._no_cog_cmd = np.full(2, np.nan)
         self._ddq_full = np.zeros(r.n)
         self._neg_effort = -r.arm_effort
@@ -266,6 +267,9 @@ class WholeBodyController:
         self._vr = np.zeros(r.n)
         self._dq_view = self._vr[1:]  # rates over (q0, arm)
         self._terms = r.new_terms()
+        # M and h are read only by the exact coupling and the inverse-dynamics arm torque;
+        # otherwise the tick skips CRBA and RNEA
+        self._need_dynamics = c.balance.coupling == "model" or c.arm_torque == "id"
         self._J_qd = np.zeros(1 + r.n_arm)
         self._cog_cmd = self._no_cog_cmd
         self._cog_buf = np.zeros(6)  # CoG command: (x, z), rates, accelerations
@@ -282,7 +286,13 @@ class WholeBodyController:
     # ------------------------------------------------------------------ per tick
     def _pitch_command(self, meas: PhysicalState, cmd: Command) -> tuple[float, float, float]:
         if cmd.v is None:
-            return _command_values(cmd, ("q0", "dq0", "ddq0"))
+            q0, dq0, ddq0 = cmd.q0, cmd.dq0, cmd.ddq0
+            try:
+                if math.isfinite(q0 + dq0 + ddq0):
+                    return q0, dq0, ddq0
+            except TypeError:
+                pass
+            return _command_values(cmd, ("q0", "dq0", "ddq0"))  # names the bad field
         g = self.config.velocity
         v_cmd = as_scalar("command.v", cmd.v)
         dv = v_cmd - self._v_ref
@@ -328,22 +338,19 @@ class WholeBodyController:
             self._log = {"fallen": 1.0}
             return Torques(0.0, 0.0, 0.0, np.zeros(r.n_arm))
         qr, vr = self._reduced(meas)
-        terms = r.terms(qr, vr, self._terms)
+        terms = r._terms_into(qr, vr, self._terms, self._need_dynamics)
         # arm: acceleration reference over (q0, arm); the q0 entry is what the arm's solution
         # implies for the passive pitch (~0 with w11 large), used only in eta
         ddq_ref = self._arm_reference(terms, meas, cmd)
         ddq_arm = ddq_ref[1:]
         # balance layer
         q0c, dq0c, ddq0c = self._pitch_command(meas, cmd)
-        pm = self._pitch_model(terms, ddq_arm)
+        pm = self._pitch_model(terms, ddq_arm, meas.q0)
         ddqw = self.balancer.wheel_acceleration(meas.q0, meas.dq0, q0c, dq0c, ddq0c, pm)
         # wheel DOB: (dv, dw) -> per-wheel torques
-        dth = vr[0]
-        tau_r, tau_l = self.wheel_dob.torque_pair(r.R * ddqw, 0.0, dth, dth)
-        lim = 0.5 * r.wheel_effort
-        tau_r = min(lim, max(-lim, tau_r))
-        tau_l = min(lim, max(-lim, tau_l))
-        self.wheel_dob.applied(tau_r, tau_l)
+        dth = meas.dx / r.R
+        tau_r, tau_l = self.wheel_dob.clipped_torques(r.R * ddqw, 0.0, dth, dth,
+                                                      0.5 * r.wheel_effort)  # fmt: skip
         # arm joint-space DOB, alone (the paper) or on the residual of inverse dynamics
         tau_ff = self._tau_ff
         if c.arm_torque == "id":
@@ -388,28 +395,34 @@ class WholeBodyController:
             out = self._hold_ref
             out[1:] = c.arm_kp * (q_cmd - meas.q) - c.arm_kv * meas.dq
             return out
-        buf = self._cog_buf
         x, z = cmd.x_cog, cmd.z_cog
-        buf[0] = self.cog_hold[0] if x is None else x
-        buf[1] = self.cog_hold[1] if z is None else z
-        buf[2] = cmd.dx_cog
-        buf[3] = cmd.dz_cog
-        buf[4] = cmd.ddx_cog
-        buf[5] = cmd.ddz_cog
-        if not math.isfinite(buf.sum()):  # a field-by-field check names the bad one
-            _command_values(cmd, ("x_cog", "z_cog") if x is not None and z is not None else ())
+        x = self._x_hold if x is None else x
+        z = self._z_hold if z is None else z
+        rates = (cmd.dx_cog, cmd.dz_cog, cmd.ddx_cog, cmd.ddz_cog)
+        try:
+            ok = math.isfinite(x + z + sum(rates))
+        except TypeError:
+            ok = False
+        if not ok:  # the field-by-field check names the bad one
+            _command_values(
+                cmd, tuple(n for n in ("x_cog", "z_cog") if getattr(cmd, n) is not None)
+            )
             _command_values(cmd, ("dx_cog", "dz_cog", "ddx_cog", "ddz_cog"))
+        buf = self._cog_buf
+        buf[0] = x
+        buf[1] = z
+        buf[2:] = rates
         xc, dxc, ddxc = self._cog_views
         self._cog_cmd = xc
         return self.cog_task.step(terms.cog, self._qr, self._vr, xc, dxc, ddxc)
 
-    def _pitch_model(self, terms, ddq_arm: np.ndarray) -> PitchModel:
+    def _pitch_model(self, terms, ddq_arm: np.ndarray, q0: float) -> PitchModel:
         """gamma, beta, eta of eq. 32 from the VDIP (paper) or the exact model."""
         if self.config.balance.coupling == "vdip":
             r, cog = self.robot, terms.cog
             # eta from the arm's commanded accelerations (errata); the pitch is not commanded
             return PitchModel(*vdip_pitch_model(r.l0, r.body_mass, r.gravity, r.R, cog.mass,
-                                                self._qr[1], cog.pos, cog.J, self._dq_view,
+                                                q0, cog.pos, cog.J, self._dq_view,
                                                 ddq_arm, self._J_qd))  # fmt: skip
         M, h = terms.M, terms.h
         # Sum of rows theta_w and q0: the motor torque cancels (it reacts on the body).

@@ -35,6 +35,25 @@ def dob_command(alpha, beta, gain, nominal, d_hat, tau_prev, v_last, v, started,
         out[i] = nominal[i] * a_ref[i] + d_hat[i]
 
 
+@kernel
+def wheel_torques(R, tread, dv, dw, dth_r, dth_l, limit, alpha, beta, gain, nominal, d_hat,
+                  tau_prev, v_last, started):  # fmt: skip
+    """The wheel DOB of eq. 5-6 in one call: channel references and rates, the two DOBs, the
+    split into per-wheel torques clipped at +-limit, and the applied torques fed back.
+    Returns (tau_r, tau_l) [N m]."""
+    v = np.empty(2)
+    v[0] = 0.5 * (dth_r + dth_l)
+    v[1] = 0.5 * (dth_r - dth_l)
+    dob_update(alpha, beta, gain, d_hat, tau_prev, v_last, v, started)
+    common = nominal[0] * dv / R + d_hat[0]
+    diff = nominal[1] * tread * dw / (2.0 * R) + d_hat[1]
+    tr = min(limit, max(-limit, 0.5 * (common + diff)))
+    tl = min(limit, max(-limit, 0.5 * (common - diff)))
+    tau_prev[0] = tr + tl
+    tau_prev[1] = tr - tl
+    return tr, tl
+
+
 class DisturbanceObserver:
     """Vector DOB, one independent channel per coordinate.
 
@@ -164,6 +183,18 @@ class WheelDOB:
                     d._started, a, tau)  # fmt: skip
         d._started = True
         return 0.5 * (tau[0] + tau[1]), 0.5 * (tau[0] - tau[1])
+
+    def clipped_torques(
+        self, dv: float, dw: float, dtheta_r: float, dtheta_l: float, limit: float
+    ) -> tuple[float, float]:
+        """:meth:`torques` clipped at +-limit [N m] per wheel, with the clipped torques fed
+        back as by :meth:`applied`; one compiled call (the controller's hot path)."""
+        d = self.dob
+        out = wheel_torques(self.R, self.tread, dv, dw, dtheta_r, dtheta_l, limit, d._alpha,
+                            d._beta, d._gain, d.nominal, d.d_hat, d._tau_prev, d._v_last,
+                            d._started)  # fmt: skip
+        d._started = True
+        return out
 
     def applied(self, tau_r: float, tau_l: float) -> None:
         """Feed back the torques actually applied [N m]."""
