@@ -3,8 +3,9 @@
 Each entry of :data:`BENCHMARKS` is a :class:`Benchmark`: a name, a description and a factory
 that, given the shared :class:`BenchContext`, returns a :class:`Case` — an untimed ``prepare``
 run before every round and a timed ``run`` that makes ``calls`` calls. Every benchmark is timed
-over several rounds with :func:`time.perf_counter`; the report gives the median and the minimum
-time per call over the rounds. Add an entry (controller step, CoG task, ...) by appending to
+over several rounds with :func:`time.perf_counter`, the rounds of all benchmarks interleaved
+(:func:`time_interleaved`); the report gives the median and the minimum time per call over the
+rounds. Add an entry (controller step, CoG task, ...) by appending to
 :data:`BENCHMARKS`.
 
 The numbers are for people: nothing here asserts a time.
@@ -105,8 +106,9 @@ class Benchmark:
 
 
 # ---------------------------------------------------------------------------------- entries
-def _plant_step(ctx: BenchContext, quick: bool) -> Case:
-    plant = ctx.plant
+def _plant_step(ctx: BenchContext, quick: bool, method: str = "rolling") -> Case:
+    plant = ctx.plant if method == "rolling" else Plant(ctx.plant.robot, dt=ctx.plant.dt,
+                                                        method=method)  # fmt: skip
     steps = 50 if quick else 200
     tau_arm = np.zeros(plant.robot.n_arm)
     step = plant.step
@@ -135,6 +137,22 @@ def _plant_step(ctx: BenchContext, quick: bool) -> Case:
 
 
 def _pin_aba(ctx: BenchContext, quick: bool) -> Case:
+    """pin.aba on the rolling model, as each RK4 stage of Plant.step calls it."""
+    plant = ctx.plant
+    plant.reset(ctx.state0)
+    m, d = plant._model, plant._data
+    y, v = plant._y.copy(), plant._v.copy()
+    tau = np.zeros(m.nv)
+    n = 200 if quick else 2000
+
+    def run() -> None:
+        for _ in range(n):
+            pin.aba(m, d, y, v, tau)
+
+    return Case(run=run, calls=n)
+
+
+def _pin_aba_full(ctx: BenchContext, quick: bool) -> Case:
     m, d = ctx.plant.model, ctx.plant.data
     q, v, tau = ctx.q, ctx.v, ctx.tau
     n = 200 if quick else 2000
@@ -482,17 +500,29 @@ BENCHMARKS: list[Benchmark] = [
     Benchmark(
         "plant_step",
         "Plant.step, default robot, dt = 1 ms, zero torques, from q0 = 0.01 rad and the Table 4 "
-        "arm posture (4 RK4 stages of ABA + M^-1 + rolling constraint)",
+        "arm posture (RK4: 4 ABA on the rolling model)",
         _plant_step,
     ),
     Benchmark(
+        "plant_step_constrained",
+        "the same with Plant(method='constrained'), the reference formulation (4 RK4 stages of "
+        "ABA + M^-1 + the rolling constraint force on the full model)",
+        lambda ctx, quick: _plant_step(ctx, quick, "constrained"),
+    ),
+    Benchmark(
         "pin_aba",
-        "one pin.aba(model, data, q, v, tau, WORLD) on the plant's model",
+        "one pin.aba(model, data, q, v, tau) on the plant's rolling model (what Plant.step "
+        "calls 4 times)",
         _pin_aba,
     ),
     Benchmark(
+        "pin_aba_full",
+        "one pin.aba(model, data, q, v, tau, WORLD) on the full model (wheels as joints)",
+        _pin_aba_full,
+    ),
+    Benchmark(
         "pin_computeMinverse",
-        "one pin.computeMinverse(model, data, q) on the plant's model",
+        "one pin.computeMinverse(model, data, q) on the full model",
         _pin_minverse,
     ),
 ]
@@ -500,6 +530,7 @@ BENCHMARKS: list[Benchmark] = [
 #: (numerator, denominator) pairs of benchmark names whose median ratio is reported.
 RATIOS: list[tuple[str, str]] = [
     ("plant_step", "pin_aba"),
+    ("plant_step_constrained", "plant_step"),
     ("controller_step", "pin_computeAllTerms"),
     ("controller_step_cog_wpi", "pin_computeAllTerms"),
     ("controller_step_cog_wpi", "pink_solve_ik_daqp"),
@@ -543,21 +574,28 @@ class Result:
         }
 
 
-def time_case(bench: Benchmark, case: Case, rounds: int) -> Result:
-    """Time ``case`` over ``rounds`` rounds after one untimed warm-up round."""
-    res = Result(bench.name, bench.description, rounds, case.calls)
+def time_interleaved(cases: list[tuple[Benchmark, Case]], rounds: int) -> dict[str, Result]:
+    """Time every case over ``rounds`` rounds, round-robin: round k of every benchmark runs
+    before round k + 1 of any. A slow spell of the machine (a busy neighbour on a shared host
+    lasts seconds) then hits all benchmarks alike, so the ratios between them, which the
+    targets are stated in, hold up better than with one benchmark timed after another."""
     clock = time.perf_counter
-    case.prepare()
-    case.run()  # warm-up
-    for _ in range(rounds):
+    results = {}
+    for b, case in cases:
+        results[b.name] = Result(b.name, b.description, rounds, case.calls)
         case.prepare()
-        t0 = clock()
-        case.run()
-        elapsed = clock() - t0
-        res.per_call_us.append(1e6 * elapsed / case.calls)
-    if case.extra is not None:
-        res.extra = case.extra()
-    return res
+        case.run()  # warm-up (and numba's compilation or cache load)
+    for _ in range(rounds):
+        for b, case in cases:
+            case.prepare()
+            t0 = clock()
+            case.run()
+            elapsed = clock() - t0
+            results[b.name].per_call_us.append(1e6 * elapsed / case.calls)
+    for b, case in cases:
+        if case.extra is not None:
+            results[b.name].extra = case.extra()
+    return results
 
 
 def _versions() -> dict:
@@ -581,14 +619,15 @@ def run(
     if not isinstance(rounds, int) or isinstance(rounds, bool) or rounds < 1:
         raise TwmmInputError(f"rounds: must be an integer >= 1, got {rounds!r}")
     ctx = BenchContext.default()
-    results = {}
+    cases = []
     skipped = {}
     for b in BENCHMARKS if benchmarks is None else benchmarks:
         case = b.make(ctx, quick)
         if case is None:  # an optional peer that is not installed
             skipped[b.name] = b.description
             continue
-        results[b.name] = time_case(b, case, rounds)
+        cases.append((b, case))
+    results = time_interleaved(cases, rounds)
     ratios = {
         f"{a}/{b}": results[a].median_us / results[b].median_us
         for a, b in RATIOS

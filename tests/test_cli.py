@@ -151,6 +151,30 @@ def test_bench_quick_writes_json(tmp_path, capsys):
         assert b["min_us"] <= b["median_us"]
     assert rep["ratios_of_medians"]["plant_step/pin_aba"] > 0
     assert rep["benchmarks"]["plant_step"]["max_substeps"] >= 1
+    # everything issue 6 asks for is there, each with a time
+    bench = rep["benchmarks"]
+    wanted = ["controller_step_cog_wpi", "controller_step_cog_qp_fast_daqp",
+              "controller_step_cog_qp_daqp", "controller_step_cog_qp_osqp",
+              "closed_loop_exp1_tick", "pin_computeAllTerms", "scaling_cog_wpi_3dof",
+              "scaling_cog_wpi_7dof", "plant_step_constrained"]  # fmt: skip
+    for name in wanted:
+        assert bench[name]["median_us"] > 0, name
+    assert rep["closed_loop_real_time_factor"] > 0
+    # the controller benchmarks replay a run that balanced, and the QPs solved it (not the
+    # fallback): the times are of the normal path
+    for name, b in bench.items():
+        if name.startswith(("controller_step", "scaling_")):
+            assert b["fallen"] is False, name
+        if "qp_status" in b:
+            assert b["qp_status"] == {"optimal": b["ticks"]}, name
+    assert bench["closed_loop_exp1_tick"]["fallen"] is False
+    import importlib.util
+
+    if importlib.util.find_spec("pink") is not None:  # the 'bench' extra (CI installs it)
+        assert bench["pink_solve_ik_daqp"]["median_us"] > 0
+        assert "controller_step_cog_wpi/pink_solve_ik_daqp" in rep["ratios_of_medians"]
+    else:
+        assert "pink_solve_ik_daqp" in rep["skipped"]
     out = capsys.readouterr().out
     assert "plant_step" in out and "pin_aba" in out
     assert [p.name for p in tmp_path.iterdir()] == ["b.json"]  # no temporary file left

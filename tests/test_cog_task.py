@@ -91,3 +91,41 @@ def test_task_is_met_with_the_null_space_term(robot):
 def test_bad_gains_are_named(field, value):
     with pytest.raises(TwmmInputError, match=field):
         CoGGains(**{field: value})
+
+
+def test_planar_gradient_equals_the_generic_formula(robot):
+    """The O(n) kernel (planar Hessian structure) equals the einsum over the full Hessian."""
+    from twmm_wbc.cog_task import planar_manipulability_gradient
+    from twmm_wbc.model import robot_from_params
+    from twmm_wbc.params import RobotParams
+
+    seven = robot_from_params(RobotParams.with_arm(7))
+    for r in (robot, seven):
+        for _ in range(20):
+            qr = RNG.uniform(-1.2, 1.2, r.n)
+            cog = r.arm_cog(qr, np.zeros(r.n))
+            grad = np.empty(r.n_arm + 1)
+            V = planar_manipulability_gradient(cog.J, grad)
+            assert V == pytest.approx(manipulability(cog.J), rel=1e-12)
+            np.testing.assert_allclose(grad, manipulability_gradient(cog.J, cog.H), atol=1e-12)
+
+
+def test_fused_tick_equals_the_step_by_step_path(robot):
+    """CoGTask.step's one-call kernel equals the separate workspace / null / solve path."""
+
+    class StepByStep(CoGTask):  # a subclass takes the generic path
+        pass
+
+    fused, plain = CoGTask(3), StepByStep(3)
+    qr, vr, cog = random_cog(robot)
+    fused.reset(cog)
+    plain.reset(cog)
+    for _ in range(50):
+        qr, vr, cog = random_cog(robot)
+        cmd = (RNG.normal(size=2) * 0.05, RNG.normal(size=2) * 0.1, RNG.normal(size=2))
+        a = fused.step(cog, qr, vr, *cmd)
+        b = plain.step(cog, qr, vr, *cmd)
+        np.testing.assert_allclose(a, b, atol=1e-12)
+        assert fused.V == pytest.approx(plain.V, rel=1e-12)
+    np.testing.assert_allclose(fused.wdob.d_hat, plain.wdob.d_hat, atol=1e-12)
+    assert np.abs(fused.wdob.d_hat).max() > 1e-3

@@ -84,3 +84,32 @@ def test_model_coupling_option(robot, table4):
     c.reset(PhysicalState(q=table4, dq=np.zeros(3)))
     c.step(PhysicalState(q0=0.01, q=table4, dq=np.zeros(3)))
     assert c.log()["beta"] == pytest.approx(c.beta_true, rel=1e-3)
+
+
+@pytest.mark.parametrize("arm_mode", ["hold", "cog"])
+def test_one_call_paper_tick_equals_the_modular_path(robot, table4, arm_mode):
+    """The paper's configuration composes its kernels in one call; the modular path (VDIP
+    model, BacksteppingBalancer, WheelDOB, joint DOB) must give the same torques and log."""
+    from sim import Plant
+
+    fast = WholeBodyController(robot, arm_mode=arm_mode)
+    modular = WholeBodyController(robot, arm_mode=arm_mode)
+    plant = Plant(robot)
+    st = PhysicalState(q0=0.03, q=table4, dq=np.zeros(3))
+    plant.reset(st)
+    for c in (fast, modular):
+        c.reset(st)
+    assert fast._paper_path
+    modular._paper_path = False
+    for k in range(400):
+        meas = plant.state
+        cmd = Command(q0=0.01 * math.sin(0.01 * k))
+        a, b = fast.step(meas, cmd), modular.step(meas, cmd)
+        assert a.tau_w == pytest.approx(b.tau_w, abs=1e-12)
+        np.testing.assert_allclose(a.tau_arm, b.tau_arm, atol=1e-12)
+        plant.step(a.tau_w, a.tau_arm)
+    la, lb = fast.log(), modular.log()
+    assert la.keys() == lb.keys()
+    for key in la:
+        assert la[key] == pytest.approx(lb[key], abs=1e-12, nan_ok=True), key
+    assert abs(la["sigma"]) > 0 and abs(plant.state.q0 - 0.03) > 1e-3  # it did work

@@ -230,3 +230,39 @@ def test_seven_dof_hessian(tmp_path):
     dq[5] = eps
     dJ = (r.arm_cog(qr + dq, np.zeros(r.n)).J - r.arm_cog(qr - dq, np.zeros(r.n)).J) / (2 * eps)
     np.testing.assert_allclose(H[:, 4, :], dJ.T, atol=1e-6)
+
+
+def test_cog_drift_equals_pinocchio_subtree_acceleration(robot):
+    """The drift from the planar Hessian equals Pinocchio's subtree CoM acceleration at
+    zero joint acceleration (a second, independent route: no finite differences)."""
+    import pinocchio as pin
+
+    m = robot.model
+    d = m.createData()
+    j1 = robot.arm_ids[0]
+    for _ in range(20):
+        qr, vr = random_state(robot, 2.0)
+        q, v = robot.q_pin(qr), robot.S @ vr
+        pin.centerOfMass(m, d, q, v, np.zeros(m.nv), True)
+        acc = d.oMi[j1].rotation @ d.acom[j1]  # subtree quantities are in the joint frame
+        np.testing.assert_allclose(robot.arm_cog(qr, vr).dJdq, acc[[0, 2]], atol=1e-10)
+
+
+def test_terms_in_place_and_cog_only(robot):
+    """terms(out=) refills the same buffers; the controller's CoG-only refresh leaves M, h."""
+    qr, vr = random_state(robot)
+    out = robot.new_terms()
+    same = robot.terms(qr, vr, out=out)
+    assert same is out
+    fresh = robot.terms(qr, vr)
+    np.testing.assert_array_equal(out.M, fresh.M)
+    np.testing.assert_array_equal(out.cog.J, fresh.cog.J)
+    qr2, vr2 = random_state(robot)
+    robot._terms_into(qr2, vr2, out, dynamics=False)
+    np.testing.assert_array_equal(out.M, fresh.M)  # untouched
+    np.testing.assert_allclose(out.cog.pos, robot.arm_cog(qr2, vr2).pos, atol=1e-15)
+    # the public entry points check shapes before the compiled kernels see the arrays
+    with pytest.raises(TwmmInputError, match="qr"):
+        robot.terms(qr[:3], vr)
+    with pytest.raises(TwmmInputError, match="vr"):
+        robot.arm_cog(qr, [0.0, 1.0])

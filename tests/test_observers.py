@@ -105,3 +105,28 @@ def test_model_nominal_inertia_and_true_coupling(robot, table4):
     a1, a0 = held(1.0), held(0.0)
     assert a1[0] - a0[0] == pytest.approx(1.0 / j_n, rel=1e-9)
     assert a1[1] - a0[1] == pytest.approx(-beta * (a1[0] - a0[0]), rel=1e-9)
+
+
+def test_clipped_wheel_torques_equal_torques_clip_and_feedback():
+    """The one-call wheel DOB of the controller equals torques(), a clip and applied()."""
+    rng = np.random.default_rng(5)
+    a = WheelDOB(0.2, 0.86, 0.1, 0.3)
+    b = WheelDOB(0.2, 0.86, 0.1, 0.3)
+    for _ in range(200):
+        dv, dw, vr, vl = rng.normal(size=4) * (20.0, 5.0, 3.0, 3.0)
+        tr, tl = a.torques(dv, dw, vr, vl)
+        tr, tl = float(np.clip(tr, -5.0, 5.0)), float(np.clip(tl, -5.0, 5.0))
+        a.applied(tr, tl)
+        assert b.clipped_torques(dv, dw, vr, vl, 5.0) == pytest.approx((tr, tl), abs=1e-12)
+    np.testing.assert_allclose(a.dob.d_hat, b.dob.d_hat, atol=1e-12)
+    assert np.abs(a.dob.d_hat).max() > 0.1  # the clip was active and the DOB saw it
+
+
+def test_dob_inputs_are_checked():
+    dob = DisturbanceObserver([1.0, 2.0], 10.0, 1e-3)
+    with pytest.raises(TwmmInputError, match="v"):
+        dob.command(np.zeros(2), [0.0, 1.0, 2.0])
+    with pytest.raises(TwmmInputError, match="a_ref"):
+        dob.command([0.0], np.zeros(2))
+    out = dob.command([1.0, 1.0], [0.0, 0.0])  # lists are accepted
+    assert out.tolist() == [1.0, 2.0]

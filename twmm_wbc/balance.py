@@ -14,6 +14,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
+from .jit import kernel
 from .validation import one_of, positive, positive_fields
 
 COUPLINGS = ("vdip", "model")
@@ -64,6 +67,29 @@ def sat(x: float) -> float:
     return -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
 
 
+@kernel
+def backstepping_law(lam, c1, c2, K, phi, dt, state, q0, dq0, q0_cmd, dq0_cmd, ddq0_cmd,
+                     gamma, beta, eta):  # fmt: skip
+    """Wheel angular acceleration reference [rad/s^2] (eq. 14-36 with sat of eq. 44).
+
+    ``state`` = (xi, z1, sigma, V2) is updated in place: the integral xi (rectangle rule) and
+    the diagnostics of this tick.
+    """
+    z1 = q0 - q0_cmd  # eq. 14
+    dz1 = dq0 - dq0_cmd  # eq. 15
+    xi = state[0] + z1 * dt  # eq. 16
+    alpha = -lam * xi - c1 * z1 + dq0_cmd  # eq. 21
+    sigma = dq0 - alpha  # eq. 27
+    s = sigma / phi
+    s = -1.0 if s < -1.0 else (1.0 if s > 1.0 else s)  # eq. 44
+    u = (gamma + c2 * sigma + K * s + (1.0 + lam) * z1 + c1 * dz1 - ddq0_cmd - eta) / beta  # eq. 36
+    state[0] = xi
+    state[1] = z1
+    state[2] = sigma
+    state[3] = 0.5 * (lam * xi * xi + z1 * z1 + sigma * sigma)  # eq. 28
+    return u
+
+
 class BacksteppingBalancer:
     """Regulates / tracks the passive pitch through the wheel acceleration (eq. 14-36).
 
@@ -80,10 +106,32 @@ class BacksteppingBalancer:
 
     def reset(self) -> None:
         """Clear the integral state."""
-        self.xi = 0.0
-        self.z1 = 0.0
-        self.sigma = 0.0
-        self.V2 = 0.0
+        #: (xi, z1, sigma, V2), updated in place by the compiled law
+        self.state = np.zeros(4)
+
+    @property
+    def xi(self) -> float:
+        """Integral of the pitch error [rad s] (eq. 16)."""
+        return float(self.state[0])
+
+    @xi.setter
+    def xi(self, value: float) -> None:
+        self.state[0] = value
+
+    @property
+    def z1(self) -> float:
+        """Pitch error of the last tick [rad] (eq. 14)."""
+        return float(self.state[1])
+
+    @property
+    def sigma(self) -> float:
+        """Sliding variable of the last tick [rad/s] (eq. 27)."""
+        return float(self.state[2])
+
+    @property
+    def V2(self) -> float:
+        """Lyapunov function of the last tick (eq. 28)."""
+        return float(self.state[3])
 
     def wheel_acceleration(
         self,
@@ -96,23 +144,8 @@ class BacksteppingBalancer:
     ) -> float:
         """Wheel angular acceleration reference [rad/s^2] (eq. 36 with sat of eq. 44)."""
         g = self.gains
-        z1 = q0 - q0_cmd  # eq. 14
-        dz1 = dq0 - dq0_cmd  # eq. 15
-        xi = self.xi + z1 * self.dt  # eq. 16 (rectangle rule)
-        alpha = -g.lam * xi - g.c1 * z1 + dq0_cmd  # eq. 21
-        sigma = dq0 - alpha  # eq. 27
-        u = (
-            pm.gamma
-            + g.c2 * sigma
-            + g.K * sat(sigma / g.phi)
-            + (1.0 + g.lam) * z1
-            + g.c1 * dz1
-            - ddq0_cmd
-            - pm.eta
-        ) / pm.beta  # eq. 36
-        self.xi, self.z1, self.sigma = xi, z1, sigma
-        self.V2 = 0.5 * (g.lam * xi * xi + z1 * z1 + sigma * sigma)  # eq. 28
-        return u
+        return backstepping_law(g.lam, g.c1, g.c2, g.K, g.phi, self.dt, self.state, q0, dq0,
+                                q0_cmd, dq0_cmd, ddq0_cmd, pm.gamma, pm.beta, pm.eta)  # fmt: skip
 
     def log(self) -> dict[str, float]:
         """Diagnostics of the last tick."""

@@ -176,15 +176,14 @@ def wpi_solve(J, w_inv, b, qn, project, out):
 
 
 @kernel
-def workspace_command(kp, kv, x_cmd, dx_cmd, ddx_cmd, pos, vel, ref, alpha, beta, gain,
-                      d_hat, tau_prev, v_last, started, out):  # fmt: skip
+def workspace_command(kp, kv, x_cmd, dx_cmd, ddx_cmd, pos, vel, ref, S, out):
     """x_ddot_ref of eq. 50 into ``ref``, and ``out = ref + d_hat`` with the workspace DOB
-    (unit nominal mass) updated with the CoG velocity."""
+    (state ``S``, unit nominal mass) updated with the CoG velocity."""
     for i in range(2):
         ref[i] = ddx_cmd[i] + kp * (x_cmd[i] - pos[i]) + kv * (dx_cmd[i] - vel[i])
-    dob_update(alpha, beta, gain, d_hat, tau_prev, v_last, vel, started)
+    dob_update(S, vel)
     for i in range(2):
-        out[i] = ref[i] + d_hat[i]
+        out[i] = ref[i] + S[4, i]
 
 
 @kernel
@@ -199,17 +198,15 @@ def achieved_task(J, qdd, dJdq, drift, out):
 
 @kernel
 def wpi_tick(kp, kv, x_cmd, dx_cmd, ddx_cmd, pos, vel, J, dJdq, dq, w_inv, knp, knv, drift,
-             project, alpha, beta, gain, d_hat, tau_prev, v_last, started, ref, xdd, b, qn,
-             out):  # fmt: skip
-    """One pseudo-inverse tick in one call: eq. 50 + workspace DOB, eq. 51, eq. 46-47 and the
-    anti-windup feedback (see CoGTask.step). Returns (V, det(J W^-1 J^T))."""
-    workspace_command(kp, kv, x_cmd, dx_cmd, ddx_cmd, pos, vel, ref, alpha, beta, gain, d_hat,
-                      tau_prev, v_last, started, xdd)  # fmt: skip
+             project, S, ref, xdd, b, qn, out):  # fmt: skip
+    """One pseudo-inverse tick in one call: eq. 50 + workspace DOB (state ``S``), eq. 51,
+    eq. 46-47 and the anti-windup feedback (see CoGTask.step). Returns (V, det(J W^-1 J^T))."""
+    workspace_command(kp, kv, x_cmd, dx_cmd, ddx_cmd, pos, vel, ref, S, xdd)
     V = null_space_reference(J, knp, knv, dq, qn)
     for i in range(2):
         b[i] = xdd[i] - dJdq[i] if drift else xdd[i]
     det = wpi_solve(J, w_inv, b, qn, project, out)
-    achieved_task(J, out, dJdq, drift, tau_prev)
+    achieved_task(J, out, dJdq, drift, S[5])
     return V, det
 
 
@@ -244,11 +241,9 @@ class CoGTask:
         self.wdob.reset(cog.vel)
 
     def _workspace(self, cog: ArmCoG, x_cmd, dx_cmd, ddx_cmd) -> np.ndarray:
-        g, w = self.gains, self.wdob
+        g = self.gains
         workspace_command(g.kp, g.kv, x_cmd, dx_cmd, ddx_cmd, cog.pos, cog.vel, self.x_ddot_ref,
-                          w._alpha, w._beta, w._gain, w.d_hat, w._tau_prev, w._v_last,
-                          w._started, self._xdd)  # fmt: skip
-        w._started = True
+                          self.wdob.state, self._xdd)  # fmt: skip
         return self._xdd
 
     def workspace_reference(self, cog: ArmCoG, x_cmd, dx_cmd, ddx_cmd) -> np.ndarray:
@@ -299,14 +294,12 @@ class CoGTask:
             x_cmd [m], dx_cmd [m/s], ddx_cmd [m/s^2]: the CoG command (x, z), float arrays.
         """
         if type(self) is CoGTask:  # the pseudo-inverse: one compiled call
-            g, w = self.gains, self.wdob
+            g = self.gains
             qdd = np.empty(1 + self.n_arm)
             self.V, det = wpi_tick(g.kp, g.kv, x_cmd, dx_cmd, ddx_cmd, cog.pos, cog.vel, cog.J,
                                    cog.dJdq, vr[1:], self.w_inv, g.knp, self.knv, g.drift,
-                                   g.project_null, w._alpha, w._beta, w._gain, w.d_hat,
-                                   w._tau_prev, w._v_last, w._started, self.x_ddot_ref,
-                                   self._xdd, self._b, self._qn, qdd)  # fmt: skip
-            w._started = True
+                                   g.project_null, self.wdob.state, self.x_ddot_ref, self._xdd,
+                                   self._b, self._qn, qdd)  # fmt: skip
             if not det > 1e-18:
                 raise np.linalg.LinAlgError(
                     f"weighted_pinv: J W^-1 J^T is singular (det = {det:.3g})"

@@ -14,12 +14,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .balance import BacksteppingBalancer, BalanceGains, PitchModel
+from .balance import BacksteppingBalancer, BalanceGains, PitchModel, backstepping_law
 from .baselines import LQRBalancer, LQRWeights, PDBalancer, PDGains
 from .cog_task import CoGGains, CoGTask
 from .jit import kernel
 from .model import Robot
-from .observers import DisturbanceObserver, WheelDOB, dob_update, wheel_nominal_inertia
+from .observers import (
+    DisturbanceObserver,
+    WheelDOB,
+    dob_update,
+    wheel_nominal_inertia,
+    wheel_torques,
+)
 from .state import PhysicalState
 from .validation import (
     as_scalar,
@@ -183,17 +189,32 @@ def _command_values(cmd: Command, names: tuple[str, ...]) -> list[float]:
 
 
 @kernel
-def _arm_torques(alpha, beta, gain, nominal, d_hat, tau_prev, v_last, dq, started, ddq_arm,
-                 tau_ff, effort, out):  # fmt: skip
-    """Joint-space DOB torque (eq. 45) plus a feed-forward, clipped at the effort limits:
-    ``out = clip(Mn ddq_arm + d_hat + tau_ff)``; the DOB is told ``out - tau_ff``."""
-    dob_update(alpha, beta, gain, d_hat, tau_prev, v_last, dq, started)
+def _arm_torques(S, dq, ddq_arm, tau_ff, effort, out):
+    """Joint-space DOB torque (eq. 45, state ``S``) plus a feed-forward, clipped at the effort
+    limits: ``out = clip(Mn ddq_arm + d_hat + tau_ff)``; the DOB is told ``out - tau_ff``."""
+    dob_update(S, dq)
     for i in range(out.shape[0]):
-        t = nominal[i] * ddq_arm[i] + d_hat[i] + tau_ff[i]
+        t = S[3, i] * ddq_arm[i] + S[4, i] + tau_ff[i]
         lim = effort[i]
         t = lim if t > lim else (-lim if t < -lim else t)
         out[i] = t
-        tau_prev[i] = t - tau_ff[i]
+        S[5, i] = t - tau_ff[i]
+
+
+@kernel
+def _paper_balance_tick(l0, body_mass, g, R, m_d, pos, J, dq, ddq_arm, J_qd, lam, c1, c2, K,
+                        phi, dt, bstate, q0, dq0, q0c, dq0c, ddq0c, tread, dtheta, wheel_limit,
+                        wheel_S, arm_S, dq_arm, tau_ff, effort, tau_arm):  # fmt: skip
+    """The paper's balance and actuation in one call, for the usual configuration
+    (backstepping on the VDIP, joint DOB): eq. 33-35, eq. 36 / 44, the wheel DOB (eq. 5-6,
+    clipped) and the joint DOB (clipped into ``tau_arm``). The same kernels as the modular
+    path, composed. Returns (tau_r, tau_l, wheel acceleration, gamma, beta, eta)."""
+    gamma, beta, eta = vdip_pitch_model(l0, body_mass, g, R, m_d, q0, pos, J, dq, ddq_arm, J_qd)
+    u = backstepping_law(lam, c1, c2, K, phi, dt, bstate, q0, dq0, q0c, dq0c, ddq0c, gamma,
+                         beta, eta)  # fmt: skip
+    tr, tl = wheel_torques(R, tread, R * u, 0.0, dtheta, dtheta, wheel_limit, wheel_S)
+    _arm_torques(arm_S, dq_arm, ddq_arm, tau_ff, effort, tau_arm)
+    return tr, tl, u, gamma, beta, eta
 
 
 class WholeBodyController:
@@ -270,6 +291,10 @@ class WholeBodyController:
         # M and h are read only by the exact coupling and the inverse-dynamics arm torque;
         # otherwise the tick skips CRBA and RNEA
         self._need_dynamics = c.balance.coupling == "model" or c.arm_torque == "id"
+        # the paper's configuration runs its balance and actuation as one compiled call
+        self._paper_path = (
+            c.balancer == "backstepping" and c.balance.coupling == "vdip" and c.arm_torque == "dob"
+        )
         self._J_qd = np.zeros(1 + r.n_arm)
         self._cog_cmd = self._no_cog_cmd
         self._cog_buf = np.zeros(6)  # CoG command: (x, z), rates, accelerations
@@ -345,6 +370,8 @@ class WholeBodyController:
         ddq_arm = ddq_ref[1:]
         # balance layer
         q0c, dq0c, ddq0c = self._pitch_command(meas, cmd)
+        if self._paper_path:
+            return self._paper_tick(terms, meas, ddq_arm, q0c, dq0c, ddq0c)
         pm = self._pitch_model(terms, ddq_arm, meas.q0)
         ddqw = self.balancer.wheel_acceleration(meas.q0, meas.dq0, q0c, dq0c, ddq0c, pm)
         # wheel DOB: (dv, dw) -> per-wheel torques
@@ -359,12 +386,25 @@ class WholeBodyController:
             ddq_full[1] = pm.gamma - pm.beta * ddqw - pm.eta  # predicted pitch (eq. 32)
             ddq_full[2:] = ddq_arm
             tau_ff[:] = terms.M[2:] @ ddq_full + terms.h[2:] - self.arm_nominal * ddq_arm
-        d = self.arm_dob
         tau_arm = np.empty(r.n_arm)
-        _arm_torques(d._alpha, d._beta, d._gain, d.nominal, d.d_hat, d._tau_prev, d._v_last,
-                     meas.dq, d._started, ddq_arm, tau_ff, r.arm_effort, tau_arm)  # fmt: skip
-        d._started = True
-        self._last = (q0c, ddqw, pm, terms.cog.pos, self._cog_cmd)  # log() builds the dict
+        _arm_torques(self.arm_dob.state, meas.dq, ddq_arm, tau_ff, r.arm_effort, tau_arm)
+        self._last = (q0c, ddqw, pm.gamma, pm.beta, pm.eta, terms.cog.pos, self._cog_cmd)
+        self._log = None  # log() builds the dict from _last
+        return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
+
+    def _paper_tick(self, terms, meas: PhysicalState, ddq_arm, q0c, dq0c, ddq0c) -> Torques:
+        """The balance layer, wheel and joint DOBs of the paper's configuration in one call."""
+        r, cog, bal = self.robot, terms.cog, self.balancer
+        g = bal.gains
+        tau_arm = np.empty(r.n_arm)
+        tau_r, tau_l, ddqw, gamma, beta, eta = _paper_balance_tick(
+            r.l0, r.body_mass, r.gravity, r.R, cog.mass, cog.pos, cog.J, self._dq_view, ddq_arm,
+            self._J_qd, g.lam, g.c1, g.c2, g.K, g.phi, bal.dt, bal.state, meas.q0, meas.dq0,
+            q0c, dq0c, ddq0c, r.tread, meas.dx / r.R, 0.5 * r.wheel_effort,
+            self.wheel_dob.dob.state, self.arm_dob.state, meas.dq, self._tau_ff, r.arm_effort,
+            tau_arm,
+        )  # fmt: skip
+        self._last = (q0c, ddqw, gamma, beta, eta, cog.pos, self._cog_cmd)
         self._log = None
         return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
 
@@ -435,13 +475,13 @@ class WholeBodyController:
     def log(self) -> dict[str, float]:
         """Internals of the last tick (pitch command, model terms, z1, sigma, V2, arm CoG)."""
         if self._log is None:
-            q0c, ddqw, pm, cog, cog_cmd = self._last
+            q0c, ddqw, gamma, beta, eta, cog, cog_cmd = self._last
             self._log = {
                 "q0_cmd": q0c,
                 "ddqw_ref": ddqw,
-                "gamma": pm.gamma,
-                "beta": pm.beta,
-                "eta": pm.eta,
+                "gamma": gamma,
+                "beta": beta,
+                "eta": eta,
                 "x_cog": float(cog[0]),
                 "z_cog": float(cog[1]),
                 "x_cog_cmd": float(cog_cmd[0]),

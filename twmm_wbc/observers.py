@@ -15,42 +15,47 @@ import numpy as np
 from .jit import kernel
 from .validation import as_vector, positive, positive_vector
 
+#: Rows of a DOB's state array (one column per channel): the filter constants, the nominal
+#: inertia, the estimate, the last applied torque, the last rate, and a started flag.
+ALPHA, BETA, GAIN, NOMINAL, D_HAT, TAU_PREV, V_LAST, STARTED = range(8)
+
 
 @kernel
-def dob_update(alpha, beta, gain, d_hat, tau_prev, v_last, v, started):
-    """One observer update in place (eq. 45, exact ZOH low-pass on the backward difference):
-    ``d_k = alpha d_{k-1} + beta tau_{k-1} - gain (v_k - v_{k-1})``, then ``v_last = v``.
-    Before the first rate is seen (``started`` False) only ``v_last`` is set."""
-    for i in range(d_hat.shape[0]):
+def dob_update(S, v):
+    """One observer update of the state ``S`` in place (eq. 45, exact ZOH low-pass on the
+    backward difference): ``d_k = alpha d_{k-1} + beta tau_{k-1} - gain (v_k - v_{k-1})``,
+    then ``v_last = v``. At the first rate seen only ``v_last`` is set."""
+    started = S[7, 0] != 0.0
+    for i in range(S.shape[1]):
         if started:
-            d_hat[i] = alpha[i] * d_hat[i] + beta[i] * tau_prev[i] - gain[i] * (v[i] - v_last[i])
-        v_last[i] = v[i]
+            S[4, i] = S[0, i] * S[4, i] + S[1, i] * S[5, i] - S[2, i] * (v[i] - S[6, i])
+        S[6, i] = v[i]
+        S[7, i] = 1.0
 
 
 @kernel
-def dob_command(alpha, beta, gain, nominal, d_hat, tau_prev, v_last, v, started, a_ref, out):
+def dob_command(S, v, a_ref, out):
     """Update the estimate with the rate ``v``, then ``out = Mn a_ref + d_hat``."""
-    dob_update(alpha, beta, gain, d_hat, tau_prev, v_last, v, started)
-    for i in range(d_hat.shape[0]):
-        out[i] = nominal[i] * a_ref[i] + d_hat[i]
+    dob_update(S, v)
+    for i in range(S.shape[1]):
+        out[i] = S[3, i] * a_ref[i] + S[4, i]
 
 
 @kernel
-def wheel_torques(R, tread, dv, dw, dth_r, dth_l, limit, alpha, beta, gain, nominal, d_hat,
-                  tau_prev, v_last, started):  # fmt: skip
-    """The wheel DOB of eq. 5-6 in one call: channel references and rates, the two DOBs, the
-    split into per-wheel torques clipped at +-limit, and the applied torques fed back.
-    Returns (tau_r, tau_l) [N m]."""
+def wheel_torques(R, tread, dv, dw, dth_r, dth_l, limit, S):
+    """The wheel DOB of eq. 5-6 in one call: channel references and rates, the two DOBs
+    (state ``S``, channels common and differential), the split into per-wheel torques clipped
+    at +-limit, and the applied torques fed back. Returns (tau_r, tau_l) [N m]."""
     v = np.empty(2)
     v[0] = 0.5 * (dth_r + dth_l)
     v[1] = 0.5 * (dth_r - dth_l)
-    dob_update(alpha, beta, gain, d_hat, tau_prev, v_last, v, started)
-    common = nominal[0] * dv / R + d_hat[0]
-    diff = nominal[1] * tread * dw / (2.0 * R) + d_hat[1]
+    dob_update(S, v)
+    common = S[3, 0] * dv / R + S[4, 0]
+    diff = S[3, 1] * tread * dw / (2.0 * R) + S[4, 1]
     tr = min(limit, max(-limit, 0.5 * (common + diff)))
     tl = min(limit, max(-limit, 0.5 * (common - diff)))
-    tau_prev[0] = tr + tl
-    tau_prev[1] = tr - tl
+    S[5, 0] = tr + tl
+    S[5, 1] = tr - tl
     return tr, tl
 
 
@@ -61,29 +66,44 @@ class DisturbanceObserver:
         nominal: nominal inertia per channel [kg m^2] (or [kg] for a translational channel).
         cutoff: low-pass cut-off per channel (or one for all) [rad/s].
         dt: sample time [s].
+
+    The whole state lives in one array, ``state`` (rows :data:`ALPHA` .. :data:`STARTED`), which
+    the compiled kernels update in place; ``nominal``, ``d_hat`` and the rest are views of it.
     """
 
     def __init__(self, nominal, cutoff, dt: float):
-        self.nominal = positive_vector("nominal", np.atleast_1d(nominal))
-        n = self.nominal.shape[0]
+        nominal = positive_vector("nominal", np.atleast_1d(nominal))
+        n = nominal.shape[0]
         cut = np.broadcast_to(np.atleast_1d(np.asarray(cutoff, dtype=float)), (n,)).copy()
         self.cutoff = positive_vector("cutoff", cut, n)
         self.dt = positive("dt", dt)
-        self._alpha = np.exp(-self.cutoff * self.dt)
-        # d_k = alpha d_{k-1} + (1 - alpha) tau_{k-1} - (1 - alpha) Mn (v_k - v_{k-1}) / dt
-        self._beta = 1.0 - self._alpha
-        self._gain = self._beta * self.nominal / self.dt
         self.n = n
+        S = np.zeros((8, n))
+        self.state = S
+        self._alpha, self._beta, self._gain = S[ALPHA], S[BETA], S[GAIN]
+        #: nominal inertia per channel (a view of ``state``)
+        self.nominal = S[NOMINAL]
+        #: the current disturbance estimate [N m] (or [N]); updated in place every tick
+        self.d_hat = S[D_HAT]
+        self._tau_prev, self._v_last = S[TAU_PREV], S[V_LAST]
+        self.nominal[:] = nominal
+        self._alpha[:] = np.exp(-self.cutoff * self.dt)
+        # d_k = alpha d_{k-1} + (1 - alpha) tau_{k-1} - (1 - alpha) Mn (v_k - v_{k-1}) / dt
+        self._beta[:] = 1.0 - self._alpha
+        self._gain[:] = self._beta * self.nominal / self.dt
         self.reset()
 
     def reset(self, v=None, d_hat=None) -> None:
         """Start with rate ``v`` and a disturbance estimate ``d_hat`` (default zeros)."""
-        self._v_last = np.zeros(self.n) if v is None else as_vector("v", v, self.n).copy()
-        d = np.zeros(self.n) if d_hat is None else as_vector("d_hat", d_hat, self.n)
-        #: the current disturbance estimate [N m] (or [N]); updated in place every tick
-        self.d_hat = d.copy()
-        self._tau_prev = d.copy()
-        self._started = False
+        self._v_last[:] = 0.0 if v is None else as_vector("v", v, self.n)
+        self.d_hat[:] = 0.0 if d_hat is None else as_vector("d_hat", d_hat, self.n)
+        self._tau_prev[:] = self.d_hat
+        self.state[STARTED] = 0.0
+
+    @property
+    def started(self) -> bool:
+        """Whether the observer has seen a rate since its reset."""
+        return bool(self.state[STARTED, 0])
 
     def _vec(self, name: str, x) -> np.ndarray:
         # the kernels index without bounds checks: a type check here, the full one on failure
@@ -93,19 +113,14 @@ class DisturbanceObserver:
 
     def estimate(self, v: np.ndarray) -> np.ndarray:
         """Update with the measured rate ``v`` [rad/s]; return (a copy of) the estimate."""
-        dob_update(self._alpha, self._beta, self._gain, self.d_hat, self._tau_prev,
-                   self._v_last, self._vec("v", v), self._started)  # fmt: skip
-        self._started = True
+        dob_update(self.state, self._vec("v", v))
         return self.d_hat.copy()
 
     def command(self, a_ref: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Torque ``Mn a_ref + d_hat`` for the acceleration reference ``a_ref`` [rad/s^2] at
         the measured rate ``v`` [rad/s]; a new array."""
         out = np.empty(self.n)
-        dob_command(self._alpha, self._beta, self._gain, self.nominal, self.d_hat,
-                    self._tau_prev, self._v_last, self._vec("v", v), self._started,
-                    self._vec("a_ref", a_ref), out)  # fmt: skip
-        self._started = True
+        dob_command(self.state, self._vec("v", v), self._vec("a_ref", a_ref), out)
         return out
 
     def applied(self, tau: np.ndarray) -> None:
@@ -173,15 +188,12 @@ class WheelDOB:
     ) -> tuple[float, float]:
         """As :meth:`torques`, as a tuple of floats (the controller's hot path)."""
         R = self.R
-        a, v, tau, d = self._a, self._v, self._tau, self.dob
+        a, v, tau = self._a, self._v, self._tau
         a[0] = dv / R
         a[1] = self.tread * dw / (2.0 * R)
         v[0] = 0.5 * (dtheta_r + dtheta_l)
         v[1] = 0.5 * (dtheta_r - dtheta_l)
-        # (common torque, differential torque)
-        dob_command(d._alpha, d._beta, d._gain, d.nominal, d.d_hat, d._tau_prev, d._v_last, v,
-                    d._started, a, tau)  # fmt: skip
-        d._started = True
+        dob_command(self.dob.state, v, a, tau)  # (common torque, differential torque)
         return 0.5 * (tau[0] + tau[1]), 0.5 * (tau[0] - tau[1])
 
     def clipped_torques(
@@ -189,12 +201,7 @@ class WheelDOB:
     ) -> tuple[float, float]:
         """:meth:`torques` clipped at +-limit [N m] per wheel, with the clipped torques fed
         back as by :meth:`applied`; one compiled call (the controller's hot path)."""
-        d = self.dob
-        out = wheel_torques(self.R, self.tread, dv, dw, dtheta_r, dtheta_l, limit, d._alpha,
-                            d._beta, d._gain, d.nominal, d.d_hat, d._tau_prev, d._v_last,
-                            d._started)  # fmt: skip
-        d._started = True
-        return out
+        return wheel_torques(self.R, self.tread, dv, dw, dtheta_r, dtheta_l, limit, self.dob.state)
 
     def applied(self, tau_r: float, tau_l: float) -> None:
         """Feed back the torques actually applied [N m]."""
