@@ -452,8 +452,8 @@ BENCHMARKS: list[Benchmark] = [
     ),
     Benchmark(
         "robot_terms",
-        "Robot.terms: reduced M, h, arm CoG + Jacobian + drift, VDIP (CRBA, RNEA, CoM, "
-        "subtree CoM Jacobian)",
+        "Robot.terms: reduced M, h, arm CoG + Jacobian + drift (CRBA, RNEA, subtree CoM "
+        "Jacobian, once each)",
         _robot_terms,
     ),
     Benchmark(
