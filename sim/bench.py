@@ -339,14 +339,11 @@ def _pink_solve_ik(ctx: BenchContext, quick: bool) -> Case | None:
     return Case(run=run, calls=n, extra=lambda: {"solver": solver})
 
 
-def _closed_loop_exp1(ctx: BenchContext, quick: bool) -> Case:
-    """Ticks of exp1 in sequence: its command, WholeBodyController.step, Plant.step.
-
-    The rounds continue one run (no reset), so they cover exp1's hold and its CoG sine.
-    """
+def _exp1_setup():
+    """exp1's scenario, plant, controller and initial state."""
     from twmm_wbc.controller import WholeBodyController
 
-    from .experiments import build_robots, controller_options, scenario_command
+    from .experiments import build_robots, controller_options
     from .scenario import load_scenario
 
     sc = load_scenario("exp1")
@@ -355,6 +352,17 @@ def _closed_loop_exp1(ctx: BenchContext, quick: bool) -> Case:
     ctrl = WholeBodyController(ctrl_robot, **controller_options(sc))
     n = plant_robot.n_arm
     init = PhysicalState(q0=sc.initial["q0"], q=np.array(sc.initial["q"]), dq=np.zeros(n))
+    return sc, plant, ctrl, init
+
+
+def _closed_loop_exp1(ctx: BenchContext, quick: bool) -> Case:
+    """Ticks of exp1 in sequence: its command, WholeBodyController.step, Plant.step.
+
+    The rounds continue one run (no reset), so they cover exp1's hold and its CoG sine.
+    """
+    from .experiments import scenario_command
+
+    sc, plant, ctrl, init = _exp1_setup()
     plant.reset(init)
     ctrl.reset(init)
     command = scenario_command(sc)
@@ -382,18 +390,10 @@ def _closed_loop_exp1(ctx: BenchContext, quick: bool) -> Case:
 
 def _runner_exp1(ctx: BenchContext, quick: bool) -> Case:
     """exp1 through run_closed_loop (the loop of ``twmm run``: sensor, logging, true CoG)."""
-    from twmm_wbc.controller import WholeBodyController
-
-    from .experiments import build_robots, controller_options, scenario_command
+    from .experiments import scenario_command
     from .runner import run_closed_loop
-    from .scenario import load_scenario
 
-    sc = load_scenario("exp1")
-    plant_robot, ctrl_robot = build_robots(sc)
-    plant = Plant(plant_robot, dt=sc.dt)
-    ctrl = WholeBodyController(ctrl_robot, **controller_options(sc))
-    n = plant_robot.n_arm
-    init = PhysicalState(q0=sc.initial["q0"], q=np.array(sc.initial["q"]), dq=np.zeros(n))
+    sc, plant, ctrl, init = _exp1_setup()
     duration = 0.2 if quick else 2.0
 
     def run() -> None:
@@ -660,17 +660,40 @@ def run(
     return report
 
 
+def _is_controller(name: str) -> bool:
+    return name.startswith(("controller_step", "scaling_"))
+
+
+def _floor_of(name: str) -> str | None:
+    """The Pinocchio reference a benchmark is compared with in the table: pin.aba for the
+    plant, pin.computeAllTerms for the controller and the closed loop."""
+    if name.startswith("plant_step"):
+        return "pin_aba"
+    if _is_controller(name) or name.startswith(("closed_loop", "runner", "robot_terms")):
+        return "pin_computeAllTerms"
+    return None
+
+
 def format_report(report: dict) -> str:
     """The report as an aligned text table."""
-    header = ("benchmark", "median [us]", "min [us]", "rounds x calls")
+    header = ("benchmark", "median [us]", "min [us]", "x floor", "x Pink", "rounds x calls")
+    benches = report["benchmarks"]
+
+    def ratio(name: str, ref: str | None) -> str:
+        if ref is None or ref not in benches or name == ref:
+            return ""
+        return f"{benches[name]['median_us'] / benches[ref]['median_us']:.2f}"
+
     rows = [
         (
             name,
             f"{b['median_us']:.2f}",
             f"{b['min_us']:.2f}",
+            ratio(name, _floor_of(name)),
+            ratio(name, "pink_solve_ik_daqp" if _is_controller(name) else None),
             f"{b['rounds']} x {b['calls_per_round']}",
         )
-        for name, b in report["benchmarks"].items()
+        for name, b in benches.items()
     ]
     widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
 
@@ -690,8 +713,10 @@ def format_report(report: dict) -> str:
         *(line(r) for r in rows),
         "",
     ]
+    out.append("x floor: median / pin.aba (plant) or / pin.computeAllTerms (the rest); x Pink: "
+               "median / pink_solve_ik_daqp")  # fmt: skip
     for key, value in report["ratios_of_medians"].items():
-        out.append(f"ratio {key.replace('/', ' / ')} (medians): {value:.1f}")
+        out.append(f"ratio {key.replace('/', ' / ')} (medians): {value:.2f}")
     if "plant_real_time_factor" in report:
         ps = report["benchmarks"]["plant_step"]
         out.append(

@@ -44,6 +44,17 @@ METHODS = ("rolling", "constrained")
 
 
 @kernel
+def _with_friction(tau0, D, v, tau):
+    """tau = tau0 + D v: the torque at rate v (viscous friction is linear in v)."""
+    n = tau0.shape[0]
+    for i in range(n):
+        t = tau0[i]
+        for j in range(n):
+            t += D[i, j] * v[j]
+        tau[i] = t
+
+
+@kernel
 def _rk4_stage(y, v, ys, vs, a, w, c, acc_y, acc_v, tau0, D, tau):
     """One RK4 stage of y' = v, v' = a(y, v) in place.
 
@@ -58,11 +69,7 @@ def _rk4_stage(y, v, ys, vs, a, w, c, acc_y, acc_v, tau0, D, tau):
         acc_v[i] += w * a[i]
         ys[i] = y[i] + c * vs[i]
         vs[i] = v[i] + c * a[i]
-    for i in range(n):
-        t = tau0[i]
-        for j in range(n):
-            t += D[i, j] * vs[j]
-        tau[i] = t
+    _with_friction(tau0, D, vs, tau)
 
 
 @kernel
@@ -74,11 +81,7 @@ def _rk4_begin(y, v, ys, vs, acc_y, acc_v, tau0, D, tau):
         vs[i] = v[i]
         acc_y[i] = 0.0
         acc_v[i] = 0.0
-    for i in range(n):
-        t = tau0[i]
-        for j in range(n):
-            t += D[i, j] * v[j]
-        tau[i] = t
+    _with_friction(tau0, D, v, tau)
 
 
 @kernel

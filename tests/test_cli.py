@@ -177,6 +177,7 @@ def test_bench_quick_writes_json(tmp_path, capsys):
         assert "pink_solve_ik_daqp" in rep["skipped"]
     out = capsys.readouterr().out
     assert "plant_step" in out and "pin_aba" in out
+    assert "x floor" in out.splitlines()[2] and "x Pink" in out.splitlines()[2]  # ratio columns
     assert [p.name for p in tmp_path.iterdir()] == ["b.json"]  # no temporary file left
 
 
