@@ -80,6 +80,8 @@ def run_closed_loop(
     saturated = 0
     ctrl_time = 0.0
     t = 0.0
+    robot = plant.robot
+    true_cog = robot.arm_cog(*initial.reduced(robot.R))  # refilled every tick
     for k in range(n_steps + 1):
         t = k * controller.dt
         state = plant.state
@@ -97,9 +99,10 @@ def run_closed_loop(
         for i in range(n_arm):
             rows[f"tau{i + 1}"].append(float(tau.tau_arm[i]))
         rows["q0_cmd"].append(log.get("q0_cmd", math.nan))
-        true_cog = plant.arm_cog().pos  # the plant's, not the controller's belief
-        rows["x_cog"].append(float(true_cog[0]))
-        rows["z_cog"].append(float(true_cog[1]))
+        # the plant's (payload included), not the controller's belief
+        robot.arm_cog(*state.reduced(robot.R), out=true_cog)
+        rows["x_cog"].append(float(true_cog.pos[0]))
+        rows["z_cog"].append(float(true_cog.pos[1]))
         rows["x_cog_cmd"].append(log.get("x_cog_cmd", math.nan))
         rows["z_cog_cmd"].append(log.get("z_cog_cmd", math.nan))
         rows["v_cmd"].append(math.nan if cmd.v is None else cmd.v)

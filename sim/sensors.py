@@ -59,11 +59,9 @@ class PitchSensor:
         }
 
     def measure(self, t: float, state: PhysicalState) -> PhysicalState:
-        """The measurement at time ``t`` [s] of the true ``state``."""
-        out = PhysicalState(
-            x=state.x, theta_w=state.theta_w, q0=state.q0, q=state.q, dx=state.dx,
-            dq0=state.dq0, dq=state.dq,
-        )  # fmt: skip
+        """The measurement at time ``t`` [s] of the true ``state`` (a valid PhysicalState)."""
+        out = PhysicalState.trusted(state.x, state.theta_w, state.q0, state.q.copy(), state.dx,
+                                    state.dq0, state.dq.copy())  # fmt: skip
         for name, spec in self.specs.items():
             line = self._lines[name]
             line.append(getattr(state, name))
