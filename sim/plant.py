@@ -320,7 +320,6 @@ class Plant:
         for ia in self._arm_idx:
             D[ia, ia] = -self.arm_damping
         self._D = D
-        self._rel = rel
         arm = self._arm_idx
         contiguous = len(arm) and np.array_equal(arm, np.arange(arm[0], arm[0] + len(arm)))
         self._arm_slice = slice(arm[0], arm[0] + len(arm)) if contiguous else arm

@@ -274,7 +274,6 @@ class WholeBodyController:
         self._x_hold, self._z_hold = float(cog.pos[0]), float(cog.pos[1])
         self._no_cog_cmd = np.full(2, np.nan)
         self._ddq_full = np.zeros(r.n)
-        self._neg_effort = -r.arm_effort
         self.cog_task = self._make_cog_task() if c.arm_mode == "cog" else None
         if self.cog_task is not None:
             self.cog_task.reset(cog)
