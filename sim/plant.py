@@ -240,6 +240,9 @@ class Plant:
             self._setup_rolling()
         else:
             self._setup_constrained()
+        arm = self._arm_idx  # arm rates in the integrated model; a slice when contiguous
+        contiguous = len(arm) and np.array_equal(arm, np.arange(arm[0], arm[0] + len(arm)))
+        self._arm_slice = slice(arm[0], arm[0] + len(arm)) if contiguous else arm
         self._fext = [pin.Force.Zero() for _ in range(self._model.njoints)]
         n = self._model.nv
         self._y = np.zeros(n)
@@ -261,7 +264,7 @@ class Plant:
         r = self.robot
         self._model, self._data = self.model, self.data
         nv = self.model.nv
-        self._ix = r.idx_x
+        self._ix, self._ip = r.idx_x, r.idx_pitch
         # tau = tau0 + D v: the motor torque split over the wheels, the friction on their rates
         k = len(r.idx_wheels)
         self._w_idx = np.asarray(r.idx_wheels, dtype=np.int64)
@@ -320,9 +323,6 @@ class Plant:
         for ia in self._arm_idx:
             D[ia, ia] = -self.arm_damping
         self._D = D
-        arm = self._arm_idx
-        contiguous = len(arm) and np.array_equal(arm, np.arange(arm[0], arm[0] + len(arm)))
-        self._arm_slice = slice(arm[0], arm[0] + len(arm)) if contiguous else arm
         self._accel = self._accel_rolling
 
     # ------------------------------------------------------------------ state
@@ -397,11 +397,10 @@ class Plant:
     def state(self) -> PhysicalState:
         """The current physical state (theta_w from the left wheel)."""
         r, y, v = self.robot, self._y, self._v
+        ix, ip, arm = self._ix, self._ip, self._arm_slice
         if self.method == "constrained":
-            ix, ip, arm = r.idx_x, r.idx_pitch, r.idx_arm
             theta_w = y[ip] + y[r.idx_wheels[0]]
         else:
-            ix, ip, arm = self._ix, self._ip, self._arm_slice
             theta_w = y[ix] / r.R
         return PhysicalState.trusted(
             float(y[ix]), float(theta_w), float(y[ip]), y[arm].copy(), float(v[ix]),
@@ -513,12 +512,6 @@ class Plant:
             lam = np.linalg.solve(G, rhs)
         return a + MiAt @ lam
 
-    def _torque(self, tau_w: float, tau_arm: np.ndarray, v: np.ndarray) -> np.ndarray:
-        _torque0(tau_w, tau_arm, self._w_idx, self._w_gain, self._arm_idx, self._tau0)
-        np.matmul(self._D, v, out=self._tau)  # friction
-        self._tau += self._tau0
-        return self._tau
-
     def saturate(self, tau_w: float, tau_arm: np.ndarray) -> StepInfo:
         """Validate and clip the torques at the actuator limits."""
         r = self.robot
@@ -542,15 +535,11 @@ class Plant:
 
     def acceleration(self, tau_w: float, tau_arm) -> np.ndarray:
         """Reduced accelerations ``[ddtheta_w, ddq0, ddq...]`` at the current state [rad/s^2]."""
-        info = self.saturate(tau_w, tau_arm)
-        tau = self._torque(info.tau_w, info.tau_arm, self._v).copy()
+        self.saturate(tau_w, tau_arm)  # validates, clips and fills tau0
+        tau = np.empty(self._model.nv)
+        _with_friction(self._tau0, self._D, self._v, tau)
         a = np.array(self._accel(self._y, self._v, tau, self.t))
-        r = self.robot
-        if self.method == "constrained":
-            ix, ip, arm = r.idx_x, r.idx_pitch, r.idx_arm
-        else:
-            ix, ip, arm = self._ix, self._ip, self._arm_idx
-        return np.concatenate(([a[ix] / r.R, a[ip]], a[arm]))
+        return np.concatenate(([a[self._ix] / self.robot.R, a[self._ip]], a[self._arm_idx]))
 
     def step(self, tau_w: float, tau_arm) -> StepInfo:
         """Advance by ``dt`` with the motor torques held constant (zero-order hold).

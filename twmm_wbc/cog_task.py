@@ -21,7 +21,7 @@ import numpy as np
 
 from .jit import kernel
 from .model import ArmCoG
-from .observers import DisturbanceObserver, dob_update
+from .observers import D_HAT, TAU_PREV, DisturbanceObserver, dob_update
 from .validation import as_vector, positive, positive_fields, positive_vector
 
 
@@ -183,7 +183,19 @@ def workspace_command(kp, kv, x_cmd, dx_cmd, ddx_cmd, pos, vel, ref, S, out):
         ref[i] = ddx_cmd[i] + kp * (x_cmd[i] - pos[i]) + kv * (dx_cmd[i] - vel[i])
     dob_update(S, vel)
     for i in range(2):
-        out[i] = ref[i] + S[4, i]
+        out[i] = ref[i] + S[D_HAT, i]
+
+
+@kernel
+def task_rhs(xdd, dJdq, drift, b):
+    """b = x_ddot - J_dot q_dot (eq. 46), or x_ddot without the drift term (eq. 49)."""
+    for i in range(2):
+        b[i] = xdd[i] - dJdq[i] if drift else xdd[i]
+
+
+def _check_solvable(det: float) -> None:
+    if not det > 1e-18:
+        raise np.linalg.LinAlgError(f"weighted_pinv: J W^-1 J^T is singular (det = {det:.3g})")
 
 
 @kernel
@@ -203,10 +215,9 @@ def wpi_tick(kp, kv, x_cmd, dx_cmd, ddx_cmd, pos, vel, J, dJdq, dq, w_inv, knp, 
     eq. 46-47 and the anti-windup feedback (see CoGTask.step). Returns (V, det(J W^-1 J^T))."""
     workspace_command(kp, kv, x_cmd, dx_cmd, ddx_cmd, pos, vel, ref, S, xdd)
     V = null_space_reference(J, knp, knv, dq, qn)
-    for i in range(2):
-        b[i] = xdd[i] - dJdq[i] if drift else xdd[i]
+    task_rhs(xdd, dJdq, drift, b)
     det = wpi_solve(J, w_inv, b, qn, project, out)
-    achieved_task(J, out, dJdq, drift, S[5])
+    achieved_task(J, out, dJdq, drift, S[TAU_PREV])
     return V, det
 
 
@@ -270,11 +281,8 @@ class CoGTask:
 
     def _task_rhs(self, cog: ArmCoG, x_ddot: np.ndarray) -> np.ndarray:
         """b = x_ddot - J_dot q_dot (eq. 46), or x_ddot without the drift term (eq. 49)."""
-        b = self._b
-        b[:] = x_ddot
-        if self.gains.drift:
-            b -= cog.dJdq
-        return b
+        task_rhs(x_ddot, cog.dJdq, self.gains.drift, self._b)
+        return self._b
 
     def accelerations(self, cog: ArmCoG, x_ddot: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """q_ddot_ref over (q0, arm) for the task acceleration ``x_ddot`` (eq. 46 / 49)."""
@@ -282,8 +290,7 @@ class CoGTask:
         out = np.empty(1 + self.n_arm)
         det = wpi_solve(cog.J, self.w_inv, self._task_rhs(cog, x_ddot), qn,
                         self.gains.project_null, out)  # fmt: skip
-        if not det > 1e-18:
-            raise np.linalg.LinAlgError(f"weighted_pinv: J W^-1 J^T is singular (det = {det:.3g})")
+        _check_solvable(det)
         return out
 
     def step(self, cog: ArmCoG, qr, vr, x_cmd, dx_cmd, ddx_cmd) -> np.ndarray:
@@ -300,10 +307,7 @@ class CoGTask:
                                    cog.dJdq, vr[1:], self.w_inv, g.knp, self.knv, g.drift,
                                    g.project_null, self.wdob.state, self.x_ddot_ref, self._xdd,
                                    self._b, self._qn, qdd)  # fmt: skip
-            if not det > 1e-18:
-                raise np.linalg.LinAlgError(
-                    f"weighted_pinv: J W^-1 J^T is singular (det = {det:.3g})"
-                )
+            _check_solvable(det)
             return qdd
         x_ddot = self._workspace(cog, x_cmd, dx_cmd, ddx_cmd)
         qdd = self.accelerations(cog, x_ddot, vr[1:])

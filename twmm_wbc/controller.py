@@ -20,6 +20,9 @@ from .cog_task import CoGGains, CoGTask
 from .jit import kernel
 from .model import Robot
 from .observers import (
+    D_HAT,
+    NOMINAL,
+    TAU_PREV,
     DisturbanceObserver,
     WheelDOB,
     dob_update,
@@ -194,11 +197,11 @@ def _arm_torques(S, dq, ddq_arm, tau_ff, effort, out):
     limits: ``out = clip(Mn ddq_arm + d_hat + tau_ff)``; the DOB is told ``out - tau_ff``."""
     dob_update(S, dq)
     for i in range(out.shape[0]):
-        t = S[3, i] * ddq_arm[i] + S[4, i] + tau_ff[i]
+        t = S[NOMINAL, i] * ddq_arm[i] + S[D_HAT, i] + tau_ff[i]
         lim = effort[i]
         t = lim if t > lim else (-lim if t < -lim else t)
         out[i] = t
-        S[5, i] = t - tau_ff[i]
+        S[TAU_PREV, i] = t - tau_ff[i]
 
 
 @kernel
@@ -212,7 +215,7 @@ def _paper_balance_tick(l0, body_mass, g, R, m_d, pos, J, dq, ddq_arm, J_qd, lam
     gamma, beta, eta = vdip_pitch_model(l0, body_mass, g, R, m_d, q0, pos, J, dq, ddq_arm, J_qd)
     u = backstepping_law(lam, c1, c2, K, phi, dt, bstate, q0, dq0, q0c, dq0c, ddq0c, gamma,
                          beta, eta)  # fmt: skip
-    tr, tl = wheel_torques(R, tread, R * u, 0.0, dtheta, dtheta, wheel_limit, wheel_S)
+    tr, tl = wheel_torques(R, tread, R * u, 0.0, dtheta, dtheta, wheel_limit, wheel_S, True)
     _arm_torques(arm_S, dq_arm, ddq_arm, tau_ff, effort, tau_arm)
     return tr, tl, u, gamma, beta, eta
 

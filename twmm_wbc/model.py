@@ -220,14 +220,6 @@ def _cog_kinematics(Js, com, x_axle, cols, vr, J, pos, vel, drift):
     drift[1] = az
 
 
-@kernel
-def _tick_terms(M, nle, s_row, s_col, s_val, Mr, hr, Js, com, x_axle, cols, vr, J, pos, vel,
-                drift):  # fmt: skip
-    """:func:`_reduce_dynamics` and :func:`_cog_kinematics` in one call (the hot path)."""
-    _reduce_dynamics(M, nle, s_row, s_col, s_val, Mr, hr)
-    _cog_kinematics(Js, com, x_axle, cols, vr, J, pos, vel, drift)
-
-
 def _parse_urdf(path: Path) -> tuple[str, float, float, dict[str, np.ndarray]]:
     """Check the URDF's structure; return (xml text, wheel radius, tread, link CoMs)."""
     try:
@@ -439,7 +431,6 @@ class Robot:
 
     def _allocate(self) -> None:
         """Per-instance work arrays of the hot path (Pinocchio's q and v)."""
-        self._q = np.zeros(self.model.nq)
         self._qbuf = np.zeros(self.model.nq)
         self._vbuf = np.zeros(self.model.nv)
 
@@ -588,20 +579,13 @@ class Robot:
         """:meth:`terms` without the input checks (float vectors of size n, by contract).
         With ``dynamics=False`` only the arm CoG is refilled (out.M and out.h are left as they
         were): for a tick that reads nothing else."""
-        m, d, j1 = self.model, self.data, self.arm_ids[0]
         q, v = self._qbuf, self._vbuf
         _pin_configuration(self.S, qr, vr, self._sq, self._sv, self._cq, self._cv, q, v)
-        if not dynamics:
-            self._fill_cog(q, vr, out.cog)
-            out.qr, out.vr = qr, vr
-            return out
-        M = pin.crba(m, d, q)
-        h = pin.nonLinearEffects(m, d, q, v)
-        # with q, Pinocchio runs its own kinematics and leaves the subtree CoM in data.com
-        Js = pin.jacobianSubtreeCenterOfMass(m, d, q, j1)
-        cog = out.cog
-        _tick_terms(M, h, self._s_row, self._s_col, self._s_val, out.M, out.h, Js, d.com[j1],
-                    q[self._iq_x], self._cols, vr, cog.J, cog.pos, cog.vel, cog.dJdq)  # fmt: skip
+        if dynamics:
+            M = pin.crba(self.model, self.data, q)
+            h = pin.nonLinearEffects(self.model, self.data, q, v)
+            _reduce_dynamics(M, h, self._s_row, self._s_col, self._s_val, out.M, out.h)
+        self._fill_cog(q, vr, out.cog)
         out.qr, out.vr = qr, vr
         return out
 

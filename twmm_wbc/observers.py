@@ -10,6 +10,8 @@ naive discretisation of the velocity form, this has no bias while the joint acce
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .jit import kernel
@@ -25,12 +27,13 @@ def dob_update(S, v):
     """One observer update of the state ``S`` in place (eq. 45, exact ZOH low-pass on the
     backward difference): ``d_k = alpha d_{k-1} + beta tau_{k-1} - gain (v_k - v_{k-1})``,
     then ``v_last = v``. At the first rate seen only ``v_last`` is set."""
-    started = S[7, 0] != 0.0
+    started = S[STARTED, 0] != 0.0
     for i in range(S.shape[1]):
         if started:
-            S[4, i] = S[0, i] * S[4, i] + S[1, i] * S[5, i] - S[2, i] * (v[i] - S[6, i])
-        S[6, i] = v[i]
-        S[7, i] = 1.0
+            S[D_HAT, i] = (S[ALPHA, i] * S[D_HAT, i] + S[BETA, i] * S[TAU_PREV, i]
+                           - S[GAIN, i] * (v[i] - S[V_LAST, i]))  # fmt: skip
+        S[V_LAST, i] = v[i]
+        S[STARTED, i] = 1.0
 
 
 @kernel
@@ -38,24 +41,26 @@ def dob_command(S, v, a_ref, out):
     """Update the estimate with the rate ``v``, then ``out = Mn a_ref + d_hat``."""
     dob_update(S, v)
     for i in range(S.shape[1]):
-        out[i] = S[3, i] * a_ref[i] + S[4, i]
+        out[i] = S[NOMINAL, i] * a_ref[i] + S[D_HAT, i]
 
 
 @kernel
-def wheel_torques(R, tread, dv, dw, dth_r, dth_l, limit, S):
+def wheel_torques(R, tread, dv, dw, dth_r, dth_l, limit, S, feedback):
     """The wheel DOB of eq. 5-6 in one call: channel references and rates, the two DOBs
     (state ``S``, channels common and differential), the split into per-wheel torques clipped
-    at +-limit, and the applied torques fed back. Returns (tau_r, tau_l) [N m]."""
+    at +-limit and, with ``feedback``, the clipped torques fed back as the applied ones.
+    Returns (tau_r, tau_l) [N m]."""
     v = np.empty(2)
-    v[0] = 0.5 * (dth_r + dth_l)
+    v[0] = 0.5 * (dth_r + dth_l)  # eq. 6: common and half-differential wheel rates
     v[1] = 0.5 * (dth_r - dth_l)
     dob_update(S, v)
-    common = S[3, 0] * dv / R + S[4, 0]
-    diff = S[3, 1] * tread * dw / (2.0 * R) + S[4, 1]
+    common = S[NOMINAL, 0] * dv / R + S[D_HAT, 0]
+    diff = S[NOMINAL, 1] * tread * dw / (2.0 * R) + S[D_HAT, 1]
     tr = min(limit, max(-limit, 0.5 * (common + diff)))
     tl = min(limit, max(-limit, 0.5 * (common - diff)))
-    S[5, 0] = tr + tl
-    S[5, 1] = tr - tl
+    if feedback:
+        S[TAU_PREV, 0] = tr + tl
+        S[TAU_PREV, 1] = tr - tl
     return tr, tl
 
 
@@ -167,9 +172,6 @@ class WheelDOB:
             ],
             dt,
         )
-        self._v = np.zeros(2)
-        self._a = np.zeros(2)
-        self._tau = np.zeros(2)
 
     def reset(self, dtheta_common: float = 0.0, dtheta_diff: float = 0.0) -> None:
         """Reset with the wheels' common and differential rates [rad/s]."""
@@ -181,31 +183,20 @@ class WheelDOB:
         The channel coordinates are the common wheel rotation (q_r + q_l)/2, with acceleration
         dv / R, and the half difference (q_r - q_l)/2, with acceleration W dw / (2 R) (eq. 6).
         """
-        return np.array(self.torque_pair(dv, dw, dtheta_r, dtheta_l))
-
-    def torque_pair(
-        self, dv: float, dw: float, dtheta_r: float, dtheta_l: float
-    ) -> tuple[float, float]:
-        """As :meth:`torques`, as a tuple of floats (the controller's hot path)."""
-        R = self.R
-        a, v, tau = self._a, self._v, self._tau
-        a[0] = dv / R
-        a[1] = self.tread * dw / (2.0 * R)
-        v[0] = 0.5 * (dtheta_r + dtheta_l)
-        v[1] = 0.5 * (dtheta_r - dtheta_l)
-        dob_command(self.dob.state, v, a, tau)  # (common torque, differential torque)
-        return 0.5 * (tau[0] + tau[1]), 0.5 * (tau[0] - tau[1])
+        return np.array(wheel_torques(self.R, self.tread, dv, dw, dtheta_r, dtheta_l, math.inf,
+                                      self.dob.state, False))  # fmt: skip
 
     def clipped_torques(
         self, dv: float, dw: float, dtheta_r: float, dtheta_l: float, limit: float
     ) -> tuple[float, float]:
         """:meth:`torques` clipped at +-limit [N m] per wheel, with the clipped torques fed
         back as by :meth:`applied`; one compiled call (the controller's hot path)."""
-        return wheel_torques(self.R, self.tread, dv, dw, dtheta_r, dtheta_l, limit, self.dob.state)
+        return wheel_torques(self.R, self.tread, dv, dw, dtheta_r, dtheta_l, limit,
+                             self.dob.state, True)  # fmt: skip
 
     def applied(self, tau_r: float, tau_l: float) -> None:
         """Feed back the torques actually applied [N m]."""
-        prev = self.dob._tau_prev
+        prev = self.dob._tau_prev  # (common, differential) torque
         prev[0] = tau_r + tau_l
         prev[1] = tau_r - tau_l
 
