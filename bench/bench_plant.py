@@ -6,7 +6,7 @@ Usage: python bench/bench_plant.py [--quick] [--rounds N] [--json FILE]
 
 import sys
 
-from sim.bench import main
+from twmm_wbc.sim.bench import main
 
 if __name__ == "__main__":
     sys.exit(main())

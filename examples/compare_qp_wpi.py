@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from sim.experiments import exp1
+from twmm_wbc.sim.experiments import exp1
 from twmm_wbc import load_robot
 from twmm_wbc.qp import FAST_BACKENDS, installed_backends
 

@@ -8,7 +8,7 @@ and with inverse dynamics + DOB, on the exact plant, and prints the metrics.
 
 from __future__ import annotations
 
-from sim.experiments import exp1
+from twmm_wbc.sim.experiments import exp1
 
 CASES = [
     ("WPI, joint DOB", {"cog_solver": "wpi", "arm_torque": "dob"}),

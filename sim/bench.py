@@ -488,7 +488,7 @@ BENCHMARKS: list[Benchmark] = [
     ),
     Benchmark(
         "runner_exp1_tick",
-        "one tick of sim.runner.run_closed_loop on exp1: the loop of `twmm run` (sensor, "
+        "one tick of twmm_wbc.sim.runner.run_closed_loop on exp1: the loop of `twmm run` (sensor, "
         "controller, plant, the per-tick log with the plant's true CoG)",
         _runner_exp1,
     ),

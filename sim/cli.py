@@ -224,13 +224,13 @@ def run_model(args: argparse.Namespace) -> int:
 
 # ---------------------------------------------------------------------------------- twmm bench
 def _bench_arguments(p: argparse.ArgumentParser) -> None:
-    from sim import bench
+    from twmm_wbc.sim import bench
 
     bench.add_arguments(p)
 
 
 def run_bench(args: argparse.Namespace) -> int:
-    from sim import bench
+    from twmm_wbc.sim import bench
 
     return bench.run_args(args)
 

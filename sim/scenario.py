@@ -316,7 +316,7 @@ def load_scenario(spec: str | Path) -> Scenario:
     """A built-in name (exp1, exp2, exp3) or the path of a TOML file."""
     text_name = str(spec)
     if text_name in BUILTIN:
-        text = (resources.files("sim") / "scenarios" / f"{text_name}.toml").read_text()
+        text = (resources.files("twmm_wbc.sim") / "scenarios" / f"{text_name}.toml").read_text()
         return parse_scenario(tomllib.loads(text), text_name)
     path = Path(spec)
     if not path.is_file():

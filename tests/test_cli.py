@@ -9,7 +9,7 @@ import re
 import numpy as np
 import pytest
 
-from sim.cli import STATIC_PITCH_LABEL, main
+from twmm_wbc.sim.cli import STATIC_PITCH_LABEL, main
 from twmm_wbc import load_robot, make_urdf
 
 TABLE4 = np.radians([-30.0, 88.0, 55.0])

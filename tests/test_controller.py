@@ -90,7 +90,7 @@ def test_model_coupling_option(robot, table4):
 def test_one_call_paper_tick_equals_the_modular_path(robot, table4, arm_mode):
     """The paper's configuration composes its kernels in one call; the modular path (VDIP
     model, BacksteppingBalancer, WheelDOB, joint DOB) must give the same torques and log."""
-    from sim import Plant
+    from twmm_wbc.sim import Plant
 
     fast = WholeBodyController(robot, arm_mode=arm_mode)
     modular = WholeBodyController(robot, arm_mode=arm_mode)

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from sim.experiments import (
+from twmm_wbc.sim.experiments import (
     TABLE4_POSTURE,
     exp2,
     pitch_sensor,

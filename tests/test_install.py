@@ -59,9 +59,9 @@ def _outer_site_dirs() -> list[str]:
     return dirs
 
 
-def _run(cmd: list[str], cwd: Path, env: dict) -> subprocess.CompletedProcess:
+def _run(cmd: list[str], cwd: Path, env: dict, check: bool = True) -> subprocess.CompletedProcess:
     res = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
-    assert res.returncode == 0, (
+    assert not check or res.returncode == 0, (
         f"{cmd} failed ({res.returncode}):\n--- stdout\n{res.stdout}\n--- stderr\n{res.stderr}"
     )
     return res
@@ -119,3 +119,19 @@ def test_non_editable_install_works_from_another_directory(tmp_path):
     assert urdf.name == "twmm.urdf" and urdf.is_file()
     assert init.resolve().is_relative_to(venv_root), init
     assert urdf.resolve() != (REPO / "robot" / "twmm.urdf").resolve(), urdf
+
+    # Exactly one top-level import name: robot/ and sim/ install as twmm_wbc.robot, twmm_wbc.sim.
+    code = (
+        "import importlib.metadata as md\n"
+        "files = md.distribution('twmm-wbc').files\n"
+        "tops = {f.parts[0] for f in files if not f.parts[0].startswith('..')\n"
+        "        and not f.parts[0].endswith('.dist-info')}\n"
+        "print(' '.join(sorted(tops)))\n"
+        "import twmm_wbc.sim, twmm_wbc.sim.cli; print(twmm_wbc.sim.__file__)"
+    )
+    res = _run([str(python), "-c", code], cwd=elsewhere, env=env)
+    tops, sim_init = res.stdout.split("\n")[:2]
+    assert tops.split() == ["twmm_wbc"], tops
+    assert Path(sim_init).resolve().is_relative_to(venv_root), sim_init
+    res = _run([str(python), "-c", "import sim"], cwd=elsewhere, env=env, check=False)
+    assert res.returncode != 0 and "No module named 'sim'" in res.stderr, res.stderr

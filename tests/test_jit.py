@@ -13,7 +13,7 @@ from twmm_wbc import jit
 
 SCRIPT = r"""
 import json, numpy as np
-from sim.plant import Plant
+from twmm_wbc.sim.plant import Plant
 from twmm_wbc import PhysicalState, load_robot
 from twmm_wbc.controller import Command, WholeBodyController
 from twmm_wbc.jit import ENABLED

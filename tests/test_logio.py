@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from sim.logio import read_csv, write_run
-from sim.runner import RunLog
+from twmm_wbc.sim.logio import read_csv, write_run
+from twmm_wbc.sim.runner import RunLog
 
 
 def small_log():

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim import ExternalForce, Plant
+from twmm_wbc.sim import ExternalForce, Plant
 from twmm_wbc import PhysicalState, TwmmInputError
 
 RNG = np.random.default_rng(99)

@@ -6,9 +6,9 @@ import json
 
 import pytest
 
-from sim.cli import main
-from sim.logio import read_csv
-from sim.metrics import compute_metrics
+from twmm_wbc.sim.cli import main
+from twmm_wbc.sim.logio import read_csv
+from twmm_wbc.sim.metrics import compute_metrics
 
 pytestmark = pytest.mark.slow
 

@@ -9,15 +9,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim.experiments import run_scenario
-from sim.scenario import ScenarioError, load_scenario, parse_scenario, parse_signal
+from twmm_wbc.sim.experiments import run_scenario
+from twmm_wbc.sim.scenario import ScenarioError, load_scenario, parse_scenario, parse_signal
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples" / "scenarios"
 
 
 @pytest.mark.parametrize("name", ["exp1", "exp2", "exp3"])
 def test_builtins_are_the_example_files(name):
-    shipped = (resources.files("sim") / "scenarios" / f"{name}.toml").read_text()
+    shipped = (resources.files("twmm_wbc.sim") / "scenarios" / f"{name}.toml").read_text()
     assert (EXAMPLES / f"{name}.toml").read_text() == shipped
     sc = load_scenario(name)
     assert sc.name == name
@@ -143,7 +143,7 @@ duration = 0.1
 
 
 def test_the_readme_example_is_a_valid_scenario():
-    from sim.scenario import tomllib
+    from twmm_wbc.sim.scenario import tomllib
 
     readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
     block = readme.split("### Scenario files")[1].split("```toml")[1].split("```")[0]

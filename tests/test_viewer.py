@@ -9,9 +9,9 @@ import subprocess
 import numpy as np
 import pytest
 
-from sim.experiments import run_scenario
-from sim.scenario import parse_scenario
-from sim.viewer import record_html, urdf_visuals
+from twmm_wbc.sim.experiments import run_scenario
+from twmm_wbc.sim.scenario import parse_scenario
+from twmm_wbc.sim.viewer import record_html, urdf_visuals
 from twmm_wbc import load_robot
 
 ORANGE = np.array([242, 140, 25])  # arm_orange in robot/twmm.urdf, before shading
@@ -44,7 +44,7 @@ def test_record_html_is_self_contained(tmp_path, short_run):
 def test_wheels_turn_in_the_scene(robot):
     import meshcat
 
-    from sim.viewer import RobotScene, _RecordingWindow
+    from twmm_wbc.sim.viewer import RobotScene, _RecordingWindow
 
     scene = RobotScene(robot, meshcat.Visualizer(window=_RecordingWindow()))
     row = {"t": 0.0, "x": 0.0, "theta_w": 0.0, "q0": 0.0, "q1": -0.5, "q2": 1.5, "q3": 0.9,
@@ -90,7 +90,7 @@ def test_recorded_html_renders_the_robot_in_headless_chromium(tmp_path, short_ru
 def test_live_viewer_serves_on_loopback(robot):
     import urllib.request
 
-    from sim.viewer import LiveViewer
+    from twmm_wbc.sim.viewer import LiveViewer
 
     live = LiveViewer(robot)
     try:
