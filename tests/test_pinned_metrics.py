@@ -1,0 +1,41 @@
+"""The experiments' metrics are pinned: a refactor must not change what the controller does.
+
+``tests/data/pinned_metrics.json`` holds the metrics of each case as computed by the main branch
+before the architecture change (commit 8289c27; exp1-3 through ``twmm run``, the others through
+``run_scenario`` with the same options). Every finite metric must agree to 1e-8 relative.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from twmm_wbc.balance import BalanceGains
+from twmm_wbc.sim.experiments import run_scenario
+from twmm_wbc.sim.scenario import load_scenario
+
+PINNED = json.loads((Path(__file__).parent / "data" / "pinned_metrics.json").read_text())
+
+CASES = {
+    "exp1": ("exp1", {}),
+    "exp2": ("exp2", {}),
+    "exp3": ("exp3", {}),
+    "exp1-qp-daqp": ("exp1", {"cog_solver": "qp-fast:daqp"}),
+    "exp1-arm-torque-id": ("exp1", {"arm_torque": "id"}),
+    "exp2-pd": ("exp2", {"balancer": "pd"}),
+    "exp2-lqr": ("exp2", {"balancer": "lqr"}),
+    "exp2-model-coupling": ("exp2", {"balance": BalanceGains(coupling="model")}),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_metrics_equal_the_pinned_ones(case):
+    scenario, options = CASES[case]
+    metrics = run_scenario(load_scenario(scenario), **options).metrics
+    assert not metrics["fallen"]
+    for key, want in PINNED[case].items():
+        got = float(metrics[key])
+        assert math.isclose(got, want, rel_tol=1e-8, abs_tol=0.0), (case, key, got, want)
