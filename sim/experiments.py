@@ -43,21 +43,13 @@ def exp3(**options) -> ExperimentResult:
 
 
 def controller_options(sc: Scenario) -> dict:
-    """WholeBodyController options of a scenario's [controller] table."""
+    """WholeBodyController options of a scenario's [controller] table (the same names, but
+    ``fall_limit_deg`` becomes ``fall_limit`` in rad)."""
     c = sc.controller
-    if c["cog"] == "wpi":
-        solver = "wpi"
-    else:
-        solver = f"{'qp-fast' if c['fast'] else 'qp'}:{c['backend']}"
-    return {
-        "balancer": c["balancer"],
-        "balance": BalanceGains(coupling=c["coupling"]),
-        "arm_mode": c["arm"],
-        "cog_solver": solver,
-        "arm_torque": c["arm_torque"],
-        "fall_limit": math.radians(c["fall_limit_deg"]),
-        "dt": sc.dt,
-    }
+    options = {k: v for k, v in c.items() if k != "fall_limit_deg"}
+    options["fall_limit"] = math.radians(c["fall_limit_deg"])
+    options["dt"] = sc.dt
+    return options
 
 
 def scenario_command(sc: Scenario):

@@ -16,7 +16,9 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from twmm_wbc.controller import ARM_TORQUES
 from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.registry import ARM_TASKS, BALANCERS, PITCH_MODELS
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -180,15 +182,43 @@ _TOP = {"name", "description", "duration", "dt", "initial", "commands", "control
         "model_errors", "sensors", "disturbances", "plant"}  # fmt: skip
 _INITIAL = {"q0_deg", "q_deg", "x", "dx", "dq0_deg"}
 _COMMANDS = {"q0", "v", "x_cog", "z_cog"}
-_CONTROLLER = {"balancer", "coupling", "arm", "cog", "backend", "fast", "arm_torque",
+_CONTROLLER = {"balancer", "coupling", "arm_task", "qp_backend", "qp_fast", "arm_torque",
                "fall_limit_deg"}  # fmt: skip
-_CHOICES = {
-    "balancer": ("backstepping", "pd", "lqr"),
-    "coupling": ("vdip", "model"),
-    "arm": ("cog", "hold"),
-    "cog": ("wpi", "qp"),
-    "arm_torque": ("dob", "id"),
-}
+#: the part choices: the registries (a registered part is accepted by name) and the options
+_REGISTRIES = {"balancer": BALANCERS, "coupling": PITCH_MODELS, "arm_task": ARM_TASKS}
+_CHOICES = {"arm_torque": ARM_TORQUES}
+#: keys of [controller] that configure the QP arm task only
+_QP_KEYS = ("qp_backend", "qp_fast")
+
+
+def check_controller_choices(controller: dict, given: dict[str, str], commands: dict) -> None:
+    """Refuse combinations that would silently not do what they say: QP options without the
+    QP arm task, CoG commands to an arm task that reads none.
+
+    Args:
+        controller: the merged [controller] table; given: the keys set explicitly, each with
+            the name to report it by (a key path or a command-line flag); commands: the
+            scenario's parsed commands.
+    """
+    task = controller["arm_task"]
+    if task != "cog-qp":
+        for key in _QP_KEYS:
+            if key in given:
+                raise ScenarioError(
+                    f"{given[key]}: only the arm task 'cog-qp' uses a QP solver, "
+                    f"and arm_task is {task!r}"
+                )
+    reads = getattr(ARM_TASKS.get(task), "command_fields", frozenset())
+    for key in ("x_cog", "z_cog"):
+        if key in commands and key not in reads:
+            raise ScenarioError(
+                f"scenario.commands.{key}: the arm task {task!r} does not read CoG commands "
+                f"(CoG tasks: {', '.join(_cog_tasks())})"
+            )
+
+
+def _cog_tasks() -> list[str]:
+    return [n for n in ARM_TASKS if "x_cog" in getattr(ARM_TASKS.get(n), "command_fields", ())]
 
 
 def parse_scenario(data: dict, name: str = "scenario") -> Scenario:
@@ -227,26 +257,32 @@ def parse_scenario(data: dict, name: str = "scenario") -> Scenario:
 
     ctrl = data.get("controller", {})
     _check_keys(f"{p}.controller", ctrl, _CONTROLLER)
-    controller = {"balancer": "backstepping", "coupling": "vdip", "arm": "cog", "cog": "wpi",
-                  "backend": "daqp", "fast": True, "arm_torque": "dob",
+    controller = {"balancer": "backstepping", "coupling": "vdip", "arm_task": "cog",
+                  "qp_backend": "daqp", "qp_fast": True, "arm_torque": "dob",
                   "fall_limit_deg": 30.0}  # fmt: skip
     for key, value in ctrl.items():
         path = f"{p}.controller.{key}"
-        if key in _CHOICES:
+        if key in _REGISTRIES:
+            if not isinstance(value, str):
+                raise ScenarioError(f"{path}: expected a name, got {value!r}")
+            try:
+                _REGISTRIES[key].check(value, path)
+            except TwmmInputError as exc:
+                raise ScenarioError(str(exc)) from None
+        elif key in _CHOICES:
             if value not in _CHOICES[key]:
                 raise ScenarioError(f"{path}: {value!r} is not one of {', '.join(_CHOICES[key])}")
-        elif key == "fast":
+        elif key == "qp_fast":
             if not isinstance(value, bool):
                 raise ScenarioError(f"{path}: expected true or false, got {value!r}")
         elif key == "fall_limit_deg":
             value = _number(path, value)
             if not 0 < value < 90:
                 raise ScenarioError(f"{path}: must be in (0, 90) deg, got {value}")
-        elif key == "backend" and not isinstance(value, str):
+        elif key == "qp_backend" and not isinstance(value, str):
             raise ScenarioError(f"{path}: expected a solver name, got {value!r}")
         controller[key] = value
-    if controller["arm"] == "hold" and ("x_cog" in commands or "z_cog" in commands):
-        raise ScenarioError(f"{p}.commands: CoG commands need controller.arm = 'cog'")
+    check_controller_choices(controller, {k: f"{p}.controller.{k}" for k in ctrl}, commands)
 
     errs = data.get("model_errors", {})
     _check_keys(f"{p}.model_errors", errs, MODEL_ERROR_KEYS)

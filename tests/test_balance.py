@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from twmm_wbc import TwmmInputError
-from twmm_wbc.balance import BacksteppingBalancer, BalanceGains, PitchModel, sat
+from twmm_wbc.balance import BacksteppingBalancer, BalanceGains, sat
+from twmm_wbc.controller import ControllerConfig
 
 
 def test_sat_is_eq44():
@@ -26,8 +27,8 @@ def test_non_positive_or_non_finite_gain_is_named(name, bad):
 
 
 def test_unknown_coupling_lists_allowed():
-    with pytest.raises(TwmmInputError, match="vdip"):
-        BalanceGains(coupling="exact")
+    with pytest.raises(TwmmInputError, match="coupling.*vdip"):
+        ControllerConfig(coupling="exact")
 
 
 def test_closed_loop_sigma_dynamics():
@@ -38,10 +39,11 @@ def test_closed_loop_sigma_dynamics():
     for _ in range(20):
         b.reset()
         b.xi = rng.normal() * 0.01
-        pm = PitchModel(gamma=rng.normal() * 5, beta=1.0 + rng.random(), eta=rng.normal())
+        gamma, beta, eta = rng.normal() * 5, 1.0 + rng.random(), rng.normal()
         q0, dq0, q0c, dq0c, ddq0c = rng.normal(size=5) * 0.1
-        u = b.wheel_acceleration(q0, dq0, q0c, dq0c, ddq0c, pm)
-        ddq0 = pm.gamma - pm.beta * u - pm.eta  # eq. 32
+        u = b.wheel_acceleration(q0, dq0, np.array([q0c, dq0c, ddq0c]),
+                                 np.array([gamma, beta, eta]))  # fmt: skip
+        ddq0 = gamma - beta * u - eta  # eq. 32
         z1, dz1, sigma = q0 - q0c, dq0 - dq0c, b.sigma
         expected = -g.c2 * sigma - g.K * sat(sigma / g.phi) - (1 + g.lam) * z1 - g.c1 * dz1 + ddq0c
         assert ddq0 == pytest.approx(expected, abs=1e-12)
@@ -56,9 +58,9 @@ def test_regulates_the_ideal_pendulum_and_V2_decreases():
     q0, dq0 = math.radians(5.0), 0.0
     v2 = []
     for _ in range(4000):
-        pm = PitchModel(g * math.sin(q0) / l0, R * math.cos(q0) / l0, 0.0)
-        u = b.wheel_acceleration(q0, dq0, 0.0, 0.0, 0.0, pm)
-        ddq0 = pm.gamma - pm.beta * u
+        pm = np.array([g * math.sin(q0) / l0, R * math.cos(q0) / l0, 0.0])
+        u = b.wheel_acceleration(q0, dq0, np.zeros(3), pm)
+        ddq0 = pm[0] - pm[1] * u
         dq0 += ddq0 * dt
         q0 += dq0 * dt
         v2.append(b.V2)

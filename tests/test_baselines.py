@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from twmm_wbc import TwmmInputError
-from twmm_wbc.balance import PitchModel
 from twmm_wbc.baselines import LQRBalancer, LQRWeights, PDBalancer, PDGains, care
 from twmm_wbc.controller import WholeBodyController
 
@@ -45,8 +44,8 @@ def test_lqr_linearisation_matches_finite_differences(robot, table4):
 
 def test_pd_is_linear_in_the_error():
     pd = PDBalancer(PDGains(kp=100.0, kd=10.0))
-    pm = PitchModel(1.0, 1.0, 1.0)
-    assert pd.wheel_acceleration(0.1, 0.2, 0.0, 0.0, 0.0, pm) == pytest.approx(12.0)
+    pm = np.array([1.0, 1.0, 1.0])
+    assert pd.wheel_acceleration(0.1, 0.2, np.zeros(3), pm) == pytest.approx(12.0)
 
 
 @pytest.mark.parametrize("cls, field", [(PDGains, "kp"), (PDGains, "kd"), (LQRWeights, "r"),

@@ -8,13 +8,16 @@ import numpy as np
 import pytest
 
 from twmm_wbc import TwmmInputError
-from twmm_wbc.cog_task import (
-    CoGGains,
-    CoGTask,
-    manipulability,
-    manipulability_gradient,
-    weighted_pinv,
-)
+from oracles import manipulability, manipulability_gradient, weighted_pinv
+from twmm_wbc.cog_task import CoGGains, CoGTask, wpi_solve
+
+
+def wpi(J, w_inv, b):
+    """The kernel's weighted pseudo-inverse solution J+ b (no null-space term)."""
+    out = np.empty(J.shape[1])
+    det = wpi_solve(J, w_inv, np.asarray(b, dtype=float), np.zeros(J.shape[1]), False, out)
+    return out, det
+
 
 RNG = np.random.default_rng(11)
 
@@ -26,23 +29,30 @@ def random_cog(robot):
 
 
 def test_weighted_pinv_is_eq47(robot):
+    """The closed-form kernel equals W^-1 J^T (J W^-1 J^T)^-1 b for any b."""
     w_inv = np.array([1e-3, 1.0, 1.0, 1.0])
     for _ in range(20):
         _, _, cog = random_cog(robot)
         J = cog.J
         Jp = weighted_pinv(J, w_inv)
-        Winv = np.diag(w_inv)
-        expected = Winv @ J.T @ np.linalg.inv(J @ Winv @ J.T)
-        np.testing.assert_allclose(Jp, expected, rtol=1e-10, atol=1e-12)
         np.testing.assert_allclose(J @ Jp, np.eye(2), atol=1e-10)
+        for b in (np.array([1.0, 0.0]), np.array([0.0, 1.0]), RNG.normal(size=2)):
+            x, det = wpi(J, w_inv, b)
+            np.testing.assert_allclose(x, Jp @ b, rtol=1e-10, atol=1e-12)
+            assert det == pytest.approx(np.linalg.det(J @ np.diag(w_inv) @ J.T), rel=1e-10)
     # with W = I it is the Moore-Penrose pseudo-inverse
-    np.testing.assert_allclose(weighted_pinv(J, np.ones(4)), np.linalg.pinv(J), atol=1e-10)
+    b = RNG.normal(size=2)
+    np.testing.assert_allclose(wpi(J, np.ones(4), b)[0], np.linalg.pinv(J) @ b, atol=1e-10)
 
 
-def test_singular_jacobian_raises():
+def test_singular_jacobian_raises(robot):
+    task = CoGTask(3)
     J = np.array([[1.0, 2.0, 3.0, 4.0], [2.0, 4.0, 6.0, 8.0]])
+    assert abs(wpi(J, np.ones(4), np.ones(2))[1]) < 1e-12
+    cog = robot.arm_cog(np.zeros(5), np.zeros(5))
+    cog.J[:] = J
     with pytest.raises(np.linalg.LinAlgError, match="singular"):
-        weighted_pinv(J, np.ones(4))
+        task.solve(cog, np.ones(2), np.zeros(5), np.zeros(5))
 
 
 def test_pitch_component_vanishes_as_w11_grows(robot, table4):
@@ -50,7 +60,7 @@ def test_pitch_component_vanishes_as_w11_grows(robot, table4):
     b = np.array([0.3, -0.2])
     comps = []
     for w11 in (1.0, 10.0, 1e3, 1e6):
-        x = weighted_pinv(cog.J, np.array([1 / w11, 1, 1, 1])) @ b
+        x = wpi(cog.J, np.array([1 / w11, 1, 1, 1]), b)[0]
         comps.append(abs(x[0]))
         np.testing.assert_allclose(cog.J @ x, b, atol=1e-9)  # the task is met every time
     assert all(a > b for a, b in itertools.pairwise(comps))
@@ -75,9 +85,9 @@ def test_manipulability_gradient_matches_finite_differences(robot):
 def test_task_is_met_with_the_null_space_term(robot):
     task = CoGTask(3)
     for _ in range(10):
-        _, vr, cog = random_cog(robot)
+        qr, vr, cog = random_cog(robot)
         xdd = RNG.normal(size=2)
-        qdd = task.accelerations(cog, xdd, vr[1:])
+        qdd = task.solve(cog, xdd, qr, vr)
         # eq. 46: J qdd + Jdot qdot = xdd, whatever the null-space motion
         np.testing.assert_allclose(cog.J @ qdd + cog.dJdq, xdd, atol=1e-9)
         assert task.V > 0
@@ -111,21 +121,33 @@ def test_planar_gradient_equals_the_generic_formula(robot):
 
 
 def test_fused_tick_equals_the_step_by_step_path(robot):
-    """CoGTask.step's one-call kernel equals the separate workspace / null / solve path."""
+    """CoGTask.step's one-call kernel equals its kernels composed one by one (workspace
+    command + DOB, null-space term, right-hand side, pseudo-inverse, anti-windup)."""
+    from twmm_wbc.cog_task import (
+        achieved_task,
+        null_space_reference,
+        task_rhs,
+        workspace_command,
+    )
+    from twmm_wbc.observers import TAU_PREV
 
-    class StepByStep(CoGTask):  # a subclass takes the generic path
-        pass
-
-    fused, plain = CoGTask(3), StepByStep(3)
-    qr, vr, cog = random_cog(robot)
-    fused.reset(cog)
-    plain.reset(cog)
+    fused, plain = CoGTask(3), CoGTask(3)
+    qr, vr = RNG.uniform(-0.4, 0.4, 5), np.zeros(5)
+    for task in (fused, plain):
+        task.reset(robot.terms(qr, vr))
+    g = plain.gains
     for _ in range(50):
         qr, vr, cog = random_cog(robot)
         cmd = (RNG.normal(size=2) * 0.05, RNG.normal(size=2) * 0.1, RNG.normal(size=2))
         a = fused.step(cog, qr, vr, *cmd)
-        b = plain.step(cog, qr, vr, *cmd)
+        xdd, ref, qn, rhs = np.empty(2), np.empty(2), np.empty(4), np.empty(2)
+        workspace_command(g.kp, g.kv, *cmd, cog.pos, cog.vel, ref, plain.wdob.state, xdd)
+        V = null_space_reference(cog.J, g.knp, plain.knv, vr[1:], qn)
+        task_rhs(xdd, cog.dJdq, g.drift, rhs)
+        b = np.empty(4)
+        wpi_solve(cog.J, plain.w_inv, rhs, qn, g.project_null, b)
+        achieved_task(cog.J, b, cog.dJdq, g.drift, plain.wdob.state[TAU_PREV])
         np.testing.assert_allclose(a, b, atol=1e-12)
-        assert fused.V == pytest.approx(plain.V, rel=1e-12)
+        assert fused.V == pytest.approx(V, rel=1e-12)
     np.testing.assert_allclose(fused.wdob.d_hat, plain.wdob.d_hat, atol=1e-12)
     assert np.abs(fused.wdob.d_hat).max() > 1e-3

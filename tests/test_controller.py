@@ -7,8 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from twmm_wbc import PhysicalState, TwmmInputError
-from twmm_wbc.balance import BalanceGains
+from twmm_wbc import PhysicalState, TwmmError, TwmmInputError
 from twmm_wbc.controller import Command, ControllerConfig, VelocityGains, WholeBodyController
 
 
@@ -42,7 +41,9 @@ def test_leaning_forward_drives_the_wheels_forward(ctrl, table4):
         ({"arm_kp": -1.0}, "arm_kp"),
         ({"cutoff_joint": float("nan")}, "cutoff_joint"),
         ({"fall_limit": 0.0}, "fall_limit"),
-        ({"arm_mode": "dance"}, "arm_mode"),
+        ({"arm_task": "dance"}, "arm_task"),
+        ({"balancer": "mpc"}, "balancer"),
+        ({"coupling": "exact"}, "coupling"),
         ({"wheel_nominal": "guess"}, "wheel_nominal"),
     ],
 )
@@ -80,36 +81,99 @@ def test_fall_detection_zero_torque_and_latched(ctrl, table4):
 
 
 def test_model_coupling_option(robot, table4):
-    c = WholeBodyController(robot, balance=BalanceGains(coupling="model"))
+    c = WholeBodyController(robot, coupling="model")
     c.reset(PhysicalState(q=table4, dq=np.zeros(3)))
     c.step(PhysicalState(q0=0.01, q=table4, dq=np.zeros(3)))
     assert c.log()["beta"] == pytest.approx(c.beta_true, rel=1e-3)
 
 
-@pytest.mark.parametrize("arm_mode", ["hold", "cog"])
-def test_one_call_paper_tick_equals_the_modular_path(robot, table4, arm_mode):
-    """The paper's configuration composes its kernels in one call; the modular path (VDIP
-    model, BacksteppingBalancer, WheelDOB, joint DOB) must give the same torques and log."""
+@pytest.mark.parametrize("arm_task", ["hold", "cog"])
+def test_the_tick_is_its_parts_composed(robot, table4, arm_task):
+    """step() equals the parts called by hand in the documented order (arm task, pitch
+    reference, pitch model, balancer, wheel DOB, joint DOB): the controller adds nothing."""
     from twmm_wbc.sim import Plant
 
-    fast = WholeBodyController(robot, arm_mode=arm_mode)
-    modular = WholeBodyController(robot, arm_mode=arm_mode)
+    ctrl = WholeBodyController(robot, arm_task=arm_task)
+    parts = WholeBodyController(robot, arm_task=arm_task)  # stepped by hand
     plant = Plant(robot)
     st = PhysicalState(q0=0.03, q=table4, dq=np.zeros(3))
     plant.reset(st)
-    for c in (fast, modular):
-        c.reset(st)
-    assert fast._paper_path
-    modular._paper_path = False
+    ctrl.reset(st)
+    parts.reset(st)
+    pm, ref = np.zeros(3), np.zeros(3)
     for k in range(400):
         meas = plant.state
         cmd = Command(q0=0.01 * math.sin(0.01 * k))
-        a, b = fast.step(meas, cmd), modular.step(meas, cmd)
-        assert a.tau_w == pytest.approx(b.tau_w, abs=1e-12)
-        np.testing.assert_allclose(a.tau_arm, b.tau_arm, atol=1e-12)
+        a = ctrl.step(meas, cmd)
+        qr, vr = robot.reduced(meas)
+        terms = robot.terms(qr, vr)
+        ddq_arm = parts.arm_task.accelerations(terms, qr, vr, cmd)[1:].copy()
+        ref[:] = (cmd.q0, 0.0, 0.0)
+        parts.pitch_model.compute(terms, meas.q0, ddq_arm, pm)
+        ddqw = parts.balancer.wheel_acceleration(meas.q0, meas.dq0, ref, pm)
+        dth = meas.dx / robot.R
+        tau_r, tau_l = parts.wheel_dob.clipped_torques(robot.R * ddqw, 0.0, dth, dth,
+                                                       0.5 * robot.wheel_effort)  # fmt: skip
+        tau_arm = parts.joint_dob.torques(meas.dq, ddq_arm, np.zeros(3), np.empty(3))
+        assert a.tau_w == pytest.approx(tau_r + tau_l, abs=1e-12)
+        np.testing.assert_allclose(a.tau_arm, tau_arm, atol=1e-12)
         plant.step(a.tau_w, a.tau_arm)
-    la, lb = fast.log(), modular.log()
-    assert la.keys() == lb.keys()
-    for key in la:
-        assert la[key] == pytest.approx(lb[key], abs=1e-12, nan_ok=True), key
-    assert abs(la["sigma"]) > 0 and abs(plant.state.q0 - 0.03) > 1e-3  # it did work
+    assert abs(ctrl.log()["sigma"]) > 0 and abs(plant.state.q0 - 0.03) > 1e-3  # it did work
+
+
+def test_step_before_reset_is_refused(robot, table4):
+    c = WholeBodyController(robot)
+    with pytest.raises(TwmmError, match=r"reset\(measurement\) first"):
+        c.step(PhysicalState(q=table4, dq=np.zeros(3)), Command())
+
+
+def test_parts_are_built_at_construction(robot):
+    """Collaborators exist before reset; a bad QP backend fails at construction."""
+    c = WholeBodyController(robot, arm_task="cog-qp", qp_backend="daqp")
+    assert c.arm_task.name == "cog-qp" and c.balancer.name == "backstepping"
+    assert c.pitch_model.name == "vdip" and c.joint_dob is not None
+    with pytest.raises(TwmmInputError, match="gurobi.*installed"):
+        WholeBodyController(robot, arm_task="cog-qp", qp_backend="gurobi")
+
+
+@pytest.mark.parametrize(
+    "field, value", [("balancer", "mpc"), ("arm_task", "juggle"), ("coupling", "guess")]
+)
+def test_unknown_part_names_the_field_and_the_registered(robot, field, value):
+    from twmm_wbc import ARM_TASKS, BALANCERS, PITCH_MODELS
+
+    registry = {"balancer": BALANCERS, "arm_task": ARM_TASKS, "coupling": PITCH_MODELS}[field]
+    with pytest.raises(TwmmInputError) as err:
+        WholeBodyController(robot, **{field: value})
+    msg = str(err.value)
+    assert msg.startswith(f"{field}: {value!r}") and all(n in msg for n in registry.names())
+
+
+@pytest.mark.parametrize(
+    "arm_task, cmd, field",
+    [
+        ("hold", Command(v=0.1, q0=0.0), "command.q0"),
+        ("hold", Command(v=0.1, ddq0=1.0), "command.ddq0"),
+        ("hold", Command(x_cog=0.01), "command.x_cog"),
+        ("hold", Command(dz_cog=0.0), "command.dz_cog"),
+        ("cog", Command(q_arm=np.zeros(3)), "command.q_arm"),
+        ("hold", Command(w=0.3), "command.w"),
+    ],
+)
+def test_command_fields_the_mode_ignores_are_refused(robot, table4, arm_task, cmd, field):
+    c = WholeBodyController(robot, arm_task=arm_task)
+    c.reset(PhysicalState(q=table4, dq=np.zeros(3)))
+    with pytest.raises(TwmmInputError, match=field.replace(".", r"\.")):
+        c.step(PhysicalState(q=table4, dq=np.zeros(3)), cmd)
+    c.step(PhysicalState(q=table4, dq=np.zeros(3)), Command(w=0.0))  # w = 0 is accepted
+
+
+def test_parts_can_be_passed_as_objects(robot, table4):
+    from twmm_wbc.baselines import PDBalancer, PDGains
+
+    pd = PDBalancer(PDGains(kp=150.0, kd=15.0))
+    c = WholeBodyController(robot, balancer=pd)
+    assert c.balancer is pd and c.config.part_names()["balancer"] == "pd"
+    c.reset(PhysicalState(q=table4, dq=np.zeros(3)))
+    c.step(PhysicalState(q0=0.01, q=table4, dq=np.zeros(3)))
+    assert c.log()["z1"] == pytest.approx(0.01) and c.log()["V2"] == 0.0

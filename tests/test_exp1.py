@@ -9,7 +9,8 @@ import pytest
 
 from twmm_wbc.sim.experiments import exp1, exp3, run_experiment
 from twmm_wbc import PhysicalState, load_robot
-from twmm_wbc.cog_task import CoGGains, manipulability
+from oracles import manipulability
+from twmm_wbc.cog_task import CoGGains
 from twmm_wbc.controller import Command
 
 pytestmark = pytest.mark.slow
@@ -45,8 +46,8 @@ def test_exp3_wrong_l0():
 
 
 def test_qp_respects_a_limit_the_pseudo_inverse_violates():
-    wpi = exp1(cog_solver="wpi", joint_upper=TIGHT_UPPER)
-    qp = exp1(cog_solver="qp-fast:daqp", joint_upper=TIGHT_UPPER)
+    wpi = exp1(arm_task="cog", joint_upper=TIGHT_UPPER)
+    qp = exp1(arm_task="cog-qp", qp_backend="daqp", joint_upper=TIGHT_UPPER)
     assert np.max(wpi.log["q1"]) - TIGHT_UPPER[0] > 1e-3  # the pseudo-inverse has no limits
     assert np.max(qp.log["q1"]) - TIGHT_UPPER[0] < 1e-3
     assert not qp.metrics["fallen"]
@@ -66,7 +67,7 @@ def test_null_space_raises_manipulability_near_singular_arm():
         qr = np.array([0.0, log["q0"][k], log["q1"][k], log["q2"][k], log["q3"][k]])
         return manipulability(robot.arm_cog(qr, np.zeros(5)).J)
 
-    res = run_experiment(lambda t: Command(), 2.0, initial=init, arm_mode="cog")
+    res = run_experiment(lambda t: Command(), 2.0, initial=init, arm_task="cog")
     log = res.log
     v0, v_end = v_of(log, 0), v_of(log, len(log["t"]) - 1)
     assert v_end > 1.1 * v0
@@ -74,6 +75,6 @@ def test_null_space_raises_manipulability_near_singular_arm():
     assert np.max(np.abs(log["z_cog"] - log["z_cog"][0])) < 5e-3
     # without the manipulability term V does not grow that way
     off = run_experiment(
-        lambda t: Command(), 2.0, initial=init, arm_mode="cog", cog=CoGGains(knp=1e-9)
+        lambda t: Command(), 2.0, initial=init, arm_task="cog", cog=CoGGains(knp=1e-9)
     )
     assert v_of(off.log, len(off.log["t"]) - 1) < 1.02 * v0

@@ -19,7 +19,7 @@ from twmm_wbc.controller import Command, WholeBodyController
 from twmm_wbc.jit import ENABLED
 robot = load_robot()
 plant = Plant(robot)
-ctrl = WholeBodyController(robot, arm_mode="cog")
+ctrl = WholeBodyController(robot, arm_task="cog")
 st = PhysicalState(q0=0.02, q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3))
 plant.reset(st)
 ctrl.reset(st)

@@ -23,11 +23,11 @@ CASES = {
     "exp1": ("exp1", {}),
     "exp2": ("exp2", {}),
     "exp3": ("exp3", {}),
-    "exp1-qp-daqp": ("exp1", {"cog_solver": "qp-fast:daqp"}),
+    "exp1-qp-daqp": ("exp1", {"arm_task": "cog-qp", "qp_backend": "daqp"}),
     "exp1-arm-torque-id": ("exp1", {"arm_torque": "id"}),
     "exp2-pd": ("exp2", {"balancer": "pd"}),
     "exp2-lqr": ("exp2", {"balancer": "lqr"}),
-    "exp2-model-coupling": ("exp2", {"balance": BalanceGains(coupling="model")}),
+    "exp2-model-coupling": ("exp2", {"coupling": "model"}),
 }
 
 

@@ -29,12 +29,11 @@ def test_qp_equals_pseudo_inverse_without_active_bounds(robot, kind, backend):
         vr = RNG.normal(size=5) * 0.2
         cog = robot.arm_cog(qr, vr)
         xdd = RNG.normal(size=2) * 0.5
-        ref = wpi.accelerations(cog, xdd, vr[1:])
+        ref = wpi.solve(cog, xdd, qr, vr)
         lb, ub = task.bounds(qr[2:], vr[2:])
         if np.any(ref[1:] < lb) or np.any(ref[1:] > ub) or abs(ref[0]) > task.pitch_bound:
             continue
-        task._qr, task._vr = qr, vr
-        got = task.accelerations(cog, xdd, vr[1:])
+        got = task.solve(cog, xdd, qr, vr)
         assert task.status == "optimal"
         np.testing.assert_allclose(got, ref, atol=1e-6)
         checked += 1
@@ -60,8 +59,7 @@ def test_infeasible_task_falls_back_and_is_finite(robot):
     vr = np.zeros(5)
     cog = robot.arm_cog(qr, vr)
     task.set_torque_bounds(np.full(3, -1e-3), np.full(3, 1e-3))  # almost no torque
-    task._qr, task._vr = qr, vr
-    x = task.accelerations(cog, np.array([5.0, 5.0]), vr[1:])
+    x = task.solve(cog, np.array([5.0, 5.0]), qr, vr)
     assert task.status in ("soft", "clipped")
     assert np.all(np.isfinite(x))
     assert np.all(np.abs(x[1:]) <= 1e-3 + 1e-9)

@@ -28,7 +28,7 @@ def test_builtin_contents():
     e1, e2, e3 = (load_scenario(n) for n in ("exp1", "exp2", "exp3"))
     assert e1.commands["x_cog"](5.5)[0] == pytest.approx(0.048)  # the half-sine's peak
     assert e2.commands["q0"](5.5)[0] == pytest.approx(math.radians(6.0))
-    assert e2.controller["arm"] == "hold"
+    assert e2.controller["arm_task"] == "hold"
     assert e3.model_errors == {"l0": 0.09}
     assert e1.duration == 12.0 and e2.duration == 25.0
 
@@ -65,6 +65,15 @@ def test_step_constant_and_units():
         ({"dt": 0.5}, r"scenario\.dt"),
         ({"controller": {"balancr": "pd"}}, r"scenario\.controller: unknown key 'balancr'"),
         ({"controller": {"balancer": "mpc"}}, r"scenario\.controller\.balancer: 'mpc'"),
+        ({"controller": {"arm_task": "juggle"}},
+         r"scenario\.controller\.arm_task: 'juggle' is not a registered arm task; .*cog-qp"),
+        ({"controller": {"qp_backend": "osqp"}},
+         r"scenario\.controller\.qp_backend: only the arm task 'cog-qp' uses a QP solver"),
+        ({"controller": {"arm_task": "hold", "qp_fast": False}},
+         r"scenario\.controller\.qp_fast: only the arm task 'cog-qp'"),
+        ({"controller": {"arm_task": "hold"}, "commands": {"x_cog": 0.01}},
+         r"scenario\.commands\.x_cog: the arm task 'hold' does not read CoG commands"),
+        ({"controller": {"arm": "cog"}}, r"scenario\.controller: unknown key 'arm'; .*arm_task"),
         ({"commands": {"q0": {"kind": "sine", "amplitude": 1.0, "frequency": 0.1}}},
          r"scenario\.commands\.q0\.unit"),
         ({"commands": {"q0": {"kind": "sine", "amplitude": "a", "unit": "deg",
@@ -120,7 +129,7 @@ q_deg = [-30.0, 88.0, 55.0]
 [commands]
 v = { kind = "step", time = 0.5, after = 0.2 }
 [controller]
-arm = "hold"
+arm_task = "hold"
 [model_errors]
 body_mass = 7.5
 [sensors.q0]

@@ -1,27 +1,59 @@
-"""twmm-wbc: whole-body control of two-wheeled mobile manipulators."""
+"""twmm-wbc: whole-body control of two-wheeled mobile manipulators.
 
+The controller (:class:`WholeBodyController`) composes parts behind small interfaces
+(:class:`Balancer`, :class:`ArmTask`, :class:`PitchModelSource`) chosen by name from the
+registries (:data:`BALANCERS`, :data:`ARM_TASKS`, :data:`PITCH_MODELS`); the simulation lives
+in :mod:`twmm_wbc.sim`. See ``docs/architecture.md``.
+"""
+
+# importing the controller registers the built-in parts
+from .controller import Command, ControllerConfig, Torques, WholeBodyController
 from .errors import FallDetected, RobotDescriptionError, TwmmError, TwmmInputError
+from .interfaces import ArmTask, Balancer, PitchModelSource
 from .model import ArmCoG, Robot, RobotTerms, default_urdf_path, load_robot, robot_from_params
 from .params import RobotParams, make_urdf
+from .registry import (
+    ARM_TASKS,
+    BALANCERS,
+    PITCH_MODELS,
+    Registry,
+    register_arm_task,
+    register_balancer,
+    register_pitch_model,
+)
 from .state import PhysicalState
 from .vdip import VDIPState
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
+    "ARM_TASKS",
+    "BALANCERS",
+    "PITCH_MODELS",
     "ArmCoG",
+    "ArmTask",
+    "Balancer",
+    "Command",
+    "ControllerConfig",
     "FallDetected",
     "PhysicalState",
+    "PitchModelSource",
+    "Registry",
     "Robot",
     "RobotDescriptionError",
     "RobotParams",
     "RobotTerms",
+    "Torques",
     "TwmmError",
     "TwmmInputError",
     "VDIPState",
+    "WholeBodyController",
     "__version__",
     "default_urdf_path",
     "load_robot",
     "make_urdf",
+    "register_arm_task",
+    "register_balancer",
+    "register_pitch_model",
     "robot_from_params",
 ]

@@ -16,10 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .interfaces import Balancer
 from .jit import kernel
-from .validation import one_of, positive, positive_fields
-
-COUPLINGS = ("vdip", "model")
+from .registry import register_balancer
+from .validation import positive, positive_fields
 
 
 @dataclass(frozen=True)
@@ -32,9 +32,6 @@ class BalanceGains:
         c2: second-step gain [1/s].
         K: switching gain [rad/s^2].
         phi: boundary-layer thickness of sat() [rad/s].
-        coupling: where (gamma, beta, eta) come from: ``"vdip"`` = the paper's VDIP formulas
-            (eq. 33-35), ``"model"`` = the exact whole-body coupling from the Pinocchio model
-            (the motor's reaction on the body and the wheels' inertia included).
     """
 
     lam: float = 40.0
@@ -42,47 +39,41 @@ class BalanceGains:
     c2: float = 20.0
     K: float = 1.0
     phi: float = 0.6
-    coupling: str = "vdip"
 
     def __post_init__(self) -> None:
         positive_fields(self, "lam", "c1", "c2", "K", "phi")
-        one_of("coupling", self.coupling, COUPLINGS)
+
+    def packed(self) -> np.ndarray:
+        """The gains as the array (lam, c1, c2, K, phi) the compiled law reads."""
+        return np.array([self.lam, self.c1, self.c2, self.K, self.phi])
 
 
-@dataclass
-class PitchModel:
-    """The pitch dynamics q0_ddot = gamma - beta qw_ddot - eta of one tick (eq. 32).
-
-    Attributes:
-        gamma [1/s^2], beta [-], eta [1/s^2].
-    """
-
-    gamma: float
-    beta: float
-    eta: float
-
-
-def sat(x: float) -> float:
+@kernel
+def sat(x):
     """Saturation of eq. 44: x inside [-1, 1], its sign outside."""
     return -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
 
 
 @kernel
-def backstepping_law(lam, c1, c2, K, phi, dt, state, q0, dq0, q0_cmd, dq0_cmd, ddq0_cmd,
-                     gamma, beta, eta):  # fmt: skip
+def backstepping_law(gains, dt, state, q0, dq0, ref, model):
     """Wheel angular acceleration reference [rad/s^2] (eq. 14-36 with sat of eq. 44).
 
-    ``state`` = (xi, z1, sigma, V2) is updated in place: the integral xi (rectangle rule) and
-    the diagnostics of this tick.
+    Args:
+        gains: (lam, c1, c2, K, phi), see :class:`BalanceGains`; dt: sample time [s].
+        state: (xi, z1, sigma, V2), updated in place: the integral xi (rectangle rule) and the
+            diagnostics of this tick.
+        q0 [rad], dq0 [rad/s]: measured pitch and rate.
+        ref: (q0_cmd [rad], dq0_cmd [rad/s], ddq0_cmd [rad/s^2]).
+        model: (gamma [1/s^2], beta [-], eta [1/s^2]) of eq. 32.
     """
-    z1 = q0 - q0_cmd  # eq. 14
-    dz1 = dq0 - dq0_cmd  # eq. 15
+    lam, c1, c2, K, phi = gains[0], gains[1], gains[2], gains[3], gains[4]
+    z1 = q0 - ref[0]  # eq. 14
+    dz1 = dq0 - ref[1]  # eq. 15
     xi = state[0] + z1 * dt  # eq. 16
-    alpha = -lam * xi - c1 * z1 + dq0_cmd  # eq. 21
+    alpha = -lam * xi - c1 * z1 + ref[1]  # eq. 21
     sigma = dq0 - alpha  # eq. 27
-    s = sigma / phi
-    s = -1.0 if s < -1.0 else (1.0 if s > 1.0 else s)  # eq. 44
-    u = (gamma + c2 * sigma + K * s + (1.0 + lam) * z1 + c1 * dz1 - ddq0_cmd - eta) / beta  # eq. 36
+    u = (model[0] + c2 * sigma + K * sat(sigma / phi) + (1.0 + lam) * z1 + c1 * dz1 - ref[2]
+         - model[2]) / model[1]  # eq. 36, 44  # fmt: skip
     state[0] = xi
     state[1] = z1
     state[2] = sigma
@@ -90,8 +81,9 @@ def backstepping_law(lam, c1, c2, K, phi, dt, state, q0, dq0, q0_cmd, dq0_cmd, d
     return u
 
 
-class BacksteppingBalancer:
-    """Regulates / tracks the passive pitch through the wheel acceleration (eq. 14-36).
+@register_balancer("backstepping")
+class BacksteppingBalancer(Balancer):
+    """The paper's balancer: backstepping with sliding mode on the pitch (eq. 14-36, 44).
 
     Args:
         gains: design parameters; dt: sample time [s] (integrates xi).
@@ -101,13 +93,18 @@ class BacksteppingBalancer:
 
     def __init__(self, gains: BalanceGains | None = None, dt: float = 1e-3):
         self.gains = gains or BalanceGains()
+        self._gains = self.gains.packed()
         self.dt = positive("dt", dt)
-        self.reset()
-
-    def reset(self) -> None:
-        """Clear the integral state."""
         #: (xi, z1, sigma, V2), updated in place by the compiled law
         self.state = np.zeros(4)
+
+    @classmethod
+    def from_config(cls, robot, config) -> BacksteppingBalancer:
+        return cls(config.balance, config.dt)
+
+    def reset(self, terms=None, meas=None) -> None:
+        """Clear the integral state."""
+        self.state[:] = 0.0
 
     @property
     def xi(self) -> float:
@@ -133,19 +130,10 @@ class BacksteppingBalancer:
         """Lyapunov function of the last tick (eq. 28)."""
         return float(self.state[3])
 
-    def wheel_acceleration(
-        self,
-        q0: float,
-        dq0: float,
-        q0_cmd: float,
-        dq0_cmd: float,
-        ddq0_cmd: float,
-        pm: PitchModel,
-    ) -> float:
+    def wheel_acceleration(self, q0: float, dq0: float, ref: np.ndarray,
+                           model: np.ndarray) -> float:  # fmt: skip
         """Wheel angular acceleration reference [rad/s^2] (eq. 36 with sat of eq. 44)."""
-        g = self.gains
-        return backstepping_law(g.lam, g.c1, g.c2, g.K, g.phi, self.dt, self.state, q0, dq0,
-                                q0_cmd, dq0_cmd, ddq0_cmd, pm.gamma, pm.beta, pm.eta)  # fmt: skip
+        return backstepping_law(self._gains, self.dt, self.state, q0, dq0, ref, model)
 
     def log(self) -> dict[str, float]:
         """Diagnostics of the last tick."""

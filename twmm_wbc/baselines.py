@@ -11,8 +11,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .balance import PitchModel
+from .interfaces import Balancer
 from .observers import wheel_nominal_inertia
+from .registry import register_balancer
 from .validation import positive, positive_fields
 
 
@@ -31,7 +32,8 @@ class PDGains:
         positive_fields(self, "kp", "kd")
 
 
-class PDBalancer:
+@register_balancer("pd")
+class PDBalancer(Balancer):
     """The paper's comparison controller: a linear PD on the pitch error."""
 
     name = "pd"
@@ -41,15 +43,20 @@ class PDBalancer:
         self.dt = positive("dt", dt)
         self.reset()
 
-    def reset(self) -> None:
+    @classmethod
+    def from_config(cls, robot, config) -> PDBalancer:
+        return cls(config.pd, config.dt)
+
+    def reset(self, terms=None, meas=None) -> None:
         """No state; clears the diagnostics."""
         self.z1 = 0.0
         self.dz1 = 0.0
 
-    def wheel_acceleration(self, q0, dq0, q0_cmd, dq0_cmd, ddq0_cmd, pm: PitchModel) -> float:
-        """Wheel acceleration reference [rad/s^2]; ``pm`` is not used (a model-free PD)."""
-        self.z1 = q0 - q0_cmd
-        self.dz1 = dq0 - dq0_cmd
+    def wheel_acceleration(self, q0: float, dq0: float, ref: np.ndarray,
+                           model: np.ndarray) -> float:  # fmt: skip
+        """Wheel acceleration reference [rad/s^2]; ``model`` is not used (a model-free PD)."""
+        self.z1 = q0 - ref[0]
+        self.dz1 = dq0 - ref[1]
         return self.gains.kp * self.z1 + self.gains.kd * self.dz1
 
     def log(self) -> dict[str, float]:
@@ -87,7 +94,8 @@ class LQRWeights:
         positive_fields(self, "q_xi", "q_z1", "q_dz1", "r")
 
 
-class LQRBalancer:
+@register_balancer("lqr")
+class LQRBalancer(Balancer):
     """LQR on the pitch dynamics linearised with Pinocchio about the equilibrium.
 
     With the arm held and the wheels acceleration-controlled, the pitch obeys
@@ -95,15 +103,26 @@ class LQRBalancer:
     (true coupling) and ``a = -(d g_r[q0] / d q0) / (M_w0 + M_00)`` come from the Pinocchio
     model (``computeGeneralizedGravityDerivatives``). The LQR acts on (xi, z1, z1_dot) with a
     feedforward for the command.
+
+    Args:
+        robot: the controller's model; q_arm: the arm posture to linearise about [rad] (None:
+            the posture of the measurement given to :meth:`reset`); weights; dt [s].
     """
 
     name = "lqr"
 
-    def __init__(self, robot, q_arm, weights: LQRWeights | None = None, dt: float = 1e-3):
+    def __init__(self, robot, q_arm=None, weights: LQRWeights | None = None, dt: float = 1e-3):
         self.weights = weights or LQRWeights()
         self.dt = positive("dt", dt)
-        self.linearise(robot, q_arm)
-        self.reset()
+        self.robot = robot
+        self._posture = None
+        if q_arm is not None:
+            self.linearise(robot, q_arm)
+        self.xi = self.z1 = self.dz1 = 0.0
+
+    @classmethod
+    def from_config(cls, robot, config) -> LQRBalancer:
+        return cls(robot, None, config.lqr, config.dt)
 
     def linearise(self, robot, q_arm) -> None:
         """Linearise about the static equilibrium of arm posture ``q_arm`` and compute K."""
@@ -117,24 +136,34 @@ class LQRBalancer:
         self.a = -(dg_r[0, 1] + dg_r[1, 1]) / denom
         self.b = -beta
         self.q0_eq = q0_eq
+        self._posture = np.array(q_arm, dtype=float)
         A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, self.a, 0.0]])
         B = np.array([[0.0], [0.0], [self.b]])
         w = self.weights
         P = care(A, B, np.diag([w.q_xi, w.q_z1, w.q_dz1]), np.array([[w.r]]))
         self.K = (B.T @ P / w.r).ravel()
 
-    def reset(self) -> None:
-        """Clear the integral state."""
+    def reset(self, terms=None, meas=None) -> None:
+        """Clear the integral state; linearise about the measured arm posture if it differs
+        from the one linearised about."""
+        if meas is not None and (
+            self._posture is None or not np.array_equal(meas.q, self._posture)
+        ):
+            self.linearise(self.robot, meas.q)
+        if self._posture is None:
+            raise ValueError("LQRBalancer.reset: give q_arm or a measurement to linearise about")
         self.xi = 0.0
         self.z1 = 0.0
         self.dz1 = 0.0
 
-    def wheel_acceleration(self, q0, dq0, q0_cmd, dq0_cmd, ddq0_cmd, pm: PitchModel) -> float:
-        """Wheel acceleration reference [rad/s^2]; the linear model replaces ``pm``."""
+    def wheel_acceleration(self, q0: float, dq0: float, ref: np.ndarray,
+                           model: np.ndarray) -> float:  # fmt: skip
+        """Wheel acceleration reference [rad/s^2]; the linear model replaces ``model``."""
+        q0_cmd = ref[0]
         self.z1 = q0 - q0_cmd
-        self.dz1 = dq0 - dq0_cmd
+        self.dz1 = dq0 - ref[1]
         self.xi += self.z1 * self.dt
-        u_ff = (ddq0_cmd - self.a * (q0_cmd - self.q0_eq)) / self.b
+        u_ff = (ref[2] - self.a * (q0_cmd - self.q0_eq)) / self.b
         k = self.K
         return u_ff - (k[0] * self.xi + k[1] * self.z1 + k[2] * self.dz1)
 

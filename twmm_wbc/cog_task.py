@@ -19,10 +19,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .interfaces import ArmTask
 from .jit import kernel
 from .model import ArmCoG
 from .observers import D_HAT, TAU_PREV, DisturbanceObserver, dob_update
-from .validation import as_vector, positive, positive_fields, positive_vector
+from .registry import register_arm_task
+from .validation import as_scalar, as_vector, positive, positive_fields, positive_vector
 
 
 @dataclass(frozen=True)
@@ -52,51 +54,6 @@ class CoGGains:
     def __post_init__(self) -> None:
         positive_fields(self, "kp", "kv", "w11", "knp", "cutoff_workspace")
         positive_vector("knv", self.knv)
-
-
-def weighted_pinv(J: np.ndarray, w_inv: np.ndarray) -> np.ndarray:
-    """W-weighted pseudo-inverse of a 2 x n Jacobian, eq. 47, with a closed-form 2x2 inverse.
-
-    Args:
-        J: 2 x n; w_inv: the diagonal of W^-1 (n).
-    """
-    JW = J * w_inv  # J W^-1
-    A = JW @ J.T
-    a, b, d = A[0, 0], A[0, 1], A[1, 1]
-    det = a * d - b * b
-    if not det > 1e-18:
-        raise np.linalg.LinAlgError(f"weighted_pinv: J W^-1 J^T is singular (det = {det:.3g})")
-    # (J W^-1 J^T)^-1 = [[d, -b], [-b, a]] / det
-    return JW.T @ np.array([[d / det, -b / det], [-b / det, a / det]])
-
-
-def manipulability(J: np.ndarray) -> float:
-    """V = sqrt(det(J J^T)) (eq. 54) [m/rad]."""
-    a, b, d = J[0] @ J[0], J[0] @ J[1], J[1] @ J[1]
-    return math.sqrt(max(a * d - b * b, 0.0))
-
-
-def manipulability_gradient(J: np.ndarray, H: np.ndarray) -> np.ndarray:
-    """dV/dq from the CoG Hessian: dV/dq_k = V/2 tr(A^-1 dA/dq_k), A = J J^T.
-
-    With dA/dq_k = D_k J^T + J D_k^T (D_k = dJ/dq_k) the trace is 2 tr(A^-1 J D_k^T), so
-    dV/dq_k = V sum_j (A^-1 J)[:, j] . H[j, k].
-
-    Args:
-        J: 2 x n; H: (n, n, 2) with H[j, k] = d J[:, j] / d q_k.
-    """
-    return _manipulability_and_gradient(J, H)[1]
-
-
-def _manipulability_and_gradient(J: np.ndarray, H: np.ndarray) -> tuple[float, np.ndarray]:
-    A = J @ J.T
-    a, b, d = A[0, 0], A[0, 1], A[1, 1]
-    det = a * d - b * b
-    if det <= 0.0:
-        return 0.0, np.zeros(J.shape[1])
-    V = math.sqrt(det)
-    B = np.array([[d, -b], [-b, a]]) @ J  # det * A^-1 J
-    return V, np.einsum("aj,jka->k", B, H) * (V / det)
 
 
 @kernel
@@ -153,7 +110,8 @@ def null_space_reference(J, knp, knv, dq, qn):
 def wpi_solve(J, w_inv, b, qn, project, out):
     """out = J+ (b - J qn) + qn (eq. 46), or J+ b + qn without the projection, with the
     weighted pseudo-inverse J+ = W^-1 J^T (J W^-1 J^T)^-1 of eq. 47 in closed form.
-    Returns det(J W^-1 J^T); the caller rejects a singular one."""
+    Returns det(J W^-1 J^T); for a singular one (det <= 1e-18 or NaN) ``out`` is zeroed and
+    the caller raises (:func:`check_solvable`)."""
     n1 = J.shape[1]
     a = 0.0
     c = 0.0
@@ -168,6 +126,10 @@ def wpi_solve(J, w_inv, b, qn, project, out):
             r0 -= J[0, k] * qn[k]
             r1 -= J[1, k] * qn[k]
     det = a * d - c * c
+    if not det > 1e-18:  # singular (or NaN): no solution; the caller raises
+        for k in range(n1):
+            out[k] = 0.0
+        return det
     y0 = (d * r0 - c * r1) / det
     y1 = (a * r1 - c * r0) / det
     for k in range(n1):
@@ -193,9 +155,10 @@ def task_rhs(xdd, dJdq, drift, b):
         b[i] = xdd[i] - dJdq[i] if drift else xdd[i]
 
 
-def _check_solvable(det: float) -> None:
+def check_solvable(det: float) -> None:
+    """Raise if J W^-1 J^T was singular (``det`` from :func:`wpi_solve`)."""
     if not det > 1e-18:
-        raise np.linalg.LinAlgError(f"weighted_pinv: J W^-1 J^T is singular (det = {det:.3g})")
+        raise np.linalg.LinAlgError(f"CoG task: J W^-1 J^T is singular (det = {det:.3g})")
 
 
 @kernel
@@ -221,14 +184,22 @@ def wpi_tick(kp, kv, x_cmd, dx_cmd, ddx_cmd, pos, vel, J, dJdq, dq, w_inv, knp, 
     return V, det
 
 
-class CoGTask:
-    """The pseudo-inverse CoG controller with null-space manipulability.
+#: the Command fields the CoG tasks read
+COG_COMMAND_FIELDS = frozenset({"x_cog", "z_cog", "dx_cog", "dz_cog", "ddx_cog", "ddz_cog"})
+
+
+@register_arm_task("cog")
+class CoGTask(ArmTask):
+    """The pseudo-inverse CoG task with null-space manipulability (eq. 46-51, 54).
+
+    The command's ``x_cog``/``z_cog`` [m] (None: the CoG at reset) with their rates
+    ``dx_cog``/``dz_cog`` [m/s] and accelerations ``ddx_cog``/``ddz_cog`` [m/s^2] (None: 0).
 
     Args:
         n_arm: number of arm joints; gains: parameters; dt: sample time [s].
     """
 
-    name = "wpi"
+    command_fields = COG_COMMAND_FIELDS
 
     def __init__(self, n_arm: int, gains: CoGGains | None = None, dt: float = 1e-3):
         self.gains = gains or CoGGains()
@@ -246,10 +217,53 @@ class CoGTask:
         self._xdd = np.zeros(2)
         self._b = np.zeros(2)
         self._qn = np.zeros(1 + n_arm)
+        self.hold = np.zeros(2)  # the CoG at reset [m]
+        self._cmd = np.zeros(6)  # (x, z), rates, accelerations
+        self._cmd_views = (self._cmd[0:2], self._cmd[2:4], self._cmd[4:6])
 
-    def reset(self, cog: ArmCoG) -> None:
-        """Start the workspace DOB at the CoG velocity."""
-        self.wdob.reset(cog.vel)
+    @classmethod
+    def from_config(cls, robot, config) -> CoGTask:
+        return cls(robot.n_arm, config.cog, config.dt)
+
+    def reset(self, terms, meas=None) -> None:
+        """Start the workspace DOB at the CoG velocity; hold the CoG of ``terms``."""
+        self.wdob.reset(terms.cog.vel)
+        self.hold[:] = terms.cog.pos
+        self._cmd[:2] = terms.cog.pos
+        self._cmd[2:] = 0.0
+
+    def cog_command(self) -> np.ndarray:
+        """The CoG command (x, z) of the last tick [m]."""
+        return self._cmd_views[0]
+
+    def accelerations(self, terms, qr, vr, cmd) -> np.ndarray:
+        """Joint accelerations over (q0, arm) [rad/s^2] for the command's CoG target."""
+        x, z = cmd.x_cog, cmd.z_cog
+        x = self.hold[0] if x is None else x
+        z = self.hold[1] if z is None else z
+        dx, dz, ddx, ddz = cmd.dx_cog, cmd.dz_cog, cmd.ddx_cog, cmd.ddz_cog
+        dx = 0.0 if dx is None else dx
+        dz = 0.0 if dz is None else dz
+        ddx = 0.0 if ddx is None else ddx
+        ddz = 0.0 if ddz is None else ddz
+        try:
+            ok = math.isfinite(x + z + dx + dz + ddx + ddz)
+        except TypeError:
+            ok = False
+        if not ok:  # name the bad field
+            for name in sorted(COG_COMMAND_FIELDS):
+                value = getattr(cmd, name)
+                if value is not None:
+                    as_scalar(f"command.{name}", value)
+        buf = self._cmd
+        buf[0] = x
+        buf[1] = z
+        buf[2] = dx
+        buf[3] = dz
+        buf[4] = ddx
+        buf[5] = ddz
+        xc, dxc, ddxc = self._cmd_views
+        return self.step(terms.cog, qr, vr, xc, dxc, ddxc)
 
     def _workspace(self, cog: ArmCoG, x_cmd, dx_cmd, ddx_cmd) -> np.ndarray:
         g = self.gains
@@ -284,37 +298,31 @@ class CoGTask:
         task_rhs(x_ddot, cog.dJdq, self.gains.drift, self._b)
         return self._b
 
-    def accelerations(self, cog: ArmCoG, x_ddot: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        """q_ddot_ref over (q0, arm) for the task acceleration ``x_ddot`` (eq. 46 / 49)."""
-        qn = self._null(cog, dq)
+    def solve(self, cog: ArmCoG, x_ddot: np.ndarray, qr: np.ndarray, vr: np.ndarray) -> np.ndarray:
+        """q_ddot_ref over (q0, arm) for the task acceleration ``x_ddot`` [m/s^2] (eq. 46 / 49)
+        at the reduced state (qr, vr); a new array."""
+        qn = self._null(cog, vr[1:])
         out = np.empty(1 + self.n_arm)
         det = wpi_solve(cog.J, self.w_inv, self._task_rhs(cog, x_ddot), qn,
                         self.gains.project_null, out)  # fmt: skip
-        _check_solvable(det)
+        check_solvable(det)
         return out
 
     def step(self, cog: ArmCoG, qr, vr, x_cmd, dx_cmd, ddx_cmd) -> np.ndarray:
-        """One tick: joint accelerations over (q0, arm) [rad/s^2] (a new array).
+        """One tick: joint accelerations over (q0, arm) [rad/s^2] (a new array), one compiled
+        call: eq. 50 with the workspace DOB, eq. 51, eq. 46-47 and the DOB's anti-windup.
 
         Args:
             cog: the arm CoG terms of this tick; qr, vr: reduced state (theta_w, q0, arm);
             x_cmd [m], dx_cmd [m/s], ddx_cmd [m/s^2]: the CoG command (x, z), float arrays.
         """
-        if type(self) is CoGTask:  # the pseudo-inverse: one compiled call
-            g = self.gains
-            qdd = np.empty(1 + self.n_arm)
-            self.V, det = wpi_tick(g.kp, g.kv, x_cmd, dx_cmd, ddx_cmd, cog.pos, cog.vel, cog.J,
-                                   cog.dJdq, vr[1:], self.w_inv, g.knp, self.knv, g.drift,
-                                   g.project_null, self.wdob.state, self.x_ddot_ref, self._xdd,
-                                   self._b, self._qn, qdd)  # fmt: skip
-            _check_solvable(det)
-            return qdd
-        x_ddot = self._workspace(cog, x_cmd, dx_cmd, ddx_cmd)
-        qdd = self.accelerations(cog, x_ddot, vr[1:])
-        # Anti-windup: the workspace DOB (unit nominal mass) is told the CoG acceleration the
-        # solution commands, J qdd + Jdot qdot. It equals x_ddot for the pseudo-inverse; under a
-        # QP's active limits it is what the arm can do, so the DOB does not integrate the rest.
-        achieved_task(cog.J, qdd, cog.dJdq, self.gains.drift, self.wdob._tau_prev)
+        g = self.gains
+        qdd = np.empty(1 + self.n_arm)
+        self.V, det = wpi_tick(g.kp, g.kv, x_cmd, dx_cmd, ddx_cmd, cog.pos, cog.vel, cog.J,
+                               cog.dJdq, vr[1:], self.w_inv, g.knp, self.knv, g.drift,
+                               g.project_null, self.wdob.state, self.x_ddot_ref, self._xdd,
+                               self._b, self._qn, qdd)  # fmt: skip
+        check_solvable(det)
         return qdd
 
     def log(self) -> dict[str, float]:

@@ -91,12 +91,17 @@ class DisturbanceObserver:
         #: the current disturbance estimate [N m] (or [N]); updated in place every tick
         self.d_hat = S[D_HAT]
         self._tau_prev, self._v_last = S[TAU_PREV], S[V_LAST]
-        self.nominal[:] = nominal
         self._alpha[:] = np.exp(-self.cutoff * self.dt)
         # d_k = alpha d_{k-1} + (1 - alpha) tau_{k-1} - (1 - alpha) Mn (v_k - v_{k-1}) / dt
         self._beta[:] = 1.0 - self._alpha
-        self._gain[:] = self._beta * self.nominal / self.dt
+        self.set_nominal(nominal)
         self.reset()
+
+    def set_nominal(self, nominal) -> None:
+        """Change the nominal inertia per channel [kg m^2] (e.g. at a new posture), in place:
+        every array view of ``nominal`` sees the new values."""
+        self.nominal[:] = positive_vector("nominal", np.atleast_1d(nominal), self.n)
+        self._gain[:] = self._beta * self.nominal / self.dt
 
     def reset(self, v=None, d_hat=None) -> None:
         """Start with rate ``v`` and a disturbance estimate ``d_hat`` (default zeros)."""
@@ -131,6 +136,41 @@ class DisturbanceObserver:
     def applied(self, tau: np.ndarray) -> None:
         """Tell the observer the torque actually applied (after saturation) this tick."""
         self._tau_prev[:] = self._vec("tau", tau)
+
+
+@kernel
+def joint_torques(S, dq, ddq_arm, tau_ff, effort, out):
+    """Joint-space DOB torque (eq. 45, state ``S``) plus a feed-forward, clipped at the effort
+    limits: ``out = clip(Mn ddq_arm + d_hat + tau_ff)``; the DOB is told ``out - tau_ff``."""
+    dob_update(S, dq)
+    for i in range(out.shape[0]):
+        t = S[NOMINAL, i] * ddq_arm[i] + S[D_HAT, i] + tau_ff[i]
+        lim = effort[i]
+        t = lim if t > lim else (-lim if t < -lim else t)
+        out[i] = t
+        S[TAU_PREV, i] = t - tau_ff[i]
+
+
+class JointDOB(DisturbanceObserver):
+    """Acceleration control of the arm joints by a diagonal DOB (eq. 45), torques clipped.
+
+    Args:
+        nominal: nominal inertia per joint [kg m^2] (the controller takes the diagonal of the
+            arm's block of the reduced inertia matrix); cutoff [rad/s] (Table 4: 80);
+        effort: torque limit per joint [N m]; dt: sample time [s].
+    """
+
+    def __init__(self, nominal, cutoff, effort, dt: float):
+        super().__init__(nominal, cutoff, dt)
+        self.effort = positive_vector("effort", np.atleast_1d(effort), self.n)
+
+    def torques(self, dq: np.ndarray, ddq_arm: np.ndarray, tau_ff: np.ndarray,
+                out: np.ndarray) -> np.ndarray:  # fmt: skip
+        """``out = clip(Mn ddq_arm + d_hat + tau_ff)`` [N m] after updating the estimate with
+        the measured rates ``dq`` [rad/s]; the clipped torque less the feed-forward is fed back
+        as the applied one (no wind-up at the limits). One compiled call."""
+        joint_torques(self.state, dq, ddq_arm, tau_ff, self.effort, out)
+        return out
 
 
 class WheelDOB:

@@ -1,4 +1,4 @@
-"""The CoG task as a QP with joint limits (the design card's alternative to eq. 46).
+"""Arm task ``"cog-qp"``: the CoG task as a QP with joint limits (an alternative to eq. 46).
 
 Decision variable: the joint accelerations over (q0, arm), as for the pseudo-inverse.
 
@@ -29,9 +29,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .cog_task import CoGGains, CoGTask, weighted_pinv
+from .cog_task import CoGGains, CoGTask, achieved_task, check_solvable, wpi_solve
 from .errors import TwmmInputError
 from .jit import kernel
+from .observers import TAU_PREV
+from .registry import register_arm_task
 from .validation import as_vector, positive
 
 FAST_BACKENDS = ("osqp", "daqp", "proxqp")
@@ -191,6 +193,7 @@ class _ProxQPFast:
 _FAST = {"osqp": _OSQPFast, "daqp": _DAQPFast, "proxqp": _ProxQPFast}
 
 
+@register_arm_task("cog-qp")
 class QPCoGTask(CoGTask):
     """The CoG task solved as a QP with joint position, velocity and torque limits.
 
@@ -236,7 +239,8 @@ class QPCoGTask(CoGTask):
             )
         self.backend = backend
         self.fast = fast
-        self.name = f"qp-fast:{backend}" if fast else f"qp:{backend}"
+        #: the solver in use: "qp-fast:<backend>" or "qp:<backend>" (through qpsolvers)
+        self.solver = f"qp-fast:{backend}" if fast else f"qp:{backend}"
         self.T = positive("limit_horizon", limit_horizon)
         self.Tv = positive("velocity_horizon", velocity_horizon)
         self.eps = positive("eps", eps)
@@ -255,11 +259,19 @@ class QPCoGTask(CoGTask):
         self._torque_model = (np.zeros(n), np.ones(n), np.ones(n))
         self._use_model = False
         self.status = "optimal"
-        self._qr = None
-        self._vr = None
         self._lb = np.zeros(n)
         self._ub = np.zeros(n)
         self._q = np.zeros(n1)
+
+    @classmethod
+    def from_config(cls, robot, config) -> QPCoGTask:
+        return cls(robot, config.cog, config.dt, backend=config.qp_backend, fast=config.qp_fast,
+                   limit_horizon=config.limit_horizon, lower=config.joint_lower,
+                   upper=config.joint_upper)  # fmt: skip
+
+    def attach_joint_observer(self, dob, effort) -> None:
+        """Bound the torques through the joint DOB's model tau = Mn a + d_hat."""
+        self.use_torque_model(dob.d_hat, dob.nominal, effort)
 
     def set_torque_bounds(self, lb: np.ndarray, ub: np.ndarray) -> None:
         """Acceleration bounds [rad/s^2] that keep the joint torques within their limits."""
@@ -290,15 +302,21 @@ class QPCoGTask(CoGTask):
 
     def step(self, cog, qr, vr, x_cmd, dx_cmd, ddx_cmd) -> np.ndarray:
         """One tick; as :meth:`CoGTask.step` with the joint limits enforced."""
-        self._qr, self._vr = qr, vr
-        return super().step(cog, qr, vr, x_cmd, dx_cmd, ddx_cmd)
+        x_ddot = self._workspace(cog, x_cmd, dx_cmd, ddx_cmd)
+        qdd = self.solve(cog, x_ddot, qr, vr)
+        # Anti-windup: the workspace DOB (unit nominal mass) is told the CoG acceleration the
+        # solution commands, J qdd + Jdot qdot: under active limits that is what the arm can
+        # do, so the DOB does not integrate the rest.
+        achieved_task(cog.J, qdd, cog.dJdq, self.gains.drift, self.wdob.state[TAU_PREV])
+        return qdd
 
-    def accelerations(self, cog, x_ddot, dq) -> np.ndarray:
-        """Solve the QP for the task acceleration ``x_ddot`` (falls back as documented)."""
+    def solve(self, cog, x_ddot, qr, vr) -> np.ndarray:
+        """Solve the QP for the task acceleration ``x_ddot`` [m/s^2] at the reduced state
+        (qr, vr) (falls back as documented; never NaN)."""
         J = cog.J
         b = self._task_rhs(cog, x_ddot)
-        qn = self._null(cog, dq)
-        lb, ub = self._bounds(self._qr[2:], self._vr[2:])
+        qn = self._null(cog, vr[1:])
+        lb, ub = self._bounds(qr[2:], vr[2:])
         q = self._q
         np.multiply(self._neg_w, qn, out=q)  # -W qn (W diagonal)
         x = self._solve(q, J, b, lb, ub)
@@ -307,8 +325,8 @@ class QPCoGTask(CoGTask):
             x = self._soft(qn, J, b, lb, ub)
             self.status = "soft"
         if x is None or not np.all(np.isfinite(x)):
-            Jp = weighted_pinv(J, self.w_inv)
-            x = Jp @ (b - J @ qn) + qn
+            x = np.empty(J.shape[1])
+            check_solvable(wpi_solve(J, self.w_inv, b, qn, True, x))
             x[1:] = np.clip(x[1:], lb, ub)
             self.status = "clipped"
         return x

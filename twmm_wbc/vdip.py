@@ -1,9 +1,9 @@
 """The virtual double inverted pendulum (VDIP) of section 2.2: eq. 7-13 and 32-35, with errata.
 
 The arm's links are lumped into one virtual link from arm joint 1 to the arm CoG: mass m_d
-(eq. 9), length l_d (eq. 10) and **absolute** angle q_d from the vertical (DESIGN.md errata to
-eq. 11: eq. 13 and 35 need the absolute angle). Body and virtual link are point masses and the
-wheels' rotational inertia is ignored, as in the paper.
+(eq. 9), length l_d (eq. 10) and **absolute** angle q_d from the vertical (eq. 13 and 35 need
+the absolute angle, not eq. 11's relative one; see docs/paper-notes.md). Body and virtual link
+are point masses and the wheels' rotational inertia is ignored, as in the paper.
 """
 
 from __future__ import annotations
@@ -55,20 +55,35 @@ def vdip_eta(m_d, l_d, q_d, dq_d, q0, body_mass, l0, ddq_d):
 
 
 @kernel
-def vdip_pitch_model(l0, body_mass, g, R, m_d, q0, pos, J, dq, ddq_arm, J_qd):
-    """(gamma, beta, eta) of eq. 33-35 in one call, the controller's hot path.
+def vdip_gamma(g, l0, q0):
+    """gamma = g sin(q0) / l0 [1/s^2] (eq. 33)."""
+    return g * math.sin(q0) / l0
 
-    Args: as :func:`virtual_link`, plus body_mass m0 [kg], g [m/s^2], R [m], m_d [kg] and the
-    arm's commanded accelerations ``ddq_arm`` [rad/s^2], which give q_d's acceleration (errata:
-    the pitch is not commanded).
+
+@kernel
+def vdip_beta(R, l0, q0):
+    """beta = R cos(q0) / l0 [-] (eq. 34): the VDIP's wheel-to-pitch coupling."""
+    return R * math.cos(q0) / l0
+
+
+@kernel
+def vdip_pitch_model(params, m_d, q0, pos, J, dq, ddq_arm, J_qd, out):
+    """(gamma, beta, eta) of eq. 33-35 into ``out``, the controller's hot path.
+
+    Args:
+        params: (l0 [m], body mass m0 [kg], g [m/s^2], R [m]); m_d: arm mass [kg];
+        q0, pos, J, dq, J_qd: as :func:`virtual_link`;
+        ddq_arm: the arm's commanded accelerations [rad/s^2], which give q_d's acceleration
+            (the pitch is not commanded; see docs/paper-notes.md).
     """
+    l0, body_mass, g, R = params[0], params[1], params[2], params[3]
     l_d, q_d, dq_d = virtual_link(l0, q0, pos, J, dq, J_qd)
     ddq_d = 0.0
     for k in range(ddq_arm.shape[0]):
         ddq_d += J_qd[1 + k] * ddq_arm[k]
-    gamma = g * math.sin(q0) / l0  # eq. 33
-    beta = R * math.cos(q0) / l0  # eq. 34
-    return gamma, beta, vdip_eta(m_d, l_d, q_d, dq_d, q0, body_mass, l0, ddq_d)
+    out[0] = vdip_gamma(g, l0, q0)
+    out[1] = vdip_beta(R, l0, q0)
+    out[2] = vdip_eta(m_d, l_d, q_d, dq_d, q0, body_mass, l0, ddq_d)
 
 
 @dataclass
@@ -137,11 +152,11 @@ class VDIPState:
 
     def gamma(self) -> float:
         """gamma = g sin(q0) / l0 [1/s^2] (eq. 33)."""
-        return self.g * math.sin(self.q0) / self.l0
+        return vdip_gamma(self.g, self.l0, self.q0)
 
     def beta(self) -> float:
         """beta = R cos(q0) / l0 [-] (eq. 34): the VDIP's wheel-to-pitch coupling."""
-        return self.R * math.cos(self.q0) / self.l0
+        return vdip_beta(self.R, self.l0, self.q0)
 
     def eta(self, ddq_d: float) -> float:
         """eta [1/s^2] of eq. 35 with the squared rate (errata).

@@ -1,0 +1,141 @@
+"""The small interfaces the whole-body controller composes its parts through.
+
+One control tick (see ``docs/architecture.md``)::
+
+    RobotTerms (Pinocchio, once) --> ArmTask.accelerations --> joint accelerations --> JointDOB
+                  |                                   |
+                  +--> PitchModelSource.compute <-----+ (the arm's accelerations enter eta)
+                              |
+    pitch reference --> Balancer.wheel_acceleration --> wheel acceleration --> WheelDOB
+
+Each part is built once, in ``WholeBodyController.__init__``, by its ``from_config(robot,
+config)``; ``reset`` puts it at the initial measurement; the per-tick method does the work on
+preallocated arrays; ``log`` returns its diagnostics of the last tick. A new part is a new class
+registered in :mod:`twmm_wbc.registry`, with no edit of the controller.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import TYPE_CHECKING, ClassVar
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .controller import Command, ControllerConfig
+    from .model import Robot, RobotTerms
+    from .observers import JointDOB
+    from .state import PhysicalState
+
+#: Index of the pitch model array ``(gamma [1/s^2], beta [-], eta [1/s^2])`` of eq. 32,
+#: q0_ddot = gamma - beta qw_ddot - eta.
+GAMMA, BETA, ETA = 0, 1, 2
+#: Index of the pitch reference array ``(q0_cmd [rad], dq0_cmd [rad/s], ddq0_cmd [rad/s^2])``.
+Q0_CMD, DQ0_CMD, DDQ0_CMD = 0, 1, 2
+
+
+class Balancer(ABC):
+    """A pitch balance law: the wheel angular acceleration reference that makes the passive
+    pitch follow its reference.
+
+    Implementations: ``"backstepping"`` (the paper, :mod:`twmm_wbc.balance`), ``"pd"`` and
+    ``"lqr"`` (:mod:`twmm_wbc.baselines`).
+    """
+
+    #: the registered name (set by the registry when empty)
+    name: ClassVar[str] = ""
+
+    @classmethod
+    def from_config(cls, robot: Robot, config: ControllerConfig) -> Balancer:
+        """Build the balancer for ``robot`` from the controller's configuration."""
+        return cls()
+
+    def reset(self, terms: RobotTerms, meas: PhysicalState) -> None:  # noqa: B027
+        """Clear the state at the initial measurement (default: nothing to clear)."""
+
+    @abstractmethod
+    def wheel_acceleration(self, q0: float, dq0: float, ref: np.ndarray,
+                           model: np.ndarray) -> float:  # fmt: skip
+        """Wheel angular acceleration reference [rad/s^2] for this tick.
+
+        Args:
+            q0: measured pitch [rad]; dq0: its rate [rad/s].
+            ref: pitch reference (q0_cmd [rad], dq0_cmd [rad/s], ddq0_cmd [rad/s^2]).
+            model: pitch model (gamma [1/s^2], beta [-], eta [1/s^2]) of eq. 32.
+        """
+
+    def log(self) -> dict[str, float]:
+        """Diagnostics of the last tick (the controller's log has z1, sigma, V2, xi)."""
+        return {}
+
+
+class PitchModelSource(ABC):
+    """Where the pitch dynamics q0_ddot = gamma - beta qw_ddot - eta (eq. 32) of a tick come
+    from: ``"vdip"`` (the paper's eq. 33-35) or ``"model"`` (exact, from Pinocchio)."""
+
+    name: ClassVar[str] = ""
+    #: whether :meth:`compute` reads the inertia matrix M and the nonlinear effects h of the
+    #: tick's terms (otherwise the controller skips CRBA and RNEA)
+    needs_dynamics: ClassVar[bool] = False
+
+    @classmethod
+    def from_config(cls, robot: Robot, config: ControllerConfig) -> PitchModelSource:
+        """Build the source for ``robot``."""
+        return cls()
+
+    @abstractmethod
+    def compute(self, terms: RobotTerms, q0: float, ddq_arm: np.ndarray, out: np.ndarray) -> None:
+        """Fill ``out`` = (gamma, beta, eta) for this tick.
+
+        Args:
+            terms: the tick's model terms; q0: pitch [rad];
+            ddq_arm: the arm's commanded joint accelerations [rad/s^2].
+        """
+
+
+class ArmTask(ABC):
+    """What the arm does: joint acceleration references over (q0, q1..qn) for one tick.
+
+    The q0 entry is what the solution implies for the passive pitch (nothing actuates it; the
+    pitch model may read it). Implementations: ``"hold"`` (joint posture), ``"cog"`` (the
+    weighted pseudo-inverse CoG task) and ``"cog-qp"`` (the same task as a QP with limits).
+    """
+
+    name: ClassVar[str] = ""
+    #: the fields of :class:`~twmm_wbc.controller.Command` this task reads; a command that
+    #: sets any other arm field is refused
+    command_fields: ClassVar[frozenset[str]] = frozenset()
+
+    @classmethod
+    def from_config(cls, robot: Robot, config: ControllerConfig) -> ArmTask:
+        """Build the task for ``robot`` from the controller's configuration."""
+        return cls()
+
+    @abstractmethod
+    def reset(self, terms: RobotTerms, meas: PhysicalState) -> None:
+        """Start at the initial measurement (posture, CoG, observers)."""
+
+    @abstractmethod
+    def accelerations(self, terms: RobotTerms, qr: np.ndarray, vr: np.ndarray,
+                      cmd: Command) -> np.ndarray:  # fmt: skip
+        """Joint acceleration references over (q0, arm) [rad/s^2] for the command ``cmd``.
+
+        Args:
+            terms: the tick's model terms; qr, vr: the reduced state (theta_w, q0, arm).
+        """
+
+    def cog_command(self) -> np.ndarray:
+        """The arm-CoG command (x, z) of the last tick [m], NaN when the task has none."""
+        return _NO_COG
+
+    def attach_joint_observer(self, dob: JointDOB, effort: np.ndarray) -> None:  # noqa: B027
+        """Called once by the controller with the joint DOB that will realise the
+        accelerations and the torque limits [N m] (a QP can bound torques through it)."""
+
+    def log(self) -> dict[str, float]:
+        """Diagnostics of the last tick."""
+        return {}
+
+
+_NO_COG = np.full(2, np.nan)
+_NO_COG.flags.writeable = False

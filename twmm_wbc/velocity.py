@@ -1,0 +1,90 @@
+"""Velocity mode: an outer loop that turns a base velocity command into the pitch reference.
+
+The paper's eq. 36 feeds back no wheel position or velocity, so after any net lean the base
+keeps rolling (docs/paper-notes.md). This loop closes it: a reference model moves v_ref towards
+v_cmd with at most ``max_accel`` and integrates x_ref; the desired base acceleration
+``a_des = a_ref + kv (v_ref - dx) + kx (x_ref - x) + ki * integral(x_ref - x)`` becomes a lean
+``q0_cmd = q0_eq + atan(a_des / g)`` about the static equilibrium q0_eq, smoothed by a
+critically damped second-order filter of bandwidth ``omega_f`` that also gives the reference's
+rate and acceleration.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .validation import positive_fields
+
+
+@dataclass(frozen=True)
+class VelocityGains:
+    """Gains of the velocity-mode outer loop.
+
+    Attributes:
+        kx [1/s^2], kv [1/s], ki [1/s^3], omega_f [rad/s], max_lean [rad],
+        max_accel [m/s^2].
+    """
+
+    kx: float = 0.3
+    kv: float = 4.0
+    ki: float = 0.02
+    omega_f: float = 15.0
+    max_lean: float = math.radians(12.0)
+    max_accel: float = 0.6
+
+    def __post_init__(self) -> None:
+        positive_fields(self, "kx", "kv", "ki", "omega_f", "max_lean", "max_accel")
+
+
+class VelocityLoop:
+    """The outer loop of velocity mode (see the module docstring).
+
+    Args:
+        gains: loop gains; dt: sample time [s]; gravity: g [m/s^2].
+    """
+
+    def __init__(self, gains: VelocityGains, dt: float, gravity: float):
+        self.gains = gains
+        self.dt = dt
+        self.gravity = gravity
+        self.q0_eq = 0.0
+        self.x_ref = 0.0
+        self.v_ref = 0.0
+        self._v_int = 0.0
+        self._lean = np.zeros(2)  # filtered lean and its rate
+
+    def reset(self, x: float, dx: float, q0: float, q0_eq: float) -> None:
+        """Start at the base position x [m] and velocity dx [m/s], pitch q0 [rad], about the
+        static-equilibrium pitch q0_eq [rad]."""
+        self.q0_eq = q0_eq
+        self.x_ref = x
+        self.v_ref = dx
+        self._v_int = 0.0
+        self._lean[:] = (q0, 0.0)
+
+    def pitch_reference(self, x: float, dx: float, v_cmd: float, out: np.ndarray) -> None:
+        """Advance one tick towards ``v_cmd`` [m/s] at the measured x [m], dx [m/s]; fill
+        ``out`` with the pitch reference (q0 [rad], dq0 [rad/s], ddq0 [rad/s^2])."""
+        g, dt = self.gains, self.dt
+        dv = v_cmd - self.v_ref
+        step = g.max_accel * dt
+        a_ref = (max(-step, min(step, dv))) / dt
+        self.v_ref += a_ref * dt
+        self.x_ref += self.v_ref * dt
+        ex = self.x_ref - x
+        self._v_int += ex * dt
+        a_des = a_ref + g.kx * ex + g.kv * (self.v_ref - dx) + g.ki * self._v_int
+        target = self.q0_eq + max(-g.max_lean, min(g.max_lean, math.atan(a_des / self.gravity)))
+        w = g.omega_f
+        lean, dlean = self._lean
+        ddlean = w * w * (target - lean) - 2.0 * w * dlean
+        dlean_new = dlean + ddlean * dt
+        lean_new = lean + dlean_new * dt
+        self._lean[0] = lean_new
+        self._lean[1] = dlean_new
+        out[0] = lean_new
+        out[1] = dlean_new
+        out[2] = ddlean
