@@ -11,7 +11,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from twmm_wbc.balance import BalanceGains
 from twmm_wbc.controller import Command, WholeBodyController
 from twmm_wbc.model import Robot, load_robot, robot_from_params
 from twmm_wbc.params import TABLE4_POSTURE_DEG, RobotParams

@@ -27,7 +27,7 @@ def test_non_positive_or_non_finite_gain_is_named(name, bad):
 
 
 def test_unknown_coupling_lists_allowed():
-    with pytest.raises(TwmmInputError, match="coupling.*vdip"):
+    with pytest.raises(TwmmInputError, match=r"coupling.*vdip"):
         ControllerConfig(coupling="exact")
 
 

@@ -6,9 +6,9 @@ import itertools
 
 import numpy as np
 import pytest
+from oracles import manipulability, manipulability_gradient, weighted_pinv
 
 from twmm_wbc import TwmmInputError
-from oracles import manipulability, manipulability_gradient, weighted_pinv
 from twmm_wbc.cog_task import CoGGains, CoGTask, wpi_solve
 
 

@@ -132,7 +132,7 @@ def test_parts_are_built_at_construction(robot):
     c = WholeBodyController(robot, arm_task="cog-qp", qp_backend="daqp")
     assert c.arm_task.name == "cog-qp" and c.balancer.name == "backstepping"
     assert c.pitch_model.name == "vdip" and c.joint_dob is not None
-    with pytest.raises(TwmmInputError, match="gurobi.*installed"):
+    with pytest.raises(TwmmInputError, match=r"gurobi.*installed"):
         WholeBodyController(robot, arm_task="cog-qp", qp_backend="gurobi")
 
 

@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 import pytest
-
-from twmm_wbc.sim.experiments import exp1, exp3, run_experiment
-from twmm_wbc import PhysicalState, load_robot
 from oracles import manipulability
+from twmm_wbc.sim.experiments import exp1, exp3, run_experiment
+
+from twmm_wbc import PhysicalState, load_robot
 from twmm_wbc.cog_task import CoGGains
 from twmm_wbc.controller import Command
 

@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 import pytest
-
 from twmm_wbc.sim.experiments import (
     TABLE4_POSTURE,
     exp2,
@@ -14,6 +13,7 @@ from twmm_wbc.sim.experiments import (
     run_experiment,
     velocity_step_command,
 )
+
 from twmm_wbc import PhysicalState
 from twmm_wbc.controller import Command
 

@@ -86,6 +86,7 @@ def test_model_nominal_inertia_and_true_coupling(robot, table4):
     # Check on the plant: hold the arm (solve for the arm torques that give zero arm
     # acceleration) and push the wheels with 1 N m; the wheels accelerate by 1 / J_n more.
     from twmm_wbc.sim import Plant
+
     from twmm_wbc import PhysicalState
 
     p = Plant(robot)
