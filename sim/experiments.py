@@ -1,4 +1,4 @@
-"""The paper's experiments (section 4.2, DESIGN.md section 5) and the velocity-mode runs.
+"""The paper's experiments (its section 4.2; docs/experiments.md) and the velocity-mode runs.
 
 Each experiment is a function ``t -> Command`` plus a CoG command; :func:`run_experiment`
 builds the plant, the controller and runs it.

@@ -1,4 +1,4 @@
-"""Metrics of DESIGN.md section 5, computed from a run's trajectory."""
+"""Metrics of a run (docs/experiments.md, section 3), computed from its trajectory."""
 
 from __future__ import annotations
 

@@ -73,6 +73,8 @@ def test_bad_command_is_named(ctrl, table4):
 
 
 def test_fall_detection_zero_torque_and_latched(ctrl, table4):
+    # a fall is continuous: from 29.5 deg to 31 deg (a jump from 0 would be a bad sample)
+    ctrl.reset(PhysicalState(q0=math.radians(29.5), q=table4, dq=np.zeros(3)))
     tau = ctrl.step(PhysicalState(q0=math.radians(31.0), q=table4, dq=np.zeros(3)))
     assert ctrl.fallen
     assert tau.tau_w == 0.0 and np.all(tau.tau_arm == 0.0)

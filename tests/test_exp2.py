@@ -61,7 +61,7 @@ def test_station_keeping_with_off_balance_posture():
     """v_cmd = 0 with the Table-4 posture (not in equilibrium at q0 = 0): no drift."""
     res = run_experiment(lambda t: Command(v=0.0), 20.0)
     assert np.max(np.abs(res.log["x"])) < 0.2
-    # the paper's pitch mode, by contrast, drifts away (DESIGN.md errata on eq. 36)
+    # the paper's pitch mode, by contrast, drifts away (docs/paper-notes.md, eq. 36)
     drift = run_experiment(lambda t: Command(), 20.0)
     assert abs(drift.log["x"][-1]) > 0.2
 

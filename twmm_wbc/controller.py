@@ -21,6 +21,7 @@ from .baselines import LQRWeights, PDGains
 from .cog_task import CoGGains
 from .errors import TwmmError, TwmmInputError
 from .interfaces import ArmTask, Balancer, PitchModelSource
+from .measurement_guard import GuardConfig, MeasurementGuard
 from .model import Robot
 from .observers import JointDOB, WheelDOB, wheel_nominal_inertia
 from .registry import ARM_TASKS, BALANCERS, PITCH_MODELS
@@ -122,6 +123,8 @@ class ControllerConfig:
         cutoff_translational, cutoff_rotational [rad/s]: wheel DOBs (Table 4: 400, 400).
         wheel_nominal: "model" (effective inertia from Pinocchio) or "paper" ((M+m0+m_d) R^2).
         velocity: outer-loop gains of velocity mode.
+        guard: what counts as an invalid measurement, and how long to predict through it
+            before a controlled stop and before latching ``"sensor-fault"``.
         fall_limit [rad]: |q0| beyond it marks the controller fallen (zero torque from then on).
     """
 
@@ -146,6 +149,7 @@ class ControllerConfig:
     cutoff_rotational: float = 400.0
     wheel_nominal: str = "model"
     velocity: VelocityGains = field(default_factory=VelocityGains)
+    guard: GuardConfig = field(default_factory=GuardConfig)
     fall_limit: float = math.radians(30.0)
 
     def __post_init__(self) -> None:
@@ -211,6 +215,8 @@ class WholeBodyController:
         self.joint_dob = JointDOB(np.ones(r.n_arm), c.cutoff_joint, r.arm_effort, c.dt)
         self.arm_task.attach_joint_observer(self.joint_dob, r.arm_effort)
         self.velocity_loop = VelocityLoop(c.velocity, c.dt, r.gravity)
+        self.guard = MeasurementGuard(r, c.guard, c.dt)
+        self._stopping = False
         # M and h are read only by the exact coupling and the inverse-dynamics arm torque;
         # otherwise the tick skips CRBA and RNEA
         self._inverse_dynamics = c.arm_torque == "id"
@@ -259,6 +265,8 @@ class WholeBodyController:
         self.arm_task.reset(terms, meas)
         self.q0_eq = r.static_equilibrium_pitch(meas.q)
         self.velocity_loop.reset(meas.x, meas.dx, meas.q0, self.q0_eq)
+        self.guard.reset(meas)
+        self._stopping = False
         self.fallen = False
         self._ready = True
         self._log = {}
@@ -289,6 +297,9 @@ class WholeBodyController:
         """Fill the pitch reference (q0, dq0, ddq0) from the command (pitch mode) or from the
         velocity loop (velocity mode)."""
         ref = self._ref
+        if self._stopping:  # controlled stop: brake the base to rest, keep balancing
+            self.velocity_loop.pitch_reference(meas.x, meas.dx, 0.0, ref)
+            return
         if cmd.v is None:
             q0, dq0, ddq0 = cmd.q0, cmd.dq0, cmd.ddq0
             q0 = 0.0 if q0 is None else q0
@@ -334,6 +345,13 @@ class WholeBodyController:
             cmd = self._default_cmd
         else:
             self._check_command(cmd)
+        meas = self.guard.check(meas)  # a rejected sample is replaced by a prediction
+        if self.guard.status in ("stopping", "sensor-fault"):
+            if not self._stopping and cmd.v is None:  # the loop starts from pitch mode
+                self.velocity_loop.reset(meas.x, meas.dx, float(self._ref[0]), self.q0_eq)
+            self._stopping = True
+        else:
+            self._stopping = False
         if self.fallen or abs(meas.q0) > self.config.fall_limit:
             self.fallen = True
             self._log = {"fallen": 1.0}
@@ -366,6 +384,12 @@ class WholeBodyController:
         self._log = None  # log() builds the dict from _last
         return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
 
+    @property
+    def status(self) -> str:
+        """``"ok"``, ``"fallen"``, or the measurement guard's ``"predicting"``, ``"stopping"``,
+        ``"sensor-fault"`` (see :mod:`twmm_wbc.measurement_guard`)."""
+        return "fallen" if self.fallen else self.guard.status
+
     def log(self) -> dict[str, float]:
         """Internals of the last tick (pitch command, pitch model, z1, sigma, V2, arm CoG)."""
         if self._log is None:
@@ -382,6 +406,8 @@ class WholeBodyController:
                 "x_cog_cmd": float(cog_cmd[0]),
                 "z_cog_cmd": float(cog_cmd[1]),
                 "fallen": 0.0,
+                "sensor_status": float(self.guard.severity),
+                "rejected": float(self.guard.rejected),
                 **self.balancer.log(),
                 **self.arm_task.log(),
             }

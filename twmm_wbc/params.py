@@ -1,4 +1,4 @@
-"""Physical parameters of the paper's robot (DESIGN.md section 3) and a URDF writer for them.
+"""Physical parameters of the paper's robot (robot/README.md) and a URDF writer for them.
 
 The shipped ``robot/twmm.urdf`` is produced by :func:`make_urdf` with the defaults of
 :class:`RobotParams`; tests and model-error scenarios build variants (other l0, other masses,
@@ -140,7 +140,7 @@ def make_urdf(p: RobotParams | None = None) -> str:
         '  <material name="wheel_dark"><color rgba="0.15 0.15 0.15 1"/></material>\n'
         '  <material name="marker_white"><color rgba="0.95 0.95 0.95 1"/></material>\n'
     )
-    # Body: origin on the wheel axle, CoM on the body axis at l0 (DESIGN.md section 3).
+    # Body: origin on the wheel axle, CoM on the body axis at l0 (robot/README.md).
     out.append('  <link name="body">\n')
     out.append(
         _inertial(

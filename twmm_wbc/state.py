@@ -1,4 +1,5 @@
-"""The physical state of a planar two-wheeled mobile manipulator, by the names of DESIGN.md 6.
+"""The physical state of a planar two-wheeled mobile manipulator, by the names used everywhere
+(docs/conventions.md, section 6).
 
 Reduced generalized coordinates used throughout the library (the paper's q, eq. 1):
 ``qr = [theta_w, q0, q1..qn]`` and ``vr = [dtheta_w, dq0, dq1..dqn]``. Rolling without slip ties
@@ -88,7 +89,7 @@ class PhysicalState:
         )
 
     def as_dict(self) -> dict[str, float]:
-        """The state as ``{name: value}`` with the names of DESIGN.md section 6."""
+        """The state as ``{name: value}`` with the names of docs/conventions.md (section 6)."""
         out = {"x": self.x, "theta_w": self.theta_w, "q0": self.q0}
         out.update({f"q{i}": float(v) for i, v in enumerate(self.q, start=1)})
         out.update({"dx": self.dx, "dq0": self.dq0})
