@@ -13,13 +13,11 @@ The numbers are for people: nothing here asserts a time.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
 import platform
 import statistics
-import sys
 import tempfile
 import time
 from collections.abc import Callable, Sequence
@@ -752,71 +750,3 @@ def write_json(report: dict, path: str | os.PathLike) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-
-
-def _check_output_path(path: str | None) -> None:
-    if path is None:
-        return
-    p = Path(path)
-    if p.is_dir():
-        raise TwmmInputError(f"--json: {str(p)!r} is a directory; give a file name")
-    parent = p.parent if str(p.parent) else Path(".")
-    if not parent.is_dir():
-        raise TwmmInputError(f"--json: directory {str(parent)!r} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise TwmmInputError(f"--json: directory {str(parent)!r} is not writable")
-
-
-# ---------------------------------------------------------------------------------- command line
-def _positive_int(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {n}")
-    return n
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Add the benchmark options (shared by ``twmm bench`` and ``bench/bench_plant.py``)."""
-    parser.add_argument(
-        "--quick", action="store_true", help="few rounds and calls (a smoke run, ~1 s)"
-    )
-    parser.add_argument("--json", metavar="FILE", help="also write the numbers to FILE as JSON")
-    parser.add_argument(
-        "--rounds",
-        type=_positive_int,
-        metavar="N",
-        help="timed rounds per benchmark (default 20, or 3 with --quick)",
-    )
-
-
-def run_args(args: argparse.Namespace) -> int:
-    """Run from parsed arguments: print the table, write ``--json``; return 0.
-
-    Raises:
-        TwmmInputError: the ``--json`` file cannot be written there.
-    """
-    _check_output_path(args.json)
-    report = run(quick=args.quick, rounds=args.rounds)
-    if args.json is not None:
-        write_json(report, args.json)
-    print(format_report(report))
-    return 0
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Stand-alone entry point (``python bench/bench_plant.py``); returns the exit status."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    add_arguments(parser)
-    args = parser.parse_args(argv)
-    try:
-        return run_args(args)
-    except TwmmInputError as exc:
-        print(f"{parser.prog}: error: {exc}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,0 +1,101 @@
+"""The ``twmm`` entry point: the parser with one sub-parser per :data:`COMMANDS` entry.
+
+Exit status: 0 on success, 2 for a usage error or bad input (any
+:class:`~twmm_wbc.errors.TwmmInputError`, e.g. a missing or malformed URDF). Such errors print
+one line ``twmm: error: ...`` on stderr and no traceback. Every command computes its whole
+result before it prints or writes anything, so a failure leaves no half-written output.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+from twmm_wbc.errors import TwmmInputError
+
+from . import bench, compare, model, run
+
+PROG = "twmm"
+
+
+class UsageError(Exception):
+    """A command-line usage error (raised by the parser instead of exiting)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser that raises :class:`UsageError` instead of printing usage and exiting."""
+
+    def error(self, message: str):
+        raise UsageError(f"{message} (see '{self.prog} --help')")
+
+
+@dataclass(frozen=True)
+class Command:
+    """One ``twmm`` subcommand: its name, one-line help (``twmm --help``), a function that adds
+    its options to its parser and one that runs it and returns the exit status."""
+
+    name: str
+    help: str
+    add_arguments: Callable[[argparse.ArgumentParser], None]
+    run: Callable[[argparse.Namespace], int]
+
+
+#: The subcommands, one module of this package each; add one by appending here.
+COMMANDS: list[Command] = [
+    Command("model", "print the robot's parameters, CoG and static-equilibrium pitch",
+            model.add_arguments, model.run),
+    Command("run", "run a scenario (exp1 | exp2 | exp3 | FILE.toml): CSV, JSON, figure",
+            run.add_arguments, run.run),
+    Command("compare",
+            "run a scenario with several controllers / CoG solvers; table and overlay plot",
+            compare.add_arguments, compare.run),
+    Command("bench", "time the controller, the plant and their Pinocchio floor",
+            bench.add_arguments, bench.run),
+]  # fmt: skip
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``twmm`` argument parser with one sub-parser per entry of :data:`COMMANDS`."""
+    from twmm_wbc import __version__
+
+    parser = _Parser(
+        prog=PROG,
+        description="twmm-wbc: whole-body control of a two-wheeled mobile manipulator.",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for cmd in COMMANDS:
+        p = sub.add_parser(cmd.name, help=cmd.help, description=cmd.help)
+        cmd.add_arguments(p)
+        p.set_defaults(_run=cmd.run)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``twmm``: parse the arguments, run the subcommand, report an input error.
+
+    Args:
+        argv: the arguments after the program name (None: ``sys.argv[1:]``).
+
+    Returns:
+        The exit status: the subcommand's (0 on success), 0 for ``--help`` / ``--version``, 2
+        for a usage error or a :class:`~twmm_wbc.errors.TwmmInputError`, reported as one line
+        ``twmm: error: ...`` on stderr.
+    """
+    parser = build_parser()
+    argv = model.join_negative_values(sys.argv[1:] if argv is None else list(argv))
+    try:
+        args = parser.parse_args(argv)
+        if args.command is None:
+            names = ", ".join(c.name for c in COMMANDS)
+            raise UsageError(f"missing command; choose one of: {names} (see 'twmm --help')")
+        return int(args._run(args))
+    except SystemExit as exc:  # --help / --version
+        code = exc.code
+        return code if isinstance(code, int) else (0 if code is None else 2)
+    except (UsageError, TwmmInputError) as exc:
+        msg = " ".join(str(exc).split())  # one line
+        print(f"{PROG}: error: {msg}", file=sys.stderr)
+        return 2
