@@ -1,0 +1,111 @@
+"""The list of benchmarks behind ``twmm bench``, in the order of the report.
+
+Add a benchmark (controller step, CoG task, ...) by writing its factory in
+:mod:`.cases_controller`, :mod:`.cases_loop` or :mod:`.cases_plant` and appending a
+:class:`~.framework.Benchmark` to :data:`BENCHMARKS`. The numbers are for people: nothing here
+asserts a time.
+"""
+
+from __future__ import annotations
+
+from . import cases_controller as ctl
+from . import cases_loop as loop
+from . import cases_plant as plant
+from .framework import Benchmark
+
+
+def _cog_benchmarks() -> list[Benchmark]:
+    """One controller_step_cog_* entry per CoG solver that can run here."""
+    return [
+        Benchmark(
+            f"controller_step_cog_{s.replace(':', '_').replace('-', '_')}",
+            f"WholeBodyController.step, arm mode 'cog', CoG solver {s}",
+            ctl.cog_step(s),
+        )
+        for s in ctl.cog_solvers()
+    ]
+
+
+BENCHMARKS: list[Benchmark] = [
+    Benchmark(
+        "balance_step",
+        "the balance layer alone: eq. 33-35 from a VDIP state + BacksteppingBalancer "
+        "(eq. 14-36, 44)",
+        ctl.balance_step,
+    ),
+    Benchmark(
+        "robot_terms",
+        "Robot.terms: reduced M, h, arm CoG + Jacobian + drift (CRBA, RNEA, subtree CoM "
+        "Jacobian, once each)",
+        ctl.robot_terms,
+    ),
+    Benchmark(
+        "controller_step",
+        "WholeBodyController.step: backstepping balance, wheel DOB, arm hold + joint DOB "
+        "(a recorded closed-loop run replayed, as for every controller_step_*)",
+        ctl.controller_step,
+    ),
+    *_cog_benchmarks(),
+    Benchmark(
+        "scaling_cog_wpi_3dof",
+        "CoG-mode step (WPI) of the 3-link arm with SCALING_OPTIONS (inverse dynamics + a "
+        "1 rad/s joint DOB), the reference of the scaling pair",
+        ctl.cog_step_arm(3),
+    ),
+    Benchmark(
+        "scaling_cog_wpi_7dof",
+        "the same with a 7-link arm of the same mass and reach on the same base",
+        ctl.cog_step_arm(7),
+    ),
+    Benchmark(
+        "pink_solve_ik_daqp",
+        "the peer: pink.solve_ik with ComTask + PostureTask on the same robot and solver "
+        "(daqp; needs the 'bench' extra, pin-pink)",
+        ctl.pink_solve_ik,
+    ),
+    Benchmark(
+        "closed_loop_exp1_tick",
+        "one exp1 control tick: the scenario's command, WholeBodyController.step (CoG, WPI), "
+        "Plant.step (RK4) at 1 kHz",
+        loop.closed_loop_exp1,
+    ),
+    Benchmark(
+        "runner_exp1_tick",
+        "one tick of twmm_wbc.sim.runner.run_closed_loop on exp1: the loop of `twmm run` (sensor, "
+        "controller, plant, the per-tick log with the plant's true CoG)",
+        loop.runner_exp1,
+    ),
+    Benchmark(
+        "pin_computeAllTerms",
+        "one pin.computeAllTerms(model, data, q, v) on the controller's model (the floor)",
+        ctl.pin_all_terms,
+    ),
+    Benchmark(
+        "plant_step",
+        "Plant.step, default robot, dt = 1 ms, zero torques, from q0 = 0.01 rad and the Table 4 "
+        "arm posture (RK4: 4 ABA on the rolling model)",
+        plant.plant_step,
+    ),
+    Benchmark(
+        "plant_step_constrained",
+        "the same with Plant(method='constrained'), the reference formulation (4 RK4 stages of "
+        "ABA + M^-1 + the rolling constraint force on the full model)",
+        plant.plant_step_constrained,
+    ),
+    Benchmark(
+        "pin_aba",
+        "one pin.aba(model, data, q, v, tau) on the plant's rolling model (what Plant.step "
+        "calls 4 times)",
+        plant.pin_aba,
+    ),
+    Benchmark(
+        "pin_aba_full",
+        "one pin.aba(model, data, q, v, tau, WORLD) on the full model (wheels as joints)",
+        plant.pin_aba_full,
+    ),
+    Benchmark(
+        "pin_computeMinverse",
+        "one pin.computeMinverse(model, data, q) on the full model",
+        plant.pin_minverse,
+    ),
+]

@@ -1,0 +1,103 @@
+"""Benchmark cases of the plant and its Pinocchio floor (pin.aba, pin.computeMinverse).
+
+Each function is a :attr:`~.framework.Benchmark.make` factory: ``(ctx, quick) -> Case``. The
+entries that name them are in :data:`.cases.BENCHMARKS`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from ..plant import Plant
+from .framework import BenchContext, Case
+
+
+def plant_step(ctx: BenchContext, quick: bool, method: str = "rolling") -> Case:
+    """Plant.step with zero torques from the context's state.
+
+    Args:
+        ctx: the shared context; its plant is used for the default method.
+        quick: few steps per round.
+        method: the plant's formulation, "rolling" or "constrained" (a new plant).
+
+    Returns:
+        The case; its extra reports the most sub-steps of a step, the final pitch [deg] and
+        the plant's dt [s].
+    """
+    plant = ctx.plant if method == "rolling" else Plant(ctx.plant.robot, dt=ctx.plant.dt,
+                                                        method=method)  # fmt: skip
+    steps = 50 if quick else 200
+    tau_arm = np.zeros(plant.robot.n_arm)
+    step = plant.step
+
+    def prepare() -> None:
+        plant.reset(ctx.state0)
+
+    def run() -> None:
+        for _ in range(steps):
+            step(0.0, tau_arm)
+
+    def extra() -> dict:
+        # One untimed round to report the sub-steps the timed rounds used.
+        plant.reset(ctx.state0)
+        most = 0
+        for _ in range(steps):
+            step(0.0, tau_arm)
+            most = max(most, plant.last_substeps)
+        return {
+            "max_substeps": most,
+            "q0_end_deg": math.degrees(plant.state.q0),
+            "dt": plant.dt,
+        }
+
+    return Case(run=run, calls=steps, prepare=prepare, extra=extra)
+
+
+def plant_step_constrained(ctx: BenchContext, quick: bool) -> Case:
+    """:func:`plant_step` with ``Plant(method="constrained")``, the reference formulation."""
+    return plant_step(ctx, quick, "constrained")
+
+
+def pin_aba(ctx: BenchContext, quick: bool) -> Case:
+    """pin.aba on the rolling model, as each RK4 stage of Plant.step calls it."""
+    plant = ctx.plant
+    plant.reset(ctx.state0)
+    m, d = plant._model, plant._data
+    y, v = plant._y.copy(), plant._v.copy()
+    tau = np.zeros(m.nv)
+    n = 200 if quick else 2000
+
+    def run() -> None:
+        for _ in range(n):
+            pin.aba(m, d, y, v, tau)
+
+    return Case(run=run, calls=n)
+
+
+def pin_aba_full(ctx: BenchContext, quick: bool) -> Case:
+    """pin.aba with the WORLD convention on the full model (wheels as joints)."""
+    m, d = ctx.plant.model, ctx.plant.data
+    q, v, tau = ctx.q, ctx.v, ctx.tau
+    n = 200 if quick else 2000
+    world = pin.Convention.WORLD
+
+    def run() -> None:
+        for _ in range(n):
+            pin.aba(m, d, q, v, tau, world)
+
+    return Case(run=run, calls=n)
+
+
+def pin_minverse(ctx: BenchContext, quick: bool) -> Case:
+    """pin.computeMinverse on the full model."""
+    m, d, q = ctx.plant.model, ctx.plant.data, ctx.q
+    n = 200 if quick else 2000
+
+    def run() -> None:
+        for _ in range(n):
+            pin.computeMinverse(m, d, q)
+
+    return Case(run=run, calls=n)
