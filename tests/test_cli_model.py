@@ -1,4 +1,4 @@
-"""The ``twmm`` command line: output of ``twmm model``, exit status 2 on bad input, ``bench``."""
+"""``twmm model``: its text and JSON output, and exit status 2 on a bad URDF or posture."""
 
 from __future__ import annotations
 
@@ -8,8 +8,9 @@ import re
 
 import numpy as np
 import pytest
-
+from cli_helpers import error_line
 from twmm_wbc.sim.cli import STATIC_PITCH_LABEL, main
+
 from twmm_wbc import load_robot, make_urdf
 
 TABLE4 = np.radians([-30.0, 88.0, 55.0])
@@ -36,7 +37,7 @@ def test_model_prints_mass_cog_and_static_pitch(capsys):
     # the parameter table: aligned rows, ending in the total mass
     assert re.search(r"^wheel radius R\s+0\.2\s+m$", out, re.MULTILINE)
     assert re.search(r"^total mass\s+11\.35\s+kg$", out, re.MULTILINE)
-    # the arm CoG of the Table 4 posture is 15 mm behind joint 1 (DESIGN.md section 3)
+    # the arm CoG of the Table 4 posture is 15 mm behind joint 1
     arm = _field(out, "arm CoG (vehicle frame x_cog, z_cog)")
     x = float(re.match(r"x = (-?[\d.]+) mm", arm).group(1))
     assert x == pytest.approx(-15.0, abs=0.05)
@@ -82,33 +83,23 @@ def test_model_other_arm_defaults_to_zeros(tmp_path, capsys):
     assert rep["static_equilibrium_pitch"]["rad"] == pytest.approx(0.0, abs=1e-12)
 
 
-def _error_line(capsys) -> str:
-    out, err = capsys.readouterr()
-    assert out == ""
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    assert lines[0].startswith("twmm: error: ")
-    assert "Traceback" not in err
-    return lines[0]
-
-
 def test_missing_urdf_exits_2_and_names_the_path(capsys):
     assert main(["model", "--urdf", "/nonexistent.urdf"]) == 2
-    assert "/nonexistent.urdf" in _error_line(capsys)
+    assert "/nonexistent.urdf" in error_line(capsys)
 
 
 def test_malformed_urdf_exits_2(tmp_path, capsys):
     bad = tmp_path / "bad.urdf"
     bad.write_text("<robot name='x'><link name='body'>")  # truncated XML
     assert main(["model", "--urdf", str(bad)]) == 2
-    assert str(bad) in _error_line(capsys)
+    assert str(bad) in error_line(capsys)
 
 
 def test_urdf_without_wheels_exits_2(tmp_path, capsys):
     bad = tmp_path / "nowheels.urdf"
     bad.write_text("<robot name='x'><link name='body'/></robot>")
     assert main(["model", "--urdf", str(bad)]) == 2
-    assert "left_wheel_joint" in _error_line(capsys)
+    assert "left_wheel_joint" in error_line(capsys)
 
 
 @pytest.mark.parametrize(
@@ -124,65 +115,4 @@ def test_urdf_without_wheels_exits_2(tmp_path, capsys):
 )
 def test_bad_posture_exits_2(posture, needle, capsys):
     assert main(["model", "--posture", posture]) == 2
-    assert needle in _error_line(capsys)
-
-
-@pytest.mark.parametrize(
-    "argv", [[], ["nosuchcommand"], ["model", "--nosuchoption"], ["model", "--posture"]]
-)
-def test_usage_errors_exit_2(argv, capsys):
-    assert main(argv) == 2
-    _error_line(capsys)
-
-
-def test_help_exits_0(capsys):
-    assert main(["--help"]) == 0
-    out = capsys.readouterr().out
-    assert "model" in out and "bench" in out
-
-
-def test_bench_quick_writes_json(tmp_path, capsys):
-    path = tmp_path / "b.json"
-    assert main(["bench", "--quick", "--json", str(path)]) == 0
-    rep = json.loads(path.read_text())
-    for name in ("plant_step", "pin_aba", "pin_computeMinverse"):
-        b = rep["benchmarks"][name]
-        assert b["median_us"] > 0 and b["min_us"] > 0
-        assert b["min_us"] <= b["median_us"]
-    assert rep["ratios_of_medians"]["plant_step/pin_aba"] > 0
-    assert rep["benchmarks"]["plant_step"]["max_substeps"] >= 1
-    # everything issue 6 asks for is there, each with a time
-    bench = rep["benchmarks"]
-    wanted = ["controller_step_cog_wpi", "controller_step_cog_qp_fast_daqp",
-              "controller_step_cog_qp_daqp", "controller_step_cog_qp_osqp",
-              "closed_loop_exp1_tick", "pin_computeAllTerms", "scaling_cog_wpi_3dof",
-              "scaling_cog_wpi_7dof", "plant_step_constrained"]  # fmt: skip
-    for name in wanted:
-        assert bench[name]["median_us"] > 0, name
-    assert rep["closed_loop_real_time_factor"] > 0
-    # the controller benchmarks replay a run that balanced, and the QPs solved it (not the
-    # fallback): the times are of the normal path
-    for name, b in bench.items():
-        if name.startswith(("controller_step", "scaling_")):
-            assert b["fallen"] is False, name
-        if "qp_status" in b:
-            assert b["qp_status"] == {"optimal": b["ticks"]}, name
-    assert bench["closed_loop_exp1_tick"]["fallen"] is False
-    import importlib.util
-
-    if importlib.util.find_spec("pink") is not None:  # the 'bench' extra (CI installs it)
-        assert bench["pink_solve_ik_daqp"]["median_us"] > 0
-        assert "controller_step_cog_wpi/pink_solve_ik_daqp" in rep["ratios_of_medians"]
-    else:
-        assert "pink_solve_ik_daqp" in rep["skipped"]
-    out = capsys.readouterr().out
-    assert "plant_step" in out and "pin_aba" in out
-    assert "x floor" in out.splitlines()[2] and "x Pink" in out.splitlines()[2]  # ratio columns
-    assert [p.name for p in tmp_path.iterdir()] == ["b.json"]  # no temporary file left
-
-
-def test_bench_json_into_missing_directory_exits_2(tmp_path, capsys):
-    path = tmp_path / "missing" / "b.json"
-    assert main(["bench", "--quick", "--json", str(path)]) == 2
-    assert "does not exist" in _error_line(capsys)
-    assert not path.parent.exists()
+    assert needle in error_line(capsys)

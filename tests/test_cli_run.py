@@ -1,11 +1,10 @@
-"""``twmm run`` / ``twmm compare`` end to end (issue 5 acceptance)."""
+"""``twmm run`` end to end (issue 5 acceptance): outputs, metrics, exit status 2."""
 
 from __future__ import annotations
 
 import json
 
 import pytest
-
 from twmm_wbc.sim.cli import main
 from twmm_wbc.sim.logio import read_csv
 from twmm_wbc.sim.metrics import compute_metrics
@@ -59,15 +58,4 @@ def test_bad_options_exit_2(tmp_path):
     assert main(["run", "exp1", "--controller", "mpc", "--out", str(tmp_path / "o")]) == 2
     (tmp_path / "taken").mkdir()
     assert main(["run", "exp1", "--out", str(tmp_path / "taken")]) == 2
-    assert main(["compare", "exp1", "--cog", "wpi,mpc", "--out", str(tmp_path / "c")]) == 2
-    assert not (tmp_path / "o").exists() and not (tmp_path / "c").exists()
-
-
-def test_compare_writes_table_and_plot(tmp_path):
-    out = tmp_path / "cmp"
-    assert main(["compare", "exp1", "--cog", "wpi,qp", "--out", str(out)]) == 0
-    md = (out / "comparison.md").read_text()
-    assert "backstepping/wpi" in md and "backstepping/qp" in md
-    rows = (out / "comparison.csv").read_text().strip().splitlines()
-    assert len(rows) == 3 and rows[0].startswith("run,")
-    assert (out / "overlay.png").stat().st_size > 10_000
+    assert not (tmp_path / "o").exists()
