@@ -14,6 +14,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.registry import load_plugins
 
 from . import bench, compare, model, run
 
@@ -84,9 +85,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         for a usage error or a :class:`~twmm_wbc.errors.TwmmInputError`, reported as one line
         ``twmm: error: ...`` on stderr.
     """
-    parser = build_parser()
     argv = model.join_negative_values(sys.argv[1:] if argv is None else list(argv))
     try:
+        load_plugins()  # parts other packages register (entry points twmm_wbc.plugins)
+        parser = build_parser()
         args = parser.parse_args(argv)
         if args.command is None:
             names = ", ".join(c.name for c in COMMANDS)

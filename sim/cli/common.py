@@ -1,28 +1,35 @@
 """What ``twmm run`` and ``twmm compare`` share: the controller options, outputs, progress.
 
-The command-line vocabulary of the controller is here and only here: :data:`BALANCERS`,
-:data:`COG_SOLVERS`, :func:`controller_overrides` (the options ``--controller`` / ``--cog`` /
-``--backend`` -> WholeBodyController options) and :func:`run_label` (the name of a run in a
-comparison).
+The controller's flags are its option names (``--arm-task`` is ``arm_task``, the scenario key
+``[controller] arm_task`` and the ``ControllerConfig`` field); the choices come from the
+registries of :mod:`twmm_wbc.registry`, so a registered part is a valid value. The mapping
+lives here and only here: :data:`OPTIONS`, :func:`controller_overrides`, :func:`run_label`.
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
 from pathlib import Path
 from typing import TextIO
 
+from twmm_wbc.controller import ARM_TORQUES
 from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.registry import ARM_TASKS, BALANCERS, PITCH_MODELS
 
-from ..scenario import Scenario
+from ..experiments import controller_options
+from ..scenario import Scenario, check_controller_choices
 
-#: Values of ``--controller``: the balance controllers.
-BALANCERS = ("backstepping", "pd", "lqr")
-#: Values of ``--cog``: the CoG solvers (``qp`` is the fast QP path).
-COG_SOLVERS = ("wpi", "qp")
-#: QP backend of the fast path when ``--cog qp`` comes without ``--backend``.
-DEFAULT_BACKEND = "daqp"
+#: The controller options a flag can set: option name -> (allowed values or None, help).
+#: The flag is the name with dashes (``arm_task`` -> ``--arm-task``).
+OPTIONS: dict[str, tuple[object, str]] = {
+    "balancer": (BALANCERS, "balance controller"),
+    "arm_task": (ARM_TASKS, "arm task"),
+    "coupling": (PITCH_MODELS, "pitch model of the balancer"),
+    "qp_backend": (None, "QP solver of arm task cog-qp (e.g. daqp, osqp, proxqp)"),
+    "arm_torque": (ARM_TORQUES, "arm torque: the joint DOB alone, or inverse dynamics + DOB"),
+}
 
 #: The metrics of the summary line and the comparison table: (key, label, unit, decimals).
 SUMMARY_KEYS = (
@@ -36,47 +43,79 @@ SUMMARY_KEYS = (
 )
 
 
-def controller_overrides(controller: str | None, cog: str | None, backend: str | None) -> dict:
-    """WholeBodyController options from ``--controller`` / ``--cog`` / ``--backend``.
+def flag(name: str) -> str:
+    """The command-line flag of controller option ``name``."""
+    return "--" + name.replace("_", "-")
+
+
+def choices(name: str) -> tuple[str, ...] | None:
+    """The allowed values of controller option ``name`` (None: any solver name)."""
+    allowed = OPTIONS[name][0]
+    return None if allowed is None else tuple(allowed)
+
+
+def add_controller_arguments(p: argparse.ArgumentParser, lists: tuple[str, ...] = ()) -> None:
+    """Add one flag per controller option; those in ``lists`` take comma-separated values."""
+    for name, (allowed, text) in OPTIONS.items():
+        shown = f": {', '.join(allowed)}" if allowed is not None else ""
+        many = " (comma-separated)" if name in lists else ""
+        p.add_argument(flag(name), dest=name, default=None, help=f"{text}{shown}{many}")
+    p.add_argument(
+        "--qp-fast",
+        dest="qp_fast",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="cog-qp: keep one solver across ticks (default: yes)",
+    )
+
+
+def check_value(name: str, value: str) -> str:
+    """``value`` if allowed for option ``name``; else an error naming the flag."""
+    allowed = choices(name)
+    if allowed is not None and value not in allowed:
+        raise TwmmInputError(f"{flag(name)}: {value!r} is not one of {', '.join(allowed)}")
+    return value
+
+
+def controller_overrides(sc: Scenario, given: dict) -> dict:
+    """WholeBodyController options from the flags, checked against the scenario.
 
     Args:
-        controller: a balancer of :data:`BALANCERS` (None: the scenario's).
-        cog: a CoG solver of :data:`COG_SOLVERS` (None: the scenario's, unless ``backend``).
-        backend: the QP backend of the fast path (None: :data:`DEFAULT_BACKEND` with
-            ``cog == "qp"``); alone, it selects the fast QP path with that backend.
+        sc: the scenario the options override.
+        given: option name -> value of the flags given (None values are ignored).
 
     Returns:
-        The options that override the scenario's (``balancer``, ``cog_solver``).
+        The options that override the scenario's [controller] table.
 
     Raises:
-        TwmmInputError: ``controller`` or ``cog`` is not one of the known values.
+        TwmmInputError: a value that is not allowed, or a combination that would not do what
+            it says (a QP option without the QP arm task, CoG commands to a task without CoG).
     """
-    out = {}
-    if controller is not None:
-        if controller not in BALANCERS:
-            raise TwmmInputError(
-                f"--controller: {controller!r} is not one of {', '.join(BALANCERS)}"
-            )
-        out["balancer"] = controller
-    if cog is not None:
-        if cog not in COG_SOLVERS:
-            raise TwmmInputError(f"--cog: {cog!r} is not one of {', '.join(COG_SOLVERS)}")
-        out["cog_solver"] = "wpi" if cog == "wpi" else f"qp-fast:{backend or DEFAULT_BACKEND}"
-    elif backend is not None:
-        out["cog_solver"] = f"qp-fast:{backend}"
+    out = {k: v for k, v in given.items() if v is not None}
+    for name, value in out.items():
+        if name != "qp_fast":
+            check_value(name, value)
+    merged = dict(sc.controller, **out)
+    # which explicit settings to check: the flags, and the scenario's own keys unless the
+    # flags replace the arm task they were written for
+    named = {k: f"scenario.controller.{k}" for k in sc.source.get("controller", {})}
+    if "arm_task" in out:
+        named = {k: v for k, v in named.items() if k not in ("qp_backend", "qp_fast")}
+    named.update({k: flag(k) for k in out})
+    check_controller_choices(merged, named, sc.commands)
     return out
 
 
-def run_label(sc: Scenario, controller: str | None, cog: str | None) -> str:
-    """The name of one run of a comparison, e.g. ``backstepping/wpi``.
+def run_options(sc: Scenario, overrides: dict) -> dict:
+    """The options a run of ``sc`` with ``overrides`` uses (for its record)."""
+    return dict(controller_options(sc), **overrides)
 
-    Args:
-        sc: the scenario; its [controller] table fills in what is None.
-        controller: the run's ``--controller`` value, or None.
-        cog: the run's ``--cog`` value, or None.
-    """
-    parts = (controller or sc.controller["balancer"], cog or sc.controller["cog"])
-    return "/".join(x for x in parts if x)
+
+def run_label(sc: Scenario, overrides: dict) -> str:
+    """The name of one run of a comparison, e.g. ``backstepping/cog``: its balancer and arm
+    task (the scenario's where the run does not override them)."""
+    options = dict(sc.controller, **overrides)
+    return f"{options['balancer']}/{options['arm_task']}"
 
 
 def default_out(name: str) -> Path:

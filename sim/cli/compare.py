@@ -1,6 +1,7 @@
-"""``twmm compare SCENARIO --controller a,b --cog wpi,qp``: one scenario, several controllers.
+"""``twmm compare SCENARIO --balancer a,b --arm-task cog,cog-qp``: one scenario, several
+controllers.
 
-Runs every combination of the listed balancers and CoG solvers, prints a summary line for each,
+Runs every combination of the listed balancers and arm tasks, prints a summary line for each,
 and writes ``comparison.md``, ``comparison.csv`` and ``overlay.png`` into ``--out`` (default
 ``runs/compare-<name>-<timestamp>``), atomically.
 """
@@ -12,7 +13,6 @@ import csv
 import io
 import os
 import shutil
-from collections.abc import Sequence
 from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
@@ -21,42 +21,42 @@ from ..experiments import run_scenario
 from ..logio import make_staging_dir
 from ..scenario import load_scenario
 from .common import (
-    BALANCERS,
-    COG_SOLVERS,
+    OPTIONS,
     SUMMARY_KEYS,
     ProgressBar,
+    add_controller_arguments,
     check_out,
+    check_value,
     controller_overrides,
     default_out,
+    flag,
     run_label,
     summary_line,
 )
+
+#: the options compare takes as comma-separated lists (every combination runs)
+AXES = ("balancer", "arm_task")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the options of ``twmm compare`` to its parser."""
     p.add_argument("scenario", help="exp1 | exp2 | exp3 | a scenario TOML file")
-    p.add_argument("--controller", default=None, help="comma-separated balancers")
-    p.add_argument("--cog", default=None, help="comma-separated CoG solvers: wpi,qp")
-    p.add_argument("--backend", default=None, help="QP backend of the fast path (default daqp)")
+    add_controller_arguments(p, lists=AXES)
     p.add_argument("--out", help="output folder (default runs/compare-<name>-<timestamp>)")
 
 
-def _split(text: str | None, allowed: Sequence[str], what: str) -> list[str | None]:
-    """The comma-separated values of option ``what`` (``[None]`` if it was not given).
+def _split(name: str, text: str | None) -> list[str | None]:
+    """The comma-separated values of option ``name`` (``[None]`` if it was not given).
 
     Raises:
-        TwmmInputError: no value, or one that is not in ``allowed``.
+        TwmmInputError: no value, or one that is not allowed.
     """
     if text is None:
         return [None]
     items = [s.strip() for s in text.split(",") if s.strip()]
     if not items:
-        raise TwmmInputError(f"{what}: give at least one of {', '.join(allowed)}")
-    for s in items:
-        if s not in allowed:
-            raise TwmmInputError(f"{what}: {s!r} is not one of {', '.join(allowed)}")
-    return items
+        raise TwmmInputError(f"{flag(name)}: give at least one value")
+    return [check_value(name, s) for s in items]
 
 
 def _fmt(v) -> str:
@@ -109,21 +109,24 @@ def run(args: argparse.Namespace) -> int:
             then.
     """
     sc = load_scenario(args.scenario)
-    ctrls = _split(args.controller, BALANCERS, "--controller")
-    cogs = _split(args.cog, COG_SOLVERS, "--cog")
+    fixed = {name: getattr(args, name) for name in (*OPTIONS, "qp_fast") if name not in AXES}
+    grid = [{}]
+    for axis in AXES:
+        grid = [dict(g, **{axis: v}) for g in grid for v in _split(axis, getattr(args, axis))]
+    # every combination is checked before the first one runs
+    runs_overrides = [controller_overrides(sc, dict(fixed, **g)) for g in grid]
     out = Path(args.out) if args.out else default_out(f"compare-{sc.name}")
     check_out(out)
     rows, runs = [], {}
-    for c in ctrls:
-        for g in cogs:
-            label = run_label(sc, c, g)
-            bar = ProgressBar(label)
-            res = run_scenario(sc, progress=bar, **controller_overrides(c, g, args.backend))
-            bar.done()
-            runs[label] = res.log.columns
-            rows.append({"run": label, **res.metrics,
-                         "step_us": 1e6 * res.log.mean_step_time})  # fmt: skip
-            print(summary_line(label, res.metrics))
+    for overrides in runs_overrides:
+        label = run_label(sc, overrides)
+        bar = ProgressBar(label)
+        res = run_scenario(sc, progress=bar, **overrides)
+        bar.done()
+        runs[label] = res.log.columns
+        rows.append({"run": label, **res.metrics,
+                     "step_us": 1e6 * res.log.mean_step_time})  # fmt: skip
+        print(summary_line(label, res.metrics))
     _write_comparison(out, sc.name, rows, runs)
     print(f"comparison -> {out}")
     return 0

@@ -15,15 +15,17 @@ from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
 
-from ..experiments import controller_options, run_scenario
+from ..experiments import run_scenario
 from ..logio import write_run
 from ..scenario import load_scenario
 from .common import (
-    BALANCERS,
+    OPTIONS,
     ProgressBar,
+    add_controller_arguments,
     check_out,
     controller_overrides,
     default_out,
+    run_options,
     summary_line,
 )
 
@@ -32,12 +34,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the options of ``twmm run`` to its parser."""
     p.add_argument("scenario", help="exp1 | exp2 | exp3 | a scenario TOML file")
     p.add_argument("--out", help="output folder (default runs/<name>-<timestamp>)")
-    p.add_argument("--controller", help=f"balance controller: {', '.join(BALANCERS)}")
-    p.add_argument("--cog", help="CoG solver: wpi | qp (fast DAQP unless --backend)")
-    p.add_argument("--backend", help="QP backend of the fast path: osqp | daqp | proxqp")
+    add_controller_arguments(p)
     p.add_argument("--html", help="also record the run as a meshcat animation (HTML file)")
     p.add_argument("--meshcat", action="store_true", help="stream the run to a meshcat server")
     p.add_argument("--no-plot", action="store_true", help="do not write figure.png")
+
+
+def _record(config) -> dict:
+    """The controller settings for run.json: every field, parts by their registered name."""
+    out = {f.name: getattr(config, f.name) for f in dataclasses.fields(config)}
+    out.update(config.part_names())
+    return {k: dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v for k, v in out.items()}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -50,7 +57,8 @@ def run(args: argparse.Namespace) -> int:
     from ..plots import plot_run
 
     sc = load_scenario(args.scenario)
-    overrides = controller_overrides(args.controller, args.cog, args.backend)
+    given = {name: getattr(args, name) for name in (*OPTIONS, "qp_fast")}
+    overrides = controller_overrides(sc, given)
     out = Path(args.out) if args.out else default_out(sc.name)
     check_out(out)
     html = Path(args.html) if args.html else None
@@ -72,10 +80,11 @@ def run(args: argparse.Namespace) -> int:
         bar.done()
         if args.meshcat and not sys.stdin.isatty():
             live.close()
-    options = dict(controller_options(sc), **overrides)
     info = {
         "scenario": sc.source | {"name": sc.name},
-        "controller": dataclasses.asdict(res.controller.config) if res.controller else options,
+        "controller": _record(res.controller.config)
+        if res.controller
+        else run_options(sc, overrides),
         "metrics": res.metrics,
         "fallen": res.log.fallen,
         "t_end": res.log.t_end,
