@@ -1,0 +1,260 @@
+"""The reduced coordinates and their map to Pinocchio's configuration, rates and dynamics.
+
+Rolling without slip (x = R theta_w) removes one coordinate of the floating-pitch model. The
+controller works in the paper's reduced coordinates ``qr = [theta_w, q0, q1..qn]`` (eq. 1). The
+constant nv x n matrix S takes them to the model's chart ``y = S qr`` (one angle or position per
+degree of freedom: axle x, pitch, wheel angles relative to the body, arm angles) and the rates
+``v = S vr``. As S is constant, Lagrange's equations restricted to the constraint manifold are
+exactly ``S^T M S dvr + S^T h = S^T tau``: the reduced dynamics are the congruence ``S^T A S``
+of Pinocchio's matrices and the projection ``S^T b`` of its vectors.
+
+Every map of this module is one kernel (:mod:`twmm_wbc.jit`) taking S by its nonzeros or the
+chart by its index maps, so that each is computed in one place whether the controller's hot path
+or a public method asks.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import RobotDescriptionError, TwmmInputError
+from .jit import kernel
+
+
+class Chart:
+    """The reduced coordinates of an assembled model: S, the chart's index maps, and the maps
+    they give (each through its kernel).
+
+    Attributes:
+        S: the nv x n map ``v = S vr`` (:func:`reduced_map`).
+        nq, nv, n: Pinocchio's configuration and velocity sizes, the reduced size.
+        lin, rot: the chart's index maps (:func:`index_maps`).
+        s_idx, s_val: S by its nonzeros (:func:`nonzeros`).
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        R: float,
+        idx_x: int,
+        idx_pitch: int,
+        idx_wheels: np.ndarray,
+        idx_arm: np.ndarray,
+    ):
+        self.nq, self.nv = model.nq, model.nv
+        self.S = reduced_map(model.nv, R, idx_x, idx_pitch, idx_wheels, idx_arm)
+        self.n = self.S.shape[1]
+        self.lin, self.rot = index_maps(model)
+        self.s_idx, self.s_val = nonzeros(self.S)
+
+    def to_q(self, y: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """Pinocchio's q of a chart ``y`` [m, rad] (nv values), into ``out`` (nq) if given."""
+        q = np.empty(self.nq) if out is None else out
+        if q.shape != (self.nq,) or q.dtype != np.float64:
+            raise TwmmInputError(f"out: expected {self.nq} floats, got {q.dtype} {q.shape}")
+        _chart_to_q(float_vector("y", y, self.nv), self.lin, self.rot, q)
+        return q
+
+    def y(self, qr: np.ndarray) -> np.ndarray:
+        """The chart ``y = S qr`` of a reduced configuration."""
+        y = np.empty(self.nv)
+        _apply(self.S, float_vector("qr", qr, self.n), y)
+        return y
+
+    def q(self, qr: np.ndarray) -> np.ndarray:
+        """Pinocchio's q of a reduced configuration."""
+        q = np.empty(self.nq)
+        _pin_configuration(self.S, float_vector("qr", qr, self.n), self.lin, self.rot, q)
+        return q
+
+    def qv(self, qr: np.ndarray, vr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pinocchio's q and v = S vr of a reduced state."""
+        q, v = np.empty(self.nq), np.empty(self.nv)
+        qr, vr = float_vector("qr", qr, self.n), float_vector("vr", vr, self.n)
+        _pin_state(self.S, qr, vr, self.lin, self.rot, q, v)
+        return q, v
+
+    def congruence(self, A: np.ndarray, upper: bool) -> np.ndarray:
+        """``S^T A S`` of an nv x nv matrix; with ``upper`` only its upper triangle is read."""
+        if A.shape != (self.nv, self.nv):
+            raise TwmmInputError(f"A: expected {self.nv} x {self.nv}, got shape {A.shape}")
+        out = np.empty((self.n, self.n))
+        _congruence(A, self.s_idx, self.s_val, upper, out)
+        return out
+
+    def project(self, b: np.ndarray) -> np.ndarray:
+        """``S^T b`` of an nv vector."""
+        out = np.empty(self.n)
+        _project(float_vector("b", b, self.nv), self.s_idx, self.s_val, out)
+        return out
+
+
+def float_vector(name: str, value, size: int) -> np.ndarray:
+    """``value`` as a contiguous float vector of ``size`` (the kernels need exact shapes).
+
+    Unlike :func:`~twmm_wbc.validation.as_vector` this lets NaN through (a logged fall, say).
+
+    Raises:
+        TwmmInputError: naming ``name`` when the shape is wrong.
+    """
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
+        return value
+    arr = np.ascontiguousarray(value, dtype=np.float64)
+    if arr.shape != (size,):
+        raise TwmmInputError(f"{name}: expected {size} values, got an array of shape {arr.shape}")
+    return arr
+
+
+def reduced_map(
+    nv: int,
+    R: float,
+    idx_x: int,
+    idx_pitch: int,
+    idx_wheels: np.ndarray,
+    idx_arm: np.ndarray,
+) -> np.ndarray:
+    """The nv x n matrix S with ``v = S vr`` (eq. 1 with x = R theta_w).
+
+    Args:
+        nv: Pinocchio's velocity dimension.
+        R: wheel radius [m].
+        idx_x, idx_pitch, idx_wheels, idx_arm: velocity indices of the axle x, the pitch, the
+            wheel joints (relative to the body: phi = theta_w - q0) and the arm joints.
+    """
+    n_arm = len(idx_arm)
+    S = np.zeros((nv, 2 + n_arm))
+    S[idx_x, 0] = R
+    S[idx_pitch, 1] = 1.0
+    S[idx_wheels, 0] = 1.0
+    S[idx_wheels, 1] = -1.0
+    S[idx_arm, 2 + np.arange(n_arm)] = 1.0
+    return S
+
+
+def nonzeros(S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """S by its nonzeros: ``(idx, val)``, idx of shape (2, nnz) (rows, columns), val (nnz,)."""
+    rows, cols = np.nonzero(S)
+    return np.array([rows, cols], dtype=np.int64), S[rows, cols].astype(float)
+
+
+def index_maps(model: pin.Model) -> tuple[np.ndarray, np.ndarray]:
+    """Index maps from a chart y (one angle or position per DOF) to Pinocchio's q.
+
+    Returns:
+        ``(lin, rot)``, each of shape (2, k): ``lin[:, k] = (i_q, i_v)`` for a joint whose q is
+        its chart value (nq == nv); ``rot[:, k] = (i_q, i_v)`` for a joint whose q is the pair
+        (cos, sin) of its chart angle at ``q[i_q], q[i_q + 1]`` (a continuous joint).
+
+    Raises:
+        RobotDescriptionError: a joint is neither.
+    """
+    lin, rot = [], []
+    for j in range(1, model.njoints):
+        jm = model.joints[j]
+        if jm.nq == jm.nv:
+            lin += [(jm.idx_q + k, jm.idx_v + k) for k in range(jm.nq)]
+        elif jm.nq == 2 and jm.nv == 1:
+            rot.append((jm.idx_q, jm.idx_v))
+        else:
+            raise RobotDescriptionError(f"urdf: unsupported joint type {jm.shortname()}")
+    return _columns(lin), _columns(rot)
+
+
+def _columns(pairs: list[tuple[int, int]]) -> np.ndarray:
+    """Index pairs as the columns of a contiguous (2, k) int64 array."""
+    return np.ascontiguousarray(np.array(pairs, dtype=np.int64).reshape(-1, 2).T)
+
+
+class UpperToSymmetric:
+    """Fill the strict lower triangle of a square matrix from its upper one, in place.
+
+    Pinocchio's CRBA and computeMinverse fill only the upper triangle; precomputed indices make
+    this ~10x cheaper than ``np.triu(A) + np.triu(A, 1).T``. (The reductions here read the
+    upper triangle directly; this is for users of the full model's matrices.)
+    """
+
+    def __init__(self, n: int):
+        self.lower = np.tril_indices(n, -1)
+        self.upper = (self.lower[1], self.lower[0])
+
+    def __call__(self, A: np.ndarray) -> np.ndarray:
+        A[self.lower] = A[self.upper]
+        return A
+
+
+# ---------------------------------------------------------------------- kernels
+@kernel
+def _apply(S, x, out):
+    """``out = S x`` (dense: S is a few columns wide)."""
+    nv, n = S.shape
+    for i in range(nv):
+        acc = 0.0
+        for a in range(n):
+            acc += S[i, a] * x[a]
+        out[i] = acc
+
+
+@kernel
+def _chart_to_q(y, lin, rot, q):
+    """Pinocchio's q of the chart y through the maps of :func:`index_maps`."""
+    for k in range(lin.shape[1]):
+        q[lin[0, k]] = y[lin[1, k]]
+    for k in range(rot.shape[1]):
+        q[rot[0, k]] = math.cos(y[rot[1, k]])
+        q[rot[0, k] + 1] = math.sin(y[rot[1, k]])
+
+
+@kernel
+def _pin_configuration(S, qr, lin, rot, q):
+    """Pinocchio's q of the reduced configuration: the chart y = S qr, then its q."""
+    y = np.empty(S.shape[0])
+    _apply(S, qr, y)
+    _chart_to_q(y, lin, rot, q)
+
+
+@kernel
+def _pin_state(S, qr, vr, lin, rot, q, v):
+    """Pinocchio's q and v = S vr of the reduced state."""
+    _pin_configuration(S, qr, lin, rot, q)
+    _apply(S, vr, v)
+
+
+@kernel
+def _congruence(A, s_idx, s_val, upper, out):
+    """``out = S^T A S`` over the nonzeros (s_idx, s_val) of S.
+
+    With ``upper`` only A's upper triangle is read (A symmetric, as Pinocchio's CRBA fills it).
+    """
+    n = out.shape[0]
+    for a in range(n):
+        for b in range(n):
+            out[a, b] = 0.0
+    nnz = s_idx.shape[1]
+    for p in range(nnz):
+        i = s_idx[0, p]
+        a = s_idx[1, p]
+        sa = s_val[p]
+        for r in range(nnz):
+            j = s_idx[0, r]
+            aij = A[j, i] if upper and i > j else A[i, j]
+            out[a, s_idx[1, r]] += sa * s_val[r] * aij
+
+
+@kernel
+def _project(b, s_idx, s_val, out):
+    """``out = S^T b`` over the nonzeros (s_idx, s_val) of S."""
+    for a in range(out.shape[0]):
+        out[a] = 0.0
+    for p in range(s_idx.shape[1]):
+        out[s_idx[1, p]] += s_val[p] * b[s_idx[0, p]]
+
+
+@kernel
+def _reduce_dynamics(M, h, s_idx, s_val, Mr, hr):
+    """The reduced dynamics ``Mr = S^T M S`` (M's upper triangle, as CRBA fills it) and
+    ``hr = S^T h``."""
+    _congruence(M, s_idx, s_val, True, Mr)
+    _project(h, s_idx, s_val, hr)
