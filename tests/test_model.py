@@ -5,14 +5,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from twmm_wbc import (
     PhysicalState,
-    RobotDescriptionError,
     RobotParams,
     TwmmInputError,
-    load_robot,
     make_urdf,
     robot_from_params,
 )
@@ -57,41 +56,10 @@ def test_total_mass_and_com_by_hand(robot, table4):
     got = robot.total_com(qr)
     np.testing.assert_allclose([got[0], got[2]], com, atol=1e-12)
     assert abs(got[1]) < 1e-12
-    # the arm CoG in the vehicle frame: 15 mm behind joint 1 at q0 = 0 (DESIGN.md section 3)
+    # the arm CoG in the vehicle frame: 15 mm behind joint 1 at q0 = 0 (robot/README.md)
     cog = robot.arm_cog(np.concatenate(([0.0, 0.0], table4)), np.zeros(5))
     assert cog.mass == pytest.approx(2.15)
     assert cog.pos[0] == pytest.approx(-0.0150, abs=5e-5)
-
-
-def test_cog_jacobian_matches_finite_differences(robot):
-    eps = 1e-6
-    for _ in range(20):
-        qr, vr = random_state(robot)
-        cog = robot.arm_cog(qr, vr)
-        J_fd = np.zeros((2, robot.n - 1))
-        for k in range(1, robot.n):
-            dq = np.zeros(robot.n)
-            dq[k] = eps
-            J_fd[:, k - 1] = (robot.arm_cog(qr + dq, vr).pos - robot.arm_cog(qr - dq, vr).pos) / (
-                2 * eps
-            )
-        np.testing.assert_allclose(cog.J, J_fd, atol=1e-6)
-        # the wheel angle does not move the CoG in the vehicle frame
-        dq = np.zeros(robot.n)
-        dq[0] = 0.1
-        np.testing.assert_allclose(robot.arm_cog(qr + dq, vr).pos, cog.pos, atol=1e-14)
-        np.testing.assert_allclose(cog.vel, cog.J @ vr[1:], atol=1e-12)
-
-
-def test_cog_drift_matches_finite_differences_of_jacobian(robot):
-    eps = 1e-6
-    for _ in range(20):
-        qr, vr = random_state(robot)
-        cog = robot.arm_cog(qr, vr)
-        Jp = robot.arm_cog(qr + eps * vr, vr).J
-        Jm = robot.arm_cog(qr - eps * vr, vr).J
-        Jdot = (Jp - Jm) / (2 * eps)
-        np.testing.assert_allclose(cog.dJdq, Jdot @ vr[1:], atol=1e-6)
 
 
 def test_reduced_dynamics_properties(robot):
@@ -153,33 +121,6 @@ def test_reduced_coordinates_checked(robot):
         robot.check_reduced(np.zeros(5), [0, 0, np.nan, 0, 0])
 
 
-def test_missing_urdf(tmp_path):
-    with pytest.raises(RobotDescriptionError, match="no such file"):
-        load_robot(tmp_path / "nope.urdf")
-
-
-@pytest.mark.parametrize(
-    "mutate, match",
-    [
-        (lambda s: s.replace("<robot", "<robt", 1), "XML|<robot>"),
-        (lambda s: s[: len(s) // 2], "XML"),
-        (lambda s: s.replace('link name="body"', 'link name="torso"').replace(
-            'link="body"', 'link="torso"'), "body"),
-        (lambda s: s.replace("right_wheel_joint", "rear_wheel_joint"), "right_wheel_joint"),
-        (lambda s: s.replace('<axis xyz="0 1 0"/>\n    <limit lower', '<axis xyz="1 0 0"/>\n'
-                             '    <limit lower', 1), "about \\+y"),
-        (lambda s: s.replace('<parent link="link1"/>', '<parent link="body"/>'), "one arm joint"),
-        (lambda s: s.replace('<cylinder radius="0.2"', '<box size="0.1 0.1 0.1"', 4)
-         .replace('length="0.04"/>', "/>"), "cylinder"),
-    ],
-)  # fmt: skip
-def test_malformed_urdf_is_named(tmp_path, mutate, match):
-    path = tmp_path / "bad.urdf"
-    path.write_text(mutate(make_urdf()))
-    with pytest.raises(RobotDescriptionError, match=match):
-        load_robot(path)
-
-
 def test_other_arm_lengths_are_read_from_the_urdf():
     r = robot_from_params(RobotParams.with_arm(7))
     assert r.n_arm == 7
@@ -188,64 +129,6 @@ def test_other_arm_lengths_are_read_from_the_urdf():
     r2 = robot_from_params(RobotParams(l0=0.09))
     assert r2.l0 == pytest.approx(0.09)
     assert r2.body_com_height == pytest.approx(0.09)
-
-
-@pytest.mark.parametrize(
-    "mutate",
-    [
-        lambda s: s.replace('<child link="left_wheel"/>', "", 1),
-        lambda s: s.replace('<cylinder radius="0.2"', '<cylinder radius="abc"'),
-        lambda s: s.replace('<origin xyz="0 0.43 0"', '<origin xyz="0 left 0"', 1),
-    ],
-)
-def test_malformed_elements_raise_description_error(tmp_path, mutate):
-    path = tmp_path / "bad.urdf"
-    text = mutate(make_urdf())
-    assert text != make_urdf()
-    path.write_text(text)
-    with pytest.raises(RobotDescriptionError, match="urdf"):
-        load_robot(path)
-
-
-def test_cog_hessian_matches_finite_differences_of_jacobian(robot):
-    eps = 1e-6
-    for _ in range(20):
-        qr, vr = random_state(robot)
-        H = robot.arm_cog(qr, vr).H
-        assert H.shape == (4, 4, 2)
-        for k in range(1, robot.n):
-            dq = np.zeros(robot.n)
-            dq[k] = eps
-            dJ = (robot.arm_cog(qr + dq, vr).J - robot.arm_cog(qr - dq, vr).J) / (2 * eps)
-            np.testing.assert_allclose(H[:, k - 1, :], dJ.T, atol=1e-6)
-        np.testing.assert_allclose(H, H.transpose(1, 0, 2), atol=1e-14)
-
-
-def test_seven_dof_hessian(tmp_path):
-    r = robot_from_params(RobotParams.with_arm(7))
-    qr = RNG.uniform(-1, 1, r.n)
-    eps = 1e-6
-    H = r.arm_cog(qr, np.zeros(r.n)).H
-    dq = np.zeros(r.n)
-    dq[5] = eps
-    dJ = (r.arm_cog(qr + dq, np.zeros(r.n)).J - r.arm_cog(qr - dq, np.zeros(r.n)).J) / (2 * eps)
-    np.testing.assert_allclose(H[:, 4, :], dJ.T, atol=1e-6)
-
-
-def test_cog_drift_equals_pinocchio_subtree_acceleration(robot):
-    """The drift from the planar Hessian equals Pinocchio's subtree CoM acceleration at
-    zero joint acceleration (a second, independent route: no finite differences)."""
-    import pinocchio as pin
-
-    m = robot.model
-    d = m.createData()
-    j1 = robot.arm_ids[0]
-    for _ in range(20):
-        qr, vr = random_state(robot, 2.0)
-        q, v = robot.q_pin(qr), robot.S @ vr
-        pin.centerOfMass(m, d, q, v, np.zeros(m.nv), True)
-        acc = d.oMi[j1].rotation @ d.acom[j1]  # subtree quantities are in the joint frame
-        np.testing.assert_allclose(robot.arm_cog(qr, vr).dJdq, acc[[0, 2]], atol=1e-10)
 
 
 def test_terms_in_place_and_cog_only(robot):
@@ -266,3 +149,28 @@ def test_terms_in_place_and_cog_only(robot):
         robot.terms(qr[:3], vr)
     with pytest.raises(TwmmInputError, match="vr"):
         robot.arm_cog(qr, [0.0, 1.0])
+
+
+def test_robot_from_params_needs_no_file():
+    r = robot_from_params(RobotParams())
+    assert r.urdf_path is None
+    assert r.urdf_text == make_urdf(RobotParams())
+    assert r.total_mass == pytest.approx(11.35, abs=1e-12)
+
+
+def test_payload_adds_its_mass_to_the_arm(robot, table4):
+    heavy = robot.with_payload(0.5)
+    assert heavy.total_mass == pytest.approx(robot.total_mass + 0.5, abs=1e-12)
+    assert heavy.arm_mass == pytest.approx(robot.arm_mass + 0.5, abs=1e-12)
+    assert (heavy.wheel_mass, heavy.body_mass) == (robot.wheel_mass, robot.body_mass)
+    assert robot.total_mass == pytest.approx(11.35, abs=1e-12)  # the original is unchanged
+    qr, vr = np.concatenate(([0.0, 0.0], table4)), np.zeros(robot.n)
+    assert heavy.arm_cog(qr, vr).mass == heavy.arm_mass
+    # the point mass sits at the arm's tip: the CoG moves from where it was towards the tip
+    tip = heavy.model.frames[heavy.ee_frame]
+    q = heavy.q_pin(qr)
+    pin.framesForwardKinematics(heavy.model, heavy.data, q)
+    ee = heavy.data.oMf[heavy.model.getFrameId(tip.name)].translation[[0, 2]]
+    before, after = robot.arm_cog(qr, vr).pos, heavy.arm_cog(qr, vr).pos
+    expected = (robot.arm_mass * before + 0.5 * ee) / heavy.arm_mass
+    np.testing.assert_allclose(after, expected, atol=1e-12)

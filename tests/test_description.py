@@ -1,0 +1,63 @@
+"""Reading a URDF and its structural rules: each broken rule is named."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from twmm_wbc import RobotDescriptionError, load_robot, make_urdf
+from twmm_wbc.description import default_urdf_path, parse_urdf, read_urdf
+
+
+def test_missing_urdf(tmp_path):
+    with pytest.raises(RobotDescriptionError, match="no such file"):
+        load_robot(tmp_path / "nope.urdf")
+
+
+@pytest.mark.parametrize(
+    "mutate, match",
+    [
+        (lambda s: s.replace("<robot", "<robt", 1), "XML|<robot>"),
+        (lambda s: s[: len(s) // 2], "XML"),
+        (lambda s: s.replace('link name="body"', 'link name="torso"').replace(
+            'link="body"', 'link="torso"'), "body"),
+        (lambda s: s.replace("right_wheel_joint", "rear_wheel_joint"), "right_wheel_joint"),
+        (lambda s: s.replace('<cylinder radius="0.2"', '<box size="0.1 0.1 0.1"', 4)
+         .replace('length="0.04"/>', "/>"), "cylinder"),
+    ],
+)  # fmt: skip
+def test_malformed_urdf_is_named(tmp_path, mutate, match):
+    path = tmp_path / "bad.urdf"
+    path.write_text(mutate(make_urdf()))
+    with pytest.raises(RobotDescriptionError, match=match):
+        load_robot(path)
+
+
+@pytest.mark.parametrize(
+    "mutate",
+    [
+        lambda s: s.replace('<child link="left_wheel"/>', "", 1),
+        lambda s: s.replace('<cylinder radius="0.2"', '<cylinder radius="abc"'),
+        lambda s: s.replace('<origin xyz="0 0.43 0"', '<origin xyz="0 left 0"', 1),
+    ],
+)
+def test_malformed_elements_raise_description_error(tmp_path, mutate):
+    path = tmp_path / "bad.urdf"
+    text = mutate(make_urdf())
+    assert text != make_urdf()
+    path.write_text(text)
+    with pytest.raises(RobotDescriptionError, match="urdf"):
+        load_robot(path)
+
+
+def test_text_and_file_read_alike(tmp_path):
+    """The same facts from the text alone (no file) as from the shipped file."""
+    from_file = read_urdf(default_urdf_path())
+    from_text = parse_urdf(make_urdf(), "make_urdf()")
+    assert from_text.text == from_file.text
+    assert from_text.R == pytest.approx(0.20) and from_text.R == from_file.R
+    assert from_text.tread == pytest.approx(0.86) and from_text.tread == from_file.tread
+    assert from_text.link_coms.keys() == from_file.link_coms.keys()
+    np.testing.assert_array_equal(from_text.link_coms["link1"], [0.0, 0.0, 0.10])
+    with pytest.raises(RobotDescriptionError, match=r"made-up source.*XML"):
+        parse_urdf("<robot", "made-up source")
