@@ -234,6 +234,7 @@ class Robot:
         return out
 
     def _fill_cog(self, q: np.ndarray, vr: np.ndarray, out: ArmCoG) -> None:
+        """Refill ``out`` from Pinocchio's q and the reduced rates vr (the hot path's part)."""
         m, d, j1 = self.model, self.data, self.arm_ids[0]
         # with q, Pinocchio runs its own kinematics and leaves the subtree CoM in data.com
         Js = pin.jacobianSubtreeCenterOfMass(m, d, q, j1)
@@ -241,7 +242,8 @@ class Robot:
                         out.dJdq)  # fmt: skip
 
     def vdip(self, qr: np.ndarray, vr: np.ndarray, cog: ArmCoG | None = None) -> VDIPState:
-        """The virtual double inverted pendulum of this configuration (eq. 7-11, errata)."""
+        """The virtual double inverted pendulum of this configuration (eq. 7-11, with the
+        corrections of docs/paper-notes.md)."""
         if cog is None:
             cog = self.arm_cog(qr, vr)
         return self._vdip(qr, vr, cog)
