@@ -14,9 +14,9 @@ import math
 
 import numpy as np
 
-from twmm_wbc.sim.experiments import exp1
 from twmm_wbc import load_robot
 from twmm_wbc.qp import FAST_BACKENDS, installed_backends
+from twmm_wbc.sim.experiments import exp1
 
 TIGHT_UPPER = (math.radians(-15.0), math.radians(150.0), math.radians(150.0))
 

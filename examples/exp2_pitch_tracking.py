@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import argparse
 
-from twmm_wbc.sim.experiments import exp2, pitch_sensor
 from twmm_wbc.balance import BalanceGains
+from twmm_wbc.sim.experiments import exp2, pitch_sensor
 
 CASES = [
     ("backstepping (VDIP)", {"balancer": "backstepping"}),

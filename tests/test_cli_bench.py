@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from cli_helpers import error_line
+
 from twmm_wbc.sim.cli import main
 
 REPO = Path(__file__).resolve().parent.parent

@@ -2,43 +2,51 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
+
+from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.sim.cli.common import controller_overrides, run_label, summary_line
 from twmm_wbc.sim.scenario import load_scenario
 
-from twmm_wbc.errors import TwmmInputError
+
+@pytest.mark.parametrize(
+    ("scenario", "given", "options"),
+    [
+        ("exp1", {}, {}),
+        ("exp1", {"balancer": "pd", "arm_task": None}, {"balancer": "pd"}),
+        ("exp1", {"arm_task": "cog-qp"}, {"arm_task": "cog-qp"}),
+        ("exp1", {"arm_task": "cog-qp", "qp_backend": "osqp", "qp_fast": False},
+         {"arm_task": "cog-qp", "qp_backend": "osqp", "qp_fast": False}),
+        ("exp2", {"balancer": "lqr", "coupling": "model"}, {"balancer": "lqr", "coupling": "model"}),
+        ("exp2", {"arm_task": "cog-qp"}, {"arm_task": "cog-qp"}),  # applied, and recorded
+    ],
+)  # fmt: skip
+def test_controller_overrides(scenario, given, options):
+    assert controller_overrides(load_scenario(scenario), given) == options
 
 
 @pytest.mark.parametrize(
-    ("controller", "cog", "backend", "options"),
+    ("given", "needle"),
     [
-        (None, None, None, {}),
-        ("pd", None, None, {"balancer": "pd"}),
-        (None, "wpi", None, {"cog_solver": "wpi"}),
-        (None, "wpi", "osqp", {"cog_solver": "wpi"}),
-        (None, "qp", None, {"cog_solver": "qp-fast:daqp"}),
-        (None, "qp", "osqp", {"cog_solver": "qp-fast:osqp"}),
-        (None, None, "proxqp", {"cog_solver": "qp-fast:proxqp"}),
-        ("lqr", "qp", None, {"balancer": "lqr", "cog_solver": "qp-fast:daqp"}),
+        ({"balancer": "mpc"}, "--balancer: 'mpc' is not one of backstepping, pd, lqr"),
+        ({"arm_task": "ik"}, "--arm-task: 'ik'"),
+        ({"coupling": "guess"}, "--coupling: 'guess'"),
+        ({"arm_torque": "pid"}, "--arm-torque: 'pid'"),
+        ({"qp_backend": "osqp"}, "--qp-backend: only the arm task 'cog-qp' uses a QP solver"),
+        ({"arm_task": "hold"}, "scenario.commands.x_cog: the arm task 'hold' does not read"),
     ],
 )
-def test_controller_overrides(controller, cog, backend, options):
-    assert controller_overrides(controller, cog, backend) == options
-
-
-@pytest.mark.parametrize(
-    ("controller", "cog", "needle"),
-    [("mpc", None, "--controller: 'mpc'"), (None, "ik", "--cog: 'ik'")],
-)
-def test_controller_overrides_rejects_unknown_values(controller, cog, needle):
-    with pytest.raises(TwmmInputError, match=needle):
-        controller_overrides(controller, cog, None)
+def test_controller_overrides_rejects_what_would_not_run_as_asked(given, needle):
+    with pytest.raises(TwmmInputError, match=re.escape(needle)):
+        controller_overrides(load_scenario("exp1"), given)
 
 
 def test_run_label_fills_in_the_scenario():
     sc = load_scenario("exp1")
-    assert run_label(sc, "pd", "qp") == "pd/qp"
-    assert run_label(sc, None, None) == f"{sc.controller['balancer']}/{sc.controller['cog']}"
+    assert run_label(sc, {"balancer": "pd", "arm_task": "cog-qp"}) == "pd/cog-qp"
+    assert run_label(sc, {}) == f"{sc.controller['balancer']}/{sc.controller['arm_task']}"
 
 
 def test_summary_line_leaves_out_nan():

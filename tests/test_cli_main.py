@@ -8,6 +8,7 @@ import sys
 
 import pytest
 from cli_helpers import error_line
+
 from twmm_wbc.sim.cli import main
 from twmm_wbc.sim.cli.model import join_negative_values
 

@@ -9,9 +9,9 @@ import re
 import numpy as np
 import pytest
 from cli_helpers import error_line
-from twmm_wbc.sim.cli import STATIC_PITCH_LABEL, main
 
 from twmm_wbc import load_robot, make_urdf
+from twmm_wbc.sim.cli import STATIC_PITCH_LABEL, main
 
 TABLE4 = np.radians([-30.0, 88.0, 55.0])
 

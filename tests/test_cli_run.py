@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import pytest
+
 from twmm_wbc.sim.cli import main
 from twmm_wbc.sim.logio import read_csv
 from twmm_wbc.sim.metrics import compute_metrics
@@ -55,7 +56,10 @@ def test_bad_scenario_exits_2_and_writes_nothing(tmp_path, capsys, text, path):
 
 
 def test_bad_options_exit_2(tmp_path):
-    assert main(["run", "exp1", "--controller", "mpc", "--out", str(tmp_path / "o")]) == 2
+    assert main(["run", "exp1", "--balancer", "mpc", "--out", str(tmp_path / "o")]) == 2
+    # a QP option without the QP arm task would silently do nothing: refused
+    assert main(["run", "exp1", "--qp-backend", "osqp", "--out", str(tmp_path / "o")]) == 2
+    assert main(["run", "exp2", "--no-qp-fast", "--out", str(tmp_path / "o")]) == 2
     (tmp_path / "taken").mkdir()
     assert main(["run", "exp1", "--out", str(tmp_path / "taken")]) == 2
     assert not (tmp_path / "o").exists()

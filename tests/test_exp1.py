@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 from oracles import manipulability
-from twmm_wbc.sim.experiments import exp1, exp3, run_experiment
 
 from twmm_wbc import PhysicalState, load_robot
 from twmm_wbc.cog_task import CoGGains
 from twmm_wbc.controller import Command
+from twmm_wbc.sim.experiments import exp1, exp3, run_experiment
 
 pytestmark = pytest.mark.slow
 

@@ -6,6 +6,9 @@ import math
 
 import numpy as np
 import pytest
+
+from twmm_wbc import PhysicalState
+from twmm_wbc.controller import Command
 from twmm_wbc.sim.experiments import (
     TABLE4_POSTURE,
     exp2,
@@ -13,9 +16,6 @@ from twmm_wbc.sim.experiments import (
     run_experiment,
     velocity_step_command,
 )
-
-from twmm_wbc import PhysicalState
-from twmm_wbc.controller import Command
 
 pytestmark = pytest.mark.slow
 

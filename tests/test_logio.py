@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+
 from twmm_wbc.sim.logio import read_csv, write_run
 from twmm_wbc.sim.runner import RunLog
 

@@ -85,9 +85,8 @@ def test_model_nominal_inertia_and_true_coupling(robot, table4):
     assert j_n < 0.3 * paper
     # Check on the plant: hold the arm (solve for the arm torques that give zero arm
     # acceleration) and push the wheels with 1 N m; the wheels accelerate by 1 / J_n more.
-    from twmm_wbc.sim import Plant
-
     from twmm_wbc import PhysicalState
+    from twmm_wbc.sim import Plant
 
     p = Plant(robot)
     p.reset(PhysicalState(q=table4, dq=np.zeros(3)))

@@ -12,6 +12,7 @@ import math
 from pathlib import Path
 
 import pytest
+
 from twmm_wbc.sim.experiments import run_scenario
 from twmm_wbc.sim.scenario import load_scenario
 

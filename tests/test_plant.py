@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from twmm_wbc.sim import ExternalForce, Plant
 from twmm_wbc import PhysicalState, TwmmInputError
+from twmm_wbc.sim import ExternalForce, Plant
 
 RNG = np.random.default_rng(99)
 

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from twmm_wbc.sim.experiments import run_scenario
-from twmm_wbc.sim.scenario import ScenarioError, load_scenario
 
 from twmm_wbc import (
     ARM_TASKS,
@@ -18,6 +16,8 @@ from twmm_wbc import (
     WholeBodyController,
     register_balancer,
 )
+from twmm_wbc.sim.experiments import run_scenario
+from twmm_wbc.sim.scenario import ScenarioError, load_scenario
 
 TOY_SCENARIO = """
 name = "toy"

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from twmm_wbc.sim.experiments import run_scenario
 from twmm_wbc.sim.scenario import ScenarioError, load_scenario, parse_scenario, parse_signal
 

@@ -8,11 +8,11 @@ import subprocess
 
 import numpy as np
 import pytest
+
+from twmm_wbc import load_robot
 from twmm_wbc.sim.experiments import run_scenario
 from twmm_wbc.sim.scenario import parse_scenario
 from twmm_wbc.sim.viewer import record_html, urdf_visuals
-
-from twmm_wbc import load_robot
 
 ORANGE = np.array([242, 140, 25])  # arm_orange in robot/twmm.urdf, before shading
 
@@ -43,6 +43,7 @@ def test_record_html_is_self_contained(tmp_path, short_run):
 
 def test_wheels_turn_in_the_scene(robot):
     import meshcat
+
     from twmm_wbc.sim.viewer import RobotScene, _RecordingWindow
 
     scene = RobotScene(robot, meshcat.Visualizer(window=_RecordingWindow()))

@@ -30,7 +30,9 @@ Factory = Callable[[BenchContext, bool], Case]
 
 def balance_step(ctx: BenchContext, quick: bool) -> Case:
     """The balance layer alone: the VDIP's pitch model and one BacksteppingBalancer call."""
-    from twmm_wbc.balance import BacksteppingBalancer, PitchModel
+    import numpy as np
+
+    from twmm_wbc.balance import BacksteppingBalancer
 
     robot = ctx.plant.robot
     qr, vr = robot.reduced(ctx.state0)
@@ -38,11 +40,12 @@ def balance_step(ctx: BenchContext, quick: bool) -> Case:
     bal = BacksteppingBalancer()
     n = 200 if quick else 2000
     st = ctx.state0
+    ref, pm = np.zeros(3), np.zeros(3)
 
     def run() -> None:
         for _ in range(n):
-            pm = PitchModel(vd.gamma(), vd.beta(), vd.eta(0.0))
-            bal.wheel_acceleration(st.q0, st.dq0, 0.0, 0.0, 0.0, pm)
+            pm[0], pm[1], pm[2] = vd.gamma(), vd.beta(), vd.eta(0.0)
+            bal.wheel_acceleration(st.q0, st.dq0, ref, pm)
 
     return Case(run=run, calls=n, prepare=bal.reset)
 
@@ -102,7 +105,8 @@ def _record(robot, state0: PhysicalState, ticks: int, cog_mode: bool, **options)
     from twmm_wbc.controller import Command, WholeBodyController
 
     plant = Plant(robot)
-    ctrl = WholeBodyController(robot, arm_mode="cog" if cog_mode else "hold", **options)
+    options = {"arm_task": "cog" if cog_mode else "hold", **options}
+    ctrl = WholeBodyController(robot, **options)
     plant.reset(state0)
     ctrl.reset(state0)
     if cog_mode:
@@ -156,8 +160,8 @@ def replay_case(robot, state0: PhysicalState, quick: bool, cog_mode: bool, **opt
 
     def extra() -> dict:
         out = {"ticks": len(ticks), "fallen": bool(ctrl.fallen)}
-        task = ctrl.cog_task
-        if task is not None and hasattr(task, "status"):
+        task = ctrl.arm_task
+        if hasattr(task, "status"):
             ctrl.reset(first)
             counts: dict[str, int] = {}
             for meas, cmd in ticks:
@@ -178,13 +182,23 @@ def cog_step(solver: str) -> Factory:
     """WholeBodyController.step in arm mode "cog" with the given CoG solver.
 
     Args:
-        solver: the controller's ``cog_solver`` option, e.g. "wpi" or "qp-fast:daqp".
+        solver: "wpi" (arm task "cog"), "qp-fast:<backend>" or "qp:<backend>" (arm task
+            "cog-qp" with the backend, kept across ticks or called through qpsolvers).
     """
 
     def make(ctx: BenchContext, quick: bool) -> Case:
-        return replay_case(ctx.plant.robot, ctx.state0, quick, cog_mode=True, cog_solver=solver)
+        options = solver_options(solver)
+        return replay_case(ctx.plant.robot, ctx.state0, quick, cog_mode=True, **options)
 
     return make
+
+
+def solver_options(solver: str) -> dict:
+    """Controller options of a CoG solver spec of :func:`cog_solvers` (see :func:`cog_step`)."""
+    if solver == "wpi":
+        return {"arm_task": "cog"}
+    kind, _, backend = solver.partition(":")
+    return {"arm_task": "cog-qp", "qp_backend": backend, "qp_fast": kind == "qp-fast"}
 
 
 def cog_solvers() -> list[str]:
