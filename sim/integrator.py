@@ -1,0 +1,163 @@
+"""RK4 with adaptive sub-stepping for a mechanical system with an affine torque.
+
+The system is ``y' = v``, ``v' = a(y, v, tau, t)`` with the generalized torque
+``tau = tau0 + D v``: ``tau0`` is held over a step (zero-order hold of the motor torques) and
+``D`` is the viscous friction, linear in v. The integrator knows nothing else of the system:
+the acceleration is any callable ``accel(y, v, tau, t)``, and ``y`` / ``v`` are whatever
+coordinates it works in.
+
+The per-stage arithmetic (weighted sums, next stage state, its torque) runs in small compiled
+kernels, so one RK4 stage costs one call of ``accel`` and one kernel call.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from twmm_wbc.jit import kernel
+
+#: ``accel(y, v, tau, t)``: accelerations [m/s^2, rad/s^2] at the configuration ``y``, the
+#: velocity ``v``, the generalized torque ``tau`` [N, N m] and the time ``t`` [s]. It may write
+#: into ``tau`` (the integrator refills it for every stage), and may return a view of a buffer
+#: that the next call overwrites: the integrator reads it at once.
+Acceleration = Callable[[np.ndarray, np.ndarray, np.ndarray, float], np.ndarray]
+
+
+@kernel
+def with_friction(tau0, D, v, tau):
+    """tau = tau0 + D v: the torque at rate v (viscous friction is linear in v)."""
+    n = tau0.shape[0]
+    for i in range(n):
+        t = tau0[i]
+        for j in range(n):
+            t += D[i, j] * v[j]
+        tau[i] = t
+
+
+@kernel
+def _rk4_stage(y, v, ys, vs, a, w, c, acc_y, acc_v, tau0, D, tau):
+    """One RK4 stage of y' = v, v' = a(y, v) in place.
+
+    (ys, vs) is the stage state whose acceleration is ``a``: it is added to the weighted sums
+    (acc_y += w vs, acc_v += w a), then replaced by the next stage state y + c vs,
+    v + c a, whose torque ``tau = tau0 + D vs`` (viscous friction is linear in v) is returned
+    in ``tau``.
+    """
+    n = y.shape[0]
+    for i in range(n):
+        acc_y[i] += w * vs[i]
+        acc_v[i] += w * a[i]
+        ys[i] = y[i] + c * vs[i]
+        vs[i] = v[i] + c * a[i]
+    with_friction(tau0, D, vs, tau)
+
+
+@kernel
+def _rk4_begin(y, v, ys, vs, acc_y, acc_v, tau0, D, tau):
+    """Start an RK4 step: stage state = (y, v), zero sums, its torque tau = tau0 + D v."""
+    n = y.shape[0]
+    for i in range(n):
+        ys[i] = y[i]
+        vs[i] = v[i]
+        acc_y[i] = 0.0
+        acc_v[i] = 0.0
+    with_friction(tau0, D, v, tau)
+
+
+@kernel
+def _rk4_last(y, v, vs, a, acc_y, acc_v, h6, angular):
+    """The last stage (weight 1) and the update y += h/6 acc_y, v += h/6 acc_v; returns the
+    largest |v| over the ``angular`` indices (for the next step's sub-steps)."""
+    for i in range(y.shape[0]):
+        y[i] += h6 * (acc_y[i] + vs[i])
+        v[i] += h6 * (acc_v[i] + a[i])
+    fastest = 0.0
+    for k in range(angular.shape[0]):
+        fastest = max(fastest, abs(v[angular[k]]))
+    return fastest
+
+
+class RK4:
+    """Classic fourth-order Runge-Kutta on ``(y, v)``, in place, with adaptive sub-steps.
+
+    A step of length ``dt`` is split into ``max(substeps, ceil(w dt / max_step_angle))``
+    sub-steps, ``w`` the largest rate over the ``angular`` coordinates at the start of the step
+    [rad/s]: no angle turns more than ``max_step_angle`` in one sub-step.
+
+    Args:
+        D: viscous friction matrix [N m s/rad], ``tau = tau0 + D v``; its size is the number of
+            coordinates.
+        angular: indices of the coordinates that are angles (they set the sub-steps).
+        substeps: minimum number of sub-steps per step.
+        max_step_angle: largest angle per sub-step [rad]; None: always ``substeps`` sub-steps.
+
+    Attributes:
+        y, v: the state [m, rad] and [m/s, rad/s], updated in place by :meth:`advance`.
+            Write into them in place, then call :meth:`moved`.
+        tau0: the torque held over a step [N, N m]; fill it in place before :meth:`advance`.
+        D, angular, substeps, max_step_angle: as given (the last two may be changed).
+        last_substeps: sub-steps the last :meth:`advance` took (0 before the first).
+    """
+
+    def __init__(
+        self,
+        D: np.ndarray,
+        angular: np.ndarray,
+        substeps: int = 1,
+        max_step_angle: float | None = None,
+    ):
+        n = D.shape[0]
+        self.D = D
+        self.angular = np.asarray(angular, dtype=np.int64)
+        self.substeps = substeps
+        self.max_step_angle = max_step_angle
+        self.y = np.zeros(n)
+        self.v = np.zeros(n)
+        self.tau0 = np.zeros(n)
+        self._ys = np.zeros(n)
+        self._vs = np.zeros(n)
+        self._acc_y = np.zeros(n)
+        self._acc_v = np.zeros(n)
+        self._tau = np.zeros(n)
+        self._fastest = 0.0
+        self.last_substeps = 0
+
+    def moved(self) -> None:
+        """Take note of a state written into ``y`` / ``v``: the next step's sub-steps follow
+        its rates."""
+        self._fastest = float(np.max(np.abs(self.v[self.angular]), initial=0.0))
+
+    def advance(self, accel: Acceleration, t: float, dt: float) -> float:
+        """Advance ``(y, v)`` by ``dt`` [s] from time ``t`` [s] with ``tau0`` held.
+
+        The stages of a sub-step of length h starting at time s are evaluated at the times
+        s, s + h/2, s + h/2 and s + h; s grows by h from one sub-step to the next.
+
+        Returns:
+            The time at the end of the step [s] (the sum of the sub-steps).
+        """
+        n_sub = self.substeps
+        if self.max_step_angle is not None:
+            n_sub = max(n_sub, math.ceil(self._fastest * dt / self.max_step_angle))
+        self.last_substeps = n_sub
+        h = dt / n_sub
+        h2, h6 = 0.5 * h, h / 6.0
+        y, v, ys, vs = self.y, self.v, self._ys, self._vs
+        acc_y, acc_v, tau0, D, tau = self._acc_y, self._acc_v, self.tau0, self.D, self._tau
+        angular, stage = self.angular, _rk4_stage
+        # The one RK4 loop of the plant, whatever accel is: Pinocchio's ABA itself on the
+        # rolling model without external forces (the hot path, ~14 us per plant step), or a
+        # formulation's Python method. A call through accel costs ~0.05 us per stage over
+        # calling pin.aba here by name, too little to keep a second loop for it.
+        for _ in range(n_sub):
+            _rk4_begin(y, v, ys, vs, acc_y, acc_v, tau0, D, tau)
+            stage(y, v, ys, vs, accel(y, v, tau, t), 1.0, h2, acc_y, acc_v, tau0, D, tau)
+            stage(y, v, ys, vs, accel(ys, vs, tau, t + h2), 2.0, h2, acc_y, acc_v, tau0, D, tau)
+            stage(y, v, ys, vs, accel(ys, vs, tau, t + h2), 2.0, h, acc_y, acc_v, tau0, D, tau)
+            self._fastest = _rk4_last(y, v, vs, accel(ys, vs, tau, t + h), acc_y, acc_v, h6,
+                                      angular)  # fmt: skip
+            t += h
+        return t
