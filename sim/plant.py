@@ -12,7 +12,7 @@ wheel's angle relative to the body as its own coordinate, and the rolling constr
 by its constraint force (Gauss's principle on top of ABA). x and the wheel angles are
 integrated independently, so the rolling residual ``x - R theta_w`` checks the constraint force.
 
-The two agree to rounding (tests/test_plant.py); either way the state is exposed in
+The two agree to rounding (tests/test_rolling_dynamics.py); either way the state is exposed in
 the full model's chart ``y`` / ``v`` (axle x, pitch, wheel angles relative to the body, arm
 angles). The plant holds the motor torques over a step and integrates with :class:`.RK4`.
 """
