@@ -148,10 +148,11 @@ class RK4:
         y, v, ys, vs = self.y, self.v, self._ys, self._vs
         acc_y, acc_v, tau0, D, tau = self._acc_y, self._acc_v, self.tau0, self.D, self._tau
         angular, stage = self.angular, _rk4_stage
-        # The one RK4 loop of the plant, whatever accel is: Pinocchio's ABA itself on the
-        # rolling model without external forces (the hot path, ~14 us per plant step), or a
-        # formulation's Python method. A call through accel costs ~0.05 us per stage over
-        # calling pin.aba here by name, too little to keep a second loop for it.
+        # The one RK4 loop of the plant, whatever accel is: on the rolling model without
+        # external forces (the hot path, ~14 us per plant step) a closure around pin.aba, else
+        # a formulation's Python method. The closure costs ~0.05 us per stage over calling
+        # pin.aba here by name (~0.3 us, ~2 %, per plant step): too little to keep a second,
+        # ABA-only copy of this loop for it.
         for _ in range(n_sub):
             _rk4_begin(y, v, ys, vs, acc_y, acc_v, tau0, D, tau)
             stage(y, v, ys, vs, accel(y, v, tau, t), 1.0, h2, acc_y, acc_v, tau0, D, tau)
