@@ -1,8 +1,8 @@
 """Run outputs: ``trajectory.csv`` (one row per control tick) and ``run.json``, written atomically.
 
-The CSV has a header row with the names of docs/conventions.md, section 6 (t, x, theta_w, q0, q1.., dx,
-dq0, dq1.., tau_w, tau1.., q0_cmd, x_cog, z_cog, x_cog_cmd, z_cog_cmd, v_cmd), SI units with
-angles in rad. :func:`write_run` fills a temporary folder next to the target and renames it at
+The CSV has a header row with the names of docs/conventions.md, section 6 (t, x, theta_w, q0,
+q1.., dx, dq0, dq1.., tau_w, tau1.., q0_cmd, x_cog, z_cog, x_cog_cmd, z_cog_cmd, v_cmd), SI units
+with angles in rad. :func:`write_run` fills a temporary folder next to the target and renames it at
 the end, so an interrupted or failed run leaves no half-written folder behind.
 """
 

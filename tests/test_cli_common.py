@@ -19,7 +19,8 @@ from twmm_wbc.sim.scenario import load_scenario
         ("exp1", {"arm_task": "cog-qp"}, {"arm_task": "cog-qp"}),
         ("exp1", {"arm_task": "cog-qp", "qp_backend": "osqp", "qp_fast": False},
          {"arm_task": "cog-qp", "qp_backend": "osqp", "qp_fast": False}),
-        ("exp2", {"balancer": "lqr", "coupling": "model"}, {"balancer": "lqr", "coupling": "model"}),
+        ("exp2", {"balancer": "lqr", "coupling": "model"},
+         {"balancer": "lqr", "coupling": "model"}),
         ("exp2", {"arm_task": "cog-qp"}, {"arm_task": "cog-qp"}),  # applied, and recorded
     ],
 )  # fmt: skip
