@@ -109,3 +109,73 @@ def test_unregistered_balancer_in_a_scenario_is_named(tmp_path):
     path.write_text(TOY_SCENARIO)
     with pytest.raises(ScenarioError, match=r"scenario\.controller\.balancer: 'toy-pd'.*pd"):
         load_scenario(path)
+
+
+PLUGIN = '''
+from twmm_wbc import Balancer, register_balancer
+
+
+@register_balancer("toy-pd")
+class ToyPD(Balancer):
+    """A PD on the pitch from a package that is not twmm-wbc."""
+
+    def wheel_acceleration(self, q0, dq0, ref, model):
+        return 120.0 * (q0 - ref[0]) + 14.0 * (dq0 - ref[1])
+'''
+
+
+def _plugin_dir(tmp_path):
+    """A package on PYTHONPATH that registers a balancer through the twmm_wbc.plugins entry
+    points, the way an installed distribution does."""
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "toy_twmm_plugin.py").write_text(PLUGIN)
+    info = site / "toy_twmm_plugin-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: toy-twmm-plugin\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[twmm_wbc.plugins]\ntoy = toy_twmm_plugin\n")
+    return site
+
+
+def _twmm(args, site, cwd):
+    """The console script of this environment (beside its python) in a subprocess."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(sys.executable).with_name("twmm")
+    assert script.is_file(), f"no console script beside {sys.executable}"
+    env = dict(os.environ, PYTHONPATH=str(site))
+    return subprocess.run([str(script), *args], cwd=cwd, env=env, capture_output=True,
+                          text=True, timeout=300)  # fmt: skip
+
+
+def test_toy_balancer_runs_through_twmm_run(tmp_path):
+    import json
+
+    site = _plugin_dir(tmp_path)
+    scenario = tmp_path / "toy.toml"
+    scenario.write_text(TOY_SCENARIO.replace('balancer = "toy-pd"', 'balancer = "pd"'))
+    res = _twmm(["run", str(scenario), "--balancer", "toy-pd", "--out", "o", "--no-plot"],
+                site, tmp_path)  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    assert "toy: balanced" in res.stdout
+    info = json.loads((tmp_path / "o" / "run.json").read_text())
+    assert info["controller"]["balancer"] == "toy-pd"
+    # the scenario file names it too
+    scenario.write_text(TOY_SCENARIO)
+    res = _twmm(["run", str(scenario), "--out", "o2", "--no-plot"], site, tmp_path)
+    assert res.returncode == 0, res.stderr
+    # without the plugin the name is unknown: exit 2, one line naming the flag
+    res = _twmm(["run", str(scenario), "--balancer", "toy-pd", "--out", "o3"], tmp_path, tmp_path)
+    assert res.returncode == 2 and not (tmp_path / "o3").exists()
+    assert res.stderr.startswith("twmm: error: scenario.controller.balancer: 'toy-pd'")
+
+
+def test_a_broken_plugin_is_an_input_error(tmp_path):
+    site = _plugin_dir(tmp_path)
+    (site / "toy_twmm_plugin.py").write_text("raise RuntimeError('broken on purpose')\n")
+    res = _twmm(["model"], site, tmp_path)
+    assert res.returncode == 2
+    assert "plugin 'toy'" in res.stderr and "broken on purpose" in res.stderr

@@ -19,6 +19,7 @@ from . import balance, baselines, cog_task, joint_hold, pitch_model, qp  # noqa:
 from .balance import BacksteppingBalancer, BalanceGains
 from .baselines import LQRWeights, PDGains
 from .cog_task import CoGGains
+from .command import ARM_COMMAND_FIELDS, Command, Torques
 from .errors import TwmmError, TwmmInputError
 from .interfaces import ArmTask, Balancer, PitchModelSource
 from .measurement_guard import GuardConfig, MeasurementGuard
@@ -33,8 +34,6 @@ from .velocity import VelocityGains, VelocityLoop
 ARM_TORQUES = ("dob", "id")
 #: Nominal inertia of the wheel DOB: effective, from the model; or the paper's (M+m0+m_d) R^2.
 WHEEL_NOMINALS = ("model", "paper")
-#: Command fields that belong to an arm task (each task says which it reads).
-ARM_COMMAND_FIELDS = ("q_arm", "x_cog", "z_cog", "dx_cog", "dz_cog", "ddx_cog", "ddz_cog")
 
 __all__ = [
     "ARM_TORQUES",
@@ -46,53 +45,6 @@ __all__ = [
     "VelocityGains",
     "WholeBodyController",
 ]
-
-
-@dataclass
-class Command:
-    """What a planner asks for in one tick. Fields left None are not commanded.
-
-    Two modes: **pitch mode** (``v`` None, the paper's) takes ``q0``, ``dq0``, ``ddq0``
-    (None = 0); **velocity mode** takes ``v`` and turns it into the pitch reference itself, so
-    the pitch fields must stay None. Arm fields belong to the arm task: ``q_arm`` to ``"hold"``,
-    the CoG fields to ``"cog"`` / ``"cog-qp"``; a field the task does not read is refused.
-
-    Attributes:
-        q0 [rad], dq0 [rad/s], ddq0 [rad/s^2]: pitch reference (pitch mode).
-        v: base velocity [m/s] (velocity mode).
-        w: yaw rate [rad/s]; the planar robot does not turn, so only None or 0 is accepted.
-        q_arm: arm posture to hold [rad] (task "hold"; None = the posture at reset).
-        x_cog, z_cog: arm CoG target in the vehicle frame [m] (CoG tasks; None = the CoG at
-            reset); dx_cog, dz_cog [m/s] and ddx_cog, ddz_cog [m/s^2] its rates (None = 0).
-    """
-
-    q0: float | None = None
-    dq0: float | None = None
-    ddq0: float | None = None
-    v: float | None = None
-    w: float | None = None
-    q_arm: np.ndarray | None = None
-    x_cog: float | None = None
-    z_cog: float | None = None
-    dx_cog: float | None = None
-    dz_cog: float | None = None
-    ddx_cog: float | None = None
-    ddz_cog: float | None = None
-
-
-@dataclass
-class Torques:
-    """Controller output.
-
-    Attributes:
-        tau_w: wheel motor torque, both wheels [N m]; tau_r, tau_l: per wheel [N m];
-        tau_arm: arm joint torques [N m].
-    """
-
-    tau_w: float
-    tau_r: float
-    tau_l: float
-    tau_arm: np.ndarray
 
 
 @dataclass(frozen=True)
