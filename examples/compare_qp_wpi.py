@@ -15,20 +15,20 @@ import math
 import numpy as np
 
 from twmm_wbc import load_robot
-from twmm_wbc.qp import FAST_BACKENDS, installed_backends
+from twmm_wbc.qp import cog_solver_variants
 from twmm_wbc.sim.experiments import exp1
 
 TIGHT_UPPER = (math.radians(-15.0), math.radians(150.0), math.radians(150.0))
 
 
-def solvers(quick: bool) -> list[str]:
-    """The CoG solvers to compare: the pseudo-inverse, the QP per backend and fast path."""
-    inst = installed_backends()
+def solvers(quick: bool) -> dict[str, dict]:
+    """The CoG solvers to compare (label -> controller options): the pseudo-inverse, the QP
+    per backend and fast path; with ``quick`` the pseudo-inverse and one QP."""
+    variants = cog_solver_variants()
     if quick:
-        return ["wpi", "qp-fast:daqp" if "daqp" in inst else "qp:osqp"]
-    return (
-        ["wpi"] + [f"qp:{b}" for b in inst] + [f"qp-fast:{b}" for b in FAST_BACKENDS if b in inst]
-    )
+        fast = "qp-fast:daqp" if "qp-fast:daqp" in variants else "qp:osqp"
+        return {k: variants[k] for k in ("wpi", fast)}
+    return variants
 
 
 def violation(log, lower, upper) -> float:
@@ -55,8 +55,8 @@ def main() -> None:
     print(f"{'':16s} {'':16s} {'[mm]':>9s} {'[mm]':>9s} {'[mrad]':>10s} {'[deg]':>9s} {'[us]':>8s}")
     runs = {}
     for label, upper in cases:
-        for solver in solvers(args.quick):
-            res = exp1(cog_solver=solver, joint_upper=upper)
+        for solver, options in solvers(args.quick).items():
+            res = exp1(joint_upper=upper, **options)
             up = robot.upper if upper is None else np.asarray(upper)
             m = res.metrics
             viol = violation(res.log, robot.lower, up)

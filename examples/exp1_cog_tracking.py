@@ -11,9 +11,12 @@ from __future__ import annotations
 from twmm_wbc.sim.experiments import exp1
 
 CASES = [
-    ("WPI, joint DOB", {"cog_solver": "wpi", "arm_torque": "dob"}),
-    ("WPI, ID + DOB", {"cog_solver": "wpi", "arm_torque": "id"}),
-    ("QP (daqp fast), joint DOB", {"cog_solver": "qp-fast:daqp", "arm_torque": "dob"}),
+    ("WPI, joint DOB", {"arm_task": "cog", "arm_torque": "dob"}),
+    ("WPI, ID + DOB", {"arm_task": "cog", "arm_torque": "id"}),
+    (
+        "QP (daqp fast), joint DOB",
+        {"arm_task": "cog-qp", "qp_backend": "daqp", "arm_torque": "dob"},
+    ),
 ]
 
 

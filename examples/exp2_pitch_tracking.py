@@ -10,13 +10,11 @@ from __future__ import annotations
 
 import argparse
 
-from twmm_wbc.balance import BalanceGains
 from twmm_wbc.sim.experiments import exp2, pitch_sensor
 
 CASES = [
     ("backstepping (VDIP)", {"balancer": "backstepping"}),
-    ("backstepping (model coupling)", {"balancer": "backstepping",
-                                       "balance": BalanceGains(coupling="model")}),
+    ("backstepping (model coupling)", {"balancer": "backstepping", "coupling": "model"}),
     ("linear PD", {"balancer": "pd"}),
     ("LQR", {"balancer": "lqr"}),
 ]  # fmt: skip

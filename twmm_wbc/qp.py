@@ -75,6 +75,25 @@ def installed_backends() -> list[str]:
     return list(qpsolvers.available_solvers)
 
 
+def cog_solver_variants(fast_only: bool = False) -> dict[str, dict]:
+    """The ways to solve the CoG task here, for comparisons: label -> controller options.
+
+    ``"wpi"`` is the arm task ``"cog"`` (the pseudo-inverse); ``"qp-fast:<backend>"`` the arm
+    task ``"cog-qp"`` keeping one solver across ticks, for each installed fast-path backend;
+    ``"qp:<backend>"`` the same through qpsolvers, for each installed backend (not with
+    ``fast_only``).
+    """
+    inst = installed_backends()
+    out: dict[str, dict] = {"wpi": {"arm_task": "cog"}}
+    for b in FAST_BACKENDS:
+        if b in inst:
+            out[f"qp-fast:{b}"] = {"arm_task": "cog-qp", "qp_backend": b, "qp_fast": True}
+    if not fast_only:
+        for b in inst:
+            out[f"qp:{b}"] = {"arm_task": "cog-qp", "qp_backend": b, "qp_fast": False}
+    return out
+
+
 class _OSQPFast:
     """A persistent OSQP problem with the sparsity of [J; I_arm] fixed at setup."""
 

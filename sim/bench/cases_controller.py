@@ -187,29 +187,20 @@ def cog_step(solver: str) -> Factory:
     """
 
     def make(ctx: BenchContext, quick: bool) -> Case:
-        options = solver_options(solver)
+        from twmm_wbc.qp import cog_solver_variants
+
+        options = cog_solver_variants()[solver]
         return replay_case(ctx.plant.robot, ctx.state0, quick, cog_mode=True, **options)
 
     return make
 
 
-def solver_options(solver: str) -> dict:
-    """Controller options of a CoG solver spec of :func:`cog_solvers` (see :func:`cog_step`)."""
-    if solver == "wpi":
-        return {"arm_task": "cog"}
-    kind, _, backend = solver.partition(":")
-    return {"arm_task": "cog-qp", "qp_backend": backend, "qp_fast": kind == "qp-fast"}
-
-
 def cog_solvers() -> list[str]:
     """The CoG solvers to time: WPI, then the fast QP path and the generic QP of every
-    installed backend."""
-    from twmm_wbc.qp import FAST_BACKENDS, installed_backends
+    installed backend (:func:`twmm_wbc.qp.cog_solver_variants`)."""
+    from twmm_wbc.qp import cog_solver_variants
 
-    inst = installed_backends()
-    solvers = ["wpi"] + [f"qp-fast:{b}" for b in FAST_BACKENDS if b in inst]
-    solvers += [f"qp:{b}" for b in inst]
-    return solvers
+    return list(cog_solver_variants())
 
 
 def _knv_gains(n: int):
