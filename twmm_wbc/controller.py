@@ -180,6 +180,7 @@ class WholeBodyController:
         n = r.n
         self._qr = np.zeros(n)
         self._vr = np.zeros(n)
+        self._dq_arm = self._vr[2:]  # arm rates (a view)
         self._terms = r.new_terms()
         self._ref = np.zeros(3)  # pitch reference (q0, dq0, ddq0)
         self._pm = np.zeros(3)  # pitch model (gamma, beta, eta)
@@ -245,12 +246,12 @@ class WholeBodyController:
                     f"command.{name}: the arm task {task!r} does not read it (it reads: {reads})"
                 )
 
-    def _pitch_reference(self, meas: PhysicalState, cmd: Command) -> None:
+    def _pitch_reference(self, cmd: Command, vr: np.ndarray) -> None:
         """Fill the pitch reference (q0, dq0, ddq0) from the command (pitch mode) or from the
         velocity loop (velocity mode)."""
         ref = self._ref
         if self._stopping:  # controlled stop: brake the base to rest, keep balancing
-            self.velocity_loop.pitch_reference(meas.x, meas.dx, 0.0, ref)
+            self.velocity_loop.pitch_reference(self.guard.x, self.guard.dx, 0.0, ref)
             return
         if cmd.v is None:
             q0, dq0, ddq0 = cmd.q0, cmd.dq0, cmd.ddq0
@@ -269,21 +270,7 @@ class WholeBodyController:
             ref[2] = ddq0
             return
         v_cmd = as_scalar("command.v", cmd.v)
-        self.velocity_loop.pitch_reference(meas.x, meas.dx, v_cmd, ref)
-
-    def _reduced(self, meas: PhysicalState) -> tuple[np.ndarray, np.ndarray]:
-        """The measurement in reduced coordinates, in the controller's own buffers."""
-        r = self.robot
-        if meas.q.shape[0] != r.n_arm:
-            r.reduced(meas)  # raises, naming the mismatch
-        qr, vr = self._qr, self._vr
-        qr[0] = meas.theta_w
-        qr[1] = meas.q0
-        qr[2:] = meas.q
-        vr[0] = meas.dx / r.R
-        vr[1] = meas.dq0
-        vr[2:] = meas.dq
-        return qr, vr
+        self.velocity_loop.pitch_reference(self.guard.x, self.guard.dx, v_cmd, ref)
 
     def step(self, meas: PhysicalState, cmd: Command | None = None) -> Torques:
         """Torques for one tick from the measured state and the command."""
@@ -297,29 +284,32 @@ class WholeBodyController:
             cmd = self._default_cmd
         else:
             self._check_command(cmd)
-        meas = self.guard.check(meas)  # a rejected sample is replaced by a prediction
-        if self.guard.status in ("stopping", "sensor-fault"):
+        # the measurement into the reduced state; a rejected sample is replaced by a prediction
+        qr, vr = self._qr, self._vr
+        guard = self.guard
+        guard.load(meas, qr, vr)
+        q0, dq0 = qr[1], vr[1]
+        if guard.status != "ok" and guard.status != "predicting":
             if not self._stopping and cmd.v is None:  # the loop starts from pitch mode
-                self.velocity_loop.reset(meas.x, meas.dx, float(self._ref[0]), self.q0_eq)
+                self.velocity_loop.reset(guard.x, guard.dx, float(self._ref[0]), self.q0_eq)
             self._stopping = True
         else:
             self._stopping = False
-        if self.fallen or abs(meas.q0) > self.config.fall_limit:
+        if self.fallen or abs(q0) > self.config.fall_limit:
             self.fallen = True
             self._log = {"fallen": 1.0}
             return Torques(0.0, 0.0, 0.0, np.zeros(r.n_arm))
-        qr, vr = self._reduced(meas)
         terms = r._terms_into(qr, vr, self._terms, self._need_dynamics)
         # arm: accelerations over (q0, arm); the q0 entry is what the arm's solution implies
         # for the passive pitch (~0 with w11 large)
         ddq_arm = self.arm_task.accelerations(terms, qr, vr, cmd)[1:]
         # balance layer: pitch reference, pitch model (eq. 32), wheel acceleration (eq. 36)
-        self._pitch_reference(meas, cmd)
+        self._pitch_reference(cmd, vr)
         pm = self._pm
-        self.pitch_model.compute(terms, meas.q0, ddq_arm, pm)
-        ddqw = self.balancer.wheel_acceleration(meas.q0, meas.dq0, self._ref, pm)
+        self.pitch_model.compute(terms, q0, ddq_arm, pm)
+        ddqw = self.balancer.wheel_acceleration(q0, dq0, self._ref, pm)
         # wheel DOB (eq. 5-6): (dv, dw) -> per-wheel torques, clipped
-        dth = meas.dx / r.R
+        dth = vr[0]
         tau_r, tau_l = self.wheel_dob.clipped_torques(r.R * ddqw, 0.0, dth, dth,
                                                       self._half_wheel_effort)  # fmt: skip
         # arm joint-space DOB (eq. 45), alone (the paper) or on the residual of inverse dynamics
@@ -331,7 +321,7 @@ class WholeBodyController:
             ddq_full[2:] = ddq_arm
             tau_ff[:] = terms.M[2:] @ ddq_full + terms.h[2:] - self.arm_nominal * ddq_arm
         tau_arm = np.empty(r.n_arm)
-        self.joint_dob.torques(meas.dq, ddq_arm, tau_ff, tau_arm)
+        self.joint_dob.torques(self._dq_arm, ddq_arm, tau_ff, tau_arm)
         self._last = (self._ref[0], ddqw, terms.cog.pos, self.arm_task.cog_command())
         self._log = None  # log() builds the dict from _last
         return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)

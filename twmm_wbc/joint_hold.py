@@ -9,8 +9,17 @@ from __future__ import annotations
 import numpy as np
 
 from .interfaces import ArmTask
+from .jit import kernel
 from .registry import register_arm_task
 from .validation import as_vector, positive
+
+
+@kernel
+def hold_reference(kp, kv, q_cmd, qr, vr, out):
+    """out[1 + i] = kp (q_cmd[i] - q_i) - kv dq_i over the arm; out[0] (the pitch) = 0."""
+    out[0] = 0.0
+    for i in range(q_cmd.shape[0]):
+        out[1 + i] = kp * (q_cmd[i] - qr[2 + i]) - kv * vr[2 + i]
 
 
 @register_arm_task("hold")
@@ -41,6 +50,5 @@ class JointHold(ArmTask):
     def accelerations(self, terms, qr, vr, cmd) -> np.ndarray:
         q_cmd = self.posture if cmd.q_arm is None else as_vector("command.q_arm", cmd.q_arm,
                                                                   self.n_arm)  # fmt: skip
-        out = self._out
-        out[1:] = self.kp * (q_cmd - qr[2:]) - self.kv * vr[2:]
-        return out
+        hold_reference(self.kp, self.kv, q_cmd, qr, vr, self._out)
+        return self._out

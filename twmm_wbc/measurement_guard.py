@@ -67,12 +67,18 @@ class Fault:
 
 
 @kernel
-def screen(last, q, dq, x, theta_w, q0, dx, dq0, dt, tol_q0, tol_dq0):
-    """Bits of the sample that must be rejected (0: accept, and ``last`` takes it).
+def screen(last, qr, vr, q, dq, x, theta_w, q0, dx, dq0, R, dt, tol_q0, tol_dq0):
+    """Load a measurement into the reduced state (qr, vr) and return the bits of what must be
+    rejected (0: all accepted, and ``last`` takes the sample).
 
-    ``last`` = (x, theta_w, q0, dx, dq0, q.., dq..) of the last accepted state.
+    ``last`` = (x, theta_w, q0, dx, dq0, q.., dq..) of the last accepted state; qr, vr: the
+    controller's reduced state (theta_w, q0, arm), filled with the measurement as it is.
     """
     n = q.shape[0]
+    qr[0] = theta_w
+    qr[1] = q0
+    vr[0] = dx / R
+    vr[1] = dq0
     bad = 0
     if not (math.isfinite(q0) and abs(q0 - (last[2] + last[4] * dt)) <= tol_q0):
         bad |= 1
@@ -81,6 +87,8 @@ def screen(last, q, dq, x, theta_w, q0, dx, dq0, dt, tol_q0, tol_dq0):
     if not (math.isfinite(x) and math.isfinite(theta_w) and math.isfinite(dx)):
         bad |= 4
     for i in range(n):
+        qr[2 + i] = q[i]
+        vr[2 + i] = dq[i]
         if not (math.isfinite(q[i]) and math.isfinite(dq[i])):
             bad |= 8
     if bad == 0:
@@ -138,8 +146,19 @@ class MeasurementGuard:
         """Index of :attr:`status` in :data:`STATUSES`."""
         return STATUSES.index(self.status)
 
-    def check(self, meas: PhysicalState) -> PhysicalState:
-        """The measurement itself when it is accepted, else a repaired copy."""
+    @property
+    def x(self) -> float:
+        """The axle position [m] of the last accepted (or predicted) state."""
+        return float(self._last[0])
+
+    @property
+    def dx(self) -> float:
+        """The axle velocity [m/s] of the last accepted (or predicted) state."""
+        return float(self._last[3])
+
+    def load(self, meas: PhysicalState, qr: np.ndarray, vr: np.ndarray) -> int:
+        """Fill the reduced state (qr, vr) from ``meas``, with predictions in place of what is
+        rejected; returns the bits of the rejected fields (0 on the normal path)."""
         c, dt = self.config, self.dt
         if meas.q.shape != (self._n,) or meas.dq.shape != (self._n,):
             self.robot.reduced(meas)  # raises, naming the mismatch
@@ -147,18 +166,18 @@ class MeasurementGuard:
         self._t = t + dt
         tol = 1.0 + self.bad_time / 0.01  # the prediction's uncertainty grows with the dropout
         try:
-            bad = screen(self._last, meas.q, meas.dq, meas.x, meas.theta_w, meas.q0, meas.dx,
-                         meas.dq0, dt, c.max_jump_q0 * tol, c.max_jump_dq0 * tol)  # fmt: skip
+            bad = screen(self._last, qr, vr, meas.q, meas.dq, meas.x, meas.theta_w, meas.q0,
+                         meas.dx, meas.dq0, self.robot.R, dt, c.max_jump_q0 * tol,
+                         c.max_jump_dq0 * tol)  # fmt: skip
         except (TypeError, ValueError):  # not even numbers of the right kind
             bad = BAD_Q0 | BAD_DQ0 | BAD_WHEEL | BAD_ARM
         self.rejected = bad
         if bad == 0:
-            if self.bad_time > 0.0 and self.faults:
-                self.faults[-1].duration = self.bad_time
-            self.bad_time = 0.0
-            if self.status != "sensor-fault":
-                self.status = "ok"
-            return meas
+            if self.bad_time > 0.0:
+                self.bad_time = 0.0
+                if self.status != "sensor-fault":
+                    self.status = "ok"
+            return 0
         if self.bad_time == 0.0:
             self.fault_count += 1
             if len(self.faults) < MAX_FAULTS:
@@ -175,11 +194,21 @@ class MeasurementGuard:
                 self.status = "stopping"
             else:
                 self.status = "predicting"
-        return self._repair(meas, bad)
+        self._repair(meas, bad, qr, vr)
+        return bad
 
-    def _repair(self, meas: PhysicalState, bad: int) -> PhysicalState:
-        """Accepted fields from ``meas``, predictions for the rest; the prediction becomes the
-        last accepted state."""
+    def check(self, meas: PhysicalState) -> PhysicalState:
+        """The measurement with predictions in place of what is rejected (a new state)."""
+        n = self._n
+        qr, vr = np.zeros(2 + n), np.zeros(2 + n)
+        self.load(meas, qr, vr)
+        R = self.robot.R
+        return PhysicalState.trusted(self.x, qr[0], qr[1], qr[2:].copy(), R * vr[0], vr[1],
+                                     vr[2:].copy())  # fmt: skip
+
+    def _repair(self, meas: PhysicalState, bad: int, qr: np.ndarray, vr: np.ndarray) -> None:
+        """Accepted fields from ``meas``, predictions for the rest, into (qr, vr); the result
+        becomes the last accepted state."""
         r, dt, n, last = self.robot, self.dt, self._n, self._last
         x0, th0, q00, dx0, dq00 = last[:5]
         q_last, dq_last = last[5 : 5 + n], last[5 + n :]
@@ -192,8 +221,8 @@ class MeasurementGuard:
         else:
             dq, q = np.array(meas.dq, dtype=float), np.array(meas.q, dtype=float)
         # pitch acceleration from rows theta_w + q0 of M a + h = S^T tau (the motor cancels)
-        qr = np.concatenate(([th, q00], q))
-        vr = np.concatenate(([dx / r.R, dq00], dq))
+        qr[0], qr[1], qr[2:] = th, q00, q
+        vr[0], vr[1], vr[2:] = dx / r.R, dq00, dq
         M, h = r.mass_matrix(qr), r.nonlinear_effects(qr, vr)
         a_w = (dx - dx0) / (r.R * dt)
         a_arm = (dq - dq_last) / dt
@@ -201,10 +230,10 @@ class MeasurementGuard:
         a0 = -(h[0] + h[1] + row[0] * a_w + row[2:] @ a_arm) / row[1]
         dq0 = dq00 + a0 * dt if bad & BAD_DQ0 else float(meas.dq0)
         q0 = q00 + 0.5 * (dq00 + dq0) * dt if bad & BAD_Q0 else float(meas.q0)
+        qr[1], vr[1] = q0, dq0
         last[:5] = (x, th, q0, dx, dq0)
         last[5 : 5 + n] = q
         last[5 + n :] = dq
-        return PhysicalState.trusted(x, th, q0, q, dx, dq0, dq)
 
 
 def _all_finite(meas: PhysicalState) -> bool:

@@ -26,6 +26,8 @@ class VDIPPitchModel(PitchModelSource):
     def __init__(self, robot):
         self._params = np.array([robot.l0, robot.body_mass, robot.gravity, robot.R])
         self._J_qd = np.zeros(1 + robot.n_arm)
+        self._vr = None  # the reduced rates the last terms came with, and the view of dq
+        self._dq = None
 
     @classmethod
     def from_config(cls, robot, config) -> VDIPPitchModel:
@@ -33,7 +35,9 @@ class VDIPPitchModel(PitchModelSource):
 
     def compute(self, terms, q0: float, ddq_arm: np.ndarray, out: np.ndarray) -> None:
         cog = terms.cog
-        vdip_pitch_model(self._params, cog.mass, q0, cog.pos, cog.J, terms.vr[1:], ddq_arm,
+        if terms.vr is not self._vr:  # the controller refills one buffer: slice it once
+            self._vr, self._dq = terms.vr, terms.vr[1:]
+        vdip_pitch_model(self._params, cog.mass, q0, cog.pos, cog.J, self._dq, ddq_arm,
                          self._J_qd, out)  # fmt: skip
 
 
