@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass
 
@@ -19,17 +20,27 @@ class SignalSpec:
         rate: sample rate [Hz]; None = every control tick.
         noise: white-noise standard deviation (in the signal's unit: rad or rad/s).
         delay: transport delay [s].
+        dropouts: ``(start, duration)`` windows [s] in which the sensor returns NaN (fault
+            injection: a glitch, a dropped message, a dead sensor).
     """
 
     rate: float | None = None
     noise: float = 0.0
     delay: float = 0.0
+    dropouts: tuple[tuple[float, float], ...] = ()
 
     def __post_init__(self) -> None:
         if self.rate is not None:
             positive("rate", self.rate)
         non_negative("noise", self.noise)
         non_negative("delay", self.delay)
+        for i, (start, duration) in enumerate(self.dropouts):
+            non_negative(f"dropouts[{i}].start", start)
+            positive(f"dropouts[{i}].duration", duration)
+
+    def dropped(self, t: float) -> bool:
+        """Whether the sensor returns NaN at time ``t`` [s]."""
+        return any(s - 1e-12 <= t < s + d - 1e-12 for s, d in self.dropouts)
 
 
 class PitchSensor:
@@ -74,5 +85,7 @@ class PitchSensor:
                     self._held[name] = value + noise
                     self._next[name] = t + 1.0 / spec.rate
                 sample = self._held[name]
+            if spec.dropouts and spec.dropped(t):
+                sample = math.nan
             setattr(out, name, float(sample))
         return out
