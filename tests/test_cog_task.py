@@ -138,10 +138,13 @@ def test_fused_tick_equals_the_step_by_step_path(robot):
     g = plain.gains
     for _ in range(50):
         qr, vr, cog = random_cog(robot)
-        cmd = (RNG.normal(size=2) * 0.05, RNG.normal(size=2) * 0.1, RNG.normal(size=2))
-        a = fused.step(cog, qr, vr, *cmd)
-        xdd, ref, qn, rhs = np.empty(2), np.empty(2), np.empty(4), np.empty(2)
-        workspace_command(g.kp, g.kv, *cmd, cog.pos, cog.vel, ref, plain.wdob.state, xdd)
+        cmd = np.concatenate((RNG.normal(size=2) * 0.05, RNG.normal(size=2) * 0.1,
+                              RNG.normal(size=2)))  # fmt: skip
+        a = fused.step(cog, qr, vr, cmd)
+        work, qn, rhs = np.empty((3, 2)), np.empty(4), np.empty(2)
+        gains = np.array([g.kp, g.kv, g.knp, g.drift, g.project_null], dtype=float)
+        workspace_command(gains, cmd, cog.pos, cog.vel, plain.wdob.state, work)
+        xdd = work[1]
         V = null_space_reference(cog.J, g.knp, plain.knv, vr[1:], qn)
         task_rhs(xdd, cog.dJdq, g.drift, rhs)
         b = np.empty(4)

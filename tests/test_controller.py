@@ -179,3 +179,12 @@ def test_parts_can_be_passed_as_objects(robot, table4):
     c.reset(PhysicalState(q=table4, dq=np.zeros(3)))
     c.step(PhysicalState(q0=0.01, q=table4, dq=np.zeros(3)))
     assert c.log()["z1"] == pytest.approx(0.01) and c.log()["V2"] == 0.0
+
+
+def test_a_measurement_of_the_wrong_size_is_named(ctrl, table4):
+    with pytest.raises(TwmmInputError, match=r"measurement\.q, \.dq: expected 3 values"):
+        ctrl.step(PhysicalState(q=np.zeros(2), dq=np.zeros(2)))
+    bad = PhysicalState(q=table4, dq=np.zeros(3))
+    bad.dq = np.zeros(5)  # a state assembled by hand, past the constructor's check
+    with pytest.raises(TwmmInputError, match=r"got 3 and 5"):
+        ctrl.step(bad)

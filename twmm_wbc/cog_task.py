@@ -137,15 +137,24 @@ def wpi_solve(J, w_inv, b, qn, project, out):
     return det
 
 
+#: Entries of a CoG task's packed gains: kp [1/s^2], kv [1/s], knp, drift, project (1 or 0).
+KP, KV, KNP, DRIFT, PROJECT = range(5)
+#: Rows of a CoG task's work array: x_ddot_ref (eq. 50), x_ddot_ref + d_hat, the task's b.
+REF, XDD, RHS = range(3)
+
+
 @kernel
-def workspace_command(kp, kv, x_cmd, dx_cmd, ddx_cmd, pos, vel, ref, S, out):
-    """x_ddot_ref of eq. 50 into ``ref``, and ``out = ref + d_hat`` with the workspace DOB
-    (state ``S``, unit nominal mass) updated with the CoG velocity."""
+def workspace_command(gains, cmd, pos, vel, S, work):
+    """x_ddot_ref of eq. 50 into ``work[REF]``, and ``work[XDD] = x_ddot_ref + d_hat`` with the
+    workspace DOB (state ``S``, unit nominal mass) updated with the CoG velocity.
+
+    ``cmd`` = (x, z [m], dx, dz [m/s], ddx, ddz [m/s^2]) of the CoG command."""
+    kp, kv = gains[KP], gains[KV]
     for i in range(2):
-        ref[i] = ddx_cmd[i] + kp * (x_cmd[i] - pos[i]) + kv * (dx_cmd[i] - vel[i])
+        work[REF, i] = cmd[4 + i] + kp * (cmd[i] - pos[i]) + kv * (cmd[2 + i] - vel[i])
     dob_update(S, vel)
     for i in range(2):
-        out[i] = ref[i] + S[D_HAT, i]
+        work[XDD, i] = work[REF, i] + S[D_HAT, i]
 
 
 @kernel
@@ -172,14 +181,17 @@ def achieved_task(J, qdd, dJdq, drift, out):
 
 
 @kernel
-def wpi_tick(kp, kv, x_cmd, dx_cmd, ddx_cmd, pos, vel, J, dJdq, dq, w_inv, knp, knv, drift,
-             project, S, ref, xdd, b, qn, out):  # fmt: skip
+def wpi_tick(gains, cmd, pos, vel, J, dJdq, dq, w_inv, knv, S, work, qn, out):
     """One pseudo-inverse tick in one call: eq. 50 + workspace DOB (state ``S``), eq. 51,
-    eq. 46-47 and the anti-windup feedback (see CoGTask.step). Returns (V, det(J W^-1 J^T))."""
-    workspace_command(kp, kv, x_cmd, dx_cmd, ddx_cmd, pos, vel, ref, S, xdd)
-    V = null_space_reference(J, knp, knv, dq, qn)
-    task_rhs(xdd, dJdq, drift, b)
-    det = wpi_solve(J, w_inv, b, qn, project, out)
+    eq. 46-47 and the anti-windup feedback (see CoGTask.step). Returns (V, det(J W^-1 J^T)).
+
+    Args: ``gains`` and ``work`` packed as :data:`KP`.. and :data:`REF`..; ``cmd`` as in
+    :func:`workspace_command`; qn: the null-space term (output); out: the accelerations."""
+    drift = gains[DRIFT] != 0.0
+    workspace_command(gains, cmd, pos, vel, S, work)
+    V = null_space_reference(J, gains[KNP], knv, dq, qn)
+    task_rhs(work[XDD], dJdq, drift, work[RHS])
+    det = wpi_solve(J, w_inv, work[RHS], qn, gains[PROJECT] != 0.0, out)
     achieved_task(J, out, dJdq, drift, S[TAU_PREV])
     return V, det
 
@@ -213,13 +225,17 @@ class CoGTask(ArmTask):
         self.w_inv = np.concatenate(([1.0 / self.gains.w11], np.ones(n_arm)))
         self.wdob = DisturbanceObserver([1.0, 1.0], self.gains.cutoff_workspace, dt)
         self.V = 0.0
-        self.x_ddot_ref = np.zeros(2)
-        self._xdd = np.zeros(2)
-        self._b = np.zeros(2)
+        g = self.gains
+        self._gains = np.array([g.kp, g.kv, g.knp, float(g.drift), float(g.project_null)])
+        self._work = np.zeros((3, 2))
+        #: x_ddot_ref of eq. 50 of the last tick [m/s^2] (a view)
+        self.x_ddot_ref = self._work[REF]
+        self._xdd = self._work[XDD]
+        self._b = self._work[RHS]
         self._qn = np.zeros(1 + n_arm)
         self.hold = np.zeros(2)  # the CoG at reset [m]
         self._cmd = np.zeros(6)  # (x, z), rates, accelerations
-        self._cmd_views = (self._cmd[0:2], self._cmd[2:4], self._cmd[4:6])
+        self._cmd_pos = self._cmd[0:2]
 
     @classmethod
     def from_config(cls, robot, config) -> CoGTask:
@@ -234,7 +250,7 @@ class CoGTask(ArmTask):
 
     def cog_command(self) -> np.ndarray:
         """The CoG command (x, z) of the last tick [m]."""
-        return self._cmd_views[0]
+        return self._cmd_pos
 
     def accelerations(self, terms, qr, vr, cmd) -> np.ndarray:
         """Joint accelerations over (q0, arm) [rad/s^2] for the command's CoG target."""
@@ -262,13 +278,10 @@ class CoGTask(ArmTask):
         buf[3] = dz
         buf[4] = ddx
         buf[5] = ddz
-        xc, dxc, ddxc = self._cmd_views
-        return self.step(terms.cog, qr, vr, xc, dxc, ddxc)
+        return self.step(terms.cog, qr, vr, buf)
 
-    def _workspace(self, cog: ArmCoG, x_cmd, dx_cmd, ddx_cmd) -> np.ndarray:
-        g = self.gains
-        workspace_command(g.kp, g.kv, x_cmd, dx_cmd, ddx_cmd, cog.pos, cog.vel, self.x_ddot_ref,
-                          self.wdob.state, self._xdd)  # fmt: skip
+    def _workspace(self, cog: ArmCoG, cmd: np.ndarray) -> np.ndarray:
+        workspace_command(self._gains, cmd, cog.pos, cog.vel, self.wdob.state, self._work)
         return self._xdd
 
     def workspace_reference(self, cog: ArmCoG, x_cmd, dx_cmd, ddx_cmd) -> np.ndarray:
@@ -277,10 +290,9 @@ class CoGTask(ArmTask):
         Args:
             x_cmd [m], dx_cmd [m/s], ddx_cmd [m/s^2]: the CoG command (x, z).
         """
-        x_cmd = as_vector("x_cmd", x_cmd, 2)
-        dx_cmd = as_vector("dx_cmd", dx_cmd, 2)
-        ddx_cmd = as_vector("ddx_cmd", ddx_cmd, 2)
-        return self._workspace(cog, x_cmd, dx_cmd, ddx_cmd).copy()
+        named = (("x_cmd", x_cmd), ("dx_cmd", dx_cmd), ("ddx_cmd", ddx_cmd))
+        cmd = np.concatenate([as_vector(name, v, 2) for name, v in named])
+        return self._workspace(cog, cmd).copy()
 
     def _null(self, cog: ArmCoG, dq: np.ndarray) -> np.ndarray:
         self.V = null_space_reference(cog.J, self.gains.knp, self.knv, dq, self._qn)
@@ -308,20 +320,18 @@ class CoGTask(ArmTask):
         check_solvable(det)
         return out
 
-    def step(self, cog: ArmCoG, qr, vr, x_cmd, dx_cmd, ddx_cmd) -> np.ndarray:
+    def step(self, cog: ArmCoG, qr, vr, cmd: np.ndarray) -> np.ndarray:
         """One tick: joint accelerations over (q0, arm) [rad/s^2] (a new array), one compiled
         call: eq. 50 with the workspace DOB, eq. 51, eq. 46-47 and the DOB's anti-windup.
 
         Args:
             cog: the arm CoG terms of this tick; qr, vr: reduced state (theta_w, q0, arm);
-            x_cmd [m], dx_cmd [m/s], ddx_cmd [m/s^2]: the CoG command (x, z), float arrays.
+            cmd: the CoG command (x, z [m], dx, dz [m/s], ddx, ddz [m/s^2]), a float array.
         """
-        g = self.gains
         qdd = np.empty(1 + self.n_arm)
-        self.V, det = wpi_tick(g.kp, g.kv, x_cmd, dx_cmd, ddx_cmd, cog.pos, cog.vel, cog.J,
-                               cog.dJdq, vr[1:], self.w_inv, g.knp, self.knv, g.drift,
-                               g.project_null, self.wdob.state, self.x_ddot_ref, self._xdd,
-                               self._b, self._qn, qdd)  # fmt: skip
+        self.V, det = wpi_tick(self._gains, cmd, cog.pos, cog.vel, cog.J, cog.dJdq, vr[1:],
+                               self.w_inv, self.knv, self.wdob.state, self._work, self._qn,
+                               qdd)  # fmt: skip
         check_solvable(det)
         return qdd
 

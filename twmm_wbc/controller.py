@@ -191,7 +191,7 @@ class WholeBodyController:
         self._ready = False
         self.fallen = False
         self._log: dict[str, float] | None = {}
-        self._last: tuple | None = None
+        self._ddqw = 0.0  # the last wheel acceleration reference [rad/s^2]
 
     # ------------------------------------------------------------------ setup
     def reset(self, meas: PhysicalState) -> None:
@@ -289,7 +289,7 @@ class WholeBodyController:
         guard = self.guard
         guard.load(meas, qr, vr)
         q0, dq0 = qr[1], vr[1]
-        if guard.status != "ok" and guard.status != "predicting":
+        if guard.stopping:
             if not self._stopping and cmd.v is None:  # the loop starts from pitch mode
                 self.velocity_loop.reset(guard.x, guard.dx, float(self._ref[0]), self.q0_eq)
             self._stopping = True
@@ -322,8 +322,8 @@ class WholeBodyController:
             tau_ff[:] = terms.M[2:] @ ddq_full + terms.h[2:] - self.arm_nominal * ddq_arm
         tau_arm = np.empty(r.n_arm)
         self.joint_dob.torques(self._dq_arm, ddq_arm, tau_ff, tau_arm)
-        self._last = (self._ref[0], ddqw, terms.cog.pos, self.arm_task.cog_command())
-        self._log = None  # log() builds the dict from _last
+        self._ddqw = ddqw
+        self._log = None  # log() builds the dict from the buffers of this tick
         return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
 
     @property
@@ -335,11 +335,10 @@ class WholeBodyController:
     def log(self) -> dict[str, float]:
         """Internals of the last tick (pitch command, pitch model, z1, sigma, V2, arm CoG)."""
         if self._log is None:
-            q0c, ddqw, cog, cog_cmd = self._last
-            pm = self._pm
+            pm, cog, cog_cmd = self._pm, self._terms.cog.pos, self.arm_task.cog_command()
             self._log = {
-                "q0_cmd": float(q0c),
-                "ddqw_ref": float(ddqw),
+                "q0_cmd": float(self._ref[0]),
+                "ddqw_ref": float(self._ddqw),
                 "gamma": float(pm[0]),
                 "beta": float(pm[1]),
                 "eta": float(pm[2]),

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import TwmmInputError
 from .jit import kernel
 from .state import PhysicalState
 from .validation import positive_fields
@@ -67,14 +68,19 @@ class Fault:
 
 
 @kernel
-def screen(last, qr, vr, q, dq, x, theta_w, q0, dx, dq0, R, dt, tol_q0, tol_dq0):
+def screen(last, limits, qr, vr, q, dq, x, theta_w, q0, dx, dq0):
     """Load a measurement into the reduced state (qr, vr) and return the bits of what must be
     rejected (0: all accepted, and ``last`` takes the sample).
 
-    ``last`` = (x, theta_w, q0, dx, dq0, q.., dq..) of the last accepted state; qr, vr: the
-    controller's reduced state (theta_w, q0, arm), filled with the measurement as it is.
+    ``last`` = (x, theta_w, q0, dx, dq0, q.., dq..) of the last accepted state; ``limits`` =
+    (R [m], dt [s], max_jump_q0 [rad], max_jump_dq0 [rad/s], length of the current dropout
+    [s]); qr, vr: the controller's reduced state, filled with the measurement as it is.
     """
     n = q.shape[0]
+    R, dt = limits[0], limits[1]
+    tol = 1.0 + limits[4] / 0.01  # the prediction's uncertainty grows with the dropout
+    tol_q0 = limits[2] * tol
+    tol_dq0 = limits[3] * tol
     qr[0] = theta_w
     qr[1] = q0
     vr[0] = dx / R
@@ -119,6 +125,10 @@ class MeasurementGuard:
         self._last = np.zeros(5 + 2 * n)
         self._n = n
         self.status = "ok"
+        #: whether the controller must make a controlled stop (status stopping or sensor-fault)
+        self.stopping = False
+        self._limits = np.array([robot.R, dt, self.config.max_jump_q0, self.config.max_jump_dq0,
+                                 0.0])  # fmt: skip
         self.faults: list[Fault] = []
         self.fault_count = 0
         self.bad_time = 0.0  # length of the current dropout [s]
@@ -135,9 +145,11 @@ class MeasurementGuard:
         self._last[5 : 5 + n] = meas.q
         self._last[5 + n :] = meas.dq
         self.status = "ok"
+        self.stopping = False
         self.faults = []
         self.fault_count = 0
         self.bad_time = 0.0
+        self._limits[4] = 0.0
         self.rejected = 0
         self._t = 0.0
 
@@ -160,23 +172,27 @@ class MeasurementGuard:
         """Fill the reduced state (qr, vr) from ``meas``, with predictions in place of what is
         rejected; returns the bits of the rejected fields (0 on the normal path)."""
         c, dt = self.config, self.dt
-        if meas.q.shape != (self._n,) or meas.dq.shape != (self._n,):
-            self.robot.reduced(meas)  # raises, naming the mismatch
+        n = self._n
+        if len(meas.q) != n or len(meas.dq) != n:  # the kernel indexes without bounds checks
+            raise TwmmInputError(
+                f"measurement.q, .dq: expected {n} values each (one per arm joint), "
+                f"got {len(meas.q)} and {len(meas.dq)}"
+            )
         t = self._t
         self._t = t + dt
-        tol = 1.0 + self.bad_time / 0.01  # the prediction's uncertainty grows with the dropout
         try:
-            bad = screen(self._last, qr, vr, meas.q, meas.dq, meas.x, meas.theta_w, meas.q0,
-                         meas.dx, meas.dq0, self.robot.R, dt, c.max_jump_q0 * tol,
-                         c.max_jump_dq0 * tol)  # fmt: skip
+            bad = screen(self._last, self._limits, qr, vr, meas.q, meas.dq, meas.x,
+                         meas.theta_w, meas.q0, meas.dx, meas.dq0)  # fmt: skip
         except (TypeError, ValueError):  # not even numbers of the right kind
             bad = BAD_Q0 | BAD_DQ0 | BAD_WHEEL | BAD_ARM
         self.rejected = bad
         if bad == 0:
             if self.bad_time > 0.0:
                 self.bad_time = 0.0
+                self._limits[4] = 0.0
                 if self.status != "sensor-fault":
                     self.status = "ok"
+                    self.stopping = False
             return 0
         if self.bad_time == 0.0:
             self.fault_count += 1
@@ -185,6 +201,7 @@ class MeasurementGuard:
                 fields = ", ".join(name for bit, name in _FIELDS if bad & bit)
                 self.faults.append(Fault(t, fields, kind))
         self.bad_time += dt
+        self._limits[4] = self.bad_time
         if self.faults:
             self.faults[-1].duration = self.bad_time
         if self.status != "sensor-fault":
@@ -194,6 +211,7 @@ class MeasurementGuard:
                 self.status = "stopping"
             else:
                 self.status = "predicting"
+        self.stopping = self.status in ("stopping", "sensor-fault")
         self._repair(meas, bad, qr, vr)
         return bad
 

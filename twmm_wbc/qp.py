@@ -319,9 +319,9 @@ class QPCoGTask(CoGTask):
         lb, ub = self._bounds(as_vector("q", q, n), as_vector("dq", dq, n))
         return lb.copy(), ub.copy()
 
-    def step(self, cog, qr, vr, x_cmd, dx_cmd, ddx_cmd) -> np.ndarray:
+    def step(self, cog, qr, vr, cmd) -> np.ndarray:
         """One tick; as :meth:`CoGTask.step` with the joint limits enforced."""
-        x_ddot = self._workspace(cog, x_cmd, dx_cmd, ddx_cmd)
+        x_ddot = self._workspace(cog, cmd)
         qdd = self.solve(cog, x_ddot, qr, vr)
         # Anti-windup: the workspace DOB (unit nominal mass) is told the CoG acceleration the
         # solution commands, J qdd + Jdot qdot: under active limits that is what the arm can

@@ -29,8 +29,8 @@ def _cog_benchmarks() -> list[Benchmark]:
 BENCHMARKS: list[Benchmark] = [
     Benchmark(
         "balance_step",
-        "the balance layer alone: eq. 33-35 from a VDIP state + BacksteppingBalancer "
-        "(eq. 14-36, 44)",
+        "the balance layer alone: the VDIP pitch model (eq. 33-35) from the tick's terms + "
+        "BacksteppingBalancer (eq. 14-36, 44)",
         ctl.balance_step,
     ),
     Benchmark(

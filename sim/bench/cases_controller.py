@@ -29,23 +29,25 @@ Factory = Callable[[BenchContext, bool], Case]
 
 
 def balance_step(ctx: BenchContext, quick: bool) -> Case:
-    """The balance layer alone: the VDIP's pitch model and one BacksteppingBalancer call."""
+    """The balance layer alone, as the tick runs it: the VDIP pitch model (eq. 33-35) from the
+    tick's terms, then one BacksteppingBalancer call (eq. 14-36, 44)."""
     import numpy as np
 
     from twmm_wbc.balance import BacksteppingBalancer
+    from twmm_wbc.pitch_model import VDIPPitchModel
 
     robot = ctx.plant.robot
     qr, vr = robot.reduced(ctx.state0)
-    vd = robot.vdip(qr, vr)
-    bal = BacksteppingBalancer()
+    terms = robot.terms(qr, vr)
+    source, bal = VDIPPitchModel(robot), BacksteppingBalancer()
     n = 200 if quick else 2000
-    st = ctx.state0
-    ref, pm = np.zeros(3), np.zeros(3)
+    q0, dq0 = ctx.state0.q0, ctx.state0.dq0
+    ref, pm, ddq_arm = np.zeros(3), np.zeros(3), np.zeros(robot.n_arm)
 
     def run() -> None:
         for _ in range(n):
-            pm[0], pm[1], pm[2] = vd.gamma(), vd.beta(), vd.eta(0.0)
-            bal.wheel_acceleration(st.q0, st.dq0, ref, pm)
+            source.compute(terms, q0, ddq_arm, pm)
+            bal.wheel_acceleration(q0, dq0, ref, pm)
 
     return Case(run=run, calls=n, prepare=bal.reset)
 

@@ -1,0 +1,81 @@
+"""The documentation in the repository: present, linked, self-contained, and its examples run."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from twmm_wbc import ARM_TASKS, BALANCERS, PhysicalState, WholeBodyController
+
+ROOT = Path(__file__).resolve().parent.parent
+DOCS = ROOT / "docs"
+
+
+def _python_blocks(text: str) -> list[str]:
+    return re.findall(r"```python\n(.*?)```", text, flags=re.S)
+
+
+def test_architecture_doc_exists_and_the_readme_links_it():
+    assert (DOCS / "architecture.md").is_file()
+    readme = (ROOT / "README.md").read_text()
+    assert "docs/architecture.md" in readme
+    for name in ("conventions.md", "paper-notes.md", "experiments.md"):
+        assert (DOCS / name).is_file(), name
+
+
+def test_no_tracked_file_cites_the_internal_design_brief():
+    """Users do not have the developers' design brief: nothing shipped may point to it."""
+    brief = "DESIGN" + ".md"
+    files = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True,
+                           check=True).stdout.split()  # fmt: skip
+    citing = [f for f in files if f.endswith((".py", ".md", ".toml", ".txt", ".urdf"))
+              and brief in (ROOT / f).read_text(errors="replace")]  # fmt: skip
+    assert citing == []
+
+
+def test_the_worked_examples_of_the_architecture_doc_run(robot, table4):
+    """The balancer and the arm task of docs/architecture.md sections 7-8, as written there,
+    register, build by name, and balance the robot for 1 s."""
+    from twmm_wbc.sim import Plant
+
+    blocks = _python_blocks((DOCS / "architecture.md").read_text())
+    examples = [b for b in blocks if "register_" in b]
+    assert len(examples) == 2
+    import sys
+    import types
+
+    try:
+        for i, code in enumerate(examples):
+            module = types.ModuleType(f"doc_example_{i}")  # dataclasses look their module up
+            sys.modules[module.__name__] = module
+            exec(compile(code, "docs/architecture.md", "exec"), module.__dict__)
+        for options in ({"balancer": "damped-pd"}, {"arm_task": "sway"}):
+            ctrl = WholeBodyController(robot, **options)
+            plant = Plant(robot)
+            st = PhysicalState(q0=0.01, q=table4, dq=np.zeros(3))
+            plant.reset(st)
+            ctrl.reset(st)
+            for _ in range(1000):
+                tau = ctrl.step(plant.state)
+                plant.step(tau.tau_w, tau.tau_arm)
+            assert not ctrl.fallen and abs(plant.state.q0) < 0.1, options
+        assert abs(plant.state.q[0] - table4[0]) > 0.01  # the sway task moved joint 1
+    finally:
+        for i in range(len(examples)):
+            sys.modules.pop(f"doc_example_{i}", None)
+        for registry, name in ((BALANCERS, "damped-pd"), (ARM_TASKS, "sway")):
+            if name in registry:
+                registry.unregister(name)
+
+
+@pytest.mark.parametrize("doc", ["README.md", "docs/architecture.md"])
+def test_documented_part_names_are_registered(doc):
+    text = (ROOT / doc).read_text()
+    for name in re.findall(r'balancer="([a-z-]+)"', text):
+        assert name in BALANCERS or name in ("my-pd", "damped-pd"), name
+    for name in re.findall(r'arm_task="([a-z-]+)"', text):
+        assert name in ARM_TASKS or name == "sway", name
