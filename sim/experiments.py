@@ -6,8 +6,10 @@ builds the plant, the controller and runs it.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -16,9 +18,10 @@ from twmm_wbc.model import Robot, load_robot, robot_from_params
 from twmm_wbc.params import TABLE4_POSTURE_DEG, RobotParams
 from twmm_wbc.state import PhysicalState
 
-from .metrics import compute_metrics
+from .logio import TrajectoryWriter
+from .metrics import MetricsAccumulator
 from .plant import ExternalForce, Plant
-from .runner import RunLog, run_closed_loop
+from .runner import KEEP_ROWS, RunLog, log_columns, run_closed_loop
 from .scenario import Scenario, ScenarioError, load_scenario
 from .sensors import PitchSensor, SignalSpec
 
@@ -89,9 +92,21 @@ def build_robots(sc: Scenario) -> tuple[Robot, Robot]:
 
 
 def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None, on_tick=None,
+                 trajectory: str | Path | None = None, keep_rows: int | None = KEEP_ROWS,
                  **controller_overrides) -> ExperimentResult:  # fmt: skip
-    """Run a validated scenario on the exact plant; keyword arguments override controller
-    options (see :class:`~twmm_wbc.controller.ControllerConfig`)."""
+    """Run a validated scenario on the exact plant.
+
+    Args:
+        sc: the scenario.
+        sensor: the pitch sensor (default: the scenario's [sensors], else exact).
+        progress, on_tick: see :func:`~twmm_wbc.sim.runner.run_closed_loop`.
+        trajectory: a CSV file to stream every row into as the run goes (see
+            :class:`~twmm_wbc.sim.logio.TrajectoryWriter`); None: none.
+        keep_rows: the most rows the result's log keeps in memory (None: all); the metrics
+            always cover every row.
+        **controller_overrides: controller options that override the scenario's (see
+            :class:`~twmm_wbc.controller.ControllerConfig`).
+    """
     plant_robot, ctrl_robot = build_robots(sc)
     n = plant_robot.n_arm
     if len(sc.initial["q"]) != n:
@@ -114,15 +129,20 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
     options = controller_options(sc)
     options.update(controller_overrides)
     ctrl = WholeBodyController(ctrl_robot, **options)
-    log = run_closed_loop(plant, ctrl, init, sc.duration, scenario_command(sc), sensor=sensor,
-                          progress=progress, on_tick=on_tick)  # fmt: skip
     # "hold": the controller keeps its own estimate from reset; the log's command is where the
     # (true) CoG started, so the error measures how far the real CoG moved.
-    for key, col in (("x_cog", "x_cog_cmd"), ("z_cog", "z_cog_cmd")):
-        spec = sc.commands.get(key)
-        if spec is not None and spec.kind == "hold":
-            log.columns[col][:] = log.columns[key][0]
-    return ExperimentResult(log, compute_metrics(log), ctrl, plant_robot)
+    hold = tuple(key for key in ("x_cog", "z_cog")
+                 if (spec := sc.commands.get(key)) is not None and spec.kind == "hold")  # fmt: skip
+    names = log_columns(n)
+    metrics = MetricsAccumulator(names)
+    with contextlib.ExitStack() as stack:
+        sinks = [metrics]
+        if trajectory is not None:
+            sinks.append(stack.enter_context(TrajectoryWriter(trajectory, names)).write)
+        log = run_closed_loop(plant, ctrl, init, sc.duration, scenario_command(sc),
+                              sensor=sensor, progress=progress, on_tick=on_tick, sinks=sinks,
+                              keep_rows=keep_rows, hold_cog=hold)  # fmt: skip
+    return ExperimentResult(log, metrics.result(), ctrl, plant_robot)
 
 
 def velocity_step_command(v: float = 0.5, start: float = 1.0, stop: float = 6.0):
@@ -136,7 +156,9 @@ def velocity_step_command(v: float = 0.5, start: float = 1.0, stop: float = 6.0)
 
 @dataclass
 class ExperimentResult:
-    """A run's log and its metrics."""
+    """A run's log (:class:`~twmm_wbc.sim.runner.RunLog`: its in-memory columns, how it ended)
+    and its metrics (:func:`~twmm_wbc.sim.metrics.compute_metrics`'s keys, over every row),
+    the controller and the plant's robot."""
 
     log: RunLog
     metrics: dict
@@ -164,5 +186,6 @@ def run_experiment(
     plant = Plant(plant_robot or robot)
     init = initial or PhysicalState(q=TABLE4_POSTURE.copy(), dq=np.zeros(3))
     ctrl = WholeBodyController(robot, **controller_options)
-    log = run_closed_loop(plant, ctrl, init, duration, command, sensor=sensor)
-    return ExperimentResult(log, compute_metrics(log))
+    metrics = MetricsAccumulator(log_columns(plant.robot.n_arm))
+    log = run_closed_loop(plant, ctrl, init, duration, command, sensor=sensor, sinks=[metrics])
+    return ExperimentResult(log, metrics.result())

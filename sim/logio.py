@@ -2,19 +2,30 @@
 
 The CSV has a header row with the names of docs/conventions.md, section 6 (t, x, theta_w, q0,
 q1.., dx, dq0, dq1.., tau_w, tau1.., q0_cmd, x_cog, z_cog, x_cog_cmd, z_cog_cmd, v_cmd), SI units
-with angles in rad. :func:`write_run` fills a temporary folder next to the target and renames it at
-the end, so an interrupted or failed run leaves no half-written folder behind.
+with angles in rad, each value as Python's shortest round-trip ``repr``.
+
+Atomic outputs: :class:`Outputs` stages every file or folder of a run beside its final place
+(a hidden folder ``.<name>.XXXX`` beside the output folder, a hidden file beside an HTML file),
+renames them all into place in :meth:`Outputs.commit`, and removes whatever it staged (and the
+parent folders it created) if anything fails or the run is interrupted before that. The
+trajectory is streamed into the staging folder while the run goes (:class:`TrajectoryWriter`),
+so the run needs no copy of it in memory.
+
+Every write error is an :class:`OSError` whose ``filename`` is the file being written (an error
+of ``write()`` itself, such as a full disk, carries none otherwise).
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
+import math
 import os
 import platform
 import shutil
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -35,15 +46,76 @@ def package_versions() -> dict[str, str]:
     return out
 
 
+@contextlib.contextmanager
+def writing(path: str | Path, always: bool = False) -> Iterator[None]:
+    """Make an :class:`OSError` raised inside name ``path`` (when it names no file, or always).
+
+    Args:
+        path: the file being written.
+        always: name ``path`` even when the error names another file (e.g. a temporary one).
+    """
+    try:
+        yield
+    except OSError as exc:
+        if exc.filename is None or (always and exc.filename != str(path)):
+            raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from exc
+        raise
+
+
+class TrajectoryWriter:
+    """Writes a trajectory CSV block by block: the header when opened, then the rows.
+
+    A context manager; :meth:`write` is a sink of
+    :func:`~twmm_wbc.sim.runner.run_closed_loop`.
+
+    Args:
+        path: the file to create.
+        names: the column names, in the order of the blocks' columns.
+    """
+
+    def __init__(self, path: str | Path, names: Sequence[str]):
+        self.path = Path(path)
+        self.names = list(names)
+        self.rows = 0
+        with writing(self.path):
+            self._file = open(self.path, "w", newline="")  # closed in close()
+            try:
+                csv.writer(self._file).writerow(self.names)
+            except BaseException:
+                self._file.close()
+                raise
+
+    def write(self, block: np.ndarray) -> None:
+        """Append rows (an array rows x columns)."""
+        if block.ndim != 2 or block.shape[1] != len(self.names):
+            raise ValueError(f"expected rows of {len(self.names)} values, got {block.shape}")
+        text = "".join(",".join(map(repr, row)) + "\r\n" for row in block.tolist())
+        with writing(self.path):
+            self._file.write(text)
+        self.rows += len(block)
+
+    def close(self) -> None:
+        """Flush and close the file."""
+        with writing(self.path):
+            self._file.close()
+
+    def __enter__(self) -> TrajectoryWriter:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if exc[0] is None:
+            self.close()
+        else:  # the error that is on its way matters, not a second one closing the file
+            with contextlib.suppress(OSError):
+                self._file.close()
+
+
 def write_csv(log: RunLog, path: Path) -> None:
-    """Write the trajectory (header row, then one row per tick)."""
+    """Write a log's columns as a trajectory (header row, then one row per tick)."""
     names = list(log.columns)
-    data = np.column_stack([log.columns[n] for n in names])
-    with open(path, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(names)
-        for row in data:
-            w.writerow([repr(float(v)) for v in row])
+    data = np.column_stack([np.asarray(log.columns[n], dtype=float) for n in names])
+    with TrajectoryWriter(path, names) as w:
+        w.write(data)
 
 
 def read_csv(path: str | Path) -> dict[str, np.ndarray]:
@@ -55,13 +127,16 @@ def read_csv(path: str | Path) -> dict[str, np.ndarray]:
 
 
 def _jsonable(obj):
+    """``obj`` in JSON's types: NaN becomes None (null); +-inf the strings "inf", "-inf"."""
     if isinstance(obj, dict):
         return {str(k): _jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [_jsonable(v) for v in obj]
     if isinstance(obj, (np.floating, float)):
         v = float(obj)
-        return v if np.isfinite(v) else str(v)
+        if math.isnan(v):
+            return None
+        return v if math.isfinite(v) else str(v)
     if isinstance(obj, (np.integer, int, bool, str)) or obj is None:
         return obj.item() if isinstance(obj, np.generic) else obj
     if hasattr(obj, "__dataclass_fields__"):
@@ -69,15 +144,152 @@ def _jsonable(obj):
     return str(obj)
 
 
-def make_staging_dir(out_dir: Path) -> Path:
-    """A hidden temporary folder beside ``out_dir`` (same file system, so it can be renamed
-    onto it), with the permissions a normal ``mkdir`` would give."""
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
+def write_json(path: str | Path, info: dict) -> None:
+    """Write ``info`` as run.json (indented; NaN as null), with the package versions added."""
+    payload = dict(info)
+    payload["versions"] = package_versions()
+    text = json.dumps(_jsonable(payload), indent=2) + "\n"
+    with writing(path), open(path, "w") as f:
+        f.write(text)
+
+
+def _mkdirs(folder: Path) -> list[Path]:
+    """Create ``folder`` and its missing parents; the ones created, outermost first."""
+    missing = []
+    p = folder
+    while not p.exists() and p != p.parent:
+        missing.append(p)
+        p = p.parent
+    missing.reverse()
+    for i, d in enumerate(missing):
+        try:
+            d.mkdir()
+        except FileExistsError:
+            continue
+        except BaseException:
+            _remove_dirs(missing[:i])
+            raise
+    return missing
+
+
+def _remove_dirs(created: list[Path]) -> None:
+    """Remove the folders :func:`_mkdirs` created, innermost first, if they are empty."""
+    for d in reversed(created):
+        with contextlib.suppress(OSError):
+            d.rmdir()
+
+
+def _normal_permissions(path: Path, mode: int = 0o777) -> None:
+    """Give ``path`` the permissions a plain ``mkdir`` / ``open`` would (mkdtemp: 0o700)."""
     umask = os.umask(0)
     os.umask(umask)
-    tmp.chmod(0o777 & ~umask)
+    path.chmod(mode & ~umask)
+
+
+def make_staging_dir(out_dir: Path) -> Path:
+    """A hidden temporary folder beside ``out_dir`` (same file system, so it can be renamed
+    onto it), with the permissions a normal ``mkdir`` would give. Missing parent folders are
+    created (and left; :class:`Outputs` removes them on failure)."""
+    _mkdirs(out_dir.parent)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
+    _normal_permissions(tmp)
     return tmp
+
+
+class Outputs:
+    """The outputs of a run, staged beside their final places and renamed there at the end.
+
+    A context manager: leaving it by an exception (KeyboardInterrupt included) before
+    :meth:`commit` removes everything staged and the parent folders it created. Each output has
+    a label (e.g. the command-line option that named it) for :meth:`describe`.
+    """
+
+    def __init__(self) -> None:
+        self._staged: list[tuple[Path, Path, str]] = []  # (staged, final, label)
+        self._labels: list[tuple[Path, str]] = []  # (final, label), also of failed stagings
+        self._created: list[Path] = []
+        self._committed: list[Path] = []
+        self.done = False
+
+    def folder(self, final: str | Path, label: str = "") -> Path:
+        """Stage a new folder ``final`` (it must not exist): returns the staging folder.
+
+        Raises:
+            FileExistsError: ``final`` exists.
+            OSError: the staging folder cannot be made (its ``filename`` says where).
+        """
+        final = Path(final)
+        self._labels.append((final, label))
+        if final.exists():
+            raise FileExistsError(f"{final} exists already; give a new folder")
+        with writing(final, always=True):
+            self._created += _mkdirs(final.parent)
+            tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.", dir=final.parent))
+        self._staged.append((tmp, final, label))
+        _normal_permissions(tmp)
+        return tmp
+
+    def file(self, final: str | Path, label: str = "") -> Path:
+        """Stage a file ``final`` (replaced if it exists) in an existing folder: returns the
+        staging file, created empty now (so a folder that cannot be written fails here)."""
+        final = Path(final)
+        self._labels.append((final, label))
+        with writing(final, always=True):
+            fd, name = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp",
+                                        dir=final.parent)  # fmt: skip
+        os.close(fd)
+        tmp = Path(name)
+        self._staged.append((tmp, final, label))
+        _normal_permissions(tmp, 0o666)
+        return tmp
+
+    def final_path(self, path: str | Path) -> tuple[Path, str] | None:
+        """The final path and label of a staged path (or of a file in a staged folder)."""
+        p = Path(path)
+        for tmp, final, label in self._staged:
+            if p.is_relative_to(tmp):
+                return final / p.relative_to(tmp), label
+        for final, label in self._labels:
+            if p.is_relative_to(final):
+                return p, label
+        return None
+
+    def describe(self, exc: OSError) -> str:
+        """One line for a write error: ``<label>: cannot write <final path>: <reason>``."""
+        reason = exc.strerror or str(exc)
+        where = self.final_path(exc.filename) if exc.filename is not None else None
+        if where is None:
+            return f"cannot write {exc.filename or 'the outputs'}: {reason}"
+        final, label = where
+        return f"{label + ': ' if label else ''}cannot write {final}: {reason}"
+
+    def commit(self) -> None:
+        """Rename every staged output into place, in the order staged. If one fails, those
+        already renamed are removed again and the error is raised."""
+        for tmp, final, _ in self._staged:
+            os.replace(tmp, final)
+            self._committed.append(final)
+        self.done = True
+
+    def abort(self) -> None:
+        """Remove what was staged (or committed by a failed :meth:`commit`) and the folders
+        created for it."""
+        for tmp, final, _ in self._staged:
+            target = final if final in self._committed else tmp
+            if target.is_dir() and not target.is_symlink():
+                shutil.rmtree(target, ignore_errors=True)
+            else:
+                with contextlib.suppress(OSError):
+                    target.unlink()
+        _remove_dirs(self._created)
+        self._staged, self._created, self._committed = [], [], []
+
+    def __enter__(self) -> Outputs:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is not None or not self.done:
+            self.abort()
 
 
 def write_run(
@@ -90,22 +302,19 @@ def write_run(
 
     Args:
         out_dir: the folder to create; it must not exist yet.
+        log: a log with every row in memory (a run's ``keep_rows`` large enough); a long run
+            streams its trajectory instead (``twmm run`` does).
         info: what goes into run.json (scenario, parameters, metrics, ...); versions are added.
         extra: called with the temporary folder to add files (the plot, an HTML recording).
     """
     out_dir = Path(out_dir)
     if out_dir.exists():
         raise FileExistsError(f"--out: {out_dir} exists already; give a new folder")
-    tmp = make_staging_dir(out_dir)
-    try:
+    with Outputs() as outs:
+        tmp = outs.folder(out_dir)
         write_csv(log, tmp / "trajectory.csv")
-        payload = dict(info)
-        payload["versions"] = package_versions()
-        (tmp / "run.json").write_text(json.dumps(_jsonable(payload), indent=2) + "\n")
+        write_json(tmp / "run.json", info)
         if extra is not None:
             extra(tmp)
-        os.replace(tmp, out_dir)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+        outs.commit()
     return out_dir

@@ -1,4 +1,14 @@
-"""Metrics of a run (docs/experiments.md, section 3), computed from its trajectory."""
+"""Metrics of a run (docs/experiments.md, section 3), computed from its trajectory.
+
+:class:`MetricsAccumulator` takes the trajectory block by block as the run goes (no copy of
+the whole run is needed); :func:`compute_metrics` gives the same from logged columns.
+
+The tracking errors are reported twice: after a settling window (``settle`` [s], 1 s by
+default: the start-up transient of the observers and of the CoG's first move is left out),
+under the historical keys, and over the whole run (``*_max_all_*``). A run that ends before the
+window (or a metric without a command, e.g. the CoG without a CoG command) gives NaN, which
+run.json writes as ``null``; ``metrics_note`` then says why.
+"""
 
 from __future__ import annotations
 
@@ -8,32 +18,142 @@ import numpy as np
 
 from .runner import RunLog
 
+#: the settling window of the error metrics [s]
+SETTLE = 1.0
 
-def _stats(err: np.ndarray) -> tuple[float, float]:
-    err = err[np.isfinite(err)]
-    if err.size == 0:
-        return math.nan, math.nan
-    return float(np.max(np.abs(err))), float(np.sqrt(np.mean(err**2)))
+#: (prefix, unit, scale) of the three tracking errors: pitch [deg], CoG x and z [mm]
+_ERRORS = (("pitch", "deg", math.degrees(1.0)), ("cog_x", "mm", 1e3), ("cog_z", "mm", 1e3))
+#: (signal, command) column of each error
+_ERROR_COLUMNS = (("q0", "q0_cmd"), ("x_cog", "x_cog_cmd"), ("z_cog", "z_cog_cmd"))
 
 
-def compute_metrics(log: RunLog | dict, settle: float = 1.0, fall_limit_deg: float = 30.0):
-    """Metrics after a settling window ``settle`` [s].
+def _seconds(x: float) -> str:
+    """A time [s] for a message: up to 3 decimals, at least one (0.5, 1.0, 0.523)."""
+    text = f"{x:.3f}".rstrip("0")
+    return text + "0" if text.endswith(".") else text
 
-    Returns a dict: pitch_err_max_deg, pitch_err_rms_deg, cog_x_err_max_mm, cog_x_err_rms_mm,
-    cog_z_err_max_mm, cog_z_err_rms_mm, tau_w_peak, base_travel_m, fallen.
+
+class _Error:
+    """Running max |e| and sum of e^2 of one error, over the settled ticks and the whole run."""
+
+    def __init__(self) -> None:
+        self.max_settled = -math.inf
+        self.sum_sq = 0.0
+        self.count = 0
+        self.max_all = -math.inf
+
+    def add(self, err: np.ndarray, settled: np.ndarray) -> None:
+        finite = np.isfinite(err)
+        e_all = err[finite]
+        if e_all.size:
+            self.max_all = max(self.max_all, float(np.max(np.abs(e_all))))
+        e = err[settled & finite]
+        if e.size:
+            self.max_settled = max(self.max_settled, float(np.max(np.abs(e))))
+            self.sum_sq += float(np.sum(e**2))
+            self.count += e.size
+
+    def settled(self) -> tuple[float, float]:
+        if self.count == 0:
+            return math.nan, math.nan
+        return self.max_settled, math.sqrt(self.sum_sq / self.count)
+
+    def whole_run(self) -> float:
+        return self.max_all if self.max_all > -math.inf else math.nan
+
+
+class MetricsAccumulator:
+    """The metrics of a run, fed its trajectory block by block.
+
+    Args:
+        names: the column names of the blocks (:func:`~twmm_wbc.sim.runner.log_columns`).
+        settle: the settling window of the error metrics [s].
+        fall_limit_deg: |q0| beyond it counts as fallen [deg].
+    """
+
+    def __init__(self, names: list[str], settle: float = SETTLE, fall_limit_deg: float = 30.0):
+        self.index = {n: i for i, n in enumerate(names)}
+        self.settle = settle
+        self.fall_limit = math.radians(fall_limit_deg)
+        self.errors = [_Error() for _ in _ERRORS]
+        self.tau_w_peak = 0.0
+        self.x_first = math.nan
+        self.x_last = math.nan
+        self.t_last = math.nan
+        self.rows = 0
+        self.fallen = False
+        self.cmd_seen = [False, False, False]  # any finite command of each error
+
+    def __call__(self, block: np.ndarray) -> None:
+        """Add a block of rows (rows x columns, in the order of ``names``)."""
+        if len(block) == 0:
+            return
+        col = self.index
+        t = block[:, col["t"]]
+        settled = t >= self.settle
+        for i, ((signal, command), (_, _, scale)) in enumerate(
+            zip(_ERROR_COLUMNS, _ERRORS, strict=True)
+        ):
+            cmd = block[:, col[command]]
+            self.cmd_seen[i] = self.cmd_seen[i] or bool(np.any(np.isfinite(cmd)))
+            err = block[:, col[signal]] - cmd
+            err = np.degrees(err) if signal == "q0" else scale * err
+            self.errors[i].add(err, settled)
+        self.tau_w_peak = max(self.tau_w_peak, float(np.max(np.abs(block[:, col["tau_w"]]))))
+        x = block[:, col["x"]]
+        if self.rows == 0:
+            self.x_first = float(x[0])
+        self.x_last = float(x[-1])
+        self.t_last = float(t[-1])
+        self.rows += len(block)
+        q0 = block[:, col["q0"]]
+        self.fallen = self.fallen or bool(np.any(np.abs(q0) > self.fall_limit))
+
+    def result(self) -> dict:
+        """The metrics so far (see :func:`compute_metrics`)."""
+        out: dict = {"settle_s": self.settle}
+        for (prefix, unit, _), err in zip(_ERRORS, self.errors, strict=True):
+            out[f"{prefix}_err_max_{unit}"], out[f"{prefix}_err_rms_{unit}"] = err.settled()
+        for (prefix, unit, _), err in zip(_ERRORS, self.errors, strict=True):
+            out[f"{prefix}_err_max_all_{unit}"] = err.whole_run()
+        out["tau_w_peak"] = self.tau_w_peak if self.rows else math.nan
+        out["base_travel_m"] = self.x_last - self.x_first
+        out["fallen"] = self.fallen
+        notes = []
+        if self.rows and not self.t_last >= self.settle:
+            run, window = _seconds(self.t_last), _seconds(self.settle)
+            notes.append(f"the run ({run} s) is shorter than the {window} s settling window: "
+                         "no settled metrics")  # fmt: skip
+        missing = [c for (_, c), seen in zip(_ERROR_COLUMNS, self.cmd_seen, strict=True)
+                   if not seen]  # fmt: skip
+        if missing:
+            notes.append(
+                f"no command in {', '.join(missing)}: no metrics of "
+                + ("that error" if len(missing) == 1 else "those errors")
+            )
+        if notes:
+            out["metrics_note"] = "; ".join(notes)
+        return out
+
+
+def compute_metrics(log: RunLog | dict, settle: float = SETTLE, fall_limit_deg: float = 30.0):
+    """The metrics of a logged trajectory.
+
+    Args:
+        log: a run's log or its columns (the full trajectory: of a run that kept a decimated
+            copy, pass the columns read back from its trajectory.csv).
+        settle: the settling window of the error metrics [s].
+        fall_limit_deg: |q0| beyond it counts as fallen [deg].
+
+    Returns:
+        A dict: ``settle_s`` [s]; after the window (t >= settle): pitch_err_max_deg,
+        pitch_err_rms_deg, cog_x_err_max_mm, cog_x_err_rms_mm, cog_z_err_max_mm,
+        cog_z_err_rms_mm; over the whole run: pitch_err_max_all_deg, cog_x_err_max_all_mm,
+        cog_z_err_max_all_mm, tau_w_peak [N m], base_travel_m [m], fallen. NaN where there is
+        nothing to measure, with ``metrics_note`` saying why.
     """
     cols = log.columns if isinstance(log, RunLog) else log
-    t = np.asarray(cols["t"])
-    m = t >= settle
-    pe = np.degrees(np.asarray(cols["q0"]) - np.asarray(cols["q0_cmd"]))[m]
-    xe = 1e3 * (np.asarray(cols["x_cog"]) - np.asarray(cols["x_cog_cmd"]))[m]
-    ze = 1e3 * (np.asarray(cols["z_cog"]) - np.asarray(cols["z_cog_cmd"]))[m]
-    out = {}
-    out["pitch_err_max_deg"], out["pitch_err_rms_deg"] = _stats(pe)
-    out["cog_x_err_max_mm"], out["cog_x_err_rms_mm"] = _stats(xe)
-    out["cog_z_err_max_mm"], out["cog_z_err_rms_mm"] = _stats(ze)
-    out["tau_w_peak"] = float(np.max(np.abs(cols["tau_w"])))
-    x = np.asarray(cols["x"])
-    out["base_travel_m"] = float(x[-1] - x[0])
-    out["fallen"] = bool(np.any(np.abs(cols["q0"]) > math.radians(fall_limit_deg)))
-    return out
+    names = list(cols)
+    acc = MetricsAccumulator(names, settle, fall_limit_deg)
+    acc(np.column_stack([np.asarray(cols[n], dtype=float) for n in names]))
+    return acc.result()

@@ -1,10 +1,17 @@
-"""Closed-loop runs: controller + plant at the control rate, with a log of every tick."""
+"""Closed-loop runs: controller + plant at the control rate, with a log of every tick.
+
+Memory stays flat however long the run: the rows are gathered in blocks of
+:data:`BLOCK_ROWS` and each block is handed to the ``sinks`` (a trajectory file being written,
+a metrics accumulator, ...) and then dropped. What the :class:`RunLog` keeps in memory is
+bounded by ``keep_rows`` (default :data:`KEEP_ROWS`): every row for a run of up to that many
+ticks, a decimated copy (every ``stride``-th row, plus the last) for a longer one.
+"""
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -15,18 +22,55 @@ from twmm_wbc.state import PhysicalState
 from .plant import Plant
 from .sensors import PitchSensor
 
+#: rows gathered before they go to the sinks and the in-memory copy
+BLOCK_ROWS = 4096
+#: the most rows the in-memory copy of a run keeps (50 s at 1 kHz, about 9 MB for the paper's
+#: robot); a longer run keeps every stride-th row, the stride doubling as it goes
+KEEP_ROWS = 50_000
+#: controller steps timed apart from the mean step time: the first calls compile numba's
+#: kernels on a cold cache (seconds), and warm the caches
+FIRST_TICKS = 100
+#: the final statuses of a run
+STATUSES = ("balanced", "fallen", "sensor-fault")
+
+#: a sink takes one block of rows (rows x columns, in the order of :func:`log_columns`)
+Sink = Callable[[np.ndarray], None]
+
+
+def log_columns(n_arm: int) -> list[str]:
+    """The names of the logged columns, in their order (docs/conventions.md, section 6).
+
+    Args:
+        n_arm: the number of arm joints.
+    """
+    q = [f"q{i}" for i in range(1, n_arm + 1)]
+    dq = [f"dq{i}" for i in range(1, n_arm + 1)]
+    tau = [f"tau{i}" for i in range(1, n_arm + 1)]
+    return ["t", "x", "theta_w", "q0", *q, "dx", "dq0", *dq, "tau_w", *tau,
+            "q0_cmd", "x_cog", "z_cog", "x_cog_cmd", "z_cog_cmd", "v_cmd"]  # fmt: skip
+
 
 @dataclass
 class RunLog:
-    """Trajectory of a run, one row per control tick (SI units, angles in rad).
+    """Trajectory of a run (SI units, angles in rad) and how it ended.
 
     Attributes:
-        columns: name -> array. Always: t, the state names (x, theta_w, q0, q1.., dx, dq0,
-            dq1..), tau_w, tau1.., q0_cmd, x_cog, z_cog, x_cog_cmd, z_cog_cmd, v_cmd.
+        columns: name -> array, the in-memory copy (see the module docstring): every tick when
+            ``stride`` is 1, else every ``stride``-th tick and the last one. Always: t, the
+            state names (x, theta_w, q0, q1.., dx, dq0, dq1..), tau_w, tau1.., q0_cmd, x_cog,
+            z_cog, x_cog_cmd, z_cog_cmd, v_cmd.
         fallen: whether the run ended with the robot fallen; t_end: last time [s].
+        status: how the run ended: ``"balanced"`` (it ran its duration), ``"fallen"`` or
+            ``"sensor-fault"`` (the controller latched it and the run stopped there).
         saturated_steps: ticks in which a torque limit clipped.
         controller_time, controller_calls: wall time spent in ``controller.step`` [s] and the
-            number of calls.
+            number of calls, all of them.
+        first_ticks, first_ticks_time: how many of the first calls are timed apart (numba
+            compiles its kernels in them on a cold cache) and their wall time [s].
+        rows: the number of ticks logged (written to the sinks), whatever ``columns`` keeps.
+        stride: the decimation of ``columns`` (1: every row).
+        faults: the measurement guard's dropouts (t [s], fields, kind, duration [s]), at most
+            the guard's limit; fault_count: all of them.
     """
 
     columns: dict[str, np.ndarray] = field(default_factory=dict)
@@ -35,14 +79,63 @@ class RunLog:
     saturated_steps: int = 0
     controller_time: float = 0.0
     controller_calls: int = 0
+    status: str = "balanced"
+    first_ticks: int = 0
+    first_ticks_time: float = 0.0
+    rows: int = 0
+    stride: int = 1
+    faults: list[dict] = field(default_factory=list)
+    fault_count: int = 0
 
     @property
     def mean_step_time(self) -> float:
-        """Mean wall time of one controller step [s]."""
-        return self.controller_time / max(1, self.controller_calls)
+        """Mean wall time of one controller step [s] in steady state: without the first
+        :attr:`first_ticks` calls (all calls if there are no more)."""
+        n = self.controller_calls - self.first_ticks
+        if n <= 0:
+            return self.controller_time / max(1, self.controller_calls)
+        return (self.controller_time - self.first_ticks_time) / n
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.columns[name]
+
+
+class _Kept:
+    """The bounded in-memory copy of the rows: every row up to ``capacity``, then every
+    ``stride``-th (the stride doubles, in place, each time the buffer fills)."""
+
+    def __init__(self, capacity: int, n_cols: int):
+        self.buf = np.empty((max(2, capacity), n_cols))
+        self.n = 0  # rows in buf
+        self.stride = 1
+        self.seen = 0  # rows offered so far
+        self.last: np.ndarray | None = None
+
+    def add(self, block: np.ndarray) -> None:
+        """Offer the next rows (rows x columns); those on the stride are kept."""
+        start = self.seen  # global index of block[0]
+        self.seen += len(block)
+        self.last = block[-1].copy()
+        i = (-start) % self.stride  # the first row of the block on the stride
+        while i < len(block):
+            if self.n == len(self.buf):  # full: keep every other row, the stride doubles
+                half = (self.n + 1) // 2
+                self.buf[:half] = self.buf[: self.n : 2]
+                self.n = half
+                self.stride *= 2
+                i += (-(start + i)) % self.stride
+                continue
+            take = block[i :: self.stride][: len(self.buf) - self.n]
+            self.buf[self.n : self.n + len(take)] = take
+            self.n += len(take)
+            i += len(take) * self.stride
+
+    def columns(self, names: list[str]) -> dict[str, np.ndarray]:
+        data = self.buf[: self.n]
+        if self.last is not None and self.stride > 1 and (self.seen - 1) % self.stride:
+            data = np.vstack([data, self.last])  # the last tick, off the stride
+        data = np.ascontiguousarray(data.T)
+        return {name: data[j] for j, name in enumerate(names)}
 
 
 def run_closed_loop(
@@ -54,13 +147,28 @@ def run_closed_loop(
     sensor: PitchSensor | None = None,
     progress: Callable[[float], None] | None = None,
     on_tick: Callable[[dict], None] | None = None,
+    sinks: Sequence[Sink] = (),
+    keep_rows: int | None = KEEP_ROWS,
+    hold_cog: Sequence[str] = (),
 ) -> RunLog:
-    """Run ``duration`` seconds; ``command(t)`` gives the command of each tick.
+    """Run ``duration`` [s]; ``command(t)`` gives the command of each tick.
 
-    The run stops early, without raising, when the controller reports a fall. x_cog, z_cog
-    are the plant's true arm CoG; the commands come from the controller's log (NaN when the
-    arm holds a joint posture). ``progress(fraction)`` is called every 100 ticks;
-    ``on_tick(row)`` every tick with that tick's logged values (e.g. a live viewer).
+    The run stops early, without raising, when the controller reports a fall or latches
+    ``"sensor-fault"`` (:attr:`RunLog.status` says which). x_cog, z_cog are the plant's true
+    arm CoG; the commands come from the controller's log (NaN when the arm holds a joint
+    posture).
+
+    Args:
+        plant, controller, initial, duration, command, sensor: the run.
+        progress: called with the fraction of ``duration`` done [0..1] every 100 ticks and
+            once at the end (1.0 for a run that ran its duration).
+        on_tick: called every tick with that tick's logged values (e.g. a live viewer).
+        sinks: each is called with every block of rows (an array rows x columns in the order
+            of :func:`log_columns`, at most :data:`BLOCK_ROWS` rows) as the run goes, e.g. a
+            trajectory file's writer or a metrics accumulator; they see every row.
+        keep_rows: the most rows the returned log keeps in memory (None: all of them).
+        hold_cog: "x_cog" and/or "z_cog": that command column logs the plant's true CoG at
+            t = 0 (a "hold" command), instead of the controller's estimate.
     """
     plant.reset(initial)
     sensor = sensor or PitchSensor(dt=controller.dt)
@@ -69,19 +177,28 @@ def run_closed_loop(
     controller.reset(meas)
     n_steps = round(duration / controller.dt)
     fall_limit = controller.config.fall_limit
-    n_arm = plant.robot.n_arm
-    names = initial.names()
-    rows: dict[str, list[float]] = {k: [] for k in ["t", *names, "tau_w"]}
-    for i in range(1, n_arm + 1):
-        rows[f"tau{i}"] = []
-    for k in ("q0_cmd", "x_cog", "z_cog", "x_cog_cmd", "z_cog_cmd", "v_cmd"):
-        rows[k] = []
+    robot = plant.robot
+    names = log_columns(robot.n_arm)
+    capacity = n_steps + 1 if keep_rows is None else min(keep_rows, n_steps + 1)
+    kept = _Kept(capacity, len(names))
+    rows: list[list[float]] = []
+
+    def flush() -> None:
+        block = np.array(rows, dtype=float)
+        rows.clear()
+        for sink in sinks:
+            sink(block)
+        kept.add(block)
+
     fallen = False
     saturated = 0
     ctrl_time = 0.0
+    first_time = 0.0
     t = 0.0
-    robot = plant.robot
+    nan = math.nan
+    x_hold = z_hold = None
     true_cog = robot.arm_cog(*initial.reduced(robot.R))  # refilled every tick
+    k = 0
     for k in range(n_steps + 1):
         t = k * controller.dt
         state = plant.state
@@ -90,36 +207,56 @@ def run_closed_loop(
         t0 = time.perf_counter()
         tau = controller.step(meas, cmd)
         ctrl_time += time.perf_counter() - t0
+        if k == FIRST_TICKS - 1:
+            first_time = ctrl_time
         log = controller.log()
         fallen = fallen or controller.fallen or abs(state.q0) > fall_limit
-        rows["t"].append(t)
-        for name, value in state.as_dict().items():
-            rows[name].append(value)
-        rows["tau_w"].append(tau.tau_w)
-        for i in range(n_arm):
-            rows[f"tau{i + 1}"].append(float(tau.tau_arm[i]))
-        rows["q0_cmd"].append(log.get("q0_cmd", math.nan))
         # the plant's (payload included), not the controller's belief
         robot.arm_cog(*state.reduced(robot.R), out=true_cog)
-        rows["x_cog"].append(float(true_cog.pos[0]))
-        rows["z_cog"].append(float(true_cog.pos[1]))
-        rows["x_cog_cmd"].append(log.get("x_cog_cmd", math.nan))
-        rows["z_cog_cmd"].append(log.get("z_cog_cmd", math.nan))
-        rows["v_cmd"].append(math.nan if cmd.v is None else cmd.v)
+        x_cog, z_cog = float(true_cog.pos[0]), float(true_cog.pos[1])
+        if k == 0:
+            x_hold = x_cog if "x_cog" in hold_cog else None
+            z_hold = z_cog if "z_cog" in hold_cog else None
+        row = [t, state.x, state.theta_w, state.q0, *state.q.tolist(), state.dx, state.dq0,
+               *state.dq.tolist(), tau.tau_w, *tau.tau_arm.tolist(), log.get("q0_cmd", nan),
+               x_cog, z_cog, log.get("x_cog_cmd", nan) if x_hold is None else x_hold,
+               log.get("z_cog_cmd", nan) if z_hold is None else z_hold,
+               nan if cmd.v is None else cmd.v]  # fmt: skip
+        rows.append(row)
         if on_tick is not None:
-            on_tick({name: col[-1] for name, col in rows.items()})
-        if controller.fallen or k == n_steps:
+            on_tick(dict(zip(names, row, strict=True)))
+        if len(rows) == BLOCK_ROWS:
+            flush()
+        if controller.fallen or k == n_steps or controller.status == "sensor-fault":
             break
         info = plant.step(tau.tau_w, tau.tau_arm)
         saturated += int(info.saturated)
         if progress is not None and k % 100 == 0:
             progress(t / duration)
-    cols = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
+    if rows:
+        flush()
+    if progress is not None:
+        progress(t / duration)
+    status = "fallen" if fallen else (
+        "sensor-fault" if controller.status == "sensor-fault" else "balanced")  # fmt: skip
+    guard = getattr(controller, "guard", None)
+    faults = [] if guard is None else [
+        {"t": f.t, "fields": f.fields, "kind": f.kind, "duration": f.duration}
+        for f in guard.faults
+    ]  # fmt: skip
+    calls = k + 1
     return RunLog(
-        columns=cols,
+        columns=kept.columns(names),
         fallen=fallen,
         t_end=t,
         saturated_steps=saturated,
         controller_time=ctrl_time,
-        controller_calls=len(cols["t"]),
+        controller_calls=calls,
+        status=status,
+        first_ticks=min(FIRST_TICKS, calls),
+        first_ticks_time=first_time if calls >= FIRST_TICKS else ctrl_time,
+        rows=kept.seen,
+        stride=kept.stride,
+        faults=faults,
+        fault_count=0 if guard is None else guard.fault_count,
     )

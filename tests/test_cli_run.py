@@ -25,11 +25,14 @@ def test_run_builtin_writes_outputs_and_metrics_match(tmp_path, capsys, name):
         assert "MeshCat.Viewer" in html.read_text()
     info = json.loads((out / "run.json").read_text())
     again = compute_metrics(read_csv(out / "trajectory.csv"))
+    assert info["metrics"].keys() == again.keys()
     for key, value in again.items():
         if isinstance(value, float) and value != value:
-            assert info["metrics"][key] == "nan"
-        else:
+            assert info["metrics"][key] is None, key  # null, never the string "nan"
+        elif isinstance(value, float):
             assert info["metrics"][key] == pytest.approx(value, rel=1e-12), key
+        else:
+            assert info["metrics"][key] == value, key
     assert info["scenario"]["name"] == name and "pin" in info["versions"]
     line = capsys.readouterr().out.strip().splitlines()[-1]
     assert line.startswith(f"{name}: balanced;") and "pitch max" in line

@@ -75,7 +75,8 @@ def run(args: argparse.Namespace) -> int:
         on_tick = live.update
     bar = ProgressBar(sc.name)
     try:
-        res = run_scenario(sc, progress=bar, on_tick=on_tick, **overrides)
+        # every row in memory: write_run writes the log's columns
+        res = run_scenario(sc, progress=bar, on_tick=on_tick, keep_rows=None, **overrides)
     finally:
         bar.done()
         if args.meshcat and not sys.stdin.isatty():

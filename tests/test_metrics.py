@@ -1,0 +1,125 @@
+"""Metrics: streamed block by block as in one go, the settling window said, whole-run maxima,
+and a run shorter than the window."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from twmm_wbc.sim.experiments import run_scenario
+from twmm_wbc.sim.logio import write_json
+from twmm_wbc.sim.metrics import SETTLE, MetricsAccumulator, compute_metrics
+from twmm_wbc.sim.runner import log_columns
+from twmm_wbc.sim.scenario import load_scenario, parse_scenario
+
+NAMES = log_columns(3)
+
+
+def synthetic(n: int = 3000, dt: float = 1e-3, seed: int = 0) -> dict[str, np.ndarray]:
+    """Columns of a made-up run: a large pitch and CoG error in the first second."""
+    rng = np.random.default_rng(seed)
+    cols = {name: rng.normal(0.0, 1e-3, n) for name in NAMES}
+    t = np.arange(n) * dt
+    cols["t"] = t
+    cols["q0_cmd"] = np.zeros(n)
+    cols["q0"] = np.where(t < 0.5, 0.01, 0.001 * np.sin(t))
+    cols["x_cog_cmd"] = np.zeros(n)
+    cols["x_cog"] = np.where(t < 0.3, -0.015, 1e-4 * np.cos(t))
+    cols["z_cog_cmd"] = np.full(n, np.nan)  # no z command
+    cols["x"] = np.linspace(0.0, 2.0, n)
+    return cols
+
+
+def old_metrics(cols, settle=1.0):
+    """The metrics as the code before the streaming log computed them (reference)."""
+    t = np.asarray(cols["t"])
+    m = t >= settle
+
+    def stats(err):
+        err = err[np.isfinite(err)]
+        if err.size == 0:
+            return math.nan, math.nan
+        return float(np.max(np.abs(err))), float(np.sqrt(np.mean(err**2)))
+
+    out = {}
+    out["pitch_err_max_deg"], out["pitch_err_rms_deg"] = stats(
+        np.degrees(cols["q0"] - cols["q0_cmd"])[m]
+    )
+    out["cog_x_err_max_mm"], out["cog_x_err_rms_mm"] = stats(
+        1e3 * (cols["x_cog"] - cols["x_cog_cmd"])[m]
+    )
+    out["cog_z_err_max_mm"], out["cog_z_err_rms_mm"] = stats(
+        1e3 * (cols["z_cog"] - cols["z_cog_cmd"])[m]
+    )
+    out["tau_w_peak"] = float(np.max(np.abs(cols["tau_w"])))
+    out["base_travel_m"] = float(cols["x"][-1] - cols["x"][0])
+    return out
+
+
+def test_one_block_gives_the_historical_values_exactly():
+    cols = synthetic()
+    new, old = compute_metrics(cols), old_metrics(cols)
+    for key, value in old.items():
+        if math.isnan(value):
+            assert math.isnan(new[key]), key
+        else:
+            assert new[key] == value, key
+
+
+def test_streamed_blocks_give_the_same_metrics():
+    cols = synthetic(5000)
+    data = np.column_stack([cols[n] for n in NAMES])
+    acc = MetricsAccumulator(NAMES)
+    rng = np.random.default_rng(3)
+    i = 0
+    while i < len(data):
+        n = int(rng.integers(1, 700))
+        acc(data[i : i + n])
+        i += n
+    streamed, whole = acc.result(), compute_metrics(cols)
+    assert streamed.keys() == whole.keys()
+    for key, value in whole.items():
+        if isinstance(value, float) and math.isnan(value):
+            assert math.isnan(streamed[key]), key
+        elif isinstance(value, float):
+            assert streamed[key] == pytest.approx(value, rel=1e-13), key
+        else:
+            assert streamed[key] == value, key
+
+
+def test_the_window_is_said_and_the_whole_run_maxima_include_the_first_second():
+    m = compute_metrics(synthetic())
+    assert m["settle_s"] == SETTLE == 1.0
+    assert m["pitch_err_max_deg"] < 0.06  # after 1 s: 0.001 rad
+    assert m["pitch_err_max_all_deg"] == pytest.approx(math.degrees(0.01))
+    assert m["cog_x_err_max_mm"] < 0.2
+    assert m["cog_x_err_max_all_mm"] == pytest.approx(15.0)
+    assert math.isnan(m["cog_z_err_max_all_mm"]) and math.isnan(m["cog_z_err_max_mm"])
+    assert m["metrics_note"] == "no command in z_cog_cmd: no metrics of that error"
+
+
+def test_exp1_whole_run_shows_the_start_up_transient():
+    """exp1's figure shows a 15 mm CoG error and 0.13 deg of pitch in the first second; the
+    settled metrics leave them out and say so, the whole-run ones have them."""
+    m = run_scenario(load_scenario("exp1")).metrics
+    assert m["cog_x_err_max_mm"] == pytest.approx(0.7737, abs=1e-4)
+    assert m["cog_x_err_max_all_mm"] == pytest.approx(15.0, abs=0.01)
+    assert m["pitch_err_max_all_deg"] > m["pitch_err_max_deg"]
+    assert "metrics_note" not in m
+
+
+def test_a_run_shorter_than_the_window_gives_null_with_a_reason(tmp_path):
+    res = run_scenario(parse_scenario({"duration": 0.5}))
+    m = res.metrics
+    assert math.isnan(m["pitch_err_max_deg"]) and math.isnan(m["cog_x_err_rms_mm"])
+    assert m["pitch_err_max_all_deg"] > 0.0 and m["tau_w_peak"] > 0.0
+    assert m["metrics_note"].startswith("the run (0.5 s) is shorter than the 1.0 s settling window")
+    write_json(tmp_path / "run.json", {"metrics": m})
+    text = (tmp_path / "run.json").read_text()
+    assert '"nan"' not in text and "NaN" not in text
+    saved = json.loads(text)["metrics"]
+    assert saved["pitch_err_max_deg"] is None and saved["settle_s"] == 1.0
+    assert saved["pitch_err_max_all_deg"] == pytest.approx(m["pitch_err_max_all_deg"])

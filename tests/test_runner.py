@@ -1,0 +1,109 @@
+"""The closed-loop runner: rows streamed to sinks, a bounded in-memory copy, how a run ends,
+the controller's step time."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from twmm_wbc.controller import Command, WholeBodyController
+from twmm_wbc.sim import Plant
+from twmm_wbc.sim.experiments import run_scenario
+from twmm_wbc.sim.runner import FIRST_TICKS, _Kept, log_columns, run_closed_loop
+from twmm_wbc.sim.scenario import parse_scenario
+from twmm_wbc.sim.sensors import PitchSensor, SignalSpec
+from twmm_wbc.state import PhysicalState
+
+
+def _setup(robot, table4):
+    plant = Plant(robot)
+    ctrl = WholeBodyController(robot)
+    init = PhysicalState(q=table4, dq=np.zeros(3))
+    return plant, ctrl, init
+
+
+@pytest.mark.parametrize("capacity", [2, 3, 7, 64, 1000])
+def test_kept_copy_is_every_stride_th_row_and_the_last(capacity):
+    rng = np.random.default_rng(1)
+    full = np.arange(2 * 1001, dtype=float).reshape(1001, 2)
+    kept = _Kept(capacity, 2)
+    i = 0
+    while i < len(full):  # blocks of uneven sizes
+        n = int(rng.integers(1, 50))
+        kept.add(full[i : i + n])
+        i += n
+    cols = kept.columns(["a", "b"])
+    s = kept.stride
+    want = full[::s]
+    if (len(full) - 1) % s:
+        want = np.vstack([want, full[-1]])
+    np.testing.assert_array_equal(cols["a"], want[:, 0])
+    assert len(cols["a"]) <= max(2, capacity) + 1
+    assert s == 1 if capacity >= len(full) else s > 1
+    assert kept.seen == len(full)
+
+
+def test_sinks_see_every_row_and_the_log_keeps_a_bounded_copy(robot, table4):
+    blocks = []
+    plant, ctrl, init = _setup(robot, table4)
+    full = run_closed_loop(plant, ctrl, init, 1.0, lambda t: Command(), keep_rows=None)
+    log = run_closed_loop(plant, ctrl, init, 1.0, lambda t: Command(), sinks=[blocks.append],
+                          keep_rows=300)  # fmt: skip
+    names = log_columns(robot.n_arm)
+    assert list(full.columns) == names
+    streamed = np.vstack(blocks)
+    assert streamed.shape == (1001, len(names))
+    for j, name in enumerate(names):  # the sinks got the very rows of a full log
+        np.testing.assert_array_equal(streamed[:, j], full.columns[name], err_msg=name)
+    assert full.stride == 1 and full.rows == log.rows == 1001
+    assert log.stride == 4 and len(log["t"]) <= 301
+    np.testing.assert_array_equal(log["t"][:-1], full["t"][::4][: len(log["t"]) - 1])
+    assert log["t"][-1] == full["t"][-1] == 1.0  # the last tick is kept
+    assert log.status == "balanced" and not log.fallen
+
+
+def test_progress_reaches_one(robot, table4):
+    seen = []
+    plant, ctrl, init = _setup(robot, table4)
+    run_closed_loop(plant, ctrl, init, 0.35, lambda t: Command(), progress=seen.append)
+    assert seen[0] == 0.0 and seen[-1] == pytest.approx(1.0)
+    assert all(a <= b for a, b in itertools.pairwise(seen))
+
+
+def test_first_ticks_are_timed_apart(robot, table4):
+    plant, ctrl, init = _setup(robot, table4)
+    log = run_closed_loop(plant, ctrl, init, 0.5, lambda t: Command())
+    assert log.controller_calls == 501 and log.first_ticks == FIRST_TICKS
+    assert 0.0 < log.first_ticks_time < log.controller_time
+    steady = (log.controller_time - log.first_ticks_time) / (501 - FIRST_TICKS)
+    assert log.mean_step_time == pytest.approx(steady)
+    short = run_closed_loop(plant, ctrl, init, 0.05, lambda t: Command())  # 51 calls
+    assert short.first_ticks == 51 and short.mean_step_time == pytest.approx(
+        short.controller_time / 51
+    )
+
+
+def test_a_latched_sensor_fault_ends_the_run_like_a_fall():
+    """A pitch sensor that goes dead at 2 s: the guard predicts, stops the base, and latches
+    "sensor-fault" after 0.5 s; the run ends there, without an exception."""
+    sc = parse_scenario({"duration": 10.0})
+    dead = SignalSpec(dropouts=((2.0, 100.0),))
+    res = run_scenario(sc, sensor=PitchSensor(q0=dead, dq0=dead))
+    log = res.log
+    assert log.status == "sensor-fault" and not log.fallen
+    assert 2.49 <= log.t_end <= 2.52  # 0.5 s of bad samples
+    assert log["t"][-1] == log.t_end and log.rows == len(log["t"])
+    assert log.fault_count == 1
+    (fault,) = log.faults
+    assert fault["t"] == pytest.approx(2.0) and fault["kind"] == "non-finite"
+    assert fault["fields"] == "q0, dq0" and fault["duration"] > 0.5
+    assert res.metrics["pitch_err_max_deg"] < 1.0  # it still balanced until the end
+
+
+def test_a_fall_ends_the_run_with_status_fallen(robot, table4):
+    plant, ctrl, init = _setup(robot, table4)
+    init = PhysicalState(q0=0.6, q=table4, dq=np.zeros(3))  # beyond the 30 deg fall limit
+    log = run_closed_loop(plant, ctrl, init, 2.0, lambda t: Command())
+    assert log.status == "fallen" and log.fallen and log.t_end == 0.0
