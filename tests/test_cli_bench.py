@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import errno
 import json
 import subprocess
 import sys
@@ -88,3 +89,19 @@ def test_bench_package_has_no_command_line():
                 assert node.module != "argparse", f.name
     for name in ("run", "format_report", "write_json", "BENCHMARKS"):
         assert hasattr(bench, name), name
+
+
+def test_bench_json_write_error_is_one_line(tmp_path, capsys, monkeypatch):
+    import twmm_wbc.sim.bench as bench
+
+    def full_disk(report, path):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(bench, "run", lambda quick, rounds: {"benchmarks": {}})
+    monkeypatch.setattr(bench, "write_json", full_disk)
+    path = tmp_path / "b.json"
+    assert main(["bench", "--quick", "--json", str(path)]) == 2
+    assert (
+        error_line(capsys) == f"twmm: error: --json: cannot write {path}: No space left on device"
+    )
+    assert list(tmp_path.iterdir()) == []

@@ -1,13 +1,23 @@
-"""What ``twmm run`` and ``twmm compare`` share: the option -> controller-option mapping."""
+"""What ``twmm run`` and ``twmm compare`` share: the option -> controller-option mapping, the
+summary line, the progress bar and the output checks."""
 
 from __future__ import annotations
 
+import io
 import re
+import time
 
 import pytest
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.sim.cli.common import controller_overrides, run_label, summary_line
+from twmm_wbc.sim.cli.common import (
+    ProgressBar,
+    check_file_out,
+    check_out,
+    controller_overrides,
+    run_label,
+    summary_line,
+)
 from twmm_wbc.sim.scenario import load_scenario
 
 
@@ -50,11 +60,74 @@ def test_run_label_fills_in_the_scenario():
     assert run_label(sc, {}) == f"{sc.controller['balancer']}/{sc.controller['arm_task']}"
 
 
-def test_summary_line_leaves_out_nan():
-    m = {"pitch_err_max_deg": 0.1234, "pitch_err_rms_deg": float("nan"), "cog_x_err_max_mm": 1.0,
-         "cog_x_err_rms_mm": 0.5, "cog_z_err_max_mm": 0.25, "tau_w_peak": 1.5,
-         "base_travel_m": -2.0, "fallen": False}  # fmt: skip
+def test_summary_line_states_the_window_and_leaves_out_nan():
+    m = {"settle_s": 1.0, "pitch_err_max_deg": 0.1234, "pitch_err_rms_deg": float("nan"),
+         "cog_x_err_max_mm": 1.0, "cog_x_err_rms_mm": 0.5, "cog_z_err_max_mm": 0.25,
+         "pitch_err_max_all_deg": 0.5, "cog_x_err_max_all_mm": 15.0,
+         "cog_z_err_max_all_mm": None, "tau_w_peak": 1.5, "base_travel_m": -2.0,
+         "fallen": False}  # fmt: skip
     assert summary_line("x", m) == (
-        "x: balanced; pitch max 0.123 deg, CoG x max 1.00 mm, CoG x RMS 0.50 mm, "
-        "CoG z max 0.25 mm, peak tau_w 1.500 N m, travel -2.00 m"
+        "x: balanced; after 1.0 s: pitch max 0.123 deg, CoG x max 1.00 mm, CoG x RMS 0.50 mm, "
+        "CoG z max 0.25 mm; whole run: pitch max 0.500 deg, CoG x max 15.00 mm, "
+        "peak tau_w 1.500 N m, travel -2.00 m"
     )
+    assert summary_line("x", m, "sensor-fault", 2.499).startswith(
+        "x: SENSOR-FAULT at 2.499 s; after 1.0 s: pitch max"
+    )
+    assert summary_line("x", dict(m, fallen=True)).startswith("x: FALLEN; after 1.0 s")
+
+
+def test_summary_line_of_a_run_shorter_than_the_window():
+    nan = float("nan")
+    m = {"settle_s": 1.0, "pitch_err_max_deg": nan, "pitch_err_max_all_deg": 0.09,
+         "tau_w_peak": 0.4, "base_travel_m": 0.0, "fallen": False,
+         "metrics_note": "the run (0.5 s) is shorter than the 1.0 s settling window"}  # fmt: skip
+    assert summary_line("s", m) == (
+        "s: balanced; after 1.0 s: none, the run is shorter; whole run: pitch max 0.090 deg, "
+        "peak tau_w 0.400 N m, travel 0.00 m"
+    )
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_progress_bar_on_a_terminal_reaches_100_percent_with_the_time_left():
+    stream = _Terminal()
+    bar = ProgressBar("exp1", 12.0, stream=stream)
+    for k in range(0, 12001, 100):
+        bar(k / 12000)
+    bar.done()
+    text = stream.getvalue()
+    assert "exp1: 100%" in text and "12.0/12.0 s simulated" in text
+    assert re.search(r"\[\d\d:\d\d<\d\d:\d\d\]", text)  # elapsed < remaining
+    assert bar.estimate is None or bar.estimate < 60  # too short to announce anything
+    assert "estimated" not in text
+
+
+def test_progress_elsewhere_draws_nothing_but_announces_a_long_run():
+    stream = io.StringIO()
+    bar = ProgressBar("long", 7200.0, stream=stream, calibrate=0.01)
+    bar(0.0)
+    time.sleep(0.02)
+    bar(0.0001)  # 0.72 s simulated in 20 ms: about 200 s for the run
+    bar(0.0002)
+    bar.done()
+    (line,) = stream.getvalue().splitlines()
+    assert line.startswith("long: estimated wall time ") and "(7200 s simulated at " in line
+    assert 60 < bar.estimate < 1000
+
+
+def test_check_out_refuses_what_cannot_be_created(tmp_path):
+    (tmp_path / "afile").write_text("")
+    (tmp_path / "taken").mkdir()
+    check_out(tmp_path / "new" / "deeper" / "run")  # parents are created later
+    with pytest.raises(TwmmInputError, match="afile is not a folder"):
+        check_out(tmp_path / "afile" / "x")
+    with pytest.raises(TwmmInputError, match="exists already"):
+        check_out(tmp_path / "taken")
+    with pytest.raises(TwmmInputError, match=r"--html: folder .* does not exist"):
+        check_file_out(tmp_path / "missing" / "x.html", "--html")
+    with pytest.raises(TwmmInputError, match="is a folder; give a file name"):
+        check_file_out(tmp_path / "taken", "--html")

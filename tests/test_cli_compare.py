@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import errno
+import subprocess
+import sys
+from pathlib import Path
+
 import pytest
 
 from twmm_wbc.sim.cli import main
@@ -24,3 +29,39 @@ def test_compare_writes_table_and_plot(tmp_path):
     rows = (out / "comparison.csv").read_text().strip().splitlines()
     assert len(rows) == 3 and rows[0].startswith("run,")
     assert (out / "overlay.png").stat().st_size > 10_000
+    header = rows[0].split(",")
+    assert "status" in header and "pitch_err_max_all_deg" in header
+
+
+def test_an_unwritable_out_is_refused_before_the_runs(tmp_path):
+    """Through the console script: a folder under a regular file (root cannot create it
+    either) is refused at once, not after a one-hour scenario ran."""
+    (tmp_path / "long.toml").write_text("duration = 3600.0\n")
+    (tmp_path / "afile").write_text("")
+    res = subprocess.run([str(Path(sys.executable).with_name("twmm")), "compare", "long.toml",
+                          "--balancer", "pd,lqr", "--out", "afile/c"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert res.returncode == 2 and res.stdout == "" and "Traceback" not in res.stderr
+    assert res.stderr.strip().splitlines() == [
+        "twmm: error: --out: cannot create afile/c: afile is not a folder"
+    ]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "long.toml"]
+
+
+def test_a_write_error_is_one_line_and_leaves_nothing(tmp_path, capsys, monkeypatch):
+    from twmm_wbc.sim import plots
+
+    def full_disk(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(plots, "plot_overlay", full_disk)
+    (tmp_path / "sc.toml").write_text("duration = 1.5\n")
+    out = tmp_path / "runs" / "cmp"
+    assert main(["compare", str(tmp_path / "sc.toml"), "--balancer", "pd,lqr",
+                 "--out", str(out)]) == 2  # fmt: skip
+    stdout, stderr = capsys.readouterr()
+    assert stdout.count("balanced;") == 2  # the summary line of each run, printed as it ended
+    assert stderr.strip().splitlines() == [
+        f"twmm: error: --out: cannot write {out / 'overlay.png'}: No space left on device"
+    ]
+    assert [p.name for p in tmp_path.iterdir()] == ["sc.toml"]

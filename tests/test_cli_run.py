@@ -1,10 +1,19 @@
-"""``twmm run`` end to end (issue 5 acceptance): outputs, metrics, exit status 2."""
+"""``twmm run`` end to end (issue 5 acceptance): outputs, metrics, exit status 2; issue 11:
+outputs checked before the run, write errors, Ctrl-C, short runs, sensor faults, live view."""
 
 from __future__ import annotations
 
+import errno
 import json
+import select
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import pytest
+from cli_helpers import error_line
 
 from twmm_wbc.sim.cli import main
 from twmm_wbc.sim.logio import read_csv
@@ -24,7 +33,8 @@ def test_run_builtin_writes_outputs_and_metrics_match(tmp_path, capsys, name):
     if extra:
         assert "MeshCat.Viewer" in html.read_text()
     info = json.loads((out / "run.json").read_text())
-    again = compute_metrics(read_csv(out / "trajectory.csv"))
+    cols = read_csv(out / "trajectory.csv")
+    again = compute_metrics(cols)
     assert info["metrics"].keys() == again.keys()
     for key, value in again.items():
         if isinstance(value, float) and value != value:
@@ -34,8 +44,11 @@ def test_run_builtin_writes_outputs_and_metrics_match(tmp_path, capsys, name):
         else:
             assert info["metrics"][key] == value, key
     assert info["scenario"]["name"] == name and "pin" in info["versions"]
+    assert info["status"] == "balanced" and info["rows"] == len(cols["t"])
+    assert info["figure_stride"] == 1 and info["sensor_fault_count"] == 0
+    assert info["metrics"]["settle_s"] == 1.0
     line = capsys.readouterr().out.strip().splitlines()[-1]
-    assert line.startswith(f"{name}: balanced;") and "pitch max" in line
+    assert line.startswith(f"{name}: balanced; after 1.0 s: pitch max") and "whole run:" in line
 
 
 @pytest.mark.parametrize(
@@ -66,3 +79,242 @@ def test_bad_options_exit_2(tmp_path):
     (tmp_path / "taken").mkdir()
     assert main(["run", "exp1", "--out", str(tmp_path / "taken")]) == 2
     assert not (tmp_path / "o").exists()
+
+
+TWMM = Path(sys.executable).with_name("twmm")
+
+
+def twmm(*args: str, cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess:
+    """The console script in a subprocess (no terminal: no progress bar)."""
+    return subprocess.run([str(TWMM), *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=timeout, stdin=subprocess.DEVNULL)  # fmt: skip
+
+
+def one_error_line(res: subprocess.CompletedProcess) -> str:
+    assert res.returncode == 2, res.stderr
+    assert res.stdout == "" and "Traceback" not in res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("twmm: error: "), res.stderr
+    return lines[0]
+
+
+def long_scenario(folder: Path, hours: float = 1.0) -> Path:
+    """A scenario that would run for many minutes: a check after it would time out."""
+    path = folder / "long.toml"
+    path.write_text(f'name = "long"\nduration = {3600.0 * hours}\n[commands]\nv = 0.0\n')
+    return path
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--out", "afile/x"], "twmm: error: --out: cannot create afile/x: afile is not a folder"),
+        (["--out", "afile/x/y/z"], "--out: cannot create afile/x/y/z: afile is not a folder"),
+        (["--html", "afile/x.html", "--out", "o"],
+         "twmm: error: --html: cannot write afile/x.html: afile is not a folder"),
+        (["--html", "missing/x.html", "--out", "o"], "--html: folder missing does not exist"),
+        (["--html", ".", "--out", "o"], "--html: . is a folder; give a file name"),
+    ],
+)  # fmt: skip
+def test_an_output_that_cannot_be_written_is_refused_before_the_run(tmp_path, args, needle):
+    """A path under a regular file cannot be created, not even by root: refused at once (the
+    one-hour scenario would time out the test if it ran first), nothing left behind."""
+    long_scenario(tmp_path)
+    (tmp_path / "afile").write_text("")
+    res = twmm("run", "long.toml", *args, cwd=tmp_path, timeout=60)
+    assert needle in one_error_line(res)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "long.toml"]
+
+
+class _FullDisk:
+    """A file whose writes fail as on a full disk (the OSError names no file)."""
+
+    def __init__(self, f):
+        self.f = f
+
+    def write(self, text):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    def close(self):
+        self.f.close()
+
+
+def _fail_on_call(n: int, real):
+    """A replacement for ``real`` that raises ENOSPC on its n-th call (no file name)."""
+    calls = [0]
+
+    def fake(*args, **kwargs):
+        calls[0] += 1
+        if calls[0] >= n:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(*args, **kwargs)
+
+    return fake
+
+
+@pytest.mark.parametrize("where", ["trajectory", "figure", "html"])
+def test_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, capsys, monkeypatch, where):
+    from twmm_wbc.sim import logio, plots, viewer
+
+    if where == "trajectory":  # the disk fills up while the trajectory streams
+        write = logio.TrajectoryWriter.write
+
+        def write_to_a_full_disk(self, block):
+            if self.rows:  # the second block on
+                self._file = _FullDisk(self._file)
+            write(self, block)
+
+        monkeypatch.setattr(logio.TrajectoryWriter, "write", write_to_a_full_disk)
+        needle = f"--out: cannot write {tmp_path / 'runs' / 'o' / 'trajectory.csv'}: No space"
+    elif where == "figure":
+        monkeypatch.setattr(plots, "plot_run", _fail_on_call(1, None))
+        needle = f"--out: cannot write {tmp_path / 'runs' / 'o' / 'figure.png'}: No space"
+    else:
+        monkeypatch.setattr(viewer, "record_html", _fail_on_call(1, None))
+        needle = f"--html: cannot write {tmp_path / 'x.html'}: No space left on device"
+    sc = tmp_path / "sc.toml"
+    sc.write_text("duration = 5.0\n")
+    argv = [
+        "run",
+        str(sc),
+        "--out",
+        str(tmp_path / "runs" / "o"),
+        "--html",
+        str(tmp_path / "x.html"),
+    ]
+    assert main(argv) == 2
+    assert needle in error_line(capsys)
+    assert [p.name for p in tmp_path.iterdir()] == ["sc.toml"]  # not even runs/
+
+
+def test_ctrl_c_stops_cleanly_and_leaves_nothing(tmp_path):
+    """A long run says its expected wall time on stderr first; SIGINT then stops it: one
+    line, exit status 130, no traceback, no output folder, no staging folder."""
+    long_scenario(tmp_path, hours=2.0)
+    proc = subprocess.Popen([str(TWMM), "run", "long.toml", "--out", "o"], cwd=tmp_path,
+                            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        ready, _, _ = select.select([proc.stderr], [], [], 60.0)
+        assert ready, "no estimate of the wall time on stderr within 60 s"
+        first = proc.stderr.readline()  # the estimate, once the run has been measured
+        assert first.startswith("long: estimated wall time "), first
+        assert "(7200 s simulated at " in first
+        assert list(tmp_path.glob(".o.*/trajectory.csv"))  # streaming into the staging folder
+        time.sleep(1.0)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and out == ""
+    assert err.strip().splitlines() == ["twmm: interrupted; nothing was written"]
+    assert [p.name for p in tmp_path.iterdir()] == ["long.toml"]
+
+
+def test_a_run_shorter_than_the_settling_window(tmp_path, capsys):
+    sc = tmp_path / "short.toml"
+    sc.write_text("duration = 0.5\n")
+    assert main(["run", str(sc), "--out", str(tmp_path / "o"), "--no-plot"]) == 0
+    info = json.loads((tmp_path / "o" / "run.json").read_text())
+    m = info["metrics"]
+    assert m["pitch_err_max_deg"] is None and m["cog_x_err_rms_mm"] is None
+    assert m["metrics_note"].startswith("the run (0.5 s) is shorter than the 1.0 s settling")
+    assert m["pitch_err_max_all_deg"] > 0 and m["tau_w_peak"] > 0
+    assert '"nan"' not in (tmp_path / "o" / "run.json").read_text()
+    line = capsys.readouterr().out.strip()
+    assert line.startswith("short: balanced; after 1.0 s: none, the run is shorter; whole run: "
+                           "pitch max ")  # fmt: skip
+
+
+def test_a_sensor_fault_ends_the_run_and_run_json_says_so(tmp_path, capsys, monkeypatch):
+    from twmm_wbc.sim.cli import run as run_cmd
+    from twmm_wbc.sim.sensors import PitchSensor, SignalSpec
+
+    real = run_cmd.run_scenario
+    dead = SignalSpec(dropouts=((0.05, 0.01), (2.0, 100.0)))  # a glitch, then a dead sensor
+
+    def with_dead_sensor(sc, **kwargs):
+        return real(sc, sensor=PitchSensor(q0=dead, dq0=dead), **kwargs)
+
+    monkeypatch.setattr(run_cmd, "run_scenario", with_dead_sensor)
+    assert main(["run", "exp1", "--out", str(tmp_path / "o"), "--no-plot"]) == 0
+    info = json.loads((tmp_path / "o" / "run.json").read_text())
+    assert info["status"] == "sensor-fault" and info["fallen"] is False
+    assert 2.49 <= info["t_end"] <= 2.52
+    assert info["sensor_fault_count"] == 2
+    glitch, dead_one = info["sensor_faults"]
+    assert glitch["t"] == pytest.approx(0.05) and glitch["duration"] == pytest.approx(0.01)
+    assert glitch["kind"] == "non-finite" and glitch["fields"] == "q0, dq0"
+    assert dead_one["t"] == pytest.approx(2.0) and dead_one["duration"] > 0.5
+    assert capsys.readouterr().out.startswith("exp1: SENSOR-FAULT at 2.")
+
+
+def test_run_json_records_what_ran(tmp_path):
+    """The flags reach the controller and run.json records its configuration, with the QP
+    solver the arm task used; the step time is the steady one, the first ticks apart."""
+    out = tmp_path / "o"
+    argv = ["run", "exp1", "--out", str(out), "--no-plot", "--arm-task", "cog-qp",
+            "--qp-backend", "daqp", "--no-qp-fast", "--balancer", "lqr"]  # fmt: skip
+    assert main(argv) == 0
+    info = json.loads((out / "run.json").read_text())
+    c = info["controller"]
+    ran = (c["arm_task"], c["qp_backend"], c["qp_fast"], c["balancer"])
+    assert ran == ("cog-qp", "daqp", False, "lqr")
+    assert c["arm_task_solver"] == "qp:daqp"
+    assert info["controller_first_ticks"] == 100 and info["controller_first_ticks_ms"] > 0
+    assert 0 < info["mean_controller_step_us"] < 1e5
+    assert main(["run", "exp2", "--out", str(tmp_path / "p"), "--no-plot"]) == 0
+    c = json.loads((tmp_path / "p" / "run.json").read_text())["controller"]
+    assert c["arm_task"] == "hold" and c["arm_task_solver"] is None
+
+
+def test_fast_needs_meshcat(tmp_path, capsys):
+    assert main(["run", "exp1", "--fast", "--out", str(tmp_path / "o")]) == 2
+    assert "--fast: only --meshcat plays at real time" in error_line(capsys)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_real_time_pacer_waits_for_the_wall_clock():
+    from twmm_wbc.sim.cli.run import RealTimePacer
+
+    now = [100.0]
+    slept, seen = [], []
+
+    def sleep(s):
+        slept.append(s)
+        now[0] += s
+
+    pace = RealTimePacer(seen.append, clock=lambda: now[0], sleep=sleep)
+    for k in range(11):  # 10 ms of simulated time, computed in no time
+        pace({"t": k * 1e-3})
+    assert len(seen) == 11 and 100.010 - pace.slack <= now[0] <= 100.010
+    assert slept and all(s > pace.slack for s in slept)
+    before = now[0] + 1.0
+    now[0] = before  # a run slower than real time is not slowed further
+    pace({"t": 0.011})
+    assert now[0] == before
+
+
+def _meshcat_run(tmp_path: Path, duration: float, *flags: str) -> tuple[float, str]:
+    (tmp_path / "sc.toml").write_text(f'name = "sc"\nduration = {duration}\n')
+    t0 = time.perf_counter()
+    res = twmm("run", "sc.toml", "--meshcat", "--no-plot", *flags, "--out", f"o{len(flags)}",
+               cwd=tmp_path)  # fmt: skip
+    elapsed = time.perf_counter() - t0
+    assert res.returncode == 0, res.stderr
+    return elapsed, res.stdout + res.stderr
+
+
+def test_meshcat_prints_its_url_once_and_plays_at_real_time(tmp_path):
+    elapsed, text = _meshcat_run(tmp_path, 3.0)
+    assert text.count("http://") == 1, text
+    assert "meshcat: http://" in text
+    assert elapsed >= 3.0  # 3 s of simulated time at real time
+
+
+def test_meshcat_fast_runs_as_fast_as_it_can(tmp_path):
+    elapsed, text = _meshcat_run(tmp_path, 20.0, "--fast")
+    assert text.count("http://") == 1, text
+    assert elapsed < 15.0  # paced, it would take 20 s

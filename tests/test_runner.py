@@ -1,9 +1,16 @@
 """The closed-loop runner: rows streamed to sinks, a bounded in-memory copy, how a run ends,
-the controller's step time."""
+the controller's step time, and memory that stays flat over a long run."""
 
 from __future__ import annotations
 
 import itertools
+import math
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -107,3 +114,64 @@ def test_a_fall_ends_the_run_with_status_fallen(robot, table4):
     init = PhysicalState(q0=0.6, q=table4, dq=np.zeros(3))  # beyond the 30 deg fall limit
     log = run_closed_loop(plant, ctrl, init, 2.0, lambda t: Command())
     assert log.status == "fallen" and log.fallen and log.t_end == 0.0
+
+
+def _rss_mb(pid: int) -> float | None:
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            for line in f:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        return None
+    return None
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="needs Linux's /proc")
+def test_memory_stays_flat_over_a_long_run(tmp_path):
+    """``twmm run`` of a 20-minute scenario (about 2 minutes of wall time): the RSS of the
+    process, sampled against the simulated time (the rows streamed into the staging
+    trajectory.csv so far), may grow after the first simulated minute by so little that a
+    2-hour run stays within 50 MB of its first minute."""
+    duration = 1200.0
+    (tmp_path / "long.toml").write_text(
+        f'name = "long"\nduration = {duration}\n[commands]\nv = 0.0\n'
+    )
+    exe = Path(sys.executable).with_name("twmm")
+    proc = subprocess.Popen(
+        [str(exe), "run", "long.toml", "--out", "o", "--no-plot"],
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    samples = []  # (bytes of trajectory.csv, RSS [MB])
+    try:
+        while proc.poll() is None:
+            rss = _rss_mb(proc.pid)
+            staged = list(tmp_path.glob(".o.*/trajectory.csv"))
+            if rss is not None and staged:
+                try:
+                    samples.append((os.path.getsize(staged[0]), rss))
+                except OSError:  # renamed into place meanwhile
+                    pass
+            time.sleep(0.25)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, err
+    rows = round(duration / 1e-3) + 1
+    bytes_per_row = (tmp_path / "o" / "trajectory.csv").stat().st_size / rows
+    t = np.array([s / bytes_per_row * 1e-3 for s, _ in samples])  # simulated time [s]
+    rss = np.array([r for _, r in samples])
+    after = t >= 60.0
+    assert after.sum() > 50, "too few samples after the first minute"
+    slope = np.polyfit(t[after], rss[after], 1)[0] * 3600.0  # [MB per simulated hour]
+    first_minute = rss[after][0]
+    projected = slope * (7200.0 - 60.0) / 3600.0  # growth from the first minute to 2 h [MB]
+    print(f"\nRSS after the first simulated minute {first_minute:.1f} MB, at the end "
+          f"{rss[-1]:.1f} MB, max {rss.max():.1f} MB; growth {slope:+.2f} MB per simulated "
+          f"hour over {t[-1] / 60:.1f} min simulated: {projected:+.1f} MB by 2 h")  # fmt: skip
+    assert projected < 50.0
+    assert rss[after].max() - first_minute < 50.0
+    assert math.isfinite(slope)
+    shutil.rmtree(tmp_path / "o")  # about 480 MB of trajectory

@@ -1,9 +1,11 @@
 """The ``twmm`` entry point: the parser with one sub-parser per :data:`COMMANDS` entry.
 
 Exit status: 0 on success, 2 for a usage error or bad input (any
-:class:`~twmm_wbc.errors.TwmmInputError`, e.g. a missing or malformed URDF). Such errors print
-one line ``twmm: error: ...`` on stderr and no traceback. Every command computes its whole
-result before it prints or writes anything, so a failure leaves no half-written output.
+:class:`~twmm_wbc.errors.TwmmInputError`, e.g. a missing or malformed URDF, an output that
+cannot be written), 130 when interrupted (Ctrl-C). Such errors print one line
+``twmm: error: ...`` (``twmm: interrupted; ...``) on stderr and no traceback. Every command
+checks its outputs before it starts and writes them atomically, so a failure or an interruption
+leaves no half-written output.
 """
 
 from __future__ import annotations
@@ -82,8 +84,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     Returns:
         The exit status: the subcommand's (0 on success), 0 for ``--help`` / ``--version``, 2
-        for a usage error or a :class:`~twmm_wbc.errors.TwmmInputError`, reported as one line
-        ``twmm: error: ...`` on stderr.
+        for a usage error or a :class:`~twmm_wbc.errors.TwmmInputError` (a write error of an
+        output among them), reported as one line ``twmm: error: ...`` on stderr, 130 for
+        Ctrl-C (one line ``twmm: interrupted; ...``).
     """
     argv = model.join_negative_values(sys.argv[1:] if argv is None else list(argv))
     try:
@@ -101,3 +104,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         msg = " ".join(str(exc).split())  # one line
         print(f"{PROG}: error: {msg}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # Ctrl-C: the command has removed what it had begun to write
+        print(f"{PROG}: interrupted; nothing was written", file=sys.stderr)
+        return 130

@@ -63,7 +63,8 @@ def run(args: argparse.Namespace) -> int:
     """Run the benchmarks: write ``--json``, print the table; return 0.
 
     Raises:
-        TwmmInputError: the ``--json`` file cannot be written there.
+        TwmmInputError: the ``--json`` file cannot be written there (checked before any
+            timing), or writing it failed (e.g. a full disk).
     """
     from ..bench import format_report, write_json
     from ..bench import run as run_benchmarks
@@ -71,6 +72,11 @@ def run(args: argparse.Namespace) -> int:
     check_output_path(args.json)
     report = run_benchmarks(quick=args.quick, rounds=args.rounds)
     if args.json is not None:
-        write_json(report, args.json)
+        try:
+            write_json(report, args.json)
+        except OSError as exc:  # e.g. a full disk: the temporary file is gone already
+            raise TwmmInputError(
+                f"--json: cannot write {args.json}: {exc.strerror or exc}"
+            ) from None
     print(format_report(report))
     return 0

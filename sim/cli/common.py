@@ -9,6 +9,7 @@ lives here and only here: :data:`OPTIONS`, :func:`controller_overrides`, :func:`
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -31,16 +32,25 @@ OPTIONS: dict[str, tuple[object, str]] = {
     "arm_torque": (ARM_TORQUES, "arm torque: the joint DOB alone, or inverse dynamics + DOB"),
 }
 
-#: The metrics of the summary line and the comparison table: (key, label, unit, decimals).
-SUMMARY_KEYS = (
+#: The settled metrics (after the settling window, ``settle_s`` of the metrics) of the summary
+#: line and the comparison table: (key, label, unit, decimals).
+SETTLED_KEYS = (
     ("pitch_err_max_deg", "pitch max", "deg", 3),
     ("pitch_err_rms_deg", "pitch RMS", "deg", 3),
     ("cog_x_err_max_mm", "CoG x max", "mm", 2),
     ("cog_x_err_rms_mm", "CoG x RMS", "mm", 2),
     ("cog_z_err_max_mm", "CoG z max", "mm", 2),
+)
+#: The whole-run metrics of the summary line and the comparison table.
+WHOLE_RUN_KEYS = (
+    ("pitch_err_max_all_deg", "pitch max", "deg", 3),
+    ("cog_x_err_max_all_mm", "CoG x max", "mm", 2),
+    ("cog_z_err_max_all_mm", "CoG z max", "mm", 2),
     ("tau_w_peak", "peak tau_w", "N m", 3),
     ("base_travel_m", "travel", "m", 2),
 )
+#: Every metric of the summary line and the comparison table, settled ones first.
+SUMMARY_KEYS = SETTLED_KEYS + WHOLE_RUN_KEYS
 
 
 def flag(name: str) -> str:
@@ -123,57 +133,178 @@ def default_out(name: str) -> Path:
     return Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
 
 
-def check_out(out: Path) -> None:
-    """Refuse an output folder that exists already.
+def _nearest_existing(path: Path) -> Path:
+    """``path`` or its nearest ancestor that exists (``.`` ends a relative path)."""
+    p = path if str(path) else Path(".")
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    return p
+
+
+def check_out(out: Path, option: str = "--out") -> None:
+    """Check, before anything runs, that the output folder can be created.
+
+    Args:
+        out: the folder to create (with its missing parents).
+        option: the option that named it, for the message.
 
     Raises:
-        TwmmInputError: ``out`` exists.
+        TwmmInputError: ``out`` exists, or the nearest existing folder above it is not a
+            folder or not writable.
     """
     if out.exists():
-        raise TwmmInputError(f"--out: {out} exists already; give a new folder")
+        raise TwmmInputError(f"{option}: {out} exists already; give a new folder")
+    base = _nearest_existing(out.parent)
+    if not base.is_dir():
+        raise TwmmInputError(f"{option}: cannot create {out}: {base} is not a folder")
+    if not os.access(base, os.W_OK | os.X_OK):
+        raise TwmmInputError(f"{option}: cannot create {out}: folder {base} is not writable")
 
 
-def summary_line(name: str, m: dict) -> str:
-    """One line of metrics for stdout.
+def check_file_out(path: Path, option: str) -> None:
+    """Check, before anything runs, that a file can be written there (its folder exists).
+
+    Raises:
+        TwmmInputError: ``path`` is a folder, or its folder is missing or not writable.
+    """
+    if path.is_dir():
+        raise TwmmInputError(f"{option}: {path} is a folder; give a file name")
+    parent = path.parent
+    if parent.exists() and not parent.is_dir():
+        raise TwmmInputError(f"{option}: cannot write {path}: {parent} is not a folder")
+    if not parent.is_dir():
+        raise TwmmInputError(f"{option}: folder {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise TwmmInputError(f"{option}: folder {parent} is not writable")
+
+
+def _values(m: dict, keys) -> list[str]:
+    """``label value unit`` of the keys whose value is a number (NaN / None left out)."""
+    out = []
+    for key, label, unit, digits in keys:
+        v = m.get(key)
+        if v is not None and v == v:  # not NaN
+            out.append(f"{label} {v:.{digits}f} {unit}")
+    return out
+
+
+def _status_text(status: str, t_end: float | None) -> str:
+    """``balanced``, or the status in capitals with the time the run ended."""
+    if status == "balanced":
+        return status
+    return status.upper() + ("" if t_end is None else f" at {t_end:.3f} s")
+
+
+def summary_line(name: str, m: dict, status: str | None = None,
+                 t_end: float | None = None) -> str:  # fmt: skip
+    """One line for stdout: how the run ended, its settled metrics, its whole-run metrics.
+
+    For example ``exp1: balanced; after 1.0 s: pitch max 0.093 deg, ...; whole run: pitch
+    max 0.127 deg, ..., travel 4.96 m``.
 
     Args:
         name: the run's name.
         m: its metrics (:func:`~twmm_wbc.sim.metrics.compute_metrics`); NaN ones are left out.
+        status: ``"balanced"``, ``"fallen"`` or ``"sensor-fault"`` (None: from
+            ``m["fallen"]``).
+        t_end: when the run ended [s], said for a run that did not balance to its end.
     """
-    parts = []
-    for key, label, unit, digits in SUMMARY_KEYS:
-        v = m[key]
-        if v == v:  # not NaN
-            parts.append(f"{label} {v:.{digits}f} {unit}")
-    return f"{name}: {'FALLEN' if m['fallen'] else 'balanced'}; " + ", ".join(parts)
+    if status is None:
+        status = "fallen" if m["fallen"] else "balanced"
+    settle = m.get("settle_s")
+    settled = _values(m, SETTLED_KEYS)
+    head = "settled" if settle is None else f"after {settle:.1f} s"
+    if not settled:
+        short = "shorter than the" in (m.get("metrics_note") or "")
+        settled = ["none, the run is shorter" if short else "none"]
+    parts = [_status_text(status, t_end), f"{head}: " + ", ".join(settled)]
+    whole = _values(m, WHOLE_RUN_KEYS)
+    if whole:
+        parts.append("whole run: " + ", ".join(whole))
+    return f"{name}: " + "; ".join(parts)
+
+
+def _duration_text(seconds: float) -> str:
+    """A wall time for people: ``45 s``, ``4 min 30 s``, ``2 h 05 min``."""
+    s = round(seconds)
+    if s < 60:
+        return f"{s} s"
+    if s < 3600:
+        return f"{s // 60} min {s % 60:02d} s"
+    return f"{s // 3600} h {(s % 3600) // 60:02d} min"
 
 
 class ProgressBar:
-    """A one-line progress bar on stderr, drawn only when stderr is a terminal.
+    """The progress of a run: a tqdm bar on stderr when it is a terminal, and a wall-time
+    estimate for a long run.
+
+    Call it with the fraction of the run done (:func:`~twmm_wbc.sim.runner.run_closed_loop`'s
+    ``progress``). The bar counts simulated seconds, with the elapsed and the remaining wall
+    time, and reaches 100% when the run has run its duration. Whether or not stderr is a
+    terminal, once ``calibrate`` [s] of wall time has been measured the expected wall time of
+    the whole run is computed, and said in one line if it is over ``announce`` [s].
 
     Args:
-        label: the text before the bar.
-        stream: where to draw (default: stderr).
+        label: the text before the bar (the run's name).
+        duration: the simulated duration [s].
+        stream: where to write (default: stderr).
+        calibrate: the wall time [s] measured before the estimate.
+        announce: the expected wall time [s] above which the estimate is said.
     """
 
-    def __init__(self, label: str, stream: TextIO | None = None):
+    def __init__(self, label: str, duration: float, stream: TextIO | None = None,
+                 calibrate: float = 0.5, announce: float = 60.0):  # fmt: skip
         self.stream = stream or sys.stderr
         self.enabled = hasattr(self.stream, "isatty") and self.stream.isatty()
         self.label = label
-        self.t0 = time.perf_counter()
+        self.duration = duration
+        self.calibrate = calibrate
+        self.announce = announce
+        self.estimate: float | None = None  # expected wall time of the run [s]
+        self._start: tuple[float, float] | None = None  # (wall time, fraction) of the 1st call
+        self._bar = None
+        if self.enabled:
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=duration, desc=label, file=self.stream, leave=True,
+                             dynamic_ncols=True, bar_format=(
+                                 "{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s "
+                                 "simulated [{elapsed}<{remaining}]"))  # fmt: skip
 
     def __call__(self, fraction: float) -> None:
-        """Draw the bar at ``fraction`` (0 to 1) of the run, with the elapsed time [s]."""
-        if not self.enabled:
+        """Show that ``fraction`` (0 to 1) of the run is done."""
+        fraction = min(1.0, max(0.0, fraction))
+        now = time.perf_counter()
+        if self._start is None:
+            self._start = (now, fraction)
+        elif self.estimate is None and now - self._start[0] >= self.calibrate:
+            self._estimate(now, fraction)
+        if self._bar is not None:
+            self._bar.update(fraction * self.duration - self._bar.n)
+
+    def _estimate(self, now: float, fraction: float) -> None:
+        """Estimate the wall time of the whole run; say it if it is long."""
+        w0, f0 = self._start
+        if fraction <= f0:
             return
-        n = int(30 * min(1.0, fraction))
-        el = time.perf_counter() - self.t0
-        self.stream.write(f"\r{self.label} [{'#' * n}{'.' * (30 - n)}] {100 * fraction:5.1f}% "
-                          f"{el:5.1f} s")  # fmt: skip
-        self.stream.flush()
+        rate = (fraction - f0) / (now - w0)  # of the run per wall second
+        self.estimate = (now - w0) + (1.0 - f0) / rate
+        if self.estimate > self.announce:
+            speed = rate * self.duration
+            self.write(f"{self.label}: estimated wall time {_duration_text(self.estimate)} "
+                       f"({self.duration:g} s simulated at {speed:.1f} x real time); "
+                       "Ctrl-C stops it and writes nothing")  # fmt: skip
+
+    def write(self, line: str) -> None:
+        """Write a line on the stream without breaking the bar."""
+        if self._bar is not None:
+            self._bar.write(line, file=self.stream)
+        else:
+            self.stream.write(line + "\n")
+            self.stream.flush()
 
     def done(self) -> None:
-        """End the bar's line."""
-        if self.enabled:
-            self.stream.write("\n")
-            self.stream.flush()
+        """Close the bar (its line stays)."""
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None

@@ -3,7 +3,9 @@ controllers.
 
 Runs every combination of the listed balancers and arm tasks, prints a summary line for each,
 and writes ``comparison.md``, ``comparison.csv`` and ``overlay.png`` into ``--out`` (default
-``runs/compare-<name>-<timestamp>``), atomically.
+``runs/compare-<name>-<timestamp>``), atomically: the folder is checked and staged before the
+first run, a write error is one line ``twmm: error: --out: ...`` (exit status 2) and Ctrl-C
+stops it (exit status 130), with nothing left behind either way.
 """
 
 from __future__ import annotations
@@ -11,14 +13,12 @@ from __future__ import annotations
 import argparse
 import csv
 import io
-import os
-import shutil
 from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
 
 from ..experiments import run_scenario
-from ..logio import make_staging_dir
+from ..logio import Outputs, writing
 from ..scenario import load_scenario
 from .common import (
     OPTIONS,
@@ -66,47 +66,49 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def _write_comparison(out: Path, name: str, rows: list[dict], runs: dict[str, dict]) -> None:
-    """Write comparison.md, comparison.csv and overlay.png into a new folder ``out``.
-
-    The files go into a staging folder beside ``out`` that is renamed to ``out`` once all are
-    written, so a failure leaves no half-written folder.
+def _write_comparison(folder: Path, name: str, rows: list[dict], runs: dict[str, dict]) -> None:
+    """Write comparison.md, comparison.csv and overlay.png into ``folder``.
 
     Args:
-        out: the output folder (must not exist).
+        folder: where to write (the staging folder of ``--out``).
         name: the scenario's name.
-        rows: one dict per run: its label ("run"), metrics and mean step time [us].
+        rows: one dict per run: its label ("run"), metrics, status and mean step time [us].
         runs: the logged columns of every run, by label.
+
+    Raises:
+        OSError: a file cannot be written (its ``filename`` says which).
     """
     from ..plots import plot_overlay
 
-    keys = ["run", *[k for k, *_ in SUMMARY_KEYS], "fallen", "step_us"]
+    keys = ["run", *[k for k, *_ in SUMMARY_KEYS], "fallen", "status", "step_us"]
     md = io.StringIO()
     md.write(f"# {name}: comparison\n\n| " + " | ".join(keys) + " |\n|"
              + "---|" * len(keys) + "\n")  # fmt: skip
     for r in rows:
         md.write("| " + " | ".join(_fmt(r[k]) for k in keys) + " |\n")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = make_staging_dir(out)
-    try:
-        (tmp / "comparison.md").write_text(md.getvalue())
-        with open(tmp / "comparison.csv", "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
-            w.writeheader()
-            w.writerows(rows)
-        plot_overlay(runs, tmp / "overlay.png", title=f"{name}: comparison")
-        os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+    path = folder / "comparison.md"
+    with writing(path), open(path, "w") as f:
+        f.write(md.getvalue())
+    path = folder / "comparison.csv"
+    with writing(path), open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+    path = folder / "overlay.png"
+    with writing(path):
+        plot_overlay(runs, path, title=f"{name}: comparison")
 
 
 def run(args: argparse.Namespace) -> int:
     """Run every combination, print a summary line each, write the comparison; return 0.
 
+    The output folder is checked and staged before the first run; the files appear in it
+    together at the end.
+
     Raises:
-        TwmmInputError: a bad scenario or option, an existing ``--out``; nothing is written
-            then.
+        TwmmInputError: a bad scenario or option, an output folder that exists or cannot be
+            written (checked before anything runs), a write that fails; nothing is left
+            behind then.
     """
     sc = load_scenario(args.scenario)
     fixed = {name: getattr(args, name) for name in (*OPTIONS, "qp_fast") if name not in AXES}
@@ -117,16 +119,26 @@ def run(args: argparse.Namespace) -> int:
     runs_overrides = [controller_overrides(sc, dict(fixed, **g)) for g in grid]
     out = Path(args.out) if args.out else default_out(f"compare-{sc.name}")
     check_out(out)
-    rows, runs = [], {}
-    for overrides in runs_overrides:
-        label = run_label(sc, overrides)
-        bar = ProgressBar(label)
-        res = run_scenario(sc, progress=bar, **overrides)
-        bar.done()
-        runs[label] = res.log.columns
-        rows.append({"run": label, **res.metrics,
-                     "step_us": 1e6 * res.log.mean_step_time})  # fmt: skip
-        print(summary_line(label, res.metrics))
-    _write_comparison(out, sc.name, rows, runs)
+    with Outputs() as outs:
+        try:
+            tmp = outs.folder(out, "--out")
+            rows, runs = [], {}
+            for overrides in runs_overrides:
+                label = run_label(sc, overrides)
+                bar = ProgressBar(label, sc.duration)
+                try:
+                    res = run_scenario(sc, progress=bar, **overrides)
+                finally:
+                    bar.done()
+                runs[label] = res.log.columns
+                rows.append({"run": label, **res.metrics, "status": res.log.status,
+                             "step_us": 1e6 * res.log.mean_step_time})  # fmt: skip
+                print(summary_line(label, res.metrics, res.log.status, res.log.t_end))
+            _write_comparison(tmp, sc.name, rows, runs)
+            outs.commit()
+        except OSError as exc:
+            if exc.filename is None or outs.final_path(exc.filename) is None:
+                raise
+            raise TwmmInputError(outs.describe(exc)) from None
     print(f"comparison -> {out}")
     return 0

@@ -2,26 +2,36 @@
 
 Writes ``trajectory.csv``, ``run.json`` and ``figure.png`` into ``--out`` (default
 ``runs/<name>-<timestamp>``), atomically; ``--html FILE`` adds a meshcat recording,
-``--meshcat`` streams the run live.
+``--meshcat`` streams the run live (at real time; ``--fast``: as fast as it runs).
+
+Every output location is checked, and its staging place made, before the simulation starts;
+the trajectory is streamed into the staging folder as the run goes (memory stays flat however
+long the run), and everything is renamed into place at the end. A write error (a full disk,
+a folder that cannot be written) is one line ``twmm: error: --out: cannot write ...``, exit
+status 2; Ctrl-C stops the run (exit status 130). Either way nothing is left behind.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
-import os
+import io
 import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
 
-from ..experiments import run_scenario
-from ..logio import write_run
-from ..scenario import load_scenario
+from ..experiments import ExperimentResult, run_scenario
+from ..logio import Outputs, write_json, writing
+from ..scenario import Scenario, load_scenario
 from .common import (
     OPTIONS,
     ProgressBar,
     add_controller_arguments,
+    check_file_out,
     check_out,
     controller_overrides,
     default_out,
@@ -36,7 +46,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", help="output folder (default runs/<name>-<timestamp>)")
     add_controller_arguments(p)
     p.add_argument("--html", help="also record the run as a meshcat animation (HTML file)")
-    p.add_argument("--meshcat", action="store_true", help="stream the run to a meshcat server")
+    p.add_argument(
+        "--meshcat", action="store_true", help="stream the run to a meshcat server, at real time"
+    )
+    p.add_argument("--fast", action="store_true", help="with --meshcat: run as fast as possible")
     p.add_argument("--no-plot", action="store_true", help="do not write figure.png")
 
 
@@ -47,65 +60,159 @@ def _record(config) -> dict:
     return {k: dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v for k, v in out.items()}
 
 
+def run_record(sc: Scenario, overrides: dict, res: ExperimentResult) -> dict:
+    """What run.json says about a run (the package versions are added when it is written).
+
+    Args:
+        sc: the scenario; overrides: the controller options the flags set; res: the result.
+
+    Returns:
+        scenario, controller (the configuration that ran, and ``arm_task_solver``: the QP
+        solver the arm task used, or None), status ("balanced" | "fallen" | "sensor-fault"),
+        metrics, fallen, t_end [s], rows (of trajectory.csv), figure_stride (1: the figure and
+        the HTML show every tick), saturated_steps, mean_controller_step_us (steady state,
+        without the first ticks), controller_first_ticks and controller_first_ticks_ms (their
+        count and wall time: numba compiles the kernels there on a cold cache),
+        sensor_fault_count and sensor_faults (the measurement guard's dropouts: t [s], fields,
+        kind, duration [s]).
+    """
+    log = res.log
+    if res.controller is not None:
+        controller = _record(res.controller.config)
+        controller["arm_task_solver"] = getattr(res.controller.arm_task, "solver", None)
+    else:
+        controller = run_options(sc, overrides)
+    return {
+        "scenario": sc.source | {"name": sc.name},
+        "controller": controller,
+        "status": log.status,
+        "metrics": res.metrics,
+        "fallen": log.fallen,
+        "t_end": log.t_end,
+        "rows": log.rows,
+        "figure_stride": log.stride,
+        "saturated_steps": log.saturated_steps,
+        "mean_controller_step_us": 1e6 * log.mean_step_time,
+        "controller_first_ticks": log.first_ticks,
+        "controller_first_ticks_ms": 1e3 * log.first_ticks_time,
+        "sensor_fault_count": log.fault_count,
+        "sensor_faults": log.faults,
+    }
+
+
+class RealTimePacer:
+    """An ``on_tick`` that calls ``on_tick(row)`` and then waits until the wall clock has
+    caught up with the row's simulated time ``row["t"]`` [s]: the run plays at real time
+    (never faster; a run slower than real time is not slowed further).
+
+    Args:
+        on_tick: what to call each tick (e.g. a live viewer's update).
+        clock: the wall clock [s]; sleep: how to wait [s] (replaceable in tests).
+        slack: how far ahead [s] the run may get before it waits.
+    """
+
+    def __init__(self, on_tick: Callable[[dict], None],
+                 clock: Callable[[], float] = time.perf_counter,
+                 sleep: Callable[[float], None] = time.sleep, slack: float = 0.002):  # fmt: skip
+        self.on_tick = on_tick
+        self.clock = clock
+        self.sleep = sleep
+        self.slack = slack
+        self._origin: float | None = None  # wall time of simulated t = 0
+
+    def __call__(self, row: dict) -> None:
+        self.on_tick(row)
+        now = self.clock()
+        if self._origin is None:
+            self._origin = now - row["t"]
+        ahead = row["t"] - (now - self._origin)
+        if ahead > self.slack:
+            self.sleep(ahead)
+
+
+def _live_viewer(fast: bool):
+    """Start a meshcat server and its viewer; print its URL once on stderr.
+
+    Returns:
+        The viewer and the ``on_tick`` that feeds it (paced at real time unless ``fast``).
+    """
+    from twmm_wbc import load_robot
+
+    from ..viewer import LiveViewer
+
+    with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL itself
+        live = LiveViewer(load_robot())
+    print(f"meshcat: {live.url}", file=sys.stderr)
+    return live, (live.update if fast else RealTimePacer(live.update))
+
+
+def _write_error(outs: Outputs, exc: OSError) -> TwmmInputError | None:
+    """The one-line error of a write error in one of the outputs (None: not one of them)."""
+    if exc.filename is None or outs.final_path(exc.filename) is None:
+        return None
+    return TwmmInputError(outs.describe(exc))
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the scenario, write its outputs, print its summary line; return 0.
 
     Raises:
-        TwmmInputError: a bad scenario or option, an existing ``--out``, a missing folder of
-            ``--html``; nothing is written then.
+        TwmmInputError: a bad scenario or option, an output that cannot be written (an
+            existing ``--out``, a folder that is missing or not writable, a write that fails);
+            nothing is left behind then.
     """
     from ..plots import plot_run
 
     sc = load_scenario(args.scenario)
     given = {name: getattr(args, name) for name in (*OPTIONS, "qp_fast")}
     overrides = controller_overrides(sc, given)
+    if args.fast and not args.meshcat:
+        raise TwmmInputError("--fast: only --meshcat plays at real time; give it with --meshcat")
     out = Path(args.out) if args.out else default_out(sc.name)
     check_out(out)
     html = Path(args.html) if args.html else None
-    if html is not None and not html.parent.exists():
-        raise TwmmInputError(f"--html: folder {html.parent} does not exist")
-    on_tick = None
-    if args.meshcat:
-        from twmm_wbc import load_robot
-
-        from ..viewer import LiveViewer
-
-        live = LiveViewer(load_robot())
-        print(f"meshcat: {live.url}", file=sys.stderr)
-        on_tick = live.update
-    bar = ProgressBar(sc.name)
-    try:
-        # every row in memory: write_run writes the log's columns
-        res = run_scenario(sc, progress=bar, on_tick=on_tick, keep_rows=None, **overrides)
-    finally:
-        bar.done()
-        if args.meshcat and not sys.stdin.isatty():
-            live.close()
-    info = {
-        "scenario": sc.source | {"name": sc.name},
-        "controller": _record(res.controller.config)
-        if res.controller
-        else run_options(sc, overrides),
-        "metrics": res.metrics,
-        "fallen": res.log.fallen,
-        "t_end": res.log.t_end,
-        "saturated_steps": res.log.saturated_steps,
-        "mean_controller_step_us": 1e6 * res.log.mean_step_time,
-    }
-
-    def extra(tmp: Path) -> None:
-        if not args.no_plot:
-            plot_run(res.log.columns, tmp / "figure.png", title=f"{sc.name}")
-
-    write_run(out, res.log, info, extra)
     if html is not None:
-        from ..viewer import record_html
+        check_file_out(html, "--html")
+    live = None
+    keep_viewer = sys.stdin.isatty()  # interactive: the viewer stays until Enter
+    with Outputs() as outs:
+        try:
+            tmp = outs.folder(out, "--out")
+            html_tmp = outs.file(html, "--html") if html is not None else None
+            on_tick = None
+            if args.meshcat:
+                live, on_tick = _live_viewer(args.fast)
+            bar = ProgressBar(sc.name, sc.duration)
+            try:
+                res = run_scenario(sc, progress=bar, on_tick=on_tick,
+                                   trajectory=tmp / "trajectory.csv", **overrides)  # fmt: skip
+            finally:
+                bar.done()
+            write_json(tmp / "run.json", run_record(sc, overrides, res))
+            if not args.no_plot:
+                with writing(tmp / "figure.png"):
+                    plot_run(res.log.columns, tmp / "figure.png", title=f"{sc.name}")
+            if html_tmp is not None:
+                from ..viewer import record_html
 
-        tmp_html = html.with_name(f".{html.name}.tmp")
-        record_html(res.plant_robot, res.log.columns, tmp_html)
-        os.replace(tmp_html, html)
-    print(summary_line(sc.name, res.metrics) + f" -> {out}")
-    if args.meshcat and sys.stdin.isatty():
-        input(f"meshcat: the last frame is at {live.url}; press Enter to close the viewer ")
-        live.close()
+                with writing(html_tmp):
+                    record_html(res.plant_robot, res.log.columns, html_tmp)
+            outs.commit()
+        except OSError as exc:
+            error = _write_error(outs, exc)
+            if error is None:
+                raise
+            raise error from None
+        finally:
+            if live is not None and not (keep_viewer and outs.done):
+                live.close()
+    line = summary_line(sc.name, res.metrics, res.log.status, res.log.t_end)
+    print(f"{line} -> {out}")
+    if live is not None and keep_viewer:
+        try:
+            input(f"meshcat: the last frame is at {live.url}; press Enter to close the viewer ")
+        except (KeyboardInterrupt, EOFError):  # Ctrl-C / Ctrl-D close it too: outputs are done
+            print(file=sys.stderr)
+        finally:
+            live.close()
     return 0
