@@ -187,9 +187,17 @@ def test_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, capsys, monkeypatc
     assert [p.name for p in tmp_path.iterdir()] == ["sc.toml"]  # not even runs/
 
 
-def test_ctrl_c_stops_cleanly_and_leaves_nothing(tmp_path):
-    """A long run says its expected wall time on stderr first; SIGINT then stops it: one
-    line, exit status 130, no traceback, no output folder, no staging folder."""
+@pytest.mark.parametrize(
+    ("signum", "status", "line"),
+    [
+        (signal.SIGINT, 130, "twmm: interrupted; nothing was written"),
+        (signal.SIGTERM, 143, "twmm: stopped by SIGTERM; nothing was written"),
+    ],
+)
+def test_ctrl_c_stops_cleanly_and_leaves_nothing(tmp_path, signum, status, line):
+    """A long run says its expected wall time on stderr first; SIGINT (Ctrl-C) then stops it:
+    one line, exit status 130, no traceback, no output folder, no staging folder. SIGTERM
+    likewise, with status 143."""
     long_scenario(tmp_path, hours=2.0)
     proc = subprocess.Popen([str(TWMM), "run", "long.toml", "--out", "o"], cwd=tmp_path,
                             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
@@ -202,14 +210,14 @@ def test_ctrl_c_stops_cleanly_and_leaves_nothing(tmp_path):
         assert "(7200 s simulated at " in first
         assert list(tmp_path.glob(".o.*/trajectory.csv"))  # streaming into the staging folder
         time.sleep(1.0)
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(signum)
         out, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert proc.returncode == 130, err
+    assert proc.returncode == status, err
     assert "Traceback" not in err and out == ""
-    assert err.strip().splitlines() == ["twmm: interrupted; nothing was written"]
+    assert err.strip().splitlines() == [line]
     assert [p.name for p in tmp_path.iterdir()] == ["long.toml"]
 
 

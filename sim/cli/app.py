@@ -2,17 +2,21 @@
 
 Exit status: 0 on success, 2 for a usage error or bad input (any
 :class:`~twmm_wbc.errors.TwmmInputError`, e.g. a missing or malformed URDF, an output that
-cannot be written), 130 when interrupted (Ctrl-C). Such errors print one line
-``twmm: error: ...`` (``twmm: interrupted; ...``) on stderr and no traceback. Every command
-checks its outputs before it starts and writes them atomically, so a failure or an interruption
-leaves no half-written output.
+cannot be written), 130 when interrupted (Ctrl-C), 128 + the signal's number when stopped by
+SIGTERM or SIGHUP. Such errors print one line ``twmm: error: ...`` (``twmm: interrupted;
+...``) on stderr and no traceback. Every command checks its outputs before it starts and
+writes them atomically, so a failure, an interruption or a stop leaves no half-written output
+(SIGKILL cannot be caught: it may leave a hidden staging folder ``.<out>.XXXX``).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
-from collections.abc import Callable, Sequence
+import threading
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 from twmm_wbc.errors import TwmmInputError
@@ -25,6 +29,37 @@ PROG = "twmm"
 
 class UsageError(Exception):
     """A command-line usage error (raised by the parser instead of exiting)."""
+
+
+class Stopped(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, raised like Ctrl-C so that what was begun is removed.
+
+    Args:
+        signum: the signal's number.
+    """
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _raise_stopped(signum: int, frame) -> None:
+    raise Stopped(signum)
+
+
+@contextlib.contextmanager
+def _stop_signals_raise() -> Iterator[None]:
+    """While inside, SIGTERM and SIGHUP raise :class:`Stopped` (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    names = [n for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n)]
+    old = {n: signal.signal(getattr(signal, n), _raise_stopped) for n in names}
+    try:
+        yield
+    finally:
+        for n, handler in old.items():
+            signal.signal(getattr(signal, n), handler)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -86,9 +121,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         The exit status: the subcommand's (0 on success), 0 for ``--help`` / ``--version``, 2
         for a usage error or a :class:`~twmm_wbc.errors.TwmmInputError` (a write error of an
         output among them), reported as one line ``twmm: error: ...`` on stderr, 130 for
-        Ctrl-C (one line ``twmm: interrupted; ...``).
+        Ctrl-C (one line ``twmm: interrupted; ...``), 128 + its number for SIGTERM / SIGHUP.
     """
     argv = model.join_negative_values(sys.argv[1:] if argv is None else list(argv))
+    with _stop_signals_raise():
+        return _main(argv)
+
+
+def _main(argv: list[str]) -> int:
+    """:func:`main` once the signals are set up."""
     try:
         load_plugins()  # parts other packages register (entry points twmm_wbc.plugins)
         parser = build_parser()
@@ -104,6 +145,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         msg = " ".join(str(exc).split())  # one line
         print(f"{PROG}: error: {msg}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:  # Ctrl-C: the command has removed what it had begun to write
+    except Stopped as exc:  # the command has removed what it had begun to write
+        name = signal.Signals(exc.signum).name
+        print(f"{PROG}: stopped by {name}; nothing was written", file=sys.stderr)
+        return 128 + exc.signum
+    except KeyboardInterrupt:  # Ctrl-C: likewise
         print(f"{PROG}: interrupted; nothing was written", file=sys.stderr)
         return 130

@@ -266,8 +266,13 @@ class ProgressBar:
         if self.enabled:
             from tqdm import tqdm
 
+            try:  # a pseudo-terminal may say 0 x 0: tqdm would draw nothing
+                width = os.get_terminal_size(self.stream.fileno()).columns
+            except (AttributeError, OSError, ValueError):
+                width = 0
+            size = {"dynamic_ncols": True} if width > 0 else {"ncols": 100, "nrows": 24}
             self._bar = tqdm(total=duration, desc=label, file=self.stream, leave=True,
-                             dynamic_ncols=True, bar_format=(
+                             **size, bar_format=(
                                  "{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s "
                                  "simulated [{elapsed}<{remaining}]"))  # fmt: skip
 
