@@ -4,6 +4,7 @@ the controller's step time, and memory that stays flat over a long run."""
 from __future__ import annotations
 
 import itertools
+import json
 import math
 import os
 import shutil
@@ -160,6 +161,10 @@ def test_memory_stays_flat_over_a_long_run(tmp_path):
             proc.kill()
     assert proc.returncode == 0, err
     rows = round(duration / 1e-3) + 1
+    info = json.loads((tmp_path / "o" / "run.json").read_text())
+    assert info["rows"] == rows and info["figure_stride"] > 1  # every row on disk, not in RAM
+    with open(tmp_path / "o" / "trajectory.csv", "rb") as f:
+        assert sum(1 for _ in f) == rows + 1  # and the header
     bytes_per_row = (tmp_path / "o" / "trajectory.csv").stat().st_size / rows
     t = np.array([s / bytes_per_row * 1e-3 for s, _ in samples])  # simulated time [s]
     rss = np.array([r for _, r in samples])
