@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import pytest
+from helpers import assert_urdf_refused
 
-from twmm_wbc import RobotDescriptionError, load_robot, make_urdf
+from twmm_wbc import RobotDescriptionError, make_urdf
 from twmm_wbc.assembly import AXLE_FRAME, BASE_JOINT, PITCH_JOINT, assemble
 
 
@@ -17,10 +18,7 @@ from twmm_wbc.assembly import AXLE_FRAME, BASE_JOINT, PITCH_JOINT, assemble
     ],
 )  # fmt: skip
 def test_malformed_urdf_is_named(tmp_path, mutate, match):
-    path = tmp_path / "bad.urdf"
-    path.write_text(mutate(make_urdf()))
-    with pytest.raises(RobotDescriptionError, match=match):
-        load_robot(path)
+    assert_urdf_refused(tmp_path, mutate(make_urdf()), match)
 
 
 def test_floating_pitch_root():

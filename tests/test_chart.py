@@ -5,17 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import random_state
 
 from twmm_wbc import TwmmInputError
 from twmm_wbc.chart import _congruence, _pin_state, _project, _reduce_dynamics
 
 RNG = np.random.default_rng(2468)
-
-
-def random_state(robot, scale=1.0):
-    qr = RNG.uniform(-1.0, 1.0, robot.n) * scale
-    vr = RNG.normal(size=robot.n) * scale
-    return qr, vr
 
 
 def symmetric(A):
@@ -48,7 +43,7 @@ def test_chart_to_q_is_pinocchio_integrate(robot):
 
 def test_q_and_v_of_the_reduced_state(robot):
     for _ in range(10):
-        qr, vr = random_state(robot, 3.0)
+        qr, vr = random_state(RNG, robot, 3.0)
         expected = pin.integrate(robot.model, pin.neutral(robot.model), robot.S @ qr)
         np.testing.assert_allclose(robot.q_pin(qr), expected, atol=1e-14)
         q, v = robot.chart.qv(qr, vr)
@@ -61,7 +56,7 @@ def test_reduced_dynamics_equal_numpy_products(robot):
     m, d = robot.model, robot.model.createData()
     S = robot.S
     for _ in range(10):
-        qr, vr = random_state(robot)
+        qr, vr = random_state(RNG, robot)
         q, v = robot.q_pin(qr), S @ vr
         M = symmetric(pin.crba(m, d, q).copy())
         h = pin.nonLinearEffects(m, d, q, v).copy()
@@ -86,7 +81,7 @@ def test_congruence_reads_only_the_upper_triangle(robot):
 
 def test_compiled_kernels_compute_what_their_source_says(robot):
     c = robot.chart
-    qr, vr = random_state(robot)
+    qr, vr = random_state(RNG, robot)
     A, b = RNG.normal(size=(c.nv, c.nv)), RNG.normal(size=c.nv)
     q, v, q_py, v_py = np.zeros(c.nq), np.zeros(c.nv), np.zeros(c.nq), np.zeros(c.nv)
     _pin_state(c.S, qr, vr, c.lin, c.rot, q, v)

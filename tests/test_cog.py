@@ -4,22 +4,17 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+from helpers import random_state
 
 from twmm_wbc import ArmCoG, RobotParams, robot_from_params
 
 RNG = np.random.default_rng(4321)
 
 
-def random_state(robot, scale=1.0):
-    qr = RNG.uniform(-1.0, 1.0, robot.n) * scale
-    vr = RNG.normal(size=robot.n) * scale
-    return qr, vr
-
-
 def test_cog_jacobian_matches_finite_differences(robot):
     eps = 1e-6
     for _ in range(20):
-        qr, vr = random_state(robot)
+        qr, vr = random_state(RNG, robot)
         cog = robot.arm_cog(qr, vr)
         J_fd = np.zeros((2, robot.n - 1))
         for k in range(1, robot.n):
@@ -39,7 +34,7 @@ def test_cog_jacobian_matches_finite_differences(robot):
 def test_cog_drift_matches_finite_differences_of_jacobian(robot):
     eps = 1e-6
     for _ in range(20):
-        qr, vr = random_state(robot)
+        qr, vr = random_state(RNG, robot)
         cog = robot.arm_cog(qr, vr)
         Jp = robot.arm_cog(qr + eps * vr, vr).J
         Jm = robot.arm_cog(qr - eps * vr, vr).J
@@ -50,7 +45,7 @@ def test_cog_drift_matches_finite_differences_of_jacobian(robot):
 def test_cog_hessian_matches_finite_differences_of_jacobian(robot):
     eps = 1e-6
     for _ in range(20):
-        qr, vr = random_state(robot)
+        qr, vr = random_state(RNG, robot)
         H = robot.arm_cog(qr, vr).H
         assert H.shape == (4, 4, 2)
         for k in range(1, robot.n):
@@ -79,7 +74,7 @@ def test_cog_drift_equals_pinocchio_subtree_acceleration(robot):
     d = m.createData()
     j1 = robot.arm_ids[0]
     for _ in range(20):
-        qr, vr = random_state(robot, 2.0)
+        qr, vr = random_state(RNG, robot, 2.0)
         q, v = robot.q_pin(qr), robot.S @ vr
         pin.centerOfMass(m, d, q, v, np.zeros(m.nv), True)
         acc = d.oMi[j1].rotation @ d.acom[j1]  # subtree quantities are in the joint frame
@@ -89,7 +84,7 @@ def test_cog_drift_equals_pinocchio_subtree_acceleration(robot):
 def test_cog_drift_is_the_hessian_contracted_with_the_rates(robot):
     """The kernel's one-loop drift equals sum_jk H[j, k] dq_j dq_k with the Hessian tensor."""
     for _ in range(20):
-        qr, vr = random_state(robot, 2.0)
+        qr, vr = random_state(RNG, robot, 2.0)
         cog = robot.arm_cog(qr, vr)
         dq = vr[1:]
         np.testing.assert_allclose(cog.dJdq, np.einsum("jkc,j,k->c", cog.H, dq, dq), atol=1e-12)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import assert_urdf_refused
 
 from twmm_wbc import RobotDescriptionError, load_robot, make_urdf
 from twmm_wbc.description import default_urdf_path, parse_urdf, read_urdf
@@ -27,10 +28,7 @@ def test_missing_urdf(tmp_path):
     ],
 )  # fmt: skip
 def test_malformed_urdf_is_named(tmp_path, mutate, match):
-    path = tmp_path / "bad.urdf"
-    path.write_text(mutate(make_urdf()))
-    with pytest.raises(RobotDescriptionError, match=match):
-        load_robot(path)
+    assert_urdf_refused(tmp_path, mutate(make_urdf()), match)
 
 
 @pytest.mark.parametrize(

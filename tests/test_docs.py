@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import run_controller
 
 from twmm_wbc import ARM_TASKS, BALANCERS, PhysicalState, WholeBodyController
 
@@ -40,8 +41,6 @@ def test_no_tracked_file_cites_the_internal_design_brief():
 def test_the_worked_examples_of_the_architecture_doc_run(robot, table4):
     """The balancer and the arm task of docs/architecture.md sections 7-8, as written there,
     register, build by name, and balance the robot for 1 s."""
-    from twmm_wbc.sim import Plant
-
     blocks = _python_blocks((DOCS / "architecture.md").read_text())
     examples = [b for b in blocks if "register_" in b]
     assert len(examples) == 2
@@ -55,13 +54,8 @@ def test_the_worked_examples_of_the_architecture_doc_run(robot, table4):
             exec(compile(code, "docs/architecture.md", "exec"), module.__dict__)
         for options in ({"balancer": "damped-pd"}, {"arm_task": "sway"}):
             ctrl = WholeBodyController(robot, **options)
-            plant = Plant(robot)
             st = PhysicalState(q0=0.01, q=table4, dq=np.zeros(3))
-            plant.reset(st)
-            ctrl.reset(st)
-            for _ in range(1000):
-                tau = ctrl.step(plant.state)
-                plant.step(tau.tau_w, tau.tau_arm)
+            plant = run_controller(robot, ctrl, st, 1000)
             assert not ctrl.fallen and abs(plant.state.q0) < 0.1, options
         assert abs(plant.state.q[0] - table4[0]) > 0.01  # the sway task moved joint 1
     finally:

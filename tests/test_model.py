@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import random_state
 
 from twmm_wbc import (
     PhysicalState,
@@ -17,12 +18,6 @@ from twmm_wbc import (
 )
 
 RNG = np.random.default_rng(1234)
-
-
-def random_state(robot, scale=1.0):
-    qr = RNG.uniform(-1.0, 1.0, robot.n) * scale
-    vr = RNG.normal(size=robot.n) * scale
-    return qr, vr
 
 
 def test_structure(robot):
@@ -65,7 +60,7 @@ def test_total_mass_and_com_by_hand(robot, table4):
 def test_reduced_dynamics_properties(robot):
     eps = 1e-6
     for _ in range(10):
-        qr, vr = random_state(robot)
+        qr, vr = random_state(RNG, robot)
         M = robot.mass_matrix(qr)
         np.testing.assert_allclose(M, M.T, atol=1e-14)
         assert np.all(np.linalg.eigvalsh(M) > 0)
@@ -80,7 +75,7 @@ def test_reduced_dynamics_properties(robot):
 
 
 def test_terms_agree_with_single_quantities(robot):
-    qr, vr = random_state(robot)
+    qr, vr = random_state(RNG, robot)
     t = robot.terms(qr, vr)
     np.testing.assert_allclose(t.M, robot.mass_matrix(qr), atol=1e-14)
     np.testing.assert_allclose(t.h, robot.nonlinear_effects(qr, vr), atol=1e-12)
@@ -133,14 +128,14 @@ def test_other_arm_lengths_are_read_from_the_urdf():
 
 def test_terms_in_place_and_cog_only(robot):
     """terms(out=) refills the same buffers; the controller's CoG-only refresh leaves M, h."""
-    qr, vr = random_state(robot)
+    qr, vr = random_state(RNG, robot)
     out = robot.new_terms()
     same = robot.terms(qr, vr, out=out)
     assert same is out
     fresh = robot.terms(qr, vr)
     np.testing.assert_array_equal(out.M, fresh.M)
     np.testing.assert_array_equal(out.cog.J, fresh.cog.J)
-    qr2, vr2 = random_state(robot)
+    qr2, vr2 = random_state(RNG, robot)
     robot._terms_into(qr2, vr2, out, dynamics=False)
     np.testing.assert_array_equal(out.M, fresh.M)  # untouched
     np.testing.assert_allclose(out.cog.pos, robot.arm_cog(qr2, vr2).pos, atol=1e-15)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import run_controller
 
 from twmm_wbc import (
     ARM_TASKS,
@@ -81,17 +82,10 @@ def test_registry_errors_name_the_kind_and_the_names():
 
 
 def test_toy_balancer_runs_through_the_controller(toy, robot, table4):
-    from twmm_wbc.sim import Plant
 
     c = WholeBodyController(robot, balancer="toy-pd")
     assert isinstance(c.balancer, ToyPD)
-    plant = Plant(robot)
-    st = PhysicalState(q0=0.02, q=table4, dq=np.zeros(3))
-    plant.reset(st)
-    c.reset(st)
-    for _ in range(1500):
-        tau = c.step(plant.state)
-        plant.step(tau.tau_w, tau.tau_arm)
+    plant = run_controller(robot, c, PhysicalState(q0=0.02, q=table4, dq=np.zeros(3)), 1500)
     assert c.log()["toy_calls"] == 1500 and not c.fallen
     assert abs(plant.state.q0) < 0.02  # the toy PD balances the robot from 1.1 deg
 

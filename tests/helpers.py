@@ -1,0 +1,38 @@
+"""Small helpers several test files share."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from twmm_wbc import PhysicalState, RobotDescriptionError, load_robot
+
+
+def random_state(rng: np.random.Generator, robot, scale: float = 1.0):
+    """A reduced state (qr, vr) with angles uniform in +-scale [rad] and rates normal with
+    standard deviation ``scale`` [rad/s]."""
+    qr = rng.uniform(-1.0, 1.0, robot.n) * scale
+    vr = rng.normal(size=robot.n) * scale
+    return qr, vr
+
+
+def run_controller(robot, ctrl, state: PhysicalState, ticks: int):
+    """Reset a plant and ``ctrl`` at ``state`` and run ``ticks`` closed-loop ticks with the
+    default command; returns the plant."""
+    from twmm_wbc.sim import Plant
+
+    plant = Plant(robot)
+    plant.reset(state)
+    ctrl.reset(state)
+    for _ in range(ticks):
+        tau = ctrl.step(plant.state)
+        plant.step(tau.tau_w, tau.tau_arm)
+    return plant
+
+
+def assert_urdf_refused(tmp_path, text: str, match: str) -> None:
+    """Loading URDF ``text`` from a file raises a RobotDescriptionError matching ``match``."""
+    path = tmp_path / "bad.urdf"
+    path.write_text(text)
+    with pytest.raises(RobotDescriptionError, match=match):
+        load_robot(path)
