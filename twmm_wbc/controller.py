@@ -168,7 +168,8 @@ class WholeBodyController:
         self.arm_task.attach_joint_observer(self.joint_dob, r.arm_effort)
         self.velocity_loop = VelocityLoop(c.velocity, c.dt, r.gravity)
         self.guard = MeasurementGuard(r, c.guard, c.dt)
-        self._stopping = False
+        self._stopping = False  # making a controlled stop (bad measurements)
+        self._handover = False  # after one: the pitch reference filtered back to the command
         # M and h are read only by the exact coupling and the inverse-dynamics arm torque;
         # otherwise the tick skips CRBA and RNEA
         self._inverse_dynamics = c.arm_torque == "id"
@@ -220,6 +221,7 @@ class WholeBodyController:
         self.velocity_loop.reset(meas.x, meas.dx, meas.q0, self.q0_eq)
         self.guard.reset(meas)
         self._stopping = False
+        self._handover = False
         self.fallen = False
         self._ready = True
         self._log = {}
@@ -265,6 +267,9 @@ class WholeBodyController:
             if not ok:  # name the bad field
                 for n, x in (("q0", q0), ("dq0", dq0), ("ddq0", ddq0)):
                     as_scalar(f"command.{n}", x)
+            if self._handover:  # back from a controlled stop: smoothly to the command
+                self._handover = not self.velocity_loop.follow(q0, ref)
+                return
             ref[0] = q0
             ref[1] = dq0
             ref[2] = ddq0
@@ -293,8 +298,9 @@ class WholeBodyController:
             if not self._stopping and cmd.v is None:  # the loop starts from pitch mode
                 self.velocity_loop.reset(guard.x, guard.dx, float(self._ref[0]), self.q0_eq)
             self._stopping = True
-        else:
+        elif self._stopping:  # the samples are good again: hand back to the command
             self._stopping = False
+            self._handover = cmd.v is None
         if self.fallen or abs(q0) > self.config.fall_limit:
             self.fallen = True
             self._log = {"fallen": 1.0}

@@ -10,7 +10,8 @@ by a prediction from the last accepted state:
   encoders measure, then integrated: no torque and no balance law enter the prediction.
 
 While a dropout lasts less than ``predict_time`` the controller goes on with its command; then
-it makes a controlled stop (it keeps balancing and brakes the base to rest in velocity mode);
+it makes a controlled stop (it keeps balancing and brakes the base to rest in velocity mode,
+and once the samples are good again it filters the pitch reference back to the command);
 beyond ``fault_time`` it latches the status ``"sensor-fault"`` (still balancing on the
 prediction, never NaN) so that the caller can end the run. Each dropout is logged with its
 start time, the fields and the kind.
@@ -50,8 +51,8 @@ class GuardConfig:
 
     max_jump_q0: float = 0.05
     max_jump_dq0: float = 2.0
-    predict_time: float = 0.05
-    fault_time: float = 0.5
+    predict_time: float = 0.25
+    fault_time: float = 1.0
 
     def __post_init__(self) -> None:
         positive_fields(self, "max_jump_q0", "max_jump_dq0", "predict_time", "fault_time")

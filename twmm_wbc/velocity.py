@@ -78,7 +78,18 @@ class VelocityLoop:
         self._v_int += ex * dt
         a_des = a_ref + g.kx * ex + g.kv * (self.v_ref - dx) + g.ki * self._v_int
         target = self.q0_eq + max(-g.max_lean, min(g.max_lean, math.atan(a_des / self.gravity)))
-        w = g.omega_f
+        self._filter(target, out)
+
+    def follow(self, q0_target: float, out: np.ndarray) -> bool:
+        """Move the filtered lean towards a pitch ``q0_target`` [rad] (a handover from this loop
+        back to a pitch command), filling ``out`` as :meth:`pitch_reference` does; True once
+        the lean has arrived (within 0.1 mrad, at under 1 mrad/s)."""
+        self._filter(q0_target, out)
+        return abs(out[0] - q0_target) < 1e-4 and abs(out[1]) < 1e-3
+
+    def _filter(self, target: float, out: np.ndarray) -> None:
+        """One tick of the critically damped lean filter towards ``target`` [rad]."""
+        w, dt = self.gains.omega_f, self.dt
         lean, dlean = self._lean
         ddlean = w * w * (target - lean) - 2.0 * w * dlean
         dlean_new = dlean + ddlean * dt
