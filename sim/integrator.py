@@ -13,10 +13,11 @@ kernels, so one RK4 stage costs one call of ``accel`` and one kernel call.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from twmm_wbc.errors import PlantError
 from twmm_wbc.jit import kernel
 
 #: ``accel(y, v, tau, t)``: accelerations [m/s^2, rad/s^2] at the configuration ``y``, the
@@ -69,12 +70,26 @@ def _rk4_begin(y, v, ys, vs, acc_y, acc_v, tau0, D, tau):
 
 @kernel
 def _rk4_last(y, v, vs, a, acc_y, acc_v, h6, angular):
-    """The last stage (weight 1) and the update y += h/6 acc_y, v += h/6 acc_v; returns the
-    largest |v| over the ``angular`` indices (for the next step's sub-steps)."""
-    for i in range(y.shape[0]):
-        y[i] += h6 * (acc_y[i] + vs[i])
-        v[i] += h6 * (acc_v[i] + a[i])
+    """The last stage (weight 1) and the update y += h/6 acc_y, v += h/6 acc_v.
+
+    Returns the largest |v| over the ``angular`` indices (for the next step's sub-steps), or
+    NaN when the updated state is not finite: then ``y`` and ``v`` are left as they were (the
+    new values pass through ``acc_y`` / ``acc_v``, which the next stage resets anyway).
+    """
+    n = y.shape[0]
+    nonfinite = 0.0  # stays exactly 0 while every value is finite (x - x is NaN for inf, NaN)
+    for i in range(n):
+        yi = y[i] + h6 * (acc_y[i] + vs[i])
+        vi = v[i] + h6 * (acc_v[i] + a[i])
+        acc_y[i] = yi
+        acc_v[i] = vi
+        nonfinite += (yi - yi) + (vi - vi)
+    if nonfinite != 0.0:
+        return math.nan
     fastest = 0.0
+    for i in range(n):
+        y[i] = acc_y[i]
+        v[i] = acc_v[i]
     for k in range(angular.shape[0]):
         fastest = max(fastest, abs(v[angular[k]]))
     return fastest
@@ -85,7 +100,9 @@ class RK4:
 
     A step of length ``dt`` is split into ``max(substeps, ceil(w dt / max_step_angle))``
     sub-steps, ``w`` the largest rate over the ``angular`` coordinates at the start of the step
-    [rad/s]: no angle turns more than ``max_step_angle`` in one sub-step.
+    [rad/s]: no angle turns more than ``max_step_angle`` in one sub-step. A step that would need
+    more than ``max_substeps`` sub-steps, or whose state would not be finite, raises
+    :class:`~twmm_wbc.errors.PlantError` and leaves ``(y, v)`` as they were before it.
 
     Args:
         D: viscous friction matrix [N m s/rad], ``tau = tau0 + D v``; its size is the number of
@@ -93,12 +110,15 @@ class RK4:
         angular: indices of the coordinates that are angles (they set the sub-steps).
         substeps: minimum number of sub-steps per step.
         max_step_angle: largest angle per sub-step [rad]; None: always ``substeps`` sub-steps.
+        max_substeps: most sub-steps ``max_step_angle`` may ask for in one step; None: no cap.
+        names: a name per coordinate, for error messages (default ``"coordinate <i>"``).
 
     Attributes:
         y, v: the state [m, rad] and [m/s, rad/s], updated in place by :meth:`advance`.
             Write into them in place, then call :meth:`moved`.
         tau0: the torque held over a step [N, N m]; fill it in place before :meth:`advance`.
-        D, angular, substeps, max_step_angle: as given (the last two may be changed).
+        D, angular, substeps, max_step_angle, max_substeps, names: as given (``substeps``,
+            ``max_step_angle`` and ``max_substeps`` may be changed).
         last_substeps: sub-steps the last :meth:`advance` took (0 before the first).
     """
 
@@ -108,12 +128,16 @@ class RK4:
         angular: np.ndarray,
         substeps: int = 1,
         max_step_angle: float | None = None,
+        max_substeps: int | None = 1000,
+        names: Sequence[str] | None = None,
     ):
         n = D.shape[0]
         self.D = D
         self.angular = np.asarray(angular, dtype=np.int64)
         self.substeps = substeps
         self.max_step_angle = max_step_angle
+        self.max_substeps = max_substeps
+        self.names = list(names) if names is not None else [f"coordinate {i}" for i in range(n)]
         self.y = np.zeros(n)
         self.v = np.zeros(n)
         self.tau0 = np.zeros(n)
@@ -138,16 +162,27 @@ class RK4:
 
         Returns:
             The time at the end of the step [s] (the sum of the sub-steps).
+
+        Raises:
+            PlantError: the step needs more than ``max_substeps`` sub-steps (nothing is
+                integrated), or its state is not finite (``y``, ``v`` are restored).
         """
         n_sub = self.substeps
         if self.max_step_angle is not None:
-            n_sub = max(n_sub, math.ceil(self._fastest * dt / self.max_step_angle))
+            need = math.ceil(self._fastest * dt / self.max_step_angle)
+            if need > n_sub:
+                if self.max_substeps is not None and need > self.max_substeps:
+                    raise self._too_many_substeps(need, dt)
+                n_sub = need
         self.last_substeps = n_sub
         h = dt / n_sub
         h2, h6 = 0.5 * h, h / 6.0
         y, v, ys, vs = self.y, self.v, self._ys, self._vs
         acc_y, acc_v, tau0, D, tau = self._acc_y, self._acc_v, self.tau0, self.D, self._tau
         angular, stage = self.angular, _rk4_stage
+        # With one sub-step a failed update leaves (y, v) untouched (_rk4_last); with more,
+        # the state at the start of the step is kept to go back to.
+        start = (y.copy(), v.copy(), self._fastest, t) if n_sub > 1 else None
         # The one RK4 loop of the plant, whatever accel is: on the rolling model without
         # external forces (the hot path, ~14 us per plant step) a closure around pin.aba, else
         # a formulation's Python method. The closure costs ~0.05 us per stage over calling
@@ -158,7 +193,27 @@ class RK4:
             stage(y, v, ys, vs, accel(y, v, tau, t), 1.0, h2, acc_y, acc_v, tau0, D, tau)
             stage(y, v, ys, vs, accel(ys, vs, tau, t + h2), 2.0, h2, acc_y, acc_v, tau0, D, tau)
             stage(y, v, ys, vs, accel(ys, vs, tau, t + h2), 2.0, h, acc_y, acc_v, tau0, D, tau)
-            self._fastest = _rk4_last(y, v, vs, accel(ys, vs, tau, t + h), acc_y, acc_v, h6,
-                                      angular)  # fmt: skip
+            fastest = _rk4_last(y, v, vs, accel(ys, vs, tau, t + h), acc_y, acc_v, h6, angular)
+            if fastest != fastest:  # NaN: the update was not finite, (y, v) not written
+                if start is not None:
+                    y[:], v[:], self._fastest, t0 = start
+                else:
+                    t0 = t
+                raise PlantError(
+                    f"the state is not finite after an RK4 step of {dt:g} s from t = {t0:g} s; "
+                    "it is left as it was before the step"
+                )
+            self._fastest = fastest
             t += h
         return t
+
+    def _too_many_substeps(self, n_sub: int, dt: float) -> PlantError:
+        """The error of a step that needs ``n_sub`` sub-steps, naming the fastest coordinate."""
+        rates = np.abs(self.v[self.angular])
+        i = int(self.angular[int(np.argmax(rates))])
+        return PlantError(
+            f"{self.names[i]} turns at {self.v[i]:.3g} rad/s: keeping to max_step_angle = "
+            f"{self.max_step_angle:g} rad per sub-step needs {n_sub} RK4 sub-steps in this "
+            f"{dt:g} s step, more than max_substeps = {self.max_substeps}; the state is left "
+            "as it was before the step"
+        )

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.errors import PlantError, TwmmInputError
 from twmm_wbc.model import Robot, load_robot
 from twmm_wbc.state import PhysicalState
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, one_of, positive
@@ -83,6 +83,9 @@ class Plant:
         method: ``"rolling"`` (one ABA per RK4 stage on the model with the rolling constraint
             built in) or ``"constrained"`` (the full model with the constraint force); see the
             module docstring. Both are exact; ``"rolling"`` is about 5x faster.
+        max_substeps: most sub-steps ``max_step_angle`` may ask for in one :meth:`step`
+            (1000 at dt = 1 ms: a joint at 50000 rad/s); a step that needs more raises
+            :class:`~twmm_wbc.errors.PlantError`. None: no cap.
     """
 
     def __init__(
@@ -96,11 +99,16 @@ class Plant:
         wheel_damping: float = 0.0,
         max_step_angle: float | None = 0.05,
         method: str = "rolling",
+        max_substeps: int | None = 1000,
     ):
         self.robot = robot if robot is not None else load_robot()
         self.dt = positive("dt", dt)
         if not isinstance(substeps, int) or substeps < 1:
             raise TwmmInputError(f"substeps: must be an integer >= 1, got {substeps!r}")
+        if max_substeps is not None and (not isinstance(max_substeps, int) or max_substeps < 1):
+            raise TwmmInputError(
+                f"max_substeps: must be an integer >= 1 or None, got {max_substeps!r}"
+            )
         max_step_angle = (
             None if max_step_angle is None else positive("max_step_angle", max_step_angle)
         )
@@ -129,7 +137,8 @@ class Plant:
         contiguous = len(arm) and np.array_equal(arm, np.arange(arm[0], arm[0] + len(arm)))
         self._arm_slice = slice(arm[0], arm[0] + len(arm)) if contiguous else arm
         self._theta_w = dyn.theta_w
-        self._rk4 = RK4(dyn.D, dyn.angular(), substeps, max_step_angle)
+        self._rk4 = RK4(dyn.D, dyn.angular(), substeps, max_step_angle, max_substeps,
+                        _coordinate_names(dyn.model))  # fmt: skip
         self._y, self._v, self._tau0 = self._rk4.y, self._rk4.v, self._rk4.tau0
         self.t = 0.0
         self.n_saturated = 0
@@ -152,6 +161,15 @@ class Plant:
     @max_step_angle.setter
     def max_step_angle(self, value: float | None) -> None:
         self._rk4.max_step_angle = value
+
+    @property
+    def max_substeps(self) -> int | None:
+        """Most sub-steps ``max_step_angle`` may ask for in one step; None: no cap."""
+        return self._rk4.max_substeps
+
+    @max_substeps.setter
+    def max_substeps(self, value: int | None) -> None:
+        self._rk4.max_substeps = value
 
     @property
     def last_substeps(self) -> int:
@@ -291,14 +309,39 @@ class Plant:
 
         Returns:
             What was applied, and whether a torque limit clipped it.
+
+        Raises:
+            TwmmInputError: a torque is not a finite number, or ``tau_arm`` has the wrong size.
+            PlantError: the state after the step would not be finite (torques too large for the
+                dynamics, e.g. ``1e308`` with ``limit_torques=False``), or the rates reached
+                need more than ``max_substeps`` sub-steps. The plant keeps its state and time.
         """
         info = self.saturate(tau_w, tau_arm)  # fills the held torque tau0
-        if info.saturated:
-            self.n_saturated += 1
         dyn = self._dynamics
         accel = dyn.acceleration if dyn.forces else dyn.free_acceleration
-        self.t = self._rk4.advance(accel, self.t, self.dt)
+        try:
+            self.t = self._rk4.advance(accel, self.t, self.dt)
+        except PlantError as exc:
+            raise self._step_error(info, exc) from None
+        if info.saturated:
+            self.n_saturated += 1
         return info
+
+    def _step_error(self, info: StepInfo, exc: PlantError) -> PlantError:
+        """``exc`` (from the integrator) with the step's torques and what they mean."""
+        r = self.robot
+        names = ["tau_w", *(f"tau{i + 1}" for i in range(r.n_arm))]
+        values = [info.tau_w, *map(float, info.tau_arm)]
+        limits = [r.wheel_effort, *map(float, r.arm_effort)]
+        k = max(range(len(values)), key=lambda i: abs(values[i]) / limits[i])
+        arm = ", ".join(f"{v:.3g}" for v in info.tau_arm)
+        return PlantError(
+            f"Plant.step at t = {self.t:g} s: {exc}. This step's torques: tau_w = "
+            f"{info.tau_w:.3g} N m, tau_arm = [{arm}] N m (limit_torques={self.limit_torques}; "
+            f"the largest against its motor's limit: {names[k]} = {values[k]:.3g} N m, limit "
+            f"{limits[k]:g} N m). Torques far beyond the motors' limits, in this step or "
+            "earlier ones, drive the plant out of the range it can integrate."
+        )
 
     # ------------------------------------------------------------------ energy
     def energy(self) -> tuple[float, float]:
@@ -313,3 +356,14 @@ class Plant:
         r, v = self.robot, self.v
         rel = v[r.idx_x] / r.R - v[r.idx_pitch]
         return float(tau_w * rel + np.dot(tau_arm, v[r.idx_arm]))
+
+
+def _coordinate_names(model: pin.Model) -> list[str]:
+    """A name per velocity coordinate of a Pinocchio model, for messages ("joint 'joint3'")."""
+    names = [""] * model.nv
+    for j in range(1, model.njoints):
+        jm = model.joints[j]
+        for k in range(jm.nv):
+            suffix = f"[{k}]" if jm.nv > 1 else ""
+            names[jm.idx_v + k] = f"joint {model.names[j]!r}{suffix}"
+    return names

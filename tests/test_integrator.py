@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from twmm_wbc import PhysicalState
+from twmm_wbc.errors import PlantError
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.integrator import RK4, with_friction
 
@@ -113,3 +114,42 @@ def test_stage_times_and_torque_per_stage():
                                     s1 + h]  # fmt: skip
     assert all(tau == 3.0 for _, tau in seen)
     assert t_end == s1 + h
+
+
+@pytest.mark.parametrize("substeps", [1, 3])
+def test_a_step_that_is_not_finite_raises_and_keeps_the_state(substeps):
+    """A step whose update is not finite raises PlantError, with (y, v) as before the step
+    (one sub-step or several); the integrator goes on from there."""
+    rk = RK4(np.zeros((2, 2)), np.array([1]), substeps=substeps)
+    rk.y[:] = [1.0, 2.0]
+    rk.v[:] = [0.5, -0.5]
+    rk.moved()
+    calls = []
+
+    def blows_up(y, v, tau, t):
+        calls.append(t)
+        return np.array([0.0, np.inf]) if len(calls) > 4 * (substeps - 1) else np.zeros(2)
+
+    with pytest.raises(PlantError, match=r"not finite.*left as it was"):
+        rk.advance(blows_up, 0.0, 0.01)
+    np.testing.assert_array_equal(rk.y, [1.0, 2.0])
+    np.testing.assert_array_equal(rk.v, [0.5, -0.5])
+    assert rk.advance(lambda y, v, tau, t: np.zeros(2), 0.0, 0.01) == pytest.approx(0.01)
+    np.testing.assert_allclose(rk.y, [1.005, 1.995])
+
+
+def test_substeps_are_capped_and_the_rate_is_named():
+    """A rate that needs more than max_substeps sub-steps raises before integrating, naming
+    the coordinate and its rate; None lifts the cap."""
+    rk = RK4(np.zeros((2, 2)), np.array([0, 1]), max_step_angle=0.05, max_substeps=1000,
+             names=["x", "joint 'elbow'"])  # fmt: skip
+    rk.v[:] = [3.0, -1e5]
+    rk.moved()
+    zero = lambda y, v, tau, t: np.zeros(2)  # noqa: E731
+    with pytest.raises(PlantError, match=r"joint 'elbow' turns at -1e\+05 rad/s.* 2000 RK4 sub"):
+        rk.advance(zero, 0.0, 1e-3)
+    np.testing.assert_array_equal(rk.y, [0.0, 0.0])  # nothing integrated
+    assert rk.last_substeps == 0
+    rk.max_substeps = None
+    rk.advance(zero, 0.0, 1e-3)
+    assert rk.last_substeps == 2000

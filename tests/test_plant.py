@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from twmm_wbc import PhysicalState, TwmmInputError
+from twmm_wbc.errors import PlantError
 from twmm_wbc.sim import ExternalForce, Plant
 from twmm_wbc.sim.plant import FORMULATIONS, METHODS
 
@@ -192,3 +193,36 @@ def test_options_and_forces_reach_the_integrator_and_formulation(table4):
     assert np.abs(p.acceleration(0.0, np.zeros(3)) - free).max() > 1e-3
     p.forces = []
     np.testing.assert_array_equal(p.acceleration(0.0, np.zeros(3)), free)
+
+
+@methods
+def test_an_overflowing_torque_raises_and_keeps_the_state(table4, method):
+    """Unlimited 1e308 N m overflows the dynamics: PlantError (a TwmmInputError) naming the
+    torque and its value, and the plant stays where it was (never a NaN state)."""
+    p = Plant(limit_torques=False, method=method)
+    p.reset(table4_state(table4))
+    before = p.state.as_dict()
+    with pytest.raises(PlantError, match=r"not finite.*tau_w = 1e\+308 N m") as err:
+        p.step(1e308, np.zeros(3))
+    assert isinstance(err.value, TwmmInputError)
+    assert p.state.as_dict() == before and p.t == 0.0
+    p.step(0.0, np.zeros(3))  # and it goes on from there
+    assert p.t == pytest.approx(1e-3) and np.isfinite(list(p.state.as_dict().values())).all()
+
+
+def test_runaway_rates_hit_the_substep_cap(table4):
+    """1e6 N m unlimited spins the arm to ~1e6 rad/s; the next step would need ~1e5 sub-steps:
+    it raises instead, naming the joint and its rate, and leaves the state as it was."""
+    p = Plant(limit_torques=False)
+    assert p.max_substeps == 1000
+    p.reset(table4_state(table4))
+    p.step(1e6, np.zeros(3))
+    before = p.state.as_dict()
+    with pytest.raises(PlantError, match=r"joint 'joint\d' turns at [-+\d.e]+ rad/s.*"
+                       r"max_substeps = 1000"):  # fmt: skip
+        p.step(0.0, np.zeros(3))
+    assert p.state.as_dict() == before and p.t == pytest.approx(1e-3)
+    p.max_substeps = 5
+    assert p._rk4.max_substeps == 5
+    with pytest.raises(TwmmInputError, match="max_substeps"):
+        Plant(max_substeps=0)

@@ -21,3 +21,9 @@ class RobotDescriptionError(TwmmInputError):
 
 class FallDetected(TwmmError):
     """The passive pitch left its allowed range."""
+
+
+class PlantError(TwmmInputError):
+    """The simulated plant cannot take a step: its state would not be finite, or the rates it
+    reached need more RK4 sub-steps than allowed (torques far beyond any motor's, e.g. with
+    ``limit_torques=False``). The plant keeps the state it had before the step."""
