@@ -61,3 +61,26 @@ def test_text_and_file_read_alike(tmp_path):
     np.testing.assert_array_equal(from_text.link_coms["link1"], [0.0, 0.0, 0.10])
     with pytest.raises(RobotDescriptionError, match=r"made-up source.*XML"):
         parse_urdf("<robot", "made-up source")
+
+
+def test_load_robot_takes_the_xml_text_as_well_as_a_path(tmp_path):
+    """A str that starts with '<' (after blanks) or contains '<robot' is the URDF itself."""
+    text = make_urdf()
+    path = tmp_path / "twmm.urdf"
+    path.write_text(text)
+    from_path = load_robot(path)
+    for given in (text, "\n  " + text, text.split("?>", 1)[1]):
+        robot = load_robot(given)
+        assert robot.urdf_path is None and robot.urdf_text == given.lstrip()
+        assert robot.total_mass == from_path.total_mass and robot.n_arm == 3
+    assert load_robot(str(path)).urdf_path == path  # a str that is a path stays a path
+    with pytest.raises(RobotDescriptionError, match=r"the URDF text.*XML"):
+        load_robot("<robot")
+
+
+def test_a_name_no_file_can_have_says_what_is_expected(tmp_path):
+    """Neither a file nor XML: one line naming the problem, not an OSError echoing it all."""
+    with pytest.raises(RobotDescriptionError, match=r"cannot read .*5000 characters.*expected"):
+        load_robot("x" * 5000)
+    with pytest.raises(RobotDescriptionError, match="is not a file"):
+        load_robot(tmp_path)

@@ -174,3 +174,13 @@ def test_payload_adds_its_mass_to_the_arm(robot, table4):
     before, after = robot.arm_cog(qr, vr).pos, heavy.arm_cog(qr, vr).pos
     expected = (robot.arm_mass * before + 0.5 * ee) / heavy.arm_mass
     np.testing.assert_allclose(after, expected, atol=1e-12)
+
+
+def test_dynamics_name_the_expected_length(robot):
+    """A reduced vector of the wrong length is refused, saying how long it must be."""
+    with pytest.raises(TwmmInputError, match=r"qr: expected 5 values, got .*\(3,\)"):
+        robot.mass_matrix(np.zeros(3))
+    with pytest.raises(TwmmInputError, match=r"vr: expected 5 values"):
+        robot.nonlinear_effects(np.zeros(5), np.zeros(4))
+    with pytest.raises(TwmmInputError, match=r"qr: expected 5 values"):
+        robot.generalized_gravity(np.zeros(6))

@@ -59,6 +59,13 @@ def default_urdf_path() -> Path:
     raise RobotDescriptionError("the shipped robot/twmm.urdf was not found in the installation")
 
 
+def is_urdf_text(urdf: str | Path) -> bool:
+    """Whether ``urdf`` is URDF XML text rather than a path: a ``str`` whose first non-blank
+    character is ``<``, or that contains ``<robot``. A :class:`~pathlib.Path` is always a path.
+    """
+    return isinstance(urdf, str) and (urdf.lstrip().startswith("<") or "<robot" in urdf)
+
+
 def read_urdf(path: Path) -> UrdfFacts:
     """Read a URDF file and check its structure.
 
@@ -69,13 +76,26 @@ def read_urdf(path: Path) -> UrdfFacts:
         RobotDescriptionError: the file is missing, unreadable, not XML, or breaks a rule.
     """
     path = Path(path)
-    if not path.exists():
-        raise RobotDescriptionError(f"urdf: no such file {str(path)!r}")
     try:
+        if not path.is_file():
+            if path.exists():
+                raise RobotDescriptionError(f"urdf: {_shown(path)} is not a file")
+            raise RobotDescriptionError(f"urdf: no such file {_shown(path)}")
         text = path.read_text()
-    except OSError as exc:
-        raise RobotDescriptionError(f"urdf: cannot read {str(path)!r}: {exc.strerror}") from exc
+    except OSError as exc:  # e.g. a name too long for the file system
+        raise RobotDescriptionError(
+            f"urdf: cannot read {_shown(path)}: {exc.strerror} (a path to a URDF file, or the "
+            "URDF's XML text, is expected)"
+        ) from exc
     return parse_urdf(text, str(path))
+
+
+def _shown(path: Path, limit: int = 120) -> str:
+    """``path`` quoted for a message, shortened in the middle beyond ``limit`` characters."""
+    text = str(path)
+    if len(text) <= limit:
+        return repr(text)
+    return f"{text[: limit // 2]!r}...{text[-limit // 2 :]!r} ({len(text)} characters)"
 
 
 def parse_urdf(text: str, source: str) -> UrdfFacts:

@@ -20,7 +20,15 @@ import pinocchio as pin
 from .assembly import AXLE_FRAME, BASE_JOINT, PITCH_JOINT, assemble
 from .chart import Chart, UpperToSymmetric, _pin_state, _reduce_dynamics
 from .cog import ArmCoG, _cog_kinematics
-from .description import BODY_LINK, EE_FRAME, WHEEL_JOINTS, default_urdf_path, parse_urdf, read_urdf
+from .description import (
+    BODY_LINK,
+    EE_FRAME,
+    WHEEL_JOINTS,
+    default_urdf_path,
+    is_urdf_text,
+    parse_urdf,
+    read_urdf,
+)
 from .errors import RobotDescriptionError
 from .state import PhysicalState
 from .validation import as_vector
@@ -384,12 +392,17 @@ def load_robot(urdf: str | Path | None = None) -> Robot:
     """Load a robot description (default: the shipped paper robot ``robot/twmm.urdf``).
 
     Args:
-        urdf: path to a URDF following the conventions of ``robot/README.md``.
+        urdf: a URDF following the conventions of ``robot/README.md``: a path to the file, or
+            the XML text itself (a ``str`` that starts with ``<`` after blanks, or contains
+            ``<robot``; leading blanks are dropped, and the robot's ``urdf_path`` is None).
 
     Raises:
-        RobotDescriptionError: the file is missing or malformed, or lacks the body link, the two
-            wheel joints, or a serial arm of revolute +y joints.
+        RobotDescriptionError: the file is missing or unreadable, the XML is malformed, or it
+            lacks the body link, the two wheel joints, or a serial arm of revolute +y joints.
     """
+    if urdf is not None and is_urdf_text(urdf):
+        facts = parse_urdf(urdf.lstrip(), "the URDF text")
+        return Robot(None, facts.text, facts.R, facts.tread, facts.link_coms)
     path = default_urdf_path() if urdf is None else Path(urdf)
     facts = read_urdf(path)
     return Robot(path, facts.text, facts.R, facts.tread, facts.link_coms)
