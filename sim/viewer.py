@@ -10,7 +10,11 @@ JavaScript, into one HTML file that plays offline with meshcat's animation contr
 from __future__ import annotations
 
 import base64
+import contextlib
+import io
 import math
+import sys
+import time
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -116,7 +120,7 @@ class RobotScene:
 
         self.robot = robot
         self.vis = vis
-        self.visuals = urdf_visuals(robot.urdf_path.read_text())
+        self.visuals = urdf_visuals(robot.urdf_text)
         m = robot.model
         self._frames = [m.getFrameId(v.link) for v in self.visuals]
         self._data = m.createData()
@@ -239,16 +243,39 @@ def _sequential(commands: list[bytes]) -> str:
 
 
 class LiveViewer:
-    """Streams a run to a meshcat server (started here) at about ``fps`` frames per second."""
+    """Streams a run to a meshcat server (started here) at about ``fps`` frames per second.
 
-    def __init__(self, robot: Robot, fps: float = 30.0):
+    meshcat's own "You can open the visualizer by visiting the following URL" lines are kept
+    off stdout: the caller prints :attr:`url` where it wants it.
+
+    Args:
+        robot: the robot to draw (the plant's).
+        fps: frames per second of simulated time [1/s].
+        realtime: pace the frames at simulated time: :meth:`update` sleeps until the wall
+            time since the first frame reaches the row's simulated time (a run faster than
+            real time then plays at real time; a slower one is never delayed). False: every
+            frame is sent as soon as its row arrives.
+
+    Attributes:
+        vis: the ``meshcat.Visualizer``; url: the address of its page; scene: the drawing.
+    """
+
+    def __init__(self, robot: Robot, fps: float = 30.0, realtime: bool = False):
         import meshcat
 
-        self.vis = meshcat.Visualizer()
+        said = io.StringIO()
+        try:
+            with contextlib.redirect_stdout(said):
+                self.vis = meshcat.Visualizer()
+        except BaseException:
+            sys.stderr.write(said.getvalue())  # what meshcat printed about a failed start
+            raise
         self.url = self.vis.url()
         self.scene = RobotScene(robot, self.vis)
         self.fps = fps
+        self.realtime = bool(realtime)
         self._next = 0.0
+        self._start: tuple[float, float] | None = None  # (simulated, wall) time of frame one
 
     def close(self) -> None:
         """Stop the meshcat server this viewer started."""
@@ -258,7 +285,27 @@ class LiveViewer:
             proc.wait(timeout=10)
 
     def update(self, row: dict) -> None:
-        """Show a row if its time has come (call every tick; cheap otherwise)."""
-        if row["t"] + 1e-12 >= self._next:
+        """Show a row if its time has come (call every tick; cheap otherwise).
+
+        Args:
+            row: one tick's logged values (``t`` [s], the state names, the CoG columns).
+        """
+        t = row["t"]
+        if self._start is not None and t < self._start[0]:
+            self._start, self._next = None, t  # time went back: a new run
+        if t + 1e-12 >= self._next:
+            if self.realtime:
+                self._pace(t)
             self.scene.show(row)
-            self._next = row["t"] + 1.0 / self.fps
+            self._next = t + 1.0 / self.fps
+
+    def _pace(self, t: float) -> None:
+        """Sleep until the wall time since the first frame reaches ``t`` [s] of simulated
+        time since it."""
+        now = time.perf_counter()
+        if self._start is None:
+            self._start = (t, now)
+            return
+        wait = (t - self._start[0]) - (now - self._start[1])
+        if wait > 0.0:
+            time.sleep(wait)

@@ -102,3 +102,61 @@ def test_live_viewer_serves_on_loopback(robot):
             assert resp.status == 200
     finally:
         live.close()
+
+
+def _row(t: float) -> dict:
+    return {"t": t, "x": 0.1 * t, "theta_w": 0.5 * t, "q0": 0.0, "q1": -0.5, "q2": 1.5,
+            "q3": 0.9, "x_cog": 0.0, "z_cog": 0.3}  # fmt: skip
+
+
+def test_live_viewer_leaves_the_url_to_the_caller(robot, capsys):
+    """meshcat's own "You can open the visualizer..." lines do not reach stdout: the CLI
+    prints the URL once, itself."""
+    from twmm_wbc.sim.viewer import LiveViewer
+
+    live = LiveViewer(robot)
+    try:
+        out = capsys.readouterr().out
+        assert "You can open" not in out and live.url not in out
+        assert out == ""
+    finally:
+        live.close()
+
+
+def test_live_viewer_paces_frames_at_simulated_time(robot):
+    """realtime=True: 0.4 s of simulated ticks take about 0.4 s of wall time; the default
+    sends the frames as fast as the rows come."""
+    import inspect
+    import time
+
+    from twmm_wbc.sim.viewer import LiveViewer
+
+    live = LiveViewer(robot, fps=25.0, realtime=True)
+    try:
+        ticks = [k * 1e-3 for k in range(401)]
+        t0 = time.perf_counter()
+        for t in ticks:
+            live.update(_row(t))
+        paced = time.perf_counter() - t0
+        assert 0.38 <= paced < 2.0
+        live.realtime = False  # as LiveViewer(robot) has it; time back at 0: a new run
+        t0 = time.perf_counter()
+        for t in ticks:
+            live.update(_row(t))
+        assert time.perf_counter() - t0 < 0.25
+    finally:
+        live.close()
+    assert inspect.signature(LiveViewer).parameters["realtime"].default is False
+
+
+def test_a_robot_built_from_text_is_drawn():
+    """The scene reads the robot's URDF text, so a robot with no file (urdf_path None) draws."""
+    import meshcat
+
+    from twmm_wbc import RobotParams, robot_from_params
+    from twmm_wbc.sim.viewer import RobotScene, _RecordingWindow
+
+    r = robot_from_params(RobotParams())
+    assert r.urdf_path is None
+    scene = RobotScene(r, meshcat.Visualizer(window=_RecordingWindow()))
+    assert any("left_wheel" in p for p in scene.transforms(_row(0.0)))
