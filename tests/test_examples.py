@@ -1,0 +1,67 @@
+"""The example scripts: run as a user runs them, outputs where they say, no raw solver noise."""
+
+from __future__ import annotations
+
+import importlib.util
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+def _example(name: str, monkeypatch):
+    """Import an example script as a module (it is not a package), for this test only."""
+    spec = importlib.util.spec_from_file_location(f"example_{name}", EXAMPLES / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, spec.name, module)  # dataclasses look the module up
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_compare_qp_wpi_quick_writes_into_its_out_folder(tmp_path):
+    """--quick into --out: the table with the QP status column on stdout and in the folder,
+    the PNG there, nothing in the current directory, and no raw UserWarning on stderr."""
+    cwd, out = tmp_path / "cwd", tmp_path / "out"
+    cwd.mkdir()
+    proc = subprocess.run(
+        [sys.executable, str(EXAMPLES / "compare_qp_wpi.py"), "--quick", "--out", str(out)],
+        cwd=cwd, capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert "UserWarning" not in proc.stderr and "site-packages" not in proc.stderr
+    header = proc.stdout.splitlines()[0]
+    assert "QP status" in header and "warnings" in header
+    rows = [ln for ln in proc.stdout.splitlines() if ln.startswith(("shipped", "q1 <="))]
+    assert len(rows) == 4
+    assert all(ln.rstrip().endswith(" -") for ln in rows if " wpi " in ln)  # no QP, no status
+    qp_rows = [ln for ln in rows if " wpi " not in ln]
+    assert all("optimal" in ln for ln in qp_rows)
+    assert sorted(p.name for p in out.iterdir()) == ["compare_qp_wpi.png", "table.txt"]
+    assert (out / "compare_qp_wpi.png").read_bytes()[:4] == b"\x89PNG"
+    assert "QP status" in (out / "table.txt").read_text()
+    assert list(cwd.iterdir()) == []
+    again = subprocess.run(
+        [sys.executable, str(EXAMPLES / "compare_qp_wpi.py"), "--quick", "--out", str(out)],
+        cwd=cwd, capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert again.returncode == 2 and "exists already" in again.stderr
+
+
+def test_solver_warnings_are_counted_not_printed(capfd, monkeypatch):
+    """What OSQP says through qpsolvers (``UserWarning: OSQP exited with status ...``) is
+    recorded and counted per message, every time it is raised, and not printed."""
+    example = _example("compare_qp_wpi", monkeypatch)
+    with example.counted_warnings() as counts:
+        for _ in range(3):
+            warnings.warn("OSQP exited with status 'maximum iterations reached'", stacklevel=1)
+        warnings.warn("OSQP exited with status 'primal infeasible'", stacklevel=1)
+    assert counts == {
+        "UserWarning: OSQP exited with status 'maximum iterations reached'": 3,
+        "UserWarning: OSQP exited with status 'primal infeasible'": 1,
+    }
+    captured = capfd.readouterr()
+    assert captured.err == "" and captured.out == ""
+    assert example.status_text(example.Counter(optimal=5, clipped=2)) == "optimal 5 clipped 2"
+    assert example.status_text(example.Counter()) == "-"
