@@ -1,4 +1,5 @@
-"""The example scripts: run as a user runs them, outputs where they say, no raw solver noise."""
+"""The example scripts: run as a user runs them, outputs where they say, no raw solver noise;
+and the dependency ranges the install (and so the examples) rely on."""
 
 from __future__ import annotations
 
@@ -65,3 +66,46 @@ def test_solver_warnings_are_counted_not_printed(capfd, monkeypatch):
     assert captured.err == "" and captured.out == ""
     assert example.status_text(example.Counter(optimal=5, clipped=2)) == "optimal 5 clipped 2"
     assert example.status_text(example.Counter()) == "-"
+
+
+def _requirements() -> dict:
+    """pyproject.toml's [project] dependencies, name -> Requirement."""
+    from packaging.requirements import Requirement
+
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        import tomli as tomllib
+    project = tomllib.loads((EXAMPLES.parent / "pyproject.toml").read_text())["project"]
+    reqs = [Requirement(r) for r in project["dependencies"]]
+    return {r.name: r for r in reqs}
+
+
+def test_lockstep_dependencies_share_one_bounded_range():
+    """example-robot-data-loaders pins example-robot-data to its own version: both take the
+    same range, bounded above, so pip does not fetch a newer example-robot-data (131 MB) that
+    no loaders release accepts and then backtrack. Offline: the installed metadata says who
+    pins whom, and the installed versions satisfy the ranges."""
+    from importlib.metadata import PackageNotFoundError, distribution
+
+    from packaging.requirements import Requirement
+    from packaging.utils import canonicalize_name
+
+    ours = {canonicalize_name(k): v for k, v in _requirements().items()}
+    pairs = []
+    for name, req in ours.items():
+        try:
+            dist = distribution(name)
+        except PackageNotFoundError:
+            continue
+        assert req.specifier.contains(dist.version, prereleases=True), (name, dist.version)
+        for text in dist.requires or []:
+            dep = Requirement(text)
+            pinned = [s for s in dep.specifier if s.operator == "=="]
+            if canonicalize_name(dep.name) in ours and pinned and dep.marker is None:
+                pairs.append((name, canonicalize_name(dep.name), pinned[0].version))
+    assert any(p[:2] == ("example-robot-data-loaders", "example-robot-data") for p in pairs)
+    for pinner, pinned, version in pairs:
+        a, b = ours[pinner].specifier, ours[pinned].specifier
+        assert a == b, f"{pinner} pins {pinned} == {version}: give both the same range"
+        assert any(s.operator in ("<", "<=", "~=", "==") for s in b), f"{pinned}: no upper bound"
