@@ -8,7 +8,7 @@ in :mod:`twmm_wbc.sim`. See ``docs/architecture.md``.
 
 # importing the controller registers the built-in parts
 from .controller import Command, ControllerConfig, Torques, WholeBodyController
-from .errors import FallDetected, RobotDescriptionError, TwmmError, TwmmInputError
+from .errors import FallDetected, PlantError, RobotDescriptionError, TwmmError, TwmmInputError
 from .interfaces import ArmTask, Balancer, PitchModelSource
 from .model import ArmCoG, Robot, RobotTerms, default_urdf_path, load_robot, robot_from_params
 from .params import RobotParams, make_urdf
@@ -38,6 +38,7 @@ __all__ = [
     "FallDetected",
     "PhysicalState",
     "PitchModelSource",
+    "PlantError",
     "Registry",
     "Robot",
     "RobotDescriptionError",
