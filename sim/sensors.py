@@ -8,8 +8,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.state import PhysicalState
 from twmm_wbc.validation import non_negative, positive
+
+#: the longest delay line, in control ticks (it holds one sample a tick)
+MAX_DELAY_TICKS = 10_000_000
 
 
 @dataclass(frozen=True)
@@ -34,9 +38,20 @@ class SignalSpec:
             positive("rate", self.rate)
         non_negative("noise", self.noise)
         non_negative("delay", self.delay)
-        for i, (start, duration) in enumerate(self.dropouts):
-            non_negative(f"dropouts[{i}].start", start)
-            positive(f"dropouts[{i}].duration", duration)
+        try:
+            windows = [tuple(w) for w in self.dropouts]
+        except TypeError:
+            raise TwmmInputError(
+                f"dropouts: expected (start, duration) pairs [s], got {self.dropouts!r}"
+            ) from None
+        for i, window in enumerate(windows):
+            if len(window) != 2:
+                raise TwmmInputError(
+                    f"dropouts[{i}]: expected (start, duration) [s], got {window!r}"
+                )
+            non_negative(f"dropouts[{i}].start", window[0])
+            positive(f"dropouts[{i}].duration", window[1])
+        object.__setattr__(self, "dropouts", tuple((float(s), float(d)) for s, d in windows))
 
     def dropped(self, t: float) -> bool:
         """Whether the sensor returns NaN at time ``t`` [s]."""
@@ -58,6 +73,12 @@ class PitchSensor:
                  dt: float = 1e-3, seed: int = 0):  # fmt: skip
         self.specs = {"q0": q0 or SignalSpec(), "dq0": dq0 or SignalSpec()}
         self.dt = positive("dt", dt)
+        for name, spec in self.specs.items():
+            if spec.delay / self.dt > MAX_DELAY_TICKS:
+                raise TwmmInputError(
+                    f"{name}.delay: {spec.delay:g} s is more than {MAX_DELAY_TICKS} ticks of "
+                    f"{self.dt:g} s"
+                )
         self.rng = np.random.default_rng(seed)
         self.reset()
 

@@ -1,0 +1,75 @@
+"""The pitch sensor model: rate, delay and dropout windows (NaN samples)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.sim.sensors import PitchSensor, SignalSpec
+from twmm_wbc.state import PhysicalState
+
+
+def _state(q0: float, dq0: float = 0.0) -> PhysicalState:
+    return PhysicalState(q0=q0, dq0=dq0, q=np.zeros(3), dq=np.zeros(3))
+
+
+def _trace(sensor: PitchSensor, n: int, dt: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
+    """Measured (q0, dq0) of the true signal q0 = t, dq0 = 2 t over n ticks."""
+    sensor.reset()
+    q0, dq0 = [], []
+    for k in range(n):
+        t = k * dt
+        m = sensor.measure(t, _state(t, 2 * t))
+        q0.append(m.q0)
+        dq0.append(m.dq0)
+    return np.array(q0), np.array(dq0)
+
+
+def test_a_dropout_window_gives_nan_from_start_to_start_plus_duration():
+    sensor = PitchSensor(q0=SignalSpec(dropouts=((0.010, 0.005), (0.030, 0.001))))
+    q0, dq0 = _trace(sensor, 50)
+    clean_q0, clean_dq0 = _trace(PitchSensor(), 50)
+    dropped = np.isnan(q0)
+    assert np.flatnonzero(dropped).tolist() == [10, 11, 12, 13, 14, 30]
+    assert q0[~dropped].tolist() == clean_q0[~dropped].tolist()  # unchanged elsewhere
+    assert dq0.tolist() == clean_dq0.tolist()  # the other channel is untouched
+
+
+def test_dropouts_on_a_sampled_delayed_channel():
+    spec = SignalSpec(rate=100.0, delay=0.002, dropouts=((0.020, 0.010),))
+    q0, _ = _trace(PitchSensor(q0=spec), 60)
+    assert np.isnan(q0[20:30]).all()
+    assert not np.isnan(q0[:20]).any() and not np.isnan(q0[30:]).any()
+    assert q0[30] == pytest.approx(0.028)  # sampled at 30 ms, 2 ms late
+
+
+def test_dropouts_are_stored_as_float_pairs():
+    spec = SignalSpec(dropouts=[[1, 2], (3.5, 0.25)])
+    assert spec.dropouts == ((1.0, 2.0), (3.5, 0.25))
+    assert spec.dropped(1.0) and spec.dropped(2.999) and not spec.dropped(3.0)
+
+
+@pytest.mark.parametrize(
+    "dropouts, match",
+    [
+        (((-1.0, 0.1),), r"dropouts\[0\]\.start: must be >= 0"),
+        (((1.0, 0.0),), r"dropouts\[0\]\.duration: must be > 0"),
+        (((1.0, math.inf),), r"dropouts\[0\]\.duration: must be finite"),
+        (((1.0,),), r"dropouts\[0\]: expected \(start, duration\)"),
+        (((1.0, 0.1, 2.0),), r"dropouts\[0\]: expected \(start, duration\)"),
+        ((1.0, 0.1), r"dropouts: expected \(start, duration\) pairs"),
+        ((("a", 0.1),), r"dropouts\[0\]\.start: expected a number"),
+    ],
+)
+def test_bad_dropouts_are_input_errors(dropouts, match):
+    with pytest.raises(TwmmInputError, match=match):
+        SignalSpec(dropouts=dropouts)
+
+
+def test_a_delay_line_longer_than_memory_allows_is_refused():
+    with pytest.raises(TwmmInputError, match=r"q0\.delay: 1e\+308 s is more than 10000000 ticks"):
+        PitchSensor(q0=SignalSpec(delay=1e308))
+    PitchSensor(dq0=SignalSpec(delay=1.0), dt=1e-5)  # 1e5 ticks: fine
