@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from twmm_wbc.controller import Command, WholeBodyController
+from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.model import Robot, load_robot, robot_from_params
 from twmm_wbc.params import TABLE4_POSTURE_DEG, RobotParams
 from twmm_wbc.state import PhysicalState
@@ -76,15 +77,26 @@ def scenario_command(sc: Scenario):
 
 
 def build_robots(sc: Scenario) -> tuple[Robot, Robot]:
-    """(plant's robot, controller's robot); the controller's carries the model errors."""
+    """(plant's robot, controller's robot); the controller's carries the model errors.
+
+    Raises:
+        ScenarioError: a model error of the wrong shape or value (:func:`load_scenario`
+            refuses those already; this guards a :class:`Scenario` built otherwise).
+    """
     plant_robot = load_robot()
     if not sc.model_errors:
         return plant_robot, plant_robot
     n = plant_robot.n_arm
     for key, value in sc.model_errors.items():
-        if isinstance(value, tuple) and len(value) != n:
+        per_link = key in ("link_masses", "link_lengths")
+        if per_link and not (isinstance(value, tuple) and len(value) == n):
             raise ScenarioError(f"scenario.model_errors.{key}: expected {n} values, one per link")
-    believed = RobotParams().replace(**sc.model_errors)
+        if not per_link and isinstance(value, tuple):
+            raise ScenarioError(f"scenario.model_errors.{key}: expected one number")
+    try:
+        believed = RobotParams().replace(**sc.model_errors)
+    except TwmmInputError as exc:
+        raise ScenarioError(f"scenario.model_errors: {exc}") from None
     return plant_robot, robot_from_params(believed)
 
 
@@ -103,7 +115,9 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
         plant.add_force(ExternalForce(d.link, d.force, d.start, d.duration))
     if sensor is None and sc.sensors:
         specs = {
-            k: SignalSpec(rate=s.rate, noise=math.radians(s.noise), delay=s.delay)
+            k: SignalSpec(
+                rate=s.rate, noise=math.radians(s.noise), delay=s.delay, dropouts=s.dropouts
+            )
             for k, s in sc.sensors.items()
         }
         sensor = PitchSensor(q0=specs.get("q0"), dq0=specs.get("dq0"), dt=sc.dt)

@@ -4,14 +4,17 @@ A scenario fixes the duration and step, the initial state, the commands as funct
 the controller, what the controller's model gets wrong, the sensors, plant changes and
 disturbances. The paper's experiments are built in (``exp1``, ``exp2``, ``exp3``; package data
 ``sim/scenarios/*.toml``, the same files as ``examples/scenarios/``). Schema: README.md,
-"Scenario files".
+"Scenario files". The commands are in :mod:`.scenario_signals`, the range of every number in
+:mod:`.scenario_ranges`.
 """
 
 from __future__ import annotations
 
+import codecs
 import math
+import re
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -20,135 +23,49 @@ from twmm_wbc.controller import ARM_TORQUES
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.registry import ARM_TASKS, BALANCERS, PITCH_MODELS
 
+from .scenario_ranges import (
+    MAX_FILE_BYTES,
+    MAX_TICKS,
+    MAX_WINDOWS,
+    RANGES,
+    Limits,
+    ScenarioError,
+    check_free_form,
+    check_keys,
+    plant_limits,
+    show,
+    with_fall_limit,
+)
+from .scenario_signals import SIGNAL_KINDS, Signal, parse_signal
+
+#: the names of this module; the commands' (Signal, parse_signal) come from scenario_signals
+__all__ = ["BUILTIN", "MODEL_ERROR_KEYS", "NAME_PATTERN", "SIGNAL_KINDS", "Disturbance",
+           "Scenario", "ScenarioError", "SensorSpec", "Signal", "check_controller_choices",
+           "decode_scenario", "describe", "load_scenario", "parse_scenario", "parse_signal",
+           "tomllib"]  # fmt: skip
+
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
 
 BUILTIN = ("exp1", "exp2", "exp3")
-SIGNAL_KINDS = ("constant", "step", "ramp", "sine", "hold")
 MODEL_ERROR_KEYS = ("l0", "body_mass", "wheel_mass", "wheel_radius", "link_masses",
                     "link_lengths")  # fmt: skip
-
-
-class ScenarioError(TwmmInputError):
-    """A scenario file is malformed; the message starts with the key path."""
-
-
-# ------------------------------------------------------------------------------ signals
-@dataclass(frozen=True)
-class Signal:
-    """A command as a function of time; ``__call__(t)`` gives (value, rate, acceleration).
-
-    Kinds: ``constant`` (value), ``step`` (time, before, after), ``ramp`` (start, stop, from,
-    to: linear between start and stop, constant outside), ``sine`` (amplitude, frequency [Hz],
-    start, stop, offset: ``offset + A sin(2 pi f (t - start))`` on [start, stop), else offset),
-    ``hold`` (keep the value at t = 0; only for the CoG commands). Angles carry ``unit``
-    ("deg" or "rad"); values are converted to SI on load.
-    """
-
-    kind: str
-    params: dict = field(default_factory=dict)
-
-    def __call__(self, t: float) -> tuple[float, float, float]:
-        p = self.params
-        if self.kind == "constant":
-            return p["value"], 0.0, 0.0
-        if self.kind == "step":
-            return (p["after"] if t >= p["time"] else p["before"]), 0.0, 0.0
-        if self.kind == "ramp":
-            t0, t1, a, b = p["start"], p["stop"], p["from"], p["to"]
-            if t < t0:
-                return a, 0.0, 0.0
-            if t >= t1:
-                return b, 0.0, 0.0
-            slope = (b - a) / (t1 - t0)
-            return a + slope * (t - t0), slope, 0.0
-        if self.kind == "sine":
-            off = p["offset"]
-            if p["start"] <= t < p["stop"]:
-                w = 2.0 * math.pi * p["frequency"]
-                s, c = math.sin(w * (t - p["start"])), math.cos(w * (t - p["start"]))
-                A = p["amplitude"]
-                return off + A * s, A * w * c, -A * w * w * s
-            return off, 0.0, 0.0
-        raise ScenarioError(f"signal: kind {self.kind!r} has no time function")  # hold
-
-
-_SIGNAL_KEYS = {
-    "constant": {"value": 0.0},
-    "step": {"time": None, "before": 0.0, "after": None},
-    "ramp": {"start": None, "stop": None, "from": 0.0, "to": None},
-    "sine": {"amplitude": None, "frequency": None, "start": 0.0, "stop": math.inf,
-             "offset": 0.0},
-    "hold": {},
-}  # fmt: skip
-_ANGLE_KEYS = {"value", "before", "after", "from", "to", "amplitude", "offset"}
-
-
-def _number(path: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ScenarioError(f"{path}: expected a number, got {value!r}")
-    out = float(value)
-    if math.isnan(out):
-        raise ScenarioError(f"{path}: must not be NaN")
-    return out
-
-
-def _check_keys(path: str, table: dict, allowed) -> None:
-    if not isinstance(table, dict):
-        raise ScenarioError(f"{path}: expected a table, got {table!r}")
-    unknown = sorted(set(table) - set(allowed))
-    if unknown:
-        raise ScenarioError(
-            f"{path}: unknown key {unknown[0]!r}; allowed: {', '.join(sorted(allowed))}"
-        )
-
-
-def parse_signal(path: str, spec, angle: bool = False, allow_hold: bool = False) -> Signal:
-    """Validate one command table (or a bare number = constant)."""
-    if not isinstance(spec, dict):
-        spec = {"kind": "constant", "value": _number(path, spec)}
-    kind = spec.get("kind", "constant")
-    if kind not in SIGNAL_KINDS or (kind == "hold" and not allow_hold):
-        kinds = [k for k in SIGNAL_KINDS if k != "hold" or allow_hold]
-        raise ScenarioError(f"{path}.kind: {kind!r} is not one of {', '.join(kinds)}")
-    defaults = _SIGNAL_KEYS[kind]
-    allowed = {"kind", *defaults} | ({"unit"} if angle else set())
-    _check_keys(path, spec, allowed)
-    scale = 1.0
-    if angle:
-        unit = spec.get("unit")
-        if unit not in ("deg", "rad"):
-            raise ScenarioError(f"{path}.unit: angles need unit = 'deg' or 'rad', got {unit!r}")
-        scale = math.pi / 180.0 if unit == "deg" else 1.0
-    params = {}
-    for key, default in defaults.items():
-        if key not in spec:
-            if default is None:
-                raise ScenarioError(f"{path}.{key}: required for kind {kind!r}")
-            params[key] = default
-            continue
-        v = _number(f"{path}.{key}", spec[key])
-        params[key] = v * scale if key in _ANGLE_KEYS else v
-    if kind == "sine":
-        if params["frequency"] <= 0:
-            raise ScenarioError(f"{path}.frequency: must be > 0, got {params['frequency']}")
-        if params["stop"] <= params["start"]:
-            raise ScenarioError(f"{path}.stop: must be > start")
-    if kind == "ramp" and params["stop"] <= params["start"]:
-        raise ScenarioError(f"{path}.stop: must be > start")
-    return Signal(kind, params)
+#: a scenario's name becomes its output folder runs/<name>-<time>: a plain name, no path
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
 
 
 # ------------------------------------------------------------------------------ scenario
 @dataclass(frozen=True)
 class SensorSpec:
-    """rate [Hz] (None = every tick), noise std (deg or deg/s), delay [s]."""
+    """rate [Hz] (None = every tick), noise std (deg or deg/s), delay [s], dropouts:
+    ``(start, duration)`` windows [s] of NaN samples."""
 
     rate: float | None = None
     noise: float = 0.0
     delay: float = 0.0
+    dropouts: tuple[tuple[float, float], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -221,42 +138,9 @@ def _cog_tasks() -> list[str]:
     return [n for n in ARM_TASKS if "x_cog" in getattr(ARM_TASKS.get(n), "command_fields", ())]
 
 
-def parse_scenario(data: dict, name: str = "scenario") -> Scenario:
-    """Validate a scenario given as a (TOML-decoded) dict."""
-    p = "scenario"
-    _check_keys(p, data, _TOP)
-    duration = _number(f"{p}.duration", data.get("duration", 10.0))
-    if duration <= 0:
-        raise ScenarioError(f"{p}.duration: must be > 0, got {duration}")
-    dt = _number(f"{p}.dt", data.get("dt", 1e-3))
-    if not 0 < dt <= 0.01:
-        raise ScenarioError(f"{p}.dt: must be in (0, 0.01] s, got {dt}")
-    init = data.get("initial", {})
-    _check_keys(f"{p}.initial", init, _INITIAL)
-    initial = {"q0": math.radians(_number(f"{p}.initial.q0_deg", init.get("q0_deg", 0.0))),
-               "dq0": math.radians(_number(f"{p}.initial.dq0_deg", init.get("dq0_deg", 0.0))),
-               "x": _number(f"{p}.initial.x", init.get("x", 0.0)),
-               "dx": _number(f"{p}.initial.dx", init.get("dx", 0.0))}  # fmt: skip
-    q = init.get("q_deg", [-30.0, 88.0, 55.0])
-    if not isinstance(q, list) or not q:
-        raise ScenarioError(f"{p}.initial.q_deg: expected a list of angles in degrees")
-    initial["q"] = [math.radians(_number(f"{p}.initial.q_deg[{i}]", v)) for i, v in enumerate(q)]
-
-    cmds = data.get("commands", {})
-    _check_keys(f"{p}.commands", cmds, _COMMANDS)
-    commands = {}
-    if "q0" in cmds and "v" in cmds:
-        raise ScenarioError(f"{p}.commands: give q0 (pitch mode) or v (velocity mode), not both")
-    if "q0" in cmds:
-        commands["q0"] = parse_signal(f"{p}.commands.q0", cmds["q0"], angle=True)
-    if "v" in cmds:
-        commands["v"] = parse_signal(f"{p}.commands.v", cmds["v"])
-    for key in ("x_cog", "z_cog"):
-        if key in cmds:
-            commands[key] = parse_signal(f"{p}.commands.{key}", cmds[key], allow_hold=True)
-
-    ctrl = data.get("controller", {})
-    _check_keys(f"{p}.controller", ctrl, _CONTROLLER)
+def _parse_controller(p: str, ctrl) -> dict:
+    """[controller] merged over the defaults; the part names checked against the registries."""
+    check_keys(f"{p}.controller", ctrl, _CONTROLLER)
     controller = {"balancer": "backstepping", "coupling": "vdip", "arm_task": "cog",
                   "qp_backend": "daqp", "qp_fast": True, "arm_torque": "dob",
                   "fall_limit_deg": 30.0}  # fmt: skip
@@ -264,106 +148,267 @@ def parse_scenario(data: dict, name: str = "scenario") -> Scenario:
         path = f"{p}.controller.{key}"
         if key in _REGISTRIES:
             if not isinstance(value, str):
-                raise ScenarioError(f"{path}: expected a name, got {value!r}")
+                raise ScenarioError(f"{path}: expected a name, got {show(value)}")
             try:
                 _REGISTRIES[key].check(value, path)
             except TwmmInputError as exc:
                 raise ScenarioError(str(exc)) from None
         elif key in _CHOICES:
-            if value not in _CHOICES[key]:
-                raise ScenarioError(f"{path}: {value!r} is not one of {', '.join(_CHOICES[key])}")
+            if not isinstance(value, str) or value not in _CHOICES[key]:
+                raise ScenarioError(
+                    f"{path}: {show(value)} is not one of {', '.join(_CHOICES[key])}"
+                )
         elif key == "qp_fast":
             if not isinstance(value, bool):
-                raise ScenarioError(f"{path}: expected true or false, got {value!r}")
+                raise ScenarioError(f"{path}: expected true or false, got {show(value)}")
         elif key == "fall_limit_deg":
-            value = _number(path, value)
-            if not 0 < value < 90:
-                raise ScenarioError(f"{path}: must be in (0, 90) deg, got {value}")
+            value = RANGES["controller.fall_limit_deg"].check(path, value)
         elif key == "qp_backend" and not isinstance(value, str):
-            raise ScenarioError(f"{path}: expected a solver name, got {value!r}")
+            raise ScenarioError(f"{path}: expected a solver name, got {show(value)}")
         controller[key] = value
-    check_controller_choices(controller, {k: f"{p}.controller.{k}" for k in ctrl}, commands)
+    return controller
 
-    errs = data.get("model_errors", {})
-    _check_keys(f"{p}.model_errors", errs, MODEL_ERROR_KEYS)
+
+def _parse_initial(p: str, init, lim: Limits) -> dict:
+    """[initial] in SI (rad, m, rad/s, m/s); the arm angles within the plant's joint limits."""
+    check_keys(f"{p}.initial", init, _INITIAL)
+
+    def get(key: str) -> float:
+        return RANGES[f"initial.{key}"].check(f"{p}.initial.{key}", init.get(key, 0.0), lim)
+
+    initial = {"q0": math.radians(get("q0_deg")), "dq0": math.radians(get("dq0_deg")),
+               "x": get("x"), "dx": get("dx")}  # fmt: skip
+    path = f"{p}.initial.q_deg"
+    q = init.get("q_deg", [-30.0, 88.0, 55.0])
+    if not isinstance(q, list) or len(q) != lim.n_arm:
+        raise ScenarioError(
+            f"{path}: expected a list of {lim.n_arm} angles in degrees, one per arm joint, "
+            f"got {show(q)}"
+        )
+    rng = RANGES["initial.q_deg[i]"]
+    initial["q"] = [math.radians(rng.check(f"{path}[{i}]", v, lim, i)) for i, v in enumerate(q)]
+    return initial
+
+
+def _parse_commands(p: str, cmds, lim: Limits) -> dict:
+    """[commands] as :class:`Signal` s, their values within the ranges of RANGES."""
+    check_keys(f"{p}.commands", cmds, _COMMANDS)
+    commands = {}
+    if "q0" in cmds and "v" in cmds:
+        raise ScenarioError(f"{p}.commands: give q0 (pitch mode) or v (velocity mode), not both")
+    for key in ("q0", "v", "x_cog", "z_cog"):
+        if key in cmds:
+            commands[key] = parse_signal(
+                f"{p}.commands.{key}", cmds[key], angle=key == "q0",
+                allow_hold=key in ("x_cog", "z_cog"), level=RANGES[f"commands.{key}"], limits=lim,
+            )  # fmt: skip
+    return commands
+
+
+def _parse_model_errors(p: str, errs, lim: Limits) -> dict:
+    """[model_errors]: numbers, or tuples of one per link, near the plant's values."""
+    check_keys(f"{p}.model_errors", errs, MODEL_ERROR_KEYS)
     model_errors = {}
     for key, value in errs.items():
         path = f"{p}.model_errors.{key}"
-        if isinstance(value, list):
-            vals = [_number(f"{path}[{i}]", v) for i, v in enumerate(value)]
-            if any(v <= 0 for v in vals):
-                raise ScenarioError(f"{path}: values must be > 0")
-            model_errors[key] = tuple(vals)
+        if isinstance(lim.nominal[key], tuple):
+            if not isinstance(value, list) or len(value) != lim.n_arm:
+                raise ScenarioError(
+                    f"{path}: expected a list of {lim.n_arm} values, one per link, "
+                    f"got {show(value)}"
+                )
+            rng = RANGES[f"model_errors.{key}[i]"]
+            model_errors[key] = tuple(
+                rng.check(f"{path}[{i}]", v, lim, i) for i, v in enumerate(value)
+            )
         else:
-            v = _number(path, value)
-            if v <= 0:
-                raise ScenarioError(f"{path}: must be > 0, got {v}")
-            model_errors[key] = v
+            model_errors[key] = RANGES[f"model_errors.{key}"].check(path, value, lim)
+    return model_errors
 
-    sens = data.get("sensors", {})
-    _check_keys(f"{p}.sensors", sens, {"q0", "dq0"})
+
+def _windows(path: str, value, key: str) -> tuple[tuple[float, float], ...]:
+    """``[[start, duration], ...]`` -> a tuple of pairs [s]."""
+    if not isinstance(value, list) or len(value) > MAX_WINDOWS:
+        raise ScenarioError(
+            f"{path}: expected a list of at most {MAX_WINDOWS} [start, duration] pairs in s, "
+            f"got {show(value)}"
+        )
+    out = []
+    for i, pair in enumerate(value):
+        if not isinstance(pair, list) or len(pair) != 2:
+            raise ScenarioError(f"{path}[{i}]: expected [start, duration] in s, got {show(pair)}")
+        start = RANGES[f"{key}[i][0]"].check(f"{path}[{i}][0]", pair[0])
+        out.append((start, RANGES[f"{key}[i][1]"].check(f"{path}[{i}][1]", pair[1])))
+    return tuple(out)
+
+
+def _parse_sensors(p: str, sens) -> dict:
+    """[sensors.q0] / [sensors.dq0] as :class:`SensorSpec` s (noise still in deg, deg/s)."""
+    check_keys(f"{p}.sensors", sens, {"q0", "dq0"})
     sensors = {}
     for key, spec in sens.items():
         path = f"{p}.sensors.{key}"
-        _check_keys(path, spec, {"rate", "noise", "delay"})
+        check_keys(path, spec, {"rate", "noise", "delay", "dropouts"})
         rate = spec.get("rate")
         if rate is not None:
-            rate = _number(f"{path}.rate", rate)
-            if rate <= 0:
-                raise ScenarioError(f"{path}.rate: must be > 0 Hz, got {rate}")
-        noise = _number(f"{path}.noise", spec.get("noise", 0.0))
-        delay = _number(f"{path}.delay", spec.get("delay", 0.0))
-        if noise < 0 or delay < 0:
-            raise ScenarioError(f"{path}: noise and delay must be >= 0")
-        sensors[key] = SensorSpec(rate, noise, delay)
+            rate = RANGES["sensors.*.rate"].check(f"{path}.rate", rate)
+        noise = RANGES[f"sensors.{key}.noise"].check(f"{path}.noise", spec.get("noise", 0.0))
+        delay = RANGES["sensors.*.delay"].check(f"{path}.delay", spec.get("delay", 0.0))
+        dropouts = _windows(f"{path}.dropouts", spec.get("dropouts", []), "sensors.*.dropouts")
+        sensors[key] = SensorSpec(rate, noise, delay, dropouts)
+    return sensors
 
-    dist = data.get("disturbances", [])
-    if not isinstance(dist, list):
-        raise ScenarioError(f"{p}.disturbances: expected an array of tables ([[disturbances]])")
-    disturbances = []
+
+def _parse_disturbances(p: str, dist) -> tuple[Disturbance, ...]:
+    """[[disturbances]] as :class:`Disturbance` s (the link is checked when the run is built)."""
+    if not isinstance(dist, list) or len(dist) > MAX_WINDOWS:
+        raise ScenarioError(
+            f"{p}.disturbances: expected an array of at most {MAX_WINDOWS} tables "
+            "([[disturbances]])"
+        )
+    out = []
     for i, d in enumerate(dist):
         path = f"{p}.disturbances[{i}]"
-        _check_keys(path, d, {"link", "force", "start", "duration"})
+        check_keys(path, d, {"link", "force", "start", "duration"})
         if not isinstance(d.get("link"), str):
-            raise ScenarioError(f"{path}.link: expected a link name")
+            raise ScenarioError(f"{path}.link: expected a link name, got {show(d.get('link'))}")
         force = d.get("force")
         if not isinstance(force, list) or len(force) != 2:
-            raise ScenarioError(f"{path}.force: expected [fx, fz] in N")
-        fx, fz = (_number(f"{path}.force[{k}]", v) for k, v in enumerate(force))
-        start = _number(f"{path}.start", d.get("start", 0.0))
-        dur = _number(f"{path}.duration", d.get("duration", 0.1))
-        if dur <= 0:
-            raise ScenarioError(f"{path}.duration: must be > 0, got {dur}")
-        disturbances.append(Disturbance(d["link"], (fx, fz), start, dur))
+            raise ScenarioError(f"{path}.force: expected [fx, fz] in N, got {show(force)}")
+        rng = RANGES["disturbances[i].force[k]"]
+        fx, fz = (rng.check(f"{path}.force[{k}]", v) for k, v in enumerate(force))
+        start = RANGES["disturbances[i].start"].check(f"{path}.start", d.get("start", 0.0))
+        dur = RANGES["disturbances[i].duration"].check(f"{path}.duration", d.get("duration", 0.1))
+        out.append(Disturbance(d["link"], (fx, fz), start, dur))
+    return tuple(out)
 
+
+def parse_scenario(data: dict, name: str = "scenario") -> Scenario:
+    """Validate a scenario given as a (TOML-decoded) dict: every key known, every number in
+    its range (:data:`~twmm_wbc.sim.scenario_ranges.RANGES`, relative bounds for the plant's
+    robot), the error naming the key path and the value.
+
+    Args:
+        data: the decoded TOML; name: the name when ``data`` has none.
+
+    Raises:
+        ScenarioError: the first problem found.
+    """
+    p = "scenario"
+    check_keys(p, data, _TOP)
+    if not data:
+        raise ScenarioError(f"{p}: no keys (an empty file, or only comments)")
+    duration = RANGES["duration"].check(f"{p}.duration", data.get("duration", 10.0))
+    dt = RANGES["dt"].check(f"{p}.dt", data.get("dt", 1e-3))
+    if duration / dt > MAX_TICKS:
+        raise ScenarioError(
+            f"{p}.duration: {duration:g} s at dt = {dt:g} s is {duration / dt:.4g} ticks; at most "
+            f"{MAX_TICKS} (every tick is kept in memory): shorten the run or raise dt"
+        )
+    controller = _parse_controller(p, data.get("controller", {}))
+    lim = with_fall_limit(plant_limits(), controller["fall_limit_deg"])
+    initial = _parse_initial(p, data.get("initial", {}), lim)
+    commands = _parse_commands(p, data.get("commands", {}), lim)
+    given = {k: f"{p}.controller.{k}" for k in data.get("controller", {})}
+    check_controller_choices(controller, given, commands)
+    model_errors = _parse_model_errors(p, data.get("model_errors", {}), lim)
+    sensors = _parse_sensors(p, data.get("sensors", {}))
+    disturbances = _parse_disturbances(p, data.get("disturbances", []))
     plant = data.get("plant", {})
-    _check_keys(f"{p}.plant", plant, {"payload"})
-    payload = _number(f"{p}.plant.payload", plant.get("payload", 0.0))
-    if payload < 0:
-        raise ScenarioError(f"{p}.plant.payload: must be >= 0 kg, got {payload}")
+    check_keys(f"{p}.plant", plant, {"payload"})
+    payload = RANGES["plant.payload"].check(f"{p}.plant.payload", plant.get("payload", 0.0), lim)
+    if "description" in data:
+        check_free_form(f"{p}.description", data["description"])
     sname = data.get("name", name)
-    if not isinstance(sname, str):
-        raise ScenarioError(f"{p}.name: expected a string")
+    if "name" in data and not (isinstance(sname, str) and NAME_PATTERN.fullmatch(sname)):
+        raise ScenarioError(
+            f"{p}.name: {show(sname)} is not a plain name (letters, digits, '.', '-', '_', "
+            "starting with a letter or digit, at most 100 characters): it names the output "
+            "folder runs/<name>-<time>"
+        )
     return Scenario(sname, duration, dt, initial, commands, controller, model_errors,
-                    sensors, tuple(disturbances), payload, data)  # fmt: skip
+                    sensors, disturbances, payload, data)  # fmt: skip
+
+
+_BOMS = ((codecs.BOM_UTF32_LE, "UTF-32"), (codecs.BOM_UTF32_BE, "UTF-32"),
+         (codecs.BOM_UTF16_LE, "UTF-16"), (codecs.BOM_UTF16_BE, "UTF-16"))  # fmt: skip
+
+
+def decode_scenario(raw: bytes, source: str) -> dict:
+    """The TOML document of a scenario file's bytes.
+
+    UTF-8 only (the TOML standard), a UTF-8 byte-order mark allowed; UTF-16 and UTF-32 files
+    are refused with a hint to save them as UTF-8, not decoded.
+
+    Args:
+        raw: the file's content; source: what to call the file in errors.
+
+    Raises:
+        ScenarioError: too large, not UTF-8, not TOML, nested too deeply, no keys.
+    """
+    if len(raw) > MAX_FILE_BYTES:
+        raise ScenarioError(
+            f"scenario: {source} is {len(raw)} bytes; a scenario file is at most "
+            f"{MAX_FILE_BYTES} bytes"
+        )
+    for bom, encoding in _BOMS:
+        if raw.startswith(bom):
+            raise ScenarioError(
+                f"scenario: {source} is {encoding} (it starts with a {encoding} byte-order "
+                "mark); a scenario must be UTF-8 TOML: save it as UTF-8"
+            )
+    if raw.startswith(codecs.BOM_UTF8):
+        raw = raw[len(codecs.BOM_UTF8) :]
+    if b"\0" in raw:
+        raise ScenarioError(
+            f"scenario: {source} contains NUL bytes (binary, or UTF-16/32 without a "
+            "byte-order mark); a scenario must be UTF-8 TOML"
+        )
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise ScenarioError(
+            f"scenario: {source} is not UTF-8 (byte 0x{raw[exc.start]:02x} on line {line}); "
+            "a scenario must be UTF-8 TOML"
+        ) from None
+    try:
+        data = tomllib.loads(text)
+    except RecursionError:
+        raise ScenarioError(f"scenario: {source} nests tables or arrays too deeply") from None
+    except ValueError as exc:  # TOMLDecodeError, or an integer of more than 4300 digits
+        raise ScenarioError(f"scenario: {source} is not valid TOML ({exc})") from None
+    if not data:
+        raise ScenarioError(f"scenario: {source} has no keys (it is empty or only comments)")
+    return data
 
 
 def load_scenario(spec: str | Path) -> Scenario:
-    """A built-in name (exp1, exp2, exp3) or the path of a TOML file."""
+    """A built-in name (exp1, exp2, exp3) or the path of a UTF-8 TOML file.
+
+    Raises:
+        ScenarioError: no such file, an unreadable or malformed file, a bad value (see
+            :func:`decode_scenario`, :func:`parse_scenario`).
+    """
     text_name = str(spec)
     if text_name in BUILTIN:
-        text = (resources.files("twmm_wbc.sim") / "scenarios" / f"{text_name}.toml").read_text()
-        return parse_scenario(tomllib.loads(text), text_name)
+        raw = (resources.files("twmm_wbc.sim") / "scenarios" / f"{text_name}.toml").read_bytes()
+        return parse_scenario(decode_scenario(raw, text_name), text_name)
     path = Path(spec)
     if not path.is_file():
         raise ScenarioError(
             f"scenario: {text_name!r} is neither a built-in ({', '.join(BUILTIN)}) nor a file"
         )
     try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"scenario: {path} is not valid TOML ({exc})") from exc
-    return parse_scenario(data, path.stem)
+        if path.stat().st_size > MAX_FILE_BYTES:
+            raise ScenarioError(
+                f"scenario: {path} is {path.stat().st_size} bytes; a scenario file is at most "
+                f"{MAX_FILE_BYTES} bytes"
+            )
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ScenarioError(f"scenario: cannot read {path} ({exc.strerror or exc})") from None
+    return parse_scenario(decode_scenario(raw, str(path)), path.stem)
 
 
 def describe(sc: Scenario) -> dict[str, Any]:

@@ -60,7 +60,7 @@ def test_step_constant_and_units():
     "data, match",
     [
         ({"duraton": 3.0}, r"scenario: unknown key 'duraton'; allowed: .*duration"),
-        ({"duration": -1.0}, r"scenario\.duration: must be > 0"),
+        ({"duration": -1.0}, r"scenario\.duration: must be in \(0, 600\] s .*got -1\.0"),
         ({"duration": "long"}, r"scenario\.duration: expected a number"),
         ({"dt": 0.5}, r"scenario\.dt"),
         ({"controller": {"balancr": "pd"}}, r"scenario\.controller: unknown key 'balancr'"),
@@ -112,9 +112,8 @@ def test_runtime_checks_name_the_key_path():
     sc = parse_scenario({"duration": 0.1, "disturbances": [{"link": "tail", "force": [1, 0]}]})
     with pytest.raises(ScenarioError, match=r"disturbances\[0\]\.link"):
         run_scenario(sc)
-    sc = parse_scenario({"duration": 0.1, "model_errors": {"link_masses": [1.0, 1.0]}})
-    with pytest.raises(ScenarioError, match=r"model_errors\.link_masses: expected 3"):
-        run_scenario(sc)
+    with pytest.raises(ScenarioError, match=r"model_errors\.link_masses: expected a list of 3"):
+        parse_scenario({"duration": 0.1, "model_errors": {"link_masses": [1.0, 1.0]}})
 
 
 def test_a_full_scenario_runs(tmp_path):
@@ -159,3 +158,267 @@ def test_the_readme_example_is_a_valid_scenario():
     sc = parse_scenario(tomllib.loads(block))
     assert sc.name == "push-while-driving" and sc.payload == pytest.approx(0.2)
     assert sc.sensors["q0"].rate == 60.0 and len(sc.disturbances) == 1
+
+
+# ------------------------------------------------------------------------------ issue 11
+def _write(tmp_path: Path, content: bytes | str, name: str = "s.toml") -> Path:
+    p = tmp_path / name
+    if isinstance(content, str):
+        p.write_text(content, encoding="utf-8")
+    else:
+        p.write_bytes(content)
+    return p
+
+
+@pytest.mark.parametrize(
+    "content, match",
+    [
+        (b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR\xff\xfe", r"NUL bytes .*must be UTF-8 TOML"),
+        (b"duration = 1\n# \xc3\x28\n", r"is not UTF-8 \(byte 0xc3 on line 2\); .*UTF-8 TOML"),
+        ('name = "expé"\nduration = 1.0\n'.encode("latin-1"),
+         r"is not UTF-8 \(byte 0xe9 on line 1\)"),
+        ("duration = 1.0\n".encode("utf-16"), r"is UTF-16 .*save it as UTF-8"),
+        ("duration = 1.0\n".encode("utf-16-le"), r"NUL bytes .*UTF-16/32 without a byte-order"),
+        ("duration = 1.0\n".encode("utf-32"), r"is UTF-32"),
+        (b"", r"has no keys"),
+        (b"\n  \n", r"has no keys"),
+        (b"# only a comment\n# and another\n", r"has no keys"),
+        (b"description = " + b"[" * 2000 + b"]" * 2000, r"nests tables or arrays too deeply"),
+        (b"x = {" * 1000 + b"}" * 1000, r"nests tables or arrays too deeply"),
+        (b"duration = 1" + b"0" * 5000, r"is not valid TOML \(Exceeds the limit"),
+    ],
+)  # fmt: skip
+def test_files_that_are_not_utf8_toml_are_refused(tmp_path, content, match):
+    p = _write(tmp_path, content)
+    with pytest.raises(ScenarioError, match=match) as info:
+        load_scenario(p)
+    assert str(p) in str(info.value)
+
+
+def test_a_utf8_bom_is_accepted_and_a_large_file_refused(tmp_path):
+    assert load_scenario(_write(tmp_path, b"\xef\xbb\xbfduration = 1.0\n")).duration == 1.0
+    with pytest.raises(ScenarioError, match=r"is 1048577 bytes; .*at most 1048576"):
+        load_scenario(_write(tmp_path, b"#" * (1 << 20) + b"\n"))
+    with pytest.raises(ScenarioError, match=r"scenario: no keys"):
+        parse_scenario({})
+
+
+def test_a_bad_file_is_one_error_line_of_the_cli(tmp_path, capsys):
+    from cli_helpers import error_line
+
+    from twmm_wbc.sim.cli import main
+
+    p = _write(tmp_path, "duration = 1.0\n".encode("utf-16"))
+    assert main(["run", str(p), "--out", str(tmp_path / "o")]) == 2
+    assert "UTF-16" in error_line(capsys)
+    assert not (tmp_path / "o").exists()
+    assert main(["run", str(_write(tmp_path, b"", "e.toml")), "--out", str(tmp_path / "o")]) == 2
+    assert "no keys" in error_line(capsys)
+
+
+def _signal_docs():
+    """(command, table) with every parameter of every kind, all valid."""
+    yield "x_cog", {"kind": "constant", "value": 0.01}
+    yield "x_cog", {"kind": "step", "time": 1.0, "before": 0.0, "after": 0.02}
+    yield "x_cog", {"kind": "ramp", "start": 1.0, "stop": 2.0, "from": 0.0, "to": 0.02}
+    yield "x_cog", {"kind": "sine", "amplitude": 0.02, "frequency": 0.1, "start": 1.0,
+                    "stop": 5.0, "offset": 0.01}  # fmt: skip
+    yield "q0", {"kind": "sine", "amplitude": 2.0, "frequency": 0.1, "start": 1.0, "stop": 5.0,
+                 "offset": 1.0, "unit": "deg"}  # fmt: skip
+    yield "v", {"kind": "ramp", "start": 1.0, "stop": 2.0, "from": 0.0, "to": 0.2}
+
+
+@pytest.mark.parametrize("bad", [math.inf, -math.inf, math.nan])
+def test_every_signal_parameter_is_named_with_its_value(bad):
+    checked = 0
+    for command, table in _signal_docs():
+        parse_scenario({"commands": {command: table}})  # valid as given
+        for key in table:
+            if key in ("kind", "unit"):
+                continue
+            doc = {"commands": {command: dict(table, **{key: bad})}}
+            with pytest.raises(ScenarioError) as info:
+                parse_scenario(doc)
+            msg = str(info.value)
+            assert msg.startswith(f"scenario.commands.{command}.{key}: must be finite"), msg
+            assert msg.endswith(f"got {bad!r}"), msg
+            checked += 1
+    assert checked == 22
+
+
+def test_the_issue_example_names_amplitude_and_inf(tmp_path):
+    p = _write(
+        tmp_path, "[commands]\nx_cog = { kind = 'sine', amplitude = inf, frequency = 0.1 }\n"
+    )
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(p)
+    assert str(info.value) == "scenario.commands.x_cog.amplitude: must be finite, got inf"
+
+
+@pytest.mark.parametrize(
+    "data, match",
+    [
+        # values the robot cannot have
+        ({"initial": {"q_deg": [-300, 88, 55]}},
+         r"^scenario\.initial\.q_deg\[0\]: must be in \[-120, 120\] deg \(the plant's joint "
+         r"limits\), got -300$"),
+        ({"initial": {"q_deg": [-30, 151.5, 55]}}, r"q_deg\[1\]: must be in \[-150, 150\] deg"),
+        ({"initial": {"q_deg": [-30, 88]}}, r"q_deg: expected a list of 3 angles"),
+        ({"initial": {"q0_deg": 31.0}}, r"initial\.q0_deg: must be in \(-30, 30\) deg"),
+        ({"initial": {"q0_deg": 35.0}, "controller": {"fall_limit_deg": 40.0}}, None),
+        ({"duration": math.inf}, r"^scenario\.duration: must be finite, got inf$"),
+        ({"duration": 601}, r"scenario\.duration: must be in \(0, 600\] s .*got 601$"),
+        ({"duration": 600}, None),
+        ({"duration": 100.0, "dt": 1e-5}, r"scenario\.duration: 100 s at dt = 1e-05 s is 1e\+07 "
+                                           r"ticks; at most 600000"),
+        # what fuzzing found
+        ({"model_errors": {"link_masses": 1.0}},
+         r"model_errors\.link_masses: expected a list of 3 values, one per link, got 1\.0"),
+        ({"model_errors": {"l0": [0.1]}}, r"model_errors\.l0: must be in .*got \[0\.1\]|number"),
+        ({"dt": 1e-300}, r"^scenario\.dt: must be in \[1e-05, 0\.01\] s .*got 1e-300$"),
+        ({"duration": 1e30}, r"^scenario\.duration: must be in .*got 1e\+30$"),
+        ({"commands": {"x_cog": {"kind": "sine", "amplitude": 0.01, "frequency": 0.1,
+                                 "start": -math.inf}}},
+         r"^scenario\.commands\.x_cog\.start: must be finite, got -inf$"),
+        ({"plant": {"payload": 1e308}},
+         r"^scenario\.plant\.payload: must be in \[0, 4\.3\] kg .*got 1e\+308$"),
+        ({"sensors": {"q0": {"delay": 1e308}}}, r"^scenario\.sensors\.q0\.delay: .*got 1e\+308$"),
+        ({"model_errors": {"l0": 5e-324}},
+         r"^scenario\.model_errors\.l0: must be in \[0\.014, 1\.4\] m .*got 5e-324$"),
+        ({"commands": {"x_cog": 1e308}}, r"^scenario\.commands\.x_cog: must be in \[-0\.3612, "
+                                         r"0\.3612\] m .*got 1e\+308$"),
+        ({"model_errors": {"wheel_radius": 1e9}},
+         r"^scenario\.model_errors\.wheel_radius: must be in \[0\.02, 2\] m .*got 1000000000\.0$"),
+        ({"initial": {"x": 10**400}}, r"initial\.x: must be finite, got an integer of about 401"),
+        ({"initial": {"x": True}}, r"initial\.x: expected a number, got true"),
+        ({"description": {"a": {"a": {"a": {"a": {"a": {"a": {"a": {"a": {"a": 1}}}}}}}}}},
+         r"^scenario\.description: nested deeper than 8 levels$"),
+        ({"description": list(range(1001))}, r"description: more than 1000 values"),
+        ({"description": "x" * 100_001}, r"description: more than 100000 characters"),
+        ({"description": {"what": "a push", "tags": ["a", "b"], "n": 1}}, None),
+        # signal values in range
+        ({"commands": {"q0": {"kind": "constant", "value": 0.6, "unit": "rad"}}},
+         r"commands\.q0\.value: must be in \(-30, 30\) deg .*got 0\.6 rad$"),
+        ({"commands": {"q0": {"kind": "sine", "amplitude": 20, "offset": 15, "frequency": 0.1,
+                              "unit": "deg"}}},
+         r"commands\.q0\.amplitude: offset \+- amplitude must stay in \(-30, 30\) deg"),
+        ({"commands": {"v": {"kind": "step", "time": 1, "after": 6.0}}},
+         r"commands\.v\.after: must be in \[-5, 5\] m/s"),
+        ({"commands": {"z_cog": {"kind": "ramp", "start": 1, "stop": 2, "to": 0.5}}},
+         r"commands\.z_cog\.to: must be in \[-0\.2212, 0\.3612\] m"),
+        ({"commands": {"x_cog": {"kind": "sine", "amplitude": 0.01, "frequency": 50}}},
+         r"commands\.x_cog\.frequency: must be in \[0\.001, 10\] Hz"),
+        ({"commands": {"x_cog": {"kind": "step", "time": 700, "after": 0.01}}},
+         r"commands\.x_cog\.time: must be in \[0, 600\] s"),
+        ({"commands": {"x_cog": {"kind": "sine", "amplitude": 0.01, "frequency": 0.1,
+                                 "stop": math.inf}}}, r"commands\.x_cog\.stop: must be finite"),
+        ({"commands": {"x_cog": {"kind": {"deep": [1, 2]}}}},
+         r"commands\.x_cog\.kind: \{'deep': \[1, 2\]\} is not one of"),
+        ({"sensors": {"q0": {"rate": 0.5}}}, r"sensors\.q0\.rate: must be in \[1, 1e\+05\] Hz"),
+        ({"sensors": {"dq0": {"noise": 200}}}, r"sensors\.dq0\.noise: must be in \[0, 100\] deg/s"),
+        ({"disturbances": [{"link": "body", "force": [1e4, 0.0]}]},
+         r"disturbances\[0\]\.force\[0\]: must be in \[-1000, 1000\] N"),
+        ({"disturbances": [{"link": "body", "force": [1, 0]}] * 101},
+         r"disturbances: expected an array of at most 100"),
+        ({"controller": {"fall_limit_deg": 90}}, r"fall_limit_deg: must be in \(0, 90\) deg"),
+        ({"controller": {"arm_torque": ["dob"]}}, r"arm_torque: \['dob'\] is not one of dob"),
+    ],
+)  # fmt: skip
+def test_every_number_has_a_physical_range(data, match):
+    if match is None:
+        parse_scenario(data)
+        return
+    with pytest.raises(ScenarioError, match=match):
+        parse_scenario(data)
+
+
+@pytest.mark.parametrize(
+    "name, ok",
+    [("push-while-driving", True), ("exp1", True), ("run_2.v3", True), ("A", True),
+     ("../../evil", False), ("a/b", False), ("a\\b", False), ("..", False), (".", False),
+     (".hidden", False), ("", False), ("with space", False), ("x" * 101, False), (3, False),
+     ("né", False)],
+)  # fmt: skip
+def test_the_name_is_a_plain_name(name, ok):
+    if ok:
+        assert parse_scenario({"name": name}).name == name
+        return
+    with pytest.raises(ScenarioError, match=r"^scenario\.name: .* is not a plain name"):
+        parse_scenario({"name": name})
+
+
+def test_the_range_table():
+    from twmm_wbc.sim.scenario_ranges import RANGES, plant_limits, range_table
+
+    lim = plant_limits()
+    assert lim.n_arm == 3 and lim.lower_deg == (-120.0, -150.0, -150.0)
+    assert lim.reach == pytest.approx(0.54) and lim.arm_mass == pytest.approx(2.15)
+    # the arm stretched: (1.06 * 0.1 + 0.84 * 0.3 + 0.25 * 0.47) / 2.15
+    assert lim.cog_reach == pytest.approx(0.4755 / 2.15)
+    for key, r in RANGES.items():
+        for i in range(lim.n_arm):
+            lo, hi = r.bounds(lim, i)
+            assert lo < hi, key
+        assert r.unit and r.why, key
+    table = range_table()
+    assert table.count("\n") == len(RANGES) + 1
+    assert "| `plant.payload` | [0, 4.3] kg |" in table
+
+
+def test_the_builtins_sit_inside_the_ranges():
+    """The built-in scenarios and the README's example load unchanged (also checked above)."""
+    e1 = load_scenario("exp1")
+    assert e1.initial["q"] == pytest.approx(np.radians([-30.0, 88.0, 55.0]).tolist())
+    assert load_scenario("exp2").duration == 25.0
+
+
+def test_build_robots_guards_a_scenario_built_by_hand():
+    import dataclasses
+
+    from twmm_wbc.sim.experiments import build_robots
+
+    sc = parse_scenario({"duration": 0.1})
+    for errors, match in [({"link_masses": 1.0}, r"link_masses: expected 3 values"),
+                          ({"l0": (0.1, 0.1, 0.1)}, r"model_errors\.l0: expected one number"),
+                          ({"l0": -1.0}, r"scenario\.model_errors: l0: must be > 0")]:  # fmt: skip
+        with pytest.raises(ScenarioError, match=match):
+            build_robots(dataclasses.replace(sc, model_errors=errors))
+
+
+# ------------------------------------------------------------------------------ dropouts
+def test_sensor_dropouts_are_parsed(tmp_path):
+    p = _write(tmp_path, "[sensors.q0]\nrate = 60.0\ndropouts = [[1.0, 0.2], [3, 0.5]]\n")
+    sc = load_scenario(p)
+    assert sc.sensors["q0"].dropouts == ((1.0, 0.2), (3.0, 0.5))
+    assert sc.sensors["q0"].rate == 60.0
+
+
+@pytest.mark.parametrize(
+    "dropouts, match",
+    [
+        ([1.0, 0.2], r"sensors\.q0\.dropouts\[0\]: expected \[start, duration\] in s, got 1\.0"),
+        ([[1.0]], r"dropouts\[0\]: expected \[start, duration\]"),
+        ([[1.0, 0.2, 3.0]], r"dropouts\[0\]: expected \[start, duration\]"),
+        ([[0.0, 0.2]], r"dropouts\[0\]\[0\]: must be in \[1e-06, 600\] s .*after t = 0"),
+        ([[1.0, 0.0]], r"dropouts\[0\]\[1\]: must be in \(0, 600\] s"),
+        ([[1.0, math.inf]], r"dropouts\[0\]\[1\]: must be finite, got inf"),
+        ([[1.0, 0.1], [math.nan, 0.1]], r"dropouts\[1\]\[0\]: must be finite, got nan"),
+        ([[1.0, "0.1"]], r"dropouts\[0\]\[1\]: expected a number, got '0\.1'"),
+        ([[1.0, 0.01]] * 101, r"dropouts: expected a list of at most 100"),
+        ({"start": 1.0}, r"dropouts: expected a list"),
+    ],
+)  # fmt: skip
+def test_bad_dropouts_name_the_key_path(dropouts, match):
+    with pytest.raises(ScenarioError, match=match):
+        parse_scenario({"sensors": {"q0": {"dropouts": dropouts}}})
+
+
+def test_a_dropout_reaches_the_controller():
+    sc = parse_scenario({"duration": 0.5, "commands": {"q0": {"kind": "constant",
+                         "unit": "deg"}}, "controller": {"arm_task": "hold"},
+                         "sensors": {"q0": {"dropouts": [[0.2, 0.05]]}}})  # fmt: skip
+    res = run_scenario(sc)
+    assert not res.metrics["fallen"]
+    faults = res.controller.guard.faults
+    assert len(faults) == 1 and faults[0].t == pytest.approx(0.2, abs=1e-9)
+    assert faults[0].duration == pytest.approx(0.05, abs=2e-3)

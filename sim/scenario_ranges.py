@@ -1,0 +1,309 @@
+"""The physical range of every number in a scenario file, checked when it is loaded.
+
+One table, :data:`RANGES`: for each key (its path below ``scenario.``; ``*`` stands for any
+command or sensor, ``[i]`` for an index) the interval it must lie in, its unit and why. A bound
+that depends on the robot or on another key is a function of :class:`Limits` (the facts of the
+plant's robot and the scenario's fall limit) and of the index. A scenario that loads is then
+one the simulation can run: every number finite, the run bounded in time and memory, and the
+robot asked to be and do only what it physically can.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import reprlib
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from twmm_wbc.errors import TwmmInputError
+
+
+class ScenarioError(TwmmInputError):
+    """A scenario file is malformed; the message starts with the key path."""
+
+
+#: the longest run [s]: the paper's runs are 12-25 s; a tick costs ~0.1 ms of wall time and
+#: ~1 kB of memory for the log, so 600 s at 1 ms is ~1 min and ~0.6 GB
+MAX_DURATION = 600.0
+#: the most ticks of one run (duration / dt): 600 s at 1 ms; it bounds the log's memory
+MAX_TICKS = 600_000
+#: the largest scenario file [bytes]; the built-ins are ~0.6 kB
+MAX_FILE_BYTES = 1 << 20
+#: the most dropout windows per sensor, and the most disturbances (each is checked every tick)
+MAX_WINDOWS = 100
+#: how deep and how large a free-form table (``description``) may be: run.json copies it
+MAX_FREE_DEPTH = 8
+MAX_FREE_ITEMS = 1000
+MAX_FREE_CHARS = 100_000
+#: a model error's value is within these factors of the plant's value
+MODEL_FACTOR = (0.1, 10.0)
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What the relative bounds depend on.
+
+    Attributes:
+        n_arm: arm joints of the plant's robot.
+        lower_deg, upper_deg: its joint limits [deg].
+        reach: arm length from joint 1 to the end effector, stretched [m].
+        cog_reach: the farthest the arm CoG gets from joint 1 (arm stretched) [m].
+        l0: height of arm joint 1 above the axle [m].
+        arm_mass: mass of the arm links [kg].
+        nominal: the plant's value of every ``[model_errors]`` key (SI; tuples per link).
+        fall_limit_deg: the scenario's fall limit [deg].
+    """
+
+    n_arm: int
+    lower_deg: tuple[float, ...]
+    upper_deg: tuple[float, ...]
+    reach: float
+    cog_reach: float
+    l0: float
+    arm_mass: float
+    nominal: dict
+    fall_limit_deg: float = 30.0
+
+
+@functools.lru_cache(maxsize=1)
+def plant_limits() -> Limits:
+    """The :class:`Limits` of the shipped robot, the plant of every scenario run."""
+    import numpy as np
+
+    from twmm_wbc.model import load_robot
+
+    r = load_robot()
+    m = r.model
+    masses = tuple(float(m.inertias[j].mass) for j in r.arm_ids)
+    lengths = [float(np.linalg.norm(m.jointPlacements[j].translation)) for j in r.arm_ids[1:]]
+    if r.ee_frame is not None:
+        lengths.append(float(np.linalg.norm(m.frames[r.ee_frame].placement.translation)))
+    # the arm stretched out: link i's CoM lies the links before it plus its own lever away
+    starts = np.concatenate(([0.0], np.cumsum(lengths)[:-1]))
+    levers = [float(np.linalg.norm(m.inertias[j].lever)) for j in r.arm_ids]
+    cog_reach = float(np.dot(masses, starts + levers) / sum(masses))
+    nominal = {"l0": r.l0, "body_mass": r.body_mass, "wheel_mass": r.wheel_mass,
+               "wheel_radius": r.R, "link_masses": masses,
+               "link_lengths": tuple(lengths)}  # fmt: skip
+    return Limits(
+        n_arm=r.n_arm,
+        # to a millionth of a degree: the URDF writes the limits with 10 digits in rad
+        lower_deg=tuple(round(math.degrees(v), 6) for v in r.lower),
+        upper_deg=tuple(round(math.degrees(v), 6) for v in r.upper),
+        reach=sum(lengths),
+        cog_reach=cog_reach,
+        l0=r.l0,
+        arm_mass=r.arm_mass,
+        nominal=nominal,
+    )
+
+
+Bound = float | Callable[[Limits, int], float]
+
+
+@dataclass(frozen=True)
+class Range:
+    """An interval ``[lo, hi]`` (``open_lo`` / ``open_hi``: the bound itself excluded).
+
+    Attributes:
+        lo, hi: the bounds, numbers or functions ``(limits, index) -> number``.
+        unit: the unit of the values and bounds.
+        why: the reason for the range, in one line.
+    """
+
+    lo: Bound
+    hi: Bound
+    unit: str
+    why: str
+    open_lo: bool = False
+    open_hi: bool = False
+
+    def bounds(self, lim: Limits | None = None, i: int = 0) -> tuple[float, float]:
+        """(lo, hi) for the given limits and index."""
+        lo = self.lo(lim, i) if callable(self.lo) else self.lo
+        hi = self.hi(lim, i) if callable(self.hi) else self.hi
+        return lo, hi
+
+    def contains(self, value: float, lim: Limits | None = None, i: int = 0) -> bool:
+        """Whether ``value`` lies in the range."""
+        lo, hi = self.bounds(lim, i)
+        above = value > lo if self.open_lo else value >= lo
+        below = value < hi if self.open_hi else value <= hi
+        return above and below
+
+    def text(self, lim: Limits | None = None, i: int = 0) -> str:
+        """The range as text, e.g. ``(0, 600] s``."""
+        lo, hi = self.bounds(lim, i)
+        return (f"{'(' if self.open_lo else '['}{lo:.4g}, {hi:.4g}{')' if self.open_hi else ']'}"
+                f" {self.unit}")  # fmt: skip
+
+    def check(self, path: str, value, lim: Limits | None = None, i: int = 0,
+              shown: str | None = None) -> float:  # fmt: skip
+        """``value`` as a float, or a :class:`ScenarioError` naming ``path``, the value and
+        the range.
+
+        Args:
+            path: the key path; value: the number (in :attr:`unit`); lim, i: what relative
+            bounds depend on; shown: the value as the file gave it (default: ``value``).
+        """
+        v = number(path, value)
+        if not self.contains(v, lim, i):
+            raise ScenarioError(
+                f"{path}: must be in {self.text(lim, i)} ({self.why}), got {shown or show(value)}"
+            )
+        return v
+
+
+def _factor(key: str, unit: str) -> Range:
+    lo, hi = MODEL_FACTOR
+
+    def nominal(lim: Limits, i: int) -> float:
+        value = lim.nominal[key]
+        return value[i] if isinstance(value, tuple) else value
+
+    return Range(lambda lim, i: lo * nominal(lim, i), lambda lim, i: hi * nominal(lim, i), unit,
+                 f"within {lo:g} to {hi:g} times the plant's value: a model error, not another "
+                 "robot")  # fmt: skip
+
+
+_FALL = "within the fall limit (controller.fall_limit_deg): beyond it the robot has fallen"
+_TIME = "a time within the longest run"
+_COG = (
+    "the arm CoG is within its reach (arm stretched) of joint 1, and joint 1 within l0 of the axle"
+)
+#: every number of a scenario: key path below ``scenario.`` -> its range
+RANGES: dict[str, Range] = {
+    "duration": Range(0.0, MAX_DURATION, "s", "the paper's runs are 12-25 s; every tick is "
+                      "kept in memory (and duration / dt <= 600000 ticks)", open_lo=True),
+    "dt": Range(1e-5, 0.01, "s", "100 kHz to 100 Hz: a balance loop slower than 100 Hz "
+                "cannot hold the pitch; faster than 100 kHz only costs time"),
+    "initial.q0_deg": Range(lambda lim, i: -lim.fall_limit_deg, lambda lim, i: lim.fall_limit_deg,
+                            "deg", _FALL, open_lo=True, open_hi=True),
+    "initial.dq0_deg": Range(-360.0, 360.0, "deg/s", "one turn a second; a balancing robot's "
+                             "pitch rate is tens of deg/s"),
+    "initial.x": Range(-1000.0, 1000.0, "m", "a kilometre of track either way"),
+    "initial.dx": Range(-5.0, 5.0, "m/s", "18 km/h; the paper's robot drives below 1 m/s"),
+    "initial.q_deg[i]": Range(lambda lim, i: lim.lower_deg[i], lambda lim, i: lim.upper_deg[i],
+                              "deg", "the plant's joint limits"),
+    "commands.q0": Range(lambda lim, i: -lim.fall_limit_deg, lambda lim, i: lim.fall_limit_deg,
+                         "deg", _FALL, open_lo=True, open_hi=True),
+    "commands.v": Range(-5.0, 5.0, "m/s", "as initial.dx"),
+    "commands.x_cog": Range(lambda lim, i: -lim.l0 - lim.cog_reach,
+                            lambda lim, i: lim.l0 + lim.cog_reach, "m", _COG),
+    "commands.z_cog": Range(lambda lim, i: -lim.cog_reach, lambda lim, i: lim.l0 + lim.cog_reach,
+                            "m", _COG),
+    "commands.*.time/start/stop": Range(0.0, MAX_DURATION, "s", _TIME),
+    "commands.*.frequency": Range(1e-3, 10.0, "Hz", "periods from 1000 s (longer than any "
+                                  "run) to 0.1 s (ten times the balance loop's ~1 Hz)"),
+    "sensors.*.rate": Range(1.0, 1e5, "Hz", "below 1 Hz a fall (~0.5 s) goes unseen; 100 kHz is "
+                            "every tick at the smallest dt"),
+    "sensors.q0.noise": Range(0.0, 10.0, "deg", "a third of the default fall limit; noisier "
+                              "is no inclinometer"),
+    "sensors.dq0.noise": Range(0.0, 100.0, "deg/s", "ten times the angle's bound per second"),
+    "sensors.*.delay": Range(0.0, 1.0, "s", "no balance survives a second of delay; the "
+                             "delay line keeps delay / dt samples"),
+    "sensors.*.dropouts[i][0]": Range(1e-6, MAX_DURATION, "s", "a window's start: after "
+                                      "t = 0, as the controller starts from one good sample, "
+                                      "and within the longest run"),
+    "sensors.*.dropouts[i][1]": Range(0.0, MAX_DURATION, "s", "a window's length: " + _TIME,
+                                      open_lo=True),
+    "disturbances[i].force[k]": Range(-1000.0, 1000.0, "N", "nine times the robot's weight "
+                                      "(11.35 kg): a blow, not a crash"),
+    "disturbances[i].start": Range(0.0, MAX_DURATION, "s", _TIME),
+    "disturbances[i].duration": Range(0.0, MAX_DURATION, "s", _TIME, open_lo=True),
+    "plant.payload": Range(0.0, lambda lim, i: 2.0 * lim.arm_mass, "kg", "twice the arm's own "
+                           "mass; its wrist (2 N m) holds ~1.5 kg stretched out"),
+    "model_errors.l0": _factor("l0", "m"),
+    "model_errors.body_mass": _factor("body_mass", "kg"),
+    "model_errors.wheel_mass": _factor("wheel_mass", "kg"),
+    "model_errors.wheel_radius": _factor("wheel_radius", "m"),
+    "model_errors.link_masses[i]": _factor("link_masses", "kg"),
+    "model_errors.link_lengths[i]": _factor("link_lengths", "m"),
+    "controller.fall_limit_deg": Range(0.0, 90.0, "deg", "beyond 90 deg the body lies on the "
+                                       "ground", open_lo=True, open_hi=True),
+}  # fmt: skip
+
+
+def with_fall_limit(lim: Limits, fall_limit_deg: float) -> Limits:
+    """``lim`` with the scenario's fall limit [deg]."""
+    return dataclasses.replace(lim, fall_limit_deg=fall_limit_deg)
+
+
+_SHORT = reprlib.Repr()
+_SHORT.maxstring = _SHORT.maxother = 60
+_SHORT.maxlevel = 3
+
+
+def show(value) -> str:
+    """A value for an error message: short, whatever its size or depth (floats as Python
+    writes them: ``inf``, ``nan``, ``1e+308``, ``-0.0``)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, int):
+        if abs(value) < 10**30:
+            return str(value)
+        return f"an integer of about {int(value.bit_length() * math.log10(2)) + 1} digits"
+    return _SHORT.repr(value)
+
+
+def number(path: str, value) -> float:
+    """``value`` as a finite float, or a :class:`ScenarioError` naming ``path`` and the value
+    as given."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ScenarioError(f"{path}: expected a number, got {show(value)}")
+    try:
+        out = float(value)
+    except OverflowError:
+        out = math.inf
+    if not math.isfinite(out):
+        raise ScenarioError(f"{path}: must be finite, got {show(value)}")
+    return out
+
+
+def check_keys(path: str, table, allowed) -> None:
+    """Refuse a value at ``path`` that is not a table, or a table with a key not in
+    ``allowed``."""
+    if not isinstance(table, dict):
+        raise ScenarioError(f"{path}: expected a table, got {show(table)}")
+    unknown = sorted(set(table) - set(allowed))
+    if unknown:
+        raise ScenarioError(
+            f"{path}: unknown key {show(unknown[0])}; allowed: {', '.join(sorted(allowed))}"
+        )
+
+
+def check_free_form(path: str, value) -> None:
+    """Refuse a free-form value (``description``) nested deeper than :data:`MAX_FREE_DEPTH`
+    or larger than :data:`MAX_FREE_ITEMS` values / :data:`MAX_FREE_CHARS` characters (it is
+    copied into run.json). Iterative, so any depth is safe to look at."""
+    stack = [(value, 0)]
+    items = chars = 0
+    while stack:
+        v, depth = stack.pop()
+        items += 1
+        if items > MAX_FREE_ITEMS:
+            raise ScenarioError(f"{path}: more than {MAX_FREE_ITEMS} values")
+        if isinstance(v, (dict, list)):
+            if depth >= MAX_FREE_DEPTH:
+                raise ScenarioError(f"{path}: nested deeper than {MAX_FREE_DEPTH} levels")
+            children = list(v.values()) if isinstance(v, dict) else v
+            chars += sum(len(k) for k in v) if isinstance(v, dict) else 0
+            stack.extend((c, depth + 1) for c in children)
+        elif isinstance(v, str):
+            chars += len(v)
+        if chars > MAX_FREE_CHARS:
+            raise ScenarioError(f"{path}: more than {MAX_FREE_CHARS} characters")
+
+
+def range_table() -> str:
+    """:data:`RANGES` as a Markdown table, bounds of the shipped robot (for the README)."""
+    lim = plant_limits()
+    rows = ["| key | range | why |", "|---|---|---|"]
+    for key, r in RANGES.items():
+        text = "; ".join(dict.fromkeys(r.text(lim, i) for i in range(lim.n_arm)))
+        rows.append(f"| `{key}` | {text} | {r.why} |")
+    return "\n".join(rows)

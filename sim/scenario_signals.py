@@ -1,0 +1,128 @@
+"""Scenario commands: signals of time (constant, step, ramp, sine, hold), validated with the key
+path of every error and the range of their values (:mod:`.scenario_ranges`)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from .scenario_ranges import RANGES, Limits, Range, ScenarioError, check_keys, number, show
+
+SIGNAL_KINDS = ("constant", "step", "ramp", "sine", "hold")
+
+
+@dataclass(frozen=True)
+class Signal:
+    """A command as a function of time; ``__call__(t)`` gives (value, rate, acceleration).
+
+    Kinds: ``constant`` (value), ``step`` (time, before, after), ``ramp`` (start, stop, from,
+    to: linear between start and stop, constant outside), ``sine`` (amplitude, frequency [Hz],
+    start, stop, offset: ``offset + A sin(2 pi f (t - start))`` on [start, stop), else offset),
+    ``hold`` (keep the value at t = 0; only for the CoG commands). Angles carry ``unit``
+    ("deg" or "rad"); values are converted to SI on load.
+    """
+
+    kind: str
+    params: dict = field(default_factory=dict)
+
+    def __call__(self, t: float) -> tuple[float, float, float]:
+        p = self.params
+        if self.kind == "constant":
+            return p["value"], 0.0, 0.0
+        if self.kind == "step":
+            return (p["after"] if t >= p["time"] else p["before"]), 0.0, 0.0
+        if self.kind == "ramp":
+            t0, t1, a, b = p["start"], p["stop"], p["from"], p["to"]
+            if t < t0:
+                return a, 0.0, 0.0
+            if t >= t1:
+                return b, 0.0, 0.0
+            slope = (b - a) / (t1 - t0)
+            return a + slope * (t - t0), slope, 0.0
+        if self.kind == "sine":
+            off = p["offset"]
+            if p["start"] <= t < p["stop"]:
+                w = 2.0 * math.pi * p["frequency"]
+                s, c = math.sin(w * (t - p["start"])), math.cos(w * (t - p["start"]))
+                A = p["amplitude"]
+                return off + A * s, A * w * c, -A * w * w * s
+            return off, 0.0, 0.0
+        raise ScenarioError(f"signal: kind {self.kind!r} has no time function")  # hold
+
+
+_SIGNAL_KEYS = {
+    "constant": {"value": 0.0},
+    "step": {"time": None, "before": 0.0, "after": None},
+    "ramp": {"start": None, "stop": None, "from": 0.0, "to": None},
+    "sine": {"amplitude": None, "frequency": None, "start": 0.0, "stop": math.inf,
+             "offset": 0.0},
+    "hold": {},
+}  # fmt: skip
+#: the parameters that are levels of the command (in its unit), and the times [s]
+_LEVEL_KEYS = ("value", "before", "after", "from", "to", "offset")
+_TIME_KEYS = ("time", "start", "stop")
+_ANGLE_KEYS = {*_LEVEL_KEYS, "amplitude"}
+
+
+def parse_signal(path: str, spec, angle: bool = False, allow_hold: bool = False,
+                 level: Range | None = None, limits: Limits | None = None) -> Signal:  # fmt: skip
+    """Validate one command table (or a bare number = constant).
+
+    Args:
+        path: the key path, for errors; spec: the table (or number).
+        angle: the values carry ``unit`` ("deg" or "rad"); they are returned in rad.
+        allow_hold: the kind ``hold`` is allowed (the CoG commands).
+        level: the range of the command's values (for an angle: in deg), checked for every
+            level parameter and for offset +- amplitude of a sine; None: finite only.
+        limits: what ``level``'s relative bounds depend on.
+    """
+    if not isinstance(spec, dict):
+        value = number(path, spec)
+        if level is not None:
+            level.check(path, value * (180.0 / math.pi if angle else 1.0), limits, shown=show(spec))
+        spec = {"kind": "constant", "value": value}
+    kind = spec.get("kind", "constant")
+    if not isinstance(kind, str) or kind not in SIGNAL_KINDS or (kind == "hold" and not allow_hold):
+        kinds = [k for k in SIGNAL_KINDS if k != "hold" or allow_hold]
+        raise ScenarioError(f"{path}.kind: {show(kind)} is not one of {', '.join(kinds)}")
+    defaults = _SIGNAL_KEYS[kind]
+    allowed = {"kind", *defaults} | ({"unit"} if angle else set())
+    check_keys(path, spec, allowed)
+    scale, unit, to_level = 1.0, "", 1.0
+    if angle:
+        unit = spec.get("unit")
+        if unit not in ("deg", "rad"):
+            raise ScenarioError(f"{path}.unit: angles need unit = 'deg' or 'rad', got {show(unit)}")
+        scale = math.pi / 180.0 if unit == "deg" else 1.0
+        to_level = 1.0 if unit == "deg" else 180.0 / math.pi  # the level range is in deg
+    given: dict[str, float] = {}
+    for key, default in defaults.items():
+        if key not in spec:
+            if default is None:
+                raise ScenarioError(f"{path}.{key}: required for kind {kind!r}")
+            given[key] = default
+            continue
+        kp = f"{path}.{key}"
+        v = number(kp, spec[key])
+        if key in _TIME_KEYS:
+            RANGES["commands.*.time/start/stop"].check(kp, v)
+        elif key == "frequency":
+            RANGES["commands.*.frequency"].check(kp, v)
+        elif key in _LEVEL_KEYS and level is not None:
+            level.check(kp, v * to_level, limits, shown=f"{show(spec[key])} {unit}".strip())
+        given[key] = v
+    if kind == "sine":
+        if level is not None:
+            off, amp = given["offset"] * to_level, abs(given["amplitude"]) * to_level
+            if not (level.contains(off - amp, limits) and level.contains(off + amp, limits)):
+                raise ScenarioError(
+                    f"{path}.amplitude: offset +- amplitude must stay in {level.text(limits)} "
+                    f"({level.why}), got offset {show(given['offset'])} and amplitude "
+                    f"{show(spec['amplitude'])} {unit}".rstrip()
+                )
+        if given["stop"] <= given["start"]:
+            raise ScenarioError(f"{path}.stop: must be > start, got {given['stop']:g}")
+    if kind == "ramp" and given["stop"] <= given["start"]:
+        raise ScenarioError(f"{path}.stop: must be > start, got {given['stop']:g}")
+    params = {k: v * scale if k in _ANGLE_KEYS else v for k, v in given.items()}
+    return Signal(kind, params)
