@@ -141,7 +141,10 @@ class MeasurementGuard:
         n = self._n
         values = [meas.x, meas.theta_w, meas.q0, meas.dx, meas.dq0, *meas.q, *meas.dq]
         if not all(math.isfinite(v) for v in values):
-            raise ValueError("MeasurementGuard.reset: the initial measurement is not finite")
+            raise TwmmInputError(
+                "initial measurement: every value must be finite (the controller starts from "
+                "it); give a valid first sample"
+            )
         self._last[:5] = values[:5]
         self._last[5 : 5 + n] = meas.q
         self._last[5 + n :] = meas.dq
