@@ -43,7 +43,31 @@ FORMULATIONS: dict[str, type[PlantDynamics]] = {
 }
 METHODS = tuple(FORMULATIONS)
 
-__all__ = ["FORMULATIONS", "METHODS", "ExternalForce", "Plant", "StepInfo"]
+__all__ = ["FORMULATIONS", "METHODS", "ExternalForce", "PayloadEvent", "Plant", "StepInfo"]
+
+
+@dataclass(frozen=True)
+class PayloadEvent:
+    """A point mass the end effector carries from ``start`` to ``stop`` (a grasp and a
+    release).
+
+    Attributes:
+        mass: [kg], >= 0.
+        offset: where it sits relative to the end-effector frame ``ee``, in that frame [m].
+        start: when it is picked up [s]; stop: when it is released [s] (None: never).
+
+    The plant's model changes at the first step that starts at or after the time (the state
+    is continuous: the load is picked up moving with the end effector, released likewise).
+    """
+
+    mass: float
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    start: float = 0.0
+    stop: float | None = None
+
+    def active(self, t: float) -> bool:
+        """Whether the end effector carries it at time ``t`` [s]."""
+        return t >= self.start and (self.stop is None or t < self.stop)
 
 
 @dataclass
@@ -86,6 +110,10 @@ class Plant:
         max_substeps: most sub-steps ``max_step_angle`` may ask for in one :meth:`step`
             (1000 at dt = 1 ms: a joint at 50000 rad/s); a step that needs more raises
             :class:`~twmm_wbc.errors.PlantError`. None: no cap.
+        payloads: loads picked up and released at given times (:class:`PayloadEvent`), on
+            top of ``payload``; the plant then works on its own copy of the robot, whose
+            model (``plant.robot.model``) changes in place at each event, so the true arm CoG
+            (:meth:`arm_cog`) and the energy see the load.
     """
 
     def __init__(
@@ -100,6 +128,7 @@ class Plant:
         max_step_angle: float | None = 0.05,
         method: str = "rolling",
         max_substeps: int | None = 1000,
+        payloads: list[PayloadEvent] | tuple[PayloadEvent, ...] = (),
     ):
         self.robot = robot if robot is not None else load_robot()
         self.dt = positive("dt", dt)
@@ -121,8 +150,25 @@ class Plant:
             if self.robot.ee_frame is None:
                 raise TwmmInputError("payload: the robot has no 'ee' frame to carry it")
             self.robot = self.robot.with_payload(self.payload)
+        self.payloads = tuple(_check_event(i, e) for i, e in enumerate(payloads))
+        if self.payloads:
+            if self.robot.ee_frame is None:
+                raise TwmmInputError("payloads: the robot has no 'ee' frame to carry them")
+            if self.payload == 0.0:  # with_payload made a copy already otherwise
+                self.robot = self.robot.copy()
+        self._carried: tuple[bool, ...] = (False,) * len(self.payloads)
+        self.t = 0.0
+        self._rk4 = None
+        self._build(substeps, max_step_angle, max_substeps)
+        self.n_saturated = 0
+
+    def _build(self, substeps: int, max_step_angle: float | None,
+               max_substeps: int | None) -> None:  # fmt: skip
+        """The dynamics and the integrator on the robot's model as it is now."""
         r = self.robot
+        forces = self._dynamics.forces if self._rk4 is not None else []
         dyn = FORMULATIONS[self.method](r, self.arm_damping, self.wheel_damping)
+        dyn.forces = forces
         self._dynamics = dyn
         #: the full model (wheels as joints): energy, the chart y / v, the viewer
         self.model, self.data = dyn.full_model, dyn.full_data
@@ -140,8 +186,27 @@ class Plant:
         self._rk4 = RK4(dyn.D, dyn.angular(), substeps, max_step_angle, max_substeps,
                         _coordinate_names(dyn.model))  # fmt: skip
         self._y, self._v, self._tau0 = self._rk4.y, self._rk4.v, self._rk4.tau0
-        self.t = 0.0
-        self.n_saturated = 0
+
+    def _apply_payloads(self, t: float) -> None:
+        """Put on the model the loads carried at time ``t`` [s], keeping the state."""
+        carried = tuple(e.active(t) for e in self.payloads)
+        if carried == self._carried:
+            return
+        y, v = self.y, self.v
+        rk4 = self._rk4
+        total = pin.Inertia.Zero()
+        r = self.robot
+        for e, on in zip(self.payloads, carried, strict=True):
+            if on:
+                total = total + pin.Inertia(e.mass, r.payload_point(e.offset), np.zeros((3, 3)))
+        mass = float(total.mass)
+        offset = (
+            r.model.frames[r.ee_frame].placement.actInv(total.lever) if mass > 0.0 else np.zeros(3)
+        )
+        r.set_payload(mass, offset)
+        self._build(rk4.substeps, rk4.max_step_angle, rk4.max_substeps)
+        self._set_chart(y, v)
+        self._carried = carried
 
     # ------------------------------------------------------------------ options kept by RK4
     @property
@@ -203,8 +268,10 @@ class Plant:
                 f"state: x = {state.x} and theta_w = {state.theta_w} do not roll (x = R theta_w)"
             )
         qr, vr = r.reduced(state)
-        self._set_chart(r.S @ qr, r.S @ vr)
         self.t = as_scalar("t", t)
+        if self.payloads:
+            self._apply_payloads(self.t + 1e-6 * self.dt)
+        self._set_chart(r.S @ qr, r.S @ vr)
         self.n_saturated = 0
 
     def _set_chart(self, y: np.ndarray, v: np.ndarray) -> None:
@@ -316,6 +383,8 @@ class Plant:
                 dynamics, e.g. ``1e308`` with ``limit_torques=False``), or the rates reached
                 need more than ``max_substeps`` sub-steps. The plant keeps its state and time.
         """
+        if self.payloads:
+            self._apply_payloads(self.t + 1e-6 * self.dt)
         info = self.saturate(tau_w, tau_arm)  # fills the held torque tau0
         dyn = self._dynamics
         accel = dyn.acceleration if dyn.forces else dyn.free_acceleration
@@ -356,6 +425,18 @@ class Plant:
         r, v = self.robot, self.v
         rel = v[r.idx_x] / r.R - v[r.idx_pitch]
         return float(tau_w * rel + np.dot(tau_arm, v[r.idx_arm]))
+
+
+def _check_event(i: int, e: PayloadEvent) -> PayloadEvent:
+    """``e`` if its fields are valid; else an error naming ``payloads[i]``'s field."""
+    if not isinstance(e, PayloadEvent):
+        raise TwmmInputError(f"payloads[{i}]: expected a PayloadEvent, got {type(e).__name__}")
+    non_negative(f"payloads[{i}].mass", e.mass)
+    as_vector(f"payloads[{i}].offset", e.offset, 3)
+    as_scalar(f"payloads[{i}].start", e.start)
+    if e.stop is not None and as_scalar(f"payloads[{i}].stop", e.stop) <= e.start:
+        raise TwmmInputError(f"payloads[{i}].stop: must be after start ({e.start}), got {e.stop}")
+    return e
 
 
 def _coordinate_names(model: pin.Model) -> list[str]:

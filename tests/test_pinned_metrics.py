@@ -18,15 +18,17 @@ from twmm_wbc.sim.scenario import load_scenario
 
 PINNED = json.loads((Path(__file__).parent / "data" / "pinned_metrics.json").read_text())
 
+# the estimator off, explicitly: the behaviour before issue 14
+_OFF = {"estimator": None}
 CASES = {
-    "exp1": ("exp1", {}),
-    "exp2": ("exp2", {}),
-    "exp3": ("exp3", {}),
-    "exp1-qp-daqp": ("exp1", {"arm_task": "cog-qp", "qp_backend": "daqp"}),
-    "exp1-arm-torque-id": ("exp1", {"arm_torque": "id"}),
-    "exp2-pd": ("exp2", {"balancer": "pd"}),
-    "exp2-lqr": ("exp2", {"balancer": "lqr"}),
-    "exp2-model-coupling": ("exp2", {"coupling": "model"}),
+    "exp1": ("exp1", {**_OFF}),
+    "exp2": ("exp2", {**_OFF}),
+    "exp3": ("exp3", {**_OFF}),
+    "exp1-qp-daqp": ("exp1", {"arm_task": "cog-qp", "qp_backend": "daqp", **_OFF}),
+    "exp1-arm-torque-id": ("exp1", {"arm_torque": "id", **_OFF}),
+    "exp2-pd": ("exp2", {"balancer": "pd", **_OFF}),
+    "exp2-lqr": ("exp2", {"balancer": "lqr", **_OFF}),
+    "exp2-model-coupling": ("exp2", {"coupling": "model", **_OFF}),
 }
 
 

@@ -226,3 +226,34 @@ def test_runaway_rates_hit_the_substep_cap(table4):
     assert p._rk4.max_substeps == 5
     with pytest.raises(TwmmInputError, match="max_substeps"):
         Plant(max_substeps=0)
+
+
+def test_payload_events_change_the_model_and_keep_the_state():
+    import numpy as np
+
+    from twmm_wbc.model import load_robot
+    from twmm_wbc.sim.plant import PayloadEvent, Plant
+    from twmm_wbc.state import PhysicalState
+
+    robot = load_robot()
+    plant = Plant(robot, payloads=[PayloadEvent(0.5, (0.0, 0.0, 0.02), start=0.05, stop=0.1)],
+                  limit_torques=False)  # fmt: skip
+    assert plant.robot is not robot
+    plant.reset(PhysicalState(q0=0.05, q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3)))
+    energies = []
+    for _ in range(150):
+        plant.step(0.0, np.zeros(3))
+        energies.append((plant.t, sum(plant.energy())))
+    t = np.array([e[0] for e in energies])
+    e = np.array([e[1] for e in energies])
+    for lo, hi in ((0.0, 0.05), (0.051, 0.1), (0.101, 0.15)):  # conserved between events
+        w = (t > lo) & (t <= hi)
+        assert np.ptp(e[w]) < 1e-6 * max(1.0, abs(e[w]).max())
+    assert plant.robot.payload_mass == 0.0  # released
+    # the event changes the model, not the state
+    y0, v0 = plant.y, plant.v
+    plant._apply_payloads(0.07)
+    assert plant.robot.payload_mass == 0.5
+    np.testing.assert_array_equal(plant.y, y0)
+    np.testing.assert_array_equal(plant.v, v0)
+    assert robot.payload_mass == 0.0 and robot.arm_mass == load_robot().arm_mass

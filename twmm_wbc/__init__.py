@@ -9,16 +9,19 @@ in :mod:`twmm_wbc.sim`. See ``docs/architecture.md``.
 # importing the controller registers the built-in parts
 from .controller import Command, ControllerConfig, Torques, WholeBodyController
 from .errors import FallDetected, PlantError, RobotDescriptionError, TwmmError, TwmmInputError
-from .interfaces import ArmTask, Balancer, PitchModelSource
+from .estimation import PayloadRLS, PayloadRLSConfig
+from .interfaces import ArmTask, Balancer, Estimator, EstimatorInput, PitchModelSource
 from .model import ArmCoG, Robot, RobotTerms, default_urdf_path, load_robot, robot_from_params
 from .params import RobotParams, make_urdf
 from .registry import (
     ARM_TASKS,
     BALANCERS,
+    ESTIMATORS,
     PITCH_MODELS,
     Registry,
     register_arm_task,
     register_balancer,
+    register_estimator,
     register_pitch_model,
 )
 from .state import PhysicalState
@@ -29,13 +32,18 @@ __version__ = "0.2.0"
 __all__ = [
     "ARM_TASKS",
     "BALANCERS",
+    "ESTIMATORS",
     "PITCH_MODELS",
     "ArmCoG",
     "ArmTask",
     "Balancer",
     "Command",
     "ControllerConfig",
+    "Estimator",
+    "EstimatorInput",
     "FallDetected",
+    "PayloadRLS",
+    "PayloadRLSConfig",
     "PhysicalState",
     "PitchModelSource",
     "PlantError",
@@ -55,6 +63,7 @@ __all__ = [
     "make_urdf",
     "register_arm_task",
     "register_balancer",
+    "register_estimator",
     "register_pitch_model",
     "robot_from_params",
 ]

@@ -15,17 +15,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 # the built-in parts register themselves on import (in this order)
-from . import balance, baselines, cog_task, joint_hold, pitch_model, qp  # noqa: F401
+from . import balance, baselines, cog_task, estimation, joint_hold, pitch_model, qp  # noqa: F401
 from .balance import BacksteppingBalancer, BalanceGains
 from .baselines import LQRWeights, PDGains
 from .cog_task import CoGGains
 from .command import ARM_COMMAND_FIELDS, Command, Torques
 from .errors import TwmmError, TwmmInputError
-from .interfaces import ArmTask, Balancer, PitchModelSource
+from .estimation import PayloadRLSConfig
+from .interfaces import ArmTask, Balancer, Estimator, EstimatorInput, PitchModelSource
 from .measurement_guard import GuardConfig, MeasurementGuard
 from .model import Robot
 from .observers import JointDOB, WheelDOB, wheel_nominal_inertia
-from .registry import ARM_TASKS, BALANCERS, PITCH_MODELS
+from .registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from .state import PhysicalState
 from .validation import as_scalar, one_of, positive_fields, positive_vector, replace_fields
 from .velocity import VelocityGains, VelocityLoop
@@ -78,6 +79,12 @@ class ControllerConfig:
         guard: what counts as an invalid measurement, and how long to predict through it
             before a controlled stop and before latching ``"sensor-fault"``.
         fall_limit [rad]: |q0| beyond it marks the controller fallen (zero torque from then on).
+        estimator: an online estimator of the model's parameters (``"payload-rls"``: the
+            payload at the end effector, :mod:`twmm_wbc.estimation`), an
+            :class:`~twmm_wbc.interfaces.Estimator` object, or None (the model as given, the
+            behaviour before issue 14). With one, the controller works on its own copy of the
+            robot, whose model carries the estimate.
+        payload_rls: settings of ``"payload-rls"``.
     """
 
     balancer: str | Balancer = "backstepping"
@@ -103,8 +110,12 @@ class ControllerConfig:
     velocity: VelocityGains = field(default_factory=VelocityGains)
     guard: GuardConfig = field(default_factory=GuardConfig)
     fall_limit: float = math.radians(30.0)
+    estimator: str | Estimator | None = None
+    payload_rls: PayloadRLSConfig = field(default_factory=PayloadRLSConfig)
 
     def __post_init__(self) -> None:
+        if self.estimator is not None and not isinstance(self.estimator, Estimator):
+            ESTIMATORS.check(self.estimator, "estimator")
         for name, registry, base in (
             ("balancer", BALANCERS, Balancer),
             ("arm_task", ARM_TASKS, ArmTask),
@@ -125,8 +136,11 @@ class ControllerConfig:
     def part_names(self) -> dict[str, str]:
         """The names of the chosen parts (an object's registered ``name`` or class name)."""
         out = {}
-        for key in ("balancer", "arm_task", "coupling"):
+        for key in ("balancer", "arm_task", "coupling", "estimator"):
             v = getattr(self, key)
+            if v is None:
+                out[key] = "none"
+                continue
             out[key] = v if isinstance(v, str) else (v.name or type(v).__name__)
         return out
 
@@ -154,8 +168,14 @@ class WholeBodyController:
         base = config or ControllerConfig()
         if overrides:
             base = replace_fields(base, overrides, "controller option")
-        self.robot = robot
         self.config = c = base
+        self.estimator: Estimator | None = None
+        self._nominal_robot = robot  # as given (without an estimate)
+        if c.estimator is not None:  # the estimate goes into the model: the controller's own
+            robot = robot.copy()
+            self.estimator = _build(c.estimator, ESTIMATORS, robot, c, "estimator")
+            self.estimator.bind(robot)
+        self.robot = robot
         self.dt = c.dt
         r = robot
         self.balancer: Balancer = _build(c.balancer, BALANCERS, r, c, "balancer")
@@ -193,6 +213,8 @@ class WholeBodyController:
         self.fallen = False
         self._log: dict[str, float] | None = {}
         self._ddqw = 0.0  # the last wheel acceleration reference [rad/s^2]
+        self._est_in = EstimatorInput(self.joint_dob.d_hat, self._tau_ff, r.n_arm)
+        self._q_eq_shift = 0.0  # the estimated payload's share of q0_eq [rad]
 
     # ------------------------------------------------------------------ setup
     def reset(self, meas: PhysicalState) -> None:
@@ -200,6 +222,12 @@ class WholeBodyController:
         the arm task holds, the nominal inertias of the DOBs at this posture."""
         r, c = self.robot, self.config
         qr, vr = r.reduced(meas)
+        if self.estimator is not None:  # from the prior: the model without a payload
+            self.estimator.reset(None, meas)
+            self._terms.cog.mass = r.arm_mass
+            self._est_in.ddq_arm = np.zeros(r.n_arm)
+            self._est_in.ddqw = 0.0
+            self._tau_ff[:] = 0.0
         terms = r.terms(qr, vr)
         M = terms.M
         j_eff, self.beta_true = wheel_nominal_inertia(M)
@@ -218,6 +246,7 @@ class WholeBodyController:
         self.balancer.reset(terms, meas)
         self.arm_task.reset(terms, meas)
         self.q0_eq = r.static_equilibrium_pitch(meas.q)
+        self._q_eq_shift = 0.0
         self.velocity_loop.reset(meas.x, meas.dx, meas.q0, self.q0_eq)
         self.guard.reset(meas)
         self._stopping = False
@@ -305,6 +334,8 @@ class WholeBodyController:
             self.fallen = True
             self._log = {"fallen": 1.0}
             return Torques(0.0, 0.0, 0.0, np.zeros(r.n_arm))
+        if self.estimator is not None and self.estimator.update(qr, vr, self._est_in):
+            self._model_changed(qr)
         terms = r._terms_into(qr, vr, self._terms, self._need_dynamics)
         # arm: accelerations over (q0, arm); the q0 entry is what the arm's solution implies
         # for the passive pitch (~0 with w11 large)
@@ -329,8 +360,37 @@ class WholeBodyController:
         tau_arm = np.empty(r.n_arm)
         self.joint_dob.torques(self._dq_arm, ddq_arm, tau_ff, tau_arm)
         self._ddqw = ddqw
+        est_in = self._est_in
+        est_in.ddq_arm = ddq_arm
+        est_in.ddqw = ddqw
         self._log = None  # log() builds the dict from the buffers of this tick
         return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
+
+    def _model_changed(self, qr: np.ndarray) -> None:
+        """The estimator wrote a new estimate into the model: refresh what was read from the
+        model outside the tick's terms: the arm mass m_d of the terms (the VDIP, eq. 9) and the
+        static-equilibrium lean of velocity mode (its shift by the payload at this posture)."""
+        r = self.robot
+        self._terms.cog.mass = r.arm_mass
+        # the DOBs' nominal inertias: as at reset, with the payload (a load at the end effector
+        # can multiply the last joint's inertia, which a DOB designed without it does not
+        # tolerate)
+        M = r.mass_matrix(qr)
+        self.arm_nominal[:] = positive_vector("arm nominal inertia", np.diag(M)[2:])
+        self.joint_dob.set_nominal(self.arm_nominal)
+        if self.config.wheel_nominal == "model":
+            j_eff, self.beta_true = wheel_nominal_inertia(M)
+        else:
+            j_eff = (r.wheel_mass + r.body_mass + r.arm_mass) * r.R**2
+        self.wheel_nominal_inertia = j_eff
+        self.wheel_dob.dob.nominal[0] = j_eff
+        self.wheel_dob.dob.set_nominal(self.wheel_dob.dob.nominal.copy())
+        if self.config.velocity.k_lean > 0.0 and not math.isnan(self.arm_task.cog_command()[0]):
+            return  # a CoG task moves the arm with the pitch: the lean integral learns q0_eq
+        q_arm = qr[2:]
+        shift = r.static_equilibrium_pitch(q_arm) - self._nominal_robot.static_equilibrium_pitch(q_arm)
+        self.velocity_loop.q0_eq += shift - self._q_eq_shift
+        self._q_eq_shift = shift
 
     @property
     def status(self) -> str:
@@ -358,4 +418,6 @@ class WholeBodyController:
                 **self.balancer.log(),
                 **self.arm_task.log(),
             }
+            if self.estimator is not None:
+                self._log.update(self.estimator.log())
         return dict(self._log)

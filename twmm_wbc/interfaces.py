@@ -137,5 +137,62 @@ class ArmTask(ABC):
         return {}
 
 
+class EstimatorInput:
+    """What the controller hands its estimator every tick: views of its own buffers, holding
+    the values of the last tick (the estimator runs before this tick's model terms).
+
+    Attributes:
+        d_hat: the joint DOB's disturbance estimate [N m] (a view, updated in place).
+        tau_ff: the arm's feed-forward torque of the last tick [N m] (zero with
+            ``arm_torque="dob"``); ``d_hat + tau_ff`` is the static arm torque applied.
+        ddq_arm: the arm's joint acceleration references of the last tick [rad/s^2].
+        ddqw: the wheel acceleration reference of the last tick [rad/s^2].
+    """
+
+    __slots__ = ("d_hat", "tau_ff", "ddq_arm", "ddqw")
+
+    def __init__(self, d_hat: np.ndarray, tau_ff: np.ndarray, n_arm: int):
+        self.d_hat = d_hat
+        self.tau_ff = tau_ff
+        self.ddq_arm = np.zeros(n_arm)
+        self.ddqw = 0.0
+
+
+class Estimator(ABC):
+    """An online estimator of model parameters that writes its estimate into the controller's
+    model, so every layer of the next ticks sees it.
+
+    The controller binds it to its own copy of the robot (:meth:`bind`), calls :meth:`reset`
+    at the initial measurement and :meth:`update` every tick, after screening the
+    measurement and before computing the tick's model terms. Implementation: ``"payload-rls"``
+    (:mod:`twmm_wbc.estimation`).
+    """
+
+    name: ClassVar[str] = ""
+
+    @classmethod
+    def from_config(cls, robot: Robot, config: ControllerConfig) -> Estimator:
+        """Build the estimator for ``robot`` from the controller's configuration."""
+        return cls()
+
+    @abstractmethod
+    def bind(self, robot: Robot) -> None:
+        """Estimate for ``robot`` (the controller's own model, which :meth:`update` changes in
+        place)."""
+
+    @abstractmethod
+    def reset(self, terms: RobotTerms | None, meas: PhysicalState) -> None:
+        """Start from the prior at the initial measurement (and write the prior into the
+        model)."""
+
+    @abstractmethod
+    def update(self, qr: np.ndarray, vr: np.ndarray, signals: EstimatorInput) -> bool:
+        """One tick at the reduced state (qr, vr) [rad, rad/s]; True when the model changed."""
+
+    def log(self) -> dict[str, float]:
+        """The estimate, its covariance diagonal and the converged flag of the last tick."""
+        return {}
+
+
 _NO_COG = np.full(2, np.nan)
 _NO_COG.flags.writeable = False

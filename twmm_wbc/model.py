@@ -138,6 +138,11 @@ class Robot:
         self.velocity_limit = np.array(m.velocityLimit[self.idx_arm])
         self.ee_frame = m.getFrameId(EE_FRAME) if m.existFrame(EE_FRAME) else None
         self.gravity = float(-m.gravity.linear[2])
+        #: the point payload set in place by :meth:`set_payload` (mass [kg], offset [m] in the
+        #: ``ee`` frame); zero for the robot as described
+        self.payload_mass = 0.0
+        self.payload_offset = np.zeros(3)
+        self._payload_base: tuple | None = None  # (joint, inertia, arm mass, total mass)
         self._allocate()
 
     def _mass_properties(self) -> None:
@@ -325,16 +330,58 @@ class Robot:
         """A copy of this robot with a point mass [kg] at the end-effector frame ``ee``."""
         if self.ee_frame is None:
             raise RobotDescriptionError("payload: the robot has no 'ee' frame to carry it")
-        new = copy.copy(self)
-        new.model = self.model.copy()
+        new = self.copy()
         frame = new.model.frames[self.ee_frame]
         j = frame.parentJoint
         point = pin.Inertia(mass, frame.placement.translation, np.zeros((3, 3)))
         new.model.inertias[j] = new.model.inertias[j] + point
-        new.data = new.model.createData()
         new._mass_properties()
+        return new
+
+    def copy(self) -> Robot:
+        """An independent copy: its own Pinocchio model and data (a payload set in place on
+        the copy leaves this robot as it is)."""
+        new = copy.copy(self)
+        new.model = self.model.copy()
+        new.data = new.model.createData()
+        new.payload_offset = self.payload_offset.copy()
+        if self._payload_base is not None:
+            j, inert, arm, total = self._payload_base
+            new._payload_base = (j, inert.copy(), arm, total)
         new._allocate()
         return new
+
+    def payload_point(self, offset=(0.0, 0.0, 0.0)) -> np.ndarray:
+        """Where a payload at ``offset`` [m] from the ``ee`` frame (in that frame) sits in the
+        frame of the ee's parent joint [m]."""
+        if self.ee_frame is None:
+            raise RobotDescriptionError("payload: the robot has no 'ee' frame to carry it")
+        return self.model.frames[self.ee_frame].placement.act(np.asarray(offset, dtype=float))
+
+    def set_payload(self, mass: float, offset=(0.0, 0.0, 0.0)) -> None:
+        """Put a point mass ``mass`` [kg] at ``offset`` [m] from the ``ee`` frame (in that
+        frame), in place, replacing the one set before (``mass = 0`` removes it).
+
+        The inertia of the ee frame's parent body changes in the model itself, so every
+        algorithm run on :attr:`model` afterwards sees it: the arm CoG (:meth:`arm_cog`,
+        ``terms.cog``), M, h and the gravity torques, the VDIP's m_d, the static equilibrium.
+        :attr:`arm_mass` and :attr:`total_mass` follow; an :class:`ArmCoG` made before keeps
+        its own ``mass`` (the controller refreshes its terms' one). Values are trusted (the
+        estimator checks them); the hot path's cost is one inertia sum.
+        """
+        if self.ee_frame is None:
+            raise RobotDescriptionError("payload: the robot has no 'ee' frame to carry it")
+        m = self.model
+        if self._payload_base is None:
+            j = m.frames[self.ee_frame].parentJoint
+            self._payload_base = (j, m.inertias[j].copy(), self.arm_mass, self.total_mass)
+        j, base, arm0, total0 = self._payload_base
+        point = self.payload_point(offset)
+        m.inertias[j] = base + pin.Inertia(float(mass), point, np.zeros((3, 3)))
+        self.payload_mass = float(mass)
+        self.payload_offset[:] = offset
+        self.total_mass = total0 + float(mass)
+        self.arm_mass = arm0 + float(mass) if j in self.arm_ids else arm0
 
     # ------------------------------------------------------------------ statics
     def static_equilibrium_pitch(self, q_arm) -> float:

@@ -1,8 +1,9 @@
 """Names of the controller's interchangeable parts, mapped to their constructors.
 
 There is one registry per kind of part: :data:`BALANCERS` (pitch balance laws),
-:data:`ARM_TASKS` (what the arm does) and :data:`PITCH_MODELS` (where the pitch dynamics
-gamma, beta, eta of eq. 32 come from). The controller, the scenario loader and the ``twmm``
+:data:`ARM_TASKS` (what the arm does), :data:`PITCH_MODELS` (where the pitch dynamics
+gamma, beta, eta of eq. 32 come from) and :data:`ESTIMATORS` (online estimators of model
+parameters, e.g. the payload). The controller, the scenario loader and the ``twmm``
 command line all read their choices from here, so a part registered once (from any package)
 can be named in a scenario file, on the command line and in ``WholeBodyController(...)``::
 
@@ -126,6 +127,8 @@ BALANCERS: Registry = Registry("balancer")
 ARM_TASKS: Registry = Registry("arm task")
 #: Sources of the pitch model (gamma, beta, eta) of eq. 32.
 PITCH_MODELS: Registry = Registry("pitch model")
+#: Online estimators of model parameters (e.g. the payload the arm carries).
+ESTIMATORS: Registry = Registry("estimator")
 
 
 def register_balancer(name: str, factory: Callable | None = None, *, replace: bool = False):
@@ -141,6 +144,11 @@ def register_arm_task(name: str, factory: Callable | None = None, *, replace: bo
 def register_pitch_model(name: str, factory: Callable | None = None, *, replace: bool = False):
     """Register a pitch-model source (a :class:`~twmm_wbc.interfaces.PitchModelSource`)."""
     return PITCH_MODELS.register(name, factory, replace=replace)
+
+
+def register_estimator(name: str, factory: Callable | None = None, *, replace: bool = False):
+    """Register an estimator (an :class:`~twmm_wbc.interfaces.Estimator`)."""
+    return ESTIMATORS.register(name, factory, replace=replace)
 
 
 #: entry-point group of modules that register parts (imported by :func:`load_plugins`)

@@ -7,6 +7,13 @@ v_cmd with at most ``max_accel`` and integrates x_ref; the desired base accelera
 ``q0_cmd = q0_eq + atan(a_des / g)`` about the static equilibrium q0_eq, smoothed by a
 critically damped second-order filter of bandwidth ``omega_f`` that also gives the reference's
 rate and acceleration.
+
+Model error (issue 14). A wrong q0_eq (an unknown payload, a CoG task that moves the arm with
+the pitch) leans the robot off its true equilibrium by some delta, and the base then
+accelerates by about g delta more or less than asked. With ``k_lean > 0`` the loop learns that
+lean: delta_hat' = k_lean (a_des - a_meas) / g, a_meas the measured base acceleration low-passed
+at ``omega_a``, and the lean commanded is q0_eq + delta_hat + atan(a_des / g) (an integral on
+the equilibrium lean). ``k_lean = 0`` is the loop as before.
 """
 
 from __future__ import annotations
@@ -16,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import TwmmInputError
 from .validation import positive_fields
 
 
@@ -26,6 +34,9 @@ class VelocityGains:
     Attributes:
         kx [1/s^2], kv [1/s], ki [1/s^3], omega_f [rad/s], max_lean [rad],
         max_accel [m/s^2].
+        k_lean [1/s]: rate of the equilibrium-lean integral (0: none); omega_a [rad/s]:
+            low-pass of the measured base acceleration it compares with a_des;
+        max_lean_bias [rad]: bound of the learnt lean.
     """
 
     kx: float = 0.3
@@ -34,9 +45,15 @@ class VelocityGains:
     omega_f: float = 15.0
     max_lean: float = math.radians(12.0)
     max_accel: float = 0.6
+    k_lean: float = 0.0
+    omega_a: float = 10.0
+    max_lean_bias: float = math.radians(8.0)
 
     def __post_init__(self) -> None:
-        positive_fields(self, "kx", "kv", "ki", "omega_f", "max_lean", "max_accel")
+        positive_fields(self, "kx", "kv", "ki", "omega_f", "max_lean", "max_accel", "omega_a",
+                        "max_lean_bias")  # fmt: skip
+        if not (math.isfinite(self.k_lean) and self.k_lean >= 0.0):
+            raise TwmmInputError(f"velocity.k_lean: a number >= 0, got {self.k_lean!r}")
 
 
 class VelocityLoop:
@@ -55,6 +72,9 @@ class VelocityLoop:
         self.v_ref = 0.0
         self._v_int = 0.0
         self._lean = np.zeros(2)  # filtered lean and its rate
+        self.lean_bias = 0.0  # the learnt equilibrium lean [rad]
+        self._dx_last = 0.0
+        self._a_meas = 0.0  # low-passed measured base acceleration [m/s^2]
 
     def reset(self, x: float, dx: float, q0: float, q0_eq: float) -> None:
         """Start at the base position x [m] and velocity dx [m/s], pitch q0 [rad], about the
@@ -64,6 +84,9 @@ class VelocityLoop:
         self.v_ref = dx
         self._v_int = 0.0
         self._lean[:] = (q0, 0.0)
+        self.lean_bias = 0.0
+        self._dx_last = dx
+        self._a_meas = 0.0
 
     def pitch_reference(self, x: float, dx: float, v_cmd: float, out: np.ndarray) -> None:
         """Advance one tick towards ``v_cmd`` [m/s] at the measured x [m], dx [m/s]; fill
@@ -77,7 +100,15 @@ class VelocityLoop:
         ex = self.x_ref - x
         self._v_int += ex * dt
         a_des = a_ref + g.kx * ex + g.kv * (self.v_ref - dx) + g.ki * self._v_int
-        target = self.q0_eq + max(-g.max_lean, min(g.max_lean, math.atan(a_des / self.gravity)))
+        lean = max(-g.max_lean, min(g.max_lean, math.atan(a_des / self.gravity)))
+        if g.k_lean > 0.0:  # the integral on the equilibrium lean (module docstring)
+            alpha = min(1.0, g.omega_a * dt)
+            self._a_meas += alpha * ((dx - self._dx_last) / dt - self._a_meas)
+            self._dx_last = dx
+            bias = self.lean_bias + g.k_lean * (math.tan(lean) - self._a_meas / self.gravity) * dt
+            self.lean_bias = max(-g.max_lean_bias, min(g.max_lean_bias, bias))
+            lean += self.lean_bias
+        target = self.q0_eq + lean
         self._filter(target, out)
 
     def follow(self, q0_target: float, out: np.ndarray) -> bool:

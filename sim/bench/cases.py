@@ -47,6 +47,12 @@ BENCHMARKS: list[Benchmark] = [
     ),
     *_cog_benchmarks(),
     Benchmark(
+        "controller_step_cog_payload_rls",
+        "WholeBodyController.step, arm mode 'cog' (WPI), with the payload estimator "
+        "'payload-rls' (its cost: the difference to controller_step_cog_wpi)",
+        ctl.controller_step_payload,
+    ),
+    Benchmark(
         "scaling_cog_wpi_3dof",
         "CoG-mode step (WPI) of the 3-link arm with SCALING_OPTIONS (inverse dynamics + a "
         "1 rad/s joint DOB), the reference of the scaling pair",

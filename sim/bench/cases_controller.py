@@ -180,6 +180,13 @@ def controller_step(ctx: BenchContext, quick: bool) -> Case:
     return replay_case(ctx.plant.robot, ctx.state0, quick, cog_mode=False)
 
 
+def controller_step_payload(ctx: BenchContext, quick: bool) -> Case:
+    """WholeBodyController.step in arm mode "cog" (WPI) with the payload estimator on
+    (``estimator="payload-rls"``): the estimator's cost is the difference to
+    controller_step_cog_wpi."""
+    return replay_case(ctx.plant.robot, ctx.state0, quick, cog_mode=True, estimator="payload-rls")
+
+
 def cog_step(solver: str) -> Factory:
     """WholeBodyController.step in arm mode "cog" with the given CoG solver.
 

@@ -1,0 +1,164 @@
+"""The payload estimator (issue 14): its model, its safety, and the closed-loop figures."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from twmm_wbc.command import Command
+from twmm_wbc.controller import WholeBodyController
+from twmm_wbc.estimation import PayloadRLS, payload_regressor
+from twmm_wbc.interfaces import EstimatorInput
+from twmm_wbc.model import load_robot
+from twmm_wbc.registry import ESTIMATORS
+from twmm_wbc.sim.experiments import run_scenario
+from twmm_wbc.sim.plant import PayloadEvent, Plant
+from twmm_wbc.sim.scenario import load_scenario
+from twmm_wbc.state import PhysicalState
+
+POSTURE = np.radians([-30.0, 88.0, 55.0])
+QR = np.concatenate(([0.0, 0.02], POSTURE))
+
+
+def test_registered():
+    assert "payload-rls" in ESTIMATORS
+
+
+def test_regressor_is_the_payload_gravity():
+    r = load_robot()
+    est = PayloadRLS()
+    est.bind(r.copy())
+    q = r.q_pin(QR)
+    phi = payload_regressor(r.model, r.model.createData(), q, r.ee_frame, est.axis, r.idx_arm,
+                            r.gravity, np.zeros((3, 2)))  # fmt: skip
+    g0 = r.generalized_gravity(QR)[2:]
+    for m, d in ((0.5, 0.0), (0.8, 0.05), (0.3, -0.04)):
+        c = r.copy()
+        c.set_payload(m, d * est.axis)
+        np.testing.assert_allclose(c.generalized_gravity(QR)[2:] - g0, phi @ [m, m * d],
+                                   atol=1e-12)  # fmt: skip
+
+
+def test_set_payload_keeps_the_caches_and_the_original():
+    r = load_robot()
+    c = r.copy()
+    c.set_payload(0.7, (0.0, 0.0, 0.01))
+    arm, total = c.arm_mass, c.total_mass
+    c._mass_properties()
+    assert (arm, total) == pytest.approx((c.arm_mass, c.total_mass), abs=1e-12)
+    assert c.arm_mass == pytest.approx(r.arm_mass + 0.7)
+    assert r.arm_cog(QR, np.zeros(5)).pos == pytest.approx(load_robot().arm_cog(QR, np.zeros(5)).pos)
+    c.set_payload(0.0)
+    np.testing.assert_allclose(c.generalized_gravity(QR), r.generalized_gravity(QR), atol=1e-12)
+    w = r.with_payload(0.4)
+    c.set_payload(0.4)
+    np.testing.assert_allclose(c.arm_cog(QR, np.zeros(5)).pos, w.arm_cog(QR, np.zeros(5)).pos)
+
+
+def _static_input(robot, mass):
+    """The estimator's input at rest with a payload ``mass`` the model lacks."""
+    sig = EstimatorInput(np.zeros(3), np.zeros(3), 3)
+    sig.d_hat[:] = robot.with_payload(mass).generalized_gravity(QR)[2:]
+    return sig
+
+
+def test_learns_a_static_payload_and_never_applies_nan():
+    r = load_robot().copy()
+    est = PayloadRLS()
+    est.bind(r)
+    meas = PhysicalState(q0=QR[1], q=POSTURE.copy(), dq=np.zeros(3))
+    est.reset(None, meas)
+    sig = _static_input(load_robot(), 0.6)
+    vr = np.zeros(5)
+    for _ in range(500):
+        est.update(QR, vr, sig)
+    assert est.mass == pytest.approx(0.6, abs=1e-3)
+    assert est.converged
+    assert r.payload_mass == pytest.approx(0.6, abs=1e-3)
+    good = est.mass
+    sig.d_hat[1] = np.nan  # a non-finite disturbance estimate
+    for _ in range(100):
+        assert not est.update(QR, vr, sig)
+    assert est.mass == good and r.payload_mass == good and est.rejected > 0
+    assert np.isfinite(list(est.log().values())).all()
+    sig.d_hat[:] = 1e6  # an absurd torque: out of bounds, never applied
+    for _ in range(100):
+        est.update(QR, vr, sig)
+    assert est.mass == good and r.payload_mass == good
+
+
+def test_controller_log_and_own_model():
+    r = load_robot()
+    ctrl = WholeBodyController(r, estimator="payload-rls", arm_task="cog")
+    assert ctrl.robot is not r
+    meas = PhysicalState(q=POSTURE.copy(), dq=np.zeros(3))
+    ctrl.reset(meas)
+    ctrl.step(meas)
+    log = ctrl.log()
+    for key in ("payload_mass", "payload_offset", "payload_var_mass", "payload_var_moment",
+                "payload_converged"):  # fmt: skip
+        assert key in log
+    off = WholeBodyController(r)
+    assert off.robot is r and off.estimator is None
+
+
+def _exp1(payload, **options):
+    sc = dataclasses.replace(load_scenario("exp1"), payload=payload)
+    res = run_scenario(sc, **options)
+    t = res.log["t"]
+    k = t >= 3.0
+    ex = res.log["x_cog"][k] - res.log["x_cog_cmd"][k]
+    return res, 1e3 * float(np.sqrt(np.mean(ex**2)))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("payload", "rms_mm", "pitch_deg"), [(0.5, 3.0, 0.5), (1.0, 5.0, 0.55)])
+def test_exp1_with_an_unknown_payload(payload, rms_mm, pitch_deg):
+    res, rms = _exp1(payload, estimator="payload-rls")
+    assert not res.log.fallen
+    assert rms < rms_mm
+    assert res.metrics["pitch_err_max_deg"] < pitch_deg
+    assert res.controller.estimator.mass == pytest.approx(payload, rel=0.02)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["exp1", "exp2", "exp3"])
+def test_no_payload_changes_little(name):
+    sc = load_scenario(name)
+    off = run_scenario(sc, estimator=None)
+    on = run_scenario(sc, estimator="payload-rls")
+    assert abs(on.controller.estimator.mass) <= 0.01
+    for key in ("pitch_err_rms_deg", "cog_x_err_rms_mm", "pitch_err_max_deg", "cog_x_err_max_mm"):
+        a, b = off.metrics[key], on.metrics[key]
+        if np.isfinite(a):
+            assert abs(b - a) <= 0.05 * abs(a) + 1e-9, (key, a, b)
+
+
+@pytest.mark.slow
+def test_station_keeping_through_a_grasp_and_a_release():
+    robot = load_robot()
+    plant = Plant(robot, payloads=[PayloadEvent(0.5, start=4.0, stop=10.0)])
+    ctrl = WholeBodyController(robot, estimator="payload-rls")
+    init = PhysicalState(q=POSTURE.copy(), dq=np.zeros(3))
+    plant.reset(init)
+    ctrl.reset(init)
+    cmd = Command(v=0.0)
+    t, m, x, dx = [], [], [], []
+    for k in range(16001):
+        st = plant.state
+        tau = ctrl.step(st, cmd)
+        t.append(k * 1e-3)
+        m.append(ctrl.estimator.mass)
+        x.append(st.x)
+        dx.append(st.dx)
+        plant.step(tau.tau_w, tau.tau_arm)
+    t, m, x, dx = map(np.asarray, (t, m, x, dx))
+    assert not ctrl.fallen
+    for ev, end, truth in ((4.0, 10.0, 0.5), (10.0, 16.0, 0.0)):
+        w = (t >= ev + 1.5) & (t < end)
+        assert np.max(np.abs(m[w] - truth)) <= 0.05 * 0.5
+        w = (t >= ev + 2.0) & (t < end)
+        assert np.max(np.abs(x[w])) < 0.1
+        assert np.max(np.abs(dx[w])) < 0.02
