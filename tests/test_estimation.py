@@ -49,7 +49,9 @@ def test_set_payload_keeps_the_caches_and_the_original():
     c._mass_properties()
     assert (arm, total) == pytest.approx((c.arm_mass, c.total_mass), abs=1e-12)
     assert c.arm_mass == pytest.approx(r.arm_mass + 0.7)
-    assert r.arm_cog(QR, np.zeros(5)).pos == pytest.approx(load_robot().arm_cog(QR, np.zeros(5)).pos)
+    assert r.arm_cog(QR, np.zeros(5)).pos == pytest.approx(
+        load_robot().arm_cog(QR, np.zeros(5)).pos
+    )
     c.set_payload(0.0)
     np.testing.assert_allclose(c.generalized_gravity(QR), r.generalized_gravity(QR), atol=1e-12)
     w = r.with_payload(0.4)

@@ -388,7 +388,9 @@ class WholeBodyController:
         if self.config.velocity.k_lean > 0.0 and not math.isnan(self.arm_task.cog_command()[0]):
             return  # a CoG task moves the arm with the pitch: the lean integral learns q0_eq
         q_arm = qr[2:]
-        shift = r.static_equilibrium_pitch(q_arm) - self._nominal_robot.static_equilibrium_pitch(q_arm)
+        shift = r.static_equilibrium_pitch(q_arm) - self._nominal_robot.static_equilibrium_pitch(
+            q_arm
+        )
         self.velocity_loop.q0_eq += shift - self._q_eq_shift
         self._q_eq_shift = shift
 

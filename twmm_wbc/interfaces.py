@@ -149,7 +149,7 @@ class EstimatorInput:
         ddqw: the wheel acceleration reference of the last tick [rad/s^2].
     """
 
-    __slots__ = ("d_hat", "tau_ff", "ddq_arm", "ddqw")
+    __slots__ = ("d_hat", "ddq_arm", "ddqw", "tau_ff")
 
     def __init__(self, d_hat: np.ndarray, tau_ff: np.ndarray, n_arm: int):
         self.d_hat = d_hat
