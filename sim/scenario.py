@@ -5,7 +5,8 @@ the controller, what the controller's model gets wrong, the sensors, plant chang
 disturbances. The paper's experiments are built in (``exp1``, ``exp2``, ``exp3``; package data
 ``sim/scenarios/*.toml``, the same files as ``examples/scenarios/``). Schema: README.md,
 "Scenario files". The commands are in :mod:`.scenario_signals`, the range of every number in
-:mod:`.scenario_ranges`.
+:mod:`.scenario_ranges`. (A little over 400 lines: one parser per table of the file, kept with
+the decoding of the file's bytes they depend on.)
 """
 
 from __future__ import annotations

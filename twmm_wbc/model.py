@@ -6,6 +6,9 @@ coordinates ``qr = [theta_w, q0, q1..qn]`` (eq. 1, :mod:`twmm_wbc.chart`). :clas
 gives the reduced dynamics, the arm CoG (:mod:`twmm_wbc.cog`), the VDIP, a payload, the static
 equilibrium and a parameter table. The names of those modules that other code uses are
 importable from here as well.
+
+(Over 400 lines on purpose: :class:`Robot` is one object whose methods are the model's queries,
+each a few lines delegating to a kernel or to Pinocchio; splitting the class would scatter them.)
 """
 
 from __future__ import annotations
