@@ -95,8 +95,10 @@ def test_the_tick_is_its_parts_composed(robot, table4, arm_task):
     reference, pitch model, balancer, wheel DOB, joint DOB): the controller adds nothing."""
     from twmm_wbc.sim import Plant
 
-    ctrl = WholeBodyController(robot, arm_task=arm_task)
-    parts = WholeBodyController(robot, arm_task=arm_task)  # stepped by hand
+    # the parts of the paper's tick; the payload estimator (a part on by default with the CoG
+    # task) is off here: test_estimation.py covers it
+    ctrl = WholeBodyController(robot, arm_task=arm_task, estimator=None)
+    parts = WholeBodyController(robot, arm_task=arm_task, estimator=None)  # stepped by hand
     plant = Plant(robot)
     st = PhysicalState(q0=0.03, q=table4, dq=np.zeros(3))
     plant.reset(st)

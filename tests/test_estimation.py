@@ -102,8 +102,12 @@ def test_controller_log_and_own_model():
     for key in ("payload_mass", "payload_offset", "payload_var_mass", "payload_var_moment",
                 "payload_converged"):  # fmt: skip
         assert key in log
-    off = WholeBodyController(r)
+    off = WholeBodyController(r, estimator=None)
     assert off.robot is r and off.estimator is None
+    # the default ("auto"): on with the CoG tasks, and with the posture hold in velocity mode
+    assert isinstance(WholeBodyController(r, arm_task="cog").estimator, PayloadRLS)
+    hold = WholeBodyController(r)
+    assert isinstance(hold.estimator, PayloadRLS) and hold._estimate_in_velocity_mode_only
 
 
 def _exp1(payload, **options):
@@ -127,10 +131,15 @@ def test_exp1_with_an_unknown_payload(payload, rms_mm, pitch_deg):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["exp1", "exp2", "exp3"])
-def test_no_payload_changes_little(name):
+@pytest.mark.parametrize("estimator", ["payload-rls", "auto"])
+def test_no_payload_changes_little(name, estimator):
+    """With no payload the estimate stays within 0.01 kg of zero and the figures move < 5%,
+    for the estimator asked for and for the default ("auto")."""
     sc = load_scenario(name)
     off = run_scenario(sc, estimator=None)
-    on = run_scenario(sc, estimator="payload-rls")
+    on = run_scenario(sc) if estimator == "auto" else run_scenario(sc, estimator=estimator)
+    if on.controller.estimator is None:  # pragma: no cover - the shipped robot has an ee
+        pytest.fail("the default builds the estimator for the shipped robot")
     assert abs(on.controller.estimator.mass) <= 0.01
     for key in ("pitch_err_rms_deg", "cog_x_err_rms_mm", "pitch_err_max_deg", "cog_x_err_max_mm"):
         a, b = off.metrics[key], on.metrics[key]
@@ -164,3 +173,84 @@ def test_station_keeping_through_a_grasp_and_a_release():
         w = (t >= ev + 2.0) & (t < end)
         assert np.max(np.abs(x[w])) < 0.1
         assert np.max(np.abs(dx[w])) < 0.02
+
+
+def test_cog_equilibrium_is_the_posture_equilibrium_at_its_cog():
+    """Holding the arm CoG where the held posture puts it at the posture's equilibrium pitch
+    gives that pitch back (fix 1: the CoG task's equilibrium), also with a payload."""
+    from twmm_wbc.cog_task import CoGTask
+    from twmm_wbc.joint_hold import JointHold
+
+    for r in (load_robot(), load_robot().with_payload(0.5)):
+        q0 = r.static_equilibrium_pitch(POSTURE)
+        qr = np.concatenate(([0.0, q0], POSTURE))
+        x_cog = r.arm_cog(qr, np.zeros(5)).pos[0]
+        assert r.cog_equilibrium_pitch(x_cog) == pytest.approx(q0, abs=1e-12)
+        assert JointHold(3).equilibrium_pitch(r, qr) == pytest.approx(q0, abs=1e-15)
+        task = CoGTask(3)
+        task.reset(r.terms(qr, np.zeros(5)))
+        assert task.equilibrium_pitch(r, qr) == pytest.approx(q0, abs=1e-12)
+    # the whole CoM over the axle: m_body x_body + m_arm x_cog = 0
+    r = load_robot()
+    q0 = r.cog_equilibrium_pitch(0.02)
+    cx, cz = r.body_com
+    assert r.body_mass * (cx * np.cos(q0) + cz * np.sin(q0)) + r.arm_mass * 0.02 == (
+        pytest.approx(0.0, abs=1e-12)
+    )
+
+
+def _readme_example():
+    from pathlib import Path
+
+    from twmm_wbc.sim.scenario import parse_scenario, tomllib
+
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    block = readme.split("### Scenario files")[1].split("```toml")[1].split("```")[0]
+    return parse_scenario(tomllib.loads(block))
+
+
+@pytest.mark.slow
+def test_the_readme_example_meets_its_targets_with_the_defaults():
+    """0.2 kg payload, l0 = 0.09 m believed, v step, CoG sine, a push, 60 Hz noisy pitch:
+    x_cog RMS < 3 mm from 3 s (measured 2.12 mm) and |dx - v| < 0.05 m/s from 3 s except the
+    2 s after the push (measured 0.0488 m/s, at 7.055 s: the push's tail)."""
+    res = run_scenario(_readme_example())
+    log = res.log
+    t = log["t"]
+    assert not log.fallen
+    k = t >= 3.0
+    rms = float(np.sqrt(np.mean((log["x_cog"][k] - log["x_cog_cmd"][k]) ** 2)))
+    assert rms < 3e-3
+    w = k & ~((t >= 5.0) & (t < 7.0))
+    assert np.max(np.abs(log["dx"][w] - log["v_cmd"][w])) < 0.05
+    assert res.controller.estimator.mass == pytest.approx(0.2, abs=0.01)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("estimator", [None, "payload-rls"])
+def test_station_keeping_with_the_cog_task(estimator):
+    """Velocity mode leans about the equilibrium the CoG task implies (the whole CoM over the
+    axle), not the posture's: before a grasp the base holds still with the estimator off or
+    on; with it on it also holds after the grasp (measured |x| 0.103 m, |dx| 0.037 m/s) and
+    after the release (0.035 m, 0.011 m/s)."""
+    robot = load_robot()
+    plant = Plant(robot, payloads=[PayloadEvent(0.5, start=4.0, stop=10.0)])
+    ctrl = WholeBodyController(robot, arm_task="cog", estimator=estimator)
+    init = PhysicalState(q=POSTURE.copy(), dq=np.zeros(3))
+    plant.reset(init)
+    ctrl.reset(init)
+    cmd = Command(v=0.0)
+    steps = 16001 if estimator else 4001
+    t, x, dx = np.arange(steps) * 1e-3, np.zeros(steps), np.zeros(steps)
+    for k in range(steps):
+        st = plant.state
+        tau = ctrl.step(st, cmd)
+        x[k], dx[k] = st.x, st.dx
+        plant.step(tau.tau_w, tau.tau_arm)
+    assert not ctrl.fallen
+    w = (t >= 2.0) & (t < 4.0)
+    assert np.max(np.abs(x[w])) < 0.03 and np.max(np.abs(dx[w])) < 0.005
+    if estimator:
+        for start, end, x_max, dx_max in ((6.0, 10.0, 0.15, 0.05), (12.0, 16.0, 0.05, 0.02)):
+            w = (t >= start) & (t < end)
+            assert np.max(np.abs(x[w])) < x_max and np.max(np.abs(dx[w])) < dx_max

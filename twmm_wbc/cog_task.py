@@ -212,6 +212,7 @@ class CoGTask(ArmTask):
     """
 
     command_fields = COG_COMMAND_FIELDS
+    equilibrium_follows_command = True
 
     def __init__(self, n_arm: int, gains: CoGGains | None = None, dt: float = 1e-3):
         self.gains = gains or CoGGains()
@@ -251,6 +252,12 @@ class CoGTask(ArmTask):
     def cog_command(self) -> np.ndarray:
         """The CoG command (x, z) of the last tick [m]."""
         return self._cmd_pos
+
+    def equilibrium_pitch(self, robot, qr) -> float:
+        """The pitch [rad] that balances the robot with the arm CoG at its current command
+        (x_cog held in the vehicle frame while the body pitches; the model's arm mass, with
+        any estimated payload): :meth:`~twmm_wbc.model.Robot.cog_equilibrium_pitch`."""
+        return robot.cog_equilibrium_pitch(float(self._cmd[0]))
 
     def accelerations(self, terms, qr, vr, cmd) -> np.ndarray:
         """Joint accelerations over (q0, arm) [rad/s^2] for the command's CoG target."""

@@ -19,6 +19,11 @@ from .velocity import VelocityGains
 
 #: Arm torque realisations: the paper's joint DOB alone, or inverse dynamics + DOB on the rest.
 ARM_TORQUES = ("dob", "id")
+#: The default ``estimator``: the payload estimator where the issue wants it (see
+#: :class:`ControllerConfig`).
+ESTIMATOR_AUTO = "auto"
+#: The estimator ``"auto"`` builds.
+AUTO_ESTIMATOR = "payload-rls"
 #: Nominal inertia of the wheel DOB: effective, from the model; or the paper's (M+m0+m_d) R^2.
 WHEEL_NOMINALS = ("model", "paper")
 
@@ -56,9 +61,13 @@ class ControllerConfig:
         fall_limit [rad]: |q0| beyond it marks the controller fallen (zero torque from then on).
         estimator: an online estimator of the model's parameters (``"payload-rls"``: the
             payload at the end effector, :mod:`twmm_wbc.estimation`), an
-            :class:`~twmm_wbc.interfaces.Estimator` object, or None (the model as given, the
-            behaviour before issue 14). With one, the controller works on its own copy of the
-            robot, whose model carries the estimate.
+            :class:`~twmm_wbc.interfaces.Estimator` object, None (the model as given, the
+            behaviour before issue 14), or ``"auto"`` (default): ``"payload-rls"`` with an
+            arm task that reads the CoG command (``"cog"``, ``"cog-qp"``), and with any other
+            task (the posture hold) ``"payload-rls"`` updated only on velocity-mode ticks
+            (pitch mode with the arm held, the paper's experiment 2, stays as before); none
+            for a robot without an ``ee`` frame. With one, the controller works on its own
+            copy of the robot, whose model carries the estimate.
         payload_rls: settings of ``"payload-rls"``.
     """
 
@@ -85,11 +94,13 @@ class ControllerConfig:
     velocity: VelocityGains = field(default_factory=VelocityGains)
     guard: GuardConfig = field(default_factory=GuardConfig)
     fall_limit: float = math.radians(30.0)
-    estimator: str | Estimator | None = None
+    estimator: str | Estimator | None = ESTIMATOR_AUTO
     payload_rls: PayloadRLSConfig = field(default_factory=PayloadRLSConfig)
 
     def __post_init__(self) -> None:
-        if self.estimator is not None and not isinstance(self.estimator, Estimator):
+        if self.estimator not in (None, ESTIMATOR_AUTO) and not isinstance(
+            self.estimator, Estimator
+        ):
             ESTIMATORS.check(self.estimator, "estimator")
         for name, registry, base in (
             ("balancer", BALANCERS, Balancer),

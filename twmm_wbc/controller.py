@@ -17,7 +17,7 @@ import numpy as np
 from . import balance, baselines, cog_task, estimation, joint_hold, pitch_model, qp  # noqa: F401
 from .balance import BacksteppingBalancer
 from .command import ARM_COMMAND_FIELDS, Command, Torques
-from .config import ARM_TORQUES, WHEEL_NOMINALS, ControllerConfig
+from .config import ARM_TORQUES, AUTO_ESTIMATOR, ESTIMATOR_AUTO, WHEEL_NOMINALS, ControllerConfig
 from .errors import TwmmError, TwmmInputError
 from .interfaces import ArmTask, Balancer, Estimator, EstimatorInput, PitchModelSource
 from .measurement_guard import MeasurementGuard
@@ -66,15 +66,21 @@ class WholeBodyController:
         self.config = c = base
         self.estimator: Estimator | None = None
         self._nominal_robot = robot  # as given (without an estimate)
-        if c.estimator is not None:  # the estimate goes into the model: the controller's own
+        est = c.estimator
+        auto = est == ESTIMATOR_AUTO
+        if auto:
+            est = AUTO_ESTIMATOR if robot.ee_frame is not None else None
+        if est is not None:  # the estimate goes into the model: the controller's own
             robot = robot.copy()
-            self.estimator = _build(c.estimator, ESTIMATORS, robot, c, "estimator")
+            self.estimator = _build(est, ESTIMATORS, robot, c, "estimator")
             self.estimator.bind(robot)
         self.robot = robot
         self.dt = c.dt
         r = robot
         self.balancer: Balancer = _build(c.balancer, BALANCERS, r, c, "balancer")
         self.arm_task: ArmTask = _build(c.arm_task, ARM_TASKS, r, c, "arm_task")
+        #: "auto" with a task that holds no CoG: the estimator learns only in velocity mode
+        self._estimate_in_velocity_mode_only = auto and "x_cog" not in self.arm_task.command_fields
         self.pitch_model: PitchModelSource = _build(c.coupling, PITCH_MODELS, r, c, "coupling")
         # nominal inertias depend on the posture: placeholders here, the values at reset
         self.wheel_dob = WheelDOB(r.R, r.tread, 1.0, 1.0, c.cutoff_translational,
@@ -109,7 +115,10 @@ class WholeBodyController:
         self._log: dict[str, float] | None = {}
         self._ddqw = 0.0  # the last wheel acceleration reference [rad/s^2]
         self._est_in = EstimatorInput(self.joint_dob.d_hat, self._tau_ff, r.n_arm)
-        self._q_eq_shift = 0.0  # the estimated payload's share of q0_eq [rad]
+        # velocity mode leans about the static equilibrium the arm task implies; a task whose
+        # equilibrium moves with its command (the CoG tasks) is read every tick
+        self._eq_follows = bool(self.arm_task.equilibrium_follows_command)
+        self.q0_eq = 0.0  # the static-equilibrium pitch of the last update [rad]
 
     # ------------------------------------------------------------------ setup
     def reset(self, meas: PhysicalState) -> None:
@@ -140,8 +149,7 @@ class WholeBodyController:
         self.joint_dob.reset(vr[2:])
         self.balancer.reset(terms, meas)
         self.arm_task.reset(terms, meas)
-        self.q0_eq = r.static_equilibrium_pitch(meas.q)
-        self._q_eq_shift = 0.0
+        self.q0_eq = self.arm_task.equilibrium_pitch(r, qr)
         self.velocity_loop.reset(meas.x, meas.dx, meas.q0, self.q0_eq)
         self.guard.reset(meas)
         self._stopping = False
@@ -176,6 +184,10 @@ class WholeBodyController:
         """Fill the pitch reference (q0, dq0, ddq0) from the command (pitch mode) or from the
         velocity loop (velocity mode)."""
         ref = self._ref
+        if self._eq_follows and (self._stopping or cmd.v is not None):
+            self.q0_eq = self.velocity_loop.q0_eq = self.arm_task.equilibrium_pitch(
+                self.robot, self._qr
+            )
         if self._stopping:  # controlled stop: brake the base to rest, keep balancing
             self.velocity_loop.pitch_reference(self.guard.x, self.guard.dx, 0.0, ref)
             return
@@ -229,7 +241,11 @@ class WholeBodyController:
             self.fallen = True
             self._log = {"fallen": 1.0}
             return Torques(0.0, 0.0, 0.0, np.zeros(r.n_arm))
-        if self.estimator is not None and self.estimator.update(qr, vr, self._est_in):
+        if (
+            self.estimator is not None
+            and (not self._estimate_in_velocity_mode_only or cmd.v is not None or self._stopping)
+            and self.estimator.update(qr, vr, self._est_in)
+        ):
             self._model_changed(qr)
         terms = r._terms_into(qr, vr, self._terms, self._need_dynamics)
         # arm: accelerations over (q0, arm); the q0 entry is what the arm's solution implies
@@ -263,8 +279,8 @@ class WholeBodyController:
 
     def _model_changed(self, qr: np.ndarray) -> None:
         """The estimator wrote a new estimate into the model: refresh what was read from the
-        model outside the tick's terms: the arm mass m_d of the terms (the VDIP, eq. 9) and the
-        static-equilibrium lean of velocity mode (its shift by the payload at this posture)."""
+        model outside the tick's terms: the arm mass m_d of the terms (the VDIP, eq. 9), the
+        DOBs' nominal inertias and the static-equilibrium lean of velocity mode."""
         r = self.robot
         self._terms.cog.mass = r.arm_mass
         # the DOBs' nominal inertias: as at reset, with the payload (a load at the end effector
@@ -280,14 +296,8 @@ class WholeBodyController:
         self.wheel_nominal_inertia = j_eff
         self.wheel_dob.dob.nominal[0] = j_eff
         self.wheel_dob.dob.set_nominal(self.wheel_dob.dob.nominal.copy())
-        if self.config.velocity.k_lean > 0.0 and not math.isnan(self.arm_task.cog_command()[0]):
-            return  # a CoG task moves the arm with the pitch: the lean integral learns q0_eq
-        q_arm = qr[2:]
-        shift = r.static_equilibrium_pitch(q_arm) - self._nominal_robot.static_equilibrium_pitch(
-            q_arm
-        )
-        self.velocity_loop.q0_eq += shift - self._q_eq_shift
-        self._q_eq_shift = shift
+        if not self._eq_follows:  # (one that follows its command is read every tick)
+            self.q0_eq = self.velocity_loop.q0_eq = self.arm_task.equilibrium_pitch(r, qr)
 
     @property
     def status(self) -> str:

@@ -105,6 +105,10 @@ class ArmTask(ABC):
     #: the fields of :class:`~twmm_wbc.controller.Command` this task reads; a command that
     #: sets any other arm field is refused
     command_fields: ClassVar[frozenset[str]] = frozenset()
+    #: whether :meth:`equilibrium_pitch` moves with the command: the controller then reads it
+    #: every tick of velocity mode (so it must be cheap); otherwise at reset and when the
+    #: model changes (an estimated payload)
+    equilibrium_follows_command: ClassVar[bool] = False
 
     @classmethod
     def from_config(cls, robot: Robot, config: ControllerConfig) -> ArmTask:
@@ -127,6 +131,17 @@ class ArmTask(ABC):
     def cog_command(self) -> np.ndarray:
         """The arm-CoG command (x, z) of the last tick [m], NaN when the task has none."""
         return _NO_COG
+
+    def equilibrium_pitch(self, robot: Robot, qr: np.ndarray) -> float:
+        """The pitch [rad] at which ``robot`` balances with zero wheel torque while this task
+        holds its current command (velocity mode leans about it).
+
+        Default: the arm's joint posture held at the reduced state ``qr`` (body and arm pitch
+        as one rigid body, :meth:`~twmm_wbc.model.Robot.static_equilibrium_pitch`). A task
+        that holds something else while the body pitches (the CoG tasks hold the arm CoG in
+        the vehicle frame) overrides it.
+        """
+        return robot.static_equilibrium_pitch(qr[2:])
 
     def attach_joint_observer(self, dob: JointDOB, effort: np.ndarray) -> None:  # noqa: B027
         """Called once by the controller with the joint DOB that will realise the

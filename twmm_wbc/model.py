@@ -153,6 +153,9 @@ class Robot:
         m = self.model
         self.wheel_mass = float(sum(m.inertias[j].mass for j in self.wheel_ids))
         self.body_mass = float(m.inertias[self.root_id].mass)
+        lever = m.inertias[self.root_id].lever
+        #: the body's CoM (x, z) in the body frame [m] (the paper's body: (0, l_body))
+        self.body_com = (float(lever[0]), float(lever[2]))
         self.arm_mass = float(sum(m.inertias[j].mass for j in self.arm_ids))
         self.total_mass = float(sum(inert.mass for inert in m.inertias))
 
@@ -398,6 +401,26 @@ class Robot:
         com = self.total_com(np.concatenate(([0.0, 0.0], q_arm)))
         # The wheels' CoMs lie on the axle (the origin here), so they only rescale the CoM.
         return -math.atan2(com[0], com[2])
+
+    def cog_equilibrium_pitch(self, x_cog: float) -> float:
+        """Pitch [rad] at which the robot balances with zero wheel torque while the arm holds
+        its CoG at ``x_cog`` [m] in the vehicle frame (as a CoG task does while the body
+        pitches).
+
+        The wheels' CoMs lie on the axle, so the whole robot's CoM is over the axle when
+        m_body x_body(q0) + m_arm x_cog = 0, with x_body(q0) = c_x cos q0 + c_z sin q0 the
+        body's CoM (c_x, c_z in the body frame, :attr:`body_com`) in the vehicle frame and
+        m_arm the arm's mass with any payload (:attr:`arm_mass`). Beyond the body's reach
+        (|m_arm x_cog| > m_body |c|) the pitch that comes closest, +-90 deg about the CoM's
+        direction.
+        """
+        cx, cz = self.body_com
+        r = math.hypot(cx, cz)
+        if not r * self.body_mass > 0.0:
+            return 0.0  # a body without a lever: no pitch moves the CoM
+        # c_x cos q0 + c_z sin q0 = r sin(q0 + phi), phi = atan2(c_x, c_z)
+        s = -self.arm_mass * x_cog / (self.body_mass * r)
+        return math.asin(max(-1.0, min(1.0, s))) - math.atan2(cx, cz)
 
     def parameter_table(self) -> list[tuple[str, str, str]]:
         """(name, value, unit) rows describing the robot."""
