@@ -95,8 +95,8 @@ def test_the_tick_is_its_parts_composed(robot, table4, arm_task):
     reference, pitch model, balancer, wheel DOB, joint DOB): the controller adds nothing."""
     from twmm_wbc.sim import Plant
 
-    # the parts of the paper's tick; the payload estimator (a part on by default with the CoG
-    # task) is off here: test_estimation.py covers it
+    # the parts of the paper's tick; the payload estimator (off by default) stays off here:
+    # test_estimation.py covers it
     ctrl = WholeBodyController(robot, arm_task=arm_task, estimator=None)
     parts = WholeBodyController(robot, arm_task=arm_task, estimator=None)  # stepped by hand
     plant = Plant(robot)

@@ -104,9 +104,11 @@ def test_controller_log_and_own_model():
         assert key in log
     off = WholeBodyController(r, estimator=None)
     assert off.robot is r and off.estimator is None
-    # the default ("auto"): on with the CoG tasks, and with the posture hold in velocity mode
-    assert isinstance(WholeBodyController(r, arm_task="cog").estimator, PayloadRLS)
-    hold = WholeBodyController(r)
+    assert WholeBodyController(r).estimator is None  # off by default
+    # "auto": on with the CoG tasks, and with the posture hold in velocity mode
+    assert isinstance(WholeBodyController(r, arm_task="cog", estimator="auto").estimator,
+                      PayloadRLS)  # fmt: skip
+    hold = WholeBodyController(r, estimator="auto")
     assert isinstance(hold.estimator, PayloadRLS) and hold._estimate_in_velocity_mode_only
 
 
@@ -134,12 +136,12 @@ def test_exp1_with_an_unknown_payload(payload, rms_mm, pitch_deg):
 @pytest.mark.parametrize("estimator", ["payload-rls", "auto"])
 def test_no_payload_changes_little(name, estimator):
     """With no payload the estimate stays within 0.01 kg of zero and the figures move < 5%,
-    for the estimator asked for and for the default ("auto")."""
+    for "payload-rls" and for "auto"."""
     sc = load_scenario(name)
     off = run_scenario(sc, estimator=None)
-    on = run_scenario(sc) if estimator == "auto" else run_scenario(sc, estimator=estimator)
+    on = run_scenario(sc, estimator=estimator)
     if on.controller.estimator is None:  # pragma: no cover - the shipped robot has an ee
-        pytest.fail("the default builds the estimator for the shipped robot")
+        pytest.fail(f"{estimator!r} builds no estimator for the shipped robot")
     assert abs(on.controller.estimator.mass) <= 0.01
     for key in ("pitch_err_rms_deg", "cog_x_err_rms_mm", "pitch_err_max_deg", "cog_x_err_max_mm"):
         a, b = off.metrics[key], on.metrics[key]
@@ -210,11 +212,11 @@ def _readme_example():
 
 
 @pytest.mark.slow
-def test_the_readme_example_meets_its_targets_with_the_defaults():
+def test_the_readme_example_meets_its_targets_with_the_estimator():
     """0.2 kg payload, l0 = 0.09 m believed, v step, CoG sine, a push, 60 Hz noisy pitch:
     x_cog RMS < 3 mm from 3 s (measured 2.12 mm) and |dx - v| < 0.05 m/s from 3 s except the
     2 s after the push (measured 0.0488 m/s, at 7.055 s: the push's tail)."""
-    res = run_scenario(_readme_example())
+    res = run_scenario(_readme_example(), estimator="auto")
     log = res.log
     t = log["t"]
     assert not log.fallen

@@ -67,7 +67,7 @@ def test_null_space_raises_manipulability_near_singular_arm():
         qr = np.array([0.0, log["q0"][k], log["q1"][k], log["q2"][k], log["q3"][k]])
         return manipulability(robot.arm_cog(qr, np.zeros(5)).J)
 
-    # the payload estimator off (on by default with the CoG task): the null-space motion's
+    # the payload estimator off (its default), explicitly: with it, the null-space motion's
     # dynamic torques at this near-singular posture pass its quasi-static gate and it learns
     # ~0.04 kg, which moves the CoG ~5.6 mm (issue 14, left open)
     res = run_experiment(lambda t: Command(), 2.0, initial=init, arm_task="cog", estimator=None)

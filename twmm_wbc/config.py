@@ -61,13 +61,16 @@ class ControllerConfig:
         fall_limit [rad]: |q0| beyond it marks the controller fallen (zero torque from then on).
         estimator: an online estimator of the model's parameters (``"payload-rls"``: the
             payload at the end effector, :mod:`twmm_wbc.estimation`), an
-            :class:`~twmm_wbc.interfaces.Estimator` object, None (the model as given, the
-            behaviour before issue 14), or ``"auto"`` (default): ``"payload-rls"`` with an
+            :class:`~twmm_wbc.interfaces.Estimator` object, None (default: the model as given),
+            or ``"auto"``: ``"payload-rls"`` with an
             arm task that reads the CoG command (``"cog"``, ``"cog-qp"``), and with any other
             task (the posture hold) ``"payload-rls"`` updated only on velocity-mode ticks
             (pitch mode with the arm held, the paper's experiment 2, stays as before); none
             for a robot without an ``ee`` frame. With one, the controller works on its own
-            copy of the robot, whose model carries the estimate.
+            copy of the robot, whose model carries the estimate. Off by default for now: it
+            costs about 7.5 us a tick with the CoG task (the tick is ~12 us), and at a
+            near-singular arm posture the null-space motion passes its quasi-static gate and
+            it learns a false ~0.04 kg.
         payload_rls: settings of ``"payload-rls"``.
     """
 
@@ -94,7 +97,7 @@ class ControllerConfig:
     velocity: VelocityGains = field(default_factory=VelocityGains)
     guard: GuardConfig = field(default_factory=GuardConfig)
     fall_limit: float = math.radians(30.0)
-    estimator: str | Estimator | None = ESTIMATOR_AUTO
+    estimator: str | Estimator | None = None
     payload_rls: PayloadRLSConfig = field(default_factory=PayloadRLSConfig)
 
     def __post_init__(self) -> None:
