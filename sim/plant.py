@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.errors import PlantError, TwmmInputError
 from twmm_wbc.model import Robot, load_robot
 from twmm_wbc.state import PhysicalState
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, one_of, positive
@@ -43,7 +43,31 @@ FORMULATIONS: dict[str, type[PlantDynamics]] = {
 }
 METHODS = tuple(FORMULATIONS)
 
-__all__ = ["FORMULATIONS", "METHODS", "ExternalForce", "Plant", "StepInfo"]
+__all__ = ["FORMULATIONS", "METHODS", "ExternalForce", "PayloadEvent", "Plant", "StepInfo"]
+
+
+@dataclass(frozen=True)
+class PayloadEvent:
+    """A point mass the end effector carries from ``start`` to ``stop`` (a grasp and a
+    release).
+
+    Attributes:
+        mass: [kg], >= 0.
+        offset: where it sits relative to the end-effector frame ``ee``, in that frame [m].
+        start: when it is picked up [s]; stop: when it is released [s] (None: never).
+
+    The plant's model changes at the first step that starts at or after the time (the state
+    is continuous: the load is picked up moving with the end effector, released likewise).
+    """
+
+    mass: float
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    start: float = 0.0
+    stop: float | None = None
+
+    def active(self, t: float) -> bool:
+        """Whether the end effector carries it at time ``t`` [s]."""
+        return t >= self.start and (self.stop is None or t < self.stop)
 
 
 @dataclass
@@ -83,6 +107,13 @@ class Plant:
         method: ``"rolling"`` (one ABA per RK4 stage on the model with the rolling constraint
             built in) or ``"constrained"`` (the full model with the constraint force); see the
             module docstring. Both are exact; ``"rolling"`` is about 5x faster.
+        max_substeps: most sub-steps ``max_step_angle`` may ask for in one :meth:`step`
+            (1000 at dt = 1 ms: a joint at 50000 rad/s); a step that needs more raises
+            :class:`~twmm_wbc.errors.PlantError`. None: no cap.
+        payloads: loads picked up and released at given times (:class:`PayloadEvent`), on
+            top of ``payload``; the plant then works on its own copy of the robot, whose
+            model (``plant.robot.model``) changes in place at each event, so the true arm CoG
+            (:meth:`arm_cog`) and the energy see the load.
     """
 
     def __init__(
@@ -96,11 +127,17 @@ class Plant:
         wheel_damping: float = 0.0,
         max_step_angle: float | None = 0.05,
         method: str = "rolling",
+        max_substeps: int | None = 1000,
+        payloads: list[PayloadEvent] | tuple[PayloadEvent, ...] = (),
     ):
         self.robot = robot if robot is not None else load_robot()
         self.dt = positive("dt", dt)
         if not isinstance(substeps, int) or substeps < 1:
             raise TwmmInputError(f"substeps: must be an integer >= 1, got {substeps!r}")
+        if max_substeps is not None and (not isinstance(max_substeps, int) or max_substeps < 1):
+            raise TwmmInputError(
+                f"max_substeps: must be an integer >= 1 or None, got {max_substeps!r}"
+            )
         max_step_angle = (
             None if max_step_angle is None else positive("max_step_angle", max_step_angle)
         )
@@ -113,8 +150,25 @@ class Plant:
             if self.robot.ee_frame is None:
                 raise TwmmInputError("payload: the robot has no 'ee' frame to carry it")
             self.robot = self.robot.with_payload(self.payload)
+        self.payloads = tuple(_check_event(i, e) for i, e in enumerate(payloads))
+        if self.payloads:
+            if self.robot.ee_frame is None:
+                raise TwmmInputError("payloads: the robot has no 'ee' frame to carry them")
+            if self.payload == 0.0:  # with_payload made a copy already otherwise
+                self.robot = self.robot.copy()
+        self._carried: tuple[bool, ...] = (False,) * len(self.payloads)
+        self.t = 0.0
+        self._rk4 = None
+        self._build(substeps, max_step_angle, max_substeps)
+        self.n_saturated = 0
+
+    def _build(self, substeps: int, max_step_angle: float | None,
+               max_substeps: int | None) -> None:  # fmt: skip
+        """The dynamics and the integrator on the robot's model as it is now."""
         r = self.robot
+        forces = self._dynamics.forces if self._rk4 is not None else []
         dyn = FORMULATIONS[self.method](r, self.arm_damping, self.wheel_damping)
+        dyn.forces = forces
         self._dynamics = dyn
         #: the full model (wheels as joints): energy, the chart y / v, the viewer
         self.model, self.data = dyn.full_model, dyn.full_data
@@ -129,10 +183,30 @@ class Plant:
         contiguous = len(arm) and np.array_equal(arm, np.arange(arm[0], arm[0] + len(arm)))
         self._arm_slice = slice(arm[0], arm[0] + len(arm)) if contiguous else arm
         self._theta_w = dyn.theta_w
-        self._rk4 = RK4(dyn.D, dyn.angular(), substeps, max_step_angle)
+        self._rk4 = RK4(dyn.D, dyn.angular(), substeps, max_step_angle, max_substeps,
+                        _coordinate_names(dyn.model))  # fmt: skip
         self._y, self._v, self._tau0 = self._rk4.y, self._rk4.v, self._rk4.tau0
-        self.t = 0.0
-        self.n_saturated = 0
+
+    def _apply_payloads(self, t: float) -> None:
+        """Put on the model the loads carried at time ``t`` [s], keeping the state."""
+        carried = tuple(e.active(t) for e in self.payloads)
+        if carried == self._carried:
+            return
+        y, v = self.y, self.v
+        rk4 = self._rk4
+        total = pin.Inertia.Zero()
+        r = self.robot
+        for e, on in zip(self.payloads, carried, strict=True):
+            if on:
+                total = total + pin.Inertia(e.mass, r.payload_point(e.offset), np.zeros((3, 3)))
+        mass = float(total.mass)
+        offset = (
+            r.model.frames[r.ee_frame].placement.actInv(total.lever) if mass > 0.0 else np.zeros(3)
+        )
+        r.set_payload(mass, offset)
+        self._build(rk4.substeps, rk4.max_step_angle, rk4.max_substeps)
+        self._set_chart(y, v)
+        self._carried = carried
 
     # ------------------------------------------------------------------ options kept by RK4
     @property
@@ -152,6 +226,15 @@ class Plant:
     @max_step_angle.setter
     def max_step_angle(self, value: float | None) -> None:
         self._rk4.max_step_angle = value
+
+    @property
+    def max_substeps(self) -> int | None:
+        """Most sub-steps ``max_step_angle`` may ask for in one step; None: no cap."""
+        return self._rk4.max_substeps
+
+    @max_substeps.setter
+    def max_substeps(self, value: int | None) -> None:
+        self._rk4.max_substeps = value
 
     @property
     def last_substeps(self) -> int:
@@ -185,8 +268,10 @@ class Plant:
                 f"state: x = {state.x} and theta_w = {state.theta_w} do not roll (x = R theta_w)"
             )
         qr, vr = r.reduced(state)
-        self._set_chart(r.S @ qr, r.S @ vr)
         self.t = as_scalar("t", t)
+        if self.payloads:
+            self._apply_payloads(self.t + 1e-6 * self.dt)
+        self._set_chart(r.S @ qr, r.S @ vr)
         self.n_saturated = 0
 
     def _set_chart(self, y: np.ndarray, v: np.ndarray) -> None:
@@ -291,14 +376,41 @@ class Plant:
 
         Returns:
             What was applied, and whether a torque limit clipped it.
+
+        Raises:
+            TwmmInputError: a torque is not a finite number, or ``tau_arm`` has the wrong size.
+            PlantError: the state after the step would not be finite (torques too large for the
+                dynamics, e.g. ``1e308`` with ``limit_torques=False``), or the rates reached
+                need more than ``max_substeps`` sub-steps. The plant keeps its state and time.
         """
+        if self.payloads:
+            self._apply_payloads(self.t + 1e-6 * self.dt)
         info = self.saturate(tau_w, tau_arm)  # fills the held torque tau0
-        if info.saturated:
-            self.n_saturated += 1
         dyn = self._dynamics
         accel = dyn.acceleration if dyn.forces else dyn.free_acceleration
-        self.t = self._rk4.advance(accel, self.t, self.dt)
+        try:
+            self.t = self._rk4.advance(accel, self.t, self.dt)
+        except PlantError as exc:
+            raise self._step_error(info, exc) from None
+        if info.saturated:
+            self.n_saturated += 1
         return info
+
+    def _step_error(self, info: StepInfo, exc: PlantError) -> PlantError:
+        """``exc`` (from the integrator) with the step's torques and what they mean."""
+        r = self.robot
+        names = ["tau_w", *(f"tau{i + 1}" for i in range(r.n_arm))]
+        values = [info.tau_w, *map(float, info.tau_arm)]
+        limits = [r.wheel_effort, *map(float, r.arm_effort)]
+        k = max(range(len(values)), key=lambda i: abs(values[i]) / limits[i])
+        arm = ", ".join(f"{v:.3g}" for v in info.tau_arm)
+        return PlantError(
+            f"Plant.step at t = {self.t:g} s: {exc}. This step's torques: tau_w = "
+            f"{info.tau_w:.3g} N m, tau_arm = [{arm}] N m (limit_torques={self.limit_torques}; "
+            f"the largest against its motor's limit: {names[k]} = {values[k]:.3g} N m, limit "
+            f"{limits[k]:g} N m). Torques far beyond the motors' limits, in this step or "
+            "earlier ones, drive the plant out of the range it can integrate."
+        )
 
     # ------------------------------------------------------------------ energy
     def energy(self) -> tuple[float, float]:
@@ -313,3 +425,26 @@ class Plant:
         r, v = self.robot, self.v
         rel = v[r.idx_x] / r.R - v[r.idx_pitch]
         return float(tau_w * rel + np.dot(tau_arm, v[r.idx_arm]))
+
+
+def _check_event(i: int, e: PayloadEvent) -> PayloadEvent:
+    """``e`` if its fields are valid; else an error naming ``payloads[i]``'s field."""
+    if not isinstance(e, PayloadEvent):
+        raise TwmmInputError(f"payloads[{i}]: expected a PayloadEvent, got {type(e).__name__}")
+    non_negative(f"payloads[{i}].mass", e.mass)
+    as_vector(f"payloads[{i}].offset", e.offset, 3)
+    as_scalar(f"payloads[{i}].start", e.start)
+    if e.stop is not None and as_scalar(f"payloads[{i}].stop", e.stop) <= e.start:
+        raise TwmmInputError(f"payloads[{i}].stop: must be after start ({e.start}), got {e.stop}")
+    return e
+
+
+def _coordinate_names(model: pin.Model) -> list[str]:
+    """A name per velocity coordinate of a Pinocchio model, for messages ("joint 'joint3'")."""
+    names = [""] * model.nv
+    for j in range(1, model.njoints):
+        jm = model.joints[j]
+        for k in range(jm.nv):
+            suffix = f"[{k}]" if jm.nv > 1 else ""
+            names[jm.idx_v + k] = f"joint {model.names[j]!r}{suffix}"
+    return names

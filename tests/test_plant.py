@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from twmm_wbc import PhysicalState, TwmmInputError
+from twmm_wbc.errors import PlantError
 from twmm_wbc.sim import ExternalForce, Plant
 from twmm_wbc.sim.plant import FORMULATIONS, METHODS
 
@@ -192,3 +193,67 @@ def test_options_and_forces_reach_the_integrator_and_formulation(table4):
     assert np.abs(p.acceleration(0.0, np.zeros(3)) - free).max() > 1e-3
     p.forces = []
     np.testing.assert_array_equal(p.acceleration(0.0, np.zeros(3)), free)
+
+
+@methods
+def test_an_overflowing_torque_raises_and_keeps_the_state(table4, method):
+    """Unlimited 1e308 N m overflows the dynamics: PlantError (a TwmmInputError) naming the
+    torque and its value, and the plant stays where it was (never a NaN state)."""
+    p = Plant(limit_torques=False, method=method)
+    p.reset(table4_state(table4))
+    before = p.state.as_dict()
+    with pytest.raises(PlantError, match=r"not finite.*tau_w = 1e\+308 N m") as err:
+        p.step(1e308, np.zeros(3))
+    assert isinstance(err.value, TwmmInputError)
+    assert p.state.as_dict() == before and p.t == 0.0
+    p.step(0.0, np.zeros(3))  # and it goes on from there
+    assert p.t == pytest.approx(1e-3) and np.isfinite(list(p.state.as_dict().values())).all()
+
+
+def test_runaway_rates_hit_the_substep_cap(table4):
+    """1e6 N m unlimited spins the arm to ~1e6 rad/s; the next step would need ~1e5 sub-steps:
+    it raises instead, naming the joint and its rate, and leaves the state as it was."""
+    p = Plant(limit_torques=False)
+    assert p.max_substeps == 1000
+    p.reset(table4_state(table4))
+    p.step(1e6, np.zeros(3))
+    before = p.state.as_dict()
+    with pytest.raises(PlantError, match=r"joint 'joint\d' turns at [-+\d.e]+ rad/s.*"
+                       r"max_substeps = 1000"):  # fmt: skip
+        p.step(0.0, np.zeros(3))
+    assert p.state.as_dict() == before and p.t == pytest.approx(1e-3)
+    p.max_substeps = 5
+    assert p._rk4.max_substeps == 5
+    with pytest.raises(TwmmInputError, match="max_substeps"):
+        Plant(max_substeps=0)
+
+
+def test_payload_events_change_the_model_and_keep_the_state():
+    import numpy as np
+
+    from twmm_wbc.model import load_robot
+    from twmm_wbc.sim.plant import PayloadEvent, Plant
+    from twmm_wbc.state import PhysicalState
+
+    robot = load_robot()
+    plant = Plant(robot, payloads=[PayloadEvent(0.5, (0.0, 0.0, 0.02), start=0.05, stop=0.1)],
+                  limit_torques=False)  # fmt: skip
+    assert plant.robot is not robot
+    plant.reset(PhysicalState(q0=0.05, q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3)))
+    energies = []
+    for _ in range(150):
+        plant.step(0.0, np.zeros(3))
+        energies.append((plant.t, sum(plant.energy())))
+    t = np.array([e[0] for e in energies])
+    e = np.array([e[1] for e in energies])
+    for lo, hi in ((0.0, 0.05), (0.051, 0.1), (0.101, 0.15)):  # conserved between events
+        w = (t > lo) & (t <= hi)
+        assert np.ptp(e[w]) < 1e-6 * max(1.0, abs(e[w]).max())
+    assert plant.robot.payload_mass == 0.0  # released
+    # the event changes the model, not the state
+    y0, v0 = plant.y, plant.v
+    plant._apply_payloads(0.07)
+    assert plant.robot.payload_mass == 0.5
+    np.testing.assert_array_equal(plant.y, y0)
+    np.testing.assert_array_equal(plant.v, v0)
+    assert robot.payload_mass == 0.0 and robot.arm_mass == load_robot().arm_mass

@@ -10,30 +10,23 @@ DOB (eq. 5-6) and the joint DOB (eq. 45) that make both real. The parts are chos
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
 # the built-in parts register themselves on import (in this order)
-from . import balance, baselines, cog_task, joint_hold, pitch_model, qp  # noqa: F401
-from .balance import BacksteppingBalancer, BalanceGains
-from .baselines import LQRWeights, PDGains
-from .cog_task import CoGGains
+from . import balance, baselines, cog_task, estimation, joint_hold, pitch_model, qp  # noqa: F401
+from .balance import BacksteppingBalancer
 from .command import ARM_COMMAND_FIELDS, Command, Torques
+from .config import ARM_TORQUES, AUTO_ESTIMATOR, ESTIMATOR_AUTO, WHEEL_NOMINALS, ControllerConfig
 from .errors import TwmmError, TwmmInputError
-from .interfaces import ArmTask, Balancer, PitchModelSource
-from .measurement_guard import GuardConfig, MeasurementGuard
+from .interfaces import ArmTask, Balancer, Estimator, EstimatorInput, PitchModelSource
+from .measurement_guard import MeasurementGuard
 from .model import Robot
 from .observers import JointDOB, WheelDOB, wheel_nominal_inertia
-from .registry import ARM_TASKS, BALANCERS, PITCH_MODELS
+from .registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from .state import PhysicalState
-from .validation import as_scalar, one_of, positive_fields, positive_vector, replace_fields
+from .validation import as_scalar, positive_vector, replace_fields
 from .velocity import VelocityGains, VelocityLoop
-
-#: Arm torque realisations: the paper's joint DOB alone, or inverse dynamics + DOB on the rest.
-ARM_TORQUES = ("dob", "id")
-#: Nominal inertia of the wheel DOB: effective, from the model; or the paper's (M+m0+m_d) R^2.
-WHEEL_NOMINALS = ("model", "paper")
 
 __all__ = [
     "ARM_TORQUES",
@@ -45,90 +38,6 @@ __all__ = [
     "VelocityGains",
     "WholeBodyController",
 ]
-
-
-@dataclass(frozen=True)
-class ControllerConfig:
-    """Settings of the whole-body controller (defaults: Table 4). The names are the scenario
-    file's ``[controller]`` keys and the ``twmm run`` flags (README, "One vocabulary").
-
-    Attributes:
-        balancer: a registered balancer name (``"backstepping"`` | ``"pd"`` | ``"lqr"`` | ...)
-            or a :class:`~twmm_wbc.interfaces.Balancer` object.
-        arm_task: a registered arm task (``"hold"``: joint posture; ``"cog"``: the CoG task by
-            the weighted pseudo-inverse, section 3.2; ``"cog-qp"``: the CoG task as a QP with
-            joint limits) or an :class:`~twmm_wbc.interfaces.ArmTask` object.
-        coupling: where the pitch model (gamma, beta, eta) comes from: ``"vdip"`` (the paper's
-            eq. 33-35) or ``"model"`` (exact, from Pinocchio), or another registered source.
-        qp_backend: QP solver of ``"cog-qp"`` (a qpsolvers name; with ``qp_fast`` one of osqp,
-            daqp, proxqp); qp_fast: keep one solver across ticks instead of calling qpsolvers.
-        joint_lower, joint_upper: position limits [rad] the QP enforces instead of the URDF's
-            (e.g. a tightened limit); the pseudo-inverse has no limits.
-        limit_horizon [s]: braking horizon of the QP's position bounds.
-        arm_torque: "dob" (the paper: tau = Mn qdd_ref + d_hat, Mn the diagonal of the arm's
-            inertia) or "id" (Pinocchio inverse dynamics of the whole reduced model, with the
-            predicted pitch and wheel accelerations, plus a DOB on the residual).
-        dt: control period [s].
-        balance: backstepping gains; pd: PD gains; lqr: LQR weights; cog: CoG-task gains.
-        arm_kp [1/s^2], arm_kv [1/s]: joint-space PD of the posture hold.
-        cutoff_joint [rad/s]: joint-space DOB (Table 4: 80).
-        cutoff_translational, cutoff_rotational [rad/s]: wheel DOBs (Table 4: 400, 400).
-        wheel_nominal: "model" (effective inertia from Pinocchio) or "paper" ((M+m0+m_d) R^2).
-        velocity: outer-loop gains of velocity mode.
-        guard: what counts as an invalid measurement, and how long to predict through it
-            before a controlled stop and before latching ``"sensor-fault"``.
-        fall_limit [rad]: |q0| beyond it marks the controller fallen (zero torque from then on).
-    """
-
-    balancer: str | Balancer = "backstepping"
-    arm_task: str | ArmTask = "hold"
-    coupling: str | PitchModelSource = "vdip"
-    qp_backend: str = "daqp"
-    qp_fast: bool = True
-    dt: float = 1e-3
-    balance: BalanceGains = field(default_factory=BalanceGains)
-    pd: PDGains = field(default_factory=PDGains)
-    lqr: LQRWeights = field(default_factory=LQRWeights)
-    cog: CoGGains = field(default_factory=CoGGains)
-    joint_lower: tuple[float, ...] | None = None
-    joint_upper: tuple[float, ...] | None = None
-    limit_horizon: float = 0.1
-    arm_torque: str = "dob"
-    arm_kp: float = 225.0
-    arm_kv: float = 30.0
-    cutoff_joint: float = 80.0
-    cutoff_translational: float = 400.0
-    cutoff_rotational: float = 400.0
-    wheel_nominal: str = "model"
-    velocity: VelocityGains = field(default_factory=VelocityGains)
-    guard: GuardConfig = field(default_factory=GuardConfig)
-    fall_limit: float = math.radians(30.0)
-
-    def __post_init__(self) -> None:
-        for name, registry, base in (
-            ("balancer", BALANCERS, Balancer),
-            ("arm_task", ARM_TASKS, ArmTask),
-            ("coupling", PITCH_MODELS, PitchModelSource),
-        ):
-            value = getattr(self, name)
-            if not isinstance(value, base):
-                registry.check(value, name)
-        if not isinstance(self.qp_fast, bool):
-            raise TwmmInputError(f"qp_fast: expected true or false, got {self.qp_fast!r}")
-        if not isinstance(self.qp_backend, str):
-            raise TwmmInputError(f"qp_backend: expected a solver name, got {self.qp_backend!r}")
-        one_of("wheel_nominal", self.wheel_nominal, WHEEL_NOMINALS)
-        one_of("arm_torque", self.arm_torque, ARM_TORQUES)
-        positive_fields(self, "dt", "arm_kp", "arm_kv", "cutoff_joint", "cutoff_translational",
-                        "cutoff_rotational", "fall_limit", "limit_horizon")  # fmt: skip
-
-    def part_names(self) -> dict[str, str]:
-        """The names of the chosen parts (an object's registered ``name`` or class name)."""
-        out = {}
-        for key in ("balancer", "arm_task", "coupling"):
-            v = getattr(self, key)
-            out[key] = v if isinstance(v, str) else (v.name or type(v).__name__)
-        return out
 
 
 def _build(value, registry, robot: Robot, config: ControllerConfig, field_name: str):
@@ -154,12 +63,24 @@ class WholeBodyController:
         base = config or ControllerConfig()
         if overrides:
             base = replace_fields(base, overrides, "controller option")
-        self.robot = robot
         self.config = c = base
+        self.estimator: Estimator | None = None
+        self._nominal_robot = robot  # as given (without an estimate)
+        est = c.estimator
+        auto = est == ESTIMATOR_AUTO
+        if auto:
+            est = AUTO_ESTIMATOR if robot.ee_frame is not None else None
+        if est is not None:  # the estimate goes into the model: the controller's own
+            robot = robot.copy()
+            self.estimator = _build(est, ESTIMATORS, robot, c, "estimator")
+            self.estimator.bind(robot)
+        self.robot = robot
         self.dt = c.dt
         r = robot
         self.balancer: Balancer = _build(c.balancer, BALANCERS, r, c, "balancer")
         self.arm_task: ArmTask = _build(c.arm_task, ARM_TASKS, r, c, "arm_task")
+        #: "auto" with a task that holds no CoG: the estimator learns only in velocity mode
+        self._estimate_in_velocity_mode_only = auto and "x_cog" not in self.arm_task.command_fields
         self.pitch_model: PitchModelSource = _build(c.coupling, PITCH_MODELS, r, c, "coupling")
         # nominal inertias depend on the posture: placeholders here, the values at reset
         self.wheel_dob = WheelDOB(r.R, r.tread, 1.0, 1.0, c.cutoff_translational,
@@ -168,7 +89,8 @@ class WholeBodyController:
         self.arm_task.attach_joint_observer(self.joint_dob, r.arm_effort)
         self.velocity_loop = VelocityLoop(c.velocity, c.dt, r.gravity)
         self.guard = MeasurementGuard(r, c.guard, c.dt)
-        self._stopping = False
+        self._stopping = False  # making a controlled stop (bad measurements)
+        self._handover = False  # after one: the pitch reference filtered back to the command
         # M and h are read only by the exact coupling and the inverse-dynamics arm torque;
         # otherwise the tick skips CRBA and RNEA
         self._inverse_dynamics = c.arm_torque == "id"
@@ -192,6 +114,11 @@ class WholeBodyController:
         self.fallen = False
         self._log: dict[str, float] | None = {}
         self._ddqw = 0.0  # the last wheel acceleration reference [rad/s^2]
+        self._est_in = EstimatorInput(self.joint_dob.d_hat, self._tau_ff, r.n_arm)
+        # velocity mode leans about the static equilibrium the arm task implies; a task whose
+        # equilibrium moves with its command (the CoG tasks) is read every tick
+        self._eq_follows = bool(self.arm_task.equilibrium_follows_command)
+        self.q0_eq = 0.0  # the static-equilibrium pitch of the last update [rad]
 
     # ------------------------------------------------------------------ setup
     def reset(self, meas: PhysicalState) -> None:
@@ -199,6 +126,12 @@ class WholeBodyController:
         the arm task holds, the nominal inertias of the DOBs at this posture."""
         r, c = self.robot, self.config
         qr, vr = r.reduced(meas)
+        if self.estimator is not None:  # from the prior: the model without a payload
+            self.estimator.reset(None, meas)
+            self._terms.cog.mass = r.arm_mass
+            self._est_in.ddq_arm = np.zeros(r.n_arm)
+            self._est_in.ddqw = 0.0
+            self._tau_ff[:] = 0.0
         terms = r.terms(qr, vr)
         M = terms.M
         j_eff, self.beta_true = wheel_nominal_inertia(M)
@@ -216,10 +149,11 @@ class WholeBodyController:
         self.joint_dob.reset(vr[2:])
         self.balancer.reset(terms, meas)
         self.arm_task.reset(terms, meas)
-        self.q0_eq = r.static_equilibrium_pitch(meas.q)
+        self.q0_eq = self.arm_task.equilibrium_pitch(r, qr)
         self.velocity_loop.reset(meas.x, meas.dx, meas.q0, self.q0_eq)
         self.guard.reset(meas)
         self._stopping = False
+        self._handover = False
         self.fallen = False
         self._ready = True
         self._log = {}
@@ -250,6 +184,10 @@ class WholeBodyController:
         """Fill the pitch reference (q0, dq0, ddq0) from the command (pitch mode) or from the
         velocity loop (velocity mode)."""
         ref = self._ref
+        if self._eq_follows and (self._stopping or cmd.v is not None):
+            self.q0_eq = self.velocity_loop.q0_eq = self.arm_task.equilibrium_pitch(
+                self.robot, self._qr
+            )
         if self._stopping:  # controlled stop: brake the base to rest, keep balancing
             self.velocity_loop.pitch_reference(self.guard.x, self.guard.dx, 0.0, ref)
             return
@@ -265,6 +203,9 @@ class WholeBodyController:
             if not ok:  # name the bad field
                 for n, x in (("q0", q0), ("dq0", dq0), ("ddq0", ddq0)):
                     as_scalar(f"command.{n}", x)
+            if self._handover:  # back from a controlled stop: smoothly to the command
+                self._handover = not self.velocity_loop.follow(q0, ref)
+                return
             ref[0] = q0
             ref[1] = dq0
             ref[2] = ddq0
@@ -293,12 +234,19 @@ class WholeBodyController:
             if not self._stopping and cmd.v is None:  # the loop starts from pitch mode
                 self.velocity_loop.reset(guard.x, guard.dx, float(self._ref[0]), self.q0_eq)
             self._stopping = True
-        else:
+        elif self._stopping:  # the samples are good again: hand back to the command
             self._stopping = False
+            self._handover = cmd.v is None
         if self.fallen or abs(q0) > self.config.fall_limit:
             self.fallen = True
             self._log = {"fallen": 1.0}
             return Torques(0.0, 0.0, 0.0, np.zeros(r.n_arm))
+        if (
+            self.estimator is not None
+            and (not self._estimate_in_velocity_mode_only or cmd.v is not None or self._stopping)
+            and self.estimator.update(qr, vr, self._est_in)
+        ):
+            self._model_changed(qr)
         terms = r._terms_into(qr, vr, self._terms, self._need_dynamics)
         # arm: accelerations over (q0, arm); the q0 entry is what the arm's solution implies
         # for the passive pitch (~0 with w11 large)
@@ -323,8 +271,33 @@ class WholeBodyController:
         tau_arm = np.empty(r.n_arm)
         self.joint_dob.torques(self._dq_arm, ddq_arm, tau_ff, tau_arm)
         self._ddqw = ddqw
+        est_in = self._est_in
+        est_in.ddq_arm = ddq_arm
+        est_in.ddqw = ddqw
         self._log = None  # log() builds the dict from the buffers of this tick
         return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
+
+    def _model_changed(self, qr: np.ndarray) -> None:
+        """The estimator wrote a new estimate into the model: refresh what was read from the
+        model outside the tick's terms: the arm mass m_d of the terms (the VDIP, eq. 9), the
+        DOBs' nominal inertias and the static-equilibrium lean of velocity mode."""
+        r = self.robot
+        self._terms.cog.mass = r.arm_mass
+        # the DOBs' nominal inertias: as at reset, with the payload (a load at the end effector
+        # can multiply the last joint's inertia, which a DOB designed without it does not
+        # tolerate)
+        M = r.mass_matrix(qr)
+        self.arm_nominal[:] = positive_vector("arm nominal inertia", np.diag(M)[2:])
+        self.joint_dob.set_nominal(self.arm_nominal)
+        if self.config.wheel_nominal == "model":
+            j_eff, self.beta_true = wheel_nominal_inertia(M)
+        else:
+            j_eff = (r.wheel_mass + r.body_mass + r.arm_mass) * r.R**2
+        self.wheel_nominal_inertia = j_eff
+        self.wheel_dob.dob.nominal[0] = j_eff
+        self.wheel_dob.dob.set_nominal(self.wheel_dob.dob.nominal.copy())
+        if not self._eq_follows:  # (one that follows its command is read every tick)
+            self.q0_eq = self.velocity_loop.q0_eq = self.arm_task.equilibrium_pitch(r, qr)
 
     @property
     def status(self) -> str:
@@ -352,4 +325,6 @@ class WholeBodyController:
                 **self.balancer.log(),
                 **self.arm_task.log(),
             }
+            if self.estimator is not None:
+                self._log.update(self.estimator.log())
         return dict(self._log)

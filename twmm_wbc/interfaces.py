@@ -105,6 +105,10 @@ class ArmTask(ABC):
     #: the fields of :class:`~twmm_wbc.controller.Command` this task reads; a command that
     #: sets any other arm field is refused
     command_fields: ClassVar[frozenset[str]] = frozenset()
+    #: whether :meth:`equilibrium_pitch` moves with the command: the controller then reads it
+    #: every tick of velocity mode (so it must be cheap); otherwise at reset and when the
+    #: model changes (an estimated payload)
+    equilibrium_follows_command: ClassVar[bool] = False
 
     @classmethod
     def from_config(cls, robot: Robot, config: ControllerConfig) -> ArmTask:
@@ -128,12 +132,80 @@ class ArmTask(ABC):
         """The arm-CoG command (x, z) of the last tick [m], NaN when the task has none."""
         return _NO_COG
 
+    def equilibrium_pitch(self, robot: Robot, qr: np.ndarray) -> float:
+        """The pitch [rad] at which ``robot`` balances with zero wheel torque while this task
+        holds its current command (velocity mode leans about it).
+
+        Default: the arm's joint posture held at the reduced state ``qr`` (body and arm pitch
+        as one rigid body, :meth:`~twmm_wbc.model.Robot.static_equilibrium_pitch`). A task
+        that holds something else while the body pitches (the CoG tasks hold the arm CoG in
+        the vehicle frame) overrides it.
+        """
+        return robot.static_equilibrium_pitch(qr[2:])
+
     def attach_joint_observer(self, dob: JointDOB, effort: np.ndarray) -> None:  # noqa: B027
         """Called once by the controller with the joint DOB that will realise the
         accelerations and the torque limits [N m] (a QP can bound torques through it)."""
 
     def log(self) -> dict[str, float]:
         """Diagnostics of the last tick."""
+        return {}
+
+
+class EstimatorInput:
+    """What the controller hands its estimator every tick: views of its own buffers, holding
+    the values of the last tick (the estimator runs before this tick's model terms).
+
+    Attributes:
+        d_hat: the joint DOB's disturbance estimate [N m] (a view, updated in place).
+        tau_ff: the arm's feed-forward torque of the last tick [N m] (zero with
+            ``arm_torque="dob"``); ``d_hat + tau_ff`` is the static arm torque applied.
+        ddq_arm: the arm's joint acceleration references of the last tick [rad/s^2].
+        ddqw: the wheel acceleration reference of the last tick [rad/s^2].
+    """
+
+    __slots__ = ("d_hat", "ddq_arm", "ddqw", "tau_ff")
+
+    def __init__(self, d_hat: np.ndarray, tau_ff: np.ndarray, n_arm: int):
+        self.d_hat = d_hat
+        self.tau_ff = tau_ff
+        self.ddq_arm = np.zeros(n_arm)
+        self.ddqw = 0.0
+
+
+class Estimator(ABC):
+    """An online estimator of model parameters that writes its estimate into the controller's
+    model, so every layer of the next ticks sees it.
+
+    The controller binds it to its own copy of the robot (:meth:`bind`), calls :meth:`reset`
+    at the initial measurement and :meth:`update` every tick, after screening the
+    measurement and before computing the tick's model terms. Implementation: ``"payload-rls"``
+    (:mod:`twmm_wbc.estimation`).
+    """
+
+    name: ClassVar[str] = ""
+
+    @classmethod
+    def from_config(cls, robot: Robot, config: ControllerConfig) -> Estimator:
+        """Build the estimator for ``robot`` from the controller's configuration."""
+        return cls()
+
+    @abstractmethod
+    def bind(self, robot: Robot) -> None:
+        """Estimate for ``robot`` (the controller's own model, which :meth:`update` changes in
+        place)."""
+
+    @abstractmethod
+    def reset(self, terms: RobotTerms | None, meas: PhysicalState) -> None:
+        """Start from the prior at the initial measurement (and write the prior into the
+        model)."""
+
+    @abstractmethod
+    def update(self, qr: np.ndarray, vr: np.ndarray, signals: EstimatorInput) -> bool:
+        """One tick at the reduced state (qr, vr) [rad, rad/s]; True when the model changed."""
+
+    def log(self) -> dict[str, float]:
+        """The estimate, its covariance diagonal and the converged flag of the last tick."""
         return {}
 
 

@@ -6,6 +6,9 @@ coordinates ``qr = [theta_w, q0, q1..qn]`` (eq. 1, :mod:`twmm_wbc.chart`). :clas
 gives the reduced dynamics, the arm CoG (:mod:`twmm_wbc.cog`), the VDIP, a payload, the static
 equilibrium and a parameter table. The names of those modules that other code uses are
 importable from here as well.
+
+(Over 400 lines on purpose: :class:`Robot` is one object whose methods are the model's queries,
+each a few lines delegating to a kernel or to Pinocchio; splitting the class would scatter them.)
 """
 
 from __future__ import annotations
@@ -20,7 +23,15 @@ import pinocchio as pin
 from .assembly import AXLE_FRAME, BASE_JOINT, PITCH_JOINT, assemble
 from .chart import Chart, UpperToSymmetric, _pin_state, _reduce_dynamics
 from .cog import ArmCoG, _cog_kinematics
-from .description import BODY_LINK, EE_FRAME, WHEEL_JOINTS, default_urdf_path, parse_urdf, read_urdf
+from .description import (
+    BODY_LINK,
+    EE_FRAME,
+    WHEEL_JOINTS,
+    default_urdf_path,
+    is_urdf_text,
+    parse_urdf,
+    read_urdf,
+)
 from .errors import RobotDescriptionError
 from .state import PhysicalState
 from .validation import as_vector
@@ -130,6 +141,11 @@ class Robot:
         self.velocity_limit = np.array(m.velocityLimit[self.idx_arm])
         self.ee_frame = m.getFrameId(EE_FRAME) if m.existFrame(EE_FRAME) else None
         self.gravity = float(-m.gravity.linear[2])
+        #: the point payload set in place by :meth:`set_payload` (mass [kg], offset [m] in the
+        #: ``ee`` frame); zero for the robot as described
+        self.payload_mass = 0.0
+        self.payload_offset = np.zeros(3)
+        self._payload_base: tuple | None = None  # (joint, inertia, arm mass, total mass)
         self._allocate()
 
     def _mass_properties(self) -> None:
@@ -137,6 +153,9 @@ class Robot:
         m = self.model
         self.wheel_mass = float(sum(m.inertias[j].mass for j in self.wheel_ids))
         self.body_mass = float(m.inertias[self.root_id].mass)
+        lever = m.inertias[self.root_id].lever
+        #: the body's CoM (x, z) in the body frame [m] (the paper's body: (0, l_body))
+        self.body_com = (float(lever[0]), float(lever[2]))
         self.arm_mass = float(sum(m.inertias[j].mass for j in self.arm_ids))
         self.total_mass = float(sum(inert.mass for inert in m.inertias))
 
@@ -317,16 +336,58 @@ class Robot:
         """A copy of this robot with a point mass [kg] at the end-effector frame ``ee``."""
         if self.ee_frame is None:
             raise RobotDescriptionError("payload: the robot has no 'ee' frame to carry it")
-        new = copy.copy(self)
-        new.model = self.model.copy()
+        new = self.copy()
         frame = new.model.frames[self.ee_frame]
         j = frame.parentJoint
         point = pin.Inertia(mass, frame.placement.translation, np.zeros((3, 3)))
         new.model.inertias[j] = new.model.inertias[j] + point
-        new.data = new.model.createData()
         new._mass_properties()
+        return new
+
+    def copy(self) -> Robot:
+        """An independent copy: its own Pinocchio model and data (a payload set in place on
+        the copy leaves this robot as it is)."""
+        new = copy.copy(self)
+        new.model = self.model.copy()
+        new.data = new.model.createData()
+        new.payload_offset = self.payload_offset.copy()
+        if self._payload_base is not None:
+            j, inert, arm, total = self._payload_base
+            new._payload_base = (j, inert.copy(), arm, total)
         new._allocate()
         return new
+
+    def payload_point(self, offset=(0.0, 0.0, 0.0)) -> np.ndarray:
+        """Where a payload at ``offset`` [m] from the ``ee`` frame (in that frame) sits in the
+        frame of the ee's parent joint [m]."""
+        if self.ee_frame is None:
+            raise RobotDescriptionError("payload: the robot has no 'ee' frame to carry it")
+        return self.model.frames[self.ee_frame].placement.act(np.asarray(offset, dtype=float))
+
+    def set_payload(self, mass: float, offset=(0.0, 0.0, 0.0)) -> None:
+        """Put a point mass ``mass`` [kg] at ``offset`` [m] from the ``ee`` frame (in that
+        frame), in place, replacing the one set before (``mass = 0`` removes it).
+
+        The inertia of the ee frame's parent body changes in the model itself, so every
+        algorithm run on :attr:`model` afterwards sees it: the arm CoG (:meth:`arm_cog`,
+        ``terms.cog``), M, h and the gravity torques, the VDIP's m_d, the static equilibrium.
+        :attr:`arm_mass` and :attr:`total_mass` follow; an :class:`ArmCoG` made before keeps
+        its own ``mass`` (the controller refreshes its terms' one). Values are trusted (the
+        estimator checks them); the hot path's cost is one inertia sum.
+        """
+        if self.ee_frame is None:
+            raise RobotDescriptionError("payload: the robot has no 'ee' frame to carry it")
+        m = self.model
+        if self._payload_base is None:
+            j = m.frames[self.ee_frame].parentJoint
+            self._payload_base = (j, m.inertias[j].copy(), self.arm_mass, self.total_mass)
+        j, base, arm0, total0 = self._payload_base
+        point = self.payload_point(offset)
+        m.inertias[j] = base + pin.Inertia(float(mass), point, np.zeros((3, 3)))
+        self.payload_mass = float(mass)
+        self.payload_offset[:] = offset
+        self.total_mass = total0 + float(mass)
+        self.arm_mass = arm0 + float(mass) if j in self.arm_ids else arm0
 
     # ------------------------------------------------------------------ statics
     def static_equilibrium_pitch(self, q_arm) -> float:
@@ -340,6 +401,26 @@ class Robot:
         com = self.total_com(np.concatenate(([0.0, 0.0], q_arm)))
         # The wheels' CoMs lie on the axle (the origin here), so they only rescale the CoM.
         return -math.atan2(com[0], com[2])
+
+    def cog_equilibrium_pitch(self, x_cog: float) -> float:
+        """Pitch [rad] at which the robot balances with zero wheel torque while the arm holds
+        its CoG at ``x_cog`` [m] in the vehicle frame (as a CoG task does while the body
+        pitches).
+
+        The wheels' CoMs lie on the axle, so the whole robot's CoM is over the axle when
+        m_body x_body(q0) + m_arm x_cog = 0, with x_body(q0) = c_x cos q0 + c_z sin q0 the
+        body's CoM (c_x, c_z in the body frame, :attr:`body_com`) in the vehicle frame and
+        m_arm the arm's mass with any payload (:attr:`arm_mass`). Beyond the body's reach
+        (|m_arm x_cog| > m_body |c|) the pitch that comes closest, +-90 deg about the CoM's
+        direction.
+        """
+        cx, cz = self.body_com
+        r = math.hypot(cx, cz)
+        if not r * self.body_mass > 0.0:
+            return 0.0  # a body without a lever: no pitch moves the CoM
+        # c_x cos q0 + c_z sin q0 = r sin(q0 + phi), phi = atan2(c_x, c_z)
+        s = -self.arm_mass * x_cog / (self.body_mass * r)
+        return math.asin(max(-1.0, min(1.0, s))) - math.atan2(cx, cz)
 
     def parameter_table(self) -> list[tuple[str, str, str]]:
         """(name, value, unit) rows describing the robot."""
@@ -384,12 +465,17 @@ def load_robot(urdf: str | Path | None = None) -> Robot:
     """Load a robot description (default: the shipped paper robot ``robot/twmm.urdf``).
 
     Args:
-        urdf: path to a URDF following the conventions of ``robot/README.md``.
+        urdf: a URDF following the conventions of ``robot/README.md``: a path to the file, or
+            the XML text itself (a ``str`` that starts with ``<`` after blanks, or contains
+            ``<robot``; leading blanks are dropped, and the robot's ``urdf_path`` is None).
 
     Raises:
-        RobotDescriptionError: the file is missing or malformed, or lacks the body link, the two
-            wheel joints, or a serial arm of revolute +y joints.
+        RobotDescriptionError: the file is missing or unreadable, the XML is malformed, or it
+            lacks the body link, the two wheel joints, or a serial arm of revolute +y joints.
     """
+    if urdf is not None and is_urdf_text(urdf):
+        facts = parse_urdf(urdf.lstrip(), "the URDF text")
+        return Robot(None, facts.text, facts.R, facts.tread, facts.link_coms)
     path = default_urdf_path() if urdf is None else Path(urdf)
     facts = read_urdf(path)
     return Robot(path, facts.text, facts.R, facts.tread, facts.link_coms)
