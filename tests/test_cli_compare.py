@@ -35,12 +35,12 @@ def test_compare_writes_table_and_plot(tmp_path):
 
 def test_an_unwritable_out_is_refused_before_the_runs(tmp_path):
     """Through the console script: a folder under a regular file (root cannot create it
-    either) is refused at once, not after a one-hour scenario ran."""
-    (tmp_path / "long.toml").write_text("duration = 3600.0\n")
+    either) is refused at once, not after two 600 s runs."""
+    (tmp_path / "long.toml").write_text("duration = 600.0\n")  # minutes for the two runs
     (tmp_path / "afile").write_text("")
     res = subprocess.run([str(Path(sys.executable).with_name("twmm")), "compare", "long.toml",
                           "--balancer", "pd,lqr", "--out", "afile/c"], cwd=tmp_path,
-                         capture_output=True, text=True, timeout=60)  # fmt: skip
+                         capture_output=True, text=True, timeout=30)  # fmt: skip
     assert res.returncode == 2 and res.stdout == "" and "Traceback" not in res.stderr
     assert res.stderr.strip().splitlines() == [
         "twmm: error: --out: cannot create afile/c: afile is not a folder"

@@ -98,10 +98,11 @@ def one_error_line(res: subprocess.CompletedProcess) -> str:
     return lines[0]
 
 
-def long_scenario(folder: Path, hours: float = 1.0) -> Path:
-    """A scenario that would run for many minutes: a check after it would time out."""
+def long_scenario(folder: Path, duration: float = 600.0) -> Path:
+    """A scenario that runs for a minute or more (600 s is the loader's longest): a check made
+    after it would time out the test."""
     path = folder / "long.toml"
-    path.write_text(f'name = "long"\nduration = {3600.0 * hours}\n[commands]\nv = 0.0\n')
+    path.write_text(f'name = "long"\nduration = {duration}\n[commands]\nv = 0.0\n')
     return path
 
 
@@ -118,10 +119,10 @@ def long_scenario(folder: Path, hours: float = 1.0) -> Path:
 )  # fmt: skip
 def test_an_output_that_cannot_be_written_is_refused_before_the_run(tmp_path, args, needle):
     """A path under a regular file cannot be created, not even by root: refused at once (the
-    one-hour scenario would time out the test if it ran first), nothing left behind."""
+    600 s scenario would time out the test if it ran first), nothing left behind."""
     long_scenario(tmp_path)
     (tmp_path / "afile").write_text("")
-    res = twmm("run", "long.toml", *args, cwd=tmp_path, timeout=60)
+    res = twmm("run", "long.toml", *args, cwd=tmp_path, timeout=30)
     assert needle in one_error_line(res)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "long.toml"]
 
@@ -195,11 +196,12 @@ def test_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, capsys, monkeypatc
     ],
 )
 def test_ctrl_c_stops_cleanly_and_leaves_nothing(tmp_path, signum, status, line):
-    """A long run says its expected wall time on stderr first; SIGINT (Ctrl-C) then stops it:
-    one line, exit status 130, no traceback, no output folder, no staging folder. SIGTERM
-    likewise, with status 143."""
-    long_scenario(tmp_path, hours=2.0)
-    proc = subprocess.Popen([str(TWMM), "run", "long.toml", "--out", "o"], cwd=tmp_path,
+    """A long run (600 s through the QP solved by qpsolvers: minutes of wall time) says its
+    expected wall time on stderr first; SIGINT (Ctrl-C) then stops it: one line, exit status
+    130, no traceback, no output folder, no staging folder. SIGTERM likewise, status 143."""
+    long_scenario(tmp_path)
+    slow = ["--arm-task", "cog-qp", "--qp-backend", "osqp", "--no-qp-fast"]
+    proc = subprocess.Popen([str(TWMM), "run", "long.toml", "--out", "o", *slow], cwd=tmp_path,
                             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)  # fmt: skip
     try:
@@ -207,7 +209,7 @@ def test_ctrl_c_stops_cleanly_and_leaves_nothing(tmp_path, signum, status, line)
         assert ready, "no estimate of the wall time on stderr within 60 s"
         first = proc.stderr.readline()  # the estimate, once the run has been measured
         assert first.startswith("long: estimated wall time "), first
-        assert "(7200 s simulated at " in first
+        assert "(600 s simulated at " in first
         assert list(tmp_path.glob(".o.*/trajectory.csv"))  # streaming into the staging folder
         time.sleep(1.0)
         proc.send_signal(signum)
@@ -237,11 +239,13 @@ def test_a_run_shorter_than_the_settling_window(tmp_path, capsys):
 
 
 def test_a_sensor_fault_ends_the_run_and_run_json_says_so(tmp_path, capsys, monkeypatch):
+    from twmm_wbc.measurement_guard import GuardConfig
     from twmm_wbc.sim.cli import run as run_cmd
     from twmm_wbc.sim.sensors import PitchSensor, SignalSpec
 
     real = run_cmd.run_scenario
     dead = SignalSpec(dropouts=((0.05, 0.01), (2.0, 100.0)))  # a glitch, then a dead sensor
+    fault_time = GuardConfig().fault_time  # [s] of bad samples before the latch
 
     def with_dead_sensor(sc, **kwargs):
         return real(sc, sensor=PitchSensor(q0=dead, dq0=dead), **kwargs)
@@ -250,12 +254,12 @@ def test_a_sensor_fault_ends_the_run_and_run_json_says_so(tmp_path, capsys, monk
     assert main(["run", "exp1", "--out", str(tmp_path / "o"), "--no-plot"]) == 0
     info = json.loads((tmp_path / "o" / "run.json").read_text())
     assert info["status"] == "sensor-fault" and info["fallen"] is False
-    assert 2.49 <= info["t_end"] <= 2.52
+    assert 1.99 + fault_time <= info["t_end"] <= 2.02 + fault_time
     assert info["sensor_fault_count"] == 2
     glitch, dead_one = info["sensor_faults"]
     assert glitch["t"] == pytest.approx(0.05) and glitch["duration"] == pytest.approx(0.01)
     assert glitch["kind"] == "non-finite" and glitch["fields"] == "q0, dq0"
-    assert dead_one["t"] == pytest.approx(2.0) and dead_one["duration"] > 0.5
+    assert dead_one["t"] == pytest.approx(2.0) and dead_one["duration"] > fault_time
     assert capsys.readouterr().out.startswith("exp1: SENSOR-FAULT at 2.")
 
 

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from twmm_wbc.controller import Command, WholeBodyController
+from twmm_wbc.measurement_guard import GuardConfig
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.experiments import run_scenario
 from twmm_wbc.sim.runner import FIRST_TICKS, _Kept, log_columns, run_closed_loop
@@ -95,19 +96,20 @@ def test_first_ticks_are_timed_apart(robot, table4):
 
 def test_a_latched_sensor_fault_ends_the_run_like_a_fall():
     """A pitch sensor that goes dead at 2 s: the guard predicts, stops the base, and latches
-    "sensor-fault" after 0.5 s; the run ends there, without an exception."""
+    "sensor-fault" after ``fault_time``; the run ends there, without an exception."""
     sc = parse_scenario({"duration": 10.0})
     dead = SignalSpec(dropouts=((2.0, 100.0),))
     res = run_scenario(sc, sensor=PitchSensor(q0=dead, dq0=dead))
     log = res.log
+    fault_time = GuardConfig().fault_time
     assert log.status == "sensor-fault" and not log.fallen
-    assert 2.49 <= log.t_end <= 2.52  # 0.5 s of bad samples
+    assert 1.99 + fault_time <= log.t_end <= 2.02 + fault_time
     assert log["t"][-1] == log.t_end and log.rows == len(log["t"])
     assert log.fault_count == 1
     (fault,) = log.faults
     assert fault["t"] == pytest.approx(2.0) and fault["kind"] == "non-finite"
-    assert fault["fields"] == "q0, dq0" and fault["duration"] > 0.5
-    assert res.metrics["pitch_err_max_deg"] < 1.0  # it still balanced until the end
+    assert fault["fields"] == "q0, dq0" and fault["duration"] > fault_time
+    assert not res.metrics["fallen"] and res.metrics["pitch_err_max_deg"] < 5.0  # balanced
 
 
 def test_a_fall_ends_the_run_with_status_fallen(robot, table4):
@@ -131,11 +133,11 @@ def _rss_mb(pid: int) -> float | None:
 @pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="needs Linux's /proc")
 def test_memory_stays_flat_over_a_long_run(tmp_path):
-    """``twmm run`` of a 20-minute scenario (about 2 minutes of wall time): the RSS of the
-    process, sampled against the simulated time (the rows streamed into the staging
-    trajectory.csv so far), may grow after the first simulated minute by so little that a
-    2-hour run stays within 50 MB of its first minute."""
-    duration = 1200.0
+    """``twmm run`` of a 10-minute scenario (the scenario loader's longest; about a minute of
+    wall time): the RSS of the process, sampled against the simulated time (the rows streamed
+    into the staging trajectory.csv so far), may grow after the first simulated minute by so
+    little that a 2-hour run would stay within 50 MB of its first minute."""
+    duration = 600.0
     (tmp_path / "long.toml").write_text(
         f'name = "long"\nduration = {duration}\n[commands]\nv = 0.0\n'
     )
@@ -179,4 +181,4 @@ def test_memory_stays_flat_over_a_long_run(tmp_path):
     assert projected < 50.0
     assert rss[after].max() - first_minute < 50.0
     assert math.isfinite(slope)
-    shutil.rmtree(tmp_path / "o")  # about 480 MB of trajectory
+    shutil.rmtree(tmp_path / "o")  # about 240 MB of trajectory

@@ -14,9 +14,7 @@ status 2; Ctrl-C stops the run (exit status 130). Either way nothing is left beh
 from __future__ import annotations
 
 import argparse
-import contextlib
 import dataclasses
-import io
 import sys
 import time
 from collections.abc import Callable
@@ -140,8 +138,7 @@ def _live_viewer(fast: bool):
 
     from ..viewer import LiveViewer
 
-    with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL itself
-        live = LiveViewer(load_robot())
+    live = LiveViewer(load_robot())  # keeps meshcat's own URL lines off stdout
     print(f"meshcat: {live.url}", file=sys.stderr)
     return live, (live.update if fast else RealTimePacer(live.update))
 
