@@ -304,7 +304,7 @@ def parse_scenario(data: dict, name: str = "scenario") -> Scenario:
     if duration / dt > MAX_TICKS:
         raise ScenarioError(
             f"{p}.duration: {duration:g} s at dt = {dt:g} s is {duration / dt:.4g} ticks; at most "
-            f"{MAX_TICKS} (every tick is kept in memory): shorten the run or raise dt"
+            f"{MAX_TICKS} (each tick is a row of trajectory.csv): shorten the run or raise dt"
         )
     controller = _parse_controller(p, data.get("controller", {}))
     lim = with_fall_limit(plant_limits(), controller["fall_limit_deg"])

@@ -24,11 +24,12 @@ class ScenarioError(TwmmInputError):
     """A scenario file is malformed; the message starts with the key path."""
 
 
-#: the longest run [s]: the paper's runs are 12-25 s; a tick costs ~0.1 ms of wall time and
-#: ~1 kB of memory for the log, so 600 s at 1 ms is ~1 min and ~0.6 GB
-MAX_DURATION = 600.0
-#: the most ticks of one run (duration / dt): 600 s at 1 ms; it bounds the log's memory
-MAX_TICKS = 600_000
+#: the longest run [s]: the paper's runs are 12-25 s; the log streams to disk at ~0.4 kB per
+#: tick with memory flat, and a tick costs ~0.05 ms of wall time, so 4 h at 1 ms is ~6 GB of
+#: trajectory.csv and roughly 15 min to 1 h of wall time
+MAX_DURATION = 4 * 3600.0
+#: the most ticks of one run (duration / dt): 4 h at 1 ms; it bounds the output's size
+MAX_TICKS = 14_400_000
 #: the largest scenario file [bytes]; the built-ins are ~0.6 kB
 MAX_FILE_BYTES = 1 << 20
 #: the most dropout windows per sensor, and the most disturbances (each is checked every tick)
@@ -175,8 +176,9 @@ _COG = (
 )
 #: every number of a scenario: key path below ``scenario.`` -> its range
 RANGES: dict[str, Range] = {
-    "duration": Range(0.0, MAX_DURATION, "s", "the paper's runs are 12-25 s; every tick is "
-                      "kept in memory (and duration / dt <= 600000 ticks)", open_lo=True),
+    "duration": Range(0.0, MAX_DURATION, "s", "the paper's runs are 12-25 s; hours-long runs "
+                      "stream their log to disk (and duration / dt <= 14400000 ticks, ~6 GB of "
+                      "trajectory.csv)", open_lo=True),
     "dt": Range(1e-5, 0.01, "s", "100 kHz to 100 Hz: a balance loop slower than 100 Hz "
                 "cannot hold the pitch; faster than 100 kHz only costs time"),
     "initial.q0_deg": Range(lambda lim, i: -lim.fall_limit_deg, lambda lim, i: lim.fall_limit_deg,

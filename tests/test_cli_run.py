@@ -99,7 +99,7 @@ def one_error_line(res: subprocess.CompletedProcess) -> str:
 
 
 def long_scenario(folder: Path, duration: float = 600.0) -> Path:
-    """A scenario that runs for a minute or more (600 s is the loader's longest): a check made
+    """A scenario that runs for a minute or more (600 s, against the loader's 4 h): a check made
     after it would time out the test."""
     path = folder / "long.toml"
     path.write_text(f'name = "long"\nduration = {duration}\n[commands]\nv = 0.0\n')

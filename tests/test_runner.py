@@ -133,7 +133,7 @@ def _rss_mb(pid: int) -> float | None:
 @pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="needs Linux's /proc")
 def test_memory_stays_flat_over_a_long_run(tmp_path):
-    """``twmm run`` of a 10-minute scenario (the scenario loader's longest; about a minute of
+    """``twmm run`` of a 10-minute scenario (the loader takes up to 4 h; about a minute of
     wall time): the RSS of the process, sampled against the simulated time (the rows streamed
     into the staging trajectory.csv so far), may grow after the first simulated minute by so
     little that a 2-hour run would stay within 50 MB of its first minute."""

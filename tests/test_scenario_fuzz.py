@@ -32,7 +32,7 @@ from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.sim.experiments import run_scenario
 from twmm_wbc.sim.logio import _jsonable
 from twmm_wbc.sim.scenario import ScenarioError, load_scenario, tomllib
-from twmm_wbc.sim.scenario_ranges import RANGES, plant_limits
+from twmm_wbc.sim.scenario_ranges import MAX_TICKS, RANGES, plant_limits
 
 ROOT = Path(__file__).resolve().parent.parent
 #: the longest simulated time a fuzzed run gets [s]
@@ -372,7 +372,7 @@ def check_document(raw: bytes, path: Path, run_cap: float = RUN_CAP) -> tuple[st
     except Exception as exc:  # the fuzz test counts every kind of failure
         return "load", f"{type(exc).__name__}: {str(exc)[:200]}"
     try:
-        if not (math.isfinite(sc.duration) and sc.duration / sc.dt <= 1e7):
+        if not (math.isfinite(sc.duration) and sc.duration / sc.dt <= MAX_TICKS * (1 + 1e-9)):
             return "load", f"unbounded run: duration {sc.duration} s at dt {sc.dt} s"
         json.dumps(_jsonable(sc.source))  # what run.json writes of the scenario
         short = dataclasses.replace(sc, duration=min(sc.duration, run_cap))
