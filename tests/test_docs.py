@@ -73,3 +73,11 @@ def test_documented_part_names_are_registered(doc):
         assert name in BALANCERS or name in ("my-pd", "damped-pd"), name
     for name in re.findall(r'arm_task="([a-z-]+)"', text):
         assert name in ARM_TASKS or name == "sway", name
+
+
+def test_the_scenario_ranges_page_is_the_range_table():
+    from twmm_wbc.sim.scenario_ranges import range_table
+
+    page = (DOCS / "scenario-ranges.md").read_text()
+    assert range_table().rstrip() in page
+    assert "docs/scenario-ranges.md" in (ROOT / "README.md").read_text()
