@@ -81,3 +81,16 @@ def test_the_scenario_ranges_page_is_the_range_table():
     page = (DOCS / "scenario-ranges.md").read_text()
     assert range_table().rstrip() in page
     assert "docs/scenario-ranges.md" in (ROOT / "README.md").read_text()
+
+
+def test_the_readme_starts_with_two_independent_commands():
+    """The main job and the tests each make their own venv, so the second is as fresh as the
+    first (one did not reuse the other's)."""
+    block = (ROOT / "README.md").read_text().split("```sh\n", 1)[1].split("```", 1)[0]
+    commands = [line for line in block.splitlines() if line and not line.startswith("#")]
+    assert len(commands) == 2
+    venvs = [re.search(r"python -m venv (\S+) ", c).group(1) for c in commands]
+    assert venvs[0] != venvs[1]
+    assert "twmm run exp1" in commands[0] and "python -m pytest -q" in commands[1]
+    for cmd, venv in zip(commands, venvs, strict=True):
+        assert f". {venv}/bin/activate" in cmd and "pip install -e '.[test]'" in cmd

@@ -164,4 +164,6 @@ def test_past_the_fault_time_the_controller_latches_sensor_fault():
     drop = ((1.0, 1.2),)
     res = _run("exp1", "backstepping", None, drop_q0=drop, drop_dq0=drop, duration=2.5)
     assert res.controller.status == "sensor-fault"
+    # the run ends there, reported, like a fall ends it
+    assert res.log.status == "sensor-fault" and res.log.t_end == pytest.approx(2.0, abs=0.01)
     assert np.all(np.isfinite(res.log["tau_w"])) and not res.metrics["fallen"]
