@@ -1,0 +1,49 @@
+"""Issue 11's input errors through the console script, in a subprocess: each is exit 2, one
+line ``twmm: error: ...`` naming the key path or the option (and the value), no traceback, and
+no output folder left behind."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+SCRIPT = Path(sys.executable).with_name("twmm")
+
+CASES = {
+    # item 2: not UTF-8 TOML, or empty
+    "utf-16": ("duration = 1.0\n".encode("utf-16"), [], "UTF-16"),
+    "binary": (bytes(range(256)), [], "scenario:"),
+    "empty": (b"# nothing here\n", [], "no keys"),
+    # item 3: the key path and the value as written
+    "inf amplitude": (
+        b'[commands]\nx_cog = { kind = "sine", amplitude = inf, frequency = 0.1 }\n',
+        [],
+        "scenario.commands.x_cog.amplitude: must be finite, got inf",
+    ),
+    # item 4: values the robot cannot have, a name that would leave runs/
+    "joint limit": (b"[initial]\nq_deg = [-300.0, 88.0, 55.0]\n", [], "initial.q_deg[0]"),
+    "evil name": (b'name = "../../evil"\nduration = 1.0\n', [], "scenario.name"),
+    "endless": (b"duration = 1e9\n", [], "scenario.duration"),
+    # item 5: an option that would silently do nothing
+    "qp backend without the qp task": (b"duration = 1.0\n", ["--qp-backend", "osqp"],
+                                       "--qp-backend: only the arm task 'cog-qp'"),
+    "unknown balancer": (b"duration = 1.0\n", ["--balancer", "mpc"], "--balancer: 'mpc'"),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_input_error_is_one_line_exit_2_and_nothing_written(tmp_path, case):
+    content, flags, needle = CASES[case]
+    scenario = tmp_path / "s.toml"
+    scenario.write_bytes(content)
+    res = subprocess.run([str(SCRIPT), "run", str(scenario), *flags, "--no-plot"],
+                         cwd=tmp_path, capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert res.returncode == 2, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("twmm: error: "), res.stderr
+    assert needle in lines[0] and "Traceback" not in res.stderr
+    assert res.stdout == ""
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]  # no runs/, no staging
