@@ -14,7 +14,6 @@ import contextlib
 import io
 import math
 import sys
-import time
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -250,17 +249,15 @@ class LiveViewer:
 
     Args:
         robot: the robot to draw (the plant's).
-        fps: frames per second of simulated time [1/s].
-        realtime: pace the frames at simulated time: :meth:`update` sleeps until the wall
-            time since the first frame reaches the row's simulated time (a run faster than
-            real time then plays at real time; a slower one is never delayed). False: every
-            frame is sent as soon as its row arrives.
+        fps: frames per second of simulated time [1/s]. Every frame is sent as soon as its row
+            arrives; to play at real time wrap :meth:`update` in
+            :class:`twmm_wbc.sim.cli.run.RealTimePacer` (as ``twmm run --meshcat`` does).
 
     Attributes:
         vis: the ``meshcat.Visualizer``; url: the address of its page; scene: the drawing.
     """
 
-    def __init__(self, robot: Robot, fps: float = 30.0, realtime: bool = False):
+    def __init__(self, robot: Robot, fps: float = 30.0):
         import meshcat
 
         said = io.StringIO()
@@ -273,9 +270,8 @@ class LiveViewer:
         self.url = self.vis.url()
         self.scene = RobotScene(robot, self.vis)
         self.fps = fps
-        self.realtime = bool(realtime)
         self._next = 0.0
-        self._start: tuple[float, float] | None = None  # (simulated, wall) time of frame one
+        self._last_t = -1.0
 
     def close(self) -> None:
         """Stop the meshcat server this viewer started."""
@@ -291,21 +287,9 @@ class LiveViewer:
             row: one tick's logged values (``t`` [s], the state names, the CoG columns).
         """
         t = row["t"]
-        if self._start is not None and t < self._start[0]:
-            self._start, self._next = None, t  # time went back: a new run
+        if t < self._last_t:
+            self._next = t  # time went back: a new run
+        self._last_t = t
         if t + 1e-12 >= self._next:
-            if self.realtime:
-                self._pace(t)
             self.scene.show(row)
             self._next = t + 1.0 / self.fps
-
-    def _pace(self, t: float) -> None:
-        """Sleep until the wall time since the first frame reaches ``t`` [s] of simulated
-        time since it."""
-        now = time.perf_counter()
-        if self._start is None:
-            self._start = (t, now)
-            return
-        wait = (t - self._start[0]) - (now - self._start[1])
-        if wait > 0.0:
-            time.sleep(wait)

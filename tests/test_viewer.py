@@ -123,30 +123,30 @@ def test_live_viewer_leaves_the_url_to_the_caller(robot, capsys):
         live.close()
 
 
-def test_live_viewer_paces_frames_at_simulated_time(robot):
-    """realtime=True: 0.4 s of simulated ticks take about 0.4 s of wall time; the default
-    sends the frames as fast as the rows come."""
-    import inspect
+def test_live_viewer_paced_at_simulated_time(robot):
+    """The CLI's RealTimePacer around the viewer: 0.4 s of simulated ticks take about 0.4 s of
+    wall time; the viewer alone sends the frames as fast as the rows come."""
     import time
 
+    from twmm_wbc.sim.cli.run import RealTimePacer
     from twmm_wbc.sim.viewer import LiveViewer
 
-    live = LiveViewer(robot, fps=25.0, realtime=True)
+    live = LiveViewer(robot, fps=25.0)
     try:
         ticks = [k * 1e-3 for k in range(401)]
+        paced_update = RealTimePacer(live.update)
         t0 = time.perf_counter()
         for t in ticks:
-            live.update(_row(t))
+            paced_update(_row(t))
         paced = time.perf_counter() - t0
         assert 0.38 <= paced < 2.0
-        live.realtime = False  # as LiveViewer(robot) has it; time back at 0: a new run
+        live.update(_row(0.0))  # time back at 0: a new run
         t0 = time.perf_counter()
         for t in ticks:
             live.update(_row(t))
         assert time.perf_counter() - t0 < 0.25
     finally:
         live.close()
-    assert inspect.signature(LiveViewer).parameters["realtime"].default is False
 
 
 def test_a_robot_built_from_text_is_drawn():
