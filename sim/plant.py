@@ -15,6 +15,7 @@ integrated independently, so the rolling residual ``x - R theta_w`` checks the c
 The two agree to rounding (tests/test_rolling_dynamics.py); either way the state is exposed in
 the full model's chart ``y`` / ``v`` (axle x, pitch, wheel angles relative to the body, arm
 angles). The plant holds the motor torques over a step and integrates with :class:`.RK4`.
+(A little over 400 lines: the one Plant object, its state accessors and its checks.)
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from .constrained_dynamics import ConstrainedDynamics
 from .dynamics import PlantDynamics, rolling_jacobian
 from .forces import ExternalForce
 from .integrator import RK4, with_friction
+from .payloads import PayloadEvent, check_event
 from .rolling_dynamics import RollingDynamics
 
 #: The formulations of the dynamics, by the name ``Plant(method=...)`` takes.
@@ -44,30 +46,6 @@ FORMULATIONS: dict[str, type[PlantDynamics]] = {
 METHODS = tuple(FORMULATIONS)
 
 __all__ = ["FORMULATIONS", "METHODS", "ExternalForce", "PayloadEvent", "Plant", "StepInfo"]
-
-
-@dataclass(frozen=True)
-class PayloadEvent:
-    """A point mass the end effector carries from ``start`` to ``stop`` (a grasp and a
-    release).
-
-    Attributes:
-        mass: [kg], >= 0.
-        offset: where it sits relative to the end-effector frame ``ee``, in that frame [m].
-        start: when it is picked up [s]; stop: when it is released [s] (None: never).
-
-    The plant's model changes at the first step that starts at or after the time (the state
-    is continuous: the load is picked up moving with the end effector, released likewise).
-    """
-
-    mass: float
-    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    start: float = 0.0
-    stop: float | None = None
-
-    def active(self, t: float) -> bool:
-        """Whether the end effector carries it at time ``t`` [s]."""
-        return t >= self.start and (self.stop is None or t < self.stop)
 
 
 @dataclass
@@ -150,7 +128,7 @@ class Plant:
             if self.robot.ee_frame is None:
                 raise TwmmInputError("payload: the robot has no 'ee' frame to carry it")
             self.robot = self.robot.with_payload(self.payload)
-        self.payloads = tuple(_check_event(i, e) for i, e in enumerate(payloads))
+        self.payloads = tuple(check_event(i, e) for i, e in enumerate(payloads))
         if self.payloads:
             if self.robot.ee_frame is None:
                 raise TwmmInputError("payloads: the robot has no 'ee' frame to carry them")
@@ -425,18 +403,6 @@ class Plant:
         r, v = self.robot, self.v
         rel = v[r.idx_x] / r.R - v[r.idx_pitch]
         return float(tau_w * rel + np.dot(tau_arm, v[r.idx_arm]))
-
-
-def _check_event(i: int, e: PayloadEvent) -> PayloadEvent:
-    """``e`` if its fields are valid; else an error naming ``payloads[i]``'s field."""
-    if not isinstance(e, PayloadEvent):
-        raise TwmmInputError(f"payloads[{i}]: expected a PayloadEvent, got {type(e).__name__}")
-    non_negative(f"payloads[{i}].mass", e.mass)
-    as_vector(f"payloads[{i}].offset", e.offset, 3)
-    as_scalar(f"payloads[{i}].start", e.start)
-    if e.stop is not None and as_scalar(f"payloads[{i}].stop", e.stop) <= e.start:
-        raise TwmmInputError(f"payloads[{i}].stop: must be after start ({e.start}), got {e.stop}")
-    return e
 
 
 def _coordinate_names(model: pin.Model) -> list[str]:
