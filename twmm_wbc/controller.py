@@ -124,7 +124,7 @@ class WholeBodyController:
     def reset(self, meas: PhysicalState) -> None:
         """Put every part at the measured state: observers, integrators, the posture and CoG
         the arm task holds, the nominal inertias of the DOBs at this posture."""
-        r, c = self.robot, self.config
+        r = self.robot
         qr, vr = r.reduced(meas)
         if self.estimator is not None:  # from the prior: the model without a payload
             self.estimator.reset(None, meas)
@@ -133,19 +133,12 @@ class WholeBodyController:
             self._est_in.ddqw = 0.0
             self._tau_ff[:] = 0.0
         terms = r.terms(qr, vr)
-        M = terms.M
-        j_eff, self.beta_true = wheel_nominal_inertia(M)
-        if c.wheel_nominal == "paper":
-            j_eff = (r.wheel_mass + r.body_mass + r.arm_mass) * r.R**2
-        self.wheel_nominal_inertia = j_eff
         rot = (
             2.0 * r.model.inertias[r.wheel_ids[0]].inertia[1, 1]
             + r.yaw_inertia(qr) * (2.0 * r.R / r.tread) ** 2
         )
-        self.wheel_dob.dob.set_nominal([j_eff, rot])
+        self._set_nominal_inertias(terms.M, rot)
         self.wheel_dob.reset(vr[0], 0.0)
-        self.arm_nominal = positive_vector("arm nominal inertia", np.diag(M)[2:].copy())
-        self.joint_dob.set_nominal(self.arm_nominal)
         self.joint_dob.reset(vr[2:])
         self.balancer.reset(terms, meas)
         self.arm_task.reset(terms, meas)
@@ -157,6 +150,19 @@ class WholeBodyController:
         self.fallen = False
         self._ready = True
         self._log = {}
+
+    def _set_nominal_inertias(self, M: np.ndarray, rot: float) -> None:
+        """The DOBs' nominal inertias from the reduced inertia matrix ``M`` at the current
+        posture: the wheels' effective translational inertia (or the paper's
+        (M + m0 + m_d) R^2), the rotational channel's ``rot`` [kg m^2], the arm's diagonal."""
+        r = self.robot
+        j_eff, self.beta_true = wheel_nominal_inertia(M)
+        if self.config.wheel_nominal == "paper":
+            j_eff = (r.wheel_mass + r.body_mass + r.arm_mass) * r.R**2
+        self.wheel_nominal_inertia = j_eff
+        self.wheel_dob.dob.set_nominal([j_eff, rot])
+        self.arm_nominal = positive_vector("arm nominal inertia", np.diag(M)[2:].copy())
+        self.joint_dob.set_nominal(self.arm_nominal)
 
     # ------------------------------------------------------------------ per tick
     def _check_command(self, cmd: Command) -> None:
@@ -285,17 +291,8 @@ class WholeBodyController:
         self._terms.cog.mass = r.arm_mass
         # the DOBs' nominal inertias: as at reset, with the payload (a load at the end effector
         # can multiply the last joint's inertia, which a DOB designed without it does not
-        # tolerate)
-        M = r.mass_matrix(qr)
-        self.arm_nominal[:] = positive_vector("arm nominal inertia", np.diag(M)[2:])
-        self.joint_dob.set_nominal(self.arm_nominal)
-        if self.config.wheel_nominal == "model":
-            j_eff, self.beta_true = wheel_nominal_inertia(M)
-        else:
-            j_eff = (r.wheel_mass + r.body_mass + r.arm_mass) * r.R**2
-        self.wheel_nominal_inertia = j_eff
-        self.wheel_dob.dob.nominal[0] = j_eff
-        self.wheel_dob.dob.set_nominal(self.wheel_dob.dob.nominal.copy())
+        # tolerate); the rotational channel's is kept
+        self._set_nominal_inertias(r.mass_matrix(qr), float(self.wheel_dob.dob.nominal[1]))
         if not self._eq_follows:  # (one that follows its command is read every tick)
             self.q0_eq = self.velocity_loop.q0_eq = self.arm_task.equilibrium_pitch(r, qr)
 
