@@ -148,7 +148,8 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
     hold = tuple(key for key in ("x_cog", "z_cog")
                  if (spec := sc.commands.get(key)) is not None and spec.kind == "hold")  # fmt: skip
     names = log_columns(n)
-    metrics = MetricsAccumulator(names)
+    # "fallen" by the fall limit the controller judges by (the scenario's, or an override)
+    metrics = MetricsAccumulator(names, fall_limit_deg=math.degrees(ctrl.config.fall_limit))
     with contextlib.ExitStack() as stack:
         sinks = [metrics]
         if trajectory is not None:

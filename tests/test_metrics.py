@@ -123,3 +123,18 @@ def test_a_run_shorter_than_the_window_gives_null_with_a_reason(tmp_path):
     saved = json.loads(text)["metrics"]
     assert saved["pitch_err_max_deg"] is None and saved["settle_s"] == 1.0
     assert saved["pitch_err_max_all_deg"] == pytest.approx(m["pitch_err_max_all_deg"])
+
+
+def test_a_run_judges_fallen_by_the_scenario_fall_limit():
+    """A scenario with fall_limit_deg = 5 whose start (4.5 deg, pitching at 100 deg/s) leans
+    past 5 deg, and not past the default 30, reports fallen in its metrics as the controller
+    and the log do."""
+    from twmm_wbc.sim.experiments import run_scenario
+    from twmm_wbc.sim.scenario import parse_scenario
+
+    sc = parse_scenario({"duration": 2.0, "initial": {"q0_deg": 4.5, "dq0_deg": 100.0},
+                         "controller": {"arm_task": "hold", "fall_limit_deg": 5.0}})  # fmt: skip
+    res = run_scenario(sc)
+    assert res.log.fallen and res.log.status == "fallen"
+    assert res.metrics["fallen"] is True
+    assert np.degrees(np.max(np.abs(res.log["q0"]))) < 30.0
