@@ -211,7 +211,7 @@ class PayloadRLS(Estimator):
         self._tick = 0
         return self._update(qr, vr, signals)
 
-    def _quasi_static(self, vr: np.ndarray, signals: EstimatorInput, R: float) -> bool:
+    def _quasi_static(self, vr: np.ndarray, R: float) -> bool:
         """Whether the arm and the base are nearly at rest (measured): the rates now, and the
         mean accelerations since the last update (the rate change over ``period`` ticks),
         so that a wind-up of the references (torques clipped) does not close the gate."""
@@ -226,7 +226,7 @@ class PayloadRLS(Estimator):
 
     def _update(self, qr, vr, signals: EstimatorInput) -> bool:
         c, r, base = self.config, self._robot, self._base
-        if not self._quasi_static(vr, signals, r.R):
+        if not self._quasi_static(vr, r.R):
             return False  # (a non-finite rate fails the comparisons as well)
         m0, d0, q = self._model0, self._data0, self._q
         ch = base.chart
