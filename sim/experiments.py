@@ -21,9 +21,10 @@ from twmm_wbc.state import PhysicalState
 
 from .logio import TrajectoryWriter
 from .metrics import MetricsAccumulator
+from .payloads import PayloadEvent
 from .plant import ExternalForce, Plant
-from .runner import KEEP_ROWS, RunLog, log_columns, run_closed_loop
-from .scenario import Scenario, ScenarioError, load_scenario
+from .runner import KEEP_ROWS, RunLog, estimator_columns, log_columns, run_closed_loop
+from .scenario import MODEL_ERROR_KEYS, Scenario, ScenarioError, load_scenario
 from .sensors import PitchSensor, SignalSpec
 
 TABLE4_POSTURE = np.radians(TABLE4_POSTURE_DEG)
@@ -80,27 +81,36 @@ def scenario_command(sc: Scenario):
 
 
 def build_robots(sc: Scenario) -> tuple[Robot, Robot]:
-    """(plant's robot, controller's robot); the controller's carries the model errors.
+    """(plant's robot, controller's robot). The plant is the shipped robot with the
+    scenario's ``[plant]`` parameters; the controller believes the shipped robot with its
+    ``[model_errors]`` (so ``[plant]`` alone is a robot built otherwise than the controller
+    thinks, and ``[model_errors]`` alone a controller that thinks wrongly of the shipped one).
 
     Raises:
-        ScenarioError: a model error of the wrong shape or value (:func:`load_scenario`
+        ScenarioError: a parameter of the wrong shape or value (:func:`load_scenario`
             refuses those already; this guards a :class:`Scenario` built otherwise).
     """
-    plant_robot = load_robot()
-    if not sc.model_errors:
-        return plant_robot, plant_robot
-    n = plant_robot.n_arm
-    for key, value in sc.model_errors.items():
+    shipped = load_robot()
+    built = {k: v for k, v in sc.plant.items() if k in MODEL_ERROR_KEYS}
+    plant_robot = _robot_with(shipped, built, "plant") if built else shipped
+    ctrl_robot = _robot_with(shipped, sc.model_errors, "model_errors") if sc.model_errors else (
+        shipped)  # fmt: skip
+    return plant_robot, ctrl_robot
+
+
+def _robot_with(shipped: Robot, params: dict, table: str) -> Robot:
+    """The shipped robot with ``params`` (RobotParams field names) changed."""
+    n = shipped.n_arm
+    for key, value in params.items():
         per_link = key in ("link_masses", "link_lengths")
         if per_link and not (isinstance(value, tuple) and len(value) == n):
-            raise ScenarioError(f"scenario.model_errors.{key}: expected {n} values, one per link")
+            raise ScenarioError(f"scenario.{table}.{key}: expected {n} values, one per link")
         if not per_link and isinstance(value, tuple):
-            raise ScenarioError(f"scenario.model_errors.{key}: expected one number")
+            raise ScenarioError(f"scenario.{table}.{key}: expected one number")
     try:
-        believed = RobotParams().replace(**sc.model_errors)
+        return robot_from_params(RobotParams().replace(**params))
     except TwmmInputError as exc:
-        raise ScenarioError(f"scenario.model_errors: {exc}") from None
-    return plant_robot, robot_from_params(believed)
+        raise ScenarioError(f"scenario.{table}: {exc}") from None
 
 
 def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None, on_tick=None,
@@ -123,7 +133,9 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
     n = plant_robot.n_arm
     if len(sc.initial["q"]) != n:
         raise ScenarioError(f"scenario.initial.q_deg: expected {n} angles, one per arm joint")
-    plant = Plant(plant_robot, dt=sc.dt, payload=sc.payload)
+    events = [PayloadEvent(e.mass, e.offset, e.start, e.stop) for e in sc.payloads]
+    damping = {k: sc.plant[k] for k in ("arm_damping", "wheel_damping") if k in sc.plant}
+    plant = Plant(plant_robot, dt=sc.dt, payload=sc.payload, payloads=events, **damping)
     for i, d in enumerate(sc.disturbances):
         if not plant.model.existFrame(d.link):
             raise ScenarioError(f"scenario.disturbances[{i}].link: unknown link {d.link!r}")
@@ -147,7 +159,7 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
     # (true) CoG started, so the error measures how far the real CoG moved.
     hold = tuple(key for key in ("x_cog", "z_cog")
                  if (spec := sc.commands.get(key)) is not None and spec.kind == "hold")  # fmt: skip
-    names = log_columns(n)
+    names = log_columns(n, estimator_columns(ctrl))
     # "fallen" by the fall limit the controller judges by (the scenario's, or an override)
     metrics = MetricsAccumulator(names, fall_limit_deg=math.degrees(ctrl.config.fall_limit))
     with contextlib.ExitStack() as stack:
@@ -201,6 +213,6 @@ def run_experiment(
     plant = Plant(plant_robot or robot)
     init = initial or PhysicalState(q=TABLE4_POSTURE.copy(), dq=np.zeros(3))
     ctrl = WholeBodyController(robot, **controller_options)
-    metrics = MetricsAccumulator(log_columns(plant.robot.n_arm))
+    metrics = MetricsAccumulator(log_columns(plant.robot.n_arm, estimator_columns(ctrl)))
     log = run_closed_loop(plant, ctrl, init, duration, command, sensor=sensor, sinks=[metrics])
-    return ExperimentResult(log, metrics.result())
+    return ExperimentResult(log, metrics.result(), ctrl, plant.robot)

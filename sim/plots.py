@@ -63,7 +63,9 @@ def build_figure(runs: dict[str, dict], title: str = "") -> Figure:
     velocity reference ``v_cmd`` [m/s] and each run's base velocity ``dx`` [m/s] (thin, the
     run's colour and style) — the log has the velocity command, not the position reference
     the velocity loop integrates from it; (c) CoG x [mm] with x_cog_cmd; (d) CoG z [mm] with
-    z_cog_cmd. Each run has its own colour, line style and (from the second run on)
+    z_cog_cmd; and when the runs logged an estimator (``payload_mass``), (e) below, the mass
+    the controller's model carries [kg] with the plant's true payload (``payload_true``,
+    dashed). Each run has its own colour, line style and (from the second run on)
     markers, so that identical runs do not hide each other.
 
     Args:
@@ -75,9 +77,15 @@ def build_figure(runs: dict[str, dict], title: str = "") -> Figure:
         The figure (the caller saves and closes it).
     """
     plt = _plt()
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
-    (a, b), (c, d) = axes
     first = next(iter(runs.values()))
+    estimated = any("payload_mass" in cols for cols in runs.values())
+    if estimated:
+        fig, ax = plt.subplot_mosaic([["a", "b"], ["c", "d"], ["e", "e"]], figsize=(11, 9.5),
+                                     sharex=True, height_ratios=[1, 1, 0.7])  # fmt: skip
+        a, b, c, d, e = (ax[k] for k in "abcde")
+    else:
+        fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+        (a, b), (c, d) = axes
     t0 = np.asarray(first["t"])
     velocity_mode = "v_cmd" in first and _finite(first["v_cmd"])
     bv = b.twinx() if velocity_mode else None
@@ -88,6 +96,8 @@ def build_figure(runs: dict[str, dict], title: str = "") -> Figure:
         b.plot(t, cols["x"], **kw)
         c.plot(t, 1e3 * np.asarray(cols["x_cog"]), **kw)
         d.plot(t, 1e3 * np.asarray(cols["z_cog"]), **kw)
+        if estimated and "payload_mass" in cols:
+            e.plot(t, cols["payload_mass"], **kw)
         if bv is not None and "dx" in cols:
             vel = kw | {"lw": 0.8, "alpha": 0.6, "label": f"{label or 'response'}: dx"}
             bv.plot(t, cols["dx"], **vel)
@@ -108,9 +118,19 @@ def build_figure(runs: dict[str, dict], title: str = "") -> Figure:
     c.set_ylabel("x_cog [mm]")
     d.set_title("(d) arm CoG, vehicle z")
     d.set_ylabel("z_cog [mm]")
-    for ax in (c, d):
-        ax.set_xlabel("time [s]")
-    for ax in (a, c, d):
+    panels = [a, c, d]
+    if estimated:
+        truth = next((cols for cols in runs.values() if "payload_true" in cols), None)
+        if truth is not None:
+            e.plot(truth["t"], truth["payload_true"], **(cmd | {"label": "true payload"}))
+        e.set_title("(e) payload the controller's model carries (estimated)")
+        e.set_ylabel("mass [kg]")
+        e.set_xlabel("time [s]")
+        panels.append(e)
+    else:
+        for ax in (c, d):
+            ax.set_xlabel("time [s]")
+    for ax in panels:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="best")
     b.grid(alpha=0.3)

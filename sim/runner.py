@@ -37,17 +37,26 @@ STATUSES = ("balanced", "fallen", "sensor-fault")
 Sink = Callable[[np.ndarray], None]
 
 
-def log_columns(n_arm: int) -> list[str]:
+def log_columns(n_arm: int, extra: Sequence[str] = ()) -> list[str]:
     """The names of the logged columns, in their order (docs/conventions.md, section 6).
 
     Args:
         n_arm: the number of arm joints.
+        extra: columns after the standard ones (:func:`estimator_columns`).
     """
     q = [f"q{i}" for i in range(1, n_arm + 1)]
     dq = [f"dq{i}" for i in range(1, n_arm + 1)]
     tau = [f"tau{i}" for i in range(1, n_arm + 1)]
     return ["t", "x", "theta_w", "q0", *q, "dx", "dq0", *dq, "tau_w", *tau,
-            "q0_cmd", "x_cog", "z_cog", "x_cog_cmd", "z_cog_cmd", "v_cmd"]  # fmt: skip
+            "q0_cmd", "x_cog", "z_cog", "x_cog_cmd", "z_cog_cmd", "v_cmd", *extra]  # fmt: skip
+
+
+def estimator_columns(controller) -> tuple[str, ...]:
+    """The columns a controller's estimator adds to the log: the keys of its ``log()``
+    (e.g. payload_mass, payload_converged), then ``payload_true``, the payload the plant
+    carries [kg], to compare with; none without an estimator."""
+    est = getattr(controller, "estimator", None)
+    return () if est is None else (*est.log(), "payload_true")
 
 
 @dataclass
@@ -178,7 +187,8 @@ def run_closed_loop(
     n_steps = round(duration / controller.dt)
     fall_limit = controller.config.fall_limit
     robot = plant.robot
-    names = log_columns(robot.n_arm)
+    extra = estimator_columns(controller)
+    names = log_columns(robot.n_arm, extra)
     capacity = n_steps + 1 if keep_rows is None else min(keep_rows, n_steps + 1)
     kept = _Kept(capacity, len(names))
     rows: list[list[float]] = []
@@ -222,6 +232,9 @@ def run_closed_loop(
                x_cog, z_cog, log.get("x_cog_cmd", nan) if x_hold is None else x_hold,
                log.get("z_cog_cmd", nan) if z_hold is None else z_hold,
                nan if cmd.v is None else cmd.v]  # fmt: skip
+        if extra:
+            row += [log.get(key, nan) for key in extra[:-1]]
+            row.append(robot.payload_mass)
         rows.append(row)
         if on_tick is not None:
             on_tick(dict(zip(names, row, strict=True)))

@@ -95,7 +95,7 @@ def test_the_tick_is_its_parts_composed(robot, table4, arm_task):
     reference, pitch model, balancer, wheel DOB, joint DOB): the controller adds nothing."""
     from twmm_wbc.sim import Plant
 
-    # the parts of the paper's tick; the payload estimator (off by default) stays off here:
+    # the parts of the paper's tick; the payload estimator (on by default) is off here:
     # test_estimation.py covers it
     ctrl = WholeBodyController(robot, arm_task=arm_task, estimator=None)
     parts = WholeBodyController(robot, arm_task=arm_task, estimator=None)  # stepped by hand

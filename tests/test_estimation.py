@@ -62,7 +62,7 @@ def test_set_payload_keeps_the_caches_and_the_original():
 def _static_input(robot, mass):
     """The estimator's input at rest with a payload ``mass`` the model lacks."""
     sig = EstimatorInput(np.zeros(3), np.zeros(3), 3)
-    sig.d_hat[:] = robot.with_payload(mass).generalized_gravity(QR)[2:]
+    sig.tau_arm[:] = robot.with_payload(mass).generalized_gravity(QR)[2:]
     return sig
 
 
@@ -74,18 +74,23 @@ def test_learns_a_static_payload_and_never_applies_nan():
     est.reset(None, meas)
     sig = _static_input(load_robot(), 0.6)
     vr = np.zeros(5)
-    for _ in range(500):
+    rate = est.config.max_mass_rate
+    for k in range(1, 1001):
         est.update(QR, vr, sig)
-    assert est.mass == pytest.approx(0.6, abs=1e-3)
+        # the applied mass follows the estimate at most max_mass_rate fast (2 kg/s: 0.3 s)
+        assert est.mass <= rate * k * 1e-3 + 1e-12
+        if k == 150:  # the estimate is there, the applied mass still on its way
+            assert est.estimate == pytest.approx(0.6, abs=1e-3) and not est.converged
+    assert est.mass == pytest.approx(0.6, abs=est.config.apply_mass)
     assert est.converged
-    assert r.payload_mass == pytest.approx(0.6, abs=1e-3)
+    assert r.payload_mass == est.mass
     good = est.mass
-    sig.d_hat[1] = np.nan  # a non-finite disturbance estimate
+    sig.tau_arm[1] = np.nan  # a non-finite torque (e.g. from a NaN disturbance estimate)
     for _ in range(100):
         assert not est.update(QR, vr, sig)
     assert est.mass == good and r.payload_mass == good and est.rejected > 0
     assert np.isfinite(list(est.log().values())).all()
-    sig.d_hat[:] = 1e6  # an absurd torque: out of bounds, never applied
+    sig.tau_arm[:] = 1e6  # an absurd torque: out of bounds, never applied
     for _ in range(100):
         est.update(QR, vr, sig)
     assert est.mass == good and r.payload_mass == good
@@ -104,7 +109,7 @@ def test_controller_log_and_own_model():
         assert key in log
     off = WholeBodyController(r, estimator=None)
     assert off.robot is r and off.estimator is None
-    assert WholeBodyController(r).estimator is None  # off by default
+    assert isinstance(WholeBodyController(r).estimator, PayloadRLS)  # on by default ("auto")
     # "auto": on with the CoG tasks, and with the posture hold in velocity mode
     assert isinstance(WholeBodyController(r, arm_task="cog", estimator="auto").estimator,
                       PayloadRLS)  # fmt: skip
@@ -122,7 +127,7 @@ def _exp1(payload, **options):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("payload", "rms_mm", "pitch_deg"), [(0.5, 3.0, 0.5), (1.0, 5.0, 0.55)])
+@pytest.mark.parametrize(("payload", "rms_mm", "pitch_deg"), [(0.5, 3.0, 0.5), (1.0, 5.0, 0.5)])
 def test_exp1_with_an_unknown_payload(payload, rms_mm, pitch_deg):
     res, rms = _exp1(payload, estimator="payload-rls")
     assert not res.log.fallen
@@ -142,7 +147,13 @@ def test_no_payload_changes_little(name, estimator):
     on = run_scenario(sc, estimator=estimator)
     if on.controller.estimator is None:  # pragma: no cover - the shipped robot has an ee
         pytest.fail(f"{estimator!r} builds no estimator for the shipped robot")
-    assert abs(on.controller.estimator.mass) <= 0.01
+    # over the whole run, not only at its end: the mass the model carries; the raw
+    # least-squares mass once the start is past (apply_after updates: it learns from the
+    # controller's own start-up, e.g. 0.043 kg at 0.04 s in exp2, and applies none of it)
+    assert np.max(np.abs(on.log["payload_mass"])) <= 0.01
+    cfg = on.controller.estimator.config
+    k = on.log["t"] >= cfg.apply_after * cfg.period * sc.dt
+    assert np.max(np.abs(on.log["payload_estimate"][k])) <= 0.01
     for key in ("pitch_err_rms_deg", "cog_x_err_rms_mm", "pitch_err_max_deg", "cog_x_err_max_mm"):
         a, b = off.metrics[key], on.metrics[key]
         if np.isfinite(a):
@@ -233,8 +244,10 @@ def test_the_readme_example_meets_its_targets_with_the_estimator():
 def test_station_keeping_with_the_cog_task(estimator):
     """Velocity mode leans about the equilibrium the CoG task implies (the whole CoM over the
     axle), not the posture's: before a grasp the base holds still with the estimator off or
-    on; with it on it also holds after the grasp (measured |x| 0.103 m, |dx| 0.037 m/s) and
-    after the release (0.035 m, 0.011 m/s)."""
+    on; with it on it also holds after the grasp (measured |x| 0.164 m, |dx| 0.026 m/s) and
+    after the release (0.040 m, 0.018 m/s). (The bound after the grasp was 0.15 m, measured
+    0.103 m, before the applied mass was rate-limited to 2 kg/s, PayloadRLSConfig.max_mass_rate:
+    a trade for exp1's pitch with 1 kg, 0.51 -> 0.40 deg.)"""
     robot = load_robot()
     plant = Plant(robot, payloads=[PayloadEvent(0.5, start=4.0, stop=10.0)])
     ctrl = WholeBodyController(robot, arm_task="cog", estimator=estimator)
@@ -253,6 +266,6 @@ def test_station_keeping_with_the_cog_task(estimator):
     w = (t >= 2.0) & (t < 4.0)
     assert np.max(np.abs(x[w])) < 0.03 and np.max(np.abs(dx[w])) < 0.005
     if estimator:
-        for start, end, x_max, dx_max in ((6.0, 10.0, 0.15, 0.05), (12.0, 16.0, 0.05, 0.02)):
+        for start, end, x_max, dx_max in ((6.0, 10.0, 0.2, 0.05), (12.0, 16.0, 0.05, 0.02)):
             w = (t >= start) & (t < end)
             assert np.max(np.abs(x[w])) < x_max and np.max(np.abs(dx[w])) < dx_max

@@ -67,11 +67,12 @@ def test_null_space_raises_manipulability_near_singular_arm():
         qr = np.array([0.0, log["q0"][k], log["q1"][k], log["q2"][k], log["q3"][k]])
         return manipulability(robot.arm_cog(qr, np.zeros(5)).J)
 
-    # the payload estimator off (its default), explicitly: with it, the null-space motion's
-    # dynamic torques at this near-singular posture pass its quasi-static gate and it learns
-    # ~0.04 kg, which moves the CoG ~5.6 mm (issue 14, left open)
-    res = run_experiment(lambda t: Command(), 2.0, initial=init, arm_task="cog", estimator=None)
+    # with the payload estimator (the default): the null-space motion is not taken for a
+    # payload (the measurement subtracts the model's dynamics; it learned ~0.04 kg when it
+    # subtracted the gravity torques only)
+    res = run_experiment(lambda t: Command(), 2.0, initial=init, arm_task="cog")
     log = res.log
+    assert np.max(np.abs(log["payload_mass"])) < 0.002
     v0, v_end = v_of(log, 0), v_of(log, len(log["t"]) - 1)
     assert v_end > 1.1 * v0
     assert np.max(np.abs(log["x_cog"] - log["x_cog"][0])) < 5e-3
@@ -83,6 +84,5 @@ def test_null_space_raises_manipulability_near_singular_arm():
         initial=init,
         arm_task="cog",
         cog=CoGGains(knp=1e-9),
-        estimator=None,
     )
     assert v_of(off.log, len(off.log["t"]) - 1) < 1.02 * v0

@@ -20,7 +20,13 @@ from twmm_wbc.controller import Command, WholeBodyController
 from twmm_wbc.measurement_guard import GuardConfig
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.experiments import run_scenario
-from twmm_wbc.sim.runner import FIRST_TICKS, _Kept, log_columns, run_closed_loop
+from twmm_wbc.sim.runner import (
+    FIRST_TICKS,
+    _Kept,
+    estimator_columns,
+    log_columns,
+    run_closed_loop,
+)
 from twmm_wbc.sim.scenario import parse_scenario
 from twmm_wbc.sim.sensors import PitchSensor, SignalSpec
 from twmm_wbc.state import PhysicalState
@@ -60,8 +66,8 @@ def test_sinks_see_every_row_and_the_log_keeps_a_bounded_copy(robot, table4):
     full = run_closed_loop(plant, ctrl, init, 1.0, lambda t: Command(), keep_rows=None)
     log = run_closed_loop(plant, ctrl, init, 1.0, lambda t: Command(), sinks=[blocks.append],
                           keep_rows=300)  # fmt: skip
-    names = log_columns(robot.n_arm)
-    assert list(full.columns) == names
+    names = log_columns(robot.n_arm, estimator_columns(ctrl))  # the default estimator's too
+    assert list(full.columns) == names and "payload_mass" in names
     streamed = np.vstack(blocks)
     assert streamed.shape == (1001, len(names))
     for j, name in enumerate(names):  # the sinks got the very rows of a full log

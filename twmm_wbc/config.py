@@ -61,16 +61,15 @@ class ControllerConfig:
         fall_limit [rad]: |q0| beyond it marks the controller fallen (zero torque from then on).
         estimator: an online estimator of the model's parameters (``"payload-rls"``: the
             payload at the end effector, :mod:`twmm_wbc.estimation`), an
-            :class:`~twmm_wbc.interfaces.Estimator` object, None (default: the model as given),
-            or ``"auto"``: ``"payload-rls"`` with an
-            arm task that reads the CoG command (``"cog"``, ``"cog-qp"``), and with any other
+            :class:`~twmm_wbc.interfaces.Estimator` object, None (the model as given, the
+            paper's controller), or ``"auto"`` (the default): ``"payload-rls"`` with an arm
+            task that reads the CoG command (``"cog"``, ``"cog-qp"``), and with any other
             task (the posture hold) ``"payload-rls"`` updated only on velocity-mode ticks
             (pitch mode with the arm held, the paper's experiment 2, stays as before); none
             for a robot without an ``ee`` frame. With one, the controller works on its own
-            copy of the robot, whose model carries the estimate. Off by default for now: it
-            costs about 7.5 us a tick with the CoG task (the tick is ~12 us), and at a
-            near-singular arm posture the null-space motion passes its quasi-static gate and
-            it learns a false ~0.04 kg.
+            copy of the robot, whose model carries the estimate. Without a payload or a model
+            error the estimate stays below the 2 g it takes to change the model, so the
+            paper's experiments give the same numbers with it as without.
         payload_rls: settings of ``"payload-rls"``.
     """
 
@@ -97,7 +96,7 @@ class ControllerConfig:
     velocity: VelocityGains = field(default_factory=VelocityGains)
     guard: GuardConfig = field(default_factory=GuardConfig)
     fall_limit: float = math.radians(30.0)
-    estimator: str | Estimator | None = None
+    estimator: str | Estimator | None = ESTIMATOR_AUTO
     payload_rls: PayloadRLSConfig = field(default_factory=PayloadRLSConfig)
 
     def __post_init__(self) -> None:

@@ -131,6 +131,7 @@ class WholeBodyController:
             self._terms.cog.mass = r.arm_mass
             self._est_in.ddq_arm = np.zeros(r.n_arm)
             self._est_in.ddqw = 0.0
+            self._est_in.tau_arm = np.zeros(r.n_arm)
             self._tau_ff[:] = 0.0
         terms = r.terms(qr, vr)
         rot = (
@@ -280,6 +281,7 @@ class WholeBodyController:
         est_in = self._est_in
         est_in.ddq_arm = ddq_arm
         est_in.ddqw = ddqw
+        est_in.tau_arm = tau_arm
         self._log = None  # log() builds the dict from the buffers of this tick
         return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
 

@@ -10,10 +10,13 @@ adds to the arm's gravity torques (Pinocchio's sign: tau = M a + h, h containing
     g_payload(q) = m g J_z(q) + (m d) g (J_omega(q) x u(q))_z  =  Phi(q) theta,
 
 with J_z the vertical row of the ``ee`` frame's linear Jacobian (world-aligned), J_omega its
-angular rows, u the last link's direction in the world and theta = (m, m d) [kg, kg m]. At rest
-the joint DOB's estimate plus the feed-forward, d_hat + tau_ff (eq. 45), is the arm torque
-applied, which balances the true gravity torques; less the controller's nominal ones
-(``g_base``, the model without the payload) it is the measurement y = Phi(q) theta.
+angular rows, u the last link's direction in the world and theta = (m, m d) [kg, kg m]. The
+measurement is the arm torque the controller applied less what its payload-free model says
+that motion takes: y = tau_arm - [RNEA(q, v, a)]_arm = Phi(q) theta (+ the payload's small
+inertial torques), with a the mean measured acceleration since the last update. Subtracting
+the model's dynamics, not only its gravity, keeps the base's and the pitch's accelerations
+(which load the arm joints through the coupling inertias) out of the estimate: with gravity
+alone, exp1's start-up transient taught it a false 0.026 kg.
 
 Observability (the planar robot: every arm joint about +y). Gravity on joint i is
 m g (x_i - x_p): only the horizontal world position x_p of the payload is seen. Joints at
@@ -42,9 +45,10 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .chart import _pin_state
+from .chart import _apply, _pin_state
 from .errors import RobotDescriptionError, TwmmInputError
 from .interfaces import Estimator, EstimatorInput
+from .jit import kernel
 from .registry import register_estimator
 from .validation import positive_fields
 
@@ -56,13 +60,15 @@ class PayloadRLSConfig:
     """Settings of :class:`PayloadRLS`.
 
     Attributes:
-        period: ticks between two updates (the payload is slow: 10 ms is plenty).
+        period: ticks between two updates (the payload is slow: 20 ms is plenty, and each
+            update costs two Pinocchio calls).
         forgetting: lambda per update [-]; the memory is about period dt / (1 - lambda) [s].
         max_mass_factor: upper bound of the mass, times the arm's own mass [-].
         max_offset [m]: bound of |d|, the offset along the last link.
         max_rate [rad/s]: quasi-static gate on the arm joint rates and the pitch rate.
         max_joint_accel [rad/s^2]: gate on the measured pitch and arm accelerations (mean over
-            the ``period`` ticks since the last update).
+            the ``period`` ticks since the last update): the torque is the last tick's, the
+            acceleration a mean, which agree only while the accelerations change slowly.
         max_base_accel [m/s^2]: gate on the measured base acceleration (likewise).
         prior_std_mass [kg], prior_std_moment [kg m]: prior (and reset) standard deviations.
         torque_std [N m]: the measurement's noise (the dynamics the gate lets through).
@@ -72,14 +78,26 @@ class PayloadRLSConfig:
             ``min_updates`` updates since the last reset, the estimate counts as converged.
         min_mass [kg]: below it the offset is not estimated (d = 0; m d is not informative).
         mass_tolerance [kg]: a mass in [-tolerance, 0) is applied as 0; below, rejected.
+        max_mass_rate [kg/s]: the applied mass follows the estimate at most this fast. A jump
+            of the belief makes the CoG task move the arm at once, and the arm's reaction
+            tips the body: with 1 kg applied at 5 kg/s, exp1's pitch error reaches 0.53 deg
+            (0.40 deg at 2 kg/s). Slower costs station keeping after a grasp: velocity mode
+            leans for the payload only as fast as the model learns it.
+        apply_after: updates after :meth:`PayloadRLS.reset` before the first estimate is
+            applied: the controller's own start (its observers settling, the balance catching
+            the initial pitch) passes the quasi-static gate, and a few samples of it taught
+            velocity mode a false 0.04 kg that the forgetting took 0.1 s to wash out.
+        apply_mass [kg], apply_offset [m]: the model is changed only when the applied
+            estimate moved more than these since the last change (each change refreshes the
+            DOBs' nominal inertias and the equilibrium lean: the estimator's main cost).
     """
 
-    period: int = 10
-    forgetting: float = 0.96
+    period: int = 20
+    forgetting: float = 0.92
     max_mass_factor: float = 3.0
     max_offset: float = 0.15
     max_rate: float = 1.5
-    max_joint_accel: float = 8.0
+    max_joint_accel: float = 5.0
     max_base_accel: float = 1.0
     prior_std_mass: float = 2.0
     prior_std_moment: float = 0.05
@@ -87,20 +105,30 @@ class PayloadRLSConfig:
     jump_torque: float = 0.2
     jump_count: int = 3
     converged_std: float = 0.01
-    min_updates: int = 10
+    min_updates: int = 5
     min_mass: float = 0.05
     mass_tolerance: float = 0.02
+    max_mass_rate: float = 2.0
+    apply_after: int = 10
+    apply_mass: float = 0.002
+    apply_offset: float = 0.002
 
     def __post_init__(self) -> None:
         if not isinstance(self.period, int) or self.period < 1:
             raise TwmmInputError(f"estimator.period: an integer >= 1, got {self.period!r}")
+        if not isinstance(self.apply_after, int) or self.apply_after < 0:
+            raise TwmmInputError(
+                f"estimator.apply_after: an integer >= 0, got {self.apply_after!r}"
+            )
         if not isinstance(self.jump_count, int) or self.jump_count < 1:
             raise TwmmInputError(f"estimator.jump_count: an integer >= 1, got {self.jump_count!r}")
         if not 0.0 < self.forgetting <= 1.0:
             raise TwmmInputError(f"estimator.forgetting: in (0, 1], got {self.forgetting!r}")
         positive_fields(self, "max_mass_factor", "max_offset", "max_rate", "max_joint_accel",
-                        "max_base_accel", "prior_std_mass", "prior_std_moment", "torque_std",
-                        "jump_torque", "converged_std", "min_mass")  # fmt: skip
+                        "max_base_accel", "prior_std_mass",
+                        "prior_std_moment", "torque_std",
+                        "jump_torque", "converged_std", "min_mass", "max_mass_rate",
+                        "apply_mass", "apply_offset")  # fmt: skip
 
 
 def payload_regressor(model: pin.Model, data: pin.Data, q: np.ndarray, ee: int,
@@ -115,11 +143,79 @@ def payload_regressor(model: pin.Model, data: pin.Data, q: np.ndarray, ee: int,
         gravity: g [m/s^2]; out: the n_arm x 2 result.
     """
     J = pin.computeFrameJacobian(model, data, q, ee, pin.LOCAL_WORLD_ALIGNED)
-    u = data.oMf[ee].rotation @ axis
-    Jz, wx, wy = J[2, idx_arm], J[3, idx_arm], J[4, idx_arm]
-    out[:, 0] = gravity * Jz
-    out[:, 1] = gravity * (wx * u[1] - wy * u[0])
+    _regressor(J, data.oMf[ee].rotation, axis, idx_arm, gravity, out)
     return out
+
+
+@kernel
+def _regressor(J, R, axis, idx, gravity, out):  # pragma: no cover - compiled
+    """Phi from the ee frame's world-aligned Jacobian J (6 x nv) and rotation R: per arm
+    joint, g J_z and g (J_omega x u)_z with u = R axis (see :func:`payload_regressor`)."""
+    ux = R[0, 0] * axis[0] + R[0, 1] * axis[1] + R[0, 2] * axis[2]
+    uy = R[1, 0] * axis[0] + R[1, 1] * axis[1] + R[1, 2] * axis[2]
+    for i in range(idx.shape[0]):
+        k = idx[i]
+        out[i, 0] = gravity * J[2, k]
+        out[i, 1] = gravity * (J[3, k] * uy - J[4, k] * ux)
+
+
+@kernel
+def _gate(vr, v_prev, ar, inv_T, R, max_rate, max_accel, max_base):  # pragma: no cover - compiled
+    """The quasi-static gate (see :meth:`PayloadRLS._quasi_static`). Writes the mean
+    acceleration since the last update into ``ar`` and ``vr`` into ``v_prev``. False when a
+    rate is not finite."""
+    finite = True
+    rate = 0.0
+    accel = 0.0
+    for i in range(vr.shape[0]):
+        ar[i] = (vr[i] - v_prev[i]) * inv_T
+        v_prev[i] = vr[i]
+        finite = finite and math.isfinite(ar[i]) and math.isfinite(vr[i])
+        if i >= 1:
+            rate = max(rate, abs(vr[i]))
+            accel = max(accel, abs(ar[i]))
+    return finite and rate <= max_rate and accel <= max_accel and abs(R * ar[0]) <= max_base
+
+
+@kernel
+def _residual(tau, g, idx, phi, theta, y):  # pragma: no cover - compiled
+    """y = tau - g[idx] (the measurement) and max |y - Phi theta| [N m]; NaN when y or Phi is
+    not finite."""
+    res = 0.0
+    for i in range(y.shape[0]):
+        y[i] = tau[i] - g[idx[i]]
+        if not (math.isfinite(y[i]) and math.isfinite(phi[i, 0]) and math.isfinite(phi[i, 1])):
+            return math.nan
+        e = abs(y[i] - phi[i, 0] * theta[0] - phi[i, 1] * theta[1])
+        if e > res:
+            res = e
+    return res
+
+
+@kernel
+def _accumulate(phi, y, lam, b, lam0, w, f, theta, P):  # pragma: no cover - compiled
+    """One weighted least-squares update with forgetting ``f``, in place:
+    lam <- f lam + w Phi^T Phi + (1 - f) lam0 (the prior's weight kept), b <- f b + w Phi^T y;
+    then, when det(lam) > 0, P = lam^-1 and theta = P b. Returns det(lam)."""
+    for r in range(2):
+        sb = 0.0
+        for i in range(y.shape[0]):
+            sb += phi[i, r] * y[i]
+        b[r] = f * b[r] + w * sb
+        for c in range(2):
+            s = 0.0
+            for i in range(y.shape[0]):
+                s += phi[i, r] * phi[i, c]
+            lam[r, c] = f * lam[r, c] + w * s + (1.0 - f) * lam0[r, c]
+    det = lam[0, 0] * lam[1, 1] - lam[0, 1] * lam[1, 0]
+    if math.isfinite(det) and det > 0.0:
+        P[0, 0] = lam[1, 1] / det
+        P[0, 1] = -lam[0, 1] / det
+        P[1, 0] = -lam[1, 0] / det
+        P[1, 1] = lam[0, 0] / det
+        theta[0] = P[0, 0] * b[0] + P[0, 1] * b[1]
+        theta[1] = P[1, 0] * b[0] + P[1, 1] * b[1]
+    return det
 
 
 @register_estimator("payload-rls")
@@ -128,10 +224,12 @@ class PayloadRLS(Estimator):
     on the static arm torques (see the module docstring).
 
     Args:
-        dt: control period [s] (for the log only); config: settings.
+        dt: control period [s]; config: settings.
 
     Attributes:
-        mass [kg], offset [m]: the estimate applied to the model (the last good one).
+        mass [kg], offset [m]: the estimate applied to the model (the last good one, its mass
+            rate-limited, see :class:`PayloadRLSConfig`).
+        estimate [kg]: the least-squares mass, before the rate limit.
         P: covariance of theta = (m, m d), 2 x 2 [kg^2, kg^2 m^2, kg^2 m].
         converged: whether the estimate has settled since the last reset.
         resets: change detections since :meth:`reset`; rejected: estimates not applied.
@@ -145,8 +243,10 @@ class PayloadRLS(Estimator):
         self._robot = None
         self.mass = 0.0
         self.offset = 0.0
+        self.estimate = 0.0
         self.theta = np.zeros(2)
-        self.P = np.linalg.inv(self._lam0)
+        self._P0 = np.diag([c.prior_std_mass**2, c.prior_std_moment**2])  # lam0^-1
+        self.P = self._P0.copy()
         self.converged = False
         self.resets = 0
         self.rejected = 0
@@ -181,6 +281,11 @@ class PayloadRLS(Estimator):
         self._phi = np.zeros((robot.n_arm, 2))
         self._v_prev = np.zeros(robot.n)
         self._y = np.zeros(robot.n_arm)
+        self._idx = np.asarray(self._base.idx_arm, dtype=np.int64)
+        self._theta_new = np.zeros(2)
+        self._ar = np.zeros(robot.n)  # the mean reduced acceleration since the last update
+        self._a = np.zeros(m.nv)
+        self._P_new = np.zeros((2, 2))
         self._max_mass = self.config.max_mass_factor * self._base.arm_mass
 
     def reset(self, terms, meas) -> None:
@@ -190,8 +295,9 @@ class PayloadRLS(Estimator):
         self._lam = self._lam0.copy()
         self._b = np.zeros(2)
         self.theta[:] = 0.0
-        self.P = np.linalg.inv(self._lam)
-        self.mass, self.offset = 0.0, 0.0
+        self.P[:] = self._P0
+        self.mass, self.offset, self.estimate = 0.0, 0.0, 0.0
+        self._ramp = 0.0  # the rate-limited mass; the model gets it in steps of apply_mass
         self.converged = False
         self.resets = self.rejected = self.updates = 0
         self._since_reset = 0
@@ -199,6 +305,7 @@ class PayloadRLS(Estimator):
         self.residual = 0.0
         self._tick = 0
         self._v_prev[:] = meas.reduced(self._robot.R)[1]
+        self._ar[:] = 0.0
         self._robot.set_payload(0.0)
 
     # ------------------------------------------------------------------ per tick
@@ -216,13 +323,9 @@ class PayloadRLS(Estimator):
         mean accelerations since the last update (the rate change over ``period`` ticks),
         so that a wind-up of the references (torques clipped) does not close the gate."""
         c = self.config
-        prev = self._v_prev
         inv_T = 1.0 / (c.period * self.dt)
-        rate = max(abs(float(vr[1])), float(np.max(np.abs(vr[2:]))))
-        accel = float(np.max(np.abs(vr[1:] - prev[1:]))) * inv_T
-        base = abs(R * (vr[0] - prev[0])) * inv_T
-        prev[:] = vr
-        return rate <= c.max_rate and accel <= c.max_joint_accel and base <= c.max_base_accel
+        return _gate(vr, self._v_prev, self._ar, inv_T, R, c.max_rate, c.max_joint_accel,
+                     c.max_base_accel)  # fmt: skip
 
     def _update(self, qr, vr, signals: EstimatorInput) -> bool:
         c, r, base = self.config, self._robot, self._base
@@ -231,42 +334,35 @@ class PayloadRLS(Estimator):
         m0, d0, q = self._model0, self._data0, self._q
         ch = base.chart
         _pin_state(ch.S, qr, vr, ch.lin, ch.rot, q, self._v)
-        g = pin.computeGeneralizedGravity(m0, d0, q)
-        y = self._y
-        np.subtract(signals.d_hat + signals.tau_ff, g[base.idx_arm], out=y)
-        phi = payload_regressor(m0, d0, q, r.ee_frame, self.axis, base.idx_arm, base.gravity,
+        _apply(ch.S, self._ar, self._a)
+        g = pin.rnea(m0, d0, q, self._v, self._a)
+        phi = payload_regressor(m0, d0, q, r.ee_frame, self.axis, self._idx, base.gravity,
                                 self._phi)  # fmt: skip
-        if not (np.isfinite(y).all() and np.isfinite(phi).all()):
+        y = self._y
+        residual = _residual(signals.tau_arm, g, self._idx, phi, self.theta, y)
+        if not math.isfinite(residual):
             self.rejected += 1
             return False  # never learn from a non-finite sample
-        err = y - phi @ self.theta
-        self.residual = float(np.max(np.abs(err)))
-        if self.residual > c.jump_torque:
+        self.residual = residual
+        if residual > c.jump_torque:
             self._jumps += 1
             if self._jumps >= c.jump_count:  # a grasp or a release: forget the past
-                self._lam = self._lam0.copy()
-                self._b = self._lam0 @ self.theta
+                self._lam[:] = self._lam0
+                self._b[:] = self._lam0 @ self.theta
                 self.resets += 1
                 self._since_reset = 0
                 self._jumps = 0
                 self.converged = False
         else:
             self._jumps = 0
-        w = 1.0 / c.torque_std**2
-        lam = c.forgetting
-        self._lam = lam * self._lam + w * (phi.T @ phi)
-        self._b = lam * self._b + w * (phi.T @ y)
-        # keep the prior's weight: the forgetting must not erase the regularisation
-        self._lam += (1.0 - lam) * self._lam0
+        theta, P = self._theta_new, self._P_new
+        det = _accumulate(phi, y, self._lam, self._b, self._lam0, 1.0 / c.torque_std**2,
+                          c.forgetting, theta, P)  # fmt: skip
         self.updates += 1
         self._since_reset += 1
-        L = self._lam
-        det = L[0, 0] * L[1, 1] - L[0, 1] * L[1, 0]
         if not (math.isfinite(det) and det > 0.0):
             self.rejected += 1
             return False
-        P = np.array([[L[1, 1], -L[0, 1]], [-L[1, 0], L[0, 0]]]) / det
-        theta = P @ self._b
         mass = float(theta[0])
         if not (math.isfinite(mass) and math.isfinite(float(theta[1]))):
             self.rejected += 1
@@ -280,26 +376,34 @@ class PayloadRLS(Estimator):
             self.rejected += 1
             return False
         self.theta[:] = theta
-        self.P = P
+        self.P[:] = P
+        self.estimate = mass
+        step = c.max_mass_rate * c.period * self.dt
+        self._ramp = applied = min(max(mass, self._ramp - step), self._ramp + step)
         self.converged = (
             self._since_reset >= c.min_updates
             and math.sqrt(P[0, 0]) < c.converged_std
             and self.residual <= c.jump_torque
+            and abs(applied - mass) <= c.apply_mass
         )
-        if abs(mass - self.mass) < 1e-6 and abs(offset - self.offset) < 1e-6:
+        if self.updates < c.apply_after or (
+            abs(applied - self.mass) <= c.apply_mass and abs(offset - self.offset) <= c.apply_offset
+        ):
             return False
-        self.mass, self.offset = mass, offset
-        r.set_payload(mass, offset * self.axis)
+        self.mass, self.offset = applied, offset
+        r.set_payload(applied, offset * self.axis)
         return True
 
     # ------------------------------------------------------------------ diagnostics
     def log(self) -> dict[str, float]:
-        """payload_mass [kg], payload_offset [m] (along the last link), payload_var_mass
+        """payload_mass [kg] (applied), payload_estimate [kg] (the least-squares mass),
+        payload_offset [m] (along the last link), payload_var_mass
         [kg^2], payload_var_moment [kg^2 m^2] (the covariance diagonal), payload_converged
         (1/0), payload_residual [N m] (largest prediction error of the last update),
         payload_resets (change detections), payload_rejected (estimates not applied)."""
         return {
             "payload_mass": self.mass,
+            "payload_estimate": self.estimate,
             "payload_offset": self.offset,
             "payload_var_mass": float(self.P[0, 0]),
             "payload_var_moment": float(self.P[1, 1]),

@@ -162,15 +162,17 @@ class EstimatorInput:
             ``arm_torque="dob"``); ``d_hat + tau_ff`` is the static arm torque applied.
         ddq_arm: the arm's joint acceleration references of the last tick [rad/s^2].
         ddqw: the wheel acceleration reference of the last tick [rad/s^2].
+        tau_arm: the arm torques of the last tick [N m] (what the motors were told to apply).
     """
 
-    __slots__ = ("d_hat", "ddq_arm", "ddqw", "tau_ff")
+    __slots__ = ("d_hat", "ddq_arm", "ddqw", "tau_arm", "tau_ff")
 
     def __init__(self, d_hat: np.ndarray, tau_ff: np.ndarray, n_arm: int):
         self.d_hat = d_hat
         self.tau_ff = tau_ff
         self.ddq_arm = np.zeros(n_arm)
         self.ddqw = 0.0
+        self.tau_arm = np.zeros(n_arm)
 
 
 class Estimator(ABC):

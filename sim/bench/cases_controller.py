@@ -99,7 +99,8 @@ def _record(robot, state0: PhysicalState, ticks: int, cog_mode: bool, **options)
         state0: the initial state.
         ticks: control ticks to record.
         cog_mode: arm mode "cog" with a swaying CoG command, else "hold" with a zero command.
-        **options: further WholeBodyController options.
+        **options: further WholeBodyController options (default: no estimator, the paper's
+            tick; the payload estimator's case sets one).
 
     Returns:
         The controller after the run and the list of (measurement, command) of every tick.
@@ -107,7 +108,7 @@ def _record(robot, state0: PhysicalState, ticks: int, cog_mode: bool, **options)
     from twmm_wbc.controller import Command, WholeBodyController
 
     plant = Plant(robot)
-    options = {"arm_task": "cog" if cog_mode else "hold", **options}
+    options = {"arm_task": "cog" if cog_mode else "hold", "estimator": None, **options}
     ctrl = WholeBodyController(robot, **options)
     plant.reset(state0)
     ctrl.reset(state0)

@@ -26,6 +26,8 @@ RATIOS: list[tuple[str, str]] = [
     ("controller_step_cog_qp_fast_daqp", "controller_step_cog_wpi"),
     ("controller_step_cog_qp_fast_osqp", "controller_step_cog_wpi"),
     ("balance_step", "pin_computeAllTerms"),
+    # the payload estimator's cost: this ratio less 1, of the CoG task's tick (target < 0.2)
+    ("controller_step_cog_payload_rls", "controller_step_cog_wpi"),
 ]
 
 #: Report key of a real-time factor -> the benchmark whose one call is one tick of dt.
