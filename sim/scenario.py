@@ -15,14 +15,16 @@ import codecs
 import math
 import re
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from twmm_wbc.config import ESTIMATOR_AUTO
 from twmm_wbc.controller import ARM_TORQUES
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.registry import ARM_TASKS, BALANCERS, PITCH_MODELS
+from twmm_wbc.estimation import PayloadRLSConfig
+from twmm_wbc.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 
 from .scenario_ranges import (
     MAX_FILE_BYTES,
@@ -33,6 +35,7 @@ from .scenario_ranges import (
     ScenarioError,
     check_free_form,
     check_keys,
+    number,
     plant_limits,
     show,
     with_fall_limit,
@@ -40,8 +43,9 @@ from .scenario_ranges import (
 from .scenario_signals import SIGNAL_KINDS, Signal, parse_signal
 
 #: the names of this module; the commands' (Signal, parse_signal) come from scenario_signals
-__all__ = ["BUILTIN", "MODEL_ERROR_KEYS", "NAME_PATTERN", "SIGNAL_KINDS", "Disturbance",
-           "Scenario", "ScenarioError", "SensorSpec", "Signal", "check_controller_choices",
+__all__ = ["BUILTIN", "MODEL_ERROR_KEYS", "NAME_PATTERN", "PLANT_KEYS", "SIGNAL_KINDS",
+           "Disturbance", "PayloadSpec", "Scenario", "ScenarioError", "SensorSpec", "Signal",
+           "check_controller_choices",
            "decode_scenario", "describe", "load_scenario", "parse_scenario", "parse_signal",
            "tomllib"]  # fmt: skip
 
@@ -53,6 +57,9 @@ else:  # pragma: no cover
 BUILTIN = ("exp1", "exp2", "exp3")
 MODEL_ERROR_KEYS = ("l0", "body_mass", "wheel_mass", "wheel_radius", "link_masses",
                     "link_lengths")  # fmt: skip
+#: [plant] keys: the robot's parameters as built (the names of [model_errors]), the joint
+#: and wheel friction, the payload carried throughout and the ones picked up and released
+PLANT_KEYS = (*MODEL_ERROR_KEYS, "arm_damping", "wheel_damping", "payload", "payloads")
 #: a scenario's name becomes its output folder runs/<name>-<time>: a plain name, no path
 NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
 
@@ -80,6 +87,17 @@ class Disturbance:
 
 
 @dataclass(frozen=True)
+class PayloadSpec:
+    """A ``[[plant.payloads]]`` entry: ``mass`` [kg] at ``offset`` (x, y, z) [m] in the
+    end-effector frame, carried from ``start`` to ``stop`` [s] (None: to the end)."""
+
+    mass: float
+    offset: tuple[float, float, float]
+    start: float
+    stop: float | None
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A validated scenario (SI units inside; see :func:`parse_scenario`)."""
 
@@ -94,6 +112,9 @@ class Scenario:
     disturbances: tuple
     payload: float
     source: dict  # the TOML as given, for run.json
+    #: [plant]: the plant robot's parameters (SI, tuples per link) and its damping
+    plant: dict = field(default_factory=dict)
+    payloads: tuple[PayloadSpec, ...] = ()
 
 
 _TOP = {"name", "description", "duration", "dt", "initial", "commands", "controller",
@@ -101,7 +122,9 @@ _TOP = {"name", "description", "duration", "dt", "initial", "commands", "control
 _INITIAL = {"q0_deg", "q_deg", "x", "dx", "dq0_deg"}
 _COMMANDS = {"q0", "v", "x_cog", "z_cog"}
 _CONTROLLER = {"balancer", "coupling", "arm_task", "qp_backend", "qp_fast", "arm_torque",
-               "fall_limit_deg"}  # fmt: skip
+               "fall_limit_deg", "estimator", "payload_rls"}  # fmt: skip
+#: [controller] estimator: a registered estimator, "auto" or "none"
+ESTIMATOR_OFF = "none"
 #: the part choices: the registries (a registered part is accepted by name) and the options
 _REGISTRIES = {"balancer": BALANCERS, "coupling": PITCH_MODELS, "arm_task": ARM_TASKS}
 _CHOICES = {"arm_torque": ARM_TORQUES}
@@ -166,8 +189,36 @@ def _parse_controller(p: str, ctrl) -> dict:
             value = RANGES["controller.fall_limit_deg"].check(path, value)
         elif key == "qp_backend" and not isinstance(value, str):
             raise ScenarioError(f"{path}: expected a solver name, got {show(value)}")
+        elif key == "estimator":
+            value = _parse_estimator(path, value)
+        elif key == "payload_rls":
+            value = _parse_payload_rls(path, value)
         controller[key] = value
     return controller
+
+
+def _parse_estimator(path: str, value) -> str | None:
+    """[controller] estimator: "auto", "none" (None) or a registered estimator."""
+    names = [ESTIMATOR_AUTO, ESTIMATOR_OFF, *ESTIMATORS]
+    if not isinstance(value, str) or value not in names:
+        raise ScenarioError(f"{path}: {show(value)} is not one of {', '.join(names)}")
+    return None if value == ESTIMATOR_OFF else value
+
+
+def _parse_payload_rls(path: str, table) -> PayloadRLSConfig:
+    """[controller.payload_rls]: fields of :class:`~twmm_wbc.estimation.PayloadRLSConfig`."""
+    fields = PayloadRLSConfig.__dataclass_fields__
+    check_keys(path, table, fields)
+    values = {}
+    for key, value in table.items():
+        integer = fields[key].type in (int, "int")
+        if integer and (isinstance(value, bool) or not isinstance(value, int)):
+            raise ScenarioError(f"{path}.{key}: expected an integer, got {show(value)}")
+        values[key] = value if integer else number(f"{path}.{key}", value)
+    try:
+        return PayloadRLSConfig(**values)
+    except TwmmInputError as exc:  # its messages name "estimator.<field>"
+        raise ScenarioError(f"{path}.{str(exc).removeprefix('estimator.')}") from None
 
 
 def _parse_initial(p: str, init, lim: Limits) -> dict:
@@ -206,25 +257,66 @@ def _parse_commands(p: str, cmds, lim: Limits) -> dict:
     return commands
 
 
-def _parse_model_errors(p: str, errs, lim: Limits) -> dict:
-    """[model_errors]: numbers, or tuples of one per link, near the plant's values."""
-    check_keys(f"{p}.model_errors", errs, MODEL_ERROR_KEYS)
+def _parse_model_errors(p: str, errs, lim: Limits, table: str = "model_errors") -> dict:
+    """[model_errors] (or the same keys of [plant]): numbers, or tuples of one per link, near
+    the shipped robot's values."""
+    check_keys(f"{p}.{table}", errs, MODEL_ERROR_KEYS)
     model_errors = {}
     for key, value in errs.items():
-        path = f"{p}.model_errors.{key}"
+        path = f"{p}.{table}.{key}"
         if isinstance(lim.nominal[key], tuple):
             if not isinstance(value, list) or len(value) != lim.n_arm:
                 raise ScenarioError(
                     f"{path}: expected a list of {lim.n_arm} values, one per link, "
                     f"got {show(value)}"
                 )
-            rng = RANGES[f"model_errors.{key}[i]"]
+            rng = RANGES[f"{table}.{key}[i]"]
             model_errors[key] = tuple(
                 rng.check(f"{path}[{i}]", v, lim, i) for i, v in enumerate(value)
             )
         else:
-            model_errors[key] = RANGES[f"model_errors.{key}"].check(path, value, lim)
+            model_errors[key] = RANGES[f"{table}.{key}"].check(path, value, lim)
     return model_errors
+
+
+def _parse_plant(root: str, table: dict, lim: Limits) -> tuple[dict, float, tuple]:
+    """[plant]: the robot as built (the [model_errors] keys), its damping, the payload
+    carried throughout and the [[plant.payloads]] picked up and released."""
+    p = f"{root}.plant"
+    params = {k: v for k, v in table.items() if k in MODEL_ERROR_KEYS}
+    plant = _parse_model_errors(root, params, lim, "plant") if params else {}
+    for key in ("arm_damping", "wheel_damping"):
+        if key in table:
+            plant[key] = RANGES[f"plant.{key}"].check(f"{p}.{key}", table[key])
+    payload = RANGES["plant.payload"].check(f"{p}.payload", table.get("payload", 0.0), lim)
+    events = table.get("payloads", [])
+    if not isinstance(events, list) or len(events) > MAX_WINDOWS:
+        raise ScenarioError(
+            f"{p}.payloads: expected an array of at most {MAX_WINDOWS} tables ([[plant.payloads]])"
+        )
+    payloads = []
+    for i, e in enumerate(events):
+        path = f"{p}.payloads[{i}]"
+        check_keys(path, e, {"mass", "offset", "start", "stop"})
+        if "mass" not in e:
+            raise ScenarioError(f"{path}.mass: missing; the payload's mass in kg")
+        mass = RANGES["plant.payload"].check(f"{path}.mass", e["mass"], lim)
+        offset = e.get("offset", [0.0, 0.0, 0.0])
+        if not isinstance(offset, list) or len(offset) != 3:
+            raise ScenarioError(
+                f"{path}.offset: expected [x, y, z] in m in the end-effector frame, "
+                f"got {show(offset)}"
+            )
+        rng = RANGES["plant.payloads[i].offset[k]"]
+        off = tuple(rng.check(f"{path}.offset[{k}]", v) for k, v in enumerate(offset))
+        start = RANGES["plant.payloads[i].start/stop"].check(f"{path}.start", e.get("start", 0.0))
+        stop = e.get("stop")
+        if stop is not None:
+            stop = RANGES["plant.payloads[i].start/stop"].check(f"{path}.stop", stop)
+            if stop <= start:
+                raise ScenarioError(f"{path}.stop: must be after start ({start:g} s), got {stop:g}")
+        payloads.append(PayloadSpec(mass, off, start, stop))
+    return plant, payload, tuple(payloads)
 
 
 def _windows(path: str, value, key: str) -> tuple[tuple[float, float], ...]:
@@ -315,9 +407,9 @@ def parse_scenario(data: dict, name: str = "scenario") -> Scenario:
     model_errors = _parse_model_errors(p, data.get("model_errors", {}), lim)
     sensors = _parse_sensors(p, data.get("sensors", {}))
     disturbances = _parse_disturbances(p, data.get("disturbances", []))
-    plant = data.get("plant", {})
-    check_keys(f"{p}.plant", plant, {"payload"})
-    payload = RANGES["plant.payload"].check(f"{p}.plant.payload", plant.get("payload", 0.0), lim)
+    plant_table = data.get("plant", {})
+    check_keys(f"{p}.plant", plant_table, PLANT_KEYS)
+    plant, payload, payloads = _parse_plant(p, plant_table, lim)
     if "description" in data:
         check_free_form(f"{p}.description", data["description"])
     sname = data.get("name", name)
@@ -328,7 +420,7 @@ def parse_scenario(data: dict, name: str = "scenario") -> Scenario:
             "folder runs/<name>-<time>"
         )
     return Scenario(sname, duration, dt, initial, commands, controller, model_errors,
-                    sensors, disturbances, payload, data)  # fmt: skip
+                    sensors, disturbances, payload, data, plant, payloads)  # fmt: skip
 
 
 _BOMS = ((codecs.BOM_UTF32_LE, "UTF-32"), (codecs.BOM_UTF32_BE, "UTF-32"),

@@ -157,16 +157,27 @@ class Range:
         return v
 
 
-def _factor(key: str, unit: str) -> Range:
+def _factor(key: str, unit: str, why: str | None = None) -> Range:
     lo, hi = MODEL_FACTOR
 
     def nominal(lim: Limits, i: int) -> float:
         value = lim.nominal[key]
         return value[i] if isinstance(value, tuple) else value
 
+    why = why or (f"within {lo:g} to {hi:g} times the plant's value: a model error, not "
+                  "another robot")  # fmt: skip
     return Range(lambda lim, i: lo * nominal(lim, i), lambda lim, i: hi * nominal(lim, i), unit,
-                 f"within {lo:g} to {hi:g} times the plant's value: a model error, not another "
-                 "robot")  # fmt: skip
+                 why)  # fmt: skip
+
+
+#: [plant]'s robot parameters: the [model_errors] keys, about the shipped robot's values
+_PARAMS = {
+    (f"{k}[i]" if k.startswith("link_") else k): _factor(
+        k, unit, f"within {MODEL_FACTOR[0]:g} to {MODEL_FACTOR[1]:g} times the shipped robot's "
+        "value: the same robot built otherwise, not another robot")
+    for k, unit in (("l0", "m"), ("body_mass", "kg"), ("wheel_mass", "kg"),
+                    ("wheel_radius", "m"), ("link_masses", "kg"), ("link_lengths", "m"))
+}  # fmt: skip
 
 
 _FALL = "within the fall limit (controller.fall_limit_deg): beyond it the robot has fallen"
@@ -217,6 +228,13 @@ RANGES: dict[str, Range] = {
     "disturbances[i].duration": Range(0.0, MAX_DURATION, "s", _TIME, open_lo=True),
     "plant.payload": Range(0.0, lambda lim, i: 2.0 * lim.arm_mass, "kg", "twice the arm's own "
                            "mass; its wrist (2 N m) holds ~1.5 kg stretched out"),
+    "plant.payloads[i].offset[k]": Range(-1.0, 1.0, "m", "a load held within a metre of the "
+                                         "end effector"),
+    "plant.payloads[i].start/stop": Range(0.0, MAX_DURATION, "s", _TIME),
+    "plant.arm_damping": Range(0.0, 10.0, "N m s/rad", "viscous joint friction; at 10 the "
+                               "paper's motors (<= 10 N m) stall at 1 rad/s"),
+    "plant.wheel_damping": Range(0.0, 10.0, "N m s/rad", "likewise, on the body-wheel rate"),
+    **{f"plant.{k}": v for k, v in _PARAMS.items()},
     "model_errors.l0": _factor("l0", "m"),
     "model_errors.body_mass": _factor("body_mass", "kg"),
     "model_errors.wheel_mass": _factor("wheel_mass", "kg"),

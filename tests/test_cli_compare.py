@@ -33,6 +33,29 @@ def test_compare_writes_table_and_plot(tmp_path):
     assert "status" in header and "pitch_err_max_all_deg" in header
 
 
+def test_compare_with_and_without_the_estimator(tmp_path):
+    """--estimator none,auto: the same scenario side by side, labelled by the estimator; on
+    a robot with an unknown payload the estimator's run holds the CoG closer."""
+    from importlib import resources
+
+    exp1 = resources.files("twmm_wbc.sim").joinpath("scenarios/exp1.toml").read_text()
+    sc = tmp_path / "payload.toml"
+    sc.write_text(
+        exp1.replace('name = "exp1"', 'name = "exp1-payload"') + "\n[plant]\npayload = 0.5\n"
+    )
+    out = tmp_path / "cmp"
+    assert main(["compare", str(sc), "--estimator", "none,auto", "--out", str(out)]) == 0
+    rows = (out / "comparison.csv").read_text().strip().splitlines()
+    header = rows[0].split(",")
+    by_run = {r.split(",")[0]: dict(zip(header, r.split(","), strict=True)) for r in rows[1:]}
+    assert set(by_run) == {"backstepping/cog/none", "backstepping/cog/auto"}
+    rms = {k: float(v["cog_x_err_rms_mm"]) for k, v in by_run.items()}
+    assert rms["backstepping/cog/auto"] < 0.2 * rms["backstepping/cog/none"]
+    assert (
+        main(["compare", str(sc), "--estimator", "none,kalman", "--out", str(tmp_path / "x")]) == 2
+    )
+
+
 def test_an_unwritable_out_is_refused_before_the_runs(tmp_path):
     """Through the console script: a folder under a regular file (root cannot create it
     either) is refused at once, not after two 600 s runs."""

@@ -88,6 +88,29 @@ def test_step_constant_and_units():
         ({"model_errors": {"l0": 0.0}}, r"scenario\.model_errors\.l0"),
         ({"model_errors": {"mass": 1.0}}, r"scenario\.model_errors: unknown key 'mass'"),
         ({"plant": {"payload": -0.2}}, r"scenario\.plant\.payload"),
+        ({"plant": {"l0": 0.0}}, r"scenario\.plant\.l0: must be in \[0\.014, 1\.4\] m"),
+        ({"plant": {"link_masses": [1.0, 1.0]}},
+         r"scenario\.plant\.link_masses: expected a list of 3 values"),
+        ({"plant": {"friction": 0.5}}, r"scenario\.plant: unknown key 'friction'"),
+        ({"plant": {"arm_damping": -1.0}}, r"scenario\.plant\.arm_damping"),
+        ({"plant": {"payloads": {"mass": 1.0}}}, r"scenario\.plant\.payloads: expected an array"),
+        ({"plant": {"payloads": [{"start": 1.0}]}}, r"scenario\.plant\.payloads\[0\]\.mass"),
+        ({"plant": {"payloads": [{"mass": 0.5, "offset": [0.0, 0.1]}]}},
+         r"scenario\.plant\.payloads\[0\]\.offset: expected \[x, y, z\]"),
+        ({"plant": {"payloads": [{"mass": 0.5, "start": 2.0, "stop": 1.0}]}},
+         r"scenario\.plant\.payloads\[0\]\.stop: must be after start"),
+        ({"plant": {"payloads": [{"mass": 0.5, "grip": 1}]}},
+         r"scenario\.plant\.payloads\[0\]: unknown key 'grip'"),
+        ({"controller": {"estimator": "kalman"}},
+         r"scenario\.controller\.estimator: 'kalman' is not one of auto, none, payload-rls"),
+        ({"controller": {"payload_rls": {"period": 0}}},
+         r"scenario\.controller\.payload_rls\.period: an integer >= 1"),
+        ({"controller": {"payload_rls": {"period": 2.5}}},
+         r"scenario\.controller\.payload_rls\.period: expected an integer"),
+        ({"controller": {"payload_rls": {"forgetting": "x"}}},
+         r"scenario\.controller\.payload_rls\.forgetting: expected a number"),
+        ({"controller": {"payload_rls": {"lambda": 0.9}}},
+         r"scenario\.controller\.payload_rls: unknown key 'lambda'"),
         ({"initial": {"q_deg": [0, "x", 0]}}, r"scenario\.initial\.q_deg\[1\]"),
     ],
 )  # fmt: skip
@@ -383,6 +406,65 @@ def test_build_robots_guards_a_scenario_built_by_hand():
                           ({"l0": -1.0}, r"scenario\.model_errors: l0: must be > 0")]:  # fmt: skip
         with pytest.raises(ScenarioError, match=match):
             build_robots(dataclasses.replace(sc, model_errors=errors))
+
+
+def test_plant_parameters_build_the_plant_and_the_controller_believes_the_shipped_robot():
+    from twmm_wbc.model import load_robot
+    from twmm_wbc.sim.experiments import build_robots
+
+    shipped = load_robot()
+    sc = parse_scenario({"plant": {"l0": 0.12, "link_masses": [1.0, 0.9, 0.3]}})
+    plant, ctrl = build_robots(sc)
+    assert plant.l0 == pytest.approx(0.12) and ctrl.l0 == pytest.approx(shipped.l0)
+    assert plant.arm_mass == pytest.approx(2.2) and ctrl.arm_mass == pytest.approx(shipped.arm_mass)
+    # [model_errors] alone: the plant is the shipped robot, the controller believes otherwise
+    plant, ctrl = build_robots(parse_scenario({"model_errors": {"l0": 0.09}}))
+    assert plant.l0 == pytest.approx(shipped.l0) and ctrl.l0 == pytest.approx(0.09)
+
+
+def test_plant_damping_and_payload_events_reach_the_plant():
+    """A scenario's [plant] damping and [[plant.payloads]] act on the plant: the trajectory's
+    true payload column follows the events; damping changes the run."""
+    base = {"duration": 1.0, "commands": {"v": 0.0}, "controller": {"arm_task": "hold"}}
+    events = [{"mass": 0.3, "offset": [0.0, 0.0, 0.02], "start": 0.2, "stop": 0.6}]
+    res = run_scenario(parse_scenario(dict(base, plant={"payloads": events})))
+    t, true = res.log["t"], res.log["payload_true"]
+    assert np.all(true[(t >= 0.21) & (t < 0.6)] == pytest.approx(0.3))
+    assert np.all(true[(t < 0.2) | (t >= 0.61)] == 0.0)
+    plain = run_scenario(parse_scenario(base))
+    damped = run_scenario(parse_scenario(dict(base, plant={"arm_damping": 2.0})))
+    assert np.max(np.abs(damped.log["q1"] - plain.log["q1"])) > 1e-6
+
+
+def test_estimator_keys_reach_the_controller(tmp_path):
+    """[controller] estimator and [controller.payload_rls] configure it; its estimate,
+    covariance and converged flag are columns of the log and of trajectory.csv."""
+    import csv
+
+    from twmm_wbc.estimation import PayloadRLS
+
+    sc = parse_scenario(
+        {
+            "duration": 0.05,
+            "controller": {
+                "estimator": "payload-rls",
+                "payload_rls": {"period": 5, "max_mass_rate": 1.0},
+            },
+        }
+    )
+    res = run_scenario(sc, trajectory=tmp_path / "trajectory.csv")
+    with open(tmp_path / "trajectory.csv") as f:
+        header = next(csv.reader(f))
+    for key in ("payload_mass", "payload_var_mass", "payload_converged", "payload_true"):
+        assert key in header and key in res.log.columns
+    est = res.controller.estimator
+    assert isinstance(est, PayloadRLS)
+    assert est.config.period == 5 and est.config.max_mass_rate == 1.0
+    off = run_scenario(parse_scenario({"duration": 0.05, "controller": {"estimator": "none"}}))
+    assert off.controller.estimator is None and "payload_mass" not in off.log.columns
+    # the default: "auto" (on with the CoG task)
+    assert isinstance(run_scenario(parse_scenario({"duration": 0.05})).controller.estimator,
+                      PayloadRLS)  # fmt: skip
 
 
 # ------------------------------------------------------------------------------ dropouts

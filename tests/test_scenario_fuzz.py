@@ -292,14 +292,23 @@ def boundary_mutation(rng: random.Random, data: dict) -> None:
         else:
             d[key.split(".")[1]] = b
         data["disturbances"] = [d]
-    else:  # model_errors.<key> or model_errors.<key>[i]
-        name = key.split(".")[1].removesuffix("[i]")
+    elif key in ("plant.arm_damping", "plant.wheel_damping"):
+        _put(data, tuple(key.split(".")), b)
+    elif key.startswith("plant.payloads"):
+        event = {"mass": 0.2, "start": 0.5}
+        if "offset" in key:
+            event["offset"] = [b, 0.0, -b]
+        else:
+            event["start"] = b
+        _put(data, ("plant", "payloads"), [event])
+    else:  # model_errors.<key>, plant.<key> or their <key>[i]
+        table, name = key.split(".")[0], key.split(".")[1].removesuffix("[i]")
         nominal = lim.nominal[name]
         if isinstance(nominal, tuple):
             values = list(nominal)
             values[i] = b
             b = values
-        _put(data, ("model_errors", name), b)
+        _put(data, (table, name), b)
 
 
 def deep_text(rng: random.Random, base: str) -> str:

@@ -15,12 +15,22 @@ import time
 from pathlib import Path
 from typing import TextIO
 
+from twmm_wbc.config import ESTIMATOR_AUTO
 from twmm_wbc.controller import ARM_TORQUES
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.registry import ARM_TASKS, BALANCERS, PITCH_MODELS
+from twmm_wbc.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 
 from ..experiments import controller_options
-from ..scenario import Scenario, check_controller_choices
+from ..scenario import ESTIMATOR_OFF, Scenario, check_controller_choices
+
+
+class _EstimatorChoices:
+    """The values of ``--estimator``: "auto", "none" and the registered estimators (read
+    when asked, so that a plugin's estimator counts)."""
+
+    def __iter__(self):
+        return iter((ESTIMATOR_AUTO, ESTIMATOR_OFF, *ESTIMATORS))
+
 
 #: The controller options a flag can set: option name -> (allowed values or None, help).
 #: The flag is the name with dashes (``arm_task`` -> ``--arm-task``).
@@ -30,6 +40,8 @@ OPTIONS: dict[str, tuple[object, str]] = {
     "coupling": (PITCH_MODELS, "pitch model of the balancer"),
     "qp_backend": (None, "QP solver of arm task cog-qp (e.g. daqp, osqp, proxqp)"),
     "arm_torque": (ARM_TORQUES, "arm torque: the joint DOB alone, or inverse dynamics + DOB"),
+    "estimator": (_EstimatorChoices(), "online estimator of the payload ('none': the model as "
+                  "given)"),
 }
 
 #: The settled metrics (after the settling window, ``settle_s`` of the metrics) of the summary
@@ -113,6 +125,8 @@ def controller_overrides(sc: Scenario, given: dict) -> dict:
         named = {k: v for k, v in named.items() if k not in ("qp_backend", "qp_fast")}
     named.update({k: flag(k) for k in out})
     check_controller_choices(merged, named, sc.commands)
+    if out.get("estimator") == ESTIMATOR_OFF:
+        out["estimator"] = None
     return out
 
 
@@ -123,9 +137,13 @@ def run_options(sc: Scenario, overrides: dict) -> dict:
 
 def run_label(sc: Scenario, overrides: dict) -> str:
     """The name of one run of a comparison, e.g. ``backstepping/cog``: its balancer and arm
-    task (the scenario's where the run does not override them)."""
+    task (the scenario's where the run does not override them), and its estimator when a
+    flag chose it (``backstepping/cog/none``)."""
     options = dict(sc.controller, **overrides)
-    return f"{options['balancer']}/{options['arm_task']}"
+    label = f"{options['balancer']}/{options['arm_task']}"
+    if "estimator" in overrides:  # a comparison of estimators (twmm compare --estimator)
+        label += f"/{overrides['estimator'] or ESTIMATOR_OFF}"
+    return label
 
 
 def default_out(name: str) -> Path:

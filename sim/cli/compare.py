@@ -1,7 +1,7 @@
-"""``twmm compare SCENARIO --balancer a,b --arm-task cog,cog-qp``: one scenario, several
-controllers.
+"""``twmm compare SCENARIO --balancer a,b --arm-task cog,cog-qp --estimator none,auto``: one
+scenario, several controllers.
 
-Runs every combination of the listed balancers and arm tasks, prints a summary line for each,
+Runs every combination of the listed balancers, arm tasks and estimators, prints a summary line for each,
 and writes ``comparison.md``, ``comparison.csv`` and ``overlay.png`` into ``--out`` (default
 ``runs/compare-<name>-<timestamp>``), atomically: the folder is checked and staged before the
 first run, a write error is one line ``twmm: error: --out: ...`` (exit status 2) and Ctrl-C
@@ -35,7 +35,7 @@ from .common import (
 )
 
 #: the options compare takes as comma-separated lists (every combination runs)
-AXES = ("balancer", "arm_task")
+AXES = ("balancer", "arm_task", "estimator")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
