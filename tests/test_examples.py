@@ -109,3 +109,22 @@ def test_lockstep_dependencies_share_one_bounded_range():
         a, b = ours[pinner].specifier, ours[pinned].specifier
         assert a == b, f"{pinner} pins {pinned} == {version}: give both the same range"
         assert any(s.operator in ("<", "<=", "~=", "==") for s in b), f"{pinned}: no upper bound"
+
+
+def test_payload_estimation_example_shows_the_estimator_off_and_on(tmp_path):
+    """The example's table: every run balanced; with the estimator the CoG x RMS of exp1 with
+    an unknown payload is a fraction of the one without, and it saves the two figures."""
+    proc = subprocess.run(
+        [sys.executable, str(EXAMPLES / "payload_estimation.py"), "--out", str(tmp_path)],
+        capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    rows = [ln.split() for ln in proc.stdout.splitlines() if ln.startswith("exp1 +")]
+    assert len(rows) == 4 and all(r[-1] == "balanced" for r in rows)
+    rms = {(r[2], r[4]): float(r[5]) for r in rows}  # (payload, estimator) -> CoG x RMS [mm]
+    for payload in ("0.50", "1.00"):
+        assert rms[(payload, "auto")] < 0.1 * rms[(payload, "none")]
+    grasp = [ln for ln in proc.stdout.splitlines() if ln.startswith("grasp/release")]
+    assert len(grasp) == 2 and all(ln.rstrip().endswith("balanced") for ln in grasp)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "grasp-release-auto.png", "grasp-release-none.png"]  # fmt: skip
