@@ -1,0 +1,348 @@
+"""The robot in 3D on Pinocchio: reduced dynamics, arm CoG, end effector, VDIP, total CoG.
+
+:class:`SpatialRobot` wraps a model assembled by :mod:`twmm_wbc.spatial_assembly` (planar
+root, pitch, two wheels, a serial arm) in the coordinates of :mod:`twmm_wbc.spatial_chart`:
+the chart ``c = [x, y, psi, q0, theta_r, theta_l, q...]`` and the independent rates
+``nu = [v, dpsi, dq0, dq...]``. The paper's robot is :func:`load_spatial_robot` (default
+``robot/twmm.urdf``); an arm from example-robot-data or a URDF goes on a body with
+:func:`twmm_wbc.mount.mount_arm`.
+
+Kinematic quantities are in the **vehicle frame** (axle midpoint, x along the heading, z up,
+not pitching) and their Jacobians have the columns (q0, q1..qn): those coordinates move them in
+that frame; x, y, psi move the frame itself.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .chart import _reduce_dynamics
+from .description import EE_FRAME, WHEEL_JOINTS, default_urdf_path, parse_urdf, read_urdf
+from .errors import RobotDescriptionError
+from .spatial_assembly import (
+    SpatialJoints,
+    assemble_spatial,
+    body_model_from_urdf,
+    copy_inertias,
+    free_flyer_twin,
+)
+from .spatial_chart import SpatialChart
+from .validation import as_vector
+from .vdip import VDIPState, virtual_link
+
+__all__ = ["EEKinematics", "SpatialCoG", "SpatialRobot", "load_spatial_robot"]
+
+
+@dataclass
+class SpatialCoG:
+    """The arm's centre of gravity in the vehicle frame and its kinematics.
+
+    Attributes:
+        pos: (x_cog, y_cog, z_cog) [m]. vel: its rate in the vehicle frame [m/s].
+        J: 3 x (1 + n_arm) Jacobian over (q0, q1..qn) [m/rad]; vel = J dq.
+        dJdq: drift dJ/dt dq [m/s^2], so d2 pos / dt2 = J ddq + dJdq.
+        mass: the arm's mass [kg] (payload included).
+    """
+
+    pos: np.ndarray
+    vel: np.ndarray
+    J: np.ndarray
+    dJdq: np.ndarray
+    mass: float
+
+
+@dataclass
+class EEKinematics:
+    """The end-effector frame relative to the vehicle frame.
+
+    Attributes:
+        pose: the frame's placement in the vehicle frame (rotation and translation [m]).
+        J: 6 x (1 + n_arm) Jacobian over (q0, q1..qn): rows 0-2 give the rate of the frame's
+            origin in the vehicle frame [m/s], rows 3-5 its angular velocity relative to the
+            vehicle frame [rad/s], both in the vehicle frame's axes (Pinocchio's
+            LOCAL_WORLD_ALIGNED with the vehicle frame as the world).
+        dJdq: drift dJ/dt dq [m/s^2, rad/s^2] (the origin's classical acceleration and the
+            angular acceleration at ddq = 0).
+    """
+
+    pose: pin.SE3
+    J: np.ndarray
+    dJdq: np.ndarray
+
+
+class SpatialRobot:
+    """A two-wheeled mobile manipulator in 3D on Pinocchio.
+
+    Args:
+        model: the assembled model (:func:`~twmm_wbc.spatial_assembly.assemble_spatial`).
+        joints: its joint ids.
+        R: wheel radius [m]. W: tread [m].
+        name: what to call it. ee_frame: the end-effector frame's name (None: none).
+
+    Attributes:
+        model, data: the Pinocchio model (planar root) and its data.
+        ff_model, ff_data: the same robot on a free-flyer root (contact forces).
+        chart: the coordinates' maps (:class:`~twmm_wbc.spatial_chart.SpatialChart`); S.
+        R, W (also ``tread``): [m]. n_arm; n = 3 + n_arm (size of nu); nc = 6 + n_arm.
+        arm_joint_names: the arm's joints from the body outwards.
+        wheel_effort: (right, left) motor torque limits [N m]; arm_effort [N m].
+        lower, upper [rad]; velocity_limit [rad/s]: the arm's limits.
+        wheel_mass (both), body_mass, arm_mass, total_mass [kg]; gravity g [m/s^2].
+        l0: distance from the axle to the arm's first joint in the body's sagittal (x, z) plane
+            [m] (the VDIP's body length).
+    """
+
+    def __init__(self, model: pin.Model, joints: SpatialJoints, R: float, W: float,
+                 name: str = "robot", ee_frame: str | None = EE_FRAME):  # fmt: skip
+        self.name = name
+        self.model = model
+        self.data = model.createData()
+        self.joints = joints
+        self.R, self.W = float(R), float(W)
+        self.tread = self.W
+        self.root_id, self.pitch_id = joints.root, joints.pitch
+        self.wheel_ids, self.arm_ids = joints.wheels, joints.arm
+        self.n_arm = len(self.arm_ids)
+        self.arm_joint_names = [model.names[j] for j in self.arm_ids]
+        self.chart = SpatialChart(model, R, W, self.pitch_id, self.wheel_ids, self.arm_ids)
+        self.S = self.chart.S
+        self.n, self.nc = self.chart.n, self.chart.nc
+        self.ff_model = free_flyer_twin(model, self.R)
+        self.ff_data = self.ff_model.createData()
+        self._cols = np.concatenate(([self.chart.iv_pitch], self.chart.iv_arm)).astype(int)
+        m = model
+        self.wheel_effort = np.array([m.effortLimit[i] for i in self.chart.iv_wheels])
+        self.arm_effort = np.array([m.effortLimit[i] for i in self.chart.iv_arm])
+        qidx = np.array([m.joints[j].idx_q for j in self.arm_ids], dtype=int)
+        self.lower = np.array(m.lowerPositionLimit[qidx])
+        self.upper = np.array(m.upperPositionLimit[qidx])
+        self.velocity_limit = np.array(m.velocityLimit[self.chart.iv_arm])
+        self.ee_frame = m.getFrameId(ee_frame) if ee_frame and m.existFrame(ee_frame) else None
+        self.gravity = float(-m.gravity.linear[2])
+        t = m.jointPlacements[self.arm_ids[0]].translation
+        self.l0 = float(math.hypot(t[0], t[2]))
+        self.payload_mass = 0.0
+        self.payload_offset = np.zeros(3)
+        self._payload_base: tuple | None = None
+        self._mass_properties()
+        self._allocate()
+
+    def _mass_properties(self) -> None:
+        m = self.model
+        self.wheel_mass = float(sum(m.inertias[j].mass for j in self.wheel_ids))
+        self.body_mass = float(m.inertias[self.pitch_id].mass)
+        self.arm_mass = float(sum(m.inertias[j].mass for j in self.arm_ids))
+        self.total_mass = float(sum(inert.mass for inert in m.inertias))
+
+    def _allocate(self) -> None:
+        self._q = np.zeros(self.model.nq)
+        self._v = np.zeros(self.model.nv)
+        self._vrel = np.zeros(self.model.nv)
+        self._a0 = np.zeros(self.model.nv)
+
+    def copy(self) -> SpatialRobot:
+        """An independent copy (its own models and data)."""
+        new = copy.copy(self)
+        new.model = self.model.copy()
+        new.data = new.model.createData()
+        new.ff_model = self.ff_model.copy()
+        new.ff_data = new.ff_model.createData()
+        new.payload_offset = self.payload_offset.copy()
+        if self._payload_base is not None:
+            j, inert, arm, total = self._payload_base
+            new._payload_base = (j, inert.copy(), arm, total)
+        new._allocate()
+        return new
+
+    # ------------------------------------------------------------------ coordinates
+    def q_pin(self, c) -> np.ndarray:
+        """Pinocchio's configuration of the chart ``c`` (a new array)."""
+        c, _ = self.chart.check(c)
+        return self.chart.q(c)
+
+    def v_pin(self, nu) -> np.ndarray:
+        """Pinocchio's velocity ``S nu`` (a new array)."""
+        _, nu = self.chart.check(np.zeros(self.nc), nu)
+        return self.chart.v(nu)
+
+    def _state(self, c, nu) -> tuple[np.ndarray, np.ndarray]:
+        c, nu = self.chart.check(c, nu)
+        self.chart.q(c, self._q)
+        self.chart.v(nu, self._v)
+        return c, nu
+
+    # ------------------------------------------------------------------ dynamics
+    def mass_matrix(self, c) -> np.ndarray:
+        """Reduced inertia matrix S^T M S over nu [kg, kg m, kg m^2] (CRBA)."""
+        return self.dynamics(c, np.zeros(self.n))[0]
+
+    def nonlinear_effects(self, c, nu) -> np.ndarray:
+        """Reduced Coriolis, centrifugal and gravity vector S^T h [N, N m] (RNEA)."""
+        return self.dynamics(c, nu)[1]
+
+    def dynamics(self, c, nu) -> tuple[np.ndarray, np.ndarray]:
+        """(S^T M S, S^T h): the exact motion is S^T M S dnu + S^T h = S^T tau."""
+        self._state(c, nu)
+        M = pin.crba(self.model, self.data, self._q)
+        h = pin.nonLinearEffects(self.model, self.data, self._q, self._v)
+        Mr, hr = np.empty((self.n, self.n)), np.empty(self.n)
+        _reduce_dynamics(M, h, self.chart.s_idx, self.chart.s_val, Mr, hr)
+        return Mr, hr
+
+    def generalized_gravity(self, c) -> np.ndarray:
+        """Reduced gravity vector S^T g [N, N m]."""
+        c, _ = self.chart.check(c)
+        g = pin.computeGeneralizedGravity(self.model, self.data, self.chart.q(c, self._q))
+        return self.S.T @ g
+
+    def generalized_torque(self, tau_r: float, tau_l: float, tau_arm) -> np.ndarray:
+        """Reduced generalized force S^T tau of the motors [N, N m]: each wheel motor acts
+        between the body and its wheel (its reaction on the body included)."""
+        tau = np.zeros(self.model.nv)
+        tau[self.chart.iv_wheels] = (tau_r, tau_l)
+        tau[self.chart.iv_arm] = as_vector("tau_arm", tau_arm, self.n_arm)
+        return self.S.T @ tau
+
+    # ------------------------------------------------------------------ kinematics
+    def _vehicle_rotation(self, c: np.ndarray) -> np.ndarray:
+        cp, sp = math.cos(c[2]), math.sin(c[2])
+        return np.array([[cp, -sp, 0.0], [sp, cp, 0.0], [0.0, 0.0, 1.0]])
+
+    def _relative_rates(self, nu: np.ndarray) -> np.ndarray:
+        """Pinocchio's velocity with only (dq0, dq_arm): the motion relative to the vehicle."""
+        v = self._vrel
+        v[:] = 0.0
+        v[self.chart.iv_pitch] = nu[2]
+        v[self.chart.iv_arm] = nu[3:]
+        return v
+
+    def arm_cog(self, c, nu) -> SpatialCoG:
+        """The arm CoG (x, y, z) in the vehicle frame with its 3 x (1 + n) Jacobian over
+        (q0, q1..qn) and drift (the planar eq. 7-8 and 46 in 3D)."""
+        c, nu = self._state(c, nu)
+        m, d, j1 = self.model, self.data, self.arm_ids[0]
+        # Pinocchio leaves each subtree's CoM, its velocity and acceleration in the frame of
+        # the subtree's joint; the rates relative to the vehicle give J dq and the drift.
+        pin.centerOfMass(m, d, self._q, self._relative_rates(nu), self._a0, True)
+        oMj = d.oMi[j1]
+        Rv = self._vehicle_rotation(c)
+        Rvj = Rv.T @ oMj.rotation
+        axle = np.array([c[0], c[1], self.R])
+        pos = Rv.T @ (oMj.act(d.com[j1]) - axle)
+        vel, drift = Rvj @ d.vcom[j1], Rvj @ d.acom[j1]
+        Js = pin.jacobianSubtreeCenterOfMass(m, d, self._q, j1)
+        J = Rv.T @ Js[:, self._cols]
+        return SpatialCoG(pos, vel, J, drift, self.arm_mass)
+
+    def ee(self, c, nu) -> EEKinematics:
+        """The end-effector frame in the vehicle frame, its 6 x (1 + n) Jacobian and drift
+        (conventions: :class:`EEKinematics`)."""
+        if self.ee_frame is None:
+            raise RobotDescriptionError(f"{self.name}: the robot has no end-effector frame")
+        c, nu = self._state(c, nu)
+        m, d, f = self.model, self.data, self.ee_frame
+        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        Jw = pin.computeFrameJacobian(m, d, self._q, f, lwa)
+        pin.forwardKinematics(m, d, self._q, self._relative_rates(nu), self._a0)
+        acc = pin.getFrameClassicalAcceleration(m, d, f, lwa)
+        oMf = pin.updateFramePlacement(m, d, f)
+        Rv = self._vehicle_rotation(c)
+        oMv = pin.SE3(Rv, np.array([c[0], c[1], self.R]))
+        J = np.empty((6, 1 + self.n_arm))
+        J[:3] = Rv.T @ Jw[:3, self._cols]
+        J[3:] = Rv.T @ Jw[3:, self._cols]
+        drift = np.concatenate((Rv.T @ acc.linear, Rv.T @ acc.angular))
+        return EEKinematics(oMv.actInv(oMf), J, drift)
+
+    def vdip(self, c, nu, cog: SpatialCoG | None = None) -> VDIPState:
+        """The VDIP of the sagittal projection (x, z rows of the arm CoG; eq. 7-11 with the
+        errata of docs/paper-notes.md). It assumes, as the paper, the arm's first joint on the
+        body axis at :attr:`l0`; the lateral offset y_cog is dropped."""
+        c, nu = self.chart.check(c, nu)
+        cog = self.arm_cog(c, nu) if cog is None else cog
+        q0 = float(c[3])
+        J_qd = np.empty(1 + self.n_arm)
+        pos2 = np.ascontiguousarray(cog.pos[[0, 2]])
+        J2 = np.ascontiguousarray(cog.J[[0, 2]])
+        l_d, q_d, dq_d = virtual_link(self.l0, q0, pos2, J2, np.ascontiguousarray(nu[2:]), J_qd)
+        return VDIPState(
+            wheel_mass=self.wheel_mass, body_mass=self.body_mass, l0=self.l0, R=self.R,
+            g=self.gravity, m_d=cog.mass, l_d=l_d, q_d=q_d, dq_d=dq_d, J_qd=J_qd, q0=q0,
+            dq0=float(nu[2]),
+        )  # fmt: skip
+
+    def total_com(self, c) -> np.ndarray:
+        """The whole robot's centre of mass in the world frame [m] (ground at z = 0)."""
+        c, _ = self.chart.check(c)
+        return pin.centerOfMass(self.model, self.data, self.chart.q(c, self._q), False).copy()
+
+    def total_com_vehicle(self, c) -> np.ndarray:
+        """The whole robot's centre of mass in the vehicle frame [m]."""
+        c, _ = self.chart.check(c)
+        com = self.total_com(c)
+        return self._vehicle_rotation(c).T @ (com - np.array([c[0], c[1], self.R]))
+
+    def static_equilibrium_pitch(self, q_arm) -> float:
+        """Pitch [rad] at which the robot balances with zero wheel torques and the arm held:
+        the CoM straight above the axle, q0* = -atan2(x_c, z_c) with (x_c, z_c) the CoM in the
+        vehicle frame at q0 = 0 (a pitch turns it about +y; y_c stays)."""
+        c = np.zeros(self.nc)
+        c[6:] = as_vector("q_arm", q_arm, self.n_arm)
+        com = self.total_com_vehicle(c)
+        return -math.atan2(com[0], com[2])
+
+    # ------------------------------------------------------------------ payload
+    def payload_point(self, offset=(0.0, 0.0, 0.0)) -> np.ndarray:
+        """A point at ``offset`` [m] from the ee frame (in it), in the ee's parent joint frame."""
+        if self.ee_frame is None:
+            raise RobotDescriptionError(f"{self.name}: the robot has no end-effector frame")
+        return self.model.frames[self.ee_frame].placement.act(np.asarray(offset, dtype=float))
+
+    def set_payload(self, mass: float, offset=(0.0, 0.0, 0.0)) -> None:
+        """Put a point mass [kg] at ``offset`` [m] from the ee frame, in place (as
+        :meth:`twmm_wbc.Robot.set_payload`); ``mass = 0`` removes it. Both models see it."""
+        point = self.payload_point(offset)
+        m = self.model
+        j = m.frames[self.ee_frame].parentJoint
+        if self._payload_base is None:
+            self._payload_base = (j, m.inertias[j].copy(), self.arm_mass, self.total_mass)
+        j, base, arm0, total0 = self._payload_base
+        m.inertias[j] = base + pin.Inertia(float(mass), point, np.zeros((3, 3)))
+        copy_inertias(m, self.ff_model)
+        self.payload_mass = float(mass)
+        self.payload_offset[:] = offset
+        self.total_mass = total0 + float(mass)
+        self.arm_mass = arm0 + float(mass) if j in self.arm_ids else arm0
+
+
+def load_spatial_robot(urdf: str | Path | None = None) -> SpatialRobot:
+    """The robot of a URDF in the repository's convention (default: the paper's robot,
+    ``robot/twmm.urdf``) as a :class:`SpatialRobot`.
+
+    Raises:
+        RobotDescriptionError: the URDF breaks a rule of :mod:`twmm_wbc.description` or of
+            :func:`~twmm_wbc.spatial_assembly.find_spatial_arm`.
+    """
+    path = default_urdf_path() if urdf is None else Path(urdf)
+    facts = read_urdf(path)
+    return _from_facts(facts, str(path))
+
+
+def spatial_robot_from_params(params) -> SpatialRobot:
+    """The robot of :class:`~twmm_wbc.params.RobotParams` as a :class:`SpatialRobot`."""
+    from .params import make_urdf
+
+    facts = parse_urdf(make_urdf(params), f"make_urdf(RobotParams {params.name!r})")
+    return _from_facts(facts, params.name)
+
+
+def _from_facts(facts, source: str) -> SpatialRobot:
+    body = body_model_from_urdf(facts.text, source)
+    model, joints = assemble_spatial(body, facts.R, (WHEEL_JOINTS[1], WHEEL_JOINTS[0]))
+    return SpatialRobot(model, joints, facts.R, facts.tread, name=source)
