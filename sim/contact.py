@@ -1,0 +1,200 @@
+"""The wheels' ground forces of a motion of the 3D plant, and when a wheel would slip or lift.
+
+The plant's motion (c, nu, dnu) satisfies the rolling and no-skid constraints; the ground
+forces that make it happen follow from the same robot on a **free-flyer** root
+(:func:`twmm_wbc.spatial_assembly.free_flyer_twin`): its inverse dynamics of that motion,
+minus the motor, friction and external forces, is ``J_c^T F``, the generalized force of the two
+ground forces F_r, F_l at the contact points (0, -+W/2, -R) of the vehicle frame:
+
+- each wheel's joint row is -R F_x of its own wheel (the spin equation with its motor torque):
+  the longitudinal traction of each wheel;
+- the root's vertical force and roll moment give N_r + N_l and N_l - N_r;
+- the root's lateral force gives the sum of the lateral forces only: rigid-body statics does
+  not split it. **Rule**: it is split in proportion to the normal forces (equally if their sum
+  is not positive), as Coulomb friction at a common slip ratio would;
+- the other rows (the root's x force, pitch and yaw moments, the pitch and arm joints) hold
+  identically for an exact motion: ``WheelContact.residual`` reports their largest mismatch.
+
+Forces are the ground's on the robot, in the vehicle frame's axes: x along the heading
+(longitudinal), y to the left (lateral), N up.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from twmm_wbc.chart import _apply
+from twmm_wbc.jit import kernel
+from twmm_wbc.spatial_chart import pin_configuration
+from twmm_wbc.spatial_model import SpatialRobot
+
+#: Contact statuses: both wheels grip; a wheel needs more than mu N; a wheel's N <= 0.
+OK, SLIP, LIFT_OFF = "ok", "slip", "lift-off"
+
+
+@dataclass
+class WheelContact:
+    """The ground forces on the wheels at one instant.
+
+    Attributes:
+        t: time [s]. N_r, N_l: normal forces [N].
+        F_r, F_l: (longitudinal, lateral) traction of each wheel [N].
+        status: ``"ok"``, ``"slip"`` or ``"lift-off"``. wheel: ``"right"``/``"left"`` (the one
+            that slips or lifts; None when ok).
+        residual: largest mismatch of the rows the two contacts cannot change [N, N m]
+            (zero for an exact motion).
+    """
+
+    t: float
+    N_r: float
+    N_l: float
+    F_r: np.ndarray
+    F_l: np.ndarray
+    status: str = OK
+    wheel: str | None = None
+    residual: float = 0.0
+
+    def ground_force(self, psi: float) -> np.ndarray:
+        """The sum of the two ground forces in the world frame [N]."""
+        fx, fy = self.F_r[0] + self.F_l[0], self.F_r[1] + self.F_l[1]
+        c, s = math.cos(psi), math.sin(psi)
+        return np.array([c * fx - s * fy, s * fx + c * fy, self.N_r + self.N_l])
+
+
+@kernel
+def free_flyer_motion(T, S, lin, rot, c, nu, dnu, y, qp, vp, ap, q, v, a):
+    """The free-flyer twin's q, v, a of the motion (c, nu, dnu) (through the planar model's)."""
+    pin_configuration(T, c, lin, rot, y, qp)
+    _apply(S, nu, vp)
+    _apply(S, dnu, ap)
+    free_flyer_state(qp, vp, ap, c[2], q, v, a)
+
+
+@kernel
+def free_flyer_state(qp, vp, ap, psi, q, v, a):
+    """The free-flyer twin's q, v, a from the planar model's: the root's (x, y, psi) and
+    (vx, vy, wz) become a pose at the same height and a twist with no roll, pitch or heave."""
+    q[0] = qp[0]
+    q[1] = qp[1]
+    q[2] = 0.0
+    q[3] = 0.0
+    q[4] = 0.0
+    q[5] = math.sin(0.5 * psi)
+    q[6] = math.cos(0.5 * psi)
+    for i in range(4, qp.shape[0]):
+        q[i + 3] = qp[i]
+    _twist(vp, v)
+    _twist(ap, a)
+
+
+@kernel
+def _twist(xp, x):
+    """A planar-root velocity (vx, vy, wz, joints) as the free flyer's (v, 0, 0, 0, w, joints)."""
+    x[0] = xp[0]
+    x[1] = xp[1]
+    x[2] = 0.0
+    x[3] = 0.0
+    x[4] = 0.0
+    x[5] = xp[2]
+    for i in range(3, xp.shape[0]):
+        x[i + 3] = xp[i]
+
+
+@kernel
+def distribute(rows, tau_pin, iv_wheels, iv_pitch, R, W, out):
+    """The wheels' ground forces from the twin's inverse dynamics ``rows`` (module docstring).
+
+    Args:
+        rows: the free flyer's RNEA of the motion [N, N m]. tau_pin: the joint torques per
+            planar velocity index (motors, friction; the root's ignored).
+        iv_wheels: (right, left) planar velocity indices; iv_pitch: the pitch's.
+        out: receives (N_r, N_l, Fx_r, Fy_r, Fx_l, Fy_l, residual).
+    """
+    fx_r = -(rows[iv_wheels[0] + 3] - tau_pin[iv_wheels[0]]) / R
+    fx_l = -(rows[iv_wheels[1] + 3] - tau_pin[iv_wheels[1]]) / R
+    fy = rows[1]
+    fz = rows[2]
+    diff = 2.0 * (rows[3] - R * fy) / W  # N_l - N_r, from the roll moment
+    n_r = 0.5 * (fz - diff)
+    n_l = 0.5 * (fz + diff)
+    total = n_r + n_l
+    share = n_r / total if total > 0.0 else 0.5
+    fx = fx_r + fx_l
+    res = max(abs(rows[0] - fx), abs(rows[4] + R * fx), abs(rows[5] - 0.5 * W * (fx_r - fx_l)))
+    for i in range(3, tau_pin.shape[0]):
+        if i == iv_wheels[0] or i == iv_wheels[1]:
+            continue
+        r = rows[i + 3] - tau_pin[i]
+        if i == iv_pitch:
+            r += R * fx
+        res = max(res, abs(r))
+    out[0] = n_r
+    out[1] = n_l
+    out[2] = fx_r
+    out[3] = share * fy
+    out[4] = fx_l
+    out[5] = (1.0 - share) * fy
+    out[6] = res
+
+
+class ContactSolver:
+    """The ground forces of a motion of a :class:`~twmm_wbc.spatial_model.SpatialRobot`.
+
+    Args:
+        robot: the robot (its free-flyer twin ``ff_model`` is used).
+    """
+
+    def __init__(self, robot: SpatialRobot):
+        self.robot = robot
+        m = robot.ff_model
+        self.q, self.v, self.a = np.zeros(m.nq), np.zeros(m.nv), np.zeros(m.nv)
+        self._qp = np.zeros(robot.model.nq)
+        self._vp = np.zeros(robot.model.nv)
+        self._ap = np.zeros(robot.model.nv)
+        self._y = np.zeros(robot.model.nv)
+        self._out = np.zeros(7)
+
+    def solve(self, c: np.ndarray, nu: np.ndarray, dnu: np.ndarray, tau_pin: np.ndarray,
+              t: float = 0.0, mu: float | None = None, fext: list | None = None
+              ) -> WheelContact:  # fmt: skip
+        """The ground forces of the motion (c, nu, dnu) under the joint torques ``tau_pin``.
+
+        Args:
+            c, nu, dnu: the state and its acceleration (:mod:`twmm_wbc.spatial_chart`).
+            tau_pin: the motor and friction torques per Pinocchio velocity of the planar model
+                (root rows ignored) [N m].
+            t: the time to report [s]. mu: friction coefficient (None: no slip check).
+            fext: Pinocchio's per-joint external forces (planar model's joint ids), or None.
+        """
+        r = self.robot
+        ch = r.chart
+        q, v, a = self.q, self.v, self.a
+        free_flyer_motion(ch.T, ch.S, ch.lin, ch.rot, c, nu, dnu, self._y, self._qp, self._vp,
+                          self._ap, q, v, a)  # fmt: skip
+        m, d = r.ff_model, r.ff_data
+        rows = pin.rnea(m, d, q, v, a) if fext is None else pin.rnea(m, d, q, v, a, fext)
+        o = self._out
+        distribute(rows, tau_pin, ch.iv_wheels, ch.iv_pitch, r.R, r.W, o)
+        out = WheelContact(t, float(o[0]), float(o[1]), o[2:4].copy(), o[4:6].copy(),
+                           residual=float(o[6]))  # fmt: skip
+        classify(out, mu)
+        return out
+
+
+def classify(contact: WheelContact, mu: float | None) -> None:
+    """Set ``status`` and ``wheel``: lift-off when a normal force is <= 0 (the lower one),
+    else slip when a wheel's traction exceeds mu N (the one with the larger ratio)."""
+    n_r, n_l = contact.N_r, contact.N_l
+    if n_r <= 0.0 or n_l <= 0.0:
+        contact.status, contact.wheel = LIFT_OFF, "right" if n_r <= n_l else "left"
+        return
+    if mu is None:
+        return
+    ratio_r = math.hypot(contact.F_r[0], contact.F_r[1]) / n_r
+    ratio_l = math.hypot(contact.F_l[0], contact.F_l[1]) / n_l
+    if max(ratio_r, ratio_l) > mu:
+        contact.status, contact.wheel = SLIP, "right" if ratio_r >= ratio_l else "left"

@@ -1,0 +1,402 @@
+"""The exact plant of the robot in 3D: rolling without slip or skid, integrated by RK4.
+
+The dynamics are :mod:`.spatial_dynamics` (the full Pinocchio model restricted to the
+admissible velocities ``S nu``), the integrator :mod:`.nonholonomic_rk4` (the planar plant's
+sub-stepping), the ground forces :mod:`.contact`. Each :meth:`Plant3D.step` holds the two
+wheel motor torques and the arm torques over ``dt`` (clipped at their limits, like the planar
+plant) and reports the wheels' ground forces at the state the step started from, with the
+status ``"ok"``, ``"slip"`` (a wheel needs more traction than ``mu N``) or ``"lift-off"`` (a
+wheel's N <= 0). The plant does not stop then: it keeps assuming both wheels grip, and the
+first such event stays in :attr:`Plant3D.contact_event` for the caller to end the run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from twmm_wbc.errors import PlantError, TwmmInputError
+from twmm_wbc.jit import kernel
+from twmm_wbc.spatial_model import SpatialRobot, load_spatial_robot
+from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
+
+from .contact import OK, ContactSolver, WheelContact
+from .nonholonomic_rk4 import NonholonomicRK4
+from .payloads import PayloadEvent, check_event
+from .spatial_dynamics import SpatialDynamics
+from .wrenches import ExternalWrench, joint_forces
+
+__all__ = ["ContactEvent", "Plant3D", "StepInfo3D"]
+
+
+@dataclass
+class StepInfo3D:
+    """What happened in one step.
+
+    Attributes:
+        tau_r, tau_l: wheel motor torques applied [N m] (after saturation).
+        tau_arm: arm torques applied [N m].
+        saturated: any torque clipped. saturated_wheels: (right, left). saturated_arm: per
+            joint.
+        contact: the ground forces at the step's start (:class:`~.contact.WheelContact`).
+    """
+
+    tau_r: float
+    tau_l: float
+    tau_arm: np.ndarray
+    saturated: bool
+    saturated_wheels: tuple[bool, bool]
+    saturated_arm: np.ndarray
+    contact: WheelContact
+
+
+@dataclass
+class ContactEvent:
+    """The first time the contact was not ``ok``: status, time [s], wheel."""
+
+    status: str
+    t: float
+    wheel: str
+
+
+@kernel
+def _hold(tau_r, tau_l, tau_arm, wheel_limit, arm_limit, limit, R, W, out_arm, sat_arm,
+          tau0, tau_pin, iv_wheels, iv_arm):  # fmt: skip
+    """Clip the torques (when ``limit``), fill the held torque in nu (S^T tau, the motors'
+    reaction on the body included) and per Pinocchio velocity. Returns (tau_r, tau_l,
+    right clipped, left clipped, all finite)."""
+    finite = math.isfinite(tau_r) and math.isfinite(tau_l)
+    sr = limit and abs(tau_r) > wheel_limit[0]
+    sl = limit and abs(tau_l) > wheel_limit[1]
+    if sr:
+        tau_r = wheel_limit[0] if tau_r > 0 else -wheel_limit[0]
+    if sl:
+        tau_l = wheel_limit[1] if tau_l > 0 else -wheel_limit[1]
+    for i in range(tau_pin.shape[0]):
+        tau_pin[i] = 0.0
+    tau_pin[iv_wheels[0]] = tau_r
+    tau_pin[iv_wheels[1]] = tau_l
+    tau0[0] = (tau_r + tau_l) / R
+    tau0[1] = 0.5 * W * (tau_r - tau_l) / R
+    tau0[2] = -(tau_r + tau_l)
+    for i in range(tau_arm.shape[0]):
+        t = tau_arm[i]
+        finite = finite and math.isfinite(t)
+        s = limit and abs(t) > arm_limit[i]
+        sat_arm[i] = s
+        if s:
+            t = arm_limit[i] if t > 0 else -arm_limit[i]
+        out_arm[i] = t
+        tau0[3 + i] = t
+        tau_pin[iv_arm[i]] = t
+    return tau_r, tau_l, sr, sl, finite
+
+
+class Plant3D:
+    """The simulated robot in 3D.
+
+    Args:
+        robot: the model (default: the paper's robot, :func:`load_spatial_robot`); the plant
+            works on its own copy when it carries a payload.
+        dt: step [s]. substeps, max_step_angle, max_substeps: the RK4 sub-stepping, as
+            :class:`~.plant.Plant` (the angular rates are dpsi, dq0 and the arm's).
+        payload: point mass [kg] at the end-effector frame ``ee``.
+        payloads: loads picked up and released at given times (:class:`~.payloads.PayloadEvent`).
+        limit_torques: clip the motor torques at the model's effort limits.
+        arm_damping, wheel_damping: viscous friction [N m s/rad] on the arm joints and on each
+            wheel's body-wheel rate.
+        mu: the ground's friction coefficient (None: no slip check, only lift-off).
+    """
+
+    def __init__(
+        self,
+        robot: SpatialRobot | None = None,
+        dt: float = 1e-3,
+        substeps: int = 1,
+        payload: float = 0.0,
+        limit_torques: bool = True,
+        arm_damping: float = 0.0,
+        wheel_damping: float = 0.0,
+        max_step_angle: float | None = 0.05,
+        max_substeps: int | None = 1000,
+        mu: float | None = None,
+        payloads: list[PayloadEvent] | tuple[PayloadEvent, ...] = (),
+    ):
+        robot = load_spatial_robot() if robot is None else robot
+        self.dt = positive("dt", dt)
+        if not isinstance(substeps, int) or substeps < 1:
+            raise TwmmInputError(f"substeps: must be an integer >= 1, got {substeps!r}")
+        if max_substeps is not None and (not isinstance(max_substeps, int) or max_substeps < 1):
+            raise TwmmInputError(
+                f"max_substeps: must be an integer >= 1 or None, got {max_substeps!r}"
+            )
+        max_step_angle = (
+            None if max_step_angle is None else positive("max_step_angle", max_step_angle)
+        )
+        self.mu = None if mu is None else positive("mu", mu)
+        self.limit_torques = bool(limit_torques)
+        self.payload = non_negative("payload", payload)
+        self.payloads = tuple(check_event(i, e) for i, e in enumerate(payloads))
+        if self.payload > 0.0 or self.payloads:
+            if robot.ee_frame is None:
+                raise TwmmInputError("payload: the robot has no end-effector frame to carry it")
+            robot = robot.copy()
+            robot.set_payload(self.payload)
+        self.robot = robot
+        self._carried: tuple[bool, ...] = (False,) * len(self.payloads)
+        self.dynamics = SpatialDynamics(robot, non_negative("arm_damping", arm_damping),
+                                        non_negative("wheel_damping", wheel_damping))  # fmt: skip
+        self.contact_solver = ContactSolver(robot)
+        self._damped = bool(self.dynamics.B.any())
+        self.model, self.data = robot.model, robot.data
+        ch = robot.chart
+        names = ["v", "dpsi", "dq0", *(f"dq{i}" for i in range(1, robot.n_arm + 1))]
+        self._rk4 = NonholonomicRK4(robot.nc, self.dynamics.D, robot.R, robot.W,
+                                    np.arange(1, robot.n), substeps, max_step_angle,
+                                    max_substeps, names)  # fmt: skip
+        self._c, self._nu, self._tau0 = self._rk4.c, self._rk4.nu, self._rk4.tau0
+        self._tau_pin = np.zeros(robot.model.nv)
+        self._iv_wheels, self._iv_arm = ch.iv_wheels, ch.iv_arm
+        self._c0 = np.zeros(robot.nc)
+        self._nu0 = np.zeros(robot.n)
+        self.t = 0.0
+        self.n_saturated = 0
+        self.contact: WheelContact | None = None
+        self.contact_event: ContactEvent | None = None
+        self._heading0 = 0.0
+
+    # ------------------------------------------------------------------ options
+    @property
+    def substeps(self) -> int:
+        """Minimum RK4 sub-steps per step."""
+        return self._rk4.substeps
+
+    @property
+    def last_substeps(self) -> int:
+        """Sub-steps the last step took."""
+        return self._rk4.last_substeps
+
+    @property
+    def forces(self) -> list[ExternalWrench]:
+        """The external wrenches (:meth:`add_force` checks and appends one)."""
+        return self.dynamics.forces
+
+    # ------------------------------------------------------------------ state
+    def reset(self, state: SpatialState | dict | None = None, t: float = 0.0) -> None:
+        """Put the plant in a state (default: all zero) at time ``t`` [s]; clears the contact
+        event."""
+        r = self.robot
+        if state is None:
+            state = SpatialState(q=np.zeros(r.n_arm), dq=np.zeros(r.n_arm))
+        elif isinstance(state, dict):
+            state = SpatialState.from_dict(state, r.n_arm)
+        elif not isinstance(state, SpatialState):
+            raise TwmmInputError(f"state: expected a SpatialState or dict, got {type(state)}")
+        if state.n_arm != r.n_arm:
+            raise TwmmInputError(f"state.q: the robot has {r.n_arm} arm joints, got {state.n_arm}")
+        self.t = as_scalar("t", t)
+        self._c[:] = state.chart()
+        self._nu[:] = state.rates()
+        self._rk4.moved()
+        self.n_saturated = 0
+        self.contact, self.contact_event = None, None
+        self._heading0 = self._heading_offset()
+        if self.payloads:
+            self._apply_payloads(self.t + 1e-6 * self.dt)
+
+    @property
+    def state(self) -> SpatialState:
+        """The current state (a copy)."""
+        return SpatialState.from_arrays(self._c, self._nu)
+
+    def state_dict(self) -> dict[str, float]:
+        """The current state by every name of docs/conventions.md §9."""
+        return self.state.as_dict(self.robot.R, self.robot.W)
+
+    @property
+    def c(self) -> np.ndarray:
+        """The chart ``[x, y, psi, q0, theta_r, theta_l, q...]`` (a copy)."""
+        return self._c.copy()
+
+    @property
+    def nu(self) -> np.ndarray:
+        """The rates ``[v, dpsi, dq0, dq...]`` (a copy)."""
+        return self._nu.copy()
+
+    def q_pin(self) -> np.ndarray:
+        """Pinocchio's configuration of the current state."""
+        return self.robot.chart.q(self._c)
+
+    def v_pin(self) -> np.ndarray:
+        """Pinocchio's velocity of the current state."""
+        return self.robot.chart.v(self._nu)
+
+    # ------------------------------------------------------------------ payloads, forces
+    def _apply_payloads(self, t: float) -> None:
+        carried = tuple(e.active(t) for e in self.payloads)
+        if carried == self._carried:
+            return
+        r = self.robot
+        total = pin.Inertia(self.payload, r.payload_point(), np.zeros((3, 3)))
+        for e, on in zip(self.payloads, carried, strict=True):
+            if on:
+                total = total + pin.Inertia(e.mass, r.payload_point(e.offset), np.zeros((3, 3)))
+        mass = float(total.mass)
+        offset = (
+            r.model.frames[r.ee_frame].placement.actInv(total.lever) if mass > 0.0 else np.zeros(3)
+        )
+        r.set_payload(mass, offset)
+        self._carried = carried
+
+    def add_force(self, force: ExternalWrench) -> None:
+        """Apply an external wrench on a link during its window.
+
+        Raises:
+            TwmmInputError: unknown link (the message lists them), or a bad field.
+        """
+        m = self.model
+        links = [f.name for f in m.frames if f.type == pin.FrameType.BODY]
+        if force.link not in links:
+            raise TwmmInputError(f"force.link: unknown link {force.link!r}; links: {links}")
+        as_vector("force.force", force.force, 3)
+        as_vector("force.torque", force.torque, 3)
+        non_negative("force.duration", force.duration)
+        as_scalar("force.start", force.start)
+        if force.point is not None:
+            as_vector("force.point", force.point, 3)
+        self.forces.append(force)
+
+    # ------------------------------------------------------------------ stepping
+    def _hold(self, tau_r, tau_l, tau_arm) -> tuple:
+        r = self.robot
+        if not (type(tau_arm) is np.ndarray and tau_arm.dtype == np.float64
+                and tau_arm.shape == (r.n_arm,)):  # fmt: skip
+            tau_arm = as_vector("tau_arm", tau_arm, r.n_arm)
+        out = np.empty(r.n_arm)
+        sat = np.empty(r.n_arm, dtype=np.bool_)
+        res = _hold(float(tau_r), float(tau_l), tau_arm, r.wheel_effort, r.arm_effort,
+                    self.limit_torques, r.R, r.W, out, sat, self._tau0, self._tau_pin,
+                    self._iv_wheels, self._iv_arm)  # fmt: skip
+        if not res[4]:
+            as_scalar("tau_r", tau_r)
+            as_scalar("tau_l", tau_l)
+            as_vector("tau_arm", tau_arm, r.n_arm)
+        return res, out, sat
+
+    def step(self, tau_r: float, tau_l: float, tau_arm) -> StepInfo3D:
+        """Advance by ``dt`` with the torques held.
+
+        Args:
+            tau_r, tau_l: the right and left wheel motor torques [N m], each between the body
+                and its wheel (> 0 drives the wheel forward, reacting on the body).
+            tau_arm: arm joint torques [N m].
+
+        Returns:
+            What was applied and the ground forces at the step's start.
+
+        Raises:
+            TwmmInputError: a torque is not finite, or ``tau_arm`` has the wrong size.
+            PlantError: the step's state would not be finite, or needs more than
+                ``max_substeps`` sub-steps (the plant keeps its state and time).
+        """
+        if self.payloads:
+            self._apply_payloads(self.t + 1e-6 * self.dt)
+        (tr, tl, sr, sl, _), out, sat = self._hold(tau_r, tau_l, tau_arm)
+        dyn = self.dynamics
+        accel = dyn.acceleration if dyn.forces else dyn.free_acceleration
+        t0 = self.t
+        self._c0[:] = self._c
+        self._nu0[:] = self._nu
+        try:
+            self.t = self._rk4.advance(accel, t0, self.dt)
+        except PlantError as exc:
+            raise PlantError(f"Plant3D.step at t = {t0:g} s (tau_r = {tr:.3g}, tau_l = "
+                             f"{tl:.3g} N m): {exc}") from None  # fmt: skip
+        contact = self._contact(self._c0, self._nu0, self._rk4.first_accel, t0)
+        saturated = sr or sl or bool(sat.any())
+        if saturated:
+            self.n_saturated += 1
+        return StepInfo3D(tr, tl, out, saturated, (sr, sl), sat, contact)
+
+    def _contact(self, c, nu, dnu, t) -> WheelContact:
+        tau = self._tau_pin
+        if self._damped:  # viscous friction at this state
+            tau = tau - self.dynamics.B * self.robot.chart.v(nu)
+        fext = self.dynamics.fext(c, t) if self.dynamics.forces else None
+        contact = self.contact_solver.solve(c, nu, dnu, tau, t, self.mu, fext)
+        self.contact = contact
+        if contact.status != OK and self.contact_event is None:
+            self.contact_event = ContactEvent(contact.status, t, contact.wheel)
+        return contact
+
+    def acceleration(self, tau_r: float, tau_l: float, tau_arm) -> np.ndarray:
+        """dnu = [dv, ddpsi, ddq0, ddq...] at the current state [m/s^2, rad/s^2]."""
+        self._hold(tau_r, tau_l, tau_arm)
+        tau = self._tau0 + self.dynamics.D @ self._nu
+        return np.array(self.dynamics.acceleration(self._c, self._nu, tau, self.t))
+
+    def contact_forces(self, tau_r: float, tau_l: float, tau_arm) -> WheelContact:
+        """The ground forces at the current state under these torques (no step)."""
+        dnu = self.acceleration(tau_r, tau_l, tau_arm)
+        contact = self._contact(self._c.copy(), self._nu.copy(), dnu, self.t)
+        return contact
+
+    # ------------------------------------------------------------------ energy, residuals
+    def energy(self) -> tuple[float, float]:
+        """(kinetic, potential) energy [J] on the full model (ground at z = 0)."""
+        q, v = self.q_pin(), self.v_pin()
+        ke = pin.computeKineticEnergy(self.model, self.data, q, v)
+        pe = pin.computePotentialEnergy(self.model, self.data, q)
+        return float(ke), float(pe)
+
+    def motor_power(self, tau_r: float, tau_l: float, tau_arm) -> float:
+        """Power [W] the motors put in: tau_r (dtheta_r - dq0) + tau_l (dtheta_l - dq0) +
+        sum tau_i dq_i."""
+        v = self.v_pin()
+        iw = self._iv_wheels
+        return float(tau_r * v[iw[0]] + tau_l * v[iw[1]] + np.dot(tau_arm, v[self._iv_arm]))
+
+    def external_power(self) -> float:
+        """Power [W] of the external wrenches active now."""
+        active = [f for f in self.forces if f.active(self.t)]
+        if not active:
+            return 0.0
+        q, v = self.q_pin(), self.v_pin()
+        fext = joint_forces(self.model, self.data, q, active)
+        pin.forwardKinematics(self.model, self.data, q, v)
+        return float(sum(self.data.v[j].dot(fext[j]) for j in range(1, self.model.njoints)))
+
+    def contact_point_velocities(self) -> np.ndarray:
+        """Each wheel's contact material point's velocity [m/s] in the vehicle frame's axes,
+        rows (right, left), from Pinocchio's kinematics (zero when rolling without slip or
+        skid)."""
+        m, d, r = self.model, self.data, self.robot
+        pin.forwardKinematics(m, d, self.q_pin(), self.v_pin())
+        cp, sp = math.cos(self._c[2]), math.sin(self._c[2])
+        Rv = np.array([[cp, -sp, 0.0], [sp, cp, 0.0], [0.0, 0.0, 1.0]])
+        out = np.empty((2, 3))
+        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        for k, j in enumerate(r.wheel_ids):
+            vel = pin.getVelocity(m, d, j, lwa)
+            out[k] = Rv.T @ (vel.linear + np.cross(vel.angular, [0.0, 0.0, -r.R]))
+        return out
+
+    def rolling_residual(self) -> float:
+        """Largest longitudinal velocity of a wheel's contact point [m/s]."""
+        return float(np.max(np.abs(self.contact_point_velocities()[:, 0])))
+
+    def no_skid_residual(self) -> float:
+        """Largest sideways velocity of a wheel's contact point [m/s]."""
+        return float(np.max(np.abs(self.contact_point_velocities()[:, 1])))
+
+    def _heading_offset(self) -> float:
+        c, r = self._c, self.robot
+        return float(c[2] - r.R * (c[4] - c[5]) / r.W)
+
+    def heading_residual(self) -> float:
+        """|psi - R (theta_r - theta_l) / W - const| [rad], the constant from :meth:`reset`."""
+        return abs(self._heading_offset() - self._heading0)

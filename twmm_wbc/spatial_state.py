@@ -1,0 +1,121 @@
+"""The physical state of the robot in 3D by the names of docs/conventions.md §9.
+
+Independent values: the configuration ``x, y, psi, q0, theta_r, theta_l, q1..qn`` and the rates
+``v, dpsi, dq0, dq1..dqn``; the rest follows from rolling without slip or skid:
+dx = v cos psi, dy = v sin psi, dtheta_r = (v + W dpsi / 2) / R, dtheta_l = (v - W dpsi / 2) / R,
+theta_w = (theta_r + theta_l) / 2 (eq. 5-6). With psi = 0 and equal wheels every planar name
+keeps its meaning (``PhysicalState``: x, theta_w, q0, q, dx, dq0, dq).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import TwmmInputError
+from .validation import as_scalar, as_vector
+
+_SCALARS = ("x", "y", "psi", "q0", "theta_r", "theta_l", "v", "dpsi", "dq0")
+
+
+@dataclass
+class SpatialState:
+    """A state of the robot in 3D.
+
+    Attributes:
+        x, y: the axle midpoint in the world [m]. psi: heading [rad], > 0 turned left.
+        q0: pitch [rad]. theta_r, theta_l: absolute wheel angles [rad].
+        q: arm angles [rad]. v: forward speed [m/s]. dpsi: yaw rate [rad/s].
+        dq0: pitch rate [rad/s]. dq: arm rates [rad/s].
+    """
+
+    x: float = 0.0
+    y: float = 0.0
+    psi: float = 0.0
+    q0: float = 0.0
+    theta_r: float = 0.0
+    theta_l: float = 0.0
+    q: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    v: float = 0.0
+    dpsi: float = 0.0
+    dq0: float = 0.0
+    dq: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def __post_init__(self) -> None:
+        for name in _SCALARS:
+            setattr(self, name, as_scalar(name, getattr(self, name)))
+        self.q = as_vector("q", self.q)
+        self.dq = as_vector("dq", self.dq, self.q.shape[0])
+
+    @property
+    def n_arm(self) -> int:
+        """Number of arm joints."""
+        return self.q.shape[0]
+
+    @property
+    def theta_w(self) -> float:
+        """Mean wheel angle [rad]."""
+        return 0.5 * (self.theta_r + self.theta_l)
+
+    @property
+    def dx(self) -> float:
+        """World-frame velocity x [m/s]."""
+        return self.v * math.cos(self.psi)
+
+    @property
+    def dy(self) -> float:
+        """World-frame velocity y [m/s]."""
+        return self.v * math.sin(self.psi)
+
+    def wheel_rates(self, R: float, W: float) -> tuple[float, float]:
+        """(dtheta_r, dtheta_l) [rad/s] (eq. 6) for wheel radius R and tread W [m]."""
+        return (self.v + 0.5 * W * self.dpsi) / R, (self.v - 0.5 * W * self.dpsi) / R
+
+    def chart(self) -> np.ndarray:
+        """``c = [x, y, psi, q0, theta_r, theta_l, q...]``."""
+        return np.concatenate(([self.x, self.y, self.psi, self.q0, self.theta_r, self.theta_l],
+                               self.q))  # fmt: skip
+
+    def rates(self) -> np.ndarray:
+        """``nu = [v, dpsi, dq0, dq...]``."""
+        return np.concatenate(([self.v, self.dpsi, self.dq0], self.dq))
+
+    @staticmethod
+    def from_arrays(c, nu) -> SpatialState:
+        """The state of a chart ``c`` and rates ``nu``."""
+        c, nu = np.asarray(c, dtype=float), np.asarray(nu, dtype=float)
+        return SpatialState(*c[:6], c[6:].copy(), *nu[:3], nu[3:].copy())
+
+    def as_dict(self, R: float, W: float) -> dict[str, float]:
+        """Every name of docs/conventions.md §9 with its value (R, W [m] give the wheel
+        rates)."""
+        dr, dl = self.wheel_rates(R, W)
+        out = {k: getattr(self, k) for k in ("x", "y", "psi", "q0", "theta_r", "theta_l")}
+        out["theta_w"] = self.theta_w
+        out.update({f"q{i}": float(v) for i, v in enumerate(self.q, start=1)})
+        out.update(v=self.v, dx=self.dx, dy=self.dy, dpsi=self.dpsi, dq0=self.dq0,
+                   dtheta_r=dr, dtheta_l=dl, dtheta_w=0.5 * (dr + dl))  # fmt: skip
+        out.update({f"dq{i}": float(v) for i, v in enumerate(self.dq, start=1)})
+        return out
+
+    @staticmethod
+    def from_dict(values: dict[str, float], n_arm: int) -> SpatialState:
+        """A state from ``{name: value}`` with the independent names (missing ones are 0).
+
+        Raises:
+            TwmmInputError: an unknown name (the message lists the allowed ones).
+        """
+        allowed = [*_SCALARS[:6], *(f"q{i}" for i in range(1, n_arm + 1)), *_SCALARS[6:],
+                   *(f"dq{i}" for i in range(1, n_arm + 1))]  # fmt: skip
+        unknown = sorted(set(values) - set(allowed))
+        if unknown:
+            raise TwmmInputError(f"unknown state name(s) {unknown}; allowed: {allowed}")
+        get = values.get
+        return SpatialState(
+            *(get(k, 0.0) for k in _SCALARS[:6]),
+            [get(f"q{i}", 0.0) for i in range(1, n_arm + 1)],
+            *(get(k, 0.0) for k in _SCALARS[6:]),
+            [get(f"dq{i}", 0.0) for i in range(1, n_arm + 1)],
+        )
