@@ -307,7 +307,7 @@ class Plant3D:
             self._apply_payloads(self.t + 1e-6 * self.dt)
         (tr, tl, sr, sl, _), out, sat = self._hold(tau_r, tau_l, tau_arm)
         dyn = self.dynamics
-        accel = dyn.acceleration if dyn.forces else dyn.free_acceleration
+        accel = dyn.acceleration if dyn.forces else dyn._free
         t0 = self.t
         self._c0[:] = self._c
         self._nu0[:] = self._nu

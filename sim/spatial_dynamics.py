@@ -92,17 +92,27 @@ class SpatialDynamics:
         self._hr = np.zeros(robot.n)
         self._out = np.zeros(robot.n)
         self._args = (ch.T, ch.S, ch.lin, ch.rot, ch.s_idx, ch.s_val)
+        self._free = self._free_closure()
 
     def free_acceleration(self, c: np.ndarray, nu: np.ndarray, tau: np.ndarray,
                           t: float) -> np.ndarray:  # fmt: skip
         """dnu [m/s^2, rad/s^2] with no external force; a buffer the next call overwrites."""
+        return self._free(c, nu, tau, t)
+
+    def _free_closure(self):
+        """:meth:`free_acceleration` as a closure over its buffers (the plant's hot path: one
+        kernel, CRBA, RNEA, one kernel, and no attribute look-up)."""
         T, S, lin, rot, s_idx, s_val = self._args
-        m, d, q, v = self.model, self.data, self.q, self.v
-        pin_state(T, S, c, nu, lin, rot, self._y, q, v)
-        M = pin.crba(m, d, q)
-        h = pin.nonLinearEffects(m, d, q, v)
-        solve_reduced(M, h, s_idx, s_val, tau, self._Mr, self._hr, self._out)
-        return self._out
+        m, d, q, v, y = self.model, self.data, self.q, self.v, self._y
+        Mr, hr, out = self._Mr, self._hr, self._out
+        crba, nle = pin.crba, pin.nonLinearEffects
+
+        def free(c: np.ndarray, nu: np.ndarray, tau: np.ndarray, t: float) -> np.ndarray:
+            pin_state(T, S, c, nu, lin, rot, y, q, v)
+            solve_reduced(crba(m, d, q), nle(m, d, q, v), s_idx, s_val, tau, Mr, hr, out)
+            return out
+
+        return free
 
     def acceleration(self, c: np.ndarray, nu: np.ndarray, tau: np.ndarray,
                      t: float) -> np.ndarray:  # fmt: skip

@@ -11,6 +11,7 @@ from __future__ import annotations
 from . import cases_controller as ctl
 from . import cases_loop as loop
 from . import cases_plant as plant
+from . import cases_plant3d as plant3d
 from .framework import Benchmark
 
 
@@ -113,5 +114,23 @@ BENCHMARKS: list[Benchmark] = [
         "pin_computeMinverse",
         "one pin.computeMinverse(model, data, q) on the full model",
         plant.pin_minverse,
+    ),
+    *(
+        entry
+        for robot in ("paper", "panda")
+        for entry in (
+            Benchmark(
+                f"plant3d_step_{robot}",
+                f"Plant3D.step, robot {robot!r}, dt = 1 ms, zero torques, near its static "
+                "balance (RK4: 4 x CRBA + RNEA on the full model, and the ground forces: one "
+                "RNEA on the free-flyer twin)",
+                plant3d.plant3d_step(robot),
+            ),
+            Benchmark(
+                f"pin_aba_3d_{robot}",
+                f"one pin.aba on the 3D plant's full model of {robot!r}",
+                plant3d.pin_aba_3d(robot),
+            ),
+        )
     ),
 ]

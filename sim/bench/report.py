@@ -26,6 +26,8 @@ RATIOS: list[tuple[str, str]] = [
     ("controller_step_cog_qp_fast_daqp", "controller_step_cog_wpi"),
     ("controller_step_cog_qp_fast_osqp", "controller_step_cog_wpi"),
     ("balance_step", "pin_computeAllTerms"),
+    ("plant3d_step_paper", "pin_aba_3d_paper"),
+    ("plant3d_step_panda", "pin_aba_3d_panda"),
 ]
 
 #: Report key of a real-time factor -> the benchmark whose one call is one tick of dt.
@@ -93,6 +95,8 @@ def _floor_of(name: str) -> str | None:
     plant, pin.computeAllTerms for the controller and the closed loop."""
     if name.startswith("plant_step"):
         return "pin_aba"
+    if name.startswith("plant3d_step_"):  # the same robot's full model
+        return "pin_aba_3d_" + name.removeprefix("plant3d_step_")
     if _is_controller(name) or name.startswith(("closed_loop", "runner", "robot_terms")):
         return "pin_computeAllTerms"
     return None
@@ -144,7 +148,8 @@ def format_report(report: dict) -> str:
         *(line(r) for r in rows),
         "",
     ]
-    out.append("x floor: median / pin.aba (plant) or / pin.computeAllTerms (the rest); x Pink: "
+    out.append("x floor: median / pin.aba (plant; the 3D plant: on its own model) or / "
+               "pin.computeAllTerms (the rest); x Pink: "
                "median / pink_solve_ik_daqp")  # fmt: skip
     for key, value in report["ratios_of_medians"].items():
         out.append(f"ratio {key.replace('/', ' / ')} (medians): {value:.2f}")

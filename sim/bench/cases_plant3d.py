@@ -1,0 +1,85 @@
+"""Benchmark cases of the 3D plant beside its Pinocchio floor, pin.aba on the same model.
+
+Each factory is a :attr:`~.framework.Benchmark.make` factory ``(ctx, quick) -> Case``; the
+robots are built on first use and shared by a plant case and its floor.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from twmm_wbc.params import TABLE4_POSTURE_DEG
+
+from ..plant3d import Plant3D
+from .framework import RESET_PITCH, BenchContext, Case
+
+
+@functools.cache
+def _plant(robot: str) -> tuple[Plant3D, object]:
+    """The 3D plant of ``robot`` ("paper" or a preset) and the state rounds start from: the
+    static-equilibrium pitch + RESET_PITCH, the arm at Table 4 (paper) or mid-range."""
+    from twmm_wbc.mount import mount_arm
+    from twmm_wbc.spatial_model import load_spatial_robot
+    from twmm_wbc.spatial_state import SpatialState
+
+    r = load_spatial_robot() if robot == "paper" else mount_arm(robot)
+    if robot == "paper":
+        q_arm = np.radians(TABLE4_POSTURE_DEG)
+    else:
+        q_arm = 0.5 * (np.maximum(r.lower, -np.pi) + np.minimum(r.upper, np.pi))
+    q0 = r.static_equilibrium_pitch(q_arm) + RESET_PITCH
+    return Plant3D(r), SpatialState(q0=q0, q=q_arm, dq=np.zeros(r.n_arm))
+
+
+def plant3d_step(robot: str):
+    """A factory timing Plant3D.step (zero torques, ground forces included) on ``robot``."""
+
+    def make(ctx: BenchContext, quick: bool) -> Case:
+        plant, state0 = _plant(robot)
+        steps = 50 if quick else 200
+        tau_arm = np.zeros(plant.robot.n_arm)
+        step = plant.step
+
+        def prepare() -> None:
+            plant.reset(state0)
+
+        def run() -> None:
+            for _ in range(steps):
+                step(0.0, 0.0, tau_arm)
+
+        def extra() -> dict:
+            plant.reset(state0)
+            most = 0
+            for _ in range(steps):
+                step(0.0, 0.0, tau_arm)
+                most = max(most, plant.last_substeps)
+            return {"max_substeps": most, "q0_end_deg": math.degrees(plant.state.q0),
+                    "nv": plant.model.nv}  # fmt: skip
+
+        return Case(run=run, calls=steps, prepare=prepare, extra=extra)
+
+    return make
+
+
+def pin_aba_3d(robot: str):
+    """A factory timing pin.aba on the 3D plant's full model of ``robot`` (the floor)."""
+
+    def make(ctx: BenchContext, quick: bool) -> Case:
+        plant, state0 = _plant(robot)
+        plant.reset(state0)
+        m, d = plant.model, plant.data
+        q, v = plant.q_pin(), plant.v_pin()
+        tau = np.zeros(m.nv)
+        n = 200 if quick else 2000
+
+        def run() -> None:
+            for _ in range(n):
+                pin.aba(m, d, q, v, tau)
+
+        return Case(run=run, calls=n)
+
+    return make
