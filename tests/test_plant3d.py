@@ -236,3 +236,16 @@ def test_payload_adds_mass_and_keeps_energy():
     for _ in range(300):
         p.step(0.0, 0.0, np.zeros(r.n_arm))
     assert abs(sum(p.energy()) - e0) < 1e-6 * abs(e0)
+
+
+def test_the_robot_3d_doc_example_runs():
+    """docs/robot-3d.md's example, as written there: a held Panda on its base."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parent.parent / "docs" / "robot-3d.md").read_text()
+    (code,) = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    scope: dict = {}
+    exec(compile(code, "docs/robot-3d.md", "exec"), scope)
+    assert scope["info"].contact.status == "ok"
+    assert scope["info"].contact.N_r + scope["info"].contact.N_l > 0.0

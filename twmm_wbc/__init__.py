@@ -12,6 +12,7 @@ from .errors import FallDetected, PlantError, RobotDescriptionError, TwmmError, 
 from .estimation import PayloadRLS, PayloadRLSConfig
 from .interfaces import ArmTask, Balancer, Estimator, EstimatorInput, PitchModelSource
 from .model import ArmCoG, Robot, RobotTerms, default_urdf_path, load_robot, robot_from_params
+from .mount import BaseParams, load_preset, mount_arm
 from .params import RobotParams, make_urdf
 from .registry import (
     ARM_TASKS,
@@ -24,6 +25,14 @@ from .registry import (
     register_estimator,
     register_pitch_model,
 )
+from .spatial_model import (
+    EEKinematics,
+    SpatialCoG,
+    SpatialRobot,
+    load_spatial_robot,
+    spatial_robot_from_params,
+)
+from .spatial_state import SpatialState
 from .state import PhysicalState
 from .vdip import VDIPState
 
@@ -37,8 +46,10 @@ __all__ = [
     "ArmCoG",
     "ArmTask",
     "Balancer",
+    "BaseParams",
     "Command",
     "ControllerConfig",
+    "EEKinematics",
     "Estimator",
     "EstimatorInput",
     "FallDetected",
@@ -52,6 +63,9 @@ __all__ = [
     "RobotDescriptionError",
     "RobotParams",
     "RobotTerms",
+    "SpatialCoG",
+    "SpatialRobot",
+    "SpatialState",
     "Torques",
     "TwmmError",
     "TwmmInputError",
@@ -59,11 +73,15 @@ __all__ = [
     "WholeBodyController",
     "__version__",
     "default_urdf_path",
+    "load_preset",
     "load_robot",
+    "load_spatial_robot",
     "make_urdf",
+    "mount_arm",
     "register_arm_task",
     "register_balancer",
     "register_estimator",
     "register_pitch_model",
     "robot_from_params",
+    "spatial_robot_from_params",
 ]
