@@ -249,3 +249,33 @@ def test_the_robot_3d_doc_example_runs():
     exec(compile(code, "docs/robot-3d.md", "exec"), scope)
     assert scope["info"].contact.status == "ok"
     assert scope["info"].contact.N_r + scope["info"].contact.N_l > 0.0
+
+
+def test_payload_events_change_the_model_at_their_times():
+    """A load picked up at 0.05 s and released at 0.1 s (the planar plant's PayloadEvent):
+    the mass is on the plant's own copy only while it is carried."""
+    from twmm_wbc.sim.payloads import PayloadEvent
+
+    r = spatial_robot("paper")
+    p = Plant3D(r, payloads=[PayloadEvent(0.5, (0.0, 0.0, 0.02), start=0.05, stop=0.1)])
+    p.reset(SpatialState(q=TABLE4, dq=np.zeros(3)))
+    masses = []
+    for _ in range(150):
+        p.step(0.0, 0.0, np.zeros(3))
+        masses.append(p.robot.total_mass)
+    assert masses[10] == pytest.approx(r.total_mass)
+    assert masses[70] == pytest.approx(r.total_mass + 0.5)
+    assert masses[-1] == pytest.approx(r.total_mass)
+    assert r.total_mass == spatial_robot("paper").total_mass and r.payload_mass == 0.0
+
+
+def test_a_step_that_cannot_be_integrated_keeps_the_state():
+    from twmm_wbc.errors import PlantError
+
+    p = Plant3D(spatial_robot("paper"), limit_torques=False, max_substeps=5)
+    p.reset(SpatialState(q=TABLE4, dq=np.zeros(3)))
+    p.step(0.0, 0.0, np.array([0.0, 0.0, 1e5]))  # spins joint 3 up
+    c, nu, t = p.c, p.nu, p.t
+    with pytest.raises(PlantError, match="dq3 turns at"):
+        p.step(0.0, 0.0, np.zeros(3))
+    assert np.array_equal(p.c, c) and np.array_equal(p.nu, nu) and p.t == t
