@@ -237,6 +237,7 @@ class Plant3D:
 
     # ------------------------------------------------------------------ payloads, forces
     def _apply_payloads(self, t: float) -> None:
+        """Put on the robot's copy the loads carried at time ``t`` [s] (the state is kept)."""
         carried = tuple(e.active(t) for e in self.payloads)
         if carried == self._carried:
             return
@@ -271,7 +272,8 @@ class Plant3D:
         self.forces.append(force)
 
     # ------------------------------------------------------------------ stepping
-    def _hold(self, tau_r, tau_l, tau_arm) -> tuple:
+    def _hold(self, tau_r: float, tau_l: float, tau_arm) -> tuple:
+        """Validate and clip the torques into the held torque (kernel :func:`_hold`)."""
         r = self.robot
         if not (type(tau_arm) is np.ndarray and tau_arm.dtype == np.float64
                 and tau_arm.shape == (r.n_arm,)):  # fmt: skip
@@ -322,7 +324,9 @@ class Plant3D:
             self.n_saturated += 1
         return StepInfo3D(tr, tl, out, saturated, (sr, sl), sat, contact)
 
-    def _contact(self, c, nu, dnu, t) -> WheelContact:
+    def _contact(self, c: np.ndarray, nu: np.ndarray, dnu: np.ndarray, t: float) -> WheelContact:
+        """The ground forces of the motion (c, nu, dnu) under the held torques; records the
+        first contact event."""
         tau = self._tau_pin
         if self._damped:  # viscous friction at this state
             tau = tau - self.dynamics.B * self.robot.chart.v(nu)

@@ -304,8 +304,8 @@ def mount_arm(
     for j in chain:
         jm = model.joints[j]
         kind = jm.shortname()
-        lo, hi = model.lowerPositionLimit[jm.idx_q:jm.idx_q + jm.nq], \
-            model.upperPositionLimit[jm.idx_q:jm.idx_q + jm.nq]  # fmt: skip
+        iq = slice(jm.idx_q, jm.idx_q + jm.nq)
+        lo, hi = model.lowerPositionLimit[iq], model.upperPositionLimit[iq]
         if kind in _UNBOUNDED_TO_BOUNDED and continuous_as_revolute:
             jm = _UNBOUNDED_TO_BOUNDED[kind]()
             lo, hi = np.array([-CONTINUOUS_LIMIT]), np.array([CONTINUOUS_LIMIT])
