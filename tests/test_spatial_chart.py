@@ -111,3 +111,5 @@ def test_chart_checks_sizes():
         r.q_pin(np.zeros(4))
     with pytest.raises(TwmmInputError, match="nu: expected 6"):
         r.arm_cog(np.zeros(9), np.zeros(2))
+    with pytest.raises(TwmmInputError, match="c: values must be finite"):
+        r.mass_matrix(np.full(9, np.nan))

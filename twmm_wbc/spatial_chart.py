@@ -128,12 +128,16 @@ class SpatialChart:
 
 
 def _vector(name: str, value, size: int) -> np.ndarray:
-    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
-        return value
-    arr = np.ascontiguousarray(value, dtype=np.float64)
-    if arr.shape != (size,):
-        raise TwmmInputError(f"{name}: expected {size} values, got an array of shape {arr.shape}")
-    return arr
+    """``value`` as a finite float vector of ``size``; errors name ``name``."""
+    if not (type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,)):
+        value = np.ascontiguousarray(value, dtype=np.float64)
+        if value.shape != (size,):
+            raise TwmmInputError(
+                f"{name}: expected {size} values, got an array of shape {value.shape}"
+            )
+    if not np.isfinite(value).all():
+        raise TwmmInputError(f"{name}: values must be finite, got {value.tolist()}")
+    return value
 
 
 @kernel
