@@ -52,8 +52,8 @@ class WheelContact:
     t: float
     N_r: float
     N_l: float
-    F_r: np.ndarray
-    F_l: np.ndarray
+    F_r: tuple[float, float]
+    F_l: tuple[float, float]
     status: str = OK
     wheel: str | None = None
     residual: float = 0.0
@@ -179,8 +179,8 @@ class ContactSolver:
         rows = pin.rnea(m, d, q, v, a) if fext is None else pin.rnea(m, d, q, v, a, fext)
         o = self._out
         distribute(rows, tau_pin, ch.iv_wheels, ch.iv_pitch, r.R, r.W, o)
-        out = WheelContact(t, float(o[0]), float(o[1]), o[2:4].copy(), o[4:6].copy(),
-                           residual=float(o[6]))  # fmt: skip
+        n_r, n_l, fx_r, fy_r, fx_l, fy_l, res = o.tolist()
+        out = WheelContact(t, n_r, n_l, (fx_r, fy_r), (fx_l, fy_l), residual=res)
         classify(out, mu)
         return out
 

@@ -26,20 +26,27 @@ from twmm_wbc.spatial_chart import config_rate
 
 from .integrator import with_friction
 
-#: ``accel(c, nu, tau, t) -> dnu``, which may return a buffer the next call overwrites.
+#: ``accel(c, nu, tau, t) -> dnu``, which may return a buffer the next call overwrites; it must
+#: not write into ``tau`` (the first stage may pass the held torque itself).
 Acceleration = Callable[[np.ndarray, np.ndarray, np.ndarray, float], np.ndarray]
 
 
 @kernel
-def _nh_begin(c, nu, cs, nus, acc_c, acc_nu, tau0, D, tau):
-    """Stage state = (c, nu), zero sums, its torque."""
+def _nh_first(c, nu, a, h, acc_c, acc_nu, cs, nus, tau0, D, tau, R, W, dc, c0, nu0, a0):
+    """The first stage, at the sub-step's start (c, nu) whose acceleration is a: start the sums
+    (weight 1), move the stage state to (c + h dc, nu + h a), dc = G(c) nu, return its torque
+    in tau, and keep (c, nu, a) in (c0, nu0, a0)."""
+    config_rate(c, nu, R, W, dc)
     for i in range(c.shape[0]):
-        cs[i] = c[i]
-        acc_c[i] = 0.0
+        acc_c[i] = dc[i]
+        cs[i] = c[i] + h * dc[i]
+        c0[i] = c[i]
     for i in range(nu.shape[0]):
-        nus[i] = nu[i]
-        acc_nu[i] = 0.0
-    with_friction(tau0, D, nu, tau)
+        acc_nu[i] = a[i]
+        nus[i] = nu[i] + h * a[i]
+        nu0[i] = nu[i]
+        a0[i] = a[i]
+    with_friction(tau0, D, nus, tau)
 
 
 @kernel
@@ -57,8 +64,9 @@ def _nh_stage(c, nu, cs, nus, a, w, h, acc_c, acc_nu, tau0, D, tau, R, W, dc):
 
 
 @kernel
-def _nh_last(c, nu, cs, nus, a, acc_c, acc_nu, h6, angular, R, W, dc):
-    """The last stage and the update; returns the fastest angular rate, or NaN (state kept)
+def _nh_last(c, nu, cs, nus, a, acc_c, acc_nu, h6, angular, R, W, dc, tau0, D, tau):
+    """The last stage and the update; returns the fastest angular rate and leaves in tau the
+    torque of the new state (the next sub-step's first stage), or returns NaN (state kept)
     when the update is not finite."""
     config_rate(cs, nus, R, W, dc)
     bad = 0.0
@@ -79,6 +87,7 @@ def _nh_last(c, nu, cs, nus, a, acc_c, acc_nu, h6, angular, R, W, dc):
         nu[i] = acc_nu[i]
     for k in range(angular.shape[0]):
         fastest = max(fastest, abs(nu[angular[k]]))
+    with_friction(tau0, D, nu, tau)
     return fastest
 
 
@@ -92,7 +101,8 @@ class NonholonomicRK4:
 
     Attributes:
         c, nu: the state, in place. tau0: the held torque in nu coordinates.
-        first_accel: the acceleration at the state a step started from (its first stage).
+        c_start, nu_start, first_accel: the state a step started from and its acceleration
+            (the first stage's).
         last_substeps: sub-steps of the last step.
     """
 
@@ -108,7 +118,9 @@ class NonholonomicRK4:
         self.c, self.nu, self.tau0 = np.zeros(nc), np.zeros(n), np.zeros(n)
         self._cs, self._acc_c, self._dc = np.zeros(nc), np.zeros(nc), np.zeros(nc)
         self._nus, self._acc_nu, self._tau = np.zeros(n), np.zeros(n), np.zeros(n)
-        self.first_accel = np.zeros(n)
+        self.c_start, self.nu_start, self.first_accel = np.zeros(nc), np.zeros(n), np.zeros(n)
+        self._scratch = (np.zeros(nc), np.zeros(n), np.zeros(n))
+        self._damped = bool(np.any(D))
         self._fastest = 0.0
         self.last_substeps = 0
 
@@ -116,12 +128,12 @@ class NonholonomicRK4:
         """Take note of a state written into ``c`` / ``nu``."""
         self._fastest = float(np.max(np.abs(self.nu[self.angular]), initial=0.0))
 
-    def advance(self, accel: Acceleration, t: float, dt: float) -> float:
-        """Advance by ``dt`` [s] from ``t`` with ``tau0`` held; returns the new time.
+    def plan(self, dt: float) -> int:
+        """The sub-steps of a step of ``dt`` [s]: ``max(substeps, ceil(w dt /
+        max_step_angle))``, w the fastest angular rate now.
 
         Raises:
-            PlantError: more than ``max_substeps`` sub-steps needed, or a non-finite state
-                (the state is left as it was).
+            PlantError: more than ``max_substeps`` would be needed (the fastest rate named).
         """
         n_sub = self.substeps
         if self.max_step_angle is not None:
@@ -136,6 +148,27 @@ class NonholonomicRK4:
                         f"{self.max_substeps}; the state is left as it was before the step"
                     )
                 n_sub = need
+        return n_sub
+
+    def not_finite(self, start: tuple | None, t: float, dt: float) -> PlantError:
+        """The error of a step whose state is not finite, after putting back the state it
+        started from (``start`` = (c, nu, fastest, t) when it had several sub-steps; with one,
+        the last stage left the state as it was)."""
+        if start is not None:
+            self.c[:], self.nu[:], self._fastest, t = start
+        return PlantError(
+            f"the state is not finite after an RK4 step of {dt:g} s from t = {t:g} s; "
+            "it is left as it was before the step"
+        )
+
+    def advance(self, accel: Acceleration, t: float, dt: float) -> float:
+        """Advance by ``dt`` [s] from ``t`` with ``tau0`` held; returns the new time.
+
+        Raises:
+            PlantError: more than ``max_substeps`` sub-steps needed, or a non-finite state
+                (the state is left as it was).
+        """
+        n_sub = self.plan(dt)
         self.last_substeps = n_sub
         h = dt / n_sub
         h2, h6 = 0.5 * h, h / 6.0
@@ -144,27 +177,24 @@ class NonholonomicRK4:
                                            self._tau, self._dc)  # fmt: skip
         R, W, angular, stage = self.R, self.W, self.angular, _nh_stage
         start = (c.copy(), nu.copy(), self._fastest, t) if n_sub > 1 else None
-        for k in range(n_sub):
-            _nh_begin(c, nu, cs, nus, acc_c, acc_nu, tau0, D, tau)
-            a = accel(c, nu, tau, t)
-            if k == 0:
-                self.first_accel[:] = a
-            stage(c, nu, cs, nus, a, 1.0, h2, acc_c, acc_nu, tau0, D, tau, R, W, dc)
+        # The first stage's torque: tau0 itself without friction (accel does not write into
+        # it); with friction, tau0 + D nu, which _nh_last leaves for the sub-steps after.
+        if self._damped:
+            with_friction(tau0, D, nu, tau)
+        tau_first = tau if self._damped else tau0
+        keep = (self.c_start, self.nu_start, self.first_accel)
+        for _ in range(n_sub):
+            a = accel(c, nu, tau_first, t)
+            _nh_first(c, nu, a, h2, acc_c, acc_nu, cs, nus, tau0, D, tau, R, W, dc, *keep)
+            keep = self._scratch
             a = accel(cs, nus, tau, t + h2)
             stage(c, nu, cs, nus, a, 2.0, h2, acc_c, acc_nu, tau0, D, tau, R, W, dc)
             a = accel(cs, nus, tau, t + h2)
             stage(c, nu, cs, nus, a, 2.0, h, acc_c, acc_nu, tau0, D, tau, R, W, dc)
             fastest = _nh_last(c, nu, cs, nus, accel(cs, nus, tau, t + h), acc_c, acc_nu, h6,
-                               angular, R, W, dc)  # fmt: skip
+                               angular, R, W, dc, tau0, D, tau)  # fmt: skip
             if fastest != fastest:
-                if start is not None:
-                    c[:], nu[:], self._fastest, t0 = start
-                else:
-                    t0 = t
-                raise PlantError(
-                    f"the state is not finite after an RK4 step of {dt:g} s from t = {t0:g} s; "
-                    "it is left as it was before the step"
-                )
+                raise self.not_finite(start, t, dt)
             self._fastest = fastest
             t += h
         return t

@@ -2,7 +2,8 @@
 
 The dynamics are :mod:`.spatial_dynamics` (the full Pinocchio model restricted to the
 admissible velocities ``S nu``), the integrator :mod:`.nonholonomic_rk4` (the planar plant's
-sub-stepping), the ground forces :mod:`.contact`. Each :meth:`Plant3D.step` holds the two
+sub-stepping; without external forces its fused form, :mod:`.spatial_stepper`), the ground
+forces :mod:`.contact`. Each :meth:`Plant3D.step` holds the two
 wheel motor torques and the arm torques over ``dt`` (clipped at their limits, like the planar
 plant) and reports the wheels' ground forces at the state the step started from, with the
 status ``"ok"``, ``"slip"`` (a wheel needs more traction than ``mu N``) or ``"lift-off"`` (a
@@ -25,9 +26,9 @@ from twmm_wbc.spatial_state import SpatialState
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
 
 from .contact import OK, ContactSolver, WheelContact
-from .nonholonomic_rk4 import NonholonomicRK4
 from .payloads import PayloadEvent, check_event
 from .spatial_dynamics import SpatialDynamics
+from .spatial_stepper import FusedRK4
 from .wrenches import ExternalWrench, joint_forces
 
 __all__ = ["ContactEvent", "Plant3D", "StepInfo3D"]
@@ -155,14 +156,11 @@ class Plant3D:
         self.model, self.data = robot.model, robot.data
         ch = robot.chart
         names = ["v", "dpsi", "dq0", *(f"dq{i}" for i in range(1, robot.n_arm + 1))]
-        self._rk4 = NonholonomicRK4(robot.nc, self.dynamics.D, robot.R, robot.W,
-                                    np.arange(1, robot.n), substeps, max_step_angle,
-                                    max_substeps, names)  # fmt: skip
+        self._rk4 = FusedRK4(self.dynamics, np.arange(1, robot.n), substeps, max_step_angle,
+                             max_substeps, names)  # fmt: skip
         self._c, self._nu, self._tau0 = self._rk4.c, self._rk4.nu, self._rk4.tau0
         self._tau_pin = np.zeros(robot.model.nv)
         self._iv_wheels, self._iv_arm = ch.iv_wheels, ch.iv_arm
-        self._c0 = np.zeros(robot.nc)
-        self._nu0 = np.zeros(robot.n)
         self.t = 0.0
         self.n_saturated = 0
         self.contact: WheelContact | None = None
@@ -309,16 +307,17 @@ class Plant3D:
             self._apply_payloads(self.t + 1e-6 * self.dt)
         (tr, tl, sr, sl, _), out, sat = self._hold(tau_r, tau_l, tau_arm)
         dyn = self.dynamics
-        accel = dyn.acceleration if dyn.forces else dyn._free
         t0 = self.t
-        self._c0[:] = self._c
-        self._nu0[:] = self._nu
+        rk4 = self._rk4
         try:
-            self.t = self._rk4.advance(accel, t0, self.dt)
+            if dyn.forces:
+                self.t = rk4.advance(dyn.acceleration, t0, self.dt)
+            else:
+                self.t = rk4.advance_free(t0, self.dt)
         except PlantError as exc:
             raise PlantError(f"Plant3D.step at t = {t0:g} s (tau_r = {tr:.3g}, tau_l = "
                              f"{tl:.3g} N m): {exc}") from None  # fmt: skip
-        contact = self._contact(self._c0, self._nu0, self._rk4.first_accel, t0)
+        contact = self._contact(rk4.c_start, rk4.nu_start, rk4.first_accel, t0)
         saturated = sr or sl or bool(sat.any())
         if saturated:
             self.n_saturated += 1
