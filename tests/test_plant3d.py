@@ -279,3 +279,15 @@ def test_a_step_that_cannot_be_integrated_keeps_the_state():
     with pytest.raises(PlantError, match="dq3 turns at"):
         p.step(0.0, 0.0, np.zeros(3))
     assert np.array_equal(p.c, c) and np.array_equal(p.nu, nu) and p.t == t
+
+
+def test_reset_from_world_velocities():
+    p = Plant3D(spatial_robot("paper"))
+    psi = 0.6
+    p.reset({"psi": psi, "dx": 2.0 * np.cos(psi), "dy": 2.0 * np.sin(psi), "q1": 0.1})
+    assert p.state.v == pytest.approx(2.0)
+    assert p.state_dict()["dy"] == pytest.approx(2.0 * np.sin(psi))
+    with pytest.raises(TwmmInputError, match="skid sideways"):
+        p.reset({"psi": psi, "dx": 1.0, "dy": 0.0})
+    with pytest.raises(TwmmInputError, match="not both"):
+        p.reset({"v": 1.0, "dx": 1.0})

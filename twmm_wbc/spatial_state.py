@@ -102,16 +102,31 @@ class SpatialState:
 
     @staticmethod
     def from_dict(values: dict[str, float], n_arm: int) -> SpatialState:
-        """A state from ``{name: value}`` with the independent names (missing ones are 0).
+        """A state from ``{name: value}`` with the independent names (missing ones are 0);
+        the world-frame velocity ``dx``, ``dy`` may stand for ``v`` if it does not skid.
 
         Raises:
-            TwmmInputError: an unknown name (the message lists the allowed ones).
+            TwmmInputError: an unknown name (the message lists the allowed ones), both ``v``
+                and ``dx``/``dy``, or a ``dx``, ``dy`` with a sideways component.
         """
         allowed = [*_SCALARS[:6], *(f"q{i}" for i in range(1, n_arm + 1)), *_SCALARS[6:],
-                   *(f"dq{i}" for i in range(1, n_arm + 1))]  # fmt: skip
+                   *(f"dq{i}" for i in range(1, n_arm + 1)), "dx", "dy"]  # fmt: skip
         unknown = sorted(set(values) - set(allowed))
         if unknown:
             raise TwmmInputError(f"unknown state name(s) {unknown}; allowed: {allowed}")
+        if "dx" in values or "dy" in values:
+            if "v" in values:
+                raise TwmmInputError("state: give the forward speed v or dx, dy, not both")
+            psi = as_scalar("psi", values.get("psi", 0.0))
+            dx, dy = as_scalar("dx", values.get("dx", 0.0)), as_scalar("dy", values.get("dy", 0.0))
+            side = -dx * math.sin(psi) + dy * math.cos(psi)
+            if abs(side) > 1e-9 * max(1.0, math.hypot(dx, dy)):
+                raise TwmmInputError(
+                    f"state: dx = {dx}, dy = {dy} skid sideways at psi = {psi} "
+                    f"(-dx sin psi + dy cos psi = {side:.3g} m/s, must be 0)"
+                )
+            values = {k: v for k, v in values.items() if k not in ("dx", "dy")}
+            values["v"] = dx * math.cos(psi) + dy * math.sin(psi)
         get = values.get
         return SpatialState(
             *(get(k, 0.0) for k in _SCALARS[:6]),
