@@ -10,8 +10,9 @@ ground forces F_r, F_l at the contact points (0, -+W/2, -R) of the vehicle frame
   the longitudinal traction of each wheel;
 - the root's vertical force and roll moment give N_r + N_l and N_l - N_r;
 - the root's lateral force gives the sum of the lateral forces only: rigid-body statics does
-  not split it. **Rule**: it is split in proportion to the normal forces (equally if their sum
-  is not positive), as Coulomb friction at a common slip ratio would;
+  not split it. **Rule**: it is split in proportion to the normal forces, as Coulomb friction
+  at a common slip ratio would (all on one wheel when the other's N is negative, equally if
+  their sum is not positive);
 - the other rows (the root's x force, pitch and yaw moments, the pitch and arm joints) hold
   identically for an exact motion: ``WheelContact.residual`` reports their largest mismatch.
 
@@ -122,7 +123,8 @@ def distribute(rows, tau_pin, iv_wheels, iv_pitch, R, W, out):
     n_r = 0.5 * (fz - diff)
     n_l = 0.5 * (fz + diff)
     total = n_r + n_l
-    share = n_r / total if total > 0.0 else 0.5
+    # the lateral force in proportion to N, all on the grounded wheel when the other lifts
+    share = min(max(n_r / total, 0.0), 1.0) if total > 0.0 else 0.5
     fx = fx_r + fx_l
     res = max(abs(rows[0] - fx), abs(rows[4] + R * fx), abs(rows[5] - 0.5 * W * (fx_r - fx_l)))
     for i in range(3, tau_pin.shape[0]):

@@ -88,6 +88,8 @@ def test_newton_euler_of_the_whole_robot_in_a_turn(name):
             moment = sum(np.cross(x - com, F) for x, F in forces)
             assert moment == pytest.approx(dh.angular, abs=1e-6)
             assert ct.residual < 1e-9
+            # the stated rule for what statics leaves open: lateral force in proportion to N
+            assert ct.F_r[1] * ct.N_l == pytest.approx(ct.F_l[1] * ct.N_r, abs=1e-9)
             checked += 1
         p.step(tr, tl, ta)
     assert checked == 5 and abs(p.state.dpsi) > 0.1
