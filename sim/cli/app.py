@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.registry import load_plugins
 
-from . import bench, compare, model, run
+from . import bench, compare, model, run, sweep
 
 PROG = "twmm"
 
@@ -91,6 +91,8 @@ COMMANDS: list[Command] = [
             compare.add_arguments, compare.run),
     Command("bench", "time the controller, the plant and their Pinocchio floor",
             bench.add_arguments, bench.run),
+    Command("sweep", "run a scenario over a grid / Monte Carlo of its keys on Dask: "
+            "Parquet rows, report", sweep.add_arguments, sweep.run),
 ]  # fmt: skip
 
 

@@ -1,0 +1,133 @@
+"""Running a sweep's points on Dask: a LocalCluster of worker processes, or a scheduler's.
+
+Each point is one Dask task calling :func:`~.run_point.run_point` in the worker's own process
+(no subprocess per run); each worker first runs :func:`~.run_point.warm_up`, so numba compiles
+its kernels once per worker, not in a timed point. Rows arrive in the order points finish
+(:func:`distributed.as_completed`) and go to ``on_row`` at once. A worker that dies mid-point
+loses only its running tasks: Dask reschedules them on another worker, and a row is written
+only when its point finished, so each point gives exactly one row. A task Dask gives up on
+(``KilledWorker`` after repeated worker deaths) is an ``error`` row like any other failure.
+"""
+
+from __future__ import annotations
+
+import sys
+import uuid
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from typing import Any, TextIO
+
+from .run_point import error_text, run_point, warm_up
+from .spec import Point
+
+
+@dataclass
+class Cluster:
+    """A Dask client and the LocalCluster it owns (None: an outside scheduler's).
+
+    A context manager: leaving it closes the client and the LocalCluster.
+    """
+
+    client: Any
+    local: Any = None
+
+    @property
+    def dashboard(self) -> str | None:
+        """The Dask dashboard's address, or None when the scheduler serves none (bokeh is not
+        installed)."""
+        try:
+            services = self.client.scheduler_info().get("services", {})
+        except Exception:  # an address is a courtesy, not a result
+            return None
+        return self.client.dashboard_link if "dashboard" in services else None
+
+    def close(self) -> None:
+        """Close the client and the LocalCluster."""
+        self.client.close()
+        if self.local is not None:
+            self.local.close()
+
+    def __enter__(self) -> Cluster:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def connect(scheduler: str | None = None, workers: int = 2, timeout: float = 30.0) -> Cluster:
+    """A client of the scheduler at ``scheduler``, or of a new LocalCluster of ``workers``
+    processes with one thread each.
+
+    Raises:
+        OSError: the scheduler cannot be reached within ``timeout`` [s].
+    """
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        return Cluster(Client(scheduler, timeout=timeout))
+    local = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                         dashboard_address=":0", silence_logs=40)  # fmt: skip
+    try:
+        return Cluster(Client(local), local)
+    except BaseException:
+        local.close()
+        raise
+
+
+def warm_up_workers(client) -> dict[str, float]:
+    """Run :func:`warm_up` once on every worker now connected; worker -> its time [s]."""
+    addresses = list(client.scheduler_info()["workers"])
+    futures = {a: client.submit(warm_up, pure=False, workers=[a], allow_other_workers=False,
+                                key=f"twmm-warm-up-{uuid.uuid4().hex}")
+               for a in addresses}  # fmt: skip
+    return {a: f.result() for a, f in futures.items()}
+
+
+def error_row(point: Point, exc: BaseException) -> dict:
+    """The row of a point whose task failed outside :func:`run_point` (a worker killed too
+    often, a result that could not be sent)."""
+    return {"point": point.index, "seed": point.seed, **point.params, "status": "error",
+            "error": error_text(exc)}  # fmt: skip
+
+
+def run_points(client, points: Iterable[Point], on_row: Callable[[dict], None], name: str,
+               progress: TextIO | None = sys.stderr) -> int:  # fmt: skip
+    """Run the points on ``client``'s workers; call ``on_row(row)`` as each finishes.
+
+    Args:
+        client: a :class:`distributed.Client`.
+        points: the points to run; on_row: takes each row once, in the order they finish.
+        name: the scenarios' name; progress: where tqdm's bar (with the time left) goes
+            (None: no bar; a stream that is not a terminal shows none either).
+
+    Returns:
+        The number of rows given to ``on_row``.
+    """
+    from distributed import as_completed
+    from tqdm import tqdm
+
+    points = list(points)
+    if not points:
+        return 0
+    token = uuid.uuid4().hex[:12]
+    by_key = {f"twmm-point-{token}-{p.index}": p for p in points}
+    futures = client.map(run_point, points, name=name, key=list(by_key), pure=False)
+    bar = tqdm(total=len(points), desc=name, unit="pt", file=progress, smoothing=0.1,
+               disable=progress is None or None)  # fmt: skip
+    done = 0
+    try:
+        for future in as_completed(futures):
+            point = by_key[future.key]
+            if future.status == "finished":
+                row = future.result()
+            else:
+                row = error_row(point, future.exception())
+            on_row(row)
+            done += 1
+            bar.update(1)
+            future.release()
+    finally:
+        bar.close()
+        for f in futures:
+            f.release()
+    return done

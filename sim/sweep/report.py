@@ -1,0 +1,378 @@
+"""The report of a sweep: report.html (self-contained), PNGs and the worst cases as scenarios.
+
+* ``survival.png``: the surviving fraction (status ``balanced``) overall and per value of
+  each axis (random numbers in quintiles);
+* ``metrics.png``: histograms of the main metrics (and of the search's limit);
+* ``heatmap.png``: for two numeric grid axes, the mean of the search's limit (the impulse
+  [N s] for a push) or the surviving fraction per cell, one panel per value of the other grid
+  axes;
+* ``worst/point-N.toml``: the worst cases (fallen first, then the largest pitch error; the
+  smallest limit for a search) as scenario files ``twmm run`` replays with the same numbers;
+* ``report.html``: the tables and the images, embedded (base64), so it opens offline.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import itertools
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .run_point import replay_scenario
+from .spec import Point, SweepSpec, expand
+from .tomlwrite import dumps
+
+#: the metrics with a histogram (those a run has)
+HIST_METRICS = ("pitch_err_max_all_deg", "pitch_err_rms_deg", "cog_x_err_max_all_mm",
+                "tau_w_peak", "base_travel_m", "search_limit",
+                "search_limit_impulse_Ns")  # fmt: skip
+#: how many worst cases are written
+WORST = 5
+#: the most heat-map panels
+MAX_PANELS = 12
+
+
+@dataclass
+class Rows:
+    """The rows as columns (lists), sorted by point."""
+
+    cols: dict[str, list]
+
+    @classmethod
+    def from_table(cls, table) -> Rows:
+        """From a pyarrow table."""
+        return cls({k: table.column(k).to_pylist() for k in table.column_names})
+
+    def __len__(self) -> int:
+        return len(self.cols["point"])
+
+    def get(self, name: str) -> list:
+        return self.cols.get(name, [None] * len(self))
+
+
+def survived(status) -> bool:
+    """Whether a row's status counts as surviving."""
+    return status == "balanced"
+
+
+def _frac(statuses) -> tuple[float, int]:
+    runs = [s for s in statuses if s != "error"]
+    return (sum(map(survived, runs)) / len(runs) if runs else math.nan), len(runs)
+
+
+def _label(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)
+
+
+def axis_groups(spec: SweepSpec, rows: Rows) -> list[tuple[str, list[tuple[str, list[int]]]]]:
+    """Per parameter column: (column, [(value label, row indices)]): grid and choice values
+    as they are, random numbers in quintiles."""
+    out = []
+    params = [k for k in rows.cols if any(k == p or k.startswith(p + "[") for a in spec.axes
+                                          for p in a.paths)]  # fmt: skip
+    for col in params:
+        values = rows.get(col)
+        axis = next(a for a in spec.axes for p in a.paths if col == p or col.startswith(p + "["))
+        numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+        if axis.random and axis.kind != "choice" and numeric and len(set(values)) > 5:
+            edges = np.quantile(np.array(values, dtype=float), np.linspace(0, 1, 6))
+            groups = []
+            for k in range(5):
+                lo, hi = edges[k], edges[k + 1]
+                idx = [i for i, v in enumerate(values)
+                       if lo <= v < hi or (k == 4 and v == hi)]  # fmt: skip
+                groups.append((f"{lo:.4g}..{hi:.4g}", idx))
+        else:
+            seen: dict[str, list[int]] = {}
+            for i, v in enumerate(values):
+                seen.setdefault(_label(v), []).append(i)
+            groups = list(seen.items())
+        out.append((col, groups))
+    return out
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_survival(spec: SweepSpec, rows: Rows, path: Path) -> None:
+    """survival.png: overall and per axis value."""
+    plt = _plt()
+    status = rows.get("status")
+    groups = axis_groups(spec, rows)
+    n = 1 + len(groups)
+    cols = min(n, 3)
+    nrows = math.ceil(n / cols)
+    fig, axs = plt.subplots(nrows, cols, figsize=(4.2 * cols, 3.2 * nrows), squeeze=False)
+    overall, runs = _frac(status)
+    ax = axs[0][0]
+    ax.bar(["all"], [overall], color="tab:green")
+    ax.set_ylim(0, 1.05)
+    ax.set_title(f"survival, all {runs} runs")
+    for k, (col, grp) in enumerate(groups, start=1):
+        ax = axs[k // cols][k % cols]
+        fr = [_frac([status[i] for i in idx])[0] for _, idx in grp]
+        ax.bar(range(len(grp)), fr, color="tab:blue")
+        ax.set_xticks(range(len(grp)), [g for g, _ in grp], rotation=30, ha="right", fontsize=7)
+        ax.set_ylim(0, 1.05)
+        ax.set_title(col, fontsize=9)
+    for k in range(n, nrows * cols):
+        axs[k // cols][k % cols].axis("off")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def plot_metrics(rows: Rows, path: Path) -> list[str]:
+    """metrics.png: a histogram of each metric of :data:`HIST_METRICS` with finite values;
+    the metrics shown."""
+    plt = _plt()
+    shown = []
+    for m in HIST_METRICS:
+        v = [x for x in rows.get(m) if x is not None and math.isfinite(x)]
+        if v:
+            shown.append((m, v))
+    if not shown:
+        return []
+    cols = min(len(shown), 3)
+    nrows = math.ceil(len(shown) / cols)
+    fig, axs = plt.subplots(nrows, cols, figsize=(4.2 * cols, 3.0 * nrows), squeeze=False)
+    for k, (m, v) in enumerate(shown):
+        ax = axs[k // cols][k % cols]
+        ax.hist(v, bins=min(30, max(5, len(v) // 5)), color="tab:gray")
+        ax.set_title(m, fontsize=9)
+    for k in range(len(shown), nrows * cols):
+        axs[k // cols][k % cols].axis("off")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return [m for m, _ in shown]
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def heat_axes(spec: SweepSpec):
+    """The two numeric single-path grid axes of the heat map and the other grid axes, or
+    None."""
+    grid = [a for a in spec.grid_axes if len(a.paths) == 1]
+    numeric = [a for a in grid if len(a.values) > 1 and all(_is_number(v) for v in a.values)]
+    if len(numeric) < 2:
+        return None
+    x, y = numeric[0], numeric[1]
+    others = [a for a in spec.grid_axes if a not in (x, y) and len(a.values) > 1]
+    return x, y, others
+
+
+def plot_heatmap(spec: SweepSpec, rows: Rows, path: Path) -> str | None:
+    """heatmap.png (see the module docstring); what the colour is, or None (no 2-D grid)."""
+    found = heat_axes(spec)
+    if found is None:
+        return None
+    xa, ya, others = found
+    plt = _plt()
+    if spec.search is not None:
+        key = ("search_limit_impulse_Ns" if spec.search.impulse_duration_path
+               else "search_limit")  # fmt: skip
+        what = ("largest recovered push impulse [N s]" if key.endswith("Ns")
+                else f"largest surviving {spec.search.path}")  # fmt: skip
+    else:
+        key, what = "status", "survival fraction"
+    xcol, ycol = xa.paths[0], ya.paths[0]
+    combos = list(itertools.product(*(a.values for a in others)))[:MAX_PANELS]
+    cols = min(len(combos), 3)
+    nrows = math.ceil(len(combos) / cols)
+    fig, axs = plt.subplots(nrows, cols, figsize=(4.6 * cols, 3.8 * nrows), squeeze=False)
+    values = rows.get(key)
+    x, y = rows.get(xcol), rows.get(ycol)
+    other_cols = [rows.get(a.paths[0]) if len(a.paths) == 1 else None for a in others]
+    grids = []
+    for combo in combos:
+        grid = np.full((len(ya.values), len(xa.values)), np.nan)
+        for j, yv in enumerate(ya.values):
+            for i, xv in enumerate(xa.values):
+                idx = [r for r in range(len(rows)) if x[r] == xv and y[r] == yv
+                       and all(c is None or c[r] == ov or (isinstance(ov, tuple))
+                               for c, ov in zip(other_cols, combo, strict=True))]  # fmt: skip
+                if key == "status":
+                    grid[j, i] = _frac([values[r] for r in idx])[0] if idx else np.nan
+                else:
+                    vs = [values[r] for r in idx if values[r] is not None]
+                    grid[j, i] = float(np.mean(vs)) if vs else np.nan
+        grids.append(grid)
+    finite = [g[np.isfinite(g)] for g in grids]
+    vmax = max((float(f.max()) for f in finite if f.size), default=1.0)
+    vmin = 0.0
+    for k, (combo, grid) in enumerate(zip(combos, grids, strict=True)):
+        ax = axs[k // cols][k % cols]
+        im = ax.imshow(grid, origin="lower", aspect="auto", vmin=vmin, vmax=vmax or 1.0,
+                       cmap="viridis")  # fmt: skip
+        for j in range(grid.shape[0]):
+            for i in range(grid.shape[1]):
+                if np.isfinite(grid[j, i]):
+                    ax.text(i, j, f"{grid[j, i]:.3g}", ha="center", va="center", fontsize=7,
+                            color="w" if grid[j, i] < 0.6 * (vmax or 1.0) else "k")  # fmt: skip
+        ax.set_xticks(range(len(xa.values)), [_label(v) for v in xa.values], fontsize=7)
+        ax.set_yticks(range(len(ya.values)), [_label(v) for v in ya.values], fontsize=7)
+        ax.set_xlabel(xcol, fontsize=8)
+        ax.set_ylabel(ycol, fontsize=8)
+        title = ", ".join(f"{a.paths[0] if len(a.paths) == 1 else '+'.join(a.paths)}="
+                          f"{_label(v)}" for a, v in zip(others, combo, strict=True))  # fmt: skip
+        ax.set_title(title or what, fontsize=8)
+        fig.colorbar(im, ax=ax, fraction=0.046)
+    for k in range(len(combos), nrows * cols):
+        axs[k // cols][k % cols].axis("off")
+    fig.suptitle(what, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return what
+
+
+def worst_rows(spec: SweepSpec, rows: Rows, count: int = WORST) -> list[int]:
+    """The row indices of the worst cases: for a search, the smallest limits (below-low
+    first); else the runs that did not survive (by point), then the largest whole-run pitch
+    error. Error rows are not cases (they are listed apart)."""
+    status = rows.get("status")
+    idx = [i for i in range(len(rows)) if status[i] != "error"]
+    if spec.search is not None:
+        lim = rows.get("search_limit")
+        idx.sort(key=lambda i: (-math.inf if lim[i] is None else lim[i], rows.cols["point"][i]))
+    else:
+        pitch = rows.get("pitch_err_max_all_deg")
+        idx.sort(key=lambda i: (survived(status[i]),
+                                -(pitch[i] if pitch[i] is not None else math.inf),
+                                rows.cols["point"][i]))  # fmt: skip
+    return idx[:count]
+
+
+def write_worst(spec: SweepSpec, rows: Rows, folder: Path) -> list[tuple[int, Path]]:
+    """Write the worst cases as ``folder/point-N.toml``; (point, path) of each."""
+    folder.mkdir(exist_ok=True)
+    points: dict[int, Point] = {}
+    chosen = worst_rows(spec, rows)
+    wanted = {rows.cols["point"][i] for i in chosen}
+    for p in expand(spec):
+        if p.index in wanted:
+            points[p.index] = p
+    out = []
+    for i in chosen:
+        row = {k: v[i] for k, v in rows.cols.items()}
+        p = points[row["point"]]
+        data = dict(replay_scenario(p, row))
+        data["name"] = f"{spec.name}-point-{p.index}"
+        params = ", ".join(f"{k} = {_label(v)}" for k, v in p.params.items())
+        header = (f"Sweep {spec.name}, point {p.index} (seed {p.seed}): {params}\n"
+                  f"status {row.get('status')}; pitch_err_max_all_deg "
+                  f"{row.get('pitch_err_max_all_deg')!r}\n"
+                  f"replay: twmm run point-{p.index}.toml")  # fmt: skip
+        if spec.search is not None:
+            header += f"\nsearch: {spec.search.path} at the limit found, {row['search_limit']!r}"
+        path = folder / f"point-{p.index}.toml"
+        path.write_text(dumps(data, header))
+        out.append((p.index, path))
+    return out
+
+
+def _img(path: Path) -> str:
+    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    return f'<img alt="{html.escape(path.stem)}" src="data:image/png;base64,{data}">'
+
+
+def _table(header: list[str], body: list[list]) -> str:
+    head = "".join(f"<th>{html.escape(str(h))}</th>" for h in header)
+    rows = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>"
+                   for r in body)  # fmt: skip
+    return f"<table><tr>{head}</tr>{rows}</table>"
+
+
+def summary(spec: SweepSpec, rows: Rows) -> dict:
+    """Counts per status, the surviving fraction overall and per axis value."""
+    status = rows.get("status")
+    counts: dict[str, int] = {}
+    for s in status:
+        counts[s] = counts.get(s, 0) + 1
+    overall, runs = _frac(status)
+    per_axis = {col: [(label, *_frac([status[i] for i in idx])) for label, idx in grp]
+                for col, grp in axis_groups(spec, rows)}  # fmt: skip
+    return {"points": len(rows), "counts": counts, "survival": overall, "runs": runs,
+            "per_axis": per_axis}  # fmt: skip
+
+
+def write_report(spec: SweepSpec, table, folder: Path, wall_time: float | None = None) -> dict:
+    """Write the PNGs, worst/*.toml and report.html into ``folder``; the :func:`summary`.
+
+    Args:
+        spec: the sweep; table: its rows (pyarrow, sorted by point); folder: the output
+            folder; wall_time: the sweep's wall time [s], for the page.
+    """
+    folder = Path(folder)
+    rows = Rows.from_table(table)
+    info = summary(spec, rows)
+    images = []
+    plot_survival(spec, rows, folder / "survival.png")
+    images.append(folder / "survival.png")
+    if plot_metrics(rows, folder / "metrics.png"):
+        images.append(folder / "metrics.png")
+    if plot_heatmap(spec, rows, folder / "heatmap.png") is not None:
+        images.append(folder / "heatmap.png")
+    worst = write_worst(spec, rows, folder / "worst")
+    took = f"; wall time {wall_time:.1f} s" if wall_time else ""
+    parts = [f"<h1>Sweep {html.escape(spec.name)}</h1>",
+             f"<p>base scenario {html.escape(spec.base_name)}; {info['points']} points; seed "
+             f"{spec.seed}{took}</p>"]  # fmt: skip
+    parts.append(_table(["status", "rows"], sorted(info["counts"].items())))
+    parts.append(f"<p>survival (status balanced, of {info['runs']} runs without error): "
+                 f"<b>{info['survival']:.3f}</b></p>")  # fmt: skip
+    for col, vals in info["per_axis"].items():
+        parts.append(f"<h3>per {html.escape(col)}</h3>")
+        parts.append(_table(["value", "survival", "runs"],
+                            [[v, f"{f:.3f}", n] for v, f, n in vals]))  # fmt: skip
+    if spec.search is not None:
+        s = spec.search
+        lim, res = rows.get("search_limit"), rows.get("search_resolution")
+        nonmono = rows.get("search_nonmonotone")
+        parts.append(
+            f"<h3>search: largest surviving {html.escape(s.path)} in [{s.low:g}, {s.high:g}]"
+            f"</h3><p>grid of {s.grid}, then bisection to {s.tolerance:g}; resolution (final "
+            f"bracket) up to {max((r for r in res if r is not None), default=math.nan):.4g}; "
+            f"{sum(1 for n in nonmono if n)} points had a surviving grid value above the "
+            f"first failure (non-monotone boundary); "
+            f"{sum(1 for v in lim if v is None)} failed even at the low end.</p>"
+        )
+    for img in images:
+        parts.append(f"<h2>{img.stem}</h2>{_img(img)}")
+    errors = [(rows.cols["point"][i], rows.get("error")[i]) for i in range(len(rows))
+              if rows.get("status")[i] == "error"]  # fmt: skip
+    if errors:
+        parts.append("<h2>errors</h2>" + _table(["point", "error"], errors[:50]))
+    if worst:
+        body = []
+        for p, path in worst:
+            i = rows.cols["point"].index(p)
+            body.append([p, rows.get("status")[i], _label(rows.get("pitch_err_max_all_deg")[i]),
+                         _label(rows.get("search_limit")[i]), f"worst/{path.name}"])  # fmt: skip
+        parts.append("<h2>worst cases</h2><p>replay: <code>twmm run worst/point-N.toml</code></p>"
+                     + _table(["point", "status", "pitch max all [deg]", "search limit",
+                               "file"], body))  # fmt: skip
+    style = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto}"
+             "table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #bbb;"
+             "padding:2px 8px;text-align:right}img{max-width:100%}")  # fmt: skip
+    page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>sweep "
+            f"{html.escape(spec.name)}</title><style>{style}</style></head><body>"
+            + "\n".join(parts) + "</body></html>\n")  # fmt: skip
+    (folder / "report.html").write_text(page)
+    info["worst"] = [p for p, _ in worst]
+    return info
