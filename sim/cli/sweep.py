@@ -133,7 +133,11 @@ def run(args: argparse.Namespace) -> int:
 
         info = write_report(spec, rows, out, wall_time=wall)
         counts = ", ".join(f"{k} {v}" for k, v in sorted(info["counts"].items()))
-        line += f" ({counts}); survival {info['survival']:.3f}"
+        if spec.search is None:
+            line += f" ({counts}); survival {info['survival']:.3f}"
+        else:
+            found = ", ".join(f"{k} {v}" for k, v in sorted(info["search_outcomes"].items()))
+            line += f" ({counts}); search limits: {found or 'none'}"
     print(f"{line}; {wall:.1f} s -> {out}")
     return 0
 

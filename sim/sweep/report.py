@@ -188,6 +188,7 @@ def plot_heatmap(spec: SweepSpec, rows: Rows, path: Path) -> str | None:
                else "search_limit")  # fmt: skip
         what = ("largest recovered push impulse [N s]" if key.endswith("Ns")
                 else f"largest surviving {spec.search.path}")  # fmt: skip
+        what += "; >=: survived the whole range"
     else:
         key, what = "status", "survival fraction"
     xcol, ycol = xa.paths[0], ya.paths[0]
@@ -196,11 +197,13 @@ def plot_heatmap(spec: SweepSpec, rows: Rows, path: Path) -> str | None:
     nrows = math.ceil(len(combos) / cols)
     fig, axs = plt.subplots(nrows, cols, figsize=(4.6 * cols, 3.8 * nrows), squeeze=False)
     values = rows.get(key)
+    outcome = rows.get("search_outcome")
     x, y = rows.get(xcol), rows.get(ycol)
     other_cols = [rows.get(a.paths[0]) if len(a.paths) == 1 else None for a in others]
-    grids = []
+    grids, marks = [], []
     for combo in combos:
         grid = np.full((len(ya.values), len(xa.values)), np.nan)
+        mark = np.full(grid.shape, "", dtype=object)
         for j, yv in enumerate(ya.values):
             for i, xv in enumerate(xa.values):
                 idx = [r for r in range(len(rows)) if x[r] == xv and y[r] == yv
@@ -211,19 +214,26 @@ def plot_heatmap(spec: SweepSpec, rows: Rows, path: Path) -> str | None:
                 else:
                     vs = [values[r] for r in idx if values[r] is not None]
                     grid[j, i] = float(np.mean(vs)) if vs else np.nan
+                    if any(outcome[r] == "above-high" for r in idx):
+                        mark[j, i] = ">="
+                    if any(outcome[r] == "below-low" for r in idx):
+                        mark[j, i] = "<low"
         grids.append(grid)
+        marks.append(mark)
     finite = [g[np.isfinite(g)] for g in grids]
     vmax = max((float(f.max()) for f in finite if f.size), default=1.0)
     vmin = 0.0
-    for k, (combo, grid) in enumerate(zip(combos, grids, strict=True)):
+    for k, (combo, grid, mark) in enumerate(zip(combos, grids, marks, strict=True)):
         ax = axs[k // cols][k % cols]
         im = ax.imshow(grid, origin="lower", aspect="auto", vmin=vmin, vmax=vmax or 1.0,
                        cmap="viridis")  # fmt: skip
         for j in range(grid.shape[0]):
             for i in range(grid.shape[1]):
-                if np.isfinite(grid[j, i]):
-                    ax.text(i, j, f"{grid[j, i]:.3g}", ha="center", va="center", fontsize=7,
-                            color="w" if grid[j, i] < 0.6 * (vmax or 1.0) else "k")  # fmt: skip
+                if np.isfinite(grid[j, i]) or mark[j, i]:
+                    text = "" if not np.isfinite(grid[j, i]) else f"{grid[j, i]:.3g}"
+                    light = np.isfinite(grid[j, i]) and grid[j, i] >= 0.6 * (vmax or 1.0)
+                    ax.text(i, j, mark[j, i] + text, ha="center", va="center", fontsize=7,
+                            color="k" if light else "w")  # fmt: skip
         ax.set_xticks(range(len(xa.values)), [_label(v) for v in xa.values], fontsize=7)
         ax.set_yticks(range(len(ya.values)), [_label(v) for v in ya.values], fontsize=7)
         ax.set_xlabel(xcol, fontsize=8)
@@ -307,8 +317,12 @@ def summary(spec: SweepSpec, rows: Rows) -> dict:
     overall, runs = _frac(status)
     per_axis = {col: [(label, *_frac([status[i] for i in idx])) for label, idx in grp]
                 for col, grp in axis_groups(spec, rows)}  # fmt: skip
+    outcomes: dict[str, int] = {}
+    for s in rows.get("search_outcome") if spec.search is not None else ():
+        if s is not None:
+            outcomes[s] = outcomes.get(s, 0) + 1
     return {"points": len(rows), "counts": counts, "survival": overall, "runs": runs,
-            "per_axis": per_axis}  # fmt: skip
+            "per_axis": per_axis, "search_outcomes": outcomes}  # fmt: skip
 
 
 def write_report(spec: SweepSpec, table, folder: Path, wall_time: float | None = None) -> dict:

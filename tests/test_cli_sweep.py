@@ -1,0 +1,140 @@
+"""``twmm sweep`` end to end (issue 15): the CI-size model-errors study on a 2-worker
+LocalCluster, its report, a worst case replayed by ``twmm run``, --resume, input errors (exit
+2, nothing left behind), missing packages; the full 501-point study slow-marked."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+from cli_helpers import error_line
+
+from twmm_wbc.sim.cli import main
+from twmm_wbc.sim.scenario import tomllib
+from twmm_wbc.sim.sweep.run_point import TIMING_COLUMNS
+from twmm_wbc.sim.sweep.tomlwrite import dumps
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples" / "sweeps"
+TIMING = [name for name, _ in TIMING_COLUMNS]
+
+
+def ci_spec(tmp_path: Path, samples: int = 4, duration: float = 3.0) -> Path:
+    """model-errors-today.toml, fewer samples and shorter runs."""
+    data = tomllib.loads((EXAMPLES / "model-errors-today.toml").read_text())
+    data["samples"] = samples
+    data["set"] = {"duration": duration}
+    path = tmp_path / "me-ci.toml"
+    path.write_text(dumps(data))
+    return path
+
+
+def per_controller(rows: list[dict]) -> dict[str, float]:
+    out = {}
+    for name in sorted({r["controller.balancer"] for r in rows}):
+        mine = [r for r in rows if r["controller.balancer"] == name]
+        out[name] = sum(r["status"] == "balanced" for r in mine) / len(mine)
+    return out
+
+
+def test_model_errors_ci_size_report_replay_and_resume(tmp_path, capsys):
+    spec = ci_spec(tmp_path)
+    out = tmp_path / "out"
+    assert main(["sweep", str(spec), "--out", str(out), "--workers", "2"]) == 0
+    captured = capsys.readouterr()
+    assert "dask dashboard:" in captured.err
+    assert captured.out.strip().endswith(f"-> {out}")
+    rows = pq.read_table(out / "rows.parquet").to_pylist()
+    assert [r["point"] for r in rows] == list(range(12))
+    assert {r["status"] for r in rows} <= {"balanced", "fallen", "sensor-fault"}
+    assert all(r["t_end"] > 0 and r["seed"] > 0 for r in rows)
+    print("survival per controller (CI size):", per_controller(rows))
+    for png in ("survival.png", "metrics.png"):
+        assert (out / png).stat().st_size > 1000
+    page = (out / "report.html").read_text()
+    assert page.count("data:image/png;base64,") >= 2
+    assert 'src="http' not in page and "<script" not in page  # opens offline
+    assert "per controller.balancer" in page
+    # the worst case replays with the same numbers
+    worst = sorted((out / "worst").glob("point-*.toml"))
+    assert len(worst) == 5
+    case = worst[0]
+    point = int(case.stem.split("-")[1])
+    row = next(r for r in rows if r["point"] == point)
+    assert main(["run", str(case), "--out", str(tmp_path / "replay"), "--no-plot"]) == 0
+    metrics = json.loads((tmp_path / "replay" / "run.json").read_text())["metrics"]
+    for key, value in metrics.items():
+        if isinstance(value, float):
+            assert math.isclose(value, row[key], rel_tol=1e-12, abs_tol=1e-12), key
+        elif value is None and key in row:
+            assert row[key] is None or math.isnan(row[key]), key
+    # resume: drop half the rows; --resume runs only those, and the result is the same
+    table = pq.read_table(out / "rows.parquet")
+    pq.write_table(table.filter(table.column("point").to_numpy() % 2 == 0), out / "rows.parquet")
+    capsys.readouterr()
+    assert main(["sweep", str(spec), "--out", str(out), "--resume", "--no-report"]) == 0
+    assert "6 of 12 points to run (6 done)" in capsys.readouterr().err
+    again = pq.read_table(out / "rows.parquet")
+    assert again.drop_columns(TIMING).to_pylist() == table.drop_columns(TIMING).to_pylist()
+    # a resume with another spec is refused
+    (tmp_path / "other").mkdir()
+    other = ci_spec(tmp_path / "other", samples=5)
+    assert main(["sweep", str(other), "--out", str(out), "--resume"]) == 2
+    assert "another spec" in error_line(capsys)
+
+
+@pytest.mark.parametrize("axis, where", [
+    ('path = "plant.masss"\nvalues = [1.0]', "scenario.plant: unknown key 'masss'"),
+    ('path = "plant.payload"\nuniform = [0.5, 0.1]', "sweep.axes[0].uniform"),
+    ('path = "controller.balancer"\nvalues = ["mpc"]', "scenario.controller.balancer"),
+])  # fmt: skip
+def test_a_bad_spec_exits_2_naming_the_key_path_and_writes_nothing(tmp_path, capsys, axis, where):
+    spec = tmp_path / "bad.toml"
+    spec.write_text(f'base = "exp1"\n[[axes]]\n{axis}\n')
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "out")]) == 2
+    assert where in error_line(capsys)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]
+
+
+def test_bad_options_exit_2(tmp_path, capsys):
+    spec = tmp_path / "ok.toml"
+    spec.write_text('base = "exp1"\n[[axes]]\npath = "plant.payload"\nvalues = [0.0]\n')
+    (tmp_path / "taken").mkdir()
+    for argv, text in [(["--out", str(tmp_path / "taken")], "exists"),
+                       (["--workers", "0"], "--workers"),
+                       (["--scheduler", "tcp://127.0.0.1:1", "--workers", "2"], "not both"),
+                       (["--resume"], "--resume"),
+                       (["--resume", "--out", str(tmp_path / "taken")], "no sweep")]:  # fmt: skip
+        assert main(["sweep", str(spec), *argv]) == 2, argv
+        assert text in error_line(capsys), argv
+    assert main(["sweep", str(tmp_path / "missing.toml")]) == 2
+    assert "not a file" in error_line(capsys)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ok.toml", "taken"]
+
+
+def test_missing_packages_name_the_extra(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "pyarrow", None)  # import pyarrow raises ImportError
+    assert main(["sweep", str(tmp_path / "any.toml")]) == 2
+    line = error_line(capsys)
+    assert "pyarrow" in line and "pip install 'twmm-wbc[sweep]'" in line
+
+
+@pytest.mark.slow
+def test_model_errors_full_501_points_on_two_workers(tmp_path, capsys):
+    """The acceptance run: model-errors (today's keys) on exp1 at full length, 501 points."""
+    out = tmp_path / "full"
+    spec = EXAMPLES / "model-errors-today.toml"
+    assert main(["sweep", str(spec), "--out", str(out), "--workers", "2"]) == 0
+    rows = pq.read_table(out / "rows.parquet").to_pylist()
+    assert [r["point"] for r in rows] == list(range(501))
+    assert not [r["error"] for r in rows if r["status"] == "error"]
+    assert all(r["status"] != "balanced" or r["t_end"] == pytest.approx(12.0) for r in rows)
+    survival = per_controller(rows)
+    with capsys.disabled():
+        print(
+            f"\nmodel-errors-today, 501 points: survival per controller {survival}; "
+            f"worst {sorted(p.name for p in (out / 'worst').iterdir())}"
+        )

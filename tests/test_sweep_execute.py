@@ -1,0 +1,121 @@
+"""Sweeps on Dask (sim/sweep/execute.py, run_point.py, table.py): error rows, determinism
+with 1 and 2 workers, a worker killed mid-sweep, Parquet parts and resume. Short runs (1-2 s
+simulated) on LocalClusters of worker processes."""
+
+from __future__ import annotations
+
+import os
+import signal
+
+import pyarrow as pa
+import pytest
+
+from twmm_wbc.sim.sweep import table
+from twmm_wbc.sim.sweep.execute import connect, run_points, warm_up_workers
+from twmm_wbc.sim.sweep.run_point import TIMING_COLUMNS, run_point
+from twmm_wbc.sim.sweep.spec import expand, parse_spec
+
+TIMING = [name for name, _ in TIMING_COLUMNS]
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    with connect(workers=2) as c:
+        warm_up_workers(c.client)
+        yield c
+
+
+def mc_spec(samples: int = 4, duration: float = 1.0):
+    return parse_spec({"base": "exp1", "seed": 5, "samples": samples,
+                       "set": {"duration": duration},
+                       "axes": [{"path": "controller.balancer", "values": ["backstepping", "pd"]},
+                                {"path": "model_errors.l0", "uniform": [0.65, 1.35],
+                                 "relative": True},
+                                {"path": "plant.payload", "uniform": [0.0, 0.5]}]})  # fmt: skip
+
+
+def run_all(client, spec) -> pa.Table:
+    rows: list[dict] = []
+    assert run_points(client, expand(spec), rows.append, "t", progress=None) == spec.size
+    return table.to_table(rows, table.schema(spec)).sort_by("point")
+
+
+def without_timing(t: pa.Table) -> list[dict]:
+    return t.drop_columns(TIMING).to_pylist()
+
+
+def test_a_run_that_raises_is_an_error_row_naming_the_exception(cluster):
+    push = {"link": "body", "force": [1.0, 0.0], "start": 0.2, "duration": 0.1}
+    axis = {"path": "disturbances[0].link", "values": ["body", "no-such-link"]}
+    spec = parse_spec(
+        {"base": "exp1", "set": {"duration": 0.5, "disturbances": [push]}, "axes": [axis]}
+    )
+    rows = run_all(cluster.client, spec).to_pylist()
+    assert [r["status"] for r in rows] == ["balanced", "error"]
+    assert rows[1]["error"] == ("ScenarioError: scenario.disturbances[0].link: unknown link "
+                                "'no-such-link'")  # fmt: skip
+    assert (
+        rows[1]["pitch_err_max_deg"] is None and rows[1]["disturbances[0].link"] == "no-such-link"
+    )
+    assert rows[0]["error"] is None and rows[0]["rows"] == 501
+
+
+def test_rows_are_the_same_with_one_and_two_workers(cluster):
+    spec = mc_spec()
+    two = run_all(cluster.client, spec)
+    with connect(workers=1) as one_worker:
+        one = run_all(one_worker.client, spec)
+    assert len(set(two.column("worker").to_pylist())) == 2  # both workers took points
+    assert without_timing(one) == without_timing(two)
+    assert two.column("point").to_pylist() == list(range(8))
+    # and in-process, without Dask
+    here = table.to_table([run_point(p, "t") for p in expand(spec)], table.schema(spec))
+    assert without_timing(here) == without_timing(two)
+
+
+def test_a_worker_killed_mid_sweep_loses_no_point_and_duplicates_none(cluster):
+    spec = mc_spec(samples=6, duration=1.5)
+    client = cluster.client
+    rows: list[dict] = []
+    killed = []
+
+    def on_row(row):
+        rows.append(row)
+        if len(rows) == 2:  # both workers are busy with a point now: kill one
+            pids = client.run(os.getpid)
+            victim = next(p for _, p in sorted(pids.items()) if not row["worker"].endswith(f":{p}"))
+            os.kill(victim, signal.SIGKILL)
+            killed.append(victim)
+
+    assert run_points(client, expand(spec), on_row, "t", progress=None) == spec.size
+    points = sorted(r["point"] for r in rows)
+    assert points == list(range(spec.size))  # every point exactly once
+    assert all(r["status"] != "error" for r in rows), [r["error"] for r in rows]
+    assert killed and not any(r["worker"].endswith(f":{killed[0]}") for r in rows[2:])
+    client.wait_for_workers(2, timeout=60)  # the nanny restarted it (for the next tests)
+    warm_up_workers(client)
+    again = run_all(client, spec)
+    assert without_timing(again) == without_timing(
+        table.to_table(rows, table.schema(spec)).sort_by("point")
+    )
+
+
+def test_parts_resume_and_consolidate(cluster, tmp_path):
+    spec = mc_spec(samples=3)
+    sch = table.schema(spec)
+    points = list(expand(spec))
+    writer = table.RowWriter(tmp_path, sch, every_rows=2)
+    run_points(cluster.client, points[:3], writer.add, "t", progress=None)
+    writer.flush()  # as an interrupted sweep leaves it: parts only
+    assert len(list((tmp_path / "parts").glob("part-*.parquet"))) == 2
+    done = table.done_points(tmp_path)
+    assert done == {0, 1, 2}
+    writer = table.RowWriter(tmp_path, sch)
+    run_points(cluster.client, [p for p in points if p.index not in done], writer.add, "t",
+               progress=None)  # fmt: skip
+    writer.flush()
+    merged = table.consolidate(tmp_path, sch)
+    assert not (tmp_path / "parts").exists()
+    assert merged.column("point").to_pylist() == list(range(6))
+    assert table.read_rows(tmp_path).column("point").to_pylist() == list(range(6))
+    assert without_timing(merged) == without_timing(run_all(cluster.client, spec))
