@@ -165,15 +165,20 @@ def _is_number(v) -> bool:
 
 
 def heat_axes(spec: SweepSpec):
-    """The two numeric single-path grid axes of the heat map and the other grid axes, or
-    None."""
-    grid = [a for a in spec.grid_axes if len(a.paths) == 1]
-    numeric = [a for a in grid if len(a.values) > 1 and all(_is_number(v) for v in a.values)]
+    """The heat map's axes: (x, y, others) as positions in the spec's grid axes (x and y the
+    first two numeric single-path grid axes of more than one value), or None."""
+    grid = spec.grid_axes
+    numeric = [k for k, a in enumerate(grid) if len(a.paths) == 1 and len(a.values) > 1
+               and all(_is_number(v) for v in a.values)]  # fmt: skip
     if len(numeric) < 2:
         return None
     x, y = numeric[0], numeric[1]
-    others = [a for a in spec.grid_axes if a not in (x, y) and len(a.values) > 1]
+    others = [k for k, a in enumerate(grid) if k not in (x, y) and len(a.values) > 1]
     return x, y, others
+
+
+def _axis_name(axis) -> str:
+    return "+".join(axis.paths)
 
 
 def plot_heatmap(spec: SweepSpec, rows: Rows, path: Path) -> str | None:
@@ -181,7 +186,9 @@ def plot_heatmap(spec: SweepSpec, rows: Rows, path: Path) -> str | None:
     found = heat_axes(spec)
     if found is None:
         return None
-    xa, ya, others = found
+    xk, yk, others = found
+    grid_axes = spec.grid_axes
+    xa, ya = grid_axes[xk], grid_axes[yk]
     plt = _plt()
     if spec.search is not None:
         key = ("search_limit_impulse_Ns" if spec.search.impulse_duration_path
@@ -191,55 +198,54 @@ def plot_heatmap(spec: SweepSpec, rows: Rows, path: Path) -> str | None:
         what += "; >=: survived the whole range"
     else:
         key, what = "status", "survival fraction"
-    xcol, ycol = xa.paths[0], ya.paths[0]
-    combos = list(itertools.product(*(a.values for a in others)))[:MAX_PANELS]
-    cols = min(len(combos), 3)
-    nrows = math.ceil(len(combos) / cols)
-    fig, axs = plt.subplots(nrows, cols, figsize=(4.6 * cols, 3.8 * nrows), squeeze=False)
-    values = rows.get(key)
-    outcome = rows.get("search_outcome")
-    x, y = rows.get(xcol), rows.get(ycol)
-    other_cols = [rows.get(a.paths[0]) if len(a.paths) == 1 else None for a in others]
+    values, outcome = rows.get(key), rows.get("search_outcome")
+    # the rows of each cell, by the points' grid positions (not their values: relative axes
+    # store the scaled value)
+    cells: dict[tuple, list[int]] = {}
+    for r, point in enumerate(rows.cols["point"]):
+        pos = spec.grid_index(point)
+        cells.setdefault((*(pos[k] for k in others), pos[yk], pos[xk]), []).append(r)
+    combos = list(itertools.product(*(range(len(grid_axes[k].values)) for k in others)))
+    combos = combos[:MAX_PANELS]
     grids, marks = [], []
     for combo in combos:
         grid = np.full((len(ya.values), len(xa.values)), np.nan)
         mark = np.full(grid.shape, "", dtype=object)
-        for j, yv in enumerate(ya.values):
-            for i, xv in enumerate(xa.values):
-                idx = [r for r in range(len(rows)) if x[r] == xv and y[r] == yv
-                       and all(c is None or c[r] == ov or (isinstance(ov, tuple))
-                               for c, ov in zip(other_cols, combo, strict=True))]  # fmt: skip
+        for j in range(len(ya.values)):
+            for i in range(len(xa.values)):
+                idx = cells.get((*combo, j, i), [])
                 if key == "status":
                     grid[j, i] = _frac([values[r] for r in idx])[0] if idx else np.nan
-                else:
-                    vs = [values[r] for r in idx if values[r] is not None]
-                    grid[j, i] = float(np.mean(vs)) if vs else np.nan
-                    if any(outcome[r] == "above-high" for r in idx):
-                        mark[j, i] = ">="
-                    if any(outcome[r] == "below-low" for r in idx):
-                        mark[j, i] = "<low"
+                    continue
+                vs = [values[r] for r in idx if values[r] is not None]
+                grid[j, i] = float(np.mean(vs)) if vs else np.nan
+                if any(outcome[r] == "above-high" for r in idx):
+                    mark[j, i] = ">="
+                if any(outcome[r] == "below-low" for r in idx):
+                    mark[j, i] = "<low"
         grids.append(grid)
         marks.append(mark)
+    cols = min(len(combos), 3)
+    nrows = math.ceil(len(combos) / cols)
+    fig, axs = plt.subplots(nrows, cols, figsize=(4.6 * cols, 3.8 * nrows), squeeze=False)
     finite = [g[np.isfinite(g)] for g in grids]
-    vmax = max((float(f.max()) for f in finite if f.size), default=1.0)
-    vmin = 0.0
+    vmax = max((float(f.max()) for f in finite if f.size), default=1.0) or 1.0
     for k, (combo, grid, mark) in enumerate(zip(combos, grids, marks, strict=True)):
         ax = axs[k // cols][k % cols]
-        im = ax.imshow(grid, origin="lower", aspect="auto", vmin=vmin, vmax=vmax or 1.0,
-                       cmap="viridis")  # fmt: skip
+        im = ax.imshow(grid, origin="lower", aspect="auto", vmin=0.0, vmax=vmax, cmap="viridis")
         for j in range(grid.shape[0]):
             for i in range(grid.shape[1]):
                 if np.isfinite(grid[j, i]) or mark[j, i]:
-                    text = "" if not np.isfinite(grid[j, i]) else f"{grid[j, i]:.3g}"
-                    light = np.isfinite(grid[j, i]) and grid[j, i] >= 0.6 * (vmax or 1.0)
+                    text = f"{grid[j, i]:.3g}" if np.isfinite(grid[j, i]) else ""
+                    light = bool(np.isfinite(grid[j, i]) and grid[j, i] >= 0.6 * vmax)
                     ax.text(i, j, mark[j, i] + text, ha="center", va="center", fontsize=7,
                             color="k" if light else "w")  # fmt: skip
         ax.set_xticks(range(len(xa.values)), [_label(v) for v in xa.values], fontsize=7)
         ax.set_yticks(range(len(ya.values)), [_label(v) for v in ya.values], fontsize=7)
-        ax.set_xlabel(xcol, fontsize=8)
-        ax.set_ylabel(ycol, fontsize=8)
-        title = ", ".join(f"{a.paths[0] if len(a.paths) == 1 else '+'.join(a.paths)}="
-                          f"{_label(v)}" for a, v in zip(others, combo, strict=True))  # fmt: skip
+        ax.set_xlabel(_axis_name(xa) + (" (factor)" if xa.relative else ""), fontsize=8)
+        ax.set_ylabel(_axis_name(ya) + (" (factor)" if ya.relative else ""), fontsize=8)
+        title = ", ".join(f"{_axis_name(grid_axes[a])}={_label(grid_axes[a].values[v])}"
+                          for a, v in zip(others, combo, strict=True))  # fmt: skip
         ax.set_title(title or what, fontsize=8)
         fig.colorbar(im, ax=ax, fraction=0.046)
     for k in range(len(combos), nrows * cols):

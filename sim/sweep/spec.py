@@ -57,7 +57,7 @@ RANDOM_KINDS = {"uniform": 2, "normal": 2, "loguniform": 2, "choice": None}
 STATUSES = ("balanced", "fallen", "sensor-fault", "slip", "lift-off", "error")
 
 _TOP = {"name", "description", "base", "seed", "samples", "set", "axes", "search"}
-_AXIS = {"path", "paths", "label", "values", "linspace", "relative", "clip", "weights",
+_AXIS = {"path", "paths", "values", "linspace", "relative", "clip", "weights",
          *RANDOM_KINDS}  # fmt: skip
 _SEARCH = {"path", "low", "high", "grid", "tolerance", "survive"}
 _DISTURBANCE_FORCE = re.compile(r"disturbances\[(\d+)\]\.force\[[01]\]")
@@ -140,6 +140,13 @@ class SweepSpec:
     def grid_shape(self) -> tuple[int, ...]:
         """The number of values of each grid axis."""
         return tuple(len(a.values) for a in self.grid_axes)
+
+    def grid_index(self, point: int) -> tuple[int, ...]:
+        """The position of point number ``point`` on each grid axis."""
+        g = point // self.samples
+        return (
+            tuple(int(i) for i in np.unravel_index(g, self.grid_shape)) if self.grid_shape else ()
+        )
 
     @property
     def size(self) -> int:
@@ -245,8 +252,6 @@ def _parse_axis(i: int, raw, base: dict) -> Axis:
         tokens = tuple(parse_path(f"{where}.paths[{k}]", p) for k, p in enumerate(paths))
         if len(set(paths)) != len(paths):
             raise ScenarioError(f"{where}.paths: a key path is given twice")
-    if "label" in raw:
-        raise ScenarioError(f"{where}.label: not supported; columns are named by the key path")
     kinds = [k for k in ("values", "linspace", *RANDOM_KINDS) if k in raw]
     if len(kinds) != 1:
         raise ScenarioError(
@@ -382,7 +387,8 @@ def parse_spec(data: dict, spec_dir: Path = Path("."), name: str = "sweep") -> S
     except ScenarioError as exc:
         raise ScenarioError(f"sweep.base ({data['base']}): {exc}") from None
     fixed = data.get("set", {})
-    check_keys("sweep.set", fixed, fixed.keys())
+    if not isinstance(fixed, dict):
+        raise ScenarioError(f"sweep.set: expected a table of key path = value, got {show(fixed)}")
     base = copy.deepcopy(base)
     for key, value in fixed.items():
         set_path(base, parse_path(f"sweep.set.{key}", key), value, f"sweep.set.{key}")
