@@ -138,3 +138,36 @@ def test_model_errors_full_501_points_on_two_workers(tmp_path, capsys):
             f"\nmodel-errors-today, 501 points: survival per controller {survival}; "
             f"worst {sorted(p.name for p in (out / 'worst').iterdir())}"
         )
+
+
+@pytest.mark.parametrize("before", [2, 0])
+def test_ctrl_c_keeps_the_finished_rows_or_leaves_nothing(tmp_path, capsys, monkeypatch, before):
+    """Ctrl-C after ``before`` rows: exit 130; the rows stay as parts and the message says how
+    to resume; with none, the new folder is removed."""
+    from contextlib import nullcontext
+
+    from twmm_wbc.sim.sweep import execute, table
+    from twmm_wbc.sim.sweep.run_point import run_point
+
+    class FakeCluster(nullcontext):
+        client = None
+        dashboard = None
+
+    def interrupted(client, points, on_row, name, progress=None):
+        for p in list(points)[:before]:
+            on_row(run_point(p, name))
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(execute, "connect", lambda *a, **k: FakeCluster())
+    monkeypatch.setattr(execute, "warm_up_workers", lambda client: {})
+    monkeypatch.setattr(execute, "run_points", interrupted)
+    spec = ci_spec(tmp_path, samples=2, duration=0.3)
+    out = tmp_path / "out"
+    assert main(["sweep", str(spec), "--out", str(out)]) == 130
+    err = capsys.readouterr().err
+    if before:
+        assert f"{before} more rows kept in {out}" in err and "--resume" in err
+        assert table.done_points(out) == set(range(before))
+        assert (out / "sweep.json").is_file() and not (out / "rows.parquet").exists()
+    else:
+        assert "nothing was written" in err and not out.exists()

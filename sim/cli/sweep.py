@@ -28,10 +28,14 @@ INSTALL_HINT = "pip install 'twmm-wbc[sweep]'"
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the options of ``twmm sweep`` to its parser."""
     p.add_argument("spec", help="a sweep spec TOML file (see docs/sweeps.md)")
-    p.add_argument("--scheduler", help="a Dask scheduler's address (default: a LocalCluster)")
-    p.add_argument("--workers", type=int, default=None,
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="a Dask scheduler's address, e.g. tcp://host:8786 (default: a LocalCluster)",
+    )
+    p.add_argument("--workers", metavar="N", type=int, default=None,
                    help="LocalCluster worker processes (default 2)")  # fmt: skip
-    p.add_argument("--out", help="output folder (default sweeps/<name>-<timestamp>)")
+    p.add_argument("--out", metavar="DIR", help="output folder (default sweeps/<name>-<timestamp>)")
     p.add_argument(
         "--resume",
         action="store_true",
