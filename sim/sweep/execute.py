@@ -20,6 +20,21 @@ from typing import Any, TextIO
 from .run_point import error_text, run_point, warm_up
 from .spec import Point
 
+#: Dask settings of the LocalCluster's workers. With Dask's defaults a run in a worker's task
+#: thread took 10-25 % longer than the same run in a plain process (measured on exp1): the
+#: worker's statistical profiler samples the running thread every 10 ms, its event loop wakes
+#: every 20 ms (tick) and 500 ms (system monitor) and takes the GIL each time, and the nanny sets
+#: MALLOC_TRIM_THRESHOLD_=65536, which makes glibc return memory to the system at almost every
+#: free. A sweep's task is a long single-threaded computation, so these go (docs/sweeps.md
+#: gives the same settings for workers started with ``dask worker``).
+WORKER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+}
+
 
 @dataclass
 class Cluster:
@@ -56,17 +71,19 @@ class Cluster:
 
 def connect(scheduler: str | None = None, workers: int = 2, timeout: float = 30.0) -> Cluster:
     """A client of the scheduler at ``scheduler``, or of a new LocalCluster of ``workers``
-    processes with one thread each.
+    processes with one thread each and :data:`WORKER_CONFIG`.
 
     Raises:
         OSError: the scheduler cannot be reached within ``timeout`` [s].
     """
+    import dask
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
         return Cluster(Client(scheduler, timeout=timeout))
-    local = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                         dashboard_address=":0", silence_logs=40)  # fmt: skip
+    with dask.config.set(WORKER_CONFIG):
+        local = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                             dashboard_address=":0", silence_logs=40)  # fmt: skip
     try:
         return Cluster(Client(local), local)
     except BaseException:

@@ -166,15 +166,21 @@ def _is_number(v) -> bool:
 
 def heat_axes(spec: SweepSpec):
     """The heat map's axes: (x, y, others) as positions in the spec's grid axes (x and y the
-    first two numeric single-path grid axes of more than one value), or None."""
+    first two numeric grid axes of more than one value; a zip axis by its first path), or
+    None."""
     grid = spec.grid_axes
-    numeric = [k for k, a in enumerate(grid) if len(a.paths) == 1 and len(a.values) > 1
-               and all(_is_number(v) for v in a.values)]  # fmt: skip
+    numeric = [k for k, a in enumerate(grid) if len(a.values) > 1
+               and all(_is_number(_first(v, a)) for v in a.values)]  # fmt: skip
     if len(numeric) < 2:
         return None
     x, y = numeric[0], numeric[1]
     others = [k for k, a in enumerate(grid) if k not in (x, y) and len(a.values) > 1]
     return x, y, others
+
+
+def _first(value, axis):
+    """A grid value, or the first path's value of a zip axis's tuple."""
+    return value[0] if len(axis.paths) > 1 else value
 
 
 def _axis_name(axis) -> str:
@@ -240,11 +246,14 @@ def plot_heatmap(spec: SweepSpec, rows: Rows, path: Path) -> str | None:
                     light = bool(np.isfinite(grid[j, i]) and grid[j, i] >= 0.6 * vmax)
                     ax.text(i, j, mark[j, i] + text, ha="center", va="center", fontsize=7,
                             color="k" if light else "w")  # fmt: skip
-        ax.set_xticks(range(len(xa.values)), [_label(v) for v in xa.values], fontsize=7)
-        ax.set_yticks(range(len(ya.values)), [_label(v) for v in ya.values], fontsize=7)
+        ax.set_xticks(range(len(xa.values)), [_label(_first(v, xa)) for v in xa.values],
+                      fontsize=7)  # fmt: skip
+        ax.set_yticks(range(len(ya.values)), [_label(_first(v, ya)) for v in ya.values],
+                      fontsize=7)  # fmt: skip
         ax.set_xlabel(_axis_name(xa) + (" (factor)" if xa.relative else ""), fontsize=8)
         ax.set_ylabel(_axis_name(ya) + (" (factor)" if ya.relative else ""), fontsize=8)
-        title = ", ".join(f"{_axis_name(grid_axes[a])}={_label(grid_axes[a].values[v])}"
+        title = ", ".join(f"{_axis_name(grid_axes[a])}="
+                          f"{_label(_first(grid_axes[a].values[v], grid_axes[a]))}"
                           for a, v in zip(others, combo, strict=True))  # fmt: skip
         ax.set_title(title or what, fontsize=8)
         fig.colorbar(im, ax=ax, fraction=0.046)
