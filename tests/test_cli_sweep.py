@@ -60,7 +60,9 @@ def test_model_errors_ci_size_report_replay_and_resume(tmp_path, capsys):
     assert "per controller.balancer" in page
     # the worst case replays with the same numbers
     worst = sorted((out / "worst").glob("point-*.toml"))
-    assert len(worst) == 5
+    assert 5 <= len(worst) <= 8  # 5 overall, and each balancer's worst if not among them
+    balancers = {tomllib.loads(w.read_text())["controller"]["balancer"] for w in worst}
+    assert balancers == {"backstepping", "pd", "lqr"}
     case = worst[0]
     point = int(case.stem.split("-")[1])
     row = next(r for r in rows if r["point"] == point)

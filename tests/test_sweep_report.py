@@ -60,7 +60,13 @@ def test_worst_cases_of_a_search_replay_the_limit(tmp_path):
     spec = push_spec()
     t = made_up_rows(spec)
     rows = Rows.from_table(t)
-    assert [rows.cols["point"][i] for i in worst_rows(spec, rows)] == [3, 0, 1, 2, 4]
+    assert [rows.cols["point"][i] for i in worst_rows(spec, rows)] == [
+        3,
+        0,
+        1,
+        2,
+        4,
+    ]  # pd and lqr among them
     write_report(spec, t, tmp_path)
     data = tomllib.loads((tmp_path / "worst" / "point-1.toml").read_text())
     assert data["disturbances"][0]["force"] == [110.0, 0.0]  # the limit found
@@ -90,4 +96,7 @@ def test_survival_per_axis_value_and_worst_monte_carlo_cases():
     assert len(info["per_axis"]["plant.payload"]) == 5  # quintiles
     worst = [rows[i]["point"] for i in worst_rows(spec, Rows.from_table(t))]
     fallen = sorted(r["point"] for r in rows if r["status"] == "fallen")
-    assert worst[: min(5, len(fallen))] == fallen[:5] and 25 not in worst
+    assert len(fallen) >= 5 and worst[:5] == fallen[:5] and 25 not in worst
+    # every pd case above is worse than any lqr one: lqr's worst is added, its largest error
+    lqr = [r for r in rows if r["controller.balancer"] == "lqr" and r["status"] != "error"]
+    assert worst[5:] == [max(lqr, key=lambda r: r["pitch_err_max_all_deg"])["point"]]

@@ -12,6 +12,7 @@ rows are written as Parquet parts (``parts/``); an interrupted sweep keeps them 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import shutil
 import sys
@@ -112,7 +113,9 @@ def run(args: argparse.Namespace) -> int:
     writer = None
     with cluster:
         dash = cluster.dashboard
-        print(f"dask dashboard: {dash or 'not served (install bokeh for it)'}", file=sys.stderr)
+        if dash is not None and importlib.util.find_spec("bokeh") is None:
+            dash += " (its pages need bokeh>=3.1: pip install bokeh)"
+        print(f"dask dashboard: {dash or 'not served'}", file=sys.stderr)
         try:
             if created:
                 out.mkdir(parents=True)

@@ -269,7 +269,9 @@ def plot_heatmap(spec: SweepSpec, rows: Rows, path: Path) -> str | None:
 def worst_rows(spec: SweepSpec, rows: Rows, count: int = WORST) -> list[int]:
     """The row indices of the worst cases: for a search, the smallest limits (below-low
     first); else the runs that did not survive (by point), then the largest whole-run pitch
-    error. Error rows are not cases (they are listed apart)."""
+    error. The ``count`` worst overall, then the worst of each value of a ``controller.*``
+    grid axis not among them (so that each controller has its worst case). Error rows are not
+    cases (they are listed apart)."""
     status = rows.get("status")
     idx = [i for i in range(len(rows)) if status[i] != "error"]
     if spec.search is not None:
@@ -280,7 +282,14 @@ def worst_rows(spec: SweepSpec, rows: Rows, count: int = WORST) -> list[int]:
         idx.sort(key=lambda i: (survived(status[i]),
                                 -(pitch[i] if pitch[i] is not None else math.inf),
                                 rows.cols["point"][i]))  # fmt: skip
-    return idx[:count]
+    chosen = idx[:count]
+    for axis in spec.grid_axes:
+        if len(axis.paths) == 1 and axis.paths[0].startswith("controller."):
+            col = rows.get(axis.paths[0])
+            for value in axis.values:
+                if not any(col[i] == value for i in chosen):
+                    chosen += [i for i in idx if col[i] == value][:1]
+    return chosen
 
 
 def write_worst(spec: SweepSpec, rows: Rows, folder: Path) -> list[tuple[int, Path]]:
