@@ -66,6 +66,8 @@ def test_rows_are_the_same_with_one_and_two_workers(cluster):
     with connect(workers=1) as one_worker:
         one = run_all(one_worker.client, spec)
     assert len(set(two.column("worker").to_pylist())) == 2  # both workers took points
+    # numba compiled in the warm-up, not in a point (a compile takes seconds)
+    assert max(two.column("controller_first_ticks_ms").to_pylist()) < 500.0
     assert without_timing(one) == without_timing(two)
     assert two.column("point").to_pylist() == list(range(8))
     # and in-process, without Dask
@@ -74,18 +76,21 @@ def test_rows_are_the_same_with_one_and_two_workers(cluster):
 
 
 def test_a_worker_killed_mid_sweep_loses_no_point_and_duplicates_none(cluster):
-    spec = mc_spec(samples=6, duration=1.5)
+    spec = mc_spec(samples=6, duration=3.0)
     client = cluster.client
     rows: list[dict] = []
     killed = []
 
     def on_row(row):
         rows.append(row)
-        if len(rows) == 2:  # both workers are busy with a point now: kill one
+        if len(rows) == 2:  # kill the other worker, which has points assigned and running
             pids = client.run(os.getpid)
-            victim = next(p for _, p in sorted(pids.items()) if not row["worker"].endswith(f":{p}"))
-            os.kill(victim, signal.SIGKILL)
-            killed.append(victim)
+            victim = next(a for a, p in sorted(pids.items())
+                          if not row["worker"].endswith(f":{p}"))  # fmt: skip
+            in_flight = client.processing()[victim]
+            assert in_flight, "the victim had no point to lose"
+            os.kill(pids[victim], signal.SIGKILL)
+            killed.append(pids[victim])
 
     assert run_points(client, expand(spec), on_row, "t", progress=None) == spec.size
     points = sorted(r["point"] for r in rows)
