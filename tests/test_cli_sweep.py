@@ -51,7 +51,8 @@ def test_model_errors_ci_size_report_replay_and_resume(tmp_path, capsys):
     assert [r["point"] for r in rows] == list(range(12))
     assert {r["status"] for r in rows} <= {"balanced", "fallen", "sensor-fault"}
     assert all(r["t_end"] > 0 and r["seed"] > 0 for r in rows)
-    print("survival per controller (CI size):", per_controller(rows))
+    with capsys.disabled():
+        print("\nsurvival per controller (CI size, 12 points):", per_controller(rows))
     for png in ("survival.png", "metrics.png"):
         assert (out / png).stat().st_size > 1000
     page = (out / "report.html").read_text()
