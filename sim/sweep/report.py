@@ -124,7 +124,8 @@ def plot_survival(spec: SweepSpec, rows: Rows, path: Path) -> None:
         ax = axs[k // cols][k % cols]
         fr = [_frac([status[i] for i in idx])[0] for _, idx in grp]
         ax.bar(range(len(grp)), fr, color="tab:blue")
-        ax.set_xticks(range(len(grp)), [g for g, _ in grp], rotation=30, ha="right", fontsize=7)
+        ticks = [g if len(g) <= 24 else g[:22] + "..." for g, _ in grp]
+        ax.set_xticks(range(len(grp)), ticks, rotation=30, ha="right", fontsize=7)
         ax.set_ylim(0, 1.05)
         ax.set_title(col, fontsize=9)
     for k in range(n, nrows * cols):
