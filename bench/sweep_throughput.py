@@ -1,7 +1,7 @@
 """Throughput of ``twmm sweep``: points per second with 1 and 2 Dask workers, and the
 per-point overhead over the bare simulation.
 
-Runs the same points (model-errors-today.toml's draws on exp1, at exp1's full 12 s unless
+Runs the same points (model-errors.toml's draws on exp1, at exp1's full 12 s unless
 ``--duration``) three ways after each process has compiled numba's kernels: in this process
 one after another with :func:`run_scenario` alone (the bare simulation), on a LocalCluster of
 one worker, and on one of two workers. Prints the points per second of each, the 2-worker
@@ -25,7 +25,7 @@ from twmm_wbc.sim.sweep.execute import connect, run_points, warm_up_workers
 from twmm_wbc.sim.sweep.run_point import KEEP_ROWS, warm_up
 from twmm_wbc.sim.sweep.spec import expand, parse_spec
 
-SPEC = Path(__file__).resolve().parent.parent / "examples" / "sweeps" / "model-errors-today.toml"
+SPEC = Path(__file__).resolve().parent.parent / "examples" / "sweeps" / "model-errors.toml"
 
 
 def points(n: int, duration: float | None):

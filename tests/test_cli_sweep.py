@@ -23,8 +23,8 @@ TIMING = [name for name, _ in TIMING_COLUMNS]
 
 
 def ci_spec(tmp_path: Path, samples: int = 4, duration: float = 3.0) -> Path:
-    """model-errors-today.toml, fewer samples and shorter runs."""
-    data = tomllib.loads((EXAMPLES / "model-errors-today.toml").read_text())
+    """model-errors.toml, fewer samples and shorter runs."""
+    data = tomllib.loads((EXAMPLES / "model-errors.toml").read_text())
     data["samples"] = samples
     data["set"] = {"duration": duration}
     path = tmp_path / "me-ci.toml"
@@ -127,9 +127,10 @@ def test_missing_packages_name_the_extra(tmp_path, capsys, monkeypatch):
 
 @pytest.mark.slow
 def test_model_errors_full_501_points_on_two_workers(tmp_path, capsys):
-    """The acceptance run: model-errors (today's keys) on exp1 at full length, 501 points."""
+    """The acceptance run: model-errors (the plant's robot drawn) on exp1 at full length,
+    501 points."""
     out = tmp_path / "full"
-    spec = EXAMPLES / "model-errors-today.toml"
+    spec = EXAMPLES / "model-errors.toml"
     assert main(["sweep", str(spec), "--out", str(out), "--workers", "2"]) == 0
     rows = pq.read_table(out / "rows.parquet").to_pylist()
     assert [r["point"] for r in rows] == list(range(501))
@@ -138,7 +139,7 @@ def test_model_errors_full_501_points_on_two_workers(tmp_path, capsys):
     survival = per_controller(rows)
     with capsys.disabled():
         print(
-            f"\nmodel-errors-today, 501 points: survival per controller {survival}; "
+            f"\nmodel-errors, 501 points: survival per controller {survival}; "
             f"worst {sorted(p.name for p in (out / 'worst').iterdir())}"
         )
 

@@ -133,13 +133,8 @@ def test_search_spec_of_a_push_knows_its_impulse():
 
 def test_the_example_studies_load():
     assert load_spec(EXAMPLES / "push-map.toml").size == 72
-    assert load_spec(EXAMPLES / "model-errors-today.toml").size == 501
+    assert load_spec(EXAMPLES / "model-errors.toml").size == 501
     assert load_spec(EXAMPLES / "sensor-rate.toml").size == 75
-    # the plant-side study needs the [plant] robot keys; today it is refused by its key path
-    try:
-        load_spec(EXAMPLES / "model-errors.toml")
-    except ScenarioError as exc:
-        assert "scenario.plant: unknown key 'body_mass'" in str(exc)
 
 
 def test_search_scans_a_grid_then_bisects_and_reports_a_nonmonotone_boundary():
