@@ -116,3 +116,78 @@ def test_urdf_without_wheels_exits_2(tmp_path, capsys):
 def test_bad_posture_exits_2(posture, needle, capsys):
     assert main(["model", "--posture", posture]) == 2
     assert needle in error_line(capsys)
+
+
+# ------------------------------------------------------------------ twmm model --robot (3D)
+ROBOTS_3D = ("paper", "z1", "kinova", "panda", "ur5")
+
+
+@pytest.mark.parametrize("name", ROBOTS_3D)
+def test_model_robot_prints_the_3d_table(name, capsys):
+    from twmm_wbc.sim.robots3d import load_robot3d
+
+    assert main(["model", "--robot", name]) == 0
+    out, err = capsys.readouterr()
+    assert err == ""
+    robot = load_robot3d(name)
+    assert out.startswith(f"robot: {name} (")
+    assert _field(out, "total mass") == f"{robot.total_mass:.4g} kg"
+    assert _field(out, "wheel torque limit (each)") == f"{robot.wheel_effort[0]:g} N m"
+    # one row per arm joint, with its name and effort limit
+    for i, (jn, effort) in enumerate(zip(robot.arm_joint_names, robot.arm_effort, strict=True)):
+        assert re.search(rf"^q{i + 1}\s+{re.escape(jn)}\s+\[.*\]\s+{effort:g}\s", out, re.M), jn
+    assert re.search(r"^wheel radius R\s+" + f"{robot.R:g}" + r"\s+m$", out, re.MULTILINE)
+    pitch = float(_field(out, STATIC_PITCH_LABEL).removesuffix(" deg"))
+    q = np.clip(0.0, robot.lower, robot.upper)
+    assert pitch == pytest.approx(math.degrees(robot.static_equilibrium_pitch(q)), abs=1e-4)
+
+
+@pytest.mark.parametrize("name", ROBOTS_3D)
+def test_model_robot_json(name, capsys):
+    from twmm_wbc.mount import lean_recovery_torque
+    from twmm_wbc.sim.robots3d import load_robot3d
+
+    assert main(["model", "--robot", name, "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    robot = load_robot3d(name)
+    assert rep["robot"] == name and rep["n_arm"] == robot.n_arm
+    assert [j["name"] for j in rep["arm_joints"]] == robot.arm_joint_names
+    assert rep["total_mass_kg"] == pytest.approx(robot.total_mass)
+    lean = lean_recovery_torque(robot)
+    assert rep["lean_recovery_torque_Nm"] == pytest.approx(lean)
+    if name != "paper":  # the presets' limit is the sizing rule's
+        assert rep["sizing_rule_applies"]
+        assert rep["wheel_torque_limit_Nm"] == math.ceil(1.5 * lean) == rep[
+            "sized_wheel_torque_limit_Nm"]  # fmt: skip
+        assert any(p["name"] == "body box (x, y, z)" for p in rep["base"])
+    else:
+        assert not rep["sizing_rule_applies"] and rep["wheel_torque_limit_Nm"] == 5.0
+    c = np.zeros(robot.nc)
+    c[6:] = np.radians(rep["posture"]["q_arm_deg"])
+    com = robot.total_com_vehicle(c)
+    assert [rep["com_vehicle_mm"][k] for k in "xyz"] == pytest.approx(1e3 * com)
+
+
+def test_model_robot_posture(capsys):
+    from twmm_wbc.sim.robots3d import load_robot3d
+
+    posture = [10.0, 40.0, -60.0, 0.0, 20.0, 0.0]
+    assert main(["model", "--robot", "z1", "--json", "--posture", ",".join(map(str, posture))]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    expected = load_robot3d("z1").static_equilibrium_pitch(np.radians(posture))
+    assert rep["static_equilibrium_pitch"]["rad"] == pytest.approx(expected, abs=1e-12)
+    assert rep["posture"]["source"] == "--posture"
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--robot", "wall-e"], "--robot: 'wall-e' is not one of paper, kinova, panda, ur5, z1"),
+        (["--robot", "z1", "--posture", "1,2,3"], "--posture: the robot 'z1' has 6 arm joints"),
+        (["--robot", "z1", "--posture", "0,0,0,0,0,170"], "q6 = 170 deg is outside"),
+        (["--robot", "z1", "--urdf", "robot/twmm.urdf"], "--robot: give --robot NAME or --urdf"),
+    ],
+)
+def test_model_robot_bad_input_exits_2(argv, needle, capsys):
+    assert main(["model", *argv]) == 2
+    assert needle in error_line(capsys)

@@ -40,8 +40,10 @@ OPTIONS: dict[str, tuple[object, str]] = {
     "coupling": (PITCH_MODELS, "pitch model of the balancer"),
     "qp_backend": (None, "QP solver of arm task cog-qp (e.g. daqp, osqp, proxqp)"),
     "arm_torque": (ARM_TORQUES, "arm torque: the joint DOB alone, or inverse dynamics + DOB"),
-    "estimator": (_EstimatorChoices(), "online estimator of the payload ('none': the model as "
-                  "given)"),
+    "estimator": (
+        _EstimatorChoices(),
+        "online estimator of the payload ('none': the model as given)",
+    ),
 }
 
 #: The settled metrics (after the settling window, ``settle_s`` of the metrics) of the summary

@@ -1,10 +1,10 @@
 """``twmm compare SCENARIO --balancer a,b --arm-task cog,cog-qp --estimator none,auto``: one
 scenario, several controllers.
 
-Runs every combination of the listed balancers, arm tasks and estimators, prints a summary line for each,
-and writes ``comparison.md``, ``comparison.csv`` and ``overlay.png`` into ``--out`` (default
-``runs/compare-<name>-<timestamp>``), atomically: the folder is checked and staged before the
-first run, a write error is one line ``twmm: error: --out: ...`` (exit status 2) and Ctrl-C
+Runs every combination of the listed balancers, arm tasks and estimators, prints a summary line
+for each, and writes ``comparison.md``, ``comparison.csv`` and ``overlay.png`` into ``--out``
+(default ``runs/compare-<name>-<timestamp>``), atomically: the folder is checked and staged before
+the first run, a write error is one line ``twmm: error: --out: ...`` (exit status 2) and Ctrl-C
 stops it (exit status 130), with nothing left behind either way.
 """
 

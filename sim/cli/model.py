@@ -35,6 +35,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="arm joint angles q1..qn in degrees, comma-separated, one per arm joint, e.g. "
         "--posture -30,88,55 (default: Table 4, -30,88,55, for a 3-joint arm, zeros otherwise)",
     )
+    p.add_argument(
+        "--robot",
+        metavar="NAME",
+        help="the 3D robot instead: paper | z1 | kinova | panda | ur5 (the shipped presets); "
+        "--posture then defaults to zeros",
+    )
     p.add_argument("--json", action="store_true", help="print the result as JSON")
 
 
@@ -219,12 +225,18 @@ def run(args: argparse.Namespace) -> int:
     """Print the model report (text, or JSON with ``--json``); return 0.
 
     Raises:
-        TwmmInputError: bad URDF or posture.
+        TwmmInputError: bad URDF, robot name or posture; both --robot and --urdf.
     """
     posture = None if args.posture is None else parse_posture(args.posture)
-    rep = model_report(args.urdf, posture)
-    if args.json:
-        print(json.dumps(rep, indent=2))
+    if getattr(args, "robot", None) is not None:
+        from .model3d import format_spatial_report, spatial_model_report
+
+        if args.urdf is not None:
+            raise TwmmInputError("--robot: give --robot NAME or --urdf PATH, not both")
+        rep = spatial_model_report(args.robot, posture)
+        text = format_spatial_report
     else:
-        print(format_model_report(rep))
+        rep = model_report(args.urdf, posture)
+        text = format_model_report
+    print(json.dumps(rep, indent=2) if args.json else text(rep))
     return 0

@@ -1,0 +1,167 @@
+"""``twmm model --robot NAME``: the 3D robot's table (base, arm joints, mass, CoG, pitch).
+
+The names are those of :func:`twmm_wbc.sim.robots3d.robot_names` (``paper`` and the shipped
+presets); the base parameters come from the preset (``robot/presets/<name>.toml``), the rest
+from the assembled :class:`~twmm_wbc.spatial_model.SpatialRobot`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.mount import lean_recovery_torque, load_preset
+
+from ..robots3d import PAPER, load_robot3d
+from .model import STATIC_PITCH_LABEL, _fixed, format_table
+
+#: The wheel torque limit of a preset: this factor times the lean-recovery torque, rounded up
+#: to the next N m (twmm_wbc.mount's sizing rule).
+SIZING_FACTOR = 1.5
+SIZING_RULE = (
+    "1.5 x the lean-recovery torque (per wheel, holding the robot leaning 30 deg with the arm "
+    "at its zero posture), rounded up to the next N m"
+)
+
+
+def _base_rows(name: str, robot) -> list[tuple[str, str, str]]:
+    """The base's parameter rows: the preset's fields, or the paper robot's values."""
+    if name == PAPER:
+        return [
+            ("body mass", f"{robot.body_mass:g}", "kg"),
+            ("wheel mass (each)", f"{robot.wheel_mass / 2:g}", "kg"),
+            ("wheel radius R", f"{robot.R:g}", "m"),
+            ("tread W", f"{robot.W:g}", "m"),
+            ("arm joint 1 above the axle l0", f"{robot.l0:g}", "m"),
+        ]
+    b = load_preset(name).base
+    size = " x ".join(f"{s:g}" for s in b.body_size)
+    return [
+        ("body mass", f"{b.body_mass:g}", "kg"),
+        ("body box (x, y, z)", size, "m"),
+        ("body centre above the axle", f"{b.body_com_height:g}", "m"),
+        ("wheel mass (each)", f"{b.wheel_mass:g}", "kg"),
+        ("wheel radius R", f"{b.wheel_radius:g}", "m"),
+        ("tread W", f"{b.tread:g}", "m"),
+        ("wheel width", f"{b.wheel_width:g}", "m"),
+        ("wheel rate limit", f"{b.wheel_velocity:g}", "rad/s"),
+    ]
+
+
+def spatial_model_report(name: str, posture_deg: Sequence[float] | None = None) -> dict:
+    """Everything ``twmm model --robot NAME`` prints, as a JSON-ready dict.
+
+    Args:
+        name: a 3D robot's name (``paper`` or a preset).
+        posture_deg: arm angles [deg], one per arm joint (None: the zero posture).
+
+    Returns:
+        name, source, the base's parameter rows, the arm joints (name, limits [deg], effort
+        [N m], rate limit [rad/s]), masses [kg], the posture, the whole robot's CoG in the
+        vehicle frame [mm] at q0 = 0, the static-equilibrium pitch [deg, rad], the wheel
+        torque limit per wheel [N m], the lean-recovery torque [N m] and the sizing rule.
+
+    Raises:
+        TwmmInputError: an unknown name, a posture of the wrong length, non-finite or
+            outside the joint limits.
+    """
+    robot = load_robot3d(name, "--robot")
+    n = robot.n_arm
+    if posture_deg is None:  # zero, or the nearest limit (the Panda's joint 4 excludes 0)
+        zero = np.clip(0.0, robot.lower, robot.upper)
+        posture_deg = [float(np.degrees(v)) for v in zero]
+        source = "zeros" if not zero.any() else "zeros, clipped into the joint limits"
+    else:
+        posture_deg, source = [float(v) for v in posture_deg], "--posture"
+        if len(posture_deg) != n:
+            raise TwmmInputError(
+                f"--posture: the robot {name!r} has {n} arm joints "
+                f"({', '.join(robot.arm_joint_names)}), got {len(posture_deg)} angle(s)"
+            )
+    q = np.radians(posture_deg)
+    for k in range(n):
+        if not robot.lower[k] <= q[k] <= robot.upper[k]:
+            raise TwmmInputError(
+                f"--posture: q{k + 1} = {posture_deg[k]:g} deg is outside the joint limits "
+                f"[{math.degrees(robot.lower[k]):g}, {math.degrees(robot.upper[k]):g}] deg"
+            )
+    c = np.zeros(robot.nc)
+    c[6:] = q
+    com = robot.total_com_vehicle(c)
+    pitch = robot.static_equilibrium_pitch(q)
+    lean = lean_recovery_torque(robot)
+    limit = float(robot.wheel_effort[0])
+    joints = [
+        {"name": jn, "lower_deg": math.degrees(lo), "upper_deg": math.degrees(hi),
+         "effort_Nm": float(e), "velocity_rad_s": float(v)}
+        for jn, lo, hi, e, v in zip(robot.arm_joint_names, robot.lower, robot.upper,
+                                    robot.arm_effort, robot.velocity_limit, strict=True)
+    ]  # fmt: skip
+    sized = math.ceil(SIZING_FACTOR * lean - 1e-9)
+    return {
+        "robot": name,
+        "source": "robot/twmm.urdf" if name == PAPER else f"robot/presets/{name}.toml",
+        "n_arm": n,
+        "base": [{"name": k, "value": v, "unit": u} for k, v, u in _base_rows(name, robot)],
+        "arm_joints": joints,
+        "body_mass_kg": robot.body_mass,
+        "wheel_mass_kg": robot.wheel_mass,
+        "arm_mass_kg": robot.arm_mass,
+        "total_mass_kg": robot.total_mass,
+        "posture": {"source": source, "q0_deg": 0.0, "q_arm_deg": posture_deg},
+        "com_vehicle_mm": {"x": 1e3 * com[0], "y": 1e3 * com[1], "z": 1e3 * com[2]},
+        "static_equilibrium_pitch": {
+            "label": STATIC_PITCH_LABEL,
+            "deg": math.degrees(pitch),
+            "rad": pitch,
+        },
+        "wheel_torque_limit_Nm": limit,
+        "lean_recovery_torque_Nm": lean,
+        "sizing_rule": SIZING_RULE,
+        "sizing_rule_applies": name != PAPER,
+        "sized_wheel_torque_limit_Nm": sized,
+    }
+
+
+def format_spatial_report(rep: dict) -> str:
+    """The human-readable text of ``twmm model --robot NAME``."""
+    base = [(p["name"], p["value"], p["unit"]) for p in rep["base"]]
+    joints = [
+        (f"q{i}", j["name"], f"[{_fixed(j['lower_deg'], 1)}, {_fixed(j['upper_deg'], 1)}]",
+         f"{j['effort_Nm']:g}", f"{j['velocity_rad_s']:g}")
+        for i, j in enumerate(rep["arm_joints"], start=1)
+    ]  # fmt: skip
+    com, pitch = rep["com_vehicle_mm"], rep["static_equilibrium_pitch"]
+    angles = ", ".join(f"{v:g}" for v in rep["posture"]["q_arm_deg"])
+    rule = (f"1.5 x {rep['lean_recovery_torque_Nm']:.2f} N m rounded up = "
+            f"{rep['sized_wheel_torque_limit_Nm']} N m")  # fmt: skip
+    if not rep["sizing_rule_applies"]:
+        rule = f"not applied (the URDF's own limit); it would give {rule}"
+    summary = [
+        ("body (with the arm's base link), wheels, arm mass",
+         f"{rep['body_mass_kg']:.4g}, {rep['wheel_mass_kg']:.4g}, {rep['arm_mass_kg']:.4g} kg"),
+        ("total mass", f"{rep['total_mass_kg']:.4g} kg"),
+        ("whole-robot CoG (vehicle frame, q0 = 0)",
+         f"x = {_fixed(com['x'], 2)} mm, y = {_fixed(com['y'], 2)} mm, "
+         f"z = {_fixed(com['z'], 2)} mm"),
+        (pitch["label"], f"{_fixed(pitch['deg'], 4)} deg"),
+        ("wheel torque limit (each)", f"{rep['wheel_torque_limit_Nm']:g} N m"),
+        ("lean-recovery torque (each, 30 deg)", f"{rep['lean_recovery_torque_Nm']:.2f} N m"),
+        ("sizing rule", rule),
+    ]  # fmt: skip
+    note = f"sizing rule of the presets: {rep['sizing_rule']}"
+    width = max(len(k) for k, _ in summary) + 1
+    return "\n".join([
+        f"robot: {rep['robot']} ({rep['source']}; {rep['n_arm']} arm joints)",
+        "",
+        format_table(base, ("base parameter", "value", "unit")),
+        "",
+        format_table(joints, ("joint", "name", "limits [deg]", "effort [N m]", "rate [rad/s]")),
+        "",
+        f"posture ({rep['posture']['source']}): q1..q{rep['n_arm']} = {angles} deg; q0 = 0",
+        *(f"{(k + ':').ljust(width)} {v}" for k, v in summary),
+        note,
+    ])  # fmt: skip

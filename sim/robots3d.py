@@ -1,0 +1,56 @@
+"""The 3D robots by name: the paper's robot (``paper``) and the shipped arm presets.
+
+One registry for ``twmm model --robot NAME`` and a 3D scenario's ``robot = NAME``: the names
+are ``paper`` (``robot/twmm.urdf`` as a :class:`~twmm_wbc.spatial_model.SpatialRobot`) and
+every preset of :func:`twmm_wbc.mount.preset_names` (an example-robot-data arm on its sized
+base, :func:`twmm_wbc.mount.mount_arm`).
+"""
+
+from __future__ import annotations
+
+import functools
+
+from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.mount import mount_arm, preset_names
+from twmm_wbc.spatial_model import SpatialRobot, load_spatial_robot
+
+#: The name of the paper's robot among the 3D robots.
+PAPER = "paper"
+
+
+def robot_names() -> list[str]:
+    """Every 3D robot's name: ``paper`` first, then the presets (sorted)."""
+    return [PAPER, *preset_names()]
+
+
+def check_robot_name(name, where: str) -> str:
+    """``name`` if it names a 3D robot, else an error naming ``where`` and the names.
+
+    Args:
+        name: the value given; where: the option or key path it came from.
+
+    Raises:
+        TwmmInputError: not a string, or not one of :func:`robot_names`.
+    """
+    names = robot_names()
+    if not isinstance(name, str) or name not in names:
+        shown = repr(name) if isinstance(name, str) else f"{name!r} (not a name)"
+        raise TwmmInputError(f"{where}: {shown} is not one of {', '.join(names)}")
+    return name
+
+
+@functools.lru_cache(maxsize=8)
+def _load(name: str) -> SpatialRobot:
+    return load_spatial_robot() if name == PAPER else mount_arm(name)
+
+
+def load_robot3d(name: str, where: str = "robot") -> SpatialRobot:
+    """A fresh copy of the 3D robot ``name`` (the models are built once per process).
+
+    Args:
+        name: one of :func:`robot_names`; where: what to call it in an error.
+
+    Raises:
+        TwmmInputError: an unknown name (the message lists the allowed ones).
+    """
+    return _load(check_robot_name(name, where)).copy()
