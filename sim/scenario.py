@@ -18,7 +18,7 @@ import sys
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from twmm_wbc.config import ESTIMATOR_AUTO
 from twmm_wbc.controller import ARM_TORQUES
@@ -41,6 +41,9 @@ from .scenario_ranges import (
     with_fall_limit,
 )
 from .scenario_signals import SIGNAL_KINDS, Signal, parse_signal
+
+if TYPE_CHECKING:
+    from .scenario3d import Scenario3D
 
 #: the names of this module; the commands' (Signal, parse_signal) come from scenario_signals
 __all__ = ["BUILTIN", "MODEL_ERROR_KEYS", "NAME_PATTERN", "PLANT_KEYS", "SIGNAL_KINDS",
@@ -376,10 +379,14 @@ def _parse_disturbances(p: str, dist) -> tuple[Disturbance, ...]:
     return tuple(out)
 
 
-def parse_scenario(data: dict, name: str = "scenario") -> Scenario:
+def parse_scenario(data: dict, name: str = "scenario") -> Scenario | Scenario3D:
     """Validate a scenario given as a (TOML-decoded) dict: every key known, every number in
     its range (:data:`~twmm_wbc.sim.scenario_ranges.RANGES`, relative bounds for the plant's
     robot), the error naming the key path and the value.
+
+    A document with a top-level ``robot`` key is a 3D scenario: it is parsed by
+    :func:`~twmm_wbc.sim.scenario3d.parse_scenario3d` into a
+    :class:`~twmm_wbc.sim.scenario3d.Scenario3D`.
 
     Args:
         data: the decoded TOML; name: the name when ``data`` has none.
@@ -387,6 +394,10 @@ def parse_scenario(data: dict, name: str = "scenario") -> Scenario:
     Raises:
         ScenarioError: the first problem found.
     """
+    if isinstance(data, dict) and "robot" in data:  # a 3D scenario (sim/scenario3d.py)
+        from .scenario3d import parse_scenario3d
+
+        return parse_scenario3d(data, name)
     p = "scenario"
     check_keys(p, data, _TOP)
     if not data:
@@ -476,8 +487,9 @@ def decode_scenario(raw: bytes, source: str) -> dict:
     return data
 
 
-def load_scenario(spec: str | Path) -> Scenario:
-    """A built-in name (exp1, exp2, exp3) or the path of a UTF-8 TOML file.
+def load_scenario(spec: str | Path) -> Scenario | Scenario3D:
+    """A built-in name (exp1, exp2, exp3) or the path of a UTF-8 TOML file (a 3D one when it
+    has a top-level ``robot`` key).
 
     Raises:
         ScenarioError: no such file, an unreadable or malformed file, a bad value (see

@@ -55,6 +55,8 @@ class Limits:
         arm_mass: mass of the arm links [kg].
         nominal: the plant's value of every ``[model_errors]`` key (SI; tuples per link).
         fall_limit_deg: the scenario's fall limit [deg].
+        wheel_effort: each wheel motor's torque limit [N m].
+        arm_effort: each arm joint's torque limit [N m].
     """
 
     n_arm: int
@@ -66,6 +68,8 @@ class Limits:
     arm_mass: float
     nominal: dict
     fall_limit_deg: float = 30.0
+    wheel_effort: float = math.inf
+    arm_effort: tuple[float, ...] = ()
 
 
 @functools.lru_cache(maxsize=1)
@@ -98,6 +102,8 @@ def plant_limits() -> Limits:
         l0=r.l0,
         arm_mass=r.arm_mass,
         nominal=nominal,
+        wheel_effort=r.wheel_effort / 2.0,  # both wheels together in the planar model
+        arm_effort=tuple(float(v) for v in r.arm_effort),
     )
 
 
@@ -138,7 +144,7 @@ class Range:
         """The range as text, e.g. ``(0, 600] s``."""
         lo, hi = self.bounds(lim, i)
         return (f"{'(' if self.open_lo else '['}{lo:.4g}, {hi:.4g}{')' if self.open_hi else ']'}"
-                f" {self.unit}")  # fmt: skip
+                f" {self.unit}").rstrip()  # fmt: skip
 
     def check(self, path: str, value, lim: Limits | None = None, i: int = 0,
               shown: str | None = None) -> float:  # fmt: skip
@@ -243,6 +249,20 @@ RANGES: dict[str, Range] = {
     "model_errors.link_lengths[i]": _factor("link_lengths", "m"),
     "controller.fall_limit_deg": Range(0.0, 90.0, "deg", "beyond 90 deg the body lies on the "
                                        "ground", open_lo=True, open_hi=True),
+    # 3D scenarios (robot = NAME; sim/scenario3d.py): the bounds shown are the paper's robot's
+    "initial.y": Range(-1000.0, 1000.0, "m", "3D: as initial.x, along world y"),
+    "initial.psi_deg": Range(-360.0, 360.0, "deg", "3D: the heading, a turn either way"),
+    "initial.v": Range(-5.0, 5.0, "m/s", "3D: the forward speed, as initial.dx"),
+    "initial.dpsi_deg": Range(-360.0, 360.0, "deg/s", "3D: the yaw rate, one turn a second"),
+    "commands.tau_r/tau_l": Range(lambda lim, i: -lim.wheel_effort,
+                                  lambda lim, i: lim.wheel_effort, "N m", "3D: the robot's wheel "
+                                  "torque limit, per wheel (twmm model --robot NAME); beyond it "
+                                  "the plant would clip"),
+    "commands.arm[i]": Range(lambda lim, i: -lim.arm_effort[i], lambda lim, i: lim.arm_effort[i],
+                             "N m", "3D: the arm joint's torque limit; beyond it the plant "
+                             "would clip"),
+    "plant.mu": Range(0.0, 2.0, "", "3D: the ground's friction coefficient; rubber on dry "
+                      "asphalt is ~0.8-1, above 2 no real ground", open_lo=True),
 }  # fmt: skip
 
 

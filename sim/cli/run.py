@@ -40,7 +40,9 @@ from .common import (
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the options of ``twmm run`` to its parser."""
-    p.add_argument("scenario", help="exp1 | exp2 | exp3 | a scenario TOML file")
+    p.add_argument(
+        "scenario", help="exp1 | exp2 | exp3 | a scenario TOML file (a 3D one with robot = NAME)"
+    )
     p.add_argument("--out", help="output folder (default runs/<name>-<timestamp>)")
     add_controller_arguments(p)
     p.add_argument("--html", help="also record the run as a meshcat animation (HTML file)")
@@ -161,6 +163,10 @@ def run(args: argparse.Namespace) -> int:
     from ..plots import plot_run
 
     sc = load_scenario(args.scenario)
+    if getattr(sc, "kind", None) == "3d":  # robot = NAME: the 3D plant (cli/run3d.py)
+        from .run3d import run_3d
+
+        return run_3d(args, sc)
     given = {name: getattr(args, name) for name in (*OPTIONS, "qp_fast")}
     overrides = controller_overrides(sc, given)
     if args.fast and not args.meshcat:

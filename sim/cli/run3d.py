@@ -1,0 +1,146 @@
+"""``twmm run SCENARIO`` for a 3D scenario (a top-level ``robot = NAME``).
+
+The same outputs and rules as a planar run (:mod:`.run`): ``trajectory.csv`` (the columns of
+:func:`~twmm_wbc.sim.runner3d.log_columns3d`), ``run.json``, ``figure.png`` (path from above,
+pitch, speed and yaw rate, normal forces with the mu lines), ``--html`` and ``--meshcat``,
+every output checked and staged before the run, written atomically, nothing left behind on
+an error or Ctrl-C. A run that ends in ``slip``, ``lift-off`` or a fall is not an error (exit
+status 0): the summary line says how and when it ended.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from twmm_wbc.errors import TwmmInputError
+
+from ..logio import Outputs, write_json, writing
+from ..scenario3d import Scenario3D
+from .common import OPTIONS, ProgressBar, check_file_out, check_out, default_out, flag
+
+
+def check_no_controller_flags(args: argparse.Namespace) -> None:
+    """Refuse controller flags with a 3D scenario: its torques are an open-loop schedule."""
+    for name in (*OPTIONS, "qp_fast"):
+        if getattr(args, name, None) is not None:
+            shown = flag(name) if name != "qp_fast" else "--qp-fast / --no-qp-fast"
+            raise TwmmInputError(
+                f"{shown}: a 3D scenario (robot = ...) has no controller to set: its torques "
+                "are an open-loop schedule until the 3D controller lands"
+            )
+
+
+def summary_line3d(name: str, res) -> str:
+    """One line: how the run ended (``ok``, ``FALLEN at t``, ``SLIP of the left wheel at
+    t``, ``LIFT-OFF of ...``) and its metrics."""
+    log, m = res.log, res.metrics
+    if log.status == "ok":
+        head = "ok (ran its duration)"
+    elif log.wheel is not None:
+        head = f"{log.status.upper()} of the {log.wheel} wheel at {log.t_end:.3f} s"
+    else:
+        head = f"{log.status.upper()} at {log.t_end:.3f} s"
+    pose = m["final_pose"]
+    return (f"{name}: {head}; max |q0| {m['q0_max_abs_deg']:.2f} deg, min N_r "
+            f"{m['N_r_min']:.1f} N, min N_l {m['N_l_min']:.1f} N, peak wheel torque "
+            f"{m['tau_wheel_peak']:.2f} N m, travel {m['base_travel_m']:.2f} m, final pose "
+            f"x {pose['x']:.2f} m, y {pose['y']:.2f} m, psi {pose['psi_deg']:.1f} deg")  # fmt: skip
+
+
+def run_record3d(sc: Scenario3D, res) -> dict:
+    """What run.json says about a 3D run (the package versions are added when written):
+    scenario, robot, status ("ok" | "fallen" | "slip" | "lift-off"), t_end [s], wheel,
+    contact_event (the plant's first: status, t, wheel), metrics, rows, figure_stride,
+    saturated_steps, mu, the trajectory's columns."""
+    from ..runner3d import log_columns3d
+
+    log = res.log
+    return {
+        "scenario": sc.source | {"name": sc.name},
+        "kind": "3d",
+        "robot": sc.robot,
+        "policy": "open-loop torque schedule",
+        "status": log.status,
+        "t_end": log.t_end,
+        "wheel": log.wheel,
+        "contact_event": log.event,
+        "metrics": res.metrics,
+        "mu": res.mu,
+        "fall_limit_deg": math.degrees(sc.fall_limit),
+        "rows": log.rows,
+        "figure_stride": log.stride,
+        "saturated_steps": log.saturated_steps,
+        "columns": log_columns3d(res.robot.n_arm),
+    }
+
+
+def run_3d(args: argparse.Namespace, sc: Scenario3D) -> int:
+    """Run a 3D scenario, write its outputs, print its summary line; return 0.
+
+    Raises:
+        TwmmInputError: a controller flag, ``--fast`` without ``--meshcat``, an output that
+            cannot be written (nothing is left behind then).
+    """
+    from ..plots3d import plot_run3d
+    from ..runner3d import run_scenario3d
+    from .run import RealTimePacer, _write_error
+
+    check_no_controller_flags(args)
+    if args.fast and not args.meshcat:
+        raise TwmmInputError("--fast: only --meshcat plays at real time; give it with --meshcat")
+    out = Path(args.out) if args.out else default_out(sc.name)
+    check_out(out)
+    html = Path(args.html) if args.html else None
+    if html is not None:
+        check_file_out(html, "--html")
+    live = None
+    keep_viewer = sys.stdin.isatty()
+    with Outputs() as outs:
+        try:
+            tmp = outs.folder(out, "--out")
+            html_tmp = outs.file(html, "--html") if html is not None else None
+            on_tick = None
+            if args.meshcat:
+                from ..robots3d import load_robot3d
+                from ..viewer3d import LiveViewer3D
+
+                live = LiveViewer3D(load_robot3d(sc.robot))
+                print(f"meshcat: {live.url}", file=sys.stderr)
+                on_tick = live.update if args.fast else RealTimePacer(live.update)
+            bar = ProgressBar(sc.name, sc.duration)
+            try:
+                res = run_scenario3d(sc, progress=bar, on_tick=on_tick,
+                                     trajectory=tmp / "trajectory.csv")  # fmt: skip
+            finally:
+                bar.done()
+            write_json(tmp / "run.json", run_record3d(sc, res))
+            if not args.no_plot:
+                with writing(tmp / "figure.png"):
+                    plot_run3d(res.log.columns, tmp / "figure.png", mu=res.mu,
+                               title=f"{sc.name} ({sc.robot})", event=res.log.event)  # fmt: skip
+            if html_tmp is not None:
+                from ..viewer3d import record_html3d
+
+                with writing(html_tmp):
+                    record_html3d(res.robot, res.log.columns, html_tmp)
+            outs.commit()
+        except OSError as exc:
+            error = _write_error(outs, exc)
+            if error is None:
+                raise
+            raise error from None
+        finally:
+            if live is not None and not (keep_viewer and outs.done):
+                live.close()
+    print(f"{summary_line3d(sc.name, res)} -> {out}")
+    if live is not None and keep_viewer:
+        try:
+            input(f"meshcat: the last frame is at {live.url}; press Enter to close the viewer ")
+        except (KeyboardInterrupt, EOFError):
+            print(file=sys.stderr)
+        finally:
+            live.close()
+    return 0

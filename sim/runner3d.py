@@ -1,0 +1,321 @@
+"""Runs of the 3D plant: a :class:`~.plant3d.Plant3D` driven by a policy, with a log of every tick.
+
+A **policy** is any callable ``(t, state) -> (tau_r, tau_l, tau_arm)`` (time [s], the
+:class:`~twmm_wbc.spatial_state.SpatialState`, torques [N m]); the open-loop torque schedule of
+a 3D scenario is one (:class:`OpenLoopPolicy`), the 3D controller will be another. A run ends
+early, without raising and without a NaN, when the plant reports ``slip`` or ``lift-off`` (its
+first contact event: the status, time and wheel are in the log) or when the robot falls
+(|q0| beyond the fall limit). As :func:`~.runner.run_closed_loop`, rows go in blocks to the
+``sinks`` (a :class:`~.logio.TrajectoryWriter`, :class:`Metrics3D`) and a bounded copy stays
+in memory. Columns: :func:`log_columns3d` (docs/conventions.md §9).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from twmm_wbc.spatial_model import SpatialRobot
+from twmm_wbc.spatial_state import SpatialState
+
+from .contact import LIFT_OFF, OK, SLIP, WheelContact
+from .plant3d import Plant3D
+from .runner import BLOCK_ROWS, KEEP_ROWS, Sink, _Kept
+
+#: A policy: (t [s], state) -> (tau_r, tau_l [N m], tau_arm [N m], one per arm joint).
+Policy = Callable[[float, SpatialState], tuple[float, float, np.ndarray]]
+#: The final statuses of a 3D run: it ran its duration, the robot fell, a wheel slipped or
+#: lifted off (the plant's contact status).
+STATUSES_3D = ("ok", "fallen", SLIP, LIFT_OFF)
+#: The ``contact`` column's codes.
+CONTACT_CODES = {OK: 0, SLIP: 1, LIFT_OFF: 2}
+
+
+def log_columns3d(n_arm: int) -> list[str]:
+    """The columns of a 3D run's log and trajectory.csv, in their order.
+
+    t; the chart x, y, psi, q0, theta_r, theta_l, q1..qn; the rates v, dx, dy, dpsi, dq0,
+    dtheta_r, dtheta_l, dq1..dqn; the torques applied tau_r, tau_l, tau1..taun; the ground
+    forces N_r, N_l, Fx_r, Fy_r, Fx_l, Fy_l (vehicle frame: x longitudinal, y lateral) and
+    ``contact`` (0 ok, 1 slip, 2 lift-off; :data:`CONTACT_CODES`).
+    """
+    q = [f"q{i}" for i in range(1, n_arm + 1)]
+    dq = [f"dq{i}" for i in range(1, n_arm + 1)]
+    tau = [f"tau{i}" for i in range(1, n_arm + 1)]
+    return ["t", "x", "y", "psi", "q0", "theta_r", "theta_l", *q, "v", "dx", "dy", "dpsi", "dq0",
+            "dtheta_r", "dtheta_l", *dq, "tau_r", "tau_l", *tau, "N_r", "N_l", "Fx_r", "Fy_r",
+            "Fx_l", "Fy_l", "contact"]  # fmt: skip
+
+
+@dataclass
+class RunLog3D:
+    """Trajectory of a 3D run (SI, angles in rad) and how it ended.
+
+    Attributes:
+        columns: name -> array, the in-memory copy (every ``stride``-th tick and the last).
+        status: ``"ok"`` (ran its duration), ``"fallen"``, ``"slip"`` or ``"lift-off"``.
+        t_end: the last logged time [s]. wheel: the wheel that slipped or lifted (else None).
+        event: the plant's first contact event (status, t [s], wheel) or None.
+        rows: ticks logged. stride: the decimation of ``columns``. saturated_steps: ticks in
+            which a torque limit clipped. fall_limit: [rad].
+    """
+
+    columns: dict[str, np.ndarray] = field(default_factory=dict)
+    status: str = "ok"
+    t_end: float = 0.0
+    wheel: str | None = None
+    event: dict | None = None
+    rows: int = 0
+    stride: int = 1
+    saturated_steps: int = 0
+    fall_limit: float = math.radians(30.0)
+
+    @property
+    def fallen(self) -> bool:
+        """Whether the run ended before its duration (a fall, a slip or a lift-off)."""
+        return self.status != "ok"
+
+
+class Metrics3D:
+    """A sink that gathers the 3D run's metrics as its rows stream by.
+
+    Args:
+        names: the log's columns (:func:`log_columns3d`).
+    """
+
+    def __init__(self, names: Sequence[str]):
+        self.col = {n: i for i, n in enumerate(names)}
+        self.max_q0 = 0.0
+        self.min_n = [math.inf, math.inf]
+        self.peak_wheel = 0.0
+        self.max_dpsi = 0.0
+        self.travel = 0.0
+        self.last: np.ndarray | None = None
+
+    def __call__(self, block: np.ndarray) -> None:
+        c = self.col
+        self.max_q0 = max(self.max_q0, float(np.max(np.abs(block[:, c["q0"]]))))
+        self.min_n[0] = min(self.min_n[0], float(np.min(block[:, c["N_r"]])))
+        self.min_n[1] = min(self.min_n[1], float(np.min(block[:, c["N_l"]])))
+        torques = block[:, [c["tau_r"], c["tau_l"]]]
+        self.peak_wheel = max(self.peak_wheel, float(np.max(np.abs(torques))))
+        self.max_dpsi = max(self.max_dpsi, float(np.max(np.abs(block[:, c["dpsi"]]))))
+        xy = block[:, [c["x"], c["y"]]]
+        if self.last is not None:
+            xy = np.vstack([self.last[[c["x"], c["y"]]], xy])
+        self.travel += float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
+        self.last = block[-1].copy()
+
+    def result(self, log: RunLog3D, weight: float) -> dict:
+        """The metrics: status, t_end [s], wheel, max |q0| [deg], the smallest normal force of
+        each wheel [N] and as a share of the robot's weight, peak wheel torque [N m], max
+        |dpsi| [deg/s], travel (path length of the axle midpoint) [m], final pose x, y [m],
+        psi [deg]."""
+        c, last = self.col, self.last
+        final = {"x": math.nan, "y": math.nan, "psi_deg": math.nan} if last is None else {
+            "x": float(last[c["x"]]), "y": float(last[c["y"]]),
+            "psi_deg": math.degrees(last[c["psi"]])}  # fmt: skip
+        return {
+            "status": log.status,
+            "t_end": log.t_end,
+            "wheel": log.wheel,
+            "q0_max_abs_deg": math.degrees(self.max_q0),
+            "N_r_min": self.min_n[0],
+            "N_l_min": self.min_n[1],
+            "N_min_share_of_weight": min(self.min_n) / weight,
+            "tau_wheel_peak": self.peak_wheel,
+            "dpsi_max_abs_deg_s": math.degrees(self.max_dpsi),
+            "base_travel_m": self.travel,
+            "final_pose": final,
+        }
+
+
+def _row(t: float, robot: SpatialRobot, state: SpatialState, tau: tuple,
+         contact: WheelContact) -> list[float]:  # fmt: skip
+    """One logged row: the state at t, the torques applied from t and the ground forces."""
+    c, nu = state.chart(), state.rates()
+    psi, v, dpsi = c[2], nu[0], nu[1]
+    dr, dl = state.wheel_rates(robot.R, robot.W)
+    tr, tl, arm = tau
+    return [t, *c[:6].tolist(), *c[6:].tolist(), v, v * math.cos(psi), v * math.sin(psi), dpsi,
+            nu[2], dr, dl, *nu[3:].tolist(), tr, tl, *arm.tolist(), contact.N_r, contact.N_l,
+            *contact.F_r, *contact.F_l, float(CONTACT_CODES[contact.status])]  # fmt: skip
+
+
+def _clipped(plant: Plant3D, tr: float, tl: float, arm) -> tuple[float, float, np.ndarray]:
+    """The torques as the plant would apply them (clipped at its limits when it clips)."""
+    r = plant.robot
+    arm = np.asarray(arm, dtype=float)
+    if not plant.limit_torques:
+        return float(tr), float(tl), arm
+    we = r.wheel_effort
+    return (float(np.clip(tr, -we[0], we[0])), float(np.clip(tl, -we[1], we[1])),
+            np.clip(arm, -r.arm_effort, r.arm_effort))  # fmt: skip
+
+
+def run_policy(
+    plant: Plant3D,
+    policy: Policy,
+    initial: SpatialState,
+    duration: float,
+    fall_limit: float = math.radians(30.0),
+    progress: Callable[[float], None] | None = None,
+    on_tick: Callable[[dict], None] | None = None,
+    sinks: Sequence[Sink] = (),
+    keep_rows: int | None = KEEP_ROWS,
+) -> RunLog3D:
+    """Run ``duration`` [s] at the plant's dt; ``policy(t, state)`` gives each tick's torques.
+
+    Each row holds the state at t, the torques applied from t (after the plant's clipping)
+    and the ground forces at t under them. The run stops at the first row whose contact is
+    not ``ok`` (that row is logged: status, time and wheel) or whose |q0| exceeds
+    ``fall_limit`` [rad]; neither raises.
+
+    Args:
+        plant: the plant (reset to ``initial`` here). policy: see :data:`Policy`.
+        initial: the initial state. duration: [s]. fall_limit: [rad].
+        progress: called with the fraction done every 100 ticks and at the end.
+        on_tick: called every tick with the row as a dict (a live viewer).
+        sinks: each gets every block of rows (at most :data:`~.runner.BLOCK_ROWS`).
+        keep_rows: the most rows kept in memory (None: all).
+    """
+    plant.reset(initial)
+    names = log_columns3d(plant.robot.n_arm)
+    n_steps = round(duration / plant.dt)
+    capacity = n_steps + 1 if keep_rows is None else min(keep_rows, n_steps + 1)
+    kept = _Kept(capacity, len(names))
+    rows: list[list[float]] = []
+
+    def flush() -> None:
+        block = np.array(rows, dtype=float)
+        rows.clear()
+        for sink in sinks:
+            sink(block)
+        kept.add(block)
+
+    status, wheel, t, saturated = "ok", None, 0.0, 0
+    for k in range(n_steps + 1):
+        t = k * plant.dt
+        state = plant.state
+        tr, tl, arm = policy(t, state)
+        last = k == n_steps or abs(state.q0) > fall_limit
+        if last:  # the forces of this state, no step after it
+            tau = _clipped(plant, tr, tl, arm)
+            contact = plant.contact_forces(*tau)
+        else:
+            info = plant.step(tr, tl, arm)
+            tau, contact = (info.tau_r, info.tau_l, info.tau_arm), info.contact
+            saturated += int(info.saturated)
+        row = _row(t, plant.robot, state, tau, contact)
+        rows.append(row)
+        if on_tick is not None:
+            on_tick(dict(zip(names, row, strict=True)))
+        if len(rows) == BLOCK_ROWS:
+            flush()
+        if contact.status != OK:
+            status, wheel = contact.status, contact.wheel
+            break
+        if abs(state.q0) > fall_limit:
+            status = "fallen"
+            break
+        if k == n_steps:
+            break
+        if progress is not None and k % 100 == 0:
+            progress(t / duration)
+    if rows:
+        flush()
+    if progress is not None:
+        progress(t / duration)
+    ev = plant.contact_event
+    event = None if ev is None else {"status": ev.status, "t": ev.t, "wheel": ev.wheel}
+    return RunLog3D(columns=kept.columns(names), status=status, t_end=t, wheel=wheel,
+                    event=event, rows=kept.seen, stride=kept.stride, saturated_steps=saturated,
+                    fall_limit=fall_limit)  # fmt: skip
+
+
+class OpenLoopPolicy:
+    """The torque schedule of a 3D scenario as a :data:`Policy`.
+
+    Args:
+        commands: a :class:`~.scenario3d.Scenario3D`'s commands: ``tau_r``, ``tau_l``
+            (signals [N m]) and ``arm`` (``"gravity-hold"`` or one signal per joint).
+        robot: the robot whose gravity torques hold the arm (the plant's).
+    """
+
+    def __init__(self, commands: dict, robot: SpatialRobot):
+        from .scenario3d import ARM_GRAVITY_HOLD
+
+        self.tau_r, self.tau_l = commands["tau_r"], commands["tau_l"]
+        self.arm = commands["arm"]
+        self.hold = self.arm == ARM_GRAVITY_HOLD
+        self.robot = robot
+
+    def __call__(self, t: float, state: SpatialState) -> tuple[float, float, np.ndarray]:
+        if self.hold:
+            arm = self.robot.generalized_gravity(state.chart())[3:]
+        else:
+            arm = np.array([s(t)[0] for s in self.arm])
+        return self.tau_r(t)[0], self.tau_l(t)[0], arm
+
+
+@dataclass
+class Result3D:
+    """A 3D scenario's run: its log, metrics and the plant's robot (for the viewer)."""
+
+    log: RunLog3D
+    metrics: dict
+    robot: SpatialRobot
+    mu: float | None
+
+
+def build_plant(sc) -> Plant3D:
+    """The plant of a :class:`~.scenario3d.Scenario3D`."""
+    from .robots3d import load_robot3d
+
+    p = sc.plant
+    return Plant3D(load_robot3d(sc.robot), dt=sc.dt, payload=p["payload"], mu=p["mu"],
+                   arm_damping=p["arm_damping"], wheel_damping=p["wheel_damping"])  # fmt: skip
+
+
+def initial_state(sc) -> SpatialState:
+    """The initial :class:`~twmm_wbc.spatial_state.SpatialState` of a 3D scenario."""
+    i = sc.initial
+    n = len(i["q"])
+    return SpatialState(x=i["x"], y=i["y"], psi=i["psi"], q0=i["q0"], q=np.array(i["q"]),
+                        v=i["v"], dpsi=i["dpsi"], dq0=i["dq0"], dq=np.zeros(n))  # fmt: skip
+
+
+def run_scenario3d(
+    sc,
+    policy: Policy | None = None,
+    progress: Callable[[float], None] | None = None,
+    on_tick: Callable[[dict], None] | None = None,
+    trajectory: str | Path | None = None,
+    keep_rows: int | None = KEEP_ROWS,
+) -> Result3D:
+    """Run a :class:`~.scenario3d.Scenario3D`.
+
+    Args:
+        sc: the scenario. policy: the torques (None: the scenario's open-loop schedule).
+        progress, on_tick, keep_rows: as :func:`run_policy`.
+        trajectory: stream every row into this CSV file (:class:`~.logio.TrajectoryWriter`).
+    """
+    from .logio import TrajectoryWriter
+
+    plant = build_plant(sc)
+    policy = OpenLoopPolicy(sc.commands, plant.robot) if policy is None else policy
+    names = log_columns3d(plant.robot.n_arm)
+    metrics = Metrics3D(names)
+    args = dict(fall_limit=sc.fall_limit, progress=progress, on_tick=on_tick, keep_rows=keep_rows)
+    if trajectory is None:
+        log = run_policy(plant, policy, initial_state(sc), sc.duration, sinks=[metrics], **args)
+    else:
+        with TrajectoryWriter(trajectory, names) as w:
+            log = run_policy(plant, policy, initial_state(sc), sc.duration,
+                             sinks=[w.write, metrics], **args)  # fmt: skip
+    weight = plant.robot.total_mass * plant.robot.gravity
+    return Result3D(log, metrics.result(log, weight), plant.robot, sc.plant["mu"])

@@ -1,0 +1,252 @@
+"""3D scenarios: a robot of :mod:`.robots3d` driven by an open-loop torque schedule.
+
+A scenario file is a 3D one when it has a top-level ``robot = NAME`` (``paper`` | ``z1`` |
+``kinova`` | ``panda`` | ``ur5``); without it the file is a planar scenario, parsed as before
+by :func:`~.scenario.parse_scenario`. Until the 3D controller lands (issue 13) the commands
+are the motor torques themselves: ``tau_r``, ``tau_l`` [N m] as signals of time (the kinds of
+:mod:`.scenario_signals`, but ``hold``), and the arm either ``"gravity-hold"`` (each tick the
+arm's gravity torques at the current state, from the model) or one torque signal per joint.
+Every key and number is checked with its key path against :data:`.scenario_ranges.RANGES`,
+the robot-relative bounds (joint limits, torque limits) those of the named robot.
+
+Schema (README.md, "3D scenarios")::
+
+    robot = "z1"
+    duration = 3.0            # [s]; dt [s] as the planar scenarios
+    [initial]                 # q0_deg (or "equilibrium"), dq0_deg, x, y, psi_deg, v,
+    q_deg = [0, 30, -30, 0, 0, 0]    # dpsi_deg; the arm posture, one angle per joint
+    [commands]
+    tau_r = { kind = "step", time = 1.0, before = 0.0, after = 2.0 }   # [N m]
+    tau_l = 0.0
+    arm = "gravity-hold"      # or [sig, sig, ...], one per arm joint [N m]
+    [plant]
+    mu = 0.8                  # friction coefficient (absent: no slip check, lift-off only)
+    [controller]
+    fall_limit_deg = 30.0     # the run ends when |q0| exceeds it
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.spatial_model import SpatialRobot
+
+from .robots3d import check_robot_name, load_robot3d
+from .scenario_ranges import (
+    MAX_TICKS,
+    RANGES,
+    Limits,
+    Range,
+    ScenarioError,
+    check_free_form,
+    check_keys,
+    show,
+)
+from .scenario_signals import Signal, parse_signal
+
+__all__ = ["ARM_GRAVITY_HOLD", "Scenario3D", "is_3d", "parse_scenario3d", "spatial_limits"]
+
+#: ``[commands] arm``: the arm's gravity torques at the current state, every tick
+ARM_GRAVITY_HOLD = "gravity-hold"
+#: ``[initial] q0_deg``: the static-equilibrium pitch of the initial arm posture
+EQUILIBRIUM = "equilibrium"
+
+_TOP = {"name", "description", "robot", "duration", "dt", "initial", "commands", "plant",
+        "controller"}  # fmt: skip
+_INITIAL = {"q0_deg", "dq0_deg", "x", "y", "psi_deg", "v", "dpsi_deg", "q_deg"}
+_COMMANDS = {"tau_r", "tau_l", "arm"}
+_PLANT = {"mu", "payload", "arm_damping", "wheel_damping"}
+_CONTROLLER = {"fall_limit_deg"}
+
+
+@dataclass(frozen=True)
+class Scenario3D:
+    """A validated 3D scenario (SI units inside; see :func:`parse_scenario3d`).
+
+    Attributes:
+        name: the run's name. robot: the 3D robot's name. duration, dt: [s].
+        initial: x, y [m], psi, q0, dq0 [rad, rad/s], v [m/s], dpsi [rad/s], q [rad] (a list).
+        commands: ``tau_r``, ``tau_l`` (:class:`~.scenario_signals.Signal` s [N m]) and
+            ``arm``: :data:`ARM_GRAVITY_HOLD` or a tuple of one Signal per joint [N m].
+        fall_limit: |q0| beyond which the robot has fallen [rad].
+        plant: ``mu`` (None: no slip check), ``payload`` [kg], ``arm_damping``,
+            ``wheel_damping`` [N m s/rad].
+        source: the TOML as given (for run.json).
+    """
+
+    name: str
+    robot: str
+    duration: float
+    dt: float
+    initial: dict
+    commands: dict
+    fall_limit: float
+    plant: dict
+    source: dict = field(default_factory=dict)
+
+    #: what :func:`twmm_wbc.sim.cli.run.run` dispatches on
+    kind = "3d"
+
+
+def is_3d(data) -> bool:
+    """Whether a decoded scenario is a 3D one (a top-level ``robot`` key)."""
+    return isinstance(data, dict) and "robot" in data
+
+
+def spatial_limits(robot: SpatialRobot, fall_limit_deg: float = 30.0) -> Limits:
+    """The :class:`~.scenario_ranges.Limits` of a 3D robot (what its relative ranges use)."""
+    return Limits(
+        n_arm=robot.n_arm,
+        lower_deg=tuple(round(math.degrees(v), 6) for v in robot.lower),
+        upper_deg=tuple(round(math.degrees(v), 6) for v in robot.upper),
+        reach=math.nan,  # the CoG commands are the planar scenarios' only
+        cog_reach=math.nan,
+        l0=robot.l0,
+        arm_mass=robot.arm_mass,
+        nominal={},
+        fall_limit_deg=fall_limit_deg,
+        wheel_effort=float(min(robot.wheel_effort)),
+        arm_effort=tuple(float(v) for v in robot.arm_effort),
+    )
+
+
+def _indexed(r: Range, i: int) -> Range:
+    """``r`` with its relative bounds taken at index ``i`` (for a per-joint signal)."""
+    lo = (lambda lim, _: r.lo(lim, i)) if callable(r.lo) else r.lo
+    hi = (lambda lim, _: r.hi(lim, i)) if callable(r.hi) else r.hi
+    return dataclasses.replace(r, lo=lo, hi=hi)
+
+
+def _signal(path: str, spec, level: Range, lim: Limits) -> Signal:
+    """A torque signal (no ``hold``: a torque has no value to keep)."""
+    return parse_signal(path, spec, level=level, limits=lim)
+
+
+def _parse_initial(p: str, init, lim: Limits, robot: SpatialRobot) -> dict:
+    check_keys(f"{p}.initial", init, _INITIAL)
+
+    def get(key: str) -> float:
+        return RANGES[f"initial.{key}"].check(f"{p}.initial.{key}", init.get(key, 0.0), lim)
+
+    path = f"{p}.initial.q_deg"
+    default = [float(v) for v in np.degrees(np.clip(0.0, robot.lower, robot.upper))]
+    q = init.get("q_deg", default)
+    if not isinstance(q, list) or len(q) != lim.n_arm:
+        raise ScenarioError(
+            f"{path}: expected a list of {lim.n_arm} angles in degrees, one per joint of "
+            f"{robot.name}'s arm ({', '.join(robot.arm_joint_names)}), got {show(q)}"
+        )
+    rng = RANGES["initial.q_deg[i]"]
+    q_rad = [math.radians(rng.check(f"{path}[{i}]", v, lim, i)) for i, v in enumerate(q)]
+    if init.get("q0_deg") == EQUILIBRIUM:
+        q0 = robot.static_equilibrium_pitch(q_rad)
+        if abs(math.degrees(q0)) >= lim.fall_limit_deg:
+            raise ScenarioError(
+                f"{p}.initial.q0_deg: the static-equilibrium pitch of this posture, "
+                f"{math.degrees(q0):.3g} deg, is beyond the fall limit ({lim.fall_limit_deg:g} deg)"
+            )
+    elif isinstance(init.get("q0_deg"), str):
+        raise ScenarioError(
+            f"{p}.initial.q0_deg: expected a number in deg or {EQUILIBRIUM!r}, "
+            f"got {show(init['q0_deg'])}"
+        )
+    else:
+        q0 = math.radians(get("q0_deg"))
+    return {"x": get("x"), "y": get("y"), "psi": math.radians(get("psi_deg")), "q0": q0,
+            "dq0": math.radians(get("dq0_deg")), "v": get("v"),
+            "dpsi": math.radians(get("dpsi_deg")), "q": q_rad}  # fmt: skip
+
+
+def _parse_commands(p: str, cmds, lim: Limits) -> dict:
+    check_keys(f"{p}.commands", cmds, _COMMANDS)
+    level = RANGES["commands.tau_r/tau_l"]
+    out: dict = {k: _signal(f"{p}.commands.{k}", cmds.get(k, 0.0), level, lim)
+                 for k in ("tau_r", "tau_l")}  # fmt: skip
+    arm = cmds.get("arm", ARM_GRAVITY_HOLD)
+    path = f"{p}.commands.arm"
+    if isinstance(arm, str):
+        if arm != ARM_GRAVITY_HOLD:
+            raise ScenarioError(
+                f"{path}: {show(arm)} is not {ARM_GRAVITY_HOLD!r} or a list of {lim.n_arm} "
+                "torque signals [N m], one per arm joint"
+            )
+        out["arm"] = ARM_GRAVITY_HOLD
+    elif isinstance(arm, list) and len(arm) == lim.n_arm:
+        rng = RANGES["commands.arm[i]"]
+        out["arm"] = tuple(_signal(f"{path}[{i}]", s, _indexed(rng, i), lim)
+                           for i, s in enumerate(arm))  # fmt: skip
+    else:
+        raise ScenarioError(
+            f"{path}: expected {ARM_GRAVITY_HOLD!r} or a list of {lim.n_arm} torque signals "
+            f"[N m], one per arm joint, got {show(arm)}"
+        )
+    return out
+
+
+def _parse_plant(p: str, table, lim: Limits) -> dict:
+    check_keys(f"{p}.plant", table, _PLANT)
+    plant = {"mu": None, "payload": 0.0, "arm_damping": 0.0, "wheel_damping": 0.0}
+    for key, value in table.items():
+        plant[key] = RANGES[f"plant.{key}"].check(f"{p}.plant.{key}", value, lim)
+    return plant
+
+
+def parse_scenario3d(data: dict, name: str = "scenario") -> Scenario3D:
+    """Validate a 3D scenario given as a (TOML-decoded) dict with a ``robot`` key.
+
+    Args:
+        data: the decoded TOML; name: the name when ``data`` has none.
+
+    Raises:
+        ScenarioError: the first problem found, naming its key path (an unknown robot lists
+            the allowed names).
+    """
+    from .scenario import NAME_PATTERN
+
+    p = "scenario"
+    check_keys(p, data, _TOP)
+    try:
+        robot_name = check_robot_name(data["robot"], f"{p}.robot")
+    except TwmmInputError as exc:
+        raise ScenarioError(str(exc)) from None
+    duration = RANGES["duration"].check(f"{p}.duration", data.get("duration", 10.0))
+    dt = RANGES["dt"].check(f"{p}.dt", data.get("dt", 1e-3))
+    if duration / dt > MAX_TICKS:
+        raise ScenarioError(
+            f"{p}.duration: {duration:g} s at dt = {dt:g} s is {duration / dt:.4g} ticks; at most "
+            f"{MAX_TICKS} (each tick is a row of trajectory.csv): shorten the run or raise dt"
+        )
+    ctrl = data.get("controller", {})
+    if isinstance(ctrl, dict) and set(ctrl) - _CONTROLLER:
+        bad = sorted(set(ctrl) - _CONTROLLER)[0]
+        raise ScenarioError(
+            f"{p}.controller: unknown key {show(bad)} for a 3D scenario; allowed: fall_limit_deg "
+            "(the 3D scenarios are an open-loop torque schedule until the 3D controller lands)"
+        )
+    check_keys(f"{p}.controller", ctrl, _CONTROLLER)
+    fall_deg = RANGES["controller.fall_limit_deg"].check(
+        f"{p}.controller.fall_limit_deg", ctrl.get("fall_limit_deg", 30.0)
+    )
+    robot = load_robot3d(robot_name)
+    lim = spatial_limits(robot, fall_deg)
+    initial = _parse_initial(p, data.get("initial", {}), lim, robot)
+    commands = _parse_commands(p, data.get("commands", {}), lim)
+    plant = _parse_plant(p, data.get("plant", {}), lim)
+    if plant["payload"] > 0.0 and robot.ee_frame is None:
+        raise ScenarioError(f"{p}.plant.payload: the robot {robot_name!r} has no end effector")
+    if "description" in data:
+        check_free_form(f"{p}.description", data["description"])
+    sname = data.get("name", name)
+    if "name" in data and not (isinstance(sname, str) and NAME_PATTERN.fullmatch(sname)):
+        raise ScenarioError(
+            f"{p}.name: {show(sname)} is not a plain name (letters, digits, '.', '-', '_', "
+            "starting with a letter or digit, at most 100 characters): it names the output "
+            "folder runs/<name>-<time>"
+        )
+    return Scenario3D(sname, robot_name, duration, dt, initial, commands,
+                      math.radians(fall_deg), plant, data)  # fmt: skip
