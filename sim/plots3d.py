@@ -68,8 +68,8 @@ def build_figure3d(cols: dict, mu: float | None = None, title: str = "",
     for ax in (b, c, d):
         ax.set_xlabel("time [s]")
         if event is not None:
-            ax.axvline(event["t"], color="C3", lw=1.0, ls="-.",
-                       label=f"{event['status']} ({event['wheel']})" if ax is d else None)  # fmt: skip
+            label = f"{event['status']} ({event['wheel']})" if ax is d else None
+            ax.axvline(event["t"], color="C3", lw=1.0, ls="-.", label=label)
     for ax in (a, b, d):
         ax.grid(alpha=0.3)
         if ax is not b:

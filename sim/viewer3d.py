@@ -114,7 +114,7 @@ class SpatialScene:
         vis["floor/grid"].set_object(
             g.LineSegments(
                 g.PointsGeometry(_grid_points(lo, hi)), g.LineBasicMaterial(color=GRID_COLOR)
-            )  # fmt: skip
+            )
         )
         vis["/Grid"].set_property("visible", False)  # meshcat's own grid: ours is at z = 0
         # behind, to the right and above the robot, following it (meshcat's camera frame is
