@@ -1,0 +1,98 @@
+"""``twmm run`` of 3D scenarios (issue 12): outputs, statuses, exit status 2 on bad keys."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from cli_helpers import error_line
+
+from twmm_wbc.sim.cli import main
+from twmm_wbc.sim.logio import read_csv
+from twmm_wbc.sim.runner3d import log_columns3d
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples" / "scenarios"
+
+
+def test_the_open_loop_turn_writes_its_outputs(tmp_path, capsys):
+    out, html = tmp_path / "o", tmp_path / "turn.html"
+    scenario = EXAMPLES / "z1-open-loop-turn.toml"
+    assert main(["run", str(scenario), "--out", str(out), "--html", str(html)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["figure.png", "run.json", "trajectory.csv"]
+    assert (out / "figure.png").read_bytes()[:4] == b"\x89PNG"
+    header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
+    assert header == log_columns3d(6)
+    for name in ("y", "psi", "theta_r", "theta_l", "dpsi", "tau_r", "tau_l", "N_r", "N_l",
+                 "Fx_r", "Fy_l", "contact", "q6", "tau6"):  # fmt: skip
+        assert name in header
+    cols = read_csv(out / "trajectory.csv")
+    assert all(np.all(np.isfinite(v)) for v in cols.values())
+    straight = cols["t"] < 1.0  # zero wheel torques: rolling straight at constant speed
+    assert np.allclose(cols["v"][straight], 0.5, atol=1e-6)
+    info = json.loads((out / "run.json").read_text())
+    weight = 15.220969829999998 * 9.81
+    assert np.allclose((cols["N_r"] + cols["N_l"])[straight], weight, rtol=1e-6)
+    assert cols["psi"][-1] > 0.5  # then it turned left
+    assert info["status"] == "ok" and info["robot"] == "z1" and info["mu"] == 0.8
+    assert info["rows"] == len(cols["t"]) == 2201 and "pin" in info["versions"]
+    assert info["metrics"]["base_travel_m"] == pytest.approx(
+        np.sum(np.hypot(np.diff(cols["x"]), np.diff(cols["y"]))), rel=1e-9)  # fmt: skip
+    text = html.read_text()
+    assert "MeshCat.Viewer" in text and "handle_command_bytearray" in text
+    line = capsys.readouterr().out.strip().splitlines()[-1]
+    assert line.startswith("z1-open-loop-turn: ok (ran its duration); max |q0| ")
+    assert line.endswith(f"-> {out}")
+
+
+@pytest.mark.parametrize(
+    ("example", "status", "head"),
+    [
+        ("z1-fast-turn-lift-off", "lift-off", "LIFT-OFF of the left wheel at 0."),
+        ("z1-low-mu-slip", "slip", "SLIP of the left wheel at 1.000 s"),
+    ],
+)
+def test_slip_and_lift_off_end_the_run_like_a_fall(tmp_path, capsys, example, status, head):
+    out = tmp_path / "o"
+    assert main(["run", str(EXAMPLES / f"{example}.toml"), "--out", str(out), "--no-plot"]) == 0
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == status and info["wheel"] == "left"
+    assert info["contact_event"]["status"] == status
+    assert info["contact_event"]["t"] == pytest.approx(info["t_end"])
+    cols = read_csv(out / "trajectory.csv")
+    assert all(np.all(np.isfinite(v)) for v in cols.values())
+    assert cols["t"][-1] == pytest.approx(info["t_end"]) and cols["t"][-1] < 2.0
+    assert cols["contact"][-1] == {"slip": 1, "lift-off": 2}[status]
+    assert np.all(cols["contact"][:-1] == 0)
+    line = capsys.readouterr().out.strip().splitlines()[-1]
+    assert line.startswith(f"{example}: {head}"), line
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ('robot = "r2d2"\n', "scenario.robot: 'r2d2' is not one of paper, kinova, panda, ur5, z1"),
+        (
+            'robot = "z1"\n[initial]\nq_deg = [0.0, 0.0]\n',
+            "scenario.initial.q_deg: expected a list",
+        ),
+        ('robot = "z1"\n[plant]\nmu = 0.0\n', "scenario.plant.mu: must be in (0, 2]"),
+        ('robot = "z1"\n[commands]\ntau_x = 1.0\n', "scenario.commands: unknown key 'tau_x'"),
+    ],
+)
+def test_bad_3d_scenarios_exit_2_and_leave_nothing(tmp_path, capsys, text, needle):
+    (tmp_path / "bad.toml").write_text(text)
+    out = tmp_path / "o"
+    assert main(["run", str(tmp_path / "bad.toml"), "--out", str(out)]) == 2
+    assert needle in error_line(capsys)
+    assert [p.name for p in tmp_path.iterdir()] == ["bad.toml"]
+
+
+def test_controller_flags_and_compare_refuse_a_3d_scenario(tmp_path, capsys):
+    scenario = str(EXAMPLES / "z1-low-mu-slip.toml")
+    assert main(["run", scenario, "--balancer", "lqr", "--out", str(tmp_path / "o")]) == 2
+    assert "--balancer: a 3D scenario (robot = ...) has no controller" in error_line(capsys)
+    assert main(["compare", scenario, "--out", str(tmp_path / "c")]) == 2
+    assert "twmm compare compares controllers" in error_line(capsys)
+    assert list(tmp_path.iterdir()) == []

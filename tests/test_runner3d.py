@@ -1,0 +1,90 @@
+"""The 3D runner: a policy drives Plant3D; slip, lift-off and falls end the run (no NaN)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from twmm_wbc.sim.contact import LIFT_OFF, SLIP
+from twmm_wbc.sim.runner3d import CONTACT_CODES, log_columns3d, run_policy, run_scenario3d
+from twmm_wbc.sim.scenario import parse_scenario
+
+
+def _z1(**over) -> dict:
+    doc = {"robot": "z1", "duration": 1.0, "initial": {"q0_deg": "equilibrium", "v": 0.5},
+           "plant": {"mu": 0.8}}  # fmt: skip
+    doc.update(over)
+    return doc
+
+
+def _finite(cols: dict) -> bool:
+    return all(np.all(np.isfinite(v)) for v in cols.values())
+
+
+def test_a_straight_coast_carries_the_weight_and_runs_its_duration(tmp_path):
+    res = run_scenario3d(parse_scenario(_z1()), trajectory=tmp_path / "t.csv")
+    log, cols = res.log, res.log.columns
+    assert log.status == "ok" and log.t_end == pytest.approx(1.0) and log.wheel is None
+    assert list(cols) == log_columns3d(6) and log.rows == 1001
+    weight = res.robot.total_mass * res.robot.gravity
+    assert np.allclose(cols["N_r"] + cols["N_l"], weight, rtol=1e-6)
+    assert np.allclose(cols["x"][-1], 0.5, atol=1e-6) and np.allclose(cols["y"], 0.0, atol=1e-9)
+    assert np.all(cols["contact"] == 0) and _finite(cols)
+    assert res.metrics["base_travel_m"] == pytest.approx(0.5, abs=1e-6)
+    header = (tmp_path / "t.csv").read_text().splitlines()[0].split(",")
+    assert header == log_columns3d(6)
+
+
+def test_a_low_mu_turn_ends_in_slip_with_time_and_wheel():
+    doc = _z1(plant={"mu": 0.05}, commands={
+        "tau_r": {"kind": "step", "time": 0.4, "after": 3.0},
+        "tau_l": {"kind": "step", "time": 0.4, "after": -3.0}})  # fmt: skip
+    res = run_scenario3d(parse_scenario(doc))
+    log = res.log
+    assert log.status == SLIP and log.wheel in ("right", "left")
+    assert log.t_end == pytest.approx(0.4)
+    assert log.event == {"status": SLIP, "t": pytest.approx(0.4), "wheel": log.wheel}
+    assert log.columns["contact"][-1] == CONTACT_CODES[SLIP] and _finite(log.columns)
+    side = "r" if log.wheel == "right" else "l"
+    traction = math.hypot(log.columns[f"Fx_{side}"][-1], log.columns[f"Fy_{side}"][-1])
+    assert traction > 0.05 * log.columns[f"N_{side}"][-1]  # what slip means
+    assert math.hypot(log.columns[f"Fx_{side}"][-2], log.columns[f"Fy_{side}"][-2]) <= (
+        0.05 * log.columns[f"N_{side}"][-2])  # fmt: skip
+
+
+def test_a_fast_turn_lifts_the_inner_wheel():
+    pulse = {"kind": "sine", "amplitude": 4.0, "frequency": 1.0, "start": 0.2, "stop": 0.7}
+    doc = _z1(plant={}, initial={"q0_deg": "equilibrium", "v": 4.0},
+              commands={"tau_r": pulse, "tau_l": 0.0})  # fmt: skip
+    log = run_scenario3d(parse_scenario(doc)).log
+    assert log.status == LIFT_OFF and log.wheel == "left"  # a left turn unloads the left wheel
+    assert 0.2 < log.t_end < 0.7
+    assert log.columns["N_l"][-1] <= 0.0 < log.columns["N_l"][-2] and _finite(log.columns)
+    assert log.columns["dpsi"][-1] > 0.0  # turning left
+
+
+def test_a_fall_ends_the_run():
+    doc = _z1(initial={"q0_deg": 5.0}, plant={}, duration=5.0)
+    log = run_scenario3d(parse_scenario(doc)).log
+    assert log.status == "fallen" and log.t_end < 5.0
+    assert abs(log.columns["q0"][-1]) > math.radians(30.0) >= abs(log.columns["q0"][-2])
+
+
+def test_a_policy_plugs_in():
+    """Any (t, state) -> torques callable drives the run (the 3D controller's hook)."""
+    from twmm_wbc.sim.runner3d import build_plant, initial_state
+
+    sc = parse_scenario(_z1(duration=0.2))
+    plant = build_plant(sc)
+    seen = []
+
+    def policy(t, state):
+        seen.append((t, state.v))
+        hold = plant.robot.generalized_gravity(state.chart())[3:]
+        return 1.0, 1.0, hold
+
+    log = run_policy(plant, policy, initial_state(sc), sc.duration)
+    assert len(seen) == 201 and seen[0] == (0.0, 0.5)
+    assert np.all(log.columns["tau_r"] == 1.0) and log.columns["v"][-1] > 0.5  # it sped up

@@ -1,0 +1,85 @@
+"""3D scenarios (robot = NAME): parsed with the named robot's ranges, every error a key path."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from twmm_wbc.sim.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
+from twmm_wbc.sim.scenario3d import ARM_GRAVITY_HOLD, Scenario3D
+
+EXAMPLES = __import__("pathlib").Path(__file__).resolve().parent.parent / "examples" / "scenarios"
+
+
+def test_a_robot_key_makes_a_3d_scenario_and_none_keeps_the_planar_one():
+    sc = parse_scenario({"robot": "z1", "duration": 1.0, "initial": {"v": 0.5, "psi_deg": 90},
+                         "commands": {"tau_r": 1.0}, "plant": {"mu": 0.8}})  # fmt: skip
+    assert isinstance(sc, Scenario3D) and sc.kind == "3d" and sc.robot == "z1"
+    assert sc.initial["v"] == 0.5 and sc.initial["psi"] == pytest.approx(math.pi / 2)
+    assert sc.commands["tau_r"](0.3)[0] == 1.0 and sc.commands["tau_l"](0.3)[0] == 0.0
+    assert sc.commands["arm"] == ARM_GRAVITY_HOLD and sc.plant["mu"] == 0.8
+    assert sc.fall_limit == pytest.approx(math.radians(30.0))
+    assert isinstance(parse_scenario({"duration": 1.0}), Scenario)
+
+
+def test_equilibrium_pitch_and_per_joint_arm_signals():
+    from twmm_wbc.sim.robots3d import load_robot3d
+
+    q = [0.0, 30.0, -30.0, 0.0, 0.0, 0.0]
+    arm = [0.0, {"kind": "ramp", "start": 0.0, "stop": 1.0, "to": 5.0}, 0.0, 0.0, 0.0, 0.0]
+    sc = parse_scenario({"robot": "z1", "initial": {"q0_deg": "equilibrium", "q_deg": q},
+                         "commands": {"arm": arm}})  # fmt: skip
+    expected = load_robot3d("z1").static_equilibrium_pitch([math.radians(v) for v in q])
+    assert sc.initial["q0"] == pytest.approx(expected, abs=1e-12)
+    assert sc.commands["arm"][1](0.5)[0] == pytest.approx(2.5)
+
+
+def test_the_panda_defaults_to_its_zero_posture_within_its_limits():
+    sc = parse_scenario({"robot": "panda"})
+    assert sc.initial["q"][3] < 0.0  # joint 4 excludes 0: the nearest limit
+
+
+@pytest.mark.parametrize("path", sorted(EXAMPLES.glob("z1-*.toml")), ids=lambda p: p.stem)
+def test_the_shipped_3d_examples_load(path):
+    sc = load_scenario(path)
+    assert isinstance(sc, Scenario3D) and sc.name == path.stem
+
+
+@pytest.mark.parametrize(
+    ("doc", "needle"),
+    [
+        ({"robot": "r2d2"}, "scenario.robot: 'r2d2' is not one of paper, kinova, panda, ur5, z1"),
+        ({"robot": 3}, "scenario.robot: 3 (not a name) is not one of paper"),
+        ({"robot": "z1", "initial": {"q_deg": [0.0, 0.0, 0.0]}},
+         "scenario.initial.q_deg: expected a list of 6 angles in degrees, one per joint"),
+        ({"robot": "z1", "initial": {"q_deg": [0.0, 0.0, 0.0, 0.0, 0.0, 170.0]}},
+         "scenario.initial.q_deg[5]: must be in [-160, 160] deg"),
+        ({"robot": "z1", "plant": {"mu": 0.0}}, "scenario.plant.mu: must be in (0, 2]"),
+        ({"robot": "z1", "plant": {"mu": -0.3}}, "scenario.plant.mu: must be in (0, 2]"),
+        ({"robot": "z1", "plant": {"friction": 0.8}}, "scenario.plant: unknown key 'friction'"),
+        ({"robot": "z1", "speed": 1.0}, "scenario: unknown key 'speed'"),
+        ({"robot": "z1", "initial": {"dx": 1.0}}, "scenario.initial: unknown key 'dx'"),
+        ({"robot": "z1", "commands": {"v": 1.0}}, "scenario.commands: unknown key 'v'"),
+        ({"robot": "z1", "commands": {"tau_r": 25.0}},
+         "scenario.commands.tau_r: must be in [-20, 20] N m"),
+        ({"robot": "z1", "commands": {"tau_l": {"kind": "hold"}}},
+         "scenario.commands.tau_l.kind: 'hold' is not one of constant, step, ramp, sine"),
+        ({"robot": "z1", "commands": {"arm": "limp"}}, "scenario.commands.arm: 'limp' is not"),
+        ({"robot": "z1", "commands": {"arm": [0.0, 0.0]}},
+         "scenario.commands.arm: expected 'gravity-hold' or a list of 6 torque signals"),
+        ({"robot": "z1", "commands": {"arm": [0.0, 61.0, 0.0, 0.0, 0.0, 0.0]}},
+         "scenario.commands.arm[1]: must be in [-60, 60] N m"),
+        ({"robot": "z1", "controller": {"balancer": "pd"}},
+         "scenario.controller: unknown key 'balancer' for a 3D scenario"),
+        ({"robot": "z1", "initial": {"q0_deg": "upright"}},
+         "scenario.initial.q0_deg: expected a number in deg or 'equilibrium'"),
+        ({"robot": "z1", "initial": {"v": 9.0}}, "scenario.initial.v: must be in [-5, 5] m/s"),
+        ({"robot": "z1", "initial": {"psi_deg": math.inf}}, "scenario.initial.psi_deg: must be"),
+        ({"robot": "z1", "duration": 0.0}, "scenario.duration: must be in (0, "),
+    ],
+)  # fmt: skip
+def test_bad_3d_keys_name_their_path(doc, needle):
+    with pytest.raises(ScenarioError) as exc:
+        parse_scenario(doc)
+    assert needle in str(exc.value)
