@@ -31,7 +31,9 @@ import pytest
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.sim.experiments import run_scenario
 from twmm_wbc.sim.logio import _jsonable
+from twmm_wbc.sim.runner3d import run_scenario3d
 from twmm_wbc.sim.scenario import ScenarioError, load_scenario, tomllib
+from twmm_wbc.sim.scenario3d import Scenario3D
 from twmm_wbc.sim.scenario_ranges import MAX_TICKS, RANGES, plant_limits
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -50,7 +52,8 @@ SIGNAL_PARAMS = ("value", "time", "before", "after", "start", "stop", "from", "t
 KEYS = ("name", "description", "duration", "dt", "initial", "commands", "controller",
         "model_errors", "sensors", "disturbances", "plant", "q0_deg", "q_deg", "x", "dx",
         "rate", "noise", "delay", "dropouts", "payload", "l0", "link_masses", "force", "link",
-        "extra", "kind")  # fmt: skip
+        "extra", "kind", "robot", "mu", "tau_r", "tau_l", "arm", "psi_deg", "v",
+        "dpsi_deg")  # fmt: skip
 
 
 # ------------------------------------------------------------------------------ documents
@@ -62,7 +65,15 @@ def base_texts() -> list[str]:
     ]
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     texts.append(readme.split("### Scenario files")[1].split("```toml")[1].split("```")[0])
+    texts.append(BASE_3D.read_text(encoding="utf-8"))
     return texts
+
+
+#: the 3D base document (robot = "z1"): the 3D keys of RANGES are mutated in it
+BASE_3D = ROOT / "examples" / "scenarios" / "z1-open-loop-turn.toml"
+#: RANGES keys of the 3D scenarios only (sim/scenario3d.py)
+KEYS_3D = ("initial.y", "initial.psi_deg", "initial.v", "initial.dpsi_deg",
+           "commands.tau_r/tau_l", "commands.arm[i]", "plant.mu")  # fmt: skip
 
 
 def toml_value(v) -> str:
@@ -245,10 +256,40 @@ def _put(data: dict, path: tuple, value) -> None:
     data[path[-1]] = value
 
 
+def boundary_mutation_3d(rng: random.Random, data: dict, key: str) -> None:
+    """Set one 3D key of RANGES, in the 3D base document, to a value at its range's edge
+    (the z1's bounds: its wheel and joint torque limits)."""
+    from twmm_wbc.sim.robots3d import load_robot3d
+    from twmm_wbc.sim.scenario3d import spatial_limits
+
+    data.clear()
+    data.update(tomllib.loads(BASE_3D.read_text(encoding="utf-8")))
+    lim = spatial_limits(load_robot3d("z1"))
+    r = RANGES[key]
+    i = rng.randrange(lim.n_arm)
+    lo, hi = r.bounds(lim, i)
+    inside = [lo + (hi - lo) * f for f in (1e-9, 0.5, 1 - 1e-9)]
+    inside += ([] if r.open_lo else [lo]) + ([] if r.open_hi else [hi])
+    b = rng.choice(inside * 3 + [lo - abs(lo) * 1e-6 - 1e-9, hi + abs(hi) * 1e-6 + 1e-9])
+    if key == "commands.tau_r/tau_l":
+        _put(data, ("commands", rng.choice(["tau_r", "tau_l"])), rng.choice([
+            b, {"kind": "step", "time": 0.01, "after": b},
+            {"kind": "sine", "amplitude": b / 2, "offset": b / 2, "frequency": 2.0}]))  # fmt: skip
+    elif key == "commands.arm[i]":
+        arm = [0.0] * lim.n_arm
+        arm[i] = b
+        _put(data, ("commands", "arm"), arm)
+    else:
+        _put(data, tuple(key.split(".")), b)
+
+
 def boundary_mutation(rng: random.Random, data: dict) -> None:
     """Set one key of RANGES to a value at its range's edge (the accepted ones must run)."""
     lim = plant_limits()
     key = rng.choice(list(RANGES))
+    if key in KEYS_3D:
+        boundary_mutation_3d(rng, data, key)
+        return
     i = rng.randrange(lim.n_arm)
     b = boundary_value(rng, key, i)
     sensor = rng.choice(["q0", "dq0"])
@@ -385,11 +426,14 @@ def check_document(raw: bytes, path: Path, run_cap: float = RUN_CAP) -> tuple[st
             return "load", f"unbounded run: duration {sc.duration} s at dt {sc.dt} s"
         json.dumps(_jsonable(sc.source))  # what run.json writes of the scenario
         short = dataclasses.replace(sc, duration=min(sc.duration, run_cap))
-        res = run_scenario(short)
+        res = run_scenario3d(short) if isinstance(sc, Scenario3D) else run_scenario(short)
     except TwmmInputError:
         return "ok", "ran"
     except Exception as exc:
         return "run", f"{type(exc).__name__}: {str(exc)[:200]}"
+    if isinstance(sc, Scenario3D) and not all(np.all(np.isfinite(v))
+                                              for v in res.log.columns.values()):  # fmt: skip
+        return "run", "non-finite values in a 3D log"
     taus = [c for c in res.log.columns if c.startswith("tau")]
     if not all(np.all(np.isfinite(res.log.columns[c])) for c in taus):
         return "run", "non-finite torques"
