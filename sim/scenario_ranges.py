@@ -144,7 +144,7 @@ class Range:
         """The range as text, e.g. ``(0, 600] s``."""
         lo, hi = self.bounds(lim, i)
         return (f"{'(' if self.open_lo else '['}{lo:.4g}, {hi:.4g}{')' if self.open_hi else ']'}"
-                f" {self.unit}").rstrip()  # fmt: skip
+                f" {self.unit}")  # fmt: skip
 
     def check(self, path: str, value, lim: Limits | None = None, i: int = 0,
               shown: str | None = None) -> float:  # fmt: skip
@@ -261,7 +261,7 @@ RANGES: dict[str, Range] = {
     "commands.arm[i]": Range(lambda lim, i: -lim.arm_effort[i], lambda lim, i: lim.arm_effort[i],
                              "N m", "3D: the arm joint's torque limit; beyond it the plant "
                              "would clip"),
-    "plant.mu": Range(0.0, 2.0, "", "3D: the ground's friction coefficient; rubber on dry "
+    "plant.mu": Range(0.0, 2.0, "N/N", "3D: the ground's friction coefficient; rubber on dry "
                       "asphalt is ~0.8-1, above 2 no real ground", open_lo=True),
 }  # fmt: skip
 

@@ -77,7 +77,7 @@ def test_slip_and_lift_off_end_the_run_like_a_fall(tmp_path, capsys, example, st
             'robot = "z1"\n[initial]\nq_deg = [0.0, 0.0]\n',
             "scenario.initial.q_deg: expected a list",
         ),
-        ('robot = "z1"\n[plant]\nmu = 0.0\n', "scenario.plant.mu: must be in (0, 2]"),
+        ('robot = "z1"\n[plant]\nmu = 0.0\n', "scenario.plant.mu: must be in (0, 2] N/N"),
         ('robot = "z1"\n[commands]\ntau_x = 1.0\n', "scenario.commands: unknown key 'tau_x'"),
     ],
 )
