@@ -69,3 +69,22 @@ def test_record_html3d_holds_the_grid_the_path_and_the_animation(tmp_path, z1):
     for name in (b"floor/grid", b"floor/path", b"robot/body", b"robot/arm/link2"):
         assert name in text, name
     assert b"set_animation" in text and b"animations" in text
+
+
+def test_the_live_viewer_serves_the_run_on_loopback(z1):
+    """--meshcat for a 3D run: a meshcat server on loopback answers, the rows are shown at
+    the frame rate of simulated time and the path trace grows with them."""
+    import urllib.request
+
+    from twmm_wbc.sim.viewer3d import LiveViewer3D
+
+    live = LiveViewer3D(z1, fps=10.0, trace_every=2)
+    try:
+        assert live.url.startswith("http://127.0.0.1:")
+        for k in range(101):  # 0.1 s of ticks at 1 kHz: 2 frames at 10 fps (t = 0 and 0.1)
+            live.update(_row(z1, t=k * 1e-3, x=0.5 * k * 1e-3, psi=0.2 * k * 1e-3))
+        assert live._frames == 2 and live._xs == pytest.approx([0.0, 0.05])
+        with urllib.request.urlopen(live.url, timeout=10) as resp:
+            assert resp.status == 200
+    finally:
+        live.close()
