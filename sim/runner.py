@@ -147,6 +147,37 @@ class _Kept:
         return {name: data[j] for j, name in enumerate(names)}
 
 
+class RowStream:
+    """A run's rows on their way: gathered in blocks of :data:`BLOCK_ROWS`, each block passed
+    to every sink and to the bounded in-memory copy (``kept``).
+
+    Args:
+        n_cols: columns per row; capacity: rows the in-memory copy keeps before it decimates;
+        sinks: callables taking a block (rows x columns).
+    """
+
+    def __init__(self, n_cols: int, capacity: int, sinks: Sequence[Sink]):
+        self.kept = _Kept(capacity, n_cols)
+        self.sinks = tuple(sinks)
+        self.rows: list[list[float]] = []
+
+    def add(self, row: list[float]) -> None:
+        """Add one row (a tick); a full block goes on."""
+        self.rows.append(row)
+        if len(self.rows) == BLOCK_ROWS:
+            self.flush()
+
+    def flush(self) -> None:
+        """Pass on the rows gathered so far (none: nothing)."""
+        if not self.rows:
+            return
+        block = np.array(self.rows, dtype=float)
+        self.rows.clear()
+        for sink in self.sinks:
+            sink(block)
+        self.kept.add(block)
+
+
 def run_closed_loop(
     plant: Plant,
     controller: WholeBodyController,
@@ -190,16 +221,8 @@ def run_closed_loop(
     extra = estimator_columns(controller)
     names = log_columns(robot.n_arm, extra)
     capacity = n_steps + 1 if keep_rows is None else min(keep_rows, n_steps + 1)
-    kept = _Kept(capacity, len(names))
-    rows: list[list[float]] = []
-
-    def flush() -> None:
-        block = np.array(rows, dtype=float)
-        rows.clear()
-        for sink in sinks:
-            sink(block)
-        kept.add(block)
-
+    stream = RowStream(len(names), capacity, sinks)
+    kept = stream.kept
     fallen = False
     saturated = 0
     ctrl_time = 0.0
@@ -235,19 +258,16 @@ def run_closed_loop(
         if extra:
             row += [log.get(key, nan) for key in extra[:-1]]
             row.append(robot.payload_mass)
-        rows.append(row)
+        stream.add(row)
         if on_tick is not None:
             on_tick(dict(zip(names, row, strict=True)))
-        if len(rows) == BLOCK_ROWS:
-            flush()
         if controller.fallen or k == n_steps or controller.status == "sensor-fault":
             break
         info = plant.step(tau.tau_w, tau.tau_arm)
         saturated += int(info.saturated)
         if progress is not None and k % 100 == 0:
             progress(t / duration)
-    if rows:
-        flush()
+    stream.flush()
     if progress is not None:
         progress(t / duration)
     status = "fallen" if fallen else (

@@ -24,7 +24,7 @@ from twmm_wbc.spatial_state import SpatialState
 
 from .contact import LIFT_OFF, OK, SLIP, WheelContact
 from .plant3d import Plant3D
-from .runner import BLOCK_ROWS, KEEP_ROWS, Sink, _Kept
+from .runner import KEEP_ROWS, RowStream, Sink
 
 #: A policy: (t [s], state) -> (tau_r, tau_l [N m], tau_arm [N m], one per arm joint).
 Policy = Callable[[float, SpatialState], tuple[float, float, np.ndarray]]
@@ -187,15 +187,8 @@ def run_policy(
     names = log_columns3d(plant.robot.n_arm)
     n_steps = round(duration / plant.dt)
     capacity = n_steps + 1 if keep_rows is None else min(keep_rows, n_steps + 1)
-    kept = _Kept(capacity, len(names))
-    rows: list[list[float]] = []
-
-    def flush() -> None:
-        block = np.array(rows, dtype=float)
-        rows.clear()
-        for sink in sinks:
-            sink(block)
-        kept.add(block)
+    stream = RowStream(len(names), capacity, sinks)
+    kept = stream.kept
 
     status, wheel, t, saturated = "ok", None, 0.0, 0
     for k in range(n_steps + 1):
@@ -211,11 +204,9 @@ def run_policy(
             tau, contact = (info.tau_r, info.tau_l, info.tau_arm), info.contact
             saturated += int(info.saturated)
         row = _row(t, plant.robot, state, tau, contact)
-        rows.append(row)
+        stream.add(row)
         if on_tick is not None:
             on_tick(dict(zip(names, row, strict=True)))
-        if len(rows) == BLOCK_ROWS:
-            flush()
         if contact.status != OK:
             status, wheel = contact.status, contact.wheel
             break
@@ -226,8 +217,7 @@ def run_policy(
             break
         if progress is not None and k % 100 == 0:
             progress(t / duration)
-    if rows:
-        flush()
+    stream.flush()
     if progress is not None:
         progress(t / duration)
     ev = plant.contact_event

@@ -80,6 +80,37 @@ def assemble(urdf_text: str, source: str) -> tuple[pin.Model, Joints]:
     return model, Joints(model.getJointId(BASE_JOINT), pitch, wheels, arm)
 
 
+def serial_chain(m: pin.Model, body: int, wheels: list[int], source: str) -> list[int]:
+    """The joints of the one serial chain the body carries besides the wheels, from the body
+    outwards.
+
+    Args:
+        m: the model; body: the joint carrying the body; wheels: the wheel joints;
+        source: what the messages name as the origin (``"urdf"``, ``"model"``).
+
+    Raises:
+        RobotDescriptionError: the body carries no or several joints besides the wheels, or a
+            joint of the chain has several children.
+    """
+    first = [j for j in range(1, m.njoints) if m.parents[j] == body and j not in wheels]
+    if len(first) != 1:
+        raise RobotDescriptionError(
+            f"{source}: the body must carry exactly one arm joint besides the wheels, found "
+            f"{[m.names[j] for j in first]}"
+        )
+    chain = first
+    while True:
+        kids = [j for j in range(1, m.njoints) if m.parents[j] == chain[-1]]
+        if not kids:
+            return chain
+        if len(kids) > 1:
+            raise RobotDescriptionError(
+                f"{source}: the arm must be a serial chain; joint {m.names[chain[-1]]!r} has "
+                f"children {[m.names[j] for j in kids]}"
+            )
+        chain.append(kids[0])
+
+
 def find_arm(model: pin.Model, body: int, wheels: list[int]) -> list[int]:
     """The arm's joint ids from the body outwards, checking the arm's rules.
 
@@ -93,23 +124,7 @@ def find_arm(model: pin.Model, body: int, wheels: list[int]) -> list[int]:
             of the arm has several children, or a wheel or arm joint is not revolute about +y.
     """
     m = model
-    first = [j for j in range(1, m.njoints) if m.parents[j] == body and j not in wheels]
-    if len(first) != 1:
-        raise RobotDescriptionError(
-            f"urdf: the body must carry exactly one arm joint besides the wheels, found "
-            f"{[m.names[j] for j in first]}"
-        )
-    chain = first
-    while True:
-        kids = [j for j in range(1, m.njoints) if m.parents[j] == chain[-1]]
-        if not kids:
-            break
-        if len(kids) > 1:
-            raise RobotDescriptionError(
-                f"urdf: the arm must be a serial chain; joint {m.names[chain[-1]]!r} has "
-                f"children {[m.names[j] for j in kids]}"
-            )
-        chain.append(kids[0])
+    chain = serial_chain(m, body, wheels, "urdf")
     for j in chain + wheels:
         kind = m.joints[j].shortname()
         if kind not in _REVOLUTE_Y:

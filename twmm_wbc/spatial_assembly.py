@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from .assembly import serial_chain
 from .description import WHEEL_JOINTS
 from .errors import RobotDescriptionError
 
@@ -137,23 +138,7 @@ def find_spatial_arm(model: pin.Model, body: int, wheels: list[int]) -> list[int
             raise RobotDescriptionError(
                 f"model: wheel joint {m.names[j]!r} carries joints {[m.names[k] for k in kids]}"
             )
-    first = [j for j in range(1, m.njoints) if m.parents[j] == body and j not in wheels]
-    if len(first) != 1:
-        raise RobotDescriptionError(
-            f"model: the body must carry exactly one arm joint besides the wheels, found "
-            f"{[m.names[j] for j in first]}"
-        )
-    chain = first
-    while True:
-        kids = [j for j in range(1, m.njoints) if m.parents[j] == chain[-1]]
-        if not kids:
-            break
-        if len(kids) > 1:
-            raise RobotDescriptionError(
-                f"model: the arm must be a serial chain; joint {m.names[chain[-1]]!r} has "
-                f"children {[m.names[j] for j in kids]}"
-            )
-        chain.append(kids[0])
+    chain = serial_chain(m, body, wheels, "model")
     for j in chain:
         check_arm_joint(m.names[j], m.joints[j].shortname())
     return chain
