@@ -7,10 +7,12 @@ in :mod:`twmm_wbc.sim`. See ``docs/architecture.md``.
 """
 
 # importing the controller registers the built-in parts
+from .cog_task3d import SpatialCoGGains, SpatialCoGTask
 from .controller import Command, ControllerConfig, Torques, WholeBodyController
 from .errors import FallDetected, PlantError, RobotDescriptionError, TwmmError, TwmmInputError
 from .estimation import PayloadRLS, PayloadRLSConfig
 from .interfaces import ArmTask, Balancer, Estimator, EstimatorInput, PitchModelSource
+from .lateral import LateralGains, LateralMargin
 from .model import ArmCoG, Robot, RobotTerms, default_urdf_path, load_robot, robot_from_params
 from .mount import BaseParams, load_preset, mount_arm
 from .params import RobotParams, make_urdf
@@ -25,6 +27,11 @@ from .registry import (
     register_estimator,
     register_pitch_model,
 )
+from .spatial_controller import (
+    SpatialCommand,
+    SpatialControllerConfig,
+    SpatialWholeBodyController,
+)
 from .spatial_model import (
     EEKinematics,
     SpatialCoG,
@@ -35,6 +42,7 @@ from .spatial_model import (
 from .spatial_state import SpatialState
 from .state import PhysicalState
 from .vdip import VDIPState
+from .yaw import YawGains, YawLoop
 
 __version__ = "0.2.0"
 
@@ -53,6 +61,8 @@ __all__ = [
     "Estimator",
     "EstimatorInput",
     "FallDetected",
+    "LateralGains",
+    "LateralMargin",
     "PayloadRLS",
     "PayloadRLSConfig",
     "PhysicalState",
@@ -64,13 +74,20 @@ __all__ = [
     "RobotParams",
     "RobotTerms",
     "SpatialCoG",
+    "SpatialCoGGains",
+    "SpatialCoGTask",
+    "SpatialCommand",
+    "SpatialControllerConfig",
     "SpatialRobot",
     "SpatialState",
+    "SpatialWholeBodyController",
     "Torques",
     "TwmmError",
     "TwmmInputError",
     "VDIPState",
     "WholeBodyController",
+    "YawGains",
+    "YawLoop",
     "__version__",
     "default_urdf_path",
     "load_preset",

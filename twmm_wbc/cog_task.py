@@ -148,19 +148,22 @@ def workspace_command(gains, cmd, pos, vel, S, work):
     """x_ddot_ref of eq. 50 into ``work[REF]``, and ``work[XDD] = x_ddot_ref + d_hat`` with the
     workspace DOB (state ``S``, unit nominal mass) updated with the CoG velocity.
 
-    ``cmd`` = (x, z [m], dx, dz [m/s], ddx, ddz [m/s^2]) of the CoG command."""
+    ``cmd`` = (x, z [m], dx, dz [m/s], ddx, ddz [m/s^2]) of the CoG command: the positions,
+    rates and accelerations of the task's m rows (m = 2 here; the 3D task's m = 3,
+    :mod:`twmm_wbc.cog_task3d`)."""
     kp, kv = gains[KP], gains[KV]
-    for i in range(2):
-        work[REF, i] = cmd[4 + i] + kp * (cmd[i] - pos[i]) + kv * (cmd[2 + i] - vel[i])
+    m = pos.shape[0]
+    for i in range(m):
+        work[REF, i] = cmd[2 * m + i] + kp * (cmd[i] - pos[i]) + kv * (cmd[m + i] - vel[i])
     dob_update(S, vel)
-    for i in range(2):
+    for i in range(m):
         work[XDD, i] = work[REF, i] + S[D_HAT, i]
 
 
 @kernel
 def task_rhs(xdd, dJdq, drift, b):
     """b = x_ddot - J_dot q_dot (eq. 46), or x_ddot without the drift term (eq. 49)."""
-    for i in range(2):
+    for i in range(b.shape[0]):
         b[i] = xdd[i] - dJdq[i] if drift else xdd[i]
 
 
@@ -173,7 +176,7 @@ def check_solvable(det: float) -> None:
 @kernel
 def achieved_task(J, qdd, dJdq, drift, out):
     """The CoG acceleration a solution commands, J qdd (+ J_dot q_dot) [m/s^2]."""
-    for i in range(2):
+    for i in range(J.shape[0]):
         acc = dJdq[i] if drift else 0.0
         for k in range(J.shape[1]):
             acc += J[i, k] * qdd[k]

@@ -414,13 +414,7 @@ class Robot:
         (|m_arm x_cog| > m_body |c|) the pitch that comes closest, +-90 deg about the CoM's
         direction.
         """
-        cx, cz = self.body_com
-        r = math.hypot(cx, cz)
-        if not r * self.body_mass > 0.0:
-            return 0.0  # a body without a lever: no pitch moves the CoM
-        # c_x cos q0 + c_z sin q0 = r sin(q0 + phi), phi = atan2(c_x, c_z)
-        s = -self.arm_mass * x_cog / (self.body_mass * r)
-        return math.asin(max(-1.0, min(1.0, s))) - math.atan2(cx, cz)
+        return cog_equilibrium_pitch(self.body_mass, self.body_com, self.arm_mass, x_cog)
 
     def parameter_table(self) -> list[tuple[str, str, str]]:
         """(name, value, unit) rows describing the robot."""
@@ -459,6 +453,19 @@ class Robot:
         rows.append(("wheel torque limit", f"{self.wheel_effort:.4g}", "N m"))
         rows.append(("total mass", f"{self.total_mass:.6g}", "kg"))
         return rows
+
+
+def cog_equilibrium_pitch(body_mass: float, body_com, arm_mass: float, x_cog: float) -> float:
+    """The pitch [rad] of :meth:`Robot.cog_equilibrium_pitch` (also the 3D robot's) from the
+    body's mass [kg] and CoM (c_x, c_z) in the body frame [m], the arm's mass [kg] and its CoG
+    x in the vehicle frame [m]."""
+    cx, cz = body_com
+    r = math.hypot(cx, cz)
+    if not r * body_mass > 0.0:
+        return 0.0  # a body without a lever: no pitch moves the CoM
+    # c_x cos q0 + c_z sin q0 = r sin(q0 + phi), phi = atan2(c_x, c_z)
+    s = -arm_mass * x_cog / (body_mass * r)
+    return math.asin(max(-1.0, min(1.0, s))) - math.atan2(cx, cz)
 
 
 def load_robot(urdf: str | Path | None = None) -> Robot:

@@ -1,0 +1,104 @@
+"""The 3D CoG task: the planar task as its 2-row case, the closed-form 3-row solve."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from spatial_helpers import spatial_robot
+
+from twmm_wbc import load_robot
+from twmm_wbc.cog_task import CoGTask, check_solvable
+from twmm_wbc.cog_task3d import SpatialCoGGains, SpatialCoGTask, wpi_solve3
+from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.state import PhysicalState
+
+
+def test_two_rows_give_the_planar_tasks_accelerations():
+    """The paper's robot in 3D, the x and z rows: the same joint accelerations as the planar
+    CoGTask on the planar model, tick after tick (workspace DOB and null space included)."""
+    planar, spatial = load_robot(), spatial_robot("paper")
+    rng = np.random.default_rng(3)
+    p_task = CoGTask(3)
+    s_task = SpatialCoGTask(3, (0, 2))
+    assert s_task.null == "manipulability"
+    q = np.radians([-30.0, 88.0, 55.0])
+    first = True
+    for _ in range(20):
+        q0, dq0 = rng.uniform(-0.2, 0.2), rng.uniform(-0.5, 0.5)
+        q = q + rng.uniform(-0.05, 0.05, 3)
+        dq = rng.uniform(-1.0, 1.0, 3)
+        x, v = rng.uniform(-1, 1), rng.uniform(-1, 1)
+        meas = PhysicalState(x=x, theta_w=x / planar.R, q0=q0, q=q, dx=v, dq0=dq0, dq=dq)
+        qr, vr = planar.reduced(meas)
+        terms = planar.terms(qr, vr)
+        c = np.concatenate(([0.0, 0.0, 0.3, q0, 1.0, 2.0], q))
+        nu = np.concatenate(([v, 0.4, dq0], dq))
+        cog3 = spatial.arm_cog(c, nu)
+        np.testing.assert_allclose(cog3.pos[[0, 2]], terms.cog.pos, atol=1e-12)
+        if first:  # both hold the CoG at "reset"
+            p_task.reset(terms)
+            s_task.reset(cog3, q)
+            first = False
+        cmd = np.array([0.05, 0.4, 0.01, -0.02, 0.3, 0.1])
+        want = p_task.step(terms.cog, qr, vr, cmd)
+        s_task._cmd[:] = cmd
+        got = s_task.step(cog3, np.concatenate(([q0], q)), nu[2:])
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(s_task.wdob.d_hat, p_task.wdob.d_hat, rtol=1e-9, atol=1e-9)
+
+
+def test_three_row_solve_is_the_weighted_pseudo_inverse():
+    rng = np.random.default_rng(0)
+    for n1 in (4, 7, 8):
+        J = rng.normal(size=(3, n1))
+        w_inv = np.concatenate(([1e-3], rng.uniform(0.5, 2.0, n1 - 1)))
+        b, qn = rng.normal(size=3), rng.normal(size=n1)
+        Wi = np.diag(w_inv)
+        Jp = Wi @ J.T @ np.linalg.inv(J @ Wi @ J.T)
+        for project in (True, False):
+            out = np.empty(n1)
+            det = wpi_solve3(J, w_inv, b, qn, project, out)
+            check_solvable(det)
+            want = Jp @ (b - J @ qn) + qn if project else Jp @ b + qn
+            np.testing.assert_allclose(out, want, rtol=1e-10, atol=1e-12)
+            np.testing.assert_allclose(J @ out, b + (0 if project else J @ qn), atol=1e-10)
+
+
+def test_three_row_solve_refuses_a_singular_task():
+    J = np.zeros((3, 5))
+    J[0, 1] = J[2, 2] = 1.0  # no lateral row: the paper's arm
+    out = np.ones(5)
+    det = wpi_solve3(J, np.ones(5), np.ones(3), np.zeros(5), True, out)
+    assert not out.any()
+    with pytest.raises(np.linalg.LinAlgError, match="singular"):
+        check_solvable(det)
+
+
+def test_three_rows_meet_the_workspace_reference():
+    """On a spatial arm the solution realises x_ddot_ref + d_hat exactly: J qdd + dJ dq."""
+    robot = spatial_robot("z1")
+    rng = np.random.default_rng(1)
+    task = SpatialCoGTask(robot.n_arm, (0, 1, 2))
+    assert task.null == "posture"
+    lo, hi = np.maximum(robot.lower, -np.pi), np.minimum(robot.upper, np.pi)
+    q = 0.5 * (lo + hi) + rng.uniform(-0.2, 0.2, robot.n_arm)
+    c = np.concatenate(([0.0, 0.0, 0.0, 0.05, 0.0, 0.0], q))
+    nu = rng.uniform(-0.5, 0.5, robot.n)
+    cog = robot.arm_cog(c, nu)
+    task.reset(cog, q)
+    task._cmd[:3] = cog.pos + np.array([0.01, -0.02, 0.005])
+    qdd = task.step(cog, np.concatenate(([c[3]], q)), nu[2:])
+    want = task.x_ddot_ref + task.wdob.d_hat
+    np.testing.assert_allclose(cog.J @ qdd + cog.dJdq, want, atol=1e-9)
+    assert abs(qdd[0]) < 1e-2 * np.max(np.abs(qdd[1:]))  # the pitch weighted out
+
+
+def test_bad_settings_are_refused():
+    with pytest.raises(TwmmInputError, match="rows"):
+        SpatialCoGTask(3, (0, 1))
+    with pytest.raises(TwmmInputError, match="null"):
+        SpatialCoGTask(6, (0, 1, 2), SpatialCoGGains(null="manipulability"))
+    with pytest.raises(TwmmInputError, match="null"):
+        SpatialCoGGains(null="nope")
+    with pytest.raises(TwmmInputError, match="k_posture"):
+        SpatialCoGGains(k_posture=0.0)

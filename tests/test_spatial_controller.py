@@ -1,0 +1,150 @@
+"""The 3D whole-body controller on the exact Plant3D (issue 13, first step)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from control3d_helpers import exp1_like, exp2_like, figure_eight, robot_and_posture, run
+
+from twmm_wbc import Command, SpatialState
+from twmm_wbc.errors import TwmmError, TwmmInputError
+from twmm_wbc.sim.plant3d import Plant3D
+from twmm_wbc.sim.wrenches import ExternalWrench
+from twmm_wbc.spatial_controller import (
+    SpatialCommand,
+    SpatialControllerConfig,
+    SpatialWholeBodyController,
+)
+
+
+def _rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(x))))
+
+
+@pytest.mark.slow
+def test_figure_eight_tracks_speed_and_heading_rate():
+    """Issue 13 acceptance: heading-rate and speed error RMS < 0.05 after the first second,
+    |q0 - q0_cmd| < 1 deg, both normal forces above 20 % of static, the CoG held."""
+    r, w_of = figure_eight("paper")
+    assert not r.fallen and r.contact_event is None
+    after = r.after(1.0)
+    w_cmd = np.array([w_of(t) for t in r.t])
+    assert np.any(w_cmd > 0) and np.any(w_cmd < 0)  # both circles
+    w_err = _rms(r.dpsi[after] - w_cmd[after])
+    v_err = _rms(r.v[after] - 0.5)
+    pitch_err = math.degrees(float(np.max(np.abs(r.q0 - r.log["q0_cmd"]))))
+    n_min = float(min(r.N_r.min(), r.N_l.min())) / r.N_static
+    assert w_err < 0.05, w_err  # measured 0.023 rad/s (the reference model's 10 rad/s^2 switch)
+    assert v_err < 0.05, v_err  # measured 6e-5 m/s
+    assert pitch_err < 1.0, pitch_err  # measured 0.13 deg
+    assert n_min > 0.2, n_min  # measured 0.985
+    assert _rms(r.cog_error("xz")) < 3e-3
+    # the turn's radius: the heading turned by 2 pi in total, half each way
+    assert abs(r.psi[-1] - r.psi[0]) < 0.05
+
+
+@pytest.mark.slow
+def test_station_keeping_holds_position_and_heading():
+    """v = 0, w = 0 through a 20 N, 0.2 s push and a 20 N m yaw kick on the body: the base
+    comes back to where it was, heading included (the Z1: its CoG task has three rows)."""
+    robot, q = robot_and_posture("z1")
+    q0 = robot.static_equilibrium_pitch(q)
+    state0 = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm))
+    plant = Plant3D(robot)
+    plant.add_force(ExternalWrench("body", (20.0, 0.0, 0.0), start=0.5, duration=0.2,
+                                   point=(0.0, 0.0, 0.25)))  # fmt: skip
+    plant.add_force(ExternalWrench("body", (0.0, 0.0, 0.0), start=1.0, duration=0.2,
+                                   torque=(0.0, 0.0, 20.0)))  # fmt: skip
+    cmd = SpatialCommand(v=0.0, w=0.0)
+    r = run(robot, state0, lambda t: cmd, 10.0, plant=plant)
+    assert not r.fallen and r.contact_event is None
+    assert np.max(np.abs(r.x)) > 0.02 and np.max(np.abs(r.psi)) > 2e-3  # pushed away
+    # back within 2 cm 9.3 s after the push (measured 9 mm; it came 14 cm away)
+    assert abs(r.x[-1]) < 0.02 and abs(r.y[-1]) < 0.02, (r.x[-1], r.y[-1])
+    assert abs(r.psi[-1]) < 2e-3, r.psi[-1]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["z1", "panda"])
+def test_mounted_arm_tracks_exp2_pitch_sine(name):
+    """exp2-like (6 deg, 0.1 Hz about the static equilibrium, posture held): pitch max error
+    < 0.5 deg on the exact plant."""
+    r = exp2_like(name)
+    assert not r.fallen and r.contact_event is None
+    err = math.degrees(float(np.max(np.abs(r.q0 - r.log["q0_cmd"]))))
+    assert err < 0.5, err  # measured 0.18 (z1), 0.34 (panda) deg
+
+
+@pytest.mark.parametrize("name", ["z1", "panda"])
+def test_mounted_arm_holds_cog_through_exp1_motion(name):
+    """exp1-like (48 mm CoG x half-sine, pitch held): CoG RMS error < 3 mm over x, y, z."""
+    r = exp1_like(name)
+    assert not r.fallen and r.contact_event is None
+    moved = float(np.ptp(r.log["x_cog_cmd"]))
+    assert moved > 0.047  # the 48 mm motion was commanded
+    assert _rms(r.cog_error()) < 3e-3  # measured 0.7 (z1), 0.5 (panda) mm
+
+
+def test_too_fast_turn_is_limited_not_lost():
+    """A turn asked faster than the lateral margin allows: w is limited (the log's w_max and
+    w_ref below the command), the run ends balanced, no wheel lifts."""
+    robot, q = robot_and_posture("z1")
+    q0 = robot.static_equilibrium_pitch(q)
+    state0 = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm), v=1.5)
+    w_cmd = 6.0
+    cmd = SpatialCommand(v=1.5, w=w_cmd)
+    r = run(robot, state0, lambda t: cmd if t > 0.5 else SpatialCommand(v=1.5), 4.0)
+    assert not r.fallen and r.contact_event is None
+    late = r.after(3.0)
+    assert np.all(r.log["w_max"][late] < w_cmd)
+    assert np.all(r.log["w_ref"][late] < w_cmd)
+    assert np.mean(r.dpsi[late]) < 0.9 * w_cmd
+    assert float(min(r.N_r.min(), r.N_l.min())) / r.N_static > 0.2
+    assert np.min(r.log["margin"]) > 0.4
+
+
+def test_paper_robot_has_no_lateral_row():
+    """The paper's arm turns about the pitch axis only: the CoG task has the x and z rows and
+    refuses a y target, naming it."""
+    robot, q = robot_and_posture("paper")
+    ctrl = SpatialWholeBodyController(robot)
+    ctrl.reset(SpatialState(q=q, dq=np.zeros(3)))
+    assert ctrl.command_fields == {"x_cog", "z_cog", "dx_cog", "dz_cog", "ddx_cog", "ddz_cog"}
+    with pytest.raises(TwmmInputError, match=r"command\.y_cog"):
+        ctrl.step(SpatialState(q=q, dq=np.zeros(3)), SpatialCommand(y_cog=0.01))
+    z1, _ = robot_and_posture("z1")
+    assert "y_cog" in SpatialWholeBodyController(z1).command_fields
+
+
+def test_bad_input_names_the_field():
+    robot, q = robot_and_posture("paper")
+    meas = SpatialState(q=q, dq=np.zeros(3))
+    ctrl = SpatialWholeBodyController(robot)
+    with pytest.raises(TwmmError, match="reset"):
+        ctrl.step(meas)
+    ctrl.reset(meas)
+    with pytest.raises(TwmmInputError, match=r"command\.q0"):
+        ctrl.step(meas, Command(v=0.1, q0=0.0))
+    with pytest.raises(TwmmInputError, match=r"command\.w"):
+        ctrl.step(meas, Command(v=0.1, w=float("nan")))
+    with pytest.raises(TwmmInputError, match=r"command\.x_cog"):
+        ctrl.step(meas, SpatialCommand(x_cog="a"))
+    with pytest.raises(TwmmInputError, match=r"command\.q_arm"):
+        ctrl.step(meas, Command(q_arm=np.zeros(3)))
+    with pytest.raises(TwmmInputError, match="measurement"):
+        ctrl.step(object())
+    with pytest.raises(TwmmInputError, match="arm_task"):
+        SpatialControllerConfig(arm_task="qp")
+    with pytest.raises(TwmmInputError, match="cutoff_joint"):
+        SpatialControllerConfig(cutoff_joint=-1.0)
+
+
+def test_falls_to_zero_torque():
+    robot, q = robot_and_posture("paper")
+    ctrl = SpatialWholeBodyController(robot)
+    ctrl.reset(SpatialState(q=q, dq=np.zeros(3)))
+    tau = ctrl.step(SpatialState(q0=math.radians(40.0), q=q, dq=np.zeros(3)))
+    assert ctrl.status == "fallen" and tau.tau_r == tau.tau_l == 0.0
+    assert not tau.tau_arm.any()

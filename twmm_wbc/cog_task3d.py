@@ -1,0 +1,299 @@
+"""The CoG task in 3D: the arm moves its CoG (x, y, z) in the vehicle frame, pitch weighted out.
+
+The planar task of :mod:`twmm_wbc.cog_task` on m rows of the arm CoG's 3 x (1 + n) Jacobian
+(:meth:`~twmm_wbc.spatial_model.SpatialRobot.arm_cog`): m = 3 for a spatial arm, m = 2 (the x
+and z rows) for an arm whose joints all turn about the pitch axis, such as the paper's, whose
+CoG cannot move sideways (its y row is zero, and J W^-1 J^T of the three rows singular):
+
+    q_ddot_ref = J+ (x_ddot_ref - J_dot q_dot) + (I - J+ J) q_ddot_null          (eq. 46)
+
+with J+ = W^-1 J^T (J W^-1 J^T)^-1 (eq. 47), W = diag(w11, 1..1) (eq. 48), the workspace PD of
+eq. 50 and the workspace DOB, all by the planar kernels (one implementation, generic in m). The
+m x m inverse is closed form: the planar 2 x 2 kernel for m = 2, the adjugate for m = 3. The
+null-space term is the planar manipulability gradient (eq. 51, 54; its analytic Hessian holds
+only for a planar chain) for m = 2, else a joint posture: q_ddot_null = k_post (q_post - q) -
+k_nv dq, the posture the one at reset.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .cog_task import (
+    DRIFT,
+    KNP,
+    PROJECT,
+    REF,
+    RHS,
+    XDD,
+    achieved_task,
+    check_solvable,
+    null_space_reference,
+    task_rhs,
+    workspace_command,
+    wpi_solve,
+)
+from .errors import TwmmInputError
+from .jit import kernel
+from .observers import TAU_PREV, DisturbanceObserver
+from .validation import as_scalar, one_of, positive, positive_fields, positive_vector
+
+#: Null-space terms: the planar manipulability gradient (2 rows only) or a joint posture.
+NULL_TERMS = ("auto", "manipulability", "posture")
+#: Task rows: "auto" (3 if the arm can move its CoG sideways, else x and z), "xz", "xyz".
+ROW_CHOICES = ("auto", "xz", "xyz")
+#: The spatial command fields of the CoG task by row name.
+_AXES = ("x", "y", "z")
+
+
+@dataclass(frozen=True)
+class SpatialCoGGains:
+    """Parameters of the 3D CoG task (the planar ones of Table 4 where they exist).
+
+    Attributes:
+        kp [1/s^2], kv [1/s]: workspace PD (eq. 50).
+        w11: weight of the passive pitch in W (eq. 48).
+        knp: null-space manipulability gain (eq. 51; 2 rows only).
+        knv: null-space velocity damping per arm joint [1/s] (resized to the arm; the
+            planar 80, 20, 20 for the paper's arm).
+        k_posture [1/s^2]: the posture term's stiffness (``null="posture"``).
+        cutoff_workspace [rad/s]: workspace DOB (Table 4: 5).
+        project_null, drift: as :class:`~twmm_wbc.cog_task.CoGGains`.
+        null: "manipulability", "posture", or "auto" (manipulability with 2 rows, else
+            posture).
+        rows: "xz", "xyz" or "auto" (see the module docstring).
+    """
+
+    kp: float = 225.0
+    kv: float = 30.0
+    w11: float = 1000.0
+    knp: float = 2000.0
+    knv: tuple[float, ...] = (80.0, 20.0, 20.0)
+    k_posture: float = 25.0
+    cutoff_workspace: float = 5.0
+    project_null: bool = True
+    drift: bool = True
+    null: str = "auto"
+    rows: str = "auto"
+
+    def __post_init__(self) -> None:
+        positive_fields(self, "kp", "kv", "w11", "knp", "k_posture", "cutoff_workspace")
+        positive_vector("knv", self.knv)
+        one_of("null", self.null, NULL_TERMS)
+        one_of("rows", self.rows, ROW_CHOICES)
+
+
+@kernel
+def wpi_solve3(J, w_inv, b, qn, project, out):
+    """The 3-row eq. 46-47: out = J+ (b - J qn) + qn (or J+ b + qn), the 3 x 3
+    A = J W^-1 J^T inverted by its adjugate. Returns det(A); for a singular A (det not above
+    1e-12 times the product of its diagonal, which bounds it) ``out`` is zeroed."""
+    n1 = J.shape[1]
+    a = 0.0
+    b01 = 0.0
+    b02 = 0.0
+    d = 0.0
+    e = 0.0
+    f = 0.0
+    r0 = b[0]
+    r1 = b[1]
+    r2 = b[2]
+    for k in range(n1):
+        w = w_inv[k]
+        j0 = J[0, k]
+        j1 = J[1, k]
+        j2 = J[2, k]
+        a += j0 * w * j0
+        b01 += j0 * w * j1
+        b02 += j0 * w * j2
+        d += j1 * w * j1
+        e += j1 * w * j2
+        f += j2 * w * j2
+        if project:
+            q = qn[k]
+            r0 -= j0 * q
+            r1 -= j1 * q
+            r2 -= j2 * q
+    c00 = d * f - e * e  # the adjugate (symmetric)
+    c01 = b02 * e - b01 * f
+    c02 = b01 * e - b02 * d
+    c11 = a * f - b02 * b02
+    c12 = b01 * b02 - a * e
+    c22 = a * d - b01 * b01
+    det = a * c00 + b01 * c01 + b02 * c02
+    if not det > 1e-12 * a * d * f:  # singular (or NaN): the caller raises
+        for k in range(n1):
+            out[k] = 0.0
+        return 0.0
+    y0 = (c00 * r0 + c01 * r1 + c02 * r2) / det
+    y1 = (c01 * r0 + c11 * r1 + c12 * r2) / det
+    y2 = (c02 * r0 + c12 * r1 + c22 * r2) / det
+    for k in range(n1):
+        out[k] = w_inv[k] * (J[0, k] * y0 + J[1, k] * y1 + J[2, k] * y2) + qn[k]
+    return det
+
+
+@kernel
+def posture_reference(k_post, knv, posture, q, dq, qn):
+    """The posture null-space term over (q0, arm) into ``qn``: none for the pitch, arm joint
+    k gets ``k_post (posture_k - q_k) - knv_k dq_k`` [rad/s^2]."""
+    qn[0] = 0.0
+    for k in range(1, qn.shape[0]):
+        qn[k] = k_post * (posture[k - 1] - q[k]) - knv[k - 1] * dq[k]
+
+
+@kernel
+def wpi_tick3(gains, k_post, use_posture, cmd, pos, vel, J, dJdq, q, dq, w_inv, knv, posture,
+              S, work, qn, out):  # fmt: skip
+    """One tick of the m-row task (m = 2 or 3) in one call: eq. 50 + workspace DOB, the
+    null-space term (manipulability or posture), eq. 46-47 and the DOB's anti-windup, as the
+    planar :func:`~twmm_wbc.cog_task.wpi_tick`. Returns (V, det); V is 0 with the posture.
+
+    Args: gains packed as the planar task's; cmd = positions, rates, accelerations of the m
+    rows; q, dq: angles and rates over (q0, arm)."""
+    drift = gains[DRIFT] != 0.0
+    workspace_command(gains, cmd, pos, vel, S, work)
+    V = 0.0
+    if use_posture:
+        posture_reference(k_post, knv, posture, q, dq, qn)
+    else:
+        V = null_space_reference(J, gains[KNP], knv, dq, qn)
+    task_rhs(work[XDD], dJdq, drift, work[RHS])
+    project = gains[PROJECT] != 0.0
+    if J.shape[0] == 3:
+        det = wpi_solve3(J, w_inv, work[RHS], qn, project, out)
+    else:
+        det = wpi_solve(J, w_inv, work[RHS], qn, project, out)
+    achieved_task(J, out, dJdq, drift, S[TAU_PREV])
+    return V, det
+
+
+@kernel
+def select_rows(rows, pos, vel, J, dJdq, pos_out, vel_out, J_out, dJdq_out):
+    """Copy the task's rows of the arm CoG terms into contiguous buffers."""
+    for i in range(rows.shape[0]):
+        r = rows[i]
+        pos_out[i] = pos[r]
+        vel_out[i] = vel[r]
+        dJdq_out[i] = dJdq[r]
+        for k in range(J.shape[1]):
+            J_out[i, k] = J[r, k]
+
+
+def lateral_row_moves(J: np.ndarray, tol: float = 1e-9) -> bool:
+    """Whether the arm can move its CoG sideways: the y row of the CoG Jacobian is not zero
+    (all arm joints about the pitch axis leave it zero at every posture)."""
+    return bool(np.max(np.abs(J[1, 1:])) > tol)
+
+
+def _field(cmd, name: str) -> float | None:
+    """The command's field ``name`` (None if unset), checked finite, naming it."""
+    value = getattr(cmd, name, None)
+    if value is None or (type(value) is float and math.isfinite(value)):
+        return value
+    return as_scalar(f"command.{name}", value)
+
+
+class SpatialCoGTask:
+    """The 3D CoG task (module docstring): joint accelerations over (q0, arm) per tick.
+
+    Args:
+        n_arm: number of arm joints; rows: the task's rows of (x, y, z), e.g. (0, 2) or
+            (0, 1, 2); gains: parameters; dt: sample time [s].
+    """
+
+    def __init__(self, n_arm: int, rows: tuple[int, ...], gains: SpatialCoGGains | None = None,
+                 dt: float = 1e-3):  # fmt: skip
+        self.gains = g = gains or SpatialCoGGains()
+        if tuple(rows) not in ((0, 2), (0, 1, 2)):
+            raise TwmmInputError(f"rows: (0, 2) or (0, 1, 2), got {rows!r}")
+        self.rows = np.array(rows, dtype=np.int64)
+        m = self.m = len(rows)
+        null = g.null if g.null != "auto" else ("manipulability" if m == 2 else "posture")
+        if null == "manipulability" and m != 2:
+            raise TwmmInputError(
+                "cog.null: the manipulability gradient is the planar chain's (2 rows); "
+                "use 'posture' with 3 rows"
+            )
+        self.null = null
+        self._use_posture = null == "posture"
+        self.n_arm = n_arm
+        self.dt = positive("dt", dt)
+        knv = np.asarray(g.knv, dtype=float)
+        self.knv = knv if knv.shape[0] == n_arm else np.resize(knv, n_arm)
+        self.w_inv = np.concatenate(([1.0 / g.w11], np.ones(n_arm)))
+        self.wdob = DisturbanceObserver(np.ones(m), g.cutoff_workspace, dt)
+        self._gains = np.array([g.kp, g.kv, g.knp, float(g.drift), float(g.project_null)])
+        self._work = np.zeros((3, m))
+        #: x_ddot_ref of eq. 50 of the last tick [m/s^2] (a view)
+        self.x_ddot_ref = self._work[REF]
+        self._qn = np.zeros(1 + n_arm)
+        self._pos, self._vel, self._dJdq = np.zeros(m), np.zeros(m), np.zeros(m)
+        self._J = np.zeros((m, 1 + n_arm))
+        self.posture = np.zeros(n_arm)
+        self.hold = np.zeros(3)  # the CoG (x, y, z) at reset [m]
+        self._cmd = np.zeros(3 * m)  # positions, rates, accelerations of the rows
+        self.cog3 = np.zeros(3)  # the (x, y, z) command of the last tick [m]
+        self.V = 0.0
+        self._out = np.zeros(1 + n_arm)
+        #: the Command fields it reads
+        self.command_fields = frozenset(f"{p}{_AXES[r]}_cog" for r in rows for p in ("", "d", "dd"))
+
+    def reset(self, cog, q_arm: np.ndarray) -> None:
+        """Hold the CoG of ``cog`` (a :class:`~twmm_wbc.spatial_model.SpatialCoG`) and the
+        posture ``q_arm`` [rad]; start the workspace DOB at the CoG velocity."""
+        self.hold[:] = cog.pos
+        self.cog3[:] = cog.pos
+        self.posture[:] = q_arm
+        self.wdob.reset(cog.vel[self.rows])
+        self._cmd[:] = 0.0
+        self._cmd[: self.m] = cog.pos[self.rows]
+
+    def set_command(self, cmd) -> np.ndarray:
+        """Read the command's CoG fields into the packed command; a field of a row the task
+        does not have raises. Returns the (x, y, z) target [m]."""
+        buf, m = self._cmd, self.m
+        for i, r in enumerate(self.rows):
+            ax = _AXES[r]
+            x = _field(cmd, f"{ax}_cog")
+            dx = _field(cmd, f"d{ax}_cog")
+            ddx = _field(cmd, f"dd{ax}_cog")
+            buf[i] = self.hold[r] if x is None else x
+            buf[m + i] = 0.0 if dx is None else dx
+            buf[2 * m + i] = 0.0 if ddx is None else ddx
+            self.cog3[r] = buf[i]
+        return self.cog3
+
+    def set_lateral(self, y: float) -> None:
+        """Override this tick's y target [m] (the lateral margin's lean; 3 rows only)."""
+        self._cmd[1] = y
+        self.cog3[1] = y
+
+    def step(self, cog, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Joint accelerations over (q0, arm) [rad/s^2] (a buffer, overwritten next tick).
+
+        Args:
+            cog: the arm CoG terms of this tick (3 rows); q, dq: angles and rates over
+                (q0, arm) [rad, rad/s].
+        """
+        select_rows(self.rows, cog.pos, cog.vel, cog.J, cog.dJdq, self._pos, self._vel,
+                    self._J, self._dJdq)  # fmt: skip
+        self.V, det = wpi_tick3(self._gains, self.gains.k_posture, self._use_posture, self._cmd,
+                                self._pos, self._vel, self._J, self._dJdq, q, dq, self.w_inv,
+                                self.knv, self.posture, self.wdob.state, self._work, self._qn,
+                                self._out)  # fmt: skip
+        check_solvable(det)
+        return self._out
+
+    def log(self) -> dict[str, float]:
+        """Manipulability (2 rows) and the workspace reference of the last tick."""
+        out = {"V": float(self.V)}
+        for i, r in enumerate(self.rows):
+            out[f"{_AXES[r]}dd_ref"] = float(self.x_ddot_ref[i])
+        return out
+
+
+__all__ = ["SpatialCoGGains", "SpatialCoGTask", "lateral_row_moves", "wpi_solve3"]

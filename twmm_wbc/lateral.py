@@ -1,0 +1,120 @@
+"""Lateral balance while turning: both wheels keep a normal-force margin (issue 13, item 3).
+
+Quasi-statically, in the vehicle frame turning at w with forward speed v, the robot's weight
+and the centrifugal load m a (a = v w, towards the turn's centre) at the total CoM's height H
+above the ground and lateral offset y_c split the normal forces as
+
+    N_l - N_r = 2 m (g y_c - a H) / W,    N_r + N_l = m g,
+
+so the inner wheel's share of its static value m g / 2 is ``ratio = 1 + 2 (g y_c s - |a| H) /
+(g W)`` with s the turn's side (+1 left). Leaning the arm's CoG into the turn (y_c s > 0) keeps
+both equal: the lean ``y_c = a H / g`` of the total CoM, i.e. the arm's CoG moved by
+``m a H / (g m_arm)``, within ``y_range`` of its held value. When the largest lean cannot keep
+``min_ratio``, the planner's w is limited to ``a_max / |v|`` with
+
+    a_max = (g y_max + (1 - min_ratio) g W / 2) / H.
+
+The wheels' gyroscopic roll torque and the arm's own lateral acceleration are left out (small
+at these rates; the plant's exact ground forces show what is left).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .validation import non_negative, positive_fields
+
+
+@dataclass(frozen=True)
+class LateralGains:
+    """Settings of the lateral margin.
+
+    Attributes:
+        min_ratio: the inner wheel's normal force kept, as a share of its static value.
+        y_range [m]: how far the arm's CoG may lean sideways from its held y (3-row tasks).
+        omega [rad/s]: low-pass of the lean command.
+        limit_w: limit the planner's w when no lean keeps the margin.
+    """
+
+    min_ratio: float = 0.5
+    y_range: float = 0.08
+    omega: float = 8.0
+    limit_w: bool = True
+
+    def __post_init__(self) -> None:
+        positive_fields(self, "min_ratio", "omega")
+        non_negative("y_range", self.y_range)
+
+
+class LateralMargin:
+    """The lean command and the yaw-rate limit of the module docstring.
+
+    Args:
+        robot: the :class:`~twmm_wbc.spatial_model.SpatialRobot`; gains: settings.
+    """
+
+    def __init__(self, robot, gains: LateralGains, dt: float = 1e-3):
+        self.gains = gains
+        self.dt = dt
+        self.robot = robot
+        lever = robot.model.inertias[robot.pitch_id].lever
+        self._body = (float(lever[0]), float(lever[2]))
+        self.y_hold = 0.0
+        self.y_cog_cmd = 0.0
+        self.can_lean = False
+        self.ratio = 1.0
+        self.w_max = math.inf
+        self._y_lean = 0.0
+
+    def reset(self, cog, can_lean: bool = False) -> None:
+        """Hold the arm CoG's y of ``cog`` [m]; ``can_lean``: the task moves y."""
+        self.y_hold = float(cog.pos[1])
+        self.y_cog_cmd = self.y_hold
+        self._y_lean = 0.0
+        self.can_lean = can_lean
+        self.ratio = 1.0
+        self.w_max = math.inf
+
+    def _com(self, cog, q0: float) -> tuple[float, float, float]:
+        """Total mass [kg], CoM height above the ground [m] and lateral offset [m]."""
+        r = self.robot
+        cx, cz = self._body
+        z_body = -cx * math.sin(q0) + cz * math.cos(q0)
+        m = r.total_mass
+        H = r.R + (r.body_mass * z_body + r.arm_mass * cog.pos[2]) / m
+        y = r.arm_mass * cog.pos[1] / m
+        return m, H, y
+
+    def update(self, cog, q0: float, v: float, w_ref: float) -> float:
+        """One tick at the arm CoG ``cog``, pitch q0 [rad], speed v [m/s] and the heading
+        loop's yaw rate reference w_ref [rad/s]: the lean command (:attr:`y_cog_cmd`), the
+        margin of this tick (:attr:`ratio`, at the measured CoG) and the returned w limit
+        [rad/s]."""
+        g, r = self.gains, self.robot
+        grav, W = r.gravity, r.W
+        m, H, y = self._com(cog, q0)
+        a = v * w_ref  # centripetal acceleration towards +y for a left turn [m/s^2]
+        self.ratio = 1.0 - 2.0 * abs(grav * y - a * H) / (grav * W)
+        y_range = g.y_range if self.can_lean else 0.0
+        if self.can_lean:
+            lean = m * a * H / (grav * r.arm_mass)
+            lean = max(-y_range, min(y_range, lean))
+            self._y_lean += min(1.0, g.omega * self.dt) * (lean - self._y_lean)
+            self.y_cog_cmd = self.y_hold + self._y_lean
+        if g.limit_w:
+            y_max = r.arm_mass * y_range / m  # the total CoM's largest lean [m]
+            a_max = (grav * y_max + (1.0 - g.min_ratio) * grav * W / 2.0) / H
+            self.w_max = a_max / max(abs(v), 1e-6)
+        return self.w_max
+
+    def log(self) -> dict[str, float]:
+        """The margin (inner wheel's N over its static value) and the w limit."""
+        return {
+            "margin": float(self.ratio),
+            "w_max": float(min(self.w_max, 1e6)),
+            "y_lean": float(self._y_lean),
+        }
+
+
+__all__ = ["LateralGains", "LateralMargin"]

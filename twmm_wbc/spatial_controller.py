@@ -1,0 +1,477 @@
+"""The whole-body controller in 3D: balance, drive, turn and hold the arm CoG (issue 13).
+
+One ``step(measurement, command) -> torques`` per tick on a
+:class:`~twmm_wbc.spatial_model.SpatialRobot`, built from the planar controller's parts:
+
+- the arm task: :class:`~twmm_wbc.cog_task3d.SpatialCoGTask` (the CoG x, y, z; x, z for an arm
+  that cannot move it sideways) or the planar joint hold (``"hold"``);
+- the balance layer, unchanged: the pitch model of the **sagittal projection** (the VDIP of
+  the x, z rows of the arm CoG, eq. 33-35, or ``coupling="model"``: the exact rows of the 3D
+  reduced dynamics with the yaw column dropped) and the backstepping balancer (eq. 14-36, 44);
+- the pitch reference: the command's (pitch mode) or the planar :class:`VelocityLoop` on the
+  path length s = R theta_w and the forward speed v (velocity mode);
+- the heading: :class:`~twmm_wbc.yaw.YawLoop`, w or a held heading;
+- the wheel DOB of eq. 5-6 with both channels: (R qw_ddot, dw_ref) -> (tau_r, tau_l), clipped
+  at the per-wheel limit, and the joint DOB of eq. 45 (optionally on the residual of the 3D
+  inverse dynamics, ``arm_torque="id"``).
+
+The planar controller is untouched; this class reuses its parts through their interfaces.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .balance import BacksteppingBalancer, BalanceGains
+from .cog_task3d import SpatialCoGGains, SpatialCoGTask, lateral_row_moves, select_rows
+from .command import Command, Torques
+from .config import ARM_TORQUES
+from .errors import TwmmError, TwmmInputError
+from .joint_hold import hold_reference
+from .lateral import LateralGains, LateralMargin
+from .model import cog_equilibrium_pitch
+from .observers import JointDOB, WheelDOB, wheel_nominal_inertia
+from .pitch_model import ExactPitchModel, VDIPPitchModel
+from .spatial_model import SpatialRobot
+from .spatial_state import SpatialState
+from .validation import as_scalar, one_of, positive_fields, replace_fields
+from .velocity import VelocityGains, VelocityLoop
+from .yaw import YawGains, YawLoop
+
+__all__ = [
+    "SpatialCommand",
+    "SpatialControllerConfig",
+    "SpatialWholeBodyController",
+    "sagittal_dynamics",
+]
+
+#: Arm tasks of the 3D controller.
+SPATIAL_ARM_TASKS = ("cog", "hold")
+#: Pitch-model sources of the 3D controller (the planar registry's names).
+SPATIAL_COUPLINGS = ("vdip", "model")
+
+
+#: The velocity loop's gains in 3D: the planar loop's with a stiffer position term (the planar
+#: kx = 0.3 1/s^2 with kv = 4 1/s has a 13 s pole: a push of 20 N for 0.2 s left the Z1 12 cm
+#: off its spot 7 s later); kx = 4, kv = 6, ki = 0.5 bring it back to 1 cm in 10 s.
+STATION_KEEPING = VelocityGains(kx=4.0, kv=6.0, ki=0.5)
+
+
+@dataclass
+class SpatialCommand(Command):
+    """A :class:`~twmm_wbc.command.Command` with the arm CoG's lateral row.
+
+    Attributes:
+        y_cog [m], dy_cog [m/s], ddy_cog [m/s^2]: the CoG's y target in the vehicle frame
+            (> 0 to the left; None: the CoG at reset, or the lateral-margin lean with
+            ``lateral`` on) and its rates (None = 0). Only a 3-row CoG task reads them.
+        w: yaw rate [rad/s] (> 0 turns left); None holds the heading.
+    """
+
+    y_cog: float | None = None
+    dy_cog: float | None = None
+    ddy_cog: float | None = None
+
+
+@dataclass(frozen=True)
+class SpatialControllerConfig:
+    """Settings of the 3D controller (the planar defaults of Table 4 where they exist).
+
+    Attributes:
+        arm_task: "cog" (:class:`~twmm_wbc.cog_task3d.SpatialCoGTask`) or "hold".
+        coupling: "vdip" (the paper's, on the sagittal projection) or "model" (exact).
+        arm_torque: "id" (3D inverse dynamics of the whole reduced model with the predicted
+            pitch, wheel and yaw accelerations, plus the joint DOB on the residual; the
+            default) or "dob" (the paper: the diagonal DOB alone). The diagonal DOB does not
+            hold the 6- and 7-joint arms (their joint inertias are coupled: the Panda's first
+            joint's diagonal is 38 times its effective inertia; the Z1 and the Panda lift a
+            wheel within a second of a speed step).
+        dt [s]; balance, cog, velocity, yaw, lateral: the parts' gains.
+        arm_kp [1/s^2], arm_kv [1/s]: the posture hold's PD.
+        cutoff_joint [rad/s]: the joint DOB (None: 80, Table 4, with "dob"; 1 on the
+            inverse dynamics' residual with "id", as the planar scaling case).
+        cutoff_translational, cutoff_rotational [rad/s]: the wheel DOBs (Table 4: 400).
+        fall_limit [rad]: |q0| beyond it the controller is fallen (zero torque).
+    """
+
+    arm_task: str = "cog"
+    coupling: str = "vdip"
+    arm_torque: str = "id"
+    dt: float = 1e-3
+    balance: BalanceGains = field(default_factory=BalanceGains)
+    cog: SpatialCoGGains = field(default_factory=SpatialCoGGains)
+    velocity: VelocityGains = field(default_factory=lambda: STATION_KEEPING)
+    yaw: YawGains = field(default_factory=YawGains)
+    lateral: LateralGains = field(default_factory=LateralGains)
+    arm_kp: float = 225.0
+    arm_kv: float = 30.0
+    cutoff_joint: float | None = None
+    cutoff_translational: float = 400.0
+    cutoff_rotational: float = 400.0
+    fall_limit: float = math.radians(30.0)
+
+    def __post_init__(self) -> None:
+        one_of("arm_task", self.arm_task, SPATIAL_ARM_TASKS)
+        one_of("coupling", self.coupling, SPATIAL_COUPLINGS)
+        one_of("arm_torque", self.arm_torque, ARM_TORQUES)
+        positive_fields(self, "dt", "arm_kp", "arm_kv", "cutoff_translational",
+                        "cutoff_rotational", "fall_limit")  # fmt: skip
+        if self.cutoff_joint is not None:
+            positive_fields(self, "cutoff_joint")
+
+    @property
+    def joint_cutoff(self) -> float:
+        """The joint DOB's cut-off [rad/s] (see ``cutoff_joint``)."""
+        if self.cutoff_joint is not None:
+            return self.cutoff_joint
+        return 1.0 if self.arm_torque == "id" else 80.0
+
+
+def sagittal_dynamics(M: np.ndarray, h: np.ndarray, R: float, Ms: np.ndarray,
+                      hs: np.ndarray) -> None:  # fmt: skip
+    """The 3D reduced dynamics over nu = (v, dpsi, dq0, dq) in the planar coordinates
+    (theta_w, q0, arm), into ``Ms``, ``hs``: v = R dtheta_w, the yaw row and column dropped
+    (its acceleration's coupling is left to the DOBs; h keeps the yaw rate's terms)."""
+    idx = np.r_[0, 2 : M.shape[0]]
+    Ms[:] = M[np.ix_(idx, idx)]
+    hs[:] = h[idx]
+    Ms[0, :] *= R
+    Ms[:, 0] *= R
+    hs[0] *= R
+
+
+class _SagittalTerms:
+    """The planar pitch-model sources' view of a 3D tick: ``cog`` (pos, J, mass of the x, z
+    rows), ``vr`` (theta_w rate, dq0, dq), and M, h over (theta_w, q0, arm)."""
+
+    class _CoG:
+        def __init__(self, n1: int, mass: float):
+            self.pos = np.zeros(2)
+            self.vel = np.zeros(2)
+            self.J = np.zeros((2, n1))
+            self.dJdq = np.zeros(2)
+            self.mass = mass
+
+    def __init__(self, n_arm: int, mass: float):
+        self.cog = self._CoG(1 + n_arm, mass)
+        self.vr = np.zeros(2 + n_arm)
+        self.qr = np.zeros(2 + n_arm)
+        self.M = np.zeros((2 + n_arm, 2 + n_arm))
+        self.h = np.zeros(2 + n_arm)
+
+
+_XZ = np.array([0, 2], dtype=np.int64)
+
+
+class SpatialWholeBodyController:
+    """Balance, drive, turn and arm control of a two-wheeled mobile manipulator in 3D.
+
+    Args:
+        robot: the controller's model of the robot.
+        config: settings; keyword arguments override its fields.
+
+    Call :meth:`reset` with the initial measurement (a
+    :class:`~twmm_wbc.spatial_state.SpatialState`), then :meth:`step` every ``dt``.
+    """
+
+    def __init__(self, robot: SpatialRobot, config: SpatialControllerConfig | None = None,
+                 **overrides):  # fmt: skip
+        base = config or SpatialControllerConfig()
+        if overrides:
+            base = replace_fields(base, overrides, "controller option")
+        self.config = c = base
+        self.robot = r = robot
+        self.dt = c.dt
+        n = r.n_arm
+        self.n_arm = n
+        self._task: SpatialCoGTask | None = None
+        if c.arm_task == "cog":
+            rows = self._task_rows(c.cog.rows)
+            self._task = SpatialCoGTask(n, rows, c.cog, c.dt)
+            self.command_fields = self._task.command_fields
+        else:
+            self.command_fields = frozenset({"q_arm"})
+        self._arm_fields = (*(f"{p}{a}_cog" for a in "xyz" for p in ("", "d", "dd")), "q_arm")
+        self.balancer = BacksteppingBalancer(c.balance, c.dt)
+        self.pitch_model = ExactPitchModel() if c.coupling == "model" else VDIPPitchModel(r)
+        self._need_dynamics = c.coupling == "model" or c.arm_torque == "id"
+        self.wheel_dob = WheelDOB(r.R, r.W, 1.0, 1.0, c.cutoff_translational,
+                                  c.cutoff_rotational, c.dt)  # fmt: skip
+        self.joint_dob = JointDOB(np.ones(n), c.joint_cutoff, r.arm_effort, c.dt)
+        self.velocity_loop = VelocityLoop(c.velocity, c.dt, r.gravity)
+        self.yaw_loop = YawLoop(c.yaw, c.dt)
+        self.lateral = LateralMargin(r, c.lateral, c.dt)
+        self._wheel_limit = float(np.min(r.wheel_effort))
+        lever = r.model.inertias[r.pitch_id].lever
+        self._body_com = (float(lever[0]), float(lever[2]))
+        # per-tick buffers
+        self._sag = _SagittalTerms(n, r.arm_mass)
+        self._q = np.zeros(1 + n)  # (q0, arm)
+        self._ref = np.zeros(3)
+        self._pm = np.zeros(3)
+        self._tau_ff = np.zeros(n)
+        self._ddnu = np.zeros(r.n)
+        self._posture = np.zeros(n)
+        self._hold_out = np.zeros(1 + n)
+        self._default_cmd = SpatialCommand()
+        self._ready = False
+        self.fallen = False
+        self.q0_eq = 0.0
+        self._log: dict[str, float] | None = {}
+        self._ddqw = 0.0
+        self._dw = 0.0
+        self._w_cmd = 0.0
+        self._c = np.zeros(r.nc)
+        self._nu = np.zeros(r.n)
+
+    def _task_rows(self, choice: str) -> tuple[int, ...]:
+        """The CoG task's rows: (0, 2) or (0, 1, 2), "auto" from the arm's y row."""
+        if choice == "xz":
+            return (0, 2)
+        if choice == "xyz":
+            return (0, 1, 2)
+        r = self.robot
+        c = np.zeros(r.nc)
+        c[6:] = np.clip(0.0, r.lower, r.upper) + 0.1 * (r.upper - r.lower) * 0.37
+        return (0, 1, 2) if lateral_row_moves(r.arm_cog(c, np.zeros(r.n)).J) else (0, 2)
+
+    # ------------------------------------------------------------------ setup
+    def _load(self, meas: SpatialState) -> tuple[np.ndarray, np.ndarray]:
+        if not isinstance(meas, SpatialState):
+            raise TwmmInputError(f"measurement: expected a SpatialState, got {type(meas)}")
+        if meas.n_arm != self.n_arm:
+            raise TwmmInputError(
+                f"measurement.q: the robot has {self.n_arm} arm joints, got {meas.n_arm}"
+            )
+        c, nu = self._c, self._nu
+        c[:6] = (meas.x, meas.y, meas.psi, meas.q0, meas.theta_r, meas.theta_l)
+        c[6:] = meas.q
+        nu[:3] = (meas.v, meas.dpsi, meas.dq0)
+        nu[3:] = meas.dq
+        if not (np.isfinite(c).all() and np.isfinite(nu).all()):
+            raise TwmmInputError("measurement: values must be finite")
+        sag = self._sag
+        R = self.robot.R
+        sag.qr[0] = 0.5 * (c[4] + c[5])
+        sag.qr[1] = c[3]
+        sag.qr[2:] = c[6:]
+        sag.vr[0] = nu[0] / R
+        sag.vr[1:] = nu[2:]
+        self._q[0] = c[3]
+        self._q[1:] = c[6:]
+        return c, nu
+
+    def reset(self, meas: SpatialState) -> None:
+        """Put every part at the measured state: observers, integrators, the CoG and posture
+        the arm holds, the DOBs' nominal inertias at this posture."""
+        r = self.robot
+        c, nu = self._load(meas)
+        M, h = r.dynamics(c, nu)
+        Ms, hs = self._sag.M, self._sag.h
+        sagittal_dynamics(M, h, r.R, Ms, hs)
+        j_eff, beta = wheel_nominal_inertia(Ms)
+        #: the lever [m] that makes s + L q0 the balance's slow coordinate (see _pitch_reference)
+        self.lever = r.R / beta
+        rot = M[1, 1] * (2.0 * r.R / r.W) ** 2
+        self.wheel_dob.dob.set_nominal([j_eff, rot])
+        self.wheel_nominal = (j_eff, rot)
+        self.arm_nominal = np.diag(M)[3:].copy()
+        self.joint_dob.set_nominal(self.arm_nominal)
+        dr, dl = meas.wheel_rates(r.R, r.W)
+        self.wheel_dob.dob.reset([0.5 * (dr + dl), 0.5 * (dr - dl)])
+        self.joint_dob.reset(nu[3:])
+        self.balancer.reset()
+        cog = r.arm_cog(c, nu)
+        self._bumpless_start(cog, c, nu, M, h)
+        self._posture[:] = c[6:]
+        if self._task is not None:
+            self._task.reset(cog, c[6:])
+        self.q0_eq = self._equilibrium_pitch()
+        self._s0 = self.lever * c[3]
+        s_c, v_c = self._slow(c, nu)
+        self.velocity_loop.reset(s_c, v_c, c[3], self.q0_eq)
+        self.yaw_loop.reset(c[2], nu[1])
+        self.lateral.reset(cog, self._task is not None and 1 in self._task.rows)
+        self.fallen = False
+        self._ready = True
+        self._log = {}
+
+    def _bumpless_start(self, cog, c: np.ndarray, nu: np.ndarray, M: np.ndarray,
+                        h: np.ndarray) -> None:  # fmt: skip
+        """Start the balancer's integral xi (eq. 16) where eq. 36 asks no wheel acceleration at
+        the measured state with the pitch at its reference and at rest: the pitch model's
+        (gamma - eta) there is then the model's error (the VDIP puts the body's mass at the
+        arm's mount, l0, which for the mounted arms is twice the body CoM's height) and not
+        a kick. With z1 = dz1 = 0 and sigma = lambda xi, eq. 36 is zero for
+        c2 lambda xi + K sat(lambda xi / phi) = -(gamma - eta)."""
+        sag = self._sag
+        select_rows(_XZ, cog.pos, cog.vel, cog.J, cog.dJdq, sag.cog.pos, sag.cog.vel,
+                    sag.cog.J, sag.cog.dJdq)  # fmt: skip
+        sag.cog.mass = self.robot.arm_mass
+        pm = self._pm
+        self.pitch_model.compute(sag, c[3], np.zeros(self.n_arm), pm)
+        g = self.config.balance
+        g0 = pm[0] - pm[2]
+        xi = -g0 / (g.lam * (g.c2 + g.K / g.phi))
+        if abs(g.lam * xi) > g.phi:
+            xi = (-g0 - math.copysign(g.K, -g0)) / (g.c2 * g.lam)
+        self.balancer.xi = xi
+
+    def _equilibrium_pitch(self) -> float:
+        """The pitch that balances with zero wheel torque at the arm's current command."""
+        r = self.robot
+        if self._task is None:
+            return r.static_equilibrium_pitch(self._posture)
+        return cog_equilibrium_pitch(r.body_mass, self._body_com, r.arm_mass,
+                                     float(self._task.cog3[0]))  # fmt: skip
+
+    # ------------------------------------------------------------------ per tick
+    def _check_command(self, cmd: Command) -> None:
+        if cmd.v is not None and (cmd.q0 is not None or cmd.dq0 is not None
+                                  or cmd.ddq0 is not None):  # fmt: skip
+            set_ = [n for n in ("q0", "dq0", "ddq0") if getattr(cmd, n) is not None]
+            raise TwmmInputError(
+                f"command.{set_[0]}: velocity mode (command.v set) makes its own pitch "
+                f"reference; leave {', '.join(set_)} unset or drop v for pitch mode"
+            )
+        for name in self._arm_fields:
+            if name not in self.command_fields and getattr(cmd, name, None) is not None:
+                reads = ", ".join(sorted(self.command_fields))
+                raise TwmmInputError(
+                    f"command.{name}: the arm task {self.config.arm_task!r} of this robot does "
+                    f"not read it (it reads: {reads})"
+                )
+
+    def _slow(self, c: np.ndarray, nu: np.ndarray) -> tuple[float, float]:
+        """The path length and speed the velocity loop feeds back [m, m/s]: those of the point
+        a lever L = R / beta above the axle, s + L q0 and v + L dq0 (beta of eq. 32 from the
+        exact model at reset). By eq. 32 their acceleration does not depend on the wheel
+        acceleration: the base speed's fast, non-minimum-phase part (the wheels run back to
+        lean the body forward) is not fed back. The planar loop feeds back v itself, which
+        is fine for the paper's robot (L = 0.17 m) and unstable for the tall mounted arms
+        (L = 0.6-0.8 m, a 3 Hz oscillation that grows within a second)."""
+        R = self.robot.R
+        s = R * 0.5 * (c[4] + c[5]) + self.lever * c[3] - self._s0
+        return s, nu[0] + self.lever * nu[2]
+
+    def _pitch_reference(self, cmd: Command, s: float, v: float) -> None:
+        ref = self._ref
+        if cmd.v is None:
+            q0 = 0.0 if cmd.q0 is None else as_scalar("command.q0", cmd.q0)
+            dq0 = 0.0 if cmd.dq0 is None else as_scalar("command.dq0", cmd.dq0)
+            ddq0 = 0.0 if cmd.ddq0 is None else as_scalar("command.ddq0", cmd.ddq0)
+            ref[0], ref[1], ref[2] = q0, dq0, ddq0
+            return
+        if self._task is not None:
+            self.q0_eq = self.velocity_loop.q0_eq = self._equilibrium_pitch()
+        self.velocity_loop.pitch_reference(s, v, as_scalar("command.v", cmd.v), ref)
+
+    def step(self, meas: SpatialState, cmd: Command | None = None) -> Torques:
+        """Torques for one tick from the measured state and the command (a
+        :class:`SpatialCommand`, or a planar :class:`~twmm_wbc.command.Command`)."""
+        if not self._ready:
+            raise TwmmError(
+                "SpatialWholeBodyController.step: call reset(measurement) first; it puts the "
+                "observers, integrators and the arm task at the initial state"
+            )
+        r, cfg = self.robot, self.config
+        if cmd is None:
+            cmd = self._default_cmd
+        else:
+            self._check_command(cmd)
+        c, nu = self._load(meas)
+        q0, dq0 = c[3], nu[2]
+        if self.fallen or abs(q0) > cfg.fall_limit:
+            self.fallen = True
+            self._log = {"fallen": 1.0}
+            return Torques(0.0, 0.0, 0.0, np.zeros(self.n_arm))
+        sag = self._sag
+        cog = r.arm_cog(c, nu)
+        if self._need_dynamics:
+            M, h = r.dynamics(c, nu)
+            sagittal_dynamics(M, h, r.R, sag.M, sag.h)
+        # heading and lateral margin: the yaw rate the margin allows, the CoG lean it asks
+        w_cmd = 0.0 if cmd.w is None else as_scalar("command.w", cmd.w)
+        self._w_cmd = w_cmd
+        v_now = nu[0]
+        w_max = self.lateral.update(cog, q0, v_now, self.yaw_loop.w_ref)
+        # arm: accelerations over (q0, arm)
+        if self._task is not None:
+            task = self._task
+            task.set_command(cmd)
+            if 1 in task.rows and getattr(cmd, "y_cog", None) is None:
+                task.set_lateral(self.lateral.y_cog_cmd)
+            qdd = task.step(cog, self._q, nu[2:])
+        else:
+            q_cmd = self._posture if cmd.q_arm is None else np.asarray(cmd.q_arm, dtype=float)
+            if q_cmd.shape != (self.n_arm,) or not np.isfinite(q_cmd).all():
+                raise TwmmInputError(f"command.q_arm: expected {self.n_arm} finite values")
+            hold_reference(cfg.arm_kp, cfg.arm_kv, q_cmd, sag.qr, sag.vr, self._hold_out)
+            qdd = self._hold_out
+        ddq_arm = qdd[1:]
+        # balance layer on the sagittal projection (eq. 32-36)
+        self._pitch_reference(cmd, *self._slow(c, nu))
+        select_rows(_XZ, cog.pos, cog.vel, cog.J, cog.dJdq, sag.cog.pos, sag.cog.vel,
+                    sag.cog.J, sag.cog.dJdq)  # fmt: skip
+        sag.cog.mass = r.arm_mass
+        pm = self._pm
+        self.pitch_model.compute(sag, q0, ddq_arm, pm)
+        ddqw = self.balancer.wheel_acceleration(q0, dq0, self._ref, pm)
+        # heading loop, then the wheel DOB's two channels (eq. 5-6)
+        dw = self.yaw_loop.yaw_acceleration(c[2], nu[1], w_cmd, w_max)
+        dr = (nu[0] + 0.5 * r.W * nu[1]) / r.R
+        dl = (nu[0] - 0.5 * r.W * nu[1]) / r.R
+        tau_r, tau_l = self.wheel_dob.clipped_torques(r.R * ddqw, dw, dr, dl, self._wheel_limit)
+        # arm joint DOB (eq. 45), alone or on the residual of the 3D inverse dynamics
+        tau_ff = self._tau_ff
+        if cfg.arm_torque == "id":
+            ddnu = self._ddnu
+            ddnu[0] = r.R * ddqw
+            ddnu[1] = dw
+            ddnu[2] = pm[0] - pm[1] * ddqw - pm[2]  # predicted pitch (eq. 32)
+            ddnu[3:] = ddq_arm
+            tau_ff[:] = M[3:] @ ddnu + h[3:] - self.arm_nominal * ddq_arm
+        tau_arm = np.empty(self.n_arm)
+        self.joint_dob.torques(nu[3:], ddq_arm, tau_ff, tau_arm)
+        self._ddqw, self._dw = ddqw, dw
+        self._cog_pos = cog.pos
+        self._log = None
+        return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
+
+    @property
+    def status(self) -> str:
+        """``"ok"`` or ``"fallen"``."""
+        return "fallen" if self.fallen else "ok"
+
+    def log(self) -> dict[str, float]:
+        """Internals of the last tick: pitch command and model, balancer, heading loop, arm
+        CoG and its command, the lateral margin."""
+        if self._log is None:
+            pm, y = self._pm, self.yaw_loop
+            cog = self._cog_pos
+            cmd = self._task.cog3 if self._task is not None else np.full(3, np.nan)
+            self._log = {
+                "q0_cmd": float(self._ref[0]),
+                "ddqw_ref": float(self._ddqw),
+                "gamma": float(pm[0]),
+                "beta": float(pm[1]),
+                "eta": float(pm[2]),
+                "w_cmd": float(self._w_cmd),
+                "w_ref": float(y.w_ref),
+                "psi_ref": float(y.psi_ref),
+                "dw_ref": float(self._dw),
+                "x_cog": float(cog[0]),
+                "y_cog": float(cog[1]),
+                "z_cog": float(cog[2]),
+                "x_cog_cmd": float(cmd[0]),
+                "y_cog_cmd": float(cmd[1]),
+                "z_cog_cmd": float(cmd[2]),
+                "fallen": 0.0,
+                **self.balancer.log(),
+                **self.lateral.log(),
+                **(self._task.log() if self._task is not None else {}),
+            }
+        return dict(self._log)

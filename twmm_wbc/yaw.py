@@ -1,0 +1,80 @@
+"""The heading loop: the yaw acceleration reference of the rotational wheel channel (eq. 5-6).
+
+A reference model moves the yaw rate w_ref towards the command w (at most ``max_yaw_accel``)
+and integrates the heading psi_ref; the yaw acceleration reference is
+
+    dw_ref = dw_model + k_w (w_ref - dpsi) + k_psi wrap(psi_ref - psi) + k_i integral(...)
+
+which the rotational channel of :class:`~twmm_wbc.observers.WheelDOB` turns into the
+differential wheel torque. With w = 0 the loop holds the heading (station keeping). A limit
+``w_max`` (the lateral margin, :mod:`twmm_wbc.lateral`) caps what the reference model follows.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .validation import positive_fields
+
+
+@dataclass(frozen=True)
+class YawGains:
+    """Gains of the heading loop.
+
+    Attributes:
+        k_w [1/s]: yaw-rate error gain; k_psi [1/s^2]: heading error gain;
+        k_i [1/s^3]: heading error integral; max_yaw_accel [rad/s^2]: the reference model's
+        yaw acceleration bound.
+    """
+
+    k_w: float = 20.0
+    k_psi: float = 100.0
+    k_i: float = 50.0
+    max_yaw_accel: float = 10.0
+
+    def __post_init__(self) -> None:
+        positive_fields(self, "k_w", "k_psi", "k_i", "max_yaw_accel")
+
+
+def wrap_angle(a: float) -> float:
+    """``a`` [rad] into [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class YawLoop:
+    """The heading loop (module docstring).
+
+    Args:
+        gains: loop gains; dt: sample time [s].
+    """
+
+    def __init__(self, gains: YawGains, dt: float):
+        self.gains = gains
+        self.dt = dt
+        self.w_ref = 0.0
+        self.psi_ref = 0.0
+        self.dw_model = 0.0
+        self._int = 0.0
+
+    def reset(self, psi: float, dpsi: float) -> None:
+        """Start at the heading psi [rad] and yaw rate dpsi [rad/s]."""
+        self.psi_ref = psi
+        self.w_ref = dpsi
+        self.dw_model = 0.0
+        self._int = 0.0
+
+    def yaw_acceleration(self, psi: float, dpsi: float, w_cmd: float, w_max: float) -> float:
+        """One tick towards the yaw rate ``w_cmd`` [rad/s], capped at +-``w_max``, at the
+        measured heading psi [rad] and rate dpsi [rad/s]: the yaw acceleration reference
+        [rad/s^2]."""
+        g, dt = self.gains, self.dt
+        target = max(-w_max, min(w_max, w_cmd))
+        step = g.max_yaw_accel * dt
+        dw = max(-step, min(step, target - self.w_ref))
+        self.dw_model = dw / dt
+        self.w_ref += dw
+        self.psi_ref += self.w_ref * dt
+        e_psi = wrap_angle(self.psi_ref - psi)
+        self._int += e_psi * dt
+        return self.dw_model + g.k_w * (self.w_ref - dpsi) + g.k_psi * e_psi + g.k_i * self._int
