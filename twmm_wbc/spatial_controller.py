@@ -30,6 +30,7 @@ from .cog_task3d import SpatialCoGGains, SpatialCoGTask, lateral_row_moves, sele
 from .command import Command, Torques
 from .config import ARM_TORQUES
 from .errors import TwmmError, TwmmInputError
+from .jit import kernel
 from .joint_hold import hold_reference
 from .lateral import LateralGains, LateralMargin
 from .model import cog_equilibrium_pitch
@@ -37,6 +38,7 @@ from .observers import JointDOB, WheelDOB, wheel_nominal_inertia
 from .pitch_model import ExactPitchModel, VDIPPitchModel
 from .spatial_model import SpatialRobot
 from .spatial_state import SpatialState
+from .spatial_terms import SpatialTerms
 from .validation import as_scalar, one_of, positive_fields, replace_fields
 from .velocity import VelocityGains, VelocityLoop
 from .yaw import YawGains, YawLoop
@@ -130,17 +132,59 @@ class SpatialControllerConfig:
         return 1.0 if self.arm_torque == "id" else 80.0
 
 
-def sagittal_dynamics(M: np.ndarray, h: np.ndarray, R: float, Ms: np.ndarray,
-                      hs: np.ndarray) -> None:  # fmt: skip
+@kernel
+def sagittal_dynamics(M, h, R, Ms, hs):
     """The 3D reduced dynamics over nu = (v, dpsi, dq0, dq) in the planar coordinates
     (theta_w, q0, arm), into ``Ms``, ``hs``: v = R dtheta_w, the yaw row and column dropped
     (its acceleration's coupling is left to the DOBs; h keeps the yaw rate's terms)."""
-    idx = np.r_[0, 2 : M.shape[0]]
-    Ms[:] = M[np.ix_(idx, idx)]
-    hs[:] = h[idx]
-    Ms[0, :] *= R
-    Ms[:, 0] *= R
-    hs[0] *= R
+    n = Ms.shape[0]
+    for a in range(n):
+        ia = 0 if a == 0 else a + 1
+        sa = R if a == 0 else 1.0
+        hs[a] = sa * h[ia]
+        for b in range(n):
+            ib = 0 if b == 0 else b + 1
+            sb = R if b == 0 else 1.0
+            Ms[a, b] = sa * sb * M[ia, ib]
+
+
+@kernel
+def load_planar(c, nu, R, qr, vr, q):
+    """The sagittal (planar) reduced state (theta_w, q0, arm) and rates, and the task's
+    angles (q0, arm), from the chart and rates; False if any value is not finite."""
+    ok = True
+    for i in range(c.shape[0]):
+        ok = ok and math.isfinite(c[i])
+    for i in range(nu.shape[0]):
+        ok = ok and math.isfinite(nu[i])
+    qr[0] = 0.5 * (c[4] + c[5])
+    qr[1] = c[3]
+    vr[0] = nu[0] / R
+    vr[1] = nu[2]
+    q[0] = c[3]
+    for k in range(c.shape[0] - 6):
+        qr[2 + k] = c[6 + k]
+        vr[2 + k] = nu[3 + k]
+        q[1 + k] = c[6 + k]
+    return ok
+
+
+@kernel
+def id_feedforward(M, h, dv, dw, ddq0, ddq_arm, nominal, ddnu, out):
+    """The arm rows of the 3D inverse dynamics at the predicted accelerations
+    ddnu = (dv, dw, ddq0, ddq_arm), less the joint DOB's nominal part: the feed-forward the
+    DOB then corrects [N m]."""
+    ddnu[0] = dv
+    ddnu[1] = dw
+    ddnu[2] = ddq0
+    n = ddq_arm.shape[0]
+    for k in range(n):
+        ddnu[3 + k] = ddq_arm[k]
+    for i in range(n):
+        acc = h[3 + i] - nominal[i] * ddq_arm[i]
+        for j in range(ddnu.shape[0]):
+            acc += M[3 + i, j] * ddnu[j]
+        out[i] = acc
 
 
 class _SagittalTerms:
@@ -208,6 +252,7 @@ class SpatialWholeBodyController:
         lever = r.model.inertias[r.pitch_id].lever
         self._body_com = (float(lever[0]), float(lever[2]))
         # per-tick buffers
+        self._terms = SpatialTerms(r)
         self._sag = _SagittalTerms(n, r.arm_mass)
         self._q = np.zeros(1 + n)  # (q0, arm)
         self._ref = np.zeros(3)
@@ -251,17 +296,9 @@ class SpatialWholeBodyController:
         c[6:] = meas.q
         nu[:3] = (meas.v, meas.dpsi, meas.dq0)
         nu[3:] = meas.dq
-        if not (np.isfinite(c).all() and np.isfinite(nu).all()):
-            raise TwmmInputError("measurement: values must be finite")
         sag = self._sag
-        R = self.robot.R
-        sag.qr[0] = 0.5 * (c[4] + c[5])
-        sag.qr[1] = c[3]
-        sag.qr[2:] = c[6:]
-        sag.vr[0] = nu[0] / R
-        sag.vr[1:] = nu[2:]
-        self._q[0] = c[3]
-        self._q[1:] = c[6:]
+        if not load_planar(c, nu, self.robot.R, sag.qr, sag.vr, self._q):
+            raise TwmmInputError("measurement: values must be finite")
         return c, nu
 
     def reset(self, meas: SpatialState) -> None:
@@ -389,9 +426,10 @@ class SpatialWholeBodyController:
             self._log = {"fallen": 1.0}
             return Torques(0.0, 0.0, 0.0, np.zeros(self.n_arm))
         sag = self._sag
-        cog = r.arm_cog(c, nu)
+        terms = self._terms
+        terms.update(c, nu, self._need_dynamics)
+        cog, M, h = terms.cog, terms.M, terms.h
         if self._need_dynamics:
-            M, h = r.dynamics(c, nu)
             sagittal_dynamics(M, h, r.R, sag.M, sag.h)
         # heading and lateral margin: the yaw rate the margin allows, the CoG lean it asks
         w_cmd = 0.0 if cmd.w is None else as_scalar("command.w", cmd.w)
@@ -428,12 +466,9 @@ class SpatialWholeBodyController:
         # arm joint DOB (eq. 45), alone or on the residual of the 3D inverse dynamics
         tau_ff = self._tau_ff
         if cfg.arm_torque == "id":
-            ddnu = self._ddnu
-            ddnu[0] = r.R * ddqw
-            ddnu[1] = dw
-            ddnu[2] = pm[0] - pm[1] * ddqw - pm[2]  # predicted pitch (eq. 32)
-            ddnu[3:] = ddq_arm
-            tau_ff[:] = M[3:] @ ddnu + h[3:] - self.arm_nominal * ddq_arm
+            ddq0 = pm[0] - pm[1] * ddqw - pm[2]  # the predicted pitch (eq. 32)
+            id_feedforward(M, h, r.R * ddqw, dw, ddq0, ddq_arm, self.arm_nominal, self._ddnu,
+                           tau_ff)  # fmt: skip
         tau_arm = np.empty(self.n_arm)
         self.joint_dob.torques(nu[3:], ddq_arm, tau_ff, tau_arm)
         self._ddqw, self._dw = ddqw, dw

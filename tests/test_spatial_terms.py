@@ -1,0 +1,25 @@
+"""The 3D controller's tick terms are SpatialRobot's arm CoG and reduced dynamics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from spatial_helpers import random_state, spatial_robot
+
+from twmm_wbc.spatial_terms import SpatialTerms
+
+
+@pytest.mark.parametrize("name", ["paper", "z1", "panda"])
+def test_terms_equal_the_robots_queries(name):
+    robot = spatial_robot(name)
+    terms = SpatialTerms(robot)
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        c, nu = random_state(robot, rng)
+        terms.update(c, nu, True)
+        want = robot.arm_cog(c, nu)
+        for key in ("pos", "vel", "J", "dJdq"):
+            np.testing.assert_allclose(getattr(terms.cog, key), getattr(want, key), atol=1e-12)
+        M, h = robot.dynamics(c, nu)
+        np.testing.assert_allclose(terms.M, M, atol=1e-12)
+        np.testing.assert_allclose(terms.h, h, atol=1e-12)

@@ -1,0 +1,116 @@
+"""What the 3D controller reads from the model in one tick, into preallocated buffers.
+
+The quantities of :meth:`~twmm_wbc.spatial_model.SpatialRobot.arm_cog` and
+:meth:`~twmm_wbc.spatial_model.SpatialRobot.dynamics` (the same Pinocchio algorithms, each run
+once) without their per-call allocations: the chart and rates go into Pinocchio's q and v by
+the chart's kernels, the vehicle-frame rotations and the reduction by compiled kernels.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from .chart import _reduce_dynamics
+from .jit import kernel
+from .spatial_model import SpatialCoG, SpatialRobot
+
+
+@kernel
+def relative_rates(nu, iv_pitch, iv_arm, out):
+    """Pinocchio's velocity with only (dq0, dq_arm): the motion relative to the vehicle."""
+    for i in range(out.shape[0]):
+        out[i] = 0.0
+    out[iv_pitch] = nu[2]
+    for k in range(iv_arm.shape[0]):
+        out[iv_arm[k]] = nu[3 + k]
+
+
+@kernel
+def vehicle_cog(c, R, oR, op, com, vcom, acom, pos, vel, drift):
+    """The arm CoG's position, velocity and drift in the vehicle frame from the subtree's (in
+    its joint's frame, at placement oR, op in the world)."""
+    cp = math.cos(c[2])
+    sp = math.sin(c[2])
+    # the world CoM less the axle midpoint, then Rv^T = [[cp, sp, 0], [-sp, cp, 0], [0, 0, 1]]
+    w0 = oR[0, 0] * com[0] + oR[0, 1] * com[1] + oR[0, 2] * com[2] + op[0] - c[0]
+    w1 = oR[1, 0] * com[0] + oR[1, 1] * com[1] + oR[1, 2] * com[2] + op[1] - c[1]
+    w2 = oR[2, 0] * com[0] + oR[2, 1] * com[1] + oR[2, 2] * com[2] + op[2] - R
+    pos[0] = cp * w0 + sp * w1
+    pos[1] = -sp * w0 + cp * w1
+    pos[2] = w2
+    # the rates in the joint's frame: world axes by oR, then the vehicle's by Rv^T
+    for src, out in ((vcom, vel), (acom, drift)):
+        u0 = oR[0, 0] * src[0] + oR[0, 1] * src[1] + oR[0, 2] * src[2]
+        u1 = oR[1, 0] * src[0] + oR[1, 1] * src[1] + oR[1, 2] * src[2]
+        u2 = oR[2, 0] * src[0] + oR[2, 1] * src[1] + oR[2, 2] * src[2]
+        out[0] = cp * u0 + sp * u1
+        out[1] = -sp * u0 + cp * u1
+        out[2] = u2
+
+
+@kernel
+def vehicle_jacobian(c, Js, cols, J):
+    """The subtree CoM Jacobian's columns ``cols`` (world axes) in the vehicle frame's."""
+    cp = math.cos(c[2])
+    sp = math.sin(c[2])
+    for k in range(cols.shape[0]):
+        j = cols[k]
+        J[0, k] = cp * Js[0, j] + sp * Js[1, j]
+        J[1, k] = -sp * Js[0, j] + cp * Js[1, j]
+        J[2, k] = Js[2, j]
+
+
+class SpatialTerms:
+    """The tick's model terms of a :class:`SpatialRobot`, refilled in place by :meth:`update`.
+
+    Attributes:
+        cog: the arm CoG (:class:`~twmm_wbc.spatial_model.SpatialCoG`, its arrays reused).
+        M, h: the reduced dynamics over nu (filled when :meth:`update` is asked for them).
+    """
+
+    def __init__(self, robot: SpatialRobot):
+        self.robot = r = robot
+        m = r.model
+        self._q = np.zeros(m.nq)
+        self._v = np.zeros(m.nv)
+        self._vrel = np.zeros(m.nv)
+        self._a0 = np.zeros(m.nv)
+        self._iv_pitch = int(r.chart.iv_pitch)
+        self._iv_arm = np.asarray(r.chart.iv_arm, dtype=np.int64)
+        self._cols = np.asarray(r._cols, dtype=np.int64)
+        self._j1 = r.arm_ids[0]
+        n1 = 1 + r.n_arm
+        self.cog = SpatialCoG(np.zeros(3), np.zeros(3), np.zeros((3, n1)), np.zeros(3),
+                              r.arm_mass)  # fmt: skip
+        self.M = np.zeros((r.n, r.n))
+        self.h = np.zeros(r.n)
+
+    def update(self, c: np.ndarray, nu: np.ndarray, dynamics: bool) -> None:
+        """Refill the terms at the chart ``c`` and rates ``nu`` (trusted: finite, sized);
+        CRBA and RNEA only with ``dynamics``."""
+        r = self.robot
+        m, d, ch = r.model, r.data, r.chart
+        q, v = self._q, self._v
+        ch.q(c, q)
+        if dynamics:
+            ch.v(nu, v)
+            Mf = pin.crba(m, d, q)
+            hf = pin.nonLinearEffects(m, d, q, v)
+            _reduce_dynamics(Mf, hf, ch.s_idx, ch.s_val, self.M, self.h)
+        relative_rates(nu, self._iv_pitch, self._iv_arm, self._vrel)
+        j1 = self._j1
+        pin.centerOfMass(m, d, q, self._vrel, self._a0, True)
+        oMj = d.oMi[j1]
+        cog = self.cog
+        # before the Jacobian, which overwrites the subtree CoMs (Pinocchio's arrays are views)
+        vehicle_cog(c, r.R, oMj.rotation, oMj.translation, d.com[j1], d.vcom[j1], d.acom[j1],
+                    cog.pos, cog.vel, cog.dJdq)  # fmt: skip
+        Js = pin.jacobianSubtreeCenterOfMass(m, d, q, j1)
+        vehicle_jacobian(c, Js, self._cols, cog.J)
+        cog.mass = r.arm_mass
+
+
+__all__ = ["SpatialTerms"]
