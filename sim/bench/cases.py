@@ -9,6 +9,7 @@ asserts a time.
 from __future__ import annotations
 
 from . import cases_controller as ctl
+from . import cases_controller3d as ctl3d
 from . import cases_loop as loop
 from . import cases_plant as plant
 from . import cases_plant3d as plant3d
@@ -132,5 +133,25 @@ BENCHMARKS: list[Benchmark] = [
                 plant3d.pin_aba_3d(robot),
             ),
         )
+    ),
+    *(
+        Benchmark(
+            f"controller3d_step_{robot}",
+            f"SpatialWholeBodyController.step, robot {robot!r}, replaying a closed-loop run "
+            "driving at 0.5 m/s and turning at 0.33 rad/s with the CoG held (CoG task, "
+            "inverse-dynamics arm torques: CRBA + RNEA + the arm CoG terms per tick)",
+            ctl3d.controller3d_step(robot),
+        )
+        for robot in ("paper", "z1", "panda")
+    ),
+    Benchmark(
+        "pink_solve_ik_daqp_z1",
+        "Pink's solve_ik (ComTask + PostureTask, DAQP) on the Z1's 3D model",
+        ctl3d.pink_solve_ik_3d("z1"),
+    ),
+    Benchmark(
+        "closed_loop3d_tick_z1",
+        "one closed-loop tick of the Z1 in 3D: SpatialWholeBodyController.step + Plant3D.step",
+        ctl3d.closed_loop3d_tick("z1"),
     ),
 ]

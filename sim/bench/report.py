@@ -30,6 +30,9 @@ RATIOS: list[tuple[str, str]] = [
     ("controller_step_cog_payload_rls", "controller_step_cog_wpi"),
     ("plant3d_step_paper", "pin_aba_3d_paper"),
     ("plant3d_step_panda", "pin_aba_3d_panda"),
+    # issue 13's bench: the Z1's tick against Pink on the same model, the Panda's against it
+    ("controller3d_step_z1", "pink_solve_ik_daqp_z1"),
+    ("controller3d_step_panda", "controller3d_step_z1"),
 ]
 
 #: Report key of a real-time factor -> the benchmark whose one call is one tick of dt.
@@ -37,6 +40,7 @@ _REAL_TIME_FACTORS = {
     "plant_real_time_factor": "plant_step",
     "closed_loop_real_time_factor": "closed_loop_exp1_tick",
     "runner_real_time_factor": "runner_exp1_tick",
+    "closed_loop3d_real_time_factor_z1": "closed_loop3d_tick_z1",
 }
 
 

@@ -1,0 +1,151 @@
+"""Benchmark cases of the 3D controller: its tick, the closed loop with Plant3D, and the peer.
+
+The tick replays a recorded closed-loop run (driving at 0.5 m/s, turning at 0.33 rad/s with
+the CoG held) into a controller reset before every round, so it times the normal path on the
+same inputs every round. Each public function returns a
+:attr:`~.framework.Benchmark.make` factory ``(ctx, quick) -> Case``.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pinocchio as pin
+
+from twmm_wbc.params import TABLE4_POSTURE_DEG
+
+from ..plant3d import Plant3D
+from .framework import BenchContext, Case
+
+#: the command of the recorded runs: the figure-eight's speed and yaw rate
+V, W = 0.5, 0.5 / 1.5
+
+
+@functools.cache
+def _setup(robot: str):
+    """The robot, its test posture and the initial state (driving at V, W, static pitch)."""
+    from twmm_wbc.mount import mount_arm
+    from twmm_wbc.spatial_model import load_spatial_robot
+    from twmm_wbc.spatial_state import SpatialState
+
+    r = load_spatial_robot() if robot == "paper" else mount_arm(robot)
+    if robot == "paper":
+        q = np.radians(TABLE4_POSTURE_DEG)
+    else:
+        q = 0.5 * (np.maximum(r.lower, -np.pi) + np.minimum(r.upper, np.pi))
+        if robot == "panda":
+            q[3] = -1.5
+    state0 = SpatialState(q0=r.static_equilibrium_pitch(q), q=q, dq=np.zeros(r.n_arm), v=V,
+                          dpsi=W)  # fmt: skip
+    return r, q, state0
+
+
+@functools.cache
+def _recorded(robot: str, ticks: int):
+    """The measurements of a closed-loop run of ``ticks`` ticks, and whether it stayed up."""
+    from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
+
+    r, _, state0 = _setup(robot)
+    plant = Plant3D(r)
+    ctrl = SpatialWholeBodyController(r)
+    plant.reset(state0)
+    ctrl.reset(state0)
+    cmd = SpatialCommand(v=V, w=W)
+    meas = []
+    for _ in range(ticks):
+        s = plant.state
+        meas.append(s)
+        tau = ctrl.step(s, cmd)
+        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+    return meas, cmd, not ctrl.fallen
+
+
+def controller3d_step(robot: str):
+    """A factory timing SpatialWholeBodyController.step on a recorded run of ``robot``."""
+
+    def make(ctx: BenchContext, quick: bool) -> Case:
+        from twmm_wbc.spatial_controller import SpatialWholeBodyController
+
+        ticks = 50 if quick else 500
+        r, _, state0 = _setup(robot)
+        meas, cmd, upright = _recorded(robot, ticks)
+        ctrl = SpatialWholeBodyController(r)
+        step = ctrl.step
+
+        def prepare() -> None:
+            ctrl.reset(state0)
+
+        def run() -> None:
+            for m in meas:
+                step(m, cmd)
+
+        def extra() -> dict:
+            rows = len(ctrl._task.rows)
+            return {"fallen": not upright, "ticks": ticks, "n_arm": r.n_arm, "cog_rows": rows,
+                    "arm_torque": ctrl.config.arm_torque}  # fmt: skip
+
+        return Case(run=run, calls=ticks, prepare=prepare, extra=extra)
+
+    return make
+
+
+def closed_loop3d_tick(robot: str):
+    """A factory timing one closed-loop tick: controller step + Plant3D.step."""
+
+    def make(ctx: BenchContext, quick: bool) -> Case:
+        from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
+
+        r, _, state0 = _setup(robot)
+        plant = Plant3D(r)
+        ctrl = SpatialWholeBodyController(r)
+        cmd = SpatialCommand(v=V, w=W)
+        ticks = 50 if quick else 500
+
+        def prepare() -> None:
+            plant.reset(state0)
+            ctrl.reset(state0)
+
+        def run() -> None:
+            for _ in range(ticks):
+                tau = ctrl.step(plant.state, cmd)
+                plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+
+        def extra() -> dict:
+            return {"fallen": bool(ctrl.fallen), "dt": plant.dt}
+
+        return Case(run=run, calls=ticks, prepare=prepare, extra=extra)
+
+    return make
+
+
+def pink_solve_ik_3d(robot: str):
+    """The peer on the 3D model of ``robot``: Pink's solve_ik with a ComTask and a
+    PostureTask (DAQP), or None without Pink."""
+
+    def make(ctx: BenchContext, quick: bool) -> Case | None:
+        try:
+            import pink
+            from pink.tasks import ComTask, PostureTask
+        except ImportError:
+            return None
+        import qpsolvers
+
+        solver = "daqp" if "daqp" in qpsolvers.available_solvers else "osqp"
+        r, _, state0 = _setup(robot)
+        q = r.q_pin(state0.chart())
+        conf = pink.Configuration(r.model, r.model.createData(), q)
+        com = ComTask(cost=1.0)
+        com.set_target(pin.centerOfMass(r.model, r.model.createData(), q) + np.array([0.01, 0, 0]))
+        posture = PostureTask(cost=1e-3)
+        posture.set_target(q)
+        tasks = [com, posture]
+        n = 50 if quick else 500
+
+        def run() -> None:
+            for _ in range(n):
+                pink.solve_ik(conf, tasks, 1e-3, solver=solver)
+
+        return Case(run=run, calls=n, extra=lambda: {"solver": solver})
+
+    return make
