@@ -16,6 +16,7 @@ import numpy as np
 from spatial_helpers import arm_posture, spatial_robot
 
 from twmm_wbc.sim.plant3d import Plant3D
+from twmm_wbc.sim.wrenches import ExternalWrench
 from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.spatial_state import SpatialState
@@ -148,3 +149,91 @@ def figure_eight(name: str = "paper", v: float = 0.5, radius: float = 1.5, laps:
         return SpatialCommand(v=v, w=w_of(t))
 
     return run(robot, state0, command, laps * lap, **options), w_of
+
+
+#: A posture of the Panda where its end effector moves freely in the CoG task's null space
+#: (the smallest singular value of J_ee P_cog is 0.14 m/rad; at mid-range it is 2e-4).
+PANDA_REACH = np.array([0.0, -0.78, -0.94, -2.71, 1.36, 0.95, 0.98])
+
+
+def reach_while_driving(v: float = 0.5, radius: float = 1.5, duration: float = 6.0,
+                        offset=(0.05, 0.03, -0.04), ramp: float = 1.0, push: float = 0.0,
+                        **options) -> tuple[Run, np.ndarray, np.ndarray]:  # fmt: skip
+    """The Panda drives a circle at ``v`` [m/s] (radius [m]; v = 0: stands still) holding
+    its CoG, its end effector on a world-frame path: the point its start position plus
+    ``offset`` [m] (in the vehicle frame, reached along a smooth ``ramp`` [s]) would trace
+    on the planned circle; ``push`` [N]: a forward push on the body from 2 s for 0.2 s.
+    Returns the run, the end-effector error per tick [m] and how far the end effector moved
+    in the vehicle frame [m]."""
+    robot = spatial_robot("panda")
+    q = PANDA_REACH.copy()
+    q0 = robot.static_equilibrium_pitch(q)
+    w = v / radius
+    state0 = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm), v=v, dpsi=w)
+    p0 = robot.ee(state0.chart(), state0.rates()).pose.translation.copy()
+    off = np.asarray(offset, dtype=float)
+
+    def planned(t: float):
+        """The planned path: base (x, y), heading, and the ee point in the vehicle frame with
+        its vehicle-frame rates (the ramp)."""
+        if t < ramp:  # smooth step 3 s^2 - 2 s^3
+            s = t / ramp
+            k, dk, ddk = 3 * s * s - 2 * s**3, (6 * s - 6 * s * s) / ramp, (6 - 12 * s) / ramp**2
+        else:
+            k, dk, ddk = 1.0, 0.0, 0.0
+        p, dp, ddp = p0 + k * off, dk * off, ddk * off
+        psi = w * t
+        if w == 0.0:
+            base, dbase, ddbase = np.array([v * t, 0.0]), np.array([v, 0.0]), np.zeros(2)
+        else:
+            base = np.array([radius * math.sin(psi), radius * (1.0 - math.cos(psi))])
+            dbase = v * np.array([math.cos(psi), math.sin(psi)])
+            ddbase = v * w * np.array([-math.sin(psi), math.cos(psi)])
+        return base, dbase, ddbase, psi, p, dp, ddp
+
+    def world_target(t: float):
+        base, dbase, ddbase, psi, p, dp, ddp = planned(t)
+        c, s = math.cos(psi), math.sin(psi)
+        Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        om = np.array([0.0, 0.0, w])
+        pw = np.append(base, robot.R) + Rz @ p
+        vw = np.append(dbase, 0.0) + Rz @ (dp + np.cross(om, p))
+        aw = np.append(ddbase, 0.0) + Rz @ (ddp + 2 * np.cross(om, dp)
+                                            + np.cross(om, np.cross(om, p)))  # fmt: skip
+        return pw, vw, aw
+
+    holder = {}
+
+    def command(t: float) -> SpatialCommand:
+        pw, vw, aw = world_target(t)
+        holder["ctrl"].ee_task.set_target(pw, vw, aw, frame="world")
+        return SpatialCommand(v=v, w=w)
+
+    plant = Plant3D(robot)
+    if push:
+        plant.add_force(ExternalWrench("body", (push, 0.0, 0.0), start=2.0, duration=0.2,
+                                       point=(0.0, 0.0, 0.25)))  # fmt: skip
+    plant.reset(state0)
+    ctrl = SpatialWholeBodyController(robot, **options)
+    ctrl.reset(state0)
+    holder["ctrl"] = ctrl
+    n = round(duration / plant.dt)
+    err = np.empty(n)
+    rows = np.empty((n, 9))
+    logs = np.empty((n, len(KEYS)))
+    for k in range(n):
+        t = k * plant.dt
+        s = plant.state
+        tau = ctrl.step(s, command(t))
+        info = plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        if ctrl.fallen:
+            break
+        lg = ctrl.log()
+        err[k] = lg["ee_err"]
+        rows[k] = (t, s.x, s.y, s.psi, s.v, s.dpsi, s.q0, info.contact.N_r, info.contact.N_l)
+        logs[k] = [lg[key] for key in KEYS]
+    r = Run(*rows.T, log=dict(zip(KEYS, logs.T, strict=True)), fallen=ctrl.fallen,
+            contact_event=plant.contact_event,
+            N_static=0.5 * robot.total_mass * robot.gravity)  # fmt: skip
+    moved = robot.ee(plant.c, plant.nu).pose.translation - p0
+    return r, err, moved

@@ -16,10 +16,15 @@ def test_terms_equal_the_robots_queries(name):
     rng = np.random.default_rng(7)
     for _ in range(5):
         c, nu = random_state(robot, rng)
-        terms.update(c, nu, True)
+        terms.update(c, nu, True, ee=True)
         want = robot.arm_cog(c, nu)
         for key in ("pos", "vel", "J", "dJdq"):
             np.testing.assert_allclose(getattr(terms.cog, key), getattr(want, key), atol=1e-12)
+        ee = robot.ee(c, nu)
+        np.testing.assert_allclose(terms.ee_pos, ee.pose.translation, atol=1e-12)
+        np.testing.assert_allclose(terms.ee_rot, ee.pose.rotation, atol=1e-12)
+        np.testing.assert_allclose(terms.ee_J, ee.J, atol=1e-12)
+        np.testing.assert_allclose(terms.ee_dJdq, ee.dJdq, atol=1e-12)
         M, h = robot.dynamics(c, nu)
         np.testing.assert_allclose(terms.M, M, atol=1e-12)
         np.testing.assert_allclose(terms.h, h, atol=1e-12)

@@ -9,6 +9,7 @@ in :mod:`twmm_wbc.sim`. See ``docs/architecture.md``.
 # importing the controller registers the built-in parts
 from .cog_task3d import SpatialCoGGains, SpatialCoGTask
 from .controller import Command, ControllerConfig, Torques, WholeBodyController
+from .ee_task import EETask, EETaskGains
 from .errors import FallDetected, PlantError, RobotDescriptionError, TwmmError, TwmmInputError
 from .estimation import PayloadRLS, PayloadRLSConfig
 from .interfaces import ArmTask, Balancer, Estimator, EstimatorInput, PitchModelSource
@@ -58,6 +59,8 @@ __all__ = [
     "Command",
     "ControllerConfig",
     "EEKinematics",
+    "EETask",
+    "EETaskGains",
     "Estimator",
     "EstimatorInput",
     "FallDetected",

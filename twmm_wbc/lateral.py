@@ -67,14 +67,25 @@ class LateralMargin:
         self.w_max = math.inf
         self._y_lean = 0.0
 
-    def reset(self, cog, can_lean: bool = False) -> None:
-        """Hold the arm CoG's y of ``cog`` [m]; ``can_lean``: the task moves y."""
-        self.y_hold = float(cog.pos[1])
-        self.y_cog_cmd = self.y_hold
-        self._y_lean = 0.0
+    def reset(self, cog, can_lean: bool = False, q0: float = 0.0, v: float = 0.0,
+              w: float = 0.0) -> None:  # fmt: skip
+        """Start at the arm CoG ``cog``, pitch q0 [rad], speed v [m/s] and yaw rate w
+        [rad/s]; ``can_lean``: the task moves y. A robot already turning is taken to be
+        leaning as the margin asks: the held y is the measured one less that lean."""
         self.can_lean = can_lean
+        self._y_lean = self._lean(cog, q0, v * w) if can_lean else 0.0
+        self.y_hold = float(cog.pos[1]) - self._y_lean
+        self.y_cog_cmd = self.y_hold + self._y_lean
         self.ratio = 1.0
         self.w_max = math.inf
+
+    def _lean(self, cog, q0: float, a: float) -> float:
+        """The arm CoG's lean [m] that evens the normal forces at the centripetal
+        acceleration a [m/s^2], within ``y_range``."""
+        r = self.robot
+        m, H, _ = self._com(cog, q0)
+        lean = m * a * H / (r.gravity * r.arm_mass)
+        return max(-self.gains.y_range, min(self.gains.y_range, lean))
 
     def _com(self, cog, q0: float) -> tuple[float, float, float]:
         """Total mass [kg], CoM height above the ground [m] and lateral offset [m]."""
@@ -98,8 +109,7 @@ class LateralMargin:
         self.ratio = 1.0 - 2.0 * abs(grav * y - a * H) / (grav * W)
         y_range = g.y_range if self.can_lean else 0.0
         if self.can_lean:
-            lean = m * a * H / (grav * r.arm_mass)
-            lean = max(-y_range, min(y_range, lean))
+            lean = max(-y_range, min(y_range, m * a * H / (grav * r.arm_mass)))
             self._y_lean += min(1.0, g.omega * self.dt) * (lean - self._y_lean)
             self.y_cog_cmd = self.y_hold + self._y_lean
         if g.limit_w:

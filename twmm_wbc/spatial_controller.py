@@ -29,6 +29,7 @@ from .balance import BacksteppingBalancer, BalanceGains
 from .cog_task3d import SpatialCoGGains, SpatialCoGTask, lateral_row_moves, select_rows
 from .command import Command, Torques
 from .config import ARM_TORQUES
+from .ee_task import EETask, EETaskGains
 from .errors import TwmmError, TwmmInputError
 from .jit import kernel
 from .joint_hold import hold_reference
@@ -92,6 +93,9 @@ class SpatialControllerConfig:
             joint's diagonal is 38 times its effective inertia; the Z1 and the Panda lift a
             wheel within a second of a speed step).
         dt [s]; balance, cog, velocity, yaw, lateral: the parts' gains.
+        ee: the end-effector task's gains (:mod:`twmm_wbc.ee_task`; with the CoG task on a
+            robot with an ``ee`` frame it is :attr:`SpatialWholeBodyController.ee_task`,
+            idle until its ``set_target``); None: no end-effector task.
         arm_kp [1/s^2], arm_kv [1/s]: the posture hold's PD.
         cutoff_joint [rad/s]: the joint DOB (None: 80, Table 4, with "dob"; 1 on the
             inverse dynamics' residual with "id", as the planar scaling case).
@@ -108,6 +112,7 @@ class SpatialControllerConfig:
     velocity: VelocityGains = field(default_factory=lambda: STATION_KEEPING)
     yaw: YawGains = field(default_factory=YawGains)
     lateral: LateralGains = field(default_factory=LateralGains)
+    ee: EETaskGains | None = field(default_factory=EETaskGains)
     arm_kp: float = 225.0
     arm_kv: float = 30.0
     cutoff_joint: float | None = None
@@ -239,6 +244,10 @@ class SpatialWholeBodyController:
         else:
             self.command_fields = frozenset({"q_arm"})
         self._arm_fields = (*(f"{p}{a}_cog" for a in "xyz" for p in ("", "d", "dd")), "q_arm")
+        #: the end-effector task below the CoG task (None: none); idle until set_target
+        self.ee_task: EETask | None = None
+        if self._task is not None and c.ee is not None and r.ee_frame is not None:
+            self.ee_task = EETask(n, self._task.m, c.ee)
         self.balancer = BacksteppingBalancer(c.balance, c.dt)
         self.pitch_model = ExactPitchModel() if c.coupling == "model" else VDIPPitchModel(r)
         self._need_dynamics = c.coupling == "model" or c.arm_torque == "id"
@@ -331,7 +340,10 @@ class SpatialWholeBodyController:
         s_c, v_c = self._slow(c, nu)
         self.velocity_loop.reset(s_c, v_c, c[3], self.q0_eq)
         self.yaw_loop.reset(c[2], nu[1])
-        self.lateral.reset(cog, self._task is not None and 1 in self._task.rows)
+        can_lean = self._task is not None and 1 in self._task.rows
+        self.lateral.reset(cog, can_lean, c[3], nu[0], nu[1])
+        if can_lean:  # the CoG task holds the y the lean starts from
+            self._task.hold[1] = self.lateral.y_hold
         self.fallen = False
         self._ready = True
         self._log = {}
@@ -427,7 +439,9 @@ class SpatialWholeBodyController:
             return Torques(0.0, 0.0, 0.0, np.zeros(self.n_arm))
         sag = self._sag
         terms = self._terms
-        terms.update(c, nu, self._need_dynamics)
+        ee = self.ee_task
+        with_ee = ee is not None and ee.active
+        terms.update(c, nu, self._need_dynamics, with_ee)
         cog, M, h = terms.cog, terms.M, terms.h
         if self._need_dynamics:
             sagittal_dynamics(M, h, r.R, sag.M, sag.h)
@@ -443,6 +457,9 @@ class SpatialWholeBodyController:
             if 1 in task.rows and getattr(cmd, "y_cog", None) is None:
                 task.set_lateral(self.lateral.y_cog_cmd)
             qdd = task.step(cog, self._q, nu[2:])
+            if with_ee:  # below the CoG task, in its null space
+                qdd = ee.step(terms, c, nu, nu[2:], r.R * self._ddqw, self._dw, task._J,
+                              task.w_inv, qdd)  # fmt: skip
         else:
             q_cmd = self._posture if cmd.q_arm is None else np.asarray(cmd.q_arm, dtype=float)
             if q_cmd.shape != (self.n_arm,) or not np.isfinite(q_cmd).all():
@@ -508,5 +525,6 @@ class SpatialWholeBodyController:
                 **self.balancer.log(),
                 **self.lateral.log(),
                 **(self._task.log() if self._task is not None else {}),
+                **(self.ee_task.log() if self.ee_task is not None else {}),
             }
         return dict(self._log)

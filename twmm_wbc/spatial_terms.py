@@ -63,12 +63,44 @@ def vehicle_jacobian(c, Js, cols, J):
         J[2, k] = Js[2, j]
 
 
+@kernel
+def vehicle_ee(c, R, oR, op, Jw, acc_lin, acc_ang, cols, pos, rot, J, drift):
+    """The end-effector frame in the vehicle frame: its origin ``pos``, rotation ``rot``, the
+    6 x (1 + n) Jacobian over (q0, arm) from Pinocchio's LOCAL_WORLD_ALIGNED one ``Jw`` and
+    the drift from its classical acceleration (``acc_lin``, ``acc_ang``, world axes)."""
+    cp = math.cos(c[2])
+    sp = math.sin(c[2])
+    w0 = op[0] - c[0]
+    w1 = op[1] - c[1]
+    pos[0] = cp * w0 + sp * w1
+    pos[1] = -sp * w0 + cp * w1
+    pos[2] = op[2] - R
+    for j in range(3):
+        rot[0, j] = cp * oR[0, j] + sp * oR[1, j]
+        rot[1, j] = -sp * oR[0, j] + cp * oR[1, j]
+        rot[2, j] = oR[2, j]
+    for b in range(2):
+        for k in range(cols.shape[0]):
+            col = cols[k]
+            J[3 * b, k] = cp * Jw[3 * b, col] + sp * Jw[3 * b + 1, col]
+            J[3 * b + 1, k] = -sp * Jw[3 * b, col] + cp * Jw[3 * b + 1, col]
+            J[3 * b + 2, k] = Jw[3 * b + 2, col]
+    drift[0] = cp * acc_lin[0] + sp * acc_lin[1]
+    drift[1] = -sp * acc_lin[0] + cp * acc_lin[1]
+    drift[2] = acc_lin[2]
+    drift[3] = cp * acc_ang[0] + sp * acc_ang[1]
+    drift[4] = -sp * acc_ang[0] + cp * acc_ang[1]
+    drift[5] = acc_ang[2]
+
+
 class SpatialTerms:
     """The tick's model terms of a :class:`SpatialRobot`, refilled in place by :meth:`update`.
 
     Attributes:
         cog: the arm CoG (:class:`~twmm_wbc.spatial_model.SpatialCoG`, its arrays reused).
         M, h: the reduced dynamics over nu (filled when :meth:`update` is asked for them).
+        ee_pos, ee_rot, ee_J, ee_dJdq: the end-effector frame in the vehicle frame (as
+            :class:`~twmm_wbc.spatial_model.EEKinematics`; filled with ``ee=True``).
     """
 
     def __init__(self, robot: SpatialRobot):
@@ -87,10 +119,14 @@ class SpatialTerms:
                               r.arm_mass)  # fmt: skip
         self.M = np.zeros((r.n, r.n))
         self.h = np.zeros(r.n)
+        self.ee_pos = np.zeros(3)
+        self.ee_rot = np.eye(3)
+        self.ee_J = np.zeros((6, n1))
+        self.ee_dJdq = np.zeros(6)
 
-    def update(self, c: np.ndarray, nu: np.ndarray, dynamics: bool) -> None:
+    def update(self, c: np.ndarray, nu: np.ndarray, dynamics: bool, ee: bool = False) -> None:
         """Refill the terms at the chart ``c`` and rates ``nu`` (trusted: finite, sized);
-        CRBA and RNEA only with ``dynamics``."""
+        CRBA and RNEA only with ``dynamics``, the end effector's only with ``ee``."""
         r = self.robot
         m, d, ch = r.model, r.data, r.chart
         q, v = self._q, self._v
@@ -111,6 +147,15 @@ class SpatialTerms:
         Js = pin.jacobianSubtreeCenterOfMass(m, d, q, j1)
         vehicle_jacobian(c, Js, self._cols, cog.J)
         cog.mass = r.arm_mass
+        if ee:
+            f = r.ee_frame
+            lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            Jw = pin.computeFrameJacobian(m, d, q, f, lwa)
+            pin.forwardKinematics(m, d, q, self._vrel, self._a0)
+            acc = pin.getFrameClassicalAcceleration(m, d, f, lwa)
+            oMf = pin.updateFramePlacement(m, d, f)
+            vehicle_ee(c, r.R, oMf.rotation, oMf.translation, Jw, acc.linear, acc.angular,
+                       self._cols, self.ee_pos, self.ee_rot, self.ee_J, self.ee_dJdq)  # fmt: skip
 
 
 __all__ = ["SpatialTerms"]

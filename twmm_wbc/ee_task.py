@@ -1,0 +1,286 @@
+"""The end-effector task in 3D: its position, below the CoG task, in the CoG task's null space.
+
+Priority by the recursive null-space projection: with the CoG task's solution q_ddot_1 (its own
+null-space term, the posture, inside it) and its W-weighted projector P1 = I - J1+ J1,
+
+    q_ddot = q_ddot_1 + (J2 P1)+ (b2 - J2 q_ddot_1)
+
+with (J2 P1)+ = W^-1 (J2 P1)^T (J2 P1 W^-1 (J2 P1)^T + lambda^2 I)^-1 and
+b2 = a_ref - J2_dot q_dot. The correction lies in the range of P1 W^-1, so J1 q_ddot is the
+CoG task's exactly: the end effector never moves the CoG off its target, and when the two
+conflict (or the arm has too few joints for both) the end effector gives. Chosen over a
+weighted QP: a strict priority with the CoG task's closed form kept (no solver in the tick),
+two small closed-form solves (the CoG task's m1 x m1 inverse by its adjugate, the 3 x 3 by
+Cholesky), and the posture stays the lowest task, the part of q_ddot_1 neither task uses.
+
+The target (:meth:`EETask.set_target`) is a point in the world frame or the vehicle frame. A
+world point is brought into the vehicle frame every tick with the frame's motion: its
+velocity relative to the turning frame, -(v, 0, 0) - w x p, and its acceleration with the
+frame's (dv, v w, 0), the Coriolis and centrifugal terms and dw x p.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .jit import kernel
+from .validation import as_vector, non_negative, one_of, positive_fields
+
+#: Frames a target can be given in.
+FRAMES = ("world", "vehicle")
+
+
+@dataclass(frozen=True)
+class EETaskGains:
+    """Parameters of the end-effector task.
+
+    Attributes:
+        kp [1/s^2], kv [1/s]: the position PD in the vehicle frame.
+        damping [m/s^2]: lambda of the damped inverse (near the arm's reach, a singular
+            J2 P1 gives a bounded, not an infinite, acceleration).
+    """
+
+    kp: float = 400.0
+    kv: float = 40.0
+    damping: float = 0.05
+
+    def __post_init__(self) -> None:
+        positive_fields(self, "kp", "kv")
+        non_negative("damping", self.damping)
+
+
+@kernel
+def symmetric_inverse(A, out):
+    """The inverse of a symmetric 2 x 2 or 3 x 3 ``A`` by its adjugate; returns det(A)."""
+    if A.shape[0] == 2:
+        det = A[0, 0] * A[1, 1] - A[0, 1] * A[0, 1]
+        out[0, 0] = A[1, 1] / det
+        out[1, 1] = A[0, 0] / det
+        out[0, 1] = out[1, 0] = -A[0, 1] / det
+        return det
+    a, b, c = A[0, 0], A[0, 1], A[0, 2]
+    d, e, f = A[1, 1], A[1, 2], A[2, 2]
+    c00 = d * f - e * e
+    c01 = c * e - b * f
+    c02 = b * e - c * d
+    det = a * c00 + b * c01 + c * c02
+    out[0, 0] = c00 / det
+    out[0, 1] = out[1, 0] = c01 / det
+    out[0, 2] = out[2, 0] = c02 / det
+    out[1, 1] = (a * f - c * c) / det
+    out[1, 2] = out[2, 1] = (b * c - a * e) / det
+    out[2, 2] = (a * d - b * b) / det
+    return det
+
+
+@kernel
+def cholesky_solve(A, r, L, y):
+    """Solve A y = r for a symmetric positive definite A (m <= 6) by Cholesky into ``y``
+    (``L`` is work space); False if A is not positive definite."""
+    m = A.shape[0]
+    for i in range(m):
+        for j in range(i + 1):
+            s = A[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            if i == j:
+                if not s > 0.0:
+                    return False
+                L[i, i] = math.sqrt(s)
+            else:
+                L[i, j] = s / L[j, j]
+    for i in range(m):  # L z = r
+        s = r[i]
+        for k in range(i):
+            s -= L[i, k] * y[k]
+        y[i] = s / L[i, i]
+    for i in range(m - 1, -1, -1):  # L^T y = z
+        s = y[i]
+        for k in range(i + 1, m):
+            s -= L[k, i] * y[k]
+        y[i] = s / L[i, i]
+    return True
+
+
+@kernel
+def prioritized_correction(J1, w_inv, J2, b2, qdd1, damping, A1, A1inv, C, D, J2P1, A2, L, r,
+                           y, out):  # fmt: skip
+    """out = qdd1 + (J2 P1)+ (b2 - J2 qdd1) (module docstring), the work arrays sized
+    A1, A1inv (m1 x m1), C, D (m2 x m1), J2P1 (m2 x n1), A2, L (m2 x m2), r, y (m2).
+    Returns False (``out`` = qdd1) if the CoG rows or the damped J2 P1 are singular."""
+    m1, n1 = J1.shape
+    m2 = J2.shape[0]
+    for i in range(m1):
+        for j in range(m1):
+            s = 0.0
+            for k in range(n1):
+                s += J1[i, k] * w_inv[k] * J1[j, k]
+            A1[i, j] = s
+    det = symmetric_inverse(A1, A1inv)
+    for k in range(n1):
+        out[k] = qdd1[k]
+    if not abs(det) > 0.0 or not math.isfinite(det):
+        return False
+    for i in range(m2):  # C = J2 W^-1 J1^T
+        for j in range(m1):
+            s = 0.0
+            for k in range(n1):
+                s += J2[i, k] * w_inv[k] * J1[j, k]
+            C[i, j] = s
+    for i in range(m2):  # D = C A1^-1, then J2 P1 = J2 - D J1
+        for j in range(m1):
+            t = 0.0
+            for p in range(m1):
+                t += C[i, p] * A1inv[p, j]
+            D[i, j] = t
+        for k in range(n1):
+            s = J2[i, k]
+            for j in range(m1):
+                s -= D[i, j] * J1[j, k]
+            J2P1[i, k] = s
+    lam2 = damping * damping
+    for i in range(m2):
+        for j in range(i + 1):
+            s = 0.0
+            for k in range(n1):
+                s += J2P1[i, k] * w_inv[k] * J2P1[j, k]
+            A2[i, j] = s
+            A2[j, i] = s
+        A2[i, i] += lam2
+        s = b2[i]
+        for k in range(n1):
+            s -= J2[i, k] * qdd1[k]
+        r[i] = s
+    if not cholesky_solve(A2, r, L, y):
+        return False
+    for k in range(n1):
+        s = 0.0
+        for i in range(m2):
+            s += J2P1[i, k] * y[i]
+        out[k] = qdd1[k] + w_inv[k] * s
+    return True
+
+
+@kernel
+def ee_reference(kp, kv, world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err, b2):
+    """The end effector's b2 = a_ref - J2_dot q_dot [m/s^2] (rows 0-2 of J and dJdq) in the
+    vehicle frame, and the position error ``err`` [m].
+
+    Args:
+        world: whether ``target`` = (position, velocity, acceleration) is in the world frame
+            (else in the vehicle frame); c, nu: the chart and rates; R: the axle's height
+            [m] (the vehicle frame's origin); dv [m/s^2], dw
+            [rad/s^2]: the frame's accelerations (the last tick's references); pos: the
+            origin in the vehicle frame; dq: rates over (q0, arm)."""
+    cp = math.cos(c[2])
+    sp = math.sin(c[2])
+    v = nu[0]
+    w = nu[1]
+    if world:
+        d0 = target[0] - c[0]
+        d1 = target[1] - c[1]
+        p0 = cp * d0 + sp * d1
+        p1 = -sp * d0 + cp * d1
+        p2 = target[2] - R
+        u0 = cp * target[3] + sp * target[4]
+        u1 = -sp * target[3] + cp * target[4]
+        # the relative velocity in the turning frame: Rv^T (p_dot - base) - w x p
+        r0 = u0 - v + w * p1
+        r1 = u1 - w * p0
+        r2 = target[5]
+        g0 = cp * target[6] + sp * target[7]
+        g1 = -sp * target[6] + cp * target[7]
+        # relative acceleration: Rv^T (p_ddot - base_ddot) - 2 w x p_rel' - w x (w x p) - dw x p
+        a0 = g0 - dv + 2.0 * w * r1 + w * w * p0 + dw * p1
+        a1 = g1 - v * w - 2.0 * w * r0 + w * w * p1 - dw * p0
+        a2 = target[8]
+    else:
+        p0, p1, p2 = target[0], target[1], target[2]
+        r0, r1, r2 = target[3], target[4], target[5]
+        a0, a1, a2 = target[6], target[7], target[8]
+    pt = (p0, p1, p2)
+    vt = (r0, r1, r2)
+    at = (a0, a1, a2)
+    for i in range(3):
+        vel = 0.0
+        for k in range(J.shape[1]):
+            vel += J[i, k] * dq[k]
+        err[i] = pt[i] - pos[i]
+        b2[i] = at[i] + kv * (vt[i] - vel) + kp * err[i] - dJdq[i]
+
+
+class EETask:
+    """The end-effector position task (module docstring).
+
+    Args:
+        n_arm: arm joints; m1: the CoG task's rows; gains: parameters.
+    """
+
+    def __init__(self, n_arm: int, m1: int, gains: EETaskGains | None = None):
+        self.gains = g = gains or EETaskGains()
+        n1 = 1 + n_arm
+        self._target = np.zeros(9)
+        self.world = True
+        self.active = False
+        self.err = np.zeros(3)
+        self._b2 = np.zeros(3)
+        self._A1, self._A1inv = np.zeros((m1, m1)), np.zeros((m1, m1))
+        self._C, self._D = np.zeros((3, m1)), np.zeros((3, m1))
+        self._J2P1 = np.zeros((3, n1))
+        self._A2, self._L = np.zeros((3, 3)), np.zeros((3, 3))
+        self._r, self._y = np.zeros(3), np.zeros(3)
+        self._out = np.zeros(n1)
+        self.ok = True
+        self._kp, self._kv, self._damping = g.kp, g.kv, g.damping
+
+    def set_target(self, position, velocity=None, acceleration=None,
+                   frame: str = "world") -> None:  # fmt: skip
+        """Hold the end effector's origin at ``position`` [m] (with its ``velocity`` [m/s]
+        and ``acceleration`` [m/s^2], None = 0) in the ``frame`` "world" or "vehicle"."""
+        one_of("frame", frame, FRAMES)
+        t = self._target
+        t[0:3] = as_vector("position", position, 3)
+        t[3:6] = 0.0 if velocity is None else as_vector("velocity", velocity, 3)
+        t[6:9] = 0.0 if acceleration is None else as_vector("acceleration", acceleration, 3)
+        self.world = frame == "world"
+        self.active = True
+
+    def clear_target(self) -> None:
+        """Stop the task (the arm's null space goes back to the posture)."""
+        self.active = False
+        self.err[:] = 0.0
+
+    @property
+    def target(self) -> np.ndarray:
+        """(position, velocity, acceleration) of the target (a copy)."""
+        return self._target.copy()
+
+    def step(self, terms, c, nu, dq, dv, dw, J1, w_inv, qdd1) -> np.ndarray:
+        """The accelerations over (q0, arm) with the task below the CoG task's (a buffer).
+
+        Args:
+            terms: the tick's :class:`~twmm_wbc.spatial_terms.SpatialTerms` (with the end
+                effector); c, nu: chart and rates; dq: rates over (q0, arm); dv, dw: the
+                frame's accelerations [m/s^2, rad/s^2]; J1, w_inv, qdd1: the CoG task's rows,
+                weights and solution.
+        """
+        ee_reference(self._kp, self._kv, self.world, c, nu, terms.robot.R, dv, dw, self._target,
+                     terms.ee_pos,
+                     terms.ee_J, terms.ee_dJdq, dq, self.err, self._b2)  # fmt: skip
+        self.ok = prioritized_correction(J1, w_inv, terms.ee_J[:3], self._b2, qdd1,
+                                         self._damping, self._A1, self._A1inv, self._C,
+                                         self._D, self._J2P1, self._A2, self._L, self._r, self._y,
+                                         self._out)  # fmt: skip
+        return self._out
+
+    def log(self) -> dict[str, float]:
+        """The position error [m] of the last tick (0 without a target)."""
+        e = self.err
+        return {"ee_err": float(math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)),
+                "ee_ex": float(e[0]), "ee_ey": float(e[1]), "ee_ez": float(e[2])}  # fmt: skip
+
+
+__all__ = ["EETask", "EETaskGains", "prioritized_correction"]
