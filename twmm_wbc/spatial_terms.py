@@ -151,7 +151,8 @@ class SpatialTerms:
             f = r.ee_frame
             lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
             Jw = pin.computeFrameJacobian(m, d, q, f, lwa)
-            pin.forwardKinematics(m, d, q, self._vrel, self._a0)
+            # the joints' velocities and accelerations at the relative rates are centerOfMass's
+            # (the Jacobians after it move only the placements, at the same q)
             acc = pin.getFrameClassicalAcceleration(m, d, f, lwa)
             oMf = pin.updateFramePlacement(m, d, f)
             vehicle_ee(c, r.R, oMf.rotation, oMf.translation, Jw, acc.linear, acc.angular,

@@ -144,9 +144,19 @@ BENCHMARKS: list[Benchmark] = [
         )
         for robot in ("paper", "z1", "panda")
     ),
+    *(
+        Benchmark(
+            f"controller3d_step_{robot}_ee",
+            f"as controller3d_step_{robot}, with an end-effector position target below the "
+            "CoG task (its terms and the null-space correction per tick)",
+            ctl3d.controller3d_step(robot, ee=True),
+        )
+        for robot in ("z1", "panda")
+    ),
     Benchmark(
         "pink_solve_ik_daqp_z1",
-        "Pink's solve_ik (ComTask + PostureTask, DAQP) on the Z1's 3D model",
+        "Pink's solve_ik (ComTask + FrameTask on the end effector + PostureTask, DAQP) on the "
+        "Z1's 3D model",
         ctl3d.pink_solve_ik_3d("z1"),
     ),
     Benchmark(

@@ -41,16 +41,35 @@ def _setup(robot: str):
     return r, q, state0
 
 
+def _controller(robot: str, ee: bool):
+    """A fresh controller of ``robot`` and the end-effector target it holds with ``ee`` (the
+    start position 3 cm further forward, in the vehicle frame)."""
+    from twmm_wbc.spatial_controller import SpatialWholeBodyController
+
+    r, _, state0 = _setup(robot)
+    ctrl = SpatialWholeBodyController(r)
+    target = None
+    if ee:
+        target = r.ee(state0.chart(), state0.rates()).pose.translation + np.array([0.03, 0, 0])
+    return ctrl, target
+
+
+def _reset(ctrl, target, state0) -> None:
+    ctrl.reset(state0)
+    if target is not None:
+        ctrl.ee_task.set_target(target, frame="vehicle")
+
+
 @functools.cache
-def _recorded(robot: str, ticks: int):
+def _recorded(robot: str, ticks: int, ee: bool):
     """The measurements of a closed-loop run of ``ticks`` ticks, and whether it stayed up."""
-    from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
+    from twmm_wbc.spatial_controller import SpatialCommand
 
     r, _, state0 = _setup(robot)
     plant = Plant3D(r)
-    ctrl = SpatialWholeBodyController(r)
+    ctrl, target = _controller(robot, ee)
     plant.reset(state0)
-    ctrl.reset(state0)
+    _reset(ctrl, target, state0)
     cmd = SpatialCommand(v=V, w=W)
     meas = []
     for _ in range(ticks):
@@ -61,20 +80,19 @@ def _recorded(robot: str, ticks: int):
     return meas, cmd, not ctrl.fallen
 
 
-def controller3d_step(robot: str):
-    """A factory timing SpatialWholeBodyController.step on a recorded run of ``robot``."""
+def controller3d_step(robot: str, ee: bool = False):
+    """A factory timing SpatialWholeBodyController.step on a recorded run of ``robot``, with
+    an end-effector target below the CoG task if ``ee``."""
 
     def make(ctx: BenchContext, quick: bool) -> Case:
-        from twmm_wbc.spatial_controller import SpatialWholeBodyController
-
         ticks = 50 if quick else 500
         r, _, state0 = _setup(robot)
-        meas, cmd, upright = _recorded(robot, ticks)
-        ctrl = SpatialWholeBodyController(r)
+        meas, cmd, upright = _recorded(robot, ticks, ee)
+        ctrl, target = _controller(robot, ee)
         step = ctrl.step
 
         def prepare() -> None:
-            ctrl.reset(state0)
+            _reset(ctrl, target, state0)
 
         def run() -> None:
             for m in meas:
@@ -83,7 +101,7 @@ def controller3d_step(robot: str):
         def extra() -> dict:
             rows = len(ctrl._task.rows)
             return {"fallen": not upright, "ticks": ticks, "n_arm": r.n_arm, "cog_rows": rows,
-                    "arm_torque": ctrl.config.arm_torque}  # fmt: skip
+                    "ee_task": ee, "arm_torque": ctrl.config.arm_torque}  # fmt: skip
 
         return Case(run=run, calls=ticks, prepare=prepare, extra=extra)
 
@@ -120,13 +138,13 @@ def closed_loop3d_tick(robot: str):
 
 
 def pink_solve_ik_3d(robot: str):
-    """The peer on the 3D model of ``robot``: Pink's solve_ik with a ComTask and a
-    PostureTask (DAQP), or None without Pink."""
+    """The peer on the 3D model of ``robot``: Pink's solve_ik with a ComTask, a FrameTask on
+    the end effector (position) and a PostureTask (DAQP), or None without Pink."""
 
     def make(ctx: BenchContext, quick: bool) -> Case | None:
         try:
             import pink
-            from pink.tasks import ComTask, PostureTask
+            from pink.tasks import ComTask, FrameTask, PostureTask
         except ImportError:
             return None
         import qpsolvers
@@ -137,9 +155,11 @@ def pink_solve_ik_3d(robot: str):
         conf = pink.Configuration(r.model, r.model.createData(), q)
         com = ComTask(cost=1.0)
         com.set_target(pin.centerOfMass(r.model, r.model.createData(), q) + np.array([0.01, 0, 0]))
+        frame = FrameTask("ee", position_cost=1.0, orientation_cost=0.0)
+        frame.set_target(conf.get_transform_frame_to_world("ee"))
         posture = PostureTask(cost=1e-3)
         posture.set_target(q)
-        tasks = [com, posture]
+        tasks = [com, frame, posture]
         n = 50 if quick else 500
 
         def run() -> None:

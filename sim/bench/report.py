@@ -31,8 +31,9 @@ RATIOS: list[tuple[str, str]] = [
     ("plant3d_step_paper", "pin_aba_3d_paper"),
     ("plant3d_step_panda", "pin_aba_3d_panda"),
     # issue 13's bench: the Z1's tick against Pink on the same model, the Panda's against it
+    ("controller3d_step_z1_ee", "pink_solve_ik_daqp_z1"),
+    ("controller3d_step_panda_ee", "controller3d_step_z1_ee"),
     ("controller3d_step_z1", "pink_solve_ik_daqp_z1"),
-    ("controller3d_step_panda", "controller3d_step_z1"),
 ]
 
 #: Report key of a real-time factor -> the benchmark whose one call is one tick of dt.
