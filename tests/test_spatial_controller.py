@@ -24,10 +24,12 @@ def _rms(x: np.ndarray) -> float:
 
 
 @pytest.mark.slow
-def test_figure_eight_tracks_speed_and_heading_rate():
+@pytest.mark.parametrize("name", ["paper", "z1"])
+def test_figure_eight_tracks_speed_and_heading_rate(name):
     """Issue 13 acceptance: heading-rate and speed error RMS < 0.05 after the first second,
-    |q0 - q0_cmd| < 1 deg, both normal forces above 20 % of static, the CoG held."""
-    r, w_of = figure_eight("paper")
+    |q0 - q0_cmd| < 1 deg, both normal forces above 20 % of static, the CoG held (the Z1's
+    leaning into each turn, its command moving by 5.6 cm at each switch)."""
+    r, w_of = figure_eight(name)
     assert not r.fallen and r.contact_event is None
     after = r.after(1.0)
     w_cmd = np.array([w_of(t) for t in r.t])
@@ -36,11 +38,13 @@ def test_figure_eight_tracks_speed_and_heading_rate():
     v_err = _rms(r.v[after] - 0.5)
     pitch_err = math.degrees(float(np.max(np.abs(r.q0 - r.log["q0_cmd"]))))
     n_min = float(min(r.N_r.min(), r.N_l.min())) / r.N_static
-    assert w_err < 0.05, w_err  # measured 0.023 rad/s (the reference model's 10 rad/s^2 switch)
-    assert v_err < 0.05, v_err  # measured 6e-5 m/s
-    assert pitch_err < 1.0, pitch_err  # measured 0.13 deg
-    assert n_min > 0.2, n_min  # measured 0.985
-    assert _rms(r.cog_error("xz")) < 3e-3
+    # measured (paper, z1): 0.024, 0.024 rad/s (the reference model's 10 rad/s^2 switch);
+    # 5e-5, 6e-3 m/s; 0.13, 0.19 deg; 0.985, 0.58 of static; 0.12, 0.42 mm
+    assert w_err < 0.05, w_err
+    assert v_err < 0.05, v_err
+    assert pitch_err < 1.0, pitch_err
+    assert n_min > 0.2, n_min
+    assert _rms(r.cog_error()) < 3e-3
     # the turn's radius: the heading turned by 2 pi in total, half each way
     assert abs(r.psi[-1] - r.psi[0]) < 0.05
 

@@ -267,9 +267,13 @@ class SpatialCoGTask:
             self.cog3[r] = buf[i]
         return self.cog3
 
-    def set_lateral(self, y: float) -> None:
-        """Override this tick's y target [m] (the lateral margin's lean; 3 rows only)."""
+    def set_lateral(self, y: float, dy: float = 0.0, ddy: float = 0.0) -> None:
+        """Override this tick's y target [m] with its rate [m/s] and acceleration [m/s^2]
+        (the lateral margin's lean; 3 rows only)."""
+        m = self.m
         self._cmd[1] = y
+        self._cmd[m + 1] = dy
+        self._cmd[2 * m + 1] = ddy
         self.cog3[1] = y
 
     def step(self, cog, q: np.ndarray, dq: np.ndarray) -> np.ndarray:

@@ -33,7 +33,7 @@ class LateralGains:
     Attributes:
         min_ratio: the inner wheel's normal force kept, as a share of its static value.
         y_range [m]: how far the arm's CoG may lean sideways from its held y (3-row tasks).
-        omega [rad/s]: low-pass of the lean command.
+        omega [rad/s]: bandwidth of the lean command's critically damped filter.
         limit_w: limit the planner's w when no lean keeps the margin.
     """
 
@@ -76,6 +76,7 @@ class LateralMargin:
         self._y_lean = self._lean(cog, q0, v * w) if can_lean else 0.0
         self.y_hold = float(cog.pos[1]) - self._y_lean
         self.y_cog_cmd = self.y_hold + self._y_lean
+        self.dy_cog_cmd = self.ddy_cog_cmd = 0.0
         self.ratio = 1.0
         self.w_max = math.inf
 
@@ -99,7 +100,8 @@ class LateralMargin:
 
     def update(self, cog, q0: float, v: float, w_ref: float) -> float:
         """One tick at the arm CoG ``cog``, pitch q0 [rad], speed v [m/s] and the heading
-        loop's yaw rate reference w_ref [rad/s]: the lean command (:attr:`y_cog_cmd`), the
+        loop's yaw rate reference w_ref [rad/s]: the lean command (:attr:`y_cog_cmd` with
+        :attr:`dy_cog_cmd`, :attr:`ddy_cog_cmd`), the
         margin of this tick (:attr:`ratio`, at the measured CoG) and the returned w limit
         [rad/s]."""
         g, r = self.gains, self.robot
@@ -110,7 +112,13 @@ class LateralMargin:
         y_range = g.y_range if self.can_lean else 0.0
         if self.can_lean:
             lean = max(-y_range, min(y_range, m * a * H / (grav * r.arm_mass)))
-            self._y_lean += min(1.0, g.omega * self.dt) * (lean - self._y_lean)
+            # a critically damped filter: the lean with its rate and acceleration, which the
+            # CoG task takes as feed-forward
+            om, dt = g.omega, self.dt
+            dd = om * om * (lean - self._y_lean) - 2.0 * om * self.dy_cog_cmd
+            self.dy_cog_cmd += dd * dt
+            self._y_lean += self.dy_cog_cmd * dt
+            self.ddy_cog_cmd = dd
             self.y_cog_cmd = self.y_hold + self._y_lean
         if g.limit_w:
             y_max = r.arm_mass * y_range / m  # the total CoM's largest lean [m]

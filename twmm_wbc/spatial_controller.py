@@ -455,7 +455,8 @@ class SpatialWholeBodyController:
             task = self._task
             task.set_command(cmd)
             if 1 in task.rows and getattr(cmd, "y_cog", None) is None:
-                task.set_lateral(self.lateral.y_cog_cmd)
+                lat = self.lateral
+                task.set_lateral(lat.y_cog_cmd, lat.dy_cog_cmd, lat.ddy_cog_cmd)
             qdd = task.step(cog, self._q, nu[2:])
             if with_ee:  # below the CoG task, in its null space
                 qdd = ee.step(terms, c, nu, nu[2:], r.R * self._ddqw, self._dw, task._J,
