@@ -2,11 +2,12 @@
 
 A **policy** is any callable ``(t, state) -> (tau_r, tau_l, tau_arm)`` (time [s], the
 :class:`~twmm_wbc.spatial_state.SpatialState`, torques [N m]); the open-loop torque schedule of
-a 3D scenario is one (:class:`OpenLoopPolicy`), the 3D controller will be another. A run ends
-early, without raising and without a NaN, when the plant reports ``slip`` or ``lift-off`` (its
-first contact event: the status, time and wheel are in the log) or when the robot falls
-(|q0| beyond the fall limit). As :func:`~.runner.run_closed_loop`, rows go in blocks to the
-``sinks`` (a :class:`~.logio.TrajectoryWriter`, :class:`Metrics3D`) and a bounded copy stays
+a 3D scenario is one (:class:`OpenLoopPolicy`), the 3D controller another
+(:class:`~.control_policy3d.ControlPolicy3D`). A run ends early, without raising and without a
+NaN, when the plant reports ``slip`` or ``lift-off`` (its first contact event: the status,
+time and wheel are in the log) or when the robot falls (|q0| beyond the fall limit). As
+:func:`~.runner.run_closed_loop`, rows go in blocks to the ``sinks`` (a
+:class:`~.logio.TrajectoryWriter`, :class:`Metrics3D`) and a bounded copy stays
 in memory. Columns: :func:`log_columns3d` (docs/conventions.md §9).
 """
 
@@ -35,20 +36,22 @@ STATUSES_3D = ("ok", "fallen", SLIP, LIFT_OFF)
 CONTACT_CODES = {OK: 0, SLIP: 1, LIFT_OFF: 2}
 
 
-def log_columns3d(n_arm: int) -> list[str]:
+def log_columns3d(n_arm: int, extras: Sequence[str] = ()) -> list[str]:
     """The columns of a 3D run's log and trajectory.csv, in their order.
 
     t; the chart x, y, psi, q0, theta_r, theta_l, q1..qn; the rates v, dx, dy, dpsi, dq0,
     dtheta_r, dtheta_l, dq1..dqn; the torques applied tau_r, tau_l, tau1..taun; the ground
     forces N_r, N_l, Fx_r, Fy_r, Fx_l, Fy_l (vehicle frame: x longitudinal, y lateral) and
-    ``contact`` (0 ok, 1 slip, 2 lift-off; :data:`CONTACT_CODES`).
+    ``contact`` (0 ok, 1 slip, 2 lift-off; :data:`CONTACT_CODES`); then the policy's
+    ``extras`` (a controlled run's: :data:`~.control_policy3d.CONTROL_COLUMNS`,
+    :data:`~.control_policy3d.EE_COLUMNS`).
     """
     q = [f"q{i}" for i in range(1, n_arm + 1)]
     dq = [f"dq{i}" for i in range(1, n_arm + 1)]
     tau = [f"tau{i}" for i in range(1, n_arm + 1)]
     return ["t", "x", "y", "psi", "q0", "theta_r", "theta_l", *q, "v", "dx", "dy", "dpsi", "dq0",
             "dtheta_r", "dtheta_l", *dq, "tau_r", "tau_l", *tau, "N_r", "N_l", "Fx_r", "Fy_r",
-            "Fx_l", "Fy_l", "contact"]  # fmt: skip
+            "Fx_l", "Fy_l", "contact", *extras]  # fmt: skip
 
 
 @dataclass
@@ -180,11 +183,14 @@ def run_policy(
         initial: the initial state. duration: [s]. fall_limit: [rad].
         progress: called with the fraction done every 100 ticks and at the end.
         on_tick: called every tick with the row as a dict (a live viewer).
+            A policy with ``extra_columns`` (names) and ``values`` (an array of as many,
+            the last call's) adds them to every row.
         sinks: each gets every block of rows (at most :data:`~.runner.BLOCK_ROWS`).
         keep_rows: the most rows kept in memory (None: all).
     """
     plant.reset(initial)
-    names = log_columns3d(plant.robot.n_arm)
+    extras = tuple(getattr(policy, "extra_columns", ()))
+    names = log_columns3d(plant.robot.n_arm, extras)
     n_steps = round(duration / plant.dt)
     capacity = n_steps + 1 if keep_rows is None else min(keep_rows, n_steps + 1)
     stream = RowStream(len(names), capacity, sinks)
@@ -204,6 +210,8 @@ def run_policy(
             tau, contact = (info.tau_r, info.tau_l, info.tau_arm), info.contact
             saturated += int(info.saturated)
         row = _row(t, plant.robot, state, tau, contact)
+        if extras:  # the policy's values of this tick
+            row.extend(policy.values.tolist())
         stream.add(row)
         if on_tick is not None:
             on_tick(dict(zip(names, row, strict=True)))
@@ -260,6 +268,7 @@ class Result3D:
     metrics: dict
     robot: SpatialRobot
     mu: float | None
+    columns: list[str] = field(default_factory=list)
 
 
 def build_plant(sc) -> Plant3D:
@@ -290,22 +299,37 @@ def run_scenario3d(
     """Run a :class:`~.scenario3d.Scenario3D`.
 
     Args:
-        sc: the scenario. policy: the torques (None: the scenario's open-loop schedule).
+        sc: the scenario. policy: the torques (None: the scenario's: the 3D controller for a
+            controlled one, :class:`~.control_policy3d.ControlPolicy3D`, with the tracking
+            figures in ``metrics["control"]``; else its open-loop schedule).
         progress, on_tick, keep_rows: as :func:`run_policy`.
         trajectory: stream every row into this CSV file (:class:`~.logio.TrajectoryWriter`).
     """
     from .logio import TrajectoryWriter
 
     plant = build_plant(sc)
-    policy = OpenLoopPolicy(sc.commands, plant.robot) if policy is None else policy
-    names = log_columns3d(plant.robot.n_arm)
+    weight = plant.robot.total_mass * plant.robot.gravity
+    control = None
+    if policy is None and getattr(sc, "control", None) is not None:
+        from .control_policy3d import ControlMetrics3D, ControlPolicy3D
+
+        policy = ControlPolicy3D(sc.control, plant.robot, sc.dt, sc.fall_limit)
+    elif policy is None:
+        policy = OpenLoopPolicy(sc.commands, plant.robot)
+    names = log_columns3d(plant.robot.n_arm, tuple(getattr(policy, "extra_columns", ())))
     metrics = Metrics3D(names)
+    sinks: list = [metrics]
+    if getattr(sc, "control", None) is not None and "q0_cmd" in names:
+        control = ControlMetrics3D(names, sc.control, 0.5 * weight)
+        sinks.append(control)
     args = dict(fall_limit=sc.fall_limit, progress=progress, on_tick=on_tick, keep_rows=keep_rows)
     if trajectory is None:
-        log = run_policy(plant, policy, initial_state(sc), sc.duration, sinks=[metrics], **args)
+        log = run_policy(plant, policy, initial_state(sc), sc.duration, sinks=sinks, **args)
     else:
         with TrajectoryWriter(trajectory, names) as w:
             log = run_policy(plant, policy, initial_state(sc), sc.duration,
-                             sinks=[w.write, metrics], **args)  # fmt: skip
-    weight = plant.robot.total_mass * plant.robot.gravity
-    return Result3D(log, metrics.result(log, weight), plant.robot, sc.plant["mu"])
+                             sinks=[w.write, *sinks], **args)  # fmt: skip
+    result = metrics.result(log, weight)
+    if control is not None:
+        result["control"] = control.result()
+    return Result3D(log, result, plant.robot, sc.plant["mu"], names)

@@ -46,9 +46,9 @@ if TYPE_CHECKING:
     from .scenario3d import Scenario3D
 
 #: the names of this module; the commands' (Signal, parse_signal) come from scenario_signals
-__all__ = ["BUILTIN", "MODEL_ERROR_KEYS", "NAME_PATTERN", "PLANT_KEYS", "SIGNAL_KINDS",
-           "Disturbance", "PayloadSpec", "Scenario", "ScenarioError", "SensorSpec", "Signal",
-           "check_controller_choices",
+__all__ = ["BUILTIN", "BUILTIN_3D", "MODEL_ERROR_KEYS", "NAME_PATTERN", "PLANT_KEYS",
+           "SIGNAL_KINDS", "Disturbance", "PayloadSpec", "Scenario", "ScenarioError",
+           "SensorSpec", "Signal", "check_controller_choices",
            "decode_scenario", "describe", "load_scenario", "parse_scenario", "parse_signal",
            "tomllib"]  # fmt: skip
 
@@ -58,6 +58,16 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 BUILTIN = ("exp1", "exp2", "exp3")
+#: the 3D built-ins (robot = NAME; sim/scenarios/*.toml as the planar ones)
+BUILTIN_3D = (
+    "turn",
+    "reach-while-driving",
+    "panda-pick",
+    "exp1-z1",
+    "exp2-z1",
+    "exp1-panda",
+    "exp2-panda",
+)
 MODEL_ERROR_KEYS = ("l0", "body_mass", "wheel_mass", "wheel_radius", "link_masses",
                     "link_lengths")  # fmt: skip
 #: [plant] keys: the robot's parameters as built (the names of [model_errors]), the joint
@@ -488,21 +498,22 @@ def decode_scenario(raw: bytes, source: str) -> dict:
 
 
 def load_scenario(spec: str | Path) -> Scenario | Scenario3D:
-    """A built-in name (exp1, exp2, exp3) or the path of a UTF-8 TOML file (a 3D one when it
-    has a top-level ``robot`` key).
+    """A built-in name (exp1, exp2, exp3; the 3D ones of :data:`BUILTIN_3D`) or the path of a
+    UTF-8 TOML file (a 3D one when it has a top-level ``robot`` key).
 
     Raises:
         ScenarioError: no such file, an unreadable or malformed file, a bad value (see
             :func:`decode_scenario`, :func:`parse_scenario`).
     """
     text_name = str(spec)
-    if text_name in BUILTIN:
+    if text_name in BUILTIN or text_name in BUILTIN_3D:
         raw = (resources.files("twmm_wbc.sim") / "scenarios" / f"{text_name}.toml").read_bytes()
         return parse_scenario(decode_scenario(raw, text_name), text_name)
     path = Path(spec)
     if not path.is_file():
         raise ScenarioError(
-            f"scenario: {text_name!r} is neither a built-in ({', '.join(BUILTIN)}) nor a file"
+            f"scenario: {text_name!r} is neither a built-in ({', '.join(BUILTIN + BUILTIN_3D)}) "
+            "nor a file"
         )
     try:
         if path.stat().st_size > MAX_FILE_BYTES:

@@ -1,8 +1,9 @@
-"""3D scenarios: a robot of :mod:`.robots3d` driven by an open-loop torque schedule.
+"""3D scenarios: a robot of :mod:`.robots3d` driven by an open-loop torque schedule or by the
+3D whole-body controller (the controlled form: :mod:`.scenario3d_control`).
 
 A scenario file is a 3D one when it has a top-level ``robot = NAME`` (``paper`` | ``z1`` |
 ``kinova`` | ``panda`` | ``ur5``); without it the file is a planar scenario, parsed as before
-by :func:`~.scenario.parse_scenario`. Until the 3D controller lands (issue 13) the commands
+by :func:`~.scenario.parse_scenario`. In the open-loop form the commands
 are the motor torques themselves: ``tau_r``, ``tau_l`` [N m] as signals of time (the kinds of
 :mod:`.scenario_signals`, but ``hold``), and the arm either ``"gravity-hold"`` (each tick the
 arm's gravity torques at the current state, from the model) or one torque signal per joint.
@@ -23,6 +24,9 @@ Schema (README.md, "3D scenarios")::
     mu = 0.8                  # friction coefficient (absent: no slip check, lift-off only)
     [controller]
     fall_limit_deg = 30.0     # the run ends when |q0| exceeds it
+
+The controlled form (``[commands] v, w, q0, x_cog, y_cog, z_cog, [[commands.ee]]`` and the
+``[controller]`` table) is described in :mod:`.scenario3d_control`; a file is one or the other.
 """
 
 from __future__ import annotations
@@ -37,6 +41,7 @@ from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.spatial_model import SpatialRobot
 
 from .robots3d import check_robot_name, load_robot3d
+from .scenario3d_control import CONTROLLER_KEYS, Control3D, parse_control
 from .scenario_ranges import (
     MAX_TICKS,
     RANGES,
@@ -62,6 +67,8 @@ _INITIAL = {"q0_deg", "dq0_deg", "x", "y", "psi_deg", "v", "dpsi_deg", "q_deg"}
 _COMMANDS = {"tau_r", "tau_l", "arm"}
 _PLANT = {"mu", "payload", "arm_damping", "wheel_damping"}
 _CONTROLLER = {"fall_limit_deg"}
+#: the commands of a controlled 3D scenario (sim/scenario3d_control.py)
+_CONTROLLED_COMMANDS = {"v", "w", "q0", "x_cog", "y_cog", "z_cog", "ee"}
 
 
 @dataclass(frozen=True)
@@ -77,6 +84,8 @@ class Scenario3D:
         plant: ``mu`` (None: no slip check), ``payload`` [kg], ``arm_damping``,
             ``wheel_damping`` [N m s/rad].
         source: the TOML as given (for run.json).
+        control: the controlled form's settings and commands
+            (:class:`~.scenario3d_control.Control3D`; None: the open-loop torque schedule).
     """
 
     name: str
@@ -88,6 +97,12 @@ class Scenario3D:
     fall_limit: float
     plant: dict
     source: dict = field(default_factory=dict)
+    control: Control3D | None = None
+
+    @property
+    def controlled(self) -> bool:
+        """Whether the 3D controller drives the run (else the open-loop torque schedule)."""
+        return self.control is not None
 
     #: what :func:`twmm_wbc.sim.cli.run.run` dispatches on
     kind = "3d"
@@ -222,20 +237,22 @@ def parse_scenario3d(data: dict, name: str = "scenario") -> Scenario3D:
             f"{MAX_TICKS} (each tick is a row of trajectory.csv): shorten the run or raise dt"
         )
     ctrl = data.get("controller", {})
-    if isinstance(ctrl, dict) and set(ctrl) - _CONTROLLER:
-        bad = sorted(set(ctrl) - _CONTROLLER)[0]
-        raise ScenarioError(
-            f"{p}.controller: unknown key {show(bad)} for a 3D scenario; allowed: fall_limit_deg "
-            "(the 3D scenarios are an open-loop torque schedule until the 3D controller lands)"
-        )
-    check_keys(f"{p}.controller", ctrl, _CONTROLLER)
+    check_keys(f"{p}.controller", ctrl, _CONTROLLER | CONTROLLER_KEYS)
+    cmds = data.get("commands", {})
+    check_keys(f"{p}.commands", cmds, _COMMANDS | _CONTROLLED_COMMANDS)
+    controlled = _controlled(p, cmds, ctrl)
     fall_deg = RANGES["controller.fall_limit_deg"].check(
         f"{p}.controller.fall_limit_deg", ctrl.get("fall_limit_deg", 30.0)
     )
     robot = load_robot3d(robot_name)
     lim = spatial_limits(robot, fall_deg)
     initial = _parse_initial(p, data.get("initial", {}), lim, robot)
-    commands = _parse_commands(p, data.get("commands", {}), lim)
+    control = None
+    if controlled:
+        control = parse_control(p, cmds, ctrl, lim, robot, duration, robot_name)
+        commands: dict = {}
+    else:
+        commands = _parse_commands(p, cmds, lim)
     plant = _parse_plant(p, data.get("plant", {}), lim)
     if plant["payload"] > 0.0 and robot.ee_frame is None:
         raise ScenarioError(f"{p}.plant.payload: the robot {robot_name!r} has no end effector")
@@ -249,4 +266,21 @@ def parse_scenario3d(data: dict, name: str = "scenario") -> Scenario3D:
             "folder runs/<name>-<time>"
         )
     return Scenario3D(sname, robot_name, duration, dt, initial, commands,
-                      math.radians(fall_deg), plant, data)  # fmt: skip
+                      math.radians(fall_deg), plant, data, control)  # fmt: skip
+
+
+def _controlled(p: str, cmds: dict, ctrl: dict) -> bool:
+    """Whether the scenario is a controlled one (the 3D controller's commands or settings);
+    refuse a mix with the open-loop torque schedule, naming the keys of both."""
+    torque = sorted(k for k in cmds if k in _COMMANDS)
+    control = sorted(k for k in cmds if k in _CONTROLLED_COMMANDS)
+    settings = sorted(k for k in ctrl if k in CONTROLLER_KEYS)
+    if torque and (control or settings):
+        other = f"{p}.commands.{control[0]}" if control else f"{p}.controller.{settings[0]}"
+        raise ScenarioError(
+            f"{p}.commands.{torque[0]}: an open-loop torque ({', '.join(torque)}) and the 3D "
+            f"controller ({other}) cannot be mixed: a 3D scenario is either torque-scheduled "
+            "([commands] tau_r, tau_l, arm) or controlled ([commands] v, w, q0, x_cog, y_cog, "
+            "z_cog, ee and the [controller] table)"
+        )
+    return bool(control or settings)

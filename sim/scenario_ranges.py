@@ -263,6 +263,21 @@ RANGES: dict[str, Range] = {
                              "would clip"),
     "plant.mu": Range(0.0, 2.0, "N/N", "3D: the ground's friction coefficient; rubber on dry "
                       "asphalt is ~0.8-1, above 2 no real ground", open_lo=True),
+    # the controlled form of the 3D scenarios (sim/scenario3d_control.py)
+    "commands.w": Range(-2.0 * math.pi, 2.0 * math.pi, "rad/s", "3D: the yaw rate, a turn a "
+                        "second either way; the lateral margin limits it further at speed"),
+    "commands.x_cog/y_cog/z_cog": Range(-0.5, 0.5, "m", "3D: the arm CoG's offset from where it "
+                                        "is at t = 0, vehicle frame; the arms' CoG lies within "
+                                        "0.5 m of their mount"),
+    "commands.ee[i].ramp": Range(0.0, 60.0, "s", "3D: the blend into an end-effector target; "
+                                 "a minute is slower than any reach"),
+    "commands.ee[i].radius": Range(0.0, 0.5, "m", "3D: an end-effector circle within the arm's "
+                                   "reach (the arms reach 0.5-0.9 m)", open_lo=True),
+    "commands.ee[i].point/center[k] (vehicle)": Range(-2.0, 2.0, "m", "3D: a point in the "
+                                                      "vehicle frame (origin at the axle): "
+                                                      "the arms reach less than 1 m from it"),
+    "commands.ee[i].point/center[k] (world)": Range(-1000.0, 1000.0, "m", "3D: a point in the "
+                                                    "world frame: the track of initial.x"),
 }  # fmt: skip
 
 

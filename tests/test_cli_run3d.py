@@ -92,7 +92,7 @@ def test_bad_3d_scenarios_exit_2_and_leave_nothing(tmp_path, capsys, text, needl
 def test_controller_flags_and_compare_refuse_a_3d_scenario(tmp_path, capsys):
     scenario = str(EXAMPLES / "z1-low-mu-slip.toml")
     assert main(["run", scenario, "--balancer", "lqr", "--out", str(tmp_path / "o")]) == 2
-    assert "--balancer: a 3D scenario (robot = ...) has no controller" in error_line(capsys)
+    assert "--balancer: sets the planar controller; a 3D scenario" in error_line(capsys)
     assert main(["compare", scenario, "--out", str(tmp_path / "c")]) == 2
     assert "twmm compare compares controllers" in error_line(capsys)
     assert list(tmp_path.iterdir()) == []

@@ -74,6 +74,11 @@ BASE_3D = ROOT / "examples" / "scenarios" / "z1-open-loop-turn.toml"
 #: RANGES keys of the 3D scenarios only (sim/scenario3d.py)
 KEYS_3D = ("initial.y", "initial.psi_deg", "initial.v", "initial.dpsi_deg",
            "commands.tau_r/tau_l", "commands.arm[i]", "plant.mu")  # fmt: skip
+#: the controlled 3D base document (a built-in with end-effector windows) and its RANGES keys
+BASE_3D_CONTROL = "reach-while-driving"
+KEYS_3D_CONTROL = ("commands.w", "commands.x_cog/y_cog/z_cog", "commands.ee[i].ramp",
+                   "commands.ee[i].radius", "commands.ee[i].point/center[k] (vehicle)",
+                   "commands.ee[i].point/center[k] (world)")  # fmt: skip
 
 
 def toml_value(v) -> str:
@@ -263,7 +268,11 @@ def boundary_mutation_3d(rng: random.Random, data: dict, key: str) -> None:
     from twmm_wbc.sim.scenario3d import spatial_limits
 
     data.clear()
-    data.update(tomllib.loads(BASE_3D.read_text(encoding="utf-8")))
+    if key in KEYS_3D_CONTROL:
+        base = resources.files("twmm_wbc.sim") / "scenarios" / f"{BASE_3D_CONTROL}.toml"
+        data.update(tomllib.loads(base.read_text(encoding="utf-8")))
+    else:
+        data.update(tomllib.loads(BASE_3D.read_text(encoding="utf-8")))
     lim = spatial_limits(load_robot3d("z1"))
     r = RANGES[key]
     i = rng.randrange(lim.n_arm)
@@ -279,6 +288,21 @@ def boundary_mutation_3d(rng: random.Random, data: dict, key: str) -> None:
         arm = [0.0] * lim.n_arm
         arm[i] = b
         _put(data, ("commands", "arm"), arm)
+    elif key == "commands.w":
+        _put(data, ("commands", "w"), rng.choice([b, {"kind": "step", "time": 0.01, "after": b}]))
+    elif key == "commands.x_cog/y_cog/z_cog":
+        _put(data, ("commands", rng.choice(["x_cog", "y_cog", "z_cog"])),
+             {"kind": "ramp", "start": 0.0, "stop": 0.04, "to": b})  # fmt: skip
+    elif key == "commands.ee[i].ramp":
+        data["commands"]["ee"][0]["ramp"] = b
+    elif key == "commands.ee[i].radius":
+        data["commands"]["ee"][0]["circle"]["radius"] = b
+    elif key.endswith("(vehicle)"):
+        data["commands"]["ee"][0] = {"frame": "vehicle", "stop": 0.03,
+                                     "point": [b, 0.0, 0.5][::rng.choice([1, -1])]}  # fmt: skip
+    elif key.endswith("(world)"):
+        data["commands"]["ee"][1] = {"frame": "world", "start": 6.6667,
+                                     "point": [b, 0.0, 0.7]}  # fmt: skip
     else:
         _put(data, tuple(key.split(".")), b)
 
@@ -287,7 +311,7 @@ def boundary_mutation(rng: random.Random, data: dict) -> None:
     """Set one key of RANGES to a value at its range's edge (the accepted ones must run)."""
     lim = plant_limits()
     key = rng.choice(list(RANGES))
-    if key in KEYS_3D:
+    if key in KEYS_3D or key in KEYS_3D_CONTROL:
         boundary_mutation_3d(rng, data, key)
         return
     i = rng.randrange(lim.n_arm)
@@ -431,8 +455,11 @@ def check_document(raw: bytes, path: Path, run_cap: float = RUN_CAP) -> tuple[st
         return "ok", "ran"
     except Exception as exc:
         return "run", f"{type(exc).__name__}: {str(exc)[:200]}"
+    # a controlled run's v_cmd (pitch mode) and end-effector columns (outside a window) are NaN
+    nan_ok = {"v_cmd", "ee_x", "ee_y", "ee_z", "ee_x_ref", "ee_y_ref", "ee_z_ref", "ee_err"}
     if isinstance(sc, Scenario3D) and not all(np.all(np.isfinite(v))
-                                              for v in res.log.columns.values()):  # fmt: skip
+                                              for k, v in res.log.columns.items()
+                                              if k not in nan_ok):  # fmt: skip
         return "run", "non-finite values in a 3D log"
     taus = [c for c in res.log.columns if c.startswith("tau")]
     if not all(np.all(np.isfinite(res.log.columns[c])) for c in taus):

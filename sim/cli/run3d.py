@@ -23,14 +23,36 @@ from .common import OPTIONS, ProgressBar, check_file_out, check_out, default_out
 
 
 def check_no_controller_flags(args: argparse.Namespace) -> None:
-    """Refuse controller flags with a 3D scenario: its torques are an open-loop schedule."""
+    """Refuse the planar controller's flags with a 3D scenario: its torques are an open-loop
+    schedule or the 3D controller's, set in the scenario's ``[controller]`` table."""
     for name in (*OPTIONS, "qp_fast"):
         if getattr(args, name, None) is not None:
             shown = flag(name) if name != "qp_fast" else "--qp-fast / --no-qp-fast"
             raise TwmmInputError(
-                f"{shown}: a 3D scenario (robot = ...) has no controller to set: its torques "
-                "are an open-loop schedule until the 3D controller lands"
+                f"{shown}: sets the planar controller; a 3D scenario (robot = ...) is an "
+                "open-loop torque schedule or sets the 3D controller in its [controller] table "
+                "(arm_task, coupling, arm_torque, cog_rows, fall_limit_deg)"
             )
+
+
+def _fmt(value, scale: float = 1.0, digits: str = ".3g") -> str:
+    return "n/a" if value is None else f"{value * scale:{digits}}"
+
+
+def control_summary(m: dict) -> str:
+    """The tracking figures of a controlled run, for the summary line."""
+    parts = [f"w err RMS {_fmt(m['w_err_rms'])} rad/s"]
+    if m["mode"] == "velocity":
+        parts.append(f"v err RMS {_fmt(m['v_err_rms'])} m/s")
+    parts[-1] += f" (after {m['after_s']:g} s)"
+    parts.append(f"max |q0 - q0_cmd| {m['pitch_err_max_deg']:.3g} deg")
+    parts.append(f"min N {m['N_min_share_of_static']:.2f} of static")
+    if m["cog_err_rms_mm"] is not None:
+        parts.append(f"CoG RMS {m['cog_err_rms_mm']:.3g} mm")
+    for i, w in enumerate(m["ee_windows"]):
+        parts.append(f"EE[{i}] {w['frame']} RMS {_fmt(w['err_rms_mm'])} mm from "
+                     f"{w['settled']:g} s")  # fmt: skip
+    return ", ".join(parts)
 
 
 def summary_line3d(name: str, res) -> str:
@@ -47,22 +69,26 @@ def summary_line3d(name: str, res) -> str:
     return (f"{name}: {head}; max |q0| {m['q0_max_abs_deg']:.2f} deg, min N_r "
             f"{m['N_r_min']:.1f} N, min N_l {m['N_l_min']:.1f} N, peak wheel torque "
             f"{m['tau_wheel_peak']:.2f} N m, travel {m['base_travel_m']:.2f} m, final pose "
-            f"x {pose['x']:.2f} m, y {pose['y']:.2f} m, psi {pose['psi_deg']:.1f} deg")  # fmt: skip
+            f"x {pose['x']:.2f} m, y {pose['y']:.2f} m, psi {pose['psi_deg']:.1f} deg"
+            + (f"; {control_summary(m['control'])}" if "control" in m else ""))  # fmt: skip
 
 
 def run_record3d(sc: Scenario3D, res) -> dict:
     """What run.json says about a 3D run (the package versions are added when written):
     scenario, robot, status ("ok" | "fallen" | "slip" | "lift-off"), t_end [s], wheel,
-    contact_event (the plant's first: status, t, wheel), metrics, rows, figure_stride,
-    saturated_steps, mu, the trajectory's columns."""
+    contact_event (the plant's first: status, t, wheel), metrics (a controlled run's tracking
+    figures in metrics.control), rows, figure_stride, saturated_steps, mu, the trajectory's
+    columns."""
     from ..runner3d import log_columns3d
 
     log = res.log
+    controlled = getattr(sc, "control", None) is not None
     return {
         "scenario": sc.source | {"name": sc.name},
         "kind": "3d",
         "robot": sc.robot,
-        "policy": "open-loop torque schedule",
+        "policy": "3D whole-body controller" if controlled else "open-loop torque schedule",
+        "controller": sc.control.settings if controlled else None,
         "status": log.status,
         "t_end": log.t_end,
         "wheel": log.wheel,
@@ -73,7 +99,7 @@ def run_record3d(sc: Scenario3D, res) -> dict:
         "rows": log.rows,
         "figure_stride": log.stride,
         "saturated_steps": log.saturated_steps,
-        "columns": log_columns3d(res.robot.n_arm),
+        "columns": res.columns or log_columns3d(res.robot.n_arm),
     }
 
 

@@ -1,0 +1,218 @@
+"""The 3D whole-body controller as a :data:`~.runner3d.Policy`, and the metrics of its runs.
+
+:class:`ControlPolicy3D` wraps :class:`~twmm_wbc.SpatialWholeBodyController` and a controlled
+3D scenario's commands (:class:`~.scenario3d_control.Control3D`): each tick it evaluates the
+command signals at t, moves the end-effector target of the window t is in, steps the
+controller and keeps the log values worth having as the extra trajectory columns
+:attr:`ControlPolicy3D.extra_columns` (:func:`~.runner3d.log_columns3d`). :class:`ControlMetrics3D`
+gathers the tracking figures from the streamed rows.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
+from twmm_wbc.spatial_model import SpatialRobot
+from twmm_wbc.spatial_state import SpatialState
+
+from .scenario3d_control import Control3D
+
+__all__ = ["CONTROL_COLUMNS", "EE_COLUMNS", "ControlMetrics3D", "ControlPolicy3D"]
+
+#: the controller's columns: the commands (v_cmd NaN in pitch mode), the pitch command, the
+#: heading loop's reference, the lateral margin, the arm CoG and its command (vehicle frame)
+CONTROL_COLUMNS = ("v_cmd", "w_cmd", "q0_cmd", "w_ref", "margin", "x_cog", "y_cog", "z_cog",
+                   "x_cog_cmd", "y_cog_cmd", "z_cog_cmd")  # fmt: skip
+#: with end-effector windows: the window's index (-1: none), the end effector and its target
+#: in the world frame [m] (NaN outside a window) and the controller's error [m]
+EE_COLUMNS = ("ee_window", "ee_x", "ee_y", "ee_z", "ee_x_ref", "ee_y_ref", "ee_z_ref", "ee_err")
+
+
+def _to_world(state: SpatialState, R: float, p: np.ndarray) -> np.ndarray:
+    """A vehicle-frame point [m] (origin at the axle midpoint, yawed) in the world frame."""
+    c, s = math.cos(state.psi), math.sin(state.psi)
+    return np.array([state.x + c * p[0] - s * p[1], state.y + s * p[0] + c * p[1], R + p[2]])
+
+
+class ControlPolicy3D:
+    """A controlled 3D scenario's closed loop as a policy ``(t, state) -> torques``.
+
+    The controller is reset with the first state it is called with (the run's initial one).
+
+    Args:
+        control: the scenario's controlled form. robot: the controller's model (the plant's).
+        dt: the tick [s]. fall_limit: [rad].
+    """
+
+    def __init__(self, control: Control3D, robot: SpatialRobot, dt: float, fall_limit: float):
+        self.control = control
+        self.robot = robot
+        self.ctrl = SpatialWholeBodyController(robot, control.config(dt, fall_limit))
+        self.extra_columns: tuple[str, ...] = CONTROL_COLUMNS + (EE_COLUMNS if control.ee else ())
+        self.values = np.full(len(self.extra_columns), math.nan)
+        self._ready = False
+        self._window = -1
+        self._p_start = np.zeros(3)
+        self.cog0 = np.zeros(3)
+        self.q0_eq = 0.0
+
+    def _reset(self, state: SpatialState) -> None:
+        r = self.robot
+        self.ctrl.reset(state)
+        self.cog0 = r.arm_cog(state.chart(), state.rates()).pos.copy()
+        self.q0_eq = r.static_equilibrium_pitch(state.q)
+        self._ready = True
+
+    def _command(self, t: float) -> SpatialCommand:
+        k = self.control
+        cmd = SpatialCommand(w=k.w(t)[0])
+        if k.v is not None:
+            cmd.v = k.v(t)[0]
+        else:
+            q0, dq0, ddq0 = k.q0(t)
+            cmd.q0, cmd.dq0, cmd.ddq0 = self.q0_eq + q0, dq0, ddq0
+        for i, a in enumerate("xyz"):
+            sig = k.cog[a]
+            if sig is not None:
+                val, rate, acc = sig(t)
+                setattr(cmd, f"{a}_cog", float(self.cog0[i] + val))
+                setattr(cmd, f"d{a}_cog", rate)
+                setattr(cmd, f"dd{a}_cog", acc)
+        return cmd
+
+    def _ee_window(self, t: float, state: SpatialState) -> int:
+        """Move the end-effector target to the window t [s] is in; its index (-1: none)."""
+        windows, ee = self.control.ee, self.ctrl.ee_task
+        i = next((j for j, w in enumerate(windows) if w.start <= t < w.stop), -1)
+        if i < 0:
+            if ee.active:
+                ee.clear_target()
+            self._window = -1
+            return -1
+        win = windows[i]
+        if i != self._window:  # the window starts: where the end effector is now
+            p = self.robot.ee(state.chart(), state.rates()).pose.translation
+            self._p_start = _to_world(state, self.robot.R, p) if win.frame == "world" else p.copy()
+            self._window = i
+        pos, vel, acc = win.target(t, self._p_start)
+        ee.set_target(pos, vel, acc, frame=win.frame)
+        self._target = pos
+        return i
+
+    def __call__(self, t: float, state: SpatialState) -> tuple[float, float, np.ndarray]:
+        if not self._ready:
+            self._reset(state)
+        cmd = self._command(t)
+        window = self._ee_window(t, state) if self.control.ee else -1
+        tau = self.ctrl.step(state, cmd)
+        lg = self.ctrl.log()
+        out = self.values
+        v_cmd = math.nan if cmd.v is None else cmd.v
+        out[:11] = (v_cmd, lg.get("w_cmd", math.nan), lg.get("q0_cmd", math.nan),
+                    lg.get("w_ref", math.nan), lg.get("margin", math.nan),
+                    lg.get("x_cog", math.nan), lg.get("y_cog", math.nan),
+                    lg.get("z_cog", math.nan), lg.get("x_cog_cmd", math.nan),
+                    lg.get("y_cog_cmd", math.nan), lg.get("z_cog_cmd", math.nan))  # fmt: skip
+        if self.control.ee:
+            out[11] = window
+            if window >= 0 and not self.ctrl.fallen:
+                win = self.control.ee[window]
+                actual = _to_world(state, self.robot.R, self.ctrl._terms.ee_pos)
+                ref = self._target
+                if win.frame == "vehicle":
+                    ref = _to_world(state, self.robot.R, ref)
+                out[12:15], out[15:18] = actual, ref
+                out[18] = lg.get("ee_err", math.nan)
+            else:
+                out[12:] = math.nan
+        return tau.tau_r, tau.tau_l, tau.tau_arm
+
+
+class ControlMetrics3D:
+    """A sink of a controlled 3D run's tracking figures, as its rows stream by.
+
+    Args:
+        names: the log's columns (with :attr:`ControlPolicy3D.extra_columns`).
+        control: the scenario's controlled form (its windows).
+        n_static: each wheel's static normal force, half the robot's weight [N].
+        after: the start of the speed and heading-rate figures [s] (the first second is the
+            start-up).
+    """
+
+    def __init__(self, names: Sequence[str], control: Control3D, n_static: float,
+                 after: float = 1.0):  # fmt: skip
+        self.col = {n: i for i, n in enumerate(names)}
+        self.control = control
+        self.n_static = n_static
+        self.after = after
+        self.sq = {"w": 0.0, "v": 0.0, "cog": 0.0}
+        self.count = {"w": 0, "v": 0, "cog": 0}
+        self.max_pitch = 0.0
+        self.min_n = math.inf
+        self.ee_sq = [0.0] * len(control.ee)
+        self.ee_n = [0] * len(control.ee)
+        self.ee_max = [0.0] * len(control.ee)
+
+    def _add(self, key: str, err: np.ndarray) -> None:
+        err = err[np.isfinite(err)]
+        self.sq[key] += float(np.sum(err * err))
+        self.count[key] += err.size
+
+    def __call__(self, block: np.ndarray) -> None:
+        c = self.col
+        t = block[:, c["t"]]
+        late = block[t > self.after]
+        self._add("w", late[:, c["dpsi"]] - late[:, c["w_cmd"]])
+        if self.control.v is not None:
+            self._add("v", late[:, c["v"]] - late[:, c["v_cmd"]])
+        dq = np.abs(block[:, c["q0"]] - block[:, c["q0_cmd"]])
+        dq = dq[np.isfinite(dq)]
+        if dq.size:
+            self.max_pitch = max(self.max_pitch, float(np.max(dq)))
+        self.min_n = min(self.min_n, float(np.min(block[:, [c["N_r"], c["N_l"]]])))
+        if self.control.settings["arm_task"] == "cog":
+            sq = np.zeros(len(block))
+            for a in "xyz":
+                e = block[:, c[f"{a}_cog"]] - block[:, c[f"{a}_cog_cmd"]]
+                sq += np.where(np.isfinite(e), e * e, 0.0)
+            self._add("cog", np.sqrt(sq))
+        if self.control.ee:
+            win, err = block[:, c["ee_window"]], block[:, c["ee_err"]]
+            for i, w in enumerate(self.control.ee):
+                e = err[(win == i) & (t >= w.settled) & np.isfinite(err)]
+                self.ee_sq[i] += float(np.sum(e * e))
+                self.ee_n[i] += e.size
+                if e.size:
+                    self.ee_max[i] = max(self.ee_max[i], float(np.max(e)))
+
+    def _rms(self, key: str) -> float | None:
+        n = self.count[key]
+        return math.sqrt(self.sq[key] / n) if n else None
+
+    def result(self) -> dict:
+        """The figures: w_err_rms [rad/s] and v_err_rms [m/s] (after ``after``; v None in
+        pitch mode), pitch_err_max_deg (max |q0 - q0_cmd|), N_min_share_of_static,
+        cog_err_rms_mm (None with the posture hold), and per end-effector window its start,
+        stop, frame, settled (the blend's end [s]) and the error's RMS and max from then [mm]
+        (None if the run ended before)."""
+        ee = []
+        for i, w in enumerate(self.control.ee):
+            n = self.ee_n[i]
+            ee.append({"start": w.start, "stop": w.stop, "frame": w.frame, "settled": w.settled,
+                       "err_rms_mm": 1e3 * math.sqrt(self.ee_sq[i] / n) if n else None,
+                       "err_max_mm": 1e3 * self.ee_max[i] if n else None})  # fmt: skip
+        cog = self._rms("cog")
+        return {
+            "mode": self.control.mode,
+            "after_s": self.after,
+            "w_err_rms": self._rms("w"),
+            "v_err_rms": self._rms("v"),
+            "pitch_err_max_deg": math.degrees(self.max_pitch),
+            "N_min_share_of_static": self.min_n / self.n_static,
+            "cog_err_rms_mm": None if cog is None else 1e3 * cog,
+            "ee_windows": ee,
+        }

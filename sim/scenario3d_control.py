@@ -1,0 +1,311 @@
+"""The controlled form of a 3D scenario: the 3D whole-body controller's settings and commands.
+
+A 3D scenario (``robot = NAME``) is controlled when its ``[commands]`` has any of ``v``, ``w``,
+``q0``, ``x_cog``, ``y_cog``, ``z_cog``, ``ee`` or its ``[controller]`` any key but
+``fall_limit_deg``; it is then run by :class:`~twmm_wbc.SpatialWholeBodyController`
+(:mod:`.control_policy3d`). Schema (README.md, "3D scenarios")::
+
+    [controller]
+    arm_task = "cog"          # "cog" (the 3D CoG task) | "hold" (the joint posture)
+    coupling = "vdip"         # "vdip" | "model": the pitch model's source
+    arm_torque = "id"         # "id" (inverse dynamics + joint DOB) | "dob" (the paper's)
+    cog_rows = "auto"         # "auto" | "xz" | "xyz": the CoG task's rows
+    fall_limit_deg = 30.0
+    [commands]
+    v = 0.5                   # [m/s] signal: velocity mode (the default, v = 0: keep station)
+    q0 = { kind = "sine", amplitude = 6.0, frequency = 0.1, unit = "deg" }
+                              # or pitch mode: the pitch about the static equilibrium of the
+                              # initial posture (never with v)
+    w = 0.0                   # [rad/s] signal: the yaw rate (> 0 turns left; 0 holds heading)
+    x_cog = "hold"            # [m] signals: the arm CoG's offset from where it is at t = 0 in
+    y_cog = "hold"            # the vehicle frame; "hold" (the default): the controller's own
+    z_cog = "hold"            # (the CoG at t = 0; for y the lateral-margin lean into a turn)
+    [[commands.ee]]           # end-effector windows, in time order, not overlapping
+    start = 0.0               # [s]
+    stop = 6.0                # [s] (default: the run's end)
+    frame = "vehicle"         # "vehicle" | "world" (x, y on the ground, z up from it)
+    ramp = 0.5                # [s]: blend from where the end effector is at start
+    circle = { center = "start", radius = 0.1, frequency = 0.5, plane = "yz" }
+    # or: point = [2.35, 0.0, 0.5]   (or "start": hold where it is at start)
+
+The signals are those of :mod:`.scenario_signals` (constant, step, ramp, sine; their rates
+and accelerations are the controller's feed-forward). ``center = "start"``: the circle passes
+through the end effector's position at the window's start, its centre ``radius`` along minus
+the plane's first axis from it (the circle starts there, moving along the second axis).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from twmm_wbc.spatial_model import SpatialRobot
+
+from .scenario_ranges import RANGES, Limits, ScenarioError, check_keys, show
+from .scenario_signals import Signal, parse_signal
+
+__all__ = ["CONTROLLER_KEYS", "Control3D", "EEWindow", "cog_rows", "parse_control", "smoothstep"]
+
+#: the ``[controller]`` keys of a controlled 3D scenario, beside ``fall_limit_deg``
+CONTROLLER_KEYS = {"arm_task", "coupling", "arm_torque", "cog_rows"}
+_CHOICES = {
+    "arm_task": ("cog", "hold"),
+    "coupling": ("vdip", "model"),
+    "arm_torque": ("id", "dob"),
+    "cog_rows": ("auto", "xz", "xyz"),
+}
+_DEFAULTS = {"arm_task": "cog", "coupling": "vdip", "arm_torque": "id", "cog_rows": "auto"}
+#: the planes a circle may lie in, as the (first, second) axes of the frame
+PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2), "yx": (1, 0), "zx": (2, 0), "zy": (2, 1)}
+FRAMES = ("vehicle", "world")
+START = "start"
+HOLD = "hold"
+_EE_KEYS = {"start", "stop", "frame", "ramp", "circle", "point"}
+_CIRCLE_KEYS = {"center", "radius", "frequency", "plane"}
+
+
+def smoothstep(t: float, ramp: float) -> tuple[float, float, float]:
+    """The blend 3 s^2 - 2 s^3 of s = t / ramp, clipped to [0, 1], and its first and second
+    time derivatives [1/s, 1/s^2]; 1 for ``ramp`` = 0."""
+    if ramp <= 0.0 or t >= ramp:
+        return 1.0, 0.0, 0.0
+    if t <= 0.0:
+        return 0.0, 0.0, 0.0
+    s = t / ramp
+    return 3 * s * s - 2 * s**3, (6 * s - 6 * s * s) / ramp, (6 - 12 * s) / ramp**2
+
+
+@dataclass(frozen=True)
+class EEWindow:
+    """One end-effector target over a time window.
+
+    Attributes:
+        start, stop: the window [s]. frame: "vehicle" or "world". ramp: the blend from the
+            end effector's position at ``start`` [s].
+        point: the fixed point [m] (None: a circle, or ``hold_start``).
+        hold_start: hold the position at the window's start (``point = "start"``).
+        center: the circle's centre [m] (None with a circle: ``"start"``); radius [m],
+            frequency [Hz], axes: the plane's (first, second) axes.
+    """
+
+    start: float
+    stop: float
+    frame: str
+    ramp: float
+    point: tuple[float, float, float] | None = None
+    hold_start: bool = False
+    center: tuple[float, float, float] | None = None
+    radius: float = 0.0
+    frequency: float = 0.0
+    axes: tuple[int, int] = (0, 1)
+
+    @property
+    def settled(self) -> float:
+        """When the blend is over and the metrics start [s]."""
+        return self.start + self.ramp
+
+    def path(self, t: float, p_start: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The unblended target at t [s]: position [m], velocity [m/s], acceleration [m/s^2]
+        in the window's frame; ``p_start``: the end effector's position at the start [m]."""
+        zero = np.zeros(3)
+        if self.point is not None:
+            return np.array(self.point), zero, zero.copy()
+        if self.hold_start:
+            return p_start.copy(), zero, zero.copy()
+        a, b = self.axes
+        if self.center is None:
+            c = p_start.copy()
+            c[a] -= self.radius
+        else:
+            c = np.array(self.center)
+        w = 2.0 * math.pi * self.frequency
+        ph = w * (t - self.start)
+        r, co, si = self.radius, math.cos(ph), math.sin(ph)
+        p, v, acc = c, np.zeros(3), np.zeros(3)
+        p[a] += r * co
+        p[b] += r * si
+        v[a], v[b] = -r * w * si, r * w * co
+        acc[a], acc[b] = -r * w * w * co, -r * w * w * si
+        return p, v, acc
+
+    def target(self, t: float, p_start: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The target at t [s] (position [m], velocity [m/s], acceleration [m/s^2]): the path
+        blended in from ``p_start`` over ``ramp``: p_s + k (path - p_s)."""
+        p, v, a = self.path(t, p_start)
+        k, dk, ddk = smoothstep(t - self.start, self.ramp)
+        d = p - p_start
+        return p_start + k * d, dk * d + k * v, ddk * d + 2.0 * dk * v + k * a
+
+
+@dataclass(frozen=True)
+class Control3D:
+    """The controlled form of a 3D scenario (SI, angles in rad).
+
+    Attributes:
+        settings: the ``[controller]`` choices (arm_task, coupling, arm_torque, cog_rows).
+        v: the speed command (velocity mode) or None (pitch mode). q0: the pitch about the
+            static equilibrium of the initial posture (pitch mode) or None. w: the yaw rate.
+        cog: ``x``, ``y``, ``z`` -> the CoG's offset from t = 0 [m], or None (held).
+        ee: the end-effector windows, in time order.
+    """
+
+    settings: dict
+    v: Signal | None
+    q0: Signal | None
+    w: Signal
+    cog: dict
+    ee: tuple[EEWindow, ...]
+
+    @property
+    def mode(self) -> str:
+        """``"velocity"`` or ``"pitch"``."""
+        return "velocity" if self.v is not None else "pitch"
+
+    def config(self, dt: float, fall_limit: float):
+        """The :class:`~twmm_wbc.SpatialControllerConfig` of these settings."""
+        from twmm_wbc.cog_task3d import SpatialCoGGains
+        from twmm_wbc.spatial_controller import SpatialControllerConfig
+
+        s = self.settings
+        return SpatialControllerConfig(arm_task=s["arm_task"], coupling=s["coupling"],
+                                       arm_torque=s["arm_torque"], dt=dt,
+                                       cog=SpatialCoGGains(rows=s["cog_rows"]),
+                                       fall_limit=fall_limit)  # fmt: skip
+
+
+def _choice(path: str, value, allowed: tuple[str, ...]) -> str:
+    if not isinstance(value, str) or value not in allowed:
+        raise ScenarioError(f"{path}: {show(value)} is not one of {', '.join(allowed)}")
+    return value
+
+
+def cog_rows(robot: SpatialRobot, choice: str) -> tuple[int, ...]:
+    """The rows the controller's CoG task will have on ``robot`` for ``cog_rows``."""
+    from types import SimpleNamespace
+
+    from twmm_wbc.spatial_controller import SpatialWholeBodyController
+
+    return SpatialWholeBodyController._task_rows(SimpleNamespace(robot=robot), choice)
+
+
+def _vector(path: str, value, rng_key: str) -> tuple[float, float, float]:
+    if not isinstance(value, list) or len(value) != 3:
+        raise ScenarioError(f"{path}: expected [x, y, z] in metres, got {show(value)}")
+    r = RANGES[rng_key]
+    return tuple(r.check(f"{path}[{k}]", v) for k, v in enumerate(value))  # type: ignore
+
+
+def _parse_window(path: str, spec, duration: float) -> EEWindow:
+    check_keys(path, spec, _EE_KEYS)
+    times = RANGES["commands.*.time/start/stop"]
+    start = times.check(f"{path}.start", spec.get("start", 0.0))
+    stop = times.check(f"{path}.stop", spec.get("stop", duration))
+    if stop <= start:
+        raise ScenarioError(f"{path}.stop: must be > start ({start:g} s), got {stop:g}")
+    frame = _choice(f"{path}.frame", spec.get("frame", "vehicle"), FRAMES)
+    ramp = RANGES["commands.ee[i].ramp"].check(f"{path}.ramp", spec.get("ramp", 0.0))
+    if ramp > stop - start:
+        raise ScenarioError(
+            f"{path}.ramp: must be at most the window's length ({stop - start:g} s), got {ramp:g}"
+        )
+    key = f"commands.ee[i].point/center[k] ({frame})"
+    has = [k for k in ("point", "circle") if k in spec]
+    if len(has) != 1:
+        raise ScenarioError(
+            f'{path}: give exactly one of point = [x, y, z] (or "start") and circle = '
+            f"{{ center, radius, frequency, plane }}, got {', '.join(has) or 'neither'}"
+        )
+    common = dict(start=start, stop=stop, frame=frame, ramp=ramp)
+    if "point" in spec:
+        if spec["point"] == START:
+            return EEWindow(**common, hold_start=True)
+        return EEWindow(**common, point=_vector(f"{path}.point", spec["point"], key))
+    cp = f"{path}.circle"
+    circle = spec["circle"]
+    check_keys(cp, circle, _CIRCLE_KEYS)
+    for k in ("radius", "frequency", "plane"):
+        if k not in circle:
+            raise ScenarioError(f"{cp}.{k}: required for a circle")
+    center = circle.get("center", START)
+    c = None if center == START else _vector(f"{cp}.center", center, key)
+    radius = RANGES["commands.ee[i].radius"].check(f"{cp}.radius", circle["radius"])
+    freq = RANGES["commands.*.frequency"].check(f"{cp}.frequency", circle["frequency"])
+    plane = _choice(f"{cp}.plane", circle["plane"], tuple(PLANES))
+    return EEWindow(**common, center=c, radius=radius, frequency=freq, axes=PLANES[plane])
+
+
+def _cog_signal(path: str, spec) -> Signal | None:
+    if spec == HOLD or (isinstance(spec, dict) and spec.get("kind") == HOLD):
+        if isinstance(spec, dict):
+            check_keys(path, spec, {"kind"})
+        return None
+    if isinstance(spec, str):
+        raise ScenarioError(f"{path}: expected a signal [m] or {HOLD!r}, got {show(spec)}")
+    return parse_signal(path, spec, level=RANGES["commands.x_cog/y_cog/z_cog"])
+
+
+def parse_control(p: str, cmds: dict, ctrl: dict, lim: Limits, robot: SpatialRobot,
+                  duration: float, robot_name: str = "") -> Control3D:  # fmt: skip
+    """Validate the controlled form's ``[commands]`` and ``[controller]`` (key paths below
+    ``p``); ``lim``: the robot's limits, ``duration``: the run's [s] (the windows' default
+    stop), ``robot_name``: the scenario's name of the robot (for errors).
+
+    Raises:
+        ScenarioError: the first problem, naming its key path and what is allowed.
+    """
+    shown = robot_name or robot.name
+    settings = dict(_DEFAULTS)
+    for key in CONTROLLER_KEYS & set(ctrl):
+        settings[key] = _choice(f"{p}.controller.{key}", ctrl[key], _CHOICES[key])
+    c = f"{p}.commands"
+    if "v" in cmds and "q0" in cmds:
+        raise ScenarioError(
+            f"{c}.q0: pitch mode (q0) and velocity mode (v) cannot be mixed: give one of them"
+        )
+    q0 = None
+    if "q0" in cmds:
+        spec = cmds["q0"]
+        if spec == "equilibrium":
+            spec = {"kind": "constant", "value": 0.0, "unit": "rad"}
+        q0 = parse_signal(f"{c}.q0", spec, angle=True, level=RANGES["commands.q0"], limits=lim)
+    v = None
+    if q0 is None:
+        v = parse_signal(f"{c}.v", cmds.get("v", 0.0), level=RANGES["commands.v"])
+    w = parse_signal(f"{c}.w", cmds.get("w", 0.0), level=RANGES["commands.w"])
+    cog: dict = {a: _cog_signal(f"{c}.{a}_cog", cmds.get(f"{a}_cog", HOLD)) for a in "xyz"}
+    given = [a for a in "xyz" if cog[a] is not None]
+    if given and settings["arm_task"] != "cog":
+        raise ScenarioError(
+            f"{c}.{given[0]}_cog: the arm task {settings['arm_task']!r} holds the joint posture "
+            'and reads no CoG command; set [controller] arm_task = "cog" or drop it'
+        )
+    if cog["y"] is not None and 1 not in cog_rows(robot, settings["cog_rows"]):
+        raise ScenarioError(
+            f"{c}.y_cog: the CoG task of {shown!r} has the rows x, z only (its arm cannot "
+            'move its CoG sideways, or cog_rows = "xz"); drop y_cog'
+        )
+    ee_spec = cmds.get("ee", [])
+    if isinstance(ee_spec, dict):
+        ee_spec = [ee_spec]
+    if not isinstance(ee_spec, list):
+        raise ScenarioError(f"{c}.ee: expected [[commands.ee]] tables, got {show(ee_spec)}")
+    if len(ee_spec) > 100:
+        raise ScenarioError(f"{c}.ee: at most 100 windows, got {len(ee_spec)}")
+    windows = tuple(_parse_window(f"{c}.ee[{i}]", s, duration) for i, s in enumerate(ee_spec))
+    if windows and robot.ee_frame is None:
+        raise ScenarioError(f"{c}.ee: the robot {shown!r} has no end-effector frame")
+    if windows and settings["arm_task"] != "cog":
+        raise ScenarioError(
+            f"{c}.ee: the end-effector task lies in the CoG task's null space; it needs "
+            '[controller] arm_task = "cog"'
+        )
+    for i in range(1, len(windows)):
+        if windows[i].start < windows[i - 1].stop:
+            raise ScenarioError(
+                f"{c}.ee[{i}].start: the windows must be in time order and not overlap: "
+                f"{windows[i].start:g} s is before the previous window's stop "
+                f"({windows[i - 1].stop:g} s)"
+            )
+    return Control3D(settings, v, q0, w, cog, windows)
