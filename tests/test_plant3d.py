@@ -244,11 +244,17 @@ def test_the_robot_3d_doc_example_runs():
     from pathlib import Path
 
     text = (Path(__file__).resolve().parent.parent / "docs" / "robot-3d.md").read_text()
-    (code,) = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert len(blocks) == 2  # the plant's example, then the controller's
     scope: dict = {}
-    exec(compile(code, "docs/robot-3d.md", "exec"), scope)
+    exec(compile(blocks[0], "docs/robot-3d.md", "exec"), scope)
     assert scope["info"].contact.status == "ok"
     assert scope["info"].contact.N_r + scope["info"].contact.N_l > 0.0
+    # the controller's: 2 s of driving and turning left, balanced, the margin logged
+    scope = {}
+    exec(compile(blocks[1], "docs/robot-3d.md", "exec"), scope)
+    assert scope["plant"].state.dpsi > 0.25 and abs(scope["plant"].state.q0) < 0.2
+    assert 0.0 < scope["ctrl"].log()["margin"] <= 1.0
 
 
 def test_payload_events_change_the_model_at_their_times():
