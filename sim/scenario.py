@@ -67,6 +67,10 @@ BUILTIN_3D = (
     "exp2-z1",
     "exp1-panda",
     "exp2-panda",
+    "exp1-kinova",
+    "exp2-kinova",
+    "exp1-ur5",
+    "exp2-ur5",
 )
 MODEL_ERROR_KEYS = ("l0", "body_mass", "wheel_mass", "wheel_radius", "link_masses",
                     "link_lengths")  # fmt: skip

@@ -17,8 +17,8 @@ from twmm_wbc.sim.logio import read_csv
 from twmm_wbc.sim.scenario import BUILTIN_3D, load_scenario
 from twmm_wbc.sim.scenario3d_control import EEWindow
 
-FAST = ("panda-pick", "exp1-z1", "exp1-panda")
-SLOW = ("turn", "reach-while-driving", "exp2-z1", "exp2-panda")
+FAST = ("panda-pick", "exp1-z1", "exp1-panda", "exp1-kinova", "exp1-ur5")
+SLOW = ("turn", "reach-while-driving", "exp2-z1", "exp2-panda", "exp2-kinova", "exp2-ur5")
 
 
 def _run(tmp_path: Path, name: str) -> tuple[dict, dict, str]:
@@ -52,8 +52,9 @@ def test_a_shipped_scenario_runs_with_html(tmp_path, capsys, name):
     m = info["metrics"]["control"]
     line = _summary(capsys)
     assert line.startswith(f"{name}: ok (ran its duration)") and "max |q0 - q0_cmd|" in line
-    # measured: exp1-z1 0.174 deg, 0.54 mm; exp1-panda 0.072 deg, 0.37 mm (the issue's
-    # exp1 acceptance in 3D: pitch within 1 deg, CoG within 3 mm RMS)
+    # measured: exp1-z1 0.174 deg, 0.54 mm; exp1-panda 0.072 deg, 0.37 mm; exp1-kinova
+    # 0.036 deg, 0.27 mm; exp1-ur5 0.073 deg, 0.28 mm (the exp1 acceptance in 3D:
+    # pitch within 1 deg, CoG within 3 mm RMS, every mounted arm)
     if name.startswith("exp1"):
         assert m["mode"] == "pitch" and m["pitch_err_max_deg"] < 1.0
         assert m["cog_err_rms_mm"] < 3.0
@@ -63,11 +64,11 @@ def test_a_shipped_scenario_runs_with_html(tmp_path, capsys, name):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["exp2-z1", "exp2-panda"])
+@pytest.mark.parametrize("name", ["exp2-z1", "exp2-panda", "exp2-kinova", "exp2-ur5"])
 def test_exp2_on_the_mounted_arms(tmp_path, capsys, name):
     info, cols, _ = _run(tmp_path, name)
     m = info["metrics"]["control"]
-    # measured: 0.176 deg (z1), 0.094 deg (panda)
+    # measured: 0.176 deg (z1), 0.094 deg (panda), 0.107 deg (kinova), 0.101 deg (ur5)
     assert m["pitch_err_max_deg"] < 0.5
     assert np.ptp(cols["q0_cmd"]) == pytest.approx(np.radians(12.0), rel=1e-3)
 
