@@ -69,7 +69,7 @@ def _hold(tau_r, tau_l, tau_arm, wheel_limit, arm_limit, limit, R, W, out_arm, s
           tau0, tau_pin, iv_wheels, iv_arm):  # fmt: skip
     """Clip the torques (when ``limit``), fill the held torque in nu (S^T tau, the motors'
     reaction on the body included) and per Pinocchio velocity. Returns (tau_r, tau_l,
-    right clipped, left clipped, all finite)."""
+    right clipped, left clipped, all finite, any torque clipped)."""
     finite = math.isfinite(tau_r) and math.isfinite(tau_l)
     sr = limit and abs(tau_r) > wheel_limit[0]
     sl = limit and abs(tau_l) > wheel_limit[1]
@@ -84,17 +84,19 @@ def _hold(tau_r, tau_l, tau_arm, wheel_limit, arm_limit, limit, R, W, out_arm, s
     tau0[0] = (tau_r + tau_l) / R
     tau0[1] = 0.5 * W * (tau_r - tau_l) / R
     tau0[2] = -(tau_r + tau_l)
+    any_sat = sr or sl
     for i in range(tau_arm.shape[0]):
         t = tau_arm[i]
         finite = finite and math.isfinite(t)
         s = limit and abs(t) > arm_limit[i]
         sat_arm[i] = s
+        any_sat = any_sat or s
         if s:
             t = arm_limit[i] if t > 0 else -arm_limit[i]
         out_arm[i] = t
         tau0[3 + i] = t
         tau_pin[iv_arm[i]] = t
-    return tau_r, tau_l, sr, sl, finite
+    return tau_r, tau_l, sr, sl, finite, any_sat
 
 
 class Plant3D:
@@ -305,7 +307,7 @@ class Plant3D:
         """
         if self.payloads:
             self._apply_payloads(self.t + 1e-6 * self.dt)
-        (tr, tl, sr, sl, _), out, sat = self._hold(tau_r, tau_l, tau_arm)
+        (tr, tl, sr, sl, _, saturated), out, sat = self._hold(tau_r, tau_l, tau_arm)
         dyn = self.dynamics
         t0 = self.t
         rk4 = self._rk4
@@ -318,7 +320,6 @@ class Plant3D:
             raise PlantError(f"Plant3D.step at t = {t0:g} s (tau_r = {tr:.3g}, tau_l = "
                              f"{tl:.3g} N m): {exc}") from None  # fmt: skip
         contact = self._contact(rk4.c_start, rk4.nu_start, rk4.first_accel, t0)
-        saturated = sr or sl or bool(sat.any())
         if saturated:
             self.n_saturated += 1
         return StepInfo3D(tr, tl, out, saturated, (sr, sl), sat, contact)

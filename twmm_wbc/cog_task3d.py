@@ -239,6 +239,9 @@ class SpatialCoGTask:
         self.cog3 = np.zeros(3)  # the (x, y, z) command of the last tick [m]
         self.V = 0.0
         self._out = np.zeros(1 + n_arm)
+        #: per row: (index, row, the names of its position, rate and acceleration fields)
+        self._fields = tuple((i, int(r), tuple(f"{p}{_AXES[r]}_cog" for p in ("", "d", "dd")))
+                             for i, r in enumerate(rows))  # fmt: skip
         #: the Command fields it reads
         self.command_fields = frozenset(f"{p}{_AXES[r]}_cog" for r in rows for p in ("", "d", "dd"))
 
@@ -255,17 +258,21 @@ class SpatialCoGTask:
     def set_command(self, cmd) -> np.ndarray:
         """Read the command's CoG fields into the packed command; a field of a row the task
         does not have raises. Returns the (x, y, z) target [m]."""
-        buf, m = self._cmd, self.m
-        for i, r in enumerate(self.rows):
-            ax = _AXES[r]
-            x = _field(cmd, f"{ax}_cog")
-            dx = _field(cmd, f"d{ax}_cog")
-            ddx = _field(cmd, f"dd{ax}_cog")
-            buf[i] = self.hold[r] if x is None else x
+        buf, m, hold, cog3 = self._cmd, self.m, self.hold, self.cog3
+        for i, r, names in self._fields:
+            x = getattr(cmd, names[0], None)
+            dx = getattr(cmd, names[1], None)
+            ddx = getattr(cmd, names[2], None)
+            if x is None and dx is None and ddx is None:  # the common case, no field to check
+                buf[i] = cog3[r] = hold[r]
+                buf[m + i] = buf[2 * m + i] = 0.0
+                continue
+            x, dx, ddx = (_field(cmd, name) for name in names)
+            buf[i] = x = hold[r] if x is None else x
             buf[m + i] = 0.0 if dx is None else dx
             buf[2 * m + i] = 0.0 if ddx is None else ddx
-            self.cog3[r] = buf[i]
-        return self.cog3
+            cog3[r] = x
+        return cog3
 
     def set_lateral(self, y: float, dy: float = 0.0, ddy: float = 0.0) -> None:
         """Override this tick's y target [m] with its rate [m/s] and acceleration [m/s^2]

@@ -93,9 +93,9 @@ class LateralMargin:
         r = self.robot
         cx, cz = self._body
         z_body = -cx * math.sin(q0) + cz * math.cos(q0)
-        m = r.total_mass
-        H = r.R + (r.body_mass * z_body + r.arm_mass * cog.pos[2]) / m
-        y = r.arm_mass * cog.pos[1] / m
+        m, arm_mass, pos = r.total_mass, r.arm_mass, cog.pos.tolist()
+        H = r.R + (r.body_mass * z_body + arm_mass * pos[2]) / m
+        y = arm_mass * pos[1] / m
         return m, H, y
 
     def update(self, cog, q0: float, v: float, w_ref: float) -> float:
@@ -105,23 +105,25 @@ class LateralMargin:
         margin of this tick (:attr:`ratio`, at the measured CoG) and the returned w limit
         [rad/s]."""
         g, r = self.gains, self.robot
-        grav, W = r.gravity, r.W
+        grav, W, arm_mass = r.gravity, r.W, r.arm_mass
         m, H, y = self._com(cog, q0)
         a = v * w_ref  # centripetal acceleration towards +y for a left turn [m/s^2]
         self.ratio = 1.0 - 2.0 * abs(grav * y - a * H) / (grav * W)
-        y_range = g.y_range if self.can_lean else 0.0
-        if self.can_lean:
-            lean = max(-y_range, min(y_range, m * a * H / (grav * r.arm_mass)))
+        can_lean = self.can_lean
+        y_range = g.y_range if can_lean else 0.0
+        if can_lean:
+            lean = max(-y_range, min(y_range, m * a * H / (grav * arm_mass)))
             # a critically damped filter: the lean with its rate and acceleration, which the
             # CoG task takes as feed-forward
             om, dt = g.omega, self.dt
-            dd = om * om * (lean - self._y_lean) - 2.0 * om * self.dy_cog_cmd
-            self.dy_cog_cmd += dd * dt
-            self._y_lean += self.dy_cog_cmd * dt
+            dy = self.dy_cog_cmd
+            dd = om * om * (lean - self._y_lean) - 2.0 * om * dy
+            self.dy_cog_cmd = dy = dy + dd * dt
+            self._y_lean += dy * dt
             self.ddy_cog_cmd = dd
             self.y_cog_cmd = self.y_hold + self._y_lean
         if g.limit_w:
-            y_max = r.arm_mass * y_range / m  # the total CoM's largest lean [m]
+            y_max = arm_mass * y_range / m  # the total CoM's largest lean [m]
             a_max = (grav * y_max + (1.0 - g.min_ratio) * grav * W / 2.0) / H
             self.w_max = a_max / max(abs(v), 1e-6)
         return self.w_max

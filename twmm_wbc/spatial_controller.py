@@ -21,6 +21,7 @@ The planar controller is untouched; this class reuses its parts through their in
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -40,7 +41,7 @@ from .pitch_model import ExactPitchModel, VDIPPitchModel
 from .spatial_model import SpatialRobot
 from .spatial_state import SpatialState
 from .spatial_terms import SpatialTerms
-from .validation import as_scalar, one_of, positive_fields, replace_fields
+from .validation import as_scalar, as_vector, one_of, positive_fields, replace_fields
 from .velocity import VelocityGains, VelocityLoop
 from .yaw import YawGains, YawLoop
 
@@ -175,6 +176,26 @@ def load_planar(c, nu, R, qr, vr, q):
 
 
 @kernel
+def load_measurement(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, R, c, nu, qr,
+                     vr, q):  # fmt: skip
+    """The chart c and rates nu of a measurement's fields, then :func:`load_planar` (the
+    sagittal state and the task's angles); False if any value is not finite."""
+    c[0] = x
+    c[1] = y
+    c[2] = psi
+    c[3] = q0
+    c[4] = theta_r
+    c[5] = theta_l
+    nu[0] = v
+    nu[1] = dpsi
+    nu[2] = dq0
+    for k in range(q_arm.shape[0]):
+        c[6 + k] = q_arm[k]
+        nu[3 + k] = dq_arm[k]
+    return load_planar(c, nu, R, qr, vr, q)
+
+
+@kernel
 def id_feedforward(M, h, dv, dw, ddq0, ddq_arm, nominal, ddnu, out):
     """The arm rows of the 3D inverse dynamics at the predicted accelerations
     ddnu = (dv, dw, ddq0, ddq_arm), less the joint DOB's nominal part: the feed-forward the
@@ -244,6 +265,10 @@ class SpatialWholeBodyController:
         else:
             self.command_fields = frozenset({"q_arm"})
         self._arm_fields = (*(f"{p}{a}_cog" for a in "xyz" for p in ("", "d", "dd")), "q_arm")
+        #: the arm fields this robot's task does not read (a command that sets one raises)
+        self._unread = tuple(f for f in self._arm_fields if f not in self.command_fields)
+        #: the task has the y row, which the lateral margin's lean drives
+        self._y_row = self._task is not None and 1 in self._task.rows
         #: the end-effector task below the CoG task (None: none); idle until set_target
         self.ee_task: EETask | None = None
         if self._task is not None and c.ee is not None and r.ee_frame is not None:
@@ -260,6 +285,8 @@ class SpatialWholeBodyController:
         self._wheel_limit = float(np.min(r.wheel_effort))
         lever = r.model.inertias[r.pitch_id].lever
         self._body_com = (float(lever[0]), float(lever[2]))
+        self._eq_key: tuple[float, float, float] | None = None  # _equilibrium_pitch's inputs
+        self._eq_pitch = 0.0
         # per-tick buffers
         self._terms = SpatialTerms(r)
         self._sag = _SagittalTerms(n, r.arm_mass)
@@ -280,6 +307,7 @@ class SpatialWholeBodyController:
         self._w_cmd = 0.0
         self._c = np.zeros(r.nc)
         self._nu = np.zeros(r.n)
+        self._nu_task, self._nu_arm = self._nu[2:], self._nu[3:]  # views: (dq0, dq), dq
 
     def _task_rows(self, choice: str) -> tuple[int, ...]:
         """The CoG task's rows: (0, 2) or (0, 1, 2), "auto" from the arm's y row."""
@@ -301,12 +329,15 @@ class SpatialWholeBodyController:
                 f"measurement.q: the robot has {self.n_arm} arm joints, got {meas.n_arm}"
             )
         c, nu = self._c, self._nu
-        c[:6] = (meas.x, meas.y, meas.psi, meas.q0, meas.theta_r, meas.theta_l)
-        c[6:] = meas.q
-        nu[:3] = (meas.v, meas.dpsi, meas.dq0)
-        nu[3:] = meas.dq
+        q, dq = meas.q, meas.dq
+        if not (type(q) is np.ndarray and type(dq) is np.ndarray and q.dtype == np.float64
+                and dq.dtype == np.float64 and dq.shape == q.shape):  # fmt: skip
+            q = as_vector("measurement.q", q, self.n_arm)
+            dq = as_vector("measurement.dq", dq, self.n_arm)
         sag = self._sag
-        if not load_planar(c, nu, self.robot.R, sag.qr, sag.vr, self._q):
+        if not load_measurement(meas.x, meas.y, meas.psi, meas.q0, meas.theta_r, meas.theta_l,
+                                q, meas.v, meas.dpsi, meas.dq0, dq, self.robot.R, c, nu, sag.qr,
+                                sag.vr, self._q):  # fmt: skip
             raise TwmmInputError("measurement: values must be finite")
         return c, nu
 
@@ -374,8 +405,11 @@ class SpatialWholeBodyController:
         r = self.robot
         if self._task is None:
             return r.static_equilibrium_pitch(self._posture)
-        return cog_equilibrium_pitch(r.body_mass, self._body_com, r.arm_mass,
-                                     float(self._task.cog3[0]))  # fmt: skip
+        key = (float(self._task.cog3[0]), r.body_mass, r.arm_mass)
+        if key != self._eq_key:  # the x command or a payload moved: recompute
+            self._eq_key = key
+            self._eq_pitch = cog_equilibrium_pitch(key[1], self._body_com, key[2], key[0])
+        return self._eq_pitch
 
     # ------------------------------------------------------------------ per tick
     def _check_command(self, cmd: Command) -> None:
@@ -386,22 +420,24 @@ class SpatialWholeBodyController:
                 f"command.{set_[0]}: velocity mode (command.v set) makes its own pitch "
                 f"reference; leave {', '.join(set_)} unset or drop v for pitch mode"
             )
-        for name in self._arm_fields:
-            if name not in self.command_fields and getattr(cmd, name, None) is not None:
+        for name in self._unread:
+            if getattr(cmd, name, None) is not None:
                 reads = ", ".join(sorted(self.command_fields))
                 raise TwmmInputError(
                     f"command.{name}: the arm task {self.config.arm_task!r} of this robot does "
                     f"not read it (it reads: {reads})"
                 )
 
-    def _slow(self, c: np.ndarray, nu: np.ndarray) -> tuple[float, float]:
+    def _slow(self, c: Sequence[float], nu: Sequence[float]) -> tuple[float, float]:
         """The path length and speed the velocity loop feeds back [m, m/s]: those of the point
         a lever L = R / beta above the axle, s + L q0 and v + L dq0 (beta of eq. 32 from the
         exact model at reset). By eq. 32 their acceleration does not depend on the wheel
         acceleration: the base speed's fast, non-minimum-phase part (the wheels run back to
         lean the body forward) is not fed back. The planar loop feeds back v itself, which
         is fine for the paper's robot (L = 0.17 m) and unstable for the tall mounted arms
-        (L = 0.6-0.8 m, a 3 Hz oscillation that grows within a second)."""
+        (L = 0.6-0.8 m, a 3 Hz oscillation that grows within a second).
+
+        ``c``, ``nu``: the chart and rates (arrays, or the tick's lists of floats)."""
         R = self.robot.R
         s = R * 0.5 * (c[4] + c[5]) + self.lever * c[3] - self._s0
         return s, nu[0] + self.lever * nu[2]
@@ -432,7 +468,8 @@ class SpatialWholeBodyController:
         else:
             self._check_command(cmd)
         c, nu = self._load(meas)
-        q0, dq0 = c[3], nu[2]
+        cl, nl = c.tolist(), nu.tolist()  # the scalars as Python floats (faster arithmetic)
+        q0, dq0 = cl[3], nl[2]
         if self.fallen or abs(q0) > cfg.fall_limit:
             self.fallen = True
             self._log = {"fallen": 1.0}
@@ -446,20 +483,24 @@ class SpatialWholeBodyController:
         if self._need_dynamics:
             sagittal_dynamics(M, h, r.R, sag.M, sag.h)
         # heading and lateral margin: the yaw rate the margin allows, the CoG lean it asks
-        w_cmd = 0.0 if cmd.w is None else as_scalar("command.w", cmd.w)
+        w_cmd = cmd.w
+        if w_cmd is None:
+            w_cmd = 0.0
+        elif not (type(w_cmd) is float and math.isfinite(w_cmd)):
+            w_cmd = as_scalar("command.w", w_cmd)
         self._w_cmd = w_cmd
-        v_now = nu[0]
+        v_now = nl[0]
         w_max = self.lateral.update(cog, q0, v_now, self.yaw_loop.w_ref)
         # arm: accelerations over (q0, arm)
         if self._task is not None:
             task = self._task
             task.set_command(cmd)
-            if 1 in task.rows and getattr(cmd, "y_cog", None) is None:
+            if self._y_row and getattr(cmd, "y_cog", None) is None:
                 lat = self.lateral
                 task.set_lateral(lat.y_cog_cmd, lat.dy_cog_cmd, lat.ddy_cog_cmd)
-            qdd = task.step(cog, self._q, nu[2:])
+            qdd = task.step(cog, self._q, self._nu_task)
             if with_ee:  # below the CoG task, in its null space
-                qdd = ee.step(terms, c, nu, nu[2:], r.R * self._ddqw, self._dw, task._J,
+                qdd = ee.step(terms, c, nu, self._nu_task, r.R * self._ddqw, self._dw, task._J,
                               task.w_inv, qdd)  # fmt: skip
         else:
             q_cmd = self._posture if cmd.q_arm is None else np.asarray(cmd.q_arm, dtype=float)
@@ -469,7 +510,7 @@ class SpatialWholeBodyController:
             qdd = self._hold_out
         ddq_arm = qdd[1:]
         # balance layer on the sagittal projection (eq. 32-36)
-        self._pitch_reference(cmd, *self._slow(c, nu))
+        self._pitch_reference(cmd, *self._slow(cl, nl))
         select_rows(_XZ, cog.pos, cog.vel, cog.J, cog.dJdq, sag.cog.pos, sag.cog.vel,
                     sag.cog.J, sag.cog.dJdq)  # fmt: skip
         sag.cog.mass = r.arm_mass
@@ -477,9 +518,9 @@ class SpatialWholeBodyController:
         self.pitch_model.compute(sag, q0, ddq_arm, pm)
         ddqw = self.balancer.wheel_acceleration(q0, dq0, self._ref, pm)
         # heading loop, then the wheel DOB's two channels (eq. 5-6)
-        dw = self.yaw_loop.yaw_acceleration(c[2], nu[1], w_cmd, w_max)
-        dr = (nu[0] + 0.5 * r.W * nu[1]) / r.R
-        dl = (nu[0] - 0.5 * r.W * nu[1]) / r.R
+        dw = self.yaw_loop.yaw_acceleration(cl[2], nl[1], w_cmd, w_max)
+        dr = (nl[0] + 0.5 * r.W * nl[1]) / r.R
+        dl = (nl[0] - 0.5 * r.W * nl[1]) / r.R
         tau_r, tau_l = self.wheel_dob.clipped_torques(r.R * ddqw, dw, dr, dl, self._wheel_limit)
         # arm joint DOB (eq. 45), alone or on the residual of the 3D inverse dynamics
         tau_ff = self._tau_ff
@@ -488,7 +529,7 @@ class SpatialWholeBodyController:
             id_feedforward(M, h, r.R * ddqw, dw, ddq0, ddq_arm, self.arm_nominal, self._ddnu,
                            tau_ff)  # fmt: skip
         tau_arm = np.empty(self.n_arm)
-        self.joint_dob.torques(nu[3:], ddq_arm, tau_ff, tau_arm)
+        self.joint_dob.torques(self._nu_arm, ddq_arm, tau_ff, tau_arm)
         self._ddqw, self._dw = ddqw, dw
         self._cog_pos = cog.pos
         self._log = None

@@ -86,6 +86,17 @@ class SpatialState:
     def from_arrays(c, nu) -> SpatialState:
         """The state of a chart ``c`` and rates ``nu``."""
         c, nu = np.asarray(c, dtype=float), np.asarray(nu, dtype=float)
+        if c.ndim == 1 and nu.ndim == 1 and c.shape[0] >= 6 and nu.shape[0] == c.shape[0] - 3:
+            # the plant's path (every tick): the Python floats of finite values are what
+            # __post_init__ would check and convert them to, so it is skipped
+            cl, nl = c.tolist(), nu.tolist()
+            total = sum(cl) + sum(nl)
+            if total - total == 0.0:  # all finite (an overflow to inf takes the checked path)
+                out = object.__new__(SpatialState)
+                out.__dict__.update(x=cl[0], y=cl[1], psi=cl[2], q0=cl[3], theta_r=cl[4],
+                                    theta_l=cl[5], q=c[6:].copy(), v=nl[0], dpsi=nl[1],
+                                    dq0=nl[2], dq=nu[3:].copy())  # fmt: skip
+                return out
         return SpatialState(*c[:6], c[6:].copy(), *nu[:3], nu[3:].copy())
 
     def as_dict(self, R: float, W: float) -> dict[str, float]:

@@ -13,8 +13,9 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from .chart import _reduce_dynamics
+from .chart import _apply, _reduce_dynamics
 from .jit import kernel
+from .spatial_chart import pin_configuration
 from .spatial_model import SpatialCoG, SpatialRobot
 
 
@@ -26,6 +27,16 @@ def relative_rates(nu, iv_pitch, iv_arm, out):
     out[iv_pitch] = nu[2]
     for k in range(iv_arm.shape[0]):
         out[iv_arm[k]] = nu[3 + k]
+
+
+@kernel
+def pin_inputs(T, S, lin, rot, y, c, nu, iv_pitch, iv_arm, dynamics, q, v, vrel):
+    """Pinocchio's q of the chart ``c``, its velocity v = S nu (with ``dynamics``) and the
+    velocity ``vrel`` relative to the vehicle (:func:`relative_rates`), in one call."""
+    pin_configuration(T, c, lin, rot, y, q)
+    if dynamics:
+        _apply(S, nu, v)
+    relative_rates(nu, iv_pitch, iv_arm, vrel)
 
 
 @kernel
@@ -109,6 +120,7 @@ class SpatialTerms:
         self._q = np.zeros(m.nq)
         self._v = np.zeros(m.nv)
         self._vrel = np.zeros(m.nv)
+        self._y = np.zeros(m.nv)  # the chart's work array (T c)
         self._a0 = np.zeros(m.nv)
         self._iv_pitch = int(r.chart.iv_pitch)
         self._iv_arm = np.asarray(r.chart.iv_arm, dtype=np.int64)
@@ -130,13 +142,12 @@ class SpatialTerms:
         r = self.robot
         m, d, ch = r.model, r.data, r.chart
         q, v = self._q, self._v
-        ch.q(c, q)
+        pin_inputs(ch.T, ch.S, ch.lin, ch.rot, self._y, c, nu, self._iv_pitch, self._iv_arm,
+                   dynamics, q, v, self._vrel)  # fmt: skip
         if dynamics:
-            ch.v(nu, v)
             Mf = pin.crba(m, d, q)
             hf = pin.nonLinearEffects(m, d, q, v)
             _reduce_dynamics(Mf, hf, ch.s_idx, ch.s_val, self.M, self.h)
-        relative_rates(nu, self._iv_pitch, self._iv_arm, self._vrel)
         j1 = self._j1
         pin.centerOfMass(m, d, q, self._vrel, self._a0, True)
         oMj = d.oMi[j1]
