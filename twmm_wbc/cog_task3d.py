@@ -183,6 +183,16 @@ def select_rows(rows, pos, vel, J, dJdq, pos_out, vel_out, J_out, dJdq_out):
             J_out[i, k] = J[r, k]
 
 
+@kernel
+def task_tick3(rows, cpos, cvel, cJ, cdJdq, gains, k_post, use_posture, cmd, pos, vel, J, dJdq,
+               q, dq, w_inv, knv, posture, S, work, qn, out):  # fmt: skip
+    """:func:`select_rows` of the arm CoG terms (cpos, cvel, cJ, cdJdq: its 3 rows) into the
+    task's (pos, vel, J, dJdq), then :func:`wpi_tick3`, in one call. Returns (V, det)."""
+    select_rows(rows, cpos, cvel, cJ, cdJdq, pos, vel, J, dJdq)
+    return wpi_tick3(gains, k_post, use_posture, cmd, pos, vel, J, dJdq, q, dq, w_inv, knv,
+                     posture, S, work, qn, out)  # fmt: skip
+
+
 def lateral_row_moves(J: np.ndarray, tol: float = 1e-9) -> bool:
     """Whether the arm can move its CoG sideways: the y row of the CoG Jacobian is not zero
     (all arm joints about the pitch axis leave it zero at every posture)."""
@@ -290,12 +300,11 @@ class SpatialCoGTask:
             cog: the arm CoG terms of this tick (3 rows); q, dq: angles and rates over
                 (q0, arm) [rad, rad/s].
         """
-        select_rows(self.rows, cog.pos, cog.vel, cog.J, cog.dJdq, self._pos, self._vel,
-                    self._J, self._dJdq)  # fmt: skip
-        self.V, det = wpi_tick3(self._gains, self.gains.k_posture, self._use_posture, self._cmd,
-                                self._pos, self._vel, self._J, self._dJdq, q, dq, self.w_inv,
-                                self.knv, self.posture, self.wdob.state, self._work, self._qn,
-                                self._out)  # fmt: skip
+        self.V, det = task_tick3(self.rows, cog.pos, cog.vel, cog.J, cog.dJdq, self._gains,
+                                 self.gains.k_posture, self._use_posture, self._cmd, self._pos,
+                                 self._vel, self._J, self._dJdq, q, dq, self.w_inv, self.knv,
+                                 self.posture, self.wdob.state, self._work, self._qn,
+                                 self._out)  # fmt: skip
         check_solvable(det)
         return self._out
 

@@ -212,6 +212,30 @@ def ee_reference(kp, kv, world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err,
         b2[i] = at[i] + kv * (vt[i] - vel) + kp * err[i] - dJdq[i]
 
 
+@kernel
+def ee_tick(kp, kv, world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err, b2, J1, w_inv, qdd1,
+            damping, work, out):  # fmt: skip
+    """One tick of the task in one call: :func:`ee_reference` (J, dJdq: the end effector's 6
+    rows; the position's are used) and :func:`prioritized_correction` with its work arrays
+    packed in ``work`` (the layout of :meth:`EETask.__init__`). Returns its flag."""
+    ee_reference(kp, kv, world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err, b2)
+    m1, n1 = J1.shape
+    k1, k2 = m1 * m1, 3 * m1
+    A1 = work[0:k1].reshape((m1, m1))
+    A1inv = work[k1 : 2 * k1].reshape((m1, m1))
+    C = work[2 * k1 : 2 * k1 + k2].reshape((3, m1))
+    D = work[2 * k1 + k2 : 2 * k1 + 2 * k2].reshape((3, m1))
+    p = 2 * k1 + 2 * k2
+    J2P1 = work[p : p + 3 * n1].reshape((3, n1))
+    p += 3 * n1
+    A2 = work[p : p + 9].reshape((3, 3))
+    L = work[p + 9 : p + 18].reshape((3, 3))
+    r = work[p + 18 : p + 21]
+    y = work[p + 21 : p + 24]
+    return prioritized_correction(J1, w_inv, J[:3], b2, qdd1, damping, A1, A1inv, C, D, J2P1,
+                                  A2, L, r, y, out)  # fmt: skip
+
+
 class EETask:
     """The end-effector position task (module docstring).
 
@@ -227,11 +251,9 @@ class EETask:
         self.active = False
         self.err = np.zeros(3)
         self._b2 = np.zeros(3)
-        self._A1, self._A1inv = np.zeros((m1, m1)), np.zeros((m1, m1))
-        self._C, self._D = np.zeros((3, m1)), np.zeros((3, m1))
-        self._J2P1 = np.zeros((3, n1))
-        self._A2, self._L = np.zeros((3, 3)), np.zeros((3, 3))
-        self._r, self._y = np.zeros(3), np.zeros(3)
+        # prioritized_correction's work arrays, packed (ee_tick): A1, A1inv (m1 x m1), C, D
+        # (3 x m1), J2P1 (3 x n1), A2, L (3 x 3), r, y (3)
+        self._work = np.zeros(2 * m1 * m1 + 6 * m1 + 3 * n1 + 24)
         self._out = np.zeros(n1)
         self.ok = True
         self._kp, self._kv, self._damping = g.kp, g.kv, g.damping
@@ -267,13 +289,10 @@ class EETask:
                 frame's accelerations [m/s^2, rad/s^2]; J1, w_inv, qdd1: the CoG task's rows,
                 weights and solution.
         """
-        ee_reference(self._kp, self._kv, self.world, c, nu, terms.robot.R, dv, dw, self._target,
-                     terms.ee_pos,
-                     terms.ee_J, terms.ee_dJdq, dq, self.err, self._b2)  # fmt: skip
-        self.ok = prioritized_correction(J1, w_inv, terms.ee_J[:3], self._b2, qdd1,
-                                         self._damping, self._A1, self._A1inv, self._C,
-                                         self._D, self._J2P1, self._A2, self._L, self._r, self._y,
-                                         self._out)  # fmt: skip
+        self.ok = ee_tick(self._kp, self._kv, self.world, c, nu, terms.robot.R, dv, dw,
+                          self._target, terms.ee_pos, terms.ee_J, terms.ee_dJdq, dq, self.err,
+                          self._b2, J1, w_inv, qdd1, self._damping, self._work,
+                          self._out)  # fmt: skip
         return self._out
 
     def log(self) -> dict[str, float]:

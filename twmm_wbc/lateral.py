@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .jit import kernel
 from .validation import non_negative, positive_fields
 
 
@@ -47,6 +48,41 @@ class LateralGains:
         non_negative("y_range", self.y_range)
 
 
+@kernel
+def com_height(R, body_mass, cx, cz, arm_mass, total_mass, q0, y_arm, z_arm):
+    """The total CoM's height above the ground [m] and lateral offset [m] from the body's
+    CoM (cx, cz) in its frame at pitch q0 [rad] and the arm CoG's (y, z) [m]."""
+    z_body = -cx * math.sin(q0) + cz * math.cos(q0)
+    H = R + (body_mass * z_body + arm_mass * z_arm) / total_mass
+    return H, arm_mass * y_arm / total_mass
+
+
+@kernel
+def lateral_tick(R, grav, W, body_mass, cx, cz, arm_mass, m, q0, y_arm, z_arm, v, w_ref,
+                 can_lean, y_range, omega, dt, min_ratio, limit_w, y_lean, dy, w_max):  # fmt: skip
+    """One tick of the margin (module docstring) from the lean filter's state (y_lean [m],
+    its rate dy [m/s]) and the last w limit [rad/s]. Returns (ratio, y_lean, dy, ddy,
+    w_max)."""
+    H, y = com_height(R, body_mass, cx, cz, arm_mass, m, q0, y_arm, z_arm)
+    a = v * w_ref  # centripetal acceleration towards +y for a left turn [m/s^2]
+    ratio = 1.0 - 2.0 * abs(grav * y - a * H) / (grav * W)
+    ddy = 0.0
+    if not can_lean:
+        y_range = 0.0
+    else:
+        lean = max(-y_range, min(y_range, m * a * H / (grav * arm_mass)))
+        # a critically damped filter: the lean with its rate and acceleration, which the CoG
+        # task takes as feed-forward
+        ddy = omega * omega * (lean - y_lean) - 2.0 * omega * dy
+        dy += ddy * dt
+        y_lean += dy * dt
+    if limit_w:
+        y_max = arm_mass * y_range / m  # the total CoM's largest lean [m]
+        a_max = (grav * y_max + (1.0 - min_ratio) * grav * W / 2.0) / H
+        w_max = a_max / max(abs(v), 1e-6)
+    return ratio, y_lean, dy, ddy, w_max
+
+
 class LateralMargin:
     """The lean command and the yaw-rate limit of the module docstring.
 
@@ -62,6 +98,7 @@ class LateralMargin:
         self._body = (float(lever[0]), float(lever[2]))
         self.y_hold = 0.0
         self.y_cog_cmd = 0.0
+        self.dy_cog_cmd = self.ddy_cog_cmd = 0.0
         self.can_lean = False
         self.ratio = 1.0
         self.w_max = math.inf
@@ -92,10 +129,10 @@ class LateralMargin:
         """Total mass [kg], CoM height above the ground [m] and lateral offset [m]."""
         r = self.robot
         cx, cz = self._body
-        z_body = -cx * math.sin(q0) + cz * math.cos(q0)
-        m, arm_mass, pos = r.total_mass, r.arm_mass, cog.pos.tolist()
-        H = r.R + (r.body_mass * z_body + arm_mass * pos[2]) / m
-        y = arm_mass * pos[1] / m
+        pos = cog.pos
+        m = r.total_mass
+        H, y = com_height(r.R, r.body_mass, cx, cz, r.arm_mass, m, float(q0), float(pos[1]),
+                          float(pos[2]))  # fmt: skip
         return m, H, y
 
     def update(self, cog, q0: float, v: float, w_ref: float) -> float:
@@ -105,27 +142,15 @@ class LateralMargin:
         margin of this tick (:attr:`ratio`, at the measured CoG) and the returned w limit
         [rad/s]."""
         g, r = self.gains, self.robot
-        grav, W, arm_mass = r.gravity, r.W, r.arm_mass
-        m, H, y = self._com(cog, q0)
-        a = v * w_ref  # centripetal acceleration towards +y for a left turn [m/s^2]
-        self.ratio = 1.0 - 2.0 * abs(grav * y - a * H) / (grav * W)
-        can_lean = self.can_lean
-        y_range = g.y_range if can_lean else 0.0
-        if can_lean:
-            lean = max(-y_range, min(y_range, m * a * H / (grav * arm_mass)))
-            # a critically damped filter: the lean with its rate and acceleration, which the
-            # CoG task takes as feed-forward
-            om, dt = g.omega, self.dt
-            dy = self.dy_cog_cmd
-            dd = om * om * (lean - self._y_lean) - 2.0 * om * dy
-            self.dy_cog_cmd = dy = dy + dd * dt
-            self._y_lean += dy * dt
-            self.ddy_cog_cmd = dd
+        cx, cz = self._body
+        pos = cog.pos.tolist()
+        self.ratio, self._y_lean, dy, ddy, self.w_max = lateral_tick(
+            r.R, r.gravity, r.W, r.body_mass, cx, cz, r.arm_mass, r.total_mass, float(q0),
+            pos[1], pos[2], float(v), float(w_ref), self.can_lean, g.y_range, g.omega, self.dt,
+            g.min_ratio, g.limit_w, self._y_lean, self.dy_cog_cmd, self.w_max)  # fmt: skip
+        if self.can_lean:
+            self.dy_cog_cmd, self.ddy_cog_cmd = dy, ddy
             self.y_cog_cmd = self.y_hold + self._y_lean
-        if g.limit_w:
-            y_max = arm_mass * y_range / m  # the total CoM's largest lean [m]
-            a_max = (grav * y_max + (1.0 - g.min_ratio) * grav * W / 2.0) / H
-            self.w_max = a_max / max(abs(v), 1e-6)
         return self.w_max
 
     def log(self) -> dict[str, float]:

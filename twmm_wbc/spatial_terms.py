@@ -75,10 +75,22 @@ def vehicle_jacobian(c, Js, cols, J):
 
 
 @kernel
-def vehicle_ee(c, R, oR, op, Jw, acc_lin, acc_ang, cols, pos, rot, J, drift):
+def vehicle_terms(c, R, Mf, hf, s_idx, s_val, dynamics, oR, op, com, vcom, acom, Js, cols, M, h,
+                  pos, vel, drift, J):  # fmt: skip
+    """One call for the tick's terms after Pinocchio's: the reduced dynamics (with
+    ``dynamics``) and the arm CoG in the vehicle frame (:func:`vehicle_cog`,
+    :func:`vehicle_jacobian`)."""
+    if dynamics:
+        _reduce_dynamics(Mf, hf, s_idx, s_val, M, h)
+    vehicle_cog(c, R, oR, op, com, vcom, acom, pos, vel, drift)
+    vehicle_jacobian(c, Js, cols, J)
+
+
+@kernel
+def vehicle_ee(c, R, oR, op, Jw, acc, cols, pos, rot, J, drift):
     """The end-effector frame in the vehicle frame: its origin ``pos``, rotation ``rot``, the
     6 x (1 + n) Jacobian over (q0, arm) from Pinocchio's LOCAL_WORLD_ALIGNED one ``Jw`` and
-    the drift from its classical acceleration (``acc_lin``, ``acc_ang``, world axes)."""
+    the drift from its classical acceleration ``acc`` (linear, angular; world axes)."""
     cp = math.cos(c[2])
     sp = math.sin(c[2])
     w0 = op[0] - c[0]
@@ -96,12 +108,10 @@ def vehicle_ee(c, R, oR, op, Jw, acc_lin, acc_ang, cols, pos, rot, J, drift):
             J[3 * b, k] = cp * Jw[3 * b, col] + sp * Jw[3 * b + 1, col]
             J[3 * b + 1, k] = -sp * Jw[3 * b, col] + cp * Jw[3 * b + 1, col]
             J[3 * b + 2, k] = Jw[3 * b + 2, col]
-    drift[0] = cp * acc_lin[0] + sp * acc_lin[1]
-    drift[1] = -sp * acc_lin[0] + cp * acc_lin[1]
-    drift[2] = acc_lin[2]
-    drift[3] = cp * acc_ang[0] + sp * acc_ang[1]
-    drift[4] = -sp * acc_ang[0] + cp * acc_ang[1]
-    drift[5] = acc_ang[2]
+    for b in range(2):
+        drift[3 * b] = cp * acc[3 * b] + sp * acc[3 * b + 1]
+        drift[3 * b + 1] = -sp * acc[3 * b] + cp * acc[3 * b + 1]
+        drift[3 * b + 2] = acc[3 * b + 2]
 
 
 class SpatialTerms:
@@ -135,6 +145,9 @@ class SpatialTerms:
         self.ee_rot = np.eye(3)
         self.ee_J = np.zeros((6, n1))
         self.ee_dJdq = np.zeros(6)
+        self._M0, self._h0 = np.zeros((m.nv, m.nv)), np.zeros(m.nv)  # CRBA, RNEA when unread
+        self._data = None  # the Pinocchio data whose vectors _vecs holds
+        self._vecs: tuple = ()
 
     def update(self, c: np.ndarray, nu: np.ndarray, dynamics: bool, ee: bool = False) -> None:
         """Refill the terms at the chart ``c`` and rates ``nu`` (trusted: finite, sized);
@@ -147,16 +160,22 @@ class SpatialTerms:
         if dynamics:
             Mf = pin.crba(m, d, q)
             hf = pin.nonLinearEffects(m, d, q, v)
-            _reduce_dynamics(Mf, hf, ch.s_idx, ch.s_val, self.M, self.h)
+        else:
+            Mf, hf = self._M0, self._h0
+        if d is not self._data:  # Pinocchio's per-joint vectors (live views of d's)
+            self._data = d
+            self._vecs = (d.oMi, d.com, d.vcom, d.acom)
+        oMi, com, vcom, acom = self._vecs
         j1 = self._j1
-        pin.centerOfMass(m, d, q, self._vrel, self._a0, True)
-        oMj = d.oMi[j1]
-        cog = self.cog
-        # before the Jacobian, which overwrites the subtree CoMs (Pinocchio's arrays are views)
-        vehicle_cog(c, r.R, oMj.rotation, oMj.translation, d.com[j1], d.vcom[j1], d.acom[j1],
-                    cog.pos, cog.vel, cog.dJdq)  # fmt: skip
+        # the Jacobian first: it leaves the subtree CoMs in the world frame, which
+        # centerOfMass then puts back in each joint's frame, with their rates
         Js = pin.jacobianSubtreeCenterOfMass(m, d, q, j1)
-        vehicle_jacobian(c, Js, self._cols, cog.J)
+        pin.centerOfMass(m, d, q, self._vrel, self._a0, True)
+        oMj = oMi[j1]
+        cog = self.cog
+        vehicle_terms(c, r.R, Mf, hf, ch.s_idx, ch.s_val, dynamics, oMj.rotation,
+                      oMj.translation, com[j1], vcom[j1], acom[j1], Js, self._cols, self.M,
+                      self.h, cog.pos, cog.vel, cog.dJdq, cog.J)  # fmt: skip
         cog.mass = r.arm_mass
         if ee:
             f = r.ee_frame
@@ -166,8 +185,8 @@ class SpatialTerms:
             # (the Jacobians after it move only the placements, at the same q)
             acc = pin.getFrameClassicalAcceleration(m, d, f, lwa)
             oMf = pin.updateFramePlacement(m, d, f)
-            vehicle_ee(c, r.R, oMf.rotation, oMf.translation, Jw, acc.linear, acc.angular,
-                       self._cols, self.ee_pos, self.ee_rot, self.ee_J, self.ee_dJdq)  # fmt: skip
+            vehicle_ee(c, r.R, oMf.rotation, oMf.translation, Jw, acc.vector, self._cols,
+                       self.ee_pos, self.ee_rot, self.ee_J, self.ee_dJdq)  # fmt: skip
 
 
 __all__ = ["SpatialTerms"]

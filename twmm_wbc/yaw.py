@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .jit import kernel
 from .validation import positive_fields
 
 
@@ -37,9 +38,28 @@ class YawGains:
         positive_fields(self, "k_w", "k_psi", "k_i", "max_yaw_accel")
 
 
+@kernel
 def wrap_angle(a: float) -> float:
     """``a`` [rad] into [-pi, pi)."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@kernel
+def yaw_tick(k_w, k_psi, k_i, max_yaw_accel, dt, w_ref, psi_ref, integral, psi, dpsi, w_cmd,
+             w_max):  # fmt: skip
+    """One tick of the heading loop (module docstring) from its state (w_ref [rad/s],
+    psi_ref [rad], the heading error's integral [rad s]). Returns the new (w_ref, psi_ref,
+    dw_model, integral) and the yaw acceleration reference [rad/s^2]."""
+    target = max(-w_max, min(w_max, w_cmd))
+    step = max_yaw_accel * dt
+    dw = max(-step, min(step, target - w_ref))
+    dw_model = dw / dt
+    w_ref += dw
+    psi_ref += w_ref * dt
+    e_psi = wrap_angle(psi_ref - psi)
+    integral += e_psi * dt
+    out = dw_model + k_w * (w_ref - dpsi) + k_psi * e_psi + k_i * integral
+    return w_ref, psi_ref, dw_model, integral, out
 
 
 class YawLoop:
@@ -68,13 +88,8 @@ class YawLoop:
         """One tick towards the yaw rate ``w_cmd`` [rad/s], capped at +-``w_max``, at the
         measured heading psi [rad] and rate dpsi [rad/s]: the yaw acceleration reference
         [rad/s^2]."""
-        g, dt = self.gains, self.dt
-        target = max(-w_max, min(w_max, w_cmd))
-        step = g.max_yaw_accel * dt
-        dw = max(-step, min(step, target - self.w_ref))
-        self.dw_model = dw / dt
-        self.w_ref += dw
-        self.psi_ref += self.w_ref * dt
-        e_psi = wrap_angle(self.psi_ref - psi)
-        self._int += e_psi * dt
-        return self.dw_model + g.k_w * (self.w_ref - dpsi) + g.k_psi * e_psi + g.k_i * self._int
+        g = self.gains
+        self.w_ref, self.psi_ref, self.dw_model, self._int, out = yaw_tick(
+            g.k_w, g.k_psi, g.k_i, g.max_yaw_accel, self.dt, self.w_ref, self.psi_ref,
+            self._int, float(psi), float(dpsi), float(w_cmd), float(w_max))  # fmt: skip
+        return out
