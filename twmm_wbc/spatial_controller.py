@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .balance import BacksteppingBalancer, BalanceGains
+from .balance import BacksteppingBalancer, BalanceGains, backstepping_law
 from .cog_task3d import SpatialCoGGains, SpatialCoGTask, lateral_row_moves, select_rows
 from .command import Command, Torques
 from .config import ARM_TORQUES
@@ -36,12 +36,13 @@ from .jit import kernel
 from .joint_hold import hold_reference
 from .lateral import LateralGains, LateralMargin
 from .model import cog_equilibrium_pitch
-from .observers import JointDOB, WheelDOB, wheel_nominal_inertia
+from .observers import JointDOB, WheelDOB, joint_torques, wheel_nominal_inertia, wheel_torques
 from .pitch_model import ExactPitchModel, VDIPPitchModel
 from .spatial_model import SpatialRobot
 from .spatial_state import SpatialState
 from .spatial_terms import SpatialTerms
 from .validation import as_scalar, as_vector, one_of, positive_fields, replace_fields
+from .vdip import vdip_pitch_model
 from .velocity import VelocityGains, VelocityLoop
 from .yaw import YawGains, YawLoop
 
@@ -213,6 +214,29 @@ def id_feedforward(M, h, dv, dw, ddq0, ddq_arm, nominal, ddnu, out):
         out[i] = acc
 
 
+@kernel
+def vdip_tail(rows, cpos, cvel, cJ, cdJdq, spos, svel, sJ, sdJdq, vparams, m_d, q0, dq0, sdq,
+              ddq_arm, J_qd, pm, bgains, dt, bstate, ref, R, W, dw, v, dpsi, limit, wS, use_id,
+              M, h, nominal, ddnu, tau_ff, jS, dq_arm, effort, tau_arm):  # fmt: skip
+    """The tick after the arm task with the VDIP pitch model, in one call of the parts'
+    kernels: the x, z rows of the arm CoG (:func:`select_rows`), the pitch model (eq. 33-35,
+    into ``pm``), the balancer (eq. 36), the wheel DOB (eq. 5-6; dv = R ddqw and the yaw
+    acceleration ``dw``), with ``use_id`` the inverse dynamics' feed-forward
+    (:func:`id_feedforward`) and the joint DOB (eq. 45, into ``tau_arm``). Returns
+    (ddqw [rad/s^2], tau_r, tau_l [N m])."""
+    select_rows(rows, cpos, cvel, cJ, cdJdq, spos, svel, sJ, sdJdq)
+    vdip_pitch_model(vparams, m_d, q0, spos, sJ, sdq, ddq_arm, J_qd, pm)
+    ddqw = backstepping_law(bgains, dt, bstate, q0, dq0, ref, pm)
+    dr = (v + 0.5 * W * dpsi) / R
+    dl = (v - 0.5 * W * dpsi) / R
+    tau_r, tau_l = wheel_torques(R, W, R * ddqw, dw, dr, dl, limit, wS, True)
+    if use_id:
+        ddq0 = pm[0] - pm[1] * ddqw - pm[2]  # the predicted pitch (eq. 32)
+        id_feedforward(M, h, R * ddqw, dw, ddq0, ddq_arm, nominal, ddnu, tau_ff)
+    joint_torques(jS, dq_arm, ddq_arm, tau_ff, effort, tau_arm)
+    return ddqw, tau_r, tau_l
+
+
 class _SagittalTerms:
     """The planar pitch-model sources' view of a 3D tick: ``cog`` (pos, J, mass of the x, z
     rows), ``vr`` (theta_w rate, dq0, dq), and M, h over (theta_w, q0, arm)."""
@@ -308,6 +332,8 @@ class SpatialWholeBodyController:
         self._c = np.zeros(r.nc)
         self._nu = np.zeros(r.n)
         self._nu_task, self._nu_arm = self._nu[2:], self._nu[3:]  # views: (dq0, dq), dq
+        self._sag_dq = self._sag.vr[1:]  # the VDIP's rates (dq0, dq), a view
+        self._use_id = c.arm_torque == "id"
 
     def _task_rows(self, choice: str) -> tuple[int, ...]:
         """The CoG task's rows: (0, 2) or (0, 1, 2), "auto" from the arm's y row."""
@@ -511,14 +537,30 @@ class SpatialWholeBodyController:
         ddq_arm = qdd[1:]
         # balance layer on the sagittal projection (eq. 32-36)
         self._pitch_reference(cmd, *self._slow(cl, nl))
+        # heading loop (for the wheel DOB's rotational channel)
+        dw = self.yaw_loop.yaw_acceleration(cl[2], nl[1], w_cmd, w_max)
+        tau_arm = np.empty(self.n_arm)
+        pm, model, bal = self._pm, self.pitch_model, self.balancer
+        if type(model) is VDIPPitchModel and type(bal) is BacksteppingBalancer:
+            scog, wdob, jdob = sag.cog, self.wheel_dob, self.joint_dob
+            scog.mass = m_d = r.arm_mass
+            ddqw, tau_r, tau_l = vdip_tail(
+                _XZ, cog.pos, cog.vel, cog.J, cog.dJdq, scog.pos, scog.vel, scog.J, scog.dJdq,
+                model._params, m_d, q0, dq0, self._sag_dq, ddq_arm, model._J_qd, pm,
+                bal._gains, bal.dt, bal.state, self._ref, r.R, r.W, dw, nl[0], nl[1],
+                self._wheel_limit, wdob.dob.state, self._use_id, M, h, self.arm_nominal,
+                self._ddnu, self._tau_ff, jdob.state, self._nu_arm, jdob.effort,
+                tau_arm)  # fmt: skip
+            self._ddqw, self._dw = ddqw, dw
+            self._cog_pos = cog.pos
+            self._log = None
+            return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
         select_rows(_XZ, cog.pos, cog.vel, cog.J, cog.dJdq, sag.cog.pos, sag.cog.vel,
                     sag.cog.J, sag.cog.dJdq)  # fmt: skip
         sag.cog.mass = r.arm_mass
-        pm = self._pm
-        self.pitch_model.compute(sag, q0, ddq_arm, pm)
-        ddqw = self.balancer.wheel_acceleration(q0, dq0, self._ref, pm)
-        # heading loop, then the wheel DOB's two channels (eq. 5-6)
-        dw = self.yaw_loop.yaw_acceleration(cl[2], nl[1], w_cmd, w_max)
+        model.compute(sag, q0, ddq_arm, pm)
+        ddqw = bal.wheel_acceleration(q0, dq0, self._ref, pm)
+        # the wheel DOB's two channels (eq. 5-6)
         dr = (nl[0] + 0.5 * r.W * nl[1]) / r.R
         dl = (nl[0] - 0.5 * r.W * nl[1]) / r.R
         tau_r, tau_l = self.wheel_dob.clipped_torques(r.R * ddqw, dw, dr, dl, self._wheel_limit)
@@ -528,7 +570,6 @@ class SpatialWholeBodyController:
             ddq0 = pm[0] - pm[1] * ddqw - pm[2]  # the predicted pitch (eq. 32)
             id_feedforward(M, h, r.R * ddqw, dw, ddq0, ddq_arm, self.arm_nominal, self._ddnu,
                            tau_ff)  # fmt: skip
-        tau_arm = np.empty(self.n_arm)
         self.joint_dob.torques(self._nu_arm, ddq_arm, tau_ff, tau_arm)
         self._ddqw, self._dw = ddqw, dw
         self._cog_pos = cog.pos
