@@ -76,8 +76,9 @@ def _begin(f, ib, o):
 def _fused_stage(M, h, f, ib, o, kind, hs, h6, keep):
     """One RK4 stage from Pinocchio's M (upper triangle) and h of the stage state.
 
-    Solves S^T M S a = tau - S^T h, then: ``FIRST`` starts the sums with the step's start state
-    (kept in c0, nu0, a0 when ``keep``), ``MIDDLE`` adds with weight 2 — both move the stage
+    Solves S^T M S a = tau - S^T h (``FIRST`` first sets tau = tau0 + D nu: the held torque
+    may be new), then: ``FIRST`` starts the sums with the step's start state (kept in c0,
+    nu0, a0 when ``keep``), ``MIDDLE`` adds with weight 2 — both move the stage
     state to (c, nu) + hs (dc, a) — and ``LAST`` adds the last stage and updates (c, nu) by
     h6 times the sums. Each leaves the next stage's torque and Pinocchio q, v in the buffer.
 
@@ -87,6 +88,8 @@ def _fused_stage(M, h, f, ib, o, kind, hs, h6, keep):
     """
     (c, nu, cs, nus, acc_c, acc_nu, dc, a, tau0, tau, Mr, hr, D, T, S, s_val, y, q, v,
      c0, nu0, a0, RW, lin, rot, s_idx, angular) = _unpack(f, ib, o)  # fmt: skip
+    if kind == FIRST:
+        with_friction(tau0, D, nu, tau)
     solve_reduced(M, h, s_idx, s_val, tau, Mr, hr, a)
     R, W = RW[0], RW[1]
     nc, n = c.shape[0], nu.shape[0]
@@ -161,6 +164,19 @@ class FusedRK4(NonholonomicRK4):
                          max_substeps, names)  # fmt: skip
         self.model, self.data = dynamics.model, dynamics.data
         self._pack(dynamics)
+        #: the buffer's Pinocchio q, v are those of (c, nu): the last advance_free left them
+        #: (its last stage computes them for a next sub-step) and nothing moved the state since
+        self._staged = False
+
+    def moved(self) -> None:
+        """The state was written from outside (see the base class)."""
+        super().moved()
+        self._staged = False
+
+    def advance(self, accel, t: float, dt: float) -> float:
+        """The base class's step (external forces; it does not keep the buffer's q, v)."""
+        self._staged = False
+        return super().advance(accel, t, dt)
 
     def _pack(self, dyn: SpatialDynamics) -> None:
         r, ch = dyn.robot, dyn.robot.chart
@@ -220,7 +236,9 @@ class FusedRK4(NonholonomicRK4):
         m, d, q, v, f, ib, o = self.model, self.data, self._q, self._v, self._f, self._ib, self._o
         crba, nle, stage = pin.crba, pin.nonLinearEffects, _fused_stage
         start = (self.c.copy(), self.nu.copy(), self._fastest, t) if n_sub > 1 else None
-        _begin(f, ib, o)
+        if not self._staged:  # else the last step's last stage left q, v of (c, nu)
+            _begin(f, ib, o)
+        self._staged = False  # until this step succeeds
         for k in range(n_sub):
             stage(crba(m, d, q), nle(m, d, q, v), f, ib, o, FIRST, h2, h6, k == 0)
             stage(crba(m, d, q), nle(m, d, q, v), f, ib, o, MIDDLE, h2, h6, False)
@@ -230,4 +248,5 @@ class FusedRK4(NonholonomicRK4):
                 raise self.not_finite(start, t, dt)
             self._fastest = fastest
             t += h
+        self._staged = True
         return t

@@ -56,3 +56,37 @@ def test_fused_step_that_is_not_finite_keeps_the_state():
     with pytest.raises(PlantError, match="not finite"):
         fused.advance_free(0.0, 1e-3)
     assert np.array_equal(fused.c, c) and np.array_equal(fused.nu, nu)
+
+
+def _same_step(a: FusedRK4, tau0: np.ndarray) -> None:
+    """A step of ``a`` is a fresh stepper's from a's state."""
+    b = _pair("z1", 1)[2]
+    b.c[:], b.nu[:] = a.c, a.nu
+    b.moved()
+    a.tau0[:] = b.tau0[:] = tau0
+    a.advance_free(0.0, 1e-3)
+    b.advance_free(0.0, 1e-3)
+    assert np.array_equal(a.c, b.c) and np.array_equal(a.nu, b.nu)
+
+
+def test_a_step_after_the_state_moved_or_failed_starts_from_the_new_state():
+    """A step reuses the Pinocchio q, v its previous step's last stage left only when nothing
+    moved the state since: after a write (moved), a failed step or a step by the generic path
+    it gives what a fresh stepper gives."""
+    r, dyn, fused, _, rng = _pair("z1", 1)
+    tau0 = rng.uniform(-1, 1, r.n)
+    fused.tau0[:] = tau0
+    fused.advance_free(0.0, 1e-3)
+    _same_step(fused, tau0)  # reused q, v = recomputed ones
+    fused.c[3] += 0.01  # moved from outside
+    fused.moved()
+    _same_step(fused, tau0)
+    c, nu = fused.c.copy(), fused.nu.copy()
+    fused.tau0[:] = 1e308
+    with pytest.raises(PlantError, match="not finite"):
+        fused.advance_free(0.0, 1e-3)
+    assert np.array_equal(fused.c, c) and np.array_equal(fused.nu, nu)
+    _same_step(fused, tau0)  # after the failure: from the kept state
+    fused.tau0[:] = tau0
+    fused.advance(dyn.free_acceleration, 0.0, 1e-3)
+    _same_step(fused, tau0)
