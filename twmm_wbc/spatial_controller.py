@@ -478,7 +478,10 @@ class SpatialWholeBodyController:
             return
         if self._task is not None:
             self.q0_eq = self.velocity_loop.q0_eq = self._equilibrium_pitch()
-        self.velocity_loop.pitch_reference(s, v, as_scalar("command.v", cmd.v), ref)
+        v_cmd = cmd.v
+        if not (type(v_cmd) is float and math.isfinite(v_cmd)):
+            v_cmd = as_scalar("command.v", v_cmd)
+        self.velocity_loop.pitch_reference(s, v, v_cmd, ref)
 
     def step(self, meas: SpatialState, cmd: Command | None = None) -> Torques:
         """Torques for one tick from the measured state and the command (a
@@ -506,8 +509,8 @@ class SpatialWholeBodyController:
         with_ee = ee is not None and ee.active
         terms.update(c, nu, self._need_dynamics, with_ee)
         cog, M, h = terms.cog, terms.M, terms.h
-        if self._need_dynamics:
-            sagittal_dynamics(M, h, r.R, sag.M, sag.h)
+        if self._need_dynamics and type(self.pitch_model) is not VDIPPitchModel:
+            sagittal_dynamics(M, h, r.R, sag.M, sag.h)  # the exact pitch model's terms
         # heading and lateral margin: the yaw rate the margin allows, the CoG lean it asks
         w_cmd = cmd.w
         if w_cmd is None:
