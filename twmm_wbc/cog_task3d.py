@@ -183,6 +183,16 @@ def select_rows(rows, pos, vel, J, dJdq, pos_out, vel_out, J_out, dJdq_out):
             J_out[i, k] = J[r, k]
 
 
+@kernel
+def task_tick3(rows, cpos, cvel, cJ, cdJdq, gains, k_post, use_posture, cmd, pos, vel, J, dJdq,
+               q, dq, w_inv, knv, posture, S, work, qn, out):  # fmt: skip
+    """:func:`select_rows` of the arm CoG terms (cpos, cvel, cJ, cdJdq: its 3 rows) into the
+    task's (pos, vel, J, dJdq), then :func:`wpi_tick3`, in one call. Returns (V, det)."""
+    select_rows(rows, cpos, cvel, cJ, cdJdq, pos, vel, J, dJdq)
+    return wpi_tick3(gains, k_post, use_posture, cmd, pos, vel, J, dJdq, q, dq, w_inv, knv,
+                     posture, S, work, qn, out)  # fmt: skip
+
+
 def lateral_row_moves(J: np.ndarray, tol: float = 1e-9) -> bool:
     """Whether the arm can move its CoG sideways: the y row of the CoG Jacobian is not zero
     (all arm joints about the pitch axis leave it zero at every posture)."""
@@ -239,6 +249,9 @@ class SpatialCoGTask:
         self.cog3 = np.zeros(3)  # the (x, y, z) command of the last tick [m]
         self.V = 0.0
         self._out = np.zeros(1 + n_arm)
+        #: per row: (index, row, the names of its position, rate and acceleration fields)
+        self._fields = tuple((i, int(r), tuple(f"{p}{_AXES[r]}_cog" for p in ("", "d", "dd")))
+                             for i, r in enumerate(rows))  # fmt: skip
         #: the Command fields it reads
         self.command_fields = frozenset(f"{p}{_AXES[r]}_cog" for r in rows for p in ("", "d", "dd"))
 
@@ -255,17 +268,21 @@ class SpatialCoGTask:
     def set_command(self, cmd) -> np.ndarray:
         """Read the command's CoG fields into the packed command; a field of a row the task
         does not have raises. Returns the (x, y, z) target [m]."""
-        buf, m = self._cmd, self.m
-        for i, r in enumerate(self.rows):
-            ax = _AXES[r]
-            x = _field(cmd, f"{ax}_cog")
-            dx = _field(cmd, f"d{ax}_cog")
-            ddx = _field(cmd, f"dd{ax}_cog")
-            buf[i] = self.hold[r] if x is None else x
+        buf, m, hold, cog3 = self._cmd, self.m, self.hold, self.cog3
+        for i, r, names in self._fields:
+            x = getattr(cmd, names[0], None)
+            dx = getattr(cmd, names[1], None)
+            ddx = getattr(cmd, names[2], None)
+            if x is None and dx is None and ddx is None:  # the common case, no field to check
+                buf[i] = cog3[r] = hold[r]
+                buf[m + i] = buf[2 * m + i] = 0.0
+                continue
+            x, dx, ddx = (_field(cmd, name) for name in names)
+            buf[i] = x = hold[r] if x is None else x
             buf[m + i] = 0.0 if dx is None else dx
             buf[2 * m + i] = 0.0 if ddx is None else ddx
-            self.cog3[r] = buf[i]
-        return self.cog3
+            cog3[r] = x
+        return cog3
 
     def set_lateral(self, y: float, dy: float = 0.0, ddy: float = 0.0) -> None:
         """Override this tick's y target [m] with its rate [m/s] and acceleration [m/s^2]
@@ -283,12 +300,11 @@ class SpatialCoGTask:
             cog: the arm CoG terms of this tick (3 rows); q, dq: angles and rates over
                 (q0, arm) [rad, rad/s].
         """
-        select_rows(self.rows, cog.pos, cog.vel, cog.J, cog.dJdq, self._pos, self._vel,
-                    self._J, self._dJdq)  # fmt: skip
-        self.V, det = wpi_tick3(self._gains, self.gains.k_posture, self._use_posture, self._cmd,
-                                self._pos, self._vel, self._J, self._dJdq, q, dq, self.w_inv,
-                                self.knv, self.posture, self.wdob.state, self._work, self._qn,
-                                self._out)  # fmt: skip
+        self.V, det = task_tick3(self.rows, cog.pos, cog.vel, cog.J, cog.dJdq, self._gains,
+                                 self.gains.k_posture, self._use_posture, self._cmd, self._pos,
+                                 self._vel, self._J, self._dJdq, q, dq, self.w_inv, self.knv,
+                                 self.posture, self.wdob.state, self._work, self._qn,
+                                 self._out)  # fmt: skip
         check_solvable(det)
         return self._out
 
