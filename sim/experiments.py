@@ -147,7 +147,8 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
             )
             for k, s in sc.sensors.items()
         }
-        sensor = PitchSensor(q0=specs.get("q0"), dq0=specs.get("dq0"), dt=sc.dt)
+        sensor = PitchSensor(q0=specs.get("q0"), dq0=specs.get("dq0"), dt=sc.dt,
+                             seed=sc.sensor_seed)  # fmt: skip
     init = PhysicalState(
         x=sc.initial["x"], theta_w=sc.initial["x"] / plant_robot.R, q0=sc.initial["q0"],
         q=np.array(sc.initial["q"]), dx=sc.initial["dx"], dq0=sc.initial["dq0"], dq=np.zeros(n),

@@ -132,6 +132,8 @@ class Scenario:
     #: [plant]: the plant robot's parameters (SI, tuples per link) and its damping
     plant: dict = field(default_factory=dict)
     payloads: tuple[PayloadSpec, ...] = ()
+    #: [sensors] seed: the sensors' noise seed (a sweep axis can vary it)
+    sensor_seed: int = 0
 
 
 _TOP = {"name", "description", "duration", "dt", "initial", "commands", "controller",
@@ -352,11 +354,29 @@ def _windows(path: str, value, key: str) -> tuple[tuple[float, float], ...]:
     return tuple(out)
 
 
+#: the noise seed's range: numpy's generators take any integer >= 0; 2**32 keeps it portable
+MAX_SEED = 2**32 - 1
+
+
+def sensor_seed(p: str, sens) -> int:
+    """[sensors] seed: an integer in [0, 2**32 - 1] (default 0)."""
+    seed = sens.get("seed", 0) if isinstance(sens, dict) else 0
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
+        raise ScenarioError(
+            f"{p}.sensors.seed: expected an integer in [0, {MAX_SEED}] (the noise seed), "
+            f"got {show(seed)}"
+        )
+    return seed
+
+
 def _parse_sensors(p: str, sens) -> dict:
-    """[sensors.q0] / [sensors.dq0] as :class:`SensorSpec` s (noise still in deg, deg/s)."""
-    check_keys(f"{p}.sensors", sens, {"q0", "dq0"})
+    """[sensors.q0] / [sensors.dq0] as :class:`SensorSpec` s (noise still in deg, deg/s); the
+    ``seed`` key is read by :func:`sensor_seed`."""
+    check_keys(f"{p}.sensors", sens, {"q0", "dq0", "seed"})
     sensors = {}
     for key, spec in sens.items():
+        if key == "seed":
+            continue
         path = f"{p}.sensors.{key}"
         check_keys(path, spec, {"rate", "noise", "delay", "dropouts"})
         rate = spec.get("rate")
@@ -431,6 +451,7 @@ def parse_scenario(data: dict, name: str = "scenario") -> Scenario | Scenario3D:
     check_controller_choices(controller, given, commands)
     model_errors = _parse_model_errors(p, data.get("model_errors", {}), lim)
     sensors = _parse_sensors(p, data.get("sensors", {}))
+    seed = sensor_seed(p, data.get("sensors", {}))
     disturbances = _parse_disturbances(p, data.get("disturbances", []))
     plant_table = data.get("plant", {})
     check_keys(f"{p}.plant", plant_table, PLANT_KEYS)
@@ -445,7 +466,7 @@ def parse_scenario(data: dict, name: str = "scenario") -> Scenario | Scenario3D:
             "folder runs/<name>-<time>"
         )
     return Scenario(sname, duration, dt, initial, commands, controller, model_errors,
-                    sensors, disturbances, payload, data, plant, payloads)  # fmt: skip
+                    sensors, disturbances, payload, data, plant, payloads, seed)  # fmt: skip
 
 
 _BOMS = ((codecs.BOM_UTF32_LE, "UTF-32"), (codecs.BOM_UTF32_BE, "UTF-32"),

@@ -101,6 +101,8 @@ def test_step_constant_and_units():
          r"scenario\.plant\.payloads\[0\]\.stop: must be after start"),
         ({"plant": {"payloads": [{"mass": 0.5, "grip": 1}]}},
          r"scenario\.plant\.payloads\[0\]: unknown key 'grip'"),
+        ({"sensors": {"seed": -1}}, r"scenario\.sensors\.seed: expected an integer in \[0, "),
+        ({"sensors": {"seed": 1.5}}, r"scenario\.sensors\.seed: expected an integer"),
         ({"controller": {"estimator": "kalman"}},
          r"scenario\.controller\.estimator: 'kalman' is not one of auto, none, payload-rls"),
         ({"controller": {"payload_rls": {"period": 0}}},
@@ -465,6 +467,16 @@ def test_estimator_keys_reach_the_controller(tmp_path):
     # the default: "auto" (on with the CoG task)
     assert isinstance(run_scenario(parse_scenario({"duration": 0.05})).controller.estimator,
                       PayloadRLS)  # fmt: skip
+
+
+def test_the_sensor_seed_draws_the_noise():
+    """[sensors] seed: the same seed gives the same noisy run, another seed another one."""
+    base = {"duration": 0.3, "sensors": {"q0": {"rate": 60.0, "noise": 0.1}}}
+    runs = [run_scenario(parse_scenario(dict(base, sensors=dict(base["sensors"], seed=k))))
+            for k in (7, 7, 8)]  # fmt: skip
+    assert parse_scenario(base).sensor_seed == 0
+    np.testing.assert_array_equal(runs[0].log["tau_w"], runs[1].log["tau_w"])
+    assert np.max(np.abs(runs[0].log["tau_w"] - runs[2].log["tau_w"])) > 0.0
 
 
 # ------------------------------------------------------------------------------ dropouts
