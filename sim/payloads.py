@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
 
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.validation import as_scalar, as_vector, non_negative
@@ -42,3 +46,26 @@ def check_event(i: int, e: PayloadEvent) -> PayloadEvent:
     if e.stop is not None and as_scalar(f"payloads[{i}].stop", e.stop) <= e.start:
         raise TwmmInputError(f"payloads[{i}].stop: must be after start ({e.start}), got {e.stop}")
     return e
+
+
+def carried_load(robot, payload: float, events: Sequence[PayloadEvent],
+                 carried: Sequence[bool]) -> tuple[float, np.ndarray]:  # fmt: skip
+    """The loads the end effector carries, as one point mass: the constant ``payload`` [kg]
+    at the ``ee`` frame plus every event whose ``carried`` flag is set.
+
+    Args:
+        robot: a planar or a 3D robot (``payload_point``, ``model``, ``ee_frame``).
+        payload: the load carried throughout [kg]; events, carried: the events and which of
+            them are carried now.
+
+    Returns:
+        (mass [kg], offset [m] from the ``ee`` frame in that frame), for ``set_payload``.
+    """
+    total = pin.Inertia(payload, robot.payload_point(), np.zeros((3, 3)))
+    for e, on in zip(events, carried, strict=True):
+        if on:
+            total = total + pin.Inertia(e.mass, robot.payload_point(e.offset), np.zeros((3, 3)))
+    mass = float(total.mass)
+    if mass <= 0.0:
+        return 0.0, np.zeros(3)
+    return mass, robot.model.frames[robot.ee_frame].placement.actInv(total.lever)

@@ -35,7 +35,7 @@ from .constrained_dynamics import ConstrainedDynamics
 from .dynamics import PlantDynamics, rolling_jacobian
 from .forces import ExternalForce
 from .integrator import RK4, with_friction
-from .payloads import PayloadEvent, check_event
+from .payloads import PayloadEvent, carried_load, check_event
 from .rolling_dynamics import RollingDynamics
 
 #: The formulations of the dynamics, by the name ``Plant(method=...)`` takes.
@@ -70,8 +70,9 @@ class Plant:
     """The simulated robot.
 
     Args:
-        robot: the plant's model (default: the shipped robot). With a payload the plant uses
-            ``robot.with_payload(payload)``, so the caller's robot object is left as it was.
+        robot: the plant's model (default: the shipped robot). With a payload the plant works
+            on its own copy (``robot.copy()`` with ``set_payload``), so the caller's robot
+            object is left as it was and ``plant.robot.payload_mass`` is the load carried.
         dt: step [s] (default 1 ms).
         substeps: minimum number of RK4 sub-steps per :meth:`step`.
         max_step_angle: accuracy guard [rad]: a step is split into more sub-steps so that no
@@ -124,16 +125,12 @@ class Plant:
         self.wheel_damping = non_negative("wheel_damping", wheel_damping)
         self.payload = non_negative("payload", payload)
         self.method = one_of("method", method, METHODS)
-        if self.payload > 0.0:
+        self.payloads = tuple(check_event(i, e) for i, e in enumerate(payloads))
+        if self.payload > 0.0 or self.payloads:
             if self.robot.ee_frame is None:
                 raise TwmmInputError("payload: the robot has no 'ee' frame to carry it")
-            self.robot = self.robot.with_payload(self.payload)
-        self.payloads = tuple(check_event(i, e) for i, e in enumerate(payloads))
-        if self.payloads:
-            if self.robot.ee_frame is None:
-                raise TwmmInputError("payloads: the robot has no 'ee' frame to carry them")
-            if self.payload == 0.0:  # with_payload made a copy already otherwise
-                self.robot = self.robot.copy()
+            self.robot = self.robot.copy()  # the caller's robot is left as it was
+            self.robot.set_payload(self.payload)
         self._carried: tuple[bool, ...] = (False,) * len(self.payloads)
         self.t = 0.0
         self._rk4 = None
@@ -172,16 +169,8 @@ class Plant:
             return
         y, v = self.y, self.v
         rk4 = self._rk4
-        total = pin.Inertia.Zero()
         r = self.robot
-        for e, on in zip(self.payloads, carried, strict=True):
-            if on:
-                total = total + pin.Inertia(e.mass, r.payload_point(e.offset), np.zeros((3, 3)))
-        mass = float(total.mass)
-        offset = (
-            r.model.frames[r.ee_frame].placement.actInv(total.lever) if mass > 0.0 else np.zeros(3)
-        )
-        r.set_payload(mass, offset)
+        r.set_payload(*carried_load(r, self.payload, self.payloads, carried))
         self._build(rk4.substeps, rk4.max_step_angle, rk4.max_substeps)
         self._set_chart(y, v)
         self._carried = carried

@@ -26,7 +26,7 @@ from twmm_wbc.spatial_state import SpatialState
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
 
 from .contact import OK, ContactSolver, WheelContact
-from .payloads import PayloadEvent, check_event
+from .payloads import PayloadEvent, carried_load, check_event
 from .spatial_dynamics import SpatialDynamics
 from .spatial_stepper import FusedRK4
 from .wrenches import ExternalWrench, joint_forces
@@ -241,16 +241,7 @@ class Plant3D:
         carried = tuple(e.active(t) for e in self.payloads)
         if carried == self._carried:
             return
-        r = self.robot
-        total = pin.Inertia(self.payload, r.payload_point(), np.zeros((3, 3)))
-        for e, on in zip(self.payloads, carried, strict=True):
-            if on:
-                total = total + pin.Inertia(e.mass, r.payload_point(e.offset), np.zeros((3, 3)))
-        mass = float(total.mass)
-        offset = (
-            r.model.frames[r.ee_frame].placement.actInv(total.lever) if mass > 0.0 else np.zeros(3)
-        )
-        r.set_payload(mass, offset)
+        self.robot.set_payload(*carried_load(self.robot, self.payload, self.payloads, carried))
         self._carried = carried
 
     def add_force(self, force: ExternalWrench) -> None:

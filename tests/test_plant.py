@@ -257,3 +257,27 @@ def test_payload_events_change_the_model_and_keep_the_state():
     np.testing.assert_array_equal(plant.y, y0)
     np.testing.assert_array_equal(plant.v, v0)
     assert robot.payload_mass == 0.0 and robot.arm_mass == load_robot().arm_mass
+
+
+def test_a_payload_carried_throughout_and_an_event_add_up():
+    """``payload`` and ``payloads`` together: the model carries both (the event on top of the
+    constant load, which stays after the release), and ``robot.payload_mass`` says so (the
+    log's ``payload_true``); the caller's robot is left as it was."""
+    import numpy as np
+    import pinocchio as pin
+
+    from twmm_wbc.model import load_robot
+    from twmm_wbc.sim.plant import PayloadEvent, Plant
+    from twmm_wbc.state import PhysicalState
+
+    robot = load_robot()
+    bare = pin.computeTotalMass(robot.model)
+    plant = Plant(robot, payload=0.3, payloads=[PayloadEvent(0.2, start=0.0015, stop=0.0035)])
+    plant.reset(PhysicalState(q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3)))
+    carried = [plant.robot.payload_mass]
+    for _ in range(5):
+        plant.step(0.0, np.zeros(3))
+        carried.append(plant.robot.payload_mass)
+    assert carried == pytest.approx([0.3, 0.3, 0.3, 0.5, 0.5, 0.3])
+    assert pin.computeTotalMass(plant.robot.model) == pytest.approx(bare + 0.3, abs=1e-12)
+    assert robot.payload_mass == 0.0 and pin.computeTotalMass(robot.model) == bare
