@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import codecs
 import math
-import re
 import sys
 from dataclasses import dataclass, field
 from importlib import resources
@@ -28,13 +27,14 @@ from twmm_wbc.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 
 from .scenario_ranges import (
     MAX_FILE_BYTES,
-    MAX_TICKS,
     MAX_WINDOWS,
+    NAME_PATTERN,
     RANGES,
     Limits,
     ScenarioError,
-    check_free_form,
     check_keys,
+    check_name,
+    check_timing,
     number,
     plant_limits,
     show,
@@ -77,8 +77,6 @@ MODEL_ERROR_KEYS = ("l0", "body_mass", "wheel_mass", "wheel_radius", "link_masse
 #: [plant] keys: the robot's parameters as built (the names of [model_errors]), the joint
 #: and wheel friction, the payload carried throughout and the ones picked up and released
 PLANT_KEYS = (*MODEL_ERROR_KEYS, "arm_damping", "wheel_damping", "payload", "payloads")
-#: a scenario's name becomes its output folder runs/<name>-<time>: a plain name, no path
-NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
 
 
 # ------------------------------------------------------------------------------ scenario
@@ -436,13 +434,7 @@ def parse_scenario(data: dict, name: str = "scenario") -> Scenario | Scenario3D:
     check_keys(p, data, _TOP)
     if not data:
         raise ScenarioError(f"{p}: no keys (an empty file, or only comments)")
-    duration = RANGES["duration"].check(f"{p}.duration", data.get("duration", 10.0))
-    dt = RANGES["dt"].check(f"{p}.dt", data.get("dt", 1e-3))
-    if duration / dt > MAX_TICKS:
-        raise ScenarioError(
-            f"{p}.duration: {duration:g} s at dt = {dt:g} s is {duration / dt:.4g} ticks; at most "
-            f"{MAX_TICKS} (each tick is a row of trajectory.csv): shorten the run or raise dt"
-        )
+    duration, dt = check_timing(p, data)
     controller = _parse_controller(p, data.get("controller", {}))
     lim = with_fall_limit(plant_limits(), controller["fall_limit_deg"])
     initial = _parse_initial(p, data.get("initial", {}), lim)
@@ -456,15 +448,7 @@ def parse_scenario(data: dict, name: str = "scenario") -> Scenario | Scenario3D:
     plant_table = data.get("plant", {})
     check_keys(f"{p}.plant", plant_table, PLANT_KEYS)
     plant, payload, payloads = _parse_plant(p, plant_table, lim)
-    if "description" in data:
-        check_free_form(f"{p}.description", data["description"])
-    sname = data.get("name", name)
-    if "name" in data and not (isinstance(sname, str) and NAME_PATTERN.fullmatch(sname)):
-        raise ScenarioError(
-            f"{p}.name: {show(sname)} is not a plain name (letters, digits, '.', '-', '_', "
-            "starting with a letter or digit, at most 100 characters): it names the output "
-            "folder runs/<name>-<time>"
-        )
+    sname = check_name(p, data, name)
     return Scenario(sname, duration, dt, initial, commands, controller, model_errors,
                     sensors, disturbances, payload, data, plant, payloads, seed)  # fmt: skip
 

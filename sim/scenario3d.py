@@ -43,13 +43,13 @@ from twmm_wbc.spatial_model import SpatialRobot
 from .robots3d import check_robot_name, load_robot3d
 from .scenario3d_control import CONTROLLER_KEYS, Control3D, parse_control
 from .scenario_ranges import (
-    MAX_TICKS,
     RANGES,
     Limits,
     Range,
     ScenarioError,
-    check_free_form,
     check_keys,
+    check_name,
+    check_timing,
     show,
 )
 from .scenario_signals import Signal, parse_signal
@@ -221,21 +221,13 @@ def parse_scenario3d(data: dict, name: str = "scenario") -> Scenario3D:
         ScenarioError: the first problem found, naming its key path (an unknown robot lists
             the allowed names).
     """
-    from .scenario import NAME_PATTERN
-
     p = "scenario"
     check_keys(p, data, _TOP)
     try:
         robot_name = check_robot_name(data["robot"], f"{p}.robot")
     except TwmmInputError as exc:
         raise ScenarioError(str(exc)) from None
-    duration = RANGES["duration"].check(f"{p}.duration", data.get("duration", 10.0))
-    dt = RANGES["dt"].check(f"{p}.dt", data.get("dt", 1e-3))
-    if duration / dt > MAX_TICKS:
-        raise ScenarioError(
-            f"{p}.duration: {duration:g} s at dt = {dt:g} s is {duration / dt:.4g} ticks; at most "
-            f"{MAX_TICKS} (each tick is a row of trajectory.csv): shorten the run or raise dt"
-        )
+    duration, dt = check_timing(p, data)
     ctrl = data.get("controller", {})
     check_keys(f"{p}.controller", ctrl, _CONTROLLER | CONTROLLER_KEYS)
     cmds = data.get("commands", {})
@@ -256,15 +248,7 @@ def parse_scenario3d(data: dict, name: str = "scenario") -> Scenario3D:
     plant = _parse_plant(p, data.get("plant", {}), lim)
     if plant["payload"] > 0.0 and robot.ee_frame is None:
         raise ScenarioError(f"{p}.plant.payload: the robot {robot_name!r} has no end effector")
-    if "description" in data:
-        check_free_form(f"{p}.description", data["description"])
-    sname = data.get("name", name)
-    if "name" in data and not (isinstance(sname, str) and NAME_PATTERN.fullmatch(sname)):
-        raise ScenarioError(
-            f"{p}.name: {show(sname)} is not a plain name (letters, digits, '.', '-', '_', "
-            "starting with a letter or digit, at most 100 characters): it names the output "
-            "folder runs/<name>-<time>"
-        )
+    sname = check_name(p, data, name)
     return Scenario3D(sname, robot_name, duration, dt, initial, commands,
                       math.radians(fall_deg), plant, data, control)  # fmt: skip
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import re
 import reprlib
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -352,6 +353,38 @@ def check_free_form(path: str, value) -> None:
             chars += len(v)
         if chars > MAX_FREE_CHARS:
             raise ScenarioError(f"{path}: more than {MAX_FREE_CHARS} characters")
+
+
+#: a scenario's name becomes its output folder runs/<name>-<time>: a plain name, no path
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
+
+
+def check_timing(p: str, data: dict) -> tuple[float, float]:
+    """A scenario's ``duration`` and ``dt`` [s] (defaults 10 s and 1 ms), within their ranges
+    and :data:`MAX_TICKS` ticks."""
+    duration = RANGES["duration"].check(f"{p}.duration", data.get("duration", 10.0))
+    dt = RANGES["dt"].check(f"{p}.dt", data.get("dt", 1e-3))
+    if duration / dt > MAX_TICKS:
+        raise ScenarioError(
+            f"{p}.duration: {duration:g} s at dt = {dt:g} s is {duration / dt:.4g} ticks; at most "
+            f"{MAX_TICKS} (each tick is a row of trajectory.csv): shorten the run or raise dt"
+        )
+    return duration, dt
+
+
+def check_name(p: str, data: dict, name: str) -> str:
+    """A scenario's ``name`` (``name`` when it has none) after checking it and its free-form
+    ``description``."""
+    if "description" in data:
+        check_free_form(f"{p}.description", data["description"])
+    sname = data.get("name", name)
+    if "name" in data and not (isinstance(sname, str) and NAME_PATTERN.fullmatch(sname)):
+        raise ScenarioError(
+            f"{p}.name: {show(sname)} is not a plain name (letters, digits, '.', '-', '_', "
+            "starting with a letter or digit, at most 100 characters): it names the output "
+            "folder runs/<name>-<time>"
+        )
+    return sname
 
 
 def range_table() -> str:
