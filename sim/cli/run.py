@@ -130,21 +130,6 @@ class RealTimePacer:
             self.sleep(ahead)
 
 
-def _live_viewer(fast: bool):
-    """Start a meshcat server and its viewer; print its URL once on stderr.
-
-    Returns:
-        The viewer and the ``on_tick`` that feeds it (paced at real time unless ``fast``).
-    """
-    from twmm_wbc import load_robot
-
-    from ..viewer import LiveViewer
-
-    live = LiveViewer(load_robot())  # keeps meshcat's own URL lines off stdout
-    print(f"meshcat: {live.url}", file=sys.stderr)
-    return live, (live.update if fast else RealTimePacer(live.update))
-
-
 def _write_error(outs: Outputs, exc: OSError) -> TwmmInputError | None:
     """The one-line error of a write error in one of the outputs (None: not one of them)."""
     if exc.filename is None or outs.final_path(exc.filename) is None:
@@ -160,8 +145,6 @@ def run(args: argparse.Namespace) -> int:
             existing ``--out``, a folder that is missing or not writable, a write that fails);
             nothing is left behind then.
     """
-    from ..plots import plot_run
-
     sc = load_scenario(args.scenario)
     if getattr(sc, "kind", None) == "3d":  # robot = NAME: the 3D plant (cli/run3d.py)
         from .run3d import run_3d
@@ -169,9 +152,66 @@ def run(args: argparse.Namespace) -> int:
         return run_3d(args, sc)
     given = {name: getattr(args, name) for name in (*OPTIONS, "qp_fast")}
     overrides = controller_overrides(sc, given)
+
+    def viewer():
+        from twmm_wbc import load_robot
+
+        from ..viewer import LiveViewer
+
+        return LiveViewer(load_robot())  # keeps meshcat's own URL lines off stdout
+
+    def plot(res: ExperimentResult, path: Path) -> None:
+        from ..plots import plot_run
+
+        plot_run(res.log.columns, path, title=f"{sc.name}")
+
+    def html(res: ExperimentResult, path: Path) -> None:
+        from ..viewer import record_html
+
+        record_html(res.plant_robot, res.log.columns, path)
+
+    return execute_run(args, RunJob(
+        name=sc.name, duration=sc.duration, viewer=viewer,
+        simulate=lambda **kw: run_scenario(sc, **kw, **overrides),
+        record=lambda res: run_record(sc, overrides, res), plot=plot, html=html,
+        summary=lambda res: summary_line(sc.name, res.metrics, res.log.status, res.log.t_end),
+    ))  # fmt: skip
+
+
+@dataclasses.dataclass(frozen=True)
+class RunJob:
+    """What one ``twmm run`` does, planar or 3D, for :func:`execute_run`.
+
+    Attributes:
+        name: the scenario's name; duration: its simulated time [s] (the progress bar's).
+        viewer: starts the live meshcat viewer (``update(row)``, ``url``, ``close()``).
+        simulate: runs it: ``simulate(progress=, on_tick=, trajectory=)`` -> the result.
+        record: the result's run.json; plot(result, path): its figure; html(result, path):
+            its recorded meshcat animation; summary(result): its summary line.
+    """
+
+    name: str
+    duration: float
+    viewer: Callable[[], object]
+    simulate: Callable[..., object]
+    record: Callable[[object], dict]
+    plot: Callable[[object, Path], None]
+    html: Callable[[object, Path], None]
+    summary: Callable[[object], str]
+
+
+def execute_run(args: argparse.Namespace, job: RunJob) -> int:
+    """Check the outputs, run ``job`` and write trajectory.csv, run.json, the figure and the
+    HTML atomically (staged, renamed at the end), with the live viewer and the progress bar;
+    print the summary line; return 0.
+
+    Raises:
+        TwmmInputError: ``--fast`` without ``--meshcat``, an output that cannot be written
+            (checked before the run; a write that fails), nothing left behind then.
+    """
     if args.fast and not args.meshcat:
         raise TwmmInputError("--fast: only --meshcat plays at real time; give it with --meshcat")
-    out = Path(args.out) if args.out else default_out(sc.name)
+    out = Path(args.out) if args.out else default_out(job.name)
     check_out(out)
     html = Path(args.html) if args.html else None
     if html is not None:
@@ -184,22 +224,22 @@ def run(args: argparse.Namespace) -> int:
             html_tmp = outs.file(html, "--html") if html is not None else None
             on_tick = None
             if args.meshcat:
-                live, on_tick = _live_viewer(args.fast)
-            bar = ProgressBar(sc.name, sc.duration)
+                live = job.viewer()
+                print(f"meshcat: {live.url}", file=sys.stderr)
+                on_tick = live.update if args.fast else RealTimePacer(live.update)
+            bar = ProgressBar(job.name, job.duration)
             try:
-                res = run_scenario(sc, progress=bar, on_tick=on_tick,
-                                   trajectory=tmp / "trajectory.csv", **overrides)  # fmt: skip
+                res = job.simulate(progress=bar, on_tick=on_tick,
+                                   trajectory=tmp / "trajectory.csv")  # fmt: skip
             finally:
                 bar.done()
-            write_json(tmp / "run.json", run_record(sc, overrides, res))
+            write_json(tmp / "run.json", job.record(res))
             if not args.no_plot:
                 with writing(tmp / "figure.png"):
-                    plot_run(res.log.columns, tmp / "figure.png", title=f"{sc.name}")
+                    job.plot(res, tmp / "figure.png")
             if html_tmp is not None:
-                from ..viewer import record_html
-
                 with writing(html_tmp):
-                    record_html(res.plant_robot, res.log.columns, html_tmp)
+                    job.html(res, html_tmp)
             outs.commit()
         except OSError as exc:
             error = _write_error(outs, exc)
@@ -209,8 +249,7 @@ def run(args: argparse.Namespace) -> int:
         finally:
             if live is not None and not (keep_viewer and outs.done):
                 live.close()
-    line = summary_line(sc.name, res.metrics, res.log.status, res.log.t_end)
-    print(f"{line} -> {out}")
+    print(f"{job.summary(res)} -> {out}")
     if live is not None and keep_viewer:
         try:
             input(f"meshcat: the last frame is at {live.url}; press Enter to close the viewer ")

@@ -12,14 +12,12 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
 
-from ..logio import Outputs, write_json, writing
 from ..scenario3d import Scenario3D
-from .common import OPTIONS, ProgressBar, check_file_out, check_out, default_out, flag
+from .common import OPTIONS, flag
 
 
 def check_no_controller_flags(args: argparse.Namespace) -> None:
@@ -110,63 +108,31 @@ def run_3d(args: argparse.Namespace, sc: Scenario3D) -> int:
         TwmmInputError: a controller flag, ``--fast`` without ``--meshcat``, an output that
             cannot be written (nothing is left behind then).
     """
-    from ..plots3d import plot_run3d
     from ..runner3d import run_scenario3d
-    from .run import RealTimePacer, _write_error
+    from .run import RunJob, execute_run
 
     check_no_controller_flags(args)
-    if args.fast and not args.meshcat:
-        raise TwmmInputError("--fast: only --meshcat plays at real time; give it with --meshcat")
-    out = Path(args.out) if args.out else default_out(sc.name)
-    check_out(out)
-    html = Path(args.html) if args.html else None
-    if html is not None:
-        check_file_out(html, "--html")
-    live = None
-    keep_viewer = sys.stdin.isatty()
-    with Outputs() as outs:
-        try:
-            tmp = outs.folder(out, "--out")
-            html_tmp = outs.file(html, "--html") if html is not None else None
-            on_tick = None
-            if args.meshcat:
-                from ..robots3d import load_robot3d
-                from ..viewer3d import LiveViewer3D
 
-                live = LiveViewer3D(load_robot3d(sc.robot))
-                print(f"meshcat: {live.url}", file=sys.stderr)
-                on_tick = live.update if args.fast else RealTimePacer(live.update)
-            bar = ProgressBar(sc.name, sc.duration)
-            try:
-                res = run_scenario3d(sc, progress=bar, on_tick=on_tick,
-                                     trajectory=tmp / "trajectory.csv")  # fmt: skip
-            finally:
-                bar.done()
-            write_json(tmp / "run.json", run_record3d(sc, res))
-            if not args.no_plot:
-                with writing(tmp / "figure.png"):
-                    plot_run3d(res.log.columns, tmp / "figure.png", mu=res.mu,
-                               title=f"{sc.name} ({sc.robot})", event=res.log.event)  # fmt: skip
-            if html_tmp is not None:
-                from ..viewer3d import record_html3d
+    def viewer():
+        from ..robots3d import load_robot3d
+        from ..viewer3d import LiveViewer3D
 
-                with writing(html_tmp):
-                    record_html3d(res.robot, res.log.columns, html_tmp)
-            outs.commit()
-        except OSError as exc:
-            error = _write_error(outs, exc)
-            if error is None:
-                raise
-            raise error from None
-        finally:
-            if live is not None and not (keep_viewer and outs.done):
-                live.close()
-    print(f"{summary_line3d(sc.name, res)} -> {out}")
-    if live is not None and keep_viewer:
-        try:
-            input(f"meshcat: the last frame is at {live.url}; press Enter to close the viewer ")
-        except (KeyboardInterrupt, EOFError):
-            print(file=sys.stderr)
-        finally:
-            live.close()
-    return 0
+        return LiveViewer3D(load_robot3d(sc.robot))
+
+    def plot(res, path: Path) -> None:
+        from ..plots3d import plot_run3d
+
+        plot_run3d(res.log.columns, path, mu=res.mu, title=f"{sc.name} ({sc.robot})",
+                   event=res.log.event)  # fmt: skip
+
+    def html(res, path: Path) -> None:
+        from ..viewer3d import record_html3d
+
+        record_html3d(res.robot, res.log.columns, path)
+
+    return execute_run(args, RunJob(
+        name=sc.name, duration=sc.duration, viewer=viewer,
+        simulate=lambda **kw: run_scenario3d(sc, **kw),
+        record=lambda res: run_record3d(sc, res), plot=plot, html=html,
+        summary=lambda res: summary_line3d(sc.name, res),
+    ))  # fmt: skip
