@@ -19,6 +19,7 @@ from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyControll
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.spatial_state import SpatialState
 
+from .reach_path import to_vehicle_motion, to_world, to_world_motion, window_start
 from .scenario3d_control import Control3D
 
 __all__ = ["CONTROL_COLUMNS", "EE_COLUMNS", "ControlMetrics3D", "ControlPolicy3D"]
@@ -30,12 +31,6 @@ CONTROL_COLUMNS = ("v_cmd", "w_cmd", "q0_cmd", "w_ref", "margin", "x_cog", "y_co
 #: with end-effector windows: the window's index (-1: none), the end effector and its target
 #: in the world frame [m] (NaN outside a window) and the controller's error [m]
 EE_COLUMNS = ("ee_window", "ee_x", "ee_y", "ee_z", "ee_x_ref", "ee_y_ref", "ee_z_ref", "ee_err")
-
-
-def _to_world(state: SpatialState, R: float, p: np.ndarray) -> np.ndarray:
-    """A vehicle-frame point [m] (origin at the axle midpoint, yawed) in the world frame."""
-    c, s = math.cos(state.psi), math.sin(state.psi)
-    return np.array([state.x + c * p[0] - s * p[1], state.y + s * p[0] + c * p[1], R + p[2]])
 
 
 class ControlPolicy3D:
@@ -56,15 +51,27 @@ class ControlPolicy3D:
         self.values = np.full(len(self.extra_columns), math.nan)
         self._ready = False
         self._window = -1
-        self._p_start = np.zeros(3)
+        self._start: tuple = (np.zeros(3), None, None)  # the window's start (p, v, a)
+        self._last: tuple | None = None  # the last tick's target (p, v, a)
         self.cog0 = np.zeros(3)
         self.q0_eq = 0.0
+        self.planned = None  # the CoG plan (cog_targets = "plan"), made at reset
+        self._ee_vehicle: np.ndarray | None = None  # the EE target in the vehicle frame [m]
+        self._ee_rate: np.ndarray | None = None  # and its rate there [m/s]
 
     def _reset(self, state: SpatialState) -> None:
         r = self.robot
         self.ctrl.reset(state)
         self.cog0 = r.arm_cog(state.chart(), state.rates()).pos.copy()
         self.q0_eq = r.static_equilibrium_pitch(state.q)
+        self.planned = None
+        if self.control.settings.get("cog_targets") == "plan":
+            from .reach_path import PlannedCoG
+
+            cfg = self.ctrl.config
+            self.planned = PlannedCoG(self.control, r, state, cfg.velocity)
+            rows = self.ctrl._task.rows
+            self._planned_rows = tuple((int(i), "xyz"[i]) for i in rows)
         self._ready = True
 
     def _command(self, t: float) -> SpatialCommand:
@@ -75,6 +82,13 @@ class ControlPolicy3D:
         else:
             q0, dq0, ddq0 = k.q0(t)
             cmd.q0, cmd.dq0, cmd.ddq0 = self.q0_eq + q0, dq0, ddq0
+        if self.planned is not None:
+            pos, vel, acc = self.planned.targets(t, self._ee_vehicle, self._ee_rate)
+            for i, a in self._planned_rows:
+                setattr(cmd, f"{a}_cog", float(pos[i]))
+                setattr(cmd, f"d{a}_cog", float(vel[i]))
+                setattr(cmd, f"dd{a}_cog", float(acc[i]))
+            return cmd
         for i, a in enumerate("xyz"):
             sig = k.cog[a]
             if sig is not None:
@@ -88,26 +102,42 @@ class ControlPolicy3D:
         """Move the end-effector target to the window t [s] is in; its index (-1: none)."""
         windows, ee = self.control.ee, self.ctrl.ee_task
         i = next((j for j, w in enumerate(windows) if w.start <= t < w.stop), -1)
+        self._ee_vehicle = self._ee_rate = None
         if i < 0:
             if ee.active:
                 ee.clear_target()
             self._window = -1
             return -1
         win = windows[i]
-        if i != self._window:  # the window starts: where the end effector is now
-            p = self.robot.ee(state.chart(), state.rates()).pose.translation
-            self._p_start = _to_world(state, self.robot.R, p) if win.frame == "world" else p.copy()
+        R = self.robot.R
+        pose = (state.x, state.y, state.psi)
+        base_v = (state.v * math.cos(state.psi), state.v * math.sin(state.psi))
+        motion = (
+            lambda p, v, a: to_world_motion(pose, base_v, state.dpsi, R, p, v, a),
+            lambda p, v, a: to_vehicle_motion(pose, base_v, state.dpsi, R, p, v, a),
+        )
+        if i != self._window:  # the window starts: where the end effector is now, moving
+            # on as the previous target did when it ends here (window_start)
+            p = self.robot.ee(state.chart(), state.rates()).pose.translation.copy()
+            prev = self._last if self._window == i - 1 else None
+            start = window_start(windows, i, prev, motion) if i > 0 else None
+            _, v0, a0 = start if start is not None else (None, None, None)
+            self._start = (to_world(pose, R, p) if win.frame == "world" else p, v0, a0)
             self._window = i
-        pos, vel, acc = win.target(t, self._p_start)
+        pos, vel, acc = self._last = win.target(t, *self._start)
         ee.set_target(pos, vel, acc, frame=win.frame)
         self._target = pos
+        if win.frame == "world":  # the target and its rate relative to the turning frame
+            self._ee_vehicle, self._ee_rate, _ = motion[1](pos, vel, acc)
+        else:
+            self._ee_vehicle, self._ee_rate = pos, vel
         return i
 
     def __call__(self, t: float, state: SpatialState) -> tuple[float, float, np.ndarray]:
         if not self._ready:
             self._reset(state)
-        cmd = self._command(t)
         window = self._ee_window(t, state) if self.control.ee else -1
+        cmd = self._command(t)
         tau = self.ctrl.step(state, cmd)
         lg = self.ctrl.log()
         out = self.values
@@ -121,10 +151,11 @@ class ControlPolicy3D:
             out[11] = window
             if window >= 0 and not self.ctrl.fallen:
                 win = self.control.ee[window]
-                actual = _to_world(state, self.robot.R, self.ctrl._terms.ee_pos)
+                pose = (state.x, state.y, state.psi)
+                actual = to_world(pose, self.robot.R, self.ctrl._terms.ee_pos)
                 ref = self._target
                 if win.frame == "vehicle":
-                    ref = _to_world(state, self.robot.R, ref)
+                    ref = to_world(pose, self.robot.R, ref)
                 out[12:15], out[15:18] = actual, ref
                 out[18] = lg.get("ee_err", math.nan)
             else:

@@ -305,14 +305,13 @@ def run_scenario3d(
         progress, on_tick, keep_rows: as :func:`run_policy`.
         trajectory: stream every row into this CSV file (:class:`~.logio.TrajectoryWriter`).
     """
+    from .control_policy3d import ControlMetrics3D, ControlPolicy3D
     from .logio import TrajectoryWriter
 
     plant = build_plant(sc)
     weight = plant.robot.total_mass * plant.robot.gravity
     control = None
     if policy is None and getattr(sc, "control", None) is not None:
-        from .control_policy3d import ControlMetrics3D, ControlPolicy3D
-
         policy = ControlPolicy3D(sc.control, plant.robot, sc.dt, sc.fall_limit)
     elif policy is None:
         policy = OpenLoopPolicy(sc.commands, plant.robot)

@@ -9,7 +9,9 @@ A 3D scenario (``robot = NAME``) is controlled when its ``[commands]`` has any o
     arm_task = "cog"          # "cog" (the 3D CoG task) | "hold" (the joint posture)
     coupling = "vdip"         # "vdip" | "model": the pitch model's source
     arm_torque = "id"         # "id" (inverse dynamics + joint DOB) | "dob" (the paper's)
-    cog_rows = "auto"         # "auto" | "xz" | "xyz": the CoG task's rows
+    cog_rows = "auto"         # "auto" | "xz" | "xyz" | "xy": the CoG task's rows
+    cog_targets = "hold"      # "hold": the [commands] x_cog, y_cog, z_cog | "plan": planned
+                              # from the end-effector windows (twmm_wbc.reach_plan)
     fall_limit_deg = 30.0
     [commands]
     v = 0.5                   # [m/s] signal: velocity mode (the default, v = 0: keep station)
@@ -49,14 +51,16 @@ from .scenario_signals import Signal, parse_signal
 __all__ = ["CONTROLLER_KEYS", "Control3D", "EEWindow", "cog_rows", "parse_control", "smoothstep"]
 
 #: the ``[controller]`` keys of a controlled 3D scenario, beside ``fall_limit_deg``
-CONTROLLER_KEYS = {"arm_task", "coupling", "arm_torque", "cog_rows"}
+CONTROLLER_KEYS = {"arm_task", "coupling", "arm_torque", "cog_rows", "cog_targets"}
 _CHOICES = {
     "arm_task": ("cog", "hold"),
     "coupling": ("vdip", "model"),
     "arm_torque": ("id", "dob"),
-    "cog_rows": ("auto", "xz", "xyz"),
+    "cog_rows": ("auto", "xz", "xyz", "xy"),
+    "cog_targets": ("hold", "plan"),
 }
-_DEFAULTS = {"arm_task": "cog", "coupling": "vdip", "arm_torque": "id", "cog_rows": "auto"}
+_DEFAULTS = {"arm_task": "cog", "coupling": "vdip", "arm_torque": "id", "cog_rows": "auto",
+             "cog_targets": "hold"}  # fmt: skip
 #: the planes a circle may lie in, as the (first, second) axes of the frame
 PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2), "yx": (1, 0), "zx": (2, 0), "zy": (2, 1)}
 FRAMES = ("vehicle", "world")
@@ -67,14 +71,18 @@ _CIRCLE_KEYS = {"center", "radius", "frequency", "plane"}
 
 
 def smoothstep(t: float, ramp: float) -> tuple[float, float, float]:
-    """The blend 3 s^2 - 2 s^3 of s = t / ramp, clipped to [0, 1], and its first and second
-    time derivatives [1/s, 1/s^2]; 1 for ``ramp`` = 0."""
+    """The blend 10 s^3 - 15 s^4 + 6 s^5 of s = t / ramp, clipped to [0, 1], and its first and
+    second time derivatives [1/s, 1/s^2]; 1 for ``ramp`` = 0. Its acceleration starts and
+    ends at zero (a cubic's jumps by 6 / ramp^2 at both ends: with a planned CoG that is a
+    jump of the balance's equilibrium pitch)."""
     if ramp <= 0.0 or t >= ramp:
         return 1.0, 0.0, 0.0
     if t <= 0.0:
         return 0.0, 0.0, 0.0
     s = t / ramp
-    return 3 * s * s - 2 * s**3, (6 * s - 6 * s * s) / ramp, (6 - 12 * s) / ramp**2
+    s2 = s * s
+    return (s * s2 * (10.0 - 15.0 * s + 6.0 * s2), 30.0 * s2 * (1.0 - s) ** 2 / ramp,
+            60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (ramp * ramp))  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -130,13 +138,34 @@ class EEWindow:
         acc[a], acc[b] = -r * w * w * co, -r * w * w * si
         return p, v, acc
 
-    def target(self, t: float, p_start: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def target(
+        self,
+        t: float,
+        p_start: np.ndarray,
+        v_start: np.ndarray | None = None,
+        a_start: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The target at t [s] (position [m], velocity [m/s], acceleration [m/s^2]): the path
-        blended in from ``p_start`` over ``ramp``: p_s + k (path - p_s)."""
+        blended in from ``p_start`` over ``ramp``, p_s + k (path - p_s), and when the window
+        follows a moving target, its velocity ``v_start`` [m/s] and acceleration
+        ``a_start`` [m/s^2] at the start (in this window's frame) faded out over the ramp:
+        + (1 - k) (v_s tau + a_s tau^2 / 2), tau = t - start. The target is then as smooth
+        (position, velocity, acceleration) across the windows' seam as within them."""
         p, v, a = self.path(t, p_start)
-        k, dk, ddk = smoothstep(t - self.start, self.ramp)
+        tau = t - self.start
+        k, dk, ddk = smoothstep(tau, self.ramp)
         d = p - p_start
-        return p_start + k * d, dk * d + k * v, ddk * d + 2.0 * dk * v + k * a
+        pos, vel, acc = p_start + k * d, dk * d + k * v, ddk * d + 2.0 * dk * v + k * a
+        if k < 1.0 and v_start is not None:
+            u = 1.0 - k  # v_s h + a_s h2 / 2 with h = tau u and h2 = tau^2 u
+            pos = pos + v_start * (tau * u)
+            vel = vel + v_start * (u - tau * dk)
+            acc = acc + v_start * (-2.0 * dk - tau * ddk)
+            if a_start is not None:
+                pos = pos + a_start * (0.5 * tau * tau * u)
+                vel = vel + a_start * (tau * u - 0.5 * tau * tau * dk)
+                acc = acc + a_start * (u - 2.0 * tau * dk - 0.5 * tau * tau * ddk)
+        return pos, vel, acc
 
 
 @dataclass(frozen=True)
@@ -301,6 +330,14 @@ def parse_control(p: str, cmds: dict, ctrl: dict, lim: Limits, robot: SpatialRob
             f"{c}.ee: the end-effector task lies in the CoG task's null space; it needs "
             '[controller] arm_task = "cog"'
         )
+    if settings["cog_targets"] == "plan":
+        where = f"{p}.controller.cog_targets"
+        if not windows:
+            raise ScenarioError(f'{where}: "plan" plans the CoG along [[commands.ee]] windows; '
+                                "the scenario has none")  # fmt: skip
+        if given:
+            raise ScenarioError(f'{c}.{given[0]}_cog: with cog_targets = "plan" the CoG targets '
+                                "come from the plan; drop it")  # fmt: skip
     for i in range(1, len(windows)):
         if windows[i].start < windows[i - 1].stop:
             raise ScenarioError(

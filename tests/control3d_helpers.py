@@ -49,8 +49,12 @@ class Run:
         return self.t > t0
 
     def cog_error(self, rows: str = "xyz") -> np.ndarray:
-        """|CoG - command| over the named rows per tick [m]."""
-        sq = sum((self.log[f"{a}_cog"] - self.log[f"{a}_cog_cmd"]) ** 2 for a in rows)
+        """|CoG - command| over the named rows the task holds per tick [m] (a row it does
+        not hold logs a NaN command)."""
+        sq = 0.0
+        for a in rows:
+            e = self.log[f"{a}_cog"] - self.log[f"{a}_cog_cmd"]
+            sq = sq + np.where(np.isnan(self.log[f"{a}_cog_cmd"]), 0.0, e * e)
         return np.sqrt(sq)
 
 

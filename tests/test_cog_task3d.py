@@ -74,28 +74,31 @@ def test_three_row_solve_refuses_a_singular_task():
         check_solvable(det)
 
 
-def test_three_rows_meet_the_workspace_reference():
-    """On a spatial arm the solution realises x_ddot_ref + d_hat exactly: J qdd + dJ dq."""
+@pytest.mark.parametrize("rows", [(0, 1, 2), (0, 1)])
+def test_three_rows_meet_the_workspace_reference(rows):
+    """On a spatial arm the solution realises x_ddot_ref + d_hat exactly: J qdd + dJ dq, on
+    the three rows and on the balance's x, y ("xy": the height left free)."""
     robot = spatial_robot("z1")
     rng = np.random.default_rng(1)
-    task = SpatialCoGTask(robot.n_arm, (0, 1, 2))
-    assert task.null == "posture"
+    task = SpatialCoGTask(robot.n_arm, rows)
+    assert task.null == "posture"  # the planar manipulability only for the planar x, z
     lo, hi = np.maximum(robot.lower, -np.pi), np.minimum(robot.upper, np.pi)
     q = 0.5 * (lo + hi) + rng.uniform(-0.2, 0.2, robot.n_arm)
     c = np.concatenate(([0.0, 0.0, 0.0, 0.05, 0.0, 0.0], q))
     nu = rng.uniform(-0.5, 0.5, robot.n)
     cog = robot.arm_cog(c, nu)
     task.reset(cog, q)
-    task._cmd[:3] = cog.pos + np.array([0.01, -0.02, 0.005])
+    r = list(rows)
+    task._cmd[: len(r)] = cog.pos[r] + np.array([0.01, -0.02, 0.005])[r]
     qdd = task.step(cog, np.concatenate(([c[3]], q)), nu[2:])
     want = task.x_ddot_ref + task.wdob.d_hat
-    np.testing.assert_allclose(cog.J @ qdd + cog.dJdq, want, atol=1e-9)
+    np.testing.assert_allclose(cog.J[r] @ qdd + cog.dJdq[r], want, atol=1e-9)
     assert abs(qdd[0]) < 1e-2 * np.max(np.abs(qdd[1:]))  # the pitch weighted out
 
 
 def test_bad_settings_are_refused():
     with pytest.raises(TwmmInputError, match="rows"):
-        SpatialCoGTask(3, (0, 1))
+        SpatialCoGTask(3, (1, 2))
     with pytest.raises(TwmmInputError, match="null"):
         SpatialCoGTask(6, (0, 1, 2), SpatialCoGGains(null="manipulability"))
     with pytest.raises(TwmmInputError, match="null"):

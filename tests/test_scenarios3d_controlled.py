@@ -59,8 +59,12 @@ def test_a_shipped_scenario_runs_with_html(tmp_path, capsys, name):
         assert m["mode"] == "pitch" and m["pitch_err_max_deg"] < 1.0
         assert m["cog_err_rms_mm"] < 3.0
         assert np.ptp(cols["x_cog_cmd"]) == pytest.approx(0.048, rel=1e-3)
-    else:
-        assert len(m["ee_windows"]) == 2 and m["N_min_share_of_static"] > 0.2
+    else:  # panda-pick: down to the point and back, the CoG targets planned with the reach
+        # measured: 1.99 mm and 1.76 mm RMS on the two points, CoG 0.81 mm, N 0.79 of static
+        down, back = m["ee_windows"]
+        assert down["err_rms_mm"] < 10.0 and back["err_rms_mm"] < 10.0, m
+        assert m["cog_err_rms_mm"] < 3.0 and m["N_min_share_of_static"] > 0.2, m
+        assert np.ptp(cols["x_cog_cmd"]) > 0.01  # the plan moved the CoG with the reach
 
 
 @pytest.mark.slow
@@ -92,21 +96,24 @@ def test_turn_meets_the_figure_eight_figures(tmp_path, capsys):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured: EE 98.5 mm RMS on the circle, 79 mm on the "
-    "world point, CoG 5.6 mm: the Z1's end effector barely moves in the CoG "
-    "task's null space (issue 13's targets: 20 mm, 5 mm, 3 mm)",
-)
 def test_reach_while_driving_meets_the_issue_figures(tmp_path, capsys):
-    info, _cols, _ = _run(tmp_path, "reach-while-driving")
+    """Issue 13: end effector < 2 cm RMS on the circle while driving, < 5 mm RMS on the
+    world point from 1 s after the stop, the CoG task's targets held to < 3 mm RMS."""
+    info, cols, _ = _run(tmp_path, "reach-while-driving")
     m = info["metrics"]["control"]
     circle, point = m["ee_windows"]
     assert circle["frame"] == "vehicle" and point["frame"] == "world"
-    assert point["settled"] == pytest.approx(6.6667 + 1.0)
+    stop = 7.6667  # the speed command reaches 0
+    assert point["settled"] == pytest.approx(stop + 1.0)
+    # measured: CoG 1.5 mm, circle 11.9 mm, world point 2.56 mm RMS
     assert m["cog_err_rms_mm"] < 3.0, m
     assert circle["err_rms_mm"] < 20.0, m
     assert point["err_rms_mm"] < 5.0, m
+    # the plan moves the CoG with the reach (the arm CoG cannot stay put): its targets span
+    # centimetres
+    assert np.ptp(cols["x_cog_cmd"]) > 0.05 and np.ptp(cols["z_cog_cmd"]) > 0.05
+    pose = info["metrics"]["final_pose"]
+    assert abs(pose["x"] - 2.0) < 0.02  # kept its station
 
 
 def test_an_ee_window_blends_in_and_traces_its_circle():
@@ -214,3 +221,61 @@ def test_bad_controller_keys_exit_2(tmp_path, capsys, key, value, needle):
     assert main(["run", str(tmp_path / "bad.toml"), "--out", str(tmp_path / "o")]) == 2
     assert needle in error_line(capsys)
     assert [p.name for p in tmp_path.iterdir()] == ["bad.toml"]
+
+
+PLANNED = """robot = "z1"
+duration = 0.05
+[initial]
+q_deg = [0.0, 140.0, -100.0, 20.0, 0.0, 0.0]
+[controller]
+cog_targets = "plan"
+[commands]
+v = 0.0
+"""
+
+
+@pytest.mark.parametrize(
+    ("extra", "needle"),
+    [
+        (
+            "",
+            'scenario.controller.cog_targets: "plan" plans the CoG along [[commands.ee]] '
+            "windows; the scenario has none",
+        ),
+        (
+            'x_cog = 0.01\n[[commands.ee]]\npoint = "start"\n',
+            'scenario.commands.x_cog: with cog_targets = "plan" the CoG targets come from the '
+            "plan; drop it",
+        ),
+        (
+            '[[commands.ee]]\nframe = "vehicle"\npoint = [0.35, 0.0, 0.3]\n',
+            "plan_reach: at t = 0.000 s the end effector cannot reach [0.35, 0.0, 0.3] m while "
+            "balanced",
+        ),
+    ],
+)
+def test_a_plan_that_cannot_be_made_exits_2(tmp_path, capsys, extra, needle):
+    """cog_targets = "plan" needs end-effector windows and no CoG commands, and a target
+    the arm cannot reach while balanced is refused before the run, leaving no output."""
+    (tmp_path / "bad.toml").write_text(PLANNED + extra)
+    assert main(["run", str(tmp_path / "bad.toml"), "--out", str(tmp_path / "o")]) == 2
+    assert needle in error_line(capsys)
+    assert [p.name for p in tmp_path.iterdir()] == ["bad.toml"]
+
+
+def test_a_window_after_a_moving_one_starts_as_smoothly_as_it_moves():
+    """The seam between a circle and the next window: position, velocity and acceleration
+    continue (the circle's motion faded out over the new window's ramp)."""
+    circle = EEWindow(start=0.0, stop=1.3, frame="vehicle", ramp=0.5, radius=0.1,
+                      frequency=0.5, axes=(0, 2))  # fmt: skip
+    point = EEWindow(start=1.3, stop=5.0, frame="vehicle", ramp=1.0, point=(0.3, 0.0, 0.4))
+    p0 = np.array([0.35, 0.0, 0.6])
+    end = circle.target(1.3, p0)
+    got = point.target(1.3, end[0], end[1], end[2])
+    for a, b in zip(end, got, strict=False):
+        np.testing.assert_allclose(a, b, atol=1e-12)
+    h = 1e-6  # and the blend's derivatives are its own
+    p1, v1, a1 = point.target(1.6, *end)
+    p2, v2, _ = point.target(1.6 + h, *end)
+    assert np.allclose((p2 - p1) / h, v1, atol=1e-5) and np.allclose((v2 - v1) / h, a1, atol=1e-4)
+    np.testing.assert_allclose(point.target(2.3, *end)[0], (0.3, 0.0, 0.4))  # arrived

@@ -17,6 +17,7 @@ from .lateral import LateralGains, LateralMargin
 from .model import ArmCoG, Robot, RobotTerms, default_urdf_path, load_robot, robot_from_params
 from .mount import BaseParams, load_preset, mount_arm
 from .params import RobotParams, make_urdf
+from .reach_plan import ReachPlan, plan_reach
 from .registry import (
     ARM_TASKS,
     BALANCERS,
@@ -71,6 +72,7 @@ __all__ = [
     "PhysicalState",
     "PitchModelSource",
     "PlantError",
+    "ReachPlan",
     "Registry",
     "Robot",
     "RobotDescriptionError",
@@ -98,6 +100,7 @@ __all__ = [
     "load_spatial_robot",
     "make_urdf",
     "mount_arm",
+    "plan_reach",
     "register_arm_task",
     "register_balancer",
     "register_estimator",

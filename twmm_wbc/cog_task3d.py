@@ -44,7 +44,9 @@ from .validation import as_scalar, one_of, positive, positive_fields, positive_v
 #: Null-space terms: the planar manipulability gradient (2 rows only) or a joint posture.
 NULL_TERMS = ("auto", "manipulability", "posture")
 #: Task rows: "auto" (3 if the arm can move its CoG sideways, else x and z), "xz", "xyz".
-ROW_CHOICES = ("auto", "xz", "xyz")
+ROW_CHOICES = ("auto", "xz", "xyz", "xy")
+#: The rows of each explicit choice.
+TASK_ROWS = {"xz": (0, 2), "xyz": (0, 1, 2), "xy": (0, 1)}
 #: The spatial command fields of the CoG task by row name.
 _AXES = ("x", "y", "z")
 
@@ -218,12 +220,13 @@ class SpatialCoGTask:
     def __init__(self, n_arm: int, rows: tuple[int, ...], gains: SpatialCoGGains | None = None,
                  dt: float = 1e-3):  # fmt: skip
         self.gains = g = gains or SpatialCoGGains()
-        if tuple(rows) not in ((0, 2), (0, 1, 2)):
-            raise TwmmInputError(f"rows: (0, 2) or (0, 1, 2), got {rows!r}")
+        if tuple(rows) not in TASK_ROWS.values():
+            raise TwmmInputError(f"rows: one of {sorted(TASK_ROWS.values())}, got {rows!r}")
         self.rows = np.array(rows, dtype=np.int64)
         m = self.m = len(rows)
-        null = g.null if g.null != "auto" else ("manipulability" if m == 2 else "posture")
-        if null == "manipulability" and m != 2:
+        planar = tuple(rows) == (0, 2)
+        null = g.null if g.null != "auto" else ("manipulability" if planar else "posture")
+        if null == "manipulability" and not planar:
             raise TwmmInputError(
                 "cog.null: the manipulability gradient is the planar chain's (2 rows); "
                 "use 'posture' with 3 rows"

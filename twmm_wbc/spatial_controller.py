@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .balance import BacksteppingBalancer, BalanceGains, backstepping_law
-from .cog_task3d import SpatialCoGGains, SpatialCoGTask, lateral_row_moves, select_rows
+from .cog_task3d import TASK_ROWS, SpatialCoGGains, SpatialCoGTask, lateral_row_moves, select_rows
 from .command import Command, Torques
 from .config import ARM_TORQUES
 from .ee_task import EETask, EETaskGains
@@ -35,7 +35,7 @@ from .errors import TwmmError, TwmmInputError
 from .jit import kernel
 from .joint_hold import hold_reference
 from .lateral import LateralGains, LateralMargin
-from .model import cog_equilibrium_pitch
+from .model import cog_equilibrium_pitch, cog_equilibrium_rates
 from .observers import JointDOB, WheelDOB, joint_torques, wheel_nominal_inertia, wheel_torques
 from .pitch_model import ExactPitchModel, VDIPPitchModel
 from .spatial_model import SpatialRobot
@@ -337,10 +337,8 @@ class SpatialWholeBodyController:
 
     def _task_rows(self, choice: str) -> tuple[int, ...]:
         """The CoG task's rows: (0, 2) or (0, 1, 2), "auto" from the arm's y row."""
-        if choice == "xz":
-            return (0, 2)
-        if choice == "xyz":
-            return (0, 1, 2)
+        if choice in TASK_ROWS:
+            return TASK_ROWS[choice]
         r = self.robot
         c = np.zeros(r.nc)
         c[6:] = np.clip(0.0, r.lower, r.upper) + 0.1 * (r.upper - r.lower) * 0.37
@@ -393,6 +391,7 @@ class SpatialWholeBodyController:
         if self._task is not None:
             self._task.reset(cog, c[6:])
         self.q0_eq = self._equilibrium_pitch()
+        self.velocity_loop.reset(0.0, 0.0, c[3], self.q0_eq)  # zero dq0_eq for _slow
         self._s0 = self.lever * c[3]
         s_c, v_c = self._slow(c, nu)
         self.velocity_loop.reset(s_c, v_c, c[3], self.q0_eq)
@@ -463,12 +462,31 @@ class SpatialWholeBodyController:
         is fine for the paper's robot (L = 0.17 m) and unstable for the tall mounted arms
         (L = 0.6-0.8 m, a 3 Hz oscillation that grows within a second).
 
-        ``c``, ``nu``: the chart and rates (arrays, or the tick's lists of floats)."""
-        R = self.robot.R
-        s = R * 0.5 * (c[4] + c[5]) + self.lever * c[3] - self._s0
-        return s, nu[0] + self.lever * nu[2]
+        When the equilibrium pitch moves at dq0_eq (a planned CoG target moving in x), the
+        speed fed back is v + L (dq0 - dq0_eq): the planned re-leaning is not a motion of
+        the base for the loop to damp (fed back, it doubled the Z1's end-effector error on
+        the reach-while-driving circle).
 
-    def _pitch_reference(self, cmd: Command, s: float, v: float) -> None:
+        ``c``, ``nu``: the chart and rates (arrays, or the tick's lists of floats)."""
+        R, L = self.robot.R, self.lever
+        s = R * 0.5 * (c[4] + c[5]) + L * c[3] - self._s0
+        return s, nu[0] + L * (nu[2] - self.velocity_loop.dq0_eq)
+
+    def _equilibrium_rates(self) -> tuple[float, float]:
+        """The rate and acceleration of the equilibrium pitch [rad/s, rad/s^2] from the CoG
+        task's x command (zero when it has no rate: a held or stepped target)."""
+        task = self._task
+        m = task.m
+        dx, ddx = task._cmd[m], task._cmd[2 * m]
+        if dx == 0.0 and ddx == 0.0:
+            return 0.0, 0.0
+        r = self.robot
+        return cog_equilibrium_rates(r.body_mass, self._body_com, r.arm_mass,
+                                     float(task.cog3[0]), float(dx), float(ddx))  # fmt: skip
+
+    def _pitch_reference(self, cmd: Command, c, nu) -> None:
+        """The pitch reference of this tick into ``_ref``: the command's (pitch mode) or the
+        velocity loop's on :meth:`_slow` of the chart ``c`` and rates ``nu``."""
         ref = self._ref
         if cmd.v is None:
             q0 = 0.0 if cmd.q0 is None else as_scalar("command.q0", cmd.q0)
@@ -476,12 +494,15 @@ class SpatialWholeBodyController:
             ddq0 = 0.0 if cmd.ddq0 is None else as_scalar("command.ddq0", cmd.ddq0)
             ref[0], ref[1], ref[2] = q0, dq0, ddq0
             return
+        loop = self.velocity_loop
         if self._task is not None:
-            self.q0_eq = self.velocity_loop.q0_eq = self._equilibrium_pitch()
+            self.q0_eq = loop.q0_eq = self._equilibrium_pitch()
+            loop.dq0_eq, loop.ddq0_eq = self._equilibrium_rates()
         v_cmd = cmd.v
         if not (type(v_cmd) is float and math.isfinite(v_cmd)):
             v_cmd = as_scalar("command.v", v_cmd)
-        self.velocity_loop.pitch_reference(s, v, v_cmd, ref)
+        s, v = self._slow(c, nu)
+        loop.pitch_reference(s, v, v_cmd, ref)
 
     def step(self, meas: SpatialState, cmd: Command | None = None) -> Torques:
         """Torques for one tick from the measured state and the command (a
@@ -539,7 +560,7 @@ class SpatialWholeBodyController:
             qdd = self._hold_out
         ddq_arm = qdd[1:]
         # balance layer on the sagittal projection (eq. 32-36)
-        self._pitch_reference(cmd, *self._slow(cl, nl))
+        self._pitch_reference(cmd, cl, nl)
         # heading loop (for the wheel DOB's rotational channel)
         dw = self.yaw_loop.yaw_acceleration(cl[2], nl[1], w_cmd, w_max)
         tau_arm = np.empty(self.n_arm)
@@ -590,7 +611,9 @@ class SpatialWholeBodyController:
         if self._log is None:
             pm, y = self._pm, self.yaw_loop
             cog = self._cog_pos
-            cmd = self._task.cog3 if self._task is not None else np.full(3, np.nan)
+            cmd = np.full(3, np.nan)  # NaN for a row the task does not hold
+            if self._task is not None:
+                cmd[self._task.rows] = self._task.cog3[self._task.rows]
             self._log = {
                 "q0_cmd": float(self._ref[0]),
                 "ddqw_ref": float(self._ddqw),

@@ -14,6 +14,12 @@ accelerates by about g delta more or less than asked. With ``k_lean > 0`` the lo
 lean: delta_hat' = k_lean (a_des - a_meas) / g, a_meas the measured base acceleration low-passed
 at ``omega_a``, and the lean commanded is q0_eq + delta_hat + atan(a_des / g) (an integral on
 the equilibrium lean). ``k_lean = 0`` is the loop as before.
+
+A moving equilibrium. When q0_eq follows a planned trajectory (a CoG task whose x target moves
+with its rate and acceleration), :attr:`VelocityLoop.dq0_eq` and ``ddq0_eq`` carry its rates
+and the filter's input gains (2 / omega_f) dq0_eq + ddq0_eq / omega_f^2, the inverse of the
+filter on a smooth signal: the reference then follows q0_eq without the filter's lag
+(2 / omega_f = 0.13 s by default, a quarter of a period at 0.5 Hz). Both are 0 by default.
 """
 
 from __future__ import annotations
@@ -68,6 +74,9 @@ class VelocityLoop:
         self.dt = dt
         self.gravity = gravity
         self.q0_eq = 0.0
+        #: the rate [rad/s] and acceleration [rad/s^2] of q0_eq (module docstring)
+        self.dq0_eq = 0.0
+        self.ddq0_eq = 0.0
         self.x_ref = 0.0
         self.v_ref = 0.0
         self._v_int = 0.0
@@ -80,6 +89,7 @@ class VelocityLoop:
         """Start at the base position x [m] and velocity dx [m/s], pitch q0 [rad], about the
         static-equilibrium pitch q0_eq [rad]."""
         self.q0_eq = q0_eq
+        self.dq0_eq = self.ddq0_eq = 0.0
         self.x_ref = x
         self.v_ref = dx
         self._v_int = 0.0
@@ -109,6 +119,9 @@ class VelocityLoop:
             self.lean_bias = max(-g.max_lean_bias, min(g.max_lean_bias, bias))
             lean += self.lean_bias
         target = self.q0_eq + lean
+        if self.dq0_eq != 0.0 or self.ddq0_eq != 0.0:  # a moving equilibrium, lag-free
+            w = g.omega_f
+            target += 2.0 * self.dq0_eq / w + self.ddq0_eq / (w * w)
         self._filter(target, out)
 
     def follow(self, q0_target: float, out: np.ndarray) -> bool:
