@@ -95,26 +95,27 @@ def cog_solver_variants(fast_only: bool = False) -> dict[str, dict]:
 
 
 class _OSQPFast:
-    """A persistent OSQP problem with the sparsity of [J; I_arm] fixed at setup."""
+    """A persistent OSQP problem with the sparsity of [J; I_arm] fixed at setup (m task rows)."""
 
-    def __init__(self, P: np.ndarray, n1: int, eps: float, pitch_bound: float):
+    def __init__(self, P: np.ndarray, n1: int, eps: float, pitch_bound: float, m: int = 2):
         self.pitch_bound = pitch_bound
         import osqp
         from scipy import sparse
 
         n = n1 - 1
         self.n1 = n1
-        A = np.zeros((3 + n, n1))
-        A[:2] = 1.0  # dense J pattern (values updated every tick)
-        A[2 : 2 + n, 1:] = np.eye(n)
-        A[2 + n, 0] = 1.0  # the passive pitch's bound
+        self.m = m
+        A = np.zeros((m + 1 + n, n1))
+        A[:m] = 1.0  # dense J pattern (values updated every tick)
+        A[m : m + n, 1:] = np.eye(n)
+        A[m + n, 0] = 1.0  # the passive pitch's bound
         self.A_csc = sparse.csc_matrix(A)
-        # order of the CSC data: column-major over the pattern; J entries are rows 0-1
+        # order of the CSC data: column-major over the pattern; J entries are rows 0..m-1
         self._j_pos = []
         indptr, indices = self.A_csc.indptr, self.A_csc.indices
         for col in range(n1):
             for k in range(indptr[col], indptr[col + 1]):
-                if indices[k] < 2:
+                if indices[k] < m:
                     self._j_pos.append((k, indices[k], col))
         self.Ax = self.A_csc.data.copy()
         self.prob = osqp.OSQP()
@@ -122,8 +123,8 @@ class _OSQPFast:
             sparse.csc_matrix(np.triu(P)),
             np.zeros(n1),
             self.A_csc,
-            -BIG * np.ones(3 + n),
-            BIG * np.ones(3 + n),
+            -BIG * np.ones(m + 1 + n),
+            BIG * np.ones(m + 1 + n),
             eps_abs=eps,
             eps_rel=eps,
             polishing=True,
@@ -131,18 +132,19 @@ class _OSQPFast:
             verbose=False,
             max_iter=20000,
         )
-        self._l = np.empty(3 + n)
-        self._u = np.empty(3 + n)
+        self._l = np.empty(m + 1 + n)
+        self._u = np.empty(m + 1 + n)
 
     def solve(self, q, J, b, lb, ub):
+        m = self.m
         for k, r, c in self._j_pos:
             self.Ax[k] = J[r, c]
-        self._l[:2] = b
-        self._u[:2] = b
-        self._l[2 : 2 + len(lb)] = lb
-        self._u[2 : 2 + len(lb)] = ub
-        self._l[2 + len(lb) :] = -self.pitch_bound
-        self._u[2 + len(lb) :] = self.pitch_bound
+        self._l[:m] = b
+        self._u[:m] = b
+        self._l[m : m + len(lb)] = lb
+        self._u[m : m + len(lb)] = ub
+        self._l[m + len(lb) :] = -self.pitch_bound
+        self._u[m + len(lb) :] = self.pitch_bound
         self.prob.update(q=q, l=self._l, u=self._u, Ax=self.Ax)
         res = self.prob.solve(raise_error=False)
         if res.info.status_val not in (1, 2):  # solved, solved inaccurate
@@ -151,20 +153,20 @@ class _OSQPFast:
 
 
 class _DAQPFast:
-    """DAQP called directly on preallocated dense arrays (bounds first, then J rows)."""
+    """DAQP called directly on preallocated dense arrays (bounds first, then the m J rows)."""
 
-    def __init__(self, P: np.ndarray, n1: int, eps: float, pitch_bound: float):
+    def __init__(self, P: np.ndarray, n1: int, eps: float, pitch_bound: float, m: int = 2):
         self.pitch_bound = pitch_bound
         import daqp
 
         self.daqp = daqp
         self.P = np.ascontiguousarray(P)
         n = n1 - 1
-        self.A = np.zeros((2, n1))
-        self.bu = np.empty(n1 + 2)
-        self.bl = np.empty(n1 + 2)
-        self.sense = np.zeros(n1 + 2, dtype=np.int32)
-        self.sense[n1:] = 5  # the two task rows are equalities
+        self.A = np.zeros((m, n1))
+        self.bu = np.empty(n1 + m)
+        self.bl = np.empty(n1 + m)
+        self.sense = np.zeros(n1 + m, dtype=np.int32)
+        self.sense[n1:] = 5  # the task rows are equalities
         self.n = n
 
     def solve(self, q, J, b, lb, ub):
@@ -179,13 +181,14 @@ class _DAQPFast:
 
 
 class _ProxQPFast:
-    """A ProxQP dense solver with box constraints, initialised once and updated."""
+    """A ProxQP dense solver with box constraints (m equality rows), initialised once and
+    updated."""
 
-    def __init__(self, P: np.ndarray, n1: int, eps: float, pitch_bound: float):
+    def __init__(self, P: np.ndarray, n1: int, eps: float, pitch_bound: float, m: int = 2):
         self.pitch_bound = pitch_bound
         import proxsuite
 
-        self.qp = proxsuite.proxqp.dense.QP(n1, 2, 0, True)
+        self.qp = proxsuite.proxqp.dense.QP(n1, m, 0, True)
         self._solved = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
         self.qp.settings.eps_abs = eps
         self.qp.settings.verbose = False
@@ -212,8 +215,148 @@ class _ProxQPFast:
 _FAST = {"osqp": _OSQPFast, "daqp": _DAQPFast, "proxqp": _ProxQPFast}
 
 
+#: The QP's status as logged (``qp_status``): optimal, soft fallback, clipped fallback.
+STATUS_CODES = {"optimal": 0.0, "soft": 1.0, "clipped": 2.0}
+
+
+class JointLimitQP:
+    """The limited solve shared by the planar and the 3D CoG task (a mixin): the arm bounds of
+    :func:`acceleration_bounds`, the QP on m task rows (m = J's rows) by the fast path or
+    qpsolvers, the soft then clipped fallbacks and the status (module docstring).
+
+    The task class provides ``n_arm`` and ``w_inv`` (the diagonal of W^-1 over (q0, arm)) and
+    calls :meth:`_setup_qp` in its ``__init__``.
+    """
+
+    def _setup_qp(self, robot, m: int, backend: str, fast: bool, limit_horizon: float,
+                  velocity_horizon: float, eps: float, rho: float, lower, upper,
+                  pitch_accel_bound: float, wpi=wpi_solve) -> None:  # fmt: skip
+        """Validate the options and build the solver (arguments as :class:`QPCoGTask`'s; m:
+        the task's rows; wpi: the m-row pseudo-inverse kernel of the clipped fallback)."""
+        installed = installed_backends()
+        allowed = FAST_BACKENDS if fast else installed
+        if backend not in allowed or backend not in installed:
+            raise TwmmInputError(
+                f"backend: {backend!r} is not available{' for the fast path' if fast else ''};"
+                f" installed: {installed}" + (f", fast path: {list(FAST_BACKENDS)}" if fast else "")
+            )
+        self.backend = backend
+        self.fast = fast
+        #: the solver in use: "qp-fast:<backend>" or "qp:<backend>" (through qpsolvers)
+        self.solver = f"qp-fast:{backend}" if fast else f"qp:{backend}"
+        self.T = positive("limit_horizon", limit_horizon)
+        self.Tv = positive("velocity_horizon", velocity_horizon)
+        self.eps = positive("eps", eps)
+        self.rho = positive("rho", rho)
+        self.lower = np.array(robot.lower if lower is None else lower, dtype=float)
+        self.upper = np.array(robot.upper if upper is None else upper, dtype=float)
+        self.vmax = np.array(robot.velocity_limit, dtype=float)
+        self.pitch_bound = positive("pitch_accel_bound", pitch_accel_bound)
+        n1 = 1 + robot.n_arm
+        self.W = np.diag(1.0 / self.w_inv)
+        self._neg_w = -1.0 / self.w_inv
+        self._solver = (_FAST[backend](self.W, n1, self.eps, self.pitch_bound, m) if fast
+                        else None)  # fmt: skip
+        self._wpi = wpi
+        n = robot.n_arm
+        self.torque_lb = np.full(n, -BIG)
+        self.torque_ub = np.full(n, BIG)
+        self._torque_model = (np.zeros(n), np.ones(n), np.ones(n))
+        self._use_model = False
+        self._offset: np.ndarray | None = None
+        self._d_sum = np.zeros(n)
+        self.status = "optimal"
+        self._lb = np.zeros(n)
+        self._ub = np.zeros(n)
+        self._q = np.zeros(n1)
+
+    def attach_joint_observer(self, dob, effort) -> None:
+        """Bound the torques through the joint DOB's model tau = Mn a + d_hat."""
+        self.use_torque_model(dob.d_hat, dob.nominal, effort)
+
+    def set_torque_bounds(self, lb: np.ndarray, ub: np.ndarray) -> None:
+        """Acceleration bounds [rad/s^2] that keep the joint torques within their limits."""
+        n = self.n_arm
+        self.torque_lb, self.torque_ub = as_vector("lb", lb, n), as_vector("ub", ub, n)
+        self._use_model = False
+
+    def use_torque_model(self, d_hat: np.ndarray, nominal: np.ndarray, effort: np.ndarray,
+                         offset: np.ndarray | None = None) -> None:  # fmt: skip
+        """Torque bounds from a joint DOB's model tau = Mn a + d_hat (+ ``offset``) within
+        +-effort [N m], read every tick (``d_hat``, ``nominal`` and ``offset`` are the
+        owners' arrays, updated in place; ``offset``, e.g. a feed-forward torque, is added to
+        d_hat)."""
+        n = self.n_arm
+        self._torque_model = (d_hat, as_vector("nominal", nominal, n),
+                              as_vector("effort", effort, n))  # fmt: skip
+        self._offset = None if offset is None else as_vector("offset", offset, n)
+        self._use_model = True
+
+    def _bounds(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        d_hat, nominal, effort = self._torque_model
+        if self._offset is not None:
+            d_hat = np.add(d_hat, self._offset, out=self._d_sum)
+        acceleration_bounds(q, dq, self.lower, self.upper, self.vmax, self.T, self.Tv,
+                            self.torque_lb, self.torque_ub, d_hat, nominal, effort,
+                            self._use_model, self._lb, self._ub)  # fmt: skip
+        return self._lb, self._ub
+
+    def bounds(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Acceleration bounds of the arm joints at (q, dq) [rad/s^2] (new arrays)."""
+        n = self.n_arm
+        lb, ub = self._bounds(as_vector("q", q, n), as_vector("dq", dq, n))
+        return lb.copy(), ub.copy()
+
+    def _limited(self, J, b, target, lb, ub) -> np.ndarray:
+        """The QP's solution nearest ``target`` (in W) with J qdd = b inside the bounds, or
+        the documented fallbacks; sets :attr:`status`. Never NaN."""
+        q = self._q
+        np.multiply(self._neg_w, target, out=q)  # -W target (W diagonal)
+        x = self._solve(q, J, b, lb, ub)
+        self.status = "optimal"
+        if x is None or not np.all(np.isfinite(x)):
+            x = self._soft(target, J, b, lb, ub)
+            self.status = "soft"
+        if x is None or not np.all(np.isfinite(x)):
+            x = np.empty(J.shape[1])
+            check_solvable(self._wpi(J, self.w_inv, b, target, True, x))
+            x[1:] = np.clip(x[1:], lb, ub)
+            self.status = "clipped"
+        return x
+
+    def _solve(self, q, J, b, lb, ub):
+        if self._solver is not None:
+            return self._solver.solve(q, J, b, lb, ub)
+        import qpsolvers
+
+        n1 = J.shape[1]
+        lo = np.concatenate(([-self.pitch_bound], lb))
+        hi = np.concatenate(([self.pitch_bound], ub))
+        P, A = self.W, J
+        opts: dict = {}
+        if self.backend == "osqp":
+            from scipy import sparse
+
+            P, A = sparse.csc_matrix(P), sparse.csc_matrix(A)
+            opts = {"eps_abs": self.eps, "eps_rel": self.eps, "polishing": True}
+        elif self.backend == "proxqp":
+            opts = {"eps_abs": self.eps, "eps_rel": 0.0}
+        return qpsolvers.solve_qp(P, q, A=A, b=b, lb=lo, ub=hi, solver=self.backend,
+                                  initvals=np.zeros(n1), **opts)  # fmt: skip
+
+    def _soft(self, qn, J, b, lb, ub):
+        import qpsolvers
+
+        P = self.W + self.rho * J.T @ J
+        q = -self.W @ qn - self.rho * J.T @ b
+        lo = np.concatenate(([-self.pitch_bound], lb))
+        hi = np.concatenate(([self.pitch_bound], ub))
+        solver = "daqp" if "daqp" in installed_backends() else self.backend
+        return qpsolvers.solve_qp(P, q, lb=lo, ub=hi, solver=solver)
+
+
 @register_arm_task("cog-qp")
-class QPCoGTask(CoGTask):
+class QPCoGTask(JointLimitQP, CoGTask):
     """The CoG task solved as a QP with joint position, velocity and torque limits.
 
     Args:
@@ -249,75 +392,14 @@ class QPCoGTask(CoGTask):
         pitch_accel_bound: float = 1.0,
     ):
         super().__init__(robot.n_arm, gains, dt)
-        installed = installed_backends()
-        allowed = FAST_BACKENDS if fast else installed
-        if backend not in allowed or backend not in installed:
-            raise TwmmInputError(
-                f"backend: {backend!r} is not available{' for the fast path' if fast else ''};"
-                f" installed: {installed}" + (f", fast path: {list(FAST_BACKENDS)}" if fast else "")
-            )
-        self.backend = backend
-        self.fast = fast
-        #: the solver in use: "qp-fast:<backend>" or "qp:<backend>" (through qpsolvers)
-        self.solver = f"qp-fast:{backend}" if fast else f"qp:{backend}"
-        self.T = positive("limit_horizon", limit_horizon)
-        self.Tv = positive("velocity_horizon", velocity_horizon)
-        self.eps = positive("eps", eps)
-        self.rho = positive("rho", rho)
-        self.lower = np.array(robot.lower if lower is None else lower, dtype=float)
-        self.upper = np.array(robot.upper if upper is None else upper, dtype=float)
-        self.vmax = np.array(robot.velocity_limit, dtype=float)
-        self.pitch_bound = positive("pitch_accel_bound", pitch_accel_bound)
-        n1 = 1 + robot.n_arm
-        self.W = np.diag(1.0 / self.w_inv)
-        self._neg_w = -1.0 / self.w_inv
-        self._solver = _FAST[backend](self.W, n1, self.eps, self.pitch_bound) if fast else None
-        n = robot.n_arm
-        self.torque_lb = np.full(n, -BIG)
-        self.torque_ub = np.full(n, BIG)
-        self._torque_model = (np.zeros(n), np.ones(n), np.ones(n))
-        self._use_model = False
-        self.status = "optimal"
-        self._lb = np.zeros(n)
-        self._ub = np.zeros(n)
-        self._q = np.zeros(n1)
+        self._setup_qp(robot, 2, backend, fast, limit_horizon, velocity_horizon, eps, rho,
+                       lower, upper, pitch_accel_bound)  # fmt: skip
 
     @classmethod
     def from_config(cls, robot, config) -> QPCoGTask:
         return cls(robot, config.cog, config.dt, backend=config.qp_backend, fast=config.qp_fast,
                    limit_horizon=config.limit_horizon, lower=config.joint_lower,
                    upper=config.joint_upper)  # fmt: skip
-
-    def attach_joint_observer(self, dob, effort) -> None:
-        """Bound the torques through the joint DOB's model tau = Mn a + d_hat."""
-        self.use_torque_model(dob.d_hat, dob.nominal, effort)
-
-    def set_torque_bounds(self, lb: np.ndarray, ub: np.ndarray) -> None:
-        """Acceleration bounds [rad/s^2] that keep the joint torques within their limits."""
-        n = self.n_arm
-        self.torque_lb, self.torque_ub = as_vector("lb", lb, n), as_vector("ub", ub, n)
-        self._use_model = False
-
-    def use_torque_model(self, d_hat: np.ndarray, nominal: np.ndarray, effort: np.ndarray):
-        """Torque bounds from a joint DOB's model tau = Mn a + d_hat within +-effort [N m],
-        read every tick (``d_hat`` is the DOB's own array, updated in place)."""
-        n = self.n_arm
-        self._torque_model = (d_hat, as_vector("nominal", nominal, n),
-                              as_vector("effort", effort, n))  # fmt: skip
-        self._use_model = True
-
-    def _bounds(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        d_hat, nominal, effort = self._torque_model
-        acceleration_bounds(q, dq, self.lower, self.upper, self.vmax, self.T, self.Tv,
-                            self.torque_lb, self.torque_ub, d_hat, nominal, effort,
-                            self._use_model, self._lb, self._ub)  # fmt: skip
-        return self._lb, self._ub
-
-    def bounds(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Acceleration bounds of the arm joints at (q, dq) [rad/s^2] (new arrays)."""
-        n = self.n_arm
-        lb, ub = self._bounds(as_vector("q", q, n), as_vector("dq", dq, n))
-        return lb.copy(), ub.copy()
 
     def step(self, cog, qr, vr, cmd) -> np.ndarray:
         """One tick; as :meth:`CoGTask.step` with the joint limits enforced."""
@@ -336,52 +418,10 @@ class QPCoGTask(CoGTask):
         b = self._task_rhs(cog, x_ddot)
         qn = self._null(cog, vr[1:])
         lb, ub = self._bounds(qr[2:], vr[2:])
-        q = self._q
-        np.multiply(self._neg_w, qn, out=q)  # -W qn (W diagonal)
-        x = self._solve(q, J, b, lb, ub)
-        self.status = "optimal"
-        if x is None or not np.all(np.isfinite(x)):
-            x = self._soft(qn, J, b, lb, ub)
-            self.status = "soft"
-        if x is None or not np.all(np.isfinite(x)):
-            x = np.empty(J.shape[1])
-            check_solvable(wpi_solve(J, self.w_inv, b, qn, True, x))
-            x[1:] = np.clip(x[1:], lb, ub)
-            self.status = "clipped"
-        return x
-
-    def _solve(self, q, J, b, lb, ub):
-        if self._solver is not None:
-            return self._solver.solve(q, J, b, lb, ub)
-        import qpsolvers
-
-        n1 = J.shape[1]
-        lo = np.concatenate(([-self.pitch_bound], lb))
-        hi = np.concatenate(([self.pitch_bound], ub))
-        P, A = self.W, J
-        opts: dict = {}
-        if self.backend == "osqp":
-            from scipy import sparse
-
-            P, A = sparse.csc_matrix(P), sparse.csc_matrix(A)
-            opts = {"eps_abs": self.eps, "eps_rel": self.eps, "polishing": True}
-        elif self.backend == "proxqp":
-            opts = {"eps_abs": self.eps, "eps_rel": 0.0}
-        return qpsolvers.solve_qp(P, q, A=A, b=b, lb=lo, ub=hi, solver=self.backend,
-                                  initvals=np.zeros(n1), **opts)  # fmt: skip
-
-    def _soft(self, qn, J, b, lb, ub):
-        import qpsolvers
-
-        P = self.W + self.rho * J.T @ J
-        q = -self.W @ qn - self.rho * J.T @ b
-        lo = np.concatenate(([-self.pitch_bound], lb))
-        hi = np.concatenate(([self.pitch_bound], ub))
-        solver = "daqp" if "daqp" in installed_backends() else self.backend
-        return qpsolvers.solve_qp(P, q, lb=lo, ub=hi, solver=solver)
+        return self._limited(J, b, qn, lb, ub)
 
     def log(self) -> dict:
         """As the pseudo-inverse's, plus the QP status (optimal | soft | clipped)."""
         out = super().log()
-        out["qp_status"] = {"optimal": 0.0, "soft": 1.0, "clipped": 2.0}[self.status]
+        out["qp_status"] = STATUS_CODES[self.status]
         return out
