@@ -45,6 +45,9 @@ from .state import PhysicalState
 from .vdip import VDIPState
 from .yaw import YawGains, YawLoop
 
+# isort: split
+from .cog_qp3d import SpatialQPCoGTask  # after the controllers: the registry keeps its order
+
 __version__ = "0.2.0"
 
 __all__ = [
@@ -81,6 +84,7 @@ __all__ = [
     "SpatialCoGTask",
     "SpatialCommand",
     "SpatialControllerConfig",
+    "SpatialQPCoGTask",
     "SpatialRobot",
     "SpatialState",
     "SpatialWholeBodyController",

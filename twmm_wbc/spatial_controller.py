@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .balance import BacksteppingBalancer, BalanceGains, backstepping_law
+from .cog_qp3d import SpatialQPCoGTask, default_qp_backend
 from .cog_task3d import SpatialCoGGains, SpatialCoGTask, lateral_row_moves, select_rows
 from .command import Command, Torques
 from .config import ARM_TORQUES
@@ -54,7 +55,7 @@ __all__ = [
 ]
 
 #: Arm tasks of the 3D controller.
-SPATIAL_ARM_TASKS = ("cog", "hold")
+SPATIAL_ARM_TASKS = ("cog", "cog-qp", "hold")
 #: Pitch-model sources of the 3D controller (the planar registry's names).
 SPATIAL_COUPLINGS = ("vdip", "model")
 
@@ -86,7 +87,15 @@ class SpatialControllerConfig:
     """Settings of the 3D controller (the planar defaults of Table 4 where they exist).
 
     Attributes:
-        arm_task: "cog" (:class:`~twmm_wbc.cog_task3d.SpatialCoGTask`) or "hold".
+        arm_task: "cog" (:class:`~twmm_wbc.cog_task3d.SpatialCoGTask`), "cog-qp" (the same
+            task as a QP with the joint limits, :class:`~twmm_wbc.cog_qp3d.SpatialQPCoGTask`)
+            or "hold".
+        qp_backend: the QP solver of "cog-qp" (an installed qpsolvers name; with ``qp_fast``
+            one of osqp, daqp, proxqp; default daqp if installed, else osqp); qp_fast: keep
+            one solver across ticks instead of calling qpsolvers.
+        limit_horizon [s]: braking horizon of the QP's position bounds.
+        joint_lower, joint_upper [rad]: position limits the QP enforces instead of the
+            URDF's (e.g. a tightened limit); None: the URDF's.
         coupling: "vdip" (the paper's, on the sagittal projection) or "model" (exact).
         arm_torque: "id" (3D inverse dynamics of the whole reduced model with the predicted
             pitch, wheel and yaw accelerations, plus the joint DOB on the residual; the
@@ -121,9 +130,24 @@ class SpatialControllerConfig:
     cutoff_translational: float = 400.0
     cutoff_rotational: float = 400.0
     fall_limit: float = math.radians(30.0)
+    qp_backend: str = field(default_factory=default_qp_backend)
+    qp_fast: bool = True
+    limit_horizon: float = 0.1
+    joint_lower: tuple[float, ...] | None = None
+    joint_upper: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         one_of("arm_task", self.arm_task, SPATIAL_ARM_TASKS)
+        if not isinstance(self.qp_fast, bool):
+            raise TwmmInputError(f"qp_fast: expected true or false, got {self.qp_fast!r}")
+        positive_fields(self, "limit_horizon")
+        if self.arm_task == "cog-qp":  # (qpsolvers is imported only for the QP)
+            allowed = SpatialQPCoGTask.backends(self.qp_fast)
+            if self.qp_backend not in allowed:
+                raise TwmmInputError(
+                    f"qp_backend: {self.qp_backend!r} is not an installed QP backend"
+                    f"{' of the fast path (qp_fast)' if self.qp_fast else ''}; allowed: {allowed}"
+                )
         one_of("coupling", self.coupling, SPATIAL_COUPLINGS)
         one_of("arm_torque", self.arm_torque, ARM_TORQUES)
         positive_fields(self, "dt", "arm_kp", "arm_kv", "cutoff_translational",
@@ -282,9 +306,16 @@ class SpatialWholeBodyController:
         n = r.n_arm
         self.n_arm = n
         self._task: SpatialCoGTask | None = None
-        if c.arm_task == "cog":
+        #: "cog-qp": the CoG task's (prioritized) solution through the QP with the limits
+        self._qp = c.arm_task == "cog-qp"
+        if c.arm_task in ("cog", "cog-qp"):
             rows = self._task_rows(c.cog.rows)
-            self._task = SpatialCoGTask(n, rows, c.cog, c.dt)
+            if self._qp:
+                self._task = SpatialQPCoGTask(r, rows, c.cog, c.dt, backend=c.qp_backend,
+                                              fast=c.qp_fast, limit_horizon=c.limit_horizon,
+                                              lower=c.joint_lower, upper=c.joint_upper)  # fmt: skip
+            else:
+                self._task = SpatialCoGTask(n, rows, c.cog, c.dt)
             self.command_fields = self._task.command_fields
         else:
             self.command_fields = frozenset({"q_arm"})
@@ -334,6 +365,9 @@ class SpatialWholeBodyController:
         self._nu_task, self._nu_arm = self._nu[2:], self._nu[3:]  # views: (dq0, dq), dq
         self._sag_dq = self._sag.vr[1:]  # the VDIP's rates (dq0, dq), a view
         self._use_id = c.arm_torque == "id"
+        if self._qp:  # torque bounds by the joint DOB's model, with the ID's feed-forward
+            self._task.attach_joint_observer(self.joint_dob, r.arm_effort,
+                                             self._tau_ff if self._use_id else None)  # fmt: skip
 
     def _task_rows(self, choice: str) -> tuple[int, ...]:
         """The CoG task's rows: (0, 2) or (0, 1, 2), "auto" from the arm's y row."""
@@ -527,10 +561,14 @@ class SpatialWholeBodyController:
             if self._y_row and getattr(cmd, "y_cog", None) is None:
                 lat = self.lateral
                 task.set_lateral(lat.y_cog_cmd, lat.dy_cog_cmd, lat.ddy_cog_cmd)
-            qdd = task.step(cog, self._q, self._nu_task)
+            # "cog-qp" with the end effector: the QP limits the prioritized solution
+            limit = with_ee and self._qp
+            qdd = (task.target if limit else task.step)(cog, self._q, self._nu_task)
             if with_ee:  # below the CoG task, in its null space
                 qdd = ee.step(terms, c, nu, self._nu_task, r.R * self._ddqw, self._dw, task._J,
                               task.w_inv, qdd)  # fmt: skip
+            if limit:
+                qdd = task.limit(self._q, self._nu_task, qdd)
         else:
             q_cmd = self._posture if cmd.q_arm is None else np.asarray(cmd.q_arm, dtype=float)
             if q_cmd.shape != (self.n_arm,) or not np.isfinite(q_cmd).all():
