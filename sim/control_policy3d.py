@@ -174,7 +174,7 @@ class ControlMetrics3D:
         if dq.size:
             self.max_pitch = max(self.max_pitch, float(np.max(dq)))
         self.min_n = min(self.min_n, float(np.min(block[:, [c["N_r"], c["N_l"]]])))
-        if self.control.settings["arm_task"] == "cog":
+        if self.control.settings["arm_task"] in ("cog", "cog-qp"):
             sq = np.zeros(len(block))
             for a in "xyz":
                 e = block[:, c[f"{a}_cog"]] - block[:, c[f"{a}_cog_cmd"]]

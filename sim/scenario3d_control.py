@@ -6,7 +6,9 @@ A 3D scenario (``robot = NAME``) is controlled when its ``[commands]`` has any o
 (:mod:`.control_policy3d`). Schema (README.md, "3D scenarios")::
 
     [controller]
-    arm_task = "cog"          # "cog" (the 3D CoG task) | "hold" (the joint posture)
+    arm_task = "cog"          # "cog" (the 3D CoG task) | "cog-qp" (the same as a QP with the
+                              # joint limits) | "hold" (the joint posture)
+    qp_backend = "daqp"       # "cog-qp"'s solver: "daqp" | "osqp" | "proxqp" (installed ones)
     coupling = "vdip"         # "vdip" | "model": the pitch model's source
     arm_torque = "id"         # "id" (inverse dynamics + joint DOB) | "dob" (the paper's)
     cog_rows = "auto"         # "auto" | "xz" | "xyz": the CoG task's rows
@@ -49,13 +51,14 @@ from .scenario_signals import Signal, parse_signal
 __all__ = ["CONTROLLER_KEYS", "Control3D", "EEWindow", "cog_rows", "parse_control", "smoothstep"]
 
 #: the ``[controller]`` keys of a controlled 3D scenario, beside ``fall_limit_deg``
-CONTROLLER_KEYS = {"arm_task", "coupling", "arm_torque", "cog_rows"}
+CONTROLLER_KEYS = {"arm_task", "coupling", "arm_torque", "cog_rows", "qp_backend"}
 _CHOICES = {
-    "arm_task": ("cog", "hold"),
+    "arm_task": ("cog", "cog-qp", "hold"),
     "coupling": ("vdip", "model"),
     "arm_torque": ("id", "dob"),
     "cog_rows": ("auto", "xz", "xyz"),
 }
+_COG = ("cog", "cog-qp")  # the arm tasks that read the CoG command
 _DEFAULTS = {"arm_task": "cog", "coupling": "vdip", "arm_torque": "id", "cog_rows": "auto"}
 #: the planes a circle may lie in, as the (first, second) axes of the frame
 PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2), "yx": (1, 0), "zx": (2, 0), "zy": (2, 1)}
@@ -172,7 +175,9 @@ class Control3D:
         return SpatialControllerConfig(arm_task=s["arm_task"], coupling=s["coupling"],
                                        arm_torque=s["arm_torque"], dt=dt,
                                        cog=SpatialCoGGains(rows=s["cog_rows"]),
-                                       fall_limit=fall_limit)  # fmt: skip
+                                       fall_limit=fall_limit,
+                                       **({"qp_backend": s["qp_backend"]} if "qp_backend" in s
+                                          else {}))  # fmt: skip
 
 
 def _choice(path: str, value, allowed: tuple[str, ...]) -> str:
@@ -258,7 +263,17 @@ def parse_control(p: str, cmds: dict, ctrl: dict, lim: Limits, robot: SpatialRob
     shown = robot_name or robot.name
     settings = dict(_DEFAULTS)
     for key in CONTROLLER_KEYS & set(ctrl):
-        settings[key] = _choice(f"{p}.controller.{key}", ctrl[key], _CHOICES[key])
+        if key == "qp_backend":  # the installed fast-path solvers (qpsolvers imported here)
+            from twmm_wbc.cog_qp3d import SpatialQPCoGTask
+
+            allowed = tuple(SpatialQPCoGTask.backends(True))
+        else:
+            allowed = _CHOICES[key]
+        settings[key] = _choice(f"{p}.controller.{key}", ctrl[key], allowed)
+    if settings["arm_task"] == "cog-qp" and "qp_backend" not in settings:
+        from twmm_wbc.cog_qp3d import default_qp_backend
+
+        settings["qp_backend"] = default_qp_backend()
     c = f"{p}.commands"
     if "v" in cmds and "q0" in cmds:
         raise ScenarioError(
@@ -276,7 +291,7 @@ def parse_control(p: str, cmds: dict, ctrl: dict, lim: Limits, robot: SpatialRob
     w = parse_signal(f"{c}.w", cmds.get("w", 0.0), level=RANGES["commands.w"])
     cog: dict = {a: _cog_signal(f"{c}.{a}_cog", cmds.get(f"{a}_cog", HOLD)) for a in "xyz"}
     given = [a for a in "xyz" if cog[a] is not None]
-    if given and settings["arm_task"] != "cog":
+    if given and settings["arm_task"] not in _COG:
         raise ScenarioError(
             f"{c}.{given[0]}_cog: the arm task {settings['arm_task']!r} holds the joint posture "
             'and reads no CoG command; set [controller] arm_task = "cog" or drop it'
@@ -296,7 +311,7 @@ def parse_control(p: str, cmds: dict, ctrl: dict, lim: Limits, robot: SpatialRob
     windows = tuple(_parse_window(f"{c}.ee[{i}]", s, duration) for i, s in enumerate(ee_spec))
     if windows and robot.ee_frame is None:
         raise ScenarioError(f"{c}.ee: the robot {shown!r} has no end-effector frame")
-    if windows and settings["arm_task"] != "cog":
+    if windows and settings["arm_task"] not in _COG:
         raise ScenarioError(
             f"{c}.ee: the end-effector task lies in the CoG task's null space; it needs "
             '[controller] arm_task = "cog"'

@@ -203,7 +203,7 @@ def test_bad_keys_of_the_controlled_form_exit_2(tmp_path, capsys, robot, extra, 
 @pytest.mark.parametrize(
     ("key", "value", "needle"),
     [
-        ("arm_task", '"qp"', "scenario.controller.arm_task: 'qp' is not one of cog, hold"),
+        ("arm_task", '"qp"', "scenario.controller.arm_task: 'qp' is not one of cog, cog-qp, hold"),
         ("coupling", "1", "scenario.controller.coupling: 1 is not one of vdip, model"),
         ("gains", "1", "scenario.controller: unknown key 'gains'; allowed: arm_task, arm_torque"),
     ],
