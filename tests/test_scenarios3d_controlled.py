@@ -205,6 +205,11 @@ def test_bad_keys_of_the_controlled_form_exit_2(tmp_path, capsys, robot, extra, 
     [
         ("arm_task", '"qp"', "scenario.controller.arm_task: 'qp' is not one of cog, cog-qp, hold"),
         ("coupling", "1", "scenario.controller.coupling: 1 is not one of vdip, model"),
+        (
+            "qp_backend",
+            '"gurobi"',
+            "scenario.controller.qp_backend: 'gurobi' is not one of osqp, daqp, proxqp",
+        ),
         ("gains", "1", "scenario.controller: unknown key 'gains'; allowed: arm_task, arm_torque"),
     ],
 )
