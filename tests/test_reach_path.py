@@ -27,7 +27,7 @@ def test_frame_changes_round_trip_and_differentiate():
     p, v, a = rng.normal(size=(3, 3))
     pw, vw, aw = to_world_motion(pose, base_v, w, R, p, v, a)
     back = to_vehicle_motion(pose, base_v, w, R, pw, vw, aw)
-    for x, y in zip((p, v, a), back, strict=False):
+    for x, y in zip((p, v, a), back, strict=True):
         np.testing.assert_allclose(x, y, atol=1e-12)
     # the world velocity is the derivative of the point carried by the moving, turning frame
     # (constant base velocity and yaw rate: the neglected accelerations are zero)

@@ -89,7 +89,7 @@ def test_the_sensitivity_is_the_plans_derivative(z1):
 
 def test_cog_at_interpolates_and_shifts_with_the_run_target(z1):
     start = np.array([0.30, 0.0, 0.70])
-    plan = plan_reach(z1, Q_Z1, _line(start, [*start, 0.05, 0, 0], 0.3), 0.3)
+    plan = plan_reach(z1, Q_Z1, _line(start, start + np.array([0.05, 0.0, 0.0]), 0.3), 0.3)
     t = 0.155
     k = int(t / 0.01)
     a = t / 0.01 - k

@@ -210,8 +210,13 @@ def test_bad_keys_of_the_controlled_form_exit_2(tmp_path, capsys, robot, extra, 
 @pytest.mark.parametrize(
     ("key", "value", "needle"),
     [
-        ("arm_task", '"qp"', "scenario.controller.arm_task: 'qp' is not one of cog, hold"),
+        ("arm_task", '"qp"', "scenario.controller.arm_task: 'qp' is not one of cog, cog-qp, hold"),
         ("coupling", "1", "scenario.controller.coupling: 1 is not one of vdip, model"),
+        (
+            "qp_backend",
+            '"gurobi"',
+            "scenario.controller.qp_backend: 'gurobi' is not one of osqp, daqp, proxqp",
+        ),
         ("gains", "1", "scenario.controller: unknown key 'gains'; allowed: arm_task, arm_torque"),
     ],
 )
@@ -272,7 +277,7 @@ def test_a_window_after_a_moving_one_starts_as_smoothly_as_it_moves():
     p0 = np.array([0.35, 0.0, 0.6])
     end = circle.target(1.3, p0)
     got = point.target(1.3, end[0], end[1], end[2])
-    for a, b in zip(end, got, strict=False):
+    for a, b in zip(end, got, strict=True):
         np.testing.assert_allclose(a, b, atol=1e-12)
     h = 1e-6  # and the blend's derivatives are its own
     p1, v1, a1 = point.target(1.6, *end)

@@ -46,6 +46,9 @@ from .state import PhysicalState
 from .vdip import VDIPState
 from .yaw import YawGains, YawLoop
 
+# isort: split
+from .cog_qp3d import SpatialQPCoGTask  # after the controllers: the registry keeps its order
+
 __version__ = "0.2.0"
 
 __all__ = [
@@ -83,6 +86,7 @@ __all__ = [
     "SpatialCoGTask",
     "SpatialCommand",
     "SpatialControllerConfig",
+    "SpatialQPCoGTask",
     "SpatialRobot",
     "SpatialState",
     "SpatialWholeBodyController",

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .balance import BacksteppingBalancer, BalanceGains, backstepping_law
+from .cog_qp3d import SpatialQPCoGTask, default_qp_backend
 from .cog_task3d import TASK_ROWS, SpatialCoGGains, SpatialCoGTask, lateral_row_moves, select_rows
 from .command import Command, Torques
 from .config import ARM_TORQUES
@@ -54,7 +55,7 @@ __all__ = [
 ]
 
 #: Arm tasks of the 3D controller.
-SPATIAL_ARM_TASKS = ("cog", "hold")
+SPATIAL_ARM_TASKS = ("cog", "cog-qp", "hold")
 #: Pitch-model sources of the 3D controller (the planar registry's names).
 SPATIAL_COUPLINGS = ("vdip", "model")
 
@@ -86,7 +87,15 @@ class SpatialControllerConfig:
     """Settings of the 3D controller (the planar defaults of Table 4 where they exist).
 
     Attributes:
-        arm_task: "cog" (:class:`~twmm_wbc.cog_task3d.SpatialCoGTask`) or "hold".
+        arm_task: "cog" (:class:`~twmm_wbc.cog_task3d.SpatialCoGTask`), "cog-qp" (the same
+            task as a QP with the joint limits, :class:`~twmm_wbc.cog_qp3d.SpatialQPCoGTask`)
+            or "hold".
+        qp_backend: the QP solver of "cog-qp" (an installed qpsolvers name; with ``qp_fast``
+            one of osqp, daqp, proxqp; default daqp if installed, else osqp); qp_fast: keep
+            one solver across ticks instead of calling qpsolvers.
+        limit_horizon [s]: braking horizon of the QP's position bounds.
+        joint_lower, joint_upper [rad]: position limits the QP enforces instead of the
+            URDF's (e.g. a tightened limit); None: the URDF's.
         coupling: "vdip" (the paper's, on the sagittal projection) or "model" (exact).
         arm_torque: "id" (3D inverse dynamics of the whole reduced model with the predicted
             pitch, wheel and yaw accelerations, plus the joint DOB on the residual; the
@@ -121,9 +130,24 @@ class SpatialControllerConfig:
     cutoff_translational: float = 400.0
     cutoff_rotational: float = 400.0
     fall_limit: float = math.radians(30.0)
+    qp_backend: str = field(default_factory=default_qp_backend)
+    qp_fast: bool = True
+    limit_horizon: float = 0.1
+    joint_lower: tuple[float, ...] | None = None
+    joint_upper: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         one_of("arm_task", self.arm_task, SPATIAL_ARM_TASKS)
+        if not isinstance(self.qp_fast, bool):
+            raise TwmmInputError(f"qp_fast: expected true or false, got {self.qp_fast!r}")
+        positive_fields(self, "limit_horizon")
+        if self.arm_task == "cog-qp":  # (qpsolvers is imported only for the QP)
+            allowed = SpatialQPCoGTask.backends(self.qp_fast)
+            if self.qp_backend not in allowed:
+                raise TwmmInputError(
+                    f"qp_backend: {self.qp_backend!r} is not an installed QP backend"
+                    f"{' of the fast path (qp_fast)' if self.qp_fast else ''}; allowed: {allowed}"
+                )
         one_of("coupling", self.coupling, SPATIAL_COUPLINGS)
         one_of("arm_torque", self.arm_torque, ARM_TORQUES)
         positive_fields(self, "dt", "arm_kp", "arm_kv", "cutoff_translational",
@@ -282,9 +306,16 @@ class SpatialWholeBodyController:
         n = r.n_arm
         self.n_arm = n
         self._task: SpatialCoGTask | None = None
-        if c.arm_task == "cog":
+        #: "cog-qp": the CoG task's (prioritized) solution through the QP with the limits
+        self._qp = c.arm_task == "cog-qp"
+        if c.arm_task in ("cog", "cog-qp"):
             rows = self._task_rows(c.cog.rows)
-            self._task = SpatialCoGTask(n, rows, c.cog, c.dt)
+            if self._qp:
+                self._task = SpatialQPCoGTask(r, rows, c.cog, c.dt, backend=c.qp_backend,
+                                              fast=c.qp_fast, limit_horizon=c.limit_horizon,
+                                              lower=c.joint_lower, upper=c.joint_upper)  # fmt: skip
+            else:
+                self._task = SpatialCoGTask(n, rows, c.cog, c.dt)
             self.command_fields = self._task.command_fields
         else:
             self.command_fields = frozenset({"q_arm"})
@@ -310,6 +341,7 @@ class SpatialWholeBodyController:
         lever = r.model.inertias[r.pitch_id].lever
         self._body_com = (float(lever[0]), float(lever[2]))
         self._eq_key: tuple[float, float, float] | None = None  # _equilibrium_pitch's inputs
+        self._eq_follow = [0.0, 0.0]  # the reference's response to the equilibrium [rad, rad/s]
         self._eq_pitch = 0.0
         # per-tick buffers
         self._terms = SpatialTerms(r)
@@ -334,6 +366,9 @@ class SpatialWholeBodyController:
         self._nu_task, self._nu_arm = self._nu[2:], self._nu[3:]  # views: (dq0, dq), dq
         self._sag_dq = self._sag.vr[1:]  # the VDIP's rates (dq0, dq), a view
         self._use_id = c.arm_torque == "id"
+        if self._qp:  # torque bounds by the joint DOB's model, with the ID's feed-forward
+            self._task.attach_joint_observer(self.joint_dob, r.arm_effort,
+                                             self._tau_ff if self._use_id else None)  # fmt: skip
 
     def _task_rows(self, choice: str) -> tuple[int, ...]:
         """The CoG task's rows: (0, 2) or (0, 1, 2), "auto" from the arm's y row."""
@@ -391,7 +426,7 @@ class SpatialWholeBodyController:
         if self._task is not None:
             self._task.reset(cog, c[6:])
         self.q0_eq = self._equilibrium_pitch()
-        self.velocity_loop.reset(0.0, 0.0, c[3], self.q0_eq)  # zero dq0_eq for _slow
+        self._eq_follow[:] = (self.q0_eq, 0.0)
         self._s0 = self.lever * c[3]
         s_c, v_c = self._slow(c, nu)
         self.velocity_loop.reset(s_c, v_c, c[3], self.q0_eq)
@@ -462,15 +497,29 @@ class SpatialWholeBodyController:
         is fine for the paper's robot (L = 0.17 m) and unstable for the tall mounted arms
         (L = 0.6-0.8 m, a 3 Hz oscillation that grows within a second).
 
-        When the equilibrium pitch moves at dq0_eq (a planned CoG target moving in x), the
-        speed fed back is v + L (dq0 - dq0_eq): the planned re-leaning is not a motion of
-        the base for the loop to damp (fed back, it doubled the Z1's end-effector error on
-        the reach-while-driving circle).
+        When the equilibrium pitch moves (a planned CoG target moving in x), the speed fed
+        back is v + L (dq0 - dq0_e), dq0_e the rate at which the pitch reference follows the
+        equilibrium alone (:meth:`_follow_equilibrium`): the planned re-leaning is not a
+        motion of the base for the loop to damp (fed back, it doubled the Z1's end-effector
+        error on the reach-while-driving circle).
 
         ``c``, ``nu``: the chart and rates (arrays, or the tick's lists of floats)."""
         R, L = self.robot.R, self.lever
         s = R * 0.5 * (c[4] + c[5]) + L * c[3] - self._s0
-        return s, nu[0] + L * (nu[2] - self.velocity_loop.dq0_eq)
+        return s, nu[0] + L * (nu[2] - self._eq_follow[1])
+
+    def _follow_equilibrium(self) -> None:
+        """Advance the pitch reference's response to the equilibrium alone: the velocity
+        loop's lean filter driven by q0_eq and its feed-forward (what the reference does
+        with no lean asked), whose rate :meth:`_slow` discounts. A CoG command whose rate
+        starts at once (a sine from t = 0) then ramps the discount in as the reference
+        does, rather than stepping the speed fed back."""
+        loop, f = self.velocity_loop, self._eq_follow
+        w, dt = loop.gains.omega_f, self.dt
+        target = loop.q0_eq + 2.0 * loop.dq0_eq / w + loop.ddq0_eq / (w * w)
+        dd = w * w * (target - f[0]) - 2.0 * w * f[1]
+        f[1] += dd * dt
+        f[0] += f[1] * dt
 
     def _equilibrium_rates(self) -> tuple[float, float]:
         """The rate and acceleration of the equilibrium pitch [rad/s, rad/s^2] from the CoG
@@ -498,6 +547,10 @@ class SpatialWholeBodyController:
         if self._task is not None:
             self.q0_eq = loop.q0_eq = self._equilibrium_pitch()
             loop.dq0_eq, loop.ddq0_eq = self._equilibrium_rates()
+            if loop.dq0_eq != 0.0 or loop.ddq0_eq != 0.0 or self._eq_follow[1] != 0.0:
+                self._follow_equilibrium()
+            else:  # at rest (the common case): nothing to follow
+                self._eq_follow[0] = loop.q0_eq
         v_cmd = cmd.v
         if not (type(v_cmd) is float and math.isfinite(v_cmd)):
             v_cmd = as_scalar("command.v", v_cmd)
@@ -548,10 +601,14 @@ class SpatialWholeBodyController:
             if self._y_row and getattr(cmd, "y_cog", None) is None:
                 lat = self.lateral
                 task.set_lateral(lat.y_cog_cmd, lat.dy_cog_cmd, lat.ddy_cog_cmd)
-            qdd = task.step(cog, self._q, self._nu_task)
+            # "cog-qp" with the end effector: the QP limits the prioritized solution
+            limit = with_ee and self._qp
+            qdd = (task.target if limit else task.step)(cog, self._q, self._nu_task)
             if with_ee:  # below the CoG task, in its null space
                 qdd = ee.step(terms, c, nu, self._nu_task, r.R * self._ddqw, self._dw, task._J,
                               task.w_inv, qdd)  # fmt: skip
+            if limit:
+                qdd = task.limit(self._q, self._nu_task, qdd)
         else:
             q_cmd = self._posture if cmd.q_arm is None else np.asarray(cmd.q_arm, dtype=float)
             if q_cmd.shape != (self.n_arm,) or not np.isfinite(q_cmd).all():
