@@ -24,7 +24,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import TwmmInputError
+from .jit import kernel
 from .validation import positive_fields
+
+#: Indices of the loop's state array (:attr:`VelocityLoop.state`): the reference's position
+#: [m] and speed [m/s], the position error's integral [m s], the filtered lean [rad] and its
+#: rate [rad/s], the learnt lean [rad], the last measured speed [m/s] and the low-passed
+#: measured acceleration [m/s^2].
+X_REF, V_REF, V_INT, LEAN, DLEAN, LEAN_BIAS, DX_LAST, A_MEAS = range(8)
 
 
 @dataclass(frozen=True)
@@ -56,77 +63,115 @@ class VelocityGains:
             raise TwmmInputError(f"velocity.k_lean: a number >= 0, got {self.k_lean!r}")
 
 
+def gain_array(g: VelocityGains) -> np.ndarray:
+    """The gains as the kernels read them: (kx, kv, ki, omega_f, max_lean, max_accel, k_lean,
+    omega_a, max_lean_bias)."""
+    return np.array([g.kx, g.kv, g.ki, g.omega_f, g.max_lean, g.max_accel, g.k_lean, g.omega_a,
+                     g.max_lean_bias])  # fmt: skip
+
+
+@kernel
+def lean_filter(omega_f, dt, st, target, out):
+    """One tick of the critically damped lean filter (bandwidth omega_f [rad/s]) towards
+    ``target`` [rad], on the state ``st`` (:data:`LEAN`, :data:`DLEAN`); fills ``out`` with
+    (lean [rad], rate [rad/s], acceleration [rad/s^2])."""
+    w = omega_f
+    lean = st[LEAN]
+    dlean = st[DLEAN]
+    ddlean = w * w * (target - lean) - 2.0 * w * dlean
+    dlean_new = dlean + ddlean * dt
+    lean_new = lean + dlean_new * dt
+    st[LEAN] = lean_new
+    st[DLEAN] = dlean_new
+    out[0] = lean_new
+    out[1] = dlean_new
+    out[2] = ddlean
+
+
+@kernel
+def velocity_tick(g, dt, gravity, q0_eq, st, x, dx, v_cmd, out):
+    """One tick of the loop (module docstring) on its state ``st`` with the gains ``g``
+    (:func:`gain_array`), towards ``v_cmd`` [m/s] at the measured x [m], dx [m/s], about the
+    equilibrium pitch q0_eq [rad]: fills ``out`` with the pitch reference (q0 [rad],
+    dq0 [rad/s], ddq0 [rad/s^2])."""
+    kx, kv, ki, omega_f, max_lean, max_accel = g[0], g[1], g[2], g[3], g[4], g[5]
+    k_lean, omega_a, max_lean_bias = g[6], g[7], g[8]
+    dv = v_cmd - st[V_REF]
+    step = max_accel * dt
+    a_ref = (max(-step, min(step, dv))) / dt
+    st[V_REF] += a_ref * dt
+    st[X_REF] += st[V_REF] * dt
+    ex = st[X_REF] - x
+    st[V_INT] += ex * dt
+    a_des = a_ref + kx * ex + kv * (st[V_REF] - dx) + ki * st[V_INT]
+    lean = max(-max_lean, min(max_lean, math.atan(a_des / gravity)))
+    if k_lean > 0.0:  # the integral on the equilibrium lean (module docstring)
+        alpha = min(1.0, omega_a * dt)
+        st[A_MEAS] += alpha * ((dx - st[DX_LAST]) / dt - st[A_MEAS])
+        st[DX_LAST] = dx
+        bias = st[LEAN_BIAS] + k_lean * (math.tan(lean) - st[A_MEAS] / gravity) * dt
+        st[LEAN_BIAS] = max(-max_lean_bias, min(max_lean_bias, bias))
+        lean += st[LEAN_BIAS]
+    target = q0_eq + lean
+    lean_filter(omega_f, dt, st, target, out)
+
+
 class VelocityLoop:
-    """The outer loop of velocity mode (see the module docstring).
+    """The outer loop of velocity mode (see the module docstring), one compiled kernel per
+    tick (:func:`velocity_tick`).
 
     Args:
         gains: loop gains; dt: sample time [s]; gravity: g [m/s^2].
+
+    Attributes:
+        q0_eq: the static-equilibrium pitch the lean is about [rad] (callers may move it).
+        state: the loop's state (indices :data:`X_REF` ... :data:`A_MEAS`).
     """
 
     def __init__(self, gains: VelocityGains, dt: float, gravity: float):
         self.gains = gains
-        self.dt = dt
-        self.gravity = gravity
+        self.dt = float(dt)
+        self.gravity = float(gravity)
         self.q0_eq = 0.0
-        self.x_ref = 0.0
-        self.v_ref = 0.0
-        self._v_int = 0.0
-        self._lean = np.zeros(2)  # filtered lean and its rate
-        self.lean_bias = 0.0  # the learnt equilibrium lean [rad]
-        self._dx_last = 0.0
-        self._a_meas = 0.0  # low-passed measured base acceleration [m/s^2]
+        self.state = np.zeros(8)
+        self._g = gain_array(gains)
+        self._omega_f = float(gains.omega_f)
+
+    @property
+    def x_ref(self) -> float:
+        """The reference's position [m]."""
+        return float(self.state[X_REF])
+
+    @property
+    def v_ref(self) -> float:
+        """The reference's speed [m/s]."""
+        return float(self.state[V_REF])
+
+    @property
+    def lean_bias(self) -> float:
+        """The learnt equilibrium lean [rad]."""
+        return float(self.state[LEAN_BIAS])
 
     def reset(self, x: float, dx: float, q0: float, q0_eq: float) -> None:
         """Start at the base position x [m] and velocity dx [m/s], pitch q0 [rad], about the
         static-equilibrium pitch q0_eq [rad]."""
         self.q0_eq = q0_eq
-        self.x_ref = x
-        self.v_ref = dx
-        self._v_int = 0.0
-        self._lean[:] = (q0, 0.0)
-        self.lean_bias = 0.0
-        self._dx_last = dx
-        self._a_meas = 0.0
+        st = self.state
+        st[:] = 0.0
+        st[X_REF] = x
+        st[V_REF] = dx
+        st[LEAN] = q0
+        st[DX_LAST] = dx
 
     def pitch_reference(self, x: float, dx: float, v_cmd: float, out: np.ndarray) -> None:
         """Advance one tick towards ``v_cmd`` [m/s] at the measured x [m], dx [m/s]; fill
-        ``out`` with the pitch reference (q0 [rad], dq0 [rad/s], ddq0 [rad/s^2])."""
-        g, dt = self.gains, self.dt
-        dv = v_cmd - self.v_ref
-        step = g.max_accel * dt
-        a_ref = (max(-step, min(step, dv))) / dt
-        self.v_ref += a_ref * dt
-        self.x_ref += self.v_ref * dt
-        ex = self.x_ref - x
-        self._v_int += ex * dt
-        a_des = a_ref + g.kx * ex + g.kv * (self.v_ref - dx) + g.ki * self._v_int
-        lean = max(-g.max_lean, min(g.max_lean, math.atan(a_des / self.gravity)))
-        if g.k_lean > 0.0:  # the integral on the equilibrium lean (module docstring)
-            alpha = min(1.0, g.omega_a * dt)
-            self._a_meas += alpha * ((dx - self._dx_last) / dt - self._a_meas)
-            self._dx_last = dx
-            bias = self.lean_bias + g.k_lean * (math.tan(lean) - self._a_meas / self.gravity) * dt
-            self.lean_bias = max(-g.max_lean_bias, min(g.max_lean_bias, bias))
-            lean += self.lean_bias
-        target = self.q0_eq + lean
-        self._filter(target, out)
+        ``out`` (3 floats) with the pitch reference (q0 [rad], dq0 [rad/s], ddq0 [rad/s^2])."""
+        velocity_tick(self._g, self.dt, self.gravity, float(self.q0_eq), self.state, float(x),
+                      float(dx), float(v_cmd), out)  # fmt: skip
 
     def follow(self, q0_target: float, out: np.ndarray) -> bool:
         """Move the filtered lean towards a pitch ``q0_target`` [rad] (a handover from this loop
         back to a pitch command), filling ``out`` as :meth:`pitch_reference` does; True once
         the lean has arrived (within 0.1 mrad, at under 1 mrad/s)."""
-        self._filter(q0_target, out)
+        lean_filter(self._omega_f, self.dt, self.state, float(q0_target), out)
         return abs(out[0] - q0_target) < 1e-4 and abs(out[1]) < 1e-3
-
-    def _filter(self, target: float, out: np.ndarray) -> None:
-        """One tick of the critically damped lean filter towards ``target`` [rad]."""
-        w, dt = self.gains.omega_f, self.dt
-        lean, dlean = self._lean
-        ddlean = w * w * (target - lean) - 2.0 * w * dlean
-        dlean_new = dlean + ddlean * dt
-        lean_new = lean + dlean_new * dt
-        self._lean[0] = lean_new
-        self._lean[1] = dlean_new
-        out[0] = lean_new
-        out[1] = dlean_new
-        out[2] = ddlean

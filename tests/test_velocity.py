@@ -1,0 +1,89 @@
+"""The velocity-mode outer loop: the compiled tick is the loop's formula, bit for bit."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from twmm_wbc.velocity import VelocityGains, VelocityLoop, velocity_tick
+
+
+class _Oracle:
+    """The loop as plain Python (its formula before it was compiled), the tests' reference."""
+
+    def __init__(self, g: VelocityGains, dt: float, gravity: float):
+        self.g, self.dt, self.gravity = g, dt, gravity
+
+    def reset(self, x, dx, q0, q0_eq):
+        self.q0_eq, self.x_ref, self.v_ref, self.v_int = q0_eq, x, dx, 0.0
+        self.lean, self.dlean, self.bias, self.dx_last, self.a_meas = q0, 0.0, 0.0, dx, 0.0
+
+    def pitch_reference(self, x, dx, v_cmd):
+        g, dt = self.g, self.dt
+        dv = v_cmd - self.v_ref
+        step = g.max_accel * dt
+        a_ref = (max(-step, min(step, dv))) / dt
+        self.v_ref += a_ref * dt
+        self.x_ref += self.v_ref * dt
+        ex = self.x_ref - x
+        self.v_int += ex * dt
+        a_des = a_ref + g.kx * ex + g.kv * (self.v_ref - dx) + g.ki * self.v_int
+        lean = max(-g.max_lean, min(g.max_lean, math.atan(a_des / self.gravity)))
+        if g.k_lean > 0.0:
+            alpha = min(1.0, g.omega_a * dt)
+            self.a_meas += alpha * ((dx - self.dx_last) / dt - self.a_meas)
+            self.dx_last = dx
+            bias = self.bias + g.k_lean * (math.tan(lean) - self.a_meas / self.gravity) * dt
+            self.bias = max(-g.max_lean_bias, min(g.max_lean_bias, bias))
+            lean += self.bias
+        return self.follow(self.q0_eq + lean)
+
+    def follow(self, target):
+        w, dt = self.g.omega_f, self.dt
+        dd = w * w * (target - self.lean) - 2.0 * w * self.dlean
+        self.dlean = self.dlean + dd * dt
+        self.lean = self.lean + self.dlean * dt
+        return self.lean, self.dlean, dd
+
+
+@pytest.mark.parametrize("k_lean", [0.0, 0.7])
+def test_compiled_loop_equals_the_formula_on_random_inputs(k_lean: float) -> None:
+    rng = np.random.default_rng(3)
+    g = VelocityGains(kx=4.0, kv=6.0, ki=0.5, k_lean=k_lean, max_accel=0.8)
+    loop, ref = VelocityLoop(g, 1e-3, 9.81), _Oracle(g, 1e-3, 9.81)
+    loop.reset(0.1, 0.2, 0.03, 0.01)
+    ref.reset(0.1, 0.2, 0.03, 0.01)
+    out = np.zeros(3)
+    for k in range(400):
+        x, dx, v_cmd = rng.normal(0.0, 0.5, 3)
+        if k % 50 == 0:  # the caller moves the equilibrium
+            loop.q0_eq = ref.q0_eq = float(rng.normal(0.0, 0.05))
+        if k % 7 == 3:
+            want = ref.follow(float(x))
+            loop.follow(float(x), out)
+        else:
+            want = ref.pitch_reference(float(x), float(dx), float(v_cmd))
+            loop.pitch_reference(x, dx, v_cmd, out)
+        assert tuple(out) == want
+    assert (loop.x_ref, loop.v_ref, loop.lean_bias) == (ref.x_ref, ref.v_ref, ref.bias)
+    assert k_lean == 0.0 or loop.lean_bias != 0.0
+
+
+def test_kernel_equals_its_python_source() -> None:
+    g = VelocityLoop(VelocityGains(k_lean=0.5), 1e-3, 9.81)
+    a, b = np.zeros(3), np.zeros(3)
+    sa = np.array([0.1, 0.3, 0.01, 0.02, -0.1, 0.003, 0.25, 0.4])
+    sb = sa.copy()
+    velocity_tick(g._g, 1e-3, 9.81, 0.02, sa, 0.12, 0.31, 0.6, a)
+    velocity_tick.py_func(g._g, 1e-3, 9.81, 0.02, sb, 0.12, 0.31, 0.6, b)
+    assert (a == b).all() and (sa == sb).all()
+
+
+def test_follow_reports_arrival() -> None:
+    loop = VelocityLoop(VelocityGains(), 1e-3, 9.81)
+    loop.reset(0.0, 0.0, 0.05, 0.0)
+    out = np.zeros(3)
+    arrived = [loop.follow(0.0, out) for _ in range(3000)]
+    assert not arrived[0] and arrived[-1]
