@@ -172,17 +172,26 @@ class ContactSolver:
             t: the time to report [s]. mu: friction coefficient (None: no slip check).
             fext: Pinocchio's per-joint external forces (planar model's joint ids), or None.
         """
-        r = self.robot
-        ch = r.chart
+        ch = self.robot.chart
         q, v, a = self.q, self.v, self.a
         free_flyer_motion(ch.T, ch.S, ch.lin, ch.rot, c, nu, dnu, self._y, self._qp, self._vp,
                           self._ap, q, v, a)  # fmt: skip
+        return self.solve_twin(q, v, a, tau_pin, t, mu, fext)
+
+    def solve_twin(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, tau_pin: np.ndarray,
+                   t: float = 0.0, mu: float | None = None, fext: list | None = None
+                   ) -> WheelContact:  # fmt: skip
+        """:meth:`solve` from the free-flyer twin's q, v, a of the motion
+        (:func:`free_flyer_motion`; the plant's stepper leaves them); the other arguments as
+        :meth:`solve`."""
+        r = self.robot
+        ch = r.chart
         m, d = r.ff_model, r.ff_data
         rows = pin.rnea(m, d, q, v, a) if fext is None else pin.rnea(m, d, q, v, a, fext)
         o = self._out
         distribute(rows, tau_pin, ch.iv_wheels, ch.iv_pitch, r.R, r.W, o)
         n_r, n_l, fx_r, fy_r, fx_l, fy_l, res = o.tolist()
-        out = WheelContact(t, n_r, n_l, (fx_r, fy_r), (fx_l, fy_l), residual=res)
+        out = WheelContact(t, n_r, n_l, (fx_r, fy_r), (fx_l, fy_l), OK, None, res)
         classify(out, mu)
         return out
 

@@ -211,7 +211,8 @@ class Plant3D:
     @property
     def state(self) -> SpatialState:
         """The current state (a copy)."""
-        return SpatialState.from_arrays(self._c, self._nu)
+        # the state is finite: reset checks it and a step that would not be keeps the old one
+        return SpatialState.trusted(self._c, self._nu)
 
     def state_dict(self) -> dict[str, float]:
         """The current state by every name of docs/conventions.md §9."""
@@ -302,15 +303,23 @@ class Plant3D:
         dyn = self.dynamics
         t0 = self.t
         rk4 = self._rk4
+        forces = bool(dyn.forces)
         try:
-            if dyn.forces:
+            if forces:
                 self.t = rk4.advance(dyn.acceleration, t0, self.dt)
             else:
                 self.t = rk4.advance_free(t0, self.dt)
         except PlantError as exc:
             raise PlantError(f"Plant3D.step at t = {t0:g} s (tau_r = {tr:.3g}, tau_l = "
                              f"{tl:.3g} N m): {exc}") from None  # fmt: skip
-        contact = self._contact(rk4.c_start, rk4.nu_start, rk4.first_accel, t0)
+        if forces:
+            contact = self._contact(rk4.c_start, rk4.nu_start, rk4.first_accel, t0)
+        else:  # the fused step left the free-flyer twin's motion of the step's start
+            contact = self._record(
+                self.contact_solver.solve_twin(
+                    rk4.ff_q, rk4.ff_v, rk4.ff_a, self._held_torque(rk4.nu_start), t0, self.mu
+                )
+            )
         if saturated:
             self.n_saturated += 1
         return StepInfo3D(tr, tl, out, saturated, (sr, sl), sat, contact)
@@ -318,14 +327,21 @@ class Plant3D:
     def _contact(self, c: np.ndarray, nu: np.ndarray, dnu: np.ndarray, t: float) -> WheelContact:
         """The ground forces of the motion (c, nu, dnu) under the held torques; records the
         first contact event."""
-        tau = self._tau_pin
-        if self._damped:  # viscous friction at this state
-            tau = tau - self.dynamics.B * self.robot.chart.v(nu)
         fext = self.dynamics.fext(c, t) if self.dynamics.forces else None
-        contact = self.contact_solver.solve(c, nu, dnu, tau, t, self.mu, fext)
+        tau = self._held_torque(nu)
+        return self._record(self.contact_solver.solve(c, nu, dnu, tau, t, self.mu, fext))
+
+    def _held_torque(self, nu: np.ndarray) -> np.ndarray:
+        """The motor torques per Pinocchio velocity with the viscous friction at rates nu."""
+        if self._damped:
+            return self._tau_pin - self.dynamics.B * self.robot.chart.v(nu)
+        return self._tau_pin
+
+    def _record(self, contact: WheelContact) -> WheelContact:
+        """Keep ``contact`` as the last one, and the first contact event."""
         self.contact = contact
         if contact.status != OK and self.contact_event is None:
-            self.contact_event = ContactEvent(contact.status, t, contact.wheel)
+            self.contact_event = ContactEvent(contact.status, contact.t, contact.wheel)
         return contact
 
     def acceleration(self, tau_r: float, tau_l: float, tau_arm) -> np.ndarray:

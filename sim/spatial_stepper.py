@@ -15,9 +15,11 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from twmm_wbc.chart import _apply
 from twmm_wbc.jit import kernel
 from twmm_wbc.spatial_chart import config_rate
 
+from .contact import free_flyer_state
 from .integrator import with_friction
 from .nonholonomic_rk4 import NonholonomicRK4
 from .spatial_dynamics import SpatialDynamics, pin_state, solve_reduced
@@ -30,7 +32,8 @@ FIRST, MIDDLE, LAST = 0, 1, 2
 def _unpack(f, ib, o):
     """The views of the packed buffers (the layout of :meth:`FusedRK4._pack`)."""
     nc, n, nv, nq, nlin, nrot, nnz, nang = o[0], o[1], o[2], o[3], o[4], o[5], o[6], o[7]
-    p = o[8:]
+    ffnq, ffnv = o[8], o[9]
+    p = o[10:]
     c = f[p[0] : p[0] + nc]
     nu = f[p[1] : p[1] + n]
     cs = f[p[2] : p[2] + nc]
@@ -54,12 +57,16 @@ def _unpack(f, ib, o):
     nu0 = f[p[20] : p[20] + n]
     a0 = f[p[21] : p[21] + n]
     RW = f[p[22] : p[22] + 2]
-    lin = ib[p[23] : p[23] + 2 * nlin].reshape((2, nlin))
-    rot = ib[p[24] : p[24] + 2 * nrot].reshape((2, nrot))
-    s_idx = ib[p[25] : p[25] + 2 * nnz].reshape((2, nnz))
-    angular = ib[p[26] : p[26] + nang]
+    ap = f[p[23] : p[23] + nv]
+    ffq = f[p[24] : p[24] + ffnq]
+    ffv = f[p[25] : p[25] + ffnv]
+    ffa = f[p[26] : p[26] + ffnv]
+    lin = ib[p[27] : p[27] + 2 * nlin].reshape((2, nlin))
+    rot = ib[p[28] : p[28] + 2 * nrot].reshape((2, nrot))
+    s_idx = ib[p[29] : p[29] + 2 * nnz].reshape((2, nnz))
+    angular = ib[p[30] : p[30] + nang]
     return (c, nu, cs, nus, acc_c, acc_nu, dc, a, tau0, tau, Mr, hr, D, T, S, s_val, y, q, v,
-            c0, nu0, a0, RW, lin, rot, s_idx, angular)  # fmt: skip
+            c0, nu0, a0, RW, lin, rot, s_idx, angular, ap, ffq, ffv, ffa)  # fmt: skip
 
 
 @kernel
@@ -78,7 +85,8 @@ def _fused_stage(M, h, f, ib, o, kind, hs, h6, keep):
 
     Solves S^T M S a = tau - S^T h (``FIRST`` first sets tau = tau0 + D nu: the held torque
     may be new), then: ``FIRST`` starts the sums with the step's start state (kept in c0,
-    nu0, a0 when ``keep``), ``MIDDLE`` adds with weight 2 — both move the stage
+    nu0, a0 when ``keep``, with the free-flyer twin's q, v, a of that motion for the ground
+    forces, :func:`~.contact.free_flyer_state`), ``MIDDLE`` adds with weight 2 — both move the stage
     state to (c, nu) + hs (dc, a) — and ``LAST`` adds the last stage and updates (c, nu) by
     h6 times the sums. Each leaves the next stage's torque and Pinocchio q, v in the buffer.
 
@@ -87,7 +95,7 @@ def _fused_stage(M, h, f, ib, o, kind, hs, h6, keep):
         state is then left as it was). Else 0.
     """
     (c, nu, cs, nus, acc_c, acc_nu, dc, a, tau0, tau, Mr, hr, D, T, S, s_val, y, q, v,
-     c0, nu0, a0, RW, lin, rot, s_idx, angular) = _unpack(f, ib, o)  # fmt: skip
+     c0, nu0, a0, RW, lin, rot, s_idx, angular, ap, ffq, ffv, ffa) = _unpack(f, ib, o)  # fmt: skip
     if kind == FIRST:
         with_friction(tau0, D, nu, tau)
     solve_reduced(M, h, s_idx, s_val, tau, Mr, hr, a)
@@ -107,6 +115,9 @@ def _fused_stage(M, h, f, ib, o, kind, hs, h6, keep):
             for i in range(n):
                 nu0[i] = nu[i]
                 a0[i] = a[i]
+            # q, v are still Pinocchio's of (c, nu), this stage's: the twin's motion
+            _apply(S, a, ap)
+            free_flyer_state(q, v, ap, c[2], ffq, ffv, ffa)
     elif kind == MIDDLE:
         config_rate(cs, nus, R, W, dc)
         for i in range(nc):
@@ -154,6 +165,8 @@ class FusedRK4(NonholonomicRK4):
     Attributes:
         c, nu, tau0, c_start, nu_start, first_accel: as the base class (views into the
         buffer: write into them in place).
+        ff_q, ff_v, ff_a: the free-flyer twin's (:func:`~.contact.free_flyer_motion`) q, v, a
+        of the motion (c_start, nu_start, first_accel) after :meth:`advance_free`.
     """
 
     def __init__(self, dynamics: SpatialDynamics, angular, substeps: int = 1,
@@ -185,7 +198,8 @@ class FusedRK4(NonholonomicRK4):
                   ("acc_nu", n), ("dc", nc), ("a", n), ("tau0", n), ("tau", n), ("Mr", n * n),
                   ("hr", n), ("D", n * n), ("T", nv * nc), ("S", nv * n),
                   ("s_val", ch.s_val.size), ("y", nv), ("q", nq), ("v", nv), ("c0", nc),
-                  ("nu0", n), ("a0", n), ("RW", 2)]  # fmt: skip
+                  ("nu0", n), ("a0", n), ("RW", 2), ("ap", nv), ("ffq", r.ff_model.nq),
+                  ("ffv", r.ff_model.nv), ("ffa", r.ff_model.nv)]  # fmt: skip
         lin, rot, s_idx = ch.lin, ch.rot, ch.s_idx
         ints = [("lin", lin.size), ("rot", rot.size), ("s_idx", s_idx.size),
                 ("angular", self.angular.size)]  # fmt: skip
@@ -200,7 +214,8 @@ class FusedRK4(NonholonomicRK4):
             pos += size
         ib = np.zeros(pos, dtype=np.int64)
         self._o = np.array([nc, n, nv, nq, lin.shape[1], rot.shape[1], s_idx.shape[1],
-                            self.angular.size, *starts], dtype=np.int64)  # fmt: skip
+                            self.angular.size, r.ff_model.nq, r.ff_model.nv, *starts],
+                           dtype=np.int64)  # fmt: skip
         view = {}
         for k, (name, size) in enumerate(floats):
             view[name] = f[starts[k] : starts[k] + size]
@@ -220,6 +235,7 @@ class FusedRK4(NonholonomicRK4):
             setattr(self, name, view[name])
         self.c_start, self.nu_start, self.first_accel = view["c0"], view["nu0"], view["a0"]
         self._q, self._v = view["q"], view["v"]
+        self.ff_q, self.ff_v, self.ff_a = view["ffq"], view["ffv"], view["ffa"]
         self._f, self._ib = f, ib
 
     def advance_free(self, t: float, dt: float) -> float:

@@ -92,12 +92,20 @@ class SpatialState:
             cl, nl = c.tolist(), nu.tolist()
             total = sum(cl) + sum(nl)
             if total - total == 0.0:  # all finite (an overflow to inf takes the checked path)
-                out = object.__new__(SpatialState)
-                out.__dict__.update(x=cl[0], y=cl[1], psi=cl[2], q0=cl[3], theta_r=cl[4],
-                                    theta_l=cl[5], q=c[6:].copy(), v=nl[0], dpsi=nl[1],
-                                    dq0=nl[2], dq=nu[3:].copy())  # fmt: skip
-                return out
+                return SpatialState.trusted(c, nu)
         return SpatialState(*c[:6], c[6:].copy(), *nu[:3], nu[3:].copy())
+
+    @staticmethod
+    def trusted(c: np.ndarray, nu: np.ndarray) -> SpatialState:
+        """The state of a chart ``c`` and rates ``nu`` known to be finite float64 vectors of
+        matching sizes (a plant's own state), without :meth:`__post_init__`'s checks: its
+        fields are the Python floats and the copies those checks would make."""
+        out = object.__new__(SpatialState)
+        cl, nl = c.tolist(), nu.tolist()
+        out.__dict__ = {"x": cl[0], "y": cl[1], "psi": cl[2], "q0": cl[3], "theta_r": cl[4],
+                        "theta_l": cl[5], "q": c[6:].copy(), "v": nl[0], "dpsi": nl[1],
+                        "dq0": nl[2], "dq": nu[3:].copy()}  # fmt: skip
+        return out
 
     def as_dict(self, R: float, W: float) -> dict[str, float]:
         """Every name of docs/conventions.md §9 with its value (R, W [m] give the wheel
