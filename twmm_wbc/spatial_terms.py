@@ -40,15 +40,17 @@ def pin_inputs(T, S, lin, rot, y, c, nu, iv_pitch, iv_arm, dynamics, q, v, vrel)
 
 
 @kernel
-def vehicle_cog(c, R, oR, op, com, vcom, acom, pos, vel, drift):
+def vehicle_cog(c, R, oM, com, vcom, acom, pos, vel, drift):
     """The arm CoG's position, velocity and drift in the vehicle frame from the subtree's (in
-    its joint's frame, at placement oR, op in the world)."""
+    its joint's frame, at the placement oM in the world: a 4 x 4 homogeneous matrix, rotation
+    oR and translation op)."""
     cp = math.cos(c[2])
     sp = math.sin(c[2])
+    oR = oM[:3, :3]
     # the world CoM less the axle midpoint, then Rv^T = [[cp, sp, 0], [-sp, cp, 0], [0, 0, 1]]
-    w0 = oR[0, 0] * com[0] + oR[0, 1] * com[1] + oR[0, 2] * com[2] + op[0] - c[0]
-    w1 = oR[1, 0] * com[0] + oR[1, 1] * com[1] + oR[1, 2] * com[2] + op[1] - c[1]
-    w2 = oR[2, 0] * com[0] + oR[2, 1] * com[1] + oR[2, 2] * com[2] + op[2] - R
+    w0 = oR[0, 0] * com[0] + oR[0, 1] * com[1] + oR[0, 2] * com[2] + oM[0, 3] - c[0]
+    w1 = oR[1, 0] * com[0] + oR[1, 1] * com[1] + oR[1, 2] * com[2] + oM[1, 3] - c[1]
+    w2 = oR[2, 0] * com[0] + oR[2, 1] * com[1] + oR[2, 2] * com[2] + oM[2, 3] - R
     pos[0] = cp * w0 + sp * w1
     pos[1] = -sp * w0 + cp * w1
     pos[2] = w2
@@ -75,14 +77,14 @@ def vehicle_jacobian(c, Js, cols, J):
 
 
 @kernel
-def vehicle_terms(c, R, Mf, hf, s_idx, s_val, dynamics, oR, op, com, vcom, acom, Js, cols, M, h,
-                  pos, vel, drift, J):  # fmt: skip
+def vehicle_terms(c, R, Mf, hf, s_idx, s_val, dynamics, oM, com, vcom, acom, Js, cols, M, h, pos,
+                  vel, drift, J):  # fmt: skip
     """One call for the tick's terms after Pinocchio's: the reduced dynamics (with
     ``dynamics``) and the arm CoG in the vehicle frame (:func:`vehicle_cog`,
     :func:`vehicle_jacobian`)."""
     if dynamics:
         _reduce_dynamics(Mf, hf, s_idx, s_val, M, h)
-    vehicle_cog(c, R, oR, op, com, vcom, acom, pos, vel, drift)
+    vehicle_cog(c, R, oM, com, vcom, acom, pos, vel, drift)
     vehicle_jacobian(c, Js, cols, J)
 
 
@@ -146,7 +148,7 @@ class SpatialTerms:
         self.ee_J = np.zeros((6, n1))
         self.ee_dJdq = np.zeros(6)
         self._M0, self._h0 = np.zeros((m.nv, m.nv)), np.zeros(m.nv)  # CRBA, RNEA when unread
-        self._data = None  # the Pinocchio data whose vectors _vecs holds
+        self._data = None  # the Pinocchio data whose entries _vecs holds
         self._vecs: tuple = ()
 
     def update(self, c: np.ndarray, nu: np.ndarray, dynamics: bool, ee: bool = False) -> None:
@@ -162,20 +164,19 @@ class SpatialTerms:
             hf = pin.nonLinearEffects(m, d, q, v)
         else:
             Mf, hf = self._M0, self._h0
-        if d is not self._data:  # Pinocchio's per-joint vectors (live views of d's)
-            self._data = d
-            self._vecs = (d.oMi, d.com, d.vcom, d.acom)
-        oMi, com, vcom, acom = self._vecs
         j1 = self._j1
+        if d is not self._data:  # the placements, and the arm's CoM terms (live views of d's)
+            self._data = d
+            self._vecs = (d.oMi, d.com[j1], d.vcom[j1], d.acom[j1])
+        oMi, com, vcom, acom = self._vecs
         # the Jacobian first: it leaves the subtree CoMs in the world frame, which
         # centerOfMass then puts back in each joint's frame, with their rates
         Js = pin.jacobianSubtreeCenterOfMass(m, d, q, j1)
         pin.centerOfMass(m, d, q, self._vrel, self._a0, True)
-        oMj = oMi[j1]
         cog = self.cog
-        vehicle_terms(c, r.R, Mf, hf, ch.s_idx, ch.s_val, dynamics, oMj.rotation,
-                      oMj.translation, com[j1], vcom[j1], acom[j1], Js, self._cols, self.M,
-                      self.h, cog.pos, cog.vel, cog.dJdq, cog.J)  # fmt: skip
+        vehicle_terms(c, r.R, Mf, hf, ch.s_idx, ch.s_val, dynamics, oMi[j1].homogeneous, com,
+                      vcom, acom, Js, self._cols, self.M, self.h, cog.pos, cog.vel, cog.dJdq,
+                      cog.J)  # fmt: skip
         cog.mass = r.arm_mass
         if ee:
             f = r.ee_frame
