@@ -140,13 +140,14 @@ class Metrics3D:
 def _row(t: float, robot: SpatialRobot, state: SpatialState, tau: tuple,
          contact: WheelContact) -> list[float]:  # fmt: skip
     """One logged row: the state at t, the torques applied from t and the ground forces."""
-    c, nu = state.chart(), state.rates()
-    psi, v, dpsi = c[2], nu[0], nu[1]
-    dr, dl = state.wheel_rates(robot.R, robot.W)
+    s = state
+    psi, v, dpsi = s.psi, s.v, s.dpsi
+    dr, dl = s.wheel_rates(robot.R, robot.W)
     tr, tl, arm = tau
-    return [t, *c[:6].tolist(), *c[6:].tolist(), v, v * math.cos(psi), v * math.sin(psi), dpsi,
-            nu[2], dr, dl, *nu[3:].tolist(), tr, tl, *arm.tolist(), contact.N_r, contact.N_l,
-            *contact.F_r, *contact.F_l, float(CONTACT_CODES[contact.status])]  # fmt: skip
+    return [t, s.x, s.y, psi, s.q0, s.theta_r, s.theta_l, *s.q.tolist(), v, v * math.cos(psi),
+            v * math.sin(psi), dpsi, s.dq0, dr, dl, *s.dq.tolist(), tr, tl, *arm.tolist(),
+            contact.N_r, contact.N_l, *contact.F_r, *contact.F_l,
+            float(CONTACT_CODES[contact.status])]  # fmt: skip
 
 
 def _clipped(plant: Plant3D, tr: float, tl: float, arm) -> tuple[float, float, np.ndarray]:
