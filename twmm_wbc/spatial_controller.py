@@ -44,7 +44,7 @@ from .spatial_state import SpatialState
 from .spatial_terms import SpatialTerms
 from .validation import as_scalar, as_vector, one_of, positive_fields, replace_fields
 from .vdip import vdip_pitch_model
-from .velocity import VelocityGains, VelocityLoop
+from .velocity import DLEAN, LEAN, VelocityGains, VelocityLoop, lean_filter
 from .yaw import YawGains, YawLoop
 
 __all__ = [
@@ -341,7 +341,9 @@ class SpatialWholeBodyController:
         lever = r.model.inertias[r.pitch_id].lever
         self._body_com = (float(lever[0]), float(lever[2]))
         self._eq_key: tuple[float, float, float] | None = None  # _equilibrium_pitch's inputs
-        self._eq_follow = [0.0, 0.0]  # the reference's response to the equilibrium [rad, rad/s]
+        # the pitch reference's response to the equilibrium alone: a lean filter's state
+        self._eq_follow = np.zeros(8)
+        self._eq_out = np.zeros(3)
         self._eq_pitch = 0.0
         # per-tick buffers
         self._terms = SpatialTerms(r)
@@ -426,7 +428,8 @@ class SpatialWholeBodyController:
         if self._task is not None:
             self._task.reset(cog, c[6:])
         self.q0_eq = self._equilibrium_pitch()
-        self._eq_follow[:] = (self.q0_eq, 0.0)
+        self._eq_follow[:] = 0.0
+        self._eq_follow[LEAN] = self.q0_eq
         self._s0 = self.lever * c[3]
         s_c, v_c = self._slow(c, nu)
         self.velocity_loop.reset(s_c, v_c, c[3], self.q0_eq)
@@ -506,7 +509,7 @@ class SpatialWholeBodyController:
         ``c``, ``nu``: the chart and rates (arrays, or the tick's lists of floats)."""
         R, L = self.robot.R, self.lever
         s = R * 0.5 * (c[4] + c[5]) + L * c[3] - self._s0
-        return s, nu[0] + L * (nu[2] - self._eq_follow[1])
+        return s, nu[0] + L * (nu[2] - self._eq_follow[DLEAN])
 
     def _follow_equilibrium(self) -> None:
         """Advance the pitch reference's response to the equilibrium alone: the velocity
@@ -514,12 +517,9 @@ class SpatialWholeBodyController:
         with no lean asked), whose rate :meth:`_slow` discounts. A CoG command whose rate
         starts at once (a sine from t = 0) then ramps the discount in as the reference
         does, rather than stepping the speed fed back."""
-        loop, f = self.velocity_loop, self._eq_follow
-        w, dt = loop.gains.omega_f, self.dt
-        target = loop.q0_eq + 2.0 * loop.dq0_eq / w + loop.ddq0_eq / (w * w)
-        dd = w * w * (target - f[0]) - 2.0 * w * f[1]
-        f[1] += dd * dt
-        f[0] += f[1] * dt
+        loop = self.velocity_loop
+        lean_filter(loop.gains.omega_f, self.dt, self._eq_follow, loop.equilibrium_input(),
+                    self._eq_out)  # fmt: skip
 
     def _equilibrium_rates(self) -> tuple[float, float]:
         """The rate and acceleration of the equilibrium pitch [rad/s, rad/s^2] from the CoG
@@ -547,10 +547,11 @@ class SpatialWholeBodyController:
         if self._task is not None:
             self.q0_eq = loop.q0_eq = self._equilibrium_pitch()
             loop.dq0_eq, loop.ddq0_eq = self._equilibrium_rates()
-            if loop.dq0_eq != 0.0 or loop.ddq0_eq != 0.0 or self._eq_follow[1] != 0.0:
+            f = self._eq_follow
+            if loop.dq0_eq != 0.0 or loop.ddq0_eq != 0.0 or f[DLEAN] != 0.0:
                 self._follow_equilibrium()
             else:  # at rest (the common case): nothing to follow
-                self._eq_follow[0] = loop.q0_eq
+                f[LEAN] = loop.q0_eq
         v_cmd = cmd.v
         if not (type(v_cmd) is float and math.isfinite(v_cmd)):
             v_cmd = as_scalar("command.v", v_cmd)
