@@ -60,7 +60,7 @@ def test_a_shipped_scenario_runs_with_html(tmp_path, capsys, name):
         assert m["cog_err_rms_mm"] < 3.0
         assert np.ptp(cols["x_cog_cmd"]) == pytest.approx(0.048, rel=1e-3)
     else:  # panda-pick: down to the point and back, the CoG targets planned with the reach
-        # measured: 1.99 mm and 1.76 mm RMS on the two points, CoG 0.81 mm, N 0.79 of static
+        # measured: 1.99 mm and 1.77 mm RMS on the two points, CoG 0.81 mm, N 0.79 of static
         down, back = m["ee_windows"]
         assert down["err_rms_mm"] < 10.0 and back["err_rms_mm"] < 10.0, m
         assert m["cog_err_rms_mm"] < 3.0 and m["N_min_share_of_static"] > 0.2, m
@@ -105,7 +105,7 @@ def test_reach_while_driving_meets_the_issue_figures(tmp_path, capsys):
     assert circle["frame"] == "vehicle" and point["frame"] == "world"
     stop = 7.6667  # the speed command reaches 0
     assert point["settled"] == pytest.approx(stop + 1.0)
-    # measured: CoG 1.5 mm, circle 11.9 mm, world point 2.56 mm RMS
+    # measured: CoG 1.51 mm, circle 12.0 mm, world point 2.44 mm RMS
     assert m["cog_err_rms_mm"] < 3.0, m
     assert circle["err_rms_mm"] < 20.0, m
     assert point["err_rms_mm"] < 5.0, m
