@@ -3,14 +3,18 @@
 :class:`~.nonholonomic_rk4.NonholonomicRK4` calls the dynamics as any callable, and a stage
 then costs five calls of small kernels and two of Pinocchio. On arrays of a few numbers a call
 of a compiled kernel costs more in passing its arrays than in its arithmetic, so
-:class:`FusedRK4` keeps every array of a step in one packed buffer: a stage is CRBA, RNEA and
-one kernel that solves the reduced dynamics, takes the RK4 stage, and leaves the next stage's
-Pinocchio configuration, velocity and torque ready. The arithmetic is the same as
-:class:`~.nonholonomic_rk4.NonholonomicRK4` with :meth:`.SpatialDynamics.free_acceleration`
-(tests/test_spatial_stepper.py compares them), which stays the path with external forces.
+:class:`FusedRK4` keeps every array of a step in one packed 2D buffer (each vector a row, each
+matrix a block of rows: its views cost no reshape) beside one of indices, and a stage is CRBA,
+RNEA and one kernel of five arguments that solves the reduced dynamics, takes the RK4 stage,
+and leaves the next stage's Pinocchio configuration, velocity and torque ready. The arithmetic
+is the same as :class:`~.nonholonomic_rk4.NonholonomicRK4` with
+:meth:`.SpatialDynamics.free_acceleration` (tests/test_spatial_stepper.py compares them), which
+stays the path with external forces.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pinocchio as pin
@@ -24,55 +28,66 @@ from .integrator import with_friction
 from .nonholonomic_rk4 import NonholonomicRK4
 from .spatial_dynamics import SpatialDynamics, pin_state, solve_reduced
 
-#: Stage kinds of :func:`_fused_stage`: the first stage, a middle one (weight 2), the last.
-FIRST, MIDDLE, LAST = 0, 1, 2
+#: Stage kinds of :func:`_fused_stage`: the first stage of a step (keeping its start state),
+#: of a later sub-step, the middle ones (half and whole step), the last.
+FIRST_KEEP, FIRST, MIDDLE_HALF, MIDDLE_FULL, LAST = 0, 1, 2, 3, 4
+
+#: The buffer's float rows (vectors) and blocks (matrices), in the order of :func:`_unpack`.
+_FLOAT_ITEMS = ("c", "nu", "cs", "nus", "acc_c", "acc_nu", "dc", "a", "tau0", "tau", "Mr",
+                "hr", "D", "T", "S", "s_val", "y", "q", "v", "c0", "nu0", "a0", "RW", "ap",
+                "ffq", "ffv", "ffa", "hs")  # fmt: skip
+#: The index buffer's rows: the sizes, the float rows' starts, then the index maps.
+_SIZES, _STARTS, _LIN, _ROT, _SIDX, _ANGULAR = 0, 1, 2, 4, 6, 8
 
 
 @kernel
-def _unpack(f, ib, o):
-    """The views of the packed buffers (the layout of :meth:`FusedRK4._pack`)."""
-    nc, n, nv, nq, nlin, nrot, nnz, nang = o[0], o[1], o[2], o[3], o[4], o[5], o[6], o[7]
-    ffnq, ffnv = o[8], o[9]
-    p = o[10:]
-    c = f[p[0] : p[0] + nc]
-    nu = f[p[1] : p[1] + n]
-    cs = f[p[2] : p[2] + nc]
-    nus = f[p[3] : p[3] + n]
-    acc_c = f[p[4] : p[4] + nc]
-    acc_nu = f[p[5] : p[5] + n]
-    dc = f[p[6] : p[6] + nc]
-    a = f[p[7] : p[7] + n]
-    tau0 = f[p[8] : p[8] + n]
-    tau = f[p[9] : p[9] + n]
-    Mr = f[p[10] : p[10] + n * n].reshape((n, n))
-    hr = f[p[11] : p[11] + n]
-    D = f[p[12] : p[12] + n * n].reshape((n, n))
-    T = f[p[13] : p[13] + nv * nc].reshape((nv, nc))
-    S = f[p[14] : p[14] + nv * n].reshape((nv, n))
-    s_val = f[p[15] : p[15] + nnz]
-    y = f[p[16] : p[16] + nv]
-    q = f[p[17] : p[17] + nq]
-    v = f[p[18] : p[18] + nv]
-    c0 = f[p[19] : p[19] + nc]
-    nu0 = f[p[20] : p[20] + n]
-    a0 = f[p[21] : p[21] + n]
-    RW = f[p[22] : p[22] + 2]
-    ap = f[p[23] : p[23] + nv]
-    ffq = f[p[24] : p[24] + ffnq]
-    ffv = f[p[25] : p[25] + ffnv]
-    ffa = f[p[26] : p[26] + ffnv]
-    lin = ib[p[27] : p[27] + 2 * nlin].reshape((2, nlin))
-    rot = ib[p[28] : p[28] + 2 * nrot].reshape((2, nrot))
-    s_idx = ib[p[29] : p[29] + 2 * nnz].reshape((2, nnz))
-    angular = ib[p[30] : p[30] + nang]
+def _unpack(fb, ix):
+    """The views of the packed buffers (the layout of :meth:`FusedRK4._pack`): each vector
+    a row of fb, each matrix a block of its rows, each index map rows of ix (a view of a row or
+    block costs no reshape)."""
+    z, p = ix[_SIZES], ix[_STARTS]
+    nc, n, nv, nq, nlin, nrot, nnz, nang, ffnq, ffnv = (z[0], z[1], z[2], z[3], z[4], z[5],
+                                                        z[6], z[7], z[8], z[9])  # fmt: skip
+    c = fb[p[0], :nc]
+    nu = fb[p[1], :n]
+    cs = fb[p[2], :nc]
+    nus = fb[p[3], :n]
+    acc_c = fb[p[4], :nc]
+    acc_nu = fb[p[5], :n]
+    dc = fb[p[6], :nc]
+    a = fb[p[7], :n]
+    tau0 = fb[p[8], :n]
+    tau = fb[p[9], :n]
+    Mr = fb[p[10] : p[10] + n, :n]
+    hr = fb[p[11], :n]
+    D = fb[p[12] : p[12] + n, :n]
+    T = fb[p[13] : p[13] + nv, :nc]
+    S = fb[p[14] : p[14] + nv, :n]
+    s_val = fb[p[15], :nnz]
+    y = fb[p[16], :nv]
+    q = fb[p[17], :nq]
+    v = fb[p[18], :nv]
+    c0 = fb[p[19], :nc]
+    nu0 = fb[p[20], :n]
+    a0 = fb[p[21], :n]
+    RW = fb[p[22], :2]
+    ap = fb[p[23], :nv]
+    ffq = fb[p[24], :ffnq]
+    ffv = fb[p[25], :ffnv]
+    ffa = fb[p[26], :ffnv]
+    hs = fb[p[27], :3]
+    lin = ix[_LIN : _LIN + 2, :nlin]
+    rot = ix[_ROT : _ROT + 2, :nrot]
+    s_idx = ix[_SIDX : _SIDX + 2, :nnz]
+    angular = ix[_ANGULAR, :nang]
     return (c, nu, cs, nus, acc_c, acc_nu, dc, a, tau0, tau, Mr, hr, D, T, S, s_val, y, q, v,
-            c0, nu0, a0, RW, lin, rot, s_idx, angular, ap, ffq, ffv, ffa)  # fmt: skip
+            c0, nu0, a0, RW, lin, rot, s_idx, angular, ap, ffq, ffv, ffa, hs)  # fmt: skip
 
 
 @kernel
-def _begin(f, ib, o):
+def _begin(fb, ix):
     """Ready the first stage: the torque tau0 + D nu and Pinocchio's q, v of (c, nu)."""
-    u = _unpack(f, ib, o)
+    u = _unpack(fb, ix)
     c, nu, tau0, tau, D = u[0], u[1], u[8], u[9], u[12]
     T, S, y, q, v, lin, rot = u[13], u[14], u[16], u[17], u[18], u[23], u[24]
     with_friction(tau0, D, nu, tau)
@@ -80,28 +95,35 @@ def _begin(f, ib, o):
 
 
 @kernel
-def _fused_stage(M, h, f, ib, o, kind, hs, h6, keep):
+def _fused_stage(M, h, fb, ix, kind):
     """One RK4 stage from Pinocchio's M (upper triangle) and h of the stage state.
 
-    Solves S^T M S a = tau - S^T h (``FIRST`` first sets tau = tau0 + D nu: the held torque
-    may be new), then: ``FIRST`` starts the sums with the step's start state (kept in c0,
-    nu0, a0 when ``keep``, with the free-flyer twin's q, v, a of that motion for the ground
-    forces, :func:`~.contact.free_flyer_state`), ``MIDDLE`` adds with weight 2 — both move the stage
-    state to (c, nu) + hs (dc, a) — and ``LAST`` adds the last stage and updates (c, nu) by
-    h6 times the sums. Each leaves the next stage's torque and Pinocchio q, v in the buffer.
+    Solves S^T M S a = tau - S^T h (a first stage first sets tau = tau0 + D nu: the held
+    torque may be new), then: a first stage starts the sums with the sub-step's start state
+    (``FIRST_KEEP``, the step's first, also keeps it in c0, nu0, a0 with the free-flyer
+    twin's q, v, a of that motion for the ground forces, :func:`~.contact.free_flyer_state`),
+    a middle one adds with weight 2 — both move the stage state to (c, nu) + hs (dc, a), hs
+    the half step (``MIDDLE_HALF`` and the first) or the whole step (``MIDDLE_FULL``) [s] of
+    the buffer's row ``hs`` = (h/2, h, h/6) — and ``LAST`` adds the last stage and updates
+    (c, nu) by h/6 times the sums. Each leaves the next stage's torque and Pinocchio q, v in
+    the buffer.
 
     Returns:
         ``LAST``: the fastest angular rate [rad/s], or NaN when the update is not finite (the
         state is then left as it was). Else 0.
     """
     (c, nu, cs, nus, acc_c, acc_nu, dc, a, tau0, tau, Mr, hr, D, T, S, s_val, y, q, v,
-     c0, nu0, a0, RW, lin, rot, s_idx, angular, ap, ffq, ffv, ffa) = _unpack(f, ib, o)  # fmt: skip
-    if kind == FIRST:
+     c0, nu0, a0, RW, lin, rot, s_idx, angular, ap, ffq, ffv, ffa,
+     hsteps) = _unpack(fb, ix)  # fmt: skip
+    first = kind == FIRST_KEEP or kind == FIRST
+    if first:
         with_friction(tau0, D, nu, tau)
     solve_reduced(M, h, s_idx, s_val, tau, Mr, hr, a)
     R, W = RW[0], RW[1]
+    hs = hsteps[1] if kind == MIDDLE_FULL else hsteps[0]
+    h6 = hsteps[2]
     nc, n = c.shape[0], nu.shape[0]
-    if kind == FIRST:
+    if first:
         config_rate(c, nu, R, W, dc)
         for i in range(nc):
             acc_c[i] = dc[i]
@@ -109,7 +131,7 @@ def _fused_stage(M, h, f, ib, o, kind, hs, h6, keep):
         for i in range(n):
             acc_nu[i] = a[i]
             nus[i] = nu[i] + hs * a[i]
-        if keep:
+        if kind == FIRST_KEEP:
             for i in range(nc):
                 c0[i] = c[i]
             for i in range(n):
@@ -118,7 +140,7 @@ def _fused_stage(M, h, f, ib, o, kind, hs, h6, keep):
             # q, v are still Pinocchio's of (c, nu), this stage's: the twin's motion
             _apply(S, a, ap)
             free_flyer_state(q, v, ap, c[2], ffq, ffv, ffa)
-    elif kind == MIDDLE:
+    elif kind != LAST:
         config_rate(cs, nus, R, W, dc)
         for i in range(nc):
             acc_c[i] += 2.0 * dc[i]
@@ -194,49 +216,46 @@ class FusedRK4(NonholonomicRK4):
     def _pack(self, dyn: SpatialDynamics) -> None:
         r, ch = dyn.robot, dyn.robot.chart
         nc, n, nv, nq = r.nc, r.n, r.model.nv, r.model.nq
-        floats = [("c", nc), ("nu", n), ("cs", nc), ("nus", n), ("acc_c", nc),
-                  ("acc_nu", n), ("dc", nc), ("a", n), ("tau0", n), ("tau", n), ("Mr", n * n),
-                  ("hr", n), ("D", n * n), ("T", nv * nc), ("S", nv * n),
-                  ("s_val", ch.s_val.size), ("y", nv), ("q", nq), ("v", nv), ("c0", nc),
-                  ("nu0", n), ("a0", n), ("RW", 2), ("ap", nv), ("ffq", r.ff_model.nq),
-                  ("ffv", r.ff_model.nv), ("ffa", r.ff_model.nv)]  # fmt: skip
+        # (rows, columns) of each float item, in the order of _FLOAT_ITEMS
+        shapes = {"c": (1, nc), "nu": (1, n), "cs": (1, nc), "nus": (1, n), "acc_c": (1, nc),
+                  "acc_nu": (1, n), "dc": (1, nc), "a": (1, n), "tau0": (1, n), "tau": (1, n),
+                  "Mr": (n, n), "hr": (1, n), "D": (n, n), "T": (nv, nc), "S": (nv, n),
+                  "s_val": (1, ch.s_val.size), "y": (1, nv), "q": (1, nq), "v": (1, nv),
+                  "c0": (1, nc), "nu0": (1, n), "a0": (1, n), "RW": (1, 2), "ap": (1, nv),
+                  "ffq": (1, r.ff_model.nq), "ffv": (1, r.ff_model.nv),
+                  "ffa": (1, r.ff_model.nv), "hs": (1, 3)}  # fmt: skip
+        starts, row = [], 0
+        for name in _FLOAT_ITEMS:
+            starts.append(row)
+            row += shapes[name][0]
+        fb = np.zeros((row, max(cols for _, cols in shapes.values())))
         lin, rot, s_idx = ch.lin, ch.rot, ch.s_idx
-        ints = [("lin", lin.size), ("rot", rot.size), ("s_idx", s_idx.size),
-                ("angular", self.angular.size)]  # fmt: skip
-        starts, pos = [], 0
-        for _, size in floats:
-            starts.append(pos)
-            pos += size
-        f = np.zeros(pos)
-        pos = 0
-        for _, size in ints:
-            starts.append(pos)
-            pos += size
-        ib = np.zeros(pos, dtype=np.int64)
-        self._o = np.array([nc, n, nv, nq, lin.shape[1], rot.shape[1], s_idx.shape[1],
-                            self.angular.size, r.ff_model.nq, r.ff_model.nv, *starts],
-                           dtype=np.int64)  # fmt: skip
+        sizes = [nc, n, nv, nq, lin.shape[1], rot.shape[1], s_idx.shape[1], self.angular.size,
+                 r.ff_model.nq, r.ff_model.nv]  # fmt: skip
+        ix = np.zeros((_ANGULAR + 1, max(len(starts), *sizes[4:8])), dtype=np.int64)
+        ix[_SIZES, : len(sizes)] = sizes
+        ix[_STARTS, : len(starts)] = starts
+        ix[_LIN : _LIN + 2, : lin.shape[1]] = lin
+        ix[_ROT : _ROT + 2, : rot.shape[1]] = rot
+        ix[_SIDX : _SIDX + 2, : s_idx.shape[1]] = s_idx
+        ix[_ANGULAR, : self.angular.size] = self.angular
         view = {}
-        for k, (name, size) in enumerate(floats):
-            view[name] = f[starts[k] : starts[k] + size]
-        for k, (name, size) in enumerate(ints, start=len(floats)):
-            view[name] = ib[starts[k] : starts[k] + size]
-        view["D"][:] = self.D.ravel()
-        view["T"][:] = ch.T.ravel()
-        view["S"][:] = ch.S.ravel()
+        for name, first in zip(_FLOAT_ITEMS, starts, strict=True):
+            rows, cols = shapes[name]
+            view[name] = fb[first, :cols] if rows == 1 else fb[first : first + rows, :cols]
+        view["D"][:] = self.D
+        view["T"][:] = ch.T
+        view["S"][:] = ch.S
         view["s_val"][:] = ch.s_val
         view["RW"][:] = (r.R, r.W)
-        view["lin"][:] = lin.ravel()
-        view["rot"][:] = rot.ravel()
-        view["s_idx"][:] = s_idx.ravel()
-        view["angular"][:] = self.angular
         for name in ("c", "nu", "tau0"):
             view[name][:] = getattr(self, name)
             setattr(self, name, view[name])
         self.c_start, self.nu_start, self.first_accel = view["c0"], view["nu0"], view["a0"]
         self._q, self._v = view["q"], view["v"]
         self.ff_q, self.ff_v, self.ff_a = view["ffq"], view["ffv"], view["ffa"]
-        self._f, self._ib = f, ib
+        self._hsteps, self._h = view["hs"], math.nan
+        self._fb, self._ix = fb, ix
 
     def advance_free(self, t: float, dt: float) -> float:
         """:meth:`advance` with the dynamics without external forces, fused; returns the new
@@ -248,21 +267,25 @@ class FusedRK4(NonholonomicRK4):
         n_sub = self.plan(dt)
         self.last_substeps = n_sub
         h = dt / n_sub
-        h2, h6 = 0.5 * h, h / 6.0
-        m, d, q, v, f, ib, o = self.model, self.data, self._q, self._v, self._f, self._ib, self._o
+        if h != self._h:  # the stage steps the kernel reads
+            self._hsteps[:] = (0.5 * h, h, h / 6.0)
+            self._h = h
+        m, d, q, v, fb, ix = self.model, self.data, self._q, self._v, self._fb, self._ix
         crba, nle, stage = pin.crba, pin.nonLinearEffects, _fused_stage
         start = (self.c.copy(), self.nu.copy(), self._fastest, t) if n_sub > 1 else None
         if not self._staged:  # else the last step's last stage left q, v of (c, nu)
-            _begin(f, ib, o)
+            _begin(fb, ix)
         self._staged = False  # until this step succeeds
-        for k in range(n_sub):
-            stage(crba(m, d, q), nle(m, d, q, v), f, ib, o, FIRST, h2, h6, k == 0)
-            stage(crba(m, d, q), nle(m, d, q, v), f, ib, o, MIDDLE, h2, h6, False)
-            stage(crba(m, d, q), nle(m, d, q, v), f, ib, o, MIDDLE, h, h6, False)
-            fastest = stage(crba(m, d, q), nle(m, d, q, v), f, ib, o, LAST, h, h6, False)
+        first = FIRST_KEEP
+        for _ in range(n_sub):
+            stage(crba(m, d, q), nle(m, d, q, v), fb, ix, first)
+            stage(crba(m, d, q), nle(m, d, q, v), fb, ix, MIDDLE_HALF)
+            stage(crba(m, d, q), nle(m, d, q, v), fb, ix, MIDDLE_FULL)
+            fastest = stage(crba(m, d, q), nle(m, d, q, v), fb, ix, LAST)
             if fastest != fastest:
                 raise self.not_finite(start, t, dt)
             self._fastest = fastest
+            first = FIRST
             t += h
         self._staged = True
         return t

@@ -118,7 +118,7 @@ BENCHMARKS: list[Benchmark] = [
     ),
     *(
         entry
-        for robot in ("paper", "panda")
+        for robot in ("paper", "panda", "z1")
         for entry in (
             Benchmark(
                 f"plant3d_step_{robot}",
