@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.chart import _apply
+from twmm_wbc.chart import _apply_nonzeros
 from twmm_wbc.jit import kernel
 from twmm_wbc.spatial_chart import pin_configuration
 from twmm_wbc.spatial_model import SpatialRobot
@@ -67,11 +67,12 @@ class WheelContact:
 
 
 @kernel
-def free_flyer_motion(T, S, lin, rot, c, nu, dnu, y, qp, vp, ap, q, v, a):
-    """The free-flyer twin's q, v, a of the motion (c, nu, dnu) (through the planar model's)."""
+def free_flyer_motion(T, s_idx, s_val, lin, rot, c, nu, dnu, y, qp, vp, ap, q, v, a):
+    """The free-flyer twin's q, v, a of the motion (c, nu, dnu) (through the planar model's;
+    S by its nonzeros s_idx, s_val)."""
     pin_configuration(T, c, lin, rot, y, qp)
-    _apply(S, nu, vp)
-    _apply(S, dnu, ap)
+    _apply_nonzeros(s_idx, s_val, nu, vp)
+    _apply_nonzeros(s_idx, s_val, dnu, ap)
     free_flyer_state(qp, vp, ap, c[2], q, v, a)
 
 
@@ -174,8 +175,8 @@ class ContactSolver:
         """
         ch = self.robot.chart
         q, v, a = self.q, self.v, self.a
-        free_flyer_motion(ch.T, ch.S, ch.lin, ch.rot, c, nu, dnu, self._y, self._qp, self._vp,
-                          self._ap, q, v, a)  # fmt: skip
+        free_flyer_motion(ch.T, ch.s_idx, ch.s_val, ch.lin, ch.rot, c, nu, dnu, self._y,
+                          self._qp, self._vp, self._ap, q, v, a)  # fmt: skip
         return self.solve_twin(q, v, a, tau_pin, t, mu, fext)
 
     def solve_twin(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, tau_pin: np.ndarray,

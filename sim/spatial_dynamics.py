@@ -15,7 +15,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.chart import _apply, _congruence, _project
+from twmm_wbc.chart import _apply_nonzeros, _congruence, _project
 from twmm_wbc.jit import kernel
 from twmm_wbc.spatial_chart import pin_configuration
 from twmm_wbc.spatial_model import SpatialRobot
@@ -24,10 +24,10 @@ from .wrenches import ExternalWrench, joint_forces
 
 
 @kernel
-def pin_state(T, S, c, nu, lin, rot, y, q, v):
-    """Pinocchio's q of the chart c and v = S nu."""
+def pin_state(T, s_idx, s_val, c, nu, lin, rot, y, q, v):
+    """Pinocchio's q of the chart c and v = S nu (S by its nonzeros s_idx, s_val)."""
     pin_configuration(T, c, lin, rot, y, q)
-    _apply(S, nu, v)
+    _apply_nonzeros(s_idx, s_val, nu, v)
 
 
 @kernel
@@ -91,7 +91,7 @@ class SpatialDynamics:
         self._Mr = np.zeros((robot.n, robot.n))
         self._hr = np.zeros(robot.n)
         self._out = np.zeros(robot.n)
-        self._args = (ch.T, ch.S, ch.lin, ch.rot, ch.s_idx, ch.s_val)
+        self._args = (ch.T, ch.lin, ch.rot, ch.s_idx, ch.s_val)
         self._free = self._free_closure()
 
     def free_acceleration(self, c: np.ndarray, nu: np.ndarray, tau: np.ndarray,
@@ -102,13 +102,13 @@ class SpatialDynamics:
     def _free_closure(self):
         """:meth:`free_acceleration` as a closure over its buffers (the plant's hot path: one
         kernel, CRBA, RNEA, one kernel, and no attribute look-up)."""
-        T, S, lin, rot, s_idx, s_val = self._args
+        T, lin, rot, s_idx, s_val = self._args
         m, d, q, v, y = self.model, self.data, self.q, self.v, self._y
         Mr, hr, out = self._Mr, self._hr, self._out
         crba, nle = pin.crba, pin.nonLinearEffects
 
         def free(c: np.ndarray, nu: np.ndarray, tau: np.ndarray, t: float) -> np.ndarray:
-            pin_state(T, S, c, nu, lin, rot, y, q, v)
+            pin_state(T, s_idx, s_val, c, nu, lin, rot, y, q, v)
             solve_reduced(crba(m, d, q), nle(m, d, q, v), s_idx, s_val, tau, Mr, hr, out)
             return out
 
@@ -120,9 +120,9 @@ class SpatialDynamics:
         fext = self.fext(c, t)
         if fext is None:
             return self.free_acceleration(c, nu, tau, t)
-        T, S, lin, rot, s_idx, s_val = self._args
+        T, lin, rot, s_idx, s_val = self._args
         m, d, q, v = self.model, self.data, self.q, self.v
-        pin_state(T, S, c, nu, lin, rot, self._y, q, v)
+        pin_state(T, s_idx, s_val, c, nu, lin, rot, self._y, q, v)
         M = pin.crba(m, d, q)
         h = pin.rnea(m, d, q, v, self._zero, fext)  # h - sum J^T f
         solve_reduced(M, h, s_idx, s_val, tau, self._Mr, self._hr, self._out)

@@ -19,7 +19,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.chart import _apply
+from twmm_wbc.chart import _apply_nonzeros
 from twmm_wbc.jit import kernel
 from twmm_wbc.spatial_chart import config_rate
 
@@ -34,7 +34,7 @@ FIRST_KEEP, FIRST, MIDDLE_HALF, MIDDLE_FULL, LAST = 0, 1, 2, 3, 4
 
 #: The buffer's float rows (vectors) and blocks (matrices), in the order of :func:`_unpack`.
 _FLOAT_ITEMS = ("c", "nu", "cs", "nus", "acc_c", "acc_nu", "dc", "a", "tau0", "tau", "Mr",
-                "hr", "D", "T", "S", "s_val", "y", "q", "v", "c0", "nu0", "a0", "RW", "ap",
+                "hr", "D", "T", "s_val", "y", "q", "v", "c0", "nu0", "a0", "RW", "ap",
                 "ffq", "ffv", "ffa", "hs")  # fmt: skip
 #: The index buffer's rows: the sizes, the float rows' starts, then the index maps.
 _SIZES, _STARTS, _LIN, _ROT, _SIDX, _ANGULAR = 0, 1, 2, 4, 6, 8
@@ -62,25 +62,24 @@ def _unpack(fb, ix):
     hr = fb[p[11], :n]
     D = fb[p[12] : p[12] + n, :n]
     T = fb[p[13] : p[13] + nv, :nc]
-    S = fb[p[14] : p[14] + nv, :n]
-    s_val = fb[p[15], :nnz]
-    y = fb[p[16], :nv]
-    q = fb[p[17], :nq]
-    v = fb[p[18], :nv]
-    c0 = fb[p[19], :nc]
-    nu0 = fb[p[20], :n]
-    a0 = fb[p[21], :n]
-    RW = fb[p[22], :2]
-    ap = fb[p[23], :nv]
-    ffq = fb[p[24], :ffnq]
-    ffv = fb[p[25], :ffnv]
-    ffa = fb[p[26], :ffnv]
-    hs = fb[p[27], :3]
+    s_val = fb[p[14], :nnz]
+    y = fb[p[15], :nv]
+    q = fb[p[16], :nq]
+    v = fb[p[17], :nv]
+    c0 = fb[p[18], :nc]
+    nu0 = fb[p[19], :n]
+    a0 = fb[p[20], :n]
+    RW = fb[p[21], :2]
+    ap = fb[p[22], :nv]
+    ffq = fb[p[23], :ffnq]
+    ffv = fb[p[24], :ffnv]
+    ffa = fb[p[25], :ffnv]
+    hs = fb[p[26], :3]
     lin = ix[_LIN : _LIN + 2, :nlin]
     rot = ix[_ROT : _ROT + 2, :nrot]
     s_idx = ix[_SIDX : _SIDX + 2, :nnz]
     angular = ix[_ANGULAR, :nang]
-    return (c, nu, cs, nus, acc_c, acc_nu, dc, a, tau0, tau, Mr, hr, D, T, S, s_val, y, q, v,
+    return (c, nu, cs, nus, acc_c, acc_nu, dc, a, tau0, tau, Mr, hr, D, T, s_val, y, q, v,
             c0, nu0, a0, RW, lin, rot, s_idx, angular, ap, ffq, ffv, ffa, hs)  # fmt: skip
 
 
@@ -89,9 +88,9 @@ def _begin(fb, ix):
     """Ready the first stage: the torque tau0 + D nu and Pinocchio's q, v of (c, nu)."""
     u = _unpack(fb, ix)
     c, nu, tau0, tau, D = u[0], u[1], u[8], u[9], u[12]
-    T, S, y, q, v, lin, rot = u[13], u[14], u[16], u[17], u[18], u[23], u[24]
+    T, s_val, y, q, v, lin, rot, s_idx = u[13], u[14], u[15], u[16], u[17], u[22], u[23], u[24]
     with_friction(tau0, D, nu, tau)
-    pin_state(T, S, c, nu, lin, rot, y, q, v)
+    pin_state(T, s_idx, s_val, c, nu, lin, rot, y, q, v)
 
 
 @kernel
@@ -112,7 +111,7 @@ def _fused_stage(M, h, fb, ix, kind):
         ``LAST``: the fastest angular rate [rad/s], or NaN when the update is not finite (the
         state is then left as it was). Else 0.
     """
-    (c, nu, cs, nus, acc_c, acc_nu, dc, a, tau0, tau, Mr, hr, D, T, S, s_val, y, q, v,
+    (c, nu, cs, nus, acc_c, acc_nu, dc, a, tau0, tau, Mr, hr, D, T, s_val, y, q, v,
      c0, nu0, a0, RW, lin, rot, s_idx, angular, ap, ffq, ffv, ffa,
      hsteps) = _unpack(fb, ix)  # fmt: skip
     first = kind == FIRST_KEEP or kind == FIRST
@@ -138,7 +137,7 @@ def _fused_stage(M, h, fb, ix, kind):
                 nu0[i] = nu[i]
                 a0[i] = a[i]
             # q, v are still Pinocchio's of (c, nu), this stage's: the twin's motion
-            _apply(S, a, ap)
+            _apply_nonzeros(s_idx, s_val, a, ap)
             free_flyer_state(q, v, ap, c[2], ffq, ffv, ffa)
     elif kind != LAST:
         config_rate(cs, nus, R, W, dc)
@@ -169,10 +168,10 @@ def _fused_stage(M, h, fb, ix, kind):
         for k in range(angular.shape[0]):
             fastest = max(fastest, abs(nu[angular[k]]))
         with_friction(tau0, D, nu, tau)  # ready for a next sub-step
-        pin_state(T, S, c, nu, lin, rot, y, q, v)
+        pin_state(T, s_idx, s_val, c, nu, lin, rot, y, q, v)
         return fastest
     with_friction(tau0, D, nus, tau)
-    pin_state(T, S, cs, nus, lin, rot, y, q, v)
+    pin_state(T, s_idx, s_val, cs, nus, lin, rot, y, q, v)
     return 0.0
 
 
@@ -219,7 +218,7 @@ class FusedRK4(NonholonomicRK4):
         # (rows, columns) of each float item, in the order of _FLOAT_ITEMS
         shapes = {"c": (1, nc), "nu": (1, n), "cs": (1, nc), "nus": (1, n), "acc_c": (1, nc),
                   "acc_nu": (1, n), "dc": (1, nc), "a": (1, n), "tau0": (1, n), "tau": (1, n),
-                  "Mr": (n, n), "hr": (1, n), "D": (n, n), "T": (nv, nc), "S": (nv, n),
+                  "Mr": (n, n), "hr": (1, n), "D": (n, n), "T": (nv, nc),
                   "s_val": (1, ch.s_val.size), "y": (1, nv), "q": (1, nq), "v": (1, nv),
                   "c0": (1, nc), "nu0": (1, n), "a0": (1, n), "RW": (1, 2), "ap": (1, nv),
                   "ffq": (1, r.ff_model.nq), "ffv": (1, r.ff_model.nv),
@@ -245,7 +244,6 @@ class FusedRK4(NonholonomicRK4):
             view[name] = fb[first, :cols] if rows == 1 else fb[first : first + rows, :cols]
         view["D"][:] = self.D
         view["T"][:] = ch.T
-        view["S"][:] = ch.S
         view["s_val"][:] = ch.s_val
         view["RW"][:] = (r.R, r.W)
         for name in ("c", "nu", "tau0"):

@@ -253,6 +253,20 @@ def _project(b, s_idx, s_val, out):
 
 
 @kernel
+def _apply_nonzeros(s_idx, s_val, x, out):
+    """``out = S x`` over the nonzeros (s_idx, s_val) of S (:func:`nonzeros`, row-major).
+
+    Each row sums the same products in the same order as :func:`_apply` does (its zero
+    products add nothing to a finite sum), so both give the same bits on finite values; this
+    one costs the nonzeros, not the whole S.
+    """
+    for i in range(out.shape[0]):
+        out[i] = 0.0
+    for p in range(s_idx.shape[1]):
+        out[s_idx[0, p]] += s_val[p] * x[s_idx[1, p]]
+
+
+@kernel
 def _reduce_dynamics(M, h, s_idx, s_val, Mr, hr):
     """The reduced dynamics ``Mr = S^T M S`` (M's upper triangle, as CRBA fills it) and
     ``hr = S^T h``."""

@@ -26,7 +26,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from .chart import _apply, _chart_to_q, _columns, nonzeros
+from .chart import _apply, _apply_nonzeros, _chart_to_q, _columns, nonzeros
 from .errors import RobotDescriptionError, TwmmInputError
 from .jit import kernel
 
@@ -110,7 +110,7 @@ class SpatialChart:
     def v(self, nu: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """Pinocchio's velocity ``S nu``."""
         out = np.empty(self.nv) if out is None else out
-        _apply(self.S, nu, out)
+        _apply_nonzeros(self.s_idx, self.s_val, nu, out)
         return out
 
     def rate(self, c: np.ndarray, nu: np.ndarray) -> np.ndarray:
