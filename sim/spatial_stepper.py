@@ -20,13 +20,49 @@ import numpy as np
 import pinocchio as pin
 
 from twmm_wbc.chart import _apply_nonzeros
-from twmm_wbc.jit import kernel
+from twmm_wbc.jit import ENABLED, kernel
 from twmm_wbc.spatial_chart import config_rate
 
 from .contact import free_flyer_state
 from .integrator import with_friction
 from .nonholonomic_rk4 import NonholonomicRK4
 from .spatial_dynamics import SpatialDynamics, pin_state, solve_reduced
+
+
+def _borrow(a: np.ndarray) -> np.ndarray:
+    """``a`` itself; in a compiled kernel, ``a`` without numba's reference counting.
+
+    Every view numba takes of an array increments and, when dropped, decrements the reference
+    count of the array's memory (two atomic operations on one shared counter): the ~30 views
+    of the packed buffers cost more than a stage's arithmetic. Compiled, this returns an
+    array of the same data, shape and strides without a memory record, so its views count
+    nothing. Only for arrays that a kernel's argument keeps alive and whose views do not
+    outlive the call (the stage kernels return floats).
+    """
+    return a
+
+
+if ENABLED:  # the compiled form of _borrow
+    from numba.extending import intrinsic, overload
+
+    @intrinsic
+    def _uncounted(typingctx, arr):
+        """The array ``arr`` without its memory record (see :func:`_borrow`)."""
+
+        def codegen(context, builder, signature, args):
+            aryty = signature.args[0]
+            src = context.make_array(aryty)(context, builder, value=args[0])
+            dst = context.make_array(aryty)(context, builder)
+            context.populate_array(dst, data=src.data, shape=src.shape, strides=src.strides,
+                                   itemsize=src.itemsize, meminfo=None)  # fmt: skip
+            return dst._getvalue()
+
+        return arr(arr), codegen
+
+    @overload(_borrow, jit_options={"cache": True})
+    def _borrow_compiled(a):
+        return lambda a: _uncounted(a)
+
 
 #: Stage kinds of :func:`_fused_stage`: the first stage of a step (keeping its start state),
 #: of a later sub-step, the middle ones (half and whole step), the last.
@@ -44,7 +80,8 @@ _SIZES, _STARTS, _LIN, _ROT, _SIDX, _ANGULAR = 0, 1, 2, 4, 6, 8
 def _unpack(fb, ix):
     """The views of the packed buffers (the layout of :meth:`FusedRK4._pack`): each vector
     a row of fb, each matrix a block of its rows, each index map rows of ix (a view of a row or
-    block costs no reshape)."""
+    block costs no reshape; none of them is reference-counted, :func:`_borrow`)."""
+    fb, ix = _borrow(fb), _borrow(ix)
     z, p = ix[_SIZES], ix[_STARTS]
     nc, n, nv, nq, nlin, nrot, nnz, nang, ffnq, ffnv = (z[0], z[1], z[2], z[3], z[4], z[5],
                                                         z[6], z[7], z[8], z[9])  # fmt: skip
@@ -114,6 +151,7 @@ def _fused_stage(M, h, fb, ix, kind):
     (c, nu, cs, nus, acc_c, acc_nu, dc, a, tau0, tau, Mr, hr, D, T, s_val, y, q, v,
      c0, nu0, a0, RW, lin, rot, s_idx, angular, ap, ffq, ffv, ffa,
      hsteps) = _unpack(fb, ix)  # fmt: skip
+    M, h = _borrow(M), _borrow(h)
     first = kind == FIRST_KEEP or kind == FIRST
     if first:
         with_friction(tau0, D, nu, tau)

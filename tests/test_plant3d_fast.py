@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from spatial_helpers import ROBOTS, spatial_robot
 
 from twmm_wbc.chart import _apply, _apply_nonzeros
+from twmm_wbc.jit import kernel
+from twmm_wbc.sim import spatial_stepper as st
+from twmm_wbc.sim.spatial_dynamics import SpatialDynamics
 
 
 @pytest.mark.parametrize("name", ROBOTS)
@@ -21,3 +25,48 @@ def test_apply_nonzeros_is_the_dense_product(name):
         _apply_nonzeros.py_func(ch.s_idx, ch.s_val, x, py)
         assert np.array_equal(dense, sparse) and np.array_equal(sparse, py)
         assert np.array_equal(np.signbit(dense), np.signbit(sparse))
+
+
+def test_borrow_is_the_same_memory():
+    @kernel
+    def fill(a):
+        b = st._borrow(a)
+        row = b[1, :2]  # a view of the borrowed array writes into a
+        row[0], row[1] = 1.5, -2.5
+        return b.shape[0] * 10 + b.shape[1], b[1, 1]
+
+    a = np.zeros((3, 4))
+    assert fill(a) == (34, -2.5)
+    assert a[1].tolist() == [1.5, -2.5, 0.0, 0.0] and a[[0, 2]].sum() == 0.0
+    assert st._borrow(a) is a  # the plain-Python path
+
+
+@pytest.mark.parametrize("name", ["z1", "panda"])
+def test_fused_stage_compiled_equals_python(name, monkeypatch):
+    """The compiled stage kernels (views through _borrow) write the same bits as their Python
+    source on the same packed buffers."""
+    r = spatial_robot(name)
+    dyn = SpatialDynamics(r, arm_damping=0.03, wheel_damping=0.02)
+    rk = st.FusedRK4(dyn, np.arange(1, r.n), 1, 0.05)
+    rng = np.random.default_rng(11)
+    rk.c[:] = rng.uniform(-0.5, 0.5, r.nc)
+    rk.nu[:] = rng.uniform(-1, 1, r.n)
+    rk.tau0[:] = rng.uniform(-1, 1, r.n)
+    rk._hsteps[:] = (5e-4, 1e-3, 1e-3 / 6)
+    kinds = (st.FIRST_KEEP, st.MIDDLE_HALF, st.MIDDLE_FULL, st.LAST, st.FIRST, st.LAST)
+    m, d, ix, q, v = r.model, r.data, rk._ix, rk._q, rk._v
+    start = rk._fb.copy()
+    # compiled: the plant's path (q, v are views of the buffer, as in advance_free)
+    st._begin(rk._fb, ix)
+    runs = []
+    for kind in kinds:
+        M, h = pin.crba(m, d, q).copy(), pin.nonLinearEffects(m, d, q, v).copy()
+        runs.append((M, h, st._fused_stage(M, h, rk._fb, ix, kind), rk._fb.copy()))
+    # the Python source, unpacking in Python too (the compiled views are not for Python)
+    monkeypatch.setattr(st, "_unpack", getattr(st._unpack, "py_func", st._unpack))
+    py = start
+    getattr(st._begin, "py_func", st._begin)(py, ix)
+    for kind, (M, h, out, fb) in zip(kinds, runs, strict=True):
+        out_py = getattr(st._fused_stage, "py_func", st._fused_stage)(M, h, py, ix, kind)
+        assert out == out_py or (out != out and out_py != out_py)
+        assert np.array_equal(fb, py)
