@@ -66,10 +66,11 @@ class ContactEvent:
 
 @kernel
 def _hold(tau_r, tau_l, tau_arm, wheel_limit, arm_limit, limit, R, W, out_arm, sat_arm,
-          tau0, tau_pin, iv_wheels, iv_arm):  # fmt: skip
+          tau0, tau_pin, iv):  # fmt: skip
     """Clip the torques (when ``limit``), fill the held torque in nu (S^T tau, the motors'
-    reaction on the body included) and per Pinocchio velocity. Returns (tau_r, tau_l,
-    right clipped, left clipped, all finite, any torque clipped)."""
+    reaction on the body included) and per Pinocchio velocity (``iv``: the right and left
+    wheels' then the arm joints' velocity indices). Returns (tau_r, tau_l, right clipped,
+    left clipped, all finite, any torque clipped)."""
     finite = math.isfinite(tau_r) and math.isfinite(tau_l)
     sr = limit and abs(tau_r) > wheel_limit[0]
     sl = limit and abs(tau_l) > wheel_limit[1]
@@ -79,8 +80,8 @@ def _hold(tau_r, tau_l, tau_arm, wheel_limit, arm_limit, limit, R, W, out_arm, s
         tau_l = wheel_limit[1] if tau_l > 0 else -wheel_limit[1]
     for i in range(tau_pin.shape[0]):
         tau_pin[i] = 0.0
-    tau_pin[iv_wheels[0]] = tau_r
-    tau_pin[iv_wheels[1]] = tau_l
+    tau_pin[iv[0]] = tau_r
+    tau_pin[iv[1]] = tau_l
     tau0[0] = (tau_r + tau_l) / R
     tau0[1] = 0.5 * W * (tau_r - tau_l) / R
     tau0[2] = -(tau_r + tau_l)
@@ -95,7 +96,7 @@ def _hold(tau_r, tau_l, tau_arm, wheel_limit, arm_limit, limit, R, W, out_arm, s
             t = arm_limit[i] if t > 0 else -arm_limit[i]
         out_arm[i] = t
         tau0[3 + i] = t
-        tau_pin[iv_arm[i]] = t
+        tau_pin[iv[2 + i]] = t
     return tau_r, tau_l, sr, sl, finite, any_sat
 
 
@@ -163,6 +164,8 @@ class Plant3D:
         self._c, self._nu, self._tau0 = self._rk4.c, self._rk4.nu, self._rk4.tau0
         self._tau_pin = np.zeros(robot.model.nv)
         self._iv_wheels, self._iv_arm = ch.iv_wheels, ch.iv_arm
+        self._iv_held = np.concatenate((ch.iv_wheels, ch.iv_arm))
+        self._q_arm, self._dq_arm = self._c[6:], self._nu[3:]  # views, for state
         self.t = 0.0
         self.n_saturated = 0
         self.contact: WheelContact | None = None
@@ -212,7 +215,7 @@ class Plant3D:
     def state(self) -> SpatialState:
         """The current state (a copy)."""
         # the state is finite: reset checks it and a step that would not be keeps the old one
-        return SpatialState.trusted(self._c, self._nu)
+        return SpatialState.trusted(self._c, self._nu, self._q_arm, self._dq_arm)
 
     def state_dict(self) -> dict[str, float]:
         """The current state by every name of docs/conventions.md §9."""
@@ -274,7 +277,7 @@ class Plant3D:
         sat = np.empty(r.n_arm, dtype=np.bool_)
         res = _hold(float(tau_r), float(tau_l), tau_arm, r.wheel_effort, r.arm_effort,
                     self.limit_torques, r.R, r.W, out, sat, self._tau0, self._tau_pin,
-                    self._iv_wheels, self._iv_arm)  # fmt: skip
+                    self._iv_held)  # fmt: skip
         if not res[4]:
             as_scalar("tau_r", tau_r)
             as_scalar("tau_l", tau_l)

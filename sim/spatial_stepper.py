@@ -292,6 +292,9 @@ class FusedRK4(NonholonomicRK4):
         self.ff_q, self.ff_v, self.ff_a = view["ffq"], view["ffv"], view["ffa"]
         self._hsteps, self._h = view["hs"], math.nan
         self._fb, self._ix = fb, ix
+        #: what advance_free reads, in one attribute
+        self._hot = (self.model, self.data, self._q, self._v, fb, ix, pin.crba,
+                     pin.nonLinearEffects, _fused_stage)  # fmt: skip
 
     def advance_free(self, t: float, dt: float) -> float:
         """:meth:`advance` with the dynamics without external forces, fused; returns the new
@@ -300,14 +303,16 @@ class FusedRK4(NonholonomicRK4):
         Raises:
             PlantError: as :meth:`advance`.
         """
-        n_sub = self.plan(dt)
+        n_sub, msa = self.substeps, self.max_step_angle
+        # plan's test, ceil(w dt / msa) > substeps, without its call when it does not hold
+        if msa is not None and self._fastest * dt / msa > n_sub:
+            n_sub = self.plan(dt)
         self.last_substeps = n_sub
         h = dt / n_sub
         if h != self._h:  # the stage steps the kernel reads
             self._hsteps[:] = (0.5 * h, h, h / 6.0)
             self._h = h
-        m, d, q, v, fb, ix = self.model, self.data, self._q, self._v, self._fb, self._ix
-        crba, nle, stage = pin.crba, pin.nonLinearEffects, _fused_stage
+        m, d, q, v, fb, ix, crba, nle, stage = self._hot
         start = (self.c.copy(), self.nu.copy(), self._fastest, t) if n_sub > 1 else None
         if not self._staged:  # else the last step's last stage left q, v of (c, nu)
             _begin(fb, ix)

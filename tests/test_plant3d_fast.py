@@ -70,3 +70,20 @@ def test_fused_stage_compiled_equals_python(name, monkeypatch):
         out_py = getattr(st._fused_stage, "py_func", st._fused_stage)(M, h, py, ix, kind)
         assert out == out_py or (out != out and out_py != out_py)
         assert np.array_equal(fb, py)
+
+
+def test_trusted_state_from_kept_views_is_the_same_copy():
+    from twmm_wbc.spatial_state import SpatialState
+
+    rng = np.random.default_rng(5)
+    c, nu = rng.normal(size=12), rng.normal(size=9)
+    a = SpatialState.trusted(c, nu)
+    b = SpatialState.trusted(c, nu, c[6:], nu[3:])
+    assert a.__dict__.keys() == b.__dict__.keys()
+    for k, v in a.__dict__.items():
+        assert np.array_equal(v, b.__dict__[k]) and type(v) is type(b.__dict__[k])
+    b.q[0] += 1.0
+    b.dq[0] += 1.0
+    assert b.q[0] != c[6] and b.dq[0] != nu[3]  # copies, not the views
+    ref = SpatialState(*c[:6], c[6:], *nu[:3], nu[3:])
+    assert all(np.array_equal(getattr(ref, k), v) for k, v in a.__dict__.items())

@@ -96,15 +96,22 @@ class SpatialState:
         return SpatialState(*c[:6], c[6:].copy(), *nu[:3], nu[3:].copy())
 
     @staticmethod
-    def trusted(c: np.ndarray, nu: np.ndarray) -> SpatialState:
+    def trusted(c: np.ndarray, nu: np.ndarray, q: np.ndarray | None = None,
+                dq: np.ndarray | None = None) -> SpatialState:  # fmt: skip
         """The state of a chart ``c`` and rates ``nu`` known to be finite float64 vectors of
         matching sizes (a plant's own state), without :meth:`__post_init__`'s checks: its
-        fields are the Python floats and the copies those checks would make."""
+        fields are the Python floats and the copies those checks would make.
+
+        ``q``, ``dq``: the views ``c[6:]`` and ``nu[3:]``, if the caller keeps them (it saves
+        slicing them; the state gets copies either way).
+        """
         out = object.__new__(SpatialState)
         cl, nl = c.tolist(), nu.tolist()
+        q = c[6:].copy() if q is None else q.copy()
+        dq = nu[3:].copy() if dq is None else dq.copy()
         out.__dict__ = {"x": cl[0], "y": cl[1], "psi": cl[2], "q0": cl[3], "theta_r": cl[4],
-                        "theta_l": cl[5], "q": c[6:].copy(), "v": nl[0], "dpsi": nl[1],
-                        "dq0": nl[2], "dq": nu[3:].copy()}  # fmt: skip
+                        "theta_l": cl[5], "q": q, "v": nl[0], "dpsi": nl[1], "dq0": nl[2],
+                        "dq": dq}  # fmt: skip
         return out
 
     def as_dict(self, R: float, W: float) -> dict[str, float]:
