@@ -160,6 +160,9 @@ class ContactSolver:
         self._ap = np.zeros(robot.model.nv)
         self._y = np.zeros(robot.model.nv)
         self._out = np.zeros(7)
+        ch = robot.chart
+        #: what solve_twin reads (the twin's model and data are the robot's, updated in place)
+        self._twin = (m, robot.ff_data, ch.iv_wheels, ch.iv_pitch, robot.R, robot.W, self._out)
 
     def solve(self, c: np.ndarray, nu: np.ndarray, dnu: np.ndarray, tau_pin: np.ndarray,
               t: float = 0.0, mu: float | None = None, fext: list | None = None
@@ -185,12 +188,9 @@ class ContactSolver:
         """:meth:`solve` from the free-flyer twin's q, v, a of the motion
         (:func:`free_flyer_motion`; the plant's stepper leaves them); the other arguments as
         :meth:`solve`."""
-        r = self.robot
-        ch = r.chart
-        m, d = r.ff_model, r.ff_data
+        m, d, iv_wheels, iv_pitch, R, W, o = self._twin
         rows = pin.rnea(m, d, q, v, a) if fext is None else pin.rnea(m, d, q, v, a, fext)
-        o = self._out
-        distribute(rows, tau_pin, ch.iv_wheels, ch.iv_pitch, r.R, r.W, o)
+        distribute(rows, tau_pin, iv_wheels, iv_pitch, R, W, o)
         n_r, n_l, fx_r, fy_r, fx_l, fy_l, res = o.tolist()
         out = WheelContact(t, n_r, n_l, (fx_r, fy_r), (fx_l, fy_l), OK, None, res)
         classify(out, mu)

@@ -165,6 +165,7 @@ class Plant3D:
         self._tau_pin = np.zeros(robot.model.nv)
         self._iv_wheels, self._iv_arm = ch.iv_wheels, ch.iv_arm
         self._iv_held = np.concatenate((ch.iv_wheels, ch.iv_arm))
+        self._n_arm = robot.n_arm
         self._q_arm, self._dq_arm = self._c[6:], self._nu[3:]  # views, for state
         self.t = 0.0
         self.n_saturated = 0
@@ -269,12 +270,12 @@ class Plant3D:
     # ------------------------------------------------------------------ stepping
     def _hold(self, tau_r: float, tau_l: float, tau_arm) -> tuple:
         """Validate and clip the torques into the held torque (kernel :func:`_hold`)."""
-        r = self.robot
+        r, n_arm = self.robot, self._n_arm
         if not (type(tau_arm) is np.ndarray and tau_arm.dtype == np.float64
-                and tau_arm.shape == (r.n_arm,)):  # fmt: skip
-            tau_arm = as_vector("tau_arm", tau_arm, r.n_arm)
-        out = np.empty(r.n_arm)
-        sat = np.empty(r.n_arm, dtype=np.bool_)
+                and tau_arm.shape == (n_arm,)):  # fmt: skip
+            tau_arm = as_vector("tau_arm", tau_arm, n_arm)
+        out = np.empty(n_arm)
+        sat = np.empty(n_arm, dtype=np.bool_)
         res = _hold(float(tau_r), float(tau_l), tau_arm, r.wheel_effort, r.arm_effort,
                     self.limit_torques, r.R, r.W, out, sat, self._tau0, self._tau_pin,
                     self._iv_held)  # fmt: skip
@@ -318,10 +319,9 @@ class Plant3D:
         if forces:
             contact = self._contact(rk4.c_start, rk4.nu_start, rk4.first_accel, t0)
         else:  # the fused step left the free-flyer twin's motion of the step's start
+            tau = self._held_torque(rk4.nu_start) if self._damped else self._tau_pin
             contact = self._record(
-                self.contact_solver.solve_twin(
-                    rk4.ff_q, rk4.ff_v, rk4.ff_a, self._held_torque(rk4.nu_start), t0, self.mu
-                )
+                self.contact_solver.solve_twin(rk4.ff_q, rk4.ff_v, rk4.ff_a, tau, t0, self.mu)
             )
         if saturated:
             self.n_saturated += 1
