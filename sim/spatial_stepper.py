@@ -80,7 +80,8 @@ _SIZES, _STARTS, _LIN, _ROT, _SIDX, _ANGULAR = 0, 1, 2, 4, 6, 8
 def _unpack(fb, ix):
     """The views of the packed buffers (the layout of :meth:`FusedRK4._pack`): each vector
     a row of fb, each matrix a block of its rows, each index map rows of ix (a view of a row or
-    block costs no reshape; none of them is reference-counted, :func:`_borrow`)."""
+    block costs no reshape; none of them is reference-counted, :func:`_borrow`, so this is
+    for kernels only: a compiled call from Python would hand it views it does not own)."""
     fb, ix = _borrow(fb), _borrow(ix)
     z, p = ix[_SIZES], ix[_STARTS]
     nc, n, nv, nq, nlin, nrot, nnz, nang, ffnq, ffnv = (z[0], z[1], z[2], z[3], z[4], z[5],
