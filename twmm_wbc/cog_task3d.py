@@ -195,6 +195,30 @@ def task_tick3(rows, cpos, cvel, cJ, cdJdq, gains, k_post, use_posture, cmd, pos
                      posture, S, work, qn, out)  # fmt: skip
 
 
+@kernel
+def hold_rows(rows, hold, cmd, cog3):
+    """The packed command ``cmd`` (positions, rates, accelerations of the rows) and the
+    (x, y, z) target ``cog3`` [m] of a command with no CoG field set: the held CoG ``hold``,
+    at rest."""
+    m = rows.shape[0]
+    for i in range(m):
+        r = rows[i]
+        cmd[i] = hold[r]
+        cog3[r] = hold[r]
+        cmd[m + i] = 0.0
+        cmd[2 * m + i] = 0.0
+
+
+@kernel
+def lateral_command(cmd, cog3, m, y, dy, ddy):
+    """Override the y row (index 1) of the packed command of ``m`` rows and of ``cog3`` with
+    y [m], its rate [m/s] and acceleration [m/s^2]."""
+    cmd[1] = y
+    cmd[m + 1] = dy
+    cmd[2 * m + 1] = ddy
+    cog3[1] = y
+
+
 def lateral_row_moves(J: np.ndarray, tol: float = 1e-9) -> bool:
     """Whether the arm can move its CoG sideways: the y row of the CoG Jacobian is not zero
     (all arm joints about the pitch axis leave it zero at every posture)."""
@@ -272,6 +296,9 @@ class SpatialCoGTask:
         """Read the command's CoG fields into the packed command; a field of a row the task
         does not have raises. Returns the (x, y, z) target [m]."""
         buf, m, hold, cog3 = self._cmd, self.m, self.hold, self.cog3
+        if self.unset(cmd):  # the common case: no field to check
+            hold_rows(self.rows, hold, buf, cog3)
+            return cog3
         for i, r, names in self._fields:
             x = getattr(cmd, names[0], None)
             dx = getattr(cmd, names[1], None)
@@ -290,11 +317,18 @@ class SpatialCoGTask:
     def set_lateral(self, y: float, dy: float = 0.0, ddy: float = 0.0) -> None:
         """Override this tick's y target [m] with its rate [m/s] and acceleration [m/s^2]
         (the lateral margin's lean; 3 rows only)."""
-        m = self.m
-        self._cmd[1] = y
-        self._cmd[m + 1] = dy
-        self._cmd[2 * m + 1] = ddy
-        self.cog3[1] = y
+        lateral_command(self._cmd, self.cog3, self.m, float(y), float(dy), float(ddy))
+
+    def unset(self, cmd) -> bool:
+        """Whether the command sets none of the CoG fields (of any row; a command without
+        the fields, e.g. a planar :class:`~twmm_wbc.command.Command`, sets none of y's)."""
+        return (getattr(cmd, "x_cog", None) is None and getattr(cmd, "y_cog", None) is None
+                and getattr(cmd, "z_cog", None) is None and getattr(cmd, "dx_cog", None) is None
+                and getattr(cmd, "dy_cog", None) is None
+                and getattr(cmd, "dz_cog", None) is None
+                and getattr(cmd, "ddx_cog", None) is None
+                and getattr(cmd, "ddy_cog", None) is None
+                and getattr(cmd, "ddz_cog", None) is None)  # fmt: skip
 
     def step(self, cog, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Joint accelerations over (q0, arm) [rad/s^2] (a buffer, overwritten next tick).

@@ -23,8 +23,19 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from .jit import kernel
 from .validation import non_negative, positive_fields
+
+#: Indices of the margin's state array (:attr:`LateralMargin.state`): the margin ratio, the
+#: lean filter's lean [m] and rate [m/s], the lean command's acceleration [m/s^2], the y
+#: command [m], the w limit [rad/s] and the held y [m].
+RATIO, Y_LEAN, DY_CMD, DDY_CMD, Y_CMD, W_MAX, Y_HOLD = range(7)
+#: Indices of the margin's parameter array (:attr:`LateralMargin.params`).
+P_R, P_GRAV, P_W, P_CX, P_CZ, P_Y_RANGE, P_OMEGA, P_DT, P_MIN_RATIO, P_LIMIT_W, P_CAN_LEAN = range(
+    11
+)
 
 
 @dataclass(frozen=True)
@@ -83,6 +94,38 @@ def lateral_tick(R, grav, W, body_mass, cx, cz, arm_mass, m, q0, y_arm, z_arm, v
     return ratio, y_lean, dy, ddy, w_max
 
 
+@kernel
+def lateral_update(p, st, body_mass, arm_mass, total_mass, q0, y_arm, z_arm, v, w_ref):
+    """:func:`lateral_tick` on the margin's parameters ``p`` and state ``st`` (in place), at
+    the masses [kg], pitch q0 [rad], arm CoG (y, z) [m], speed v [m/s] and yaw rate
+    reference w_ref [rad/s]. Returns the w limit [rad/s]."""
+    can_lean = p[P_CAN_LEAN] != 0.0
+    ratio, y_lean, dy, ddy, w_max = lateral_tick(
+        p[P_R], p[P_GRAV], p[P_W], body_mass, p[P_CX], p[P_CZ], arm_mass, total_mass, q0, y_arm,
+        z_arm, v, w_ref, can_lean, p[P_Y_RANGE], p[P_OMEGA], p[P_DT], p[P_MIN_RATIO],
+        p[P_LIMIT_W] != 0.0, st[Y_LEAN], st[DY_CMD], st[W_MAX])  # fmt: skip
+    st[RATIO] = ratio
+    st[Y_LEAN] = y_lean
+    st[W_MAX] = w_max
+    if can_lean:
+        st[DY_CMD] = dy
+        st[DDY_CMD] = ddy
+        st[Y_CMD] = st[Y_HOLD] + y_lean
+    return w_max
+
+
+def _state_field(index: int, doc: str) -> property:
+    """A float attribute kept in the state array (index ``index``)."""
+
+    def get(self) -> float:
+        return float(self.state[index])
+
+    def set_(self, value: float) -> None:
+        self.state[index] = value
+
+    return property(get, set_, doc=doc)
+
+
 class LateralMargin:
     """The lean command and the yaw-rate limit of the module docstring.
 
@@ -96,13 +139,31 @@ class LateralMargin:
         self.robot = robot
         lever = robot.model.inertias[robot.pitch_id].lever
         self._body = (float(lever[0]), float(lever[2]))
-        self.y_hold = 0.0
-        self.y_cog_cmd = 0.0
-        self.dy_cog_cmd = self.ddy_cog_cmd = 0.0
-        self.can_lean = False
+        #: the tick's state (indices :data:`RATIO` ... :data:`Y_HOLD`), updated in place
+        self.state = np.zeros(7)
+        #: the parameters the compiled tick reads (indices :data:`P_R` ... :data:`P_CAN_LEAN`)
+        self.params = np.array([robot.R, robot.gravity, robot.W, self._body[0], self._body[1],
+                                gains.y_range, gains.omega, dt, gains.min_ratio,
+                                float(gains.limit_w), 0.0])  # fmt: skip
         self.ratio = 1.0
         self.w_max = math.inf
-        self._y_lean = 0.0
+
+    y_hold = _state_field(Y_HOLD, "The arm CoG's y the lean is about [m].")
+    y_cog_cmd = _state_field(Y_CMD, "The arm CoG's y command [m].")
+    dy_cog_cmd = _state_field(DY_CMD, "Its rate [m/s].")
+    ddy_cog_cmd = _state_field(DDY_CMD, "Its acceleration [m/s^2].")
+    ratio = _state_field(RATIO, "The inner wheel's normal force over its static value.")
+    w_max = _state_field(W_MAX, "The yaw-rate limit [rad/s].")
+    _y_lean = _state_field(Y_LEAN, "The lean filter's lean [m].")
+
+    @property
+    def can_lean(self) -> bool:
+        """Whether the task moves the CoG's y (set by :meth:`reset`)."""
+        return self.params[P_CAN_LEAN] != 0.0
+
+    @can_lean.setter
+    def can_lean(self, value: bool) -> None:
+        self.params[P_CAN_LEAN] = float(bool(value))
 
     def reset(self, cog, can_lean: bool = False, q0: float = 0.0, v: float = 0.0,
               w: float = 0.0) -> None:  # fmt: skip
@@ -141,17 +202,11 @@ class LateralMargin:
         :attr:`dy_cog_cmd`, :attr:`ddy_cog_cmd`), the
         margin of this tick (:attr:`ratio`, at the measured CoG) and the returned w limit
         [rad/s]."""
-        g, r = self.gains, self.robot
-        cx, cz = self._body
-        pos = cog.pos.tolist()
-        self.ratio, self._y_lean, dy, ddy, self.w_max = lateral_tick(
-            r.R, r.gravity, r.W, r.body_mass, cx, cz, r.arm_mass, r.total_mass, float(q0),
-            pos[1], pos[2], float(v), float(w_ref), self.can_lean, g.y_range, g.omega, self.dt,
-            g.min_ratio, g.limit_w, self._y_lean, self.dy_cog_cmd, self.w_max)  # fmt: skip
-        if self.can_lean:
-            self.dy_cog_cmd, self.ddy_cog_cmd = dy, ddy
-            self.y_cog_cmd = self.y_hold + self._y_lean
-        return self.w_max
+        r = self.robot
+        pos = cog.pos
+        return lateral_update(self.params, self.state, r.body_mass, r.arm_mass, r.total_mass,
+                              float(q0), float(pos[1]), float(pos[2]), float(v),
+                              float(w_ref))  # fmt: skip
 
     def log(self) -> dict[str, float]:
         """The margin (inner wheel's N over its static value) and the w limit."""

@@ -28,14 +28,24 @@ import numpy as np
 
 from .balance import BacksteppingBalancer, BalanceGains, backstepping_law
 from .cog_qp3d import SpatialQPCoGTask, default_qp_backend
-from .cog_task3d import TASK_ROWS, SpatialCoGGains, SpatialCoGTask, lateral_row_moves, select_rows
+from .cog_task import REF, check_solvable
+from .cog_task3d import (
+    TASK_ROWS,
+    SpatialCoGGains,
+    SpatialCoGTask,
+    hold_rows,
+    lateral_command,
+    lateral_row_moves,
+    select_rows,
+    task_tick3,
+)
 from .command import Command, Torques
 from .config import ARM_TORQUES
 from .ee_task import EETask, EETaskGains
 from .errors import TwmmError, TwmmInputError
 from .jit import kernel
 from .joint_hold import hold_reference
-from .lateral import LateralGains, LateralMargin
+from .lateral import DDY_CMD, DY_CMD, Y_CMD, LateralGains, LateralMargin, lateral_update
 from .model import cog_equilibrium_pitch, cog_equilibrium_rates
 from .observers import JointDOB, WheelDOB, joint_torques, wheel_nominal_inertia, wheel_torques
 from .pitch_model import ExactPitchModel, VDIPPitchModel
@@ -44,8 +54,16 @@ from .spatial_state import SpatialState
 from .spatial_terms import SpatialTerms
 from .validation import as_scalar, as_vector, one_of, positive_fields, replace_fields
 from .vdip import vdip_pitch_model
-from .velocity import DLEAN, LEAN, VelocityGains, VelocityLoop, lean_filter
-from .yaw import YawGains, YawLoop
+from .velocity import (
+    DLEAN,
+    LEAN,
+    VelocityGains,
+    VelocityLoop,
+    equilibrium_input,
+    lean_filter,
+    velocity_reference,
+)
+from .yaw import W_REF, YawGains, YawLoop, yaw_update
 
 __all__ = [
     "SpatialCommand",
@@ -261,21 +279,137 @@ def vdip_tail(rows, cpos, cvel, cJ, cdJdq, spos, svel, sJ, sdJdq, vparams, m_d, 
     return ddqw, tau_r, tau_l
 
 
+@kernel
+def slow_coordinates(R, L, s0, c, nu, dlean):
+    """The velocity loop's path length and speed [m, m/s] (see
+    :meth:`SpatialWholeBodyController._slow`) from the chart ``c``, rates ``nu``, the lever
+    L [m], the path length at reset s0 [m] and the equilibrium follower's rate dlean
+    [rad/s]."""
+    s = R * 0.5 * (c[4] + c[5]) + L * c[3] - s0
+    return s, nu[0] + L * (nu[2] - dlean)
+
+
+#: Entries of the controller's packed buffer (:attr:`SpatialWholeBodyController._f`), whose
+#: (start, stop) pairs its layout array holds: the constants (indices K_*), the chart, the
+#: rates, (q0, arm), the pitch reference and model, the ID's feed-forward and accelerations,
+#: the equilibrium follower, the sagittal CoG terms and rates, the joint DOB's nominal; then
+#: the parts' arrays the buffer holds for them (their attributes are views of it): the arm
+#: CoG terms and M, h (SpatialTerms), the lateral margin's parameters and state, the CoG
+#: task's gains, command, row buffers, weights, damping, posture, work rows, null-space term,
+#: solution, held CoG and (x, y, z) command, the velocity loop's gains and state, the heading
+#: loop's, the VDIP's parameters and J_qd, the balancer's gains and state, the arm's effort.
+(F_CONST, F_C, F_NU, F_Q, F_REF, F_PM, F_TAU_FF, F_DDNU, F_EQ_FOLLOW, F_EQ_OUT, F_SPOS, F_SVEL,
+ F_SJ, F_SDJDQ, F_SVR, F_NOMINAL, A_CPOS, A_CVEL, A_CJ, A_CDJDQ, A_M, A_H, A_LATP, A_LATS,
+ A_TGAINS, A_TCMD, A_TPOS, A_TVEL, A_TJ, A_TDJDQ, A_WINV, A_KNV, A_POSTURE, A_WORK, A_QN,
+ A_QOUT, A_HOLD, A_COG3, A_VG, A_VST, A_YG, A_YST, A_VPARAMS, A_JQD, A_BGAINS, A_BSTATE,
+ A_EFFORT) = range(47)  # fmt: skip
+#: The constants of the packed buffer: R, W, gravity [m/s^2], dt [s], the lever L [m], s0 [m],
+#: the wheel torque limit [N m], arm_torque "id" (1/0), the CoG task's posture stiffness
+#: [1/s^2] and whether it uses it (1/0), the task has the y row (1/0).
+K_R, K_W, K_GRAV, K_DT, K_LEVER, K_S0, K_WLIM, K_USE_ID, K_POST, K_USE_POST, K_Y_ROW = range(11)
+
+
+@kernel
+def _entry(F, lay, k):
+    """Entry ``k`` of a packed buffer ``F`` with the layout ``lay`` (a view)."""
+    return F[lay[2 * k] : lay[2 * k + 1]]
+
+
+@kernel
+def spatial_tail(F, lay, rows, wS, wheel_S, jS, bdt, body_mass, arm_mass, total_mass,
+                 hold_cmd, lean_cmd, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd,
+                 tau_arm):  # fmt: skip
+    """The common tick of the controller after the model terms, in one call: the lateral
+    margin (:func:`~twmm_wbc.lateral.lateral_update`), the CoG task's command (with
+    ``hold_cmd`` the held CoG, :func:`~twmm_wbc.cog_task3d.hold_rows`; with ``lean_cmd`` the
+    margin's y, :func:`~twmm_wbc.cog_task3d.lateral_command`) and tick
+    (:func:`~twmm_wbc.cog_task3d.task_tick3`), with ``velocity_mode`` the equilibrium
+    follower and the velocity loop (:func:`~twmm_wbc.velocity.velocity_reference`; else the
+    pitch reference in the buffer is the command's) at the commanded speed v_cmd [m/s]
+    about the equilibrium pitch q0_eq [rad] with its rates [rad/s, rad/s^2], the heading loop
+    at the commanded yaw rate w_cmd [rad/s]
+    (:func:`~twmm_wbc.yaw.yaw_update`) and :func:`vdip_tail`. Returns (ddqw [rad/s^2],
+    tau_r, tau_l [N m], dw_ref [rad/s^2], V, det); with det not above 1e-18 (a singular
+    task, which the caller raises) it stops after the task.
+
+    ``F``, ``lay``: the packed buffer and its layout (entries F_*, A_*); rows: the task's;
+    wS, wheel_S, jS: the workspace, wheel and joint DOBs' states; bdt: the balancer's dt [s];
+    the masses of the body, the arm, the robot [kg]; tau_arm: out, the arm torques [N m]."""
+    c = _entry(F, lay, F_C)
+    nu = _entry(F, lay, F_NU)
+    q = _entry(F, lay, F_Q)
+    n1 = q.shape[0]
+    m = rows.shape[0]
+    cpos = _entry(F, lay, A_CPOS)
+    cvel = _entry(F, lay, A_CVEL)
+    cJ = _entry(F, lay, A_CJ).reshape((3, n1))
+    cdJdq = _entry(F, lay, A_CDJDQ)
+    lat_s = _entry(F, lay, A_LATS)
+    tcmd = _entry(F, lay, A_TCMD)
+    cog3 = _entry(F, lay, A_COG3)
+    yst = _entry(F, lay, A_YST)
+    qout = _entry(F, lay, A_QOUT)
+    K = _entry(F, lay, F_CONST)
+    c = _entry(F, lay, F_C)
+    nu = _entry(F, lay, F_NU)
+    q = _entry(F, lay, F_Q)
+    ref = _entry(F, lay, F_REF)
+    pm = _entry(F, lay, F_PM)
+    eq_follow = _entry(F, lay, F_EQ_FOLLOW)
+    R = K[K_R]
+    q0 = c[3]
+    w_max = lateral_update(_entry(F, lay, A_LATP), lat_s, body_mass, arm_mass, total_mass, q0,
+                           cpos[1], cpos[2], nu[0], yst[W_REF])  # fmt: skip
+    if hold_cmd:
+        hold_rows(rows, _entry(F, lay, A_HOLD), tcmd, cog3)
+    if lean_cmd:
+        lateral_command(tcmd, cog3, m, lat_s[Y_CMD], lat_s[DY_CMD], lat_s[DDY_CMD])
+    V, det = task_tick3(
+        rows, cpos, cvel, cJ, cdJdq, _entry(F, lay, A_TGAINS), K[K_POST], K[K_USE_POST] != 0.0,
+        tcmd, _entry(F, lay, A_TPOS), _entry(F, lay, A_TVEL),
+        _entry(F, lay, A_TJ).reshape((m, n1)), _entry(F, lay, A_TDJDQ), q, nu[2:],
+        _entry(F, lay, A_WINV), _entry(F, lay, A_KNV), _entry(F, lay, A_POSTURE), wS,
+        _entry(F, lay, A_WORK).reshape((3, m)), _entry(F, lay, A_QN), qout)  # fmt: skip
+    if not det > 1e-18:
+        return 0.0, 0.0, 0.0, 0.0, V, det
+    ddq_arm = qout[1:]
+    if velocity_mode:
+        vg = _entry(F, lay, A_VG)
+        dt = K[K_DT]
+        if dq0_eq != 0.0 or ddq0_eq != 0.0 or eq_follow[DLEAN] != 0.0:
+            lean_filter(vg[3], dt, eq_follow, equilibrium_input(q0_eq, dq0_eq, ddq0_eq, vg[3]),
+                        _entry(F, lay, F_EQ_OUT))  # fmt: skip
+        else:  # at rest (the common case): nothing to follow
+            eq_follow[LEAN] = q0_eq
+        s, v = slow_coordinates(R, K[K_LEVER], K[K_S0], c, nu, eq_follow[DLEAN])
+        velocity_reference(vg, dt, K[K_GRAV], q0_eq, dq0_eq, ddq0_eq, _entry(F, lay, A_VST), s,
+                           v, v_cmd, ref)  # fmt: skip
+    dw = yaw_update(_entry(F, lay, A_YG), yst, c[2], nu[1], w_cmd, w_max)
+    nn = nu.shape[0]
+    ddqw, tau_r, tau_l = vdip_tail(
+        _XZ, cpos, cvel, cJ, cdJdq, _entry(F, lay, F_SPOS), _entry(F, lay, F_SVEL),
+        _entry(F, lay, F_SJ).reshape((2, n1)), _entry(F, lay, F_SDJDQ),
+        _entry(F, lay, A_VPARAMS), arm_mass, q0, nu[2], _entry(F, lay, F_SVR)[1:], ddq_arm,
+        _entry(F, lay, A_JQD), pm, _entry(F, lay, A_BGAINS), bdt, _entry(F, lay, A_BSTATE), ref,
+        R, K[K_W], dw, nu[0], nu[1], K[K_WLIM], wheel_S, K[K_USE_ID] != 0.0,
+        _entry(F, lay, A_M).reshape((nn, nn)), _entry(F, lay, A_H), _entry(F, lay, F_NOMINAL),
+        _entry(F, lay, F_DDNU), _entry(F, lay, F_TAU_FF), jS, nu[3:], _entry(F, lay, A_EFFORT),
+        tau_arm)  # fmt: skip
+    return ddqw, tau_r, tau_l, dw, V, det
+
+
 class _SagittalTerms:
     """The planar pitch-model sources' view of a 3D tick: ``cog`` (pos, J, mass of the x, z
     rows), ``vr`` (theta_w rate, dq0, dq), and M, h over (theta_w, q0, arm)."""
 
     class _CoG:
-        def __init__(self, n1: int, mass: float):
-            self.pos = np.zeros(2)
-            self.vel = np.zeros(2)
-            self.J = np.zeros((2, n1))
-            self.dJdq = np.zeros(2)
+        def __init__(self, mass: float, pos, vel, J, dJdq):
+            self.pos, self.vel, self.J, self.dJdq = pos, vel, J, dJdq
             self.mass = mass
 
-    def __init__(self, n_arm: int, mass: float):
-        self.cog = self._CoG(1 + n_arm, mass)
-        self.vr = np.zeros(2 + n_arm)
+    def __init__(self, n_arm: int, mass: float, pos, vel, J, dJdq, vr):
+        self.cog = self._CoG(mass, pos, vel, J, dJdq)
+        self.vr = vr
         self.qr = np.zeros(2 + n_arm)
         self.M = np.zeros((2 + n_arm, 2 + n_arm))
         self.h = np.zeros(2 + n_arm)
@@ -342,17 +476,35 @@ class SpatialWholeBodyController:
         self._body_com = (float(lever[0]), float(lever[2]))
         self._eq_key: tuple[float, float, float] | None = None  # _equilibrium_pitch's inputs
         # the pitch reference's response to the equilibrium alone: a lean filter's state
-        self._eq_follow = np.zeros(8)
-        self._eq_out = np.zeros(3)
         self._eq_pitch = 0.0
-        # per-tick buffers
+        #: the common tick is one call (spatial_tail): the "cog" task, the VDIP, backstepping
+        self._fused = (type(self._task) is SpatialCoGTask and type(self.pitch_model) is
+                       VDIPPitchModel and type(self.balancer) is BacksteppingBalancer)  # fmt: skip
         self._terms = SpatialTerms(r)
-        self._sag = _SagittalTerms(n, r.arm_mass)
-        self._q = np.zeros(1 + n)  # (q0, arm)
-        self._ref = np.zeros(3)
-        self._pm = np.zeros(3)
-        self._tau_ff = np.zeros(n)
-        self._ddnu = np.zeros(r.n)
+        # per-tick buffers: one packed array (entries F_*, A_*, see spatial_tail) and its views
+        shapes = [(11,), (r.nc,), (r.n,), (1 + n,), (3,), (3,), (n,), (r.n,), (8,), (3,), (2,),
+                  (2,), (2, 1 + n), (2,), (2 + n,), (n,)]  # fmt: skip
+        adopted = self._adopted() if self._fused else []
+        shapes += [getattr(obj, name).shape for obj, name in adopted]
+        sizes = [int(np.prod(sh)) for sh in shapes]
+        stops = np.cumsum(sizes)
+        self._lay = np.ravel(np.column_stack((stops - sizes, stops))).astype(np.int64)
+        self._f = np.zeros(int(stops[-1]))
+        v = [self._f[stops[k] - sizes[k] : stops[k]].reshape(shapes[k]) for k in range(len(sizes))]
+        for k, (obj, name) in enumerate(adopted, start=len(shapes) - len(adopted)):
+            v[k][...] = getattr(obj, name)  # the part's array, now a view of the buffer
+            setattr(obj, name, v[k])
+        if self._fused:
+            self._task.x_ddot_ref = self._task._work[REF]  # (a view of the adopted rows)
+        self._const = v[F_CONST]
+        self._sag = _SagittalTerms(n, r.arm_mass, v[F_SPOS], v[F_SVEL], v[F_SJ], v[F_SDJDQ],
+                                   v[F_SVR])  # fmt: skip
+        self._q = v[F_Q]  # (q0, arm)
+        self._ref = v[F_REF]
+        self._pm = v[F_PM]
+        self._tau_ff = v[F_TAU_FF]
+        self._ddnu = v[F_DDNU]
+        self.arm_nominal = v[F_NOMINAL]
         self._posture = np.zeros(n)
         self._hold_out = np.zeros(1 + n)
         self._default_cmd = SpatialCommand()
@@ -363,14 +515,28 @@ class SpatialWholeBodyController:
         self._ddqw = 0.0
         self._dw = 0.0
         self._w_cmd = 0.0
-        self._c = np.zeros(r.nc)
-        self._nu = np.zeros(r.n)
+        self._c, self._nu = v[F_C], v[F_NU]
+        self._eq_follow, self._eq_out = v[F_EQ_FOLLOW], v[F_EQ_OUT]
         self._nu_task, self._nu_arm = self._nu[2:], self._nu[3:]  # views: (dq0, dq), dq
         self._sag_dq = self._sag.vr[1:]  # the VDIP's rates (dq0, dq), a view
         self._use_id = c.arm_torque == "id"
         if self._qp:  # torque bounds by the joint DOB's model, with the ID's feed-forward
             self._task.attach_joint_observer(self.joint_dob, r.arm_effort,
                                              self._tau_ff if self._use_id else None)  # fmt: skip
+
+    def _adopted(self) -> list[tuple[object, str]]:
+        """The parts' arrays :func:`spatial_tail` reads from the packed buffer (entries
+        A_CPOS ... A_EFFORT, in order), as (owner, attribute)."""
+        cog, t = self._terms.cog, self._task
+        return [(cog, "pos"), (cog, "vel"), (cog, "J"), (cog, "dJdq"), (self._terms, "M"),
+                (self._terms, "h"), (self.lateral, "params"), (self.lateral, "state"),
+                (t, "_gains"), (t, "_cmd"), (t, "_pos"), (t, "_vel"), (t, "_J"), (t, "_dJdq"),
+                (t, "w_inv"), (t, "knv"), (t, "posture"), (t, "_work"), (t, "_qn"), (t, "_out"),
+                (t, "hold"), (t, "cog3"), (self.velocity_loop, "_g"),
+                (self.velocity_loop, "state"), (self.yaw_loop, "params"),
+                (self.yaw_loop, "state"), (self.pitch_model, "_params"),
+                (self.pitch_model, "_J_qd"), (self.balancer, "_gains"),
+                (self.balancer, "state"), (self.joint_dob, "effort")]  # fmt: skip
 
     def _task_rows(self, choice: str) -> tuple[int, ...]:
         """The CoG task's rows: (0, 2) or (0, 1, 2), "auto" from the arm's y row."""
@@ -416,7 +582,7 @@ class SpatialWholeBodyController:
         rot = M[1, 1] * (2.0 * r.R / r.W) ** 2
         self.wheel_dob.dob.set_nominal([j_eff, rot])
         self.wheel_nominal = (j_eff, rot)
-        self.arm_nominal = np.diag(M)[3:].copy()
+        self.arm_nominal[:] = np.diag(M)[3:]
         self.joint_dob.set_nominal(self.arm_nominal)
         dr, dl = meas.wheel_rates(r.R, r.W)
         self.wheel_dob.dob.reset([0.5 * (dr + dl), 0.5 * (dr - dl)])
@@ -438,6 +604,17 @@ class SpatialWholeBodyController:
         self.lateral.reset(cog, can_lean, c[3], nu[0], nu[1])
         if can_lean:  # the CoG task holds the y the lean starts from
             self._task.hold[1] = self.lateral.y_hold
+        k = self._const
+        k[K_R], k[K_W], k[K_GRAV], k[K_DT] = r.R, r.W, r.gravity, self.dt
+        k[K_LEVER], k[K_S0], k[K_WLIM] = self.lever, self._s0, self._wheel_limit
+        k[K_USE_ID] = float(self._use_id)
+        if self._task is not None:
+            k[K_POST] = self._task.gains.k_posture
+            k[K_USE_POST] = float(self._task._use_posture)
+        if self._fused:  # spatial_tail's arrays besides the packed buffer
+            t = self._task
+            self._tail_args = (self._f, self._lay, t.rows, t.wdob.state, self.wheel_dob.dob.state,
+                               self.joint_dob.state, self.balancer.dt)  # fmt: skip
         self.fallen = False
         self._ready = True
         self._log = {}
@@ -463,12 +640,13 @@ class SpatialWholeBodyController:
             xi = (-g0 - math.copysign(g.K, -g0)) / (g.c2 * g.lam)
         self.balancer.xi = xi
 
-    def _equilibrium_pitch(self) -> float:
-        """The pitch that balances with zero wheel torque at the arm's current command."""
+    def _equilibrium_pitch(self, x: float | None = None) -> float:
+        """The pitch that balances with zero wheel torque at the arm's current command (its
+        CoG x [m] ``x``, default the task's of this tick)."""
         r = self.robot
         if self._task is None:
             return r.static_equilibrium_pitch(self._posture)
-        key = (float(self._task.cog3[0]), r.body_mass, r.arm_mass)
+        key = (float(self._task.cog3[0]) if x is None else x, r.body_mass, r.arm_mass)
         if key != self._eq_key:  # the x command or a payload moved: recompute
             self._eq_key = key
             self._eq_pitch = cog_equilibrium_pitch(key[1], self._body_com, key[2], key[0])
@@ -507,9 +685,8 @@ class SpatialWholeBodyController:
         error on the reach-while-driving circle).
 
         ``c``, ``nu``: the chart and rates (arrays, or the tick's lists of floats)."""
-        R, L = self.robot.R, self.lever
-        s = R * 0.5 * (c[4] + c[5]) + L * c[3] - self._s0
-        return s, nu[0] + L * (nu[2] - self._eq_follow[DLEAN])
+        return slow_coordinates(self.robot.R, self.lever, self._s0, c, nu,
+                                float(self._eq_follow[DLEAN]))  # fmt: skip
 
     def _follow_equilibrium(self) -> None:
         """Advance the pitch reference's response to the equilibrium alone: the velocity
@@ -518,8 +695,8 @@ class SpatialWholeBodyController:
         starts at once (a sine from t = 0) then ramps the discount in as the reference
         does, rather than stepping the speed fed back."""
         loop = self.velocity_loop
-        lean_filter(loop.gains.omega_f, self.dt, self._eq_follow, loop.equilibrium_input(),
-                    self._eq_out)  # fmt: skip
+        lean_filter(float(loop.gains.omega_f), self.dt, self._eq_follow,
+                    loop.equilibrium_input(), self._eq_out)  # fmt: skip
 
     def _equilibrium_rates(self) -> tuple[float, float]:
         """The rate and acceleration of the equilibrium pitch [rad/s, rad/s^2] from the CoG
@@ -555,7 +732,7 @@ class SpatialWholeBodyController:
         v_cmd = cmd.v
         if not (type(v_cmd) is float and math.isfinite(v_cmd)):
             v_cmd = as_scalar("command.v", v_cmd)
-        s, v = self._slow(c, nu)
+        s, v = self._slow(self._c, self._nu)
         loop.pitch_reference(s, v, v_cmd, ref)
 
     def step(self, meas: SpatialState, cmd: Command | None = None) -> Torques:
@@ -572,16 +749,19 @@ class SpatialWholeBodyController:
         else:
             self._check_command(cmd)
         c, nu = self._load(meas)
-        cl, nl = c.tolist(), nu.tolist()  # the scalars as Python floats (faster arithmetic)
-        q0, dq0 = cl[3], nl[2]
+        q0 = float(c[3])
         if self.fallen or abs(q0) > cfg.fall_limit:
             self.fallen = True
             self._log = {"fallen": 1.0}
             return Torques(0.0, 0.0, 0.0, np.zeros(self.n_arm))
-        sag = self._sag
-        terms = self._terms
         ee = self.ee_task
         with_ee = ee is not None and ee.active
+        if self._fused and not with_ee:
+            return self._fused_step(cmd, c, nu)
+        cl, nl = c.tolist(), nu.tolist()  # the scalars as Python floats (faster arithmetic)
+        dq0 = nl[2]
+        sag = self._sag
+        terms = self._terms
         terms.update(c, nu, self._need_dynamics, with_ee)
         cog, M, h = terms.cog, terms.M, terms.h
         if self._need_dynamics and type(self.pitch_model) is not VDIPPitchModel:
@@ -655,6 +835,53 @@ class SpatialWholeBodyController:
         self.joint_dob.torques(self._nu_arm, ddq_arm, tau_ff, tau_arm)
         self._ddqw, self._dw = ddqw, dw
         self._cog_pos = cog.pos
+        self._log = None
+        return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
+
+    def _fused_step(self, cmd: Command, c: np.ndarray, nu: np.ndarray) -> Torques:
+        """The common tick (the "cog" task, no end-effector target, the VDIP and the
+        backstepping balancer): the model terms, the command's checks, then one
+        :func:`spatial_tail` call."""
+        self._terms.update(c, nu, self._need_dynamics, False)
+        w_cmd = cmd.w
+        if w_cmd is None:
+            w_cmd = 0.0
+        elif not (type(w_cmd) is float and math.isfinite(w_cmd)):
+            w_cmd = as_scalar("command.w", w_cmd)
+        task = self._task
+        hold_cmd = task.unset(cmd)
+        if not hold_cmd:
+            task.set_command(cmd)
+        lean_cmd = self._y_row and getattr(cmd, "y_cog", None) is None
+        v_cmd = cmd.v
+        r = self.robot
+        velocity_mode = v_cmd is not None
+        if velocity_mode:
+            if not (type(v_cmd) is float and math.isfinite(v_cmd)):
+                v_cmd = as_scalar("command.v", v_cmd)
+            loop = self.velocity_loop
+            if hold_cmd:  # the held CoG, at rest
+                q0_eq = self._equilibrium_pitch(float(task.hold[0]))
+                dq0_eq = ddq0_eq = 0.0
+            else:
+                q0_eq = self._equilibrium_pitch()
+                dq0_eq, ddq0_eq = self._equilibrium_rates()
+            self.q0_eq = loop.q0_eq = q0_eq
+            loop.dq0_eq, loop.ddq0_eq = dq0_eq, ddq0_eq
+        else:
+            self._pitch_reference(cmd, c, nu)
+            v_cmd = q0_eq = dq0_eq = ddq0_eq = 0.0
+        tau_arm = np.empty(self.n_arm)
+        arm_mass = r.arm_mass
+        ddqw, tau_r, tau_l, dw, V, det = spatial_tail(
+            *self._tail_args, r.body_mass, arm_mass, r.total_mass, hold_cmd, lean_cmd,
+            velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm)  # fmt: skip
+        task.V = V
+        check_solvable(det)
+        self._w_cmd = w_cmd
+        self._sag.cog.mass = arm_mass
+        self._ddqw, self._dw = ddqw, dw
+        self._cog_pos = self._terms.cog.pos
         self._log = None
         return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
 

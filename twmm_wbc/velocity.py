@@ -123,6 +123,26 @@ def velocity_tick(g, dt, gravity, q0_eq, ff, st, x, dx, v_cmd, out):
     lean_filter(omega_f, dt, st, target, out)
 
 
+@kernel
+def equilibrium_input(q0_eq, dq0_eq, ddq0_eq, omega_f):
+    """What the lean filter is driven with for the equilibrium alone [rad]: q0_eq [rad] plus
+    the feed-forward of its motion (rate [rad/s], acceleration [rad/s^2]; module
+    docstring)."""
+    w = omega_f
+    return q0_eq + 2.0 * dq0_eq / w + ddq0_eq / (w * w)
+
+
+@kernel
+def velocity_reference(g, dt, gravity, q0_eq, dq0_eq, ddq0_eq, st, x, dx, v_cmd, out):
+    """:func:`velocity_tick` about the equilibrium pitch q0_eq [rad] moving at dq0_eq
+    [rad/s] with ddq0_eq [rad/s^2] (its lag-free feed-forward, module docstring)."""
+    ff = 0.0
+    if dq0_eq != 0.0 or ddq0_eq != 0.0:  # a moving equilibrium, lag-free
+        w = g[3]
+        ff = 2.0 * dq0_eq / w + ddq0_eq / (w * w)
+    velocity_tick(g, dt, gravity, q0_eq, ff, st, x, dx, v_cmd, out)
+
+
 class VelocityLoop:
     """The outer loop of velocity mode (see the module docstring), one compiled kernel per
     tick (:func:`velocity_tick`).
@@ -177,18 +197,15 @@ class VelocityLoop:
     def pitch_reference(self, x: float, dx: float, v_cmd: float, out: np.ndarray) -> None:
         """Advance one tick towards ``v_cmd`` [m/s] at the measured x [m], dx [m/s]; fill
         ``out`` (3 floats) with the pitch reference (q0 [rad], dq0 [rad/s], ddq0 [rad/s^2])."""
-        ff = 0.0
-        if self.dq0_eq != 0.0 or self.ddq0_eq != 0.0:  # a moving equilibrium, lag-free
-            w = self._omega_f
-            ff = 2.0 * self.dq0_eq / w + self.ddq0_eq / (w * w)
-        velocity_tick(self._g, self.dt, self.gravity, float(self.q0_eq), ff, self.state,
-                      float(x), float(dx), float(v_cmd), out)  # fmt: skip
+        velocity_reference(self._g, self.dt, self.gravity, float(self.q0_eq),
+                           float(self.dq0_eq), float(self.ddq0_eq), self.state, float(x),
+                           float(dx), float(v_cmd), out)  # fmt: skip
 
     def equilibrium_input(self) -> float:
         """What the lean filter is driven with for the equilibrium alone [rad]: q0_eq plus
         the feed-forward of its motion (module docstring)."""
-        w = self._omega_f
-        return self.q0_eq + 2.0 * self.dq0_eq / w + self.ddq0_eq / (w * w)
+        return equilibrium_input(float(self.q0_eq), float(self.dq0_eq), float(self.ddq0_eq),
+                                 self._omega_f)  # fmt: skip
 
     def follow(self, q0_target: float, out: np.ndarray) -> bool:
         """Move the filtered lean towards a pitch ``q0_target`` [rad] (a handover from this loop

@@ -15,8 +15,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from .jit import kernel
 from .validation import positive_fields
+
+#: Indices of the loop's state array (:attr:`YawLoop.state`): the reference's yaw rate
+#: [rad/s] and heading [rad], the reference model's acceleration [rad/s^2], the heading
+#: error's integral [rad s].
+W_REF, PSI_REF, DW_MODEL, INTEGRAL = range(4)
 
 
 @dataclass(frozen=True)
@@ -62,6 +69,33 @@ def yaw_tick(k_w, k_psi, k_i, max_yaw_accel, dt, w_ref, psi_ref, integral, psi, 
     return w_ref, psi_ref, dw_model, integral, out
 
 
+@kernel
+def yaw_update(g, st, psi, dpsi, w_cmd, w_max):
+    """:func:`yaw_tick` with the gains and sample time ``g`` = (k_w, k_psi, k_i,
+    max_yaw_accel, dt) on the state ``st`` (in place). Returns the yaw acceleration
+    reference [rad/s^2]."""
+    w_ref, psi_ref, dw_model, integral, out = yaw_tick(
+        g[0], g[1], g[2], g[3], g[4], st[W_REF], st[PSI_REF], st[INTEGRAL], psi, dpsi, w_cmd,
+        w_max)  # fmt: skip
+    st[W_REF] = w_ref
+    st[PSI_REF] = psi_ref
+    st[DW_MODEL] = dw_model
+    st[INTEGRAL] = integral
+    return out
+
+
+def _state_field(index: int, doc: str) -> property:
+    """A float attribute kept in the state array (index ``index``)."""
+
+    def get(self) -> float:
+        return float(self.state[index])
+
+    def set_(self, value: float) -> None:
+        self.state[index] = value
+
+    return property(get, set_, doc=doc)
+
+
 class YawLoop:
     """The heading loop (module docstring).
 
@@ -72,10 +106,15 @@ class YawLoop:
     def __init__(self, gains: YawGains, dt: float):
         self.gains = gains
         self.dt = dt
-        self.w_ref = 0.0
-        self.psi_ref = 0.0
-        self.dw_model = 0.0
-        self._int = 0.0
+        #: the loop's state (indices :data:`W_REF` ... :data:`INTEGRAL`), updated in place
+        self.state = np.zeros(4)
+        #: (k_w, k_psi, k_i, max_yaw_accel, dt) as the compiled tick reads them
+        self.params = np.array([gains.k_w, gains.k_psi, gains.k_i, gains.max_yaw_accel, dt])
+
+    w_ref = _state_field(W_REF, "The reference's yaw rate [rad/s].")
+    psi_ref = _state_field(PSI_REF, "The reference's heading [rad].")
+    dw_model = _state_field(DW_MODEL, "The reference model's yaw acceleration [rad/s^2].")
+    _int = _state_field(INTEGRAL, "The heading error's integral [rad s].")
 
     def reset(self, psi: float, dpsi: float) -> None:
         """Start at the heading psi [rad] and yaw rate dpsi [rad/s]."""
@@ -88,8 +127,5 @@ class YawLoop:
         """One tick towards the yaw rate ``w_cmd`` [rad/s], capped at +-``w_max``, at the
         measured heading psi [rad] and rate dpsi [rad/s]: the yaw acceleration reference
         [rad/s^2]."""
-        g = self.gains
-        self.w_ref, self.psi_ref, self.dw_model, self._int, out = yaw_tick(
-            g.k_w, g.k_psi, g.k_i, g.max_yaw_accel, self.dt, self.w_ref, self.psi_ref,
-            self._int, float(psi), float(dpsi), float(w_cmd), float(w_max))  # fmt: skip
-        return out
+        return yaw_update(self.params, self.state, float(psi), float(dpsi), float(w_cmd),
+                          float(w_max))  # fmt: skip
