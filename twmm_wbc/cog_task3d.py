@@ -322,13 +322,14 @@ class SpatialCoGTask:
     def unset(self, cmd) -> bool:
         """Whether the command sets none of the CoG fields (of any row; a command without
         the fields, e.g. a planar :class:`~twmm_wbc.command.Command`, sets none of y's)."""
-        return (getattr(cmd, "x_cog", None) is None and getattr(cmd, "y_cog", None) is None
-                and getattr(cmd, "z_cog", None) is None and getattr(cmd, "dx_cog", None) is None
-                and getattr(cmd, "dy_cog", None) is None
-                and getattr(cmd, "dz_cog", None) is None
-                and getattr(cmd, "ddx_cog", None) is None
-                and getattr(cmd, "ddy_cog", None) is None
-                and getattr(cmd, "ddz_cog", None) is None)  # fmt: skip
+        try:  # (attribute reads: faster than getattr with a default)
+            return (cmd.x_cog is None and cmd.z_cog is None and cmd.dx_cog is None
+                    and cmd.dz_cog is None and cmd.ddx_cog is None and cmd.ddz_cog is None
+                    and cmd.y_cog is None and cmd.dy_cog is None
+                    and cmd.ddy_cog is None)  # fmt: skip
+        except AttributeError:  # a command without the y fields
+            return all(getattr(cmd, f"{p}{a}_cog", None) is None for p in ("", "d", "dd")
+                       for a in _AXES)  # fmt: skip
 
     def step(self, cog, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Joint accelerations over (q0, arm) [rad/s^2] (a buffer, overwritten next tick).

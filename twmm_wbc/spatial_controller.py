@@ -51,7 +51,7 @@ from .observers import JointDOB, WheelDOB, joint_torques, wheel_nominal_inertia,
 from .pitch_model import ExactPitchModel, VDIPPitchModel
 from .spatial_model import SpatialRobot
 from .spatial_state import SpatialState
-from .spatial_terms import SpatialTerms
+from .spatial_terms import SpatialTerms, vehicle_terms
 from .validation import as_scalar, as_vector, one_of, positive_fields, replace_fields
 from .vdip import vdip_pitch_model
 from .velocity import (
@@ -316,10 +316,12 @@ def _entry(F, lay, k):
 
 
 @kernel
-def spatial_tail(F, lay, rows, wS, wheel_S, jS, bdt, body_mass, arm_mass, total_mass,
-                 hold_cmd, lean_cmd, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd,
-                 tau_arm):  # fmt: skip
-    """The common tick of the controller after the model terms, in one call: the lateral
+def spatial_tail(F, lay, rows, wS, wheel_S, jS, bdt, s_idx, s_val, cols, dynamics, Mf, hf, oM,
+                 com, vcom, acom, Js, body_mass, arm_mass, total_mass, hold_cmd, lean_cmd,
+                 velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm):  # fmt: skip
+    """The common tick of the controller after Pinocchio's, in one call: the model terms
+    (:func:`~twmm_wbc.spatial_terms.vehicle_terms` of Pinocchio's Mf, hf, oM, com, vcom,
+    acom, Js, as :meth:`~twmm_wbc.spatial_terms.SpatialTerms.update`), the lateral
     margin (:func:`~twmm_wbc.lateral.lateral_update`), the CoG task's command (with
     ``hold_cmd`` the held CoG, :func:`~twmm_wbc.cog_task3d.hold_rows`; with ``lean_cmd`` the
     margin's y, :func:`~twmm_wbc.cog_task3d.lateral_command`) and tick
@@ -334,6 +336,8 @@ def spatial_tail(F, lay, rows, wS, wheel_S, jS, bdt, body_mass, arm_mass, total_
 
     ``F``, ``lay``: the packed buffer and its layout (entries F_*, A_*); rows: the task's;
     wS, wheel_S, jS: the workspace, wheel and joint DOBs' states; bdt: the balancer's dt [s];
+    s_idx, s_val, cols, dynamics: the chart's reduction and the CoG columns, as
+    :func:`~twmm_wbc.spatial_terms.vehicle_terms` takes them;
     the masses of the body, the arm, the robot [kg]; tau_arm: out, the arm torques [N m]."""
     c = _entry(F, lay, F_C)
     nu = _entry(F, lay, F_NU)
@@ -358,6 +362,11 @@ def spatial_tail(F, lay, rows, wS, wheel_S, jS, bdt, body_mass, arm_mass, total_
     eq_follow = _entry(F, lay, F_EQ_FOLLOW)
     R = K[K_R]
     q0 = c[3]
+    nn = nu.shape[0]
+    M = _entry(F, lay, A_M).reshape((nn, nn))
+    h = _entry(F, lay, A_H)
+    vehicle_terms(c, R, Mf, hf, s_idx, s_val, dynamics, oM, com, vcom, acom, Js, cols, M, h, cpos,
+                  cvel, cdJdq, cJ)  # fmt: skip
     w_max = lateral_update(_entry(F, lay, A_LATP), lat_s, body_mass, arm_mass, total_mass, q0,
                            cpos[1], cpos[2], nu[0], yst[W_REF])  # fmt: skip
     if hold_cmd:
@@ -385,14 +394,13 @@ def spatial_tail(F, lay, rows, wS, wheel_S, jS, bdt, body_mass, arm_mass, total_
         velocity_reference(vg, dt, K[K_GRAV], q0_eq, dq0_eq, ddq0_eq, _entry(F, lay, A_VST), s,
                            v, v_cmd, ref)  # fmt: skip
     dw = yaw_update(_entry(F, lay, A_YG), yst, c[2], nu[1], w_cmd, w_max)
-    nn = nu.shape[0]
     ddqw, tau_r, tau_l = vdip_tail(
         _XZ, cpos, cvel, cJ, cdJdq, _entry(F, lay, F_SPOS), _entry(F, lay, F_SVEL),
         _entry(F, lay, F_SJ).reshape((2, n1)), _entry(F, lay, F_SDJDQ),
         _entry(F, lay, A_VPARAMS), arm_mass, q0, nu[2], _entry(F, lay, F_SVR)[1:], ddq_arm,
         _entry(F, lay, A_JQD), pm, _entry(F, lay, A_BGAINS), bdt, _entry(F, lay, A_BSTATE), ref,
         R, K[K_W], dw, nu[0], nu[1], K[K_WLIM], wheel_S, K[K_USE_ID] != 0.0,
-        _entry(F, lay, A_M).reshape((nn, nn)), _entry(F, lay, A_H), _entry(F, lay, F_NOMINAL),
+        M, h, _entry(F, lay, F_NOMINAL),
         _entry(F, lay, F_DDNU), _entry(F, lay, F_TAU_FF), jS, nu[3:], _entry(F, lay, A_EFFORT),
         tau_arm)  # fmt: skip
     return ddqw, tau_r, tau_l, dw, V, det
@@ -496,6 +504,7 @@ class SpatialWholeBodyController:
             setattr(obj, name, v[k])
         if self._fused:
             self._task.x_ddot_ref = self._task._work[REF]  # (a view of the adopted rows)
+            self._terms._data = None  # (it binds the adopted arrays at its next update)
         self._const = v[F_CONST]
         self._sag = _SagittalTerms(n, r.arm_mass, v[F_SPOS], v[F_SVEL], v[F_SJ], v[F_SDJDQ],
                                    v[F_SVR])  # fmt: skip
@@ -516,6 +525,9 @@ class SpatialWholeBodyController:
         self._dw = 0.0
         self._w_cmd = 0.0
         self._c, self._nu = v[F_C], v[F_NU]
+        self._arm_shape = (n,)
+        #: load_measurement's trailing arguments: R, then the chart, rates and planar buffers
+        self._load_out = (r.R, self._c, self._nu, self._sag.qr, self._sag.vr, self._q)
         self._eq_follow, self._eq_out = v[F_EQ_FOLLOW], v[F_EQ_OUT]
         self._nu_task, self._nu_arm = self._nu[2:], self._nu[3:]  # views: (dq0, dq), dq
         self._sag_dq = self._sag.vr[1:]  # the VDIP's rates (dq0, dq), a view
@@ -551,22 +563,20 @@ class SpatialWholeBodyController:
     def _load(self, meas: SpatialState) -> tuple[np.ndarray, np.ndarray]:
         if not isinstance(meas, SpatialState):
             raise TwmmInputError(f"measurement: expected a SpatialState, got {type(meas)}")
-        if meas.n_arm != self.n_arm:
-            raise TwmmInputError(
-                f"measurement.q: the robot has {self.n_arm} arm joints, got {meas.n_arm}"
-            )
-        c, nu = self._c, self._nu
         q, dq = meas.q, meas.dq
+        shape = self._arm_shape
         if not (type(q) is np.ndarray and type(dq) is np.ndarray and q.dtype == np.float64
-                and dq.dtype == np.float64 and dq.shape == q.shape):  # fmt: skip
+                and dq.dtype == np.float64 and q.shape == shape and dq.shape == shape):  # fmt: skip
+            if meas.n_arm != self.n_arm:
+                raise TwmmInputError(
+                    f"measurement.q: the robot has {self.n_arm} arm joints, got {meas.n_arm}"
+                )
             q = as_vector("measurement.q", q, self.n_arm)
             dq = as_vector("measurement.dq", dq, self.n_arm)
-        sag = self._sag
         if not load_measurement(meas.x, meas.y, meas.psi, meas.q0, meas.theta_r, meas.theta_l,
-                                q, meas.v, meas.dpsi, meas.dq0, dq, self.robot.R, c, nu, sag.qr,
-                                sag.vr, self._q):  # fmt: skip
+                                q, meas.v, meas.dpsi, meas.dq0, dq, *self._load_out):  # fmt: skip
             raise TwmmInputError("measurement: values must be finite")
-        return c, nu
+        return self._c, self._nu
 
     def reset(self, meas: SpatialState) -> None:
         """Put every part at the measured state: observers, integrators, the CoG and posture
@@ -613,8 +623,10 @@ class SpatialWholeBodyController:
             k[K_USE_POST] = float(self._task._use_posture)
         if self._fused:  # spatial_tail's arrays besides the packed buffer
             t = self._task
+            ch = self.robot.chart
             self._tail_args = (self._f, self._lay, t.rows, t.wdob.state, self.wheel_dob.dob.state,
-                               self.joint_dob.state, self.balancer.dt)  # fmt: skip
+                               self.joint_dob.state, self.balancer.dt, ch.s_idx, ch.s_val,
+                               self._terms._cols, self._need_dynamics)  # fmt: skip
         self.fallen = False
         self._ready = True
         self._log = {}
@@ -757,7 +769,7 @@ class SpatialWholeBodyController:
         ee = self.ee_task
         with_ee = ee is not None and ee.active
         if self._fused and not with_ee:
-            return self._fused_step(cmd, c, nu)
+            return self._fused_step(cmd, c, nu, r)
         cl, nl = c.tolist(), nu.tolist()  # the scalars as Python floats (faster arithmetic)
         dq0 = nl[2]
         sag = self._sag
@@ -838,11 +850,13 @@ class SpatialWholeBodyController:
         self._log = None
         return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
 
-    def _fused_step(self, cmd: Command, c: np.ndarray, nu: np.ndarray) -> Torques:
+    def _fused_step(self, cmd: Command, c: np.ndarray, nu: np.ndarray,
+                    r: SpatialRobot) -> Torques:  # fmt: skip
         """The common tick (the "cog" task, no end-effector target, the VDIP and the
         backstepping balancer): the model terms, the command's checks, then one
         :func:`spatial_tail` call."""
-        self._terms.update(c, nu, self._need_dynamics, False)
+        terms = self._terms
+        Mf, hf, oM, Js = terms.pinocchio_terms(c, nu, self._need_dynamics)
         w_cmd = cmd.w
         if w_cmd is None:
             w_cmd = 0.0
@@ -854,7 +868,6 @@ class SpatialWholeBodyController:
             task.set_command(cmd)
         lean_cmd = self._y_row and getattr(cmd, "y_cog", None) is None
         v_cmd = cmd.v
-        r = self.robot
         velocity_mode = v_cmd is not None
         if velocity_mode:
             if not (type(v_cmd) is float and math.isfinite(v_cmd)):
@@ -874,12 +887,14 @@ class SpatialWholeBodyController:
         tau_arm = np.empty(self.n_arm)
         arm_mass = r.arm_mass
         ddqw, tau_r, tau_l, dw, V, det = spatial_tail(
-            *self._tail_args, r.body_mass, arm_mass, r.total_mass, hold_cmd, lean_cmd,
+            *self._tail_args, Mf, hf, oM, *terms.com_terms, Js, r.body_mass, arm_mass,
+            r.total_mass, hold_cmd, lean_cmd,
             velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm)  # fmt: skip
         task.V = V
-        check_solvable(det)
+        if not det > 1e-18:
+            check_solvable(det)
         self._w_cmd = w_cmd
-        self._sag.cog.mass = arm_mass
+        self._sag.cog.mass = terms.cog.mass = arm_mass
         self._ddqw, self._dw = ddqw, dw
         self._cog_pos = self._terms.cog.pos
         self._log = None

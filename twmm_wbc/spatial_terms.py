@@ -151,34 +151,57 @@ class SpatialTerms:
         self._data = None  # the Pinocchio data whose entries _vecs holds
         self._vecs: tuple = ()
 
-    def update(self, c: np.ndarray, nu: np.ndarray, dynamics: bool, ee: bool = False) -> None:
-        """Refill the terms at the chart ``c`` and rates ``nu`` (trusted: finite, sized);
-        CRBA and RNEA only with ``dynamics``, the end effector's only with ``ee``."""
+    def _bind(self, d) -> None:
+        """The per-tick calls' fixed arguments for the Pinocchio data ``d``."""
+        r, j1, cog = self.robot, self._j1, self.cog
+        ch = r.chart
+        self._data = d
+        self._model = r.model
+        self._oMi = d.oMi
+        self._vecs = (d.com[j1], d.vcom[j1], d.acom[j1])  # live views of d's entries
+        self._pin_args = (ch.T, ch.S, ch.lin, ch.rot, self._y)
+        self._pin_iv = (self._iv_pitch, self._iv_arm)
+        self._chart_red = (ch.s_idx, ch.s_val)
+        self._out = (self._cols, self.M, self.h, cog.pos, cog.vel, cog.dJdq, cog.J)
+
+    def pinocchio_terms(self, c: np.ndarray, nu: np.ndarray, dynamics: bool) -> tuple:
+        """Pinocchio's part of :meth:`update` at the chart ``c`` and rates ``nu``: its inputs,
+        CRBA and RNEA (with ``dynamics``), the arm's subtree CoM and its Jacobian. Returns
+        :func:`vehicle_terms`' inputs from them: (Mf, hf, the arm's placement (4 x 4), Js);
+        the subtree CoM terms are :attr:`com_terms` (com, vcom, acom)."""
         r = self.robot
-        m, d, ch = r.model, r.data, r.chart
-        q, v = self._q, self._v
-        pin_inputs(ch.T, ch.S, ch.lin, ch.rot, self._y, c, nu, self._iv_pitch, self._iv_arm,
-                   dynamics, q, v, self._vrel)  # fmt: skip
+        d = r.data
+        if d is not self._data:  # bind the arguments once (d's entries are live views)
+            self._bind(d)
+        m, q, v = self._model, self._q, self._v
+        pin_inputs(*self._pin_args, c, nu, *self._pin_iv, dynamics, q, v, self._vrel)
         if dynamics:
             Mf = pin.crba(m, d, q)
             hf = pin.nonLinearEffects(m, d, q, v)
         else:
             Mf, hf = self._M0, self._h0
-        j1 = self._j1
-        if d is not self._data:  # the placements, and the arm's CoM terms (live views of d's)
-            self._data = d
-            self._vecs = (d.oMi, d.com[j1], d.vcom[j1], d.acom[j1])
-        oMi, com, vcom, acom = self._vecs
         # the Jacobian first: it leaves the subtree CoMs in the world frame, which
         # centerOfMass then puts back in each joint's frame, with their rates
-        Js = pin.jacobianSubtreeCenterOfMass(m, d, q, j1)
+        Js = pin.jacobianSubtreeCenterOfMass(m, d, q, self._j1)
         pin.centerOfMass(m, d, q, self._vrel, self._a0, True)
-        cog = self.cog
-        vehicle_terms(c, r.R, Mf, hf, ch.s_idx, ch.s_val, dynamics, oMi[j1].homogeneous, com,
-                      vcom, acom, Js, self._cols, self.M, self.h, cog.pos, cog.vel, cog.dJdq,
-                      cog.J)  # fmt: skip
-        cog.mass = r.arm_mass
+        return Mf, hf, self._oMi[self._j1].homogeneous, Js
+
+    @property
+    def com_terms(self) -> tuple:
+        """The arm subtree's CoM, velocity and acceleration in its joint's frame: live views
+        of the Pinocchio data's entries (after a :meth:`pinocchio_terms`)."""
+        return self._vecs
+
+    def update(self, c: np.ndarray, nu: np.ndarray, dynamics: bool, ee: bool = False) -> None:
+        """Refill the terms at the chart ``c`` and rates ``nu`` (trusted: finite, sized);
+        CRBA and RNEA only with ``dynamics``, the end effector's only with ``ee``."""
+        Mf, hf, oM, Js = self.pinocchio_terms(c, nu, dynamics)
+        r = self.robot
+        vehicle_terms(c, r.R, Mf, hf, *self._chart_red, dynamics, oM, *self._vecs, Js,
+                      *self._out)  # fmt: skip
+        self.cog.mass = r.arm_mass
         if ee:
+            m, d, q = self._model, r.data, self._q
             f = r.ee_frame
             lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
             Jw = pin.computeFrameJacobian(m, d, q, f, lwa)
