@@ -83,7 +83,16 @@ class DisturbanceObserver:
         self.cutoff = positive_vector("cutoff", cut, n)
         self.dt = positive("dt", dt)
         self.n = n
-        S = np.zeros((8, n))
+        self.bind_state(np.zeros((8, n)))
+        self._alpha[:] = np.exp(-self.cutoff * self.dt)
+        # d_k = alpha d_{k-1} + (1 - alpha) tau_{k-1} - (1 - alpha) Mn (v_k - v_{k-1}) / dt
+        self._beta[:] = 1.0 - self._alpha
+        self.set_nominal(nominal)
+        self.reset()
+
+    def bind_state(self, S: np.ndarray) -> None:
+        """Keep the state in the (8, n) array ``S`` (e.g. a view of a caller's packed buffer,
+        holding the current state): ``state`` and its views."""
         self.state = S
         self._alpha, self._beta, self._gain = S[ALPHA], S[BETA], S[GAIN]
         #: nominal inertia per channel (a view of ``state``)
@@ -91,11 +100,6 @@ class DisturbanceObserver:
         #: the current disturbance estimate [N m] (or [N]); updated in place every tick
         self.d_hat = S[D_HAT]
         self._tau_prev, self._v_last = S[TAU_PREV], S[V_LAST]
-        self._alpha[:] = np.exp(-self.cutoff * self.dt)
-        # d_k = alpha d_{k-1} + (1 - alpha) tau_{k-1} - (1 - alpha) Mn (v_k - v_{k-1}) / dt
-        self._beta[:] = 1.0 - self._alpha
-        self.set_nominal(nominal)
-        self.reset()
 
     def set_nominal(self, nominal) -> None:
         """Change the nominal inertia per channel [kg m^2] (e.g. at a new posture), in place:

@@ -47,11 +47,18 @@ from .jit import kernel
 from .joint_hold import hold_reference
 from .lateral import DDY_CMD, DY_CMD, Y_CMD, LateralGains, LateralMargin, lateral_update
 from .model import cog_equilibrium_pitch, cog_equilibrium_rates
-from .observers import JointDOB, WheelDOB, joint_torques, wheel_nominal_inertia, wheel_torques
+from .observers import (
+    DisturbanceObserver,
+    JointDOB,
+    WheelDOB,
+    joint_torques,
+    wheel_nominal_inertia,
+    wheel_torques,
+)
 from .pitch_model import ExactPitchModel, VDIPPitchModel
 from .spatial_model import SpatialRobot
 from .spatial_state import SpatialState
-from .spatial_terms import SpatialTerms, vehicle_terms
+from .spatial_terms import SpatialTerms, pin_inputs, vehicle_terms
 from .validation import as_scalar, as_vector, one_of, positive_fields, replace_fields
 from .vdip import vdip_pitch_model
 from .velocity import (
@@ -239,6 +246,19 @@ def load_measurement(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_ar
 
 
 @kernel
+def load_inputs(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, R, c, nu, qr, vr, q,
+                T, S, lin, rot, work, iv_pitch, iv_arm, dynamics, q_pin, v_pin, vrel):  # fmt: skip
+    """:func:`load_measurement`, then (if the values are finite) Pinocchio's inputs of the
+    chart and rates (:func:`~twmm_wbc.spatial_terms.pin_inputs`), in one call; False if any
+    value is not finite."""
+    ok = load_measurement(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, R, c, nu,
+                          qr, vr, q)  # fmt: skip
+    if ok:
+        pin_inputs(T, S, lin, rot, work, c, nu, iv_pitch, iv_arm, dynamics, q_pin, v_pin, vrel)
+    return ok
+
+
+@kernel
 def id_feedforward(M, h, dv, dw, ddq0, ddq_arm, nominal, ddnu, out):
     """The arm rows of the 3D inverse dynamics at the predicted accelerations
     ddnu = (dv, dw, ddq0, ddq_arm), less the joint DOB's nominal part: the feed-forward the
@@ -297,16 +317,19 @@ def slow_coordinates(R, L, s0, c, nu, dlean):
 #: CoG terms and M, h (SpatialTerms), the lateral margin's parameters and state, the CoG
 #: task's gains, command, row buffers, weights, damping, posture, work rows, null-space term,
 #: solution, held CoG and (x, y, z) command, the velocity loop's gains and state, the heading
-#: loop's, the VDIP's parameters and J_qd, the balancer's gains and state, the arm's effort.
+#: loop's, the VDIP's parameters and J_qd, the balancer's gains and state, the arm's effort,
+#: the states of the workspace, wheel and joint DOBs.
 (F_CONST, F_C, F_NU, F_Q, F_REF, F_PM, F_TAU_FF, F_DDNU, F_EQ_FOLLOW, F_EQ_OUT, F_SPOS, F_SVEL,
  F_SJ, F_SDJDQ, F_SVR, F_NOMINAL, A_CPOS, A_CVEL, A_CJ, A_CDJDQ, A_M, A_H, A_LATP, A_LATS,
  A_TGAINS, A_TCMD, A_TPOS, A_TVEL, A_TJ, A_TDJDQ, A_WINV, A_KNV, A_POSTURE, A_WORK, A_QN,
  A_QOUT, A_HOLD, A_COG3, A_VG, A_VST, A_YG, A_YST, A_VPARAMS, A_JQD, A_BGAINS, A_BSTATE,
- A_EFFORT) = range(47)  # fmt: skip
+ A_EFFORT, A_WS, A_WHEEL_S, A_JS) = range(50)  # fmt: skip
 #: The constants of the packed buffer: R, W, gravity [m/s^2], dt [s], the lever L [m], s0 [m],
 #: the wheel torque limit [N m], arm_torque "id" (1/0), the CoG task's posture stiffness
-#: [1/s^2] and whether it uses it (1/0), the task has the y row (1/0).
-K_R, K_W, K_GRAV, K_DT, K_LEVER, K_S0, K_WLIM, K_USE_ID, K_POST, K_USE_POST, K_Y_ROW = range(11)
+#: [1/s^2] and whether it uses it (1/0), the task has the y row (1/0), the balancer's dt [s],
+#: the model terms need the dynamics (1/0).
+(K_R, K_W, K_GRAV, K_DT, K_LEVER, K_S0, K_WLIM, K_USE_ID, K_POST, K_USE_POST, K_Y_ROW, K_BDT,
+ K_DYN) = range(13)  # fmt: skip
 
 
 @kernel
@@ -316,9 +339,9 @@ def _entry(F, lay, k):
 
 
 @kernel
-def spatial_tail(F, lay, rows, wS, wheel_S, jS, bdt, s_idx, s_val, cols, dynamics, Mf, hf, oM,
-                 com, vcom, acom, Js, body_mass, arm_mass, total_mass, hold_cmd, lean_cmd,
-                 velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm):  # fmt: skip
+def spatial_tail(F, lay, rows, s_idx, s_val, cols, Mf, hf, oM, com, vcom, acom, Js, body_mass,
+                 arm_mass, total_mass, hold_cmd, lean_cmd, velocity_mode, q0_eq, dq0_eq, ddq0_eq,
+                 v_cmd, w_cmd, tau_arm):  # fmt: skip
     """The common tick of the controller after Pinocchio's, in one call: the model terms
     (:func:`~twmm_wbc.spatial_terms.vehicle_terms` of Pinocchio's Mf, hf, oM, com, vcom,
     acom, Js, as :meth:`~twmm_wbc.spatial_terms.SpatialTerms.update`), the lateral
@@ -335,8 +358,7 @@ def spatial_tail(F, lay, rows, wS, wheel_S, jS, bdt, s_idx, s_val, cols, dynamic
     task, which the caller raises) it stops after the task.
 
     ``F``, ``lay``: the packed buffer and its layout (entries F_*, A_*); rows: the task's;
-    wS, wheel_S, jS: the workspace, wheel and joint DOBs' states; bdt: the balancer's dt [s];
-    s_idx, s_val, cols, dynamics: the chart's reduction and the CoG columns, as
+    s_idx, s_val, cols: the chart's reduction and the CoG columns, as
     :func:`~twmm_wbc.spatial_terms.vehicle_terms` takes them;
     the masses of the body, the arm, the robot [kg]; tau_arm: out, the arm torques [N m]."""
     c = _entry(F, lay, F_C)
@@ -362,6 +384,11 @@ def spatial_tail(F, lay, rows, wS, wheel_S, jS, bdt, s_idx, s_val, cols, dynamic
     eq_follow = _entry(F, lay, F_EQ_FOLLOW)
     R = K[K_R]
     q0 = c[3]
+    bdt = K[K_BDT]
+    dynamics = K[K_DYN] != 0.0
+    wS = _entry(F, lay, A_WS).reshape((8, m))
+    wheel_S = _entry(F, lay, A_WHEEL_S).reshape((8, 2))
+    jS = _entry(F, lay, A_JS).reshape((8, n1 - 1))
     nn = nu.shape[0]
     M = _entry(F, lay, A_M).reshape((nn, nn))
     h = _entry(F, lay, A_H)
@@ -490,7 +517,7 @@ class SpatialWholeBodyController:
                        VDIPPitchModel and type(self.balancer) is BacksteppingBalancer)  # fmt: skip
         self._terms = SpatialTerms(r)
         # per-tick buffers: one packed array (entries F_*, A_*, see spatial_tail) and its views
-        shapes = [(11,), (r.nc,), (r.n,), (1 + n,), (3,), (3,), (n,), (r.n,), (8,), (3,), (2,),
+        shapes = [(13,), (r.nc,), (r.n,), (1 + n,), (3,), (3,), (n,), (r.n,), (8,), (3,), (2,),
                   (2,), (2, 1 + n), (2,), (2 + n,), (n,)]  # fmt: skip
         adopted = self._adopted() if self._fused else []
         shapes += [getattr(obj, name).shape for obj, name in adopted]
@@ -501,7 +528,10 @@ class SpatialWholeBodyController:
         v = [self._f[stops[k] - sizes[k] : stops[k]].reshape(shapes[k]) for k in range(len(sizes))]
         for k, (obj, name) in enumerate(adopted, start=len(shapes) - len(adopted)):
             v[k][...] = getattr(obj, name)  # the part's array, now a view of the buffer
-            setattr(obj, name, v[k])
+            if isinstance(obj, DisturbanceObserver) and name == "state":
+                obj.bind_state(v[k])
+            else:
+                setattr(obj, name, v[k])
         if self._fused:
             self._task.x_ddot_ref = self._task._work[REF]  # (a view of the adopted rows)
             self._terms._data = None  # (it binds the adopted arrays at its next update)
@@ -548,7 +578,8 @@ class SpatialWholeBodyController:
                 (self.velocity_loop, "state"), (self.yaw_loop, "params"),
                 (self.yaw_loop, "state"), (self.pitch_model, "_params"),
                 (self.pitch_model, "_J_qd"), (self.balancer, "_gains"),
-                (self.balancer, "state"), (self.joint_dob, "effort")]  # fmt: skip
+                (self.balancer, "state"), (self.joint_dob, "effort"), (t.wdob, "state"),
+                (self.wheel_dob.dob, "state"), (self.joint_dob, "state")]  # fmt: skip
 
     def _task_rows(self, choice: str) -> tuple[int, ...]:
         """The CoG task's rows: (0, 2) or (0, 1, 2), "auto" from the arm's y row."""
@@ -561,6 +592,15 @@ class SpatialWholeBodyController:
 
     # ------------------------------------------------------------------ setup
     def _load(self, meas: SpatialState) -> tuple[np.ndarray, np.ndarray]:
+        q, dq = self._arm_arrays(meas)
+        if not load_measurement(meas.x, meas.y, meas.psi, meas.q0, meas.theta_r, meas.theta_l,
+                                q, meas.v, meas.dpsi, meas.dq0, dq, *self._load_out):  # fmt: skip
+            raise TwmmInputError("measurement: values must be finite")
+        return self._c, self._nu
+
+    def _arm_arrays(self, meas: SpatialState) -> tuple[np.ndarray, np.ndarray]:
+        """The measurement's arm angles and rates as float arrays of the arm's size (checked:
+        a SpatialState of this robot)."""
         if not isinstance(meas, SpatialState):
             raise TwmmInputError(f"measurement: expected a SpatialState, got {type(meas)}")
         q, dq = meas.q, meas.dq
@@ -573,10 +613,7 @@ class SpatialWholeBodyController:
                 )
             q = as_vector("measurement.q", q, self.n_arm)
             dq = as_vector("measurement.dq", dq, self.n_arm)
-        if not load_measurement(meas.x, meas.y, meas.psi, meas.q0, meas.theta_r, meas.theta_l,
-                                q, meas.v, meas.dpsi, meas.dq0, dq, *self._load_out):  # fmt: skip
-            raise TwmmInputError("measurement: values must be finite")
-        return self._c, self._nu
+        return q, dq
 
     def reset(self, meas: SpatialState) -> None:
         """Put every part at the measured state: observers, integrators, the CoG and posture
@@ -624,9 +661,10 @@ class SpatialWholeBodyController:
         if self._fused:  # spatial_tail's arrays besides the packed buffer
             t = self._task
             ch = self.robot.chart
-            self._tail_args = (self._f, self._lay, t.rows, t.wdob.state, self.wheel_dob.dob.state,
-                               self.joint_dob.state, self.balancer.dt, ch.s_idx, ch.s_val,
-                               self._terms._cols, self._need_dynamics)  # fmt: skip
+            k[K_BDT], k[K_DYN] = self.balancer.dt, float(self._need_dynamics)
+            self._tail_args = (self._f, self._lay, t.rows, ch.s_idx, ch.s_val, self._terms._cols)
+            #: load_inputs' arguments after the measurement's fields
+            self._fused_load = self._load_out + self._terms.input_arguments(self._need_dynamics)
         self.fallen = False
         self._ready = True
         self._log = {}
@@ -760,15 +798,23 @@ class SpatialWholeBodyController:
             cmd = self._default_cmd
         else:
             self._check_command(cmd)
-        c, nu = self._load(meas)
+        ee = self.ee_task
+        with_ee = ee is not None and ee.active
+        fused = self._fused and not with_ee
+        if fused:  # the measurement and Pinocchio's inputs in one call
+            q, dq = self._arm_arrays(meas)
+            if not load_inputs(meas.x, meas.y, meas.psi, meas.q0, meas.theta_r, meas.theta_l, q,
+                               meas.v, meas.dpsi, meas.dq0, dq, *self._fused_load):  # fmt: skip
+                raise TwmmInputError("measurement: values must be finite")
+            c, nu = self._c, self._nu
+        else:
+            c, nu = self._load(meas)
         q0 = float(c[3])
         if self.fallen or abs(q0) > cfg.fall_limit:
             self.fallen = True
             self._log = {"fallen": 1.0}
             return Torques(0.0, 0.0, 0.0, np.zeros(self.n_arm))
-        ee = self.ee_task
-        with_ee = ee is not None and ee.active
-        if self._fused and not with_ee:
+        if fused:
             return self._fused_step(cmd, c, nu, r)
         cl, nl = c.tolist(), nu.tolist()  # the scalars as Python floats (faster arithmetic)
         dq0 = nl[2]
@@ -856,7 +902,7 @@ class SpatialWholeBodyController:
         backstepping balancer): the model terms, the command's checks, then one
         :func:`spatial_tail` call."""
         terms = self._terms
-        Mf, hf, oM, Js = terms.pinocchio_terms(c, nu, self._need_dynamics)
+        Mf, hf, oM, Js = terms.pinocchio_terms(c, nu, self._need_dynamics, False)
         w_cmd = cmd.w
         if w_cmd is None:
             w_cmd = 0.0
