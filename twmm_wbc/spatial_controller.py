@@ -246,15 +246,27 @@ def load_measurement(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_ar
 
 
 @kernel
-def load_inputs(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, R, c, nu, qr, vr, q,
-                T, S, lin, rot, work, iv_pitch, iv_arm, dynamics, q_pin, v_pin, vrel):  # fmt: skip
+def load_inputs(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, F, lay):
     """:func:`load_measurement`, then (if the values are finite) Pinocchio's inputs of the
-    chart and rates (:func:`~twmm_wbc.spatial_terms.pin_inputs`), in one call; False if any
-    value is not finite."""
-    ok = load_measurement(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, R, c, nu,
-                          qr, vr, q)  # fmt: skip
+    chart and rates (:func:`~twmm_wbc.spatial_terms.pin_inputs`), in one call, on the
+    controller's packed buffer ``F`` with its layout ``lay`` (see :func:`spatial_tail`);
+    False if any value is not finite."""
+    K = _entry(F, lay, F_CONST)
+    c = _entry(F, lay, F_C)
+    nu = _entry(F, lay, F_NU)
+    ok = load_measurement(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, K[K_R],
+                          c, nu, _entry(F, lay, F_QR), _entry(F, lay, F_SVR),
+                          _entry(F, lay, F_Q))  # fmt: skip
     if ok:
-        pin_inputs(T, S, lin, rot, work, c, nu, iv_pitch, iv_arm, dynamics, q_pin, v_pin, vrel)
+        vrel = _entry(F, lay, A_PVREL)
+        nv = vrel.shape[0]
+        lin = _entry(lay, lay, I_LIN)
+        rot = _entry(lay, lay, I_ROT)
+        pin_inputs(_entry(F, lay, F_T).reshape((nv, c.shape[0])),
+                   _entry(F, lay, F_S).reshape((nv, nu.shape[0])),
+                   lin.reshape((2, lin.shape[0] // 2)), rot.reshape((2, rot.shape[0] // 2)),
+                   _entry(F, lay, A_PY), c, nu, int(K[K_IV_PITCH]), _entry(lay, lay, I_IVARM),
+                   K[K_DYN] != 0.0, _entry(F, lay, A_PQ), _entry(F, lay, A_PV), vrel)  # fmt: skip
     return ok
 
 
@@ -312,24 +324,31 @@ def slow_coordinates(R, L, s0, c, nu, dlean):
 #: Entries of the controller's packed buffer (:attr:`SpatialWholeBodyController._f`), whose
 #: (start, stop) pairs its layout array holds: the constants (indices K_*), the chart, the
 #: rates, (q0, arm), the pitch reference and model, the ID's feed-forward and accelerations,
-#: the equilibrium follower, the sagittal CoG terms and rates, the joint DOB's nominal; then
-#: the parts' arrays the buffer holds for them (their attributes are views of it): the arm
+#: the equilibrium follower, the sagittal CoG terms and rates, the joint DOB's nominal, the
+#: sagittal angles, copies of the chart's T, S and S's nonzero values; then (with the fused
+#: tick) the parts' arrays the buffer holds for them (their attributes are views of it): the arm
 #: CoG terms and M, h (SpatialTerms), the lateral margin's parameters and state, the CoG
 #: task's gains, command, row buffers, weights, damping, posture, work rows, null-space term,
 #: solution, held CoG and (x, y, z) command, the velocity loop's gains and state, the heading
 #: loop's, the VDIP's parameters and J_qd, the balancer's gains and state, the arm's effort,
-#: the states of the workspace, wheel and joint DOBs.
+#: the states of the workspace, wheel and joint DOBs, SpatialTerms' Pinocchio q, v, relative
+#: rates and chart work array. Then the integer entries, which the layout array itself holds
+#: after the pairs: the task's rows, copies of the chart's s_idx, lin, rot, and SpatialTerms'
+#: CoG columns and arm velocity indices.
 (F_CONST, F_C, F_NU, F_Q, F_REF, F_PM, F_TAU_FF, F_DDNU, F_EQ_FOLLOW, F_EQ_OUT, F_SPOS, F_SVEL,
- F_SJ, F_SDJDQ, F_SVR, F_NOMINAL, A_CPOS, A_CVEL, A_CJ, A_CDJDQ, A_M, A_H, A_LATP, A_LATS,
- A_TGAINS, A_TCMD, A_TPOS, A_TVEL, A_TJ, A_TDJDQ, A_WINV, A_KNV, A_POSTURE, A_WORK, A_QN,
- A_QOUT, A_HOLD, A_COG3, A_VG, A_VST, A_YG, A_YST, A_VPARAMS, A_JQD, A_BGAINS, A_BSTATE,
- A_EFFORT, A_WS, A_WHEEL_S, A_JS) = range(50)  # fmt: skip
+ F_SJ, F_SDJDQ, F_SVR, F_NOMINAL, F_QR, F_T, F_S, F_SVAL, A_CPOS, A_CVEL, A_CJ, A_CDJDQ, A_M, A_H,
+ A_LATP, A_LATS, A_TGAINS, A_TCMD, A_TPOS, A_TVEL, A_TJ, A_TDJDQ, A_WINV, A_KNV, A_POSTURE,
+ A_WORK, A_QN, A_QOUT, A_HOLD, A_COG3, A_VG, A_VST, A_YG, A_YST, A_VPARAMS, A_JQD, A_BGAINS,
+ A_BSTATE, A_EFFORT, A_WS, A_WHEEL_S, A_JS, A_PQ, A_PV, A_PVREL, A_PY, I_ROWS, I_SIDX, I_LIN,
+ I_ROT, I_COLS, I_IVARM) = range(64)  # fmt: skip
+#: the number of float entries without the fused tick's (F_*), and of all entries
+_N_OWN, _N_ENTRIES = A_CPOS, I_IVARM + 1
 #: The constants of the packed buffer: R, W, gravity [m/s^2], dt [s], the lever L [m], s0 [m],
 #: the wheel torque limit [N m], arm_torque "id" (1/0), the CoG task's posture stiffness
 #: [1/s^2] and whether it uses it (1/0), the task has the y row (1/0), the balancer's dt [s],
-#: the model terms need the dynamics (1/0).
+#: the model terms need the dynamics (1/0), the pitch's Pinocchio velocity index.
 (K_R, K_W, K_GRAV, K_DT, K_LEVER, K_S0, K_WLIM, K_USE_ID, K_POST, K_USE_POST, K_Y_ROW, K_BDT,
- K_DYN) = range(13)  # fmt: skip
+ K_DYN, K_IV_PITCH) = range(14)  # fmt: skip
 
 
 @kernel
@@ -339,9 +358,9 @@ def _entry(F, lay, k):
 
 
 @kernel
-def spatial_tail(F, lay, rows, s_idx, s_val, cols, Mf, hf, oM, com, vcom, acom, Js, body_mass,
-                 arm_mass, total_mass, hold_cmd, lean_cmd, velocity_mode, q0_eq, dq0_eq, ddq0_eq,
-                 v_cmd, w_cmd, tau_arm):  # fmt: skip
+def spatial_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass,
+                 hold_cmd, lean_cmd, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd,
+                 tau_arm):  # fmt: skip
     """The common tick of the controller after Pinocchio's, in one call: the model terms
     (:func:`~twmm_wbc.spatial_terms.vehicle_terms` of Pinocchio's Mf, hf, oM, com, vcom,
     acom, Js, as :meth:`~twmm_wbc.spatial_terms.SpatialTerms.update`), the lateral
@@ -357,13 +376,15 @@ def spatial_tail(F, lay, rows, s_idx, s_val, cols, Mf, hf, oM, com, vcom, acom, 
     tau_r, tau_l [N m], dw_ref [rad/s^2], V, det); with det not above 1e-18 (a singular
     task, which the caller raises) it stops after the task.
 
-    ``F``, ``lay``: the packed buffer and its layout (entries F_*, A_*); rows: the task's;
-    s_idx, s_val, cols: the chart's reduction and the CoG columns, as
-    :func:`~twmm_wbc.spatial_terms.vehicle_terms` takes them;
+    ``F``, ``lay``: the packed buffer and its layout (entries F_*, A_*, I_*);
     the masses of the body, the arm, the robot [kg]; tau_arm: out, the arm torques [N m]."""
     c = _entry(F, lay, F_C)
     nu = _entry(F, lay, F_NU)
     q = _entry(F, lay, F_Q)
+    rows = _entry(lay, lay, I_ROWS)
+    s_val = _entry(F, lay, F_SVAL)
+    s_idx = _entry(lay, lay, I_SIDX).reshape((2, s_val.shape[0]))
+    cols = _entry(lay, lay, I_COLS)
     n1 = q.shape[0]
     m = rows.shape[0]
     cpos = _entry(F, lay, A_CPOS)
@@ -442,10 +463,10 @@ class _SagittalTerms:
             self.pos, self.vel, self.J, self.dJdq = pos, vel, J, dJdq
             self.mass = mass
 
-    def __init__(self, n_arm: int, mass: float, pos, vel, J, dJdq, vr):
+    def __init__(self, n_arm: int, mass: float, pos, vel, J, dJdq, vr, qr):
         self.cog = self._CoG(mass, pos, vel, J, dJdq)
         self.vr = vr
-        self.qr = np.zeros(2 + n_arm)
+        self.qr = qr
         self.M = np.zeros((2 + n_arm, 2 + n_arm))
         self.h = np.zeros(2 + n_arm)
 
@@ -517,15 +538,31 @@ class SpatialWholeBodyController:
                        VDIPPitchModel and type(self.balancer) is BacksteppingBalancer)  # fmt: skip
         self._terms = SpatialTerms(r)
         # per-tick buffers: one packed array (entries F_*, A_*, see spatial_tail) and its views
-        shapes = [(13,), (r.nc,), (r.n,), (1 + n,), (3,), (3,), (n,), (r.n,), (8,), (3,), (2,),
-                  (2,), (2, 1 + n), (2,), (2 + n,), (n,)]  # fmt: skip
+        ch = r.chart
+        shapes = [(14,), (r.nc,), (r.n,), (1 + n,), (3,), (3,), (n,), (r.n,), (8,), (3,), (2,),
+                  (2,), (2, 1 + n), (2,), (2 + n,), (n,), (2 + n,), ch.T.shape, ch.S.shape,
+                  ch.s_val.shape]  # fmt: skip
         adopted = self._adopted() if self._fused else []
         shapes += [getattr(obj, name).shape for obj, name in adopted]
         sizes = [int(np.prod(sh)) for sh in shapes]
         stops = np.cumsum(sizes)
-        self._lay = np.ravel(np.column_stack((stops - sizes, stops))).astype(np.int64)
+        # the layout: (start, stop) per entry, then the integer entries' values
+        rows = self._task.rows if self._task is not None else np.zeros(0, dtype=np.int64)
+        ints = [np.ravel(a) for a in (rows, ch.s_idx, ch.lin, ch.rot, self._terms._cols,
+                                      self._terms._iv_arm)]  # fmt: skip
+        isizes = [a.shape[0] for a in ints]
+        istops = 2 * _N_ENTRIES + np.cumsum(isizes)
+        lay = np.zeros(int(istops[-1]), dtype=np.int64)
+        lay[0 : 2 * len(shapes) : 2] = stops - sizes
+        lay[1 : 2 * len(shapes) : 2] = stops
+        for j, a in enumerate(ints):
+            k = I_ROWS + j
+            lay[2 * k], lay[2 * k + 1] = istops[j] - isizes[j], istops[j]
+            lay[istops[j] - isizes[j] : istops[j]] = a
+        self._lay = lay
         self._f = np.zeros(int(stops[-1]))
         v = [self._f[stops[k] - sizes[k] : stops[k]].reshape(shapes[k]) for k in range(len(sizes))]
+        v[F_T][...], v[F_S][...], v[F_SVAL][...] = ch.T, ch.S, ch.s_val  # (constant copies)
         for k, (obj, name) in enumerate(adopted, start=len(shapes) - len(adopted)):
             v[k][...] = getattr(obj, name)  # the part's array, now a view of the buffer
             if isinstance(obj, DisturbanceObserver) and name == "state":
@@ -537,7 +574,7 @@ class SpatialWholeBodyController:
             self._terms._data = None  # (it binds the adopted arrays at its next update)
         self._const = v[F_CONST]
         self._sag = _SagittalTerms(n, r.arm_mass, v[F_SPOS], v[F_SVEL], v[F_SJ], v[F_SDJDQ],
-                                   v[F_SVR])  # fmt: skip
+                                   v[F_SVR], v[F_QR])  # fmt: skip
         self._q = v[F_Q]  # (q0, arm)
         self._ref = v[F_REF]
         self._pm = v[F_PM]
@@ -579,7 +616,8 @@ class SpatialWholeBodyController:
                 (self.yaw_loop, "state"), (self.pitch_model, "_params"),
                 (self.pitch_model, "_J_qd"), (self.balancer, "_gains"),
                 (self.balancer, "state"), (self.joint_dob, "effort"), (t.wdob, "state"),
-                (self.wheel_dob.dob, "state"), (self.joint_dob, "state")]  # fmt: skip
+                (self.wheel_dob.dob, "state"), (self.joint_dob, "state"), (self._terms, "_q"),
+                (self._terms, "_v"), (self._terms, "_vrel"), (self._terms, "_y")]  # fmt: skip
 
     def _task_rows(self, choice: str) -> tuple[int, ...]:
         """The CoG task's rows: (0, 2) or (0, 1, 2), "auto" from the arm's y row."""
@@ -658,13 +696,9 @@ class SpatialWholeBodyController:
         if self._task is not None:
             k[K_POST] = self._task.gains.k_posture
             k[K_USE_POST] = float(self._task._use_posture)
-        if self._fused:  # spatial_tail's arrays besides the packed buffer
-            t = self._task
-            ch = self.robot.chart
+        if self._fused:
             k[K_BDT], k[K_DYN] = self.balancer.dt, float(self._need_dynamics)
-            self._tail_args = (self._f, self._lay, t.rows, ch.s_idx, ch.s_val, self._terms._cols)
-            #: load_inputs' arguments after the measurement's fields
-            self._fused_load = self._load_out + self._terms.input_arguments(self._need_dynamics)
+            k[K_IV_PITCH] = self._terms._iv_pitch
         self.fallen = False
         self._ready = True
         self._log = {}
@@ -804,7 +838,7 @@ class SpatialWholeBodyController:
         if fused:  # the measurement and Pinocchio's inputs in one call
             q, dq = self._arm_arrays(meas)
             if not load_inputs(meas.x, meas.y, meas.psi, meas.q0, meas.theta_r, meas.theta_l, q,
-                               meas.v, meas.dpsi, meas.dq0, dq, *self._fused_load):  # fmt: skip
+                               meas.v, meas.dpsi, meas.dq0, dq, self._f, self._lay):  # fmt: skip
                 raise TwmmInputError("measurement: values must be finite")
             c, nu = self._c, self._nu
         else:
@@ -933,7 +967,7 @@ class SpatialWholeBodyController:
         tau_arm = np.empty(self.n_arm)
         arm_mass = r.arm_mass
         ddqw, tau_r, tau_l, dw, V, det = spatial_tail(
-            *self._tail_args, Mf, hf, oM, *terms.com_terms, Js, r.body_mass, arm_mass,
+            self._f, self._lay, Mf, hf, oM, *terms.com_terms, Js, r.body_mass, arm_mass,
             r.total_mass, hold_cmd, lean_cmd,
             velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm)  # fmt: skip
         task.V = V

@@ -164,18 +164,11 @@ class SpatialTerms:
         self._chart_red = (ch.s_idx, ch.s_val)
         self._out = (self._cols, self.M, self.h, cog.pos, cog.vel, cog.dJdq, cog.J)
 
-    def input_arguments(self, dynamics: bool) -> tuple:
-        """:func:`pin_inputs`' arguments after the chart and rates, for a caller that runs it
-        itself before :meth:`pinocchio_terms` (``inputs=False``): (T, S, lin, rot, work,
-        iv_pitch, iv_arm, dynamics, q, v, vrel)."""
-        ch = self.robot.chart
-        return (ch.T, ch.S, ch.lin, ch.rot, self._y, self._iv_pitch, self._iv_arm, dynamics,
-                self._q, self._v, self._vrel)  # fmt: skip
-
     def pinocchio_terms(self, c: np.ndarray, nu: np.ndarray, dynamics: bool,
                         inputs: bool = True) -> tuple:  # fmt: skip
         """Pinocchio's part of :meth:`update` at the chart ``c`` and rates ``nu``: its inputs
-        (unless ``inputs`` is False: the caller ran :func:`pin_inputs`), CRBA and RNEA (with
+        (unless ``inputs`` is False: the caller ran :func:`pin_inputs` into ``_q``, ``_v``,
+        ``_vrel``), CRBA and RNEA (with
         ``dynamics``), the arm's subtree CoM and its Jacobian. Returns :func:`vehicle_terms`'
         inputs from them: (Mf, hf, the arm's placement (4 x 4), Js); the subtree CoM terms
         are :attr:`com_terms` (com, vcom, acom)."""
