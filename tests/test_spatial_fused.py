@@ -43,10 +43,11 @@ def _commands(rng: np.random.Generator, ticks: int, rows: int) -> list[SpatialCo
     return out
 
 
-@pytest.mark.parametrize("name", ["paper", "z1"])
-def test_fused_tick_equals_the_general_path(name):
+@pytest.mark.parametrize(("name", "ee"), [("paper", False), ("z1", False), ("z1", True)])
+def test_fused_tick_equals_the_general_path(name, ee):
     """Two controllers on one recorded closed loop, one forced onto the general path: every
-    tick's torques, log and the parts' states agree to the last bit."""
+    tick's torques, log and the parts' states agree to the last bit (with ``ee``, an
+    end-effector target 2 cm ahead below the CoG task)."""
     robot, q = robot_and_posture(name)
     state0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm),
                           v=0.2, dpsi=0.1)  # fmt: skip
@@ -58,6 +59,13 @@ def test_fused_tick_equals_the_general_path(name):
     plant.reset(state0)
     fused.reset(state0)
     general.reset(state0)
+    if ee:
+        target = robot.ee(state0.chart(), state0.rates()).pose.translation + np.array(
+            [0.02, 0.0, 0.0]
+        )
+        for ctrl in (fused, general):
+            ctrl.ee_task.set_target(target, frame="vehicle")
+        assert fused.ee_task.active
     cmds = _commands(np.random.default_rng(3), 400, len(fused._task.rows))
     for cmd in cmds:
         s = plant.state

@@ -358,10 +358,93 @@ def _entry(F, lay, k):
 
 
 @kernel
+def tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass,
+              hold_cmd, lean_cmd):  # fmt: skip
+    """The first part of :func:`spatial_tail`: the model terms, the lateral margin, the CoG
+    task's command and tick (into the task's solution). Returns (w_max [rad/s], V, det)."""
+    c = _entry(F, lay, F_C)
+    nu = _entry(F, lay, F_NU)
+    q = _entry(F, lay, F_Q)
+    K = _entry(F, lay, F_CONST)
+    rows = _entry(lay, lay, I_ROWS)
+    s_val = _entry(F, lay, F_SVAL)
+    s_idx = _entry(lay, lay, I_SIDX).reshape((2, s_val.shape[0]))
+    n1 = q.shape[0]
+    m = rows.shape[0]
+    nn = nu.shape[0]
+    cpos = _entry(F, lay, A_CPOS)
+    cvel = _entry(F, lay, A_CVEL)
+    cJ = _entry(F, lay, A_CJ).reshape((3, n1))
+    cdJdq = _entry(F, lay, A_CDJDQ)
+    lat_s = _entry(F, lay, A_LATS)
+    tcmd = _entry(F, lay, A_TCMD)
+    cog3 = _entry(F, lay, A_COG3)
+    vehicle_terms(c, K[K_R], Mf, hf, s_idx, s_val, K[K_DYN] != 0.0, oM, com, vcom, acom, Js,
+                  _entry(lay, lay, I_COLS), _entry(F, lay, A_M).reshape((nn, nn)),
+                  _entry(F, lay, A_H), cpos, cvel, cdJdq, cJ)  # fmt: skip
+    w_max = lateral_update(_entry(F, lay, A_LATP), lat_s, body_mass, arm_mass, total_mass, c[3],
+                           cpos[1], cpos[2], nu[0], _entry(F, lay, A_YST)[W_REF])  # fmt: skip
+    if hold_cmd:
+        hold_rows(rows, _entry(F, lay, A_HOLD), tcmd, cog3)
+    if lean_cmd:
+        lateral_command(tcmd, cog3, m, lat_s[Y_CMD], lat_s[DY_CMD], lat_s[DDY_CMD])
+    V, det = task_tick3(
+        rows, cpos, cvel, cJ, cdJdq, _entry(F, lay, A_TGAINS), K[K_POST], K[K_USE_POST] != 0.0,
+        tcmd, _entry(F, lay, A_TPOS), _entry(F, lay, A_TVEL),
+        _entry(F, lay, A_TJ).reshape((m, n1)), _entry(F, lay, A_TDJDQ), q, nu[2:],
+        _entry(F, lay, A_WINV), _entry(F, lay, A_KNV), _entry(F, lay, A_POSTURE),
+        _entry(F, lay, A_WS).reshape((8, m)), _entry(F, lay, A_WORK).reshape((3, m)),
+        _entry(F, lay, A_QN), _entry(F, lay, A_QOUT))  # fmt: skip
+    return w_max, V, det
+
+
+@kernel
+def tail_rest(F, lay, qdd, arm_mass, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, w_max,
+              tau_arm):  # fmt: skip
+    """The second part of :func:`spatial_tail`, from the arm's accelerations over (q0, arm)
+    ``qdd`` [rad/s^2] and the lateral margin's w limit w_max [rad/s]: the pitch reference,
+    the heading loop and :func:`vdip_tail`. Returns (ddqw [rad/s^2], tau_r, tau_l [N m],
+    dw_ref [rad/s^2])."""
+    c = _entry(F, lay, F_C)
+    nu = _entry(F, lay, F_NU)
+    K = _entry(F, lay, F_CONST)
+    ref = _entry(F, lay, F_REF)
+    eq_follow = _entry(F, lay, F_EQ_FOLLOW)
+    n1 = qdd.shape[0]
+    nn = nu.shape[0]
+    R = K[K_R]
+    if velocity_mode:
+        vg = _entry(F, lay, A_VG)
+        dt = K[K_DT]
+        if dq0_eq != 0.0 or ddq0_eq != 0.0 or eq_follow[DLEAN] != 0.0:
+            lean_filter(vg[3], dt, eq_follow, equilibrium_input(q0_eq, dq0_eq, ddq0_eq, vg[3]),
+                        _entry(F, lay, F_EQ_OUT))  # fmt: skip
+        else:  # at rest (the common case): nothing to follow
+            eq_follow[LEAN] = q0_eq
+        s, v = slow_coordinates(R, K[K_LEVER], K[K_S0], c, nu, eq_follow[DLEAN])
+        velocity_reference(vg, dt, K[K_GRAV], q0_eq, dq0_eq, ddq0_eq, _entry(F, lay, A_VST), s,
+                           v, v_cmd, ref)  # fmt: skip
+    dw = yaw_update(_entry(F, lay, A_YG), _entry(F, lay, A_YST), c[2], nu[1], w_cmd, w_max)
+    ddqw, tau_r, tau_l = vdip_tail(
+        _XZ, _entry(F, lay, A_CPOS), _entry(F, lay, A_CVEL),
+        _entry(F, lay, A_CJ).reshape((3, n1)), _entry(F, lay, A_CDJDQ), _entry(F, lay, F_SPOS),
+        _entry(F, lay, F_SVEL), _entry(F, lay, F_SJ).reshape((2, n1)), _entry(F, lay, F_SDJDQ),
+        _entry(F, lay, A_VPARAMS), arm_mass, c[3], nu[2], _entry(F, lay, F_SVR)[1:], qdd[1:],
+        _entry(F, lay, A_JQD), _entry(F, lay, F_PM), _entry(F, lay, A_BGAINS), K[K_BDT],
+        _entry(F, lay, A_BSTATE), ref, R, K[K_W], dw, nu[0], nu[1], K[K_WLIM],
+        _entry(F, lay, A_WHEEL_S).reshape((8, 2)), K[K_USE_ID] != 0.0,
+        _entry(F, lay, A_M).reshape((nn, nn)), _entry(F, lay, A_H), _entry(F, lay, F_NOMINAL),
+        _entry(F, lay, F_DDNU), _entry(F, lay, F_TAU_FF), _entry(F, lay, A_JS).reshape((8, n1 - 1)),
+        nu[3:], _entry(F, lay, A_EFFORT), tau_arm)  # fmt: skip
+    return ddqw, tau_r, tau_l, dw
+
+
+@kernel
 def spatial_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass,
                  hold_cmd, lean_cmd, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd,
                  tau_arm):  # fmt: skip
-    """The common tick of the controller after Pinocchio's, in one call: the model terms
+    """The common tick of the controller after Pinocchio's, in one call (:func:`tail_head`,
+    then :func:`tail_rest` on the CoG task's solution): the model terms
     (:func:`~twmm_wbc.spatial_terms.vehicle_terms` of Pinocchio's Mf, hf, oM, com, vcom,
     acom, Js, as :meth:`~twmm_wbc.spatial_terms.SpatialTerms.update`), the lateral
     margin (:func:`~twmm_wbc.lateral.lateral_update`), the CoG task's command (with
@@ -378,79 +461,13 @@ def spatial_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, t
 
     ``F``, ``lay``: the packed buffer and its layout (entries F_*, A_*, I_*);
     the masses of the body, the arm, the robot [kg]; tau_arm: out, the arm torques [N m]."""
-    c = _entry(F, lay, F_C)
-    nu = _entry(F, lay, F_NU)
-    q = _entry(F, lay, F_Q)
-    rows = _entry(lay, lay, I_ROWS)
-    s_val = _entry(F, lay, F_SVAL)
-    s_idx = _entry(lay, lay, I_SIDX).reshape((2, s_val.shape[0]))
-    cols = _entry(lay, lay, I_COLS)
-    n1 = q.shape[0]
-    m = rows.shape[0]
-    cpos = _entry(F, lay, A_CPOS)
-    cvel = _entry(F, lay, A_CVEL)
-    cJ = _entry(F, lay, A_CJ).reshape((3, n1))
-    cdJdq = _entry(F, lay, A_CDJDQ)
-    lat_s = _entry(F, lay, A_LATS)
-    tcmd = _entry(F, lay, A_TCMD)
-    cog3 = _entry(F, lay, A_COG3)
-    yst = _entry(F, lay, A_YST)
-    qout = _entry(F, lay, A_QOUT)
-    K = _entry(F, lay, F_CONST)
-    c = _entry(F, lay, F_C)
-    nu = _entry(F, lay, F_NU)
-    q = _entry(F, lay, F_Q)
-    ref = _entry(F, lay, F_REF)
-    pm = _entry(F, lay, F_PM)
-    eq_follow = _entry(F, lay, F_EQ_FOLLOW)
-    R = K[K_R]
-    q0 = c[3]
-    bdt = K[K_BDT]
-    dynamics = K[K_DYN] != 0.0
-    wS = _entry(F, lay, A_WS).reshape((8, m))
-    wheel_S = _entry(F, lay, A_WHEEL_S).reshape((8, 2))
-    jS = _entry(F, lay, A_JS).reshape((8, n1 - 1))
-    nn = nu.shape[0]
-    M = _entry(F, lay, A_M).reshape((nn, nn))
-    h = _entry(F, lay, A_H)
-    vehicle_terms(c, R, Mf, hf, s_idx, s_val, dynamics, oM, com, vcom, acom, Js, cols, M, h, cpos,
-                  cvel, cdJdq, cJ)  # fmt: skip
-    w_max = lateral_update(_entry(F, lay, A_LATP), lat_s, body_mass, arm_mass, total_mass, q0,
-                           cpos[1], cpos[2], nu[0], yst[W_REF])  # fmt: skip
-    if hold_cmd:
-        hold_rows(rows, _entry(F, lay, A_HOLD), tcmd, cog3)
-    if lean_cmd:
-        lateral_command(tcmd, cog3, m, lat_s[Y_CMD], lat_s[DY_CMD], lat_s[DDY_CMD])
-    V, det = task_tick3(
-        rows, cpos, cvel, cJ, cdJdq, _entry(F, lay, A_TGAINS), K[K_POST], K[K_USE_POST] != 0.0,
-        tcmd, _entry(F, lay, A_TPOS), _entry(F, lay, A_TVEL),
-        _entry(F, lay, A_TJ).reshape((m, n1)), _entry(F, lay, A_TDJDQ), q, nu[2:],
-        _entry(F, lay, A_WINV), _entry(F, lay, A_KNV), _entry(F, lay, A_POSTURE), wS,
-        _entry(F, lay, A_WORK).reshape((3, m)), _entry(F, lay, A_QN), qout)  # fmt: skip
+    w_max, V, det = tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass,
+                              total_mass, hold_cmd, lean_cmd)  # fmt: skip
     if not det > 1e-18:
         return 0.0, 0.0, 0.0, 0.0, V, det
-    ddq_arm = qout[1:]
-    if velocity_mode:
-        vg = _entry(F, lay, A_VG)
-        dt = K[K_DT]
-        if dq0_eq != 0.0 or ddq0_eq != 0.0 or eq_follow[DLEAN] != 0.0:
-            lean_filter(vg[3], dt, eq_follow, equilibrium_input(q0_eq, dq0_eq, ddq0_eq, vg[3]),
-                        _entry(F, lay, F_EQ_OUT))  # fmt: skip
-        else:  # at rest (the common case): nothing to follow
-            eq_follow[LEAN] = q0_eq
-        s, v = slow_coordinates(R, K[K_LEVER], K[K_S0], c, nu, eq_follow[DLEAN])
-        velocity_reference(vg, dt, K[K_GRAV], q0_eq, dq0_eq, ddq0_eq, _entry(F, lay, A_VST), s,
-                           v, v_cmd, ref)  # fmt: skip
-    dw = yaw_update(_entry(F, lay, A_YG), yst, c[2], nu[1], w_cmd, w_max)
-    ddqw, tau_r, tau_l = vdip_tail(
-        _XZ, cpos, cvel, cJ, cdJdq, _entry(F, lay, F_SPOS), _entry(F, lay, F_SVEL),
-        _entry(F, lay, F_SJ).reshape((2, n1)), _entry(F, lay, F_SDJDQ),
-        _entry(F, lay, A_VPARAMS), arm_mass, q0, nu[2], _entry(F, lay, F_SVR)[1:], ddq_arm,
-        _entry(F, lay, A_JQD), pm, _entry(F, lay, A_BGAINS), bdt, _entry(F, lay, A_BSTATE), ref,
-        R, K[K_W], dw, nu[0], nu[1], K[K_WLIM], wheel_S, K[K_USE_ID] != 0.0,
-        M, h, _entry(F, lay, F_NOMINAL),
-        _entry(F, lay, F_DDNU), _entry(F, lay, F_TAU_FF), jS, nu[3:], _entry(F, lay, A_EFFORT),
-        tau_arm)  # fmt: skip
+    ddqw, tau_r, tau_l, dw = tail_rest(F, lay, _entry(F, lay, A_QOUT), arm_mass, velocity_mode,
+                                       q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, w_max,
+                                       tau_arm)  # fmt: skip
     return ddqw, tau_r, tau_l, dw, V, det
 
 
@@ -834,7 +851,7 @@ class SpatialWholeBodyController:
             self._check_command(cmd)
         ee = self.ee_task
         with_ee = ee is not None and ee.active
-        fused = self._fused and not with_ee
+        fused = self._fused
         if fused:  # the measurement and Pinocchio's inputs in one call
             q, dq = self._arm_arrays(meas)
             if not load_inputs(meas.x, meas.y, meas.psi, meas.q0, meas.theta_r, meas.theta_l, q,
@@ -843,13 +860,13 @@ class SpatialWholeBodyController:
             c, nu = self._c, self._nu
         else:
             c, nu = self._load(meas)
-        q0 = float(c[3])
+        q0 = c.item(3)
         if self.fallen or abs(q0) > cfg.fall_limit:
             self.fallen = True
             self._log = {"fallen": 1.0}
             return Torques(0.0, 0.0, 0.0, np.zeros(self.n_arm))
         if fused:
-            return self._fused_step(cmd, c, nu, r)
+            return self._fused_step(cmd, c, nu, r, with_ee)
         cl, nl = c.tolist(), nu.tolist()  # the scalars as Python floats (faster arithmetic)
         dq0 = nl[2]
         sag = self._sag
@@ -930,11 +947,12 @@ class SpatialWholeBodyController:
         self._log = None
         return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
 
-    def _fused_step(self, cmd: Command, c: np.ndarray, nu: np.ndarray,
-                    r: SpatialRobot) -> Torques:  # fmt: skip
-        """The common tick (the "cog" task, no end-effector target, the VDIP and the
-        backstepping balancer): the model terms, the command's checks, then one
-        :func:`spatial_tail` call."""
+    def _fused_step(self, cmd: Command, c: np.ndarray, nu: np.ndarray, r: SpatialRobot,
+                    with_ee: bool) -> Torques:  # fmt: skip
+        """The common tick (the "cog" task, the VDIP and the backstepping balancer): the model
+        terms, the command's checks, then one :func:`spatial_tail` call; ``with_ee`` (an
+        active end-effector task): :func:`tail_head`, the end effector's terms and task,
+        then :func:`tail_rest` on its accelerations."""
         terms = self._terms
         Mf, hf, oM, Js = terms.pinocchio_terms(c, nu, self._need_dynamics, False)
         w_cmd = cmd.w
@@ -954,7 +972,7 @@ class SpatialWholeBodyController:
                 v_cmd = as_scalar("command.v", v_cmd)
             loop = self.velocity_loop
             if hold_cmd:  # the held CoG, at rest
-                q0_eq = self._equilibrium_pitch(float(task.hold[0]))
+                q0_eq = self._equilibrium_pitch(task.hold.item(0))
                 dq0_eq = ddq0_eq = 0.0
             else:
                 q0_eq = self._equilibrium_pitch()
@@ -966,13 +984,27 @@ class SpatialWholeBodyController:
             v_cmd = q0_eq = dq0_eq = ddq0_eq = 0.0
         tau_arm = np.empty(self.n_arm)
         arm_mass = r.arm_mass
-        ddqw, tau_r, tau_l, dw, V, det = spatial_tail(
-            self._f, self._lay, Mf, hf, oM, *terms.com_terms, Js, r.body_mass, arm_mass,
-            r.total_mass, hold_cmd, lean_cmd,
-            velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm)  # fmt: skip
-        task.V = V
-        if not det > 1e-18:
-            check_solvable(det)
+        if with_ee:  # the CoG task, then the end effector's in its null space
+            w_max, V, det = tail_head(self._f, self._lay, Mf, hf, oM, *terms.com_terms, Js,
+                                      r.body_mass, arm_mass, r.total_mass, hold_cmd,
+                                      lean_cmd)  # fmt: skip
+            task.V = V
+            if not det > 1e-18:
+                check_solvable(det)
+            terms.ee_terms(c)
+            qdd = self.ee_task.step(terms, c, nu, self._nu_task, r.R * self._ddqw, self._dw,
+                                    task._J, task.w_inv, task._out)  # fmt: skip
+            ddqw, tau_r, tau_l, dw = tail_rest(self._f, self._lay, qdd, arm_mass, velocity_mode,
+                                               q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, w_max,
+                                               tau_arm)  # fmt: skip
+        else:
+            ddqw, tau_r, tau_l, dw, V, det = spatial_tail(
+                self._f, self._lay, Mf, hf, oM, *terms.com_terms, Js, r.body_mass, arm_mass,
+                r.total_mass, hold_cmd, lean_cmd, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd,
+                w_cmd, tau_arm)  # fmt: skip
+            task.V = V
+            if not det > 1e-18:
+                check_solvable(det)
         self._w_cmd = w_cmd
         self._sag.cog.mass = terms.cog.mass = arm_mass
         self._ddqw, self._dw = ddqw, dw

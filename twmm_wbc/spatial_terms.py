@@ -205,16 +205,22 @@ class SpatialTerms:
                       *self._out)  # fmt: skip
         self.cog.mass = r.arm_mass
         if ee:
-            m, d, q = self._model, r.data, self._q
-            f = r.ee_frame
-            lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-            Jw = pin.computeFrameJacobian(m, d, q, f, lwa)
-            # the joints' velocities and accelerations at the relative rates are centerOfMass's
-            # (the Jacobians after it move only the placements, at the same q)
-            acc = pin.getFrameClassicalAcceleration(m, d, f, lwa)
-            oMf = pin.updateFramePlacement(m, d, f)
-            vehicle_ee(c, r.R, oMf.rotation, oMf.translation, Jw, acc.vector, self._cols,
-                       self.ee_pos, self.ee_rot, self.ee_J, self.ee_dJdq)  # fmt: skip
+            self.ee_terms(c)
+
+    def ee_terms(self, c: np.ndarray) -> None:
+        """The end effector's terms at the chart ``c``, after :meth:`pinocchio_terms` at it
+        (part of :meth:`update` with ``ee``)."""
+        r = self.robot
+        m, d, q = self._model, r.data, self._q
+        f = r.ee_frame
+        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        Jw = pin.computeFrameJacobian(m, d, q, f, lwa)
+        # the joints' velocities and accelerations at the relative rates are centerOfMass's
+        # (the Jacobians after it move only the placements, at the same q)
+        acc = pin.getFrameClassicalAcceleration(m, d, f, lwa)
+        oMf = pin.updateFramePlacement(m, d, f)
+        vehicle_ee(c, r.R, oMf.rotation, oMf.translation, Jw, acc.vector, self._cols,
+                   self.ee_pos, self.ee_rot, self.ee_J, self.ee_dJdq)  # fmt: skip
 
 
 __all__ = ["SpatialTerms"]
