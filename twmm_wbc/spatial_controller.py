@@ -489,6 +489,8 @@ class _SagittalTerms:
 
 
 _XZ = np.array([0, 2], dtype=np.int64)
+#: the float64 dtype (the fast path of the measurement's check compares it by identity)
+_F64 = np.dtype(np.float64)
 
 
 class SpatialWholeBodyController:
@@ -660,8 +662,8 @@ class SpatialWholeBodyController:
             raise TwmmInputError(f"measurement: expected a SpatialState, got {type(meas)}")
         q, dq = meas.q, meas.dq
         shape = self._arm_shape
-        if not (type(q) is np.ndarray and type(dq) is np.ndarray and q.dtype == np.float64
-                and dq.dtype == np.float64 and q.shape == shape and dq.shape == shape):  # fmt: skip
+        if not (type(q) is np.ndarray and type(dq) is np.ndarray and q.dtype is _F64
+                and dq.dtype is _F64 and q.shape == shape and dq.shape == shape):  # fmt: skip
             if meas.n_arm != self.n_arm:
                 raise TwmmInputError(
                     f"measurement.q: the robot has {self.n_arm} arm joints, got {meas.n_arm}"
