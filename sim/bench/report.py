@@ -176,6 +176,11 @@ def format_report(report: dict) -> str:
             f"run_closed_loop (exp1, with sensor and per-tick log): "
             f"{report['runner_real_time_factor']:.1f}x real time"
         )
+    if "closed_loop3d_real_time_factor_z1" in report:
+        out.append(
+            f"closed loop 3D (z1, SpatialWholeBodyController + Plant3D): "
+            f"{report['closed_loop3d_real_time_factor_z1']:.1f}x real time"
+        )
     for name in report.get("skipped", {}):
         out.append(f"skipped {name}: not installed (pip install -e '.[bench]')")
     out.append("")
