@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .jit import kernel
+from .packed import state_field
 from .validation import non_negative, positive_fields
 
 #: Indices of the margin's state array (:attr:`LateralMargin.state`): the margin ratio, the
@@ -114,18 +115,6 @@ def lateral_update(p, st, body_mass, arm_mass, total_mass, q0, y_arm, z_arm, v, 
     return w_max
 
 
-def _state_field(index: int, doc: str) -> property:
-    """A float attribute kept in the state array (index ``index``)."""
-
-    def get(self) -> float:
-        return float(self.state[index])
-
-    def set_(self, value: float) -> None:
-        self.state[index] = value
-
-    return property(get, set_, doc=doc)
-
-
 class LateralMargin:
     """The lean command and the yaw-rate limit of the module docstring.
 
@@ -148,13 +137,13 @@ class LateralMargin:
         self.ratio = 1.0
         self.w_max = math.inf
 
-    y_hold = _state_field(Y_HOLD, "The arm CoG's y the lean is about [m].")
-    y_cog_cmd = _state_field(Y_CMD, "The arm CoG's y command [m].")
-    dy_cog_cmd = _state_field(DY_CMD, "Its rate [m/s].")
-    ddy_cog_cmd = _state_field(DDY_CMD, "Its acceleration [m/s^2].")
-    ratio = _state_field(RATIO, "The inner wheel's normal force over its static value.")
-    w_max = _state_field(W_MAX, "The yaw-rate limit [rad/s].")
-    _y_lean = _state_field(Y_LEAN, "The lean filter's lean [m].")
+    y_hold = state_field(Y_HOLD, "The arm CoG's y the lean is about [m].")
+    y_cog_cmd = state_field(Y_CMD, "The arm CoG's y command [m].")
+    dy_cog_cmd = state_field(DY_CMD, "Its rate [m/s].")
+    ddy_cog_cmd = state_field(DDY_CMD, "Its acceleration [m/s^2].")
+    ratio = state_field(RATIO, "The inner wheel's normal force over its static value.")
+    w_max = state_field(W_MAX, "The yaw-rate limit [rad/s].")
+    _y_lean = state_field(Y_LEAN, "The lean filter's lean [m].")
 
     @property
     def can_lean(self) -> bool:

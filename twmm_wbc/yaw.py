@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .jit import kernel
+from .packed import state_field
 from .validation import positive_fields
 
 #: Indices of the loop's state array (:attr:`YawLoop.state`): the reference's yaw rate
@@ -84,18 +85,6 @@ def yaw_update(g, st, psi, dpsi, w_cmd, w_max):
     return out
 
 
-def _state_field(index: int, doc: str) -> property:
-    """A float attribute kept in the state array (index ``index``)."""
-
-    def get(self) -> float:
-        return float(self.state[index])
-
-    def set_(self, value: float) -> None:
-        self.state[index] = value
-
-    return property(get, set_, doc=doc)
-
-
 class YawLoop:
     """The heading loop (module docstring).
 
@@ -111,10 +100,10 @@ class YawLoop:
         #: (k_w, k_psi, k_i, max_yaw_accel, dt) as the compiled tick reads them
         self.params = np.array([gains.k_w, gains.k_psi, gains.k_i, gains.max_yaw_accel, dt])
 
-    w_ref = _state_field(W_REF, "The reference's yaw rate [rad/s].")
-    psi_ref = _state_field(PSI_REF, "The reference's heading [rad].")
-    dw_model = _state_field(DW_MODEL, "The reference model's yaw acceleration [rad/s^2].")
-    _int = _state_field(INTEGRAL, "The heading error's integral [rad s].")
+    w_ref = state_field(W_REF, "The reference's yaw rate [rad/s].")
+    psi_ref = state_field(PSI_REF, "The reference's heading [rad].")
+    dw_model = state_field(DW_MODEL, "The reference model's yaw acceleration [rad/s^2].")
+    _int = state_field(INTEGRAL, "The heading error's integral [rad s].")
 
     def reset(self, psi: float, dpsi: float) -> None:
         """Start at the heading psi [rad] and yaw rate dpsi [rad/s]."""
