@@ -123,3 +123,25 @@ def test_without_rates_the_reference_is_the_filtered_lean():
     loop.pitch_reference(0.0, 0.0, 0.0, out)
     w = VelocityGains().omega_f
     assert out[2] == (w * w) * 0.05  # the filter's first step towards q0_eq
+
+
+def test_the_equilibrium_follower_tracks_a_moving_equilibrium_and_rests_with_it():
+    from twmm_wbc.velocity import DLEAN, LEAN, follow_equilibrium
+
+    dt, w, wf = 1e-3, math.pi, 15.0
+    st, out = np.zeros(8), np.zeros(3)
+    worst = 0.0
+    for k in range(3000):
+        t = (k + 1) * dt
+        q, dq, ddq = (
+            0.1 * math.sin(w * t),
+            0.1 * w * math.cos(w * t),
+            -0.1 * w * w * math.sin(w * t),
+        )
+        follow_equilibrium(wf, dt, st, q, dq, ddq, out)
+        if t > 1.0:
+            worst = max(worst, abs(st[DLEAN] - dq))  # its rate is the equilibrium's
+    assert worst < 0.01 * 0.1 * w
+    st[:] = 0.0  # at rest: the state is the equilibrium, no motion
+    follow_equilibrium(wf, dt, st, 0.2, 0.0, 0.0, out)
+    assert st[LEAN] == 0.2 and st[DLEAN] == 0.0

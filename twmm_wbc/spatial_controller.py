@@ -66,8 +66,7 @@ from .velocity import (
     LEAN,
     VelocityGains,
     VelocityLoop,
-    equilibrium_input,
-    lean_filter,
+    follow_equilibrium,
     velocity_reference,
 )
 from .yaw import W_REF, YawGains, YawLoop, yaw_update
@@ -416,11 +415,7 @@ def tail_rest(F, lay, qdd, arm_mass, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cm
     if velocity_mode:
         vg = _entry(F, lay, A_VG)
         dt = K[K_DT]
-        if dq0_eq != 0.0 or ddq0_eq != 0.0 or eq_follow[DLEAN] != 0.0:
-            lean_filter(vg[3], dt, eq_follow, equilibrium_input(q0_eq, dq0_eq, ddq0_eq, vg[3]),
-                        _entry(F, lay, F_EQ_OUT))  # fmt: skip
-        else:  # at rest (the common case): nothing to follow
-            eq_follow[LEAN] = q0_eq
+        follow_equilibrium(vg[3], dt, eq_follow, q0_eq, dq0_eq, ddq0_eq, _entry(F, lay, F_EQ_OUT))
         s, v = slow_coordinates(R, K[K_LEVER], K[K_S0], c, nu, eq_follow[DLEAN])
         velocity_reference(vg, dt, K[K_GRAV], q0_eq, dq0_eq, ddq0_eq, _entry(F, lay, A_VST), s,
                            v, v_cmd, ref)  # fmt: skip
@@ -783,23 +778,13 @@ class SpatialWholeBodyController:
 
         When the equilibrium pitch moves (a planned CoG target moving in x), the speed fed
         back is v + L (dq0 - dq0_e), dq0_e the rate at which the pitch reference follows the
-        equilibrium alone (:meth:`_follow_equilibrium`): the planned re-leaning is not a
-        motion of the base for the loop to damp (fed back, it doubled the Z1's end-effector
-        error on the reach-while-driving circle).
+        equilibrium alone (:func:`~twmm_wbc.velocity.follow_equilibrium`): the planned
+        re-leaning is not a motion of the base for the loop to damp (fed back, it doubled
+        the Z1's end-effector error on the reach-while-driving circle).
 
         ``c``, ``nu``: the chart and rates (arrays, or the tick's lists of floats)."""
         return slow_coordinates(self.robot.R, self.lever, self._s0, c, nu,
                                 float(self._eq_follow[DLEAN]))  # fmt: skip
-
-    def _follow_equilibrium(self) -> None:
-        """Advance the pitch reference's response to the equilibrium alone: the velocity
-        loop's lean filter driven by q0_eq and its feed-forward (what the reference does
-        with no lean asked), whose rate :meth:`_slow` discounts. A CoG command whose rate
-        starts at once (a sine from t = 0) then ramps the discount in as the reference
-        does, rather than stepping the speed fed back."""
-        loop = self.velocity_loop
-        lean_filter(float(loop.gains.omega_f), self.dt, self._eq_follow,
-                    loop.equilibrium_input(), self._eq_out)  # fmt: skip
 
     def _equilibrium_rates(self) -> tuple[float, float]:
         """The rate and acceleration of the equilibrium pitch [rad/s, rad/s^2] from the CoG
@@ -827,11 +812,8 @@ class SpatialWholeBodyController:
         if self._task is not None:
             self.q0_eq = loop.q0_eq = self._equilibrium_pitch()
             loop.dq0_eq, loop.ddq0_eq = self._equilibrium_rates()
-            f = self._eq_follow
-            if loop.dq0_eq != 0.0 or loop.ddq0_eq != 0.0 or f[DLEAN] != 0.0:
-                self._follow_equilibrium()
-            else:  # at rest (the common case): nothing to follow
-                f[LEAN] = loop.q0_eq
+            follow_equilibrium(float(loop.gains.omega_f), self.dt, self._eq_follow, loop.q0_eq,
+                               loop.dq0_eq, loop.ddq0_eq, self._eq_out)  # fmt: skip
         v_cmd = cmd.v
         if not (type(v_cmd) is float and math.isfinite(v_cmd)):
             v_cmd = as_scalar("command.v", v_cmd)

@@ -124,23 +124,36 @@ def velocity_tick(g, dt, gravity, q0_eq, ff, st, x, dx, v_cmd, out):
 
 
 @kernel
-def equilibrium_input(q0_eq, dq0_eq, ddq0_eq, omega_f):
-    """What the lean filter is driven with for the equilibrium alone [rad]: q0_eq [rad] plus
-    the feed-forward of its motion (rate [rad/s], acceleration [rad/s^2]; module
+def equilibrium_feedforward(dq0_eq, ddq0_eq, omega_f):
+    """The lean filter's extra input for an equilibrium moving at dq0_eq [rad/s] with ddq0_eq
+    [rad/s^2]: (2 / omega_f) dq0_eq + ddq0_eq / omega_f^2 [rad], 0 at rest (module
     docstring)."""
+    if dq0_eq == 0.0 and ddq0_eq == 0.0:
+        return 0.0
     w = omega_f
-    return q0_eq + 2.0 * dq0_eq / w + ddq0_eq / (w * w)
+    return 2.0 * dq0_eq / w + ddq0_eq / (w * w)
 
 
 @kernel
 def velocity_reference(g, dt, gravity, q0_eq, dq0_eq, ddq0_eq, st, x, dx, v_cmd, out):
     """:func:`velocity_tick` about the equilibrium pitch q0_eq [rad] moving at dq0_eq
     [rad/s] with ddq0_eq [rad/s^2] (its lag-free feed-forward, module docstring)."""
-    ff = 0.0
-    if dq0_eq != 0.0 or ddq0_eq != 0.0:  # a moving equilibrium, lag-free
-        w = g[3]
-        ff = 2.0 * dq0_eq / w + ddq0_eq / (w * w)
+    ff = equilibrium_feedforward(dq0_eq, ddq0_eq, g[3])
     velocity_tick(g, dt, gravity, q0_eq, ff, st, x, dx, v_cmd, out)
+
+
+@kernel
+def follow_equilibrium(omega_f, dt, st, q0_eq, dq0_eq, ddq0_eq, out):
+    """One tick of what the pitch reference does with the equilibrium alone (no lean asked):
+    the lean filter on its own state ``st`` driven by q0_eq [rad] and its feed-forward,
+    ``out`` as :func:`lean_filter`'s; at rest (no rate, the filter settled) the state is
+    set to q0_eq instead. Its rate st[DLEAN] is the part of the pitch's rate that is the
+    equilibrium's planned motion."""
+    if dq0_eq != 0.0 or ddq0_eq != 0.0 or st[DLEAN] != 0.0:
+        lean_filter(omega_f, dt, st, q0_eq + equilibrium_feedforward(dq0_eq, ddq0_eq, omega_f),
+                    out)  # fmt: skip
+    else:
+        st[LEAN] = q0_eq
 
 
 class VelocityLoop:
@@ -200,12 +213,6 @@ class VelocityLoop:
         velocity_reference(self._g, self.dt, self.gravity, float(self.q0_eq),
                            float(self.dq0_eq), float(self.ddq0_eq), self.state, float(x),
                            float(dx), float(v_cmd), out)  # fmt: skip
-
-    def equilibrium_input(self) -> float:
-        """What the lean filter is driven with for the equilibrium alone [rad]: q0_eq plus
-        the feed-forward of its motion (module docstring)."""
-        return equilibrium_input(float(self.q0_eq), float(self.dq0_eq), float(self.ddq0_eq),
-                                 self._omega_f)  # fmt: skip
 
     def follow(self, q0_target: float, out: np.ndarray) -> bool:
         """Move the filtered lean towards a pitch ``q0_target`` [rad] (a handover from this loop
