@@ -19,6 +19,7 @@ import numpy as np
 from twmm_wbc.reach_plan import ReachPlan, plan_reach
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.velocity import LEAN, lean_filter
 
 from .scenario3d_control import Control3D
 
@@ -38,18 +39,16 @@ def nominal_base(
     pose = np.empty((len(t), 3))
     lean = np.zeros(len(t))
     x, y, psi, v = state.x, state.y, state.psi, state.v
-    step, w = gains.max_accel * dt, gains.omega_f
-    q, dq = 0.0, 0.0  # the lean filter
+    step, w = gains.max_accel * dt, float(gains.omega_f)
+    filt, out = np.zeros(8), np.zeros(3)  # the loop's lean filter (LEAN, DLEAN of its state)
     for k, tk in enumerate(t):
         pose[k] = (x, y, psi)
-        lean[k] = q
+        lean[k] = filt[LEAN]
         a = 0.0
         if control.v is not None:
             a = max(-step, min(step, control.v(tk)[0] - v)) / dt
             v += a * dt
-        target = math.atan(a / gravity)
-        dq += (w * w * (target - q) - 2.0 * w * dq) * dt
-        q += dq * dt
+        lean_filter(w, dt, filt, math.atan(a / gravity), out)
         x += v * math.cos(psi) * dt
         y += v * math.sin(psi) * dt
         psi += control.w(tk)[0] * dt
@@ -176,11 +175,8 @@ class PlannedCoG:
                 if w.frame == "world":
                     start = (to_world(self.base(w.start), self.robot.R, self._p0), None, None)
             else:
-                prev = windows[i - 1]
-                t_prev = prev.target(w.start if prev.stop >= w.start else prev.stop,
-                                     *self._start(i - 1))  # fmt: skip
-                if abs(prev.stop - w.start) > 1e-9:  # a gap: the last target held
-                    t_prev = (t_prev[0], np.zeros(3), np.zeros(3))
+                prev = windows[i - 1]  # its target where it ends (held over a gap)
+                t_prev = prev.target(prev.stop, *self._start(i - 1))
                 start = window_start(windows, i, t_prev, self._motion(w.start))
             self._starts[i] = start
         return self._starts[i]
