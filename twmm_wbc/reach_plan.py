@@ -178,13 +178,13 @@ def plan_reach(robot: SpatialRobot, q_arm, ee_path: Callable[[float], np.ndarray
             bal, grad = _lean_row(robot, body_com, z, extra, arm.pos, arm.J)
             r = np.concatenate((target - kin.pose.translation, [-bal]))
             A = np.vstack((kin.J[:3], grad))
-            AAt = A @ A.T
-            step = A.T @ np.linalg.solve(AAt, r)
             err = float(np.max(np.abs(r)))
             if err < tol:
                 break
+            AAt = A @ A.T
             null = pull * (z_rest - z)
             null[0] = 0.0
+            step = A.T @ np.linalg.solve(AAt, r)
             step += null - A.T @ np.linalg.solve(AAt, A @ null)
             z = np.clip(z + step, lower, upper)
         if not err < 1e3 * tol:
@@ -193,8 +193,10 @@ def plan_reach(robot: SpatialRobot, q_arm, ee_path: Callable[[float], np.ndarray
                 f"{np.round(target, 4).tolist()} m while balanced (residual {err:.3g} m)"
             )
         worst = max(worst, err)
-        ee[k], q0[k], q[k], cog[k] = target, z[0], z[1:], arm.pos
-        Ainv = A.T @ np.linalg.inv(AAt)  # planning only, not the tick
+        # the posture the residual, CoG and Jacobians were evaluated at (z itself once
+        # converged; the next sample starts from z)
+        ee[k], q0[k], q[k], cog[k] = target, c[3], c[6:], arm.pos
+        Ainv = A.T @ np.linalg.inv(A @ A.T)  # planning only, not the tick
         sens[k] = arm.J @ Ainv[:, :3]
     dcog = np.gradient(cog, dt, axis=0)
     ddcog = np.gradient(dcog, dt, axis=0)
