@@ -10,10 +10,7 @@ JavaScript, into one HTML file that plays offline with meshcat's animation contr
 from __future__ import annotations
 
 import base64
-import contextlib
-import io
 import math
-import sys
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,6 +19,8 @@ import numpy as np
 import pinocchio as pin
 
 from twmm_wbc.model import Robot
+
+from .meshcat_server import DEFAULT_HOST, ServedView
 
 CoG_COLOR = 0xE02020
 CMD_COLOR = 0x20B040
@@ -241,44 +240,30 @@ def _sequential(commands: list[bytes]) -> str:
     )
 
 
-class LiveViewer:
+class LiveViewer(ServedView):
     """Streams a run to a meshcat server (started here) at about ``fps`` frames per second.
 
-    meshcat's own "You can open the visualizer by visiting the following URL" lines are kept
-    off stdout: the caller prints :attr:`url` where it wants it.
+    The server listens on ``host`` only (:class:`~.meshcat_server.MeshcatServer`); meshcat's
+    own messages are kept off stdout: the caller prints :attr:`url` where it wants it.
 
     Args:
         robot: the robot to draw (the plant's).
         fps: frames per second of simulated time [1/s]. Every frame is sent as soon as its row
             arrives; to play at real time wrap :meth:`update` in
             :class:`twmm_wbc.sim.cli.run.RealTimePacer` (as ``twmm run --meshcat`` does).
+        host: where the server's web page listens (default 127.0.0.1: this machine only).
 
     Attributes:
-        vis: the ``meshcat.Visualizer``; url: the address of its page; scene: the drawing.
+        vis: the ``meshcat.Visualizer``; url: the address of its page (the one bound); scene:
+            the drawing; server: the :class:`~.meshcat_server.MeshcatServer`.
     """
 
-    def __init__(self, robot: Robot, fps: float = 30.0):
-        import meshcat
-
-        said = io.StringIO()
-        try:
-            with contextlib.redirect_stdout(said):
-                self.vis = meshcat.Visualizer()
-        except BaseException:
-            sys.stderr.write(said.getvalue())  # what meshcat printed about a failed start
-            raise
-        self.url = self.vis.url()
+    def __init__(self, robot: Robot, fps: float = 30.0, host: str = DEFAULT_HOST):
+        super().__init__(host)
         self.scene = RobotScene(robot, self.vis)
         self.fps = fps
         self._next = 0.0
         self._last_t = -1.0
-
-    def close(self) -> None:
-        """Stop the meshcat server this viewer started."""
-        proc = getattr(self.vis.window, "server_proc", None)
-        if proc is not None and proc.poll() is None:
-            proc.terminate()
-            proc.wait(timeout=10)
 
     def update(self, row: dict) -> None:
         """Show a row if its time has come (call every tick; cheap otherwise).

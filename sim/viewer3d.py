@@ -15,10 +15,7 @@ JavaScript inlined in the page); :class:`LiveViewer3D` streams to a local meshca
 
 from __future__ import annotations
 
-import contextlib
-import io
 import math
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,6 +24,7 @@ import pinocchio as pin
 
 from twmm_wbc.spatial_model import SpatialRobot
 
+from .meshcat_server import DEFAULT_HOST, ServedView
 from .viewer import _html, _RecordingWindow, _rows, _translation
 
 BODY_COLOR = 0x6A7F99
@@ -216,28 +214,22 @@ def record_html3d(robot: SpatialRobot, cols: dict, path: str | Path, fps: float 
     return path
 
 
-class LiveViewer3D:
+class LiveViewer3D(ServedView):
     """Streams a 3D run to a meshcat server (started here) at about ``fps`` frames per
     second of simulated time, the path trace redrawn every ``trace_every`` frames.
 
     Args:
         robot: the robot (the plant's). fps: [1/s]. trace_every: frames between redraws.
+        host: where the server's web page listens (default 127.0.0.1: this machine only).
 
     Attributes:
-        vis: the ``meshcat.Visualizer``; url: its page; scene: the drawing.
+        vis: the ``meshcat.Visualizer``; url: its page (the address bound); scene: the
+            drawing; server: the :class:`~.meshcat_server.MeshcatServer`.
     """
 
-    def __init__(self, robot: SpatialRobot, fps: float = 30.0, trace_every: int = 5):
-        import meshcat
-
-        said = io.StringIO()
-        try:
-            with contextlib.redirect_stdout(said):
-                self.vis = meshcat.Visualizer()
-        except BaseException:
-            sys.stderr.write(said.getvalue())
-            raise
-        self.url = self.vis.url()
+    def __init__(self, robot: SpatialRobot, fps: float = 30.0, trace_every: int = 5,
+                 host: str = DEFAULT_HOST):  # fmt: skip
+        super().__init__(host)
         self.scene = SpatialScene(robot, self.vis, ((-10.0, -10.0), (10.0, 10.0)))
         self.fps, self.trace_every = fps, trace_every
         self._next, self._frames = 0.0, 0
@@ -256,10 +248,3 @@ class LiveViewer3D:
         self._frames += 1
         if self._frames % self.trace_every == 1:
             self.scene.draw_path(self._xs, self._ys)
-
-    def close(self) -> None:
-        """Stop the meshcat server this viewer started."""
-        proc = getattr(self.vis.window, "server_proc", None)
-        if proc is not None and proc.poll() is None:
-            proc.terminate()
-            proc.wait(timeout=10)

@@ -5,17 +5,20 @@ from __future__ import annotations
 
 import errno
 import json
+import math
 import select
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import ClassVar
 
 import pytest
 from cli_helpers import error_line
 
 from twmm_wbc.sim.cli import main
+from twmm_wbc.sim.cli.run import RealTimePacer
 from twmm_wbc.sim.logio import read_csv
 from twmm_wbc.sim.metrics import compute_metrics
 
@@ -309,24 +312,180 @@ def test_real_time_pacer_waits_for_the_wall_clock():
     assert now[0] == before
 
 
-def _meshcat_run(tmp_path: Path, duration: float, *flags: str) -> tuple[float, str]:
+def _meshcat_scenario(tmp_path: Path, duration: float) -> None:
     (tmp_path / "sc.toml").write_text(f'name = "sc"\nduration = {duration}\n')
-    t0 = time.perf_counter()
-    res = twmm("run", "sc.toml", "--meshcat", "--no-plot", *flags, "--out", f"o{len(flags)}",
-               cwd=tmp_path)  # fmt: skip
-    elapsed = time.perf_counter() - t0
+
+
+def test_meshcat_prints_its_url_once_and_a_script_does_not_wait(tmp_path):
+    """No terminal on stdin and no --wait: the server ends with the run (a script or a test
+    never hangs), the URL printed once, the outputs written."""
+    _meshcat_scenario(tmp_path, 0.5)
+    res = twmm("run", "sc.toml", "--meshcat", "--no-plot", "--out", "o", cwd=tmp_path)
     assert res.returncode == 0, res.stderr
-    return elapsed, res.stdout + res.stderr
+    text = res.stdout + res.stderr
+    assert text.count("http://127.0.0.1:") == 1 and "meshcat: http://127.0.0.1:" in text, text
+    assert "run done; serving" not in text and "Traceback" not in text
+    assert (tmp_path / "o" / "run.json").is_file()
 
 
-def test_meshcat_prints_its_url_once_and_plays_at_real_time(tmp_path):
-    elapsed, text = _meshcat_run(tmp_path, 3.0)
-    assert text.count("http://") == 1, text
-    assert "meshcat: http://" in text
-    assert elapsed >= 3.0  # 3 s of simulated time at real time
+class _FakeClockPacer(RealTimePacer):
+    """The CLI's pacer on a fake clock: it records that it was built and what it waited."""
+
+    made: ClassVar[list[_FakeClockPacer]] = []
+
+    def __init__(self, on_tick):
+        self.now = 0.0
+        self.frames = 0
+
+        def counted(row):
+            self.frames += 1
+            on_tick(row)
+
+        super().__init__(counted, clock=lambda: self.now, sleep=self._sleep)
+        self.made.append(self)
+
+    def _sleep(self, seconds: float) -> None:
+        self.now += seconds
 
 
-def test_meshcat_fast_runs_as_fast_as_it_can(tmp_path):
-    elapsed, text = _meshcat_run(tmp_path, 20.0, "--fast")
-    assert text.count("http://") == 1, text
-    assert elapsed < 15.0  # paced, it would take 20 s
+@pytest.mark.parametrize("fast", [False, True])
+def test_meshcat_is_paced_at_real_time_unless_fast(tmp_path, monkeypatch, fast):
+    """--meshcat wraps the viewer in the real-time pacer (every tick goes through it, and it
+    waits the simulated time out on its clock); --fast gives the viewer the ticks directly."""
+    from twmm_wbc.sim.cli import run as run_cmd
+
+    _FakeClockPacer.made = []
+    monkeypatch.setattr(run_cmd, "RealTimePacer", _FakeClockPacer)
+    _meshcat_scenario(tmp_path, 0.5)
+    flags = ["--fast"] if fast else []
+    argv = ["run", str(tmp_path / "sc.toml"), "--meshcat", "--wait", "0", "--no-plot",
+            "--out", str(tmp_path / "o"), *flags]  # fmt: skip
+    assert main(argv) == 0
+    rows = len(read_csv(tmp_path / "o" / "trajectory.csv")["t"])
+    if fast:
+        assert _FakeClockPacer.made == []
+    else:
+        (pacer,) = _FakeClockPacer.made
+        assert pacer.frames == rows  # every tick, through the pacer
+        assert 0.5 - pacer.slack <= pacer.now <= 0.5 + 1e-9  # the 0.5 s played out
+
+
+def test_live_tick_paces_the_viewer_unless_fast():
+    from twmm_wbc.sim.cli.run import live_tick
+
+    seen = []
+    assert live_tick(seen.append, fast=True) == seen.append
+    paced = live_tick(seen.append, fast=False)
+    assert isinstance(paced, RealTimePacer) and paced.on_tick == seen.append
+
+
+class _Live:
+    """A stand-in viewer for keep_serving: its URL and a server that ends after ``life``."""
+
+    url = "http://127.0.0.1:7000/static/"
+
+    def __init__(self, life: float = math.inf):
+        self.life, self.now = life, 0.0
+
+    def alive(self) -> bool:
+        return self.now < self.life
+
+    def sleep(self, seconds: float) -> None:
+        self.now += seconds
+
+
+@pytest.mark.parametrize(
+    ("seconds", "life", "waited", "said"),
+    [
+        (0.0, math.inf, 0.0, ""),
+        (2.0, math.inf, 2.0, "for 2 s (Ctrl-C stops it sooner)"),
+        (math.inf, 3.0, 3.0, "press Ctrl-C to stop"),  # until the server ends
+    ],
+)
+def test_keep_serving_waits_as_told(capsys, seconds, life, waited, said):
+    from twmm_wbc.sim.cli.run import keep_serving
+
+    live = _Live(life)
+    keep_serving(live, seconds, clock=lambda: live.now, sleep=live.sleep)
+    assert live.now == pytest.approx(waited)
+    err = capsys.readouterr().err
+    if said:
+        assert err.startswith(f"meshcat: run done; serving {live.url} - {said}\n"), err
+    else:
+        assert err == ""
+    assert ("the server has ended" in err) == math.isfinite(life)
+
+
+def test_keep_serving_stops_quietly_on_ctrl_c(capsys):
+    from twmm_wbc.sim.cli.run import keep_serving
+
+    live = _Live()
+
+    def interrupted(seconds):
+        raise KeyboardInterrupt
+
+    keep_serving(live, math.inf, clock=lambda: 0.0, sleep=interrupted)  # returns, no raise
+    assert capsys.readouterr().err.count("\n") == 2  # the serving line, then a line end
+
+
+def _read_until(stream, needle: str, timeout: float) -> str:
+    """The lines of ``stream`` up to the one holding ``needle`` ('' on a timeout / EOF)."""
+    seen = ""
+    while True:
+        ready, _, _ = select.select([stream], [], [], timeout)
+        line = stream.readline() if ready else ""
+        if not line:
+            return ""
+        seen += line
+        if needle in line:
+            return seen
+
+
+def test_meshcat_wait_serves_after_the_run_until_ctrl_c(tmp_path):
+    """--wait inf: after the run (outputs written) the server still answers, until Ctrl-C,
+    which ends twmm with status 0 and stops the server."""
+    import urllib.error
+    import urllib.request
+
+    _meshcat_scenario(tmp_path, 0.3)
+    proc = subprocess.Popen([str(TWMM), "run", "sc.toml", "--meshcat", "--wait", "inf",
+                             "--no-plot", "--out", "o"], cwd=tmp_path, stdin=subprocess.DEVNULL,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    try:
+        said = _read_until(proc.stderr, "meshcat: run done; serving", timeout=120.0)
+        assert said, "no 'run done; serving' line"
+        url = said.strip().splitlines()[-1].split("serving ")[1].split(" - ")[0]
+        assert url.startswith("http://127.0.0.1:") and said.count(url) == 2, said
+        assert said.rstrip().endswith(f"serving {url} - press Ctrl-C to stop")
+        assert (tmp_path / "o" / "run.json").is_file()  # the outputs are in place already
+        with urllib.request.urlopen(url, timeout=10) as resp:
+            assert resp.status == 200
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, err
+    assert "Traceback" not in err and "interrupted" not in err
+    assert out.startswith("sc: balanced")
+    with pytest.raises(urllib.error.URLError):
+        urllib.request.urlopen(url, timeout=5)
+
+
+@pytest.mark.parametrize(
+    ("flags", "needle"),
+    [
+        (["--wait", "5"], "--wait: keeps the --meshcat server after the run; give it with"),
+        (["--meshcat-host", "0.0.0.0"], "--meshcat-host: sets where the --meshcat server"),
+        (["--meshcat", "--wait", "-1"], "--wait: -1 s; give seconds >= 0 (inf: until Ctrl-C)"),
+        (["--meshcat", "--wait", "nan"], "--wait: nan s; give seconds >= 0"),
+        (["--meshcat", "--meshcat-host", "192.0.2.7"],
+         "--meshcat-host: cannot listen on '192.0.2.7': not an address of this machine"),
+        (["--meshcat", "--meshcat-host", "no-such-host.invalid"],
+         "--meshcat-host: 'no-such-host.invalid' does not resolve"),
+    ],
+)  # fmt: skip
+def test_bad_live_view_options_exit_2_before_the_run(tmp_path, capsys, flags, needle):
+    assert main(["run", "exp1", "--out", str(tmp_path / "o"), *flags]) == 2
+    assert needle in error_line(capsys)
+    assert list(tmp_path.iterdir()) == []

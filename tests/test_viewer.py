@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
+import socket
 import subprocess
 
 import numpy as np
@@ -123,28 +125,77 @@ def test_live_viewer_leaves_the_url_to_the_caller(robot, capsys):
         live.close()
 
 
-def test_live_viewer_paced_at_simulated_time(robot):
-    """The CLI's RealTimePacer around the viewer: 0.4 s of simulated ticks take about 0.4 s of
-    wall time; the viewer alone sends the frames as fast as the rows come."""
-    import time
-
+def test_live_viewer_paced_at_simulated_time(robot, monkeypatch):
+    """The CLI's RealTimePacer around the viewer: on its clock, 0.4 s of simulated ticks wait
+    0.4 s, and the viewer draws one frame per 1/fps of simulated time (11 at 25 fps) however
+    fast the rows come; a time that goes back starts a new run."""
     from twmm_wbc.sim.cli.run import RealTimePacer
     from twmm_wbc.sim.viewer import LiveViewer
 
     live = LiveViewer(robot, fps=25.0)
+    shown = []
+    monkeypatch.setattr(live.scene, "show", lambda row: shown.append(row["t"]))
     try:
+        now = [0.0]
+        paced_update = RealTimePacer(live.update, clock=lambda: now[0],
+                                     sleep=lambda s: now.__setitem__(0, now[0] + s))  # fmt: skip
         ticks = [k * 1e-3 for k in range(401)]
-        paced_update = RealTimePacer(live.update)
-        t0 = time.perf_counter()
         for t in ticks:
             paced_update(_row(t))
-        paced = time.perf_counter() - t0
-        assert 0.38 <= paced < 2.0
-        live.update(_row(0.0))  # time back at 0: a new run
-        t0 = time.perf_counter()
-        for t in ticks:
+        assert 0.4 - paced_update.slack <= now[0] <= 0.4 + 1e-9
+        assert shown == pytest.approx([k * 0.04 for k in range(11)])
+        shown.clear()
+        for t in ticks:  # time back at 0: a new run, drawn from its start
             live.update(_row(t))
-        assert time.perf_counter() - t0 < 0.25
+        assert len(shown) == 11 and shown[0] == 0.0
+    finally:
+        live.close()
+
+
+def listening_addresses(pid: int) -> list[tuple[str, int]]:
+    """The (address, port) of every TCP socket process ``pid`` listens on (from /proc)."""
+    import ipaddress
+
+    inodes = set()
+    for fd in os.listdir(f"/proc/{pid}/fd"):
+        with contextlib.suppress(OSError):
+            link = os.readlink(f"/proc/{pid}/fd/{fd}")
+            if link.startswith("socket:["):
+                inodes.add(link[8:-1])
+    found = []
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        with contextlib.suppress(FileNotFoundError), open(table) as f:
+            for line in f.readlines()[1:]:
+                cols = line.split()
+                if cols[3] != "0A" or cols[9] not in inodes:  # 0A: LISTEN
+                    continue
+                hex_addr, hex_port = cols[1].split(":")
+                raw = bytes.fromhex(hex_addr)  # 32-bit words in host (little-endian) order
+                raw = b"".join(raw[i : i + 4][::-1] for i in range(0, len(raw), 4))
+                found.append((str(ipaddress.ip_address(raw)), int(hex_port, 16)))
+    return found
+
+
+@pytest.mark.parametrize("host", [None, "::1"])
+def test_the_meshcat_server_listens_on_the_host_only(robot, host):
+    """Every socket the meshcat server listens on (its web page and its ZMQ port) is on
+    loopback by default; --meshcat-host ::1 moves the page there, the ZMQ port stays on
+    127.0.0.1; the URL names the address the page is bound to."""
+    from twmm_wbc.sim.viewer import LiveViewer
+
+    if host == "::1" and not socket.has_ipv6:
+        pytest.skip("no IPv6 here")
+    live = LiveViewer(robot) if host is None else LiveViewer(robot, host=host)
+    try:
+        found = listening_addresses(live.server.proc.pid)
+        web = int(live.url.rsplit(":", 1)[1].split("/")[0])
+        zmq = int(live.server.zmq_url.rsplit(":", 1)[1])
+        assert {port for _, port in found} == {web, zmq}, found
+        expected_web = "127.0.0.1" if host is None else "::1"
+        assert {a for a, p in found if p == web} == {expected_web}
+        assert {a for a, p in found if p == zmq} == {"127.0.0.1"}
+        bracketed = "127.0.0.1" if host is None else "[::1]"
+        assert live.url == f"http://{bracketed}:{web}/static/"
     finally:
         live.close()
 

@@ -2,7 +2,9 @@
 
 Writes ``trajectory.csv``, ``run.json`` and ``figure.png`` into ``--out`` (default
 ``runs/<name>-<timestamp>``), atomically; ``--html FILE`` adds a meshcat recording,
-``--meshcat`` streams the run live (at real time; ``--fast``: as fast as it runs).
+``--meshcat`` streams the run live (at real time; ``--fast``: as fast as it runs) from a
+meshcat server on 127.0.0.1 (``--meshcat-host``: another address), kept after the run until
+Ctrl-C when stdin is a terminal, or ``--wait SECONDS``.
 
 Every output location is checked, and its staging place made, before the simulation starts;
 the trajectory is streamed into the staging folder as the run goes (memory stays flat however
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import sys
 import time
 from collections.abc import Callable
@@ -50,6 +53,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--meshcat", action="store_true", help="stream the run to a meshcat server, at real time"
     )
     p.add_argument("--fast", action="store_true", help="with --meshcat: run as fast as possible")
+    p.add_argument(
+        "--meshcat-host", metavar="HOST",
+        help="with --meshcat: the address the meshcat server listens on (default 127.0.0.1: "
+        "this machine only; 0.0.0.0: every interface)",
+    )  # fmt: skip
+    p.add_argument(
+        "--wait", type=float, metavar="SECONDS",
+        help="with --meshcat: keep the server this long after the run (inf: until Ctrl-C; 0: "
+        "stop with the run). Default: until Ctrl-C when stdin is a terminal, else 0, so "
+        "scripts never hang",
+    )  # fmt: skip
     p.add_argument("--no-plot", action="store_true", help="do not write figure.png")
 
 
@@ -153,12 +167,12 @@ def run(args: argparse.Namespace) -> int:
     given = {name: getattr(args, name) for name in (*OPTIONS, "qp_fast")}
     overrides = controller_overrides(sc, given)
 
-    def viewer():
+    def viewer(host: str):
         from twmm_wbc import load_robot
 
         from ..viewer import LiveViewer
 
-        return LiveViewer(load_robot())  # keeps meshcat's own URL lines off stdout
+        return LiveViewer(load_robot(), host=host)  # keeps meshcat's own URL lines off stdout
 
     def plot(res: ExperimentResult, path: Path) -> None:
         from ..plots import plot_run
@@ -184,7 +198,8 @@ class RunJob:
 
     Attributes:
         name: the scenario's name; duration: its simulated time [s] (the progress bar's).
-        viewer: starts the live meshcat viewer (``update(row)``, ``url``, ``close()``).
+        viewer: ``viewer(host)`` starts the live meshcat viewer listening on ``host``
+            (``update(row)``, ``url``, ``alive()``, ``close()``).
         simulate: runs it: ``simulate(progress=, on_tick=, trajectory=)`` -> the result.
         record: the result's run.json; plot(result, path): its figure; html(result, path):
             its recorded meshcat animation; summary(result): its summary line.
@@ -192,7 +207,7 @@ class RunJob:
 
     name: str
     duration: float
-    viewer: Callable[[], object]
+    viewer: Callable[[str], object]
     simulate: Callable[..., object]
     record: Callable[[object], dict]
     plot: Callable[[object, Path], None]
@@ -200,33 +215,102 @@ class RunJob:
     summary: Callable[[object], str]
 
 
+def live_tick(update: Callable[[dict], None], fast: bool) -> Callable[[dict], None]:
+    """The run's ``on_tick`` with a live viewer: its ``update`` paced at real time by a
+    :class:`RealTimePacer`, or as it is with ``fast`` (as fast as the run goes)."""
+    return update if fast else RealTimePacer(update)
+
+
+def check_meshcat_options(args: argparse.Namespace) -> None:
+    """Refuse ``--fast``, ``--meshcat-host`` and ``--wait`` without ``--meshcat``, a bad host
+    and a wait that is not a number of seconds >= 0.
+
+    Raises:
+        TwmmInputError: naming the option and what it needs.
+    """
+    from ..meshcat_server import check_host
+
+    wait, host = getattr(args, "wait", None), getattr(args, "meshcat_host", None)
+    if not args.meshcat:
+        needs = (
+            (args.fast, "--fast: only --meshcat plays at real time"),
+            (host is not None, "--meshcat-host: sets where the --meshcat server listens"),
+            (wait is not None, "--wait: keeps the --meshcat server after the run"),
+        )
+        for given, what in needs:
+            if given:
+                raise TwmmInputError(f"{what}; give it with --meshcat")
+        return
+    if wait is not None and not wait >= 0.0:
+        raise TwmmInputError(f"--wait: {wait:g} s; give seconds >= 0 (inf: until Ctrl-C)")
+    if host is not None:
+        check_host(host)
+
+
+def meshcat_wait(args: argparse.Namespace) -> float:
+    """How long [s] the meshcat server stays after the run: ``--wait``, else until Ctrl-C
+    (inf) when stdin is a terminal, else 0 (a script or a test never hangs)."""
+    wait = getattr(args, "wait", None)
+    if wait is not None:
+        return wait
+    return math.inf if sys.stdin is not None and sys.stdin.isatty() else 0.0
+
+
+def keep_serving(live, seconds: float, clock: Callable[[], float] = time.monotonic,
+                 sleep: Callable[[float], None] = time.sleep) -> None:  # fmt: skip
+    """Keep the live viewer's server for ``seconds`` [s] (inf: until Ctrl-C), saying so on
+    stderr; Ctrl-C (or SIGTERM) ends the wait, as does the server ending.
+
+    Args:
+        live: the viewer (``url``, ``alive()``). seconds: how long (0: not at all).
+        clock, sleep: the clock [s] and how to wait [s] (replaceable in tests).
+    """
+    if not seconds > 0.0:
+        return
+    until = "press Ctrl-C to stop" if math.isinf(seconds) else (
+        f"for {seconds:g} s (Ctrl-C stops it sooner)")  # fmt: skip
+    print(f"meshcat: run done; serving {live.url} - {until}", file=sys.stderr, flush=True)
+    end = clock() + seconds
+    try:
+        while live.alive():
+            left = end - clock()
+            if left <= 0.0:
+                return
+            sleep(min(0.5, left))
+        print("meshcat: the server has ended", file=sys.stderr)
+    except KeyboardInterrupt:  # the outputs are written: a stop, not an interruption
+        print(file=sys.stderr)
+
+
 def execute_run(args: argparse.Namespace, job: RunJob) -> int:
     """Check the outputs, run ``job`` and write trajectory.csv, run.json, the figure and the
     HTML atomically (staged, renamed at the end), with the live viewer and the progress bar;
-    print the summary line; return 0.
+    print the summary line; keep the live viewer's server as long as :func:`meshcat_wait`
+    says; return 0.
 
     Raises:
-        TwmmInputError: ``--fast`` without ``--meshcat``, an output that cannot be written
-            (checked before the run; a write that fails), nothing left behind then.
+        TwmmInputError: the live view's options without ``--meshcat`` or bad
+            (:func:`check_meshcat_options`), an output that cannot be written (checked
+            before the run; a write that fails), nothing left behind then.
     """
-    if args.fast and not args.meshcat:
-        raise TwmmInputError("--fast: only --meshcat plays at real time; give it with --meshcat")
+    from ..meshcat_server import DEFAULT_HOST
+
+    check_meshcat_options(args)
     out = Path(args.out) if args.out else default_out(job.name)
     check_out(out)
     html = Path(args.html) if args.html else None
     if html is not None:
         check_file_out(html, "--html")
     live = None
-    keep_viewer = sys.stdin.isatty()  # interactive: the viewer stays until Enter
     with Outputs() as outs:
         try:
             tmp = outs.folder(out, "--out")
             html_tmp = outs.file(html, "--html") if html is not None else None
             on_tick = None
             if args.meshcat:
-                live = job.viewer()
+                live = job.viewer(getattr(args, "meshcat_host", None) or DEFAULT_HOST)
                 print(f"meshcat: {live.url}", file=sys.stderr)
-                on_tick = live.update if args.fast else RealTimePacer(live.update)
+                on_tick = live_tick(live.update, args.fast)
             bar = ProgressBar(job.name, job.duration)
             try:
                 res = job.simulate(progress=bar, on_tick=on_tick,
@@ -247,14 +331,12 @@ def execute_run(args: argparse.Namespace, job: RunJob) -> int:
                 raise
             raise error from None
         finally:
-            if live is not None and not (keep_viewer and outs.done):
+            if live is not None and not outs.done:
                 live.close()
-    print(f"{job.summary(res)} -> {out}")
-    if live is not None and keep_viewer:
+    print(f"{job.summary(res)} -> {out}", flush=True)
+    if live is not None:
         try:
-            input(f"meshcat: the last frame is at {live.url}; press Enter to close the viewer ")
-        except (KeyboardInterrupt, EOFError):  # Ctrl-C / Ctrl-D close it too: outputs are done
-            print(file=sys.stderr)
+            keep_serving(live, meshcat_wait(args))
         finally:
             live.close()
     return 0

@@ -105,7 +105,7 @@ def run_3d(args: argparse.Namespace, sc: Scenario3D) -> int:
     """Run a 3D scenario, write its outputs, print its summary line; return 0.
 
     Raises:
-        TwmmInputError: a controller flag, ``--fast`` without ``--meshcat``, an output that
+        TwmmInputError: a controller flag, a live-view option without ``--meshcat``, an output that
             cannot be written (nothing is left behind then).
     """
     from ..runner3d import run_scenario3d
@@ -113,11 +113,11 @@ def run_3d(args: argparse.Namespace, sc: Scenario3D) -> int:
 
     check_no_controller_flags(args)
 
-    def viewer():
+    def viewer(host: str):
         from ..robots3d import load_robot3d
         from ..viewer3d import LiveViewer3D
 
-        return LiveViewer3D(load_robot3d(sc.robot))
+        return LiveViewer3D(load_robot3d(sc.robot), host=host)
 
     def plot(res, path: Path) -> None:
         from ..plots3d import plot_run3d
