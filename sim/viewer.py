@@ -2,9 +2,11 @@
 
 The robot is drawn from the URDF's visual geometry (boxes, cylinders, spheres and their
 material colours), placed with Pinocchio's forward kinematics, with the wheels turning; the arm
-CoG (red) and its command (green) are markers. A recording needs no meshcat server: the
-drawing commands are packed as meshcat's own server packs them and put, with meshcat's
-JavaScript, into one HTML file that plays offline with meshcat's animation controls.
+CoG (red) and its command (green) are markers. The view follows the robot (the scene's root
+moves so that the axle stays in the camera's centre) over a ground with a 0.5 m grid. A
+recording needs no meshcat server: the drawing commands are packed as meshcat's own server
+packs them and put, with meshcat's JavaScript, into one HTML file that plays offline with
+meshcat's animation controls.
 """
 
 from __future__ import annotations
@@ -25,6 +27,11 @@ from .meshcat_server import DEFAULT_HOST, ServedView
 CoG_COLOR = 0xE02020
 CMD_COLOR = 0x20B040
 GROUND_COLOR = 0xB8B8B8
+GRID_COLOR = 0x9A9A9A
+#: floor grid spacing [m]
+GRID_STEP = 0.5
+#: the scene's root: everything drawn is under it (meshcat's visualizer path)
+ROOT = "/meshcat"
 
 
 @dataclass
@@ -108,12 +115,16 @@ _CYL[:3, :3] = pin.utils.rotate("x", math.pi / 2)
 class RobotScene:
     """The robot and its markers in a meshcat visualizer.
 
+    The scene follows the robot: :meth:`transforms` moves the scene's root (:data:`ROOT`) so
+    that the axle stays where the camera looks, the ground and its 0.5 m grid passing by.
+
     Args:
         robot: the robot to draw (the plant's).
         vis: a ``meshcat.Visualizer`` (live, or built on a recording window).
+        extent: (x_min, x_max) [m] the ground covers (a margin of 1 m is added).
     """
 
-    def __init__(self, robot: Robot, vis):
+    def __init__(self, robot: Robot, vis, extent: tuple[float, float] = (-10.0, 10.0)):
         import meshcat.geometry as g
 
         self.robot = robot
@@ -134,12 +145,18 @@ class RobotScene:
         vis["markers/cog_cmd"].set_object(
             g.Sphere(0.015), g.MeshLambertMaterial(color=CMD_COLOR, opacity=0.8)
         )
-        vis["ground"].set_object(g.Box([6.0, 2.0, 0.01]), g.MeshLambertMaterial(color=GROUND_COLOR))
-        vis["ground"].set_transform(_translation(0.0, 0.0, -robot.R - 0.005))
-        # side view (the sagittal plane), camera following the axle; meshcat's camera lives in
-        # a y-up frame: (x, y, z)_three = (x, z, -y)_world, so this sits at world y = -1.8
-        vis["/Cameras/default/rotated/<object>"].set_property("position", [0.2, 0.45, 1.8])
-        vis["/Grid"].set_property("visible", False)
+        x0, x1 = extent[0] - 1.0, extent[1] + 1.0
+        ground = g.Box([x1 - x0, 2.0, 0.01])
+        vis["ground"].set_object(ground, g.MeshLambertMaterial(color=GROUND_COLOR))
+        vis["ground"].set_transform(_translation(0.5 * (x0 + x1), 0.0, -robot.R - 0.005))
+        lines = grid_points(np.array([x0, -1.0]), np.array([x1, 1.0]), z=-robot.R + 0.001)
+        vis["ground_grid"].set_object(
+            g.LineSegments(g.PointsGeometry(lines), g.LineBasicMaterial(color=GRID_COLOR))
+        )
+        # side view (the sagittal plane); meshcat's camera lives in a y-up frame:
+        # (x, y, z)_three = (x, z, -y)_world, so this sits at world y = -1.8, looking at the
+        # origin, where follow() keeps the point 0.2 m above the axle
+        set_view(vis, [0.2, 0.45, 1.8])
 
     def _path(self, i: int) -> str:
         v = self.visuals[i]
@@ -158,7 +175,7 @@ class RobotScene:
                 T = T @ _CYL
             out[self._path(i)] = T
         axle = row["x"]
-        out["/Cameras/default"] = _translation(axle, 0.0, 0.2)
+        out[ROOT] = follow(axle, 0.0, 0.2)
         out["markers/cog"] = _translation(axle + row["x_cog"], 0.0, row["z_cog"])
         xc, zc = row.get("x_cog_cmd", math.nan), row.get("z_cog_cmd", math.nan)
         if np.isfinite(xc) and np.isfinite(zc):
@@ -179,6 +196,32 @@ def _translation(x: float, y: float, z: float) -> np.ndarray:
     return T
 
 
+def follow(x: float, y: float, z: float) -> np.ndarray:
+    """The transform of the scene's root (:data:`ROOT`) that brings the world point (x, y, z)
+    [m] to the origin, where meshcat's camera looks: the view follows that point."""
+    return _translation(-x, -y, -z)
+
+
+def set_view(vis, camera: list[float]) -> None:
+    """Place meshcat's camera at ``camera`` (its y-up frame, [m]) looking at the origin, and
+    hide meshcat's grid and axes (they would stay at the robot: the scene moves under them)."""
+    vis["/Cameras/default/rotated/<object>"].set_property("position", camera)
+    vis["/Grid"].set_property("visible", False)
+    vis["/Axes"].set_property("visible", False)
+
+
+def grid_points(lo: np.ndarray, hi: np.ndarray, step: float = GRID_STEP, z: float = 0.0):
+    """3 x 2k end points (float32) of the grid lines covering [lo, hi] (x, y) [m] at height
+    ``z`` [m], ``step`` [m] apart."""
+    lo, hi = np.floor(lo / step) * step, np.ceil(hi / step) * step
+    pts = []
+    for x in np.arange(lo[0], hi[0] + step / 2, step):
+        pts += [(x, lo[1], z), (x, hi[1], z)]
+    for y in np.arange(lo[1], hi[1] + step / 2, step):
+        pts += [(lo[0], y, z), (hi[0], y, z)]
+    return np.array(pts, dtype=np.float32).T
+
+
 def _rows(cols: dict, fps: float):
     t = np.asarray(cols["t"])
     step = max(1, round(1.0 / (fps * (t[1] - t[0])))) if len(t) > 1 else 1
@@ -194,7 +237,8 @@ def record_html(robot: Robot, cols: dict, path: str | Path, fps: float = 30.0) -
 
     window = _RecordingWindow()
     vis = meshcat.Visualizer(window=window)
-    scene = RobotScene(robot, vis)
+    x = np.asarray(cols["x"])
+    scene = RobotScene(robot, vis, (float(x.min()), float(x.max())) if len(x) else (0.0, 0.0))
     rows = list(_rows(cols, fps))
     if rows:
         scene.show(rows[0])  # the first frame, shown before the animation plays

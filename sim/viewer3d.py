@@ -1,12 +1,16 @@
-"""meshcat views of a 3D run: the robot driving on a floor grid with its path trace.
+"""meshcat views of a 3D run: the robot driving on a floor grid, its path, the end-effector
+target and the target's path, the view following the robot.
 
 The 3D robots are Pinocchio models without a geometry model (:func:`~twmm_wbc.mount.mount_arm`
-builds kinematics and inertias only), so the robot is drawn from its model: the body as the
-box of its inertia (the box with the same mass and principal moments), each wheel as the
-cylinder of radius R and the width of its inertia, the arm as one rod per link from a joint's
-origin to the next (the last to the end effector) with a ball at each joint. Everything is
-placed by Pinocchio's forward kinematics of each logged row. The floor is a grid of 0.5 m
-squares at z = 0 and the axle midpoint's path is drawn as a line on it.
+builds kinematics and inertias only). An arm from example-robot-data (the Z1, the Panda, ...)
+is drawn with its real visual meshes (:func:`~.arm_meshes.arm_meshes`); another arm (the
+paper's robot's) as one rod per link from a joint's origin to the next (the last to the end
+effector) with a ball at each joint. The body is the box of its inertia (the box with the same
+mass and principal moments), each wheel the cylinder of radius R and the width of its
+inertia. Everything is placed by Pinocchio's forward kinematics of each logged row. The floor
+is a grid of 0.5 m squares at z = 0 and the axle midpoint's path is drawn as a line on it;
+with end-effector windows, the target is a green ball moving with the command and its path a
+green line. The scene's root moves so that the robot stays where the camera looks.
 
 :func:`record_html3d` writes one self-contained HTML file (the approach of
 :mod:`.viewer`: meshcat's commands packed as its server packs them, replayed by its own
@@ -24,17 +28,32 @@ import pinocchio as pin
 
 from twmm_wbc.spatial_model import SpatialRobot
 
+from .arm_meshes import arm_meshes
 from .meshcat_server import DEFAULT_HOST, ServedView
-from .viewer import _html, _RecordingWindow, _rows, _translation
+from .viewer import (
+    GRID_COLOR,
+    ROOT,
+    _html,
+    _RecordingWindow,
+    _rows,
+    _translation,
+    follow,
+    grid_points,
+    set_view,
+)
 
 BODY_COLOR = 0x6A7F99
 WHEEL_COLOR = 0x303030
 ARM_COLOR = 0xF28C19
 JOINT_COLOR = 0x505050
-GRID_COLOR = 0x9A9A9A
 PATH_COLOR = 0x1F5FD0
-#: floor grid spacing [m]
-GRID_STEP = 0.5
+TARGET_COLOR = 0x20B040
+#: the end-effector target's ball radius [m]
+TARGET_RADIUS = 0.025
+#: the height [m] above the axle's point on the floor that the view follows
+FOLLOW_HEIGHT = 0.3
+#: where a marker with nothing to show is put (far below the floor, too small to see) [m]
+HIDDEN_Z = -100.0
 #: rod and ball radii of the arm's drawing [m]
 ROD_RADIUS, BALL_RADIUS = 0.02, 0.03
 
@@ -68,25 +87,19 @@ def _along_y(d: np.ndarray) -> np.ndarray:
     return pin.AngleAxis(math.atan2(s, c), axis / s).matrix()
 
 
-def _grid_points(lo: np.ndarray, hi: np.ndarray, step: float = GRID_STEP) -> np.ndarray:
-    """3 x 2k end points of the grid lines covering [lo, hi] (x, y) at z = 0."""
-    lo, hi = np.floor(lo / step) * step, np.ceil(hi / step) * step
-    pts = []
-    for x in np.arange(lo[0], hi[0] + step / 2, step):
-        pts += [(x, lo[1], 0.0), (x, hi[1], 0.0)]
-    for y in np.arange(lo[1], hi[1] + step / 2, step):
-        pts += [(lo[0], y, 0.0), (hi[0], y, 0.0)]
-    return np.array(pts, dtype=np.float32).T
-
-
 class SpatialScene:
-    """The 3D robot, the floor grid and the path trace in a meshcat visualizer.
+    """The 3D robot, the floor grid, the paths and the end-effector target in a meshcat
+    visualizer.
 
     Args:
         robot: the robot (the plant's).
         vis: a ``meshcat.Visualizer`` (live, or built on a recording window).
         extent: ((x_min, y_min), (x_max, y_max)) [m] the floor grid covers (a margin of 1 m
             is added).
+
+    Attributes:
+        parts: the robot's drawn objects; meshes: the arm's meshes (empty: drawn with rods);
+        targets: whether the end-effector target is drawn (:meth:`add_target`).
     """
 
     def __init__(self, robot: SpatialRobot, vis, extent=((-5.0, -5.0), (5.0, 5.0))):
@@ -96,6 +109,7 @@ class SpatialScene:
         m = robot.model
         self._data = m.createData()
         self.parts: list[Part] = []
+        self.targets = False
         mat = g.MeshLambertMaterial
         body = m.inertias[robot.pitch_id]
         self._add(g.Box(inertia_box(body)), mat(color=BODY_COLOR), "robot/body",
@@ -106,18 +120,35 @@ class SpatialScene:
             width = math.sqrt(max(12.0 * i_tr / max(w.mass, 1e-9) - 3.0 * robot.R**2, 4e-4))
             self._add(g.Cylinder(width, robot.R), mat(color=WHEEL_COLOR), f"robot/{name}", j,
                       np.eye(4))  # fmt: skip
-        self._arm_parts(g, mat)
+        self.meshes = arm_meshes(robot)
+        if self.meshes:
+            for mesh in self.meshes:
+                self._add(g.TriangularMeshGeometry(mesh.vertices, mesh.faces),
+                          mat(color=mesh.color, opacity=mesh.opacity),
+                          f"robot/arm/{mesh.name}", mesh.joint, mesh.placement)  # fmt: skip
+        else:
+            self._arm_parts(g, mat)
         (x0, y0), (x1, y1) = extent
         lo, hi = np.array([x0, y0]) - 1.0, np.array([x1, y1]) + 1.0
         vis["floor/grid"].set_object(
             g.LineSegments(
-                g.PointsGeometry(_grid_points(lo, hi)), g.LineBasicMaterial(color=GRID_COLOR)
+                g.PointsGeometry(grid_points(lo, hi)), g.LineBasicMaterial(color=GRID_COLOR)
             )
         )
-        vis["/Grid"].set_property("visible", False)  # meshcat's own grid: ours is at z = 0
-        # behind, to the right and above the robot, following it (meshcat's camera frame is
-        # y-up: (x, y, z)_three = (x, z, -y)_world, so this is world (-2.2, -2.2, 1.6))
-        vis["/Cameras/default/rotated/<object>"].set_property("position", [-2.2, 1.6, 2.2])
+        # behind, to the right and above the robot (meshcat's camera frame is y-up:
+        # (x, y, z)_three = (x, z, -y)_world, so this is world (-2.2, -2.2, 1.6) from the
+        # point the view follows)
+        set_view(vis, [-2.2, 1.6, 2.2])
+
+    def add_target(self) -> None:
+        """Draw the end-effector target from now on (a run with end-effector windows)."""
+        import meshcat.geometry as g
+
+        if not self.targets:
+            self.vis["markers/ee_target"].set_object(
+                g.Sphere(TARGET_RADIUS), g.MeshLambertMaterial(color=TARGET_COLOR, opacity=0.8)
+            )
+            self.targets = True
 
     def _add(self, geom, material, path: str, joint: int, placement: np.ndarray) -> None:
         self.vis[path].set_object(geom, material)
@@ -163,11 +194,18 @@ class SpatialScene:
         return np.array([row[k] for k in keys])
 
     def transforms(self, row: dict) -> dict[str, np.ndarray]:
-        """World transforms of every drawn object, and the camera's, for one row."""
+        """World transforms of every drawn object for one row, the end-effector target's
+        (hidden outside a window) and the scene root's that keeps the robot in view."""
         m, d = self.robot.model, self._data
         pin.forwardKinematics(m, d, self.robot.q_pin(self.chart(row)))
         out = {p.path: d.oMi[p.joint].homogeneous @ p.placement for p in self.parts}
-        out["/Cameras/default"] = _translation(row["x"], row["y"], 0.3)
+        if self.targets:
+            target = [row.get(k, math.nan) for k in ("ee_x_ref", "ee_y_ref", "ee_z_ref")]
+            shown = all(math.isfinite(v) for v in target)
+            out["markers/ee_target"] = _translation(
+                *(target if shown else (row["x"], row["y"], HIDDEN_Z))
+            )
+        out[ROOT] = follow(row["x"], row["y"], FOLLOW_HEIGHT)
         return out
 
     def show(self, row: dict) -> None:
@@ -178,19 +216,33 @@ class SpatialScene:
     def draw_path(self, x, y) -> None:
         """Draw (or redraw) the path trace through the points (x, y) [m], just above the
         floor."""
+        self._line("floor/path", x, y, np.full(len(x), 0.003), PATH_COLOR)
+
+    def draw_target_path(self, x, y, z) -> None:
+        """Draw (or redraw) the end-effector target's path through the points (x, y, z) [m]
+        (world frame; non-finite points, outside the windows, are left out)."""
+        x, y, z = (np.asarray(v, dtype=float) for v in (x, y, z))
+        keep = np.isfinite(x) & np.isfinite(y) & np.isfinite(z)
+        if keep.any():
+            self._line("markers/ee_path", x[keep], y[keep], z[keep], TARGET_COLOR)
+
+    def _line(self, path: str, x, y, z, color: int) -> None:
+        """A polyline through (x, y, z) [m] at ``path`` (one point drawn as a dot)."""
         import meshcat.geometry as g
 
-        pts = np.vstack([np.asarray(x), np.asarray(y), np.full(len(x), 0.003)]).astype(np.float32)
+        pts = np.vstack([np.asarray(x), np.asarray(y), np.asarray(z)]).astype(np.float32)
         if pts.shape[1] < 2:
             pts = np.hstack([pts, pts])
-        self.vis["floor/path"].set_object(
-            g.Line(g.PointsGeometry(pts), g.LineBasicMaterial(color=PATH_COLOR, linewidth=3))
+        self.vis[path].set_object(
+            g.Line(g.PointsGeometry(pts), g.LineBasicMaterial(color=color, linewidth=3))
         )
 
 
 def record_html3d(robot: SpatialRobot, cols: dict, path: str | Path, fps: float = 30.0) -> Path:
     """Record a 3D run (a log's columns) as a meshcat animation in one HTML file: the robot
-    at ``fps`` frames per simulated second, the floor grid covering the path, the path."""
+    at ``fps`` frames per simulated second, the floor grid covering the path, the path, and
+    with end-effector windows (the ``ee_*_ref`` columns) the target and its path; the view
+    follows the robot."""
     import meshcat
     import meshcat.animation as ma
 
@@ -200,6 +252,9 @@ def record_html3d(robot: SpatialRobot, cols: dict, path: str | Path, fps: float 
     extent = ((float(x.min()), float(y.min())), (float(x.max()), float(y.max())))
     scene = SpatialScene(robot, vis, extent)
     scene.draw_path(x, y)
+    if "ee_x_ref" in cols:
+        scene.add_target()
+        scene.draw_target_path(cols["ee_x_ref"], cols["ee_y_ref"], cols["ee_z_ref"])
     rows = list(_rows(cols, fps))
     if rows:
         scene.show(rows[0])
@@ -216,7 +271,8 @@ def record_html3d(robot: SpatialRobot, cols: dict, path: str | Path, fps: float 
 
 class LiveViewer3D(ServedView):
     """Streams a 3D run to a meshcat server (started here) at about ``fps`` frames per
-    second of simulated time, the path trace redrawn every ``trace_every`` frames.
+    second of simulated time, the path trace (and with end-effector windows the target's
+    path) redrawn every ``trace_every`` frames.
 
     Args:
         robot: the robot (the plant's). fps: [1/s]. trace_every: frames between redraws.
@@ -235,6 +291,7 @@ class LiveViewer3D(ServedView):
         self._next, self._frames = 0.0, 0
         self._xs: list[float] = []
         self._ys: list[float] = []
+        self._targets: list[tuple[float, float, float]] = []
 
     def update(self, row: dict) -> None:
         """Show a row if its time has come (call every tick)."""
@@ -242,9 +299,14 @@ class LiveViewer3D(ServedView):
         if t + 1e-12 < self._next:
             return
         self._next = t + 1.0 / self.fps
+        if "ee_x_ref" in row:
+            self.scene.add_target()
+            self._targets.append((row["ee_x_ref"], row["ee_y_ref"], row["ee_z_ref"]))
         self.scene.show(row)
         self._xs.append(row["x"])
         self._ys.append(row["y"])
         self._frames += 1
         if self._frames % self.trace_every == 1:
             self.scene.draw_path(self._xs, self._ys)
+            if self._targets:
+                self.scene.draw_target_path(*zip(*self._targets, strict=True))

@@ -10,6 +10,7 @@ import subprocess
 
 import numpy as np
 import pytest
+from meshcat_helpers import animation_track, recorded_commands
 
 from twmm_wbc import load_robot
 from twmm_wbc.sim.experiments import run_scenario
@@ -57,6 +58,32 @@ def test_wheels_turn_in_the_scene(robot):
     T1 = scene.transforms(row)[wheel]
     assert not np.allclose(T0[:3, :3], T1[:3, :3])  # the wheel turned
     assert T1[0, 3] - T0[0, 3] == pytest.approx(0.2)  # and rolled 0.2 m
+
+
+def test_the_planar_view_follows_the_robot(robot, tmp_path):
+    """The scene's root moves against the axle (the point 0.2 m above it stays at the origin,
+    where the camera looks), live and in the recording; the ground covers the run."""
+    import meshcat
+
+    from twmm_wbc.sim.viewer import ROOT, RobotScene, _RecordingWindow
+
+    scene = RobotScene(robot, meshcat.Visualizer(window=_RecordingWindow()))
+    for x in (0.0, 2.5, -8.0):
+        T = scene.transforms(_row(0.0) | {"x": x})
+        assert T[ROOT][:3, 3] == pytest.approx([-x, 0.0, -0.2])
+    n = 41
+    t = np.linspace(0.0, 4.0, n)
+    cols = {k: np.full(n, v) for k, v in _row(0.0).items()}
+    cols.update(t=t, x=1.5 * t)  # 6 m: beyond the old 6 m ground centred on 0
+    html = record_html(robot, cols, tmp_path / "run.html", fps=10).read_text()
+    commands = recorded_commands(html)
+    ground = next(
+        c for c in commands if c["type"] == "set_object" and c["path"] == "/meshcat/ground"
+    )
+    (box,) = ground["object"]["geometries"]
+    assert box["width"] >= 6.0 + 2.0  # the run's 6 m and a margin each side
+    xs = [p[0] for p in animation_track(commands, ROOT, ".position")]
+    assert xs == pytest.approx(list(-1.5 * t))
 
 
 def _chromium() -> str | None:

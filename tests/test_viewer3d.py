@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import base64
-import re
-
 import numpy as np
 import pinocchio as pin
 import pytest
+from meshcat_helpers import animation_track, recorded_commands
 
 from twmm_wbc.sim.robots3d import load_robot3d
 from twmm_wbc.sim.viewer3d import SpatialScene, inertia_box, record_html3d
@@ -42,7 +40,6 @@ def test_the_scene_is_drawn_from_the_model_and_follows_the_state(z1):
     scene, _ = _scene(z1)
     paths = [p.path for p in scene.parts]
     assert paths[:3] == ["robot/body", "robot/right_wheel", "robot/left_wheel"]
-    assert sum(p.startswith("robot/arm/joint") for p in paths) == z1.n_arm
     T0 = scene.transforms(_row(z1))
     T1 = scene.transforms(_row(z1, x=1.0, y=2.0, psi=np.pi / 2, theta_r=1.0))
     right, left = T0["robot/right_wheel"][:3, 3], T0["robot/left_wheel"][:3, 3]
@@ -51,11 +48,92 @@ def test_the_scene_is_drawn_from_the_model_and_follows_the_state(z1):
     assert T1["robot/body"][:2, 3] == pytest.approx([1.0 - ly, 2.0 + lx])
     assert not np.allclose(T0["robot/right_wheel"][:3, :3], T1["robot/right_wheel"][:3, :3])
     lifted = scene.transforms(_row(z1, q2=1.0))  # the arm's joint 2 moves the links after it
-    assert not np.allclose(lifted["robot/arm/joint4"], T0["robot/arm/joint4"])
-    assert np.allclose(lifted["robot/arm/joint2"][:3, 3], T0["robot/arm/joint2"][:3, 3])
+    assert not np.allclose(lifted["robot/arm/link04_0"], T0["robot/arm/link04_0"])
+    assert np.allclose(lifted["robot/arm/link02_0"][:3, 3], T0["robot/arm/link02_0"][:3, 3])
+    assert np.allclose(lifted["robot/arm/link01_0"], T0["robot/arm/link01_0"])
+
+
+def test_an_arm_without_meshes_is_drawn_with_rods():
+    paper = load_robot3d("paper")
+    scene, _ = _scene(paper)
+    paths = [p.path for p in scene.parts]
+    assert scene.meshes == []
+    assert sum(p.startswith("robot/arm/joint") for p in paths) == paper.n_arm
+    T0 = scene.transforms(_row(paper))
+    lifted = scene.transforms(_row(paper, q1=1.0))
+    assert not np.allclose(lifted["robot/arm/joint3"], T0["robot/arm/joint3"])
+
+
+@pytest.mark.parametrize(
+    ("name", "count", "locked"),
+    [("z1", 9, {"gripperMover_0": "joint6"}),
+     ("panda", 11, {"panda_leftfinger_0": "panda_joint7", "panda_hand_0": "panda_joint7"})],
+)  # fmt: skip
+def test_the_arm_is_drawn_with_its_example_robot_data_meshes(name, count, locked):
+    """Every visual mesh of the arm's URDF is drawn, each on the mounted robot's joint that
+    moves it (a locked joint's on the joint above it), and at the zero posture the meshes sit
+    relative to each other as in the arm's own model; the arm's base link on the body."""
+    import example_robot_data
+
+    robot = load_robot3d(name)
+    scene, _ = _scene(robot)
+    meshes = {m.name: m for m in scene.meshes}
+    arm = example_robot_data.load(name)
+    assert sorted(meshes) == sorted(g.name for g in arm.visual_model.geometryObjects)
+    assert len(meshes) == count
+    for mesh_name, joint in locked.items():
+        assert robot.model.names[meshes[mesh_name].joint] == joint
+    base = next(g for g in arm.visual_model.geometryObjects if g.parentJoint == 0)
+    assert meshes[base.name].joint == robot.pitch_id
+    for m in meshes.values():
+        assert m.vertices.shape[1] == 3 and m.faces.shape[1] == 3 and len(m.faces) > 100
+        assert int(m.faces.max()) < len(m.vertices)
+    T = scene.transforms(_row(robot))
+    data = arm.model.createData()
+    pin.forwardKinematics(arm.model, data, pin.neutral(arm.model))
+    own = {g.name: (data.oMi[g.parentJoint] * g.placement).homogeneous
+           for g in arm.visual_model.geometryObjects}  # fmt: skip
+    ref = base.name
+    for g in arm.visual_model.geometryObjects:
+        drawn = np.linalg.inv(T[f"robot/arm/{ref}"]) @ T[f"robot/arm/{g.name}"]
+        assert drawn == pytest.approx(np.linalg.inv(own[ref]) @ own[g.name], abs=1e-9), g.name
+    # the base link sits on the body's top face, where the preset mounts the arm (0.5 m)
+    assert T[f"robot/arm/{ref}"][2, 3] == pytest.approx(robot.R + 0.5)
+
+
+def test_the_view_follows_the_robot(z1):
+    """The scene's root moves against the robot: the axle's point (at the follow height) is
+    always at the origin, where the camera looks."""
+    from twmm_wbc.sim.viewer import ROOT
+    from twmm_wbc.sim.viewer3d import FOLLOW_HEIGHT
+
+    scene, _ = _scene(z1)
+    for x, y in ((0.0, 0.0), (3.0, -2.0), (-7.5, 4.0)):
+        T = scene.transforms(_row(z1, x=x, y=y, psi=0.7))
+        assert T[ROOT][:3, :3] == pytest.approx(np.eye(3))
+        assert T[ROOT][:3, 3] == pytest.approx([-x, -y, -FOLLOW_HEIGHT])
+        wheel_mid = 0.5 * (T["robot/right_wheel"][:3, 3] + T["robot/left_wheel"][:3, 3])
+        seen = T[ROOT] @ np.append(wheel_mid, 1.0)
+        assert seen[:3] == pytest.approx([0.0, 0.0, z1.R - FOLLOW_HEIGHT])
+
+
+def test_the_end_effector_target_is_drawn_where_the_command_is(z1):
+    scene, _ = _scene(z1)
+    assert "markers/ee_target" not in scene.transforms(_row(z1))
+    scene.add_target()
+    T = scene.transforms(_row(z1, x=1.0, ee_x_ref=1.3, ee_y_ref=0.1, ee_z_ref=0.7))
+    assert T["markers/ee_target"][:3, 3] == pytest.approx([1.3, 0.1, 0.7])
+    outside = scene.transforms(_row(z1, ee_x_ref=np.nan, ee_y_ref=np.nan, ee_z_ref=np.nan))
+    assert outside["markers/ee_target"][2, 3] < -50.0  # hidden far below the floor
+
+
+def _objects(commands: list[dict]) -> dict[str, dict]:
+    return {c["path"]: c["object"] for c in commands if c["type"] == "set_object"}
 
 
 def test_record_html3d_holds_the_grid_the_path_and_the_animation(tmp_path, z1):
+    from twmm_wbc.sim.viewer import ROOT
+
     n = 61
     t = np.linspace(0.0, 2.0, n)
     cols = {k: np.zeros(n) for k in _row(z1)}
@@ -64,11 +142,43 @@ def test_record_html3d_holds_the_grid_the_path_and_the_animation(tmp_path, z1):
     html = path.read_text()
     assert "MeshCat.Viewer" in html and "handle_command_bytearray" in html
     assert "http://" not in html.split("<script>")[0]
-    blobs = [base64.b64decode(b) for b in re.findall(r'^"([A-Za-z0-9+/=]+)",?$', html, re.M)]
-    text = b"".join(blobs)
-    for name in (b"floor/grid", b"floor/path", b"robot/body", b"robot/arm/link2"):
-        assert name in text, name
-    assert b"set_animation" in text and b"animations" in text
+    commands = recorded_commands(html)
+    objects = _objects(commands)
+    for name in ("floor/grid", "floor/path", "robot/body", "robot/arm/link02_0"):
+        assert f"/meshcat/{name}" in objects, name
+    # the Z1's nine meshes, each one binary triangle mesh
+    meshes = [p for p in objects if p.startswith("/meshcat/robot/arm/")]
+    assert len(meshes) == 9
+    for p in meshes:
+        (geometry,) = objects[p]["geometries"]
+        assert geometry["type"] == "BufferGeometry" and "index" in geometry["data"]
+    assert "/meshcat/markers/ee_target" not in objects  # no end-effector windows
+    # the view follows: the root moves against the axle, frame by frame
+    root = np.array(animation_track(commands, ROOT, ".position"))
+    shown = t[::2]  # 30 Hz rows recorded at 15 fps
+    assert root[:, 0] == pytest.approx(-(np.cos(shown) - 1.0), abs=1e-6)
+    assert root[:, 1] == pytest.approx(-np.sin(shown), abs=1e-6)
+
+
+def test_record_html3d_draws_the_end_effector_target_and_its_path(tmp_path, z1):
+    n = 31
+    t = np.linspace(0.0, 1.0, n)
+    cols = {k: np.zeros(n) for k in _row(z1)}
+    ref = np.where(t >= 0.5, 1.0, np.nan)  # one window from 0.5 s
+    cols.update(t=t, x=0.2 * t, ee_x_ref=0.3 + 0.2 * t * ref, ee_y_ref=0.0 * ref,
+                ee_z_ref=0.7 * ref)  # fmt: skip
+    commands = recorded_commands(record_html3d(z1, cols, tmp_path / "run.html", fps=30).read_text())
+    objects = _objects(commands)
+    assert "/meshcat/markers/ee_target" in objects
+    (line,) = objects["/meshcat/markers/ee_path"]["geometries"]
+    points = np.frombuffer(line["data"]["attributes"]["position"]["array"].data, np.float32)
+    inside = t >= 0.5
+    assert points.reshape(-1, 3)[:, 0] == pytest.approx(0.3 + 0.2 * t[inside], abs=1e-6)
+    target = np.array(animation_track(commands, "/meshcat/markers/ee_target", ".position"))
+    assert target[inside] == pytest.approx(
+        np.column_stack([0.3 + 0.2 * t[inside], 0 * t[inside], 0.7 + 0 * t[inside]]), abs=1e-9
+    )
+    assert np.all(target[~inside, 2] < -50.0)  # hidden before the window
 
 
 def test_the_live_viewer_serves_the_run_on_loopback(z1):
@@ -84,6 +194,12 @@ def test_the_live_viewer_serves_the_run_on_loopback(z1):
         for k in range(101):  # 0.1 s of ticks at 1 kHz: 2 frames at 10 fps (t = 0 and 0.1)
             live.update(_row(z1, t=k * 1e-3, x=0.5 * k * 1e-3, psi=0.2 * k * 1e-3))
         assert live._frames == 2 and live._xs == pytest.approx([0.0, 0.05])
+        assert not live.scene.targets  # no end-effector columns: no target drawn
+        for k in range(101, 201):  # a run with a target: drawn, its path growing
+            live.update(_row(z1, t=k * 1e-3, ee_x_ref=1.0, ee_y_ref=0.0, ee_z_ref=0.5 + k * 1e-3))
+        assert live.scene.targets and np.array(live._targets) == pytest.approx(
+            np.array([[1.0, 0.0, 0.7]])
+        )
         with urllib.request.urlopen(live.url, timeout=10) as resp:
             assert resp.status == 200
     finally:
