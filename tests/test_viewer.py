@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import contextlib
 import os
-import shutil
 import socket
-import subprocess
 
 import numpy as np
 import pytest
-from meshcat_helpers import animation_track, recorded_commands
+from meshcat_helpers import animation_track, chromium, headless, recorded_commands
 
 from twmm_wbc import load_robot
 from twmm_wbc.sim.experiments import run_scenario
@@ -86,25 +84,13 @@ def test_the_planar_view_follows_the_robot(robot, tmp_path):
     assert xs == pytest.approx(list(-1.5 * t))
 
 
-def _chromium() -> str | None:
-    return shutil.which("chromium") or shutil.which("chromium-browser")
-
-
-@pytest.mark.skipif(not _chromium() and not os.environ.get("CI"), reason="no chromium here")
+@pytest.mark.skipif(not chromium() and not os.environ.get("CI"), reason="no chromium here")
 def test_recorded_html_renders_the_robot_in_headless_chromium(tmp_path, short_run):
     from PIL import Image
 
-    exe = _chromium()
-    assert exe, "CI must install Debian's chromium (.ci/run does)"
     html = record_html(load_robot(), short_run.log.columns, tmp_path / "run.html", fps=20)
     shot = tmp_path / "shot.png"
-    cmd = [
-        exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync",
-        f"--user-data-dir={tmp_path / 'profile'}", "--window-size=900,650",
-        "--virtual-time-budget=4000", f"--screenshot={shot}", html.resolve().as_uri(),
-    ]  # fmt: skip
-    subprocess.run(cmd, check=True, capture_output=True, timeout=120)
+    headless(html, tmp_path, f"--screenshot={shot}")
     img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
     assert img.shape[0] > 100 and img.std() > 10.0  # not blank
     # the orange arm: pixels close to its colour (Lambert shading darkens it a little)

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import os
+import re
+
 import numpy as np
 import pinocchio as pin
 import pytest
-from meshcat_helpers import animation_track, recorded_commands
+from meshcat_helpers import animation_track, chromium, headless, recorded_commands
 
 from twmm_wbc.sim.robots3d import load_robot3d
 from twmm_wbc.sim.viewer3d import SpatialScene, inertia_box, record_html3d
@@ -179,6 +182,37 @@ def test_record_html3d_draws_the_end_effector_target_and_its_path(tmp_path, z1):
         np.column_stack([0.3 + 0.2 * t[inside], 0 * t[inside], 0.7 + 0 * t[inside]]), abs=1e-9
     )
     assert np.all(target[~inside, 2] < -50.0)  # hidden before the window
+
+
+@pytest.mark.skipif(not chromium() and not os.environ.get("CI"), reason="no chromium here")
+def test_a_recorded_z1_run_shows_its_meshes_in_headless_chromium(tmp_path, z1):
+    """The page of a Z1 run, opened in a real browser: the scene tree holds the arm's nine
+    meshes and the target (meshcat adds a node once its object is parsed), and the picture
+    has the arm's pale grey-blue and the target path's green."""
+    from PIL import Image
+
+    n = 31
+    t = np.linspace(0.0, 1.0, n)
+    cols = {k: np.zeros(n) for k in _row(z1)}
+    posture = np.radians([0.0, 140.0, -100.0, 20.0, 0.0, 0.0])  # reach-while-driving's start
+    cols.update({f"q{i + 1}": np.full(n, q) for i, q in enumerate(posture)})
+    cols.update(t=t, x=0.3 * t, ee_x_ref=0.34 + 0.1 * np.sin(2 * np.pi * t),
+                ee_y_ref=np.zeros(n), ee_z_ref=0.75 + 0.1 * np.cos(2 * np.pi * t))  # fmt: skip
+    html = record_html3d(z1, cols, tmp_path / "run.html", fps=30)
+    dom = headless(html, tmp_path, "--dump-dom", budget_ms=3000)
+    names = set(re.findall(r'<li class="title">([^<]+)</li>', dom))
+    meshes = {m.name for m in SpatialScene(z1, _scene(z1)[0].vis).meshes}
+    assert len(meshes) == 9 and meshes <= names, sorted(names)
+    assert {"ee_target", "ee_path", "grid", "path"} <= names
+    shot = tmp_path / "shot.png"
+    headless(html, tmp_path, f"--screenshot={shot}")
+    img = np.asarray(Image.open(shot).convert("RGB")).astype(int)[30:]  # below the controls
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    # the meshes' 0xB2C0D6, lit: pale (the sky never has red above 140) and grey-blue
+    pale = (r > 165) & (g > 175) & (b > 195) & (g - r < 30) & (b - g < 40)
+    assert pale.sum() > 300, pale.sum()
+    green = (g > 130) & (r < 100) & (b < 120) & (g - r > 60)
+    assert green.sum() > 30, green.sum()
 
 
 def test_the_live_viewer_serves_the_run_on_loopback(z1):
