@@ -6,6 +6,7 @@ from __future__ import annotations
 import errno
 import json
 import math
+import os
 import select
 import signal
 import subprocess
@@ -441,10 +442,23 @@ def _read_until(stream, needle: str, timeout: float) -> str:
             return seen
 
 
+def _children(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (from /proc)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / "stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                found.append(int(entry.name))
+    return found
+
+
 def test_meshcat_wait_serves_after_the_run_until_ctrl_c(tmp_path):
     """--wait inf: after the run (outputs written) the server still answers, until Ctrl-C,
     which ends twmm with status 0 and stops the server."""
-    import urllib.error
     import urllib.request
 
     _meshcat_scenario(tmp_path, 0.3)
@@ -460,6 +474,8 @@ def test_meshcat_wait_serves_after_the_run_until_ctrl_c(tmp_path):
         assert (tmp_path / "o" / "run.json").is_file()  # the outputs are in place already
         with urllib.request.urlopen(url, timeout=10) as resp:
             assert resp.status == 200
+        servers = _children(proc.pid)
+        assert len(servers) == 1, servers  # the meshcat server
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=60)
     finally:
@@ -468,8 +484,8 @@ def test_meshcat_wait_serves_after_the_run_until_ctrl_c(tmp_path):
     assert proc.returncode == 0, err
     assert "Traceback" not in err and "interrupted" not in err
     assert out.startswith("sc: balanced")
-    with pytest.raises(urllib.error.URLError):
-        urllib.request.urlopen(url, timeout=5)
+    with pytest.raises(ProcessLookupError):  # the server has stopped (and was reaped)
+        os.kill(servers[0], 0)
 
 
 @pytest.mark.parametrize(
