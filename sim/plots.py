@@ -1,7 +1,8 @@
 """Figures like the paper's Fig. 8-10: pitch, wheel position, CoG x and CoG z with commands.
 
 :func:`build_figure` draws the panels and returns the matplotlib ``Figure`` (what the tests
-inspect); :func:`plot_run` and :func:`plot_overlay` save it as a PNG.
+inspect); :func:`plot_run` and :func:`plot_overlay` save it as a PNG. :func:`time_axis` and
+:func:`min_span` are the axis helpers the 3D figure (:mod:`.plots3d`) shares.
 """
 
 from __future__ import annotations
@@ -11,7 +12,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from twmm_wbc.estimation import PayloadRLSConfig
+
 if TYPE_CHECKING:
+    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
 #: The line styles and markers that tell overlaid runs apart even where they coincide: run i
@@ -20,6 +24,9 @@ RUN_STYLES = ("-", "--", "-.", ":")
 RUN_MARKERS = ("o", "s", "^", "D", "v", "P", "X")
 #: Markers per line and panel (spread along the line, shifted from one run to the next).
 MARKERS_PER_LINE = 12
+#: The payload panel's threshold [kg]: the estimator changes the model's mass only by steps
+#: larger than this (its ``apply_mass``), so an applied mass within it of zero is no estimate.
+PAYLOAD_RESOLUTION = PayloadRLSConfig.apply_mass
 
 
 def _plt():
@@ -54,6 +61,50 @@ def _finite(values) -> bool:
     return bool(np.any(np.isfinite(np.asarray(values, dtype=float))))
 
 
+def _peak(values) -> float:
+    """The largest finite |value| (0 when there is none)."""
+    a = np.abs(np.asarray(values, dtype=float))
+    a = a[np.isfinite(a)]
+    return float(a.max()) if a.size else 0.0
+
+
+def carries_payload(cols: dict, resolution: float = PAYLOAD_RESOLUTION) -> bool:
+    """Whether a log has a payload to show: the plant carried one at some time
+    (``payload_true`` > 0), or the mass the estimator applied to the controller's model
+    (``payload_mass``) ever differed from zero by more than ``resolution``.
+
+    Args:
+        cols: a log's columns.
+        resolution: [kg] the smallest applied mass that counts as an estimate.
+
+    Returns:
+        False also for a log without the estimator's columns.
+    """
+    return _peak(cols.get("payload_true", ())) > 0.0 or _peak(
+        cols.get("payload_mass", ())) > resolution  # fmt: skip
+
+
+def time_axis(ax: Axes) -> None:
+    """Label ``ax``'s x axis as time [s] and show its tick labels (also on an axis that
+    shares x with the panel below it, where matplotlib hides them)."""
+    ax.set_xlabel("time [s]")
+    ax.tick_params(axis="x", labelbottom=True)
+
+
+def min_span(ax: Axes, half: float) -> None:
+    """Widen ``ax``'s y range to at least ``2 half`` around its middle, so that noise on a
+    flat signal (a zero yaw rate: 1e-16 rad/s) is drawn flat, not blown up to fill the panel.
+
+    Args:
+        ax: the axes, after its lines are drawn (autoscaled).
+        half: the smallest half-span, in the axis's unit.
+    """
+    lo, hi = ax.get_ylim()
+    if hi - lo < 2.0 * half:
+        mid = 0.5 * (lo + hi)
+        ax.set_ylim(mid - half, mid + half)
+
+
 def build_figure(runs: dict[str, dict], title: str = "") -> Figure:
     """The four panels with several runs overlaid (label -> a log's columns); the commands
     are drawn from the first run.
@@ -63,10 +114,11 @@ def build_figure(runs: dict[str, dict], title: str = "") -> Figure:
     velocity reference ``v_cmd`` [m/s] and each run's base velocity ``dx`` [m/s] (thin, the
     run's colour and style) — the log has the velocity command, not the position reference
     the velocity loop integrates from it; (c) CoG x [mm] with x_cog_cmd; (d) CoG z [mm] with
-    z_cog_cmd; and when the runs logged an estimator (``payload_mass``), (e) below, the mass
-    the controller's model carries [kg] with the plant's true payload (``payload_true``,
-    dashed). Each run has its own colour, line style and (from the second run on)
-    markers, so that identical runs do not hide each other.
+    z_cog_cmd; and when a run carried or estimated a payload (:func:`carries_payload`), (e)
+    below, the mass the controller's model carries [kg] with the plant's true payload
+    (``payload_true``, dashed). Every panel has its time tick labels and "time [s]". Each run
+    has its own colour, line style and (from the second run on) markers, so that identical
+    runs do not hide each other.
 
     Args:
         runs: label -> columns (``t``, ``q0``, ``x``, ``dx``, ``x_cog``, ``z_cog`` and the
@@ -78,7 +130,7 @@ def build_figure(runs: dict[str, dict], title: str = "") -> Figure:
     """
     plt = _plt()
     first = next(iter(runs.values()))
-    estimated = any("payload_mass" in cols for cols in runs.values())
+    estimated = any(carries_payload(cols) for cols in runs.values())
     if estimated:
         fig, ax = plt.subplot_mosaic([["a", "b"], ["c", "d"], ["e", "e"]], figsize=(11, 9.5),
                                      sharex=True, height_ratios=[1, 1, 0.7])  # fmt: skip
@@ -120,16 +172,17 @@ def build_figure(runs: dict[str, dict], title: str = "") -> Figure:
     d.set_ylabel("z_cog [mm]")
     panels = [a, c, d]
     if estimated:
-        truth = next((cols for cols in runs.values() if "payload_true" in cols), None)
+        logged = [cols for cols in runs.values() if "payload_true" in cols]
+        # the first run whose plant carried a payload (runs of one scenario share it)
+        carried = [cols for cols in logged if _peak(cols["payload_true"]) > 0.0]
+        truth = (carried or logged or [None])[0]
         if truth is not None:
             e.plot(truth["t"], truth["payload_true"], **(cmd | {"label": "true payload"}))
         e.set_title("(e) payload the controller's model carries (estimated)")
         e.set_ylabel("mass [kg]")
-        e.set_xlabel("time [s]")
         panels.append(e)
-    else:
-        for ax in (c, d):
-            ax.set_xlabel("time [s]")
+    for ax in (b, *panels):
+        time_axis(ax)
     for ax in panels:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="best")

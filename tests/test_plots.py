@@ -2,11 +2,22 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from twmm_wbc.sim.plots import build_figure, plot_overlay, plot_run
+from twmm_wbc.sim.experiments import run_scenario
+from twmm_wbc.sim.plots import (
+    PAYLOAD_RESOLUTION,
+    build_figure,
+    carries_payload,
+    min_span,
+    plot_overlay,
+    plot_run,
+)
+from twmm_wbc.sim.scenario import load_scenario
 
 
 def _columns(velocity_mode: bool, n: int = 501) -> dict[str, np.ndarray]:
@@ -26,6 +37,34 @@ def _columns(velocity_mode: bool, n: int = 501) -> dict[str, np.ndarray]:
         "z_cog_cmd": nan,
         "v_cmd": v_cmd if velocity_mode else nan,
     }
+
+
+def _with_estimator(cols: dict, mass=0.0, true=0.0) -> dict:
+    """``cols`` with the estimator's columns: the applied mass ``mass`` and the plant's
+    payload ``true`` [kg] (scalars or arrays), and a raw estimate that jitters by 1 g."""
+    n = len(cols["t"])
+    return cols | {"payload_mass": np.broadcast_to(mass, n).astype(float),
+                   "payload_estimate": 0.001 * np.sin(cols["t"]),
+                   "payload_true": np.broadcast_to(true, n).astype(float)}  # fmt: skip
+
+
+def _time_axes(fig, t) -> list:
+    """The axes that draw a line against ``t`` and show their own x axis (a twin's is hidden:
+    it shares its panel's)."""
+    return [ax for ax in fig.axes if ax.xaxis.get_visible()
+            and any(np.array_equal(ln.get_xdata(), t) for ln in ax.get_lines())]  # fmt: skip
+
+
+def assert_time_labelled(fig, t, n_panels: int) -> None:
+    """Each of the ``n_panels`` panels over time has "time [s]" and visible, non-empty time
+    tick labels once drawn."""
+    fig.canvas.draw()
+    axes = _time_axes(fig, t)
+    assert len(axes) == n_panels
+    for ax in axes:
+        assert ax.get_xlabel() == "time [s]", ax.get_title()
+        shown = [tk.get_text() for tk in ax.get_xticklabels() if tk.get_visible()]
+        assert any(shown), f"{ax.get_title()}: no time tick labels"
 
 
 def _lines_by_label(ax) -> dict:
@@ -95,3 +134,92 @@ def test_plot_functions_write_the_png(tmp_path):
     two = plot_overlay({"a": cols, "b": cols}, tmp_path / "overlay.png")
     for path in (one, two):
         assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("velocity_mode", [False, True])
+@pytest.mark.parametrize("payload", [False, True])
+@pytest.mark.parametrize("n_runs", [1, 2])
+def test_every_panel_over_time_has_its_time_axis_labelled(velocity_mode, payload, n_runs):
+    """Also with the payload panel below the four (the layout that hid (a)-(d)'s time axes)
+    and in an overlay."""
+    cols = _columns(velocity_mode)
+    if payload:
+        cols = _with_estimator(cols, mass=np.where(cols["t"] > 2.0, 0.4, 0.0), true=0.4)
+    fig = build_figure({f"run{i}": cols for i in range(n_runs)})
+    try:
+        assert_time_labelled(fig, cols["t"], 5 if payload else 4)
+    finally:
+        plt.close(fig)
+
+
+def _titles(fig) -> list[str]:
+    return [ax.get_title() for ax in fig.axes if ax.get_title()]
+
+
+def test_the_payload_panel_appears_only_with_a_payload():
+    """An estimator that ran and estimated nothing (its raw estimate jitters below the
+    resolution, the applied mass stays 0) draws no payload panel; a payload carried by the
+    plant, or an applied estimate above the resolution, does."""
+    cols = _columns(velocity_mode=False)
+    below = 0.5 * PAYLOAD_RESOLUTION
+    cases = {
+        "none": (_with_estimator(cols), False),
+        "below the resolution": (_with_estimator(cols, mass=below), False),
+        "estimated": (_with_estimator(cols, mass=np.where(cols["t"] > 1.0, 0.3, 0.0)), True),
+        "carried": (_with_estimator(cols, true=np.where(cols["t"] > 3.0, 0.5, 0.0)), True),
+        "no estimator": (cols, False),
+    }
+    for name, (log, shown) in cases.items():
+        assert carries_payload(log) is shown, name
+        fig = build_figure({"": log})
+        try:
+            panel = [t for t in _titles(fig) if t.startswith("(e)")]
+            assert len(panel) == int(shown), name
+            assert len(_time_axes(fig, cols["t"])) == 4 + int(shown), name
+        finally:
+            plt.close(fig)
+
+
+def test_the_overlay_draws_the_payload_of_the_run_that_carries_it():
+    cols = _columns(velocity_mode=False)
+    true = np.where(cols["t"] > 3.0, 0.5, 0.0)
+    fig = build_figure({"without": _with_estimator(cols),
+                        "with": _with_estimator(cols, mass=0.9 * true, true=true)})  # fmt: skip
+    try:
+        e = next(ax for ax in fig.axes if ax.get_title().startswith("(e)"))
+        lines = _lines_by_label(e)
+        np.testing.assert_array_equal(lines["true payload"].get_ydata(), true)
+        np.testing.assert_array_equal(lines["with"].get_ydata(), 0.9 * true)
+    finally:
+        plt.close(fig)
+
+
+def test_min_span_widens_a_flat_axis_and_keeps_a_wide_one():
+    fig, (flat, wide) = plt.subplots(1, 2)
+    try:
+        flat.plot([0, 1, 2], [2.0, 2.0 + 1e-9, 2.0 - 1e-9])  # autoscaled to +-1e-9
+        wide.plot([0, 1, 2], [0.0, 5.0, 0.0])
+        before = wide.get_ylim()
+        min_span(flat, 0.05)
+        min_span(wide, 0.05)
+        lo, hi = flat.get_ylim()
+        assert hi - lo == pytest.approx(0.1) and lo < 2.0 < hi
+        assert wide.get_ylim() == before
+    finally:
+        plt.close(fig)
+
+
+@pytest.mark.parametrize("payload", [0.0, 0.5])
+def test_a_short_exp1_run_has_the_payload_panel_only_when_it_carries_one(payload):
+    """The real estimator (on by default) on exp1's first 1.5 s: without a payload its
+    applied mass stays within the resolution, so there is no panel; with 0.5 kg in the plant
+    there is one, and every panel keeps its time axis."""
+    sc = dataclasses.replace(load_scenario("exp1"), duration=1.5, payload=payload)
+    cols = run_scenario(sc).log.columns
+    assert "payload_mass" in cols  # the estimator ran
+    fig = build_figure({"": cols}, "exp1")
+    try:
+        assert any(t.startswith("(e)") for t in _titles(fig)) is (payload > 0)
+        assert_time_labelled(fig, cols["t"], 5 if payload > 0 else 4)
+    finally:
+        plt.close(fig)
