@@ -1,5 +1,6 @@
-"""The figure of a 3D run: path seen from above, pitch, speed and yaw rate, ground forces; for
-a controlled run the pitch command, the arm CoG against its targets and the end effector's error.
+"""The figure of a 3D run: path seen from above, pitch, speed, yaw rate, ground forces; for a
+controlled run the commands, the arm CoG's rows against their targets and the end effector's
+error.
 
 :func:`build_figure3d` returns the matplotlib ``Figure`` (what the tests inspect);
 :func:`plot_run3d` saves it as a PNG.
@@ -7,102 +8,185 @@ a controlled run the pitch command, the arm CoG against its targets and the end 
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .plots import _plt
+from .plots import _plt, min_span, time_axis
 
 if TYPE_CHECKING:
+    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
+
+#: The smallest half-span of each panel's y axis, in the panel's unit: a signal flatter than
+#: this (the yaw rate of a straight run, 1e-16 rad/s; a CoG row held to a micrometre) is
+#: drawn flat instead of as noise blown up to fill the panel.
+MIN_HALF_SPAN = {
+    "q0": 0.05,  # [deg]
+    "v": 0.01,  # [m/s]
+    "dpsi": math.degrees(0.05),  # [deg/s]: +-0.05 rad/s
+    "cog": 1.0,  # [mm]
+    "ee_err": 1.0,  # [mm]
+}
+#: panels per row of the figure
+COLUMNS = 3
+
+_CMD = {"color": "C1", "ls": "--", "lw": 1.0}
+
+
+def _has(cols: dict, name: str) -> bool:
+    """Whether column ``name`` is logged with at least one finite value."""
+    return name in cols and bool(np.isfinite(np.asarray(cols[name], dtype=float)).any())
+
+
+def _path(ax: Axes, cols: dict) -> None:
+    """The axle midpoint's path x-y [m] seen from above, its start and end marked."""
+    x, y = np.asarray(cols["x"]), np.asarray(cols["y"])
+    ax.plot(x, y, color="C0", lw=1.5, label="axle midpoint")
+    ax.plot(x[:1], y[:1], "o", color="C2", label="start")
+    ax.plot(x[-1:], y[-1:], "s", color="C3", label="end")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title("path, seen from above")
+
+
+def _pitch(ax: Axes, cols: dict) -> None:
+    """Pitch q0 [deg], with its command q0_cmd when logged."""
+    t = cols["t"]
+    ax.plot(t, np.degrees(cols["q0"]), color="C0", label="q0")
+    if _has(cols, "q0_cmd"):
+        ax.plot(t, np.degrees(cols["q0_cmd"]), **_CMD, label="q0_cmd")
+    min_span(ax, MIN_HALF_SPAN["q0"])
+    ax.set_ylabel("q0 [deg]")
+    ax.set_title("pitch")
+
+
+def _speed(ax: Axes, cols: dict) -> None:
+    """Forward speed v [m/s], with the velocity command v_cmd when logged."""
+    t = cols["t"]
+    ax.plot(t, cols["v"], color="C0", label="v")
+    if _has(cols, "v_cmd"):
+        ax.plot(t, cols["v_cmd"], **_CMD, label="v_cmd")
+    min_span(ax, MIN_HALF_SPAN["v"])
+    ax.set_ylabel("v [m/s]")
+    ax.set_title("forward speed")
+
+
+def _yaw_rate(ax: Axes, cols: dict) -> None:
+    """Yaw rate dpsi [deg/s], with the yaw-rate command w_cmd when logged."""
+    t = cols["t"]
+    ax.plot(t, np.degrees(cols["dpsi"]), color="C0", label="dpsi")
+    if _has(cols, "w_cmd"):
+        ax.plot(t, np.degrees(cols["w_cmd"]), **_CMD, label="w_cmd")
+    min_span(ax, MIN_HALF_SPAN["dpsi"])
+    ax.set_ylabel("dpsi [deg/s]")
+    ax.set_title("yaw rate")
+
+
+def _forces(ax: Axes, cols: dict, mu: float | None) -> None:
+    """Normal forces N_r, N_l [N], with each wheel's traction |F| / mu when ``mu`` is given."""
+    t = cols["t"]
+    ax.plot(t, cols["N_r"], color="C0", label="N_r")
+    ax.plot(t, cols["N_l"], color="C1", label="N_l")
+    if mu is not None:
+        for wheel, color in (("r", "C0"), ("l", "C1")):
+            traction = np.hypot(cols[f"Fx_{wheel}"], cols[f"Fy_{wheel}"])
+            ax.plot(t, traction / mu, color=color, ls=":", lw=1.0,
+                    label=f"|F_{wheel}| / mu")  # fmt: skip
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_ylabel("force [N]")
+    ax.set_title("normal forces" + (f" (slip where |F| / mu > N, mu = {mu:g})" if mu else ""))
+
+
+def _end_effector(ax: Axes, cols: dict) -> None:
+    """The end effector's error |p - p_ref| [mm] (NaN outside the windows)."""
+    ax.plot(cols["t"], 1e3 * np.asarray(cols["ee_err"]), color="C0", label="|p - p_ref|")
+    ax.set_ylim(0.0, max(ax.get_ylim()[1], 2.0 * MIN_HALF_SPAN["ee_err"]))
+    ax.set_ylabel("end-effector error [mm]")
+    ax.set_title("end effector")
+
+
+def _cog_row(axis: str):
+    """The panel of one row of the arm CoG (vehicle frame) [mm] and its target, dashed, if
+    the CoG task holds that row (a finite ``{axis}_cog_cmd``)."""
+
+    def draw(ax: Axes, cols: dict) -> None:
+        t = cols["t"]
+        ax.plot(t, 1e3 * np.asarray(cols[f"{axis}_cog"]), color="C0", label=f"{axis}_cog")
+        held = _has(cols, f"{axis}_cog_cmd")
+        if held:
+            ax.plot(t, 1e3 * np.asarray(cols[f"{axis}_cog_cmd"]), **_CMD, label="target")
+        min_span(ax, MIN_HALF_SPAN["cog"])
+        ax.set_ylabel(f"{axis}_cog [mm]")
+        ax.set_title(f"arm CoG {axis}, vehicle frame" + ("" if held else " (not held)"))
+
+    return draw
+
+
+def _panels(cols: dict, mu: float | None) -> list:
+    """The panels a log has something to show in, in reading order, as ``(name, draw,
+    over_time)`` with ``draw(ax, cols)``; None for a free place (the three CoG rows start a
+    row of their own)."""
+    panels = [("path", _path, False), ("pitch", _pitch, True), ("speed", _speed, True),
+              ("yaw rate", _yaw_rate, True),
+              ("forces", lambda ax, c: _forces(ax, c, mu), True)]  # fmt: skip
+    if _has(cols, "ee_err"):
+        panels.append(("end effector", _end_effector, True))
+    if "x_cog_cmd" in cols:  # a controlled run
+        panels += [None] * (-len(panels) % COLUMNS)
+        panels += [(f"{axis}_cog", _cog_row(axis), True) for axis in "xyz"]
+    return panels
 
 
 def build_figure3d(cols: dict, mu: float | None = None, title: str = "",
                    event: dict | None = None) -> Figure:  # fmt: skip
-    """Four panels of a 3D run's log (:func:`~.runner3d.log_columns3d`), six for a
-    controlled run's.
+    """The panels of a 3D run's log (:func:`~.runner3d.log_columns3d`), three to a row, each
+    lettered in reading order; a panel with nothing to show is not drawn.
 
-    (a) the axle midpoint's path x-y [m] seen from above (equal axes), its start and end
-    marked; (b) pitch q0 [deg] (and its command q0_cmd when logged); (c) forward speed v
-    [m/s] and, on a right-hand axis, the yaw rate dpsi [deg/s]; (d) the normal forces N_r,
-    N_l [N] with each wheel's traction |F| / mu [N] (where a wheel slips: the traction exceeds
-    mu N) when ``mu`` is given. With the controller's columns: (e) the arm CoG's x, y, z in
-    the vehicle frame against their targets (dashed) [mm], and (f) with end-effector windows
-    the end effector's error |p - p_ref| [mm]. The contact event (slip / lift-off) is marked
-    by a vertical line in (b)-(f).
+    The axle midpoint's path x-y [m] seen from above (equal axes), its start and end marked;
+    against time [s]: pitch q0 [deg] (with q0_cmd), forward speed v [m/s] (with v_cmd), yaw
+    rate dpsi [deg/s] (with w_cmd), the normal forces N_r, N_l [N] with each wheel's traction
+    |F| / mu [N] (where a wheel slips: the traction exceeds mu N) when ``mu`` is given, and
+    with end-effector windows the end effector's error |p - p_ref| [mm]. A controlled run (its
+    log has ``x_cog_cmd``) adds a row of three panels: the arm CoG's x, y and z in the vehicle
+    frame [mm], each on its own axis, with its target (dashed) where the task holds that row.
+    Commands are drawn where the log has them. Each y axis spans at least
+    :data:`MIN_HALF_SPAN` either side of its middle. The contact event (slip / lift-off) is a
+    vertical line in every panel over time.
 
     Args:
-        cols: the log's columns (SI, rad). mu: the friction coefficient (None: no traction
-            lines). title: the figure's title. event: ``{"status", "t" [s], "wheel"}``.
+        cols: the log's columns (SI, rad).
+        mu: the friction coefficient [-] (None: no traction lines).
+        title: the figure's title (none when empty).
+        event: the contact event, ``{"status", "t" [s], "wheel"}``, or None.
+
+    Returns:
+        The figure (the caller saves and closes it).
     """
     plt = _plt()
-    controlled = "x_cog_cmd" in cols
-    fig, axes = plt.subplots(3 if controlled else 2, 2, figsize=(11, 10.5 if controlled else 7.5))
-    (a, b), (c, d) = axes[:2]
-    t = np.asarray(cols["t"])
-    x, y = np.asarray(cols["x"]), np.asarray(cols["y"])
-    a.plot(x, y, color="C0", lw=1.5, label="axle midpoint")
-    a.plot(x[:1], y[:1], "o", color="C2", label="start")
-    a.plot(x[-1:], y[-1:], "s", color="C3", label="end")
-    a.set_aspect("equal", adjustable="datalim")
-    a.set_xlabel("x [m]")
-    a.set_ylabel("y [m]")
-    a.set_title("(a) path, seen from above")
-    b.plot(t, np.degrees(cols["q0"]), color="C0", label="q0")
-    if controlled:
-        b.plot(t, np.degrees(cols["q0_cmd"]), color="C1", ls="--", lw=1.0, label="q0_cmd")
-        b.legend(fontsize=8, loc="best")
-    b.set_ylabel("q0 [deg]")
-    b.set_title("(b) pitch")
-    c.plot(t, cols["v"], color="C0", label="v")
-    c.set_ylabel("v [m/s]")
-    cr = c.twinx()
-    cr.plot(t, np.degrees(cols["dpsi"]), color="C1", ls="--", label="dpsi")
-    cr.set_ylabel("dpsi [deg/s]")
-    c.set_title("(c) forward speed and yaw rate")
-    lines = c.get_legend_handles_labels()
-    more = cr.get_legend_handles_labels()
-    c.legend(lines[0] + more[0], lines[1] + more[1], fontsize=8, loc="best")
-    d.plot(t, cols["N_r"], color="C0", label="N_r")
-    d.plot(t, cols["N_l"], color="C1", label="N_l")
-    if mu is not None:
-        for wheel, color in (("r", "C0"), ("l", "C1")):
-            traction = np.hypot(cols[f"Fx_{wheel}"], cols[f"Fy_{wheel}"])
-            d.plot(t, traction / mu, color=color, ls=":", lw=1.0,
-                   label=f"|F_{wheel}| / mu")  # fmt: skip
-    d.axhline(0.0, color="k", lw=0.6)
-    d.set_ylabel("force [N]")
-    d.set_title("(d) normal forces" + (f" (slip where |F| / mu > N, mu = {mu:g})" if mu else ""))
-    lower: tuple = ()
-    if controlled:
-        e, f = axes[2]
-        for k, axis in enumerate("xyz"):
-            cmd = np.asarray(cols[f"{axis}_cog_cmd"], dtype=float)
-            e.plot(t, 1e3 * np.asarray(cols[f"{axis}_cog"]), color=f"C{k}", label=f"{axis}_cog")
-            if np.isfinite(cmd).any():  # a row the task holds
-                e.plot(t, 1e3 * cmd, color=f"C{k}", ls="--", lw=1.0, label=f"{axis} target")
-        e.set_ylabel("arm CoG [mm]")
-        e.set_title("(e) arm CoG in the vehicle frame and its targets")
-        e.legend(fontsize=7, loc="best", ncol=2)
-        if "ee_err" in cols:
-            f.plot(t, 1e3 * np.asarray(cols["ee_err"]), color="C0", label="|p - p_ref|")
-            f.legend(fontsize=8, loc="best")
-        f.set_ylabel("end-effector error [mm]")
-        f.set_title("(f) end effector" + ("" if "ee_err" in cols else " (no target)"))
-        lower = (e, f)
-        for ax in lower:
-            ax.grid(alpha=0.3)
-    for ax in (b, c, d, *lower):
-        ax.set_xlabel("time [s]")
-        if event is not None:
-            label = f"{event['status']} ({event['wheel']})" if ax is d else None
-            ax.axvline(event["t"], color="C3", lw=1.0, ls="-.", label=label)
-    for ax in (a, b, d):
+    panels = _panels(cols, mu)
+    rows = -(-len(panels) // COLUMNS)
+    fig = plt.figure(figsize=(15, 3.7 * rows + 0.5))
+    grid = fig.add_gridspec(rows, COLUMNS)
+    letters = iter("abcdefghijkl")
+    for k, panel in enumerate(panels):
+        if panel is None:
+            continue
+        name, draw, timed = panel
+        ax = fig.add_subplot(grid[divmod(k, COLUMNS)])
+        draw(ax, cols)
+        ax.set_title(f"({next(letters)}) {ax.get_title()}")
         ax.grid(alpha=0.3)
-        if ax is not b:
-            ax.legend(fontsize=8, loc="best")
-    c.grid(alpha=0.3)
+        if timed:
+            time_axis(ax)
+        if timed and event is not None:  # the contact event, named in the forces' legend
+            label = f"{event['status']} ({event['wheel']})" if name == "forces" else None
+            ax.axvline(event["t"], color="C3", lw=1.0, ls="-.", label=label)
+    for ax in fig.axes:
+        ax.legend(fontsize=8, loc="best")
     if title:
         fig.suptitle(title)
     fig.tight_layout()
@@ -111,7 +195,7 @@ def build_figure3d(cols: dict, mu: float | None = None, title: str = "",
 
 def plot_run3d(cols: dict, path: str | Path, mu: float | None = None, title: str = "",
                event: dict | None = None) -> Path:  # fmt: skip
-    """Save :func:`build_figure3d` as a PNG."""
+    """Save :func:`build_figure3d` as a PNG; return its path."""
     fig = build_figure3d(cols, mu, title, event)
     path = Path(path)
     fig.savefig(path, dpi=110)

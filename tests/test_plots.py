@@ -7,6 +7,7 @@ import dataclasses
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
+from plot_helpers import assert_time_labelled, time_axes
 
 from twmm_wbc.sim.experiments import run_scenario
 from twmm_wbc.sim.plots import (
@@ -46,25 +47,6 @@ def _with_estimator(cols: dict, mass=0.0, true=0.0) -> dict:
     return cols | {"payload_mass": np.broadcast_to(mass, n).astype(float),
                    "payload_estimate": 0.001 * np.sin(cols["t"]),
                    "payload_true": np.broadcast_to(true, n).astype(float)}  # fmt: skip
-
-
-def _time_axes(fig, t) -> list:
-    """The axes that draw a line against ``t`` and show their own x axis (a twin's is hidden:
-    it shares its panel's)."""
-    return [ax for ax in fig.axes if ax.xaxis.get_visible()
-            and any(np.array_equal(ln.get_xdata(), t) for ln in ax.get_lines())]  # fmt: skip
-
-
-def assert_time_labelled(fig, t, n_panels: int) -> None:
-    """Each of the ``n_panels`` panels over time has "time [s]" and visible, non-empty time
-    tick labels once drawn."""
-    fig.canvas.draw()
-    axes = _time_axes(fig, t)
-    assert len(axes) == n_panels
-    for ax in axes:
-        assert ax.get_xlabel() == "time [s]", ax.get_title()
-        shown = [tk.get_text() for tk in ax.get_xticklabels() if tk.get_visible()]
-        assert any(shown), f"{ax.get_title()}: no time tick labels"
 
 
 def _lines_by_label(ax) -> dict:
@@ -175,7 +157,7 @@ def test_the_payload_panel_appears_only_with_a_payload():
         try:
             panel = [t for t in _titles(fig) if t.startswith("(e)")]
             assert len(panel) == int(shown), name
-            assert len(_time_axes(fig, cols["t"])) == 4 + int(shown), name
+            assert len(time_axes(fig, cols["t"])) == 4 + int(shown), name
         finally:
             plt.close(fig)
 
