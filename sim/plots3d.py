@@ -9,6 +9,7 @@ error.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -53,37 +54,58 @@ def _path(ax: Axes, cols: dict) -> None:
     ax.set_title("path, seen from above")
 
 
-def _pitch(ax: Axes, cols: dict) -> None:
-    """Pitch q0 [deg], with its command q0_cmd when logged."""
-    t = cols["t"]
-    ax.plot(t, np.degrees(cols["q0"]), color="C0", label="q0")
-    if _has(cols, "q0_cmd"):
-        ax.plot(t, np.degrees(cols["q0_cmd"]), **_CMD, label="q0_cmd")
-    min_span(ax, MIN_HALF_SPAN["q0"])
-    ax.set_ylabel("q0 [deg]")
-    ax.set_title("pitch")
+Drawer = Callable[["Axes", dict], None]
 
 
-def _speed(ax: Axes, cols: dict) -> None:
-    """Forward speed v [m/s], with the velocity command v_cmd when logged."""
-    t = cols["t"]
-    ax.plot(t, cols["v"], color="C0", label="v")
-    if _has(cols, "v_cmd"):
-        ax.plot(t, cols["v_cmd"], **_CMD, label="v_cmd")
-    min_span(ax, MIN_HALF_SPAN["v"])
-    ax.set_ylabel("v [m/s]")
-    ax.set_title("forward speed")
+def _tracked(name: str, cmd: str, scale: Callable[[np.ndarray], np.ndarray], ylabel: str,
+             title: str, half: float, cmd_label: str | None = None,
+             untracked: str = "") -> Drawer:  # fmt: skip
+    """A panel drawer ``draw(ax, cols)``: column ``name`` against time and, dashed, its command
+    ``cmd`` where the log has one, each times ``scale``; the y axis at least ``2 half`` wide.
+
+    Args:
+        name: the signal's column. cmd: its command's column.
+        scale: turns the column's SI values into the axis's unit (e.g. ``np.degrees``).
+        ylabel: the axis's label, with its unit. title: the panel's title.
+        half: the y axis's smallest half-span, in its unit (:data:`MIN_HALF_SPAN`).
+        cmd_label: the command's legend entry (default ``cmd``).
+        untracked: appended to the title when the log has no command.
+
+    Returns:
+        The drawer.
+    """
+
+    def draw(ax: Axes, cols: dict) -> None:
+        t = cols["t"]
+        ax.plot(t, scale(np.asarray(cols[name], dtype=float)), color="C0", label=name)
+        commanded = _has(cols, cmd)
+        if commanded:
+            ax.plot(t, scale(np.asarray(cols[cmd], dtype=float)), **_CMD,
+                    label=cmd_label or cmd)  # fmt: skip
+        min_span(ax, half)
+        ax.set_ylabel(ylabel)
+        ax.set_title(title + ("" if commanded else untracked))
+
+    return draw
 
 
-def _yaw_rate(ax: Axes, cols: dict) -> None:
-    """Yaw rate dpsi [deg/s], with the yaw-rate command w_cmd when logged."""
-    t = cols["t"]
-    ax.plot(t, np.degrees(cols["dpsi"]), color="C0", label="dpsi")
-    if _has(cols, "w_cmd"):
-        ax.plot(t, np.degrees(cols["w_cmd"]), **_CMD, label="w_cmd")
-    min_span(ax, MIN_HALF_SPAN["dpsi"])
-    ax.set_ylabel("dpsi [deg/s]")
-    ax.set_title("yaw rate")
+def _mm(values: np.ndarray) -> np.ndarray:
+    """[m] to [mm]."""
+    return 1e3 * values
+
+
+_pitch = _tracked("q0", "q0_cmd", np.degrees, "q0 [deg]", "pitch", MIN_HALF_SPAN["q0"])
+_speed = _tracked("v", "v_cmd", np.asarray, "v [m/s]", "forward speed", MIN_HALF_SPAN["v"])
+_yaw_rate = _tracked("dpsi", "w_cmd", np.degrees, "dpsi [deg/s]", "yaw rate",
+                     MIN_HALF_SPAN["dpsi"])  # fmt: skip
+
+
+def _cog_row(axis: str) -> Drawer:
+    """The drawer of one row of the arm CoG (vehicle frame) [mm] with its target, if the CoG
+    task holds that row (a finite ``{axis}_cog_cmd``)."""
+    return _tracked(f"{axis}_cog", f"{axis}_cog_cmd", _mm, f"{axis}_cog [mm]",
+                    f"arm CoG {axis}, vehicle frame", MIN_HALF_SPAN["cog"], "target",
+                    " (not held)")  # fmt: skip
 
 
 def _forces(ax: Axes, cols: dict, mu: float | None) -> None:
@@ -107,23 +129,6 @@ def _end_effector(ax: Axes, cols: dict) -> None:
     ax.set_ylim(0.0, max(ax.get_ylim()[1], 2.0 * MIN_HALF_SPAN["ee_err"]))
     ax.set_ylabel("end-effector error [mm]")
     ax.set_title("end effector")
-
-
-def _cog_row(axis: str):
-    """The panel of one row of the arm CoG (vehicle frame) [mm] and its target, dashed, if
-    the CoG task holds that row (a finite ``{axis}_cog_cmd``)."""
-
-    def draw(ax: Axes, cols: dict) -> None:
-        t = cols["t"]
-        ax.plot(t, 1e3 * np.asarray(cols[f"{axis}_cog"]), color="C0", label=f"{axis}_cog")
-        held = _has(cols, f"{axis}_cog_cmd")
-        if held:
-            ax.plot(t, 1e3 * np.asarray(cols[f"{axis}_cog_cmd"]), **_CMD, label="target")
-        min_span(ax, MIN_HALF_SPAN["cog"])
-        ax.set_ylabel(f"{axis}_cog [mm]")
-        ax.set_title(f"arm CoG {axis}, vehicle frame" + ("" if held else " (not held)"))
-
-    return draw
 
 
 def _panels(cols: dict, mu: float | None) -> list:
