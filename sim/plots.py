@@ -27,6 +27,9 @@ MARKERS_PER_LINE = 12
 #: The payload panel's threshold [kg]: the estimator changes the model's mass only by steps
 #: larger than this (its ``apply_mass``), so an applied mass within it of zero is no estimate.
 PAYLOAD_RESOLUTION = PayloadRLSConfig.apply_mass
+#: The payload panel's smallest half-span [kg], so that a few grams (a false estimate of a
+#: run that carries nothing) read as a few grams, not as a step across the panel.
+PAYLOAD_MIN_HALF_SPAN = 0.025
 
 
 def _plt():
@@ -180,6 +183,7 @@ def build_figure(runs: dict[str, dict], title: str = "") -> Figure:
             e.plot(truth["t"], truth["payload_true"], **(cmd | {"label": "true payload"}))
         e.set_title("(e) payload the controller's model carries (estimated)")
         e.set_ylabel("mass [kg]")
+        min_span(e, PAYLOAD_MIN_HALF_SPAN)
         panels.append(e)
     for ax in (b, *panels):
         time_axis(ax)

@@ -11,6 +11,7 @@ from plot_helpers import assert_time_labelled, time_axes
 
 from twmm_wbc.sim.experiments import run_scenario
 from twmm_wbc.sim.plots import (
+    PAYLOAD_MIN_HALF_SPAN,
     PAYLOAD_RESOLUTION,
     build_figure,
     carries_payload,
@@ -160,6 +161,19 @@ def test_the_payload_panel_appears_only_with_a_payload():
             assert len(time_axes(fig, cols["t"])) == 4 + int(shown), name
         finally:
             plt.close(fig)
+
+
+def test_a_few_grams_estimated_are_drawn_on_a_span_of_grams_not_filling_the_panel():
+    cols = _columns(velocity_mode=False)
+    log = _with_estimator(cols, mass=np.where((cols["t"] > 3.0) & (cols["t"] < 3.5), 0.003, 0.0))
+    fig = build_figure({"": log})
+    try:
+        e = next(ax for ax in fig.axes if ax.get_title().startswith("(e)"))
+        lo, hi = e.get_ylim()
+        assert hi - lo >= 2.0 * PAYLOAD_MIN_HALF_SPAN * (1 - 1e-12)
+        assert lo < 0.0 and hi > 0.003
+    finally:
+        plt.close(fig)
 
 
 def test_the_overlay_draws_the_payload_of_the_run_that_carries_it():
