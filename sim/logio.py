@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import errno
 import json
 import math
 import os
@@ -44,6 +45,14 @@ def package_versions() -> dict[str, str]:
         except PackageNotFoundError:
             out[dist] = "not installed"
     return out
+
+
+def write_reason(exc: OSError) -> str:
+    """Why a write failed, for people: the system's text of the error number (``No space
+    left on device``), else the error's own text."""
+    if exc.errno:
+        return os.strerror(exc.errno)
+    return exc.strerror or str(exc)
 
 
 @contextlib.contextmanager
@@ -186,6 +195,59 @@ def _normal_permissions(path: Path, mode: int = 0o777) -> None:
     path.chmod(mode & ~umask)
 
 
+#: How many numbered names (``<name>-2``, ``-3``, ...) a default output folder tries.
+MAX_NUMBERED = 1000
+#: The errors of a rename onto a name that is taken (a folder with files, a file).
+_TAKEN = frozenset({errno.EEXIST, errno.ENOTEMPTY, errno.ENOTDIR, errno.EISDIR})
+
+
+def numbered(path: Path, k: int) -> Path:
+    """The ``k``-th name of a default output: ``path`` itself for 1, else ``<path>-<k>``."""
+    return path if k == 1 else path.with_name(f"{path.name}-{k}")
+
+
+def _all_taken(path: Path) -> FileExistsError:
+    """The error when every numbered name of ``path`` is taken."""
+    return FileExistsError(errno.EEXIST, f"{MAX_NUMBERED} numbered folders exist", str(path))
+
+
+def free_name(path: Path) -> Path:
+    """The first of ``path``, ``<path>-2``, ``<path>-3``, ... that does not exist (now).
+
+    Raises:
+        FileExistsError: the first :data:`MAX_NUMBERED` names are all taken.
+    """
+    for k in range(1, MAX_NUMBERED + 1):
+        if not os.path.lexists(numbered(path, k)):
+            return numbered(path, k)
+    raise _all_taken(path)
+
+
+def claim_folder(path: Path, next_free: bool = True) -> Path:
+    """Create the folder ``path`` (and its missing parents) exclusively, or with
+    ``next_free`` the first free one of ``path``, ``<path>-2``, ...: two processes starting
+    together get two folders.
+
+    Returns:
+        The folder created.
+
+    Raises:
+        OSError: it cannot be created, or exists (and not ``next_free``); its ``filename``
+            says where.
+    """
+    path = Path(path)
+    with writing(path, always=True):
+        _mkdirs(path.parent)
+        for k in range(1, MAX_NUMBERED + 1 if next_free else 2):
+            try:
+                numbered(path, k).mkdir()
+                return numbered(path, k)
+            except FileExistsError:
+                if not next_free:
+                    raise
+        raise _all_taken(path)
+
+
 def make_staging_dir(out_dir: Path) -> Path:
     """A hidden temporary folder beside ``out_dir`` (same file system, so it can be renamed
     onto it), with the permissions a normal ``mkdir`` would give. Missing parent folders are
@@ -209,16 +271,26 @@ class Outputs:
         self._labels: list[tuple[Path, str]] = []  # (final, label), also of failed stagings
         self._created: list[Path] = []
         self._committed: list[Path] = []
+        self._numbered: dict[Path, Path] = {}  # staged folder -> the default name it was given
         self.done = False
 
-    def folder(self, final: str | Path, label: str = "") -> Path:
+    def folder(self, final: str | Path, label: str = "", next_free: bool = False) -> Path:
         """Stage a new folder ``final`` (it must not exist): returns the staging folder.
 
+        Args:
+            final: where the folder goes.
+            label: its label in error messages (e.g. ``--out``).
+            next_free: a default name: if ``final`` is taken, now or when committed (another
+                run finished first), the folder takes the first free name of ``final-2``,
+                ``final-3``, ... instead (:meth:`final_folder` says which).
+
         Raises:
-            FileExistsError: ``final`` exists.
+            FileExistsError: ``final`` exists (and not ``next_free``).
             OSError: the staging folder cannot be made (its ``filename`` says where).
         """
-        final = Path(final)
+        final = asked = Path(final)
+        if next_free:
+            final = free_name(asked)
         self._labels.append((final, label))
         if final.exists():
             raise FileExistsError(f"{final} exists already; give a new folder")
@@ -226,8 +298,14 @@ class Outputs:
             self._created += _mkdirs(final.parent)
             tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.", dir=final.parent))
         self._staged.append((tmp, final, label))
+        if next_free:
+            self._numbered[tmp] = asked
         _normal_permissions(tmp)
         return tmp
+
+    def final_folder(self, staged: Path) -> Path:
+        """Where the staged folder ``staged`` goes (after :meth:`commit`: where it went)."""
+        return next(final for tmp, final, _ in self._staged if tmp == staged)
 
     def file(self, final: str | Path, label: str = "") -> Path:
         """Stage a file ``final`` (replaced if it exists) in an existing folder: returns the
@@ -256,7 +334,7 @@ class Outputs:
 
     def describe(self, exc: OSError) -> str:
         """One line for a write error: ``<label>: cannot write <final path>: <reason>``."""
-        reason = exc.strerror or str(exc)
+        reason = write_reason(exc)
         where = self.final_path(exc.filename) if exc.filename is not None else None
         if where is None:
             return f"cannot write {exc.filename or 'the outputs'}: {reason}"
@@ -264,12 +342,34 @@ class Outputs:
         return f"{label + ': ' if label else ''}cannot write {final}: {reason}"
 
     def commit(self) -> None:
-        """Rename every staged output into place, in the order staged. If one fails, those
-        already renamed are removed again and the error is raised."""
-        for tmp, final, _ in self._staged:
-            os.replace(tmp, final)
+        """Rename every staged output into place, in the order staged (a ``next_free`` folder
+        onto the first free name). If one fails, those already renamed are removed again and
+        the error is raised."""
+        for i, (tmp, final, label) in enumerate(self._staged):
+            if tmp in self._numbered:
+                final = self._rename_free(tmp, self._numbered[tmp])
+                self._staged[i] = (tmp, final, label)
+            else:
+                os.replace(tmp, final)
             self._committed.append(final)
         self.done = True
+
+    @staticmethod
+    def _rename_free(tmp: Path, asked: Path) -> Path:
+        """Rename ``tmp`` onto the first of ``asked``, ``asked-2``, ... that is not taken
+        (checked first; the rename itself never replaces a folder with files in it, so a run
+        that took the name in between moves this one to the next); the name it took."""
+        for k in range(1, MAX_NUMBERED + 1):
+            target = numbered(asked, k)
+            if os.path.lexists(target):
+                continue
+            try:
+                os.rename(tmp, target)
+                return target
+            except OSError as exc:
+                if exc.errno not in _TAKEN:
+                    raise
+        raise _all_taken(asked)
 
     def abort(self) -> None:
         """Remove what was staged (or committed by a failed :meth:`commit`) and the folders

@@ -1,15 +1,19 @@
-"""The ``twmm`` entry point: subcommands, usage errors (exit status 2, one line), help."""
+"""The ``twmm`` entry point: subcommands, usage errors (exit status 2, one line), help; a
+reader of stdout that went away (exit status 141, quiet), stdout on a full disk."""
 
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from cli_helpers import error_line
 
 from twmm_wbc.sim.cli import main
+from twmm_wbc.sim.cli.app import EXIT_BROKEN_PIPE
 from twmm_wbc.sim.cli.model import join_negative_values
 
 
@@ -71,3 +75,52 @@ def test_python_m_runs_twmm():
     )
     assert res.returncode == 0, res.stderr
     assert res.stdout.startswith("twmm ")
+
+
+TWMM = Path(sys.executable).with_name("twmm")
+
+
+def _twmm_to(stdout, stderr, *args: str) -> int:
+    """The console script with its stdout and stderr on the given files; its exit status."""
+    return subprocess.run([str(TWMM), *args], stdout=stdout, stderr=stderr,
+                          stdin=subprocess.DEVNULL, timeout=120).returncode  # fmt: skip
+
+
+@pytest.mark.parametrize("args", [["model", "--json"], ["model"]])
+def test_a_reader_that_went_away_ends_the_command_quietly(args, tmp_path):
+    """stdout a pipe whose reader has closed (``twmm model --json | head -1`` when head has
+    gone before twmm writes): exit status 141 (128 + SIGPIPE), nothing on stderr, no
+    traceback, and nothing from the interpreter's flush at exit either."""
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    err = tmp_path / "err.txt"
+    try:
+        with err.open("w") as f:
+            status = _twmm_to(write_end, f, *args)
+    finally:
+        os.close(write_end)
+    assert status == EXIT_BROKEN_PIPE == 141
+    assert err.read_text() == ""
+
+
+def test_a_reader_of_stderr_that_went_away_leaves_the_exit_status(tmp_path):
+    """An input error whose one line cannot reach stderr (its reader gone): still status 2."""
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        status = _twmm_to(subprocess.DEVNULL, write_end, "model", "--urdf", "/nonexistent.urdf")
+    finally:
+        os.close(write_end)
+    assert status == 2
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full")
+@pytest.mark.parametrize("args", [["model", "--json"], ["model"]])
+def test_stdout_on_a_full_disk_is_one_line_and_exit_2(args, tmp_path):
+    """stdout redirected to /dev/full (every write: ENOSPC): one line naming stdout and the
+    reason, exit status 2, no traceback (nor the interpreter's at exit)."""
+    err = tmp_path / "err.txt"
+    with open("/dev/full", "w") as full, err.open("w") as f:
+        status = _twmm_to(full, f, *args)
+    assert status == 2
+    assert err.read_text() == "twmm: error: cannot write <stdout>: No space left on device\n"

@@ -133,6 +133,12 @@ class _FullDisk:
     def __init__(self, f):
         self.f = f
 
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.f.close()
+
     def write(self, text):
         raise OSError(errno.ENOSPC, "No space left on device")
 
@@ -153,7 +159,7 @@ def _fail_on_call(n: int, real):
     return fake
 
 
-@pytest.mark.parametrize("where", ["trajectory", "figure", "html"])
+@pytest.mark.parametrize("where", ["trajectory", "run.json", "figure", "html"])
 def test_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, capsys, monkeypatch, where):
     from twmm_wbc.sim import logio, plots, viewer
 
@@ -167,6 +173,14 @@ def test_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, capsys, monkeypatc
 
         monkeypatch.setattr(logio.TrajectoryWriter, "write", write_to_a_full_disk)
         needle = f"--out: cannot write {tmp_path / 'runs' / 'o' / 'trajectory.csv'}: No space"
+    elif where == "run.json":  # the file opens, its text does not fit
+
+        def open_on_a_full_disk(path, *args, **kwargs):
+            f = open(path, *args, **kwargs)
+            return _FullDisk(f) if str(path).endswith("run.json") else f
+
+        monkeypatch.setattr(logio, "open", open_on_a_full_disk, raising=False)
+        needle = f"--out: cannot write {tmp_path / 'runs' / 'o' / 'run.json'}: No space"
     elif where == "figure":
         monkeypatch.setattr(plots, "plot_run", _fail_on_call(1, None))
         needle = f"--out: cannot write {tmp_path / 'runs' / 'o' / 'figure.png'}: No space"
@@ -330,3 +344,53 @@ def test_meshcat_fast_runs_as_fast_as_it_can(tmp_path):
     elapsed, text = _meshcat_run(tmp_path, 20.0, "--fast")
     assert text.count("http://") == 1, text
     assert elapsed < 15.0  # paced, it would take 20 s
+
+
+def test_two_runs_started_in_the_same_second_get_two_folders(tmp_path, capsys, monkeypatch):
+    """The clock frozen: a second run starts and finishes while the first one simulates, both
+    on the default folder runs/<name>-<time>. The first to finish takes it, the other the
+    next free name, runs/<name>-<time>-2; both are complete and their summary lines say
+    where they went."""
+    from twmm_wbc.sim.cli import common
+    from twmm_wbc.sim.cli import run as run_cmd
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(common, "timestamp", lambda: "20260101-120000")
+    (tmp_path / "short.toml").write_text('name = "short"\nduration = 0.2\n')
+    real, calls = run_cmd.run_scenario, []
+
+    def with_a_second_run(sc, **kwargs):
+        calls.append(sc.name)
+        if len(calls) == 1:  # the second run, started (and finished) while the first runs
+            assert main(["run", "short.toml", "--no-plot"]) == 0
+        return real(sc, **kwargs)
+
+    monkeypatch.setattr(run_cmd, "run_scenario", with_a_second_run)
+    assert main(["run", "short.toml", "--no-plot"]) == 0
+    first = Path("runs") / "short-20260101-120000"
+    second = Path("runs") / "short-20260101-120000-2"
+    assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == [first.name, second.name]
+    for folder in (first, second):
+        assert sorted(p.name for p in folder.iterdir()) == ["run.json", "trajectory.csv"]
+        info = json.loads((folder / "run.json").read_text())
+        assert info["rows"] == len(read_csv(folder / "trajectory.csv")["t"]) > 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[0].endswith(f"-> {first}") and lines[1].endswith(f"-> {second}")
+
+
+def test_a_reader_that_went_away_leaves_the_outputs_and_exits_quietly(tmp_path):
+    """``twmm run ... | head -0``: the outputs are written before the summary line, which
+    finds its reader gone: exit status 141, nothing on stderr, the folder complete."""
+    import os
+
+    (tmp_path / "short.toml").write_text('name = "short"\nduration = 0.2\n')
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        res = subprocess.run([str(TWMM), "run", "short.toml", "--no-plot", "--out", "o"],
+                             cwd=tmp_path, stdout=write_end, stderr=subprocess.PIPE, text=True,
+                             stdin=subprocess.DEVNULL, timeout=120)  # fmt: skip
+    finally:
+        os.close(write_end)
+    assert res.returncode == 141 and res.stderr == ""
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["run.json", "trajectory.csv"]

@@ -9,7 +9,15 @@ import os
 import numpy as np
 import pytest
 
-from twmm_wbc.sim.logio import Outputs, TrajectoryWriter, read_csv, write_csv, write_run
+from twmm_wbc.sim.logio import (
+    Outputs,
+    TrajectoryWriter,
+    claim_folder,
+    free_name,
+    read_csv,
+    write_csv,
+    write_run,
+)
 from twmm_wbc.sim.runner import RunLog
 
 
@@ -120,3 +128,43 @@ def test_staging_in_a_folder_that_cannot_be_made_names_the_output(tmp_path):
     assert info.value.filename == str(tmp_path / "afile" / "x" / "run")
     assert outs.describe(info.value).startswith(f"--out: cannot write {tmp_path}/afile/x/run: ")
     assert [p.name for p in tmp_path.iterdir()] == ["afile"]
+
+
+def test_default_folders_started_together_never_collide(tmp_path):
+    """Two runs stage the same default folder (started in the same second); the one that
+    finishes second takes the next free name when it commits, and neither loses a file."""
+    asked = tmp_path / "runs" / "exp1-20260101-120000"
+    with Outputs() as first, Outputs() as second:
+        a = first.folder(asked, "--out", next_free=True)
+        b = second.folder(asked, "--out", next_free=True)
+        (a / "run.json").write_text('{"run": "a"}')
+        (b / "run.json").write_text('{"run": "b"}')
+        second.commit()
+        first.commit()
+        assert second.final_folder(b) == asked
+        assert first.final_folder(a) == asked.with_name(asked.name + "-2")
+    assert (asked / "run.json").read_text() == '{"run": "b"}'
+    assert (asked.with_name(asked.name + "-2") / "run.json").read_text() == '{"run": "a"}'
+    assert sorted(p.name for p in asked.parent.iterdir()) == [asked.name, asked.name + "-2"]
+
+
+def test_a_default_folder_that_exists_takes_the_next_free_name(tmp_path):
+    asked = tmp_path / "exp1-20260101-120000"
+    asked.mkdir()
+    (tmp_path / "exp1-20260101-120000-2").write_text("a file, not a folder")
+    assert free_name(asked) == tmp_path / "exp1-20260101-120000-3"
+    with Outputs() as outs:
+        tmp = outs.folder(asked, "--out", next_free=True)
+        outs.commit()
+    assert outs.final_folder(tmp) == tmp_path / "exp1-20260101-120000-3"
+    with pytest.raises(FileExistsError), Outputs() as outs:  # a name the user gave: refused
+        outs.folder(asked, "--out")
+
+
+def test_claim_folder_is_exclusive(tmp_path):
+    asked = tmp_path / "sweeps" / "s-20260101-120000"
+    assert claim_folder(asked) == asked
+    assert claim_folder(asked) == asked.with_name(asked.name + "-2")
+    with pytest.raises(FileExistsError) as info:
+        claim_folder(asked, next_free=False)
+    assert info.value.filename == str(asked)

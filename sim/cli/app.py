@@ -2,17 +2,23 @@
 
 Exit status: 0 on success, 2 for a usage error or bad input (any
 :class:`~twmm_wbc.errors.TwmmInputError`, e.g. a missing or malformed URDF, an output that
-cannot be written), 130 when interrupted (Ctrl-C), 128 + the signal's number when stopped by
-SIGTERM or SIGHUP. Such errors print one line ``twmm: error: ...`` (``twmm: interrupted;
-...``) on stderr and no traceback. Every command checks its outputs before it starts and
-writes them atomically, so a failure, an interruption or a stop leaves no half-written output
-(SIGKILL cannot be caught: it may leave a hidden staging folder ``.<out>.XXXX``).
+cannot be written, a write that fails on a full disk, stdout among them), 130 when interrupted
+(Ctrl-C), 128 + the signal's number when stopped by SIGTERM or SIGHUP, 141 (128 + SIGPIPE, what
+a shell reports for a program a pipe stopped) when the reader of stdout or stderr goes away
+(``twmm model --json | head -1``), without a message. The other errors print one line
+``twmm: error: ...`` (``twmm: interrupted; ...``) on stderr and no traceback. Every command
+checks its outputs before it starts and writes them atomically, so a failure, an interruption
+or a stop leaves no half-written output (SIGKILL cannot be caught: it may leave a hidden
+staging folder ``.<out>.XXXX``).
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import errno
+import os
+import select
 import signal
 import sys
 import threading
@@ -22,9 +28,19 @@ from dataclasses import dataclass
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.registry import load_plugins
 
+from ..logio import write_reason, writing
 from . import bench, compare, model, run, sweep
 
 PROG = "twmm"
+
+#: The exit status when the reader of stdout (or stderr) has gone: 128 + SIGPIPE, as a shell
+#: reports a program that SIGPIPE stopped (``yes | head -1``).
+EXIT_BROKEN_PIPE = 128 + 13
+
+#: The errors of a write that found no room or no writable disk: one line, exit status 2.
+DISK_ERRORS = frozenset(
+    getattr(errno, name) for name in ("ENOSPC", "EDQUOT", "EROFS", "EFBIG") if hasattr(errno, name)
+)
 
 
 class UsageError(Exception):
@@ -126,12 +142,113 @@ def main(argv: Sequence[str] | None = None) -> int:
         Ctrl-C (one line ``twmm: interrupted; ...``), 128 + its number for SIGTERM / SIGHUP.
     """
     argv = model.join_negative_values(sys.argv[1:] if argv is None else list(argv))
-    with _stop_signals_raise():
-        return _main(argv)
+    with _stop_signals_raise(), _named_streams():
+        try:
+            return _main(argv)
+        except BrokenPipeError:
+            if not _reader_gone():
+                raise  # a socket's, not the reader's of our output
+            _silence(sys.__stdout__, sys.__stderr__)
+            return EXIT_BROKEN_PIPE
+
+
+class _NamedStream:
+    """``sys.stdout`` / ``sys.stderr`` whose write errors name the stream (``<stdout>``), so
+    that a full disk behind a redirection is reported like any output file."""
+
+    def __init__(self, stream, name: str):
+        self._stream = stream
+        self._name = name
+
+    def write(self, text: str) -> int:
+        with writing(self._name):
+            return self._stream.write(text)
+
+    def flush(self) -> None:
+        with writing(self._name):
+            self._stream.flush()
+
+    def __getattr__(self, attr: str):
+        return getattr(self._stream, attr)
+
+
+@contextlib.contextmanager
+def _named_streams() -> Iterator[None]:
+    """While inside, the write errors of stdout and stderr name them (:class:`_NamedStream`)."""
+    old = sys.stdout, sys.stderr
+    sys.stdout, sys.stderr = _NamedStream(old[0], "<stdout>"), _NamedStream(old[1], "<stderr>")
+    try:
+        yield
+    finally:
+        sys.stdout, sys.stderr = old
+
+
+def _fd(stream) -> int | None:
+    """The file descriptor of ``stream`` (None: it has none, e.g. a test's capture)."""
+    try:
+        return stream.fileno()
+    except (AttributeError, OSError, ValueError):
+        return None
+
+
+def _reader_gone() -> bool:
+    """Whether stdout or stderr is a pipe (or socket) whose reading end has been closed."""
+    poll = select.poll()
+    fds = {fd for fd in (_fd(sys.__stdout__), _fd(sys.__stderr__)) if fd is not None}
+    for fd in fds:
+        poll.register(fd, select.POLLOUT)
+    return any(ev & (select.POLLERR | select.POLLHUP) for _, ev in poll.poll(0))
+
+
+def _silence(*streams) -> None:
+    """Point the file descriptors of ``streams`` at the null device: the interpreter's flush
+    at exit, and any later write, then have nowhere to fail."""
+    null = os.open(os.devnull, os.O_WRONLY)
+    for stream in streams:
+        fd = _fd(stream)
+        if fd is not None:
+            os.dup2(null, fd)
+    os.close(null)
+
+
+def _error(message: str) -> None:
+    """Print ``twmm: error: <message>`` on one line of stderr (if stderr can take it)."""
+    msg = " ".join(message.split())  # one line
+    try:
+        print(f"{PROG}: error: {msg}", file=sys.stderr, flush=True)
+    except OSError:  # stderr itself is full or gone: the exit status still says it
+        _silence(sys.__stderr__)
 
 
 def _main(argv: list[str]) -> int:
-    """:func:`main` once the signals are set up."""
+    """:func:`main` once the signals and streams are set up: the command, its errors."""
+    try:
+        status = _run_command(argv)
+        sys.stdout.flush()  # a write error of the last lines is reported here, not at exit
+        return status
+    except (UsageError, TwmmInputError) as exc:
+        _error(str(exc))
+        return 2
+    except BrokenPipeError:
+        raise  # main: the reader of stdout may have gone
+    except OSError as exc:  # a full disk under a file that names no option, or under stdout
+        if exc.errno not in DISK_ERRORS or exc.filename is None:
+            raise
+        if exc.filename == "<stdout>":
+            _silence(sys.__stdout__)
+        _error(f"cannot write {exc.filename}: {write_reason(exc)}")
+        return 2
+    except Stopped as exc:  # the command has removed what it had begun to write
+        name = signal.Signals(exc.signum).name
+        print(f"{PROG}: stopped by {name}; nothing was written", file=sys.stderr)
+        return 128 + exc.signum
+    except KeyboardInterrupt:  # Ctrl-C: likewise
+        print(f"{PROG}: interrupted; nothing was written", file=sys.stderr)
+        return 130
+
+
+def _run_command(argv: list[str]) -> int:
+    """Parse ``argv`` and run its subcommand; the exit status (``--help``: 0)."""
     try:
         load_plugins()  # parts other packages register (entry points twmm_wbc.plugins)
         parser = build_parser()
@@ -143,14 +260,3 @@ def _main(argv: list[str]) -> int:
     except SystemExit as exc:  # --help / --version
         code = exc.code
         return code if isinstance(code, int) else (0 if code is None else 2)
-    except (UsageError, TwmmInputError) as exc:
-        msg = " ".join(str(exc).split())  # one line
-        print(f"{PROG}: error: {msg}", file=sys.stderr)
-        return 2
-    except Stopped as exc:  # the command has removed what it had begun to write
-        name = signal.Signals(exc.signum).name
-        print(f"{PROG}: stopped by {name}; nothing was written", file=sys.stderr)
-        return 128 + exc.signum
-    except KeyboardInterrupt:  # Ctrl-C: likewise
-        print(f"{PROG}: interrupted; nothing was written", file=sys.stderr)
-        return 130

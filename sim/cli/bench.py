@@ -68,6 +68,7 @@ def run(args: argparse.Namespace) -> int:
     """
     from ..bench import format_report, write_json
     from ..bench import run as run_benchmarks
+    from ..logio import write_reason
 
     check_output_path(args.json)
     report = run_benchmarks(quick=args.quick, rounds=args.rounds)
@@ -75,8 +76,6 @@ def run(args: argparse.Namespace) -> int:
         try:
             write_json(report, args.json)
         except OSError as exc:  # e.g. a full disk: the temporary file is gone already
-            raise TwmmInputError(
-                f"--json: cannot write {args.json}: {exc.strerror or exc}"
-            ) from None
+            raise TwmmInputError(f"--json: cannot write {args.json}: {write_reason(exc)}") from None
     print(format_report(report))
     return 0

@@ -21,6 +21,7 @@ from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 
 from ..experiments import controller_options
+from ..logio import free_name
 from ..scenario import ESTIMATOR_OFF, Scenario, check_controller_choices
 
 
@@ -148,9 +149,17 @@ def run_label(sc: Scenario, overrides: dict) -> str:
     return label
 
 
-def default_out(name: str) -> Path:
-    """The default output folder ``runs/<name>-<timestamp>``."""
-    return Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
+def timestamp() -> str:
+    """The local time of a default output folder's name, ``YYYYmmdd-HHMMSS``."""
+    return time.strftime("%Y%m%d-%H%M%S")
+
+
+def default_out(name: str, root: str | Path = "runs") -> Path:
+    """The default output folder ``<root>/<name>-<timestamp>``, or the first free one of
+    ``...-2``, ``...-3`` when it exists (runs started in the same second). The outputs take
+    it with ``next_free`` (:meth:`~twmm_wbc.sim.logio.Outputs.folder`), which moves on to
+    the next free name if another run takes it first."""
+    return free_name(Path(root) / f"{name}-{timestamp()}")
 
 
 def _nearest_existing(path: Path) -> Path:

@@ -126,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
     check_out(out)
     with Outputs() as outs:
         try:
-            tmp = outs.folder(out, "--out")
+            tmp = outs.folder(out, "--out", next_free=not args.out)
             rows, runs = [], {}
             for overrides in runs_overrides:
                 label = run_label(sc, overrides)
@@ -141,6 +141,7 @@ def run(args: argparse.Namespace) -> int:
                 print(summary_line(label, res.metrics, res.log.status, res.log.t_end))
             _write_comparison(tmp, sc.name, rows, runs)
             outs.commit()
+            out = outs.final_folder(tmp)
         except OSError as exc:
             if exc.filename is None or outs.final_path(exc.filename) is None:
                 raise

@@ -220,7 +220,7 @@ def execute_run(args: argparse.Namespace, job: RunJob) -> int:
     keep_viewer = sys.stdin.isatty()  # interactive: the viewer stays until Enter
     with Outputs() as outs:
         try:
-            tmp = outs.folder(out, "--out")
+            tmp = outs.folder(out, "--out", next_free=not args.out)
             html_tmp = outs.file(html, "--html") if html is not None else None
             on_tick = None
             if args.meshcat:
@@ -241,6 +241,7 @@ def execute_run(args: argparse.Namespace, job: RunJob) -> int:
                 with writing(html_tmp):
                     job.html(res, html_tmp)
             outs.commit()
+            out = outs.final_folder(tmp)  # a default name another run took: the next free one
         except OSError as exc:
             error = _write_error(outs, exc)
             if error is None:

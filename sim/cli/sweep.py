@@ -12,11 +12,13 @@ rows are written as Parquet parts (``parts/``); an interrupted sweep keeps them 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib.util
 import json
 import shutil
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
@@ -93,11 +95,12 @@ def run(args: argparse.Namespace) -> int:
         raise TwmmInputError(f"--workers: expected 1 to 256 worker processes, got {workers}")
     if args.resume and not args.out:
         raise TwmmInputError("--resume: give the --out folder of the sweep to continue")
-    out = Path(args.out) if args.out else Path("sweeps") / default_out(spec.name).name
+    out = Path(args.out) if args.out else default_out(spec.name, "sweeps")
     if args.resume:
         _check_resume(out, spec)
     else:
         check_out(out)
+    from ..logio import claim_folder
     from ..sweep import table
     from ..sweep.execute import connect, run_points, warm_up_workers
 
@@ -117,8 +120,8 @@ def run(args: argparse.Namespace) -> int:
             dash += " (its pages need bokeh>=3.1: pip install bokeh)"
         print(f"dask dashboard: {dash or 'not served'}", file=sys.stderr)
         try:
-            if created:
-                out.mkdir(parents=True)
+            if created:  # a default name another sweep took first: the next free one
+                out = claim_folder(out, next_free=not args.out)
                 (out / "sweep.json").write_text(json.dumps(_record(spec), indent=1) + "\n")
             writer = table.RowWriter(out, sch)
             print(f"{spec.name}: {len(todo)} of {spec.size} points to run "
@@ -130,15 +133,16 @@ def run(args: argparse.Namespace) -> int:
         except KeyboardInterrupt as exc:
             return _interrupted(exc, out, writer, created, spec, args)
         except OSError as exc:
-            raise TwmmInputError(f"--out: cannot write {exc.filename or out}: "
-                                 f"{exc.strerror or exc}") from None  # fmt: skip
-    rows = table.consolidate(out, sch)
+            raise _write_error(exc, out) from None
+    with _writing_out(out):
+        rows = table.consolidate(out, sch)
     wall = time.perf_counter() - t0
     line = f"{spec.name}: {rows.num_rows} points"
     if not args.no_report:
         from ..sweep.report import write_report
 
-        info = write_report(spec, rows, out, wall_time=wall)
+        with _writing_out(out):
+            info = write_report(spec, rows, out, wall_time=wall)
         counts = ", ".join(f"{k} {v}" for k, v in sorted(info["counts"].items()))
         if spec.search is None:
             line += f" ({counts}); survival {info['survival']:.3f}"
@@ -147,6 +151,22 @@ def run(args: argparse.Namespace) -> int:
             line += f" ({counts}); search limits: {found or 'none'}"
     print(f"{line}; {wall:.1f} s -> {out}")
     return 0
+
+
+def _write_error(exc: OSError, out: Path) -> TwmmInputError:
+    """The one-line error of a write into ``out`` that failed (a full disk, ...)."""
+    from ..logio import write_reason
+
+    return TwmmInputError(f"--out: cannot write {exc.filename or out}: {write_reason(exc)}")
+
+
+@contextlib.contextmanager
+def _writing_out(out: Path) -> Iterator[None]:
+    """An OSError inside (the rows, the report) is the one-line error of ``--out``."""
+    try:
+        yield
+    except OSError as exc:
+        raise _write_error(exc, out) from None
 
 
 def _interrupted(exc: KeyboardInterrupt, out: Path, writer, created: bool, spec, args) -> int:
