@@ -35,6 +35,7 @@ from .scenario_ranges import (
     check_keys,
     check_name,
     check_timing,
+    name_of_file,
     number,
     plant_limits,
     show,
@@ -533,7 +534,8 @@ def load_scenario(spec: str | Path) -> Scenario | Scenario3D:
         raw = path.read_bytes()
     except OSError as exc:
         raise ScenarioError(f"scenario: cannot read {path} ({exc.strerror or exc})") from None
-    return parse_scenario(decode_scenario(raw, str(path)), path.stem)
+    data = decode_scenario(raw, str(path))
+    return parse_scenario(data, path.stem if "name" in data else name_of_file(path))
 
 
 def describe(sc: Scenario) -> dict[str, Any]:

@@ -17,6 +17,7 @@ import re
 import reprlib
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
 
@@ -357,6 +358,32 @@ def check_free_form(path: str, value) -> None:
 
 #: a scenario's name becomes its output folder runs/<name>-<time>: a plain name, no path
 NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
+#: what :data:`NAME_PATTERN` allows, for the messages
+PLAIN_NAME = ("a plain name (letters, digits, '.', '-', '_', starting with a letter or digit, "
+              "at most 100 characters)")  # fmt: skip
+
+
+def is_plain_name(name: object) -> bool:
+    """Whether ``name`` is a string that :data:`NAME_PATTERN` allows."""
+    return isinstance(name, str) and NAME_PATTERN.fullmatch(name) is not None
+
+
+def name_of_file(path: Path, what: str = "scenario") -> str:
+    """The name of a file that sets none: its stem, checked like a ``name`` (it names the
+    output folder and starts the summary line).
+
+    Args:
+        path: the file; what: what it holds (``scenario``, ``sweep``), for the message.
+
+    Raises:
+        ScenarioError: the stem is not a plain name.
+    """
+    if not is_plain_name(path.stem):
+        raise ScenarioError(
+            f"{what}: the file name {path.name!r} (used as the {what}'s name) is not "
+            f'{PLAIN_NAME}: rename the file or set name = "..." in it'
+        )
+    return path.stem
 
 
 def check_timing(p: str, data: dict) -> tuple[float, float]:
@@ -378,11 +405,10 @@ def check_name(p: str, data: dict, name: str) -> str:
     if "description" in data:
         check_free_form(f"{p}.description", data["description"])
     sname = data.get("name", name)
-    if "name" in data and not (isinstance(sname, str) and NAME_PATTERN.fullmatch(sname)):
+    if "name" in data and not is_plain_name(sname):
         raise ScenarioError(
-            f"{p}.name: {show(sname)} is not a plain name (letters, digits, '.', '-', '_', "
-            "starting with a letter or digit, at most 100 characters): it names the output "
-            "folder runs/<name>-<time>"
+            f"{p}.name: {show(sname)} is not {PLAIN_NAME}: it names the output folder "
+            "runs/<name>-<time>"
         )
     return sname
 

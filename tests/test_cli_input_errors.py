@@ -47,3 +47,42 @@ def test_input_error_is_one_line_exit_2_and_nothing_written(tmp_path, case):
     assert needle in lines[0] and "Traceback" not in res.stderr
     assert res.stdout == ""
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]  # no runs/, no staging
+
+
+STEM_CASES = {
+    "planar scenario": (["run"], b"duration = 1.0\n", "scenario"),
+    "3D scenario": (["run"], b'robot = "z1"\nduration = 1.0\n', "scenario"),
+    "sweep spec": (["sweep"], b'base = "exp1"\n[axes]\n"plant.payload" = [0.0, 0.1]\n', "sweep"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(STEM_CASES))
+def test_a_file_name_used_as_the_name_is_checked_like_name(tmp_path, case):
+    """A file without ``name`` is named by its stem, which names the output folder and starts
+    the one-line summary: a stem with a newline is refused like such a ``name`` (exit 2, one
+    line naming the file), before anything runs."""
+    command, content, what = STEM_CASES[case]
+    bad = tmp_path / "a\nb.toml"
+    bad.write_bytes(content)
+    res = subprocess.run([str(SCRIPT), *command, str(bad)], cwd=tmp_path, capture_output=True,
+                         text=True, timeout=120, stdin=subprocess.DEVNULL)  # fmt: skip
+    assert res.returncode == 2, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and res.stdout == "" and "Traceback" not in res.stderr
+    assert lines[0].startswith(
+        f"twmm: error: {what}: the file name 'a\\nb.toml' (used as the {what}'s name) is not "
+        "a plain name (letters, digits, '.', '-', '_'"
+    ), lines[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [bad.name]
+
+
+def test_a_name_in_the_file_makes_its_file_name_free(tmp_path):
+    """The stem is only checked when it is used: with ``name`` set, any file name runs."""
+    odd = tmp_path / "a\nb.toml"
+    odd.write_bytes(b'name = "plain"\nduration = 0.1\n')
+    res = subprocess.run([str(SCRIPT), "run", str(odd), "--no-plot"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=120,
+                         stdin=subprocess.DEVNULL)  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.startswith("plain: balanced") and len(res.stdout.splitlines()) == 1
+    assert [p.name.startswith("plain-") for p in (tmp_path / "runs").iterdir()] == [True]

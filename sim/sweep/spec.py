@@ -46,7 +46,14 @@ from typing import Any
 import numpy as np
 
 from ..scenario import BUILTIN, MODEL_ERROR_KEYS, NAME_PATTERN, decode_scenario, parse_scenario
-from ..scenario_ranges import MAX_FILE_BYTES, ScenarioError, check_keys, plant_limits, show
+from ..scenario_ranges import (
+    MAX_FILE_BYTES,
+    ScenarioError,
+    check_keys,
+    name_of_file,
+    plant_limits,
+    show,
+)
 from .paths import get_path, parse_path, set_path
 
 #: the most points a spec may expand to
@@ -436,7 +443,9 @@ def load_spec(path: str | Path) -> SweepSpec:
     if path.stat().st_size > MAX_FILE_BYTES:
         raise ScenarioError(f"sweep: {path} is larger than {MAX_FILE_BYTES} bytes")
     data = decode_scenario(path.read_bytes(), str(path)).copy()
-    return parse_spec(data, path.parent, path.stem)
+    return parse_spec(
+        data, path.parent, path.stem if "name" in data else name_of_file(path, "sweep")
+    )
 
 
 # ------------------------------------------------------------------------------ points
