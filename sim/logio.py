@@ -2,7 +2,8 @@
 
 The CSV has a header row with the names of docs/conventions.md, section 6 (t, x, theta_w, q0,
 q1.., dx, dq0, dq1.., tau_w, tau1.., q0_cmd, x_cog, z_cog, x_cog_cmd, z_cog_cmd, v_cmd), SI units
-with angles in rad, each value as Python's shortest round-trip ``repr``.
+with angles in rad, each value as Python's shortest round-trip ``repr``. :data:`COLUMNS`
+declares every column's unit (planar and 3D; the README's table, run.json's ``units``).
 
 Atomic outputs: :class:`Outputs` stages every file or folder of a run beside its final place
 (a hidden folder ``.<name>.XXXX`` beside the output folder, a hidden file beside an HTML file),
@@ -20,11 +21,14 @@ from __future__ import annotations
 import contextlib
 import csv
 import errno
+import functools
 import json
 import math
 import os
 import platform
+import re
 import shutil
+import subprocess
 import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
@@ -33,13 +37,93 @@ import numpy as np
 
 from .runner import RunLog
 
+#: Every column of a trajectory (planar and 3D): (name, unit, log, meaning). ``q1..qn``
+#: stands for q1, q2, ... (likewise dq, tau); ``log`` is ``planar``, ``3D`` or ``both``; the
+#: unit ``-`` is a pure number (a code, a flag, a count, a ratio). The README's table of the
+#: columns is this one (tests/test_logio.py checks it), run.json's ``units`` comes from it.
+COLUMNS: tuple[tuple[str, str, str, str], ...] = (
+    ("t", "s", "both", "time"),
+    ("x", "m", "both", "axle position along world x"),
+    ("y", "m", "3D", "axle position along world y"),
+    ("psi", "rad", "3D", "heading (yaw)"),
+    ("theta_w", "rad", "planar", "absolute wheel angle (x = R theta_w)"),
+    ("theta_r", "rad", "3D", "right wheel angle"),
+    ("theta_l", "rad", "3D", "left wheel angle"),
+    ("q0", "rad", "both", "body pitch, > 0 leaning forward"),
+    ("q1..qn", "rad", "both", "arm joint angles"),
+    ("v", "m/s", "3D", "forward speed"),
+    ("dx", "m/s", "both", "axle velocity along world x"),
+    ("dy", "m/s", "3D", "axle velocity along world y"),
+    ("dpsi", "rad/s", "3D", "yaw rate"),
+    ("dq0", "rad/s", "both", "pitch rate"),
+    ("dtheta_r", "rad/s", "3D", "right wheel rate"),
+    ("dtheta_l", "rad/s", "3D", "left wheel rate"),
+    ("dq1..dqn", "rad/s", "both", "arm joint rates"),
+    ("tau_w", "N m", "planar", "wheel motor torque, both wheels together"),
+    ("tau_r", "N m", "3D", "right wheel motor torque"),
+    ("tau_l", "N m", "3D", "left wheel motor torque"),
+    ("tau1..taun", "N m", "both", "arm joint torques"),
+    ("N_r", "N", "3D", "ground's normal force on the right wheel"),
+    ("N_l", "N", "3D", "ground's normal force on the left wheel"),
+    ("Fx_r", "N", "3D", "right wheel's ground force, vehicle x (longitudinal)"),
+    ("Fy_r", "N", "3D", "right wheel's ground force, vehicle y (lateral)"),
+    ("Fx_l", "N", "3D", "left wheel's ground force, vehicle x (longitudinal)"),
+    ("Fy_l", "N", "3D", "left wheel's ground force, vehicle y (lateral)"),
+    ("contact", "-", "3D", "contact state: 0 ok, 1 slip, 2 lift-off"),
+    ("v_cmd", "m/s", "both", "speed command (nan in pitch mode)"),
+    ("w_cmd", "rad/s", "3D", "yaw-rate command"),
+    ("q0_cmd", "rad", "both", "pitch command (velocity mode: the lean the outer loop asks)"),
+    ("w_ref", "rad/s", "3D", "yaw-rate reference the heading loop follows"),
+    ("margin", "-", "3D", "lateral margin: the inner wheel's share of its static load"),
+    ("x_cog", "m", "both", "arm CoG x, vehicle frame (the plant's true one)"),
+    ("y_cog", "m", "3D", "arm CoG y, vehicle frame"),
+    ("z_cog", "m", "both", "arm CoG z, vehicle frame"),
+    ("x_cog_cmd", "m", "both", "arm CoG x command (nan while a posture is held)"),
+    ("y_cog_cmd", "m", "3D", "arm CoG y command"),
+    ("z_cog_cmd", "m", "both", "arm CoG z command (nan while a posture is held)"),
+    ("ee_window", "-", "3D", "end-effector window's index (-1: none)"),
+    ("ee_x", "m", "3D", "end effector x, world frame (nan outside a window)"),
+    ("ee_y", "m", "3D", "end effector y, world frame"),
+    ("ee_z", "m", "3D", "end effector z, world frame"),
+    ("ee_x_ref", "m", "3D", "end-effector target x, world frame"),
+    ("ee_y_ref", "m", "3D", "end-effector target y, world frame"),
+    ("ee_z_ref", "m", "3D", "end-effector target z, world frame"),
+    ("ee_err", "m", "3D", "end-effector position error of the controller"),
+    ("payload_mass", "kg", "planar", "estimator: the payload mass the controller's model carries"),
+    ("payload_estimate", "kg", "planar", "estimator: least-squares mass before the rate limit"),
+    ("payload_offset", "m", "planar", "estimator: payload offset along the last link"),
+    ("payload_var_mass", "kg^2", "planar", "estimator: variance of the mass"),
+    ("payload_var_moment", "kg^2 m^2", "planar", "estimator: variance of the moment"),
+    ("payload_converged", "-", "planar", "estimator: converged (1) or not (0)"),
+    ("payload_residual", "N m", "planar", "estimator: largest prediction error of the update"),
+    ("payload_resets", "-", "planar", "estimator: grasps and releases detected"),
+    ("payload_rejected", "-", "planar", "estimator: estimates not applied"),
+    ("payload_true", "kg", "planar", "the payload the plant carries (to compare with)"),
+)
+_UNITS = {name: unit for name, unit, _, _ in COLUMNS}
+_INDEXED = re.compile(r"(\D+?)(\d+)")
+
+
+def column_unit(name: str) -> str | None:
+    """The unit of trajectory column ``name`` (:data:`COLUMNS`; ``q2`` is a ``q1..qn``),
+    None for a column it does not list (e.g. a plugin estimator's)."""
+    if name in _UNITS:
+        return _UNITS[name]
+    m = _INDEXED.fullmatch(name)
+    return _UNITS.get(f"{m[1]}1..{m[1]}n") if m and m[2] != "0" else None
+
+
+def column_units(names: Sequence[str]) -> dict[str, str | None]:
+    """Column -> unit of a trajectory's columns (run.json's ``units``)."""
+    return {name: column_unit(name) for name in names}
+
 
 def package_versions() -> dict[str, str]:
-    """Versions of Python and the packages a run depends on."""
+    """Versions of Python and the packages a run depends on (numba's changes the timings)."""
     from importlib.metadata import PackageNotFoundError, version
 
     out = {"python": platform.python_version()}
-    for dist in ("twmm-wbc", "pin", "numpy", "qpsolvers", "osqp", "daqp", "meshcat"):
+    for dist in ("twmm-wbc", "pin", "numpy", "numba", "qpsolvers", "osqp", "daqp", "meshcat"):
         try:
             out[dist] = version(dist)
         except PackageNotFoundError:
@@ -53,6 +137,28 @@ def write_reason(exc: OSError) -> str:
     if exc.errno:
         return os.strerror(exc.errno)
     return exc.strerror or str(exc)
+
+
+def _git(root: Path, *args: str) -> str:
+    """The output of ``git -C root args...`` (raises when git fails or is missing)."""
+    return subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True,
+                          timeout=10, check=True).stdout  # fmt: skip
+
+
+@functools.cache
+def git_commit() -> str | None:
+    """The commit the package runs from: the HEAD of its git checkout, with ``-dirty`` when
+    tracked files differ from it; None when it is not run from a checkout (an installed
+    copy) or git is not there."""
+    root = Path(__file__).resolve().parent.parent  # sim/ is twmm_wbc.sim: the checkout
+    if not (root / ".git").exists() or not (root / "pyproject.toml").is_file():
+        return None
+    try:
+        head = _git(root, "rev-parse", "HEAD").strip()
+        dirty = _git(root, "status", "--porcelain", "--untracked-files=no").strip()
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return f"{head}-dirty" if dirty else head
 
 
 @contextlib.contextmanager
@@ -153,11 +259,19 @@ def _jsonable(obj):
     return str(obj)
 
 
+def json_text(obj) -> str:
+    """``obj`` as indented JSON text: numbers as numbers, NaN as null, +-inf as "inf" /
+    "-inf", dataclasses as objects (every JSON output of the project goes through here)."""
+    return json.dumps(_jsonable(obj), indent=2)
+
+
 def write_json(path: str | Path, info: dict) -> None:
-    """Write ``info`` as run.json (indented; NaN as null), with the package versions added."""
+    """Write ``info`` as run.json (indented; NaN as null), with the package versions and the
+    git commit (:func:`git_commit`) added."""
     payload = dict(info)
     payload["versions"] = package_versions()
-    text = json.dumps(_jsonable(payload), indent=2) + "\n"
+    payload["git_commit"] = git_commit()
+    text = json_text(payload) + "\n"
     with writing(path), open(path, "w") as f:
         f.write(text)
 

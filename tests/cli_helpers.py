@@ -12,3 +12,23 @@ def error_line(capsys) -> str:
     assert lines[0].startswith("twmm: error: ")
     assert "Traceback" not in err
     return lines[0]
+
+
+def numeric_strings(obj, path: str = "", skip: tuple[str, ...] = ("versions", "git_commit")):
+    """The key paths of the strings in a decoded JSON document that hold a number (``"0.2"``:
+    a number written as a string); the keys in ``skip`` (version strings) are not searched."""
+    found = []
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            if k not in skip:
+                found += numeric_strings(v, f"{path}.{k}", skip)
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            found += numeric_strings(v, f"{path}[{i}]", skip)
+    elif isinstance(obj, str) and obj not in ("inf", "-inf"):
+        try:
+            float(obj)
+        except ValueError:
+            return []
+        return [f"{path} = {obj!r}"]
+    return found

@@ -9,7 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from cli_helpers import error_line
+from cli_helpers import error_line, numeric_strings
 
 from twmm_wbc.sim.cli import main
 
@@ -20,6 +20,7 @@ def test_bench_quick_writes_json(tmp_path, capsys):
     path = tmp_path / "b.json"
     assert main(["bench", "--quick", "--json", str(path)]) == 0
     rep = json.loads(path.read_text())
+    assert numeric_strings(rep) == []  # numbers as numbers
     for name in ("plant_step", "pin_aba", "pin_computeMinverse"):
         b = rep["benchmarks"][name]
         assert b["median_us"] > 0 and b["min_us"] > 0

@@ -8,7 +8,7 @@ import re
 
 import numpy as np
 import pytest
-from cli_helpers import error_line
+from cli_helpers import error_line, numeric_strings
 
 from twmm_wbc import load_robot, make_urdf
 from twmm_wbc.sim.cli import STATIC_PITCH_LABEL, main
@@ -60,7 +60,9 @@ def test_model_json(capsys):
     cog = robot.arm_cog(qr, np.zeros(robot.n)).pos
     assert rep["arm_cog_mm"]["x_cog"] == pytest.approx(1e3 * cog[0])
     assert rep["arm_cog_mm"]["z_cog"] == pytest.approx(1e3 * cog[1])
-    assert {"name": "total mass", "value": "11.35", "unit": "kg"} in rep["parameters"]
+    assert {"name": "total mass", "value": pytest.approx(11.35), "unit": "kg"} in rep["parameters"]
+    assert {"name": "joint 2 effort limit", "value": 6.0, "unit": "N m"} in rep["parameters"]
+    assert numeric_strings(rep) == []  # numbers as numbers, everywhere
 
 
 def test_model_posture_option(capsys):
@@ -144,7 +146,7 @@ def test_model_robot_prints_the_3d_table(name, capsys):
 
 @pytest.mark.parametrize("name", ROBOTS_3D)
 def test_model_robot_json(name, capsys):
-    from twmm_wbc.mount import lean_recovery_torque
+    from twmm_wbc.mount import lean_recovery_torque, load_preset
     from twmm_wbc.sim.robots3d import load_robot3d
 
     assert main(["model", "--robot", name, "--json"]) == 0
@@ -166,6 +168,11 @@ def test_model_robot_json(name, capsys):
     c[6:] = np.radians(rep["posture"]["q_arm_deg"])
     com = robot.total_com_vehicle(c)
     assert [rep["com_vehicle_mm"][k] for k in "xyz"] == pytest.approx(1e3 * com)
+    assert numeric_strings(rep) == []  # numbers as numbers, everywhere
+    base = {p["name"]: p["value"] for p in rep["base"]}
+    assert base["wheel radius R"] == pytest.approx(robot.R)
+    if name != "paper":
+        assert base["body box (x, y, z)"] == list(load_preset(name).base.body_size)
 
 
 def test_model_robot_posture(capsys):

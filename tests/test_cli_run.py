@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
-from cli_helpers import error_line
+from cli_helpers import error_line, numeric_strings
 
 from twmm_wbc.sim.cli import main
 from twmm_wbc.sim.logio import read_csv
@@ -394,3 +394,33 @@ def test_a_reader_that_went_away_leaves_the_outputs_and_exits_quietly(tmp_path):
         os.close(write_end)
     assert res.returncode == 141 and res.stderr == ""
     assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["run.json", "trajectory.csv"]
+
+
+def test_run_json_records_when_how_and_with_what_it_ran(tmp_path):
+    """run.json records the command line as given, the start (ISO 8601, UTC), the wall time,
+    the git commit, the versions numba among them, and each trajectory column's unit; every
+    number in it is a number."""
+    import datetime
+
+    (tmp_path / "short.toml").write_text('name = "short"\nduration = 0.2\n')
+    argv = ["run", str(tmp_path / "short.toml"), "--no-plot", "--out", str(tmp_path / "o"),
+            "--balancer", "pd"]  # fmt: skip
+    before = datetime.datetime.now(datetime.timezone.utc)
+    t0 = time.perf_counter()
+    assert main(argv) == 0
+    elapsed = time.perf_counter() - t0
+    after = datetime.datetime.now(datetime.timezone.utc)
+    info = json.loads((tmp_path / "o" / "run.json").read_text())
+    assert info["command_line"] == ["twmm", *argv]
+    started = datetime.datetime.fromisoformat(info["started_utc"])
+    assert started.utcoffset() == datetime.timedelta(0)
+    assert before - datetime.timedelta(milliseconds=1) <= started <= after
+    assert 0 < info["wall_time_s"] <= elapsed  # a part of the command, measured by it
+    assert set(info["versions"]) >= {"python", "twmm-wbc", "pin", "numpy", "numba"}
+    from twmm_wbc.sim.logio import git_commit
+
+    assert info["git_commit"] == git_commit()  # the checkout's HEAD, or None from a copy
+    header = (tmp_path / "o" / "trajectory.csv").read_text().splitlines()[0].split(",")
+    assert list(info["units"]) == header and None not in info["units"].values()
+    assert info["units"]["q0"] == "rad" and info["units"]["tau_w"] == "N m"
+    assert numeric_strings(info) == []

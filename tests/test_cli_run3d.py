@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
 import pytest
-from cli_helpers import error_line
+from cli_helpers import error_line, numeric_strings
 
 from twmm_wbc.sim.cli import main
 from twmm_wbc.sim.logio import read_csv
@@ -96,3 +97,27 @@ def test_controller_flags_and_compare_refuse_a_3d_scenario(tmp_path, capsys):
     assert main(["compare", scenario, "--out", str(tmp_path / "c")]) == 2
     assert "twmm compare compares controllers" in error_line(capsys)
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(("given", "recorded"), [(None, 30.0), (25.5, 25.5)])
+def test_a_controlled_3d_run_json_records_gains_units_and_the_fall_limit(tmp_path, given, recorded):
+    """A controlled 3D run's run.json: its [controller] choices and every gain of the
+    configuration that ran, the fall limit in the degrees given (30.0, not the radians'
+    29.999999999999996), each column's unit, numbers as numbers."""
+    text = 'robot = "z1"\nduration = 0.05\n[commands]\nv = 0.0\n'
+    if given is not None:
+        text += f"[controller]\nfall_limit_deg = {given}\n"
+    (tmp_path / "s.toml").write_text(text)
+    out = tmp_path / "o"
+    assert main(["run", str(tmp_path / "s.toml"), "--out", str(out), "--no-plot"]) == 0
+    info = json.loads((out / "run.json").read_text())
+    assert info["fall_limit_deg"] == recorded
+    c = info["controller"]
+    assert c["arm_task"] == "cog" and c["cog_targets"] == "hold" and c["cog_rows"] == "auto"
+    assert c["balance"]["lam"] > 0 and c["cog"]["kp"] == 225.0 and c["arm_kp"] == 225.0
+    assert c["fall_limit"] == pytest.approx(math.radians(recorded), rel=1e-15)
+    header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
+    assert header == info["columns"] and list(info["units"]) == header
+    assert None not in info["units"].values() and info["units"]["N_r"] == "N"
+    assert "command_line" in info and "numba" in info["versions"]
+    assert numeric_strings(info) == []

@@ -1,21 +1,31 @@
-"""Run outputs: CSV round trip, the streamed trajectory, write errors and atomic outputs."""
+"""Run outputs: CSV round trip, the streamed trajectory, write errors and atomic outputs,
+default folders that never collide, the columns' units (and the README's table of them), the
+git commit and numbers as numbers in run.json."""
 
 from __future__ import annotations
 
 import errno
 import json
 import os
+import re
+import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from twmm_wbc.sim import logio
 from twmm_wbc.sim.logio import (
+    COLUMNS,
     Outputs,
     TrajectoryWriter,
     claim_folder,
+    column_unit,
+    column_units,
     free_name,
     read_csv,
     write_csv,
+    write_json,
     write_run,
 )
 from twmm_wbc.sim.runner import RunLog
@@ -168,3 +178,94 @@ def test_claim_folder_is_exclusive(tmp_path):
     with pytest.raises(FileExistsError) as info:
         claim_folder(asked, next_free=False)
     assert info.value.filename == str(asked)
+
+
+README = Path(__file__).resolve().parent.parent / "README.md"
+
+
+def _logs_columns(robot) -> dict[str, list[str]]:
+    """The columns of a planar log (with the default estimator's) and of a controlled 3D log
+    with end-effector windows, each for two arm sizes."""
+    from twmm_wbc.controller import WholeBodyController
+    from twmm_wbc.sim.control_policy3d import CONTROL_COLUMNS, EE_COLUMNS
+    from twmm_wbc.sim.runner import estimator_columns, log_columns
+    from twmm_wbc.sim.runner3d import log_columns3d
+
+    extra = estimator_columns(WholeBodyController(robot, estimator="payload-rls"))
+    assert extra, "the estimator adds columns"
+    return {
+        "planar": log_columns(3, extra) + log_columns(7),
+        "3D": log_columns3d(6, CONTROL_COLUMNS + EE_COLUMNS) + log_columns3d(7),
+    }
+
+
+def test_every_column_of_a_planar_and_a_3d_log_has_a_unit(robot):
+    """Each column a planar or a 3D run logs has its unit in COLUMNS, in the log it is
+    declared for; and COLUMNS lists no column that no log has (it cannot go stale)."""
+    logs = _logs_columns(robot)
+    declared = {name: (unit, log) for name, unit, log, _ in COLUMNS}
+    used = set()
+    for kind, names in logs.items():
+        units = column_units(names)
+        assert [n for n, u in units.items() if u is None] == [], kind
+        for name in names:
+            key = name if name in declared else re.sub(r"(\D+?)\d+$", r"\g<1>1..\g<1>n", name)
+            assert declared[key][1] in (kind, "both"), (name, kind)
+            assert units[name] == declared[key][0]
+            used.add(key)
+    assert used == set(declared)
+    assert column_unit("q0") == "rad" and column_unit("q2") == "rad"  # q0 is the pitch
+    assert column_unit("dq7") == "rad/s" and column_unit("tau3") == "N m"
+    assert column_unit("a_plugin_column") is None
+
+
+def test_the_readme_table_lists_the_same_columns_and_units():
+    """The README's table of the trajectory columns, parsed: the same rows as COLUMNS."""
+    lines = README.read_text().splitlines()
+    start = lines.index("| column | unit | log | what |")
+    assert set(lines[start + 1]) <= set("|-")
+    rows = []
+    for line in lines[start + 2 :]:
+        if not line.startswith("|"):
+            break
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        assert len(cells) == 4, line
+        assert cells[0].startswith("`") and cells[0].endswith("`"), line
+        rows.append((cells[0].strip("`"), *cells[1:]))
+    assert rows == [tuple(c) for c in COLUMNS]
+
+
+def test_git_commit_is_the_checkout_head_or_none(tmp_path, monkeypatch):
+    """Run from this checkout: its HEAD (``-dirty`` with local changes); from a copy that is
+    no checkout, or without git: None, and no error."""
+    root = Path(logio.__file__).resolve().parent.parent
+    logio.git_commit.cache_clear()
+    try:
+        git = ["git", "-C", str(root), "rev-parse", "HEAD"]
+        head = subprocess.run(git, capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        head = None
+    if (root / ".git").exists() and head is not None:
+        assert logio.git_commit().removesuffix("-dirty") == head
+    copy = tmp_path / "site-packages" / "twmm_wbc" / "sim" / "logio.py"
+    monkeypatch.setattr(logio, "__file__", str(copy))
+    logio.git_commit.cache_clear()
+    assert logio.git_commit() is None
+    monkeypatch.setattr(logio, "__file__", str(root / "sim" / "logio.py"))
+
+    def no_git(*args, **kwargs):
+        raise FileNotFoundError(2, "No such file or directory", "git")
+
+    monkeypatch.setattr(logio.subprocess, "run", no_git)
+    logio.git_commit.cache_clear()
+    assert logio.git_commit() is None
+    logio.git_commit.cache_clear()
+
+
+def test_json_outputs_keep_numbers_as_numbers(tmp_path):
+    write_json(tmp_path / "run.json", {"a": np.float64(0.25), "n": np.int64(3),
+                                       "gap": float("nan"), "far": float("inf")})  # fmt: skip
+    info = json.loads((tmp_path / "run.json").read_text())
+    assert (info["a"], info["n"], info["gap"], info["far"]) == (0.25, 3, None, "inf")
+    assert set(info["versions"]) >= {"python", "twmm-wbc", "pin", "numpy", "numba"}
+    assert "git_commit" in info

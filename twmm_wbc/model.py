@@ -416,43 +416,37 @@ class Robot:
         """
         return cog_equilibrium_pitch(self.body_mass, self.body_com, self.arm_mass, x_cog)
 
-    def parameter_table(self) -> list[tuple[str, str, str]]:
-        """(name, value, unit) rows describing the robot."""
+    def parameter_table(self) -> list[tuple[str, float, str]]:
+        """(name, value, unit) rows describing the robot; each value a number [in its unit]
+        (a link's length is NaN when it has no next joint and no end-effector frame)."""
         m = self.model
         rows = [
-            ("wheel radius R", f"{self.R:.4g}", "m"),
-            ("tread W", f"{self.tread:.4g}", "m"),
-            ("wheels mass M (both)", f"{self.wheel_mass:.4g}", "kg"),
-            (
-                "wheel axle inertia (each)",
-                f"{m.inertias[self.wheel_ids[0]].inertia[1, 1]:.4g}",
-                "kg m^2",
-            ),
-            ("body mass m0", f"{self.body_mass:.4g}", "kg"),
-            ("body CoM height", f"{self.body_com_height:.4g}", "m"),
-            ("l0 (axle to joint 1)", f"{self.l0:.4g}", "m"),
+            ("wheel radius R", self.R, "m"),
+            ("tread W", self.tread, "m"),
+            ("wheels mass M (both)", self.wheel_mass, "kg"),
+            ("wheel axle inertia (each)", m.inertias[self.wheel_ids[0]].inertia[1, 1], "kg m^2"),
+            ("body mass m0", self.body_mass, "kg"),
+            ("body CoM height", self.body_com_height, "m"),
+            ("l0 (axle to joint 1)", self.l0, "m"),
         ]
         for k, j in enumerate(self.arm_ids, start=1):
-            inert = m.inertias[j]
             nxt = self.arm_ids[k] if k < self.n_arm else None
             if nxt is not None:
-                length = float(np.linalg.norm(m.jointPlacements[nxt].translation))
+                length = np.linalg.norm(m.jointPlacements[nxt].translation)
             elif self.ee_frame is not None:
-                length = float(np.linalg.norm(m.frames[self.ee_frame].placement.translation))
+                length = np.linalg.norm(m.frames[self.ee_frame].placement.translation)
             else:
-                length = float("nan")
-            lo, hi = np.degrees(self.lower[k - 1]), np.degrees(self.upper[k - 1])
-            rows.append((f"link {k} mass / length", f"{inert.mass:.4g} / {length:.4g}", "kg / m"))
-            rows.append(
-                (
-                    f"joint {k} limits",
-                    f"[{lo:.0f}, {hi:.0f}] deg, {self.arm_effort[k - 1]:.3g}",
-                    "N m",
-                )
-            )
-        rows.append(("wheel torque limit", f"{self.wheel_effort:.4g}", "N m"))
-        rows.append(("total mass", f"{self.total_mass:.6g}", "kg"))
-        return rows
+                length = math.nan
+            rows += [
+                (f"link {k} mass", m.inertias[j].mass, "kg"),
+                (f"link {k} length", length, "m"),
+                (f"joint {k} lower limit", np.degrees(self.lower[k - 1]), "deg"),
+                (f"joint {k} upper limit", np.degrees(self.upper[k - 1]), "deg"),
+                (f"joint {k} effort limit", self.arm_effort[k - 1], "N m"),
+            ]
+        rows.append(("wheel torque limit", self.wheel_effort, "N m"))
+        rows.append(("total mass", self.total_mass, "kg"))
+        return [(name, float(value), unit) for name, value, unit in rows]
 
 
 def cog_equilibrium_pitch(body_mass: float, body_com, arm_mass: float, x_cog: float) -> float:

@@ -186,13 +186,17 @@ def time_interleaved(cases: list[tuple[Benchmark, Case]], rounds: int) -> dict[s
 
 
 def versions() -> dict[str, str]:
-    """Versions of Python, numpy, Pinocchio and twmm_wbc, for the report."""
+    """Versions of Python, numpy, Pinocchio, numba (its version changes the timings) and
+    twmm_wbc, for the report."""
+    import numba
+
     import twmm_wbc
 
     return {
         "python": platform.python_version(),
         "numpy": np.__version__,
         "pinocchio": pin.__version__,
+        "numba": numba.__version__,
         "twmm_wbc": twmm_wbc.__version__,
     }
 

@@ -148,7 +148,8 @@ def format_report(report: dict) -> str:
     v = report["versions"]
     out = [
         f"twmm bench{' (quick)' if report['quick'] else ''}: python {v['python']}, "
-        f"numpy {v['numpy']}, pinocchio {v['pinocchio']}, twmm_wbc {v['twmm_wbc']}",
+        f"numpy {v['numpy']}, pinocchio {v['pinocchio']}, numba {v.get('numba', '?')}, "
+        f"twmm_wbc {v['twmm_wbc']}",
         "",
         line(header),
         "  ".join("-" * w for w in widths),

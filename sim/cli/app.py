@@ -141,10 +141,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         output among them), reported as one line ``twmm: error: ...`` on stderr, 130 for
         Ctrl-C (one line ``twmm: interrupted; ...``), 128 + its number for SIGTERM / SIGHUP.
     """
-    argv = model.join_negative_values(sys.argv[1:] if argv is None else list(argv))
+    given = sys.argv[1:] if argv is None else list(argv)
     with _stop_signals_raise(), _named_streams():
         try:
-            return _main(argv)
+            return _main(given)
         except BrokenPipeError:
             if not _reader_gone():
                 raise  # a socket's, not the reader's of our output
@@ -220,10 +220,10 @@ def _error(message: str) -> None:
         _silence(sys.__stderr__)
 
 
-def _main(argv: list[str]) -> int:
+def _main(given: list[str]) -> int:
     """:func:`main` once the signals and streams are set up: the command, its errors."""
     try:
-        status = _run_command(argv)
+        status = _run_command(given)
         sys.stdout.flush()  # a write error of the last lines is reported here, not at exit
         return status
     except (UsageError, TwmmInputError) as exc:
@@ -247,15 +247,18 @@ def _main(argv: list[str]) -> int:
         return 130
 
 
-def _run_command(argv: list[str]) -> int:
-    """Parse ``argv`` and run its subcommand; the exit status (``--help``: 0)."""
+def _run_command(given: list[str]) -> int:
+    """Parse the arguments ``given`` and run their subcommand; the exit status (``--help``:
+    0). The subcommand finds the command line as given in ``args.command_line`` (run.json
+    records it)."""
     try:
         load_plugins()  # parts other packages register (entry points twmm_wbc.plugins)
         parser = build_parser()
-        args = parser.parse_args(argv)
+        args = parser.parse_args(model.join_negative_values(given))
         if args.command is None:
             names = ", ".join(c.name for c in COMMANDS)
             raise UsageError(f"missing command; choose one of: {names} (see 'twmm --help')")
+        args.command_line = [PROG, *given]
         return int(args._run(args))
     except SystemExit as exc:  # --help / --version
         code = exc.code

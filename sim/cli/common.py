@@ -9,9 +9,11 @@ lives here and only here: :data:`OPTIONS`, :func:`controller_overrides`, :func:`
 from __future__ import annotations
 
 import argparse
+import datetime
 import os
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
@@ -160,6 +162,37 @@ def default_out(name: str, root: str | Path = "runs") -> Path:
     it with ``next_free`` (:meth:`~twmm_wbc.sim.logio.Outputs.folder`), which moves on to
     the next free name if another run takes it first."""
     return free_name(Path(root) / f"{name}-{timestamp()}")
+
+
+@dataclass(frozen=True)
+class Invocation:
+    """When and how a command was started, for its record (run.json).
+
+    Attributes:
+        command_line: the command line as given (``["twmm", "run", "exp1", ...]``; None: not
+            started from the command line).
+        started: the start time, UTC.
+        clock: :func:`time.perf_counter` at the start [s].
+    """
+
+    command_line: list[str] | None
+    started: datetime.datetime
+    clock: float
+
+    @classmethod
+    def now(cls, command_line: list[str] | None) -> Invocation:
+        """An invocation starting now."""
+        now = datetime.datetime.now(datetime.timezone.utc)
+        return cls(command_line, now, time.perf_counter())
+
+    def record(self) -> dict:
+        """``command_line``, ``started_utc`` (ISO 8601, e.g. ``2026-01-01T12:00:00.000+00:00``)
+        and ``wall_time_s``, the wall time from the start until now [s]."""
+        return {
+            "command_line": self.command_line,
+            "started_utc": self.started.isoformat(timespec="milliseconds"),
+            "wall_time_s": time.perf_counter() - self.clock,
+        }
 
 
 def _nearest_existing(path: Path) -> Path:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import re
 from collections.abc import Sequence
@@ -12,6 +11,8 @@ import numpy as np
 
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.params import TABLE4_POSTURE_DEG
+
+from ..logio import json_text
 
 #: Label of the static-equilibrium pitch in the text and the JSON of ``twmm model``.
 STATIC_PITCH_LABEL = "static-equilibrium pitch (wheel torque 0, arm held)"
@@ -107,9 +108,9 @@ def model_report(urdf: str | None = None, posture_deg: Sequence[float] | None = 
         posture_deg: arm angles [deg] (None: Table 4 for 3 joints, zeros otherwise).
 
     Returns:
-        The robot's parameter table, total mass [kg], the posture, the whole-robot CoG in the
-        world [mm], the arm CoG in the vehicle frame [mm] and the static-equilibrium pitch
-        [deg and rad], at wheel angle 0 and pitch 0.
+        The robot's parameter table (values as numbers), total mass [kg], the posture, the
+        whole-robot CoG in the world [mm], the arm CoG in the vehicle frame [mm] and the
+        static-equilibrium pitch [deg and rad], at wheel angle 0 and pitch 0.
 
     Raises:
         TwmmInputError: bad URDF, wrong posture length, non-finite or out-of-limit angles.
@@ -192,7 +193,7 @@ def format_model_report(rep: dict) -> str:
     Args:
         rep: a report of :func:`model_report`.
     """
-    rows = [(p["name"], p["value"], p["unit"]) for p in rep["parameters"]]
+    rows = [(p["name"], f"{p['value']:.6g}", p["unit"]) for p in rep["parameters"]]
     post = rep["posture"]
     names = ", ".join(f"q{i}" for i in range(1, rep["n_arm"] + 1))
     angles = ", ".join(f"{v:g}" for v in post["q_arm_deg"])
@@ -238,5 +239,5 @@ def run(args: argparse.Namespace) -> int:
     else:
         rep = model_report(args.urdf, posture)
         text = format_model_report
-    print(json.dumps(rep, indent=2) if args.json else text(rep))
+    print(json_text(rep) if args.json else text(rep))
     return 0

@@ -27,28 +27,35 @@ SIZING_RULE = (
 )
 
 
-def _base_rows(name: str, robot) -> list[tuple[str, str, str]]:
-    """The base's parameter rows: the preset's fields, or the paper robot's values."""
+def _base_rows(name: str, robot) -> list[tuple[str, float | list[float], str]]:
+    """The base's parameter rows (values as numbers; the body box: its three sizes): the
+    preset's fields, or the paper robot's values."""
     if name == PAPER:
         return [
-            ("body mass", f"{robot.body_mass:g}", "kg"),
-            ("wheel mass (each)", f"{robot.wheel_mass / 2:g}", "kg"),
-            ("wheel radius R", f"{robot.R:g}", "m"),
-            ("tread W", f"{robot.W:g}", "m"),
-            ("arm joint 1 above the axle l0", f"{robot.l0:g}", "m"),
+            ("body mass", float(robot.body_mass), "kg"),
+            ("wheel mass (each)", float(robot.wheel_mass / 2), "kg"),
+            ("wheel radius R", float(robot.R), "m"),
+            ("tread W", float(robot.W), "m"),
+            ("arm joint 1 above the axle l0", float(robot.l0), "m"),
         ]
     b = load_preset(name).base
-    size = " x ".join(f"{s:g}" for s in b.body_size)
     return [
-        ("body mass", f"{b.body_mass:g}", "kg"),
-        ("body box (x, y, z)", size, "m"),
-        ("body centre above the axle", f"{b.body_com_height:g}", "m"),
-        ("wheel mass (each)", f"{b.wheel_mass:g}", "kg"),
-        ("wheel radius R", f"{b.wheel_radius:g}", "m"),
-        ("tread W", f"{b.tread:g}", "m"),
-        ("wheel width", f"{b.wheel_width:g}", "m"),
-        ("wheel rate limit", f"{b.wheel_velocity:g}", "rad/s"),
+        ("body mass", float(b.body_mass), "kg"),
+        ("body box (x, y, z)", [float(v) for v in b.body_size], "m"),
+        ("body centre above the axle", float(b.body_com_height), "m"),
+        ("wheel mass (each)", float(b.wheel_mass), "kg"),
+        ("wheel radius R", float(b.wheel_radius), "m"),
+        ("tread W", float(b.tread), "m"),
+        ("wheel width", float(b.wheel_width), "m"),
+        ("wheel rate limit", float(b.wheel_velocity), "rad/s"),
     ]
+
+
+def _value_text(value: float | list[float]) -> str:
+    """A base parameter's value for people: ``0.2``, or ``0.3 x 0.4 x 0.5`` for sizes."""
+    if isinstance(value, list):
+        return " x ".join(f"{v:g}" for v in value)
+    return f"{value:g}"
 
 
 def spatial_model_report(name: str, posture_deg: Sequence[float] | None = None) -> dict:
@@ -128,7 +135,7 @@ def spatial_model_report(name: str, posture_deg: Sequence[float] | None = None) 
 
 def format_spatial_report(rep: dict) -> str:
     """The human-readable text of ``twmm model --robot NAME``."""
-    base = [(p["name"], p["value"], p["unit"]) for p in rep["base"]]
+    base = [(p["name"], _value_text(p["value"]), p["unit"]) for p in rep["base"]]
     joints = [
         (f"q{i}", j["name"], f"[{_fixed(j['lower_deg'], 1)}, {_fixed(j['upper_deg'], 1)}]",
          f"{j['effort_Nm']:g}", f"{j['velocity_rad_s']:g}")

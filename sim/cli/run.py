@@ -23,10 +23,11 @@ from pathlib import Path
 from twmm_wbc.errors import TwmmInputError
 
 from ..experiments import ExperimentResult, run_scenario
-from ..logio import Outputs, write_json, writing
+from ..logio import Outputs, column_units, write_json, writing
 from ..scenario import Scenario, load_scenario
 from .common import (
     OPTIONS,
+    Invocation,
     ProgressBar,
     add_controller_arguments,
     check_file_out,
@@ -53,10 +54,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-plot", action="store_true", help="do not write figure.png")
 
 
-def _record(config) -> dict:
-    """The controller settings for run.json: every field, parts by their registered name."""
+def config_record(config) -> dict:
+    """A controller configuration for run.json (planar or 3D): every field, the gains as
+    their fields, the parts by their registered name."""
     out = {f.name: getattr(config, f.name) for f in dataclasses.fields(config)}
-    out.update(config.part_names())
+    if hasattr(config, "part_names"):
+        out.update(config.part_names())
     return {k: dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v for k, v in out.items()}
 
 
@@ -74,11 +77,11 @@ def run_record(sc: Scenario, overrides: dict, res: ExperimentResult) -> dict:
         without the first ticks), controller_first_ticks and controller_first_ticks_ms (their
         count and wall time: numba compiles the kernels there on a cold cache),
         sensor_fault_count and sensor_faults (the measurement guard's dropouts: t [s], fields,
-        kind, duration [s]).
+        kind, duration [s]), units (trajectory.csv's column -> unit).
     """
     log = res.log
     if res.controller is not None:
-        controller = _record(res.controller.config)
+        controller = config_record(res.controller.config)
         controller["arm_task_solver"] = getattr(res.controller.arm_task, "solver", None)
     else:
         controller = run_options(sc, overrides)
@@ -97,6 +100,7 @@ def run_record(sc: Scenario, overrides: dict, res: ExperimentResult) -> dict:
         "controller_first_ticks_ms": 1e3 * log.first_ticks_time,
         "sensor_fault_count": log.fault_count,
         "sensor_faults": log.faults,
+        "units": column_units(log.columns),
     }
 
 
@@ -216,6 +220,7 @@ def execute_run(args: argparse.Namespace, job: RunJob) -> int:
     html = Path(args.html) if args.html else None
     if html is not None:
         check_file_out(html, "--html")
+    started = Invocation.now(getattr(args, "command_line", None))
     live = None
     keep_viewer = sys.stdin.isatty()  # interactive: the viewer stays until Enter
     with Outputs() as outs:
@@ -233,13 +238,13 @@ def execute_run(args: argparse.Namespace, job: RunJob) -> int:
                                    trajectory=tmp / "trajectory.csv")  # fmt: skip
             finally:
                 bar.done()
-            write_json(tmp / "run.json", job.record(res))
             if not args.no_plot:
                 with writing(tmp / "figure.png"):
                     job.plot(res, tmp / "figure.png")
             if html_tmp is not None:
                 with writing(html_tmp):
                     job.html(res, html_tmp)
+            write_json(tmp / "run.json", job.record(res) | started.record())  # the last one
             outs.commit()
             out = outs.final_folder(tmp)  # a default name another run took: the next free one
         except OSError as exc:

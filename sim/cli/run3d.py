@@ -16,6 +16,7 @@ from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
 
+from ..logio import column_units
 from ..scenario3d import Scenario3D
 from .common import OPTIONS, flag
 
@@ -71,33 +72,49 @@ def summary_line3d(name: str, res) -> str:
             + (f"; {control_summary(m['control'])}" if "control" in m else ""))  # fmt: skip
 
 
+#: The decimals of run.json's ``fall_limit_deg``: the scenario's degrees, back from the
+#: radians the run used (30 deg is 30.0, not 29.999999999999996).
+FALL_LIMIT_DECIMALS = 9
+
+
+def controller_record3d(sc: Scenario3D) -> dict:
+    """A controlled 3D scenario's controller for run.json: the scenario's ``[controller]``
+    choices (with ``cog_targets``) and the configuration that ran, every gain with it."""
+    from .run import config_record
+
+    return sc.control.settings | config_record(sc.control.config(sc.dt, sc.fall_limit))
+
+
 def run_record3d(sc: Scenario3D, res) -> dict:
     """What run.json says about a 3D run (the package versions are added when written):
     scenario, robot, status ("ok" | "fallen" | "slip" | "lift-off"), t_end [s], wheel,
     contact_event (the plant's first: status, t, wheel), metrics (a controlled run's tracking
-    figures in metrics.control), rows, figure_stride, saturated_steps, mu, the trajectory's
-    columns."""
+    figures in metrics.control), controller (a controlled run's settings and gains, else
+    None), fall_limit_deg [deg], rows, figure_stride, saturated_steps, mu, the trajectory's
+    columns and their units."""
     from ..runner3d import log_columns3d
 
     log = res.log
     controlled = getattr(sc, "control", None) is not None
+    columns = res.columns or log_columns3d(res.robot.n_arm)
     return {
         "scenario": sc.source | {"name": sc.name},
         "kind": "3d",
         "robot": sc.robot,
         "policy": "3D whole-body controller" if controlled else "open-loop torque schedule",
-        "controller": sc.control.settings if controlled else None,
+        "controller": controller_record3d(sc) if controlled else None,
         "status": log.status,
         "t_end": log.t_end,
         "wheel": log.wheel,
         "contact_event": log.event,
         "metrics": res.metrics,
         "mu": res.mu,
-        "fall_limit_deg": math.degrees(sc.fall_limit),
+        "fall_limit_deg": round(math.degrees(sc.fall_limit), FALL_LIMIT_DECIMALS),
         "rows": log.rows,
         "figure_stride": log.stride,
         "saturated_steps": log.saturated_steps,
-        "columns": res.columns or log_columns3d(res.robot.n_arm),
+        "columns": columns,
+        "units": column_units(columns),
     }
 
 
