@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
-from cli_helpers import error_line
+from cli_helpers import error_line, numeric_strings
 
 from twmm_wbc.sim.cli import main
 from twmm_wbc.sim.scenario import tomllib
@@ -175,3 +175,48 @@ def test_ctrl_c_keeps_the_finished_rows_or_leaves_nothing(tmp_path, capsys, monk
         assert (out / "sweep.json").is_file() and not (out / "rows.parquet").exists()
     else:
         assert "nothing was written" in err and not out.exists()
+
+
+def test_a_taken_default_folder_and_a_full_disk_under_the_report(tmp_path, capsys, monkeypatch):
+    """The clock frozen and sweeps/<name>-<time> taken by another sweep: this one claims
+    <name>-<time>-2 and leaves the other alone. Its report then meets a full disk: one line
+    naming the folder and the reason, exit status 2, no traceback."""
+    import errno
+    from contextlib import nullcontext
+
+    from twmm_wbc.sim.cli import common
+    from twmm_wbc.sim.sweep import execute, report
+    from twmm_wbc.sim.sweep.run_point import run_point
+    from twmm_wbc.sim.sweep.spec import load_spec
+
+    class FakeCluster(nullcontext):
+        client = None
+        dashboard = None
+
+    def in_process(client, points, on_row, name, progress=None):
+        for p in points:
+            on_row(run_point(p, name))
+
+    def full_disk(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(execute, "connect", lambda *a, **k: FakeCluster())
+    monkeypatch.setattr(execute, "warm_up_workers", lambda client: {})
+    monkeypatch.setattr(execute, "run_points", in_process)
+    monkeypatch.setattr(report, "write_report", full_disk)
+    monkeypatch.setattr(common, "timestamp", lambda: "20260101-120000")
+    monkeypatch.chdir(tmp_path)
+    spec = ci_spec(tmp_path, samples=1, duration=0.3)
+    taken = Path("sweeps") / f"{load_spec(spec).name}-20260101-120000"
+    taken.mkdir(parents=True)
+    (taken / "sweep.json").write_text("{}")
+    assert main(["sweep", str(spec)]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    ours = taken.with_name(taken.name + "-2")
+    assert err.strip().splitlines()[-1] == (
+        f"twmm: error: --out: cannot write {ours}: No space left on device"
+    )
+    assert (taken / "sweep.json").read_text() == "{}"  # the other sweep's, untouched
+    record = json.loads((ours / "sweep.json").read_text())
+    assert numeric_strings(record) == [] and record["size"] == 3

@@ -42,7 +42,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the options of ``twmm compare`` to its parser."""
     p.add_argument("scenario", help="exp1 | exp2 | exp3 | a scenario TOML file")
     add_controller_arguments(p, lists=AXES)
-    p.add_argument("--out", help="output folder (default runs/compare-<name>-<timestamp>)")
+    p.add_argument(
+        "--out",
+        help="output folder (default runs/compare-<name>-<timestamp>, or "
+        "its first free -2, -3, ...)",
+    )
 
 
 def _split(name: str, text: str | None) -> list[str | None]:

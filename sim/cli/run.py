@@ -1,8 +1,9 @@
 """``twmm run SCENARIO``: one scenario, with its outputs on disk.
 
 Writes ``trajectory.csv``, ``run.json`` and ``figure.png`` into ``--out`` (default
-``runs/<name>-<timestamp>``), atomically; ``--html FILE`` adds a meshcat recording,
-``--meshcat`` streams the run live (at real time; ``--fast``: as fast as it runs).
+``runs/<name>-<timestamp>``, ``-2``, ``-3``, ... when another run took it), atomically;
+``--html FILE`` adds a meshcat recording, ``--meshcat`` streams the run live (at real time;
+``--fast``: as fast as it runs).
 
 Every output location is checked, and its staging place made, before the simulation starts;
 the trajectory is streamed into the staging folder as the run goes (memory stays flat however
@@ -44,7 +45,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "scenario", help="exp1 | exp2 | exp3 | a scenario TOML file (a 3D one with robot = NAME)"
     )
-    p.add_argument("--out", help="output folder (default runs/<name>-<timestamp>)")
+    p.add_argument(
+        "--out",
+        help="output folder (default runs/<name>-<timestamp>, or its first "
+        "free -2, -3, ... when a run started in the same second took it)",
+    )
     add_controller_arguments(p)
     p.add_argument("--html", help="also record the run as a meshcat animation (HTML file)")
     p.add_argument(

@@ -38,7 +38,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--workers", metavar="N", type=int, default=None,
                    help="LocalCluster worker processes (default 2)")  # fmt: skip
-    p.add_argument("--out", metavar="DIR", help="output folder (default sweeps/<name>-<timestamp>)")
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        help="output folder (default sweeps/<name>-<timestamp>, or its first free -2, -3, ...)",
+    )
     p.add_argument(
         "--resume",
         action="store_true",
