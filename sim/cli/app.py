@@ -148,7 +148,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         except BrokenPipeError:
             if not _reader_gone():
                 raise  # a socket's, not the reader's of our output
-            _silence(sys.__stdout__, sys.__stderr__)
+            _silence(sys.stdout, sys.stderr)
             return EXIT_BROKEN_PIPE
 
 
@@ -184,7 +184,8 @@ def _named_streams() -> Iterator[None]:
 
 
 def _fd(stream) -> int | None:
-    """The file descriptor of ``stream`` (None: it has none, e.g. a test's capture)."""
+    """The file descriptor of ``stream`` (None: it has none, e.g. a test's capture in
+    memory)."""
     try:
         return stream.fileno()
     except (AttributeError, OSError, ValueError):
@@ -194,7 +195,7 @@ def _fd(stream) -> int | None:
 def _reader_gone() -> bool:
     """Whether stdout or stderr is a pipe (or socket) whose reading end has been closed."""
     poll = select.poll()
-    fds = {fd for fd in (_fd(sys.__stdout__), _fd(sys.__stderr__)) if fd is not None}
+    fds = {fd for fd in (_fd(sys.stdout), _fd(sys.stderr)) if fd is not None}
     for fd in fds:
         poll.register(fd, select.POLLOUT)
     return any(ev & (select.POLLERR | select.POLLHUP) for _, ev in poll.poll(0))
@@ -217,7 +218,7 @@ def _error(message: str) -> None:
     try:
         print(f"{PROG}: error: {msg}", file=sys.stderr, flush=True)
     except OSError:  # stderr itself is full or gone: the exit status still says it
-        _silence(sys.__stderr__)
+        _silence(sys.stderr)
 
 
 def _main(given: list[str]) -> int:
@@ -235,7 +236,7 @@ def _main(given: list[str]) -> int:
         if exc.errno not in DISK_ERRORS or exc.filename is None:
             raise
         if exc.filename == "<stdout>":
-            _silence(sys.__stdout__)
+            _silence(sys.stdout)
         _error(f"cannot write {exc.filename}: {write_reason(exc)}")
         return 2
     except Stopped as exc:  # the command has removed what it had begun to write
