@@ -9,9 +9,11 @@ lives here and only here: :data:`OPTIONS`, :func:`controller_overrides`, :func:`
 from __future__ import annotations
 
 import argparse
+import datetime
 import os
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
@@ -21,6 +23,7 @@ from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 
 from ..experiments import controller_options
+from ..logio import free_name
 from ..scenario import ESTIMATOR_OFF, Scenario, check_controller_choices
 
 
@@ -148,9 +151,48 @@ def run_label(sc: Scenario, overrides: dict) -> str:
     return label
 
 
-def default_out(name: str) -> Path:
-    """The default output folder ``runs/<name>-<timestamp>``."""
-    return Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
+def timestamp() -> str:
+    """The local time of a default output folder's name, ``YYYYmmdd-HHMMSS``."""
+    return time.strftime("%Y%m%d-%H%M%S")
+
+
+def default_out(name: str, root: str | Path = "runs") -> Path:
+    """The default output folder ``<root>/<name>-<timestamp>``, or the first free one of
+    ``...-2``, ``...-3`` when it exists (runs started in the same second). The outputs take
+    it with ``next_free`` (:meth:`~twmm_wbc.sim.logio.Outputs.folder`), which moves on to
+    the next free name if another run takes it first."""
+    return free_name(Path(root) / f"{name}-{timestamp()}")
+
+
+@dataclass(frozen=True)
+class Invocation:
+    """When and how a command was started, for its record (run.json).
+
+    Attributes:
+        command_line: the command line as given (``["twmm", "run", "exp1", ...]``; None: not
+            started from the command line).
+        started: the start time, UTC.
+        clock: :func:`time.perf_counter` at the start [s].
+    """
+
+    command_line: list[str] | None
+    started: datetime.datetime
+    clock: float
+
+    @classmethod
+    def now(cls, command_line: list[str] | None) -> Invocation:
+        """An invocation starting now."""
+        now = datetime.datetime.now(datetime.timezone.utc)
+        return cls(command_line, now, time.perf_counter())
+
+    def record(self) -> dict:
+        """``command_line``, ``started_utc`` (ISO 8601, e.g. ``2026-01-01T12:00:00.000+00:00``)
+        and ``wall_time_s``, the wall time from the start until now [s]."""
+        return {
+            "command_line": self.command_line,
+            "started_utc": self.started.isoformat(timespec="milliseconds"),
+            "wall_time_s": time.perf_counter() - self.clock,
+        }
 
 
 def _nearest_existing(path: Path) -> Path:

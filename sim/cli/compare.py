@@ -42,7 +42,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the options of ``twmm compare`` to its parser."""
     p.add_argument("scenario", help="exp1 | exp2 | exp3 | a scenario TOML file")
     add_controller_arguments(p, lists=AXES)
-    p.add_argument("--out", help="output folder (default runs/compare-<name>-<timestamp>)")
+    p.add_argument(
+        "--out",
+        help="output folder (default runs/compare-<name>-<timestamp>, or "
+        "its first free -2, -3, ...)",
+    )
 
 
 def _split(name: str, text: str | None) -> list[str | None]:
@@ -126,7 +130,7 @@ def run(args: argparse.Namespace) -> int:
     check_out(out)
     with Outputs() as outs:
         try:
-            tmp = outs.folder(out, "--out")
+            tmp = outs.folder(out, "--out", next_free=not args.out)
             rows, runs = [], {}
             for overrides in runs_overrides:
                 label = run_label(sc, overrides)
@@ -141,6 +145,7 @@ def run(args: argparse.Namespace) -> int:
                 print(summary_line(label, res.metrics, res.log.status, res.log.t_end))
             _write_comparison(tmp, sc.name, rows, runs)
             outs.commit()
+            out = outs.final_folder(tmp)
         except OSError as exc:
             if exc.filename is None or outs.final_path(exc.filename) is None:
                 raise
