@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import codecs
 import math
-import sys
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -24,6 +23,7 @@ from twmm_wbc.controller import ARM_TORQUES
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.estimation import PayloadRLSConfig
 from twmm_wbc.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
+from twmm_wbc.tomlcompat import tomllib
 
 from .scenario_ranges import (
     MAX_FILE_BYTES,
@@ -51,11 +51,6 @@ __all__ = ["BUILTIN", "BUILTIN_3D", "MODEL_ERROR_KEYS", "NAME_PATTERN", "PLANT_K
            "SensorSpec", "Signal", "check_controller_choices",
            "decode_scenario", "describe", "load_scenario", "parse_scenario", "parse_signal",
            "tomllib"]  # fmt: skip
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 BUILTIN = ("exp1", "exp2", "exp3")
 #: the 3D built-ins (robot = NAME; sim/scenarios/*.toml as the planar ones)

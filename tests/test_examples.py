@@ -72,10 +72,8 @@ def _requirements() -> dict:
     """pyproject.toml's [project] dependencies, name -> Requirement."""
     from packaging.requirements import Requirement
 
-    try:
-        import tomllib
-    except ModuleNotFoundError:  # Python 3.10
-        import tomli as tomllib
+    from twmm_wbc.tomlcompat import tomllib
+
     project = tomllib.loads((EXAMPLES.parent / "pyproject.toml").read_text())["project"]
     reqs = [Requirement(r) for r in project["dependencies"]]
     return {r.name: r for r in reqs}

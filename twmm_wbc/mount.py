@@ -28,11 +28,11 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-import tomllib
 
 from .errors import RobotDescriptionError, TwmmInputError
 from .spatial_assembly import PITCH_JOINT, assemble_spatial, check_arm_joint
 from .spatial_model import SpatialRobot
+from .tomlcompat import tomllib
 from .validation import as_vector, positive
 
 __all__ = [

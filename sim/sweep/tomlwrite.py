@@ -10,13 +10,9 @@ from __future__ import annotations
 import json
 import math
 import re
-import sys
 from typing import Any
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
+from twmm_wbc.tomlcompat import tomllib
 
 _BARE = re.compile(r"[A-Za-z0-9_-]+")
 
