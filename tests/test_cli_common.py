@@ -131,3 +131,33 @@ def test_check_out_refuses_what_cannot_be_created(tmp_path):
         check_file_out(tmp_path / "missing" / "x.html", "--html")
     with pytest.raises(TwmmInputError, match="is a folder; give a file name"):
         check_file_out(tmp_path / "taken", "--html")
+
+
+def test_progress_bar_says_once_that_numba_is_compiling_and_not_when_it_is_not():
+    """Two kernels compiled in the block: one line, with the expected time; the wall-time
+    estimate restarts after the compile. Kernels already compiled: nothing is said."""
+    import numba
+
+    @numba.njit
+    def first(x):
+        return x + 1.0
+
+    @numba.njit
+    def second(x):
+        return x * 2.0
+
+    stream = io.StringIO()
+    bar = ProgressBar("turn", 37.7, stream=stream)
+    bar(0.0)
+    with bar.compiling("about 1-2 min"):
+        first(1.0)
+        second(1.0)
+    (line,) = stream.getvalue().splitlines()
+    assert line.startswith("turn: compiling the numba kernels, about 1-2 min")
+    assert bar._start is None  # the estimate is calibrated from the next call, not over the compile
+    quiet = io.StringIO()
+    bar = ProgressBar("turn", 37.7, stream=quiet)
+    with bar.compiling("about 1-2 min"):
+        first(2.0)
+        second(2.0)
+    assert quiet.getvalue() == ""

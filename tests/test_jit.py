@@ -56,3 +56,61 @@ def test_python_fallback_runs_the_same_closed_loop():
     np.testing.assert_allclose(compiled["y"], python["y"], atol=1e-10)
     np.testing.assert_allclose(compiled["v"], python["v"], atol=1e-8)
     assert abs(compiled["y"][1] - 0.02) > 1e-4  # the pitch moved: not a run at rest
+
+
+COMPILES = r"""
+import sys
+sys.path.insert(0, sys.argv[1])
+from twmm_wbc.jit import watch_compiles
+starts, ends = [], []
+with watch_compiles(lambda: starts.append(1), lambda: ends.append(1)):
+    import kernels  # a module of cached kernels: twice_plus_one calls plus_one
+    value = kernels.twice_plus_one(2.0)
+    kernels.twice_plus_one(3.0)  # compiled already in this process
+print(len(starts), len(ends), value)
+"""
+
+KERNELS = '''
+from twmm_wbc.jit import kernel
+
+@kernel
+def plus_one(x):
+    return x + 1.0
+
+@kernel
+def twice_plus_one(x):
+    return 2.0 * plus_one(x)
+'''
+
+
+def test_watch_compiles_sees_a_cold_cache_and_not_a_warm_one(tmp_path):
+    """With an empty NUMBA_CACHE_DIR the first process compiles the two kernels (the events
+    nest: the callee compiles inside its caller); the second loads them from that cache and
+    reports nothing."""
+    (tmp_path / "kernels.py").write_text(KERNELS)
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    env.pop("TWMM_NO_JIT", None)
+
+    def counts() -> list[str]:
+        out = subprocess.run([sys.executable, "-c", COMPILES, str(tmp_path)],
+                             capture_output=True, text=True, env=env, check=True)  # fmt: skip
+        return out.stdout.split()
+
+    assert counts() == ["2", "2", "6.0"]  # cold: both kernels compiled
+    assert any((tmp_path / "cache").rglob("*.nbi"))  # and written to the cache
+    assert counts() == ["0", "0", "6.0"]  # warm: loaded from the cache, nothing said
+
+
+def test_watch_compiles_is_silent_outside_its_block():
+    import numba
+
+    calls = []
+    with jit.watch_compiles(lambda: calls.append("start"), lambda: calls.append("end")):
+        pass
+
+    @numba.njit
+    def fresh(x):  # not cached: compiled when first called, after the block
+        return x * 3.0
+
+    assert fresh(1.0) == 3.0
+    assert calls == []

@@ -9,15 +9,18 @@ lives here and only here: :data:`OPTIONS`, :func:`controller_overrides`, :func:`
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import TextIO
 
 from twmm_wbc.config import ESTIMATOR_AUTO
 from twmm_wbc.controller import ARM_TORQUES
 from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.jit import watch_compiles
 from twmm_wbc.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 
 from ..experiments import controller_options
@@ -244,6 +247,14 @@ def summary_line(name: str, m: dict, status: str | None = None,
     return f"{name}: " + "; ".join(parts)
 
 
+#: How long numba takes to compile the kernels of a run on a cold cache (the first run on a
+#: machine, or after an update), measured with an empty ``NUMBA_CACHE_DIR`` on the 2-core
+#: development machine: the planar robot (``twmm run exp1``, ``twmm compare``) and the 3D
+#: robots (the 3D plant and controller: more and larger kernels).
+COMPILE_TIME_PLANAR = "about 10 s"
+COMPILE_TIME_3D = "about 1-2 min"
+
+
 def _duration_text(seconds: float) -> str:
     """A wall time for people: ``45 s``, ``4 min 30 s``, ``2 h 05 min``."""
     s = round(seconds)
@@ -319,6 +330,31 @@ class ProgressBar:
             self.write(f"{self.label}: estimated wall time {_duration_text(self.estimate)} "
                        f"({self.duration:g} s simulated at {speed:.1f} x real time); "
                        "Ctrl-C stops it and writes nothing")  # fmt: skip
+
+    @contextlib.contextmanager
+    def compiling(self, about: str) -> Iterator[None]:
+        """Within the block, say once that numba is compiling the kernels when it starts to
+        (a cold cache: the first run on a machine, or after an update), and leave the compile
+        time out of the wall-time estimate (it is calibrated again after each compile).
+
+        Args:
+            about: how long compiling the run's kernels takes, for people (e.g. "1-2 min").
+        """
+        said = False
+
+        def start() -> None:
+            nonlocal said
+            if not said:
+                said = True
+                self.write(f"{self.label}: compiling the numba kernels, {about} (once: later "
+                           "runs load them from the on-disk cache)")  # fmt: skip
+
+        def end() -> None:
+            if self.estimate is None:
+                self._start = None
+
+        with watch_compiles(start, end):
+            yield
 
     def write(self, line: str) -> None:
         """Write a line on the stream without breaking the bar."""

@@ -21,6 +21,7 @@ from ..experiments import run_scenario
 from ..logio import Outputs, writing
 from ..scenario import load_scenario
 from .common import (
+    COMPILE_TIME_PLANAR,
     OPTIONS,
     SUMMARY_KEYS,
     ProgressBar,
@@ -132,7 +133,8 @@ def run(args: argparse.Namespace) -> int:
                 label = run_label(sc, overrides)
                 bar = ProgressBar(label, sc.duration)
                 try:
-                    res = run_scenario(sc, progress=bar, **overrides)
+                    with bar.compiling(COMPILE_TIME_PLANAR):
+                        res = run_scenario(sc, progress=bar, **overrides)
                 finally:
                     bar.done()
                 runs[label] = res.log.columns

@@ -26,6 +26,7 @@ from ..experiments import ExperimentResult, run_scenario
 from ..logio import Outputs, write_json, writing
 from ..scenario import Scenario, load_scenario
 from .common import (
+    COMPILE_TIME_PLANAR,
     OPTIONS,
     ProgressBar,
     add_controller_arguments,
@@ -175,6 +176,7 @@ def run(args: argparse.Namespace) -> int:
         simulate=lambda **kw: run_scenario(sc, **kw, **overrides),
         record=lambda res: run_record(sc, overrides, res), plot=plot, html=html,
         summary=lambda res: summary_line(sc.name, res.metrics, res.log.status, res.log.t_end),
+        compile_time=COMPILE_TIME_PLANAR,
     ))  # fmt: skip
 
 
@@ -188,6 +190,8 @@ class RunJob:
         simulate: runs it: ``simulate(progress=, on_tick=, trajectory=)`` -> the result.
         record: the result's run.json; plot(result, path): its figure; html(result, path):
             its recorded meshcat animation; summary(result): its summary line.
+        compile_time: how long compiling its kernels takes on a cold cache, for people
+            (said when numba starts compiling them: :meth:`.common.ProgressBar.compiling`).
     """
 
     name: str
@@ -198,6 +202,7 @@ class RunJob:
     plot: Callable[[object, Path], None]
     html: Callable[[object, Path], None]
     summary: Callable[[object], str]
+    compile_time: str
 
 
 def execute_run(args: argparse.Namespace, job: RunJob) -> int:
@@ -229,8 +234,9 @@ def execute_run(args: argparse.Namespace, job: RunJob) -> int:
                 on_tick = live.update if args.fast else RealTimePacer(live.update)
             bar = ProgressBar(job.name, job.duration)
             try:
-                res = job.simulate(progress=bar, on_tick=on_tick,
-                                   trajectory=tmp / "trajectory.csv")  # fmt: skip
+                with bar.compiling(job.compile_time):
+                    res = job.simulate(progress=bar, on_tick=on_tick,
+                                       trajectory=tmp / "trajectory.csv")  # fmt: skip
             finally:
                 bar.done()
             write_json(tmp / "run.json", job.record(res))

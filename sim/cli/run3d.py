@@ -17,7 +17,7 @@ from pathlib import Path
 from twmm_wbc.errors import TwmmInputError
 
 from ..scenario3d import Scenario3D
-from .common import OPTIONS, flag
+from .common import COMPILE_TIME_3D, OPTIONS, flag
 
 
 def check_no_controller_flags(args: argparse.Namespace) -> None:
@@ -135,4 +135,5 @@ def run_3d(args: argparse.Namespace, sc: Scenario3D) -> int:
         simulate=lambda **kw: run_scenario3d(sc, **kw),
         record=lambda res: run_record3d(sc, res), plot=plot, html=html,
         summary=lambda res: summary_line3d(sc.name, res),
+        compile_time=COMPILE_TIME_3D,
     ))  # fmt: skip
