@@ -52,21 +52,24 @@ __all__ = ["BUILTIN", "BUILTIN_3D", "MODEL_ERROR_KEYS", "NAME_PATTERN", "PLANT_K
            "decode_scenario", "describe", "load_scenario", "parse_scenario", "parse_signal",
            "tomllib"]  # fmt: skip
 
-BUILTIN = ("exp1", "exp2", "exp3")
-#: the 3D built-ins (robot = NAME; sim/scenarios/*.toml as the planar ones)
-BUILTIN_3D = (
-    "turn",
-    "reach-while-driving",
-    "panda-pick",
-    "exp1-z1",
-    "exp2-z1",
-    "exp1-panda",
-    "exp2-panda",
-    "exp1-kinova",
-    "exp2-kinova",
-    "exp1-ur5",
-    "exp2-ur5",
-)
+
+def _shipped_scenarios() -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """The built-in scenarios, read from what the package ships (``sim/scenarios/*.toml``).
+
+    Returns:
+        (the planar names, the 3D names: a file with a top-level ``robot`` key), each sorted.
+    """
+    planar, spatial = [], []
+    folder = resources.files("twmm_wbc.sim") / "scenarios"
+    for entry in sorted(folder.iterdir(), key=lambda e: e.name):
+        if entry.name.endswith(".toml"):
+            data = tomllib.loads(entry.read_text(encoding="utf-8"))
+            (spatial if "robot" in data else planar).append(entry.name.removesuffix(".toml"))
+    return tuple(planar), tuple(spatial)
+
+
+#: the built-in scenarios by name: the planar ones (exp1-3) and the 3D ones (robot = NAME)
+BUILTIN, BUILTIN_3D = _shipped_scenarios()
 MODEL_ERROR_KEYS = ("l0", "body_mass", "wheel_mass", "wheel_radius", "link_masses",
                     "link_lengths")  # fmt: skip
 #: [plant] keys: the robot's parameters as built (the names of [model_errors]), the joint
@@ -502,7 +505,7 @@ def decode_scenario(raw: bytes, source: str) -> dict:
 
 
 def load_scenario(spec: str | Path) -> Scenario | Scenario3D:
-    """A built-in name (exp1, exp2, exp3; the 3D ones of :data:`BUILTIN_3D`) or the path of a
+    """A built-in name (:data:`BUILTIN`: exp1-3; :data:`BUILTIN_3D`) or the path of a
     UTF-8 TOML file (a 3D one when it has a top-level ``robot`` key).
 
     Raises:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 
@@ -32,6 +33,23 @@ def test_help_lists_every_subcommand(capsys):
     out = capsys.readouterr().out
     for name in ("model", "run", "compare", "bench"):
         assert name in out
+
+
+def test_run_help_lists_every_shipped_scenario(capsys):
+    """Every scenario file the package ships (planar and 3D) is named in ``twmm run --help``,
+    and the built-in lists are those files."""
+    from pathlib import Path
+
+    from twmm_wbc.sim.scenario import BUILTIN, BUILTIN_3D
+
+    shipped = {p.stem for p in (Path(__file__).parent.parent / "sim" / "scenarios").glob("*.toml")}
+    assert {"exp1", "exp2", "exp3", "turn", "panda-pick"} <= shipped
+    assert set(BUILTIN) | set(BUILTIN_3D) == shipped and not set(BUILTIN) & set(BUILTIN_3D)
+    assert set(BUILTIN) == {"exp1", "exp2", "exp3"}
+    assert main(["run", "--help"]) == 0
+    text = re.sub(r"-\s+", "-", re.sub(r"[ \t]*\n[ \t]*", " ", capsys.readouterr().out))
+    listed = set(re.findall(r"[\w-]+", text.split("planar:", 1)[1].split("or a scenario", 1)[0]))
+    assert shipped <= listed, shipped - listed
 
 
 def test_missing_command_names_the_commands(capsys):

@@ -93,4 +93,43 @@ def test_the_readme_starts_with_two_independent_commands():
     assert venvs[0] != venvs[1]
     assert "twmm run exp1" in commands[0] and "python -m pytest -q" in commands[1]
     for cmd, venv in zip(commands, venvs, strict=True):
-        assert f". {venv}/bin/activate" in cmd and "pip install -e '.[test]'" in cmd
+        assert f". {venv}/bin/activate" in cmd
+    # the main job installs only what it needs; the tests add the test extra
+    assert "pip install -e . " in commands[0] and "[test]" not in commands[0]
+    assert "pip install -e '.[test]'" in commands[1]
+    assert "python -m pytest -q -m slow" in block  # how to run the deselected slow tests
+
+
+README_BLOCKS = _python_blocks((ROOT / "README.md").read_text())
+
+
+def test_the_readme_has_its_python_examples():
+    """The block pattern finds the README's examples (a changed fence would test nothing)."""
+    assert len(README_BLOCKS) >= 5
+    assert any("register_balancer" in b for b in README_BLOCKS)
+
+
+@pytest.mark.parametrize("index", range(len(README_BLOCKS)))
+def test_every_readme_python_block_runs_as_written(index, capsys):
+    """Each ```python block of the README, exactly as printed, runs in a namespace of its own
+    (nothing defined by an earlier block): a snippet that uses a name it does not define
+    fails here. The parts a block registers are unregistered after it."""
+    import sys
+    import types
+
+    from twmm_wbc import registry
+
+    registries = [getattr(registry, n) for n in ("ARM_TASKS", "BALANCERS", "ESTIMATORS",
+                                                 "PITCH_MODELS")]  # fmt: skip
+    before = [set(r.names()) for r in registries]
+    module = types.ModuleType(f"readme_block_{index}")  # dataclasses look their module up
+    sys.modules[module.__name__] = module
+    try:
+        exec(compile(README_BLOCKS[index], f"README.md, python block {index}", "exec"),
+             module.__dict__)  # fmt: skip
+    finally:
+        sys.modules.pop(module.__name__, None)
+        for reg, names in zip(registries, before, strict=True):
+            for name in set(reg.names()) - names:
+                reg.unregister(name)
+    capsys.readouterr()  # what the examples print is for the reader

@@ -135,3 +135,57 @@ def test_non_editable_install_works_from_another_directory(tmp_path):
     assert Path(sim_init).resolve().is_relative_to(venv_root), sim_init
     res = _run([str(python), "-c", "import sim"], cwd=elsewhere, env=env, check=False)
     assert res.returncode != 0 and "No module named 'sim'" in res.stderr, res.stderr
+
+
+MAIN_JOB = r"""
+import sys
+blocked = set(sys.argv[2].split(","))
+
+
+class _Blocker:
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in blocked:
+            raise ImportError(f"{name} is not installed by pip install -e .")
+
+
+sys.meta_path.insert(0, _Blocker())
+from twmm_wbc.sim.cli import main
+
+status = main(["run", "exp1", "--out", sys.argv[1]])
+print("loaded:", sorted(blocked & {m.split(".")[0] for m in sys.modules}))
+sys.exit(status)
+"""
+
+
+def _extra_only_modules() -> set[str]:
+    """The import names of the packages only the optional extras install (test, sweep, bench):
+    pytest, ruff, dask, pyarrow, the extra QP solvers, Pink (setuptools is left out: a venv
+    has it, and the main job does not import it)."""
+    from importlib.metadata import packages_distributions
+
+    from packaging.requirements import Requirement
+
+    from twmm_wbc.tomlcompat import tomllib
+
+    def canonical(name: str) -> str:
+        return name.lower().replace("_", "-")
+
+    project = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
+    main = {canonical(Requirement(r).name) for r in project["dependencies"]}
+    extra = {canonical(Requirement(r).name) for rs in project["optional-dependencies"].values()
+             for r in rs} - main - {"setuptools"}  # fmt: skip
+    return {mod for mod, dists in packages_distributions().items()
+            if mod.isidentifier() and not mod.startswith("_")
+            and any(canonical(d) in extra for d in dists)}  # fmt: skip
+
+
+def test_the_main_job_imports_no_package_of_an_extra(tmp_path):
+    """``twmm run exp1`` (the README's main job, installed with ``pip install -e .``) runs and
+    writes its figure, CSV and JSON with every package of the extras made unimportable."""
+    blocked = _extra_only_modules()
+    assert {"pytest", "dask", "pyarrow", "daqp"} <= blocked  # the extras are seen
+    out = tmp_path / "exp1"
+    res = _run([sys.executable, "-c", MAIN_JOB, str(out), ",".join(sorted(blocked))],
+               cwd=tmp_path, env=dict(os.environ))  # fmt: skip
+    assert "loaded: []" in res.stdout
+    assert {p.name for p in out.iterdir()} == {"figure.png", "run.json", "trajectory.csv"}

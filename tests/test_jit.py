@@ -70,7 +70,7 @@ with watch_compiles(lambda: starts.append(1), lambda: ends.append(1)):
 print(len(starts), len(ends), value)
 """
 
-KERNELS = '''
+KERNELS = """
 from twmm_wbc.jit import kernel
 
 @kernel
@@ -80,7 +80,7 @@ def plus_one(x):
 @kernel
 def twice_plus_one(x):
     return 2.0 * plus_one(x)
-'''
+"""
 
 
 def test_watch_compiles_sees_a_cold_cache_and_not_a_warm_one(tmp_path):

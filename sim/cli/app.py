@@ -84,7 +84,8 @@ class Command:
 COMMANDS: list[Command] = [
     Command("model", "print the robot's parameters, CoG and static-equilibrium pitch",
             model.add_arguments, model.run),
-    Command("run", "run a scenario (exp1 | exp2 | exp3 | FILE.toml): CSV, JSON, figure",
+    Command("run", "run a scenario (a built-in, listed by its --help, or FILE.toml): CSV, JSON, "
+            "figure",
             run.add_arguments, run.run),
     Command("compare",
             "run a scenario with several controllers / CoG solvers; table and overlay plot",

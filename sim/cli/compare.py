@@ -19,7 +19,7 @@ from twmm_wbc.errors import TwmmInputError
 
 from ..experiments import run_scenario
 from ..logio import Outputs, writing
-from ..scenario import load_scenario
+from ..scenario import BUILTIN, load_scenario
 from .common import (
     COMPILE_TIME_PLANAR,
     OPTIONS,
@@ -41,7 +41,7 @@ AXES = ("balancer", "arm_task", "estimator")
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the options of ``twmm compare`` to its parser."""
-    p.add_argument("scenario", help="exp1 | exp2 | exp3 | a scenario TOML file")
+    p.add_argument("scenario", help=f"{' | '.join(BUILTIN)} | a planar scenario TOML file")
     add_controller_arguments(p, lists=AXES)
     p.add_argument("--out", help="output folder (default runs/compare-<name>-<timestamp>)")
 

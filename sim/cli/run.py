@@ -24,7 +24,7 @@ from twmm_wbc.errors import TwmmInputError
 
 from ..experiments import ExperimentResult, run_scenario
 from ..logio import Outputs, write_json, writing
-from ..scenario import Scenario, load_scenario
+from ..scenario import BUILTIN, BUILTIN_3D, Scenario, load_scenario
 from .common import (
     COMPILE_TIME_PLANAR,
     OPTIONS,
@@ -41,9 +41,9 @@ from .common import (
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the options of ``twmm run`` to its parser."""
-    p.add_argument(
-        "scenario", help="exp1 | exp2 | exp3 | a scenario TOML file (a 3D one with robot = NAME)"
-    )
+    p.add_argument("scenario", help=(
+        f"a built-in scenario (planar: {', '.join(BUILTIN)}; 3D: {', '.join(BUILTIN_3D)}) or "
+        "a scenario TOML file (a 3D one with robot = NAME)"))  # fmt: skip
     p.add_argument("--out", help="output folder (default runs/<name>-<timestamp>)")
     add_controller_arguments(p)
     p.add_argument("--html", help="also record the run as a meshcat animation (HTML file)")
