@@ -106,17 +106,19 @@ def test_progress_bar_on_a_terminal_reaches_100_percent_with_the_time_left():
     assert "estimated" not in text
 
 
-def test_progress_elsewhere_draws_nothing_but_announces_a_long_run():
+def test_progress_elsewhere_draws_nothing_but_announces_a_long_run(monkeypatch):
+    clock = iter([100.0, 100.02, 100.03])  # the wall clock [s] at each call
+    monkeypatch.setattr(time, "perf_counter", lambda: next(clock))
     stream = io.StringIO()
     bar = ProgressBar("long", 7200.0, stream=stream, calibrate=0.01)
     bar(0.0)
-    time.sleep(0.02)
-    bar(0.0001)  # 0.72 s simulated in 20 ms: about 200 s for the run
+    bar(0.0001)  # 0.72 s simulated in 20 ms: 200 s for the run
     bar(0.0002)
     bar.done()
     (line,) = stream.getvalue().splitlines()
-    assert line.startswith("long: estimated wall time ") and "(7200 s simulated at " in line
-    assert 60 < bar.estimate < 1000
+    assert line == ("long: estimated wall time 3 min 20 s (7200 s simulated at 36.0 x real "
+                    "time); Ctrl-C stops it and writes nothing")  # fmt: skip
+    assert bar.estimate == pytest.approx(200.02)  # 20 ms elapsed + 1 / (0.005 of the run per s)
 
 
 def test_check_out_refuses_what_cannot_be_created(tmp_path):

@@ -21,7 +21,6 @@ import random
 import re
 import signal
 import sys
-import time
 from importlib import resources
 from pathlib import Path
 
@@ -29,6 +28,7 @@ import numpy as np
 import pytest
 
 from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.jit import watch_compiles
 from twmm_wbc.sim.experiments import run_scenario
 from twmm_wbc.sim.logio import _jsonable
 from twmm_wbc.sim.runner3d import run_scenario3d
@@ -39,7 +39,7 @@ from twmm_wbc.sim.scenario_ranges import MAX_TICKS, RANGES, plant_limits
 ROOT = Path(__file__).resolve().parent.parent
 #: the longest simulated time a fuzzed run gets [s]
 RUN_CAP = 0.05
-#: wall-clock limit of one load or one capped run [s]
+#: wall-clock limit of one load or one capped run [s], numba's compiles left out (a hang guard)
 TIME_LIMIT = 20.0
 
 EXTREMES = (math.inf, -math.inf, math.nan, 1e308, -1e308, 5e-324, -5e-324, -0.0, 0, 0.0,
@@ -435,6 +435,26 @@ def _alarm(signum, frame):
     raise Hang(f"took longer than {TIME_LIMIT} s")
 
 
+class _CompilePause:
+    """Stops the hang alarm while numba compiles (a document's run may be the first to call a
+    kernel: on a cold cache that takes seconds to minutes, and is not a hang), and gives it
+    TIME_LIMIT again after the outermost compile."""
+
+    def __init__(self) -> None:
+        self.depth = 0
+        self.armed = False  # an alarm is set for the document being checked
+
+    def start(self) -> None:
+        self.depth += 1
+        if self.depth == 1 and self.armed:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+
+    def end(self) -> None:
+        self.depth -= 1
+        if self.depth == 0 and self.armed:
+            signal.setitimer(signal.ITIMER_REAL, TIME_LIMIT)
+
+
 def check_document(raw: bytes, path: Path, run_cap: float = RUN_CAP) -> tuple[str, str]:
     """Load and run one document; return (stage, error) of a failure, ("ok", "refused") or
     ("ok", "ran")."""
@@ -481,17 +501,21 @@ def fuzz(n: int, seed: int, tmp_path: Path, run_cap: float = RUN_CAP):
     use_alarm = hasattr(signal, "setitimer") and sys.platform != "win32"
     if use_alarm:
         previous = signal.signal(signal.SIGALRM, _alarm)
+    pause = _CompilePause()
     try:
         for i in range(n):
             kind, raw = mutate(rng, bases)
             if use_alarm:
                 signal.setitimer(signal.ITIMER_REAL, TIME_LIMIT)
+                pause.armed = True
             try:
-                failure = check_document(raw, tmp_path / "fuzz.toml", run_cap)
+                with watch_compiles(pause.start, pause.end):
+                    failure = check_document(raw, tmp_path / "fuzz.toml", run_cap)
             except Hang as exc:
                 failure = "hang", str(exc)
             finally:
                 if use_alarm:
+                    pause.armed = False
                     signal.setitimer(signal.ITIMER_REAL, 0)
             stage, error = failure
             if stage == "ok":
@@ -515,12 +539,10 @@ def _report(failures, examples) -> str:
 
 
 def test_fuzzed_scenarios_are_refused_or_run(tmp_path):
-    """1400 mutations (~5 s): only ScenarioError from the loader; accepted documents run."""
-    t0 = time.perf_counter()
+    """1400 mutations: only ScenarioError from the loader; accepted documents run."""
     failures, examples, accepted = fuzz(1400, seed=11, tmp_path=tmp_path)
     assert not failures, _report(failures, examples)
     assert accepted > 300  # the runs are exercised, not only the refusals
-    assert time.perf_counter() - t0 < 60
 
 
 @pytest.mark.slow

@@ -123,9 +123,10 @@ def test_live_viewer_leaves_the_url_to_the_caller(robot, capsys):
         live.close()
 
 
-def test_live_viewer_paced_at_simulated_time(robot):
-    """The CLI's RealTimePacer around the viewer: 0.4 s of simulated ticks take about 0.4 s of
-    wall time; the viewer alone sends the frames as fast as the rows come."""
+def test_live_viewer_paced_at_simulated_time(robot, monkeypatch):
+    """The CLI's RealTimePacer around the viewer (on a clock the test drives): 0.4 s of
+    simulated ticks wait until 0.4 s of that clock has passed, with a frame every 1/25 s of
+    simulated time; the viewer alone sends the same frames and never waits."""
     import time
 
     from twmm_wbc.sim.cli.run import RealTimePacer
@@ -133,18 +134,31 @@ def test_live_viewer_paced_at_simulated_time(robot):
 
     live = LiveViewer(robot, fps=25.0)
     try:
+        shown = []
+        show = live.scene.show
+        monkeypatch.setattr(live.scene, "show", lambda row: (shown.append(row["t"]), show(row)))
+        now = [50.0]  # the wall clock [s]: it moves only when the pacer sleeps
+
+        def sleep(dt: float) -> None:
+            now[0] += dt
+
         ticks = [k * 1e-3 for k in range(401)]
-        paced_update = RealTimePacer(live.update)
-        t0 = time.perf_counter()
+        paced_update = RealTimePacer(live.update, clock=lambda: now[0], sleep=sleep)
         for t in ticks:
             paced_update(_row(t))
-        paced = time.perf_counter() - t0
-        assert 0.38 <= paced < 2.0
-        live.update(_row(0.0))  # time back at 0: a new run
-        t0 = time.perf_counter()
-        for t in ticks:
-            live.update(_row(t))
-        assert time.perf_counter() - t0 < 0.25
+        assert 50.4 - paced_update.slack <= now[0] <= 50.4  # played at simulated time
+        assert len(shown) == 11 and shown[-1] == ticks[-1]  # 0, 0.04, ..., 0.4 s
+        shown.clear()
+
+        def no_sleep(dt: float) -> None:
+            raise AssertionError(f"the viewer waited {dt} s")
+
+        with monkeypatch.context() as patched:
+            patched.setattr(time, "sleep", no_sleep)
+            live.update(_row(0.0))  # time back at 0: a new run
+            for t in ticks[1:]:
+                live.update(_row(t))
+        assert len(shown) == 11  # the same frames, as fast as the rows come
     finally:
         live.close()
 
