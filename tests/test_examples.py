@@ -9,6 +9,8 @@ import sys
 import warnings
 from pathlib import Path
 
+import pytest
+
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 
@@ -21,6 +23,7 @@ def _example(name: str, monkeypatch):
     return module
 
 
+@pytest.mark.slow  # exp1 four times through the script (20-60 s)
 def test_compare_qp_wpi_quick_writes_into_its_out_folder(tmp_path):
     """--quick into --out: the table with the QP status column on stdout and in the folder,
     the PNG there, nothing in the current directory, and no raw UserWarning on stderr."""
@@ -109,6 +112,7 @@ def test_lockstep_dependencies_share_one_bounded_range():
         assert any(s.operator in ("<", "<=", "~=", "==") for s in b), f"{pinned}: no upper bound"
 
 
+@pytest.mark.slow  # six runs of exp1 and the grasp scenario (40 s and more)
 def test_payload_estimation_example_shows_the_estimator_off_and_on(tmp_path):
     """The example's table: every run balanced; with the estimator the CoG x RMS of exp1 with
     an unknown payload is a fraction of the one without, and it saves the two figures."""

@@ -538,6 +538,15 @@ def _report(failures, examples) -> str:
     return "\n".join(lines)
 
 
+def test_fuzzed_scenarios_are_refused_or_run_quick(tmp_path):
+    """200 mutations of another seed, in the default run: only ScenarioError from the loader;
+    accepted documents run."""
+    failures, examples, accepted = fuzz(200, seed=5, tmp_path=tmp_path)
+    assert not failures, _report(failures, examples)
+    assert accepted > 40  # the runs are exercised, not only the refusals
+
+
+@pytest.mark.slow  # a minute or more on two cores
 def test_fuzzed_scenarios_are_refused_or_run(tmp_path):
     """1400 mutations: only ScenarioError from the loader; accepted documents run."""
     failures, examples, accepted = fuzz(1400, seed=11, tmp_path=tmp_path)

@@ -46,6 +46,7 @@ def test_the_builtins_are_listed_and_load():
         assert sc.kind == "3d" and sc.controlled, name
 
 
+@pytest.mark.slow  # the shipped acceptance runs: 12 s simulated each, with the HTML
 @pytest.mark.parametrize("name", FAST)
 def test_a_shipped_scenario_runs_with_html(tmp_path, capsys, name):
     info, cols, _ = _run(tmp_path, name)
