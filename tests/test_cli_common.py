@@ -163,3 +163,30 @@ def test_progress_bar_says_once_that_numba_is_compiling_and_not_when_it_is_not()
         first(2.0)
         second(2.0)
     assert quiet.getvalue() == ""
+
+
+@pytest.mark.slow  # compiles the planar kernels into an empty cache (10-30 s)
+def test_a_first_run_says_it_compiles_and_a_second_does_not(tmp_path):
+    """twmm run with an empty NUMBA_CACHE_DIR says that numba compiles, once, with the planar
+    estimate; the next run, on the cache the first one wrote, says nothing of it."""
+    import os
+    import subprocess
+    import sys
+
+    from twmm_wbc.sim.cli.common import COMPILE_TIME_PLANAR
+
+    (tmp_path / "short.toml").write_text('name = "short"\nduration = 0.2\n')
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    env.pop("TWMM_NO_JIT", None)
+
+    def run(out: str) -> str:
+        res = subprocess.run([sys.executable, "-m", "twmm_wbc.sim.cli", "run", "short.toml",
+                              "--out", out, "--no-plot"], cwd=tmp_path, env=env,
+                             capture_output=True, text=True, timeout=900)  # fmt: skip
+        assert res.returncode == 0, res.stderr
+        return res.stderr
+
+    cold = run("cold")
+    assert cold.count("compiling the numba kernels") == 1, cold
+    assert f"short: compiling the numba kernels, {COMPILE_TIME_PLANAR}" in cold
+    assert "compiling" not in run("warm")

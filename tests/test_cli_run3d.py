@@ -96,3 +96,29 @@ def test_controller_flags_and_compare_refuse_a_3d_scenario(tmp_path, capsys):
     assert main(["compare", scenario, "--out", str(tmp_path / "c")]) == 2
     assert "twmm compare compares controllers" in error_line(capsys)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_3d_run_says_when_numba_compiles(tmp_path, capsys, monkeypatch):
+    """The 3D run goes through the compile notice with the 3D estimate: a compile seen in the
+    run (numba's event, stood in for here: a cold cache takes minutes) is said once on stderr;
+    with the kernels cached (the real event, none raised) nothing is said."""
+    import contextlib
+
+    from twmm_wbc.sim.cli import common
+
+    scenario = tmp_path / "short.toml"
+    scenario.write_text('name = "short"\nrobot = "z1"\nduration = 0.05\n')
+    assert main(["run", str(scenario), "--out", str(tmp_path / "warm"), "--no-plot"]) == 0
+    assert "compiling" not in capsys.readouterr().err
+
+    @contextlib.contextmanager
+    def one_compile(on_start, on_end):
+        on_start()
+        on_end()
+        yield
+
+    monkeypatch.setattr(common, "watch_compiles", one_compile)
+    assert main(["run", str(scenario), "--out", str(tmp_path / "cold"), "--no-plot"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("compiling the numba kernels") == 1, err
+    assert f"short: compiling the numba kernels, {common.COMPILE_TIME_3D}" in err
