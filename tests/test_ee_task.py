@@ -110,6 +110,7 @@ def test_set_target_checks_its_input():
         EETaskGains(kp=0.0)
 
 
+@pytest.mark.slow  # the issue's acceptance runs on the Panda, several simulated seconds each
 @pytest.mark.parametrize(("v", "push", "ee_rms_max"), [(0.5, 0.0, 0.02), (0.0, 40.0, 0.005)])
 def test_reach_while_driving(v, push, ee_rms_max):
     """Issue 13: the Panda's end effector on a world-frame path while it drives a 1.5 m
