@@ -114,8 +114,8 @@ def run(args: argparse.Namespace) -> int:
     sc = load_scenario(args.scenario)
     if getattr(sc, "kind", None) == "3d":
         raise TwmmInputError(
-            f"scenario.robot: twmm compare compares controllers, and a 3D scenario ({sc.robot}) "
-            "has none yet (an open-loop torque schedule): run it with twmm run"
+            f"scenario.robot: twmm compare compares controllers of the planar robot; a 3D "
+            f"scenario ({sc.robot}) runs with twmm run"
         )
     fixed = {name: getattr(args, name) for name in (*OPTIONS, "qp_fast") if name not in AXES}
     grid = [{}]
