@@ -19,8 +19,9 @@ from twmm_wbc.errors import TwmmInputError
 
 from ..experiments import run_scenario
 from ..logio import Outputs, writing
-from ..scenario import load_scenario
+from ..scenario import BUILTIN, load_scenario
 from .common import (
+    COMPILE_TIME_PLANAR,
     OPTIONS,
     SUMMARY_KEYS,
     ProgressBar,
@@ -40,7 +41,7 @@ AXES = ("balancer", "arm_task", "estimator")
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the options of ``twmm compare`` to its parser."""
-    p.add_argument("scenario", help="exp1 | exp2 | exp3 | a scenario TOML file")
+    p.add_argument("scenario", help=f"{' | '.join(BUILTIN)} | a planar scenario TOML file")
     add_controller_arguments(p, lists=AXES)
     p.add_argument(
         "--out",
@@ -117,8 +118,8 @@ def run(args: argparse.Namespace) -> int:
     sc = load_scenario(args.scenario)
     if getattr(sc, "kind", None) == "3d":
         raise TwmmInputError(
-            f"scenario.robot: twmm compare compares controllers, and a 3D scenario ({sc.robot}) "
-            "has none yet (an open-loop torque schedule): run it with twmm run"
+            f"scenario.robot: twmm compare compares controllers of the planar robot; a 3D "
+            f"scenario ({sc.robot}) runs with twmm run"
         )
     fixed = {name: getattr(args, name) for name in (*OPTIONS, "qp_fast") if name not in AXES}
     grid = [{}]
@@ -136,7 +137,8 @@ def run(args: argparse.Namespace) -> int:
                 label = run_label(sc, overrides)
                 bar = ProgressBar(label, sc.duration)
                 try:
-                    res = run_scenario(sc, progress=bar, **overrides)
+                    with bar.compiling(COMPILE_TIME_PLANAR):
+                        res = run_scenario(sc, progress=bar, **overrides)
                 finally:
                     bar.done()
                 runs[label] = res.log.columns
