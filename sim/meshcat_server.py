@@ -19,12 +19,13 @@ import os
 import socket
 import subprocess
 import sys
+import threading
 
 from twmm_wbc.errors import TwmmInputError
 
 #: the host the servers bind unless the user gives another
 DEFAULT_HOST = "127.0.0.1"
-#: seconds to wait for the server to say where it listens
+#: seconds to wait for the server to say where it listens (then it is ended) [s]
 START_TIMEOUT = 60.0
 
 
@@ -104,6 +105,11 @@ def serve(host: str) -> int:
     return 0
 
 
+def server_command(host: str) -> list[str]:
+    """The command that starts a server of this module listening on ``host``."""
+    return [sys.executable, "-u", "-m", "twmm_wbc.sim.meshcat_server", "--host", host]
+
+
 class MeshcatServer:
     """A meshcat server process listening on ``host``, and a visualizer connected to it.
 
@@ -125,11 +131,18 @@ class MeshcatServer:
     def __init__(self, host: str = DEFAULT_HOST):
         import meshcat
 
-        cmd = [sys.executable, "-u", "-m", "twmm_wbc.sim.meshcat_server", "--host", host]
-        self.proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                                     stderr=subprocess.PIPE, start_new_session=True)  # fmt: skip
+        self.proc = subprocess.Popen(server_command(host), stdin=subprocess.DEVNULL,
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                     start_new_session=True)  # fmt: skip
         atexit.register(self.close)
-        said = self._read_urls()
+        # a server that has not said where it listens within START_TIMEOUT is ended: the read
+        # below then meets the end of its output and reports it, instead of waiting forever
+        timer = threading.Timer(START_TIMEOUT, self.proc.kill)
+        timer.start()
+        try:
+            said = self._read_urls()
+        finally:
+            timer.cancel()
         self.zmq_url, self.url = said["zmq_url"], said["web_url"]
         with open(os.devnull, "w") as quiet, contextlib.redirect_stdout(quiet):
             self.vis = meshcat.Visualizer(zmq_url=self.zmq_url)
@@ -142,7 +155,10 @@ class MeshcatServer:
                 if self.proc.poll() is not None:
                     err = self.proc.stderr.read().decode("utf-8", "replace")
                     sys.stderr.write(err)
-                    raise RuntimeError(f"the meshcat server ended (exit {self.proc.returncode})")
+                    raise RuntimeError(
+                        f"the meshcat server ended (exit {self.proc.returncode}) before it said "
+                        f"where it listens (it is given {START_TIMEOUT:g} s)"
+                    )
                 continue
             key, _, value = line.partition("=")
             if key == "error":
