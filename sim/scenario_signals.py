@@ -1,14 +1,16 @@
-"""Scenario commands: signals of time (constant, step, ramp, sine, hold), validated with the key
-path of every error and the range of their values (:mod:`.scenario_ranges`)."""
+"""Scenario commands: signals of time (constant, step, ramp, sine, table, hold), validated with
+the key path of every error and the range of their values (:mod:`.scenario_ranges`)."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
 
+from twmm_wbc.trajectory import INTERPOLATIONS, MAX_SAMPLES, Trajectory
+
 from .scenario_ranges import RANGES, Limits, Range, ScenarioError, check_keys, number, show
 
-SIGNAL_KINDS = ("constant", "step", "ramp", "sine", "hold")
+SIGNAL_KINDS = ("constant", "step", "ramp", "sine", "table", "hold")
 
 
 @dataclass(frozen=True)
@@ -18,15 +20,22 @@ class Signal:
     Kinds: ``constant`` (value), ``step`` (time, before, after), ``ramp`` (start, stop, from,
     to: linear between start and stop, constant outside), ``sine`` (amplitude, frequency [Hz],
     start, stop, offset: ``offset + A sin(2 pi f (t - start))`` on [start, stop), else offset),
-    ``hold`` (keep the value at t = 0; only for the CoG commands). Angles carry ``unit``
+    ``table`` (t [s], value, interpolation "linear" | "cubic": a
+    :class:`~twmm_wbc.trajectory.Trajectory` through the samples, the end values held outside
+    them; "cubic" is the clamped cubic spline, zero rate at both ends), ``hold`` (keep the
+    value at t = 0; only for the CoG commands). Angles carry ``unit``
     ("deg" or "rad"); values are converted to SI on load.
     """
 
     kind: str
     params: dict = field(default_factory=dict)
+    #: the kind ``table``'s interpolant (None for the other kinds)
+    trajectory: Trajectory | None = field(default=None, compare=False, repr=False)
 
     def __call__(self, t: float) -> tuple[float, float, float]:
         p = self.params
+        if self.trajectory is not None:
+            return self.trajectory.at(t)
         if self.kind == "constant":
             return p["value"], 0.0, 0.0
         if self.kind == "step":
@@ -56,6 +65,7 @@ _SIGNAL_KEYS = {
     "ramp": {"start": None, "stop": None, "from": 0.0, "to": None},
     "sine": {"amplitude": None, "frequency": None, "start": 0.0, "stop": math.inf,
              "offset": 0.0},
+    "table": {"t": None, "value": None, "interpolation": "linear"},
     "hold": {},
 }  # fmt: skip
 #: the parameters that are levels of the command (in its unit), and the times [s]
@@ -95,6 +105,8 @@ def parse_signal(path: str, spec, angle: bool = False, allow_hold: bool = False,
             raise ScenarioError(f"{path}.unit: angles need unit = 'deg' or 'rad', got {show(unit)}")
         scale = math.pi / 180.0 if unit == "deg" else 1.0
         to_level = 1.0 if unit == "deg" else 180.0 / math.pi  # the level range is in deg
+    if kind == "table":
+        return _parse_table(path, spec, scale, to_level, unit, level, limits)
     given: dict[str, float] = {}
     for key, default in defaults.items():
         if key not in spec:
@@ -126,3 +138,63 @@ def parse_signal(path: str, spec, angle: bool = False, allow_hold: bool = False,
         raise ScenarioError(f"{path}.stop: must be > start, got {given['stop']:g}")
     params = {k: v * scale if k in _ANGLE_KEYS else v for k, v in given.items()}
     return Signal(kind, params)
+
+
+def _number_list(path: str, value, what: str) -> list[float]:
+    """A list of 2 to :data:`MAX_SAMPLES` finite numbers at ``path``."""
+    if not isinstance(value, list) or not 2 <= len(value) <= MAX_SAMPLES:
+        raise ScenarioError(
+            f"{path}: expected a list of 2 to {MAX_SAMPLES} {what}, got {show(value)}"
+        )
+    return [number(f"{path}[{i}]", v) for i, v in enumerate(value)]
+
+
+def _parse_table(path: str, spec: dict, scale: float, to_level: float, unit: str,
+                 level: Range | None, limits: Limits | None) -> Signal:  # fmt: skip
+    """The kind ``table``: ``t`` [s] strictly increasing, ``value`` as many (the command's
+    unit), ``interpolation``; every sample and the interpolant's extremes within ``level``.
+
+    Args:
+        path: the signal's key path; spec: its table; scale: the values' factor to SI;
+            to_level: their factor to ``level``'s unit; unit: the unit given (angles).
+        level, limits: as :func:`parse_signal`'s.
+    """
+    for key in ("t", "value"):
+        if key not in spec:
+            raise ScenarioError(f"{path}.{key}: required for kind 'table'")
+    times = _number_list(f"{path}.t", spec["t"], "times [s]")
+    values = _number_list(f"{path}.value", spec["value"], "values")
+    if len(values) != len(times):
+        raise ScenarioError(
+            f"{path}.value: expected one value per time, {len(times)} of them, got {len(values)}"
+        )
+    rng = RANGES["commands.*.time/start/stop"]
+    for i, v in enumerate(times):
+        rng.check(f"{path}.t[{i}]", v)
+        if i and v <= times[i - 1]:
+            raise ScenarioError(
+                f"{path}.t[{i}]: the times must be strictly increasing, got {v:g} s after "
+                f"{times[i - 1]:g} s"
+            )
+    interp = spec.get("interpolation", "linear")
+    if not isinstance(interp, str) or interp not in INTERPOLATIONS:
+        raise ScenarioError(
+            f"{path}.interpolation: {show(interp)} is not one of {', '.join(INTERPOLATIONS)}"
+        )
+    if level is not None:
+        for i, v in enumerate(values):
+            level.check(f"{path}.value[{i}]", v * to_level, limits,
+                        shown=f"{show(spec['value'][i])} {unit}".strip())  # fmt: skip
+    traj = Trajectory(times, [v * scale for v in values], interp)
+    if level is not None and interp == "cubic":  # the spline overshoots between samples
+        lo, hi = (float(x[0]) * to_level / scale for x in traj.extrema())
+        for x in (lo, hi):
+            if not level.contains(x, limits):
+                raise ScenarioError(
+                    f"{path}.value: the cubic spline through the values reaches {x:.4g} "
+                    f"{level.unit} between the samples, outside {level.text(limits)} "
+                    f"({level.why}); use interpolation = 'linear' or add samples"
+                )
+    params = {"t": tuple(times), "value": tuple(v * scale for v in values),
+              "interpolation": interp}  # fmt: skip
+    return Signal("table", params, traj)
