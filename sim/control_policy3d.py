@@ -18,6 +18,7 @@ import numpy as np
 from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.waypoints import WaypointFollower, closest_approach
 
 from .reach_path import to_vehicle_motion, to_world, to_world_motion, window_start
 from .scenario3d_control import Control3D
@@ -58,6 +59,9 @@ class ControlPolicy3D:
         self.planned = None  # the CoG plan (cog_targets = "plan"), made at reset
         self._ee_vehicle: np.ndarray | None = None  # the EE target in the vehicle frame [m]
         self._ee_rate: np.ndarray | None = None  # and its rate there [m/s]
+        self.follower = None  # the base's waypoint follower (with [commands] waypoints)
+        if control.waypoints:
+            self.follower = WaypointFollower(control.waypoints, dt, control.waypoint_gains)
 
     def _reset(self, state: SpatialState) -> None:
         r = self.robot
@@ -65,6 +69,8 @@ class ControlPolicy3D:
         self.cog0 = r.arm_cog(state.chart(), state.rates()).pos.copy()
         self.q0_eq = r.static_equilibrium_pitch(state.q)
         self.planned = None
+        if self.follower is not None:
+            self.follower.reset(state.v, state.dpsi)
         if self.control.settings.get("cog_targets") == "plan":
             from .reach_path import PlannedCoG
 
@@ -138,6 +144,8 @@ class ControlPolicy3D:
             self._reset(state)
         window = self._ee_window(t, state) if self.control.ee else -1
         cmd = self._command(t)
+        if self.follower is not None:
+            cmd.v, cmd.w = self.follower.update(state.x, state.y, state.psi)
         tau = self.ctrl.step(state, cmd)
         lg = self.ctrl.log()
         out = self.values
@@ -172,10 +180,12 @@ class ControlMetrics3D:
         n_static: each wheel's static normal force, half the robot's weight [N].
         after: the start of the speed and heading-rate figures [s] (the first second is the
             start-up).
+        q0_eq: the static-equilibrium pitch of the initial posture [rad] (the waypoint
+            figures' pitch deviation is from it).
     """
 
     def __init__(self, names: Sequence[str], control: Control3D, n_static: float,
-                 after: float = 1.0):  # fmt: skip
+                 after: float = 1.0, q0_eq: float = 0.0):  # fmt: skip
         self.col = {n: i for i, n in enumerate(names)}
         self.control = control
         self.n_static = n_static
@@ -187,6 +197,10 @@ class ControlMetrics3D:
         self.ee_sq = [0.0] * len(control.ee)
         self.ee_n = [0] * len(control.ee)
         self.ee_max = [0.0] * len(control.ee)
+        self.q0_eq = q0_eq
+        self.wp_closest = np.full(len(control.waypoints), math.inf)
+        self.wp_final = math.nan
+        self.wp_pitch = 0.0
 
     def _add(self, key: str, err: np.ndarray) -> None:
         err = err[np.isfinite(err)]
@@ -211,6 +225,8 @@ class ControlMetrics3D:
                 e = block[:, c[f"{a}_cog"]] - block[:, c[f"{a}_cog_cmd"]]
                 sq += np.where(np.isfinite(e), e * e, 0.0)
             self._add("cog", np.sqrt(sq))
+        if self.control.waypoints and len(block):
+            self._waypoints(block)
         if self.control.ee:
             win, err = block[:, c["ee_window"]], block[:, c["ee_err"]]
             for i, w in enumerate(self.control.ee):
@@ -219,6 +235,16 @@ class ControlMetrics3D:
                 self.ee_n[i] += e.size
                 if e.size:
                     self.ee_max[i] = max(self.ee_max[i], float(np.max(e)))
+
+    def _waypoints(self, block: np.ndarray) -> None:
+        """The closest approach to each waypoint, the last distance to the last one and the
+        pitch's deviation from equilibrium, so far."""
+        c, pts = self.col, self.control.waypoints
+        x, y = block[:, c["x"]], block[:, c["y"]]
+        self.wp_closest = np.minimum(self.wp_closest, closest_approach(pts, x, y))
+        self.wp_final = math.hypot(x[-1] - pts[-1][0], y[-1] - pts[-1][1])
+        dev = np.abs(block[:, c["q0"]] - self.q0_eq)
+        self.wp_pitch = max(self.wp_pitch, float(np.max(dev)))
 
     def _rms(self, key: str) -> float | None:
         n = self.count[key]
@@ -229,7 +255,9 @@ class ControlMetrics3D:
         pitch mode), pitch_err_max_deg (max |q0 - q0_cmd|), N_min_share_of_static,
         cog_err_rms_mm (None with the posture hold), and per end-effector window its start,
         stop, frame, settled (the blend's end [s]) and the error's RMS and max from then [mm]
-        (None if the run ended before)."""
+        (None if the run ended before); with waypoints, ``waypoints``: each one's closest
+        approach closest_mm, the final distance to the last one final_mm and the pitch's
+        largest deviation from the initial posture's static equilibrium pitch_dev_max_deg."""
         ee = []
         for i, w in enumerate(self.control.ee):
             n = self.ee_n[i]
@@ -237,7 +265,7 @@ class ControlMetrics3D:
                        "err_rms_mm": 1e3 * math.sqrt(self.ee_sq[i] / n) if n else None,
                        "err_max_mm": 1e3 * self.ee_max[i] if n else None})  # fmt: skip
         cog = self._rms("cog")
-        return {
+        out = {
             "mode": self.control.mode,
             "after_s": self.after,
             "w_err_rms": self._rms("w"),
@@ -247,3 +275,11 @@ class ControlMetrics3D:
             "cog_err_rms_mm": None if cog is None else 1e3 * cog,
             "ee_windows": ee,
         }
+        if self.control.waypoints:
+            out["waypoints"] = {
+                "points": [list(p) for p in self.control.waypoints],
+                "closest_mm": [1e3 * float(d) for d in self.wp_closest],
+                "final_mm": 1e3 * self.wp_final,
+                "pitch_dev_max_deg": math.degrees(self.wp_pitch),
+            }
+        return out

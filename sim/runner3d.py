@@ -320,7 +320,8 @@ def run_scenario3d(
     metrics = Metrics3D(names)
     sinks: list = [metrics]
     if getattr(sc, "control", None) is not None and "q0_cmd" in names:
-        control = ControlMetrics3D(names, sc.control, 0.5 * weight)
+        q0_eq = plant.robot.static_equilibrium_pitch(np.asarray(sc.initial["q"], dtype=float))
+        control = ControlMetrics3D(names, sc.control, 0.5 * weight, q0_eq=q0_eq)
         sinks.append(control)
     args = dict(fall_limit=sc.fall_limit, progress=progress, on_tick=on_tick, keep_rows=keep_rows)
     if trajectory is None:

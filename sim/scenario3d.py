@@ -25,7 +25,8 @@ Schema (README.md, "3D scenarios")::
     [controller]
     fall_limit_deg = 30.0     # the run ends when |q0| exceeds it
 
-The controlled form (``[commands] v, w, q0, x_cog, y_cog, z_cog, [[commands.ee]]`` and the
+The controlled form (``[commands] v, w, q0, x_cog, y_cog, z_cog, waypoints,
+[[commands.ee]]`` and the
 ``[controller]`` table) is described in :mod:`.scenario3d_control`; a file is one or the other.
 """
 
@@ -68,7 +69,7 @@ _COMMANDS = {"tau_r", "tau_l", "arm"}
 _PLANT = {"mu", "payload", "arm_damping", "wheel_damping"}
 _CONTROLLER = {"fall_limit_deg"}
 #: the commands of a controlled 3D scenario (sim/scenario3d_control.py)
-_CONTROLLED_COMMANDS = {"v", "w", "q0", "x_cog", "y_cog", "z_cog", "ee"}
+_CONTROLLED_COMMANDS = {"v", "w", "q0", "x_cog", "y_cog", "z_cog", "ee", "waypoints"}
 
 
 @dataclass(frozen=True)
@@ -265,6 +266,6 @@ def _controlled(p: str, cmds: dict, ctrl: dict) -> bool:
             f"{p}.commands.{torque[0]}: an open-loop torque ({', '.join(torque)}) and the 3D "
             f"controller ({other}) cannot be mixed: a 3D scenario is either torque-scheduled "
             "([commands] tau_r, tau_l, arm) or controlled ([commands] v, w, q0, x_cog, y_cog, "
-            "z_cog, ee and the [controller] table)"
+            "z_cog, ee, waypoints and the [controller] table)"
         )
     return bool(control or settings)

@@ -21,6 +21,12 @@ A 3D scenario (``robot = NAME``) is controlled when its ``[commands]`` has any o
                               # or pitch mode: the pitch about the static equilibrium of the
                               # initial posture (never with v)
     w = 0.0                   # [rad/s] signal: the yaw rate (> 0 turns left; 0 holds heading)
+    waypoints = { points = [[1.0, 0.0], [1.6, 0.6]], speed = 0.3 }
+                              # or a path for the base instead of v and w: world frame [m],
+                              # cruise speed [m/s]; optional accel (0.15), decel
+                              # (accel / 2) [m/s^2], jerk (0.2) [m/s^3], max_yaw_rate
+                              # (0.8) [rad/s], pass_radius (0.05), stop_radius (0.01) [m]
+                              # (twmm_wbc.waypoints.WaypointFollower turns it into v, w)
     x_cog = "hold"            # [m] signals: the arm CoG's offset from where it is at t = 0 in
     y_cog = "hold"            # the vehicle frame; "hold" (the default): the controller's own
     z_cog = "hold"            # (the CoG at t = 0; for y the lateral-margin lean into a turn)
@@ -32,7 +38,7 @@ A 3D scenario (``robot = NAME``) is controlled when its ``[commands]`` has any o
     circle = { center = "start", radius = 0.1, frequency = 0.5, plane = "yz" }
     # or: point = [2.35, 0.0, 0.5]   (or "start": hold where it is at start)
 
-The signals are those of :mod:`.scenario_signals` (constant, step, ramp, sine; their rates
+The signals are those of :mod:`.scenario_signals` (constant, step, ramp, sine, table; their rates
 and accelerations are the controller's feed-forward). ``center = "start"``: the circle passes
 through the end effector's position at the window's start, its centre ``radius`` along minus
 the plane's first axis from it (the circle starts there, moving along the second axis).
@@ -46,6 +52,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from twmm_wbc.spatial_model import SpatialRobot
+from twmm_wbc.waypoints import MAX_WAYPOINTS, WaypointGains
 
 from .scenario_ranges import RANGES, Limits, ScenarioError, check_keys, show
 from .scenario_signals import Signal, parse_signal
@@ -72,6 +79,9 @@ START = "start"
 HOLD = "hold"
 _EE_KEYS = {"start", "stop", "frame", "ramp", "circle", "point"}
 _CIRCLE_KEYS = {"center", "radius", "frequency", "plane"}
+#: ``[commands] waypoints``' keys: the required ones, then the optional gains
+_WAYPOINT_KEYS = {"points", "speed", "accel", "decel", "jerk", "max_yaw_rate", "pass_radius",
+                  "stop_radius"}  # fmt: skip
 
 
 def smoothstep(t: float, ramp: float) -> tuple[float, float, float]:
@@ -182,6 +192,9 @@ class Control3D:
             static equilibrium of the initial posture (pitch mode) or None. w: the yaw rate.
         cog: ``x``, ``y``, ``z`` -> the CoG's offset from t = 0 [m], or None (held).
         ee: the end-effector windows, in time order.
+        waypoints: the base's path [[x, y], ...] in the world frame [m] (empty: none; then
+            v and w come from :class:`~twmm_wbc.waypoints.WaypointFollower`).
+        waypoint_gains: the follower's parameters (None without waypoints).
     """
 
     settings: dict
@@ -190,6 +203,8 @@ class Control3D:
     w: Signal
     cog: dict
     ee: tuple[EEWindow, ...]
+    waypoints: tuple[tuple[float, float], ...] = ()
+    waypoint_gains: WaypointGains | None = None
 
     @property
     def mode(self) -> str:
@@ -271,6 +286,38 @@ def _parse_window(path: str, spec, duration: float) -> EEWindow:
     return EEWindow(**common, center=c, radius=radius, frequency=freq, axes=PLANES[plane])
 
 
+def _parse_waypoints(path: str, spec) -> tuple[tuple[tuple[float, float], ...], WaypointGains]:
+    """``[commands] waypoints``: the points [m] and the follower's gains."""
+    check_keys(path, spec, _WAYPOINT_KEYS)
+    for key in ("points", "speed"):
+        if key not in spec:
+            raise ScenarioError(f"{path}.{key}: required for waypoints")
+    pts = spec["points"]
+    if not isinstance(pts, list) or not 1 <= len(pts) <= MAX_WAYPOINTS:
+        raise ScenarioError(f"{path}.points: expected 1 to {MAX_WAYPOINTS} points "
+                            f"[[x, y], ...] in metres, got {show(pts)}")  # fmt: skip
+    rng = RANGES["commands.waypoints.points[i][k]"]
+    points = []
+    for i, pt in enumerate(pts):
+        if not isinstance(pt, list) or len(pt) != 2:
+            raise ScenarioError(f"{path}.points[{i}]: expected [x, y] in metres, got {show(pt)}")
+        points.append(tuple(rng.check(f"{path}.points[{i}][{k}]", v) for k, v in enumerate(pt)))
+    gains = {"speed": RANGES["commands.waypoints.speed"].check(f"{path}.speed", spec["speed"])}
+    for key in ("accel", "decel", "jerk", "max_yaw_rate", "pass_radius", "stop_radius"):
+        if key in spec:
+            rk = {"accel": "accel/decel", "decel": "accel/decel",
+                  "pass_radius": "pass_radius/stop_radius",
+                  "stop_radius": "pass_radius/stop_radius"}.get(key, key)  # fmt: skip
+            gains[key] = RANGES[f"commands.waypoints.{rk}"].check(f"{path}.{key}", spec[key])
+    if "accel" in gains and "decel" not in gains:
+        gains["decel"] = 0.5 * gains["accel"]  # the default's margin for the base's lag
+    g = WaypointGains(**gains)
+    if g.decel > g.accel:
+        raise ScenarioError(f"{path}.decel: must be at most accel ({g.accel:g} m/s^2: the "
+                            f"speed command's rate limit), got {g.decel:g}")  # fmt: skip
+    return tuple(points), g  # type: ignore[return-value]
+
+
 def _cog_signal(path: str, spec) -> Signal | None:
     if spec == HOLD or (isinstance(spec, dict) and spec.get("kind") == HOLD):
         if isinstance(spec, dict):
@@ -309,6 +356,15 @@ def parse_control(p: str, cmds: dict, ctrl: dict, lim: Limits, robot: SpatialRob
         raise ScenarioError(
             f"{c}.q0: pitch mode (q0) and velocity mode (v) cannot be mixed: give one of them"
         )
+    waypoints, wp_gains = (), None
+    if "waypoints" in cmds:
+        given_motion = [k for k in ("v", "w", "q0") if k in cmds]
+        if given_motion:
+            raise ScenarioError(
+                f"{c}.waypoints: the waypoint follower sets the speed and the yaw rate; "
+                f"{c}.waypoints and {c}.{given_motion[0]} cannot be given together: drop one"
+            )
+        waypoints, wp_gains = _parse_waypoints(f"{c}.waypoints", cmds["waypoints"])
     q0 = None
     if "q0" in cmds:
         spec = cmds["q0"]
@@ -361,4 +417,4 @@ def parse_control(p: str, cmds: dict, ctrl: dict, lim: Limits, robot: SpatialRob
                 f"{windows[i].start:g} s is before the previous window's stop "
                 f"({windows[i - 1].stop:g} s)"
             )
-    return Control3D(settings, v, q0, w, cog, windows)
+    return Control3D(settings, v, q0, w, cog, windows, waypoints, wp_gains)

@@ -280,6 +280,22 @@ RANGES: dict[str, Range] = {
                                                       "the arms reach less than 1 m from it"),
     "commands.ee[i].point/center[k] (world)": Range(-1000.0, 1000.0, "m", "3D: a point in the "
                                                     "world frame: the track of initial.x"),
+    "commands.waypoints.points[i][k]": Range(-1000.0, 1000.0, "m", "3D: a waypoint in the "
+                                             "world frame: the track of initial.x"),
+    "commands.waypoints.speed": Range(0.0, 2.0, "m/s", "3D: the cruise speed along the "
+                                      "waypoints; the balancing bases drive below 1 m/s",
+                                      open_lo=True),
+    "commands.waypoints.accel/decel": Range(0.0, 2.0, "m/s^2", "3D: the speed command's rate "
+                                            "limit and the braking planned with: the pitch "
+                                            "leans about atan(a / g), 11 deg at 2 m/s^2",
+                                            open_lo=True),
+    "commands.waypoints.jerk": Range(0.0, 10.0, "m/s^3", "3D: how fast the speed command's "
+                                     "acceleration may change (the lean's rate)", open_lo=True),
+    "commands.waypoints.max_yaw_rate": Range(0.0, 2.0 * math.pi, "rad/s", "3D: as commands.w",
+                                             open_lo=True),
+    "commands.waypoints.pass_radius/stop_radius": Range(0.0, 10.0, "m", "3D: a waypoint counts "
+                                                        "as passed (the last one as reached) "
+                                                        "within it", open_lo=True),
 }  # fmt: skip
 
 

@@ -48,6 +48,11 @@ def control_summary(m: dict) -> str:
     parts.append(f"min N {m['N_min_share_of_static']:.2f} of static")
     if m["cog_err_rms_mm"] is not None:
         parts.append(f"CoG RMS {m['cog_err_rms_mm']:.3g} mm")
+    if "waypoints" in m:
+        wp = m["waypoints"]
+        closest = ", ".join(f"{d:.0f}" for d in wp["closest_mm"])
+        parts.append(f"waypoints closest {closest} mm, final {wp['final_mm']:.0f} mm, max |q0 - "
+                     f"q0_eq| {wp['pitch_dev_max_deg']:.2f} deg")  # fmt: skip
     for i, w in enumerate(m["ee_windows"]):
         parts.append(f"EE[{i}] {w['frame']} RMS {_fmt(w['err_rms_mm'])} mm from "
                      f"{w['settled']:g} s")  # fmt: skip
