@@ -13,7 +13,8 @@ weighted QP: a strict priority with the CoG task's closed form kept (no solver i
 two small closed-form solves (the CoG task's m1 x m1 inverse by its adjugate, the 3 x 3 by
 Cholesky), and the posture stays the lowest task, the part of q_ddot_1 neither task uses.
 
-The target (:meth:`EETask.set_target`) is a point in the world frame or the vehicle frame. A
+The target (:meth:`EETask.set_target`) is a point in the world frame or the vehicle frame (or a
+:class:`~twmm_wbc.trajectory.Trajectory` of points, read at the time given). A
 world point is brought into the vehicle frame every tick with the frame's motion: its
 velocity relative to the turning frame, -(v, 0, 0) - w x p, and its acceleration with the
 frame's (dv, v w, 0), the Coriolis and centrifugal terms and dw x p.
@@ -26,7 +27,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import TwmmInputError
 from .jit import kernel
+from .trajectory import Trajectory
 from .validation import as_vector, non_negative, one_of, positive_fields
 
 #: Frames a target can be given in.
@@ -259,14 +262,35 @@ class EETask:
         self._kp, self._kv, self._damping = g.kp, g.kv, g.damping
 
     def set_target(self, position, velocity=None, acceleration=None,
-                   frame: str = "world") -> None:  # fmt: skip
+                   frame: str = "world", t: float | None = None) -> None:  # fmt: skip
         """Hold the end effector's origin at ``position`` [m] (with its ``velocity`` [m/s]
-        and ``acceleration`` [m/s^2], None = 0) in the ``frame`` "world" or "vehicle"."""
+        and ``acceleration`` [m/s^2], None = 0) in the ``frame`` "world" or "vehicle".
+
+        Args:
+            position: the point [m], or a 3-vector :class:`~twmm_wbc.trajectory.Trajectory`
+                [m] whose position, velocity and acceleration at ``t`` are the target
+                (``velocity`` and ``acceleration`` then None).
+            velocity, acceleration: the point's rates [m/s, m/s^2] (None = 0).
+            frame: "world" or "vehicle".
+            t: the time [s] at which a trajectory is read (only with a trajectory).
+
+        Raises:
+            TwmmInputError: a bad frame, vector, or a trajectory without ``t`` (or with rates).
+        """
         one_of("frame", frame, FRAMES)
-        t = self._target
-        t[0:3] = as_vector("position", position, 3)
-        t[3:6] = 0.0 if velocity is None else as_vector("velocity", velocity, 3)
-        t[6:9] = 0.0 if acceleration is None else as_vector("acceleration", acceleration, 3)
+        if isinstance(position, Trajectory):
+            if t is None or velocity is not None or acceleration is not None:
+                raise TwmmInputError(
+                    "t: a Trajectory target is read at the time t [s] (set_target(traj, "
+                    "t=...)), and gives its own velocity and acceleration (leave them None)"
+                )
+            position, velocity, acceleration = position.at(t)
+        elif t is not None:
+            raise TwmmInputError("t: only a Trajectory target is read at a time; got a point")
+        tgt = self._target
+        tgt[0:3] = as_vector("position", position, 3)
+        tgt[3:6] = 0.0 if velocity is None else as_vector("velocity", velocity, 3)
+        tgt[6:9] = 0.0 if acceleration is None else as_vector("acceleration", acceleration, 3)
         self.world = frame == "world"
         self.active = True
 
