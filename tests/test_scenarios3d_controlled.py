@@ -18,7 +18,15 @@ from twmm_wbc.sim.scenario import BUILTIN_3D, load_scenario
 from twmm_wbc.sim.scenario3d_control import EEWindow
 
 FAST = ("panda-pick", "exp1-z1", "exp1-panda", "exp1-kinova", "exp1-ur5")
-SLOW = ("turn", "reach-while-driving", "exp2-z1", "exp2-panda", "exp2-kinova", "exp2-ur5")
+SLOW = (
+    "turn",
+    "reach-while-driving",
+    "exp2-z1",
+    "exp2-panda",
+    "exp2-kinova",
+    "exp2-ur5",
+    "waypoints",
+)
 
 
 def _run(tmp_path: Path, name: str) -> tuple[dict, dict, str]:
@@ -115,6 +123,21 @@ def test_reach_while_driving_meets_the_issue_figures(tmp_path, capsys):
     assert np.ptp(cols["x_cog_cmd"]) > 0.05 and np.ptp(cols["z_cog_cmd"]) > 0.05
     pose = info["metrics"]["final_pose"]
     assert abs(pose["x"] - 2.0) < 0.02  # kept its station
+
+
+@pytest.mark.slow
+def test_waypoints_meets_the_issue_figures(tmp_path, capsys):
+    """Issue 22: the z1 drives 4 waypoints with turns both ways, passes each within 0.1 m,
+    stops within 0.05 m of the last, its pitch within 3 deg of equilibrium throughout."""
+    info, cols, _ = _run(tmp_path, "waypoints")
+    wp = info["metrics"]["control"]["waypoints"]
+    # measured: 1.4, 1.2, 4.0, 7.4 mm; final 7.4 mm; 1.63 deg (at the start)
+    assert len(wp["closest_mm"]) == 4 and max(wp["closest_mm"]) < 100.0, wp
+    assert wp["final_mm"] < 50.0, wp
+    assert wp["pitch_dev_max_deg"] < 3.0, wp
+    assert np.any(cols["w_cmd"] > 0.3) and np.any(cols["w_cmd"] < -0.3)  # turned both ways
+    assert abs(cols["v_cmd"][-1]) < 1e-4  # stopped (measured: 2.3e-6 m/s)
+    assert "waypoints closest" in _summary(capsys)
 
 
 def test_an_ee_window_blends_in_and_traces_its_circle():
