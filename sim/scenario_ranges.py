@@ -285,9 +285,9 @@ RANGES: dict[str, Range] = {
     "commands.waypoints.speed": Range(0.0, 2.0, "m/s", "3D: the cruise speed along the "
                                       "waypoints; the balancing bases drive below 1 m/s",
                                       open_lo=True),
-    "commands.waypoints.accel/decel": Range(0.0, 2.0, "m/s^2", "3D: the speed command's rate "
-                                            "limit and the braking planned with: the pitch "
-                                            "leans about atan(a / g), 11 deg at 2 m/s^2",
+    "commands.waypoints.accel/decel": Range(0.0, 2.0, "m/s^2", "3D: the speed command's largest "
+                                            "acceleration and the braking planned with: the "
+                                            "pitch leans about atan(a / g), 11 deg at 2 m/s^2",
                                             open_lo=True),
     "commands.waypoints.jerk": Range(0.0, 10.0, "m/s^3", "3D: how fast the speed command's "
                                      "acceleration may change (the lean's rate)", open_lo=True),

@@ -78,7 +78,10 @@ KEYS_3D = ("initial.y", "initial.psi_deg", "initial.v", "initial.dpsi_deg",
 BASE_3D_CONTROL = "reach-while-driving"
 KEYS_3D_CONTROL = ("commands.w", "commands.x_cog/y_cog/z_cog", "commands.ee[i].ramp",
                    "commands.ee[i].radius", "commands.ee[i].point/center[k] (vehicle)",
-                   "commands.ee[i].point/center[k] (world)")  # fmt: skip
+                   "commands.ee[i].point/center[k] (world)", "commands.waypoints.points[i][k]",
+                   "commands.waypoints.speed", "commands.waypoints.accel/decel",
+                   "commands.waypoints.jerk", "commands.waypoints.max_yaw_rate",
+                   "commands.waypoints.pass_radius/stop_radius")  # fmt: skip
 
 
 def toml_value(v) -> str:
@@ -300,6 +303,20 @@ def boundary_mutation_3d(rng: random.Random, data: dict, key: str) -> None:
     elif key.endswith("(vehicle)"):
         data["commands"]["ee"][0] = {"frame": "vehicle", "stop": 0.03,
                                      "point": [b, 0.0, 0.5][::rng.choice([1, -1])]}  # fmt: skip
+    elif key.startswith("commands.waypoints."):  # the follower instead of v and w
+        for k in ("v", "w"):
+            data["commands"].pop(k, None)
+        wp = {"points": [[0.5, 0.0], [0.5, 0.5]], "speed": 0.3}
+        leaf = key.split(".")[2]
+        if leaf == "points[i][k]":
+            wp["points"][1][rng.randrange(2)] = b
+        elif leaf == "accel/decel":
+            wp.update({"accel": b} if rng.random() < 0.5 else {"accel": 2.0, "decel": b})
+        elif leaf == "pass_radius/stop_radius":
+            wp[rng.choice(["pass_radius", "stop_radius"])] = b
+        else:
+            wp[leaf] = b
+        data["commands"]["waypoints"] = wp
     elif key.endswith("(world)"):
         data["commands"]["ee"][1] = {"frame": "world", "start": 6.6667,
                                      "point": [b, 0.0, 0.7]}  # fmt: skip
