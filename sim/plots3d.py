@@ -9,7 +9,7 @@ error.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -42,12 +42,18 @@ def _has(cols: dict, name: str) -> bool:
     return name in cols and bool(np.isfinite(np.asarray(cols[name], dtype=float)).any())
 
 
-def _path(ax: Axes, cols: dict) -> None:
-    """The axle midpoint's path x-y [m] seen from above, its start and end marked."""
+def _path(ax: Axes, cols: dict, waypoints: Sequence = ()) -> None:
+    """The axle midpoint's path x-y [m] seen from above, its start and end marked, and the
+    ``waypoints`` [[x, y], ...] [m] numbered in their order."""
     x, y = np.asarray(cols["x"]), np.asarray(cols["y"])
     ax.plot(x, y, color="C0", lw=1.5, label="axle midpoint")
     ax.plot(x[:1], y[:1], "o", color="C2", label="start")
     ax.plot(x[-1:], y[-1:], "s", color="C3", label="end")
+    if len(waypoints):
+        wx, wy = np.asarray(waypoints, dtype=float).T
+        ax.plot(wx, wy, "x", color="C1", ms=8, mew=2, label="waypoints")
+        for i, (px, py) in enumerate(zip(wx, wy, strict=True)):
+            ax.annotate(str(i), (px, py), textcoords="offset points", xytext=(4, 4), fontsize=8)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
@@ -131,11 +137,12 @@ def _end_effector(ax: Axes, cols: dict) -> None:
     ax.set_title("end effector")
 
 
-def _panels(cols: dict, mu: float | None) -> list:
+def _panels(cols: dict, mu: float | None, waypoints: Sequence = ()) -> list:
     """The panels a log has something to show in, in reading order, as ``(name, draw,
     over_time)`` with ``draw(ax, cols)``; None for a free place (the three CoG rows start a
     row of their own)."""
-    panels = [("path", _path, False), ("pitch", _pitch, True), ("speed", _speed, True),
+    panels = [("path", lambda ax, c: _path(ax, c, waypoints), False), ("pitch", _pitch, True),
+              ("speed", _speed, True),
               ("yaw rate", _yaw_rate, True),
               ("forces", lambda ax, c: _forces(ax, c, mu), True)]  # fmt: skip
     if _has(cols, "ee_err"):
@@ -147,11 +154,12 @@ def _panels(cols: dict, mu: float | None) -> list:
 
 
 def build_figure3d(cols: dict, mu: float | None = None, title: str = "",
-                   event: dict | None = None) -> Figure:  # fmt: skip
+                   event: dict | None = None, waypoints: Sequence = ()) -> Figure:  # fmt: skip
     """The panels of a 3D run's log (:func:`~.runner3d.log_columns3d`), three to a row, each
     lettered in reading order; a panel with nothing to show is not drawn.
 
-    The axle midpoint's path x-y [m] seen from above (equal axes), its start and end marked;
+    The axle midpoint's path x-y [m] seen from above (equal axes), its start and end marked
+    (and the waypoints, numbered, when given);
     against time [s]: pitch q0 [deg] (with q0_cmd), forward speed v [m/s] (with v_cmd), yaw
     rate dpsi [deg/s] (with w_cmd), the normal forces N_r, N_l [N] with each wheel's traction
     |F| / mu [N] (where a wheel slips: the traction exceeds mu N) when ``mu`` is given, and
@@ -167,12 +175,14 @@ def build_figure3d(cols: dict, mu: float | None = None, title: str = "",
         mu: the friction coefficient [-] (None: no traction lines).
         title: the figure's title (none when empty).
         event: the contact event, ``{"status", "t" [s], "wheel"}``, or None.
+        waypoints: the base's waypoints [[x, y], ...] [m] (a scenario's ``[commands]
+            waypoints``), drawn in the path panel.
 
     Returns:
         The figure (the caller saves and closes it).
     """
     plt = _plt()
-    panels = _panels(cols, mu)
+    panels = _panels(cols, mu, waypoints)
     rows = -(-len(panels) // COLUMNS)
     fig = plt.figure(figsize=(15, 3.7 * rows + 0.5))
     grid = fig.add_gridspec(rows, COLUMNS)
@@ -199,9 +209,9 @@ def build_figure3d(cols: dict, mu: float | None = None, title: str = "",
 
 
 def plot_run3d(cols: dict, path: str | Path, mu: float | None = None, title: str = "",
-               event: dict | None = None) -> Path:  # fmt: skip
+               event: dict | None = None, waypoints: Sequence = ()) -> Path:  # fmt: skip
     """Save :func:`build_figure3d` as a PNG; return its path."""
-    fig = build_figure3d(cols, mu, title, event)
+    fig = build_figure3d(cols, mu, title, event, waypoints)
     path = Path(path)
     fig.savefig(path, dpi=110)
     _plt().close(fig)

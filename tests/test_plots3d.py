@@ -147,3 +147,12 @@ def test_the_end_effector_error_and_the_contact_event(figure, tmp_path):
     named = [ax for ax in timed if "lift-off (left)" in _labels(ax)]
     assert named == [_panel(fig, "normal forces")]
     assert plot_run3d(cols, tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_the_waypoints_are_drawn_in_the_path_panel(figure):
+    points = [[0.2, 0.0], [0.5, 0.1], [0.6, -0.1]]
+    path = _panel(figure(_cols(controlled=True), waypoints=points), "path")
+    marks = {ln.get_label(): ln for ln in path.get_lines()}["waypoints"]
+    np.testing.assert_array_equal(np.column_stack(marks.get_data()), points)
+    assert [t.get_text() for t in path.texts] == ["0", "1", "2"]
+    assert "waypoints" not in _labels(_panel(figure(_cols(controlled=True)), "path"))

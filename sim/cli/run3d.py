@@ -144,8 +144,9 @@ def run_3d(args: argparse.Namespace, sc: Scenario3D) -> int:
     def plot(res, path: Path) -> None:
         from ..plots3d import plot_run3d
 
+        waypoints = sc.control.waypoints if sc.control is not None else ()
         plot_run3d(res.log.columns, path, mu=res.mu, title=f"{sc.name} ({sc.robot})",
-                   event=res.log.event)  # fmt: skip
+                   event=res.log.event, waypoints=waypoints)  # fmt: skip
 
     def html(res, path: Path) -> None:
         from ..viewer3d import record_html3d
