@@ -131,7 +131,7 @@ def test_waypoints_meets_the_issue_figures(tmp_path, capsys):
     stops within 0.05 m of the last, its pitch within 3 deg of equilibrium throughout."""
     info, cols, _ = _run(tmp_path, "waypoints")
     wp = info["metrics"]["control"]["waypoints"]
-    # measured: 1.4, 1.2, 4.0, 7.4 mm; final 7.4 mm; 1.63 deg (at the start)
+    # measured: 0.4, 3.1, 6.8, 7.2 mm; final 7.2 mm; 1.63 deg (at the start)
     assert len(wp["closest_mm"]) == 4 and max(wp["closest_mm"]) < 100.0, wp
     assert wp["final_mm"] < 50.0, wp
     assert wp["pitch_dev_max_deg"] < 3.0, wp

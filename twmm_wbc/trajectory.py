@@ -136,6 +136,8 @@ class Trajectory:
             coef[:, 3] = (m[1:] - m[:-1]) / (6.0 * h)
         self._coef = coef
         self._times = ts.tolist()  # bisect on a list: the per-tick lookup without numpy
+        # a scalar trajectory's coefficients as floats: its at() does no array arithmetic
+        self._rows = [tuple(r) for r in coef[:, :, 0].tolist()] if self.scalar else []
         self._first, self._last = ys[0].copy(), ys[-1].copy()
 
     @property
@@ -148,27 +150,27 @@ class Trajectory:
         """The last sample's time [s]."""
         return self._times[-1]
 
-    def _out(self, p: np.ndarray, v: np.ndarray, a: np.ndarray):
-        if self.scalar:
-            return float(p[0]), float(v[0]), float(a[0])
-        return p, v, a
-
     def at(self, t: float):
         """(value, rate, acceleration) at ``t`` [s]: floats for a scalar trajectory, arrays
         (new ones each call) for a vector one; the end values with zero rates outside the
         samples."""
         times = self._times
-        if t < times[0]:
-            return self._out(self._first.copy(), np.zeros_like(self._first),
-                             np.zeros_like(self._first))  # fmt: skip
-        if t >= times[-1]:
-            return self._out(self._last.copy(), np.zeros_like(self._last),
-                             np.zeros_like(self._last))  # fmt: skip
+        if t < times[0] or t >= times[-1]:
+            end = self._first if t < times[0] else self._last
+            if self.scalar:
+                return float(end[0]), 0.0, 0.0
+            return end.copy(), np.zeros_like(end), np.zeros_like(end)
         i = bisect.bisect_right(times, t) - 1
-        a, b, c, e = self._coef[i]
         u = t - times[i]
-        return self._out(a + u * (b + u * (c + u * e)), b + u * (2.0 * c + 3.0 * u * e),
-                         2.0 * c + 6.0 * u * e)  # fmt: skip
+        if self.scalar:
+            a, b, c, e = self._rows[i]
+            return (
+                a + u * (b + u * (c + u * e)),
+                b + u * (2.0 * c + 3.0 * u * e),
+                2.0 * c + 6.0 * u * e,
+            )
+        a, b, c, e = self._coef[i]
+        return a + u * (b + u * (c + u * e)), b + u * (2.0 * c + 3.0 * u * e), 2.0 * c + 6.0 * u * e
 
     __call__ = at
 

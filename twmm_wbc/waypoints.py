@@ -3,7 +3,7 @@ and yaw-rate commands (v, w) of the velocity mode, each tick, from the measured 
 
 The law is a line of sight to the current waypoint:
 
-- **heading**: w = k_heading * (bearing to the waypoint - heading), wrapped to (-pi, pi] and
+- **heading**: w = k_heading * (bearing to the waypoint - heading), wrapped to [-pi, pi) and
   limited to ``max_yaw_rate``;
 - **speed profile**: the least of ``speed`` and the speed from which the base can still brake
   at ``decel`` to the waypoint's corner speed, sqrt(v_c^2 + 2 decel d) at the distance d; it
@@ -29,6 +29,7 @@ import numpy as np
 
 from .errors import TwmmInputError
 from .validation import non_negative, positive_fields
+from .yaw import wrap_angle
 
 __all__ = ["WaypointFollower", "WaypointGains", "closest_approach"]
 
@@ -101,11 +102,6 @@ def _facing(err: float) -> float:
     return max(0.0, min(1.0, 2.0 * math.cos(err)))
 
 
-def _wrap(angle: float) -> float:
-    """``angle`` [rad] wrapped to (-pi, pi]."""
-    return math.pi - (math.pi - angle) % (2.0 * math.pi)
-
-
 class WaypointFollower:
     """Drive the base through ``points`` and stop on the last one (module docstring).
 
@@ -127,17 +123,21 @@ class WaypointFollower:
         self.corner = self._corner_speeds()
         self.reset()
 
-    def _corner_speeds(self) -> np.ndarray:
-        """The speed [m/s] to pass each waypoint at: ``speed`` cos(turn), 0 at the last."""
+    def _corner_speed(self, before: np.ndarray, i: int) -> float:
+        """The speed [m/s] to pass waypoint ``i`` at, coming from the point ``before`` [m]:
+        ``speed`` cos(turn) (at least ``min_corner`` of it); 0 at the last."""
         g, p = self.gains, self.points
-        out = np.zeros(len(p))
-        for i in range(1, len(p) - 1):
-            a, b = p[i] - p[i - 1], p[i + 1] - p[i]
-            turn = abs(_wrap(math.atan2(b[1], b[0]) - math.atan2(a[1], a[0])))
-            out[i] = g.speed * max(g.min_corner, math.cos(turn))
-        if len(p) > 1:  # the first is the first target: pass it at its own turn's speed
-            out[0] = g.speed * g.min_corner
-        return out
+        if i == len(p) - 1:
+            return 0.0
+        a, b = p[i] - before, p[i + 1] - p[i]
+        turn = abs(wrap_angle(math.atan2(b[1], b[0]) - math.atan2(a[1], a[0])))
+        return g.speed * max(g.min_corner, math.cos(turn))
+
+    def _corner_speeds(self) -> np.ndarray:
+        """Each waypoint's corner speed [m/s]; the first one's is set at the first update,
+        from where the base then is."""
+        p = self.points
+        return np.array([0.0] + [self._corner_speed(p[i - 1], i) for i in range(1, len(p))])
 
     def reset(self, v: float = 0.0, w: float = 0.0) -> None:
         """Start again at the first waypoint, the commands at ``v`` [m/s] and ``w`` [rad/s]
@@ -147,6 +147,7 @@ class WaypointFollower:
         self.a = 0.0
         self.w = float(w)
         self.distance = math.inf
+        self._started = False  # the first waypoint's corner speed is not known yet
         self.done = False  # reached the last waypoint: the commands go to 0 and stay there
 
     def update(self, x: float, y: float, psi: float) -> tuple[float, float]:
@@ -160,6 +161,9 @@ class WaypointFollower:
         """
         g, p = self.gains, self.points
         last = len(p) - 1
+        if not self._started:
+            self.corner[0] = self._corner_speed(np.array([x, y]), 0)
+            self._started = True
         dx, dy = p[self.index, 0] - x, p[self.index, 1] - y
         d = math.hypot(dx, dy)
         while self.index < last and d < g.pass_radius:  # passed: on to the next
@@ -171,7 +175,7 @@ class WaypointFollower:
             self.done = True
         if self.done:
             return self._limited(0.0, 0.0)
-        err = _wrap(math.atan2(dy, dx) - psi) if d > 0.0 else 0.0
+        err = wrap_angle(math.atan2(dy, dx) - psi) if d > 0.0 else 0.0
         v_corner = self.corner[self.index]
         v_des = min(g.speed, math.sqrt(v_corner * v_corner + 2.0 * g.decel * d))
         if self.index == last:
