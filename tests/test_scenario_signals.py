@@ -12,7 +12,7 @@ from twmm_wbc.sim.experiments import run_scenario
 from twmm_wbc.sim.runner3d import run_scenario3d
 from twmm_wbc.sim.scenario import ScenarioError, parse_scenario, parse_signal
 from twmm_wbc.sim.scenario_ranges import RANGES
-from twmm_wbc.sim.sweep.paths import parse_path, set_path
+from twmm_wbc.sim.sweep.spec import expand, parse_spec
 
 TABLE = {"kind": "table", "t": [0.0, 1.0, 2.5, 4.0], "value": [0.0, 0.3, -0.2, 0.1]}
 
@@ -104,15 +104,18 @@ def test_every_3d_command_takes_a_table():
             "arm": [0, 0, {**TABLE, "value": [0, 1e3, 0, 0]}, 0, 0, 0]}})  # fmt: skip
 
 
-def test_a_sweep_sets_a_tables_value_by_key_path():
+def test_a_sweep_sets_a_tables_value_by_key_path(tmp_path):
     """sim/sweep/paths.py addresses list items, so a sweep axis ``commands.w.value[1]`` sets
-    one sample; the scenario is validated again with it."""
-    data = {"robot": "z1", "commands": {"w": dict(TABLE, value=list(TABLE["value"]))}}
-    set_path(data, parse_path("axes[0].path", "commands.w.value[1]"), 0.5, "axes[0].path")
-    assert parse_scenario(data).control.w(1.0)[0] == pytest.approx(0.5)
-    set_path(data, parse_path("axes[0].path", "commands.w.value[1]"), 9.0, "axes[0].path")
-    with pytest.raises(ScenarioError, match=r"scenario\.commands\.w\.value\[1\]: must be in"):
-        parse_scenario(data)
+    one sample of a table; every point is validated as a scenario, naming the sample."""
+    base = tmp_path / "base.toml"
+    base.write_text('robot = "z1"\n[commands]\nw = { kind = "table", t = [0.0, 1.0, 2.0], '
+                    "value = [0.0, 0.3, 0.0] }\n")  # fmt: skip
+    axis = {"path": "commands.w.value[1]", "values": [0.1, 0.5]}
+    spec = parse_spec({"base": "base.toml", "axes": [axis]}, tmp_path)
+    points = list(expand(spec))
+    assert [parse_scenario(p.scenario).control.w(1.0)[0] for p in points] == [0.1, 0.5]
+    with pytest.raises(ScenarioError, match=r"commands\.w\.value\[1\]: must be in \[-6\.283"):
+        parse_spec({"base": "base.toml", "axes": [{**axis, "values": [0.1, 9.0]}]}, tmp_path)
 
 
 def test_a_3d_run_turns_by_a_table_w():
