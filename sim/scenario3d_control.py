@@ -240,11 +240,12 @@ def cog_rows(robot: SpatialRobot, choice: str) -> tuple[int, ...]:
     return SpatialWholeBodyController._task_rows(SimpleNamespace(robot=robot), choice)
 
 
-def _vector(path: str, value, rng_key: str) -> tuple[float, float, float]:
-    if not isinstance(value, list) or len(value) != 3:
-        raise ScenarioError(f"{path}: expected [x, y, z] in metres, got {show(value)}")
+def _vector(path: str, value, rng_key: str, axes: str = "xyz") -> tuple[float, ...]:
+    """A point [m] with one number per letter of ``axes``, each in ``RANGES[rng_key]``."""
+    if not isinstance(value, list) or len(value) != len(axes):
+        raise ScenarioError(f"{path}: expected [{', '.join(axes)}] in metres, got {show(value)}")
     r = RANGES[rng_key]
-    return tuple(r.check(f"{path}[{k}]", v) for k, v in enumerate(value))  # type: ignore
+    return tuple(r.check(f"{path}[{k}]", v) for k, v in enumerate(value))
 
 
 def _parse_window(path: str, spec, duration: float) -> EEWindow:
@@ -296,12 +297,8 @@ def _parse_waypoints(path: str, spec) -> tuple[tuple[tuple[float, float], ...], 
     if not isinstance(pts, list) or not 1 <= len(pts) <= MAX_WAYPOINTS:
         raise ScenarioError(f"{path}.points: expected 1 to {MAX_WAYPOINTS} points "
                             f"[[x, y], ...] in metres, got {show(pts)}")  # fmt: skip
-    rng = RANGES["commands.waypoints.points[i][k]"]
-    points = []
-    for i, pt in enumerate(pts):
-        if not isinstance(pt, list) or len(pt) != 2:
-            raise ScenarioError(f"{path}.points[{i}]: expected [x, y] in metres, got {show(pt)}")
-        points.append(tuple(rng.check(f"{path}.points[{i}][{k}]", v) for k, v in enumerate(pt)))
+    key = "commands.waypoints.points[i][k]"
+    points = [_vector(f"{path}.points[{i}]", pt, key, "xy") for i, pt in enumerate(pts)]
     gains = {"speed": RANGES["commands.waypoints.speed"].check(f"{path}.speed", spec["speed"])}
     for key in ("accel", "decel", "jerk", "max_yaw_rate", "pass_radius", "stop_radius"):
         if key in spec:
