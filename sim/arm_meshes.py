@@ -56,15 +56,12 @@ class _Visual:
 def arm_source(robot: SpatialRobot) -> str | None:
     """The example-robot-data name the robot's arm came from (None: not from there).
 
-    A preset's robot is named after the preset (its ``[arm] source`` says which arm); a robot
-    mounted from an example-robot-data name carries that name.
+    :func:`~twmm_wbc.mount.mount_arm` records it (``robot.arm_source``): a preset's
+    ``[arm] source``, or the name the arm was mounted from.
     """
     import example_robot_data
 
-    from twmm_wbc.mount import load_preset, preset_names
-
-    name = robot.name
-    source = load_preset(name).source if name in preset_names() else name
+    source = getattr(robot, "arm_source", None)
     return source if isinstance(source, str) and source in example_robot_data.ROBOTS else None
 
 

@@ -3,15 +3,16 @@
 One registry for ``twmm model --robot NAME`` and a 3D scenario's ``robot = NAME``: the names
 are ``paper`` (``robot/twmm.urdf`` as a :class:`~twmm_wbc.spatial_model.SpatialRobot`) and
 every preset of :func:`twmm_wbc.mount.preset_names` (an example-robot-data arm on its sized
-base, :func:`twmm_wbc.mount.mount_arm`).
+base, :func:`twmm_wbc.mount.mount_arm`); a user's preset file (``*.toml``) by its path.
 """
 
 from __future__ import annotations
 
 import functools
+from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.mount import mount_arm, preset_names
+from twmm_wbc.mount import is_preset_file, mount_arm, preset_names
 from twmm_wbc.spatial_model import SpatialRobot, load_spatial_robot
 
 #: The name of the paper's robot among the 3D robots.
@@ -23,19 +24,32 @@ def robot_names() -> list[str]:
     return [PAPER, *preset_names()]
 
 
-def check_robot_name(name, where: str) -> str:
-    """``name`` if it names a 3D robot, else an error naming ``where`` and the names.
+def check_robot_name(name, where: str, base: Path | None = None) -> str:
+    """The key of the 3D robot ``name``: a name of :func:`robot_names`, or the absolute path of
+    a preset file (``*.toml``, :func:`twmm_wbc.mount.load_preset`; a relative path is taken
+    from ``base``, else the working directory).
 
     Args:
-        name: the value given; where: the option or key path it came from.
+        name: the value given; where: the option or key path it came from; base: the folder a
+            relative preset path starts from (a scenario file's folder).
 
     Raises:
-        TwmmInputError: not a string, or not one of :func:`robot_names`.
+        TwmmInputError: not a string, not one of :func:`robot_names` nor a preset file (the
+            message lists the names), a preset file that does not exist.
     """
+    if isinstance(name, str) and is_preset_file(name):
+        path = Path(name).expanduser()
+        if not path.is_absolute() and base is not None:
+            path = base / path
+        if not path.is_file():
+            raise TwmmInputError(f"{where}: the preset file {name!r} does not exist ({path})")
+        return str(path.resolve())
     names = robot_names()
     if not isinstance(name, str) or name not in names:
         shown = repr(name) if isinstance(name, str) else f"{name!r} (not a name)"
-        raise TwmmInputError(f"{where}: {shown} is not one of {', '.join(names)}")
+        raise TwmmInputError(
+            f"{where}: {shown} is not one of {', '.join(names)} (or a preset file, *.toml)"
+        )
     return name
 
 
@@ -48,9 +62,11 @@ def load_robot3d(name: str, where: str = "robot") -> SpatialRobot:
     """A fresh copy of the 3D robot ``name`` (the models are built once per process).
 
     Args:
-        name: one of :func:`robot_names`; where: what to call it in an error.
+        name: one of :func:`robot_names`, or a preset file's path; where: what to call it in
+            an error.
 
     Raises:
-        TwmmInputError: an unknown name (the message lists the allowed ones).
+        TwmmInputError: an unknown name (the message lists the allowed ones), a preset file
+            that does not exist or is not valid (naming the key).
     """
     return _load(check_robot_name(name, where)).copy()

@@ -410,7 +410,9 @@ def _parse_disturbances(p: str, dist) -> tuple[Disturbance, ...]:
     return tuple(out)
 
 
-def parse_scenario(data: dict, name: str = "scenario") -> Scenario | Scenario3D:
+def parse_scenario(
+    data: dict, name: str = "scenario", base: Path | None = None
+) -> Scenario | Scenario3D:
     """Validate a scenario given as a (TOML-decoded) dict: every key known, every number in
     its range (:data:`~twmm_wbc.sim.scenario_ranges.RANGES`, relative bounds for the plant's
     robot), the error naming the key path and the value.
@@ -420,7 +422,8 @@ def parse_scenario(data: dict, name: str = "scenario") -> Scenario | Scenario3D:
     :class:`~twmm_wbc.sim.scenario3d.Scenario3D`.
 
     Args:
-        data: the decoded TOML; name: the name when ``data`` has none.
+        data: the decoded TOML; name: the name when ``data`` has none; base: the folder a
+            relative path in it starts from (the file's folder; None: the working directory).
 
     Raises:
         ScenarioError: the first problem found.
@@ -428,7 +431,7 @@ def parse_scenario(data: dict, name: str = "scenario") -> Scenario | Scenario3D:
     if isinstance(data, dict) and "robot" in data:  # a 3D scenario (sim/scenario3d.py)
         from .scenario3d import parse_scenario3d
 
-        return parse_scenario3d(data, name)
+        return parse_scenario3d(data, name, base)
     p = "scenario"
     check_keys(p, data, _TOP)
     if not data:
@@ -533,7 +536,7 @@ def load_scenario(spec: str | Path) -> Scenario | Scenario3D:
     except OSError as exc:
         raise ScenarioError(f"scenario: cannot read {path} ({exc.strerror or exc})") from None
     data = decode_scenario(raw, str(path))
-    return parse_scenario(data, path.stem if "name" in data else name_of_file(path))
+    return parse_scenario(data, path.stem if "name" in data else name_of_file(path), path.parent)
 
 
 def describe(sc: Scenario) -> dict[str, Any]:

@@ -34,6 +34,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -211,22 +212,26 @@ def _parse_plant(p: str, table, lim: Limits) -> dict:
     return plant
 
 
-def parse_scenario3d(data: dict, name: str = "scenario") -> Scenario3D:
+def parse_scenario3d(data: dict, name: str = "scenario", base: Path | None = None) -> Scenario3D:
     """Validate a 3D scenario given as a (TOML-decoded) dict with a ``robot`` key.
 
     Args:
-        data: the decoded TOML; name: the name when ``data`` has none.
+        data: the decoded TOML; name: the name when ``data`` has none; base: the folder a
+            relative preset file (``robot = "my_robot.toml"``) starts from (None: the working
+            directory).
 
     Raises:
         ScenarioError: the first problem found, naming its key path (an unknown robot lists
-            the allowed names).
+            the allowed names; a preset file's error names its key).
     """
     p = "scenario"
     check_keys(p, data, _TOP)
     try:
-        robot_name = check_robot_name(data["robot"], f"{p}.robot")
-    except TwmmInputError as exc:
-        raise ScenarioError(str(exc)) from None
+        robot_name = check_robot_name(data["robot"], f"{p}.robot", base)
+        robot = load_robot3d(robot_name)
+    except TwmmInputError as exc:  # a preset file's own errors name the file and its key
+        message = str(exc)
+        raise ScenarioError(message if message.startswith(p) else f"{p}.robot: {message}") from None
     duration, dt = check_timing(p, data)
     ctrl = data.get("controller", {})
     check_keys(f"{p}.controller", ctrl, _CONTROLLER | CONTROLLER_KEYS)
@@ -236,7 +241,6 @@ def parse_scenario3d(data: dict, name: str = "scenario") -> Scenario3D:
     fall_deg = RANGES["controller.fall_limit_deg"].check(
         f"{p}.controller.fall_limit_deg", ctrl.get("fall_limit_deg", 30.0)
     )
-    robot = load_robot3d(robot_name)
     lim = spatial_limits(robot, fall_deg)
     initial = _parse_initial(p, data.get("initial", {}), lim, robot)
     control = None

@@ -83,3 +83,30 @@ def test_bad_3d_keys_name_their_path(doc, needle):
     with pytest.raises(ScenarioError) as exc:
         parse_scenario(doc)
     assert needle in str(exc.value)
+
+
+def test_a_scenario_names_a_preset_file_from_its_own_folder(tmp_path, monkeypatch):
+    """``robot = "robots/mine.toml"``: a user's preset file, found from the scenario file's
+    folder whatever the working directory; a missing or bad one is refused naming the key."""
+    from twmm_wbc.mount import _presets_dir
+
+    (tmp_path / "robots").mkdir()
+    text = (_presets_dir() / "z1.toml").read_text().replace("body_mass = 8.0", "body_mass = 9.0")
+    (tmp_path / "robots" / "mine.toml").write_text(text)
+    (tmp_path / "sc.toml").write_text('robot = "robots/mine.toml"\nduration = 0.05\n')
+    monkeypatch.chdir("/")
+    sc = load_scenario(tmp_path / "sc.toml")
+    assert sc.robot == str((tmp_path / "robots" / "mine.toml").resolve())
+    from twmm_wbc.mount import mount_arm
+    from twmm_wbc.sim.runner3d import run_scenario3d
+
+    res = run_scenario3d(sc)  # an open-loop run of 50 ms on the user's robot
+    assert res.robot.name == "mine" and res.log.t_end == pytest.approx(0.05) and res.log.status == "ok"
+    assert res.robot.body_mass == pytest.approx(mount_arm("z1").body_mass + 1.0, abs=1e-12)
+    (tmp_path / "gone.toml").write_text('robot = "robots/gone.toml"\nduration = 0.05\n')
+    with pytest.raises(ScenarioError, match=r"scenario\.robot: the preset file 'robots/gone"):
+        load_scenario(tmp_path / "gone.toml")
+    (tmp_path / "robots" / "bad.toml").write_text(text.replace("tip =", "tipp ="))
+    (tmp_path / "bad.toml").write_text('robot = "robots/bad.toml"\nduration = 0.05\n')
+    with pytest.raises(ScenarioError, match=r"scenario\.robot: preset .*unknown key arm\.tipp"):
+        load_scenario(tmp_path / "bad.toml")

@@ -22,7 +22,7 @@ shipped arm by these rules:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
 
@@ -36,8 +36,10 @@ from .tomlcompat import tomllib
 from .validation import as_vector, positive
 
 __all__ = [
+    "PRESET_KEYS",
     "BaseParams",
     "Preset",
+    "is_preset_file",
     "lean_recovery_torque",
     "load_preset",
     "mount_arm",
@@ -91,13 +93,16 @@ class BaseParams:
 
 @dataclass
 class Preset:
-    """A shipped arm-on-base combination (``robot/presets/<name>.toml``).
+    """An arm-on-base combination: a shipped one (``robot/presets/<name>.toml``) or a user's
+    preset file of the same form.
 
     Attributes:
-        name: the preset's name. source: example-robot-data's name of the arm.
+        name: the preset's name (a file's stem). source: example-robot-data's name of the arm,
+            or the path of its URDF (a relative path in a file is taken from the file's folder).
         tip: the end-effector frame. lock: joints locked at zero besides those off the chain.
         continuous_as_revolute: turn continuous joints into revolute ones (:func:`mount_arm`).
         base: the base. mount: the arm base's placement in the body frame.
+        path: the file it was read from.
     """
 
     name: str
@@ -107,6 +112,7 @@ class Preset:
     continuous_as_revolute: bool = False
     base: BaseParams = field(default_factory=BaseParams)
     mount: pin.SE3 = field(default_factory=pin.SE3.Identity)
+    path: Path | None = None
 
 
 def _presets_dir() -> Path:
@@ -125,31 +131,108 @@ def preset_names() -> list[str]:
     return sorted(p.stem for p in _presets_dir().glob("*.toml"))
 
 
-def load_preset(name: str) -> Preset:
-    """The shipped preset ``name`` (:func:`preset_names`).
+#: The keys of a preset file, by table (``[base]`` takes the fields of :class:`BaseParams`).
+PRESET_KEYS = {
+    "arm": ("source", "tip", "lock", "continuous_as_revolute"),
+    "mount": ("xyz", "rpy"),
+    "base": tuple(f.name for f in fields(BaseParams)),
+}
+_REQUIRED = {"arm": ("source", "tip")}
+
+
+def is_preset_file(arm) -> bool:
+    """Whether ``arm`` names a preset file (a path ending in ``.toml``) rather than a name."""
+    return isinstance(arm, (str, Path)) and str(arm).lower().endswith(".toml")
+
+
+def load_preset(name: str | Path) -> Preset:
+    """The shipped preset ``name`` (:func:`preset_names`), or the preset file at that path (a
+    ``.toml`` of the shipped presets' form: ``[arm]`` source and tip, optional lock and
+    continuous_as_revolute; optional ``[mount]`` xyz [m] and rpy [rad]; optional ``[base]``
+    with the fields of :class:`BaseParams`).
 
     Raises:
-        TwmmInputError: no such preset (the message lists them).
+        TwmmInputError: no such preset (the message lists them), a file that cannot be read or
+            is not TOML, an unknown or missing key, a value of the wrong kind (each naming
+            the file and the key).
     """
-    names = preset_names()
-    if name not in names:
-        raise TwmmInputError(f"preset: {name!r} is not one of {', '.join(map(repr, names))}")
-    text = (_presets_dir() / f"{name}.toml").read_text()
-    data = tomllib.loads(text)
+    if is_preset_file(name):
+        path = Path(name)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise TwmmInputError(f"preset: cannot read {str(path)!r} ({exc})") from None
+        where = str(path)
+    else:
+        names = preset_names()
+        if name not in names:
+            raise TwmmInputError(
+                f"preset: {name!r} is not one of {', '.join(map(repr, names))} "
+                "(or give the path of a preset file, *.toml)"
+            )
+        path = _presets_dir() / f"{name}.toml"
+        text, where = path.read_text(), str(name)
+    try:
+        data = tomllib.loads(text)
+    except ValueError as exc:
+        raise TwmmInputError(f"preset {where}: not valid TOML ({exc})") from None
+    _check_preset_keys(where, data)
     arm, mount = data["arm"], data.get("mount", {})
-    xyz = as_vector(f"{name}.mount.xyz", mount.get("xyz", [0.0, 0.0, 0.0]), 3)
-    rpy = as_vector(f"{name}.mount.rpy", mount.get("rpy", [0.0, 0.0, 0.0]), 3)
-    return Preset(
-        name=name,
-        source=arm["source"],
-        tip=arm["tip"],
-        lock=list(arm.get("lock", [])),
-        continuous_as_revolute=bool(arm.get("continuous_as_revolute", False)),
-        base=BaseParams(
+    source = _text(where, "arm.source", arm["source"])
+    if source.lower().endswith(".urdf") and not Path(source).is_absolute():
+        source = str(path.parent / source)  # a URDF next to the preset file
+    lock = arm.get("lock", [])
+    if not isinstance(lock, list) or not all(isinstance(j, str) for j in lock):
+        raise TwmmInputError(f"preset {where}: arm.lock must be a list of joint names")
+    as_revolute = arm.get("continuous_as_revolute", False)
+    if not isinstance(as_revolute, bool):
+        raise TwmmInputError(f"preset {where}: arm.continuous_as_revolute must be true or false")
+    xyz = as_vector(f"{where}: mount.xyz", mount.get("xyz", [0.0, 0.0, 0.0]), 3)
+    rpy = as_vector(f"{where}: mount.rpy", mount.get("rpy", [0.0, 0.0, 0.0]), 3)
+    try:
+        base = BaseParams(
             **{k: (tuple(v) if isinstance(v, list) else v) for k, v in data["base"].items()}
-        ),
+        ) if "base" in data else BaseParams()  # fmt: skip
+    except TwmmInputError as exc:
+        raise TwmmInputError(f"preset {where}: {exc}") from None
+    return Preset(
+        name=path.stem,
+        source=source,
+        tip=_text(where, "arm.tip", arm["tip"]),
+        lock=list(lock),
+        continuous_as_revolute=as_revolute,
+        base=base,
         mount=pin.SE3(pin.rpy.rpyToMatrix(rpy), xyz),
+        path=path,
     )
+
+
+def _check_preset_keys(where: str, data: dict) -> None:
+    """Refuse an unknown table or key, a table that is not one, a missing required key."""
+    for table, value in data.items():
+        if table not in PRESET_KEYS:
+            raise TwmmInputError(
+                f"preset {where}: unknown table [{table}] (allowed: "
+                f"{', '.join(f'[{t}]' for t in PRESET_KEYS)})"
+            )
+        if not isinstance(value, dict):
+            raise TwmmInputError(f"preset {where}: {table} must be a table ([{table}])")
+        unknown = [k for k in value if k not in PRESET_KEYS[table]]
+        if unknown:
+            raise TwmmInputError(
+                f"preset {where}: unknown key {table}.{unknown[0]} (allowed in [{table}]: "
+                f"{', '.join(PRESET_KEYS[table])})"
+            )
+    for table, keys in _REQUIRED.items():
+        for key in keys:
+            if key not in data.get(table, {}):
+                raise TwmmInputError(f"preset {where}: {table}.{key} is missing")
+
+
+def _text(where: str, key: str, value) -> str:
+    if not isinstance(value, str) or not value.strip():
+        raise TwmmInputError(f"preset {where}: {key} must be a non-empty string, got {value!r}")
+    return value
 
 
 def _arm_model(arm) -> tuple[pin.Model, str]:
@@ -258,7 +341,8 @@ def mount_arm(
 
     Args:
         arm: an example-robot-data name, a URDF path, or a fixed-base ``pin.Model``. A shipped
-            preset's name (:func:`preset_names`) fills every argument left None from it.
+            preset's name (:func:`preset_names`) or a preset file's path (``*.toml``,
+            :func:`load_preset`) fills every argument left None from it.
         base: the base (default: the preset's, else :class:`BaseParams()`).
         mount: the arm base's placement in the body frame (origin on the axle; default: the
             preset's, else 0.5 m above the axle).
@@ -273,7 +357,8 @@ def mount_arm(
             continuous joint on it; a moving link with no mass or an inertia that is not
             positive definite (each naming the joint or link).
     """
-    preset = load_preset(arm) if isinstance(arm, str) and arm in preset_names() else None
+    named = isinstance(arm, str) and arm in preset_names()
+    preset = load_preset(arm) if named or is_preset_file(arm) else None
     if preset is not None:
         base = preset.base if base is None else base
         mount = preset.mount if mount is None else mount
@@ -335,7 +420,9 @@ def mount_arm(
         body.addBodyFrame("ee", ids[tip_frame.parentJoint], place, -1)
     spatial, joints = assemble_spatial(body, base.wheel_radius, (RIGHT_WHEEL, LEFT_WHEEL))
     name = preset.name if preset is not None else source
-    return SpatialRobot(spatial, joints, base.wheel_radius, base.tread, name=name)
+    arm_source = preset.source if preset is not None else (arm if isinstance(arm, str) else None)
+    return SpatialRobot(spatial, joints, base.wheel_radius, base.tread, name=name,
+                        arm_source=arm_source)  # fmt: skip
 
 
 def lean_recovery_torque(robot: SpatialRobot, lean_deg: float = 30.0) -> float:

@@ -84,6 +84,8 @@ class SpatialRobot:
         joints: its joint ids.
         R: wheel radius [m]. W: tread [m].
         name: what to call it. ee_frame: the end-effector frame's name (None: none).
+        arm_source: where the arm came from, for :func:`~twmm_wbc.mount.mount_arm`'s robots
+            (an example-robot-data name or a URDF path; None: not mounted).
 
     Attributes:
         model, data: the Pinocchio model (planar root) and its data.
@@ -99,8 +101,10 @@ class SpatialRobot:
     """
 
     def __init__(self, model: pin.Model, joints: SpatialJoints, R: float, W: float,
-                 name: str = "robot", ee_frame: str | None = EE_FRAME):  # fmt: skip
+                 name: str = "robot", ee_frame: str | None = EE_FRAME,
+                 arm_source: str | None = None):  # fmt: skip
         self.name = name
+        self.arm_source = arm_source
         self.model = model
         self.data = model.createData()
         self.joints = joints

@@ -39,8 +39,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--robot",
         metavar="NAME",
-        help="the 3D robot instead: paper | z1 | kinova | panda | ur5 (the shipped presets); "
-        "--posture then defaults to zeros",
+        help="the 3D robot instead: paper | z1 | kinova | panda | ur5 (the shipped presets), "
+        "or the path of a preset file of your own (*.toml); --posture then defaults to zeros",
     )
     p.add_argument("--json", action="store_true", help="print the result as JSON")
 

@@ -62,7 +62,7 @@ def spatial_model_report(name: str, posture_deg: Sequence[float] | None = None) 
     """Everything ``twmm model --robot NAME`` prints, as a JSON-ready dict.
 
     Args:
-        name: a 3D robot's name (``paper`` or a preset).
+        name: a 3D robot's name (``paper`` or a preset), or a preset file's path.
         posture_deg: arm angles [deg], one per arm joint (None: the zero posture).
 
     Returns:
