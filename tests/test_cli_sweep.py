@@ -150,21 +150,24 @@ def test_ctrl_c_keeps_the_finished_rows_or_leaves_nothing(tmp_path, capsys, monk
     to resume; with none, the new folder is removed."""
     from contextlib import nullcontext
 
-    from twmm_wbc.sim.sweep import execute, table
+    from twmm_wbc.sim.sweep import session, table
     from twmm_wbc.sim.sweep.run_point import run_point
 
     class FakeCluster(nullcontext):
         client = None
         dashboard = None
 
+        def __enter__(self):
+            return self
+
     def interrupted(client, points, on_row, name, progress=None):
         for p in list(points)[:before]:
             on_row(run_point(p, name))
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(execute, "connect", lambda *a, **k: FakeCluster())
-    monkeypatch.setattr(execute, "warm_up_workers", lambda client: {})
-    monkeypatch.setattr(execute, "run_points", interrupted)
+    monkeypatch.setattr(session, "connect", lambda *a, **k: FakeCluster())
+    monkeypatch.setattr(session, "warm_up_workers", lambda client: {})
+    monkeypatch.setattr(session, "run_points", interrupted)
     spec = ci_spec(tmp_path, samples=2, duration=0.3)
     out = tmp_path / "out"
     assert main(["sweep", str(spec), "--out", str(out)]) == 130

@@ -119,7 +119,8 @@ def test_parts_resume_and_consolidate(cluster, tmp_path):
     run_points(cluster.client, [p for p in points if p.index not in done], writer.add, "t",
                progress=None)  # fmt: skip
     writer.flush()
-    merged = table.consolidate(tmp_path, sch)
+    merged, duplicates = table.consolidate(tmp_path, sch)
+    assert duplicates == []
     assert not (tmp_path / "parts").exists()
     assert merged.column("point").to_pylist() == list(range(6))
     assert table.read_rows(tmp_path).column("point").to_pylist() == list(range(6))

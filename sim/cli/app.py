@@ -147,10 +147,15 @@ def _main(argv: list[str]) -> int:
         msg = " ".join(str(exc).split())  # one line
         print(f"{PROG}: error: {msg}", file=sys.stderr)
         return 2
-    except Stopped as exc:  # the command has removed what it had begun to write
-        name = signal.Signals(exc.signum).name
-        print(f"{PROG}: stopped by {name}; nothing was written", file=sys.stderr)
-        return 128 + exc.signum
-    except KeyboardInterrupt:  # Ctrl-C: likewise
-        print(f"{PROG}: interrupted; nothing was written", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:  # Ctrl-C, or Stopped: the command has removed what it
+        return _interrupted(exc)  # had begun to write (or its detail() says what it kept)
+
+
+def _interrupted(exc: KeyboardInterrupt) -> int:
+    """Say on one line that Ctrl-C (or SIGTERM / SIGHUP: a ``signum`` attribute) ended the
+    command, and what it left (an exception's ``detail()``; else nothing); the exit status."""
+    signum = getattr(exc, "signum", None)
+    what = "interrupted" if signum is None else f"stopped by {signal.Signals(signum).name}"
+    detail = exc.detail() if callable(getattr(exc, "detail", None)) else "nothing was written"
+    print(f"{PROG}: {what}; {detail}", file=sys.stderr)
+    return 130 if signum is None else 128 + signum

@@ -6,17 +6,17 @@ its base scenario, to check a ``--resume`` against), ``rows.parquet`` (one row p
 ``worst/point-N.toml``. The spec is validated, every point of it, before anything starts: bad
 input exits 2 naming the key path and leaves nothing behind. While the sweep runs the finished
 rows are written as Parquet parts (``parts/``); an interrupted sweep keeps them and
-``--resume`` runs only the missing points. Guide: docs/sweeps.md.
+``--resume`` runs only the missing points. The folder is locked while a sweep runs in it
+(``sweep.lock``): a second sweep on it exits 2 at once. The sweep itself is
+:func:`twmm_wbc.sim.sweep.session.run_sweep`; this module reads the options and says what came
+of it. Guide: docs/sweeps.md.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib.util
-import json
-import shutil
+import re
 import sys
-import time
 from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
@@ -24,6 +24,8 @@ from twmm_wbc.errors import TwmmInputError
 from .common import check_out, default_out
 
 INSTALL_HINT = "pip install 'twmm-wbc[sweep]'"
+#: what --dashboard-host takes: a host name, an IPv4 or an IPv6 address
+_HOST = re.compile(r"[A-Za-z0-9_.:%-]+")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -36,6 +38,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--workers", metavar="N", type=int, default=None,
                    help="LocalCluster worker processes (default 2)")  # fmt: skip
+    p.add_argument("--dashboard-host", metavar="HOST", default=None,
+                   help="the interface the LocalCluster's Dask dashboard listens on (default "
+                        "127.0.0.1, this machine only; 0.0.0.0: every interface)")  # fmt: skip
     p.add_argument("--out", metavar="DIR", help="output folder (default sweeps/<name>-<timestamp>)")
     p.add_argument(
         "--resume",
@@ -58,20 +63,26 @@ def _need_dependencies() -> None:
         )
 
 
-def _record(spec) -> dict:
-    return {"spec": spec.source, "base": spec.base, "size": spec.size}
+def _cluster_options(args: argparse.Namespace) -> tuple[int, str | None]:
+    """The LocalCluster's workers and dashboard host, checked against --scheduler.
 
-
-def _check_resume(out: Path, spec) -> None:
-    record = out / "sweep.json"
-    if not record.is_file():
-        raise TwmmInputError(f"--resume: {out} holds no sweep (no sweep.json); give its --out")
-    old = json.loads(record.read_text())
-    if old != json.loads(json.dumps(_record(spec))):
-        raise TwmmInputError(
-            f"--resume: the sweep in {out} was run from another spec or base scenario; "
-            "give the same spec, or a new --out"
-        )
+    Raises:
+        TwmmInputError: --workers or --dashboard-host with --scheduler, a number of workers
+            out of range, a host that is not a host name or address.
+    """
+    for given, option in ((args.workers, "--workers"), (args.dashboard_host, "--dashboard-host")):
+        if args.scheduler is not None and given is not None:
+            raise TwmmInputError(f"{option}: a scheduler's workers and dashboard are started "
+                                 f"with Dask's commands; give {option} or --scheduler, not "
+                                 "both")  # fmt: skip
+    workers = 2 if args.workers is None else args.workers
+    if not 1 <= workers <= 256:
+        raise TwmmInputError(f"--workers: expected 1 to 256 worker processes, got {workers}")
+    host = args.dashboard_host
+    if host is not None and not _HOST.fullmatch(host):
+        raise TwmmInputError(f"--dashboard-host: {host!r} is not a host name or IP address "
+                             "(e.g. 127.0.0.1, 0.0.0.0, ::1)")  # fmt: skip
+    return workers, host
 
 
 def run(args: argparse.Namespace) -> int:
@@ -79,91 +90,47 @@ def run(args: argparse.Namespace) -> int:
 
     Raises:
         TwmmInputError: missing packages, a bad spec or option, an existing --out without
-            --resume, an unreachable scheduler, a write error.
+            --resume, an --out in use by another sweep, an unreachable scheduler, a write
+            error.
+        KeyboardInterrupt: Ctrl-C or a stop signal, as a
+            :class:`~twmm_wbc.sim.sweep.session.SweepInterrupted` whose ``detail()`` says
+            what was kept and how to continue (:func:`~.app.main` prints it, exit 130).
     """
     _need_dependencies()
-    from ..sweep.spec import expand, load_spec
+    from ..sweep.execute import LOCALHOST
+    from ..sweep.lock import check_free
+    from ..sweep.session import SweepInterrupted, run_sweep
+    from ..sweep.spec import load_spec
 
     spec = load_spec(args.spec)
-    if args.scheduler is not None and args.workers is not None:
-        raise TwmmInputError("--workers: a scheduler's workers are started with dask-worker; "
-                             "give --workers or --scheduler, not both")  # fmt: skip
-    workers = 2 if args.workers is None else args.workers
-    if not 1 <= workers <= 256:
-        raise TwmmInputError(f"--workers: expected 1 to 256 worker processes, got {workers}")
+    workers, host = _cluster_options(args)
     if args.resume and not args.out:
         raise TwmmInputError("--resume: give the --out folder of the sweep to continue")
     out = Path(args.out) if args.out else Path("sweeps") / default_out(spec.name).name
-    if args.resume:
-        _check_resume(out, spec)
-    else:
+    if not args.resume:
+        if out.is_dir():
+            check_free(out)  # "in use by another sweep" says more than "exists"
         check_out(out)
-    from ..sweep import table
-    from ..sweep.execute import connect, run_points, warm_up_workers
-
-    sch = table.schema(spec)
-    done = table.done_points(out) if args.resume else set()
-    todo = [p for p in expand(spec) if p.index not in done]
     try:
-        cluster = connect(args.scheduler, workers)
-    except OSError as exc:
-        raise TwmmInputError(f"--scheduler: cannot reach {args.scheduler}: {exc}") from None
-    created = not args.resume
-    t0 = time.perf_counter()
-    writer = None
-    with cluster:
-        dash = cluster.dashboard
-        if dash is not None and importlib.util.find_spec("bokeh") is None:
-            dash += " (its pages need bokeh>=3.1: pip install bokeh)"
-        print(f"dask dashboard: {dash or 'not served'}", file=sys.stderr)
-        try:
-            if created:
-                out.mkdir(parents=True)
-                (out / "sweep.json").write_text(json.dumps(_record(spec), indent=1) + "\n")
-            writer = table.RowWriter(out, sch)
-            print(f"{spec.name}: {len(todo)} of {spec.size} points to run "
-                  f"({len(done)} done) -> {out}", file=sys.stderr)  # fmt: skip
-            if todo:
-                warm_up_workers(cluster.client)
-            run_points(cluster.client, todo, writer.add, spec.name)
-            writer.flush()
-        except KeyboardInterrupt as exc:
-            return _interrupted(exc, out, writer, created, spec, args)
-        except OSError as exc:
-            raise TwmmInputError(f"--out: cannot write {exc.filename or out}: "
-                                 f"{exc.strerror or exc}") from None  # fmt: skip
-    rows = table.consolidate(out, sch)
-    wall = time.perf_counter() - t0
-    line = f"{spec.name}: {rows.num_rows} points"
-    if not args.no_report:
-        from ..sweep.report import write_report
-
-        info = write_report(spec, rows, out, wall_time=wall)
+        result = run_sweep(spec, out, resume=args.resume, scheduler=args.scheduler,
+                           workers=workers, dashboard_host=host or LOCALHOST,
+                           report=not args.no_report)  # fmt: skip
+    except SweepInterrupted as exc:
+        exc.resume_command = f"twmm sweep {args.spec} --out {out} --resume"
+        raise
+    if result.duplicates:
+        shown = ", ".join(map(str, result.duplicates[:10]))
+        more = ", ..." if len(result.duplicates) > 10 else ""
+        print(f"{spec.name}: {len(result.duplicates)} points had more than one row ({shown}"
+              f"{more}); the first written of each is kept", file=sys.stderr)  # fmt: skip
+    line = f"{spec.name}: {result.rows.num_rows} points"
+    info = result.report
+    if info is not None:
         counts = ", ".join(f"{k} {v}" for k, v in sorted(info["counts"].items()))
         if spec.search is None:
             line += f" ({counts}); survival {info['survival']:.3f}"
         else:
             found = ", ".join(f"{k} {v}" for k, v in sorted(info["search_outcomes"].items()))
             line += f" ({counts}); search limits: {found or 'none'}"
-    print(f"{line}; {wall:.1f} s -> {out}")
+    print(f"{line}; {result.wall_time:.1f} s -> {out}")
     return 0
-
-
-def _interrupted(exc: KeyboardInterrupt, out: Path, writer, created: bool, spec, args) -> int:
-    """Ctrl-C / SIGTERM: keep the finished rows (or remove a new folder with none)."""
-    kept = 0
-    if writer is not None:
-        try:
-            writer.flush()
-        except OSError:
-            pass
-        kept = writer.written
-    signum = getattr(exc, "signum", None)
-    what = "interrupted" if signum is None else "stopped"
-    if created and kept == 0:
-        shutil.rmtree(out, ignore_errors=True)
-        print(f"twmm: {what}; nothing was written", file=sys.stderr)
-    else:
-        print(f"twmm: {what}; {kept} more rows kept in {out}; continue with: twmm sweep "
-              f"{args.spec} --out {out} --resume", file=sys.stderr)  # fmt: skip
-    return 130 if signum is None else 128 + signum

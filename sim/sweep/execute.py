@@ -7,13 +7,22 @@ its kernels once per worker, not in a timed point. Rows arrive in the order poin
 loses only its running tasks: Dask reschedules them on another worker, and a row is written
 only when its point finished, so each point gives exactly one row. A task Dask gives up on
 (``KilledWorker`` after repeated worker deaths) is an ``error`` row like any other failure.
+
+A LocalCluster listens on 127.0.0.1 only: its scheduler, nannies and workers, and the
+dashboard unless another host is asked for. Its worker processes ignore SIGINT (a preload,
+:func:`dask_setup`): Ctrl-C in a terminal reaches the whole process group, and only the
+process that runs the sweep is to act on it (it closes the cluster, quietly, see
+:meth:`Cluster.__exit__`).
 """
 
 from __future__ import annotations
 
+import contextlib
+import logging
+import signal
 import sys
 import uuid
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from typing import Any, TextIO
 
@@ -34,6 +43,46 @@ WORKER_CONFIG = {
     "distributed.worker.memory.monitor-interval": "1s",
     "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
 }
+#: Dask settings of the LocalCluster's workers only: the preload that makes them ignore SIGINT
+#: (:func:`dask_setup`; a worker the nanny restarts runs it too).
+LOCAL_WORKER_CONFIG = {"distributed.worker.preload": [__name__]}
+#: Where a LocalCluster's scheduler, nannies and workers listen, and its dashboard by default.
+LOCALHOST = "127.0.0.1"
+
+
+def dask_setup(worker) -> None:
+    """The preload of a LocalCluster's worker: ignore SIGINT (Ctrl-C).
+
+    Dask runs it in the worker process's main thread as the worker starts. Ctrl-C in a
+    terminal signals the whole process group; the process that runs the sweep stops the
+    workers, which otherwise would each print a KeyboardInterrupt traceback.
+
+    Args:
+        worker: the :class:`distributed.Worker` (unused).
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def bokeh_dashboard() -> bool:
+    """Whether this process's Dask can serve the dashboard's pages (bokeh is installed, in a
+    version Dask takes)."""
+    try:
+        import distributed.dashboard.scheduler  # noqa: F401  (imports bokeh, checks its version)
+    except ImportError:
+        return False
+    return True
+
+
+@contextlib.contextmanager
+def _quiet_logs() -> Iterator[None]:
+    """While inside, Dask's loggers in this process (scheduler, nannies) say nothing."""
+    log = logging.getLogger("distributed")
+    level = log.level
+    log.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        log.setLevel(level)
 
 
 @dataclass
@@ -48,42 +97,75 @@ class Cluster:
 
     @property
     def dashboard(self) -> str | None:
-        """The Dask dashboard's address, or None when the scheduler serves none (bokeh is not
-        installed)."""
+        """The Dask dashboard's address: for a LocalCluster the address its HTTP server is
+        bound to (None when bokeh is missing: its pages would not be served); for an outside
+        scheduler the link Dask gives (None when it serves no dashboard)."""
+        from distributed.utils import format_dashboard_link
+
+        if self.local is not None:
+            server = self.local.scheduler.http_server
+            if not bokeh_dashboard():
+                return None
+            host = server.address
+            return format_dashboard_link(f"[{host}]" if ":" in host else host, server.port)
         try:
             services = self.client.scheduler_info().get("services", {})
         except Exception:  # an address is a courtesy, not a result
             return None
         return self.client.dashboard_link if "dashboard" in services else None
 
-    def close(self) -> None:
-        """Close the client and the LocalCluster."""
-        self.client.close()
-        if self.local is not None:
-            self.local.close()
+    def close(self, quiet: bool = False) -> None:
+        """Close the client and the LocalCluster.
+
+        Args:
+            quiet: say nothing while closing (after Ctrl-C: the nannies would log the workers'
+                running tasks being cut off).
+        """
+        with _quiet_logs() if quiet else contextlib.nullcontext():
+            self.client.close()
+            if self.local is not None:
+                self.local.close()
 
     def __enter__(self) -> Cluster:
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self.close(quiet=exc_type is not None and issubclass(exc_type, KeyboardInterrupt))
 
 
-def connect(scheduler: str | None = None, workers: int = 2, timeout: float = 30.0) -> Cluster:
+def connect(scheduler: str | None = None, workers: int = 2, timeout: float = 30.0,
+            dashboard_host: str = LOCALHOST) -> Cluster:  # fmt: skip
     """A client of the scheduler at ``scheduler``, or of a new LocalCluster of ``workers``
-    processes with one thread each and :data:`WORKER_CONFIG`.
+    processes with one thread each, :data:`WORKER_CONFIG` and :data:`LOCAL_WORKER_CONFIG`.
+
+    Args:
+        scheduler: an outside scheduler's address (None: a LocalCluster).
+        workers: the LocalCluster's worker processes.
+        timeout: how long to try to reach ``scheduler`` [s].
+        dashboard_host: the interface the LocalCluster's dashboard listens on (its scheduler
+            and workers listen on :data:`LOCALHOST` whatever it is), on a free port.
 
     Raises:
-        OSError: the scheduler cannot be reached within ``timeout`` [s].
+        OSError: the scheduler cannot be reached within ``timeout`` [s], or the dashboard
+            cannot listen on ``dashboard_host``.
     """
     import dask
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
         return Cluster(Client(scheduler, timeout=timeout))
-    with dask.config.set(WORKER_CONFIG):
-        local = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                             dashboard_address=":0", silence_logs=40)  # fmt: skip
+    with dask.config.set({**WORKER_CONFIG, **LOCAL_WORKER_CONFIG}):
+        try:
+            local = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                 host=LOCALHOST, dashboard_address=[(dashboard_host, 0)],
+                                 silence_logs=40)  # fmt: skip
+        except OSError:
+            raise
+        except Exception as exc:  # Dask wraps a failed listen in "Cluster failed to start"
+            cause = exc.__cause__ or exc.__context__
+            if isinstance(cause, OSError):
+                raise cause from None
+            raise
     try:
         return Cluster(Client(local), local)
     except BaseException:

@@ -1,10 +1,13 @@
 """The rows of a sweep in Parquet: streamed as parts while it runs, one file at the end.
 
 While the sweep runs, finished rows are written in small Parquet files ``parts/part-NNNNN.parquet``
-(each written to a hidden name and renamed, so a part is whole or absent; an interrupted or
-killed sweep keeps every part written). :func:`consolidate` merges the parts and any earlier
-``rows.parquet`` into ``rows.parquet``, sorted by point, and removes the parts. ``--resume``
-reads the point numbers of both (:func:`done_points`) and runs only the others.
+(each written to a hidden name of its own and then linked to its part name, which is never
+taken twice: a part is whole or absent and never replaces another; an interrupted or killed
+sweep keeps every part written). :func:`consolidate` merges the parts and any earlier
+``rows.parquet`` into ``rows.parquet``, one row per point (a point with more than one row keeps
+the first written, :func:`first_rows`), sorted by point, and removes the parts. ``--resume``
+reads the point numbers of both (:func:`done_points`) and runs only the others. One sweep at a
+time writes into a folder (:mod:`.lock`).
 
 The schema is fixed per spec (:func:`schema`): point, seed, the parameter columns, the run
 columns and metrics, the search columns of a search, the timing columns.
@@ -17,9 +20,11 @@ import json
 import math
 import os
 import time
+import uuid
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -83,19 +88,50 @@ def to_table(rows: list[dict], sch: pa.Schema) -> pa.Table:
     return pa.table(cols, schema=sch)
 
 
-def _write_atomic(table: pa.Table, path: Path) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
+def _staged(table: pa.Table, path: Path) -> Path:
+    """``table`` written to a hidden file of its own next to ``path``; its path."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}-{uuid.uuid4().hex[:8]}.tmp")
     try:
         pq.write_table(table, tmp)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+        raise
+    return tmp
+
+
+def _write_atomic(table: pa.Table, path: Path) -> None:
+    """Write ``table`` to ``path``, replacing it whole (never half-written)."""
+    tmp = _staged(table, path)
+    try:
         os.replace(tmp, path)
     finally:
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
 
 
+def _write_new(table: pa.Table, path: Path) -> bool:
+    """Write ``table`` to ``path`` whole if no file has that name; False (nothing written)
+    if one has."""
+    tmp = _staged(table, path)
+    try:
+        os.link(tmp, path)  # fails if the name is taken, unlike a rename
+    except FileExistsError:
+        return False
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+    return True
+
+
+def _part_number(path: Path) -> int:
+    return int(path.stem.split("-")[1])
+
+
 class RowWriter:
     """Collects rows and writes them as parts (every ``every_rows`` rows or ``every_s``
-    seconds, and on :meth:`flush`).
+    seconds, and on :meth:`flush`). A part takes the next free number: a part number another
+    writer has taken meanwhile is skipped, never written over.
 
     Args:
         folder: the sweep's output folder; sch: :func:`schema`; every_rows, every_s: how
@@ -110,8 +146,7 @@ class RowWriter:
         self.buffer: list[dict] = []
         self.written = 0
         self._last = time.monotonic()
-        self._next = 1 + max((int(p.stem.split("-")[1]) for p in self.parts.glob("part-*.parquet")),
-                             default=-1)  # fmt: skip
+        self._next = 1 + max(map(_part_number, self.parts.glob("part-*.parquet")), default=-1)
 
     def add(self, row: dict) -> None:
         """Buffer a row; write a part if it is time."""
@@ -124,32 +159,55 @@ class RowWriter:
         self._last = time.monotonic()
         if not self.buffer:
             return
-        path = self.parts / f"part-{self._next:05d}.parquet"
-        _write_atomic(to_table(self.buffer, self.schema), path)
+        part = to_table(self.buffer, self.schema)
+        while not _write_new(part, self.parts / f"part-{self._next:05d}.parquet"):
+            self._next += 1
         self._next += 1
         self.written += len(self.buffer)
         self.buffer = []
 
 
 def _files(folder: Path) -> list[Path]:
+    """rows.parquet, then the parts in the order they were written."""
     folder = Path(folder)
-    files = sorted((folder / PARTS).glob("part-*.parquet")) if (folder / PARTS).is_dir() else []
+    parts = (folder / PARTS).glob("part-*.parquet") if (folder / PARTS).is_dir() else []
+    files = sorted(parts, key=_part_number)
     return ([folder / ROWS] if (folder / ROWS).is_file() else []) + files
 
 
+def first_rows(table: pa.Table) -> tuple[pa.Table, list[int]]:
+    """One row per point, sorted by point: of a point's rows the first in ``table``'s order
+    (the first written, in the order of :func:`_files`) is kept.
+
+    Args:
+        table: rows in the order they were written.
+
+    Returns:
+        The rows kept, and the points that had more than one row (sorted).
+    """
+    points = table.column("point").to_numpy(zero_copy_only=False)
+    unique, first, counts = np.unique(points, return_index=True, return_counts=True)
+    return table.take(first), [int(p) for p in unique[counts > 1]]
+
+
 def read_rows(folder: Path, sch: pa.Schema | None = None) -> pa.Table:
-    """Every row written so far (rows.parquet and the parts), sorted by point.
+    """Every point's row written so far (rows.parquet and the parts; one row per point, see
+    :func:`first_rows`), sorted by point.
 
     Args:
         folder: the sweep's output folder; sch: cast to this schema (None: the files').
     """
+    return _merged(folder, sch)[0]
+
+
+def _merged(folder: Path, sch: pa.Schema | None) -> tuple[pa.Table, list[int]]:
+    """:func:`first_rows` of every file of ``folder``."""
     tables = [pq.read_table(f) for f in _files(folder)]
     if not tables:
         if sch is None:
             raise FileNotFoundError(f"no rows in {folder}")
-        return sch.empty_table()
-    table = pa.concat_tables([t.cast(sch) if sch is not None else t for t in tables])
-    return table.sort_by("point")
+        return sch.empty_table(), []
+    return first_rows(pa.concat_tables([t.cast(sch) if sch is not None else t for t in tables]))
 
 
 def done_points(folder: Path) -> set[int]:
@@ -160,15 +218,20 @@ def done_points(folder: Path) -> set[int]:
     return out
 
 
-def consolidate(folder: Path, sch: pa.Schema) -> pa.Table:
-    """Merge rows.parquet and the parts into rows.parquet (sorted by point); remove the
-    parts. Returns the merged table."""
+def consolidate(folder: Path, sch: pa.Schema) -> tuple[pa.Table, list[int]]:
+    """Merge rows.parquet and the parts into rows.parquet, one row per point (a point's first
+    row written; :func:`first_rows`), sorted by point; remove the parts.
+
+    Returns:
+        The merged table, and the points that had more than one row (their later rows are
+        not kept).
+    """
     folder = Path(folder)
-    table = read_rows(folder, sch)
+    table, dups = _merged(folder, sch)
     _write_atomic(table, folder / ROWS)
     for f in _files(folder)[1:] if (folder / ROWS).is_file() else []:
         if f.name != ROWS:
             f.unlink()
     with contextlib.suppress(OSError):
         (folder / PARTS).rmdir()
-    return table
+    return table, dups
