@@ -1,12 +1,19 @@
 """``twmm sweep`` end to end (issue 15): the CI-size model-errors study on a 2-worker
 LocalCluster, its report, a worst case replayed by ``twmm run``, --resume, input errors (exit
-2, nothing left behind), missing packages; the full 501-point study slow-marked."""
+2, nothing left behind), missing packages; a second sweep on a folder in use refused, Ctrl-C
+(SIGINT to the process group, as a terminal sends it) with one line (issue 24); the full
+501-point study slow-marked."""
 
 from __future__ import annotations
 
 import json
 import math
+import os
+import signal
+import subprocess
 import sys
+import threading
+import time
 from pathlib import Path
 
 import pyarrow.parquet as pq
@@ -178,3 +185,54 @@ def test_ctrl_c_keeps_the_finished_rows_or_leaves_nothing(tmp_path, capsys, monk
         assert (out / "sweep.json").is_file() and not (out / "rows.parquet").exists()
     else:
         assert "nothing was written" in err and not out.exists()
+
+
+def _stderr_lines(proc: subprocess.Popen) -> list[str]:
+    """The lines ``proc`` writes on stderr, as they come (read by a thread)."""
+    lines: list[str] = []
+
+    def read():
+        for line in proc.stderr:
+            lines.append(line.rstrip("\n"))
+
+    threading.Thread(target=read, daemon=True).start()
+    return lines
+
+
+def test_a_second_sweep_on_a_folder_in_use_is_refused_and_ctrl_c_says_one_line(tmp_path, capsys):
+    spec = tmp_path / "long.toml"  # point 0 is short, the others run long
+    spec.write_text('name = "long"\nbase = "exp1"\n[[axes]]\npath = "duration"\n'
+                    "values = [0.3, 40.0, 40.0, 40.0]\n")  # fmt: skip
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "twmm_wbc.sim.cli", "sweep", str(spec), "--out",
+                             str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)  # fmt: skip
+    try:
+        err = _stderr_lines(proc)
+        deadline = time.monotonic() + 300
+        while not any("points to run" in line for line in err) and proc.poll() is None:
+            assert time.monotonic() < deadline, err
+            time.sleep(0.2)
+        assert proc.poll() is None, err
+        for argv in (["--resume"], []):  # a resume, and a new sweep into the same folder
+            assert main(["sweep", str(spec), "--out", str(out), *argv]) == 2
+            assert error_line(capsys) == (f"twmm: error: --out: {out} is in use by another "
+                                          f"sweep (pid {proc.pid})")  # fmt: skip
+        time.sleep(3.0)  # the workers are in their warm-up or a point
+        os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C: the whole process group
+        assert proc.wait(120) == 130
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(30)
+    time.sleep(0.2)  # the reader thread takes the last lines
+    assert proc.stdout.read() == ""
+    proc.stdout.close()
+    assert err[0].startswith("dask dashboard: http://127.0.0.1:"), err
+    assert err[1] == f"long: 4 of 4 points to run (0 done) -> {out}", err
+    assert len(err) == 3, "\n".join(err)  # the one line, no worker's traceback
+    kept = err[2].removeprefix("twmm: interrupted; ")
+    assert kept == "nothing was written" or kept.endswith(
+        f"rows kept in {out}; continue with: twmm sweep {spec} --out {out} --resume"
+    ), err[2]
+    assert out.exists() == (kept != "nothing was written")

@@ -1,12 +1,15 @@
 """Sweeps on Dask (sim/sweep/execute.py, run_point.py, table.py): error rows, determinism
-with 1 and 2 workers, a worker killed mid-sweep, Parquet parts and resume. Short runs (1-2 s
-simulated) on LocalClusters of worker processes."""
+with 1 and 2 workers, a worker killed mid-sweep, Parquet parts and resume, the LocalCluster's
+listening sockets (127.0.0.1 only) and its dashboard, Ctrl-C in a row's callback. Short runs
+(1-2 s simulated) on LocalClusters of worker processes."""
 
 from __future__ import annotations
 
 import os
 import signal
+import urllib.request
 
+import psutil
 import pyarrow as pa
 import pytest
 
@@ -125,3 +128,60 @@ def test_parts_resume_and_consolidate(cluster, tmp_path):
     assert merged.column("point").to_pylist() == list(range(6))
     assert table.read_rows(tmp_path).column("point").to_pylist() == list(range(6))
     assert without_timing(merged) == without_timing(run_all(cluster.client, spec))
+
+
+def listening(pids) -> set[tuple[str, int]]:
+    """(address, port) of every TCP socket the processes ``pids`` listen on."""
+    out = set()
+    for pid in pids:
+        for c in psutil.Process(pid).net_connections(kind="inet"):
+            if c.status == psutil.CONN_LISTEN:
+                out.add((c.laddr.ip, c.laddr.port))
+    return out
+
+
+def port(address: str) -> int:
+    return int(address.rsplit(":", 1)[1])
+
+
+def test_the_local_cluster_listens_on_127_0_0_1_only_and_serves_its_dashboard(cluster):
+    local, client = cluster.local, cluster.client
+    workers = client.run(os.getpid)  # worker address -> the worker process's pid
+    ours = {port(local.scheduler.address), local.scheduler.http_server.port}
+    ours |= {port(n.address) for n in local.workers.values()}  # the nannies
+    ours |= {port(a) for a in workers}
+    here = {s for s in listening([os.getpid()]) if s[1] in ours}  # scheduler, nannies
+    sockets = here | listening(workers.values())  # and all the workers listen on
+    assert ours <= {p for _, p in sockets}
+    assert {ip for ip, _ in sockets} == {"127.0.0.1"}, sorted(sockets)
+    # the printed address is the one bound, and it serves the dashboard's status page
+    link = cluster.dashboard
+    assert link == f"http://127.0.0.1:{local.scheduler.http_server.port}/status"
+    with urllib.request.urlopen(link, timeout=30) as page:
+        assert page.status == 200
+        assert "Dask" in page.read().decode("utf-8", "replace")
+
+
+def test_another_dashboard_host_moves_the_dashboard_only():
+    with connect(workers=1, dashboard_host="127.0.0.2") as c:  # a loopback address too
+        dash = c.local.scheduler.http_server.port
+        assert c.dashboard == f"http://127.0.0.2:{dash}/status"
+        assert {ip for ip, p in listening([os.getpid()]) if p == dash} == {"127.0.0.2"}
+        assert c.local.scheduler.address.startswith("tcp://127.0.0.1:")
+        with urllib.request.urlopen(c.dashboard, timeout=30) as page:
+            assert page.status == 200
+
+
+def test_the_workers_ignore_sigint_and_ctrl_c_in_a_rows_callback_propagates(cluster):
+    handlers = cluster.client.run(lambda: int(signal.getsignal(signal.SIGINT)))
+    assert set(handlers.values()) == {int(signal.SIG_IGN)}
+    spec = mc_spec(samples=1, duration=0.2)
+    taken = []
+
+    def on_row(row):
+        taken.append(row["point"])
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_points(cluster.client, expand(spec), on_row, "t", progress=None)
+    assert len(taken) == 1
