@@ -135,10 +135,14 @@ def test_missing_packages_name_the_extra(tmp_path, capsys, monkeypatch):
 @pytest.mark.slow
 def test_model_errors_full_501_points_on_two_workers(tmp_path, capsys):
     """The acceptance run: model-errors (the plant's robot drawn) on exp1 at full length,
-    501 points."""
+    501 points. In-process through the library function, not ``main``: Ctrl-C propagates
+    (a KeyboardInterrupt) and stops pytest, where ``main`` would turn it into exit 130."""
+    from twmm_wbc.sim.sweep.session import run_sweep
+    from twmm_wbc.sim.sweep.spec import load_spec
+
     out = tmp_path / "full"
-    spec = EXAMPLES / "model-errors.toml"
-    assert main(["sweep", str(spec), "--out", str(out), "--workers", "2"]) == 0
+    result = run_sweep(load_spec(EXAMPLES / "model-errors.toml"), out, workers=2)
+    assert result.ran == 501 and result.duplicates == []
     rows = pq.read_table(out / "rows.parquet").to_pylist()
     assert [r["point"] for r in rows] == list(range(501))
     assert not [r["error"] for r in rows if r["status"] == "error"]

@@ -1,5 +1,6 @@
 """The report of a sweep (sim/sweep/report.py) on made-up rows: survival per axis value, the
-heat map's cells, the worst cases as scenario files, a self-contained page. No simulation."""
+heat map's cells, the worst cases as scenario files, a self-contained page; a zip axis reported
+once, axis labels with units, histograms per status. No simulation."""
 
 from __future__ import annotations
 
@@ -9,7 +10,17 @@ import pytest
 
 from twmm_wbc.sim.scenario import parse_scenario, tomllib
 from twmm_wbc.sim.sweep import table
-from twmm_wbc.sim.sweep.report import Rows, heat_axes, summary, worst_rows, write_report
+from twmm_wbc.sim.sweep.report import (
+    STATUS_COLOURS,
+    Rows,
+    axis_groups,
+    heat_axes,
+    heat_labels,
+    metric_series,
+    summary,
+    worst_rows,
+    write_report,
+)
 from twmm_wbc.sim.sweep.spec import expand, parse_spec
 
 PUSH = {"link": "body", "force": [0.0, 0.0], "start": 1.0, "duration": 0.1}
@@ -100,3 +111,90 @@ def test_survival_per_axis_value_and_worst_monte_carlo_cases():
     # every pd case above is worse than any lqr one: lqr's worst is added, its largest error
     lqr = [r for r in rows if r["controller.balancer"] == "lqr" and r["status"] != "error"]
     assert worst[5:] == [max(lqr, key=lambda r: r["pitch_err_max_all_deg"])["point"]]
+
+
+def zip_spec():
+    return parse_spec({"base": "exp1", "set": {"duration": 1.0},
+                       "axes": [{"paths": ["sensors.q0.rate", "sensors.q0.delay"],
+                                 "values": [[200.0, 0.0], [60.0, 0.01], [25.0, 0.04]]},
+                                {"path": "commands.x_cog.amplitude", "values": [0.01, 0.02]},
+                                {"path": "sensors.seed", "values": [0, 1]}]})  # fmt: skip
+
+
+def zip_rows(spec):
+    rows = []
+    for p in expand(spec):
+        slow = p.params["sensors.q0.rate"] < 50
+        pitch = 20.0 + p.index if slow else 0.1 * p.index
+        rows.append({"point": p.index, "seed": p.seed, **p.params,
+                     "status": "fallen" if slow else "balanced",
+                     "pitch_err_max_all_deg": pitch})  # fmt: skip
+    return Rows.from_table(table.to_table(rows, table.schema(spec)))
+
+
+def test_a_zip_axis_is_reported_once_naming_its_paths_together_with_units(tmp_path):
+    spec = zip_spec()
+    rows = zip_rows(spec)
+    groups = axis_groups(spec, rows)
+    assert [a.name for a in groups] == ["sensors.q0.rate + sensors.q0.delay",
+                                        "commands.x_cog.amplitude", "sensors.seed"]  # fmt: skip
+    labels = ["sensors.q0.rate [Hz] + sensors.q0.delay [s]", "commands.x_cog.amplitude [m]",
+              "sensors.seed"]  # fmt: skip
+    assert [a.label for a in groups] == labels
+    zipped = groups[0].groups
+    assert [label for label, _ in zipped] == ["(200, 0)", "(60, 0.01)", "(25, 0.04)"]
+    assert [idx for _, idx in zipped] == [[0, 1, 2, 3], [4, 5, 6, 7], [8, 9, 10, 11]]
+    info = summary(spec, rows)
+    assert list(info["per_axis"]) == [a.name for a in groups]
+    assert [f for _, f, _ in info["per_axis"]["sensors.q0.rate + sensors.q0.delay"]] == [
+        1.0,
+        1.0,
+        0.0,
+    ]
+    as_dicts = [{k: v[i] for k, v in rows.cols.items()} for i in range(len(rows))]
+    write_report(spec, table.to_table(as_dicts, table.schema(spec)), tmp_path)
+    page = (tmp_path / "report.html").read_text()
+    assert page.count("<h3>per sensors.q0.rate [Hz] + sensors.q0.delay [s]</h3>") == 1
+    assert "<h3>per sensors.q0.rate</h3>" not in page and "per sensors.q0.delay" not in page
+
+
+def test_heat_map_axes_carry_the_keys_units_or_the_key_alone():
+    spec = zip_spec()  # x: the zip axis (its ticks: the rate), y: the CoG target
+    assert heat_labels(spec) == ("sensors.q0.rate [Hz] (with sensors.q0.delay)",
+                                 "commands.x_cog.amplitude [m]")  # fmt: skip
+    assert heat_labels(push_spec()) == ("plant.payload [kg]", "model_errors.l0 (factor)")
+    seeds = {"path": "sensors.seed", "values": [0, 1], "unit": "seed"}
+    fall = {"path": "controller.fall_limit_deg", "values": [20, 30]}
+    declared = parse_spec({"base": "exp1", "axes": [seeds, fall]})
+    assert heat_labels(declared) == ("sensors.seed [seed]", "controller.fall_limit_deg [deg]")
+    unknown = parse_spec({"base": "exp1",
+                          "axes": [{"path": "sensors.seed", "values": [0, 1]},
+                                   {"path": "plant.payload", "values": [0.0, 0.2]}]})  # fmt: skip
+    assert heat_labels(unknown) == ("sensors.seed", "plant.payload [kg]")
+
+
+@pytest.mark.parametrize(
+    "unit, where", [("", "sweep.axes[0].unit"), (["kg"], "sweep.axes[0].unit")]
+)
+def test_a_bad_unit_is_refused_naming_the_key(unit, where):
+    from twmm_wbc.sim.scenario_ranges import ScenarioError
+
+    with pytest.raises(ScenarioError, match=r"^sweep\.axes\[0\]\.unit: expected a unit text"):
+        parse_spec({"base": "exp1", "axes": [{"path": "plant.payload", "values": [0.0],
+                                              "unit": unit}]})  # fmt: skip
+
+
+def test_the_histograms_data_is_split_by_status(tmp_path):
+    spec = zip_spec()
+    rows = zip_rows(spec)
+    rows.cols["status"][1] = "error"  # an error row has no metric
+    rows.cols["pitch_err_max_all_deg"][1] = None
+    rows.cols["status"][2] = "sensor-fault"
+    series = dict(metric_series(rows))
+    assert list(series) == ["pitch_err_max_all_deg"]  # the only metric with values
+    pitch = series["pitch_err_max_all_deg"]
+    assert list(pitch) == ["balanced", "fallen", "sensor-fault"]  # STATUS_COLOURS' order
+    assert pitch["balanced"] == pytest.approx([0.0, 0.3, 0.4, 0.5, 0.6, 0.7])
+    assert pitch["fallen"] == [28.0, 29.0, 30.0, 31.0]
+    assert pitch["sensor-fault"] == pytest.approx([0.2])
+    assert len(set(STATUS_COLOURS.values())) == len(STATUS_COLOURS)  # one colour each

@@ -1,11 +1,15 @@
 """The report of a sweep: report.html (self-contained), PNGs and the worst cases as scenarios.
 
 * ``survival.png``: the surviving fraction (status ``balanced``) overall and per value of
-  each axis (random numbers in quintiles);
-* ``metrics.png``: histograms of the main metrics (and of the search's limit);
+  each axis (random numbers in quintiles; a zip axis once, its paths' values together);
+* ``metrics.png``: histograms of the main metrics (and of the search's limit), one colour per
+  status (balanced, fallen, ...), stacked;
 * ``heatmap.png``: for two numeric grid axes, the mean of the search's limit (the impulse
   [N s] for a push) or the surviving fraction per cell, one panel per value of the other grid
   axes;
+
+Axes and titles name the key paths with their units (``plant.payload [kg]``: the spec's
+``unit``, else the scenario key's, :mod:`.units`; a key without a known unit by its path only).
 * ``worst/point-N.toml``: the worst cases (fallen first, then the largest pitch error; the
   smallest limit for a search) as scenario files ``twmm run`` replays with the same numbers;
 * ``report.html``: the tables and the images, embedded (base64), so it opens offline.
@@ -23,8 +27,9 @@ from pathlib import Path
 import numpy as np
 
 from .run_point import replay_scenario
-from .spec import Point, SweepSpec, expand
+from .spec import Axis, Point, SweepSpec, expand
 from .tomlwrite import dumps
+from .units import key_unit, labelled
 
 #: the metrics with a histogram (those a run has)
 HIST_METRICS = ("pitch_err_max_all_deg", "pitch_err_rms_deg", "cog_x_err_max_all_mm",
@@ -34,6 +39,10 @@ HIST_METRICS = ("pitch_err_max_all_deg", "pitch_err_rms_deg", "cog_x_err_max_all
 WORST = 5
 #: the most heat-map panels
 MAX_PANELS = 12
+#: the colour of each status in the histograms (another status: the next of :data:`_MORE`)
+STATUS_COLOURS = {"balanced": "tab:green", "fallen": "tab:red", "sensor-fault": "tab:orange",
+                  "slip": "tab:purple", "lift-off": "tab:brown", "error": "tab:gray"}  # fmt: skip
+_MORE = ("tab:blue", "tab:pink", "tab:olive", "tab:cyan")
 
 
 @dataclass
@@ -67,33 +76,76 @@ def _frac(statuses) -> tuple[float, int]:
 def _label(v) -> str:
     if isinstance(v, float):
         return f"{v:.4g}"
+    if isinstance(v, tuple):
+        return "(" + ", ".join(map(_label, v)) + ")"
     return str(v)
 
 
-def axis_groups(spec: SweepSpec, rows: Rows) -> list[tuple[str, list[tuple[str, list[int]]]]]:
-    """Per parameter column: (column, [(value label, row indices)]): grid and choice values
-    as they are, random numbers in quintiles."""
+@dataclass
+class AxisGroups:
+    """The rows of one axis, grouped by its value.
+
+    Attributes:
+        name: the axis's column (a zip axis: its paths joined by `` + ``; a per-link list:
+            one per item, ``path[i]``); label: the name with units, for plots;
+        groups: (value label, row indices) per value: grid and choice values as they are (a
+            zip axis's as a tuple), random numbers in quintiles.
+    """
+
+    name: str
+    label: str
+    groups: list[tuple[str, list[int]]]
+
+
+def _belongs(col: str, path: str) -> bool:
+    """Whether row column ``col`` holds values of key path ``path`` (itself, or an item)."""
+    return col == path or col.startswith(path + "[")
+
+
+def axis_label(axis: Axis, k: int = 0, name: str | None = None) -> str:
+    """The label of path ``k`` of ``axis`` (``name``: one of its columns) with its unit; a
+    relative axis's values are factors."""
+    text = name or axis.paths[k]
+    if axis.relative:
+        return f"{text} (factor)"
+    return labelled(text, axis.units[k] if k < len(axis.units) else None)
+
+
+def _quintiles(values: list) -> list[tuple[str, list[int]]]:
+    edges = np.quantile(np.array(values, dtype=float), np.linspace(0, 1, 6))
+    groups = []
+    for k in range(5):
+        lo, hi = edges[k], edges[k + 1]
+        idx = [i for i, v in enumerate(values) if lo <= v < hi or (k == 4 and v == hi)]
+        groups.append((f"{lo:.4g}..{hi:.4g}", idx))
+    return groups
+
+
+def _by_value(values: list) -> list[tuple[str, list[int]]]:
+    seen: dict[str, list[int]] = {}
+    for i, v in enumerate(values):
+        seen.setdefault(_label(v), []).append(i)
+    return list(seen.items())
+
+
+def axis_groups(spec: SweepSpec, rows: Rows) -> list[AxisGroups]:
+    """The rows grouped per axis (:class:`AxisGroups`), in the spec's order: a zip axis once,
+    its paths' values together; a per-link list one group per item."""
     out = []
-    params = [k for k in rows.cols if any(k == p or k.startswith(p + "[") for a in spec.axes
-                                          for p in a.paths)]  # fmt: skip
-    for col in params:
-        values = rows.get(col)
-        axis = next(a for a in spec.axes for p in a.paths if col == p or col.startswith(p + "["))
-        numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
-        if axis.random and axis.kind != "choice" and numeric and len(set(values)) > 5:
-            edges = np.quantile(np.array(values, dtype=float), np.linspace(0, 1, 6))
-            groups = []
-            for k in range(5):
-                lo, hi = edges[k], edges[k + 1]
-                idx = [i for i, v in enumerate(values)
-                       if lo <= v < hi or (k == 4 and v == hi)]  # fmt: skip
-                groups.append((f"{lo:.4g}..{hi:.4g}", idx))
-        else:
-            seen: dict[str, list[int]] = {}
-            for i, v in enumerate(values):
-                seen.setdefault(_label(v), []).append(i)
-            groups = list(seen.items())
-        out.append((col, groups))
+    for axis in spec.axes:
+        if len(axis.paths) > 1:  # zip: the i-th values of its paths together
+            cols = [[c for c in rows.cols if _belongs(c, p)] for p in axis.paths]
+            values = list(zip(*(rows.get(c) for cs in cols for c in cs), strict=True))
+            label = " + ".join(axis_label(axis, k) for k in range(len(axis.paths)))
+            out.append(AxisGroups(" + ".join(axis.paths), label,
+                                  _by_value([tuple(v) for v in values])))  # fmt: skip
+            continue
+        for col in (c for c in rows.cols if _belongs(c, axis.paths[0])):
+            values = rows.get(col)
+            numeric = all(_is_number(v) for v in values)
+            quintiles = axis.random and axis.kind != "choice" and numeric and len(set(values)) > 5
+            groups = _quintiles(values) if quintiles else _by_value(values)
+            out.append(AxisGroups(col, axis_label(axis, name=col), groups))
     return out
 
 
@@ -120,14 +172,15 @@ def plot_survival(spec: SweepSpec, rows: Rows, path: Path) -> None:
     ax.bar(["all"], [overall], color="tab:green")
     ax.set_ylim(0, 1.05)
     ax.set_title(f"survival, all {runs} runs")
-    for k, (col, grp) in enumerate(groups, start=1):
+    for k, axis in enumerate(groups, start=1):
         ax = axs[k // cols][k % cols]
+        grp = axis.groups
         fr = [_frac([status[i] for i in idx])[0] for _, idx in grp]
         ax.bar(range(len(grp)), fr, color="tab:blue")
         ticks = [g if len(g) <= 24 else g[:22] + "..." for g, _ in grp]
         ax.set_xticks(range(len(grp)), ticks, rotation=30, ha="right", fontsize=7)
         ax.set_ylim(0, 1.05)
-        ax.set_title(col, fontsize=9)
+        ax.set_title(axis.label, fontsize=9)
     for k in range(n, nrows * cols):
         axs[k // cols][k % cols].axis("off")
     fig.tight_layout()
@@ -135,24 +188,53 @@ def plot_survival(spec: SweepSpec, rows: Rows, path: Path) -> None:
     plt.close(fig)
 
 
-def plot_metrics(rows: Rows, path: Path) -> list[str]:
-    """metrics.png: a histogram of each metric of :data:`HIST_METRICS` with finite values;
-    the metrics shown."""
-    plt = _plt()
-    shown = []
+def status_colour(status: str, others: list[str]) -> str:
+    """The histogram colour of ``status`` (:data:`STATUS_COLOURS`; ``others``: the statuses
+    met so far without one, in order, each taking the next spare colour)."""
+    if status in STATUS_COLOURS:
+        return STATUS_COLOURS[status]
+    if status not in others:
+        others.append(status)
+    return _MORE[others.index(status) % len(_MORE)]
+
+
+def metric_series(rows: Rows) -> list[tuple[str, dict[str, list[float]]]]:
+    """The histograms' data: per metric of :data:`HIST_METRICS` with a finite value, its
+    finite values per status (statuses in the order of :data:`STATUS_COLOURS`, then as met)."""
+    status = rows.get("status")
+    order = list(STATUS_COLOURS)
+    out = []
     for m in HIST_METRICS:
-        v = [x for x in rows.get(m) if x is not None and math.isfinite(x)]
-        if v:
-            shown.append((m, v))
+        by: dict[str, list[float]] = {}
+        for s, x in zip(status, rows.get(m), strict=True):
+            if x is not None and math.isfinite(x):
+                by.setdefault(str(s), []).append(float(x))
+        if by:
+            ranked = sorted(by, key=lambda s: order.index(s) if s in order else len(order))
+            out.append((m, {s: by[s] for s in ranked}))
+    return out
+
+
+def plot_metrics(rows: Rows, path: Path) -> list[str]:
+    """metrics.png: a histogram of each metric of :data:`HIST_METRICS` with finite values,
+    one colour per status (stacked; a legend names them); the metrics shown."""
+    plt = _plt()
+    shown = metric_series(rows)
     if not shown:
         return []
     cols = min(len(shown), 3)
     nrows = math.ceil(len(shown) / cols)
     fig, axs = plt.subplots(nrows, cols, figsize=(4.2 * cols, 3.0 * nrows), squeeze=False)
-    for k, (m, v) in enumerate(shown):
+    others: list[str] = []
+    for k, (m, by) in enumerate(shown):
         ax = axs[k // cols][k % cols]
-        ax.hist(v, bins=min(30, max(5, len(v) // 5)), color="tab:gray")
+        every = np.concatenate([np.asarray(v) for v in by.values()])
+        bins = np.histogram_bin_edges(every, bins=min(30, max(5, every.size // 5)))
+        ax.hist(list(by.values()), bins=bins, stacked=True, label=list(by),
+                color=[status_colour(s, others) for s in by])  # fmt: skip
         ax.set_title(m, fontsize=9)
+        ax.set_ylabel("runs", fontsize=8)
+        ax.legend(fontsize=7)
     for k in range(len(shown), nrows * cols):
         axs[k // cols][k % cols].axis("off")
     fig.tight_layout()
@@ -188,6 +270,21 @@ def _axis_name(axis) -> str:
     return "+".join(axis.paths)
 
 
+def heat_labels(spec: SweepSpec) -> tuple[str, str] | None:
+    """The heat map's (x, y) axis labels with units (a zip axis by its first path, the one its
+    ticks show; the others named after it), or None (no heat map)."""
+    found = heat_axes(spec)
+    if found is None:
+        return None
+    grid = spec.grid_axes
+
+    def label(axis: Axis) -> str:
+        rest = "".join(f" (with {p})" for p in axis.paths[1:])
+        return axis_label(axis, 0) + rest
+
+    return label(grid[found[0]]), label(grid[found[1]])
+
+
 def plot_heatmap(spec: SweepSpec, rows: Rows, path: Path) -> str | None:
     """heatmap.png (see the module docstring); what the colour is, or None (no 2-D grid)."""
     found = heat_axes(spec)
@@ -196,12 +293,14 @@ def plot_heatmap(spec: SweepSpec, rows: Rows, path: Path) -> str | None:
     xk, yk, others = found
     grid_axes = spec.grid_axes
     xa, ya = grid_axes[xk], grid_axes[yk]
+    xlabel, ylabel = heat_labels(spec)
     plt = _plt()
     if spec.search is not None:
         key = ("search_limit_impulse_Ns" if spec.search.impulse_duration_path
                else "search_limit")  # fmt: skip
         what = ("largest recovered push impulse [N s]" if key.endswith("Ns")
-                else f"largest surviving {spec.search.path}")  # fmt: skip
+                else "largest surviving "
+                + labelled(spec.search.path, key_unit(spec.search.path, spec.base)))  # fmt: skip
         what += "; >=: survived the whole range"
     else:
         key, what = "status", "survival fraction"
@@ -251,8 +350,8 @@ def plot_heatmap(spec: SweepSpec, rows: Rows, path: Path) -> str | None:
                       fontsize=7)  # fmt: skip
         ax.set_yticks(range(len(ya.values)), [_label(_first(v, ya)) for v in ya.values],
                       fontsize=7)  # fmt: skip
-        ax.set_xlabel(_axis_name(xa) + (" (factor)" if xa.relative else ""), fontsize=8)
-        ax.set_ylabel(_axis_name(ya) + (" (factor)" if ya.relative else ""), fontsize=8)
+        ax.set_xlabel(xlabel, fontsize=8)
+        ax.set_ylabel(ylabel, fontsize=8)
         title = ", ".join(f"{_axis_name(grid_axes[a])}="
                           f"{_label(_first(grid_axes[a].values[v], grid_axes[a]))}"
                           for a, v in zip(others, combo, strict=True))  # fmt: skip
@@ -334,20 +433,23 @@ def _table(header: list[str], body: list[list]) -> str:
 
 
 def summary(spec: SweepSpec, rows: Rows) -> dict:
-    """Counts per status, the surviving fraction overall and per axis value."""
+    """Counts per status, the surviving fraction overall and per axis value (``per_axis``:
+    axis name -> [(value, survival, runs)], ``axis_labels``: axis name -> its label)."""
     status = rows.get("status")
     counts: dict[str, int] = {}
     for s in status:
         counts[s] = counts.get(s, 0) + 1
     overall, runs = _frac(status)
-    per_axis = {col: [(label, *_frac([status[i] for i in idx])) for label, idx in grp]
-                for col, grp in axis_groups(spec, rows)}  # fmt: skip
+    groups = axis_groups(spec, rows)
+    per_axis = {a.name: [(label, *_frac([status[i] for i in idx])) for label, idx in a.groups]
+                for a in groups}  # fmt: skip
     outcomes: dict[str, int] = {}
     for s in rows.get("search_outcome") if spec.search is not None else ():
         if s is not None:
             outcomes[s] = outcomes.get(s, 0) + 1
     return {"points": len(rows), "counts": counts, "survival": overall, "runs": runs,
-            "per_axis": per_axis, "search_outcomes": outcomes}  # fmt: skip
+            "per_axis": per_axis, "axis_labels": {a.name: a.label for a in groups},
+            "search_outcomes": outcomes}  # fmt: skip
 
 
 def write_report(spec: SweepSpec, table, folder: Path, wall_time: float | None = None) -> dict:
@@ -376,7 +478,7 @@ def write_report(spec: SweepSpec, table, folder: Path, wall_time: float | None =
     parts.append(f"<p>survival (status balanced, of {info['runs']} runs without error): "
                  f"<b>{info['survival']:.3f}</b></p>")  # fmt: skip
     for col, vals in info["per_axis"].items():
-        parts.append(f"<h3>per {html.escape(col)}</h3>")
+        parts.append(f"<h3>per {html.escape(info['axis_labels'][col])}</h3>")
         parts.append(_table(["value", "survival", "runs"],
                             [[v, f"{f:.3f}", n] for v, f, n in vals]))  # fmt: skip
     if spec.search is not None:

@@ -22,6 +22,8 @@ A spec is TOML (schema: docs/sweeps.md)::
     [[axes]]                  # a paired (zip) axis: the i-th values go together
     paths = ["sensors.q0.rate", "sensors.q0.delay"]
     values = [[100.0, 0.0], [60.0, 0.01]]
+    unit = ["Hz", "s"]        # optional: the unit of each path, for the report's labels
+                              # (default: the scenario key's own unit, :mod:`.units`)
 
 :func:`load_spec` validates all of it, errors naming the key path (``sweep.axes[1].uniform``,
 or the scenario's own ``scenario.plant.payload`` for a value the scenario refuses), and
@@ -48,6 +50,7 @@ import numpy as np
 from ..scenario import BUILTIN, MODEL_ERROR_KEYS, NAME_PATTERN, decode_scenario, parse_scenario
 from ..scenario_ranges import MAX_FILE_BYTES, ScenarioError, check_keys, plant_limits, show
 from .paths import get_path, parse_path, set_path
+from .units import key_unit
 
 #: the most points a spec may expand to
 MAX_POINTS = 1_000_000
@@ -57,7 +60,7 @@ RANDOM_KINDS = {"uniform": 2, "normal": 2, "loguniform": 2, "choice": None}
 STATUSES = ("balanced", "fallen", "sensor-fault", "slip", "lift-off", "error")
 
 _TOP = {"name", "description", "base", "seed", "samples", "set", "axes", "search"}
-_AXIS = {"path", "paths", "values", "linspace", "relative", "clip", "weights",
+_AXIS = {"path", "paths", "values", "linspace", "relative", "clip", "weights", "unit",
          *RANDOM_KINDS}  # fmt: skip
 _SEARCH = {"path", "low", "high", "grid", "tolerance", "survive"}
 _DISTURBANCE_FORCE = re.compile(r"disturbances\[(\d+)\]\.force\[[01]\]")
@@ -78,6 +81,8 @@ class Axis:
             value for a [model_errors] / [plant] robot key).
         clip: normal: (low, high) the draw is clipped to, or None.
         weights: choice: the probabilities of the options (None: equal).
+        units: the unit of each path's values, for labels: the spec's ``unit``, else the
+            scenario key's (:func:`~.units.key_unit`); None where none is known.
     """
 
     where: str
@@ -89,6 +94,7 @@ class Axis:
     clip: tuple[float, float] | None = None
     weights: tuple[float, ...] | None = None
     tokens: tuple[tuple, ...] = field(default=(), repr=False)
+    units: tuple[str | None, ...] = ()
 
     @property
     def random(self) -> bool:
@@ -336,7 +342,23 @@ def _parse_axis(i: int, raw, base: dict) -> Axis:
                 f"{where}.relative: the base scenario has no value at {paths[0]} and it is not "
                 "a robot key of [model_errors] or [plant] with a nominal value"
             ) from None
-    return Axis(where, paths, kind, values, params, relative, clip, weights, tokens)
+    units = _parse_units(where, raw.get("unit"), paths, base)
+    return Axis(where, paths, kind, values, params, relative, clip, weights, tokens, units)
+
+
+def _parse_units(where: str, given, paths: tuple[str, ...], base: dict) -> tuple[str | None, ...]:
+    """An axis's ``unit`` (a string; a list of one per path for a zip axis), else each key's
+    own unit (:func:`~.units.key_unit`)."""
+    if given is None:
+        return tuple(key_unit(p, base) for p in paths)
+    if len(paths) == 1 and isinstance(given, str) and given.strip():
+        return (given.strip(),)
+    if (len(paths) > 1 and isinstance(given, list) and len(given) == len(paths)
+            and all(isinstance(u, str) and u.strip() for u in given)):  # fmt: skip
+        return tuple(u.strip() for u in given)
+    want = ("a unit text, e.g. 'kg'" if len(paths) == 1
+            else f"a list of {len(paths)} unit texts, one per path")  # fmt: skip
+    raise ScenarioError(f"{where}.unit: expected {want}, got {show(given)}")
 
 
 def _parse_search(raw, base: dict) -> Search:
