@@ -116,6 +116,11 @@ def test_bad_options_exit_2(tmp_path, capsys):
     for argv, text in [(["--out", str(tmp_path / "taken")], "exists"),
                        (["--workers", "0"], "--workers"),
                        (["--scheduler", "tcp://127.0.0.1:1", "--workers", "2"], "not both"),
+                       (["--scheduler", "tcp://127.0.0.1:1", "--dashboard-host", "::1"],
+                        "--dashboard-host: a scheduler's"),
+                       (["--dashboard-host", "a b"], "--dashboard-host: 'a b' is not a host"),
+                       (["--dashboard-host", "192.0.2.1"],
+                        "--dashboard-host: cannot serve the dashboard on '192.0.2.1'"),
                        (["--resume"], "--resume"),
                        (["--resume", "--out", str(tmp_path / "taken")], "no sweep")]:  # fmt: skip
         assert main(["sweep", str(spec), *argv]) == 2, argv

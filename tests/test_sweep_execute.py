@@ -102,6 +102,8 @@ def test_a_worker_killed_mid_sweep_loses_no_point_and_duplicates_none(cluster):
     assert killed and not any(r["worker"].endswith(f":{killed[0]}") for r in rows[2:])
     client.wait_for_workers(2, timeout=60)  # the nanny restarted it (for the next tests)
     warm_up_workers(client)
+    handlers = client.run(lambda: int(signal.getsignal(signal.SIGINT)))
+    assert set(handlers.values()) == {int(signal.SIG_IGN)}  # the new worker ran the preload
     again = run_all(client, spec)
     assert without_timing(again) == without_timing(
         table.to_table(rows, table.schema(spec)).sort_by("point")
@@ -160,6 +162,13 @@ def test_the_local_cluster_listens_on_127_0_0_1_only_and_serves_its_dashboard(cl
     with urllib.request.urlopen(link, timeout=30) as page:
         assert page.status == 200
         assert "Dask" in page.read().decode("utf-8", "replace")
+
+
+def test_without_bokeh_the_dashboard_is_not_advertised(cluster, monkeypatch):
+    from twmm_wbc.sim.sweep import execute
+
+    monkeypatch.setattr(execute, "bokeh_dashboard", lambda: False)
+    assert cluster.dashboard is None
 
 
 def test_another_dashboard_host_moves_the_dashboard_only():
