@@ -160,12 +160,14 @@ def test_model_errors_full_501_points_on_two_workers(tmp_path, capsys):
         )
 
 
-@pytest.mark.parametrize("before", [2, 0])
-def test_ctrl_c_keeps_the_finished_rows_or_leaves_nothing(tmp_path, capsys, monkeypatch, before):
-    """Ctrl-C after ``before`` rows: exit 130; the rows stay as parts and the message says how
-    to resume; with none, the new folder is removed."""
+@pytest.mark.parametrize("before, stop", [(2, None), (0, None), (1, signal.SIGTERM)])
+def test_ctrl_c_keeps_the_finished_rows_or_leaves_nothing(tmp_path, capsys, monkeypatch, before,
+                                                          stop):  # fmt: skip
+    """Ctrl-C (or SIGTERM: ``stop``) after ``before`` rows: exit 130 (143); the rows stay as
+    parts and the one line says how to resume; with none, the new folder is removed."""
     from contextlib import nullcontext
 
+    from twmm_wbc.sim.cli.app import Stopped
     from twmm_wbc.sim.sweep import session, table
     from twmm_wbc.sim.sweep.run_point import run_point
 
@@ -179,21 +181,26 @@ def test_ctrl_c_keeps_the_finished_rows_or_leaves_nothing(tmp_path, capsys, monk
     def interrupted(client, points, on_row, name, progress=None):
         for p in list(points)[:before]:
             on_row(run_point(p, name))
-        raise KeyboardInterrupt
+        raise KeyboardInterrupt if stop is None else Stopped(stop)
 
     monkeypatch.setattr(session, "connect", lambda *a, **k: FakeCluster())
     monkeypatch.setattr(session, "warm_up_workers", lambda client: {})
     monkeypatch.setattr(session, "run_points", interrupted)
     spec = ci_spec(tmp_path, samples=2, duration=0.3)
     out = tmp_path / "out"
-    assert main(["sweep", str(spec), "--out", str(out)]) == 130
-    err = capsys.readouterr().err
+    assert main(["sweep", str(spec), "--out", str(out)]) == (130 if stop is None else 143)
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[:1] == ["dask dashboard: not served (its pages need bokeh>=3.1: pip install "
+                         "'twmm-wbc[sweep]')"]  # fmt: skip
+    assert len(lines) == 3 and "points to run" in lines[1]
+    what = "interrupted" if stop is None else "stopped by SIGTERM"
     if before:
-        assert f"{before} more rows kept in {out}" in err and "--resume" in err
+        assert lines[2] == (f"twmm: {what}; {before} more rows kept in {out}; continue with: "
+                            f"twmm sweep {spec} --out {out} --resume")  # fmt: skip
         assert table.done_points(out) == set(range(before))
         assert (out / "sweep.json").is_file() and not (out / "rows.parquet").exists()
     else:
-        assert "nothing was written" in err and not out.exists()
+        assert lines[2] == f"twmm: {what}; nothing was written" and not out.exists()
 
 
 def _stderr_lines(proc: subprocess.Popen) -> list[str]:
