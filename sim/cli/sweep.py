@@ -41,7 +41,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dashboard-host", metavar="HOST", default=None,
                    help="the interface the LocalCluster's Dask dashboard listens on (default "
                         "127.0.0.1, this machine only; 0.0.0.0: every interface)")  # fmt: skip
-    p.add_argument("--out", metavar="DIR", help="output folder (default sweeps/<name>-<timestamp>)")
+    p.add_argument("--out", metavar="DIR",
+                   help="output folder (default sweeps/<name>-<timestamp>); one sweep at a "
+                        "time: a second sweep on it is refused")  # fmt: skip
     p.add_argument(
         "--resume",
         action="store_true",
