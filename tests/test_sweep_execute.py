@@ -136,7 +136,9 @@ def listening(pids) -> set[tuple[str, int]]:
     """(address, port) of every TCP socket the processes ``pids`` listen on."""
     out = set()
     for pid in pids:
-        for c in psutil.Process(pid).net_connections(kind="inet"):
+        proc = psutil.Process(pid)
+        sockets = getattr(proc, "net_connections", None) or proc.connections  # psutil < 6
+        for c in sockets(kind="inet"):
             if c.status == psutil.CONN_LISTEN:
                 out.add((c.laddr.ip, c.laddr.port))
     return out
