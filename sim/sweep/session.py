@@ -164,25 +164,16 @@ def run_sweep(spec: SweepSpec, out: Path, *, resume: bool = False, scheduler: st
                 (out / RECORD).write_text(json.dumps(record(spec), indent=1) + "\n")
             done = table.done_points(out) if resume else set()
             todo = [p for p in expand(spec) if p.index not in done]
+            writer = table.RowWriter(out, table.schema(spec))
             with _connect(scheduler, workers, dashboard_host) as cluster:
-                shown = cluster.dashboard
-                if shown is None and scheduler is None:
-                    shown = f"not served ({BOKEH_HINT})"
-                print(f"dask dashboard: {shown or 'not served'}", file=log)
-                print(f"{spec.name}: {len(todo)} of {spec.size} points to run "
-                      f"({len(done)} done) -> {out}", file=log)  # fmt: skip
-                writer = table.RowWriter(out, table.schema(spec))
+                _say_start(cluster, scheduler is None, spec, len(todo), len(done), out, log)
                 if todo:
                     warm_up_workers(cluster.client)
                 run_points(cluster.client, todo, writer.add, spec.name, progress=log)
                 writer.flush()
             rows, duplicates = table.consolidate(out, writer.schema)
             wall = time.perf_counter() - t0
-            info = None
-            if report:
-                from .report import write_report
-
-                info = write_report(spec, rows, out, wall_time=wall)
+            info = _write_report(spec, rows, out, wall) if report else None
     except KeyboardInterrupt as exc:
         raise _interrupted(exc, out, writer, created=not resume) from None
     except OSError as exc:
@@ -193,6 +184,23 @@ def run_sweep(spec: SweepSpec, out: Path, *, resume: bool = False, scheduler: st
         _remove_if_empty(out, writer, created=not resume)
         raise
     return SweepResult(out, rows, len(todo), len(done), duplicates, wall, info)
+
+
+def _say_start(cluster, local: bool, spec: SweepSpec, todo: int, done: int, out: Path,
+               log: TextIO) -> None:  # fmt: skip
+    """The two lines a sweep starts with: the dashboard's address, the points to run."""
+    shown = cluster.dashboard
+    if shown is None and local:
+        shown = f"not served ({BOKEH_HINT})"
+    print(f"dask dashboard: {shown or 'not served'}", file=log)
+    print(f"{spec.name}: {todo} of {spec.size} points to run ({done} done) -> {out}", file=log)
+
+
+def _write_report(spec: SweepSpec, rows: pa.Table, out: Path, wall: float) -> dict:
+    """:func:`~.report.write_report` (imported here: it needs matplotlib)."""
+    from .report import write_report
+
+    return write_report(spec, rows, out, wall_time=wall)
 
 
 def _remove_if_empty(out: Path, writer, created: bool) -> bool:
