@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
-import shutil
-import subprocess
+import socket
 
 import numpy as np
 import pytest
+from meshcat_helpers import animation_track, chromium, headless, recorded_commands
 
 from twmm_wbc import load_robot
 from twmm_wbc.sim.experiments import run_scenario
@@ -57,25 +58,39 @@ def test_wheels_turn_in_the_scene(robot):
     assert T1[0, 3] - T0[0, 3] == pytest.approx(0.2)  # and rolled 0.2 m
 
 
-def _chromium() -> str | None:
-    return shutil.which("chromium") or shutil.which("chromium-browser")
+def test_the_planar_view_follows_the_robot(robot, tmp_path):
+    """The scene's root moves against the axle (the point 0.2 m above it stays at the origin,
+    where the camera looks), live and in the recording; the ground covers the run."""
+    import meshcat
+
+    from twmm_wbc.sim.viewer import ROOT, RobotScene, _RecordingWindow
+
+    scene = RobotScene(robot, meshcat.Visualizer(window=_RecordingWindow()))
+    for x in (0.0, 2.5, -8.0):
+        T = scene.transforms(_row(0.0) | {"x": x})
+        assert T[ROOT][:3, 3] == pytest.approx([-x, 0.0, -0.2])
+    n = 41
+    t = np.linspace(0.0, 4.0, n)
+    cols = {k: np.full(n, v) for k, v in _row(0.0).items()}
+    cols.update(t=t, x=1.5 * t)  # 6 m: beyond the old 6 m ground centred on 0
+    html = record_html(robot, cols, tmp_path / "run.html", fps=10).read_text()
+    commands = recorded_commands(html)
+    ground = next(
+        c for c in commands if c["type"] == "set_object" and c["path"] == "/meshcat/ground"
+    )
+    (box,) = ground["object"]["geometries"]
+    assert box["width"] >= 6.0 + 2.0  # the run's 6 m and a margin each side
+    xs = [p[0] for p in animation_track(commands, ROOT, ".position")]
+    assert xs == pytest.approx(list(-1.5 * t))
 
 
-@pytest.mark.skipif(not _chromium() and not os.environ.get("CI"), reason="no chromium here")
+@pytest.mark.skipif(not chromium() and not os.environ.get("CI"), reason="no chromium here")
 def test_recorded_html_renders_the_robot_in_headless_chromium(tmp_path, short_run):
     from PIL import Image
 
-    exe = _chromium()
-    assert exe, "CI must install Debian's chromium (.ci/run does)"
     html = record_html(load_robot(), short_run.log.columns, tmp_path / "run.html", fps=20)
     shot = tmp_path / "shot.png"
-    cmd = [
-        exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync",
-        f"--user-data-dir={tmp_path / 'profile'}", "--window-size=900,650",
-        "--virtual-time-budget=4000", f"--screenshot={shot}", html.resolve().as_uri(),
-    ]  # fmt: skip
-    subprocess.run(cmd, check=True, capture_output=True, timeout=120)
+    headless(html, tmp_path, f"--screenshot={shot}")
     img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
     assert img.shape[0] > 100 and img.std() > 10.0  # not blank
     # the orange arm: pixels close to its colour (Lambert shading darkens it a little)
@@ -123,28 +138,77 @@ def test_live_viewer_leaves_the_url_to_the_caller(robot, capsys):
         live.close()
 
 
-def test_live_viewer_paced_at_simulated_time(robot):
-    """The CLI's RealTimePacer around the viewer: 0.4 s of simulated ticks take about 0.4 s of
-    wall time; the viewer alone sends the frames as fast as the rows come."""
-    import time
-
+def test_live_viewer_paced_at_simulated_time(robot, monkeypatch):
+    """The CLI's RealTimePacer around the viewer: on its clock, 0.4 s of simulated ticks wait
+    0.4 s, and the viewer draws one frame per 1/fps of simulated time (11 at 25 fps) however
+    fast the rows come; a time that goes back starts a new run."""
     from twmm_wbc.sim.cli.run import RealTimePacer
     from twmm_wbc.sim.viewer import LiveViewer
 
     live = LiveViewer(robot, fps=25.0)
+    shown = []
+    monkeypatch.setattr(live.scene, "show", lambda row: shown.append(row["t"]))
     try:
+        now = [0.0]
+        paced_update = RealTimePacer(live.update, clock=lambda: now[0],
+                                     sleep=lambda s: now.__setitem__(0, now[0] + s))  # fmt: skip
         ticks = [k * 1e-3 for k in range(401)]
-        paced_update = RealTimePacer(live.update)
-        t0 = time.perf_counter()
         for t in ticks:
             paced_update(_row(t))
-        paced = time.perf_counter() - t0
-        assert 0.38 <= paced < 2.0
-        live.update(_row(0.0))  # time back at 0: a new run
-        t0 = time.perf_counter()
-        for t in ticks:
+        assert 0.4 - paced_update.slack <= now[0] <= 0.4 + 1e-9
+        assert shown == pytest.approx([k * 0.04 for k in range(11)])
+        shown.clear()
+        for t in ticks:  # time back at 0: a new run, drawn from its start
             live.update(_row(t))
-        assert time.perf_counter() - t0 < 0.25
+        assert len(shown) == 11 and shown[0] == 0.0
+    finally:
+        live.close()
+
+
+def listening_addresses(pid: int) -> list[tuple[str, int]]:
+    """The (address, port) of every TCP socket process ``pid`` listens on (from /proc)."""
+    import ipaddress
+
+    inodes = set()
+    for fd in os.listdir(f"/proc/{pid}/fd"):
+        with contextlib.suppress(OSError):
+            link = os.readlink(f"/proc/{pid}/fd/{fd}")
+            if link.startswith("socket:["):
+                inodes.add(link[8:-1])
+    found = []
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        with contextlib.suppress(FileNotFoundError), open(table) as f:
+            for line in f.readlines()[1:]:
+                cols = line.split()
+                if cols[3] != "0A" or cols[9] not in inodes:  # 0A: LISTEN
+                    continue
+                hex_addr, hex_port = cols[1].split(":")
+                raw = bytes.fromhex(hex_addr)  # 32-bit words in host (little-endian) order
+                raw = b"".join(raw[i : i + 4][::-1] for i in range(0, len(raw), 4))
+                found.append((str(ipaddress.ip_address(raw)), int(hex_port, 16)))
+    return found
+
+
+@pytest.mark.parametrize("host", [None, "::1"])
+def test_the_meshcat_server_listens_on_the_host_only(robot, host):
+    """Every socket the meshcat server listens on (its web page and its ZMQ port) is on
+    loopback by default; --meshcat-host ::1 moves the page there, the ZMQ port stays on
+    127.0.0.1; the URL names the address the page is bound to."""
+    from twmm_wbc.sim.viewer import LiveViewer
+
+    if host == "::1" and not socket.has_ipv6:
+        pytest.skip("no IPv6 here")
+    live = LiveViewer(robot) if host is None else LiveViewer(robot, host=host)
+    try:
+        found = listening_addresses(live.server.proc.pid)
+        web = int(live.url.rsplit(":", 1)[1].split("/")[0])
+        zmq = int(live.server.zmq_url.rsplit(":", 1)[1])
+        assert {port for _, port in found} == {web, zmq}, found
+        expected_web = "127.0.0.1" if host is None else "::1"
+        assert {a for a, p in found if p == web} == {expected_web}
+        assert {a for a, p in found if p == zmq} == {"127.0.0.1"}
+        bracketed = "127.0.0.1" if host is None else "[::1]"
+        assert live.url == f"http://{bracketed}:{web}/static/"
     finally:
         live.close()
 

@@ -1,6 +1,7 @@
 """``twmm sweep SPEC.toml``: a scenario over a grid / Monte Carlo draw of its keys, on Dask.
 
-Writes into ``--out`` (default ``sweeps/<name>-<timestamp>``): ``sweep.json`` (the spec and
+Writes into ``--out`` (default ``sweeps/<name>-<timestamp>``, or its first free ``-2``, ``-3``,
+...): ``sweep.json`` (the spec and
 its base scenario, to check a ``--resume`` against), ``rows.parquet`` (one row per point),
 ``report.html``, ``survival.png``, ``metrics.png``, ``heatmap.png`` (a 2-D grid) and
 ``worst/point-N.toml``. The spec is validated, every point of it, before anything starts: bad
@@ -42,8 +43,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="the interface the LocalCluster's Dask dashboard listens on (default "
                         "127.0.0.1, this machine only; 0.0.0.0: every interface)")  # fmt: skip
     p.add_argument("--out", metavar="DIR",
-                   help="output folder (default sweeps/<name>-<timestamp>); one sweep at a "
-                        "time: a second sweep on it is refused")  # fmt: skip
+                   help="output folder (default sweeps/<name>-<timestamp>, or its first free "
+                        "-2, -3, ...); one sweep at a time: a second sweep on it is "
+                        "refused")  # fmt: skip
     p.add_argument(
         "--resume",
         action="store_true",
@@ -108,17 +110,17 @@ def run(args: argparse.Namespace) -> int:
     workers, host = _cluster_options(args)
     if args.resume and not args.out:
         raise TwmmInputError("--resume: give the --out folder of the sweep to continue")
-    out = Path(args.out) if args.out else Path("sweeps") / default_out(spec.name).name
+    out = Path(args.out) if args.out else default_out(spec.name, "sweeps")
     if not args.resume:
         if out.is_dir():
             check_free(out)  # "in use by another sweep" says more than "exists"
         check_out(out)
     try:
-        result = run_sweep(spec, out, resume=args.resume, scheduler=args.scheduler,
-                           workers=workers, dashboard_host=host or LOCALHOST,
-                           report=not args.no_report)  # fmt: skip
+        result = run_sweep(spec, out, resume=args.resume, next_free=not args.out,
+                           scheduler=args.scheduler, workers=workers,
+                           dashboard_host=host or LOCALHOST, report=not args.no_report)  # fmt: skip
     except SweepInterrupted as exc:
-        exc.resume_command = f"twmm sweep {args.spec} --out {out} --resume"
+        exc.resume_command = f"twmm sweep {args.spec} --out {exc.out} --resume"
         raise
     if result.duplicates:
         shown = ", ".join(map(str, result.duplicates[:10]))
@@ -134,5 +136,5 @@ def run(args: argparse.Namespace) -> int:
         else:
             found = ", ".join(f"{k} {v}" for k, v in sorted(info["search_outcomes"].items()))
             line += f" ({counts}); search limits: {found or 'none'}"
-    print(f"{line}; {result.wall_time:.1f} s -> {out}")
+    print(f"{line}; {result.wall_time:.1f} s -> {result.out}")
     return 0

@@ -22,6 +22,7 @@ import pyarrow as pa
 
 from twmm_wbc.errors import TwmmInputError
 
+from ..logio import claim_folder, write_reason
 from . import table
 from .execute import LOCALHOST, connect, run_points, warm_up_workers
 from .lock import OutLock, check_free
@@ -102,17 +103,27 @@ def check_resume(out: Path, spec: SweepSpec) -> None:
         )
 
 
-def _create(out: Path) -> None:
-    """Create the new output folder ``out`` (and its parents).
+def _create(out: Path, next_free: bool) -> Path:
+    """Create the new output folder ``out`` (and its parents), or with ``next_free`` the first
+    free one of ``out``, ``<out>-2``, ... (:func:`~twmm_wbc.sim.logio.claim_folder`); the folder
+    created.
 
     Raises:
-        TwmmInputError: it exists (in use by another sweep, or left by one).
+        TwmmInputError: it exists (in use by another sweep, or left by one), or cannot be
+            created.
     """
     try:
-        out.mkdir(parents=True)
+        return claim_folder(out, next_free=next_free)
     except FileExistsError:
         check_free(out)
         raise TwmmInputError(f"--out: {out} exists already; give a new folder") from None
+    except OSError as exc:
+        raise _write_error(exc, out) from None
+
+
+def _write_error(exc: OSError, out: Path) -> TwmmInputError:
+    """The one-line error of a write into ``out`` that failed (a full disk, ...)."""
+    return TwmmInputError(f"--out: cannot write {exc.filename or out}: {write_reason(exc)}")
 
 
 def _connect(scheduler: str | None, workers: int, dashboard_host: str):
@@ -126,15 +137,17 @@ def _connect(scheduler: str | None, workers: int, dashboard_host: str):
                              f"{dashboard_host!r}: {exc.strerror or exc}") from None  # fmt: skip
 
 
-def run_sweep(spec: SweepSpec, out: Path, *, resume: bool = False, scheduler: str | None = None,
-              workers: int = 2, dashboard_host: str = LOCALHOST, report: bool = True,
-              log: TextIO | None = None) -> SweepResult:  # fmt: skip
+def run_sweep(spec: SweepSpec, out: Path, *, resume: bool = False, next_free: bool = False,
+              scheduler: str | None = None, workers: int = 2, dashboard_host: str = LOCALHOST,
+              report: bool = True, log: TextIO | None = None) -> SweepResult:  # fmt: skip
     """Run ``spec``'s points (a resume: those without a row) into ``out``; consolidate the
     rows; write the report.
 
     Args:
         spec: the sweep; out: its output folder (new, or a resume's).
         resume: continue the sweep in ``out`` (checked against its sweep.json).
+        next_free: a new sweep whose ``out`` exists takes the first free ``<out>-2``, ... (a
+            default name another sweep took first; else the existing ``out`` is an error).
         scheduler: an outside Dask scheduler's address (None: a LocalCluster of ``workers``
             processes, its dashboard on ``dashboard_host``).
         report: write report.html, the PNGs and worst/ (False: the rows only).
@@ -142,7 +155,7 @@ def run_sweep(spec: SweepSpec, out: Path, *, resume: bool = False, scheduler: st
             (None: stderr).
 
     Returns:
-        What was run and kept.
+        What was run and kept (``out``: the folder written).
 
     Raises:
         TwmmInputError: ``out`` exists (a new sweep), holds no sweep of ``spec`` (a resume),
@@ -155,7 +168,7 @@ def run_sweep(spec: SweepSpec, out: Path, *, resume: bool = False, scheduler: st
     if resume:
         check_resume(out, spec)
     else:
-        _create(out)
+        out = _create(out, next_free)
     writer = None
     t0 = time.perf_counter()
     try:
@@ -178,8 +191,7 @@ def run_sweep(spec: SweepSpec, out: Path, *, resume: bool = False, scheduler: st
         raise _interrupted(exc, out, writer, created=not resume) from None
     except OSError as exc:
         _remove_if_empty(out, writer, created=not resume)
-        raise TwmmInputError(f"--out: cannot write {exc.filename or out}: "
-                             f"{exc.strerror or exc}") from None  # fmt: skip
+        raise _write_error(exc, out) from None
     except BaseException:
         _remove_if_empty(out, writer, created=not resume)
         raise
