@@ -106,17 +106,19 @@ def test_progress_bar_on_a_terminal_reaches_100_percent_with_the_time_left():
     assert "estimated" not in text
 
 
-def test_progress_elsewhere_draws_nothing_but_announces_a_long_run():
+def test_progress_elsewhere_draws_nothing_but_announces_a_long_run(monkeypatch):
+    clock = iter([100.0, 100.02, 100.03])  # the wall clock [s] at each call
+    monkeypatch.setattr(time, "perf_counter", lambda: next(clock))
     stream = io.StringIO()
     bar = ProgressBar("long", 7200.0, stream=stream, calibrate=0.01)
     bar(0.0)
-    time.sleep(0.02)
-    bar(0.0001)  # 0.72 s simulated in 20 ms: about 200 s for the run
+    bar(0.0001)  # 0.72 s simulated in 20 ms: 200 s for the run
     bar(0.0002)
     bar.done()
     (line,) = stream.getvalue().splitlines()
-    assert line.startswith("long: estimated wall time ") and "(7200 s simulated at " in line
-    assert 60 < bar.estimate < 1000
+    assert line == ("long: estimated wall time 3 min 20 s (7200 s simulated at 36.0 x real "
+                    "time); Ctrl-C stops it and writes nothing")  # fmt: skip
+    assert bar.estimate == pytest.approx(200.02)  # 20 ms elapsed + 1 / (0.005 of the run per s)
 
 
 def test_check_out_refuses_what_cannot_be_created(tmp_path):
@@ -131,3 +133,60 @@ def test_check_out_refuses_what_cannot_be_created(tmp_path):
         check_file_out(tmp_path / "missing" / "x.html", "--html")
     with pytest.raises(TwmmInputError, match="is a folder; give a file name"):
         check_file_out(tmp_path / "taken", "--html")
+
+
+def test_progress_bar_says_once_that_numba_is_compiling_and_not_when_it_is_not():
+    """Two kernels compiled in the block: one line, with the expected time; the wall-time
+    estimate restarts after the compile. Kernels already compiled: nothing is said."""
+    import numba
+
+    @numba.njit
+    def first(x):
+        return x + 1.0
+
+    @numba.njit
+    def second(x):
+        return x * 2.0
+
+    stream = io.StringIO()
+    bar = ProgressBar("turn", 37.7, stream=stream)
+    bar(0.0)
+    with bar.compiling("about 1-2 min"):
+        first(1.0)
+        second(1.0)
+    (line,) = stream.getvalue().splitlines()
+    assert line.startswith("turn: compiling the numba kernels, about 1-2 min")
+    assert bar._start is None  # the estimate is calibrated from the next call, not over the compile
+    quiet = io.StringIO()
+    bar = ProgressBar("turn", 37.7, stream=quiet)
+    with bar.compiling("about 1-2 min"):
+        first(2.0)
+        second(2.0)
+    assert quiet.getvalue() == ""
+
+
+@pytest.mark.slow  # compiles the planar kernels into an empty cache (10-30 s)
+def test_a_first_run_says_it_compiles_and_a_second_does_not(tmp_path):
+    """twmm run with an empty NUMBA_CACHE_DIR says that numba compiles, once, with the planar
+    estimate; the next run, on the cache the first one wrote, says nothing of it."""
+    import os
+    import subprocess
+    import sys
+
+    from twmm_wbc.sim.cli.common import COMPILE_TIME_PLANAR
+
+    (tmp_path / "short.toml").write_text('name = "short"\nduration = 0.2\n')
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    env.pop("TWMM_NO_JIT", None)
+
+    def run(out: str) -> str:
+        res = subprocess.run([sys.executable, "-m", "twmm_wbc.sim.cli", "run", "short.toml",
+                              "--out", out, "--no-plot"], cwd=tmp_path, env=env,
+                             capture_output=True, text=True, timeout=900)  # fmt: skip
+        assert res.returncode == 0, res.stderr
+        return res.stderr
+
+    cold = run("cold")
+    assert cold.count("compiling the numba kernels") == 1, cold
+    assert f"short: compiling the numba kernels, {COMPILE_TIME_PLANAR}" in cold
+    assert "compiling" not in run("warm")

@@ -121,3 +121,29 @@ def test_a_controlled_3d_run_json_records_gains_units_and_the_fall_limit(tmp_pat
     assert None not in info["units"].values() and info["units"]["N_r"] == "N"
     assert "command_line" in info and "numba" in info["versions"]
     assert numeric_strings(info) == []
+
+
+def test_a_3d_run_says_when_numba_compiles(tmp_path, capsys, monkeypatch):
+    """The 3D run goes through the compile notice with the 3D estimate: a compile seen in the
+    run (numba's event, stood in for here: a cold cache takes minutes) is said once on stderr;
+    with the kernels cached (the real event, none raised) nothing is said."""
+    import contextlib
+
+    from twmm_wbc.sim.cli import common
+
+    scenario = tmp_path / "short.toml"
+    scenario.write_text('name = "short"\nrobot = "z1"\nduration = 0.05\n')
+    assert main(["run", str(scenario), "--out", str(tmp_path / "warm"), "--no-plot"]) == 0
+    assert "compiling" not in capsys.readouterr().err
+
+    @contextlib.contextmanager
+    def one_compile(on_start, on_end):
+        on_start()
+        on_end()
+        yield
+
+    monkeypatch.setattr(common, "watch_compiles", one_compile)
+    assert main(["run", str(scenario), "--out", str(tmp_path / "cold"), "--no-plot"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("compiling the numba kernels") == 1, err
+    assert f"short: compiling the numba kernels, {common.COMPILE_TIME_3D}" in err

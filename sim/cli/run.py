@@ -27,8 +27,9 @@ from twmm_wbc.errors import TwmmInputError
 
 from ..experiments import ExperimentResult, run_scenario
 from ..logio import Outputs, column_units, write_json, writing
-from ..scenario import Scenario, load_scenario
+from ..scenario import BUILTIN, BUILTIN_3D, Scenario, load_scenario
 from .common import (
+    COMPILE_TIME_PLANAR,
     OPTIONS,
     Invocation,
     ProgressBar,
@@ -44,9 +45,9 @@ from .common import (
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the options of ``twmm run`` to its parser."""
-    p.add_argument(
-        "scenario", help="exp1 | exp2 | exp3 | a scenario TOML file (a 3D one with robot = NAME)"
-    )
+    p.add_argument("scenario", help=(
+        f"a built-in scenario (planar: {', '.join(BUILTIN)}; 3D: {', '.join(BUILTIN_3D)}) or "
+        "a scenario TOML file (a 3D one with robot = NAME)"))  # fmt: skip
     p.add_argument(
         "--out",
         help="output folder (default runs/<name>-<timestamp>, or its first "
@@ -197,6 +198,7 @@ def run(args: argparse.Namespace) -> int:
         simulate=lambda **kw: run_scenario(sc, **kw, **overrides),
         record=lambda res: run_record(sc, overrides, res), plot=plot, html=html,
         summary=lambda res: summary_line(sc.name, res.metrics, res.log.status, res.log.t_end),
+        compile_time=COMPILE_TIME_PLANAR,
     ))  # fmt: skip
 
 
@@ -211,6 +213,8 @@ class RunJob:
         simulate: runs it: ``simulate(progress=, on_tick=, trajectory=)`` -> the result.
         record: the result's run.json; plot(result, path): its figure; html(result, path):
             its recorded meshcat animation; summary(result): its summary line.
+        compile_time: how long compiling its kernels takes on a cold cache, for people
+            (said when numba starts compiling them: :meth:`.common.ProgressBar.compiling`).
     """
 
     name: str
@@ -221,6 +225,7 @@ class RunJob:
     plot: Callable[[object, Path], None]
     html: Callable[[object, Path], None]
     summary: Callable[[object], str]
+    compile_time: str
 
 
 def live_tick(update: Callable[[dict], None], fast: bool) -> Callable[[dict], None]:
@@ -322,8 +327,9 @@ def execute_run(args: argparse.Namespace, job: RunJob) -> int:
                 on_tick = live_tick(live.update, args.fast)
             bar = ProgressBar(job.name, job.duration)
             try:
-                res = job.simulate(progress=bar, on_tick=on_tick,
-                                   trajectory=tmp / "trajectory.csv")  # fmt: skip
+                with bar.compiling(job.compile_time):
+                    res = job.simulate(progress=bar, on_tick=on_tick,
+                                       trajectory=tmp / "trajectory.csv")  # fmt: skip
             finally:
                 bar.done()
             if not args.no_plot:
