@@ -1,8 +1,13 @@
 """A sweep run into its folder (sim/sweep/session.py): Ctrl-C propagates out of the library
-function as a KeyboardInterrupt that says what was kept, the folder's lock is held for the
-run and released after it. A fake cluster: the points run here, in-process."""
+function as a KeyboardInterrupt that says what was kept (and stops a pytest session that runs
+it), the folder's lock is held for the run and released after it. A fake cluster: the points
+run here, in-process."""
 
 from __future__ import annotations
+
+import signal
+import subprocess
+import sys
 
 import pytest
 
@@ -68,6 +73,7 @@ def test_ctrl_c_in_a_points_callback_propagates_and_the_rows_before_it_are_kept(
     assert isinstance(exc, session.SweepInterrupted) and exc.signum is None
     assert (exc.kept, exc.removed) == (1, False)
     assert exc.detail() == f"1 more rows kept in {out}; continue with: --resume with --out {out}"
+    assert str(exc) == exc.detail()  # what pytest shows when it stops on it
     assert table.done_points(out) == {0}
     OutLock(out).acquire().release()  # the lock was released on the way out
 
@@ -116,3 +122,62 @@ def test_a_second_sweep_on_a_folder_in_use_is_refused_before_it_runs(tmp_path, i
     with OutLock(out), pytest.raises(OutInUse):
         session.run_sweep(spec, out, resume=True, report=False)
     assert len(in_process) == 1  # the refused resume ran nothing
+
+
+INNER = """
+import time
+from twmm_wbc.sim.sweep import session
+from twmm_wbc.sim.sweep.spec import parse_spec
+
+
+class FakeCluster:
+    client = None
+    dashboard = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        pass
+
+
+def test_a_sweep_that_is_interrupted(tmp_path, monkeypatch):
+    def run_points(client, points, on_row, name, progress=None):
+        print("RUNNING", flush=True)
+        time.sleep(120)  # Ctrl-C lands here
+
+    monkeypatch.setattr(session, "connect", lambda *a, **k: FakeCluster())
+    monkeypatch.setattr(session, "warm_up_workers", lambda client: {})
+    monkeypatch.setattr(session, "run_points", run_points)
+    spec = parse_spec({"base": "exp1", "axes": [{"path": "plant.payload", "values": [0.0]}]})
+    session.run_sweep(spec, tmp_path / "out", report=False)
+
+
+def test_the_next_one():
+    print("THE NEXT TEST RAN", flush=True)
+"""
+
+
+def test_ctrl_c_during_a_sweep_in_pytest_stops_pytest(tmp_path):
+    """The issue's case: a sweep run in-process by a test; Ctrl-C (SIGINT to pytest) stops the
+    whole pytest session instead of failing one test and going on."""
+    (tmp_path / "test_inner.py").write_text(INNER)
+    proc = subprocess.Popen([sys.executable, "-m", "pytest", "-q", "-s", "-p", "no:cacheprovider",
+                             "test_inner.py"], cwd=tmp_path, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)  # fmt: skip
+    try:
+        lines = []
+        for line in proc.stdout:
+            lines.append(line)
+            if "RUNNING" in line:
+                break
+        assert "RUNNING" in "".join(lines), "".join(lines)
+        proc.send_signal(signal.SIGINT)
+        rest, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(30)
+    output = "".join(lines) + rest
+    assert proc.returncode == 2, output  # pytest's exit status for an interrupted session
+    assert "SweepInterrupted" in output and "THE NEXT TEST RAN" not in output, output

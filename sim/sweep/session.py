@@ -60,6 +60,9 @@ class SweepInterrupted(KeyboardInterrupt):
         how = self.resume_command or f"--resume with --out {self.out}"
         return f"{self.kept} more rows kept in {self.out}; continue with: {how}"
 
+    def __str__(self) -> str:
+        return self.detail()
+
 
 @dataclass
 class SweepResult:
