@@ -19,6 +19,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 from cli_helpers import error_line, numeric_strings
+from sweep_helpers import without_dask
 
 from twmm_wbc.sim.cli import main
 from twmm_wbc.sim.scenario import tomllib
@@ -165,27 +166,16 @@ def test_ctrl_c_keeps_the_finished_rows_or_leaves_nothing(tmp_path, capsys, monk
                                                           stop):  # fmt: skip
     """Ctrl-C (or SIGTERM: ``stop``) after ``before`` rows: exit 130 (143); the rows stay as
     parts and the one line says how to resume; with none, the new folder is removed."""
-    from contextlib import nullcontext
-
     from twmm_wbc.sim.cli.app import Stopped
-    from twmm_wbc.sim.sweep import session, table
+    from twmm_wbc.sim.sweep import table
     from twmm_wbc.sim.sweep.run_point import run_point
-
-    class FakeCluster(nullcontext):
-        client = None
-        dashboard = None
-
-        def __enter__(self):
-            return self
 
     def interrupted(client, points, on_row, name, progress=None):
         for p in list(points)[:before]:
             on_row(run_point(p, name))
         raise KeyboardInterrupt if stop is None else Stopped(stop)
 
-    monkeypatch.setattr(session, "connect", lambda *a, **k: FakeCluster())
-    monkeypatch.setattr(session, "warm_up_workers", lambda client: {})
-    monkeypatch.setattr(session, "run_points", interrupted)
+    without_dask(monkeypatch, interrupted)
     spec = ci_spec(tmp_path, samples=2, duration=0.3)
     out = tmp_path / "out"
     assert main(["sweep", str(spec), "--out", str(out)]) == (130 if stop is None else 143)
@@ -208,19 +198,11 @@ def test_a_taken_default_folder_and_a_full_disk_under_the_report(tmp_path, capsy
     <name>-<time>-2 and leaves the other alone. Its report then meets a full disk: one line
     naming the folder and the reason, exit status 2, no traceback."""
     import errno
-    from contextlib import nullcontext
 
     from twmm_wbc.sim.cli import common
-    from twmm_wbc.sim.sweep import report, session
+    from twmm_wbc.sim.sweep import report
     from twmm_wbc.sim.sweep.run_point import run_point
     from twmm_wbc.sim.sweep.spec import load_spec
-
-    class FakeCluster(nullcontext):
-        client = None
-        dashboard = None
-
-        def __enter__(self):
-            return self
 
     def in_process(client, points, on_row, name, progress=None):
         for p in points:
@@ -229,9 +211,7 @@ def test_a_taken_default_folder_and_a_full_disk_under_the_report(tmp_path, capsy
     def full_disk(*args, **kwargs):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(session, "connect", lambda *a, **k: FakeCluster())
-    monkeypatch.setattr(session, "warm_up_workers", lambda client: {})
-    monkeypatch.setattr(session, "run_points", in_process)
+    without_dask(monkeypatch, in_process)
     monkeypatch.setattr(report, "write_report", full_disk)
     monkeypatch.setattr(common, "timestamp", lambda: "20260101-120000")
     monkeypatch.chdir(tmp_path)

@@ -8,26 +8,15 @@ from __future__ import annotations
 import signal
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
+from sweep_helpers import without_dask
 
 from twmm_wbc.sim.sweep import session, table
 from twmm_wbc.sim.sweep.lock import OutInUse, OutLock
 from twmm_wbc.sim.sweep.run_point import run_point
 from twmm_wbc.sim.sweep.spec import parse_spec
-
-
-class FakeCluster:
-    """What run_sweep uses of a Cluster; the points run in this process."""
-
-    client = None
-    dashboard = None
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        pass
 
 
 def small_spec():
@@ -47,9 +36,7 @@ def in_process(monkeypatch):
             on_row(run_point(p, name))
         return len(points)
 
-    monkeypatch.setattr(session, "connect", lambda *a, **k: FakeCluster())
-    monkeypatch.setattr(session, "warm_up_workers", lambda client: {})
-    monkeypatch.setattr(session, "run_points", run_points)
+    without_dask(monkeypatch, run_points)
     return calls
 
 
@@ -125,20 +112,13 @@ def test_a_second_sweep_on_a_folder_in_use_is_refused_before_it_runs(tmp_path, i
 
 
 INNER = """
+import sys
 import time
+
+sys.path.insert(0, TESTS)
+from sweep_helpers import without_dask
 from twmm_wbc.sim.sweep import session
 from twmm_wbc.sim.sweep.spec import parse_spec
-
-
-class FakeCluster:
-    client = None
-    dashboard = None
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        pass
 
 
 def test_a_sweep_that_is_interrupted(tmp_path, monkeypatch):
@@ -146,9 +126,7 @@ def test_a_sweep_that_is_interrupted(tmp_path, monkeypatch):
         print("RUNNING", flush=True)
         time.sleep(120)  # Ctrl-C lands here
 
-    monkeypatch.setattr(session, "connect", lambda *a, **k: FakeCluster())
-    monkeypatch.setattr(session, "warm_up_workers", lambda client: {})
-    monkeypatch.setattr(session, "run_points", run_points)
+    without_dask(monkeypatch, run_points)
     spec = parse_spec({"base": "exp1", "axes": [{"path": "plant.payload", "values": [0.0]}]})
     session.run_sweep(spec, tmp_path / "out", report=False)
 
@@ -161,7 +139,8 @@ def test_the_next_one():
 def test_ctrl_c_during_a_sweep_in_pytest_stops_pytest(tmp_path):
     """The issue's case: a sweep run in-process by a test; Ctrl-C (SIGINT to pytest) stops the
     whole pytest session instead of failing one test and going on."""
-    (tmp_path / "test_inner.py").write_text(INNER)
+    tests = str(Path(__file__).resolve().parent)
+    (tmp_path / "test_inner.py").write_text(INNER.replace("TESTS", repr(tests)))
     proc = subprocess.Popen([sys.executable, "-m", "pytest", "-q", "-s", "-p", "no:cacheprovider",
                              "test_inner.py"], cwd=tmp_path, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)  # fmt: skip
