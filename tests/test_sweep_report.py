@@ -162,7 +162,11 @@ def test_heat_map_axes_carry_the_keys_units_or_the_key_alone():
     spec = zip_spec()  # x: the zip axis (its ticks: the rate), y: the CoG target
     assert heat_labels(spec) == ("sensors.q0.rate [Hz] (with sensors.q0.delay)",
                                  "commands.x_cog.amplitude [m]")  # fmt: skip
-    assert heat_labels(push_spec()) == ("plant.payload [kg]", "model_errors.l0 (factor)")
+    push = push_spec()  # the heat map's ticks of a relative axis are its factors, the rows
+    assert heat_labels(push) == ("plant.payload [kg]", "model_errors.l0 (factor)")
+    groups = axis_groups(push, Rows.from_table(made_up_rows(push)))  # hold the values set
+    assert groups[2].label == "model_errors.l0 [m]"
+    assert [v for v, _ in groups[2].groups] == ["0.126", "0.14", "0.154"]
     seeds = {"path": "sensors.seed", "values": [0, 1], "unit": "seed"}
     fall = {"path": "controller.fall_limit_deg", "values": [20, 30]}
     declared = parse_spec({"base": "exp1", "axes": [seeds, fall]})

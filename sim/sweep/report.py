@@ -102,11 +102,16 @@ def _belongs(col: str, path: str) -> bool:
     return col == path or col.startswith(path + "[")
 
 
-def axis_label(axis: Axis, k: int = 0, name: str | None = None) -> str:
-    """The label of path ``k`` of ``axis`` (``name``: one of its columns) with its unit; a
-    relative axis's values are factors."""
+def axis_label(axis: Axis, k: int = 0, name: str | None = None, factors: bool = False) -> str:
+    """The label of path ``k`` of ``axis`` (``name``: one of its columns) with its unit.
+
+    Args:
+        axis: the axis; k: which of its paths; name: the text (default: the path).
+        factors: the values shown are the axis's own (a relative axis's are factors of the
+            base value: labelled ``(factor)``), not the rows' (which hold the values set).
+    """
     text = name or axis.paths[k]
-    if axis.relative:
+    if factors and axis.relative:
         return f"{text} (factor)"
     return labelled(text, axis.units[k] if k < len(axis.units) else None)
 
@@ -278,9 +283,9 @@ def heat_labels(spec: SweepSpec) -> tuple[str, str] | None:
         return None
     grid = spec.grid_axes
 
-    def label(axis: Axis) -> str:
+    def label(axis: Axis) -> str:  # the ticks are the grid's values (factors if relative)
         rest = "".join(f" (with {p})" for p in axis.paths[1:])
-        return axis_label(axis, 0) + rest
+        return axis_label(axis, 0, factors=True) + rest
 
     return label(grid[found[0]]), label(grid[found[1]])
 
