@@ -16,51 +16,16 @@ import atexit
 import contextlib
 import errno
 import os
-import socket
 import subprocess
 import sys
 import threading
 
 from twmm_wbc.errors import TwmmInputError
 
-#: the host the servers bind unless the user gives another
-DEFAULT_HOST = "127.0.0.1"
+from .hosts import LOCALHOST, url_host
+
 #: seconds to wait for the server to say where it listens (then it is ended) [s]
 START_TIMEOUT = 60.0
-
-
-def url_host(host: str) -> str:
-    """``host`` as it goes into a URL (an IPv6 address in brackets)."""
-    return f"[{host}]" if ":" in host and not host.startswith("[") else host
-
-
-def check_host(host: str, option: str = "--meshcat-host") -> str:
-    """``host`` if a server can listen there, else an error naming ``option``.
-
-    Args:
-        host: a host name or an IP address (v4 or v6). option: what to call it in an error.
-
-    Returns:
-        The host, unchanged.
-
-    Raises:
-        TwmmInputError: an empty name, a name that does not resolve, or an address that is
-            not one of this machine's.
-    """
-    if not isinstance(host, str) or not host.strip():
-        raise TwmmInputError(f"{option}: give a host name or an IP address (e.g. 127.0.0.1)")
-    try:
-        infos = socket.getaddrinfo(host, 0, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)
-    except socket.gaierror as exc:
-        raise TwmmInputError(f"{option}: {host!r} does not resolve ({exc.strerror})") from None
-    for family, kind, proto, _, addr in infos:
-        with contextlib.suppress(OSError), socket.socket(family, kind, proto) as s:
-            s.bind(addr)
-            return host
-    raise TwmmInputError(
-        f"{option}: cannot listen on {host!r}: not an address of this machine "
-        "(127.0.0.1 serves this machine only; 0.0.0.0 every interface)"
-    )
 
 
 def _bound_host(server) -> str:
@@ -87,7 +52,7 @@ def _make_bridge(host: str):
             app.listen = listen
             return app
 
-    return Bridge(host=DEFAULT_HOST)
+    return Bridge(host=LOCALHOST)
 
 
 def serve(host: str) -> int:
@@ -117,7 +82,7 @@ class MeshcatServer:
     cannot start, what it said goes to stderr.
 
     Args:
-        host: where its web server listens (checked with :func:`check_host` by the CLI).
+        host: where its web server listens (checked with :func:`~.hosts.check_host` by the CLI).
 
     Attributes:
         proc: the server process; url: its page (the address it bound); zmq_url: where the
@@ -128,7 +93,7 @@ class MeshcatServer:
         RuntimeError: the server process ended before it said where it listens.
     """
 
-    def __init__(self, host: str = DEFAULT_HOST):
+    def __init__(self, host: str = LOCALHOST):
         import meshcat
 
         self.proc = subprocess.Popen(server_command(host), stdin=subprocess.DEVNULL,
@@ -195,7 +160,7 @@ class ServedView:
         server: the server; vis: its ``meshcat.Visualizer``; url: its page (the address bound).
     """
 
-    def __init__(self, host: str = DEFAULT_HOST):
+    def __init__(self, host: str = LOCALHOST):
         self.server = MeshcatServer(host)
         self.vis, self.url = self.server.vis, self.server.url
 
@@ -211,7 +176,7 @@ class ServedView:
 def main(argv: list[str] | None = None) -> int:
     """``python -m twmm_wbc.sim.meshcat_server --host HOST``: serve until terminated."""
     p = argparse.ArgumentParser(description="a meshcat server listening on one host")
-    p.add_argument("--host", default=DEFAULT_HOST)
+    p.add_argument("--host", default=LOCALHOST)
     args = p.parse_args(argv)
     try:
         return serve(args.host)

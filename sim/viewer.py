@@ -22,7 +22,8 @@ import pinocchio as pin
 
 from twmm_wbc.model import Robot
 
-from .meshcat_server import DEFAULT_HOST, ServedView
+from .hosts import LOCALHOST
+from .meshcat_server import ServedView
 
 CoG_COLOR = 0xE02020
 CMD_COLOR = 0x20B040
@@ -302,7 +303,7 @@ class LiveViewer(ServedView):
             the drawing; server: the :class:`~.meshcat_server.MeshcatServer`.
     """
 
-    def __init__(self, robot: Robot, fps: float = 30.0, host: str = DEFAULT_HOST):
+    def __init__(self, robot: Robot, fps: float = 30.0, host: str = LOCALHOST):
         super().__init__(host)
         self.scene = RobotScene(robot, self.vis)
         self.fps = fps

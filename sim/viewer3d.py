@@ -29,7 +29,8 @@ import pinocchio as pin
 from twmm_wbc.spatial_model import SpatialRobot
 
 from .arm_meshes import arm_meshes
-from .meshcat_server import DEFAULT_HOST, ServedView
+from .hosts import LOCALHOST
+from .meshcat_server import ServedView
 from .viewer import (
     GRID_COLOR,
     ROOT,
@@ -284,7 +285,7 @@ class LiveViewer3D(ServedView):
     """
 
     def __init__(self, robot: SpatialRobot, fps: float = 30.0, trace_every: int = 5,
-                 host: str = DEFAULT_HOST):  # fmt: skip
+                 host: str = LOCALHOST):  # fmt: skip
         super().__init__(host)
         self.scene = SpatialScene(robot, self.vis, ((-10.0, -10.0), (10.0, 10.0)))
         self.fps, self.trace_every = fps, trace_every

@@ -119,9 +119,9 @@ def test_bad_options_exit_2(tmp_path, capsys):
                        (["--scheduler", "tcp://127.0.0.1:1", "--workers", "2"], "not both"),
                        (["--scheduler", "tcp://127.0.0.1:1", "--dashboard-host", "::1"],
                         "--dashboard-host: a scheduler's"),
-                       (["--dashboard-host", "a b"], "--dashboard-host: 'a b' is not a host"),
+                       (["--dashboard-host", "a b"], "--dashboard-host: 'a b' does not resolve"),
                        (["--dashboard-host", "192.0.2.1"],
-                        "--dashboard-host: cannot serve the dashboard on '192.0.2.1'"),
+                        "--dashboard-host: cannot listen on '192.0.2.1': not an address of"),
                        (["--resume"], "--resume"),
                        (["--resume", "--out", str(tmp_path / "taken")], "no sweep")]:  # fmt: skip
         assert main(["sweep", str(spec), *argv]) == 2, argv

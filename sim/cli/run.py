@@ -241,7 +241,7 @@ def check_meshcat_options(args: argparse.Namespace) -> None:
     Raises:
         TwmmInputError: naming the option and what it needs.
     """
-    from ..meshcat_server import check_host
+    from ..hosts import check_host
 
     wait, host = getattr(args, "wait", None), getattr(args, "meshcat_host", None)
     if not args.meshcat:
@@ -257,7 +257,7 @@ def check_meshcat_options(args: argparse.Namespace) -> None:
     if wait is not None and not wait >= 0.0:
         raise TwmmInputError(f"--wait: {wait:g} s; give seconds >= 0 (inf: until Ctrl-C)")
     if host is not None:
-        check_host(host)
+        check_host(host, "--meshcat-host")
 
 
 def meshcat_wait(args: argparse.Namespace) -> float:
@@ -306,7 +306,7 @@ def execute_run(args: argparse.Namespace, job: RunJob) -> int:
             (:func:`check_meshcat_options`), an output that cannot be written (checked
             before the run; a write that fails), nothing left behind then.
     """
-    from ..meshcat_server import DEFAULT_HOST
+    from ..hosts import LOCALHOST
 
     check_meshcat_options(args)
     out = Path(args.out) if args.out else default_out(job.name)
@@ -322,7 +322,7 @@ def execute_run(args: argparse.Namespace, job: RunJob) -> int:
             html_tmp = outs.file(html, "--html") if html is not None else None
             on_tick = None
             if args.meshcat:
-                live = job.viewer(getattr(args, "meshcat_host", None) or DEFAULT_HOST)
+                live = job.viewer(getattr(args, "meshcat_host", None) or LOCALHOST)
                 print(f"meshcat: {live.url}", file=sys.stderr)
                 on_tick = live_tick(live.update, args.fast)
             bar = ProgressBar(job.name, job.duration)

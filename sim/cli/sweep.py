@@ -16,17 +16,15 @@ of it. Guide: docs/sweeps.md.
 from __future__ import annotations
 
 import argparse
-import re
 import sys
 from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
 
+from ..hosts import check_host
 from .common import check_out, default_out
 
 INSTALL_HINT = "pip install 'twmm-wbc[sweep]'"
-#: what --dashboard-host takes: a host name, an IPv4 or an IPv6 address
-_HOST = re.compile(r"[A-Za-z0-9_.:%-]+")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -83,9 +81,8 @@ def _cluster_options(args: argparse.Namespace) -> tuple[int, str | None]:
     if not 1 <= workers <= 256:
         raise TwmmInputError(f"--workers: expected 1 to 256 worker processes, got {workers}")
     host = args.dashboard_host
-    if host is not None and not _HOST.fullmatch(host):
-        raise TwmmInputError(f"--dashboard-host: {host!r} is not a host name or IP address "
-                             "(e.g. 127.0.0.1, 0.0.0.0, ::1)")  # fmt: skip
+    if host is not None:
+        check_host(host, "--dashboard-host")
     return workers, host
 
 
@@ -101,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
             what was kept and how to continue (:func:`~.app.main` prints it, exit 130).
     """
     _need_dependencies()
-    from ..sweep.execute import LOCALHOST
+    from ..hosts import LOCALHOST
     from ..sweep.lock import check_free
     from ..sweep.session import SweepInterrupted, run_sweep
     from ..sweep.spec import load_spec

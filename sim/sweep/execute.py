@@ -26,6 +26,7 @@ from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from typing import Any, TextIO
 
+from ..hosts import LOCALHOST
 from .run_point import error_text, run_point, warm_up
 from .spec import Point
 
@@ -47,7 +48,6 @@ WORKER_CONFIG = {
 #: (:func:`dask_setup`; a worker the nanny restarts runs it too).
 LOCAL_WORKER_CONFIG = {"distributed.worker.preload": [__name__]}
 #: Where a LocalCluster's scheduler, nannies and workers listen, and its dashboard by default.
-LOCALHOST = "127.0.0.1"
 
 
 def dask_setup(worker) -> None:
@@ -142,8 +142,9 @@ def connect(scheduler: str | None = None, workers: int = 2, timeout: float = 30.
         scheduler: an outside scheduler's address (None: a LocalCluster).
         workers: the LocalCluster's worker processes.
         timeout: how long to try to reach ``scheduler`` [s].
-        dashboard_host: the interface the LocalCluster's dashboard listens on (its scheduler
-            and workers listen on :data:`LOCALHOST` whatever it is), on a free port.
+        dashboard_host: the interface the LocalCluster's dashboard listens on, on a free port
+            (its scheduler and workers listen on :data:`~twmm_wbc.sim.hosts.LOCALHOST`
+            whatever it is).
 
     Raises:
         OSError: the scheduler cannot be reached within ``timeout`` [s], or the dashboard
