@@ -198,3 +198,22 @@ def test_model_robot_posture(capsys):
 def test_model_robot_bad_input_exits_2(argv, needle, capsys):
     assert main(["model", *argv]) == 2
     assert needle in error_line(capsys)
+
+
+def test_model_robot_takes_a_preset_file_of_ones_own(tmp_path, capsys):
+    """``--robot FILE.toml``: a user's preset (here the z1's with a heavier body) gets the same
+    table, named after the file, with its own base."""
+    from twmm_wbc.mount import _presets_dir
+
+    text = (_presets_dir() / "z1.toml").read_text().replace("body_mass = 8.0", "body_mass = 9.5")
+    (tmp_path / "heavy_z1.toml").write_text(text)
+    assert main(["model", "--robot", str(tmp_path / "heavy_z1.toml"), "--json"]) == 0
+    mine = json.loads(capsys.readouterr().out)
+    assert main(["model", "--robot", "z1", "--json"]) == 0
+    shipped = json.loads(capsys.readouterr().out)
+    assert mine["robot"].endswith("heavy_z1.toml") and mine["n_arm"] == shipped["n_arm"] == 6
+    assert mine["base"][0] == {"name": "body mass", "value": 9.5, "unit": "kg"}
+    assert shipped["base"][0]["value"] == 8.0
+    assert mine["body_mass_kg"] == pytest.approx(shipped["body_mass_kg"] + 1.5)
+    assert main(["model", "--robot", str(tmp_path / "none.toml")]) == 2
+    assert "--robot: the preset file" in error_line(capsys)
