@@ -1,17 +1,25 @@
 """``twmm sweep`` end to end (issue 15): the CI-size model-errors study on a 2-worker
 LocalCluster, its report, a worst case replayed by ``twmm run``, --resume, input errors (exit
-2, nothing left behind), missing packages; the full 501-point study slow-marked."""
+2, nothing left behind), missing packages; a second sweep on a folder in use refused, Ctrl-C
+(SIGINT to the process group, as a terminal sends it) with one line (issue 24); the full
+501-point study slow-marked."""
 
 from __future__ import annotations
 
 import json
 import math
+import os
+import signal
+import subprocess
 import sys
+import threading
+import time
 from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
 from cli_helpers import error_line, numeric_strings
+from sweep_helpers import without_dask
 
 from twmm_wbc.sim.cli import main
 from twmm_wbc.sim.scenario import tomllib
@@ -109,6 +117,11 @@ def test_bad_options_exit_2(tmp_path, capsys):
     for argv, text in [(["--out", str(tmp_path / "taken")], "exists"),
                        (["--workers", "0"], "--workers"),
                        (["--scheduler", "tcp://127.0.0.1:1", "--workers", "2"], "not both"),
+                       (["--scheduler", "tcp://127.0.0.1:1", "--dashboard-host", "::1"],
+                        "--dashboard-host: a scheduler's"),
+                       (["--dashboard-host", "a b"], "--dashboard-host: 'a b' does not resolve"),
+                       (["--dashboard-host", "192.0.2.1"],
+                        "--dashboard-host: cannot listen on '192.0.2.1': not an address of"),
                        (["--resume"], "--resume"),
                        (["--resume", "--out", str(tmp_path / "taken")], "no sweep")]:  # fmt: skip
         assert main(["sweep", str(spec), *argv]) == 2, argv
@@ -128,10 +141,14 @@ def test_missing_packages_name_the_extra(tmp_path, capsys, monkeypatch):
 @pytest.mark.slow
 def test_model_errors_full_501_points_on_two_workers(tmp_path, capsys):
     """The acceptance run: model-errors (the plant's robot drawn) on exp1 at full length,
-    501 points."""
+    501 points. In-process through the library function, not ``main``: Ctrl-C propagates
+    (a KeyboardInterrupt) and stops pytest, where ``main`` would turn it into exit 130."""
+    from twmm_wbc.sim.sweep.session import run_sweep
+    from twmm_wbc.sim.sweep.spec import load_spec
+
     out = tmp_path / "full"
-    spec = EXAMPLES / "model-errors.toml"
-    assert main(["sweep", str(spec), "--out", str(out), "--workers", "2"]) == 0
+    result = run_sweep(load_spec(EXAMPLES / "model-errors.toml"), out, workers=2)
+    assert result.ran == 501 and result.duplicates == []
     rows = pq.read_table(out / "rows.parquet").to_pylist()
     assert [r["point"] for r in rows] == list(range(501))
     assert not [r["error"] for r in rows if r["status"] == "error"]
@@ -144,37 +161,36 @@ def test_model_errors_full_501_points_on_two_workers(tmp_path, capsys):
         )
 
 
-@pytest.mark.parametrize("before", [2, 0])
-def test_ctrl_c_keeps_the_finished_rows_or_leaves_nothing(tmp_path, capsys, monkeypatch, before):
-    """Ctrl-C after ``before`` rows: exit 130; the rows stay as parts and the message says how
-    to resume; with none, the new folder is removed."""
-    from contextlib import nullcontext
-
-    from twmm_wbc.sim.sweep import execute, table
+@pytest.mark.parametrize("before, stop", [(2, None), (0, None), (1, signal.SIGTERM)])
+def test_ctrl_c_keeps_the_finished_rows_or_leaves_nothing(tmp_path, capsys, monkeypatch, before,
+                                                          stop):  # fmt: skip
+    """Ctrl-C (or SIGTERM: ``stop``) after ``before`` rows: exit 130 (143); the rows stay as
+    parts and the one line says how to resume; with none, the new folder is removed."""
+    from twmm_wbc.sim.cli.app import Stopped
+    from twmm_wbc.sim.sweep import table
     from twmm_wbc.sim.sweep.run_point import run_point
-
-    class FakeCluster(nullcontext):
-        client = None
-        dashboard = None
 
     def interrupted(client, points, on_row, name, progress=None):
         for p in list(points)[:before]:
             on_row(run_point(p, name))
-        raise KeyboardInterrupt
+        raise KeyboardInterrupt if stop is None else Stopped(stop)
 
-    monkeypatch.setattr(execute, "connect", lambda *a, **k: FakeCluster())
-    monkeypatch.setattr(execute, "warm_up_workers", lambda client: {})
-    monkeypatch.setattr(execute, "run_points", interrupted)
+    without_dask(monkeypatch, interrupted)
     spec = ci_spec(tmp_path, samples=2, duration=0.3)
     out = tmp_path / "out"
-    assert main(["sweep", str(spec), "--out", str(out)]) == 130
-    err = capsys.readouterr().err
+    assert main(["sweep", str(spec), "--out", str(out)]) == (130 if stop is None else 143)
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[:1] == ["dask dashboard: not served (its pages need bokeh>=3.1: pip install "
+                         "'twmm-wbc[sweep]')"]  # fmt: skip
+    assert len(lines) == 3 and "points to run" in lines[1]
+    what = "interrupted" if stop is None else "stopped by SIGTERM"
     if before:
-        assert f"{before} more rows kept in {out}" in err and "--resume" in err
+        assert lines[2] == (f"twmm: {what}; {before} more rows kept in {out}; continue with: "
+                            f"twmm sweep {spec} --out {out} --resume")  # fmt: skip
         assert table.done_points(out) == set(range(before))
         assert (out / "sweep.json").is_file() and not (out / "rows.parquet").exists()
     else:
-        assert "nothing was written" in err and not out.exists()
+        assert lines[2] == f"twmm: {what}; nothing was written" and not out.exists()
 
 
 def test_a_taken_default_folder_and_a_full_disk_under_the_report(tmp_path, capsys, monkeypatch):
@@ -182,16 +198,11 @@ def test_a_taken_default_folder_and_a_full_disk_under_the_report(tmp_path, capsy
     <name>-<time>-2 and leaves the other alone. Its report then meets a full disk: one line
     naming the folder and the reason, exit status 2, no traceback."""
     import errno
-    from contextlib import nullcontext
 
     from twmm_wbc.sim.cli import common
-    from twmm_wbc.sim.sweep import execute, report
+    from twmm_wbc.sim.sweep import report
     from twmm_wbc.sim.sweep.run_point import run_point
     from twmm_wbc.sim.sweep.spec import load_spec
-
-    class FakeCluster(nullcontext):
-        client = None
-        dashboard = None
 
     def in_process(client, points, on_row, name, progress=None):
         for p in points:
@@ -200,9 +211,7 @@ def test_a_taken_default_folder_and_a_full_disk_under_the_report(tmp_path, capsy
     def full_disk(*args, **kwargs):
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(execute, "connect", lambda *a, **k: FakeCluster())
-    monkeypatch.setattr(execute, "warm_up_workers", lambda client: {})
-    monkeypatch.setattr(execute, "run_points", in_process)
+    without_dask(monkeypatch, in_process)
     monkeypatch.setattr(report, "write_report", full_disk)
     monkeypatch.setattr(common, "timestamp", lambda: "20260101-120000")
     monkeypatch.chdir(tmp_path)
@@ -220,3 +229,54 @@ def test_a_taken_default_folder_and_a_full_disk_under_the_report(tmp_path, capsy
     assert (taken / "sweep.json").read_text() == "{}"  # the other sweep's, untouched
     record = json.loads((ours / "sweep.json").read_text())
     assert numeric_strings(record) == [] and record["size"] == 3
+
+
+def _stderr_lines(proc: subprocess.Popen) -> list[str]:
+    """The lines ``proc`` writes on stderr, as they come (read by a thread)."""
+    lines: list[str] = []
+
+    def read():
+        for line in proc.stderr:
+            lines.append(line.rstrip("\n"))
+
+    threading.Thread(target=read, daemon=True).start()
+    return lines
+
+
+def test_a_second_sweep_on_a_folder_in_use_is_refused_and_ctrl_c_says_one_line(tmp_path, capsys):
+    spec = tmp_path / "long.toml"  # point 0 is short, the others run long
+    spec.write_text('name = "long"\nbase = "exp1"\n[[axes]]\npath = "duration"\n'
+                    "values = [0.3, 40.0, 40.0, 40.0]\n")  # fmt: skip
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "twmm_wbc.sim.cli", "sweep", str(spec), "--out",
+                             str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)  # fmt: skip
+    try:
+        err = _stderr_lines(proc)
+        deadline = time.monotonic() + 300
+        while not any("points to run" in line for line in err) and proc.poll() is None:
+            assert time.monotonic() < deadline, err
+            time.sleep(0.2)
+        assert proc.poll() is None, err
+        for argv in (["--resume"], []):  # a resume, and a new sweep into the same folder
+            assert main(["sweep", str(spec), "--out", str(out), *argv]) == 2
+            assert error_line(capsys) == (f"twmm: error: --out: {out} is in use by another "
+                                          f"sweep (pid {proc.pid})")  # fmt: skip
+        time.sleep(3.0)  # the workers are in their warm-up or a point
+        os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C: the whole process group
+        assert proc.wait(120) == 130
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(30)
+    time.sleep(0.2)  # the reader thread takes the last lines
+    assert proc.stdout.read() == ""
+    proc.stdout.close()
+    assert err[0].startswith("dask dashboard: http://127.0.0.1:"), err
+    assert err[1] == f"long: 4 of 4 points to run (0 done) -> {out}", err
+    assert len(err) == 3, "\n".join(err)  # the one line, no worker's traceback
+    kept = err[2].removeprefix("twmm: interrupted; ")
+    assert kept == "nothing was written" or kept.endswith(
+        f"rows kept in {out}; continue with: twmm sweep {spec} --out {out} --resume"
+    ), err[2]
+    assert out.exists() == (kept != "nothing was written")
