@@ -7,8 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from twmm_wbc import Command, SpatialCommand, Trajectory, TwmmInputError, fill_command
+from twmm_wbc import Command, SpatialCommand, TwmmInputError
 from twmm_wbc.ee_task import EETask
+from twmm_wbc.trajectory import Trajectory, fill_command
 
 T = [0.0, 0.7, 1.5, 2.0, 3.2]
 Y = [0.1, -0.4, 0.3, 0.35, -0.2]

@@ -10,9 +10,9 @@ import math
 import numpy as np
 import pytest
 
-from twmm_wbc import TwmmInputError, WaypointFollower, WaypointGains
+from twmm_wbc import TwmmInputError
 from twmm_wbc.sim.scenario import ScenarioError, parse_scenario
-from twmm_wbc.waypoints import closest_approach
+from twmm_wbc.waypoints import WaypointFollower, WaypointGains, closest_approach
 
 PATH = [[1.0, 0.0], [1.6, 0.6], [2.4, 0.6], [3.0, 0.0]]
 

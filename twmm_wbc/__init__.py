@@ -43,9 +43,7 @@ from .spatial_model import (
 )
 from .spatial_state import SpatialState
 from .state import PhysicalState
-from .trajectory import Trajectory, fill_command
 from .vdip import VDIPState
-from .waypoints import WaypointFollower, WaypointGains
 from .yaw import YawGains, YawLoop
 
 # isort: split
@@ -93,18 +91,14 @@ __all__ = [
     "SpatialState",
     "SpatialWholeBodyController",
     "Torques",
-    "Trajectory",
     "TwmmError",
     "TwmmInputError",
     "VDIPState",
-    "WaypointFollower",
-    "WaypointGains",
     "WholeBodyController",
     "YawGains",
     "YawLoop",
     "__version__",
     "default_urdf_path",
-    "fill_command",
     "load_preset",
     "load_robot",
     "load_spatial_robot",
