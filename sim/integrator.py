@@ -57,12 +57,15 @@ def _rk4_stage(y, v, ys, vs, a, w, c, acc_y, acc_v, tau0, D, tau):
 
 
 @kernel
-def _rk4_begin(y, v, ys, vs, acc_y, acc_v, tau0, D, tau):
-    """Start an RK4 step: stage state = (y, v), zero sums, its torque tau = tau0 + D v."""
+def _rk4_begin(y, v, ys, vs, acc_y, acc_v, tau0, D, tau, y0, v0):
+    """Start an RK4 sub-step: stage state = (y, v), zero sums, its torque tau = tau0 + D v;
+    (y, v) also kept in (y0, v0) (the step's start, or scratch for the later sub-steps)."""
     n = y.shape[0]
     for i in range(n):
         ys[i] = y[i]
         vs[i] = v[i]
+        y0[i] = y[i]
+        v0[i] = v[i]
         acc_y[i] = 0.0
         acc_v[i] = 0.0
     with_friction(tau0, D, v, tau)
@@ -120,6 +123,7 @@ class RK4:
         D, angular, substeps, max_step_angle, max_substeps, names: as given (``substeps``,
             ``max_step_angle`` and ``max_substeps`` may be changed).
         last_substeps: sub-steps the last :meth:`advance` took (0 before the first).
+        y_start, v_start: the state the last :meth:`advance` started from.
     """
 
     def __init__(
@@ -146,6 +150,8 @@ class RK4:
         self._acc_y = np.zeros(n)
         self._acc_v = np.zeros(n)
         self._tau = np.zeros(n)
+        self.y_start, self.v_start = np.zeros(n), np.zeros(n)
+        self._scratch = (np.zeros(n), np.zeros(n))
         self._fastest = 0.0
         self.last_substeps = 0
 
@@ -153,6 +159,28 @@ class RK4:
         """Take note of a state written into ``y`` / ``v``: the next step's sub-steps follow
         its rates."""
         self._fastest = float(np.max(np.abs(self.v[self.angular]), initial=0.0))
+
+    def plan(self, dt: float) -> int:
+        """The sub-steps of a step of ``dt`` [s]: ``max(substeps, ceil(w dt /
+        max_step_angle))``, w the fastest angular rate now.
+
+        Raises:
+            PlantError: more than ``max_substeps`` would be needed (the fastest rate named).
+        """
+        n_sub = self.substeps
+        if self.max_step_angle is not None:
+            need = math.ceil(self._fastest * dt / self.max_step_angle)
+            if need > n_sub:
+                if self.max_substeps is not None and need > self.max_substeps:
+                    raise self._too_many_substeps(need, dt)
+                n_sub = need
+        return n_sub
+
+    def restart(self) -> None:
+        """Put back the state the last :meth:`advance` started from."""
+        self.y[:] = self.y_start
+        self.v[:] = self.v_start
+        self.moved()
 
     def advance(self, accel: Acceleration, t: float, dt: float) -> float:
         """Advance ``(y, v)`` by ``dt`` [s] from time ``t`` [s] with ``tau0`` held.
@@ -167,38 +195,34 @@ class RK4:
             PlantError: the step needs more than ``max_substeps`` sub-steps (nothing is
                 integrated), or its state is not finite (``y``, ``v`` are restored).
         """
-        n_sub = self.substeps
-        if self.max_step_angle is not None:
-            need = math.ceil(self._fastest * dt / self.max_step_angle)
-            if need > n_sub:
-                if self.max_substeps is not None and need > self.max_substeps:
-                    raise self._too_many_substeps(need, dt)
-                n_sub = need
+        n_sub, msa = self.substeps, self.max_step_angle
+        # plan's test, ceil(w dt / msa) > substeps, without its call when it does not hold
+        if msa is not None and self._fastest * dt / msa > n_sub:
+            n_sub = self.plan(dt)
         self.last_substeps = n_sub
         h = dt / n_sub
         h2, h6 = 0.5 * h, h / 6.0
         y, v, ys, vs = self.y, self.v, self._ys, self._vs
         acc_y, acc_v, tau0, D, tau = self._acc_y, self._acc_v, self.tau0, self.D, self._tau
         angular, stage = self.angular, _rk4_stage
-        # With one sub-step a failed update leaves (y, v) untouched (_rk4_last); with more,
-        # the state at the start of the step is kept to go back to.
-        start = (y.copy(), v.copy(), self._fastest, t) if n_sub > 1 else None
+        # The first sub-step keeps the step's start (y_start, v_start) to go back to; with
+        # one sub-step a failed update leaves (y, v) untouched anyway (_rk4_last).
+        keep = (self.y_start, self.v_start)
+        t0 = t
         # The one RK4 loop of the plant, whatever accel is: on the rolling model without
         # external forces (the hot path, ~14 us per plant step) a closure around pin.aba, else
         # a formulation's Python method. The closure costs ~0.05 us per stage over calling
         # pin.aba here by name (~0.3 us, ~2 %, per plant step): too little to keep a second,
         # ABA-only copy of this loop for it.
         for _ in range(n_sub):
-            _rk4_begin(y, v, ys, vs, acc_y, acc_v, tau0, D, tau)
+            _rk4_begin(y, v, ys, vs, acc_y, acc_v, tau0, D, tau, *keep)
+            keep = self._scratch
             stage(y, v, ys, vs, accel(y, v, tau, t), 1.0, h2, acc_y, acc_v, tau0, D, tau)
             stage(y, v, ys, vs, accel(ys, vs, tau, t + h2), 2.0, h2, acc_y, acc_v, tau0, D, tau)
             stage(y, v, ys, vs, accel(ys, vs, tau, t + h2), 2.0, h, acc_y, acc_v, tau0, D, tau)
             fastest = _rk4_last(y, v, vs, accel(ys, vs, tau, t + h), acc_y, acc_v, h6, angular)
             if fastest != fastest:  # NaN: the update was not finite, (y, v) not written
-                if start is not None:
-                    y[:], v[:], self._fastest, t0 = start
-                else:
-                    t0 = t
+                self.restart()
                 raise PlantError(
                     f"the state is not finite after an RK4 step of {dt:g} s from t = {t0:g} s; "
                     "it is left as it was before the step"

@@ -15,7 +15,13 @@ integrated independently, so the rolling residual ``x - R theta_w`` checks the c
 The two agree to rounding (tests/test_rolling_dynamics.py); either way the state is exposed in
 the full model's chart ``y`` / ``v`` (axle x, pitch, wheel angles relative to the body, arm
 angles). The plant holds the motor torques over a step and integrates with :class:`.RK4`.
-(A little over 400 lines: the one Plant object, its state accessors and its checks.)
+
+The arm joints have hard stops at the URDF limits (``joint_stops=True``, the default): exact
+inelastic stops (:mod:`.joint_stops`: a plastic impulse at the impact, the joint held by a
+constraint torque while pressed into the stop). A step that no stop concerns is the fast path
+above with one compiled check after it; a step with a joint at a stop, or one that crossed a
+stop (integrated again from its start), takes the stopped path.
+(About 470 lines: the one Plant object, its state accessors and its checks.)
 """
 
 from __future__ import annotations
@@ -35,6 +41,7 @@ from .constrained_dynamics import ConstrainedDynamics
 from .dynamics import PlantDynamics, rolling_jacobian
 from .forces import ExternalForce
 from .integrator import RK4, with_friction
+from .joint_stops import STEP_TOO_FAST, JointStops, check_step, finite_fields, rate_limit
 from .payloads import PayloadEvent, carried_load, check_event
 from .rolling_dynamics import RollingDynamics
 
@@ -57,6 +64,8 @@ class StepInfo:
         tau_arm: arm torques actually applied [N m].
         saturated: True if any torque hit its limit this step.
         saturated_wheel / saturated_arm: which ones did.
+        at_stop: the arm joints (indices into ``q``, 0 for joint 1) at a hard stop at the end
+            of the step (empty: none).
     """
 
     tau_w: float
@@ -64,6 +73,7 @@ class StepInfo:
     saturated: bool
     saturated_wheel: bool
     saturated_arm: np.ndarray
+    at_stop: tuple[int, ...] = ()
 
 
 class Plant:
@@ -77,8 +87,9 @@ class Plant:
         substeps: minimum number of RK4 sub-steps per :meth:`step`.
         max_step_angle: accuracy guard [rad]: a step is split into more sub-steps so that no
             joint turns more than this in one sub-step (a falling, whipping arm can reach
-            hundreds of rad/s, where a single 1 ms RK4 step loses energy). None disables it;
-            a balanced robot moves far slower and gets ``substeps`` sub-steps.
+            hundreds of rad/s, where a single 1 ms RK4 step loses energy). None disables it
+            (and the rate check of :meth:`step`); a balanced robot moves far slower and gets
+            ``substeps`` sub-steps.
         payload: point mass [kg] at the end-effector frame ``ee``.
         limit_torques: saturate the motor torques at the URDF effort limits.
         arm_damping: viscous friction on the arm joints [N m s/rad] (default none).
@@ -87,12 +98,16 @@ class Plant:
             built in) or ``"constrained"`` (the full model with the constraint force); see the
             module docstring. Both are exact; ``"rolling"`` is about 5x faster.
         max_substeps: most sub-steps ``max_step_angle`` may ask for in one :meth:`step`
-            (1000 at dt = 1 ms: a joint at 50000 rad/s); a step that needs more raises
-            :class:`~twmm_wbc.errors.PlantError`. None: no cap.
+            (1000 at dt = 1 ms: a joint at 50000 rad/s); a step that needs more, or that ends
+            with a joint (or the wheels) turning faster than the next step could integrate,
+            raises :class:`~twmm_wbc.errors.PlantError`. None: no cap.
         payloads: loads picked up and released at given times (:class:`PayloadEvent`), on
             top of ``payload``; the plant then works on its own copy of the robot, whose
             model (``plant.robot.model``) changes in place at each event, so the true arm CoG
             (:meth:`arm_cog`) and the energy see the load.
+        joint_stops: hard stops at the arm's URDF limits (``robot.lower`` / ``robot.upper``),
+            exact inelastic stops (:mod:`.joint_stops`); :meth:`reset` then refuses a posture
+            outside them. False: the joints turn freely, as before.
     """
 
     def __init__(
@@ -108,9 +123,11 @@ class Plant:
         method: str = "rolling",
         max_substeps: int | None = 1000,
         payloads: list[PayloadEvent] | tuple[PayloadEvent, ...] = (),
+        joint_stops: bool = True,
     ):
         self.robot = robot if robot is not None else load_robot()
-        self.dt = positive("dt", dt)
+        self._dt = positive("dt", dt)
+        self.joint_stops = bool(joint_stops)
         if not isinstance(substeps, int) or substeps < 1:
             raise TwmmInputError(f"substeps: must be an integer >= 1, got {substeps!r}")
         if max_substeps is not None and (not isinstance(max_substeps, int) or max_substeps < 1):
@@ -158,9 +175,21 @@ class Plant:
         contiguous = len(arm) and np.array_equal(arm, np.arange(arm[0], arm[0] + len(arm)))
         self._arm_slice = slice(arm[0], arm[0] + len(arm)) if contiguous else arm
         self._theta_w = dyn.theta_w
-        self._rk4 = RK4(dyn.D, dyn.angular(), substeps, max_step_angle, max_substeps,
-                        _coordinate_names(dyn.model))  # fmt: skip
+        names = _coordinate_names(dyn.model)
+        angular = dyn.angular()
+        self._rk4 = RK4(dyn.D, angular, substeps, max_step_angle, max_substeps, names)
         self._y, self._v, self._tau0 = self._rk4.y, self._rk4.v, self._rk4.tau0
+        # the step check bounds the angular rates and the wheels' rolling rate dx / R
+        bounded = (np.append(angular, dyn.ix), np.append(np.ones(angular.size), 1.0 / r.R))
+        self._stops = JointStops(r.lower, r.upper, arm, arm, r.arm_joint_names, bounded,
+                                 self.joint_stops)  # fmt: skip
+        self._check = (self._stops.idx, self._stops.fx)
+        self._at_stop: tuple[int, ...] = ()
+        self._update_rate_limit()
+
+    def _update_rate_limit(self) -> None:
+        """The rate check's bound for the current dt and sub-step rule."""
+        self._rate_limit = rate_limit(self._dt, self.max_step_angle, self.max_substeps)
 
     def _apply_payloads(self, t: float) -> None:
         """Put on the model the loads carried at time ``t`` [s], keeping the state."""
@@ -176,6 +205,16 @@ class Plant:
         self._carried = carried
 
     # ------------------------------------------------------------------ options kept by RK4
+    @property
+    def dt(self) -> float:
+        """The step [s]."""
+        return self._dt
+
+    @dt.setter
+    def dt(self, value: float) -> None:
+        self._dt = positive("dt", value)
+        self._update_rate_limit()
+
     @property
     def substeps(self) -> int:
         """Minimum number of RK4 sub-steps per :meth:`step`."""
@@ -193,6 +232,7 @@ class Plant:
     @max_step_angle.setter
     def max_step_angle(self, value: float | None) -> None:
         self._rk4.max_step_angle = value
+        self._update_rate_limit()
 
     @property
     def max_substeps(self) -> int | None:
@@ -202,6 +242,7 @@ class Plant:
     @max_substeps.setter
     def max_substeps(self, value: int | None) -> None:
         self._rk4.max_substeps = value
+        self._update_rate_limit()
 
     @property
     def last_substeps(self) -> int:
@@ -222,6 +263,12 @@ class Plant:
         """Put the plant in a physical state (default: all zero) at time ``t`` [s].
 
         The state must roll: ``x = R theta_w`` (a dict may give either; the other follows).
+
+        Raises:
+            TwmmInputError: the state is not finite, has the wrong number of arm joints, does
+                not roll, or (with ``joint_stops``) puts a joint outside its limits; the
+                message names the field. A state built with ``PhysicalState.trusted`` is
+                checked all the same.
         """
         r = self.robot
         if state is None:
@@ -230,6 +277,13 @@ class Plant:
             state = PhysicalState.from_dict(state, r.n_arm, r.R)
         elif not isinstance(state, PhysicalState):
             raise TwmmInputError(f"state: expected a PhysicalState or dict, got {type(state)}")
+        fields = {k: getattr(state, k) for k in ("x", "theta_w", "q0", "q", "dx", "dq0", "dq")}
+        finite_fields("state", fields)
+        for name in ("q", "dq"):
+            if np.shape(fields[name]) != (r.n_arm,):
+                raise TwmmInputError(f"state.{name}: the robot has {r.n_arm} arm joints, got "
+                                     f"shape {np.shape(fields[name])}")  # fmt: skip
+        self._stops.check_posture(state.q)
         if abs(state.x - r.R * state.theta_w) > 1e-9:
             raise TwmmInputError(
                 f"state: x = {state.x} and theta_w = {state.theta_w} do not roll (x = R theta_w)"
@@ -237,7 +291,7 @@ class Plant:
         qr, vr = r.reduced(state)
         self.t = as_scalar("t", t)
         if self.payloads:
-            self._apply_payloads(self.t + 1e-6 * self.dt)
+            self._apply_payloads(self.t + 1e-6 * self._dt)
         self._set_chart(r.S @ qr, r.S @ vr)
         self.n_saturated = 0
 
@@ -245,6 +299,7 @@ class Plant:
         self._dynamics.from_full(y, self._y)
         self._dynamics.from_full(v, self._v)
         self._rk4.moved()
+        self._at_stop = self._stops.at_stop(self._y)
 
     @property
     def y(self) -> np.ndarray:
@@ -254,7 +309,9 @@ class Plant:
 
     @y.setter
     def y(self, value) -> None:
-        self._set_chart(as_vector("y", value, self.model.nv), self.v)
+        y = as_vector("y", value, self.model.nv)
+        self._stops.check_posture(y[self.robot.idx_arm], "y[arm]")
+        self._set_chart(y, self.v)
 
     @property
     def v(self) -> np.ndarray:
@@ -342,26 +399,71 @@ class Plant:
             tau_arm: arm joint torques [N m], one per arm joint.
 
         Returns:
-            What was applied, and whether a torque limit clipped it.
+            What was applied, whether a torque limit clipped it, and the joints at a stop.
 
         Raises:
             TwmmInputError: a torque is not a finite number, or ``tau_arm`` has the wrong size.
             PlantError: the state after the step would not be finite (torques too large for the
-                dynamics, e.g. ``1e308`` with ``limit_torques=False``), or the rates reached
-                need more than ``max_substeps`` sub-steps. The plant keeps its state and time.
+                dynamics, e.g. ``1e308`` with ``limit_torques=False``), or not physical: the
+                rates it started from need more than ``max_substeps`` sub-steps, or those it
+                ends with would (a joint, or the wheels' rolling dx / R, beyond ``max_substeps
+                * max_step_angle / dt``, e.g. 1e6 N m). The plant keeps its state and time.
         """
         if self.payloads:
-            self._apply_payloads(self.t + 1e-6 * self.dt)
+            self._apply_payloads(self.t + 1e-6 * self._dt)
         info = self.saturate(tau_w, tau_arm)  # fills the held torque tau0
         dyn = self._dynamics
-        accel = dyn.acceleration if dyn.forces else dyn.free_acceleration
         try:
-            self.t = self._rk4.advance(accel, self.t, self.dt)
+            if self._at_stop:
+                self.t = self._stopped_step()
+            else:
+                accel = dyn.acceleration if dyn.forces else dyn.free_acceleration
+                t = self._rk4.advance(accel, self.t, self._dt)
+                idx, fx = self._check
+                code = check_step(self._y, self._v, idx, fx, self._rate_limit)
+                if code:  # too fast, or a stop crossed: back to the start
+                    self._rk4.restart()
+                    if code == STEP_TOO_FAST:
+                        raise self._stops.too_fast(self._v, self._rate_limit, self._rk4.names,
+                                                   self._dt)  # fmt: skip
+                    t = self._stopped_step()  # again, with the stops
+                self.t = t
         except PlantError as exc:
             raise self._step_error(info, exc) from None
         if info.saturated:
             self.n_saturated += 1
+        if self._at_stop:
+            info.at_stop = self._at_stop
         return info
+
+    def _stopped_step(self) -> float:
+        """The step from the current state with the hard stops acting (:mod:`.joint_stops`);
+        returns the time at its end [s].
+
+        Raises:
+            PlantError: the state it ends with is not finite or too fast (the state is put
+                back as it was).
+        """
+        rk4, dt, y, v = self._rk4, self._dt, self._y, self._v
+        y0, v0 = y.copy(), v.copy()
+        n_sub = rk4.plan(dt)
+        rk4.last_substeps = n_sub
+        tau0, D = self._tau0, self._D
+        try:
+            res = self._stops.advance(y, v, _same_rate, self._dynamics.acceleration,
+                                      lambda w: tau0 + D @ w, self.t, dt, n_sub)  # fmt: skip
+            idx, fx = self._check
+            if check_step(y, v, idx, fx, self._rate_limit) == STEP_TOO_FAST:
+                raise self._stops.too_fast(v, self._rate_limit, rk4.names, dt)
+            if not np.isfinite(y).all():
+                raise PlantError(f"the state is not finite after a {dt:g} s step at a stop")
+        except PlantError:
+            y[:], v[:] = y0, v0
+            rk4.moved()
+            raise
+        rk4.moved()
+        self._at_stop = res.held
+        return res.t
 
     def _step_error(self, info: StepInfo, exc: PlantError) -> PlantError:
         """``exc`` (from the integrator) with the step's torques and what they mean."""
@@ -392,6 +494,11 @@ class Plant:
         r, v = self.robot, self.v
         rel = v[r.idx_x] / r.R - v[r.idx_pitch]
         return float(tau_w * rel + np.dot(tau_arm, v[r.idx_arm]))
+
+
+def _same_rate(y: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The rate of the planar plant's positions: its velocities (y' = v)."""
+    return v.copy()
 
 
 def _coordinate_names(model: pin.Model) -> list[str]:
