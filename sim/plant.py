@@ -422,10 +422,11 @@ class Plant:
                 idx, fx = self._check
                 code = check_step(self._y, self._v, idx, fx, self._rate_limit)
                 if code:  # too fast, or a stop crossed: back to the start
+                    fast = code == STEP_TOO_FAST and self._stops.too_fast(
+                        self._v, self._rate_limit, self._rk4.names, self._dt)  # fmt: skip
                     self._rk4.restart()
-                    if code == STEP_TOO_FAST:
-                        raise self._stops.too_fast(self._v, self._rate_limit, self._rk4.names,
-                                                   self._dt)  # fmt: skip
+                    if fast:
+                        raise fast
                     t = self._stopped_step()  # again, with the stops
                 self.t = t
         except PlantError as exc:

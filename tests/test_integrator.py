@@ -25,7 +25,7 @@ def test_rk4_converges_at_fourth_order(table4, method):
     """Halving the step cuts the energy error ~16x: the integrator, not the model, limits it."""
     errs = []
     for sub in (1, 2):
-        p = Plant(dt=2e-3, substeps=sub, max_step_angle=None, method=method)
+        p = Plant(dt=2e-3, substeps=sub, max_step_angle=None, method=method, joint_stops=False)
         p.reset(table4_state(table4, 0.3))
         e0 = sum(p.energy())
         for _ in range(500):

@@ -22,8 +22,9 @@ def table4_state(table4, q0=0.0):
 
 @methods
 def test_energy_conserved_free_fall_10s(table4, method):
-    """Zero torque, q0 = 0.3 rad, arm free: |E - E0| / |E0| < 1e-4 over 10 s at dt = 1 ms."""
-    p = Plant(dt=1e-3, method=method)
+    """Zero torque, q0 = 0.3 rad, arm free (no stops): |E - E0| / |E0| < 1e-4 over 10 s at
+    dt = 1 ms."""
+    p = Plant(dt=1e-3, method=method, joint_stops=False)
     p.reset(table4_state(table4, 0.3))
     e0 = sum(p.energy())
     worst_e, worst_roll = 0.0, 0.0
@@ -71,8 +72,9 @@ def test_power_balance_random_torques(table4, method):
 
 @methods
 def test_energy_budget_over_a_run(table4, method):
-    """E(T) - E(0) = integral of the motor power over a run with constant torques."""
-    p = Plant(max_step_angle=None, method=method)
+    """E(T) - E(0) = integral of the motor power over a run with constant torques (no stops:
+    they would take energy at each impact)."""
+    p = Plant(max_step_angle=None, method=method, joint_stops=False)
     p.reset(table4_state(table4, 0.05))
     tau_w, tau_arm = 0.8, np.array([0.5, -0.3, 0.1])
     e0 = sum(p.energy())
@@ -211,21 +213,51 @@ def test_an_overflowing_torque_raises_and_keeps_the_state(table4, method):
 
 
 def test_runaway_rates_hit_the_substep_cap(table4):
-    """1e6 N m unlimited spins the arm to ~1e6 rad/s; the next step would need ~1e5 sub-steps:
-    it raises instead, naming the joint and its rate, and leaves the state as it was."""
+    """An arm at 1e5 rad/s (set by hand) would need ~2000 sub-steps: the step raises instead,
+    naming the joint and its rate, and leaves the state as it was."""
     p = Plant(limit_torques=False)
     assert p.max_substeps == 1000
     p.reset(table4_state(table4))
-    p.step(1e6, np.zeros(3))
+    v = p.v
+    v[p.robot.idx_arm[1]] = 1e5
+    p.v = v
     before = p.state.as_dict()
-    with pytest.raises(PlantError, match=r"joint 'joint\d' turns at [-+\d.e]+ rad/s.*"
+    with pytest.raises(PlantError, match=r"joint 'joint2' turns at 1e\+05 rad/s.*"
                        r"max_substeps = 1000"):  # fmt: skip
         p.step(0.0, np.zeros(3))
-    assert p.state.as_dict() == before and p.t == pytest.approx(1e-3)
+    assert p.state.as_dict() == before and p.t == 0.0
     p.max_substeps = 5
     assert p._rk4.max_substeps == 5
     with pytest.raises(TwmmInputError, match="max_substeps"):
         Plant(max_substeps=0)
+
+
+def test_a_step_to_unphysical_rates_raises_on_that_step(table4):
+    """1e6 N m unlimited would spin the body to ~1e5 rad/s in one step: that step raises (not
+    the next), naming the rate and the bound, and keeps the state and time."""
+    p = Plant(limit_torques=False)
+    p.reset(table4_state(table4))
+    before = p.state.as_dict()
+    with pytest.raises(PlantError, match=r"t = 0 s: joint '\w+' turns at [\d.e+]+ rad/s after "
+                       r"this 0\.001 s step, beyond the 5e\+04 rad/s"):  # fmt: skip
+        p.step(1e6, np.zeros(3))
+    assert p.state.as_dict() == before and p.t == 0.0
+    p.step(0.0, np.zeros(3))  # the plant goes on from there
+    assert p.t == pytest.approx(1e-3)
+
+
+def test_a_push_to_unphysical_speed_raises(table4):
+    """A 1e6 N push unlimited: the step on which the wheels' rolling dx / R passes the bound
+    (5e4 rad/s, 10 km/s at R = 0.2 m) raises and keeps its state; the speed before it was
+    below the bound, and the normal steps before it ran."""
+    p = Plant(limit_torques=False)
+    p.reset(table4_state(table4))
+    p.add_force(ExternalForce("body", (1e6, 0.0), start=0.0, duration=1.0))
+    with pytest.raises(PlantError, match=r"joint 'base_x' rolls its wheels at [\d.e+]+ rad/s"):
+        for _ in range(1000):
+            p.step(0.0, np.zeros(3))
+    assert p.t > 0.01  # steps ran before it
+    assert abs(p.state.dx) / p.robot.R <= 5e4
 
 
 def test_payload_events_change_the_model_and_keep_the_state():
