@@ -41,9 +41,10 @@ Rate = Callable[[np.ndarray, np.ndarray], np.ndarray]
 Accel = Callable[[np.ndarray, np.ndarray, np.ndarray, float], np.ndarray]
 
 #: Separation rate [rad/s] below which a joint on its stop counts as resting on it: an impact
-#: keeps it there rather than let it part this slowly (which would start an endless chain of
-#: ever smaller impacts between two joints pressed into their stops).
-V_SEP = 1e-6
+#: keeps it there rather than let it part this slowly. Two joints pressed into their stops
+#: otherwise trade ever smaller impacts (each parts the other, which comes back; the rates
+#: shrink ~8x a round); at 1e-3 rad/s the kinetic energy left in such a parting is ~1e-7 J.
+V_SEP = 1e-3
 
 #: Codes of :func:`check_step`.
 STEP_OK, STEP_CROSSED, STEP_TOO_FAST = 0, 1, 2
@@ -235,7 +236,7 @@ class JointStops:
         start = (p.copy(), w.copy(), a0.copy(), np.zeros(ri.size))
         start[3][list(held)] = lam0
         t_end, h_nom = t + dt, dt / n_sub
-        budget = 4 * n_sub + 16 * ri.size + 16
+        budget = 8 * n_sub + 32 * ri.size + 32  # impacts and sub-steps
         while t_end - t > 1e-12 * dt:
             budget -= 1
             if budget < 0:

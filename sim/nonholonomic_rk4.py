@@ -150,6 +150,12 @@ class NonholonomicRK4:
                 n_sub = need
         return n_sub
 
+    def restart(self) -> None:
+        """Put back the state the last step started from (``c_start``, ``nu_start``)."""
+        self.c[:] = self.c_start
+        self.nu[:] = self.nu_start
+        self.moved()
+
     def not_finite(self, start: tuple | None, t: float, dt: float) -> PlantError:
         """The error of a step whose state is not finite, after putting back the state it
         started from (``start`` = (c, nu, fastest, t) when it had several sub-steps; with one,

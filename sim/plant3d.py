@@ -9,6 +9,12 @@ plant) and reports the wheels' ground forces at the state the step started from,
 status ``"ok"``, ``"slip"`` (a wheel needs more traction than ``mu N``) or ``"lift-off"`` (a
 wheel's N <= 0). The plant does not stop then: it keeps assuming both wheels grip, and the
 first such event stays in :attr:`Plant3D.contact_event` for the caller to end the run.
+
+The arm joints have hard stops at the URDF limits (``joint_stops=True``, the default): exact
+inelastic stops (:mod:`.joint_stops`), on the dynamics restricted to the admissible velocities
+(the impulse and the holding torque keep the wheels rolling). The fused step stays the path of
+every step no stop concerns, with one compiled check after it; a step with a joint at a stop,
+or one that crossed a stop (integrated again from its start), takes the stopped path.
 """
 
 from __future__ import annotations
@@ -21,11 +27,13 @@ import pinocchio as pin
 
 from twmm_wbc.errors import PlantError, TwmmInputError
 from twmm_wbc.jit import kernel
+from twmm_wbc.spatial_chart import config_rate
 from twmm_wbc.spatial_model import SpatialRobot, load_spatial_robot
 from twmm_wbc.spatial_state import SpatialState
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
 
 from .contact import OK, ContactSolver, WheelContact
+from .joint_stops import STEP_TOO_FAST, JointStops, check_step, finite_fields, rate_limit
 from .payloads import PayloadEvent, carried_load, check_event
 from .spatial_dynamics import SpatialDynamics
 from .spatial_stepper import FusedRK4
@@ -44,6 +52,8 @@ class StepInfo3D:
         saturated: any torque clipped. saturated_wheels: (right, left). saturated_arm: per
             joint.
         contact: the ground forces at the step's start (:class:`~.contact.WheelContact`).
+        at_stop: the arm joints (indices into ``q``, 0 for joint 1) at a hard stop at the end
+            of the step (empty: none).
     """
 
     tau_r: float
@@ -53,6 +63,7 @@ class StepInfo3D:
     saturated_wheels: tuple[bool, bool]
     saturated_arm: np.ndarray
     contact: WheelContact
+    at_stop: tuple[int, ...] = ()
 
 
 @dataclass
@@ -107,13 +118,18 @@ class Plant3D:
         robot: the model (default: the paper's robot, :func:`load_spatial_robot`); the plant
             works on its own copy when it carries a payload.
         dt: step [s]. substeps, max_step_angle, max_substeps: the RK4 sub-stepping, as
-            :class:`~.plant.Plant` (the angular rates are dpsi, dq0 and the arm's).
+            :class:`~.plant.Plant` (the angular rates are dpsi, dq0 and the arm's; a step that
+            ends with one of them, or the wheels' rolling v / R, beyond ``max_substeps *
+            max_step_angle / dt`` raises :class:`~twmm_wbc.errors.PlantError`).
         payload: point mass [kg] at the end-effector frame ``ee``.
         payloads: loads picked up and released at given times (:class:`~.payloads.PayloadEvent`).
         limit_torques: clip the motor torques at the model's effort limits.
         arm_damping, wheel_damping: viscous friction [N m s/rad] on the arm joints and on each
             wheel's body-wheel rate.
         mu: the ground's friction coefficient (None: no slip check, only lift-off).
+        joint_stops: hard stops at the arm's URDF limits (``robot.lower`` / ``robot.upper``),
+            exact inelastic stops (:mod:`.joint_stops`); :meth:`reset` then refuses a posture
+            outside them. False: the joints turn freely, as before.
     """
 
     def __init__(
@@ -129,9 +145,11 @@ class Plant3D:
         max_substeps: int | None = 1000,
         mu: float | None = None,
         payloads: list[PayloadEvent] | tuple[PayloadEvent, ...] = (),
+        joint_stops: bool = True,
     ):
         robot = load_spatial_robot() if robot is None else robot
-        self.dt = positive("dt", dt)
+        self._dt = positive("dt", dt)
+        self.joint_stops = bool(joint_stops)
         if not isinstance(substeps, int) or substeps < 1:
             raise TwmmInputError(f"substeps: must be an integer >= 1, got {substeps!r}")
         if max_substeps is not None and (not isinstance(max_substeps, int) or max_substeps < 1):
@@ -167,6 +185,13 @@ class Plant3D:
         self._iv_held = np.concatenate((ch.iv_wheels, ch.iv_arm))
         self._n_arm = robot.n_arm
         self._q_arm, self._dq_arm = self._c[6:], self._nu[3:]  # views, for state
+        arm = np.arange(robot.n_arm)
+        bounded = (np.arange(robot.n), np.append(1.0 / robot.R, np.ones(robot.n - 1)))
+        self._stops = JointStops(robot.lower, robot.upper, 6 + arm, 3 + arm,
+                                 robot.arm_joint_names, bounded, self.joint_stops)  # fmt: skip
+        self._check = (self._stops.idx, self._stops.fx)
+        self._at_stop: tuple[int, ...] = ()
+        self._rate_limit = rate_limit(self._dt, max_step_angle, max_substeps)
         self.t = 0.0
         self.n_saturated = 0
         self.contact: WheelContact | None = None
@@ -174,6 +199,17 @@ class Plant3D:
         self._heading0 = 0.0
 
     # ------------------------------------------------------------------ options
+    @property
+    def dt(self) -> float:
+        """The step [s]."""
+        return self._dt
+
+    @dt.setter
+    def dt(self, value: float) -> None:
+        self._dt = positive("dt", value)
+        rk4 = self._rk4
+        self._rate_limit = rate_limit(self._dt, rk4.max_step_angle, rk4.max_substeps)
+
     @property
     def substeps(self) -> int:
         """Minimum RK4 sub-steps per step."""
@@ -192,7 +228,13 @@ class Plant3D:
     # ------------------------------------------------------------------ state
     def reset(self, state: SpatialState | dict | None = None, t: float = 0.0) -> None:
         """Put the plant in a state (default: all zero) at time ``t`` [s]; clears the contact
-        event."""
+        event.
+
+        Raises:
+            TwmmInputError: the state is not finite, has the wrong number of arm joints, or
+                (with ``joint_stops``) puts a joint outside its limits; the message names the
+                field. A state built with ``SpatialState.trusted`` is checked all the same.
+        """
         r = self.robot
         if state is None:
             state = SpatialState(q=np.zeros(r.n_arm), dq=np.zeros(r.n_arm))
@@ -202,15 +244,22 @@ class Plant3D:
             raise TwmmInputError(f"state: expected a SpatialState or dict, got {type(state)}")
         if state.n_arm != r.n_arm:
             raise TwmmInputError(f"state.q: the robot has {r.n_arm} arm joints, got {state.n_arm}")
+        if np.shape(state.dq) != (r.n_arm,):
+            raise TwmmInputError(f"state.dq: the robot has {r.n_arm} arm joints, got shape "
+                                 f"{np.shape(state.dq)}")  # fmt: skip
+        names = ("x", "y", "psi", "q0", "theta_r", "theta_l", "q", "v", "dpsi", "dq0", "dq")
+        finite_fields("state", {k: getattr(state, k) for k in names})
+        self._stops.check_posture(state.q)
         self.t = as_scalar("t", t)
         self._c[:] = state.chart()
         self._nu[:] = state.rates()
         self._rk4.moved()
+        self._at_stop = self._stops.at_stop(self._c)
         self.n_saturated = 0
         self.contact, self.contact_event = None, None
         self._heading0 = self._heading_offset()
         if self.payloads:
-            self._apply_payloads(self.t + 1e-6 * self.dt)
+            self._apply_payloads(self.t + 1e-6 * self._dt)
 
     @property
     def state(self) -> SpatialState:
@@ -294,25 +343,39 @@ class Plant3D:
             tau_arm: arm joint torques [N m].
 
         Returns:
-            What was applied and the ground forces at the step's start.
+            What was applied, the ground forces at the step's start and the joints at a stop.
 
         Raises:
             TwmmInputError: a torque is not finite, or ``tau_arm`` has the wrong size.
-            PlantError: the step's state would not be finite, or needs more than
-                ``max_substeps`` sub-steps (the plant keeps its state and time).
+            PlantError: the step's state would not be finite, or not physical: the rates it
+                starts from need more than ``max_substeps`` sub-steps, or those it ends with
+                would (e.g. 1e6 N m with ``limit_torques=False``). The plant keeps its state
+                and time.
         """
         if self.payloads:
-            self._apply_payloads(self.t + 1e-6 * self.dt)
+            self._apply_payloads(self.t + 1e-6 * self._dt)
         (tr, tl, sr, sl, _, saturated), out, sat = self._hold(tau_r, tau_l, tau_arm)
         dyn = self.dynamics
         t0 = self.t
         rk4 = self._rk4
         forces = bool(dyn.forces)
         try:
+            if self._at_stop:
+                return self._stopped_step(tr, tl, out, saturated, (sr, sl), sat)
             if forces:
-                self.t = rk4.advance(dyn.acceleration, t0, self.dt)
+                t = rk4.advance(dyn.acceleration, t0, self._dt)
             else:
-                self.t = rk4.advance_free(t0, self.dt)
+                t = rk4.advance_free(t0, self._dt)
+            idx, fx = self._check
+            code = check_step(self._c, self._nu, idx, fx, self._rate_limit)
+            if code:  # too fast, or a stop crossed: back to the start
+                fast = code == STEP_TOO_FAST and self._stops.too_fast(
+                    self._nu, self._rate_limit, rk4.names, self._dt)  # fmt: skip
+                rk4.restart()
+                if fast:
+                    raise fast
+                return self._stopped_step(tr, tl, out, saturated, (sr, sl), sat)
+            self.t = t
         except PlantError as exc:
             raise PlantError(f"Plant3D.step at t = {t0:g} s (tau_r = {tr:.3g}, tau_l = "
                              f"{tl:.3g} N m): {exc}") from None  # fmt: skip
@@ -327,11 +390,56 @@ class Plant3D:
             self.n_saturated += 1
         return StepInfo3D(tr, tl, out, saturated, (sr, sl), sat, contact)
 
-    def _contact(self, c: np.ndarray, nu: np.ndarray, dnu: np.ndarray, t: float) -> WheelContact:
-        """The ground forces of the motion (c, nu, dnu) under the held torques; records the
-        first contact event."""
+    def _stopped_step(self, tr: float, tl: float, out: np.ndarray, saturated: bool,
+                      sat_wheels: tuple[bool, bool], sat: np.ndarray) -> StepInfo3D:  # fmt: skip
+        """The step from the current state with the hard stops acting (:mod:`.joint_stops`),
+        the torques already held; the ground forces are those at its start (after an impact
+        there), with the stops' torques.
+
+        Raises:
+            PlantError: the state it ends with is not finite or too fast (the state is put
+                back as it was).
+        """
+        rk4, dt, c, nu, t0 = self._rk4, self._dt, self._c, self._nu, self.t
+        c0, nu0 = c.copy(), nu.copy()
+        n_sub = rk4.plan(dt)
+        rk4.last_substeps = n_sub
+        tau0, D, R, W = self._tau0, self.dynamics.D, self.robot.R, self.robot.W
+
+        def rate(p: np.ndarray, w: np.ndarray) -> np.ndarray:
+            dc = np.empty(p.size)
+            config_rate(p, w, R, W, dc)
+            return dc
+
+        try:
+            res = self._stops.advance(c, nu, rate, self.dynamics.acceleration,
+                                      lambda w: tau0 + D @ w, t0, dt, n_sub)  # fmt: skip
+            idx, fx = self._check
+            if check_step(c, nu, idx, fx, self._rate_limit) == STEP_TOO_FAST:
+                raise self._stops.too_fast(nu, self._rate_limit, rk4.names, dt)
+            if not np.isfinite(c).all():
+                raise PlantError(f"the state is not finite after a {dt:g} s step at a stop")
+        except PlantError:
+            c[:], nu[:] = c0, nu0
+            rk4.moved()
+            raise
+        rk4.moved()
+        self._at_stop = res.held
+        self.t = res.t
+        contact = self._contact(res.p0, res.w0, res.a0, t0, res.lam0)
+        if saturated:
+            self.n_saturated += 1
+        return StepInfo3D(tr, tl, out, saturated, sat_wheels, sat, contact, res.held)
+
+    def _contact(self, c: np.ndarray, nu: np.ndarray, dnu: np.ndarray, t: float,
+                 stop_torque: np.ndarray | None = None) -> WheelContact:  # fmt: skip
+        """The ground forces of the motion (c, nu, dnu) under the held torques (and the hard
+        stops' torques on the arm joints [N m]); records the first contact event."""
         fext = self.dynamics.fext(c, t) if self.dynamics.forces else None
         tau = self._held_torque(nu)
+        if stop_torque is not None:
+            tau = tau.copy()
+            tau[self._iv_arm] += stop_torque
         return self._record(self.contact_solver.solve(c, nu, dnu, tau, t, self.mu, fext))
 
     def _held_torque(self, nu: np.ndarray) -> np.ndarray:
