@@ -77,16 +77,32 @@ def check_step(p, w, idx, fx, rate_limit):
     return 0
 
 
-def rate_limit(dt: float, max_step_angle: float | None, max_substeps: int | None) -> float:
-    """The largest rate a step may end with [rad/s]: one the sub-step rule can still integrate
-    in the next step (``max_substeps`` sub-steps of ``max_step_angle``), inf without a rule.
+#: The resolution rule of :func:`rate_limit`: a step may end with a rate at which one of its
+#: own sub-steps would turn this many times ``max_step_angle`` (1 rad at the default 0.05).
+RESOLVE = 20.0
+
+
+def rate_limit(dt: float, max_step_angle: float | None, max_substeps: int | None,
+               n_sub: int = 1) -> float:  # fmt: skip
+    """The largest rate a step of ``n_sub`` sub-steps may end with [rad/s].
+
+    Two rules, from the sub-step rule (``max_step_angle`` per sub-step): the next step must
+    be able to integrate it (at most ``max_substeps`` sub-steps), and this step must have
+    resolved it (a rate at which its own sub-steps turn more than ``RESOLVE`` x
+    ``max_step_angle`` grew ~20x within the step, which only torques far beyond any motor's
+    do: the RK4 step did not follow that motion). A legitimate run, whose rates change little
+    within a step, is far from both.
 
     Args:
-        dt: the step [s]; max_step_angle: [rad] or None; max_substeps: or None.
+        dt: the step [s]; max_step_angle: [rad], None: no bound (inf); max_substeps: None: no
+            cap; n_sub: the sub-steps the step took.
     """
-    if max_step_angle is None or max_substeps is None:
+    if max_step_angle is None:
         return math.inf
-    return max_substeps * max_step_angle / dt
+    resolved = RESOLVE * max_step_angle * n_sub / dt
+    if max_substeps is None:
+        return resolved
+    return min(resolved, max_substeps * max_step_angle / dt)
 
 
 def finite_fields(where: str, fields: dict[str, float | np.ndarray]) -> None:
@@ -189,6 +205,31 @@ class JointStops:
         q = p[self.pos_idx]
         return tuple(int(k) for k in np.flatnonzero((q <= self.lower) | (q >= self.upper)))
 
+    def verdict(self, p: np.ndarray, w: np.ndarray, code: int, dt: float,
+                rk4) -> tuple[int, PlantError | None]:  # fmt: skip
+        """The :func:`check_step` code of a step again with its own rate limit, and the error
+        of a step too fast.
+
+        The plants check every step against the limit of one sub-step (the usual step, and
+        the least limit); a step that took more sub-steps and exceeds it is checked again
+        here against its own.
+
+        Args:
+            p, w: the state after the step; code: the first check's code; dt: the step [s];
+                rk4: the plant's integrator (its ``max_step_angle``, ``max_substeps``,
+                ``last_substeps`` and ``names``).
+
+        Returns:
+            The code, and for ``STEP_TOO_FAST`` the error to raise (else None).
+        """
+        msa, cap, n_sub = rk4.max_step_angle, rk4.max_substeps, rk4.last_substeps
+        limit = rate_limit(dt, msa, cap, n_sub)
+        if code == STEP_TOO_FAST and n_sub > 1:
+            code = check_step(p, w, self.idx, self.fx, limit)
+        if code != STEP_TOO_FAST:
+            return code, None
+        return code, self.too_fast(w, limit, rk4.names, dt)
+
     def too_fast(self, w: np.ndarray, limit: float, names: Sequence[str],
                  dt: float) -> PlantError:  # fmt: skip
         """The error of a step that ended with a rate beyond ``limit``, naming the fastest.
@@ -206,9 +247,10 @@ class JointStops:
         what = "turns at" if scale[k] == 1.0 else "rolls its wheels at"
         return PlantError(
             f"{names[int(b_idx[k])]} {what} {scaled[k]:.3g} rad/s after this {dt:g} s step, "
-            f"beyond the {limit:.3g} rad/s the sub-step rule can integrate (max_substeps x "
-            "max_step_angle / dt): the result is not physical; the state is left as it was "
-            "before the step"
+            f"beyond the {limit:.3g} rad/s the sub-step rule allows (the next step's "
+            "max_substeps x max_step_angle / dt, and RESOLVE = 20 x max_step_angle per sub-step "
+            "of this one): the result is not physical; the state is left as it was before "
+            "the step"
         )
 
     # ------------------------------------------------------------------ the stopped step

@@ -41,7 +41,7 @@ from .constrained_dynamics import ConstrainedDynamics
 from .dynamics import PlantDynamics, rolling_jacobian
 from .forces import ExternalForce
 from .integrator import RK4, with_friction
-from .joint_stops import STEP_TOO_FAST, JointStops, check_step, finite_fields, rate_limit
+from .joint_stops import JointStops, check_step, finite_fields, rate_limit
 from .payloads import PayloadEvent, carried_load, check_event
 from .rolling_dynamics import RollingDynamics
 
@@ -421,13 +421,13 @@ class Plant:
                 t = self._rk4.advance(accel, self.t, self._dt)
                 idx, fx = self._check
                 code = check_step(self._y, self._v, idx, fx, self._rate_limit)
-                if code:  # too fast, or a stop crossed: back to the start
-                    fast = code == STEP_TOO_FAST and self._stops.too_fast(
-                        self._v, self._rate_limit, self._rk4.names, self._dt)  # fmt: skip
-                    self._rk4.restart()
-                    if fast:
-                        raise fast
-                    t = self._stopped_step()  # again, with the stops
+                if code:  # maybe too fast, or a stop crossed
+                    code, err = self._stops.verdict(self._y, self._v, code, self._dt, self._rk4)
+                    if code:  # back to the start: raise, or again with the stops
+                        self._rk4.restart()
+                        if err is not None:
+                            raise err
+                        t = self._stopped_step()
                 self.t = t
         except PlantError as exc:
             raise self._step_error(info, exc) from None
@@ -454,8 +454,10 @@ class Plant:
             res = self._stops.advance(y, v, _same_rate, self._dynamics.acceleration,
                                       lambda w: tau0 + D @ w, self.t, dt, n_sub)  # fmt: skip
             idx, fx = self._check
-            if check_step(y, v, idx, fx, self._rate_limit) == STEP_TOO_FAST:
-                raise self._stops.too_fast(v, self._rate_limit, rk4.names, dt)
+            _, err = self._stops.verdict(y, v, check_step(y, v, idx, fx, self._rate_limit), dt,
+                                         rk4)  # fmt: skip
+            if err is not None:
+                raise err
             if not np.isfinite(y).all():
                 raise PlantError(f"the state is not finite after a {dt:g} s step at a stop")
         except PlantError:

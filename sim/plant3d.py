@@ -33,7 +33,7 @@ from twmm_wbc.spatial_state import SpatialState
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
 
 from .contact import OK, ContactSolver, WheelContact
-from .joint_stops import STEP_TOO_FAST, JointStops, check_step, finite_fields, rate_limit
+from .joint_stops import JointStops, check_step, finite_fields, rate_limit
 from .payloads import PayloadEvent, carried_load, check_event
 from .spatial_dynamics import SpatialDynamics
 from .spatial_stepper import FusedRK4
@@ -368,13 +368,13 @@ class Plant3D:
                 t = rk4.advance_free(t0, self._dt)
             idx, fx = self._check
             code = check_step(self._c, self._nu, idx, fx, self._rate_limit)
-            if code:  # too fast, or a stop crossed: back to the start
-                fast = code == STEP_TOO_FAST and self._stops.too_fast(
-                    self._nu, self._rate_limit, rk4.names, self._dt)  # fmt: skip
-                rk4.restart()
-                if fast:
-                    raise fast
-                return self._stopped_step(tr, tl, out, saturated, (sr, sl), sat)
+            if code:  # maybe too fast, or a stop crossed
+                code, err = self._stops.verdict(self._c, self._nu, code, self._dt, rk4)
+                if code:  # back to the start: raise, or again with the stops
+                    rk4.restart()
+                    if err is not None:
+                        raise err
+                    return self._stopped_step(tr, tl, out, saturated, (sr, sl), sat)
             self.t = t
         except PlantError as exc:
             raise PlantError(f"Plant3D.step at t = {t0:g} s (tau_r = {tr:.3g}, tau_l = "
@@ -415,8 +415,10 @@ class Plant3D:
             res = self._stops.advance(c, nu, rate, self.dynamics.acceleration,
                                       lambda w: tau0 + D @ w, t0, dt, n_sub)  # fmt: skip
             idx, fx = self._check
-            if check_step(c, nu, idx, fx, self._rate_limit) == STEP_TOO_FAST:
-                raise self._stops.too_fast(nu, self._rate_limit, rk4.names, dt)
+            _, err = self._stops.verdict(c, nu, check_step(c, nu, idx, fx, self._rate_limit), dt,
+                                         rk4)  # fmt: skip
+            if err is not None:
+                raise err
             if not np.isfinite(c).all():
                 raise PlantError(f"the state is not finite after a {dt:g} s step at a stop")
         except PlantError:

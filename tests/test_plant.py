@@ -233,13 +233,13 @@ def test_runaway_rates_hit_the_substep_cap(table4):
 
 
 def test_a_step_to_unphysical_rates_raises_on_that_step(table4):
-    """1e6 N m unlimited would spin the body to ~1e5 rad/s in one step: that step raises (not
+    """1e6 N m unlimited would spin joint 3 to ~1e9 rad/s in one step: that step raises (not
     the next), naming the rate and the bound, and keeps the state and time."""
     p = Plant(limit_torques=False)
     p.reset(table4_state(table4))
     before = p.state.as_dict()
-    with pytest.raises(PlantError, match=r"t = 0 s: joint '\w+' turns at [\d.e+]+ rad/s after "
-                       r"this 0\.001 s step, beyond the 5e\+04 rad/s"):  # fmt: skip
+    with pytest.raises(PlantError, match=r"t = 0 s: joint 'joint3' turns at [\d.e+]+ rad/s after "
+                       r"this 0\.001 s step, beyond the 1e\+03 rad/s"):  # fmt: skip
         p.step(1e6, np.zeros(3))
     assert p.state.as_dict() == before and p.t == 0.0
     p.step(0.0, np.zeros(3))  # the plant goes on from there
@@ -247,17 +247,18 @@ def test_a_step_to_unphysical_rates_raises_on_that_step(table4):
 
 
 def test_a_push_to_unphysical_speed_raises(table4):
-    """A 1e6 N push unlimited: the step on which the wheels' rolling dx / R passes the bound
-    (5e4 rad/s, 10 km/s at R = 0.2 m) raises and keeps its state; the speed before it was
-    below the bound, and the normal steps before it ran."""
+    """A 1e6 N push unlimited (today it runs the robot to 16 km/s): the step on which the
+    wheels' rolling dx / R passes the bound raises and keeps the state it started from; the
+    steps before it ran."""
     p = Plant(limit_torques=False)
     p.reset(table4_state(table4))
     p.add_force(ExternalForce("body", (1e6, 0.0), start=0.0, duration=1.0))
     with pytest.raises(PlantError, match=r"joint 'base_x' rolls its wheels at [\d.e+]+ rad/s"):
         for _ in range(1000):
+            before, t = p.state.as_dict(), p.t
             p.step(0.0, np.zeros(3))
-    assert p.t > 0.01  # steps ran before it
-    assert abs(p.state.dx) / p.robot.R <= 5e4
+    assert p.state.as_dict() == before and p.t == t
+    assert 0.01 < t < 0.1 and abs(p.state.dx) < 5e3  # stopped well before 16 km/s
 
 
 def test_payload_events_change_the_model_and_keep_the_state():
@@ -313,3 +314,33 @@ def test_a_payload_carried_throughout_and_an_event_add_up():
     assert carried == pytest.approx([0.3, 0.3, 0.3, 0.5, 0.5, 0.3])
     assert pin.computeTotalMass(plant.robot.model) == pytest.approx(bare + 0.3, abs=1e-12)
     assert robot.payload_mass == 0.0 and pin.computeTotalMass(robot.model) == bare
+
+
+def test_reset_refuses_a_posture_outside_the_limits_and_a_non_finite_state(table4):
+    """With stops, a posture beyond a joint's limit is refused naming the field, the value,
+    the limits and the joint; a non-finite state is refused however it was built
+    (PhysicalState.trusted skips the constructor's checks). Without stops the posture is
+    accepted; the plant's state is unchanged by a refused reset."""
+    p = Plant()
+    p.reset(table4_state(table4))
+    before = p.state.as_dict()
+    q = table4.copy()
+    q[1] = 3.2
+    with pytest.raises(TwmmInputError, match=r"state\.q\[1\] = 3\.2 rad is outside the joint "
+                       r"limits \[-2\.61799, 2\.61799\] rad of joint 2 \('joint2'\)"):  # fmt: skip
+        p.reset(table4_state(q))
+    bad = PhysicalState.trusted(0.0, 0.0, float("nan"), table4.copy(), 0.0, 0.0, np.zeros(3))
+    with pytest.raises(TwmmInputError, match=r"state\.q0 = nan: must be a finite number"):
+        p.reset(bad)
+    dq = np.array([0.0, np.inf, 0.0])
+    bad = PhysicalState.trusted(0.0, 0.0, 0.0, table4.copy(), 0.0, 0.0, dq)
+    with pytest.raises(TwmmInputError, match=r"state\.dq\[1\] = inf"):
+        p.reset(bad)
+    assert p.state.as_dict() == before
+    r = p.robot
+    on = np.array([r.upper[0], r.lower[1], r.upper[2]])
+    p.reset(table4_state(on))  # on the limits is within them
+    assert p.step(0.0, np.zeros(3)).at_stop != ()
+    free = Plant(joint_stops=False)
+    free.reset(table4_state(np.radians([500.0, 500.0, 500.0])))
+    assert free.state.q[0] == pytest.approx(np.radians(500.0))

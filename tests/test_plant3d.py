@@ -85,7 +85,7 @@ FINE_STEP_ANGLE = 0.01
 
 def _run_free(name: str, duration: float) -> None:
     r = spatial_robot(name)
-    p = Plant3D(r, max_step_angle=FINE_STEP_ANGLE)
+    p = Plant3D(r, max_step_angle=FINE_STEP_ANGLE, joint_stops=False)  # the free arm
     p.reset(_spin_start(r))
     e0 = sum(p.energy())
     scale = max(abs(e0), 1.0)
@@ -149,7 +149,9 @@ def test_power_balance(name):
     """With torques (and the wheels' viscous friction): dE/dt = the motors' power minus the
     friction's to 1e-6 relative, instantaneously along a run, and integrated over it."""
     r = spatial_robot(name)
-    p = Plant3D(r, limit_torques=False, wheel_damping=0.05, arm_damping=0.02)
+    p = Plant3D(
+        r, limit_torques=False, wheel_damping=0.05, arm_damping=0.02, joint_stops=False
+    )  # no impacts: the power balance of the smooth motion
     p.reset(_spin_start(r))
     rng = np.random.default_rng(2)
     e0 = sum(p.energy())
@@ -279,12 +281,28 @@ def test_a_step_that_cannot_be_integrated_keeps_the_state():
     from twmm_wbc.errors import PlantError
 
     p = Plant3D(spatial_robot("paper"), limit_torques=False, max_substeps=5)
-    p.reset(SpatialState(q=TABLE4, dq=np.zeros(3)))
-    p.step(0.0, 0.0, np.array([0.0, 0.0, 1e5]))  # spins joint 3 up
+    p.reset(SpatialState(q=TABLE4, dq=np.array([0.0, 0.0, 1e3])))  # needs 20 sub-steps
     c, nu, t = p.c, p.nu, p.t
-    with pytest.raises(PlantError, match="dq3 turns at"):
+    with pytest.raises(PlantError, match=r"dq3 turns at 1e\+03 rad/s.*max_substeps = 5"):
         p.step(0.0, 0.0, np.zeros(3))
     assert np.array_equal(p.c, c) and np.array_equal(p.nu, nu) and p.t == t
+
+
+def test_a_step_to_unphysical_rates_raises_on_that_step():
+    """1e6 N m unlimited on the wheels: the step whose result turns faster than the sub-step
+    rule can integrate (today's pitch of -1e5 deg, yaw rate 1e12 rad/s) raises on that step,
+    names the rate, and keeps the state and time; a normal step then runs."""
+    from twmm_wbc.errors import PlantError
+
+    p = Plant3D(spatial_robot("paper"), limit_torques=False)
+    p.reset(SpatialState(q=TABLE4, dq=np.zeros(3)))
+    c, nu = p.c, p.nu
+    with pytest.raises(PlantError, match=r"t = 0 s .*: (dpsi|dq0|dq\d) turns at [\d.e+]+ rad/s "
+                       r"after this 0\.001 s step, beyond the 1e\+03 rad/s"):  # fmt: skip
+        p.step(1e6, -1e6, np.zeros(3))
+    assert np.array_equal(p.c, c) and np.array_equal(p.nu, nu) and p.t == 0.0
+    p.step(0.0, 0.0, np.zeros(3))
+    assert p.t == pytest.approx(1e-3)
 
 
 def test_reset_from_world_velocities():
@@ -297,3 +315,22 @@ def test_reset_from_world_velocities():
         p.reset({"psi": psi, "dx": 1.0, "dy": 0.0})
     with pytest.raises(TwmmInputError, match="not both"):
         p.reset({"v": 1.0, "dx": 1.0})
+
+
+def test_reset_refuses_a_posture_outside_the_limits_and_a_non_finite_state():
+    """With stops, a posture beyond a joint's limit is refused naming the field and the
+    joint; a non-finite state built with SpatialState.trusted is refused too; without stops
+    the posture is accepted."""
+    r = spatial_robot("z1")
+    p = Plant3D(r)
+    q = 0.5 * (r.lower + r.upper)
+    q[1] = np.radians(200.0)
+    with pytest.raises(TwmmInputError, match=r"state\.q\[1\] = 3\.49066 rad is outside the "
+                       r"joint limits \[0, 2\.96706\] rad of joint 2 \('joint2'\)"):  # fmt: skip
+        p.reset(SpatialState(q=q, dq=np.zeros(r.n_arm)))
+    c = np.zeros(r.nc)
+    nu = np.zeros(r.n)
+    nu[1] = np.nan
+    with pytest.raises(TwmmInputError, match=r"state\.dpsi = nan: must be a finite number"):
+        p.reset(SpatialState.trusted(c, nu))
+    Plant3D(r, joint_stops=False).reset(SpatialState(q=q, dq=np.zeros(r.n_arm)))
