@@ -98,6 +98,35 @@ def _rk4_last(y, v, vs, a, acc_y, acc_v, h6, angular):
     return fastest
 
 
+def plan_substeps(rk, rates: np.ndarray, dt: float) -> int:
+    """The sub-steps of a step of ``dt`` [s] of an RK4 with the sub-step rule (:class:`RK4`,
+    :class:`~.nonholonomic_rk4.NonholonomicRK4`): ``max(substeps, ceil(w dt /
+    max_step_angle))``, w the fastest angular rate now (``rk._fastest``).
+
+    Args:
+        rk: the integrator (its ``substeps``, ``max_step_angle``, ``max_substeps``,
+            ``angular`` and ``names``); rates: its rates now [rad/s] (to name the fastest).
+        dt: the step [s].
+
+    Raises:
+        PlantError: more than ``max_substeps`` would be needed (the fastest rate named).
+    """
+    n_sub, msa, cap = rk.substeps, rk.max_step_angle, rk.max_substeps
+    if msa is None:
+        return n_sub
+    need = math.ceil(rk._fastest * dt / msa)
+    if need <= n_sub:
+        return n_sub
+    if cap is not None and need > cap:
+        i = int(rk.angular[int(np.argmax(np.abs(rates[rk.angular])))])
+        raise PlantError(
+            f"{rk.names[i]} turns at {rates[i]:.3g} rad/s: keeping to max_step_angle = "
+            f"{msa:g} rad per sub-step needs {need} RK4 sub-steps in this {dt:g} s step, more "
+            f"than max_substeps = {cap}; the state is left as it was before the step"
+        )
+    return need
+
+
 class RK4:
     """Classic fourth-order Runge-Kutta on ``(y, v)``, in place, with adaptive sub-steps.
 
@@ -161,20 +190,8 @@ class RK4:
         self._fastest = float(np.max(np.abs(self.v[self.angular]), initial=0.0))
 
     def plan(self, dt: float) -> int:
-        """The sub-steps of a step of ``dt`` [s]: ``max(substeps, ceil(w dt /
-        max_step_angle))``, w the fastest angular rate now.
-
-        Raises:
-            PlantError: more than ``max_substeps`` would be needed (the fastest rate named).
-        """
-        n_sub = self.substeps
-        if self.max_step_angle is not None:
-            need = math.ceil(self._fastest * dt / self.max_step_angle)
-            if need > n_sub:
-                if self.max_substeps is not None and need > self.max_substeps:
-                    raise self._too_many_substeps(need, dt)
-                n_sub = need
-        return n_sub
+        """The sub-steps of a step of ``dt`` [s] (:func:`plan_substeps`)."""
+        return plan_substeps(self, self.v, dt)
 
     def restart(self) -> None:
         """Put back the state the last :meth:`advance` started from."""
@@ -230,14 +247,3 @@ class RK4:
             self._fastest = fastest
             t += h
         return t
-
-    def _too_many_substeps(self, n_sub: int, dt: float) -> PlantError:
-        """The error of a step that needs ``n_sub`` sub-steps, naming the fastest coordinate."""
-        rates = np.abs(self.v[self.angular])
-        i = int(self.angular[int(np.argmax(rates))])
-        return PlantError(
-            f"{self.names[i]} turns at {self.v[i]:.3g} rad/s: keeping to max_step_angle = "
-            f"{self.max_step_angle:g} rad per sub-step needs {n_sub} RK4 sub-steps in this "
-            f"{dt:g} s step, more than max_substeps = {self.max_substeps}; the state is left "
-            "as it was before the step"
-        )

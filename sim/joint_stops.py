@@ -254,6 +254,39 @@ class JointStops:
         )
 
     # ------------------------------------------------------------------ the stopped step
+    def step(self, p: np.ndarray, w: np.ndarray, rate: Rate, accel: Accel,
+             tau_of: Callable[[np.ndarray], np.ndarray], t: float, dt: float, rk4,
+             rate_limit_1: float) -> StopStep:  # fmt: skip
+        """A plant's step with the stops acting: :meth:`advance` in the sub-steps of the
+        plant's rule, then the checks of the fast path's step.
+
+        Args:
+            p, w, rate, accel, tau_of, t, dt: as :meth:`advance`; rk4: the plant's integrator
+                (its sub-step rule; told the state moved); rate_limit_1: the plant's
+                :func:`rate_limit` of one sub-step.
+
+        Raises:
+            PlantError: the sub-steps needed are too many, or the state it ends with is not
+                finite or too fast (:meth:`verdict`); ``(p, w)`` are then put back.
+        """
+        p0, w0 = p.copy(), w.copy()
+        n_sub = rk4.plan(dt)
+        rk4.last_substeps = n_sub
+        try:
+            res = self.advance(p, w, rate, accel, tau_of, t, dt, n_sub)
+            code = check_step(p, w, self.idx, self.fx, rate_limit_1)
+            _, err = self.verdict(p, w, code, dt, rk4)
+            if err is not None:
+                raise err
+            if not np.isfinite(p).all():
+                raise PlantError(f"the state is not finite after a {dt:g} s step at a stop")
+        except PlantError:
+            p[:], w[:] = p0, w0
+            rk4.moved()
+            raise
+        rk4.moved()
+        return res
+
     def advance(self, p: np.ndarray, w: np.ndarray, rate: Rate, accel: Accel,
                 tau_of: Callable[[np.ndarray], np.ndarray], t: float, dt: float,
                 n_sub: int) -> StopStep:  # fmt: skip

@@ -24,7 +24,7 @@ from twmm_wbc.errors import PlantError
 from twmm_wbc.jit import kernel
 from twmm_wbc.spatial_chart import config_rate
 
-from .integrator import with_friction
+from .integrator import plan_substeps, with_friction
 
 #: ``accel(c, nu, tau, t) -> dnu``, which may return a buffer the next call overwrites; it must
 #: not write into ``tau`` (the first stage may pass the held torque itself).
@@ -129,26 +129,8 @@ class NonholonomicRK4:
         self._fastest = float(np.max(np.abs(self.nu[self.angular]), initial=0.0))
 
     def plan(self, dt: float) -> int:
-        """The sub-steps of a step of ``dt`` [s]: ``max(substeps, ceil(w dt /
-        max_step_angle))``, w the fastest angular rate now.
-
-        Raises:
-            PlantError: more than ``max_substeps`` would be needed (the fastest rate named).
-        """
-        n_sub = self.substeps
-        if self.max_step_angle is not None:
-            need = math.ceil(self._fastest * dt / self.max_step_angle)
-            if need > n_sub:
-                if self.max_substeps is not None and need > self.max_substeps:
-                    i = int(self.angular[int(np.argmax(np.abs(self.nu[self.angular])))])
-                    raise PlantError(
-                        f"{self.names[i]} turns at {self.nu[i]:.3g} rad/s: keeping to "
-                        f"max_step_angle = {self.max_step_angle:g} rad per sub-step needs {need}"
-                        f" RK4 sub-steps in this {dt:g} s step, more than max_substeps = "
-                        f"{self.max_substeps}; the state is left as it was before the step"
-                    )
-                n_sub = need
-        return n_sub
+        """The sub-steps of a step of ``dt`` [s] (:func:`~.integrator.plan_substeps`)."""
+        return plan_substeps(self, self.nu, dt)
 
     def restart(self) -> None:
         """Put back the state the last step started from (``c_start``, ``nu_start``)."""

@@ -445,26 +445,10 @@ class Plant:
             PlantError: the state it ends with is not finite or too fast (the state is put
                 back as it was).
         """
-        rk4, dt, y, v = self._rk4, self._dt, self._y, self._v
-        y0, v0 = y.copy(), v.copy()
-        n_sub = rk4.plan(dt)
-        rk4.last_substeps = n_sub
         tau0, D = self._tau0, self._D
-        try:
-            res = self._stops.advance(y, v, _same_rate, self._dynamics.acceleration,
-                                      lambda w: tau0 + D @ w, self.t, dt, n_sub)  # fmt: skip
-            idx, fx = self._check
-            _, err = self._stops.verdict(y, v, check_step(y, v, idx, fx, self._rate_limit), dt,
-                                         rk4)  # fmt: skip
-            if err is not None:
-                raise err
-            if not np.isfinite(y).all():
-                raise PlantError(f"the state is not finite after a {dt:g} s step at a stop")
-        except PlantError:
-            y[:], v[:] = y0, v0
-            rk4.moved()
-            raise
-        rk4.moved()
+        res = self._stops.step(self._y, self._v, _same_rate, self._dynamics.acceleration,
+                               lambda w: tau0 + D @ w, self.t, self._dt, self._rk4,
+                               self._rate_limit)  # fmt: skip
         self._at_stop = res.held
         return res.t
 

@@ -400,10 +400,7 @@ class Plant3D:
             PlantError: the state it ends with is not finite or too fast (the state is put
                 back as it was).
         """
-        rk4, dt, c, nu, t0 = self._rk4, self._dt, self._c, self._nu, self.t
-        c0, nu0 = c.copy(), nu.copy()
-        n_sub = rk4.plan(dt)
-        rk4.last_substeps = n_sub
+        t0 = self.t
         tau0, D, R, W = self._tau0, self.dynamics.D, self.robot.R, self.robot.W
 
         def rate(p: np.ndarray, w: np.ndarray) -> np.ndarray:
@@ -411,21 +408,9 @@ class Plant3D:
             config_rate(p, w, R, W, dc)
             return dc
 
-        try:
-            res = self._stops.advance(c, nu, rate, self.dynamics.acceleration,
-                                      lambda w: tau0 + D @ w, t0, dt, n_sub)  # fmt: skip
-            idx, fx = self._check
-            _, err = self._stops.verdict(c, nu, check_step(c, nu, idx, fx, self._rate_limit), dt,
-                                         rk4)  # fmt: skip
-            if err is not None:
-                raise err
-            if not np.isfinite(c).all():
-                raise PlantError(f"the state is not finite after a {dt:g} s step at a stop")
-        except PlantError:
-            c[:], nu[:] = c0, nu0
-            rk4.moved()
-            raise
-        rk4.moved()
+        res = self._stops.step(self._c, self._nu, rate, self.dynamics.acceleration,
+                               lambda w: tau0 + D @ w, t0, self._dt, self._rk4,
+                               self._rate_limit)  # fmt: skip
         self._at_stop = res.held
         self.t = res.t
         contact = self._contact(res.p0, res.w0, res.a0, t0, res.lam0)
