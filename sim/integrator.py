@@ -20,6 +20,8 @@ import numpy as np
 from twmm_wbc.errors import PlantError
 from twmm_wbc.jit import kernel
 
+from .joint_stops import check_step
+
 #: ``accel(y, v, tau, t)``: accelerations [m/s^2, rad/s^2] at the configuration ``y``, the
 #: velocity ``v``, the generalized torque ``tau`` [N, N m] and the time ``t`` [s]. It may write
 #: into ``tau`` (the integrator refills it for every stage), and may return a view of a buffer
@@ -57,27 +59,26 @@ def _rk4_stage(y, v, ys, vs, a, w, c, acc_y, acc_v, tau0, D, tau):
 
 
 @kernel
-def _rk4_begin(y, v, ys, vs, acc_y, acc_v, tau0, D, tau, y0, v0):
-    """Start an RK4 sub-step: stage state = (y, v), zero sums, its torque tau = tau0 + D v;
-    (y, v) also kept in (y0, v0) (the step's start, or scratch for the later sub-steps)."""
+def _rk4_begin(y, v, ys, vs, acc_y, acc_v, tau0, D, tau):
+    """Start an RK4 step: stage state = (y, v), zero sums, its torque tau = tau0 + D v."""
     n = y.shape[0]
     for i in range(n):
         ys[i] = y[i]
         vs[i] = v[i]
-        y0[i] = y[i]
-        v0[i] = v[i]
         acc_y[i] = 0.0
         acc_v[i] = 0.0
     with_friction(tau0, D, v, tau)
 
 
 @kernel
-def _rk4_last(y, v, vs, a, acc_y, acc_v, h6, angular):
+def _rk4_last(y, v, vs, a, acc_y, acc_v, h6, angular, watch):
     """The last stage (weight 1) and the update y += h/6 acc_y, v += h/6 acc_v.
 
     Returns the largest |v| over the ``angular`` indices (for the next step's sub-steps), or
-    NaN when the updated state is not finite: then ``y`` and ``v`` are left as they were (the
-    new values pass through ``acc_y`` / ``acc_v``, which the next stage resets anyway).
+    NaN when the updated state is not finite, or minus the code of
+    :func:`~.joint_stops.check_step` with the table ``watch`` (when it has rows) if that is
+    not 0: in those cases ``y`` and ``v`` are left as they were (the new values pass through
+    ``acc_y`` / ``acc_v``, which keep them until the next step).
     """
     n = y.shape[0]
     nonfinite = 0.0  # stays exactly 0 while every value is finite (x - x is NaN for inf, NaN)
@@ -89,6 +90,10 @@ def _rk4_last(y, v, vs, a, acc_y, acc_v, h6, angular):
         nonfinite += (yi - yi) + (vi - vi)
     if nonfinite != 0.0:
         return math.nan
+    if watch.shape[0] > 0:
+        code = check_step(acc_y, acc_v, watch)
+        if code != 0:
+            return -float(code)
     fastest = 0.0
     for i in range(n):
         y[i] = acc_y[i]
@@ -152,7 +157,11 @@ class RK4:
         D, angular, substeps, max_step_angle, max_substeps, names: as given (``substeps``,
             ``max_step_angle`` and ``max_substeps`` may be changed).
         last_substeps: sub-steps the last :meth:`advance` took (0 before the first).
-        y_start, v_start: the state the last :meth:`advance` started from.
+        watch: a :func:`~.joint_stops.check_step` table checked at the end of each step
+            (no rows: none). When it fails, :meth:`advance` leaves ``(y, v)`` at the step's
+            start and sets ``flag`` to its code; the state it reached is ``y_end``, ``v_end``
+            (:meth:`commit` takes it).
+        flag: the code of the last failed watch (0: none; the caller resets it).
     """
 
     def __init__(
@@ -179,8 +188,9 @@ class RK4:
         self._acc_y = np.zeros(n)
         self._acc_v = np.zeros(n)
         self._tau = np.zeros(n)
-        self.y_start, self.v_start = np.zeros(n), np.zeros(n)
-        self._scratch = (np.zeros(n), np.zeros(n))
+        self.y_end, self.v_end = self._acc_y, self._acc_v
+        self.watch = self._no_watch = np.zeros((0, 0))
+        self.flag = 0
         self._fastest = 0.0
         self.last_substeps = 0
 
@@ -193,10 +203,10 @@ class RK4:
         """The sub-steps of a step of ``dt`` [s] (:func:`plan_substeps`)."""
         return plan_substeps(self, self.v, dt)
 
-    def restart(self) -> None:
-        """Put back the state the last :meth:`advance` started from."""
-        self.y[:] = self.y_start
-        self.v[:] = self.v_start
+    def commit(self) -> None:
+        """Take the state a step whose watch failed reached (``y_end``, ``v_end``)."""
+        self.y[:] = self.y_end
+        self.v[:] = self.v_end
         self.moved()
 
     def advance(self, accel: Acceleration, t: float, dt: float) -> float:
@@ -222,24 +232,30 @@ class RK4:
         y, v, ys, vs = self.y, self.v, self._ys, self._vs
         acc_y, acc_v, tau0, D, tau = self._acc_y, self._acc_v, self.tau0, self.D, self._tau
         angular, stage = self.angular, _rk4_stage
-        # The first sub-step keeps the step's start (y_start, v_start) to go back to; with
-        # one sub-step a failed update leaves (y, v) untouched anyway (_rk4_last).
-        keep = (self.y_start, self.v_start)
-        t0 = t
+        # With one sub-step a failed update or watch leaves (y, v) untouched (_rk4_last); with
+        # more, the state at the start of the step is kept to go back to.
+        start = (y.copy(), v.copy(), self._fastest) if n_sub > 1 else None
+        watch, last, t0 = self._no_watch, n_sub - 1, t
         # The one RK4 loop of the plant, whatever accel is: on the rolling model without
         # external forces (the hot path, ~14 us per plant step) a closure around pin.aba, else
         # a formulation's Python method. The closure costs ~0.05 us per stage over calling
         # pin.aba here by name (~0.3 us, ~2 %, per plant step): too little to keep a second,
         # ABA-only copy of this loop for it.
-        for _ in range(n_sub):
-            _rk4_begin(y, v, ys, vs, acc_y, acc_v, tau0, D, tau, *keep)
-            keep = self._scratch
+        for k in range(n_sub):
+            if k == last:  # the watch is of the step's end
+                watch = self.watch
+            _rk4_begin(y, v, ys, vs, acc_y, acc_v, tau0, D, tau)
             stage(y, v, ys, vs, accel(y, v, tau, t), 1.0, h2, acc_y, acc_v, tau0, D, tau)
             stage(y, v, ys, vs, accel(ys, vs, tau, t + h2), 2.0, h2, acc_y, acc_v, tau0, D, tau)
             stage(y, v, ys, vs, accel(ys, vs, tau, t + h2), 2.0, h, acc_y, acc_v, tau0, D, tau)
-            fastest = _rk4_last(y, v, vs, accel(ys, vs, tau, t + h), acc_y, acc_v, h6, angular)
-            if fastest != fastest:  # NaN: the update was not finite, (y, v) not written
-                self.restart()
+            a = accel(ys, vs, tau, t + h)
+            fastest = _rk4_last(y, v, vs, a, acc_y, acc_v, h6, angular, watch)
+            if not fastest >= 0.0:  # not finite or the watch failed: (y, v) not written
+                if start is not None:
+                    y[:], v[:], self._fastest = start
+                if fastest < 0.0:
+                    self.flag = int(-fastest)
+                    return t + h
                 raise PlantError(
                     f"the state is not finite after an RK4 step of {dt:g} s from t = {t0:g} s; "
                     "it is left as it was before the step"

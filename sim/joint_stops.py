@@ -51,28 +51,29 @@ STEP_OK, STEP_CROSSED, STEP_TOO_FAST = 0, 1, 2
 
 
 @kernel
-def check_step(p, w, idx, fx, rate_limit):
-    """The checks after a step, in one call.
+def check_step(p, w, table):
+    """The checks after a step, in one call (also inside the planar RK4's last stage).
 
     Args:
         p, w: the positions and rates after the step.
-        idx: int rows: ``idx[0] = (n_stops, n_rates)``, ``idx[1, :n_stops]`` the positions
-            with stops, ``idx[2, :n_rates]`` the rates bounded.
-        fx: float rows: ``fx[0]`` / ``fx[1]`` the lower / upper limits of those positions,
-            ``fx[2]`` each bounded rate's scale (1 for an angle's rate, 1 / R for the axle's).
-        rate_limit: the largest scaled rate allowed [rad/s].
+        table: :attr:`JointStops.table`: row 0 ``(n_stops, n_rates, rate_limit)``; rows 1-3
+            the ``n_stops`` positions with stops (their indices in p, as floats) and their
+            lower and upper limits; rows 4-5 the ``n_rates`` rates bounded (indices in w) and
+            their scales (1 for an angle's rate, 1 / R for the axle's); ``rate_limit`` the
+            largest scaled rate allowed [rad/s].
 
     Returns:
-        ``STEP_TOO_FAST`` (a scaled rate beyond ``rate_limit``, or not finite), else
+        ``STEP_TOO_FAST`` (a scaled rate beyond the limit, or not finite), else
         ``STEP_CROSSED`` (a position beyond its limits), else ``STEP_OK``.
     """
-    for k in range(idx[0, 1]):
-        r = abs(w[idx[2, k]]) * fx[2, k]
-        if not r <= rate_limit:
+    limit = table[0, 2]
+    for k in range(int(table[0, 1])):
+        r = abs(w[int(table[4, k])]) * table[5, k]
+        if not r <= limit:
             return 2
-    for k in range(idx[0, 0]):
-        x = p[idx[1, k]]
-        if x < fx[0, k] or x > fx[1, k]:
+    for k in range(int(table[0, 0])):
+        x = p[int(table[1, k])]
+        if x < table[2, k] or x > table[3, k]:
             return 1
     return 0
 
@@ -155,7 +156,7 @@ class JointStops:
         enabled: the stops act (else only the rate check and the finite check of reset).
 
     Attributes:
-        idx, fx: the :func:`check_step` tables.
+        table: the :func:`check_step` table (its rate limit set by :meth:`set_rate_limit`).
     """
 
     def __init__(self, lower: np.ndarray, upper: np.ndarray, pos_idx: np.ndarray,
@@ -169,15 +170,14 @@ class JointStops:
         self.enabled = bool(enabled)
         b_idx, b_scale = (np.asarray(a) for a in bounded)
         n_s = self.pos_idx.size if self.enabled else 0
-        m = max(2, self.pos_idx.size, b_idx.size)
-        self.idx = np.zeros((3, m), dtype=np.int64)
-        self.idx[0, :2] = (n_s, b_idx.size)
-        self.idx[1, : self.pos_idx.size] = self.pos_idx
-        self.idx[2, : b_idx.size] = b_idx
-        self.fx = np.zeros((3, m))
-        self.fx[0, : self.lower.size] = self.lower
-        self.fx[1, : self.upper.size] = self.upper
-        self.fx[2, : b_idx.size] = b_scale
+        self.table = np.zeros((6, max(3, self.pos_idx.size, b_idx.size)))
+        self.table[0, :3] = (n_s, b_idx.size, math.inf)
+        for row, values in enumerate((self.pos_idx, self.lower, self.upper, b_idx, b_scale)):
+            self.table[1 + row, : values.size] = values
+
+    def set_rate_limit(self, limit: float) -> None:
+        """The largest scaled rate the step check allows [rad/s] (:func:`rate_limit`)."""
+        self.table[0, 2] = limit
 
     # ------------------------------------------------------------------ checks
     def check_posture(self, q: np.ndarray, where: str = "state.q") -> None:
@@ -225,7 +225,9 @@ class JointStops:
         msa, cap, n_sub = rk4.max_step_angle, rk4.max_substeps, rk4.last_substeps
         limit = rate_limit(dt, msa, cap, n_sub)
         if code == STEP_TOO_FAST and n_sub > 1:
-            code = check_step(p, w, self.idx, self.fx, limit)
+            table = self.table.copy()
+            table[0, 2] = limit
+            code = check_step(p, w, table)
         if code != STEP_TOO_FAST:
             return code, None
         return code, self.too_fast(w, limit, rk4.names, dt)
@@ -238,8 +240,8 @@ class JointStops:
             w: the rates after the step; limit: :func:`rate_limit` [rad/s]; names: a name per
                 rate; dt: the step [s].
         """
-        n_r = int(self.idx[0, 1])
-        b_idx, scale = self.idx[2, :n_r], self.fx[2, :n_r]
+        n_r = int(self.table[0, 1])
+        b_idx, scale = self.table[4, :n_r].astype(np.int64), self.table[5, :n_r]
         with np.errstate(invalid="ignore", over="ignore"):
             scaled = np.abs(w[b_idx]) * scale
         scaled[~np.isfinite(scaled)] = np.inf
@@ -255,15 +257,14 @@ class JointStops:
 
     # ------------------------------------------------------------------ the stopped step
     def step(self, p: np.ndarray, w: np.ndarray, rate: Rate, accel: Accel,
-             tau_of: Callable[[np.ndarray], np.ndarray], t: float, dt: float, rk4,
-             rate_limit_1: float) -> StopStep:  # fmt: skip
+             tau_of: Callable[[np.ndarray], np.ndarray], t: float, dt: float,
+             rk4) -> StopStep:  # fmt: skip
         """A plant's step with the stops acting: :meth:`advance` in the sub-steps of the
         plant's rule, then the checks of the fast path's step.
 
         Args:
             p, w, rate, accel, tau_of, t, dt: as :meth:`advance`; rk4: the plant's integrator
-                (its sub-step rule; told the state moved); rate_limit_1: the plant's
-                :func:`rate_limit` of one sub-step.
+                (its sub-step rule; told the state moved).
 
         Raises:
             PlantError: the sub-steps needed are too many, or the state it ends with is not
@@ -274,7 +275,7 @@ class JointStops:
         rk4.last_substeps = n_sub
         try:
             res = self.advance(p, w, rate, accel, tau_of, t, dt, n_sub)
-            code = check_step(p, w, self.idx, self.fx, rate_limit_1)
+            code = check_step(p, w, self.table)
             _, err = self.verdict(p, w, code, dt, rk4)
             if err is not None:
                 raise err

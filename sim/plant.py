@@ -41,7 +41,7 @@ from .constrained_dynamics import ConstrainedDynamics
 from .dynamics import PlantDynamics, rolling_jacobian
 from .forces import ExternalForce
 from .integrator import RK4, with_friction
-from .joint_stops import JointStops, check_step, finite_fields, rate_limit
+from .joint_stops import JointStops, finite_fields, rate_limit
 from .payloads import PayloadEvent, carried_load, check_event
 from .rolling_dynamics import RollingDynamics
 
@@ -183,13 +183,13 @@ class Plant:
         bounded = (np.append(angular, dyn.ix), np.append(np.ones(angular.size), 1.0 / r.R))
         self._stops = JointStops(r.lower, r.upper, arm, arm, r.arm_joint_names, bounded,
                                  self.joint_stops)  # fmt: skip
-        self._check = (self._stops.idx, self._stops.fx)
+        self._rk4.watch = self._stops.table  # checked in the RK4's last stage
         self._at_stop: tuple[int, ...] = ()
         self._update_rate_limit()
 
     def _update_rate_limit(self) -> None:
         """The rate check's bound for the current dt and sub-step rule."""
-        self._rate_limit = rate_limit(self._dt, self.max_step_angle, self.max_substeps)
+        self._stops.set_rate_limit(rate_limit(self._dt, self.max_step_angle, self.max_substeps))
 
     def _apply_payloads(self, t: float) -> None:
         """Put on the model the loads carried at time ``t`` [s], keeping the state."""
@@ -418,16 +418,10 @@ class Plant:
                 self.t = self._stopped_step()
             else:
                 accel = dyn.acceleration if dyn.forces else dyn.free_acceleration
-                t = self._rk4.advance(accel, self.t, self._dt)
-                idx, fx = self._check
-                code = check_step(self._y, self._v, idx, fx, self._rate_limit)
-                if code:  # maybe too fast, or a stop crossed
-                    code, err = self._stops.verdict(self._y, self._v, code, self._dt, self._rk4)
-                    if code:  # back to the start: raise, or again with the stops
-                        self._rk4.restart()
-                        if err is not None:
-                            raise err
-                        t = self._stopped_step()
+                rk4 = self._rk4
+                t = rk4.advance(accel, self.t, self._dt)
+                if rk4.flag:  # maybe too fast, or a stop crossed: the state is the start's
+                    t = self._flagged(t)
                 self.t = t
         except PlantError as exc:
             raise self._step_error(info, exc) from None
@@ -436,6 +430,20 @@ class Plant:
         if self._at_stop:
             info.at_stop = self._at_stop
         return info
+
+    def _flagged(self, t: float) -> float:
+        """After a step whose check failed (the state is still the step's start): take the
+        state it reached if its own rate limit allows it (and no stop was crossed), else raise
+        or step again with the stops; returns the time at the step's end [s]."""
+        rk4 = self._rk4
+        code, rk4.flag = rk4.flag, 0
+        code, err = self._stops.verdict(rk4.y_end, rk4.v_end, code, self._dt, rk4)
+        if err is not None:
+            raise err
+        if code == 0:
+            rk4.commit()
+            return t
+        return self._stopped_step()
 
     def _stopped_step(self) -> float:
         """The step from the current state with the hard stops acting (:mod:`.joint_stops`);
@@ -447,8 +455,7 @@ class Plant:
         """
         tau0, D = self._tau0, self._D
         res = self._stops.step(self._y, self._v, _same_rate, self._dynamics.acceleration,
-                               lambda w: tau0 + D @ w, self.t, self._dt, self._rk4,
-                               self._rate_limit)  # fmt: skip
+                               lambda w: tau0 + D @ w, self.t, self._dt, self._rk4)  # fmt: skip
         self._at_stop = res.held
         return res.t
 

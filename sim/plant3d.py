@@ -189,9 +189,9 @@ class Plant3D:
         bounded = (np.arange(robot.n), np.append(1.0 / robot.R, np.ones(robot.n - 1)))
         self._stops = JointStops(robot.lower, robot.upper, 6 + arm, 3 + arm,
                                  robot.arm_joint_names, bounded, self.joint_stops)  # fmt: skip
-        self._check = (self._stops.idx, self._stops.fx)
+        self._table = self._stops.table
         self._at_stop: tuple[int, ...] = ()
-        self._rate_limit = rate_limit(self._dt, max_step_angle, max_substeps)
+        self._stops.set_rate_limit(rate_limit(self._dt, max_step_angle, max_substeps))
         self.t = 0.0
         self.n_saturated = 0
         self.contact: WheelContact | None = None
@@ -208,7 +208,7 @@ class Plant3D:
     def dt(self, value: float) -> None:
         self._dt = positive("dt", value)
         rk4 = self._rk4
-        self._rate_limit = rate_limit(self._dt, rk4.max_step_angle, rk4.max_substeps)
+        self._stops.set_rate_limit(rate_limit(self._dt, rk4.max_step_angle, rk4.max_substeps))
 
     @property
     def substeps(self) -> int:
@@ -366,8 +366,7 @@ class Plant3D:
                 t = rk4.advance(dyn.acceleration, t0, self._dt)
             else:
                 t = rk4.advance_free(t0, self._dt)
-            idx, fx = self._check
-            code = check_step(self._c, self._nu, idx, fx, self._rate_limit)
+            code = check_step(self._c, self._nu, self._table)
             if code:  # maybe too fast, or a stop crossed
                 code, err = self._stops.verdict(self._c, self._nu, code, self._dt, rk4)
                 if code:  # back to the start: raise, or again with the stops
@@ -409,8 +408,7 @@ class Plant3D:
             return dc
 
         res = self._stops.step(self._c, self._nu, rate, self.dynamics.acceleration,
-                               lambda w: tau0 + D @ w, t0, self._dt, self._rk4,
-                               self._rate_limit)  # fmt: skip
+                               lambda w: tau0 + D @ w, t0, self._dt, self._rk4)  # fmt: skip
         self._at_stop = res.held
         self.t = res.t
         contact = self._contact(res.p0, res.w0, res.a0, t0, res.lam0)

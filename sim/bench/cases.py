@@ -95,6 +95,12 @@ BENCHMARKS: list[Benchmark] = [
         plant.plant_step,
     ),
     Benchmark(
+        "plant_step_at_stop",
+        "Plant.step with joint 1 held on its upper stop by its limit torque (the joint stops' "
+        "slower path: RK4 with the holding constraint torque, in Python)",
+        plant.plant_step_at_stop,
+    ),
+    Benchmark(
         "plant_step_constrained",
         "the same with Plant(method='constrained'), the reference formulation (4 RK4 stages of "
         "ABA + M^-1 + the rolling constraint force on the full model)",

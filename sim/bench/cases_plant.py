@@ -11,12 +11,20 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from twmm_wbc.state import PhysicalState
+
 from ..plant import Plant
 from .framework import BenchContext, Case
 
 
 def plant_step(ctx: BenchContext, quick: bool, method: str = "rolling") -> Case:
-    """Plant.step with zero torques from the context's state.
+    """Plant.step with zero torques from the context's state, on the path no joint stop
+    concerns (the fast path and the check after it).
+
+    The plant is built with ``joint_stops=False``: the falling arm of this run reaches a stop
+    at step 167 of 200, which the stops would integrate on their slower path
+    (:func:`plant_step_at_stop` times that one); without them the run, its sub-steps and its
+    check are those of a step that reaches no stop.
 
     Args:
         ctx: the shared context; its plant is used for the default method.
@@ -27,8 +35,7 @@ def plant_step(ctx: BenchContext, quick: bool, method: str = "rolling") -> Case:
         The case; its extra reports the most sub-steps of a step, the final pitch [deg] and
         the plant's dt [s].
     """
-    plant = ctx.plant if method == "rolling" else Plant(ctx.plant.robot, dt=ctx.plant.dt,
-                                                        method=method)  # fmt: skip
+    plant = Plant(ctx.plant.robot, dt=ctx.plant.dt, method=method, joint_stops=False)
     steps = 50 if quick else 200
     tau_arm = np.zeros(plant.robot.n_arm)
     step = plant.step
@@ -52,6 +59,40 @@ def plant_step(ctx: BenchContext, quick: bool, method: str = "rolling") -> Case:
             "q0_end_deg": math.degrees(plant.state.q0),
             "dt": plant.dt,
         }
+
+    return Case(run=run, calls=steps, prepare=prepare, extra=extra)
+
+
+def plant_step_at_stop(ctx: BenchContext, quick: bool) -> Case:
+    """Plant.step with joint 1 pressed into its upper stop by its motor's limit torque (the
+    stopped path of :mod:`~twmm_wbc.sim.joint_stops`: the joint held by its constraint torque),
+    from the context's state with joint 1 on that stop.
+
+    Returns:
+        The case; its extra reports the joints at a stop at the end and the plant's dt [s].
+    """
+    plant = ctx.plant
+    r = plant.robot
+    steps = 20 if quick else 100
+    tau_arm = np.zeros(r.n_arm)
+    tau_arm[0] = r.arm_effort[0]
+    q = ctx.state0.q.copy()
+    q[0] = r.upper[0]
+    state0 = PhysicalState(q0=ctx.state0.q0, q=q, dq=np.zeros(r.n_arm))
+    step = plant.step
+
+    def prepare() -> None:
+        plant.reset(state0)
+
+    def run() -> None:
+        for _ in range(steps):
+            step(0.0, tau_arm)
+
+    def extra() -> dict:
+        plant.reset(state0)
+        for _ in range(steps):
+            info = step(0.0, tau_arm)
+        return {"at_stop": list(info.at_stop), "dt": plant.dt}
 
     return Case(run=run, calls=steps, prepare=prepare, extra=extra)
 

@@ -21,7 +21,9 @@ from .framework import RESET_PITCH, BenchContext, Case
 @functools.cache
 def _plant(robot: str) -> tuple[Plant3D, object]:
     """The 3D plant of ``robot`` ("paper" or a preset) and the state rounds start from: the
-    static-equilibrium pitch + RESET_PITCH, the arm at Table 4 (paper) or mid-range."""
+    static-equilibrium pitch + RESET_PITCH, the arm at Table 4 (paper) or mid-range. Without
+    joint stops (the paper's falling arm reaches one at step 168 of 200): the step timed is
+    the fused one, with its check after it, that a step reaching no stop takes."""
     from twmm_wbc.mount import mount_arm
     from twmm_wbc.spatial_model import load_spatial_robot
     from twmm_wbc.spatial_state import SpatialState
@@ -32,7 +34,7 @@ def _plant(robot: str) -> tuple[Plant3D, object]:
     else:
         q_arm = 0.5 * (np.maximum(r.lower, -np.pi) + np.minimum(r.upper, np.pi))
     q0 = r.static_equilibrium_pitch(q_arm) + RESET_PITCH
-    return Plant3D(r), SpatialState(q0=q0, q=q_arm, dq=np.zeros(r.n_arm))
+    return Plant3D(r, joint_stops=False), SpatialState(q0=q0, q=q_arm, dq=np.zeros(r.n_arm))
 
 
 def plant3d_step(robot: str):

@@ -18,6 +18,7 @@ from .framework import Result, machine, versions
 RATIOS: list[tuple[str, str]] = [
     ("plant_step", "pin_aba"),
     ("plant_step_constrained", "plant_step"),
+    ("plant_step_at_stop", "plant_step"),
     ("controller_step", "pin_computeAllTerms"),
     ("controller_step_cog_wpi", "pin_computeAllTerms"),
     ("controller_step_cog_wpi", "pink_solve_ik_daqp"),
