@@ -71,16 +71,21 @@ def _rk4_begin(y, v, ys, vs, acc_y, acc_v, tau0, D, tau):
 
 
 @kernel
-def _rk4_last(y, v, vs, a, acc_y, acc_v, h6, angular, watch):
+def _rk4_last(y, v, vs, a, acc, h6, angular, check):
     """The last stage (weight 1) and the update y += h/6 acc_y, v += h/6 acc_v.
 
+    ``acc`` packs the sums ``acc_y``, ``acc_v`` (rows 0 and 1) and, below them, a
+    :func:`~.joint_stops.check_step` table (none when it has two rows), checked when
+    ``check`` (a step's last sub-step): one array for all of it, as each array passed to a
+    compiled kernel costs more than the arithmetic here.
+
     Returns the largest |v| over the ``angular`` indices (for the next step's sub-steps), or
-    NaN when the updated state is not finite, or minus the code of
-    :func:`~.joint_stops.check_step` with the table ``watch`` (when it has rows) if that is
-    not 0: in those cases ``y`` and ``v`` are left as they were (the new values pass through
-    ``acc_y`` / ``acc_v``, which keep them until the next step).
+    NaN when the updated state is not finite, or minus the check's code when that is not 0:
+    in those cases ``y`` and ``v`` are left as they were (the new values are in rows 0 and 1
+    of ``acc``, which keep them until the next step).
     """
     n = y.shape[0]
+    acc_y, acc_v = acc[0], acc[1]
     nonfinite = 0.0  # stays exactly 0 while every value is finite (x - x is NaN for inf, NaN)
     for i in range(n):
         yi = y[i] + h6 * (acc_y[i] + vs[i])
@@ -90,8 +95,8 @@ def _rk4_last(y, v, vs, a, acc_y, acc_v, h6, angular, watch):
         nonfinite += (yi - yi) + (vi - vi)
     if nonfinite != 0.0:
         return math.nan
-    if watch.shape[0] > 0:
-        code = check_step(acc_y, acc_v, watch)
+    if check and acc.shape[0] > 2:
+        code = check_step(acc_y, acc_v, acc[2:])
         if code != 0:
             return -float(code)
     fastest = 0.0
@@ -149,6 +154,8 @@ class RK4:
         max_step_angle: largest angle per sub-step [rad]; None: always ``substeps`` sub-steps.
         max_substeps: most sub-steps ``max_step_angle`` may ask for in one step; None: no cap.
         names: a name per coordinate, for error messages (default ``"coordinate <i>"``).
+        watch: a :func:`~.joint_stops.check_step` table to check at the end of each step
+            (None: none); the integrator keeps its own copy, :attr:`watch`.
 
     Attributes:
         y, v: the state [m, rad] and [m/s, rad/s], updated in place by :meth:`advance`.
@@ -157,10 +164,10 @@ class RK4:
         D, angular, substeps, max_step_angle, max_substeps, names: as given (``substeps``,
             ``max_step_angle`` and ``max_substeps`` may be changed).
         last_substeps: sub-steps the last :meth:`advance` took (0 before the first).
-        watch: a :func:`~.joint_stops.check_step` table checked at the end of each step
-            (no rows: none). When it fails, :meth:`advance` leaves ``(y, v)`` at the step's
-            start and sets ``flag`` to its code; the state it reached is ``y_end``, ``v_end``
-            (:meth:`commit` takes it).
+        watch: the table checked at the end of each step (a view of the integrator's packed
+            buffer: write into it in place), or None. When it fails, :meth:`advance` leaves
+            ``(y, v)`` at the step's start and sets ``flag`` to its code; the state it reached
+            is ``y_end``, ``v_end`` (:meth:`commit` takes it).
         flag: the code of the last failed watch (0: none; the caller resets it).
     """
 
@@ -172,6 +179,7 @@ class RK4:
         max_step_angle: float | None = None,
         max_substeps: int | None = 1000,
         names: Sequence[str] | None = None,
+        watch: np.ndarray | None = None,
     ):
         n = D.shape[0]
         self.D = D
@@ -185,11 +193,14 @@ class RK4:
         self.tau0 = np.zeros(n)
         self._ys = np.zeros(n)
         self._vs = np.zeros(n)
-        self._acc_y = np.zeros(n)
-        self._acc_v = np.zeros(n)
+        rows, cols = (0, 0) if watch is None else watch.shape
+        self._acc = np.zeros((2 + rows, max(n, cols)))  # acc_y, acc_v, the watch
+        self._acc_y, self._acc_v = self._acc[0, :n], self._acc[1, :n]
         self._tau = np.zeros(n)
         self.y_end, self.v_end = self._acc_y, self._acc_v
-        self.watch = self._no_watch = np.zeros((0, 0))
+        self.watch = None if watch is None else self._acc[2:, :cols]
+        if watch is not None:
+            self.watch[:] = watch
         self.flag = 0
         self._fastest = 0.0
         self.last_substeps = 0
@@ -231,25 +242,24 @@ class RK4:
         h2, h6 = 0.5 * h, h / 6.0
         y, v, ys, vs = self.y, self.v, self._ys, self._vs
         acc_y, acc_v, tau0, D, tau = self._acc_y, self._acc_v, self.tau0, self.D, self._tau
+        acc = self._acc
         angular, stage = self.angular, _rk4_stage
         # With one sub-step a failed update or watch leaves (y, v) untouched (_rk4_last); with
         # more, the state at the start of the step is kept to go back to.
         start = (y.copy(), v.copy(), self._fastest) if n_sub > 1 else None
-        watch, last, t0 = self._no_watch, n_sub - 1, t
+        last, t0 = n_sub - 1, t
         # The one RK4 loop of the plant, whatever accel is: on the rolling model without
         # external forces (the hot path, ~14 us per plant step) a closure around pin.aba, else
         # a formulation's Python method. The closure costs ~0.05 us per stage over calling
         # pin.aba here by name (~0.3 us, ~2 %, per plant step): too little to keep a second,
         # ABA-only copy of this loop for it.
         for k in range(n_sub):
-            if k == last:  # the watch is of the step's end
-                watch = self.watch
             _rk4_begin(y, v, ys, vs, acc_y, acc_v, tau0, D, tau)
             stage(y, v, ys, vs, accel(y, v, tau, t), 1.0, h2, acc_y, acc_v, tau0, D, tau)
             stage(y, v, ys, vs, accel(ys, vs, tau, t + h2), 2.0, h2, acc_y, acc_v, tau0, D, tau)
             stage(y, v, ys, vs, accel(ys, vs, tau, t + h2), 2.0, h, acc_y, acc_v, tau0, D, tau)
             a = accel(ys, vs, tau, t + h)
-            fastest = _rk4_last(y, v, vs, a, acc_y, acc_v, h6, angular, watch)
+            fastest = _rk4_last(y, v, vs, a, acc, h6, angular, k == last)  # the end watched
             if not fastest >= 0.0:  # not finite or the watch failed: (y, v) not written
                 if start is not None:
                     y[:], v[:], self._fastest = start

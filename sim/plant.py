@@ -177,13 +177,14 @@ class Plant:
         self._theta_w = dyn.theta_w
         names = _coordinate_names(dyn.model)
         angular = dyn.angular()
-        self._rk4 = RK4(dyn.D, angular, substeps, max_step_angle, max_substeps, names)
-        self._y, self._v, self._tau0 = self._rk4.y, self._rk4.v, self._rk4.tau0
         # the step check bounds the angular rates and the wheels' rolling rate dx / R
         bounded = (np.append(angular, dyn.ix), np.append(np.ones(angular.size), 1.0 / r.R))
         self._stops = JointStops(r.lower, r.upper, arm, arm, r.arm_joint_names, bounded,
                                  self.joint_stops)  # fmt: skip
-        self._rk4.watch = self._stops.table  # checked in the RK4's last stage
+        self._rk4 = RK4(dyn.D, angular, substeps, max_step_angle, max_substeps, names,
+                        self._stops.table)  # fmt: skip
+        self._stops.table = self._rk4.watch  # checked in the RK4's last stage
+        self._y, self._v, self._tau0 = self._rk4.y, self._rk4.v, self._rk4.tau0
         self._at_stop: tuple[int, ...] = ()
         self._update_rate_limit()
 
@@ -406,8 +407,10 @@ class Plant:
             PlantError: the state after the step would not be finite (torques too large for the
                 dynamics, e.g. ``1e308`` with ``limit_torques=False``), or not physical: the
                 rates it started from need more than ``max_substeps`` sub-steps, or those it
-                ends with would (a joint, or the wheels' rolling dx / R, beyond ``max_substeps
-                * max_step_angle / dt``, e.g. 1e6 N m). The plant keeps its state and time.
+                ends with (a joint's, or the wheels' rolling dx / R) would, or turn more than
+                20 x ``max_step_angle`` in one of its own sub-steps
+                (:func:`.joint_stops.rate_limit`; e.g. 1e6 N m). The plant keeps its state and
+                time.
         """
         if self.payloads:
             self._apply_payloads(self.t + 1e-6 * self._dt)

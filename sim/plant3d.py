@@ -119,8 +119,9 @@ class Plant3D:
             works on its own copy when it carries a payload.
         dt: step [s]. substeps, max_step_angle, max_substeps: the RK4 sub-stepping, as
             :class:`~.plant.Plant` (the angular rates are dpsi, dq0 and the arm's; a step that
-            ends with one of them, or the wheels' rolling v / R, beyond ``max_substeps *
-            max_step_angle / dt`` raises :class:`~twmm_wbc.errors.PlantError`).
+            ends with one of them, or the wheels' rolling v / R, beyond what the sub-step rule
+            allows, :func:`.joint_stops.rate_limit`, raises
+            :class:`~twmm_wbc.errors.PlantError`).
         payload: point mass [kg] at the end-effector frame ``ee``.
         payloads: loads picked up and released at given times (:class:`~.payloads.PayloadEvent`).
         limit_torques: clip the motor torques at the model's effort limits.
