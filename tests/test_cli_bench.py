@@ -26,6 +26,8 @@ def test_bench_quick_writes_json(tmp_path, capsys):
         assert b["min_us"] <= b["median_us"]
     assert rep["ratios_of_medians"]["plant_step/pin_aba"] > 0
     assert rep["benchmarks"]["plant_step"]["max_substeps"] >= 1
+    # the stopped path is timed with its joint held on the stop all along
+    assert rep["benchmarks"]["plant_step_at_stop"]["at_stop"] == [0]
     # everything issue 6 asks for is there, each with a time
     bench = rep["benchmarks"]
     wanted = ["controller_step_cog_wpi", "controller_step_cog_qp_fast_daqp",
