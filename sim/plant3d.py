@@ -178,19 +178,19 @@ class Plant3D:
         self.model, self.data = robot.model, robot.data
         ch = robot.chart
         names = ["v", "dpsi", "dq0", *(f"dq{i}" for i in range(1, robot.n_arm + 1))]
+        arm = np.arange(robot.n_arm)
+        bounded = (np.arange(robot.n), np.append(1.0 / robot.R, np.ones(robot.n - 1)))
+        self._stops = JointStops(robot.lower, robot.upper, 6 + arm, 3 + arm,
+                                 robot.arm_joint_names, bounded, self.joint_stops)  # fmt: skip
         self._rk4 = FusedRK4(self.dynamics, np.arange(1, robot.n), substeps, max_step_angle,
-                             max_substeps, names)  # fmt: skip
+                             max_substeps, names, self._stops.table)  # fmt: skip
+        self._stops.table = self._table = self._rk4.watch  # the fused step checks it
         self._c, self._nu, self._tau0 = self._rk4.c, self._rk4.nu, self._rk4.tau0
         self._tau_pin = np.zeros(robot.model.nv)
         self._iv_wheels, self._iv_arm = ch.iv_wheels, ch.iv_arm
         self._iv_held = np.concatenate((ch.iv_wheels, ch.iv_arm))
         self._n_arm = robot.n_arm
         self._q_arm, self._dq_arm = self._c[6:], self._nu[3:]  # views, for state
-        arm = np.arange(robot.n_arm)
-        bounded = (np.arange(robot.n), np.append(1.0 / robot.R, np.ones(robot.n - 1)))
-        self._stops = JointStops(robot.lower, robot.upper, 6 + arm, 3 + arm,
-                                 robot.arm_joint_names, bounded, self.joint_stops)  # fmt: skip
-        self._table = self._stops.table
         self._at_stop: tuple[int, ...] = ()
         self._stops.set_rate_limit(rate_limit(self._dt, max_step_angle, max_substeps))
         self.t = 0.0
@@ -365,16 +365,20 @@ class Plant3D:
                 return self._stopped_step(tr, tl, out, saturated, (sr, sl), sat)
             if forces:
                 t = rk4.advance(dyn.acceleration, t0, self._dt)
+                rk4.flag = check_step(self._c, self._nu, self._table)  # (the fused step's own)
+                if rk4.flag:
+                    rk4.c_end[:], rk4.nu_end[:] = self._c, self._nu
+                    rk4.restart()
             else:
                 t = rk4.advance_free(t0, self._dt)
-            code = check_step(self._c, self._nu, self._table)
-            if code:  # maybe too fast, or a stop crossed
-                code, err = self._stops.verdict(self._c, self._nu, code, self._dt, rk4)
-                if code:  # back to the start: raise, or again with the stops
-                    rk4.restart()
-                    if err is not None:
-                        raise err
+            if rk4.flag:  # maybe too fast, or a stop crossed: the state is the step's start
+                code, rk4.flag = rk4.flag, 0
+                code, err = self._stops.verdict(rk4.c_end, rk4.nu_end, code, self._dt, rk4)
+                if err is not None:
+                    raise err
+                if code:  # again, with the stops
                     return self._stopped_step(tr, tl, out, saturated, (sr, sl), sat)
+                rk4.commit()  # within the step's own rate limit
             self.t = t
         except PlantError as exc:
             raise PlantError(f"Plant3D.step at t = {t0:g} s (tau_r = {tr:.3g}, tau_l = "

@@ -25,6 +25,7 @@ from twmm_wbc.spatial_chart import config_rate
 
 from .contact import free_flyer_state
 from .integrator import with_friction
+from .joint_stops import check_step
 from .nonholonomic_rk4 import NonholonomicRK4
 from .spatial_dynamics import SpatialDynamics, pin_state, solve_reduced
 
@@ -65,13 +66,14 @@ if ENABLED:  # the compiled form of _borrow
 
 
 #: Stage kinds of :func:`_fused_stage`: the first stage of a step (keeping its start state),
-#: of a later sub-step, the middle ones (half and whole step), the last.
-FIRST_KEEP, FIRST, MIDDLE_HALF, MIDDLE_FULL, LAST = 0, 1, 2, 3, 4
+#: of a later sub-step, the middle ones (half and whole step), the last, and the last of a
+#: step (the last with the buffer's watch table checked).
+FIRST_KEEP, FIRST, MIDDLE_HALF, MIDDLE_FULL, LAST, LAST_CHECKED = 0, 1, 2, 3, 4, 5
 
 #: The buffer's float rows (vectors) and blocks (matrices), in the order of :func:`_unpack`.
 _FLOAT_ITEMS = ("c", "nu", "cs", "nus", "acc_c", "acc_nu", "dc", "a", "tau0", "tau", "Mr",
                 "hr", "D", "T", "s_val", "y", "q", "v", "c0", "nu0", "a0", "RW", "ap",
-                "ffq", "ffv", "ffa", "hs")  # fmt: skip
+                "ffq", "ffv", "ffa", "hs", "watch")  # fmt: skip
 #: The index buffer's rows: the sizes, the float rows' starts, then the index maps.
 _SIZES, _STARTS, _LIN, _ROT, _SIDX, _ANGULAR = 0, 1, 2, 4, 6, 8
 
@@ -142,12 +144,14 @@ def _fused_stage(M, h, fb, ix, kind):
     a middle one adds with weight 2 — both move the stage state to (c, nu) + hs (dc, a), hs
     the half step (``MIDDLE_HALF`` and the first) or the whole step (``MIDDLE_FULL``) [s] of
     the buffer's row ``hs`` = (h/2, h, h/6) — and ``LAST`` adds the last stage and updates
-    (c, nu) by h/6 times the sums. Each leaves the next stage's torque and Pinocchio q, v in
-    the buffer.
+    (c, nu) by h/6 times the sums (``LAST_CHECKED`` first checks the new state with the
+    buffer's :func:`~.joint_stops.check_step` table ``watch``). Each leaves the next stage's
+    torque and Pinocchio q, v in the buffer.
 
     Returns:
-        ``LAST``: the fastest angular rate [rad/s], or NaN when the update is not finite (the
-        state is then left as it was). Else 0.
+        ``LAST``: the fastest angular rate [rad/s], or NaN when the update is not finite, or
+        minus the check's code when that is not 0 (the state is then left as it was, the new
+        one in acc_c, acc_nu). Else 0.
     """
     (c, nu, cs, nus, acc_c, acc_nu, dc, a, tau0, tau, Mr, hr, D, T, s_val, y, q, v,
      c0, nu0, a0, RW, lin, rot, s_idx, angular, ap, ffq, ffv, ffa,
@@ -178,7 +182,7 @@ def _fused_stage(M, h, fb, ix, kind):
             # q, v are still Pinocchio's of (c, nu), this stage's: the twin's motion
             _apply_nonzeros(s_idx, s_val, a, ap)
             free_flyer_state(q, v, ap, c[2], ffq, ffv, ffa)
-    elif kind != LAST:
+    elif kind < LAST:
         config_rate(cs, nus, R, W, dc)
         for i in range(nc):
             acc_c[i] += 2.0 * dc[i]
@@ -199,6 +203,11 @@ def _fused_stage(M, h, fb, ix, kind):
             bad += x - x
         if bad != 0.0:
             return np.nan
+        if kind == LAST_CHECKED:
+            z, p = ix[_SIZES], ix[_STARTS]
+            code = check_step(acc_c, acc_nu, _borrow(fb)[p[27] : p[27] + 6, : z[10]])
+            if code != 0:
+                return -float(code)
         for i in range(nc):
             c[i] = acc_c[i]
         fastest = 0.0
@@ -221,22 +230,29 @@ class FusedRK4(NonholonomicRK4):
     Args:
         dynamics: the plant's dynamics (its model, data, S, T and chart maps).
         angular, substeps, max_step_angle, max_substeps, names: as the base class.
+        watch: a :func:`~.joint_stops.check_step` table (6 rows) to check at the end of each
+            :meth:`advance_free` (None: none); the buffer keeps its copy, :attr:`watch`.
 
     Attributes:
         c, nu, tau0, c_start, nu_start, first_accel: as the base class (views into the
         buffer: write into them in place).
         ff_q, ff_v, ff_a: the free-flyer twin's (:func:`~.contact.free_flyer_motion`) q, v, a
         of the motion (c_start, nu_start, first_accel) after :meth:`advance_free`.
+        watch: the table checked (a view into the buffer: write into it in place).
+        flag: the code of the last failed check (0: none; the caller resets it); the state
+            is then the step's start, the one it reached ``c_end``, ``nu_end``
+            (:meth:`commit` takes it).
     """
 
     def __init__(self, dynamics: SpatialDynamics, angular, substeps: int = 1,
                  max_step_angle: float | None = None, max_substeps: int | None = 1000,
-                 names=None):  # fmt: skip
+                 names=None, watch: np.ndarray | None = None):  # fmt: skip
         r = dynamics.robot
         super().__init__(r.nc, dynamics.D, r.R, r.W, angular, substeps, max_step_angle,
                          max_substeps, names)  # fmt: skip
         self.model, self.data = dynamics.model, dynamics.data
-        self._pack(dynamics)
+        self._pack(dynamics, np.zeros((6, 3)) if watch is None else watch)
+        self.flag = 0
         #: the buffer's Pinocchio q, v are those of (c, nu): the last advance_free left them
         #: (its last stage computes them for a next sub-step) and nothing moved the state since
         self._staged = False
@@ -251,7 +267,13 @@ class FusedRK4(NonholonomicRK4):
         self._staged = False
         return super().advance(accel, t, dt)
 
-    def _pack(self, dyn: SpatialDynamics) -> None:
+    def commit(self) -> None:
+        """Take the state a step whose check failed reached (``c_end``, ``nu_end``)."""
+        self.c[:] = self.c_end
+        self.nu[:] = self.nu_end
+        self.moved()
+
+    def _pack(self, dyn: SpatialDynamics, watch: np.ndarray) -> None:
         r, ch = dyn.robot, dyn.robot.chart
         nc, n, nv, nq = r.nc, r.n, r.model.nv, r.model.nq
         # (rows, columns) of each float item, in the order of _FLOAT_ITEMS
@@ -261,7 +283,7 @@ class FusedRK4(NonholonomicRK4):
                   "s_val": (1, ch.s_val.size), "y": (1, nv), "q": (1, nq), "v": (1, nv),
                   "c0": (1, nc), "nu0": (1, n), "a0": (1, n), "RW": (1, 2), "ap": (1, nv),
                   "ffq": (1, r.ff_model.nq), "ffv": (1, r.ff_model.nv),
-                  "ffa": (1, r.ff_model.nv), "hs": (1, 3)}  # fmt: skip
+                  "ffa": (1, r.ff_model.nv), "hs": (1, 3), "watch": watch.shape}  # fmt: skip
         starts, row = [], 0
         for name in _FLOAT_ITEMS:
             starts.append(row)
@@ -269,7 +291,7 @@ class FusedRK4(NonholonomicRK4):
         fb = np.zeros((row, max(cols for _, cols in shapes.values())))
         lin, rot, s_idx = ch.lin, ch.rot, ch.s_idx
         sizes = [nc, n, nv, nq, lin.shape[1], rot.shape[1], s_idx.shape[1], self.angular.size,
-                 r.ff_model.nq, r.ff_model.nv]  # fmt: skip
+                 r.ff_model.nq, r.ff_model.nv, watch.shape[1]]  # fmt: skip
         ix = np.zeros((_ANGULAR + 1, max(len(starts), *sizes[4:8])), dtype=np.int64)
         ix[_SIZES, : len(sizes)] = sizes
         ix[_STARTS, : len(starts)] = starts
@@ -285,6 +307,8 @@ class FusedRK4(NonholonomicRK4):
         view["T"][:] = ch.T
         view["s_val"][:] = ch.s_val
         view["RW"][:] = (r.R, r.W)
+        view["watch"][:] = watch
+        self.watch, self.c_end, self.nu_end = view["watch"], view["acc_c"], view["acc_nu"]
         for name in ("c", "nu", "tau0"):
             view[name][:] = getattr(self, name)
             setattr(self, name, view[name])
@@ -318,14 +342,20 @@ class FusedRK4(NonholonomicRK4):
         if not self._staged:  # else the last step's last stage left q, v of (c, nu)
             _begin(fb, ix)
         self._staged = False  # until this step succeeds
-        first = FIRST_KEEP
-        for _ in range(n_sub):
+        first, last = FIRST_KEEP, n_sub - 1
+        for k in range(n_sub):
             stage(crba(m, d, q), nle(m, d, q, v), fb, ix, first)
             stage(crba(m, d, q), nle(m, d, q, v), fb, ix, MIDDLE_HALF)
             stage(crba(m, d, q), nle(m, d, q, v), fb, ix, MIDDLE_FULL)
-            fastest = stage(crba(m, d, q), nle(m, d, q, v), fb, ix, LAST)
-            if fastest != fastest:
-                raise self.not_finite(start, t, dt)
+            kind = LAST_CHECKED if k == last else LAST
+            fastest = stage(crba(m, d, q), nle(m, d, q, v), fb, ix, kind)
+            if not fastest >= 0.0:  # not finite, or the check failed: the state not written
+                if fastest != fastest:
+                    raise self.not_finite(start, t, dt)
+                if start is not None:
+                    self.c[:], self.nu[:], self._fastest, _ = start
+                self.flag = int(-fastest)
+                return t + h
             self._fastest = fastest
             first = FIRST
             t += h
