@@ -21,7 +21,8 @@ of whatever the dynamics are (the planar rolling model, the planar model with th
 constraint force, the 3D model on the admissible velocities: the constraint projection is in
 the response). This path is slower (one more evaluation of the dynamics per held joint and
 stage, in Python); the plants take it only when a joint is at a stop or crossed one in the
-step, and otherwise keep their fast paths (:func:`check_step` after each step says which).
+step, and otherwise keep their fast paths (:func:`check_step`, run in the last stage of their
+RK4 step, says which).
 """
 
 from __future__ import annotations

@@ -19,8 +19,9 @@ angles). The plant holds the motor torques over a step and integrates with :clas
 The arm joints have hard stops at the URDF limits (``joint_stops=True``, the default): exact
 inelastic stops (:mod:`.joint_stops`: a plastic impulse at the impact, the joint held by a
 constraint torque while pressed into the stop). A step that no stop concerns is the fast path
-above with one compiled check after it; a step with a joint at a stop, or one that crossed a
-stop (integrated again from its start), takes the stopped path.
+above, whose RK4 checks the limits and rates in its last stage (:attr:`.RK4.watch`); a step
+with a joint at a stop, or one that crossed a stop (integrated again from its start), takes
+the stopped path.
 (About 470 lines: the one Plant object, its state accessors and its checks.)
 """
 

@@ -13,8 +13,9 @@ first such event stays in :attr:`Plant3D.contact_event` for the caller to end th
 The arm joints have hard stops at the URDF limits (``joint_stops=True``, the default): exact
 inelastic stops (:mod:`.joint_stops`), on the dynamics restricted to the admissible velocities
 (the impulse and the holding torque keep the wheels rolling). The fused step stays the path of
-every step no stop concerns, with one compiled check after it; a step with a joint at a stop,
-or one that crossed a stop (integrated again from its start), takes the stopped path.
+every step no stop concerns (its last stage checks the limits and rates); a step with a joint
+at a stop, or one that crossed a stop (integrated again from its start), takes the stopped
+path.
 """
 
 from __future__ import annotations

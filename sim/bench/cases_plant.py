@@ -19,7 +19,7 @@ from .framework import BenchContext, Case
 
 def plant_step(ctx: BenchContext, quick: bool, method: str = "rolling") -> Case:
     """Plant.step with zero torques from the context's state, on the path no joint stop
-    concerns (the fast path and the check after it).
+    concerns (the fast path, its check in the last stage included).
 
     The plant is built with ``joint_stops=False``: the falling arm of this run reaches a stop
     at step 167 of 200, which the stops would integrate on their slower path

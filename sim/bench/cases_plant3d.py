@@ -23,7 +23,8 @@ def _plant(robot: str) -> tuple[Plant3D, object]:
     """The 3D plant of ``robot`` ("paper" or a preset) and the state rounds start from: the
     static-equilibrium pitch + RESET_PITCH, the arm at Table 4 (paper) or mid-range. Without
     joint stops (the paper's falling arm reaches one at step 168 of 200): the step timed is
-    the fused one, with its check after it, that a step reaching no stop takes."""
+    the fused one, its check in the last stage included, that a step reaching no stop
+    takes."""
     from twmm_wbc.mount import mount_arm
     from twmm_wbc.spatial_model import load_spatial_robot
     from twmm_wbc.spatial_state import SpatialState
