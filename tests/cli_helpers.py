@@ -32,3 +32,19 @@ def numeric_strings(obj, path: str = "", skip: tuple[str, ...] = ("versions", "g
             return []
         return [f"{path} = {obj!r}"]
     return found
+
+
+def read_until(stream, needle: str, timeout: float) -> str:
+    """The lines of ``stream`` (a subprocess's text pipe) up to the one holding ``needle``
+    ('' when nothing comes for ``timeout`` [s], a hang guard, or at its end)."""
+    import select
+
+    seen = ""
+    while True:
+        ready, _, _ = select.select([stream], [], [], timeout)
+        line = stream.readline() if ready else ""
+        if not line:
+            return ""
+        seen += line
+        if needle in line:
+            return seen

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import ClassVar
 
 import pytest
-from cli_helpers import error_line, numeric_strings
+from cli_helpers import error_line, numeric_strings, read_until
 
 from twmm_wbc.sim.cli import main
 from twmm_wbc.sim.cli.run import RealTimePacer
@@ -443,19 +443,6 @@ def test_keep_serving_stops_quietly_on_ctrl_c(capsys):
     assert capsys.readouterr().err.count("\n") == 2  # the serving line, then a line end
 
 
-def _read_until(stream, needle: str, timeout: float) -> str:
-    """The lines of ``stream`` up to the one holding ``needle`` ('' on a timeout / EOF)."""
-    seen = ""
-    while True:
-        ready, _, _ = select.select([stream], [], [], timeout)
-        line = stream.readline() if ready else ""
-        if not line:
-            return ""
-        seen += line
-        if needle in line:
-            return seen
-
-
 def _children(pid: int) -> list[int]:
     """The processes whose parent is ``pid`` (from /proc)."""
     found = []
@@ -480,7 +467,7 @@ def test_meshcat_wait_serves_after_the_run_until_ctrl_c(tmp_path):
                              "--no-plot", "--out", "o"], cwd=tmp_path, stdin=subprocess.DEVNULL,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
     try:
-        said = _read_until(proc.stderr, "meshcat: run done; serving", timeout=120.0)
+        said = read_until(proc.stderr, "meshcat: run done; serving", timeout=120.0)
         assert said, "no 'run done; serving' line"
         url = said.strip().splitlines()[-1].split("serving ")[1].split(" - ")[0]
         assert url.startswith("http://127.0.0.1:") and said.count(url) == 2, said
