@@ -241,3 +241,65 @@ def reach_while_driving(v: float = 0.5, radius: float = 1.5, duration: float = 6
             N_static=0.5 * robot.total_mass * robot.gravity)  # fmt: skip
     moved = robot.ee(plant.c, plant.nu).pose.translation - p0
     return r, err, moved
+
+
+#: Postures with the tool axis pointing down (the Z1's tool x, the Panda's flange z), where a
+#: turn of the gripper about the vertical is the last joint's roll: the arm has the joints for
+#: the whole pose and the CoG at once.
+Z1_DOWN = np.array([0.0, 1.5, -0.8, 0.9, 0.0, 0.0])
+PANDA_DOWN = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.82, 0.785])
+
+
+def turn_gripper(name: str, q: np.ndarray, v: float = 0.0, angle: float = math.radians(45.0),
+                 start: float = 0.5, turn: float = 2.0, duration: float = 5.5,
+                 **options) -> tuple[Run, np.ndarray, np.ndarray]:  # fmt: skip
+    """Robot ``name`` from the posture ``q``, its CoG held, its end effector on a world
+    pose: the start point (carried along at ``v`` [m/s] while the base drives straight at
+    ``v``), the start rotation turned by ``angle`` [rad] about the world vertical over
+    ``turn`` [s] from ``start`` [s] (a smooth step), both given as world targets.
+    Returns the run and the position [m] and orientation [rad] errors per tick."""
+    robot = spatial_robot(name)
+    q0 = robot.static_equilibrium_pitch(q)
+    state0 = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm), v=v)
+    pose = robot.ee(state0.chart(), state0.rates()).pose
+    p0, R0 = pose.translation.copy(), pose.rotation.copy()
+    p0[2] += robot.R  # the vehicle frame's origin is on the axle
+    holder = {}
+
+    def command(t: float) -> SpatialCommand:
+        s = min(max((t - start) / turn, 0.0), 1.0)
+        k, dk, ddk = 3 * s * s - 2 * s**3, (6 * s - 6 * s * s) / turn, (6 - 12 * s) / turn**2
+        if not 0.0 < s < 1.0:
+            dk = ddk = 0.0
+        th = angle * k
+        c, si = math.cos(th), math.sin(th)
+        Rz = np.array([[c, -si, 0.0], [si, c, 0.0], [0.0, 0.0, 1.0]])
+        holder["ctrl"].ee_task.set_target(
+            p0 + (v * t, 0.0, 0.0), (v, 0.0, 0.0), frame="world", orientation=Rz @ R0,
+            angular_velocity=(0.0, 0.0, angle * dk), angular_acceleration=(0.0, 0.0, angle * ddk))
+        return SpatialCommand(v=v, w=0.0)
+
+    plant = Plant3D(robot)
+    plant.reset(state0)
+    ctrl = SpatialWholeBodyController(robot, **options)
+    ctrl.reset(state0)
+    holder["ctrl"] = ctrl
+    n = round(duration / plant.dt)
+    err, rot = np.empty(n), np.empty(n)
+    rows = np.empty((n, 9))
+    logs = np.empty((n, len(KEYS)))
+    for k in range(n):
+        t = k * plant.dt
+        s = plant.state
+        tau = ctrl.step(s, command(t))
+        info = plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        if ctrl.fallen:
+            break
+        lg = ctrl.log()
+        err[k], rot[k] = lg["ee_err"], lg["ee_rot_err"]
+        rows[k] = (t, s.x, s.y, s.psi, s.v, s.dpsi, s.q0, info.contact.N_r, info.contact.N_l)
+        logs[k] = [lg[key] for key in KEYS]
+    r = Run(*rows.T, log=dict(zip(KEYS, logs.T, strict=True)), fallen=ctrl.fallen,
+            contact_event=plant.contact_event,
+            N_static=0.5 * robot.total_mass * robot.gravity)  # fmt: skip
+    return r, err, rot

@@ -1,4 +1,5 @@
-"""The end-effector task in 3D: its position, below the CoG task, in the CoG task's null space.
+"""The end-effector task in 3D: its position and orientation, below the CoG task, in the CoG
+task's null space.
 
 Priority by the recursive null-space projection: with the CoG task's solution q_ddot_1 (its own
 null-space term, the posture, inside it) and its W-weighted projector P1 = I - J1+ J1,
@@ -18,6 +19,19 @@ The target (:meth:`EETask.set_target`) is a point in the world frame or the vehi
 world point is brought into the vehicle frame every tick with the frame's motion: its
 velocity relative to the turning frame, -(v, 0, 0) - w x p, and its acceleration with the
 frame's (dv, v w, 0), the Coriolis and centrifugal terms and dw x p.
+
+An orientation (``set_target(..., orientation=...)``: a rotation matrix or a quaternion
+(w, x, y, z), in the same frame as the point) adds the three angular rows of the end effector's
+Jacobian to the same level as the position's, one damped least-squares solve of six rows in the
+CoG task's null space, the angular rows scaled by sqrt(``w_rot``). One level, not a third one
+below the position: the solve stays the one closed form (the 6 x 6 by Cholesky), and where the
+arm has the joints for both (a roll about the tool axis, a wrist) both are met exactly; where it
+has not, ``w_rot`` says how much orientation is worth against position (the default 1: 1 rad/s^2
+against 1 m/s^2). The orientation error is the rotation vector log(R_target R^T) in the vehicle
+frame's axes; its reference acceleration alpha_t + kv_rot (omega_t - omega) + kp_rot e. A world
+orientation is seen from the vehicle frame as Rz(psi)^T R_target, its angular velocity relative
+to the turning frame Rz^T Omega - w z and its acceleration Rz^T Omega_dot - w z x Rz^T Omega -
+dw z. Without an orientation the task is the position's alone, the tick unchanged.
 """
 
 from __future__ import annotations
@@ -29,6 +43,7 @@ import numpy as np
 
 from .errors import TwmmInputError
 from .jit import kernel
+from .rotations import as_rotation, rotation_log
 from .trajectory import Trajectory
 from .validation import as_vector, non_negative, one_of, positive_fields
 
@@ -44,14 +59,20 @@ class EETaskGains:
         kp [1/s^2], kv [1/s]: the position PD in the vehicle frame.
         damping [m/s^2]: lambda of the damped inverse (near the arm's reach, a singular
             J2 P1 gives a bounded, not an infinite, acceleration).
+        kp_rot [1/s^2], kv_rot [1/s]: the orientation PD (with an orientation target).
+        w_rot [m^2/rad^2]: the orientation rows' weight against the position rows' (1) in
+            the one damped least-squares solve (module docstring).
     """
 
     kp: float = 400.0
     kv: float = 40.0
     damping: float = 0.05
+    kp_rot: float = 400.0
+    kv_rot: float = 40.0
+    w_rot: float = 1.0
 
     def __post_init__(self) -> None:
-        positive_fields(self, "kp", "kv")
+        positive_fields(self, "kp", "kv", "kp_rot", "kv_rot", "w_rot")
         non_negative("damping", self.damping)
 
 
@@ -239,8 +260,91 @@ def ee_tick(kp, kv, world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err, b2, 
                                   A2, L, r, y, out)  # fmt: skip
 
 
+@kernel
+def ee_rot_reference(kp, kv, world, c, nu, dw, rtarget, wtarget, rot, J, dJdq, dq, E, err, b2):
+    """The orientation rows' b2 = alpha_ref - J_dot q_dot [rad/s^2] (rows 3-5 of J and dJdq)
+    in the vehicle frame, and the rotation error ``err`` = log(R_t R^T) [rad].
+
+    Args:
+        world: whether the target rotation ``rtarget`` (3 x 3) and ``wtarget`` = (angular
+            velocity [rad/s], acceleration [rad/s^2]) are in the world frame (else the
+            vehicle frame's); c, nu: the chart and rates; dw [rad/s^2]: the frame's yaw
+            acceleration; rot: the end effector's rotation in the vehicle frame; dq: rates
+            over (q0, arm); E: 3 x 3 work space."""
+    cp = math.cos(c[2])
+    sp = math.sin(c[2])
+    w = nu[1]
+    if world:  # Rz(psi)^T R_t, and the rates relative to the turning frame (module docstring)
+        u0 = cp * wtarget[0] + sp * wtarget[1]
+        u1 = -sp * wtarget[0] + cp * wtarget[1]
+        u2 = wtarget[2]
+        g0 = cp * wtarget[3] + sp * wtarget[4]
+        g1 = -sp * wtarget[3] + cp * wtarget[4]
+        wt = (u0, u1, u2 - w)
+        at = (g0 + w * u1, g1 - w * u0, wtarget[5] - dw)
+    else:
+        wt = (wtarget[0], wtarget[1], wtarget[2])
+        at = (wtarget[3], wtarget[4], wtarget[5])
+    for i in range(3):  # E = Rv^T R_t R^T
+        for j in range(3):
+            s = 0.0
+            for k in range(3):
+                if world and i < 2:
+                    t = (cp * rtarget[0, k] + sp * rtarget[1, k] if i == 0
+                         else -sp * rtarget[0, k] + cp * rtarget[1, k])  # fmt: skip
+                else:
+                    t = rtarget[i, k]
+                s += t * rot[j, k]
+            E[i, j] = s
+    rotation_log(E, err)
+    for i in range(3):
+        vel = 0.0
+        for k in range(J.shape[1]):
+            vel += J[3 + i, k] * dq[k]
+        b2[3 + i] = at[i] + kv * (wt[i] - vel) + kp * err[i] - dJdq[3 + i]
+
+
+@kernel
+def ee_pose_tick(gains, world, c, nu, R, dv, dw, target, rtarget, wtarget, pos, rot, J, dJdq,
+                 dq, err, err_rot, b2, J1, w_inv, qdd1, work, out):  # fmt: skip
+    """One tick of the pose task: the position's and the orientation's references and
+    :func:`prioritized_correction` on the six rows, the angular ones scaled by sqrt(w_rot).
+
+    Args:
+        gains: (kp, kv, kp_rot, kv_rot, w_rot, damping); the others as
+            :func:`ee_reference` and :func:`ee_rot_reference`; ``work`` packs the work arrays
+            (the layout of :meth:`EETask.__init__`). Returns the solve's flag."""
+    ee_reference(gains[0], gains[1], world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err, b2)
+    m1, n1 = J1.shape
+    k1, k2 = m1 * m1, 6 * m1
+    A1 = work[0:k1].reshape((m1, m1))
+    A1inv = work[k1 : 2 * k1].reshape((m1, m1))
+    C = work[2 * k1 : 2 * k1 + k2].reshape((6, m1))
+    D = work[2 * k1 + k2 : 2 * k1 + 2 * k2].reshape((6, m1))
+    p = 2 * k1 + 2 * k2
+    J2P1 = work[p : p + 6 * n1].reshape((6, n1))
+    p += 6 * n1
+    J2 = work[p : p + 6 * n1].reshape((6, n1))
+    p += 6 * n1
+    A2 = work[p : p + 36].reshape((6, 6))
+    L = work[p + 36 : p + 72].reshape((6, 6))
+    r = work[p + 72 : p + 78]
+    y = work[p + 78 : p + 84]
+    E = work[p + 84 : p + 93].reshape((3, 3))
+    ee_rot_reference(gains[2], gains[3], world, c, nu, dw, rtarget, wtarget, rot, J, dJdq, dq,
+                     E, err_rot, b2)  # fmt: skip
+    sw = math.sqrt(gains[4])
+    for i in range(6):
+        f = 1.0 if i < 3 else sw
+        for k in range(n1):
+            J2[i, k] = f * J[i, k]
+        b2[i] *= f
+    return prioritized_correction(J1, w_inv, J2, b2, qdd1, gains[5], A1, A1inv, C, D, J2P1, A2,
+                                  L, r, y, out)  # fmt: skip
+
+
 class EETask:
-    """The end-effector position task (module docstring).
+    """The end-effector pose task: a position, and optionally an orientation (module docstring).
 
     Args:
         n_arm: arm joints; m1: the CoG task's rows; gains: parameters.
@@ -254,6 +358,16 @@ class EETask:
         self.active = False
         self.err = np.zeros(3)
         self._b2 = np.zeros(3)
+        # the orientation: its target rotation and (angular velocity, acceleration), the error
+        self.oriented = False
+        self._rtarget = np.eye(3)
+        self._wtarget = np.zeros(6)
+        self.err_rot = np.zeros(3)
+        self._b6 = np.zeros(6)
+        self._gains6 = np.array([g.kp, g.kv, g.kp_rot, g.kv_rot, g.w_rot, g.damping])
+        # ee_pose_tick's work arrays: A1, A1inv (m1 x m1), C, D (6 x m1), J2P1, J2 (6 x n1),
+        # A2, L (6 x 6), r, y (6), E (3 x 3)
+        self._work6 = np.zeros(2 * m1 * m1 + 12 * m1 + 12 * n1 + 93)
         # prioritized_correction's work arrays, packed (ee_tick): A1, A1inv (m1 x m1), C, D
         # (3 x m1), J2P1 (3 x n1), A2, L (3 x 3), r, y (3)
         self._work = np.zeros(2 * m1 * m1 + 6 * m1 + 3 * n1 + 24)
@@ -262,9 +376,11 @@ class EETask:
         self._kp, self._kv, self._damping = g.kp, g.kv, g.damping
 
     def set_target(self, position, velocity=None, acceleration=None,
-                   frame: str = "world", t: float | None = None) -> None:  # fmt: skip
+                   frame: str = "world", t: float | None = None, *, orientation=None,
+                   angular_velocity=None, angular_acceleration=None) -> None:  # fmt: skip
         """Hold the end effector's origin at ``position`` [m] (with its ``velocity`` [m/s]
-        and ``acceleration`` [m/s^2], None = 0) in the ``frame`` "world" or "vehicle".
+        and ``acceleration`` [m/s^2], None = 0) in the ``frame`` "world" or "vehicle", and
+        with an ``orientation`` its frame's rotation too (None: position only, as before).
 
         Args:
             position: the point [m], or a 3-vector :class:`~twmm_wbc.trajectory.Trajectory`
@@ -273,9 +389,14 @@ class EETask:
             velocity, acceleration: the point's rates [m/s, m/s^2] (None = 0).
             frame: "world" or "vehicle".
             t: the time [s] at which a trajectory is read (only with a trajectory).
+            orientation: the end-effector frame's rotation in ``frame``: a 3 x 3 rotation
+                matrix or a unit quaternion (w, x, y, z); None = no orientation rows.
+            angular_velocity, angular_acceleration: its rates [rad/s, rad/s^2] in ``frame``'s
+                axes (None = 0; only with an orientation).
 
         Raises:
-            TwmmInputError: a bad frame, vector, or a trajectory without ``t`` (or with rates).
+            TwmmInputError: a bad frame, vector, rotation, a trajectory without ``t`` (or with
+                rates), or angular rates without an orientation.
         """
         one_of("frame", frame, FRAMES)
         if isinstance(position, Trajectory):
@@ -287,22 +408,51 @@ class EETask:
             position, velocity, acceleration = position.at(t)
         elif t is not None:
             raise TwmmInputError("t: only a Trajectory target is read at a time; got a point")
+        p = as_vector("position", position, 3)
+        vel = 0.0 if velocity is None else as_vector("velocity", velocity, 3)
+        acc = 0.0 if acceleration is None else as_vector("acceleration", acceleration, 3)
+        self._set_orientation(orientation, angular_velocity, angular_acceleration)
         tgt = self._target
-        tgt[0:3] = as_vector("position", position, 3)
-        tgt[3:6] = 0.0 if velocity is None else as_vector("velocity", velocity, 3)
-        tgt[6:9] = 0.0 if acceleration is None else as_vector("acceleration", acceleration, 3)
+        tgt[0:3], tgt[3:6], tgt[6:9] = p, vel, acc
         self.world = frame == "world"
         self.active = True
+
+    def _set_orientation(self, orientation, angular_velocity, angular_acceleration) -> None:
+        """The orientation part of :meth:`set_target` (checked before anything is kept)."""
+        if orientation is None:
+            if angular_velocity is not None or angular_acceleration is not None:
+                raise TwmmInputError("orientation: angular_velocity and angular_acceleration "
+                                     "need an orientation target")  # fmt: skip
+            self.oriented = False
+            self.err_rot[:] = 0.0
+            return
+        rot = as_rotation("orientation", orientation)
+        zero = np.zeros(3)
+        wv = (
+            zero if angular_velocity is None else as_vector("angular_velocity", angular_velocity, 3)
+        )
+        wa = (zero if angular_acceleration is None
+              else as_vector("angular_acceleration", angular_acceleration, 3))  # fmt: skip
+        self._wtarget[0:3], self._wtarget[3:6] = wv, wa
+        self._rtarget[:] = rot
+        self.oriented = True
 
     def clear_target(self) -> None:
         """Stop the task (the arm's null space goes back to the posture)."""
         self.active = False
+        self.oriented = False
         self.err[:] = 0.0
+        self.err_rot[:] = 0.0
 
     @property
     def target(self) -> np.ndarray:
         """(position, velocity, acceleration) of the target (a copy)."""
         return self._target.copy()
+
+    @property
+    def orientation(self) -> np.ndarray | None:
+        """The target rotation matrix (a copy; None without an orientation target)."""
+        return self._rtarget.copy() if self.oriented else None
 
     def step(self, terms, c, nu, dq, dv, dw, J1, w_inv, qdd1) -> np.ndarray:
         """The accelerations over (q0, arm) with the task below the CoG task's (a buffer).
@@ -313,6 +463,13 @@ class EETask:
                 frame's accelerations [m/s^2, rad/s^2]; J1, w_inv, qdd1: the CoG task's rows,
                 weights and solution.
         """
+        if self.oriented:
+            self.ok = ee_pose_tick(self._gains6, self.world, c, nu, terms.robot.R, dv, dw,
+                                   self._target, self._rtarget, self._wtarget, terms.ee_pos,
+                                   terms.ee_rot, terms.ee_J, terms.ee_dJdq, dq, self.err,
+                                   self.err_rot, self._b6, J1, w_inv, qdd1, self._work6,
+                                   self._out)  # fmt: skip
+            return self._out
         self.ok = ee_tick(self._kp, self._kv, self.world, c, nu, terms.robot.R, dv, dw,
                           self._target, terms.ee_pos, terms.ee_J, terms.ee_dJdq, dq, self.err,
                           self._b2, J1, w_inv, qdd1, self._damping, self._work,
@@ -320,10 +477,12 @@ class EETask:
         return self._out
 
     def log(self) -> dict[str, float]:
-        """The position error [m] of the last tick (0 without a target)."""
-        e = self.err
+        """The position error [m] and the orientation error's angle [rad] of the last tick
+        (0 without a target, or without an orientation)."""
+        e, r = self.err, self.err_rot
         return {"ee_err": float(math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)),
-                "ee_ex": float(e[0]), "ee_ey": float(e[1]), "ee_ez": float(e[2])}  # fmt: skip
+                "ee_ex": float(e[0]), "ee_ey": float(e[1]), "ee_ez": float(e[2]),
+                "ee_rot_err": float(math.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2))}  # fmt: skip
 
 
-__all__ = ["EETask", "EETaskGains", "prioritized_correction"]
+__all__ = ["EETask", "EETaskGains", "ee_pose_tick", "ee_rot_reference", "prioritized_correction"]
