@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from spatial_helpers import arm_posture, spatial_robot
 
+from twmm_wbc.rotations import rotation_log
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.sim.wrenches import ExternalWrench
 from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
@@ -252,12 +253,14 @@ PANDA_DOWN = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.82, 0.785])
 
 def turn_gripper(name: str, q: np.ndarray, v: float = 0.0, angle: float = math.radians(45.0),
                  start: float = 0.5, turn: float = 2.0, duration: float = 5.5,
-                 **options) -> tuple[Run, np.ndarray, np.ndarray]:  # fmt: skip
+                 **options) -> tuple[Run, np.ndarray, np.ndarray, float]:  # fmt: skip
     """Robot ``name`` from the posture ``q``, its CoG held, its end effector on a world
     pose: the start point (carried along at ``v`` [m/s] while the base drives straight at
     ``v``), the start rotation turned by ``angle`` [rad] about the world vertical over
     ``turn`` [s] from ``start`` [s] (a smooth step), both given as world targets.
-    Returns the run and the position [m] and orientation [rad] errors per tick."""
+    Returns the run, the position [m] and orientation [rad] errors per tick, and the angle
+    [rad] the end effector turned about the world vertical by the end (from the plant's
+    state)."""
     robot = spatial_robot(name)
     q0 = robot.static_equilibrium_pitch(q)
     state0 = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm), v=v)
@@ -275,8 +278,13 @@ def turn_gripper(name: str, q: np.ndarray, v: float = 0.0, angle: float = math.r
         c, si = math.cos(th), math.sin(th)
         Rz = np.array([[c, -si, 0.0], [si, c, 0.0], [0.0, 0.0, 1.0]])
         holder["ctrl"].ee_task.set_target(
-            p0 + (v * t, 0.0, 0.0), (v, 0.0, 0.0), frame="world", orientation=Rz @ R0,
-            angular_velocity=(0.0, 0.0, angle * dk), angular_acceleration=(0.0, 0.0, angle * ddk))
+            p0 + np.array((v * t, 0.0, 0.0)),
+            (v, 0.0, 0.0),
+            frame="world",
+            orientation=Rz @ R0,
+            angular_velocity=(0.0, 0.0, angle * dk),
+            angular_acceleration=(0.0, 0.0, angle * ddk),
+        )
         return SpatialCommand(v=v, w=0.0)
 
     plant = Plant3D(robot)
@@ -302,4 +310,9 @@ def turn_gripper(name: str, q: np.ndarray, v: float = 0.0, angle: float = math.r
     r = Run(*rows.T, log=dict(zip(KEYS, logs.T, strict=True)), fallen=ctrl.fallen,
             contact_event=plant.contact_event,
             N_static=0.5 * robot.total_mass * robot.gravity)  # fmt: skip
-    return r, err, rot
+    psi = plant.c[2]
+    Rv = np.array([[math.cos(psi), -math.sin(psi), 0.0], [math.sin(psi), math.cos(psi), 0.0],
+                   [0.0, 0.0, 1.0]])  # fmt: skip
+    turned = np.empty(3)
+    rotation_log(Rv @ robot.ee(plant.c, plant.nu).pose.rotation @ R0.T, turned)
+    return r, err, rot, float(turned[2])

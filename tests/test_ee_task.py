@@ -7,16 +7,19 @@ import math
 
 import numpy as np
 import pytest
-from control3d_helpers import reach_while_driving
+from control3d_helpers import PANDA_DOWN, Z1_DOWN, reach_while_driving, turn_gripper
 
 from twmm_wbc.ee_task import (
     EETask,
     EETaskGains,
     cholesky_solve,
+    ee_pose_tick,
     ee_reference,
+    ee_rot_reference,
     prioritized_correction,
 )
 from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.rotations import exp_map, rotation_log
 
 
 def _solve(J1, w_inv, J2, b2, qdd1, damping):
@@ -127,3 +130,136 @@ def test_reach_while_driving(v, push, ee_rms_max):
         assert np.max(np.abs(r.x)) > 0.05
     else:  # the 7 cm offset was reached
         np.testing.assert_allclose(moved, (0.05, 0.03, -0.04), atol=2e-3)
+
+
+def _rz(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def test_world_orientation_moves_with_the_turning_frame():
+    """A world orientation turning at Omega(t) seen from the turning vehicle: the error is
+    log(R_t R^T) in the vehicle axes, and the reference's angular velocity and acceleration
+    are the finite differences of the target's vehicle-frame rotation."""
+    w, dw, psi0 = 0.4, -0.5, 0.3
+    Om0, dOm = np.array([0.2, -0.1, 0.7]), np.array([-0.3, 0.4, 0.2])
+    R0 = exp_map(np.array([0.3, -0.2, 0.5]))
+
+    def world_rot(t):  # the target: Omega(t) = Om0 + dOm t, to second order
+        return exp_map(Om0 * t + 0.5 * dOm * t * t) @ R0
+
+    def vehicle_rot(t):
+        return _rz(psi0 + w * t + 0.5 * dw * t * t).T @ world_rot(t)
+
+    c = np.array([0.0, 0.0, psi0, 0.0, 0.0])
+    nu = np.array([0.0, w, 0.0])
+    wtarget = np.concatenate((Om0, dOm))
+    rot = exp_map(np.array([0.1, 0.05, -0.2]))  # the end effector's, off the target
+    J, dJdq, dq = np.zeros((6, 1)), np.zeros(6), np.zeros(1)
+    err, b_acc, b_vel, E = np.empty(3), np.zeros(6), np.zeros(6), np.empty((3, 3))
+    ee_rot_reference(0.0, 0.0, True, c, nu, dw, world_rot(0.0), wtarget, rot, J, dJdq, dq, E,
+                     err, b_acc)  # fmt: skip
+    ee_rot_reference(0.0, 1.0, True, c, nu, dw, world_rot(0.0), wtarget, rot, J, dJdq, dq, E,
+                     err, b_vel)  # fmt: skip
+    want = np.empty(3)
+    rotation_log(vehicle_rot(0.0) @ rot.T, want)
+    np.testing.assert_allclose(err, want, atol=1e-12)
+    h = 1e-4
+    Rm, R0v, Rp = vehicle_rot(-h), vehicle_rot(0.0), vehicle_rot(h)
+    om_m, om_p = np.empty(3), np.empty(3)  # the rotation's angular velocity (vehicle axes)
+    rotation_log(R0v @ Rm.T, om_m)
+    rotation_log(Rp @ R0v.T, om_p)
+    np.testing.assert_allclose(b_vel[3:] - b_acc[3:], (om_m + om_p) / (2 * h), atol=1e-6)
+    np.testing.assert_allclose(b_acc[3:], (om_p - om_m) / h**2, atol=2e-3)
+    # the vehicle frame: the target as given, no frame terms
+    ee_rot_reference(0.0, 1.0, False, c, nu, dw, world_rot(0.0), wtarget, rot, J, dJdq, dq, E,
+                     err, b_vel)  # fmt: skip
+    rotation_log(world_rot(0.0) @ rot.T, want)
+    np.testing.assert_allclose(err, want, atol=1e-12)
+    np.testing.assert_allclose(b_vel[3:], Om0 + dOm, atol=1e-12)  # kv = 1: omega_t + alpha_t
+
+
+def test_pose_rows_keep_the_cog_rows_and_meet_the_pose():
+    """The six pose rows in the CoG task's null space: met exactly when the arm has the
+    joints (n1 = 10 > 3 + 6), the CoG rows untouched, and the orientation rows' weight
+    changes nothing then; on 8 joints (rank 5 < 6, damped) the weight trades orientation for
+    position."""
+    rng = np.random.default_rng(7)
+    for n1, exact in ((10, True), (8, False)):
+        m1 = 3
+        J1 = rng.normal(size=(m1, n1))
+        J = rng.normal(size=(6, n1))
+        w_inv = np.concatenate(([1e-3], rng.uniform(0.5, 2.0, n1 - 1)))
+        qdd1, dq = rng.normal(size=n1), np.zeros(n1)
+        target = np.concatenate((rng.normal(size=3), np.zeros(6)))
+        c, nu = np.zeros(5), np.zeros(3)
+        rot = exp_map(np.array([0.1, -0.2, 0.3]))
+        outs = {}
+        for w_rot in (1.0, 0.01):
+            gains = np.array([10.0, 1.0, 10.0, 1.0, w_rot, 0.0 if exact else 0.05])
+            work = np.zeros(2 * m1 * m1 + 12 * m1 + 12 * n1 + 93)
+            err, err_rot, b2, out = np.empty(3), np.empty(3), np.empty(6), np.empty(n1)
+            assert ee_pose_tick(gains, False, c, nu, 0.2, 0.0, 0.0, target, np.eye(3),
+                                np.zeros(6), np.zeros(3), rot, J, np.zeros(6), dq, err, err_rot,
+                                b2, J1, w_inv, qdd1, work, out)  # fmt: skip
+            np.testing.assert_allclose(J1 @ out, J1 @ qdd1, atol=1e-9)  # the CoG task untouched
+            want = np.concatenate((10.0 * target[:3], 10.0 * err_rot))  # b2 unscaled
+            np.testing.assert_allclose(err_rot, -rotation_log_of(rot), atol=1e-12)
+            outs[w_rot] = (J @ out - want, out)
+        if exact:
+            np.testing.assert_allclose(outs[1.0][0], 0.0, atol=1e-8)
+            np.testing.assert_allclose(outs[0.01][1], outs[1.0][1], atol=1e-8)
+        else:  # less weight on the orientation: a smaller position residual, a larger rotation's
+            r1, r2 = outs[1.0][0], outs[0.01][0]
+            assert np.linalg.norm(r2[:3]) < np.linalg.norm(r1[:3])
+            assert np.linalg.norm(r2[3:]) > np.linalg.norm(r1[3:])
+
+
+def rotation_log_of(R: np.ndarray) -> np.ndarray:
+    out = np.empty(3)
+    rotation_log(R, out)
+    return out
+
+
+def test_set_target_with_an_orientation():
+    task = EETask(3, 2)
+    q = (math.cos(0.25), 0.0, 0.0, math.sin(0.25))  # (w, x, y, z): 0.5 rad about z
+    task.set_target((0.1, 0.0, 0.5), orientation=q, angular_velocity=(0, 0, 0.2))
+    assert task.oriented and task.active
+    np.testing.assert_allclose(task.orientation, _rz(0.5), atol=1e-12)
+    task.set_target((0.1, 0.0, 0.5), orientation=_rz(-0.3), frame="vehicle")
+    np.testing.assert_allclose(task.orientation, _rz(-0.3), atol=1e-12)
+    task.set_target((0.1, 0.0, 0.5))  # position only again
+    assert not task.oriented and task.orientation is None
+    for bad, needle in (((1, 0, 0), "orientation"), (np.ones((3, 3)), "not a rotation"),
+                        ((0, 0, 0, 0), "zero")):  # fmt: skip
+        with pytest.raises(TwmmInputError, match=needle):
+            task.set_target((0.2, 0.0, 0.4), orientation=bad)
+        np.testing.assert_allclose(task.target[:3], (0.1, 0.0, 0.5))  # nothing kept
+    with pytest.raises(TwmmInputError, match="angular_velocity"):
+        task.set_target((0.1, 0.0, 0.5), angular_velocity=(0, 0, 1))
+    with pytest.raises(TwmmInputError, match="w_rot"):
+        EETaskGains(w_rot=0.0)
+
+
+@pytest.mark.slow  # the issue's acceptance: four closed loops of 5.5 simulated seconds
+@pytest.mark.parametrize(("name", "v"), [("z1", 0.0), ("z1", 0.3), ("panda", 0.0),
+                                         ("panda", 0.3)])  # fmt: skip
+def test_gripper_turns_45_deg_about_the_vertical_on_a_held_point(name, v):
+    """Issue 22: hold a world point while the gripper turns 45 deg about the vertical over
+    2 s, at rest and driving at 0.3 m/s (the point carried along), from the tool-down
+    postures Z1_DOWN, PANDA_DOWN: position < 5 mm and orientation < 2 deg RMS from 1 s after
+    the turn, CoG < 3 mm RMS; the end effector did turn, as the plant's state says."""
+    q = (Z1_DOWN if name == "z1" else PANDA_DOWN).copy()
+    r, err, rot, turned = turn_gripper(name, q, v=v)
+    assert not r.fallen and r.contact_event is None
+    after = r.after(3.5)
+    pos_rms = float(np.sqrt(np.mean(err[after] ** 2)))
+    rot_rms = math.degrees(float(np.sqrt(np.mean(rot[after] ** 2))))
+    cog_rms = float(np.sqrt(np.mean(r.cog_error() ** 2)))
+    assert pos_rms < 5e-3, pos_rms
+    assert rot_rms < 2.0, rot_rms
+    assert cog_rms < 3e-3, cog_rms
+    assert abs(math.degrees(turned) - 45.0) < 2.0, math.degrees(turned)
+    if v:
+        assert r.x[-1] > 0.3 * 4.0  # it drove
