@@ -15,6 +15,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from twmm_wbc.rotations import yaw_matrix
 from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.spatial_state import SpatialState
@@ -30,8 +31,10 @@ __all__ = ["CONTROL_COLUMNS", "EE_COLUMNS", "ControlMetrics3D", "ControlPolicy3D
 CONTROL_COLUMNS = ("v_cmd", "w_cmd", "q0_cmd", "w_ref", "margin", "x_cog", "y_cog", "z_cog",
                    "x_cog_cmd", "y_cog_cmd", "z_cog_cmd")  # fmt: skip
 #: with end-effector windows: the window's index (-1: none), the end effector and its target
-#: in the world frame [m] (NaN outside a window) and the controller's error [m]
-EE_COLUMNS = ("ee_window", "ee_x", "ee_y", "ee_z", "ee_x_ref", "ee_y_ref", "ee_z_ref", "ee_err")
+#: in the world frame [m] (NaN outside a window), the controller's position error [m] and
+#: orientation error [rad] (NaN in a window without an orientation)
+EE_COLUMNS = ("ee_window", "ee_x", "ee_y", "ee_z", "ee_x_ref", "ee_y_ref", "ee_z_ref", "ee_err",
+              "ee_rot_err")  # fmt: skip
 
 
 class ControlPolicy3D:
@@ -53,6 +56,7 @@ class ControlPolicy3D:
         self._ready = False
         self._window = -1
         self._start: tuple = (np.zeros(3), None, None)  # the window's start (p, v, a)
+        self._rot_start = np.eye(3)  # the end effector's rotation at the start (its frame)
         self._last: tuple | None = None  # the last tick's target (p, v, a)
         self.cog0 = np.zeros(3)
         self.q0_eq = 0.0
@@ -124,14 +128,22 @@ class ControlPolicy3D:
         )
         if i != self._window:  # the window starts: where the end effector is now, moving
             # on as the previous target did when it ends here (window_start)
-            p = self.robot.ee(state.chart(), state.rates()).pose.translation.copy()
+            pose_ee = self.robot.ee(state.chart(), state.rates()).pose
+            p = pose_ee.translation.copy()
+            self._rot_start = (yaw_matrix(state.psi) @ pose_ee.rotation if win.frame == "world"
+                               else pose_ee.rotation.copy())  # fmt: skip
             prev = self._last if self._window == i - 1 else None
             start = window_start(windows, i, prev, motion) if i > 0 else None
             _, v0, a0 = start if start is not None else (None, None, None)
             self._start = (to_world(pose, R, p) if win.frame == "world" else p, v0, a0)
             self._window = i
         pos, vel, acc = self._last = win.target(t, *self._start)
-        ee.set_target(pos, vel, acc, frame=win.frame)
+        if win.orientation is None:
+            ee.set_target(pos, vel, acc, frame=win.frame)
+        else:
+            rot, omega, alpha = win.rotation(t, self._rot_start)
+            ee.set_target(pos, vel, acc, frame=win.frame, orientation=rot,
+                          angular_velocity=omega, angular_acceleration=alpha)  # fmt: skip
         self._target = pos
         if win.frame == "world":  # the target and its rate relative to the turning frame
             self._ee_vehicle, self._ee_rate, _ = motion[1](pos, vel, acc)
@@ -166,6 +178,7 @@ class ControlPolicy3D:
                     ref = to_world(pose, self.robot.R, ref)
                 out[12:15], out[15:18] = actual, ref
                 out[18] = lg.get("ee_err", math.nan)
+                out[19] = math.nan if win.orientation is None else lg.get("ee_rot_err", math.nan)
             else:
                 out[12:] = math.nan
         return tau.tau_r, tau.tau_l, tau.tau_arm
@@ -197,6 +210,8 @@ class ControlMetrics3D:
         self.ee_sq = [0.0] * len(control.ee)
         self.ee_n = [0] * len(control.ee)
         self.ee_max = [0.0] * len(control.ee)
+        self.rot_sq = [0.0] * len(control.ee)
+        self.rot_max = [0.0] * len(control.ee)
         self.q0_eq = q0_eq
         self.wp_closest = np.full(len(control.waypoints), math.inf)
         self.wp_final = math.nan
@@ -229,12 +244,18 @@ class ControlMetrics3D:
             self._waypoints(block)
         if self.control.ee:
             win, err = block[:, c["ee_window"]], block[:, c["ee_err"]]
+            rot = block[:, c["ee_rot_err"]]
             for i, w in enumerate(self.control.ee):
-                e = err[(win == i) & (t >= w.settled) & np.isfinite(err)]
+                ok = (win == i) & (t >= w.settled) & np.isfinite(err)
+                e = err[ok]
                 self.ee_sq[i] += float(np.sum(e * e))
                 self.ee_n[i] += e.size
                 if e.size:
                     self.ee_max[i] = max(self.ee_max[i], float(np.max(e)))
+                    if w.orientation is not None:
+                        r = rot[ok]
+                        self.rot_sq[i] += float(np.sum(r * r))
+                        self.rot_max[i] = max(self.rot_max[i], float(np.max(r)))
 
     def _waypoints(self, block: np.ndarray) -> None:
         """The closest approach to each waypoint, the last distance to the last one and the
@@ -255,15 +276,22 @@ class ControlMetrics3D:
         pitch mode), pitch_err_max_deg (max |q0 - q0_cmd|), N_min_share_of_static,
         cog_err_rms_mm (None with the posture hold), and per end-effector window its start,
         stop, frame, settled (the blend's end [s]) and the error's RMS and max from then [mm]
-        (None if the run ended before); with waypoints, ``waypoints``: each one's closest
-        approach closest_mm, the final distance to the last one final_mm and the pitch's
-        largest deviation from the initial posture's static equilibrium pitch_dev_max_deg."""
+        (None if the run ended before), and the orientation error's rot_err_rms_deg and
+        rot_err_max_deg (None without an orientation); with waypoints, ``waypoints``: each
+        one's closest approach closest_mm, the final distance to the last one final_mm and the
+        pitch's largest deviation from the initial posture's static equilibrium
+        pitch_dev_max_deg."""
         ee = []
         for i, w in enumerate(self.control.ee):
             n = self.ee_n[i]
+            rot = n and w.orientation is not None
             ee.append({"start": w.start, "stop": w.stop, "frame": w.frame, "settled": w.settled,
                        "err_rms_mm": 1e3 * math.sqrt(self.ee_sq[i] / n) if n else None,
-                       "err_max_mm": 1e3 * self.ee_max[i] if n else None})  # fmt: skip
+                       "err_max_mm": 1e3 * self.ee_max[i] if n else None,
+                       "rot_err_rms_deg": (math.degrees(math.sqrt(self.rot_sq[i] / n))
+                                           if rot else None),
+                       "rot_err_max_deg": (math.degrees(self.rot_max[i])
+                                           if rot else None)})  # fmt: skip
         cog = self._rms("cog")
         out = {
             "mode": self.control.mode,

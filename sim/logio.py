@@ -89,6 +89,7 @@ COLUMNS: tuple[tuple[str, str, str, str], ...] = (
     ("ee_y_ref", "m", "3D", "end-effector target y, world frame"),
     ("ee_z_ref", "m", "3D", "end-effector target z, world frame"),
     ("ee_err", "m", "3D", "end-effector position error of the controller"),
+    ("ee_rot_err", "rad", "3D", "end-effector orientation error (nan without an orientation)"),
     ("payload_mass", "kg", "planar", "estimator: the payload mass the controller's model carries"),
     ("payload_estimate", "kg", "planar", "estimator: least-squares mass before the rate limit"),
     ("payload_offset", "m", "planar", "estimator: payload offset along the last link"),

@@ -37,11 +37,15 @@ A 3D scenario (``robot = NAME``) is controlled when its ``[commands]`` has any o
     ramp = 0.5                # [s]: blend from where the end effector is at start
     circle = { center = "start", radius = 0.1, frequency = 0.5, plane = "yz" }
     # or: point = [2.35, 0.0, 0.5]   (or "start": hold where it is at start)
+    rpy_deg = [0.0, 90.0, 45.0]  # optional: the end effector's orientation in the window's
+                              # frame, R = Rz(yaw) Ry(pitch) Rx(roll) [deg]; or quat = [w, x,
+                              # y, z]; turned to from the start's by slerp over the ramp
 
 The signals are those of :mod:`.scenario_signals` (constant, step, ramp, sine, table; their rates
 and accelerations are the controller's feed-forward). ``center = "start"``: the circle passes
 through the end effector's position at the window's start, its centre ``radius`` along minus
-the plane's first axis from it (the circle starts there, moving along the second axis).
+the plane's first axis from it (the circle starts there, moving along the second axis). Without
+``rpy_deg`` or ``quat`` a window holds the position alone (the end effector's orientation free).
 """
 
 from __future__ import annotations
@@ -51,6 +55,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from twmm_wbc.rotations import quaternion_matrix, rpy_matrix, slerp
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.waypoints import MAX_WAYPOINTS, WaypointGains
 
@@ -77,7 +82,7 @@ PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2), "yx": (1, 0), "zx": (2, 0), 
 FRAMES = ("vehicle", "world")
 START = "start"
 HOLD = "hold"
-_EE_KEYS = {"start", "stop", "frame", "ramp", "circle", "point"}
+_EE_KEYS = {"start", "stop", "frame", "ramp", "circle", "point", "rpy_deg", "quat"}
 _CIRCLE_KEYS = {"center", "radius", "frequency", "plane"}
 #: ``[commands] waypoints``' keys: the required ones, then the optional gains
 _WAYPOINT_KEYS = {"points", "speed", "accel", "decel", "jerk", "max_yaw_rate", "pass_radius",
@@ -110,6 +115,8 @@ class EEWindow:
         hold_start: hold the position at the window's start (``point = "start"``).
         center: the circle's centre [m] (None with a circle: ``"start"``); radius [m],
             frequency [Hz], axes: the plane's (first, second) axes.
+        orientation: the end effector's rotation matrix in ``frame``, row by row (None: the
+            position alone).
     """
 
     start: float
@@ -122,6 +129,7 @@ class EEWindow:
     radius: float = 0.0
     frequency: float = 0.0
     axes: tuple[int, int] = (0, 1)
+    orientation: tuple[float, ...] | None = None
 
     @property
     def settled(self) -> float:
@@ -151,6 +159,14 @@ class EEWindow:
         v[a], v[b] = -r * w * si, r * w * co
         acc[a], acc[b] = -r * w * w * co, -r * w * w * si
         return p, v, acc
+
+    def rotation(self, t: float, r_start: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The orientation target at t [s] (rotation matrix, angular velocity [rad/s] and
+        acceleration [rad/s^2] in the window's frame): slerp from the end effector's rotation
+        ``r_start`` at the start to :attr:`orientation` with the positions' blend (the
+        smoothstep over ``ramp``). Only for a window with an orientation."""
+        k, dk, ddk = smoothstep(t - self.start, self.ramp)
+        return slerp(r_start, np.reshape(self.orientation, (3, 3)), k, dk, ddk)
 
     def target(
         self,
@@ -248,6 +264,33 @@ def _vector(path: str, value, rng_key: str, axes: str = "xyz") -> tuple[float, .
     return tuple(r.check(f"{path}[{k}]", v) for k, v in enumerate(value))
 
 
+def _orientation(path: str, spec: dict) -> tuple[float, ...] | None:
+    """A window's ``rpy_deg = [roll, pitch, yaw]`` [deg] or ``quat = [w, x, y, z]`` as the
+    rotation matrix's entries row by row (None without either)."""
+    has = [k for k in ("rpy_deg", "quat") if k in spec]
+    if not has:
+        return None
+    if len(has) > 1:
+        raise ScenarioError(f"{path}: give one of rpy_deg = [roll, pitch, yaw] and quat = "
+                            "[w, x, y, z], not both")  # fmt: skip
+    key = has[0]
+    value, n = spec[key], 3 if key == "rpy_deg" else 4
+    shape = "[roll, pitch, yaw] in degrees" if n == 3 else "[w, x, y, z]"
+    if (not isinstance(value, list) or len(value) != n
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                       and math.isfinite(v) for v in value)):  # fmt: skip
+        raise ScenarioError(f"{path}.{key}: expected {shape} (finite numbers), got {show(value)}")
+    if n == 3:
+        if max(abs(v) for v in value) > 360.0:
+            raise ScenarioError(f"{path}.rpy_deg: angles within [-360, 360] deg, got {show(value)}")
+        rot = rpy_matrix(*np.radians(value))
+    else:
+        if not math.hypot(*value) > 1e-6:
+            raise ScenarioError(f"{path}.quat: a quaternion [w, x, y, z] must not be zero")
+        rot = quaternion_matrix(value)
+    return tuple(float(x) for x in rot.ravel())
+
+
 def _parse_window(path: str, spec, duration: float) -> EEWindow:
     check_keys(path, spec, _EE_KEYS)
     times = RANGES["commands.*.time/start/stop"]
@@ -268,7 +311,8 @@ def _parse_window(path: str, spec, duration: float) -> EEWindow:
             f'{path}: give exactly one of point = [x, y, z] (or "start") and circle = '
             f"{{ center, radius, frequency, plane }}, got {', '.join(has) or 'neither'}"
         )
-    common = dict(start=start, stop=stop, frame=frame, ramp=ramp)
+    common = dict(start=start, stop=stop, frame=frame, ramp=ramp,
+                  orientation=_orientation(path, spec))  # fmt: skip
     if "point" in spec:
         if spec["point"] == START:
             return EEWindow(**common, hold_start=True)

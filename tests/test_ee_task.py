@@ -242,7 +242,6 @@ def test_set_target_with_an_orientation():
         EETaskGains(w_rot=0.0)
 
 
-@pytest.mark.slow  # the acceptance: four closed loops of 5.5 simulated seconds
 @pytest.mark.parametrize(("name", "v"), [("z1", 0.0), ("z1", 0.3), ("panda", 0.0),
                                          ("panda", 0.3)])  # fmt: skip
 def test_gripper_turns_45_deg_about_the_vertical_on_a_held_point(name, v):

@@ -60,6 +60,12 @@ def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     )
 
 
+def yaw_matrix(psi: float) -> np.ndarray:
+    """Rz(psi) of the heading ``psi`` [rad]: the vehicle frame's axes in the world's."""
+    c, s = math.cos(psi), math.sin(psi)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
 def as_rotation(name: str, value) -> np.ndarray:
     """A rotation matrix from ``value``: a 3 x 3 rotation matrix or a quaternion (w, x, y, z).
 
@@ -153,4 +159,4 @@ def exp_map(phi: np.ndarray) -> np.ndarray:
 
 
 __all__ = ["as_rotation", "exp_map", "matrix_quaternion", "quaternion_matrix", "rotation_log",
-           "rpy_matrix", "slerp"]  # fmt: skip
+           "rpy_matrix", "slerp", "yaw_matrix"]  # fmt: skip

@@ -54,7 +54,9 @@ def control_summary(m: dict) -> str:
         parts.append(f"waypoints closest {closest} mm, final {wp['final_mm']:.0f} mm, max |q0 - "
                      f"q0_eq| {wp['pitch_dev_max_deg']:.2f} deg")  # fmt: skip
     for i, w in enumerate(m["ee_windows"]):
-        parts.append(f"EE[{i}] {w['frame']} RMS {_fmt(w['err_rms_mm'])} mm from "
+        rot = w.get("rot_err_rms_deg")
+        turn = "" if rot is None else f" and {_fmt(rot)} deg"
+        parts.append(f"EE[{i}] {w['frame']} RMS {_fmt(w['err_rms_mm'])} mm{turn} from "
                      f"{w['settled']:g} s")  # fmt: skip
     return ", ".join(parts)
 
