@@ -26,6 +26,7 @@ SLOW = (
     "exp2-kinova",
     "exp2-ur5",
     "waypoints",
+    "z1-turn-gripper",
 )
 
 
@@ -140,6 +141,49 @@ def test_waypoints_meets_the_issue_figures(tmp_path, capsys):
     assert "waypoints closest" in _summary(capsys)
 
 
+@pytest.mark.slow
+def test_z1_turn_gripper_meets_the_issue_figures(tmp_path, capsys):
+    """Issue 22: the world point held to < 5 mm RMS and the gripper's orientation to < 2 deg
+    RMS once each turn (45 deg, then 90 deg back) is over, the CoG to < 3 mm RMS; run.json,
+    the CSV and the summary line report the orientation error."""
+    info, cols, _ = _run(tmp_path, "z1-turn-gripper")
+    m = info["metrics"]["control"]
+    # measured: CoG 0.31 mm; 2.28 mm, 0.042 deg; 1.14 mm, 0.021 deg
+    assert m["cog_err_rms_mm"] < 3.0, m
+    for w in m["ee_windows"]:
+        assert w["frame"] == "world"
+        assert w["err_rms_mm"] < 5.0, w
+        assert w["rot_err_rms_deg"] < 2.0 and w["rot_err_max_deg"] >= w["rot_err_rms_deg"], w
+    # the CSV column, through the turns too (measured max 0.17 deg; that the gripper does
+    # turn, from the plant's state: test_ee_task.py's acceptance)
+    assert np.nanmax(cols["ee_rot_err"]) < np.radians(2.0)
+    assert "deg from 2.5 s" in _summary(capsys)
+
+
+def test_an_ee_window_slerps_its_orientation_with_the_positions_blend():
+    """A window's orientation starts at the end effector's and turns to the window's by
+    slerp with the position's smoothstep; its rates are the rotation's (finite differences)."""
+    from twmm_wbc.rotations import exp_map, rotation_log, rpy_matrix
+
+    goal = rpy_matrix(0.0, 1.5, 0.8)
+    w = EEWindow(start=1.0, stop=5.0, frame="world", ramp=2.0, hold_start=True,
+                 orientation=tuple(goal.ravel()))  # fmt: skip
+    r0 = exp_map(np.array([0.0, 1.4, 0.1]))
+    R, om, al = w.rotation(1.0, r0)
+    np.testing.assert_allclose(R, r0, atol=1e-12)
+    np.testing.assert_allclose(om, 0.0, atol=1e-12)
+    np.testing.assert_allclose(w.rotation(3.0, r0)[0], goal, atol=1e-12)
+    np.testing.assert_allclose(w.rotation(4.0, r0)[1], 0.0, atol=1e-12)
+    h, t = 1e-5, 1.7
+    Rm, R0, Rp = (w.rotation(t + d, r0)[0] for d in (-h, 0.0, h))
+    wm, wp = np.empty(3), np.empty(3)
+    rotation_log(R0 @ Rm.T, wm)
+    rotation_log(Rp @ R0.T, wp)
+    _, om, al = w.rotation(t, r0)
+    np.testing.assert_allclose((wm + wp) / (2 * h), om, atol=1e-6)
+    np.testing.assert_allclose((wp - wm) / h**2, al, atol=1e-3)
+
+
 def test_an_ee_window_blends_in_and_traces_its_circle():
     """The target starts where the end effector is, with its velocity blended from 0, and is
     on the circle (through the start point) once the ramp is over."""
@@ -216,6 +260,21 @@ v = 0.1
             '[[commands.ee]]\nstop = 0.03\npoint = "start"\n[[commands.ee]]\nstart = 0.02\n'
             'point = "start"\n',
             "scenario.commands.ee[1].start: the windows must be in time order and not overlap",
+        ),
+        (
+            "z1",
+            '[[commands.ee]]\npoint = "start"\nrpy_deg = [0, 90, 0]\nquat = [1, 0, 0, 0]\n',
+            "scenario.commands.ee[0]: give one of rpy_deg = [roll, pitch, yaw] and quat",
+        ),
+        (
+            "z1",
+            '[[commands.ee]]\npoint = "start"\nrpy_deg = [0, 90]\n',
+            "scenario.commands.ee[0].rpy_deg: expected [roll, pitch, yaw] in degrees",
+        ),
+        (
+            "z1",
+            '[[commands.ee]]\npoint = "start"\nquat = [0, 0, 0, 0]\n',
+            "scenario.commands.ee[0].quat: a quaternion [w, x, y, z] must not be zero",
         ),
         (
             "z1",
