@@ -492,8 +492,10 @@ def check_document(raw: bytes, path: Path, run_cap: float = RUN_CAP) -> tuple[st
         return "ok", "ran"
     except Exception as exc:
         return "run", f"{type(exc).__name__}: {str(exc)[:200]}"
-    # a controlled run's v_cmd (pitch mode) and end-effector columns (outside a window) are NaN
-    nan_ok = {"v_cmd", "ee_x", "ee_y", "ee_z", "ee_x_ref", "ee_y_ref", "ee_z_ref", "ee_err"}
+    # a controlled run's v_cmd (pitch mode) and end-effector columns (outside a window; the
+    # orientation error also in a window without an orientation) are NaN
+    nan_ok = {"v_cmd", "ee_x", "ee_y", "ee_z", "ee_x_ref", "ee_y_ref", "ee_z_ref", "ee_err",
+              "ee_rot_err"}  # fmt: skip
     if isinstance(sc, Scenario3D) and not all(np.all(np.isfinite(v))
                                               for k, v in res.log.columns.items()
                                               if k not in nan_ok):  # fmt: skip
