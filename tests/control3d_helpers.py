@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from spatial_helpers import arm_posture, spatial_robot
 
-from twmm_wbc.rotations import rotation_log
+from twmm_wbc.rotations import rotation_log, yaw_matrix
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.sim.wrenches import ExternalWrench
 from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
@@ -218,30 +218,38 @@ def reach_while_driving(v: float = 0.5, radius: float = 1.5, duration: float = 6
     if push:
         plant.add_force(ExternalWrench("body", (push, 0.0, 0.0), start=2.0, duration=0.2,
                                        point=(0.0, 0.0, 0.25)))  # fmt: skip
+    r = closed_loop(robot, state0, command, duration, plant, holder, **options)
+    moved = robot.ee(plant.c, plant.nu).pose.translation - p0
+    return r, r.log["ee_err"], moved
+
+
+def closed_loop(robot: SpatialRobot, state0: SpatialState,
+                command: Callable[[float], SpatialCommand], duration: float, plant: Plant3D,
+                holder: dict, keys: tuple[str, ...] = ("ee_err",), **options) -> Run:  # fmt: skip
+    """A run like :func:`run` whose ``command`` reaches the controller through
+    ``holder["ctrl"]`` (to move its end-effector target), logging ``keys`` too."""
     plant.reset(state0)
     ctrl = SpatialWholeBodyController(robot, **options)
     ctrl.reset(state0)
     holder["ctrl"] = ctrl
+    names = KEYS + keys
     n = round(duration / plant.dt)
-    err = np.empty(n)
     rows = np.empty((n, 9))
-    logs = np.empty((n, len(KEYS)))
+    logs = np.empty((n, len(names)))
     for k in range(n):
         t = k * plant.dt
         s = plant.state
         tau = ctrl.step(s, command(t))
         info = plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
         if ctrl.fallen:
+            rows, logs = rows[:k], logs[:k]
             break
         lg = ctrl.log()
-        err[k] = lg["ee_err"]
         rows[k] = (t, s.x, s.y, s.psi, s.v, s.dpsi, s.q0, info.contact.N_r, info.contact.N_l)
-        logs[k] = [lg[key] for key in KEYS]
-    r = Run(*rows.T, log=dict(zip(KEYS, logs.T, strict=True)), fallen=ctrl.fallen,
-            contact_event=plant.contact_event,
-            N_static=0.5 * robot.total_mass * robot.gravity)  # fmt: skip
-    moved = robot.ee(plant.c, plant.nu).pose.translation - p0
-    return r, err, moved
+        logs[k] = [lg[key] for key in names]
+    return Run(*rows.T, log=dict(zip(names, logs.T, strict=True)), fallen=ctrl.fallen,
+               contact_event=plant.contact_event,
+               N_static=0.5 * robot.total_mass * robot.gravity)  # fmt: skip
 
 
 #: Postures with the tool axis pointing down (the Z1's tool x, the Panda's flange z), where a
@@ -274,9 +282,7 @@ def turn_gripper(name: str, q: np.ndarray, v: float = 0.0, angle: float = math.r
         k, dk, ddk = 3 * s * s - 2 * s**3, (6 * s - 6 * s * s) / turn, (6 - 12 * s) / turn**2
         if not 0.0 < s < 1.0:
             dk = ddk = 0.0
-        th = angle * k
-        c, si = math.cos(th), math.sin(th)
-        Rz = np.array([[c, -si, 0.0], [si, c, 0.0], [0.0, 0.0, 1.0]])
+        Rz = yaw_matrix(angle * k)  # the turn about the world vertical
         holder["ctrl"].ee_task.set_target(
             p0 + np.array((v * t, 0.0, 0.0)),
             (v, 0.0, 0.0),
@@ -288,31 +294,8 @@ def turn_gripper(name: str, q: np.ndarray, v: float = 0.0, angle: float = math.r
         return SpatialCommand(v=v, w=0.0)
 
     plant = Plant3D(robot)
-    plant.reset(state0)
-    ctrl = SpatialWholeBodyController(robot, **options)
-    ctrl.reset(state0)
-    holder["ctrl"] = ctrl
-    n = round(duration / plant.dt)
-    err, rot = np.empty(n), np.empty(n)
-    rows = np.empty((n, 9))
-    logs = np.empty((n, len(KEYS)))
-    for k in range(n):
-        t = k * plant.dt
-        s = plant.state
-        tau = ctrl.step(s, command(t))
-        info = plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
-        if ctrl.fallen:
-            break
-        lg = ctrl.log()
-        err[k], rot[k] = lg["ee_err"], lg["ee_rot_err"]
-        rows[k] = (t, s.x, s.y, s.psi, s.v, s.dpsi, s.q0, info.contact.N_r, info.contact.N_l)
-        logs[k] = [lg[key] for key in KEYS]
-    r = Run(*rows.T, log=dict(zip(KEYS, logs.T, strict=True)), fallen=ctrl.fallen,
-            contact_event=plant.contact_event,
-            N_static=0.5 * robot.total_mass * robot.gravity)  # fmt: skip
-    psi = plant.c[2]
-    Rv = np.array([[math.cos(psi), -math.sin(psi), 0.0], [math.sin(psi), math.cos(psi), 0.0],
-                   [0.0, 0.0, 1.0]])  # fmt: skip
+    r = closed_loop(robot, state0, command, duration, plant, holder, ("ee_err", "ee_rot_err"),
+                    **options)  # fmt: skip
     turned = np.empty(3)
-    rotation_log(Rv @ robot.ee(plant.c, plant.nu).pose.rotation @ R0.T, turned)
-    return r, err, rot, float(turned[2])
+    rotation_log(yaw_matrix(plant.c[2]) @ robot.ee(plant.c, plant.nu).pose.rotation @ R0.T, turned)
+    return r, r.log["ee_err"], r.log["ee_rot_err"], float(turned[2])

@@ -19,7 +19,7 @@ from twmm_wbc.ee_task import (
     prioritized_correction,
 )
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.rotations import exp_map, rotation_log
+from twmm_wbc.rotations import exp_map, rotation_log, yaw_matrix
 
 
 def _solve(J1, w_inv, J2, b2, qdd1, damping):
@@ -132,11 +132,6 @@ def test_reach_while_driving(v, push, ee_rms_max):
         np.testing.assert_allclose(moved, (0.05, 0.03, -0.04), atol=2e-3)
 
 
-def _rz(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
 def test_world_orientation_moves_with_the_turning_frame():
     """A world orientation turning at Omega(t) seen from the turning vehicle: the error is
     log(R_t R^T) in the vehicle axes, and the reference's angular velocity and acceleration
@@ -149,7 +144,7 @@ def test_world_orientation_moves_with_the_turning_frame():
         return exp_map(Om0 * t + 0.5 * dOm * t * t) @ R0
 
     def vehicle_rot(t):
-        return _rz(psi0 + w * t + 0.5 * dw * t * t).T @ world_rot(t)
+        return yaw_matrix(psi0 + w * t + 0.5 * dw * t * t).T @ world_rot(t)
 
     c = np.array([0.0, 0.0, psi0, 0.0, 0.0])
     nu = np.array([0.0, w, 0.0])
@@ -204,7 +199,7 @@ def test_pose_rows_keep_the_cog_rows_and_meet_the_pose():
                                 b2, J1, w_inv, qdd1, work, out)  # fmt: skip
             np.testing.assert_allclose(J1 @ out, J1 @ qdd1, atol=1e-9)  # the CoG task untouched
             want = np.concatenate((10.0 * target[:3], 10.0 * err_rot))  # b2 unscaled
-            np.testing.assert_allclose(err_rot, -rotation_log_of(rot), atol=1e-12)
+            np.testing.assert_allclose(err_rot, -_log3(rot), atol=1e-12)
             outs[w_rot] = (J @ out - want, out)
         if exact:
             np.testing.assert_allclose(outs[1.0][0], 0.0, atol=1e-8)
@@ -215,7 +210,7 @@ def test_pose_rows_keep_the_cog_rows_and_meet_the_pose():
             assert np.linalg.norm(r2[3:]) > np.linalg.norm(r1[3:])
 
 
-def rotation_log_of(R: np.ndarray) -> np.ndarray:
+def _log3(R: np.ndarray) -> np.ndarray:
     out = np.empty(3)
     rotation_log(R, out)
     return out
@@ -226,9 +221,9 @@ def test_set_target_with_an_orientation():
     q = (math.cos(0.25), 0.0, 0.0, math.sin(0.25))  # (w, x, y, z): 0.5 rad about z
     task.set_target((0.1, 0.0, 0.5), orientation=q, angular_velocity=(0, 0, 0.2))
     assert task.oriented and task.active
-    np.testing.assert_allclose(task.orientation, _rz(0.5), atol=1e-12)
-    task.set_target((0.1, 0.0, 0.5), orientation=_rz(-0.3), frame="vehicle")
-    np.testing.assert_allclose(task.orientation, _rz(-0.3), atol=1e-12)
+    np.testing.assert_allclose(task.orientation, yaw_matrix(0.5), atol=1e-12)
+    task.set_target((0.1, 0.0, 0.5), orientation=yaw_matrix(-0.3), frame="vehicle")
+    np.testing.assert_allclose(task.orientation, yaw_matrix(-0.3), atol=1e-12)
     task.set_target((0.1, 0.0, 0.5))  # position only again
     assert not task.oriented and task.orientation is None
     for bad, needle in (((1, 0, 0), "orientation"), (np.ones((3, 3)), "not a rotation"),

@@ -237,25 +237,35 @@ def ee_reference(kp, kv, world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err,
 
 
 @kernel
+def correction_work(work, m1, n1, m2):
+    """:func:`prioritized_correction`'s work arrays as views of the packed ``work``: A1,
+    A1inv (m1 x m1), C, D (m2 x m1), J2P1 (m2 x n1), A2, L (m2 x m2), r, y (m2), and where
+    they end (a caller's own arrays follow)."""
+    k1, k2 = m1 * m1, m2 * m1
+    A1 = work[0:k1].reshape((m1, m1))
+    A1inv = work[k1 : 2 * k1].reshape((m1, m1))
+    C = work[2 * k1 : 2 * k1 + k2].reshape((m2, m1))
+    D = work[2 * k1 + k2 : 2 * k1 + 2 * k2].reshape((m2, m1))
+    p = 2 * k1 + 2 * k2
+    J2P1 = work[p : p + m2 * n1].reshape((m2, n1))
+    p += m2 * n1
+    q = m2 * m2
+    A2 = work[p : p + q].reshape((m2, m2))
+    L = work[p + q : p + 2 * q].reshape((m2, m2))
+    r = work[p + 2 * q : p + 2 * q + m2]
+    y = work[p + 2 * q + m2 : p + 2 * q + 2 * m2]
+    return A1, A1inv, C, D, J2P1, A2, L, r, y, p + 2 * q + 2 * m2
+
+
+@kernel
 def ee_tick(kp, kv, world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err, b2, J1, w_inv, qdd1,
             damping, work, out):  # fmt: skip
     """One tick of the task in one call: :func:`ee_reference` (J, dJdq: the end effector's 6
     rows; the position's are used) and :func:`prioritized_correction` with its work arrays
-    packed in ``work`` (the layout of :meth:`EETask.__init__`). Returns its flag."""
+    packed in ``work`` (:func:`correction_work`'s layout). Returns its flag."""
     ee_reference(kp, kv, world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err, b2)
     m1, n1 = J1.shape
-    k1, k2 = m1 * m1, 3 * m1
-    A1 = work[0:k1].reshape((m1, m1))
-    A1inv = work[k1 : 2 * k1].reshape((m1, m1))
-    C = work[2 * k1 : 2 * k1 + k2].reshape((3, m1))
-    D = work[2 * k1 + k2 : 2 * k1 + 2 * k2].reshape((3, m1))
-    p = 2 * k1 + 2 * k2
-    J2P1 = work[p : p + 3 * n1].reshape((3, n1))
-    p += 3 * n1
-    A2 = work[p : p + 9].reshape((3, 3))
-    L = work[p + 9 : p + 18].reshape((3, 3))
-    r = work[p + 18 : p + 21]
-    y = work[p + 21 : p + 24]
+    A1, A1inv, C, D, J2P1, A2, L, r, y, _ = correction_work(work, m1, n1, 3)
     return prioritized_correction(J1, w_inv, J[:3], b2, qdd1, damping, A1, A1inv, C, D, J2P1,
                                   A2, L, r, y, out)  # fmt: skip
 
@@ -313,24 +323,13 @@ def ee_pose_tick(gains, world, c, nu, R, dv, dw, target, rtarget, wtarget, pos, 
     Args:
         gains: (kp, kv, kp_rot, kv_rot, w_rot, damping); the others as
             :func:`ee_reference` and :func:`ee_rot_reference`; ``work`` packs the work arrays
-            (the layout of :meth:`EETask.__init__`). Returns the solve's flag."""
+            (:func:`correction_work`'s, then J2 (6 x n1) and E (3 x 3)). Returns the solve's
+            flag."""
     ee_reference(gains[0], gains[1], world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err, b2)
     m1, n1 = J1.shape
-    k1, k2 = m1 * m1, 6 * m1
-    A1 = work[0:k1].reshape((m1, m1))
-    A1inv = work[k1 : 2 * k1].reshape((m1, m1))
-    C = work[2 * k1 : 2 * k1 + k2].reshape((6, m1))
-    D = work[2 * k1 + k2 : 2 * k1 + 2 * k2].reshape((6, m1))
-    p = 2 * k1 + 2 * k2
-    J2P1 = work[p : p + 6 * n1].reshape((6, n1))
-    p += 6 * n1
+    A1, A1inv, C, D, J2P1, A2, L, r, y, p = correction_work(work, m1, n1, 6)
     J2 = work[p : p + 6 * n1].reshape((6, n1))
-    p += 6 * n1
-    A2 = work[p : p + 36].reshape((6, 6))
-    L = work[p + 36 : p + 72].reshape((6, 6))
-    r = work[p + 72 : p + 78]
-    y = work[p + 78 : p + 84]
-    E = work[p + 84 : p + 93].reshape((3, 3))
+    E = work[p + 6 * n1 : p + 6 * n1 + 9].reshape((3, 3))
     ee_rot_reference(gains[2], gains[3], world, c, nu, dw, rtarget, wtarget, rot, J, dJdq, dq,
                      E, err_rot, b2)  # fmt: skip
     sw = math.sqrt(gains[4])
@@ -365,8 +364,8 @@ class EETask:
         self.err_rot = np.zeros(3)
         self._b6 = np.zeros(6)
         self._gains6 = np.array([g.kp, g.kv, g.kp_rot, g.kv_rot, g.w_rot, g.damping])
-        # ee_pose_tick's work arrays: A1, A1inv (m1 x m1), C, D (6 x m1), J2P1, J2 (6 x n1),
-        # A2, L (6 x 6), r, y (6), E (3 x 3)
+        # ee_pose_tick's work arrays: A1, A1inv (m1 x m1), C, D (6 x m1), J2P1 (6 x n1), A2,
+        # L (6 x 6), r, y (6), then J2 (6 x n1), E (3 x 3)
         self._work6 = np.zeros(2 * m1 * m1 + 12 * m1 + 12 * n1 + 93)
         # prioritized_correction's work arrays, packed (ee_tick): A1, A1inv (m1 x m1), C, D
         # (3 x m1), J2P1 (3 x n1), A2, L (3 x 3), r, y (3)
