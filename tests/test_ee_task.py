@@ -237,15 +237,19 @@ def test_set_target_with_an_orientation():
         EETaskGains(w_rot=0.0)
 
 
-@pytest.mark.parametrize(("name", "v"), [("z1", 0.0), ("z1", 0.3), ("panda", 0.0),
-                                         ("panda", 0.3)])  # fmt: skip
-def test_gripper_turns_45_deg_about_the_vertical_on_a_held_point(name, v):
+@pytest.mark.parametrize(("name", "v", "arm_task"), [("z1", 0.0, "cog"), ("z1", 0.3, "cog"),
+                                                     ("panda", 0.0, "cog"), ("panda", 0.3, "cog"),
+                                                     ("z1", 0.0, "cog-qp")])  # fmt: skip
+def test_gripper_turns_45_deg_about_the_vertical_on_a_held_point(name, v, arm_task):
     """Issue 22: hold a world point while the gripper turns 45 deg about the vertical over
     2 s, at rest and driving at 0.3 m/s (the point carried along), from the tool-down
     postures Z1_DOWN, PANDA_DOWN: position < 5 mm and orientation < 2 deg RMS from 1 s after
-    the turn, CoG < 3 mm RMS; the end effector did turn, as the plant's state says."""
+    the turn, CoG < 3 mm RMS; the end effector did turn, as the plant's state says. (The
+    "cog-qp" case runs the step's unfused path.)
+    Measured (position mm / orientation deg / CoG mm RMS): Z1 0.42 / 0.027 / 0.41 at rest,
+    0.72 / 0.025 / 0.41 driving; Panda 0.64 / 0.052 / 0.38 and 0.84 / 0.052 / 0.38."""
     q = (Z1_DOWN if name == "z1" else PANDA_DOWN).copy()
-    r, err, rot, turned = turn_gripper(name, q, v=v)
+    r, err, rot, turned = turn_gripper(name, q, v=v, arm_task=arm_task)
     assert not r.fallen and r.contact_event is None
     after = r.after(3.5)
     pos_rms = float(np.sqrt(np.mean(err[after] ** 2)))
