@@ -1,0 +1,417 @@
+"""The 3D robots as Gymnasium environments: the whole-body controller inside, a command per step.
+
+:class:`TwmmEnv` steps the exact plant (:class:`~.plant3d.Plant3D`) at the controller's tick
+(1 kHz by default) under :class:`~twmm_wbc.spatial_controller.SpatialWholeBodyController`,
+``control_every`` ticks per environment step with one action held: the base's forward speed
+and yaw rate (the controller's velocity mode) and the end-effector target in the vehicle frame.
+An agent (or a scripted policy) plans; the controller balances, drives and reaches.
+
+Importing the module registers one id per shipped robot (:data:`ENV_IDS`: ``twmm/Paper-v0``,
+``twmm/Z1-v0``, ``twmm/Panda-v0``, ``twmm/UR5-v0``, ``twmm/Kinova-v0``), so that
+``gymnasium.make("twmm/Z1-v0")`` works after ``import twmm_wbc.sim.gym_env``, and
+``gymnasium.make("twmm_wbc.sim.gym_env:twmm/Z1-v0")`` imports it itself (Gymnasium 1.x has no
+plugin entry points; this is its documented way).
+
+The robot, plant and controller come from :func:`build_stack`, the one place that names the 3D
+stack's classes.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+try:
+    import gymnasium as gym
+    from gymnasium import spaces
+except ImportError as exc:  # pragma: no cover - the message is the point
+    raise ImportError(
+        "twmm_wbc.sim.gym_env needs gymnasium: pip install 'twmm-wbc[gym]'"
+    ) from exc
+
+from twmm_wbc.errors import PlantError, TwmmInputError
+from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
+from twmm_wbc.spatial_model import SpatialRobot
+from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.validation import as_vector, non_negative, positive
+
+from .plant3d import Plant3D
+from .robots3d import PAPER, check_robot_name, load_robot3d
+
+__all__ = ["ENV_IDS", "POSTURES_DEG", "Stack", "TwmmEnv", "build_stack", "default_reward"]
+
+#: The start posture of each shipped robot's arm [deg]: the shipped exp1 scenarios' postures
+#: (sim/scenarios/exp1*.toml), well inside the joint limits.
+POSTURES_DEG: dict[str, tuple[float, ...]] = {
+    PAPER: (-30.0, 88.0, 55.0),
+    "z1": (0.0, 85.0, -82.5, 0.0, 0.0, 0.0),
+    "panda": (0.0, 0.0, 0.0, -85.944, 0.0, 89.499, 0.0),
+    "ur5": (0.0, -90.0, 90.0, -90.0, -90.0, 0.0),
+    "kinova": (0.0, 160.0, 60.0, 0.0, 120.0, 0.0),
+}
+
+#: The registered id of each shipped robot.
+ENV_IDS: dict[str, str] = {
+    PAPER: "twmm/Paper-v0",
+    "z1": "twmm/Z1-v0",
+    "panda": "twmm/Panda-v0",
+    "ur5": "twmm/UR5-v0",
+    "kinova": "twmm/Kinova-v0",
+}
+
+#: The default reward's weight of the pitch's distance from its equilibrium [m/rad]: 0.1 rad
+#: of pitch costs as much as 1 cm of end-effector error.
+PITCH_WEIGHT = 0.1
+#: The default reward's penalty on the step that ends an episode by a fall or a contact event.
+TERMINATION_PENALTY = 10.0
+#: The events that can end an episode (``terminate_on``).
+EVENTS = ("fallen", "lift-off", "slip")
+
+#: ``reward_fn(observation, action, info) -> reward``.
+RewardFn = Callable[[np.ndarray, np.ndarray, dict], float]
+
+
+def default_reward(observation: np.ndarray, action: np.ndarray, info: dict) -> float:
+    """The default reward of one step: ``- ee_error - PITCH_WEIGHT |pitch_error|``, less
+    :data:`TERMINATION_PENALTY` on a terminating step.
+
+    Args:
+        observation: the step's observation (unused); action: the action held (unused).
+        info: the step's info (:meth:`TwmmEnv.step`): ``ee_error`` [m], ``pitch_error``
+            [rad], ``event``.
+
+    Returns:
+        The reward (<= 0).
+    """
+    r = -info["ee_error"] - PITCH_WEIGHT * abs(info["pitch_error"])
+    return r - TERMINATION_PENALTY if info["event"] is not None else r
+
+
+@dataclass
+class Stack:
+    """What the environment drives: the robot, its plant and controller, the start posture.
+
+    Attributes:
+        robot: the model (the plant's and the controller's). plant: the exact plant.
+        controller: the whole-body controller. posture: the arm's start angles [rad].
+        name: the robot's name.
+    """
+
+    robot: SpatialRobot
+    plant: Plant3D
+    controller: SpatialWholeBodyController
+    posture: np.ndarray
+    name: str
+
+    def start_state(self, q0: float, posture: np.ndarray) -> SpatialState:
+        """The state at rest at the origin with pitch ``q0`` [rad] and arm angles [rad]."""
+        n = self.robot.n_arm
+        return SpatialState(q0=q0, q=posture, dq=np.zeros(n))
+
+    def equilibrium_pitch(self, posture: np.ndarray) -> float:
+        """The pitch [rad] that balances the robot with the arm at ``posture`` [rad]."""
+        return self.robot.static_equilibrium_pitch(posture)
+
+    def ee_position(self, c: np.ndarray, nu: np.ndarray) -> np.ndarray:
+        """The end effector's origin in the vehicle frame [m] at chart ``c``, rates ``nu``."""
+        return self.robot.ee(c, nu).pose.translation
+
+
+def build_stack(robot: str, dt: float = 1e-3, mu: float | None = None,
+                posture_deg=None, controller_options: dict | None = None) -> Stack:  # fmt: skip
+    """The robot by name, its plant and whole-body controller (velocity mode, the CoG task
+    with the end-effector task below it).
+
+    Args:
+        robot: a name of :func:`~.robots3d.robot_names` or a preset file (then
+            ``posture_deg`` is needed). dt: the tick [s]. mu: the ground's friction
+            coefficient (None: no slip check, only lift-off). posture_deg: the arm's start
+            angles [deg] (None: :data:`POSTURES_DEG`). controller_options: fields of
+            :class:`~twmm_wbc.spatial_controller.SpatialControllerConfig` to override.
+
+    Raises:
+        TwmmInputError: an unknown robot, a posture of the wrong size or outside the joint
+            limits, a bad controller option (each naming the field).
+    """
+    key = check_robot_name(robot, "robot")
+    model = load_robot3d(key)
+    if posture_deg is None:
+        if key not in POSTURES_DEG:
+            raise TwmmInputError(
+                f"posture_deg: needed for the robot {robot!r} (known postures: "
+                f"{', '.join(POSTURES_DEG)})"
+            )
+        posture_deg = POSTURES_DEG[key]
+    posture = np.radians(as_vector("posture_deg", posture_deg, model.n_arm))
+    bad = (posture < model.lower) | (posture > model.upper)
+    if bad.any():
+        j = int(np.argmax(bad))
+        raise TwmmInputError(
+            f"posture_deg[{j}]: {math.degrees(posture[j]):g} deg is outside the joint's limits "
+            f"[{math.degrees(model.lower[j]):g}, {math.degrees(model.upper[j]):g}] deg"
+        )
+    options = {"dt": dt, **(controller_options or {})}
+    controller = SpatialWholeBodyController(model, **options)
+    plant = Plant3D(model, dt=dt, mu=mu)
+    return Stack(model, plant, controller, posture, key)
+
+
+def _event_tuple(terminate_on) -> tuple[str, ...]:
+    events = (terminate_on,) if isinstance(terminate_on, str) else tuple(terminate_on)
+    for e in events:
+        if e not in EVENTS:
+            raise TwmmInputError(
+                f"terminate_on: {e!r} is not one of {', '.join(EVENTS)}"
+            )
+    return events
+
+
+class TwmmEnv(gym.Env):
+    """A two-wheeled mobile manipulator under its whole-body controller, as a Gymnasium env.
+
+    **Action** (``Box``, float64): ``[v, w, ee_x, ee_y, ee_z]``: the base's forward speed
+    [m/s] in ``[-max_speed, max_speed]`` (default 0.5), its yaw rate [rad/s] in
+    ``[-max_yaw_rate, max_yaw_rate]`` (default 1.0, > 0 turns left) and the end-effector
+    target in the vehicle frame [m] (x ahead, y left, z up from the axle), inside the box of
+    half-width ``ee_range`` (default 0.1 m) around the end effector's position at the start
+    posture and equilibrium pitch. A robot without an end-effector frame (or with the
+    end-effector task off, ``controller_options={"ee": None}``) has the action ``[v, w]``.
+    An action outside the box is clipped to it. The action is held for ``control_every``
+    controller ticks (default 20: 20 ms at 1 kHz).
+
+    **Observation** (``Box``, float64, unbounded): the state by the 3D names
+    ``x, y, psi, q0, q1..qn, v, dpsi, dq0, dq1..dqn`` (docs/conventions.md §9) then
+    ``ee_x, ee_y, ee_z``, the end effector in the vehicle frame [m] (0 without one);
+    :attr:`observation_names` lists them in order.
+
+    **Reward**: ``reward_fn(observation, action, info)`` (default :func:`default_reward`:
+    minus the end-effector error [m], minus 0.1 m/rad times the pitch's distance from its
+    equilibrium, minus 10 on a terminating step).
+
+    **Termination**: ``terminated`` on the first event of ``terminate_on`` (default all of
+    :data:`EVENTS`: the controller latches ``fallen``, a wheel lifts off, or slips, which the
+    plant reports only with a friction coefficient ``mu``), or a plant step that fails
+    (``info["event"] = "plant-error"``); ``truncated`` after ``max_episode_steps`` steps
+    (default 500: 10 s).
+
+    **Reset**: the robot at rest at the origin, its arm at the start posture and its pitch at
+    equilibrium, plus (with ``init_noise = (pitch, posture)`` [rad], default no noise) a
+    uniform draw in ``[-pitch, pitch]`` on the pitch and in ``[-posture, posture]`` on each
+    arm joint (kept inside the limits). The draw comes from the seed given to
+    :meth:`reset`: the same seed gives the same first observation, and the same actions then
+    the same trajectory.
+
+    ``render_mode``: None only (the meshcat viewer, :mod:`.viewer3d`, shows saved runs).
+
+    Args:
+        robot: a name of :func:`~.robots3d.robot_names` (``paper``, ``z1``, ``panda``,
+            ``ur5``, ``kinova``) or a preset file with ``posture_deg``.
+        control_every: controller ticks per step. dt: the tick [s].
+        max_episode_steps: steps before ``truncated``.
+        max_speed [m/s], max_yaw_rate [rad/s], ee_range [m]: the action's bounds.
+        reward_fn: the reward (default :func:`default_reward`).
+        terminate_on: the events that end an episode (a subset of :data:`EVENTS`).
+        init_noise: (pitch, posture) [rad]: half-widths of the reset's uniform draws.
+        mu: the ground's friction coefficient (None: no slip check).
+        posture_deg: the arm's start angles [deg] (None: :data:`POSTURES_DEG`).
+        controller_options: fields of the controller's config to override.
+        render_mode: None.
+
+    Raises:
+        TwmmInputError: a bad argument (naming it and what is allowed).
+    """
+
+    metadata = {"render_modes": []}  # noqa: RUF012 (Gymnasium's class attribute)
+
+    def __init__(
+        self,
+        robot: str = "z1",
+        control_every: int = 20,
+        dt: float = 1e-3,
+        max_episode_steps: int = 500,
+        max_speed: float = 0.5,
+        max_yaw_rate: float = 1.0,
+        ee_range: float = 0.1,
+        reward_fn: RewardFn | None = None,
+        terminate_on=EVENTS,
+        init_noise: tuple[float, float] = (0.0, 0.0),
+        mu: float | None = None,
+        posture_deg=None,
+        controller_options: dict | None = None,
+        render_mode: str | None = None,
+    ):
+        if render_mode is not None:
+            raise TwmmInputError(f"render_mode: only None is supported, got {render_mode!r}")
+        self.render_mode = None
+        for name, value in (("control_every", control_every),
+                            ("max_episode_steps", max_episode_steps)):  # fmt: skip
+            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+                raise TwmmInputError(f"{name}: must be an integer >= 1, got {value!r}")
+        self.control_every, self.max_episode_steps = control_every, max_episode_steps
+        if reward_fn is not None and not callable(reward_fn):
+            raise TwmmInputError("reward_fn: must be callable (observation, action, info)")
+        self.reward_fn = reward_fn or default_reward
+        self.terminate_on = _event_tuple(terminate_on)
+        noise = as_vector("init_noise", init_noise, 2)
+        self.init_noise = (non_negative("init_noise[0]", noise[0]),
+                           non_negative("init_noise[1]", noise[1]))  # fmt: skip
+        self.stack = s = build_stack(robot, dt, mu, posture_deg, controller_options)
+        r = s.robot
+        self._n = n = r.n_arm
+        self._has_ee = s.controller.ee_task is not None
+        self.observation_names: tuple[str, ...] = (
+            "x", "y", "psi", "q0", *(f"q{i}" for i in range(1, n + 1)),
+            "v", "dpsi", "dq0", *(f"dq{i}" for i in range(1, n + 1)),
+            "ee_x", "ee_y", "ee_z",
+        )  # fmt: skip
+        self.observation_space = spaces.Box(-np.inf, np.inf, (len(self.observation_names),),
+                                            dtype=np.float64)  # fmt: skip
+        self._chart_idx = np.r_[0:4, 6 : 6 + n]  # the chart's x, y, psi, q0, q (no wheels)
+        self._obs = np.zeros(len(self.observation_names))
+        q0_eq = s.equilibrium_pitch(s.posture)
+        start = s.start_state(q0_eq, s.posture)
+        self.ee_start = (s.ee_position(start.chart(), start.rates()).copy() if self._has_ee
+                         else np.zeros(3))  # fmt: skip
+        speed = positive("max_speed", max_speed)
+        yaw = positive("max_yaw_rate", max_yaw_rate)
+        low, high = [-speed, -yaw], [speed, yaw]
+        names = ["v", "w"]
+        if self._has_ee:
+            half = positive("ee_range", ee_range)
+            low += list(self.ee_start - half)
+            high += list(self.ee_start + half)
+            names += ["ee_x", "ee_y", "ee_z"]
+        self.action_names: tuple[str, ...] = tuple(names)
+        self.action_space = spaces.Box(np.array(low), np.array(high), dtype=np.float64)
+        self._cmd = SpatialCommand(v=0.0, w=0.0)
+        self._target = np.zeros(3)
+        self._steps = 0
+        self._q0_eq = q0_eq
+        self._event: str | None = None
+
+    # ------------------------------------------------------------------ helpers
+    def _observe(self) -> np.ndarray:
+        """Fill the observation from the plant (its chart and rates) and return a copy."""
+        plant, n, o = self.stack.plant, self._n, self._obs
+        c, nu = plant._c, plant._nu
+        o[: 4 + n] = c[self._chart_idx]
+        o[4 + n : 7 + 2 * n] = nu
+        if self._has_ee:
+            o[7 + 2 * n :] = self.stack.ee_position(c, nu)
+        return o.copy()
+
+    def _info(self, obs: np.ndarray) -> dict:
+        n = self._n
+        err = float(np.linalg.norm(obs[7 + 2 * n :] - self._target)) if self._has_ee else 0.0
+        return {"t": self.stack.plant.t, "ee_error": err, "ee_target": self._target.copy(),
+                "pitch_error": float(obs[3] - self._q0_eq), "q0_eq": self._q0_eq,
+                "event": self._event}  # fmt: skip
+
+    def _start(self) -> tuple[float, np.ndarray]:
+        """The reset's pitch [rad] and posture [rad]: the nominal ones plus the seeded draw."""
+        s, (dp, dq) = self.stack, self.init_noise
+        posture = s.posture.copy()
+        if dq > 0.0:
+            posture += self.np_random.uniform(-dq, dq, self._n)
+            np.clip(posture, s.robot.lower, s.robot.upper, out=posture)
+        q0 = s.equilibrium_pitch(posture)
+        if dp > 0.0:
+            q0 += float(self.np_random.uniform(-dp, dp))
+        return q0, posture
+
+    # ------------------------------------------------------------------ Gymnasium API
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Start an episode (class docstring: the start state and its seeded draw).
+
+        Args:
+            seed: seeds the environment's generator (None: keep drawing from it).
+            options: unused.
+
+        Returns:
+            (observation, info).
+        """
+        super().reset(seed=seed)
+        s = self.stack
+        q0, posture = self._start()
+        state = s.start_state(q0, posture)
+        s.plant.reset(state)
+        s.controller.reset(state)
+        self._q0_eq = s.equilibrium_pitch(posture)
+        self._steps = 0
+        self._event = None
+        self._cmd.v, self._cmd.w = 0.0, 0.0
+        if self._has_ee:
+            self._target[:] = s.ee_position(state.chart(), state.rates())
+            s.controller.ee_task.set_target(self._target, frame="vehicle")
+        obs = self._observe()
+        return obs, self._info(obs)
+
+    def _set_action(self, action) -> np.ndarray:
+        """Clip the action to the box and put it in the command and the end-effector task."""
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != self.action_space.shape or not np.all(np.isfinite(a)):
+            raise TwmmInputError(
+                f"action: expected {self.action_space.shape[0]} finite values "
+                f"({', '.join(self.action_names)}), got {action!r}"
+            )
+        a = np.clip(a, self.action_space.low, self.action_space.high)
+        self._cmd.v, self._cmd.w = float(a[0]), float(a[1])
+        if self._has_ee:
+            self._target[:] = a[2:5]
+            self.stack.controller.ee_task.set_target(self._target, frame="vehicle")
+        return a
+
+    def _event_now(self) -> str | None:
+        """The first terminating event seen (None: none)."""
+        if self.stack.controller.fallen and "fallen" in self.terminate_on:
+            return "fallen"
+        ev = self.stack.plant.contact_event
+        if ev is not None and ev.status in self.terminate_on:
+            return ev.status
+        return None
+
+    def step(self, action):
+        """Hold ``action`` for ``control_every`` controller ticks on the plant.
+
+        Args:
+            action: ``[v, w, ee_x, ee_y, ee_z]`` (class docstring; clipped to the box).
+
+        Returns:
+            (observation, reward, terminated, truncated, info); info holds ``t`` [s],
+            ``ee_error`` [m], ``ee_target`` [m] (vehicle frame), ``pitch_error`` [rad] (from
+            the equilibrium pitch ``q0_eq``) and ``event`` (None, or what ended the episode).
+
+        Raises:
+            TwmmInputError: an action of the wrong size or not finite.
+        """
+        a = self._set_action(action)
+        plant, ctrl, cmd = self.stack.plant, self.stack.controller, self._cmd
+        try:
+            for _ in range(self.control_every):
+                tau = ctrl.step(plant.state, cmd)
+                plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+                self._event = self._event_now()
+                if self._event is not None:
+                    break
+        except PlantError:
+            self._event = "plant-error"
+        self._steps += 1
+        obs = self._observe()
+        info = self._info(obs)
+        reward = float(self.reward_fn(obs, a, info))
+        terminated = self._event is not None
+        truncated = not terminated and self._steps >= self.max_episode_steps
+        return obs, reward, terminated, truncated, info
+
+
+def _register() -> None:
+    """Register :data:`ENV_IDS` (once per process)."""
+    for robot, env_id in ENV_IDS.items():
+        if env_id not in gym.registry:
+            gym.register(id=env_id, entry_point=f"{__name__}:TwmmEnv", kwargs={"robot": robot})
+
+
+_register()
