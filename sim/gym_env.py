@@ -33,6 +33,7 @@ except ImportError as exc:  # pragma: no cover - the message is the point
     ) from exc
 
 from twmm_wbc.errors import PlantError, TwmmInputError
+from twmm_wbc.reach_plan import ReachPlan, plan_reach
 from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.spatial_state import SpatialState
@@ -118,6 +119,12 @@ class Stack:
     def ee_position(self, c: np.ndarray, nu: np.ndarray) -> np.ndarray:
         """The end effector's origin in the vehicle frame [m] at chart ``c``, rates ``nu``."""
         return self.robot.ee(c, nu).pose.translation
+
+    def reach_plan(self, posture: np.ndarray, ee: np.ndarray) -> ReachPlan:
+        """The reach plan at rest at ``posture`` [rad] holding the end effector at ``ee`` [m]
+        (vehicle frame): its :meth:`~twmm_wbc.reach_plan.ReachPlan.cog_at` gives the arm CoG
+        target of a nearby end-effector target, to first order."""
+        return plan_reach(self.robot, posture, lambda t: ee, t_end=0.01)
 
 
 def build_stack(robot: str, dt: float = 1e-3, mu: float | None = None,
@@ -287,6 +294,10 @@ class TwmmEnv(gym.Env):
         self.action_names: tuple[str, ...] = tuple(names)
         self.action_space = spaces.Box(np.array(low), np.array(high), dtype=np.float64)
         self._cmd = SpatialCommand(v=0.0, w=0.0)
+        fields = s.controller.command_fields
+        #: the CoG task's rows the end-effector target moves: (index, axis)
+        self._cog_rows = tuple((i, a) for i, a in enumerate("xyz") if f"{a}_cog" in fields)
+        self._plan: ReachPlan | None = None
         self._target = np.zeros(3)
         self._steps = 0
         self._q0_eq = q0_eq
@@ -345,7 +356,8 @@ class TwmmEnv(gym.Env):
         self._cmd.v, self._cmd.w = 0.0, 0.0
         if self._has_ee:
             self._target[:] = s.ee_position(state.chart(), state.rates())
-            s.controller.ee_task.set_target(self._target, frame="vehicle")
+            self._plan = s.reach_plan(posture, self._target.copy())
+            self._set_target()
         obs = self._observe()
         return obs, self._info(obs)
 
@@ -361,8 +373,17 @@ class TwmmEnv(gym.Env):
         self._cmd.v, self._cmd.w = float(a[0]), float(a[1])
         if self._has_ee:
             self._target[:] = a[2:5]
-            self.stack.controller.ee_task.set_target(self._target, frame="vehicle")
+            self._set_target()
         return a
+
+    def _set_target(self) -> None:
+        """Hold the end effector at the target, and the arm CoG where the reach plan puts it
+        for that target (with the CoG held, most arms cannot move their end effector)."""
+        self.stack.controller.ee_task.set_target(self._target, frame="vehicle")
+        pos = self._plan.cog_at(0.0, self._target)[0]
+        cmd = self._cmd
+        for i, a in self._cog_rows:
+            setattr(cmd, f"{a}_cog", float(pos[i]))
 
     def _event_now(self) -> str | None:
         """The first terminating event seen (None: none)."""
