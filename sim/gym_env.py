@@ -120,11 +120,16 @@ class Stack:
         """The end effector's origin in the vehicle frame [m] at chart ``c``, rates ``nu``."""
         return self.robot.ee(c, nu).pose.translation
 
-    def reach_plan(self, posture: np.ndarray, ee: np.ndarray) -> ReachPlan:
+    def reach_plan(self, posture: np.ndarray, ee: np.ndarray) -> ReachPlan | None:
         """The reach plan at rest at ``posture`` [rad] holding the end effector at ``ee`` [m]
         (vehicle frame): its :meth:`~twmm_wbc.reach_plan.ReachPlan.cog_at` gives the arm CoG
-        target of a nearby end-effector target, to first order."""
-        return plan_reach(self.robot, posture, lambda t: ee, t_end=0.01)
+        target of a nearby end-effector target, to first order. None for an arm whose end
+        effector cannot move in all three directions (the paper's planar arm: no y), whose
+        plan is singular: its CoG is then held."""
+        try:
+            return plan_reach(self.robot, posture, lambda t: ee, t_end=0.01)
+        except np.linalg.LinAlgError:
+            return None
 
 
 def build_stack(robot: str, dt: float = 1e-3, mu: float | None = None,
@@ -380,6 +385,8 @@ class TwmmEnv(gym.Env):
         """Hold the end effector at the target, and the arm CoG where the reach plan puts it
         for that target (with the CoG held, most arms cannot move their end effector)."""
         self.stack.controller.ee_task.set_target(self._target, frame="vehicle")
+        if self._plan is None:
+            return
         pos = self._plan.cog_at(0.0, self._target)[0]
         cmd = self._cmd
         for i, a in self._cog_rows:
