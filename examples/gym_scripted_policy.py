@@ -4,9 +4,9 @@
     python examples/gym_scripted_policy.py --env twmm/Panda-v0 --seconds 3
 
 The policy ramps the forward speed up to 0.3 m/s and down to rest at 60 % of the episode,
-turns left at 0.5 rad/s while cruising, and moves the end-effector target 5 cm forward and 5 cm up in the vehicle frame
-(the action's box is 10 cm around the start pose). It prints the episode's return and the
-final end-effector error. Needs ``pip install 'twmm-wbc[gym]'``.
+turns left at 0.5 rad/s while cruising, and moves the end-effector target 5 cm forward and
+5 cm up in the vehicle frame (the action's box is 10 cm around the start pose). It prints the
+episode's return and the final end-effector error. Needs ``pip install 'twmm-wbc[gym]'``.
 """
 
 from __future__ import annotations
@@ -41,12 +41,12 @@ def main(argv: list[str] | None = None) -> int:
     core = env.unwrapped
     step_time = core.control_every * core.stack.controller.dt  # [s] per action
     steps = max(1, round(args.seconds / step_time))
-    obs, info = env.reset(seed=args.seed)
+    _, info = env.reset(seed=args.seed)
     has_ee = len(core.action_names) == 5
     ret = 0.0
     for k in range(steps):
         action = policy(k * step_time, steps * step_time, core.ee_start, has_ee)
-        obs, reward, terminated, truncated, info = env.step(action)
+        _, reward, terminated, truncated, info = env.step(action)
         ret += reward
         if terminated or truncated:
             break

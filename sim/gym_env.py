@@ -28,9 +28,7 @@ try:
     import gymnasium as gym
     from gymnasium import spaces
 except ImportError as exc:  # pragma: no cover - the message is the point
-    raise ImportError(
-        "twmm_wbc.sim.gym_env needs gymnasium: pip install 'twmm-wbc[gym]'"
-    ) from exc
+    raise ImportError("twmm_wbc.sim.gym_env needs gymnasium: pip install 'twmm-wbc[gym]'") from exc
 
 from twmm_wbc.errors import PlantError, TwmmInputError
 from twmm_wbc.reach_plan import ReachPlan, plan_reach
@@ -175,9 +173,7 @@ def _event_tuple(terminate_on) -> tuple[str, ...]:
     events = (terminate_on,) if isinstance(terminate_on, str) else tuple(terminate_on)
     for e in events:
         if e not in EVENTS:
-            raise TwmmInputError(
-                f"terminate_on: {e!r} is not one of {', '.join(EVENTS)}"
-            )
+            raise TwmmInputError(f"terminate_on: {e!r} is not one of {', '.join(EVENTS)}")
     return events
 
 

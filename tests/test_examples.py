@@ -4,6 +4,7 @@ and the dependency ranges the install (and so the examples) rely on."""
 from __future__ import annotations
 
 import importlib.util
+import re
 import subprocess
 import sys
 import warnings
@@ -130,3 +131,20 @@ def test_payload_estimation_example_shows_the_estimator_off_and_on(tmp_path):
     assert len(grasp) == 2 and all(ln.rstrip().endswith("balanced") for ln in grasp)
     assert sorted(p.name for p in tmp_path.iterdir()) == [
         "grasp-release-auto.png", "grasp-release-none.png"]  # fmt: skip
+
+
+def test_gym_scripted_policy_runs_through_gymnasium_make():
+    """A short episode of the scripted policy on the Z1 through gymnasium.make: it stays up,
+    prints the steps it took, a negative return and the final end-effector error, which is
+    below the target's 7 cm move (the end effector followed it)."""
+    pytest.importorskip("gymnasium")
+    proc = subprocess.run(
+        [sys.executable, str(EXAMPLES / "gym_scripted_policy.py"), "--seconds", "1.2"],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    m = re.fullmatch(r"twmm/Z1-v0: 60 steps \(1\.20 s\), return (\S+), final EE error (\S+) mm, "
+                     r"event None", proc.stdout.strip())  # fmt: skip
+    assert m, proc.stdout
+    assert float(m.group(1)) < 0.0
+    assert 0.0 < float(m.group(2)) < 30.0

@@ -66,8 +66,9 @@ def test_every_registered_id_makes_resets_and_steps(robot):
     assert len(core.observation_names) == obs.shape[0]
     assert core.action_names == ("v", "w", "ee_x", "ee_y", "ee_z")
     box = core.action_space
-    assert np.allclose(box.low[2:] + 0.1, core.ee_start) and np.allclose(box.high[2:] - 0.1,
-                                                                         core.ee_start)
+    assert np.allclose(box.low[2:] + 0.1, core.ee_start) and np.allclose(
+        box.high[2:] - 0.1, core.ee_start
+    )
     assert np.allclose(obs[-3:], core.ee_start)  # at rest at the equilibrium: the start pose
     assert info["event"] is None and abs(info["pitch_error"]) < 1e-12
     for _ in range(5):
