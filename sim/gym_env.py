@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -93,10 +93,13 @@ def default_reward(observation: np.ndarray, action: np.ndarray, info: dict) -> f
 class Stack:
     """What the environment drives: the robot, its plant and controller, the start posture.
 
+    The environment reaches the 3D stack only through these methods (the seam the one-stack
+    merge, issue #20, swaps).
+
     Attributes:
         robot: the model (the plant's and the controller's). plant: the exact plant.
         controller: the whole-body controller. posture: the arm's start angles [rad].
-        name: the robot's name.
+        name: the robot's name. command: the command the ticks read (velocity mode).
     """
 
     robot: SpatialRobot
@@ -104,15 +107,44 @@ class Stack:
     controller: SpatialWholeBodyController
     posture: np.ndarray
     name: str
+    command: SpatialCommand = field(default_factory=lambda: SpatialCommand(v=0.0, w=0.0))
+
+    @property
+    def has_ee(self) -> bool:
+        """The controller has an end-effector task."""
+        return self.controller.ee_task is not None
+
+    @property
+    def cog_rows(self) -> tuple[tuple[int, str], ...]:
+        """The CoG task's rows a command sets: (index, axis) of x, y, z."""
+        fields = self.controller.command_fields
+        return tuple((i, a) for i, a in enumerate("xyz") if f"{a}_cog" in fields)
+
+    @property
+    def t(self) -> float:
+        """The plant's time [s]."""
+        return self.plant.t
 
     def start_state(self, q0: float, posture: np.ndarray) -> SpatialState:
         """The state at rest at the origin with pitch ``q0`` [rad] and arm angles [rad]."""
-        n = self.robot.n_arm
-        return SpatialState(q0=q0, q=posture, dq=np.zeros(n))
+        return SpatialState(q0=q0, q=posture, dq=np.zeros(self.robot.n_arm))
+
+    def reset(self, state: SpatialState) -> None:
+        """Put the plant and the controller at ``state``, the command at rest."""
+        self.plant.reset(state)
+        self.controller.reset(state)
+        self.command.v, self.command.w = 0.0, 0.0
+        for _, a in self.cog_rows:
+            setattr(self.command, f"{a}_cog", None)
 
     def equilibrium_pitch(self, posture: np.ndarray) -> float:
         """The pitch [rad] that balances the robot with the arm at ``posture`` [rad]."""
         return self.robot.static_equilibrium_pitch(posture)
+
+    def chart_rates(self) -> tuple[np.ndarray, np.ndarray]:
+        """The plant's chart ``[x, y, psi, q0, theta_r, theta_l, q...]`` and rates
+        ``[v, dpsi, dq0, dq...]`` (copies)."""
+        return self.plant.c, self.plant.nu
 
     def ee_position(self, c: np.ndarray, nu: np.ndarray) -> np.ndarray:
         """The end effector's origin in the vehicle frame [m] at chart ``c``, rates ``nu``."""
@@ -128,6 +160,32 @@ class Stack:
             return plan_reach(self.robot, posture, lambda t: ee, t_end=0.01)
         except np.linalg.LinAlgError:
             return None
+
+    def set_ee_target(self, target: np.ndarray, cog: np.ndarray | None) -> None:
+        """Hold the end effector at ``target`` [m] (vehicle frame) and, unless None, the arm
+        CoG at ``cog`` [m] (vehicle frame; the task's rows only)."""
+        self.controller.ee_task.set_target(target, frame="vehicle")
+        if cog is not None:
+            for i, a in self.cog_rows:
+                setattr(self.command, f"{a}_cog", float(cog[i]))
+
+    def tick(self) -> None:
+        """One controller tick on the plant's state, its torques held for one plant step.
+
+        Raises:
+            PlantError: the plant's step failed (it keeps its state).
+        """
+        tau = self.controller.step(self.plant.state, self.command)
+        self.plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+
+    def event(self, events: tuple[str, ...]) -> str | None:
+        """The first of ``events`` that happened (:data:`EVENTS`; None: none)."""
+        if "fallen" in events and self.controller.fallen:
+            return "fallen"
+        ev = self.plant.contact_event
+        if ev is not None and ev.status in events:
+            return ev.status
+        return None
 
 
 def build_stack(robot: str, dt: float = 1e-3, mu: float | None = None,
@@ -269,7 +327,7 @@ class TwmmEnv(gym.Env):
         self.stack = s = build_stack(robot, dt, mu, posture_deg, controller_options)
         r = s.robot
         self._n = n = r.n_arm
-        self._has_ee = s.controller.ee_task is not None
+        self._has_ee = s.has_ee
         self.observation_names: tuple[str, ...] = (
             "x", "y", "psi", "q0", *(f"q{i}" for i in range(1, n + 1)),
             "v", "dpsi", "dq0", *(f"dq{i}" for i in range(1, n + 1)),
@@ -294,10 +352,6 @@ class TwmmEnv(gym.Env):
             names += ["ee_x", "ee_y", "ee_z"]
         self.action_names: tuple[str, ...] = tuple(names)
         self.action_space = spaces.Box(np.array(low), np.array(high), dtype=np.float64)
-        self._cmd = SpatialCommand(v=0.0, w=0.0)
-        fields = s.controller.command_fields
-        #: the CoG task's rows the end-effector target moves: (index, axis)
-        self._cog_rows = tuple((i, a) for i, a in enumerate("xyz") if f"{a}_cog" in fields)
         self._plan: ReachPlan | None = None
         self._target = np.zeros(3)
         self._steps = 0
@@ -307,8 +361,8 @@ class TwmmEnv(gym.Env):
     # ------------------------------------------------------------------ helpers
     def _observe(self) -> np.ndarray:
         """Fill the observation from the plant (its chart and rates) and return a copy."""
-        plant, n, o = self.stack.plant, self._n, self._obs
-        c, nu = plant._c, plant._nu
+        n, o = self._n, self._obs
+        c, nu = self.stack.chart_rates()
         o[: 4 + n] = c[self._chart_idx]
         o[4 + n : 7 + 2 * n] = nu
         if self._has_ee:
@@ -318,7 +372,7 @@ class TwmmEnv(gym.Env):
     def _info(self, obs: np.ndarray) -> dict:
         n = self._n
         err = float(np.linalg.norm(obs[7 + 2 * n :] - self._target)) if self._has_ee else 0.0
-        return {"t": self.stack.plant.t, "ee_error": err, "ee_target": self._target.copy(),
+        return {"t": self.stack.t, "ee_error": err, "ee_target": self._target.copy(),
                 "pitch_error": float(obs[3] - self._q0_eq), "q0_eq": self._q0_eq,
                 "event": self._event}  # fmt: skip
 
@@ -349,12 +403,10 @@ class TwmmEnv(gym.Env):
         s = self.stack
         q0, posture = self._start()
         state = s.start_state(q0, posture)
-        s.plant.reset(state)
-        s.controller.reset(state)
+        s.reset(state)
         self._q0_eq = s.equilibrium_pitch(posture)
         self._steps = 0
         self._event = None
-        self._cmd.v, self._cmd.w = 0.0, 0.0
         if self._has_ee:
             self._target[:] = s.ee_position(state.chart(), state.rates())
             self._plan = s.reach_plan(posture, self._target.copy())
@@ -371,7 +423,8 @@ class TwmmEnv(gym.Env):
                 f"({', '.join(self.action_names)}), got {action!r}"
             )
         a = np.clip(a, self.action_space.low, self.action_space.high)
-        self._cmd.v, self._cmd.w = float(a[0]), float(a[1])
+        cmd = self.stack.command
+        cmd.v, cmd.w = float(a[0]), float(a[1])
         if self._has_ee:
             self._target[:] = a[2:5]
             self._set_target()
@@ -380,22 +433,8 @@ class TwmmEnv(gym.Env):
     def _set_target(self) -> None:
         """Hold the end effector at the target, and the arm CoG where the reach plan puts it
         for that target (with the CoG held, most arms cannot move their end effector)."""
-        self.stack.controller.ee_task.set_target(self._target, frame="vehicle")
-        if self._plan is None:
-            return
-        pos = self._plan.cog_at(0.0, self._target)[0]
-        cmd = self._cmd
-        for i, a in self._cog_rows:
-            setattr(cmd, f"{a}_cog", float(pos[i]))
-
-    def _event_now(self) -> str | None:
-        """The first terminating event seen (None: none)."""
-        if self.stack.controller.fallen and "fallen" in self.terminate_on:
-            return "fallen"
-        ev = self.stack.plant.contact_event
-        if ev is not None and ev.status in self.terminate_on:
-            return ev.status
-        return None
+        cog = None if self._plan is None else self._plan.cog_at(0.0, self._target)[0]
+        self.stack.set_ee_target(self._target, cog)
 
     def step(self, action):
         """Hold ``action`` for ``control_every`` controller ticks on the plant.
@@ -412,12 +451,11 @@ class TwmmEnv(gym.Env):
             TwmmInputError: an action of the wrong size or not finite.
         """
         a = self._set_action(action)
-        plant, ctrl, cmd = self.stack.plant, self.stack.controller, self._cmd
+        s, events = self.stack, self.terminate_on
         try:
             for _ in range(self.control_every):
-                tau = ctrl.step(plant.state, cmd)
-                plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
-                self._event = self._event_now()
+                s.tick()
+                self._event = s.event(events)
                 if self._event is not None:
                     break
         except PlantError:

@@ -131,7 +131,7 @@ def test_actions_are_clipped_to_the_box(z1):
     a[0], a[4] = 5.0, 9.0
     *_, info = z1.step(a)
     assert info["ee_target"][2] == pytest.approx(z1.action_space.high[4])
-    assert z1._cmd.v == pytest.approx(0.5)
+    assert z1.stack.command.v == pytest.approx(0.5)
 
 
 def test_reward_fn_replaces_the_default():
