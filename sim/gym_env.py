@@ -228,6 +228,7 @@ def build_stack(robot: str, dt: float = 1e-3, mu: float | None = None,
 
 
 def _event_tuple(terminate_on) -> tuple[str, ...]:
+    """``terminate_on`` as a tuple of :data:`EVENTS` (one name or several), checked."""
     events = (terminate_on,) if isinstance(terminate_on, str) else tuple(terminate_on)
     for e in events:
         if e not in EVENTS:
@@ -245,12 +246,15 @@ class TwmmEnv(gym.Env):
     half-width ``ee_range`` (default 0.1 m) around the end effector's position at the start
     posture and equilibrium pitch. A robot without an end-effector frame (or with the
     end-effector task off, ``controller_options={"ee": None}``) has the action ``[v, w]``.
-    An action outside the box is clipped to it. The action is held for ``control_every``
-    controller ticks (default 20: 20 ms at 1 kHz).
+    The arm CoG target moves with the end-effector target (a reach plan's first-order
+    sensitivity at the start, :meth:`Stack.reach_plan`); the paper's planar arm cannot move
+    its end effector sideways, and holds its CoG. An action outside the box is clipped to it.
+    The action is held for ``control_every`` controller ticks (default 20: 20 ms at 1 kHz).
 
     **Observation** (``Box``, float64, unbounded): the state by the 3D names
     ``x, y, psi, q0, q1..qn, v, dpsi, dq0, dq1..dqn`` (docs/conventions.md §9) then
-    ``ee_x, ee_y, ee_z``, the end effector in the vehicle frame [m] (0 without one);
+    ``ee_x, ee_y, ee_z``, the end effector in the vehicle frame [m] (0 without an
+    end-effector frame);
     :attr:`observation_names` lists them in order.
 
     **Reward**: ``reward_fn(observation, action, info)`` (default :func:`default_reward`:
@@ -327,7 +331,8 @@ class TwmmEnv(gym.Env):
         self.stack = s = build_stack(robot, dt, mu, posture_deg, controller_options)
         r = s.robot
         self._n = n = r.n_arm
-        self._has_ee = s.has_ee
+        self._has_ee = s.has_ee  # the action has an end-effector target
+        self._sees_ee = r.ee_frame is not None  # the observation has the end effector
         self.observation_names: tuple[str, ...] = (
             "x", "y", "psi", "q0", *(f"q{i}" for i in range(1, n + 1)),
             "v", "dpsi", "dq0", *(f"dq{i}" for i in range(1, n + 1)),
@@ -339,7 +344,7 @@ class TwmmEnv(gym.Env):
         self._obs = np.zeros(len(self.observation_names))
         q0_eq = s.equilibrium_pitch(s.posture)
         start = s.start_state(q0_eq, s.posture)
-        self.ee_start = (s.ee_position(start.chart(), start.rates()).copy() if self._has_ee
+        self.ee_start = (s.ee_position(start.chart(), start.rates()).copy() if self._sees_ee
                          else np.zeros(3))  # fmt: skip
         speed = positive("max_speed", max_speed)
         yaw = positive("max_yaw_rate", max_yaw_rate)
@@ -365,7 +370,7 @@ class TwmmEnv(gym.Env):
         c, nu = self.stack.chart_rates()
         o[: 4 + n] = c[self._chart_idx]
         o[4 + n : 7 + 2 * n] = nu
-        if self._has_ee:
+        if self._sees_ee:
             o[7 + 2 * n :] = self.stack.ee_position(c, nu)
         return o.copy()
 

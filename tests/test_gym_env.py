@@ -210,3 +210,18 @@ def test_import_without_gymnasium_names_the_extra():
     last = proc.stderr.strip().splitlines()[-1]
     assert last == ("ImportError: twmm_wbc.sim.gym_env needs gymnasium: "
                     "pip install 'twmm-wbc[gym]'")  # fmt: skip
+
+
+def test_without_the_ee_task_the_action_is_the_base_command():
+    """controller_options={"ee": None}: the action is (v, w) alone, the observation still has
+    the end effector (the robot has the frame), its error is not counted; it drives."""
+    env = TwmmEnv("z1", control_every=10, controller_options={"ee": None})
+    assert env.action_names == ("v", "w") and env.action_space.shape == (2,)
+    obs, _ = env.reset(seed=0)
+    np.testing.assert_allclose(obs[-3:], env.ee_start)
+    for _ in range(60):  # 0.6 s
+        obs, reward, terminated, _, info = env.step([0.3, 0.0])
+        assert not terminated
+    assert info["ee_error"] == 0.0
+    assert reward == pytest.approx(-0.1 * abs(info["pitch_error"]))
+    assert obs[env.observation_names.index("v")] > 0.05  # [m/s]
