@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -100,6 +101,9 @@ class Stack:
         robot: the model (the plant's and the controller's). plant: the exact plant.
         controller: the whole-body controller. posture: the arm's start angles [rad].
         name: the robot's name. command: the command the ticks read (velocity mode).
+        kinematics: a copy of the robot (its own Pinocchio data) for what the environment
+            computes between ticks (the end effector's position), so that it leaves the
+            plant's and the controller's data as their ticks left them.
     """
 
     robot: SpatialRobot
@@ -108,6 +112,10 @@ class Stack:
     posture: np.ndarray
     name: str
     command: SpatialCommand = field(default_factory=lambda: SpatialCommand(v=0.0, w=0.0))
+    kinematics: SpatialRobot = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.kinematics = self.robot.copy()
 
     @property
     def has_ee(self) -> bool:
@@ -148,7 +156,7 @@ class Stack:
 
     def ee_position(self, c: np.ndarray, nu: np.ndarray) -> np.ndarray:
         """The end effector's origin in the vehicle frame [m] at chart ``c``, rates ``nu``."""
-        return self.robot.ee(c, nu).pose.translation
+        return self.kinematics.ee(c, nu).pose.translation
 
     def reach_plan(self, posture: np.ndarray, ee: np.ndarray) -> ReachPlan | None:
         """The reach plan at rest at ``posture`` [rad] holding the end effector at ``ee`` [m]
@@ -157,7 +165,7 @@ class Stack:
         effector cannot move in all three directions (the paper's planar arm: no y), whose
         plan is singular: its CoG is then held."""
         try:
-            return plan_reach(self.robot, posture, lambda t: ee, t_end=0.01)
+            return plan_reach(self.kinematics, posture, lambda t: ee, t_end=0.01)
         except np.linalg.LinAlgError:
             return None
 
@@ -294,7 +302,7 @@ class TwmmEnv(gym.Env):
         TwmmInputError: a bad argument (naming it and what is allowed).
     """
 
-    metadata = {"render_modes": []}  # noqa: RUF012 (Gymnasium's class attribute)
+    metadata: ClassVar[dict] = {"render_modes": []}
 
     def __init__(
         self,
