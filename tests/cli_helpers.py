@@ -48,3 +48,24 @@ def read_until(stream, needle: str, timeout: float) -> str:
         seen += line
         if needle in line:
             return seen
+
+
+def kept_live_view(cwd, scenario: str, timeout: float = 300.0):
+    """Start ``twmm run SCENARIO --meshcat --wait inf --no-plot --out o`` in ``cwd`` and read
+    its stderr until the run is done and the server kept: (the process, the kept page's URL,
+    what it said). The caller stops it (SIGINT) and reaps it."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    twmm = Path(sys.executable).with_name("twmm")
+    proc = subprocess.Popen([str(twmm), "run", scenario, "--meshcat", "--wait", "inf",
+                             "--no-plot", "--out", "o"], cwd=cwd, stdin=subprocess.DEVNULL,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    said = read_until(proc.stderr, "meshcat: run done; serving", timeout=timeout)
+    if not said:
+        proc.kill()
+        proc.communicate()
+        raise AssertionError("no 'meshcat: run done; serving' line")
+    url = said.strip().splitlines()[-1].split("serving ")[1].split(" - ")[0]
+    return proc, url, said

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import ClassVar
 
 import pytest
-from cli_helpers import error_line, numeric_strings, read_until
+from cli_helpers import error_line, kept_live_view, numeric_strings
 
 from twmm_wbc.sim.cli import main
 from twmm_wbc.sim.cli.run import RealTimePacer
@@ -463,13 +463,8 @@ def test_meshcat_wait_serves_after_the_run_until_ctrl_c(tmp_path):
     import urllib.request
 
     _meshcat_scenario(tmp_path, 0.3)
-    proc = subprocess.Popen([str(TWMM), "run", "sc.toml", "--meshcat", "--wait", "inf",
-                             "--no-plot", "--out", "o"], cwd=tmp_path, stdin=subprocess.DEVNULL,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    proc, url, said = kept_live_view(tmp_path, "sc.toml", timeout=120.0)
     try:
-        said = read_until(proc.stderr, "meshcat: run done; serving", timeout=120.0)
-        assert said, "no 'run done; serving' line"
-        url = said.strip().splitlines()[-1].split("serving ")[1].split(" - ")[0]
         assert url.startswith("http://127.0.0.1:") and said.count(url) == 2, said
         assert said.rstrip().endswith(f"serving {url} - press Ctrl-C to stop")
         assert (tmp_path / "o" / "run.json").is_file()  # the outputs are in place already

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from cli_helpers import error_line, numeric_strings, read_until
+from cli_helpers import error_line, kept_live_view, numeric_strings
 
 from twmm_wbc.sim.cli import main
 from twmm_wbc.sim.logio import read_csv
@@ -154,8 +154,6 @@ def test_a_kept_live_view_shows_the_arm_in_a_real_browser(tmp_path):
     its page, opened in headless chromium, holds the Z1's example-robot-data meshes in its
     scene tree; Ctrl-C then ends twmm with status 0."""
     import signal
-    import subprocess
-    import sys
 
     from meshcat_helpers import live_scene_names
 
@@ -163,14 +161,8 @@ def test_a_kept_live_view_shows_the_arm_in_a_real_browser(tmp_path):
     from twmm_wbc.sim.robots3d import load_robot3d
 
     (tmp_path / "sc.toml").write_text('name = "sc"\nrobot = "z1"\nduration = 0.2\n')
-    twmm = Path(sys.executable).with_name("twmm")
-    proc = subprocess.Popen([str(twmm), "run", "sc.toml", "--meshcat", "--wait", "inf",
-                             "--no-plot", "--out", "o"], cwd=tmp_path, stdin=subprocess.DEVNULL,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    proc, url, _ = kept_live_view(tmp_path, "sc.toml")
     try:
-        said = read_until(proc.stderr, "meshcat: run done; serving", timeout=300.0)
-        assert said, "no 'run done; serving' line"
-        url = said.strip().splitlines()[-1].split("serving ")[1].split(" - ")[0]
         meshes = {m.name for m in arm_meshes(load_robot3d("z1"))}
         names = live_scene_names(url, tmp_path, meshes)
         assert len(meshes) == 9 and meshes <= names, sorted(names)
