@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+
 
 def error_line(capsys) -> str:
     """The one stderr line of a failed ``twmm`` call, checked: nothing on stdout, no traceback."""
@@ -50,10 +52,14 @@ def read_until(stream, needle: str, timeout: float) -> str:
             return seen
 
 
+@contextlib.contextmanager
 def kept_live_view(cwd, scenario: str, timeout: float = 300.0):
-    """Start ``twmm run SCENARIO --meshcat --wait inf --no-plot --out o`` in ``cwd`` and read
-    its stderr until the run is done and the server kept: (the process, the kept page's URL,
-    what it said). The caller stops it (SIGINT) and reaps it."""
+    """Run ``twmm run SCENARIO --meshcat --wait inf --no-plot --out o`` in ``cwd`` until the
+    run is done and the server kept; yields (the process, the kept page's URL, what it said).
+
+    The caller ends it (:func:`interrupt`); a process still running when the block ends is
+    killed.
+    """
     import subprocess
     import sys
     from pathlib import Path
@@ -62,10 +68,20 @@ def kept_live_view(cwd, scenario: str, timeout: float = 300.0):
     proc = subprocess.Popen([str(twmm), "run", scenario, "--meshcat", "--wait", "inf",
                              "--no-plot", "--out", "o"], cwd=cwd, stdin=subprocess.DEVNULL,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
-    said = read_until(proc.stderr, "meshcat: run done; serving", timeout=timeout)
-    if not said:
-        proc.kill()
-        proc.communicate()
-        raise AssertionError("no 'meshcat: run done; serving' line")
-    url = said.strip().splitlines()[-1].split("serving ")[1].split(" - ")[0]
-    return proc, url, said
+    try:
+        said = read_until(proc.stderr, "meshcat: run done; serving", timeout=timeout)
+        assert said, "no 'meshcat: run done; serving' line"
+        url = said.strip().splitlines()[-1].split("serving ")[1].split(" - ")[0]
+        yield proc, url, said
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+
+
+def interrupt(proc, timeout: float = 60.0) -> tuple[str, str]:
+    """Send SIGINT (Ctrl-C) to a ``twmm`` process and return its (stdout, stderr)."""
+    import signal
+
+    proc.send_signal(signal.SIGINT)
+    return proc.communicate(timeout=timeout)

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import ClassVar
 
 import pytest
-from cli_helpers import error_line, kept_live_view, numeric_strings
+from cli_helpers import error_line, interrupt, kept_live_view, numeric_strings
 
 from twmm_wbc.sim.cli import main
 from twmm_wbc.sim.cli.run import RealTimePacer
@@ -463,8 +463,7 @@ def test_meshcat_wait_serves_after_the_run_until_ctrl_c(tmp_path):
     import urllib.request
 
     _meshcat_scenario(tmp_path, 0.3)
-    proc, url, said = kept_live_view(tmp_path, "sc.toml", timeout=120.0)
-    try:
+    with kept_live_view(tmp_path, "sc.toml", timeout=120.0) as (proc, url, said):
         assert url.startswith("http://127.0.0.1:") and said.count(url) == 2, said
         assert said.rstrip().endswith(f"serving {url} - press Ctrl-C to stop")
         assert (tmp_path / "o" / "run.json").is_file()  # the outputs are in place already
@@ -472,11 +471,7 @@ def test_meshcat_wait_serves_after_the_run_until_ctrl_c(tmp_path):
             assert resp.status == 200
         servers = _children(proc.pid)
         assert len(servers) == 1, servers  # the meshcat server
-        proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+        out, err = interrupt(proc)
     assert proc.returncode == 0, err
     assert "Traceback" not in err and "interrupted" not in err
     assert out.startswith("sc: balanced")
@@ -571,7 +566,8 @@ def test_run_json_records_when_how_and_with_what_it_ran(tmp_path):
     assert info["command_line"] == ["twmm", *argv]
     started = datetime.datetime.fromisoformat(info["started_utc"])
     assert started.utcoffset() == datetime.timedelta(0)
-    assert before - datetime.timedelta(milliseconds=1) <= started <= after
+    slack = datetime.timedelta(milliseconds=1)  # the recorded start's rounding
+    assert before - slack <= started <= after  # recorded within the command
     assert elapsed >= info["wall_time_s"] > 0  # a part of the command, measured by it
     assert set(info["versions"]) >= {"python", "twmm-wbc", "pin", "numpy", "numba"}
     from twmm_wbc.sim.logio import git_commit

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from cli_helpers import error_line, kept_live_view, numeric_strings
+from cli_helpers import error_line, interrupt, kept_live_view, numeric_strings
 
 from twmm_wbc.sim.cli import main
 from twmm_wbc.sim.logio import read_csv
@@ -153,23 +153,16 @@ def test_a_kept_live_view_shows_the_arm_in_a_real_browser(tmp_path):
     """``twmm run <z1 scenario> --meshcat --wait inf``: after the run the server is kept, and
     its page, opened in headless chromium, holds the Z1's example-robot-data meshes in its
     scene tree; Ctrl-C then ends twmm with status 0."""
-    import signal
-
     from meshcat_helpers import live_scene_names
 
     from twmm_wbc.sim.arm_meshes import arm_meshes
     from twmm_wbc.sim.robots3d import load_robot3d
 
     (tmp_path / "sc.toml").write_text('name = "sc"\nrobot = "z1"\nduration = 0.2\n')
-    proc, url, _ = kept_live_view(tmp_path, "sc.toml")
-    try:
+    with kept_live_view(tmp_path, "sc.toml") as (proc, url, _):
         meshes = {m.name for m in arm_meshes(load_robot3d("z1"))}
         names = live_scene_names(url, tmp_path, meshes)
         assert len(meshes) == 9 and meshes <= names, sorted(names)
-        proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+        out, err = interrupt(proc)
     assert proc.returncode == 0, err
     assert out.startswith("sc: ")
