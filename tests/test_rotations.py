@@ -12,7 +12,6 @@ from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.rotations import (
     as_rotation,
     exp_map,
-    matrix_quaternion,
     quaternion_matrix,
     rotation_log,
     rpy_matrix,
@@ -39,9 +38,10 @@ def test_quaternions_are_w_x_y_z_and_rpy_is_z_y_x():
     rng = np.random.default_rng(4)
     for _ in range(10):
         R = pin.exp3(rng.normal(size=3))
-        np.testing.assert_allclose(quaternion_matrix(matrix_quaternion(R)), R, atol=1e-12)
         quat = pin.Quaternion(R)  # Pinocchio's coeffs() are (x, y, z, w)
-        np.testing.assert_allclose(abs(matrix_quaternion(R) @ np.roll(quat.coeffs(), 1)), 1.0)
+        wxyz = np.roll(quat.coeffs(), 1)
+        np.testing.assert_allclose(quaternion_matrix(wxyz), R, atol=1e-12)
+        np.testing.assert_allclose(quaternion_matrix(3.0 * wxyz), R, atol=1e-12)  # normalized
     r, p, y = 0.2, -0.4, 1.1
     np.testing.assert_allclose(rpy_matrix(r, p, y), pin.rpy.rpyToMatrix(r, p, y), atol=1e-12)
 

@@ -1,5 +1,8 @@
 """Rotations for the end-effector task: input forms, the log map and slerp.
 
+The conversions are Pinocchio's (``Quaternion``, ``rpy.rpyToMatrix``, ``exp3``); the log map is
+a compiled kernel because the task calls it every tick (tests check it against ``pin.log3``).
+
 Quaternions are (w, x, y, z) throughout (scalar first, as Pinocchio's ``Quaternion``
 constructor takes them); roll-pitch-yaw angles are R = Rz(yaw) Ry(pitch) Rx(roll).
 """
@@ -9,6 +12,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pinocchio as pin
 
 from .errors import TwmmInputError
 from .jit import kernel
@@ -16,54 +20,19 @@ from .validation import as_vector
 
 
 def quaternion_matrix(quat) -> np.ndarray:
-    """The rotation matrix of the unit quaternion ``quat`` = (w, x, y, z) (normalized here)."""
-    w, x, y, z = np.asarray(quat, dtype=float) / np.linalg.norm(quat)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
-def matrix_quaternion(R: np.ndarray) -> np.ndarray:
-    """The unit quaternion (w, x, y, z), w >= 0, of the rotation matrix ``R``."""
-    t = np.trace(R)
-    if t > 0.0:
-        s = 2.0 * math.sqrt(1.0 + t)
-        q = [0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s]
-    else:
-        i = int(np.argmax(np.diag(R)))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * math.sqrt(max(1.0 + R[i, i] - R[j, j] - R[k, k], 0.0))
-        q = [0.0] * 4
-        q[0] = (R[k, j] - R[j, k]) / s
-        q[1 + i] = 0.25 * s
-        q[1 + j] = (R[j, i] + R[i, j]) / s
-        q[1 + k] = (R[k, i] + R[i, k]) / s
-    q = np.array(q)
-    return q if q[0] >= 0.0 else -q
+    """The rotation matrix of the quaternion ``quat`` = (w, x, y, z) (normalized here)."""
+    w, x, y, z = np.asarray(quat, dtype=float)
+    return pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
 
 
 def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """R = Rz(yaw) Ry(pitch) Rx(roll) of the angles [rad]."""
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
+    """R = Rz(yaw) Ry(pitch) Rx(roll) of the angles [rad] (Pinocchio's ``rpyToMatrix``)."""
+    return pin.rpy.rpyToMatrix(float(roll), float(pitch), float(yaw))
 
 
 def yaw_matrix(psi: float) -> np.ndarray:
     """Rz(psi) of the heading ``psi`` [rad]: the vehicle frame's axes in the world's."""
-    c, s = math.cos(psi), math.sin(psi)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return rpy_matrix(0.0, 0.0, psi)
 
 
 def as_rotation(name: str, value) -> np.ndarray:
@@ -149,14 +118,9 @@ def slerp(q0: np.ndarray, q1: np.ndarray, k: float, dk: float = 0.0,
 
 
 def exp_map(phi: np.ndarray) -> np.ndarray:
-    """The rotation matrix of the rotation vector ``phi`` [rad] (Rodrigues)."""
-    th = float(np.linalg.norm(phi))
-    if th < 1e-12:
-        return np.eye(3)
-    u = phi / th
-    K = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
-    return np.eye(3) + math.sin(th) * K + (1.0 - math.cos(th)) * (K @ K)
+    """The rotation matrix of the rotation vector ``phi`` [rad] (Pinocchio's ``exp3``)."""
+    return pin.exp3(np.asarray(phi, dtype=float))
 
 
-__all__ = ["as_rotation", "exp_map", "matrix_quaternion", "quaternion_matrix", "rotation_log",
-           "rpy_matrix", "slerp", "yaw_matrix"]  # fmt: skip
+__all__ = ["as_rotation", "exp_map", "quaternion_matrix", "rotation_log", "rpy_matrix", "slerp",
+           "yaw_matrix"]  # fmt: skip
