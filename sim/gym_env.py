@@ -41,17 +41,23 @@ from twmm_wbc.validation import as_vector, non_negative, positive
 from .plant3d import Plant3D
 from .robots3d import PAPER, check_robot_name, load_robot3d
 
-__all__ = ["ENV_IDS", "POSTURES_DEG", "Stack", "TwmmEnv", "build_stack", "default_reward"]
+__all__ = ["ENV_IDS", "Stack", "TwmmEnv", "build_stack", "default_reward", "shipped_posture_deg"]
 
-#: The start posture of each shipped robot's arm [deg]: the shipped exp1 scenarios' postures
-#: (sim/scenarios/exp1*.toml), well inside the joint limits.
-POSTURES_DEG: dict[str, tuple[float, ...]] = {
-    PAPER: (-30.0, 88.0, 55.0),
-    "z1": (0.0, 85.0, -82.5, 0.0, 0.0, 0.0),
-    "panda": (0.0, 0.0, 0.0, -85.944, 0.0, 89.499, 0.0),
-    "ur5": (0.0, -90.0, 90.0, -90.0, -90.0, 0.0),
-    "kinova": (0.0, 160.0, 60.0, 0.0, 120.0, 0.0),
-}
+
+def shipped_posture_deg(robot: str) -> tuple[float, ...] | None:
+    """The start posture [deg] of a shipped robot's arm: its exp1 scenario's ``[initial]
+    q_deg`` (``sim/scenarios/exp1.toml`` for the paper robot, ``exp1-<name>.toml`` for a
+    preset), well inside the joint limits; None for a robot without one."""
+    from importlib import resources
+
+    from twmm_wbc.tomlcompat import tomllib
+
+    name = "exp1" if robot == PAPER else f"exp1-{robot}"
+    ref = resources.files("twmm_wbc.sim") / "scenarios" / f"{name}.toml"
+    if not ref.is_file():
+        return None
+    return tuple(float(v) for v in tomllib.loads(ref.read_text())["initial"]["q_deg"])
+
 
 #: The registered id of each shipped robot.
 ENV_IDS: dict[str, str] = {
@@ -205,7 +211,7 @@ def build_stack(robot: str, dt: float = 1e-3, mu: float | None = None,
         robot: a name of :func:`~.robots3d.robot_names` or a preset file (then
             ``posture_deg`` is needed). dt: the tick [s]. mu: the ground's friction
             coefficient (None: no slip check, only lift-off). posture_deg: the arm's start
-            angles [deg] (None: :data:`POSTURES_DEG`). controller_options: fields of
+            angles [deg] (None: :func:`shipped_posture_deg`). controller_options: fields of
             :class:`~twmm_wbc.spatial_controller.SpatialControllerConfig` to override.
 
     Raises:
@@ -215,12 +221,12 @@ def build_stack(robot: str, dt: float = 1e-3, mu: float | None = None,
     key = check_robot_name(robot, "robot")
     model = load_robot3d(key)
     if posture_deg is None:
-        if key not in POSTURES_DEG:
+        posture_deg = shipped_posture_deg(key)
+        if posture_deg is None:
             raise TwmmInputError(
-                f"posture_deg: needed for the robot {robot!r} (known postures: "
-                f"{', '.join(POSTURES_DEG)})"
+                f"posture_deg: needed for the robot {robot!r} (the shipped robots take their "
+                "exp1 scenario's posture)"
             )
-        posture_deg = POSTURES_DEG[key]
     posture = np.radians(as_vector("posture_deg", posture_deg, model.n_arm))
     bad = (posture < model.lower) | (posture > model.upper)
     if bad.any():
@@ -294,7 +300,7 @@ class TwmmEnv(gym.Env):
         terminate_on: the events that end an episode (a subset of :data:`EVENTS`).
         init_noise: (pitch, posture) [rad]: half-widths of the reset's uniform draws.
         mu: the ground's friction coefficient (None: no slip check).
-        posture_deg: the arm's start angles [deg] (None: :data:`POSTURES_DEG`).
+        posture_deg: the arm's start angles [deg] (None: :func:`shipped_posture_deg`).
         controller_options: fields of the controller's config to override.
         render_mode: None.
 

@@ -225,3 +225,14 @@ def test_without_the_ee_task_the_action_is_the_base_command():
     assert info["ee_error"] == 0.0
     assert reward == pytest.approx(-0.1 * abs(info["pitch_error"]))
     assert obs[env.observation_names.index("v")] > 0.05  # [m/s]
+
+
+@pytest.mark.parametrize("robot", ["paper", "z1", "panda", "ur5", "kinova"])
+def test_the_start_posture_is_the_shipped_exp1_scenarios(robot):
+    from twmm_wbc.sim.gym_env import shipped_posture_deg
+    from twmm_wbc.sim.scenario import load_scenario
+
+    sc = load_scenario("exp1" if robot == "paper" else f"exp1-{robot}")
+    q = sc.initial["q"]  # [rad]
+    np.testing.assert_allclose(np.radians(shipped_posture_deg(robot)), q, atol=1e-12)
+    assert shipped_posture_deg("not-shipped") is None
