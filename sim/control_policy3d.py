@@ -2,7 +2,8 @@
 
 :class:`ControlPolicy3D` wraps :class:`~twmm_wbc.SpatialWholeBodyController` and a controlled
 3D scenario's commands (:class:`~.scenario3d_control.Control3D`): each tick it evaluates the
-command signals at t, moves the end-effector target of the window t is in, steps the
+command signals at t, moves the end-effector target of the window t is in (with the CoG
+targets planned along the windows: :class:`~twmm_wbc.reach.Reach`), steps the
 controller and keeps the log values worth having as the extra trajectory columns
 :attr:`ControlPolicy3D.extra_columns` (:func:`~.runner3d.log_columns3d`). :class:`ControlMetrics3D`
 gathers the tracking figures from the streamed rows.
@@ -15,13 +16,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from twmm_wbc.rotations import yaw_matrix
+from twmm_wbc.reach import Reach, ReachTarget, to_world
 from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.spatial_state import SpatialState
 from twmm_wbc.waypoints import WaypointFollower, closest_approach
 
-from .reach_path import to_vehicle_motion, to_world, to_world_motion, window_start
 from .scenario3d_control import Control3D
 
 __all__ = ["CONTROL_COLUMNS", "EE_COLUMNS", "ControlMetrics3D", "ControlPolicy3D"]
@@ -54,34 +54,30 @@ class ControlPolicy3D:
         self.extra_columns: tuple[str, ...] = CONTROL_COLUMNS + (EE_COLUMNS if control.ee else ())
         self.values = np.full(len(self.extra_columns), math.nan)
         self._ready = False
-        self._window = -1
-        self._start: tuple = (np.zeros(3), None, None)  # the window's start (p, v, a)
-        self._rot_start = np.eye(3)  # the end effector's rotation at the start (its frame)
-        self._last: tuple | None = None  # the last tick's target (p, v, a)
         self.cog0 = np.zeros(3)
         self.q0_eq = 0.0
-        self.planned = None  # the CoG plan (cog_targets = "plan"), made at reset
-        self._ee_vehicle: np.ndarray | None = None  # the EE target in the vehicle frame [m]
-        self._ee_rate: np.ndarray | None = None  # and its rate there [m/s]
+        #: the end-effector windows' targets and the CoG plan (with windows), made at reset
+        self.reach = Reach(robot, self.ctrl.config.velocity) if control.ee else None
+        self._target = ReachTarget()
         self.follower = None  # the base's waypoint follower (with [commands] waypoints)
         if control.waypoints:
             self.follower = WaypointFollower(control.waypoints, dt, control.waypoint_gains)
 
+    @property
+    def planned(self):
+        """The CoG plan (:class:`~twmm_wbc.reach.PlannedPath`; None unless cog_targets = "plan")."""
+        return None if self.reach is None else self.reach.planned
+
     def _reset(self, state: SpatialState) -> None:
-        r = self.robot
+        r, k = self.robot, self.control
         self.ctrl.reset(state)
         self.cog0 = r.arm_cog(state.chart(), state.rates()).pos.copy()
         self.q0_eq = r.static_equilibrium_pitch(state.q)
-        self.planned = None
         if self.follower is not None:
             self.follower.reset(state.v, state.dpsi)
-        if self.control.settings.get("cog_targets") == "plan":
-            from .reach_path import PlannedCoG
-
-            cfg = self.ctrl.config
-            self.planned = PlannedCoG(self.control, r, state, cfg.velocity)
-            rows = self.ctrl._task.rows
-            self._planned_rows = tuple((int(i), "xyz"[i]) for i in rows)
+        if self.reach is not None:
+            plan = k.settings.get("cog_targets") == "plan"
+            self.reach.plan(k.ee, state, v=k.v, w=k.w, cog=plan)
         self._ready = True
 
     def _command(self, t: float) -> SpatialCommand:
@@ -92,12 +88,8 @@ class ControlPolicy3D:
         else:
             q0, dq0, ddq0 = k.q0(t)
             cmd.q0, cmd.dq0, cmd.ddq0 = self.q0_eq + q0, dq0, ddq0
-        if self.planned is not None:
-            pos, vel, acc = self.planned.targets(t, self._ee_vehicle, self._ee_rate)
-            for i, a in self._planned_rows:
-                setattr(cmd, f"{a}_cog", float(pos[i]))
-                setattr(cmd, f"d{a}_cog", float(vel[i]))
-                setattr(cmd, f"dd{a}_cog", float(acc[i]))
+        self._target.apply(cmd, self.ctrl)
+        if self._target.cog is not None:
             return cmd
         for i, a in enumerate("xyz"):
             sig = k.cog[a]
@@ -108,53 +100,12 @@ class ControlPolicy3D:
                 setattr(cmd, f"dd{a}_cog", acc)
         return cmd
 
-    def _ee_window(self, t: float, state: SpatialState) -> int:
-        """Move the end-effector target to the window t [s] is in; its index (-1: none)."""
-        windows, ee = self.control.ee, self.ctrl.ee_task
-        i = next((j for j, w in enumerate(windows) if w.start <= t < w.stop), -1)
-        self._ee_vehicle = self._ee_rate = None
-        if i < 0:
-            if ee.active:
-                ee.clear_target()
-            self._window = -1
-            return -1
-        win = windows[i]
-        R = self.robot.R
-        pose = (state.x, state.y, state.psi)
-        base_v = (state.v * math.cos(state.psi), state.v * math.sin(state.psi))
-        motion = (
-            lambda p, v, a: to_world_motion(pose, base_v, state.dpsi, R, p, v, a),
-            lambda p, v, a: to_vehicle_motion(pose, base_v, state.dpsi, R, p, v, a),
-        )
-        if i != self._window:  # the window starts: where the end effector is now, moving
-            # on as the previous target did when it ends here (window_start)
-            pose_ee = self.robot.ee(state.chart(), state.rates()).pose
-            p = pose_ee.translation.copy()
-            self._rot_start = (yaw_matrix(state.psi) @ pose_ee.rotation if win.frame == "world"
-                               else pose_ee.rotation.copy())  # fmt: skip
-            prev = self._last if self._window == i - 1 else None
-            start = window_start(windows, i, prev, motion) if i > 0 else None
-            _, v0, a0 = start if start is not None else (None, None, None)
-            self._start = (to_world(pose, R, p) if win.frame == "world" else p, v0, a0)
-            self._window = i
-        pos, vel, acc = self._last = win.target(t, *self._start)
-        if win.orientation is None:
-            ee.set_target(pos, vel, acc, frame=win.frame)
-        else:
-            rot, omega, alpha = win.rotation(t, self._rot_start)
-            ee.set_target(pos, vel, acc, frame=win.frame, orientation=rot,
-                          angular_velocity=omega, angular_acceleration=alpha)  # fmt: skip
-        self._target = pos
-        if win.frame == "world":  # the target and its rate relative to the turning frame
-            self._ee_vehicle, self._ee_rate, _ = motion[1](pos, vel, acc)
-        else:
-            self._ee_vehicle, self._ee_rate = pos, vel
-        return i
-
     def __call__(self, t: float, state: SpatialState) -> tuple[float, float, np.ndarray]:
         if not self._ready:
             self._reset(state)
-        window = self._ee_window(t, state) if self.control.ee else -1
+        if self.reach is not None:
+            self._target = self.reach.command(t, state)
+        window = self._target.window
         cmd = self._command(t)
         if self.follower is not None:
             cmd.v, cmd.w = self.follower.update(state.x, state.y, state.psi)
@@ -173,7 +124,7 @@ class ControlPolicy3D:
                 win = self.control.ee[window]
                 pose = (state.x, state.y, state.psi)
                 actual = to_world(pose, self.robot.R, self.ctrl._terms.ee_pos)
-                ref = self._target
+                ref = self._target.position
                 if win.frame == "vehicle":
                     ref = to_world(pose, self.robot.R, ref)
                 out[12:15], out[15:18] = actual, ref

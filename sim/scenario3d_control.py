@@ -55,7 +55,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from twmm_wbc.rotations import quaternion_matrix, rpy_matrix, slerp
+from twmm_wbc.reach import EEWindow, smoothstep
+from twmm_wbc.rotations import quaternion_matrix, rpy_matrix
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.waypoints import MAX_WAYPOINTS, WaypointGains
 
@@ -87,115 +88,6 @@ _CIRCLE_KEYS = {"center", "radius", "frequency", "plane"}
 #: ``[commands] waypoints``' keys: the required ones, then the optional gains
 _WAYPOINT_KEYS = {"points", "speed", "accel", "decel", "jerk", "max_yaw_rate", "pass_radius",
                   "stop_radius"}  # fmt: skip
-
-
-def smoothstep(t: float, ramp: float) -> tuple[float, float, float]:
-    """The blend 10 s^3 - 15 s^4 + 6 s^5 of s = t / ramp, clipped to [0, 1], and its first and
-    second time derivatives [1/s, 1/s^2]; 1 for ``ramp`` = 0. Its acceleration starts and
-    ends at zero (a cubic's jumps by 6 / ramp^2 at both ends: with a planned CoG that is a
-    jump of the balance's equilibrium pitch)."""
-    if ramp <= 0.0 or t >= ramp:
-        return 1.0, 0.0, 0.0
-    if t <= 0.0:
-        return 0.0, 0.0, 0.0
-    s = t / ramp
-    s2 = s * s
-    return (s * s2 * (10.0 - 15.0 * s + 6.0 * s2), 30.0 * s2 * (1.0 - s) ** 2 / ramp,
-            60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (ramp * ramp))  # fmt: skip
-
-
-@dataclass(frozen=True)
-class EEWindow:
-    """One end-effector target over a time window.
-
-    Attributes:
-        start, stop: the window [s]. frame: "vehicle" or "world". ramp: the blend from the
-            end effector's position at ``start`` [s].
-        point: the fixed point [m] (None: a circle, or ``hold_start``).
-        hold_start: hold the position at the window's start (``point = "start"``).
-        center: the circle's centre [m] (None with a circle: ``"start"``); radius [m],
-            frequency [Hz], axes: the plane's (first, second) axes.
-        orientation: the end effector's rotation matrix in ``frame``, row by row (None: the
-            position alone).
-    """
-
-    start: float
-    stop: float
-    frame: str
-    ramp: float
-    point: tuple[float, float, float] | None = None
-    hold_start: bool = False
-    center: tuple[float, float, float] | None = None
-    radius: float = 0.0
-    frequency: float = 0.0
-    axes: tuple[int, int] = (0, 1)
-    orientation: tuple[float, ...] | None = None
-
-    @property
-    def settled(self) -> float:
-        """When the blend is over and the metrics start [s]."""
-        return self.start + self.ramp
-
-    def path(self, t: float, p_start: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The unblended target at t [s]: position [m], velocity [m/s], acceleration [m/s^2]
-        in the window's frame; ``p_start``: the end effector's position at the start [m]."""
-        zero = np.zeros(3)
-        if self.point is not None:
-            return np.array(self.point), zero, zero.copy()
-        if self.hold_start:
-            return p_start.copy(), zero, zero.copy()
-        a, b = self.axes
-        if self.center is None:
-            c = p_start.copy()
-            c[a] -= self.radius
-        else:
-            c = np.array(self.center)
-        w = 2.0 * math.pi * self.frequency
-        ph = w * (t - self.start)
-        r, co, si = self.radius, math.cos(ph), math.sin(ph)
-        p, v, acc = c, np.zeros(3), np.zeros(3)
-        p[a] += r * co
-        p[b] += r * si
-        v[a], v[b] = -r * w * si, r * w * co
-        acc[a], acc[b] = -r * w * w * co, -r * w * w * si
-        return p, v, acc
-
-    def rotation(self, t: float, r_start: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The orientation target at t [s] (rotation matrix, angular velocity [rad/s] and
-        acceleration [rad/s^2] in the window's frame): slerp from the end effector's rotation
-        ``r_start`` at the start to :attr:`orientation` with the positions' blend (the
-        smoothstep over ``ramp``). Only for a window with an orientation."""
-        k, dk, ddk = smoothstep(t - self.start, self.ramp)
-        return slerp(r_start, np.reshape(self.orientation, (3, 3)), k, dk, ddk)
-
-    def target(
-        self,
-        t: float,
-        p_start: np.ndarray,
-        v_start: np.ndarray | None = None,
-        a_start: np.ndarray | None = None,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The target at t [s] (position [m], velocity [m/s], acceleration [m/s^2]): the path
-        blended in from ``p_start`` over ``ramp``, p_s + k (path - p_s), and when the window
-        follows a moving target, its velocity ``v_start`` [m/s] and acceleration
-        ``a_start`` [m/s^2] at the start (in this window's frame) faded out over the ramp:
-        + (1 - k) (v_s tau + a_s tau^2 / 2), tau = t - start. The target is then as smooth
-        (position, velocity, acceleration) across the windows' seam as within them."""
-        p, v, a = self.path(t, p_start)
-        tau = t - self.start
-        k, dk, ddk = smoothstep(tau, self.ramp)
-        d = p - p_start
-        pos, vel, acc = p_start + k * d, dk * d + k * v, ddk * d + 2.0 * dk * v + k * a
-        if k < 1.0 and v_start is not None:
-            u = 1.0 - k  # v_s h + a_s h2 / 2 with h = tau u and h2 = tau^2 u
-            pos = pos + v_start * (tau * u)
-            vel = vel + v_start * (u - tau * dk)
-            acc = acc + v_start * (-2.0 * dk - tau * ddk)
-            if a_start is not None:
-                pos = pos + a_start * (0.5 * tau * tau * u)
-                vel = vel + a_start * (tau * u - 0.5 * tau * tau * dk)
-                acc = acc + a_start * (u - 2.0 * tau * dk - 0.5 * tau * tau * ddk)
-        return pos, vel, acc
 
 
 @dataclass(frozen=True)

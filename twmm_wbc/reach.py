@@ -1,0 +1,624 @@
+"""Reaching as a library call: the end-effector targets and the planned CoG targets per tick.
+
+A planner builds one :class:`Reach` from the robot and the controller's settings, gives it
+the end effector's targets once (:meth:`Reach.plan`: :class:`EEWindow` time windows holding a
+point, following a circle or a :class:`~twmm_wbc.trajectory.Trajectory`, in the world or the
+vehicle frame) with the base's motion commands (speed and yaw rate, or nothing in pitch
+mode) and the start state, then each tick asks :meth:`Reach.command` for what to put into
+the controller: the end-effector target (for :meth:`~twmm_wbc.ee_task.EETask.set_target`)
+and, with the CoG planned, the CoG targets with their rates (for the
+:class:`~twmm_wbc.spatial_controller.SpatialCommand`); :meth:`ReachTarget.apply` writes both.
+:meth:`Reach.replan` changes the targets from a time on (a target that moved).
+
+Why the CoG is planned: with the arm CoG held the end effector can only go where the arm
+reaches without moving its CoG, a thin set (:mod:`twmm_wbc.reach_plan`). The plan follows
+the end effector's path in the vehicle frame: a world-frame window is seen from the base's
+*nominal* motion (:func:`nominal_base`: the speed command through the velocity loop's rate
+limit, integrated, the lean it takes to accelerate, the heading integrated from the yaw-rate
+command), each window starting from the previous one's target (:func:`window_start`). At run
+time the target is built from the measured base, and its difference from the planned one
+shifts the CoG target by the plan's sensitivity (:meth:`~twmm_wbc.reach_plan.ReachPlan.cog_at`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .errors import TwmmInputError
+from .reach_plan import ReachPlan, plan_reach
+from .rotations import slerp, yaw_matrix
+from .spatial_controller import STATION_KEEPING
+from .spatial_model import SpatialRobot
+from .spatial_state import SpatialState
+from .trajectory import Trajectory
+from .velocity import LEAN, VelocityGains, lean_filter
+
+__all__ = ["EEWindow", "PlannedPath", "Reach", "ReachTarget", "nominal_base", "smoothstep"]
+
+#: the frames a window's target may be given in
+FRAMES = ("vehicle", "world")
+#: the nominal base's sample time [s]
+NOMINAL_DT = 1e-3
+
+
+def smoothstep(t: float, ramp: float) -> tuple[float, float, float]:
+    """The blend 10 s^3 - 15 s^4 + 6 s^5 of s = t / ramp, clipped to [0, 1], and its first and
+    second time derivatives [1/s, 1/s^2]; 1 for ``ramp`` = 0. Its acceleration starts and
+    ends at zero (a cubic's jumps by 6 / ramp^2 at both ends: with a planned CoG that is a
+    jump of the balance's equilibrium pitch)."""
+    if ramp <= 0.0 or t >= ramp:
+        return 1.0, 0.0, 0.0
+    if t <= 0.0:
+        return 0.0, 0.0, 0.0
+    s = t / ramp
+    s2 = s * s
+    return (s * s2 * (10.0 - 15.0 * s + 6.0 * s2), 30.0 * s2 * (1.0 - s) ** 2 / ramp,
+            60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (ramp * ramp))  # fmt: skip
+
+
+@dataclass(frozen=True)
+class EEWindow:
+    """One end-effector target over a time window.
+
+    Attributes:
+        start, stop: the window [s]. frame: "vehicle" or "world". ramp: the blend from the
+            end effector's position at ``start`` [s].
+        point: the fixed point [m] (None: a circle, a trajectory, or ``hold_start``).
+        hold_start: hold the position at the window's start (``point = "start"``).
+        center: the circle's centre [m] (None with a circle: ``"start"``); radius [m],
+            frequency [Hz], axes: the plane's (first, second) axes.
+        orientation: the end effector's rotation matrix in ``frame``, row by row (None: the
+            position alone).
+        trajectory: a 3-vector trajectory of the point [m] over the run's time (None: a
+            point, a circle or ``hold_start``).
+
+    Raises:
+        TwmmInputError: a bad frame, times or ramp, or not exactly one of ``point``,
+            ``hold_start``, a circle (``radius`` > 0) and ``trajectory``.
+    """
+
+    start: float
+    stop: float
+    frame: str
+    ramp: float
+    point: tuple[float, float, float] | None = None
+    hold_start: bool = False
+    center: tuple[float, float, float] | None = None
+    radius: float = 0.0
+    frequency: float = 0.0
+    axes: tuple[int, int] = (0, 1)
+    orientation: tuple[float, ...] | None = None
+    trajectory: Trajectory | None = None
+
+    def __post_init__(self) -> None:
+        if self.frame not in FRAMES:
+            raise TwmmInputError(f"frame: {self.frame!r} is not one of {', '.join(FRAMES)}")
+        if not (math.isfinite(self.start) and math.isfinite(self.stop) and self.stop > self.start):
+            raise TwmmInputError(f"stop: must be > start ({self.start!r} s), got {self.stop!r}")
+        if not (math.isfinite(self.ramp) and self.ramp >= 0.0):
+            raise TwmmInputError(f"ramp: a duration >= 0 [s], got {self.ramp!r}")
+        kinds = (self.point is not None, self.hold_start, self.radius > 0.0,
+                 self.trajectory is not None)  # fmt: skip
+        if sum(kinds) != 1:
+            raise TwmmInputError("point: give exactly one of point, hold_start, a circle "
+                                 "(radius > 0) and trajectory")  # fmt: skip
+        if self.trajectory is not None and np.shape(self.trajectory.values)[1:] != (3,):
+            raise TwmmInputError("trajectory: a Trajectory of 3-vectors (x, y, z) [m]")
+
+    @property
+    def settled(self) -> float:
+        """When the blend is over and the metrics start [s]."""
+        return self.start + self.ramp
+
+    def path(self, t: float, p_start: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The unblended target at t [s]: position [m], velocity [m/s], acceleration [m/s^2]
+        in the window's frame; ``p_start``: the end effector's position at the start [m]."""
+        zero = np.zeros(3)
+        if self.point is not None:
+            return np.array(self.point), zero, zero.copy()
+        if self.hold_start:
+            return p_start.copy(), zero, zero.copy()
+        if self.trajectory is not None:
+            return self.trajectory.at(t)
+        a, b = self.axes
+        if self.center is None:
+            c = p_start.copy()
+            c[a] -= self.radius
+        else:
+            c = np.array(self.center)
+        w = 2.0 * math.pi * self.frequency
+        ph = w * (t - self.start)
+        r, co, si = self.radius, math.cos(ph), math.sin(ph)
+        p, v, acc = c, np.zeros(3), np.zeros(3)
+        p[a] += r * co
+        p[b] += r * si
+        v[a], v[b] = -r * w * si, r * w * co
+        acc[a], acc[b] = -r * w * w * co, -r * w * w * si
+        return p, v, acc
+
+    def rotation(self, t: float, r_start: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The orientation target at t [s] (rotation matrix, angular velocity [rad/s] and
+        acceleration [rad/s^2] in the window's frame): slerp from the end effector's rotation
+        ``r_start`` at the start to :attr:`orientation` with the positions' blend (the
+        smoothstep over ``ramp``). Only for a window with an orientation."""
+        k, dk, ddk = smoothstep(t - self.start, self.ramp)
+        return slerp(r_start, np.reshape(self.orientation, (3, 3)), k, dk, ddk)
+
+    def target(
+        self,
+        t: float,
+        p_start: np.ndarray,
+        v_start: np.ndarray | None = None,
+        a_start: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The target at t [s] (position [m], velocity [m/s], acceleration [m/s^2]): the path
+        blended in from ``p_start`` over ``ramp``, p_s + k (path - p_s), and when the window
+        follows a moving target, its velocity ``v_start`` [m/s] and acceleration
+        ``a_start`` [m/s^2] at the start (in this window's frame) faded out over the ramp:
+        + (1 - k) (v_s tau + a_s tau^2 / 2), tau = t - start. The target is then as smooth
+        (position, velocity, acceleration) across the windows' seam as within them."""
+        p, v, a = self.path(t, p_start)
+        tau = t - self.start
+        k, dk, ddk = smoothstep(tau, self.ramp)
+        d = p - p_start
+        pos, vel, acc = p_start + k * d, dk * d + k * v, ddk * d + 2.0 * dk * v + k * a
+        if k < 1.0 and v_start is not None:
+            u = 1.0 - k  # v_s h + a_s h2 / 2 with h = tau u and h2 = tau^2 u
+            pos = pos + v_start * (tau * u)
+            vel = vel + v_start * (u - tau * dk)
+            acc = acc + v_start * (-2.0 * dk - tau * ddk)
+            if a_start is not None:
+                pos = pos + a_start * (0.5 * tau * tau * u)
+                vel = vel + a_start * (tau * u - 0.5 * tau * tau * dk)
+                acc = acc + a_start * (u - 2.0 * tau * dk - 0.5 * tau * tau * ddk)
+        return pos, vel, acc
+
+
+# ---------------------------------------------------------------- frames of a moving base
+def to_vehicle(pose, R: float, p: np.ndarray) -> np.ndarray:
+    """A world point [m] (z up from the ground) in the vehicle frame of the base ``pose``
+    (x, y, psi) [m, m, rad]; ``R``: the wheel radius [m] (the frame's height)."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    dx, dy = p[0] - pose[0], p[1] - pose[1]
+    return np.array([c * dx + s * dy, -s * dx + c * dy, p[2] - R])
+
+
+def to_world(pose, R: float, p: np.ndarray) -> np.ndarray:
+    """A vehicle-frame point [m] in the world frame of the base ``pose``."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    return np.array([pose[0] + c * p[0] - s * p[1], pose[1] + s * p[0] + c * p[1], R + p[2]])
+
+
+def _cross_w(w: float, p: np.ndarray) -> np.ndarray:
+    """w e_z x p."""
+    return np.array([-w * p[1], w * p[0], 0.0])
+
+
+def to_world_motion(pose, base_v, w: float, R: float, p, v, a):
+    """A vehicle-frame point's position [m], velocity [m/s] and acceleration [m/s^2]
+    (relative to the frame) in the world frame, the base at ``pose`` (x, y, psi) moving at
+    ``base_v`` (vx, vy) [m/s] and turning at ``w`` [rad/s] (its accelerations neglected)."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    vv = v + _cross_w(w, p)
+    av = a + 2.0 * _cross_w(w, v) + _cross_w(w, _cross_w(w, p))
+    vw = rot @ vv
+    vw[:2] += base_v
+    return to_world(pose, R, p), vw, rot @ av
+
+
+def to_vehicle_motion(pose, base_v, w: float, R: float, p, v, a):
+    """The inverse of :func:`to_world_motion`: a world point's motion relative to the
+    vehicle frame."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    rot_t = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    pv = to_vehicle(pose, R, p)
+    dv = np.array([v[0] - base_v[0], v[1] - base_v[1], v[2]])
+    vv = rot_t @ dv - _cross_w(w, pv)
+    av = rot_t @ a - 2.0 * _cross_w(w, vv) - _cross_w(w, _cross_w(w, pv))
+    return pv, vv, av
+
+
+def window_start(windows, i: int, t_prev, motion) -> tuple | None:
+    """The start (position, velocity, acceleration) of window ``i`` in its frame, [m, m/s,
+    m/s^2]: the previous window's target where it ends at this one's start (velocity and
+    acceleration None when there is a gap; None for no previous target: a blend from rest).
+
+    Args:
+        windows: the windows. i: the window's index.
+        t_prev: the previous window's target (position, velocity, acceleration) at the
+            start, in its frame, or None.
+        motion: (to_world, to_vehicle), the frame changes at the start, each (p, v, a) ->
+            (p, v, a).
+
+    Returns:
+        The start (p, v, a) in window ``i``'s frame, or None.
+    """
+    w = windows[i]
+    if t_prev is None:
+        return None
+    p, v, a = t_prev
+    prev = windows[i - 1]
+    if prev.frame != w.frame:
+        p, v, a = motion[0 if w.frame == "world" else 1](p, v, a)
+    if abs(prev.stop - w.start) > 1e-9:
+        return p, None, None
+    return p, v, a
+
+
+# ---------------------------------------------------------------- the base's nominal motion
+Command1D = Callable[[float], float]
+
+
+def _signal(name: str, value) -> Command1D | None:
+    """A command as t [s] -> its value: None, a number, a scalar Trajectory or a callable
+    returning the value or a (value, rate, acceleration) tuple (a scenario signal)."""
+    if value is None:
+        return None
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        if not math.isfinite(value):
+            raise TwmmInputError(f"{name}: a finite number, got {value!r}")
+        const = float(value)
+        return lambda t: const
+    if isinstance(value, Trajectory):
+        if not value.scalar:
+            raise TwmmInputError(f"{name}: a scalar Trajectory, got a vector one")
+        return value.position
+    if callable(value):
+        return lambda t: _first(value(t))
+    raise TwmmInputError(f"{name}: a number, a Trajectory or t -> value, got {type(value)}")
+
+
+def _first(x) -> float:
+    return x[0] if isinstance(x, tuple) else x
+
+
+def nominal_base(state: SpatialState, t_end: float, gains: VelocityGains, gravity: float,
+                 dt: float = NOMINAL_DT, v=None, w=None,
+                 t0: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """The base's nominal path as the velocity loop's reference model makes it.
+
+    The speed command is rate-limited to ``gains.max_accel`` [m/s^2]; the lean is
+    atan(a_ref / g) through the loop's lean filter (``gains.omega_f``); in pitch mode
+    (``v`` None) the base stays and does not lean.
+
+    Args:
+        state: the start state. t_end: the path's length in time [s] from ``t0``.
+        gains: the controller's velocity-loop gains. gravity: [m/s^2]. dt: the sample time [s].
+        v: the speed command [m/s] (a number, a Trajectory or t -> value; None: pitch mode).
+        w: the yaw-rate command [rad/s] (the same forms; None: 0).
+        t0: the commands' time at the start [s].
+
+    Returns:
+        The times from ``t0`` [s], (x, y, psi) per time [m, m, rad] and the lean beyond the
+        equilibrium [rad].
+    """
+    v_of, w_of = _signal("v", v), _signal("w", w)
+    t = dt * np.arange(math.ceil(t_end / dt) + 2)
+    pose = np.empty((len(t), 3))
+    lean = np.zeros(len(t))
+    x, y, psi, speed = state.x, state.y, state.psi, state.v
+    step, wf = gains.max_accel * dt, float(gains.omega_f)
+    filt, out = np.zeros(8), np.zeros(3)  # the loop's lean filter (LEAN, DLEAN of its state)
+    for k, tk in enumerate(t):
+        pose[k] = (x, y, psi)
+        lean[k] = filt[LEAN]
+        a = 0.0
+        if v_of is not None:
+            a = max(-step, min(step, v_of(t0 + tk) - speed)) / dt
+            speed += a * dt
+        lean_filter(wf, dt, filt, math.atan(a / gravity), out)
+        x += speed * math.cos(psi) * dt
+        y += speed * math.sin(psi) * dt
+        psi += (0.0 if w_of is None else w_of(t0 + tk)) * dt
+    return t, pose, lean
+
+
+class PlannedPath:
+    """The end effector's planned path across windows, seen from the nominal base, and the CoG
+    plan along it (module docstring).
+
+    Args:
+        windows: the end-effector windows, in time order.
+        robot: the controller's model. state: the state at ``t0``.
+        gains: the controller's velocity-loop gains.
+        v, w: the speed and yaw-rate commands (:func:`nominal_base`).
+        t0: the time of ``state`` [s]; the plan covers ``t0`` to the last window's stop.
+
+    Raises:
+        TwmmInputError: a target the arm cannot reach while balanced
+            (:func:`~twmm_wbc.reach_plan.plan_reach`).
+    """
+
+    def __init__(self, windows: Sequence[EEWindow], robot: SpatialRobot, state: SpatialState,
+                 gains: VelocityGains, v=None, w=None, t0: float = 0.0):  # fmt: skip
+        self.windows = tuple(windows)
+        self.robot = robot
+        self.t0 = t0
+        t_end = max(w.stop for w in self.windows) - t0
+        self._t, self._pose, self._lean = nominal_base(state, t_end, gains, robot.gravity,
+                                                       v=v, w=w, t0=t0)  # fmt: skip
+        self._p0 = robot.ee(state.chart(), state.rates()).pose.translation.copy()
+        self._starts: dict[int, tuple] = {}
+        #: the plan (:class:`~twmm_wbc.reach_plan.ReachPlan`), its times from ``t0``
+        self.plan: ReachPlan = plan_reach(robot, state.q, lambda u: self.path(t0 + u), t_end,
+                                          lean=lambda u: self.lean(t0 + u))  # fmt: skip
+
+    def _k(self, t: float) -> int:
+        return min(round((t - self.t0) / (self._t[1] - self._t[0])), len(self._t) - 1)
+
+    def base(self, t: float) -> np.ndarray:
+        """The nominal base pose (x, y, psi) at t [s]."""
+        return self._pose[self._k(t)]
+
+    def lean(self, t: float) -> float:
+        """The nominal lean beyond the equilibrium at t [s] [rad]."""
+        return float(self._lean[self._k(t)])
+
+    def _motion(self, t: float):
+        """The frame changes at t along the nominal base."""
+        pose = self.base(t)
+        h = self._t[1] - self._t[0]
+        k = self._k(t)
+        k0, k1 = max(k - 1, 0), min(k + 1, len(self._t) - 1)
+        vel = (self._pose[k1] - self._pose[k0]) / ((k1 - k0) * h)
+        R = self.robot.R
+        return (
+            lambda p, v, a: to_world_motion(pose, vel[:2], vel[2], R, p, v, a),
+            lambda p, v, a: to_vehicle_motion(pose, vel[:2], vel[2], R, p, v, a),
+        )
+
+    def _start(self, i: int) -> tuple:
+        """Window ``i``'s start (p, v, a) in its frame (cached)."""
+        if i not in self._starts:
+            w, windows = self.windows[i], self.windows
+            if i == 0:
+                start = (self._p0, None, None)
+                if w.frame == "world":
+                    start = (to_world(self.base(w.start), self.robot.R, self._p0), None, None)
+            else:
+                prev = windows[i - 1]  # its target where it ends (held over a gap)
+                t_prev = prev.target(prev.stop, *self._start(i - 1))
+                start = window_start(windows, i, t_prev, self._motion(w.start))
+            self._starts[i] = start
+        return self._starts[i]
+
+    def path(self, t: float) -> np.ndarray:
+        """The end effector's planned target at t [s] in the vehicle frame [m]: each
+        window's target from the previous one's at its start; between and after the
+        windows the last one's end is held (before the first: the start position)."""
+        windows = self.windows
+        i = next((j for j, w in enumerate(windows) if w.start <= t < w.stop), -1)
+        if i < 0:
+            done = [j for j, w in enumerate(windows) if w.stop <= t]
+            if not done:
+                return self._p0.copy()
+            i = done[-1]
+            t = windows[i].stop
+        w = windows[i]
+        p, _, _ = w.target(t, *self._start(i))
+        if w.frame == "world":
+            p = to_vehicle(self.base(t), self.robot.R, p)
+        return p
+
+    def targets(self, t: float, ee_target: np.ndarray | None, ee_rate: np.ndarray | None):
+        """The CoG targets at t [s]: position [m], rate [m/s], acceleration [m/s^2] in the
+        vehicle frame; ``ee_target``, ``ee_rate``: the end effector's target at t in the
+        vehicle frame as the run has it and its rate (None outside the windows)."""
+        return self.plan.cog_at(t - self.t0, ee_target, ee_rate)
+
+
+# ---------------------------------------------------------------- the planner's object
+@dataclass
+class ReachTarget:
+    """What :meth:`Reach.command` gives for one tick.
+
+    Attributes:
+        window: the index of the window t is in (-1: none; the end effector is then free).
+        frame: the window's frame ("world" or "vehicle"; None outside a window).
+        position, velocity, acceleration: the end-effector target in ``frame`` [m, m/s,
+            m/s^2] (None outside a window).
+        orientation, angular_velocity, angular_acceleration: its rotation (3 x 3) and rates
+            [rad/s, rad/s^2] in ``frame`` (None without an orientation).
+        vehicle, vehicle_rate: the target and its rate relative to the vehicle frame [m, m/s].
+        cog, dcog, ddcog: the planned arm CoG target in the vehicle frame [m, m/s, m/s^2]
+            (None without a CoG plan).
+    """
+
+    window: int = -1
+    frame: str | None = None
+    position: np.ndarray | None = None
+    velocity: np.ndarray | None = None
+    acceleration: np.ndarray | None = None
+    orientation: np.ndarray | None = None
+    angular_velocity: np.ndarray | None = None
+    angular_acceleration: np.ndarray | None = None
+    vehicle: np.ndarray | None = None
+    vehicle_rate: np.ndarray | None = None
+    cog: np.ndarray | None = None
+    dcog: np.ndarray | None = None
+    ddcog: np.ndarray | None = None
+
+    def apply(self, cmd, ctrl) -> None:
+        """Write the targets into the controller: the end-effector target into
+        ``ctrl.ee_task`` (cleared outside a window) and the CoG targets of the rows the
+        controller's CoG task reads (``ctrl.command_fields``) into ``cmd``.
+
+        Args:
+            cmd: the tick's :class:`~twmm_wbc.spatial_controller.SpatialCommand`.
+            ctrl: the :class:`~twmm_wbc.spatial_controller.SpatialWholeBodyController`.
+        """
+        ee = ctrl.ee_task
+        if ee is not None:
+            if self.window < 0:
+                if ee.active:
+                    ee.clear_target()
+            elif self.orientation is None:
+                ee.set_target(self.position, self.velocity, self.acceleration, frame=self.frame)
+            else:
+                ee.set_target(self.position, self.velocity, self.acceleration, frame=self.frame,
+                              orientation=self.orientation,
+                              angular_velocity=self.angular_velocity,
+                              angular_acceleration=self.angular_acceleration)  # fmt: skip
+        if self.cog is not None:
+            fields = ctrl.command_fields
+            for i, a in enumerate("xyz"):
+                if f"{a}_cog" in fields:
+                    setattr(cmd, f"{a}_cog", float(self.cog[i]))
+                    setattr(cmd, f"d{a}_cog", float(self.dcog[i]))
+                    setattr(cmd, f"dd{a}_cog", float(self.ddcog[i]))
+
+
+_KEEP = object()
+
+
+class Reach:
+    """Reaching for a planner: plan once, query the targets each tick, replan when the target
+    moves (module docstring).
+
+    Args:
+        robot: the controller's model (with an end-effector frame).
+        velocity: the controller's velocity-loop gains (its ``config.velocity``; the nominal
+            base's speed profile and lean).
+
+    Raises:
+        TwmmInputError: a robot without an end-effector frame.
+    """
+
+    def __init__(self, robot: SpatialRobot, velocity: VelocityGains = STATION_KEEPING):
+        if robot.ee_frame is None:
+            raise TwmmInputError(f"robot: {robot.name} has no end-effector frame to reach with")
+        self.robot = robot
+        self.gains = velocity
+        self.windows: tuple[EEWindow, ...] = ()
+        #: the CoG plan (:class:`PlannedPath`; None: the CoG is not planned)
+        self.planned: PlannedPath | None = None
+        self._v = self._w = None
+        self._window = -1
+        self._start: tuple = (np.zeros(3), None, None)  # the window's start (p, v, a)
+        self._rot_start = np.eye(3)  # the end effector's rotation at the start (its frame)
+        self._last: tuple | None = None  # the last tick's target (p, v, a)
+
+    @staticmethod
+    def _windows(windows, t0: float) -> tuple[EEWindow, ...]:
+        ws = (windows,) if isinstance(windows, EEWindow) else tuple(windows)
+        if not ws or not all(isinstance(w, EEWindow) for w in ws):
+            raise TwmmInputError("windows: one EEWindow or a sequence of them, at least one")
+        if ws[0].start < t0 - 1e-9:
+            raise TwmmInputError(f"windows[0].start: at or after {t0:g} s, got {ws[0].start:g}")
+        for i in range(1, len(ws)):
+            if ws[i].start < ws[i - 1].stop:
+                raise TwmmInputError(f"windows[{i}].start: in time order and not overlapping: "
+                                     f"{ws[i].start:g} s is before the previous window's stop "
+                                     f"({ws[i - 1].stop:g} s)")  # fmt: skip
+        return ws
+
+    def plan(self, windows: EEWindow | Sequence[EEWindow], state: SpatialState, v=None, w=None,
+             cog: bool = True, t: float = 0.0) -> ReachPlan | None:  # fmt: skip
+        """Set the end effector's targets and plan the CoG along them.
+
+        Args:
+            windows: the targets, one :class:`EEWindow` or several in time order.
+            state: the state at ``t`` (the measured one).
+            v: the base's speed command [m/s]: a number, a scalar Trajectory or t -> value
+                (None: pitch mode, the base stays).
+            w: the yaw-rate command [rad/s], the same forms (None: 0).
+            cog: plan the CoG targets (False: the end-effector targets only, the CoG held
+                by the caller's command).
+            t: the time of ``state`` [s].
+
+        Returns:
+            The CoG plan (None with ``cog`` False).
+
+        Raises:
+            TwmmInputError: bad windows or commands (named), or a target the arm cannot
+                reach while balanced.
+        """
+        self.windows = self._windows(windows, t)
+        self._v, self._w = v, w
+        self._window, self._last = -1, None
+        return self._plan_cog(self.windows, state, cog, t)
+
+    def _plan_cog(self, windows, state: SpatialState, cog: bool, t: float) -> ReachPlan | None:
+        self.planned = None
+        if cog:
+            self.planned = PlannedPath(windows, self.robot, state, self.gains, self._v,
+                                       self._w, t)  # fmt: skip
+        return None if self.planned is None else self.planned.plan
+
+    def replan(self, t: float, state: SpatialState, windows: EEWindow | Sequence[EEWindow],
+               v=_KEEP, w=_KEEP) -> ReachPlan | None:  # fmt: skip
+        """Replace the targets from ``t`` on (a target that moved): the window ``t`` is in
+        ends at ``t``, the new ones follow (one starting at ``t`` blends on from the current
+        target, moving as it did), and the CoG is planned again from ``state``.
+
+        Args:
+            t: now [s]. state: the measured state at ``t``.
+            windows: the new targets (starting at or after ``t``).
+            v, w: new base commands (as in :meth:`plan`; left out: the same).
+
+        Returns:
+            The new CoG plan (None if the CoG is not planned).
+        """
+        new = self._windows(windows, t)
+        kept = []
+        for win in self.windows:
+            if win.stop <= t:
+                kept.append(win)
+            elif win.start < t:
+                kept.append(replace(win, stop=t))
+        if v is not _KEEP:
+            self._v = v
+        if w is not _KEEP:
+            self._w = w
+        self.windows = (*kept, *new)
+        return self._plan_cog(new, state, self.planned is not None, t)
+
+    def command(self, t: float, state: SpatialState) -> ReachTarget:
+        """The targets at t [s] from the measured ``state`` (:class:`ReachTarget`; write them
+        with :meth:`ReachTarget.apply`). A window starts from where the end effector is, and
+        moving on as the previous window's target did when it ends at this one's start."""
+        windows = self.windows
+        i = next((j for j, w in enumerate(windows) if w.start <= t < w.stop), -1)
+        out = ReachTarget()
+        if i < 0:
+            self._window = -1
+        else:
+            self._window_target(t, state, i, out)
+        if self.planned is not None:
+            out.cog, out.dcog, out.ddcog = self.planned.targets(t, out.vehicle, out.vehicle_rate)
+        return out
+
+    def _window_target(self, t: float, state: SpatialState, i: int, out: ReachTarget) -> None:
+        windows, win, R = self.windows, self.windows[i], self.robot.R
+        pose = (state.x, state.y, state.psi)
+        base_v = (state.v * math.cos(state.psi), state.v * math.sin(state.psi))
+        motion = (
+            lambda p, v, a: to_world_motion(pose, base_v, state.dpsi, R, p, v, a),
+            lambda p, v, a: to_vehicle_motion(pose, base_v, state.dpsi, R, p, v, a),
+        )
+        if i != self._window:  # the window starts: where the end effector is now, moving
+            # on as the previous target did when it ends here (window_start)
+            pose_ee = self.robot.ee(state.chart(), state.rates()).pose
+            p = pose_ee.translation.copy()
+            self._rot_start = (yaw_matrix(state.psi) @ pose_ee.rotation if win.frame == "world"
+                               else pose_ee.rotation.copy())  # fmt: skip
+            prev = self._last if self._window == i - 1 else None
+            start = window_start(windows, i, prev, motion) if i > 0 else None
+            _, v0, a0 = start if start is not None else (None, None, None)
+            self._start = (to_world(pose, R, p) if win.frame == "world" else p, v0, a0)
+            self._window = i
+        pos, vel, acc = self._last = win.target(t, *self._start)
+        out.window, out.frame = i, win.frame
+        out.position, out.velocity, out.acceleration = pos, vel, acc
+        if win.orientation is not None:
+            rot = win.rotation(t, self._rot_start)
+            out.orientation, out.angular_velocity, out.angular_acceleration = rot
+        if win.frame == "world":  # the target and its rate relative to the turning frame
+            out.vehicle, out.vehicle_rate, _ = motion[1](pos, vel, acc)
+        else:
+            out.vehicle, out.vehicle_rate = pos, vel
