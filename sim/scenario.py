@@ -148,14 +148,16 @@ _CHOICES = {"arm_torque": ARM_TORQUES}
 _QP_KEYS = ("qp_backend", "qp_fast")
 
 
-def check_controller_choices(controller: dict, given: dict[str, str], commands: dict) -> None:
+def check_controller_choices(controller: dict, given: dict[str, str], commands: dict,
+                             initial: dict | None = None) -> None:  # fmt: skip
     """Refuse combinations that would silently not do what they say: QP options without the
-    QP arm task, CoG commands to an arm task that reads none.
+    QP arm task, CoG commands to an arm task that reads none, a CoG task started at a
+    posture where it is singular.
 
     Args:
         controller: the merged [controller] table; given: the keys set explicitly, each with
             the name to report it by (a key path or a command-line flag); commands: the
-            scenario's parsed commands.
+            scenario's parsed commands; initial: its parsed [initial] (None: not checked).
     """
     task = controller["arm_task"]
     if task != "cog-qp":
@@ -172,6 +174,14 @@ def check_controller_choices(controller: dict, given: dict[str, str], commands: 
                 f"scenario.commands.{key}: the arm task {task!r} does not read CoG commands "
                 f"(CoG tasks: {', '.join(_cog_tasks())})"
             )
+    if initial is not None and "x_cog" in reads:
+        from twmm_wbc.model import load_robot
+        from twmm_wbc.posture import check_posture
+
+        try:
+            check_posture(load_robot(), initial["q"], key="scenario.initial.q_deg")
+        except TwmmInputError as exc:
+            raise ScenarioError(f"{exc} (arm_task {task!r})") from None
 
 
 def _cog_tasks() -> list[str]:
@@ -442,7 +452,7 @@ def parse_scenario(
     initial = _parse_initial(p, data.get("initial", {}), lim)
     commands = _parse_commands(p, data.get("commands", {}), lim)
     given = {k: f"{p}.controller.{k}" for k in data.get("controller", {})}
-    check_controller_choices(controller, given, commands)
+    check_controller_choices(controller, given, commands, initial)
     model_errors = _parse_model_errors(p, data.get("model_errors", {}), lim)
     sensors = _parse_sensors(p, data.get("sensors", {}))
     seed = sensor_seed(p, data.get("sensors", {}))

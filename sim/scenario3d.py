@@ -16,6 +16,8 @@ Schema (README.md, "3D scenarios")::
     duration = 3.0            # [s]; dt [s] as the planar scenarios
     [initial]                 # q0_deg (or "equilibrium"), dq0_deg, x, y, psi_deg, v,
     q_deg = [0, 30, -30, 0, 0, 0]    # dpsi_deg; the arm posture, one angle per joint
+                              # (default: the preset's ready posture, else 0 clipped to
+                              # the limits; a CoG task's singular posture is refused)
     [commands]
     tau_r = { kind = "step", time = 1.0, before = 0.0, after = 2.0 }   # [N m]
     tau_l = 0.0
@@ -37,13 +39,12 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.posture import check_posture
 from twmm_wbc.spatial_model import SpatialRobot
 
 from .robots3d import check_robot_name, load_robot3d
-from .scenario3d_control import CONTROLLER_KEYS, Control3D, parse_control
+from .scenario3d_control import CONTROLLER_KEYS, Control3D, cog_rows, parse_control
 from .scenario_ranges import (
     RANGES,
     Limits,
@@ -151,7 +152,12 @@ def _parse_initial(p: str, init, lim: Limits, robot: SpatialRobot) -> dict:
         return RANGES[f"initial.{key}"].check(f"{p}.initial.{key}", init.get(key, 0.0), lim)
 
     path = f"{p}.initial.q_deg"
-    default = [float(v) for v in np.degrees(np.clip(0.0, robot.lower, robot.upper))]
+    if robot.ready is not None:  # the preset's ready posture
+        default = [round(math.degrees(v), 6) for v in robot.ready]
+    else:  # 0 clipped to the limits as the range check has them
+        default = [
+            min(max(0.0, lo), hi) for lo, hi in zip(lim.lower_deg, lim.upper_deg, strict=True)
+        ]
     q = init.get("q_deg", default)
     if not isinstance(q, list) or len(q) != lim.n_arm:
         raise ScenarioError(
@@ -247,6 +253,7 @@ def parse_scenario3d(data: dict, name: str = "scenario", base: Path | None = Non
     control = None
     if controlled:
         control = parse_control(p, cmds, ctrl, lim, robot, duration, robot_name)
+        _check_start_posture(p, robot, initial["q"], control)
         commands: dict = {}
     else:
         commands = _parse_commands(p, cmds, lim)
@@ -256,6 +263,19 @@ def parse_scenario3d(data: dict, name: str = "scenario", base: Path | None = Non
     sname = check_name(p, data, name)
     return Scenario3D(sname, robot_name, duration, dt, initial, commands,
                       math.radians(fall_deg), plant, data, control)  # fmt: skip
+
+
+def _check_start_posture(p: str, robot: SpatialRobot, q: list, control: Control3D) -> None:
+    """Refuse a start posture at which the controller's CoG task is singular (naming
+    ``initial.q_deg``)."""
+    task = control.settings["arm_task"]
+    if task not in ("cog", "cog-qp"):
+        return
+    rows = cog_rows(robot, control.settings["cog_rows"])
+    try:
+        check_posture(robot, q, key=f"{p}.initial.q_deg", rows=rows)
+    except TwmmInputError as exc:
+        raise ScenarioError(f"{exc} (arm_task {task!r})") from None
 
 
 def _controlled(p: str, cmds: dict, ctrl: dict) -> bool:

@@ -4,6 +4,7 @@ an error naming the joint or link."""
 from __future__ import annotations
 
 import math
+import re
 
 import example_robot_data
 import numpy as np
@@ -190,3 +191,47 @@ def test_a_bad_preset_file_is_refused_naming_the_file_and_key(tmp_path, replace,
 def test_a_missing_preset_file_is_refused(tmp_path):
     with pytest.raises(TwmmInputError, match="cannot read"):
         load_preset(str(tmp_path / "nope.toml"))
+
+
+#: the bounds the ready postures meet: the smallest singular value of the CoG task's Jacobian
+#: (its rows on that arm) and of the end effector's position Jacobian over the arm's joints
+#: [m/rad] (measured: CoG 0.077 (UR5) .. 0.137 (Z1), end effector 0.23 (Z1) .. 0.30 (UR5)),
+#: and the static-equilibrium pitch there [deg] (measured -6.5 (Z1) .. -0.1 (Kinova))
+READY_COG, READY_EE, READY_PITCH_DEG = 0.05, 0.15, 10.0
+
+
+@pytest.mark.parametrize("name", list(ARMS))
+def test_each_preset_ships_a_ready_posture_both_tasks_can_start_from(name):
+    from twmm_wbc import SpatialWholeBodyController
+    from twmm_wbc.posture import task_singular_values
+
+    r = spatial_robot(name)
+    q = r.ready
+    assert q is not None and q.shape == (r.n_arm,)
+    np.testing.assert_allclose(q, load_preset(name).ready_posture, atol=0.0)
+    assert np.all(r.lower <= q) and np.all(q <= r.upper)
+    fields = SpatialWholeBodyController(r).command_fields  # the CoG task's rows on this arm
+    rows = [i for i, a in enumerate("xyz") if f"{a}_cog" in fields]
+    s_cog, s_ee = task_singular_values(r, q, rows)
+    assert s_cog > READY_COG and s_ee > READY_EE, (s_cog, s_ee)
+    assert abs(math.degrees(r.static_equilibrium_pitch(q))) < READY_PITCH_DEG
+
+
+@pytest.mark.parametrize(
+    ("line", "needle"),
+    [
+        ("ready_deg = [0.0, 85.0]", "arm.ready_deg: 6 angles, one per joint of the arm"),
+        ("ready_deg = [0.0, 85.0, 10.0, 0.0, 0.0, 0.0]",
+         "arm.ready_deg[2]: must be in [-165, 0] deg (the joint limits), got 10"),
+        ('ready_deg = "up"', "arm.ready_deg"),
+    ],
+)  # fmt: skip
+def test_a_bad_ready_posture_is_refused_naming_the_key(tmp_path, line, needle):
+    path = _preset_file(tmp_path, **{"ready_deg = [0.0, 85.0, -82.5, 0.0, 0.0, 0.0]": line})
+    with pytest.raises(TwmmInputError, match=re.escape(needle)):
+        mount_arm(path)
+
+
+def test_a_preset_without_a_ready_posture_has_none(tmp_path):
+    path = _preset_file(tmp_path, **{"ready_deg = [0.0, 85.0, -82.5, 0.0, 0.0, 0.0]": ""})
+    assert load_preset(path).ready_posture is None and mount_arm(path).ready is None

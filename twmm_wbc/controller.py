@@ -23,6 +23,7 @@ from .interfaces import ArmTask, Balancer, Estimator, EstimatorInput, PitchModel
 from .measurement_guard import MeasurementGuard
 from .model import Robot
 from .observers import JointDOB, WheelDOB, wheel_nominal_inertia
+from .posture import check_posture
 from .registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from .state import PhysicalState
 from .validation import as_scalar, positive_vector, replace_fields
@@ -126,6 +127,8 @@ class WholeBodyController:
         the arm task holds, the nominal inertias of the DOBs at this posture."""
         r = self.robot
         qr, vr = r.reduced(meas)
+        if "x_cog" in getattr(self.arm_task, "command_fields", ()):  # a singular start: refused
+            check_posture(r, qr[2:], key="measurement.q", limits=False)
         if self.estimator is not None:  # from the prior: the model without a payload
             self.estimator.reset(None, meas)
             self._terms.cog.mass = r.arm_mass

@@ -30,6 +30,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import RobotDescriptionError, TwmmInputError
+from .posture import check_posture
 from .spatial_assembly import PITCH_JOINT, assemble_spatial, check_arm_joint
 from .spatial_model import SpatialRobot
 from .tomlcompat import tomllib
@@ -103,6 +104,8 @@ class Preset:
         continuous_as_revolute: turn continuous joints into revolute ones (:func:`mount_arm`).
         base: the base. mount: the arm base's placement in the body frame.
         path: the file it was read from.
+        ready_deg: the arm's ready posture (``arm.ready_deg``) [deg], one angle per joint of
+            the chain (None: none).
     """
 
     name: str
@@ -113,6 +116,12 @@ class Preset:
     base: BaseParams = field(default_factory=BaseParams)
     mount: pin.SE3 = field(default_factory=pin.SE3.Identity)
     path: Path | None = None
+    ready_deg: tuple[float, ...] | None = None
+
+    @property
+    def ready_posture(self) -> np.ndarray | None:
+        """The ready posture [rad] (None: none)."""
+        return None if self.ready_deg is None else np.radians(self.ready_deg)
 
 
 def _presets_dir() -> Path:
@@ -133,7 +142,7 @@ def preset_names() -> list[str]:
 
 #: The keys of a preset file, by table (``[base]`` takes the fields of :class:`BaseParams`).
 PRESET_KEYS = {
-    "arm": ("source", "tip", "lock", "continuous_as_revolute"),
+    "arm": ("source", "tip", "lock", "continuous_as_revolute", "ready_deg"),
     "mount": ("xyz", "rpy"),
     "base": tuple(f.name for f in fields(BaseParams)),
 }
@@ -147,8 +156,8 @@ def is_preset_file(arm) -> bool:
 
 def load_preset(name: str | Path) -> Preset:
     """The shipped preset ``name`` (:func:`preset_names`), or the preset file at that path (a
-    ``.toml`` of the shipped presets' form: ``[arm]`` source and tip, optional lock and
-    continuous_as_revolute; optional ``[mount]`` xyz [m] and rpy [rad]; optional ``[base]``
+    ``.toml`` of the shipped presets' form: ``[arm]`` source and tip, optional lock,
+    continuous_as_revolute and ready_deg (the ready posture [deg]); optional ``[mount]`` xyz [m] and rpy [rad]; optional ``[base]``
     with the fields of :class:`BaseParams`).
 
     Raises:
@@ -187,7 +196,11 @@ def load_preset(name: str | Path) -> Preset:
     as_revolute = arm.get("continuous_as_revolute", False)
     if not isinstance(as_revolute, bool):
         raise TwmmInputError(f"preset {where}: arm.continuous_as_revolute must be true or false")
+    ready = None
+    if "ready_deg" in arm:
+        ready = tuple(float(v) for v in as_vector(f"{where}: arm.ready_deg", arm["ready_deg"]))
     xyz = as_vector(f"{where}: mount.xyz", mount.get("xyz", [0.0, 0.0, 0.0]), 3)
+
     rpy = as_vector(f"{where}: mount.rpy", mount.get("rpy", [0.0, 0.0, 0.0]), 3)
     try:
         base = BaseParams(
@@ -204,6 +217,7 @@ def load_preset(name: str | Path) -> Preset:
         base=base,
         mount=pin.SE3(pin.rpy.rpyToMatrix(rpy), xyz),
         path=path,
+        ready_deg=ready,
     )
 
 
@@ -421,8 +435,29 @@ def mount_arm(
     spatial, joints = assemble_spatial(body, base.wheel_radius, (RIGHT_WHEEL, LEFT_WHEEL))
     name = preset.name if preset is not None else source
     arm_source = preset.source if preset is not None else (arm if isinstance(arm, str) else None)
-    return SpatialRobot(spatial, joints, base.wheel_radius, base.tread, name=name,
-                        arm_source=arm_source)  # fmt: skip
+    robot = SpatialRobot(spatial, joints, base.wheel_radius, base.tread, name=name,
+                         arm_source=arm_source)  # fmt: skip
+    if preset is not None and preset.ready_deg is not None:
+        robot.ready = _ready(preset, robot)
+    return robot
+
+
+def _ready(preset: Preset, robot: SpatialRobot) -> np.ndarray:
+    """The preset's ready posture [rad], checked: one angle per arm joint, within the limits.
+
+    Raises:
+        RobotDescriptionError: naming the preset and ``arm.ready_deg``.
+    """
+    where = f"preset {preset.name}: arm.ready_deg"
+    if len(preset.ready_deg) != robot.n_arm:
+        raise RobotDescriptionError(f"{where}: {robot.n_arm} angles, one per joint of the arm "
+                                    f"({', '.join(robot.arm_joint_names)}), got "
+                                    f"{len(preset.ready_deg)}")  # fmt: skip
+    try:
+        check_posture(robot, preset.ready_posture, key=where, cog_task=False)
+    except TwmmInputError as exc:
+        raise RobotDescriptionError(str(exc)) from None
+    return preset.ready_posture
 
 
 def lean_recovery_torque(robot: SpatialRobot, lean_deg: float = 30.0) -> float:

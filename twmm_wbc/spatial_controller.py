@@ -56,6 +56,7 @@ from .observers import (
     wheel_torques,
 )
 from .pitch_model import ExactPitchModel, VDIPPitchModel
+from .posture import check_posture
 from .spatial_model import SpatialRobot
 from .spatial_state import SpatialState
 from .spatial_terms import SpatialTerms, pin_inputs, vehicle_terms
@@ -672,6 +673,8 @@ class SpatialWholeBodyController:
         the arm holds, the DOBs' nominal inertias at this posture."""
         r = self.robot
         c, nu = self._load(meas)
+        if self._task is not None:  # a singular start posture is refused, not a LinAlgError
+            check_posture(r, c[6:], key="measurement.q", rows=self._task.rows, limits=False)
         M, h = r.dynamics(c, nu)
         Ms, hs = self._sag.M, self._sag.h
         sagittal_dynamics(M, h, r.R, Ms, hs)

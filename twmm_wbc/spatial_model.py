@@ -86,6 +86,8 @@ class SpatialRobot:
         name: what to call it. ee_frame: the end-effector frame's name (None: none).
         arm_source: where the arm came from, for :func:`~twmm_wbc.mount.mount_arm`'s robots
             (an example-robot-data name or a URDF path; None: not mounted).
+        ready: a preset's ready posture of the arm [rad], well conditioned for the CoG and
+            end-effector tasks (None: none; a 3D scenario without ``q_deg`` starts there).
 
     Attributes:
         model, data: the Pinocchio model (planar root) and its data.
@@ -102,9 +104,11 @@ class SpatialRobot:
 
     def __init__(self, model: pin.Model, joints: SpatialJoints, R: float, W: float,
                  name: str = "robot", ee_frame: str | None = EE_FRAME,
-                 arm_source: str | None = None):  # fmt: skip
+                 arm_source: str | None = None, ready=None):  # fmt: skip
         self.name = name
         self.arm_source = arm_source
+        #: the arm's ready posture [rad] (None: none)
+        self.ready = None if ready is None else np.array(ready, dtype=float)
         self.model = model
         self.data = model.createData()
         self.joints = joints

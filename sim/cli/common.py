@@ -132,7 +132,7 @@ def controller_overrides(sc: Scenario, given: dict) -> dict:
     if "arm_task" in out:
         named = {k: v for k, v in named.items() if k not in ("qp_backend", "qp_fast")}
     named.update({k: flag(k) for k in out})
-    check_controller_choices(merged, named, sc.commands)
+    check_controller_choices(merged, named, sc.commands, sc.initial)
     if out.get("estimator") == ESTIMATOR_OFF:
         out["estimator"] = None
     return out
