@@ -31,6 +31,18 @@ CASES = {
     "qp backend without the qp task": (b"duration = 1.0\n", ["--qp-backend", "osqp"],
                                        "--qp-backend: only the arm task 'cog-qp'"),
     "unknown balancer": (b"duration = 1.0\n", ["--balancer", "mpc"], "--balancer: 'mpc'"),
+    # issue 21 item 6: a start posture the CoG task cannot start from, or out of the limits
+    "singular planar posture": (
+        b'[initial]\nq_deg = [0.0, 0.0, 0.0]\n[controller]\narm_task = "cog"\n', [],
+        "scenario.initial.q_deg: the CoG task is singular at [0, 0, 0] deg"),
+    "singular posture by the flag": (
+        b'[initial]\nq_deg = [0.0, 0.0, 0.0]\n[controller]\narm_task = "hold"\n',
+        ["--arm-task", "cog"], "scenario.initial.q_deg: the CoG task is singular"),
+    "paper in 3D without q_deg": (b'robot = "paper"\nduration = 1.0\n[commands]\nv = 0.0\n', [],
+                                  "scenario.initial.q_deg: the CoG task is singular"),
+    "3D posture out of the limits": (
+        b'robot = "z1"\n[initial]\nq_deg = [0.0, 85.0, 10.0, 0.0, 0.0, 0.0]\n'
+        b"[commands]\nv = 0.0\n", [], "scenario.initial.q_deg[2]: must be in [-165, 0] deg"),
 }  # fmt: skip
 
 

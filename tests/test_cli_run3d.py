@@ -166,3 +166,13 @@ def test_a_kept_live_view_shows_the_arm_in_a_real_browser(tmp_path):
         out, err = interrupt(proc)
     assert proc.returncode == 0, err
     assert out.startswith("sc: ")
+
+
+def test_a_kinova_file_without_q_deg_runs_from_its_ready_posture(tmp_path, capsys):
+    """Issue 21 item 6: the loader's own default posture used to be refused."""
+    (tmp_path / "k.toml").write_text('robot = "kinova"\nduration = 0.2\n[commands]\nv = 0.0\n')
+    out = tmp_path / "out"
+    assert main(["run", str(tmp_path / "k.toml"), "--out", str(out), "--no-plot"]) == 0
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "ok" and info["robot"] == "kinova"
+    assert info["metrics"]["control"]["pitch_err_max_deg"] < 0.5  # it balances from there

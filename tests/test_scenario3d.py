@@ -112,3 +112,33 @@ def test_a_scenario_names_a_preset_file_from_its_own_folder(tmp_path, monkeypatc
     (tmp_path / "bad.toml").write_text('robot = "robots/bad.toml"\nduration = 0.05\n')
     with pytest.raises(ScenarioError, match=r"scenario\.robot: preset .*unknown key arm\.tipp"):
         load_scenario(tmp_path / "bad.toml")
+
+
+@pytest.mark.parametrize("name", ["kinova", "panda", "ur5", "z1"])
+def test_a_preset_without_q_deg_starts_at_its_ready_posture(name):
+    """The default start posture is the preset's ready one (the Kinova's clipped zero posture
+    used to be refused by its own range check, 46.99999999998 < 47 deg)."""
+    from twmm_wbc.sim.robots3d import load_robot3d
+
+    sc = parse_scenario({"robot": name, "commands": {"v": 0.0}})
+    expected = load_robot3d(name).ready
+    assert sc.initial["q"] == pytest.approx(list(expected), abs=1e-9)
+
+
+def test_a_singular_start_posture_is_refused_naming_q_deg():
+    with pytest.raises(ScenarioError, match=r"scenario\.initial\.q_deg: the CoG task is singular"):
+        parse_scenario({"robot": "paper", "commands": {"v": 0.0}})
+    held = {"robot": "paper", "commands": {"v": 0.0}, "controller": {"arm_task": "hold"}}
+    assert parse_scenario(held).initial["q"] == [0.0, 0.0, 0.0]  # no CoG task: allowed
+    with pytest.raises(ScenarioError, match=r"scenario\.initial\.q_deg: the CoG task is singular"):
+        parse_scenario({"initial": {"q_deg": [0.0, 0.0, 0.0]}, "controller": {"arm_task": "cog"}})
+
+
+def test_a_preset_file_without_a_ready_posture_starts_at_zero_clipped_to_its_limits(tmp_path):
+    from twmm_wbc.mount import _presets_dir
+
+    text = (_presets_dir() / "kinova.toml").read_text()
+    lines = [ln for ln in text.splitlines() if not ln.startswith("ready_deg")]
+    (tmp_path / "my_kinova.toml").write_text("\n".join(lines))
+    sc = parse_scenario({"robot": str(tmp_path / "my_kinova.toml")})  # the limits' own values
+    assert sc.initial["q"][1] == pytest.approx(math.radians(47.0), abs=1e-12)
