@@ -109,7 +109,11 @@ def test_the_readme_has_its_python_examples():
     assert any("register_balancer" in b for b in README_BLOCKS)
 
 
-@pytest.mark.parametrize("index", range(len(README_BLOCKS)))
+#: the planner example of "Calling it from a planner": its printed figures are checked below
+PLANNER_BLOCK = next(i for i, b in enumerate(README_BLOCKS) if "reach.command(" in b)
+
+
+@pytest.mark.parametrize("index", [i for i in range(len(README_BLOCKS)) if i != PLANNER_BLOCK])
 def test_every_readme_python_block_runs_as_written(index, capsys):
     """Each ```python block of the README, exactly as printed, runs in a namespace of its own
     (nothing defined by an earlier block): a snippet that uses a name it does not define
@@ -133,3 +137,30 @@ def test_every_readme_python_block_runs_as_written(index, capsys):
             for name in set(reg.names()) - names:
                 reg.unregister(name)
     capsys.readouterr()  # what the examples print is for the reader
+
+
+def _run_readme_block(index: int) -> dict:
+    import sys
+    import types
+
+    module = types.ModuleType(f"readme_block_{index}")
+    sys.modules[module.__name__] = module
+    try:
+        exec(compile(README_BLOCKS[index], f"README.md, python block {index}", "exec"),
+             module.__dict__)  # fmt: skip
+    finally:
+        sys.modules.pop(module.__name__, None)
+    return module.__dict__
+
+
+def test_the_planner_example_prints_what_the_readme_says(capsys):
+    """ "Calling it from a planner" as written: the waypoints are driven (the last within the
+    follower's stop radius), the end effector is on its target and the CoG on its planned
+    target, and the line it prints is the one the README quotes."""
+    ns = _run_readme_block(PLANNER_BLOCK)
+    printed = capsys.readouterr().out.strip()
+    assert ns["follow"].done and ns["follow"].distance < 0.01
+    assert ns["ee"] < 5e-3 and ns["cog"] < 1e-3
+    readme = (ROOT / "README.md").read_text()
+    quoted = readme.split(README_BLOCKS[PLANNER_BLOCK], 1)[1].split("It prints `", 1)[1]
+    assert printed == quoted.split("`", 1)[0]
