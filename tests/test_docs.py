@@ -109,6 +109,21 @@ def test_the_readme_has_its_python_examples():
     assert any("register_balancer" in b for b in README_BLOCKS)
 
 
+def _run_readme_block(index: int) -> dict:
+    """Run the README's python block ``index`` in a module of its own; its namespace."""
+    import sys
+    import types
+
+    module = types.ModuleType(f"readme_block_{index}")  # dataclasses look their module up
+    sys.modules[module.__name__] = module
+    try:
+        exec(compile(README_BLOCKS[index], f"README.md, python block {index}", "exec"),
+             module.__dict__)  # fmt: skip
+    finally:
+        sys.modules.pop(module.__name__, None)
+    return module.__dict__
+
+
 #: the planner example of "Calling it from a planner": its printed figures are checked below
 PLANNER_BLOCK = next(i for i, b in enumerate(README_BLOCKS) if "reach.command(" in b)
 
@@ -118,39 +133,18 @@ def test_every_readme_python_block_runs_as_written(index, capsys):
     """Each ```python block of the README, exactly as printed, runs in a namespace of its own
     (nothing defined by an earlier block): a snippet that uses a name it does not define
     fails here. The parts a block registers are unregistered after it."""
-    import sys
-    import types
-
     from twmm_wbc import registry
 
     registries = [getattr(registry, n) for n in ("ARM_TASKS", "BALANCERS", "ESTIMATORS",
                                                  "PITCH_MODELS")]  # fmt: skip
     before = [set(r.names()) for r in registries]
-    module = types.ModuleType(f"readme_block_{index}")  # dataclasses look their module up
-    sys.modules[module.__name__] = module
     try:
-        exec(compile(README_BLOCKS[index], f"README.md, python block {index}", "exec"),
-             module.__dict__)  # fmt: skip
+        _run_readme_block(index)
     finally:
-        sys.modules.pop(module.__name__, None)
         for reg, names in zip(registries, before, strict=True):
             for name in set(reg.names()) - names:
                 reg.unregister(name)
     capsys.readouterr()  # what the examples print is for the reader
-
-
-def _run_readme_block(index: int) -> dict:
-    import sys
-    import types
-
-    module = types.ModuleType(f"readme_block_{index}")
-    sys.modules[module.__name__] = module
-    try:
-        exec(compile(README_BLOCKS[index], f"README.md, python block {index}", "exec"),
-             module.__dict__)  # fmt: skip
-    finally:
-        sys.modules.pop(module.__name__, None)
-    return module.__dict__
 
 
 def test_the_planner_example_prints_what_the_readme_says(capsys):
