@@ -16,7 +16,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from twmm_wbc.reach import Reach, ReachTarget, to_world
+from twmm_wbc.ee_windows import to_world
+from twmm_wbc.reach import Reach, ReachTarget
 from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.spatial_state import SpatialState

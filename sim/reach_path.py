@@ -1,20 +1,14 @@
 """The scenario glue of ``[controller] cog_targets = "plan"``: a controlled 3D scenario's
 end-effector windows and base commands handed to the library's reach planning
-(:mod:`twmm_wbc.reach`, where the path, the base's nominal motion and the frame changes
-live)."""
+(:mod:`twmm_wbc.reach`, where the path and the base's nominal motion live; the frame changes
+are :mod:`twmm_wbc.ee_windows`')."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from twmm_wbc.reach import (
-    NOMINAL_DT,
-    PlannedPath,
-    to_vehicle,
-    to_vehicle_motion,
-    to_world,
-    to_world_motion,
-)
+from twmm_wbc.ee_windows import to_vehicle, to_vehicle_motion, to_world, to_world_motion
+from twmm_wbc.reach import NOMINAL_DT, PlannedPath
 from twmm_wbc.reach import nominal_base as _nominal_base
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.spatial_state import SpatialState

@@ -55,7 +55,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from twmm_wbc.reach import EEWindow, smoothstep
+from twmm_wbc.ee_windows import EEWindow, smoothstep
 from twmm_wbc.rotations import quaternion_matrix, rpy_matrix
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.waypoints import MAX_WAYPOINTS, WaypointGains

@@ -157,8 +157,8 @@ def is_preset_file(arm) -> bool:
 def load_preset(name: str | Path) -> Preset:
     """The shipped preset ``name`` (:func:`preset_names`), or the preset file at that path (a
     ``.toml`` of the shipped presets' form: ``[arm]`` source and tip, optional lock,
-    continuous_as_revolute and ready_deg (the ready posture [deg]); optional ``[mount]`` xyz [m] and rpy [rad]; optional ``[base]``
-    with the fields of :class:`BaseParams`).
+    continuous_as_revolute and ready_deg (the ready posture [deg]); optional ``[mount]`` xyz
+    [m] and rpy [rad]; optional ``[base]`` with the fields of :class:`BaseParams`).
 
     Raises:
         TwmmInputError: no such preset (the message lists them), a file that cannot be read or
