@@ -23,6 +23,7 @@ from twmm_wbc.waypoints import WaypointFollower, closest_approach
 
 from .reach_path import to_vehicle_motion, to_world, to_world_motion, window_start
 from .scenario3d_control import Control3D
+from .scenario_signals import ABOUT_EQUILIBRIUM, ABOUT_START
 
 __all__ = ["CONTROL_COLUMNS", "EE_COLUMNS", "ControlMetrics3D", "ControlPolicy3D"]
 
@@ -60,6 +61,8 @@ class ControlPolicy3D:
         self._last: tuple | None = None  # the last tick's target (p, v, a)
         self.cog0 = np.zeros(3)
         self.q0_eq = 0.0
+        self._q0_offset = 0.0  # the pitch target's reference [rad], set at reset
+        self._cog_offset = [0.0, 0.0, 0.0]  # the CoG targets' references [m]
         self.planned = None  # the CoG plan (cog_targets = "plan"), made at reset
         self._ee_vehicle: np.ndarray | None = None  # the EE target in the vehicle frame [m]
         self._ee_rate: np.ndarray | None = None  # and its rate there [m/s]
@@ -72,6 +75,11 @@ class ControlPolicy3D:
         self.ctrl.reset(state)
         self.cog0 = r.arm_cog(state.chart(), state.rates()).pos.copy()
         self.q0_eq = r.static_equilibrium_pitch(state.q)
+        k = self.control  # what each relative target (``about``) is measured from
+        self._q0_offset = 0.0 if k.q0 is None else k.q0.offset(
+            {ABOUT_START: state.q0, ABOUT_EQUILIBRIUM: self.q0_eq})
+        self._cog_offset = [0.0 if k.cog[a] is None else k.cog[a].offset(
+            {ABOUT_START: float(self.cog0[i])}) for i, a in enumerate("xyz")]  # fmt: skip
         self.planned = None
         if self.follower is not None:
             self.follower.reset(state.v, state.dpsi)
@@ -91,7 +99,7 @@ class ControlPolicy3D:
             cmd.v = k.v(t)[0]
         else:
             q0, dq0, ddq0 = k.q0(t)
-            cmd.q0, cmd.dq0, cmd.ddq0 = self.q0_eq + q0, dq0, ddq0
+            cmd.q0, cmd.dq0, cmd.ddq0 = q0 + self._q0_offset, dq0, ddq0
         if self.planned is not None:
             pos, vel, acc = self.planned.targets(t, self._ee_vehicle, self._ee_rate)
             for i, a in self._planned_rows:
@@ -103,7 +111,7 @@ class ControlPolicy3D:
             sig = k.cog[a]
             if sig is not None:
                 val, rate, acc = sig(t)
-                setattr(cmd, f"{a}_cog", float(self.cog0[i] + val))
+                setattr(cmd, f"{a}_cog", float(val + self._cog_offset[i]))
                 setattr(cmd, f"d{a}_cog", rate)
                 setattr(cmd, f"dd{a}_cog", acc)
         return cmd

@@ -25,6 +25,7 @@ from .payloads import PayloadEvent
 from .plant import ExternalForce, Plant
 from .runner import KEEP_ROWS, RunLog, estimator_columns, log_columns, run_closed_loop
 from .scenario import MODEL_ERROR_KEYS, Scenario, ScenarioError, load_scenario
+from .scenario_signals import ABOUT_EQUILIBRIUM, ABOUT_START
 from .sensors import PitchSensor, SignalSpec
 
 TABLE4_POSTURE = np.radians(TABLE4_POSTURE_DEG)
@@ -56,25 +57,54 @@ def controller_options(sc: Scenario) -> dict:
     return options
 
 
-def scenario_command(sc: Scenario):
-    """The per-tick command function of a scenario."""
+def command_references(robot: Robot, init: PhysicalState) -> dict[str, dict[str, float]]:
+    """What a relative target (``about``) of a planar scenario is measured from, per command:
+    ``q0``: the initial pitch (``"start"``) and the static-equilibrium pitch of the initial arm
+    posture (``"equilibrium"``) [rad]; ``x_cog``, ``z_cog``: the arm CoG at t = 0 in the
+    vehicle frame [m] (``"start"``), by ``robot``'s model (the controller's).
+
+    Args:
+        robot: the model the targets are meant in; init: the run's initial state.
+    """
+    cog = robot.arm_cog(*init.reduced(robot.R)).pos
+    return {"q0": {ABOUT_START: init.q0,
+                   ABOUT_EQUILIBRIUM: robot.static_equilibrium_pitch(init.q)},
+            "x_cog": {ABOUT_START: float(cog[0])}, "z_cog": {ABOUT_START: float(cog[1])}}  # fmt: skip
+
+
+def scenario_command(sc: Scenario, references: dict[str, dict[str, float]] | None = None):
+    """The per-tick command function of a scenario.
+
+    Args:
+        sc: the scenario; references: :func:`command_references` of the run (needed when a
+            target has ``about``; None: every target absolute).
+
+    Raises:
+        ScenarioError: a relative target without ``references``.
+    """
     cmds = sc.commands
+    refs = references or {}
     q0 = cmds.get("q0")
     v = cmds.get("v")
     xs, zs = cmds.get("x_cog"), cmds.get("z_cog")
     x_sig = None if xs is None or xs.kind == "hold" else xs
     z_sig = None if zs is None or zs.kind == "hold" else zs
+    q_off, x_off, z_off = (0.0 if s is None else s.offset(refs.get(k, {}))
+                           for k, s in (("q0", q0), ("x_cog", x_sig), ("z_cog", z_sig)))  # fmt: skip
 
     def command(t: float) -> Command:
         cmd = Command()
         if q0 is not None:
-            cmd.q0, cmd.dq0, cmd.ddq0 = q0(t)
+            q, dq, ddq = q0(t)
+            cmd.q0, cmd.dq0, cmd.ddq0 = q + q_off, dq, ddq
         if v is not None:
             cmd.v = v(t)[0]
         if x_sig is not None:
-            cmd.x_cog, cmd.dx_cog, cmd.ddx_cog = x_sig(t)
+            x, dx, ddx = x_sig(t)
+            cmd.x_cog, cmd.dx_cog, cmd.ddx_cog = x + x_off, dx, ddx
         if z_sig is not None:
-            cmd.z_cog, cmd.dz_cog, cmd.ddz_cog = z_sig(t)
+            z, dz, ddz = z_sig(t)
+            cmd.z_cog, cmd.dz_cog, cmd.ddz_cog = z + z_off, dz, ddz
         return cmd
 
     return command
@@ -167,7 +197,7 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
         sinks = [metrics]
         if trajectory is not None:
             sinks.append(stack.enter_context(TrajectoryWriter(trajectory, names)).write)
-        log = run_closed_loop(plant, ctrl, init, sc.duration, scenario_command(sc),
+        log = run_closed_loop(plant, ctrl, init, sc.duration, scenario_command(sc, command_references(ctrl_robot, init)),
                               sensor=sensor, progress=progress, on_tick=on_tick, sinks=sinks,
                               keep_rows=keep_rows, hold_cog=hold)  # fmt: skip
     return ExperimentResult(log, metrics.result(), ctrl, plant_robot)

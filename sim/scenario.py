@@ -41,7 +41,7 @@ from .scenario_ranges import (
     show,
     with_fall_limit,
 )
-from .scenario_signals import SIGNAL_KINDS, Signal, parse_signal
+from .scenario_signals import SIGNAL_KINDS, TARGET_REFERENCES, Signal, parse_signal
 
 if TYPE_CHECKING:
     from .scenario3d import Scenario3D
@@ -269,6 +269,7 @@ def _parse_commands(p: str, cmds, lim: Limits) -> dict:
             commands[key] = parse_signal(
                 f"{p}.commands.{key}", cmds[key], angle=key == "q0",
                 allow_hold=key in ("x_cog", "z_cog"), level=RANGES[f"commands.{key}"], limits=lim,
+                about=TARGET_REFERENCES.get(key, ()),
             )  # fmt: skip
     return commands
 

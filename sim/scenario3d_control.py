@@ -17,9 +17,9 @@ A 3D scenario (``robot = NAME``) is controlled when its ``[commands]`` has any o
     fall_limit_deg = 30.0
     [commands]
     v = 0.5                   # [m/s] signal: velocity mode (the default, v = 0: keep station)
-    q0 = { kind = "sine", amplitude = 6.0, frequency = 0.1, unit = "deg" }
-                              # or pitch mode: the pitch about the static equilibrium of the
-                              # initial posture (never with v)
+    q0 = { kind = "sine", amplitude = 6.0, frequency = 0.1, unit = "deg", about = "equilibrium" }
+                              # or pitch mode: the pitch (never with v), about the static
+                              # equilibrium of the initial posture; "equilibrium": that pitch
     w = 0.0                   # [rad/s] signal: the yaw rate (> 0 turns left; 0 holds heading)
     waypoints = { points = [[1.0, 0.0], [1.6, 0.6]], speed = 0.3 }
                               # or a path for the base instead of v and w: world frame [m],
@@ -27,9 +27,11 @@ A 3D scenario (``robot = NAME``) is controlled when its ``[commands]`` has any o
                               # (accel / 2) [m/s^2], jerk (0.2) [m/s^3], max_yaw_rate
                               # (0.8) [rad/s], pass_radius (0.05), stop_radius (0.01) [m]
                               # (twmm_wbc.waypoints.WaypointFollower turns it into v, w)
-    x_cog = "hold"            # [m] signals: the arm CoG's offset from where it is at t = 0 in
-    y_cog = "hold"            # the vehicle frame; "hold" (the default): the controller's own
-    z_cog = "hold"            # (the CoG at t = 0; for y the lateral-margin lean into a turn)
+    x_cog = "hold"            # [m] signals: the arm CoG in the vehicle frame, about = "start"
+    y_cog = "hold"            # (from where it is at t = 0) or "origin" (absolute; about is
+    z_cog = "hold"            # required in 3D files this release); "hold" (the default): the
+                              # controller's own (the CoG at t = 0; for y the lateral-margin
+                              # lean into a turn)
     [[commands.ee]]           # end-effector windows, in time order, not overlapping
     start = 0.0               # [s]
     stop = 6.0                # [s] (default: the run's end)
@@ -60,9 +62,17 @@ from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.waypoints import MAX_WAYPOINTS, WaypointGains
 
 from .scenario_ranges import RANGES, Limits, ScenarioError, check_keys, show
-from .scenario_signals import Signal, parse_signal
+from .scenario_signals import (
+    ABOUT_EQUILIBRIUM,
+    ABOUT_ORIGIN,
+    ABOUT_START,
+    TARGET_REFERENCES,
+    Signal,
+    parse_signal,
+)
 
-__all__ = ["CONTROLLER_KEYS", "Control3D", "EEWindow", "cog_rows", "parse_control", "smoothstep"]
+__all__ = ["CONTROLLER_KEYS", "Control3D", "EEWindow", "cog_rows", "parse_control",
+           "refuse_old_form", "smoothstep"]
 
 #: the ``[controller]`` keys of a controlled 3D scenario, beside ``fall_limit_deg``
 CONTROLLER_KEYS = {"arm_task", "coupling", "arm_torque", "cog_rows", "cog_targets",
@@ -204,9 +214,10 @@ class Control3D:
 
     Attributes:
         settings: the ``[controller]`` choices (arm_task, coupling, arm_torque, cog_rows).
-        v: the speed command (velocity mode) or None (pitch mode). q0: the pitch about the
-            static equilibrium of the initial posture (pitch mode) or None. w: the yaw rate.
-        cog: ``x``, ``y``, ``z`` -> the CoG's offset from t = 0 [m], or None (held).
+        v: the speed command (velocity mode) or None (pitch mode). q0: the pitch (pitch
+            mode; its ``about`` says from what) or None. w: the yaw rate.
+        cog: ``x``, ``y``, ``z`` -> the CoG target [m] (its ``about`` says from what), or
+            None (held).
         ee: the end-effector windows, in time order.
         waypoints: the base's path [[x, y], ...] in the world frame [m] (empty: none; then
             v and w come from :class:`~twmm_wbc.waypoints.WaypointFollower`).
@@ -359,14 +370,48 @@ def _parse_waypoints(path: str, spec) -> tuple[tuple[tuple[float, float], ...], 
     return tuple(points), g  # type: ignore[return-value]
 
 
-def _cog_signal(path: str, spec) -> Signal | None:
+def _cog_signal(path: str, spec, axis: str) -> Signal | None:
     if spec == HOLD or (isinstance(spec, dict) and spec.get("kind") == HOLD):
         if isinstance(spec, dict):
             check_keys(path, spec, {"kind"})
         return None
     if isinstance(spec, str):
         raise ScenarioError(f"{path}: expected a signal [m] or {HOLD!r}, got {show(spec)}")
-    return parse_signal(path, spec, level=RANGES["commands.x_cog/y_cog/z_cog"])
+    absolute = isinstance(spec, dict) and spec.get("about") == ABOUT_ORIGIN
+    key = "commands.x_cog/y_cog/z_cog" + (" (origin)" if absolute else "")
+    return parse_signal(path, spec, level=RANGES[key], about=TARGET_REFERENCES[f"{axis}_cog"])
+
+
+#: what a target without ``about`` meant in a 3D file before 0.3 (:func:`refuse_old_form`)
+_OLD_MEANING = {"q0": ("the pitch about the static equilibrium of the initial arm posture",
+                       ABOUT_EQUILIBRIUM, '{ kind = "constant", value = 2.0, unit = "deg", '
+                       'about = "equilibrium" }'),
+                "cog": ("an offset from where the arm CoG is at t = 0 (vehicle frame)",
+                        ABOUT_START, '{ kind = "constant", value = 0.01, about = "start" }')}  # fmt: skip
+
+
+def refuse_old_form(path: str, key: str, sig: Signal | None) -> None:
+    """Refuse a 3D target that does not say ``about``: before 0.3 such a value was an offset
+    in a 3D file and absolute in a planar one; a value is now absolute everywhere, and for
+    this release a 3D file writes ``about`` on every such target so that an old file is
+    not silently read with the new meaning.
+
+    Args:
+        path: the key path; key: ``"q0"`` or ``"x_cog"`` / ``"y_cog"`` / ``"z_cog"``;
+            sig: the parsed target (None: held, nothing to check).
+
+    Raises:
+        ScenarioError: ``sig`` has no ``about``; the message says how to write the old
+            meaning and the absolute one.
+    """
+    if sig is None or sig.about is not None:
+        return
+    meaning, ref, example = _OLD_MEANING["q0" if key == "q0" else "cog"]
+    raise ScenarioError(
+        f"{path}: in a 3D scenario this used to be {meaning}; a target is now absolute unless "
+        f"it says what it is measured from: write about = {ref!r} in its table for that "
+        f'meaning (e.g. {key} = {example}), or about = "origin" for an absolute target'
+    )
 
 
 def parse_control(p: str, cmds: dict, ctrl: dict, lim: Limits, robot: SpatialRobot,
@@ -409,14 +454,15 @@ def parse_control(p: str, cmds: dict, ctrl: dict, lim: Limits, robot: SpatialRob
     q0 = None
     if "q0" in cmds:
         spec = cmds["q0"]
-        if spec == "equilibrium":
-            spec = {"kind": "constant", "value": 0.0, "unit": "rad"}
-        q0 = parse_signal(f"{c}.q0", spec, angle=True, level=RANGES["commands.q0"], limits=lim)
+        if spec == ABOUT_EQUILIBRIUM:  # the static-equilibrium pitch itself
+            spec = {"kind": "constant", "value": 0.0, "unit": "rad", "about": ABOUT_EQUILIBRIUM}
+        q0 = parse_signal(f"{c}.q0", spec, angle=True, level=RANGES["commands.q0"], limits=lim,
+                          about=TARGET_REFERENCES["q0"])  # fmt: skip
     v = None
     if q0 is None:
         v = parse_signal(f"{c}.v", cmds.get("v", 0.0), level=RANGES["commands.v"])
     w = parse_signal(f"{c}.w", cmds.get("w", 0.0), level=RANGES["commands.w"])
-    cog: dict = {a: _cog_signal(f"{c}.{a}_cog", cmds.get(f"{a}_cog", HOLD)) for a in "xyz"}
+    cog: dict = {a: _cog_signal(f"{c}.{a}_cog", cmds.get(f"{a}_cog", HOLD), a) for a in "xyz"}
     given = [a for a in "xyz" if cog[a] is not None]
     if given and settings["arm_task"] not in _COG:
         raise ScenarioError(
@@ -458,4 +504,7 @@ def parse_control(p: str, cmds: dict, ctrl: dict, lim: Limits, robot: SpatialRob
                 f"{windows[i].start:g} s is before the previous window's stop "
                 f"({windows[i - 1].stop:g} s)"
             )
+    refuse_old_form(f"{c}.q0", "q0", q0)
+    for a in "xyz":
+        refuse_old_form(f"{c}.{a}_cog", f"{a}_cog", cog[a])
     return Control3D(settings, v, q0, w, cog, windows, waypoints, wp_gains)

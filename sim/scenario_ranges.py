@@ -268,9 +268,12 @@ RANGES: dict[str, Range] = {
     # the controlled form of the 3D scenarios (sim/scenario3d_control.py)
     "commands.w": Range(-2.0 * math.pi, 2.0 * math.pi, "rad/s", "3D: the yaw rate, a turn a "
                         "second either way; the lateral margin limits it further at speed"),
-    "commands.x_cog/y_cog/z_cog": Range(-0.5, 0.5, "m", "3D: the arm CoG's offset from where it "
-                                        "is at t = 0, vehicle frame; the arms' CoG lies within "
-                                        "0.5 m of their mount"),
+    "commands.x_cog/y_cog/z_cog": Range(-0.5, 0.5, "m", "3D, about = \"start\": the arm CoG's "
+                                        "offset from where it is at t = 0, vehicle frame; the "
+                                        "arms' CoG lies within 0.5 m of their mount"),
+    "commands.x_cog/y_cog/z_cog (origin)": Range(-2.0, 2.0, "m", "3D, about = \"origin\": the "
+                                                 "arm CoG in the vehicle frame, from the axle; "
+                                                 "as the end-effector points"),
     "commands.ee[i].ramp": Range(0.0, 60.0, "s", "3D: the blend into an end-effector target; "
                                  "a minute is slower than any reach"),
     "commands.ee[i].radius": Range(0.0, 0.5, "m", "3D: an end-effector circle within the arm's "

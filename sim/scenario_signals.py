@@ -3,6 +3,7 @@ the key path of every error and the range of their values (:mod:`.scenario_range
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -11,6 +12,15 @@ from twmm_wbc.trajectory import INTERPOLATIONS, MAX_SAMPLES, Trajectory
 from .scenario_ranges import RANGES, Limits, Range, ScenarioError, check_keys, number, show
 
 SIGNAL_KINDS = ("constant", "step", "ramp", "sine", "table", "hold")
+#: ``about``: what a target's value is measured from. ``"origin"``: the frame's zero (an
+#: absolute target, what a signal without ``about`` is); ``"start"``: the quantity at t = 0
+#: (the arm CoG where it starts, the initial pitch); ``"equilibrium"``: the static-equilibrium
+#: pitch of the initial arm posture (``q0`` only)
+ABOUT_ORIGIN, ABOUT_START, ABOUT_EQUILIBRIUM = "origin", "start", "equilibrium"
+ABOUT = (ABOUT_ORIGIN, ABOUT_START, ABOUT_EQUILIBRIUM)
+#: the targets that may be relative, and to what (``about``), for every robot
+TARGET_REFERENCES = {"q0": (ABOUT_START, ABOUT_EQUILIBRIUM), "x_cog": (ABOUT_START,),
+                     "y_cog": (ABOUT_START,), "z_cog": (ABOUT_START,)}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -24,13 +34,37 @@ class Signal:
     :class:`~twmm_wbc.trajectory.Trajectory` through the samples, the end values held outside
     them; "cubic" is the clamped cubic spline, zero rate at both ends), ``hold`` (keep the
     value at t = 0; only for the CoG commands). Angles carry ``unit``
-    ("deg" or "rad"); values are converted to SI on load.
+    ("deg" or "rad"); values are converted to SI on load. A target may say what its value is
+    measured from (``about``, one of :data:`ABOUT`); ``__call__`` gives the value as written,
+    the command adds the reference (:meth:`offset`).
     """
 
     kind: str
     params: dict = field(default_factory=dict)
     #: the kind ``table``'s interpolant (None for the other kinds)
     trajectory: Trajectory | None = field(default=None, compare=False, repr=False)
+    #: the ``about`` given (None: not given, an absolute target, as ``"origin"``)
+    about: str | None = None
+
+    @property
+    def reference(self) -> str:
+        """What the value is measured from: :data:`ABOUT_ORIGIN` unless ``about`` says."""
+        return self.about or ABOUT_ORIGIN
+
+    def offset(self, references: dict[str, float]) -> float:
+        """The reference's value to add to this signal's ([rad] or [m]).
+
+        Args:
+            references: the value of ``"start"`` and / or ``"equilibrium"`` for this command.
+
+        Raises:
+            ScenarioError: the reference is not among ``references``.
+        """
+        if self.reference == ABOUT_ORIGIN:
+            return 0.0
+        if self.reference not in references:
+            raise ScenarioError(f"signal: about = {self.reference!r} has no value here")
+        return references[self.reference]
 
     def __call__(self, t: float) -> tuple[float, float, float]:
         p = self.params
@@ -75,7 +109,8 @@ _ANGLE_KEYS = {*_LEVEL_KEYS, "amplitude"}
 
 
 def parse_signal(path: str, spec, angle: bool = False, allow_hold: bool = False,
-                 level: Range | None = None, limits: Limits | None = None) -> Signal:  # fmt: skip
+                 level: Range | None = None, limits: Limits | None = None,
+                 about: tuple[str, ...] = ()) -> Signal:  # fmt: skip
     """Validate one command table (or a bare number = constant).
 
     Args:
@@ -83,8 +118,14 @@ def parse_signal(path: str, spec, angle: bool = False, allow_hold: bool = False,
         angle: the values carry ``unit`` ("deg" or "rad"); they are returned in rad.
         allow_hold: the kind ``hold`` is allowed (the CoG commands).
         level: the range of the command's values (for an angle: in deg), checked for every
-            level parameter and for offset +- amplitude of a sine; None: finite only.
+            level parameter and for offset +- amplitude of a sine; None: finite only (for a
+            relative target, ``about``, the range of the offset).
         limits: what ``level``'s relative bounds depend on.
+        about: the references the target may be measured from (``about`` key; empty: no
+            ``about`` key, the value is absolute); :data:`ABOUT_ORIGIN` is always allowed.
+
+    Raises:
+        ScenarioError: the first problem, naming its key path and what is allowed.
     """
     if not isinstance(spec, dict):
         value = number(path, spec)
@@ -97,16 +138,15 @@ def parse_signal(path: str, spec, angle: bool = False, allow_hold: bool = False,
         raise ScenarioError(f"{path}.kind: {show(kind)} is not one of {', '.join(kinds)}")
     defaults = _SIGNAL_KEYS[kind]
     allowed = {"kind", *defaults} | ({"unit"} if angle else set())
+    if about and kind != "hold":
+        allowed.add("about")
     check_keys(path, spec, allowed)
-    scale, unit, to_level = 1.0, "", 1.0
-    if angle:
-        unit = spec.get("unit")
-        if unit not in ("deg", "rad"):
-            raise ScenarioError(f"{path}.unit: angles need unit = 'deg' or 'rad', got {show(unit)}")
-        scale = math.pi / 180.0 if unit == "deg" else 1.0
-        to_level = 1.0 if unit == "deg" else 180.0 / math.pi  # the level range is in deg
+    ref = _about(path, spec.get("about"), about) if "about" in spec else None
     if kind == "table":
-        return _parse_table(path, spec, scale, to_level, unit, level, limits)
+        return dataclasses.replace(
+            _parse_table(path, spec, *_units(path, spec, angle), level, limits), about=ref
+        )
+    scale, to_level, unit = _units(path, spec, angle)
     given: dict[str, float] = {}
     for key, default in defaults.items():
         if key not in spec:
@@ -137,7 +177,26 @@ def parse_signal(path: str, spec, angle: bool = False, allow_hold: bool = False,
     if kind == "ramp" and given["stop"] <= given["start"]:
         raise ScenarioError(f"{path}.stop: must be > start, got {given['stop']:g}")
     params = {k: v * scale if k in _ANGLE_KEYS else v for k, v in given.items()}
-    return Signal(kind, params)
+    return Signal(kind, params, about=ref)
+
+
+def _about(path: str, value, allowed: tuple[str, ...]) -> str:
+    """A signal's ``about``: one of ``"origin"`` and ``allowed``."""
+    names = (ABOUT_ORIGIN, *(a for a in allowed if a != ABOUT_ORIGIN))
+    if not isinstance(value, str) or value not in names:
+        raise ScenarioError(f"{path}.about: {show(value)} is not one of {', '.join(names)}")
+    return value
+
+
+def _units(path: str, spec: dict, angle: bool) -> tuple[float, float, str]:
+    """(the values' factor to SI, their factor to the level range's unit, the unit given):
+    an angle's ``unit`` ("deg" or "rad"; the level range is in deg), else (1, 1, "")."""
+    if not angle:
+        return 1.0, 1.0, ""
+    unit = spec.get("unit")
+    if unit not in ("deg", "rad"):
+        raise ScenarioError(f"{path}.unit: angles need unit = 'deg' or 'rad', got {show(unit)}")
+    return (math.pi / 180.0 if unit == "deg" else 1.0), (1.0 if unit == "deg" else 180.0 / math.pi), unit
 
 
 def _number_list(path: str, value, what: str) -> list[float]:

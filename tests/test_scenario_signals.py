@@ -88,13 +88,14 @@ def test_every_planar_command_takes_a_table(data, key, at_1s):
 
 
 def test_every_3d_command_takes_a_table():
+    cog = {**TABLE, "value": [0.0, 0.01, 0.0, 0.0], "about": "start"}
     ctrl = parse_scenario({"robot": "z1", "controller": {"arm_task": "cog"}, "commands": {
-        "v": TABLE, "w": TABLE, "x_cog": {**TABLE, "value": [0.0, 0.01, 0.0, 0.0]},
-        "y_cog": {**TABLE, "value": [0.0, 0.01, 0.0, 0.0]},
-        "z_cog": {**TABLE, "value": [0.0, 0.01, 0.0, 0.0]}}}).control  # fmt: skip
+        "v": TABLE, "w": TABLE, "x_cog": cog, "y_cog": cog, "z_cog": cog}}).control  # fmt: skip
     assert ctrl.v(1.0)[0] == ctrl.w(1.0)[0] == pytest.approx(0.3)
     assert all(ctrl.cog[a](1.0)[0] == pytest.approx(0.01) for a in "xyz")
-    pitch = parse_scenario({"robot": "z1", "commands": {"q0": {**TABLE, "unit": "deg"}}})
+    assert all(ctrl.cog[a].about == "start" for a in "xyz")
+    pitch = parse_scenario({"robot": "z1", "commands": {
+        "q0": {**TABLE, "unit": "deg", "about": "equilibrium"}}})  # fmt: skip
     assert pitch.control.q0(1.0)[0] == pytest.approx(math.radians(0.3))
     torques = parse_scenario({"robot": "z1", "commands": {
         "tau_r": TABLE, "tau_l": TABLE, "arm": [TABLE] * 6}})  # fmt: skip
