@@ -76,8 +76,11 @@ class ControlPolicy3D:
         self.cog0 = r.arm_cog(state.chart(), state.rates()).pos.copy()
         self.q0_eq = r.static_equilibrium_pitch(state.q)
         k = self.control  # what each relative target (``about``) is measured from
-        self._q0_offset = 0.0 if k.q0 is None else k.q0.offset(
-            {ABOUT_START: state.q0, ABOUT_EQUILIBRIUM: self.q0_eq})
+        self._q0_offset = (
+            0.0
+            if k.q0 is None
+            else k.q0.offset({ABOUT_START: state.q0, ABOUT_EQUILIBRIUM: self.q0_eq})
+        )
         self._cog_offset = [0.0 if k.cog[a] is None else k.cog[a].offset(
             {ABOUT_START: float(self.cog0[i])}) for i, a in enumerate("xyz")]  # fmt: skip
         self.planned = None

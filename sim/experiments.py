@@ -67,9 +67,9 @@ def command_references(robot: Robot, init: PhysicalState) -> dict[str, dict[str,
         robot: the model the targets are meant in; init: the run's initial state.
     """
     cog = robot.arm_cog(*init.reduced(robot.R)).pos
-    return {"q0": {ABOUT_START: init.q0,
-                   ABOUT_EQUILIBRIUM: robot.static_equilibrium_pitch(init.q)},
-            "x_cog": {ABOUT_START: float(cog[0])}, "z_cog": {ABOUT_START: float(cog[1])}}  # fmt: skip
+    pitch = {ABOUT_START: init.q0, ABOUT_EQUILIBRIUM: robot.static_equilibrium_pitch(init.q)}
+    return {"q0": pitch, "x_cog": {ABOUT_START: float(cog[0])},
+            "z_cog": {ABOUT_START: float(cog[1])}}  # fmt: skip
 
 
 def scenario_command(sc: Scenario, references: dict[str, dict[str, float]] | None = None):
@@ -90,7 +90,8 @@ def scenario_command(sc: Scenario, references: dict[str, dict[str, float]] | Non
     x_sig = None if xs is None or xs.kind == "hold" else xs
     z_sig = None if zs is None or zs.kind == "hold" else zs
     q_off, x_off, z_off = (0.0 if s is None else s.offset(refs.get(k, {}))
-                           for k, s in (("q0", q0), ("x_cog", x_sig), ("z_cog", z_sig)))  # fmt: skip
+                           for k, s in (("q0", q0), ("x_cog", x_sig),
+                                        ("z_cog", z_sig)))  # fmt: skip
 
     def command(t: float) -> Command:
         cmd = Command()
@@ -197,7 +198,8 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
         sinks = [metrics]
         if trajectory is not None:
             sinks.append(stack.enter_context(TrajectoryWriter(trajectory, names)).write)
-        log = run_closed_loop(plant, ctrl, init, sc.duration, scenario_command(sc, command_references(ctrl_robot, init)),
+        command = scenario_command(sc, command_references(ctrl_robot, init))
+        log = run_closed_loop(plant, ctrl, init, sc.duration, command,
                               sensor=sensor, progress=progress, on_tick=on_tick, sinks=sinks,
                               keep_rows=keep_rows, hold_cog=hold)  # fmt: skip
     return ExperimentResult(log, metrics.result(), ctrl, plant_robot)

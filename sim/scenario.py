@@ -132,6 +132,9 @@ class Scenario:
     #: [sensors] seed: the sensors' noise seed (a sweep axis can vary it)
     sensor_seed: int = 0
 
+    #: the robot's runner (:data:`twmm_wbc.sim.cli.run.RUNNERS`): the paper's planar stack
+    kind = "planar"
+
 
 _TOP = {"name", "description", "duration", "dt", "initial", "commands", "controller",
         "model_errors", "sensors", "disturbances", "plant"}  # fmt: skip

@@ -106,7 +106,7 @@ class Scenario3D:
         """Whether the 3D controller drives the run (else the open-loop torque schedule)."""
         return self.control is not None
 
-    #: what :func:`twmm_wbc.sim.cli.run.run` dispatches on
+    #: the robot's runner (:data:`twmm_wbc.sim.cli.run.RUNNERS`): the 3D stack
     kind = "3d"
 
 

@@ -71,8 +71,15 @@ from .scenario_signals import (
     parse_signal,
 )
 
-__all__ = ["CONTROLLER_KEYS", "Control3D", "EEWindow", "cog_rows", "parse_control",
-           "refuse_old_form", "smoothstep"]
+__all__ = [
+    "CONTROLLER_KEYS",
+    "Control3D",
+    "EEWindow",
+    "cog_rows",
+    "parse_control",
+    "refuse_old_form",
+    "smoothstep",
+]
 
 #: the ``[controller]`` keys of a controlled 3D scenario, beside ``fall_limit_deg``
 CONTROLLER_KEYS = {"arm_task", "coupling", "arm_torque", "cog_rows", "cog_targets",
@@ -387,7 +394,8 @@ _OLD_MEANING = {"q0": ("the pitch about the static equilibrium of the initial ar
                        ABOUT_EQUILIBRIUM, '{ kind = "constant", value = 2.0, unit = "deg", '
                        'about = "equilibrium" }'),
                 "cog": ("an offset from where the arm CoG is at t = 0 (vehicle frame)",
-                        ABOUT_START, '{ kind = "constant", value = 0.01, about = "start" }')}  # fmt: skip
+                        ABOUT_START,
+                        '{ kind = "constant", value = 0.01, about = "start" }')}  # fmt: skip
 
 
 def refuse_old_form(path: str, key: str, sig: Signal | None) -> None:

@@ -196,7 +196,11 @@ def _units(path: str, spec: dict, angle: bool) -> tuple[float, float, str]:
     unit = spec.get("unit")
     if unit not in ("deg", "rad"):
         raise ScenarioError(f"{path}.unit: angles need unit = 'deg' or 'rad', got {show(unit)}")
-    return (math.pi / 180.0 if unit == "deg" else 1.0), (1.0 if unit == "deg" else 180.0 / math.pi), unit
+    return (
+        (math.pi / 180.0 if unit == "deg" else 1.0),
+        (1.0 if unit == "deg" else 180.0 / math.pi),
+        unit,
+    )
 
 
 def _number_list(path: str, value, what: str) -> list[float]:

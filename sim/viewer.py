@@ -295,7 +295,7 @@ class LiveViewer(ServedView):
         robot: the robot to draw (the plant's).
         fps: frames per second of simulated time [1/s]. Every frame is sent as soon as its row
             arrives; to play at real time wrap :meth:`update` in
-            :class:`twmm_wbc.sim.cli.run.RealTimePacer` (as ``twmm run --meshcat`` does).
+            :class:`twmm_wbc.sim.cli.execute.RealTimePacer` (as ``twmm run --meshcat`` does).
         host: where the server's web page listens (default 127.0.0.1: this machine only).
 
     Attributes:

@@ -19,7 +19,7 @@ import pytest
 from cli_helpers import error_line, interrupt, kept_live_view, numeric_strings
 
 from twmm_wbc.sim.cli import main
-from twmm_wbc.sim.cli.run import RealTimePacer
+from twmm_wbc.sim.cli.execute import RealTimePacer
 from twmm_wbc.sim.logio import read_csv
 from twmm_wbc.sim.metrics import compute_metrics
 
@@ -258,7 +258,7 @@ def test_a_run_shorter_than_the_settling_window(tmp_path, capsys):
 
 def test_a_sensor_fault_ends_the_run_and_run_json_says_so(tmp_path, capsys, monkeypatch):
     from twmm_wbc.measurement_guard import GuardConfig
-    from twmm_wbc.sim.cli import run as run_cmd
+    from twmm_wbc.sim.cli import run_planar as run_cmd
     from twmm_wbc.sim.sensors import PitchSensor, SignalSpec
 
     real = run_cmd.run_scenario
@@ -307,7 +307,7 @@ def test_fast_needs_meshcat(tmp_path, capsys):
 
 
 def test_real_time_pacer_waits_for_the_wall_clock():
-    from twmm_wbc.sim.cli.run import RealTimePacer
+    from twmm_wbc.sim.cli.execute import RealTimePacer
 
     now = [100.0]
     slept, seen = [], []
@@ -367,7 +367,7 @@ class _FakeClockPacer(RealTimePacer):
 def test_meshcat_is_paced_at_real_time_unless_fast(tmp_path, monkeypatch, fast):
     """--meshcat wraps the viewer in the real-time pacer (every tick goes through it, and it
     waits the simulated time out on its clock); --fast gives the viewer the ticks directly."""
-    from twmm_wbc.sim.cli import run as run_cmd
+    from twmm_wbc.sim.cli import execute as run_cmd
 
     _FakeClockPacer.made = []
     monkeypatch.setattr(run_cmd, "RealTimePacer", _FakeClockPacer)
@@ -386,7 +386,7 @@ def test_meshcat_is_paced_at_real_time_unless_fast(tmp_path, monkeypatch, fast):
 
 
 def test_live_tick_paces_the_viewer_unless_fast():
-    from twmm_wbc.sim.cli.run import live_tick
+    from twmm_wbc.sim.cli.execute import live_tick
 
     seen = []
     assert live_tick(seen.append, fast=True) == seen.append
@@ -418,7 +418,7 @@ class _Live:
     ],
 )
 def test_keep_serving_waits_as_told(capsys, seconds, life, waited, said):
-    from twmm_wbc.sim.cli.run import keep_serving
+    from twmm_wbc.sim.cli.execute import keep_serving
 
     live = _Live(life)
     keep_serving(live, seconds, clock=lambda: live.now, sleep=live.sleep)
@@ -432,7 +432,7 @@ def test_keep_serving_waits_as_told(capsys, seconds, life, waited, said):
 
 
 def test_keep_serving_stops_quietly_on_ctrl_c(capsys):
-    from twmm_wbc.sim.cli.run import keep_serving
+    from twmm_wbc.sim.cli.execute import keep_serving
 
     live = _Live()
 
@@ -504,7 +504,7 @@ def test_two_runs_started_in_the_same_second_get_two_folders(tmp_path, capsys, m
     next free name, runs/<name>-<time>-2; both are complete and their summary lines say
     where they went."""
     from twmm_wbc.sim.cli import common
-    from twmm_wbc.sim.cli import run as run_cmd
+    from twmm_wbc.sim.cli import run_planar as run_cmd
 
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(common, "timestamp", lambda: "20260101-120000")

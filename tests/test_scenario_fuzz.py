@@ -76,7 +76,8 @@ KEYS_3D = ("initial.y", "initial.psi_deg", "initial.v", "initial.dpsi_deg",
            "commands.tau_r/tau_l", "commands.arm[i]", "plant.mu")  # fmt: skip
 #: the controlled 3D base document (a built-in with end-effector windows) and its RANGES keys
 BASE_3D_CONTROL = "reach-while-driving"
-KEYS_3D_CONTROL = ("commands.w", "commands.x_cog/y_cog/z_cog", "commands.ee[i].ramp",
+KEYS_3D_CONTROL = ("commands.w", "commands.x_cog/y_cog/z_cog",
+                   "commands.x_cog/y_cog/z_cog (origin)", "commands.ee[i].ramp",
                    "commands.ee[i].radius", "commands.ee[i].point/center[k] (vehicle)",
                    "commands.ee[i].point/center[k] (world)", "commands.waypoints.points[i][k]",
                    "commands.waypoints.speed", "commands.waypoints.accel/decel",
@@ -293,9 +294,10 @@ def boundary_mutation_3d(rng: random.Random, data: dict, key: str) -> None:
         _put(data, ("commands", "arm"), arm)
     elif key == "commands.w":
         _put(data, ("commands", "w"), rng.choice([b, {"kind": "step", "time": 0.01, "after": b}]))
-    elif key == "commands.x_cog/y_cog/z_cog":
+    elif key.startswith("commands.x_cog/y_cog/z_cog"):
         _put(data, ("commands", rng.choice(["x_cog", "y_cog", "z_cog"])),
-             {"kind": "ramp", "start": 0.0, "stop": 0.04, "to": b})  # fmt: skip
+             {"kind": "ramp", "start": 0.0, "stop": 0.04, "to": b,
+              "about": "origin" if key.endswith("(origin)") else "start"})  # fmt: skip
     elif key == "commands.ee[i].ramp":
         data["commands"]["ee"][0]["ramp"] = b
     elif key == "commands.ee[i].radius":

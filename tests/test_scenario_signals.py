@@ -147,3 +147,82 @@ def test_a_planar_run_follows_a_table_pitch():
     ref = np.array([sig(t)[0] for t in c["t"]])
     assert np.max(np.abs(ref)) == pytest.approx(math.radians(2.0), rel=1e-6)
     assert np.max(np.abs(c["q0"] - ref)) < math.radians(0.5)  # measured: 0.13 deg
+
+
+# ------------------------------------------------------------- absolute and relative targets
+def test_a_target_says_what_it_is_measured_from():
+    """``about`` is kept on the signal; without it a target is absolute (``"origin"``); a
+    reference the command does not have is refused, naming the key and the allowed ones."""
+    s = parse_signal("commands.x_cog", {"kind": "constant", "value": 0.01, "about": "start"},
+                     about=("start",))  # fmt: skip
+    assert s.about == s.reference == "start" and s(0.0)[0] == 0.01
+    assert s.offset({"start": 0.25}) == 0.25
+    bare = parse_signal("commands.x_cog", 0.01, about=("start",))
+    assert bare.about is None and bare.reference == "origin" and bare.offset({}) == 0.0
+    with pytest.raises(ScenarioError, match=r"^commands\.x_cog\.about: 'equilibrium' is not one "
+                       r"of origin, start$"):  # fmt: skip
+        parse_signal("commands.x_cog", {"kind": "constant", "value": 0.0,
+                                        "about": "equilibrium"}, about=("start",))  # fmt: skip
+    with pytest.raises(ScenarioError, match=r"commands\.v: unknown key 'about'"):
+        parse_signal("commands.v", {"kind": "constant", "value": 0.0, "about": "start"})
+
+
+@pytest.mark.parametrize(
+    ("key", "spec", "needle"),
+    [
+        ("x_cog", 0.01, "an offset from where the arm CoG is at t = 0.*about = 'start'"),
+        (
+            "z_cog",
+            {"kind": "step", "time": 1.0, "after": 0.01},
+            "an offset from where the arm CoG is at t = 0",
+        ),
+        (
+            "q0",
+            {"kind": "sine", "amplitude": 6.0, "frequency": 0.1, "unit": "deg"},
+            "the pitch about the static equilibrium.*about = 'equilibrium'",
+        ),
+    ],
+)
+def test_the_old_3d_offset_form_is_refused_naming_the_key(key, spec, needle):
+    """A 3D target without ``about`` was an offset before 0.3; it is refused, not re-read."""
+    data = {"robot": "z1", "controller": {"arm_task": "cog"}, "commands": {key: spec}}
+    pattern = (
+        rf"^scenario\.commands\.{key}: in a 3D scenario this used to be {needle}.*"
+        r'about = "origin" for an absolute'
+    )
+    with pytest.raises(ScenarioError, match=pattern):
+        parse_scenario(data)
+    rel = {
+        **(spec if isinstance(spec, dict) else {"value": spec}),
+        "about": "equilibrium" if key == "q0" else "start",
+    }
+    assert parse_scenario({**data, "commands": {key: rel}}).control is not None
+
+
+def test_planar_relative_targets_add_their_reference():
+    """Planar ``about = "start"`` / ``"equilibrium"``: the command is the value plus the CoG at
+    t = 0 or the static-equilibrium pitch of the initial posture; without about, the value."""
+    from twmm_wbc.model import load_robot
+    from twmm_wbc.sim.experiments import command_references, scenario_command
+    from twmm_wbc.state import PhysicalState
+
+    robot = load_robot()
+    init = PhysicalState(q0=0.01, q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3))
+    refs = command_references(robot, init)
+    cog = robot.arm_cog(*init.reduced(robot.R)).pos
+    sine = {"kind": "sine", "amplitude": 0.02, "frequency": 0.1}
+    for about, x0 in ((None, 0.0), ("start", float(cog[0]))):
+        extra = {} if about is None else {"about": about}
+        sc = parse_scenario({"commands": {"q0": {"kind": "constant", "value": 1.0, "unit": "deg",
+                                                 "about": "equilibrium"},
+                                          "x_cog": {**sine, **extra},
+                                          "z_cog": {"kind": "constant", "value": 0.0,
+                                                    "about": "start"}}})  # fmt: skip
+        cmd = scenario_command(sc, refs)(2.5)
+        assert cmd.x_cog == pytest.approx(x0 + 0.02, abs=1e-15)
+        assert cmd.dx_cog == pytest.approx(0.0, abs=1e-12)
+        assert cmd.z_cog == float(cog[1])
+        assert cmd.q0 == pytest.approx(robot.static_equilibrium_pitch(init.q) + math.radians(1))
+    assert refs["q0"]["start"] == 0.01
+    with pytest.raises(ScenarioError, match=r"about = '(equilibrium|start)' has no value here"):
+        scenario_command(sc)  # a relative target needs the run's references

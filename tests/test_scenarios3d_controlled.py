@@ -14,6 +14,7 @@ from cli_helpers import error_line
 from twmm_wbc.sim.cli import main
 from twmm_wbc.sim.control_policy3d import CONTROL_COLUMNS, EE_COLUMNS
 from twmm_wbc.sim.logio import read_csv
+from twmm_wbc.sim.robots3d import load_robot3d
 from twmm_wbc.sim.scenario import BUILTIN_3D, load_scenario
 from twmm_wbc.sim.scenario3d_control import EEWindow
 
@@ -367,3 +368,44 @@ def test_a_window_after_a_moving_one_starts_as_smoothly_as_it_moves():
     p2, v2, _ = point.target(1.6 + h, *end)
     assert np.allclose((p2 - p1) / h, v1, atol=1e-5) and np.allclose((v2 - v1) / h, a1, atol=1e-4)
     np.testing.assert_allclose(point.target(2.3, *end)[0], (0.3, 0.0, 0.4))  # arrived
+
+
+def test_a_3d_target_is_measured_from_what_its_about_says():
+    """ControlPolicy3D: about = "start" adds the CoG at t = 0 (the old 3D meaning, the same
+    floats), "origin" is the value itself, q0 about = "equilibrium" / "start" adds the
+    initial posture's static-equilibrium pitch / the initial pitch."""
+    import math
+
+    from twmm_wbc.sim.control_policy3d import ControlPolicy3D
+    from twmm_wbc.sim.scenario import parse_scenario
+    from twmm_wbc.spatial_state import SpatialState
+
+    def command(cmds: dict, t: float = 1.0):
+        sc = parse_scenario(
+            {
+                "robot": "z1",
+                "controller": {"arm_task": "cog"},
+                "commands": cmds,
+                "initial": {"q0_deg": 1.0, "q_deg": [0.0, 85.0, -82.5, 0, 0, 0]},
+            }
+        )
+        robot = load_robot3d("z1")
+        pol = ControlPolicy3D(sc.control, robot, sc.dt, sc.fall_limit)
+        init = sc.initial
+        state = SpatialState(q0=init["q0"], q=np.array(init["q"]), dq=np.zeros(robot.n_arm))
+        pol._reset(state)
+        return pol._command(t), pol
+
+    x = {"kind": "constant", "value": 0.01}
+    cmd, pol = command(
+        {
+            "q0": {**x, "unit": "deg", "about": "equilibrium"},
+            "x_cog": {**x, "about": "start"},
+            "z_cog": {**x, "about": "origin"},
+        }
+    )
+    assert cmd.x_cog == float(0.01 + pol.cog0[0])  # bit for bit the pre-0.3 offset form
+    assert cmd.z_cog == 0.01
+    assert cmd.q0 == math.radians(0.01) + pol.q0_eq
+    cmd, pol = command({"q0": {**x, "unit": "deg", "about": "start"}})
+    assert cmd.q0 == math.radians(0.01) + math.radians(1.0)

@@ -142,7 +142,7 @@ def test_live_viewer_paced_at_simulated_time(robot, monkeypatch):
     """The CLI's RealTimePacer around the viewer: on its clock, 0.4 s of simulated ticks wait
     0.4 s, and the viewer draws one frame per 1/fps of simulated time (11 at 25 fps) however
     fast the rows come; a time that goes back starts a new run."""
-    from twmm_wbc.sim.cli.run import RealTimePacer
+    from twmm_wbc.sim.cli.execute import RealTimePacer
     from twmm_wbc.sim.viewer import LiveViewer
 
     live = LiveViewer(robot, fps=25.0)

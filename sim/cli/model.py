@@ -1,4 +1,10 @@
-"""``twmm model``: the robot's parameters, CoG and static-equilibrium pitch in one posture."""
+"""``twmm model``: the robot's parameters, CoG and static-equilibrium pitch in one posture.
+
+One entry for every robot: ``--urdf PATH`` (or neither flag) is the planar robot's report,
+here; ``--robot NAME`` the 3D robot's (:mod:`.model3d`); :data:`REPORTS` holds the two.
+``--posture`` and ``--json`` mean the same for both (the default posture differs: Table 4 for
+the planar 3-joint arm, zeros clipped into the limits for a 3D one, as each report says).
+"""
 
 from __future__ import annotations
 
@@ -13,9 +19,11 @@ from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.params import TABLE4_POSTURE_DEG
 
 from ..logio import json_text
+from . import model3d
+from .tables import STATIC_PITCH_LABEL, fixed, format_table
 
-#: Label of the static-equilibrium pitch in the text and the JSON of ``twmm model``.
-STATIC_PITCH_LABEL = "static-equilibrium pitch (wheel torque 0, arm held)"
+__all__ = ["REPORTS", "STATIC_PITCH_LABEL", "add_arguments", "format_model_report",
+           "join_negative_values", "model_report", "parse_posture", "run"]  # fmt: skip
 
 #: Options whose value may start with a minus sign (``--posture -30,88,55``); argparse would
 #: otherwise take such a value for an option.
@@ -171,22 +179,6 @@ def model_report(urdf: str | None = None, posture_deg: Sequence[float] | None = 
     }
 
 
-def format_table(rows: Sequence[Sequence[str]], header: Sequence[str]) -> str:
-    """Rows of strings as aligned columns under a header and a rule."""
-    widths = [max(len(str(r[i])) for r in [header, *rows]) for i in range(len(header))]
-
-    def line(cells):
-        return "  ".join(str(c).ljust(w) for c, w in zip(cells, widths, strict=True)).rstrip()
-
-    rule = "  ".join("-" * w for w in widths)
-    return "\n".join([line(header), rule, *(line(r) for r in rows)])
-
-
-def _fixed(x: float, digits: int) -> str:
-    """``x`` with ``digits`` decimals, without a "-0.000" for values that round to zero."""
-    return f"{round(x, digits) + 0.0:.{digits}f}"
-
-
 def format_model_report(rep: dict) -> str:
     """The human-readable text of ``twmm model``.
 
@@ -202,13 +194,13 @@ def format_model_report(rep: dict) -> str:
         ("total mass", f"{rep['total_mass_kg']:.6g} kg"),
         (
             "whole-robot CoG (world x, z)",
-            f"x = {_fixed(com['x'], 3)} mm, z = {_fixed(com['z'], 3)} mm",
+            f"x = {fixed(com['x'], 3)} mm, z = {fixed(com['z'], 3)} mm",
         ),
         (
             "arm CoG (vehicle frame x_cog, z_cog)",
-            f"x = {_fixed(arm['x_cog'], 3)} mm, z = {_fixed(arm['z_cog'], 3)} mm",
+            f"x = {fixed(arm['x_cog'], 3)} mm, z = {fixed(arm['z_cog'], 3)} mm",
         ),
-        (pitch["label"], f"{_fixed(pitch['deg'], 4)} deg"),
+        (pitch["label"], f"{fixed(pitch['deg'], 4)} deg"),
     ]
     width = max(len(k) for k, _ in summary) + 1
     out = [
@@ -222,6 +214,13 @@ def format_model_report(rep: dict) -> str:
     return "\n".join(out)
 
 
+#: each robot's report: (``report(robot, posture_deg) -> dict``, ``text(report) -> str``)
+REPORTS = {
+    "planar": (model_report, format_model_report),
+    "3d": (model3d.spatial_model_report, model3d.format_spatial_report),
+}
+
+
 def run(args: argparse.Namespace) -> int:
     """Print the model report (text, or JSON with ``--json``); return 0.
 
@@ -229,15 +228,10 @@ def run(args: argparse.Namespace) -> int:
         TwmmInputError: bad URDF, robot name or posture; both --robot and --urdf.
     """
     posture = None if args.posture is None else parse_posture(args.posture)
-    if getattr(args, "robot", None) is not None:
-        from .model3d import format_spatial_report, spatial_model_report
-
-        if args.urdf is not None:
-            raise TwmmInputError("--robot: give --robot NAME or --urdf PATH, not both")
-        rep = spatial_model_report(args.robot, posture)
-        text = format_spatial_report
-    else:
-        rep = model_report(args.urdf, posture)
-        text = format_model_report
+    robot = getattr(args, "robot", None)
+    if robot is not None and args.urdf is not None:
+        raise TwmmInputError("--robot: give --robot NAME or --urdf PATH, not both")
+    report, text = REPORTS["planar" if robot is None else "3d"]
+    rep = report(args.urdf if robot is None else robot, posture)
     print(json_text(rep) if args.json else text(rep))
     return 0

@@ -16,7 +16,7 @@ from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.mount import lean_recovery_torque, load_preset
 
 from ..robots3d import PAPER, load_robot3d
-from .model import STATIC_PITCH_LABEL, _fixed, format_table
+from .tables import STATIC_PITCH_LABEL, fixed, format_table
 
 #: The wheel torque limit of a preset: this factor times the lean-recovery torque, rounded up
 #: to the next N m (twmm_wbc.mount's sizing rule).
@@ -137,7 +137,7 @@ def format_spatial_report(rep: dict) -> str:
     """The human-readable text of ``twmm model --robot NAME``."""
     base = [(p["name"], _value_text(p["value"]), p["unit"]) for p in rep["base"]]
     joints = [
-        (f"q{i}", j["name"], f"[{_fixed(j['lower_deg'], 1)}, {_fixed(j['upper_deg'], 1)}]",
+        (f"q{i}", j["name"], f"[{fixed(j['lower_deg'], 1)}, {fixed(j['upper_deg'], 1)}]",
          f"{j['effort_Nm']:g}", f"{j['velocity_rad_s']:g}")
         for i, j in enumerate(rep["arm_joints"], start=1)
     ]  # fmt: skip
@@ -152,9 +152,9 @@ def format_spatial_report(rep: dict) -> str:
          f"{rep['body_mass_kg']:.4g}, {rep['wheel_mass_kg']:.4g}, {rep['arm_mass_kg']:.4g} kg"),
         ("total mass", f"{rep['total_mass_kg']:.4g} kg"),
         ("whole-robot CoG (vehicle frame, q0 = 0)",
-         f"x = {_fixed(com['x'], 2)} mm, y = {_fixed(com['y'], 2)} mm, "
-         f"z = {_fixed(com['z'], 2)} mm"),
-        (pitch["label"], f"{_fixed(pitch['deg'], 4)} deg"),
+         f"x = {fixed(com['x'], 2)} mm, y = {fixed(com['y'], 2)} mm, "
+         f"z = {fixed(com['z'], 2)} mm"),
+        (pitch["label"], f"{fixed(pitch['deg'], 4)} deg"),
         ("wheel torque limit (each)", f"{rep['wheel_torque_limit_Nm']:g} N m"),
         ("lean-recovery torque (each, 30 deg)", f"{rep['lean_recovery_torque_Nm']:.2f} N m"),
         ("sizing rule", rule),

@@ -1,46 +1,30 @@
-"""``twmm run SCENARIO``: one scenario, with its outputs on disk.
+"""``twmm run SCENARIO``: one scenario, for every robot, with its outputs on disk.
 
-Writes ``trajectory.csv``, ``run.json`` and ``figure.png`` into ``--out`` (default
-``runs/<name>-<timestamp>``, ``-2``, ``-3``, ... when another run took it), atomically;
-``--html FILE`` adds a meshcat recording, ``--meshcat`` streams the run live (at real time;
-``--fast``: as fast as it runs) from a meshcat server on 127.0.0.1 (``--meshcat-host``: another
-address), kept after the run until Ctrl-C when stdin is a terminal, or ``--wait SECONDS``.
-
-Every output location is checked, and its staging place made, before the simulation starts;
-the trajectory is streamed into the staging folder as the run goes (memory stays flat however
-long the run), and everything is renamed into place at the end. A write error (a full disk,
-a folder that cannot be written) is one line ``twmm: error: --out: cannot write ...``, exit
-status 2; Ctrl-C stops the run (exit status 130). Either way nothing is left behind.
+The entry loads the scenario and hands it to its robot's runner (:data:`RUNNERS`, by the
+scenario's ``kind``: :mod:`.run_planar` for the paper's planar robot, :mod:`.run3d` for a
+scenario with ``robot = NAME``); the runner gives a :class:`~.execute.RunJob`, which
+:func:`~.execute.execute_run` runs and writes the same way for every robot: ``trajectory.csv``,
+``run.json`` and ``figure.png`` into ``--out`` (default ``runs/<name>-<timestamp>``, ``-2``,
+``-3``, ... when another run took it), atomically; ``--html FILE`` adds a meshcat recording,
+``--meshcat`` streams the run live. The flags mean the same for every robot; a flag a robot's
+controller lacks is refused with a message naming it (:mod:`.run3d`).
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import math
-import sys
-import time
 from collections.abc import Callable
-from pathlib import Path
 
-from twmm_wbc.errors import TwmmInputError
+from ..scenario import BUILTIN, BUILTIN_3D, load_scenario
+from . import run3d, run_planar
+from .common import add_controller_arguments
+from .execute import RunJob, execute_run
 
-from ..experiments import ExperimentResult, run_scenario
-from ..logio import Outputs, column_units, write_json, writing
-from ..scenario import BUILTIN, BUILTIN_3D, Scenario, load_scenario
-from .common import (
-    COMPILE_TIME_PLANAR,
-    OPTIONS,
-    Invocation,
-    ProgressBar,
-    add_controller_arguments,
-    check_file_out,
-    check_out,
-    controller_overrides,
-    default_out,
-    run_options,
-    summary_line,
-)
+#: The runner of each kind of scenario (``Scenario.kind``): ``job(args, scenario) -> RunJob``.
+RUNNERS: dict[str, Callable[[argparse.Namespace, object], RunJob]] = {
+    "planar": run_planar.job,
+    "3d": run3d.job,
+}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -73,95 +57,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-plot", action="store_true", help="do not write figure.png")
 
 
-def config_record(config) -> dict:
-    """A controller configuration for run.json (planar or 3D): every field, the gains as
-    their fields, the parts by their registered name."""
-    out = {f.name: getattr(config, f.name) for f in dataclasses.fields(config)}
-    if hasattr(config, "part_names"):
-        out.update(config.part_names())
-    return {k: dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v for k, v in out.items()}
-
-
-def run_record(sc: Scenario, overrides: dict, res: ExperimentResult) -> dict:
-    """What run.json says about a run (the package versions are added when it is written).
-
-    Args:
-        sc: the scenario; overrides: the controller options the flags set; res: the result.
-
-    Returns:
-        scenario, controller (the configuration that ran, and ``arm_task_solver``: the QP
-        solver the arm task used, or None), status ("balanced" | "fallen" | "sensor-fault"),
-        metrics, fallen, t_end [s], rows (of trajectory.csv), figure_stride (1: the figure and
-        the HTML show every tick), saturated_steps, mean_controller_step_us (steady state,
-        without the first ticks), controller_first_ticks and controller_first_ticks_ms (their
-        count and wall time: numba compiles the kernels there on a cold cache),
-        sensor_fault_count and sensor_faults (the measurement guard's dropouts: t [s], fields,
-        kind, duration [s]), units (trajectory.csv's column -> unit).
-    """
-    log = res.log
-    if res.controller is not None:
-        controller = config_record(res.controller.config)
-        controller["arm_task_solver"] = getattr(res.controller.arm_task, "solver", None)
-    else:
-        controller = run_options(sc, overrides)
-    return {
-        "scenario": sc.source | {"name": sc.name},
-        "controller": controller,
-        "status": log.status,
-        "metrics": res.metrics,
-        "fallen": log.fallen,
-        "t_end": log.t_end,
-        "rows": log.rows,
-        "figure_stride": log.stride,
-        "saturated_steps": log.saturated_steps,
-        "mean_controller_step_us": 1e6 * log.mean_step_time,
-        "controller_first_ticks": log.first_ticks,
-        "controller_first_ticks_ms": 1e3 * log.first_ticks_time,
-        "sensor_fault_count": log.fault_count,
-        "sensor_faults": log.faults,
-        "units": column_units(log.columns),
-    }
-
-
-class RealTimePacer:
-    """An ``on_tick`` that calls ``on_tick(row)`` and then waits until the wall clock has
-    caught up with the row's simulated time ``row["t"]`` [s]: the run plays at real time
-    (never faster; a run slower than real time is not slowed further).
-
-    Args:
-        on_tick: what to call each tick (e.g. a live viewer's update).
-        clock: the wall clock [s]; sleep: how to wait [s] (replaceable in tests).
-        slack: how far ahead [s] the run may get before it waits.
-    """
-
-    def __init__(self, on_tick: Callable[[dict], None],
-                 clock: Callable[[], float] = time.perf_counter,
-                 sleep: Callable[[float], None] = time.sleep, slack: float = 0.002):  # fmt: skip
-        self.on_tick = on_tick
-        self.clock = clock
-        self.sleep = sleep
-        self.slack = slack
-        self._origin: float | None = None  # wall time of simulated t = 0
-
-    def __call__(self, row: dict) -> None:
-        self.on_tick(row)
-        now = self.clock()
-        if self._origin is None:
-            self._origin = now - row["t"]
-        ahead = row["t"] - (now - self._origin)
-        if ahead > self.slack:
-            self.sleep(ahead)
-
-
-def _write_error(outs: Outputs, exc: OSError) -> TwmmInputError | None:
-    """The one-line error of a write error in one of the outputs (None: not one of them)."""
-    if exc.filename is None or outs.final_path(exc.filename) is None:
-        return None
-    return TwmmInputError(outs.describe(exc))
-
-
 def run(args: argparse.Namespace) -> int:
-    """Run the scenario, write its outputs, print its summary line; return 0.
+    """Run the scenario by its robot's runner, write its outputs, print its summary line;
+    return 0.
 
     Raises:
         TwmmInputError: a bad scenario or option, an output that cannot be written (an
@@ -169,190 +67,4 @@ def run(args: argparse.Namespace) -> int:
             nothing is left behind then.
     """
     sc = load_scenario(args.scenario)
-    if getattr(sc, "kind", None) == "3d":  # robot = NAME: the 3D plant (cli/run3d.py)
-        from .run3d import run_3d
-
-        return run_3d(args, sc)
-    given = {name: getattr(args, name) for name in (*OPTIONS, "qp_fast")}
-    overrides = controller_overrides(sc, given)
-
-    def viewer(host: str):
-        from twmm_wbc import load_robot
-
-        from ..viewer import LiveViewer
-
-        return LiveViewer(load_robot(), host=host)  # keeps meshcat's own URL lines off stdout
-
-    def plot(res: ExperimentResult, path: Path) -> None:
-        from ..plots import plot_run
-
-        plot_run(res.log.columns, path, title=f"{sc.name}")
-
-    def html(res: ExperimentResult, path: Path) -> None:
-        from ..viewer import record_html
-
-        record_html(res.plant_robot, res.log.columns, path)
-
-    return execute_run(args, RunJob(
-        name=sc.name, duration=sc.duration, viewer=viewer,
-        simulate=lambda **kw: run_scenario(sc, **kw, **overrides),
-        record=lambda res: run_record(sc, overrides, res), plot=plot, html=html,
-        summary=lambda res: summary_line(sc.name, res.metrics, res.log.status, res.log.t_end),
-        compile_time=COMPILE_TIME_PLANAR,
-    ))  # fmt: skip
-
-
-@dataclasses.dataclass(frozen=True)
-class RunJob:
-    """What one ``twmm run`` does, planar or 3D, for :func:`execute_run`.
-
-    Attributes:
-        name: the scenario's name; duration: its simulated time [s] (the progress bar's).
-        viewer: ``viewer(host)`` starts the live meshcat viewer listening on ``host``
-            (``update(row)``, ``url``, ``alive()``, ``close()``).
-        simulate: runs it: ``simulate(progress=, on_tick=, trajectory=)`` -> the result.
-        record: the result's run.json; plot(result, path): its figure; html(result, path):
-            its recorded meshcat animation; summary(result): its summary line.
-        compile_time: how long compiling its kernels takes on a cold cache, for people
-            (said when numba starts compiling them: :meth:`.common.ProgressBar.compiling`).
-    """
-
-    name: str
-    duration: float
-    viewer: Callable[[str], object]
-    simulate: Callable[..., object]
-    record: Callable[[object], dict]
-    plot: Callable[[object, Path], None]
-    html: Callable[[object, Path], None]
-    summary: Callable[[object], str]
-    compile_time: str
-
-
-def live_tick(update: Callable[[dict], None], fast: bool) -> Callable[[dict], None]:
-    """The run's ``on_tick`` with a live viewer: its ``update`` paced at real time by a
-    :class:`RealTimePacer`, or as it is with ``fast`` (as fast as the run goes)."""
-    return update if fast else RealTimePacer(update)
-
-
-def check_meshcat_options(args: argparse.Namespace) -> None:
-    """Refuse ``--fast``, ``--meshcat-host`` and ``--wait`` without ``--meshcat``, a bad host
-    and a wait that is not a number of seconds >= 0.
-
-    Raises:
-        TwmmInputError: naming the option and what it needs.
-    """
-    from ..hosts import check_host
-
-    wait, host = getattr(args, "wait", None), getattr(args, "meshcat_host", None)
-    if not args.meshcat:
-        needs = (
-            (args.fast, "--fast: only --meshcat plays at real time"),
-            (host is not None, "--meshcat-host: sets where the --meshcat server listens"),
-            (wait is not None, "--wait: keeps the --meshcat server after the run"),
-        )
-        for given, what in needs:
-            if given:
-                raise TwmmInputError(f"{what}; give it with --meshcat")
-        return
-    if wait is not None and not wait >= 0.0:
-        raise TwmmInputError(f"--wait: {wait:g} s; give seconds >= 0 (inf: until Ctrl-C)")
-    if host is not None:
-        check_host(host, "--meshcat-host")
-
-
-def meshcat_wait(args: argparse.Namespace) -> float:
-    """How long [s] the meshcat server stays after the run: ``--wait``, else until Ctrl-C
-    (inf) when stdin is a terminal, else 0 (a script or a test never hangs)."""
-    wait = getattr(args, "wait", None)
-    if wait is not None:
-        return wait
-    return math.inf if sys.stdin is not None and sys.stdin.isatty() else 0.0
-
-
-def keep_serving(live, seconds: float, clock: Callable[[], float] = time.monotonic,
-                 sleep: Callable[[float], None] = time.sleep) -> None:  # fmt: skip
-    """Keep the live viewer's server for ``seconds`` [s] (inf: until Ctrl-C), saying so on
-    stderr; Ctrl-C (or SIGTERM) ends the wait, as does the server ending.
-
-    Args:
-        live: the viewer (``url``, ``alive()``). seconds: how long (0: not at all).
-        clock, sleep: the clock [s] and how to wait [s] (replaceable in tests).
-    """
-    if not seconds > 0.0:
-        return
-    until = "press Ctrl-C to stop" if math.isinf(seconds) else (
-        f"for {seconds:g} s (Ctrl-C stops it sooner)")  # fmt: skip
-    print(f"meshcat: run done; serving {live.url} - {until}", file=sys.stderr, flush=True)
-    end = clock() + seconds
-    try:
-        while live.alive():
-            left = end - clock()
-            if left <= 0.0:
-                return
-            sleep(min(0.5, left))
-        print("meshcat: the server has ended", file=sys.stderr)
-    except KeyboardInterrupt:  # the outputs are written: a stop, not an interruption
-        print(file=sys.stderr)
-
-
-def execute_run(args: argparse.Namespace, job: RunJob) -> int:
-    """Check the outputs, run ``job`` and write trajectory.csv, run.json, the figure and the
-    HTML atomically (staged, renamed at the end), with the live viewer and the progress bar;
-    print the summary line; keep the live viewer's server as long as :func:`meshcat_wait`
-    says; return 0.
-
-    Raises:
-        TwmmInputError: the live view's options without ``--meshcat`` or bad
-            (:func:`check_meshcat_options`), an output that cannot be written (checked
-            before the run; a write that fails), nothing left behind then.
-    """
-    from ..hosts import LOCALHOST
-
-    check_meshcat_options(args)
-    out = Path(args.out) if args.out else default_out(job.name)
-    check_out(out)
-    html = Path(args.html) if args.html else None
-    if html is not None:
-        check_file_out(html, "--html")
-    started = Invocation.now(getattr(args, "command_line", None))
-    live = None
-    with Outputs() as outs:
-        try:
-            tmp = outs.folder(out, "--out", next_free=not args.out)
-            html_tmp = outs.file(html, "--html") if html is not None else None
-            on_tick = None
-            if args.meshcat:
-                live = job.viewer(getattr(args, "meshcat_host", None) or LOCALHOST)
-                print(f"meshcat: {live.url}", file=sys.stderr)
-                on_tick = live_tick(live.update, args.fast)
-            bar = ProgressBar(job.name, job.duration)
-            try:
-                with bar.compiling(job.compile_time):
-                    res = job.simulate(progress=bar, on_tick=on_tick,
-                                       trajectory=tmp / "trajectory.csv")  # fmt: skip
-            finally:
-                bar.done()
-            if not args.no_plot:
-                with writing(tmp / "figure.png"):
-                    job.plot(res, tmp / "figure.png")
-            if html_tmp is not None:
-                with writing(html_tmp):
-                    job.html(res, html_tmp)
-            write_json(tmp / "run.json", job.record(res) | started.record())  # the last one
-            outs.commit()
-            out = outs.final_folder(tmp)  # a default name another run took: the next free one
-        except OSError as exc:
-            error = _write_error(outs, exc)
-            if error is None:
-                raise
-            raise error from None
-        finally:
-            if live is not None and not outs.done:
-                live.close()
-    print(f"{job.summary(res)} -> {out}", flush=True)
-    if live is not None:
-        try:
-            keep_serving(live, meshcat_wait(args))
-        finally:
-            live.close()
-    return 0
+    return execute_run(args, RUNNERS[sc.kind](args, sc))

@@ -1,6 +1,6 @@
-"""``twmm run SCENARIO`` for a 3D scenario (a top-level ``robot = NAME``).
+"""``twmm run SCENARIO`` for a 3D scenario (a top-level ``robot = NAME``): its runner, :func:`job`.
 
-The same outputs and rules as a planar run (:mod:`.run`): ``trajectory.csv`` (the columns of
+The same outputs and rules as a planar run (:mod:`.execute`): ``trajectory.csv`` (the columns of
 :func:`~twmm_wbc.sim.runner3d.log_columns3d`), ``run.json``, ``figure.png`` (path from above,
 pitch, speed and yaw rate, normal forces with the mu lines), ``--html`` and ``--meshcat``,
 every output checked and staged before the run, written atomically, nothing left behind on
@@ -17,21 +17,59 @@ from pathlib import Path
 from twmm_wbc.errors import TwmmInputError
 
 from ..logio import column_units
-from ..scenario3d import Scenario3D
+from ..scenario3d import Scenario3D, parse_scenario3d
 from .common import COMPILE_TIME_3D, OPTIONS, flag
+from .execute import RunJob, config_record
+
+#: the flags of the planar controller that set the same choice of the 3D controller (its
+#: ``[controller]`` key of a controlled 3D scenario, the same name)
+SHARED_FLAGS = ("arm_task", "coupling", "arm_torque", "qp_backend")
+#: the flags the 3D controller has no choice for, and why (refused with a 3D scenario)
+REFUSED_FLAGS = {
+    "balancer": "balances by backstepping only",
+    "estimator": "has no payload estimator",
+    "qp_fast": "its QP arm task always keeps its solver across ticks",
+}
 
 
-def check_no_controller_flags(args: argparse.Namespace) -> None:
-    """Refuse the planar controller's flags with a 3D scenario: its torques are an open-loop
-    schedule or the 3D controller's, set in the scenario's ``[controller]`` table."""
-    for name in (*OPTIONS, "qp_fast"):
-        if getattr(args, name, None) is not None:
-            shown = flag(name) if name != "qp_fast" else "--qp-fast / --no-qp-fast"
-            raise TwmmInputError(
-                f"{shown}: sets the planar controller; a 3D scenario (robot = ...) is an "
-                "open-loop torque schedule or sets the 3D controller in its [controller] table "
-                "(arm_task, coupling, arm_torque, cog_rows, fall_limit_deg)"
-            )
+def _flag_text(name: str) -> str:
+    return flag(name) if name != "qp_fast" else "--qp-fast / --no-qp-fast"
+
+
+def apply_controller_flags(args: argparse.Namespace, sc: Scenario3D) -> Scenario3D:
+    """The 3D scenario with the command line's controller flags: ``--arm-task``,
+    ``--coupling``, ``--arm-torque``, ``--qp-backend`` set its ``[controller]`` keys of the
+    same name (checked as the file's are, the error naming the flag); a flag the 3D
+    controller has no choice for, or any with an open-loop torque schedule, is refused.
+
+    Raises:
+        TwmmInputError: naming the flag and why.
+    """
+    given = {n: getattr(args, n, None) for n in (*OPTIONS, "qp_fast")}
+    given = {n: v for n, v in given.items() if v is not None}
+    if not given:
+        return sc
+    for name in given:
+        if name in REFUSED_FLAGS:
+            raise TwmmInputError(f"{_flag_text(name)}: sets the planar controller; a 3D "
+                                 f"scenario's ({sc.robot!r}): {REFUSED_FLAGS[name]}; drop "
+                                 "the flag")  # fmt: skip
+    if not sc.controlled:
+        raise TwmmInputError(
+            f"{_flag_text(next(iter(given)))}: sets the controller; this 3D scenario is an "
+            "open-loop torque schedule ([commands] tau_r, tau_l, arm), it has none"
+        )
+    data = dict(sc.source)
+    data["controller"] = {**data.get("controller", {}), **given}
+    try:
+        return parse_scenario3d(data, sc.name)
+    except TwmmInputError as exc:  # the file's message, by the flag where it is the flag's
+        text = str(exc)
+        for n in given:
+            key = f"scenario.controller.{n}"
+            if text.startswith(key):
+                raise TwmmInputError(flag(n) + text[len(key) :]) from None
+        raise
 
 
 def _fmt(value, scale: float = 1.0, digits: str = ".3g") -> str:
@@ -87,8 +125,6 @@ FALL_LIMIT_DECIMALS = 9
 def controller_record3d(sc: Scenario3D) -> dict:
     """A controlled 3D scenario's controller for run.json: the scenario's ``[controller]``
     choices (with ``cog_targets``) and the configuration that ran, every gain with it."""
-    from .run import config_record
-
     return sc.control.settings | config_record(sc.control.config(sc.dt, sc.fall_limit))
 
 
@@ -125,17 +161,16 @@ def run_record3d(sc: Scenario3D, res) -> dict:
     }
 
 
-def run_3d(args: argparse.Namespace, sc: Scenario3D) -> int:
-    """Run a 3D scenario, write its outputs, print its summary line; return 0.
+def job(args: argparse.Namespace, sc: Scenario3D) -> RunJob:
+    """The 3D run of ``sc`` with the command line's controller flags
+    (:func:`apply_controller_flags`).
 
     Raises:
-        TwmmInputError: a controller flag, a live-view option without ``--meshcat``, an output that
-            cannot be written (nothing is left behind then).
+        TwmmInputError: a controller flag the scenario cannot take, naming it.
     """
     from ..runner3d import run_scenario3d
-    from .run import RunJob, execute_run
 
-    check_no_controller_flags(args)
+    sc = apply_controller_flags(args, sc)
 
     def viewer(host: str):
         from ..robots3d import load_robot3d
@@ -155,10 +190,10 @@ def run_3d(args: argparse.Namespace, sc: Scenario3D) -> int:
 
         record_html3d(res.robot, res.log.columns, path)
 
-    return execute_run(args, RunJob(
+    return RunJob(
         name=sc.name, duration=sc.duration, viewer=viewer,
         simulate=lambda **kw: run_scenario3d(sc, **kw),
         record=lambda res: run_record3d(sc, res), plot=plot, html=html,
         summary=lambda res: summary_line3d(sc.name, res),
         compile_time=COMPILE_TIME_3D,
-    ))  # fmt: skip
+    )  # fmt: skip
