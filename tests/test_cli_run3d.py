@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 from pathlib import Path
@@ -166,3 +167,67 @@ def test_a_kept_live_view_shows_the_arm_in_a_real_browser(tmp_path):
         out, err = interrupt(proc)
     assert proc.returncode == 0, err
     assert out.startswith("sc: ")
+
+
+def _flags(**given) -> argparse.Namespace:
+    from twmm_wbc.sim.cli.common import OPTIONS
+
+    return argparse.Namespace(**({n: None for n in (*OPTIONS, "qp_fast")} | given))
+
+
+def test_the_shared_controller_flags_set_a_3d_scenarios_controller():
+    """--arm-task, --coupling, --arm-torque, --qp-backend mean for a controlled 3D scenario
+    what its [controller] keys of the same name do (the file's other keys kept)."""
+    from twmm_wbc.sim.cli.run3d import apply_controller_flags
+    from twmm_wbc.sim.scenario import load_scenario
+
+    sc = load_scenario("exp1-z1")
+    assert sc.control.settings["arm_task"] == "cog" and sc.control.settings["coupling"] == "vdip"
+    assert apply_controller_flags(_flags(), sc) is sc
+    out = apply_controller_flags(_flags(arm_task="cog-qp", coupling="model", arm_torque="dob",
+                                        qp_backend="daqp"), sc)  # fmt: skip
+    s = out.control.settings
+    assert (s["arm_task"], s["coupling"], s["arm_torque"], s["qp_backend"]) == (
+        "cog-qp", "model", "dob", "daqp")  # fmt: skip
+    assert out.control.config(out.dt, out.fall_limit).arm_task == "cog-qp"
+    assert out.control.cog == sc.control.cog and out.duration == sc.duration
+
+
+@pytest.mark.parametrize(
+    ("scenario", "given", "needle"),
+    [
+        ("exp1-z1", {"coupling": "nope"}, "--coupling: 'nope' is not one of vdip, model"),
+        (
+            "exp1-z1",
+            {"balancer": "pd"},
+            "--balancer: sets the planar controller; a 3D scenario's ('z1'): balances by "
+            "backstepping only",
+        ),
+        ("exp1-z1", {"qp_fast": False}, "--qp-fast / --no-qp-fast: sets the planar controller"),
+        (
+            "exp1-z1",
+            {"estimator": "none"},
+            "--estimator: sets the planar controller; a 3D scenario's ('z1'): has no payload "
+            "estimator",
+        ),
+        (
+            str(EXAMPLES / "z1-low-mu-slip.toml"),
+            {"arm_task": "cog"},
+            "--arm-task: sets the controller; this 3D scenario is an open-loop torque schedule",
+        ),
+    ],
+)
+def test_a_flag_the_3d_controller_lacks_is_refused_naming_it(scenario, given, needle):
+    from twmm_wbc.errors import TwmmInputError
+    from twmm_wbc.sim.cli.run3d import apply_controller_flags
+    from twmm_wbc.sim.scenario import load_scenario
+
+    with pytest.raises(TwmmInputError) as info:
+        apply_controller_flags(_flags(**given), load_scenario(scenario))
+    assert str(info.value).startswith(needle.split(":")[0]) and needle in str(info.value)
+
+
+def test_a_bad_flag_on_a_3d_run_exits_2_before_anything_is_written(tmp_path, capsys):
+    assert main(["run", "exp1-z1", "--coupling", "nope", "--out", str(tmp_path / "o")]) == 2
+    assert error_line(capsys).startswith("twmm: error: --coupling: 'nope' is not one of")
+    assert list(tmp_path.iterdir()) == []
