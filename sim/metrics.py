@@ -79,6 +79,7 @@ class MetricsAccumulator:
         self.tau_w_peak = 0.0
         self.x_first = math.nan
         self.x_last = math.nan
+        self.path = 0.0  # the axle's path length so far [m]
         self.t_last = math.nan
         self.rows = 0
         self.fallen = False
@@ -103,6 +104,9 @@ class MetricsAccumulator:
         x = block[:, col["x"]]
         if self.rows == 0:
             self.x_first = float(x[0])
+        else:
+            self.path += abs(float(x[0]) - self.x_last)
+        self.path += float(np.sum(np.abs(np.diff(x))))
         self.x_last = float(x[-1])
         self.t_last = float(t[-1])
         self.rows += len(block)
@@ -118,6 +122,7 @@ class MetricsAccumulator:
             out[f"{prefix}_err_max_all_{unit}"] = err.whole_run()
         out["tau_w_peak"] = self.tau_w_peak if self.rows else math.nan
         out["base_travel_m"] = self.x_last - self.x_first
+        out["path_length_m"] = self.path
         out["fallen"] = self.fallen
         notes = []
         if self.rows and not self.t_last >= self.settle:
@@ -149,8 +154,9 @@ def compute_metrics(log: RunLog | dict, settle: float = SETTLE, fall_limit_deg: 
         A dict: ``settle_s`` [s]; after the window (t >= settle): pitch_err_max_deg,
         pitch_err_rms_deg, cog_x_err_max_mm, cog_x_err_rms_mm, cog_z_err_max_mm,
         cog_z_err_rms_mm; over the whole run: pitch_err_max_all_deg, cog_x_err_max_all_mm,
-        cog_z_err_max_all_mm, tau_w_peak [N m], base_travel_m [m], fallen. NaN where there is
-        nothing to measure, with ``metrics_note`` saying why.
+        cog_z_err_max_all_mm, tau_w_peak [N m], base_travel_m (the displacement x(end) -
+        x(start), signed) [m], path_length_m (the axle's path, sum of |dx|) [m], fallen. NaN
+        where there is nothing to measure, with ``metrics_note`` saying why.
     """
     cols = log.columns if isinstance(log, RunLog) else log
     names = list(cols)

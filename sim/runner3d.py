@@ -97,6 +97,7 @@ class Metrics3D:
         self.peak_wheel = 0.0
         self.max_dpsi = 0.0
         self.travel = 0.0
+        self.first: np.ndarray | None = None
         self.last: np.ndarray | None = None
 
     def __call__(self, block: np.ndarray) -> None:
@@ -108,16 +109,31 @@ class Metrics3D:
         self.peak_wheel = max(self.peak_wheel, float(np.max(np.abs(torques))))
         self.max_dpsi = max(self.max_dpsi, float(np.max(np.abs(block[:, c["dpsi"]]))))
         xy = block[:, [c["x"], c["y"]]]
+        if self.first is None:
+            self.first = block[0].copy()
         if self.last is not None:
             xy = np.vstack([self.last[[c["x"], c["y"]]], xy])
         self.travel += float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
         self.last = block[-1].copy()
 
+    def _displacement(self) -> float:
+        """The axle midpoint's displacement from the first row to the last along the first
+        row's heading [m] (NaN without rows)."""
+        if self.first is None or self.last is None:
+            return math.nan
+        c, a, b = self.col, self.first, self.last
+        psi = a[c["psi"]]
+        return float(
+            (b[c["x"]] - a[c["x"]]) * math.cos(psi) + (b[c["y"]] - a[c["y"]]) * math.sin(psi)
+        )
+
     def result(self, log: RunLog3D, weight: float) -> dict:
         """The metrics: status, t_end [s], wheel, max |q0| [deg], the smallest normal force of
         each wheel [N] and as a share of the robot's weight, peak wheel torque [N m], max
-        |dpsi| [deg/s], travel (path length of the axle midpoint) [m], final pose x, y [m],
-        psi [deg]."""
+        |dpsi| [deg/s], base_travel_m (the axle midpoint's displacement from the start along
+        the start heading, signed, as the planar robot's x(end) - x(start)) [m],
+        path_length_m (the path length of the axle midpoint) [m], final pose x, y [m], psi
+        [deg]."""
         c, last = self.col, self.last
         final = {"x": math.nan, "y": math.nan, "psi_deg": math.nan} if last is None else {
             "x": float(last[c["x"]]), "y": float(last[c["y"]]),
@@ -132,7 +148,8 @@ class Metrics3D:
             "N_min_share_of_weight": min(self.min_n) / weight,
             "tau_wheel_peak": self.peak_wheel,
             "dpsi_max_abs_deg_s": math.degrees(self.max_dpsi),
-            "base_travel_m": self.travel,
+            "base_travel_m": self._displacement(),
+            "path_length_m": self.travel,
             "final_pose": final,
         }
 

@@ -39,8 +39,11 @@ def test_the_open_loop_turn_writes_its_outputs(tmp_path, capsys):
     assert cols["psi"][-1] > 0.5  # then it turned left
     assert info["status"] == "ok" and info["robot"] == "z1" and info["mu"] == 0.8
     assert info["rows"] == len(cols["t"]) == 2201 and "pin" in info["versions"]
-    assert info["metrics"]["base_travel_m"] == pytest.approx(
+    assert info["metrics"]["path_length_m"] == pytest.approx(
         np.sum(np.hypot(np.diff(cols["x"]), np.diff(cols["y"]))), rel=1e-9)  # fmt: skip
+    # the displacement along the start heading (psi = 0 here): the planar robot's meaning
+    assert info["metrics"]["base_travel_m"] == pytest.approx(cols["x"][-1] - cols["x"][0])
+    assert info["metrics"]["base_travel_m"] < info["metrics"]["path_length_m"]  # it turned
     text = html.read_text()
     assert "MeshCat.Viewer" in text and "handle_command_bytearray" in text
     line = capsys.readouterr().out.strip().splitlines()[-1]

@@ -90,6 +90,21 @@ def test_streamed_blocks_give_the_same_metrics():
             assert streamed[key] == value, key
 
 
+def test_travel_is_the_displacement_and_path_length_the_distance_driven():
+    """The axle goes 2 m forward and 0.5 m back: base_travel_m is the net +1.5 m (signed),
+    path_length_m the 2.5 m driven, streamed in blocks as at once."""
+    cols = synthetic(3001)
+    cols["x"] = np.concatenate((np.linspace(0.0, 2.0, 2001), np.linspace(2.0, 1.5, 1001)[1:]))
+    m = compute_metrics(cols)
+    assert m["base_travel_m"] == pytest.approx(1.5, abs=1e-12)
+    assert m["path_length_m"] == pytest.approx(2.5, rel=1e-12)
+    acc = MetricsAccumulator(NAMES)
+    data = np.column_stack([cols[n] for n in NAMES])
+    for i in range(0, len(data), 333):
+        acc(data[i : i + 333])
+    assert acc.result()["path_length_m"] == pytest.approx(2.5, rel=1e-12)
+
+
 def test_the_window_is_said_and_the_whole_run_maxima_include_the_first_second():
     m = compute_metrics(synthetic())
     assert m["settle_s"] == SETTLE == 1.0

@@ -33,8 +33,20 @@ def test_a_straight_coast_carries_the_weight_and_runs_its_duration(tmp_path):
     assert np.allclose(cols["x"][-1], 0.5, atol=1e-6) and np.allclose(cols["y"], 0.0, atol=1e-9)
     assert np.all(cols["contact"] == 0) and _finite(cols)
     assert res.metrics["base_travel_m"] == pytest.approx(0.5, abs=1e-6)
+    assert res.metrics["path_length_m"] == pytest.approx(0.5, abs=1e-6)  # straight: the same
     header = (tmp_path / "t.csv").read_text().splitlines()[0].split(",")
     assert header == log_columns3d(6)
+
+
+def test_base_travel_is_the_displacement_along_the_start_heading_path_length_the_path():
+    """Coasting at 0.5 m/s headed 90 deg and then 180 deg: base_travel_m is the displacement
+    along the start heading (+0.5 m, the planar meaning), whichever way the world's x is;
+    a coast backwards is negative; path_length_m is the distance driven either way."""
+    for psi_deg, v in ((90.0, 0.5), (180.0, -0.5)):
+        init = {"q0_deg": "equilibrium", "v": v, "psi_deg": psi_deg}
+        m = run_scenario3d(parse_scenario(_z1(initial=init))).metrics
+        assert m["base_travel_m"] == pytest.approx(math.copysign(0.5, v), abs=1e-6)
+        assert m["path_length_m"] == pytest.approx(0.5, abs=1e-6)
 
 
 def test_a_low_mu_turn_ends_in_slip_with_time_and_wheel():

@@ -112,7 +112,8 @@ def summary_line3d(name: str, res) -> str:
     pose = m["final_pose"]
     return (f"{name}: {head}; max |q0| {m['q0_max_abs_deg']:.2f} deg, min N_r "
             f"{m['N_r_min']:.1f} N, min N_l {m['N_l_min']:.1f} N, peak wheel torque "
-            f"{m['tau_wheel_peak']:.2f} N m, travel {m['base_travel_m']:.2f} m, final pose "
+            f"{m['tau_wheel_peak']:.2f} N m, travel {m['base_travel_m']:.2f} m (path "
+            f"{m['path_length_m']:.2f} m), final pose "
             f"x {pose['x']:.2f} m, y {pose['y']:.2f} m, psi {pose['psi_deg']:.1f} deg"
             + (f"; {control_summary(m['control'])}" if "control" in m else ""))  # fmt: skip
 
