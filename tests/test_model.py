@@ -32,6 +32,16 @@ def test_structure(robot):
     np.testing.assert_allclose(robot.velocity_limit, 2 * math.pi)
 
 
+def test_the_pitch_joint_is_pitch_id_and_root_id_says_it_is_deprecated(robot):
+    """The planar root_id was the pitch joint (a SpatialRobot's root_id is its planar root):
+    pitch_id names it, root_id still gives it with a DeprecationWarning."""
+    assert robot.model.names[robot.pitch_id] == "pitch"
+    assert robot.model.names[robot.base_id] == "base_x"
+    with pytest.warns(DeprecationWarning, match=r"Robot\.root_id is the pitch joint: use "
+                      r"Robot\.pitch_id"):  # fmt: skip
+        assert robot.root_id == robot.pitch_id
+
+
 def test_total_mass_and_com_by_hand(robot, table4):
     assert robot.total_mass == pytest.approx(11.35, abs=1e-12)
     q0 = 0.2

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import copy
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -84,6 +85,8 @@ class Robot:
 
     Attributes:
         model, data: the Pinocchio model (root: x translation + pitch) and its data.
+        base_id, pitch_id: the x translation's and the pitch's joint ids (``root_id``:
+            deprecated, the pitch's).
         R: wheel radius [m]. tread: wheel separation W [m].
         n_arm: number of arm joints; ``arm_joint_names`` their URDF names.
         n: reduced dimension, 2 + n_arm.
@@ -91,7 +94,8 @@ class Robot:
         chart: the reduced coordinates' maps to Pinocchio's q, v and dynamics (S among them).
         wheel_mass, body_mass, arm_mass, total_mass: [kg].
         l0: distance from the axle to arm joint 1 [m] (the VDIP's body length).
-        wheel_effort: wheel motor torque limit, both wheels [N m]; arm_effort: per arm joint.
+        wheel_effort: wheel motor torque limit, both wheels together (the limit of tau_w; a
+            :class:`SpatialRobot`'s is per wheel) [N m]; arm_effort: per arm joint.
         lower, upper: arm position limits [rad]; velocity_limit: arm rate limits [rad/s].
         urdf_path: where the model came from (None when built from text alone).
         urdf_text: the URDF it was built from.
@@ -115,13 +119,13 @@ class Robot:
         self.model, joints = assemble(urdf_text, source)
         self.data = self.model.createData()
         m = self.model
-        self.base_id, self.root_id = joints.base, joints.pitch
+        self.base_id, self.pitch_id = joints.base, joints.pitch
         self.wheel_ids, self.arm_ids = joints.wheels, joints.arm
         self.n_arm = len(self.arm_ids)
         self.arm_joint_names = [m.names[j] for j in self.arm_ids]
         self.n = 2 + self.n_arm
         self.idx_x = m.joints[self.base_id].idx_v
-        self.idx_pitch = m.joints[self.root_id].idx_v
+        self.idx_pitch = m.joints[self.pitch_id].idx_v
         self.idx_wheels = np.array([m.joints[j].idx_v for j in self.wheel_ids])
         self.idx_arm = np.array([m.joints[j].idx_v for j in self.arm_ids])
         self.chart = Chart(m, R, self.idx_x, self.idx_pitch, self.idx_wheels, self.idx_arm)
@@ -131,7 +135,7 @@ class Robot:
         # Masses, geometry and limits.
         self._mass_properties()
         self.l0 = float(np.linalg.norm(m.jointPlacements[self.arm_ids[0]].translation))
-        self.body_com_height = float(m.inertias[self.root_id].lever[2])
+        self.body_com_height = float(m.inertias[self.pitch_id].lever[2])
         eff = m.effortLimit
         self.wheel_effort = float(sum(eff[i] for i in self.idx_wheels))
         self.arm_effort = np.array([eff[i] for i in self.idx_arm])
@@ -152,8 +156,8 @@ class Robot:
         """The masses [kg] of the wheels, body, arm and whole robot, from the model."""
         m = self.model
         self.wheel_mass = float(sum(m.inertias[j].mass for j in self.wheel_ids))
-        self.body_mass = float(m.inertias[self.root_id].mass)
-        lever = m.inertias[self.root_id].lever
+        self.body_mass = float(m.inertias[self.pitch_id].mass)
+        lever = m.inertias[self.pitch_id].lever
         #: the body's CoM (x, z) in the body frame [m] (the paper's body: (0, l_body))
         self.body_com = (float(lever[0]), float(lever[2]))
         self.arm_mass = float(sum(m.inertias[j].mass for j in self.arm_ids))
@@ -174,12 +178,22 @@ class Robot:
         """
         return self.chart.to_q(y, out)
 
+    @property
+    def root_id(self) -> int:
+        """Deprecated: the pitch joint's id, :attr:`pitch_id` (a :class:`SpatialRobot`'s
+        ``root_id`` is its planar root joint (x, y, psi), a different joint)."""
+        warnings.warn("Robot.root_id is the pitch joint: use Robot.pitch_id (root_id goes in "
+                      "0.4)", DeprecationWarning, stacklevel=2)  # fmt: skip
+        return self.pitch_id
+
     def chart_from_reduced(self, qr: np.ndarray) -> np.ndarray:
         """Chart y of the reduced configuration ``[theta_w, q0, q...]`` (x = R theta_w)."""
         return self.chart.y(qr)
 
     def q_pin(self, qr: np.ndarray) -> np.ndarray:
-        """Pinocchio configuration of the reduced configuration ``qr``."""
+        """Pinocchio configuration of the reduced configuration ``qr`` = [theta_w, q0, q...]
+        (a :class:`SpatialRobot`'s ``q_pin`` takes its chart c = (x, y, psi, q0, theta_r,
+        theta_l, q...))."""
         return self.chart.q(qr)
 
     def check_reduced(self, qr, vr=None) -> tuple[np.ndarray, np.ndarray | None]:

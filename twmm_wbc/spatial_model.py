@@ -91,6 +91,7 @@ class SpatialRobot:
         model, data: the Pinocchio model (planar root) and its data.
         ff_model, ff_data: the same robot on a free-flyer root (contact forces).
         chart: the coordinates' maps (:class:`~twmm_wbc.spatial_chart.SpatialChart`); S.
+        root_id, pitch_id: the planar root's (x, y, psi) and the pitch's joint ids.
         R, W (also ``tread``): [m]. n_arm; n = 3 + n_arm (size of nu); nc = 6 + n_arm.
         arm_joint_names: the arm's joints from the body outwards.
         wheel_effort: (right, left) motor torque limits [N m]; arm_effort [N m].
