@@ -38,6 +38,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "free -2, -3, ... when a run started in the same second took it)",
     )
     add_controller_arguments(p)
+    p.epilog = (
+        "The controller flags mean the same for every robot: with a controlled 3D scenario, "
+        "--arm-task, --coupling, --arm-torque and --qp-backend set its [controller] keys of the "
+        "same name; --balancer, --estimator and --qp-fast / --no-qp-fast (choices the 3D "
+        "controller does not have) are refused with a 3D scenario, as is any controller flag "
+        "with an open-loop torque schedule."
+    )
     p.add_argument("--html", help="also record the run as a meshcat animation (HTML file)")
     p.add_argument(
         "--meshcat", action="store_true", help="stream the run to a meshcat server, at real time"
