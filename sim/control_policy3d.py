@@ -24,6 +24,7 @@ from twmm_wbc.spatial_state import SpatialState
 from twmm_wbc.waypoints import WaypointFollower, closest_approach
 
 from .scenario3d_control import Control3D
+from .scenario_signals import ABOUT_EQUILIBRIUM, ABOUT_START
 
 __all__ = ["CONTROL_COLUMNS", "EE_COLUMNS", "ControlMetrics3D", "ControlPolicy3D"]
 
@@ -57,6 +58,8 @@ class ControlPolicy3D:
         self._ready = False
         self.cog0 = np.zeros(3)
         self.q0_eq = 0.0
+        self._q0_offset = 0.0  # the pitch target's reference [rad], set at reset
+        self._cog_offset = [0.0, 0.0, 0.0]  # the CoG targets' references [m]
         #: the end-effector windows' targets and the CoG plan (with windows), made at reset
         self.reach = Reach(robot, self.ctrl.config.velocity) if control.ee else None
         self._target = ReachTarget()
@@ -74,6 +77,14 @@ class ControlPolicy3D:
         self.ctrl.reset(state)
         self.cog0 = r.arm_cog(state.chart(), state.rates()).pos.copy()
         self.q0_eq = r.static_equilibrium_pitch(state.q)
+        # what each relative target (``about``) is measured from
+        self._q0_offset = (
+            0.0
+            if k.q0 is None
+            else k.q0.offset({ABOUT_START: state.q0, ABOUT_EQUILIBRIUM: self.q0_eq})
+        )
+        self._cog_offset = [0.0 if k.cog[a] is None else k.cog[a].offset(
+            {ABOUT_START: float(self.cog0[i])}) for i, a in enumerate("xyz")]  # fmt: skip
         if self.follower is not None:
             self.follower.reset(state.v, state.dpsi)
         if self.reach is not None:
@@ -88,7 +99,7 @@ class ControlPolicy3D:
             cmd.v = k.v(t)[0]
         else:
             q0, dq0, ddq0 = k.q0(t)
-            cmd.q0, cmd.dq0, cmd.ddq0 = self.q0_eq + q0, dq0, ddq0
+            cmd.q0, cmd.dq0, cmd.ddq0 = q0 + self._q0_offset, dq0, ddq0
         self._target.apply(cmd, self.ctrl)
         if self._target.cog is not None:
             return cmd
@@ -96,7 +107,7 @@ class ControlPolicy3D:
             sig = k.cog[a]
             if sig is not None:
                 val, rate, acc = sig(t)
-                setattr(cmd, f"{a}_cog", float(self.cog0[i] + val))
+                setattr(cmd, f"{a}_cog", float(val + self._cog_offset[i]))
                 setattr(cmd, f"d{a}_cog", rate)
                 setattr(cmd, f"dd{a}_cog", acc)
         return cmd
