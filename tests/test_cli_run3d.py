@@ -234,3 +234,13 @@ def test_a_bad_flag_on_a_3d_run_exits_2_before_anything_is_written(tmp_path, cap
     assert main(["run", "exp1-z1", "--coupling", "nope", "--out", str(tmp_path / "o")]) == 2
     assert error_line(capsys).startswith("twmm: error: --coupling: 'nope' is not one of")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_kinova_file_without_q_deg_runs_from_its_ready_posture(tmp_path, capsys):
+    """Issue 21 item 6: the loader's own default posture used to be refused."""
+    (tmp_path / "k.toml").write_text('robot = "kinova"\nduration = 0.2\n[commands]\nv = 0.0\n')
+    out = tmp_path / "out"
+    assert main(["run", str(tmp_path / "k.toml"), "--out", str(out), "--no-plot"]) == 0
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "ok" and info["robot"] == "kinova"
+    assert info["metrics"]["control"]["pitch_err_max_deg"] < 0.5  # it balances from there
