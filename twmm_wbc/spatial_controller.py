@@ -56,6 +56,7 @@ from .observers import (
     wheel_torques,
 )
 from .pitch_model import ExactPitchModel, VDIPPitchModel
+from .sagittal import sagittal_dynamics
 from .spatial_model import SpatialRobot
 from .spatial_state import SpatialState
 from .spatial_terms import SpatialTerms, pin_inputs, vehicle_terms
@@ -185,22 +186,6 @@ class SpatialControllerConfig:
         if self.cutoff_joint is not None:
             return self.cutoff_joint
         return 1.0 if self.arm_torque == "id" else 80.0
-
-
-@kernel
-def sagittal_dynamics(M, h, R, Ms, hs):
-    """The 3D reduced dynamics over nu = (v, dpsi, dq0, dq) in the planar coordinates
-    (theta_w, q0, arm), into ``Ms``, ``hs``: v = R dtheta_w, the yaw row and column dropped
-    (its acceleration's coupling is left to the DOBs; h keeps the yaw rate's terms)."""
-    n = Ms.shape[0]
-    for a in range(n):
-        ia = 0 if a == 0 else a + 1
-        sa = R if a == 0 else 1.0
-        hs[a] = sa * h[ia]
-        for b in range(n):
-            ib = 0 if b == 0 else b + 1
-            sb = R if b == 0 else 1.0
-            Ms[a, b] = sa * sb * M[ia, ib]
 
 
 @kernel

@@ -25,6 +25,7 @@ import pinocchio as pin
 from .chart import _reduce_dynamics
 from .description import EE_FRAME, WHEEL_JOINTS, default_urdf_path, parse_urdf, read_urdf
 from .errors import RobotDescriptionError
+from .sagittal import SagittalView
 from .spatial_assembly import (
     SpatialJoints,
     assemble_spatial,
@@ -163,6 +164,15 @@ class SpatialRobot:
             new._payload_base = (j, inert.copy(), arm, total)
         new._allocate()
         return new
+
+    @property
+    def sagittal(self) -> SagittalView:
+        """The planar view of this robot (:class:`~twmm_wbc.sagittal.SagittalView`): the
+        paper's reduced coordinates (theta_w, q0, arm) and quantities, in the vehicle frame."""
+        view = self.__dict__.get("_sagittal")
+        if view is None or view.robot is not self:  # (a copy gets its own)
+            view = self._sagittal = SagittalView(self)
+        return view
 
     # ------------------------------------------------------------------ coordinates
     def q_pin(self, c) -> np.ndarray:
