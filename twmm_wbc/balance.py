@@ -12,6 +12,7 @@ makes V2 = (lambda xi^2 + z1^2 + sigma^2) / 2 decrease (eq. 37).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -105,6 +106,19 @@ class BacksteppingBalancer(Balancer):
     def reset(self, terms=None, meas=None) -> None:
         """Clear the integral state."""
         self.state[:] = 0.0
+
+    def bumpless_start(self, model: np.ndarray) -> None:
+        """Start the integral xi (eq. 16) where eq. 36 asks no wheel acceleration at rest on
+        the reference: with z1 = dz1 = 0 and sigma = lambda xi, eq. 36 is zero for
+        c2 lambda xi + K sat(lambda xi / phi) = -(gamma - eta), so (gamma - eta) there is the
+        pitch model's error and not a kick (the VDIP puts the body's mass at the arm's mount,
+        l0, which for the mounted arms is twice the body CoM's height)."""
+        g = self.gains
+        g0 = model[0] - model[2]
+        xi = -g0 / (g.lam * (g.c2 + g.K / g.phi))
+        if abs(g.lam * xi) > g.phi:
+            xi = (-g0 - math.copysign(g.K, -g0)) / (g.c2 * g.lam)
+        self.xi = xi
 
     @property
     def xi(self) -> float:

@@ -9,7 +9,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from .interfaces import Balancer
 from .observers import wheel_nominal_inertia
@@ -98,10 +97,15 @@ class LQRWeights:
 class LQRBalancer(Balancer):
     """LQR on the pitch dynamics linearised with Pinocchio about the equilibrium.
 
+    It reads the planar model (``robot``: a planar :class:`~twmm_wbc.model.Robot`, or a 3D
+    robot's :class:`~twmm_wbc.sagittal.SagittalView`, which the registry hands it on a mounted
+    arm): the static equilibrium, the reduced M and the gravity's Jacobian.
+
     With the arm held and the wheels acceleration-controlled, the pitch obeys
     ``q0_ddot = a (q0 - q0_eq) + b u`` near the static equilibrium ``q0_eq``; ``b = -beta``
     (true coupling) and ``a = -(d g_r[q0] / d q0) / (M_w0 + M_00)`` come from the Pinocchio
-    model (``computeGeneralizedGravityDerivatives``). The LQR acts on (xi, z1, z1_dot) with a
+    model (``gravity_jacobian``: Pinocchio's ``computeGeneralizedGravityDerivatives``). The
+    LQR acts on (xi, z1, z1_dot) with a
     feedforward for the command.
 
     Args:
@@ -129,8 +133,7 @@ class LQRBalancer(Balancer):
         q0_eq = robot.static_equilibrium_pitch(q_arm)
         qr = np.concatenate(([0.0, q0_eq], q_arm))
         M = robot.mass_matrix(qr)
-        dg = pin.computeGeneralizedGravityDerivatives(robot.model, robot.data, robot.q_pin(qr))
-        dg_r = robot.S.T @ dg @ robot.S
+        dg_r = robot.gravity_jacobian(qr)
         _, beta = wheel_nominal_inertia(M)
         denom = M[0, 1] + M[1, 1]
         self.a = -(dg_r[0, 1] + dg_r[1, 1]) / denom

@@ -32,9 +32,10 @@ from __future__ import annotations
 import numpy as np
 
 from .cog_task import RHS, achieved_task, wpi_solve
-from .cog_task3d import SpatialCoGGains, SpatialCoGTask, wpi_solve3
+from .cog_task3d import SpatialCoGGains, SpatialCoGTask, task_rows, wpi_solve3
 from .observers import TAU_PREV
 from .qp import FAST_BACKENDS, STATUS_CODES, JointLimitQP, installed_backends
+from .registry import register_arm_task
 from .validation import as_vector
 
 __all__ = ["SpatialQPCoGTask", "default_qp_backend"]
@@ -48,6 +49,7 @@ def default_qp_backend() -> str:
     return "daqp" if importlib.util.find_spec("daqp") is not None else "osqp"
 
 
+@register_arm_task("cog-qp", robots=("spatial",))
 class SpatialQPCoGTask(JointLimitQP, SpatialCoGTask):
     """The 3D CoG task solved as a QP with the joint limits (module docstring).
 
@@ -89,6 +91,15 @@ class SpatialQPCoGTask(JointLimitQP, SpatialCoGTask):
                        fast, limit_horizon, velocity_horizon, eps, rho, lower, upper,
                        pitch_accel_bound, wpi_solve3 if self.m == 3 else wpi_solve)  # fmt: skip
         self._qp_out = np.zeros(1 + n)
+
+    @classmethod
+    def from_config(cls, robot, config) -> SpatialQPCoGTask:
+        """The task of :class:`~twmm_wbc.spatial_controller.SpatialControllerConfig` on
+        ``robot``: its rows, gains, QP backend, horizon and limits."""
+        return cls(robot, task_rows(robot, config.cog.rows), config.cog, config.dt,
+                   backend=config.qp_backend, fast=config.qp_fast,
+                   limit_horizon=config.limit_horizon, lower=config.joint_lower,
+                   upper=config.joint_upper)  # fmt: skip
 
     def attach_joint_observer(self, dob, effort, feedforward: np.ndarray | None = None) -> None:
         """Bound the torques through the joint DOB's model tau = Mn a + d_hat (+ the

@@ -39,6 +39,7 @@ from .cog_task import (
 from .errors import TwmmInputError
 from .jit import kernel
 from .observers import TAU_PREV, DisturbanceObserver
+from .registry import register_arm_task
 from .validation import as_scalar, one_of, positive, positive_fields, positive_vector
 
 #: Null-space terms: the planar manipulability gradient (2 rows only) or a joint posture.
@@ -225,6 +226,17 @@ def lateral_row_moves(J: np.ndarray, tol: float = 1e-9) -> bool:
     return bool(np.max(np.abs(J[1, 1:])) > tol)
 
 
+def task_rows(robot, choice: str) -> tuple[int, ...]:
+    """The CoG task's rows on ``robot`` (a :class:`~twmm_wbc.spatial_model.SpatialRobot`) for
+    the ``cog.rows`` choice: (0, 2), (0, 1, 2) or (0, 1); "auto": (0, 1, 2) if the arm can move
+    its CoG sideways (:func:`lateral_row_moves` at a posture inside the limits), else (0, 2)."""
+    if choice in TASK_ROWS:
+        return TASK_ROWS[choice]
+    c = np.zeros(robot.nc)
+    c[6:] = np.clip(0.0, robot.lower, robot.upper) + 0.1 * (robot.upper - robot.lower) * 0.37
+    return (0, 1, 2) if lateral_row_moves(robot.arm_cog(c, np.zeros(robot.n)).J) else (0, 2)
+
+
 def _field(cmd, name: str) -> float | None:
     """The command's field ``name`` (None if unset), checked finite, naming it."""
     value = getattr(cmd, name, None)
@@ -233,6 +245,7 @@ def _field(cmd, name: str) -> float | None:
     return as_scalar(f"command.{name}", value)
 
 
+@register_arm_task("cog", robots=("spatial",))
 class SpatialCoGTask:
     """The 3D CoG task (module docstring): joint accelerations over (q0, arm) per tick.
 
@@ -240,6 +253,15 @@ class SpatialCoGTask:
         n_arm: number of arm joints; rows: the task's rows of (x, y, z), e.g. (0, 2) or
             (0, 1, 2); gains: parameters; dt: sample time [s].
     """
+
+    #: the Command fields a task may read (an instance reads those of its rows)
+    command_fields = frozenset(f"{p}{a}_cog" for a in "xyz" for p in ("", "d", "dd"))
+
+    @classmethod
+    def from_config(cls, robot, config) -> SpatialCoGTask:
+        """The task of :class:`~twmm_wbc.spatial_controller.SpatialControllerConfig` on
+        ``robot`` (rows: :func:`task_rows` of ``config.cog.rows``)."""
+        return cls(robot.n_arm, task_rows(robot, config.cog.rows), config.cog, config.dt)
 
     def __init__(self, n_arm: int, rows: tuple[int, ...], gains: SpatialCoGGains | None = None,
                  dt: float = 1e-3):  # fmt: skip

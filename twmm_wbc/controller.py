@@ -42,9 +42,7 @@ __all__ = [
 
 def _build(value, registry, robot: Robot, config: ControllerConfig, field_name: str):
     """A part from a registered name (built by its factory) or the object itself."""
-    if isinstance(value, str):
-        return registry.create(value, robot, config, field=field_name)
-    return value
+    return registry.build(value, robot, config, field=field_name)
 
 
 class WholeBodyController:

@@ -53,6 +53,11 @@ class Balancer(ABC):
     def reset(self, terms: RobotTerms, meas: PhysicalState) -> None:  # noqa: B027
         """Clear the state at the initial measurement (default: nothing to clear)."""
 
+    def bumpless_start(self, model: np.ndarray) -> None:  # noqa: B027
+        """Set the state just after :meth:`reset` so that the law asks no wheel acceleration
+        at the initial state with the pitch on its reference and at rest, where the pitch
+        model is ``model`` (gamma, beta, eta); the 3D controller calls it (default: nothing)."""
+
     @abstractmethod
     def wheel_acceleration(self, q0: float, dq0: float, ref: np.ndarray,
                            model: np.ndarray) -> float:  # fmt: skip

@@ -98,6 +98,9 @@ class Robot:
         link_coms: each URDF link's CoM in its own frame [m].
     """
 
+    #: the kind of robot (:mod:`twmm_wbc.registry`: which parts build for it)
+    robot_kind = "planar"
+
     def __init__(
         self,
         urdf_path: Path | None,
@@ -228,6 +231,18 @@ class Robot:
         c = self.chart
         C = pin.computeCoriolisMatrix(self.model, self.data, *c.qv(qr, vr))
         return c.congruence(C, upper=False)
+
+    def gravity_jacobian(self, qr: np.ndarray) -> np.ndarray:
+        """d g_r / d qr, the reduced gravity's Jacobian S^T (d g / d q) S [N m / rad]
+        (Pinocchio's ``computeGeneralizedGravityDerivatives``; the LQR's linearisation)."""
+        dg = pin.computeGeneralizedGravityDerivatives(self.model, self.data, self.q_pin(qr))
+        return self.S.T @ dg @ self.S
+
+    @property
+    def sagittal(self) -> Robot:
+        """The robot's planar model: the planar robot is its own sagittal view (a 3D robot's
+        is a :class:`~twmm_wbc.sagittal.SagittalView` with the same queries)."""
+        return self
 
     def generalized_torque(self, tau_w: float, tau_arm: np.ndarray) -> np.ndarray:
         """Reduced generalized force of the motors: [tau_w, -tau_w, tau_arm] (motor reaction)."""

@@ -20,9 +20,20 @@ Parts in another installed package reach the command line through the entry-poin
     [project.entry-points."twmm_wbc.plugins"]
     my-balancer = "my_package.my_balancer"
 
-A constructor is called as ``factory(robot, config)`` with the controller's model
-(:class:`~twmm_wbc.model.Robot`) and its :class:`~twmm_wbc.controller.ControllerConfig`; a class
-registered with the decorator is built by its ``from_config`` class method.
+A constructor is called as ``factory(robot, config)`` with the controller's model and its
+configuration (:class:`~twmm_wbc.controller.ControllerConfig`, or the 3D controller's
+:class:`~twmm_wbc.spatial_controller.SpatialControllerConfig`); a class registered with the
+decorator is built by its ``from_config`` class method.
+
+Every robot has a kind, its ``robot_kind``: ``"planar"`` (:class:`~twmm_wbc.model.Robot`) or
+``"spatial"`` (:class:`~twmm_wbc.spatial_model.SpatialRobot`). An entry says which kinds it
+builds for (``robots=``, else its class's ``robots`` attribute, else the registry's default),
+and one name may have one constructor per kind (``"cog"`` is the planar CoG task on a planar
+robot and the 3D one on a 3D robot). The balancers and the pitch models work in the paper's
+planar coordinates on every robot: their registries hand the constructor the robot's
+``sagittal`` view (a planar robot is its own; a 3D robot's is a
+:class:`~twmm_wbc.sagittal.SagittalView`), so a registered balancer runs on a mounted arm too.
+A name asked for on a kind it does not build for is a :class:`TwmmInputError` naming the field.
 """
 
 from __future__ import annotations
@@ -37,44 +48,68 @@ from .errors import TwmmInputError
 T = TypeVar("T")
 
 
+#: The kinds of robot (``robot_kind``): the planar robot and the 3D one.
+ROBOT_KINDS = ("planar", "spatial")
+
+
+def robot_kind(robot: Any) -> str:
+    """The kind of ``robot`` (its ``robot_kind``; ``"planar"`` for an object without one)."""
+    return getattr(robot, "robot_kind", "planar")
+
+
 class Registry(Generic[T]):
-    """Names -> constructors of one kind of part.
+    """Names -> constructors of one kind of part, one constructor per kind of robot.
 
     Args:
         kind: what the parts are, for messages ("balancer", "arm task", ...).
+        robots: the robot kinds an entry builds for unless it says otherwise.
+        sagittal: hand the constructors the robot's ``sagittal`` view (the planar model of
+            any robot) instead of the robot itself.
     """
 
-    def __init__(self, kind: str):
+    def __init__(self, kind: str, robots: tuple[str, ...] = ("planar",),
+                 sagittal: bool = False):  # fmt: skip
         self.kind = kind
-        self._factories: dict[str, Callable[..., T]] = {}
-        self._objects: dict[str, Any] = {}
+        self.robots = _check_kinds(robots)
+        self.sagittal = sagittal
+        #: name -> robot kind -> (constructor, what was registered)
+        self._entries: dict[str, dict[str, tuple[Callable[..., T], Any]]] = {}
         self._docs: dict[str, str] = {}
 
     def register(self, name: str, factory: Callable[..., T] | None = None, *,
-                 replace: bool = False) -> Any:  # fmt: skip
+                 replace: bool = False, robots: tuple[str, ...] | None = None) -> Any:  # fmt: skip
         """Register ``factory`` under ``name``; without a factory, a class decorator.
 
         Args:
             name: the name users write (scenario files, ``--flags``, keyword arguments).
             factory: ``factory(robot, config) -> part``; a class is built by its
                 ``from_config(robot, config)``.
-            replace: allow re-registering an existing name (default: an error).
+            replace: allow re-registering an existing name for a robot kind it has already.
+            robots: the robot kinds it builds for (default: the class's ``robots``
+                attribute, else the registry's :attr:`robots`). A name registered for other
+                kinds before keeps those: one name, one constructor per kind.
         """
         if not isinstance(name, str) or not name or name != name.strip():
             raise TwmmInputError(f"{self.kind} name: expected a non-empty string, got {name!r}")
 
         def add(obj):
-            if name in self._factories and not replace:
+            kinds = _check_kinds(robots or getattr(obj, "robots", None) or self.robots)
+            entry = self._entries.get(name, {})
+            taken = [k for k in kinds if k in entry]
+            if taken and not replace:
                 raise TwmmInputError(
-                    f"{self.kind} {name!r} is registered already; pass replace=True to override"
+                    f"{self.kind} {name!r} is registered already (for the {taken[0]} robot); "
+                    "pass replace=True to override"
                 )
             build = getattr(obj, "from_config", obj) if isinstance(obj, type) else obj
             if not callable(build):
                 raise TwmmInputError(f"{self.kind} {name!r}: the factory is not callable")
-            self._factories[name] = build
-            self._objects[name] = obj
+            for k in kinds:
+                entry[k] = (build, obj)
+            self._entries[name] = entry
             doc = (getattr(obj, "__doc__", None) or "").strip().splitlines()
-            self._docs[name] = doc[0] if doc else ""
+            if doc or name not in self._docs:
+                self._docs[name] = doc[0] if doc else ""
             if isinstance(obj, type) and not obj.__dict__.get("name"):
                 obj.name = name
             return obj
@@ -82,73 +117,117 @@ class Registry(Generic[T]):
         return add if factory is None else add(factory)
 
     def unregister(self, name: str) -> None:
-        """Remove ``name`` (e.g. a part registered by a test)."""
+        """Remove ``name`` for every robot kind (e.g. a part registered by a test)."""
         self.check(name)
-        del self._factories[name]
-        del self._objects[name]
+        del self._entries[name]
         del self._docs[name]
 
-    def names(self) -> tuple[str, ...]:
-        """The registered names, in registration order."""
-        return tuple(self._factories)
+    def names(self, robot: str | None = None) -> tuple[str, ...]:
+        """The registered names, in registration order (``robot``: those that build for
+        that robot kind)."""
+        return tuple(n for n, e in self._entries.items() if robot is None or robot in e)
 
-    def get(self, name: str) -> Any:
-        """What was registered as ``name`` (the class, or the factory function)."""
-        return self._objects[self.check(name)]
+    def robots_of(self, name: str) -> tuple[str, ...]:
+        """The robot kinds ``name`` builds for."""
+        return tuple(self._entries[self.check(name)])
+
+    def get(self, name: str, robot: str = "planar") -> Any:
+        """What was registered as ``name`` (the class, or the factory function) for the robot
+        kind ``robot`` (if it has none: its first)."""
+        entry = self._entries[self.check(name)]
+        return entry.get(robot, next(iter(entry.values())))[1]
 
     def describe(self) -> dict[str, str]:
         """``{name: first line of its docstring}``, for help texts."""
         return dict(self._docs)
 
-    def check(self, name: str, field: str | None = None) -> str:
-        """``name`` if registered; otherwise a :class:`TwmmInputError` naming ``field`` (default:
-        the kind) and the registered names."""
-        if isinstance(name, str) and name in self._factories:
-            return name
-        raise TwmmInputError(
-            f"{field or self.kind}: {name!r} is not a registered {self.kind}; "
-            f"registered: {', '.join(self._factories) or '(none)'}"
-        )
+    def check(self, name: str, field: str | None = None, robot: str | None = None) -> str:
+        """``name`` if registered (for the robot kind ``robot``, if given); otherwise a
+        :class:`TwmmInputError` naming ``field`` (default: the kind) and the names allowed."""
+        if not (isinstance(name, str) and name in self._entries):
+            raise TwmmInputError(
+                f"{field or self.kind}: {name!r} is not a registered {self.kind}; "
+                f"registered: {', '.join(self.names(robot)) or '(none)'}"
+            )
+        if robot is not None and robot not in self._entries[name]:
+            raise TwmmInputError(
+                f"{field or self.kind}: the {self.kind} {name!r} does not run on a {robot} "
+                f"robot (it is built for: {', '.join(self._entries[name])}); for a {robot} "
+                f"robot: {', '.join(self.names(robot)) or '(none)'}"
+            )
+        return name
 
     def create(self, name: str, *args, field: str | None = None, **kwargs) -> T:
-        """Build the part registered as ``name`` (``factory(*args, **kwargs)``)."""
-        return self._factories[self.check(name, field)](*args, **kwargs)
+        """Build the part registered as ``name`` for the robot ``args[0]`` (its kind picks
+        the constructor): ``factory(robot, *rest, **kwargs)``, the robot's ``sagittal``
+        view in its place with a sagittal registry.
+
+        Raises:
+            TwmmInputError: ``name`` is not registered, or not for this kind of robot.
+        """
+        robot = args[0] if args else None
+        kind = robot_kind(robot)
+        build = self._entries[self.check(name, field, kind)][kind][0]
+        if self.sagittal and robot is not None:
+            args = (getattr(robot, "sagittal", robot), *args[1:])
+        return build(*args, **kwargs)
+
+    def build(self, value: Any, *args, field: str | None = None) -> T:
+        """A part from ``value``: a registered name (built by :meth:`create` for the robot
+        ``args[0]``) or the part object itself."""
+        return self.create(value, *args, field=field) if isinstance(value, str) else value
 
     def __contains__(self, name: object) -> bool:
-        return name in self._factories
+        return name in self._entries
 
     def __iter__(self) -> Iterator[str]:
-        return iter(self._factories)
+        return iter(self._entries)
+
+
+def _check_kinds(robots) -> tuple[str, ...]:
+    """``robots`` as a tuple of robot kinds; an unknown kind is an input error."""
+    kinds = (robots,) if isinstance(robots, str) else tuple(robots)
+    bad = [k for k in kinds if k not in ROBOT_KINDS]
+    if not kinds or bad:
+        raise TwmmInputError(
+            f"robots: {bad[0] if bad else kinds!r} is not a robot kind; allowed: "
+            f"{', '.join(ROBOT_KINDS)}"
+        )
+    return kinds
 
 
 #: Pitch balance laws: pitch reference + pitch model -> wheel acceleration reference.
-BALANCERS: Registry = Registry("balancer")
+BALANCERS: Registry = Registry("balancer", ROBOT_KINDS, sagittal=True)
 #: What the arm does: joint accelerations over (q0, arm) from the tick's terms and the command.
 ARM_TASKS: Registry = Registry("arm task")
 #: Sources of the pitch model (gamma, beta, eta) of eq. 32.
-PITCH_MODELS: Registry = Registry("pitch model")
+PITCH_MODELS: Registry = Registry("pitch model", ROBOT_KINDS, sagittal=True)
 #: Online estimators of model parameters (e.g. the payload the arm carries).
 ESTIMATORS: Registry = Registry("estimator")
 
 
-def register_balancer(name: str, factory: Callable | None = None, *, replace: bool = False):
+def register_balancer(name: str, factory: Callable | None = None, *, replace: bool = False,
+                  robots: tuple[str, ...] | None = None):
     """Register a balancer (a :class:`~twmm_wbc.interfaces.Balancer`); see :class:`Registry`."""
-    return BALANCERS.register(name, factory, replace=replace)
+    return BALANCERS.register(name, factory, replace=replace, robots=robots)
 
 
-def register_arm_task(name: str, factory: Callable | None = None, *, replace: bool = False):
+def register_arm_task(name: str, factory: Callable | None = None, *, replace: bool = False,
+                  robots: tuple[str, ...] | None = None):
     """Register an arm task (an :class:`~twmm_wbc.interfaces.ArmTask`); see :class:`Registry`."""
-    return ARM_TASKS.register(name, factory, replace=replace)
+    return ARM_TASKS.register(name, factory, replace=replace, robots=robots)
 
 
-def register_pitch_model(name: str, factory: Callable | None = None, *, replace: bool = False):
+def register_pitch_model(name: str, factory: Callable | None = None, *, replace: bool = False,
+                  robots: tuple[str, ...] | None = None):
     """Register a pitch-model source (a :class:`~twmm_wbc.interfaces.PitchModelSource`)."""
-    return PITCH_MODELS.register(name, factory, replace=replace)
+    return PITCH_MODELS.register(name, factory, replace=replace, robots=robots)
 
 
-def register_estimator(name: str, factory: Callable | None = None, *, replace: bool = False):
+def register_estimator(name: str, factory: Callable | None = None, *, replace: bool = False,
+                  robots: tuple[str, ...] | None = None):
     """Register an estimator (an :class:`~twmm_wbc.interfaces.Estimator`)."""
-    return ESTIMATORS.register(name, factory, replace=replace)
+    return ESTIMATORS.register(name, factory, replace=replace, robots=robots)
 
 
 #: entry-point group of modules that register parts (imported by :func:`load_plugins`)

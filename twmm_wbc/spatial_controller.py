@@ -26,25 +26,27 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+# the built-in parts register themselves on import
+from . import joint_hold, pitch_model  # noqa: F401
 from .balance import BacksteppingBalancer, BalanceGains, backstepping_law
+from .baselines import LQRWeights, PDGains
 from .cog_qp3d import SpatialQPCoGTask, default_qp_backend
 from .cog_task import REF, check_solvable
 from .cog_task3d import (
-    TASK_ROWS,
     SpatialCoGGains,
     SpatialCoGTask,
     hold_rows,
     lateral_command,
-    lateral_row_moves,
     select_rows,
+    task_rows,
     task_tick3,
 )
 from .command import Command, Torques
 from .config import ARM_TORQUES
 from .ee_task import EETask, EETaskGains
 from .errors import TwmmError, TwmmInputError
+from .interfaces import Balancer, PitchModelSource
 from .jit import kernel
-from .joint_hold import hold_reference
 from .lateral import DDY_CMD, DY_CMD, Y_CMD, LateralGains, LateralMargin, lateral_update
 from .model import cog_equilibrium_pitch, cog_equilibrium_rates
 from .observers import (
@@ -55,7 +57,8 @@ from .observers import (
     wheel_nominal_inertia,
     wheel_torques,
 )
-from .pitch_model import ExactPitchModel, VDIPPitchModel
+from .pitch_model import VDIPPitchModel
+from .registry import ARM_TASKS, BALANCERS, PITCH_MODELS
 from .sagittal import sagittal_dynamics
 from .spatial_model import SpatialRobot
 from .spatial_state import SpatialState
@@ -79,10 +82,6 @@ __all__ = [
     "sagittal_dynamics",
 ]
 
-#: Arm tasks of the 3D controller.
-SPATIAL_ARM_TASKS = ("cog", "cog-qp", "hold")
-#: Pitch-model sources of the 3D controller (the planar registry's names).
-SPATIAL_COUPLINGS = ("vdip", "model")
 
 
 #: The velocity loop's gains in 3D: the planar loop's with a stiffer position term (the planar
@@ -112,23 +111,30 @@ class SpatialControllerConfig:
     """Settings of the 3D controller (the planar defaults of Table 4 where they exist).
 
     Attributes:
-        arm_task: "cog" (:class:`~twmm_wbc.cog_task3d.SpatialCoGTask`), "cog-qp" (the same
-            task as a QP with the joint limits, :class:`~twmm_wbc.cog_qp3d.SpatialQPCoGTask`)
-            or "hold".
+        balancer: a registered balancer (``"backstepping"``, the default; ``"pd"``, ``"lqr"``
+            or a plugin's), built from the robot's sagittal view, or a
+            :class:`~twmm_wbc.interfaces.Balancer` object. Any but backstepping runs on the
+            composed Python path.
+        arm_task: an arm task registered for 3D robots: "cog"
+            (:class:`~twmm_wbc.cog_task3d.SpatialCoGTask`), "cog-qp" (the same task as a QP
+            with the joint limits, :class:`~twmm_wbc.cog_qp3d.SpatialQPCoGTask`), "hold" (the
+            joint posture, on the sagittal view) or a plugin's.
         qp_backend: the QP solver of "cog-qp" (an installed qpsolvers name; with ``qp_fast``
             one of osqp, daqp, proxqp; default daqp if installed, else osqp); qp_fast: keep
             one solver across ticks instead of calling qpsolvers.
         limit_horizon [s]: braking horizon of the QP's position bounds.
         joint_lower, joint_upper [rad]: position limits the QP enforces instead of the
             URDF's (e.g. a tightened limit); None: the URDF's.
-        coupling: "vdip" (the paper's, on the sagittal projection) or "model" (exact).
+        coupling: a registered pitch model: "vdip" (the paper's, on the sagittal projection)
+            or "model" (exact), or a :class:`~twmm_wbc.interfaces.PitchModelSource` object.
         arm_torque: "id" (3D inverse dynamics of the whole reduced model with the predicted
             pitch, wheel and yaw accelerations, plus the joint DOB on the residual; the
             default) or "dob" (the paper: the diagonal DOB alone). The diagonal DOB does not
             hold the 6- and 7-joint arms (their joint inertias are coupled: the Panda's first
             joint's diagonal is 38 times its effective inertia; the Z1 and the Panda lift a
             wheel within a second of a speed step).
-        dt [s]; balance, cog, velocity, yaw, lateral: the parts' gains.
+        dt [s]; balance (backstepping), pd, lqr, cog, velocity, yaw, lateral: the parts'
+            gains.
         ee: the end-effector task's gains (:mod:`twmm_wbc.ee_task`; with the CoG task on a
             robot with an ``ee`` frame it is :attr:`SpatialWholeBodyController.ee_task`,
             idle until its ``set_target``); None: no end-effector task.
@@ -139,11 +145,14 @@ class SpatialControllerConfig:
         fall_limit [rad]: |q0| beyond it the controller is fallen (zero torque).
     """
 
+    balancer: str | Balancer = "backstepping"
     arm_task: str = "cog"
-    coupling: str = "vdip"
+    coupling: str | PitchModelSource = "vdip"
     arm_torque: str = "id"
     dt: float = 1e-3
     balance: BalanceGains = field(default_factory=BalanceGains)
+    pd: PDGains = field(default_factory=PDGains)
+    lqr: LQRWeights = field(default_factory=LQRWeights)
     cog: SpatialCoGGains = field(default_factory=SpatialCoGGains)
     velocity: VelocityGains = field(default_factory=lambda: STATION_KEEPING)
     yaw: YawGains = field(default_factory=YawGains)
@@ -162,7 +171,11 @@ class SpatialControllerConfig:
     joint_upper: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
-        one_of("arm_task", self.arm_task, SPATIAL_ARM_TASKS)
+        if not isinstance(self.balancer, Balancer):
+            BALANCERS.check(self.balancer, "balancer", "spatial")
+        ARM_TASKS.check(self.arm_task, "arm_task", "spatial")
+        if not isinstance(self.coupling, PitchModelSource):
+            PITCH_MODELS.check(self.coupling, "coupling", "spatial")
         if not isinstance(self.qp_fast, bool):
             raise TwmmInputError(f"qp_fast: expected true or false, got {self.qp_fast!r}")
         positive_fields(self, "limit_horizon")
@@ -173,7 +186,6 @@ class SpatialControllerConfig:
                     f"qp_backend: {self.qp_backend!r} is not an installed QP backend"
                     f"{' of the fast path (qp_fast)' if self.qp_fast else ''}; allowed: {allowed}"
                 )
-        one_of("coupling", self.coupling, SPATIAL_COUPLINGS)
         one_of("arm_torque", self.arm_torque, ARM_TORQUES)
         positive_fields(self, "dt", "arm_kp", "arm_kv", "cutoff_translational",
                         "cutoff_rotational", "fall_limit")  # fmt: skip
@@ -494,20 +506,7 @@ class SpatialWholeBodyController:
         self.dt = c.dt
         n = r.n_arm
         self.n_arm = n
-        self._task: SpatialCoGTask | None = None
-        #: "cog-qp": the CoG task's (prioritized) solution through the QP with the limits
-        self._qp = c.arm_task == "cog-qp"
-        if c.arm_task in ("cog", "cog-qp"):
-            rows = self._task_rows(c.cog.rows)
-            if self._qp:
-                self._task = SpatialQPCoGTask(r, rows, c.cog, c.dt, backend=c.qp_backend,
-                                              fast=c.qp_fast, limit_horizon=c.limit_horizon,
-                                              lower=c.joint_lower, upper=c.joint_upper)  # fmt: skip
-            else:
-                self._task = SpatialCoGTask(n, rows, c.cog, c.dt)
-            self.command_fields = self._task.command_fields
-        else:
-            self.command_fields = frozenset({"q_arm"})
+        self._build_parts()
         self._arm_fields = (*(f"{p}{a}_cog" for a in "xyz" for p in ("", "d", "dd")), "q_arm")
         #: the arm fields this robot's task does not read (a command that sets one raises)
         self._unread = tuple(f for f in self._arm_fields if f not in self.command_fields)
@@ -517,9 +516,6 @@ class SpatialWholeBodyController:
         self.ee_task: EETask | None = None
         if self._task is not None and c.ee is not None and r.ee_frame is not None:
             self.ee_task = EETask(n, self._task.m, c.ee)
-        self.balancer = BacksteppingBalancer(c.balance, c.dt)
-        self.pitch_model = ExactPitchModel() if c.coupling == "model" else VDIPPitchModel(r)
-        self._need_dynamics = c.coupling == "model" or c.arm_torque == "id"
         self.wheel_dob = WheelDOB(r.R, r.W, 1.0, 1.0, c.cutoff_translational,
                                   c.cutoff_rotational, c.dt)  # fmt: skip
         self.joint_dob = JointDOB(np.ones(n), c.joint_cutoff, r.arm_effort, c.dt)
@@ -581,7 +577,6 @@ class SpatialWholeBodyController:
         self._ddnu = v[F_DDNU]
         self.arm_nominal = v[F_NOMINAL]
         self._posture = np.zeros(n)
-        self._hold_out = np.zeros(1 + n)
         self._default_cmd = SpatialCommand()
         self._ready = False
         self.fallen = False
@@ -602,6 +597,25 @@ class SpatialWholeBodyController:
             self._task.attach_joint_observer(self.joint_dob, r.arm_effort,
                                              self._tau_ff if self._use_id else None)  # fmt: skip
 
+    def _build_parts(self) -> None:
+        """The parts from the registries (or the objects the config gives): the balancer and
+        the pitch model built from the robot's sagittal view, the arm task for this robot (the
+        3D CoG task, or a task on the sagittal view's reduced state, such as the joint hold);
+        a part that does not run on a 3D robot is refused naming its field."""
+        c, r = self.config, self.robot
+        self.balancer: Balancer = BALANCERS.build(c.balancer, r, c, field="balancer")
+        self.pitch_model: PitchModelSource = PITCH_MODELS.build(c.coupling, r, c,
+                                                                field="coupling")  # fmt: skip
+        self.arm_task = ARM_TASKS.build(c.arm_task, r, c, field="arm_task")
+        #: the 3D CoG task (None: the arm task works on the sagittal view)
+        self._task: SpatialCoGTask | None = (
+            self.arm_task if isinstance(self.arm_task, SpatialCoGTask) else None
+        )
+        #: "cog-qp": the CoG task's (prioritized) solution through the QP with the limits
+        self._qp = isinstance(self.arm_task, SpatialQPCoGTask)
+        self.command_fields = self.arm_task.command_fields
+        self._need_dynamics = self.pitch_model.needs_dynamics or c.arm_torque == "id"
+
     def _adopted(self) -> list[tuple[object, str]]:
         """The parts' arrays :func:`spatial_tail` reads from the packed buffer (entries
         A_CPOS ... A_EFFORT, in order), as (owner, attribute)."""
@@ -620,12 +634,7 @@ class SpatialWholeBodyController:
 
     def _task_rows(self, choice: str) -> tuple[int, ...]:
         """The CoG task's rows: (0, 2) or (0, 1, 2), "auto" from the arm's y row."""
-        if choice in TASK_ROWS:
-            return TASK_ROWS[choice]
-        r = self.robot
-        c = np.zeros(r.nc)
-        c[6:] = np.clip(0.0, r.lower, r.upper) + 0.1 * (r.upper - r.lower) * 0.37
-        return (0, 1, 2) if lateral_row_moves(r.arm_cog(c, np.zeros(r.n)).J) else (0, 2)
+        return task_rows(self.robot, choice)
 
     # ------------------------------------------------------------------ setup
     def _load(self, meas: SpatialState) -> tuple[np.ndarray, np.ndarray]:
@@ -671,12 +680,14 @@ class SpatialWholeBodyController:
         dr, dl = meas.wheel_rates(r.R, r.W)
         self.wheel_dob.dob.reset([0.5 * (dr + dl), 0.5 * (dr - dl)])
         self.joint_dob.reset(nu[3:])
-        self.balancer.reset()
+        self.balancer.reset(self._sag, meas)
         cog = r.arm_cog(c, nu)
         self._bumpless_start(cog, c, nu, M, h)
         self._posture[:] = c[6:]
         if self._task is not None:
             self._task.reset(cog, c[6:])
+        else:
+            self.arm_task.reset(self._sag, meas)
         self.q0_eq = self._equilibrium_pitch()
         self._eq_follow[:] = 0.0
         self._eq_follow[LEAN] = self.q0_eq
@@ -704,24 +715,16 @@ class SpatialWholeBodyController:
 
     def _bumpless_start(self, cog, c: np.ndarray, nu: np.ndarray, M: np.ndarray,
                         h: np.ndarray) -> None:  # fmt: skip
-        """Start the balancer's integral xi (eq. 16) where eq. 36 asks no wheel acceleration at
-        the measured state with the pitch at its reference and at rest: the pitch model's
-        (gamma - eta) there is then the model's error (the VDIP puts the body's mass at the
-        arm's mount, l0, which for the mounted arms is twice the body CoM's height) and not
-        a kick. With z1 = dz1 = 0 and sigma = lambda xi, eq. 36 is zero for
-        c2 lambda xi + K sat(lambda xi / phi) = -(gamma - eta)."""
+        """The pitch model at the measured state, at rest, and the balancer's start there
+        (:meth:`~twmm_wbc.interfaces.Balancer.bumpless_start`: the backstepping law's
+        integral starts where it asks no wheel acceleration)."""
         sag = self._sag
         select_rows(_XZ, cog.pos, cog.vel, cog.J, cog.dJdq, sag.cog.pos, sag.cog.vel,
                     sag.cog.J, sag.cog.dJdq)  # fmt: skip
         sag.cog.mass = self.robot.arm_mass
         pm = self._pm
         self.pitch_model.compute(sag, c[3], np.zeros(self.n_arm), pm)
-        g = self.config.balance
-        g0 = pm[0] - pm[2]
-        xi = -g0 / (g.lam * (g.c2 + g.K / g.phi))
-        if abs(g.lam * xi) > g.phi:
-            xi = (-g0 - math.copysign(g.K, -g0)) / (g.c2 * g.lam)
-        self.balancer.xi = xi
+        self.balancer.bumpless_start(pm)
 
     def _equilibrium_pitch(self, x: float | None = None) -> float:
         """The pitch that balances with zero wheel torque at the arm's current command (its
@@ -868,12 +871,11 @@ class SpatialWholeBodyController:
                               task.w_inv, qdd)  # fmt: skip
             if limit:
                 qdd = task.limit(self._q, self._nu_task, qdd)
-        else:
-            q_cmd = self._posture if cmd.q_arm is None else np.asarray(cmd.q_arm, dtype=float)
-            if q_cmd.shape != (self.n_arm,) or not np.isfinite(q_cmd).all():
-                raise TwmmInputError(f"command.q_arm: expected {self.n_arm} finite values")
-            hold_reference(cfg.arm_kp, cfg.arm_kv, q_cmd, sag.qr, sag.vr, self._hold_out)
-            qdd = self._hold_out
+        else:  # a task on the sagittal view (the joint hold, a plugin's)
+            select_rows(_XZ, cog.pos, cog.vel, cog.J, cog.dJdq, sag.cog.pos, sag.cog.vel,
+                        sag.cog.J, sag.cog.dJdq)  # fmt: skip
+            sag.cog.mass = r.arm_mass
+            qdd = self.arm_task.accelerations(sag, sag.qr, sag.vr, cmd)
         ddq_arm = qdd[1:]
         # balance layer on the sagittal projection (eq. 32-36)
         self._pitch_reference(cmd, cl, nl)
@@ -1014,7 +1016,7 @@ class SpatialWholeBodyController:
                 "fallen": 0.0,
                 **self.balancer.log(),
                 **self.lateral.log(),
-                **(self._task.log() if self._task is not None else {}),
+                **self.arm_task.log(),
                 **(self.ee_task.log() if self.ee_task is not None else {}),
             }
         return dict(self._log)

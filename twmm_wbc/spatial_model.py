@@ -101,6 +101,9 @@ class SpatialRobot:
             [m] (the VDIP's body length).
     """
 
+    #: the kind of robot (:mod:`twmm_wbc.registry`: which parts build for it)
+    robot_kind = "spatial"
+
     def __init__(self, model: pin.Model, joints: SpatialJoints, R: float, W: float,
                  name: str = "robot", ee_frame: str | None = EE_FRAME,
                  arm_source: str | None = None):  # fmt: skip
