@@ -22,7 +22,7 @@ from twmm_wbc.spatial_state import SpatialState
 from twmm_wbc.waypoints import WaypointFollower, closest_approach
 
 from .reach_path import to_vehicle_motion, to_world, to_world_motion, window_start
-from .scenario3d_control import Control3D
+from .scenario3d_control import Control3D, reads_cog
 
 __all__ = ["CONTROL_COLUMNS", "EE_COLUMNS", "ControlMetrics3D", "ControlPolicy3D"]
 
@@ -234,7 +234,7 @@ class ControlMetrics3D:
         if dq.size:
             self.max_pitch = max(self.max_pitch, float(np.max(dq)))
         self.min_n = min(self.min_n, float(np.min(block[:, [c["N_r"], c["N_l"]]])))
-        if self.control.settings["arm_task"] in ("cog", "cog-qp"):
+        if reads_cog(self.control.settings["arm_task"]):
             sq = np.zeros(len(block))
             for a in "xyz":
                 e = block[:, c[f"{a}_cog"]] - block[:, c[f"{a}_cog_cmd"]]

@@ -6,6 +6,7 @@ A 3D scenario (``robot = NAME``) is controlled when its ``[commands]`` has any o
 (:mod:`.control_policy3d`). Schema (README.md, "3D scenarios")::
 
     [controller]
+    balancer = "backstepping" # "backstepping" (the paper's) | "pd" | "lqr" | a plugin's
     arm_task = "cog"          # "cog" (the 3D CoG task) | "cog-qp" (the same as a QP with the
                               # joint limits) | "hold" (the joint posture)
     qp_backend = "daqp"       # "cog-qp"'s solver: "daqp" | "osqp" | "proxqp" (installed ones)
@@ -55,6 +56,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from twmm_wbc.cog_task3d import TASK_ROWS, task_rows
+from twmm_wbc.config import ARM_TORQUES
+from twmm_wbc.registry import ARM_TASKS, BALANCERS, PITCH_MODELS
 from twmm_wbc.rotations import quaternion_matrix, rpy_matrix, slerp
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.waypoints import MAX_WAYPOINTS, WaypointGains
@@ -62,21 +66,16 @@ from twmm_wbc.waypoints import MAX_WAYPOINTS, WaypointGains
 from .scenario_ranges import RANGES, Limits, ScenarioError, check_keys, show
 from .scenario_signals import Signal, parse_signal
 
-__all__ = ["CONTROLLER_KEYS", "Control3D", "EEWindow", "cog_rows", "parse_control", "smoothstep"]
+__all__ = ["CONTROLLER_KEYS", "Control3D", "EEWindow", "choices3d", "cog_rows", "parse_control",
+           "reads_cog", "smoothstep"]
 
 #: the ``[controller]`` keys of a controlled 3D scenario, beside ``fall_limit_deg``
-CONTROLLER_KEYS = {"arm_task", "coupling", "arm_torque", "cog_rows", "cog_targets",
+CONTROLLER_KEYS = {"balancer", "arm_task", "coupling", "arm_torque", "cog_rows", "cog_targets",
                    "qp_backend"}  # fmt: skip
-_CHOICES = {
-    "arm_task": ("cog", "cog-qp", "hold"),
-    "coupling": ("vdip", "model"),
-    "arm_torque": ("id", "dob"),
-    "cog_rows": ("auto", "xz", "xyz", "xy"),
-    "cog_targets": ("hold", "plan"),
-}
-_COG = ("cog", "cog-qp")  # the arm tasks that read the CoG command
-_DEFAULTS = {"arm_task": "cog", "coupling": "vdip", "arm_torque": "id", "cog_rows": "auto",
-             "cog_targets": "hold"}  # fmt: skip
+#: the parts' registries, whose names for a 3D robot are the keys' values
+_REGISTRIES = {"balancer": BALANCERS, "arm_task": ARM_TASKS, "coupling": PITCH_MODELS}
+_DEFAULTS = {"balancer": "backstepping", "arm_task": "cog", "coupling": "vdip",
+             "arm_torque": "id", "cog_rows": "auto", "cog_targets": "hold"}  # fmt: skip
 #: the planes a circle may lie in, as the (first, second) axes of the frame
 PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2), "yx": (1, 0), "zx": (2, 0), "zy": (2, 1)}
 FRAMES = ("vehicle", "world")
@@ -203,7 +202,8 @@ class Control3D:
     """The controlled form of a 3D scenario (SI, angles in rad).
 
     Attributes:
-        settings: the ``[controller]`` choices (arm_task, coupling, arm_torque, cog_rows).
+        settings: the ``[controller]`` choices (balancer, arm_task, coupling, arm_torque,
+            cog_rows, cog_targets, qp_backend).
         v: the speed command (velocity mode) or None (pitch mode). q0: the pitch about the
             static equilibrium of the initial posture (pitch mode) or None. w: the yaw rate.
         cog: ``x``, ``y``, ``z`` -> the CoG's offset from t = 0 [m], or None (held).
@@ -233,12 +233,36 @@ class Control3D:
         from twmm_wbc.spatial_controller import SpatialControllerConfig
 
         s = self.settings
-        return SpatialControllerConfig(arm_task=s["arm_task"], coupling=s["coupling"],
+        return SpatialControllerConfig(balancer=s["balancer"], arm_task=s["arm_task"],
+                                       coupling=s["coupling"],
                                        arm_torque=s["arm_torque"], dt=dt,
                                        cog=SpatialCoGGains(rows=s["cog_rows"]),
                                        fall_limit=fall_limit,
                                        **({"qp_backend": s["qp_backend"]} if "qp_backend" in s
                                           else {}))  # fmt: skip
+
+
+def choices3d(key: str) -> tuple[str, ...]:
+    """The values ``[controller] key`` of a controlled 3D scenario may take: the names the
+    registries have for a 3D robot (balancer, arm_task, coupling), the installed fast QP
+    backends (qp_backend), or the settings' own (arm_torque, cog_rows, cog_targets)."""
+    if key in _REGISTRIES:
+        return _REGISTRIES[key].names("spatial")
+    if key == "qp_backend":  # the installed fast-path solvers (qpsolvers imported here)
+        from twmm_wbc.cog_qp3d import SpatialQPCoGTask
+
+        return tuple(SpatialQPCoGTask.backends(True))
+    if key == "arm_torque":
+        return ARM_TORQUES
+    if key == "cog_rows":
+        return ("auto", *TASK_ROWS)
+    return (HOLD, "plan")  # cog_targets
+
+
+def reads_cog(arm_task: str) -> bool:
+    """Whether the 3D robot's arm task ``arm_task`` reads the CoG command (its
+    ``command_fields``)."""
+    return "x_cog" in getattr(ARM_TASKS.get(arm_task, "spatial"), "command_fields", ())
 
 
 def _choice(path: str, value, allowed: tuple[str, ...]) -> str:
@@ -249,11 +273,7 @@ def _choice(path: str, value, allowed: tuple[str, ...]) -> str:
 
 def cog_rows(robot: SpatialRobot, choice: str) -> tuple[int, ...]:
     """The rows the controller's CoG task will have on ``robot`` for ``cog_rows``."""
-    from types import SimpleNamespace
-
-    from twmm_wbc.spatial_controller import SpatialWholeBodyController
-
-    return SpatialWholeBodyController._task_rows(SimpleNamespace(robot=robot), choice)
+    return task_rows(robot, choice)
 
 
 def _vector(path: str, value, rng_key: str, axes: str = "xyz") -> tuple[float, ...]:
@@ -381,13 +401,7 @@ def parse_control(p: str, cmds: dict, ctrl: dict, lim: Limits, robot: SpatialRob
     shown = robot_name or robot.name
     settings = dict(_DEFAULTS)
     for key in CONTROLLER_KEYS & set(ctrl):
-        if key == "qp_backend":  # the installed fast-path solvers (qpsolvers imported here)
-            from twmm_wbc.cog_qp3d import SpatialQPCoGTask
-
-            allowed = tuple(SpatialQPCoGTask.backends(True))
-        else:
-            allowed = _CHOICES[key]
-        settings[key] = _choice(f"{p}.controller.{key}", ctrl[key], allowed)
+        settings[key] = _choice(f"{p}.controller.{key}", ctrl[key], choices3d(key))
     if settings["arm_task"] == "cog-qp" and "qp_backend" not in settings:
         from twmm_wbc.cog_qp3d import default_qp_backend
 
@@ -418,7 +432,7 @@ def parse_control(p: str, cmds: dict, ctrl: dict, lim: Limits, robot: SpatialRob
     w = parse_signal(f"{c}.w", cmds.get("w", 0.0), level=RANGES["commands.w"])
     cog: dict = {a: _cog_signal(f"{c}.{a}_cog", cmds.get(f"{a}_cog", HOLD)) for a in "xyz"}
     given = [a for a in "xyz" if cog[a] is not None]
-    if given and settings["arm_task"] not in _COG:
+    if given and not reads_cog(settings["arm_task"]):
         raise ScenarioError(
             f"{c}.{given[0]}_cog: the arm task {settings['arm_task']!r} holds the joint posture "
             'and reads no CoG command; set [controller] arm_task = "cog" or drop it'
@@ -438,7 +452,7 @@ def parse_control(p: str, cmds: dict, ctrl: dict, lim: Limits, robot: SpatialRob
     windows = tuple(_parse_window(f"{c}.ee[{i}]", s, duration) for i, s in enumerate(ee_spec))
     if windows and robot.ee_frame is None:
         raise ScenarioError(f"{c}.ee: the robot {shown!r} has no end-effector frame")
-    if windows and settings["arm_task"] not in _COG:
+    if windows and not reads_cog(settings["arm_task"]):
         raise ScenarioError(
             f"{c}.ee: the end-effector task lies in the CoG task's null space; it needs "
             '[controller] arm_task = "cog"'

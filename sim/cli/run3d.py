@@ -17,21 +17,50 @@ from pathlib import Path
 from twmm_wbc.errors import TwmmInputError
 
 from ..logio import column_units
-from ..scenario3d import Scenario3D
+from ..scenario3d import Scenario3D, parse_scenario3d
+from ..scenario3d_control import choices3d
 from .common import COMPILE_TIME_3D, OPTIONS, flag
 
 
-def check_no_controller_flags(args: argparse.Namespace) -> None:
-    """Refuse the planar controller's flags with a 3D scenario: its torques are an open-loop
-    schedule or the 3D controller's, set in the scenario's ``[controller]`` table."""
-    for name in (*OPTIONS, "qp_fast"):
-        if getattr(args, name, None) is not None:
+#: the controller flags a controlled 3D scenario takes: its ``[controller]`` keys
+FLAGS_3D = ("balancer", "arm_task", "coupling", "qp_backend", "arm_torque")
+
+
+def controller_flags3d(args: argparse.Namespace, sc: Scenario3D) -> Scenario3D:
+    """The scenario with the controller flags given (``--balancer pd``, ``--arm-task
+    cog-qp``, ...) in place of its ``[controller]`` keys, validated as the file would be
+    (a flag that replaces the arm task drops the file's ``qp_backend``, as in planar runs).
+
+    Raises:
+        TwmmInputError: a flag with an open-loop 3D scenario, one the 3D controller does not
+            have (``--estimator``, ``--qp-fast``), a value not allowed (naming the flag), or a
+            combination the scenario refuses (naming its key).
+    """
+    given = {n: getattr(args, n, None) for n in (*OPTIONS, "qp_fast")}
+    given = {n: v for n, v in given.items() if v is not None}
+    if not given:
+        return sc
+    for name in given:
+        if sc.control is None or name not in FLAGS_3D:
             shown = flag(name) if name != "qp_fast" else "--qp-fast / --no-qp-fast"
+            what = ("is an open-loop torque schedule" if sc.control is None
+                    else "runs the 3D controller, which has no such option")  # fmt: skip
             raise TwmmInputError(
-                f"{shown}: sets the planar controller; a 3D scenario (robot = ...) is an "
-                "open-loop torque schedule or sets the 3D controller in its [controller] table "
-                "(arm_task, coupling, arm_torque, cog_rows, fall_limit_deg)"
+                f"{shown}: this 3D scenario (robot = {sc.robot!r}) {what}; a controlled 3D "
+                f"scenario takes {', '.join(flag(n) for n in FLAGS_3D)}"
             )
+    for name, value in given.items():
+        allowed = choices3d(name)
+        if value not in allowed:
+            raise TwmmInputError(f"{flag(name)}: {value!r} is not one of {', '.join(allowed)}")
+    data = dict(sc.source)
+    ctrl = dict(data.get("controller", {}))
+    if "arm_task" in given:
+        ctrl.pop("qp_backend", None)
+    ctrl.update(given)
+    data["controller"] = ctrl
+    data["robot"] = sc.robot
+    return parse_scenario3d(data, sc.name)
 
 
 def _fmt(value, scale: float = 1.0, digits: str = ".3g") -> str:
@@ -129,13 +158,14 @@ def run_3d(args: argparse.Namespace, sc: Scenario3D) -> int:
     """Run a 3D scenario, write its outputs, print its summary line; return 0.
 
     Raises:
-        TwmmInputError: a controller flag, a live-view option without ``--meshcat``, an output that
+        TwmmInputError: a controller flag the scenario does not take
+            (:func:`controller_flags3d`), a live-view option without ``--meshcat``, an output that
             cannot be written (nothing is left behind then).
     """
     from ..runner3d import run_scenario3d
     from .run import RunJob, execute_run
 
-    check_no_controller_flags(args)
+    sc = controller_flags3d(args, sc)
 
     def viewer(host: str):
         from ..robots3d import load_robot3d
