@@ -66,8 +66,16 @@ from twmm_wbc.waypoints import MAX_WAYPOINTS, WaypointGains
 from .scenario_ranges import RANGES, Limits, ScenarioError, check_keys, show
 from .scenario_signals import Signal, parse_signal
 
-__all__ = ["CONTROLLER_KEYS", "Control3D", "EEWindow", "choices3d", "cog_rows", "parse_control",
-           "reads_cog", "smoothstep"]
+__all__ = [
+    "CONTROLLER_KEYS",
+    "Control3D",
+    "EEWindow",
+    "choices3d",
+    "cog_rows",
+    "parse_control",
+    "reads_cog",
+    "smoothstep",
+]
 
 #: the ``[controller]`` keys of a controlled 3D scenario, beside ``fall_limit_deg``
 CONTROLLER_KEYS = {"balancer", "arm_task", "coupling", "arm_torque", "cog_rows", "cog_targets",

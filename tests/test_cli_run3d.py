@@ -90,10 +90,13 @@ def test_bad_3d_scenarios_exit_2_and_leave_nothing(tmp_path, capsys, text, needl
     assert [p.name for p in tmp_path.iterdir()] == ["bad.toml"]
 
 
-def test_controller_flags_and_compare_refuse_a_3d_scenario(tmp_path, capsys):
+def test_controller_flags_and_compare_refuse_an_open_loop_3d_scenario(tmp_path, capsys):
     scenario = str(EXAMPLES / "z1-low-mu-slip.toml")
     assert main(["run", scenario, "--balancer", "lqr", "--out", str(tmp_path / "o")]) == 2
-    assert "--balancer: sets the planar controller; a 3D scenario" in error_line(capsys)
+    assert (
+        "--balancer: this 3D scenario (robot = 'z1') is an open-loop torque schedule; a "
+        "controlled 3D scenario takes --balancer, --arm-task"
+    ) in error_line(capsys)
     assert main(["compare", scenario, "--out", str(tmp_path / "c")]) == 2
     assert "twmm compare compares controllers" in error_line(capsys)
     assert list(tmp_path.iterdir()) == []
@@ -166,3 +169,89 @@ def test_a_kept_live_view_shows_the_arm_in_a_real_browser(tmp_path):
         out, err = interrupt(proc)
     assert proc.returncode == 0, err
     assert out.startswith("sc: ")
+
+
+EXP2_Z1_SHORT = """
+name = "exp2-z1-short"
+robot = "z1"
+duration = 1.5
+[initial]
+q0_deg = "equilibrium"
+q_deg = [0.0, 85.0, -82.5, 0.0, 0.0, 0.0]
+[controller]
+arm_task = "hold"
+[commands]
+q0 = { kind = "sine", amplitude = 2.0, unit = "deg", frequency = 0.5, start = 0.2 }
+"""
+
+
+@pytest.mark.parametrize("balancer", ["pd", "lqr"])
+def test_balancer_flag_runs_the_3d_controller_with_that_balancer(tmp_path, capsys, balancer):
+    path = tmp_path / "exp2-z1-short.toml"
+    path.write_text(EXP2_Z1_SHORT)
+    out = tmp_path / "o"
+    assert main(["run", str(path), "--balancer", balancer, "--out", str(out)]) == 0
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "ok" and info["controller"]["balancer"] == balancer
+    assert info["metrics"]["control"]["pitch_err_max_deg"] < 3.0
+    assert "exp2-z1-short: ok" in capsys.readouterr().out
+
+
+def test_balancer_key_of_a_3d_scenario_file(tmp_path, capsys):
+    path = tmp_path / "exp2-z1-short.toml"
+    path.write_text(
+        EXP2_Z1_SHORT.replace('arm_task = "hold"', 'arm_task = "hold"\nbalancer = "lqr"')
+    )
+    out = tmp_path / "o"
+    assert main(["run", str(path), "--out", str(out)]) == 0
+    assert json.loads((out / "run.json").read_text())["controller"]["balancer"] == "lqr"
+
+
+def test_arm_task_flag_is_accepted_for_panda_pick():
+    """``twmm run panda-pick --arm-task cog-qp``: the scenario with the QP task (and the default
+    backend, the file's own qp_backend dropped with the task it was written for), and a
+    controller that builds it."""
+    from argparse import Namespace
+
+    from twmm_wbc.cog_qp3d import SpatialQPCoGTask, default_qp_backend
+    from twmm_wbc.sim.cli.run3d import controller_flags3d
+    from twmm_wbc.sim.robots3d import load_robot3d
+    from twmm_wbc.sim.scenario import load_scenario
+    from twmm_wbc.spatial_controller import SpatialWholeBodyController
+
+    sc = load_scenario("panda-pick")
+    args = Namespace(arm_task="cog-qp", balancer=None, coupling=None, qp_backend=None,
+                     arm_torque=None, estimator=None, qp_fast=None)  # fmt: skip
+    flagged = controller_flags3d(args, sc)
+    assert flagged.control.settings["arm_task"] == "cog-qp"
+    assert flagged.control.settings["qp_backend"] == default_qp_backend()
+    assert flagged.control.settings["cog_targets"] == "plan"  # the rest as the file says
+    assert flagged.control.ee == sc.control.ee
+    ctrl = SpatialWholeBodyController(
+        load_robot3d("panda"), flagged.control.config(sc.dt, sc.fall_limit)
+    )
+    assert isinstance(ctrl.arm_task, SpatialQPCoGTask)
+
+
+COG_Z1 = 'name = "cog-z1"\nrobot = "z1"\nduration = 0.05\n[commands]\nx_cog = 0.01\n'
+
+
+@pytest.mark.parametrize(
+    ("text", "flags", "needle"),
+    [
+        (EXP2_Z1_SHORT, ["--estimator", "none"],
+         "--estimator: this 3D scenario (robot = 'z1') runs the 3D controller, which has no "
+         "such option"),
+        (EXP2_Z1_SHORT, ["--balancer", "mpc"],
+         "--balancer: 'mpc' is not one of backstepping, pd, lqr"),
+        (EXP2_Z1_SHORT, ["--qp-fast"], "--qp-fast / --no-qp-fast: this 3D scenario"),
+        (COG_Z1, ["--arm-task", "hold"],
+         "scenario.commands.x_cog: the arm task 'hold' holds the joint posture"),
+    ],
+)  # fmt: skip
+def test_bad_controller_flags_of_a_3d_scenario_exit_2(tmp_path, capsys, text, flags, needle):
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    assert main(["run", str(path), *flags, "--out", str(tmp_path / "o")]) == 2
+    assert needle in error_line(capsys)
+    assert [p.name for p in tmp_path.iterdir()] == ["s.toml"]

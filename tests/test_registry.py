@@ -90,6 +90,76 @@ def test_toy_balancer_runs_through_the_controller(toy, robot, table4):
     assert abs(plant.state.q0) < 0.02  # the toy PD balances the robot from 1.1 deg
 
 
+def test_toy_balancer_balances_a_mounted_arm(toy):
+    """A balancer registered by a user runs on the 3D controller of a mounted arm (the registry
+    builds it from the robot's sagittal view), on the general path."""
+    from spatial_helpers import arm_posture, spatial_robot
+
+    from twmm_wbc import SpatialCommand, SpatialState, SpatialWholeBodyController
+    from twmm_wbc.sim.plant3d import Plant3D
+
+    robot = spatial_robot("z1")
+    q = arm_posture(robot)
+    q0_eq = robot.static_equilibrium_pitch(q)
+    start = SpatialState(q0=q0_eq + 0.02, q=q, dq=np.zeros(robot.n_arm))
+    plant = Plant3D(robot, mu=None)
+    plant.reset(start)
+    c = SpatialWholeBodyController(robot, balancer="toy-pd", arm_task="hold")
+    assert isinstance(c.balancer, ToyPD)
+    c.reset(start)
+    cmd = SpatialCommand(q0=q0_eq)
+    for _ in range(1500):
+        tau = c.step(plant.state, cmd)
+        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+    assert c.log()["toy_calls"] == 1500 and not c.fallen
+    assert abs(plant.state.q0 - q0_eq) < 0.005  # from 1.1 deg off the equilibrium
+
+
+def test_one_name_builds_the_part_of_each_kind_of_robot():
+    from twmm_wbc.cog_task import CoGTask
+    from twmm_wbc.cog_task3d import SpatialCoGTask
+    from twmm_wbc.spatial_controller import SpatialControllerConfig
+
+    assert ARM_TASKS.get("cog") is CoGTask and ARM_TASKS.get("cog", "spatial") is SpatialCoGTask
+    assert ARM_TASKS.robots_of("hold") == ("planar", "spatial")
+    assert BALANCERS.names("spatial")[:3] == ("backstepping", "pd", "lqr")
+
+    @ARM_TASKS.register("toy-sway")
+    class Sway:  # an arm task of the planar robot only (the registry's default)
+        pass
+
+    try:
+        assert "toy-sway" not in ARM_TASKS.names("spatial")
+        with pytest.raises(
+            TwmmInputError,
+            match=r"arm_task: the arm task 'toy-sway' does not "
+            r"run on a spatial robot .*for a spatial robot: cog, hold, cog-qp",
+        ):
+            SpatialControllerConfig(arm_task="toy-sway")
+    finally:
+        ARM_TASKS.unregister("toy-sway")
+
+
+def test_a_name_takes_one_constructor_per_robot_kind():
+    reg = Registry("widget")
+    reg.register("a", lambda robot, config: "planar")
+    reg.register("a", lambda robot, config: "spatial", robots=("spatial",))
+
+    class Spatial:
+        robot_kind = "spatial"
+        sagittal = "view"
+
+    assert reg.create("a", None, None) == "planar"
+    assert reg.create("a", Spatial(), None) == "spatial"
+    with pytest.raises(TwmmInputError, match=r"registered already \(for the spatial robot\)"):
+        reg.register("a", lambda r, c: None, robots=("spatial",))
+    with pytest.raises(TwmmInputError, match="robots: 'mars' is not a robot kind"):
+        reg.register("b", lambda r, c: None, robots=("mars",))
+    viewed = Registry("widget", sagittal=True)
+    viewed.register("v", lambda robot, config: robot, robots=("spatial",))
+    assert viewed.create("v", Spatial(), None) == "view"  # built from the sagittal view
+
+
 def test_toy_balancer_runs_through_a_scenario_file(toy, tmp_path):
     path = tmp_path / "toy.toml"
     path.write_text(TOY_SCENARIO)

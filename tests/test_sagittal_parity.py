@@ -1,6 +1,7 @@
 """The planar robot is the sagittal view of the 3D one, closed loop: the 3D controller on the 3D
 plant, driving the paper robot straight (psi = 0, equal wheels), reproduces the planar
-controller on the planar plant tick for tick in pitch mode.
+controller on the planar plant tick for tick in pitch mode, with the backstepping balancer and
+with the PD and the LQR.
 
 This is the equivalence the one-stack work rests on (the planar stack can become a view of the
 3D one only while it holds). Velocity mode and ``coupling="model"`` are left out on purpose:
@@ -49,6 +50,10 @@ CASES = {
     "exp1 (cog)": ("cog", _exp1_fields, 12.0, {}),
     "exp2 (hold)": ("hold", _exp2_fields, 8.0, {}),
     "exp1 (cog-qp, daqp)": ("cog-qp", _exp1_fields, 6.0, {"qp_backend": "daqp"}),
+    # the baselines: the same registered parts, built from the planar robot and from the 3D
+    # robot's sagittal view (the LQR linearised at the start posture by each)
+    "exp2 (hold, pd)": ("hold", _exp2_fields, 8.0, {"balancer": "pd"}),
+    "exp2 (hold, lqr)": ("hold", _exp2_fields, 8.0, {"balancer": "lqr"}),
 }
 
 

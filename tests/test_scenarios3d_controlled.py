@@ -293,7 +293,12 @@ def test_bad_keys_of_the_controlled_form_exit_2(tmp_path, capsys, robot, extra, 
 @pytest.mark.parametrize(
     ("key", "value", "needle"),
     [
-        ("arm_task", '"qp"', "scenario.controller.arm_task: 'qp' is not one of cog, cog-qp, hold"),
+        ("arm_task", '"qp"', "scenario.controller.arm_task: 'qp' is not one of cog, hold, cog-qp"),
+        (
+            "balancer",
+            '"mpc"',
+            "scenario.controller.balancer: 'mpc' is not one of backstepping, pd, lqr",
+        ),
         ("coupling", "1", "scenario.controller.coupling: 1 is not one of vdip, model"),
         (
             "qp_backend",

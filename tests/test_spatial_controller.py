@@ -81,6 +81,24 @@ def test_mounted_arm_tracks_exp2_pitch_sine(name):
     assert err < 0.5, err  # measured 0.18 (z1), 0.34 (panda) deg
 
 
+#: the PD's and the LQR's max pitch error through exp2-like [deg]: bound (measured z1, panda)
+BASELINE_PITCH_ERR = {"pd": 3.0, "lqr": 0.15}  # measured: pd 2.39, 1.82; lqr 0.084, 0.081
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("balancer", ["pd", "lqr"])
+@pytest.mark.parametrize("name", ["z1", "panda"])
+def test_pd_and_lqr_balance_a_mounted_arm_through_exp2(name, balancer):
+    """The baselines from the registry on a mounted arm (built from its sagittal view; the LQR
+    linearised at the start posture): up, both wheels on the ground, and the pitch error
+    within the bound (the paper's robot in planar exp2: PD 1.43, LQR 0.026 deg)."""
+    r = exp2_like(name, balancer=balancer)
+    assert not r.fallen and r.contact_event is None
+    err = math.degrees(float(np.max(np.abs(r.q0 - r.log["q0_cmd"]))))
+    assert err < BASELINE_PITCH_ERR[balancer], err
+    assert err > 0.01  # it tracked a 6 deg sine, not a constant
+
+
 @pytest.mark.parametrize("name", ["z1", "panda"])
 def test_mounted_arm_holds_cog_through_exp1_motion(name):
     """exp1-like (48 mm CoG x half-sine, pitch held): CoG RMS error < 3 mm over x, y, z."""

@@ -206,26 +206,46 @@ PITCH_MODELS: Registry = Registry("pitch model", ROBOT_KINDS, sagittal=True)
 ESTIMATORS: Registry = Registry("estimator")
 
 
-def register_balancer(name: str, factory: Callable | None = None, *, replace: bool = False,
-                  robots: tuple[str, ...] | None = None):
+def register_balancer(
+    name: str,
+    factory: Callable | None = None,
+    *,
+    replace: bool = False,
+    robots: tuple[str, ...] | None = None,
+):
     """Register a balancer (a :class:`~twmm_wbc.interfaces.Balancer`); see :class:`Registry`."""
     return BALANCERS.register(name, factory, replace=replace, robots=robots)
 
 
-def register_arm_task(name: str, factory: Callable | None = None, *, replace: bool = False,
-                  robots: tuple[str, ...] | None = None):
+def register_arm_task(
+    name: str,
+    factory: Callable | None = None,
+    *,
+    replace: bool = False,
+    robots: tuple[str, ...] | None = None,
+):
     """Register an arm task (an :class:`~twmm_wbc.interfaces.ArmTask`); see :class:`Registry`."""
     return ARM_TASKS.register(name, factory, replace=replace, robots=robots)
 
 
-def register_pitch_model(name: str, factory: Callable | None = None, *, replace: bool = False,
-                  robots: tuple[str, ...] | None = None):
+def register_pitch_model(
+    name: str,
+    factory: Callable | None = None,
+    *,
+    replace: bool = False,
+    robots: tuple[str, ...] | None = None,
+):
     """Register a pitch-model source (a :class:`~twmm_wbc.interfaces.PitchModelSource`)."""
     return PITCH_MODELS.register(name, factory, replace=replace, robots=robots)
 
 
-def register_estimator(name: str, factory: Callable | None = None, *, replace: bool = False,
-                  robots: tuple[str, ...] | None = None):
+def register_estimator(
+    name: str,
+    factory: Callable | None = None,
+    *,
+    replace: bool = False,
+    robots: tuple[str, ...] | None = None,
+):
     """Register an estimator (an :class:`~twmm_wbc.interfaces.Estimator`)."""
     return ESTIMATORS.register(name, factory, replace=replace, robots=robots)
 

@@ -83,7 +83,6 @@ __all__ = [
 ]
 
 
-
 #: The velocity loop's gains in 3D: the planar loop's with a stiffer position term (the planar
 #: kx = 0.3 1/s^2 with kv = 4 1/s has a 13 s pole: a push of 20 N for 0.2 s left the Z1 12 cm
 #: off its spot 7 s later); kx = 4, kv = 6, ki = 0.5 bring it back to 1 cm in 10 s.

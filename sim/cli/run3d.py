@@ -21,7 +21,6 @@ from ..scenario3d import Scenario3D, parse_scenario3d
 from ..scenario3d_control import choices3d
 from .common import COMPILE_TIME_3D, OPTIONS, flag
 
-
 #: the controller flags a controlled 3D scenario takes: its ``[controller]`` keys
 FLAGS_3D = ("balancer", "arm_task", "coupling", "qp_backend", "arm_torque")
 
