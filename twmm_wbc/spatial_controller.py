@@ -38,7 +38,6 @@ from .cog_task3d import (
     hold_rows,
     lateral_command,
     select_rows,
-    task_rows,
     task_tick3,
 )
 from .command import Command, Torques
@@ -630,10 +629,6 @@ class SpatialWholeBodyController:
                 (self.balancer, "state"), (self.joint_dob, "effort"), (t.wdob, "state"),
                 (self.wheel_dob.dob, "state"), (self.joint_dob, "state"), (self._terms, "_q"),
                 (self._terms, "_v"), (self._terms, "_vrel"), (self._terms, "_y")]  # fmt: skip
-
-    def _task_rows(self, choice: str) -> tuple[int, ...]:
-        """The CoG task's rows: (0, 2) or (0, 1, 2), "auto" from the arm's y row."""
-        return task_rows(self.robot, choice)
 
     # ------------------------------------------------------------------ setup
     def _load(self, meas: SpatialState) -> tuple[np.ndarray, np.ndarray]:
