@@ -47,7 +47,9 @@ class Balancer(ABC):
 
     @classmethod
     def from_config(cls, robot: Robot, config: ControllerConfig) -> Balancer:
-        """Build the balancer for ``robot`` from the controller's configuration."""
+        """Build the balancer for ``robot``, the planar model (a planar
+        :class:`~twmm_wbc.model.Robot`, or a 3D robot's
+        :class:`~twmm_wbc.sagittal.SagittalView`), from the controller's configuration."""
         return cls()
 
     def reset(self, terms: RobotTerms, meas: PhysicalState) -> None:  # noqa: B027
@@ -85,7 +87,7 @@ class PitchModelSource(ABC):
 
     @classmethod
     def from_config(cls, robot: Robot, config: ControllerConfig) -> PitchModelSource:
-        """Build the source for ``robot``."""
+        """Build the source for ``robot``, the planar model (as :meth:`Balancer.from_config`)."""
         return cls()
 
     @abstractmethod
@@ -117,7 +119,9 @@ class ArmTask(ABC):
 
     @classmethod
     def from_config(cls, robot: Robot, config: ControllerConfig) -> ArmTask:
-        """Build the task for ``robot`` from the controller's configuration."""
+        """Build the task for ``robot`` from the controller's configuration (a task that
+        declares ``robots = ("planar", "spatial")`` is also built for a 3D robot and runs on
+        its sagittal view's reduced state and terms)."""
         return cls()
 
     @abstractmethod
