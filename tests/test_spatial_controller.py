@@ -170,3 +170,40 @@ def test_falls_to_zero_torque():
     tau = ctrl.step(SpatialState(q0=math.radians(40.0), q=q, dq=np.zeros(3)))
     assert ctrl.status == "fallen" and tau.tau_r == tau.tau_l == 0.0
     assert not tau.tau_arm.any()
+
+
+def test_an_arm_task_for_both_robots_runs_on_the_sagittal_view():
+    """A plugin arm task registered for planar and spatial robots gets, on a mounted arm, the
+    sagittal view's reduced state and terms of the tick (M, h and the x, z CoG rows)."""
+    from twmm_wbc.joint_hold import JointHold
+    from twmm_wbc.registry import ARM_TASKS
+
+    seen = {}
+
+    @ARM_TASKS.register("toy-hold-3d", robots=("planar", "spatial"))
+    class ToyHold(JointHold):
+        """The joint hold, recording what it is given."""
+
+        def accelerations(self, terms, qr, vr, cmd):
+            seen.update(qr=qr.copy(), vr=vr.copy(), M=terms.M.copy(), h=terms.h.copy(),
+                        J=terms.cog.J.copy())  # fmt: skip
+            return super().accelerations(terms, qr, vr, cmd)
+
+    try:
+        robot, q = robot_and_posture("z1")
+        state = SpatialState(psi=0.8, q0=robot.static_equilibrium_pitch(q) + 0.01, q=q,
+                             dq=np.full(robot.n_arm, 0.1), v=0.2)  # fmt: skip
+        ctrl = SpatialWholeBodyController(robot, arm_task="toy-hold-3d")
+        assert isinstance(ctrl.arm_task, ToyHold)
+        ctrl.reset(state)
+        ctrl.step(state, SpatialCommand(q0=0.0))
+        view = robot.sagittal
+        qr, vr = view.reduced(state.chart(), state.rates())
+        np.testing.assert_array_equal(seen["qr"], qr)
+        np.testing.assert_array_equal(seen["vr"], vr)
+        M, h = view.dynamics(qr, vr)
+        np.testing.assert_allclose(seen["M"], M, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(seen["h"], h, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(seen["J"], view.arm_cog(qr, vr).J, rtol=0, atol=1e-12)
+    finally:
+        ARM_TASKS.unregister("toy-hold-3d")

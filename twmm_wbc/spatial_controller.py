@@ -839,8 +839,10 @@ class SpatialWholeBodyController:
         terms = self._terms
         terms.update(c, nu, self._need_dynamics, with_ee)
         cog, M, h = terms.cog, terms.M, terms.h
-        if self._need_dynamics and type(self.pitch_model) is not VDIPPitchModel:
-            sagittal_dynamics(M, h, r.R, sag.M, sag.h)  # the exact pitch model's terms
+        if self._need_dynamics and (type(self.pitch_model) is not VDIPPitchModel
+                                    or self._task is None):  # fmt: skip
+            # the sagittal M, h: for the exact pitch model and a task on the sagittal view
+            sagittal_dynamics(M, h, r.R, sag.M, sag.h)
         # heading and lateral margin: the yaw rate the margin allows, the CoG lean it asks
         w_cmd = cmd.w
         if w_cmd is None:
