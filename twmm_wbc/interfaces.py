@@ -116,6 +116,9 @@ class ArmTask(ABC):
     #: every tick of velocity mode (so it must be cheap); otherwise at reset and when the
     #: model changes (an estimated payload)
     equilibrium_follows_command: ClassVar[bool] = False
+    #: whether :meth:`accelerations` reads ``terms`` (on a 3D robot the controller then fills
+    #: its sagittal view's terms, the CoG rows and M, h, for the task every tick)
+    reads_terms: ClassVar[bool] = True
 
     @classmethod
     def from_config(cls, robot: Robot, config: ControllerConfig) -> ArmTask:

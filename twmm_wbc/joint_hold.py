@@ -33,6 +33,7 @@ class JointHold(ArmTask):
     command_fields = frozenset({"q_arm"})
     #: it works on the reduced state alone: on a 3D robot, that of its sagittal view
     robots = ("planar", "spatial")
+    reads_terms = False  # the reduced state alone
 
     def __init__(self, n_arm: int, kp: float = 225.0, kv: float = 30.0):
         self.n_arm = n_arm

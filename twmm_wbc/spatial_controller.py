@@ -612,6 +612,8 @@ class SpatialWholeBodyController:
         #: "cog-qp": the CoG task's (prioritized) solution through the QP with the limits
         self._qp = isinstance(self.arm_task, SpatialQPCoGTask)
         self.command_fields = self.arm_task.command_fields
+        #: a task on the sagittal view that reads its terms (filled for it every tick)
+        self._sag_task = self._task is None and getattr(self.arm_task, "reads_terms", True)
         self._need_dynamics = self.pitch_model.needs_dynamics or c.arm_torque == "id"
 
     def _adopted(self) -> list[tuple[object, str]]:
@@ -840,7 +842,7 @@ class SpatialWholeBodyController:
         terms.update(c, nu, self._need_dynamics, with_ee)
         cog, M, h = terms.cog, terms.M, terms.h
         if self._need_dynamics and (type(self.pitch_model) is not VDIPPitchModel
-                                    or self._task is None):  # fmt: skip
+                                    or self._sag_task):  # fmt: skip
             # the sagittal M, h: for the exact pitch model and a task on the sagittal view
             sagittal_dynamics(M, h, r.R, sag.M, sag.h)
         # heading and lateral margin: the yaw rate the margin allows, the CoG lean it asks
@@ -868,9 +870,10 @@ class SpatialWholeBodyController:
             if limit:
                 qdd = task.limit(self._q, self._nu_task, qdd)
         else:  # a task on the sagittal view (the joint hold, a plugin's)
-            select_rows(_XZ, cog.pos, cog.vel, cog.J, cog.dJdq, sag.cog.pos, sag.cog.vel,
-                        sag.cog.J, sag.cog.dJdq)  # fmt: skip
-            sag.cog.mass = r.arm_mass
+            if self._sag_task:
+                select_rows(_XZ, cog.pos, cog.vel, cog.J, cog.dJdq, sag.cog.pos, sag.cog.vel,
+                            sag.cog.J, sag.cog.dJdq)  # fmt: skip
+                sag.cog.mass = r.arm_mass
             qdd = self.arm_task.accelerations(sag, sag.qr, sag.vr, cmd)
         ddq_arm = qdd[1:]
         # balance layer on the sagittal projection (eq. 32-36)
