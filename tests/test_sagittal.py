@@ -10,10 +10,12 @@ import pytest
 from spatial_helpers import TABLE4, spatial_robot
 
 from twmm_wbc import load_robot
+from twmm_wbc.errors import RobotDescriptionError
 from twmm_wbc.model import robot_from_params
 from twmm_wbc.params import RobotParams
 from twmm_wbc.sagittal import SagittalView
 from twmm_wbc.spatial_model import spatial_robot_from_params
+from twmm_wbc.spatial_state import SpatialState
 
 TOL = 1e-12
 HEADINGS = (0.0, 0.7, -2.4)
@@ -85,7 +87,7 @@ def test_the_paper_robots_sagittal_view_is_the_planar_robot(pair, psi):
         )
         c, nu = view.chart(qr, vr)
         assert c[2] == psi and nu[1] == 0.0
-        back = view.reduced(c, nu)
+        back = view.from_chart(c, nu)
         np.testing.assert_allclose(back[0], qr, rtol=0, atol=1e-15)
         np.testing.assert_allclose(back[1], vr, rtol=0, atol=1e-15)
 
@@ -143,3 +145,8 @@ def test_a_mounted_arms_view_reads_the_3d_model(name):
     cog = view.arm_cog(qr, vr)
     np.testing.assert_allclose(cog.J, cog3.J[[0, 2]], rtol=0, atol=0)
     assert isinstance(robot.sagittal, SagittalView)
+    state = SpatialState.from_arrays(c, nu)
+    for got, want in zip(view.reduced(state), (qr, vr), strict=True):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-15)
+    with pytest.raises(RobotDescriptionError, match=rf"state\.q: the robot has {robot.n_arm} arm"):
+        view.reduced(SpatialState(q=np.zeros(3), dq=np.zeros(3)))

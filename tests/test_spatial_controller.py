@@ -198,7 +198,7 @@ def test_an_arm_task_for_both_robots_runs_on_the_sagittal_view():
         ctrl.reset(state)
         ctrl.step(state, SpatialCommand(q0=0.0))
         view = robot.sagittal
-        qr, vr = view.reduced(state.chart(), state.rates())
+        qr, vr = view.reduced(state)
         np.testing.assert_array_equal(seen["qr"], qr)
         np.testing.assert_array_equal(seen["vr"], vr)
         M, h = view.dynamics(qr, vr)

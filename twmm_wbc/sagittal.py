@@ -19,6 +19,7 @@ import numpy as np
 import pinocchio as pin
 
 from .cog import ArmCoG
+from .errors import RobotDescriptionError
 from .jit import kernel
 from .model import cog_equilibrium_pitch
 from .validation import as_scalar, as_vector
@@ -128,7 +129,16 @@ class SagittalView:
         nu[1] = self.dpsi
         return c, nu
 
-    def reduced(self, c, nu) -> tuple[np.ndarray, np.ndarray]:
+    def reduced(self, state) -> tuple[np.ndarray, np.ndarray]:
+        """The planar state (qr, vr) of a :class:`~twmm_wbc.spatial_state.SpatialState` (as
+        :meth:`twmm_wbc.model.Robot.reduced` of a planar one; :meth:`from_chart`)."""
+        if state.n_arm != self.n_arm:
+            raise RobotDescriptionError(
+                f"state.q: the robot has {self.n_arm} arm joints, the state {state.n_arm}"
+            )
+        return self.from_chart(state.chart(), state.rates())
+
+    def from_chart(self, c, nu) -> tuple[np.ndarray, np.ndarray]:
         """The planar state (qr, vr) of a chart and rates: theta_w the mean wheel angle,
         dtheta_w = v / R (the yaw rate is dropped)."""
         c, nu = self.robot.chart.check(c, nu)
