@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 from pathlib import Path
@@ -38,8 +39,11 @@ def test_the_open_loop_turn_writes_its_outputs(tmp_path, capsys):
     assert cols["psi"][-1] > 0.5  # then it turned left
     assert info["status"] == "ok" and info["robot"] == "z1" and info["mu"] == 0.8
     assert info["rows"] == len(cols["t"]) == 2201 and "pin" in info["versions"]
-    assert info["metrics"]["base_travel_m"] == pytest.approx(
+    assert info["metrics"]["path_length_m"] == pytest.approx(
         np.sum(np.hypot(np.diff(cols["x"]), np.diff(cols["y"]))), rel=1e-9)  # fmt: skip
+    # the displacement along the start heading (psi = 0 here): the planar robot's meaning
+    assert info["metrics"]["base_travel_m"] == pytest.approx(cols["x"][-1] - cols["x"][0])
+    assert info["metrics"]["base_travel_m"] < info["metrics"]["path_length_m"]  # it turned
     text = html.read_text()
     assert "MeshCat.Viewer" in text and "handle_command_bytearray" in text
     line = capsys.readouterr().out.strip().splitlines()[-1]
@@ -94,8 +98,7 @@ def test_controller_flags_and_compare_refuse_an_open_loop_3d_scenario(tmp_path, 
     scenario = str(EXAMPLES / "z1-low-mu-slip.toml")
     assert main(["run", scenario, "--balancer", "lqr", "--out", str(tmp_path / "o")]) == 2
     assert (
-        "--balancer: this 3D scenario (robot = 'z1') is an open-loop torque schedule; a "
-        "controlled 3D scenario takes --balancer, --arm-task"
+        "--balancer: sets the controller; this 3D scenario is an open-loop torque schedule"
     ) in error_line(capsys)
     assert main(["compare", scenario, "--out", str(tmp_path / "c")]) == 2
     assert "twmm compare compares controllers" in error_line(capsys)
@@ -171,6 +174,65 @@ def test_a_kept_live_view_shows_the_arm_in_a_real_browser(tmp_path):
     assert out.startswith("sc: ")
 
 
+def _flags(**given) -> argparse.Namespace:
+    from twmm_wbc.sim.cli.common import OPTIONS
+
+    return argparse.Namespace(**({n: None for n in (*OPTIONS, "qp_fast")} | given))
+
+
+def test_the_shared_controller_flags_set_a_3d_scenarios_controller():
+    """--arm-task, --coupling, --arm-torque, --qp-backend mean for a controlled 3D scenario
+    what its [controller] keys of the same name do (the file's other keys kept)."""
+    from twmm_wbc.sim.cli.run3d import apply_controller_flags
+    from twmm_wbc.sim.scenario import load_scenario
+
+    sc = load_scenario("exp1-z1")
+    assert sc.control.settings["arm_task"] == "cog" and sc.control.settings["coupling"] == "vdip"
+    assert apply_controller_flags(_flags(), sc) is sc
+    out = apply_controller_flags(_flags(arm_task="cog-qp", coupling="model", arm_torque="dob",
+                                        qp_backend="daqp"), sc)  # fmt: skip
+    s = out.control.settings
+    assert (s["arm_task"], s["coupling"], s["arm_torque"], s["qp_backend"]) == (
+        "cog-qp", "model", "dob", "daqp")  # fmt: skip
+    assert out.control.config(out.dt, out.fall_limit).arm_task == "cog-qp"
+    assert out.control.cog == sc.control.cog and out.duration == sc.duration
+
+
+@pytest.mark.parametrize(
+    ("scenario", "given", "needle"),
+    [
+        ("exp1-z1", {"coupling": "nope"}, "--coupling: 'nope' is not one of vdip, model"),
+        ("exp1-z1", {"balancer": "mpc"}, "--balancer: 'mpc' is not one of backstepping, pd, lqr"),
+        ("exp1-z1", {"qp_fast": False}, "--qp-fast / --no-qp-fast: sets the planar controller"),
+        (
+            "exp1-z1",
+            {"estimator": "none"},
+            "--estimator: sets the planar controller; a 3D scenario's ('z1'): has no payload "
+            "estimator",
+        ),
+        (
+            str(EXAMPLES / "z1-low-mu-slip.toml"),
+            {"arm_task": "cog"},
+            "--arm-task: sets the controller; this 3D scenario is an open-loop torque schedule",
+        ),
+    ],
+)
+def test_a_flag_the_3d_controller_lacks_is_refused_naming_it(scenario, given, needle):
+    from twmm_wbc.errors import TwmmInputError
+    from twmm_wbc.sim.cli.run3d import apply_controller_flags
+    from twmm_wbc.sim.scenario import load_scenario
+
+    with pytest.raises(TwmmInputError) as info:
+        apply_controller_flags(_flags(**given), load_scenario(scenario))
+    assert str(info.value).startswith(needle.split(":")[0]) and needle in str(info.value)
+
+
+def test_a_bad_flag_on_a_3d_run_exits_2_before_anything_is_written(tmp_path, capsys):
+    assert main(["run", "exp1-z1", "--coupling", "nope", "--out", str(tmp_path / "o")]) == 2
+    assert error_line(capsys).startswith("twmm: error: --coupling: 'nope' is not one of")
+    assert list(tmp_path.iterdir()) == []
+
+
 EXP2_Z1_SHORT = """
 name = "exp2-z1-short"
 robot = "z1"
@@ -181,7 +243,8 @@ q_deg = [0.0, 85.0, -82.5, 0.0, 0.0, 0.0]
 [controller]
 arm_task = "hold"
 [commands]
-q0 = { kind = "sine", amplitude = 2.0, unit = "deg", frequency = 0.5, start = 0.2 }
+q0 = { kind = "sine", amplitude = 2.0, unit = "deg", frequency = 0.5, start = 0.2,
+       about = "equilibrium" }
 """
 
 
@@ -209,20 +272,15 @@ def test_balancer_key_of_a_3d_scenario_file(tmp_path, capsys):
 
 def test_arm_task_flag_is_accepted_for_panda_pick():
     """``twmm run panda-pick --arm-task cog-qp``: the scenario with the QP task (and the default
-    backend, the file's own qp_backend dropped with the task it was written for), and a
-    controller that builds it."""
-    from argparse import Namespace
-
+    backend), and a controller that builds it."""
     from twmm_wbc.cog_qp3d import SpatialQPCoGTask, default_qp_backend
-    from twmm_wbc.sim.cli.run3d import controller_flags3d
+    from twmm_wbc.sim.cli.run3d import apply_controller_flags
     from twmm_wbc.sim.robots3d import load_robot3d
     from twmm_wbc.sim.scenario import load_scenario
     from twmm_wbc.spatial_controller import SpatialWholeBodyController
 
     sc = load_scenario("panda-pick")
-    args = Namespace(arm_task="cog-qp", balancer=None, coupling=None, qp_backend=None,
-                     arm_torque=None, estimator=None, qp_fast=None)  # fmt: skip
-    flagged = controller_flags3d(args, sc)
+    flagged = apply_controller_flags(_flags(arm_task="cog-qp"), sc)
     assert flagged.control.settings["arm_task"] == "cog-qp"
     assert flagged.control.settings["qp_backend"] == default_qp_backend()
     assert flagged.control.settings["cog_targets"] == "plan"  # the rest as the file says
@@ -233,18 +291,17 @@ def test_arm_task_flag_is_accepted_for_panda_pick():
     assert isinstance(ctrl.arm_task, SpatialQPCoGTask)
 
 
-COG_Z1 = 'name = "cog-z1"\nrobot = "z1"\nduration = 0.05\n[commands]\nx_cog = 0.01\n'
+COG_Z1 = (
+    'name = "cog-z1"\nrobot = "z1"\nduration = 0.05\n[commands]\n'
+    'x_cog = { kind = "constant", value = 0.01, about = "start" }\n'
+)
 
 
 @pytest.mark.parametrize(
     ("text", "flags", "needle"),
     [
-        (EXP2_Z1_SHORT, ["--estimator", "none"],
-         "--estimator: this 3D scenario (robot = 'z1') runs the 3D controller, which has no "
-         "such option"),
         (EXP2_Z1_SHORT, ["--balancer", "mpc"],
          "--balancer: 'mpc' is not one of backstepping, pd, lqr"),
-        (EXP2_Z1_SHORT, ["--qp-fast"], "--qp-fast / --no-qp-fast: this 3D scenario"),
         (COG_Z1, ["--arm-task", "hold"],
          "scenario.commands.x_cog: the arm task 'hold' holds the joint posture"),
     ],
