@@ -243,8 +243,7 @@ q_deg = [0.0, 85.0, -82.5, 0.0, 0.0, 0.0]
 [controller]
 arm_task = "hold"
 [commands]
-q0 = { kind = "sine", amplitude = 2.0, unit = "deg", frequency = 0.5, start = 0.2,
-       about = "equilibrium" }
+q0 = { kind = "sine", amplitude = 2.0, unit = "deg", frequency = 0.5, about = "equilibrium" }
 """
 
 
