@@ -81,6 +81,24 @@ def test_mounted_arm_tracks_exp2_pitch_sine(name):
     assert err < 0.5, err  # measured 0.18 (z1), 0.34 (panda) deg
 
 
+#: the PD's and the LQR's max pitch error through exp2-like [deg]: bound (measured z1, panda)
+BASELINE_PITCH_ERR = {"pd": 3.0, "lqr": 0.15}  # measured: pd 2.39, 1.82; lqr 0.084, 0.081
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("balancer", ["pd", "lqr"])
+@pytest.mark.parametrize("name", ["z1", "panda"])
+def test_pd_and_lqr_balance_a_mounted_arm_through_exp2(name, balancer):
+    """The baselines from the registry on a mounted arm (built from its sagittal view; the LQR
+    linearised at the start posture): up, both wheels on the ground, and the pitch error
+    within the bound (the paper's robot in planar exp2: PD 1.43, LQR 0.026 deg)."""
+    r = exp2_like(name, balancer=balancer)
+    assert not r.fallen and r.contact_event is None
+    err = math.degrees(float(np.max(np.abs(r.q0 - r.log["q0_cmd"]))))
+    assert err < BASELINE_PITCH_ERR[balancer], err
+    assert err > 0.01  # it tracked a 6 deg sine, not a constant
+
+
 @pytest.mark.parametrize("name", ["z1", "panda"])
 def test_mounted_arm_holds_cog_through_exp1_motion(name):
     """exp1-like (48 mm CoG x half-sine, pitch held): CoG RMS error < 3 mm over x, y, z."""
@@ -152,3 +170,40 @@ def test_falls_to_zero_torque():
     tau = ctrl.step(SpatialState(q0=math.radians(40.0), q=q, dq=np.zeros(3)))
     assert ctrl.status == "fallen" and tau.tau_r == tau.tau_l == 0.0
     assert not tau.tau_arm.any()
+
+
+def test_an_arm_task_for_both_robots_runs_on_the_sagittal_view():
+    """A plugin arm task registered for planar and spatial robots gets, on a mounted arm, the
+    sagittal view's reduced state and terms of the tick (M, h and the x, z CoG rows)."""
+    from twmm_wbc.joint_hold import JointHold
+    from twmm_wbc.registry import ARM_TASKS
+
+    seen = {}
+
+    @ARM_TASKS.register("toy-hold-3d", robots=("planar", "spatial"))
+    class ToyHold(JointHold):
+        """The joint hold, recording what it is given."""
+
+        def accelerations(self, terms, qr, vr, cmd):
+            seen.update(qr=qr.copy(), vr=vr.copy(), M=terms.M.copy(), h=terms.h.copy(),
+                        J=terms.cog.J.copy())  # fmt: skip
+            return super().accelerations(terms, qr, vr, cmd)
+
+    try:
+        robot, q = robot_and_posture("z1")
+        state = SpatialState(psi=0.8, q0=robot.static_equilibrium_pitch(q) + 0.01, q=q,
+                             dq=np.full(robot.n_arm, 0.1), v=0.2)  # fmt: skip
+        ctrl = SpatialWholeBodyController(robot, arm_task="toy-hold-3d")
+        assert isinstance(ctrl.arm_task, ToyHold)
+        ctrl.reset(state)
+        ctrl.step(state, SpatialCommand(q0=0.0))
+        view = robot.sagittal
+        qr, vr = view.reduced(state)
+        np.testing.assert_array_equal(seen["qr"], qr)
+        np.testing.assert_array_equal(seen["vr"], vr)
+        M, h = view.dynamics(qr, vr)
+        np.testing.assert_allclose(seen["M"], M, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(seen["h"], h, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(seen["J"], view.arm_cog(qr, vr).J, rtol=0, atol=1e-12)
+    finally:
+        ARM_TASKS.unregister("toy-hold-3d")

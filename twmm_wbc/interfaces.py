@@ -47,11 +47,18 @@ class Balancer(ABC):
 
     @classmethod
     def from_config(cls, robot: Robot, config: ControllerConfig) -> Balancer:
-        """Build the balancer for ``robot`` from the controller's configuration."""
+        """Build the balancer for ``robot``, the planar model (a planar
+        :class:`~twmm_wbc.model.Robot`, or a 3D robot's
+        :class:`~twmm_wbc.sagittal.SagittalView`), from the controller's configuration."""
         return cls()
 
     def reset(self, terms: RobotTerms, meas: PhysicalState) -> None:  # noqa: B027
         """Clear the state at the initial measurement (default: nothing to clear)."""
+
+    def bumpless_start(self, model: np.ndarray) -> None:  # noqa: B027
+        """Set the state just after :meth:`reset` so that the law asks no wheel acceleration
+        at the initial state with the pitch on its reference and at rest, where the pitch
+        model is ``model`` (gamma, beta, eta); the 3D controller calls it (default: nothing)."""
 
     @abstractmethod
     def wheel_acceleration(self, q0: float, dq0: float, ref: np.ndarray,
@@ -80,7 +87,7 @@ class PitchModelSource(ABC):
 
     @classmethod
     def from_config(cls, robot: Robot, config: ControllerConfig) -> PitchModelSource:
-        """Build the source for ``robot``."""
+        """Build the source for ``robot``, the planar model (as :meth:`Balancer.from_config`)."""
         return cls()
 
     @abstractmethod
@@ -109,10 +116,15 @@ class ArmTask(ABC):
     #: every tick of velocity mode (so it must be cheap); otherwise at reset and when the
     #: model changes (an estimated payload)
     equilibrium_follows_command: ClassVar[bool] = False
+    #: whether :meth:`accelerations` reads ``terms`` (on a 3D robot the controller then fills
+    #: its sagittal view's terms, the CoG rows and M, h, for the task every tick)
+    reads_terms: ClassVar[bool] = True
 
     @classmethod
     def from_config(cls, robot: Robot, config: ControllerConfig) -> ArmTask:
-        """Build the task for ``robot`` from the controller's configuration."""
+        """Build the task for ``robot`` from the controller's configuration (a task that
+        declares ``robots = ("planar", "spatial")`` is also built for a 3D robot and runs on
+        its sagittal view's reduced state and terms)."""
         return cls()
 
     @abstractmethod

@@ -40,8 +40,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_controller_arguments(p)
     p.epilog = (
         "The controller flags mean the same for every robot: with a controlled 3D scenario, "
-        "--arm-task, --coupling, --arm-torque and --qp-backend set its [controller] keys of the "
-        "same name; --balancer, --estimator and --qp-fast / --no-qp-fast (choices the 3D "
+        "--balancer, --arm-task, --coupling, --arm-torque and --qp-backend set its [controller] "
+        "keys of the same name; --estimator and --qp-fast / --no-qp-fast (choices the 3D "
         "controller does not have) are refused with a 3D scenario, as is any controller flag "
         "with an open-loop torque schedule."
     )
