@@ -215,6 +215,9 @@ def run_closed_loop(
     sensor.reset()
     meas = sensor.measure(0.0, initial)
     controller.reset(meas)
+    guard = getattr(controller, "guard", None)
+    if guard is not None:  # a held sample is not a frozen sensor
+        guard.expect_hold(sensor.hold_ticks)
     n_steps = round(duration / controller.dt)
     fall_limit = controller.config.fall_limit
     robot = plant.robot
@@ -272,7 +275,6 @@ def run_closed_loop(
         progress(t / duration)
     status = "fallen" if fallen else (
         "sensor-fault" if controller.status == "sensor-fault" else "balanced")  # fmt: skip
-    guard = getattr(controller, "guard", None)
     faults = [] if guard is None else [
         {"t": f.t, "fields": f.fields, "kind": f.kind, "duration": f.duration}
         for f in guard.faults

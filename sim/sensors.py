@@ -82,6 +82,13 @@ class PitchSensor:
         self.rng = np.random.default_rng(seed)
         self.reset()
 
+    @property
+    def hold_ticks(self) -> int:
+        """The most control ticks a sample is held (1 when every channel samples each tick):
+        the measurement guard's allowance for repeats (``MeasurementGuard.expect_hold``)."""
+        periods = [1.0 / (s.rate * self.dt) for s in self.specs.values() if s.rate is not None]
+        return max([1, *(math.ceil(p - 1e-9) for p in periods)])
+
     def reset(self) -> None:
         """Forget held samples and the delay line."""
         self._held: dict[str, float | None] = {"q0": None, "dq0": None}

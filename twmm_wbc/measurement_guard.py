@@ -1,20 +1,33 @@
 """Invalid measurements: reject them, predict through them, stop the robot if they persist.
 
-A sample is rejected when a value is not finite, or when the pitch or its rate jumps further
-from the last accepted state than the dynamics allow in one tick. A rejected value is replaced
-by a prediction from the last accepted state:
+One guard for the planar robot (:class:`~twmm_wbc.state.PhysicalState`) and the 3D robot
+(:class:`~twmm_wbc.spatial_state.SpatialState`). A sample's fields form pairs (an angle and
+its rate): the pitch (q0, dq0), the base (planar: x, theta_w, dx; 3D: x, y, psi, theta_r,
+theta_l, v, dpsi) and each arm joint (q_i, dq_i). A pair is rejected when
 
-* wheel and arm encoders: integrated at their last rates;
-* the pitch: its acceleration from the exact reduced dynamics, rows theta_w + q0 (the motor
-  torque cancels there, since it reacts on the body), with the wheel and arm accelerations the
-  encoders measure, then integrated: no torque and no balance law enter the prediction.
+* a value is not finite;
+* it jumps: the pitch or an arm joint lies further from its one-tick prediction than the
+  dynamics allow (the bound grows with the time predicted, so that the first good sample
+  after a dropout is accepted against the prediction, not against a stale value);
+* it is stale: it comes again bit for bit ``stale_ticks`` times in a row while its own rate
+  says it moves (a frozen sensor). A pair at rest (rate below ``stale_rate``) may repeat:
+  a noise-free robot holding a joint still does. A sensor that holds each sample for k ticks
+  (a lower sample rate) repeats it k - 1 times legitimately (:meth:`MeasurementGuard.expect_hold`).
+
+A rejected value is replaced by a prediction from the last accepted state:
+
+* base and arm: integrated at their last rates;
+* the pitch: its acceleration from the exact reduced dynamics, in the combination of rows
+  where the wheel motors' torque cancels (it reacts on the body: planar rows theta_w + q0,
+  3D rows R v + q0), with the wheel and arm accelerations the encoders measure, then
+  integrated: no torque and no balance law enter the prediction.
 
 While a dropout lasts less than ``predict_time`` the controller goes on with its command; then
 it makes a controlled stop (it keeps balancing and brakes the base to rest in velocity mode,
 and once the samples are good again it filters the pitch reference back to the command);
 beyond ``fault_time`` it latches the status ``"sensor-fault"`` (still balancing on the
 prediction, never NaN) so that the caller can end the run. Each dropout is logged with its
-start time, the fields and the kind.
+start time, the fields and the kind ("non-finite", "stale" or "jump").
 """
 
 from __future__ import annotations
@@ -25,17 +38,28 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import TwmmInputError
-from .jit import kernel
+from .jit import ENABLED, kernel
+from .spatial_model import SpatialRobot
+from .spatial_state import SpatialState
 from .state import PhysicalState
 from .validation import positive_fields
 
 #: statuses, in order of severity (the controller's log reports the index)
 STATUSES = ("ok", "predicting", "stopping", "sensor-fault")
-#: bits of a rejected sample: pitch, pitch rate, wheel encoder, arm encoders
-BAD_Q0, BAD_DQ0, BAD_WHEEL, BAD_ARM = 1, 2, 4, 8
-_FIELDS = ((BAD_Q0, "q0"), (BAD_DQ0, "dq0"), (BAD_WHEEL, "x/theta_w/dx"), (BAD_ARM, "q/dq"))
+#: bits of a rejected sample: pitch, pitch rate, base (wheel encoders), arm encoders; and
+#: STALE: a pair was rejected as a frozen repeat
+BAD_Q0, BAD_DQ0, BAD_WHEEL, BAD_ARM, STALE = 1, 2, 4, 8, 16
+_ALL_BAD = BAD_Q0 | BAD_DQ0 | BAD_WHEEL | BAD_ARM
 #: the most dropouts kept in :attr:`MeasurementGuard.faults` (the count goes on)
 MAX_FAULTS = 1000
+# entries of MeasurementGuard._limits (the screening kernel's parameters)
+_DT, _JUMP_Q0, _JUMP_DQ0, _BAD_TIME, _STALE_N, _STALE_RATE, _JUMP_Q, _JUMP_DQ = range(8)
+
+_KERNEL_ERRORS: tuple[type[Exception], ...] = (TypeError, ValueError)
+if ENABLED:  # a value of the wrong kind fails numba's typing, not Python's
+    from numba.core.errors import TypingError
+
+    _KERNEL_ERRORS += (TypingError,)
 
 
 @dataclass(frozen=True)
@@ -45,17 +69,29 @@ class GuardConfig:
     Attributes:
         max_jump_q0 [rad]: largest accepted distance of the pitch from its one-tick prediction.
         max_jump_dq0 [rad/s]: likewise for the pitch rate.
+        max_jump_q [rad], max_jump_dq [rad/s]: likewise for each arm joint's angle and rate.
         predict_time [s]: dropouts shorter than this are bridged with the command unchanged.
         fault_time [s]: a dropout longer than this latches ``"sensor-fault"``.
+        stale_ticks: a pair that comes again unchanged this many ticks in a row, while its
+            rate is above ``stale_rate``, is a frozen sensor (an integer >= 1).
+        stale_rate [rad/s or m/s]: a pair whose rate is at most this is at rest and may repeat.
     """
 
     max_jump_q0: float = 0.05
     max_jump_dq0: float = 2.0
     predict_time: float = 0.25
     fault_time: float = 1.0
+    stale_ticks: int = 5
+    stale_rate: float = 1e-6
+    max_jump_q: float = 0.1
+    max_jump_dq: float = 10.0
 
     def __post_init__(self) -> None:
-        positive_fields(self, "max_jump_q0", "max_jump_dq0", "predict_time", "fault_time")
+        positive_fields(self, "max_jump_q0", "max_jump_dq0", "predict_time", "fault_time",
+                        "stale_rate", "max_jump_q", "max_jump_dq")  # fmt: skip
+        n = self.stale_ticks
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise TwmmInputError(f"stale_ticks: expected an integer >= 1 (ticks), got {n!r}")
 
 
 @dataclass
@@ -69,91 +105,236 @@ class Fault:
 
 
 @kernel
-def screen(last, limits, qr, vr, q, dq, x, theta_w, q0, dx, dq0):
-    """Load a measurement into the reduced state (qr, vr) and return the bits of what must be
-    rejected (0: all accepted, and ``last`` takes the sample).
+def screen_sample(last, prev, reps, arm_bad, limits, q0, dq0, pos, rates, q, dq):
+    """Screen one sample; return the bits of what must be rejected (0: all accepted, and
+    ``last`` takes the sample).
 
-    ``last`` = (x, theta_w, q0, dx, dq0, q.., dq..) of the last accepted state; ``limits`` =
-    (R [m], dt [s], max_jump_q0 [rad], max_jump_dq0 [rad/s], length of the current dropout
-    [s]); qr, vr: the controller's reduced state, filled with the measurement as it is.
+    ``last`` = (q0, dq0, pos.., rates.., q.., dq..) of the last accepted state; ``prev``: the
+    previous raw sample in the same order; ``reps``: how many ticks in a row the pitch pair,
+    the base and each arm joint have come unchanged (updated here); ``arm_bad``: 1.0 for each
+    rejected arm joint (filled here); ``limits``: see ``_DT`` ... ``_JUMP_DQ``. ``pos``,
+    ``rates``: the base's positions and rates (tuples of floats).
     """
     n = q.shape[0]
-    R, dt = limits[0], limits[1]
-    tol = 1.0 + limits[4] / 0.01  # the prediction's uncertainty grows with the dropout
-    tol_q0 = limits[2] * tol
-    tol_dq0 = limits[3] * tol
+    nb = len(pos)
+    nr = len(rates)
+    dt = limits[0]
+    tol = 1.0 + limits[3] / 0.01  # the prediction's uncertainty grows with the dropout
+    stale_n = limits[4]
+    still = limits[5]
+    bad = 0
+    # the pitch pair
+    if not (math.isfinite(q0) and abs(q0 - (last[0] + last[1] * dt)) <= limits[1] * tol):
+        bad |= 1
+    if not (math.isfinite(dq0) and abs(dq0 - last[1]) <= limits[2] * tol):
+        bad |= 2
+    reps[0] = reps[0] + 1 if (q0 == prev[0] and dq0 == prev[1]) else 0
+    if reps[0] >= stale_n and abs(dq0) > still:
+        bad |= 1 | 2 | 16
+    prev[0] = q0
+    prev[1] = dq0
+    # the base: finite, and not frozen while it moves
+    same = True
+    moving = False
+    for i in range(nb):
+        if not math.isfinite(pos[i]):
+            bad |= 4
+        same = same and pos[i] == prev[2 + i]
+        prev[2 + i] = pos[i]
+    for i in range(nr):
+        if not math.isfinite(rates[i]):
+            bad |= 4
+        same = same and rates[i] == prev[2 + nb + i]
+        moving = moving or abs(rates[i]) > still
+        prev[2 + nb + i] = rates[i]
+    reps[1] = reps[1] + 1 if same else 0
+    if reps[1] >= stale_n and moving:
+        bad |= 4 | 16
+    # each arm joint
+    a = 2 + nb + nr
+    for i in range(n):
+        qi, dqi = q[i], dq[i]
+        ok = (math.isfinite(qi) and math.isfinite(dqi)
+              and abs(qi - (last[a + i] + last[a + n + i] * dt)) <= limits[6] * tol
+              and abs(dqi - last[a + n + i]) <= limits[7] * tol)  # fmt: skip
+        reps[2 + i] = reps[2 + i] + 1 if (qi == prev[a + i] and dqi == prev[a + n + i]) else 0
+        if reps[2 + i] >= stale_n and abs(dqi) > still:
+            ok = False
+            bad |= 16
+        arm_bad[i] = 0.0 if ok else 1.0
+        if not ok:
+            bad |= 8
+        prev[a + i] = qi
+        prev[a + n + i] = dqi
+    if bad == 0:
+        last[0] = q0
+        last[1] = dq0
+        for i in range(nb):
+            last[2 + i] = pos[i]
+        for i in range(nr):
+            last[2 + nb + i] = rates[i]
+        for i in range(n):
+            last[a + i] = q[i]
+            last[a + n + i] = dq[i]
+    return bad
+
+
+@kernel
+def screen(last, prev, reps, arm_bad, limits, qr, vr, q, dq, x, theta_w, q0, dx, dq0, R):
+    """:func:`screen_sample` of a planar sample, which also loads it into the planar reduced
+    state (qr, vr) as it is (R: the wheel radius [m])."""
+    n = q.shape[0]
     qr[0] = theta_w
     qr[1] = q0
     vr[0] = dx / R
     vr[1] = dq0
-    bad = 0
-    if not (math.isfinite(q0) and abs(q0 - (last[2] + last[4] * dt)) <= tol_q0):
-        bad |= 1
-    if not (math.isfinite(dq0) and abs(dq0 - last[4]) <= tol_dq0):
-        bad |= 2
-    if not (math.isfinite(x) and math.isfinite(theta_w) and math.isfinite(dx)):
-        bad |= 4
     for i in range(n):
         qr[2 + i] = q[i]
         vr[2 + i] = dq[i]
-        if not (math.isfinite(q[i]) and math.isfinite(dq[i])):
-            bad |= 8
-    if bad == 0:
-        last[0] = x
-        last[1] = theta_w
-        last[2] = q0
-        last[3] = dx
-        last[4] = dq0
-        for i in range(n):
-            last[5 + i] = q[i]
-            last[5 + n + i] = dq[i]
-    return bad
+    return screen_sample(last, prev, reps, arm_bad, limits, q0, dq0, (x, theta_w), (dx,), q, dq)
+
+
+class _PlanarView:
+    """The planar sample's base pair (x, theta_w; dx) and its pitch dynamics."""
+
+    base_fields = "x/theta_w/dx"
+    n_pos, n_rate = 2, 1
+
+    def __init__(self, robot) -> None:
+        self.robot = robot
+
+    @staticmethod
+    def split(meas: PhysicalState):
+        """(q0, dq0, base positions, base rates, q, dq) of ``meas``."""
+        return meas.q0, meas.dq0, (meas.x, meas.theta_w), (meas.dx,), meas.q, meas.dq
+
+    def advance(self, pos, rates, dt: float) -> tuple[list[float], list[float]]:
+        """The base one tick ``dt`` [s] on at its rates."""
+        x, th = pos
+        (dx,) = rates
+        return [x + dx * dt, th + dx / self.robot.R * dt], [dx]
+
+    def pitch_acceleration(self, q0, dq0, pos, rates, q, dq, a_rates, a_arm) -> float:
+        """The pitch acceleration [rad/s^2] of rows theta_w + q0 of M a + h = S^T tau."""
+        r = self.robot
+        qr = np.concatenate(([pos[1], q0], q))
+        vr = np.concatenate(([rates[0] / r.R, dq0], dq))
+        M, h = r.mass_matrix(qr), r.nonlinear_effects(qr, vr)
+        row = M[0] + M[1]
+        return -(h[0] + h[1] + row[0] * a_rates[0] / r.R + row[2:] @ a_arm) / row[1]
+
+    @staticmethod
+    def build(q0, dq0, pos, rates, q, dq) -> PhysicalState:
+        """The state of these values."""
+        return PhysicalState.trusted(pos[0], pos[1], q0, q, rates[0], dq0, dq)
+
+
+class _SpatialView:
+    """The 3D sample's base (x, y, psi, theta_r, theta_l; v, dpsi) and its pitch dynamics."""
+
+    base_fields = "x/y/psi/theta_r/theta_l/v/dpsi"
+    n_pos, n_rate = 5, 2
+
+    def __init__(self, robot: SpatialRobot) -> None:
+        self.robot = robot
+
+    @staticmethod
+    def split(meas: SpatialState):
+        """(q0, dq0, base positions, base rates, q, dq) of ``meas``."""
+        pos = (meas.x, meas.y, meas.psi, meas.theta_r, meas.theta_l)
+        return meas.q0, meas.dq0, pos, (meas.v, meas.dpsi), meas.q, meas.dq
+
+    def advance(self, pos, rates, dt: float) -> tuple[list[float], list[float]]:
+        """The base one tick ``dt`` [s] on at its rates (rolling without slip, eq. 5-6)."""
+        r = self.robot
+        x, y, psi, th_r, th_l = pos
+        v, dpsi = rates
+        half = 0.5 * r.W * dpsi
+        return [x + v * math.cos(psi) * dt, y + v * math.sin(psi) * dt, psi + dpsi * dt,
+                th_r + (v + half) / r.R * dt, th_l + (v - half) / r.R * dt], [v, dpsi]  # fmt: skip
+
+    def pitch_acceleration(self, q0, dq0, pos, rates, q, dq, a_rates, a_arm) -> float:
+        """The pitch acceleration [rad/s^2] of rows R v + q0 of the reduced dynamics over
+        nu = (v, dpsi, dq0, dq_arm), where the wheel motors' torque cancels."""
+        r = self.robot
+        c = np.concatenate((pos[:3], [q0], pos[3:], q))
+        nu = np.concatenate((rates, [dq0], dq))
+        M, h = r.dynamics(c, nu)
+        row = r.R * M[0] + M[2]
+        hc = r.R * h[0] + h[2]
+        return -(hc + row[0] * a_rates[0] + row[1] * a_rates[1] + row[3:] @ a_arm) / row[2]
+
+    @staticmethod
+    def build(q0, dq0, pos, rates, q, dq) -> SpatialState:
+        """The state of these values."""
+        c = np.concatenate((pos[:3], [q0], pos[3:], q))
+        nu = np.concatenate((rates, [dq0], dq))
+        return SpatialState.trusted(c, nu)
 
 
 class MeasurementGuard:
     """Screens each measurement and replaces what it rejects (see the module docstring).
 
     Args:
-        robot: the controller's model (for the pitch prediction); config: limits;
+        robot: the controller's model (for the pitch prediction): a planar
+            :class:`~twmm_wbc.model.Robot` or a :class:`~twmm_wbc.spatial_model.SpatialRobot`.
+        config: limits.
         dt: control period [s].
     """
 
     def __init__(self, robot, config: GuardConfig | None = None, dt: float = 1e-3):
         self.robot = robot
-        self.config = config or GuardConfig()
+        self.config = c = config or GuardConfig()
         self.dt = dt
+        self._view = _SpatialView(robot) if isinstance(robot, SpatialRobot) else _PlanarView(robot)
         n = robot.n_arm
-        self._last = np.zeros(5 + 2 * n)
         self._n = n
+        nb, nr = self._view.n_pos, self._view.n_rate
+        self._nb, self._nr = nb, nr
+        self._a = 2 + nb + nr  # where the arm's angles start in _last
+        self._last = np.zeros(self._a + 2 * n)
+        self._prev = np.zeros(self._a + 2 * n)
+        self._reps = np.zeros(2 + n, dtype=np.int64)
+        self._arm_bad = np.zeros(n)
         self.status = "ok"
         #: whether the controller must make a controlled stop (status stopping or sensor-fault)
         self.stopping = False
-        self._limits = np.array([robot.R, dt, self.config.max_jump_q0, self.config.max_jump_dq0,
-                                 0.0])  # fmt: skip
+        self._limits = np.array([dt, c.max_jump_q0, c.max_jump_dq0, 0.0, c.stale_ticks,
+                                 c.stale_rate, c.max_jump_q, c.max_jump_dq])  # fmt: skip
         self.faults: list[Fault] = []
         self.fault_count = 0
         self.bad_time = 0.0  # length of the current dropout [s]
         self.rejected = 0  # bits of this tick's rejection
         self._t = 0.0
 
-    def reset(self, meas: PhysicalState) -> None:
-        """Start from a measurement that must be valid (the initial state)."""
-        n = self._n
-        values = [meas.x, meas.theta_w, meas.q0, meas.dx, meas.dq0, *meas.q, *meas.dq]
+    def expect_hold(self, ticks: int) -> None:
+        """Accept that a sensor holds each sample for ``ticks`` control ticks (a lower sample
+        rate, a zero-order hold): a pair is then stale only after ``stale_ticks`` repeats
+        beyond the hold's ``ticks - 1``."""
+        self._limits[_STALE_N] = self.config.stale_ticks + max(int(ticks), 1) - 1
+
+    def reset(self, meas) -> None:
+        """Start from a measurement that must be valid (the initial state).
+
+        Raises:
+            TwmmInputError: a value is not finite.
+        """
+        q0, dq0, pos, rates, q, dq = self._view.split(meas)
+        values = [q0, dq0, *pos, *rates, *q, *dq]
         if not all(math.isfinite(v) for v in values):
             raise TwmmInputError(
                 "initial measurement: every value must be finite (the controller starts from "
                 "it); give a valid first sample"
             )
-        self._last[:5] = values[:5]
-        self._last[5 : 5 + n] = meas.q
-        self._last[5 + n :] = meas.dq
+        self._last[:] = values
+        self._prev[:] = values
+        self._reps[:] = 0
         self.status = "ok"
         self.stopping = False
         self.faults = []
         self.fault_count = 0
         self.bad_time = 0.0
-        self._limits[4] = 0.0
+        self._limits[_BAD_TIME] = 0.0
         self.rejected = 0
         self._t = 0.0
 
@@ -164,48 +345,97 @@ class MeasurementGuard:
 
     @property
     def x(self) -> float:
-        """The axle position [m] of the last accepted (or predicted) state."""
-        return float(self._last[0])
+        """The axle position x [m] of the last accepted (or predicted) state."""
+        return float(self._last[2])
 
     @property
     def dx(self) -> float:
-        """The axle velocity [m/s] of the last accepted (or predicted) state."""
-        return float(self._last[3])
+        """The planar axle velocity [m/s] of the last accepted (or predicted) state (3D: the
+        forward speed v)."""
+        return float(self._last[2 + self._nb])
 
     def load(self, meas: PhysicalState, qr: np.ndarray, vr: np.ndarray) -> int:
-        """Fill the reduced state (qr, vr) from ``meas``, with predictions in place of what is
-        rejected; returns the bits of the rejected fields (0 on the normal path)."""
-        c, dt = self.config, self.dt
-        n = self._n
-        if len(meas.q) != n or len(meas.dq) != n:  # the kernel indexes without bounds checks
-            raise TwmmInputError(
-                f"measurement.q, .dq: expected {n} values each (one per arm joint), "
-                f"got {len(meas.q)} and {len(meas.dq)}"
-            )
-        t = self._t
-        self._t = t + dt
+        """Fill the planar reduced state (qr, vr) from ``meas``, with predictions in place of
+        what is rejected; returns the bits of the rejected fields (0 on the normal path).
+
+        Raises:
+            TwmmInputError: ``meas.q``, ``meas.dq`` are not one value per arm joint.
+        """
+        self._check_arm(meas.q, meas.dq)
+        self._t += self.dt
         try:
-            bad = screen(self._last, self._limits, qr, vr, meas.q, meas.dq, meas.x,
-                         meas.theta_w, meas.q0, meas.dx, meas.dq0)  # fmt: skip
-        except (TypeError, ValueError):  # not even numbers of the right kind
-            bad = BAD_Q0 | BAD_DQ0 | BAD_WHEEL | BAD_ARM
+            bad = screen(self._last, self._prev, self._reps, self._arm_bad, self._limits, qr,
+                         vr, meas.q, meas.dq, meas.x, meas.theta_w, meas.q0, meas.dx,
+                         meas.dq0, self.robot.R)  # fmt: skip
+        except _KERNEL_ERRORS:  # not even numbers of the right kind
+            bad = _ALL_BAD
+            self._arm_bad[:] = 1.0
         self.rejected = bad
         if bad == 0:
             if self.bad_time > 0.0:
-                self.bad_time = 0.0
-                self._limits[4] = 0.0
-                if self.status != "sensor-fault":
-                    self.status = "ok"
-                    self.stopping = False
+                self._recovered()
             return 0
+        state = self._reject(meas, bad)
+        qr[0], qr[1], qr[2:] = state.theta_w, state.q0, state.q
+        vr[0], vr[1], vr[2:] = state.dx / self.robot.R, state.dq0, state.dq
+        return bad
+
+    def check(self, meas, q: np.ndarray | None = None, dq: np.ndarray | None = None):
+        """The measurement itself when every value is accepted, else a new state with
+        predictions in place of what is rejected.
+
+        Args:
+            meas: a :class:`~twmm_wbc.state.PhysicalState` or
+                :class:`~twmm_wbc.spatial_state.SpatialState` of this robot.
+            q, dq: its arm angles and rates as float arrays, if the caller has them checked.
+
+        Raises:
+            TwmmInputError: the arm's angles or rates are not one value per joint.
+        """
+        q0, dq0, pos, rates, mq, mdq = self._view.split(meas)
+        q = mq if q is None else q
+        dq = mdq if dq is None else dq
+        self._check_arm(q, dq)
+        self._t += self.dt
+        try:
+            bad = screen_sample(self._last, self._prev, self._reps, self._arm_bad,
+                                self._limits, q0, dq0, pos, rates, q, dq)  # fmt: skip
+        except _KERNEL_ERRORS:  # not even numbers of the right kind
+            bad = _ALL_BAD
+            self._arm_bad[:] = 1.0
+        self.rejected = bad
+        if bad == 0:
+            if self.bad_time > 0.0:
+                self._recovered()
+            return meas
+        return self._reject(meas, bad)
+
+    def _check_arm(self, q, dq) -> None:
+        n = self._n
+        if len(q) != n or len(dq) != n:  # the kernel indexes without bounds checks
+            raise TwmmInputError(
+                f"measurement.q, .dq: expected {n} values each (one per arm joint), "
+                f"got {len(q)} and {len(dq)}"
+            )
+
+    def _recovered(self) -> None:
+        """A good sample after a dropout: the dropout ends (a latched fault stays)."""
+        self.bad_time = 0.0
+        self._limits[_BAD_TIME] = 0.0
+        if self.status != "sensor-fault":
+            self.status = "ok"
+            self.stopping = False
+
+    def _reject(self, meas, bad: int):
+        """Log the rejection, advance the status, and return the repaired state."""
+        c = self.config
         if self.bad_time == 0.0:
             self.fault_count += 1
             if len(self.faults) < MAX_FAULTS:
-                kind = "non-finite" if not _all_finite(meas) else "jump"
-                fields = ", ".join(name for bit, name in _FIELDS if bad & bit)
-                self.faults.append(Fault(t, fields, kind))
-        self.bad_time += dt
-        self._limits[4] = self.bad_time
+                self.faults.append(Fault(self._t - self.dt, self._field_names(bad),
+                                         _kind(meas, bad)))  # fmt: skip
+        self.bad_time += self.dt
+        self._limits[_BAD_TIME] = self.bad_time
         if self.faults:
             self.faults[-1].duration = self.bad_time
         if self.status != "sensor-fault":
@@ -216,51 +446,61 @@ class MeasurementGuard:
             else:
                 self.status = "predicting"
         self.stopping = self.status in ("stopping", "sensor-fault")
-        self._repair(meas, bad, qr, vr)
-        return bad
+        return self._repair(meas, bad)
 
-    def check(self, meas: PhysicalState) -> PhysicalState:
-        """The measurement with predictions in place of what is rejected (a new state)."""
-        n = self._n
-        qr, vr = np.zeros(2 + n), np.zeros(2 + n)
-        self.load(meas, qr, vr)
-        R = self.robot.R
-        return PhysicalState.trusted(self.x, qr[0], qr[1], qr[2:].copy(), R * vr[0], vr[1],
-                                     vr[2:].copy())  # fmt: skip
-
-    def _repair(self, meas: PhysicalState, bad: int, qr: np.ndarray, vr: np.ndarray) -> None:
-        """Accepted fields from ``meas``, predictions for the rest, into (qr, vr); the result
-        becomes the last accepted state."""
-        r, dt, n, last = self.robot, self.dt, self._n, self._last
-        x0, th0, q00, dx0, dq00 = last[:5]
-        q_last, dq_last = last[5 : 5 + n], last[5 + n :]
-        if bad & BAD_WHEEL:
-            dx, x, th = dx0, x0 + dx0 * dt, th0 + dx0 / r.R * dt
-        else:
-            dx, x, th = float(meas.dx), float(meas.x), float(meas.theta_w)
+    def _field_names(self, bad: int) -> str:
+        pairs = ((BAD_Q0, "q0"), (BAD_DQ0, "dq0"), (BAD_WHEEL, self._view.base_fields))
+        names = [name for bit, name in pairs if bad & bit]
         if bad & BAD_ARM:
-            dq, q = dq_last.copy(), q_last + dq_last * dt
+            names.append("q/dq")
+        return ", ".join(names)
+
+    def _repair(self, meas, bad: int):
+        """Accepted fields from ``meas``, predictions for the rest; the result becomes the
+        last accepted state and is returned as a state of the measurement's kind."""
+        view, dt, n, last = self._view, self.dt, self._n, self._last
+        nb, a = self._nb, self._a
+        q00, dq00 = float(last[0]), float(last[1])
+        pos0, rates0 = last[2 : 2 + nb].tolist(), last[2 + nb : a].tolist()
+        q_last, dq_last = last[a : a + n], last[a + n :]
+        if bad & BAD_WHEEL:
+            pos, rates = view.advance(pos0, rates0, dt)
+        else:
+            _, _, pos, rates, _, _ = view.split(meas)
+            pos, rates = [float(v) for v in pos], [float(v) for v in rates]
+        if bad & BAD_ARM:
+            keep = self._arm_bad == 0.0
+            dq = np.where(keep, _floats(meas.dq, n), dq_last)
+            q = np.where(keep, _floats(meas.q, n), q_last + dq_last * dt)
         else:
             dq, q = np.array(meas.dq, dtype=float), np.array(meas.q, dtype=float)
-        # pitch acceleration from rows theta_w + q0 of M a + h = S^T tau (the motor cancels)
-        qr[0], qr[1], qr[2:] = th, q00, q
-        vr[0], vr[1], vr[2:] = dx / r.R, dq00, dq
-        M, h = r.mass_matrix(qr), r.nonlinear_effects(qr, vr)
-        a_w = (dx - dx0) / (r.R * dt)
-        a_arm = (dq - dq_last) / dt
-        row = M[0] + M[1]
-        a0 = -(h[0] + h[1] + row[0] * a_w + row[2:] @ a_arm) / row[1]
+        a_rates = [(v1 - v0) / dt for v1, v0 in zip(rates, rates0, strict=True)]
+        a0 = view.pitch_acceleration(q00, dq00, pos, rates, q, dq, a_rates, (dq - dq_last) / dt)
         dq0 = dq00 + a0 * dt if bad & BAD_DQ0 else float(meas.dq0)
         q0 = q00 + 0.5 * (dq00 + dq0) * dt if bad & BAD_Q0 else float(meas.q0)
-        qr[1], vr[1] = q0, dq0
-        last[:5] = (x, th, q0, dx, dq0)
-        last[5 : 5 + n] = q
-        last[5 + n :] = dq
+        last[0], last[1] = q0, dq0
+        last[2 : 2 + nb], last[2 + nb : a] = pos, rates
+        last[a : a + n], last[a + n :] = q, dq
+        return view.build(q0, dq0, pos, rates, q, dq)
 
 
-def _all_finite(meas: PhysicalState) -> bool:
+def _floats(values, n: int) -> np.ndarray:
+    """``values`` as n floats; NaN where they are not numbers of the right kind."""
     try:
-        values = [meas.x, meas.theta_w, meas.q0, meas.dx, meas.dq0, *meas.q, *meas.dq]
-        return all(math.isfinite(float(v)) for v in values)
+        out = np.asarray(values, dtype=float)
     except (TypeError, ValueError):
-        return False
+        return np.full(n, math.nan)
+    return out if out.shape == (n,) else np.full(n, math.nan)
+
+
+def _kind(meas, bad: int) -> str:
+    """Why a sample was rejected: "non-finite", "stale" or "jump"."""
+    try:
+        values = [meas.q0, meas.dq0, *meas.q, *meas.dq]
+        base = ("x", "theta_w", "dx", "y", "psi", "theta_r", "theta_l", "v", "dpsi")
+        values += [getattr(meas, k) for k in base if k in vars(meas)]
+        if not all(math.isfinite(float(v)) for v in values):
+            return "non-finite"
+    except (TypeError, ValueError):
+        return "non-finite"
+    return "stale" if bad & STALE else "jump"

@@ -20,6 +20,7 @@ The planar controller is untouched; this class reuses its parts through their in
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -46,6 +47,7 @@ from .errors import TwmmError, TwmmInputError
 from .jit import kernel
 from .joint_hold import hold_reference
 from .lateral import DDY_CMD, DY_CMD, Y_CMD, LateralGains, LateralMargin, lateral_update
+from .measurement_guard import GuardConfig, MeasurementGuard
 from .model import cog_equilibrium_pitch, cog_equilibrium_rates
 from .observers import (
     DisturbanceObserver,
@@ -136,6 +138,8 @@ class SpatialControllerConfig:
             inverse dynamics' residual with "id", as the planar scaling case).
         cutoff_translational, cutoff_rotational [rad/s]: the wheel DOBs (Table 4: 400).
         fall_limit [rad]: |q0| beyond it the controller is fallen (zero torque).
+        guard: what counts as an invalid measurement, and how long to predict through it
+            (:mod:`twmm_wbc.measurement_guard`, as the planar controller's).
     """
 
     arm_task: str = "cog"
@@ -159,6 +163,7 @@ class SpatialControllerConfig:
     limit_horizon: float = 0.1
     joint_lower: tuple[float, ...] | None = None
     joint_upper: tuple[float, ...] | None = None
+    guard: GuardConfig = field(default_factory=GuardConfig)
 
     def __post_init__(self) -> None:
         one_of("arm_task", self.arm_task, SPATIAL_ARM_TASKS)
@@ -541,6 +546,9 @@ class SpatialWholeBodyController:
         self.velocity_loop = VelocityLoop(c.velocity, c.dt, r.gravity)
         self.yaw_loop = YawLoop(c.yaw, c.dt)
         self.lateral = LateralMargin(r, c.lateral, c.dt)
+        self.guard = MeasurementGuard(r, c.guard, c.dt)
+        self._stopping = False  # making a controlled stop (bad measurements)
+        self._handover = False  # back from a stop in pitch mode: filtering to the command
         self._wheel_limit = float(np.min(r.wheel_effort))
         lever = r.model.inertias[r.pitch_id].lever
         self._body_com = (float(lever[0]), float(lever[2]))
@@ -672,6 +680,8 @@ class SpatialWholeBodyController:
         the arm holds, the DOBs' nominal inertias at this posture."""
         r = self.robot
         c, nu = self._load(meas)
+        self.guard.reset(meas)
+        self._stopping = self._handover = False
         M, h = r.dynamics(c, nu)
         Ms, hs = self._sag.M, self._sag.h
         sagittal_dynamics(M, h, r.R, Ms, hs)
@@ -806,6 +816,9 @@ class SpatialWholeBodyController:
             q0 = 0.0 if cmd.q0 is None else as_scalar("command.q0", cmd.q0)
             dq0 = 0.0 if cmd.dq0 is None else as_scalar("command.dq0", cmd.dq0)
             ddq0 = 0.0 if cmd.ddq0 is None else as_scalar("command.ddq0", cmd.ddq0)
+            if self._handover:  # back from a controlled stop: smoothly to the command
+                self._handover = not self.velocity_loop.follow(q0, ref)
+                return
             ref[0], ref[1], ref[2] = q0, dq0, ddq0
             return
         loop = self.velocity_loop
@@ -833,6 +846,10 @@ class SpatialWholeBodyController:
             cmd = self._default_cmd
         else:
             self._check_command(cmd)
+        # a rejected sample is replaced by the guard's prediction (a new state)
+        meas = self.guard.check(meas, *self._arm_arrays(meas))
+        if self.guard.stopping or self._stopping:
+            cmd = self._stop_command(meas, cmd)
         ee = self.ee_task
         with_ee = ee is not None and ee.active
         fused = self._fused
@@ -931,6 +948,23 @@ class SpatialWholeBodyController:
         self._log = None
         return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
 
+    def _stop_command(self, meas: SpatialState, cmd: Command) -> Command:
+        """The command of a controlled stop while the guard says so (velocity mode at rest,
+        the heading held, the arm's command kept); after it, ``cmd`` with a hand-back."""
+        if not self.guard.stopping:  # the samples are good again: hand back to the command
+            self._stopping = False
+            self._handover = cmd.v is None
+            return cmd
+        if not self._stopping and cmd.v is None:  # the loop starts from pitch mode
+            s, v = self._slow(meas.chart(), meas.rates())
+            self.velocity_loop.reset(s, v, float(self._ref[0]), self.q0_eq)
+        self._stopping = True
+        names = {f.name for f in dataclasses.fields(cmd)}
+        stop = {"v": 0.0, "q0": None, "dq0": None, "ddq0": None}
+        if "w" in names:
+            stop["w"] = None
+        return dataclasses.replace(cmd, **stop)
+
     def _fused_step(self, cmd: Command, c: np.ndarray, nu: np.ndarray, r: SpatialRobot,
                     with_ee: bool) -> Torques:  # fmt: skip
         """The common tick (the "cog" task, the VDIP and the backstepping balancer): the model
@@ -998,8 +1032,9 @@ class SpatialWholeBodyController:
 
     @property
     def status(self) -> str:
-        """``"ok"`` or ``"fallen"``."""
-        return "fallen" if self.fallen else "ok"
+        """``"ok"``, ``"fallen"``, or the measurement guard's ``"predicting"``, ``"stopping"``,
+        ``"sensor-fault"`` (see :mod:`twmm_wbc.measurement_guard`)."""
+        return "fallen" if self.fallen else self.guard.status
 
     def log(self) -> dict[str, float]:
         """Internals of the last tick: pitch command and model, balancer, heading loop, arm
@@ -1027,6 +1062,8 @@ class SpatialWholeBodyController:
                 "y_cog_cmd": float(cmd[1]),
                 "z_cog_cmd": float(cmd[2]),
                 "fallen": 0.0,
+                "sensor_status": float(self.guard.severity),
+                "rejected": float(self.guard.rejected),
                 **self.balancer.log(),
                 **self.lateral.log(),
                 **(self._task.log() if self._task is not None else {}),
