@@ -143,7 +143,11 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
     if sensor is None and sc.sensors:
         specs = {
             k: SignalSpec(
-                rate=s.rate, noise=math.radians(s.noise), delay=s.delay, dropouts=s.dropouts
+                rate=s.rate,
+                noise=math.radians(s.noise),
+                delay=s.delay,
+                dropouts=s.dropouts,
+                frozen=s.frozen,
             )
             for k, s in sc.sensors.items()
         }

@@ -82,12 +82,14 @@ PLANT_KEYS = (*MODEL_ERROR_KEYS, "arm_damping", "wheel_damping", "payload", "pay
 @dataclass(frozen=True)
 class SensorSpec:
     """rate [Hz] (None = every tick), noise std (deg or deg/s), delay [s], dropouts:
-    ``(start, duration)`` windows [s] of NaN samples."""
+    ``(start, duration)`` windows [s] of NaN samples, frozen: windows [s] in which the sample
+    at the window's start repeats."""
 
     rate: float | None = None
     noise: float = 0.0
     delay: float = 0.0
     dropouts: tuple[tuple[float, float], ...] = ()
+    frozen: tuple[tuple[float, float], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -375,14 +377,15 @@ def _parse_sensors(p: str, sens) -> dict:
         if key == "seed":
             continue
         path = f"{p}.sensors.{key}"
-        check_keys(path, spec, {"rate", "noise", "delay", "dropouts"})
+        check_keys(path, spec, {"rate", "noise", "delay", "dropouts", "frozen"})
         rate = spec.get("rate")
         if rate is not None:
             rate = RANGES["sensors.*.rate"].check(f"{path}.rate", rate)
         noise = RANGES[f"sensors.{key}.noise"].check(f"{path}.noise", spec.get("noise", 0.0))
         delay = RANGES["sensors.*.delay"].check(f"{path}.delay", spec.get("delay", 0.0))
         dropouts = _windows(f"{path}.dropouts", spec.get("dropouts", []), "sensors.*.dropouts")
-        sensors[key] = SensorSpec(rate, noise, delay, dropouts)
+        frozen = _windows(f"{path}.frozen", spec.get("frozen", []), "sensors.*.frozen")
+        sensors[key] = SensorSpec(rate, noise, delay, dropouts, frozen)
     return sensors
 
 

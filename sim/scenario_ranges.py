@@ -230,6 +230,9 @@ RANGES: dict[str, Range] = {
                                       "and within the longest run"),
     "sensors.*.dropouts[i][1]": Range(0.0, MAX_DURATION, "s", "a window's length: " + _TIME,
                                       open_lo=True),
+    "sensors.*.frozen[i][0]": Range(1e-6, MAX_DURATION, "s", "as a dropout's start"),
+    "sensors.*.frozen[i][1]": Range(0.0, MAX_DURATION, "s", "as a dropout's length",
+                                    open_lo=True),
     "disturbances[i].force[k]": Range(-1000.0, 1000.0, "N", "nine times the robot's weight "
                                       "(11.35 kg): a blow, not a crash"),
     "disturbances[i].start": Range(0.0, MAX_DURATION, "s", _TIME),

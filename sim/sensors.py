@@ -26,36 +26,51 @@ class SignalSpec:
         delay: transport delay [s].
         dropouts: ``(start, duration)`` windows [s] in which the sensor returns NaN (fault
             injection: a glitch, a dropped message, a dead sensor).
+        frozen: ``(start, duration)`` windows [s] in which the sensor repeats the sample it
+            gave at the window's start (a stuck driver, a message replayed).
     """
 
     rate: float | None = None
     noise: float = 0.0
     delay: float = 0.0
     dropouts: tuple[tuple[float, float], ...] = ()
+    frozen: tuple[tuple[float, float], ...] = ()
 
     def __post_init__(self) -> None:
         if self.rate is not None:
             positive("rate", self.rate)
         non_negative("noise", self.noise)
         non_negative("delay", self.delay)
-        try:
-            windows = [tuple(w) for w in self.dropouts]
-        except TypeError:
-            raise TwmmInputError(
-                f"dropouts: expected (start, duration) pairs [s], got {self.dropouts!r}"
-            ) from None
-        for i, window in enumerate(windows):
-            if len(window) != 2:
-                raise TwmmInputError(
-                    f"dropouts[{i}]: expected (start, duration) [s], got {window!r}"
-                )
-            non_negative(f"dropouts[{i}].start", window[0])
-            positive(f"dropouts[{i}].duration", window[1])
-        object.__setattr__(self, "dropouts", tuple((float(s), float(d)) for s, d in windows))
+        for name in ("dropouts", "frozen"):
+            object.__setattr__(self, name, _windows(name, getattr(self, name)))
 
     def dropped(self, t: float) -> bool:
         """Whether the sensor returns NaN at time ``t`` [s]."""
-        return any(s - 1e-12 <= t < s + d - 1e-12 for s, d in self.dropouts)
+        return _inside(t, self.dropouts)
+
+    def frozen_at(self, t: float) -> bool:
+        """Whether the sensor repeats its last sample at time ``t`` [s] (a frozen window)."""
+        return _inside(t, self.frozen)
+
+
+def _inside(t: float, windows: tuple[tuple[float, float], ...]) -> bool:
+    return any(s - 1e-12 <= t < s + d - 1e-12 for s, d in windows)
+
+
+def _windows(name: str, value) -> tuple[tuple[float, float], ...]:
+    """``value`` as ``(start, duration)`` pairs [s] (start >= 0, duration > 0)."""
+    try:
+        windows = [tuple(w) for w in value]
+    except TypeError:
+        raise TwmmInputError(
+            f"{name}: expected (start, duration) pairs [s], got {value!r}"
+        ) from None
+    for i, window in enumerate(windows):
+        if len(window) != 2:
+            raise TwmmInputError(f"{name}[{i}]: expected (start, duration) [s], got {window!r}")
+        non_negative(f"{name}[{i}].start", window[0])
+        positive(f"{name}[{i}].duration", window[1])
+    return tuple((float(s), float(d)) for s, d in windows)
 
 
 class PitchSensor:
@@ -93,6 +108,7 @@ class PitchSensor:
         """Forget held samples and the delay line."""
         self._held: dict[str, float | None] = {"q0": None, "dq0": None}
         self._next: dict[str, float] = {"q0": 0.0, "dq0": 0.0}
+        self._last: dict[str, float] = {"q0": math.nan, "dq0": math.nan}  # (frozen windows)
         self._lines = {
             k: deque(maxlen=max(1, round(s.delay / self.dt)) + 1) for k, s in self.specs.items()
         }
@@ -113,6 +129,9 @@ class PitchSensor:
                     self._held[name] = value + noise
                     self._next[name] = t + 1.0 / spec.rate
                 sample = self._held[name]
+            if spec.frozen and spec.frozen_at(t):
+                sample = self._last[name]
+            self._last[name] = sample
             if spec.dropouts and spec.dropped(t):
                 sample = math.nan
             setattr(out, name, float(sample))

@@ -283,7 +283,7 @@ class WholeBodyController:
         est_in.ddqw = ddqw
         est_in.tau_arm = tau_arm
         self._log = None  # log() builds the dict from the buffers of this tick
-        return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
+        return guard.applied(Torques(tau_r + tau_l, tau_r, tau_l, tau_arm))
 
     def _model_changed(self, qr: np.ndarray) -> None:
         """The estimator wrote a new estimate into the model: refresh what was read from the

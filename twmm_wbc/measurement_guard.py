@@ -214,14 +214,25 @@ class _PlanarView:
         (dx,) = rates
         return [x + dx * dt, th + dx / self.robot.R * dt], [dx]
 
-    def pitch_acceleration(self, q0, dq0, pos, rates, q, dq, a_rates, a_arm) -> float:
-        """The pitch acceleration [rad/s^2] of rows theta_w + q0 of M a + h = S^T tau."""
+    def _dynamics(self, q0, dq0, pos, rates, q, dq) -> tuple[np.ndarray, np.ndarray]:
         r = self.robot
         qr = np.concatenate(([pos[1], q0], q))
         vr = np.concatenate(([rates[0] / r.R, dq0], dq))
-        M, h = r.mass_matrix(qr), r.nonlinear_effects(qr, vr)
+        return r.mass_matrix(qr), r.nonlinear_effects(qr, vr)
+
+    def pitch_acceleration(self, q0, dq0, pos, rates, q, dq, a_rates, a_arm) -> float:
+        """The pitch acceleration [rad/s^2] of rows theta_w + q0 of M a + h = S^T tau."""
+        M, h = self._dynamics(q0, dq0, pos, rates, q, dq)
         row = M[0] + M[1]
-        return -(h[0] + h[1] + row[0] * a_rates[0] / r.R + row[2:] @ a_arm) / row[1]
+        return -(h[0] + h[1] + row[0] * a_rates[0] / self.robot.R + row[2:] @ a_arm) / row[1]
+
+    def forward(self, q0, dq0, pos, rates, q, dq, tau) -> tuple[list[float], float, np.ndarray]:
+        """(base rates', pitch'', arm'') [m/s^2, rad/s^2] of the motors' ``tau``
+        (:class:`~twmm_wbc.command.Torques`) at this state: M a = S^T tau - h."""
+        r = self.robot
+        M, h = self._dynamics(q0, dq0, pos, rates, q, dq)
+        a = np.linalg.solve(M, r.generalized_torque(tau.tau_w, tau.tau_arm) - h)
+        return [r.R * float(a[0])], float(a[1]), a[2:]
 
     @staticmethod
     def build(q0, dq0, pos, rates, q, dq) -> PhysicalState:
@@ -263,6 +274,15 @@ class _SpatialView:
         row = r.R * M[0] + M[2]
         hc = r.R * h[0] + h[2]
         return -(hc + row[0] * a_rates[0] + row[1] * a_rates[1] + row[3:] @ a_arm) / row[2]
+
+    def forward(self, q0, dq0, pos, rates, q, dq, tau) -> tuple[list[float], float, np.ndarray]:
+        """(base rates', pitch'', arm'') [m/s^2, rad/s^2] of the motors' ``tau``
+        (:class:`~twmm_wbc.command.Torques`) at this state: M a = S^T tau - h."""
+        r = self.robot
+        c = np.concatenate((pos[:3], [q0], pos[3:], q))
+        M, h = r.dynamics(c, np.concatenate((rates, [dq0], dq)))
+        a = np.linalg.solve(M, r.generalized_torque(tau.tau_r, tau.tau_l, tau.tau_arm) - h)
+        return a[:2].tolist(), float(a[2]), a[3:]
 
     @staticmethod
     def build(q0, dq0, pos, rates, q, dq) -> SpatialState:
@@ -306,6 +326,14 @@ class MeasurementGuard:
         self.bad_time = 0.0  # length of the current dropout [s]
         self.rejected = 0  # bits of this tick's rejection
         self._t = 0.0
+        self._tau = None  # the last torques the controller applied (see applied)
+
+    def applied(self, tau):
+        """Note the motor torques the controller returns this tick (a
+        :class:`~twmm_wbc.command.Torques`): when the encoders are rejected too, the
+        prediction integrates the forward dynamics under them. Returns ``tau``."""
+        self._tau = tau
+        return tau
 
     def expect_hold(self, ticks: int) -> None:
         """Accept that a sensor holds each sample for ``ticks`` control ticks (a lower sample
@@ -337,6 +365,7 @@ class MeasurementGuard:
         self._limits[_BAD_TIME] = 0.0
         self.rejected = 0
         self._t = 0.0
+        self._tau = None
 
     @property
     def severity(self) -> int:
@@ -463,19 +492,34 @@ class MeasurementGuard:
         q00, dq00 = float(last[0]), float(last[1])
         pos0, rates0 = last[2 : 2 + nb].tolist(), last[2 + nb : a].tolist()
         q_last, dq_last = last[a : a + n], last[a + n :]
+        tau = self._tau
+        # encoders rejected too: the forward dynamics under the applied torques
+        fwd = None
+        if bad & (BAD_WHEEL | BAD_ARM) and tau is not None:
+            fwd = view.forward(q00, dq00, pos0, rates0, q_last, dq_last, tau)
         if bad & BAD_WHEEL:
-            pos, rates = view.advance(pos0, rates0, dt)
+            if fwd is None:
+                pos, rates = view.advance(pos0, rates0, dt)
+            else:
+                rates = [v + a * dt for v, a in zip(rates0, fwd[0], strict=True)]
+                mid = [0.5 * (v0 + v1) for v0, v1 in zip(rates0, rates, strict=True)]
+                pos = view.advance(pos0, mid, dt)[0]
         else:
             _, _, pos, rates, _, _ = view.split(meas)
             pos, rates = [float(v) for v in pos], [float(v) for v in rates]
         if bad & BAD_ARM:
             keep = self._arm_bad == 0.0
-            dq = np.where(keep, _floats(meas.dq, n), dq_last)
-            q = np.where(keep, _floats(meas.q, n), q_last + dq_last * dt)
+            dq_pred = dq_last if fwd is None else dq_last + fwd[2] * dt
+            dq = np.where(keep, _floats(meas.dq, n), dq_pred)
+            q = np.where(keep, _floats(meas.q, n), q_last + 0.5 * (dq_last + dq_pred) * dt)
         else:
             dq, q = np.array(meas.dq, dtype=float), np.array(meas.q, dtype=float)
-        a_rates = [(v1 - v0) / dt for v1, v0 in zip(rates, rates0, strict=True)]
-        a0 = view.pitch_acceleration(q00, dq00, pos, rates, q, dq, a_rates, (dq - dq_last) / dt)
+        if fwd is None:
+            a_rates = [(v1 - v0) / dt for v1, v0 in zip(rates, rates0, strict=True)]
+            a0 = view.pitch_acceleration(q00, dq00, pos, rates, q, dq, a_rates,
+                                         (dq - dq_last) / dt)  # fmt: skip
+        else:
+            a0 = fwd[1]
         dq0 = dq00 + a0 * dt if bad & BAD_DQ0 else float(meas.dq0)
         q0 = q00 + 0.5 * (dq00 + dq0) * dt if bad & BAD_Q0 else float(meas.q0)
         last[0], last[1] = q0, dq0

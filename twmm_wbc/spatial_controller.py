@@ -926,7 +926,7 @@ class SpatialWholeBodyController:
             self._ddqw, self._dw = ddqw, dw
             self._cog_pos = cog.pos
             self._log = None
-            return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
+            return self.guard.applied(Torques(tau_r + tau_l, tau_r, tau_l, tau_arm))
         select_rows(_XZ, cog.pos, cog.vel, cog.J, cog.dJdq, sag.cog.pos, sag.cog.vel,
                     sag.cog.J, sag.cog.dJdq)  # fmt: skip
         sag.cog.mass = r.arm_mass
@@ -946,7 +946,7 @@ class SpatialWholeBodyController:
         self._ddqw, self._dw = ddqw, dw
         self._cog_pos = cog.pos
         self._log = None
-        return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
+        return self.guard.applied(Torques(tau_r + tau_l, tau_r, tau_l, tau_arm))
 
     def _stop_command(self, meas: SpatialState, cmd: Command) -> Command:
         """The command of a controlled stop while the guard says so (velocity mode at rest,
@@ -1028,7 +1028,7 @@ class SpatialWholeBodyController:
         self._ddqw, self._dw = ddqw, dw
         self._cog_pos = self._terms.cog.pos
         self._log = None
-        return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
+        return self.guard.applied(Torques(tau_r + tau_l, tau_r, tau_l, tau_arm))
 
     @property
     def status(self) -> str:
