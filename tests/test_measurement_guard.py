@@ -2,18 +2,23 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 
 import numpy as np
 import pytest
+from control3d_helpers import robot_and_posture
 
-from twmm_wbc import PhysicalState, TwmmInputError
+from twmm_wbc import Command, PhysicalState, TwmmInputError
 from twmm_wbc.measurement_guard import GuardConfig, MeasurementGuard
 from twmm_wbc.sim import Plant
-from twmm_wbc.sim.experiments import run_scenario
+from twmm_wbc.sim.experiments import TABLE4_POSTURE, run_experiment, run_scenario
+from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.sim.scenario import load_scenario
 from twmm_wbc.sim.sensors import PitchSensor, SignalSpec
+from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
+from twmm_wbc.spatial_state import SpatialState
 
 
 def _guard(robot, table4, **config):
@@ -167,3 +172,277 @@ def test_past_the_fault_time_the_controller_latches_sensor_fault():
     # the run ends there, reported, like a fall ends it
     assert res.log.status == "sensor-fault" and res.log.t_end == pytest.approx(2.0, abs=0.01)
     assert np.all(np.isfinite(res.log["tau_w"])) and not res.metrics["fallen"]
+
+
+# ---------------------------------------------------------------- stale samples, both robots
+def test_a_pair_that_repeats_while_its_rate_says_it_moves_is_stale(robot, table4):
+    """The pitch pair repeated bit for bit: accepted stale_ticks - 1 times, then rejected as
+    "stale" and predicted; the first fresh sample ends the fault."""
+    g, st = _guard(robot, table4, stale_ticks=3)
+    qr, vr = np.zeros(5), np.zeros(5)
+    frozen = dataclasses.replace(st, dq0=0.05)
+    bits = [g.load(frozen, qr, vr) for _ in range(5)]
+    assert bits[:3] == [0, 0, 0] and bits[3] & 1 and bits[4] & 2
+    assert g.faults[0].kind == "stale" and g.faults[0].fields == "q0, dq0"
+    assert qr[1] != frozen.q0  # the prediction moves on at the rate
+    fresh = dataclasses.replace(st, q0=float(qr[1]) + 5e-5, dq0=0.05)
+    assert g.load(fresh, qr, vr) == 0 and g.status == "ok" and g.fault_count == 1
+
+
+def test_a_pair_at_rest_may_repeat(robot, table4):
+    """A noise-free robot holding still repeats its sample exactly (zero rates): never stale."""
+    g, st = _guard(robot, table4, stale_ticks=2)
+    qr, vr = np.zeros(5), np.zeros(5)
+    assert all(g.load(st, qr, vr) == 0 for _ in range(50)) and g.faults == []
+
+
+def test_a_sensor_hold_is_not_a_frozen_sensor(robot, table4):
+    """A 100 Hz sensor holds each sample 10 ticks: 9 repeats are allowed on top of the
+    guard's own stale_ticks, one more is stale."""
+    g, st = _guard(robot, table4, stale_ticks=2)
+    g.expect_hold(10)
+    qr, vr = np.zeros(5), np.zeros(5)
+    held = dataclasses.replace(st, dq0=0.05)
+    bits = [g.load(held, qr, vr) for _ in range(12)]
+    assert bits[:11] == [0] * 11 and bits[11] != 0 and g.faults[0].kind == "stale"
+
+
+def test_bad_stale_ticks_are_named():
+    with pytest.raises(TwmmInputError, match="stale_ticks"):
+        GuardConfig(stale_ticks=0)
+    with pytest.raises(TwmmInputError, match="stale_ticks"):
+        GuardConfig(stale_ticks=2.5)
+
+
+class _FrozenSample(PitchSensor):
+    """An exact sensor whose whole sample (encoders and pitch) repeats in one window [s]."""
+
+    def __init__(self, start: float, length: float, dt: float = 1e-3):
+        super().__init__(dt=dt)
+        self.window = (start, length)
+
+    def reset(self) -> None:
+        super().reset()
+        self._frozen = None
+
+    def measure(self, t: float, state: PhysicalState) -> PhysicalState:
+        s, d = self.window
+        if not s - 1e-12 <= t < s + d - 1e-12:
+            return super().measure(t, state)
+        if self._frozen is None:
+            self._frozen = super().measure(t, state)
+        h = self._frozen
+        return PhysicalState.trusted(h.x, h.theta_w, h.q0, h.q.copy(), h.dx, h.dq0, h.dq.copy())
+
+
+def test_the_planar_pitch_sensor_frozen_in_a_scenario_is_predicted_through():
+    """[sensors] frozen windows (q0 and dq0) in exp2 while the pitch moves: stale, bridged."""
+    res = _run("exp2", "backstepping", None, duration=4.5)  # (the reference run)
+    base = np.max(np.abs(res.log["q0"] - res.log["q0_cmd"]))
+    sc = dataclasses.replace(load_scenario("exp2"), duration=4.5)
+    w = ((4.0, 0.1),)
+    sensor = PitchSensor(q0=SignalSpec(frozen=w), dq0=SignalSpec(frozen=w), dt=sc.dt)
+    res = run_scenario(sc, sensor=sensor)
+    faults = res.controller.guard.faults
+    assert [(f.kind, f.fields) for f in faults] == [("stale", "q0, dq0")]
+    assert faults[0].t == pytest.approx(4.004) and faults[0].duration == pytest.approx(0.096)
+    err = np.max(np.abs(res.log["q0"] - res.log["q0_cmd"]))
+    assert err < base + math.radians(0.05)
+
+
+@pytest.mark.parametrize("mode", ["pitch", "v=0", "v=0.5"])
+def test_a_frozen_planar_sample_is_bridged_and_the_fresh_one_accepted(mode):
+    """The whole planar sample (encoders too) frozen for 100 ms: pitch mode in exp2 while the
+    pitch moves (without the stale test: 6.3 deg, or a fall at 5.5 s), velocity mode at rest
+    and at 0.5 m/s. One "stale" fault, no false "jump" after it, the pitch within 3 deg."""
+    if mode == "pitch":
+        sc = dataclasses.replace(load_scenario("exp2"), duration=5.0)
+        res = run_scenario(sc, sensor=_FrozenSample(4.0, 0.1))
+        err = np.max(np.abs(res.log["q0"] - res.log["q0_cmd"]))
+    else:
+        v = float(mode[2:])
+        init = PhysicalState(q=TABLE4_POSTURE.copy(), dq=np.zeros(3), dx=v)
+        res = run_experiment(lambda t: Command(v=v), 1.5, sensor=_FrozenSample(0.5, 0.1),
+                             initial=init)  # fmt: skip
+        err = np.max(np.abs(res.log["q0"][400:] - res.controller.q0_eq))
+    guard = res.controller.guard
+    assert guard.fault_count == 1 and guard.faults[0].kind == "stale"
+    assert not res.metrics["fallen"] and np.all(np.isfinite(res.log["tau_w"]))
+    assert math.degrees(err) < 3.0
+
+
+# ----------------------------------------------------------- the 3D controller, closed loop
+def _run3d(name: str, v: float, corrupt, duration: float = 1.5):
+    """Velocity mode at ``v`` [m/s] (starting at that speed) on Plant3D; ``corrupt(k, s)``
+    returns the measurement of tick k from the true state ``s`` (a copy to change). Returns
+    the controller, max |q0 - q0_eq| [deg] from 0.3 s on, and whether every torque was
+    finite."""
+    robot, q = robot_and_posture(name)
+    s0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm), v=v)
+    plant = Plant3D(robot, mu=None)
+    plant.reset(s0)
+    ctrl = SpatialWholeBodyController(robot)
+    ctrl.reset(s0)
+    cmd = SpatialCommand(v=v)
+    worst, finite = 0.0, True
+    for k in range(round(duration / plant.dt)):
+        s = plant.state
+        tau = ctrl.step(corrupt(k, copy.deepcopy(s)), cmd)
+        finite = finite and bool(np.all(np.isfinite([tau.tau_r, tau.tau_l, *tau.tau_arm])))
+        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        if k >= 300:
+            worst = max(worst, abs(s.q0 - ctrl.q0_eq))
+    return ctrl, math.degrees(worst), finite
+
+
+def _single_samples(n_arm: int) -> list[tuple[str, str, float]]:
+    """One bad sample each, 50 ms apart from 0.3 s: (field, index or "", value)."""
+    faults = [("q0", "", math.nan), ("q0", "", math.inf), ("dq0", "", -math.inf)]
+    for i in range(n_arm):
+        faults += [("q", i, math.nan), ("dq", i, math.inf)]
+    return [*faults, ("spike", "", math.radians(10.0))]
+
+
+def _corrupt_single(faults):
+    def corrupt(k: int, s: SpatialState) -> SpatialState:
+        j, r = divmod(k - 300, 50)
+        if k < 300 or r or j >= len(faults):
+            return s
+        field, i, value = faults[j]
+        if field == "spike":
+            s.q0 += value
+        elif i == "":
+            setattr(s, field, value)
+        else:
+            getattr(s, field)[i] = value
+        return s
+
+    return corrupt
+
+
+def _corrupt_window(kind: str):
+    held = {}
+
+    def corrupt(k: int, s: SpatialState) -> SpatialState:
+        if not 500 <= k < 600:
+            return s
+        if kind == "nan":
+            s.q0 = s.dq0 = math.nan
+            return s
+        return held.setdefault("s", s)  # the whole sample, frozen at 0.5 s
+
+    return corrupt
+
+
+@pytest.mark.parametrize("v", [0.0, 0.5])
+@pytest.mark.parametrize("name", ["paper", "z1", "panda"])
+@pytest.mark.parametrize("fault", ["single samples", "100 ms NaN", "100 ms frozen"])
+def test_the_3d_controller_holds_the_robot_through_bad_samples(name, v, fault):
+    """The issue's acceptance, velocity mode at rest and at 0.5 m/s: one NaN and one inf
+    sample of the pitch and of every arm joint and a +10 deg pitch spike (each alone, 50 ms
+    apart), or 100 ms of NaN pitch, or the whole sample frozen for 100 ms: no exception, no
+    non-finite torque, the pitch within 1 deg (single samples) / 3 deg (100 ms) of its
+    equilibrium, every fault logged once (the first fresh sample after it is accepted)."""
+    robot, _ = robot_and_posture(name)
+    if fault == "single samples":
+        faults = _single_samples(robot.n_arm)
+        ctrl, worst, finite = _run3d(name, v, _corrupt_single(faults))
+        bound, kinds = 1.0, ["non-finite"] * (len(faults) - 1) + ["jump"]
+        assert [f.t for f in ctrl.guard.faults] == pytest.approx(
+            [0.3 + 0.05 * j for j in range(len(faults))]
+        )
+        assert all(f.duration == pytest.approx(0.001) for f in ctrl.guard.faults)
+    else:
+        kind = "nan" if fault == "100 ms NaN" else "frozen"
+        ctrl, worst, finite = _run3d(name, v, _corrupt_window(kind))
+        bound, kinds = 3.0, ["non-finite" if kind == "nan" else "stale"]
+    assert [f.kind for f in ctrl.guard.faults] == kinds
+    assert finite and ctrl.status == "ok" and not ctrl.fallen
+    assert worst < bound
+
+
+def test_the_3d_controller_stops_then_latches_on_a_dead_pitch_sensor():
+    """The Z1 driving at 0.5 m/s, the pitch sensor dead from 0.3 s: predicting, then past
+    predict_time the controlled stop, then "sensor-fault"; never a NaN, never fallen. The stop
+    is the velocity loop's own stop on the prediction: the pitch follows that of a good run
+    commanded v = 0 at the same tick within 0.25 deg (1.2 s of pitch predicted open loop
+    drift by 0.1 deg)."""
+    robot, q = robot_and_posture("z1")
+    s0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm), v=0.5)
+    pitch = {}
+    for dead in (True, False):
+        plant = Plant3D(robot, mu=None)
+        plant.reset(s0)
+        ctrl = SpatialWholeBodyController(robot)
+        ctrl.reset(s0)
+        seen, q0 = [], []
+        for k in range(1500):
+            meas = copy.deepcopy(plant.state)
+            if dead and k >= 300:
+                meas.q0 = meas.dq0 = math.nan
+            cmd = SpatialCommand(v=0.5 if dead or k < 550 else 0.0)
+            tau = ctrl.step(meas, cmd)
+            assert np.all(np.isfinite([tau.tau_r, tau.tau_l, *tau.tau_arm]))
+            plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+            seen.append(ctrl.status)
+            q0.append(plant.state.q0)
+        pitch[dead] = np.array(q0)
+        if dead:
+            assert seen[299] == "ok" and seen[400] == "predicting" and seen[700] == "stopping"
+            assert seen[-1] == "sensor-fault" and not ctrl.fallen
+            v_end = plant.state.v
+    assert seen[-1] == "ok" and v_end < 0.45  # (the good run, and both brake)
+    assert np.max(np.abs(pitch[True] - pitch[False])) < math.radians(0.25)
+
+
+def test_the_3d_statuses_follow_a_dead_pitch_sensor():
+    robot, q = robot_and_posture("z1")
+    s0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
+    plant = Plant3D(robot, mu=None)
+    plant.reset(s0)
+    ctrl = SpatialWholeBodyController(robot, guard=GuardConfig(predict_time=0.05,
+                                                               fault_time=0.1))  # fmt: skip
+    ctrl.reset(s0)
+    seen = []
+    for k in range(250):
+        meas = copy.deepcopy(plant.state)
+        if k >= 100:
+            meas.q0 = meas.dq0 = math.nan
+        tau = ctrl.step(meas, SpatialCommand(v=0.0))
+        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        seen.append(ctrl.status)
+    assert seen[99] == "ok" and seen[120] == "predicting" and seen[180] == "stopping"
+    assert seen[-1] == "sensor-fault" and ctrl.log()["sensor_status"] == 3.0
+    assert ctrl.guard.faults[0].t == pytest.approx(0.1)
+
+
+def test_the_3d_guard_predicts_the_pitch_from_the_reduced_dynamics():
+    """20 ms without the pitch sensor on the Z1 falling freely under gravity compensation of
+    the arm alone: the prediction (rows R v + q0, with the encoders) within 1e-5 rad."""
+    robot, q = robot_and_posture("z1")
+    s0 = SpatialState(q0=0.05, q=q, dq=np.zeros(robot.n_arm))
+    plant = Plant3D(robot, mu=None)
+    plant.reset(s0)
+    g = MeasurementGuard(robot)
+    g.reset(s0)
+    worst = 0.0
+    for k in range(60):
+        grav = robot.generalized_gravity(plant.c)[3:]
+        plant.step(0.2, 0.1, grav)
+        true = plant.state
+        meas = copy.deepcopy(true)
+        if k >= 40:
+            meas.q0 = meas.dq0 = math.nan
+        worst = max(worst, abs(g.check(meas).q0 - true.q0))
+    assert g.faults and g.faults[0].duration == pytest.approx(0.02)
+    assert abs(true.q0 - 0.05) > 1e-3 and worst < 1e-5
+
+
+def test_the_3d_controller_still_refuses_a_measurement_of_the_wrong_shape():
+    robot, q = robot_and_posture("z1")
+    ctrl = SpatialWholeBodyController(robot)
+    ctrl.reset(SpatialState(q=q, dq=np.zeros(robot.n_arm)))
+    with pytest.raises(TwmmInputError, match="arm joints"):
+        ctrl.step(SpatialState(q=q[:3], dq=np.zeros(3)))
+    with pytest.raises(TwmmInputError, match="SpatialState"):
+        ctrl.step(PhysicalState(q=q, dq=np.zeros(robot.n_arm)))
