@@ -54,6 +54,7 @@ _ALL_BAD = BAD_Q0 | BAD_DQ0 | BAD_WHEEL | BAD_ARM
 MAX_FAULTS = 1000
 # entries of MeasurementGuard._limits (the screening kernel's parameters)
 _DT, _JUMP_Q0, _JUMP_DQ0, _BAD_TIME, _STALE_N, _STALE_RATE, _JUMP_Q, _JUMP_DQ = range(8)
+_N_LIMITS = 8
 
 _KERNEL_ERRORS: tuple[type[Exception], ...] = (TypeError, ValueError)
 if ENABLED:  # a value of the wrong kind fails numba's typing, not Python's
@@ -105,19 +106,27 @@ class Fault:
 
 
 @kernel
-def screen_sample(last, prev, reps, arm_bad, limits, q0, dq0, pos, rates, q, dq):
-    """Screen one sample; return the bits of what must be rejected (0: all accepted, and
-    ``last`` takes the sample).
+def screen_sample(buf, q0, dq0, pos, rates, q, dq):
+    """Screen one sample; return the bits of what must be rejected (0: all accepted, and the
+    last accepted state takes the sample).
 
-    ``last`` = (q0, dq0, pos.., rates.., q.., dq..) of the last accepted state; ``prev``: the
-    previous raw sample in the same order; ``reps``: how many ticks in a row the pitch pair,
-    the base and each arm joint have come unchanged (updated here); ``arm_bad``: 1.0 for each
-    rejected arm joint (filled here); ``limits``: see ``_DT`` ... ``_JUMP_DQ``. ``pos``,
-    ``rates``: the base's positions and rates (tuples of floats).
+    ``buf``: the guard's state, one array (its views in :class:`MeasurementGuard`): the limits
+    (``_DT`` ... ``_JUMP_DQ``), ``last`` = (q0, dq0, pos.., rates.., q.., dq..) of the last
+    accepted state, ``prev``: the previous raw sample in the same order, ``reps``: how many
+    ticks in a row the pitch pair, the base and each arm joint have come unchanged (updated
+    here), ``arm_bad``: 1.0 for each rejected arm joint (filled here). ``pos``, ``rates``:
+    the base's positions and rates (tuples of floats).
     """
     n = q.shape[0]
     nb = len(pos)
     nr = len(rates)
+    a = 2 + nb + nr  # the arm's first entry in last and prev
+    m = a + 2 * n
+    limits = buf[:_N_LIMITS]
+    last = buf[_N_LIMITS : _N_LIMITS + m]
+    prev = buf[_N_LIMITS + m : _N_LIMITS + 2 * m]
+    reps = buf[_N_LIMITS + 2 * m : _N_LIMITS + 2 * m + 2 + n]
+    arm_bad = buf[_N_LIMITS + 2 * m + 2 + n :]
     dt = limits[0]
     tol = 1.0 + limits[3] / 0.01  # the prediction's uncertainty grows with the dropout
     stale_n = limits[4]
@@ -128,7 +137,7 @@ def screen_sample(last, prev, reps, arm_bad, limits, q0, dq0, pos, rates, q, dq)
         bad |= 1
     if not (math.isfinite(dq0) and abs(dq0 - last[1]) <= limits[2] * tol):
         bad |= 2
-    reps[0] = reps[0] + 1 if (q0 == prev[0] and dq0 == prev[1]) else 0
+    reps[0] = reps[0] + 1.0 if (q0 == prev[0] and dq0 == prev[1]) else 0.0
     if reps[0] >= stale_n and abs(dq0) > still:
         bad |= 1 | 2 | 16
     prev[0] = q0
@@ -147,17 +156,17 @@ def screen_sample(last, prev, reps, arm_bad, limits, q0, dq0, pos, rates, q, dq)
         same = same and rates[i] == prev[2 + nb + i]
         moving = moving or abs(rates[i]) > still
         prev[2 + nb + i] = rates[i]
-    reps[1] = reps[1] + 1 if same else 0
+    reps[1] = reps[1] + 1.0 if same else 0.0
     if reps[1] >= stale_n and moving:
         bad |= 4 | 16
     # each arm joint
-    a = 2 + nb + nr
     for i in range(n):
         qi, dqi = q[i], dq[i]
         ok = (math.isfinite(qi) and math.isfinite(dqi)
               and abs(qi - (last[a + i] + last[a + n + i] * dt)) <= limits[6] * tol
               and abs(dqi - last[a + n + i]) <= limits[7] * tol)  # fmt: skip
-        reps[2 + i] = reps[2 + i] + 1 if (qi == prev[a + i] and dqi == prev[a + n + i]) else 0
+        same = qi == prev[a + i] and dqi == prev[a + n + i]
+        reps[2 + i] = reps[2 + i] + 1.0 if same else 0.0
         if reps[2 + i] >= stale_n and abs(dqi) > still:
             ok = False
             bad |= 16
@@ -180,7 +189,7 @@ def screen_sample(last, prev, reps, arm_bad, limits, q0, dq0, pos, rates, q, dq)
 
 
 @kernel
-def screen(last, prev, reps, arm_bad, limits, qr, vr, q, dq, x, theta_w, q0, dx, dq0, R):
+def screen(buf, qr, vr, q, dq, x, theta_w, q0, dx, dq0, R):
     """:func:`screen_sample` of a planar sample, which also loads it into the planar reduced
     state (qr, vr) as it is (R: the wheel radius [m])."""
     n = q.shape[0]
@@ -191,7 +200,13 @@ def screen(last, prev, reps, arm_bad, limits, qr, vr, q, dq, x, theta_w, q0, dx,
     for i in range(n):
         qr[2 + i] = q[i]
         vr[2 + i] = dq[i]
-    return screen_sample(last, prev, reps, arm_bad, limits, q0, dq0, (x, theta_w), (dx,), q, dq)
+    return screen_sample(buf, q0, dq0, (x, theta_w), (dx,), q, dq)
+
+
+@kernel
+def screen3d(buf, x, y, psi, q0, theta_r, theta_l, q, v, dpsi, dq0, dq):
+    """:func:`screen_sample` of a 3D sample (scalars: a call with tuples costs more)."""
+    return screen_sample(buf, q0, dq0, (x, y, psi, theta_r, theta_l), (v, dpsi), q, dq)
 
 
 class _PlanarView:
@@ -199,6 +214,10 @@ class _PlanarView:
 
     base_fields = "x/theta_w/dx"
     n_pos, n_rate = 2, 1
+
+    def screen(self, buf: np.ndarray, meas: PhysicalState, q, dq) -> int:
+        """:func:`screen_sample` of ``meas`` (arm angles and rates ``q``, ``dq``)."""
+        return screen_sample(buf, meas.q0, meas.dq0, (meas.x, meas.theta_w), (meas.dx,), q, dq)
 
     def __init__(self, robot) -> None:
         self.robot = robot
@@ -245,6 +264,12 @@ class _SpatialView:
 
     base_fields = "x/y/psi/theta_r/theta_l/v/dpsi"
     n_pos, n_rate = 5, 2
+
+    @staticmethod
+    def screen(buf: np.ndarray, meas: SpatialState, q, dq) -> int:
+        """:func:`screen3d` of ``meas`` (arm angles and rates ``q``, ``dq``)."""
+        return screen3d(buf, meas.x, meas.y, meas.psi, meas.q0, meas.theta_r, meas.theta_l, q,
+                        meas.v, meas.dpsi, meas.dq0, dq)  # fmt: skip
 
     def __init__(self, robot: SpatialRobot) -> None:
         self.robot = robot
@@ -312,15 +337,19 @@ class MeasurementGuard:
         nb, nr = self._view.n_pos, self._view.n_rate
         self._nb, self._nr = nb, nr
         self._a = 2 + nb + nr  # where the arm's angles start in _last
-        self._last = np.zeros(self._a + 2 * n)
-        self._prev = np.zeros(self._a + 2 * n)
-        self._reps = np.zeros(2 + n, dtype=np.int64)
-        self._arm_bad = np.zeros(n)
+        m = self._a + 2 * n
+        #: the screening kernel's state: limits, last, prev, reps, arm_bad (views below)
+        self._buf = np.zeros(_N_LIMITS + 2 * m + 2 + 2 * n)
+        b = self._buf
+        self._limits, self._last = b[:_N_LIMITS], b[_N_LIMITS : _N_LIMITS + m]
+        self._prev = b[_N_LIMITS + m : _N_LIMITS + 2 * m]
+        self._reps = b[_N_LIMITS + 2 * m : _N_LIMITS + 2 * m + 2 + n]
+        self._arm_bad = b[_N_LIMITS + 2 * m + 2 + n :]
         self.status = "ok"
         #: whether the controller must make a controlled stop (status stopping or sensor-fault)
         self.stopping = False
-        self._limits = np.array([dt, c.max_jump_q0, c.max_jump_dq0, 0.0, c.stale_ticks,
-                                 c.stale_rate, c.max_jump_q, c.max_jump_dq])  # fmt: skip
+        self._limits[:] = (dt, c.max_jump_q0, c.max_jump_dq0, 0.0, c.stale_ticks, c.stale_rate,
+                           c.max_jump_q, c.max_jump_dq)  # fmt: skip
         self.faults: list[Fault] = []
         self.fault_count = 0
         self.bad_time = 0.0  # length of the current dropout [s]
@@ -393,9 +422,8 @@ class MeasurementGuard:
         self._check_arm(meas.q, meas.dq)
         self._t += self.dt
         try:
-            bad = screen(self._last, self._prev, self._reps, self._arm_bad, self._limits, qr,
-                         vr, meas.q, meas.dq, meas.x, meas.theta_w, meas.q0, meas.dx,
-                         meas.dq0, self.robot.R)  # fmt: skip
+            bad = screen(self._buf, qr, vr, meas.q, meas.dq, meas.x, meas.theta_w, meas.q0,
+                         meas.dx, meas.dq0, self.robot.R)  # fmt: skip
         except _KERNEL_ERRORS:  # not even numbers of the right kind
             bad = _ALL_BAD
             self._arm_bad[:] = 1.0
@@ -416,19 +444,18 @@ class MeasurementGuard:
         Args:
             meas: a :class:`~twmm_wbc.state.PhysicalState` or
                 :class:`~twmm_wbc.spatial_state.SpatialState` of this robot.
-            q, dq: its arm angles and rates as float arrays, if the caller has them checked.
+            q, dq: its arm angles and rates as float arrays of the arm's size, if the caller
+                has them checked.
 
         Raises:
             TwmmInputError: the arm's angles or rates are not one value per joint.
         """
-        q0, dq0, pos, rates, mq, mdq = self._view.split(meas)
-        q = mq if q is None else q
-        dq = mdq if dq is None else dq
-        self._check_arm(q, dq)
+        if q is None or dq is None:  # (else the caller checked them)
+            q, dq = meas.q, meas.dq
+            self._check_arm(q, dq)
         self._t += self.dt
         try:
-            bad = screen_sample(self._last, self._prev, self._reps, self._arm_bad,
-                                self._limits, q0, dq0, pos, rates, q, dq)  # fmt: skip
+            bad = self._view.screen(self._buf, meas, q, dq)
         except _KERNEL_ERRORS:  # not even numbers of the right kind
             bad = _ALL_BAD
             self._arm_bad[:] = 1.0
