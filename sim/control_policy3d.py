@@ -23,6 +23,7 @@ from twmm_wbc.waypoints import WaypointFollower, closest_approach
 
 from .reach_path import to_vehicle_motion, to_world, to_world_motion, window_start
 from .scenario3d_control import Control3D
+from .sensors import PitchSensor
 
 __all__ = ["CONTROL_COLUMNS", "EE_COLUMNS", "ControlMetrics3D", "ControlPolicy3D"]
 
@@ -45,10 +46,13 @@ class ControlPolicy3D:
     Args:
         control: the scenario's controlled form. robot: the controller's model (the plant's).
         dt: the tick [s]. fall_limit: [rad].
+        sensor: what the controller measures of each state (None: the state as it is).
     """
 
-    def __init__(self, control: Control3D, robot: SpatialRobot, dt: float, fall_limit: float):
+    def __init__(self, control: Control3D, robot: SpatialRobot, dt: float, fall_limit: float,
+                 sensor: PitchSensor | None = None):  # fmt: skip
         self.control = control
+        self.sensor = sensor
         self.robot = robot
         self.ctrl = SpatialWholeBodyController(robot, control.config(dt, fall_limit))
         self.extra_columns: tuple[str, ...] = CONTROL_COLUMNS + (EE_COLUMNS if control.ee else ())
@@ -70,6 +74,8 @@ class ControlPolicy3D:
     def _reset(self, state: SpatialState) -> None:
         r = self.robot
         self.ctrl.reset(state)
+        if self.sensor is not None:  # a held sample is not a frozen sensor
+            self.ctrl.guard.expect_hold(self.sensor.hold_ticks)
         self.cog0 = r.arm_cog(state.chart(), state.rates()).pos.copy()
         self.q0_eq = r.static_equilibrium_pitch(state.q)
         self.planned = None
@@ -152,9 +158,14 @@ class ControlPolicy3D:
         return i
 
     def __call__(self, t: float, state: SpatialState) -> tuple[float, float, np.ndarray]:
+        true = state
+        if self.sensor is not None:
+            if not self._ready:
+                self.sensor.reset()
+            state = self.sensor.measure(t, state)
         if not self._ready:
             self._reset(state)
-        window = self._ee_window(t, state) if self.control.ee else -1
+        window = self._ee_window(t, true) if self.control.ee else -1
         cmd = self._command(t)
         if self.follower is not None:
             cmd.v, cmd.w = self.follower.update(state.x, state.y, state.psi)

@@ -141,18 +141,7 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
             raise ScenarioError(f"scenario.disturbances[{i}].link: unknown link {d.link!r}")
         plant.add_force(ExternalForce(d.link, d.force, d.start, d.duration))
     if sensor is None and sc.sensors:
-        specs = {
-            k: SignalSpec(
-                rate=s.rate,
-                noise=math.radians(s.noise),
-                delay=s.delay,
-                dropouts=s.dropouts,
-                frozen=s.frozen,
-            )
-            for k, s in sc.sensors.items()
-        }
-        sensor = PitchSensor(q0=specs.get("q0"), dq0=specs.get("dq0"), dt=sc.dt,
-                             seed=sc.sensor_seed)  # fmt: skip
+        sensor = PitchSensor.from_specs(sc.sensors, sc.dt, sc.sensor_seed)
     init = PhysicalState(
         x=sc.initial["x"], theta_w=sc.initial["x"] / plant_robot.R, q0=sc.initial["q0"],
         q=np.array(sc.initial["q"]), dx=sc.initial["dx"], dq0=sc.initial["dq0"], dq=np.zeros(n),

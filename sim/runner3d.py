@@ -308,12 +308,16 @@ def run_scenario3d(
     """
     from .control_policy3d import ControlMetrics3D, ControlPolicy3D
     from .logio import TrajectoryWriter
+    from .sensors import PitchSensor
 
     plant = build_plant(sc)
     weight = plant.robot.total_mass * plant.robot.gravity
     control = None
     if policy is None and getattr(sc, "control", None) is not None:
-        policy = ControlPolicy3D(sc.control, plant.robot, sc.dt, sc.fall_limit)
+        sensor = None
+        if getattr(sc, "sensors", None):
+            sensor = PitchSensor.from_specs(sc.sensors, sc.dt, sc.sensor_seed)
+        policy = ControlPolicy3D(sc.control, plant.robot, sc.dt, sc.fall_limit, sensor)
     elif policy is None:
         policy = OpenLoopPolicy(sc.commands, plant.robot)
     names = log_columns3d(plant.robot.n_arm, tuple(getattr(policy, "extra_columns", ())))
@@ -333,4 +337,11 @@ def run_scenario3d(
     result = metrics.result(log, weight)
     if control is not None:
         result["control"] = control.result()
+        guard = getattr(getattr(policy, "ctrl", None), "guard", None)
+        if guard is not None:  # the measurement guard's dropouts, as in a planar run
+            result["control"]["sensor_fault_count"] = guard.fault_count
+            result["control"]["sensor_faults"] = [
+                {"t": f.t, "fields": f.fields, "kind": f.kind, "duration": f.duration}
+                for f in guard.faults
+            ]
     return Result3D(log, result, plant.robot, sc.plant["mu"], names)

@@ -368,7 +368,7 @@ def sensor_seed(p: str, sens) -> int:
     return seed
 
 
-def _parse_sensors(p: str, sens) -> dict:
+def parse_sensors(p: str, sens) -> dict:
     """[sensors.q0] / [sensors.dq0] as :class:`SensorSpec` s (noise still in deg, deg/s); the
     ``seed`` key is read by :func:`sensor_seed`."""
     check_keys(f"{p}.sensors", sens, {"q0", "dq0", "seed"})
@@ -447,7 +447,7 @@ def parse_scenario(
     given = {k: f"{p}.controller.{k}" for k in data.get("controller", {})}
     check_controller_choices(controller, given, commands)
     model_errors = _parse_model_errors(p, data.get("model_errors", {}), lim)
-    sensors = _parse_sensors(p, data.get("sensors", {}))
+    sensors = parse_sensors(p, data.get("sensors", {}))
     seed = sensor_seed(p, data.get("sensors", {}))
     disturbances = _parse_disturbances(p, data.get("disturbances", []))
     plant_table = data.get("plant", {})

@@ -43,6 +43,7 @@ from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.spatial_model import SpatialRobot
 
 from .robots3d import check_robot_name, load_robot3d
+from .scenario import parse_sensors, sensor_seed
 from .scenario3d_control import CONTROLLER_KEYS, Control3D, parse_control
 from .scenario_ranges import (
     RANGES,
@@ -64,7 +65,7 @@ ARM_GRAVITY_HOLD = "gravity-hold"
 EQUILIBRIUM = "equilibrium"
 
 _TOP = {"name", "description", "robot", "duration", "dt", "initial", "commands", "plant",
-        "controller"}  # fmt: skip
+        "controller", "sensors"}  # fmt: skip
 _INITIAL = {"q0_deg", "dq0_deg", "x", "y", "psi_deg", "v", "dpsi_deg", "q_deg"}
 _COMMANDS = {"tau_r", "tau_l", "arm"}
 _PLANT = {"mu", "payload", "arm_damping", "wheel_damping"}
@@ -88,6 +89,8 @@ class Scenario3D:
         source: the TOML as given (for run.json).
         control: the controlled form's settings and commands
             (:class:`~.scenario3d_control.Control3D`; None: the open-loop torque schedule).
+        sensors: ``[sensors]`` of a controlled scenario, as the planar one's (the pitch's
+            and its rate's :class:`~.scenario.SensorSpec`); sensor_seed: their noise seed.
     """
 
     name: str
@@ -100,6 +103,8 @@ class Scenario3D:
     plant: dict
     source: dict = field(default_factory=dict)
     control: Control3D | None = None
+    sensors: dict = field(default_factory=dict)
+    sensor_seed: int = 0
 
     @property
     def controlled(self) -> bool:
@@ -254,8 +259,15 @@ def parse_scenario3d(data: dict, name: str = "scenario", base: Path | None = Non
     if plant["payload"] > 0.0 and robot.ee_frame is None:
         raise ScenarioError(f"{p}.plant.payload: the robot {robot_name!r} has no end effector")
     sname = check_name(p, data, name)
+    sens = data.get("sensors", {})
+    if "sensors" in data and not controlled:
+        raise ScenarioError(
+            f"{p}.sensors: an open-loop torque schedule measures nothing; give the controller "
+            "commands (e.g. [commands] v) for a controlled run, or drop [sensors]"
+        )
+    sensors, seed = parse_sensors(p, sens), sensor_seed(p, sens)
     return Scenario3D(sname, robot_name, duration, dt, initial, commands,
-                      math.radians(fall_deg), plant, data, control)  # fmt: skip
+                      math.radians(fall_deg), plant, data, control, sensors, seed)  # fmt: skip
 
 
 def _controlled(p: str, cmds: dict, ctrl: dict) -> bool:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 from collections import deque
 from dataclasses import dataclass
@@ -97,6 +98,16 @@ class PitchSensor:
         self.rng = np.random.default_rng(seed)
         self.reset()
 
+    @classmethod
+    def from_specs(cls, specs: dict, dt: float, seed: int = 0) -> PitchSensor:
+        """The sensor of a scenario's ``[sensors]``: ``specs`` maps "q0" / "dq0" to its
+        parsed tables (rate [Hz], noise [deg or deg/s], delay [s], dropouts, frozen)."""
+        signals = {}
+        for k, s in specs.items():
+            signals[k] = SignalSpec(rate=s.rate, noise=math.radians(s.noise), delay=s.delay,
+                                    dropouts=s.dropouts, frozen=s.frozen)  # fmt: skip
+        return cls(q0=signals.get("q0"), dq0=signals.get("dq0"), dt=dt, seed=seed)
+
     @property
     def hold_ticks(self) -> int:
         """The most control ticks a sample is held (1 when every channel samples each tick):
@@ -113,10 +124,16 @@ class PitchSensor:
             k: deque(maxlen=max(1, round(s.delay / self.dt)) + 1) for k, s in self.specs.items()
         }
 
-    def measure(self, t: float, state: PhysicalState) -> PhysicalState:
-        """The measurement at time ``t`` [s] of the true ``state`` (a valid PhysicalState)."""
-        out = PhysicalState.trusted(state.x, state.theta_w, state.q0, state.q.copy(), state.dx,
-                                    state.dq0, state.dq.copy())  # fmt: skip
+    def measure(self, t: float, state):
+        """The measurement at time ``t`` [s] of the true ``state`` (a valid
+        :class:`~twmm_wbc.state.PhysicalState` or :class:`~twmm_wbc.spatial_state.SpatialState`,
+        of which a copy is returned)."""
+        if type(state) is PhysicalState:
+            out = PhysicalState.trusted(state.x, state.theta_w, state.q0, state.q.copy(),
+                                        state.dx, state.dq0, state.dq.copy())  # fmt: skip
+        else:
+            out = copy.copy(state)
+            out.q, out.dq = state.q.copy(), state.dq.copy()
         for name, spec in self.specs.items():
             line = self._lines[name]
             line.append(getattr(state, name))

@@ -11,7 +11,7 @@ import pytest
 from control3d_helpers import robot_and_posture
 
 from twmm_wbc import Command, PhysicalState, TwmmInputError
-from twmm_wbc.measurement_guard import GuardConfig, MeasurementGuard
+from twmm_wbc.measurement_guard import BAD_DQ0, BAD_Q0, STALE, GuardConfig, MeasurementGuard
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.experiments import TABLE4_POSTURE, run_experiment, run_scenario
 from twmm_wbc.sim.plant3d import Plant3D
@@ -176,16 +176,18 @@ def test_past_the_fault_time_the_controller_latches_sensor_fault():
 
 # ---------------------------------------------------------------- stale samples, both robots
 def test_a_pair_that_repeats_while_its_rate_says_it_moves_is_stale(robot, table4):
-    """The pitch pair repeated bit for bit: accepted stale_ticks - 1 times, then rejected as
-    "stale" and predicted; the first fresh sample ends the fault."""
+    """The pitch (as at reset) and its rate (from the first sample on) repeated bit for bit
+    while the rate is not zero: each is rejected as "stale" once it came again stale_ticks
+    times, and predicted; the first fresh sample ends the fault."""
     g, st = _guard(robot, table4, stale_ticks=3)
     qr, vr = np.zeros(5), np.zeros(5)
     frozen = dataclasses.replace(st, dq0=0.05)
     bits = [g.load(frozen, qr, vr) for _ in range(5)]
-    assert bits[:3] == [0, 0, 0] and bits[3] & 1 and bits[4] & 2
-    assert g.faults[0].kind == "stale" and g.faults[0].fields == "q0, dq0"
+    assert bits[:2] == [0, 0] and bits[2] == BAD_Q0 | STALE
+    assert bits[3] == bits[4] == BAD_Q0 | BAD_DQ0 | STALE
+    assert g.faults[0].kind == "stale" and g.faults[0].fields == "q0"
     assert qr[1] != frozen.q0  # the prediction moves on at the rate
-    fresh = dataclasses.replace(st, q0=float(qr[1]) + 5e-5, dq0=0.05)
+    fresh = dataclasses.replace(st, q0=float(qr[1]) + 5e-5, dq0=float(vr[1]))
     assert g.load(fresh, qr, vr) == 0 and g.status == "ok" and g.fault_count == 1
 
 
@@ -202,7 +204,7 @@ def test_a_sensor_hold_is_not_a_frozen_sensor(robot, table4):
     g, st = _guard(robot, table4, stale_ticks=2)
     g.expect_hold(10)
     qr, vr = np.zeros(5), np.zeros(5)
-    held = dataclasses.replace(st, dq0=0.05)
+    held = dataclasses.replace(st, q0=0.0101, dq0=0.05)
     bits = [g.load(held, qr, vr) for _ in range(12)]
     assert bits[:11] == [0] * 11 and bits[11] != 0 and g.faults[0].kind == "stale"
 
@@ -446,3 +448,12 @@ def test_the_3d_controller_still_refuses_a_measurement_of_the_wrong_shape():
         ctrl.step(SpatialState(q=q[:3], dq=np.zeros(3)))
     with pytest.raises(TwmmInputError, match="SpatialState"):
         ctrl.step(PhysicalState(q=q, dq=np.zeros(robot.n_arm)))
+
+
+def test_a_slower_sensor_in_a_run_is_not_taken_for_a_frozen_one():
+    """exp1 with the pitch sampled at 25 Hz (40 ticks a sample): the runner tells the guard
+    the hold, no sample is rejected."""
+    sc = dataclasses.replace(load_scenario("exp1"), duration=2.0)
+    spec = SignalSpec(rate=25.0)
+    res = run_scenario(sc, sensor=PitchSensor(q0=spec, dq0=spec, dt=sc.dt))
+    assert res.controller.guard.fault_count == 0 and not res.metrics["fallen"]

@@ -88,3 +88,20 @@ def test_a_policy_plugs_in():
     log = run_policy(plant, policy, initial_state(sc), sc.duration)
     assert len(seen) == 201 and seen[0] == (0.0, 0.5)
     assert np.all(log.columns["tau_r"] == 1.0) and log.columns["v"][-1] > 0.5  # it sped up
+
+
+def test_a_3d_run_measures_through_its_sensors_and_reports_the_guard():
+    """The Z1 at 0.5 m/s with its pitch dropped for 100 ms and its pitch rate frozen for
+    100 ms ([sensors]): the guard bridges both (run.json's control metrics list them), the
+    run goes on balanced."""
+    sc = parse_scenario(_z1(
+        duration=1.4, initial={"q0_deg": "equilibrium", "v": 0.5}, commands={"v": 0.5},
+        sensors={"q0": {"dropouts": [[0.3, 0.1]]}, "dq0": {"frozen": [[0.8, 0.1]]}},
+    ))  # fmt: skip
+    res = run_scenario3d(sc)
+    faults = res.metrics["control"]["sensor_faults"]
+    assert res.log.status == "ok" and res.metrics["control"]["sensor_fault_count"] == 2
+    assert [(f["fields"], f["kind"]) for f in faults] == [("q0", "non-finite"), ("dq0", "stale")]
+    assert faults[0]["t"] == pytest.approx(0.3) and faults[0]["duration"] == pytest.approx(0.1)
+    q0 = res.log.columns["q0"]
+    assert math.degrees(np.max(np.abs(q0 - q0[0]))) < 3.0

@@ -112,3 +112,29 @@ def test_a_scenario_names_a_preset_file_from_its_own_folder(tmp_path, monkeypatc
     (tmp_path / "bad.toml").write_text('robot = "robots/bad.toml"\nduration = 0.05\n')
     with pytest.raises(ScenarioError, match=r"scenario\.robot: preset .*unknown key arm\.tipp"):
         load_scenario(tmp_path / "bad.toml")
+
+
+def test_a_controlled_3d_scenario_takes_the_planar_sensors_table():
+    doc = {"robot": "z1", "commands": {"v": 0.0},
+           "sensors": {"seed": 3, "q0": {"rate": 200.0, "dropouts": [[0.5, 0.1]]},
+                       "dq0": {"frozen": [[1.0, 0.1]]}}}  # fmt: skip
+    sc = parse_scenario(doc)
+    assert sc.sensors["q0"].rate == 200.0 and sc.sensors["q0"].dropouts == ((0.5, 0.1),)
+    assert sc.sensors["dq0"].frozen == ((1.0, 0.1),) and sc.sensor_seed == 3
+
+
+@pytest.mark.parametrize(
+    "doc, needle",
+    [
+        ({"robot": "z1", "sensors": {"q0": {"rate": 100.0}}},
+         "scenario.sensors: an open-loop torque schedule measures nothing"),
+        ({"robot": "z1", "commands": {"v": 0.0}, "sensors": {"q0": {"frozen": [[0.5]]}}},
+         "scenario.sensors.q0.frozen[0]: expected [start, duration]"),
+        ({"robot": "z1", "commands": {"v": 0.0}, "sensors": {"q": {}}},
+         "scenario.sensors: unknown key 'q'"),
+    ],
+)  # fmt: skip
+def test_bad_3d_sensors_name_their_key(doc, needle):
+    with pytest.raises(ScenarioError) as exc:
+        parse_scenario(doc)
+    assert needle in str(exc.value)

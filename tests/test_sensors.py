@@ -73,3 +73,31 @@ def test_a_delay_line_longer_than_memory_allows_is_refused():
     with pytest.raises(TwmmInputError, match=r"q0\.delay: 1e\+308 s is more than 10000000 ticks"):
         PitchSensor(q0=SignalSpec(delay=1e308))
     PitchSensor(dq0=SignalSpec(delay=1.0), dt=1e-5)  # 1e5 ticks: fine
+
+
+def test_a_frozen_window_repeats_the_sample_of_its_start():
+    sensor = PitchSensor(dq0=SignalSpec(frozen=((0.010, 0.005),)))
+    q0, dq0 = _trace(sensor, 30)
+    clean_q0, clean_dq0 = _trace(PitchSensor(), 30)
+    assert dq0[10:15].tolist() == [clean_dq0[9]] * 5  # the last sample before the window
+    assert dq0[15:].tolist() == clean_dq0[15:].tolist() and q0.tolist() == clean_q0.tolist()
+
+
+def test_the_hold_of_a_slower_sensor_in_ticks():
+    assert PitchSensor().hold_ticks == 1
+    assert PitchSensor(q0=SignalSpec(rate=60.0), dq0=SignalSpec(rate=200.0)).hold_ticks == 17
+
+
+def test_a_3d_state_is_measured_as_a_copy():
+    """The same channels on a SpatialState: the pitch changed, the rest the true state's."""
+    from twmm_wbc.spatial_state import SpatialState
+
+    true = SpatialState(x=1.0, psi=0.3, q0=0.1, q=np.ones(2), v=0.5, dq=np.zeros(2))
+    m = PitchSensor(q0=SignalSpec(dropouts=((0.0, 0.01),))).measure(0.0, true)
+    assert type(m) is SpatialState and math.isnan(m.q0) and true.q0 == 0.1
+    assert (m.x, m.psi, m.v, m.dq0) == (1.0, 0.3, 0.5, 0.0) and m.q is not true.q
+
+
+def test_bad_frozen_windows_are_named():
+    with pytest.raises(TwmmInputError, match=r"frozen\[0\]"):
+        SignalSpec(frozen=((0.1,),))

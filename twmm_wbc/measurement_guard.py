@@ -9,10 +9,13 @@ theta_l, v, dpsi) and each arm joint (q_i, dq_i). A pair is rejected when
 * it jumps: the pitch or an arm joint lies further from its one-tick prediction than the
   dynamics allow (the bound grows with the time predicted, so that the first good sample
   after a dropout is accepted against the prediction, not against a stale value);
-* it is stale: it comes again bit for bit ``stale_ticks`` times in a row while its own rate
-  says it moves (a frozen sensor). A pair at rest (rate below ``stale_rate``) may repeat:
-  a noise-free robot holding a joint still does. A sensor that holds each sample for k ticks
-  (a lower sample rate) repeats it k - 1 times legitimately (:meth:`MeasurementGuard.expect_hold`).
+* it is stale: a value (the pitch, its rate, an arm angle or rate; the base as a whole)
+  comes again bit for bit ``stale_ticks`` times in a row while its pair's rate says it moves
+  (a frozen sensor: a moving body's angle changes every tick, and a rate that stays exactly
+  constant means an exactly zero acceleration, which a driven body never has). A pair at
+  rest (rate below ``stale_rate``) may repeat: a noise-free robot holding a joint still
+  does. A sensor that holds each sample for k ticks (a lower sample rate) repeats it k - 1
+  times legitimately (:meth:`MeasurementGuard.expect_hold`).
 
 A rejected value is replaced by a prediction from the last accepted state:
 
@@ -113,8 +116,8 @@ def screen_sample(buf, q0, dq0, pos, rates, q, dq):
     ``buf``: the guard's state, one array (its views in :class:`MeasurementGuard`): the limits
     (``_DT`` ... ``_JUMP_DQ``), ``last`` = (q0, dq0, pos.., rates.., q.., dq..) of the last
     accepted state, ``prev``: the previous raw sample in the same order, ``reps``: how many
-    ticks in a row the pitch pair, the base and each arm joint have come unchanged (updated
-    here), ``arm_bad``: 1.0 for each rejected arm joint (filled here). ``pos``, ``rates``:
+    ticks in a row q0, dq0, the base, each arm angle and each arm rate have come unchanged
+    (updated here), ``arm_bad``: 1.0 for each rejected arm joint (filled here). ``pos``, ``rates``:
     the base's positions and rates (tuples of floats).
     """
     n = q.shape[0]
@@ -125,8 +128,8 @@ def screen_sample(buf, q0, dq0, pos, rates, q, dq):
     limits = buf[:_N_LIMITS]
     last = buf[_N_LIMITS : _N_LIMITS + m]
     prev = buf[_N_LIMITS + m : _N_LIMITS + 2 * m]
-    reps = buf[_N_LIMITS + 2 * m : _N_LIMITS + 2 * m + 2 + n]
-    arm_bad = buf[_N_LIMITS + 2 * m + 2 + n :]
+    reps = buf[_N_LIMITS + 2 * m : _N_LIMITS + 2 * m + 3 + 2 * n]
+    arm_bad = buf[_N_LIMITS + 2 * m + 3 + 2 * n :]
     dt = limits[0]
     tol = 1.0 + limits[3] / 0.01  # the prediction's uncertainty grows with the dropout
     stale_n = limits[4]
@@ -137,9 +140,15 @@ def screen_sample(buf, q0, dq0, pos, rates, q, dq):
         bad |= 1
     if not (math.isfinite(dq0) and abs(dq0 - last[1]) <= limits[2] * tol):
         bad |= 2
-    reps[0] = reps[0] + 1.0 if (q0 == prev[0] and dq0 == prev[1]) else 0.0
-    if reps[0] >= stale_n and abs(dq0) > still:
-        bad |= 1 | 2 | 16
+    # a value that comes again while the rate says the pitch moves (each field alone: the
+    # angle and the rate may come from channels of their own)
+    reps[0] = reps[0] + 1.0 if q0 == prev[0] else 0.0
+    reps[1] = reps[1] + 1.0 if dq0 == prev[1] else 0.0
+    if abs(dq0) > still:
+        if reps[0] >= stale_n:
+            bad |= 1 | 16
+        if reps[1] >= stale_n:
+            bad |= 2 | 16
     prev[0] = q0
     prev[1] = dq0
     # the base: finite, and not frozen while it moves
@@ -156,8 +165,8 @@ def screen_sample(buf, q0, dq0, pos, rates, q, dq):
         same = same and rates[i] == prev[2 + nb + i]
         moving = moving or abs(rates[i]) > still
         prev[2 + nb + i] = rates[i]
-    reps[1] = reps[1] + 1.0 if same else 0.0
-    if reps[1] >= stale_n and moving:
+    reps[2] = reps[2] + 1.0 if same else 0.0
+    if reps[2] >= stale_n and moving:
         bad |= 4 | 16
     # each arm joint
     for i in range(n):
@@ -165,9 +174,9 @@ def screen_sample(buf, q0, dq0, pos, rates, q, dq):
         ok = (math.isfinite(qi) and math.isfinite(dqi)
               and abs(qi - (last[a + i] + last[a + n + i] * dt)) <= limits[6] * tol
               and abs(dqi - last[a + n + i]) <= limits[7] * tol)  # fmt: skip
-        same = qi == prev[a + i] and dqi == prev[a + n + i]
-        reps[2 + i] = reps[2 + i] + 1.0 if same else 0.0
-        if reps[2 + i] >= stale_n and abs(dqi) > still:
+        reps[3 + i] = reps[3 + i] + 1.0 if qi == prev[a + i] else 0.0
+        reps[3 + n + i] = reps[3 + n + i] + 1.0 if dqi == prev[a + n + i] else 0.0
+        if abs(dqi) > still and (reps[3 + i] >= stale_n or reps[3 + n + i] >= stale_n):
             ok = False
             bad |= 16
         arm_bad[i] = 0.0 if ok else 1.0
@@ -339,12 +348,12 @@ class MeasurementGuard:
         self._a = 2 + nb + nr  # where the arm's angles start in _last
         m = self._a + 2 * n
         #: the screening kernel's state: limits, last, prev, reps, arm_bad (views below)
-        self._buf = np.zeros(_N_LIMITS + 2 * m + 2 + 2 * n)
+        self._buf = np.zeros(_N_LIMITS + 2 * m + 3 + 3 * n)
         b = self._buf
         self._limits, self._last = b[:_N_LIMITS], b[_N_LIMITS : _N_LIMITS + m]
         self._prev = b[_N_LIMITS + m : _N_LIMITS + 2 * m]
-        self._reps = b[_N_LIMITS + 2 * m : _N_LIMITS + 2 * m + 2 + n]
-        self._arm_bad = b[_N_LIMITS + 2 * m + 2 + n :]
+        self._reps = b[_N_LIMITS + 2 * m : _N_LIMITS + 2 * m + 3 + 2 * n]
+        self._arm_bad = b[_N_LIMITS + 2 * m + 3 + 2 * n :]
         self.status = "ok"
         #: whether the controller must make a controlled stop (status stopping or sensor-fault)
         self.stopping = False
