@@ -148,7 +148,8 @@ def test_bad_input_names_the_field():
 def test_falls_to_zero_torque():
     robot, q = robot_and_posture("paper")
     ctrl = SpatialWholeBodyController(robot)
-    ctrl.reset(SpatialState(q=q, dq=np.zeros(3)))
-    tau = ctrl.step(SpatialState(q0=math.radians(40.0), q=q, dq=np.zeros(3)))
+    # a fall is continuous: from 29.5 deg to 31 deg (a jump from 0 would be a bad sample)
+    ctrl.reset(SpatialState(q0=math.radians(29.5), q=q, dq=np.zeros(3)))
+    tau = ctrl.step(SpatialState(q0=math.radians(31.0), q=q, dq=np.zeros(3)))
     assert ctrl.status == "fallen" and tau.tau_r == tau.tau_l == 0.0
     assert not tau.tau_arm.any()
