@@ -337,14 +337,22 @@ def _corrupt_window(kind: str):
 
 
 @pytest.mark.parametrize("v", [0.0, 0.5])
-@pytest.mark.parametrize("name", ["paper", "z1", "panda"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "z1",
+        pytest.param("paper", marks=pytest.mark.slow),
+        pytest.param("panda", marks=pytest.mark.slow),
+    ],
+)
 @pytest.mark.parametrize("fault", ["single samples", "100 ms NaN", "100 ms frozen"])
 def test_the_3d_controller_holds_the_robot_through_bad_samples(name, v, fault):
     """The issue's acceptance, velocity mode at rest and at 0.5 m/s: one NaN and one inf
     sample of the pitch and of every arm joint and a +10 deg pitch spike (each alone, 50 ms
     apart), or 100 ms of NaN pitch, or the whole sample frozen for 100 ms: no exception, no
     non-finite torque, the pitch within 1 deg (single samples) / 3 deg (100 ms) of its
-    equilibrium, every fault logged once (the first fresh sample after it is accepted)."""
+    equilibrium, every fault logged once (the first fresh sample after it is accepted). The
+    Z1 in the default suite, the paper robot and the Panda with the slow tests (~25 s)."""
     robot, _ = robot_and_posture(name)
     if fault == "single samples":
         faults = _single_samples(robot.n_arm)
