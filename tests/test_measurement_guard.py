@@ -465,3 +465,29 @@ def test_a_slower_sensor_in_a_run_is_not_taken_for_a_frozen_one():
     spec = SignalSpec(rate=25.0)
     res = run_scenario(sc, sensor=PitchSensor(q0=spec, dq0=spec, dt=sc.dt))
     assert res.controller.guard.fault_count == 0 and not res.metrics["fallen"]
+
+
+def test_the_3d_pitch_mode_stops_and_hands_back_to_the_command():
+    """The Z1 in pitch mode (the equilibrium pitch commanded), its pitch sensor gone for
+    0.4 s: past predict_time the velocity loop takes over and brakes, and once samples are
+    good the pitch reference is filtered back to the command; the robot balances throughout."""
+    robot, q = robot_and_posture("z1")
+    q0_eq = robot.static_equilibrium_pitch(q)
+    s0 = SpatialState(q0=q0_eq, q=q, dq=np.zeros(robot.n_arm))
+    plant = Plant3D(robot, mu=None)
+    plant.reset(s0)
+    ctrl = SpatialWholeBodyController(robot)
+    ctrl.reset(s0)
+    cmd = SpatialCommand(q0=q0_eq)
+    seen, worst = [], 0.0
+    for k in range(2000):
+        meas = copy.deepcopy(plant.state)
+        if 300 <= k < 700:
+            meas.q0 = meas.dq0 = math.nan
+        tau = ctrl.step(meas, cmd)
+        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        seen.append(ctrl.status)
+        worst = max(worst, abs(plant.state.q0 - q0_eq))
+    assert seen[400] == "predicting" and seen[650] == "stopping" and seen[-1] == "ok"
+    assert abs(ctrl.log()["q0_cmd"] - q0_eq) < 1e-3  # handed back to the command
+    assert math.degrees(worst) < 3.0 and not ctrl.fallen
