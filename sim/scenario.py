@@ -41,7 +41,7 @@ from .scenario_ranges import (
     show,
     with_fall_limit,
 )
-from .scenario_signals import SIGNAL_KINDS, Signal, parse_signal
+from .scenario_signals import SIGNAL_KINDS, TARGET_REFERENCES, Signal, parse_signal
 
 if TYPE_CHECKING:
     from .scenario3d import Scenario3D
@@ -133,6 +133,9 @@ class Scenario:
     payloads: tuple[PayloadSpec, ...] = ()
     #: [sensors] seed: the sensors' noise seed (a sweep axis can vary it)
     sensor_seed: int = 0
+
+    #: the robot's runner (:data:`twmm_wbc.sim.cli.run.RUNNERS`): the paper's planar stack
+    kind = "planar"
 
 
 _TOP = {"name", "description", "duration", "dt", "initial", "commands", "controller",
@@ -271,6 +274,7 @@ def _parse_commands(p: str, cmds, lim: Limits) -> dict:
             commands[key] = parse_signal(
                 f"{p}.commands.{key}", cmds[key], angle=key == "q0",
                 allow_hold=key in ("x_cog", "z_cog"), level=RANGES[f"commands.{key}"], limits=lim,
+                about=TARGET_REFERENCES.get(key, ()),
             )  # fmt: skip
     return commands
 
