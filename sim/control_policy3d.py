@@ -25,6 +25,7 @@ from twmm_wbc.waypoints import WaypointFollower, closest_approach
 
 from .scenario3d_control import Control3D, reads_cog
 from .scenario_signals import ABOUT_EQUILIBRIUM, ABOUT_START
+from .sensors import PitchSensor
 
 __all__ = ["CONTROL_COLUMNS", "EE_COLUMNS", "ControlMetrics3D", "ControlPolicy3D"]
 
@@ -47,10 +48,13 @@ class ControlPolicy3D:
     Args:
         control: the scenario's controlled form. robot: the controller's model (the plant's).
         dt: the tick [s]. fall_limit: [rad].
+        sensor: what the controller measures of each state (None: the state as it is).
     """
 
-    def __init__(self, control: Control3D, robot: SpatialRobot, dt: float, fall_limit: float):
+    def __init__(self, control: Control3D, robot: SpatialRobot, dt: float, fall_limit: float,
+                 sensor: PitchSensor | None = None):  # fmt: skip
         self.control = control
+        self.sensor = sensor
         self.robot = robot
         self.ctrl = SpatialWholeBodyController(robot, control.config(dt, fall_limit))
         self.extra_columns: tuple[str, ...] = CONTROL_COLUMNS + (EE_COLUMNS if control.ee else ())
@@ -75,6 +79,8 @@ class ControlPolicy3D:
     def _reset(self, state: SpatialState) -> None:
         r, k = self.robot, self.control
         self.ctrl.reset(state)
+        if self.sensor is not None:  # a held sample is not a frozen sensor
+            self.ctrl.guard.expect_hold(self.sensor.hold_ticks)
         self.cog0 = r.arm_cog(state.chart(), state.rates()).pos.copy()
         self.q0_eq = r.static_equilibrium_pitch(state.q)
         # what each relative target (``about``) is measured from
@@ -113,10 +119,16 @@ class ControlPolicy3D:
         return cmd
 
     def __call__(self, t: float, state: SpatialState) -> tuple[float, float, np.ndarray]:
+        true = state
+        if self.sensor is not None:
+            if not self._ready:
+                self.sensor.reset()
+            state = self.sensor.measure(t, state)
         if not self._ready:
             self._reset(state)
-        if self.reach is not None:
-            self._target = self.reach.command(t, state)
+        if self.reach is not None:  # the base pose as odometry gives it (the sensor's
+            # faults are in the pitch: a NaN sample must not reach the targets)
+            self._target = self.reach.command(t, true)
         window = self._target.window
         cmd = self._command(t)
         if self.follower is not None:

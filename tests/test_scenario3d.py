@@ -144,3 +144,29 @@ def test_a_preset_file_without_a_ready_posture_starts_at_zero_clipped_to_its_lim
     (tmp_path / "my_kinova.toml").write_text("\n".join(lines))
     sc = parse_scenario({"robot": str(tmp_path / "my_kinova.toml")})  # the limits' own values
     assert sc.initial["q"][1] == pytest.approx(math.radians(47.0), abs=1e-12)
+
+
+def test_a_controlled_3d_scenario_takes_the_planar_sensors_table():
+    doc = {"robot": "z1", "commands": {"v": 0.0},
+           "sensors": {"seed": 3, "q0": {"rate": 200.0, "dropouts": [[0.5, 0.1]]},
+                       "dq0": {"frozen": [[1.0, 0.1]]}}}  # fmt: skip
+    sc = parse_scenario(doc)
+    assert sc.sensors["q0"].rate == 200.0 and sc.sensors["q0"].dropouts == ((0.5, 0.1),)
+    assert sc.sensors["dq0"].frozen == ((1.0, 0.1),) and sc.sensor_seed == 3
+
+
+@pytest.mark.parametrize(
+    "doc, needle",
+    [
+        ({"robot": "z1", "sensors": {"q0": {"rate": 100.0}}},
+         "scenario.sensors: an open-loop torque schedule measures nothing"),
+        ({"robot": "z1", "commands": {"v": 0.0}, "sensors": {"q0": {"frozen": [[0.5]]}}},
+         "scenario.sensors.q0.frozen[0]: expected [start, duration]"),
+        ({"robot": "z1", "commands": {"v": 0.0}, "sensors": {"q": {}}},
+         "scenario.sensors: unknown key 'q'"),
+    ],
+)  # fmt: skip
+def test_bad_3d_sensors_name_their_key(doc, needle):
+    with pytest.raises(ScenarioError) as exc:
+        parse_scenario(doc)
+    assert needle in str(exc.value)
