@@ -134,6 +134,9 @@ class Plant3D:
             outside them. False: the joints turn freely, as before.
     """
 
+    #: The plant only reports slip and lift-off (it goes on rolling): a run ends on them.
+    simulates_contact = False
+
     def __init__(
         self,
         robot: SpatialRobot | None = None,

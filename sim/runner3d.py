@@ -5,7 +5,9 @@ A **policy** is any callable ``(t, state) -> (tau_r, tau_l, tau_arm)`` (time [s]
 a 3D scenario is one (:class:`OpenLoopPolicy`), the 3D controller another
 (:class:`~.control_policy3d.ControlPolicy3D`). A run ends early, without raising and without a
 NaN, when the plant reports ``slip`` or ``lift-off`` (its first contact event: the status,
-time and wheel are in the log) or when the robot falls (|q0| beyond the fall limit). As
+time and wheel are in the log) or when the robot falls (|q0| beyond the fall limit); on a plant
+that simulates slip and lift-off (``simulates_contact``: MuJoCo's) only a fall ends it, the
+first contact event still logged. As
 :func:`~.runner.run_closed_loop`, rows go in blocks to the ``sinks`` (a
 :class:`~.logio.TrajectoryWriter`, :class:`Metrics3D`) and a bounded copy stays
 in memory. Columns: :func:`log_columns3d` (docs/conventions.md §9).
@@ -176,11 +178,13 @@ def run_policy(
 
     Each row holds the state at t, the torques applied from t (after the plant's clipping)
     and the ground forces at t under them. The run stops at the first row whose contact is
-    not ``ok`` (that row is logged: status, time and wheel) or whose |q0| exceeds
-    ``fall_limit`` [rad]; neither raises.
+    not ``ok`` (that row is logged: status, time and wheel; not on a plant whose
+    ``simulates_contact`` is true) or whose |q0| exceeds ``fall_limit`` [rad]; neither raises.
 
     Args:
-        plant: the plant (reset to ``initial`` here). policy: see :data:`Policy`.
+        plant: the plant (:class:`~.plant3d.Plant3D` or
+            :class:`~.mujoco_plant.MujocoPlant`; reset to ``initial`` here).
+        policy: see :data:`Policy`.
         initial: the initial state. duration: [s]. fall_limit: [rad].
         progress: called with the fraction done every 100 ticks and at the end.
         on_tick: called every tick with the row as a dict (a live viewer).
@@ -198,6 +202,7 @@ def run_policy(
     kept = stream.kept
 
     status, wheel, t, saturated = "ok", None, 0.0, 0
+    ends_on_contact = not plant.simulates_contact
     for k in range(n_steps + 1):
         t = k * plant.dt
         state = plant.state
@@ -216,7 +221,7 @@ def run_policy(
         stream.add(row)
         if on_tick is not None:
             on_tick(dict(zip(names, row, strict=True)))
-        if contact.status != OK:
+        if contact.status != OK and ends_on_contact:
             status, wheel = contact.status, contact.wheel
             break
         if abs(state.q0) > fall_limit:
@@ -273,12 +278,15 @@ class Result3D:
 
 
 def build_plant(sc) -> Plant3D:
-    """The plant of a :class:`~.scenario3d.Scenario3D`."""
+    """The plant of a :class:`~.scenario3d.Scenario3D` on its engine (``[plant] engine``,
+    :mod:`.engines`)."""
+    from .engines import make_plant
     from .robots3d import load_robot3d
 
     p = sc.plant
-    return Plant3D(load_robot3d(sc.robot), dt=sc.dt, payload=p["payload"], mu=p["mu"],
-                   arm_damping=p["arm_damping"], wheel_damping=p["wheel_damping"])  # fmt: skip
+    return make_plant(p["engine"], load_robot3d(sc.robot), dt=sc.dt, payload=p["payload"],
+                      mu=p["mu"], arm_damping=p["arm_damping"],
+                      wheel_damping=p["wheel_damping"])  # fmt: skip
 
 
 def initial_state(sc) -> SpatialState:

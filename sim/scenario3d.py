@@ -22,6 +22,7 @@ Schema (README.md, "3D scenarios")::
     arm = "gravity-hold"      # or [sig, sig, ...], one per arm joint [N m]
     [plant]
     mu = 0.8                  # friction coefficient (absent: no slip check, lift-off only)
+    engine = "exact"          # or "mujoco" (the same robot on MuJoCo, sim/engines.py)
     [controller]
     fall_limit_deg = 30.0     # the run ends when |q0| exceeds it
 
@@ -42,6 +43,7 @@ import numpy as np
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.spatial_model import SpatialRobot
 
+from .engines import EXACT, check_engine
 from .robots3d import check_robot_name, load_robot3d
 from .scenario3d_control import CONTROLLER_KEYS, Control3D, parse_control
 from .scenario_ranges import (
@@ -67,7 +69,7 @@ _TOP = {"name", "description", "robot", "duration", "dt", "initial", "commands",
         "controller"}  # fmt: skip
 _INITIAL = {"q0_deg", "dq0_deg", "x", "y", "psi_deg", "v", "dpsi_deg", "q_deg"}
 _COMMANDS = {"tau_r", "tau_l", "arm"}
-_PLANT = {"mu", "payload", "arm_damping", "wheel_damping"}
+_PLANT = {"mu", "payload", "arm_damping", "wheel_damping", "engine"}
 _CONTROLLER = {"fall_limit_deg"}
 #: the commands of a controlled 3D scenario (sim/scenario3d_control.py)
 _CONTROLLED_COMMANDS = {"v", "w", "q0", "x_cog", "y_cog", "z_cog", "ee", "waypoints"}
@@ -84,7 +86,7 @@ class Scenario3D:
             ``arm``: :data:`ARM_GRAVITY_HOLD` or a tuple of one Signal per joint [N m].
         fall_limit: |q0| beyond which the robot has fallen [rad].
         plant: ``mu`` (None: no slip check), ``payload`` [kg], ``arm_damping``,
-            ``wheel_damping`` [N m s/rad].
+            ``wheel_damping`` [N m s/rad], ``engine`` (:data:`~.engines.ENGINES`).
         source: the TOML as given (for run.json).
         control: the controlled form's settings and commands
             (:class:`~.scenario3d_control.Control3D`; None: the open-loop torque schedule).
@@ -207,9 +209,13 @@ def _parse_commands(p: str, cmds, lim: Limits) -> dict:
 
 def _parse_plant(p: str, table, lim: Limits) -> dict:
     check_keys(f"{p}.plant", table, _PLANT)
-    plant = {"mu": None, "payload": 0.0, "arm_damping": 0.0, "wheel_damping": 0.0}
+    plant = {"mu": None, "payload": 0.0, "arm_damping": 0.0, "wheel_damping": 0.0,
+             "engine": EXACT}  # fmt: skip
     for key, value in table.items():
-        plant[key] = RANGES[f"plant.{key}"].check(f"{p}.plant.{key}", value, lim)
+        if key == "engine":
+            plant[key] = check_engine(value, f"{p}.plant.engine")
+        else:
+            plant[key] = RANGES[f"plant.{key}"].check(f"{p}.plant.{key}", value, lim)
     return plant
 
 

@@ -71,6 +71,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "scripts never hang",
     )  # fmt: skip
     p.add_argument("--no-plot", action="store_true", help="do not write figure.png")
+    p.add_argument(
+        "--engine", metavar="ENGINE",
+        help="a 3D scenario's physics engine: exact (the rolling plant, default) or mujoco "
+        "(the same robot on MuJoCo, the mujoco extra; docs/mujoco.md); overrides [plant] engine",
+    )  # fmt: skip
 
 
 def config_record(config) -> dict:
@@ -173,6 +178,11 @@ def run(args: argparse.Namespace) -> int:
         from .run3d import run_3d
 
         return run_3d(args, sc)
+    if getattr(args, "engine", None) is not None:
+        raise TwmmInputError(
+            "--engine: sets a 3D scenario's physics engine (robot = ...); a planar scenario "
+            "runs on the planar plant only (for MuJoCo, run its 3D twin, e.g. exp1-z1)"
+        )
     given = {name: getattr(args, name) for name in (*OPTIONS, "qp_fast")}
     overrides = controller_overrides(sc, given)
 

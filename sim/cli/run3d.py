@@ -11,6 +11,7 @@ status 0): the summary line says how and when it ended.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 from pathlib import Path
 
@@ -97,8 +98,8 @@ def run_record3d(sc: Scenario3D, res) -> dict:
     scenario, robot, status ("ok" | "fallen" | "slip" | "lift-off"), t_end [s], wheel,
     contact_event (the plant's first: status, t, wheel), metrics (a controlled run's tracking
     figures in metrics.control), controller (a controlled run's settings and gains, else
-    None), fall_limit_deg [deg], rows, figure_stride, saturated_steps, mu, the trajectory's
-    columns and their units."""
+    None), fall_limit_deg [deg], rows, figure_stride, saturated_steps, mu, engine (the
+    plant's, :mod:`..engines`), the trajectory's columns and their units."""
     from ..runner3d import log_columns3d
 
     log = res.log
@@ -116,6 +117,7 @@ def run_record3d(sc: Scenario3D, res) -> dict:
         "contact_event": log.event,
         "metrics": res.metrics,
         "mu": res.mu,
+        "engine": sc.plant["engine"],
         "fall_limit_deg": round(math.degrees(sc.fall_limit), FALL_LIMIT_DECIMALS),
         "rows": log.rows,
         "figure_stride": log.stride,
@@ -136,6 +138,11 @@ def run_3d(args: argparse.Namespace, sc: Scenario3D) -> int:
     from .run import RunJob, execute_run
 
     check_no_controller_flags(args)
+    engine = getattr(args, "engine", None)
+    if engine is not None:
+        from ..engines import check_engine
+
+        sc = dataclasses.replace(sc, plant=sc.plant | {"engine": check_engine(engine, "--engine")})
 
     def viewer(host: str):
         from ..robots3d import load_robot3d

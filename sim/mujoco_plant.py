@@ -1,0 +1,414 @@
+"""The 3D robot on MuJoCo: a free-floating body on two wheels in contact with a floor.
+
+:class:`MujocoPlant` has the interface of :class:`~.plant3d.Plant3D` (``reset(state)``,
+``step(tau_r, tau_l, tau_arm) -> StepInfo3D``, ``state``, ``dt``, ``contact``,
+``contact_event``, ``contact_forces``, ``add_force``), so the 3D runner and the controller run
+on it unchanged; the model is :func:`.mujoco_model.mjcf_of` of the same robot. Unlike the exact
+plant, nothing holds the wheels rolling: MuJoCo's friction does, so a wheel slips, and lifts,
+when the floor cannot hold it (:attr:`MujocoPlant.simulates_contact`: the runner goes on
+then). The state out is the exact plant's chart: x, y (the axle midpoint), the heading psi
+(the axle's direction, unwrapped), the pitch q0 about the axle, the absolute wheel angles
+(the hinge's angle plus q0) and the arm; the rates v (the axle midpoint's velocity along the
+heading), dpsi, dq0, dq. The wheels' own rates, which rolling no longer ties to v and dpsi,
+are :meth:`MujocoPlant.wheel_rates`.
+
+Each step holds the torques over ``dt`` (``dt / timestep`` MuJoCo steps) and reports the
+ground forces (``mj_contactForce``) of the first MuJoCo step, i.e. at the step's start as the
+exact plant does; a wheel's status is ``"slip"`` when its contact point slides faster than
+``slip_speed`` and ``"lift-off"`` when it has no contact.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from twmm_wbc.errors import PlantError, TwmmInputError
+from twmm_wbc.spatial_model import SpatialRobot, load_spatial_robot
+from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
+
+from .contact import LIFT_OFF, OK, SLIP, WheelContact
+from .joint_stops import finite_fields
+from .mujoco_model import SOLVER_DEFAULTS, MujocoOptions, mjcf_of
+from .plant3d import ContactEvent, StepInfo3D
+from .wrenches import ExternalWrench
+
+__all__ = ["MujocoPlant", "import_mujoco"]
+
+
+def import_mujoco(where: str = "engine"):
+    """The ``mujoco`` module.
+
+    Raises:
+        TwmmInputError: it is not installed (the message names ``where`` and the extra).
+    """
+    try:
+        import mujoco
+    except ImportError:
+        raise TwmmInputError(
+            f"{where}: 'mujoco' needs the mujoco package: pip install 'twmm-wbc[mujoco]'"
+        ) from None
+    return mujoco
+
+
+def _wrap(a: float) -> float:
+    """An angle in [-pi, pi) [rad]."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class MujocoPlant:
+    """The simulated robot in 3D on MuJoCo.
+
+    Args:
+        robot: the model (default: the paper's robot).
+        dt: the plant's step [s], a whole number of ``options.timestep``.
+        mu: the floor's friction coefficient (None: 1.0, a floor that grips).
+        payload: point mass [kg] at the end-effector frame ``ee`` (on the plant's copy of the
+            robot, as :class:`~.plant3d.Plant3D`).
+        limit_torques: clip the motor torques at the model's effort limits.
+        arm_damping, wheel_damping: viscous friction [N m s/rad], as :class:`~.plant3d.Plant3D`.
+        joint_stops: the arm limited at its URDF range (MuJoCo's soft joint limit).
+        options: MuJoCo's settings (:class:`~.mujoco_model.MujocoOptions`).
+        slip_speed: a contact point sliding faster than this [m/s] is a ``"slip"``.
+
+    Raises:
+        TwmmInputError: a bad argument (named), or mujoco is not installed.
+    """
+
+    #: The plant simulates slip and lift-off (the runner does not end a run on them).
+    simulates_contact = True
+
+    def __init__(self, robot: SpatialRobot | None = None, dt: float = 1e-3,
+                 mu: float | None = None, payload: float = 0.0, limit_torques: bool = True,
+                 arm_damping: float = 0.0, wheel_damping: float = 0.0, joint_stops: bool = True,
+                 options: MujocoOptions = SOLVER_DEFAULTS, slip_speed: float = 0.01):  # fmt: skip
+        mujoco = import_mujoco("engine")
+        self._mj = mujoco
+        robot = load_spatial_robot() if robot is None else robot
+        self.payload = non_negative("payload", payload)
+        if self.payload > 0.0:
+            if robot.ee_frame is None:
+                raise TwmmInputError("payload: the robot has no end-effector frame to carry it")
+            robot = robot.copy()
+            robot.set_payload(self.payload)
+        self.robot = robot
+        self._dt = positive("dt", dt)
+        self.options = options.check()
+        n_sub = self._dt / options.timestep
+        if abs(n_sub - round(n_sub)) > 1e-9 * n_sub:
+            raise TwmmInputError(f"dt: {dt!r} s is not a whole number of MuJoCo steps "
+                                 f"(timestep {options.timestep!r} s)")  # fmt: skip
+        self._n_sub = round(n_sub)
+        self.mu = None if mu is None else positive("mu", mu)
+        self.limit_torques = bool(limit_torques)
+        self.joint_stops = bool(joint_stops)
+        self.slip_speed = positive("slip_speed", slip_speed)
+        self.xml = mjcf_of(self.robot, 1.0 if mu is None else self.mu, options,
+                           non_negative("arm_damping", arm_damping),
+                           non_negative("wheel_damping", wheel_damping), self.limit_torques,
+                           self.joint_stops)  # fmt: skip
+        self.model = mujoco.MjModel.from_xml_string(self.xml)
+        self.data = mujoco.MjData(self.model)
+        self._index()
+        self.forces: list[ExternalWrench] = []
+        self.t = 0.0
+        self.n_saturated = 0
+        self.contact: WheelContact | None = None
+        self.contact_event: ContactEvent | None = None
+        self._psi = self._q0 = 0.0
+        self._f6 = np.zeros(6)
+        self._v6 = np.zeros(6)
+
+    def _index(self) -> None:
+        """The MuJoCo addresses of the robot's joints, bodies and wheel geoms."""
+        m, r, mj = self.model, self.robot, self._mj
+        names = r.model.names
+        wheels = [names[j] for j in r.wheel_ids]
+        self._qw = np.array([m.jnt_qposadr[m.joint(n).id] for n in wheels])
+        self._vw = np.array([m.jnt_dofadr[m.joint(n).id] for n in wheels])
+        arm = r.arm_joint_names
+        self._qa = np.array([m.jnt_qposadr[m.joint(n).id] for n in arm], dtype=int)
+        self._va = np.array([m.jnt_dofadr[m.joint(n).id] for n in arm], dtype=int)
+        self._wheel_geoms = [mj.mj_name2id(m, mj.mjtObj.mjOBJ_GEOM, f"{s}_wheel_geom")
+                             for s in ("right", "left")]  # fmt: skip
+        self._wheel_bodies = [int(m.geom_bodyid[g]) for g in self._wheel_geoms]
+        self._limit = np.concatenate((r.wheel_effort, r.arm_effort))
+
+    # ------------------------------------------------------------------ options
+    @property
+    def dt(self) -> float:
+        """The step [s]."""
+        return self._dt
+
+    @property
+    def n_substeps(self) -> int:
+        """MuJoCo steps per plant step."""
+        return self._n_sub
+
+    # ------------------------------------------------------------------ state
+    def reset(self, state: SpatialState | dict | None = None, t: float = 0.0) -> None:
+        """Put the robot in a state (default: all zero), rolling (the wheel rates of v and
+        dpsi), at time ``t`` [s]; clears the contact event.
+
+        Raises:
+            TwmmInputError: the state is not finite, has the wrong number of arm joints, or
+                (with ``joint_stops``) puts a joint outside its limits; the message names the
+                field.
+        """
+        r = self.robot
+        if state is None:
+            state = SpatialState(q=np.zeros(r.n_arm), dq=np.zeros(r.n_arm))
+        elif isinstance(state, dict):
+            state = SpatialState.from_dict(state, r.n_arm)
+        elif not isinstance(state, SpatialState):
+            raise TwmmInputError(f"state: expected a SpatialState or dict, got {type(state)}")
+        if state.n_arm != r.n_arm or np.shape(state.dq) != (r.n_arm,):
+            raise TwmmInputError(f"state.q: the robot has {r.n_arm} arm joints, got {state.n_arm}")
+        names = ("x", "y", "psi", "q0", "theta_r", "theta_l", "q", "v", "dpsi", "dq0", "dq")
+        finite_fields("state", {k: getattr(state, k) for k in names})
+        if self.joint_stops:
+            for i, (lo, q, hi) in enumerate(zip(r.lower, state.q, r.upper, strict=True)):
+                if not lo - 1e-9 <= q <= hi + 1e-9:
+                    raise TwmmInputError(
+                        f"state.q[{i}]: {r.arm_joint_names[i]} at {math.degrees(q):.6g} deg is "
+                        f"outside its limits [{math.degrees(lo):.6g}, {math.degrees(hi):.6g}] deg"
+                    )
+        mj, d = self._mj, self.data
+        mj.mj_resetData(self.model, d)
+        cp, sp = math.cos(state.psi), math.sin(state.psi)
+        c0, s0 = math.cos(state.q0), math.sin(state.q0)
+        rot = np.array([[cp, -sp, 0.0], [sp, cp, 0.0], [0.0, 0.0, 1.0]]) @ np.array(
+            [[c0, 0.0, s0], [0.0, 1.0, 0.0], [-s0, 0.0, c0]])  # fmt: skip
+        d.qpos[0:3] = (state.x, state.y, r.R)
+        mj.mju_mat2Quat(d.qpos[3:7], rot.ravel())
+        d.qpos[self._qw] = (state.theta_r - state.q0, state.theta_l - state.q0)
+        d.qpos[self._qa] = state.q
+        omega = np.array([0.0, 0.0, state.dpsi]) + state.dq0 * rot[:, 1]
+        d.qvel[0:3] = (state.v * cp, state.v * sp, 0.0)
+        d.qvel[3:6] = rot.T @ omega  # the free joint's angular velocity is in the body frame
+        dr, dl = state.wheel_rates(r.R, r.W)
+        d.qvel[self._vw] = (dr - state.dq0, dl - state.dq0)
+        d.qvel[self._va] = state.dq
+        self.t = d.time = as_scalar("t", t)
+        self._psi, self._q0 = state.psi, state.q0
+        self._settle()
+        self.n_saturated = 0
+        self.contact, self.contact_event = None, None
+
+    def _settle(self) -> None:
+        """Lower the robot onto the floor: the axle height (within R / 100 below R) at which
+        MuJoCo's soft contact carries it, its vertical acceleration zero (as rolling holds the
+        axle at the height R; bisection, to 1e-12 m). Leaves ``mj_forward`` done."""
+        mj, m, d = self._mj, self.model, self.data
+        lo, hi = self.robot.R * 0.99, self.robot.R
+        while hi - lo > 1e-12:
+            d.qpos[2] = 0.5 * (lo + hi)
+            mj.mj_forward(m, d)
+            lo, hi = (lo, d.qpos[2]) if d.qacc[2] < 0.0 else (d.qpos[2], hi)
+        d.qpos[2] = 0.5 * (lo + hi)
+        mj.mj_forward(m, d)
+
+    def _pose(self) -> tuple[float, float, tuple[float, float, float], tuple]:
+        """The heading psi (the axle's direction, unwrapped from the last one) and the pitch
+        q0 about the axle [rad], the axle's direction and the body's rotation (rows), from
+        the free joint's quaternion."""
+        w, x, y, z = self.data.qpos[3:7].tolist()
+        rot = (
+            (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)),
+            (2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)),
+            (2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)),
+        )
+        axle = (rot[0][1], rot[1][1], rot[2][1])
+        psi = self._psi + _wrap(math.atan2(-axle[0], axle[1]) - self._psi)
+        cp, sp = math.cos(psi), math.sin(psi)
+        # the body's x axis seen from the vehicle frame (heading, roll): its pitch
+        q0 = math.atan2(cp * rot[0][2] + sp * rot[1][2], cp * rot[0][0] + sp * rot[1][0])
+        return psi, self._q0 + _wrap(q0 - self._q0), axle, rot
+
+    def _chart(self) -> tuple[np.ndarray, np.ndarray]:
+        """The chart c and rates nu of the current MuJoCo state."""
+        d = self.data
+        psi, q0, a, rot = self._pose()
+        wl = d.qvel[3:6].tolist()  # the free joint's angular velocity, in the body frame
+        om = [rot[i][0] * wl[0] + rot[i][1] * wl[1] + rot[i][2] * wl[2] for i in range(3)]
+        da = (om[1] * a[2] - om[2] * a[1], om[2] * a[0] - om[0] * a[2])  # omega x axle (x, y)
+        dpsi = (a[0] * da[1] - a[1] * da[0]) / (a[0] * a[0] + a[1] * a[1])
+        dq0 = om[0] * a[0] + om[1] * a[1] + om[2] * a[2] - dpsi * a[2]
+        v = d.qvel[0] * math.cos(psi) + d.qvel[1] * math.sin(psi)
+        c = np.concatenate(((d.qpos[0], d.qpos[1], psi, q0), d.qpos[self._qw] + q0,
+                            d.qpos[self._qa]))  # fmt: skip
+        nu = np.concatenate(((v, dpsi, dq0), d.qvel[self._va]))
+        return c, nu
+
+    @property
+    def state(self) -> SpatialState:
+        """The current state (a copy) in the exact plant's chart."""
+        c, nu = self._chart()
+        return SpatialState.from_arrays(c, nu)
+
+    def wheel_rates(self) -> np.ndarray:
+        """The wheels' absolute spin rates (dtheta_r, dtheta_l) [rad/s]."""
+        return self.data.qvel[self._vw] + self._chart()[1][2]
+
+    def contact_point_velocities(self) -> np.ndarray:
+        """Each wheel's material point under its centre: its velocity [m/s] in the vehicle
+        frame's axes (x along the heading, y to the left, z up), rows (right, left); zero
+        when the wheel rolls without slip or skid."""
+        mj, m, d, R = self._mj, self.model, self.data, self.robot.R
+        psi = self._pose()[0]
+        cp, sp = math.cos(psi), math.sin(psi)
+        out = np.empty((2, 3))
+        for k, b in enumerate(self._wheel_bodies):
+            mj.mj_objectVelocity(m, d, mj.mjtObj.mjOBJ_XBODY, b, self._v6, 0)
+            wx, wy, _, vx, vy, vz = self._v6.tolist()
+            vx, vy = vx - R * wy, vy + R * wx  # + omega x (0, 0, -R)
+            out[k] = (cp * vx + sp * vy, -sp * vx + cp * vy, vz)
+        return out
+
+    def rolling_residual(self) -> float:
+        """Largest longitudinal velocity of a wheel's contact point [m/s] (the slip)."""
+        return float(np.max(np.abs(self.contact_point_velocities()[:, 0])))
+
+    # ------------------------------------------------------------------ forces
+    def add_force(self, force: ExternalWrench) -> None:
+        """Apply an external wrench on a link during its window (as :class:`~.plant3d.Plant3D`).
+
+        Raises:
+            TwmmInputError: unknown link (the message lists them), or a bad field.
+        """
+        import pinocchio as pin
+
+        pm = self.robot.model
+        links = [f.name for f in pm.frames if f.type == pin.FrameType.BODY]
+        if force.link not in links:
+            raise TwmmInputError(f"force.link: unknown link {force.link!r}; links: {links}")
+        as_vector("force.force", force.force, 3)
+        as_vector("force.torque", force.torque, 3)
+        non_negative("force.duration", force.duration)
+        as_scalar("force.start", force.start)
+        if force.point is not None:
+            as_vector("force.point", force.point, 3)
+        self.forces.append(force)
+
+    def _apply_forces(self, t: float) -> None:
+        """Fill MuJoCo's ``xfrc_applied`` (force and torque at each body's centre of mass,
+        world frame) with the wrenches active at ``t`` [s]."""
+        d, pm, m = self.data, self.robot.model, self.model
+        d.xfrc_applied[:] = 0.0
+        for w in self.forces:
+            if not w.active(t):
+                continue
+            frame = pm.frames[pm.getFrameId(w.link)]
+            j = frame.parentJoint
+            b = m.body("body" if j == self.robot.pitch_id else pm.names[j]).id
+            local = frame.placement.act(np.zeros(3) if w.point is None else np.asarray(w.point))
+            point = d.xpos[b] + d.xmat[b].reshape(3, 3) @ local
+            f = np.asarray(w.force, dtype=float)
+            d.xfrc_applied[b, :3] += f
+            d.xfrc_applied[b, 3:] += np.asarray(w.torque, dtype=float) + np.cross(
+                point - d.xipos[b], f)  # fmt: skip
+
+    # ------------------------------------------------------------------ stepping
+    def _hold(self, tau_r: float, tau_l: float, tau_arm) -> tuple:
+        """The torques checked and clipped: (all, saturated per motor)."""
+        tau = np.concatenate(([as_scalar("tau_r", tau_r), as_scalar("tau_l", tau_l)],
+                              as_vector("tau_arm", tau_arm, self.robot.n_arm)))  # fmt: skip
+        sat = np.abs(tau) > self._limit if self.limit_torques else np.zeros(tau.size, bool)
+        if self.limit_torques:
+            tau = np.clip(tau, -self._limit, self._limit)
+        return tau, sat
+
+    def step(self, tau_r: float, tau_l: float, tau_arm) -> StepInfo3D:
+        """Advance by ``dt`` with the torques held (``dt / timestep`` MuJoCo steps).
+
+        Args:
+            tau_r, tau_l: the wheel motor torques [N m], each between the body and its wheel.
+            tau_arm: arm joint torques [N m].
+
+        Returns:
+            What was applied and the ground forces at the step's start.
+
+        Raises:
+            TwmmInputError: a torque is not finite, or ``tau_arm`` has the wrong size.
+            PlantError: MuJoCo's state is not finite after the step (the state is put back).
+        """
+        tau, sat = self._hold(tau_r, tau_l, tau_arm)
+        mj, m, d = self._mj, self.model, self.data
+        saved = (d.qpos.copy(), d.qvel.copy(), d.act.copy())
+        t0 = self.t
+        d.ctrl[:] = tau
+        if self.forces:
+            for k in range(self._n_sub):
+                self._apply_forces(t0 + k * self.options.timestep)
+                mj.mj_step(m, d)
+                if k == 0:
+                    contact = self._wheel_contact(t0)
+        else:
+            mj.mj_step(m, d)
+            contact = self._wheel_contact(t0)
+            if self._n_sub > 1:
+                mj.mj_step(m, d, self._n_sub - 1)
+        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            d.qpos[:], d.qvel[:], d.act[:] = saved
+            mj.mj_forward(m, d)
+            raise PlantError(f"MujocoPlant.step at t = {t0:g} s (tau_r = {tau[0]:.3g}, tau_l = "
+                             f"{tau[1]:.3g} N m): MuJoCo's state is not finite")  # fmt: skip
+        self.t = t0 + self._dt
+        d.time = self.t
+        self._psi, self._q0 = self._pose()[:2]
+        self._record(contact)
+        saturated = bool(sat.any())
+        self.n_saturated += int(saturated)
+        return StepInfo3D(float(tau[0]), float(tau[1]), tau[2:].copy(), saturated,
+                          (bool(sat[0]), bool(sat[1])), sat[2:].copy(), contact)  # fmt: skip
+
+    def contact_forces(self, tau_r: float, tau_l: float, tau_arm) -> WheelContact:
+        """The ground forces at the current state under these torques (no step)."""
+        tau, _ = self._hold(tau_r, tau_l, tau_arm)
+        self.data.ctrl[:] = tau
+        self._apply_forces(self.t)
+        self._mj.mj_forward(self.model, self.data)
+        return self._record(self._wheel_contact(self.t))
+
+    def _wheel_contact(self, t: float) -> WheelContact:
+        """The ground forces on each wheel from MuJoCo's contacts of the last step (their
+        sum per wheel, in the vehicle frame's axes) and the contact's status at ``t``."""
+        mj, m, d = self._mj, self.model, self.data
+        psi = self._pose()[0]
+        cp, sp = math.cos(psi), math.sin(psi)
+        total = np.zeros((2, 3))
+        touching = [False, False]
+        for i in range(d.ncon):
+            con = d.contact[i]
+            for k, g in enumerate(self._wheel_geoms):
+                if g not in (con.geom1, con.geom2):
+                    continue
+                mj.mj_contactForce(m, d, i, self._f6)
+                frame = con.frame.reshape(3, 3)  # rows: normal, tangents (world)
+                f = frame.T @ self._f6[:3]  # on geom2 from geom1, world frame
+                if g == con.geom1:
+                    f = -f
+                total[k] += f
+                touching[k] = True
+        fx = cp * total[:, 0] + sp * total[:, 1]
+        fy = -sp * total[:, 0] + cp * total[:, 1]
+        status, wheel = OK, None
+        slide = np.hypot(*self.contact_point_velocities()[:, :2].T)
+        for k, side in enumerate(("right", "left")):
+            if not touching[k] or total[k, 2] <= 0.0:
+                status, wheel = LIFT_OFF, side
+                break
+            if slide[k] > self.slip_speed and status == OK:
+                status, wheel = SLIP, side
+        return WheelContact(t, float(total[0, 2]), float(total[1, 2]),
+                            (float(fx[0]), float(fy[0])), (float(fx[1]), float(fy[1])),
+                            status, wheel)  # fmt: skip
+
+    def _record(self, contact: WheelContact) -> WheelContact:
+        """Keep ``contact`` as the last one, and the first contact event."""
+        self.contact = contact
+        if contact.status != OK and self.contact_event is None:
+            self.contact_event = ContactEvent(contact.status, contact.t, contact.wheel)
+        return contact
