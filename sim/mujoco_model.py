@@ -47,8 +47,8 @@ class MujocoOptions:
         iterations: the constraint solver's iterations; tolerance: its tolerance.
         impratio: the ratio of frictional to normal constraint impedance (> 1 makes the
             friction cone harder, less creep).
-        solref: the contact's (time constant [s], damping ratio).
-        solimp: the contact's impedance (dmin, dmax, width [m], midpoint, power).
+        solref: the contacts' and the joint limits' (time constant [s], damping ratio).
+        solimp: their impedance (dmin, dmax, width [m], midpoint, power).
         noslip_iterations: MuJoCo's no-slip post-solver (0: off).
         wheel_shape: one of :data:`WHEEL_SHAPES`. wheel_width: the cylinder's width [m].
     """
@@ -195,7 +195,8 @@ def mjcf_of(robot: SpatialRobot, mu: float, options: MujocoOptions = SOLVER_DEFA
         f'integrator="{o.integrator}" cone="elliptic" iterations="{o.iterations}" '
         f'tolerance="{o.tolerance!r}" impratio="{o.impratio!r}" '
         f'noslip_iterations="{o.noslip_iterations}"/>',
-        f'  <default><geom solref="{_num(o.solref)}" solimp="{_num(o.solimp)}"/></default>',
+        f'  <default><geom solref="{_num(o.solref)}" solimp="{_num(o.solimp)}"/>'
+        f'<joint solreflimit="{_num(o.solref)}" solimplimit="{_num(o.solimp)}"/></default>',
         "  <worldbody>",
         f'    <geom name="floor" type="plane" size="0 0 1" friction="{mu!r} 0 0" condim="3"/>',
         *body(robot.pitch_id, "    "),

@@ -135,6 +135,9 @@ class MujocoPlant:
                              for s in ("right", "left")]  # fmt: skip
         self._wheel_bodies = [int(m.geom_bodyid[g]) for g in self._wheel_geoms]
         self._limit = np.concatenate((r.wheel_effort, r.arm_effort))
+        w = mj.mjtWarning
+        self._unstable = [int(k) for k in (w.mjWARN_BADQPOS, w.mjWARN_BADQVEL, w.mjWARN_BADQACC,
+                                           w.mjWARN_BADCTRL)]  # fmt: skip
 
     # ------------------------------------------------------------------ options
     @property
@@ -193,21 +196,25 @@ class MujocoPlant:
         d.qvel[self._va] = state.dq
         self.t = d.time = as_scalar("t", t)
         self._psi, self._q0 = state.psi, state.q0
-        self._settle()
+        self._settle(state.chart())
         self.n_saturated = 0
         self.contact, self.contact_event = None, None
 
-    def _settle(self) -> None:
+    def _settle(self, c: np.ndarray) -> None:
         """Lower the robot onto the floor: the axle height (within R / 100 below R) at which
-        MuJoCo's soft contact carries it, its vertical acceleration zero (as rolling holds the
-        axle at the height R; bisection, to 1e-12 m). Leaves ``mj_forward`` done."""
-        mj, m, d = self._mj, self.model, self.data
-        lo, hi = self.robot.R * 0.99, self.robot.R
+        MuJoCo's soft contacts hold the axle's height still (vertical acceleration zero, as
+        rolling gives) under the arm's gravity torques at the chart ``c``; bisection, to
+        1e-12 m. Leaves the controls zero and ``mj_forward`` done."""
+        mj, m, d, r = self._mj, self.model, self.data, self.robot
+        d.ctrl[:] = 0.0
+        d.ctrl[2:] = r.generalized_gravity(c)[3:]
+        lo, hi = r.R * 0.99, r.R
         while hi - lo > 1e-12:
             d.qpos[2] = 0.5 * (lo + hi)
             mj.mj_forward(m, d)
             lo, hi = (lo, d.qpos[2]) if d.qacc[2] < 0.0 else (d.qpos[2], hi)
         d.qpos[2] = 0.5 * (lo + hi)
+        d.ctrl[:] = 0.0
         mj.mj_forward(m, d)
 
     def _pose(self) -> tuple[float, float, tuple[float, float, float], tuple]:
@@ -332,11 +339,14 @@ class MujocoPlant:
 
         Raises:
             TwmmInputError: a torque is not finite, or ``tau_arm`` has the wrong size.
-            PlantError: MuJoCo's state is not finite after the step (the state is put back).
+            PlantError: MuJoCo's state is not finite after the step, or MuJoCo found the
+                simulation unstable (non-finite or huge controls, positions, velocities or
+                accelerations); the plant keeps its state and time.
         """
         tau, sat = self._hold(tau_r, tau_l, tau_arm)
         mj, m, d = self._mj, self.model, self.data
         saved = (d.qpos.copy(), d.qvel.copy(), d.act.copy())
+        warned = [d.warning[w].number for w in self._unstable]
         t0 = self.t
         d.ctrl[:] = tau
         if self.forces:
@@ -350,11 +360,14 @@ class MujocoPlant:
             contact = self._wheel_contact(t0)
             if self._n_sub > 1:
                 mj.mj_step(m, d, self._n_sub - 1)
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
-            d.qpos[:], d.qvel[:], d.act[:] = saved
+        unstable = [d.warning[w].number for w in self._unstable] != warned
+        if unstable or not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            d.qpos[:], d.qvel[:], d.act[:] = saved  # (MuJoCo resets its data when unstable)
+            d.time = t0
             mj.mj_forward(m, d)
             raise PlantError(f"MujocoPlant.step at t = {t0:g} s (tau_r = {tau[0]:.3g}, tau_l = "
-                             f"{tau[1]:.3g} N m): MuJoCo's state is not finite")  # fmt: skip
+                             f"{tau[1]:.3g} N m): MuJoCo's state is not finite (MuJoCo warned "
+                             "of an unstable simulation)")  # fmt: skip
         self.t = t0 + self._dt
         d.time = self.t
         self._psi, self._q0 = self._pose()[:2]
@@ -372,12 +385,10 @@ class MujocoPlant:
         self._mj.mj_forward(self.model, self.data)
         return self._record(self._wheel_contact(self.t))
 
-    def _wheel_contact(self, t: float) -> WheelContact:
-        """The ground forces on each wheel from MuJoCo's contacts of the last step (their
-        sum per wheel, in the vehicle frame's axes) and the contact's status at ``t``."""
+    def _wheel_forces(self) -> tuple[np.ndarray, list[bool]]:
+        """The floor's force on each wheel [N] (world frame, rows right, left: the sum of its
+        contacts of the last MuJoCo step) and whether it touches."""
         mj, m, d = self._mj, self.model, self.data
-        psi = self._pose()[0]
-        cp, sp = math.cos(psi), math.sin(psi)
         total = np.zeros((2, 3))
         touching = [False, False]
         for i in range(d.ncon):
@@ -386,12 +397,17 @@ class MujocoPlant:
                 if g not in (con.geom1, con.geom2):
                     continue
                 mj.mj_contactForce(m, d, i, self._f6)
-                frame = con.frame.reshape(3, 3)  # rows: normal, tangents (world)
-                f = frame.T @ self._f6[:3]  # on geom2 from geom1, world frame
-                if g == con.geom1:
-                    f = -f
-                total[k] += f
+                f = con.frame.reshape(3, 3).T @ self._f6[:3]  # rows: normal, tangents
+                total[k] += -f if g == con.geom1 else f  # the force is geom1's on geom2
                 touching[k] = True
+        return total, touching
+
+    def _wheel_contact(self, t: float) -> WheelContact:
+        """The ground forces on each wheel from MuJoCo's contacts of the last step (their
+        sum per wheel, in the vehicle frame's axes) and the contact's status at ``t``."""
+        total, touching = self._wheel_forces()
+        psi = self._pose()[0]
+        cp, sp = math.cos(psi), math.sin(psi)
         fx = cp * total[:, 0] + sp * total[:, 1]
         fy = -sp * total[:, 0] + cp * total[:, 1]
         status, wheel = OK, None

@@ -1,0 +1,265 @@
+"""The MuJoCo plant against the exact plant: the same robot, torques and state (docs/mujoco.md)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+
+from control3d_helpers import exp1_like, exp2_like  # noqa: E402
+from spatial_helpers import arm_posture, spatial_robot  # noqa: E402
+
+from twmm_wbc.errors import PlantError, TwmmInputError  # noqa: E402
+from twmm_wbc.sim.contact import SLIP  # noqa: E402
+from twmm_wbc.sim.mujoco_model import MujocoOptions  # noqa: E402
+from twmm_wbc.sim.mujoco_plant import MujocoPlant  # noqa: E402
+from twmm_wbc.sim.plant3d import Plant3D  # noqa: E402
+from twmm_wbc.sim.runner3d import run_policy  # noqa: E402
+from twmm_wbc.sim.wrenches import ExternalWrench  # noqa: E402
+from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController  # noqa: E402
+from twmm_wbc.spatial_state import SpatialState  # noqa: E402
+
+#: The agreement the tolerance study of docs/mujoco.md supports at the default settings
+#: (timestep 5e-4 s, solref 2 ms), over 0.5 s of replayed closed-loop torques: angles [rad],
+#: the axle's position [m], rates [rad/s, m/s], normal forces [N] once the soft contact has
+#: settled to the first torques (SETTLE steps; the study's worst: 3.7e-4 rad, 3.5e-5 m,
+#: 2.6e-3, 0.02 N).
+ANGLE_TOL, POSITION_TOL, RATE_TOL, FORCE_TOL = 1e-3, 1e-3, 1e-2, 0.1
+#: Steps of 1 ms after which the normal forces compare (the contact's 2 ms time constant:
+#: 0.7 N off at the first step, 0.014 N at the fifth, on the Z1).
+SETTLE = 5
+
+
+def _balanced(name: str, **rates) -> tuple:
+    robot = spatial_robot(name)
+    q = arm_posture(robot)
+    q0 = robot.static_equilibrium_pitch(q)
+    return robot, SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm), **rates)
+
+
+def _exact_closed_loop(name: str, steps: int = 500):
+    """The exact plant driven by the controller (driving and turning) from a pitch 1 deg off
+    its equilibrium: the start, the torques and the states and normal forces after each."""
+    robot, s0 = _balanced(name, v=0.3, dpsi=0.2)
+    s0.q0 += math.radians(1.0)
+    plant = Plant3D(robot, mu=None)
+    plant.reset(s0)
+    ctrl = SpatialWholeBodyController(robot)
+    ctrl.reset(s0)
+    torques, states, forces = [], [], []
+    for _ in range(steps):
+        tau = ctrl.step(plant.state, SpatialCommand(v=0.3, w=0.2))
+        torques.append((tau.tau_r, tau.tau_l, np.array(tau.tau_arm)))
+        info = plant.step(*torques[-1])
+        states.append(plant.state)
+        forces.append((info.contact.N_r, info.contact.N_l))
+    return robot, s0, torques, states, np.array(forces)
+
+
+def test_reset_puts_the_state_in_the_exact_plants_chart():
+    robot, _ = _balanced("z1")
+    q = arm_posture(robot) + 0.1
+    s = SpatialState(x=1.5, y=-0.7, psi=2.9, q0=0.12, theta_r=4.0, theta_l=-3.0, q=q, v=0.4,
+                     dpsi=-0.6, dq0=0.3, dq=np.linspace(-0.5, 0.5, robot.n_arm))  # fmt: skip
+    plant = MujocoPlant(robot, mu=1.0)
+    plant.reset(s)
+    out = plant.state
+    assert np.allclose(out.chart(), s.chart(), atol=1e-12)
+    assert np.allclose(out.rates(), s.rates(), atol=1e-12)
+    assert np.allclose(plant.wheel_rates(), s.wheel_rates(robot.R, robot.W), atol=1e-12)
+    assert plant.rolling_residual() < 1e-12  # reset rolls
+
+
+@pytest.mark.parametrize("name", ["paper", "z1"])
+def test_standing_still_the_wheels_carry_the_weight(name):
+    robot, s0 = _balanced(name)
+    plant = MujocoPlant(robot, mu=1.0)
+    plant.reset(s0)
+    hold = robot.generalized_gravity(s0.chart())[3:]
+    contact = plant.contact_forces(0.0, 0.0, hold)
+    weight = robot.total_mass * robot.gravity
+    assert contact.status == "ok"
+    assert contact.N_r + contact.N_l == pytest.approx(weight, rel=1e-6)
+    assert contact.N_r == pytest.approx(contact.N_l, rel=1e-3)
+
+
+@pytest.mark.parametrize("name", ["paper", "z1"])
+def test_open_loop_replay_agrees_with_the_exact_plant(name):
+    robot, s0, torques, states, forces = _exact_closed_loop(name)
+    plant = MujocoPlant(robot, mu=5.0)  # a floor that grips
+    plant.reset(s0)
+    worst = np.zeros(4)
+    for k, tau in enumerate(torques):
+        info = plant.step(*tau)
+        got, want = plant.state, states[k]
+        worst = np.maximum(worst, [
+            np.max(np.abs(got.chart()[2:] - want.chart()[2:])),
+            math.hypot(got.x - want.x, got.y - want.y),
+            np.max(np.abs(got.rates() - want.rates())),
+            # the forces at step k's start: those of the exact plant's step k
+            np.max(np.abs(np.array([info.contact.N_r, info.contact.N_l]) - forces[k]))
+            if k >= SETTLE else 0.0])  # fmt: skip
+    assert worst[0] < ANGLE_TOL and worst[1] < POSITION_TOL
+    assert worst[2] < RATE_TOL and worst[3] < FORCE_TOL
+    assert states[-1].psi > 0.09  # it did turn (0.5 s at 0.2 rad/s): the test is not idle
+    assert plant.rolling_residual() < 1e-3
+
+
+def test_the_cylinder_wheel_agrees_worse_than_the_sphere():
+    """The reason for the default wheel shape: a cylinder's rim edges are not the exact
+    plant's point contact in the wheel's plane (the study's figures: 0.22 rad vs 1e-4)."""
+    robot, s0, torques, states, _ = _exact_closed_loop("paper", steps=300)
+    errors = []
+    for shape in ("sphere", "cylinder"):
+        plant = MujocoPlant(robot, mu=5.0, options=MujocoOptions(wheel_shape=shape))
+        plant.reset(s0)
+        for tau in torques:
+            plant.step(*tau)
+        errors.append(np.max(np.abs(plant.state.chart()[2:] - states[-1].chart()[2:])))
+    assert errors[0] < ANGLE_TOL < errors[1], errors
+
+
+def test_a_push_moves_both_engines_alike():
+    robot, s0 = _balanced("paper")
+    push = ExternalWrench("body", (20.0, 0.0, 0.0), start=0.05, duration=0.1, point=(0, 0, 0.3))
+    plants = [Plant3D(robot, mu=None), MujocoPlant(robot, mu=5.0)]
+    hold = robot.generalized_gravity(s0.chart())[3:]
+    for plant in plants:
+        plant.add_force(push)
+        plant.reset(s0)
+        for _ in range(150):
+            plant.step(0.0, 0.0, hold)
+    exact, mj = (p.state for p in plants)
+    assert abs(exact.v) > 0.1 and abs(exact.q0 - s0.q0) > 0.05  # the push moved it
+    assert abs(mj.v - exact.v) < RATE_TOL and abs(mj.q0 - exact.q0) < ANGLE_TOL
+    with pytest.raises(TwmmInputError, match="force.link"):
+        plants[1].add_force(ExternalWrench("nope", (1.0, 0.0, 0.0), 0.0, 1.0))
+
+
+def test_the_arm_stops_at_its_limits():
+    """The Z1 with 30 N m on every joint for 0.5 s: within 1 deg of its limits (MuJoCo's
+    soft limit, as stiff as the contact); without the stops it spins through them until
+    MuJoCo finds the simulation unstable, which is a PlantError, not a silent reset."""
+    robot, s0 = _balanced("z1")
+    plant = MujocoPlant(robot, mu=1.0)
+    plant.reset(s0)
+    for _ in range(500):
+        plant.step(0.0, 0.0, np.full(robot.n_arm, 30.0))
+    q = plant.state.q
+    assert np.all(q <= robot.upper + math.radians(1.0))
+    assert np.all(q >= robot.lower - math.radians(1.0))
+    assert np.max(q - robot.upper) > -math.radians(1.0)  # pushed against a stop
+    free = MujocoPlant(robot, mu=1.0, joint_stops=False)
+    free.reset(s0)
+    beyond = 0.0
+    with pytest.raises(PlantError, match="unstable"):
+        for _ in range(500):
+            free.step(0.0, 0.0, np.full(robot.n_arm, 30.0))
+            beyond = max(beyond, float(np.max(free.state.q - robot.upper)))
+    assert beyond > 1.0
+    assert np.all(np.isfinite(free.state.chart()))  # the state before the bad step
+
+
+def test_bad_input_names_the_field():
+    robot, s0 = _balanced("paper")
+    with pytest.raises(TwmmInputError, match="dt"):
+        MujocoPlant(robot, dt=7e-4)
+    with pytest.raises(TwmmInputError, match="wheel_shape"):
+        MujocoPlant(robot, options=MujocoOptions(wheel_shape="torus"))
+    plant = MujocoPlant(robot)
+    with pytest.raises(TwmmInputError, match=r"state.q\[1\]"):
+        plant.reset(SpatialState(q=np.array([0.0, 9.0, 0.0]), dq=np.zeros(3)))
+    with pytest.raises(TwmmInputError, match="tau_arm"):
+        plant.step(0.0, 0.0, np.zeros(2))
+    plant.reset(s0)
+    bad = MujocoPlant(robot, limit_torques=False)
+    bad.reset(s0)
+    before = bad.state
+    with pytest.raises(PlantError, match="not finite"):
+        bad.step(1e300, -1e300, np.zeros(3))
+    assert np.array_equal(bad.state.chart(), before.chart())  # the state is kept
+
+
+def test_torques_are_clipped_at_the_limits():
+    robot, s0 = _balanced("paper")
+    plant = MujocoPlant(robot)
+    plant.reset(s0)
+    info = plant.step(50.0, -50.0, np.array([100.0, 0.0, 0.0]))
+    assert (info.tau_r, info.tau_l) == (robot.wheel_effort[0], -robot.wheel_effort[1])
+    assert info.saturated and info.saturated_wheels == (True, True)
+    assert info.tau_arm[0] == robot.arm_effort[0] and list(info.saturated_arm) == [1, 0, 0]
+
+
+def test_on_ice_a_hard_torque_spins_the_wheels_and_the_runner_goes_on():
+    """mu = 0.05: 2 N m on each wheel needs 10 N of traction where 0.05 N = 2.8 N is all
+    there is; the wheels spin ahead of the base, the plant says slip, and the run goes on.
+    On mu = 1 the same torques roll."""
+    robot, s0 = _balanced("paper")
+    hold = robot.generalized_gravity(s0.chart())[3:]
+
+    def policy(t, state):
+        return 2.0, 2.0, hold
+
+    ice = MujocoPlant(robot, mu=0.05)
+    log = run_policy(ice, policy, s0, 0.05, fall_limit=math.pi)
+    assert log.status == "ok" and log.t_end == pytest.approx(0.05)
+    assert log.event["status"] == SLIP
+    assert robot.R * ice.wheel_rates().mean() - ice.state.v > 0.1  # spinning ahead
+    assert ice.rolling_residual() > 0.1
+    grip = MujocoPlant(robot, mu=1.0)
+    run_policy(grip, policy, s0, 0.05, fall_limit=math.pi)
+    assert grip.rolling_residual() < 1e-3 and grip.contact_event is None
+
+
+def _drive_on(mu: float, name: str = "paper", duration: float = 3.5):
+    """The controller asked for 1 m/s at 0.5 s (a step) on a floor of friction ``mu``: the
+    slip speed, the rim speed minus the base speed, q0 per tick; fallen or not."""
+    robot, s0 = _balanced(name)
+    plant = MujocoPlant(robot, mu=mu)
+    plant.reset(s0)
+    ctrl = SpatialWholeBodyController(robot)
+    ctrl.reset(s0)
+    rows = []
+    for k in range(round(duration / plant.dt)):
+        s = plant.state
+        tau = ctrl.step(s, SpatialCommand(v=1.0 if k * plant.dt >= 0.5 else 0.0))
+        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        if ctrl.fallen:
+            break
+        rows.append((plant.rolling_residual(), robot.R * plant.wheel_rates().mean() - s.v,
+                     s.q0, s.v))  # fmt: skip
+    return np.array(rows), ctrl.fallen, plant
+
+
+@pytest.mark.slow
+def test_on_ice_the_controller_slips_and_recovers():
+    """The figure of docs/mujoco.md: on mu = 0.05 the paper's robot slips for about 1.4 s
+    under a 1 m/s speed step (its wheels up to 0.2 m/s ahead of the base) and keeps its
+    balance; on mu = 1 the same command does not slip."""
+    rows, fallen, plant = _drive_on(0.05)
+    slip, ahead = rows[:, 0], rows[:, 1]
+    assert not fallen and plant.contact_event is not None
+    assert slip.max() > 0.1 and ahead.max() > 0.1
+    assert slip[-200:].max() < 0.01  # rolling again at the end
+    assert rows[-1, 3] > 0.9  # and it got going
+    dry, fallen_dry, _ = _drive_on(1.0)
+    assert not fallen_dry and dry[:, 0].max() < 0.01
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("experiment", [exp1_like, exp2_like])
+def test_the_controller_holds_on_mujoco_as_on_the_exact_plant(experiment):
+    """exp1 / exp2 (shortened) on the Z1: the same pitch tracking and CoG figures within
+    10 % (the full runs' table is docs/mujoco.md's)."""
+    robot = spatial_robot("z1")
+    exact = experiment("z1", duration=4.0)
+    mj = experiment("z1", duration=4.0, plant=MujocoPlant(robot, mu=1.0))
+    assert not exact.fallen and not mj.fallen
+    for run in (exact, mj):
+        run.pitch_err = np.max(np.abs(run.q0 - run.log["q0_cmd"]))
+    assert mj.pitch_err == pytest.approx(exact.pitch_err, rel=0.1)
+    assert np.max(np.abs(mj.q0 - exact.q0)) < math.radians(0.1)
+    assert np.min(mj.N_r) > 0.9 * mj.N_static
