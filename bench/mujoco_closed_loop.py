@@ -12,8 +12,8 @@ from __future__ import annotations
 import dataclasses
 import sys
 
-from twmm_wbc.sim.scenario import load_scenario
 from twmm_wbc.sim.runner3d import run_scenario3d
+from twmm_wbc.sim.scenario import load_scenario
 
 SCENARIOS = ("exp1-z1", "exp2-z1", "turn", "reach-while-driving")
 #: (label, getter of the metrics) of each column

@@ -9,18 +9,18 @@ import pytest
 
 pytest.importorskip("mujoco")
 
-from control3d_helpers import exp1_like, exp2_like  # noqa: E402
-from spatial_helpers import arm_posture, spatial_robot  # noqa: E402
+from control3d_helpers import exp1_like, exp2_like
+from spatial_helpers import arm_posture, spatial_robot
 
-from twmm_wbc.errors import PlantError, TwmmInputError  # noqa: E402
-from twmm_wbc.sim.contact import SLIP  # noqa: E402
-from twmm_wbc.sim.mujoco_model import MujocoOptions  # noqa: E402
-from twmm_wbc.sim.mujoco_plant import MujocoPlant  # noqa: E402
-from twmm_wbc.sim.plant3d import Plant3D  # noqa: E402
-from twmm_wbc.sim.runner3d import run_policy  # noqa: E402
-from twmm_wbc.sim.wrenches import ExternalWrench  # noqa: E402
-from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController  # noqa: E402
-from twmm_wbc.spatial_state import SpatialState  # noqa: E402
+from twmm_wbc.errors import PlantError, TwmmInputError
+from twmm_wbc.sim.contact import SLIP
+from twmm_wbc.sim.mujoco_model import MujocoOptions
+from twmm_wbc.sim.mujoco_plant import MujocoPlant
+from twmm_wbc.sim.plant3d import Plant3D
+from twmm_wbc.sim.runner3d import run_policy
+from twmm_wbc.sim.wrenches import ExternalWrench
+from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
+from twmm_wbc.spatial_state import SpatialState
 
 #: The agreement the tolerance study of docs/mujoco.md supports at the default settings
 #: (timestep 5e-4 s, solref 2 ms), over 0.5 s of replayed closed-loop torques: angles [rad],
@@ -135,7 +135,7 @@ def test_a_push_moves_both_engines_alike():
     exact, mj = (p.state for p in plants)
     assert abs(exact.v) > 0.1 and abs(exact.q0 - s0.q0) > 0.05  # the push moved it
     assert abs(mj.v - exact.v) < RATE_TOL and abs(mj.q0 - exact.q0) < ANGLE_TOL
-    with pytest.raises(TwmmInputError, match="force.link"):
+    with pytest.raises(TwmmInputError, match=r"force\.link"):
         plants[1].add_force(ExternalWrench("nope", (1.0, 0.0, 0.0), 0.0, 1.0))
 
 
