@@ -135,9 +135,11 @@ class MujocoPlant:
                              for s in ("right", "left")]  # fmt: skip
         self._wheel_bodies = [int(m.geom_bodyid[g]) for g in self._wheel_geoms]
         self._limit = np.concatenate((r.wheel_effort, r.arm_effort))
+        self._tau = np.zeros(2 + r.n_arm)
+        self._body = m.body("body").id
         w = mj.mjtWarning
-        self._unstable = [int(k) for k in (w.mjWARN_BADQPOS, w.mjWARN_BADQVEL, w.mjWARN_BADQACC,
-                                           w.mjWARN_BADCTRL)]  # fmt: skip
+        bad = (w.mjWARN_BADQPOS, w.mjWARN_BADQVEL, w.mjWARN_BADQACC, w.mjWARN_BADCTRL)
+        self._unstable = np.array([int(k) for k in bad])
 
     # ------------------------------------------------------------------ options
     @property
@@ -259,12 +261,13 @@ class MujocoPlant:
         """The wheels' absolute spin rates (dtheta_r, dtheta_l) [rad/s]."""
         return self.data.qvel[self._vw] + self._chart()[1][2]
 
-    def contact_point_velocities(self) -> np.ndarray:
+    def contact_point_velocities(self, psi: float | None = None) -> np.ndarray:
         """Each wheel's material point under its centre: its velocity [m/s] in the vehicle
         frame's axes (x along the heading, y to the left, z up), rows (right, left); zero
-        when the wheel rolls without slip or skid."""
+        when the wheel rolls without slip or skid. ``psi``: the heading [rad] to use (None:
+        the current one)."""
         mj, m, d, R = self._mj, self.model, self.data, self.robot.R
-        psi = self._pose()[0]
+        psi = self._pose()[0] if psi is None else psi
         cp, sp = math.cos(psi), math.sin(psi)
         out = np.empty((2, 3))
         for k, b in enumerate(self._wheel_bodies):
@@ -320,12 +323,20 @@ class MujocoPlant:
     # ------------------------------------------------------------------ stepping
     def _hold(self, tau_r: float, tau_l: float, tau_arm) -> tuple:
         """The torques checked and clipped: (all, saturated per motor)."""
-        tau = np.concatenate(([as_scalar("tau_r", tau_r), as_scalar("tau_l", tau_l)],
-                              as_vector("tau_arm", tau_arm, self.robot.n_arm)))  # fmt: skip
-        sat = np.abs(tau) > self._limit if self.limit_torques else np.zeros(tau.size, bool)
-        if self.limit_torques:
-            tau = np.clip(tau, -self._limit, self._limit)
-        return tau, sat
+        n = self.robot.n_arm
+        if not (type(tau_arm) is np.ndarray and tau_arm.dtype == np.float64
+                and tau_arm.shape == (n,)):  # fmt: skip
+            tau_arm = as_vector("tau_arm", tau_arm, n)
+        tau = self._tau
+        tau[0], tau[1] = as_scalar("tau_r", tau_r), as_scalar("tau_l", tau_l)
+        tau[2:] = tau_arm
+        total = float(tau.sum())
+        if total - total != 0.0:
+            as_vector("tau_arm", tau_arm, n)  # names the one that is not finite
+        if not self.limit_torques:
+            return tau.copy(), np.zeros(tau.size, dtype=np.bool_)
+        sat = np.abs(tau) > self._limit
+        return np.clip(tau, -self._limit, self._limit), sat
 
     def step(self, tau_r: float, tau_l: float, tau_arm) -> StepInfo3D:
         """Advance by ``dt`` with the torques held (``dt / timestep`` MuJoCo steps).
@@ -346,7 +357,7 @@ class MujocoPlant:
         tau, sat = self._hold(tau_r, tau_l, tau_arm)
         mj, m, d = self._mj, self.model, self.data
         saved = (d.qpos.copy(), d.qvel.copy(), d.act.copy())
-        warned = [d.warning[w].number for w in self._unstable]
+        warned = d.warning.number[self._unstable].tolist()
         t0 = self.t
         d.ctrl[:] = tau
         if self.forces:
@@ -360,8 +371,9 @@ class MujocoPlant:
             contact = self._wheel_contact(t0)
             if self._n_sub > 1:
                 mj.mj_step(m, d, self._n_sub - 1)
-        unstable = [d.warning[w].number for w in self._unstable] != warned
-        if unstable or not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+        unstable = d.warning.number[self._unstable].tolist() != warned
+        total = float(d.qpos.sum() + d.qvel.sum())
+        if unstable or total - total != 0.0:  # (an overflow of the sum is not physical either)
             d.qpos[:], d.qvel[:], d.act[:] = saved  # (MuJoCo resets its data when unstable)
             d.time = t0
             mj.mj_forward(m, d)
@@ -370,7 +382,7 @@ class MujocoPlant:
                              "of an unstable simulation)")  # fmt: skip
         self.t = t0 + self._dt
         d.time = self.t
-        self._psi, self._q0 = self._pose()[:2]
+        self._psi, self._q0 = self._pose()[:2]  # (the unwrapping's reference)
         self._record(contact)
         saturated = bool(sat.any())
         self.n_saturated += int(saturated)
@@ -388,30 +400,36 @@ class MujocoPlant:
     def _wheel_forces(self) -> tuple[np.ndarray, list[bool]]:
         """The floor's force on each wheel [N] (world frame, rows right, left: the sum of its
         contacts of the last MuJoCo step) and whether it touches."""
-        mj, m, d = self._mj, self.model, self.data
-        total = np.zeros((2, 3))
+        mj, m, d, f6 = self._mj, self.model, self.data, self._f6
+        total = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
         touching = [False, False]
-        for i in range(d.ncon):
-            con = d.contact[i]
-            for k, g in enumerate(self._wheel_geoms):
-                if g not in (con.geom1, con.geom2):
-                    continue
-                mj.mj_contactForce(m, d, i, self._f6)
-                f = con.frame.reshape(3, 3).T @ self._f6[:3]  # rows: normal, tangents
-                total[k] += -f if g == con.geom1 else f  # the force is geom1's on geom2
-                touching[k] = True
-        return total, touching
+        if d.ncon:
+            cons = d.contact
+            g1, g2 = cons.geom1.tolist(), cons.geom2.tolist()
+            for i in range(d.ncon):
+                for k, g in enumerate(self._wheel_geoms):
+                    if g != g1[i] and g != g2[i]:
+                        continue
+                    mj.mj_contactForce(m, d, i, f6)
+                    fn, f1, f2 = f6[:3].tolist()
+                    e = cons.frame[i].tolist()  # rows: the normal, the two tangents (world)
+                    sign = -1.0 if g == g1[i] else 1.0  # the force is geom1's on geom2
+                    for j in range(3):
+                        total[k][j] += sign * (fn * e[j] + f1 * e[3 + j] + f2 * e[6 + j])
+                    touching[k] = True
+        return np.array(total), touching
 
     def _wheel_contact(self, t: float) -> WheelContact:
         """The ground forces on each wheel from MuJoCo's contacts of the last step (their
         sum per wheel, in the vehicle frame's axes) and the contact's status at ``t``."""
         total, touching = self._wheel_forces()
-        psi = self._pose()[0]
+        mat = self.data.xmat[self._body]  # the kinematics the contacts were found at
+        psi = math.atan2(-mat[1], mat[4])
         cp, sp = math.cos(psi), math.sin(psi)
         fx = cp * total[:, 0] + sp * total[:, 1]
         fy = -sp * total[:, 0] + cp * total[:, 1]
         status, wheel = OK, None
-        slide = np.hypot(*self.contact_point_velocities()[:, :2].T)
+        slide = np.hypot(*self.contact_point_velocities(psi)[:, :2].T)
         for k, side in enumerate(("right", "left")):
             if not touching[k] or total[k, 2] <= 0.0:
                 status, wheel = LIFT_OFF, side

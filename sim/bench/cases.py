@@ -142,6 +142,16 @@ BENCHMARKS: list[Benchmark] = [
     ),
     *(
         Benchmark(
+            f"mujoco_step_{robot}",
+            f"MujocoPlant.step, robot {robot!r}, dt = 1 ms (two MuJoCo steps of 0.5 ms), zero "
+            "torques, from plant3d_step's start (the wheels' contact forces from MuJoCo); "
+            "skipped without mujoco",
+            plant3d.mujoco_step(robot),
+        )
+        for robot in ("paper", "z1")
+    ),
+    *(
+        Benchmark(
             f"controller3d_step_{robot}",
             f"SpatialWholeBodyController.step, robot {robot!r}, replaying a closed-loop run "
             "driving at 0.5 m/s and turning at 0.33 rad/s with the CoG held (CoG task, "

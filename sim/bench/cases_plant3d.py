@@ -86,3 +86,39 @@ def pin_aba_3d(robot: str):
         return Case(run=run, calls=n)
 
     return make
+
+
+def mujoco_step(robot: str):
+    """A factory timing MujocoPlant.step (zero torques, the ground forces from MuJoCo's
+    contacts) on ``robot`` from the state Plant3D's rounds start from, at its default settings
+    (two MuJoCo steps of 0.5 ms per 1 ms step); None without mujoco."""
+
+    def make(ctx: BenchContext, quick: bool) -> Case | None:
+        try:
+            import mujoco  # noqa: F401
+        except ImportError:
+            return None
+        from ..mujoco_plant import MujocoPlant
+
+        exact, state0 = _plant(robot)
+        plant = MujocoPlant(exact.robot, mu=1.0, joint_stops=False)
+        steps = 50 if quick else 200
+        tau_arm = np.zeros(plant.robot.n_arm)
+        step = plant.step
+
+        def prepare() -> None:
+            plant.reset(state0)
+
+        def run() -> None:
+            for _ in range(steps):
+                step(0.0, 0.0, tau_arm)
+
+        def extra() -> dict:
+            plant.reset(state0)
+            run()
+            return {"mujoco_steps_per_step": plant.n_substeps,
+                    "q0_end_deg": math.degrees(plant.state.q0)}  # fmt: skip
+
+        return Case(run=run, calls=steps, prepare=prepare, extra=extra)
+
+    return make

@@ -31,6 +31,9 @@ RATIOS: list[tuple[str, str]] = [
     ("controller_step_cog_payload_rls", "controller_step_cog_wpi"),
     ("plant3d_step_paper", "pin_aba_3d_paper"),
     ("plant3d_step_panda", "pin_aba_3d_panda"),
+    # issue 23: the MuJoCo engine's step against the exact plant's, same robot and start
+    ("mujoco_step_paper", "plant3d_step_paper"),
+    ("mujoco_step_z1", "plant3d_step_z1"),
     # issue 13's bench: the Z1's tick against Pink on the same model, the Panda's against it
     ("controller3d_step_z1_ee", "pink_solve_ik_daqp_z1"),
     ("controller3d_step_panda_ee", "controller3d_step_z1_ee"),
@@ -100,11 +103,14 @@ def _is_controller(name: str) -> bool:
 
 def _floor_of(name: str) -> str | None:
     """The Pinocchio reference a benchmark is compared with in the table: pin.aba for the
-    plant, pin.computeAllTerms for the controller and the closed loop."""
+    plant, the exact plant's step for MuJoCo's, pin.computeAllTerms for the controller and
+    the closed loop."""
     if name.startswith("plant_step"):
         return "pin_aba"
     if name.startswith("plant3d_step_"):  # the same robot's full model
         return "pin_aba_3d_" + name.removeprefix("plant3d_step_")
+    if name.startswith("mujoco_step_"):  # the exact plant's step of the same robot
+        return "plant3d_step_" + name.removeprefix("mujoco_step_")
     if _is_controller(name) or name.startswith(("closed_loop", "runner", "robot_terms")):
         return "pin_computeAllTerms"
     return None
