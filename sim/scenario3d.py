@@ -213,7 +213,10 @@ def _parse_plant(p: str, table, lim: Limits) -> dict:
              "engine": EXACT}  # fmt: skip
     for key, value in table.items():
         if key == "engine":
-            plant[key] = check_engine(value, f"{p}.plant.engine")
+            try:
+                plant[key] = check_engine(value, f"{p}.plant.engine")
+            except TwmmInputError as exc:
+                raise ScenarioError(str(exc)) from None
         else:
             plant[key] = RANGES[f"plant.{key}"].check(f"{p}.plant.{key}", value, lim)
     return plant

@@ -1,0 +1,109 @@
+"""The 3D plant's engine by name: ``[plant] engine`` in a 3D scenario and ``twmm run --engine``."""
+
+from __future__ import annotations
+
+import builtins
+import json
+import sys
+
+import pytest
+from cli_helpers import error_line
+
+from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.sim.cli import main
+from twmm_wbc.sim.engines import ENGINES, check_engine, make_plant
+from twmm_wbc.sim.plant3d import Plant3D
+from twmm_wbc.sim.scenario import parse_scenario
+from twmm_wbc.sim.scenario_ranges import ScenarioError
+
+#: A short controlled 3D scenario (the Z1 standing, 50 ms).
+SHORT = """robot = "z1"
+duration = 0.05
+[initial]
+q0_deg = "equilibrium"
+[commands]
+v = 0.0
+[plant]
+mu = 0.8
+"""
+
+
+def _without_mujoco(monkeypatch) -> None:
+    """Make ``import mujoco`` fail, as on a machine without the package."""
+    monkeypatch.delitem(sys.modules, "mujoco", raising=False)
+    real = builtins.__import__
+
+    def refuse(name, *args, **kwargs):
+        if name == "mujoco" or name.startswith("mujoco."):
+            raise ImportError("No module named 'mujoco'")
+        return real(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", refuse)
+
+
+def test_the_default_engine_is_the_exact_plant():
+    sc = parse_scenario({"robot": "paper", "duration": 0.1})
+    assert sc.plant["engine"] == ENGINES[0] == "exact"
+    assert isinstance(make_plant("exact", _robot(), dt=1e-3), Plant3D)
+
+
+def _robot():
+    from twmm_wbc.spatial_model import load_spatial_robot
+
+    return load_spatial_robot()
+
+
+def test_an_unknown_engine_names_the_key_and_the_choices():
+    with pytest.raises(ScenarioError, match=r"scenario\.plant\.engine: 'bullet' is not one of "
+                       "exact, mujoco"):  # fmt: skip
+        parse_scenario({"robot": "paper", "duration": 0.1, "plant": {"engine": "bullet"}})
+    with pytest.raises(TwmmInputError, match="--engine: 3 is not one of"):
+        check_engine(3, "--engine")
+
+
+def test_mujoco_missing_is_an_input_error_naming_the_field(monkeypatch, tmp_path, capsys):
+    _without_mujoco(monkeypatch)
+    with pytest.raises(TwmmInputError, match=r"scenario\.plant\.engine: 'mujoco' needs the "
+                       r"mujoco package: pip install 'twmm-wbc\[mujoco\]'"):  # fmt: skip
+        parse_scenario({"robot": "paper", "duration": 0.1, "plant": {"engine": "mujoco"}})
+    path = tmp_path / "s.toml"
+    path.write_text(SHORT)
+    out = tmp_path / "o"
+    assert main(["run", str(path), "--engine", "mujoco", "--out", str(out)]) == 2
+    assert "--engine: 'mujoco' needs the mujoco package" in error_line(capsys)
+    assert not out.exists()
+
+
+def test_engine_flag_on_a_planar_scenario_is_refused(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert main(["run", "exp1", "--engine", "mujoco", "--out", str(out)]) == 2
+    assert "--engine: sets a 3D scenario's physics engine" in error_line(capsys)
+    assert not out.exists()
+
+
+def test_an_unknown_engine_flag_exits_2(tmp_path, capsys):
+    path = tmp_path / "s.toml"
+    path.write_text(SHORT)
+    out = tmp_path / "o"
+    assert main(["run", str(path), "--engine", "ode", "--out", str(out)]) == 2
+    assert "--engine: 'ode' is not one of exact, mujoco" in error_line(capsys)
+    assert not out.exists()
+
+
+def test_run_on_mujoco_from_the_file_and_from_the_flag(tmp_path, capsys):
+    pytest.importorskip("mujoco")
+    path = tmp_path / "s.toml"
+    path.write_text(SHORT.replace("mu = 0.8", 'mu = 0.8\nengine = "mujoco"'))
+    records = {}
+    for name, args in (("file", []), ("flag", ["--engine", "exact"])):
+        out = tmp_path / name
+        assert main(["run", str(path), "--out", str(out), "--no-plot", *args]) == 0
+        records[name] = json.loads((out / "run.json").read_text())
+    capsys.readouterr()
+    assert records["file"]["engine"] == "mujoco" and records["flag"]["engine"] == "exact"
+    for rec in records.values():
+        assert rec["status"] == "ok" and rec["rows"] == 51
+    # the same robot standing still: the same weight on the wheels on both engines (to the
+    # soft contact's first-steps transient, docs/mujoco.md)
+    n = [rec["metrics"]["N_r_min"] + rec["metrics"]["N_l_min"] for rec in records.values()]
+    assert n[0] == pytest.approx(n[1], rel=1e-2)
