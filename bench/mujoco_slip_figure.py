@@ -18,15 +18,15 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from twmm_wbc.mount import mount_arm  # noqa: E402
-from twmm_wbc.params import TABLE4_POSTURE_DEG  # noqa: E402
-from twmm_wbc.sim.mujoco_plant import MujocoPlant  # noqa: E402
-from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController  # noqa: E402
-from twmm_wbc.spatial_model import load_spatial_robot  # noqa: E402
-from twmm_wbc.spatial_state import SpatialState  # noqa: E402
+from twmm_wbc.mount import mount_arm
+from twmm_wbc.sim.engine_compare import rest_posture
+from twmm_wbc.sim.mujoco_plant import MujocoPlant
+from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
+from twmm_wbc.spatial_model import load_spatial_robot
+from twmm_wbc.spatial_state import SpatialState
 
 DURATION, STEP_AT, V_CMD = 4.0, 0.5, 1.0
 
@@ -34,10 +34,7 @@ DURATION, STEP_AT, V_CMD = 4.0, 0.5, 1.0
 def drive(name: str, mu: float) -> dict[str, np.ndarray]:
     """One run: t, v, rim speed, slip speed [m/s], q0 [deg]; and whether it fell."""
     robot = load_spatial_robot() if name == "paper" else mount_arm(name)
-    if name == "paper":
-        q = np.radians(TABLE4_POSTURE_DEG)
-    else:
-        q = 0.5 * (np.maximum(robot.lower, -np.pi) + np.minimum(robot.upper, np.pi))
+    q = rest_posture(robot)
     s0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
     plant = MujocoPlant(robot, mu=mu)
     plant.reset(s0)

@@ -14,6 +14,7 @@ from spatial_helpers import arm_posture, spatial_robot
 
 from twmm_wbc.errors import PlantError, TwmmInputError
 from twmm_wbc.sim.contact import SLIP
+from twmm_wbc.sim.engine_compare import record_exact, replay
 from twmm_wbc.sim.mujoco_model import MujocoOptions
 from twmm_wbc.sim.mujoco_plant import MujocoPlant
 from twmm_wbc.sim.plant3d import Plant3D
@@ -38,25 +39,6 @@ def _balanced(name: str, **rates) -> tuple:
     q = arm_posture(robot)
     q0 = robot.static_equilibrium_pitch(q)
     return robot, SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm), **rates)
-
-
-def _exact_closed_loop(name: str, steps: int = 500):
-    """The exact plant driven by the controller (driving and turning) from a pitch 1 deg off
-    its equilibrium: the start, the torques and the states and normal forces after each."""
-    robot, s0 = _balanced(name, v=0.3, dpsi=0.2)
-    s0.q0 += math.radians(1.0)
-    plant = Plant3D(robot, mu=None)
-    plant.reset(s0)
-    ctrl = SpatialWholeBodyController(robot)
-    ctrl.reset(s0)
-    torques, states, forces = [], [], []
-    for _ in range(steps):
-        tau = ctrl.step(plant.state, SpatialCommand(v=0.3, w=0.2))
-        torques.append((tau.tau_r, tau.tau_l, np.array(tau.tau_arm)))
-        info = plant.step(*torques[-1])
-        states.append(plant.state)
-        forces.append((info.contact.N_r, info.contact.N_l))
-    return robot, s0, torques, states, np.array(forces)
 
 
 def test_reset_puts_the_state_in_the_exact_plants_chart():
@@ -88,38 +70,25 @@ def test_standing_still_the_wheels_carry_the_weight(name):
 
 @pytest.mark.parametrize("name", ["paper", "z1"])
 def test_open_loop_replay_agrees_with_the_exact_plant(name):
-    robot, s0, torques, states, forces = _exact_closed_loop(name)
-    plant = MujocoPlant(robot, mu=5.0)  # a floor that grips
-    plant.reset(s0)
-    worst = np.zeros(4)
-    for k, tau in enumerate(torques):
-        info = plant.step(*tau)
-        got, want = plant.state, states[k]
-        worst = np.maximum(worst, [
-            np.max(np.abs(got.chart()[2:] - want.chart()[2:])),
-            math.hypot(got.x - want.x, got.y - want.y),
-            np.max(np.abs(got.rates() - want.rates())),
-            # the forces at step k's start: those of the exact plant's step k
-            np.max(np.abs(np.array([info.contact.N_r, info.contact.N_l]) - forces[k]))
-            if k >= SETTLE else 0.0])  # fmt: skip
-    assert worst[0] < ANGLE_TOL and worst[1] < POSITION_TOL
-    assert worst[2] < RATE_TOL and worst[3] < FORCE_TOL
-    assert states[-1].psi > 0.09  # it did turn (0.5 s at 0.2 rad/s): the test is not idle
+    """The exact plant's closed-loop torques (0.5 s driving 0.3 m/s and turning 0.2 rad/s
+    from 1 deg off balance) replayed open loop on MuJoCo with a floor that grips."""
+    run = record_exact(spatial_robot(name))
+    plant = MujocoPlant(run.robot, mu=5.0)
+    got = replay(plant, run, settle=SETTLE)
+    assert got.angles < ANGLE_TOL and got.position < POSITION_TOL
+    assert got.rates < RATE_TOL and got.forces < FORCE_TOL
+    assert run.states[-1].psi > 0.09  # it did turn (0.5 s at 0.2 rad/s): the test is not idle
     assert plant.rolling_residual() < 1e-3
 
 
 def test_the_cylinder_wheel_agrees_worse_than_the_sphere():
     """The reason for the default wheel shape: a cylinder's rim edges are not the exact
-    plant's point contact in the wheel's plane (the study's figures: 0.22 rad vs 1e-4)."""
-    robot, s0, torques, states, _ = _exact_closed_loop("paper", steps=300)
-    errors = []
-    for shape in ("sphere", "cylinder"):
-        plant = MujocoPlant(robot, mu=5.0, options=MujocoOptions(wheel_shape=shape))
-        plant.reset(s0)
-        for tau in torques:
-            plant.step(*tau)
-        errors.append(np.max(np.abs(plant.state.chart()[2:] - states[-1].chart()[2:])))
-    assert errors[0] < ANGLE_TOL < errors[1], errors
+    plant's point contact in the wheel's plane (the study's figures: 0.2 rad vs 1e-4)."""
+    run = record_exact(spatial_robot("paper"), steps=300)
+    shapes = ("sphere", "cylinder")
+    angles = [replay(MujocoPlant(run.robot, mu=5.0, options=MujocoOptions(wheel_shape=s)),
+                     run).angles for s in shapes]  # fmt: skip
+    assert angles[0] < ANGLE_TOL < angles[1], angles
 
 
 def test_a_push_moves_both_engines_alike():

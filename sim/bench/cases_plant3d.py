@@ -12,8 +12,6 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.params import TABLE4_POSTURE_DEG
-
 from ..plant3d import Plant3D
 from .framework import RESET_PITCH, BenchContext, Case
 
@@ -29,11 +27,10 @@ def _plant(robot: str) -> tuple[Plant3D, object]:
     from twmm_wbc.spatial_model import load_spatial_robot
     from twmm_wbc.spatial_state import SpatialState
 
+    from ..engine_compare import rest_posture
+
     r = load_spatial_robot() if robot == "paper" else mount_arm(robot)
-    if robot == "paper":
-        q_arm = np.radians(TABLE4_POSTURE_DEG)
-    else:
-        q_arm = 0.5 * (np.maximum(r.lower, -np.pi) + np.minimum(r.upper, np.pi))
+    q_arm = rest_posture(r)
     q0 = r.static_equilibrium_pitch(q_arm) + RESET_PITCH
     return Plant3D(r, joint_stops=False), SpatialState(q0=q0, q=q_arm, dq=np.zeros(r.n_arm))
 
