@@ -22,36 +22,19 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from twmm_wbc.mount import mount_arm
-from twmm_wbc.sim.engine_compare import rest_posture
+from twmm_wbc.sim.engine_compare import speed_step
 from twmm_wbc.sim.mujoco_plant import MujocoPlant
-from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
 from twmm_wbc.spatial_model import load_spatial_robot
-from twmm_wbc.spatial_state import SpatialState
 
 DURATION, STEP_AT, V_CMD = 4.0, 0.5, 1.0
 
 
-def drive(name: str, mu: float) -> dict[str, np.ndarray]:
-    """One run: t, v, rim speed, slip speed [m/s], q0 [deg]; and whether it fell."""
+def drive(name: str, mu: float) -> dict:
+    """One run on MuJoCo: :func:`~twmm_wbc.sim.engine_compare.speed_step`'s columns, q0 in
+    degrees."""
     robot = load_spatial_robot() if name == "paper" else mount_arm(name)
-    q = rest_posture(robot)
-    s0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
-    plant = MujocoPlant(robot, mu=mu)
-    plant.reset(s0)
-    ctrl = SpatialWholeBodyController(robot)
-    ctrl.reset(s0)
-    rows = []
-    for k in range(round(DURATION / plant.dt)):
-        t = k * plant.dt
-        s = plant.state
-        rows.append((t, s.v, robot.R * plant.wheel_rates().mean(), plant.rolling_residual(),
-                     math.degrees(s.q0)))  # fmt: skip
-        tau = ctrl.step(s, SpatialCommand(v=V_CMD if t >= STEP_AT else 0.0))
-        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
-        if ctrl.fallen:
-            break
-    cols = dict(zip(("t", "v", "rim", "slip", "q0"), np.array(rows).T, strict=True))
-    cols["fallen"] = ctrl.fallen
+    cols = speed_step(MujocoPlant(robot, mu=mu), V_CMD, STEP_AT, DURATION)
+    cols["q0"] = np.degrees(cols["q0"])
     return cols
 
 

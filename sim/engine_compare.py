@@ -4,7 +4,9 @@
 with the 3D controller and keeps its torques, states and normal forces; :func:`replay` plays
 those torques open loop on another plant from the same start and returns the largest
 differences (:class:`Agreement`). docs/mujoco.md's tolerance study and the MuJoCo acceptance
-tests are these two calls. :func:`rest_posture` is the arm posture such runs start from.
+tests are these two calls. :func:`speed_step` asks the controller for a step in speed on any
+plant and records how the wheels slip (docs/mujoco.md's slip figure). :func:`rest_posture` is
+the arm posture such runs start from.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from twmm_wbc.spatial_state import SpatialState
 
 from .plant3d import Plant3D
 
-__all__ = ["Agreement", "ExactRun", "record_exact", "replay", "rest_posture"]
+__all__ = ["Agreement", "ExactRun", "record_exact", "replay", "rest_posture", "speed_step"]
 
 
 def rest_posture(robot: SpatialRobot) -> np.ndarray:
@@ -108,3 +110,34 @@ def replay(plant, run: ExactRun, settle: int = 5) -> Agreement:
                                    np.max(np.abs(got.rates() - want.rates())),
                                    np.max(n) if k >= settle else 0.0])  # fmt: skip
     return Agreement(*(float(v) for v in worst))
+
+
+def speed_step(plant, v: float = 1.0, at: float = 0.5, duration: float = 4.0) -> dict:
+    """The 3D controller, balanced at rest, asked for ``v`` [m/s] from ``at`` [s] (a step) on
+    ``plant`` (one with ``wheel_rates`` and ``rolling_residual``: MuJoCo's), for ``duration``
+    [s] or until it falls.
+
+    Returns:
+        Per tick before its step: ``t`` [s], ``v`` (the base's speed) and ``rim`` (R times the
+        mean wheel rate) [m/s], ``slip`` (the contact points' largest sliding speed [m/s]),
+        ``q0`` [rad]; and ``fallen``.
+    """
+    robot = plant.robot
+    q = rest_posture(robot)
+    start = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
+    plant.reset(start)
+    ctrl = SpatialWholeBodyController(robot)
+    ctrl.reset(start)
+    rows = []
+    for k in range(round(duration / plant.dt)):
+        t = k * plant.dt
+        s = plant.state
+        rows.append((t, s.v, robot.R * float(np.mean(plant.wheel_rates())),
+                     plant.rolling_residual(), s.q0))  # fmt: skip
+        tau = ctrl.step(s, SpatialCommand(v=v if t >= at else 0.0))
+        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        if ctrl.fallen:
+            break
+    out: dict = dict(zip(("t", "v", "rim", "slip", "q0"), np.array(rows).T, strict=True))
+    out["fallen"] = ctrl.fallen
+    return out

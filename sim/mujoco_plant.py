@@ -33,13 +33,23 @@ from .contact import LIFT_OFF, OK, SLIP, WheelContact
 from .joint_stops import finite_fields
 from .mujoco_model import SOLVER_DEFAULTS, MujocoOptions, mjcf_of
 from .plant3d import ContactEvent, StepInfo3D
-from .wrenches import ExternalWrench
+from .wrenches import ExternalWrench, check_wrench
 
 __all__ = ["MujocoPlant", "import_mujoco"]
 
 
+#: MuJoCo's last warning text (its warnings become the PlantError's message, not a line on
+#: stdout and a MUJOCO_LOG.TXT in the working directory).
+_WARNINGS: list[str] = []
+
+
+def _keep_warning(text: str) -> None:
+    _WARNINGS[:] = [text]
+
+
 def import_mujoco(where: str = "engine"):
-    """The ``mujoco`` module.
+    """The ``mujoco`` module; its warnings are kept for :class:`MujocoPlant`'s errors unless the
+    process set its own handler (``mujoco.set_mju_user_warning``).
 
     Raises:
         TwmmInputError: it is not installed (the message names ``where`` and the extra).
@@ -50,6 +60,8 @@ def import_mujoco(where: str = "engine"):
         raise TwmmInputError(
             f"{where}: 'mujoco' needs the mujoco package: pip install 'twmm-wbc[mujoco]'"
         ) from None
+    if mujoco.get_mju_user_warning() is None:
+        mujoco.set_mju_user_warning(_keep_warning)
     return mujoco
 
 
@@ -288,19 +300,7 @@ class MujocoPlant:
         Raises:
             TwmmInputError: unknown link (the message lists them), or a bad field.
         """
-        import pinocchio as pin
-
-        pm = self.robot.model
-        links = [f.name for f in pm.frames if f.type == pin.FrameType.BODY]
-        if force.link not in links:
-            raise TwmmInputError(f"force.link: unknown link {force.link!r}; links: {links}")
-        as_vector("force.force", force.force, 3)
-        as_vector("force.torque", force.torque, 3)
-        non_negative("force.duration", force.duration)
-        as_scalar("force.start", force.start)
-        if force.point is not None:
-            as_vector("force.point", force.point, 3)
-        self.forces.append(force)
+        self.forces.append(check_wrench(self.robot.model, force))
 
     def _apply_forces(self, t: float) -> None:
         """Fill MuJoCo's ``xfrc_applied`` (force and torque at each body's centre of mass,
@@ -377,9 +377,10 @@ class MujocoPlant:
             d.qpos[:], d.qvel[:], d.act[:] = saved  # (MuJoCo resets its data when unstable)
             d.time = t0
             mj.mj_forward(m, d)
+            said = f": {_WARNINGS[-1]}" if unstable and _WARNINGS else ""
             raise PlantError(f"MujocoPlant.step at t = {t0:g} s (tau_r = {tau[0]:.3g}, tau_l = "
-                             f"{tau[1]:.3g} N m): MuJoCo's state is not finite (MuJoCo warned "
-                             "of an unstable simulation)")  # fmt: skip
+                             f"{tau[1]:.3g} N m): the simulation is unstable, MuJoCo's state "
+                             f"not finite{said}")  # fmt: skip
         self.t = t0 + self._dt
         d.time = self.t
         self._psi, self._q0 = self._pose()[:2]  # (the unwrapping's reference)

@@ -38,7 +38,7 @@ from .joint_stops import JointStops, check_step, finite_fields, rate_limit
 from .payloads import PayloadEvent, carried_load, check_event
 from .spatial_dynamics import SpatialDynamics
 from .spatial_stepper import FusedRK4
-from .wrenches import ExternalWrench, joint_forces
+from .wrenches import ExternalWrench, check_wrench, joint_forces
 
 __all__ = ["ContactEvent", "Plant3D", "StepInfo3D"]
 
@@ -309,17 +309,7 @@ class Plant3D:
         Raises:
             TwmmInputError: unknown link (the message lists them), or a bad field.
         """
-        m = self.model
-        links = [f.name for f in m.frames if f.type == pin.FrameType.BODY]
-        if force.link not in links:
-            raise TwmmInputError(f"force.link: unknown link {force.link!r}; links: {links}")
-        as_vector("force.force", force.force, 3)
-        as_vector("force.torque", force.torque, 3)
-        non_negative("force.duration", force.duration)
-        as_scalar("force.start", force.start)
-        if force.point is not None:
-            as_vector("force.point", force.point, 3)
-        self.forces.append(force)
+        self.forces.append(check_wrench(self.model, force))
 
     # ------------------------------------------------------------------ stepping
     def _hold(self, tau_r: float, tau_l: float, tau_arm) -> tuple:

@@ -7,6 +7,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.validation import as_scalar, as_vector, non_negative
+
 
 @dataclass
 class ExternalWrench:
@@ -30,6 +33,25 @@ class ExternalWrench:
     def active(self, t: float) -> bool:
         """Whether it acts at time ``t`` [s] (window [start, start + duration))."""
         return self.start <= t < self.start + self.duration
+
+
+def check_wrench(model: pin.Model, force: ExternalWrench) -> ExternalWrench:
+    """``force``, checked against ``model`` (a 3D plant's :meth:`add_force`).
+
+    Raises:
+        TwmmInputError: unknown link (the message lists the model's links), or a bad field
+            (named).
+    """
+    links = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
+    if force.link not in links:
+        raise TwmmInputError(f"force.link: unknown link {force.link!r}; links: {links}")
+    as_vector("force.force", force.force, 3)
+    as_vector("force.torque", force.torque, 3)
+    non_negative("force.duration", force.duration)
+    as_scalar("force.start", force.start)
+    if force.point is not None:
+        as_vector("force.point", force.point, 3)
+    return force
 
 
 def joint_forces(model: pin.Model, data: pin.Data, q: np.ndarray,

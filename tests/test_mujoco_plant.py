@@ -14,13 +14,12 @@ from spatial_helpers import arm_posture, spatial_robot
 
 from twmm_wbc.errors import PlantError, TwmmInputError
 from twmm_wbc.sim.contact import SLIP
-from twmm_wbc.sim.engine_compare import record_exact, replay
+from twmm_wbc.sim.engine_compare import record_exact, replay, speed_step
 from twmm_wbc.sim.mujoco_model import MujocoOptions
 from twmm_wbc.sim.mujoco_plant import MujocoPlant
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.sim.runner3d import run_policy
 from twmm_wbc.sim.wrenches import ExternalWrench
-from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
 from twmm_wbc.spatial_state import SpatialState
 
 #: The agreement the tolerance study of docs/mujoco.md supports at the default settings
@@ -132,7 +131,8 @@ def test_the_arm_stops_at_its_limits():
     assert np.all(np.isfinite(free.state.chart()))  # the state before the bad step
 
 
-def test_bad_input_names_the_field():
+def test_bad_input_names_the_field(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # where MuJoCo would write MUJOCO_LOG.TXT
     robot, s0 = _balanced("paper")
     with pytest.raises(TwmmInputError, match="dt"):
         MujocoPlant(robot, dt=7e-4)
@@ -147,9 +147,10 @@ def test_bad_input_names_the_field():
     bad = MujocoPlant(robot, limit_torques=False)
     bad.reset(s0)
     before = bad.state
-    with pytest.raises(PlantError, match="not finite"):
+    with pytest.raises(PlantError, match=r"unstable.*huge value in CTRL"):
         bad.step(1e300, -1e300, np.zeros(3))
     assert np.array_equal(bad.state.chart(), before.chart())  # the state is kept
+    assert list(tmp_path.iterdir()) == []  # MuJoCo's warning is the error, not a log file
 
 
 def test_torques_are_clipped_at_the_limits():
@@ -183,39 +184,20 @@ def test_on_ice_a_hard_torque_spins_the_wheels_and_the_runner_goes_on():
     assert grip.rolling_residual() < 1e-3 and grip.contact_event is None
 
 
-def _drive_on(mu: float, name: str = "paper", duration: float = 3.5):
-    """The controller asked for 1 m/s at 0.5 s (a step) on a floor of friction ``mu``: the
-    slip speed, the rim speed minus the base speed, q0 per tick; fallen or not."""
-    robot, s0 = _balanced(name)
-    plant = MujocoPlant(robot, mu=mu)
-    plant.reset(s0)
-    ctrl = SpatialWholeBodyController(robot)
-    ctrl.reset(s0)
-    rows = []
-    for k in range(round(duration / plant.dt)):
-        s = plant.state
-        tau = ctrl.step(s, SpatialCommand(v=1.0 if k * plant.dt >= 0.5 else 0.0))
-        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
-        if ctrl.fallen:
-            break
-        rows.append((plant.rolling_residual(), robot.R * plant.wheel_rates().mean() - s.v,
-                     s.q0, s.v))  # fmt: skip
-    return np.array(rows), ctrl.fallen, plant
-
-
 @pytest.mark.slow
 def test_on_ice_the_controller_slips_and_recovers():
     """The figure of docs/mujoco.md: on mu = 0.05 the paper's robot slips for about 1.4 s
     under a 1 m/s speed step (its wheels up to 0.2 m/s ahead of the base) and keeps its
     balance; on mu = 1 the same command does not slip."""
-    rows, fallen, plant = _drive_on(0.05)
-    slip, ahead = rows[:, 0], rows[:, 1]
-    assert not fallen and plant.contact_event is not None
-    assert slip.max() > 0.1 and ahead.max() > 0.1
-    assert slip[-200:].max() < 0.01  # rolling again at the end
-    assert rows[-1, 3] > 0.9  # and it got going
-    dry, fallen_dry, _ = _drive_on(1.0)
-    assert not fallen_dry and dry[:, 0].max() < 0.01
+    robot = spatial_robot("paper")
+    plant = MujocoPlant(robot, mu=0.05)
+    ice = speed_step(plant, 1.0, 0.5, 3.5)
+    assert not ice["fallen"] and plant.contact_event is not None
+    assert ice["slip"].max() > 0.1 and np.max(ice["rim"] - ice["v"]) > 0.1
+    assert ice["slip"][-200:].max() < 0.01  # rolling again at the end
+    assert ice["v"][-1] > 0.9  # and it got going
+    dry = speed_step(MujocoPlant(robot, mu=1.0), 1.0, 0.5, 3.5)
+    assert not dry["fallen"] and dry["slip"].max() < 0.01
 
 
 @pytest.mark.slow

@@ -8,9 +8,12 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
+
+from twmm_wbc.spatial_state import SpatialState
 
 from ..plant3d import Plant3D
 from .framework import RESET_PITCH, BenchContext, Case
@@ -25,7 +28,6 @@ def _plant(robot: str) -> tuple[Plant3D, object]:
     takes."""
     from twmm_wbc.mount import mount_arm
     from twmm_wbc.spatial_model import load_spatial_robot
-    from twmm_wbc.spatial_state import SpatialState
 
     from ..engine_compare import rest_posture
 
@@ -35,32 +37,43 @@ def _plant(robot: str) -> tuple[Plant3D, object]:
     return Plant3D(r, joint_stops=False), SpatialState(q0=q0, q=q_arm, dq=np.zeros(r.n_arm))
 
 
+def _stepping(plant: Plant3D, state0: SpatialState, steps: int,
+              extra: Callable[[Callable[[], None]], dict]) -> Case:  # fmt: skip
+    """The case timing ``steps`` zero-torque steps of a 3D plant from ``state0``; ``extra``
+    (called after a reset) runs them once more and reports."""
+    tau_arm = np.zeros(plant.robot.n_arm)
+    step = plant.step
+
+    def prepare() -> None:
+        plant.reset(state0)
+
+    def run() -> None:
+        for _ in range(steps):
+            step(0.0, 0.0, tau_arm)
+
+    def report() -> dict:
+        plant.reset(state0)
+        return extra(lambda: step(0.0, 0.0, tau_arm))
+
+    return Case(run=run, calls=steps, prepare=prepare, extra=report)
+
+
 def plant3d_step(robot: str):
     """A factory timing Plant3D.step (zero torques, ground forces included) on ``robot``."""
 
     def make(ctx: BenchContext, quick: bool) -> Case:
         plant, state0 = _plant(robot)
         steps = 50 if quick else 200
-        tau_arm = np.zeros(plant.robot.n_arm)
-        step = plant.step
 
-        def prepare() -> None:
-            plant.reset(state0)
-
-        def run() -> None:
-            for _ in range(steps):
-                step(0.0, 0.0, tau_arm)
-
-        def extra() -> dict:
-            plant.reset(state0)
+        def extra(one_step) -> dict:
             most = 0
             for _ in range(steps):
-                step(0.0, 0.0, tau_arm)
+                one_step()
                 most = max(most, plant.last_substeps)
             return {"max_substeps": most, "q0_end_deg": math.degrees(plant.state.q0),
                     "nv": plant.model.nv}  # fmt: skip
 
-        return Case(run=run, calls=steps, prepare=prepare, extra=extra)
+        return _stepping(plant, state0, steps, extra)
 
     return make
 
@@ -100,22 +113,13 @@ def mujoco_step(robot: str):
         exact, state0 = _plant(robot)
         plant = MujocoPlant(exact.robot, mu=1.0, joint_stops=False)
         steps = 50 if quick else 200
-        tau_arm = np.zeros(plant.robot.n_arm)
-        step = plant.step
 
-        def prepare() -> None:
-            plant.reset(state0)
-
-        def run() -> None:
+        def extra(one_step) -> dict:
             for _ in range(steps):
-                step(0.0, 0.0, tau_arm)
-
-        def extra() -> dict:
-            plant.reset(state0)
-            run()
+                one_step()
             return {"mujoco_steps_per_step": plant.n_substeps,
                     "q0_end_deg": math.degrees(plant.state.q0)}  # fmt: skip
 
-        return Case(run=run, calls=steps, prepare=prepare, extra=extra)
+        return _stepping(plant, state0, steps, extra)
 
     return make
