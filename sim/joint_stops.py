@@ -125,6 +125,50 @@ def finite_fields(where: str, fields: dict[str, float | np.ndarray]) -> None:
             raise TwmmInputError(f"{where}.{at} = {arr[bad[0]]}: must be a finite number")
 
 
+def reset_state3d(state, n_arm: int):
+    """The state a 3D plant's ``reset`` is given, as a checked
+    :class:`~twmm_wbc.spatial_state.SpatialState` (None: all zero; a dict: by name), however it
+    was built (``SpatialState.trusted`` included).
+
+    Raises:
+        TwmmInputError: not a state, the wrong number of arm joints, or a field not finite;
+            the message names the field.
+    """
+    from twmm_wbc.spatial_state import SpatialState
+
+    if state is None:
+        state = SpatialState(q=np.zeros(n_arm), dq=np.zeros(n_arm))
+    elif isinstance(state, dict):
+        state = SpatialState.from_dict(state, n_arm)
+    elif not isinstance(state, SpatialState):
+        raise TwmmInputError(f"state: expected a SpatialState or dict, got {type(state)}")
+    if state.n_arm != n_arm:
+        raise TwmmInputError(f"state.q: the robot has {n_arm} arm joints, got {state.n_arm}")
+    if np.shape(state.dq) != (n_arm,):
+        raise TwmmInputError(f"state.dq: the robot has {n_arm} arm joints, got shape "
+                             f"{np.shape(state.dq)}")  # fmt: skip
+    names = ("x", "y", "psi", "q0", "theta_r", "theta_l", "q", "v", "dpsi", "dq0", "dq")
+    finite_fields("state", {k: getattr(state, k) for k in names})
+    return state
+
+
+def check_posture(q: np.ndarray, lower: np.ndarray, upper: np.ndarray, names: list[str],
+                  where: str = "state.q") -> None:  # fmt: skip
+    """Refuse arm angles ``q`` outside [``lower``, ``upper``] [rad] (joint ``names``).
+
+    Raises:
+        TwmmInputError: the first joint outside, with its value, limits and name.
+    """
+    for k, x in enumerate(np.asarray(q, dtype=float)):
+        lo, hi = lower[k], upper[k]
+        if not lo <= x <= hi:
+            raise TwmmInputError(
+                f"{where}[{k}] = {x:.6g} rad is outside the joint limits [{lo:.6g}, "
+                f"{hi:.6g}] rad of joint {k + 1} ({names[k]!r}); the plant's hard "
+                "stops need a posture within them (joint_stops=False turns the stops off)"
+            )
+
+
 @dataclass
 class StopStep:
     """What :meth:`JointStops.advance` did.
@@ -187,16 +231,8 @@ class JointStops:
         Raises:
             TwmmInputError: the first joint outside, with its value, limits and name.
         """
-        if not self.enabled:
-            return
-        for k, x in enumerate(np.asarray(q, dtype=float)):
-            lo, hi = self.lower[k], self.upper[k]
-            if not lo <= x <= hi:
-                raise TwmmInputError(
-                    f"{where}[{k}] = {x:.6g} rad is outside the joint limits [{lo:.6g}, "
-                    f"{hi:.6g}] rad of joint {k + 1} ({self.names[k]!r}); the plant's hard "
-                    "stops need a posture within them (joint_stops=False turns the stops off)"
-                )
+        if self.enabled:
+            check_posture(q, self.lower, self.upper, self.names, where)
 
     def at_stop(self, p: np.ndarray) -> tuple[int, ...]:
         """The arm joints exactly at a limit in the positions ``p`` (the stops leave a joint

@@ -30,7 +30,7 @@ from twmm_wbc.spatial_state import SpatialState
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
 
 from .contact import LIFT_OFF, OK, SLIP, WheelContact
-from .joint_stops import finite_fields
+from .joint_stops import check_posture, reset_state3d
 from .mujoco_model import SOLVER_DEFAULTS, MujocoOptions, mjcf_of
 from .plant3d import ContactEvent, StepInfo3D
 from .wrenches import ExternalWrench, check_wrench
@@ -175,23 +175,9 @@ class MujocoPlant:
                 field.
         """
         r = self.robot
-        if state is None:
-            state = SpatialState(q=np.zeros(r.n_arm), dq=np.zeros(r.n_arm))
-        elif isinstance(state, dict):
-            state = SpatialState.from_dict(state, r.n_arm)
-        elif not isinstance(state, SpatialState):
-            raise TwmmInputError(f"state: expected a SpatialState or dict, got {type(state)}")
-        if state.n_arm != r.n_arm or np.shape(state.dq) != (r.n_arm,):
-            raise TwmmInputError(f"state.q: the robot has {r.n_arm} arm joints, got {state.n_arm}")
-        names = ("x", "y", "psi", "q0", "theta_r", "theta_l", "q", "v", "dpsi", "dq0", "dq")
-        finite_fields("state", {k: getattr(state, k) for k in names})
+        state = reset_state3d(state, r.n_arm)
         if self.joint_stops:
-            for i, (lo, q, hi) in enumerate(zip(r.lower, state.q, r.upper, strict=True)):
-                if not lo - 1e-9 <= q <= hi + 1e-9:
-                    raise TwmmInputError(
-                        f"state.q[{i}]: {r.arm_joint_names[i]} at {math.degrees(q):.6g} deg is "
-                        f"outside its limits [{math.degrees(lo):.6g}, {math.degrees(hi):.6g}] deg"
-                    )
+            check_posture(state.q, r.lower, r.upper, r.arm_joint_names)
         mj, d = self._mj, self.data
         mj.mj_resetData(self.model, d)
         cp, sp = math.cos(state.psi), math.sin(state.psi)

@@ -34,7 +34,7 @@ from twmm_wbc.spatial_state import SpatialState
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
 
 from .contact import OK, ContactSolver, WheelContact
-from .joint_stops import JointStops, check_step, finite_fields, rate_limit
+from .joint_stops import JointStops, check_step, rate_limit, reset_state3d
 from .payloads import PayloadEvent, carried_load, check_event
 from .spatial_dynamics import SpatialDynamics
 from .spatial_stepper import FusedRK4
@@ -240,20 +240,7 @@ class Plant3D:
                 (with ``joint_stops``) puts a joint outside its limits; the message names the
                 field. A state built with ``SpatialState.trusted`` is checked all the same.
         """
-        r = self.robot
-        if state is None:
-            state = SpatialState(q=np.zeros(r.n_arm), dq=np.zeros(r.n_arm))
-        elif isinstance(state, dict):
-            state = SpatialState.from_dict(state, r.n_arm)
-        elif not isinstance(state, SpatialState):
-            raise TwmmInputError(f"state: expected a SpatialState or dict, got {type(state)}")
-        if state.n_arm != r.n_arm:
-            raise TwmmInputError(f"state.q: the robot has {r.n_arm} arm joints, got {state.n_arm}")
-        if np.shape(state.dq) != (r.n_arm,):
-            raise TwmmInputError(f"state.dq: the robot has {r.n_arm} arm joints, got shape "
-                                 f"{np.shape(state.dq)}")  # fmt: skip
-        names = ("x", "y", "psi", "q0", "theta_r", "theta_l", "q", "v", "dpsi", "dq0", "dq")
-        finite_fields("state", {k: getattr(state, k) for k in names})
+        state = reset_state3d(state, self.robot.n_arm)
         self._stops.check_posture(state.q)
         self.t = as_scalar("t", t)
         self._c[:] = state.chart()
