@@ -61,33 +61,36 @@ def test_an_unknown_engine_names_the_key_and_the_choices():
         check_engine(3, "--engine")
 
 
+def _refused(tmp_path, capsys, scenario: str, engine: str) -> str:
+    """The one error line of ``twmm run SCENARIO --engine ENGINE`` (exit 2, no output left;
+    SCENARIO ``"short"``: :data:`SHORT` as a file)."""
+    if scenario == "short":
+        path = tmp_path / "s.toml"
+        path.write_text(SHORT)
+        scenario = str(path)
+    out = tmp_path / "o"
+    assert main(["run", scenario, "--engine", engine, "--out", str(out)]) == 2
+    assert not out.exists()
+    return error_line(capsys)
+
+
 def test_mujoco_missing_is_an_input_error_naming_the_field(monkeypatch, tmp_path, capsys):
     _without_mujoco(monkeypatch)
     with pytest.raises(TwmmInputError, match=r"scenario\.plant\.engine: 'mujoco' needs the "
                        r"mujoco package: pip install 'twmm-wbc\[mujoco\]'"):  # fmt: skip
         parse_scenario({"robot": "paper", "duration": 0.1, "plant": {"engine": "mujoco"}})
-    path = tmp_path / "s.toml"
-    path.write_text(SHORT)
-    out = tmp_path / "o"
-    assert main(["run", str(path), "--engine", "mujoco", "--out", str(out)]) == 2
-    assert "--engine: 'mujoco' needs the mujoco package" in error_line(capsys)
-    assert not out.exists()
+    line = _refused(tmp_path, capsys, "short", "mujoco")
+    assert "--engine: 'mujoco' needs the mujoco package" in line
 
 
 def test_engine_flag_on_a_planar_scenario_is_refused(tmp_path, capsys):
-    out = tmp_path / "o"
-    assert main(["run", "exp1", "--engine", "mujoco", "--out", str(out)]) == 2
-    assert "--engine: sets a 3D scenario's physics engine" in error_line(capsys)
-    assert not out.exists()
+    line = _refused(tmp_path, capsys, "exp1", "mujoco")
+    assert "--engine: sets a 3D scenario's physics engine" in line
 
 
 def test_an_unknown_engine_flag_exits_2(tmp_path, capsys):
-    path = tmp_path / "s.toml"
-    path.write_text(SHORT)
-    out = tmp_path / "o"
-    assert main(["run", str(path), "--engine", "ode", "--out", str(out)]) == 2
-    assert "--engine: 'ode' is not one of exact, mujoco" in error_line(capsys)
-    assert not out.exists()
+    line = _refused(tmp_path, capsys, "short", "ode")
+    assert "--engine: 'ode' is not one of exact, mujoco" in line
 
 
 def test_run_on_mujoco_from_the_file_and_from_the_flag(tmp_path, capsys):
