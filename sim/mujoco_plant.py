@@ -255,6 +255,21 @@ class MujocoPlant:
         c, nu = self._chart()
         return SpatialState.from_arrays(c, nu)
 
+    @property
+    def c(self) -> np.ndarray:
+        """The chart ``[x, y, psi, q0, theta_r, theta_l, q...]`` (a copy)."""
+        return self._chart()[0]
+
+    @property
+    def nu(self) -> np.ndarray:
+        """The rates ``[v, dpsi, dq0, dq...]`` (a copy)."""
+        return self._chart()[1]
+
+    def state_dict(self) -> dict[str, float]:
+        """The current state by every name of docs/conventions.md §9 (the wheel rates there
+        are rolling's, of v and dpsi; the wheels' own are :meth:`wheel_rates`)."""
+        return self.state.as_dict(self.robot.R, self.robot.W)
+
     def wheel_rates(self) -> np.ndarray:
         """The wheels' absolute spin rates (dtheta_r, dtheta_l) [rad/s]."""
         return self.data.qvel[self._vw] + self._chart()[1][2]
@@ -278,6 +293,10 @@ class MujocoPlant:
     def rolling_residual(self) -> float:
         """Largest longitudinal velocity of a wheel's contact point [m/s] (the slip)."""
         return float(np.max(np.abs(self.contact_point_velocities()[:, 0])))
+
+    def no_skid_residual(self) -> float:
+        """Largest sideways velocity of a wheel's contact point [m/s] (the skid)."""
+        return float(np.max(np.abs(self.contact_point_velocities()[:, 1])))
 
     # ------------------------------------------------------------------ forces
     def add_force(self, force: ExternalWrench) -> None:

@@ -51,7 +51,9 @@ def test_reset_puts_the_state_in_the_exact_plants_chart():
     assert np.allclose(out.chart(), s.chart(), atol=1e-12)
     assert np.allclose(out.rates(), s.rates(), atol=1e-12)
     assert np.allclose(plant.wheel_rates(), s.wheel_rates(robot.R, robot.W), atol=1e-12)
-    assert plant.rolling_residual() < 1e-12  # reset rolls
+    assert plant.rolling_residual() < 1e-12 and plant.no_skid_residual() < 1e-12  # it rolls
+    assert np.allclose(plant.c, s.chart(), atol=1e-12) and np.allclose(plant.nu, s.rates())
+    assert plant.state_dict()["dtheta_r"] == pytest.approx(s.wheel_rates(robot.R, robot.W)[0])
 
 
 @pytest.mark.parametrize("name", ["paper", "z1"])
