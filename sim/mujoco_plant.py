@@ -29,8 +29,9 @@ from twmm_wbc.spatial_model import SpatialRobot, load_spatial_robot
 from twmm_wbc.spatial_state import SpatialState
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
 
-from .contact import LIFT_OFF, OK, SLIP, WheelContact
+from .contact import OK, WheelContact
 from .joint_stops import check_posture, reset_state3d
+from .mujoco_contact import MujocoWheels
 from .mujoco_model import SOLVER_DEFAULTS, MujocoOptions, mjcf_of
 from .plant3d import ContactEvent, StepInfo3D
 from .wrenches import ExternalWrench, check_wrench
@@ -124,17 +125,16 @@ class MujocoPlant:
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
         self._index()
+        self.wheels = MujocoWheels(mujoco, self.model, self.data, self.robot.R, self.slip_speed)
         self.forces: list[ExternalWrench] = []
         self.t = 0.0
         self.n_saturated = 0
         self.contact: WheelContact | None = None
         self.contact_event: ContactEvent | None = None
         self._psi = self._q0 = 0.0
-        self._f6 = np.zeros(6)
-        self._v6 = np.zeros(6)
 
     def _index(self) -> None:
-        """The MuJoCo addresses of the robot's joints, bodies and wheel geoms."""
+        """The MuJoCo addresses of the robot's joints and motors' limits."""
         m, r, mj = self.model, self.robot, self._mj
         names = r.model.names
         wheels = [names[j] for j in r.wheel_ids]
@@ -143,12 +143,8 @@ class MujocoPlant:
         arm = r.arm_joint_names
         self._qa = np.array([m.jnt_qposadr[m.joint(n).id] for n in arm], dtype=int)
         self._va = np.array([m.jnt_dofadr[m.joint(n).id] for n in arm], dtype=int)
-        self._wheel_geoms = [mj.mj_name2id(m, mj.mjtObj.mjOBJ_GEOM, f"{s}_wheel_geom")
-                             for s in ("right", "left")]  # fmt: skip
-        self._wheel_bodies = [int(m.geom_bodyid[g]) for g in self._wheel_geoms]
         self._limit = np.concatenate((r.wheel_effort, r.arm_effort))
         self._tau = np.zeros(2 + r.n_arm)
-        self._body = m.body("body").id
         w = mj.mjtWarning
         bad = (w.mjWARN_BADQPOS, w.mjWARN_BADQVEL, w.mjWARN_BADQACC, w.mjWARN_BADCTRL)
         self._unstable = np.array([int(k) for k in bad])
@@ -274,21 +270,11 @@ class MujocoPlant:
         """The wheels' absolute spin rates (dtheta_r, dtheta_l) [rad/s]."""
         return self.data.qvel[self._vw] + self._chart()[1][2]
 
-    def contact_point_velocities(self, psi: float | None = None) -> np.ndarray:
+    def contact_point_velocities(self) -> np.ndarray:
         """Each wheel's material point under its centre: its velocity [m/s] in the vehicle
         frame's axes (x along the heading, y to the left, z up), rows (right, left); zero
-        when the wheel rolls without slip or skid. ``psi``: the heading [rad] to use (None:
-        the current one)."""
-        mj, m, d, R = self._mj, self.model, self.data, self.robot.R
-        psi = self._pose()[0] if psi is None else psi
-        cp, sp = math.cos(psi), math.sin(psi)
-        out = np.empty((2, 3))
-        for k, b in enumerate(self._wheel_bodies):
-            mj.mj_objectVelocity(m, d, mj.mjtObj.mjOBJ_XBODY, b, self._v6, 0)
-            wx, wy, _, vx, vy, vz = self._v6.tolist()
-            vx, vy = vx - R * wy, vy + R * wx  # + omega x (0, 0, -R)
-            out[k] = (cp * vx + sp * vy, -sp * vx + cp * vy, vz)
-        return out
+        when the wheel rolls without slip or skid."""
+        return self.wheels.point_velocities(self._pose()[0])
 
     def rolling_residual(self) -> float:
         """Largest longitudinal velocity of a wheel's contact point [m/s] (the slip)."""
@@ -370,10 +356,10 @@ class MujocoPlant:
                 self._apply_forces(t0 + k * self.options.timestep)
                 mj.mj_step(m, d)
                 if k == 0:
-                    contact = self._wheel_contact(t0)
+                    contact = self.wheels.contact(t0)
         else:
             mj.mj_step(m, d)
-            contact = self._wheel_contact(t0)
+            contact = self.wheels.contact(t0)
             if self._n_sub > 1:
                 mj.mj_step(m, d, self._n_sub - 1)
         unstable = d.warning.number[self._unstable].tolist() != warned
@@ -401,50 +387,7 @@ class MujocoPlant:
         self.data.ctrl[:] = tau
         self._apply_forces(self.t)
         self._mj.mj_forward(self.model, self.data)
-        return self._record(self._wheel_contact(self.t))
-
-    def _wheel_forces(self) -> tuple[np.ndarray, list[bool]]:
-        """The floor's force on each wheel [N] (world frame, rows right, left: the sum of its
-        contacts of the last MuJoCo step) and whether it touches."""
-        mj, m, d, f6 = self._mj, self.model, self.data, self._f6
-        total = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
-        touching = [False, False]
-        if d.ncon:
-            cons = d.contact
-            g1, g2 = cons.geom1.tolist(), cons.geom2.tolist()
-            for i in range(d.ncon):
-                for k, g in enumerate(self._wheel_geoms):
-                    if g != g1[i] and g != g2[i]:
-                        continue
-                    mj.mj_contactForce(m, d, i, f6)
-                    fn, f1, f2 = f6[:3].tolist()
-                    e = cons.frame[i].tolist()  # rows: the normal, the two tangents (world)
-                    sign = -1.0 if g == g1[i] else 1.0  # the force is geom1's on geom2
-                    for j in range(3):
-                        total[k][j] += sign * (fn * e[j] + f1 * e[3 + j] + f2 * e[6 + j])
-                    touching[k] = True
-        return np.array(total), touching
-
-    def _wheel_contact(self, t: float) -> WheelContact:
-        """The ground forces on each wheel from MuJoCo's contacts of the last step (their
-        sum per wheel, in the vehicle frame's axes) and the contact's status at ``t``."""
-        total, touching = self._wheel_forces()
-        mat = self.data.xmat[self._body]  # the kinematics the contacts were found at
-        psi = math.atan2(-mat[1], mat[4])
-        cp, sp = math.cos(psi), math.sin(psi)
-        fx = cp * total[:, 0] + sp * total[:, 1]
-        fy = -sp * total[:, 0] + cp * total[:, 1]
-        status, wheel = OK, None
-        slide = np.hypot(*self.contact_point_velocities(psi)[:, :2].T)
-        for k, side in enumerate(("right", "left")):
-            if not touching[k] or total[k, 2] <= 0.0:
-                status, wheel = LIFT_OFF, side
-                break
-            if slide[k] > self.slip_speed and status == OK:
-                status, wheel = SLIP, side
-        return WheelContact(t, float(total[0, 2]), float(total[1, 2]),
-                            (float(fx[0]), float(fy[0])), (float(fx[1]), float(fy[1])),
-                            status, wheel)  # fmt: skip
+        return self._record(self.wheels.contact(self.t))
 
     def _record(self, contact: WheelContact) -> WheelContact:
         """Keep ``contact`` as the last one, and the first contact event."""
