@@ -3,7 +3,8 @@
 One list for a 3D scenario's ``[plant] engine`` and ``twmm run --engine``: ``exact`` is
 :class:`~.plant3d.Plant3D` (rolling without slip, Pinocchio, RK4; the default), ``mujoco``
 :class:`~.mujoco_plant.MujocoPlant` (the same robot on MuJoCo, wheels in friction contact with
-a floor; the ``mujoco`` extra). The planar plant has no engine choice.
+a floor; the ``mujoco`` extra, imported by :func:`import_mujoco`). The planar plant has no
+engine choice.
 """
 
 from __future__ import annotations
@@ -11,11 +12,40 @@ from __future__ import annotations
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.spatial_model import SpatialRobot
 
-__all__ = ["ENGINES", "EXACT", "MUJOCO", "check_engine", "make_plant"]
+__all__ = ["ENGINES", "EXACT", "MUJOCO", "check_engine", "import_mujoco", "make_plant"]
 
 #: The engines' names: the default first.
 EXACT, MUJOCO = "exact", "mujoco"
 ENGINES = (EXACT, MUJOCO)
+
+
+#: MuJoCo's last warning text (its warnings become the PlantError's message, not a line on
+#: stdout and a MUJOCO_LOG.TXT in the working directory).
+WARNINGS: list[str] = []
+
+
+def _keep_warning(text: str) -> None:
+    """MuJoCo's warning handler: keep the text."""
+    WARNINGS[:] = [text]
+
+
+def import_mujoco(where: str = "engine"):
+    """The ``mujoco`` module; its warnings are kept (:data:`WARNINGS`) for the errors of
+    :class:`~.mujoco_plant.MujocoPlant`, unless the process set its own handler
+    (``mujoco.set_mju_user_warning``).
+
+    Raises:
+        TwmmInputError: it is not installed (the message names ``where`` and the extra).
+    """
+    try:
+        import mujoco
+    except ImportError:
+        raise TwmmInputError(
+            f"{where}: 'mujoco' needs the mujoco package: pip install 'twmm-wbc[mujoco]'"
+        ) from None
+    if mujoco.get_mju_user_warning() is None:
+        mujoco.set_mju_user_warning(_keep_warning)
+    return mujoco
 
 
 def check_engine(name, where: str) -> str:
@@ -32,8 +62,6 @@ def check_engine(name, where: str) -> str:
     if not isinstance(name, str) or name not in ENGINES:
         raise TwmmInputError(f"{where}: {name!r} is not one of {', '.join(ENGINES)}")
     if name == MUJOCO:
-        from .mujoco_plant import import_mujoco
-
         import_mujoco(where)
     return name
 

@@ -30,40 +30,14 @@ from twmm_wbc.spatial_state import SpatialState
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
 
 from .contact import OK, WheelContact
+from .engines import WARNINGS, import_mujoco
 from .joint_stops import check_posture, reset_state3d
 from .mujoco_contact import MujocoWheels
 from .mujoco_model import SOLVER_DEFAULTS, MujocoOptions, mjcf_of
 from .plant3d import ContactEvent, StepInfo3D
 from .wrenches import ExternalWrench, check_wrench
 
-__all__ = ["MujocoPlant", "import_mujoco"]
-
-
-#: MuJoCo's last warning text (its warnings become the PlantError's message, not a line on
-#: stdout and a MUJOCO_LOG.TXT in the working directory).
-_WARNINGS: list[str] = []
-
-
-def _keep_warning(text: str) -> None:
-    _WARNINGS[:] = [text]
-
-
-def import_mujoco(where: str = "engine"):
-    """The ``mujoco`` module; its warnings are kept for :class:`MujocoPlant`'s errors unless the
-    process set its own handler (``mujoco.set_mju_user_warning``).
-
-    Raises:
-        TwmmInputError: it is not installed (the message names ``where`` and the extra).
-    """
-    try:
-        import mujoco
-    except ImportError:
-        raise TwmmInputError(
-            f"{where}: 'mujoco' needs the mujoco package: pip install 'twmm-wbc[mujoco]'"
-        ) from None
-    if mujoco.get_mju_user_warning() is None:
-        mujoco.set_mju_user_warning(_keep_warning)
-    return mujoco
+__all__ = ["MujocoPlant"]
 
 
 def _wrap(a: float) -> float:
@@ -337,7 +311,8 @@ class MujocoPlant:
             tau_arm: arm joint torques [N m].
 
         Returns:
-            What was applied and the ground forces at the step's start.
+            What was applied, the ground forces at the step's start and the arm joints at
+            a stop at its end.
 
         Raises:
             TwmmInputError: a torque is not finite, or ``tau_arm`` has the wrong size.
@@ -368,7 +343,7 @@ class MujocoPlant:
             d.qpos[:], d.qvel[:], d.act[:] = saved  # (MuJoCo resets its data when unstable)
             d.time = t0
             mj.mj_forward(m, d)
-            said = f": {_WARNINGS[-1]}" if unstable and _WARNINGS else ""
+            said = f": {WARNINGS[-1]}" if unstable and WARNINGS else ""
             raise PlantError(f"MujocoPlant.step at t = {t0:g} s (tau_r = {tau[0]:.3g}, tau_l = "
                              f"{tau[1]:.3g} N m): the simulation is unstable, MuJoCo's state "
                              f"not finite{said}")  # fmt: skip
@@ -379,7 +354,16 @@ class MujocoPlant:
         saturated = bool(sat.any())
         self.n_saturated += int(saturated)
         return StepInfo3D(float(tau[0]), float(tau[1]), tau[2:].copy(), saturated,
-                          (bool(sat[0]), bool(sat[1])), sat[2:].copy(), contact)  # fmt: skip
+                          (bool(sat[0]), bool(sat[1])), sat[2:].copy(), contact,
+                          self._at_stop())  # fmt: skip
+
+    def _at_stop(self) -> tuple[int, ...]:
+        """The arm joints (indices into ``q``) at or beyond a limit (MuJoCo's soft limit lets
+        a joint pressed into it past by a little); empty without the stops."""
+        if not self.joint_stops:
+            return ()
+        q, r = self.data.qpos[self._qa], self.robot
+        return tuple(int(i) for i in np.flatnonzero((q <= r.lower) | (q >= r.upper)))
 
     def contact_forces(self, tau_r: float, tau_l: float, tau_arm) -> WheelContact:
         """The ground forces at the current state under these torques (no step)."""

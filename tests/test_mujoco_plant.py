@@ -117,8 +117,9 @@ def test_the_arm_stops_at_its_limits():
     plant = MujocoPlant(robot, mu=1.0)
     plant.reset(s0)
     for _ in range(500):
-        plant.step(0.0, 0.0, np.full(robot.n_arm, 30.0))
+        info = plant.step(0.0, 0.0, np.full(robot.n_arm, 30.0))
     q = plant.state.q
+    assert info.at_stop and all(q[i] >= robot.upper[i] for i in info.at_stop)
     assert np.all(q <= robot.upper + math.radians(1.0))
     assert np.all(q >= robot.lower - math.radians(1.0))
     assert np.max(q - robot.upper) > -math.radians(1.0)  # pushed against a stop
