@@ -202,7 +202,7 @@ def run_policy(
     kept = stream.kept
 
     status, wheel, t, saturated = "ok", None, 0.0, 0
-    ends_on_contact = not plant.simulates_contact
+    ends_on_contact = not getattr(plant, "simulates_contact", False)  # (a plant of your own)
     for k in range(n_steps + 1):
         t = k * plant.dt
         state = plant.state
