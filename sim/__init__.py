@@ -1,6 +1,8 @@
-"""Simulation side of twmm-wbc: the exact plant, scenarios, runner, logs, plots and viewers."""
+"""Simulation side of twmm-wbc: the exact plant (and the 3D robot on MuJoCo), scenarios, runner,
+logs, plots and viewers."""
 
 from .contact import WheelContact
+from .mujoco_plant import MujocoPlant
 from .plant import ExternalForce, Plant, StepInfo
 from .plant3d import ContactEvent, Plant3D, StepInfo3D
 from .wrenches import ExternalWrench
@@ -9,6 +11,7 @@ __all__ = [
     "ContactEvent",
     "ExternalForce",
     "ExternalWrench",
+    "MujocoPlant",
     "Plant",
     "Plant3D",
     "StepInfo",
