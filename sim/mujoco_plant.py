@@ -106,6 +106,8 @@ class MujocoPlant:
         self.contact: WheelContact | None = None
         self.contact_event: ContactEvent | None = None
         self._psi = self._q0 = 0.0
+        r = self.robot  # standing on the floor, at rest, the arm at zero (within its limits)
+        self.reset(SpatialState(q=np.clip(0.0, r.lower, r.upper), dq=np.zeros(r.n_arm)))
 
     def _index(self) -> None:
         """The MuJoCo addresses of the robot's joints and motors' limits."""
