@@ -8,13 +8,13 @@ import pytest
 pytest.importorskip("mujoco")
 
 import mujoco
-from spatial_helpers import spatial_robot
+from spatial_helpers import ROBOTS, spatial_robot
 
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.sim.mujoco_model import MujocoOptions, mjcf_of
 
 
-@pytest.mark.parametrize("name", ["paper", "z1", "panda"])
+@pytest.mark.parametrize("name", ROBOTS)
 def test_the_mujoco_model_is_the_pinocchio_model(name):
     robot = spatial_robot(name)
     m = mujoco.MjModel.from_xml_string(mjcf_of(robot, mu=0.7))
