@@ -86,11 +86,14 @@ class SpatialRobot:
         name: what to call it. ee_frame: the end-effector frame's name (None: none).
         arm_source: where the arm came from, for :func:`~twmm_wbc.mount.mount_arm`'s robots
             (an example-robot-data name or a URDF path; None: not mounted).
+        ready: a preset's ready posture of the arm [rad], well conditioned for the CoG and
+            end-effector tasks (None: none; a 3D scenario without ``q_deg`` starts there).
 
     Attributes:
         model, data: the Pinocchio model (planar root) and its data.
         ff_model, ff_data: the same robot on a free-flyer root (contact forces).
         chart: the coordinates' maps (:class:`~twmm_wbc.spatial_chart.SpatialChart`); S.
+        root_id, pitch_id: the planar root's (x, y, psi) and the pitch's joint ids.
         R, W (also ``tread``): [m]. n_arm; n = 3 + n_arm (size of nu); nc = 6 + n_arm.
         arm_joint_names: the arm's joints from the body outwards.
         wheel_effort: (right, left) motor torque limits [N m]; arm_effort [N m].
@@ -102,9 +105,11 @@ class SpatialRobot:
 
     def __init__(self, model: pin.Model, joints: SpatialJoints, R: float, W: float,
                  name: str = "robot", ee_frame: str | None = EE_FRAME,
-                 arm_source: str | None = None):  # fmt: skip
+                 arm_source: str | None = None, ready=None):  # fmt: skip
         self.name = name
         self.arm_source = arm_source
+        #: the arm's ready posture [rad] (None: none)
+        self.ready = None if ready is None else np.array(ready, dtype=float)
         self.model = model
         self.data = model.createData()
         self.joints = joints
