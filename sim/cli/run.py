@@ -62,6 +62,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "scripts never hang",
     )  # fmt: skip
     p.add_argument("--no-plot", action="store_true", help="do not write figure.png")
+    p.add_argument(
+        "--engine", metavar="ENGINE",
+        help="a 3D scenario's physics engine: exact (the rolling plant, default) or mujoco "
+        "(the same robot on MuJoCo, the mujoco extra; docs/mujoco.md); overrides [plant] engine",
+    )  # fmt: skip
 
 
 def run(args: argparse.Namespace) -> int:

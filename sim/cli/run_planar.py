@@ -11,6 +11,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from twmm_wbc.errors import TwmmInputError
+
 from ..experiments import ExperimentResult, run_scenario
 from ..logio import column_units
 from ..scenario import Scenario
@@ -66,8 +68,13 @@ def job(args: argparse.Namespace, sc: Scenario) -> RunJob:
 
     Raises:
         TwmmInputError: a flag that does not fit the scenario (a QP option without the QP arm
-            task, a CoG command to a task that reads none), naming the flag.
+            task, a CoG command to a task that reads none, ``--engine``), naming the flag.
     """
+    if getattr(args, "engine", None) is not None:
+        raise TwmmInputError(
+            "--engine: sets a 3D scenario's physics engine (robot = ...); a planar scenario "
+            "runs on the planar plant only (for MuJoCo, run its 3D twin, e.g. exp1-z1)"
+        )
     given = {name: getattr(args, name) for name in (*OPTIONS, "qp_fast")}
     overrides = controller_overrides(sc, given)
 

@@ -1,0 +1,86 @@
+"""The 3D plant's physics engines by name: the exact plant and MuJoCo.
+
+One list for a 3D scenario's ``[plant] engine`` and ``twmm run --engine``: ``exact`` is
+:class:`~.plant3d.Plant3D` (rolling without slip, Pinocchio, RK4; the default), ``mujoco``
+:class:`~.mujoco_plant.MujocoPlant` (the same robot on MuJoCo, wheels in friction contact with
+a floor; the ``mujoco`` extra, imported by :func:`import_mujoco`). The planar plant has no
+engine choice.
+"""
+
+from __future__ import annotations
+
+from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.spatial_model import SpatialRobot
+
+__all__ = ["ENGINES", "EXACT", "MUJOCO", "check_engine", "import_mujoco", "make_plant"]
+
+#: The engines' names: the default first.
+EXACT, MUJOCO = "exact", "mujoco"
+ENGINES = (EXACT, MUJOCO)
+
+
+#: MuJoCo's last warning text (its warnings become the PlantError's message, not a line on
+#: stdout and a MUJOCO_LOG.TXT in the working directory).
+WARNINGS: list[str] = []
+
+
+def _keep_warning(text: str) -> None:
+    """MuJoCo's warning handler: keep the text."""
+    WARNINGS[:] = [text]
+
+
+def import_mujoco(where: str = "engine"):
+    """The ``mujoco`` module; its warnings are kept (:data:`WARNINGS`) for the errors of
+    :class:`~.mujoco_plant.MujocoPlant`, unless the process set its own handler
+    (``mujoco.set_mju_user_warning``).
+
+    Raises:
+        TwmmInputError: it is not installed (the message names ``where`` and the extra).
+    """
+    try:
+        import mujoco
+    except ImportError:
+        raise TwmmInputError(
+            f"{where}: 'mujoco' needs the mujoco package: pip install 'twmm-wbc[mujoco]'"
+        ) from None
+    if mujoco.get_mju_user_warning() is None:
+        mujoco.set_mju_user_warning(_keep_warning)
+    return mujoco
+
+
+def check_engine(name, where: str) -> str:
+    """``name`` if it is one of :data:`ENGINES` whose package is installed.
+
+    Args:
+        name: the value given; where: the option or key path it came from.
+
+    Raises:
+        TwmmInputError: not one of :data:`ENGINES` (the message lists them), or ``mujoco``
+            without the mujoco package (the message says how to install it); both name
+            ``where``.
+    """
+    if not isinstance(name, str) or name not in ENGINES:
+        raise TwmmInputError(f"{where}: {name!r} is not one of {', '.join(ENGINES)}")
+    if name == MUJOCO:
+        import_mujoco(where)
+    return name
+
+
+def make_plant(engine: str, robot: SpatialRobot, **options):
+    """The 3D plant of ``engine`` (checked by :func:`check_engine`) for ``robot``.
+
+    Args:
+        engine: one of :data:`ENGINES`. robot: the model.
+        **options: dt [s], mu, payload [kg], arm_damping, wheel_damping [N m s/rad].
+
+    Raises:
+        TwmmInputError: an unknown engine, mujoco not installed, a bad option (named).
+    """
+    check_engine(engine, "engine")
+    if engine == EXACT:
+        from .plant3d import Plant3D
+
+        return Plant3D(robot, **options)
+    from .mujoco_plant import MujocoPlant
+
+    return MujocoPlant(robot, **options)
