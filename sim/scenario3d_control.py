@@ -249,11 +249,9 @@ def _choice(path: str, value, allowed: tuple[str, ...]) -> str:
 
 def cog_rows(robot: SpatialRobot, choice: str) -> tuple[int, ...]:
     """The rows the controller's CoG task will have on ``robot`` for ``cog_rows``."""
-    from types import SimpleNamespace
+    from twmm_wbc.cog_task3d import task_rows
 
-    from twmm_wbc.spatial_controller import SpatialWholeBodyController
-
-    return SpatialWholeBodyController._task_rows(SimpleNamespace(robot=robot), choice)
+    return task_rows(robot, choice)
 
 
 def _vector(path: str, value, rng_key: str, axes: str = "xyz") -> tuple[float, ...]:

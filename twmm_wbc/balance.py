@@ -18,6 +18,7 @@ import numpy as np
 
 from .interfaces import Balancer
 from .jit import kernel
+from .packed import KeptArrays, kept_arrays
 from .registry import register_balancer
 from .validation import positive, positive_fields
 
@@ -82,7 +83,7 @@ def backstepping_law(gains, dt, state, q0, dq0, ref, model):
 
 
 @register_balancer("backstepping")
-class BacksteppingBalancer(Balancer):
+class BacksteppingBalancer(KeptArrays, Balancer):
     """The paper's balancer: backstepping with sliding mode on the pitch (eq. 14-36, 44).
 
     Args:
@@ -90,6 +91,8 @@ class BacksteppingBalancer(Balancer):
     """
 
     name = "backstepping"
+    #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`)
+    KEPT = kept_arrays(gains="_gains", state="state")
 
     def __init__(self, gains: BalanceGains | None = None, dt: float = 1e-3):
         self.gains = gains or BalanceGains()

@@ -39,6 +39,7 @@ from .cog_task import (
 from .errors import TwmmInputError
 from .jit import kernel
 from .observers import TAU_PREV, DisturbanceObserver
+from .packed import KeptArrays, kept_arrays
 from .validation import as_scalar, one_of, positive, positive_fields, positive_vector
 
 #: Null-space terms: the planar manipulability gradient (2 rows only) or a joint posture.
@@ -225,6 +226,25 @@ def lateral_row_moves(J: np.ndarray, tol: float = 1e-9) -> bool:
     return bool(np.max(np.abs(J[1, 1:])) > tol)
 
 
+def task_rows(robot, choice: str) -> tuple[int, ...]:
+    """The CoG task's rows for a ``cog.rows`` choice: "xz" (0, 2), "xyz" (0, 1, 2), "xy"
+    (0, 1), or "auto": three rows if the arm can move its CoG sideways (the y row of its
+    Jacobian at a posture inside the joint limits is not zero), else x and z.
+
+    Args:
+        robot: a :class:`~twmm_wbc.spatial_model.SpatialRobot`; choice: one of
+            :data:`ROW_CHOICES`.
+
+    Returns:
+        The row indices of (x, y, z).
+    """
+    if choice in TASK_ROWS:
+        return TASK_ROWS[choice]
+    c = np.zeros(robot.nc)
+    c[6:] = np.clip(0.0, robot.lower, robot.upper) + 0.1 * (robot.upper - robot.lower) * 0.37
+    return (0, 1, 2) if lateral_row_moves(robot.arm_cog(c, np.zeros(robot.n)).J) else (0, 2)
+
+
 def _field(cmd, name: str) -> float | None:
     """The command's field ``name`` (None if unset), checked finite, naming it."""
     value = getattr(cmd, name, None)
@@ -233,13 +253,31 @@ def _field(cmd, name: str) -> float | None:
     return as_scalar(f"command.{name}", value)
 
 
-class SpatialCoGTask:
+class SpatialCoGTask(KeptArrays):
     """The 3D CoG task (module docstring): joint accelerations over (q0, arm) per tick.
 
     Args:
         n_arm: number of arm joints; rows: the task's rows of (x, y, z), e.g. (0, 2) or
             (0, 1, 2); gains: parameters; dt: sample time [s].
     """
+
+    #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`)
+    KEPT = kept_arrays(
+        gains="_gains",
+        cmd="_cmd",
+        pos="_pos",
+        vel="_vel",
+        J="_J",
+        dJdq="_dJdq",
+        w_inv="w_inv",
+        knv="knv",
+        posture="posture",
+        work="_work",
+        qn="_qn",
+        out="_out",
+        hold="hold",
+        cog3="cog3",
+    )
 
     def __init__(self, n_arm: int, rows: tuple[int, ...], gains: SpatialCoGGains | None = None,
                  dt: float = 1e-3):  # fmt: skip
@@ -281,6 +319,29 @@ class SpatialCoGTask:
                              for i, r in enumerate(rows))  # fmt: skip
         #: the Command fields it reads
         self.command_fields = frozenset(f"{p}{_AXES[r]}_cog" for r in rows for p in ("", "d", "dd"))
+
+    def _bound(self) -> None:
+        self.x_ddot_ref = self._work[REF]
+
+    @property
+    def jacobian(self) -> np.ndarray:
+        """The task rows' Jacobian over (q0, arm) of the last tick (m x (1 + n), a view)."""
+        return self._J
+
+    @property
+    def solution(self) -> np.ndarray:
+        """The joint accelerations over (q0, arm) of the last tick [rad/s^2] (a view)."""
+        return self._out
+
+    @property
+    def uses_posture(self) -> bool:
+        """Whether the null-space term is the joint posture (else the manipulability)."""
+        return self._use_posture
+
+    def x_rates(self) -> tuple[float, float]:
+        """The x row's commanded rate [m/s] and acceleration [m/s^2] of this tick."""
+        m = self.m
+        return float(self._cmd[m]), float(self._cmd[2 * m])
 
     def reset(self, cog, q_arm: np.ndarray) -> None:
         """Hold the CoG of ``cog`` (a :class:`~twmm_wbc.spatial_model.SpatialCoG`) and the
@@ -354,4 +415,4 @@ class SpatialCoGTask:
         return out
 
 
-__all__ = ["SpatialCoGGains", "SpatialCoGTask", "lateral_row_moves", "wpi_solve3"]
+__all__ = ["SpatialCoGGains", "SpatialCoGTask", "lateral_row_moves", "task_rows", "wpi_solve3"]

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .jit import kernel
-from .packed import state_field
+from .packed import KeptArrays, kept_arrays, state_field
 from .validation import non_negative, positive_fields
 
 #: Indices of the margin's state array (:attr:`LateralMargin.state`): the margin ratio, the
@@ -115,12 +115,15 @@ def lateral_update(p, st, body_mass, arm_mass, total_mass, q0, y_arm, z_arm, v, 
     return w_max
 
 
-class LateralMargin:
+class LateralMargin(KeptArrays):
     """The lean command and the yaw-rate limit of the module docstring.
 
     Args:
         robot: the :class:`~twmm_wbc.spatial_model.SpatialRobot`; gains: settings.
     """
+
+    #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`)
+    KEPT = kept_arrays(params="params", state="state")
 
     def __init__(self, robot, gains: LateralGains, dt: float = 1e-3):
         self.gains = gains

@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from .jit import kernel
+from .packed import KeptArrays, kept_arrays
 from .validation import as_vector, positive, positive_vector
 
 #: Rows of a DOB's state array (one column per channel): the filter constants, the nominal
@@ -64,7 +65,7 @@ def wheel_torques(R, tread, dv, dw, dth_r, dth_l, limit, S, feedback):
     return tr, tl
 
 
-class DisturbanceObserver:
+class DisturbanceObserver(KeptArrays):
     """Vector DOB, one independent channel per coordinate.
 
     Args:
@@ -75,6 +76,9 @@ class DisturbanceObserver:
     The whole state lives in one array, ``state`` (rows :data:`ALPHA` .. :data:`STARTED`), which
     the compiled kernels update in place; ``nominal``, ``d_hat`` and the rest are views of it.
     """
+
+    #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`)
+    KEPT = kept_arrays(state="state")
 
     def __init__(self, nominal, cutoff, dt: float):
         nominal = positive_vector("nominal", np.atleast_1d(nominal))
@@ -100,6 +104,9 @@ class DisturbanceObserver:
         #: the current disturbance estimate [N m] (or [N]); updated in place every tick
         self.d_hat = S[D_HAT]
         self._tau_prev, self._v_last = S[TAU_PREV], S[V_LAST]
+
+    def _bound(self) -> None:
+        self.bind_state(self.state)
 
     def set_nominal(self, nominal) -> None:
         """Change the nominal inertia per channel [kg m^2] (e.g. at a new posture), in place:
@@ -163,6 +170,8 @@ class JointDOB(DisturbanceObserver):
             arm's block of the reduced inertia matrix); cutoff [rad/s] (Table 4: 80);
         effort: torque limit per joint [N m]; dt: sample time [s].
     """
+
+    KEPT = kept_arrays(effort="effort", state="state")
 
     def __init__(self, nominal, cutoff, effort, dt: float):
         super().__init__(nominal, cutoff, dt)

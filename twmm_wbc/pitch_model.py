@@ -13,15 +13,18 @@ import numpy as np
 
 from .interfaces import PitchModelSource
 from .observers import wheel_nominal_inertia
+from .packed import KeptArrays, kept_arrays
 from .registry import register_pitch_model
 from .vdip import vdip_pitch_model
 
 
 @register_pitch_model("vdip")
-class VDIPPitchModel(PitchModelSource):
+class VDIPPitchModel(KeptArrays, PitchModelSource):
     """The paper's VDIP pitch model (eq. 33-35), eta from the arm's commanded accelerations."""
 
     needs_dynamics = False
+    #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`)
+    KEPT = kept_arrays(params="_params", J_qd="_J_qd")
 
     def __init__(self, robot):
         self._params = np.array([robot.l0, robot.body_mass, robot.gravity, robot.R])

@@ -15,6 +15,7 @@ import pinocchio as pin
 
 from .chart import _apply, _reduce_dynamics
 from .jit import kernel
+from .packed import KeptArrays, kept_arrays
 from .spatial_chart import pin_configuration
 from .spatial_model import SpatialCoG, SpatialRobot
 
@@ -116,7 +117,7 @@ def vehicle_ee(c, R, oR, op, Jw, acc, cols, pos, rot, J, drift):
         drift[3 * b + 2] = acc[3 * b + 2]
 
 
-class SpatialTerms:
+class SpatialTerms(KeptArrays):
     """The tick's model terms of a :class:`SpatialRobot`, refilled in place by :meth:`update`.
 
     Attributes:
@@ -124,7 +125,24 @@ class SpatialTerms:
         M, h: the reduced dynamics over nu (filled when :meth:`update` is asked for them).
         ee_pos, ee_rot, ee_J, ee_dJdq: the end-effector frame in the vehicle frame (as
             :class:`~twmm_wbc.spatial_model.EEKinematics`; filled with ``ee=True``).
+        iv_pitch, iv_arm: Pinocchio's velocity indices of the pitch and the arm joints.
+        cols: the columns of Pinocchio's Jacobians over (q0, arm).
     """
+
+    #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`):
+    #: the arm CoG terms, M and h, and Pinocchio's q, v, relative rates and the chart's work
+    KEPT = kept_arrays(
+        cog_pos="cog.pos",
+        cog_vel="cog.vel",
+        cog_J="cog.J",
+        cog_dJdq="cog.dJdq",
+        M="M",
+        h="h",
+        q="_q",
+        v="_v",
+        vrel="_vrel",
+        y="_y",
+    )
 
     def __init__(self, robot: SpatialRobot):
         self.robot = r = robot
@@ -134,9 +152,9 @@ class SpatialTerms:
         self._vrel = np.zeros(m.nv)
         self._y = np.zeros(m.nv)  # the chart's work array (T c)
         self._a0 = np.zeros(m.nv)
-        self._iv_pitch = int(r.chart.iv_pitch)
-        self._iv_arm = np.asarray(r.chart.iv_arm, dtype=np.int64)
-        self._cols = np.asarray(r._cols, dtype=np.int64)
+        self.iv_pitch = int(r.chart.iv_pitch)
+        self.iv_arm = np.asarray(r.chart.iv_arm, dtype=np.int64)
+        self.cols = np.asarray(r._cols, dtype=np.int64)
         self._j1 = r.arm_ids[0]
         n1 = 1 + r.n_arm
         self.cog = SpatialCoG(np.zeros(3), np.zeros(3), np.zeros((3, n1)), np.zeros(3),
@@ -151,6 +169,9 @@ class SpatialTerms:
         self._data = None  # the Pinocchio data whose entries _vecs holds
         self._vecs: tuple = ()
 
+    def _bound(self) -> None:
+        self._data = None  # the per-tick calls' arguments are bound again at the next tick
+
     def _bind(self, d) -> None:
         """The per-tick calls' fixed arguments for the Pinocchio data ``d``."""
         r, j1, cog = self.robot, self._j1, self.cog
@@ -160,9 +181,9 @@ class SpatialTerms:
         self._oMi = d.oMi
         self._vecs = (d.com[j1], d.vcom[j1], d.acom[j1])  # live views of d's entries
         self._pin_args = (ch.T, ch.S, ch.lin, ch.rot, self._y)
-        self._pin_iv = (self._iv_pitch, self._iv_arm)
+        self._pin_iv = (self.iv_pitch, self.iv_arm)
         self._chart_red = (ch.s_idx, ch.s_val)
-        self._out = (self._cols, self.M, self.h, cog.pos, cog.vel, cog.dJdq, cog.J)
+        self._out = (self.cols, self.M, self.h, cog.pos, cog.vel, cog.dJdq, cog.J)
 
     def pinocchio_terms(self, c: np.ndarray, nu: np.ndarray, dynamics: bool,
                         inputs: bool = True) -> tuple:  # fmt: skip
@@ -219,7 +240,7 @@ class SpatialTerms:
         # (the Jacobians after it move only the placements, at the same q)
         acc = pin.getFrameClassicalAcceleration(m, d, f, lwa)
         oMf = pin.updateFramePlacement(m, d, f)
-        vehicle_ee(c, r.R, oMf.rotation, oMf.translation, Jw, acc.vector, self._cols,
+        vehicle_ee(c, r.R, oMf.rotation, oMf.translation, Jw, acc.vector, self.cols,
                    self.ee_pos, self.ee_rot, self.ee_J, self.ee_dJdq)  # fmt: skip
 
 

@@ -31,6 +31,7 @@ import numpy as np
 
 from .errors import TwmmInputError
 from .jit import kernel
+from .packed import KeptArrays, kept_arrays
 from .validation import positive_fields
 
 #: Indices of the loop's state array (:attr:`VelocityLoop.state`): the reference's position
@@ -156,7 +157,7 @@ def follow_equilibrium(omega_f, dt, st, q0_eq, dq0_eq, ddq0_eq, out):
         st[LEAN] = q0_eq
 
 
-class VelocityLoop:
+class VelocityLoop(KeptArrays):
     """The outer loop of velocity mode (see the module docstring), one compiled kernel per
     tick (:func:`velocity_tick`).
 
@@ -167,6 +168,9 @@ class VelocityLoop:
         q0_eq: the static-equilibrium pitch the lean is about [rad] (callers may move it).
         state: the loop's state (indices :data:`X_REF` ... :data:`A_MEAS`).
     """
+
+    #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`)
+    KEPT = kept_arrays(gains="_g", state="state")
 
     def __init__(self, gains: VelocityGains, dt: float, gravity: float):
         self.gains = gains

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .jit import kernel
-from .packed import state_field
+from .packed import KeptArrays, kept_arrays, state_field
 from .validation import positive_fields
 
 #: Indices of the loop's state array (:attr:`YawLoop.state`): the reference's yaw rate
@@ -85,12 +85,15 @@ def yaw_update(g, st, psi, dpsi, w_cmd, w_max):
     return out
 
 
-class YawLoop:
+class YawLoop(KeptArrays):
     """The heading loop (module docstring).
 
     Args:
         gains: loop gains; dt: sample time [s].
     """
+
+    #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`)
+    KEPT = kept_arrays(params="params", state="state")
 
     def __init__(self, gains: YawGains, dt: float):
         self.gains = gains

@@ -1,0 +1,405 @@
+"""The 3D controller's compiled tick: the one module that knows its packed buffer.
+
+:class:`~twmm_wbc.spatial_controller.SpatialWholeBodyController` composes its parts (the
+model terms, the lateral margin, the CoG task, the velocity and heading loops, the pitch
+model, the balancer, the wheel and joint DOBs) and runs each tick one of two ways:
+
+- the **general path**, in Python: each part's own methods, so any part works (a user's
+  subclass of a part, a plugin, another arm task or pitch model);
+- the **compiled tick**, when the parts are exactly the classes of :data:`COMPILED_PARTS`:
+  the same parts' kernels in one call after Pinocchio's (:func:`spatial_tail`; two with an
+  end-effector target, :func:`tail_head` and :func:`tail_rest`, around the end effector's
+  Python step), on one packed float buffer.
+
+The buffer (:class:`TickBuffer`) holds the tick's own arrays (:class:`TickArrays`) and, for
+the compiled tick, the arrays every part of :data:`COMPILED_PARTS` declares
+(:class:`~twmm_wbc.packed.KeptArrays`); each part is handed its views once, when the buffer
+is built, and its Python methods then work on the same numbers. The layout is declared once:
+the owners in :data:`COMPILED_PARTS`' order, each with its declared arrays in their order,
+then the integer arrays of :data:`INDEX_ENTRIES`. :class:`Slot` (generated from these) names
+an entry in the kernels, :class:`Const` a constant; the offsets are computed from the
+declared shapes. The tick's arithmetic is the parts' kernels', so both ways give the same
+torques to the last bit (``tests/test_compiled_tick.py``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from enum import IntEnum
+
+import numpy as np
+
+from .balance import BacksteppingBalancer, backstepping_law
+from .cog_task3d import SpatialCoGTask, hold_rows, lateral_command, select_rows, task_tick3
+from .jit import kernel
+from .lateral import DDY_CMD, DY_CMD, Y_CMD, LateralMargin, lateral_update
+from .observers import DisturbanceObserver, JointDOB, WheelDOB, joint_torques, wheel_torques
+from .packed import KeptArrays, kept_arrays
+from .pitch_model import VDIPPitchModel
+from .spatial_kernels import XZ, id_feedforward, load_measurement, slow_coordinates
+from .spatial_terms import SpatialTerms, pin_inputs, vehicle_terms
+from .vdip import vdip_pitch_model
+from .velocity import DLEAN, VelocityLoop, follow_equilibrium, velocity_reference
+from .yaw import W_REF, YawLoop, yaw_update
+
+#: The constants of the tick (:attr:`TickArrays.const`): R, W [m], gravity [m/s^2], dt [s],
+#: the velocity loop's lever L [m] and path length at reset s0 [m], the wheel torque limit
+#: [N m], arm_torque "id" (1/0), the CoG task's posture stiffness [1/s^2] and whether it uses
+#: it (1/0), the balancer's dt [s], whether the model terms include the dynamics (1/0), the
+#: pitch's Pinocchio velocity index.
+Const = IntEnum(
+    "Const",
+    "R W GRAVITY DT LEVER S0 WHEEL_LIMIT USE_ID K_POSTURE USE_POSTURE BALANCE_DT DYNAMICS IV_PITCH",
+    start=0,
+)
+
+
+class TickArrays(KeptArrays):
+    """The controller's own arrays of one tick (the first entries of the buffer).
+
+    Args:
+        robot: the :class:`~twmm_wbc.spatial_model.SpatialRobot`.
+
+    Attributes:
+        const: the constants, by :class:`Const`. c, nu: the chart and its rates.
+        q: (q0, arm) [rad]. ref: the pitch reference (q0, dq0, ddq0). pm: the pitch model
+            (gamma, beta, eta) of eq. 32. tau_ff: the arm's inverse-dynamics feed-forward
+            [N m]; ddnu: the predicted accelerations it is at. eq_follow, eq_out: the
+            equilibrium follower's lean filter state and output.
+        spos, svel, sJ, sdJdq: the arm CoG's sagittal (x, z) rows; svr, qr: the sagittal
+            rates and state (theta_w, q0, arm); nominal: the joint DOB's nominal inertias.
+        T, S, s_val: copies of the chart's T, S and S's nonzero values (constant).
+    """
+
+    KEPT = kept_arrays(**{name: name for name in (
+        "const", "c", "nu", "q", "ref", "pm", "tau_ff", "ddnu", "eq_follow", "eq_out", "spos",
+        "svel", "sJ", "sdJdq", "svr", "nominal", "qr", "T", "S", "s_val")})  # fmt: skip
+
+    def __init__(self, robot):
+        n, ch = robot.n_arm, robot.chart
+        self.const = np.zeros(len(Const))
+        self.c, self.nu, self.q = np.zeros(robot.nc), np.zeros(robot.n), np.zeros(1 + n)
+        self.ref, self.pm = np.zeros(3), np.zeros(3)
+        self.tau_ff, self.ddnu = np.zeros(n), np.zeros(robot.n)
+        self.eq_follow, self.eq_out = np.zeros(8), np.zeros(3)
+        self.spos, self.svel = np.zeros(2), np.zeros(2)
+        self.sJ, self.sdJdq = np.zeros((2, 1 + n)), np.zeros(2)
+        self.svr, self.nominal, self.qr = np.zeros(2 + n), np.zeros(n), np.zeros(2 + n)
+        self.T, self.S, self.s_val = ch.T.copy(), ch.S.copy(), ch.s_val.copy()
+
+
+#: The parts the compiled tick runs, by their path from the controller's :meth:`parts`
+#: (a dotted path for a part's part), with the exact class each must have: a configuration
+#: whose parts are exactly these runs the compiled tick, any other the general path. In this
+#: order the buffer holds their declared arrays, after the tick's own ("tick").
+COMPILED_PARTS: dict[str, type] = {
+    "tick": TickArrays,
+    "terms": SpatialTerms,
+    "lateral": LateralMargin,
+    "task": SpatialCoGTask,
+    "task.wdob": DisturbanceObserver,
+    "velocity_loop": VelocityLoop,
+    "yaw_loop": YawLoop,
+    "pitch_model": VDIPPitchModel,
+    "balancer": BacksteppingBalancer,
+    "wheel_dob": WheelDOB,
+    "wheel_dob.dob": DisturbanceObserver,
+    "joint_dob": JointDOB,
+}
+#: The integer arrays the layout array holds after its (start, stop) pairs, as (owner, public
+#: attribute): the task's rows, the chart's s_idx, lin, rot, the terms' Jacobian columns and
+#: arm velocity indices. "chart" is the robot's.
+INDEX_ENTRIES = (("task", "rows"), ("chart", "s_idx"), ("chart", "lin"), ("chart", "rot"),
+                 ("terms", "cols"), ("terms", "iv_arm"))  # fmt: skip
+
+
+def _slot_name(owner: str, name: str) -> str:
+    return f"{owner}_{name}".replace(".", "_").upper()
+
+
+def _float_entries() -> list[tuple[str, str]]:
+    """(owner, name) of every float entry, in the buffer's order."""
+    return [(owner, name) for owner, cls in COMPILED_PARTS.items()
+            if issubclass(cls, KeptArrays) for name in cls.KEPT]  # fmt: skip
+
+
+#: The buffer's entries as the kernels name them: TICK_C, TASK_CMD, ..., then CHART_S_IDX, ...
+Slot = IntEnum(
+    "Slot",
+    [_slot_name(o, n) for o, n in (*_float_entries(), *INDEX_ENTRIES)],
+    start=0,
+)
+
+
+def resolve(parts: Mapping[str, object], path: str) -> object:
+    """The part at ``path`` ("task", "wheel_dob.dob") of the controller's ``parts``."""
+    head, *rest = path.split(".")
+    obj = parts[head]
+    for step in rest:
+        obj = getattr(obj, step)
+    return obj
+
+
+def compiled_configuration(parts: Mapping[str, object]) -> bool:
+    """Whether ``parts`` (name -> part, the controller's :meth:`parts`) are exactly the
+    classes of :data:`COMPILED_PARTS` (a subclass is not: it runs the general path)."""
+    for path, cls in COMPILED_PARTS.items():
+        if path == "tick":
+            continue
+        try:
+            part = resolve(parts, path)
+        except (KeyError, AttributeError):
+            return False
+        if type(part) is not cls:
+            return False
+    return True
+
+
+class TickBuffer:
+    """The controller's packed buffer ``f`` and its layout array ``lay`` (module docstring).
+
+    Args:
+        robot: the :class:`~twmm_wbc.spatial_model.SpatialRobot`.
+        parts: the controller's parts (its :meth:`parts`) for the compiled tick: each part of
+            :data:`COMPILED_PARTS` is bound to its views; None: the general path (the buffer
+            holds the tick's own arrays only).
+
+    Attributes:
+        own: the tick's :class:`TickArrays` (views of ``f``).
+        compiled: whether the buffer holds the parts' arrays (the compiled tick runs).
+    """
+
+    def __init__(self, robot, parts: Mapping[str, object] | None):
+        self.own = own = TickArrays(robot)
+        self.compiled = parts is not None
+        owners: dict[str, KeptArrays] = {"tick": own}
+        if parts is not None:
+            for path, cls in COMPILED_PARTS.items():
+                if path != "tick" and issubclass(cls, KeptArrays):
+                    owners[path] = resolve(parts, path)
+        entries = [(o, n, spec) for o, part in owners.items() for n, spec in part.kept().items()]
+        sizes = [int(np.prod(spec.shape)) for _, _, spec in entries]
+        stops = np.cumsum(sizes)
+        ints: list[np.ndarray] = []
+        if parts is not None:
+            scope = {**parts, "chart": robot.chart}
+            ints = [np.ravel(np.asarray(getattr(resolve(scope, o), n), dtype=np.int64))
+                    for o, n in INDEX_ENTRIES]  # fmt: skip
+        istops = 2 * len(Slot) + np.cumsum([a.shape[0] for a in ints], dtype=np.int64)
+        lay = np.zeros(int(istops[-1]) if ints else 2 * len(Slot), dtype=np.int64)
+        for k, (o, n, _) in enumerate(entries):
+            s = Slot[_slot_name(o, n)]
+            lay[2 * s], lay[2 * s + 1] = stops[k] - sizes[k], stops[k]
+        for j, (o, n) in enumerate(INDEX_ENTRIES[: len(ints)]):
+            s, a = Slot[_slot_name(o, n)], ints[j]
+            lay[2 * s], lay[2 * s + 1] = istops[j] - a.shape[0], istops[j]
+            lay[istops[j] - a.shape[0] : istops[j]] = a
+        self.lay = lay
+        self.f = np.zeros(int(stops[-1]))
+        views: dict[str, dict[str, np.ndarray]] = {o: {} for o in owners}
+        for k, (o, n, spec) in enumerate(entries):
+            views[o][n] = self.f[stops[k] - sizes[k] : stops[k]].reshape(spec.shape)
+        for o, part in owners.items():
+            part.bind(views[o])
+
+    def set_constants(self, **values: float) -> None:
+        """Set constants by name (``R=0.1, wheel_limit=2.0``: the :class:`Const` names)."""
+        k = self.own.const
+        for name, value in values.items():
+            k[Const[name.upper()]] = value
+
+    def load(self, meas, q: np.ndarray, dq: np.ndarray) -> bool:
+        """The measurement ``meas`` (its arm angles and rates ``q``, ``dq``, checked) into the
+        chart and rates and Pinocchio's inputs, one call (:func:`load_inputs`); False if a
+        value is not finite."""
+        return load_inputs(meas.x, meas.y, meas.psi, meas.q0, meas.theta_r, meas.theta_l, q,
+                           meas.v, meas.dpsi, meas.dq0, dq, self.f, self.lay)  # fmt: skip
+
+
+@kernel
+def _entry(F, lay, k):
+    """Entry ``k`` (a :class:`Slot`) of the buffer ``F`` with the layout ``lay`` (a view)."""
+    return F[lay[2 * k] : lay[2 * k + 1]]
+
+
+@kernel
+def load_inputs(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, F, lay):
+    """:func:`~twmm_wbc.spatial_kernels.load_measurement`, then (if the values are finite)
+    Pinocchio's inputs of the chart and rates (:func:`~twmm_wbc.spatial_terms.pin_inputs`),
+    in one call on the buffer ``F`` with its layout ``lay``; False if any value is not
+    finite."""
+    K = _entry(F, lay, Slot.TICK_CONST)
+    c = _entry(F, lay, Slot.TICK_C)
+    nu = _entry(F, lay, Slot.TICK_NU)
+    ok = load_measurement(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, K[Const.R],
+                          c, nu, _entry(F, lay, Slot.TICK_QR), _entry(F, lay, Slot.TICK_SVR),
+                          _entry(F, lay, Slot.TICK_Q))  # fmt: skip
+    if ok:
+        vrel = _entry(F, lay, Slot.TERMS_VREL)
+        nv = vrel.shape[0]
+        lin = _entry(lay, lay, Slot.CHART_LIN)
+        rot = _entry(lay, lay, Slot.CHART_ROT)
+        pin_inputs(_entry(F, lay, Slot.TICK_T).reshape((nv, c.shape[0])),
+                   _entry(F, lay, Slot.TICK_S).reshape((nv, nu.shape[0])),
+                   lin.reshape((2, lin.shape[0] // 2)), rot.reshape((2, rot.shape[0] // 2)),
+                   _entry(F, lay, Slot.TERMS_Y), c, nu, int(K[Const.IV_PITCH]),
+                   _entry(lay, lay, Slot.TERMS_IV_ARM), K[Const.DYNAMICS] != 0.0,
+                   _entry(F, lay, Slot.TERMS_Q), _entry(F, lay, Slot.TERMS_V), vrel)  # fmt: skip
+    return ok
+
+
+@kernel
+def vdip_tail(rows, cpos, cvel, cJ, cdJdq, spos, svel, sJ, sdJdq, vparams, m_d, q0, dq0, sdq,
+              ddq_arm, J_qd, pm, bgains, dt, bstate, ref, R, W, dw, v, dpsi, limit, wS, use_id,
+              M, h, nominal, ddnu, tau_ff, jS, dq_arm, effort, tau_arm):  # fmt: skip
+    """The tick after the arm task with the VDIP pitch model, in one call of the parts'
+    kernels: the x, z rows of the arm CoG (:func:`select_rows`), the pitch model (eq. 33-35,
+    into ``pm``), the balancer (eq. 36), the wheel DOB (eq. 5-6; dv = R ddqw and the yaw
+    acceleration ``dw``), with ``use_id`` the inverse dynamics' feed-forward
+    (:func:`~twmm_wbc.spatial_kernels.id_feedforward`) and the joint DOB (eq. 45, into
+    ``tau_arm``). Returns (ddqw [rad/s^2], tau_r, tau_l [N m])."""
+    select_rows(rows, cpos, cvel, cJ, cdJdq, spos, svel, sJ, sdJdq)
+    vdip_pitch_model(vparams, m_d, q0, spos, sJ, sdq, ddq_arm, J_qd, pm)
+    ddqw = backstepping_law(bgains, dt, bstate, q0, dq0, ref, pm)
+    dr = (v + 0.5 * W * dpsi) / R
+    dl = (v - 0.5 * W * dpsi) / R
+    tau_r, tau_l = wheel_torques(R, W, R * ddqw, dw, dr, dl, limit, wS, True)
+    if use_id:
+        ddq0 = pm[0] - pm[1] * ddqw - pm[2]  # the predicted pitch (eq. 32)
+        id_feedforward(M, h, R * ddqw, dw, ddq0, ddq_arm, nominal, ddnu, tau_ff)
+    joint_torques(jS, dq_arm, ddq_arm, tau_ff, effort, tau_arm)
+    return ddqw, tau_r, tau_l
+
+
+@kernel
+def tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass,
+              hold_cmd, lean_cmd):  # fmt: skip
+    """The first part of :func:`spatial_tail`: the model terms, the lateral margin, the CoG
+    task's command and tick (into the task's solution). Returns (w_max [rad/s], V, det)."""
+    c = _entry(F, lay, Slot.TICK_C)
+    nu = _entry(F, lay, Slot.TICK_NU)
+    q = _entry(F, lay, Slot.TICK_Q)
+    K = _entry(F, lay, Slot.TICK_CONST)
+    rows = _entry(lay, lay, Slot.TASK_ROWS)
+    s_val = _entry(F, lay, Slot.TICK_S_VAL)
+    s_idx = _entry(lay, lay, Slot.CHART_S_IDX).reshape((2, s_val.shape[0]))
+    n1 = q.shape[0]
+    m = rows.shape[0]
+    nn = nu.shape[0]
+    cpos = _entry(F, lay, Slot.TERMS_COG_POS)
+    cvel = _entry(F, lay, Slot.TERMS_COG_VEL)
+    cJ = _entry(F, lay, Slot.TERMS_COG_J).reshape((3, n1))
+    cdJdq = _entry(F, lay, Slot.TERMS_COG_DJDQ)
+    lat_s = _entry(F, lay, Slot.LATERAL_STATE)
+    tcmd = _entry(F, lay, Slot.TASK_CMD)
+    cog3 = _entry(F, lay, Slot.TASK_COG3)
+    vehicle_terms(c, K[Const.R], Mf, hf, s_idx, s_val, K[Const.DYNAMICS] != 0.0, oM, com, vcom,
+                  acom, Js, _entry(lay, lay, Slot.TERMS_COLS),
+                  _entry(F, lay, Slot.TERMS_M).reshape((nn, nn)), _entry(F, lay, Slot.TERMS_H),
+                  cpos, cvel, cdJdq, cJ)  # fmt: skip
+    w_max = lateral_update(_entry(F, lay, Slot.LATERAL_PARAMS), lat_s, body_mass, arm_mass,
+                           total_mass, c[3], cpos[1], cpos[2], nu[0],
+                           _entry(F, lay, Slot.YAW_LOOP_STATE)[W_REF])  # fmt: skip
+    if hold_cmd:
+        hold_rows(rows, _entry(F, lay, Slot.TASK_HOLD), tcmd, cog3)
+    if lean_cmd:
+        lateral_command(tcmd, cog3, m, lat_s[Y_CMD], lat_s[DY_CMD], lat_s[DDY_CMD])
+    V, det = task_tick3(
+        rows, cpos, cvel, cJ, cdJdq, _entry(F, lay, Slot.TASK_GAINS), K[Const.K_POSTURE],
+        K[Const.USE_POSTURE] != 0.0, tcmd, _entry(F, lay, Slot.TASK_POS),
+        _entry(F, lay, Slot.TASK_VEL), _entry(F, lay, Slot.TASK_J).reshape((m, n1)),
+        _entry(F, lay, Slot.TASK_DJDQ), q, nu[2:], _entry(F, lay, Slot.TASK_W_INV),
+        _entry(F, lay, Slot.TASK_KNV), _entry(F, lay, Slot.TASK_POSTURE),
+        _entry(F, lay, Slot.TASK_WDOB_STATE).reshape((8, m)),
+        _entry(F, lay, Slot.TASK_WORK).reshape((3, m)), _entry(F, lay, Slot.TASK_QN),
+        _entry(F, lay, Slot.TASK_OUT))  # fmt: skip
+    return w_max, V, det
+
+
+@kernel
+def tail_rest(F, lay, qdd, arm_mass, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, w_max,
+              tau_arm):  # fmt: skip
+    """The second part of :func:`spatial_tail`, from the arm's accelerations over (q0, arm)
+    ``qdd`` [rad/s^2] and the lateral margin's w limit w_max [rad/s]: the pitch reference,
+    the heading loop and :func:`vdip_tail`. Returns (ddqw [rad/s^2], tau_r, tau_l [N m],
+    dw_ref [rad/s^2])."""
+    c = _entry(F, lay, Slot.TICK_C)
+    nu = _entry(F, lay, Slot.TICK_NU)
+    K = _entry(F, lay, Slot.TICK_CONST)
+    ref = _entry(F, lay, Slot.TICK_REF)
+    eq_follow = _entry(F, lay, Slot.TICK_EQ_FOLLOW)
+    n1 = qdd.shape[0]
+    nn = nu.shape[0]
+    R = K[Const.R]
+    if velocity_mode:
+        vg = _entry(F, lay, Slot.VELOCITY_LOOP_GAINS)
+        dt = K[Const.DT]
+        follow_equilibrium(vg[3], dt, eq_follow, q0_eq, dq0_eq, ddq0_eq,
+                           _entry(F, lay, Slot.TICK_EQ_OUT))  # fmt: skip
+        s, v = slow_coordinates(R, K[Const.LEVER], K[Const.S0], c, nu, eq_follow[DLEAN])
+        velocity_reference(vg, dt, K[Const.GRAVITY], q0_eq, dq0_eq, ddq0_eq,
+                           _entry(F, lay, Slot.VELOCITY_LOOP_STATE), s, v, v_cmd,
+                           ref)  # fmt: skip
+    dw = yaw_update(_entry(F, lay, Slot.YAW_LOOP_PARAMS), _entry(F, lay, Slot.YAW_LOOP_STATE),
+                    c[2], nu[1], w_cmd, w_max)  # fmt: skip
+    ddqw, tau_r, tau_l = vdip_tail(
+        XZ, _entry(F, lay, Slot.TERMS_COG_POS), _entry(F, lay, Slot.TERMS_COG_VEL),
+        _entry(F, lay, Slot.TERMS_COG_J).reshape((3, n1)), _entry(F, lay, Slot.TERMS_COG_DJDQ),
+        _entry(F, lay, Slot.TICK_SPOS), _entry(F, lay, Slot.TICK_SVEL),
+        _entry(F, lay, Slot.TICK_SJ).reshape((2, n1)), _entry(F, lay, Slot.TICK_SDJDQ),
+        _entry(F, lay, Slot.PITCH_MODEL_PARAMS), arm_mass, c[3], nu[2],
+        _entry(F, lay, Slot.TICK_SVR)[1:], qdd[1:], _entry(F, lay, Slot.PITCH_MODEL_J_QD),
+        _entry(F, lay, Slot.TICK_PM), _entry(F, lay, Slot.BALANCER_GAINS), K[Const.BALANCE_DT],
+        _entry(F, lay, Slot.BALANCER_STATE), ref, R, K[Const.W], dw, nu[0], nu[1],
+        K[Const.WHEEL_LIMIT], _entry(F, lay, Slot.WHEEL_DOB_DOB_STATE).reshape((8, 2)),
+        K[Const.USE_ID] != 0.0, _entry(F, lay, Slot.TERMS_M).reshape((nn, nn)),
+        _entry(F, lay, Slot.TERMS_H), _entry(F, lay, Slot.TICK_NOMINAL),
+        _entry(F, lay, Slot.TICK_DDNU), _entry(F, lay, Slot.TICK_TAU_FF),
+        _entry(F, lay, Slot.JOINT_DOB_STATE).reshape((8, n1 - 1)), nu[3:],
+        _entry(F, lay, Slot.JOINT_DOB_EFFORT), tau_arm)  # fmt: skip
+    return ddqw, tau_r, tau_l, dw
+
+
+@kernel
+def spatial_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass,
+                 hold_cmd, lean_cmd, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd,
+                 tau_arm):  # fmt: skip
+    """The tick after Pinocchio's, in one call (:func:`tail_head`, then :func:`tail_rest` on
+    the CoG task's solution): the model terms (:func:`~twmm_wbc.spatial_terms.vehicle_terms`
+    of Pinocchio's Mf, hf, oM, com, vcom, acom, Js), the lateral margin
+    (:func:`~twmm_wbc.lateral.lateral_update`), the CoG task's command (with ``hold_cmd`` the
+    held CoG, :func:`~twmm_wbc.cog_task3d.hold_rows`; with ``lean_cmd`` the margin's y,
+    :func:`~twmm_wbc.cog_task3d.lateral_command`) and tick
+    (:func:`~twmm_wbc.cog_task3d.task_tick3`), with ``velocity_mode`` the equilibrium
+    follower and the velocity loop (:func:`~twmm_wbc.velocity.velocity_reference`; else the
+    pitch reference in the buffer is the command's) at the commanded speed v_cmd [m/s] about
+    the equilibrium pitch q0_eq [rad] with its rates [rad/s, rad/s^2], the heading loop at the
+    commanded yaw rate w_cmd [rad/s] (:func:`~twmm_wbc.yaw.yaw_update`) and
+    :func:`vdip_tail`. Returns (ddqw [rad/s^2], tau_r, tau_l [N m], dw_ref [rad/s^2], V,
+    det); with det not above 1e-18 (a singular task, which the caller raises) it stops after
+    the task.
+
+    ``F``, ``lay``: the buffer and its layout; the masses of the body, the arm, the robot
+    [kg]; tau_arm: out, the arm torques [N m]."""
+    w_max, V, det = tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass,
+                              total_mass, hold_cmd, lean_cmd)  # fmt: skip
+    if not det > 1e-18:
+        return 0.0, 0.0, 0.0, 0.0, V, det
+    ddqw, tau_r, tau_l, dw = tail_rest(F, lay, _entry(F, lay, Slot.TASK_OUT), arm_mass,
+                                       velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd,
+                                       w_max, tau_arm)  # fmt: skip
+    return ddqw, tau_r, tau_l, dw, V, det
+
+
+__all__ = [
+    "COMPILED_PARTS",
+    "INDEX_ENTRIES",
+    "Const",
+    "Slot",
+    "TickArrays",
+    "TickBuffer",
+    "compiled_configuration",
+    "spatial_tail",
+    "tail_head",
+    "tail_rest",
+]

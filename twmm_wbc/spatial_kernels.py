@@ -1,0 +1,112 @@
+"""The 3D controller's own small kernels, which its compiled tick and its general path share.
+
+The measurement into the chart, the rates and the sagittal (planar) state; the reduced
+dynamics in the planar coordinates (for the exact pitch model and the DOBs' nominal
+inertias); the inverse dynamics' feed-forward of the arm; the velocity loop's slow
+coordinates. None of them knows the compiled tick's buffer (:mod:`twmm_wbc.compiled_tick`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .jit import kernel
+
+#: The x and z rows of the arm CoG: its sagittal projection, which the pitch model reads.
+XZ = np.array([0, 2], dtype=np.int64)
+
+
+@kernel
+def sagittal_dynamics(M, h, R, Ms, hs):
+    """The 3D reduced dynamics over nu = (v, dpsi, dq0, dq) in the planar coordinates
+    (theta_w, q0, arm), into ``Ms``, ``hs``: v = R dtheta_w, the yaw row and column dropped
+    (its acceleration's coupling is left to the DOBs; h keeps the yaw rate's terms)."""
+    n = Ms.shape[0]
+    for a in range(n):
+        ia = 0 if a == 0 else a + 1
+        sa = R if a == 0 else 1.0
+        hs[a] = sa * h[ia]
+        for b in range(n):
+            ib = 0 if b == 0 else b + 1
+            sb = R if b == 0 else 1.0
+            Ms[a, b] = sa * sb * M[ia, ib]
+
+
+@kernel
+def load_planar(c, nu, R, qr, vr, q):
+    """The sagittal (planar) reduced state (theta_w, q0, arm) and rates, and the task's
+    angles (q0, arm), from the chart and rates; False if any value is not finite."""
+    ok = True
+    for i in range(c.shape[0]):
+        ok = ok and math.isfinite(c[i])
+    for i in range(nu.shape[0]):
+        ok = ok and math.isfinite(nu[i])
+    qr[0] = 0.5 * (c[4] + c[5])
+    qr[1] = c[3]
+    vr[0] = nu[0] / R
+    vr[1] = nu[2]
+    q[0] = c[3]
+    for k in range(c.shape[0] - 6):
+        qr[2 + k] = c[6 + k]
+        vr[2 + k] = nu[3 + k]
+        q[1 + k] = c[6 + k]
+    return ok
+
+
+@kernel
+def load_measurement(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, R, c, nu, qr,
+                     vr, q):  # fmt: skip
+    """The chart c and rates nu of a measurement's fields, then :func:`load_planar` (the
+    sagittal state and the task's angles); False if any value is not finite."""
+    c[0] = x
+    c[1] = y
+    c[2] = psi
+    c[3] = q0
+    c[4] = theta_r
+    c[5] = theta_l
+    nu[0] = v
+    nu[1] = dpsi
+    nu[2] = dq0
+    for k in range(q_arm.shape[0]):
+        c[6 + k] = q_arm[k]
+        nu[3 + k] = dq_arm[k]
+    return load_planar(c, nu, R, qr, vr, q)
+
+
+@kernel
+def id_feedforward(M, h, dv, dw, ddq0, ddq_arm, nominal, ddnu, out):
+    """The arm rows of the 3D inverse dynamics at the predicted accelerations
+    ddnu = (dv, dw, ddq0, ddq_arm), less the joint DOB's nominal part: the feed-forward the
+    DOB then corrects [N m]."""
+    ddnu[0] = dv
+    ddnu[1] = dw
+    ddnu[2] = ddq0
+    n = ddq_arm.shape[0]
+    for k in range(n):
+        ddnu[3 + k] = ddq_arm[k]
+    for i in range(n):
+        acc = h[3 + i] - nominal[i] * ddq_arm[i]
+        for j in range(ddnu.shape[0]):
+            acc += M[3 + i, j] * ddnu[j]
+        out[i] = acc
+
+
+@kernel
+def slow_coordinates(R, L, s0, c, nu, dlean):
+    """The velocity loop's path length and speed [m, m/s] (see the 3D controller's
+    ``_slow``) from the chart ``c``, rates ``nu``, the lever L [m], the path length at reset
+    s0 [m] and the equilibrium follower's rate dlean [rad/s]."""
+    s = R * 0.5 * (c[4] + c[5]) + L * c[3] - s0
+    return s, nu[0] + L * (nu[2] - dlean)
+
+
+__all__ = [
+    "XZ",
+    "id_feedforward",
+    "load_measurement",
+    "load_planar",
+    "sagittal_dynamics",
+    "slow_coordinates",
+]
