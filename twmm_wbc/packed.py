@@ -53,7 +53,8 @@ class KeptArrays:
     #: the buffer's name of each kept array -> the part's attribute (path) holding it
     KEPT: ClassVar[Mapping[str, str]] = MappingProxyType({})
 
-    def _array(self, name: str) -> np.ndarray:
+    def kept_array(self, name: str) -> np.ndarray:
+        """The kept array ``name`` (the part's current one: after :meth:`bind`, a view)."""
         owner, attr = self._owner(name)
         return getattr(owner, attr)
 
@@ -68,7 +69,7 @@ class KeptArrays:
         """The arrays this part keeps: name -> (shape, dtype), in :attr:`KEPT`'s order."""
         out = {}
         for name in self.KEPT:
-            a = self._array(name)
+            a = self.kept_array(name)
             out[name] = ArraySpec(tuple(a.shape), a.dtype)
         return out
 

@@ -1,0 +1,268 @@
+"""The 3D controller's compiled tick (twmm_wbc.compiled_tick) against its general path: the
+parts' exact classes decide which runs, every compiled configuration gives the general path's
+torques to the last bit, a user's subclass of any part runs the general path and the layout
+holds every part's arrays; and the parts' compiled ticks against their kernels."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+from control3d_helpers import robot_and_posture
+
+from twmm_wbc import SpatialState
+from twmm_wbc.cog_task3d import hold_rows, lateral_command
+from twmm_wbc.compiled_tick import COMPILED_PARTS, INDEX_ENTRIES, Slot, resolve
+from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.lateral import lateral_tick, lateral_update
+from twmm_wbc.sim.plant3d import Plant3D
+from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
+from twmm_wbc.spatial_kernels import slow_coordinates
+from twmm_wbc.velocity import velocity_reference, velocity_tick
+from twmm_wbc.yaw import yaw_tick, yaw_update
+
+#: the parts of the compiled tick (their paths from SpatialWholeBodyController.parts)
+PARTS = [path for path in COMPILED_PARTS if path != "tick"]
+
+
+def _user_controller(path: str) -> type[SpatialWholeBodyController]:
+    """A controller whose part at ``path`` is of a user's subclass of its class (adding
+    nothing: it must give the same torques, on the general path)."""
+
+    class UserParts(SpatialWholeBodyController):
+        def _build_parts(self) -> None:
+            super()._build_parts()
+            part = resolve(self.parts(), path)
+            part.__class__ = type(f"User{type(part).__name__}", (type(part),), {})
+
+    return UserParts
+
+
+def _commands(rng: np.random.Generator, ticks: int, rows: int) -> list[SpatialCommand]:
+    """Random commands: velocity mode (mostly), pitch mode, and CoG fields set on some ticks."""
+    out = []
+    for k in range(ticks):
+        phase = (k // 40) % 4
+        if phase == 0:  # velocity mode, the CoG held (the common case)
+            cmd = SpatialCommand(v=float(rng.uniform(-0.3, 0.3)), w=float(rng.uniform(-0.5, 0.5)))
+        elif phase == 1:  # velocity mode, the CoG moving in x (and y for 3 rows)
+            cmd = SpatialCommand(v=0.2, w=None, x_cog=None, dx_cog=float(rng.uniform(-0.05, 0.05)),
+                                 ddx_cog=float(rng.uniform(-0.1, 0.1)))  # fmt: skip
+            if rows == 3:
+                cmd.dy_cog = float(rng.uniform(-0.02, 0.02))
+        elif phase == 2:  # pitch mode
+            cmd = SpatialCommand(q0=float(rng.uniform(-0.02, 0.02)), dq0=0.0, w=0.2)
+        else:  # no command at all
+            cmd = None
+        out.append(cmd)
+    return out
+
+
+def _mode_commands(mode: str, ticks: int, dt: float, rows: int) -> list:
+    """The commands of one closed loop: "velocity" (speed and yaw-rate sines), "pitch" (a
+    pitch sine, turning), "mixed" (:func:`_commands`: both modes, CoG fields, none)."""
+    if mode == "mixed":
+        return _commands(np.random.default_rng(3), ticks, rows)
+    t = dt * np.arange(ticks)
+    if mode == "velocity":
+        return [SpatialCommand(v=float(0.3 * math.sin(2.0 * tk)), w=float(0.4 * math.cos(tk)))
+                for tk in t]  # fmt: skip
+    return [SpatialCommand(q0=float(0.02 * math.sin(3.0 * tk)),
+                           dq0=float(0.06 * math.cos(3.0 * tk)), w=0.2) for tk in t]  # fmt: skip
+
+
+def _pair(name: str, ee: bool, ticks: int, mode: str, user: str, check_parts: bool) -> None:
+    """Run the compiled controller and one with a user's part (``user``) on one closed loop
+    of ``ticks`` ticks (the plant driven by the compiled one's torques): every tick's
+    torques agree to the last bit, and (``check_parts``) the log and the parts' states."""
+    robot, q = robot_and_posture(name)
+    state0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm),
+                          v=0.2, dpsi=0.1)  # fmt: skip
+    compiled = SpatialWholeBodyController(robot)
+    general = _user_controller(user)(robot)
+    assert compiled.compiled and not general.compiled
+    plant = Plant3D(robot)
+    plant.reset(state0)
+    compiled.reset(state0)
+    general.reset(state0)
+    if ee:
+        target = robot.ee(state0.chart(), state0.rates()).pose.translation + np.array(
+            [0.02, 0.0, 0.0]
+        )
+        for ctrl in (compiled, general):
+            ctrl.ee_task.set_target(target, frame="vehicle")
+        assert compiled.ee_task.active
+    rows = len(compiled.parts()["task"].rows)
+    for cmd in _mode_commands(mode, ticks, compiled.dt, rows):
+        s = plant.state
+        a = compiled.step(s, cmd)
+        b = general.step(s, cmd)
+        assert (a.tau_w, a.tau_r, a.tau_l) == (b.tau_w, b.tau_r, b.tau_l)
+        np.testing.assert_array_equal(a.tau_arm, b.tau_arm)
+        if check_parts:
+            np.testing.assert_equal(compiled.log(), general.log())  # (NaN for a row not held)
+            assert compiled.q0_eq == general.q0_eq
+            assert compiled.velocity_loop.dq0_eq == general.velocity_loop.dq0_eq
+            for path in ("velocity_loop", "yaw_loop", "lateral", "balancer", "task"):
+                pa, pb = compiled.parts()[path], general.parts()[path]
+                for key in pa.KEPT:
+                    np.testing.assert_array_equal(pa.kept_array(key), pb.kept_array(key))
+        plant.step(a.tau_r, a.tau_l, a.tau_arm)
+    assert not compiled.fallen
+
+
+@pytest.mark.parametrize("mode", ["velocity", "pitch", "mixed"])
+@pytest.mark.parametrize(("name", "ee"), [("paper", False), ("z1", False), ("z1", True)])
+def test_compiled_tick_equals_the_general_path(name, ee, mode):
+    """1.5 s of closed loop on the paper robot in 3D and the mounted Z1 (with and without an
+    end-effector target 2 cm ahead below the CoG task), in velocity mode, pitch mode and
+    both mixed with CoG commands: the compiled tick's torques, log and parts' states are the
+    general path's, bit for bit."""
+    _pair(name, ee, 1500, mode, "balancer", check_parts=True)
+
+
+@pytest.mark.parametrize("path", PARTS)
+def test_a_users_subclass_of_each_part_runs_the_general_path(path):
+    """A subclass of any part of the compiled tick (a plugin that changes nothing) leaves
+    the compiled tick and gives its torques, bit for bit (the Z1 with an end-effector
+    target, velocity mode)."""
+    _pair("z1", True, 300, "velocity", path, check_parts=False)
+
+
+@pytest.mark.parametrize(
+    ("options", "compiled"),
+    [
+        ({}, True),
+        ({"arm_task": "hold"}, False),
+        ({"arm_task": "cog-qp"}, False),
+        ({"coupling": "model"}, False),
+        ({"arm_torque": "dob"}, True),
+    ],
+)
+def test_the_parts_exact_classes_choose_the_tick(options, compiled):
+    """Only the parts of COMPILED_PARTS run the compiled tick; another arm task or pitch
+    model runs the general path (and works: a second of closed loop stays up)."""
+    robot, q = robot_and_posture("z1")
+    ctrl = SpatialWholeBodyController(robot, **options)
+    assert ctrl.compiled is compiled
+    state0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
+    plant = Plant3D(robot)
+    plant.reset(state0)
+    ctrl.reset(state0)
+    for _ in range(1000):
+        t = ctrl.step(plant.state, SpatialCommand(v=0.2, w=0.2))
+        plant.step(t.tau_r, t.tau_l, t.tau_arm)
+    assert not ctrl.fallen and abs(plant.state.v - 0.2) < 0.1
+
+
+def test_the_buffer_holds_every_declared_array():
+    """The compiled controller's buffer: each part's declared arrays are views of it, the
+    entries tile it without overlap, and the index entries hold the parts' integer arrays."""
+    robot, _ = robot_and_posture("z1")
+    ctrl = SpatialWholeBodyController(robot)
+    buf = ctrl._buf
+    parts = {**ctrl.parts(), "tick": buf.own}
+    spans = []
+    for path, cls in COMPILED_PARTS.items():
+        part = resolve(parts, path)
+        assert type(part) is cls
+        for key, spec in getattr(part, "kept", dict)().items():
+            a = part.kept_array(key)
+            assert a.shape == spec.shape and np.shares_memory(a, buf.f)
+            s = Slot[f"{path}_{key}".replace(".", "_").upper()]
+            start, stop = buf.lay[2 * s], buf.lay[2 * s + 1]
+            assert stop - start == a.size
+            assert np.shares_memory(a, buf.f[start:stop])
+            spans.append((start, stop))
+    spans.sort()
+    assert spans[0][0] == 0 and spans[-1][1] == buf.f.size
+    assert all(a[1] == b[0] for a, b in itertools.pairwise(spans))
+    scope = {**ctrl.parts(), "chart": robot.chart}
+    for owner, attr in INDEX_ENTRIES:
+        s = Slot[f"{owner}_{attr}".upper()]
+        got = buf.lay[buf.lay[2 * s] : buf.lay[2 * s + 1]]
+        np.testing.assert_array_equal(got, np.ravel(getattr(resolve(scope, owner), attr)))
+
+
+@pytest.mark.parametrize(
+    ("cmd", "field"),
+    [
+        (SpatialCommand(v=0.1, w=float("nan")), "w"),
+        (SpatialCommand(v=float("inf")), "v"),
+        (SpatialCommand(v=0.1, x_cog=float("nan")), "x_cog"),
+        (SpatialCommand(v=0.1, dy_cog="a"), "dy_cog"),
+        (SpatialCommand(q0=0.0, ddz_cog=float("inf")), "ddz_cog"),
+        (SpatialCommand(dq0=float("nan")), "dq0"),
+        (SpatialCommand(v=0.1, q0=0.0), "q0"),
+    ],
+)
+def test_compiled_tick_names_a_bad_field(cmd, field):
+    robot, q = robot_and_posture("z1")
+    meas = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
+    ctrl = SpatialWholeBodyController(robot)
+    ctrl.reset(meas)
+    assert ctrl.compiled
+    with pytest.raises(TwmmInputError, match=rf"command\.{field}"):
+        ctrl.step(meas, cmd)
+    ctrl.step(meas, SpatialCommand(v=0.0))  # still usable
+
+
+def test_unset_sees_every_cog_field():
+    robot, _ = robot_and_posture("z1")
+    task = SpatialWholeBodyController(robot)._task
+    assert task.unset(SpatialCommand(v=0.3, w=0.1))
+    for name in ("x_cog", "dx_cog", "ddx_cog", "y_cog", "dy_cog", "ddy_cog", "z_cog", "dz_cog",
+                 "ddz_cog"):  # fmt: skip
+        assert not task.unset(SpatialCommand(**{name: 0.0}))
+
+
+def test_part_kernels_equal_their_ticks():
+    """lateral_update, yaw_update, velocity_reference, hold_rows, lateral_command and
+    slow_coordinates against the kernels and arithmetic they wrap."""
+    rng = np.random.default_rng(7)
+    p = np.array([0.1, 9.81, 0.4, 0.02, 0.1, 0.08, 8.0, 1e-3, 0.5, 1.0, 1.0])
+    st = np.array([1.0, 0.01, 0.02, 0.0, 0.0, math.inf, 0.003])
+    y_lean, dy, w_max = st[1], st[2], st[5]
+    for _ in range(20):
+        q0, y, z, v, w = rng.uniform(-0.3, 0.3, 5)
+        ref = lateral_tick(0.1, 9.81, 0.4, 8.0, 0.02, 0.1, 3.0, 14.0, q0, y, z, v, w, True, 0.08,
+                           8.0, 1e-3, 0.5, True, y_lean, dy, w_max)  # fmt: skip
+        got = lateral_update(p, st, 8.0, 3.0, 14.0, q0, y, z, v, w)
+        _, y_lean, dy, ddy, w_max = ref
+        assert got == w_max
+        assert tuple(st[:6]) == (ref[0], y_lean, dy, ddy, 0.003 + y_lean, w_max)
+    g = np.array([20.0, 100.0, 50.0, 10.0, 1e-3])
+    ys = np.array([0.1, 0.2, 0.0, 0.01])
+    w_ref, psi_ref, integral = 0.1, 0.2, 0.01
+    for _ in range(20):
+        psi, dpsi, w_cmd = rng.uniform(-1, 1, 3)
+        w_ref, psi_ref, dw_model, integral, out = yaw_tick(20.0, 100.0, 50.0, 10.0, 1e-3, w_ref,
+                                                           psi_ref, integral, psi, dpsi, w_cmd,
+                                                           0.4)  # fmt: skip
+        assert yaw_update(g, ys, psi, dpsi, w_cmd, 0.4) == out
+        assert tuple(ys) == (w_ref, psi_ref, dw_model, integral)
+    vg = np.array([4.0, 6.0, 0.5, 15.0, 0.2, 0.6, 0.0, 10.0, 0.14])
+    s1, s2 = np.zeros(8), np.zeros(8)
+    o1, o2 = np.zeros(3), np.zeros(3)
+    for dq, ddq in ((0.0, 0.0), (0.1, -0.2)):
+        ff = 2.0 * dq / 15.0 + ddq / (15.0 * 15.0) if (dq or ddq) else 0.0
+        velocity_tick(vg, 1e-3, 9.81, 0.05, ff, s1, 0.01, 0.2, 0.3, o1)
+        velocity_reference(vg, 1e-3, 9.81, 0.05, dq, ddq, s2, 0.01, 0.2, 0.3, o2)
+        np.testing.assert_array_equal(s1, s2)
+        np.testing.assert_array_equal(o1, o2)
+    rows = np.array([0, 1, 2], dtype=np.int64)
+    hold, cmd, cog3 = np.array([0.1, 0.2, 0.3]), np.ones(9), np.zeros(3)
+    hold_rows(rows, hold, cmd, cog3)
+    np.testing.assert_array_equal(cmd, [0.1, 0.2, 0.3] + [0.0] * 6)
+    np.testing.assert_array_equal(cog3, hold)
+    lateral_command(cmd, cog3, 3, 0.5, 0.6, 0.7)
+    np.testing.assert_array_equal(cmd, [0.1, 0.5, 0.3, 0.0, 0.6, 0.0, 0.0, 0.7, 0.0])
+    assert cog3[1] == 0.5
+    c = np.array([0.0, 0.0, 0.0, 0.1, 2.0, 3.0])
+    nu = np.array([0.4, 0.0, 0.2])
+    assert slow_coordinates(0.1, 0.5, 0.01, c, nu, 0.05) == (
+        0.1 * 0.5 * (2.0 + 3.0) + 0.5 * 0.1 - 0.01,
+        0.4 + 0.5 * (0.2 - 0.05),
+    )
