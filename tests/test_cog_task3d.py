@@ -8,7 +8,7 @@ from spatial_helpers import spatial_robot
 
 from twmm_wbc import load_robot
 from twmm_wbc.cog_task import CoGTask, check_solvable
-from twmm_wbc.cog_task3d import SpatialCoGGains, SpatialCoGTask, wpi_solve3
+from twmm_wbc.cog_task3d import TASK_ROWS, SpatialCoGGains, SpatialCoGTask, task_rows, wpi_solve3
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.state import PhysicalState
 
@@ -105,3 +105,14 @@ def test_bad_settings_are_refused():
         SpatialCoGGains(null="nope")
     with pytest.raises(TwmmInputError, match="k_posture"):
         SpatialCoGGains(k_posture=0.0)
+
+
+def test_task_rows_are_the_choice_or_what_the_arm_can_move():
+    """An explicit choice is its rows; "auto" is x, z for the paper's arm (all joints about
+    the pitch axis: its CoG cannot move sideways) and x, y, z for the Z1 and the Panda."""
+    paper = spatial_robot("paper")
+    for choice, rows in TASK_ROWS.items():
+        assert task_rows(paper, choice) == rows
+    assert task_rows(paper, "auto") == (0, 2)
+    assert task_rows(spatial_robot("z1"), "auto") == (0, 1, 2)
+    assert task_rows(spatial_robot("panda"), "auto") == (0, 1, 2)
