@@ -51,6 +51,7 @@ class ControlPolicy3D:
         self.control = control
         self.robot = robot
         self.ctrl = SpatialWholeBodyController(robot, control.config(dt, fall_limit))
+        self._terms = self.ctrl.parts()["terms"]  # the tick's model terms (the end effector's)
         self.extra_columns: tuple[str, ...] = CONTROL_COLUMNS + (EE_COLUMNS if control.ee else ())
         self.values = np.full(len(self.extra_columns), math.nan)
         self._ready = False
@@ -80,7 +81,7 @@ class ControlPolicy3D:
 
             cfg = self.ctrl.config
             self.planned = PlannedCoG(self.control, r, state, cfg.velocity)
-            rows = self.ctrl._task.rows
+            rows = self.ctrl.parts()["task"].rows
             self._planned_rows = tuple((int(i), "xyz"[i]) for i in rows)
         self._ready = True
 
@@ -172,7 +173,7 @@ class ControlPolicy3D:
             if window >= 0 and not self.ctrl.fallen:
                 win = self.control.ee[window]
                 pose = (state.x, state.y, state.psi)
-                actual = to_world(pose, self.robot.R, self.ctrl._terms.ee_pos)
+                actual = to_world(pose, self.robot.R, self._terms.ee_pos)
                 ref = self._target
                 if win.frame == "vehicle":
                     ref = to_world(pose, self.robot.R, ref)

@@ -99,7 +99,7 @@ def controller3d_step(robot: str, ee: bool = False):
                 step(m, cmd)
 
         def extra() -> dict:
-            rows = len(ctrl._task.rows)
+            rows = len(ctrl.parts()["task"].rows)
             return {"fallen": not upright, "ticks": ticks, "n_arm": r.n_arm, "cog_rows": rows,
                     "ee_task": ee, "arm_torque": ctrl.config.arm_torque}  # fmt: skip
 
