@@ -14,7 +14,7 @@ from control3d_helpers import robot_and_posture
 
 from twmm_wbc import SpatialState
 from twmm_wbc.cog_task3d import hold_rows, lateral_command
-from twmm_wbc.compiled_tick import COMPILED_PARTS, INDEX_ENTRIES, Slot, resolve
+from twmm_wbc.compiled_tick import COMPILED_PARTS, INDEX_ENTRIES, LAYOUT, Slot, resolve, slot_name
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.lateral import lateral_tick, lateral_update
 from twmm_wbc.sim.plant3d import Plant3D
@@ -165,13 +165,13 @@ def test_the_buffer_holds_every_declared_array():
     buf = ctrl._buf
     parts = {**ctrl.parts(), "tick": buf.own}
     spans = []
-    for path, cls in COMPILED_PARTS.items():
+    for path, cls, names in LAYOUT:
         part = resolve(parts, path)
         assert type(part) is cls
-        for key, spec in getattr(part, "kept", dict)().items():
-            a = part.kept_array(key)
+        for key in names:
+            a, spec = part.kept_array(key), part.kept()[key]
             assert a.shape == spec.shape and np.shares_memory(a, buf.f)
-            s = Slot[f"{path}_{key}".replace(".", "_").upper()]
+            s = Slot[slot_name(path, key)]
             start, stop = buf.lay[2 * s], buf.lay[2 * s + 1]
             assert stop - start == a.size
             assert np.shares_memory(a, buf.f[start:stop])
@@ -181,7 +181,7 @@ def test_the_buffer_holds_every_declared_array():
     assert all(a[1] == b[0] for a, b in itertools.pairwise(spans))
     scope = {**ctrl.parts(), "chart": robot.chart}
     for owner, attr in INDEX_ENTRIES:
-        s = Slot[f"{owner}_{attr}".upper()]
+        s = Slot[slot_name(owner, attr)]
         got = buf.lay[buf.lay[2 * s] : buf.lay[2 * s + 1]]
         np.testing.assert_array_equal(got, np.ravel(getattr(resolve(scope, owner), attr)))
 
@@ -266,3 +266,14 @@ def test_part_kernels_equal_their_ticks():
         0.1 * 0.5 * (2.0 + 3.0) + 0.5 * 0.1 - 0.01,
         0.4 + 0.5 * (0.2 - 0.05),
     )
+
+
+def test_a_layout_entry_no_part_declares_is_refused(monkeypatch):
+    """LAYOUT names only arrays the classes declare: a name a part does not keep stops the
+    import, naming the class and the name."""
+    from twmm_wbc import compiled_tick
+    from twmm_wbc.yaw import YawLoop
+
+    monkeypatch.setattr(compiled_tick, "LAYOUT", (("yaw_loop", YawLoop, ("state", "gains")),))
+    with pytest.raises(ImportError, match=r"YawLoop does not keep \['gains'\]"):
+        compiled_tick._check_layout()

@@ -12,14 +12,13 @@ model, the balancer, the wheel and joint DOBs) and runs each tick one of two way
   Python step), on one packed float buffer.
 
 The buffer (:class:`TickBuffer`) holds the tick's own arrays (:class:`TickArrays`) and, for
-the compiled tick, the arrays every part of :data:`COMPILED_PARTS` declares
-(:class:`~twmm_wbc.packed.KeptArrays`); each part is handed its views once, when the buffer
-is built, and its Python methods then work on the same numbers. The layout is declared once:
-the owners in :data:`COMPILED_PARTS`' order, each with its declared arrays in their order,
-then the integer arrays of :data:`INDEX_ENTRIES`. :class:`Slot` (generated from these) names
-an entry in the kernels, :class:`Const` a constant; the offsets are computed from the
-declared shapes. The tick's arithmetic is the parts' kernels', so both ways give the same
-torques to the last bit (``tests/test_compiled_tick.py``).
+the compiled tick, the parts' arrays (each part declares the arrays it keeps,
+:class:`~twmm_wbc.packed.KeptArrays`, and is handed its views once, when the buffer is built;
+its Python methods then work on the same numbers). The layout is declared once,
+:data:`LAYOUT` (then the integer arrays of :data:`INDEX_ENTRIES`): :class:`Slot`, generated
+from it, names an entry in the kernels, :class:`Const` a constant, and the offsets are
+computed from the declared shapes. The tick's arithmetic is the parts' kernels', so both ways
+give the same torques to the last bit (``tests/test_compiled_tick.py``).
 """
 
 from __future__ import annotations
@@ -71,9 +70,10 @@ class TickArrays(KeptArrays):
         T, S, s_val: copies of the chart's T, S and S's nonzero values (constant).
     """
 
-    KEPT = kept_arrays(**{name: name for name in (
-        "const", "c", "nu", "q", "ref", "pm", "tau_ff", "ddnu", "eq_follow", "eq_out", "spos",
-        "svel", "sJ", "sdJdq", "svr", "nominal", "qr", "T", "S", "s_val")})  # fmt: skip
+    KEPT_NAMES = ("const", "c", "nu", "q", "ref", "pm", "tau_ff", "ddnu", "eq_follow", "eq_out",
+                  "spos", "svel", "sJ", "sdJdq", "svr", "nominal", "qr", "T", "S",
+                  "s_val")  # fmt: skip
+    KEPT = kept_arrays(**{name: name for name in KEPT_NAMES})
 
     def __init__(self, robot):
         n, ch = robot.n_arm, robot.chart
@@ -88,24 +88,32 @@ class TickArrays(KeptArrays):
         self.T, self.S, self.s_val = ch.T.copy(), ch.S.copy(), ch.s_val.copy()
 
 
-#: The parts the compiled tick runs, by their path from the controller's :meth:`parts`
-#: (a dotted path for a part's part), with the exact class each must have: a configuration
-#: whose parts are exactly these runs the compiled tick, any other the general path. In this
-#: order the buffer holds their declared arrays, after the tick's own ("tick").
-COMPILED_PARTS: dict[str, type] = {
-    "tick": TickArrays,
-    "terms": SpatialTerms,
-    "lateral": LateralMargin,
-    "task": SpatialCoGTask,
-    "task.wdob": DisturbanceObserver,
-    "velocity_loop": VelocityLoop,
-    "yaw_loop": YawLoop,
-    "pitch_model": VDIPPitchModel,
-    "balancer": BacksteppingBalancer,
-    "wheel_dob": WheelDOB,
-    "wheel_dob.dob": DisturbanceObserver,
-    "joint_dob": JointDOB,
-}
+#: The buffer, declared once: per owner in the buffer's order (the tick's own arrays, then
+#: the parts by their path from the controller's :meth:`parts`, a dotted path for a part's
+#: part), the exact class the compiled tick needs there and the arrays of it the buffer holds,
+#: in order (names the part declares, :attr:`~twmm_wbc.packed.KeptArrays.KEPT`). The offsets
+#: come from the parts' declared shapes. (The table is here, not gathered from the parts'
+#: classes: the kernels below read its slots as constants, and numba's on-disk cache is
+#: invalidated by an edit of this file only.)
+LAYOUT: tuple[tuple[str, type, tuple[str, ...]], ...] = (
+    ("tick", TickArrays, TickArrays.KEPT_NAMES),
+    ("terms", SpatialTerms, ("cog_pos", "cog_vel", "cog_J", "cog_dJdq", "M", "h", "q", "v",
+                             "vrel", "y")),
+    ("lateral", LateralMargin, ("params", "state")),
+    ("task", SpatialCoGTask, ("gains", "cmd", "pos", "vel", "J", "dJdq", "w_inv", "knv",
+                              "posture", "work", "qn", "out", "hold", "cog3")),
+    ("task.wdob", DisturbanceObserver, ("state",)),
+    ("velocity_loop", VelocityLoop, ("gains", "state")),
+    ("yaw_loop", YawLoop, ("params", "state")),
+    ("pitch_model", VDIPPitchModel, ("params", "J_qd")),
+    ("balancer", BacksteppingBalancer, ("gains", "state")),
+    ("wheel_dob", WheelDOB, ()),
+    ("wheel_dob.dob", DisturbanceObserver, ("state",)),
+    ("joint_dob", JointDOB, ("effort", "state")),
+)  # fmt: skip
+#: The parts the compiled tick runs (path -> exact class, from :data:`LAYOUT`): a
+#: configuration whose parts are exactly these runs it, any other the general path.
+COMPILED_PARTS: dict[str, type] = {path: cls for path, cls, _ in LAYOUT}
 #: The integer arrays the layout array holds after its (start, stop) pairs, as (owner, public
 #: attribute): the task's rows, the chart's s_idx, lin, rot, the terms' Jacobian columns and
 #: arm velocity indices. "chart" is the robot's.
@@ -113,20 +121,28 @@ INDEX_ENTRIES = (("task", "rows"), ("chart", "s_idx"), ("chart", "lin"), ("chart
                  ("terms", "cols"), ("terms", "iv_arm"))  # fmt: skip
 
 
-def _slot_name(owner: str, name: str) -> str:
+def _check_layout() -> None:
+    """Each name of :data:`LAYOUT` is an array its class declares (at import)."""
+    for _, cls, names in LAYOUT:
+        missing = [n for n in names if n not in getattr(cls, "KEPT", {})]
+        if missing:
+            raise ImportError(f"compiled_tick.LAYOUT: {cls.__name__} does not keep {missing}")
+
+
+_check_layout()
+
+
+def slot_name(owner: str, name: str) -> str:
+    """The :class:`Slot` name of the entry ``name`` of ``owner`` ("task.wdob", "state" ->
+    "TASK_WDOB_STATE")."""
     return f"{owner}_{name}".replace(".", "_").upper()
-
-
-def _float_entries() -> list[tuple[str, str]]:
-    """(owner, name) of every float entry, in the buffer's order."""
-    return [(owner, name) for owner, cls in COMPILED_PARTS.items()
-            if issubclass(cls, KeptArrays) for name in cls.KEPT]  # fmt: skip
 
 
 #: The buffer's entries as the kernels name them: TICK_C, TASK_CMD, ..., then CHART_S_IDX, ...
 Slot = IntEnum(
     "Slot",
-    [_slot_name(o, n) for o, n in (*_float_entries(), *INDEX_ENTRIES)],
+    [slot_name(o, n) for o, _, names in LAYOUT for n in names]
+    + [slot_name(o, n) for o, n in INDEX_ENTRIES],
     start=0,
 )
 
@@ -174,10 +190,12 @@ class TickBuffer:
         self.compiled = parts is not None
         owners: dict[str, KeptArrays] = {"tick": own}
         if parts is not None:
-            for path, cls in COMPILED_PARTS.items():
-                if path != "tick" and issubclass(cls, KeptArrays):
-                    owners[path] = resolve(parts, path)
-        entries = [(o, n, spec) for o, part in owners.items() for n, spec in part.kept().items()]
+            owners.update({path: resolve(parts, path) for path, _, names in LAYOUT[1:] if names})
+        declared = {path: names for path, _, names in LAYOUT}
+        entries = []
+        for o, part in owners.items():
+            specs = part.kept()
+            entries += [(o, n, specs[n]) for n in declared[o]]
         sizes = [int(np.prod(spec.shape)) for _, _, spec in entries]
         stops = np.cumsum(sizes)
         ints: list[np.ndarray] = []
@@ -188,10 +206,10 @@ class TickBuffer:
         istops = 2 * len(Slot) + np.cumsum([a.shape[0] for a in ints], dtype=np.int64)
         lay = np.zeros(int(istops[-1]) if ints else 2 * len(Slot), dtype=np.int64)
         for k, (o, n, _) in enumerate(entries):
-            s = Slot[_slot_name(o, n)]
+            s = Slot[slot_name(o, n)]
             lay[2 * s], lay[2 * s + 1] = stops[k] - sizes[k], stops[k]
         for j, (o, n) in enumerate(INDEX_ENTRIES[: len(ints)]):
-            s, a = Slot[_slot_name(o, n)], ints[j]
+            s, a = Slot[slot_name(o, n)], ints[j]
             lay[2 * s], lay[2 * s + 1] = istops[j] - a.shape[0], istops[j]
             lay[istops[j] - a.shape[0] : istops[j]] = a
         self.lay = lay
@@ -394,11 +412,14 @@ def spatial_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, t
 __all__ = [
     "COMPILED_PARTS",
     "INDEX_ENTRIES",
+    "LAYOUT",
     "Const",
     "Slot",
     "TickArrays",
     "TickBuffer",
     "compiled_configuration",
+    "resolve",
+    "slot_name",
     "spatial_tail",
     "tail_head",
     "tail_rest",
