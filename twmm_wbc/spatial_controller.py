@@ -15,7 +15,12 @@ One ``step(measurement, command) -> torques`` per tick on a
   at the per-wheel limit, and the joint DOB of eq. 45 (optionally on the residual of the 3D
   inverse dynamics, ``arm_torque="id"``).
 
-The planar controller is untouched; this class reuses its parts through their interfaces.
+A tick runs one of two ways: the parts' own methods (any parts: a user's subclass, a plugin,
+another arm task or pitch model), or, when the parts are exactly the classes of
+:data:`~twmm_wbc.compiled_tick.COMPILED_PARTS`, the same parts' kernels in one compiled call on
+one packed buffer (:mod:`twmm_wbc.compiled_tick`, the only module that knows its layout); both
+give the same torques to the last bit. The planar controller's parts are reused through their
+interfaces.
 """
 
 from __future__ import annotations
@@ -381,18 +386,23 @@ class SpatialWholeBodyController:
         arm's mount, l0, which for the mounted arms is twice the body CoM's height) and not
         a kick. With z1 = dz1 = 0 and sigma = lambda xi, eq. 36 is zero for
         c2 lambda xi + K sat(lambda xi / phi) = -(gamma - eta)."""
-        sag = self._sag
-        select_rows(XZ, cog.pos, cog.vel, cog.J, cog.dJdq, sag.cog.pos, sag.cog.vel,
-                    sag.cog.J, sag.cog.dJdq)  # fmt: skip
-        sag.cog.mass = self.robot.arm_mass
         pm = self._pm
-        self.pitch_model.compute(sag, c[3], np.zeros(self.n_arm), pm)
+        self.pitch_model.compute(self._sagittal(cog), c[3], np.zeros(self.n_arm), pm)
         g = self.config.balance
         g0 = pm[0] - pm[2]
         xi = -g0 / (g.lam * (g.c2 + g.K / g.phi))
         if abs(g.lam * xi) > g.phi:
             xi = (-g0 - math.copysign(g.K, -g0)) / (g.c2 * g.lam)
         self.balancer.xi = xi
+
+    def _sagittal(self, cog) -> _SagittalTerms:
+        """The pitch model's view of this tick: the x, z rows of the arm CoG ``cog`` (the
+        sagittal projection) with the arm's mass, and the sagittal state and M, h."""
+        sag = self._sag
+        select_rows(XZ, cog.pos, cog.vel, cog.J, cog.dJdq, sag.cog.pos, sag.cog.vel,
+                    sag.cog.J, sag.cog.dJdq)  # fmt: skip
+        sag.cog.mass = self.robot.arm_mass
+        return sag
 
     def _equilibrium_pitch(self, x: float | None = None) -> float:
         """The pitch that balances with zero wheel torque at the arm's current command (its
@@ -425,20 +435,12 @@ class SpatialWholeBodyController:
 
     def _slow(self, c: Sequence[float], nu: Sequence[float]) -> tuple[float, float]:
         """The path length and speed the velocity loop feeds back [m, m/s]: those of the point
-        a lever L = R / beta above the axle, s + L q0 and v + L dq0 (beta of eq. 32 from the
-        exact model at reset). By eq. 32 their acceleration does not depend on the wheel
-        acceleration: the base speed's fast, non-minimum-phase part (the wheels run back to
-        lean the body forward) is not fed back. The planar loop feeds back v itself, which
-        is fine for the paper's robot (L = 0.17 m) and unstable for the tall mounted arms
-        (L = 0.6-0.8 m, a 3 Hz oscillation that grows within a second).
-
-        When the equilibrium pitch moves (a planned CoG target moving in x), the speed fed
-        back is v + L (dq0 - dq0_e), dq0_e the rate at which the pitch reference follows the
-        equilibrium alone (:func:`~twmm_wbc.velocity.follow_equilibrium`): the planned
-        re-leaning is not a motion of the base for the loop to damp (fed back, it doubled
-        the Z1's end-effector error on the reach-while-driving circle).
-
-        ``c``, ``nu``: the chart and rates (arrays, or the tick's lists of floats)."""
+        a lever L = R / beta above the axle, s + L q0 and v + L (dq0 - dq0_e), whose
+        acceleration by eq. 32 does not depend on the wheel acceleration (docs/robot-3d.md,
+        "Velocity mode on a tall robot"); dq0_e is the rate at which the pitch reference
+        follows a moving equilibrium alone (:func:`~twmm_wbc.velocity.follow_equilibrium`),
+        a planned re-leaning the loop must not damp. ``c``, ``nu``: the chart and rates
+        (arrays, or the tick's lists of floats)."""
         return slow_coordinates(self.robot.R, self.lever, self._s0, c, nu,
                                 float(self._eq_follow[DLEAN]))  # fmt: skip
 
@@ -562,11 +564,8 @@ class SpatialWholeBodyController:
         # balance layer on the sagittal projection (eq. 32-36)
         self._pitch_reference(cmd, cl, nl)
         dw = self.yaw_loop.yaw_acceleration(cl[2], nl[1], w_cmd, w_max)
-        select_rows(XZ, cog.pos, cog.vel, cog.J, cog.dJdq, sag.cog.pos, sag.cog.vel,
-                    sag.cog.J, sag.cog.dJdq)  # fmt: skip
-        sag.cog.mass = r.arm_mass
         pm = self._pm
-        self.pitch_model.compute(sag, q0, ddq_arm, pm)
+        self.pitch_model.compute(self._sagittal(cog), q0, ddq_arm, pm)
         ddqw = self.balancer.wheel_acceleration(q0, dq0, self._ref, pm)
         # the wheel DOB's two channels (eq. 5-6)
         dr = (nl[0] + 0.5 * r.W * nl[1]) / r.R
