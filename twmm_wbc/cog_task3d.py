@@ -262,22 +262,9 @@ class SpatialCoGTask(KeptArrays):
     """
 
     #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`)
-    KEPT = kept_arrays(
-        gains="_gains",
-        cmd="_cmd",
-        pos="_pos",
-        vel="_vel",
-        J="_J",
-        dJdq="_dJdq",
-        w_inv="w_inv",
-        knv="knv",
-        posture="posture",
-        work="_work",
-        qn="_qn",
-        out="_out",
-        hold="hold",
-        cog3="cog3",
-    )
+    KEPT = kept_arrays(gains="_gains", cmd="_cmd", pos="_pos", vel="_vel", J="_J", dJdq="_dJdq",
+                       w_inv="w_inv", knv="knv", posture="posture", work="_work", qn="_qn",
+                       out="_out", hold="hold", cog3="cog3")  # fmt: skip
 
     def __init__(self, n_arm: int, rows: tuple[int, ...], gains: SpatialCoGGains | None = None,
                  dt: float = 1e-3):  # fmt: skip

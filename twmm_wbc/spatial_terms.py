@@ -131,18 +131,8 @@ class SpatialTerms(KeptArrays):
 
     #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`):
     #: the arm CoG terms, M and h, and Pinocchio's q, v, relative rates and the chart's work
-    KEPT = kept_arrays(
-        cog_pos="cog.pos",
-        cog_vel="cog.vel",
-        cog_J="cog.J",
-        cog_dJdq="cog.dJdq",
-        M="M",
-        h="h",
-        q="_q",
-        v="_v",
-        vrel="_vrel",
-        y="_y",
-    )
+    KEPT = kept_arrays(cog_pos="cog.pos", cog_vel="cog.vel", cog_J="cog.J", cog_dJdq="cog.dJdq",
+                       M="M", h="h", q="_q", v="_v", vrel="_vrel", y="_y")  # fmt: skip
 
     def __init__(self, robot: SpatialRobot):
         self.robot = r = robot
