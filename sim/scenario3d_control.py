@@ -55,6 +55,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from twmm_wbc.cog_task3d import task_rows
 from twmm_wbc.rotations import quaternion_matrix, rpy_matrix, slerp
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.waypoints import MAX_WAYPOINTS, WaypointGains
@@ -249,8 +250,6 @@ def _choice(path: str, value, allowed: tuple[str, ...]) -> str:
 
 def cog_rows(robot: SpatialRobot, choice: str) -> tuple[int, ...]:
     """The rows the controller's CoG task will have on ``robot`` for ``cog_rows``."""
-    from twmm_wbc.cog_task3d import task_rows
-
     return task_rows(robot, choice)
 
 

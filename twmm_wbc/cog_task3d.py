@@ -227,17 +227,9 @@ def lateral_row_moves(J: np.ndarray, tol: float = 1e-9) -> bool:
 
 
 def task_rows(robot, choice: str) -> tuple[int, ...]:
-    """The CoG task's rows for a ``cog.rows`` choice: "xz" (0, 2), "xyz" (0, 1, 2), "xy"
-    (0, 1), or "auto": three rows if the arm can move its CoG sideways (the y row of its
-    Jacobian at a posture inside the joint limits is not zero), else x and z.
-
-    Args:
-        robot: a :class:`~twmm_wbc.spatial_model.SpatialRobot`; choice: one of
-            :data:`ROW_CHOICES`.
-
-    Returns:
-        The row indices of (x, y, z).
-    """
+    """The CoG task's rows on ``robot`` (a :class:`~twmm_wbc.spatial_model.SpatialRobot`) for
+    the ``cog.rows`` choice: (0, 2), (0, 1, 2) or (0, 1); "auto": (0, 1, 2) if the arm can move
+    its CoG sideways (:func:`lateral_row_moves` at a posture inside the limits), else (0, 2)."""
     if choice in TASK_ROWS:
         return TASK_ROWS[choice]
     c = np.zeros(robot.nc)
