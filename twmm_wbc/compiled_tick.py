@@ -267,29 +267,6 @@ def load_inputs(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, F,
 
 
 @kernel
-def vdip_tail(rows, cpos, cvel, cJ, cdJdq, spos, svel, sJ, sdJdq, vparams, m_d, q0, dq0, sdq,
-              ddq_arm, J_qd, pm, bgains, dt, bstate, ref, R, W, dw, v, dpsi, limit, wS, use_id,
-              M, h, nominal, ddnu, tau_ff, jS, dq_arm, effort, tau_arm):  # fmt: skip
-    """The tick after the arm task with the VDIP pitch model, in one call of the parts'
-    kernels: the x, z rows of the arm CoG (:func:`select_rows`), the pitch model (eq. 33-35,
-    into ``pm``), the balancer (eq. 36), the wheel DOB (eq. 5-6; dv = R ddqw and the yaw
-    acceleration ``dw``), with ``use_id`` the inverse dynamics' feed-forward
-    (:func:`~twmm_wbc.spatial_kernels.id_feedforward`) and the joint DOB (eq. 45, into
-    ``tau_arm``). Returns (ddqw [rad/s^2], tau_r, tau_l [N m])."""
-    select_rows(rows, cpos, cvel, cJ, cdJdq, spos, svel, sJ, sdJdq)
-    vdip_pitch_model(vparams, m_d, q0, spos, sJ, sdq, ddq_arm, J_qd, pm)
-    ddqw = backstepping_law(bgains, dt, bstate, q0, dq0, ref, pm)
-    dr = (v + 0.5 * W * dpsi) / R
-    dl = (v - 0.5 * W * dpsi) / R
-    tau_r, tau_l = wheel_torques(R, W, R * ddqw, dw, dr, dl, limit, wS, True)
-    if use_id:
-        ddq0 = pm[0] - pm[1] * ddqw - pm[2]  # the predicted pitch (eq. 32)
-        id_feedforward(M, h, R * ddqw, dw, ddq0, ddq_arm, nominal, ddnu, tau_ff)
-    joint_torques(jS, dq_arm, ddq_arm, tau_ff, effort, tau_arm)
-    return ddqw, tau_r, tau_l
-
-
-@kernel
 def tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass,
               hold_cmd, lean_cmd):  # fmt: skip
     """The first part of :func:`spatial_tail`: the model terms, the lateral margin, the CoG
@@ -339,8 +316,12 @@ def tail_rest(F, lay, qdd, arm_mass, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cm
               tau_arm):  # fmt: skip
     """The second part of :func:`spatial_tail`, from the arm's accelerations over (q0, arm)
     ``qdd`` [rad/s^2] and the lateral margin's w limit w_max [rad/s]: the pitch reference,
-    the heading loop and :func:`vdip_tail`. Returns (ddqw [rad/s^2], tau_r, tau_l [N m],
-    dw_ref [rad/s^2])."""
+    the heading loop, the balance layer on the sagittal projection (the x, z rows of the arm
+    CoG, the VDIP of eq. 33-35 into the pitch model, the balancer of eq. 36), the wheel DOB
+    (eq. 5-6; dv = R ddqw and the yaw acceleration), with arm_torque "id" the inverse
+    dynamics' feed-forward (:func:`~twmm_wbc.spatial_kernels.id_feedforward`) and the joint
+    DOB (eq. 45, into ``tau_arm``). Returns (ddqw [rad/s^2], tau_r, tau_l [N m], dw_ref
+    [rad/s^2])."""
     c = _entry(F, lay, Slot.TICK_C)
     nu = _entry(F, lay, Slot.TICK_NU)
     K = _entry(F, lay, Slot.TICK_CONST)
@@ -349,6 +330,7 @@ def tail_rest(F, lay, qdd, arm_mass, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cm
     n1 = qdd.shape[0]
     nn = nu.shape[0]
     R = K[Const.R]
+    W = K[Const.W]
     if velocity_mode:
         vg = _entry(F, lay, Slot.VELOCITY_LOOP_GAINS)
         dt = K[Const.DT]
@@ -360,21 +342,34 @@ def tail_rest(F, lay, qdd, arm_mass, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cm
                            ref)  # fmt: skip
     dw = yaw_update(_entry(F, lay, Slot.YAW_LOOP_PARAMS), _entry(F, lay, Slot.YAW_LOOP_STATE),
                     c[2], nu[1], w_cmd, w_max)  # fmt: skip
-    ddqw, tau_r, tau_l = vdip_tail(
-        XZ, _entry(F, lay, Slot.TERMS_COG_POS), _entry(F, lay, Slot.TERMS_COG_VEL),
-        _entry(F, lay, Slot.TERMS_COG_J).reshape((3, n1)), _entry(F, lay, Slot.TERMS_COG_DJDQ),
-        _entry(F, lay, Slot.TICK_SPOS), _entry(F, lay, Slot.TICK_SVEL),
-        _entry(F, lay, Slot.TICK_SJ).reshape((2, n1)), _entry(F, lay, Slot.TICK_SDJDQ),
-        _entry(F, lay, Slot.PITCH_MODEL_PARAMS), arm_mass, c[3], nu[2],
-        _entry(F, lay, Slot.TICK_SVR)[1:], qdd[1:], _entry(F, lay, Slot.PITCH_MODEL_J_QD),
-        _entry(F, lay, Slot.TICK_PM), _entry(F, lay, Slot.BALANCER_GAINS), K[Const.BALANCE_DT],
-        _entry(F, lay, Slot.BALANCER_STATE), ref, R, K[Const.W], dw, nu[0], nu[1],
-        K[Const.WHEEL_LIMIT], _entry(F, lay, Slot.WHEEL_DOB_DOB_STATE).reshape((8, 2)),
-        K[Const.USE_ID] != 0.0, _entry(F, lay, Slot.TERMS_M).reshape((nn, nn)),
-        _entry(F, lay, Slot.TERMS_H), _entry(F, lay, Slot.TICK_NOMINAL),
-        _entry(F, lay, Slot.TICK_DDNU), _entry(F, lay, Slot.TICK_TAU_FF),
-        _entry(F, lay, Slot.JOINT_DOB_STATE).reshape((8, n1 - 1)), nu[3:],
-        _entry(F, lay, Slot.JOINT_DOB_EFFORT), tau_arm)  # fmt: skip
+    spos = _entry(F, lay, Slot.TICK_SPOS)
+    sJ = _entry(F, lay, Slot.TICK_SJ).reshape((2, n1))
+    select_rows(XZ, _entry(F, lay, Slot.TERMS_COG_POS), _entry(F, lay, Slot.TERMS_COG_VEL),
+                _entry(F, lay, Slot.TERMS_COG_J).reshape((3, n1)),
+                _entry(F, lay, Slot.TERMS_COG_DJDQ), spos, _entry(F, lay, Slot.TICK_SVEL), sJ,
+                _entry(F, lay, Slot.TICK_SDJDQ))  # fmt: skip
+    pm = _entry(F, lay, Slot.TICK_PM)
+    ddq_arm = qdd[1:]
+    vdip_pitch_model(_entry(F, lay, Slot.PITCH_MODEL_PARAMS), arm_mass, c[3], spos, sJ,
+                     _entry(F, lay, Slot.TICK_SVR)[1:], ddq_arm,
+                     _entry(F, lay, Slot.PITCH_MODEL_J_QD), pm)  # fmt: skip
+    ddqw = backstepping_law(_entry(F, lay, Slot.BALANCER_GAINS), K[Const.BALANCE_DT],
+                            _entry(F, lay, Slot.BALANCER_STATE), c[3], nu[2], ref,
+                            pm)  # fmt: skip
+    dr = (nu[0] + 0.5 * W * nu[1]) / R
+    dl = (nu[0] - 0.5 * W * nu[1]) / R
+    tau_r, tau_l = wheel_torques(R, W, R * ddqw, dw, dr, dl, K[Const.WHEEL_LIMIT],
+                                 _entry(F, lay, Slot.WHEEL_DOB_DOB_STATE).reshape((8, 2)),
+                                 True)  # fmt: skip
+    tau_ff = _entry(F, lay, Slot.TICK_TAU_FF)
+    if K[Const.USE_ID] != 0.0:
+        ddq0 = pm[0] - pm[1] * ddqw - pm[2]  # the predicted pitch (eq. 32)
+        id_feedforward(_entry(F, lay, Slot.TERMS_M).reshape((nn, nn)),
+                       _entry(F, lay, Slot.TERMS_H), R * ddqw, dw, ddq0, ddq_arm,
+                       _entry(F, lay, Slot.TICK_NOMINAL), _entry(F, lay, Slot.TICK_DDNU),
+                       tau_ff)  # fmt: skip
+    joint_torques(_entry(F, lay, Slot.JOINT_DOB_STATE).reshape((8, n1 - 1)), nu[3:], ddq_arm,
+                  tau_ff, _entry(F, lay, Slot.JOINT_DOB_EFFORT), tau_arm)  # fmt: skip
     return ddqw, tau_r, tau_l, dw
 
 
@@ -392,10 +387,10 @@ def spatial_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, t
     follower and the velocity loop (:func:`~twmm_wbc.velocity.velocity_reference`; else the
     pitch reference in the buffer is the command's) at the commanded speed v_cmd [m/s] about
     the equilibrium pitch q0_eq [rad] with its rates [rad/s, rad/s^2], the heading loop at the
-    commanded yaw rate w_cmd [rad/s] (:func:`~twmm_wbc.yaw.yaw_update`) and
-    :func:`vdip_tail`. Returns (ddqw [rad/s^2], tau_r, tau_l [N m], dw_ref [rad/s^2], V,
-    det); with det not above 1e-18 (a singular task, which the caller raises) it stops after
-    the task.
+    commanded yaw rate w_cmd [rad/s] (:func:`~twmm_wbc.yaw.yaw_update`) and the balance and
+    actuation of :func:`tail_rest`. Returns (ddqw [rad/s^2], tau_r, tau_l [N m], dw_ref
+    [rad/s^2], V, det); with det not above 1e-18 (a singular task, which the caller raises)
+    it stops after the task.
 
     ``F``, ``lay``: the buffer and its layout; the masses of the body, the arm, the robot
     [kg]; tau_arm: out, the arm torques [N m]."""
