@@ -226,13 +226,6 @@ class TickBuffer:
         for name, value in values.items():
             k[Const[name.upper()]] = value
 
-    def load(self, meas, q: np.ndarray, dq: np.ndarray) -> bool:
-        """The measurement ``meas`` (its arm angles and rates ``q``, ``dq``, checked) into the
-        chart and rates and Pinocchio's inputs, one call (:func:`load_inputs`); False if a
-        value is not finite."""
-        return load_inputs(meas.x, meas.y, meas.psi, meas.q0, meas.theta_r, meas.theta_l, q,
-                           meas.v, meas.dpsi, meas.dq0, dq, self.f, self.lay)  # fmt: skip
-
 
 @kernel
 def _entry(F, lay, k):
@@ -413,6 +406,7 @@ __all__ = [
     "TickArrays",
     "TickBuffer",
     "compiled_configuration",
+    "load_inputs",
     "resolve",
     "slot_name",
     "spatial_tail",

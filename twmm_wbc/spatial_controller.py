@@ -36,7 +36,14 @@ from .cog_qp3d import SpatialQPCoGTask, default_qp_backend
 from .cog_task import check_solvable
 from .cog_task3d import SpatialCoGGains, SpatialCoGTask, select_rows, task_rows
 from .command import Command, Torques
-from .compiled_tick import TickBuffer, compiled_configuration, spatial_tail, tail_head, tail_rest
+from .compiled_tick import (
+    TickBuffer,
+    compiled_configuration,
+    load_inputs,
+    spatial_tail,
+    tail_head,
+    tail_rest,
+)
 from .config import ARM_TORQUES
 from .ee_task import EETask, EETaskGains
 from .errors import TwmmError, TwmmInputError
@@ -481,16 +488,6 @@ class SpatialWholeBodyController:
             return v
         return as_scalar("command.v", v)
 
-    @staticmethod
-    def _yaw_rate_command(cmd: Command) -> float:
-        """The command's yaw rate w [rad/s] (0 when unset: hold the heading), checked."""
-        w = cmd.w
-        if w is None:
-            return 0.0
-        if type(w) is float and math.isfinite(w):
-            return w
-        return as_scalar("command.w", w)
-
     def step(self, meas: SpatialState, cmd: Command | None = None) -> Torques:
         """Torques for one tick from the measured state and the command (a
         :class:`SpatialCommand`, or a planar :class:`~twmm_wbc.command.Command`)."""
@@ -508,7 +505,8 @@ class SpatialWholeBodyController:
         buf = self._buf
         if buf.compiled:  # the measurement and Pinocchio's inputs in one call
             q, dq = self._arm_arrays(meas)
-            if not buf.load(meas, q, dq):
+            if not load_inputs(meas.x, meas.y, meas.psi, meas.q0, meas.theta_r, meas.theta_l, q,
+                               meas.v, meas.dpsi, meas.dq0, dq, buf.f, buf.lay):  # fmt: skip
                 raise TwmmInputError("measurement: values must be finite")
             c, nu = self._c, self._nu
         else:
@@ -517,9 +515,15 @@ class SpatialWholeBodyController:
             self.fallen = True
             self._log = {"fallen": 1.0}
             return Torques(0.0, 0.0, 0.0, np.zeros(self.n_arm))
+        w = cmd.w  # the yaw rate [rad/s]; unset: hold the heading
+        if w is None:
+            w = 0.0
+        elif not (type(w) is float and math.isfinite(w)):
+            w = as_scalar("command.w", w)
+        self._w_cmd = w
         if buf.compiled:
-            return self._compiled_step(cmd, c, nu, with_ee)
-        return self._general_step(cmd, c, nu, with_ee)
+            return self._compiled_step(cmd, c, nu, w, with_ee)
+        return self._general_step(cmd, c, nu, w, with_ee)
 
     def _arm_accelerations(self, cmd: Command, c: np.ndarray, nu: np.ndarray,
                            with_ee: bool) -> np.ndarray:  # fmt: skip
@@ -547,9 +551,10 @@ class SpatialWholeBodyController:
             qdd = task.limit(self._q, self._nu_task, qdd)
         return qdd
 
-    def _general_step(self, cmd: Command, c: np.ndarray, nu: np.ndarray,
+    def _general_step(self, cmd: Command, c: np.ndarray, nu: np.ndarray, w_cmd: float,
                       with_ee: bool) -> Torques:  # fmt: skip
-        """One tick through each part's own methods (any parts)."""
+        """One tick through each part's own methods (any parts), at the yaw rate command
+        w_cmd [rad/s]."""
         r, sag, terms = self.robot, self._sag, self._terms
         cl, nl = c.tolist(), nu.tolist()  # the scalars as Python floats (faster arithmetic)
         q0, dq0 = cl[3], nl[2]
@@ -558,7 +563,6 @@ class SpatialWholeBodyController:
         if self.pitch_model.needs_dynamics:  # the exact pitch model's terms
             sagittal_dynamics(terms.M, terms.h, r.R, sag.M, sag.h)
         # heading and lateral margin: the yaw rate the margin allows, the CoG lean it asks
-        self._w_cmd = w_cmd = self._yaw_rate_command(cmd)
         w_max = self.lateral.update(cog, q0, nl[0], self.yaw_loop.w_ref)
         ddq_arm = self._arm_accelerations(cmd, c, nu, with_ee)[1:]
         # balance layer on the sagittal projection (eq. 32-36)
@@ -580,7 +584,7 @@ class SpatialWholeBodyController:
         self.joint_dob.torques(self._nu_arm, ddq_arm, self._tau_ff, tau_arm)
         return self._torques(ddqw, dw, tau_r, tau_l, tau_arm)
 
-    def _compiled_step(self, cmd: Command, c: np.ndarray, nu: np.ndarray,
+    def _compiled_step(self, cmd: Command, c: np.ndarray, nu: np.ndarray, w_cmd: float,
                        with_ee: bool) -> Torques:  # fmt: skip
         """One tick of the compiled parts (:mod:`twmm_wbc.compiled_tick`): Pinocchio's terms,
         the command's checks, then one :func:`~twmm_wbc.compiled_tick.spatial_tail` call;
@@ -588,7 +592,6 @@ class SpatialWholeBodyController:
         and task, then ``tail_rest`` on its accelerations."""
         r, terms, task, buf = self.robot, self._terms, self._task, self._buf
         Mf, hf, oM, Js = terms.pinocchio_terms(c, nu, self._need_dynamics, False)
-        self._w_cmd = w_cmd = self._yaw_rate_command(cmd)
         hold_cmd = task.unset(cmd)
         if not hold_cmd:
             task.set_command(cmd)
