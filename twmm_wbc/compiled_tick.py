@@ -148,7 +148,14 @@ Slot = IntEnum(
 
 
 def resolve(parts: Mapping[str, object], path: str) -> object:
-    """The part at ``path`` ("task", "wheel_dob.dob") of the controller's ``parts``."""
+    """The part at a path of the controller's parts.
+
+    Args:
+        parts: name -> part (the controller's ``parts()``); path: "task", "wheel_dob.dob".
+
+    Returns:
+        The part (a part's part by its public attributes).
+    """
     head, *rest = path.split(".")
     obj = parts[head]
     for step in rest:
@@ -157,8 +164,15 @@ def resolve(parts: Mapping[str, object], path: str) -> object:
 
 
 def compiled_configuration(parts: Mapping[str, object]) -> bool:
-    """Whether ``parts`` (name -> part, the controller's :meth:`parts`) are exactly the
-    classes of :data:`COMPILED_PARTS` (a subclass is not: it runs the general path)."""
+    """Whether the compiled tick runs these parts.
+
+    Args:
+        parts: name -> part (the controller's ``parts()``).
+
+    Returns:
+        True if every part of :data:`COMPILED_PARTS` is there with exactly its class (a
+        subclass is not: it runs the general path).
+    """
     for path, cls in COMPILED_PARTS.items():
         if path == "tick":
             continue
@@ -176,52 +190,54 @@ class TickBuffer:
 
     Args:
         robot: the :class:`~twmm_wbc.spatial_model.SpatialRobot`.
-        parts: the controller's parts (its :meth:`parts`) for the compiled tick: each part of
-            :data:`COMPILED_PARTS` is bound to its views; None: the general path (the buffer
-            holds the tick's own arrays only).
+        parts: the controller's parts (its ``parts()``) for the compiled tick: each part of
+            :data:`LAYOUT` is handed its views; None: the general path (the buffer holds the
+            tick's own arrays only).
 
     Attributes:
         own: the tick's :class:`TickArrays` (views of ``f``).
         compiled: whether the buffer holds the parts' arrays (the compiled tick runs).
+        f: the float buffer. lay: (start, stop) of each :class:`Slot` in ``f`` (or, for an
+            index entry, in ``lay`` itself; (0, 0) for an entry not held), then the index
+            arrays.
     """
 
     def __init__(self, robot, parts: Mapping[str, object] | None):
-        self.own = own = TickArrays(robot)
+        self.own = TickArrays(robot)
         self.compiled = parts is not None
-        owners: dict[str, KeptArrays] = {"tick": own}
-        if parts is not None:
-            owners.update({path: resolve(parts, path) for path, _, names in LAYOUT[1:] if names})
-        declared = {path: names for path, _, names in LAYOUT}
-        entries = []
-        for o, part in owners.items():
-            specs = part.kept()
-            entries += [(o, n, specs[n]) for n in declared[o]]
-        sizes = [int(np.prod(spec.shape)) for _, _, spec in entries]
-        stops = np.cumsum(sizes)
+        owners: dict[str, KeptArrays] = {"tick": self.own}
         ints: list[np.ndarray] = []
         if parts is not None:
+            owners.update({path: resolve(parts, path) for path, _, names in LAYOUT[1:] if names})
             scope = {**parts, "chart": robot.chart}
             ints = [np.ravel(np.asarray(getattr(resolve(scope, o), n), dtype=np.int64))
                     for o, n in INDEX_ENTRIES]  # fmt: skip
+        entries = [(o, n, owners[o].kept()[n]) for o, _, names in LAYOUT if o in owners
+                   for n in names]  # fmt: skip
+        stops = np.cumsum([int(np.prod(spec.shape)) for _, _, spec in entries], dtype=np.int64)
         istops = 2 * len(Slot) + np.cumsum([a.shape[0] for a in ints], dtype=np.int64)
-        lay = np.zeros(int(istops[-1]) if ints else 2 * len(Slot), dtype=np.int64)
-        for k, (o, n, _) in enumerate(entries):
-            s = Slot[slot_name(o, n)]
-            lay[2 * s], lay[2 * s + 1] = stops[k] - sizes[k], stops[k]
-        for j, (o, n) in enumerate(INDEX_ENTRIES[: len(ints)]):
-            s, a = Slot[slot_name(o, n)], ints[j]
-            lay[2 * s], lay[2 * s + 1] = istops[j] - a.shape[0], istops[j]
-            lay[istops[j] - a.shape[0] : istops[j]] = a
-        self.lay = lay
+        self.lay = lay = np.zeros(int(istops[-1]) if ints else 2 * len(Slot), dtype=np.int64)
         self.f = np.zeros(int(stops[-1]))
         views: dict[str, dict[str, np.ndarray]] = {o: {} for o in owners}
-        for k, (o, n, spec) in enumerate(entries):
-            views[o][n] = self.f[stops[k] - sizes[k] : stops[k]].reshape(spec.shape)
+        for (o, n, spec), stop in zip(entries, stops, strict=True):
+            start = stop - int(np.prod(spec.shape))
+            s = Slot[slot_name(o, n)]
+            lay[2 * s], lay[2 * s + 1] = start, stop
+            views[o][n] = self.f[start:stop].reshape(spec.shape)
+        for (o, n), a, stop in zip(INDEX_ENTRIES, ints, istops, strict=False):
+            s = Slot[slot_name(o, n)]
+            lay[2 * s], lay[2 * s + 1] = stop - a.shape[0], stop
+            lay[stop - a.shape[0] : stop] = a
         for o, part in owners.items():
             part.bind(views[o])
 
     def set_constants(self, **values: float) -> None:
-        """Set constants by name (``R=0.1, wheel_limit=2.0``: the :class:`Const` names)."""
+        """Set constants by name.
+
+        Args:
+            values: name -> value, the :class:`Const` names in lower case (``r=0.1``,
+                ``wheel_limit=2.0``).
+        """
         k = self.own.const
         for name, value in values.items():
             k[Const[name.upper()]] = value
