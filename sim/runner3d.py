@@ -97,6 +97,7 @@ class Metrics3D:
         self.peak_wheel = 0.0
         self.max_dpsi = 0.0
         self.travel = 0.0
+        self.first: np.ndarray | None = None
         self.last: np.ndarray | None = None
 
     def __call__(self, block: np.ndarray) -> None:
@@ -108,16 +109,31 @@ class Metrics3D:
         self.peak_wheel = max(self.peak_wheel, float(np.max(np.abs(torques))))
         self.max_dpsi = max(self.max_dpsi, float(np.max(np.abs(block[:, c["dpsi"]]))))
         xy = block[:, [c["x"], c["y"]]]
+        if self.first is None:
+            self.first = block[0].copy()
         if self.last is not None:
             xy = np.vstack([self.last[[c["x"], c["y"]]], xy])
         self.travel += float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
         self.last = block[-1].copy()
 
+    def _displacement(self) -> float:
+        """The axle midpoint's displacement from the first row to the last along the first
+        row's heading [m] (NaN without rows)."""
+        if self.first is None or self.last is None:
+            return math.nan
+        c, a, b = self.col, self.first, self.last
+        psi = a[c["psi"]]
+        return float(
+            (b[c["x"]] - a[c["x"]]) * math.cos(psi) + (b[c["y"]] - a[c["y"]]) * math.sin(psi)
+        )
+
     def result(self, log: RunLog3D, weight: float) -> dict:
         """The metrics: status, t_end [s], wheel, max |q0| [deg], the smallest normal force of
         each wheel [N] and as a share of the robot's weight, peak wheel torque [N m], max
-        |dpsi| [deg/s], travel (path length of the axle midpoint) [m], final pose x, y [m],
-        psi [deg]."""
+        |dpsi| [deg/s], base_travel_m (the axle midpoint's displacement from the start along
+        the start heading, signed, as the planar robot's x(end) - x(start)) [m],
+        path_length_m (the path length of the axle midpoint) [m], final pose x, y [m], psi
+        [deg]."""
         c, last = self.col, self.last
         final = {"x": math.nan, "y": math.nan, "psi_deg": math.nan} if last is None else {
             "x": float(last[c["x"]]), "y": float(last[c["y"]]),
@@ -132,7 +148,8 @@ class Metrics3D:
             "N_min_share_of_weight": min(self.min_n) / weight,
             "tau_wheel_peak": self.peak_wheel,
             "dpsi_max_abs_deg_s": math.degrees(self.max_dpsi),
-            "base_travel_m": self.travel,
+            "base_travel_m": self._displacement(),
+            "path_length_m": self.travel,
             "final_pose": final,
         }
 
@@ -308,12 +325,16 @@ def run_scenario3d(
     """
     from .control_policy3d import ControlMetrics3D, ControlPolicy3D
     from .logio import TrajectoryWriter
+    from .sensors import PitchSensor
 
     plant = build_plant(sc)
     weight = plant.robot.total_mass * plant.robot.gravity
     control = None
     if policy is None and getattr(sc, "control", None) is not None:
-        policy = ControlPolicy3D(sc.control, plant.robot, sc.dt, sc.fall_limit)
+        sensor = None
+        if getattr(sc, "sensors", None):
+            sensor = PitchSensor.from_specs(sc.sensors, sc.dt, sc.sensor_seed)
+        policy = ControlPolicy3D(sc.control, plant.robot, sc.dt, sc.fall_limit, sensor)
     elif policy is None:
         policy = OpenLoopPolicy(sc.commands, plant.robot)
     names = log_columns3d(plant.robot.n_arm, tuple(getattr(policy, "extra_columns", ())))
@@ -333,4 +354,11 @@ def run_scenario3d(
     result = metrics.result(log, weight)
     if control is not None:
         result["control"] = control.result()
+        guard = getattr(getattr(policy, "ctrl", None), "guard", None)
+        if guard is not None:  # the measurement guard's dropouts, as in a planar run
+            result["control"]["sensor_fault_count"] = guard.fault_count
+            result["control"]["sensor_faults"] = [
+                {"t": f.t, "fields": f.fields, "kind": f.kind, "duration": f.duration}
+                for f in guard.faults
+            ]
     return Result3D(log, result, plant.robot, sc.plant["mu"], names)

@@ -41,7 +41,7 @@ from .scenario_ranges import (
     show,
     with_fall_limit,
 )
-from .scenario_signals import SIGNAL_KINDS, Signal, parse_signal
+from .scenario_signals import SIGNAL_KINDS, TARGET_REFERENCES, Signal, parse_signal
 
 if TYPE_CHECKING:
     from .scenario3d import Scenario3D
@@ -82,12 +82,14 @@ PLANT_KEYS = (*MODEL_ERROR_KEYS, "arm_damping", "wheel_damping", "payload", "pay
 @dataclass(frozen=True)
 class SensorSpec:
     """rate [Hz] (None = every tick), noise std (deg or deg/s), delay [s], dropouts:
-    ``(start, duration)`` windows [s] of NaN samples."""
+    ``(start, duration)`` windows [s] of NaN samples, frozen: windows [s] in which the sample
+    at the window's start repeats."""
 
     rate: float | None = None
     noise: float = 0.0
     delay: float = 0.0
     dropouts: tuple[tuple[float, float], ...] = ()
+    frozen: tuple[tuple[float, float], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -132,6 +134,9 @@ class Scenario:
     #: [sensors] seed: the sensors' noise seed (a sweep axis can vary it)
     sensor_seed: int = 0
 
+    #: the robot's runner (:data:`twmm_wbc.sim.cli.run.RUNNERS`): the paper's planar stack
+    kind = "planar"
+
 
 _TOP = {"name", "description", "duration", "dt", "initial", "commands", "controller",
         "model_errors", "sensors", "disturbances", "plant"}  # fmt: skip
@@ -148,14 +153,16 @@ _CHOICES = {"arm_torque": ARM_TORQUES}
 _QP_KEYS = ("qp_backend", "qp_fast")
 
 
-def check_controller_choices(controller: dict, given: dict[str, str], commands: dict) -> None:
+def check_controller_choices(controller: dict, given: dict[str, str], commands: dict,
+                             initial: dict | None = None) -> None:  # fmt: skip
     """Refuse combinations that would silently not do what they say: QP options without the
-    QP arm task, CoG commands to an arm task that reads none.
+    QP arm task, CoG commands to an arm task that reads none, a CoG task started at a
+    posture where it is singular.
 
     Args:
         controller: the merged [controller] table; given: the keys set explicitly, each with
             the name to report it by (a key path or a command-line flag); commands: the
-            scenario's parsed commands.
+            scenario's parsed commands; initial: its parsed [initial] (None: not checked).
     """
     task = controller["arm_task"]
     if task != "cog-qp":
@@ -172,6 +179,14 @@ def check_controller_choices(controller: dict, given: dict[str, str], commands: 
                 f"scenario.commands.{key}: the arm task {task!r} does not read CoG commands "
                 f"(CoG tasks: {', '.join(_cog_tasks())})"
             )
+    if initial is not None and "x_cog" in reads:
+        from twmm_wbc.model import load_robot
+        from twmm_wbc.posture import check_posture
+
+        try:
+            check_posture(load_robot(), initial["q"], key="scenario.initial.q_deg")
+        except TwmmInputError as exc:
+            raise ScenarioError(f"{exc} (arm_task {task!r})") from None
 
 
 def _cog_tasks() -> list[str]:
@@ -269,6 +284,7 @@ def _parse_commands(p: str, cmds, lim: Limits) -> dict:
             commands[key] = parse_signal(
                 f"{p}.commands.{key}", cmds[key], angle=key == "q0",
                 allow_hold=key in ("x_cog", "z_cog"), level=RANGES[f"commands.{key}"], limits=lim,
+                about=TARGET_REFERENCES.get(key, ()),
             )  # fmt: skip
     return commands
 
@@ -366,7 +382,7 @@ def sensor_seed(p: str, sens) -> int:
     return seed
 
 
-def _parse_sensors(p: str, sens) -> dict:
+def parse_sensors(p: str, sens) -> dict:
     """[sensors.q0] / [sensors.dq0] as :class:`SensorSpec` s (noise still in deg, deg/s); the
     ``seed`` key is read by :func:`sensor_seed`."""
     check_keys(f"{p}.sensors", sens, {"q0", "dq0", "seed"})
@@ -375,14 +391,15 @@ def _parse_sensors(p: str, sens) -> dict:
         if key == "seed":
             continue
         path = f"{p}.sensors.{key}"
-        check_keys(path, spec, {"rate", "noise", "delay", "dropouts"})
+        check_keys(path, spec, {"rate", "noise", "delay", "dropouts", "frozen"})
         rate = spec.get("rate")
         if rate is not None:
             rate = RANGES["sensors.*.rate"].check(f"{path}.rate", rate)
         noise = RANGES[f"sensors.{key}.noise"].check(f"{path}.noise", spec.get("noise", 0.0))
         delay = RANGES["sensors.*.delay"].check(f"{path}.delay", spec.get("delay", 0.0))
         dropouts = _windows(f"{path}.dropouts", spec.get("dropouts", []), "sensors.*.dropouts")
-        sensors[key] = SensorSpec(rate, noise, delay, dropouts)
+        frozen = _windows(f"{path}.frozen", spec.get("frozen", []), "sensors.*.frozen")
+        sensors[key] = SensorSpec(rate, noise, delay, dropouts, frozen)
     return sensors
 
 
@@ -442,9 +459,9 @@ def parse_scenario(
     initial = _parse_initial(p, data.get("initial", {}), lim)
     commands = _parse_commands(p, data.get("commands", {}), lim)
     given = {k: f"{p}.controller.{k}" for k in data.get("controller", {})}
-    check_controller_choices(controller, given, commands)
+    check_controller_choices(controller, given, commands, initial)
     model_errors = _parse_model_errors(p, data.get("model_errors", {}), lim)
-    sensors = _parse_sensors(p, data.get("sensors", {}))
+    sensors = parse_sensors(p, data.get("sensors", {}))
     seed = sensor_seed(p, data.get("sensors", {}))
     disturbances = _parse_disturbances(p, data.get("disturbances", []))
     plant_table = data.get("plant", {})

@@ -5,6 +5,7 @@ holds every part's arrays; and the parts' compiled ticks against their kernels."
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 
@@ -123,6 +124,42 @@ def test_compiled_tick_equals_the_general_path(name, ee, mode):
     _pair(name, ee, 1500, mode, "balancer", check_parts=True)
 
 
+def test_the_guard_predicts_alike_on_both_paths():
+    """The measurement guard (on by default) through bad samples on the Z1 in velocity mode:
+    two NaN pitch samples, then a +10 deg pitch spike. The guard rejects them on both paths,
+    and the compiled tick's torques stay the general path's bit for bit through its
+    predictions."""
+    robot, q = robot_and_posture("z1")
+    state0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm),
+                          v=0.2)  # fmt: skip
+    compiled = SpatialWholeBodyController(robot)
+    general = _user_controller("balancer")(robot)
+    assert compiled.compiled and not general.compiled
+    plant = Plant3D(robot)
+    plant.reset(state0)
+    compiled.reset(state0)
+    general.reset(state0)
+    bad = {200: math.nan, 201: math.nan, 400: math.radians(10.0)}  # tick -> pitch error
+    rejected = []
+    cmd = SpatialCommand(v=0.2, w=0.1)
+    for k in range(600):
+        s = plant.state
+        meas = s
+        if k in bad:  # (past SpatialState's own check, as a sensor's sample would be)
+            meas = dataclasses.replace(s)
+            meas.__dict__["q0"] = s.q0 + bad[k]
+        a = compiled.step(meas, cmd)
+        b = general.step(meas, cmd)
+        assert (a.tau_w, a.tau_r, a.tau_l) == (b.tau_w, b.tau_r, b.tau_l)
+        np.testing.assert_array_equal(a.tau_arm, b.tau_arm)
+        assert compiled.guard.rejected == general.guard.rejected
+        if compiled.guard.rejected:
+            rejected.append(k)
+        plant.step(a.tau_r, a.tau_l, a.tau_arm)
+    assert rejected == sorted(bad)
+    assert not compiled.fallen and compiled.status == general.status == "ok"
+
+
 @pytest.mark.parametrize("path", PARTS)
 def test_a_users_subclass_of_each_part_runs_the_general_path(path):
     """A subclass of any part of the compiled tick (a plugin that changes nothing) leaves
@@ -155,6 +192,31 @@ def test_the_parts_exact_classes_choose_the_tick(options, compiled):
         t = ctrl.step(plant.state, SpatialCommand(v=0.2, w=0.2))
         plant.step(t.tau_r, t.tau_l, t.tau_arm)
     assert not ctrl.fallen and abs(plant.state.v - 0.2) < 0.1
+
+
+@pytest.mark.parametrize("balancer", ["pd", "lqr"])
+def test_a_registered_balancer_runs_the_general_path(balancer):
+    """A balancer from the registry other than backstepping (built from the robot's
+    sagittal view) leaves the compiled tick with every other part compiled-ready, and
+    balances the Z1 under the CoG task: a second of pitch mode at the static equilibrium,
+    turning at 0.2 rad/s, stays within 0.1 deg of it and turns at the commanded rate."""
+    robot, q = robot_and_posture("z1")
+    ctrl = SpatialWholeBodyController(robot, balancer=balancer)
+    assert not ctrl.compiled
+    assert type(ctrl.parts()["task"]) is COMPILED_PARTS["task"]
+    assert type(ctrl.parts()["balancer"]) is not COMPILED_PARTS["balancer"]
+    q0 = robot.static_equilibrium_pitch(q)
+    state0 = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm))
+    plant = Plant3D(robot)
+    plant.reset(state0)
+    ctrl.reset(state0)
+    for _ in range(1000):
+        t = ctrl.step(plant.state, SpatialCommand(q0=q0, w=0.2))
+        plant.step(t.tau_r, t.tau_l, t.tau_arm)
+    s = plant.state
+    assert not ctrl.fallen and ctrl.status == "ok"
+    assert abs(math.degrees(s.q0 - q0)) < 0.1  # measured 0.09 (pd), 0.005 (lqr) deg
+    assert abs(s.dpsi - 0.2) < 1e-3
 
 
 def test_the_buffer_holds_every_declared_array():

@@ -33,8 +33,20 @@ def test_a_straight_coast_carries_the_weight_and_runs_its_duration(tmp_path):
     assert np.allclose(cols["x"][-1], 0.5, atol=1e-6) and np.allclose(cols["y"], 0.0, atol=1e-9)
     assert np.all(cols["contact"] == 0) and _finite(cols)
     assert res.metrics["base_travel_m"] == pytest.approx(0.5, abs=1e-6)
+    assert res.metrics["path_length_m"] == pytest.approx(0.5, abs=1e-6)  # straight: the same
     header = (tmp_path / "t.csv").read_text().splitlines()[0].split(",")
     assert header == log_columns3d(6)
+
+
+def test_base_travel_is_the_displacement_along_the_start_heading_path_length_the_path():
+    """Coasting at 0.5 m/s headed 90 deg and then 180 deg: base_travel_m is the displacement
+    along the start heading (+0.5 m, the planar meaning), whichever way the world's x is;
+    a coast backwards is negative; path_length_m is the distance driven either way."""
+    for psi_deg, v in ((90.0, 0.5), (180.0, -0.5)):
+        init = {"q0_deg": "equilibrium", "v": v, "psi_deg": psi_deg}
+        m = run_scenario3d(parse_scenario(_z1(initial=init))).metrics
+        assert m["base_travel_m"] == pytest.approx(math.copysign(0.5, v), abs=1e-6)
+        assert m["path_length_m"] == pytest.approx(0.5, abs=1e-6)
 
 
 def test_a_low_mu_turn_ends_in_slip_with_time_and_wheel():
@@ -88,3 +100,20 @@ def test_a_policy_plugs_in():
     log = run_policy(plant, policy, initial_state(sc), sc.duration)
     assert len(seen) == 201 and seen[0] == (0.0, 0.5)
     assert np.all(log.columns["tau_r"] == 1.0) and log.columns["v"][-1] > 0.5  # it sped up
+
+
+def test_a_3d_run_measures_through_its_sensors_and_reports_the_guard():
+    """The Z1 at 0.5 m/s with its pitch dropped for 100 ms and its pitch rate frozen for
+    100 ms ([sensors]): the guard bridges both (run.json's control metrics list them), the
+    run goes on balanced."""
+    sc = parse_scenario(_z1(
+        duration=1.4, initial={"q0_deg": "equilibrium", "v": 0.5}, commands={"v": 0.5},
+        sensors={"q0": {"dropouts": [[0.3, 0.1]]}, "dq0": {"frozen": [[0.8, 0.1]]}},
+    ))  # fmt: skip
+    res = run_scenario3d(sc)
+    faults = res.metrics["control"]["sensor_faults"]
+    assert res.log.status == "ok" and res.metrics["control"]["sensor_fault_count"] == 2
+    assert [(f["fields"], f["kind"]) for f in faults] == [("q0", "non-finite"), ("dq0", "stale")]
+    assert faults[0]["t"] == pytest.approx(0.3) and faults[0]["duration"] == pytest.approx(0.1)
+    q0 = res.log.columns["q0"]
+    assert math.degrees(np.max(np.abs(q0 - q0[0]))) < 3.0

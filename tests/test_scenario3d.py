@@ -70,8 +70,10 @@ def test_the_shipped_3d_examples_load(path):
          "scenario.commands.arm: expected 'gravity-hold' or a list of 6 torque signals"),
         ({"robot": "z1", "commands": {"arm": [0.0, 61.0, 0.0, 0.0, 0.0, 0.0]}},
          "scenario.commands.arm[1]: must be in [-60, 60] N m"),
-        ({"robot": "z1", "controller": {"balancer": "pd"}},
-         "scenario.controller: unknown key 'balancer'; allowed: arm_task"),
+        ({"robot": "z1", "controller": {"estimator": "payload-rls"}},
+         "scenario.controller: unknown key 'estimator'; allowed: arm_task"),
+        ({"robot": "z1", "controller": {"balancer": "mpc"}},
+         "scenario.controller.balancer: 'mpc' is not one of backstepping, pd, lqr"),
         ({"robot": "z1", "initial": {"q0_deg": "upright"}},
          "scenario.initial.q0_deg: expected a number in deg or 'equilibrium'"),
         ({"robot": "z1", "initial": {"v": 9.0}}, "scenario.initial.v: must be in [-5, 5] m/s"),
@@ -112,3 +114,59 @@ def test_a_scenario_names_a_preset_file_from_its_own_folder(tmp_path, monkeypatc
     (tmp_path / "bad.toml").write_text('robot = "robots/bad.toml"\nduration = 0.05\n')
     with pytest.raises(ScenarioError, match=r"scenario\.robot: preset .*unknown key arm\.tipp"):
         load_scenario(tmp_path / "bad.toml")
+
+
+@pytest.mark.parametrize("name", ["kinova", "panda", "ur5", "z1"])
+def test_a_preset_without_q_deg_starts_at_its_ready_posture(name):
+    """The default start posture is the preset's ready one (the Kinova's clipped zero posture
+    used to be refused by its own range check, 46.99999999998 < 47 deg)."""
+    from twmm_wbc.sim.robots3d import load_robot3d
+
+    sc = parse_scenario({"robot": name, "commands": {"v": 0.0}})
+    expected = load_robot3d(name).ready
+    assert sc.initial["q"] == pytest.approx(list(expected), abs=1e-9)
+
+
+def test_a_singular_start_posture_is_refused_naming_q_deg():
+    with pytest.raises(ScenarioError, match=r"scenario\.initial\.q_deg: the CoG task is singular"):
+        parse_scenario({"robot": "paper", "commands": {"v": 0.0}})
+    held = {"robot": "paper", "commands": {"v": 0.0}, "controller": {"arm_task": "hold"}}
+    assert parse_scenario(held).initial["q"] == [0.0, 0.0, 0.0]  # no CoG task: allowed
+    with pytest.raises(ScenarioError, match=r"scenario\.initial\.q_deg: the CoG task is singular"):
+        parse_scenario({"initial": {"q_deg": [0.0, 0.0, 0.0]}, "controller": {"arm_task": "cog"}})
+
+
+def test_a_preset_file_without_a_ready_posture_starts_at_zero_clipped_to_its_limits(tmp_path):
+    from twmm_wbc.mount import _presets_dir
+
+    text = (_presets_dir() / "kinova.toml").read_text()
+    lines = [ln for ln in text.splitlines() if not ln.startswith("ready_deg")]
+    (tmp_path / "my_kinova.toml").write_text("\n".join(lines))
+    sc = parse_scenario({"robot": str(tmp_path / "my_kinova.toml")})  # the limits' own values
+    assert sc.initial["q"][1] == pytest.approx(math.radians(47.0), abs=1e-12)
+
+
+def test_a_controlled_3d_scenario_takes_the_planar_sensors_table():
+    doc = {"robot": "z1", "commands": {"v": 0.0},
+           "sensors": {"seed": 3, "q0": {"rate": 200.0, "dropouts": [[0.5, 0.1]]},
+                       "dq0": {"frozen": [[1.0, 0.1]]}}}  # fmt: skip
+    sc = parse_scenario(doc)
+    assert sc.sensors["q0"].rate == 200.0 and sc.sensors["q0"].dropouts == ((0.5, 0.1),)
+    assert sc.sensors["dq0"].frozen == ((1.0, 0.1),) and sc.sensor_seed == 3
+
+
+@pytest.mark.parametrize(
+    "doc, needle",
+    [
+        ({"robot": "z1", "sensors": {"q0": {"rate": 100.0}}},
+         "scenario.sensors: an open-loop torque schedule measures nothing"),
+        ({"robot": "z1", "commands": {"v": 0.0}, "sensors": {"q0": {"frozen": [[0.5]]}}},
+         "scenario.sensors.q0.frozen[0]: expected [start, duration]"),
+        ({"robot": "z1", "commands": {"v": 0.0}, "sensors": {"q": {}}},
+         "scenario.sensors: unknown key 'q'"),
+    ],
+)  # fmt: skip
+def test_bad_3d_sensors_name_their_key(doc, needle):
+    with pytest.raises(ScenarioError) as exc:
+        parse_scenario(doc)
+    assert needle in str(exc.value)

@@ -40,6 +40,7 @@ from .errors import TwmmInputError
 from .jit import kernel
 from .observers import TAU_PREV, DisturbanceObserver
 from .packed import KeptArrays, kept_arrays
+from .registry import register_arm_task
 from .validation import as_scalar, one_of, positive, positive_fields, positive_vector
 
 #: Null-space terms: the planar manipulability gradient (2 rows only) or a joint posture.
@@ -245,6 +246,7 @@ def _field(cmd, name: str) -> float | None:
     return as_scalar(f"command.{name}", value)
 
 
+@register_arm_task("cog", robots=("spatial",))
 class SpatialCoGTask(KeptArrays):
     """The 3D CoG task (module docstring): joint accelerations over (q0, arm) per tick.
 
@@ -257,6 +259,15 @@ class SpatialCoGTask(KeptArrays):
     KEPT = kept_arrays(gains="_gains", cmd="_cmd", pos="_pos", vel="_vel", J="_J", dJdq="_dJdq",
                        w_inv="w_inv", knv="knv", posture="posture", work="_work", qn="_qn",
                        out="_out", hold="hold", cog3="cog3")  # fmt: skip
+
+    #: the Command fields a task may read (an instance reads those of its rows)
+    command_fields = frozenset(f"{p}{a}_cog" for a in "xyz" for p in ("", "d", "dd"))
+
+    @classmethod
+    def from_config(cls, robot, config) -> SpatialCoGTask:
+        """The task of :class:`~twmm_wbc.spatial_controller.SpatialControllerConfig` on
+        ``robot`` (rows: :func:`task_rows` of ``config.cog.rows``)."""
+        return cls(robot.n_arm, task_rows(robot, config.cog.rows), config.cog, config.dt)
 
     def __init__(self, n_arm: int, rows: tuple[int, ...], gains: SpatialCoGGains | None = None,
                  dt: float = 1e-3):  # fmt: skip

@@ -23,6 +23,7 @@ from .interfaces import ArmTask, Balancer, Estimator, EstimatorInput, PitchModel
 from .measurement_guard import MeasurementGuard
 from .model import Robot
 from .observers import JointDOB, WheelDOB, wheel_nominal_inertia
+from .posture import check_posture
 from .registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from .state import PhysicalState
 from .validation import as_scalar, positive_vector, replace_fields
@@ -42,9 +43,7 @@ __all__ = [
 
 def _build(value, registry, robot: Robot, config: ControllerConfig, field_name: str):
     """A part from a registered name (built by its factory) or the object itself."""
-    if isinstance(value, str):
-        return registry.create(value, robot, config, field=field_name)
-    return value
+    return registry.build(value, robot, config, field=field_name)
 
 
 class WholeBodyController:
@@ -126,6 +125,8 @@ class WholeBodyController:
         the arm task holds, the nominal inertias of the DOBs at this posture."""
         r = self.robot
         qr, vr = r.reduced(meas)
+        if "x_cog" in getattr(self.arm_task, "command_fields", ()):  # a singular start: refused
+            check_posture(r, qr[2:], key="measurement.q", limits=False)
         if self.estimator is not None:  # from the prior: the model without a payload
             self.estimator.reset(None, meas)
             self._terms.cog.mass = r.arm_mass
@@ -283,7 +284,7 @@ class WholeBodyController:
         est_in.ddqw = ddqw
         est_in.tau_arm = tau_arm
         self._log = None  # log() builds the dict from the buffers of this tick
-        return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
+        return guard.applied(Torques(tau_r + tau_l, tau_r, tau_l, tau_arm))
 
     def _model_changed(self, qr: np.ndarray) -> None:
         """The estimator wrote a new estimate into the model: refresh what was read from the

@@ -4,10 +4,14 @@ One ``step(measurement, command) -> torques`` per tick on a
 :class:`~twmm_wbc.spatial_model.SpatialRobot`, built from the planar controller's parts:
 
 - the arm task: :class:`~twmm_wbc.cog_task3d.SpatialCoGTask` (the CoG x, y, z; x, z for an arm
-  that cannot move it sideways) or the planar joint hold (``"hold"``);
-- the balance layer, unchanged: the pitch model of the **sagittal projection** (the VDIP of
-  the x, z rows of the arm CoG, eq. 33-35, or ``coupling="model"``: the exact rows of the 3D
-  reduced dynamics with the yaw column dropped) and the backstepping balancer (eq. 14-36, 44);
+  that cannot move it sideways) or a task on the robot's sagittal view (the joint hold,
+  ``"hold"``, or a plugin's);
+- the balance layer, from the registries and built from the robot's sagittal view: the pitch
+  model of the **sagittal projection** (the VDIP of the x, z rows of the arm CoG, eq. 33-35, or
+  ``coupling="model"``: the exact rows of the 3D reduced dynamics with the yaw column dropped)
+  and the balancer (backstepping, eq. 14-36, 44; pd, lqr or a plugin's);
+- the measurement guard (:mod:`twmm_wbc.measurement_guard`): a rejected sample is replaced by
+  its prediction, and a controlled stop while the samples stay bad;
 - the pitch reference: the command's (pitch mode) or the planar :class:`VelocityLoop` on the
   path length s = R theta_w and the forward speed v (velocity mode);
 - the heading: :class:`~twmm_wbc.yaw.YawLoop`, w or a held heading;
@@ -25,16 +29,20 @@ interfaces.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .balance import BacksteppingBalancer, BalanceGains
+# the built-in parts register themselves on import
+from . import joint_hold, pitch_model  # noqa: F401
+from .balance import BalanceGains
+from .baselines import LQRWeights, PDGains
 from .cog_qp3d import SpatialQPCoGTask, default_qp_backend
 from .cog_task import check_solvable
-from .cog_task3d import SpatialCoGGains, SpatialCoGTask, select_rows, task_rows
+from .cog_task3d import SpatialCoGGains, SpatialCoGTask, select_rows
 from .command import Command, Torques
 from .compiled_tick import (
     TickBuffer,
@@ -47,18 +55,15 @@ from .compiled_tick import (
 from .config import ARM_TORQUES
 from .ee_task import EETask, EETaskGains
 from .errors import TwmmError, TwmmInputError
-from .joint_hold import hold_reference
+from .interfaces import Balancer, PitchModelSource
 from .lateral import LateralGains, LateralMargin
+from .measurement_guard import GuardConfig, MeasurementGuard
 from .model import cog_equilibrium_pitch, cog_equilibrium_rates
 from .observers import JointDOB, WheelDOB, wheel_nominal_inertia
-from .pitch_model import ExactPitchModel, VDIPPitchModel
-from .spatial_kernels import (
-    XZ,
-    id_feedforward,
-    load_measurement,
-    sagittal_dynamics,
-    slow_coordinates,
-)
+from .posture import check_posture
+from .registry import ARM_TASKS, BALANCERS, PITCH_MODELS
+from .sagittal import sagittal_dynamics
+from .spatial_kernels import XZ, id_feedforward, load_measurement, slow_coordinates
 from .spatial_model import SpatialRobot
 from .spatial_state import SpatialState
 from .spatial_terms import SpatialTerms
@@ -72,12 +77,6 @@ __all__ = [
     "SpatialWholeBodyController",
     "sagittal_dynamics",
 ]
-
-#: Arm tasks of the 3D controller.
-SPATIAL_ARM_TASKS = ("cog", "cog-qp", "hold")
-#: Pitch-model sources of the 3D controller (the planar registry's names).
-SPATIAL_COUPLINGS = ("vdip", "model")
-
 
 #: The velocity loop's gains in 3D: the planar loop's with a stiffer position term (the planar
 #: kx = 0.3 1/s^2 with kv = 4 1/s has a 13 s pole: a push of 20 N for 0.2 s left the Z1 12 cm
@@ -106,23 +105,30 @@ class SpatialControllerConfig:
     """Settings of the 3D controller (the planar defaults of Table 4 where they exist).
 
     Attributes:
-        arm_task: "cog" (:class:`~twmm_wbc.cog_task3d.SpatialCoGTask`), "cog-qp" (the same
-            task as a QP with the joint limits, :class:`~twmm_wbc.cog_qp3d.SpatialQPCoGTask`)
-            or "hold".
+        balancer: a registered balancer (``"backstepping"``, the default; ``"pd"``, ``"lqr"``
+            or a plugin's), built from the robot's sagittal view, or a
+            :class:`~twmm_wbc.interfaces.Balancer` object. Any but backstepping runs on the
+            general path (:mod:`twmm_wbc.compiled_tick`).
+        arm_task: an arm task registered for 3D robots: "cog"
+            (:class:`~twmm_wbc.cog_task3d.SpatialCoGTask`), "cog-qp" (the same task as a QP
+            with the joint limits, :class:`~twmm_wbc.cog_qp3d.SpatialQPCoGTask`), "hold" (the
+            joint posture, on the sagittal view) or a plugin's.
         qp_backend: the QP solver of "cog-qp" (an installed qpsolvers name; with ``qp_fast``
             one of osqp, daqp, proxqp; default daqp if installed, else osqp); qp_fast: keep
             one solver across ticks instead of calling qpsolvers.
         limit_horizon [s]: braking horizon of the QP's position bounds.
         joint_lower, joint_upper [rad]: position limits the QP enforces instead of the
             URDF's (e.g. a tightened limit); None: the URDF's.
-        coupling: "vdip" (the paper's, on the sagittal projection) or "model" (exact).
+        coupling: a registered pitch model: "vdip" (the paper's, on the sagittal projection)
+            or "model" (exact), or a :class:`~twmm_wbc.interfaces.PitchModelSource` object.
         arm_torque: "id" (3D inverse dynamics of the whole reduced model with the predicted
             pitch, wheel and yaw accelerations, plus the joint DOB on the residual; the
             default) or "dob" (the paper: the diagonal DOB alone). The diagonal DOB does not
             hold the 6- and 7-joint arms (their joint inertias are coupled: the Panda's first
             joint's diagonal is 38 times its effective inertia; the Z1 and the Panda lift a
             wheel within a second of a speed step).
-        dt [s]; balance, cog, velocity, yaw, lateral: the parts' gains.
+        dt [s]; balance (backstepping), pd, lqr, cog, velocity, yaw, lateral: the parts'
+            gains.
         ee: the end-effector task's gains (:mod:`twmm_wbc.ee_task`; with the CoG task on a
             robot with an ``ee`` frame it is :attr:`SpatialWholeBodyController.ee_task`,
             idle until its ``set_target``); None: no end-effector task.
@@ -131,13 +137,18 @@ class SpatialControllerConfig:
             inverse dynamics' residual with "id", as the planar scaling case).
         cutoff_translational, cutoff_rotational [rad/s]: the wheel DOBs (Table 4: 400).
         fall_limit [rad]: |q0| beyond it the controller is fallen (zero torque).
+        guard: what counts as an invalid measurement, and how long to predict through it
+            (:mod:`twmm_wbc.measurement_guard`, as the planar controller's).
     """
 
+    balancer: str | Balancer = "backstepping"
     arm_task: str = "cog"
-    coupling: str = "vdip"
+    coupling: str | PitchModelSource = "vdip"
     arm_torque: str = "id"
     dt: float = 1e-3
     balance: BalanceGains = field(default_factory=BalanceGains)
+    pd: PDGains = field(default_factory=PDGains)
+    lqr: LQRWeights = field(default_factory=LQRWeights)
     cog: SpatialCoGGains = field(default_factory=SpatialCoGGains)
     velocity: VelocityGains = field(default_factory=lambda: STATION_KEEPING)
     yaw: YawGains = field(default_factory=YawGains)
@@ -154,9 +165,14 @@ class SpatialControllerConfig:
     limit_horizon: float = 0.1
     joint_lower: tuple[float, ...] | None = None
     joint_upper: tuple[float, ...] | None = None
+    guard: GuardConfig = field(default_factory=GuardConfig)
 
     def __post_init__(self) -> None:
-        one_of("arm_task", self.arm_task, SPATIAL_ARM_TASKS)
+        if not isinstance(self.balancer, Balancer):
+            BALANCERS.check(self.balancer, "balancer", "spatial")
+        ARM_TASKS.check(self.arm_task, "arm_task", "spatial")
+        if not isinstance(self.coupling, PitchModelSource):
+            PITCH_MODELS.check(self.coupling, "coupling", "spatial")
         if not isinstance(self.qp_fast, bool):
             raise TwmmInputError(f"qp_fast: expected true or false, got {self.qp_fast!r}")
         positive_fields(self, "limit_horizon")
@@ -167,7 +183,6 @@ class SpatialControllerConfig:
                     f"qp_backend: {self.qp_backend!r} is not an installed QP backend"
                     f"{' of the fast path (qp_fast)' if self.qp_fast else ''}; allowed: {allowed}"
                 )
-        one_of("coupling", self.coupling, SPATIAL_COUPLINGS)
         one_of("arm_torque", self.arm_torque, ARM_TORQUES)
         positive_fields(self, "dt", "arm_kp", "arm_kv", "cutoff_translational",
                         "cutoff_rotational", "fall_limit")  # fmt: skip
@@ -228,7 +243,7 @@ class SpatialWholeBodyController:
         self.n_arm = n = r.n_arm
         self._build_parts()
         task = self._task
-        self.command_fields = task.command_fields if task is not None else frozenset({"q_arm"})
+        self.command_fields = self.arm_task.command_fields
         arm_fields = (*(f"{p}{a}_cog" for a in "xyz" for p in ("", "d", "dd")), "q_arm")
         #: the arm fields this robot's task does not read (a command that sets one raises)
         self._unread = tuple(f for f in arm_fields if f not in self.command_fields)
@@ -236,6 +251,14 @@ class SpatialWholeBodyController:
         self._y_row = task is not None and 1 in task.rows
         self._use_id = c.arm_torque == "id"
         self._need_dynamics = self.pitch_model.needs_dynamics or self._use_id
+        #: a task on the sagittal view that reads its terms (filled for it every tick)
+        self._sag_task = task is None and getattr(self.arm_task, "reads_terms", True)
+        #: the general tick's sagittal M, h: for the exact pitch model and such a task
+        self._sag_dynamics = self.pitch_model.needs_dynamics or (
+            self._sag_task and self._need_dynamics
+        )
+        self._stopping = False  # making a controlled stop (bad measurements)
+        self._handover = False  # back from a stop in pitch mode: filtering to the command
         self._wheel_limit = float(np.min(r.wheel_effort))
         lever = r.model.inertias[r.pitch_id].lever
         self._body_com = (float(lever[0]), float(lever[2]))
@@ -254,7 +277,6 @@ class SpatialWholeBodyController:
         #: load_measurement's trailing arguments: R, then the chart, rates and planar buffers
         self._load_out = (r.R, self._c, self._nu, self._sag.qr, self._sag.vr, self._q)
         self._posture = np.zeros(n)
-        self._hold_out = np.zeros(1 + n)
         self._default_cmd = SpatialCommand()
         self._arm_shape = (n,)
         self._ready = False
@@ -267,43 +289,47 @@ class SpatialWholeBodyController:
                                        self._tau_ff if self._use_id else None)  # fmt: skip
 
     def _build_parts(self) -> None:
-        """Build the parts from the config: the arm task (and the end effector's below it),
-        the balancer, the pitch model, the DOBs, the velocity and heading loops, the lateral
-        margin and the model terms (:meth:`parts`)."""
+        """Build the parts from the config: the balancer, the pitch model and the arm task
+        from the registries (or the objects the config gives; the balancer and the pitch
+        model built from the robot's sagittal view, the arm task the 3D CoG task or a task on
+        the sagittal view's reduced state, such as the joint hold; a part that does not run
+        on a 3D robot is refused naming its field), the end effector's task below the CoG
+        task, the DOBs, the velocity and heading loops, the lateral margin, the measurement
+        guard and the model terms (:meth:`parts`)."""
         c, r, n = self.config, self.robot, self.robot.n_arm
-        self._task: SpatialCoGTask | None = None
+        self.balancer: Balancer = BALANCERS.build(c.balancer, r, c, field="balancer")
+        self.pitch_model: PitchModelSource = PITCH_MODELS.build(c.coupling, r, c,
+                                                                field="coupling")  # fmt: skip
+        self.arm_task = ARM_TASKS.build(c.arm_task, r, c, field="arm_task")
+        #: the 3D CoG task (None: the arm task works on the sagittal view)
+        self._task: SpatialCoGTask | None = (
+            self.arm_task if isinstance(self.arm_task, SpatialCoGTask) else None
+        )
         #: "cog-qp": the CoG task's (prioritized) solution through the QP with the limits
-        self._qp = c.arm_task == "cog-qp"
-        if c.arm_task in ("cog", "cog-qp"):
-            rows = task_rows(r, c.cog.rows)
-            if self._qp:
-                self._task = SpatialQPCoGTask(r, rows, c.cog, c.dt, backend=c.qp_backend,
-                                              fast=c.qp_fast, limit_horizon=c.limit_horizon,
-                                              lower=c.joint_lower, upper=c.joint_upper)  # fmt: skip
-            else:
-                self._task = SpatialCoGTask(n, rows, c.cog, c.dt)
+        self._qp = isinstance(self.arm_task, SpatialQPCoGTask)
         #: the end-effector task below the CoG task (None: none); idle until set_target
         self.ee_task: EETask | None = None
         if self._task is not None and c.ee is not None and r.ee_frame is not None:
             self.ee_task = EETask(n, self._task.m, c.ee)
-        self.balancer = BacksteppingBalancer(c.balance, c.dt)
-        self.pitch_model = ExactPitchModel() if c.coupling == "model" else VDIPPitchModel(r)
         self.wheel_dob = WheelDOB(r.R, r.W, 1.0, 1.0, c.cutoff_translational,
                                   c.cutoff_rotational, c.dt)  # fmt: skip
         self.joint_dob = JointDOB(np.ones(n), c.joint_cutoff, r.arm_effort, c.dt)
         self.velocity_loop = VelocityLoop(c.velocity, c.dt, r.gravity)
         self.yaw_loop = YawLoop(c.yaw, c.dt)
         self.lateral = LateralMargin(r, c.lateral, c.dt)
+        self.guard = MeasurementGuard(r, c.guard, c.dt)
         self._terms = SpatialTerms(r)
 
     def parts(self) -> dict[str, object]:
-        """The parts by name: terms, lateral, task (None with "hold"), velocity_loop,
-        yaw_loop, pitch_model, balancer, wheel_dob, joint_dob, ee_task (or None)."""
-        return {"terms": self._terms, "lateral": self.lateral, "task": self._task,
-                "velocity_loop": self.velocity_loop, "yaw_loop": self.yaw_loop,
-                "pitch_model": self.pitch_model, "balancer": self.balancer,
-                "wheel_dob": self.wheel_dob, "joint_dob": self.joint_dob,
-                "ee_task": self.ee_task}  # fmt: skip
+        """The parts by name: terms, lateral, arm_task, task (the arm task if it is the 3D
+        CoG task, else None), velocity_loop, yaw_loop, pitch_model, balancer, wheel_dob,
+        joint_dob, ee_task (or None), guard."""
+        return {"terms": self._terms, "lateral": self.lateral, "arm_task": self.arm_task,
+                "task": self._task, "velocity_loop": self.velocity_loop,
+                "yaw_loop": self.yaw_loop, "pitch_model": self.pitch_model,
+                "balancer": self.balancer, "wheel_dob": self.wheel_dob,
+                "joint_dob": self.joint_dob, "ee_task": self.ee_task,
+                "guard": self.guard}  # fmt: skip
 
     @property
     def compiled(self) -> bool:
@@ -341,6 +367,10 @@ class SpatialWholeBodyController:
         the arm holds, the DOBs' nominal inertias at this posture."""
         r = self.robot
         c, nu = self._load(meas)
+        if self._task is not None:  # a singular start posture is refused, not a LinAlgError
+            check_posture(r, c[6:], key="measurement.q", rows=self._task.rows, limits=False)
+        self.guard.reset(meas)
+        self._stopping = self._handover = False
         M, h = r.dynamics(c, nu)
         Ms, hs = self._sag.M, self._sag.h
         sagittal_dynamics(M, h, r.R, Ms, hs)
@@ -355,12 +385,14 @@ class SpatialWholeBodyController:
         dr, dl = meas.wheel_rates(r.R, r.W)
         self.wheel_dob.dob.reset([0.5 * (dr + dl), 0.5 * (dr - dl)])
         self.joint_dob.reset(nu[3:])
-        self.balancer.reset()
+        self.balancer.reset(self._sag, meas)
         cog = r.arm_cog(c, nu)
         self._bumpless_start(cog, c, nu, M, h)
         self._posture[:] = c[6:]
         if self._task is not None:
             self._task.reset(cog, c[6:])
+        else:
+            self.arm_task.reset(self._sag, meas)
         self.q0_eq = self._equilibrium_pitch()
         self._eq_follow[:] = 0.0
         self._eq_follow[LEAN] = self.q0_eq
@@ -387,20 +419,12 @@ class SpatialWholeBodyController:
 
     def _bumpless_start(self, cog, c: np.ndarray, nu: np.ndarray, M: np.ndarray,
                         h: np.ndarray) -> None:  # fmt: skip
-        """Start the balancer's integral xi (eq. 16) where eq. 36 asks no wheel acceleration at
-        the measured state with the pitch at its reference and at rest: the pitch model's
-        (gamma - eta) there is then the model's error (the VDIP puts the body's mass at the
-        arm's mount, l0, which for the mounted arms is twice the body CoM's height) and not
-        a kick. With z1 = dz1 = 0 and sigma = lambda xi, eq. 36 is zero for
-        c2 lambda xi + K sat(lambda xi / phi) = -(gamma - eta)."""
+        """The pitch model at the measured state, at rest, and the balancer's start there
+        (:meth:`~twmm_wbc.interfaces.Balancer.bumpless_start`: the backstepping law's
+        integral starts where it asks no wheel acceleration)."""
         pm = self._pm
         self.pitch_model.compute(self._sagittal(cog), c[3], np.zeros(self.n_arm), pm)
-        g = self.config.balance
-        g0 = pm[0] - pm[2]
-        xi = -g0 / (g.lam * (g.c2 + g.K / g.phi))
-        if abs(g.lam * xi) > g.phi:
-            xi = (-g0 - math.copysign(g.K, -g0)) / (g.c2 * g.lam)
-        self.balancer.xi = xi
+        self.balancer.bumpless_start(pm)
 
     def _sagittal(self, cog) -> _SagittalTerms:
         """The pitch model's view of this tick: the x, z rows of the arm CoG ``cog`` (the
@@ -470,6 +494,9 @@ class SpatialWholeBodyController:
             q0 = 0.0 if cmd.q0 is None else as_scalar("command.q0", cmd.q0)
             dq0 = 0.0 if cmd.dq0 is None else as_scalar("command.dq0", cmd.dq0)
             ddq0 = 0.0 if cmd.ddq0 is None else as_scalar("command.ddq0", cmd.ddq0)
+            if self._handover:  # back from a controlled stop: smoothly to the command
+                self._handover = not self.velocity_loop.follow(q0, ref)
+                return
             ref[0], ref[1], ref[2] = q0, dq0, ddq0
             return
         loop = self.velocity_loop
@@ -500,6 +527,10 @@ class SpatialWholeBodyController:
             cmd = self._default_cmd
         else:
             self._check_command(cmd)
+        # a rejected sample is replaced by the guard's prediction (a new state)
+        meas = self.guard.check(meas, *self._arm_arrays(meas))
+        if self.guard.stopping or self._stopping:
+            cmd = self._stop_command(meas, cmd)
         ee = self.ee_task
         with_ee = ee is not None and ee.active
         buf = self._buf
@@ -529,15 +560,12 @@ class SpatialWholeBodyController:
                            with_ee: bool) -> np.ndarray:  # fmt: skip
         """The arm task's accelerations over (q0, arm) [rad/s^2] of this tick (the general
         path): the CoG task (with the lateral margin's lean, the end effector's correction in
-        its null space and, for "cog-qp", the QP's limits) or the posture hold."""
+        its null space and, for "cog-qp", the QP's limits) or a task on the sagittal view (the
+        joint hold, a plugin's; with the tick's sagittal terms if it reads them)."""
         task, terms, r = self._task, self._terms, self.robot
         if task is None:
-            q_cmd = self._posture if cmd.q_arm is None else np.asarray(cmd.q_arm, dtype=float)
-            if q_cmd.shape != (self.n_arm,) or not np.isfinite(q_cmd).all():
-                raise TwmmInputError(f"command.q_arm: expected {self.n_arm} finite values")
-            sag, cfg = self._sag, self.config
-            hold_reference(cfg.arm_kp, cfg.arm_kv, q_cmd, sag.qr, sag.vr, self._hold_out)
-            return self._hold_out
+            sag = self._sagittal(terms.cog) if self._sag_task else self._sag
+            return self.arm_task.accelerations(sag, sag.qr, sag.vr, cmd)
         task.set_command(cmd)
         if self._y_row and getattr(cmd, "y_cog", None) is None:
             lat = self.lateral
@@ -560,7 +588,7 @@ class SpatialWholeBodyController:
         q0, dq0 = cl[3], nl[2]
         terms.update(c, nu, self._need_dynamics, with_ee)
         cog = terms.cog
-        if self.pitch_model.needs_dynamics:  # the exact pitch model's terms
+        if self._sag_dynamics:  # for the exact pitch model and a task on the sagittal view
             sagittal_dynamics(terms.M, terms.h, r.R, sag.M, sag.h)
         # heading and lateral margin: the yaw rate the margin allows, the CoG lean it asks
         w_max = self.lateral.update(cog, q0, nl[0], self.yaw_loop.w_ref)
@@ -642,12 +670,30 @@ class SpatialWholeBodyController:
         self._ddqw, self._dw = ddqw, dw
         self._cog_pos = self._terms.cog.pos
         self._log = None
-        return Torques(tau_r + tau_l, tau_r, tau_l, tau_arm)
+        return self.guard.applied(Torques(tau_r + tau_l, tau_r, tau_l, tau_arm))
+
+    def _stop_command(self, meas: SpatialState, cmd: Command) -> Command:
+        """The command of a controlled stop while the guard says so (velocity mode at rest,
+        the heading held, the arm's command kept); after it, ``cmd`` with a hand-back."""
+        if not self.guard.stopping:  # the samples are good again: hand back to the command
+            self._stopping = False
+            self._handover = cmd.v is None
+            return cmd
+        if not self._stopping and cmd.v is None:  # the loop starts from pitch mode
+            s, v = self._slow(meas.chart(), meas.rates())
+            self.velocity_loop.reset(s, v, float(self._ref[0]), self.q0_eq)
+        self._stopping = True
+        names = {f.name for f in dataclasses.fields(cmd)}
+        stop = {"v": 0.0, "q0": None, "dq0": None, "ddq0": None}
+        if "w" in names:
+            stop["w"] = None
+        return dataclasses.replace(cmd, **stop)
 
     @property
     def status(self) -> str:
-        """``"ok"`` or ``"fallen"``."""
-        return "fallen" if self.fallen else "ok"
+        """``"ok"``, ``"fallen"``, or the measurement guard's ``"predicting"``, ``"stopping"``,
+        ``"sensor-fault"`` (see :mod:`twmm_wbc.measurement_guard`)."""
+        return "fallen" if self.fallen else self.guard.status
 
     def log(self) -> dict[str, float]:
         """Internals of the last tick: pitch command and model, balancer, heading loop, arm
@@ -675,9 +721,11 @@ class SpatialWholeBodyController:
                 "y_cog_cmd": float(cmd[1]),
                 "z_cog_cmd": float(cmd[2]),
                 "fallen": 0.0,
+                "sensor_status": float(self.guard.severity),
+                "rejected": float(self.guard.rejected),
                 **self.balancer.log(),
                 **self.lateral.log(),
-                **(self._task.log() if self._task is not None else {}),
+                **self.arm_task.log(),
                 **(self.ee_task.log() if self.ee_task is not None else {}),
             }
         return dict(self._log)

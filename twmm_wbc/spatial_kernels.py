@@ -1,9 +1,9 @@
 """The 3D controller's own small kernels, which its compiled tick and its general path share.
 
-The measurement into the chart, the rates and the sagittal (planar) state; the reduced
-dynamics in the planar coordinates (for the exact pitch model and the DOBs' nominal
-inertias); the inverse dynamics' feed-forward of the arm; the velocity loop's slow
-coordinates. None of them knows the compiled tick's buffer (:mod:`twmm_wbc.compiled_tick`).
+The measurement into the chart, the rates and the sagittal (planar) state; the inverse
+dynamics' feed-forward of the arm; the velocity loop's slow coordinates (the reduced dynamics
+in the planar coordinates are :func:`~twmm_wbc.sagittal.sagittal_dynamics`, beside the
+sagittal view). None of them knows the compiled tick's buffer (:mod:`twmm_wbc.compiled_tick`).
 """
 
 from __future__ import annotations
@@ -16,22 +16,6 @@ from .jit import kernel
 
 #: The x and z rows of the arm CoG: its sagittal projection, which the pitch model reads.
 XZ = np.array([0, 2], dtype=np.int64)
-
-
-@kernel
-def sagittal_dynamics(M, h, R, Ms, hs):
-    """The 3D reduced dynamics over nu = (v, dpsi, dq0, dq) in the planar coordinates
-    (theta_w, q0, arm), into ``Ms``, ``hs``: v = R dtheta_w, the yaw row and column dropped
-    (its acceleration's coupling is left to the DOBs; h keeps the yaw rate's terms)."""
-    n = Ms.shape[0]
-    for a in range(n):
-        ia = 0 if a == 0 else a + 1
-        sa = R if a == 0 else 1.0
-        hs[a] = sa * h[ia]
-        for b in range(n):
-            ib = 0 if b == 0 else b + 1
-            sb = R if b == 0 else 1.0
-            Ms[a, b] = sa * sb * M[ia, ib]
 
 
 @kernel
@@ -107,6 +91,5 @@ __all__ = [
     "id_feedforward",
     "load_measurement",
     "load_planar",
-    "sagittal_dynamics",
     "slow_coordinates",
 ]
