@@ -4,10 +4,14 @@ One ``step(measurement, command) -> torques`` per tick on a
 :class:`~twmm_wbc.spatial_model.SpatialRobot`, built from the planar controller's parts:
 
 - the arm task: :class:`~twmm_wbc.cog_task3d.SpatialCoGTask` (the CoG x, y, z; x, z for an arm
-  that cannot move it sideways) or the planar joint hold (``"hold"``);
-- the balance layer, unchanged: the pitch model of the **sagittal projection** (the VDIP of
-  the x, z rows of the arm CoG, eq. 33-35, or ``coupling="model"``: the exact rows of the 3D
-  reduced dynamics with the yaw column dropped) and the backstepping balancer (eq. 14-36, 44);
+  that cannot move it sideways) or a task on the robot's sagittal view (the joint hold,
+  ``"hold"``, or a plugin's);
+- the balance layer, from the registries and built from the robot's sagittal view: the pitch
+  model of the **sagittal projection** (the VDIP of the x, z rows of the arm CoG, eq. 33-35, or
+  ``coupling="model"``: the exact rows of the 3D reduced dynamics with the yaw column dropped)
+  and the balancer (backstepping, eq. 14-36, 44; pd, lqr or a plugin's);
+- the measurement guard (:mod:`twmm_wbc.measurement_guard`): a rejected sample is replaced by
+  its prediction, and a controlled stop while the samples stay bad;
 - the pitch reference: the command's (pitch mode) or the planar :class:`VelocityLoop` on the
   path length s = R theta_w and the forward speed v (velocity mode);
 - the heading: :class:`~twmm_wbc.yaw.YawLoop`, w or a held heading;
@@ -15,7 +19,12 @@ One ``step(measurement, command) -> torques`` per tick on a
   at the per-wheel limit, and the joint DOB of eq. 45 (optionally on the residual of the 3D
   inverse dynamics, ``arm_torque="id"``).
 
-The planar controller is untouched; this class reuses its parts through their interfaces.
+A tick runs one of two ways: the parts' own methods (any parts: a user's subclass, a plugin,
+another arm task or pitch model), or, when the parts are exactly the classes of
+:data:`~twmm_wbc.compiled_tick.COMPILED_PARTS`, the same parts' kernels in one compiled call on
+one packed buffer (:mod:`twmm_wbc.compiled_tick`, the only module that knows its layout); both
+give the same torques to the last bit. The planar controller's parts are reused through their
+interfaces.
 """
 
 from __future__ import annotations
@@ -29,53 +38,38 @@ import numpy as np
 
 # the built-in parts register themselves on import
 from . import joint_hold, pitch_model  # noqa: F401
-from .balance import BacksteppingBalancer, BalanceGains, backstepping_law
+from .balance import BalanceGains
 from .baselines import LQRWeights, PDGains
 from .cog_qp3d import SpatialQPCoGTask, default_qp_backend
-from .cog_task import REF, check_solvable
-from .cog_task3d import (
-    SpatialCoGGains,
-    SpatialCoGTask,
-    hold_rows,
-    lateral_command,
-    select_rows,
-    task_tick3,
-)
+from .cog_task import check_solvable
+from .cog_task3d import SpatialCoGGains, SpatialCoGTask, select_rows
 from .command import Command, Torques
+from .compiled_tick import (
+    TickBuffer,
+    compiled_configuration,
+    load_inputs,
+    spatial_tail,
+    tail_head,
+    tail_rest,
+)
 from .config import ARM_TORQUES
 from .ee_task import EETask, EETaskGains
 from .errors import TwmmError, TwmmInputError
 from .interfaces import Balancer, PitchModelSource
-from .jit import kernel
-from .lateral import DDY_CMD, DY_CMD, Y_CMD, LateralGains, LateralMargin, lateral_update
+from .lateral import LateralGains, LateralMargin
 from .measurement_guard import GuardConfig, MeasurementGuard
 from .model import cog_equilibrium_pitch, cog_equilibrium_rates
-from .observers import (
-    DisturbanceObserver,
-    JointDOB,
-    WheelDOB,
-    joint_torques,
-    wheel_nominal_inertia,
-    wheel_torques,
-)
-from .pitch_model import VDIPPitchModel
+from .observers import JointDOB, WheelDOB, wheel_nominal_inertia
 from .posture import check_posture
 from .registry import ARM_TASKS, BALANCERS, PITCH_MODELS
 from .sagittal import sagittal_dynamics
+from .spatial_kernels import XZ, id_feedforward, load_measurement, slow_coordinates
 from .spatial_model import SpatialRobot
 from .spatial_state import SpatialState
-from .spatial_terms import SpatialTerms, pin_inputs, vehicle_terms
+from .spatial_terms import SpatialTerms
 from .validation import as_scalar, as_vector, one_of, positive_fields, replace_fields
-from .vdip import vdip_pitch_model
-from .velocity import (
-    DLEAN,
-    LEAN,
-    VelocityGains,
-    VelocityLoop,
-    follow_equilibrium,
-    velocity_reference,
-)
-from .yaw import W_REF, YawGains, YawLoop, yaw_update
+from .velocity import DLEAN, LEAN, VelocityGains, VelocityLoop, follow_equilibrium
+from .yaw import YawGains, YawLoop
 
 __all__ = [
     "SpatialCommand",
@@ -83,7 +77,6 @@ __all__ = [
     "SpatialWholeBodyController",
     "sagittal_dynamics",
 ]
-
 
 #: The velocity loop's gains in 3D: the planar loop's with a stiffer position term (the planar
 #: kx = 0.3 1/s^2 with kv = 4 1/s has a 13 s pole: a push of 20 N for 0.2 s left the Z1 12 cm
@@ -115,7 +108,7 @@ class SpatialControllerConfig:
         balancer: a registered balancer (``"backstepping"``, the default; ``"pd"``, ``"lqr"``
             or a plugin's), built from the robot's sagittal view, or a
             :class:`~twmm_wbc.interfaces.Balancer` object. Any but backstepping runs on the
-            composed Python path.
+            general path (:mod:`twmm_wbc.compiled_tick`).
         arm_task: an arm task registered for 3D robots: "cog"
             (:class:`~twmm_wbc.cog_task3d.SpatialCoGTask`), "cog-qp" (the same task as a QP
             with the joint limits, :class:`~twmm_wbc.cog_qp3d.SpatialQPCoGTask`), "hold" (the
@@ -204,269 +197,6 @@ class SpatialControllerConfig:
         return 1.0 if self.arm_torque == "id" else 80.0
 
 
-@kernel
-def load_planar(c, nu, R, qr, vr, q):
-    """The sagittal (planar) reduced state (theta_w, q0, arm) and rates, and the task's
-    angles (q0, arm), from the chart and rates; False if any value is not finite."""
-    ok = True
-    for i in range(c.shape[0]):
-        ok = ok and math.isfinite(c[i])
-    for i in range(nu.shape[0]):
-        ok = ok and math.isfinite(nu[i])
-    qr[0] = 0.5 * (c[4] + c[5])
-    qr[1] = c[3]
-    vr[0] = nu[0] / R
-    vr[1] = nu[2]
-    q[0] = c[3]
-    for k in range(c.shape[0] - 6):
-        qr[2 + k] = c[6 + k]
-        vr[2 + k] = nu[3 + k]
-        q[1 + k] = c[6 + k]
-    return ok
-
-
-@kernel
-def load_measurement(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, R, c, nu, qr,
-                     vr, q):  # fmt: skip
-    """The chart c and rates nu of a measurement's fields, then :func:`load_planar` (the
-    sagittal state and the task's angles); False if any value is not finite."""
-    c[0] = x
-    c[1] = y
-    c[2] = psi
-    c[3] = q0
-    c[4] = theta_r
-    c[5] = theta_l
-    nu[0] = v
-    nu[1] = dpsi
-    nu[2] = dq0
-    for k in range(q_arm.shape[0]):
-        c[6 + k] = q_arm[k]
-        nu[3 + k] = dq_arm[k]
-    return load_planar(c, nu, R, qr, vr, q)
-
-
-@kernel
-def load_inputs(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, F, lay):
-    """:func:`load_measurement`, then (if the values are finite) Pinocchio's inputs of the
-    chart and rates (:func:`~twmm_wbc.spatial_terms.pin_inputs`), in one call, on the
-    controller's packed buffer ``F`` with its layout ``lay`` (see :func:`spatial_tail`);
-    False if any value is not finite."""
-    K = _entry(F, lay, F_CONST)
-    c = _entry(F, lay, F_C)
-    nu = _entry(F, lay, F_NU)
-    ok = load_measurement(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, K[K_R],
-                          c, nu, _entry(F, lay, F_QR), _entry(F, lay, F_SVR),
-                          _entry(F, lay, F_Q))  # fmt: skip
-    if ok:
-        vrel = _entry(F, lay, A_PVREL)
-        nv = vrel.shape[0]
-        lin = _entry(lay, lay, I_LIN)
-        rot = _entry(lay, lay, I_ROT)
-        pin_inputs(_entry(F, lay, F_T).reshape((nv, c.shape[0])),
-                   _entry(F, lay, F_S).reshape((nv, nu.shape[0])),
-                   lin.reshape((2, lin.shape[0] // 2)), rot.reshape((2, rot.shape[0] // 2)),
-                   _entry(F, lay, A_PY), c, nu, int(K[K_IV_PITCH]), _entry(lay, lay, I_IVARM),
-                   K[K_DYN] != 0.0, _entry(F, lay, A_PQ), _entry(F, lay, A_PV), vrel)  # fmt: skip
-    return ok
-
-
-@kernel
-def id_feedforward(M, h, dv, dw, ddq0, ddq_arm, nominal, ddnu, out):
-    """The arm rows of the 3D inverse dynamics at the predicted accelerations
-    ddnu = (dv, dw, ddq0, ddq_arm), less the joint DOB's nominal part: the feed-forward the
-    DOB then corrects [N m]."""
-    ddnu[0] = dv
-    ddnu[1] = dw
-    ddnu[2] = ddq0
-    n = ddq_arm.shape[0]
-    for k in range(n):
-        ddnu[3 + k] = ddq_arm[k]
-    for i in range(n):
-        acc = h[3 + i] - nominal[i] * ddq_arm[i]
-        for j in range(ddnu.shape[0]):
-            acc += M[3 + i, j] * ddnu[j]
-        out[i] = acc
-
-
-@kernel
-def vdip_tail(rows, cpos, cvel, cJ, cdJdq, spos, svel, sJ, sdJdq, vparams, m_d, q0, dq0, sdq,
-              ddq_arm, J_qd, pm, bgains, dt, bstate, ref, R, W, dw, v, dpsi, limit, wS, use_id,
-              M, h, nominal, ddnu, tau_ff, jS, dq_arm, effort, tau_arm):  # fmt: skip
-    """The tick after the arm task with the VDIP pitch model, in one call of the parts'
-    kernels: the x, z rows of the arm CoG (:func:`select_rows`), the pitch model (eq. 33-35,
-    into ``pm``), the balancer (eq. 36), the wheel DOB (eq. 5-6; dv = R ddqw and the yaw
-    acceleration ``dw``), with ``use_id`` the inverse dynamics' feed-forward
-    (:func:`id_feedforward`) and the joint DOB (eq. 45, into ``tau_arm``). Returns
-    (ddqw [rad/s^2], tau_r, tau_l [N m])."""
-    select_rows(rows, cpos, cvel, cJ, cdJdq, spos, svel, sJ, sdJdq)
-    vdip_pitch_model(vparams, m_d, q0, spos, sJ, sdq, ddq_arm, J_qd, pm)
-    ddqw = backstepping_law(bgains, dt, bstate, q0, dq0, ref, pm)
-    dr = (v + 0.5 * W * dpsi) / R
-    dl = (v - 0.5 * W * dpsi) / R
-    tau_r, tau_l = wheel_torques(R, W, R * ddqw, dw, dr, dl, limit, wS, True)
-    if use_id:
-        ddq0 = pm[0] - pm[1] * ddqw - pm[2]  # the predicted pitch (eq. 32)
-        id_feedforward(M, h, R * ddqw, dw, ddq0, ddq_arm, nominal, ddnu, tau_ff)
-    joint_torques(jS, dq_arm, ddq_arm, tau_ff, effort, tau_arm)
-    return ddqw, tau_r, tau_l
-
-
-@kernel
-def slow_coordinates(R, L, s0, c, nu, dlean):
-    """The velocity loop's path length and speed [m, m/s] (see
-    :meth:`SpatialWholeBodyController._slow`) from the chart ``c``, rates ``nu``, the lever
-    L [m], the path length at reset s0 [m] and the equilibrium follower's rate dlean
-    [rad/s]."""
-    s = R * 0.5 * (c[4] + c[5]) + L * c[3] - s0
-    return s, nu[0] + L * (nu[2] - dlean)
-
-
-#: Entries of the controller's packed buffer (:attr:`SpatialWholeBodyController._f`), whose
-#: (start, stop) pairs its layout array holds: the constants (indices K_*), the chart, the
-#: rates, (q0, arm), the pitch reference and model, the ID's feed-forward and accelerations,
-#: the equilibrium follower, the sagittal CoG terms and rates, the joint DOB's nominal, the
-#: sagittal angles, copies of the chart's T, S and S's nonzero values; then (with the fused
-#: tick) the parts' arrays the buffer holds for them (their attributes are views of it): the arm
-#: CoG terms and M, h (SpatialTerms), the lateral margin's parameters and state, the CoG
-#: task's gains, command, row buffers, weights, damping, posture, work rows, null-space term,
-#: solution, held CoG and (x, y, z) command, the velocity loop's gains and state, the heading
-#: loop's, the VDIP's parameters and J_qd, the balancer's gains and state, the arm's effort,
-#: the states of the workspace, wheel and joint DOBs, SpatialTerms' Pinocchio q, v, relative
-#: rates and chart work array. Then the integer entries, which the layout array itself holds
-#: after the pairs: the task's rows, copies of the chart's s_idx, lin, rot, and SpatialTerms'
-#: CoG columns and arm velocity indices.
-(F_CONST, F_C, F_NU, F_Q, F_REF, F_PM, F_TAU_FF, F_DDNU, F_EQ_FOLLOW, F_EQ_OUT, F_SPOS, F_SVEL,
- F_SJ, F_SDJDQ, F_SVR, F_NOMINAL, F_QR, F_T, F_S, F_SVAL, A_CPOS, A_CVEL, A_CJ, A_CDJDQ, A_M, A_H,
- A_LATP, A_LATS, A_TGAINS, A_TCMD, A_TPOS, A_TVEL, A_TJ, A_TDJDQ, A_WINV, A_KNV, A_POSTURE,
- A_WORK, A_QN, A_QOUT, A_HOLD, A_COG3, A_VG, A_VST, A_YG, A_YST, A_VPARAMS, A_JQD, A_BGAINS,
- A_BSTATE, A_EFFORT, A_WS, A_WHEEL_S, A_JS, A_PQ, A_PV, A_PVREL, A_PY, I_ROWS, I_SIDX, I_LIN,
- I_ROT, I_COLS, I_IVARM) = range(64)  # fmt: skip
-#: the number of float entries without the fused tick's (F_*), and of all entries
-_N_OWN, _N_ENTRIES = A_CPOS, I_IVARM + 1
-#: The constants of the packed buffer: R, W, gravity [m/s^2], dt [s], the lever L [m], s0 [m],
-#: the wheel torque limit [N m], arm_torque "id" (1/0), the CoG task's posture stiffness
-#: [1/s^2] and whether it uses it (1/0), the task has the y row (1/0), the balancer's dt [s],
-#: the model terms need the dynamics (1/0), the pitch's Pinocchio velocity index.
-(K_R, K_W, K_GRAV, K_DT, K_LEVER, K_S0, K_WLIM, K_USE_ID, K_POST, K_USE_POST, K_Y_ROW, K_BDT,
- K_DYN, K_IV_PITCH) = range(14)  # fmt: skip
-
-
-@kernel
-def _entry(F, lay, k):
-    """Entry ``k`` of a packed buffer ``F`` with the layout ``lay`` (a view)."""
-    return F[lay[2 * k] : lay[2 * k + 1]]
-
-
-@kernel
-def tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass,
-              hold_cmd, lean_cmd):  # fmt: skip
-    """The first part of :func:`spatial_tail`: the model terms, the lateral margin, the CoG
-    task's command and tick (into the task's solution). Returns (w_max [rad/s], V, det)."""
-    c = _entry(F, lay, F_C)
-    nu = _entry(F, lay, F_NU)
-    q = _entry(F, lay, F_Q)
-    K = _entry(F, lay, F_CONST)
-    rows = _entry(lay, lay, I_ROWS)
-    s_val = _entry(F, lay, F_SVAL)
-    s_idx = _entry(lay, lay, I_SIDX).reshape((2, s_val.shape[0]))
-    n1 = q.shape[0]
-    m = rows.shape[0]
-    nn = nu.shape[0]
-    cpos = _entry(F, lay, A_CPOS)
-    cvel = _entry(F, lay, A_CVEL)
-    cJ = _entry(F, lay, A_CJ).reshape((3, n1))
-    cdJdq = _entry(F, lay, A_CDJDQ)
-    lat_s = _entry(F, lay, A_LATS)
-    tcmd = _entry(F, lay, A_TCMD)
-    cog3 = _entry(F, lay, A_COG3)
-    vehicle_terms(c, K[K_R], Mf, hf, s_idx, s_val, K[K_DYN] != 0.0, oM, com, vcom, acom, Js,
-                  _entry(lay, lay, I_COLS), _entry(F, lay, A_M).reshape((nn, nn)),
-                  _entry(F, lay, A_H), cpos, cvel, cdJdq, cJ)  # fmt: skip
-    w_max = lateral_update(_entry(F, lay, A_LATP), lat_s, body_mass, arm_mass, total_mass, c[3],
-                           cpos[1], cpos[2], nu[0], _entry(F, lay, A_YST)[W_REF])  # fmt: skip
-    if hold_cmd:
-        hold_rows(rows, _entry(F, lay, A_HOLD), tcmd, cog3)
-    if lean_cmd:
-        lateral_command(tcmd, cog3, m, lat_s[Y_CMD], lat_s[DY_CMD], lat_s[DDY_CMD])
-    V, det = task_tick3(
-        rows, cpos, cvel, cJ, cdJdq, _entry(F, lay, A_TGAINS), K[K_POST], K[K_USE_POST] != 0.0,
-        tcmd, _entry(F, lay, A_TPOS), _entry(F, lay, A_TVEL),
-        _entry(F, lay, A_TJ).reshape((m, n1)), _entry(F, lay, A_TDJDQ), q, nu[2:],
-        _entry(F, lay, A_WINV), _entry(F, lay, A_KNV), _entry(F, lay, A_POSTURE),
-        _entry(F, lay, A_WS).reshape((8, m)), _entry(F, lay, A_WORK).reshape((3, m)),
-        _entry(F, lay, A_QN), _entry(F, lay, A_QOUT))  # fmt: skip
-    return w_max, V, det
-
-
-@kernel
-def tail_rest(F, lay, qdd, arm_mass, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, w_max,
-              tau_arm):  # fmt: skip
-    """The second part of :func:`spatial_tail`, from the arm's accelerations over (q0, arm)
-    ``qdd`` [rad/s^2] and the lateral margin's w limit w_max [rad/s]: the pitch reference,
-    the heading loop and :func:`vdip_tail`. Returns (ddqw [rad/s^2], tau_r, tau_l [N m],
-    dw_ref [rad/s^2])."""
-    c = _entry(F, lay, F_C)
-    nu = _entry(F, lay, F_NU)
-    K = _entry(F, lay, F_CONST)
-    ref = _entry(F, lay, F_REF)
-    eq_follow = _entry(F, lay, F_EQ_FOLLOW)
-    n1 = qdd.shape[0]
-    nn = nu.shape[0]
-    R = K[K_R]
-    if velocity_mode:
-        vg = _entry(F, lay, A_VG)
-        dt = K[K_DT]
-        follow_equilibrium(vg[3], dt, eq_follow, q0_eq, dq0_eq, ddq0_eq, _entry(F, lay, F_EQ_OUT))
-        s, v = slow_coordinates(R, K[K_LEVER], K[K_S0], c, nu, eq_follow[DLEAN])
-        velocity_reference(vg, dt, K[K_GRAV], q0_eq, dq0_eq, ddq0_eq, _entry(F, lay, A_VST), s,
-                           v, v_cmd, ref)  # fmt: skip
-    dw = yaw_update(_entry(F, lay, A_YG), _entry(F, lay, A_YST), c[2], nu[1], w_cmd, w_max)
-    ddqw, tau_r, tau_l = vdip_tail(
-        _XZ, _entry(F, lay, A_CPOS), _entry(F, lay, A_CVEL),
-        _entry(F, lay, A_CJ).reshape((3, n1)), _entry(F, lay, A_CDJDQ), _entry(F, lay, F_SPOS),
-        _entry(F, lay, F_SVEL), _entry(F, lay, F_SJ).reshape((2, n1)), _entry(F, lay, F_SDJDQ),
-        _entry(F, lay, A_VPARAMS), arm_mass, c[3], nu[2], _entry(F, lay, F_SVR)[1:], qdd[1:],
-        _entry(F, lay, A_JQD), _entry(F, lay, F_PM), _entry(F, lay, A_BGAINS), K[K_BDT],
-        _entry(F, lay, A_BSTATE), ref, R, K[K_W], dw, nu[0], nu[1], K[K_WLIM],
-        _entry(F, lay, A_WHEEL_S).reshape((8, 2)), K[K_USE_ID] != 0.0,
-        _entry(F, lay, A_M).reshape((nn, nn)), _entry(F, lay, A_H), _entry(F, lay, F_NOMINAL),
-        _entry(F, lay, F_DDNU), _entry(F, lay, F_TAU_FF), _entry(F, lay, A_JS).reshape((8, n1 - 1)),
-        nu[3:], _entry(F, lay, A_EFFORT), tau_arm)  # fmt: skip
-    return ddqw, tau_r, tau_l, dw
-
-
-@kernel
-def spatial_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass,
-                 hold_cmd, lean_cmd, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd,
-                 tau_arm):  # fmt: skip
-    """The common tick of the controller after Pinocchio's, in one call (:func:`tail_head`,
-    then :func:`tail_rest` on the CoG task's solution): the model terms
-    (:func:`~twmm_wbc.spatial_terms.vehicle_terms` of Pinocchio's Mf, hf, oM, com, vcom,
-    acom, Js, as :meth:`~twmm_wbc.spatial_terms.SpatialTerms.update`), the lateral
-    margin (:func:`~twmm_wbc.lateral.lateral_update`), the CoG task's command (with
-    ``hold_cmd`` the held CoG, :func:`~twmm_wbc.cog_task3d.hold_rows`; with ``lean_cmd`` the
-    margin's y, :func:`~twmm_wbc.cog_task3d.lateral_command`) and tick
-    (:func:`~twmm_wbc.cog_task3d.task_tick3`), with ``velocity_mode`` the equilibrium
-    follower and the velocity loop (:func:`~twmm_wbc.velocity.velocity_reference`; else the
-    pitch reference in the buffer is the command's) at the commanded speed v_cmd [m/s]
-    about the equilibrium pitch q0_eq [rad] with its rates [rad/s, rad/s^2], the heading loop
-    at the commanded yaw rate w_cmd [rad/s]
-    (:func:`~twmm_wbc.yaw.yaw_update`) and :func:`vdip_tail`. Returns (ddqw [rad/s^2],
-    tau_r, tau_l [N m], dw_ref [rad/s^2], V, det); with det not above 1e-18 (a singular
-    task, which the caller raises) it stops after the task.
-
-    ``F``, ``lay``: the packed buffer and its layout (entries F_*, A_*, I_*);
-    the masses of the body, the arm, the robot [kg]; tau_arm: out, the arm torques [N m]."""
-    w_max, V, det = tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass,
-                              total_mass, hold_cmd, lean_cmd)  # fmt: skip
-    if not det > 1e-18:
-        return 0.0, 0.0, 0.0, 0.0, V, det
-    ddqw, tau_r, tau_l, dw = tail_rest(F, lay, _entry(F, lay, A_QOUT), arm_mass, velocity_mode,
-                                       q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, w_max,
-                                       tau_arm)  # fmt: skip
-    return ddqw, tau_r, tau_l, dw, V, det
-
-
 class _SagittalTerms:
     """The planar pitch-model sources' view of a 3D tick: ``cog`` (pos, J, mass of the x, z
     rows), ``vr`` (theta_w rate, dq0, dq), and M, h over (theta_w, q0, arm)."""
@@ -484,7 +214,6 @@ class _SagittalTerms:
         self.h = np.zeros(2 + n_arm)
 
 
-_XZ = np.array([0, 2], dtype=np.int64)
 #: the float64 dtype (the fast path of the measurement's check compares it by identity)
 _F64 = np.dtype(np.float64)
 
@@ -497,7 +226,10 @@ class SpatialWholeBodyController:
         config: settings; keyword arguments override its fields.
 
     Call :meth:`reset` with the initial measurement (a
-    :class:`~twmm_wbc.spatial_state.SpatialState`), then :meth:`step` every ``dt``.
+    :class:`~twmm_wbc.spatial_state.SpatialState`), then :meth:`step` every ``dt``. The parts
+    are built by :meth:`_build_parts` (a subclass may override it to use its own parts);
+    when they are exactly the classes of :data:`~twmm_wbc.compiled_tick.COMPILED_PARTS` a
+    tick is one compiled call (:attr:`compiled`), else each part's own methods run.
     """
 
     def __init__(self, robot: SpatialRobot, config: SpatialControllerConfig | None = None,
@@ -508,14 +240,73 @@ class SpatialWholeBodyController:
         self.config = c = base
         self.robot = r = robot
         self.dt = c.dt
-        n = r.n_arm
-        self.n_arm = n
+        self.n_arm = n = r.n_arm
         self._build_parts()
-        self._arm_fields = (*(f"{p}{a}_cog" for a in "xyz" for p in ("", "d", "dd")), "q_arm")
+        task = self._task
+        self.command_fields = self.arm_task.command_fields
+        arm_fields = (*(f"{p}{a}_cog" for a in "xyz" for p in ("", "d", "dd")), "q_arm")
         #: the arm fields this robot's task does not read (a command that sets one raises)
-        self._unread = tuple(f for f in self._arm_fields if f not in self.command_fields)
+        self._unread = tuple(f for f in arm_fields if f not in self.command_fields)
         #: the task has the y row, which the lateral margin's lean drives
-        self._y_row = self._task is not None and 1 in self._task.rows
+        self._y_row = task is not None and 1 in task.rows
+        self._use_id = c.arm_torque == "id"
+        self._need_dynamics = self.pitch_model.needs_dynamics or self._use_id
+        #: a task on the sagittal view that reads its terms (filled for it every tick)
+        self._sag_task = task is None and getattr(self.arm_task, "reads_terms", True)
+        #: the general tick's sagittal M, h: for the exact pitch model and such a task
+        self._sag_dynamics = self.pitch_model.needs_dynamics or (
+            self._sag_task and self._need_dynamics
+        )
+        self._stopping = False  # making a controlled stop (bad measurements)
+        self._handover = False  # back from a stop in pitch mode: filtering to the command
+        self._wheel_limit = float(np.min(r.wheel_effort))
+        lever = r.model.inertias[r.pitch_id].lever
+        self._body_com = (float(lever[0]), float(lever[2]))
+        self._eq_key: tuple[float, float, float] | None = None  # _equilibrium_pitch's inputs
+        self._eq_pitch = 0.0
+        parts = self.parts()
+        self._buf = buf = TickBuffer(r, parts if compiled_configuration(parts) else None)
+        t = buf.own
+        self._sag = _SagittalTerms(n, r.arm_mass, t.spos, t.svel, t.sJ, t.sdJdq, t.svr, t.qr)
+        self._c, self._nu, self._q = t.c, t.nu, t.q  # the chart, its rates, (q0, arm)
+        self._ref, self._pm = t.ref, t.pm
+        self._tau_ff, self._ddnu = t.tau_ff, t.ddnu
+        self._eq_follow, self._eq_out = t.eq_follow, t.eq_out
+        self.arm_nominal = t.nominal
+        self._nu_task, self._nu_arm = self._nu[2:], self._nu[3:]  # views: (dq0, dq), dq
+        #: load_measurement's trailing arguments: R, then the chart, rates and planar buffers
+        self._load_out = (r.R, self._c, self._nu, self._sag.qr, self._sag.vr, self._q)
+        self._posture = np.zeros(n)
+        self._default_cmd = SpatialCommand()
+        self._arm_shape = (n,)
+        self._ready = False
+        self.fallen = False
+        self.q0_eq = 0.0
+        self._log: dict[str, float] | None = {}
+        self._ddqw = self._dw = self._w_cmd = 0.0
+        if self._qp:  # torque bounds by the joint DOB's model, with the ID's feed-forward
+            task.attach_joint_observer(self.joint_dob, r.arm_effort,
+                                       self._tau_ff if self._use_id else None)  # fmt: skip
+
+    def _build_parts(self) -> None:
+        """Build the parts from the config: the balancer, the pitch model and the arm task
+        from the registries (or the objects the config gives; the balancer and the pitch
+        model built from the robot's sagittal view, the arm task the 3D CoG task or a task on
+        the sagittal view's reduced state, such as the joint hold; a part that does not run
+        on a 3D robot is refused naming its field), the end effector's task below the CoG
+        task, the DOBs, the velocity and heading loops, the lateral margin, the measurement
+        guard and the model terms (:meth:`parts`)."""
+        c, r, n = self.config, self.robot, self.robot.n_arm
+        self.balancer: Balancer = BALANCERS.build(c.balancer, r, c, field="balancer")
+        self.pitch_model: PitchModelSource = PITCH_MODELS.build(c.coupling, r, c,
+                                                                field="coupling")  # fmt: skip
+        self.arm_task = ARM_TASKS.build(c.arm_task, r, c, field="arm_task")
+        #: the 3D CoG task (None: the arm task works on the sagittal view)
+        self._task: SpatialCoGTask | None = (
+            self.arm_task if isinstance(self.arm_task, SpatialCoGTask) else None
+        )
+        #: "cog-qp": the CoG task's (prioritized) solution through the QP with the limits
+        self._qp = isinstance(self.arm_task, SpatialQPCoGTask)
         #: the end-effector task below the CoG task (None: none); idle until set_target
         self.ee_task: EETask | None = None
         if self._task is not None and c.ee is not None and r.ee_frame is not None:
@@ -527,119 +318,24 @@ class SpatialWholeBodyController:
         self.yaw_loop = YawLoop(c.yaw, c.dt)
         self.lateral = LateralMargin(r, c.lateral, c.dt)
         self.guard = MeasurementGuard(r, c.guard, c.dt)
-        self._stopping = False  # making a controlled stop (bad measurements)
-        self._handover = False  # back from a stop in pitch mode: filtering to the command
-        self._wheel_limit = float(np.min(r.wheel_effort))
-        lever = r.model.inertias[r.pitch_id].lever
-        self._body_com = (float(lever[0]), float(lever[2]))
-        self._eq_key: tuple[float, float, float] | None = None  # _equilibrium_pitch's inputs
-        # the pitch reference's response to the equilibrium alone: a lean filter's state
-        self._eq_pitch = 0.0
-        #: the common tick is one call (spatial_tail): the "cog" task, the VDIP, backstepping
-        self._fused = (type(self._task) is SpatialCoGTask and type(self.pitch_model) is
-                       VDIPPitchModel and type(self.balancer) is BacksteppingBalancer)  # fmt: skip
         self._terms = SpatialTerms(r)
-        # per-tick buffers: one packed array (entries F_*, A_*, see spatial_tail) and its views
-        ch = r.chart
-        shapes = [(14,), (r.nc,), (r.n,), (1 + n,), (3,), (3,), (n,), (r.n,), (8,), (3,), (2,),
-                  (2,), (2, 1 + n), (2,), (2 + n,), (n,), (2 + n,), ch.T.shape, ch.S.shape,
-                  ch.s_val.shape]  # fmt: skip
-        adopted = self._adopted() if self._fused else []
-        shapes += [getattr(obj, name).shape for obj, name in adopted]
-        sizes = [int(np.prod(sh)) for sh in shapes]
-        stops = np.cumsum(sizes)
-        # the layout: (start, stop) per entry, then the integer entries' values
-        rows = self._task.rows if self._task is not None else np.zeros(0, dtype=np.int64)
-        ints = [np.ravel(a) for a in (rows, ch.s_idx, ch.lin, ch.rot, self._terms._cols,
-                                      self._terms._iv_arm)]  # fmt: skip
-        isizes = [a.shape[0] for a in ints]
-        istops = 2 * _N_ENTRIES + np.cumsum(isizes)
-        lay = np.zeros(int(istops[-1]), dtype=np.int64)
-        lay[0 : 2 * len(shapes) : 2] = stops - sizes
-        lay[1 : 2 * len(shapes) : 2] = stops
-        for j, a in enumerate(ints):
-            k = I_ROWS + j
-            lay[2 * k], lay[2 * k + 1] = istops[j] - isizes[j], istops[j]
-            lay[istops[j] - isizes[j] : istops[j]] = a
-        self._lay = lay
-        self._f = np.zeros(int(stops[-1]))
-        v = [self._f[stops[k] - sizes[k] : stops[k]].reshape(shapes[k]) for k in range(len(sizes))]
-        v[F_T][...], v[F_S][...], v[F_SVAL][...] = ch.T, ch.S, ch.s_val  # (constant copies)
-        for k, (obj, name) in enumerate(adopted, start=len(shapes) - len(adopted)):
-            v[k][...] = getattr(obj, name)  # the part's array, now a view of the buffer
-            if isinstance(obj, DisturbanceObserver) and name == "state":
-                obj.bind_state(v[k])
-            else:
-                setattr(obj, name, v[k])
-        if self._fused:
-            self._task.x_ddot_ref = self._task._work[REF]  # (a view of the adopted rows)
-            self._terms._data = None  # (it binds the adopted arrays at its next update)
-        self._const = v[F_CONST]
-        self._sag = _SagittalTerms(n, r.arm_mass, v[F_SPOS], v[F_SVEL], v[F_SJ], v[F_SDJDQ],
-                                   v[F_SVR], v[F_QR])  # fmt: skip
-        self._q = v[F_Q]  # (q0, arm)
-        self._ref = v[F_REF]
-        self._pm = v[F_PM]
-        self._tau_ff = v[F_TAU_FF]
-        self._ddnu = v[F_DDNU]
-        self.arm_nominal = v[F_NOMINAL]
-        self._posture = np.zeros(n)
-        self._default_cmd = SpatialCommand()
-        self._ready = False
-        self.fallen = False
-        self.q0_eq = 0.0
-        self._log: dict[str, float] | None = {}
-        self._ddqw = 0.0
-        self._dw = 0.0
-        self._w_cmd = 0.0
-        self._c, self._nu = v[F_C], v[F_NU]
-        self._arm_shape = (n,)
-        #: load_measurement's trailing arguments: R, then the chart, rates and planar buffers
-        self._load_out = (r.R, self._c, self._nu, self._sag.qr, self._sag.vr, self._q)
-        self._eq_follow, self._eq_out = v[F_EQ_FOLLOW], v[F_EQ_OUT]
-        self._nu_task, self._nu_arm = self._nu[2:], self._nu[3:]  # views: (dq0, dq), dq
-        self._sag_dq = self._sag.vr[1:]  # the VDIP's rates (dq0, dq), a view
-        self._use_id = c.arm_torque == "id"
-        if self._qp:  # torque bounds by the joint DOB's model, with the ID's feed-forward
-            self._task.attach_joint_observer(self.joint_dob, r.arm_effort,
-                                             self._tau_ff if self._use_id else None)  # fmt: skip
 
-    def _build_parts(self) -> None:
-        """The parts from the registries (or the objects the config gives): the balancer and
-        the pitch model built from the robot's sagittal view, the arm task for this robot (the
-        3D CoG task, or a task on the sagittal view's reduced state, such as the joint hold);
-        a part that does not run on a 3D robot is refused naming its field."""
-        c, r = self.config, self.robot
-        self.balancer: Balancer = BALANCERS.build(c.balancer, r, c, field="balancer")
-        self.pitch_model: PitchModelSource = PITCH_MODELS.build(c.coupling, r, c,
-                                                                field="coupling")  # fmt: skip
-        self.arm_task = ARM_TASKS.build(c.arm_task, r, c, field="arm_task")
-        #: the 3D CoG task (None: the arm task works on the sagittal view)
-        self._task: SpatialCoGTask | None = (
-            self.arm_task if isinstance(self.arm_task, SpatialCoGTask) else None
-        )
-        #: "cog-qp": the CoG task's (prioritized) solution through the QP with the limits
-        self._qp = isinstance(self.arm_task, SpatialQPCoGTask)
-        self.command_fields = self.arm_task.command_fields
-        #: a task on the sagittal view that reads its terms (filled for it every tick)
-        self._sag_task = self._task is None and getattr(self.arm_task, "reads_terms", True)
-        self._need_dynamics = self.pitch_model.needs_dynamics or c.arm_torque == "id"
+    def parts(self) -> dict[str, object]:
+        """The parts by name: terms, lateral, arm_task, task (the arm task if it is the 3D
+        CoG task, else None), velocity_loop, yaw_loop, pitch_model, balancer, wheel_dob,
+        joint_dob, ee_task (or None), guard."""
+        return {"terms": self._terms, "lateral": self.lateral, "arm_task": self.arm_task,
+                "task": self._task, "velocity_loop": self.velocity_loop,
+                "yaw_loop": self.yaw_loop, "pitch_model": self.pitch_model,
+                "balancer": self.balancer, "wheel_dob": self.wheel_dob,
+                "joint_dob": self.joint_dob, "ee_task": self.ee_task,
+                "guard": self.guard}  # fmt: skip
 
-    def _adopted(self) -> list[tuple[object, str]]:
-        """The parts' arrays :func:`spatial_tail` reads from the packed buffer (entries
-        A_CPOS ... A_EFFORT, in order), as (owner, attribute)."""
-        cog, t = self._terms.cog, self._task
-        return [(cog, "pos"), (cog, "vel"), (cog, "J"), (cog, "dJdq"), (self._terms, "M"),
-                (self._terms, "h"), (self.lateral, "params"), (self.lateral, "state"),
-                (t, "_gains"), (t, "_cmd"), (t, "_pos"), (t, "_vel"), (t, "_J"), (t, "_dJdq"),
-                (t, "w_inv"), (t, "knv"), (t, "posture"), (t, "_work"), (t, "_qn"), (t, "_out"),
-                (t, "hold"), (t, "cog3"), (self.velocity_loop, "_g"),
-                (self.velocity_loop, "state"), (self.yaw_loop, "params"),
-                (self.yaw_loop, "state"), (self.pitch_model, "_params"),
-                (self.pitch_model, "_J_qd"), (self.balancer, "_gains"),
-                (self.balancer, "state"), (self.joint_dob, "effort"), (t.wdob, "state"),
-                (self.wheel_dob.dob, "state"), (self.joint_dob, "state"), (self._terms, "_q"),
-                (self._terms, "_v"), (self._terms, "_vrel"), (self._terms, "_y")]  # fmt: skip
+    @property
+    def compiled(self) -> bool:
+        """Whether a tick is the compiled one (:mod:`twmm_wbc.compiled_tick`; the parts are
+        exactly its COMPILED_PARTS) or each part's own methods (the general path)."""
+        return self._buf.compiled
 
     # ------------------------------------------------------------------ setup
     def _load(self, meas: SpatialState) -> tuple[np.ndarray, np.ndarray]:
@@ -708,16 +404,15 @@ class SpatialWholeBodyController:
         self.lateral.reset(cog, can_lean, c[3], nu[0], nu[1])
         if can_lean:  # the CoG task holds the y the lean starts from
             self._task.hold[1] = self.lateral.y_hold
-        k = self._const
-        k[K_R], k[K_W], k[K_GRAV], k[K_DT] = r.R, r.W, r.gravity, self.dt
-        k[K_LEVER], k[K_S0], k[K_WLIM] = self.lever, self._s0, self._wheel_limit
-        k[K_USE_ID] = float(self._use_id)
-        if self._task is not None:
-            k[K_POST] = self._task.gains.k_posture
-            k[K_USE_POST] = float(self._task._use_posture)
-        if self._fused:
-            k[K_BDT], k[K_DYN] = self.balancer.dt, float(self._need_dynamics)
-            k[K_IV_PITCH] = self._terms._iv_pitch
+        task = self._task
+        self._buf.set_constants(
+            r=r.R, w=r.W, gravity=r.gravity, dt=self.dt, lever=self.lever, s0=self._s0,
+            wheel_limit=self._wheel_limit, use_id=float(self._use_id),
+            k_posture=task.gains.k_posture if task is not None else 0.0,
+            use_posture=float(task is not None and task.uses_posture),
+            balance_dt=getattr(self.balancer, "dt", self.dt), dynamics=float(self._need_dynamics),
+            iv_pitch=self._terms.iv_pitch,
+        )  # fmt: skip
         self.fallen = False
         self._ready = True
         self._log = {}
@@ -727,13 +422,18 @@ class SpatialWholeBodyController:
         """The pitch model at the measured state, at rest, and the balancer's start there
         (:meth:`~twmm_wbc.interfaces.Balancer.bumpless_start`: the backstepping law's
         integral starts where it asks no wheel acceleration)."""
+        pm = self._pm
+        self.pitch_model.compute(self._sagittal(cog), c[3], np.zeros(self.n_arm), pm)
+        self.balancer.bumpless_start(pm)
+
+    def _sagittal(self, cog) -> _SagittalTerms:
+        """The pitch model's view of this tick: the x, z rows of the arm CoG ``cog`` (the
+        sagittal projection) with the arm's mass, and the sagittal state and M, h."""
         sag = self._sag
-        select_rows(_XZ, cog.pos, cog.vel, cog.J, cog.dJdq, sag.cog.pos, sag.cog.vel,
+        select_rows(XZ, cog.pos, cog.vel, cog.J, cog.dJdq, sag.cog.pos, sag.cog.vel,
                     sag.cog.J, sag.cog.dJdq)  # fmt: skip
         sag.cog.mass = self.robot.arm_mass
-        pm = self._pm
-        self.pitch_model.compute(sag, c[3], np.zeros(self.n_arm), pm)
-        self.balancer.bumpless_start(pm)
+        return sag
 
     def _equilibrium_pitch(self, x: float | None = None) -> float:
         """The pitch that balances with zero wheel torque at the arm's current command (its
@@ -766,20 +466,12 @@ class SpatialWholeBodyController:
 
     def _slow(self, c: Sequence[float], nu: Sequence[float]) -> tuple[float, float]:
         """The path length and speed the velocity loop feeds back [m, m/s]: those of the point
-        a lever L = R / beta above the axle, s + L q0 and v + L dq0 (beta of eq. 32 from the
-        exact model at reset). By eq. 32 their acceleration does not depend on the wheel
-        acceleration: the base speed's fast, non-minimum-phase part (the wheels run back to
-        lean the body forward) is not fed back. The planar loop feeds back v itself, which
-        is fine for the paper's robot (L = 0.17 m) and unstable for the tall mounted arms
-        (L = 0.6-0.8 m, a 3 Hz oscillation that grows within a second).
-
-        When the equilibrium pitch moves (a planned CoG target moving in x), the speed fed
-        back is v + L (dq0 - dq0_e), dq0_e the rate at which the pitch reference follows the
-        equilibrium alone (:func:`~twmm_wbc.velocity.follow_equilibrium`): the planned
-        re-leaning is not a motion of the base for the loop to damp (fed back, it doubled
-        the Z1's end-effector error on the reach-while-driving circle).
-
-        ``c``, ``nu``: the chart and rates (arrays, or the tick's lists of floats)."""
+        a lever L = R / beta above the axle, s + L q0 and v + L (dq0 - dq0_e), whose
+        acceleration by eq. 32 does not depend on the wheel acceleration (docs/robot-3d.md,
+        "Velocity mode on a tall robot"); dq0_e is the rate at which the pitch reference
+        follows a moving equilibrium alone (:func:`~twmm_wbc.velocity.follow_equilibrium`),
+        a planned re-leaning the loop must not damp. ``c``, ``nu``: the chart and rates
+        (arrays, or the tick's lists of floats)."""
         return slow_coordinates(self.robot.R, self.lever, self._s0, c, nu,
                                 float(self._eq_follow[DLEAN]))  # fmt: skip
 
@@ -787,13 +479,12 @@ class SpatialWholeBodyController:
         """The rate and acceleration of the equilibrium pitch [rad/s, rad/s^2] from the CoG
         task's x command (zero when it has no rate: a held or stepped target)."""
         task = self._task
-        m = task.m
-        dx, ddx = task._cmd[m], task._cmd[2 * m]
+        dx, ddx = task.x_rates()
         if dx == 0.0 and ddx == 0.0:
             return 0.0, 0.0
         r = self.robot
         return cog_equilibrium_rates(r.body_mass, self._body_com, r.arm_mass,
-                                     float(task.cog3[0]), float(dx), float(ddx))  # fmt: skip
+                                     float(task.cog3[0]), dx, ddx)  # fmt: skip
 
     def _pitch_reference(self, cmd: Command, c, nu) -> None:
         """The pitch reference of this tick into ``_ref``: the command's (pitch mode) or the
@@ -814,11 +505,15 @@ class SpatialWholeBodyController:
             loop.dq0_eq, loop.ddq0_eq = self._equilibrium_rates()
             follow_equilibrium(float(loop.gains.omega_f), self.dt, self._eq_follow, loop.q0_eq,
                                loop.dq0_eq, loop.ddq0_eq, self._eq_out)  # fmt: skip
-        v_cmd = cmd.v
-        if not (type(v_cmd) is float and math.isfinite(v_cmd)):
-            v_cmd = as_scalar("command.v", v_cmd)
         s, v = self._slow(self._c, self._nu)
-        loop.pitch_reference(s, v, v_cmd, ref)
+        loop.pitch_reference(s, v, self._speed_command(cmd.v), ref)
+
+    @staticmethod
+    def _speed_command(v: object) -> float:
+        """The command's speed v [m/s], checked finite."""
+        if type(v) is float and math.isfinite(v):
+            return v
+        return as_scalar("command.v", v)
 
     def step(self, meas: SpatialState, cmd: Command | None = None) -> Torques:
         """Torques for one tick from the measured state and the command (a
@@ -828,7 +523,6 @@ class SpatialWholeBodyController:
                 "SpatialWholeBodyController.step: call reset(measurement) first; it puts the "
                 "observers, integrators and the arm task at the initial state"
             )
-        r, cfg = self.robot, self.config
         if cmd is None:
             cmd = self._default_cmd
         else:
@@ -839,101 +533,142 @@ class SpatialWholeBodyController:
             cmd = self._stop_command(meas, cmd)
         ee = self.ee_task
         with_ee = ee is not None and ee.active
-        fused = self._fused
-        if fused:  # the measurement and Pinocchio's inputs in one call
+        buf = self._buf
+        if buf.compiled:  # the measurement and Pinocchio's inputs in one call
             q, dq = self._arm_arrays(meas)
             if not load_inputs(meas.x, meas.y, meas.psi, meas.q0, meas.theta_r, meas.theta_l, q,
-                               meas.v, meas.dpsi, meas.dq0, dq, self._f, self._lay):  # fmt: skip
+                               meas.v, meas.dpsi, meas.dq0, dq, buf.f, buf.lay):  # fmt: skip
                 raise TwmmInputError("measurement: values must be finite")
             c, nu = self._c, self._nu
         else:
             c, nu = self._load(meas)
-        q0 = c.item(3)
-        if self.fallen or abs(q0) > cfg.fall_limit:
+        if self.fallen or abs(c.item(3)) > self.config.fall_limit:
             self.fallen = True
             self._log = {"fallen": 1.0}
             return Torques(0.0, 0.0, 0.0, np.zeros(self.n_arm))
-        if fused:
-            return self._fused_step(cmd, c, nu, r, with_ee)
+        w = cmd.w  # the yaw rate [rad/s]; unset: hold the heading
+        if w is None:
+            w = 0.0
+        elif not (type(w) is float and math.isfinite(w)):
+            w = as_scalar("command.w", w)
+        self._w_cmd = w
+        if buf.compiled:
+            return self._compiled_step(cmd, c, nu, w, with_ee)
+        return self._general_step(cmd, c, nu, w, with_ee)
+
+    def _arm_accelerations(self, cmd: Command, c: np.ndarray, nu: np.ndarray,
+                           with_ee: bool) -> np.ndarray:  # fmt: skip
+        """The arm task's accelerations over (q0, arm) [rad/s^2] of this tick (the general
+        path): the CoG task (with the lateral margin's lean, the end effector's correction in
+        its null space and, for "cog-qp", the QP's limits) or a task on the sagittal view (the
+        joint hold, a plugin's; with the tick's sagittal terms if it reads them)."""
+        task, terms, r = self._task, self._terms, self.robot
+        if task is None:
+            sag = self._sagittal(terms.cog) if self._sag_task else self._sag
+            return self.arm_task.accelerations(sag, sag.qr, sag.vr, cmd)
+        task.set_command(cmd)
+        if self._y_row and getattr(cmd, "y_cog", None) is None:
+            lat = self.lateral
+            task.set_lateral(lat.y_cog_cmd, lat.dy_cog_cmd, lat.ddy_cog_cmd)
+        limit = with_ee and self._qp  # "cog-qp" with the end effector: the QP limits it
+        qdd = (task.target if limit else task.step)(terms.cog, self._q, self._nu_task)
+        if with_ee:  # below the CoG task, in its null space
+            qdd = self.ee_task.step(terms, c, nu, self._nu_task, r.R * self._ddqw, self._dw,
+                                    task.jacobian, task.w_inv, qdd)  # fmt: skip
+        if limit:
+            qdd = task.limit(self._q, self._nu_task, qdd)
+        return qdd
+
+    def _general_step(self, cmd: Command, c: np.ndarray, nu: np.ndarray, w_cmd: float,
+                      with_ee: bool) -> Torques:  # fmt: skip
+        """One tick through each part's own methods (any parts), at the yaw rate command
+        w_cmd [rad/s]."""
+        r, sag, terms = self.robot, self._sag, self._terms
         cl, nl = c.tolist(), nu.tolist()  # the scalars as Python floats (faster arithmetic)
-        dq0 = nl[2]
-        sag = self._sag
-        terms = self._terms
+        q0, dq0 = cl[3], nl[2]
         terms.update(c, nu, self._need_dynamics, with_ee)
-        cog, M, h = terms.cog, terms.M, terms.h
-        if self._need_dynamics and (type(self.pitch_model) is not VDIPPitchModel
-                                    or self._sag_task):  # fmt: skip
-            # the sagittal M, h: for the exact pitch model and a task on the sagittal view
-            sagittal_dynamics(M, h, r.R, sag.M, sag.h)
+        cog = terms.cog
+        if self._sag_dynamics:  # for the exact pitch model and a task on the sagittal view
+            sagittal_dynamics(terms.M, terms.h, r.R, sag.M, sag.h)
         # heading and lateral margin: the yaw rate the margin allows, the CoG lean it asks
-        w_cmd = cmd.w
-        if w_cmd is None:
-            w_cmd = 0.0
-        elif not (type(w_cmd) is float and math.isfinite(w_cmd)):
-            w_cmd = as_scalar("command.w", w_cmd)
-        self._w_cmd = w_cmd
-        v_now = nl[0]
-        w_max = self.lateral.update(cog, q0, v_now, self.yaw_loop.w_ref)
-        # arm: accelerations over (q0, arm)
-        if self._task is not None:
-            task = self._task
-            task.set_command(cmd)
-            if self._y_row and getattr(cmd, "y_cog", None) is None:
-                lat = self.lateral
-                task.set_lateral(lat.y_cog_cmd, lat.dy_cog_cmd, lat.ddy_cog_cmd)
-            # "cog-qp" with the end effector: the QP limits the prioritized solution
-            limit = with_ee and self._qp
-            qdd = (task.target if limit else task.step)(cog, self._q, self._nu_task)
-            if with_ee:  # below the CoG task, in its null space
-                qdd = ee.step(terms, c, nu, self._nu_task, r.R * self._ddqw, self._dw, task._J,
-                              task.w_inv, qdd)  # fmt: skip
-            if limit:
-                qdd = task.limit(self._q, self._nu_task, qdd)
-        else:  # a task on the sagittal view (the joint hold, a plugin's)
-            if self._sag_task:
-                select_rows(_XZ, cog.pos, cog.vel, cog.J, cog.dJdq, sag.cog.pos, sag.cog.vel,
-                            sag.cog.J, sag.cog.dJdq)  # fmt: skip
-                sag.cog.mass = r.arm_mass
-            qdd = self.arm_task.accelerations(sag, sag.qr, sag.vr, cmd)
-        ddq_arm = qdd[1:]
+        w_max = self.lateral.update(cog, q0, nl[0], self.yaw_loop.w_ref)
+        ddq_arm = self._arm_accelerations(cmd, c, nu, with_ee)[1:]
         # balance layer on the sagittal projection (eq. 32-36)
         self._pitch_reference(cmd, cl, nl)
-        # heading loop (for the wheel DOB's rotational channel)
         dw = self.yaw_loop.yaw_acceleration(cl[2], nl[1], w_cmd, w_max)
-        tau_arm = np.empty(self.n_arm)
-        pm, model, bal = self._pm, self.pitch_model, self.balancer
-        if type(model) is VDIPPitchModel and type(bal) is BacksteppingBalancer:
-            scog, wdob, jdob = sag.cog, self.wheel_dob, self.joint_dob
-            scog.mass = m_d = r.arm_mass
-            ddqw, tau_r, tau_l = vdip_tail(
-                _XZ, cog.pos, cog.vel, cog.J, cog.dJdq, scog.pos, scog.vel, scog.J, scog.dJdq,
-                model._params, m_d, q0, dq0, self._sag_dq, ddq_arm, model._J_qd, pm,
-                bal._gains, bal.dt, bal.state, self._ref, r.R, r.W, dw, nl[0], nl[1],
-                self._wheel_limit, wdob.dob.state, self._use_id, M, h, self.arm_nominal,
-                self._ddnu, self._tau_ff, jdob.state, self._nu_arm, jdob.effort,
-                tau_arm)  # fmt: skip
-            self._ddqw, self._dw = ddqw, dw
-            self._cog_pos = cog.pos
-            self._log = None
-            return self.guard.applied(Torques(tau_r + tau_l, tau_r, tau_l, tau_arm))
-        select_rows(_XZ, cog.pos, cog.vel, cog.J, cog.dJdq, sag.cog.pos, sag.cog.vel,
-                    sag.cog.J, sag.cog.dJdq)  # fmt: skip
-        sag.cog.mass = r.arm_mass
-        model.compute(sag, q0, ddq_arm, pm)
-        ddqw = bal.wheel_acceleration(q0, dq0, self._ref, pm)
+        pm = self._pm
+        self.pitch_model.compute(self._sagittal(cog), q0, ddq_arm, pm)
+        ddqw = self.balancer.wheel_acceleration(q0, dq0, self._ref, pm)
         # the wheel DOB's two channels (eq. 5-6)
         dr = (nl[0] + 0.5 * r.W * nl[1]) / r.R
         dl = (nl[0] - 0.5 * r.W * nl[1]) / r.R
         tau_r, tau_l = self.wheel_dob.clipped_torques(r.R * ddqw, dw, dr, dl, self._wheel_limit)
         # arm joint DOB (eq. 45), alone or on the residual of the 3D inverse dynamics
-        tau_ff = self._tau_ff
-        if cfg.arm_torque == "id":
+        if self._use_id:
             ddq0 = pm[0] - pm[1] * ddqw - pm[2]  # the predicted pitch (eq. 32)
-            id_feedforward(M, h, r.R * ddqw, dw, ddq0, ddq_arm, self.arm_nominal, self._ddnu,
-                           tau_ff)  # fmt: skip
-        self.joint_dob.torques(self._nu_arm, ddq_arm, tau_ff, tau_arm)
+            id_feedforward(terms.M, terms.h, r.R * ddqw, dw, ddq0, ddq_arm, self.arm_nominal,
+                           self._ddnu, self._tau_ff)  # fmt: skip
+        tau_arm = np.empty(self.n_arm)
+        self.joint_dob.torques(self._nu_arm, ddq_arm, self._tau_ff, tau_arm)
+        return self._torques(ddqw, dw, tau_r, tau_l, tau_arm)
+
+    def _compiled_step(self, cmd: Command, c: np.ndarray, nu: np.ndarray, w_cmd: float,
+                       with_ee: bool) -> Torques:  # fmt: skip
+        """One tick of the compiled parts (:mod:`twmm_wbc.compiled_tick`): Pinocchio's terms,
+        the command's checks, then one :func:`~twmm_wbc.compiled_tick.spatial_tail` call;
+        ``with_ee`` (an active end-effector target): ``tail_head``, the end effector's terms
+        and task, then ``tail_rest`` on its accelerations."""
+        r, terms, task, buf = self.robot, self._terms, self._task, self._buf
+        Mf, hf, oM, Js = terms.pinocchio_terms(c, nu, self._need_dynamics, False)
+        hold_cmd = task.unset(cmd)
+        if not hold_cmd:
+            task.set_command(cmd)
+        lean_cmd = self._y_row and getattr(cmd, "y_cog", None) is None
+        v_cmd = cmd.v
+        velocity_mode = v_cmd is not None
+        if velocity_mode:
+            v_cmd = self._speed_command(v_cmd)
+            loop = self.velocity_loop
+            if hold_cmd:  # the held CoG, at rest
+                q0_eq = self._equilibrium_pitch(task.hold.item(0))
+                dq0_eq = ddq0_eq = 0.0
+            else:
+                q0_eq = self._equilibrium_pitch()
+                dq0_eq, ddq0_eq = self._equilibrium_rates()
+            self.q0_eq = loop.q0_eq = q0_eq
+            loop.dq0_eq, loop.ddq0_eq = dq0_eq, ddq0_eq
+        else:
+            self._pitch_reference(cmd, c, nu)
+            v_cmd = q0_eq = dq0_eq = ddq0_eq = 0.0
+        tau_arm = np.empty(self.n_arm)
+        f, lay, com = buf.f, buf.lay, terms.com_terms
+        masses = (r.body_mass, r.arm_mass, r.total_mass)
+        if with_ee:  # the CoG task, then the end effector's in its null space
+            w_max, V, det = tail_head(f, lay, Mf, hf, oM, *com, Js, *masses, hold_cmd, lean_cmd)
+            task.V = V
+            if not det > 1e-18:
+                check_solvable(det)
+            terms.ee_terms(c)
+            qdd = self.ee_task.step(terms, c, nu, self._nu_task, r.R * self._ddqw, self._dw,
+                                    task.jacobian, task.w_inv, task.solution)  # fmt: skip
+            ddqw, tau_r, tau_l, dw = tail_rest(f, lay, qdd, masses[1], velocity_mode, q0_eq,
+                                               dq0_eq, ddq0_eq, v_cmd, w_cmd, w_max,
+                                               tau_arm)  # fmt: skip
+        else:
+            ddqw, tau_r, tau_l, dw, V, det = spatial_tail(
+                f, lay, Mf, hf, oM, *com, Js, *masses, hold_cmd, lean_cmd, velocity_mode, q0_eq,
+                dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm)  # fmt: skip
+            task.V = V
+            if not det > 1e-18:
+                check_solvable(det)
+        self._sag.cog.mass = terms.cog.mass = masses[1]
+        return self._torques(ddqw, dw, tau_r, tau_l, tau_arm)
+
+    def _torques(self, ddqw: float, dw: float, tau_r: float, tau_l: float,
+                 tau_arm: np.ndarray) -> Torques:  # fmt: skip
+        """Keep what :meth:`log` and the next tick read; the tick's torques."""
         self._ddqw, self._dw = ddqw, dw
-        self._cog_pos = cog.pos
+        self._cog_pos = self._terms.cog.pos
         self._log = None
         return self.guard.applied(Torques(tau_r + tau_l, tau_r, tau_l, tau_arm))
 
@@ -953,71 +688,6 @@ class SpatialWholeBodyController:
         if "w" in names:
             stop["w"] = None
         return dataclasses.replace(cmd, **stop)
-
-    def _fused_step(self, cmd: Command, c: np.ndarray, nu: np.ndarray, r: SpatialRobot,
-                    with_ee: bool) -> Torques:  # fmt: skip
-        """The common tick (the "cog" task, the VDIP and the backstepping balancer): the model
-        terms, the command's checks, then one :func:`spatial_tail` call; ``with_ee`` (an
-        active end-effector task): :func:`tail_head`, the end effector's terms and task,
-        then :func:`tail_rest` on its accelerations."""
-        terms = self._terms
-        Mf, hf, oM, Js = terms.pinocchio_terms(c, nu, self._need_dynamics, False)
-        w_cmd = cmd.w
-        if w_cmd is None:
-            w_cmd = 0.0
-        elif not (type(w_cmd) is float and math.isfinite(w_cmd)):
-            w_cmd = as_scalar("command.w", w_cmd)
-        task = self._task
-        hold_cmd = task.unset(cmd)
-        if not hold_cmd:
-            task.set_command(cmd)
-        lean_cmd = self._y_row and getattr(cmd, "y_cog", None) is None
-        v_cmd = cmd.v
-        velocity_mode = v_cmd is not None
-        if velocity_mode:
-            if not (type(v_cmd) is float and math.isfinite(v_cmd)):
-                v_cmd = as_scalar("command.v", v_cmd)
-            loop = self.velocity_loop
-            if hold_cmd:  # the held CoG, at rest
-                q0_eq = self._equilibrium_pitch(task.hold.item(0))
-                dq0_eq = ddq0_eq = 0.0
-            else:
-                q0_eq = self._equilibrium_pitch()
-                dq0_eq, ddq0_eq = self._equilibrium_rates()
-            self.q0_eq = loop.q0_eq = q0_eq
-            loop.dq0_eq, loop.ddq0_eq = dq0_eq, ddq0_eq
-        else:
-            self._pitch_reference(cmd, c, nu)
-            v_cmd = q0_eq = dq0_eq = ddq0_eq = 0.0
-        tau_arm = np.empty(self.n_arm)
-        arm_mass = r.arm_mass
-        if with_ee:  # the CoG task, then the end effector's in its null space
-            w_max, V, det = tail_head(self._f, self._lay, Mf, hf, oM, *terms.com_terms, Js,
-                                      r.body_mass, arm_mass, r.total_mass, hold_cmd,
-                                      lean_cmd)  # fmt: skip
-            task.V = V
-            if not det > 1e-18:
-                check_solvable(det)
-            terms.ee_terms(c)
-            qdd = self.ee_task.step(terms, c, nu, self._nu_task, r.R * self._ddqw, self._dw,
-                                    task._J, task.w_inv, task._out)  # fmt: skip
-            ddqw, tau_r, tau_l, dw = tail_rest(self._f, self._lay, qdd, arm_mass, velocity_mode,
-                                               q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, w_max,
-                                               tau_arm)  # fmt: skip
-        else:
-            ddqw, tau_r, tau_l, dw, V, det = spatial_tail(
-                self._f, self._lay, Mf, hf, oM, *terms.com_terms, Js, r.body_mass, arm_mass,
-                r.total_mass, hold_cmd, lean_cmd, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd,
-                w_cmd, tau_arm)  # fmt: skip
-            task.V = V
-            if not det > 1e-18:
-                check_solvable(det)
-        self._w_cmd = w_cmd
-        self._sag.cog.mass = terms.cog.mass = arm_mass
-        self._ddqw, self._dw = ddqw, dw
-        self._cog_pos = self._terms.cog.pos
-        self._log = None
-        return self.guard.applied(Torques(tau_r + tau_l, tau_r, tau_l, tau_arm))
 
     @property
     def status(self) -> str:
