@@ -38,7 +38,7 @@ from .pitch_model import VDIPPitchModel
 from .spatial_kernels import XZ, id_feedforward, load_measurement, slow_coordinates
 from .spatial_terms import SpatialTerms, pin_inputs, vehicle_terms
 from .vdip import vdip_pitch_model
-from .velocity import DLEAN, VelocityLoop, follow_equilibrium, velocity_reference
+from .velocity import VelocityLoop, follow_equilibrium, velocity_reference
 from .yaw import W_REF, YawLoop, yaw_update
 
 #: The constants of the tick (:attr:`TickArrays.const`): R, W [m], gravity [m/s^2], dt [s],
@@ -345,7 +345,7 @@ def tail_rest(F, lay, qdd, arm_mass, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cm
         dt = K[Const.DT]
         follow_equilibrium(vg[3], dt, eq_follow, q0_eq, dq0_eq, ddq0_eq,
                            _entry(F, lay, Slot.TICK_EQ_OUT))  # fmt: skip
-        s, v = slow_coordinates(R, K[Const.LEVER], K[Const.S0], c, nu, eq_follow[DLEAN])
+        s, v = slow_coordinates(R, K[Const.LEVER], K[Const.S0], c, nu, eq_follow)
         velocity_reference(vg, dt, K[Const.GRAVITY], q0_eq, dq0_eq, ddq0_eq,
                            _entry(F, lay, Slot.VELOCITY_LOOP_STATE), s, v, v_cmd,
                            ref)  # fmt: skip

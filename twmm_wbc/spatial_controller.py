@@ -68,7 +68,7 @@ from .spatial_model import SpatialRobot
 from .spatial_state import SpatialState
 from .spatial_terms import SpatialTerms
 from .validation import as_scalar, as_vector, one_of, positive_fields, replace_fields
-from .velocity import DLEAN, LEAN, VelocityGains, VelocityLoop, follow_equilibrium
+from .velocity import LEAN, VelocityGains, VelocityLoop, follow_equilibrium
 from .yaw import YawGains, YawLoop
 
 __all__ = [
@@ -80,8 +80,10 @@ __all__ = [
 
 #: The velocity loop's gains in 3D: the planar loop's with a stiffer position term (the planar
 #: kx = 0.3 1/s^2 with kv = 4 1/s has a 13 s pole: a push of 20 N for 0.2 s left the Z1 12 cm
-#: off its spot 7 s later); kx = 4, kv = 6, ki = 0.5 bring it back to 1 cm in 10 s.
-STATION_KEEPING = VelocityGains(kx=4.0, kv=6.0, ki=0.5)
+#: off its spot 7 s later), used only at rest (``rate``: a speed command is tracked as a
+#: rate, docs/robot-3d.md "Speed or position"); kv = 5 1/s: a 0.4 m/s step from rest
+#: overshoots 4-5 % on the Z1 and the Panda (kv = 6: 10 %).
+STATION_KEEPING = VelocityGains(kx=4.0, kv=5.0, ki=0.5, rate=True)
 
 
 @dataclass
@@ -396,7 +398,7 @@ class SpatialWholeBodyController:
         self.q0_eq = self._equilibrium_pitch()
         self._eq_follow[:] = 0.0
         self._eq_follow[LEAN] = self.q0_eq
-        self._s0 = self.lever * c[3]
+        self._s0 = self.lever * (c[3] - self.q0_eq)
         s_c, v_c = self._slow(c, nu)
         self.velocity_loop.reset(s_c, v_c, c[3], self.q0_eq)
         self.yaw_loop.reset(c[2], nu[1])
@@ -466,14 +468,14 @@ class SpatialWholeBodyController:
 
     def _slow(self, c: Sequence[float], nu: Sequence[float]) -> tuple[float, float]:
         """The path length and speed the velocity loop feeds back [m, m/s]: those of the point
-        a lever L = R / beta above the axle, s + L q0 and v + L (dq0 - dq0_e), whose
+        a lever L = R / beta above the axle, s + L (q0 - q0_e) and v + L (dq0 - dq0_e), whose
         acceleration by eq. 32 does not depend on the wheel acceleration (docs/robot-3d.md,
-        "Velocity mode on a tall robot"); dq0_e is the rate at which the pitch reference
-        follows a moving equilibrium alone (:func:`~twmm_wbc.velocity.follow_equilibrium`),
-        a planned re-leaning the loop must not damp. ``c``, ``nu``: the chart and rates
-        (arrays, or the tick's lists of floats)."""
-        return slow_coordinates(self.robot.R, self.lever, self._s0, c, nu,
-                                float(self._eq_follow[DLEAN]))  # fmt: skip
+        "Velocity mode on a tall robot"); q0_e, dq0_e are where and how fast the pitch
+        reference follows a moving equilibrium alone
+        (:func:`~twmm_wbc.velocity.follow_equilibrium`), a planned re-leaning the loop must
+        neither damp nor take for a drive. ``c``, ``nu``: the chart and rates (arrays, or the
+        tick's lists of floats)."""
+        return slow_coordinates(self.robot.R, self.lever, self._s0, c, nu, self._eq_follow)
 
     def _equilibrium_rates(self) -> tuple[float, float]:
         """The rate and acceleration of the equilibrium pitch [rad/s, rad/s^2] from the CoG

@@ -40,6 +40,10 @@ from .validation import positive_fields
 #: measured acceleration [m/s^2].
 X_REF, V_REF, V_INT, LEAN, DLEAN, LEAN_BIAS, DX_LAST, A_MEAS = range(8)
 
+#: With ``VelocityGains.rate``: the speed [m/s] under which both the command and the
+#: reference count as at rest (the position terms on, station keeping).
+V_REST = 1e-6
+
 
 @dataclass(frozen=True)
 class VelocityGains:
@@ -51,6 +55,9 @@ class VelocityGains:
         k_lean [1/s]: rate of the equilibrium-lean integral (0: none); omega_a [rad/s]:
             low-pass of the measured base acceleration it compares with a_des;
         max_lean_bias [rad]: bound of the learnt lean.
+        rate: track the speed as a rate (module docstring, "Speed or position"): the
+            position terms only at rest; False: x_ref = integral of v_ref always (the
+            planar loop).
     """
 
     kx: float = 0.3
@@ -62,19 +69,22 @@ class VelocityGains:
     k_lean: float = 0.0
     omega_a: float = 10.0
     max_lean_bias: float = math.radians(8.0)
+    rate: bool = False
 
     def __post_init__(self) -> None:
         positive_fields(self, "kx", "kv", "ki", "omega_f", "max_lean", "max_accel", "omega_a",
                         "max_lean_bias")  # fmt: skip
         if not (math.isfinite(self.k_lean) and self.k_lean >= 0.0):
             raise TwmmInputError(f"velocity.k_lean: a number >= 0, got {self.k_lean!r}")
+        if not isinstance(self.rate, bool):
+            raise TwmmInputError(f"velocity.rate: true or false, got {self.rate!r}")
 
 
 def gain_array(g: VelocityGains) -> np.ndarray:
     """The gains as the kernels read them: (kx, kv, ki, omega_f, max_lean, max_accel, k_lean,
-    omega_a, max_lean_bias)."""
+    omega_a, max_lean_bias, rate (1.0 or 0.0))."""
     return np.array([g.kx, g.kv, g.ki, g.omega_f, g.max_lean, g.max_accel, g.k_lean, g.omega_a,
-                     g.max_lean_bias])  # fmt: skip
+                     g.max_lean_bias, 1.0 if g.rate else 0.0])  # fmt: skip
 
 
 @kernel
@@ -108,7 +118,10 @@ def velocity_tick(g, dt, gravity, q0_eq, ff, st, x, dx, v_cmd, out):
     step = max_accel * dt
     a_ref = (max(-step, min(step, dv))) / dt
     st[V_REF] += a_ref * dt
-    st[X_REF] += st[V_REF] * dt
+    if g[9] != 0.0 and (abs(v_cmd) > V_REST or abs(st[V_REF]) > V_REST):
+        st[X_REF] = x  # a speed, not a position: no position error while driving
+    else:
+        st[X_REF] += st[V_REF] * dt
     ex = st[X_REF] - x
     st[V_INT] += ex * dt
     a_des = a_ref + kx * ex + kv * (st[V_REF] - dx) + ki * st[V_INT]
