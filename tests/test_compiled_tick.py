@@ -21,7 +21,7 @@ from twmm_wbc.lateral import lateral_tick, lateral_update
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
 from twmm_wbc.spatial_kernels import slow_coordinates
-from twmm_wbc.velocity import velocity_reference, velocity_tick
+from twmm_wbc.velocity import DLEAN, LEAN, velocity_reference, velocity_tick
 from twmm_wbc.yaw import yaw_tick, yaw_update
 
 #: the parts of the compiled tick (their paths from SpatialWholeBodyController.parts)
@@ -324,8 +324,10 @@ def test_part_kernels_equal_their_ticks():
     assert cog3[1] == 0.5
     c = np.array([0.0, 0.0, 0.0, 0.1, 2.0, 3.0])
     nu = np.array([0.4, 0.0, 0.2])
-    assert slow_coordinates(0.1, 0.5, 0.01, c, nu, 0.05) == (
-        0.1 * 0.5 * (2.0 + 3.0) + 0.5 * 0.1 - 0.01,
+    eq_follow = np.zeros(8)
+    eq_follow[LEAN], eq_follow[DLEAN] = 0.02, 0.05
+    assert slow_coordinates(0.1, 0.5, 0.01, c, nu, eq_follow) == (
+        0.1 * 0.5 * (2.0 + 3.0) + 0.5 * (0.1 - 0.02) - 0.01,
         0.4 + 0.5 * (0.2 - 0.05),
     )
 

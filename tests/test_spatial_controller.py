@@ -70,6 +70,50 @@ def test_station_keeping_holds_position_and_heading():
     assert abs(r.psi[-1]) < 2e-3, r.psi[-1]
 
 
+#: a 0.4 m/s step from rest: the base's dip below 0 [m/s] bound (measured paper, z1, panda)
+DIP = {"paper": 0.06, "z1": 0.1, "panda": 0.1}  # measured 0.041, 0.072, 0.083
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["paper", "z1", "panda"])
+def test_a_speed_step_from_rest_is_tracked_as_a_rate(name):
+    """Issue 21 item 5: v stepped 0 -> 0.4 m/s from rest overshoots < 10 % and is within 5 %
+    of v in < 3 s; the wheels back up first (the non-minimum-phase dip, bounded); w stepped
+    to 0.5 rad/s with it is tracked too."""
+    robot, q = robot_and_posture(name)
+    q0 = robot.static_equilibrium_pitch(q)
+    state0 = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm))
+    cmd = SpatialCommand(v=0.4, w=0.0)
+    r = run(robot, state0, lambda t: cmd, 4.0)
+    assert not r.fallen and r.contact_event is None
+    # measured (paper, z1, panda): 0.1, 4.7, 4.2 % overshoot; within 5 % from 1.9, 1.9, 2.3 s
+    assert r.v.max() < 1.1 * 0.4, r.v.max()
+    assert np.all(np.abs(r.v[r.t >= 3.0] - 0.4) < 0.05 * 0.4), r.v[r.t >= 3.0]
+    assert -DIP[name] < r.v.min() < 0.0, r.v.min()  # it backs up first, a few cm/s
+    w = run(robot, state0, lambda t: SpatialCommand(v=0.0, w=0.5), 1.0).dpsi
+    # measured (z1): 1.4 % overshoot, within 5 % from 0.05 s
+    assert w.max() < 1.1 * 0.5 and np.all(np.abs(w[500:] - 0.5) < 0.05 * 0.5)
+
+
+@pytest.mark.slow
+def test_station_keeping_holds_the_spot_after_a_long_push():
+    """Issue 21 item 5: at v = 0 a 20 N push for 0.5 s on the Z1's body drives it away, and
+    once it settles the base is back within 2 cm of its spot."""
+    robot, q = robot_and_posture("z1")
+    q0 = robot.static_equilibrium_pitch(q)
+    state0 = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm))
+    plant = Plant3D(robot)
+    plant.add_force(ExternalWrench("body", (20.0, 0.0, 0.0), start=0.5, duration=0.5,
+                                   point=(0.0, 0.0, 0.25)))  # fmt: skip
+    cmd = SpatialCommand(v=0.0, w=0.0)
+    r = run(robot, state0, lambda t: cmd, 10.0, plant=plant)
+    assert not r.fallen and r.contact_event is None
+    assert np.max(np.abs(r.x)) > 0.05  # pushed away
+    settled = r.after(9.0)
+    assert np.all(np.abs(r.v[settled]) < 0.02), np.abs(r.v[settled]).max()
+    assert np.all(np.abs(r.x[settled]) < 0.02), (np.max(np.abs(r.x)), r.x[-1])
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["z1", "panda"])
 def test_mounted_arm_tracks_exp2_pitch_sine(name):

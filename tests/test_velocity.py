@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from twmm_wbc.velocity import VelocityGains, VelocityLoop, velocity_tick
+from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.velocity import V_INT, VelocityGains, VelocityLoop, velocity_tick
 
 
 class _Oracle:
@@ -27,7 +28,10 @@ class _Oracle:
         step = g.max_accel * dt
         a_ref = (max(-step, min(step, dv))) / dt
         self.v_ref += a_ref * dt
-        self.x_ref += self.v_ref * dt
+        if g.rate and (abs(v_cmd) > 1e-6 or abs(self.v_ref) > 1e-6):
+            self.x_ref = x  # driving: a speed, no position error
+        else:
+            self.x_ref += self.v_ref * dt
         ex = self.x_ref - x
         self.v_int += ex * dt
         a_des = a_ref + g.kx * ex + g.kv * (self.v_ref - dx) + g.ki * self.v_int
@@ -70,6 +74,53 @@ def test_compiled_loop_equals_the_formula_on_random_inputs(k_lean: float) -> Non
         assert tuple(out) == want
     assert (loop.x_ref, loop.v_ref, loop.lean_bias) == (ref.x_ref, ref.v_ref, ref.bias)
     assert k_lean == 0.0 or loop.lean_bias != 0.0
+
+
+@pytest.mark.parametrize("rate", [False, True])
+def test_compiled_loop_with_rate_equals_the_formula(rate: bool) -> None:
+    """Commands that cross zero and rest at it: both ways of tracking, bit for bit."""
+    g = VelocityGains(kx=4.0, kv=5.0, ki=0.5, rate=rate)
+    loop, ref = VelocityLoop(g, 1e-3, 9.81), _Oracle(g, 1e-3, 9.81)
+    loop.reset(0.0, 0.0, 0.0, 0.0)
+    ref.reset(0.0, 0.0, 0.0, 0.0)
+    out = np.zeros(3)
+    rng = np.random.default_rng(5)
+    for k in range(3000):
+        v_cmd = 0.3 if k < 1000 else 0.0
+        x, dx = float(rng.normal(0.0, 0.1)), float(rng.normal(0.0, 0.1))
+        loop.pitch_reference(x, dx, v_cmd, out)
+        assert tuple(out) == ref.pitch_reference(x, dx, v_cmd)
+    assert (loop.x_ref, loop.v_ref) == (ref.x_ref, ref.v_ref)
+    assert loop.v_ref == 0.0  # at rest at the end: the position terms hold the spot again
+
+
+def test_a_rate_has_no_position_error_while_driving_and_holds_where_it_stops() -> None:
+    """With ``rate``, x_ref is the measured position while v_cmd or v_ref is not 0 (the
+    position error's terms are 0: a lag is not made up by an overshoot); once both are 0 the
+    loop holds the spot it stopped on. Without it, x_ref integrates v_ref (the planar loop)."""
+    dt, out = 1e-3, np.zeros(3)
+    for rate in (False, True):
+        loop = VelocityLoop(VelocityGains(kx=4.0, kv=5.0, ki=0.5, rate=rate), dt, 9.81)
+        loop.reset(0.0, 0.0, 0.0, 0.0)
+        for _ in range(2000):  # the base lags: it stays at x = 0, v = 0
+            loop.pitch_reference(0.0, 0.0, 0.4, out)
+        if rate:
+            assert loop.x_ref == 0.0 and loop.state[V_INT] == 0.0
+        else:
+            assert loop.x_ref > 0.5 and loop.state[V_INT] > 0.1
+    loop.pitch_reference(0.7, 0.0, 0.4, out)
+    assert loop.x_ref == 0.7  # still driving: the reference is where the base is
+    for _ in range(1000):  # stopped: v_ref ramps to 0 at max_accel
+        loop.pitch_reference(0.9, 0.0, 0.0, out)
+    assert loop.v_ref == 0.0 and loop.x_ref == 0.9
+    loop.pitch_reference(0.95, 0.0, 0.0, out)
+    assert loop.x_ref == 0.9  # at rest: the spot is held (the base is 5 cm off it)
+    assert out[0] < 0.0  # and the lean asked brings it back
+
+
+def test_rate_must_be_a_bool() -> None:
+    with pytest.raises(TwmmInputError, match=r"velocity\.rate: true or false"):
+        VelocityGains(rate="yes")
 
 
 def test_kernel_equals_its_python_source() -> None:
