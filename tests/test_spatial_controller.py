@@ -49,16 +49,23 @@ def test_figure_eight_tracks_speed_and_heading_rate(name):
     assert abs(r.psi[-1] - r.psi[0]) < 0.05
 
 
-@pytest.mark.slow
-def test_station_keeping_holds_position_and_heading():
-    """v = 0, w = 0 through a 20 N, 0.2 s push and a 20 N m yaw kick on the body: the base
-    comes back to where it was, heading included (the Z1: its CoG task has three rows)."""
+def _z1_pushed(duration: float):
+    """The Z1 at rest at its static pitch and a plant that pushes its body forward by 20 N
+    for ``duration`` [s] from 0.5 s: (robot, start state, plant)."""
     robot, q = robot_and_posture("z1")
     q0 = robot.static_equilibrium_pitch(q)
     state0 = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm))
     plant = Plant3D(robot)
-    plant.add_force(ExternalWrench("body", (20.0, 0.0, 0.0), start=0.5, duration=0.2,
+    plant.add_force(ExternalWrench("body", (20.0, 0.0, 0.0), start=0.5, duration=duration,
                                    point=(0.0, 0.0, 0.25)))  # fmt: skip
+    return robot, state0, plant
+
+
+@pytest.mark.slow
+def test_station_keeping_holds_position_and_heading():
+    """v = 0, w = 0 through a 20 N, 0.2 s push and a 20 N m yaw kick on the body: the base
+    comes back to where it was, heading included (the Z1: its CoG task has three rows)."""
+    robot, state0, plant = _z1_pushed(0.2)
     plant.add_force(ExternalWrench("body", (0.0, 0.0, 0.0), start=1.0, duration=0.2,
                                    torque=(0.0, 0.0, 20.0)))  # fmt: skip
     cmd = SpatialCommand(v=0.0, w=0.0)
@@ -99,12 +106,7 @@ def test_a_speed_step_from_rest_is_tracked_as_a_rate(name):
 def test_station_keeping_holds_the_spot_after_a_long_push():
     """Issue 21 item 5: at v = 0 a 20 N push for 0.5 s on the Z1's body drives it away, and
     once it settles the base is back within 2 cm of its spot."""
-    robot, q = robot_and_posture("z1")
-    q0 = robot.static_equilibrium_pitch(q)
-    state0 = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm))
-    plant = Plant3D(robot)
-    plant.add_force(ExternalWrench("body", (20.0, 0.0, 0.0), start=0.5, duration=0.5,
-                                   point=(0.0, 0.0, 0.25)))  # fmt: skip
+    robot, state0, plant = _z1_pushed(0.5)
     cmd = SpatialCommand(v=0.0, w=0.0)
     r = run(robot, state0, lambda t: cmd, 10.0, plant=plant)
     assert not r.fallen and r.contact_event is None
