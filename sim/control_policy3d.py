@@ -11,6 +11,7 @@ gathers the tracking figures from the streamed rows.
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Sequence
 
@@ -25,9 +26,9 @@ from twmm_wbc.waypoints import WaypointFollower, closest_approach
 
 from .scenario3d_control import Control3D, reads_cog
 from .scenario_signals import ABOUT_EQUILIBRIUM, ABOUT_START
-from .sensors import PitchSensor
+from .sensors import PitchSensor, SpeedSensor
 
-__all__ = ["CONTROL_COLUMNS", "EE_COLUMNS", "ControlMetrics3D", "ControlPolicy3D"]
+__all__ = ["CONTROL_COLUMNS", "EE_COLUMNS", "SPEED_COLUMNS", "ControlMetrics3D", "ControlPolicy3D"]
 
 #: the controller's columns: the commands (v_cmd NaN in pitch mode), the pitch command, the
 #: heading loop's reference, the lateral margin, the arm CoG and its command (vehicle frame)
@@ -36,6 +37,9 @@ CONTROL_COLUMNS = ("v_cmd", "w_cmd", "q0_cmd", "w_ref", "margin", "x_cog", "y_co
 #: with end-effector windows: the window's index (-1: none), the end effector and its target
 #: in the world frame [m] (NaN outside a window), the controller's position error [m] and
 #: orientation error [rad] (NaN in a window without an orientation)
+#: with a measured base speed ([sensors.v]): the speed the controller read, the encoders'
+#: speed [m/s] and whether the estimator distrusted the encoders (1) or not (0)
+SPEED_COLUMNS = ("v_meas", "v_enc", "slip_flag")
 EE_COLUMNS = ("ee_window", "ee_x", "ee_y", "ee_z", "ee_x_ref", "ee_y_ref", "ee_z_ref", "ee_err",
               "ee_rot_err")  # fmt: skip
 
@@ -49,15 +53,23 @@ class ControlPolicy3D:
         control: the scenario's controlled form. robot: the controller's model (the plant's).
         dt: the tick [s]. fall_limit: [rad].
         sensor: what the controller measures of each state (None: the state as it is).
+        speed: the base speed it reads (:class:`~.sensors.SpeedSensor`: the encoders, fused
+            with an accelerometer by :class:`~twmm_wbc.traction.SpeedEstimator`; None: the
+            true speed), in place of the state's ``v`` before the controller's step.
     """
 
     def __init__(self, control: Control3D, robot: SpatialRobot, dt: float, fall_limit: float,
-                 sensor: PitchSensor | None = None):  # fmt: skip
+                 sensor: PitchSensor | None = None,
+                 speed: SpeedSensor | None = None):  # fmt: skip
         self.control = control
         self.sensor = sensor
+        self.speed = speed
         self.robot = robot
         self.ctrl = SpatialWholeBodyController(robot, control.config(dt, fall_limit))
         self.extra_columns: tuple[str, ...] = CONTROL_COLUMNS + (EE_COLUMNS if control.ee else ())
+        self._speed_at = len(self.extra_columns)  # the speed columns' index
+        if speed is not None:
+            self.extra_columns += SPEED_COLUMNS
         self.values = np.full(len(self.extra_columns), math.nan)
         self._ready = False
         self.cog0 = np.zeros(3)
@@ -124,6 +136,12 @@ class ControlPolicy3D:
             if not self._ready:
                 self.sensor.reset()
             state = self.sensor.measure(t, state)
+        if self.speed is not None:
+            if not self._ready:
+                self.speed.reset()
+            if state is true:
+                state = copy.copy(true)
+            state.v = self.speed.measure(true)
         if not self._ready:
             self._reset(state)
         if self.reach is not None:  # the base pose as odometry gives it (the sensor's
@@ -156,6 +174,9 @@ class ControlPolicy3D:
                 out[19] = math.nan if win.orientation is None else lg.get("ee_rot_err", math.nan)
             else:
                 out[12:] = math.nan
+        if self.speed is not None:
+            k = self._speed_at
+            out[k : k + 3] = (state.v, self.speed.v_enc, float(self.speed.slipping))
         return tau.tau_r, tau.tau_l, tau.tau_arm
 
 

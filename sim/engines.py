@@ -71,15 +71,20 @@ def make_plant(engine: str, robot: SpatialRobot, **options):
 
     Args:
         engine: one of :data:`ENGINES`. robot: the model.
-        **options: dt [s], mu, payload [kg], arm_damping, wheel_damping [N m s/rad].
+        **options: dt [s], mu, payload [kg], arm_damping, wheel_damping [N m s/rad]; on
+            mujoco also slope_deg [deg], slope_x [m], bumps (:mod:`.terrain`).
 
     Raises:
-        TwmmInputError: an unknown engine, mujoco not installed, a bad option (named).
+        TwmmInputError: an unknown engine, mujoco not installed, a bad option (named), a
+            slope or a bump on the exact plant (``plant.slope_deg`` / ``plant.bumps``).
     """
     check_engine(engine, "engine")
     if engine == EXACT:
         from .plant3d import Plant3D
+        from .terrain import Terrain, refuse_on_exact
 
+        terrain = {k: options.pop(k) for k in ("slope_deg", "slope_x", "bumps") if k in options}
+        refuse_on_exact(Terrain(terrain.get("slope_deg", 0.0), bumps=terrain.get("bumps", ())))
         return Plant3D(robot, **options)
     from .mujoco_plant import MujocoPlant
 

@@ -28,10 +28,13 @@ class MujocoWheels:
     Args:
         mujoco: the ``mujoco`` module. model, data: its MjModel and MjData.
         R: the wheel radius [m]. slip_speed: a contact point sliding faster is a slip [m/s].
+        flat: the floor is the plane z = 0 alone (the contact point is then straight below
+            the wheel's centre; else it is found along each contact's normal).
     """
 
-    def __init__(self, mujoco, model, data, R: float, slip_speed: float):
+    def __init__(self, mujoco, model, data, R: float, slip_speed: float, flat: bool = True):
         self._mj, self.model, self.data = mujoco, model, data
+        self.flat = bool(flat)
         self.R, self.slip_speed = float(R), float(slip_speed)
         geom = mujoco.mjtObj.mjOBJ_GEOM
         self.geoms = [mujoco.mj_name2id(model, geom, f"{s}_wheel_geom") for s in SIDES]
@@ -39,17 +42,38 @@ class MujocoWheels:
         self._body = model.body("body").id
         self._f6, self._v6 = np.zeros(6), np.zeros(6)
 
+    def normals(self) -> list[tuple[float, float, float] | None]:
+        """Each wheel's contact normal (world frame, from the floor into the wheel; the first
+        contact of its geom), None without a contact."""
+        d, out = self.data, [None, None]
+        cons = d.contact
+        for i in range(d.ncon):
+            g1, g2 = int(cons.geom1[i]), int(cons.geom2[i])
+            for k, g in enumerate(self.geoms):
+                if out[k] is None and g in (g1, g2):
+                    n = cons.frame[i][:3].tolist()  # geom1 -> geom2
+                    out[k] = tuple(-c for c in n) if g == g1 else tuple(n)
+        return out
+
     def point_velocities(self, psi: float) -> np.ndarray:
-        """Each wheel's material point under its centre: its velocity [m/s] in the axes of
+        """Each wheel's material point under its centre (on a floor that is not flat: at R
+        along its contact's normal, the contact point): its velocity [m/s] in the axes of
         the vehicle frame of heading ``psi`` [rad] (x along it, y to the left, z up), rows
         (right, left); zero when the wheel rolls without slip or skid."""
         mj, m, d, R = self._mj, self.model, self.data, self.R
         cp, sp = math.cos(psi), math.sin(psi)
         out = np.empty((2, 3))
+        normals = [None, None] if self.flat else self.normals()
         for k, b in enumerate(self.bodies):
             mj.mj_objectVelocity(m, d, mj.mjtObj.mjOBJ_XBODY, b, self._v6, 0)
-            wx, wy, _, vx, vy, vz = self._v6.tolist()
-            vx, vy = vx - R * wy, vy + R * wx  # + omega x (0, 0, -R)
+            wx, wy, wz, vx, vy, vz = self._v6.tolist()
+            n = normals[k]
+            if n is None:
+                vx, vy = vx - R * wy, vy + R * wx  # + omega x (0, 0, -R)
+            else:  # + omega x (-R n)
+                vx -= R * (wy * n[2] - wz * n[1])
+                vy -= R * (wz * n[0] - wx * n[2])
+                vz -= R * (wx * n[1] - wy * n[0])
             out[k] = (cp * vx + sp * vy, -sp * vx + cp * vy, vz)
         return out
 

@@ -11,11 +11,13 @@ geom, a sphere of the wheel radius (point contact in the wheel's mid-plane, as t
 plant's) or a cylinder, on a floor plane; friction ``mu`` on both (MuJoCo takes the larger).
 
 The model's names: the body ``body``, the other bodies and joints by their Pinocchio joint
-names, the wheel geoms ``right_wheel_geom`` / ``left_wheel_geom``, the floor ``floor``.
+names, the wheel geoms ``right_wheel_geom`` / ``left_wheel_geom``, the floor ``floor`` (a
+plane; with a ramp, :mod:`.terrain`, a box, and the ramp ``ramp``), the bumps ``bump0``, ...
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,11 +26,15 @@ import pinocchio as pin
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.spatial_model import SpatialRobot
 
-__all__ = ["SOLVER_DEFAULTS", "WHEEL_SHAPES", "MujocoOptions", "mjcf_of"]
+from .terrain import FLAT, Terrain
+
+__all__ = ["SOLVER_DEFAULTS", "WHEEL_SHAPES", "MujocoOptions", "floor_geoms", "mjcf_of"]
 
 #: The wheels' contact shapes: a sphere of radius R (a point contact in the wheel's plane) or
 #: a cylinder of radius R and ``wheel_width``.
 WHEEL_SHAPES = ("sphere", "cylinder")
+#: The half extents [m] of the terrain's boxes: along the floor (x and y) and their thickness.
+_FAR, _THICK = 500.0, 1.0
 #: MuJoCo's integrators by their MJCF names.
 INTEGRATORS = ("Euler", "implicitfast", "implicit", "RK4")
 
@@ -132,9 +138,44 @@ def _wheel_geom(side: str, R: float, mu: float, opt: MujocoOptions) -> str:
             f'quat="0.7071067811865476 0.7071067811865476 0 0" {common}/>')  # fmt: skip
 
 
+def _box(name: str, centre, half, mu: float, quat: str = "1 0 0 0") -> str:
+    """A static box geom of the floor."""
+    return (f'<geom name="{name}" type="box" pos="{_num(centre)}" size="{_num(half)}" '
+            f'quat="{quat}" friction="{mu!r} 0 0" condim="3"/>')  # fmt: skip
+
+
+def floor_geoms(terrain: Terrain, mu: float) -> list[str]:
+    """The floor's geoms: the plane ``floor`` alone when flat; with a ramp, the flat part a
+    box ``floor`` ending at ``slope_x`` and the ramp a box ``ramp`` whose top face starts
+    there at the floor's height, tilted about y (so it rises along +x for a positive
+    slope); the bumps boxes ``bump0``, ``bump1``, ... on the flat floor across the path.
+
+    Args:
+        terrain: the floor (checked). mu: the friction coefficient of every floor geom.
+
+    Returns:
+        The ``<geom>`` lines of the world body.
+    """
+    if terrain.slope_deg == 0.0:
+        geoms = [f'<geom name="floor" type="plane" size="0 0 1" friction="{mu!r} 0 0" '
+                 'condim="3"/>']  # fmt: skip
+    else:
+        a, x0 = terrain.slope, terrain.slope_x
+        along = np.array([math.cos(a), 0.0, math.sin(a)])  # the ramp's direction up the path
+        normal = np.array([-math.sin(a), 0.0, math.cos(a)])
+        top = np.array([x0, 0.0, 0.0]) + _FAR * along  # the centre of its top face
+        quat = _num((math.cos(-0.5 * a), 0.0, math.sin(-0.5 * a), 0.0))
+        geoms = [_box("floor", (x0 - _FAR, 0.0, -_THICK), (_FAR, _FAR, _THICK), mu),
+                 _box("ramp", top - _THICK * normal, (_FAR, _FAR, _THICK), mu, quat)]  # fmt: skip
+    for i, b in enumerate(terrain.bumps):
+        h, n = 0.5 * b.height, 0.5 * b.length
+        geoms.append(_box(f"bump{i}", (b.x + n, 0.0, h), (n, _FAR, h), mu))
+    return geoms
+
+
 def mjcf_of(robot: SpatialRobot, mu: float, options: MujocoOptions = SOLVER_DEFAULTS,
             arm_damping: float = 0.0, wheel_damping: float = 0.0, limit_torques: bool = True,
-            joint_stops: bool = True) -> str:  # fmt: skip
+            joint_stops: bool = True, terrain: Terrain = FLAT) -> str:  # fmt: skip
     """The MJCF text of ``robot`` on a floor of friction ``mu``.
 
     Args:
@@ -144,6 +185,7 @@ def mjcf_of(robot: SpatialRobot, mu: float, options: MujocoOptions = SOLVER_DEFA
             body-wheel rate [N m s/rad] (MuJoCo's joint ``damping``).
         limit_torques: the motors' ``ctrlrange`` at the model's effort limits.
         joint_stops: the arm joints limited to the URDF range (MuJoCo's soft limit).
+        terrain: the floor (:func:`floor_geoms`; default flat, the plane z = 0).
 
     Returns:
         The MJCF text (the body at the origin; the plant sets its pose).
@@ -198,7 +240,7 @@ def mjcf_of(robot: SpatialRobot, mu: float, options: MujocoOptions = SOLVER_DEFA
         f'  <default><geom solref="{_num(o.solref)}" solimp="{_num(o.solimp)}"/>'
         f'<joint solreflimit="{_num(o.solref)}" solimplimit="{_num(o.solimp)}"/></default>',
         "  <worldbody>",
-        f'    <geom name="floor" type="plane" size="0 0 1" friction="{mu!r} 0 0" condim="3"/>',
+        *(f"    {g}" for g in floor_geoms(terrain.check(), mu)),
         *body(robot.pitch_id, "    "),
         "  </worldbody>",
         "  <actuator>",

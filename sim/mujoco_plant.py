@@ -35,6 +35,7 @@ from .joint_stops import check_posture, reset_state3d
 from .mujoco_contact import MujocoWheels
 from .mujoco_model import SOLVER_DEFAULTS, MujocoOptions, mjcf_of
 from .plant3d import ContactEvent, StepInfo3D
+from .terrain import Bump, Terrain
 from .wrenches import ExternalWrench, check_wrench
 
 __all__ = ["MujocoPlant"]
@@ -43,6 +44,26 @@ __all__ = ["MujocoPlant"]
 def _wrap(a: float) -> float:
     """An angle in [-pi, pi) [rad]."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _bumps(bumps) -> tuple[Bump, ...]:
+    """``bumps`` as :class:`~.terrain.Bump` s (tables by their field names).
+
+    Raises:
+        TwmmInputError: not a list of bumps or tables, or a table with other keys (named).
+    """
+    if isinstance(bumps, (dict, str)) or not hasattr(bumps, "__iter__"):
+        raise TwmmInputError(f"bumps: expected a list of bumps, got {bumps!r}")
+    out = []
+    for i, b in enumerate(bumps):
+        if isinstance(b, dict):
+            unknown = sorted(set(b) - {"height", "x", "length"})
+            if unknown or not {"height", "x"} <= set(b):
+                raise TwmmInputError(f"bumps[{i}]: expected height [m], x [m] and optionally "
+                                     f"length [m], got {b!r}")  # fmt: skip
+            b = Bump(**b)
+        out.append(b)
+    return tuple(out)
 
 
 class MujocoPlant:
@@ -59,6 +80,10 @@ class MujocoPlant:
         joint_stops: the arm limited at its URDF range (MuJoCo's soft joint limit).
         options: MuJoCo's settings (:class:`~.mujoco_model.MujocoOptions`).
         slip_speed: a contact point sliding faster than this [m/s] is a ``"slip"``.
+        slope_deg, slope_x: a ramp about the world y axis from ``slope_x`` [m] on, at
+            ``slope_deg`` [deg] (> 0 rises along +x; 0: the flat floor), :mod:`.terrain`.
+        bumps: boxes across the path on the flat floor (:class:`~.terrain.Bump` s or tables
+            ``{"height": [m], "x": [m], "length": [m]}``).
 
     Raises:
         TwmmInputError: a bad argument (named), or mujoco is not installed.
@@ -70,7 +95,8 @@ class MujocoPlant:
     def __init__(self, robot: SpatialRobot | None = None, dt: float = 1e-3,
                  mu: float | None = None, payload: float = 0.0, limit_torques: bool = True,
                  arm_damping: float = 0.0, wheel_damping: float = 0.0, joint_stops: bool = True,
-                 options: MujocoOptions = SOLVER_DEFAULTS, slip_speed: float = 0.01):  # fmt: skip
+                 options: MujocoOptions = SOLVER_DEFAULTS, slip_speed: float = 0.01,
+                 slope_deg: float = 0.0, slope_x: float = 0.5, bumps=()):  # fmt: skip
         mujoco = import_mujoco("engine")
         self._mj = mujoco
         robot = load_spatial_robot() if robot is None else robot
@@ -92,14 +118,16 @@ class MujocoPlant:
         self.limit_torques = bool(limit_torques)
         self.joint_stops = bool(joint_stops)
         self.slip_speed = positive("slip_speed", slip_speed)
+        self.terrain = Terrain(slope_deg, slope_x, _bumps(bumps)).check()
         self.xml = mjcf_of(self.robot, 1.0 if mu is None else self.mu, options,
                            non_negative("arm_damping", arm_damping),
                            non_negative("wheel_damping", wheel_damping), self.limit_torques,
-                           self.joint_stops)  # fmt: skip
+                           self.joint_stops, self.terrain)  # fmt: skip
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
         self._index()
-        self.wheels = MujocoWheels(mujoco, self.model, self.data, self.robot.R, self.slip_speed)
+        self.wheels = MujocoWheels(mujoco, self.model, self.data, self.robot.R, self.slip_speed,
+                                   self.terrain.flat)  # fmt: skip
         self.forces: list[ExternalWrench] = []
         self.t = 0.0
         self.n_saturated = 0

@@ -301,9 +301,10 @@ def build_plant(sc) -> Plant3D:
     from .robots3d import load_robot3d
 
     p = sc.plant
+    terrain = {k: p[k] for k in ("slope_deg", "slope_x", "bumps") if k in p}
     return make_plant(p["engine"], load_robot3d(sc.robot), dt=sc.dt, payload=p["payload"],
                       mu=p["mu"], arm_damping=p["arm_damping"],
-                      wheel_damping=p["wheel_damping"])  # fmt: skip
+                      wheel_damping=p["wheel_damping"], **terrain)  # fmt: skip
 
 
 def initial_state(sc) -> SpatialState:
@@ -333,7 +334,7 @@ def run_scenario3d(
     """
     from .control_policy3d import ControlMetrics3D, ControlPolicy3D
     from .logio import TrajectoryWriter
-    from .sensors import PitchSensor
+    from .sensors import PitchSensor, SpeedSensor
 
     plant = build_plant(sc)
     weight = plant.robot.total_mass * plant.robot.gravity
@@ -342,7 +343,10 @@ def run_scenario3d(
         sensor = None
         if getattr(sc, "sensors", None):
             sensor = PitchSensor.from_specs(sc.sensors, sc.dt, sc.sensor_seed)
-        policy = ControlPolicy3D(sc.control, plant.robot, sc.dt, sc.fall_limit, sensor)
+        speed = None
+        if getattr(sc, "speed", None):
+            speed = SpeedSensor(plant.robot.R, sc.dt, sc.speed["source"], sc.speed["traction"])
+        policy = ControlPolicy3D(sc.control, plant.robot, sc.dt, sc.fall_limit, sensor, speed)
     elif policy is None:
         policy = OpenLoopPolicy(sc.commands, plant.robot)
     names = log_columns3d(plant.robot.n_arm, tuple(getattr(policy, "extra_columns", ())))

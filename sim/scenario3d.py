@@ -25,6 +25,8 @@ Schema (README.md, "3D scenarios")::
     [plant]
     mu = 0.8                  # friction coefficient (absent: no slip check, lift-off only)
     engine = "exact"          # or "mujoco" (the same robot on MuJoCo, sim/engines.py)
+    slope_deg = 5.0           # mujoco only: a ramp from slope_x = 0.5 m on (sim/terrain.py)
+    bumps = [{ height = 0.01, x = 0.3, length = 0.1 }]   # mujoco only: boxes across the path
     [controller]
     fall_limit_deg = 30.0     # the run ends when |q0| exceeds it
 
@@ -43,6 +45,7 @@ from pathlib import Path
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.posture import check_posture
 from twmm_wbc.spatial_model import SpatialRobot
+from twmm_wbc.traction import TractionConfig
 
 from .engines import EXACT, check_engine
 from .robots3d import check_robot_name, load_robot3d
@@ -59,6 +62,8 @@ from .scenario_ranges import (
     show,
 )
 from .scenario_signals import Signal, parse_signal
+from .sensors import SPEED_SOURCES
+from .terrain import FLAT, MAX_BUMPS, Bump, Terrain, refuse_on_exact
 
 __all__ = ["ARM_GRAVITY_HOLD", "Scenario3D", "is_3d", "parse_scenario3d", "spatial_limits"]
 
@@ -71,7 +76,9 @@ _TOP = {"name", "description", "robot", "duration", "dt", "initial", "commands",
         "controller", "sensors"}  # fmt: skip
 _INITIAL = {"q0_deg", "dq0_deg", "x", "y", "psi_deg", "v", "dpsi_deg", "q_deg"}
 _COMMANDS = {"tau_r", "tau_l", "arm"}
-_PLANT = {"mu", "payload", "arm_damping", "wheel_damping", "engine"}
+_PLANT = {"mu", "payload", "arm_damping", "wheel_damping", "engine", "slope_deg", "slope_x",
+          "bumps"}  # fmt: skip
+_BUMP = {"height", "x", "length"}
 _CONTROLLER = {"fall_limit_deg"}
 #: the commands of a controlled 3D scenario (sim/scenario3d_control.py)
 _CONTROLLED_COMMANDS = {"v", "w", "q0", "x_cog", "y_cog", "z_cog", "ee", "waypoints"}
@@ -88,12 +95,17 @@ class Scenario3D:
             ``arm``: :data:`ARM_GRAVITY_HOLD` or a tuple of one Signal per joint [N m].
         fall_limit: |q0| beyond which the robot has fallen [rad].
         plant: ``mu`` (None: no slip check), ``payload`` [kg], ``arm_damping``,
-            ``wheel_damping`` [N m s/rad], ``engine`` (:data:`~.engines.ENGINES`).
+            ``wheel_damping`` [N m s/rad], ``engine`` (:data:`~.engines.ENGINES`), the
+            terrain (MuJoCo only, :mod:`.terrain`): ``slope_deg`` [deg], ``slope_x`` [m],
+            ``bumps`` (:class:`~.terrain.Bump` s).
         source: the TOML as given (for run.json).
         control: the controlled form's settings and commands
             (:class:`~.scenario3d_control.Control3D`; None: the open-loop torque schedule).
         sensors: ``[sensors]`` of a controlled scenario, as the planar one's (the pitch's
             and its rate's :class:`~.scenario.SensorSpec`); sensor_seed: their noise seed.
+        speed: ``[sensors.v]``: the base speed's ``source`` (:data:`~.sensors.SPEED_SOURCES`)
+            and, for ``encoders+imu``, ``traction`` (:class:`~twmm_wbc.traction.TractionConfig`);
+            None: the true speed.
     """
 
     name: str
@@ -108,6 +120,7 @@ class Scenario3D:
     control: Control3D | None = None
     sensors: dict = field(default_factory=dict)
     sensor_seed: int = 0
+    speed: dict | None = None
 
     @property
     def controlled(self) -> bool:
@@ -218,18 +231,45 @@ def _parse_commands(p: str, cmds, lim: Limits) -> dict:
     return out
 
 
+def _parse_bumps(path: str, bumps) -> tuple[Bump, ...]:
+    """[[plant.bumps]] as :class:`~.terrain.Bump` s (height, x [m]; length [m], 0.1 m absent)."""
+    if not isinstance(bumps, list) or len(bumps) > MAX_BUMPS:
+        raise ScenarioError(f"{path}: expected an array of at most {MAX_BUMPS} tables "
+                            "([[plant.bumps]]: height, x, length)")  # fmt: skip
+    out = []
+    for i, b in enumerate(bumps):
+        where = f"{path}[{i}]"
+        check_keys(where, b, _BUMP)
+        for key in ("height", "x"):
+            if key not in b:
+                raise ScenarioError(f"{where}.{key}: missing (height, x [m] are needed)")
+        val = {k: RANGES[f"plant.bumps[i].{k}"].check(f"{where}.{k}", v) for k, v in b.items()}
+        out.append(Bump(**val))
+    return tuple(out)
+
+
 def _parse_plant(p: str, table, lim: Limits) -> dict:
     check_keys(f"{p}.plant", table, _PLANT)
     plant = {"mu": None, "payload": 0.0, "arm_damping": 0.0, "wheel_damping": 0.0,
-             "engine": EXACT}  # fmt: skip
+             "engine": EXACT, "slope_deg": 0.0, "slope_x": FLAT.slope_x,
+             "bumps": ()}  # fmt: skip
     for key, value in table.items():
         if key == "engine":
             try:
                 plant[key] = check_engine(value, f"{p}.plant.engine")
             except TwmmInputError as exc:
                 raise ScenarioError(str(exc)) from None
+        elif key == "bumps":
+            plant[key] = _parse_bumps(f"{p}.plant.bumps", value)
         else:
             plant[key] = RANGES[f"plant.{key}"].check(f"{p}.plant.{key}", value, lim)
+    try:
+        terrain = Terrain(plant["slope_deg"], plant["slope_x"], plant["bumps"])
+        terrain.check(f"{p}.plant")
+        if plant["engine"] == EXACT:
+            refuse_on_exact(terrain, f"{p}.plant")
+    except TwmmInputError as exc:
+        raise ScenarioError(str(exc)) from None
     return plant
 
 
@@ -281,9 +321,39 @@ def parse_scenario3d(data: dict, name: str = "scenario", base: Path | None = Non
             f"{p}.sensors: an open-loop torque schedule measures nothing; give the controller "
             "commands (e.g. [commands] v) for a controlled run, or drop [sensors]"
         )
-    sensors, seed = parse_sensors(p, sens), sensor_seed(p, sens)
+    speed = _parse_speed(f"{p}.sensors.v", sens["v"]) if isinstance(sens, dict) and (
+        "v" in sens) else None  # fmt: skip
+    pitch = {k: v for k, v in sens.items() if k != "v"} if isinstance(sens, dict) else sens
+    sensors, seed = parse_sensors(p, pitch), sensor_seed(p, sens)
     return Scenario3D(sname, robot_name, duration, dt, initial, commands,
-                      math.radians(fall_deg), plant, data, control, sensors, seed)  # fmt: skip
+                      math.radians(fall_deg), plant, data, control, sensors, seed,
+                      speed)  # fmt: skip
+
+
+def _parse_speed(path: str, spec) -> dict:
+    """[sensors.v]: ``source`` (:data:`~.sensors.SPEED_SOURCES`) and, with ``encoders+imu``,
+    the estimator's ``blend_s`` [s], ``slip_speed`` [m/s] (false: no slip detection) and
+    ``grip_s`` [s] (:class:`~twmm_wbc.traction.TractionConfig`)."""
+    check_keys(path, spec, {"source", "blend_s", "slip_speed", "grip_s"})
+    source = spec.get("source", "encoders")
+    if not isinstance(source, str) or source not in SPEED_SOURCES:
+        raise ScenarioError(f"{path}.source: {show(source)} is not one of "
+                            f"{', '.join(SPEED_SOURCES)}")  # fmt: skip
+    tuning = sorted(set(spec) - {"source"})
+    if tuning and source != "encoders+imu":
+        raise ScenarioError(f"{path}.{tuning[0]}: only the fused source (source = "
+                            f'"encoders+imu") has an estimator to set')  # fmt: skip
+    base = TractionConfig()
+    slip = spec.get("slip_speed", base.slip_speed)
+    if slip is not False:
+        slip = RANGES["sensors.v.slip_speed"].check(f"{path}.slip_speed", slip)
+    traction = TractionConfig(
+        blend=RANGES["sensors.v.blend_s"].check(f"{path}.blend_s", spec.get("blend_s", base.blend)),
+        slip_speed=None if slip is False else slip,
+        grip_time=RANGES["sensors.v.grip_s"].check(f"{path}.grip_s",
+                                                   spec.get("grip_s", base.grip_time)),
+    )  # fmt: skip
+    return {"source": source, "traction": traction}
 
 
 def _check_start_posture(p: str, robot: SpatialRobot, q: list, control: Control3D) -> None:

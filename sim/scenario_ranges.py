@@ -268,6 +268,21 @@ RANGES: dict[str, Range] = {
                              "would clip"),
     "plant.mu": Range(0.0, 2.0, "N/N", "3D: the ground's friction coefficient; rubber on dry "
                       "asphalt is ~0.8-1, above 2 no real ground", open_lo=True),
+    "sensors.v.blend_s": Range(0.0, 10.0, "s", "3D: how slowly the encoder speed corrects the "
+                               "integrated acceleration (twmm_wbc/traction.py)", open_lo=True),
+    "sensors.v.slip_speed": Range(0.0, 5.0, "m/s", "3D: the encoder-vs-accelerometer "
+                                  "disagreement that says a wheel slips", open_lo=True),
+    "sensors.v.grip_s": Range(0.0, 1.0, "s", "3D: how long they must agree again"),
+    "plant.slope_deg": Range(-30.0, 30.0, "deg", "3D, MuJoCo: a ramp about world y (> 0 rises "
+                             "along +x); a wheel grips ~40 deg at mu = 0.8"),
+    "plant.slope_x": Range(-1000.0, 1000.0, "m", "3D, MuJoCo: where the ramp starts, as "
+                           "initial.x"),
+    "plant.bumps[i].height": Range(0.0, 0.2, "m", "3D, MuJoCo: a box across the path; above "
+                                   "a wheel's radius it is a wall", open_lo=True),
+    "plant.bumps[i].x": Range(-1000.0, 1000.0, "m", "3D, MuJoCo: its leading edge, as "
+                              "initial.x"),
+    "plant.bumps[i].length": Range(0.0, 10.0, "m", "3D, MuJoCo: its extent along x",
+                                   open_lo=True),
     # the controlled form of the 3D scenarios (sim/scenario3d_control.py)
     "commands.w": Range(-2.0 * math.pi, 2.0 * math.pi, "rad/s", "3D: the yaw rate, a turn a "
                         "second either way; the lateral margin limits it further at speed"),

@@ -153,3 +153,66 @@ class PitchSensor:
                 sample = math.nan
             setattr(out, name, float(sample))
         return out
+
+
+#: The base speed's sources (``[sensors.v] source``): the true speed, the wheel encoders, the
+#: encoders fused with an accelerometer (:class:`~twmm_wbc.traction.SpeedEstimator`).
+SPEED_SOURCES = ("truth", "encoders", "encoders+imu")
+
+
+class SpeedSensor:
+    """The 3D base speed the controller reads (a real robot's: not the truth).
+
+    ``encoders``: ``R ((theta_r - theta_r') + (theta_l - theta_l')) / (2 dt)``, the absolute
+    wheel angles' change over the last tick (on MuJoCo a slipping wheel's rim speed, faster
+    than the base). ``encoders+imu``: that and an ideal accelerometer (the base's forward
+    acceleration over the tick, gravity removed), fused by
+    :class:`~twmm_wbc.traction.SpeedEstimator` (slip detection per its config).
+
+    Args:
+        R: the wheel radius [m]. dt: the tick [s]. source: one of :data:`SPEED_SOURCES`.
+        traction: the estimator's settings (``encoders+imu``; None: its defaults).
+
+    Raises:
+        TwmmInputError: an unknown source or a bad setting (named).
+    """
+
+    def __init__(self, R: float, dt: float, source: str = "encoders", traction=None):
+        from twmm_wbc.traction import SpeedEstimator, TractionConfig
+
+        self.R, self.dt = positive("R", R), positive("dt", dt)
+        if source not in SPEED_SOURCES:
+            raise TwmmInputError(f"source: {source!r} is not one of {', '.join(SPEED_SOURCES)}")
+        self.source = source
+        self.estimator = None
+        if source == "encoders+imu":
+            self.estimator = SpeedEstimator(dt, traction or TractionConfig())
+        self._last: tuple[float, float, float] | None = None
+        self.v_enc = math.nan
+
+    def reset(self) -> None:
+        """Forget the last sample (the next one starts from the true speed)."""
+        self._last = None
+
+    @property
+    def slipping(self) -> bool:
+        """Whether the estimator distrusts the encoders now (False without one)."""
+        return self.estimator is not None and self.estimator.slipping
+
+    def measure(self, state) -> float:
+        """The speed [m/s] read at the true ``state`` (a
+        :class:`~twmm_wbc.spatial_state.SpatialState`), one call a tick."""
+        if self.source == "truth":
+            self.v_enc = state.v
+            return state.v
+        last = self._last
+        self._last = (state.theta_r, state.theta_l, state.v)
+        if last is None:  # the first tick: at the known start speed
+            self.v_enc = state.v
+            if self.estimator is not None:
+                self.estimator.reset(state.v)
+            return state.v
+        self.v_enc = self.R * (state.theta_r - last[0] + state.theta_l - last[1]) / (2.0 * self.dt)
+        if self.estimator is None:
+            return self.v_enc
+        return self.estimator.update(self.v_enc, (state.v - last[2]) / self.dt)
