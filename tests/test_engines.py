@@ -110,3 +110,13 @@ def test_run_on_mujoco_from_the_file_and_from_the_flag(tmp_path, capsys):
     # soft contact's first-steps transient, docs/mujoco.md)
     n = [rec["metrics"]["N_r_min"] + rec["metrics"]["N_l_min"] for rec in records.values()]
     assert n[0] == pytest.approx(n[1], rel=1e-2)
+
+
+def test_the_exact_engine_refuses_a_terrain_given_by_keyword_or_by_engine_override():
+    """``make_plant`` (what ``--engine exact`` on a MuJoCo scenario with a ramp reaches)
+    names the key; a flat terrain passes."""
+    with pytest.raises(TwmmInputError, match=r"plant\.slope_deg: the exact plant rolls on a "
+                       "flat floor"):  # fmt: skip
+        make_plant("exact", _robot(), dt=1e-3, slope_deg=5.0, slope_x=0.5, bumps=())
+    plant = make_plant("exact", _robot(), dt=1e-3, slope_deg=0.0, slope_x=0.5, bumps=())
+    assert isinstance(plant, Plant3D)

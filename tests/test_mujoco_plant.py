@@ -217,3 +217,51 @@ def test_the_controller_holds_on_mujoco_as_on_the_exact_plant(experiment):
     assert mj.pitch_err == pytest.approx(exact.pitch_err, rel=0.1)
     assert np.max(np.abs(mj.q0 - exact.q0)) < math.radians(0.1)
     assert np.min(mj.N_r) > 0.9 * mj.N_static
+
+
+def _drive(robot: str, plant: dict, duration: float):
+    """The Z1 (or ``robot``) driven at 0.3 m/s (ramped up over 1 s) on MuJoCo over the
+    ``plant`` table's terrain; the contact points' largest slip on the ramp's part of the run
+    (x > 1 m) is kept in ``metrics["ramp_slip"]``."""
+    from twmm_wbc.sim.control_policy3d import ControlPolicy3D
+    from twmm_wbc.sim.runner3d import build_plant, initial_state
+    from twmm_wbc.sim.scenario import parse_scenario
+
+    sc = parse_scenario({
+        "robot": robot, "duration": duration,
+        "initial": {"q0_deg": "equilibrium", "q_deg": [0.0, 85.0, -82.5, 0.0, 0.0, 0.0]},
+        "controller": {"arm_task": "cog"},
+        "commands": {"v": {"kind": "ramp", "start": 0.0, "stop": 1.0, "from": 0.0, "to": 0.3},
+                     "x_cog": "hold", "z_cog": "hold"},
+        "plant": {"engine": "mujoco", "mu": 1.0} | plant})  # fmt: skip
+    mj = build_plant(sc)
+    policy = ControlPolicy3D(sc.control, mj.robot, sc.dt, sc.fall_limit)
+    slip = [0.0]
+
+    def watched(t, state):
+        if state.x > 1.0:
+            slip[0] = max(slip[0], mj.rolling_residual())
+        return policy(t, state)
+
+    log = run_policy(mj, watched, initial_state(sc), sc.duration, fall_limit=sc.fall_limit)
+    return log, mj, slip[0]
+
+
+@pytest.mark.slow
+def test_the_z1_drives_up_a_5_deg_ramp_and_over_a_1_cm_bump():
+    """docs/mujoco.md's terrain acceptance: up a 5 deg ramp (from x = 0.5 m) at 0.3 m/s the
+    Z1 stays up and climbs (0.7 m along x in 6 s: it slows to ~0.19 m/s at the kink and
+    speeds up again), rolling (the slip at the contact point on the ramp, found along the
+    contact normal, stays below the plant's slip speed; straight below the axle it would read
+    ~v sin 5 deg = 0.026 m/s), leaning into the slope (its pitch more than 5 deg ahead of the
+    flat floor's equilibrium; 8.7 deg measured); over a 1 cm box it stays up, the wheels
+    slip at its edge and hop (a lift-off)."""
+    log, ramp, slip = _drive("z1", {"slope_deg": 5.0, "slope_x": 0.5}, 6.0)
+    c = log.columns
+    assert not log.fallen and c["x"][-1] > 1.2 and slip < ramp.slip_speed
+    assert np.mean(c["q0"][c["x"] > 1.0]) > c["q0"][0] + math.radians(5.0)
+    log, bump, _ = _drive("z1", {"bumps": [{"height": 0.01, "x": 0.5, "length": 0.2}]}, 5.0)
+    c = log.columns
+    assert not log.fallen and c["x"][-1] > 1.0
+    assert bump.contact_event is not None and bump.contact_event.t > 1.0  # at the bump
+    assert min(np.min(c["N_r"]), np.min(c["N_l"])) == 0.0  # a wheel in the air

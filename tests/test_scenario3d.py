@@ -170,3 +170,48 @@ def test_bad_3d_sensors_name_their_key(doc, needle):
     with pytest.raises(ScenarioError) as exc:
         parse_scenario(doc)
     assert needle in str(exc.value)
+
+
+def test_the_terrain_and_the_speed_source_parse():
+    doc = {"robot": "z1", "commands": {"v": 0.3},
+           "plant": {"engine": "mujoco", "slope_deg": 5.0, "slope_x": 1.0,
+                     "bumps": [{"height": 0.01, "x": 0.3}]},
+           "sensors": {"v": {"source": "encoders+imu", "blend_s": 0.5, "slip_speed": False}}}  # fmt: skip
+    pytest.importorskip("mujoco")
+    sc = parse_scenario(doc)
+    assert sc.plant["slope_deg"] == 5.0 and sc.plant["slope_x"] == 1.0
+    assert sc.plant["bumps"][0].height == 0.01 and sc.plant["bumps"][0].length == 0.1
+    assert sc.speed["source"] == "encoders+imu" and sc.speed["traction"].blend == 0.5
+    assert sc.speed["traction"].slip_speed is None and sc.sensors == {}
+    flat = parse_scenario({"robot": "z1", "commands": {"v": 0.3}})
+    assert flat.speed is None and flat.plant["slope_deg"] == 0.0 and flat.plant["bumps"] == ()
+
+
+@pytest.mark.parametrize(
+    "extra, needle",
+    [
+        ({"plant": {"slope_deg": 5.0}},
+         'scenario.plant.slope_deg: the exact plant rolls on a flat floor; a slope or a bump '
+         'needs engine = "mujoco"'),
+        ({"plant": {"bumps": [{"height": 0.01, "x": 1.0}]}}, "scenario.plant.bumps: the exact"),
+        ({"plant": {"slope_deg": 31.0}}, "scenario.plant.slope_deg: must be in [-30, 30] deg"),
+        ({"plant": {"bumps": [{"height": 0.01}]}}, "scenario.plant.bumps[0].x: missing"),
+        ({"plant": {"bumps": [{"height": 0.5, "x": 0.0}]}},
+         "scenario.plant.bumps[0].height: must be in (0, 0.2] m"),
+        ({"plant": {"bumps": [{"height": 0.01, "x": 0.0, "width": 1.0}]}},
+         "scenario.plant.bumps[0]: unknown key 'width'"),
+        ({"plant": {"bumps": {"height": 0.01, "x": 0.0}}},
+         "scenario.plant.bumps: expected an array of at most 100 tables"),
+        ({"sensors": {"v": {"source": "gps"}}},
+         "scenario.sensors.v.source: 'gps' is not one of truth, encoders, encoders+imu"),
+        ({"sensors": {"v": {"source": "encoders", "blend_s": 0.1}}},
+         "scenario.sensors.v.blend_s: only the fused source"),
+        ({"sensors": {"v": {"source": "encoders+imu", "slip_speed": 0.0}}},
+         "scenario.sensors.v.slip_speed: must be in (0, 5] m/s"),
+    ],
+)  # fmt: skip
+def test_bad_terrain_and_speed_keys_name_their_path(extra, needle):
+    doc = {"robot": "z1", "commands": {"v": 0.3}} | extra
+    with pytest.raises(ScenarioError) as exc:
+        parse_scenario(doc)
+    assert needle in str(exc.value)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.sim.sensors import PitchSensor, SignalSpec
+from twmm_wbc.sim.sensors import PitchSensor, SignalSpec, SpeedSensor
 from twmm_wbc.state import PhysicalState
 
 
@@ -101,3 +101,52 @@ def test_a_3d_state_is_measured_as_a_copy():
 def test_bad_frozen_windows_are_named():
     with pytest.raises(TwmmInputError, match=r"frozen\[0\]"):
         SignalSpec(frozen=((0.1,),))
+
+
+def test_the_encoder_speed_is_the_wheel_angles_change_over_a_tick():
+    """R (dtheta_r + dtheta_l) / 2 from the angles' differences; the first tick reads the
+    start speed; ``truth`` passes the state's speed."""
+    from twmm_wbc.spatial_state import SpatialState
+
+    sensor = SpeedSensor(R=0.1, dt=1e-3, source="encoders")
+    first = sensor.measure(SpatialState(theta_r=0.0, theta_l=0.0, v=0.2))
+    later = sensor.measure(SpatialState(theta_r=3e-3, theta_l=1e-3, v=0.2))
+    assert first == 0.2 and later == pytest.approx(0.1 * 2e-3 / 1e-3, rel=1e-12)
+    assert SpeedSensor(0.1, 1e-3, "truth").measure(SpatialState(theta_r=5.0, v=0.3)) == 0.3
+    with pytest.raises(TwmmInputError, match="source: 'gps' is not one of truth, encoders"):
+        SpeedSensor(0.1, 1e-3, "gps")
+
+
+def test_on_ice_the_encoders_read_faster_than_the_base_and_the_fusion_does_not():
+    """MuJoCo, the paper's robot, 2 N m on each wheel for 50 ms: on mu = 0.05 the wheels
+    spin and the encoder speed runs more than 0.1 m/s ahead of the base, while the encoders
+    fused with the accelerometer (slip detected) stay within 0.01 m/s; on mu = 1 the encoder
+    speed agrees within 0.01 m/s (the backward difference's lag under this acceleration)."""
+    pytest.importorskip("mujoco")
+    from spatial_helpers import arm_posture, spatial_robot
+
+    from twmm_wbc.sim.mujoco_plant import MujocoPlant
+    from twmm_wbc.sim.runner3d import run_policy
+    from twmm_wbc.spatial_state import SpatialState
+
+    robot = spatial_robot("paper")
+    q = arm_posture(robot)
+    s0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
+    hold = robot.generalized_gravity(s0.chart())[3:]
+
+    def gaps(mu: float, source: str) -> tuple[float, float, bool]:
+        sensor, enc, read = SpeedSensor(robot.R, 1e-3, source), [], []
+
+        def policy(t, state):
+            v = sensor.measure(state)
+            enc.append(sensor.v_enc - state.v)
+            read.append(v - state.v)
+            return 2.0, 2.0, hold
+
+        run_policy(MujocoPlant(robot, mu=mu), policy, s0, 0.05, fall_limit=math.pi)
+        return np.max(np.abs(enc)), np.max(np.abs(read)), sensor.slipping
+
+    enc, read, slipping = gaps(0.05, "encoders+imu")
+    assert enc > 0.1 and read < 0.01 and slipping
+    enc, read, slipping = gaps(1.0, "encoders")
+    assert enc < 0.01 and read == enc and not slipping
