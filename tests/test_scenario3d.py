@@ -176,7 +176,8 @@ def test_the_terrain_and_the_speed_source_parse():
     doc = {"robot": "z1", "commands": {"v": 0.3},
            "plant": {"engine": "mujoco", "slope_deg": 5.0, "slope_x": 1.0,
                      "bumps": [{"height": 0.01, "x": 0.3}]},
-           "sensors": {"v": {"source": "encoders+imu", "blend_s": 0.5, "slip_speed": False}}}  # fmt: skip
+           "sensors": {"v": {"source": "encoders+imu", "blend_s": 0.5,
+                             "slip_speed": False}}}  # fmt: skip
     pytest.importorskip("mujoco")
     sc = parse_scenario(doc)
     assert sc.plant["slope_deg"] == 5.0 and sc.plant["slope_x"] == 1.0
