@@ -120,3 +120,12 @@ def test_the_exact_engine_refuses_a_terrain_given_by_keyword_or_by_engine_overri
         make_plant("exact", _robot(), dt=1e-3, slope_deg=5.0, slope_x=0.5, bumps=())
     plant = make_plant("exact", _robot(), dt=1e-3, slope_deg=0.0, slope_x=0.5, bumps=())
     assert isinstance(plant, Plant3D)
+
+
+def test_engine_exact_on_a_scenario_with_a_ramp_is_refused_with_exit_2(tmp_path, capsys):
+    pytest.importorskip("mujoco")
+    path = tmp_path / "ramp.toml"
+    path.write_text(SHORT + 'engine = "mujoco"\nslope_deg = 5.0\n')
+    line = _refused(tmp_path, capsys, str(path), "exact")
+    assert line == ('twmm: error: plant.slope_deg: the exact plant rolls on a flat floor; a '
+                    'slope or a bump needs engine = "mujoco"')  # fmt: skip
