@@ -135,7 +135,9 @@ class MujocoPlant:
         self.contact_event: ContactEvent | None = None
         self._psi = self._q0 = 0.0
         r = self.robot  # standing on the floor, at rest, the arm at zero (within its limits)
+        self._footing = False  # (the default start is not checked against the terrain)
         self.reset(SpatialState(q=np.clip(0.0, r.lower, r.upper), dq=np.zeros(r.n_arm)))
+        self._footing = True
 
     def _index(self) -> None:
         """The MuJoCo addresses of the robot's joints and motors' limits."""
@@ -170,14 +172,17 @@ class MujocoPlant:
         dpsi), at time ``t`` [s]; clears the contact event.
 
         Raises:
-            TwmmInputError: the state is not finite, has the wrong number of arm joints, or
-                (with ``joint_stops``) puts a joint outside its limits; the message names the
-                field.
+            TwmmInputError: the state is not finite, has the wrong number of arm joints,
+                (with ``joint_stops``) puts a joint outside its limits, or puts a wheel on the
+                ramp or on or against a bump; the message names the field.
         """
         r = self.robot
         state = reset_state3d(state, r.n_arm)
         if self.joint_stops:
             check_posture(state.q, r.lower, r.upper, r.arm_joint_names)
+        if not self.terrain.flat and self._footing:
+            half = 0.5 * r.W * math.sin(state.psi)  # the wheels' x about the axle midpoint's
+            self.terrain.check_footing((state.x + half, state.x - half), r.R)
         mj, d = self._mj, self.data
         mj.mj_resetData(self.model, d)
         cp, sp = math.cos(state.psi), math.sin(state.psi)

@@ -117,6 +117,28 @@ class Terrain:
                 z = max(z, b.height)
         return z
 
+    def check_footing(self, xs, R: float, where: str = "reset") -> None:
+        """Refuse wheels that do not stand on the flat floor: a wheel's x within R [m] of a
+        bump, or past the ramp's start (the plant starts a robot at the axle height R).
+
+        Args:
+            xs: the wheels' x [m]. R: the wheel radius [m]. where: the call, for the error.
+
+        Raises:
+            TwmmInputError: a wheel on or against a bump or on the ramp (named).
+        """
+        for x in xs:
+            if self.slope_deg != 0.0 and x > self.slope_x:
+                raise TwmmInputError(f"{where}: a wheel at x = {x:g} m is on the ramp (from "
+                                     f"slope_x = {self.slope_x:g} m); start on the flat "
+                                     "floor")  # fmt: skip
+            for i, b in enumerate(self.bumps):
+                if b.x - R < x < b.x + b.length + R:
+                    raise TwmmInputError(f"{where}: a wheel at x = {x:g} m stands on or "
+                                         f"against bumps[{i}] (x {b.x:g} .. "
+                                         f"{b.x + b.length:g} m); start on the flat floor, "
+                                         "a wheel radius away")  # fmt: skip
+
 
 #: The flat floor.
 FLAT = Terrain()

@@ -265,3 +265,23 @@ def test_the_z1_drives_up_a_5_deg_ramp_and_over_a_1_cm_bump():
     assert not log.fallen and c["x"][-1] > 1.0
     assert bump.contact_event is not None and bump.contact_event.t > 1.0  # at the bump
     assert min(np.min(c["N_r"]), np.min(c["N_l"])) == 0.0  # a wheel in the air
+
+
+def test_a_start_on_a_bump_or_on_the_ramp_is_refused_naming_it():
+    """reset() starts the robot at the axle height R, so its wheels must stand on the flat
+    floor: on (or within R of) a bump or past the ramp's start is an input error."""
+    from twmm_wbc.sim.terrain import Bump
+
+    robot, s0 = _balanced("paper")
+    plant = MujocoPlant(robot, bumps=[Bump(0.01, 0.05, 0.1)], slope_deg=5.0, slope_x=2.0)
+    with pytest.raises(TwmmInputError, match=r"reset: a wheel at x = 0 m stands on or against "
+                       r"bumps\[0\] \(x 0.05 .. 0.15 m\)"):  # fmt: skip
+        plant.reset(s0)
+    s0.x = 2.5
+    with pytest.raises(TwmmInputError, match=r"reset: a wheel at x = 2.5 m is on the ramp"):
+        plant.reset(s0)
+    s0.x = -0.5
+    plant.reset(s0)
+    assert plant.state.x == pytest.approx(-0.5, abs=1e-9)
+    with pytest.raises(TwmmInputError, match=r"bumps\[0\]: expected height \[m\], x \[m\]"):
+        MujocoPlant(robot, bumps=[{"height": 0.01}])

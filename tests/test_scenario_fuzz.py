@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import importlib.util
 import json
 import math
 import os
@@ -73,10 +74,13 @@ def base_texts() -> list[str]:
 BASE_3D = ROOT / "examples" / "scenarios" / "z1-open-loop-turn.toml"
 #: RANGES keys of the 3D scenarios only (sim/scenario3d.py)
 KEYS_3D = ("initial.y", "initial.psi_deg", "initial.v", "initial.dpsi_deg",
-           "commands.tau_r/tau_l", "commands.arm[i]", "plant.mu")  # fmt: skip
+           "commands.tau_r/tau_l", "commands.arm[i]", "plant.mu", "plant.slope_deg",
+           "plant.slope_x", "plant.bumps[i].height", "plant.bumps[i].x",
+           "plant.bumps[i].length")  # fmt: skip
 #: the controlled 3D base document (a built-in with end-effector windows) and its RANGES keys
 BASE_3D_CONTROL = "reach-while-driving"
-KEYS_3D_CONTROL = ("commands.w", "commands.x_cog/y_cog/z_cog",
+KEYS_3D_CONTROL = ("commands.w", "commands.x_cog/y_cog/z_cog", "sensors.v.blend_s",
+                   "sensors.v.slip_speed", "sensors.v.grip_s",
                    "commands.x_cog/y_cog/z_cog (origin)", "commands.ee[i].ramp",
                    "commands.ee[i].radius", "commands.ee[i].point/center[k] (vehicle)",
                    "commands.ee[i].point/center[k] (world)", "commands.waypoints.points[i][k]",
@@ -322,6 +326,20 @@ def boundary_mutation_3d(rng: random.Random, data: dict, key: str) -> None:
     elif key.endswith("(world)"):
         data["commands"]["ee"][1] = {"frame": "world", "start": 6.6667,
                                      "point": [b, 0.0, 0.7]}  # fmt: skip
+    elif key.startswith("sensors.v."):  # the fused speed, whose estimator the keys set
+        data["sensors"] = {"v": {"source": "encoders+imu", key.split(".")[2]: b}}
+    elif key.startswith("plant.slope") or key.startswith("plant.bumps"):
+        # the terrain: on MuJoCo where it is installed (else the exact plant refuses it)
+        engine = "mujoco" if importlib.util.find_spec("mujoco") else "exact"
+        terrain = {"engine": engine, "slope_deg": 5.0, "slope_x": 1.0}
+        if key.startswith("plant.bumps"):
+            bump = {"height": 0.01, "x": 0.5, "length": 0.1} | {key.split(".")[2]: b}
+            terrain = {"engine": engine, "bumps": [bump]}
+        elif key == "plant.slope_deg":
+            terrain["slope_deg"] = b
+        else:
+            terrain["slope_x"] = b
+        data.setdefault("plant", {}).update(terrain)
     else:
         _put(data, tuple(key.split(".")), b)
 
