@@ -1,4 +1,5 @@
-"""Sensor models: sample rate (zero-order hold), white noise and delay on measured signals."""
+"""Sensor models: sample rate (zero-order hold), white noise and delay on measured signals
+(:class:`PitchSensor`), and the 3D base speed from the wheel encoders (:class:`SpeedSensor`)."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ import numpy as np
 
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.state import PhysicalState
+from twmm_wbc.traction import SpeedEstimator, TractionConfig
 from twmm_wbc.validation import non_negative, positive
 
 #: the longest delay line, in control ticks (it holds one sample a tick)
@@ -177,9 +179,8 @@ class SpeedSensor:
         TwmmInputError: an unknown source or a bad setting (named).
     """
 
-    def __init__(self, R: float, dt: float, source: str = "encoders", traction=None):
-        from twmm_wbc.traction import SpeedEstimator, TractionConfig
-
+    def __init__(self, R: float, dt: float, source: str = "encoders",
+                 traction: TractionConfig | None = None):  # fmt: skip
         self.R, self.dt = positive("R", R), positive("dt", dt)
         if source not in SPEED_SOURCES:
             raise TwmmInputError(f"source: {source!r} is not one of {', '.join(SPEED_SOURCES)}")
