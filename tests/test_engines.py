@@ -110,3 +110,22 @@ def test_run_on_mujoco_from_the_file_and_from_the_flag(tmp_path, capsys):
     # soft contact's first-steps transient, docs/mujoco.md)
     n = [rec["metrics"]["N_r_min"] + rec["metrics"]["N_l_min"] for rec in records.values()]
     assert n[0] == pytest.approx(n[1], rel=1e-2)
+
+
+def test_the_exact_engine_refuses_a_terrain_given_by_keyword_or_by_engine_override():
+    """``make_plant`` (what ``--engine exact`` on a MuJoCo scenario with a ramp reaches)
+    names the key; a flat terrain passes."""
+    with pytest.raises(TwmmInputError, match=r"plant\.slope_deg: the exact plant rolls on a "
+                       "flat floor"):  # fmt: skip
+        make_plant("exact", _robot(), dt=1e-3, slope_deg=5.0, slope_x=0.5, bumps=())
+    plant = make_plant("exact", _robot(), dt=1e-3, slope_deg=0.0, slope_x=0.5, bumps=())
+    assert isinstance(plant, Plant3D)
+
+
+def test_engine_exact_on_a_scenario_with_a_ramp_is_refused_with_exit_2(tmp_path, capsys):
+    pytest.importorskip("mujoco")
+    path = tmp_path / "ramp.toml"
+    path.write_text(SHORT + 'engine = "mujoco"\nslope_deg = 5.0\n')
+    line = _refused(tmp_path, capsys, str(path), "exact")
+    assert line == ('twmm: error: plant.slope_deg: the exact plant rolls on a flat floor; a '
+                    'slope or a bump needs engine = "mujoco"')  # fmt: skip
