@@ -11,6 +11,7 @@ from .baselines import LQRWeights, PDGains
 from .cog_task import CoGGains
 from .errors import TwmmInputError
 from .estimation import PayloadRLSConfig
+from .inertial_estimation import InertialRLSConfig
 from .interfaces import ArmTask, Balancer, Estimator, PitchModelSource
 from .measurement_guard import GuardConfig
 from .registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
@@ -71,6 +72,8 @@ class ControllerConfig:
             error the estimate stays below the 2 g it takes to change the model, so the
             paper's experiments give the same numbers with it as without.
         payload_rls: settings of ``"payload-rls"``.
+        inertial_rls: settings of ``"inertial-rls"`` (the link masses, the payload and the
+            body's first moment, :mod:`twmm_wbc.inertial_estimation`).
     """
 
     balancer: str | Balancer = "backstepping"
@@ -98,6 +101,7 @@ class ControllerConfig:
     fall_limit: float = math.radians(30.0)
     estimator: str | Estimator | None = ESTIMATOR_AUTO
     payload_rls: PayloadRLSConfig = field(default_factory=PayloadRLSConfig)
+    inertial_rls: InertialRLSConfig = field(default_factory=InertialRLSConfig)
 
     def __post_init__(self) -> None:
         if self.estimator not in (None, ESTIMATOR_AUTO) and not isinstance(

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 # the built-in parts register themselves on import (in this order)
-from . import balance, baselines, cog_task, estimation, joint_hold, pitch_model, qp  # noqa: F401
+from . import balance, baselines, cog_task, estimation, inertial_estimation, joint_hold, pitch_model, qp  # noqa: F401
 from .balance import BacksteppingBalancer
 from .command import ARM_COMMAND_FIELDS, Command, Torques
 from .config import ARM_TORQUES, AUTO_ESTIMATOR, ESTIMATOR_AUTO, WHEEL_NOMINALS, ControllerConfig
@@ -283,6 +283,7 @@ class WholeBodyController:
         est_in.ddq_arm = ddq_arm
         est_in.ddqw = ddqw
         est_in.tau_arm = tau_arm
+        est_in.tau_w = tau_r + tau_l
         self._log = None  # log() builds the dict from the buffers of this tick
         return guard.applied(Torques(tau_r + tau_l, tau_r, tau_l, tau_arm))
 

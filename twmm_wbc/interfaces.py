@@ -175,9 +175,11 @@ class EstimatorInput:
         ddq_arm: the arm's joint acceleration references of the last tick [rad/s^2].
         ddqw: the wheel acceleration reference of the last tick [rad/s^2].
         tau_arm: the arm torques of the last tick [N m] (what the motors were told to apply).
+        tau_w: the wheel motor torque of the last tick, both wheels [N m] (its reaction acts
+            on the body's pitch).
     """
 
-    __slots__ = ("d_hat", "ddq_arm", "ddqw", "tau_arm", "tau_ff")
+    __slots__ = ("d_hat", "ddq_arm", "ddqw", "tau_arm", "tau_ff", "tau_w")
 
     def __init__(self, d_hat: np.ndarray, tau_ff: np.ndarray, n_arm: int):
         self.d_hat = d_hat
@@ -185,6 +187,7 @@ class EstimatorInput:
         self.ddq_arm = np.zeros(n_arm)
         self.ddqw = 0.0
         self.tau_arm = np.zeros(n_arm)
+        self.tau_w = 0.0
 
 
 class Estimator(ABC):
@@ -193,8 +196,8 @@ class Estimator(ABC):
 
     The controller binds it to its own copy of the robot (:meth:`bind`), calls :meth:`reset`
     at the initial measurement and :meth:`update` every tick, after screening the
-    measurement and before computing the tick's model terms. Implementation: ``"payload-rls"``
-    (:mod:`twmm_wbc.estimation`).
+    measurement and before computing the tick's model terms. Implementations: ``"payload-rls"``
+    (:mod:`twmm_wbc.estimation`), ``"inertial-rls"`` (:mod:`twmm_wbc.inertial_estimation`).
     """
 
     name: ClassVar[str] = ""
