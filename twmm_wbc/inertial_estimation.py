@@ -64,8 +64,8 @@ class InertialRLSConfig(PayloadRLSConfig):
     prior_std_body: float = 0.05
     max_body_moment: float = 0.2
     max_body_rate: float = 0.1
-    apply_body: float = 0.0005
-    pitch_torque_std: float = 0.05
+    apply_body: float = 0.003
+    pitch_torque_std: float = 0.2
 
     def __post_init__(self) -> None:
         super().__post_init__()
