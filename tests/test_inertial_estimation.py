@@ -1,0 +1,180 @@
+"""The inertial estimator (issue 25): its regressor, what it learns at rest, its safety, and
+a closed-loop run on a robot built otherwise than the controller believes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.inertial_estimation import InertialRLS, InertialRLSConfig, inertial_regressor
+from twmm_wbc.interfaces import EstimatorInput
+from twmm_wbc.model import load_robot
+from twmm_wbc.registry import ESTIMATORS
+from twmm_wbc.sim.experiments import run_scenario
+from twmm_wbc.sim.scenario import parse_scenario
+from twmm_wbc.state import PhysicalState
+
+POSTURES = [np.radians(q) for q in ([-30.0, 88.0, 55.0], [10.0, 40.0, -30.0], [-60.0, 110.0, 80.0])]
+PITCHES = (0.02, 0.12, -0.1)
+#: the plant's errors: link 1 and 2 masses x 1.15 and x 0.85, a payload 0.3 kg 3 cm along
+#: the last link, the body's CoM 1 cm forward
+LINK_FACTORS = (1.15, 0.85)
+PAYLOAD, OFFSET, BODY_DX = 0.3, 0.03, 0.01
+
+
+def _qr(k: int) -> np.ndarray:
+    return np.concatenate(([0.0, PITCHES[k]], POSTURES[k]))
+
+
+def _true_robot(axis: np.ndarray):
+    """The robot as built: the errors above, set on the Pinocchio model directly."""
+    r = load_robot().copy()
+    m = r.model
+    for f, j in zip(LINK_FACTORS, r.arm_ids[:2], strict=True):
+        i = m.inertias[j]
+        m.inertias[j] = pin.Inertia(i.mass * f, i.lever, i.inertia * f)
+    b = m.inertias[r.pitch_id]
+    m.inertias[r.pitch_id] = pin.Inertia(b.mass, b.lever + [BODY_DX, 0.0, 0.0], b.inertia)
+    r._mass_properties()
+    r.set_payload(PAYLOAD, OFFSET * axis)
+    return r
+
+
+def _gravity_rows(robot, qr):
+    """The reduced gravity torques on the pitch [N m] and on the arm joints [N m]."""
+    g = robot.generalized_gravity(qr)
+    return float(g[1]), g[2:]
+
+
+def _rows(robot, qr):
+    g_pitch, g_arm = _gravity_rows(robot, qr)
+    return np.concatenate(([g_pitch], g_arm))
+
+
+def test_registered_and_bad_fields_named():
+    assert "inertial-rls" in ESTIMATORS
+    for field in ("prior_std_link", "apply_body", "pitch_torque_std"):
+        with pytest.raises(TwmmInputError, match=field):
+            InertialRLSConfig(**{field: -1.0})
+    with pytest.raises(TwmmInputError, match="forgetting"):
+        InertialRLSConfig(forgetting=1.5)
+
+
+def test_regressor_is_the_gravity_of_the_written_model():
+    """Phi theta equals the change of the pitch and arm gravity torques that writing theta
+    into the model makes (link masses, payload, body moment: each linear)."""
+    r = load_robot()
+    est = InertialRLS()
+    est.bind(r.copy())
+    values = np.array([0.12, -0.07, 0.4, 0.02, 0.015, -0.01])  # dm1, dm2, m, d, dsx, dsz
+    theta = values.copy()
+    theta[3] = values[2] * values[3]  # m d
+    est._write(values)
+    for k in range(3):
+        qr = _qr(k)
+        phi = inertial_regressor(est._base, r.q_pin(qr), est.axis, np.zeros((4, 6)))
+        np.testing.assert_allclose(_rows(est._robot, qr) - _rows(r, qr), phi @ theta,
+                                   atol=1e-12)  # fmt: skip
+
+
+def _static_input(true, k):
+    """The estimator's input at rest at posture k: the torques that hold the true robot."""
+    sig = EstimatorInput(np.zeros(3), np.zeros(3), 3)
+    g_pitch, g_arm = _gravity_rows(true, _qr(k))
+    sig.tau_arm[:] = g_arm
+    sig.tau_w = -g_pitch  # the wheel motor's reaction holds the body
+    return sig
+
+
+def test_learns_the_static_errors_and_the_cog_error_drops():
+    nominal = load_robot()
+    r = nominal.copy()
+    est = InertialRLS()
+    est.bind(r)
+    true = _true_robot(est.axis)
+    est.reset(None, PhysicalState(q0=PITCHES[0], q=POSTURES[0].copy(), dq=np.zeros(3)))
+    vr = np.zeros(5)
+    for k in range(3000):  # 150 updates, the posture changing every 10
+        est.update(_qr((k // 200) % 3), vr, _static_input(true, (k // 200) % 3))
+    # what the torques identify: the arm's gravity torques (its augmented first moments) at
+    # every posture, an unseen one too, to 2 mN m, and the pitch's at the postures seen, to 20 mN m
+    unseen = np.concatenate(([0.0, 0.05], np.radians([20.0, -50.0, 90.0])))
+    for qr in (_qr(0), _qr(1), _qr(2), unseen):
+        np.testing.assert_allclose(_gravity_rows(r, qr)[1], _gravity_rows(true, qr)[1], atol=2e-3)
+    for k in range(3):
+        assert _gravity_rows(r, _qr(k))[0] == pytest.approx(_gravity_rows(true, _qr(k))[0],
+                                                             abs=2e-2)  # fmt: skip
+    # the body's moment across its axis, to 2 g m (along the axis it merges with the arm's
+    # mass times l0: docs/inertial-estimation.md)
+    assert est.applied[4] == pytest.approx(nominal.body_mass * BODY_DX, abs=2e-3)
+    assert est.converged and est.rejected == 0
+    # the arm CoG the CoG task holds: its error falls to under a fifth (the arm's total mass,
+    # which it divides by, is not identifiable)
+    v = np.zeros(5)
+    err = max(np.abs(r.arm_cog(_qr(k), v).pos - true.arm_cog(_qr(k), v).pos).max()
+              for k in range(3))  # fmt: skip
+    err0 = max(np.abs(nominal.arm_cog(_qr(k), v).pos - true.arm_cog(_qr(k), v).pos).max()
+               for k in range(3))  # fmt: skip
+    assert err < 0.2 * err0
+    log = est.log()
+    assert {"link1_dm", "payload_mass", "body_dsx", "body_dsx_var", "payload_mass_var"} <= set(log)
+    assert 0.0 < log["body_dsx_var"] < est.config.prior_std_body**2
+
+
+def test_a_nan_never_reaches_the_model():
+    r = load_robot().copy()
+    est = InertialRLS()
+    est.bind(r)
+    true = _true_robot(est.axis)
+    est.reset(None, PhysicalState(q0=PITCHES[0], q=POSTURES[0].copy(), dq=np.zeros(3)))
+    sig = _static_input(true, 0)
+    vr = np.zeros(5)
+    for _ in range(1000):
+        est.update(_qr(0), vr, sig)
+    good = est.applied.copy()
+    inertias = [r.model.inertias[j].copy() for j in range(r.model.njoints)]
+    sig.tau_w = np.nan
+    for _ in range(200):
+        assert not est.update(_qr(0), vr, sig)
+    sig.tau_w, sig.tau_arm[0] = 0.0, np.inf
+    for _ in range(200):
+        assert not est.update(_qr(0), vr, sig)
+    sig.tau_arm[:] = 1e6  # absurd: out of bounds, never applied
+    for _ in range(200):
+        est.update(_qr(0), vr, sig)
+    np.testing.assert_array_equal(est.applied, good)
+    for j, inert in enumerate(inertias):
+        assert r.model.inertias[j] == inert
+    assert est.rejected > 0 and np.isfinite(list(est.log().values())).all()
+    nan_rate = np.full(5, np.nan)
+    assert not any(est.update(_qr(0), nan_rate, sig) for _ in range(100))
+
+
+SCENARIO = {
+    "name": "model-errors-point",
+    "duration": 12.0,
+    "initial": {"q0_deg": 0.0, "q_deg": [-30.0, 88.0, 55.0]},
+    "commands": {
+        "q0": {"kind": "constant", "value": 0.0, "unit": "deg"},
+        "x_cog": {"kind": "sine", "amplitude": 0.048, "frequency": 0.1, "start": 3.0,
+                  "stop": 8.0},
+        "z_cog": {"kind": "hold"},
+    },
+    "controller": {"balancer": "backstepping", "arm_task": "cog"},
+    "plant": {"body_mass": 8.4, "link_masses": [1.25, 0.7, 0.29], "l0": 0.18, "payload": 0.3},
+}  # fmt: skip
+
+
+@pytest.mark.slow
+def test_closed_loop_cog_error_drops_against_the_payload_estimator():
+    """A robot heavier than its model in the body, link 1 and the payload, lighter in link 2:
+    the true CoG x RMS after 1 s falls from 1.45 mm (payload only) to 0.37 mm."""
+    rms = {}
+    for est in ("payload-rls", "inertial-rls"):
+        data = {**SCENARIO, "controller": {**SCENARIO["controller"], "estimator": est}}
+        res = run_scenario(parse_scenario(data))
+        assert not res.log.fallen
+        rms[est] = res.metrics["cog_x_err_rms_mm"]
+    assert rms["inertial-rls"] < 0.5 < 1.0 < rms["payload-rls"]
