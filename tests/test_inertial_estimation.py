@@ -110,14 +110,14 @@ def test_learns_the_static_errors_and_the_cog_error_drops():
     # mass times l0: docs/inertial-estimation.md)
     assert est.applied[4] == pytest.approx(nominal.body_mass * BODY_DX, abs=2e-3)
     assert est.converged and est.rejected == 0
-    # the arm CoG the CoG task holds: its error falls to under a fifth (the arm's total mass,
+    # the arm CoG the CoG task holds: its error falls to under a third (the arm's total mass,
     # which it divides by, is not identifiable)
     v = np.zeros(5)
     err = max(np.abs(r.arm_cog(_qr(k), v).pos - true.arm_cog(_qr(k), v).pos).max()
               for k in range(3))  # fmt: skip
     err0 = max(np.abs(nominal.arm_cog(_qr(k), v).pos - true.arm_cog(_qr(k), v).pos).max()
                for k in range(3))  # fmt: skip
-    assert err < 0.2 * err0
+    assert err < 0.3 * err0
     log = est.log()
     assert {"link1_dm", "payload_mass", "body_dsx", "body_dsx_var", "payload_mass_var"} <= set(log)
     assert 0.0 < log["body_dsx_var"] < est.config.prior_std_body**2

@@ -74,7 +74,8 @@ class InertialRLSConfig(PayloadRLSConfig):
                         "apply_body", "pitch_torque_std")  # fmt: skip
 
 
-def inertial_regressor(robot, q: np.ndarray, axis: np.ndarray, out: np.ndarray) -> np.ndarray:
+def inertial_regressor(robot, q: np.ndarray, axis: np.ndarray, out: np.ndarray,
+                       rows: np.ndarray | None = None) -> np.ndarray:
     """Phi(q): the reduced gravity torques on the pitch and the arm joints [N m] per unit of
     each parameter (dm_1..dm_{n-1} [kg], m [kg], m d [kg m], ds_x, ds_z [kg m]).
 
@@ -83,12 +84,14 @@ def inertial_regressor(robot, q: np.ndarray, axis: np.ndarray, out: np.ndarray) 
             overwritten); q: its Pinocchio configuration.
         axis: the payload offset's direction in the ``ee`` frame (unit vector).
         out: the (1 + n_arm) x (n_arm + 3) result; rows pitch, q1..qn.
+        rows: the velocity indices of those rows (None: from ``robot``).
 
     Returns:
         ``out``.
     """
     m, d, g = robot.model, robot.data, robot.gravity
-    rows = np.concatenate(([robot.idx_pitch], robot.idx_arm))
+    if rows is None:
+        rows = np.concatenate(([robot.idx_pitch], robot.idx_arm))
     pin.computeJointJacobians(m, d, q)
     pin.updateFramePlacements(m, d)
     n = robot.n_arm
@@ -176,6 +179,7 @@ class InertialRLS(Estimator):
         self._v_prev = np.zeros(robot.n)
         self._phi = np.zeros((1 + n, self.n_par))
         self._rows = np.concatenate(([base.idx_pitch], base.idx_arm)).astype(np.int64)
+        self._y = np.zeros(1 + n)
         self._clear()
 
     def reset(self, terms, meas) -> None:
@@ -227,8 +231,11 @@ class InertialRLS(Estimator):
         _pin_state(ch.S, qr, vr, ch.lin, ch.rot, self._q, self._v)
         _apply(ch.S, self._ar, self._a)
         f = pin.rnea(base.model, base.data, self._q, self._v, self._a)
-        y = np.concatenate(([-signals.tau_w], signals.tau_arm)) - f[self._rows]
-        inertial_regressor(base, self._q, self.axis, self._phi)
+        y = self._y
+        y[0] = -signals.tau_w
+        y[1:] = signals.tau_arm
+        y -= f[self._rows]
+        inertial_regressor(base, self._q, self.axis, self._phi, self._rows)
         if not (np.all(np.isfinite(y)) and np.all(np.isfinite(self._phi))):
             return None
         return y

@@ -55,6 +55,12 @@ BENCHMARKS: list[Benchmark] = [
         ctl.controller_step_payload,
     ),
     Benchmark(
+        "controller_step_cog_inertial_rls",
+        "WholeBodyController.step, arm mode 'cog' (WPI), with the inertial estimator "
+        "'inertial-rls' (its cost: the difference to controller_step_cog_wpi)",
+        ctl.controller_step_inertial,
+    ),
+    Benchmark(
         "scaling_cog_wpi_3dof",
         "CoG-mode step (WPI) of the 3-link arm with SCALING_OPTIONS (inverse dynamics + a "
         "1 rad/s joint DOB), the reference of the scaling pair",

@@ -188,6 +188,13 @@ def controller_step_payload(ctx: BenchContext, quick: bool) -> Case:
     return replay_case(ctx.plant.robot, ctx.state0, quick, cog_mode=True, estimator="payload-rls")
 
 
+def controller_step_inertial(ctx: BenchContext, quick: bool) -> Case:
+    """As :func:`controller_step_payload` with the inertial estimator (``"inertial-rls"``:
+    link masses, payload, body moment)."""
+    return replay_case(ctx.plant.robot, ctx.state0, quick, cog_mode=True,
+                       estimator="inertial-rls")  # fmt: skip
+
+
 def cog_step(solver: str) -> Factory:
     """WholeBodyController.step in arm mode "cog" with the given CoG solver.
 

@@ -29,6 +29,8 @@ RATIOS: list[tuple[str, str]] = [
     ("balance_step", "pin_computeAllTerms"),
     # the payload estimator's cost: this ratio less 1, of the CoG task's tick (target < 0.2)
     ("controller_step_cog_payload_rls", "controller_step_cog_wpi"),
+    # issue 25: the inertial estimator's (target <= 1.3)
+    ("controller_step_cog_inertial_rls", "controller_step_cog_wpi"),
     ("plant3d_step_paper", "pin_aba_3d_paper"),
     ("plant3d_step_panda", "pin_aba_3d_panda"),
     # issue 23: the MuJoCo engine's step against the exact plant's, same robot and start
