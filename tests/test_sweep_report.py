@@ -14,10 +14,14 @@ from twmm_wbc.sim.sweep.report import (
     STATUS_COLOURS,
     Rows,
     axis_groups,
+    cog_by_estimator,
     heat_axes,
     heat_labels,
     metric_series,
+    plot_cog_by_estimator,
+    plot_estimates,
     summary,
+    true_parameters,
     worst_rows,
     write_report,
 )
@@ -202,3 +206,45 @@ def test_the_histograms_data_is_split_by_status(tmp_path):
     assert pitch["fallen"] == [28.0, 29.0, 30.0, 31.0]
     assert pitch["sensor-fault"] == pytest.approx([0.2])
     assert len(set(STATUS_COLOURS.values())) == len(STATUS_COLOURS)  # one colour each
+
+
+def _estimator_rows() -> Rows:
+    """Two balancers x two estimators x 4 plants: link 1 heavier by 0.1 k kg, a payload of
+    0.1 k kg; the estimate 90 % of the truth (payload-rls: no link estimate)."""
+    cols: dict[str, list] = {k: [] for k in (
+        "point", "status", "controller.balancer", "controller.estimator", "plant.link_masses[0]",
+        "plant.payload", "cog_x_err_rms_mm", "est.link1_dm", "est.payload_mass")}  # fmt: skip
+    i = 0
+    for bal in ("backstepping", "pd"):
+        for est in ("payload-rls", "inertial-rls"):
+            for k in range(4):
+                cols["point"].append(i)
+                cols["status"].append("balanced")
+                cols["controller.balancer"].append(bal)
+                cols["controller.estimator"].append(est)
+                cols["plant.link_masses[0]"].append(1.06 + 0.1 * k)
+                cols["plant.payload"].append(0.1 * k)
+                cols["cog_x_err_rms_mm"].append((1.0 if est == "inertial-rls" else 4.0) + k)
+                cols["est.link1_dm"].append(0.09 * k if est == "inertial-rls" else None)
+                cols["est.payload_mass"].append(0.09 * k)
+                i += 1
+    return Rows(cols)
+
+
+def test_estimates_against_the_truth_and_the_cog_error_per_estimator(tmp_path):
+    rows = _estimator_rows()
+    truth = true_parameters(rows)
+    assert truth["link1_dm"][:4] == pytest.approx([0.0, 0.1, 0.2, 0.3])
+    assert truth["payload_mass"][:4] == pytest.approx([0.0, 0.1, 0.2, 0.3])
+    assert truth["link2_dm"] == pytest.approx([0.0] * 16)  # no column: no correction
+    table_rows = {(r[0], r[1]): r[2:] for r in cog_by_estimator(rows)}
+    # backstepping, inertial-rls: 1, 2, 3, 4 mm: median 2.5, max 4, half under 3 mm
+    assert table_rows[("backstepping", "inertial-rls")] == [4, "2.50", "3.85", "4.00", "0.500"]
+    assert table_rows[("pd", "payload-rls")][3:] == ["7.00", "0.000"]
+    assert plot_estimates(rows, tmp_path / "e.png") and (tmp_path / "e.png").stat().st_size
+    assert plot_cog_by_estimator(rows, tmp_path / "c.png") and (tmp_path / "c.png").is_file()
+    del rows.cols["controller.estimator"]
+    assert cog_by_estimator(rows) == [] and not plot_cog_by_estimator(rows, tmp_path / "x.png")
+    for c in ("est.link1_dm", "est.payload_mass"):
+        rows.cols[c] = [None] * len(rows)
+    assert not plot_estimates(rows, tmp_path / "y.png")

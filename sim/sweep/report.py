@@ -10,6 +10,10 @@
 
 Axes and titles name the key paths with their units (``plant.payload [kg]``: the spec's
 ``unit``, else the scenario key's, :mod:`.units`; a key without a known unit by its path only).
+* ``estimates.png``: a run's final estimate of each inertial parameter against the plant's
+  true value (the rows' ``est.*`` columns, issue 25), one scatter per parameter;
+* ``cog_by_estimator.png``: with a ``controller.estimator`` axis, the true CoG x RMS of each
+  estimator side by side, per balancer (and a table of its median, p95, max, share < 3 mm);
 * ``worst/point-N.toml``: the worst cases (fallen first, then the largest pitch error; the
   smallest limit for a search) as scenario files ``twmm run`` replays with the same numbers;
 * ``report.html``: the tables and the images, embedded (base64), so it opens offline.
@@ -26,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .run_point import replay_scenario
+from .run_point import ESTIMATE_COLUMNS, replay_scenario
 from .spec import Axis, Point, SweepSpec, expand
 from .tomlwrite import dumps
 from .units import key_unit, labelled
@@ -437,6 +441,105 @@ def _table(header: list[str], body: list[list]) -> str:
     return f"<table><tr>{head}</tr>{rows}</table>"
 
 
+def true_parameters(rows: Rows) -> dict[str, np.ndarray]:
+    """What each estimated parameter is on the plant of every row, from its ``plant.*``
+    columns against the shipped robot: link k's mass correction (the row's link mass less the
+    model's) [kg], the payload with the last link's mass error (which it stands for) [kg], the
+    body's first moment across its axis (0: the body CoM is on it) [kg m]. Missing columns:
+    no correction."""
+    from twmm_wbc.model import load_robot
+
+    robot = load_robot()
+    masses = [robot.model.inertias[j].mass for j in robot.arm_ids]
+    n = len(rows)
+
+    def col(name: str, default: float) -> np.ndarray:
+        if name not in rows.cols:
+            return np.full(n, default)
+        return np.array([default if v is None else v for v in rows.cols[name]], dtype=float)
+
+    dm = [col(f"plant.link_masses[{k}]", m) - m for k, m in enumerate(masses)]
+    out = {f"link{k + 1}_dm": dm[k] for k in range(len(masses) - 1)}
+    out["payload_mass"] = col("plant.payload", 0.0) + dm[-1]
+    out["body_dsx"] = np.zeros(n)
+    return out
+
+
+def plot_estimates(rows: Rows, path: Path) -> bool:
+    """estimates.png: estimated against true value per parameter (rows with an estimate);
+    False (nothing written) when no row has one."""
+    truth = true_parameters(rows)
+    panels = []
+    for name, true in truth.items():
+        col = f"est.{name}"
+        if col not in ESTIMATE_COLUMNS or col not in rows.cols:
+            continue
+        est = np.array([math.nan if v is None else v for v in rows.cols[col]], dtype=float)
+        ok = np.isfinite(est)
+        if ok.any():
+            panels.append((name, true[ok], est[ok]))
+    if not panels:
+        return False
+    plt = _plt()
+    fig, axs = plt.subplots(1, len(panels), figsize=(3.6 * len(panels), 3.4), squeeze=False)
+    for ax, (name, true, est) in zip(axs[0], panels, strict=True):
+        lo, hi = min(true.min(), est.min()), max(true.max(), est.max())
+        pad = 0.05 * (hi - lo) or 0.01
+        ax.plot([lo - pad, hi + pad], [lo - pad, hi + pad], color="0.6", lw=1)
+        ax.scatter(true, est, s=8)
+        unit = "kg m" if name.startswith("body") else "kg"
+        ax.set_xlabel(f"true {name} [{unit}]")
+        ax.set_ylabel(f"estimated [{unit}]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return True
+
+
+def cog_by_estimator(rows: Rows) -> list[list]:
+    """Per balancer and estimator (the ``controller.*`` columns): runs, median, p95 and max
+    of the true CoG x RMS [mm] and the share under 3 mm; [] without an estimator axis."""
+    if "controller.estimator" not in rows.cols:
+        return []
+    est = rows.cols["controller.estimator"]
+    bal = rows.cols.get("controller.balancer", ["-"] * len(rows))
+    rms = np.array([math.nan if v is None else v for v in rows.get("cog_x_err_rms_mm")], float)
+    out = []
+    for b in sorted(set(bal)):
+        for e in sorted(set(est)):
+            x = rms[[i for i in range(len(rows)) if bal[i] == b and est[i] == e]]
+            x = x[np.isfinite(x)]
+            if x.size:
+                out.append([b, e, x.size, f"{np.median(x):.2f}", f"{np.percentile(x, 95):.2f}",
+                            f"{x.max():.2f}", f"{np.mean(x < 3.0):.3f}"])  # fmt: skip
+    return out
+
+
+def plot_cog_by_estimator(rows: Rows, path: Path) -> bool:
+    """cog_by_estimator.png: the CoG x RMS per estimator side by side, one panel per
+    balancer; False without an estimator axis."""
+    if "controller.estimator" not in rows.cols:
+        return False
+    est = rows.cols["controller.estimator"]
+    bal = rows.cols.get("controller.balancer", ["-"] * len(rows))
+    rms = [math.nan if v is None else v for v in rows.get("cog_x_err_rms_mm")]
+    names, ests = sorted(set(bal)), sorted(set(est))
+    plt = _plt()
+    fig, axs = plt.subplots(1, len(names), figsize=(4.2 * len(names), 3.4), squeeze=False)
+    for ax, b in zip(axs[0], names, strict=True):
+        data = [[r for r, bb, ee in zip(rms, bal, est, strict=True)
+                 if bb == b and ee == e and math.isfinite(r)] for e in ests]  # fmt: skip
+        ax.boxplot([d or [math.nan] for d in data])
+        ax.set_xticks(range(1, len(ests) + 1), ests)
+        ax.axhline(3.0, color="tab:red", lw=0.8)
+        ax.set_title(b)
+        ax.set_ylabel("CoG x RMS [mm]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return True
+
+
 def summary(spec: SweepSpec, rows: Rows) -> dict:
     """Counts per status, the surviving fraction overall and per axis value (``per_axis``:
     axis name -> [(value, survival, runs)], ``axis_labels``: axis name -> its label)."""
@@ -474,6 +577,10 @@ def write_report(spec: SweepSpec, table, folder: Path, wall_time: float | None =
         images.append(folder / "metrics.png")
     if plot_heatmap(spec, rows, folder / "heatmap.png") is not None:
         images.append(folder / "heatmap.png")
+    if plot_estimates(rows, folder / "estimates.png"):
+        images.append(folder / "estimates.png")
+    if plot_cog_by_estimator(rows, folder / "cog_by_estimator.png"):
+        images.append(folder / "cog_by_estimator.png")
     worst = write_worst(spec, rows, folder / "worst")
     took = f"; wall time {wall_time:.1f} s" if wall_time else ""
     parts = [f"<h1>Sweep {html.escape(spec.name)}</h1>",
@@ -498,6 +605,10 @@ def write_report(spec: SweepSpec, table, folder: Path, wall_time: float | None =
             f"first failure (non-monotone boundary); "
             f"{sum(1 for v in lim if v is None)} failed even at the low end.</p>"
         )
+    if by_estimator := cog_by_estimator(rows):
+        parts.append("<h3>CoG x RMS [mm] per estimator</h3>"
+                     + _table(["balancer", "estimator", "runs", "median", "p95", "max",
+                               "share < 3 mm"], by_estimator))  # fmt: skip
     for img in images:
         parts.append(f"<h2>{img.stem}</h2>{_img(img)}")
     errors = [(rows.cols["point"][i], rows.get("error")[i]) for i in range(len(rows))

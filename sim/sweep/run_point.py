@@ -35,6 +35,10 @@ SEARCH_COLUMNS = (("search_limit", "float"), ("search_first_fail", "float"),
                   ("search_resolution", "float"), ("search_runs", "int"),
                   ("search_nonmonotone", "int"), ("search_outcome", "str"),
                   ("search_limit_impulse_Ns", "float"))  # fmt: skip
+#: the estimator's final values (its log's keys; NaN without them): the inertial estimator's
+#: parameters on the planar robot (issue 25), for the report's estimated-against-true scatter
+ESTIMATE_KEYS = ("link1_dm", "link2_dm", "payload_mass", "payload_offset", "body_dsx", "body_dsz")
+ESTIMATE_COLUMNS = tuple(f"est.{k}" for k in ESTIMATE_KEYS)
 #: wall-clock columns: not part of a point's result (they differ between identical runs)
 TIMING_COLUMNS = (("run_time_s", "float"), ("mean_controller_step_us", "float"),
                   ("controller_first_ticks_ms", "float"), ("worker", "str"))  # fmt: skip
@@ -51,6 +55,10 @@ def _run(data: dict, name: str) -> dict[str, Any]:
                sensor_fault_count=log.fault_count, metrics_note=res.metrics.get("metrics_note"),
                mean_controller_step_us=1e6 * log.mean_step_time,
                controller_first_ticks_ms=1e3 * log.first_ticks_time)  # fmt: skip
+    est = getattr(res.controller, "estimator", None)
+    final = est.log() if est is not None else {}
+    row.update({c: float(final.get(k, math.nan)) for k, c in zip(ESTIMATE_KEYS, ESTIMATE_COLUMNS,
+                                                                 strict=True)})  # fmt: skip
     return row
 
 

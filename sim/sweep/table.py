@@ -28,7 +28,8 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from .run_point import FLOAT_METRICS, RUN_COLUMNS, SEARCH_COLUMNS, TIMING_COLUMNS
+from .run_point import (ESTIMATE_COLUMNS, FLOAT_METRICS, RUN_COLUMNS, SEARCH_COLUMNS,
+                        TIMING_COLUMNS)  # fmt: skip
 from .spec import SweepSpec, expand
 
 ROWS = "rows.parquet"
@@ -64,6 +65,7 @@ def schema(spec: SweepSpec, kinds: dict[str, str] | None = None) -> pa.Schema:
     fields += [pa.field(k, pa.string() if v == "json" else _TYPES[v]) for k, v in kinds.items()]
     fields += [pa.field(k, _TYPES[t]) for k, t in RUN_COLUMNS]
     fields += [pa.field(k, pa.float64()) for k in FLOAT_METRICS]
+    fields += [pa.field(k, pa.float64()) for k in ESTIMATE_COLUMNS]
     if spec.search is not None:
         fields += [pa.field(k, _TYPES[t]) for k, t in SEARCH_COLUMNS]
     fields += [pa.field(k, _TYPES[t]) for k, t in TIMING_COLUMNS]
