@@ -36,7 +36,7 @@ def _true_robot(axis: np.ndarray):
         i = m.inertias[j]
         m.inertias[j] = pin.Inertia(i.mass * f, i.lever, i.inertia * f)
     b = m.inertias[r.pitch_id]
-    m.inertias[r.pitch_id] = pin.Inertia(b.mass, b.lever + [BODY_DX, 0.0, 0.0], b.inertia)
+    m.inertias[r.pitch_id] = pin.Inertia(b.mass, b.lever + np.array([BODY_DX, 0.0, 0.0]), b.inertia)
     r._mass_properties()
     r.set_payload(PAYLOAD, OFFSET * axis)
     return r

@@ -14,7 +14,16 @@ import math
 import numpy as np
 
 # the built-in parts register themselves on import (in this order)
-from . import balance, baselines, cog_task, estimation, inertial_estimation, joint_hold, pitch_model, qp  # noqa: F401
+from . import (  # noqa: F401
+    balance,
+    baselines,
+    cog_task,
+    estimation,
+    inertial_estimation,
+    joint_hold,
+    pitch_model,
+    qp,
+)
 from .balance import BacksteppingBalancer
 from .command import ARM_COMMAND_FIELDS, Command, Torques
 from .config import ARM_TORQUES, AUTO_ESTIMATOR, ESTIMATOR_AUTO, WHEEL_NOMINALS, ControllerConfig

@@ -74,8 +74,9 @@ class InertialRLSConfig(PayloadRLSConfig):
                         "apply_body", "pitch_torque_std")  # fmt: skip
 
 
-def inertial_regressor(robot, q: np.ndarray, axis: np.ndarray, out: np.ndarray,
-                       rows: np.ndarray | None = None) -> np.ndarray:
+def inertial_regressor(
+    robot, q: np.ndarray, axis: np.ndarray, out: np.ndarray, rows: np.ndarray | None = None
+) -> np.ndarray:
     """Phi(q): the reduced gravity torques on the pitch and the arm joints [N m] per unit of
     each parameter (dm_1..dm_{n-1} [kg], m [kg], m d [kg m], ds_x, ds_z [kg m]).
 

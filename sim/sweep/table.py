@@ -28,8 +28,13 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from .run_point import (ESTIMATE_COLUMNS, FLOAT_METRICS, RUN_COLUMNS, SEARCH_COLUMNS,
-                        TIMING_COLUMNS)  # fmt: skip
+from .run_point import (
+    ESTIMATE_COLUMNS,
+    FLOAT_METRICS,
+    RUN_COLUMNS,
+    SEARCH_COLUMNS,
+    TIMING_COLUMNS,
+)
 from .spec import SweepSpec, expand
 
 ROWS = "rows.parquet"
