@@ -52,7 +52,7 @@ from .jit import kernel
 from .registry import register_estimator
 from .validation import positive_fields
 
-__all__ = ["PayloadRLS", "PayloadRLSConfig", "payload_regressor"]
+__all__ = ["PayloadRLS", "PayloadRLSConfig", "payload_axis", "payload_regressor"]
 
 
 @dataclass(frozen=True)
@@ -145,6 +145,22 @@ def payload_regressor(model: pin.Model, data: pin.Data, q: np.ndarray, ee: int,
     J = pin.computeFrameJacobian(model, data, q, ee, pin.LOCAL_WORLD_ALIGNED)
     _regressor(J, data.oMf[ee].rotation, axis, idx_arm, gravity, out)
     return out
+
+
+def payload_axis(robot) -> np.ndarray:
+    """The last link's direction in the ``ee`` frame (unit vector): the axis along which a
+    payload's offset is estimated.
+
+    Raises:
+        RobotDescriptionError: the robot has no ``ee`` frame, or it sits on its joint.
+    """
+    if robot.ee_frame is None:
+        raise RobotDescriptionError("estimator: the robot has no 'ee' frame to carry a load")
+    frame = robot.model.frames[robot.ee_frame]
+    t = np.asarray(frame.placement.translation, dtype=float)
+    if np.linalg.norm(t) < 1e-9:
+        raise RobotDescriptionError("estimator: the 'ee' frame sits on its joint; no link axis")
+    return frame.placement.rotation.T @ (t / np.linalg.norm(t))
 
 
 @kernel
@@ -263,19 +279,12 @@ class PayloadRLS(Estimator):
     def bind(self, robot) -> None:
         """Estimate the payload of ``robot`` (changed in place) against its model as it is now
         (a copy of which is the payload-free base)."""
-        if robot.ee_frame is None:
-            raise RobotDescriptionError("estimator: the robot has no 'ee' frame to carry a load")
+        #: the last link's direction in the ee frame (the offset's axis)
+        self.axis = payload_axis(robot)
         self._robot = robot
         self._base = robot.copy()
         m = self._base.model
         self._model0, self._data0 = m, m.createData()
-        frame = m.frames[robot.ee_frame]
-        t = np.asarray(frame.placement.translation, dtype=float)
-        if np.linalg.norm(t) < 1e-9:
-            raise RobotDescriptionError("estimator: the 'ee' frame sits on its joint; no link axis")
-        t_hat = t / np.linalg.norm(t)
-        #: the last link's direction in the ee frame (the offset's axis)
-        self.axis = frame.placement.rotation.T @ t_hat
         self._q = np.zeros(m.nq)
         self._v = np.zeros(m.nv)
         self._phi = np.zeros((robot.n_arm, 2))

@@ -31,8 +31,8 @@ import numpy as np
 import pinocchio as pin
 
 from .chart import _apply, _pin_state
-from .errors import RobotDescriptionError, TwmmInputError
-from .estimation import PayloadRLSConfig, _gate
+from .errors import TwmmInputError
+from .estimation import PayloadRLSConfig, _gate, payload_axis
 from .interfaces import Estimator, EstimatorInput
 from .registry import register_estimator
 from .validation import positive_fields
@@ -145,19 +145,13 @@ class InertialRLS(Estimator):
     def bind(self, robot) -> None:
         """Estimate the errors of ``robot`` (changed in place) against its model as it is now
         (a copy of which is the nominal base)."""
-        if robot.ee_frame is None:
-            raise RobotDescriptionError("estimator: the robot has no 'ee' frame to carry a load")
+        #: the last link's direction in the ee frame (the payload offset's axis)
+        self.axis = payload_axis(robot)
         c, n = self.config, robot.n_arm
         self._robot = robot
         self._base = base = robot.copy()
         m = base.model
-        frame = m.frames[robot.ee_frame]
-        t = np.asarray(frame.placement.translation, dtype=float)
-        if np.linalg.norm(t) < 1e-9:
-            raise RobotDescriptionError("estimator: the 'ee' frame sits on its joint; no link axis")
-        #: the last link's direction in the ee frame (the payload offset's axis)
-        self.axis = frame.placement.rotation.T @ (t / np.linalg.norm(t))
-        self._ee_joint = frame.parentJoint
+        self._ee_joint = m.frames[robot.ee_frame].parentJoint
         self._inertias = [m.inertias[j].copy() for j in range(m.njoints)]
         link_masses = np.array([m.inertias[j].mass for j in robot.arm_ids[:-1]])
         self._link_bound = c.max_link_factor * link_masses
