@@ -70,3 +70,55 @@ def load_robot3d(name: str, where: str = "robot") -> SpatialRobot:
             that does not exist or is not valid (naming the key).
     """
     return _load(check_robot_name(name, where)).copy()
+
+
+#: the [model_errors] / [plant] keys a 3D robot's model can change: its masses [kg] (the
+#: body's, both wheels' together, one per arm link); its geometry is its description's
+MASS_KEYS = ("body_mass", "wheel_mass", "link_masses")
+
+
+def nominal_masses(robot: SpatialRobot) -> dict:
+    """The robot's value of every key of :data:`MASS_KEYS` [kg] (``link_masses``: a tuple,
+    one per arm link)."""
+    m = robot.model
+    return {"body_mass": robot.body_mass, "wheel_mass": robot.wheel_mass,
+            "link_masses": tuple(float(m.inertias[j].mass) for j in robot.arm_ids)}  # fmt: skip
+
+
+def with_masses(robot: SpatialRobot, masses: dict) -> SpatialRobot:
+    """A copy of ``robot`` with the masses of :data:`MASS_KEYS` changed (each link's inertia
+    scaled with its mass about the same centre of mass; ``wheel_mass`` shared between the
+    wheels as they share it now).
+
+    Args:
+        robot: the robot, without a payload. masses: some keys of :data:`MASS_KEYS` [kg].
+
+    Raises:
+        TwmmInputError: an unknown key, a mass that is not > 0, a list of the wrong length,
+            a robot that carries a payload (each named).
+    """
+    import pinocchio as pin
+
+    if robot.payload_mass:
+        raise TwmmInputError("robot: change the masses before putting a payload on it")
+    new = robot.copy()
+    m = new.model
+    targets: list[tuple[int, float]] = []
+    for key, value in masses.items():
+        if key == "body_mass":
+            targets.append((new.pitch_id, value))
+        elif key == "wheel_mass":
+            targets += [(j, value * m.inertias[j].mass / new.wheel_mass) for j in new.wheel_ids]
+        elif key == "link_masses":
+            if len(value) != new.n_arm:
+                raise TwmmInputError(f"link_masses: expected {new.n_arm} masses, one per link")
+            targets += list(zip(new.arm_ids, value, strict=True))
+        else:
+            raise TwmmInputError(f"{key}: not one of {', '.join(MASS_KEYS)}")
+    for j, mass in targets:
+        if not mass > 0.0:
+            raise TwmmInputError(f"{m.names[j]}: a mass must be > 0 kg, got {mass!r}")
+        old = m.inertias[j]
+        m.inertias[j] = pin.Inertia(float(mass), old.lever.copy(), old.inertia * (mass / old.mass))
+    new.inertias_changed()
+    return new

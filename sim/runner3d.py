@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.spatial_state import SpatialState
 
@@ -296,14 +297,53 @@ class Result3D:
 
 def build_plant(sc) -> Plant3D:
     """The plant of a :class:`~.scenario3d.Scenario3D` on its engine (``[plant] engine``,
-    :mod:`.engines`)."""
+    :mod:`.engines`): the robot with the ``[plant]`` masses, its payloads and the
+    ``[[disturbances]]`` as external wrenches.
+
+    Raises:
+        ScenarioError: a disturbance the plant refuses (naming its key path).
+    """
     from .engines import make_plant
-    from .robots3d import load_robot3d
+    from .payloads import PayloadEvent
+    from .robots3d import MASS_KEYS, load_robot3d, with_masses
+    from .scenario_ranges import ScenarioError
+    from .wrenches import ExternalWrench
 
     p = sc.plant
-    return make_plant(p["engine"], load_robot3d(sc.robot), dt=sc.dt, payload=p["payload"],
-                      mu=p["mu"], arm_damping=p["arm_damping"],
-                      wheel_damping=p["wheel_damping"])  # fmt: skip
+    robot = load_robot3d(sc.robot)
+    masses = {k: p[k] for k in MASS_KEYS if k in p}
+    if masses:
+        robot = with_masses(robot, masses)
+    payloads = [PayloadEvent(e.mass, e.offset, e.start, e.stop) for e in sc.payloads]
+    events = {"payloads": payloads} if payloads else {}  # (MuJoCo's plant takes none)
+    plant = make_plant(p["engine"], robot, dt=sc.dt, payload=p["payload"], mu=p["mu"],
+                       arm_damping=p["arm_damping"], wheel_damping=p["wheel_damping"],
+                       **events)  # fmt: skip
+    for i, d in enumerate(sc.disturbances):
+        try:
+            plant.add_force(ExternalWrench(d.link, d.force, d.start, d.duration))
+        except TwmmInputError as exc:
+            raise ScenarioError(f"scenario.disturbances[{i}]: {exc}") from None
+    return plant
+
+
+def controller_robot(sc, plant: Plant3D) -> SpatialRobot:
+    """The robot the 3D controller believes, as in a planar run: the shipped robot with the
+    scenario's ``[model_errors]`` (so ``[plant]`` masses alone are a robot built otherwise
+    than the controller thinks), carrying the ``[plant] payload`` it carries throughout. It
+    is the plant's robot itself when the two are the same and the plant's does not change
+    during the run (no ``[[plant.payloads]]``: the controller is not told of those, its
+    estimator has to find them)."""
+    from .robots3d import MASS_KEYS, load_robot3d, with_masses
+
+    errors = getattr(sc, "model_errors", {})
+    built = any(k in sc.plant for k in MASS_KEYS)
+    if not (errors or built or getattr(sc, "payloads", ())):
+        return plant.robot
+    robot = with_masses(load_robot3d(sc.robot), errors)
+    if sc.plant["payload"] > 0.0:
+        robot.set_payload(sc.plant["payload"])
+    return robot
 
 
 def initial_state(sc) -> SpatialState:
@@ -342,7 +382,8 @@ def run_scenario3d(
         sensor = None
         if getattr(sc, "sensors", None):
             sensor = PitchSensor.from_specs(sc.sensors, sc.dt, sc.sensor_seed)
-        policy = ControlPolicy3D(sc.control, plant.robot, sc.dt, sc.fall_limit, sensor)
+        policy = ControlPolicy3D(sc.control, controller_robot(sc, plant), sc.dt,
+                                 sc.fall_limit, sensor)  # fmt: skip
     elif policy is None:
         policy = OpenLoopPolicy(sc.commands, plant.robot)
     names = log_columns3d(plant.robot.n_arm, tuple(getattr(policy, "extra_columns", ())))

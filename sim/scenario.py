@@ -49,9 +49,9 @@ if TYPE_CHECKING:
 #: the names of this module; the commands' (Signal, parse_signal) come from scenario_signals
 __all__ = ["BUILTIN", "BUILTIN_3D", "MODEL_ERROR_KEYS", "NAME_PATTERN", "PLANT_KEYS",
            "SIGNAL_KINDS", "Disturbance", "PayloadSpec", "Scenario", "ScenarioError",
-           "SensorSpec", "Signal", "check_controller_choices",
-           "decode_scenario", "describe", "load_scenario", "parse_scenario", "parse_signal",
-           "tomllib"]  # fmt: skip
+           "SensorSpec", "Signal", "check_controller_choices", "decode_scenario", "describe",
+           "load_scenario", "parse_disturbances", "parse_model_errors", "parse_payloads",
+           "parse_scenario", "parse_signal", "tomllib"]  # fmt: skip
 
 
 def _shipped_scenarios() -> tuple[tuple[str, ...], tuple[str, ...]]:
@@ -94,10 +94,11 @@ class SensorSpec:
 
 @dataclass(frozen=True)
 class Disturbance:
-    """A world-frame force (fx, fz) [N] on ``link`` from ``start`` for ``duration`` [s]."""
+    """A world-frame force [N] on ``link`` from ``start`` for ``duration`` [s]: (fx, fz) on
+    the planar robot, (fx, fy, fz) on a 3D one."""
 
     link: str
-    force: tuple[float, float]
+    force: tuple[float, ...]
     start: float
     duration: float
 
@@ -289,13 +290,28 @@ def _parse_commands(p: str, cmds, lim: Limits) -> dict:
     return commands
 
 
-def _parse_model_errors(p: str, errs, lim: Limits, table: str = "model_errors") -> dict:
+def parse_model_errors(p: str, errs, lim: Limits, table: str = "model_errors") -> dict:
     """[model_errors] (or the same keys of [plant]): numbers, or tuples of one per link, near
-    the shipped robot's values."""
+    the robot's values. One parser for every robot: a key the robot's model cannot change
+    (``lim.nominal`` has the robot's keys: all of :data:`MODEL_ERROR_KEYS` for the planar
+    robot, the masses for a 3D one) is refused naming it.
+
+    Args:
+        p: the key path of the scenario; errs: the table; lim: the robot's limits (its
+            nominal values); table: ``"model_errors"`` or ``"plant"``.
+
+    Raises:
+        ScenarioError: an unknown key, one this robot does not take, a value out of range.
+    """
     check_keys(f"{p}.{table}", errs, MODEL_ERROR_KEYS)
     model_errors = {}
     for key, value in errs.items():
         path = f"{p}.{table}.{key}"
+        if key not in lim.nominal:
+            raise ScenarioError(
+                f"{path}: this robot's model cannot change {key} (a 3D robot's geometry is its "
+                f"description's); keys for it: {', '.join(lim.nominal)}"
+            )
         if isinstance(lim.nominal[key], tuple):
             if not isinstance(value, list) or len(value) != lim.n_arm:
                 raise ScenarioError(
@@ -316,12 +332,17 @@ def _parse_plant(root: str, table: dict, lim: Limits) -> tuple[dict, float, tupl
     carried throughout and the [[plant.payloads]] picked up and released."""
     p = f"{root}.plant"
     params = {k: v for k, v in table.items() if k in MODEL_ERROR_KEYS}
-    plant = _parse_model_errors(root, params, lim, "plant") if params else {}
+    plant = parse_model_errors(root, params, lim, "plant") if params else {}
     for key in ("arm_damping", "wheel_damping"):
         if key in table:
             plant[key] = RANGES[f"plant.{key}"].check(f"{p}.{key}", table[key])
     payload = RANGES["plant.payload"].check(f"{p}.payload", table.get("payload", 0.0), lim)
-    events = table.get("payloads", [])
+    return plant, payload, parse_payloads(p, table.get("payloads", []), lim)
+
+
+def parse_payloads(p: str, events, lim: Limits) -> tuple[PayloadSpec, ...]:
+    """[[plant.payloads]] (below the key path ``p``, the [plant] table's) as
+    :class:`PayloadSpec` s, for every robot."""
     if not isinstance(events, list) or len(events) > MAX_WINDOWS:
         raise ScenarioError(
             f"{p}.payloads: expected an array of at most {MAX_WINDOWS} tables ([[plant.payloads]])"
@@ -348,7 +369,7 @@ def _parse_plant(root: str, table: dict, lim: Limits) -> tuple[dict, float, tupl
             if stop <= start:
                 raise ScenarioError(f"{path}.stop: must be after start ({start:g} s), got {stop:g}")
         payloads.append(PayloadSpec(mass, off, start, stop))
-    return plant, payload, tuple(payloads)
+    return tuple(payloads)
 
 
 def _windows(path: str, value, key: str) -> tuple[tuple[float, float], ...]:
@@ -403,8 +424,21 @@ def parse_sensors(p: str, sens) -> dict:
     return sensors
 
 
-def _parse_disturbances(p: str, dist) -> tuple[Disturbance, ...]:
-    """[[disturbances]] as :class:`Disturbance` s (the link is checked when the run is built)."""
+#: a disturbance's force components: the planar robot's (x, z) plane, or 3D
+FORCE_AXES = {2: "[fx, fz]", 3: "[fx, fy, fz]"}
+
+
+def parse_disturbances(p: str, dist, axes: int = 2) -> tuple[Disturbance, ...]:
+    """[[disturbances]] as :class:`Disturbance` s, for every robot (the link is checked
+    against the robot's model by the caller).
+
+    Args:
+        p: the key path of the scenario; dist: the array of tables; axes: the force's
+            components, 2 (planar: fx, fz) or 3 (3D: fx, fy, fz) [N, world frame].
+
+    Raises:
+        ScenarioError: a bad table, naming its key path.
+    """
     if not isinstance(dist, list) or len(dist) > MAX_WINDOWS:
         raise ScenarioError(
             f"{p}.disturbances: expected an array of at most {MAX_WINDOWS} tables "
@@ -417,13 +451,15 @@ def _parse_disturbances(p: str, dist) -> tuple[Disturbance, ...]:
         if not isinstance(d.get("link"), str):
             raise ScenarioError(f"{path}.link: expected a link name, got {show(d.get('link'))}")
         force = d.get("force")
-        if not isinstance(force, list) or len(force) != 2:
-            raise ScenarioError(f"{path}.force: expected [fx, fz] in N, got {show(force)}")
+        if not isinstance(force, list) or len(force) != axes:
+            raise ScenarioError(
+                f"{path}.force: expected {FORCE_AXES[axes]} in N, got {show(force)}"
+            )
         rng = RANGES["disturbances[i].force[k]"]
-        fx, fz = (rng.check(f"{path}.force[{k}]", v) for k, v in enumerate(force))
+        components = tuple(rng.check(f"{path}.force[{k}]", v) for k, v in enumerate(force))
         start = RANGES["disturbances[i].start"].check(f"{path}.start", d.get("start", 0.0))
         dur = RANGES["disturbances[i].duration"].check(f"{path}.duration", d.get("duration", 0.1))
-        out.append(Disturbance(d["link"], (fx, fz), start, dur))
+        out.append(Disturbance(d["link"], components, start, dur))
     return tuple(out)
 
 
@@ -460,10 +496,10 @@ def parse_scenario(
     commands = _parse_commands(p, data.get("commands", {}), lim)
     given = {k: f"{p}.controller.{k}" for k in data.get("controller", {})}
     check_controller_choices(controller, given, commands, initial)
-    model_errors = _parse_model_errors(p, data.get("model_errors", {}), lim)
+    model_errors = parse_model_errors(p, data.get("model_errors", {}), lim)
     sensors = parse_sensors(p, data.get("sensors", {}))
     seed = sensor_seed(p, data.get("sensors", {}))
-    disturbances = _parse_disturbances(p, data.get("disturbances", []))
+    disturbances = parse_disturbances(p, data.get("disturbances", []))
     plant_table = data.get("plant", {})
     check_keys(f"{p}.plant", plant_table, PLANT_KEYS)
     plant, payload, payloads = _parse_plant(p, plant_table, lim)

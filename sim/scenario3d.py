@@ -25,6 +25,17 @@ Schema (README.md, "3D scenarios")::
     [plant]
     mu = 0.8                  # friction coefficient (absent: no slip check, lift-off only)
     engine = "exact"          # or "mujoco" (the same robot on MuJoCo, sim/engines.py)
+    body_mass = 7.5           # the robot as built [kg]: body_mass, wheel_mass, link_masses
+    [[plant.payloads]]        # picked up and released, as in a planar file (exact engine)
+    mass = 0.5
+    start = 1.0
+    [model_errors]            # what the controller believes (controlled form): the masses
+    link_masses = [...]       # [kg], one per arm link; body_mass, wheel_mass
+    [[disturbances]]          # a world-frame push on any link: force = [fx, fy, fz] [N]
+    link = "ee"
+    force = [20.0, 0.0, 0.0]
+    start = 1.0
+    duration = 0.1
     [controller]
     fall_limit_deg = 30.0     # the run ends when |q0| exceeds it
 
@@ -45,8 +56,16 @@ from twmm_wbc.posture import check_posture
 from twmm_wbc.spatial_model import SpatialRobot
 
 from .engines import EXACT, check_engine
-from .robots3d import check_robot_name, load_robot3d
-from .scenario import parse_sensors, sensor_seed
+from .robots3d import check_robot_name, load_robot3d, nominal_masses
+from .scenario import (
+    MODEL_ERROR_KEYS,
+    PayloadSpec,
+    parse_disturbances,
+    parse_model_errors,
+    parse_payloads,
+    parse_sensors,
+    sensor_seed,
+)
 from .scenario3d_control import CONTROLLER_KEYS, Control3D, cog_rows, parse_control
 from .scenario_ranges import (
     RANGES,
@@ -68,10 +87,14 @@ ARM_GRAVITY_HOLD = "gravity-hold"
 EQUILIBRIUM = "equilibrium"
 
 _TOP = {"name", "description", "robot", "duration", "dt", "initial", "commands", "plant",
-        "controller", "sensors"}  # fmt: skip
+        "controller", "sensors", "model_errors", "disturbances"}  # fmt: skip
 _INITIAL = {"q0_deg", "dq0_deg", "x", "y", "psi_deg", "v", "dpsi_deg", "q_deg"}
 _COMMANDS = {"tau_r", "tau_l", "arm"}
-_PLANT = {"mu", "payload", "arm_damping", "wheel_damping", "engine"}
+#: [plant] of a 3D scenario, the one declared table of its keys: the ground (mu), the
+#: engine, the damping, the payload carried throughout and those picked up and released
+#: ([[plant.payloads]]), the robot's masses as built (:data:`~.robots3d.MASS_KEYS`)
+PLANT_KEYS = ("mu", "payload", "arm_damping", "wheel_damping", "engine", "payloads",
+              *MODEL_ERROR_KEYS)  # fmt: skip
 _CONTROLLER = {"fall_limit_deg"}
 #: the commands of a controlled 3D scenario (sim/scenario3d_control.py)
 _CONTROLLED_COMMANDS = {"v", "w", "q0", "x_cog", "y_cog", "z_cog", "ee", "waypoints"}
@@ -94,6 +117,12 @@ class Scenario3D:
             (:class:`~.scenario3d_control.Control3D`; None: the open-loop torque schedule).
         sensors: ``[sensors]`` of a controlled scenario, as the planar one's (the pitch's
             and its rate's :class:`~.scenario.SensorSpec`); sensor_seed: their noise seed.
+        model_errors: what the controller's model gets wrong (:data:`~.robots3d.MASS_KEYS`
+            [kg]; a controlled scenario's). The plant's own masses are in ``plant`` under the
+            same keys.
+        disturbances: ``[[disturbances]]``, world-frame forces (fx, fy, fz) [N] on links
+            (:class:`~.scenario.Disturbance`). payloads: ``[[plant.payloads]]``
+            (:class:`~.scenario.PayloadSpec`).
     """
 
     name: str
@@ -108,6 +137,9 @@ class Scenario3D:
     control: Control3D | None = None
     sensors: dict = field(default_factory=dict)
     sensor_seed: int = 0
+    model_errors: dict = field(default_factory=dict)
+    disturbances: tuple = ()
+    payloads: tuple[PayloadSpec, ...] = ()
 
     @property
     def controlled(self) -> bool:
@@ -133,7 +165,7 @@ def spatial_limits(robot: SpatialRobot, fall_limit_deg: float = 30.0) -> Limits:
         cog_reach=math.nan,
         l0=robot.l0,
         arm_mass=robot.arm_mass,
-        nominal={},
+        nominal=nominal_masses(robot),  # what [model_errors] / [plant] may change
         fall_limit_deg=fall_limit_deg,
         wheel_effort=float(min(robot.wheel_effort)),
         arm_effort=tuple(float(v) for v in robot.arm_effort),
@@ -218,11 +250,17 @@ def _parse_commands(p: str, cmds, lim: Limits) -> dict:
     return out
 
 
-def _parse_plant(p: str, table, lim: Limits) -> dict:
-    check_keys(f"{p}.plant", table, _PLANT)
+def _parse_plant(p: str, table, lim: Limits) -> tuple[dict, tuple[PayloadSpec, ...]]:
+    """[plant] (:data:`PLANT_KEYS`): the settings with their defaults, the robot's masses as
+    built (only those given) and the [[plant.payloads]]."""
+    check_keys(f"{p}.plant", table, PLANT_KEYS)
     plant = {"mu": None, "payload": 0.0, "arm_damping": 0.0, "wheel_damping": 0.0,
              "engine": EXACT}  # fmt: skip
+    masses = {k: v for k, v in table.items() if k in MODEL_ERROR_KEYS}
+    plant.update(parse_model_errors(p, masses, lim, "plant"))
     for key, value in table.items():
+        if key in MODEL_ERROR_KEYS or key == "payloads":
+            continue
         if key == "engine":
             try:
                 plant[key] = check_engine(value, f"{p}.plant.engine")
@@ -230,7 +268,26 @@ def _parse_plant(p: str, table, lim: Limits) -> dict:
                 raise ScenarioError(str(exc)) from None
         else:
             plant[key] = RANGES[f"plant.{key}"].check(f"{p}.plant.{key}", value, lim)
-    return plant
+    payloads = parse_payloads(f"{p}.plant", table.get("payloads", []), lim)
+    if payloads and plant["engine"] != EXACT:
+        raise ScenarioError(
+            f"{p}.plant.payloads: the {plant['engine']!r} engine carries no payload events; "
+            f'use engine = "{EXACT}" or drop [[plant.payloads]]'
+        )
+    return plant, payloads
+
+
+def _check_links(p: str, robot: SpatialRobot, disturbances: tuple) -> None:
+    """Refuse a disturbance on a link the robot does not have, listing its links."""
+    import pinocchio as pin
+
+    links = [f.name for f in robot.model.frames if f.type == pin.FrameType.BODY]
+    for i, d in enumerate(disturbances):
+        if d.link not in links:
+            raise ScenarioError(
+                f"{p}.disturbances[{i}].link: {d.link!r} is not a link of {robot.name}; "
+                f"links: {', '.join(links)}"
+            )
 
 
 def parse_scenario3d(data: dict, name: str = "scenario", base: Path | None = None) -> Scenario3D:
@@ -271,9 +328,19 @@ def parse_scenario3d(data: dict, name: str = "scenario", base: Path | None = Non
         commands: dict = {}
     else:
         commands = _parse_commands(p, cmds, lim)
-    plant = _parse_plant(p, data.get("plant", {}), lim)
-    if plant["payload"] > 0.0 and robot.ee_frame is None:
-        raise ScenarioError(f"{p}.plant.payload: the robot {robot_name!r} has no end effector")
+    plant, payloads = _parse_plant(p, data.get("plant", {}), lim)
+    for key, given in (("payload", plant["payload"] > 0.0), ("payloads", payloads)):
+        if given and robot.ee_frame is None:
+            raise ScenarioError(f"{p}.plant.{key}: the robot {robot_name!r} has no end effector")
+    if "model_errors" in data and not controlled:
+        raise ScenarioError(
+            f"{p}.model_errors: an open-loop torque schedule has no controller to be wrong; "
+            "give the controller commands (e.g. [commands] v), or set the plant's own masses "
+            "in [plant]"
+        )
+    model_errors = parse_model_errors(p, data.get("model_errors", {}), lim)
+    disturbances = parse_disturbances(p, data.get("disturbances", []), axes=3)
+    _check_links(p, robot, disturbances)
     sname = check_name(p, data, name)
     sens = data.get("sensors", {})
     if "sensors" in data and not controlled:
@@ -283,7 +350,8 @@ def parse_scenario3d(data: dict, name: str = "scenario", base: Path | None = Non
         )
     sensors, seed = parse_sensors(p, sens), sensor_seed(p, sens)
     return Scenario3D(sname, robot_name, duration, dt, initial, commands,
-                      math.radians(fall_deg), plant, data, control, sensors, seed)  # fmt: skip
+                      math.radians(fall_deg), plant, data, control, sensors, seed,
+                      model_errors, disturbances, payloads)  # fmt: skip
 
 
 def _check_start_posture(p: str, robot: SpatialRobot, q: list, control: Control3D) -> None:

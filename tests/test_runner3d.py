@@ -117,3 +117,73 @@ def test_a_3d_run_measures_through_its_sensors_and_reports_the_guard():
     assert faults[0]["t"] == pytest.approx(0.3) and faults[0]["duration"] == pytest.approx(0.1)
     q0 = res.log.columns["q0"]
     assert math.degrees(np.max(np.abs(q0 - q0[0]))) < 3.0
+
+
+# ---------------------------------------------------------------- the planar tables in 3D
+def _z1_held(duration: float = 0.8, **over) -> dict:
+    doc = {"robot": "z1", "duration": duration, "commands": {"v": 0.0},
+           "initial": {"q0_deg": "equilibrium", "q_deg": [0, 85.0, -82.5, 0, 0, 0]}}  # fmt: skip
+    doc.update(over)
+    return doc
+
+
+@pytest.fixture(scope="module")
+def nominal_z1():
+    return run_scenario3d(parse_scenario(_z1_held()))
+
+
+def test_a_push_on_the_z1_moves_it_only_while_and_after_it_acts(nominal_z1):
+    push = [{"link": "body", "force": [30.0, 0.0, 0.0], "start": 0.3, "duration": 0.1}]
+    res = run_scenario3d(parse_scenario(_z1_held(disturbances=push)))
+    a, b = nominal_z1.log.columns, res.log.columns
+    before = a["t"] < 0.3
+    assert np.array_equal(a["x"][before], b["x"][before])  # nothing before the push
+    k = int(np.argmin(np.abs(a["t"] - 0.4)))  # the push's end: the base is pushed forward
+    assert b["v"][k] > a["v"][k] + 0.01
+    assert res.log.status == "ok"
+
+
+def test_an_end_effector_push_sideways_turns_the_z1(nominal_z1):
+    push = [{"link": "ee", "force": [0.0, 20.0, 0.0], "start": 0.2, "duration": 0.1}]
+    res = run_scenario3d(parse_scenario(_z1_held(disturbances=push)))
+    assert np.max(np.abs(res.log.columns["dpsi"])) > 10 * np.max(
+        np.abs(nominal_z1.log.columns["dpsi"]) + 1e-9
+    )
+
+
+def test_model_errors_change_the_controller_not_the_plant(nominal_z1):
+    from twmm_wbc.sim.robots3d import load_robot3d, nominal_masses
+    from twmm_wbc.sim.runner3d import build_plant, controller_robot
+
+    masses = [1.3 * m for m in nominal_masses(load_robot3d("z1"))["link_masses"]]
+    sc = parse_scenario(_z1_held(model_errors={"link_masses": masses}))
+    plant = build_plant(sc)
+    believed = controller_robot(sc, plant)
+    assert plant.robot.arm_mass == pytest.approx(nominal_z1.robot.arm_mass)
+    assert believed.arm_mass == pytest.approx(1.3 * nominal_z1.robot.arm_mass)
+    res = run_scenario3d(sc)
+    # the controller's lean is wrong: it drifts where the nominal run stands
+    drift = abs(res.metrics["base_travel_m"]) - abs(nominal_z1.metrics["base_travel_m"])
+    assert drift > 0.005
+
+
+def test_plant_masses_build_another_robot_than_the_controller_believes(nominal_z1):
+    from twmm_wbc.sim.runner3d import build_plant, controller_robot
+
+    sc = parse_scenario(_z1_held(plant={"body_mass": 10.0}))
+    plant = build_plant(sc)
+    assert plant.robot.body_mass == 10.0
+    assert controller_robot(sc, plant).body_mass == pytest.approx(nominal_z1.robot.body_mass)
+    res = run_scenario3d(sc)
+    assert not np.array_equal(res.log.columns["x"], nominal_z1.log.columns["x"])
+
+
+def test_a_payload_picked_up_weighs_on_the_z1_from_its_start(nominal_z1):
+    sc = parse_scenario(_z1_held(plant={"payloads": [{"mass": 0.5, "start": 0.4}]}))
+    res = run_scenario3d(sc)
+    a, b = nominal_z1.log.columns, res.log.columns
+    early, late = a["t"] < 0.4, a["t"] > 0.45
+    assert np.array_equal(a["q0"][early], b["q0"][early])
+    weight = 0.5 * res.robot.gravity  # the plant's robot carries it: the normal forces grow
+    n_a, n_b = (c["N_r"][late] + c["N_l"][late] for c in (a, b))
+    assert np.median(n_b - n_a) == pytest.approx(weight, rel=0.2)

@@ -170,3 +170,58 @@ def test_bad_3d_sensors_name_their_key(doc, needle):
     with pytest.raises(ScenarioError) as exc:
         parse_scenario(doc)
     assert needle in str(exc.value)
+
+
+# ---------------------------------------------------------------- the planar tables in 3D
+def _z1_held(**over) -> dict:
+    doc = {"robot": "z1", "duration": 0.5, "commands": {"v": 0.0},
+           "initial": {"q0_deg": "equilibrium", "q_deg": [0, 85.0, -82.5, 0, 0, 0]}}  # fmt: skip
+    doc.update(over)
+    return doc
+
+
+def test_the_planar_tables_parse_for_the_z1():
+    from twmm_wbc.sim.robots3d import load_robot3d, nominal_masses
+
+    masses = list(nominal_masses(load_robot3d("z1"))["link_masses"])
+    masses[5] *= 1.2
+    sc = parse_scenario(_z1_held(
+        model_errors={"link_masses": masses, "body_mass": 8.0},
+        plant={"wheel_mass": 2.2, "payloads": [{"mass": 0.5, "start": 0.2, "stop": 0.4}]},
+        disturbances=[{"link": "ee", "force": [10.0, -5.0, 0.0], "start": 0.1, "duration": 0.1}],
+    ))  # fmt: skip
+    assert sc.model_errors["link_masses"][5] == pytest.approx(masses[5])
+    assert sc.model_errors["body_mass"] == 8.0 and sc.plant["wheel_mass"] == 2.2
+    assert sc.payloads[0].mass == 0.5 and sc.payloads[0].stop == 0.4
+    assert sc.disturbances[0].link == "ee" and sc.disturbances[0].force == (10.0, -5.0, 0.0)
+
+
+@pytest.mark.parametrize(("over", "message"), [
+    ({"model_errors": {"l0": 0.2}}, r"scenario\.model_errors\.l0: this robot's model cannot "
+                                    r"change l0.*body_mass, wheel_mass, link_masses"),
+    ({"plant": {"link_lengths": [0.1] * 6}}, r"scenario\.plant\.link_lengths: this robot's"),
+    ({"model_errors": {"bogus": 1.0}}, r"scenario\.model_errors: unknown key 'bogus'"),
+    ({"model_errors": {"body_mass": 800.0}}, r"scenario\.model_errors\.body_mass: must be in"),
+    ({"model_errors": {"link_masses": [1.0, 1.0]}},
+     r"scenario\.model_errors\.link_masses: expected a list of 6 values"),
+    ({"disturbances": [{"link": "nowhere", "force": [1.0, 0.0, 0.0]}]},
+     r"scenario\.disturbances\[0\]\.link: 'nowhere' is not a link of z1; links: .*\bee\b"),
+    ({"disturbances": [{"link": "body", "force": [1.0, 0.0]}]},
+     r"scenario\.disturbances\[0\]\.force: expected \[fx, fy, fz\] in N"),
+    ({"plant": {"payloads": [{"start": 0.1}]}}, r"scenario\.plant\.payloads\[0\]\.mass: missing"),
+    ({"plant": {"slope": 1.0}}, r"scenario\.plant: unknown key 'slope'"),
+])  # fmt: skip
+def test_a_bad_key_of_the_planar_tables_is_named_for_the_z1(over, message):
+    with pytest.raises(ScenarioError, match=message):
+        parse_scenario(_z1_held(**over))
+
+
+def test_model_errors_need_a_controller_and_payload_events_the_exact_engine():
+    torque = {"robot": "z1", "duration": 0.5, "commands": {"tau_r": 0.0}}
+    with pytest.raises(ScenarioError, match=r"scenario\.model_errors: an open-loop torque"):
+        parse_scenario(dict(torque, model_errors={"body_mass": 8.0}))
+    pushed = parse_scenario(dict(torque, disturbances=[{"link": "body", "force": [5.0, 0, 0]}]))
+    assert len(pushed.disturbances) == 1  # a push on a torque schedule is fine
+    pytest.importorskip("mujoco")
+    with pytest.raises(ScenarioError, match=r"scenario\.plant\.payloads: the 'mujoco' engine"):
+        parse_scenario(_z1_held(plant={"engine": "mujoco", "payloads": [{"mass": 0.5}]}))

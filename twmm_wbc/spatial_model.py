@@ -153,6 +153,12 @@ class SpatialRobot:
         self.arm_mass = float(sum(m.inertias[j].mass for j in self.arm_ids))
         self.total_mass = float(sum(inert.mass for inert in m.inertias))
 
+    def inertias_changed(self) -> None:
+        """Take up a change of ``model.inertias`` (a model error, a link's mass scaled):
+        the free-flyer twin gets the same inertias, the masses are recomputed."""
+        copy_inertias(self.model, self.ff_model)
+        self._mass_properties()
+
     def _allocate(self) -> None:
         self._q = np.zeros(self.model.nq)
         self._v = np.zeros(self.model.nv)
