@@ -88,3 +88,39 @@ def test_a_write_error_is_one_line_and_leaves_nothing(tmp_path, capsys, monkeypa
         f"twmm: error: --out: cannot write {out / 'overlay.png'}: No space left on device"
     ]
     assert [p.name for p in tmp_path.iterdir()] == ["sc.toml"]
+
+
+Z1_HELD = """robot = "z1"
+duration = 0.6
+[initial]
+q0_deg = "equilibrium"
+q_deg = [0.0, 85.0, -82.5, 0.0, 0.0, 0.0]
+[commands]
+v = 0.0
+"""
+
+
+def test_compare_runs_the_balancers_of_a_3d_scenario(tmp_path, capsys):
+    path = tmp_path / "z1.toml"
+    path.write_text(Z1_HELD)
+    out = tmp_path / "cmp"
+    assert main(["compare", str(path), "--balancer", "backstepping,lqr", "--out", str(out)]) == 0
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if "/cog: " in ln]
+    assert [ln.split(":")[0] for ln in lines] == ["backstepping/cog", "lqr/cog"]
+    rows = (out / "comparison.csv").read_text().strip().splitlines()
+    header, *body = (r.split(",") for r in rows)
+    assert len(body) == 2 and "pitch_err_max_deg" in header
+    pitch = [float(r[header.index("pitch_err_max_deg")]) for r in body]
+    assert all(0.0 < p < 0.5 for p in pitch) and pitch[0] != pitch[1]  # two controllers
+    assert (out / "overlay.png").stat().st_size > 10_000
+
+
+def test_compare_refuses_an_open_loop_3d_scenario_naming_the_flag(tmp_path, capsys):
+    path = tmp_path / "torque.toml"
+    path.write_text('robot = "z1"\nduration = 0.5\n[commands]\ntau_r = 0.0\n')
+    out = tmp_path / "cmp"
+    assert main(["compare", str(path), "--balancer", "pd", "--out", str(out)]) == 2
+    assert "--balancer: sets the controller; this 3D scenario is an open-loop" in (
+        capsys.readouterr().err
+    )
+    assert not out.exists()

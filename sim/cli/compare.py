@@ -1,5 +1,6 @@
 """``twmm compare SCENARIO --balancer a,b --arm-task cog,cog-qp --estimator none,auto``: one
-scenario, several controllers.
+scenario, several controllers, for every robot (a controlled 3D scenario's runs take the
+flags as ``twmm run`` does: :func:`~.run3d.apply_controller_flags`).
 
 Runs every combination of the listed balancers, arm tasks and estimators, prints a summary line
 for each, and writes ``comparison.md``, ``comparison.csv`` and ``overlay.png`` into ``--out``
@@ -19,7 +20,7 @@ from twmm_wbc.errors import TwmmInputError
 
 from ..experiments import run_scenario
 from ..logio import Outputs, writing
-from ..scenario import BUILTIN, load_scenario
+from ..scenario import BUILTIN, BUILTIN_3D, load_scenario
 from .common import (
     COMPILE_TIME_PLANAR,
     OPTIONS,
@@ -41,7 +42,8 @@ AXES = ("balancer", "arm_task", "estimator")
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the options of ``twmm compare`` to its parser."""
-    p.add_argument("scenario", help=f"{' | '.join(BUILTIN)} | a planar scenario TOML file")
+    p.add_argument("scenario", help=f"{' | '.join(BUILTIN + BUILTIN_3D)} | a scenario TOML "
+                   "file (a 3D one: a controlled scenario)")  # fmt: skip
     add_controller_arguments(p, lists=AXES)
     p.add_argument(
         "--out",
@@ -71,7 +73,14 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def _write_comparison(folder: Path, name: str, rows: list[dict], runs: dict[str, dict]) -> None:
+#: the columns of a 3D comparison's table: run.json's metrics (a controlled run's tracking
+#: figures flattened from ``metrics.control``)
+KEYS_3D = ("q0_max_abs_deg", "pitch_err_max_deg", "v_err_rms", "w_err_rms", "cog_err_rms_mm",
+           "N_min_share_of_weight", "tau_wheel_peak", "base_travel_m", "t_end")  # fmt: skip
+
+
+def _write_comparison(folder: Path, name: str, rows: list[dict], runs: dict[str, dict],
+                      keys: list[str] | None = None) -> None:  # fmt: skip
     """Write comparison.md, comparison.csv and overlay.png into ``folder``.
 
     Args:
@@ -79,13 +88,15 @@ def _write_comparison(folder: Path, name: str, rows: list[dict], runs: dict[str,
         name: the scenario's name.
         rows: one dict per run: its label ("run"), metrics, status and mean step time [us].
         runs: the logged columns of every run, by label.
+        keys: the table's columns (None: a planar comparison's).
 
     Raises:
         OSError: a file cannot be written (its ``filename`` says which).
     """
     from ..plots import plot_overlay
 
-    keys = ["run", *[k for k, *_ in SUMMARY_KEYS], "fallen", "status", "step_us"]
+    if keys is None:
+        keys = ["run", *[k for k, *_ in SUMMARY_KEYS], "fallen", "status", "step_us"]
     md = io.StringIO()
     md.write(f"# {name}: comparison\n\n| " + " | ".join(keys) + " |\n|"
              + "---|" * len(keys) + "\n")  # fmt: skip
@@ -116,36 +127,24 @@ def run(args: argparse.Namespace) -> int:
             behind then.
     """
     sc = load_scenario(args.scenario)
-    if getattr(sc, "kind", None) == "3d":
-        raise TwmmInputError(
-            f"scenario.robot: twmm compare compares controllers of the planar robot; a 3D "
-            f"scenario ({sc.robot}) runs with twmm run"
-        )
     fixed = {name: getattr(args, name) for name in (*OPTIONS, "qp_fast") if name not in AXES}
     grid = [{}]
     for axis in AXES:
         grid = [dict(g, **{axis: v}) for g in grid for v in _split(axis, getattr(args, axis))]
     # every combination is checked before the first one runs
-    runs_overrides = [controller_overrides(sc, dict(fixed, **g)) for g in grid]
+    if sc.kind == "3d":
+        runs_overrides = [_scenario3d(args, sc, dict(fixed, **g)) for g in grid]
+    else:
+        runs_overrides = [controller_overrides(sc, dict(fixed, **g)) for g in grid]
     out = Path(args.out) if args.out else default_out(f"compare-{sc.name}")
     check_out(out)
     with Outputs() as outs:
         try:
             tmp = outs.folder(out, "--out", next_free=not args.out)
-            rows, runs = [], {}
-            for overrides in runs_overrides:
-                label = run_label(sc, overrides)
-                bar = ProgressBar(label, sc.duration)
-                try:
-                    with bar.compiling(COMPILE_TIME_PLANAR):
-                        res = run_scenario(sc, progress=bar, **overrides)
-                finally:
-                    bar.done()
-                runs[label] = res.log.columns
-                rows.append({"run": label, **res.metrics, "status": res.log.status,
-                             "step_us": 1e6 * res.log.mean_step_time})  # fmt: skip
-                print(summary_line(label, res.metrics, res.log.status, res.log.t_end))
-            _write_comparison(tmp, sc.name, rows, runs)
+            if sc.kind == "3d":
+                _compare3d(tmp, sc.name, runs_overrides)
+            else:
+                _compare_planar(tmp, sc, runs_overrides)
             outs.commit()
             out = outs.final_folder(tmp)
         except OSError as exc:
@@ -154,3 +153,61 @@ def run(args: argparse.Namespace) -> int:
             raise TwmmInputError(outs.describe(exc)) from None
     print(f"comparison -> {out}")
     return 0
+
+
+def _compare_planar(folder: Path, sc, runs_overrides: list[dict]) -> None:
+    """Run the planar scenario with each set of controller overrides, print its summary
+    line, write the comparison into ``folder``."""
+    rows, runs = [], {}
+    for overrides in runs_overrides:
+        label = run_label(sc, overrides)
+        bar = ProgressBar(label, sc.duration)
+        try:
+            with bar.compiling(COMPILE_TIME_PLANAR):
+                res = run_scenario(sc, progress=bar, **overrides)
+        finally:
+            bar.done()
+        runs[label] = res.log.columns
+        rows.append({"run": label, **res.metrics, "status": res.log.status,
+                     "step_us": 1e6 * res.log.mean_step_time})  # fmt: skip
+        print(summary_line(label, res.metrics, res.log.status, res.log.t_end))
+    _write_comparison(folder, sc.name, rows, runs)
+
+
+def _scenario3d(args: argparse.Namespace, sc, given: dict):
+    """The 3D scenario of one combination: the flags set as ``twmm run`` sets them.
+
+    Raises:
+        TwmmInputError: a flag the 3D scenario cannot take (an open-loop torque schedule has
+            no controller), naming it.
+    """
+    from .run3d import apply_controller_flags
+
+    ns = argparse.Namespace(**{**vars(args), **given})
+    return apply_controller_flags(ns, sc)
+
+
+def _compare3d(folder: Path, name: str, scenarios: list) -> None:
+    """Run each 3D scenario of a comparison, print its summary line, write the comparison
+    into ``folder``."""
+    from ..runner3d import run_scenario3d
+    from .common import COMPILE_TIME_3D
+    from .run3d import summary_line3d
+
+    rows, runs = [], {}
+    for sc in scenarios:
+        s = sc.control.settings
+        label = f"{s['balancer']}/{s['arm_task']}"
+        bar = ProgressBar(label, sc.duration)
+        try:
+            with bar.compiling(COMPILE_TIME_3D):
+                res = run_scenario3d(sc, progress=bar)
+        finally:
+            bar.done()
+        runs[label] = res.log.columns
+        control = {k: v for k, v in res.metrics.get("control", {}).items()
+                   if not isinstance(v, (list, dict))}  # fmt: skip
+        rows.append({"run": label, **res.metrics, **control, "status": res.log.status,
+                     "t_end": res.log.t_end})  # fmt: skip
+        print(summary_line3d(label, res))
+    _write_comparison(folder, name, rows, runs, ["run", "status", *KEYS_3D])

@@ -33,8 +33,8 @@ from .units import key_unit, labelled
 
 #: the metrics with a histogram (those a run has)
 HIST_METRICS = ("pitch_err_max_all_deg", "pitch_err_rms_deg", "cog_x_err_max_all_mm",
-                "tau_w_peak", "base_travel_m", "search_limit",
-                "search_limit_impulse_Ns")  # fmt: skip
+                "tau_w_peak", "q0_max_abs_deg", "N_min_share_of_weight", "base_travel_m",
+                "search_limit", "search_limit_impulse_Ns")  # fmt: skip
 #: how many worst cases are written
 WORST = 5
 #: the most heat-map panels

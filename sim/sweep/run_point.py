@@ -18,6 +18,7 @@ from ..experiments import run_scenario
 from ..metrics import MetricsAccumulator
 from ..runner import log_columns
 from ..scenario import parse_scenario
+from ..scenario3d import is_3d
 from .search import largest_surviving
 from .spec import Point, Search, with_value
 
@@ -35,14 +36,59 @@ SEARCH_COLUMNS = (("search_limit", "float"), ("search_first_fail", "float"),
                   ("search_resolution", "float"), ("search_runs", "int"),
                   ("search_nonmonotone", "int"), ("search_outcome", "str"),
                   ("search_limit_impulse_Ns", "float"))  # fmt: skip
+#: the float metrics of a 3D run's run.json (its ``metrics``, and ``metrics.control``'s of a
+#: controlled run), the columns of a sweep over a 3D base
+FLOAT_METRICS_3D = ("q0_max_abs_deg", "N_r_min", "N_l_min", "N_min_share_of_weight",
+                    "tau_wheel_peak", "dpsi_max_abs_deg_s", "base_travel_m", "path_length_m",
+                    "pitch_err_max_deg", "v_err_rms", "w_err_rms", "cog_err_rms_mm",
+                    "contact_event_t")  # fmt: skip
+#: a 3D run's contact columns: the plant's first contact event (``slip`` | ``lift-off``;
+#: None: none) and its wheel; on the exact plant the run ends there (its status says so),
+#: on MuJoCo's it goes on
+RUN_COLUMNS_3D = (("contact_event", "str"), ("contact_wheel", "str"))
+#: a 3D run that ran its duration is a sweep's ``balanced`` (the word the report and a
+#: search's ``survive`` count, as a planar run's)
+STATUS_3D = {"ok": "balanced"}
 #: wall-clock columns: not part of a point's result (they differ between identical runs)
 TIMING_COLUMNS = (("run_time_s", "float"), ("mean_controller_step_us", "float"),
                   ("controller_first_ticks_ms", "float"), ("worker", "str"))  # fmt: skip
 
 
+def metric_columns(base: dict) -> tuple[tuple[tuple[str, str], ...], tuple[str, ...]]:
+    """The run columns ((name, kind), ...) and float metrics of the rows of a sweep over
+    ``base`` (a scenario TOML dict: planar, or 3D with a ``robot`` key)."""
+    if is_3d(base):
+        return RUN_COLUMNS + RUN_COLUMNS_3D, FLOAT_METRICS_3D
+    return RUN_COLUMNS, FLOAT_METRICS
+
+
+def _run3d(sc) -> dict[str, Any]:
+    """Run a 3D scenario: its run.json numbers as row columns (the status in the sweep's
+    words, :data:`STATUS_3D`; the contact event in its own columns)."""
+    from ..runner3d import run_scenario3d
+
+    res = run_scenario3d(sc, keep_rows=KEEP_ROWS)
+    log, m = res.log, res.metrics
+    control = m.get("control", {})
+    flat = {**m, **{k: v for k, v in control.items() if not isinstance(v, (list, dict))}}
+    row: dict[str, Any] = {k: flat.get(k) for k in FLOAT_METRICS_3D}
+    event = log.event or {}
+    row.update(status=STATUS_3D.get(log.status, log.status), error=None,
+               fallen=bool(log.fallen), t_end=log.t_end, rows=log.rows,
+               saturated_steps=log.saturated_steps,
+               sensor_fault_count=control.get("sensor_fault_count", 0), metrics_note=None,
+               contact_event=event.get("status"), contact_wheel=event.get("wheel"),
+               contact_event_t=event.get("t"),
+               mean_controller_step_us=math.nan,  # (not timed in a 3D run)
+               controller_first_ticks_ms=math.nan)  # fmt: skip
+    return row
+
+
 def _run(data: dict, name: str) -> dict[str, Any]:
     """Run one scenario TOML dict: its run.json numbers as row columns."""
     sc = parse_scenario(data, name)
+    if sc.kind == "3d":
+        return _run3d(sc)
     res = run_scenario(sc, keep_rows=KEEP_ROWS)
     log = res.log
     row: dict[str, Any] = {k: res.metrics.get(k, math.nan) for k in FLOAT_METRICS}

@@ -47,7 +47,14 @@ from typing import Any
 
 import numpy as np
 
-from ..scenario import BUILTIN, MODEL_ERROR_KEYS, NAME_PATTERN, decode_scenario, parse_scenario
+from ..scenario import (
+    BUILTIN,
+    BUILTIN_3D,
+    NAME_PATTERN,
+    decode_scenario,
+    parse_scenario,
+)
+from ..scenario3d import is_3d
 from ..scenario_ranges import (
     MAX_FILE_BYTES,
     ScenarioError,
@@ -213,16 +220,16 @@ def base_toml(base, spec_dir: Path) -> dict:
         ScenarioError: not a name or string, no such file, a malformed file.
     """
     where = "sweep.base"
+    builtins = ", ".join(BUILTIN + BUILTIN_3D)
     if not isinstance(base, str):
-        raise ScenarioError(f"{where}: expected a built-in ({', '.join(BUILTIN)}) or a file")
-    if base in BUILTIN:
+        raise ScenarioError(f"{where}: expected a built-in ({builtins}) or a file")
+    if base in BUILTIN or base in BUILTIN_3D:
         raw = (resources.files("twmm_wbc.sim") / "scenarios" / f"{base}.toml").read_bytes()
         return decode_scenario(raw, base)
     path = Path(base) if Path(base).is_absolute() else spec_dir / base
     if not path.is_file():
         raise ScenarioError(
-            f"{where}: {base!r} is neither a built-in ({', '.join(BUILTIN)}) nor a file "
-            f"(looked for {path})"
+            f"{where}: {base!r} is neither a built-in ({builtins}) nor a file (looked for {path})"
         )
     if path.stat().st_size > MAX_FILE_BYTES:
         raise ScenarioError(f"{where}: {path} is larger than {MAX_FILE_BYTES} bytes")
@@ -232,15 +239,17 @@ def base_toml(base, spec_dir: Path) -> dict:
 def nominal_value(data: dict, tokens: tuple, path: str) -> Any:
     """The value a relative axis multiplies: the scenario's, else the robot's nominal value
     of a [model_errors] / [plant] robot key (the plant's robot, e.g. ``model_errors.l0`` is
-    0.14 m), else KeyError."""
+    0.14 m; a 3D scenario's robot's masses, :func:`~..robots3d.nominal_masses`), else
+    KeyError (also for a key the robot's model cannot change)."""
     try:
         return get_path(data, tokens)
     except KeyError:
         pass
     if len(tokens) >= 2 and tokens[0] in ("model_errors", "plant") and isinstance(tokens[1], str):
         key = tokens[1]
-        if key in MODEL_ERROR_KEYS:
-            value = plant_limits().nominal[key]
+        nominal = _nominal(data)
+        if key in nominal:
+            value = nominal[key]
             rest = tokens[2:]
             if not rest:
                 return list(value) if isinstance(value, tuple) else value
@@ -248,6 +257,21 @@ def nominal_value(data: dict, tokens: tuple, path: str) -> Any:
                 if rest[0] < len(value):
                     return value[rest[0]]
     raise KeyError(path)
+
+
+def _nominal(data: dict) -> dict:
+    """The nominal value of every robot key of the scenario's robot (planar: the shipped
+    robot's :data:`MODEL_ERROR_KEYS`; 3D: its masses; {} for a robot that cannot load)."""
+    if not is_3d(data):
+        return plant_limits().nominal
+    from twmm_wbc.errors import TwmmInputError
+
+    from ..robots3d import load_robot3d, nominal_masses
+
+    try:
+        return nominal_masses(load_robot3d(data["robot"]))
+    except TwmmInputError:  # the scenario's own check names it
+        return {}
 
 
 def _parse_axis(i: int, raw, base: dict) -> Axis:

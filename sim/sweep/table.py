@@ -28,7 +28,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from .run_point import FLOAT_METRICS, RUN_COLUMNS, SEARCH_COLUMNS, TIMING_COLUMNS
+from .run_point import SEARCH_COLUMNS, TIMING_COLUMNS, metric_columns
 from .spec import SweepSpec, expand
 
 ROWS = "rows.parquet"
@@ -62,8 +62,9 @@ def schema(spec: SweepSpec, kinds: dict[str, str] | None = None) -> pa.Schema:
     kinds = param_kinds(spec) if kinds is None else kinds
     fields = [pa.field("point", pa.int64()), pa.field("seed", pa.int64())]
     fields += [pa.field(k, pa.string() if v == "json" else _TYPES[v]) for k, v in kinds.items()]
-    fields += [pa.field(k, _TYPES[t]) for k, t in RUN_COLUMNS]
-    fields += [pa.field(k, pa.float64()) for k in FLOAT_METRICS]
+    run_columns, float_metrics = metric_columns(spec.base)
+    fields += [pa.field(k, _TYPES[t]) for k, t in run_columns]
+    fields += [pa.field(k, pa.float64()) for k in float_metrics]
     if spec.search is not None:
         fields += [pa.field(k, _TYPES[t]) for k, t in SEARCH_COLUMNS]
     fields += [pa.field(k, _TYPES[t]) for k, t in TIMING_COLUMNS]
