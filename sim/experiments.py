@@ -171,8 +171,8 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
         if not plant.model.existFrame(d.link):
             raise ScenarioError(f"scenario.disturbances[{i}].link: unknown link {d.link!r}")
         plant.add_force(ExternalForce(d.link, d.force, d.start, d.duration))
-    if sensor is None and sc.sensors:
-        sensor = PitchSensor.from_specs(sc.sensors, sc.dt, sc.sensor_seed)
+    if sensor is None:
+        sensor = PitchSensor.of_scenario(sc)
     init = PhysicalState(
         x=sc.initial["x"], theta_w=sc.initial["x"] / plant_robot.R, q0=sc.initial["q0"],
         q=np.array(sc.initial["q"]), dx=sc.initial["dx"], dq0=sc.initial["dq0"], dq=np.zeros(n),

@@ -178,6 +178,15 @@ class RowStream:
         self.kept.add(block)
 
 
+def fault_records(guard) -> list[dict]:
+    """The measurement guard's dropouts as a run's log and run.json have them, for every
+    robot: t [s], fields, kind, duration [s] (none without a guard)."""
+    if guard is None:
+        return []
+    return [{"t": f.t, "fields": f.fields, "kind": f.kind, "duration": f.duration}
+            for f in guard.faults]  # fmt: skip
+
+
 def run_closed_loop(
     plant: Plant,
     controller: WholeBodyController,
@@ -275,10 +284,7 @@ def run_closed_loop(
         progress(t / duration)
     status = "fallen" if fallen else (
         "sensor-fault" if controller.status == "sensor-fault" else "balanced")  # fmt: skip
-    faults = [] if guard is None else [
-        {"t": f.t, "fields": f.fields, "kind": f.kind, "duration": f.duration}
-        for f in guard.faults
-    ]  # fmt: skip
+    faults = fault_records(guard)
     calls = k + 1
     return RunLog(
         columns=kept.columns(names),

@@ -28,7 +28,7 @@ from twmm_wbc.spatial_state import SpatialState
 
 from .contact import LIFT_OFF, OK, SLIP, WheelContact
 from .plant3d import Plant3D
-from .runner import KEEP_ROWS, RowStream, Sink
+from .runner import KEEP_ROWS, RowStream, Sink, fault_records
 
 #: A policy: (t [s], state) -> (tau_r, tau_l [N m], tau_arm [N m], one per arm joint).
 Policy = Callable[[float, SpatialState], tuple[float, float, np.ndarray]]
@@ -379,9 +379,7 @@ def run_scenario3d(
     weight = plant.robot.total_mass * plant.robot.gravity
     control = None
     if policy is None and getattr(sc, "control", None) is not None:
-        sensor = None
-        if getattr(sc, "sensors", None):
-            sensor = PitchSensor.from_specs(sc.sensors, sc.dt, sc.sensor_seed)
+        sensor = PitchSensor.of_scenario(sc)
         policy = ControlPolicy3D(sc.control, controller_robot(sc, plant), sc.dt,
                                  sc.fall_limit, sensor)  # fmt: skip
     elif policy is None:
@@ -406,8 +404,5 @@ def run_scenario3d(
         guard = getattr(getattr(policy, "ctrl", None), "guard", None)
         if guard is not None:  # the measurement guard's dropouts, as in a planar run
             result["control"]["sensor_fault_count"] = guard.fault_count
-            result["control"]["sensor_faults"] = [
-                {"t": f.t, "fields": f.fields, "kind": f.kind, "duration": f.duration}
-                for f in guard.faults
-            ]
+            result["control"]["sensor_faults"] = fault_records(guard)
     return Result3D(log, result, plant.robot, sc.plant["mu"], names)

@@ -108,6 +108,13 @@ class PitchSensor:
                                     dropouts=s.dropouts, frozen=s.frozen)  # fmt: skip
         return cls(q0=signals.get("q0"), dq0=signals.get("dq0"), dt=dt, seed=seed)
 
+    @classmethod
+    def of_scenario(cls, sc) -> PitchSensor | None:
+        """The sensor of a scenario of any robot (its ``[sensors]``, tick and noise seed);
+        None when it has no ``[sensors]`` (the controller measures the state as it is)."""
+        specs = getattr(sc, "sensors", None)
+        return cls.from_specs(specs, sc.dt, sc.sensor_seed) if specs else None
+
     @property
     def hold_ticks(self) -> int:
         """The most control ticks a sample is held (1 when every channel samples each tick):

@@ -101,3 +101,18 @@ def test_a_3d_state_is_measured_as_a_copy():
 def test_bad_frozen_windows_are_named():
     with pytest.raises(TwmmInputError, match=r"frozen\[0\]"):
         SignalSpec(frozen=((0.1,),))
+
+
+def test_one_sensor_from_the_sensors_table_of_every_robot():
+    from twmm_wbc.sim.scenario import parse_scenario
+    from twmm_wbc.sim.sensors import PitchSensor
+
+    table = {"q0": {"rate": 200.0, "noise": 0.1}, "seed": 3}
+    planar = parse_scenario({"duration": 1.0, "commands": {"v": 0.0}, "sensors": table})
+    spatial = parse_scenario({"robot": "z1", "duration": 1.0, "commands": {"v": 0.0},
+                              "sensors": table})  # fmt: skip
+    a, b = PitchSensor.of_scenario(planar), PitchSensor.of_scenario(spatial)
+    assert a.hold_ticks == b.hold_ticks == 5 and a.specs == b.specs
+    assert a.rng.bit_generator.state == b.rng.bit_generator.state  # the same seed, 3
+    assert a.rng.bit_generator.state != PitchSensor(seed=0).rng.bit_generator.state
+    assert PitchSensor.of_scenario(parse_scenario({"duration": 1.0})) is None
