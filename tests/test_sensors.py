@@ -150,3 +150,18 @@ def test_on_ice_the_encoders_read_faster_than_the_base_and_the_fusion_does_not()
     assert enc > 0.1 and read < 0.01 and slipping
     enc, read, slipping = gaps(1.0, "encoders")
     assert enc < 0.01 and read == enc and not slipping
+
+
+def test_one_sensor_from_the_sensors_table_of_every_robot():
+    from twmm_wbc.sim.scenario import parse_scenario
+    from twmm_wbc.sim.sensors import PitchSensor
+
+    table = {"q0": {"rate": 200.0, "noise": 0.1}, "seed": 3}
+    planar = parse_scenario({"duration": 1.0, "commands": {"v": 0.0}, "sensors": table})
+    spatial = parse_scenario({"robot": "z1", "duration": 1.0, "commands": {"v": 0.0},
+                              "sensors": table})  # fmt: skip
+    a, b = PitchSensor.of_scenario(planar), PitchSensor.of_scenario(spatial)
+    assert a.hold_ticks == b.hold_ticks == 5 and a.specs == b.specs
+    assert a.rng.bit_generator.state == b.rng.bit_generator.state  # the same seed, 3
+    assert a.rng.bit_generator.state != PitchSensor(seed=0).rng.bit_generator.state
+    assert PitchSensor.of_scenario(parse_scenario({"duration": 1.0})) is None
