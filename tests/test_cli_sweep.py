@@ -48,7 +48,7 @@ def per_controller(rows: list[dict]) -> dict[str, float]:
     return out
 
 
-def test_model_errors_ci_size_report_replay_and_resume(tmp_path, capsys):
+def test_model_errors_ci_size_report_replay_and_resume(tmp_path, capsys, record_property):
     spec = ci_spec(tmp_path)
     out = tmp_path / "out"
     assert main(["sweep", str(spec), "--out", str(out), "--workers", "2"]) == 0
@@ -59,8 +59,9 @@ def test_model_errors_ci_size_report_replay_and_resume(tmp_path, capsys):
     assert [r["point"] for r in rows] == list(range(12))
     assert {r["status"] for r in rows} <= {"balanced", "fallen", "sensor-fault"}
     assert all(r["t_end"] > 0 and r["seed"] > 0 for r in rows)
-    with capsys.disabled():
-        print("\nsurvival per controller (CI size, 12 points):", per_controller(rows))
+    record_property(
+        "shown", f"survival per controller (CI size, 12 points): {per_controller(rows)}"
+    )
     for png in ("survival.png", "metrics.png"):
         assert (out / png).stat().st_size > 1000
     page = (out / "report.html").read_text()
@@ -139,10 +140,12 @@ def test_missing_packages_name_the_extra(tmp_path, capsys, monkeypatch):
 
 
 @pytest.mark.slow
-def test_model_errors_full_501_points_on_two_workers(tmp_path, capsys):
+@pytest.mark.two_workers  # collected first: under -n 2 the other slow tests run beside it
+def test_model_errors_full_501_points_on_two_workers(tmp_path, record_property):
     """The acceptance run: model-errors (the plant's robot drawn) on exp1 at full length,
     501 points. In-process through the library function, not ``main``: Ctrl-C propagates
-    (a KeyboardInterrupt) and stops pytest, where ``main`` would turn it into exit 130."""
+    (a KeyboardInterrupt) and stops pytest, where ``main`` would turn it into exit 130. The
+    survival line is printed after the run (tests/conftest.py), from an xdist worker too."""
     from twmm_wbc.sim.sweep.session import run_sweep
     from twmm_wbc.sim.sweep.spec import load_spec
 
@@ -154,11 +157,11 @@ def test_model_errors_full_501_points_on_two_workers(tmp_path, capsys):
     assert not [r["error"] for r in rows if r["status"] == "error"]
     assert all(r["status"] != "balanced" or r["t_end"] == pytest.approx(12.0) for r in rows)
     survival = per_controller(rows)
-    with capsys.disabled():
-        print(
-            f"\nmodel-errors, 501 points: survival per controller {survival}; "
-            f"worst {sorted(p.name for p in (out / 'worst').iterdir())}"
-        )
+    record_property(
+        "shown",
+        f"model-errors, 501 points: survival per controller {survival}; "
+        f"worst {sorted(p.name for p in (out / 'worst').iterdir())}",
+    )
 
 
 @pytest.mark.parametrize("before, stop", [(2, None), (0, None), (1, signal.SIGTERM)])
