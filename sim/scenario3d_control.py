@@ -12,6 +12,8 @@ A 3D scenario (``robot = NAME``) is controlled when its ``[commands]`` has any o
     qp_backend = "daqp"       # "cog-qp"'s solver: "daqp" | "osqp" | "proxqp" (installed ones)
     coupling = "vdip"         # "vdip" | "model": the pitch model's source
     arm_torque = "id"         # "id" (inverse dynamics + joint DOB) | "dob" (the paper's)
+    estimator = "auto"        # "auto" (the payload estimator on a robot with an ee frame) |
+                              # "none" | a registered estimator ("payload-rls")
     cog_rows = "auto"         # "auto" | "xz" | "xyz" | "xy": the CoG task's rows
     cog_targets = "hold"      # "hold": the [commands] x_cog, y_cog, z_cog | "plan": planned
                               # from the end-effector windows (twmm_wbc.reach_plan)
@@ -59,13 +61,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from twmm_wbc.cog_task3d import TASK_ROWS, task_rows
-from twmm_wbc.config import ARM_TORQUES
+from twmm_wbc.config import ARM_TORQUES, ESTIMATOR_AUTO
 from twmm_wbc.ee_windows import EEWindow, smoothstep
-from twmm_wbc.registry import ARM_TASKS, BALANCERS, PITCH_MODELS
+from twmm_wbc.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from twmm_wbc.rotations import quaternion_matrix, rpy_matrix
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.waypoints import MAX_WAYPOINTS, WaypointGains
 
+from .scenario import ESTIMATOR_OFF
 from .scenario_ranges import RANGES, Limits, ScenarioError, check_keys, show
 from .scenario_signals import (
     ABOUT_EQUILIBRIUM,
@@ -90,11 +93,12 @@ __all__ = [
 
 #: the ``[controller]`` keys of a controlled 3D scenario, beside ``fall_limit_deg``
 CONTROLLER_KEYS = {"balancer", "arm_task", "coupling", "arm_torque", "cog_rows", "cog_targets",
-                   "qp_backend"}  # fmt: skip
+                   "qp_backend", "estimator"}  # fmt: skip
 #: the parts' registries, whose names for a 3D robot are the keys' values
 _REGISTRIES = {"balancer": BALANCERS, "arm_task": ARM_TASKS, "coupling": PITCH_MODELS}
 _DEFAULTS = {"balancer": "backstepping", "arm_task": "cog", "coupling": "vdip",
-             "arm_torque": "id", "cog_rows": "auto", "cog_targets": "hold"}  # fmt: skip
+             "arm_torque": "id", "cog_rows": "auto", "cog_targets": "hold",
+             "estimator": ESTIMATOR_AUTO}  # fmt: skip
 #: the planes a circle may lie in, as the (first, second) axes of the frame
 PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2), "yx": (1, 0), "zx": (2, 0), "zy": (2, 1)}
 FRAMES = ("vehicle", "world")
@@ -113,7 +117,7 @@ class Control3D:
 
     Attributes:
         settings: the ``[controller]`` choices (balancer, arm_task, coupling, arm_torque,
-            cog_rows, cog_targets, qp_backend).
+            cog_rows, cog_targets, qp_backend, estimator).
         v: the speed command (velocity mode) or None (pitch mode). q0: the pitch (pitch
             mode; its ``about`` says from what) or None. w: the yaw rate.
         cog: ``x``, ``y``, ``z`` -> the CoG target [m] (its ``about`` says from what), or
@@ -149,6 +153,8 @@ class Control3D:
                                        arm_torque=s["arm_torque"], dt=dt,
                                        cog=SpatialCoGGains(rows=s["cog_rows"]),
                                        fall_limit=fall_limit,
+                                       estimator=(None if s["estimator"] == ESTIMATOR_OFF
+                                                  else s["estimator"]),
                                        **({"qp_backend": s["qp_backend"]} if "qp_backend" in s
                                           else {}))  # fmt: skip
 
@@ -156,9 +162,12 @@ class Control3D:
 def choices3d(key: str) -> tuple[str, ...]:
     """The values ``[controller] key`` of a controlled 3D scenario may take: the names the
     registries have for a 3D robot (balancer, arm_task, coupling), the installed fast QP
-    backends (qp_backend), or the settings' own (arm_torque, cog_rows, cog_targets)."""
+    backends (qp_backend), or the settings' own (arm_torque, cog_rows, cog_targets; "auto",
+    "none" and the 3D robot's registered estimators for estimator)."""
     if key in _REGISTRIES:
         return _REGISTRIES[key].names("spatial")
+    if key == "estimator":
+        return (ESTIMATOR_AUTO, ESTIMATOR_OFF, *ESTIMATORS.names("spatial"))
     if key == "qp_backend":  # the installed fast-path solvers (qpsolvers imported here)
         from twmm_wbc.cog_qp3d import SpatialQPCoGTask
 

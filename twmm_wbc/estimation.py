@@ -269,24 +269,21 @@ class PayloadRLS(Estimator):
         self._base = robot.copy()
         m = self._base.model
         self._model0, self._data0 = m, m.createData()
-        frame = m.frames[robot.ee_frame]
-        t = np.asarray(frame.placement.translation, dtype=float)
-        if np.linalg.norm(t) < 1e-9:
-            raise RobotDescriptionError("estimator: the 'ee' frame sits on its joint; no link axis")
-        t_hat = t / np.linalg.norm(t)
         #: the last link's direction in the ee frame (the offset's axis)
-        self.axis = frame.placement.rotation.T @ t_hat
+        self.axis = self._link_axis(m, m.frames[robot.ee_frame])
         self._q = np.zeros(m.nq)
         self._v = np.zeros(m.nv)
         self._phi = np.zeros((robot.n_arm, 2))
         self._v_prev = np.zeros(robot.n)
         self._y = np.zeros(robot.n_arm)
-        self._idx = np.asarray(self._base.idx_arm, dtype=np.int64)
+        self._idx = self._arm_indices()
         self._theta_new = np.zeros(2)
         self._ar = np.zeros(robot.n)  # the mean reduced acceleration since the last update
         self._a = np.zeros(m.nv)
         self._P_new = np.zeros((2, 2))
         self._max_mass = self.config.max_mass_factor * self._base.arm_mass
+        #: the base's acceleration per unit of the first reduced acceleration [m]
+        self._base_lever = robot.R
 
     def reset(self, terms, meas) -> None:
         """Back to the prior (no payload), written into the model."""
@@ -304,7 +301,7 @@ class PayloadRLS(Estimator):
         self._jumps = 0
         self.residual = 0.0
         self._tick = 0
-        self._v_prev[:] = meas.reduced(self._robot.R)[1]
+        self._v_prev[:] = self._measured_rates(meas)
         self._ar[:] = 0.0
         self._robot.set_payload(0.0)
 
@@ -318,6 +315,38 @@ class PayloadRLS(Estimator):
         self._tick = 0
         return self._update(qr, vr, signals)
 
+    # ------------------------------------------------------------------ the robot's chart
+    # (a 3D robot's estimator overrides these: twmm_wbc.spatial_estimation)
+    def _link_axis(self, model: pin.Model, frame: pin.Frame) -> np.ndarray:
+        """The last link's direction in the ee ``frame`` (a unit vector): from its joint to
+        the frame.
+
+        Raises:
+            RobotDescriptionError: the frame sits on its joint.
+        """
+        t = np.asarray(frame.placement.translation, dtype=float)
+        if np.linalg.norm(t) < 1e-9:
+            raise RobotDescriptionError("estimator: the 'ee' frame sits on its joint; no link axis")
+        return frame.placement.rotation.T @ (t / np.linalg.norm(t))
+
+    def _arm_indices(self) -> np.ndarray:
+        """The arm joints' indices in Pinocchio's velocity vector."""
+        return np.asarray(self._base.idx_arm, dtype=np.int64)
+
+    def _measured_rates(self, meas) -> np.ndarray:
+        """The reduced rates of a measurement (the first is the base's, the rest the pitch's
+        and the arm's), as :meth:`update` receives them."""
+        return meas.reduced(self._robot.R)[1]
+
+    def _model_torques(self, qr: np.ndarray, vr: np.ndarray) -> np.ndarray:
+        """The payload-free model's inverse dynamics RNEA(q, v, a) [N m] over Pinocchio's
+        velocity vector at the reduced state (qr, vr) with the mean reduced acceleration
+        since the last update; leaves Pinocchio's configuration in ``self._q``."""
+        ch = self._base.chart
+        _pin_state(ch.S, qr, vr, ch.lin, ch.rot, self._q, self._v)
+        _apply(ch.S, self._ar, self._a)
+        return pin.rnea(self._model0, self._data0, self._q, self._v, self._a)
+
     def _quasi_static(self, vr: np.ndarray, R: float) -> bool:
         """Whether the arm and the base are nearly at rest (measured): the rates now, and the
         mean accelerations since the last update (the rate change over ``period`` ticks),
@@ -329,15 +358,11 @@ class PayloadRLS(Estimator):
 
     def _update(self, qr, vr, signals: EstimatorInput) -> bool:
         c, r, base = self.config, self._robot, self._base
-        if not self._quasi_static(vr, r.R):
+        if not self._quasi_static(vr, self._base_lever):
             return False  # (a non-finite rate fails the comparisons as well)
-        m0, d0, q = self._model0, self._data0, self._q
-        ch = base.chart
-        _pin_state(ch.S, qr, vr, ch.lin, ch.rot, q, self._v)
-        _apply(ch.S, self._ar, self._a)
-        g = pin.rnea(m0, d0, q, self._v, self._a)
-        phi = payload_regressor(m0, d0, q, r.ee_frame, self.axis, self._idx, base.gravity,
-                                self._phi)  # fmt: skip
+        g = self._model_torques(qr, vr)
+        phi = payload_regressor(self._model0, self._data0, self._q, r.ee_frame, self.axis,
+                                self._idx, base.gravity, self._phi)  # fmt: skip
         y = self._y
         residual = _residual(signals.tau_arm, g, self._idx, phi, self.theta, y)
         if not math.isfinite(residual):

@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 # the built-in parts register themselves on import
-from . import joint_hold, pitch_model  # noqa: F401
+from . import joint_hold, pitch_model, spatial_estimation  # noqa: F401
 from .balance import BalanceGains
 from .baselines import LQRWeights, PDGains
 from .cog_qp3d import SpatialQPCoGTask, default_qp_backend
@@ -52,16 +52,17 @@ from .compiled_tick import (
     tail_head,
     tail_rest,
 )
-from .config import ARM_TORQUES
+from .config import ARM_TORQUES, AUTO_ESTIMATOR, ESTIMATOR_AUTO
 from .ee_task import EETask, EETaskGains
 from .errors import TwmmError, TwmmInputError
-from .interfaces import Balancer, PitchModelSource
+from .estimation import PayloadRLSConfig
+from .interfaces import Balancer, Estimator, EstimatorInput, PitchModelSource
 from .lateral import LateralGains, LateralMargin
 from .measurement_guard import GuardConfig, MeasurementGuard
 from .model import cog_equilibrium_pitch, cog_equilibrium_rates
 from .observers import JointDOB, WheelDOB, wheel_nominal_inertia
 from .posture import check_posture
-from .registry import ARM_TASKS, BALANCERS, PITCH_MODELS
+from .registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from .sagittal import sagittal_dynamics
 from .spatial_kernels import XZ, id_feedforward, load_measurement, slow_coordinates
 from .spatial_model import SpatialRobot
@@ -139,6 +140,13 @@ class SpatialControllerConfig:
         fall_limit [rad]: |q0| beyond it the controller is fallen (zero torque).
         guard: what counts as an invalid measurement, and how long to predict through it
             (:mod:`twmm_wbc.measurement_guard`, as the planar controller's).
+        estimator: as the planar controller's: ``"auto"`` (the default: ``"payload-rls"``,
+            :class:`~twmm_wbc.spatial_estimation.SpatialPayloadRLS`, on a robot with an
+            ``ee`` frame; with an arm task that holds no CoG it learns only on velocity-mode
+            ticks), a registered estimator's name, an
+            :class:`~twmm_wbc.interfaces.Estimator` object, or None (none). The estimate goes
+            into the controller's own copy of the robot; without a payload it stays below the
+            2 g it takes to change the model. payload_rls: settings of ``"payload-rls"``.
     """
 
     balancer: str | Balancer = "backstepping"
@@ -166,10 +174,16 @@ class SpatialControllerConfig:
     joint_lower: tuple[float, ...] | None = None
     joint_upper: tuple[float, ...] | None = None
     guard: GuardConfig = field(default_factory=GuardConfig)
+    estimator: str | Estimator | None = ESTIMATOR_AUTO
+    payload_rls: PayloadRLSConfig = field(default_factory=PayloadRLSConfig)
 
     def __post_init__(self) -> None:
         if not isinstance(self.balancer, Balancer):
             BALANCERS.check(self.balancer, "balancer", "spatial")
+        if self.estimator not in (None, ESTIMATOR_AUTO) and not isinstance(
+            self.estimator, Estimator
+        ):
+            ESTIMATORS.check(self.estimator, "estimator", "spatial")
         ARM_TASKS.check(self.arm_task, "arm_task", "spatial")
         if not isinstance(self.coupling, PitchModelSource):
             PITCH_MODELS.check(self.coupling, "coupling", "spatial")
@@ -238,6 +252,10 @@ class SpatialWholeBodyController:
         if overrides:
             base = replace_fields(base, overrides, "controller option")
         self.config = c = base
+        #: the robot as given (without an estimate); :attr:`robot` is the controller's model
+        self._nominal_robot = robot
+        if self._estimator_name() is not None:  # the estimate goes into the model: its own
+            robot = robot.copy()
         self.robot = r = robot
         self.dt = c.dt
         self.n_arm = n = r.n_arm
@@ -284,6 +302,12 @@ class SpatialWholeBodyController:
         self.q0_eq = 0.0
         self._log: dict[str, float] | None = {}
         self._ddqw = self._dw = self._w_cmd = 0.0
+        #: the estimator's inputs: the last tick's applied arm torques
+        self._est_in = EstimatorInput(self.joint_dob.d_hat, self._tau_ff, n)
+        #: "auto" with a task that holds no CoG: the estimator learns only in velocity mode
+        self._estimate_in_velocity_mode_only = (
+            c.estimator == ESTIMATOR_AUTO and "x_cog" not in self.command_fields
+        )
         if self._qp:  # torque bounds by the joint DOB's model, with the ID's feed-forward
             task.attach_joint_observer(self.joint_dob, r.arm_effort,
                                        self._tau_ff if self._use_id else None)  # fmt: skip
@@ -319,17 +343,31 @@ class SpatialWholeBodyController:
         self.lateral = LateralMargin(r, c.lateral, c.dt)
         self.guard = MeasurementGuard(r, c.guard, c.dt)
         self._terms = SpatialTerms(r)
+        #: the payload estimator (None: none), bound to the controller's copy of the robot
+        self.estimator: Estimator | None = None
+        est = self._estimator_name()
+        if est is not None:
+            self.estimator = ESTIMATORS.build(est, r, c, field="estimator")
+            self.estimator.bind(r)
+
+    def _estimator_name(self) -> str | Estimator | None:
+        """The estimator the config asks for on this robot ("auto": ``"payload-rls"`` on a
+        robot with an ``ee`` frame), or None."""
+        est = self.config.estimator
+        if est == ESTIMATOR_AUTO:
+            return AUTO_ESTIMATOR if self._nominal_robot.ee_frame is not None else None
+        return est
 
     def parts(self) -> dict[str, object]:
         """The parts by name: terms, lateral, arm_task, task (the arm task if it is the 3D
         CoG task, else None), velocity_loop, yaw_loop, pitch_model, balancer, wheel_dob,
-        joint_dob, ee_task (or None), guard."""
+        joint_dob, ee_task (or None), guard, estimator (or None)."""
         return {"terms": self._terms, "lateral": self.lateral, "arm_task": self.arm_task,
                 "task": self._task, "velocity_loop": self.velocity_loop,
                 "yaw_loop": self.yaw_loop, "pitch_model": self.pitch_model,
                 "balancer": self.balancer, "wheel_dob": self.wheel_dob,
                 "joint_dob": self.joint_dob, "ee_task": self.ee_task,
-                "guard": self.guard}  # fmt: skip
+                "guard": self.guard, "estimator": self.estimator}  # fmt: skip
 
     @property
     def compiled(self) -> bool:
@@ -371,6 +409,9 @@ class SpatialWholeBodyController:
             check_posture(r, c[6:], key="measurement.q", rows=self._task.rows, limits=False)
         self.guard.reset(meas)
         self._stopping = self._handover = False
+        if self.estimator is not None:  # from the prior: the model without a payload
+            self.estimator.reset(None, meas)
+            self._est_in.tau_arm = np.zeros(self.n_arm)
         M, h = r.dynamics(c, nu)
         Ms, hs = self._sag.M, self._sag.h
         sagittal_dynamics(M, h, r.R, Ms, hs)
@@ -552,6 +593,13 @@ class SpatialWholeBodyController:
         elif not (type(w) is float and math.isfinite(w)):
             w = as_scalar("command.w", w)
         self._w_cmd = w
+        est = self.estimator
+        if (
+            est is not None
+            and (not self._estimate_in_velocity_mode_only or cmd.v is not None or self._stopping)
+            and est.update(c, nu, self._est_in)
+        ):
+            self._model_changed(c)
         if buf.compiled:
             return self._compiled_step(cmd, c, nu, w, with_ee)
         return self._general_step(cmd, c, nu, w, with_ee)
@@ -670,7 +718,24 @@ class SpatialWholeBodyController:
         self._ddqw, self._dw = ddqw, dw
         self._cog_pos = self._terms.cog.pos
         self._log = None
-        return self.guard.applied(Torques(tau_r + tau_l, tau_r, tau_l, tau_arm))
+        out = self.guard.applied(Torques(tau_r + tau_l, tau_r, tau_l, tau_arm))
+        self._est_in.tau_arm = out.tau_arm
+        return out
+
+    def _model_changed(self, c: np.ndarray) -> None:
+        """The estimator wrote a new payload into the model (the tick's terms and masses read
+        it from there): refresh what :meth:`reset` read from the model, the DOBs' nominal
+        inertias at the chart ``c`` (the rotational channel's kept, as the planar
+        controller's); the equilibrium lean follows the arm mass by itself."""
+        r = self.robot
+        M, _ = r.dynamics(c, np.zeros(r.n))
+        Ms, hs = np.zeros_like(self._sag.M), np.zeros_like(self._sag.h)
+        sagittal_dynamics(M, np.zeros(r.n), r.R, Ms, hs)
+        j_eff, _ = wheel_nominal_inertia(Ms)
+        self.wheel_nominal = (j_eff, self.wheel_nominal[1])
+        self.wheel_dob.dob.set_nominal(list(self.wheel_nominal))
+        self.arm_nominal[:] = np.diag(M)[3:]
+        self.joint_dob.set_nominal(self.arm_nominal)
 
     def _stop_command(self, meas: SpatialState, cmd: Command) -> Command:
         """The command of a controlled stop while the guard says so (velocity mode at rest,
@@ -727,5 +792,6 @@ class SpatialWholeBodyController:
                 **self.lateral.log(),
                 **self.arm_task.log(),
                 **(self.ee_task.log() if self.ee_task is not None else {}),
+                **(self.estimator.log() if self.estimator is not None else {}),
             }
         return dict(self._log)

@@ -24,10 +24,9 @@ from .execute import RunJob, config_record
 
 #: the flags of the planar controller that set the same choice of the 3D controller (its
 #: ``[controller]`` key of a controlled 3D scenario, the same name)
-SHARED_FLAGS = ("balancer", "arm_task", "coupling", "arm_torque", "qp_backend")
+SHARED_FLAGS = ("balancer", "arm_task", "coupling", "arm_torque", "qp_backend", "estimator")
 #: the flags the 3D controller has no choice for, and why (refused with a 3D scenario)
 REFUSED_FLAGS = {
-    "estimator": "has no payload estimator",
     "qp_fast": "its QP arm task always keeps its solver across ticks",
 }
 
@@ -38,8 +37,9 @@ def _flag_text(name: str) -> str:
 
 def apply_controller_flags(args: argparse.Namespace, sc: Scenario3D) -> Scenario3D:
     """The 3D scenario with the command line's controller flags: ``--balancer``,
-    ``--arm-task``, ``--coupling``, ``--arm-torque``, ``--qp-backend`` set its ``[controller]``
-    keys of the same name (checked as the file's are, the error naming the flag); a flag the 3D
+    ``--arm-task``, ``--coupling``, ``--arm-torque``, ``--qp-backend``, ``--estimator`` set its
+    ``[controller]`` keys of the same name (checked as the file's are, the error naming the
+    flag); a flag the 3D
     controller has no choice for, or any with an open-loop torque schedule, is refused.
 
     Raises:
