@@ -347,6 +347,11 @@ class PayloadRLS(Estimator):
         _apply(ch.S, self._ar, self._a)
         return pin.rnea(self._model0, self._data0, self._q, self._v, self._a)
 
+    def _payload_regressor(self) -> np.ndarray:
+        """Phi at the configuration :meth:`_model_torques` left (:func:`payload_regressor`)."""
+        return payload_regressor(self._model0, self._data0, self._q, self._robot.ee_frame,
+                                 self.axis, self._idx, self._base.gravity, self._phi)  # fmt: skip
+
     def _quasi_static(self, vr: np.ndarray, R: float) -> bool:
         """Whether the arm and the base are nearly at rest (measured): the rates now, and the
         mean accelerations since the last update (the rate change over ``period`` ticks),
@@ -361,8 +366,7 @@ class PayloadRLS(Estimator):
         if not self._quasi_static(vr, self._base_lever):
             return False  # (a non-finite rate fails the comparisons as well)
         g = self._model_torques(qr, vr)
-        phi = payload_regressor(self._model0, self._data0, self._q, r.ee_frame, self.axis,
-                                self._idx, base.gravity, self._phi)  # fmt: skip
+        phi = self._payload_regressor()
         y = self._y
         residual = _residual(signals.tau_arm, g, self._idx, phi, self.theta, y)
         if not math.isfinite(residual):

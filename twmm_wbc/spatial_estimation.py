@@ -78,6 +78,20 @@ class SpatialPayloadRLS(PayloadRLS):
             )
         return frame.placement.rotation.T @ (t / np.linalg.norm(t))
 
+    def _payload_regressor(self) -> np.ndarray:
+        """Phi with the payload's inertial torques in its mass column: m J^T a_ee on top of
+        the gravity's m g J_z, a_ee the ee frame's classical acceleration (world-aligned) at
+        the mean acceleration of the window (the arm's oscillations after a 2 kg grasp taught
+        the Panda a payload 15 % too heavy without it)."""
+        m, d, f = self._model0, self._data0, self._robot.ee_frame
+        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        pin.forwardKinematics(m, d, self._q, self._v, self._a)
+        acc = pin.getFrameClassicalAcceleration(m, d, f, lwa).linear
+        phi = super()._payload_regressor()
+        J = pin.computeFrameJacobian(m, d, self._q, f, lwa)
+        phi[:, 0] += acc @ J[:3, self._idx]
+        return phi
+
     def _arm_indices(self) -> np.ndarray:
         """The arm joints' indices in Pinocchio's velocity vector (the chart's)."""
         return np.asarray(self._base.chart.iv_arm, dtype=np.int64)
