@@ -83,6 +83,10 @@ __all__ = [
 #: kx = 0.3 1/s^2 with kv = 4 1/s has a 13 s pole: a push of 20 N for 0.2 s left the Z1 12 cm
 #: off its spot 7 s later); kx = 4, kv = 6, ki = 0.5 bring it back to 1 cm in 10 s.
 STATION_KEEPING = VelocityGains(kx=4.0, kv=6.0, ki=0.5)
+#: The payload estimator's settings in 3D: the planar ones with a 10 g step before the model
+#: changes (2 g in planar): without a payload the Z1's start in pitch mode, turning, taught
+#: it up to 7 g, and a model changed by 3 g moved its pitch by 0.01 deg.
+SPATIAL_PAYLOAD_RLS = PayloadRLSConfig(apply_mass=0.01)
 
 
 @dataclass
@@ -146,7 +150,8 @@ class SpatialControllerConfig:
             ticks), a registered estimator's name, an
             :class:`~twmm_wbc.interfaces.Estimator` object, or None (none). The estimate goes
             into the controller's own copy of the robot; without a payload it stays below the
-            2 g it takes to change the model. payload_rls: settings of ``"payload-rls"``.
+            10 g it takes to change the model. payload_rls: settings of ``"payload-rls"``
+            (default :data:`SPATIAL_PAYLOAD_RLS`).
     """
 
     balancer: str | Balancer = "backstepping"
@@ -175,7 +180,7 @@ class SpatialControllerConfig:
     joint_upper: tuple[float, ...] | None = None
     guard: GuardConfig = field(default_factory=GuardConfig)
     estimator: str | Estimator | None = ESTIMATOR_AUTO
-    payload_rls: PayloadRLSConfig = field(default_factory=PayloadRLSConfig)
+    payload_rls: PayloadRLSConfig = field(default_factory=lambda: SPATIAL_PAYLOAD_RLS)
 
     def __post_init__(self) -> None:
         if not isinstance(self.balancer, Balancer):
