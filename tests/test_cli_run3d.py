@@ -206,9 +206,8 @@ def test_the_shared_controller_flags_set_a_3d_scenarios_controller():
         ("exp1-z1", {"qp_fast": False}, "--qp-fast / --no-qp-fast: sets the planar controller"),
         (
             "exp1-z1",
-            {"estimator": "none"},
-            "--estimator: sets the planar controller; a 3D scenario's ('z1'): has no payload "
-            "estimator",
+            {"estimator": "rls"},
+            "--estimator: 'rls' is not one of auto, none, payload-rls",
         ),
         (
             str(EXAMPLES / "z1-low-mu-slip.toml"),

@@ -362,7 +362,7 @@ class PayloadRLS(Estimator):
                      c.max_base_accel)  # fmt: skip
 
     def _update(self, qr, vr, signals: EstimatorInput) -> bool:
-        c, r, base = self.config, self._robot, self._base
+        c, r = self.config, self._robot
         if not self._quasi_static(vr, self._base_lever):
             return False  # (a non-finite rate fails the comparisons as well)
         g = self._model_torques(qr, vr)

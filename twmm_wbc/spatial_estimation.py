@@ -18,11 +18,26 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import RobotDescriptionError
-from .estimation import PayloadRLS
+from .estimation import PayloadRLS, _regressor
 from .interfaces import EstimatorInput
+from .jit import kernel
 from .registry import register_estimator
 
 __all__ = ["SpatialPayloadRLS"]
+
+
+@kernel
+def _window(total, tau, tick, period, mean):  # pragma: no cover - compiled
+    """Add ``tau`` to the window's ``total``; at its ``period``-th tick, write the mean into
+    ``mean``, empty ``total`` and return True."""
+    for i in range(tau.shape[0]):
+        total[i] += tau[i]
+    if tick < period:
+        return False
+    for i in range(tau.shape[0]):
+        mean[i] = total[i] / period
+        total[i] = 0.0
+    return True
 
 
 @register_estimator("payload-rls", robots=("spatial",))
@@ -52,13 +67,11 @@ class SpatialPayloadRLS(PayloadRLS):
     def update(self, qr: np.ndarray, vr: np.ndarray, signals: EstimatorInput) -> bool:
         """Add the last tick's arm torques to the window's sum; every ``period`` ticks, one
         update on their mean (see :meth:`PayloadRLS.update`)."""
-        np.add(self._tau_sum, signals.tau_arm, out=self._tau_sum)
         self._tick += 1
-        if self._tick < self.config.period:
+        if not _window(self._tau_sum, signals.tau_arm, self._tick, self.config.period,
+                       self._mean.tau_arm):  # fmt: skip
             return False
         self._tick = 0
-        np.multiply(self._tau_sum, 1.0 / self.config.period, out=self._mean.tau_arm)
-        self._tau_sum[:] = 0.0
         return self._update(qr, vr, self._mean)
 
     def _link_axis(self, model: pin.Model, frame: pin.Frame) -> np.ndarray:
@@ -87,8 +100,9 @@ class SpatialPayloadRLS(PayloadRLS):
         lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         pin.forwardKinematics(m, d, self._q, self._v, self._a)
         acc = pin.getFrameClassicalAcceleration(m, d, f, lwa).linear
-        phi = super()._payload_regressor()
         J = pin.computeFrameJacobian(m, d, self._q, f, lwa)
+        phi = self._phi
+        _regressor(J, d.oMf[f].rotation, self.axis, self._idx, self._base.gravity, phi)
         phi[:, 0] += acc @ J[:3, self._idx]
         return phi
 
