@@ -40,9 +40,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_controller_arguments(p)
     p.epilog = (
         "The controller flags mean the same for every robot: with a controlled 3D scenario, "
-        "--balancer, --arm-task, --coupling, --arm-torque and --qp-backend set its [controller] "
-        "keys of the same name; --estimator and --qp-fast / --no-qp-fast (choices the 3D "
-        "controller does not have) are refused with a 3D scenario, as is any controller flag "
+        "--balancer, --arm-task, --coupling, --arm-torque, --qp-backend and --estimator set its "
+        "[controller] keys of the same name; --qp-fast / --no-qp-fast (a choice the 3D "
+        "controller does not have) is refused with a 3D scenario, as is any controller flag "
         "with an open-loop torque schedule."
     )
     p.add_argument("--html", help="also record the run as a meshcat animation (HTML file)")
