@@ -198,6 +198,21 @@ def test_the_shared_controller_flags_set_a_3d_scenarios_controller():
     assert out.control.cog == sc.control.cog and out.duration == sc.duration
 
 
+def test_the_estimator_flag_sets_a_3d_scenarios_estimator():
+    """--estimator (refused for 3D before issue 21) sets [controller] estimator: "none" gives
+    a controller without one, "payload-rls" names it; the file's default is "auto"."""
+    from twmm_wbc.sim.cli.run3d import apply_controller_flags
+    from twmm_wbc.sim.scenario import load_scenario
+
+    sc = load_scenario("exp1-z1")
+    assert sc.control.settings["estimator"] == "auto"
+    assert sc.control.config(sc.dt, sc.fall_limit).estimator == "auto"
+    off = apply_controller_flags(_flags(estimator="none"), sc)
+    assert off.control.config(off.dt, off.fall_limit).estimator is None
+    named = apply_controller_flags(_flags(estimator="payload-rls"), sc)
+    assert named.control.config(named.dt, named.fall_limit).estimator == "payload-rls"
+
+
 @pytest.mark.parametrize(
     ("scenario", "given", "needle"),
     [
