@@ -127,10 +127,10 @@ def _settling(t: np.ndarray, signal: np.ndarray, start: float, stop: float, targ
 def test_a_grasp_and_a_release_while_driving_are_learnt(name, mass):
     """Issue 21 item 2: driving at 0.3 m/s with the CoG task holding, the arm picks up the
     payload at 1 s and lets it go at 4 s. The mass the model carries is within 5 % of the
-    payload in <= 1.5 s after the grasp (measured: Z1 0.28 s, Panda 1.0 s, the 2 kg/s rate
-    limit) and within 5 % of it of zero in <= 1.5 s after the release (0.26 s, 1.02 s); the
+    payload in <= 1.5 s after the grasp (measured: Z1 0.32 s, Panda 1.16 s, the 2 kg/s rate
+    limit) and within 5 % of it of zero in <= 1.5 s after the release (0.28 s, 1.02 s); the
     true arm CoG (the plant's, payload included) is within 3 mm RMS of the command from 2 s
-    after each (measured: 0.08 / 0.04 mm, 0.28 / 0.24 mm; without the estimator the Z1's is
+    after each (measured: 0.09 / 0.05 mm, 0.58 / 0.30 mm; without the estimator the Z1's is
     21 mm while it carries)."""
     robot = mount_arm(name)
     plant = Plant3D(robot.copy(), payloads=[PayloadEvent(mass, start=T_GRASP, stop=T_RELEASE)])

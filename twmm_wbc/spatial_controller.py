@@ -84,9 +84,11 @@ __all__ = [
 #: off its spot 7 s later); kx = 4, kv = 6, ki = 0.5 bring it back to 1 cm in 10 s.
 STATION_KEEPING = VelocityGains(kx=4.0, kv=6.0, ki=0.5)
 #: The payload estimator's settings in 3D: the planar ones with a 10 g step before the model
-#: changes (2 g in planar): without a payload the Z1's start in pitch mode, turning, taught
-#: it up to 7 g, and a model changed by 3 g moved its pitch by 0.01 deg.
-SPATIAL_PAYLOAD_RLS = PayloadRLSConfig(apply_mass=0.01)
+#: changes (2 g in planar: without a payload the Z1's start in pitch mode, turning, taught
+#: it up to 7 g, and a model changed by 3 g moved its pitch by 0.01 deg) and a tighter
+#: quasi-static gate (0.5 rad/s, 2 rad/s^2; planar 1.5, 5): the end-effector reaches of
+#: panda-pick and reach-while-driving taught it a payload the arm did not carry.
+SPATIAL_PAYLOAD_RLS = PayloadRLSConfig(apply_mass=0.01, max_rate=0.5, max_joint_accel=2.0)
 
 
 @dataclass
