@@ -14,7 +14,6 @@ import pinocchio as pin
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
-from control3d_helpers import robot_and_posture
 from test_compiled_tick import _user_controller
 
 from twmm_wbc.errors import TwmmInputError
@@ -85,20 +84,20 @@ def test_auto_builds_the_3d_estimator_on_the_controllers_own_robot():
 
 
 def test_without_a_payload_the_model_is_not_moved():
-    """The Z1 started in pitch mode at its equilibrium with the PD balancer, turning at
-    0.2 rad/s (the start that taught the estimator most without a payload: up to 7 g): the
-    model keeps no payload, and every torque equals the run without an estimator."""
-    robot, q = robot_and_posture("z1")
-    q0 = robot.static_equilibrium_pitch(q)
-    s0 = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm))
-    ctrls = [SpatialWholeBodyController(robot, balancer="pd", estimator=e) for e in ("auto", None)]
+    """The Z1 without a payload, driving at 0.3 m/s and turning at 0.2 rad/s: the estimator
+    updates (more often than it waits before applying) yet the model keeps no payload, and
+    every torque equals the run without an estimator."""
+    robot = mount_arm("z1")
+    s0 = _start(robot, 0.3)
+    ctrls = [SpatialWholeBodyController(robot, estimator=e) for e in ("auto", None)]
     plant = Plant3D(robot)
     plant.reset(s0)
     for ctrl in ctrls:
         ctrl.reset(s0)
     peak = 0.0
-    for _ in range(1000):
-        a, b = (ctrl.step(plant.state, SpatialCommand(q0=q0, w=0.2)) for ctrl in ctrls)
+    cmd = SpatialCommand(v=0.3, w=0.2)
+    for _ in range(1500):
+        a, b = (ctrl.step(plant.state, cmd) for ctrl in ctrls)
         assert (a.tau_r, a.tau_l) == (b.tau_r, b.tau_l)
         np.testing.assert_array_equal(a.tau_arm, b.tau_arm)
         peak = max(peak, abs(ctrls[0].estimator.estimate))
