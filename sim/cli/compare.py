@@ -133,6 +133,11 @@ def run(args: argparse.Namespace) -> int:
         grid = [dict(g, **{axis: v}) for g in grid for v in _split(axis, getattr(args, axis))]
     # every combination is checked before the first one runs
     if sc.kind == "3d":
+        if not sc.controlled:
+            raise TwmmInputError(
+                f"{args.scenario}: twmm compare compares controllers; this 3D scenario is an "
+                "open-loop torque schedule (give it controller commands, e.g. [commands] v)"
+            )
         runs_overrides = [_scenario3d(args, sc, dict(fixed, **g)) for g in grid]
     else:
         runs_overrides = [controller_overrides(sc, dict(fixed, **g)) for g in grid]
