@@ -132,13 +132,13 @@ def run(args: argparse.Namespace) -> int:
     for axis in AXES:
         grid = [dict(g, **{axis: v}) for g in grid for v in _split(axis, getattr(args, axis))]
     # every combination is checked before the first one runs
-    if sc.kind == "3d":
+    if sc.kind == "3d":  # (a flag on an open-loop schedule is refused naming the flag)
+        runs_overrides = [_scenario3d(args, sc, dict(fixed, **g)) for g in grid]
         if not sc.controlled:
             raise TwmmInputError(
                 f"{args.scenario}: twmm compare compares controllers; this 3D scenario is an "
                 "open-loop torque schedule (give it controller commands, e.g. [commands] v)"
             )
-        runs_overrides = [_scenario3d(args, sc, dict(fixed, **g)) for g in grid]
     else:
         runs_overrides = [controller_overrides(sc, dict(fixed, **g)) for g in grid]
     out = Path(args.out) if args.out else default_out(f"compare-{sc.name}")
