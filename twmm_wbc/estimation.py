@@ -154,9 +154,18 @@ def payload_axis(robot) -> np.ndarray:
     Raises:
         RobotDescriptionError: the robot has no ``ee`` frame, or it sits on its joint.
     """
+    return frame_axis(ee_frame(robot.model, robot))
+
+
+def ee_frame(model: pin.Model, robot) -> pin.Frame:
+    """The ``ee`` frame of ``robot`` in ``model`` (the robot's, or a copy's).
+
+    Raises:
+        RobotDescriptionError: the robot has no ``ee`` frame.
+    """
     if robot.ee_frame is None:
         raise RobotDescriptionError("estimator: the robot has no 'ee' frame to carry a load")
-    return frame_axis(robot.model.frames[robot.ee_frame])
+    return model.frames[robot.ee_frame]
 
 
 def frame_axis(frame: pin.Frame) -> np.ndarray:
@@ -287,14 +296,13 @@ class PayloadRLS(Estimator):
     def bind(self, robot) -> None:
         """Estimate the payload of ``robot`` (changed in place) against its model as it is now
         (a copy of which is the payload-free base)."""
-        if robot.ee_frame is None:
-            raise RobotDescriptionError("estimator: the robot has no 'ee' frame to carry a load")
+        frame = ee_frame(robot.model, robot)  # (checked before anything is built)
         self._robot = robot
         self._base = robot.copy()
         m = self._base.model
         self._model0, self._data0 = m, m.createData()
         #: the last link's direction in the ee frame (the offset's axis)
-        self.axis = self._link_axis(m, m.frames[robot.ee_frame])
+        self.axis = self._link_axis(m, frame)
         self._q = np.zeros(m.nq)
         self._v = np.zeros(m.nv)
         self._phi = np.zeros((robot.n_arm, 2))
