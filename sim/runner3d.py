@@ -22,12 +22,13 @@ from pathlib import Path
 
 import numpy as np
 
+from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.spatial_state import SpatialState
 
 from .contact import LIFT_OFF, OK, SLIP, WheelContact
 from .plant3d import Plant3D
-from .runner import KEEP_ROWS, RowStream, Sink
+from .runner import KEEP_ROWS, RowStream, Sink, fault_records
 
 #: A policy: (t [s], state) -> (tau_r, tau_l [N m], tau_arm [N m], one per arm joint).
 Policy = Callable[[float, SpatialState], tuple[float, float, np.ndarray]]
@@ -296,14 +297,54 @@ class Result3D:
 
 def build_plant(sc) -> Plant3D:
     """The plant of a :class:`~.scenario3d.Scenario3D` on its engine (``[plant] engine``,
-    :mod:`.engines`)."""
+    :mod:`.engines`): the robot with the ``[plant]`` masses, its payloads and the
+    ``[[disturbances]]`` as external wrenches.
+
+    Raises:
+        ScenarioError: a disturbance the plant refuses (naming its key path).
+    """
     from .engines import make_plant
-    from .robots3d import load_robot3d
+    from .payloads import PayloadEvent
+    from .robots3d import MASS_KEYS, load_robot3d, with_masses
+    from .scenario_ranges import ScenarioError
+    from .wrenches import ExternalWrench
 
     p = sc.plant
-    return make_plant(p["engine"], load_robot3d(sc.robot), dt=sc.dt, payload=p["payload"],
-                      mu=p["mu"], arm_damping=p["arm_damping"],
-                      wheel_damping=p["wheel_damping"])  # fmt: skip
+    robot = load_robot3d(sc.robot)
+    masses = {k: p[k] for k in MASS_KEYS if k in p}
+    if masses:
+        robot = with_masses(robot, masses)
+    payloads = [PayloadEvent(e.mass, e.offset, e.start, e.stop) for e in sc.payloads]
+    events = {"payloads": payloads} if payloads else {}  # (MuJoCo's plant takes none)
+    terrain = {k: p[k] for k in ("slope_deg", "slope_x", "bumps") if k in p}
+    plant = make_plant(p["engine"], robot, dt=sc.dt, payload=p["payload"], mu=p["mu"],
+                       arm_damping=p["arm_damping"], wheel_damping=p["wheel_damping"],
+                       **events, **terrain)  # fmt: skip
+    for i, d in enumerate(sc.disturbances):
+        try:
+            plant.add_force(ExternalWrench(d.link, d.force, d.start, d.duration))
+        except TwmmInputError as exc:
+            raise ScenarioError(f"scenario.disturbances[{i}]: {exc}") from None
+    return plant
+
+
+def controller_robot(sc, plant: Plant3D) -> SpatialRobot:
+    """The robot the 3D controller believes, as in a planar run: the shipped robot with the
+    scenario's ``[model_errors]`` (so ``[plant]`` masses alone are a robot built otherwise
+    than the controller thinks), carrying the ``[plant] payload`` it carries throughout. It
+    is the plant's robot itself when the two are the same and the plant's does not change
+    during the run (no ``[[plant.payloads]]``: the controller is not told of those, its
+    estimator has to find them)."""
+    from .robots3d import MASS_KEYS, load_robot3d, with_masses
+
+    errors = getattr(sc, "model_errors", {})
+    built = any(k in sc.plant for k in MASS_KEYS)
+    if not (errors or built or getattr(sc, "payloads", ())):
+        return plant.robot
+    robot = with_masses(load_robot3d(sc.robot), errors)
+    if sc.plant["payload"] > 0.0:
+        robot.set_payload(sc.plant["payload"])
+    return robot
 
 
 def initial_state(sc) -> SpatialState:
@@ -333,16 +374,18 @@ def run_scenario3d(
     """
     from .control_policy3d import ControlMetrics3D, ControlPolicy3D
     from .logio import TrajectoryWriter
-    from .sensors import PitchSensor
+    from .sensors import PitchSensor, SpeedSensor
 
     plant = build_plant(sc)
     weight = plant.robot.total_mass * plant.robot.gravity
     control = None
     if policy is None and getattr(sc, "control", None) is not None:
-        sensor = None
-        if getattr(sc, "sensors", None):
-            sensor = PitchSensor.from_specs(sc.sensors, sc.dt, sc.sensor_seed)
-        policy = ControlPolicy3D(sc.control, plant.robot, sc.dt, sc.fall_limit, sensor)
+        sensor = PitchSensor.of_scenario(sc)
+        speed = None
+        if getattr(sc, "speed", None):
+            speed = SpeedSensor(plant.robot.R, sc.dt, sc.speed["source"], sc.speed["traction"])
+        policy = ControlPolicy3D(sc.control, controller_robot(sc, plant), sc.dt,
+                                 sc.fall_limit, sensor, speed)  # fmt: skip
     elif policy is None:
         policy = OpenLoopPolicy(sc.commands, plant.robot)
     names = log_columns3d(plant.robot.n_arm, tuple(getattr(policy, "extra_columns", ())))
@@ -365,8 +408,5 @@ def run_scenario3d(
         guard = getattr(getattr(policy, "ctrl", None), "guard", None)
         if guard is not None:  # the measurement guard's dropouts, as in a planar run
             result["control"]["sensor_fault_count"] = guard.fault_count
-            result["control"]["sensor_faults"] = [
-                {"t": f.t, "fields": f.fields, "kind": f.kind, "duration": f.duration}
-                for f in guard.faults
-            ]
+            result["control"]["sensor_faults"] = fault_records(guard)
     return Result3D(log, result, plant.robot, sc.plant["mu"], names)

@@ -1,9 +1,11 @@
-"""Shared fixtures: the paper's robot and its Table-4 posture."""
+"""Shared fixtures: the paper's robot and its Table-4 posture; the session's hooks are in
+session_hooks.py."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from session_hooks import pytest_collection_modifyitems, pytest_terminal_summary  # noqa: F401
 
 from twmm_wbc import load_robot
 
