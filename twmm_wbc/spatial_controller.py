@@ -81,8 +81,10 @@ __all__ = [
 
 #: The velocity loop's gains in 3D: the planar loop's with a stiffer position term (the planar
 #: kx = 0.3 1/s^2 with kv = 4 1/s has a 13 s pole: a push of 20 N for 0.2 s left the Z1 12 cm
-#: off its spot 7 s later); kx = 4, kv = 6, ki = 0.5 bring it back to 1 cm in 10 s.
-STATION_KEEPING = VelocityGains(kx=4.0, kv=6.0, ki=0.5)
+#: off its spot 7 s later); kx = 4, kv = 6, ki = 0.5 bring it back to 1 cm in 10 s. A speed
+#: command's reference is jerk limited (1.5 m/s^3) within 0.3 m/s^2 (a lean of 7-9 deg on the
+#: mounted arms with their CoG held; docs/robot-3d.md, "Speed or position").
+STATION_KEEPING = VelocityGains(kx=4.0, kv=6.0, ki=0.5, max_accel=0.3, max_jerk=1.5)
 #: The payload estimator's settings in 3D: the planar ones with a 10 g step before the model
 #: changes (2 g in planar: without a payload the Z1's start in pitch mode, turning, taught
 #: it up to 7 g, and a model changed by 3 g moved its pitch by 0.01 deg) and a tighter
@@ -447,6 +449,9 @@ class SpatialWholeBodyController:
         self._s0 = self.lever * (c[3] - self.q0_eq)
         s_c, v_c = self._slow(c, nu)
         self.velocity_loop.reset(s_c, v_c, c[3], self.q0_eq)
+        self.velocity_loop.lean_gain = r.gravity / r.sagittal.lean_acceleration(
+            self._sag.qr, cog_held=self._task is not None
+        )
         self.yaw_loop.reset(c[2], nu[1])
         can_lean = self._task is not None and 1 in self._task.rows
         self.lateral.reset(cog, can_lean, c[3], nu[0], nu[1])
