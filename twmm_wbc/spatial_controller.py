@@ -69,7 +69,7 @@ from .spatial_model import SpatialRobot
 from .spatial_state import SpatialState
 from .spatial_terms import SpatialTerms
 from .validation import as_scalar, as_vector, one_of, positive_fields, replace_fields
-from .velocity import LEAN, VelocityGains, VelocityLoop, follow_equilibrium
+from .velocity import LEAN, PLAN, VelocityGains, VelocityLoop, follow_equilibrium
 from .yaw import YawGains, YawLoop
 
 __all__ = [
@@ -82,7 +82,7 @@ __all__ = [
 #: The velocity loop's gains in 3D: the planar loop's with a stiffer position term (the planar
 #: kx = 0.3 1/s^2 with kv = 4 1/s has a 13 s pole: a push of 20 N for 0.2 s left the Z1 12 cm
 #: off its spot 7 s later); kx = 4, kv = 6, ki = 0.5 bring it back to 1 cm in 10 s. A speed
-#: command's reference is jerk limited (1.5 m/s^3) within 0.3 m/s^2 (a lean of 7-9 deg on the
+X within 0.3 m/s^2 (a lean of 7-9 deg on the
 #: mounted arms with their CoG held; docs/robot-3d.md, "Speed or position").
 STATION_KEEPING = VelocityGains(kx=4.0, kv=6.0, ki=0.5, max_accel=0.3, max_jerk=1.5)
 #: The payload estimator's settings in 3D: the planar ones with a 10 g step before the model
@@ -556,8 +556,9 @@ class SpatialWholeBodyController:
         if self._task is not None:
             self.q0_eq = loop.q0_eq = self._equilibrium_pitch()
             loop.dq0_eq, loop.ddq0_eq = self._equilibrium_rates()
-            follow_equilibrium(float(loop.gains.omega_f), self.dt, self._eq_follow, loop.q0_eq,
-                               loop.dq0_eq, loop.ddq0_eq, self._eq_out)  # fmt: skip
+        follow_equilibrium(float(loop.gains.omega_f), self.dt, self._eq_follow, loop.q0_eq,
+                           loop.dq0_eq, loop.ddq0_eq, float(loop.state[PLAN]),
+                           self._eq_out)  # fmt: skip
         s, v = self._slow(self._c, self._nu)
         loop.pitch_reference(s, v, self._speed_command(cmd.v), ref)
 

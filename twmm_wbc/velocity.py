@@ -47,9 +47,10 @@ from .validation import positive_fields
 #: Indices of the loop's state array (:attr:`VelocityLoop.state`): the reference's position
 #: [m] and speed [m/s], the position error's integral [m s], the filtered lean [rad] and its
 #: rate [rad/s], the learnt lean [rad], the last measured speed [m/s] and the low-passed
-#: measured acceleration [m/s^2], the reference's acceleration [m/s^2] and the last speed
-#: command [m/s].
-X_REF, V_REF, V_INT, LEAN, DLEAN, LEAN_BIAS, DX_LAST, A_MEAS, A_REF, V_CMD = range(10)
+#: measured acceleration [m/s^2], the reference's acceleration [m/s^2], the last speed
+#: command [m/s] and the lean the reference's acceleration asks, with its lead [rad]
+#: (:func:`speed_reference`).
+X_REF, V_REF, V_INT, LEAN, DLEAN, LEAN_BIAS, DX_LAST, A_MEAS, A_REF, V_CMD, PLAN = range(11)
 
 #: The index of :attr:`VelocityLoop.lean_gain` in the kernels' gains (:func:`gain_array`).
 LEAN_GAIN = 10
@@ -144,6 +145,7 @@ def speed_reference(g, dt, gravity, st, v_cmd):
         st[V_REF] += a_ref * dt
         st[A_REF] = a_ref
         st[V_CMD] = v_cmd
+        st[PLAN] = 0.0
         return 0.0
     a_last = st[A_REF]
     rate = (v_cmd - st[V_CMD]) / dt  # the command's own rate: a ramp is followed without lag
@@ -158,7 +160,9 @@ def speed_reference(g, dt, gravity, st, v_cmd):
     du = g[LEAN_GAIN] * (a_ref - a_last) / (gravity * dt)
     k = 1.0 / (1.0 + u * u)
     # the lean atan(u) and its rates (the jerk taken as constant over the tick)
-    return equilibrium_feedforward(du * k, -2.0 * u * du * du * k * k, g[3])
+    lead = equilibrium_feedforward(du * k, -2.0 * u * du * du * k * k, g[3])
+    st[PLAN] = math.atan(u) + lead
+    return lead
 
 
 @kernel
@@ -201,14 +205,15 @@ def velocity_reference(g, dt, gravity, q0_eq, dq0_eq, ddq0_eq, st, x, dx, v_cmd,
 
 
 @kernel
-def follow_equilibrium(omega_f, dt, st, q0_eq, dq0_eq, ddq0_eq, out):
-    """One tick of what the pitch reference does with the equilibrium alone (no lean asked):
-    the lean filter on its own state ``st`` driven by q0_eq [rad] and its feed-forward,
-    ``out`` as :func:`lean_filter`'s; at rest (no rate, the filter settled) the state is
-    set to q0_eq instead. Its rate st[DLEAN] is the part of the pitch's rate that is the
-    equilibrium's planned motion."""
-    if dq0_eq != 0.0 or ddq0_eq != 0.0 or st[DLEAN] != 0.0:
-        lean_filter(omega_f, dt, st, q0_eq + equilibrium_feedforward(dq0_eq, ddq0_eq, omega_f),
+def follow_equilibrium(omega_f, dt, st, q0_eq, dq0_eq, ddq0_eq, plan, out):
+    """One tick of what the pitch reference does with the equilibrium and the speed
+    reference's lean alone (no feedback): the lean filter on its own state ``st`` driven by
+    q0_eq [rad] and its feed-forward plus ``plan`` (the loop's state[PLAN] [rad]), ``out`` as
+    :func:`lean_filter`'s; at rest (no rate, no plan, the filter settled) the state is set to
+    q0_eq instead. Its lean and rate are the part of the pitch that is planned motion."""
+    if dq0_eq != 0.0 or ddq0_eq != 0.0 or st[DLEAN] != 0.0 or plan != 0.0:
+        lean_filter(omega_f, dt, st,
+                    q0_eq + equilibrium_feedforward(dq0_eq, ddq0_eq, omega_f) + plan,
                     out)  # fmt: skip
     else:
         st[LEAN] = q0_eq
@@ -240,7 +245,7 @@ class VelocityLoop(KeptArrays):
         #: the rate [rad/s] and acceleration [rad/s^2] of q0_eq (module docstring)
         self.dq0_eq = 0.0
         self.ddq0_eq = 0.0
-        self.state = np.zeros(10)
+        self.state = np.zeros(11)
         self._g = gain_array(gains)
         self._omega_f = float(gains.omega_f)
 
