@@ -21,7 +21,14 @@ from twmm_wbc.lateral import lateral_tick, lateral_update
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
 from twmm_wbc.spatial_kernels import slow_coordinates
-from twmm_wbc.velocity import DLEAN, LEAN, velocity_reference, velocity_tick
+from twmm_wbc.velocity import (
+    DLEAN,
+    LEAN,
+    VelocityGains,
+    gain_array,
+    velocity_reference,
+    velocity_tick,
+)
 from twmm_wbc.yaw import yaw_tick, yaw_update
 
 #: the parts of the compiled tick (their paths from SpatialWholeBodyController.parts)
@@ -305,8 +312,9 @@ def test_part_kernels_equal_their_ticks():
                                                            0.4)  # fmt: skip
         assert yaw_update(g, ys, psi, dpsi, w_cmd, 0.4) == out
         assert tuple(ys) == (w_ref, psi_ref, dw_model, integral)
-    vg = np.array([4.0, 6.0, 0.5, 15.0, 0.2, 0.6, 0.0, 10.0, 0.14])
-    s1, s2 = np.zeros(8), np.zeros(8)
+    vg = gain_array(VelocityGains(kx=4.0, kv=6.0, ki=0.5, max_lean=0.2, max_accel=0.6,
+                                  max_lean_bias=0.14))  # fmt: skip
+    s1, s2 = np.zeros(11), np.zeros(11)
     o1, o2 = np.zeros(3), np.zeros(3)
     for dq, ddq in ((0.0, 0.0), (0.1, -0.2)):
         ff = 2.0 * dq / 15.0 + ddq / (15.0 * 15.0) if (dq or ddq) else 0.0

@@ -86,6 +86,9 @@ __all__ = [
 #: leaned) within 0.3 m/s^2 (a lean of 7-10 deg on the mounted arms with their CoG held;
 #: docs/robot-3d.md, "Speed or position").
 STATION_KEEPING = VelocityGains(kx=4.0, kv=6.0, ki=0.5, max_accel=0.3, max_jerk=0.6)
+import os  # EXPERIMENT
+if os.environ.get("MAINGAINS"):
+    STATION_KEEPING = VelocityGains(kx=4.0, kv=6.0, ki=0.5)
 #: The payload estimator's settings in 3D: the planar ones with a 10 g step before the model
 #: changes (2 g in planar: without a payload the Z1's start in pitch mode, turning, taught
 #: it up to 7 g, and a model changed by 3 g moved its pitch by 0.01 deg) and a tighter
@@ -453,6 +456,9 @@ class SpatialWholeBodyController:
         self.velocity_loop.lean_gain = r.gravity / r.sagittal.lean_acceleration(
             self._sag.qr, cog_held=self._task is not None
         )
+        import os  # EXPERIMENT
+        if os.environ.get("NOLG"):
+            self.velocity_loop.lean_gain = 1.0
         self.yaw_loop.reset(c[2], nu[1])
         can_lean = self._task is not None and 1 in self._task.rows
         self.lateral.reset(cog, can_lean, c[3], nu[0], nu[1])
@@ -520,13 +526,13 @@ class SpatialWholeBodyController:
 
     def _slow(self, c: Sequence[float], nu: Sequence[float]) -> tuple[float, float]:
         """The path length and speed the velocity loop feeds back [m, m/s]: those of the point
-        a lever L = R / beta above the axle, s + L (q0 - q0_e) and v + L (dq0 - dq0_e), whose
+        a lever L = R / beta above the axle, s + L (q0 - q0_p) and v + L (dq0 - dq0_p), whose
         acceleration by eq. 32 does not depend on the wheel acceleration (docs/robot-3d.md,
-        "Velocity mode on a tall robot"); q0_e, dq0_e are where and how fast the pitch
-        reference follows a moving equilibrium alone
-        (:func:`~twmm_wbc.velocity.follow_equilibrium`), a planned re-leaning the loop must
-        neither damp nor take for a drive. ``c``, ``nu``: the chart and rates (arrays, or the
-        tick's lists of floats)."""
+        "Velocity mode on a tall robot"); q0_p, dq0_p are the pitch reference the moving
+        equilibrium and the speed reference's lean alone make
+        (:func:`~twmm_wbc.velocity.follow_equilibrium`): planned leaning the loop must
+        neither damp nor take for a drive. ``c``, ``nu``: the chart and rates
+        (arrays, or the tick's lists of floats)."""
         return slow_coordinates(self.robot.R, self.lever, self._s0, c, nu, self._eq_follow)
 
     def _equilibrium_rates(self) -> tuple[float, float]:

@@ -275,6 +275,18 @@ class VelocityLoop(KeptArrays):
         """The learnt equilibrium lean [rad]."""
         return float(self.state[LEAN_BIAS])
 
+    def reference(self, v_cmd: float) -> tuple[float, float]:
+        """Advance the speed reference alone one tick towards ``v_cmd`` [m/s] (no feedback:
+        the nominal motion a planner sees, :func:`~twmm_wbc.reach.nominal_base`).
+
+        Returns:
+            (v_ref [m/s], the lean filter's input the reference asks [rad]: atan(lean_gain
+            a_ref / g) with its lead).
+        """
+        lead = speed_reference(self._g, self.dt, self.gravity, self.state, float(v_cmd))
+        st = self.state
+        return float(st[V_REF]), math.atan(self._g[LEAN_GAIN] * st[A_REF] / self.gravity) + lead
+
     def reset(self, x: float, dx: float, q0: float, q0_eq: float) -> None:
         """Start at the base position x [m] and velocity dx [m/s], pitch q0 [rad], about the
         static-equilibrium pitch q0_eq [rad]."""
