@@ -22,8 +22,6 @@ from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
 from twmm_wbc.spatial_kernels import slow_coordinates
 from twmm_wbc.velocity import (
-    DLEAN,
-    LEAN,
     VelocityGains,
     gain_array,
     velocity_reference,
@@ -314,7 +312,7 @@ def test_part_kernels_equal_their_ticks():
         assert tuple(ys) == (w_ref, psi_ref, dw_model, integral)
     vg = gain_array(VelocityGains(kx=4.0, kv=6.0, ki=0.5, max_lean=0.2, max_accel=0.6,
                                   max_lean_bias=0.14))  # fmt: skip
-    s1, s2 = np.zeros(11), np.zeros(11)
+    s1, s2 = np.zeros(12), np.zeros(12)
     o1, o2 = np.zeros(3), np.zeros(3)
     for dq, ddq in ((0.0, 0.0), (0.1, -0.2)):
         ff = 2.0 * dq / 15.0 + ddq / (15.0 * 15.0) if (dq or ddq) else 0.0
@@ -332,9 +330,7 @@ def test_part_kernels_equal_their_ticks():
     assert cog3[1] == 0.5
     c = np.array([0.0, 0.0, 0.0, 0.1, 2.0, 3.0])
     nu = np.array([0.4, 0.0, 0.2])
-    eq_follow = np.zeros(8)
-    eq_follow[LEAN], eq_follow[DLEAN] = 0.02, 0.05
-    assert slow_coordinates(0.1, 0.5, 0.01, c, nu, eq_follow) == (
+    assert slow_coordinates(0.1, 0.5, 0.01, c, nu, 0.02, 0.05) == (
         0.1 * 0.5 * (2.0 + 3.0) + 0.5 * (0.1 - 0.02) - 0.01,
         0.4 + 0.5 * (0.2 - 0.05),
     )

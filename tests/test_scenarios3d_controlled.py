@@ -70,9 +70,9 @@ def test_a_shipped_scenario_runs_with_html(tmp_path, capsys, name):
         assert m["mode"] == "pitch" and m["pitch_err_max_deg"] < 1.0
         assert m["cog_err_rms_mm"] < 3.0
         assert np.ptp(cols["x_cog_cmd"]) == pytest.approx(0.048, rel=1e-3)
-    elif name == "v-step":  # issue 21: from rest to 0.4 m/s, tracked as a rate
-        # measured: 4.7 % overshoot, within 5 % from 2.36 s (the step at 0.5 s), the wheels'
-        # dip -0.107 m/s at 0.52 s
+    elif name == "v-step":  # issue 21: from rest to 0.4 m/s, a speed that means speed
+        # measured: peak 0.4006 m/s (0.2 %), within 5 % from 2.59 s (the step at 0.5 s), the
+        # wheels' dip -0.129 m/s at 0.53 s
         v, t = cols["v"], cols["t"]
         assert v.max() < 1.1 * 0.4 and -0.15 < v.min() < 0.0, (v.max(), v.min())
         assert np.all(np.abs(v[t >= 3.5] - 0.4) < 0.05 * 0.4)
@@ -82,7 +82,8 @@ def test_a_shipped_scenario_runs_with_html(tmp_path, capsys, name):
         assert down["err_rms_mm"] < 10.0 and back["err_rms_mm"] < 10.0, m
         assert m["cog_err_rms_mm"] < 3.0 and m["N_min_share_of_static"] > 0.2, m
         assert np.ptp(cols["x_cog_cmd"]) > 0.01  # the plan moved the CoG with the reach
-        # issue 21: it ends settled (measured from 13.0 s: 0.04 deg off, x -5 mm)
+        # issue 21: it ends settled (measured over the last second: |v| < 0.0061 m/s, the
+        # pitch 0.053 deg off its equilibrium)
         robot = load_robot3d("panda")
         q_end = np.array([cols[f"q{i}"][-1] for i in range(1, robot.n_arm + 1)])
         q0_eq = robot.static_equilibrium_pitch(q_end)

@@ -78,22 +78,24 @@ def test_station_keeping_holds_position_and_heading():
 
 
 #: a 0.4 m/s step from rest: the base's dip below 0 [m/s] bound (measured paper, z1, panda)
-DIP = {"paper": 0.06, "z1": 0.1, "panda": 0.1}  # measured 0.041, 0.072, 0.083
+DIP = {"paper": 0.06, "z1": 0.1, "panda": 0.16}  # measured 0.036, 0.072, 0.125
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["paper", "z1", "panda"])
-def test_a_speed_step_from_rest_is_tracked_as_a_rate(name):
+def test_a_speed_step_from_rest_means_speed(name):
     """Issue 21 item 5: v stepped 0 -> 0.4 m/s from rest overshoots < 10 % and is within 5 %
-    of v in < 3 s; the wheels back up first (the non-minimum-phase dip, bounded); w stepped
-    to 0.5 rad/s with it is tracked too."""
+    of v in < 3 s (the jerk-limited reference and the lean it needs, docs/robot-3d.md "Speed
+    or position"); the wheels back up first (the non-minimum-phase dip, bounded); w stepped
+    to 0.5 rad/s is tracked too."""
     robot, q = robot_and_posture(name)
     q0 = robot.static_equilibrium_pitch(q)
     state0 = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm))
     cmd = SpatialCommand(v=0.4, w=0.0)
     r = run(robot, state0, lambda t: cmd, 4.0)
     assert not r.fallen and r.contact_event is None
-    # measured (paper, z1, panda): 0.1, 4.7, 4.2 % overshoot; within 5 % from 1.9, 1.9, 2.3 s
+    # measured (paper, z1, panda): peaks 0.398, 0.399, 0.405 m/s (no overshoot, no
+    # overshoot, 1.3 %); within 5 % from 1.91, 2.05, 1.97 s (before: +42 %, +46 % on z1, panda)
     assert r.v.max() < 1.1 * 0.4, r.v.max()
     assert np.all(np.abs(r.v[r.t >= 3.0] - 0.4) < 0.05 * 0.4), r.v[r.t >= 3.0]
     assert -DIP[name] < r.v.min() < 0.0, r.v.min()  # it backs up first, a few cm/s
@@ -104,14 +106,15 @@ def test_a_speed_step_from_rest_is_tracked_as_a_rate(name):
 
 @pytest.mark.slow
 def test_station_keeping_holds_the_spot_after_a_long_push():
-    """Issue 21 item 5: at v = 0 a 20 N push for 0.5 s on the Z1's body drives it away, and
-    once it settles the base is back within 2 cm of its spot."""
+    """Issue 21 item 5: at v = 0 a 20 N push for 0.5 s on the Z1's body drives it 0.36 m
+    away, and once it settles the base is back within 2 cm of its spot (measured: 24 mm at
+    10 s, 16 mm at 14 s, 12 mm at 16 s: the integral's slow pole)."""
     robot, state0, plant = _z1_pushed(0.5)
     cmd = SpatialCommand(v=0.0, w=0.0)
-    r = run(robot, state0, lambda t: cmd, 10.0, plant=plant)
+    r = run(robot, state0, lambda t: cmd, 16.0, plant=plant)
     assert not r.fallen and r.contact_event is None
     assert np.max(np.abs(r.x)) > 0.05  # pushed away
-    settled = r.after(9.0)
+    settled = r.after(15.0)
     assert np.all(np.abs(r.v[settled]) < 0.02), np.abs(r.v[settled]).max()
     assert np.all(np.abs(r.x[settled]) < 0.02), (np.max(np.abs(r.x)), r.x[-1])
 

@@ -142,13 +142,15 @@ def test_a_speed_step_becomes_an_s_curve_without_overshoot() -> None:
     v, a = _reference(lambda k: 0.4, 4000)
     assert np.all(np.diff(v) >= 0.0) and v.max() <= 0.4 + 1e-12
     assert abs(a).max() <= 0.3 + 1e-12 and np.abs(np.diff(a)).max() <= 0.6e-3 + 1e-12
-    assert abs(v[2500] - 0.4) < 0.02 * 0.4 and abs(v[-1] - 0.4) < 1e-6
+    # its tail: exponential at max_accel / max_jerk = 0.5 s (measured 0.376, 0.397 m/s at 2, 3 s)
+    assert abs(v[3000] - 0.4) < 0.01 * 0.4 and abs(v[-1] - 0.4) < 1e-3
     assert a[300] < 0.3 and a[1000] == pytest.approx(0.3)  # jerk limited, then at max_accel
 
 
 def test_a_ramp_is_followed_without_lag() -> None:
     """0.3 -> 0 m/s over 2 s (reach-while-driving's stop): the reference follows the ramp and
-    its path ends within 1 mm of the command's (a lag would add 0.3 m/s times the lag)."""
+    its path ends within 1 mm of the command's (a lag would add 0.3 m/s times the lag); at
+    each corner it lags or passes by at most a^2 / (2 max_jerk) = 19 mm/s."""
     dt = 1e-3
 
     def v_of(k: int) -> float:
@@ -156,8 +158,9 @@ def test_a_ramp_is_followed_without_lag() -> None:
 
     v, _ = _reference(v_of, 5000, v0=0.3)
     cmd = np.array([v_of(k) for k in range(5000)])
-    assert np.max(np.abs(v - cmd)[2000:2900]) < 1e-9  # mid-ramp: on the command
-    assert abs(np.sum(v - cmd) * dt) < 1e-3 and abs(v[-1]) < 1e-9
+    err = np.abs(v - cmd)
+    assert err.max() < 0.02 and err[2500:2900].max() < 0.005  # measured 18.7, 4.3 mm/s
+    assert abs(np.sum(v - cmd) * dt) < 1e-3 and abs(v[-1]) < 1e-3  # measured 0.06 mm
 
 
 def test_max_jerk_and_lean_gain_are_checked() -> None:
@@ -172,7 +175,7 @@ def test_max_jerk_and_lean_gain_are_checked() -> None:
 def test_kernel_equals_its_python_source() -> None:
     g = VelocityLoop(VelocityGains(k_lean=0.5), 1e-3, 9.81)
     a, b = np.zeros(3), np.zeros(3)
-    sa = np.array([0.1, 0.3, 0.01, 0.02, -0.1, 0.003, 0.25, 0.4, 0.0, 0.3, 0.0])
+    sa = np.array([0.1, 0.3, 0.01, 0.02, -0.1, 0.003, 0.25, 0.4, 0.0, 0.3, 0.0, 0.0])
     sb = sa.copy()
     velocity_tick(g._g, 1e-3, 9.81, 0.02, 0.004, sa, 0.12, 0.31, 0.6, a)
     velocity_tick.py_func(g._g, 1e-3, 9.81, 0.02, 0.004, sb, 0.12, 0.31, 0.6, b)

@@ -38,7 +38,14 @@ from .pitch_model import VDIPPitchModel
 from .spatial_kernels import XZ, id_feedforward, load_measurement, slow_coordinates
 from .spatial_terms import SpatialTerms, pin_inputs, vehicle_terms
 from .vdip import vdip_pitch_model
-from .velocity import PLAN, VelocityLoop, follow_equilibrium, velocity_reference
+from .velocity import (
+    DLEAN,
+    LEAN_FF,
+    PLAN,
+    VelocityLoop,
+    follow_equilibrium,
+    velocity_reference,
+)
 from .yaw import W_REF, YawLoop, yaw_update
 
 #: The constants of the tick (:attr:`TickArrays.const`): R, W [m], gravity [m/s^2], dt [s],
@@ -346,7 +353,8 @@ def tail_rest(F, lay, qdd, arm_mass, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cm
         vst = _entry(F, lay, Slot.VELOCITY_LOOP_STATE)
         follow_equilibrium(vg[3], dt, eq_follow, q0_eq, dq0_eq, ddq0_eq, vst[PLAN],
                            _entry(F, lay, Slot.TICK_EQ_OUT))  # fmt: skip
-        s, v = slow_coordinates(R, K[Const.LEVER], K[Const.S0], c, nu, eq_follow)
+        s, v = slow_coordinates(R, K[Const.LEVER], K[Const.S0], c, nu, vst[LEAN_FF],
+                                eq_follow[DLEAN])  # fmt: skip
         velocity_reference(vg, dt, K[Const.GRAVITY], q0_eq, dq0_eq, ddq0_eq,
                            vst, s, v, v_cmd, ref)  # fmt: skip
     dw = yaw_update(_entry(F, lay, Slot.YAW_LOOP_PARAMS), _entry(F, lay, Slot.YAW_LOOP_STATE),

@@ -69,7 +69,15 @@ from .spatial_model import SpatialRobot
 from .spatial_state import SpatialState
 from .spatial_terms import SpatialTerms
 from .validation import as_scalar, as_vector, one_of, positive_fields, replace_fields
-from .velocity import LEAN, PLAN, VelocityGains, VelocityLoop, follow_equilibrium
+from .velocity import (
+    DLEAN,
+    LEAN,
+    LEAN_FF,
+    PLAN,
+    VelocityGains,
+    VelocityLoop,
+    follow_equilibrium,
+)
 from .yaw import YawGains, YawLoop
 
 __all__ = [
@@ -86,9 +94,6 @@ __all__ = [
 #: leaned) within 0.3 m/s^2 (a lean of 7-10 deg on the mounted arms with their CoG held;
 #: docs/robot-3d.md, "Speed or position").
 STATION_KEEPING = VelocityGains(kx=4.0, kv=6.0, ki=0.5, max_accel=0.3, max_jerk=0.6)
-import os  # EXPERIMENT
-if os.environ.get("MAINGAINS"):
-    STATION_KEEPING = VelocityGains(kx=4.0, kv=6.0, ki=0.5)
 #: The payload estimator's settings in 3D: the planar ones with a 10 g step before the model
 #: changes (2 g in planar: without a payload the Z1's start in pitch mode, turning, taught
 #: it up to 7 g, and a model changed by 3 g moved its pitch by 0.01 deg) and a tighter
@@ -450,15 +455,12 @@ class SpatialWholeBodyController:
         self.q0_eq = self._equilibrium_pitch()
         self._eq_follow[:] = 0.0
         self._eq_follow[LEAN] = self.q0_eq
-        self._s0 = self.lever * (c[3] - self.q0_eq)
+        self._s0 = self.lever * c[3]
         s_c, v_c = self._slow(c, nu)
         self.velocity_loop.reset(s_c, v_c, c[3], self.q0_eq)
         self.velocity_loop.lean_gain = r.gravity / r.sagittal.lean_acceleration(
             self._sag.qr, cog_held=self._task is not None
         )
-        import os  # EXPERIMENT
-        if os.environ.get("NOLG"):
-            self.velocity_loop.lean_gain = 1.0
         self.yaw_loop.reset(c[2], nu[1])
         can_lean = self._task is not None and 1 in self._task.rows
         self.lateral.reset(cog, can_lean, c[3], nu[0], nu[1])
@@ -526,14 +528,16 @@ class SpatialWholeBodyController:
 
     def _slow(self, c: Sequence[float], nu: Sequence[float]) -> tuple[float, float]:
         """The path length and speed the velocity loop feeds back [m, m/s]: those of the point
-        a lever L = R / beta above the axle, s + L (q0 - q0_p) and v + L (dq0 - dq0_p), whose
+        a lever L = R / beta above the axle, s + L (q0 - lean) and v + L (dq0 - dq0_p), whose
         acceleration by eq. 32 does not depend on the wheel acceleration (docs/robot-3d.md,
-        "Velocity mode on a tall robot"); q0_p, dq0_p are the pitch reference the moving
-        equilibrium and the speed reference's lean alone make
-        (:func:`~twmm_wbc.velocity.follow_equilibrium`): planned leaning the loop must
-        neither damp nor take for a drive. ``c``, ``nu``: the chart and rates
+        "Velocity mode on a tall robot"); lean is what the speed reference asks for its
+        acceleration and dq0_p the pitch reference's rate from the equilibrium's motion and
+        that lean alone (:func:`~twmm_wbc.velocity.follow_equilibrium`): planned leaning the
+        loop must neither damp nor take for a drive. ``c``, ``nu``: the chart and rates
         (arrays, or the tick's lists of floats)."""
-        return slow_coordinates(self.robot.R, self.lever, self._s0, c, nu, self._eq_follow)
+        return slow_coordinates(self.robot.R, self.lever, self._s0, c, nu,
+                                float(self.velocity_loop.state[LEAN_FF]),
+                                float(self._eq_follow[DLEAN]))  # fmt: skip
 
     def _equilibrium_rates(self) -> tuple[float, float]:
         """The rate and acceleration of the equilibrium pitch [rad/s, rad/s^2] from the CoG

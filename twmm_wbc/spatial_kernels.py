@@ -13,7 +13,6 @@ import math
 import numpy as np
 
 from .jit import kernel
-from .velocity import DLEAN, LEAN
 
 #: The x and z rows of the arm CoG: its sagittal projection, which the pitch model reads.
 XZ = np.array([0, 2], dtype=np.int64)
@@ -79,14 +78,14 @@ def id_feedforward(M, h, dv, dw, ddq0, ddq_arm, nominal, ddnu, out):
 
 
 @kernel
-def slow_coordinates(R, L, s0, c, nu, eq_follow):
+def slow_coordinates(R, L, s0, c, nu, lean, dlean):
     """The velocity loop's path length and speed [m, m/s] (see the 3D controller's
     ``_slow``) from the chart ``c``, rates ``nu``, the lever L [m], the path length at reset
-    s0 [m] and the equilibrium follower's state ``eq_follow`` (its lean q0_e [rad] and rate
-    dq0_e [rad/s], :func:`~twmm_wbc.velocity.follow_equilibrium`): s + L (q0 - q0_e) and
-    v + L (dq0 - dq0_e)."""
-    s = R * 0.5 * (c[4] + c[5]) + L * (c[3] - eq_follow[LEAN]) - s0
-    return s, nu[0] + L * (nu[2] - eq_follow[DLEAN])
+    s0 [m], the lean the speed reference asks [rad] (the loop's state[LEAN_FF]) and the
+    planned pitch rate dlean [rad/s] (the equilibrium follower's): s + L (q0 - lean) and
+    v + L (dq0 - dlean)."""
+    s = R * 0.5 * (c[4] + c[5]) + L * (c[3] - lean) - s0
+    return s, nu[0] + L * (nu[2] - dlean)
 
 
 __all__ = [

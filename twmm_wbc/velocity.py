@@ -48,9 +48,11 @@ from .validation import positive_fields
 #: [m] and speed [m/s], the position error's integral [m s], the filtered lean [rad] and its
 #: rate [rad/s], the learnt lean [rad], the last measured speed [m/s] and the low-passed
 #: measured acceleration [m/s^2], the reference's acceleration [m/s^2], the last speed
-#: command [m/s] and the lean the reference's acceleration asks, with its lead [rad]
+#: command [m/s], the lean the reference's acceleration asks with its lead and without [rad]
 #: (:func:`speed_reference`).
-X_REF, V_REF, V_INT, LEAN, DLEAN, LEAN_BIAS, DX_LAST, A_MEAS, A_REF, V_CMD, PLAN = range(11)
+X_REF, V_REF, V_INT, LEAN, DLEAN, LEAN_BIAS, DX_LAST, A_MEAS, A_REF, V_CMD, PLAN, LEAN_FF = (
+    range(12)
+)
 
 #: The index of :attr:`VelocityLoop.lean_gain` in the kernels' gains (:func:`gain_array`).
 LEAN_GAIN = 10
@@ -145,7 +147,7 @@ def speed_reference(g, dt, gravity, st, v_cmd):
         st[V_REF] += a_ref * dt
         st[A_REF] = a_ref
         st[V_CMD] = v_cmd
-        st[PLAN] = 0.0
+        st[PLAN] = st[LEAN_FF] = 0.0
         return 0.0
     a_last = st[A_REF]
     rate = (v_cmd - st[V_CMD]) / dt  # the command's own rate: a ramp is followed without lag
@@ -161,7 +163,8 @@ def speed_reference(g, dt, gravity, st, v_cmd):
     k = 1.0 / (1.0 + u * u)
     # the lean atan(u) and its rates (the jerk taken as constant over the tick)
     lead = equilibrium_feedforward(du * k, -2.0 * u * du * du * k * k, g[3])
-    st[PLAN] = math.atan(u) + lead
+    st[LEAN_FF] = math.atan(u)
+    st[PLAN] = st[LEAN_FF] + lead
     return lead
 
 
@@ -245,7 +248,7 @@ class VelocityLoop(KeptArrays):
         #: the rate [rad/s] and acceleration [rad/s^2] of q0_eq (module docstring)
         self.dq0_eq = 0.0
         self.ddq0_eq = 0.0
-        self.state = np.zeros(11)
+        self.state = np.zeros(12)
         self._g = gain_array(gains)
         self._omega_f = float(gains.omega_f)
 
