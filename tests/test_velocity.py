@@ -108,7 +108,7 @@ def test_compiled_loop_with_a_jerk_limit_equals_the_formula(k_lean: float) -> No
     rest: bit for bit the formula."""
     g = VelocityGains(kx=4.0, kv=6.0, ki=0.5, max_accel=0.3, max_jerk=0.6, k_lean=k_lean)
     loop, ref = VelocityLoop(g, 1e-3, 9.81), _Oracle(g, 1e-3, 9.81, lean_gain=4.3)
-    loop.lean_gain = 4.3
+    loop.lean_gain, loop.lean_planned = 4.3, True
     loop.reset(0.0, 0.0, 0.0, 0.0)
     ref.reset(0.0, 0.0, 0.0, 0.0)
     out = np.zeros(3)
@@ -118,6 +118,8 @@ def test_compiled_loop_with_a_jerk_limit_equals_the_formula(k_lean: float) -> No
         x, dx = float(rng.normal(0.0, 0.1)), float(rng.normal(0.0, 0.1))
         loop.pitch_reference(x, dx, v_cmd, out)
         assert tuple(out) == ref.pitch_reference(x, dx, v_cmd)
+        if k == 200:  # accelerating: the lean is planned
+            assert loop.state[PLAN] > 0.0
     assert (loop.x_ref, loop.v_ref) == (ref.x_ref, ref.v_ref)
     # at rest: v_ref back at 0 (past it by a_ref^2 / (2 max_jerk) at the ramp's end), the
     # planned lean gone

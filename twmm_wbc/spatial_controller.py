@@ -461,6 +461,9 @@ class SpatialWholeBodyController:
         self.velocity_loop.lean_gain = r.gravity / r.sagittal.lean_acceleration(
             self._sag.qr, cog_held=self._task is not None
         )
+        # with the arm's CoG held only the body leans: the rigid lever point then runs ahead
+        # by L lean, which is planned motion (docs/robot-3d.md, "Speed or position")
+        self.velocity_loop.lean_planned = self._task is not None
         self.yaw_loop.reset(c[2], nu[1])
         can_lean = self._task is not None and 1 in self._task.rows
         self.lateral.reset(cog, can_lean, c[3], nu[0], nu[1])

@@ -54,8 +54,9 @@ X_REF, V_REF, V_INT, LEAN, DLEAN, LEAN_BIAS, DX_LAST, A_MEAS, A_REF, V_CMD, PLAN
     range(12)
 )
 
-#: The index of :attr:`VelocityLoop.lean_gain` in the kernels' gains (:func:`gain_array`).
-LEAN_GAIN = 10
+#: The indices of :attr:`VelocityLoop.lean_gain` and :attr:`VelocityLoop.lean_planned` in the
+#: kernels' gains (:func:`gain_array`).
+LEAN_GAIN, LEAN_PLANNED = 10, 11
 
 
 @dataclass(frozen=True)
@@ -97,10 +98,10 @@ class VelocityGains:
 
 def gain_array(g: VelocityGains) -> np.ndarray:
     """The gains as the kernels read them: (kx, kv, ki, omega_f, max_lean, max_accel, k_lean,
-    omega_a, max_lean_bias, max_jerk, lean_gain), lean_gain 1 (:attr:`VelocityLoop.lean_gain`
-    sets it)."""
+    omega_a, max_lean_bias, max_jerk, lean_gain, lean_planned), lean_gain 1 and lean_planned 0
+    (:attr:`VelocityLoop.lean_gain` and :attr:`VelocityLoop.lean_planned` set them)."""
     return np.array([g.kx, g.kv, g.ki, g.omega_f, g.max_lean, g.max_accel, g.k_lean, g.omega_a,
-                     g.max_lean_bias, g.max_jerk, 1.0])  # fmt: skip
+                     g.max_lean_bias, g.max_jerk, 1.0, 0.0])  # fmt: skip
 
 
 @kernel
@@ -163,8 +164,9 @@ def speed_reference(g, dt, gravity, st, v_cmd):
     k = 1.0 / (1.0 + u * u)
     # the lean atan(u) and its rates (the jerk taken as constant over the tick)
     lead = equilibrium_feedforward(du * k, -2.0 * u * du * du * k * k, g[3])
-    st[LEAN_FF] = math.atan(u)
-    st[PLAN] = st[LEAN_FF] + lead
+    if g[LEAN_PLANNED] != 0.0:
+        st[LEAN_FF] = math.atan(u)
+        st[PLAN] = st[LEAN_FF] + lead
     return lead
 
 
@@ -262,6 +264,16 @@ class VelocityLoop(KeptArrays):
         if not (math.isfinite(value) and value > 0.0):
             raise TwmmInputError(f"velocity.lean_gain: a number > 0, got {value!r}")
         self._g[LEAN_GAIN] = value
+
+    @property
+    def lean_planned(self) -> bool:
+        """Whether the reference's lean is planned motion the caller takes out of the point
+        it feeds back (state[PLAN], state[LEAN_FF]; else they stay 0)."""
+        return bool(self._g[LEAN_PLANNED])
+
+    @lean_planned.setter
+    def lean_planned(self, value: bool) -> None:
+        self._g[LEAN_PLANNED] = 1.0 if value else 0.0
 
     @property
     def x_ref(self) -> float:
