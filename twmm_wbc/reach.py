@@ -47,7 +47,7 @@ from .spatial_state import SpatialState
 from .trajectory import Trajectory
 from .velocity import LEAN, VelocityGains, VelocityLoop, lean_filter
 
-__all__ = ["EEWindow", "PlannedPath", "Reach", "ReachTarget", "nominal_base"]
+__all__ = ["EEWindow", "PlannedPath", "Reach", "ReachTarget", "nominal_base", "plan_lean_gain"]
 
 #: the nominal base's sample time [s]
 NOMINAL_DT = 1e-3
@@ -157,9 +157,9 @@ class PlannedPath:
         self.robot = robot
         self.t0 = t0
         t_end = max(w.stop for w in self.windows) - t0
+        gain = plan_lean_gain(robot, state)
         self._t, self._pose, self._lean = nominal_base(state, t_end, gains, robot.gravity,
-                                                       v=v, w=w, t0=t0,
-                                                       lean_gain=plan_lean_gain(robot, state))  # fmt: skip
+                                                       v=v, w=w, t0=t0, lean_gain=gain)  # fmt: skip
         self._p0 = robot.ee(state.chart(), state.rates()).pose.translation.copy()
         self._starts: dict[int, tuple] = {}
         #: the plan (:class:`~twmm_wbc.reach_plan.ReachPlan`), its times from ``t0``

@@ -1,12 +1,13 @@
 """Velocity mode: an outer loop that turns a base velocity command into the pitch reference.
 
 The paper's eq. 36 feeds back no wheel position or velocity, so after any net lean the base
-keeps rolling (docs/paper-notes.md). This loop closes it: a reference model (:func:`speed_reference`) moves v_ref towards
-v_cmd with at most ``max_accel`` and integrates x_ref; the desired base acceleration
-``a_des = a_ref + kv (v_ref - dx) + kx (x_ref - x) + ki * integral(x_ref - x)`` becomes a lean
-``q0_cmd = q0_eq + atan(a_des / g)`` about the static equilibrium q0_eq, smoothed by a
-critically damped second-order filter of bandwidth ``omega_f`` that also gives the reference's
-rate and acceleration.
+keeps rolling (docs/paper-notes.md). This loop closes it: a reference model
+(:func:`speed_reference`) moves v_ref towards v_cmd with at most ``max_accel`` and integrates
+x_ref; the desired base acceleration
+``a_des = lean_gain a_ref + kv (v_ref - dx) + kx (x_ref - x) + ki * integral(x_ref - x)``
+becomes a lean ``q0_cmd = q0_eq + atan(a_des / g)`` about the static equilibrium q0_eq,
+smoothed by a critically damped second-order filter of bandwidth ``omega_f`` that also gives
+the reference's rate and acceleration.
 
 Model error (issue 14). A wrong q0_eq (an unknown payload, a CoG task that moves the arm with
 the pitch) leans the robot off its true equilibrium by some delta, and the base then
@@ -30,6 +31,15 @@ same lag-free lead as a moving equilibrium. The base then follows x_ref = integr
 closely, so the position and integral terms stay small instead of making up a lag by an
 overshoot. ``max_jerk`` = inf is the rate-limited reference whose lean lags by the filter
 (the planar loop).
+
+The lean an acceleration needs. atan(a / g) is a rigid pendulum's; a robot whose CoG task
+holds the arm's CoG while the body leans gets 3-5 times less acceleration per lean
+(:meth:`~twmm_wbc.sagittal.SagittalView.lean_acceleration`). :attr:`VelocityLoop.lean_gain`
+(1 unless set; the 3D controller sets it at reset) multiplies a_ref in a_des, so the
+reference asks the lean it needs; the feedback terms keep their gains. With
+:attr:`VelocityLoop.lean_planned` the loop also keeps that lean (state[LEAN_FF]) and it with
+its lead (state[PLAN]) for the caller, which takes it out of the point it feeds back, as a
+moving equilibrium's.
 """
 
 from __future__ import annotations
@@ -50,9 +60,8 @@ from .validation import positive_fields
 #: measured acceleration [m/s^2], the reference's acceleration [m/s^2], the last speed
 #: command [m/s], the lean the reference's acceleration asks with its lead and without [rad]
 #: (:func:`speed_reference`).
-X_REF, V_REF, V_INT, LEAN, DLEAN, LEAN_BIAS, DX_LAST, A_MEAS, A_REF, V_CMD, PLAN, LEAN_FF = (
-    range(12)
-)
+(X_REF, V_REF, V_INT, LEAN, DLEAN, LEAN_BIAS, DX_LAST, A_MEAS, A_REF, V_CMD, PLAN,
+ LEAN_FF) = range(12)  # fmt: skip
 
 #: The indices of :attr:`VelocityLoop.lean_gain` and :attr:`VelocityLoop.lean_planned` in the
 #: kernels' gains (:func:`gain_array`).
