@@ -430,6 +430,11 @@ class SpatialWholeBodyController:
         if self.estimator is not None:  # from the prior: the model without a payload
             self.estimator.reset(None, meas)
             self._est_in.tau_arm = np.zeros(self.n_arm)
+        # the model at the state, with the prior's masses, before the terms below are taken
+        # from Pinocchio's data
+        lean_gain = r.gravity / r.sagittal.lean_acceleration(
+            r.sagittal.reduced(meas)[0], cog_held=self._task is not None
+        )
         M, h = r.dynamics(c, nu)
         Ms, hs = self._sag.M, self._sag.h
         sagittal_dynamics(M, h, r.R, Ms, hs)
@@ -458,9 +463,7 @@ class SpatialWholeBodyController:
         self._s0 = self.lever * c[3]
         s_c, v_c = self._slow(c, nu)
         self.velocity_loop.reset(s_c, v_c, c[3], self.q0_eq)
-        self.velocity_loop.lean_gain = r.gravity / r.sagittal.lean_acceleration(
-            self._sag.qr, cog_held=self._task is not None
-        )
+        self.velocity_loop.lean_gain = lean_gain
         # with the arm's CoG held only the body leans: the rigid lever point then runs ahead
         # by L lean, which is planned motion (docs/robot-3d.md, "Speed or position")
         self.velocity_loop.lean_planned = self._task is not None
