@@ -461,6 +461,7 @@ class SpatialWholeBodyController:
         self._eq_follow[:] = 0.0
         self._eq_follow[LEAN] = self.q0_eq
         self._s0 = self.lever * c[3]
+        self.velocity_loop.state[LEAN_FF] = 0.0  # the loop restarts: no lean planned
         s_c, v_c = self._slow(c, nu)
         self.velocity_loop.reset(s_c, v_c, c[3], self.q0_eq)
         self.velocity_loop.lean_gain = lean_gain
@@ -775,6 +776,7 @@ class SpatialWholeBodyController:
             self._handover = cmd.v is None
             return cmd
         if not self._stopping and cmd.v is None:  # the loop starts from pitch mode
+            self.velocity_loop.state[LEAN_FF] = 0.0  # the loop restarts: no lean planned
             s, v = self._slow(meas.chart(), meas.rates())
             self.velocity_loop.reset(s, v, float(self._ref[0]), self.q0_eq)
         self._stopping = True
