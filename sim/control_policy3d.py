@@ -28,7 +28,14 @@ from .scenario3d_control import Control3D, reads_cog
 from .scenario_signals import ABOUT_EQUILIBRIUM, ABOUT_START
 from .sensors import PitchSensor, SpeedSensor
 
-__all__ = ["CONTROL_COLUMNS", "EE_COLUMNS", "SPEED_COLUMNS", "ControlMetrics3D", "ControlPolicy3D"]
+__all__ = [
+    "CONTROL_COLUMNS",
+    "EE_COLUMNS",
+    "SPEED_COLUMNS",
+    "TRACTION_COLUMNS",
+    "ControlMetrics3D",
+    "ControlPolicy3D",
+]
 
 #: the controller's columns: the commands (v_cmd NaN in pitch mode), the pitch command, the
 #: heading loop's reference, the lateral margin, the arm CoG and its command (vehicle frame)
@@ -40,6 +47,9 @@ CONTROL_COLUMNS = ("v_cmd", "w_cmd", "q0_cmd", "w_ref", "margin", "x_cog", "y_co
 #: with a measured base speed ([sensors.v]): the speed the controller read, the encoders'
 #: speed [m/s] and whether the estimator distrusted the encoders (1) or not (0)
 SPEED_COLUMNS = ("v_meas", "v_enc", "slip_flag")
+#: with the traction cap ([controller] traction_mu): the wheels it limited this tick (0, 1,
+#: 2) and the normal forces it assumed [N]
+TRACTION_COLUMNS = ("traction_limited", "n_est_r", "n_est_l")
 EE_COLUMNS = ("ee_window", "ee_x", "ee_y", "ee_z", "ee_x_ref", "ee_y_ref", "ee_z_ref", "ee_err",
               "ee_rot_err")  # fmt: skip
 
@@ -71,6 +81,9 @@ class ControlPolicy3D:
         self._speed_at = len(self.extra_columns)  # the speed columns' index
         if speed is not None:
             self.extra_columns += SPEED_COLUMNS
+        self._traction_at = len(self.extra_columns)  # the traction cap's columns' index
+        if self.ctrl.traction is not None:
+            self.extra_columns += TRACTION_COLUMNS
         self.values = np.full(len(self.extra_columns), math.nan)
         self._ready = False
         self.cog0 = np.zeros(3)
@@ -83,6 +96,19 @@ class ControlPolicy3D:
         self.follower = None  # the base's waypoint follower (with [commands] waypoints)
         if control.waypoints:
             self.follower = WaypointFollower(control.waypoints, dt, control.waypoint_gains)
+
+    def traction_record(self) -> dict:
+        """What the run's controller knew of traction: ``speed_source`` (the base speed it
+        read, :data:`~.sensors.SPEED_SOURCES`), ``slip_ticks`` (the ticks the speed estimator
+        distrusted the encoders; None without one), ``traction_limited_ticks`` (the ticks the
+        traction cap limited a wheel; None without the cap)."""
+        speed, cap = self.speed, self.ctrl.traction
+        est = None if speed is None else speed.estimator
+        return {
+            "speed_source": "truth" if speed is None else speed.source,
+            "slip_ticks": None if est is None else est.slip_ticks,
+            "traction_limited_ticks": None if cap is None else cap.limited_ticks,
+        }
 
     @property
     def planned(self):
@@ -178,6 +204,10 @@ class ControlPolicy3D:
         if self.speed is not None:
             k = self._speed_at
             out[k : k + 3] = (state.v, self.speed.v_enc, float(self.speed.slipping))
+        if self.ctrl.traction is not None:
+            k = self._traction_at
+            out[k : k + 3] = (lg.get("traction_limited", math.nan), lg.get("n_est_r", math.nan),
+                              lg.get("n_est_l", math.nan))  # fmt: skip
         return tau.tau_r, tau.tau_l, tau.tau_arm
 
 

@@ -90,7 +90,12 @@ COLUMNS: tuple[tuple[str, str, str, str], ...] = (
     ("ee_z_ref", "m", "3D", "end-effector target z, world frame"),
     ("ee_err", "m", "3D", "end-effector position error of the controller"),
     ("ee_rot_err", "rad", "3D", "end-effector orientation error (nan without an orientation)"),
-    ("v_meas", "m/s", "3D", "with `[sensors.v]`: the base speed the controller read"),
+    (
+        "v_meas",
+        "m/s",
+        "3D",
+        "with `[sensors.v]` (default on MuJoCo): the base speed the controller read",
+    ),
     (
         "v_enc",
         "m/s",
@@ -102,6 +107,24 @@ COLUMNS: tuple[tuple[str, str, str, str], ...] = (
         "-",
         "3D",
         "with `[sensors.v]`: 1 while the speed estimator ignores the encoders (slip)",
+    ),
+    (
+        "traction_limited",
+        "-",
+        "3D",
+        "with `[controller] traction_mu`: the wheels whose torque the traction cap limited (0-2)",
+    ),
+    (
+        "n_est_r",
+        "N",
+        "3D",
+        "with `[controller] traction_mu`: the right wheel's normal force assumed",
+    ),
+    (
+        "n_est_l",
+        "N",
+        "3D",
+        "with `[controller] traction_mu`: the left wheel's normal force assumed",
     ),
     ("payload_mass", "kg", "planar", "estimator: the payload mass the controller's model carries"),
     ("payload_estimate", "kg", "planar", "estimator: least-squares mass before the rate limit"),

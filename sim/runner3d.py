@@ -381,9 +381,7 @@ def run_scenario3d(
     control = None
     if policy is None and getattr(sc, "control", None) is not None:
         sensor = PitchSensor.of_scenario(sc)
-        speed = None
-        if getattr(sc, "speed", None):
-            speed = SpeedSensor(plant.robot.R, sc.dt, sc.speed["source"], sc.speed["traction"])
+        speed = SpeedSensor.of_scenario(sc, plant.robot.R)
         policy = ControlPolicy3D(sc.control, controller_robot(sc, plant), sc.dt,
                                  sc.fall_limit, sensor, speed)  # fmt: skip
     elif policy is None:
@@ -405,6 +403,8 @@ def run_scenario3d(
     result = metrics.result(log, weight)
     if control is not None:
         result["control"] = control.result()
+        if isinstance(policy, ControlPolicy3D):  # the speed read and the traction cap
+            result["control"].update(policy.traction_record())
         guard = getattr(getattr(policy, "ctrl", None), "guard", None)
         if guard is not None:  # the measurement guard's dropouts, as in a planar run
             result["control"]["sensor_fault_count"] = guard.fault_count

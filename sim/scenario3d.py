@@ -127,8 +127,9 @@ class Scenario3D:
         sensors: ``[sensors]`` of a controlled scenario, as the planar one's (the pitch's
             and its rate's :class:`~.scenario.SensorSpec`); sensor_seed: their noise seed.
         speed: ``[sensors.v]``: the base speed's ``source`` (:data:`~.sensors.SPEED_SOURCES`)
-            and, for ``encoders+imu``, ``traction`` (:class:`~twmm_wbc.traction.TractionConfig`);
-            None: the true speed.
+            and, for ``encoders+imu``, ``traction`` (:class:`~twmm_wbc.traction.TractionConfig`),
+            ``accel_noise``, ``accel_bias`` [m/s^2] when given; None: not given (the
+            engine's default, :data:`~.sensors.DEFAULT_SPEED_SOURCE`).
         model_errors: what the controller's model gets wrong (:data:`~.robots3d.MASS_KEYS`
             [kg]; a controlled scenario's). The plant's own masses are in ``plant`` under the
             same keys.
@@ -400,8 +401,10 @@ def parse_scenario3d(data: dict, name: str = "scenario", base: Path | None = Non
 def _parse_speed(path: str, spec) -> dict:
     """[sensors.v]: ``source`` (:data:`~.sensors.SPEED_SOURCES`) and, with ``encoders+imu``,
     the estimator's ``blend_s`` [s], ``slip_speed`` [m/s] (false: no slip detection) and
-    ``grip_s`` [s] (:class:`~twmm_wbc.traction.TractionConfig`)."""
-    check_keys(path, spec, {"source", "blend_s", "slip_speed", "grip_s"})
+    ``grip_s`` [s] (:class:`~twmm_wbc.traction.TractionConfig`), the accelerometer's
+    ``accel_noise`` and ``accel_bias`` [m/s^2] (default 0: ideal)."""
+    check_keys(path, spec, {"source", "blend_s", "slip_speed", "grip_s", "accel_noise",
+                            "accel_bias"})  # fmt: skip
     source = spec.get("source", "encoders")
     if not isinstance(source, str) or source not in SPEED_SOURCES:
         raise ScenarioError(f"{path}.source: {show(source)} is not one of "
@@ -420,7 +423,9 @@ def _parse_speed(path: str, spec) -> dict:
         grip_time=RANGES["sensors.v.grip_s"].check(f"{path}.grip_s",
                                                    spec.get("grip_s", base.grip_time)),
     )  # fmt: skip
-    return {"source": source, "traction": traction}
+    accel = {k: RANGES[f"sensors.v.{k}"].check(f"{path}.{k}", spec[k])
+             for k in ("accel_noise", "accel_bias") if k in spec}  # fmt: skip
+    return {"source": source, "traction": traction, **accel}
 
 
 def _check_start_posture(p: str, robot: SpatialRobot, q: list, control: Control3D) -> None:

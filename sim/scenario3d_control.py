@@ -93,12 +93,14 @@ __all__ = [
 
 #: the ``[controller]`` keys of a controlled 3D scenario, beside ``fall_limit_deg``
 CONTROLLER_KEYS = {"balancer", "arm_task", "coupling", "arm_torque", "cog_rows", "cog_targets",
-                   "qp_backend", "estimator"}  # fmt: skip
+                   "qp_backend", "estimator", "traction_mu"}  # fmt: skip
+#: the keys among them that take a number (the others a name, :func:`choices3d`)
+_NUMBER_KEYS = {"traction_mu"}
 #: the parts' registries, whose names for a 3D robot are the keys' values
 _REGISTRIES = {"balancer": BALANCERS, "arm_task": ARM_TASKS, "coupling": PITCH_MODELS}
 _DEFAULTS = {"balancer": "backstepping", "arm_task": "cog", "coupling": "vdip",
              "arm_torque": "id", "cog_rows": "auto", "cog_targets": "hold",
-             "estimator": ESTIMATOR_AUTO}  # fmt: skip
+             "estimator": ESTIMATOR_AUTO, "traction_mu": None}  # fmt: skip
 #: the planes a circle may lie in, as the (first, second) axes of the frame
 PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2), "yx": (1, 0), "zx": (2, 0), "zy": (2, 1)}
 FRAMES = ("vehicle", "world")
@@ -117,7 +119,7 @@ class Control3D:
 
     Attributes:
         settings: the ``[controller]`` choices (balancer, arm_task, coupling, arm_torque,
-            cog_rows, cog_targets, qp_backend, estimator).
+            cog_rows, cog_targets, qp_backend, estimator) and traction_mu (None: no cap).
         v: the speed command (velocity mode) or None (pitch mode). q0: the pitch (pitch
             mode; its ``about`` says from what) or None. w: the yaw rate.
         cog: ``x``, ``y``, ``z`` -> the CoG target [m] (its ``about`` says from what), or
@@ -153,6 +155,7 @@ class Control3D:
                                        arm_torque=s["arm_torque"], dt=dt,
                                        cog=SpatialCoGGains(rows=s["cog_rows"]),
                                        fall_limit=fall_limit,
+                                       traction_mu=s.get("traction_mu"),
                                        estimator=(None if s["estimator"] == ESTIMATOR_OFF
                                                   else s["estimator"]),
                                        **({"qp_backend": s["qp_backend"]} if "qp_backend" in s
@@ -355,8 +358,10 @@ def parse_control(p: str, cmds: dict, ctrl: dict, lim: Limits, robot: SpatialRob
     """
     shown = robot_name or robot.name
     settings = dict(_DEFAULTS)
-    for key in CONTROLLER_KEYS & set(ctrl):
+    for key in (CONTROLLER_KEYS - _NUMBER_KEYS) & set(ctrl):
         settings[key] = _choice(f"{p}.controller.{key}", ctrl[key], choices3d(key))
+    for key in _NUMBER_KEYS & set(ctrl):
+        settings[key] = RANGES[f"controller.{key}"].check(f"{p}.controller.{key}", ctrl[key])
     if settings["arm_task"] == "cog-qp" and "qp_backend" not in settings:
         from twmm_wbc.cog_qp3d import default_qp_backend
 

@@ -273,6 +273,13 @@ RANGES: dict[str, Range] = {
     "sensors.v.slip_speed": Range(0.0, 5.0, "m/s", "3D: the encoder-vs-accelerometer "
                                   "disagreement that says a wheel slips", open_lo=True),
     "sensors.v.grip_s": Range(0.0, 1.0, "s", "3D: how long they must agree again"),
+    "sensors.v.accel_noise": Range(0.0, 10.0, "m/s^2", "3D: the accelerometer's white noise, "
+                                   "one sample a tick (an IMU's is ~0.01-0.1)"),
+    "sensors.v.accel_bias": Range(-5.0, 5.0, "m/s^2", "3D: the accelerometer's constant bias "
+                                  "(an IMU's is ~0.005-0.05)"),
+    "controller.traction_mu": Range(0.0, 2.0, "N/N", "3D: the floor's friction the controller "
+                                    "assumes (each wheel's torque <= traction_mu N R), as "
+                                    "plant.mu", open_lo=True),
     "plant.slope_deg": Range(-30.0, 30.0, "deg", "3D, MuJoCo: a ramp about world y (> 0 rises "
                              "along +x); a wheel grips ~40 deg at mu = 0.8"),
     "plant.slope_x": Range(-1000.0, 1000.0, "m", "3D, MuJoCo: where the ramp starts, as "

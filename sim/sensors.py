@@ -13,7 +13,9 @@ import numpy as np
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.state import PhysicalState
 from twmm_wbc.traction import SpeedEstimator, TractionConfig
-from twmm_wbc.validation import non_negative, positive
+from twmm_wbc.validation import as_scalar, non_negative, positive
+
+from .engines import EXACT, MUJOCO
 
 #: the longest delay line, in control ticks (it holds one sample a tick)
 MAX_DELAY_TICKS = 10_000_000
@@ -167,6 +169,10 @@ class PitchSensor:
 #: The base speed's sources (``[sensors.v] source``): the true speed, the wheel encoders, the
 #: encoders fused with an accelerometer (:class:`~twmm_wbc.traction.SpeedEstimator`).
 SPEED_SOURCES = ("truth", "encoders", "encoders+imu")
+#: The source of a 3D scenario without ``[sensors.v]``, by engine: on the exact plant (its
+#: wheels roll without slip: the encoders read the truth) the true speed; on MuJoCo, which
+#: simulates slip, the encoders fused with the accelerometer, as a real robot measures it.
+DEFAULT_SPEED_SOURCE = {EXACT: "truth", MUJOCO: "encoders+imu"}
 
 
 class SpeedSensor:
@@ -174,33 +180,62 @@ class SpeedSensor:
 
     ``encoders``: ``R ((theta_r - theta_r') + (theta_l - theta_l')) / (2 dt)``, the absolute
     wheel angles' change over the last tick (on MuJoCo a slipping wheel's rim speed, faster
-    than the base). ``encoders+imu``: that and an ideal accelerometer (the base's forward
-    acceleration over the tick, gravity removed), fused by
-    :class:`~twmm_wbc.traction.SpeedEstimator` (slip detection per its config).
+    than the base). ``encoders+imu``: that and an accelerometer (the base's forward
+    acceleration over the tick, gravity removed, plus ``accel_bias`` and white noise of
+    ``accel_noise`` a tick), fused by :class:`~twmm_wbc.traction.SpeedEstimator` (slip
+    detection per its config).
 
     Args:
         R: the wheel radius [m]. dt: the tick [s]. source: one of :data:`SPEED_SOURCES`.
         traction: the estimator's settings (``encoders+imu``; None: its defaults).
+        accel_noise: the accelerometer's noise, standard deviation a tick [m/s^2].
+        accel_bias: its constant bias [m/s^2]. seed: the noise's seed.
 
     Raises:
         TwmmInputError: an unknown source or a bad setting (named).
     """
 
     def __init__(self, R: float, dt: float, source: str = "encoders",
-                 traction: TractionConfig | None = None):  # fmt: skip
+                 traction: TractionConfig | None = None, accel_noise: float = 0.0,
+                 accel_bias: float = 0.0, seed: int = 0):  # fmt: skip
         self.R, self.dt = positive("R", R), positive("dt", dt)
         if source not in SPEED_SOURCES:
             raise TwmmInputError(f"source: {source!r} is not one of {', '.join(SPEED_SOURCES)}")
         self.source = source
+        self.accel_noise = non_negative("accel_noise", accel_noise)
+        self.accel_bias = as_scalar("accel_bias", accel_bias)
+        if (self.accel_noise or self.accel_bias) and source != "encoders+imu":
+            raise TwmmInputError(f"accel_noise, accel_bias: only the source encoders+imu has an "
+                                 f"accelerometer, got source {source!r}")  # fmt: skip
+        self._seed = seed
         self.estimator = None
         if source == "encoders+imu":
             self.estimator = SpeedEstimator(dt, traction or TractionConfig())
-        self._last: tuple[float, float, float] | None = None
+        self.reset()
         self.v_enc = math.nan
 
+    @classmethod
+    def of_scenario(cls, sc, R: float) -> SpeedSensor | None:
+        """The speed sensor of a 3D scenario on its engine (``sc.plant["engine"]``): its
+        ``[sensors.v]`` or, without one, :data:`DEFAULT_SPEED_SOURCE`'s (None: the true
+        speed, no sensor), the noise seeded by the scenario's ``[sensors] seed``; R: the
+        wheel radius [m]."""
+        spec = getattr(sc, "speed", None)
+        if spec is None:
+            source = DEFAULT_SPEED_SOURCE.get(sc.plant["engine"], "truth")
+            if source == "truth":
+                return None
+            spec = {"source": source}
+        return cls(R, sc.dt, spec["source"], spec.get("traction"),
+                   spec.get("accel_noise", 0.0), spec.get("accel_bias", 0.0),
+                   getattr(sc, "sensor_seed", 0))  # fmt: skip
+
     def reset(self) -> None:
-        """Forget the last sample (the next one starts from the true speed)."""
-        self._last = None
+        """Forget the last sample (the next one starts from the true speed) and restart the
+        noise from its seed."""
+        self._last: tuple[float, float, float] | None = None
+        # a stream of its own: not the pitch sensor's samples, from the same seed
+        self.rng = np.random.default_rng((self._seed, 1))
 
     @property
     def slipping(self) -> bool:
@@ -223,4 +258,7 @@ class SpeedSensor:
         self.v_enc = self.R * (state.theta_r - last[0] + state.theta_l - last[1]) / (2.0 * self.dt)
         if self.estimator is None:
             return self.v_enc
-        return self.estimator.update(self.v_enc, (state.v - last[2]) / self.dt)
+        accel = (state.v - last[2]) / self.dt + self.accel_bias
+        if self.accel_noise:
+            accel += self.rng.normal(0.0, self.accel_noise)
+        return self.estimator.update(self.v_enc, accel)

@@ -74,15 +74,17 @@ def _mode_commands(mode: str, ticks: int, dt: float, rows: int) -> list:
                            dq0=float(0.06 * math.cos(3.0 * tk)), w=0.2) for tk in t]  # fmt: skip
 
 
-def _pair(name: str, ee: bool, ticks: int, mode: str, user: str, check_parts: bool) -> None:
+def _pair(name: str, ee: bool, ticks: int, mode: str, user: str, check_parts: bool,
+          **options) -> SpatialWholeBodyController:  # fmt: skip
     """Run the compiled controller and one with a user's part (``user``) on one closed loop
-    of ``ticks`` ticks (the plant driven by the compiled one's torques): every tick's
-    torques agree to the last bit, and (``check_parts``) the log and the parts' states."""
+    of ``ticks`` ticks (the plant driven by the compiled one's torques), both with the
+    controller ``options``: every tick's torques agree to the last bit, and
+    (``check_parts``) the log and the parts' states. Returns the compiled one."""
     robot, q = robot_and_posture(name)
     state0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm),
                           v=0.2, dpsi=0.1)  # fmt: skip
-    compiled = SpatialWholeBodyController(robot)
-    general = _user_controller(user)(robot)
+    compiled = SpatialWholeBodyController(robot, **options)
+    general = _user_controller(user)(robot, **options)
     assert compiled.compiled and not general.compiled
     plant = Plant3D(robot)
     plant.reset(state0)
@@ -112,6 +114,7 @@ def _pair(name: str, ee: bool, ticks: int, mode: str, user: str, check_parts: bo
                     np.testing.assert_array_equal(pa.kept_array(key), pb.kept_array(key))
         plant.step(a.tau_r, a.tau_l, a.tau_arm)
     assert not compiled.fallen
+    return compiled
 
 
 @pytest.mark.parametrize("mode", ["velocity", "pitch", "mixed"])
@@ -122,6 +125,17 @@ def test_compiled_tick_equals_the_general_path(name, ee, mode):
     both mixed with CoG commands: the compiled tick's torques, log and parts' states are the
     general path's, bit for bit."""
     _pair(name, ee, 1500, mode, "balancer", check_parts=True)
+
+
+@pytest.mark.parametrize(("name", "mu"), [("paper", 0.12), ("z1", 0.7)])
+def test_the_traction_cap_is_alike_on_both_paths(name, mu):
+    """With the traction cap on (traction_mu: it limits a wheel at the start's transient of
+    the speed and yaw-rate sines, 39 ticks on the paper's robot, 1 on the Z1, and the robot
+    stays up; a lower one throws either), the compiled tick's torques, log and parts' states
+    are the general path's, bit for bit (the cap runs after either, and feeds the wheel
+    DOB)."""
+    ctrl = _pair(name, False, 1500, "velocity", "balancer", check_parts=True, traction_mu=mu)
+    assert ctrl.traction.limited_ticks > 0
 
 
 def test_the_guard_predicts_alike_on_both_paths():

@@ -30,3 +30,30 @@ def test_the_controller_reads_the_encoder_speed_and_it_is_logged():
     true = _run(None)
     assert "v_meas" not in true.log.columns
     assert enc.log.columns["v"][-1] == pytest.approx(true.log.columns["v"][-1], rel=0.01)
+
+
+def test_the_run_says_what_speed_it_read_and_what_the_traction_cap_did():
+    """metrics.control names the speed source (the truth without [sensors.v] on the exact
+    plant), the estimator's slip ticks and the cap's limited ticks; with traction_mu the
+    trajectory has the cap's columns: at rest the normal forces assumed are half the weight
+    each, and a cap of 0.01 limits the ramp's first torques (a wheel limited on those
+    ticks)."""
+    true = _run(None)
+    rec = true.metrics["control"]
+    assert (rec["speed_source"], rec["slip_ticks"], rec["traction_limited_ticks"]) == (
+        "truth", None, None)  # fmt: skip
+    assert "traction_limited" not in true.log.columns
+    fused = _run({"source": "encoders+imu"}).metrics["control"]
+    assert (fused["speed_source"], fused["slip_ticks"]) == ("encoders+imu", 0)
+    ramp = {"kind": "ramp", "start": 0.0, "stop": 0.3, "from": 0.0, "to": 0.3}
+    doc = {"robot": "paper", "duration": 0.3, "commands": {"v": ramp},
+           "controller": {"traction_mu": 0.01},
+           "initial": {"q0_deg": "equilibrium", "q_deg": [-30.0, 88.0, 55.0]}}  # fmt: skip
+    capped = run_scenario3d(parse_scenario(doc))
+    c = capped.log.columns
+    weight = capped.robot.total_mass * capped.robot.gravity
+    assert c["n_est_r"][1] + c["n_est_l"][1] == pytest.approx(weight, rel=1e-9)
+    limited = int(np.count_nonzero(c["traction_limited"]))
+    assert limited > 0 and capped.metrics["control"]["traction_limited_ticks"] == limited
+    cap = 0.01 * np.maximum(c["n_est_r"], c["n_est_l"]) * capped.robot.R
+    assert np.all(np.abs(c["tau_r"][1:]) <= cap[1:] + 1e-12)

@@ -188,6 +188,19 @@ def test_the_terrain_and_the_speed_source_parse():
     assert flat.speed is None and flat.plant["slope_deg"] == 0.0 and flat.plant["bumps"] == ()
 
 
+def test_the_traction_cap_and_the_accelerometer_parse():
+    """[controller] traction_mu reaches the controller's config (absent: no cap); the
+    accelerometer's noise and bias are kept with the fused source."""
+    doc = {"robot": "z1", "commands": {"v": 0.3}, "controller": {"traction_mu": 0.05},
+           "sensors": {"v": {"source": "encoders+imu", "accel_noise": 0.05,
+                             "accel_bias": 0.02}}}  # fmt: skip
+    sc = parse_scenario(doc)
+    assert sc.control.config(sc.dt, sc.fall_limit).traction_mu == 0.05
+    assert (sc.speed["accel_noise"], sc.speed["accel_bias"]) == (0.05, 0.02)
+    plain = parse_scenario({"robot": "z1", "commands": {"v": 0.3}})
+    assert plain.control.config(plain.dt, plain.fall_limit).traction_mu is None
+
+
 @pytest.mark.parametrize(
     "extra, needle",
     [
@@ -209,6 +222,15 @@ def test_the_terrain_and_the_speed_source_parse():
          "scenario.sensors.v.blend_s: only the fused source"),
         ({"sensors": {"v": {"source": "encoders+imu", "slip_speed": 0.0}}},
          "scenario.sensors.v.slip_speed: must be in (0, 5] m/s"),
+        ({"sensors": {"v": {"source": "encoders", "accel_noise": 0.05}}},
+         "scenario.sensors.v.accel_noise: only the fused source"),
+        ({"sensors": {"v": {"source": "encoders+imu", "accel_bias": 6.0}}},
+         "scenario.sensors.v.accel_bias: must be in [-5, 5] m/s^2"),
+        ({"sensors": {"v": {"source": "encoders+imu", "accel_noise": -0.1}}},
+         "scenario.sensors.v.accel_noise: must be in [0, 10] m/s^2"),
+        ({"controller": {"traction_mu": 0.0}},
+         "scenario.controller.traction_mu: must be in (0, 2] N/N"),
+        ({"controller": {"traction_mu": "wet"}}, "scenario.controller.traction_mu: "),
     ],
 )  # fmt: skip
 def test_bad_terrain_and_speed_keys_name_their_path(extra, needle):

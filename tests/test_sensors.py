@@ -165,3 +165,77 @@ def test_one_sensor_from_the_sensors_table_of_every_robot():
     assert a.rng.bit_generator.state == b.rng.bit_generator.state  # the same seed, 3
     assert a.rng.bit_generator.state != PitchSensor(seed=0).rng.bit_generator.state
     assert PitchSensor.of_scenario(parse_scenario({"duration": 1.0})) is None
+
+
+def _rolling(sensor: SpeedSensor, v: float, ticks: int, dt: float = 1e-3) -> list[float]:
+    """The speeds read of a base rolling at ``v`` [m/s] (R = 0.1 m) for ``ticks`` ticks."""
+    from twmm_wbc.spatial_state import SpatialState
+
+    sensor.reset()
+    out = []
+    for k in range(ticks):
+        angle = v * k * dt / 0.1
+        out.append(sensor.measure(SpatialState(theta_r=angle, theta_l=angle, v=v)))
+    return out
+
+
+def test_an_accelerometer_bias_offsets_the_fused_speed_by_bias_times_blend():
+    """A base rolling at 0.2 m/s, the encoders right, the accelerometer reading 0.02 m/s^2
+    too much: the complementary filter settles at 0.2 + bias (blend - dt) (its discrete
+    steady state: 3.98 mm/s with blend 0.2 s), below the slip threshold (not flagged);
+    without the bias it reads 0.2."""
+    from twmm_wbc.traction import TractionConfig
+
+    biased = SpeedSensor(0.1, 1e-3, "encoders+imu", TractionConfig(blend=0.2), accel_bias=0.02)
+    read = _rolling(biased, 0.2, 3000)
+    assert read[-1] == pytest.approx(0.2 + 0.02 * (0.2 - 1e-3), abs=1e-8)
+    assert not biased.slipping
+    assert _rolling(SpeedSensor(0.1, 1e-3, "encoders+imu"), 0.2, 3000)[-1] == pytest.approx(
+        0.2, abs=1e-12
+    )
+
+
+def test_the_accelerometer_noise_is_seeded_and_filtered():
+    """White noise of 0.05 m/s^2 a tick: the same seed reads the same, another seed not;
+    the fused speed's spread stays below 1 mm/s (the filter integrates the noise over its
+    time constant: 0.05 * sqrt(dt blend / 2) = 0.5 mm/s); no slip is flagged."""
+    a = SpeedSensor(0.1, 1e-3, "encoders+imu", accel_noise=0.05, seed=7)
+    first = _rolling(a, 0.2, 2000)
+    assert _rolling(a, 0.2, 2000) == first  # reset restarts the noise from its seed
+    assert _rolling(SpeedSensor(0.1, 1e-3, "encoders+imu", accel_noise=0.05, seed=7), 0.2,
+                    2000) == first  # fmt: skip
+    other = _rolling(SpeedSensor(0.1, 1e-3, "encoders+imu", accel_noise=0.05, seed=8), 0.2, 2000)
+    assert other != first
+    spread = float(np.std(np.array(first[1000:]) - 0.2))
+    assert 1e-4 < spread < 1e-3 and not a.slipping and a.estimator.slip_ticks == 0
+
+
+def test_the_accelerometer_settings_need_the_fused_source_and_are_named():
+    with pytest.raises(TwmmInputError, match="accel_noise, accel_bias: only the source"):
+        SpeedSensor(0.1, 1e-3, "encoders", accel_bias=0.1)
+    with pytest.raises(TwmmInputError, match="accel_noise: must be >= 0"):
+        SpeedSensor(0.1, 1e-3, "encoders+imu", accel_noise=-0.1)
+
+
+@pytest.mark.parametrize(
+    ("engine", "source"), [("exact", None), ("mujoco", "encoders+imu")]
+)  # fmt: skip
+def test_the_speed_source_defaults_to_the_encoders_where_wheels_slip(engine, source):
+    """Without [sensors.v]: the true speed on the exact plant (no sensor), the encoders
+    fused with the accelerometer on MuJoCo; a [sensors.v] given is kept on either, and its
+    accelerometer settings and the [sensors] seed reach the sensor."""
+    from twmm_wbc.sim.scenario import parse_scenario
+
+    if engine == "mujoco":
+        pytest.importorskip("mujoco")
+    doc = {"robot": "z1", "duration": 1.0, "commands": {"v": 0.0},
+           "plant": {"engine": engine}}  # fmt: skip
+    sensor = SpeedSensor.of_scenario(parse_scenario(doc), 0.1)
+    assert (sensor and sensor.source) == source
+    doc["sensors"] = {"seed": 5, "v": {"source": "encoders+imu", "accel_noise": 0.05,
+                                       "accel_bias": -0.02}}  # fmt: skip
+    given = SpeedSensor.of_scenario(parse_scenario(doc), 0.1)
+    assert (given.source, given.accel_noise, given.accel_bias) == ("encoders+imu", 0.05, -0.02)
+    assert given._seed == 5
+    doc["sensors"] = {"v": {"source": "truth"}}
+    assert SpeedSensor.of_scenario(parse_scenario(doc), 0.1).source == "truth"

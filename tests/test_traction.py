@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from twmm_wbc.errors import TwmmInputError
@@ -57,3 +58,86 @@ def test_without_slip_detection_the_filter_follows_the_encoders_at_its_time_cons
 def test_bad_settings_name_their_field(config, needle):
     with pytest.raises(TwmmInputError, match=needle):
         SpeedEstimator(DT, config)
+
+
+# ---------------------------------------------------------------- the traction cap
+def _limit(name: str = "paper", mu: float = 0.05):
+    from spatial_helpers import spatial_robot
+
+    from twmm_wbc.traction import TractionLimit
+
+    robot = spatial_robot(name)
+    lever = robot.model.inertias[robot.pitch_id].lever
+    return robot, TractionLimit(robot, mu, (float(lever[0]), float(lever[2])))
+
+
+def test_the_cap_clips_each_wheel_at_mu_n_r_and_counts_what_it_limits():
+    """At rest (no turn, the arm CoG on the axis) each wheel carries half the weight; a
+    torque beyond mu N R is clipped to it with its sign, one within is kept, and the ticks
+    with a wheel limited are counted."""
+    robot, cap = _limit(mu=0.05)
+    half = 0.5 * robot.total_mass * robot.gravity
+    assert cap.normal_forces(0.0, 0.0, 0.3, 0.0) == (half, half)
+    most = 0.05 * half * robot.R
+    assert cap.limit(10.0, -0.1, 0.0, 0.0, 0.3, 0.0, 0.0) == (most, -0.1)
+    assert cap.limited == 1 and cap.n_r == half
+    assert cap.limit(-10.0, -10.0, 0.0, 0.0, 0.3, 0.0, 0.0) == (-most, -most)
+    assert cap.limited == 2
+    assert cap.limit(0.1, 0.1, 0.0, 0.0, 0.3, 0.0, 0.0) == (0.1, 0.1) and cap.limited == 0
+    assert cap.limited_ticks == 2
+    cap.reset()
+    assert cap.limited_ticks == 0
+
+
+def test_a_turn_loads_the_outer_wheel_and_the_weight_stays_shared():
+    """A left turn (v w > 0) moves load to the right (outer) wheel, a CoG to the left moves
+    it back; the two always carry the weight."""
+    robot, cap = _limit()
+    weight = robot.total_mass * robot.gravity
+    n_r, n_l = cap.normal_forces(0.0, 0.0, 0.3, 0.5)
+    assert n_r > n_l and n_r + n_l == pytest.approx(weight, rel=1e-12)
+    lean_r, lean_l = cap.normal_forces(0.0, 0.05, 0.3, 0.5)
+    assert lean_r < n_r and lean_l > n_l and lean_r + lean_l == pytest.approx(weight, rel=1e-12)
+
+
+@pytest.mark.parametrize("name", ["paper", "z1"])
+def test_in_a_steady_turn_the_normal_forces_are_the_exact_plants(name):
+    """The quasi-static model against the exact plant's ground forces, driving 0.3 m/s and
+    turning 0.6 rad/s for 3 s: the paper's robot (its arm cannot lean sideways: the outer
+    wheel carries more) and the Z1 (the lateral margin leans its arm's CoG into the turn:
+    about even): each wheel's estimate within 1 % of the plant's (the model leaves out the
+    wheels' gyroscopic roll and the arm's own acceleration)."""
+    from control3d_helpers import robot_and_posture
+
+    from twmm_wbc.sim.plant3d import Plant3D
+    from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
+    from twmm_wbc.spatial_state import SpatialState
+
+    robot, q = robot_and_posture(name)
+    s0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
+    ctrl = SpatialWholeBodyController(robot, traction_mu=1.0)  # (a cap that never binds)
+    plant = Plant3D(robot)
+    plant.reset(s0)
+    ctrl.reset(s0)
+    for k in range(3000):
+        ramp = min(1.0, k / 1000)
+        tau = ctrl.step(plant.state, SpatialCommand(v=0.3 * ramp, w=0.6 * ramp))
+        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+    assert ctrl.traction.limited_ticks == 0
+    tau = ctrl.step(plant.state, SpatialCommand(v=0.3, w=0.6))
+    true = plant.contact_forces(tau.tau_r, tau.tau_l, tau.tau_arm)
+    if name == "paper":
+        assert true.N_r - true.N_l > 2.0
+    assert ctrl.traction.n_r == pytest.approx(true.N_r, rel=0.01)
+    assert ctrl.traction.n_l == pytest.approx(true.N_l, rel=0.01)
+
+
+def test_a_bad_traction_mu_is_named():
+    from spatial_helpers import spatial_robot
+
+    from twmm_wbc.spatial_controller import SpatialWholeBodyController
+
+    with pytest.raises(TwmmInputError, match="traction_mu: must be > 0"):
+        SpatialWholeBodyController(spatial_robot("paper"), traction_mu=-0.1)
+    with pytest.raises(TwmmInputError, match="traction_mu: must be > 0"):
+        _limit(mu=0.0)

@@ -68,6 +68,7 @@ from .spatial_kernels import XZ, id_feedforward, load_measurement, slow_coordina
 from .spatial_model import SpatialRobot
 from .spatial_state import SpatialState
 from .spatial_terms import SpatialTerms
+from .traction import TractionLimit
 from .validation import as_scalar, as_vector, one_of, positive_fields, replace_fields
 from .velocity import DLEAN, LEAN, VelocityGains, VelocityLoop, follow_equilibrium
 from .yaw import YawGains, YawLoop
@@ -154,6 +155,11 @@ class SpatialControllerConfig:
             into the controller's own copy of the robot; without a payload it stays below the
             10 g it takes to change the model. payload_rls: settings of ``"payload-rls"``
             (default :data:`SPATIAL_PAYLOAD_RLS`).
+        traction_mu [N/N]: the floor's friction coefficient the controller assumes: each
+            wheel's torque is capped at ``traction_mu N_est R``
+            (:class:`~twmm_wbc.traction.TractionLimit`, logged as ``traction_limited``);
+            None (the default): no cap (the controller cannot know the floor, and a cap
+            below the real floor's takes balance authority for nothing).
     """
 
     balancer: str | Balancer = "backstepping"
@@ -183,6 +189,7 @@ class SpatialControllerConfig:
     guard: GuardConfig = field(default_factory=GuardConfig)
     estimator: str | Estimator | None = ESTIMATOR_AUTO
     payload_rls: PayloadRLSConfig = field(default_factory=lambda: SPATIAL_PAYLOAD_RLS)
+    traction_mu: float | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.balancer, Balancer):
@@ -209,6 +216,8 @@ class SpatialControllerConfig:
                         "cutoff_rotational", "fall_limit")  # fmt: skip
         if self.cutoff_joint is not None:
             positive_fields(self, "cutoff_joint")
+        if self.traction_mu is not None:
+            positive_fields(self, "traction_mu")
 
     @property
     def joint_cutoff(self) -> float:
@@ -287,6 +296,10 @@ class SpatialWholeBodyController:
         self._wheel_limit = float(np.min(r.wheel_effort))
         lever = r.model.inertias[r.pitch_id].lever
         self._body_com = (float(lever[0]), float(lever[2]))
+        #: the wheel torques' cap by the floor's friction (None: none; config traction_mu)
+        self.traction = (
+            None if c.traction_mu is None else TractionLimit(r, c.traction_mu, self._body_com)
+        )
         self._eq_key: tuple[float, float, float] | None = None  # _equilibrium_pitch's inputs
         self._eq_pitch = 0.0
         parts = self.parts()
@@ -461,6 +474,8 @@ class SpatialWholeBodyController:
             balance_dt=getattr(self.balancer, "dt", self.dt), dynamics=float(self._need_dynamics),
             iv_pitch=self._terms.iv_pitch,
         )  # fmt: skip
+        if self.traction is not None:
+            self.traction.reset()
         self.fallen = False
         self._ready = True
         self._log = {}
@@ -721,9 +736,16 @@ class SpatialWholeBodyController:
 
     def _torques(self, ddqw: float, dw: float, tau_r: float, tau_l: float,
                  tau_arm: np.ndarray) -> Torques:  # fmt: skip
-        """Keep what :meth:`log` and the next tick read; the tick's torques."""
+        """Keep what :meth:`log` and the next tick read; the tick's torques (the wheels'
+        capped by :attr:`traction`, the cap fed back to the wheel DOB)."""
         self._ddqw, self._dw = ddqw, dw
-        self._cog_pos = self._terms.cog.pos
+        self._cog_pos = pos = self._terms.cog.pos
+        if self.traction is not None:
+            c, nu = self._c, self._nu
+            tau_r, tau_l = self.traction.limit(tau_r, tau_l, c.item(3), pos.item(1), pos.item(2),
+                                               nu.item(0), nu.item(1))  # fmt: skip
+            if self.traction.limited:
+                self.wheel_dob.applied(tau_r, tau_l)
         self._log = None
         out = self.guard.applied(Torques(tau_r + tau_l, tau_r, tau_l, tau_arm))
         self._est_in.tau_arm = out.tau_arm
@@ -800,5 +822,6 @@ class SpatialWholeBodyController:
                 **self.arm_task.log(),
                 **(self.ee_task.log() if self.ee_task is not None else {}),
                 **(self.estimator.log() if self.estimator is not None else {}),
+                **(self.traction.log() if self.traction is not None else {}),
             }
         return dict(self._log)

@@ -10,6 +10,13 @@ slip detection: when the encoder speed and the integrated acceleration part by m
 ``slip_speed``, the encoders are not trusted (the estimate runs on the acceleration alone)
 until they agree again for ``grip_time``. The controller reads :attr:`SpeedEstimator.v`
 instead of the encoder speed; :attr:`SpeedEstimator.slipping` says when it ignores them.
+
+:class:`TractionLimit` is the controller's other side of it: each wheel's torque capped by what
+the floor can transmit, ``|tau| <= mu_est N_est R``, with ``mu_est`` a setting (the floor's
+friction as the user knows it) and ``N_est`` the wheel's normal force by the quasi-static model
+of :mod:`twmm_wbc.lateral` (the weight, split between the wheels by the CoM's lateral offset and
+the centripetal load ``v w`` at the CoM's height). A torque above the cap does not push the
+robot harder; it spins the wheel up, and with encoder speed that reads as speed.
 """
 
 from __future__ import annotations
@@ -18,9 +25,10 @@ import math
 from dataclasses import dataclass
 
 from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.lateral import com_height
 from twmm_wbc.validation import as_scalar, positive
 
-__all__ = ["SpeedEstimator", "TractionConfig"]
+__all__ = ["SpeedEstimator", "TractionConfig", "TractionLimit"]
 
 
 @dataclass(frozen=True)
@@ -100,3 +108,70 @@ class SpeedEstimator:
         self.slip_ticks += int(self.slipping)
         self.v = predicted if self.slipping else predicted + self._k * self.residual
         return self.v
+
+
+class TractionLimit:
+    """Each wheel's torque capped at ``mu N_est R`` (see the module's text).
+
+    Args:
+        robot: the controller's model (a :class:`~twmm_wbc.spatial_model.SpatialRobot`; its
+            masses are read each tick, so a payload estimate written into it counts).
+        mu: the floor's friction coefficient the controller assumes [N/N].
+        body_com: the body's CoM (x, z) in its frame [m].
+
+    Raises:
+        TwmmInputError: ``mu`` not a number > 0 (named ``traction_mu``).
+    """
+
+    def __init__(self, robot, mu: float, body_com: tuple[float, float]):
+        self.mu = positive("traction_mu", mu)
+        self.robot = robot
+        self._body_com = body_com
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the last tick (both wheels at half the weight, nothing limited)."""
+        r = self.robot
+        self.n_r = self.n_l = 0.5 * r.total_mass * r.gravity
+        #: how many wheels the cap limited at the last tick (0, 1 or 2)
+        self.limited = 0
+        #: the ticks at which it limited a wheel, since the reset
+        self.limited_ticks = 0
+
+    def normal_forces(self, q0: float, y_arm: float, z_arm: float,
+                      a_lat: float) -> tuple[float, float]:  # fmt: skip
+        """The wheels' quasi-static normal forces (N_r, N_l) [N], each >= 0.
+
+        Args:
+            q0: the pitch [rad]. y_arm, z_arm: the arm CoG's y, z in the vehicle frame [m].
+            a_lat: the centripetal acceleration ``v w`` [m/s^2] (> 0 towards +y, a left turn).
+
+        Returns:
+            ``m g / 2 -+ m (g y_c - a_lat H) / W``: the right wheel's, the left wheel's.
+        """
+        r = self.robot
+        m, g = r.total_mass, r.gravity
+        cx, cz = self._body_com
+        H, y_c = com_height(r.R, r.body_mass, cx, cz, r.arm_mass, m, q0, y_arm, z_arm)
+        shift = m * (g * y_c - a_lat * H) / r.W
+        return max(0.0, 0.5 * m * g - shift), max(0.0, 0.5 * m * g + shift)
+
+    def limit(
+        self, tau_r: float, tau_l: float, q0: float, y_arm: float, z_arm: float, v: float, w: float
+    ) -> tuple[float, float]:
+        """The wheel torques [N m] capped at ``mu N R`` each, at the measured pitch q0 [rad],
+        arm CoG (y_arm, z_arm) [m], speed v [m/s] and yaw rate w [rad/s]; :attr:`limited`
+        says how many it changed."""
+        self.n_r, self.n_l = self.normal_forces(q0, y_arm, z_arm, v * w)
+        cap_r = self.mu * self.n_r * self.robot.R
+        cap_l = self.mu * self.n_l * self.robot.R
+        out_r = min(cap_r, max(-cap_r, tau_r))
+        out_l = min(cap_l, max(-cap_l, tau_l))
+        self.limited = int(out_r != tau_r) + int(out_l != tau_l)
+        self.limited_ticks += self.limited > 0
+        return out_r, out_l
+
+    def log(self) -> dict[str, float]:
+        """The last tick's wheels limited and normal-force estimates [N]."""
+        return {"traction_limited": float(self.limited), "n_est_r": self.n_r,
+                "n_est_l": self.n_l}  # fmt: skip

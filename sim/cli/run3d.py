@@ -96,6 +96,13 @@ def control_summary(m: dict) -> str:
         turn = "" if rot is None else f" and {_fmt(rot)} deg"
         parts.append(f"EE[{i}] {w['frame']} RMS {_fmt(w['err_rms_mm'])} mm{turn} from "
                      f"{w['settled']:g} s")  # fmt: skip
+    source = m.get("speed_source", "truth")
+    if source != "truth":  # the speed read (the default on MuJoCo), its slip flags
+        slip = m.get("slip_ticks")
+        flagged = "" if slip is None else f" (encoders distrusted {slip} ticks)"
+        parts.append(f"v read from {source}{flagged}")
+    if m.get("traction_limited_ticks") is not None:
+        parts.append(f"traction cap limited {m['traction_limited_ticks']} ticks")
     return ", ".join(parts)
 
 
