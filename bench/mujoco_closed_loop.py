@@ -1,8 +1,9 @@
 """The closed-loop table of docs/mujoco.md: four shipped 3D scenarios on both engines.
 
 Runs exp1-z1, exp2-z1, turn and reach-while-driving (sim/scenarios/) on the exact plant and on
-MuJoCo (``[plant] engine``) and prints one Markdown row per scenario and engine with the
-figures both report, then the ratio MuJoCo / exact of each. Takes a few minutes.
+MuJoCo (``[plant] engine``), the controller reading the true speed on both (:data:`SPEED`),
+and prints one Markdown row per scenario and engine with the figures both report, then the
+ratio MuJoCo / exact of each. Takes a few minutes.
 
     python bench/mujoco_closed_loop.py [SCENARIO ...]
 """
@@ -16,6 +17,10 @@ from twmm_wbc.sim.runner3d import run_scenario3d
 from twmm_wbc.sim.scenario import load_scenario
 
 SCENARIOS = ("exp1-z1", "exp2-z1", "turn", "reach-while-driving")
+#: The speed the controller reads on both engines: the true one (a MuJoCo run's default is the
+#: encoders' fused with the accelerometer, docs/mujoco.md "Traction"; this table compares the
+#: engines, not the speed sensors).
+SPEED = {"source": "truth"}
 #: (label, getter of the metrics) of each column
 FIGURES = (
     ("max abs q0 [deg]", lambda m: m["q0_max_abs_deg"]),
@@ -37,7 +42,7 @@ FIGURES = (
 def figures(name: str, engine: str) -> tuple[str, list]:
     """The run's status and its figures on ``engine``."""
     sc = load_scenario(name)
-    sc = dataclasses.replace(sc, plant=sc.plant | {"engine": engine})
+    sc = dataclasses.replace(sc, plant=sc.plant | {"engine": engine}, speed=sc.speed or SPEED)
     res = run_scenario3d(sc, keep_rows=1000)
     m = res.metrics
     return m["status"], [get(m) for _, get in FIGURES]

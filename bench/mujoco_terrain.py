@@ -7,6 +7,7 @@ largest |pitch|, the pitch and the speed over the last 2 s (on the ramp), the pe
 torque and the least normal force.
 
     python bench/mujoco_terrain.py [--slopes 0,5,10,...] [--bumps 0.01,0.02,...]
+        [--speed truth | encoders+imu]
 """
 
 from __future__ import annotations
@@ -24,9 +25,11 @@ POSTURE, V, RAMP, DURATION = [0.0, 85.0, -82.5, 0.0, 0.0, 0.0], 0.3, 1.0, 8.0
 
 
 def drive_over(slope_deg: float = 0.0, bump: float = 0.0, duration: float = DURATION,
-               robot: str = "z1", q_deg=POSTURE):  # fmt: skip
+               robot: str = "z1", q_deg=POSTURE, speed: str = "truth"):  # fmt: skip
     """The scenario: ``robot`` driven at :data:`V` up a ramp of ``slope_deg`` [deg] from
-    x = 0.5 m, or over a bump ``bump`` [m] high (0.2 m long, leading edge at x = 0.5 m)."""
+    x = 0.5 m, or over a bump ``bump`` [m] high (0.2 m long, leading edge at x = 0.5 m), the
+    controller reading the speed from ``speed`` (``[sensors.v] source``; the table's: the
+    truth, a MuJoCo run's default: "encoders+imu")."""
     plant: dict = {"engine": "mujoco", "mu": 1.0}
     if slope_deg:
         plant |= {"slope_deg": slope_deg, "slope_x": 0.5}
@@ -38,12 +41,12 @@ def drive_over(slope_deg: float = 0.0, bump: float = 0.0, duration: float = DURA
         "controller": {"arm_task": "cog"},
         "commands": {"v": {"kind": "ramp", "start": 0.0, "stop": RAMP, "from": 0.0, "to": V},
                      "x_cog": "hold", "z_cog": "hold"},
-        "plant": plant})  # fmt: skip
+        "plant": plant, "sensors": {"v": {"source": speed}}})  # fmt: skip
 
 
-def figures(slope_deg: float = 0.0, bump: float = 0.0) -> dict:
+def figures(slope_deg: float = 0.0, bump: float = 0.0, speed: str = "truth") -> dict:
     """One run's figures (see the module's text)."""
-    res = run_scenario3d(drive_over(slope_deg, bump))
+    res = run_scenario3d(drive_over(slope_deg, bump, speed=speed))
     col = res.log.columns
     t = col["t"]
     late = t > t[-1] - 2.0
@@ -61,6 +64,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--slopes", default="0,5,10,15,20")
     ap.add_argument("--bumps", default="0.01,0.02,0.03,0.04,0.05")
+    ap.add_argument("--speed", default="truth", help="the speed read: truth | encoders+imu | ...")
     args = ap.parse_args()
     cases = [(float(s), 0.0) for s in args.slopes.split(",") if s]
     cases += [(0.0, float(b)) for b in args.bumps.split(",") if b]
@@ -69,7 +73,7 @@ def main() -> None:
     print("| " + " | ".join(keys) + " |")
     print("|" + "---|" * len(keys))
     for slope, bump in cases:
-        f = figures(slope, bump)
+        f = figures(slope, bump, args.speed)
         print("| " + " | ".join(f"{f[k]:.3g}" if isinstance(f[k], float) else str(f[k])
                                 for k in keys) + " |", flush=True)  # fmt: skip
 

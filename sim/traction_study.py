@@ -38,8 +38,9 @@ V, W, RAMP = 0.3, 0.3, 1.0
 PUSH, PUSH_AT, PUSH_FOR = 20.0, 1.0, 0.1
 #: The cases and their runs' lengths [s].
 CASES = {"drive": 6.0, "push": 4.0}
-#: The figures :func:`run` gives that compare between runs (the others say what ran).
-FIGURES = ("slid_m", "q0_max_deg", "v_err_rms", "path_m", "from_start_m")
+#: The figures of :func:`run` that compare a run with the true-speed one on a dry floor (the
+#: distance slid there is micrometres of the soft contact's creep, not a figure to compare).
+FIGURES = ("q0_max_deg", "v_err_rms", "path_m", "from_start_m")
 
 
 def _ramp(to: float) -> dict:
