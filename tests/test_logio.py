@@ -187,7 +187,12 @@ def _logs_columns(robot) -> dict[str, list[str]]:
     """The columns of a planar log (with the default estimator's) and of a controlled 3D log
     with end-effector windows, each for two arm sizes."""
     from twmm_wbc.controller import WholeBodyController
-    from twmm_wbc.sim.control_policy3d import CONTROL_COLUMNS, EE_COLUMNS, SPEED_COLUMNS
+    from twmm_wbc.sim.control_policy3d import (
+        CONTROL_COLUMNS,
+        EE_COLUMNS,
+        SPEED_COLUMNS,
+        TRACTION_COLUMNS,
+    )
     from twmm_wbc.sim.runner import estimator_columns, log_columns
     from twmm_wbc.sim.runner3d import log_columns3d
 
@@ -195,7 +200,8 @@ def _logs_columns(robot) -> dict[str, list[str]]:
     assert extra, "the estimator adds columns"
     return {
         "planar": log_columns(3, extra) + log_columns(7),
-        "3D": log_columns3d(6, CONTROL_COLUMNS + EE_COLUMNS + SPEED_COLUMNS) + log_columns3d(7),
+        "3D": log_columns3d(6, CONTROL_COLUMNS + EE_COLUMNS + SPEED_COLUMNS + TRACTION_COLUMNS)
+        + log_columns3d(7),
     }
 
 
