@@ -97,13 +97,18 @@ def test_run_on_mujoco_from_the_file_and_from_the_flag(tmp_path, capsys):
     pytest.importorskip("mujoco")
     path = tmp_path / "s.toml"
     path.write_text(SHORT.replace("mu = 0.8", 'mu = 0.8\nengine = "mujoco"'))
-    records = {}
+    records, printed = {}, {}
     for name, args in (("file", []), ("flag", ["--engine", "exact"])):
         out = tmp_path / name
         assert main(["run", str(path), "--out", str(out), "--no-plot", *args]) == 0
         records[name] = json.loads((out / "run.json").read_text())
-    capsys.readouterr()
+        printed[name] = capsys.readouterr().out
     assert records["file"]["engine"] == "mujoco" and records["flag"]["engine"] == "exact"
+    # the speed read follows the engine that runs: the encoders (fused) on MuJoCo, the truth
+    # on the exact plant, in run.json and on the summary line
+    speeds = {k: rec["metrics"]["control"]["speed_source"] for k, rec in records.items()}
+    assert speeds == {"file": "encoders+imu", "flag": "truth"}
+    assert "v read from encoders+imu" in printed["file"] and "v read" not in printed["flag"]
     for rec in records.values():
         assert rec["status"] == "ok" and rec["rows"] == 51
     # the same robot standing still: the same weight on the wheels on both engines (to the
