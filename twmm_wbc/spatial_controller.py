@@ -158,8 +158,8 @@ class SpatialControllerConfig:
         traction_mu [N/N]: the floor's friction coefficient the controller assumes: each
             wheel's torque is capped at ``traction_mu N_est R``
             (:class:`~twmm_wbc.traction.TractionLimit`, logged as ``traction_limited``);
-            None (the default): no cap (the controller cannot know the floor, and a cap
-            below the real floor's takes balance authority for nothing).
+            None (the default): no cap (on MuJoCo ice a cap even at the floor's own mu
+            throws the robots: the torque beyond it still turns the body; docs/mujoco.md).
     """
 
     balancer: str | Balancer = "backstepping"

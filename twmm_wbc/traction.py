@@ -16,7 +16,9 @@ the floor can transmit, ``|tau| <= mu_est N_est R``, with ``mu_est`` a setting (
 friction as the user knows it) and ``N_est`` the wheel's normal force by the quasi-static model
 of :mod:`twmm_wbc.lateral` (the weight, split between the wheels by the CoM's lateral offset and
 the centripetal load ``v w`` at the CoM's height). A torque above the cap does not push the
-robot harder; it spins the wheel up, and with encoder speed that reads as speed.
+base harder, it spins the wheel up; but its reaction still turns the body, which is what
+catches a balancing robot, so the cap takes authority the balance uses (measured on MuJoCo
+ice it throws the robots, docs/mujoco.md "Traction"): the controller has it off by default.
 """
 
 from __future__ import annotations
