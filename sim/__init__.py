@@ -3,8 +3,9 @@ logs, plots and viewers."""
 
 from .contact import WheelContact
 from .mujoco_plant import MujocoPlant
-from .plant import ExternalForce, Plant, StepInfo
-from .plant3d import ContactEvent, Plant3D, StepInfo3D
+from .plant import ExternalForce, Plant
+from .plant3d import Plant3D
+from .plant_protocol import ContactEvent, PlantBackend, StepInfo
 from .wrenches import ExternalWrench
 
 __all__ = [
@@ -14,7 +15,7 @@ __all__ = [
     "MujocoPlant",
     "Plant",
     "Plant3D",
+    "PlantBackend",
     "StepInfo",
-    "StepInfo3D",
     "WheelContact",
 ]

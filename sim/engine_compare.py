@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from twmm_wbc.command import Torques
 from twmm_wbc.params import TABLE4_POSTURE_DEG
 from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
 from twmm_wbc.spatial_model import SpatialRobot
@@ -40,13 +41,13 @@ class ExactRun:
 
     Attributes:
         robot: the model. start: the initial state.
-        torques: per step (tau_r, tau_l [N m], tau_arm [N m]).
+        torques: per step, the controller's (:class:`~twmm_wbc.command.Torques`) [N m].
         states: the state after each step. forces: per step (N_r, N_l) at its start [N].
     """
 
     robot: SpatialRobot
     start: SpatialState
-    torques: list[tuple[float, float, np.ndarray]]
+    torques: list[Torques]
     states: list[SpatialState]
     forces: np.ndarray
 
@@ -82,8 +83,8 @@ def record_exact(robot: SpatialRobot, steps: int = 500, v: float = 0.3, w: float
     torques, states, forces = [], [], []
     for _ in range(steps):
         tau = ctrl.step(plant.state, SpatialCommand(v=v, w=w))
-        torques.append((tau.tau_r, tau.tau_l, np.array(tau.tau_arm)))
-        info = plant.step(*torques[-1])
+        torques.append(Torques.per_wheel(tau.tau_r, tau.tau_l, np.array(tau.tau_arm)))
+        info = plant.step(torques[-1])
         states.append(plant.state)
         forces.append((info.contact.N_r, info.contact.N_l))
     return ExactRun(robot, start, torques, states, np.array(forces))
@@ -102,7 +103,7 @@ def replay(plant, run: ExactRun, settle: int = 5) -> Agreement:
     plant.reset(run.start)
     worst = np.zeros(4)
     for k, tau in enumerate(run.torques):
-        info = plant.step(*tau)
+        info = plant.step(tau)
         got, want = plant.state, run.states[k]
         n = np.abs(np.array([info.contact.N_r, info.contact.N_l]) - run.forces[k])
         worst = np.maximum(worst, [np.max(np.abs(got.chart()[2:] - want.chart()[2:])),
@@ -135,7 +136,7 @@ def speed_step(plant, v: float = 1.0, at: float = 0.5, duration: float = 4.0) ->
         rows.append((t, s.v, robot.R * float(np.mean(plant.wheel_rates())),
                      plant.rolling_residual(), s.q0))  # fmt: skip
         tau = ctrl.step(s, SpatialCommand(v=v if t >= at else 0.0))
-        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        plant.step(tau)
         if ctrl.fallen:
             break
     out: dict = dict(zip(("t", "v", "rim", "slip", "q0"), np.array(rows).T, strict=True))

@@ -190,7 +190,7 @@ class Stack:
             PlantError: the plant's step failed (it keeps its state).
         """
         tau = self.controller.step(self.plant.state, self.command)
-        self.plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        self.plant.step(tau)
 
     def event(self, events: tuple[str, ...]) -> str | None:
         """The first of ``events`` that happened (:data:`EVENTS`; None: none)."""

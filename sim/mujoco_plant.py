@@ -1,15 +1,15 @@
 """The 3D robot on MuJoCo: a free-floating body on two wheels in contact with a floor.
 
-:class:`MujocoPlant` has the interface of :class:`~.plant3d.Plant3D` (``reset(state)``,
-``step(tau_r, tau_l, tau_arm) -> StepInfo3D``, ``state``, ``dt``, ``contact``,
-``contact_event``, ``contact_forces``, ``add_force``), so the 3D runner and the controller run
-on it unchanged; the model is :func:`.mujoco_model.mjcf_of` of the same robot. Unlike the exact
-plant, nothing holds the wheels rolling: MuJoCo's friction does, so a wheel slips, and lifts,
-when the floor cannot hold it (:attr:`MujocoPlant.simulates_contact`: the runner goes on
-then). The state out is the exact plant's chart: x, y (the axle midpoint), the heading psi
-(the axle's direction, unwrapped), the pitch q0 about the axle, the absolute wheel angles
-(the hinge's angle plus q0) and the arm; the rates v (the axle midpoint's velocity along the
-heading), dpsi, dq0, dq. The wheels' own rates, which rolling no longer ties to v and dpsi,
+:class:`MujocoPlant` is a :class:`~.plant_protocol.PlantBackend` as :class:`~.plant3d.Plant3D`
+is (``reset(state)``, ``step(torques) -> StepInfo``, ``state``, ``dt``, ``contact``,
+``contact_event``, ``saturate``, ``contact_forces``, ``add_force``), so the 3D runner and the
+controller run on it unchanged; the model is :func:`.mujoco_model.mjcf_of` of the same robot.
+Unlike the exact plant, nothing holds the wheels rolling: MuJoCo's friction does, so a wheel
+slips, and lifts, when the floor cannot hold it (:attr:`MujocoPlant.simulates_contact`: the
+runner goes on then). The state out is the exact plant's chart: x, y (the axle midpoint), the
+heading psi (the axle's direction, unwrapped), the pitch q0 about the axle, the absolute wheel
+angles (the hinge's angle plus q0) and the arm; the rates v (the axle midpoint's velocity along
+the heading), dpsi, dq0, dq. The wheels' own rates, which rolling no longer ties to v and dpsi,
 are :meth:`MujocoPlant.wheel_rates`.
 
 Each step holds the torques over ``dt`` (``dt / timestep`` MuJoCo steps) and reports the
@@ -24,6 +24,7 @@ import math
 
 import numpy as np
 
+from twmm_wbc.command import Torques
 from twmm_wbc.errors import PlantError, TwmmInputError
 from twmm_wbc.spatial_model import SpatialRobot, load_spatial_robot
 from twmm_wbc.spatial_state import SpatialState
@@ -34,7 +35,7 @@ from .engines import WARNINGS, import_mujoco
 from .joint_stops import check_posture, reset_state3d
 from .mujoco_contact import MujocoWheels
 from .mujoco_model import SOLVER_DEFAULTS, MujocoOptions, mjcf_of
-from .plant3d import ContactEvent, StepInfo3D
+from .plant_protocol import ContactEvent, StepInfo, read_torques
 from .terrain import Bump, Terrain
 from .wrenches import ExternalWrench, check_wrench
 
@@ -44,6 +45,14 @@ __all__ = ["MujocoPlant"]
 def _wrap(a: float) -> float:
     """An angle in [-pi, pi) [rad]."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _info(tau: np.ndarray, sat: np.ndarray, contact: WheelContact | None,
+          at_stop: tuple[int, ...]) -> StepInfo:  # fmt: skip
+    """The step's report of the applied torques ``tau`` (right, left, arm...) [N m], which
+    were clipped (``sat``), the ground forces and the joints at a stop."""
+    return StepInfo(float(tau[0]), float(tau[1]), tau[2:].copy(), bool(sat.any()),
+                    (bool(sat[0]), bool(sat[1])), sat[2:].copy(), contact, at_stop)  # fmt: skip
 
 
 def _bumps(bumps) -> tuple[Bump, ...]:
@@ -321,9 +330,10 @@ class MujocoPlant:
                 point - d.xipos[b], f)  # fmt: skip
 
     # ------------------------------------------------------------------ stepping
-    def _hold(self, tau_r: float, tau_l: float, tau_arm) -> tuple:
+    def _hold(self, torques: Torques) -> tuple:
         """The torques checked and clipped: (all, saturated per motor)."""
         n = self.robot.n_arm
+        tau_r, tau_l, tau_arm = read_torques(torques)
         if not (type(tau_arm) is np.ndarray and tau_arm.dtype == np.float64
                 and tau_arm.shape == (n,)):  # fmt: skip
             tau_arm = as_vector("tau_arm", tau_arm, n)
@@ -338,24 +348,42 @@ class MujocoPlant:
         sat = np.abs(tau) > self._limit
         return np.clip(tau, -self._limit, self._limit), sat
 
-    def step(self, tau_r: float, tau_l: float, tau_arm) -> StepInfo3D:
+    def saturate(self, torques: Torques) -> StepInfo:
+        """Validate the torques and clip them at the motors' limits, as :meth:`step` would.
+
+        Args:
+            torques: the motor torques (:class:`~twmm_wbc.command.Torques`).
+
+        Returns:
+            What a step would apply (no ground forces: ``contact`` None).
+
+        Raises:
+            TwmmInputError: a torque is not finite, ``tau_arm`` has the wrong size, or
+                ``tau_w`` is not ``tau_r + tau_l``.
+        """
+        tau, sat = self._hold(torques)
+        return _info(tau, sat, None, ())
+
+    def step(self, torques: Torques) -> StepInfo:
         """Advance by ``dt`` with the torques held (``dt / timestep`` MuJoCo steps).
 
         Args:
-            tau_r, tau_l: the wheel motor torques [N m], each between the body and its wheel.
-            tau_arm: arm joint torques [N m].
+            torques: the motor torques (:class:`~twmm_wbc.command.Torques`): ``tau_r``,
+                ``tau_l``, the wheel motor torques [N m], each between the body and its wheel;
+                ``tau_arm``, the arm joint torques [N m].
 
         Returns:
             What was applied, the ground forces at the step's start and the arm joints at
             a stop at its end.
 
         Raises:
-            TwmmInputError: a torque is not finite, or ``tau_arm`` has the wrong size.
+            TwmmInputError: a torque is not finite, ``tau_arm`` has the wrong size, or
+                ``tau_w`` is not ``tau_r + tau_l``.
             PlantError: MuJoCo's state is not finite after the step, or MuJoCo found the
                 simulation unstable (non-finite or huge controls, positions, velocities or
                 accelerations); the plant keeps its state and time.
         """
-        tau, sat = self._hold(tau_r, tau_l, tau_arm)
+        tau, sat = self._hold(torques)
         mj, m, d = self._mj, self.model, self.data
         saved = (d.qpos.copy(), d.qvel.copy(), d.act.copy())
         warned = d.warning.number[self._unstable].tolist()
@@ -386,11 +414,9 @@ class MujocoPlant:
         d.time = self.t
         self._psi, self._q0 = self._pose()[:2]  # (the unwrapping's reference)
         self._record(contact)
-        saturated = bool(sat.any())
-        self.n_saturated += int(saturated)
-        return StepInfo3D(float(tau[0]), float(tau[1]), tau[2:].copy(), saturated,
-                          (bool(sat[0]), bool(sat[1])), sat[2:].copy(), contact,
-                          self._at_stop())  # fmt: skip
+        info = _info(tau, sat, contact, self._at_stop())
+        self.n_saturated += int(info.saturated)
+        return info
 
     def _at_stop(self) -> tuple[int, ...]:
         """The arm joints (indices into ``q``) at or beyond a limit (MuJoCo's soft limit lets
@@ -400,9 +426,9 @@ class MujocoPlant:
         q, r = self.data.qpos[self._qa], self.robot
         return tuple(int(i) for i in np.flatnonzero((q <= r.lower) | (q >= r.upper)))
 
-    def contact_forces(self, tau_r: float, tau_l: float, tau_arm) -> WheelContact:
-        """The ground forces at the current state under these torques (no step)."""
-        tau, _ = self._hold(tau_r, tau_l, tau_arm)
+    def contact_forces(self, torques: Torques) -> WheelContact:
+        """The ground forces at the current state under ``torques`` (no step)."""
+        tau, _ = self._hold(torques)
         self.data.ctrl[:] = tau
         self._apply_forces(self.t)
         self._mj.mj_forward(self.model, self.data)

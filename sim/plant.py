@@ -27,11 +27,10 @@ the stopped path.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import pinocchio as pin
 
+from twmm_wbc.command import Torques
 from twmm_wbc.errors import PlantError, TwmmInputError
 from twmm_wbc.model import Robot, load_robot
 from twmm_wbc.state import PhysicalState
@@ -39,11 +38,13 @@ from twmm_wbc.validation import as_scalar, as_vector, non_negative, one_of, posi
 
 from .actuators import saturate
 from .constrained_dynamics import ConstrainedDynamics
+from .contact import OK, WheelContact, classify
 from .dynamics import PlantDynamics, rolling_jacobian
 from .forces import ExternalForce
 from .integrator import RK4, with_friction
 from .joint_stops import JointStops, finite_fields, rate_limit
 from .payloads import PayloadEvent, carried_load, check_event
+from .plant_protocol import ContactEvent, StepInfo, read_torques
 from .rolling_dynamics import RollingDynamics
 
 #: The formulations of the dynamics, by the name ``Plant(method=...)`` takes.
@@ -56,29 +57,9 @@ METHODS = tuple(FORMULATIONS)
 __all__ = ["FORMULATIONS", "METHODS", "ExternalForce", "PayloadEvent", "Plant", "StepInfo"]
 
 
-@dataclass
-class StepInfo:
-    """What happened in one plant step.
-
-    Attributes:
-        tau_w: wheel torque actually applied [N m] (after saturation).
-        tau_arm: arm torques actually applied [N m].
-        saturated: True if any torque hit its limit this step.
-        saturated_wheel / saturated_arm: which ones did.
-        at_stop: the arm joints (indices into ``q``, 0 for joint 1) at a hard stop at the end
-            of the step (empty: none).
-    """
-
-    tau_w: float
-    tau_arm: np.ndarray
-    saturated: bool
-    saturated_wheel: bool
-    saturated_arm: np.ndarray
-    at_stop: tuple[int, ...] = ()
-
-
 class Plant:
-    """The simulated robot.
+    """The simulated robot in its sagittal plane (it does not turn), a
+    :class:`~.plant_protocol.PlantBackend`.
 
     Args:
         robot: the plant's model (default: the shipped robot). With a payload the plant works
@@ -110,6 +91,9 @@ class Plant:
             exact inelastic stops (:mod:`.joint_stops`); :meth:`reset` then refuses a posture
             outside them. False: the joints turn freely, as before.
     """
+
+    #: The plant computes no ground forces in its steps (:meth:`contact_forces` on demand).
+    simulates_contact = False
 
     def __init__(
         self,
@@ -154,6 +138,8 @@ class Plant:
         self._rk4 = None
         self._build(substeps, max_step_angle, max_substeps)
         self.n_saturated = 0
+        self.contact: WheelContact | None = None  # the last contact_forces (no step sets it)
+        self.contact_event: ContactEvent | None = None
 
     def _build(self, substeps: int, max_step_angle: float | None,
                max_substeps: int | None) -> None:  # fmt: skip
@@ -296,6 +282,7 @@ class Plant:
             self._apply_payloads(self.t + 1e-6 * self._dt)
         self._set_chart(r.S @ qr, r.S @ vr)
         self.n_saturated = 0
+        self.contact, self.contact_event = None, None
 
     def _set_chart(self, y: np.ndarray, v: np.ndarray) -> None:
         self._dynamics.from_full(y, self._y)
@@ -363,9 +350,41 @@ class Plant:
         self.forces.append(force)
 
     # ------------------------------------------------------------------ dynamics
-    def saturate(self, tau_w: float, tau_arm: np.ndarray) -> StepInfo:
-        """Validate and clip the torques at the actuator limits."""
+    def _wheel_torque(self, torques: Torques) -> float:
+        """The one wheel motor's torque of ``torques``: ``tau_r + tau_l`` [N m].
+
+        Raises:
+            TwmmInputError: not a :class:`~twmm_wbc.command.Torques`, a wheel torque that is
+                not a finite number, or ``tau_r != tau_l`` (a turn this plant cannot make).
+        """
+        tr, tl, _ = read_torques(torques)
+        if tr != tl:
+            as_scalar("tau_r", tr)
+            as_scalar("tau_l", tl)
+            raise TwmmInputError(
+                f"tau_r, tau_l: {tr!r} and {tl!r} N m differ, a turn the sagittal Plant cannot "
+                "make (it has one wheel motor, tau_w = tau_r + tau_l); give equal wheel "
+                "torques (Torques.sagittal(tau_w, tau_arm)) or use Plant3D"
+            )
+        return tr + tl
+
+    def saturate(self, torques: Torques) -> StepInfo:
+        """Validate the torques and clip them at the actuator limits, as :meth:`step` would.
+
+        Args:
+            torques: the motor torques (:class:`~twmm_wbc.command.Torques`, equal wheels).
+
+        Returns:
+            What a step would apply (``tau_r = tau_l``: half the clipped wheel torque; no
+            ground forces).
+
+        Raises:
+            TwmmInputError: a torque is not a finite number, ``tau_arm`` has the wrong size, or
+                the wheel torques differ (see :meth:`_wheel_torque`).
+        """
         r = self.robot
+        tau_w = self._wheel_torque(torques)
+        tau_arm = torques.tau_arm
         if type(tau_w) is not float:
             tau_w = as_scalar("tau_w", tau_w)
         if not (
@@ -382,29 +401,74 @@ class Plant:
         if not finite:  # the full checks name the field
             as_scalar("tau_w", tau_w)
             as_vector("tau_arm", tau_arm, r.n_arm)
-        return StepInfo(tw, out, sat_w or any_a, sat_w, sat_a)
+        half = 0.5 * tw
+        return StepInfo(half, half, out, sat_w or any_a, (sat_w, sat_w), sat_a)
 
-    def acceleration(self, tau_w: float, tau_arm) -> np.ndarray:
-        """Reduced accelerations ``[ddtheta_w, ddq0, ddq...]`` at the current state [rad/s^2]."""
-        self.saturate(tau_w, tau_arm)  # validates, clips and fills tau0
+    def acceleration(self, torques: Torques) -> np.ndarray:
+        """Reduced accelerations ``[ddtheta_w, ddq0, ddq...]`` at the current state [rad/s^2]
+        under ``torques`` (clipped as by :meth:`saturate`)."""
+        self.saturate(torques)  # validates, clips and fills tau0
         tau = np.empty(self._model.nv)
         with_friction(self._tau0, self._D, self._v, tau)
         a = np.array(self._dynamics.acceleration(self._y, self._v, tau, self.t))
         return np.concatenate(([a[self._ix] / self.robot.R, a[self._ip]], a[self._arm_idx]))
 
-    def step(self, tau_w: float, tau_arm) -> StepInfo:
+    def contact_forces(self, torques: Torques) -> WheelContact:
+        """The wheels' ground forces at the current state under ``torques`` (no step).
+
+        The sagittal plant's ground force is the one that makes the robot's centre of mass
+        accelerate as it does: ``m a_com - m g - sum of the external forces`` (longitudinal
+        traction and normal force), carried half by each wheel (no lateral force; a wheel
+        whose normal force is <= 0 is ``"lift-off"``; no friction limit, so never
+        ``"slip"``). Equal to :class:`~.plant3d.Plant3D`'s for the same robot at psi = 0
+        with equal wheel torques.
+
+        Args:
+            torques: the motor torques (as :meth:`step` takes them).
+
+        Returns:
+            The ground forces (:class:`~.contact.WheelContact`, ``residual`` 0); also kept
+            as :attr:`contact`.
+
+        Raises:
+            TwmmInputError: bad torques, as :meth:`saturate`.
+        """
+        r = self.robot
+        a = r.S @ self.acceleration(torques)  # the full chart's acceleration
+        q = r.chart_to_q(self.y, self._q)
+        m, d = self.model, self.data
+        pin.centerOfMass(m, d, q, self.v, a)
+        mass = pin.computeTotalMass(m)
+        push = np.zeros(2)
+        for f in self.forces:
+            if f.active(self.t):
+                push += f.force
+        fx = mass * (d.acom[0][0] - m.gravity.linear[0]) - push[0]
+        n = mass * (d.acom[0][2] - m.gravity.linear[2]) - push[1]
+        contact = WheelContact(self.t, 0.5 * n, 0.5 * n, (0.5 * fx, 0.0), (0.5 * fx, 0.0))
+        classify(contact, None)
+        self.contact = contact
+        if contact.status != OK and self.contact_event is None:
+            self.contact_event = ContactEvent(contact.status, contact.t, contact.wheel)
+        return contact
+
+    def step(self, torques: Torques) -> StepInfo:
         """Advance by ``dt`` with the motor torques held constant (zero-order hold).
 
         Args:
-            tau_w: wheel motor torque, both wheels together [N m]; it acts on the wheels and
-                reacts on the body.
-            tau_arm: arm joint torques [N m], one per arm joint.
+            torques: the motor torques (:class:`~twmm_wbc.command.Torques`): the wheel motor
+                (both wheels together) applies ``tau_r + tau_l`` [N m], on the wheels and
+                reacting on the body, and the wheel torques must be equal (this plant does not
+                turn; ``Torques.sagittal(tau_w, tau_arm)`` builds them); ``tau_arm``: arm
+                joint torques [N m], one per arm joint.
 
         Returns:
-            What was applied, whether a torque limit clipped it, and the joints at a stop.
+            What was applied, whether a torque limit clipped it, and the joints at a stop
+            (``contact`` None: see :meth:`contact_forces`).
 
         Raises:
-            TwmmInputError: a torque is not a finite number, or ``tau_arm`` has the wrong size.
+            TwmmInputError: a torque is not a finite number, ``tau_arm`` has the wrong size,
+                or the wheel torques differ.
             PlantError: the state after the step would not be finite (torques too large for the
                 dynamics, e.g. ``1e308`` with ``limit_torques=False``), or not physical: the
                 rates it started from need more than ``max_substeps`` sub-steps, or those it
@@ -415,7 +479,7 @@ class Plant:
         """
         if self.payloads:
             self._apply_payloads(self.t + 1e-6 * self._dt)
-        info = self.saturate(tau_w, tau_arm)  # fills the held torque tau0
+        info = self.saturate(torques)  # fills the held torque tau0
         dyn = self._dynamics
         try:
             if self._at_stop:
@@ -487,11 +551,16 @@ class Plant:
         pe = pin.computePotentialEnergy(self.model, self.data, q)
         return float(ke), float(pe)
 
-    def motor_power(self, tau_w: float, tau_arm) -> float:
-        """Power [W] the motors put in: tau_w (dtheta_w - dq0) + sum tau_i dq_i."""
+    def motor_power(self, torques: Torques) -> float:
+        """Power [W] the motors put in under ``torques`` (as given, not clipped):
+        tau_w (dtheta_w - dq0) + sum tau_i dq_i, with tau_w = tau_r + tau_l.
+
+        Raises:
+            TwmmInputError: bad wheel torques, as :meth:`saturate`.
+        """
         r, v = self.robot, self.v
         rel = v[r.idx_x] / r.R - v[r.idx_pitch]
-        return float(tau_w * rel + np.dot(tau_arm, v[r.idx_arm]))
+        return float(self._wheel_torque(torques) * rel + np.dot(torques.tau_arm, v[r.idx_arm]))
 
 
 def _same_rate(y: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -21,11 +21,11 @@ path.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
+from twmm_wbc.command import Torques
 from twmm_wbc.errors import PlantError, TwmmInputError
 from twmm_wbc.jit import kernel
 from twmm_wbc.spatial_chart import config_rate
@@ -36,44 +36,12 @@ from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
 from .contact import OK, ContactSolver, WheelContact
 from .joint_stops import JointStops, check_step, rate_limit, reset_state3d
 from .payloads import PayloadEvent, carried_load, check_event
+from .plant_protocol import ContactEvent, StepInfo, read_torques
 from .spatial_dynamics import SpatialDynamics
 from .spatial_stepper import FusedRK4
 from .wrenches import ExternalWrench, check_wrench, joint_forces
 
-__all__ = ["ContactEvent", "Plant3D", "StepInfo3D"]
-
-
-@dataclass
-class StepInfo3D:
-    """What happened in one step.
-
-    Attributes:
-        tau_r, tau_l: wheel motor torques applied [N m] (after saturation).
-        tau_arm: arm torques applied [N m].
-        saturated: any torque clipped. saturated_wheels: (right, left). saturated_arm: per
-            joint.
-        contact: the ground forces at the step's start (:class:`~.contact.WheelContact`).
-        at_stop: the arm joints (indices into ``q``, 0 for joint 1) at a hard stop at the end
-            of the step (empty: none).
-    """
-
-    tau_r: float
-    tau_l: float
-    tau_arm: np.ndarray
-    saturated: bool
-    saturated_wheels: tuple[bool, bool]
-    saturated_arm: np.ndarray
-    contact: WheelContact
-    at_stop: tuple[int, ...] = ()
-
-
-@dataclass
-class ContactEvent:
-    """The first time the contact was not ``ok``: status, time [s], wheel."""
-
-    status: str
-    t: float
-    wheel: str
+__all__ = ["ContactEvent", "Plant3D", "StepInfo"]
 
 
 @kernel
@@ -113,7 +81,7 @@ def _hold(tau_r, tau_l, tau_arm, wheel_limit, arm_limit, limit, R, W, out_arm, s
 
 
 class Plant3D:
-    """The simulated robot in 3D.
+    """The simulated robot in 3D, a :class:`~.plant_protocol.PlantBackend`.
 
     Args:
         robot: the model (default: the paper's robot, :func:`load_spatial_robot`); the plant
@@ -299,9 +267,10 @@ class Plant3D:
         self.forces.append(check_wrench(self.model, force))
 
     # ------------------------------------------------------------------ stepping
-    def _hold(self, tau_r: float, tau_l: float, tau_arm) -> tuple:
+    def _hold(self, torques: Torques) -> tuple:
         """Validate and clip the torques into the held torque (kernel :func:`_hold`)."""
         r, n_arm = self.robot, self._n_arm
+        tau_r, tau_l, tau_arm = read_torques(torques)
         if not (type(tau_arm) is np.ndarray and tau_arm.dtype == np.float64
                 and tau_arm.shape == (n_arm,)):  # fmt: skip
             tau_arm = as_vector("tau_arm", tau_arm, n_arm)
@@ -316,19 +285,37 @@ class Plant3D:
             as_vector("tau_arm", tau_arm, r.n_arm)
         return res, out, sat
 
-    def step(self, tau_r: float, tau_l: float, tau_arm) -> StepInfo3D:
+    def saturate(self, torques: Torques) -> StepInfo:
+        """Validate the torques and clip them at the motors' limits, as :meth:`step` would.
+
+        Args:
+            torques: the motor torques (:class:`~twmm_wbc.command.Torques`).
+
+        Returns:
+            What a step would apply (no ground forces: ``contact`` None).
+
+        Raises:
+            TwmmInputError: a torque is not finite, ``tau_arm`` has the wrong size, or
+                ``tau_w`` is not ``tau_r + tau_l``.
+        """
+        (tr, tl, sr, sl, _, saturated), out, sat = self._hold(torques)
+        return StepInfo(tr, tl, out, saturated, (sr, sl), sat)
+
+    def step(self, torques: Torques) -> StepInfo:
         """Advance by ``dt`` with the torques held.
 
         Args:
-            tau_r, tau_l: the right and left wheel motor torques [N m], each between the body
-                and its wheel (> 0 drives the wheel forward, reacting on the body).
-            tau_arm: arm joint torques [N m].
+            torques: the motor torques (:class:`~twmm_wbc.command.Torques`): ``tau_r``,
+                ``tau_l``, the right and left wheel motor torques [N m], each between the body
+                and its wheel (> 0 drives the wheel forward, reacting on the body); ``tau_arm``,
+                the arm joint torques [N m].
 
         Returns:
             What was applied, the ground forces at the step's start and the joints at a stop.
 
         Raises:
-            TwmmInputError: a torque is not finite, or ``tau_arm`` has the wrong size.
+            TwmmInputError: a torque is not finite, ``tau_arm`` has the wrong size, or
+                ``tau_w`` is not ``tau_r + tau_l``.
             PlantError: the step's state would not be finite, or not physical: the rates it
                 starts from need more than ``max_substeps`` sub-steps, or those it ends with
                 would (e.g. 1e6 N m with ``limit_torques=False``). The plant keeps its state
@@ -336,7 +323,7 @@ class Plant3D:
         """
         if self.payloads:
             self._apply_payloads(self.t + 1e-6 * self._dt)
-        (tr, tl, sr, sl, _, saturated), out, sat = self._hold(tau_r, tau_l, tau_arm)
+        (tr, tl, sr, sl, _, saturated), out, sat = self._hold(torques)
         dyn = self.dynamics
         t0 = self.t
         rk4 = self._rk4
@@ -373,10 +360,10 @@ class Plant3D:
             )
         if saturated:
             self.n_saturated += 1
-        return StepInfo3D(tr, tl, out, saturated, (sr, sl), sat, contact)
+        return StepInfo(tr, tl, out, saturated, (sr, sl), sat, contact)
 
     def _stopped_step(self, tr: float, tl: float, out: np.ndarray, saturated: bool,
-                      sat_wheels: tuple[bool, bool], sat: np.ndarray) -> StepInfo3D:  # fmt: skip
+                      sat_wheels: tuple[bool, bool], sat: np.ndarray) -> StepInfo:  # fmt: skip
         """The step from the current state with the hard stops acting (:mod:`.joint_stops`),
         the torques already held; the ground forces are those at its start (after an impact
         there), with the stops' torques.
@@ -400,7 +387,7 @@ class Plant3D:
         contact = self._contact(res.p0, res.w0, res.a0, t0, res.lam0)
         if saturated:
             self.n_saturated += 1
-        return StepInfo3D(tr, tl, out, saturated, sat_wheels, sat, contact, res.held)
+        return StepInfo(tr, tl, out, saturated, sat_wheels, sat, contact, res.held)
 
     def _contact(self, c: np.ndarray, nu: np.ndarray, dnu: np.ndarray, t: float,
                  stop_torque: np.ndarray | None = None) -> WheelContact:  # fmt: skip
@@ -426,15 +413,16 @@ class Plant3D:
             self.contact_event = ContactEvent(contact.status, contact.t, contact.wheel)
         return contact
 
-    def acceleration(self, tau_r: float, tau_l: float, tau_arm) -> np.ndarray:
-        """dnu = [dv, ddpsi, ddq0, ddq...] at the current state [m/s^2, rad/s^2]."""
-        self._hold(tau_r, tau_l, tau_arm)
+    def acceleration(self, torques: Torques) -> np.ndarray:
+        """dnu = [dv, ddpsi, ddq0, ddq...] at the current state under ``torques`` (clipped as
+        by :meth:`saturate`) [m/s^2, rad/s^2]."""
+        self._hold(torques)
         tau = self._tau0 + self.dynamics.D @ self._nu
         return np.array(self.dynamics.acceleration(self._c, self._nu, tau, self.t))
 
-    def contact_forces(self, tau_r: float, tau_l: float, tau_arm) -> WheelContact:
-        """The ground forces at the current state under these torques (no step)."""
-        dnu = self.acceleration(tau_r, tau_l, tau_arm)
+    def contact_forces(self, torques: Torques) -> WheelContact:
+        """The ground forces at the current state under ``torques`` (no step)."""
+        dnu = self.acceleration(torques)
         contact = self._contact(self._c.copy(), self._nu.copy(), dnu, self.t)
         return contact
 
@@ -446,9 +434,14 @@ class Plant3D:
         pe = pin.computePotentialEnergy(self.model, self.data, q)
         return float(ke), float(pe)
 
-    def motor_power(self, tau_r: float, tau_l: float, tau_arm) -> float:
-        """Power [W] the motors put in: tau_r (dtheta_r - dq0) + tau_l (dtheta_l - dq0) +
-        sum tau_i dq_i."""
+    def motor_power(self, torques: Torques) -> float:
+        """Power [W] the motors put in under ``torques`` (as given, not clipped):
+        tau_r (dtheta_r - dq0) + tau_l (dtheta_l - dq0) + sum tau_i dq_i.
+
+        Raises:
+            TwmmInputError: not a Torques, or bad wheel torques (:func:`.read_torques`).
+        """
+        tau_r, tau_l, tau_arm = read_torques(torques)
         v = self.v_pin()
         iw = self._iv_wheels
         return float(tau_r * v[iw[0]] + tau_l * v[iw[1]] + np.dot(tau_arm, v[self._iv_arm]))

@@ -275,7 +275,7 @@ def run_closed_loop(
             on_tick(dict(zip(names, row, strict=True)))
         if controller.fallen or k == n_steps or controller.status == "sensor-fault":
             break
-        info = plant.step(tau.tau_w, tau.tau_arm)
+        info = plant.step(tau)
         saturated += int(info.saturated)
         if progress is not None and k % 100 == 0:
             progress(t / duration)

@@ -22,12 +22,14 @@ from pathlib import Path
 
 import numpy as np
 
+from twmm_wbc.command import Torques
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.spatial_state import SpatialState
 
 from .contact import LIFT_OFF, OK, SLIP, WheelContact
 from .plant3d import Plant3D
+from .plant_protocol import PlantBackend
 from .runner import KEEP_ROWS, RowStream, Sink, fault_records
 
 #: A policy: (t [s], state) -> (tau_r, tau_l [N m], tau_arm [N m], one per arm joint).
@@ -170,19 +172,8 @@ def _row(t: float, robot: SpatialRobot, state: SpatialState, tau: tuple,
             float(CONTACT_CODES[contact.status])]  # fmt: skip
 
 
-def _clipped(plant: Plant3D, tr: float, tl: float, arm) -> tuple[float, float, np.ndarray]:
-    """The torques as the plant would apply them (clipped at its limits when it clips)."""
-    r = plant.robot
-    arm = np.asarray(arm, dtype=float)
-    if not plant.limit_torques:
-        return float(tr), float(tl), arm
-    we = r.wheel_effort
-    return (float(np.clip(tr, -we[0], we[0])), float(np.clip(tl, -we[1], we[1])),
-            np.clip(arm, -r.arm_effort, r.arm_effort))  # fmt: skip
-
-
 def run_policy(
-    plant: Plant3D,
+    plant: PlantBackend,
     policy: Policy,
     initial: SpatialState,
     duration: float,
@@ -200,8 +191,9 @@ def run_policy(
     ``simulates_contact`` is true) or whose |q0| exceeds ``fall_limit`` [rad]; neither raises.
 
     Args:
-        plant: the plant (:class:`~.plant3d.Plant3D` or
-            :class:`~.mujoco_plant.MujocoPlant`; reset to ``initial`` here).
+        plant: the plant (a :class:`~.plant_protocol.PlantBackend`:
+            :class:`~.plant3d.Plant3D` or :class:`~.mujoco_plant.MujocoPlant`; reset to
+            ``initial`` here).
         policy: see :data:`Policy`.
         initial: the initial state. duration: [s]. fall_limit: [rad].
         progress: called with the fraction done every 100 ticks and at the end.
@@ -224,15 +216,16 @@ def run_policy(
     for k in range(n_steps + 1):
         t = k * plant.dt
         state = plant.state
-        tr, tl, arm = policy(t, state)
+        torques = Torques.per_wheel(*policy(t, state))
         last = k == n_steps or abs(state.q0) > fall_limit
         if last:  # the forces of this state, no step after it
-            tau = _clipped(plant, tr, tl, arm)
-            contact = plant.contact_forces(*tau)
+            info = plant.saturate(torques)
+            contact = plant.contact_forces(torques)
         else:
-            info = plant.step(tr, tl, arm)
-            tau, contact = (info.tau_r, info.tau_l, info.tau_arm), info.contact
+            info = plant.step(torques)
+            contact = info.contact
             saturated += int(info.saturated)
+        tau = (info.tau_r, info.tau_l, info.tau_arm)
         row = _row(t, plant.robot, state, tau, contact)
         if extras:  # the policy's values of this tick
             row.extend(policy.values.tolist())

@@ -84,7 +84,7 @@ def run(robot: SpatialRobot, state0: SpatialState, command: Callable[[float], Sp
         t = k * plant.dt
         s = plant.state
         tau = ctrl.step(s, command(t))
-        info = plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        info = plant.step(tau)
         if ctrl.fallen:
             rows, logs = rows[:k], logs[:k]
             break
@@ -240,7 +240,7 @@ def closed_loop(robot: SpatialRobot, state0: SpatialState,
         t = k * plant.dt
         s = plant.state
         tau = ctrl.step(s, command(t))
-        info = plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        info = plant.step(tau)
         if ctrl.fallen:
             rows, logs = rows[:k], logs[:k]
             break

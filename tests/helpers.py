@@ -26,7 +26,7 @@ def run_controller(robot, ctrl, state: PhysicalState, ticks: int):
     ctrl.reset(state)
     for _ in range(ticks):
         tau = ctrl.step(plant.state)
-        plant.step(tau.tau_w, tau.tau_arm)
+        plant.step(tau)
     return plant
 
 

@@ -39,7 +39,7 @@ def record(robot: str, ee: bool) -> dict[str, np.ndarray]:
     taus, cs, nus, contacts, logs = [], [], [], [], []
     for _ in range(TICKS):
         tau = ctrl.step(plant.state, cmd)
-        info = plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        info = plant.step(tau)
         k = info.contact
         taus.append([tau.tau_r, tau.tau_l, *tau.tau_arm])
         cs.append(plant.c)

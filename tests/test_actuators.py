@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from twmm_wbc import PhysicalState
+from twmm_wbc.command import Torques
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.actuators import saturate
 
@@ -17,13 +18,13 @@ def table4_state(table4, q0=0.0):
 def test_torque_saturation_is_reported(table4):
     p = Plant()
     p.reset(table4_state(table4))
-    info = p.step(25.0, [0.0, 7.0, -1.0])
-    assert info.saturated and info.saturated_wheel
+    info = p.step(Torques.sagittal(25.0, [0.0, 7.0, -1.0]))
+    assert info.saturated and info.saturated_wheels == (True, True)
     assert info.tau_w == pytest.approx(10.0)
     np.testing.assert_array_equal(info.saturated_arm, [False, True, False])
     assert info.tau_arm[1] == pytest.approx(6.0)
     assert p.n_saturated == 1
-    assert not p.step(1.0, [0.0, 0.0, 0.0]).saturated
+    assert not p.step(Torques.sagittal(1.0, [0.0, 0.0, 0.0])).saturated
 
 
 def test_saturate_fills_the_torque_vector():

@@ -91,7 +91,7 @@ def _closed_loop(name: str, duration: float, **options):
         tau = ctrl.step(plant.state, cmd)
         status[k] = ctrl.log().get("qp_status", 0.0)
         taus[k] = (tau.tau_r, tau.tau_l, *tau.tau_arm)
-        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        plant.step(tau)
     return taus, status, ctrl
 
 
@@ -126,7 +126,7 @@ def _move(name: str, duration: float = 3.0, **options):
         tau = ctrl.step(plant.state, SpatialCommand(v=0.0, x_cog=p0[0] + 0.06 * sm,
                                                     z_cog=p0[2] - 0.04 * sm))  # fmt: skip
         status[k] = ctrl.log().get("qp_status", 0.0)
-        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        plant.step(tau)
         Q[k] = plant.state.q
         if ctrl.fallen:
             break

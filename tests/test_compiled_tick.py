@@ -110,7 +110,7 @@ def _pair(name: str, ee: bool, ticks: int, mode: str, user: str, check_parts: bo
                 pa, pb = compiled.parts()[path], general.parts()[path]
                 for key in pa.KEPT:
                     np.testing.assert_array_equal(pa.kept_array(key), pb.kept_array(key))
-        plant.step(a.tau_r, a.tau_l, a.tau_arm)
+        plant.step(a)
     assert not compiled.fallen
 
 
@@ -155,7 +155,7 @@ def test_the_guard_predicts_alike_on_both_paths():
         assert compiled.guard.rejected == general.guard.rejected
         if compiled.guard.rejected:
             rejected.append(k)
-        plant.step(a.tau_r, a.tau_l, a.tau_arm)
+        plant.step(a)
     assert rejected == sorted(bad)
     assert not compiled.fallen and compiled.status == general.status == "ok"
 
@@ -190,7 +190,7 @@ def test_the_parts_exact_classes_choose_the_tick(options, compiled):
     ctrl.reset(state0)
     for _ in range(1000):
         t = ctrl.step(plant.state, SpatialCommand(v=0.2, w=0.2))
-        plant.step(t.tau_r, t.tau_l, t.tau_arm)
+        plant.step(t)
     assert not ctrl.fallen and abs(plant.state.v - 0.2) < 0.1
 
 
@@ -212,7 +212,7 @@ def test_a_registered_balancer_runs_the_general_path(balancer):
     ctrl.reset(state0)
     for _ in range(1000):
         t = ctrl.step(plant.state, SpatialCommand(q0=q0, w=0.2))
-        plant.step(t.tau_r, t.tau_l, t.tau_arm)
+        plant.step(t)
     s = plant.state
     assert not ctrl.fallen and ctrl.status == "ok"
     assert abs(math.degrees(s.q0 - q0)) < 0.1  # measured 0.09 (pd), 0.005 (lqr) deg

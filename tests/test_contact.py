@@ -10,6 +10,7 @@ import pinocchio as pin
 import pytest
 from spatial_helpers import ROBOTS, TABLE4, arm_posture, spatial_robot
 
+from twmm_wbc.command import Torques
 from twmm_wbc.sim.contact import LIFT_OFF, SLIP
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.spatial_state import SpatialState
@@ -34,8 +35,8 @@ def test_static_balance_with_a_lateral_offset(name):
     q0, tau_arm = _static_state(r, q_arm)
     p = Plant3D(r)
     p.reset(SpatialState(x=0.4, y=-0.2, psi=0.7, q0=q0, q=q_arm, dq=np.zeros(r.n_arm)))
-    assert np.abs(p.acceleration(0.0, 0.0, tau_arm)).max() < 1e-9
-    ct = p.contact_forces(0.0, 0.0, tau_arm)
+    assert np.abs(p.acceleration(Torques.per_wheel(0.0, 0.0, tau_arm))).max() < 1e-9
+    ct = p.contact_forces(Torques.per_wheel(0.0, 0.0, tau_arm))
     weight = r.total_mass * r.gravity
     y_c = r.total_com_vehicle(p.c)[1]
     if name != "paper":
@@ -75,8 +76,8 @@ def test_newton_euler_of_the_whole_robot_in_a_turn(name):
         tr, tl = 0.2 * r.wheel_effort * rng.uniform(-1, 1, 2)
         ta = tau_hold + rng.uniform(-0.5, 0.5, r.n_arm)
         if k % 40 == 0:
-            dnu = p.acceleration(tr, tl, ta)
-            ct = p.contact_forces(tr, tl, ta)
+            dnu = p.acceleration(Torques.per_wheel(tr, tl, ta))
+            ct = p.contact_forces(Torques.per_wheel(tr, tl, ta))
             q, v, a = p.q_pin(), p.v_pin(), r.chart.v(dnu)
             dh = pin.computeCentroidalMomentumTimeVariation(r.model, data, q, v, a)
             com = data.com[0].copy()
@@ -91,7 +92,7 @@ def test_newton_euler_of_the_whole_robot_in_a_turn(name):
             # the stated rule for what statics leaves open: lateral force in proportion to N
             assert ct.F_r[1] * ct.N_l == pytest.approx(ct.F_l[1] * ct.N_r, abs=1e-9)
             checked += 1
-        p.step(tr, tl, ta)
+        p.step(Torques.per_wheel(tr, tl, ta))
     assert checked == 5 and abs(p.state.dpsi) > 0.1
 
 
@@ -104,7 +105,7 @@ def _fast_turn(mu):
     p.reset(SpatialState(q0=q0, q=TABLE4, dq=np.zeros(3), v=3.0))
     history = []
     for _ in range(1000):
-        info = p.step(5.0, -5.0, tau_hold)
+        info = p.step(Torques.per_wheel(5.0, -5.0, tau_hold))
         history.append(info.contact)
         if p.contact_event is not None:
             break
@@ -127,7 +128,7 @@ def test_fast_turn_lifts_the_inner_wheel():
     tip = r.gravity * (r.W / 2) / h
     assert s.v * s.dpsi == pytest.approx(tip, rel=0.15)
     assert np.all(np.isfinite(p.c)) and np.all(np.isfinite(p.nu))
-    p.step(5.0, -5.0, np.zeros(3))  # no exception: the caller decides to stop
+    p.step(Torques.per_wheel(5.0, -5.0, np.zeros(3)))  # no exception: the caller decides to stop
     assert p.contact_event is ev
 
 

@@ -121,7 +121,7 @@ def test_the_tick_is_its_parts_composed(robot, table4, arm_task):
         tau_arm = parts.joint_dob.torques(meas.dq, ddq_arm, np.zeros(3), np.empty(3))
         assert a.tau_w == pytest.approx(tau_r + tau_l, abs=1e-12)
         np.testing.assert_allclose(a.tau_arm, tau_arm, atol=1e-12)
-        plant.step(a.tau_w, a.tau_arm)
+        plant.step(a)
     assert abs(ctrl.log()["sigma"]) > 0 and abs(plant.state.q0 - 0.03) > 1e-3  # it did work
 
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from twmm_wbc import PhysicalState
+from twmm_wbc.command import Torques
 from twmm_wbc.sim import ExternalForce, Plant
 from twmm_wbc.sim.dynamics import PlantDynamics, rolling_jacobian
 from twmm_wbc.sim.plant import FORMULATIONS
@@ -35,7 +36,9 @@ def test_constrained_aba_equals_reduced_dynamics(robot, table4, method):
         qr, vr = robot.reduced(st)
         rhs = robot.generalized_torque(tau_w, tau_arm) - robot.nonlinear_effects(qr, vr)
         expected = np.linalg.solve(robot.mass_matrix(qr), rhs)
-        np.testing.assert_allclose(p.acceleration(tau_w, tau_arm), expected, atol=1e-9)
+        np.testing.assert_allclose(
+            p.acceleration(Torques.sagittal(tau_w, tau_arm)), expected, atol=1e-9
+        )
 
 
 @methods
@@ -44,9 +47,9 @@ def test_external_force_equals_generalized_force(robot, table4, method):
     p = Plant(robot, method=method)
     st = table4_state(table4, 0.1)
     p.reset(st)
-    base = p.acceleration(0.0, np.zeros(3))
+    base = p.acceleration(Torques.sagittal(0.0, np.zeros(3)))
     p.add_force(ExternalForce("body", (5.0, 0.0), start=0.0, duration=1.0))
-    pushed = p.acceleration(0.0, np.zeros(3))
+    pushed = p.acceleration(Torques.sagittal(0.0, np.zeros(3)))
     qr, _ = robot.reduced(st)
     # the body CoM at (R theta_w + l0 sin q0, l0 cos q0): d x / d(theta_w, q0) = (R, l0 cos q0)
     gen = np.zeros(robot.n)
@@ -56,7 +59,7 @@ def test_external_force_equals_generalized_force(robot, table4, method):
     np.testing.assert_allclose(pushed, expected, atol=1e-9)
     # outside the window it is gone
     p.reset(st, t=2.0)
-    np.testing.assert_allclose(p.acceleration(0.0, np.zeros(3)), base, atol=1e-12)
+    np.testing.assert_allclose(p.acceleration(Torques.sagittal(0.0, np.zeros(3))), base, atol=1e-12)
 
 
 @pytest.mark.parametrize("name", list(FORMULATIONS))

@@ -177,7 +177,7 @@ def test_station_keeping_through_a_grasp_and_a_release():
         m.append(ctrl.estimator.mass)
         x.append(st.x)
         dx.append(st.dx)
-        plant.step(tau.tau_w, tau.tau_arm)
+        plant.step(tau)
     t, m, x, dx = map(np.asarray, (t, m, x, dx))
     assert not ctrl.fallen
     for ev, end, truth in ((4.0, 10.0, 0.5), (10.0, 16.0, 0.0)):
@@ -261,7 +261,7 @@ def test_station_keeping_with_the_cog_task(estimator):
         st = plant.state
         tau = ctrl.step(st, cmd)
         x[k], dx[k] = st.x, st.dx
-        plant.step(tau.tau_w, tau.tau_arm)
+        plant.step(tau)
     assert not ctrl.fallen
     w = (t >= 2.0) & (t < 4.0)
     assert np.max(np.abs(x[w])) < 0.03 and np.max(np.abs(dx[w])) < 0.005

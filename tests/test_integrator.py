@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from twmm_wbc import PhysicalState
+from twmm_wbc.command import Torques
 from twmm_wbc.errors import PlantError
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.integrator import RK4, with_friction
@@ -29,7 +30,7 @@ def test_rk4_converges_at_fourth_order(table4, method):
         p.reset(table4_state(table4, 0.3))
         e0 = sum(p.energy())
         for _ in range(500):
-            p.step(0.0, np.zeros(3))
+            p.step(Torques.sagittal(0.0, np.zeros(3)))
         errs.append(abs(sum(p.energy()) - e0))
     assert errs[0] / errs[1] > 10.0
 

@@ -25,7 +25,7 @@ plant.reset(st)
 ctrl.reset(st)
 for k in range(300):
     tau = ctrl.step(plant.state, Command(x_cog=-0.01 + 1e-4 * k, z_cog=0.33))
-    plant.step(tau.tau_w, tau.tau_arm)
+    plant.step(tau)
 print(json.dumps({"jit": ENABLED, "y": plant.y.tolist(), "v": plant.v.tolist()}))
 """
 

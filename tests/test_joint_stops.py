@@ -11,6 +11,7 @@ import pinocchio as pin
 import pytest
 
 from twmm_wbc import PhysicalState
+from twmm_wbc.command import Torques
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.joint_stops import _hermite_root
 from twmm_wbc.sim.plant3d import Plant3D
@@ -38,7 +39,7 @@ def test_z1_with_30_nm_on_every_joint_stays_within_its_limits():
     tau = np.full(r.n_arm, 30.0)
     worst = 0.0
     for _ in range(1000):
-        info = p.step(0.0, 0.0, tau)
+        info = p.step(Torques.per_wheel(0.0, 0.0, tau))
         q = p.state.q
         worst = max(worst, float(np.max(q - r.upper)), float(np.max(r.lower - q)))
     assert worst <= ONE_DEG
@@ -46,7 +47,7 @@ def test_z1_with_30_nm_on_every_joint_stays_within_its_limits():
     np.testing.assert_allclose(p.state.q, r.upper, atol=ONE_DEG)  # ...its upper one
     free = _z1_plant(False)
     for _ in range(300):
-        free.step(0.0, 0.0, tau)
+        free.step(Torques.per_wheel(0.0, 0.0, tau))
     assert np.max(free.state.q - r.upper) > math.radians(90.0)
 
 
@@ -59,7 +60,7 @@ def test_planar_arm_at_its_torque_limits_stays_within_its_limits(method):
     p.reset(PhysicalState(q=np.array([0.3, 0.5, -0.2]), dq=np.zeros(3)))
     worst = 0.0
     for _ in range(1000):
-        info = p.step(0.0, np.full(3, 1e3))
+        info = p.step(Torques.sagittal(0.0, np.full(3, 1e3)))
         q = p.state.q
         worst = max(worst, float(np.max(q - r.upper)), float(np.max(r.lower - q)))
     assert worst <= ONE_DEG
@@ -92,14 +93,14 @@ def _impact_state(state: PhysicalState, j: int, limit: float, dt: float) -> Plan
         mid = 0.5 * (lo + hi)
         free.reset(state)
         free.dt = mid
-        free.step(0.0, np.zeros(3))
+        free.step(Torques.sagittal(0.0, np.zeros(3)))
         if free.state.q[j] < limit:
             lo = mid
         else:
             hi = mid
     free.reset(state)
     free.dt = lo
-    free.step(0.0, np.zeros(3))
+    free.step(Torques.sagittal(0.0, np.zeros(3)))
     return free
 
 
@@ -115,7 +116,7 @@ def test_energy_is_lost_only_at_the_impact_by_the_plastic_loss():
     for k in range(400):
         start = p.state
         e_start = sum(p.energy())
-        info = p.step(0.0, np.zeros(3))
+        info = p.step(Torques.sagittal(0.0, np.zeros(3)))
         if info.at_stop:
             k_impact, before = k, (start, e_start)
             break
@@ -130,7 +131,7 @@ def test_energy_is_lost_only_at_the_impact_by_the_plastic_loss():
     assert p.state.q[0] == p.robot.upper[0] and p.state.dq[0] == 0.0
     e_held, n_held = sum(p.energy()), 0
     while n_held < 200:  # held (until the falling body pulls it off): the stop does no work
-        info = p.step(0.0, np.zeros(3))
+        info = p.step(Torques.sagittal(0.0, np.zeros(3)))
         if info.at_stop != (0,):
             break
         n_held += 1
@@ -144,9 +145,9 @@ def test_a_joint_leaves_its_stop_when_the_torque_pulls_it_off():
     p = Plant()
     p.reset(PhysicalState(q=np.array([2.0, 0.0, 0.0]), dq=np.zeros(3)))
     for _ in range(100):
-        info = p.step(0.0, np.array([10.0, 0.0, 0.0]))
+        info = p.step(Torques.sagittal(0.0, np.array([10.0, 0.0, 0.0])))
     assert 0 in info.at_stop
-    info = p.step(0.0, np.array([-10.0, 0.0, 0.0]))
+    info = p.step(Torques.sagittal(0.0, np.array([-10.0, 0.0, 0.0])))
     assert 0 not in info.at_stop and p.state.dq[0] < 0.0
     assert p.state.q[0] < p.robot.upper[0]
 
@@ -162,7 +163,7 @@ def test_a_run_that_reaches_no_stop_is_the_fast_path_exactly(table4):
             st = p.state
             tau = p.robot.generalized_gravity(st.reduced(p.robot.R)[0])[2:]
             tau += 20.0 * (table4 + 0.2 * math.sin(0.02 * k) - st.q) - 2.0 * st.dq
-            info = p.step(0.2 * math.sin(0.01 * k), tau)
+            info = p.step(Torques.sagittal(0.2 * math.sin(0.01 * k), tau))
             assert info.at_stop == ()
     np.testing.assert_allclose(plants[0].y, plants[1].y, rtol=0, atol=1e-12)
     np.testing.assert_allclose(plants[0].v, plants[1].v, rtol=0, atol=1e-12)
@@ -172,7 +173,7 @@ def test_a_run_that_reaches_no_stop_is_the_fast_path_exactly(table4):
         for _ in range(200):  # the arm held by gravity and a PD, the wheels driving a turn
             st = p.state
             tau = p.robot.generalized_gravity(p.c)[3:] + 50.0 * (q_ref - st.q) - 5.0 * st.dq
-            info = p.step(0.1, -0.1, tau)
+            info = p.step(Torques.per_wheel(0.1, -0.1, tau))
             assert info.at_stop == ()
     np.testing.assert_allclose(p3[0].c, p3[1].c, rtol=0, atol=1e-12)
     np.testing.assert_allclose(p3[0].nu, p3[1].nu, rtol=0, atol=1e-12)
@@ -192,7 +193,7 @@ def test_z1_joint_onto_its_stop_loses_energy_only_at_the_impact():
     e_prev = sum(p.energy())
     drops = []
     for _ in range(60):
-        info = p.step(0.0, 0.0, np.zeros(r.n_arm))
+        info = p.step(Torques.per_wheel(0.0, 0.0, np.zeros(r.n_arm)))
         e = sum(p.energy())
         drops.append((e_prev - e, 1 in info.at_stop))
         e_prev = e

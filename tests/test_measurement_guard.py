@@ -11,6 +11,7 @@ import pytest
 from control3d_helpers import robot_and_posture
 
 from twmm_wbc import Command, PhysicalState, TwmmInputError
+from twmm_wbc.command import Torques
 from twmm_wbc.measurement_guard import BAD_DQ0, BAD_Q0, STALE, GuardConfig, MeasurementGuard
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.experiments import TABLE4_POSTURE, run_experiment, run_scenario
@@ -92,7 +93,7 @@ def test_the_pitch_prediction_follows_the_true_motion(robot, table4):
     qr, vr = np.zeros(5), np.zeros(5)
     worst = 0.0
     for k in range(60):
-        plant.step(0.3, robot.generalized_gravity(plant.reduced_state()[0])[2:])
+        plant.step(Torques.sagittal(0.3, robot.generalized_gravity(plant.reduced_state()[0])[2:]))
         true = plant.state
         meas = dataclasses.replace(true)
         if k >= 40:
@@ -291,7 +292,7 @@ def _run3d(name: str, v: float, corrupt, duration: float = 1.5):
         s = plant.state
         tau = ctrl.step(corrupt(k, copy.deepcopy(s)), cmd)
         finite = finite and bool(np.all(np.isfinite([tau.tau_r, tau.tau_l, *tau.tau_arm])))
-        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        plant.step(tau)
         if k >= 300:
             worst = max(worst, abs(s.q0 - ctrl.q0_eq))
     return ctrl, math.degrees(worst), finite
@@ -393,7 +394,7 @@ def test_the_3d_controller_stops_then_latches_on_a_dead_pitch_sensor():
             cmd = SpatialCommand(v=0.5 if dead or k < 550 else 0.0)
             tau = ctrl.step(meas, cmd)
             assert np.all(np.isfinite([tau.tau_r, tau.tau_l, *tau.tau_arm]))
-            plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+            plant.step(tau)
             seen.append(ctrl.status)
             q0.append(plant.state.q0)
         pitch[dead] = np.array(q0)
@@ -419,7 +420,7 @@ def test_the_3d_statuses_follow_a_dead_pitch_sensor():
         if k >= 100:
             meas.q0 = meas.dq0 = math.nan
         tau = ctrl.step(meas, SpatialCommand(v=0.0))
-        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        plant.step(tau)
         seen.append(ctrl.status)
     assert seen[99] == "ok" and seen[120] == "predicting" and seen[180] == "stopping"
     assert seen[-1] == "sensor-fault" and ctrl.log()["sensor_status"] == 3.0
@@ -438,7 +439,7 @@ def test_the_3d_guard_predicts_the_pitch_from_the_reduced_dynamics():
     worst = 0.0
     for k in range(60):
         grav = robot.generalized_gravity(plant.c)[3:]
-        plant.step(0.2, 0.1, grav)
+        plant.step(Torques.per_wheel(0.2, 0.1, grav))
         true = plant.state
         meas = copy.deepcopy(true)
         if k >= 40:
@@ -485,7 +486,7 @@ def test_the_3d_pitch_mode_stops_and_hands_back_to_the_command():
         if 300 <= k < 700:
             meas.q0 = meas.dq0 = math.nan
         tau = ctrl.step(meas, cmd)
-        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        plant.step(tau)
         seen.append(ctrl.status)
         worst = max(worst, abs(plant.state.q0 - q0_eq))
     assert seen[400] == "predicting" and seen[650] == "stopping" and seen[-1] == "ok"

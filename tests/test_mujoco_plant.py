@@ -12,6 +12,7 @@ pytest.importorskip("mujoco")
 from control3d_helpers import exp1_like, exp2_like
 from spatial_helpers import arm_posture, spatial_robot
 
+from twmm_wbc.command import Torques
 from twmm_wbc.errors import PlantError, TwmmInputError
 from twmm_wbc.sim.contact import SLIP
 from twmm_wbc.sim.engine_compare import record_exact, replay, speed_step
@@ -62,7 +63,7 @@ def test_standing_still_the_wheels_carry_the_weight(name):
     plant = MujocoPlant(robot, mu=1.0)
     plant.reset(s0)
     hold = robot.generalized_gravity(s0.chart())[3:]
-    contact = plant.contact_forces(0.0, 0.0, hold)
+    contact = plant.contact_forces(Torques.per_wheel(0.0, 0.0, hold))
     weight = robot.total_mass * robot.gravity
     assert contact.status == "ok"
     assert contact.N_r + contact.N_l == pytest.approx(weight, rel=1e-6)
@@ -101,7 +102,7 @@ def test_a_push_moves_both_engines_alike():
         plant.add_force(push)
         plant.reset(s0)
         for _ in range(150):
-            plant.step(0.0, 0.0, hold)
+            plant.step(Torques.per_wheel(0.0, 0.0, hold))
     exact, mj = (p.state for p in plants)
     assert abs(exact.v) > 0.1 and abs(exact.q0 - s0.q0) > 0.05  # the push moved it
     assert abs(mj.v - exact.v) < RATE_TOL and abs(mj.q0 - exact.q0) < ANGLE_TOL
@@ -117,7 +118,7 @@ def test_the_arm_stops_at_its_limits():
     plant = MujocoPlant(robot, mu=1.0)
     plant.reset(s0)
     for _ in range(500):
-        info = plant.step(0.0, 0.0, np.full(robot.n_arm, 30.0))
+        info = plant.step(Torques.per_wheel(0.0, 0.0, np.full(robot.n_arm, 30.0)))
     q = plant.state.q
     assert info.at_stop and all(q[i] >= robot.upper[i] for i in info.at_stop)
     assert np.all(q <= robot.upper + math.radians(1.0))
@@ -128,7 +129,7 @@ def test_the_arm_stops_at_its_limits():
     beyond = 0.0
     with pytest.raises(PlantError, match="unstable"):
         for _ in range(500):
-            free.step(0.0, 0.0, np.full(robot.n_arm, 30.0))
+            free.step(Torques.per_wheel(0.0, 0.0, np.full(robot.n_arm, 30.0)))
             beyond = max(beyond, float(np.max(free.state.q - robot.upper)))
     assert beyond > 1.0
     assert np.all(np.isfinite(free.state.chart()))  # the state before the bad step
@@ -145,13 +146,13 @@ def test_bad_input_names_the_field(tmp_path, monkeypatch):
     with pytest.raises(TwmmInputError, match=r"state.q\[1\]"):
         plant.reset(SpatialState(q=np.array([0.0, 9.0, 0.0]), dq=np.zeros(3)))
     with pytest.raises(TwmmInputError, match="tau_arm"):
-        plant.step(0.0, 0.0, np.zeros(2))
+        plant.step(Torques.per_wheel(0.0, 0.0, np.zeros(2)))
     plant.reset(s0)
     bad = MujocoPlant(robot, limit_torques=False)
     bad.reset(s0)
     before = bad.state
     with pytest.raises(PlantError, match=r"unstable.*huge value in CTRL"):
-        bad.step(1e300, -1e300, np.zeros(3))
+        bad.step(Torques.per_wheel(1e300, -1e300, np.zeros(3)))
     assert np.array_equal(bad.state.chart(), before.chart())  # the state is kept
     assert list(tmp_path.iterdir()) == []  # MuJoCo's warning is the error, not a log file
 
@@ -160,7 +161,7 @@ def test_torques_are_clipped_at_the_limits():
     robot, s0 = _balanced("paper")
     plant = MujocoPlant(robot)
     plant.reset(s0)
-    info = plant.step(50.0, -50.0, np.array([100.0, 0.0, 0.0]))
+    info = plant.step(Torques.per_wheel(50.0, -50.0, np.array([100.0, 0.0, 0.0])))
     assert (info.tau_r, info.tau_l) == (robot.wheel_effort[0], -robot.wheel_effort[1])
     assert info.saturated and info.saturated_wheels == (True, True)
     assert info.tau_arm[0] == robot.arm_effort[0] and list(info.saturated_arm) == [1, 0, 0]

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from twmm_wbc import TwmmInputError
+from twmm_wbc.command import Torques
 from twmm_wbc.observers import DisturbanceObserver, WheelDOB, wheel_nominal_inertia
 
 
@@ -98,7 +99,7 @@ def test_model_nominal_inertia_and_true_coupling(robot, table4):
         A[:, :2] = M[:, :2]
         A[2:, 2:] = -np.eye(3)
         sol = np.linalg.solve(A, np.array([tau_w, -tau_w, 0.0, 0.0, 0.0]) - h)
-        acc = p.acceleration(tau_w, sol[2:])
+        acc = p.acceleration(Torques.sagittal(tau_w, sol[2:]))
         np.testing.assert_allclose(acc[2:], 0.0, atol=1e-9)  # the arm is really held
         return acc
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from twmm_wbc import PhysicalState, TwmmInputError
+from twmm_wbc.command import Torques
 from twmm_wbc.errors import PlantError
 from twmm_wbc.sim import ExternalForce, Plant
 from twmm_wbc.sim.plant import FORMULATIONS, METHODS
@@ -29,7 +30,7 @@ def test_energy_conserved_free_fall_10s(table4, method):
     e0 = sum(p.energy())
     worst_e, worst_roll = 0.0, 0.0
     for _ in range(10_000):
-        p.step(0.0, np.zeros(3))
+        p.step(Torques.sagittal(0.0, np.zeros(3)))
         worst_e = max(worst_e, abs(sum(p.energy()) - e0))
         worst_roll = max(worst_roll, p.rolling_residual())
     assert worst_e / abs(e0) < 1e-4
@@ -42,7 +43,9 @@ def _energy_rate(p, tau_w, tau_arm, delta=1e-6):
     """dE/dt along the plant's own vector field, by a central difference of E (on the full
     model, whatever the plant integrates)."""
     y, v = p.y, p.v
-    a = p.robot.S @ p.acceleration(tau_w, tau_arm)  # the full chart's acceleration
+    a = p.robot.S @ p.acceleration(
+        Torques.sagittal(tau_w, tau_arm)
+    )  # the full chart's acceleration
     es = []
     for s in (+delta, -delta):
         p.y, p.v = y + s * v, v + s * a
@@ -62,12 +65,12 @@ def test_power_balance_random_torques(table4, method):
         tau_arm = RNG.uniform(-1.5, 1.5, 3)
         for k in range(300):
             if k % 50 == 0:
-                power = p.motor_power(tau_w, tau_arm)
+                power = p.motor_power(Torques.sagittal(tau_w, tau_arm))
                 rate = _energy_rate(p, tau_w, tau_arm)
                 assert rate == pytest.approx(power, rel=1e-6, abs=1e-9), trial
-            p.step(tau_w, tau_arm)
+            p.step(Torques.sagittal(tau_w, tau_arm))
     # the reaction matters: without it (power tau_w dtheta_w) the balance fails
-    assert abs(p.motor_power(1.0, np.zeros(3)) - p.state.dx / 0.2) > 1e-3
+    assert abs(p.motor_power(Torques.sagittal(1.0, np.zeros(3))) - p.state.dx / 0.2) > 1e-3
 
 
 @methods
@@ -78,10 +81,10 @@ def test_energy_budget_over_a_run(table4, method):
     p.reset(table4_state(table4, 0.05))
     tau_w, tau_arm = 0.8, np.array([0.5, -0.3, 0.1])
     e0 = sum(p.energy())
-    work, prev = 0.0, p.motor_power(tau_w, tau_arm)
+    work, prev = 0.0, p.motor_power(Torques.sagittal(tau_w, tau_arm))
     for _ in range(2000):
-        p.step(tau_w, tau_arm)
-        now = p.motor_power(tau_w, tau_arm)
+        p.step(Torques.sagittal(tau_w, tau_arm))
+        now = p.motor_power(Torques.sagittal(tau_w, tau_arm))
         work += 0.5 * (prev + now) * p.dt
         prev = now
     de = sum(p.energy()) - e0
@@ -97,12 +100,12 @@ def test_static_equilibrium_pitch(robot, table4, method):
     p.reset(table4_state(table4, q0))
     qr, _ = p.reduced_state()
     hold = robot.generalized_gravity(qr)[2:]  # arm torques that hold the posture
-    acc = p.acceleration(0.0, hold)
+    acc = p.acceleration(Torques.sagittal(0.0, hold))
     assert abs(acc[1]) < 1e-9
     np.testing.assert_allclose(acc, 0.0, atol=1e-9)
     # off equilibrium it does accelerate
     p.reset(table4_state(table4, q0 + 0.01))
-    assert abs(p.acceleration(0.0, hold)[1]) > 1e-2
+    assert abs(p.acceleration(Torques.sagittal(0.0, hold))[1]) > 1e-2
 
 
 def test_payload_adds_mass_at_the_end_effector(robot, table4):
@@ -112,7 +115,10 @@ def test_payload_adds_mass_at_the_end_effector(robot, table4):
     p.reset(table4_state(table4))
     p0 = Plant(robot)
     p0.reset(table4_state(table4))
-    assert not np.allclose(p.acceleration(0, np.zeros(3)), p0.acceleration(0, np.zeros(3)))
+    assert not np.allclose(
+        p.acceleration(Torques.sagittal(0, np.zeros(3))),
+        p0.acceleration(Torques.sagittal(0, np.zeros(3))),
+    )
 
 
 @pytest.mark.parametrize(
@@ -129,7 +135,7 @@ def test_bad_torques_are_named(tau_w, tau_arm, match):
     p = Plant()
     p.reset()
     with pytest.raises(TwmmInputError, match=match):
-        p.step(tau_w, tau_arm)
+        p.step(Torques.sagittal(tau_w, tau_arm))
 
 
 def test_bad_reset_and_options():
@@ -183,18 +189,18 @@ def test_options_and_forces_reach_the_integrator_and_formulation(table4):
     p = Plant(substeps=3, max_step_angle=None)
     assert p.substeps == 3 and p.max_step_angle is None and p.last_substeps == 0
     p.reset(table4_state(table4))
-    p.step(0.0, np.zeros(3))
+    p.step(Torques.sagittal(0.0, np.zeros(3)))
     assert p.last_substeps == 3
     p.substeps = 5
-    p.step(0.0, np.zeros(3))
+    p.step(Torques.sagittal(0.0, np.zeros(3)))
     assert p.last_substeps == 5
     push = ExternalForce("body", (5.0, 0.0), start=0.0, duration=1.0)
-    free = p.acceleration(0.0, np.zeros(3))
+    free = p.acceleration(Torques.sagittal(0.0, np.zeros(3)))
     p.add_force(push)
     assert p.forces == [push]
-    assert np.abs(p.acceleration(0.0, np.zeros(3)) - free).max() > 1e-3
+    assert np.abs(p.acceleration(Torques.sagittal(0.0, np.zeros(3))) - free).max() > 1e-3
     p.forces = []
-    np.testing.assert_array_equal(p.acceleration(0.0, np.zeros(3)), free)
+    np.testing.assert_array_equal(p.acceleration(Torques.sagittal(0.0, np.zeros(3))), free)
 
 
 @methods
@@ -205,10 +211,10 @@ def test_an_overflowing_torque_raises_and_keeps_the_state(table4, method):
     p.reset(table4_state(table4))
     before = p.state.as_dict()
     with pytest.raises(PlantError, match=r"not finite.*tau_w = 1e\+308 N m") as err:
-        p.step(1e308, np.zeros(3))
+        p.step(Torques.sagittal(1e308, np.zeros(3)))
     assert isinstance(err.value, TwmmInputError)
     assert p.state.as_dict() == before and p.t == 0.0
-    p.step(0.0, np.zeros(3))  # and it goes on from there
+    p.step(Torques.sagittal(0.0, np.zeros(3)))  # and it goes on from there
     assert p.t == pytest.approx(1e-3) and np.isfinite(list(p.state.as_dict().values())).all()
 
 
@@ -224,7 +230,7 @@ def test_runaway_rates_hit_the_substep_cap(table4):
     before = p.state.as_dict()
     with pytest.raises(PlantError, match=r"joint 'joint2' turns at 1e\+05 rad/s.*"
                        r"max_substeps = 1000"):  # fmt: skip
-        p.step(0.0, np.zeros(3))
+        p.step(Torques.sagittal(0.0, np.zeros(3)))
     assert p.state.as_dict() == before and p.t == 0.0
     p.max_substeps = 5
     assert p._rk4.max_substeps == 5
@@ -240,9 +246,9 @@ def test_a_step_to_unphysical_rates_raises_on_that_step(table4):
     before = p.state.as_dict()
     with pytest.raises(PlantError, match=r"t = 0 s: joint 'joint3' turns at [\d.e+]+ rad/s after "
                        r"this 0\.001 s step, beyond the 1e\+03 rad/s"):  # fmt: skip
-        p.step(1e6, np.zeros(3))
+        p.step(Torques.sagittal(1e6, np.zeros(3)))
     assert p.state.as_dict() == before and p.t == 0.0
-    p.step(0.0, np.zeros(3))  # the plant goes on from there
+    p.step(Torques.sagittal(0.0, np.zeros(3)))  # the plant goes on from there
     assert p.t == pytest.approx(1e-3)
 
 
@@ -256,7 +262,7 @@ def test_a_push_to_unphysical_speed_raises(table4):
     with pytest.raises(PlantError, match=r"joint 'base_x' rolls its wheels at [\d.e+]+ rad/s"):
         for _ in range(1000):
             before, t = p.state.as_dict(), p.t
-            p.step(0.0, np.zeros(3))
+            p.step(Torques.sagittal(0.0, np.zeros(3)))
     assert p.state.as_dict() == before and p.t == t
     assert 0.01 < t < 0.1 and abs(p.state.dx) < 5e3  # stopped well before 16 km/s
 
@@ -275,7 +281,7 @@ def test_payload_events_change_the_model_and_keep_the_state():
     plant.reset(PhysicalState(q0=0.05, q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3)))
     energies = []
     for _ in range(150):
-        plant.step(0.0, np.zeros(3))
+        plant.step(Torques.sagittal(0.0, np.zeros(3)))
         energies.append((plant.t, sum(plant.energy())))
     t = np.array([e[0] for e in energies])
     e = np.array([e[1] for e in energies])
@@ -309,7 +315,7 @@ def test_a_payload_carried_throughout_and_an_event_add_up():
     plant.reset(PhysicalState(q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3)))
     carried = [plant.robot.payload_mass]
     for _ in range(5):
-        plant.step(0.0, np.zeros(3))
+        plant.step(Torques.sagittal(0.0, np.zeros(3)))
         carried.append(plant.robot.payload_mass)
     assert carried == pytest.approx([0.3, 0.3, 0.3, 0.5, 0.5, 0.3])
     assert pin.computeTotalMass(plant.robot.model) == pytest.approx(bare + 0.3, abs=1e-12)
@@ -340,7 +346,7 @@ def test_reset_refuses_a_posture_outside_the_limits_and_a_non_finite_state(table
     r = p.robot
     on = np.array([r.upper[0], r.lower[1], r.upper[2]])
     p.reset(table4_state(on))  # on the limits is within them
-    assert p.step(0.0, np.zeros(3)).at_stop != ()
+    assert p.step(Torques.sagittal(0.0, np.zeros(3))).at_stop != ()
     free = Plant(joint_stops=False)
     free.reset(table4_state(np.radians([500.0, 500.0, 500.0])))
     assert free.state.q[0] == pytest.approx(np.radians(500.0))

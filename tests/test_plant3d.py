@@ -9,6 +9,7 @@ import pytest
 from spatial_helpers import ROBOTS, TABLE4, arm_posture, spatial_robot
 
 from twmm_wbc import PhysicalState
+from twmm_wbc.command import Torques
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.sim.plant import Plant
 from twmm_wbc.sim.plant3d import Plant3D
@@ -40,11 +41,11 @@ def test_equal_wheels_without_turning_is_the_planar_plant():
         tw, ta = _pd(q0_eq, s2.q0, s2.dq0, s2.q, s2.dq, t)
         tw3, ta3 = _pd(q0_eq, s3.q0, s3.dq0, s3.q, s3.dq, t)
         if k % 100 == 0:  # the planar motion's CoM acceleration, at this step's start
-            a = planar.S @ p2.acceleration(tw, ta)
+            a = planar.S @ p2.acceleration(Torques.sagittal(tw, ta))
             pin.centerOfMass(planar.model, data, planar.chart_to_q(p2.y), p2.v, a)
             m = planar.total_mass
-        p2.step(tw, ta)
-        info = p3.step(0.5 * tw3, 0.5 * tw3, ta3)
+        p2.step(Torques.sagittal(tw, ta))
+        info = p3.step(Torques.per_wheel(0.5 * tw3, 0.5 * tw3, ta3))
         if k % 100 == 0:
             ct = info.contact
             weight = m * (planar.gravity + data.acom[0][2])
@@ -92,7 +93,7 @@ def _run_free(name: str, duration: float) -> None:
     zero = np.zeros(r.n_arm)
     worst = 0.0
     for k in range(round(duration / p.dt)):
-        p.step(0.0, 0.0, zero)
+        p.step(Torques.per_wheel(0.0, 0.0, zero))
         if k % 50 == 0:
             worst = max(worst, abs(sum(p.energy()) - e0) / scale)
             assert p.no_skid_residual() < 1e-9 and p.rolling_residual() < 1e-9
@@ -159,18 +160,18 @@ def test_power_balance(name):
 
     def power(tr, tl, ta):
         v = p.v_pin()
-        return p.motor_power(tr, tl, ta) - float(np.sum(p.dynamics.B * v * v))
+        return p.motor_power(Torques.per_wheel(tr, tl, ta)) - float(np.sum(p.dynamics.B * v * v))
 
     for k in range(150):  # each torque held two steps: Simpson's rule over them
         tr, tl = rng.uniform(-2, 2, 2)
         ta = rng.uniform(-1, 1, r.n_arm)
         p0 = power(tr, tl, ta)
         if k % 30 == 0:
-            rate = _energy_rate(p, p.acceleration(tr, tl, ta))
+            rate = _energy_rate(p, p.acceleration(Torques.per_wheel(tr, tl, ta)))
             assert rate == pytest.approx(p0, abs=1e-6 * max(1.0, abs(p0)))
-        p.step(tr, tl, ta)
+        p.step(Torques.per_wheel(tr, tl, ta))
         p1 = power(tr, tl, ta)
-        p.step(tr, tl, ta)
+        p.step(Torques.per_wheel(tr, tl, ta))
         work += (p0 + 4.0 * p1 + power(tr, tl, ta)) * p.dt / 3.0
     assert sum(p.energy()) - e0 == pytest.approx(work, abs=1e-6 * max(1.0, abs(e0)))
 
@@ -182,7 +183,7 @@ def test_external_wrench_power():
     p.reset(_spin_start(r))
     p.add_force(ExternalWrench("panda_link5", (3.0, -2.0, 5.0), 0.0, 1.0, (0.05, 0.0, 0.1),
                                torque=(0.5, 0.2, -0.3)))  # fmt: skip
-    rate = _energy_rate(p, p.acceleration(0.0, 0.0, np.zeros(r.n_arm)))
+    rate = _energy_rate(p, p.acceleration(Torques.per_wheel(0.0, 0.0, np.zeros(r.n_arm))))
     assert rate == pytest.approx(p.external_power(), abs=1e-7)
     assert abs(p.external_power()) > 0.1
     with pytest.raises(TwmmInputError, match="unknown link 'nope'"):
@@ -192,7 +193,7 @@ def test_external_wrench_power():
 def test_wheel_torques_saturate_per_wheel():
     p = Plant3D(spatial_robot("paper"))
     p.reset(SpatialState(q=TABLE4, dq=np.zeros(3)))
-    info = p.step(100.0, -2.0, np.array([0.0, 50.0, 0.0]))
+    info = p.step(Torques.per_wheel(100.0, -2.0, np.array([0.0, 50.0, 0.0])))
     assert (info.tau_r, info.tau_l) == (5.0, -2.0)
     assert info.saturated_wheels == (True, False)
     assert list(info.saturated_arm) == [False, True, False]
@@ -206,7 +207,7 @@ def test_differential_torque_turns_left():
     p = Plant3D(spatial_robot("paper"))
     p.reset(SpatialState(q=TABLE4, dq=np.zeros(3)))
     for _ in range(100):
-        p.step(1.0, -1.0, np.zeros(3))
+        p.step(Torques.per_wheel(1.0, -1.0, np.zeros(3)))
     s = p.state_dict()
     assert s["psi"] > 0.0 and s["dpsi"] > 0.0
     assert s["dtheta_r"] > s["dtheta_l"]
@@ -217,9 +218,9 @@ def test_bad_inputs_name_the_field():
     p = Plant3D(spatial_robot("paper"))
     p.reset()
     with pytest.raises(TwmmInputError, match="tau_arm: expected 3 values"):
-        p.step(0.0, 0.0, np.zeros(2))
+        p.step(Torques.per_wheel(0.0, 0.0, np.zeros(2)))
     with pytest.raises(TwmmInputError, match="tau_l: must be finite"):
-        p.step(0.0, float("nan"), np.zeros(3))
+        p.step(Torques.per_wheel(0.0, float("nan"), np.zeros(3)))
     with pytest.raises(TwmmInputError, match="unknown state name"):
         p.reset({"x": 0.0, "theta_w": 1.0})
     with pytest.raises(TwmmInputError, match="mu: must be > 0"):
@@ -236,7 +237,7 @@ def test_payload_adds_mass_and_keeps_energy():
     p.reset(_spin_start(r))
     e0 = sum(p.energy())
     for _ in range(300):
-        p.step(0.0, 0.0, np.zeros(r.n_arm))
+        p.step(Torques.per_wheel(0.0, 0.0, np.zeros(r.n_arm)))
     assert abs(sum(p.energy()) - e0) < 1e-6 * abs(e0)
 
 
@@ -269,7 +270,7 @@ def test_payload_events_change_the_model_at_their_times():
     p.reset(SpatialState(q=TABLE4, dq=np.zeros(3)))
     masses = []
     for _ in range(150):
-        p.step(0.0, 0.0, np.zeros(3))
+        p.step(Torques.per_wheel(0.0, 0.0, np.zeros(3)))
         masses.append(p.robot.total_mass)
     assert masses[10] == pytest.approx(r.total_mass)
     assert masses[70] == pytest.approx(r.total_mass + 0.5)
@@ -284,7 +285,7 @@ def test_a_step_that_cannot_be_integrated_keeps_the_state():
     p.reset(SpatialState(q=TABLE4, dq=np.array([0.0, 0.0, 1e3])))  # needs 20 sub-steps
     c, nu, t = p.c, p.nu, p.t
     with pytest.raises(PlantError, match=r"dq3 turns at 1e\+03 rad/s.*max_substeps = 5"):
-        p.step(0.0, 0.0, np.zeros(3))
+        p.step(Torques.per_wheel(0.0, 0.0, np.zeros(3)))
     assert np.array_equal(p.c, c) and np.array_equal(p.nu, nu) and p.t == t
 
 
@@ -299,9 +300,9 @@ def test_a_step_to_unphysical_rates_raises_on_that_step():
     c, nu = p.c, p.nu
     with pytest.raises(PlantError, match=r"t = 0 s .*: (dpsi|dq0|dq\d) turns at [\d.e+]+ rad/s "
                        r"after this 0\.001 s step, beyond the 1e\+03 rad/s"):  # fmt: skip
-        p.step(1e6, -1e6, np.zeros(3))
+        p.step(Torques.per_wheel(1e6, -1e6, np.zeros(3)))
     assert np.array_equal(p.c, c) and np.array_equal(p.nu, nu) and p.t == 0.0
-    p.step(0.0, 0.0, np.zeros(3))
+    p.step(Torques.per_wheel(0.0, 0.0, np.zeros(3)))
     assert p.t == pytest.approx(1e-3)
 
 

@@ -55,7 +55,7 @@ def _closed_loop(robot, windows, t_end: float, plan: bool, moved=None) -> np.nda
         target = reach.command(t, s)
         target.apply(cmd, ctrl)
         tau = ctrl.step(s, cmd)
-        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        plant.step(tau)
         if target.window >= 0:
             err = _ee(robot, plant.state, target.frame) - target.position
             rows.append((t, float(np.linalg.norm(err))))

@@ -110,7 +110,7 @@ def test_toy_balancer_balances_a_mounted_arm(toy):
     cmd = SpatialCommand(q0=q0_eq)
     for _ in range(1500):
         tau = c.step(plant.state, cmd)
-        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        plant.step(tau)
     assert c.log()["toy_calls"] == 1500 and not c.fallen
     assert abs(plant.state.q0 - q0_eq) < 0.005  # from 1.1 deg off the equilibrium
 

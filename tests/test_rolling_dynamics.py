@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from twmm_wbc import PhysicalState
+from twmm_wbc.command import Torques
 from twmm_wbc.sim import ExternalForce, Plant
 from twmm_wbc.sim.rolling_dynamics import RollingDynamics, rolling_model
 
@@ -41,8 +42,8 @@ def test_rolling_model_equals_constrained_plant(robot):
             tau_w, tau_arm = RNG.uniform(-8, 8), RNG.uniform(-2, 2, 3)
             for p in (pr, pc):
                 p.reset(st)
-            np.testing.assert_allclose(pr.acceleration(tau_w, tau_arm),
-                                       pc.acceleration(tau_w, tau_arm), atol=1e-9)  # fmt: skip
+            tau = Torques.sagittal(tau_w, tau_arm)
+            np.testing.assert_allclose(pr.acceleration(tau), pc.acceleration(tau), atol=1e-9)
     # each force alone, so one wrong mapping cannot hide behind another
     for f in forces:
         pr, pc = Plant(robot, method="rolling"), Plant(robot, method="constrained")
@@ -50,9 +51,9 @@ def test_rolling_model_equals_constrained_plant(robot):
         accs = []
         for p in (pr, pc):
             p.reset(st)
-            free = p.acceleration(1.0, np.zeros(3))
+            free = p.acceleration(Torques.sagittal(1.0, np.zeros(3)))
             p.add_force(f)
-            accs.append(p.acceleration(1.0, np.zeros(3)))
+            accs.append(p.acceleration(Torques.sagittal(1.0, np.zeros(3))))
             assert np.abs(accs[-1] - free).max() > 1e-3, f.link  # the force does something
         np.testing.assert_allclose(accs[0], accs[1], atol=1e-9, err_msg=f.link)
 
@@ -67,8 +68,8 @@ def test_rolling_and_constrained_trajectories_agree(robot, table4):
     for k in range(2000):
         tau_w = 2.0 * np.sin(3e-3 * k)
         tau_arm = np.array([0.3, -0.2, 0.1]) * np.cos(2e-3 * k)
-        pr.step(tau_w, tau_arm)
-        pc.step(tau_w, tau_arm)
+        pr.step(Torques.sagittal(tau_w, tau_arm))
+        pc.step(Torques.sagittal(tau_w, tau_arm))
     np.testing.assert_allclose(pr.y, pc.y, atol=1e-9)
     np.testing.assert_allclose(pr.v, pc.v, atol=1e-8)
     assert abs(pr.state.q0 - 0.05) > 0.01  # it moved

@@ -83,9 +83,9 @@ def test_the_3d_stack_on_the_paper_robot_reproduces_the_planar_closed_loop(case)
     for k in range(n):
         f = fields(k * DT, z0)
         tau = ctrl.step(plant.state, Command(**f))
-        plant.step(tau.tau_w, tau.tau_arm)
+        plant.step(tau)
         tau3 = ctrl3.step(plant3.state, SpatialCommand(**f))
-        plant3.step(tau3.tau_r, tau3.tau_l, tau3.tau_arm)
+        plant3.step(tau3)
         s, s3 = plant.state, plant3.state
         planar[k] = (s.x, s.q0, s.q[0], tau.tau_w, tau.tau_arm[1])
         spatial[k] = (s3.x, s3.q0, s3.q[0], tau3.tau_r + tau3.tau_l, tau3.tau_arm[1])

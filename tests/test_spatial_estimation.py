@@ -101,7 +101,7 @@ def test_without_a_payload_the_model_is_not_moved():
         assert (a.tau_r, a.tau_l) == (b.tau_r, b.tau_l)
         np.testing.assert_array_equal(a.tau_arm, b.tau_arm)
         peak = max(peak, abs(ctrls[0].estimator.estimate))
-        plant.step(a.tau_r, a.tau_l, a.tau_arm)
+        plant.step(a)
     est, settings = ctrls[0].estimator, ctrls[0].config.payload_rls
     assert est.updates > settings.apply_after  # (updates that could have been applied)
     assert ctrls[0].robot.payload_mass == 0.0
@@ -143,7 +143,7 @@ def test_a_grasp_and_a_release_while_driving_are_learnt(name, mass):
     applied, err = np.zeros(n), np.full(n, np.nan)
     for k in range(n):
         tau = ctrl.step(plant.state, cmd)
-        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        plant.step(tau)
         applied[k] = ctrl.robot.payload_mass
         if k % 10 == 0:
             log = ctrl.log()
@@ -180,6 +180,6 @@ def test_the_compiled_tick_equals_the_general_path_while_the_estimate_moves_the_
         assert (a.tau_w, a.tau_r, a.tau_l) == (b.tau_w, b.tau_r, b.tau_l)
         np.testing.assert_array_equal(a.tau_arm, b.tau_arm)
         assert compiled.robot.payload_mass == general.robot.payload_mass
-        plant.step(a.tau_r, a.tau_l, a.tau_arm)
+        plant.step(a)
     assert compiled.robot.payload_mass > 0.3  # the estimate did move the model
     assert robot.payload_mass == 0.0  # (the robot given is not the controller's)

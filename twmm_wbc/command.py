@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .validation import as_scalar
+
 #: Command fields that belong to an arm task (each task says which it reads).
 ARM_COMMAND_FIELDS = ("q_arm", "x_cog", "z_cog", "dx_cog", "dz_cog", "ddx_cog", "ddz_cog")
 
@@ -45,7 +47,11 @@ class Command:
 
 @dataclass
 class Torques:
-    """Controller output.
+    """Controller output, and what every simulated plant's ``step`` takes.
+
+    A plant reads ``tau_r``, ``tau_l`` and ``tau_arm`` and refuses a ``tau_w`` that is not
+    ``tau_r + tau_l``; the sagittal plant (one wheel motor) applies the sum and refuses
+    ``tau_r != tau_l``. Build open-loop torques with :meth:`per_wheel` or :meth:`sagittal`.
 
     Attributes:
         tau_w: wheel motor torque, both wheels [N m]; tau_r, tau_l: per wheel [N m];
@@ -56,3 +62,33 @@ class Torques:
     tau_r: float
     tau_l: float
     tau_arm: np.ndarray
+
+    @classmethod
+    def per_wheel(cls, tau_r: float, tau_l: float, tau_arm) -> Torques:
+        """The torques of two wheel motors and the arm (``tau_w`` their sum).
+
+        Args:
+            tau_r, tau_l: right and left wheel motor torques [N m].
+            tau_arm: arm joint torques [N m].
+
+        Returns:
+            The torques.
+        """
+        return cls(tau_r + tau_l, tau_r, tau_l, tau_arm)
+
+    @classmethod
+    def sagittal(cls, tau_w: float, tau_arm) -> Torques:
+        """The torques of a robot that does not turn: ``tau_w`` split evenly on the wheels.
+
+        Args:
+            tau_w: wheel motor torque, both wheels together [N m].
+            tau_arm: arm joint torques [N m].
+
+        Returns:
+            The torques (``tau_r = tau_l = tau_w / 2``).
+
+        Raises:
+            TwmmInputError: ``tau_w`` is not a finite number.
+        """
+        half = 0.5 * as_scalar("tau_w", tau_w)
+        return cls(half + half, half, half, tau_arm)  # (= tau_w, but for a subnormal one)

@@ -127,7 +127,7 @@ def _record(robot, state0: PhysicalState, ticks: int, cog_mode: bool, **options)
         cmd = command(k * plant.dt)
         ticks_out.append((meas, cmd))
         tau = ctrl.step(meas, cmd)
-        plant.step(tau.tau_w, tau.tau_arm)
+        plant.step(tau)
     return ctrl, ticks_out
 
 

@@ -76,7 +76,7 @@ def _recorded(robot: str, ticks: int, ee: bool):
         s = plant.state
         meas.append(s)
         tau = ctrl.step(s, cmd)
-        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        plant.step(tau)
     return meas, cmd, not ctrl.fallen
 
 
@@ -127,7 +127,7 @@ def closed_loop3d_tick(robot: str):
         def run() -> None:
             for _ in range(ticks):
                 tau = ctrl.step(plant.state, cmd)
-                plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+                plant.step(tau)
 
         def extra() -> dict:
             return {"fallen": bool(ctrl.fallen), "dt": plant.dt}

@@ -11,6 +11,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from twmm_wbc.command import Torques
 from twmm_wbc.state import PhysicalState
 
 from ..plant import Plant
@@ -37,7 +38,7 @@ def plant_step(ctx: BenchContext, quick: bool, method: str = "rolling") -> Case:
     """
     plant = Plant(ctx.plant.robot, dt=ctx.plant.dt, method=method, joint_stops=False)
     steps = 50 if quick else 200
-    tau_arm = np.zeros(plant.robot.n_arm)
+    torques = Torques.sagittal(0.0, np.zeros(plant.robot.n_arm))
     step = plant.step
 
     def prepare() -> None:
@@ -45,14 +46,14 @@ def plant_step(ctx: BenchContext, quick: bool, method: str = "rolling") -> Case:
 
     def run() -> None:
         for _ in range(steps):
-            step(0.0, tau_arm)
+            step(torques)
 
     def extra() -> dict:
         # One untimed round to report the sub-steps the timed rounds used.
         plant.reset(ctx.state0)
         most = 0
         for _ in range(steps):
-            step(0.0, tau_arm)
+            step(torques)
             most = max(most, plant.last_substeps)
         return {
             "max_substeps": most,
@@ -79,6 +80,7 @@ def plant_step_at_stop(ctx: BenchContext, quick: bool) -> Case:
     q = ctx.state0.q.copy()
     q[0] = r.upper[0]
     state0 = PhysicalState(q0=ctx.state0.q0, q=q, dq=np.zeros(r.n_arm))
+    torques = Torques.sagittal(0.0, tau_arm)
     step = plant.step
 
     def prepare() -> None:
@@ -86,12 +88,12 @@ def plant_step_at_stop(ctx: BenchContext, quick: bool) -> Case:
 
     def run() -> None:
         for _ in range(steps):
-            step(0.0, tau_arm)
+            step(torques)
 
     def extra() -> dict:
         plant.reset(state0)
         for _ in range(steps):
-            info = step(0.0, tau_arm)
+            info = step(torques)
         return {"at_stop": list(info.at_stop), "dt": plant.dt}
 
     return Case(run=run, calls=steps, prepare=prepare, extra=extra)

@@ -13,6 +13,7 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
+from twmm_wbc.command import Torques
 from twmm_wbc.spatial_state import SpatialState
 
 from ..plant3d import Plant3D
@@ -41,7 +42,7 @@ def _stepping(plant: Plant3D, state0: SpatialState, steps: int,
               extra: Callable[[Callable[[], None]], dict]) -> Case:  # fmt: skip
     """The case timing ``steps`` zero-torque steps of a 3D plant from ``state0``; ``extra``
     (called after a reset) runs them once more and reports."""
-    tau_arm = np.zeros(plant.robot.n_arm)
+    torques = Torques.per_wheel(0.0, 0.0, np.zeros(plant.robot.n_arm))
     step = plant.step
 
     def prepare() -> None:
@@ -49,11 +50,11 @@ def _stepping(plant: Plant3D, state0: SpatialState, steps: int,
 
     def run() -> None:
         for _ in range(steps):
-            step(0.0, 0.0, tau_arm)
+            step(torques)
 
     def report() -> dict:
         plant.reset(state0)
-        return extra(lambda: step(0.0, 0.0, tau_arm))
+        return extra(lambda: step(torques))
 
     return Case(run=run, calls=steps, prepare=prepare, extra=report)
 
