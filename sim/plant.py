@@ -443,9 +443,9 @@ class Plant:
         for f in self.forces:
             if f.active(self.t):
                 push += f.force
-        fx = mass * (d.acom[0][0] - m.gravity.linear[0]) - push[0]
-        n = mass * (d.acom[0][2] - m.gravity.linear[2]) - push[1]
-        contact = WheelContact(self.t, 0.5 * n, 0.5 * n, (0.5 * fx, 0.0), (0.5 * fx, 0.0))
+        fx = 0.5 * float(mass * (d.acom[0][0] - m.gravity.linear[0]) - push[0])  # per wheel
+        n = 0.5 * float(mass * (d.acom[0][2] - m.gravity.linear[2]) - push[1])
+        contact = WheelContact(self.t, n, n, (fx, 0.0), (fx, 0.0))
         classify(contact, None)
         self.contact = contact
         if contact.status != OK and self.contact_event is None:
