@@ -197,6 +197,31 @@ class ContactSolver:
         return out
 
 
+def sagittal_contact(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray,
+                     a: np.ndarray, push: np.ndarray, t: float) -> WheelContact:  # fmt: skip
+    """The ground forces on a robot that does not turn, from its momentum balance: the ground
+    force is ``m a_com - m g - push``, carried half by each wheel (no lateral force).
+
+    Args:
+        model, data: the robot's Pinocchio model (in the x-z plane) and its data.
+        q, v, a: its configuration, velocity and acceleration.
+        push: the external forces acting (fx, fz) [N], world frame.
+        t: the time [s].
+
+    Returns:
+        The ground forces, ``"lift-off"`` when the normal force is <= 0 (no friction limit:
+        never ``"slip"``), residual 0.
+    """
+    pin.centerOfMass(model, data, q, v, a)
+    mass = pin.computeTotalMass(model)
+    acc, g = data.acom[0], model.gravity.linear
+    fx = 0.5 * float(mass * (acc[0] - g[0]) - push[0])  # per wheel
+    n = 0.5 * float(mass * (acc[2] - g[2]) - push[1])
+    contact = WheelContact(t, n, n, (fx, 0.0), (fx, 0.0))
+    classify(contact, None)
+    return contact
+
+
 def classify(contact: WheelContact, mu: float | None) -> None:
     """Set ``status`` and ``wheel``: lift-off when a normal force is <= 0 (the lower one),
     else slip when a wheel's traction exceeds mu N (the one with the larger ratio)."""

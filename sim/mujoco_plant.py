@@ -30,12 +30,12 @@ from twmm_wbc.spatial_model import SpatialRobot, load_spatial_robot
 from twmm_wbc.spatial_state import SpatialState
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
 
-from .contact import OK, WheelContact
+from .contact import WheelContact
 from .engines import WARNINGS, import_mujoco
 from .joint_stops import check_posture, reset_state3d
 from .mujoco_contact import MujocoWheels
 from .mujoco_model import SOLVER_DEFAULTS, MujocoOptions, mjcf_of
-from .plant_protocol import ContactEvent, StepInfo, read_torques
+from .plant_protocol import ContactEvent, StepInfo, read_torques, record_contact
 from .terrain import Bump, Terrain
 from .wrenches import ExternalWrench, check_wrench
 
@@ -413,7 +413,7 @@ class MujocoPlant:
         self.t = t0 + self._dt
         d.time = self.t
         self._psi, self._q0 = self._pose()[:2]  # (the unwrapping's reference)
-        self._record(contact)
+        record_contact(self, contact)
         info = _info(tau, sat, contact, self._at_stop())
         self.n_saturated += int(info.saturated)
         return info
@@ -432,11 +432,4 @@ class MujocoPlant:
         self.data.ctrl[:] = tau
         self._apply_forces(self.t)
         self._mj.mj_forward(self.model, self.data)
-        return self._record(self.wheels.contact(self.t))
-
-    def _record(self, contact: WheelContact) -> WheelContact:
-        """Keep ``contact`` as the last one, and the first contact event."""
-        self.contact = contact
-        if contact.status != OK and self.contact_event is None:
-            self.contact_event = ContactEvent(contact.status, contact.t, contact.wheel)
-        return contact
+        return record_contact(self, self.wheels.contact(self.t))

@@ -22,7 +22,7 @@ constraint torque while pressed into the stop). A step that no stop concerns is 
 above, whose RK4 checks the limits and rates in its last stage (:attr:`.RK4.watch`); a step
 with a joint at a stop, or one that crossed a stop (integrated again from its start), takes
 the stopped path.
-(About 470 lines: the one Plant object, its state accessors and its checks.)
+(About 560 lines: the one Plant object, its state accessors and its checks.)
 """
 
 from __future__ import annotations
@@ -38,13 +38,13 @@ from twmm_wbc.validation import as_scalar, as_vector, non_negative, one_of, posi
 
 from .actuators import saturate
 from .constrained_dynamics import ConstrainedDynamics
-from .contact import OK, WheelContact, classify
+from .contact import WheelContact, sagittal_contact
 from .dynamics import PlantDynamics, rolling_jacobian
 from .forces import ExternalForce
 from .integrator import RK4, with_friction
 from .joint_stops import JointStops, finite_fields, rate_limit
 from .payloads import PayloadEvent, carried_load, check_event
-from .plant_protocol import ContactEvent, StepInfo, read_torques
+from .plant_protocol import ContactEvent, StepInfo, read_torques, record_contact
 from .rolling_dynamics import RollingDynamics
 
 #: The formulations of the dynamics, by the name ``Plant(method=...)`` takes.
@@ -436,21 +436,12 @@ class Plant:
         r = self.robot
         a = r.S @ self.acceleration(torques)  # the full chart's acceleration
         q = r.chart_to_q(self.y, self._q)
-        m, d = self.model, self.data
-        pin.centerOfMass(m, d, q, self.v, a)
-        mass = pin.computeTotalMass(m)
         push = np.zeros(2)
         for f in self.forces:
             if f.active(self.t):
                 push += f.force
-        fx = 0.5 * float(mass * (d.acom[0][0] - m.gravity.linear[0]) - push[0])  # per wheel
-        n = 0.5 * float(mass * (d.acom[0][2] - m.gravity.linear[2]) - push[1])
-        contact = WheelContact(self.t, n, n, (fx, 0.0), (fx, 0.0))
-        classify(contact, None)
-        self.contact = contact
-        if contact.status != OK and self.contact_event is None:
-            self.contact_event = ContactEvent(contact.status, contact.t, contact.wheel)
-        return contact
+        contact = sagittal_contact(self.model, self.data, q, self.v, a, push, self.t)
+        return record_contact(self, contact)
 
     def step(self, torques: Torques) -> StepInfo:
         """Advance by ``dt`` with the motor torques held constant (zero-order hold).

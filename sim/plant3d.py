@@ -33,10 +33,10 @@ from twmm_wbc.spatial_model import SpatialRobot, load_spatial_robot
 from twmm_wbc.spatial_state import SpatialState
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
 
-from .contact import OK, ContactSolver, WheelContact
+from .contact import ContactSolver, WheelContact
 from .joint_stops import JointStops, check_step, rate_limit, reset_state3d
 from .payloads import PayloadEvent, carried_load, check_event
-from .plant_protocol import ContactEvent, StepInfo, read_torques
+from .plant_protocol import ContactEvent, StepInfo, read_torques, record_contact
 from .spatial_dynamics import SpatialDynamics
 from .spatial_stepper import FusedRK4
 from .wrenches import ExternalWrench, check_wrench, joint_forces
@@ -355,8 +355,8 @@ class Plant3D:
             contact = self._contact(rk4.c_start, rk4.nu_start, rk4.first_accel, t0)
         else:  # the fused step left the free-flyer twin's motion of the step's start
             tau = self._held_torque(rk4.nu_start) if self._damped else self._tau_pin
-            contact = self._record(
-                self.contact_solver.solve_twin(rk4.ff_q, rk4.ff_v, rk4.ff_a, tau, t0, self.mu)
+            contact = record_contact(
+                self, self.contact_solver.solve_twin(rk4.ff_q, rk4.ff_v, rk4.ff_a, tau, t0, self.mu)
             )
         if saturated:
             self.n_saturated += 1
@@ -398,20 +398,13 @@ class Plant3D:
         if stop_torque is not None:
             tau = tau.copy()
             tau[self._iv_arm] += stop_torque
-        return self._record(self.contact_solver.solve(c, nu, dnu, tau, t, self.mu, fext))
+        return record_contact(self, self.contact_solver.solve(c, nu, dnu, tau, t, self.mu, fext))
 
     def _held_torque(self, nu: np.ndarray) -> np.ndarray:
         """The motor torques per Pinocchio velocity with the viscous friction at rates nu."""
         if self._damped:
             return self._tau_pin - self.dynamics.B * self.robot.chart.v(nu)
         return self._tau_pin
-
-    def _record(self, contact: WheelContact) -> WheelContact:
-        """Keep ``contact`` as the last one, and the first contact event."""
-        self.contact = contact
-        if contact.status != OK and self.contact_event is None:
-            self.contact_event = ContactEvent(contact.status, contact.t, contact.wheel)
-        return contact
 
     def acceleration(self, torques: Torques) -> np.ndarray:
         """dnu = [dv, ddpsi, ddq0, ddq...] at the current state under ``torques`` (clipped as

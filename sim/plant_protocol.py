@@ -24,7 +24,7 @@ from twmm_wbc.validation import as_scalar
 if TYPE_CHECKING:
     from .contact import WheelContact
 
-__all__ = ["ContactEvent", "PlantBackend", "StepInfo", "read_torques"]
+__all__ = ["ContactEvent", "PlantBackend", "StepInfo", "read_torques", "record_contact"]
 
 
 @dataclass
@@ -111,6 +111,15 @@ class PlantBackend(Protocol):
 
     def add_force(self, force) -> None:
         """Apply an external force on a link during its time window."""
+
+
+def record_contact(plant: PlantBackend, contact: WheelContact) -> WheelContact:
+    """Keep ``contact`` as the plant's last one, and the first that is not ``ok`` as its
+    contact event; returns ``contact``."""
+    plant.contact = contact
+    if contact.status != "ok" and plant.contact_event is None:
+        plant.contact_event = ContactEvent(contact.status, contact.t, contact.wheel)
+    return contact
 
 
 def read_torques(torques: Torques) -> tuple[float, float, np.ndarray]:
