@@ -349,17 +349,11 @@ class MujocoPlant:
         return np.clip(tau, -self._limit, self._limit), sat
 
     def saturate(self, torques: Torques) -> StepInfo:
-        """Validate the torques and clip them at the motors' limits, as :meth:`step` would.
-
-        Args:
-            torques: the motor torques (:class:`~twmm_wbc.command.Torques`).
-
-        Returns:
-            What a step would apply (no ground forces: ``contact`` None).
+        """What :meth:`step` would apply of ``torques`` (checked and clipped, ``contact``
+        None), as :meth:`.Plant3D.saturate`.
 
         Raises:
-            TwmmInputError: a torque is not finite, ``tau_arm`` has the wrong size, or
-                ``tau_w`` is not ``tau_r + tau_l``.
+            TwmmInputError: a bad torque, named (as :meth:`step`).
         """
         tau, sat = self._hold(torques)
         return _info(tau, sat, None, ())
