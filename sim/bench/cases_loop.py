@@ -57,7 +57,7 @@ def closed_loop_exp1(ctx: BenchContext, quick: bool) -> Case:
         for _ in range(ticks):
             meas = plant.state
             tau = step(meas, command(k * dt))
-            pstep(tau.tau_w, tau.tau_arm)
+            pstep(tau)
             k += 1
         k0[0] = k
         worst[0] = max(worst[0], abs(plant.state.q0))
