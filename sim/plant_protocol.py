@@ -27,7 +27,7 @@ if TYPE_CHECKING:
 __all__ = ["ContactEvent", "PlantBackend", "StepInfo", "read_torques", "record_contact"]
 
 
-@dataclass
+@dataclass(slots=True)  # (a step builds one: slots build faster)
 class StepInfo:
     """What happened in one plant step, the same fields on every backend.
 
