@@ -350,24 +350,6 @@ class Plant:
         self.forces.append(force)
 
     # ------------------------------------------------------------------ dynamics
-    def _wheel_torque(self, torques: Torques) -> float:
-        """The one wheel motor's torque of ``torques``: ``tau_r + tau_l`` [N m].
-
-        Raises:
-            TwmmInputError: not a :class:`~twmm_wbc.command.Torques`, a wheel torque that is
-                not a finite number, or ``tau_r != tau_l`` (a turn this plant cannot make).
-        """
-        tr, tl, _ = read_torques(torques)
-        if tr != tl:
-            as_scalar("tau_r", tr)
-            as_scalar("tau_l", tl)
-            raise TwmmInputError(
-                f"tau_r, tau_l: {tr!r} and {tl!r} N m differ, a turn the sagittal Plant cannot "
-                "make (it has one wheel motor, tau_w = tau_r + tau_l); give equal wheel "
-                "torques (Torques.sagittal(tau_w, tau_arm)) or use Plant3D"
-            )
-        return tr + tl
-
     def saturate(self, torques: Torques) -> StepInfo:
         """Validate the torques and clip them at the actuator limits, as :meth:`step` would.
 
@@ -380,11 +362,13 @@ class Plant:
 
         Raises:
             TwmmInputError: a torque is not a finite number, ``tau_arm`` has the wrong size, or
-                the wheel torques differ (see :meth:`_wheel_torque`).
+                the wheel torques differ (a turn this plant cannot make).
         """
         r = self.robot
-        tau_w = self._wheel_torque(torques)
-        tau_arm = torques.tau_arm
+        tr, tl, tau_arm = read_torques(torques)
+        if tr != tl:
+            _refuse_turn(tr, tl)
+        tau_w = tr + tl
         if type(tau_w) is not float:
             tau_w = as_scalar("tau_w", tau_w)
         if not (
@@ -549,9 +533,27 @@ class Plant:
         Raises:
             TwmmInputError: bad wheel torques, as :meth:`saturate`.
         """
+        tr, tl, tau_arm = read_torques(torques)
+        if tr != tl:
+            _refuse_turn(tr, tl)
         r, v = self.robot, self.v
         rel = v[r.idx_x] / r.R - v[r.idx_pitch]
-        return float(self._wheel_torque(torques) * rel + np.dot(torques.tau_arm, v[r.idx_arm]))
+        return float((tr + tl) * rel + np.dot(tau_arm, v[r.idx_arm]))
+
+
+def _refuse_turn(tau_r, tau_l) -> None:
+    """Raise the error of unequal wheel torques given to the sagittal plant.
+
+    Raises:
+        TwmmInputError: always; a wheel torque that is not a finite number is named first.
+    """
+    as_scalar("tau_r", tau_r)
+    as_scalar("tau_l", tau_l)
+    raise TwmmInputError(
+        f"tau_r, tau_l: {tau_r!r} and {tau_l!r} N m differ, a turn the sagittal Plant cannot "
+        "make (it has one wheel motor, tau_w = tau_r + tau_l); give equal wheel torques "
+        "(Torques.sagittal(tau_w, tau_arm)) or use Plant3D"
+    )
 
 
 def _same_rate(y: np.ndarray, v: np.ndarray) -> np.ndarray:
