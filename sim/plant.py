@@ -22,7 +22,7 @@ constraint torque while pressed into the stop). A step that no stop concerns is 
 above, whose RK4 checks the limits and rates in its last stage (:attr:`.RK4.watch`); a step
 with a joint at a stop, or one that crossed a stop (integrated again from its start), takes
 the stopped path.
-(About 560 lines: the one Plant object, its state accessors and its checks.)
+(About 570 lines: the one Plant object, its state accessors and its checks.)
 """
 
 from __future__ import annotations

@@ -103,7 +103,7 @@ def test_the_backends_agree_on_the_motion_of_the_same_torques():
     its own integrator) within 2 % of the motion."""
     robot = load_robot()
     hold = robot.generalized_gravity(PhysicalState(q0=Q0, q=TABLE4).reduced(robot.R)[0])[2:]
-    torques = Torques.sagittal(0.4, hold + [0.2, -0.2, 0.1])  # the arm held, nudged
+    torques = Torques.sagittal(0.4, hold + np.array([0.2, -0.2, 0.1]))  # the arm held, nudged
     power = [p.motor_power(torques) for p in _started("sagittal", "exact-3d")]
     assert power[0] == pytest.approx(power[1], rel=1e-12) and abs(power[0]) > 0.1
     end = {}
