@@ -122,10 +122,10 @@ def test_in_a_steady_turn_the_normal_forces_are_the_exact_plants(name):
     for k in range(3000):
         ramp = min(1.0, k / 1000)
         tau = ctrl.step(plant.state, SpatialCommand(v=0.3 * ramp, w=0.6 * ramp))
-        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        plant.step(tau)
     assert ctrl.traction.limited_ticks == 0
     tau = ctrl.step(plant.state, SpatialCommand(v=0.3, w=0.6))
-    true = plant.contact_forces(tau.tau_r, tau.tau_l, tau.tau_arm)
+    true = plant.contact_forces(tau)
     if name == "paper":
         assert true.N_r - true.N_l > 2.0
     assert ctrl.traction.n_r == pytest.approx(true.N_r, rel=0.01)
