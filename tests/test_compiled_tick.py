@@ -132,11 +132,12 @@ def test_compiled_tick_equals_the_general_path(name, ee, mode):
     _pair(name, ee, 1500, mode, "balancer", check_parts=True)
 
 
-@pytest.mark.parametrize(("name", "mu"), [("paper", 0.12), ("z1", 0.7)])
+@pytest.mark.parametrize(("name", "mu"), [("paper", 0.12), ("z1", 0.6)])
 def test_the_traction_cap_is_alike_on_both_paths(name, mu):
     """With the traction cap on (traction_mu: it limits a wheel at the start's transient of
-    the speed and yaw-rate sines, 39 ticks on the paper's robot, 1 on the Z1, and the robot
-    stays up; a lower one throws either), the compiled tick's torques, log and parts' states
+    the speed and yaw-rate sines, 39 ticks on the paper's robot, 4 on the Z1, and the robot
+    stays up; a lower one throws either; the Z1's jerk-limited speed reference leaves 0.7
+    unreached), the compiled tick's torques, log and parts' states
     are the general path's, bit for bit (the cap runs after either, and feeds the wheel
     DOB)."""
     ctrl = _pair(name, False, 1500, "velocity", "balancer", check_parts=True, traction_mu=mu)
