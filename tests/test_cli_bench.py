@@ -46,6 +46,12 @@ def test_bench_quick_writes_json(tmp_path, capsys):
         if "qp_status" in b:
             assert b["qp_status"] == {"optimal": b["ticks"]}, name
     assert bench["closed_loop_exp1_tick"]["fallen"] is False
+    # issue 20: each runner is timed on its bare loop's robot and command, which it balances
+    assert bench["runner3d_tick_z1"]["fallen"] is False
+    assert bench["closed_loop3d_tick_z1"]["fallen"] is False
+    for pair in ("runner_exp1_tick/closed_loop_exp1_tick",
+                 "runner3d_tick_z1/closed_loop3d_tick_z1"):  # fmt: skip
+        assert rep["ratios_of_medians"][pair] > 0, pair
     import importlib.util
 
     if importlib.util.find_spec("pink") is not None:  # the 'bench' extra (CI installs it)

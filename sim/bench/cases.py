@@ -186,4 +186,10 @@ BENCHMARKS: list[Benchmark] = [
         "one closed-loop tick of the Z1 in 3D: SpatialWholeBodyController.step + Plant3D.step",
         ctl3d.closed_loop3d_tick("z1"),
     ),
+    Benchmark(
+        "runner3d_tick_z1",
+        "one tick of twmm_wbc.sim.runner3d.run_policy on closed_loop3d_tick_z1's loop, through "
+        "the 3D controller's ControlPolicy3D (its command, the per-tick log and its columns)",
+        ctl3d.runner3d_tick("z1"),
+    ),
 ]

@@ -1,4 +1,5 @@
-"""Benchmark cases of the 3D controller: its tick, the closed loop with Plant3D, and the peer.
+"""Benchmark cases of the 3D controller: its tick, the closed loop with Plant3D (bare and through
+the runner), and the peer.
 
 The tick replays a recorded closed-loop run (driving at 0.5 m/s, turning at 0.33 rad/s with
 the CoG held) into a controller reset before every round, so it times the normal path on the
@@ -133,6 +134,49 @@ def closed_loop3d_tick(robot: str):
             return {"fallen": bool(ctrl.fallen), "dt": plant.dt}
 
         return Case(run=run, calls=ticks, prepare=prepare, extra=extra)
+
+    return make
+
+
+def _scenario(robot: str):
+    """A controlled 3D scenario of ``robot`` with closed_loop3d_tick's command (V, W, the CoG
+    held) and the default controller settings, as ``twmm run`` parses one."""
+    from ..scenario3d import parse_scenario3d
+
+    data = {"name": f"bench-{robot}", "robot": robot, "duration": 1.0, "dt": 1e-3,
+            "commands": {"v": V, "w": W}}  # fmt: skip
+    return parse_scenario3d(data)
+
+
+def runner3d_tick(robot: str):
+    """A factory timing one tick of the 3D runner (run_policy with the 3D controller's
+    ControlPolicy3D: its command, the per-tick log and the policy's columns) on
+    closed_loop3d_tick's robot, start, command and plant: the pair's difference is the
+    runner's bookkeeping."""
+
+    def make(ctx: BenchContext, quick: bool) -> Case:
+        from ..control_policy3d import ControlPolicy3D
+        from ..runner3d import run_policy
+
+        r, _, state0 = _setup(robot)
+        plant = Plant3D(r)
+        sc = _scenario(robot)
+        duration = 0.05 if quick else 0.5
+        policy = [None]
+        fallen = [False]
+
+        def prepare() -> None:  # a fresh policy resets its controller on its first tick
+            policy[0] = ControlPolicy3D(sc.control, r, plant.dt, sc.fall_limit)
+
+        def run() -> None:
+            log = run_policy(plant, policy[0], state0, duration, fall_limit=sc.fall_limit)
+            fallen[0] = log.fallen
+
+        def extra() -> dict:
+            return {"fallen": fallen[0], "dt": plant.dt}
+
+        calls = round(duration / plant.dt) + 1
+        return Case(run=run, calls=calls, prepare=prepare, extra=extra)
 
     return make
 

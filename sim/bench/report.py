@@ -40,6 +40,9 @@ RATIOS: list[tuple[str, str]] = [
     ("controller3d_step_z1_ee", "pink_solve_ik_daqp_z1"),
     ("controller3d_step_panda_ee", "controller3d_step_z1_ee"),
     ("controller3d_step_z1", "pink_solve_ik_daqp_z1"),
+    # issue 20: the runners' bookkeeping (sensor, per-tick log) on their bare loop (<= 1.3)
+    ("runner_exp1_tick", "closed_loop_exp1_tick"),
+    ("runner3d_tick_z1", "closed_loop3d_tick_z1"),
 ]
 
 #: Report key of a real-time factor -> the benchmark whose one call is one tick of dt.
@@ -48,6 +51,7 @@ _REAL_TIME_FACTORS = {
     "closed_loop_real_time_factor": "closed_loop_exp1_tick",
     "runner_real_time_factor": "runner_exp1_tick",
     "closed_loop3d_real_time_factor_z1": "closed_loop3d_tick_z1",
+    "runner3d_real_time_factor_z1": "runner3d_tick_z1",
 }
 
 
