@@ -227,7 +227,8 @@ def run_closed_loop(
     guard = getattr(controller, "guard", None)
     if guard is not None:  # a held sample is not a frozen sensor
         guard.expect_hold(sensor.hold_ticks)
-    n_steps = round(duration / controller.dt)
+    dt = controller.dt
+    n_steps = round(duration / dt)
     fall_limit = controller.config.fall_limit
     robot = plant.robot
     extra = estimator_columns(controller)
@@ -242,33 +243,41 @@ def run_closed_loop(
     t = 0.0
     nan = math.nan
     x_hold = z_hold = None
-    true_cog = robot.arm_cog(*initial.reduced(robot.R))  # refilled every tick
+    # the loop's bookkeeping, bound once: the controller's log entries the row takes (read
+    # into one array, no dict), the plant's reduced state and true arm CoG (refilled)
+    logged = np.empty(3 + max(0, len(extra) - 1))
+    log_names = ("q0_cmd", "x_cog_cmd", "z_cog_cmd", *extra[:-1])
+    read_log, step, measure = controller.log_values, controller.step, sensor.measure
+    clock, R, arm_cog = time.perf_counter, robot.R, robot.arm_cog
+    qr, vr = initial.reduced(R)
+    true_cog = arm_cog(qr, vr)
     k = 0
     for k in range(n_steps + 1):
-        t = k * controller.dt
+        t = k * dt
         state = plant.state
-        meas = sensor.measure(t, state) if k else meas
+        meas = measure(t, state) if k else meas
         cmd = command(t)
-        t0 = time.perf_counter()
-        tau = controller.step(meas, cmd)
-        ctrl_time += time.perf_counter() - t0
+        t0 = clock()
+        tau = step(meas, cmd)
+        ctrl_time += clock() - t0
         if k == FIRST_TICKS - 1:
             first_time = ctrl_time
-        log = controller.log()
+        read_log(log_names, logged)
         fallen = fallen or controller.fallen or abs(state.q0) > fall_limit
         # the plant's (payload included), not the controller's belief
-        robot.arm_cog(*state.reduced(robot.R), out=true_cog)
-        x_cog, z_cog = float(true_cog.pos[0]), float(true_cog.pos[1])
+        q, dq = state.q, state.dq
+        qr[0], qr[1], qr[2:] = state.theta_w, state.q0, q
+        vr[0], vr[1], vr[2:] = state.dx / R, state.dq0, dq
+        x_cog, z_cog = arm_cog(qr, vr, out=true_cog).pos.tolist()
         if k == 0:
             x_hold = x_cog if "x_cog" in hold_cog else None
             z_hold = z_cog if "z_cog" in hold_cog else None
-        row = [t, state.x, state.theta_w, state.q0, *state.q.tolist(), state.dx, state.dq0,
-               *state.dq.tolist(), tau.tau_w, *tau.tau_arm.tolist(), log.get("q0_cmd", nan),
-               x_cog, z_cog, log.get("x_cog_cmd", nan) if x_hold is None else x_hold,
-               log.get("z_cog_cmd", nan) if z_hold is None else z_hold,
-               nan if cmd.v is None else cmd.v]  # fmt: skip
+        q0_cmd, x_cmd, z_cmd, *est = logged.tolist()
+        row = [t, state.x, state.theta_w, state.q0, *q.tolist(), state.dx, state.dq0,
+               *dq.tolist(), tau.tau_w, *tau.tau_arm.tolist(), q0_cmd, x_cog, z_cog,
+               x_cmd if x_hold is None else x_hold, z_cmd if z_hold is None else z_hold,
+               nan if cmd.v is None else cmd.v, *est]  # fmt: skip
         if extra:
-            row += [log.get(key, nan) for key in extra[:-1]]
             row.append(robot.payload_mass)
         stream.add(row)
         if on_tick is not None:

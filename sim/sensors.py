@@ -132,11 +132,23 @@ class PitchSensor:
         self._lines = {
             k: deque(maxlen=max(1, round(s.delay / self.dt)) + 1) for k, s in self.specs.items()
         }
+        #: no channel samples, adds noise or has fault windows: only the delay lines act
+        self._plain = all(
+            s.rate is None and not s.noise and not s.dropouts and not s.frozen
+            for s in self.specs.values()
+        )
 
     def measure(self, t: float, state):
         """The measurement at time ``t`` [s] of the true ``state`` (a valid
         :class:`~twmm_wbc.state.PhysicalState` or :class:`~twmm_wbc.spatial_state.SpatialState`,
         of which a copy is returned)."""
+        if self._plain and type(state) is PhysicalState:  # the hot path of a default sensor
+            q0, dq0 = self._lines["q0"], self._lines["dq0"]
+            q0.append(state.q0)
+            dq0.append(state.dq0)
+            return PhysicalState.trusted(state.x, state.theta_w, float(q0[0] + 0.0),
+                                         state.q.copy(), state.dx, float(dq0[0] + 0.0),
+                                         state.dq.copy())  # fmt: skip
         if type(state) is PhysicalState:
             out = PhysicalState.trusted(state.x, state.theta_w, state.q0, state.q.copy(),
                                         state.dx, state.dq0, state.dq.copy())  # fmt: skip

@@ -35,6 +35,7 @@ from .observers import JointDOB, WheelDOB, wheel_nominal_inertia
 from .posture import check_posture
 from .registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from .state import PhysicalState
+from .tick_log import TickLog
 from .validation import as_scalar, positive_vector, replace_fields
 from .velocity import VelocityGains, VelocityLoop
 
@@ -121,6 +122,7 @@ class WholeBodyController:
         self._ready = False
         self.fallen = False
         self._log: dict[str, float] | None = {}
+        self._tick_log = self._define_log()
         self._ddqw = 0.0  # the last wheel acceleration reference [rad/s^2]
         self._est_in = EstimatorInput(self.joint_dob.d_hat, self._tau_ff, r.n_arm)
         # velocity mode leans about the static equilibrium the arm task implies; a task whose
@@ -315,26 +317,40 @@ class WholeBodyController:
         ``"sensor-fault"`` (see :mod:`twmm_wbc.measurement_guard`)."""
         return "fallen" if self.fallen else self.guard.status
 
+    def _define_log(self) -> TickLog:
+        """The log's entries: the pitch command and model, the arm CoG and its command, the
+        guard's state, then the balancer's, the arm task's and the estimator's."""
+        ref, pm = self._ref, self._pm  # (buffers of the controller's lifetime)
+        return TickLog(
+            {
+                "q0_cmd": lambda: float(ref[0]),
+                "ddqw_ref": lambda: float(self._ddqw),
+                "gamma": lambda: float(pm[0]),
+                "beta": lambda: float(pm[1]),
+                "eta": lambda: float(pm[2]),
+                "x_cog": lambda: float(self._terms.cog.pos[0]),
+                "z_cog": lambda: float(self._terms.cog.pos[1]),
+                "x_cog_cmd": lambda: float(self.arm_task.cog_command()[0]),
+                "z_cog_cmd": lambda: float(self.arm_task.cog_command()[1]),
+                "fallen": lambda: 0.0,
+                "sensor_status": lambda: float(self.guard.severity),
+                "rejected": lambda: float(self.guard.rejected),
+            },
+            lambda: (self.balancer, self.arm_task, self.estimator),
+        )
+
     def log(self) -> dict[str, float]:
         """Internals of the last tick (pitch command, pitch model, z1, sigma, V2, arm CoG)."""
         if self._log is None:
-            pm, cog, cog_cmd = self._pm, self._terms.cog.pos, self.arm_task.cog_command()
-            self._log = {
-                "q0_cmd": float(self._ref[0]),
-                "ddqw_ref": float(self._ddqw),
-                "gamma": float(pm[0]),
-                "beta": float(pm[1]),
-                "eta": float(pm[2]),
-                "x_cog": float(cog[0]),
-                "z_cog": float(cog[1]),
-                "x_cog_cmd": float(cog_cmd[0]),
-                "z_cog_cmd": float(cog_cmd[1]),
-                "fallen": 0.0,
-                "sensor_status": float(self.guard.severity),
-                "rejected": float(self.guard.rejected),
-                **self.balancer.log(),
-                **self.arm_task.log(),
-            }
-            if self.estimator is not None:
-                self._log.update(self.estimator.log())
+            self._log = self._tick_log.build()
         return dict(self._log)
+
+    def log_values(self, names: tuple[str, ...], out: np.ndarray) -> None:
+        """The entries ``names`` of :meth:`log` into ``out`` (NaN for a name it has not),
+        without building the dict: a runner's per-tick columns."""
+        if self._log is None:
+            self._tick_log.read(names, out)
+            return
+        log = self._log  # (a fallen tick's, the empty one before the first, or built)
+        for i, name in enumerate(names):
+            out[i] = log.get(name, math.nan)

@@ -68,6 +68,7 @@ from .spatial_kernels import XZ, id_feedforward, load_measurement, slow_coordina
 from .spatial_model import SpatialRobot
 from .spatial_state import SpatialState
 from .spatial_terms import SpatialTerms
+from .tick_log import TickLog
 from .validation import as_scalar, as_vector, one_of, positive_fields, replace_fields
 from .velocity import DLEAN, LEAN, VelocityGains, VelocityLoop, follow_equilibrium
 from .yaw import YawGains, YawLoop
@@ -308,6 +309,7 @@ class SpatialWholeBodyController:
         self.fallen = False
         self.q0_eq = 0.0
         self._log: dict[str, float] | None = {}
+        self._tick_log = self._define_log()
         self._ddqw = self._dw = self._w_cmd = 0.0
         #: the estimator's inputs: the last tick's applied arm torques
         self._est_in = EstimatorInput(self.joint_dob.d_hat, self._tau_ff, n)
@@ -767,38 +769,56 @@ class SpatialWholeBodyController:
         ``"sensor-fault"`` (see :mod:`twmm_wbc.measurement_guard`)."""
         return "fallen" if self.fallen else self.guard.status
 
+    def _cog_cmd(self, axis: int) -> float:
+        """The CoG task's command on ``axis`` (0 x, 1 y, 2 z) [m]; NaN for a row it does not
+        hold."""
+        task = self._task
+        if task is None or axis not in task.rows:
+            return math.nan
+        return float(task.cog3[axis])
+
+    def _define_log(self) -> TickLog:
+        """The log's entries: the pitch command and model, the heading loop, the arm CoG and
+        its command, the guard's state, then the balancer's, the lateral margin's, the arm
+        task's, the end-effector task's and the estimator's."""
+        ref, pm = self._ref, self._pm  # (buffers of the controller's lifetime)
+        return TickLog(
+            {
+                "q0_cmd": lambda: float(ref[0]),
+                "ddqw_ref": lambda: float(self._ddqw),
+                "gamma": lambda: float(pm[0]),
+                "beta": lambda: float(pm[1]),
+                "eta": lambda: float(pm[2]),
+                "w_cmd": lambda: float(self._w_cmd),
+                "w_ref": lambda: float(self.yaw_loop.w_ref),
+                "psi_ref": lambda: float(self.yaw_loop.psi_ref),
+                "dw_ref": lambda: float(self._dw),
+                "x_cog": lambda: float(self._cog_pos[0]),
+                "y_cog": lambda: float(self._cog_pos[1]),
+                "z_cog": lambda: float(self._cog_pos[2]),
+                "x_cog_cmd": lambda: self._cog_cmd(0),
+                "y_cog_cmd": lambda: self._cog_cmd(1),
+                "z_cog_cmd": lambda: self._cog_cmd(2),
+                "fallen": lambda: 0.0,
+                "sensor_status": lambda: float(self.guard.severity),
+                "rejected": lambda: float(self.guard.rejected),
+            },
+            lambda: (self.balancer, self.lateral, self.arm_task, self.ee_task, self.estimator),
+        )
+
     def log(self) -> dict[str, float]:
         """Internals of the last tick: pitch command and model, balancer, heading loop, arm
         CoG and its command, the lateral margin."""
         if self._log is None:
-            pm, y = self._pm, self.yaw_loop
-            cog = self._cog_pos
-            cmd = np.full(3, np.nan)  # NaN for a row the task does not hold
-            if self._task is not None:
-                cmd[self._task.rows] = self._task.cog3[self._task.rows]
-            self._log = {
-                "q0_cmd": float(self._ref[0]),
-                "ddqw_ref": float(self._ddqw),
-                "gamma": float(pm[0]),
-                "beta": float(pm[1]),
-                "eta": float(pm[2]),
-                "w_cmd": float(self._w_cmd),
-                "w_ref": float(y.w_ref),
-                "psi_ref": float(y.psi_ref),
-                "dw_ref": float(self._dw),
-                "x_cog": float(cog[0]),
-                "y_cog": float(cog[1]),
-                "z_cog": float(cog[2]),
-                "x_cog_cmd": float(cmd[0]),
-                "y_cog_cmd": float(cmd[1]),
-                "z_cog_cmd": float(cmd[2]),
-                "fallen": 0.0,
-                "sensor_status": float(self.guard.severity),
-                "rejected": float(self.guard.rejected),
-                **self.balancer.log(),
-                **self.lateral.log(),
-                **self.arm_task.log(),
-                **(self.ee_task.log() if self.ee_task is not None else {}),
-                **(self.estimator.log() if self.estimator is not None else {}),
-            }
+            self._log = self._tick_log.build()
         return dict(self._log)
+
+    def log_values(self, names: tuple[str, ...], out: np.ndarray) -> None:
+        """The entries ``names`` of :meth:`log` into ``out`` (NaN for a name it has not),
+        without building the dict: a runner's per-tick columns."""
+        if self._log is None:
+            self._tick_log.read(names, out)
+            return
+        log = self._log  # (a fallen tick's, the empty one before the first, or built)
+        for i, name in enumerate(names):
+            out[i] = log.get(name, math.nan)

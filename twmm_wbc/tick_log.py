@@ -1,0 +1,86 @@
+"""A controller's per-tick log, as a dict or read by name.
+
+A controller's ``log()`` is its own entries (pitch command, pitch model, arm CoG, ...) followed
+by its parts' ``log()`` dicts in a fixed order, a later source's entry replacing an earlier one
+of the same name. :class:`TickLog` holds that definition once and gives it two ways: the whole
+dict (:meth:`TickLog.build`, what ``log()`` returns) and chosen entries written into an array
+(:meth:`TickLog.read`), which a runner logging a few columns every tick calls instead: only
+the getters and parts its names need run, and no dict is built.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+#: an entry's getter: the value of this tick [the entry's unit]
+Getter = Callable[[], float]
+#: the parts whose ``log()`` follow the own entries, in order (None: a part the controller
+#: has not)
+Parts = Callable[[], Sequence[object | None]]
+
+
+class TickLog:
+    """The definition of a controller's log.
+
+    Args:
+        own: name -> getter of the controller's own entries, in the log's order.
+        parts: returns the parts whose ``log()`` follow, in order (called every tick: a part
+            replaced on the controller is read from then on).
+    """
+
+    def __init__(self, own: dict[str, Getter], parts: Parts):
+        self.own = own
+        self.parts = parts
+        self._plan: tuple | None = None  # (names, parts, [(source, name, column), ...])
+
+    def build(self) -> dict[str, float]:
+        """The whole log of this tick: the own entries, then each part's."""
+        out = {name: get() for name, get in self.own.items()}
+        for part in self.parts():
+            if part is not None:
+                out.update(part.log())
+        return out
+
+    def read(self, names: tuple[str, ...], out: np.ndarray) -> None:
+        """Write the entries ``names`` of this tick into ``out`` (one per name, NaN for a name
+        the log has not): the values :meth:`build` has for them.
+
+        A part's entries are those its ``log()`` had when these names were first read with
+        these parts (a part's log has the same names every tick).
+        """
+        parts = tuple(self.parts())
+        plan = self._plan
+        if plan is None or plan[0] != names or plan[1] != parts:
+            plan = self._plan = (names, parts, *self._resolve(names, parts))
+        _, _, own, by_part, missing = plan
+        for col, get in own:
+            out[col] = get()
+        for source, entries in by_part:
+            log = parts[source].log()
+            for col, name in entries:
+                out[col] = log.get(name, math.nan)
+        for col in missing:
+            out[col] = math.nan
+
+    def _resolve(self, names: tuple[str, ...], parts: tuple) -> tuple[list, list, list]:
+        """Where each name comes from, as in :meth:`build`: the last part whose log has it,
+        else the own entries; returns (column, getter) of the own entries, (part index,
+        [(column, name), ...]) of the parts, and the columns no source has."""
+        keys = [set(p.log()) if p is not None else set() for p in parts]
+        own, missing = [], []
+        by_part: dict[int, list[tuple[int, str]]] = {}
+        for col, name in enumerate(names):
+            source = next((i for i in reversed(range(len(parts))) if name in keys[i]), None)
+            if source is not None:
+                by_part.setdefault(source, []).append((col, name))
+            elif name in self.own:
+                own.append((col, self.own[name]))
+            else:
+                missing.append(col)
+        return own, sorted(by_part.items()), missing
+
+
+__all__ = ["TickLog"]
