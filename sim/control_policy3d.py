@@ -42,6 +42,10 @@ CONTROL_COLUMNS = ("v_cmd", "w_cmd", "q0_cmd", "w_ref", "margin", "x_cog", "y_co
 SPEED_COLUMNS = ("v_meas", "v_enc", "slip_flag")
 EE_COLUMNS = ("ee_window", "ee_x", "ee_y", "ee_z", "ee_x_ref", "ee_y_ref", "ee_z_ref", "ee_err",
               "ee_rot_err")  # fmt: skip
+#: the controller's log entries behind CONTROL_COLUMNS (all but v_cmd, the command's) and the
+#: end-effector errors of EE_COLUMNS
+_LOGGED = CONTROL_COLUMNS[1:]
+_EE_LOGGED = ("ee_err", "ee_rot_err")
 
 
 class ControlPolicy3D:
@@ -72,6 +76,9 @@ class ControlPolicy3D:
         if speed is not None:
             self.extra_columns += SPEED_COLUMNS
         self.values = np.full(len(self.extra_columns), math.nan)
+        #: the controller's log entries the columns take, read in place (no dict a tick)
+        self._logged = self.values[1 : len(CONTROL_COLUMNS)]
+        self._ee_logged = np.full(2, math.nan)  # ee_err, ee_rot_err
         self._ready = False
         self.cog0 = np.zeros(3)
         self.q0_eq = 0.0
@@ -153,14 +160,9 @@ class ControlPolicy3D:
         if self.follower is not None:
             cmd.v, cmd.w = self.follower.update(state.x, state.y, state.psi)
         tau = self.ctrl.step(state, cmd)
-        lg = self.ctrl.log()
         out = self.values
-        v_cmd = math.nan if cmd.v is None else cmd.v
-        out[:11] = (v_cmd, lg.get("w_cmd", math.nan), lg.get("q0_cmd", math.nan),
-                    lg.get("w_ref", math.nan), lg.get("margin", math.nan),
-                    lg.get("x_cog", math.nan), lg.get("y_cog", math.nan),
-                    lg.get("z_cog", math.nan), lg.get("x_cog_cmd", math.nan),
-                    lg.get("y_cog_cmd", math.nan), lg.get("z_cog_cmd", math.nan))  # fmt: skip
+        out[0] = math.nan if cmd.v is None else cmd.v
+        self.ctrl.log_values(_LOGGED, self._logged)
         if self.control.ee:
             out[11] = window
             if window >= 0 and not self.ctrl.fallen:
@@ -171,8 +173,10 @@ class ControlPolicy3D:
                 if win.frame == "vehicle":
                     ref = to_world(pose, self.robot.R, ref)
                 out[12:15], out[15:18] = actual, ref
-                out[18] = lg.get("ee_err", math.nan)
-                out[19] = math.nan if win.orientation is None else lg.get("ee_rot_err", math.nan)
+                err = self._ee_logged
+                self.ctrl.log_values(_EE_LOGGED, err)
+                out[18] = err[0]
+                out[19] = math.nan if win.orientation is None else err[1]
             else:
                 out[12:] = math.nan
         if self.speed is not None:

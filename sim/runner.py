@@ -148,8 +148,8 @@ class _Kept:
 
 
 class RowStream:
-    """A run's rows on their way: gathered in blocks of :data:`BLOCK_ROWS`, each block passed
-    to every sink and to the bounded in-memory copy (``kept``).
+    """A run's rows on their way: written into a preallocated block of :data:`BLOCK_ROWS`
+    rows, each full block passed to every sink and to the bounded in-memory copy (``kept``).
 
     Args:
         n_cols: columns per row; capacity: rows the in-memory copy keeps before it decimates;
@@ -159,20 +159,25 @@ class RowStream:
     def __init__(self, n_cols: int, capacity: int, sinks: Sequence[Sink]):
         self.kept = _Kept(capacity, n_cols)
         self.sinks = tuple(sinks)
-        self.rows: list[list[float]] = []
+        self.n_cols = n_cols
+        self.block = np.empty((BLOCK_ROWS, n_cols))
+        self.n = 0  # rows in block
 
-    def add(self, row: list[float]) -> None:
+    def add(self, row: Sequence[float]) -> None:
         """Add one row (a tick); a full block goes on."""
-        self.rows.append(row)
-        if len(self.rows) == BLOCK_ROWS:
+        self.block[self.n] = row
+        self.n += 1
+        if self.n == BLOCK_ROWS:
             self.flush()
 
     def flush(self) -> None:
-        """Pass on the rows gathered so far (none: nothing)."""
-        if not self.rows:
+        """Pass on the rows gathered so far (none: nothing). A sink may keep the block: the
+        next rows go into a new one."""
+        if not self.n:
             return
-        block = np.array(self.rows, dtype=float)
-        self.rows.clear()
+        block = self.block[: self.n]
+        self.block = np.empty((BLOCK_ROWS, self.n_cols))
+        self.n = 0
         for sink in self.sinks:
             sink(block)
         self.kept.add(block)
@@ -245,8 +250,8 @@ def run_closed_loop(
     x_hold = z_hold = None
     # the loop's bookkeeping, bound once: the controller's log entries the row takes (read
     # into one array, no dict), the plant's reduced state and true arm CoG (refilled)
-    logged = np.empty(3 + max(0, len(extra) - 1))
     log_names = ("q0_cmd", "x_cog_cmd", "z_cog_cmd", *extra[:-1])
+    logged = [nan] * len(log_names)
     read_log, step, measure = controller.log_values, controller.step, sensor.measure
     clock, R, arm_cog = time.perf_counter, robot.R, robot.arm_cog
     qr, vr = initial.reduced(R)
@@ -272,7 +277,7 @@ def run_closed_loop(
         if k == 0:
             x_hold = x_cog if "x_cog" in hold_cog else None
             z_hold = z_cog if "z_cog" in hold_cog else None
-        q0_cmd, x_cmd, z_cmd, *est = logged.tolist()
+        q0_cmd, x_cmd, z_cmd, *est = logged
         row = [t, state.x, state.theta_w, state.q0, *q.tolist(), state.dx, state.dq0,
                *dq.tolist(), tau.tau_w, *tau.tau_arm.tolist(), q0_cmd, x_cog, z_cog,
                x_cmd if x_hold is None else x_hold, z_cmd if z_hold is None else z_hold,

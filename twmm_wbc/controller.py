@@ -345,9 +345,10 @@ class WholeBodyController:
             self._log = self._tick_log.build()
         return dict(self._log)
 
-    def log_values(self, names: tuple[str, ...], out: np.ndarray) -> None:
-        """The entries ``names`` of :meth:`log` into ``out`` (NaN for a name it has not),
-        without building the dict: a runner's per-tick columns."""
+    def log_values(self, names: tuple[str, ...], out: np.ndarray | list[float]) -> None:
+        """The entries ``names`` of :meth:`log` into ``out`` (an array or a list of as many
+        floats; NaN for a name the log has not), without building the dict: a runner's
+        per-tick columns."""
         if self._log is None:
             self._tick_log.read(names, out)
             return

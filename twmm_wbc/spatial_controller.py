@@ -338,6 +338,8 @@ class SpatialWholeBodyController:
         self._task: SpatialCoGTask | None = (
             self.arm_task if isinstance(self.arm_task, SpatialCoGTask) else None
         )
+        #: the rows (0 x, 1 y, 2 z) the CoG task holds (the log's commands)
+        self._task_rows = frozenset(() if self._task is None else self._task.rows.tolist())
         #: "cog-qp": the CoG task's (prioritized) solution through the QP with the limits
         self._qp = isinstance(self.arm_task, SpatialQPCoGTask)
         #: the end-effector task below the CoG task (None: none); idle until set_target
@@ -772,10 +774,9 @@ class SpatialWholeBodyController:
     def _cog_cmd(self, axis: int) -> float:
         """The CoG task's command on ``axis`` (0 x, 1 y, 2 z) [m]; NaN for a row it does not
         hold."""
-        task = self._task
-        if task is None or axis not in task.rows:
+        if axis not in self._task_rows:
             return math.nan
-        return float(task.cog3[axis])
+        return float(self._task.cog3[axis])
 
     def _define_log(self) -> TickLog:
         """The log's entries: the pitch command and model, the heading loop, the arm CoG and
@@ -813,9 +814,10 @@ class SpatialWholeBodyController:
             self._log = self._tick_log.build()
         return dict(self._log)
 
-    def log_values(self, names: tuple[str, ...], out: np.ndarray) -> None:
-        """The entries ``names`` of :meth:`log` into ``out`` (NaN for a name it has not),
-        without building the dict: a runner's per-tick columns."""
+    def log_values(self, names: tuple[str, ...], out: np.ndarray | list[float]) -> None:
+        """The entries ``names`` of :meth:`log` into ``out`` (an array or a list of as many
+        floats; NaN for a name the log has not), without building the dict: a runner's
+        per-tick columns."""
         if self._log is None:
             self._tick_log.read(names, out)
             return

@@ -11,7 +11,7 @@ the getters and parts its names need run, and no dict is built.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 
 import numpy as np
 
@@ -19,7 +19,7 @@ import numpy as np
 Getter = Callable[[], float]
 #: the parts whose ``log()`` follow the own entries, in order (None: a part the controller
 #: has not)
-Parts = Callable[[], Sequence[object | None]]
+Parts = Callable[[], tuple[object | None, ...]]
 
 
 class TickLog:
@@ -34,7 +34,8 @@ class TickLog:
     def __init__(self, own: dict[str, Getter], parts: Parts):
         self.own = own
         self.parts = parts
-        self._plan: tuple | None = None  # (names, parts, [(source, name, column), ...])
+        #: names -> (parts, own entries, parts' entries, missing): where each name is read
+        self._plans: dict[tuple[str, ...], tuple] = {}
 
     def build(self) -> dict[str, float]:
         """The whole log of this tick: the own entries, then each part's."""
@@ -44,18 +45,19 @@ class TickLog:
                 out.update(part.log())
         return out
 
-    def read(self, names: tuple[str, ...], out: np.ndarray) -> None:
+    def read(self, names: tuple[str, ...], out: np.ndarray | list[float]) -> None:
         """Write the entries ``names`` of this tick into ``out`` (one per name, NaN for a name
-        the log has not): the values :meth:`build` has for them.
+        the log has not): the values :meth:`build` has for them. ``out`` is an array or a
+        list of as many floats.
 
         A part's entries are those its ``log()`` had when these names were first read with
         these parts (a part's log has the same names every tick).
         """
-        parts = tuple(self.parts())
-        plan = self._plan
-        if plan is None or plan[0] != names or plan[1] != parts:
-            plan = self._plan = (names, parts, *self._resolve(names, parts))
-        _, _, own, by_part, missing = plan
+        parts = self.parts()
+        plan = self._plans.get(names)
+        if plan is None or plan[0] != parts:
+            plan = self._plans[names] = (parts, *self._resolve(names, parts))
+        _, own, by_part, missing = plan
         for col, get in own:
             out[col] = get()
         for source, entries in by_part:
