@@ -253,9 +253,8 @@ def run_closed_loop(
     log_names = ("q0_cmd", "x_cog_cmd", "z_cog_cmd", *extra[:-1])
     logged = [nan] * len(log_names)
     read_log, step, measure = controller.log_values, controller.step, sensor.measure
-    clock, R, arm_cog = time.perf_counter, robot.R, robot.arm_cog
-    qr, vr = initial.reduced(R)
-    true_cog = arm_cog(qr, vr)
+    clock, cog_position = time.perf_counter, robot.arm_cog_position
+    qr = initial.reduced(robot.R)[0]
     k = 0
     for k in range(n_steps + 1):
         t = k * dt
@@ -272,8 +271,7 @@ def run_closed_loop(
         # the plant's (payload included), not the controller's belief
         q, dq = state.q, state.dq
         qr[0], qr[1], qr[2:] = state.theta_w, state.q0, q
-        vr[0], vr[1], vr[2:] = state.dx / R, state.dq0, dq
-        x_cog, z_cog = arm_cog(qr, vr, out=true_cog).pos.tolist()
+        x_cog, z_cog = cog_position(qr)
         if k == 0:
             x_hold = x_cog if "x_cog" in hold_cog else None
             z_hold = z_cog if "z_cog" in hold_cog else None

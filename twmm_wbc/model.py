@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from .assembly import AXLE_FRAME, BASE_JOINT, PITCH_JOINT, assemble
-from .chart import Chart, UpperToSymmetric, _pin_state, _reduce_dynamics
+from .chart import Chart, UpperToSymmetric, _pin_configuration, _pin_state, _reduce_dynamics
 from .cog import ArmCoG, _cog_kinematics
 from .description import (
     BODY_LINK,
@@ -280,6 +280,20 @@ class Robot:
         _pin_state(c.S, qr, vr, c.lin, c.rot, q, v)
         self._fill_cog(q, vr, out)
         return out
+
+    def arm_cog_position(self, qr: np.ndarray) -> tuple[float, float]:
+        """The arm CoG ``(x_cog, z_cog)`` in the vehicle frame [m]: :meth:`arm_cog`'s ``pos``
+        alone, the same numbers without its Jacobian, rates and drift (a run's log column).
+
+        Args:
+            qr: reduced configuration (trusted: see :meth:`check_reduced`).
+        """
+        q, c, j1 = self._qbuf, self.chart, self.arm_ids[0]
+        _pin_configuration(c.S, qr, c.lin, c.rot, q)
+        # (as in _fill_cog: Pinocchio's kinematics leave the subtree CoM in data.com)
+        pin.jacobianSubtreeCenterOfMass(self.model, self.data, q, j1)
+        com = self.data.com[j1]
+        return float(com[0] - q[self._iq_x]), float(com[2])
 
     def _fill_cog(self, q: np.ndarray, vr: np.ndarray, out: ArmCoG) -> None:
         """Refill ``out`` from Pinocchio's q and the reduced rates vr (the hot path's part)."""

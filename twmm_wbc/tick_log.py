@@ -36,6 +36,7 @@ class TickLog:
         self.parts = parts
         #: names -> (parts, own entries, parts' entries, missing): where each name is read
         self._plans: dict[tuple[str, ...], tuple] = {}
+        self._last: tuple = (None, None)  # (names, *plan) of the last read
 
     def build(self) -> dict[str, float]:
         """The whole log of this tick: the own entries, then each part's."""
@@ -54,10 +55,13 @@ class TickLog:
         these parts (a part's log has the same names every tick).
         """
         parts = self.parts()
-        plan = self._plans.get(names)
-        if plan is None or plan[0] != parts:
-            plan = self._plans[names] = (parts, *self._resolve(names, parts))
-        _, own, by_part, missing = plan
+        plan = self._last
+        if plan[0] is not names or plan[1] != parts:  # (a runner passes the same names)
+            found = self._plans.get(names)
+            if found is None or found[0] != parts:
+                found = self._plans[names] = (parts, *self._resolve(names, parts))
+            plan = self._last = (names, *found)
+        own, by_part, missing = plan[2:]
         for col, get in own:
             out[col] = get()
         for source, entries in by_part:
