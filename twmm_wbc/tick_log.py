@@ -11,6 +11,7 @@ the getters and parts its names need run, and no dict is built.
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Callable
 
 import numpy as np
@@ -64,8 +65,14 @@ class TickLog:
         own, by_part, missing = plan[2:]
         for col, get in own:
             out[col] = get()
-        for source, entries in by_part:
+        for source, start, stop, take, entries in by_part:
             log = parts[source].log()
+            if take is not None:  # the part's names in consecutive columns: one slice
+                try:
+                    out[start:stop] = take(log)
+                    continue
+                except KeyError:  # (a part whose log lost a name: NaN for it, below)
+                    pass
             for col, name in entries:
                 out[col] = log.get(name, math.nan)
         for col in missing:
@@ -74,7 +81,9 @@ class TickLog:
     def _resolve(self, names: tuple[str, ...], parts: tuple) -> tuple[list, list, list]:
         """Where each name comes from, as in :meth:`build`: the last part whose log has it,
         else the own entries; returns (column, getter) of the own entries, (part index,
-        [(column, name), ...]) of the parts, and the columns no source has."""
+        first column, end column, a getter of the names' values as a tuple when their
+        columns are consecutive (else None), [(column, name), ...]) of the parts, and the
+        columns no source has."""
         keys = [set(p.log()) if p is not None else set() for p in parts]
         own, missing = [], []
         by_part: dict[int, list[tuple[int, str]]] = {}
@@ -86,7 +95,15 @@ class TickLog:
                 own.append((col, self.own[name]))
             else:
                 missing.append(col)
-        return own, sorted(by_part.items()), missing
+        grouped = []
+        for source, entries in sorted(by_part.items()):
+            cols = [c for c, _ in entries]
+            start, stop = cols[0], cols[-1] + 1
+            take = None
+            if len(cols) > 1 and cols == list(range(start, stop)):
+                take = operator.itemgetter(*(n for _, n in entries))
+            grouped.append((source, start, stop, take, entries))
+        return own, grouped, missing
 
 
 __all__ = ["TickLog"]
