@@ -36,3 +36,17 @@ def assert_urdf_refused(tmp_path, text: str, match: str) -> None:
     path.write_text(text)
     with pytest.raises(RobotDescriptionError, match=match):
         load_robot(path)
+
+
+def assert_matches_recorded_log(columns: dict, name: str) -> None:
+    """``columns`` (a run's in-memory log, every row) against the recorded
+    ``tests/data/<name>.npz`` (its column names, and every 10th row and the last): the same
+    names in the same order, NaN in the same places, the values to 1e-9 relative."""
+    from pathlib import Path
+
+    rec = np.load(Path(__file__).parent / "data" / f"{name}.npz")
+    assert list(columns) == rec["names"].tolist()
+    got = np.column_stack([columns[n] for n in columns])[rec["rows"]]
+    want = rec["data"]
+    np.testing.assert_array_equal(np.isnan(got), np.isnan(want))
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)

@@ -189,3 +189,16 @@ def test_dynamics_name_the_expected_length(robot):
         robot.nonlinear_effects(np.zeros(5), np.zeros(4))
     with pytest.raises(TwmmInputError, match=r"qr: expected 5 values"):
         robot.generalized_gravity(np.zeros(6))
+
+
+def test_arm_cog_position_is_arm_cog_pos_bit_for_bit(robot):
+    rng = np.random.default_rng(20)
+    loaded = robot.copy()
+    loaded.set_payload(0.4)  # (a plant's robot carries its payload)
+    for r in (robot, loaded):
+        for _ in range(50):
+            qr, vr = random_state(rng, r, scale=2.0)
+            x, z = r.arm_cog_position(qr)
+            pos = r.arm_cog(qr, vr).pos
+            assert (x, z) == (float(pos[0]), float(pos[1]))
+    assert loaded.arm_cog_position(qr) != robot.arm_cog_position(qr)  # the payload counts

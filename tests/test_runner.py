@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import assert_matches_recorded_log
 
 from twmm_wbc.controller import Command, WholeBodyController
 from twmm_wbc.measurement_guard import GuardConfig
@@ -188,3 +189,20 @@ def test_memory_stays_flat_over_a_long_run(tmp_path):
     assert rss[after].max() - first_minute < 50.0
     assert math.isfinite(slope)
     shutil.rmtree(tmp_path / "o")  # about 240 MB of trajectory
+
+
+def test_a_sensed_exp1_logs_the_recorded_rows():
+    """exp1 for 1.5 s through a sensor that samples, delays, adds noise, drops out and freezes
+    (recorded with the runner of 0.2.0, whose per-tick log built dicts): the runner's
+    bookkeeping puts every value in its column and tick."""
+    import dataclasses
+
+    from twmm_wbc.sim.scenario import load_scenario
+
+    q0 = SignalSpec(rate=60.0, noise=0.002, delay=0.01, dropouts=((0.5, 0.03),))
+    dq0 = SignalSpec(noise=0.01, frozen=((0.8, 0.05),))
+    sensor = PitchSensor(q0=q0, dq0=dq0, dt=1e-3, seed=3)
+    sc = dataclasses.replace(load_scenario("exp1"), duration=1.5)
+    log = run_scenario(sc, sensor=sensor, keep_rows=None).log
+    assert log.rows == 1501 and log.fault_count > 0  # the dropout reached the guard
+    assert_matches_recorded_log(log.columns, "runner_exp1_sensed_log")

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from helpers import assert_matches_recorded_log
 
 from twmm_wbc.sim.contact import LIFT_OFF, SLIP
 from twmm_wbc.sim.runner3d import CONTACT_CODES, log_columns3d, run_policy, run_scenario3d
@@ -187,3 +188,17 @@ def test_a_payload_picked_up_weighs_on_the_z1_from_its_start(nominal_z1):
     weight = 0.5 * res.robot.gravity  # the plant's robot carries it: the normal forces grow
     n_a, n_b = (c["N_r"][late] + c["N_l"][late] for c in (a, b))
     assert np.median(n_b - n_a) == pytest.approx(weight, rel=0.2)
+
+
+def test_the_z1_turning_its_gripper_logs_the_recorded_rows():
+    """z1-turn-gripper's first 1.5 s (its first end-effector window from 0.5 s; recorded with
+    the runner of 0.2.0, whose policy built the controller's log dict every tick): every
+    value in its column and tick, the controller's and the end-effector columns included."""
+    import dataclasses
+
+    from twmm_wbc.sim.scenario import load_scenario
+
+    sc = dataclasses.replace(load_scenario("z1-turn-gripper"), duration=1.5)
+    log = run_scenario3d(sc).log
+    assert log.rows == 1501 and log.status == "ok"
+    assert_matches_recorded_log(log.columns, "runner3d_z1_turn_gripper_log")

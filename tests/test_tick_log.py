@@ -1,0 +1,114 @@
+"""TickLog and the controllers' log_values: chosen log entries read without the dict are the
+log's own values, for the planar and the 3D controller, after a fall, and with parts replaced."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from twmm_wbc.controller import Command, WholeBodyController
+from twmm_wbc.sim import Plant
+from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
+from twmm_wbc.state import PhysicalState
+from twmm_wbc.tick_log import TickLog
+
+
+class _Part:
+    def __init__(self, entries: dict[str, float]):
+        self.entries = entries
+        self.calls = 0
+
+    def log(self) -> dict[str, float]:
+        self.calls += 1
+        return dict(self.entries)
+
+
+def _same(a: float, b: float) -> bool:
+    return (math.isnan(a) and math.isnan(b)) or a == b
+
+
+def test_read_gives_the_values_build_has_a_later_source_winning():
+    a, b = _Part({"z1": 1.0, "q0_cmd": 5.0}), _Part({"z1": 2.0, "w": 3.0})
+    own = {"q0_cmd": lambda: 0.5, "x_cog": lambda: 0.25}
+    log = TickLog(own, lambda: (a, None, b))
+    built = log.build()
+    assert built == {"q0_cmd": 5.0, "x_cog": 0.25, "z1": 2.0, "w": 3.0}
+    assert list(built) == ["q0_cmd", "x_cog", "z1", "w"]  # the own entries' order first
+    names = ("w", "z1", "x_cog", "missing", "q0_cmd")
+    out = np.zeros(len(names))
+    a.calls = b.calls = 0
+    log.read(names, out)
+    assert [_same(v, built.get(n, math.nan)) for n, v in zip(names, out, strict=True)] == [True] * 5
+    assert math.isnan(out[3])
+    a.calls = b.calls = 0
+    listed = [0.0] * len(names)  # a list works as well
+    log.read(names, listed)
+    assert listed[:3] == [3.0, 2.0, 0.25] and listed[4] == 5.0
+    assert b.calls == 1 and a.calls == 1  # planned once: one log() of each part a read
+    log.read(("x_cog",), listed)  # (planned: each part's names asked once)
+    a.calls = b.calls = 0
+    log.read(("x_cog",), listed)
+    assert listed[0] == 0.25 and a.calls == b.calls == 0  # a part no name needs: not asked
+
+
+def test_read_follows_a_part_replaced_on_the_controller():
+    holder = {"part": _Part({"margin": 1.0})}
+    log = TickLog({"margin": lambda: 9.0}, lambda: (holder["part"],))
+    out = [0.0]
+    log.read(("margin",), out)
+    assert out == [1.0]
+    holder["part"] = _Part({"other": 2.0})  # no longer has it: the own entry again
+    log.read(("margin",), out)
+    assert out == [9.0]
+
+
+def _check(ctrl, names: tuple[str, ...]) -> None:
+    out = np.full(len(names), -1.0)
+    ctrl.log_values(names, out)  # before log() builds the dict
+    full = ctrl.log()
+    for name, value in zip(names, out, strict=True):
+        assert _same(float(value), full.get(name, math.nan)), name
+
+
+def test_planar_log_values_are_the_log_entries(robot, table4):
+    plant = Plant(robot)
+    ctrl = WholeBodyController(robot, arm_task="cog", estimator="payload-rls")
+    init = PhysicalState(q0=0.02, q=table4, dq=np.zeros(3))
+    plant.reset(init)
+    ctrl.reset(init)
+    for k in range(30):
+        tau = ctrl.step(plant.state, Command(v=0.2 if k > 10 else None))
+        plant.step(tau.tau_w, tau.tau_arm)
+    names = (*ctrl.log(), "not_logged")
+    ctrl.step(plant.state, Command())
+    _check(ctrl, names)
+    tipped = PhysicalState(q0=0.6, q=table4, dq=np.zeros(3))  # beyond the fall limit
+    ctrl.reset(tipped)
+    ctrl.step(tipped, Command())
+    _check(ctrl, names)
+    assert ctrl.fallen and ctrl.log() == {"fallen": 1.0}
+
+
+@pytest.mark.parametrize("ee", [False, True])
+def test_3d_log_values_are_the_log_entries(ee):
+    from twmm_wbc.mount import mount_arm
+    from twmm_wbc.sim.plant3d import Plant3D
+    from twmm_wbc.spatial_state import SpatialState
+
+    r = mount_arm("z1")
+    q = 0.5 * (np.maximum(r.lower, -np.pi) + np.minimum(r.upper, np.pi))
+    s0 = SpatialState(q0=r.static_equilibrium_pitch(q), q=q, dq=np.zeros(r.n_arm), v=0.3)
+    plant, ctrl = Plant3D(r), SpatialWholeBodyController(r)
+    plant.reset(s0)
+    ctrl.reset(s0)
+    if ee:
+        target = r.ee(s0.chart(), s0.rates()).pose.translation + np.array([0.02, 0.0, 0.0])
+        ctrl.ee_task.set_target(target, frame="vehicle")
+    for _ in range(20):
+        tau = ctrl.step(plant.state, SpatialCommand(v=0.3, w=0.2))
+        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+    names = (*ctrl.log(), "not_logged")
+    ctrl.step(plant.state, SpatialCommand(v=0.3, w=0.2))
+    _check(ctrl, names)
