@@ -35,7 +35,7 @@ from .observers import JointDOB, WheelDOB, wheel_nominal_inertia
 from .posture import check_posture
 from .registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from .state import PhysicalState
-from .tick_log import TickLog
+from .tick_log import TickLog, pitch_entries
 from .validation import as_scalar, positive_vector, replace_fields
 from .velocity import VelocityGains, VelocityLoop
 
@@ -320,14 +320,9 @@ class WholeBodyController:
     def _define_log(self) -> TickLog:
         """The log's entries: the pitch command and model, the arm CoG and its command, the
         guard's state, then the balancer's, the arm task's and the estimator's."""
-        ref, pm = self._ref, self._pm  # (buffers of the controller's lifetime)
         return TickLog(
             {
-                "q0_cmd": lambda: float(ref[0]),
-                "ddqw_ref": lambda: float(self._ddqw),
-                "gamma": lambda: float(pm[0]),
-                "beta": lambda: float(pm[1]),
-                "eta": lambda: float(pm[2]),
+                **pitch_entries(self._ref, self._pm, lambda: float(self._ddqw)),
                 "x_cog": lambda: float(self._terms.cog.pos[0]),
                 "z_cog": lambda: float(self._terms.cog.pos[1]),
                 "x_cog_cmd": lambda: float(self.arm_task.cog_command()[0]),
@@ -349,9 +344,4 @@ class WholeBodyController:
         """The entries ``names`` of :meth:`log` into ``out`` (an array or a list of as many
         floats; NaN for a name the log has not), without building the dict: a runner's
         per-tick columns."""
-        if self._log is None:
-            self._tick_log.read(names, out)
-            return
-        log = self._log  # (a fallen tick's, the empty one before the first, or built)
-        for i, name in enumerate(names):
-            out[i] = log.get(name, math.nan)
+        self._tick_log.read(names, out, self._log)  # (a fallen tick's, or built: from it)

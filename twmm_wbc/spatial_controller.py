@@ -68,7 +68,7 @@ from .spatial_kernels import XZ, id_feedforward, load_measurement, slow_coordina
 from .spatial_model import SpatialRobot
 from .spatial_state import SpatialState
 from .spatial_terms import SpatialTerms
-from .tick_log import TickLog
+from .tick_log import TickLog, pitch_entries
 from .validation import as_scalar, as_vector, one_of, positive_fields, replace_fields
 from .velocity import DLEAN, LEAN, VelocityGains, VelocityLoop, follow_equilibrium
 from .yaw import YawGains, YawLoop
@@ -782,14 +782,9 @@ class SpatialWholeBodyController:
         """The log's entries: the pitch command and model, the heading loop, the arm CoG and
         its command, the guard's state, then the balancer's, the lateral margin's, the arm
         task's, the end-effector task's and the estimator's."""
-        ref, pm = self._ref, self._pm  # (buffers of the controller's lifetime)
         return TickLog(
             {
-                "q0_cmd": lambda: float(ref[0]),
-                "ddqw_ref": lambda: float(self._ddqw),
-                "gamma": lambda: float(pm[0]),
-                "beta": lambda: float(pm[1]),
-                "eta": lambda: float(pm[2]),
+                **pitch_entries(self._ref, self._pm, lambda: float(self._ddqw)),
                 "w_cmd": lambda: float(self._w_cmd),
                 "w_ref": lambda: float(self.yaw_loop.w_ref),
                 "psi_ref": lambda: float(self.yaw_loop.psi_ref),
@@ -818,9 +813,4 @@ class SpatialWholeBodyController:
         """The entries ``names`` of :meth:`log` into ``out`` (an array or a list of as many
         floats; NaN for a name the log has not), without building the dict: a runner's
         per-tick columns."""
-        if self._log is None:
-            self._tick_log.read(names, out)
-            return
-        log = self._log  # (a fallen tick's, the empty one before the first, or built)
-        for i, name in enumerate(names):
-            out[i] = log.get(name, math.nan)
+        self._tick_log.read(names, out, self._log)  # (a fallen tick's, or built: from it)

@@ -23,6 +23,24 @@ Getter = Callable[[], float]
 Parts = Callable[[], tuple[object | None, ...]]
 
 
+def pitch_entries(ref: np.ndarray, pm: np.ndarray, ddqw: Getter) -> dict[str, Getter]:
+    """The first entries of every controller's log: the pitch command ``q0_cmd`` (``ref[0]``
+    [rad]), the wheel acceleration reference ``ddqw_ref`` [rad/s^2] and the pitch model
+    ``gamma``, ``beta``, ``eta`` (``pm``, eq. 32).
+
+    Args:
+        ref, pm: the controller's pitch reference and pitch model buffers (read each tick).
+        ddqw: the getter of the last wheel acceleration reference.
+    """
+    return {
+        "q0_cmd": lambda: float(ref[0]),
+        "ddqw_ref": ddqw,
+        "gamma": lambda: float(pm[0]),
+        "beta": lambda: float(pm[1]),
+        "eta": lambda: float(pm[2]),
+    }
+
+
 class TickLog:
     """The definition of a controller's log.
 
@@ -47,14 +65,24 @@ class TickLog:
                 out.update(part.log())
         return out
 
-    def read(self, names: tuple[str, ...], out: np.ndarray | list[float]) -> None:
+    def read(self, names: tuple[str, ...], out: np.ndarray | list[float],
+             built: dict[str, float] | None = None) -> None:  # fmt: skip
         """Write the entries ``names`` of this tick into ``out`` (one per name, NaN for a name
         the log has not): the values :meth:`build` has for them. ``out`` is an array or a
         list of as many floats.
 
         A part's entries are those its ``log()`` had when these names were first read with
         these parts (a part's log has the same names every tick).
+
+        Args:
+            names: the entries; out: where they go.
+            built: the controller's log of this tick when it has one already (built, or
+                the one of a fallen tick): read from it; None: from the getters and parts.
         """
+        if built is not None:
+            for i, name in enumerate(names):
+                out[i] = built.get(name, math.nan)
+            return
         parts = self.parts()
         plan = self._last
         if plan[0] is not names or plan[1] != parts:  # (a runner passes the same names)
@@ -106,4 +134,4 @@ class TickLog:
         return own, grouped, missing
 
 
-__all__ = ["TickLog"]
+__all__ = ["TickLog", "pitch_entries"]
