@@ -161,7 +161,7 @@ def runner3d_tick(robot: str):
         r, _, state0 = _setup(robot)
         plant = Plant3D(r)
         sc = _scenario(robot)
-        duration = 0.05 if quick else 0.5
+        duration = 0.2 if quick else 2.0  # (as runner_exp1: a run's own cost spread as in it)
         policy = [None]
         fallen = [False]
 
