@@ -249,7 +249,7 @@ def run_closed_loop(
     nan = math.nan
     x_hold = z_hold = None
     # the loop's bookkeeping, bound once: the controller's log entries the row takes (read
-    # into one array, no dict), the plant's reduced state and true arm CoG (refilled)
+    # into one list, no dict), the plant's reduced configuration for its true arm CoG
     log_names = ("q0_cmd", "x_cog_cmd", "z_cog_cmd", *extra[:-1])
     logged = [nan] * len(log_names)
     read_log, step, measure = controller.log_values, controller.step, sensor.measure
@@ -287,7 +287,7 @@ def run_closed_loop(
             on_tick(dict(zip(names, row, strict=True)))
         if controller.fallen or k == n_steps or controller.status == "sensor-fault":
             break
-        info = plant.step(tau.tau_w, tau.tau_arm)
+        info = plant.step(tau)
         saturated += int(info.saturated)
         if progress is not None and k % 100 == 0:
             progress(t / duration)

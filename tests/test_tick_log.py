@@ -80,7 +80,7 @@ def test_planar_log_values_are_the_log_entries(robot, table4):
     ctrl.reset(init)
     for k in range(30):
         tau = ctrl.step(plant.state, Command(v=0.2 if k > 10 else None))
-        plant.step(tau.tau_w, tau.tau_arm)
+        plant.step(tau)
     names = (*ctrl.log(), "not_logged")
     ctrl.step(plant.state, Command())
     _check(ctrl, names)
@@ -108,7 +108,7 @@ def test_3d_log_values_are_the_log_entries(ee):
         ctrl.ee_task.set_target(target, frame="vehicle")
     for _ in range(20):
         tau = ctrl.step(plant.state, SpatialCommand(v=0.3, w=0.2))
-        plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
+        plant.step(tau)
     names = (*ctrl.log(), "not_logged")
     ctrl.step(plant.state, SpatialCommand(v=0.3, w=0.2))
     _check(ctrl, names)
