@@ -68,6 +68,7 @@ from .spatial_kernels import XZ, id_feedforward, load_measurement, slow_coordina
 from .spatial_model import SpatialRobot
 from .spatial_state import SpatialState
 from .spatial_terms import SpatialTerms
+from .tick_log import TickLog, pitch_entries
 from .traction import TractionLimit
 from .validation import as_scalar, as_vector, one_of, positive_fields, replace_fields
 from .velocity import DLEAN, LEAN, VelocityGains, VelocityLoop, follow_equilibrium
@@ -321,6 +322,7 @@ class SpatialWholeBodyController:
         self.fallen = False
         self.q0_eq = 0.0
         self._log: dict[str, float] | None = {}
+        self._tick_log = self._define_log()
         self._ddqw = self._dw = self._w_cmd = 0.0
         #: the estimator's inputs: the last tick's applied arm torques
         self._est_in = EstimatorInput(self.joint_dob.d_hat, self._tau_ff, n)
@@ -349,6 +351,8 @@ class SpatialWholeBodyController:
         self._task: SpatialCoGTask | None = (
             self.arm_task if isinstance(self.arm_task, SpatialCoGTask) else None
         )
+        #: the rows (0 x, 1 y, 2 z) the CoG task holds (the log's commands)
+        self._task_rows = frozenset(() if self._task is None else self._task.rows.tolist())
         #: "cog-qp": the CoG task's (prioritized) solution through the QP with the limits
         self._qp = isinstance(self.arm_task, SpatialQPCoGTask)
         #: the end-effector task below the CoG task (None: none); idle until set_target
@@ -789,39 +793,53 @@ class SpatialWholeBodyController:
         ``"sensor-fault"`` (see :mod:`twmm_wbc.measurement_guard`)."""
         return "fallen" if self.fallen else self.guard.status
 
+    def _cog_cmd(self, axis: int) -> float:
+        """The CoG task's command on ``axis`` (0 x, 1 y, 2 z) [m]; NaN for a row it does not
+        hold."""
+        if axis not in self._task_rows:
+            return math.nan
+        return float(self._task.cog3[axis])
+
+    def _define_log(self) -> TickLog:
+        """The log's entries: the pitch command and model, the heading loop, the arm CoG and
+        its command, the guard's state, then the balancer's, the lateral margin's, the arm
+        task's, the end-effector task's, the estimator's and the traction cap's."""
+        return TickLog(
+            {
+                **pitch_entries(self._ref, self._pm, lambda: float(self._ddqw)),
+                "w_cmd": lambda: float(self._w_cmd),
+                "w_ref": lambda: float(self.yaw_loop.w_ref),
+                "psi_ref": lambda: float(self.yaw_loop.psi_ref),
+                "dw_ref": lambda: float(self._dw),
+                "x_cog": lambda: float(self._cog_pos[0]),
+                "y_cog": lambda: float(self._cog_pos[1]),
+                "z_cog": lambda: float(self._cog_pos[2]),
+                "x_cog_cmd": lambda: self._cog_cmd(0),
+                "y_cog_cmd": lambda: self._cog_cmd(1),
+                "z_cog_cmd": lambda: self._cog_cmd(2),
+                "fallen": lambda: 0.0,
+                "sensor_status": lambda: float(self.guard.severity),
+                "rejected": lambda: float(self.guard.rejected),
+            },
+            lambda: (
+                self.balancer,
+                self.lateral,
+                self.arm_task,
+                self.ee_task,
+                self.estimator,
+                self.traction,
+            ),
+        )
+
     def log(self) -> dict[str, float]:
         """Internals of the last tick: pitch command and model, balancer, heading loop, arm
         CoG and its command, the lateral margin."""
         if self._log is None:
-            pm, y = self._pm, self.yaw_loop
-            cog = self._cog_pos
-            cmd = np.full(3, np.nan)  # NaN for a row the task does not hold
-            if self._task is not None:
-                cmd[self._task.rows] = self._task.cog3[self._task.rows]
-            self._log = {
-                "q0_cmd": float(self._ref[0]),
-                "ddqw_ref": float(self._ddqw),
-                "gamma": float(pm[0]),
-                "beta": float(pm[1]),
-                "eta": float(pm[2]),
-                "w_cmd": float(self._w_cmd),
-                "w_ref": float(y.w_ref),
-                "psi_ref": float(y.psi_ref),
-                "dw_ref": float(self._dw),
-                "x_cog": float(cog[0]),
-                "y_cog": float(cog[1]),
-                "z_cog": float(cog[2]),
-                "x_cog_cmd": float(cmd[0]),
-                "y_cog_cmd": float(cmd[1]),
-                "z_cog_cmd": float(cmd[2]),
-                "fallen": 0.0,
-                "sensor_status": float(self.guard.severity),
-                "rejected": float(self.guard.rejected),
-                **self.balancer.log(),
-                **self.lateral.log(),
-                **self.arm_task.log(),
-                **(self.ee_task.log() if self.ee_task is not None else {}),
-                **(self.estimator.log() if self.estimator is not None else {}),
-                **(self.traction.log() if self.traction is not None else {}),
-            }
+            self._log = self._tick_log.build()
         return dict(self._log)
+
+    def log_values(self, names: tuple[str, ...], out: np.ndarray | list[float]) -> None:
+        """The entries ``names`` of :meth:`log` into ``out`` (an array or a list of as many
+        floats; NaN for a name the log has not), without building the dict: a runner's
+        per-tick columns."""
+        self._tick_log.read(names, out, self._log)  # (a fallen tick's, or built: from it)
