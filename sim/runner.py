@@ -1,7 +1,7 @@
 """Closed-loop runs: controller + plant at the control rate, with a log of every tick.
 
-Memory stays flat however long the run: the rows are gathered in blocks of
-:data:`BLOCK_ROWS` and each block is handed to the ``sinks`` (a trajectory file being written,
+Memory stays flat however long the run: the rows are written into a preallocated block of
+:data:`BLOCK_ROWS` rows and each full block is handed to the ``sinks`` (a trajectory file being written,
 a metrics accumulator, ...) and then dropped. What the :class:`RunLog` keeps in memory is
 bounded by ``keep_rows`` (default :data:`KEEP_ROWS`): every row for a run of up to that many
 ticks, a decimated copy (every ``stride``-th row, plus the last) for a longer one.
@@ -148,8 +148,8 @@ class _Kept:
 
 
 class RowStream:
-    """A run's rows on their way: gathered in blocks of :data:`BLOCK_ROWS`, each block passed
-    to every sink and to the bounded in-memory copy (``kept``).
+    """A run's rows on their way: written into a preallocated block of :data:`BLOCK_ROWS`
+    rows, each full block passed to every sink and to the bounded in-memory copy (``kept``).
 
     Args:
         n_cols: columns per row; capacity: rows the in-memory copy keeps before it decimates;
@@ -159,20 +159,25 @@ class RowStream:
     def __init__(self, n_cols: int, capacity: int, sinks: Sequence[Sink]):
         self.kept = _Kept(capacity, n_cols)
         self.sinks = tuple(sinks)
-        self.rows: list[list[float]] = []
+        self.n_cols = n_cols
+        self.block = np.empty((BLOCK_ROWS, n_cols))
+        self.n = 0  # rows in block
 
-    def add(self, row: list[float]) -> None:
+    def add(self, row: Sequence[float]) -> None:
         """Add one row (a tick); a full block goes on."""
-        self.rows.append(row)
-        if len(self.rows) == BLOCK_ROWS:
+        self.block[self.n] = row
+        self.n += 1
+        if self.n == BLOCK_ROWS:
             self.flush()
 
     def flush(self) -> None:
-        """Pass on the rows gathered so far (none: nothing)."""
-        if not self.rows:
+        """Pass on the rows gathered so far (none: nothing). A sink may keep the block: the
+        next rows go into a new one."""
+        if not self.n:
             return
-        block = np.array(self.rows, dtype=float)
-        self.rows.clear()
+        block = self.block[: self.n]
+        self.block = np.empty((BLOCK_ROWS, self.n_cols))
+        self.n = 0
         for sink in self.sinks:
             sink(block)
         self.kept.add(block)
@@ -227,7 +232,8 @@ def run_closed_loop(
     guard = getattr(controller, "guard", None)
     if guard is not None:  # a held sample is not a frozen sensor
         guard.expect_hold(sensor.hold_ticks)
-    n_steps = round(duration / controller.dt)
+    dt = controller.dt
+    n_steps = round(duration / dt)
     fall_limit = controller.config.fall_limit
     robot = plant.robot
     extra = estimator_columns(controller)
@@ -242,33 +248,39 @@ def run_closed_loop(
     t = 0.0
     nan = math.nan
     x_hold = z_hold = None
-    true_cog = robot.arm_cog(*initial.reduced(robot.R))  # refilled every tick
+    # the loop's bookkeeping, bound once: the controller's log entries the row takes (read
+    # into one list, no dict), the plant's reduced configuration for its true arm CoG
+    log_names = ("q0_cmd", "x_cog_cmd", "z_cog_cmd", *extra[:-1])
+    logged = [nan] * len(log_names)
+    read_log, step, measure = controller.log_values, controller.step, sensor.measure
+    clock, cog_position = time.perf_counter, robot.arm_cog_position
+    qr = initial.reduced(robot.R)[0]
     k = 0
     for k in range(n_steps + 1):
-        t = k * controller.dt
+        t = k * dt
         state = plant.state
-        meas = sensor.measure(t, state) if k else meas
+        meas = measure(t, state) if k else meas
         cmd = command(t)
-        t0 = time.perf_counter()
-        tau = controller.step(meas, cmd)
-        ctrl_time += time.perf_counter() - t0
+        t0 = clock()
+        tau = step(meas, cmd)
+        ctrl_time += clock() - t0
         if k == FIRST_TICKS - 1:
             first_time = ctrl_time
-        log = controller.log()
+        read_log(log_names, logged)
         fallen = fallen or controller.fallen or abs(state.q0) > fall_limit
         # the plant's (payload included), not the controller's belief
-        robot.arm_cog(*state.reduced(robot.R), out=true_cog)
-        x_cog, z_cog = float(true_cog.pos[0]), float(true_cog.pos[1])
+        q, dq = state.q, state.dq
+        qr[0], qr[1], qr[2:] = state.theta_w, state.q0, q
+        x_cog, z_cog = cog_position(qr)
         if k == 0:
             x_hold = x_cog if "x_cog" in hold_cog else None
             z_hold = z_cog if "z_cog" in hold_cog else None
-        row = [t, state.x, state.theta_w, state.q0, *state.q.tolist(), state.dx, state.dq0,
-               *state.dq.tolist(), tau.tau_w, *tau.tau_arm.tolist(), log.get("q0_cmd", nan),
-               x_cog, z_cog, log.get("x_cog_cmd", nan) if x_hold is None else x_hold,
-               log.get("z_cog_cmd", nan) if z_hold is None else z_hold,
-               nan if cmd.v is None else cmd.v]  # fmt: skip
+        q0_cmd, x_cmd, z_cmd, *est = logged
+        row = [t, state.x, state.theta_w, state.q0, *q.tolist(), state.dx, state.dq0,
+               *dq.tolist(), tau.tau_w, *tau.tau_arm.tolist(), q0_cmd, x_cog, z_cog,
+               x_cmd if x_hold is None else x_hold, z_cmd if z_hold is None else z_hold,
+               nan if cmd.v is None else cmd.v, *est]  # fmt: skip
         if extra:
-            row += [log.get(key, nan) for key in extra[:-1]]
             row.append(robot.payload_mass)
         stream.add(row)
         if on_tick is not None:
