@@ -7,7 +7,9 @@ The tracking errors are reported twice: after a settling window (``settle`` [s],
 default: the start-up transient of the observers and of the CoG's first move is left out),
 under the historical keys, and over the whole run (``*_max_all_*``). A run that ends before the
 window (or a metric without a command, e.g. the CoG without a CoG command) gives NaN, which
-run.json writes as ``null``; ``metrics_note`` then says why.
+run.json writes as ``null``; ``metrics_note`` then says why. The CoG x RMS is also reported
+after a later window (:data:`LATE`, 3 s: ``cog_x_err_rms_after3_mm``), the window of issue 25's
+acceptance (the model-errors study), which leaves the estimators' first seconds out as well.
 """
 
 from __future__ import annotations
@@ -20,6 +22,8 @@ from .runner import RunLog
 
 #: the settling window of the error metrics [s]
 SETTLE = 1.0
+#: the later window of ``cog_x_err_rms_after3_mm`` (issue 25's acceptance metric) [s]
+LATE = 3.0
 
 #: (prefix, unit, scale) of the three tracking errors: pitch [deg], CoG x and z [mm]
 _ERRORS = (("pitch", "deg", math.degrees(1.0)), ("cog_x", "mm", 1e3), ("cog_z", "mm", 1e3))
@@ -74,6 +78,7 @@ class MetricsAccumulator:
     def __init__(self, names: list[str], settle: float = SETTLE, fall_limit_deg: float = 30.0):
         self.index = {n: i for i, n in enumerate(names)}
         self.settle = settle
+        self.cog_x_late = _Error()  # the CoG x error after LATE
         self.fall_limit = math.radians(fall_limit_deg)
         self.errors = [_Error() for _ in _ERRORS]
         self.tau_w_peak = 0.0
@@ -100,6 +105,8 @@ class MetricsAccumulator:
             err = block[:, col[signal]] - cmd
             err = np.degrees(err) if signal == "q0" else scale * err
             self.errors[i].add(err, settled)
+            if signal == "x_cog":
+                self.cog_x_late.add(err, t >= LATE)
         self.tau_w_peak = max(self.tau_w_peak, float(np.max(np.abs(block[:, col["tau_w"]]))))
         x = block[:, col["x"]]
         if self.rows == 0:
@@ -118,6 +125,7 @@ class MetricsAccumulator:
         out: dict = {"settle_s": self.settle}
         for (prefix, unit, _), err in zip(_ERRORS, self.errors, strict=True):
             out[f"{prefix}_err_max_{unit}"], out[f"{prefix}_err_rms_{unit}"] = err.settled()
+        out["cog_x_err_rms_after3_mm"] = self.cog_x_late.settled()[1]
         for (prefix, unit, _), err in zip(_ERRORS, self.errors, strict=True):
             out[f"{prefix}_err_max_all_{unit}"] = err.whole_run()
         out["tau_w_peak"] = self.tau_w_peak if self.rows else math.nan
@@ -153,10 +161,11 @@ def compute_metrics(log: RunLog | dict, settle: float = SETTLE, fall_limit_deg: 
     Returns:
         A dict: ``settle_s`` [s]; after the window (t >= settle): pitch_err_max_deg,
         pitch_err_rms_deg, cog_x_err_max_mm, cog_x_err_rms_mm, cog_z_err_max_mm,
-        cog_z_err_rms_mm; over the whole run: pitch_err_max_all_deg, cog_x_err_max_all_mm,
-        cog_z_err_max_all_mm, tau_w_peak [N m], base_travel_m (the displacement x(end) -
-        x(start), signed) [m], path_length_m (the axle's path, sum of |dx|) [m], fallen. NaN
-        where there is nothing to measure, with ``metrics_note`` saying why.
+        cog_z_err_rms_mm; after 3 s (t >= LATE): cog_x_err_rms_after3_mm; over the whole run:
+        pitch_err_max_all_deg, cog_x_err_max_all_mm, cog_z_err_max_all_mm, tau_w_peak [N m],
+        base_travel_m (the displacement x(end) - x(start), signed) [m], path_length_m (the
+        axle's path, sum of |dx|) [m], fallen. NaN where there is nothing to measure, with
+        ``metrics_note`` saying why.
     """
     cols = log.columns if isinstance(log, RunLog) else log
     names = list(cols)

@@ -11,7 +11,7 @@ import pytest
 
 from twmm_wbc.sim.experiments import run_scenario
 from twmm_wbc.sim.logio import write_json
-from twmm_wbc.sim.metrics import SETTLE, MetricsAccumulator, compute_metrics
+from twmm_wbc.sim.metrics import LATE, SETTLE, MetricsAccumulator, compute_metrics
 from twmm_wbc.sim.runner import log_columns
 from twmm_wbc.sim.scenario import load_scenario, parse_scenario
 
@@ -114,6 +114,24 @@ def test_the_window_is_said_and_the_whole_run_maxima_include_the_first_second():
     assert m["cog_x_err_max_all_mm"] == pytest.approx(15.0)
     assert math.isnan(m["cog_z_err_max_all_mm"]) and math.isnan(m["cog_z_err_max_mm"])
     assert m["metrics_note"] == "no command in z_cog_cmd: no metrics of that error"
+
+
+def test_the_cog_rms_after_3_s_leaves_out_what_comes_before():
+    """issue 25's metric: a 2 mm CoG error until 3 s, then 0.5 mm: 0.5 mm after 3 s, while the
+    RMS after 1 s has both (streamed in blocks that straddle 3 s, as at once)."""
+    cols = synthetic(6000)
+    t = cols["t"]
+    cols["x_cog"] = np.where(t < LATE, 0.002, 0.0005)
+    m = compute_metrics(cols)
+    assert LATE == 3.0
+    assert m["cog_x_err_rms_after3_mm"] == pytest.approx(0.5, rel=1e-12)
+    assert m["cog_x_err_rms_mm"] == pytest.approx(math.sqrt((2000 * 4.0 + 3000 * 0.25) / 5000))
+    acc = MetricsAccumulator(NAMES)
+    data = np.column_stack([cols[n] for n in NAMES])
+    for i in range(0, len(data), 700):
+        acc(data[i : i + 700])
+    assert acc.result()["cog_x_err_rms_after3_mm"] == pytest.approx(0.5, rel=1e-12)
+    assert math.isnan(compute_metrics(synthetic(2999))["cog_x_err_rms_after3_mm"])
 
 
 def test_exp1_whole_run_shows_the_start_up_transient():

@@ -210,10 +210,12 @@ def test_the_histograms_data_is_split_by_status(tmp_path):
 
 def _estimator_rows() -> Rows:
     """Two balancers x two estimators x 4 plants: link 1 heavier by 0.1 k kg, a payload of
-    0.1 k kg; the estimate 90 % of the truth (payload-rls: no link estimate)."""
+    0.1 k kg; the estimate 90 % of the truth (payload-rls: no link estimate). The CoG x RMS
+    after 1 s is 10 mm above the one after 3 s (the table's)."""
     cols: dict[str, list] = {k: [] for k in (
         "point", "status", "controller.balancer", "controller.estimator", "plant.link_masses[0]",
-        "plant.payload", "cog_x_err_rms_mm", "est.link1_dm", "est.payload_mass")}  # fmt: skip
+        "plant.payload", "cog_x_err_rms_mm", "cog_x_err_rms_after3_mm", "est.link1_dm",
+        "est.payload_mass")}  # fmt: skip
     i = 0
     for bal in ("backstepping", "pd"):
         for est in ("payload-rls", "inertial-rls"):
@@ -224,7 +226,9 @@ def _estimator_rows() -> Rows:
                 cols["controller.estimator"].append(est)
                 cols["plant.link_masses[0]"].append(1.06 + 0.1 * k)
                 cols["plant.payload"].append(0.1 * k)
-                cols["cog_x_err_rms_mm"].append((1.0 if est == "inertial-rls" else 4.0) + k)
+                rms = (1.0 if est == "inertial-rls" else 4.0) + k
+                cols["cog_x_err_rms_after3_mm"].append(rms)
+                cols["cog_x_err_rms_mm"].append(rms + 10.0)
                 cols["est.link1_dm"].append(0.09 * k if est == "inertial-rls" else None)
                 cols["est.payload_mass"].append(0.09 * k)
                 i += 1
@@ -238,13 +242,20 @@ def test_estimates_against_the_truth_and_the_cog_error_per_estimator(tmp_path):
     assert truth["payload_mass"][:4] == pytest.approx([0.0, 0.1, 0.2, 0.3])
     assert truth["link2_dm"] == pytest.approx([0.0] * 16)  # no column: no correction
     table_rows = {(r[0], r[1]): r[2:] for r in cog_by_estimator(rows)}
-    # backstepping, inertial-rls: 1, 2, 3, 4 mm: median 2.5, max 4, half under 3 mm
+    # backstepping, inertial-rls: 1, 2, 3, 4 mm after 3 s: median 2.5, max 4, half under 3 mm
     assert table_rows[("backstepping", "inertial-rls")] == [4, "2.50", "3.85", "4.00", "0.500"]
     assert table_rows[("pd", "payload-rls")][3:] == ["7.00", "0.000"]
     assert plot_estimates(rows, tmp_path / "e.png") and (tmp_path / "e.png").stat().st_size
     assert plot_cog_by_estimator(rows, tmp_path / "c.png") and (tmp_path / "c.png").is_file()
+    # without an estimator axis: one row per balancer (the scenario's estimator), no plot
     del rows.cols["controller.estimator"]
-    assert cog_by_estimator(rows) == [] and not plot_cog_by_estimator(rows, tmp_path / "x.png")
+    table_rows = cog_by_estimator(rows)
+    assert [r[:3] for r in table_rows] == [["backstepping", "(scenario's)", 8],
+                                           ["pd", "(scenario's)", 8]]  # fmt: skip
+    assert table_rows[0][5:] == ["7.00", "0.250"]  # 1..4 and 4..7 mm: 2 of 8 under 3 mm
+    assert not plot_cog_by_estimator(rows, tmp_path / "x.png")
+    rows.cols["cog_x_err_rms_after3_mm"] = [None] * len(rows)  # rows of an older sweep
+    assert cog_by_estimator(rows) == []
     for c in ("est.link1_dm", "est.payload_mass"):
         rows.cols[c] = [None] * len(rows)
     assert not plot_estimates(rows, tmp_path / "y.png")

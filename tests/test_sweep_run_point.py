@@ -65,3 +65,16 @@ def test_an_axis_the_3d_robot_cannot_take_is_refused_before_the_sweep(tmp_path):
         _spec(tmp_path, '[[axes]]\npath = "model_errors.l0"\nvalues = [1.1]\nrelative = true\n')
     with pytest.raises(ScenarioError, match=r"force: expected \[fx, fy, fz\]"):
         _spec(tmp_path, '[[axes]]\npath = "disturbances[0].force"\nvalues = [[1.0, 2.0]]\n')
+
+
+def test_a_planar_row_carries_the_cog_rms_after_3_s():
+    """issue 25's metric is a sweep column: the run's own value, finite once the run passes 3 s."""
+    from twmm_wbc.sim.experiments import run_scenario
+    from twmm_wbc.sim.scenario import parse_scenario
+    from twmm_wbc.sim.sweep.spec import Point
+
+    assert "cog_x_err_rms_after3_mm" in metric_columns({"duration": 1.0})[1]
+    scenario = {"duration": 3.5, "plant": {"payload": 0.2}}
+    row = run_point(Point(index=0, seed=0, params={}, scenario=scenario))
+    want = run_scenario(parse_scenario(scenario)).metrics["cog_x_err_rms_after3_mm"]
+    assert math.isfinite(want) and row["cog_x_err_rms_after3_mm"] == want

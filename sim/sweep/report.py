@@ -12,8 +12,10 @@ Axes and titles name the key paths with their units (``plant.payload [kg]``: the
 ``unit``, else the scenario key's, :mod:`.units`; a key without a known unit by its path only).
 * ``estimates.png``: a run's final estimate of each inertial parameter against the plant's
   true value (the rows' ``est.*`` columns, issue 25), one scatter per parameter;
-* ``cog_by_estimator.png``: with a ``controller.estimator`` axis, the true CoG x RMS of each
-  estimator side by side, per balancer (and a table of its median, p95, max, share < 3 mm);
+* ``cog_by_estimator.png``: with a ``controller.estimator`` axis, the true CoG x RMS after 3 s
+  (:data:`COG_METRIC`, issue 25's window) of each estimator side by side, per balancer; the
+  table of its median, p95, max and share under 3 mm per balancer (and estimator, when an axis
+  varies it) is on the page whenever the rows have the metric;
 * ``worst/point-N.toml``: the worst cases (fallen first, then the largest pitch error; the
   smallest limit for a search) as scenario files ``twmm run`` replays with the same numbers;
 * ``report.html``: the tables and the images, embedded (base64), so it opens offline.
@@ -39,6 +41,10 @@ from .units import key_unit, labelled
 HIST_METRICS = ("pitch_err_max_all_deg", "pitch_err_rms_deg", "cog_x_err_max_all_mm",
                 "tau_w_peak", "q0_max_abs_deg", "N_min_share_of_weight", "base_travel_m",
                 "search_limit", "search_limit_impulse_Ns")  # fmt: skip
+#: the CoG metric of the per-estimator table and plot: the true CoG x RMS after 3 s [mm]
+COG_METRIC = "cog_x_err_rms_after3_mm"
+#: the estimator column's value in that table when no axis varies the estimator
+SCENARIO_ESTIMATOR = "(scenario's)"
 #: how many worst cases are written
 WORST = 5
 #: the most heat-map panels
@@ -497,13 +503,12 @@ def plot_estimates(rows: Rows, path: Path) -> bool:
 
 
 def cog_by_estimator(rows: Rows) -> list[list]:
-    """Per balancer and estimator (the ``controller.*`` columns): runs, median, p95 and max
-    of the true CoG x RMS [mm] and the share under 3 mm; [] without an estimator axis."""
-    if "controller.estimator" not in rows.cols:
-        return []
-    est = rows.cols["controller.estimator"]
+    """Per balancer and estimator (the ``controller.*`` columns; without an estimator axis,
+    :data:`SCENARIO_ESTIMATOR`): runs, median, p95 and max of the true CoG x RMS after 3 s
+    (:data:`COG_METRIC`) [mm] and the share under 3 mm; [] when no row has the metric."""
+    rms = _cog_metric(rows)
+    est = rows.cols.get("controller.estimator", [SCENARIO_ESTIMATOR] * len(rows))
     bal = rows.cols.get("controller.balancer", ["-"] * len(rows))
-    rms = np.array([math.nan if v is None else v for v in rows.get("cog_x_err_rms_mm")], float)
     out = []
     for b in sorted(set(bal)):
         for e in sorted(set(est)):
@@ -515,6 +520,11 @@ def cog_by_estimator(rows: Rows) -> list[list]:
     return out
 
 
+def _cog_metric(rows: Rows) -> np.ndarray:
+    """The rows' :data:`COG_METRIC` [mm] (NaN where missing)."""
+    return np.array([math.nan if v is None else v for v in rows.get(COG_METRIC)], float)
+
+
 def plot_cog_by_estimator(rows: Rows, path: Path) -> bool:
     """cog_by_estimator.png: the CoG x RMS per estimator side by side, one panel per
     balancer; False without an estimator axis."""
@@ -522,7 +532,7 @@ def plot_cog_by_estimator(rows: Rows, path: Path) -> bool:
         return False
     est = rows.cols["controller.estimator"]
     bal = rows.cols.get("controller.balancer", ["-"] * len(rows))
-    rms = [math.nan if v is None else v for v in rows.get("cog_x_err_rms_mm")]
+    rms = _cog_metric(rows)
     names, ests = sorted(set(bal)), sorted(set(est))
     plt = _plt()
     fig, axs = plt.subplots(1, len(names), figsize=(4.2 * len(names), 3.4), squeeze=False)
@@ -533,7 +543,7 @@ def plot_cog_by_estimator(rows: Rows, path: Path) -> bool:
         ax.set_xticks(range(1, len(ests) + 1), ests)
         ax.axhline(3.0, color="tab:red", lw=0.8)
         ax.set_title(b)
-        ax.set_ylabel("CoG x RMS [mm]")
+        ax.set_ylabel("CoG x RMS after 3 s [mm]")
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
@@ -606,7 +616,8 @@ def write_report(spec: SweepSpec, table, folder: Path, wall_time: float | None =
             f"{sum(1 for v in lim if v is None)} failed even at the low end.</p>"
         )
     if by_estimator := cog_by_estimator(rows):
-        parts.append("<h3>CoG x RMS [mm] per estimator</h3>"
+        parts.append(f"<h3>true CoG x RMS after 3 s [mm] ({COG_METRIC}) per balancer and "
+                     "estimator</h3>"
                      + _table(["balancer", "estimator", "runs", "median", "p95", "max",
                                "share < 3 mm"], by_estimator))  # fmt: skip
     for img in images:
