@@ -8,7 +8,12 @@ import pinocchio as pin
 import pytest
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.inertial_estimation import InertialRLS, InertialRLSConfig, inertial_regressor
+from twmm_wbc.inertial_estimation import (
+    InertialRLS,
+    InertialRLSConfig,
+    inertial_regressor,
+    link_axes,
+)
 from twmm_wbc.interfaces import EstimatorInput
 from twmm_wbc.model import load_robot
 from twmm_wbc.registry import ESTIMATORS
@@ -55,7 +60,13 @@ def _rows(robot, qr):
 
 def test_registered_and_bad_fields_named():
     assert "inertial-rls" in ESTIMATORS
-    for field in ("prior_std_link", "apply_body", "pitch_torque_std"):
+    for field in (
+        "prior_link_factor",
+        "prior_moment_factor",
+        "apply_moment",
+        "apply_body",
+        "pitch_torque_std",
+    ):
         with pytest.raises(TwmmInputError, match=field):
             InertialRLSConfig(**{field: -1.0})
     with pytest.raises(TwmmInputError, match="forgetting"):
@@ -68,15 +79,18 @@ def test_regressor_is_the_gravity_of_the_written_model():
     r = load_robot()
     est = InertialRLS()
     est.bind(r.copy())
-    values = np.array([0.12, -0.07, 0.4, 0.02, 0.015, -0.01])  # dm1, dm2, m, d, dsx, dsz
-    theta = values.copy()
-    theta[3] = values[2] * values[3]  # m d
-    est._write(values)
+    # dm1..3, m, m d, the body's ds_x, ds_z, the first moments along links 1 and 2
+    theta = np.array([0.12, -0.07, 0.03, 0.4, 0.008, 0.015, -0.01, 0.006, -0.004])
+    est._write(theta)
+    axes, lengths = link_axes(r, est.axis)
+    np.testing.assert_allclose(lengths, [0.2, 0.2, 0.14], atol=1e-12)
     for k in range(3):
         qr = _qr(k)
-        phi = inertial_regressor(est._base, r.q_pin(qr), est.axis, np.zeros((4, 6)))
+        phi = inertial_regressor(est._base, r.q_pin(qr), est.axis, axes, np.zeros((4, 9)))
         np.testing.assert_allclose(_rows(est._robot, qr) - _rows(r, qr), phi @ theta,
                                    atol=1e-12)  # fmt: skip
+    assert est._robot.arm_mass == pytest.approx(r.arm_mass + 0.12 - 0.07 + 0.03 + 0.4)
+    assert est.log()["payload_offset"] == 0.0  # (nothing applied yet: the estimate's log)
 
 
 def _static_input(true, k):
@@ -96,8 +110,14 @@ def test_learns_the_static_errors_and_the_cog_error_drops():
     true = _true_robot(est.axis)
     est.reset(None, PhysicalState(q0=PITCHES[0], q=POSTURES[0].copy(), dq=np.zeros(3)))
     vr = np.zeros(5)
-    for k in range(3000):  # 150 updates, the posture changing every 10
-        est.update(_qr((k // 200) % 3), vr, _static_input(true, (k // 200) % 3))
+    period = est.config.period
+    for k in range(150 * period):  # 150 updates, the posture changing every 10
+        i = (k // (10 * period)) % 3
+        est.update(_qr(i), vr, _static_input(true, i))
+    # the model holds the estimate to within each parameter's resolution (apply_*); below,
+    # the estimate itself, written into the model
+    assert np.all(np.abs(est.applied - est.theta) <= est._res)
+    est._write(est.theta)
     # what the torques identify: the arm's gravity torques (its augmented first moments) at
     # every posture, an unseen one too, to 2 mN m, and the pitch's at the postures seen, to 20 mN m
     unseen = np.concatenate(([0.0, 0.05], np.radians([20.0, -50.0, 90.0])))
@@ -108,7 +128,7 @@ def test_learns_the_static_errors_and_the_cog_error_drops():
                                                              abs=2e-2)  # fmt: skip
     # the body's moment across its axis, to 2 g m (along the axis it merges with the arm's
     # mass times l0: docs/inertial-estimation.md)
-    assert est.applied[4] == pytest.approx(nominal.body_mass * BODY_DX, abs=2e-3)
+    assert est.theta[5] == pytest.approx(nominal.body_mass * BODY_DX, abs=2e-3)
     assert est.converged and est.rejected == 0
     # the arm CoG the CoG task holds: its error falls to under a third (the arm's total mass,
     # which it divides by, is not identifiable)
@@ -178,3 +198,32 @@ def test_closed_loop_cog_error_drops_against_the_payload_estimator():
         assert not res.log.fallen
         rms[est] = res.metrics["cog_x_err_rms_mm"]
     assert rms["inertial-rls"] < 0.5 < 1.0 < rms["payload-rls"]
+
+
+def _parameter_names(est: InertialRLS) -> list[str]:
+    """The log's names of the estimator's parameters, in theta's order."""
+    n = est._robot.n_arm
+    return ([f"link{k + 1}_dm" for k in range(n)]
+            + ["payload_mass", "payload_moment", "body_dsx", "body_dsz"]
+            + [f"link{k + 1}_ds" for k in range(n - 1)])  # fmt: skip
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["exp1", "exp2", "exp3"])
+def test_the_paper_runs_are_unchanged_with_it_on(name):
+    """issue 25: the paper's experiments with the estimator on change by < 5 % from it off;
+    where the controller's model is the robot (exp1, exp2), no parameter moves by more than
+    its resolution at any tick (exp3's controller believes a wrong l0: it may learn)."""
+    from twmm_wbc.sim.scenario import load_scenario
+
+    off = run_scenario(load_scenario(name), estimator=None).metrics
+    res = run_scenario(load_scenario(name), estimator="inertial-rls", keep_rows=None)
+    on = res.metrics
+    for key in ("pitch_err_rms_deg", "pitch_err_max_deg", "cog_x_err_rms_mm",
+                "cog_x_err_rms_after3_mm"):  # fmt: skip
+        if np.isfinite(off[key]):
+            assert on[key] == pytest.approx(off[key], rel=0.05), key
+    if name != "exp3":
+        est = res.controller.estimator
+        for key, resolution in zip(_parameter_names(est), est._res, strict=True):
+            assert np.max(np.abs(res.log.columns[key])) <= resolution, key

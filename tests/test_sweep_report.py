@@ -209,13 +209,13 @@ def test_the_histograms_data_is_split_by_status(tmp_path):
 
 
 def _estimator_rows() -> Rows:
-    """Two balancers x two estimators x 4 plants: link 1 heavier by 0.1 k kg, a payload of
-    0.1 k kg; the estimate 90 % of the truth (payload-rls: no link estimate). The CoG x RMS
-    after 1 s is 10 mm above the one after 3 s (the table's)."""
+    """Two balancers x two estimators x 4 plants: link 1 heavier by 0.1 k kg, link 3 by
+    0.02 k kg, a payload of 0.1 k kg; the estimate 90 % of the truth (payload-rls: no link
+    estimate). The CoG x RMS after 1 s is 10 mm above the one after 3 s (the table's)."""
     cols: dict[str, list] = {k: [] for k in (
         "point", "status", "controller.balancer", "controller.estimator", "plant.link_masses[0]",
-        "plant.payload", "cog_x_err_rms_mm", "cog_x_err_rms_after3_mm", "est.link1_dm",
-        "est.payload_mass")}  # fmt: skip
+        "plant.link_masses[2]", "plant.payload", "cog_x_err_rms_mm", "cog_x_err_rms_after3_mm",
+        "est.link1_dm", "est.payload_mass")}  # fmt: skip
     i = 0
     for bal in ("backstepping", "pd"):
         for est in ("payload-rls", "inertial-rls"):
@@ -225,6 +225,7 @@ def _estimator_rows() -> Rows:
                 cols["controller.balancer"].append(bal)
                 cols["controller.estimator"].append(est)
                 cols["plant.link_masses[0]"].append(1.06 + 0.1 * k)
+                cols["plant.link_masses[2]"].append(0.25 + 0.02 * k)
                 cols["plant.payload"].append(0.1 * k)
                 rms = (1.0 if est == "inertial-rls" else 4.0) + k
                 cols["cog_x_err_rms_after3_mm"].append(rms)
@@ -239,7 +240,8 @@ def test_estimates_against_the_truth_and_the_cog_error_per_estimator(tmp_path):
     rows = _estimator_rows()
     truth = true_parameters(rows)
     assert truth["link1_dm"][:4] == pytest.approx([0.0, 0.1, 0.2, 0.3])
-    assert truth["payload_mass"][:4] == pytest.approx([0.0, 0.1, 0.2, 0.3])
+    assert truth["link3_dm"][:4] == pytest.approx([0.0, 0.02, 0.04, 0.06])  # the last link too
+    assert truth["payload_mass"][:4] == pytest.approx([0.0, 0.1, 0.2, 0.3])  # not + link 3's
     assert truth["link2_dm"] == pytest.approx([0.0] * 16)  # no column: no correction
     table_rows = {(r[0], r[1]): r[2:] for r in cog_by_estimator(rows)}
     # backstepping, inertial-rls: 1, 2, 3, 4 mm after 3 s: median 2.5, max 4, half under 3 mm

@@ -2,29 +2,40 @@
 
 :class:`InertialRLS` extends what :class:`~twmm_wbc.estimation.PayloadRLS` learns (a point
 payload at the end effector) to the model errors that move the arm CoG and the body's gravity
-moment: a mass correction per arm link but the last (at the link's modelled CoM), the payload
-(mass and offset along the last link: it also stands for the last link's own errors), and the
-body's first moment (mass x CoM offset, in the body frame). docs/inertial-estimation.md derives
-which combinations the joint torques, the wheel torque and the pitch can tell apart.
+moment: a mass correction per arm link (at the link's modelled CoM), a first-moment correction
+along each link but the last (a length or CoM error: it moves no mass), the payload (its mass at
+the end effector and its first moment along the last link, which stands for the last link's
+too), and the body's first moment (mass x CoM offset, in the body frame).
+docs/inertial-estimation.md derives which combinations the joint torques, the wheel torque and
+the pitch can tell apart; the ones they cannot (the arm's total mass among them) are settled by
+the prior, whose link terms scale with each link's modelled mass and first moment (a CAD value
+is wrong by a share of itself): the light last link's tight prior lets the payload, not a spread
+over the heavy links, take what the last joint sees, and a link's length error is a moment, not
+a mass the CoG would divide by.
 
 Model. Every parameter enters the gravity torques linearly. A mass dm at a point p of link k
-adds dm g J_p,z(q) to the generalized gravity (Pinocchio's sign, tau = M a + h); a first
-moment ds (a vector in the frame of joint j) adds g (J_omega,j x R_j ds)_z. The measurement
-is the torque the controller applied less what its nominal model says the motion takes, on the
-reduced pitch row (-tau_w, the wheel motor's reaction on the body) and the arm rows
-(tau_arm): y = tau - S^T RNEA(q, v, a) = Phi(q) theta, with a the mean measured acceleration
-since the last update (as :class:`PayloadRLS`).
+adds dm g J_p,z(q) to the generalized gravity (Pinocchio's sign, tau = M a + h); a first moment
+ds (a vector in the frame of joint j) adds g (J_omega,j x R_j ds)_z. The measurement is the
+torque the controller applied less what its nominal model says the motion takes, on the reduced
+pitch row (-tau_w, the wheel motor's reaction on the body) and the arm rows (tau_arm): y = tau -
+S^T RNEA(q, v, a) = Phi(q) theta, with a the mean measured acceleration since the last update
+(as :class:`PayloadRLS`; S^T brings the wheels' reaction into the pitch row). The torque is the
+last tick's and the acceleration a mean, which agree only while the acceleration is steady: a
+window whose mean arm acceleration jumped from the previous one's is left out (an outlier
+against the recent changes, so that a noisy pitch, which makes the arm's accelerations change in
+every window, still lets the estimator learn).
 
 Estimator. Exponentially weighted least squares in information form with a prior, every
-``period`` ticks while the robot is quasi-static (:class:`PayloadRLS`'s gate); the covariance
-P = Lambda^-1 is logged (its diagonal). An estimate that is not finite or out of bounds is
-never applied; the applied values follow the estimate rate-limited, and the model changes only
-when one moved more than its resolution (``apply_*``).
+``period`` ticks while the robot is quasi-static (:class:`PayloadRLS`'s gate); the covariance P
+= Lambda^-1 is logged (its diagonal). An estimate that is not finite or out of bounds is never
+applied; the applied values follow the estimate rate-limited, and the model changes only when
+one moved more than its resolution (``apply_*``). Every applied value is written exactly (the
+model's gravity is the nominal one plus Phi theta): the payload's first moment as a shift of the
+last link's CoM, so a light payload's moment is not lost to dividing by its mass.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,10 +45,11 @@ from .chart import _apply, _pin_state
 from .errors import TwmmInputError
 from .estimation import PayloadRLSConfig, _gate, payload_axis
 from .interfaces import Estimator, EstimatorInput
+from .jit import kernel
 from .registry import register_estimator
 from .validation import positive_fields
 
-__all__ = ["InertialRLS", "InertialRLSConfig", "inertial_regressor"]
+__all__ = ["InertialRLS", "InertialRLSConfig", "inertial_regressor", "link_axes"]
 
 
 @dataclass(frozen=True)
@@ -46,45 +58,96 @@ class InertialRLSConfig(PayloadRLSConfig):
     the payload's prior, bounds and rate) and, for the link masses and the body:
 
     Attributes:
-        prior_std_link [kg]: prior standard deviation of each link mass correction.
-        max_link_factor [-]: bound of |dm_k| as a fraction of the link's modelled mass.
-        max_link_rate [kg/s]: the applied link masses follow the estimate at most this fast.
-        apply_link [kg]: resolution of a link mass change written into the model.
+        period: ticks between two updates (50: the errors it learns are constant, and an
+            update, its regressor and the (2 n + 3)-square solve, is what it costs).
+        forgetting: lambda per update [-] (0.97: a memory of about 1.7 s; a shorter one lets
+            the pitch row's body moment follow the pitch's sway: exp3's controller, whose l0 is
+            wrong, then moved its model by 6 g m back and forth).
+        prior_link_factor [-]: prior standard deviation of each link mass correction, as a
+            fraction of the link's modelled mass.
+        prior_moment_factor [-]: prior standard deviation of each link's first-moment
+            correction along it (links 1..n-1), as a fraction of its modelled first moment
+            about its joint (its own and what it carries).
+        apply_moment [kg m]: resolution of a change of the payload's first moment written
+            into the model.
+        max_link_factor [-]: bound of |dm_k| as a fraction of the link's modelled mass, and of
+            a link's first-moment correction as a fraction of its modelled moment.
+        max_link_rate [kg/s]: the applied link masses follow the estimate at most this fast
+            (their first moments at this times the link's length [kg m/s]).
+        apply_link [kg]: resolution of a link mass change written into the model (3 g: the
+            nominal exp1 and exp2 move link 1's estimate by up to 2.1 g, and 3 g at link 1's
+            CoM moves the arm CoG by at most 0.14 mm).
         prior_std_body [kg m]: prior standard deviation of each body first-moment component.
         max_body_moment [kg m]: bound of each body first-moment correction.
         max_body_rate [kg m/s]: the applied body moment follows the estimate at most this fast.
         apply_body [kg m]: resolution of a body moment change written into the model.
         pitch_torque_std [N m]: the pitch row's noise (the body's dynamics the gate lets by).
+        max_accel_change [rad/s^2]: a further gate: the mean arm accelerations may differ
+            from the previous update's by at most the larger of this and ``accel_change_k``
+            times the recent typical change (an average over ``accel_change_memory``
+            windows). A command's start or stop (exp1's sine) taught a nominal robot 7 g on
+            link 1 without it; a 60 Hz noisy pitch changes the mean arm accelerations by
+            about 1.7 rad/s^2 in every window, which a fixed bound would all refuse.
+        accel_change_k [-], accel_change_memory [-]: see ``max_accel_change``.
     """
 
-    prior_std_link: float = 0.2
+    period: int = 50
+    forgetting: float = 0.97
+    prior_link_factor: float = 0.15
+    prior_moment_factor: float = 0.05
+    apply_moment: float = 0.0005
     max_link_factor: float = 0.5
     max_link_rate: float = 1.0
-    apply_link: float = 0.002
+    apply_link: float = 0.003
     prior_std_body: float = 0.05
     max_body_moment: float = 0.2
     max_body_rate: float = 0.1
     apply_body: float = 0.003
     pitch_torque_std: float = 0.2
+    max_accel_change: float = 0.05
+    accel_change_k: float = 3.0
+    accel_change_memory: float = 10.0
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        positive_fields(self, "prior_std_link", "max_link_factor", "max_link_rate",
+        positive_fields(self, "prior_link_factor", "prior_moment_factor", "apply_moment",
+                        "max_link_factor", "max_link_rate",
                         "apply_link", "prior_std_body", "max_body_moment", "max_body_rate",
-                        "apply_body", "pitch_torque_std")  # fmt: skip
+                        "apply_body", "pitch_torque_std", "max_accel_change",
+                        "accel_change_k", "accel_change_memory")  # fmt: skip
 
 
-def inertial_regressor(
-    robot, q: np.ndarray, axis: np.ndarray, out: np.ndarray, rows: np.ndarray | None = None
-) -> np.ndarray:
+def link_axes(robot, axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each arm link's direction and length: from its joint to the next (the last link: to
+    the ``ee`` frame), in the link's joint frame.
+
+    Args:
+        robot: a :class:`~twmm_wbc.model.Robot`; axis: the last link's direction in the
+            ``ee`` frame (:func:`~twmm_wbc.estimation.payload_axis`).
+
+    Returns:
+        (n_arm x 3 unit vectors, n_arm lengths [m]).
+    """
+    m, ids = robot.model, robot.arm_ids
+    ee = m.frames[robot.ee_frame].placement
+    vecs = [np.array(m.jointPlacements[j].translation) for j in ids[1:]]
+    vecs.append(np.linalg.norm(ee.translation) * (ee.rotation @ axis))
+    lengths = np.array([np.linalg.norm(v) for v in vecs])
+    return np.array([v / n for v, n in zip(vecs, lengths, strict=True)]), lengths
+
+
+def inertial_regressor(robot, q: np.ndarray, axis: np.ndarray, axes: np.ndarray,
+                       out: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
     """Phi(q): the reduced gravity torques on the pitch and the arm joints [N m] per unit of
-    each parameter (dm_1..dm_{n-1} [kg], m [kg], m d [kg m], ds_x, ds_z [kg m]).
+    each parameter (dm_1..dm_n [kg], m [kg], m d [kg m], ds_x, ds_z [kg m], then the first
+    moments along links 1..n-1 [kg m]).
 
     Args:
         robot: the nominal :class:`~twmm_wbc.model.Robot` (its data's kinematics are
             overwritten); q: its Pinocchio configuration.
         axis: the payload offset's direction in the ``ee`` frame (unit vector).
-        out: the (1 + n_arm) x (n_arm + 3) result; rows pitch, q1..qn.
+        axes: the links' directions in their joint frames (:func:`link_axes`).
+        out: the (1 + n_arm) x (2 n_arm + 3) result; rows pitch, q1..qn.
         rows: the velocity indices of those rows (None: from ``robot``).
 
     Returns:
@@ -96,20 +159,37 @@ def inertial_regressor(
     pin.computeJointJacobians(m, d, q)
     pin.updateFramePlacements(m, d)
     n = robot.n_arm
-    for k, j in enumerate(robot.arm_ids[:-1]):  # a point mass at the link's modelled CoM
+    for k, j in enumerate(robot.arm_ids):
         J = pin.getJointJacobian(m, d, j, pin.LOCAL_WORLD_ALIGNED)
-        r = d.oMi[j].rotation @ m.inertias[j].lever
+        R = d.oMi[j].rotation
+        r = R @ m.inertias[j].lever  # a point mass at the link's modelled CoM
         out[:, k] = g * (J[2, rows] + J[3, rows] * r[1] - J[4, rows] * r[0])
+        if k < n - 1:  # a first moment along the link (the last link's: the payload's)
+            e = R @ axes[k]
+            out[:, n + 4 + k] = g * (J[3, rows] * e[1] - J[4, rows] * e[0])
     ee = robot.ee_frame
     J = pin.getFrameJacobian(m, d, ee, pin.LOCAL_WORLD_ALIGNED)
     u = d.oMf[ee].rotation @ axis
-    out[:, n - 1] = g * J[2, rows]
-    out[:, n] = g * (J[3, rows] * u[1] - J[4, rows] * u[0])
+    out[:, n] = g * J[2, rows]  # the payload's mass at the ee frame
+    out[:, n + 1] = g * (J[3, rows] * u[1] - J[4, rows] * u[0])  # its first moment along u
     J = pin.getJointJacobian(m, d, robot.pitch_id, pin.LOCAL_WORLD_ALIGNED)
     R = d.oMi[robot.pitch_id].rotation
-    for c, e in ((n + 1, R[:, 0]), (n + 2, R[:, 2])):  # first moments along body x and z
+    for c, e in ((n + 2, R[:, 0]), (n + 3, R[:, 2])):  # first moments along body x and z
         out[:, c] = g * (J[3, rows] * e[1] - J[4, rows] * e[0])
     return out
+
+
+@kernel
+def _steady(ar, ar_prev, change, floor, k, alpha):  # pragma: no cover - compiled
+    """Whether the mean arm accelerations ``ar[2:]`` [rad/s^2] changed from the previous
+    window's by at most max(floor, k change[0]); then change[0], the recent typical change,
+    moves towards this one by ``alpha``."""
+    d = 0.0
+    for i in range(2, ar.shape[0]):
+        d = max(d, abs(ar[i] - ar_prev[i]))
+    ok = d <= max(floor, k * change[0])
+    change[0] += alpha * (d - change[0])
+    return ok
 
 
 @register_estimator("inertial-rls")
@@ -121,8 +201,9 @@ class InertialRLS(Estimator):
         config: settings; dt: control period [s].
 
     Attributes:
-        theta: the least-squares estimate (dm_1..dm_{n-1} [kg], m [kg], m d [kg m],
-            ds_x, ds_z [kg m]); applied: the values written into the model (rate-limited).
+        theta: the least-squares estimate (dm_1..dm_n [kg], m [kg], m d [kg m],
+            ds_x, ds_z [kg m], the first moments along links 1..n-1 [kg m]); applied: the
+            values written into the model (rate-limited, the same parameters).
         P: covariance of theta. converged: whether it has settled since the reset.
         rejected: estimates not applied; updates: least-squares updates since the reset.
     """
@@ -151,22 +232,35 @@ class InertialRLS(Estimator):
         self._robot = robot
         self._base = base = robot.copy()
         m = base.model
-        self._ee_joint = m.frames[robot.ee_frame].parentJoint
+        frame = m.frames[robot.ee_frame]
+        self._ee_joint = frame.parentJoint
+        #: the payload's axis in the frame of the ee's joint (its first moment's direction)
+        self._axis_joint = frame.placement.rotation @ self.axis
         self._inertias = [m.inertias[j].copy() for j in range(m.njoints)]
-        link_masses = np.array([m.inertias[j].mass for j in robot.arm_ids[:-1]])
+        link_masses = np.array([m.inertias[j].mass for j in robot.arm_ids])
         self._link_bound = c.max_link_factor * link_masses
         self._max_mass = c.max_mass_factor * base.arm_mass
-        self.n_par = n + 3
-        std = np.concatenate((np.full(n - 1, c.prior_std_link),
+        #: the bound of the payload's first moment: the last link and the payload within
+        #: max_offset of the ee frame
+        self._moment_mass = float(m.inertias[self._ee_joint].mass)
+        self._axes, lengths = link_axes(base, self.axis)
+        moments = self._link_moments(base, self._axes, lengths)[: n - 1]
+        self._moment_bound = c.max_link_factor * moments
+        self.n_par = 2 * n + 3
+        std = np.concatenate((c.prior_link_factor * link_masses,
                               [c.prior_std_mass, c.prior_std_moment],
-                              [c.prior_std_body, c.prior_std_body]))  # fmt: skip
+                              [c.prior_std_body, c.prior_std_body],
+                              c.prior_moment_factor * moments))  # fmt: skip
         self._lam0 = np.diag(1.0 / std**2)
         self._P0 = np.diag(std**2)
         self._w = np.concatenate(([1.0 / c.pitch_torque_std**2], np.full(n, 1 / c.torque_std**2)))
-        self._rate = np.concatenate((np.full(n - 1, c.max_link_rate), [c.max_mass_rate, math.inf],
-                                     [c.max_body_rate, c.max_body_rate]))  # fmt: skip
-        self._res = np.concatenate((np.full(n - 1, c.apply_link), [c.apply_mass, c.apply_offset],
-                                    [c.apply_body, c.apply_body]))  # fmt: skip
+        moment_rate = c.max_mass_rate * c.max_offset
+        self._rate = np.concatenate((np.full(n, c.max_link_rate), [c.max_mass_rate, moment_rate],
+                                     [c.max_body_rate, c.max_body_rate],
+                                     c.max_link_rate * lengths[: n - 1]))  # fmt: skip
+        self._res = np.concatenate((np.full(n, c.apply_link), [c.apply_mass, c.apply_moment],
+                                    [c.apply_body, c.apply_body],
+                                    np.full(n - 1, c.apply_moment)))  # fmt: skip
         self._q = np.zeros(m.nq)
         self._v = np.zeros(m.nv)
         self._a = np.zeros(m.nv)
@@ -175,7 +269,26 @@ class InertialRLS(Estimator):
         self._phi = np.zeros((1 + n, self.n_par))
         self._rows = np.concatenate(([base.idx_pitch], base.idx_arm)).astype(np.int64)
         self._y = np.zeros(1 + n)
+        #: S^T's pitch and arm rows: the reduced inverse dynamics of those rows (the pitch's
+        #: takes the wheels' reaction, their rotors' inertia, with it)
+        self._St = np.ascontiguousarray(base.chart.S[:, 1:].T)
+        self._f = np.zeros(1 + n)
+        self._ar_prev = np.zeros(robot.n)
+        #: the recent typical change of the mean arm accelerations between windows [rad/s^2]
+        self._change = np.zeros(1)
         self._clear()
+
+    @staticmethod
+    def _link_moments(robot, axes: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+        """Each link's modelled first moment along it about its joint [kg m]: its own mass
+        times its CoM along it, and the mass beyond it times its length (:func:`link_axes`'s
+        ``axes`` and ``lengths``)."""
+        m, ids = robot.model, robot.arm_ids
+        masses = np.array([m.inertias[j].mass for j in ids])
+        own = np.array([m.inertias[j].mass * (m.inertias[j].lever @ u)
+                        for j, u in zip(ids, axes, strict=True)])  # fmt: skip
+        beyond = np.concatenate((np.cumsum(masses[::-1])[::-1][1:], [0.0]))
+        return np.abs(own + beyond * lengths)
 
     def reset(self, terms, meas) -> None:
         """Back to the prior (the nominal model), written into the model."""
@@ -191,13 +304,15 @@ class InertialRLS(Estimator):
         self._b = np.zeros(self.n_par)
         self.theta = np.zeros(self.n_par)
         self.P = self._P0.copy()
-        self.applied = np.zeros(self.n_par)  # the model's values (payload: m, d)
-        self._ramp = np.zeros(self.n_par)  # the rate-limited (m, m d) form of the estimate
+        self.applied = np.zeros(self.n_par)  # the model's values
+        self._ramp = np.zeros(self.n_par)  # the rate-limited estimate
         self.converged = False
         self.rejected = self.updates = 0
         self.residual = 0.0
         self._tick = 0
         self._ar[:] = 0.0
+        self._ar_prev[:] = 0.0
+        self._change[0] = 0.0
 
     # ------------------------------------------------------------------ per tick
     def update(self, qr: np.ndarray, vr: np.ndarray, signals: EstimatorInput) -> bool:
@@ -209,8 +324,12 @@ class InertialRLS(Estimator):
         self._tick = 0
         c = self.config
         inv_T = 1.0 / (c.period * self.dt)
+        self._ar_prev[:] = self._ar
         if not _gate(vr, self._v_prev, self._ar, inv_T, self._robot.R, c.max_rate,
                      c.max_joint_accel, c.max_base_accel):  # fmt: skip
+            return False
+        if not _steady(self._ar, self._ar_prev, self._change, c.max_accel_change,
+                       c.accel_change_k, 1.0 / c.accel_change_memory):  # fmt: skip
             return False
         y = self._measurement(qr, vr, signals)
         if y is None:
@@ -219,8 +338,8 @@ class InertialRLS(Estimator):
         return self._learn(y)
 
     def _measurement(self, qr, vr, signals: EstimatorInput) -> np.ndarray | None:
-        """y = tau - S^T RNEA on the pitch and arm rows [N m] (Phi refilled); None when not
-        finite."""
+        """y = tau - S^T RNEA(q, v, a) on the reduced pitch and arm rows [N m] (Phi refilled);
+        None when not finite."""
         base = self._base
         ch = base.chart
         _pin_state(ch.S, qr, vr, ch.lin, ch.rot, self._q, self._v)
@@ -229,8 +348,8 @@ class InertialRLS(Estimator):
         y = self._y
         y[0] = -signals.tau_w
         y[1:] = signals.tau_arm
-        y -= f[self._rows]
-        inertial_regressor(base, self._q, self.axis, self._phi, self._rows)
+        y -= np.dot(self._St, f, out=self._f)
+        inertial_regressor(base, self._q, self.axis, self._axes, self._phi, self._rows)
         if not (np.all(np.isfinite(y)) and np.all(np.isfinite(self._phi))):
             return None
         return y
@@ -257,9 +376,8 @@ class InertialRLS(Estimator):
         step = self._rate * c.period * self.dt
         self._ramp = np.clip(theta, self._ramp - step, self._ramp + step)
         target = self._ramp.copy()
-        mass = max(target[self.n_par - 4], 0.0)
-        target[self.n_par - 4] = mass
-        target[self.n_par - 3] = theta[self.n_par - 3] / mass if mass >= c.min_mass else 0.0
+        n = self._robot.n_arm
+        target[n] = max(target[n], 0.0)  # (a payload in [-mass_tolerance, 0): none)
         self.converged = self.updates >= c.min_updates and self.residual <= c.jump_torque
         if self.updates < c.apply_after or np.all(np.abs(target - self.applied) <= self._res):
             return False
@@ -268,49 +386,69 @@ class InertialRLS(Estimator):
         return True
 
     def _in_bounds(self, theta: np.ndarray) -> bool:
-        """Whether an estimate may be applied (masses, offset and moments within bounds)."""
+        """Whether an estimate may be applied (masses, moments within bounds)."""
         c, n = self.config, self._robot.n_arm
-        mass = theta[n - 1]
-        offset = theta[n] / mass if mass >= c.min_mass else 0.0
+        mass = theta[n]
         return bool(
-            np.all(np.abs(theta[: n - 1]) <= self._link_bound)
+            np.all(np.abs(theta[:n]) <= self._link_bound)
             and -c.mass_tolerance <= mass <= self._max_mass
-            and abs(offset) <= c.max_offset
-            and np.all(np.abs(theta[n + 1 :]) <= c.max_body_moment)
+            and abs(theta[n + 1]) <= c.max_offset * (self._moment_mass + max(mass, 0.0))
+            and np.all(np.abs(theta[n + 2 : n + 4]) <= c.max_body_moment)
+            and np.all(np.abs(theta[n + 4 :]) <= self._moment_bound)
         )
 
+    def payload_offset(self) -> float:
+        """The applied payload's offset along the last link, m d / m [m] (0 below
+        ``min_mass``: the moment is then the last link's as much as a payload's)."""
+        n, c = self._robot.n_arm, self.config
+        mass = self.applied[n]
+        return float(self.applied[n + 1] / mass) if mass >= c.min_mass else 0.0
+
     def _write(self, values: np.ndarray) -> None:
-        """Write applied values into the controller's model: link masses scaled about their
-        modelled CoMs, the payload point at the ee, the body's CoM moved by ds / m_body."""
+        """Write applied values into the controller's model, each exactly: link masses scaled
+        about their modelled CoMs, each link's first moment as a shift of its CoM along it (the
+        last link's: the payload's moment, along the payload axis), the payload's mass at the
+        ee frame, the body's CoM moved by ds / m_body."""
         r, n = self._robot, self._robot.n_arm
         model, base = r.model, self._inertias
-        for k, j in enumerate(r.arm_ids[:-1]):
+        new = {j: base[j] for j in (*r.arm_ids, self._ee_joint)}
+        for k, j in enumerate(r.arm_ids):
             b = base[j]
-            scale = (b.mass + values[k]) / b.mass
-            model.inertias[j] = pin.Inertia(b.mass * scale, b.lever, b.inertia * scale)
-        mass, offset = float(values[n - 1]), float(values[n])
-        point = r.payload_point(offset * self.axis)
+            mass = b.mass + values[k]
+            lever = b.lever
+            if k < n - 1:
+                lever = lever + (float(values[n + 4 + k]) / mass) * self._axes[k]
+            new[j] = pin.Inertia(mass, lever, b.inertia * (mass / b.mass))
         j = self._ee_joint
-        model.inertias[j] = base[j] + pin.Inertia(mass, point, np.zeros((3, 3)))
+        e = new[j]
+        lever = e.lever + (float(values[n + 1]) / e.mass) * self._axis_joint
+        mass = float(values[n])
+        point = r.payload_point(np.zeros(3))
+        new[j] = pin.Inertia(e.mass, lever, e.inertia) + pin.Inertia(mass, point, np.zeros((3, 3)))
+        for j, inert in new.items():
+            model.inertias[j] = inert
         b = base[r.pitch_id]
-        lever = b.lever + np.array([values[n + 1], 0.0, values[n + 2]]) / b.mass
+        lever = b.lever + np.array([values[n + 2], 0.0, values[n + 3]]) / b.mass
         model.inertias[r.pitch_id] = pin.Inertia(b.mass, lever, b.inertia)
         r.payload_mass = mass
-        r.payload_offset[:] = offset * self.axis
+        r.payload_offset[:] = self.payload_offset() * self.axis
         r._mass_properties()
 
     # ------------------------------------------------------------------ diagnostics
     def log(self) -> dict[str, float]:
-        """The applied values (link_dm_k [kg], payload_mass [kg], payload_offset [m],
-        body_dsx, body_dsz [kg m]), the covariance diagonal (``*_var``), inertial_converged
-        (1/0), inertial_residual [N m], inertial_rejected."""
+        """The applied values (link_dm_k [kg], payload_mass [kg], payload_moment [kg m],
+        body_dsx, body_dsz [kg m], link_ds_k [kg m], k < n), payload_offset (m d / m [m]),
+        the covariance diagonal (``*_var``), inertial_converged (1/0), inertial_residual
+        [N m], inertial_rejected."""
         n, a, P = self._robot.n_arm, self.applied, self.P
         out = {}
-        names = [f"link{k + 1}_dm" for k in range(n - 1)]
-        names += ["payload_mass", "payload_offset", "body_dsx", "body_dsz"]
+        names = [f"link{k + 1}_dm" for k in range(n)]
+        names += ["payload_mass", "payload_moment", "body_dsx", "body_dsz"]
+        names += [f"link{k + 1}_ds" for k in range(n - 1)]
         for i, name in enumerate(names):
             out[name] = float(a[i])
             out[name + "_var"] = float(P[i, i])
+        out["payload_offset"] = self.payload_offset()
         out["inertial_converged"] = 1.0 if self.converged else 0.0
         out["inertial_residual"] = self.residual
         out["inertial_rejected"] = float(self.rejected)

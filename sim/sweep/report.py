@@ -450,9 +450,8 @@ def _table(header: list[str], body: list[list]) -> str:
 def true_parameters(rows: Rows) -> dict[str, np.ndarray]:
     """What each estimated parameter is on the plant of every row, from its ``plant.*``
     columns against the shipped robot: link k's mass correction (the row's link mass less the
-    model's) [kg], the payload with the last link's mass error (which it stands for) [kg], the
-    body's first moment across its axis (0: the body CoM is on it) [kg m]. Missing columns:
-    no correction."""
+    model's) [kg], the payload [kg], the body's first moment across its axis (0: the body CoM
+    is on it) [kg m]. Missing columns: no correction."""
     from twmm_wbc.model import load_robot
 
     robot = load_robot()
@@ -465,8 +464,8 @@ def true_parameters(rows: Rows) -> dict[str, np.ndarray]:
         return np.array([default if v is None else v for v in rows.cols[name]], dtype=float)
 
     dm = [col(f"plant.link_masses[{k}]", m) - m for k, m in enumerate(masses)]
-    out = {f"link{k + 1}_dm": dm[k] for k in range(len(masses) - 1)}
-    out["payload_mass"] = col("plant.payload", 0.0) + dm[-1]
+    out = {f"link{k + 1}_dm": dm[k] for k in range(len(masses))}
+    out["payload_mass"] = col("plant.payload", 0.0)
     out["body_dsx"] = np.zeros(n)
     return out
 

@@ -38,7 +38,8 @@ SEARCH_COLUMNS = (("search_limit", "float"), ("search_first_fail", "float"),
                   ("search_limit_impulse_Ns", "float"))  # fmt: skip
 #: the estimator's final values (its log's keys; NaN without them): the inertial estimator's
 #: parameters on the planar robot (issue 25), for the report's estimated-against-true scatter
-ESTIMATE_KEYS = ("link1_dm", "link2_dm", "payload_mass", "payload_offset", "body_dsx", "body_dsz")
+ESTIMATE_KEYS = ("link1_dm", "link2_dm", "link3_dm", "payload_mass", "payload_offset",
+                 "body_dsx", "body_dsz")  # fmt: skip
 ESTIMATE_COLUMNS = tuple(f"est.{k}" for k in ESTIMATE_KEYS)
 #: the float metrics of a 3D run's run.json (its ``metrics``, and ``metrics.control``'s of a
 #: controlled run), the columns of a sweep over a 3D base
