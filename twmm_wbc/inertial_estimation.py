@@ -247,6 +247,8 @@ class InertialRLS(Estimator):
         moments = self._link_moments(base, self._axes, lengths)[: n - 1]
         self._moment_bound = c.max_link_factor * moments
         self.n_par = 2 * n + 3
+        #: the parameters but the payload's mass
+        self._keep = np.delete(np.arange(self.n_par), n)
         std = np.concatenate((c.prior_link_factor * link_masses,
                               [c.prior_std_mass, c.prior_std_moment],
                               [c.prior_std_body, c.prior_std_body],
@@ -369,6 +371,9 @@ class InertialRLS(Estimator):
             self.rejected += 1
             return False
         theta = P @ self._b
+        n = self._robot.n_arm
+        if theta[n] < 0.0:  # no negative payload: the least squares with m = 0 instead
+            theta = self._without_payload_mass(n)
         if not (np.all(np.isfinite(theta)) and self._in_bounds(theta)):
             self.rejected += 1
             return False
@@ -376,14 +381,25 @@ class InertialRLS(Estimator):
         step = self._rate * c.period * self.dt
         self._ramp = np.clip(theta, self._ramp - step, self._ramp + step)
         target = self._ramp.copy()
-        n = self._robot.n_arm
-        target[n] = max(target[n], 0.0)  # (a payload in [-mass_tolerance, 0): none)
         self.converged = self.updates >= c.min_updates and self.residual <= c.jump_torque
         if self.updates < c.apply_after or np.all(np.abs(target - self.applied) <= self._res):
             return False
         self.applied = target
         self._write(target)
         return True
+
+    def _without_payload_mass(self, n: int) -> np.ndarray:
+        """The least-squares estimate with the payload's mass held at 0 (the solution of the
+        bounded problem when its bound m >= 0 is active: a light last link or link 2 otherwise
+        reads as a negative payload, which an estimate must not apply, and rejecting it kept
+        such a robot at the nominal model for the whole run)."""
+        keep = self._keep
+        theta = np.zeros(self.n_par)
+        try:
+            theta[keep] = np.linalg.solve(self._lam[np.ix_(keep, keep)], self._b[keep])
+        except np.linalg.LinAlgError:
+            theta[:] = np.nan
+        return theta
 
     def _in_bounds(self, theta: np.ndarray) -> bool:
         """Whether an estimate may be applied (masses, moments within bounds)."""
