@@ -143,6 +143,31 @@ def test_learns_the_static_errors_and_the_cog_error_drops():
     assert 0.0 < log["body_dsx_var"] < est.config.prior_std_body**2
 
 
+def test_light_links_are_learnt_not_rejected_as_a_negative_payload():
+    """Links 2 and 3 lighter than modelled and no payload: the unbounded least squares read a
+    negative payload; the estimate is the one with the payload's mass at 0, applied (before,
+    every estimate was rejected and the model stayed nominal)."""
+    nominal = load_robot()
+    r = nominal.copy()
+    est = InertialRLS()
+    est.bind(r)
+    true = nominal.copy()
+    m = true.model
+    for f, j in zip((0.8, 0.8), true.arm_ids[1:], strict=True):
+        i = m.inertias[j]
+        m.inertias[j] = pin.Inertia(i.mass * f, i.lever, i.inertia * f)
+    true._mass_properties()
+    est.reset(None, PhysicalState(q0=PITCHES[0], q=POSTURES[0].copy(), dq=np.zeros(3)))
+    vr, period = np.zeros(5), est.config.period
+    for k in range(150 * period):
+        i = (k // (10 * period)) % 3
+        est.update(_qr(i), vr, _static_input(true, i))
+    n = r.n_arm
+    assert est.rejected == 0 and est.applied[n] == 0.0 == est.theta[n]
+    for qr in (_qr(0), _qr(1), _qr(2)):  # the model's arm gravity is the robot's, to 3 mN m
+        np.testing.assert_allclose(_gravity_rows(r, qr)[1], _gravity_rows(true, qr)[1], atol=3e-3)
+
+
 def test_a_nan_never_reaches_the_model():
     r = load_robot().copy()
     est = InertialRLS()
