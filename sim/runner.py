@@ -1,10 +1,10 @@
 """Closed-loop runs: controller + plant at the control rate, with a log of every tick.
 
 Memory stays flat however long the run: the rows are written into a preallocated block of
-:data:`BLOCK_ROWS` rows and each full block is handed to the ``sinks`` (a trajectory file being written,
-a metrics accumulator, ...) and then dropped. What the :class:`RunLog` keeps in memory is
-bounded by ``keep_rows`` (default :data:`KEEP_ROWS`): every row for a run of up to that many
-ticks, a decimated copy (every ``stride``-th row, plus the last) for a longer one.
+:data:`BLOCK_ROWS` rows and each full block is handed to the ``sinks`` (a trajectory file
+being written, a metrics accumulator, ...) and then dropped. What the :class:`RunLog` keeps
+in memory is bounded by ``keep_rows`` (default :data:`KEEP_ROWS`): every row for a run of up
+to that many ticks, a decimated copy (every ``stride``-th row, plus the last) for a longer one.
 """
 
 from __future__ import annotations
