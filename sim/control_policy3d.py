@@ -1,6 +1,6 @@
 """The 3D whole-body controller as a :data:`~.runner3d.Policy`, and the metrics of its runs.
 
-:class:`ControlPolicy3D` wraps :class:`~twmm_wbc.SpatialWholeBodyController` and a controlled
+:class:`ControlPolicy3D` wraps :class:`~twmm_wbc.Controller` and a controlled
 3D scenario's commands (:class:`~.scenario3d_control.Control3D`): each tick it evaluates the
 command signals at t, moves the end-effector target of the window t is in (with the CoG
 targets planned along the windows: :class:`~twmm_wbc.reach.Reach`), steps the
@@ -17,9 +17,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from twmm_wbc.controller import Command, Controller
 from twmm_wbc.ee_windows import to_world
 from twmm_wbc.reach import Reach, ReachTarget
-from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.spatial_state import SpatialState
 from twmm_wbc.waypoints import WaypointFollower, closest_approach
@@ -65,7 +65,7 @@ class ControlPolicy3D:
         self.sensor = sensor
         self.speed = speed
         self.robot = robot
-        self.ctrl = SpatialWholeBodyController(robot, control.config(dt, fall_limit))
+        self.ctrl = Controller(robot, control.config(dt, fall_limit))
         self._terms = self.ctrl.parts()["terms"]  # the tick's model terms (the end effector's)
         self.extra_columns: tuple[str, ...] = CONTROL_COLUMNS + (EE_COLUMNS if control.ee else ())
         self._speed_at = len(self.extra_columns)  # the speed columns' index
@@ -111,9 +111,9 @@ class ControlPolicy3D:
             self.reach.plan(k.ee, state, v=k.v, w=k.w, cog=plan)
         self._ready = True
 
-    def _command(self, t: float) -> SpatialCommand:
+    def _command(self, t: float) -> Command:
         k = self.control
-        cmd = SpatialCommand(w=k.w(t)[0])
+        cmd = Command(w=k.w(t)[0])
         if k.v is not None:
             cmd.v = k.v(t)[0]
         else:

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from twmm_wbc.controller import Command, Controller
 from twmm_wbc.params import TABLE4_POSTURE_DEG
-from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.spatial_state import SpatialState
 
@@ -77,11 +77,11 @@ def record_exact(robot: SpatialRobot, steps: int = 500, v: float = 0.3, w: float
     start = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm), v=v, dpsi=w)
     plant = Plant3D(robot, mu=None)
     plant.reset(start)
-    ctrl = SpatialWholeBodyController(robot)
+    ctrl = Controller(robot)
     ctrl.reset(start)
     torques, states, forces = [], [], []
     for _ in range(steps):
-        tau = ctrl.step(plant.state, SpatialCommand(v=v, w=w))
+        tau = ctrl.step(plant.state, Command(v=v, w=w))
         torques.append((tau.tau_r, tau.tau_l, np.array(tau.tau_arm)))
         info = plant.step(*torques[-1])
         states.append(plant.state)
@@ -126,7 +126,7 @@ def speed_step(plant, v: float = 1.0, at: float = 0.5, duration: float = 4.0) ->
     q = rest_posture(robot)
     start = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
     plant.reset(start)
-    ctrl = SpatialWholeBodyController(robot)
+    ctrl = Controller(robot)
     ctrl.reset(start)
     rows = []
     for k in range(round(duration / plant.dt)):
@@ -134,7 +134,7 @@ def speed_step(plant, v: float = 1.0, at: float = 0.5, duration: float = 4.0) ->
         s = plant.state
         rows.append((t, s.v, robot.R * float(np.mean(plant.wheel_rates())),
                      plant.rolling_residual(), s.q0))  # fmt: skip
-        tau = ctrl.step(s, SpatialCommand(v=v if t >= at else 0.0))
+        tau = ctrl.step(s, Command(v=v if t >= at else 0.0))
         plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
         if ctrl.fallen:
             break

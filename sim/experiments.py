@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from twmm_wbc.controller import Command, WholeBodyController
+from twmm_wbc.controller import Command, Controller
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.model import Robot, load_robot, robot_from_params
 from twmm_wbc.params import TABLE4_POSTURE_DEG, RobotParams
@@ -48,7 +48,7 @@ def exp3(**options) -> ExperimentResult:
 
 
 def controller_options(sc: Scenario) -> dict:
-    """WholeBodyController options of a scenario's [controller] table (the same names, but
+    """Controller options of a scenario's [controller] table (the same names, but
     ``fall_limit_deg`` becomes ``fall_limit`` in rad)."""
     c = sc.controller
     options = {k: v for k, v in c.items() if k != "fall_limit_deg"}
@@ -179,7 +179,7 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
     )  # fmt: skip
     options = controller_options(sc)
     options.update(controller_overrides)
-    ctrl = WholeBodyController(ctrl_robot, **options)
+    ctrl = Controller(ctrl_robot, **options)
     # "hold": the controller keeps its own estimate from reset; the log's command is where the
     # (true) CoG started, so the error measures how far the real CoG moved.
     hold = tuple(key for key in ("x_cog", "z_cog")
@@ -215,7 +215,7 @@ class ExperimentResult:
 
     log: RunLog
     metrics: dict
-    controller: WholeBodyController | None = None
+    controller: Controller | None = None
     plant_robot: Robot | None = None
 
 
@@ -238,7 +238,7 @@ def run_experiment(
     robot = robot or load_robot()
     plant = Plant(plant_robot or robot)
     init = initial or PhysicalState(q=TABLE4_POSTURE.copy(), dq=np.zeros(3))
-    ctrl = WholeBodyController(robot, **controller_options)
+    ctrl = Controller(robot, **controller_options)
     metrics = MetricsAccumulator(log_columns(plant.robot.n_arm, estimator_columns(ctrl)))
     log = run_closed_loop(plant, ctrl, init, duration, command, sensor=sensor, sinks=[metrics])
     return ExperimentResult(log, metrics.result(), ctrl, plant.robot)

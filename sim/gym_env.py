@@ -1,7 +1,7 @@
 """The 3D robots as Gymnasium environments: the whole-body controller inside, a command per step.
 
 :class:`TwmmEnv` steps the exact plant (:class:`~.plant3d.Plant3D`) at the controller's tick
-(1 kHz by default) under :class:`~twmm_wbc.spatial_controller.SpatialWholeBodyController`,
+(1 kHz by default) under :class:`~twmm_wbc.controller.Controller`,
 ``control_every`` ticks per environment step with one action held: the base's forward speed
 and yaw rate (the controller's velocity mode) and the end-effector target in the vehicle frame.
 An agent (or a scripted policy) plans; the controller balances, drives and reaches.
@@ -31,9 +31,9 @@ try:
 except ImportError as exc:  # pragma: no cover - the message is the point
     raise ImportError("twmm_wbc.sim.gym_env needs gymnasium: pip install 'twmm-wbc[gym]'") from exc
 
+from twmm_wbc.controller import Command, Controller
 from twmm_wbc.errors import PlantError, TwmmInputError
 from twmm_wbc.reach_plan import ReachPlan, plan_reach
-from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.spatial_state import SpatialState
 from twmm_wbc.validation import as_vector, non_negative, positive
@@ -114,10 +114,10 @@ class Stack:
 
     robot: SpatialRobot
     plant: Plant3D
-    controller: SpatialWholeBodyController
+    controller: Controller
     posture: np.ndarray
     name: str
-    command: SpatialCommand = field(default_factory=lambda: SpatialCommand(v=0.0, w=0.0))
+    command: Command = field(default_factory=lambda: Command(v=0.0, w=0.0))
     kinematics: SpatialRobot = field(init=False)
 
     def __post_init__(self) -> None:
@@ -212,7 +212,7 @@ def build_stack(robot: str, dt: float = 1e-3, mu: float | None = None,
             ``posture_deg`` is needed). dt: the tick [s]. mu: the ground's friction
             coefficient (None: no slip check, only lift-off). posture_deg: the arm's start
             angles [deg] (None: :func:`shipped_posture_deg`). controller_options: fields of
-            :class:`~twmm_wbc.spatial_controller.SpatialControllerConfig` to override.
+            :class:`~twmm_wbc.config.ControllerConfig` to override.
 
     Raises:
         TwmmInputError: an unknown robot, a posture of the wrong size or outside the joint
@@ -236,7 +236,7 @@ def build_stack(robot: str, dt: float = 1e-3, mu: float | None = None,
             f"[{math.degrees(model.lower[j]):g}, {math.degrees(model.upper[j]):g}] deg"
         )
     options = {"dt": dt, **(controller_options or {})}
-    controller = SpatialWholeBodyController(model, **options)
+    controller = Controller(model, **options)
     plant = Plant3D(model, dt=dt, mu=mu)
     return Stack(model, plant, controller, posture, key)
 

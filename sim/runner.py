@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from twmm_wbc.controller import Command, WholeBodyController
+from twmm_wbc.controller import Command, Controller
 from twmm_wbc.state import PhysicalState
 
 from .plant import Plant
@@ -189,7 +189,7 @@ def fault_records(guard) -> list[dict]:
 
 def run_closed_loop(
     plant: Plant,
-    controller: WholeBodyController,
+    controller: Controller,
     initial: PhysicalState,
     duration: float,
     command: Callable[[float], Command],

@@ -18,8 +18,7 @@ from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from twmm_wbc.config import ESTIMATOR_AUTO
-from twmm_wbc.controller import ARM_TORQUES
+from twmm_wbc.config import ARM_TORQUES, ESTIMATOR_AUTO
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.estimation import PayloadRLSConfig
 from twmm_wbc.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS

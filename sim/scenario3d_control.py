@@ -2,7 +2,7 @@
 
 A 3D scenario (``robot = NAME``) is controlled when its ``[commands]`` has any of ``v``, ``w``,
 ``q0``, ``x_cog``, ``y_cog``, ``z_cog``, ``ee`` or its ``[controller]`` any key but
-``fall_limit_deg``; it is then run by :class:`~twmm_wbc.SpatialWholeBodyController`
+``fall_limit_deg``; it is then run by :class:`~twmm_wbc.Controller`
 (:mod:`.control_policy3d`). Schema (README.md, "3D scenarios")::
 
     [controller]
@@ -143,12 +143,12 @@ class Control3D:
         return "velocity" if self.v is not None else "pitch"
 
     def config(self, dt: float, fall_limit: float):
-        """The :class:`~twmm_wbc.SpatialControllerConfig` of these settings."""
+        """The :class:`~twmm_wbc.ControllerConfig` of these settings."""
         from twmm_wbc.cog_task3d import SpatialCoGGains
-        from twmm_wbc.spatial_controller import SpatialControllerConfig
+        from twmm_wbc.config import ControllerConfig
 
         s = self.settings
-        return SpatialControllerConfig(balancer=s["balancer"], arm_task=s["arm_task"],
+        return ControllerConfig(balancer=s["balancer"], arm_task=s["arm_task"],
                                        coupling=s["coupling"],
                                        arm_torque=s["arm_torque"], dt=dt,
                                        cog=SpatialCoGGains(rows=s["cog_rows"]),

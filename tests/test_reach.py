@@ -15,7 +15,7 @@ from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.reach import EEWindow, Reach, nominal_base
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.sim.robots3d import load_robot3d
-from twmm_wbc.spatial_controller import STATION_KEEPING
+from twmm_wbc.config import STATION_KEEPING
 from twmm_wbc.trajectory import Trajectory
 
 #: the Panda's posture of the end-effector tests (tests/control3d_helpers.py PANDA_DOWN)

@@ -1,6 +1,6 @@
 """twmm-wbc: whole-body control of two-wheeled mobile manipulators.
 
-The controller (:class:`WholeBodyController`) composes parts behind small interfaces
+The controller (:class:`Controller`, one for every robot) composes parts behind small interfaces
 (:class:`Balancer`, :class:`ArmTask`, :class:`PitchModelSource`) chosen by name from the
 registries (:data:`BALANCERS`, :data:`ARM_TASKS`, :data:`PITCH_MODELS`); the simulation lives
 in :mod:`twmm_wbc.sim`. See ``docs/architecture.md``.
@@ -8,7 +8,13 @@ in :mod:`twmm_wbc.sim`. See ``docs/architecture.md``.
 
 # importing the controller registers the built-in parts
 from .cog_task3d import SpatialCoGGains, SpatialCoGTask
-from .controller import Command, ControllerConfig, Torques, WholeBodyController
+from .controller import Command, Controller, ControllerConfig, Torques
+from .deprecated import (
+    SpatialCommand,
+    SpatialControllerConfig,
+    SpatialWholeBodyController,
+    WholeBodyController,
+)
 from .ee_task import EETask, EETaskGains
 from .errors import FallDetected, PlantError, RobotDescriptionError, TwmmError, TwmmInputError
 from .estimation import PayloadRLS, PayloadRLSConfig
@@ -28,11 +34,6 @@ from .registry import (
     register_balancer,
     register_estimator,
     register_pitch_model,
-)
-from .spatial_controller import (
-    SpatialCommand,
-    SpatialControllerConfig,
-    SpatialWholeBodyController,
 )
 from .spatial_model import (
     EEKinematics,
@@ -61,6 +62,7 @@ __all__ = [
     "Balancer",
     "BaseParams",
     "Command",
+    "Controller",
     "ControllerConfig",
     "EEKinematics",
     "EETask",

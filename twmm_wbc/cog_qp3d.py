@@ -94,7 +94,7 @@ class SpatialQPCoGTask(JointLimitQP, SpatialCoGTask):
 
     @classmethod
     def from_config(cls, robot, config) -> SpatialQPCoGTask:
-        """The task of :class:`~twmm_wbc.spatial_controller.SpatialControllerConfig` on
+        """The task of :class:`~twmm_wbc.config.ControllerConfig` on
         ``robot``: its rows, gains, QP backend, horizon and limits."""
         return cls(robot, task_rows(robot, config.cog.rows), config.cog, config.dt,
                    backend=config.qp_backend, fast=config.qp_fast,

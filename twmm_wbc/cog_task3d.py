@@ -265,7 +265,7 @@ class SpatialCoGTask(KeptArrays):
 
     @classmethod
     def from_config(cls, robot, config) -> SpatialCoGTask:
-        """The task of :class:`~twmm_wbc.spatial_controller.SpatialControllerConfig` on
+        """The task of :class:`~twmm_wbc.config.ControllerConfig` on
         ``robot`` (rows: :func:`task_rows` of ``config.cog.rows``)."""
         return cls(robot.n_arm, task_rows(robot, config.cog.rows), config.cog, config.dt)
 

@@ -1,6 +1,6 @@
 """The 3D controller's compiled tick: the one module that knows its packed buffer.
 
-:class:`~twmm_wbc.spatial_controller.SpatialWholeBodyController` composes its parts (the
+:class:`~twmm_wbc.controller.Controller` composes its parts (the
 model terms, the lateral margin, the CoG task, the velocity and heading loops, the pitch
 model, the balancer, the wheel and joint DOBs) and runs each tick one of two ways:
 

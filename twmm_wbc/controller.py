@@ -1,19 +1,47 @@
-"""The whole-body controller: one ``step(measurement, command) -> torques`` per control tick.
+"""The controller: one ``step(measurement, command) -> torques`` per tick, for every robot.
 
-It composes parts behind the interfaces of :mod:`twmm_wbc.interfaces` (see
-``docs/architecture.md`` for the data flow): the model terms once per tick; the arm task's joint
-accelerations; the pitch model (eq. 32); the balancer's wheel acceleration (eq. 36); the wheel
-DOB (eq. 5-6) and the joint DOB (eq. 45) that make both real. The parts are chosen by name from
-:mod:`twmm_wbc.registry` or passed as objects, and built once in ``__init__``.
+:class:`Controller` balances, drives, turns and holds the arm of a
+:class:`~twmm_wbc.spatial_model.SpatialRobot` (a mounted arm, the paper robot in 3D), and drives
+the paper's planar :class:`~twmm_wbc.model.Robot` through its sagittal view: given a planar
+robot, it builds the 3D model of the same URDF, reads a planar
+:class:`~twmm_wbc.state.PhysicalState` as the 3D state driving straight
+(:func:`spatial_measurement`, the one place the two meet), and keeps the base loops a robot that
+does not turn has no use for off (the heading and the lateral margin; the velocity loop is the
+planar one, on the axle's position and speed). Its parts:
+
+- the arm task: :class:`~twmm_wbc.cog_task3d.SpatialCoGTask` (the CoG x, y, z; x, z for an arm
+  that cannot move it sideways) or a task on the robot's sagittal view (the joint hold,
+  ``"hold"``, or a plugin's; a planar-only plugin task runs on the planar robot it was given);
+- the balance layer, from the registries and built from the robot's sagittal view: the pitch
+  model of the **sagittal projection** (the VDIP of the x, z rows of the arm CoG, eq. 33-35, or
+  ``coupling="model"``: the exact rows of the 3D reduced dynamics with the yaw column dropped)
+  and the balancer (backstepping, eq. 14-36, 44; pd, lqr or a plugin's);
+- the measurement guard (:mod:`twmm_wbc.measurement_guard`): a rejected sample is replaced by
+  its prediction, and a controlled stop while the samples stay bad;
+- the pitch reference: the command's (pitch mode) or the :class:`VelocityLoop` on the path
+  length s = R theta_w and the forward speed v (velocity mode);
+- the heading: :class:`~twmm_wbc.yaw.YawLoop`, w or a held heading;
+- the wheel DOB of eq. 5-6 with both channels: (R qw_ddot, dw_ref) -> (tau_r, tau_l), clipped
+  at the per-wheel limit, and the joint DOB of eq. 45 (optionally on the residual of the 3D
+  inverse dynamics, ``arm_torque="id"``).
+
+A tick runs one of two ways: the parts' own methods (any parts: a user's subclass, a plugin,
+another arm task or pitch model), or, when the parts are exactly the classes of
+:data:`~twmm_wbc.compiled_tick.COMPILED_PARTS`, the same parts' kernels in one compiled call on
+one packed buffer (:mod:`twmm_wbc.compiled_tick`, the only module that knows its layout); both
+give the same torques to the last bit. ``WholeBodyController`` and
+``SpatialWholeBodyController`` are this class's deprecated names (:mod:`twmm_wbc.deprecated`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
-# the built-in parts register themselves on import (in this order)
+# the built-in parts register themselves on import
 from . import (  # noqa: F401
     balance,
     baselines,
@@ -23,161 +51,390 @@ from . import (  # noqa: F401
     joint_hold,
     pitch_model,
     qp,
+    spatial_estimation,
 )
-from .balance import BacksteppingBalancer
-from .command import ARM_COMMAND_FIELDS, Command, Torques
-from .config import ARM_TORQUES, AUTO_ESTIMATOR, ESTIMATOR_AUTO, WHEEL_NOMINALS, ControllerConfig
+from .cog_qp3d import SpatialQPCoGTask
+from .cog_task import check_solvable
+from .cog_task3d import SpatialCoGTask, select_rows
+from .command import Command, Torques
+from .compiled_tick import (
+    TickBuffer,
+    compiled_configuration,
+    load_inputs,
+    spatial_tail,
+    tail_head,
+    tail_rest,
+)
+from .config import AUTO_ESTIMATOR, ESTIMATOR_AUTO, ControllerConfig
+from .ee_task import EETask
 from .errors import TwmmError, TwmmInputError
-from .interfaces import ArmTask, Balancer, Estimator, EstimatorInput, PitchModelSource
+from .interfaces import Balancer, Estimator, EstimatorInput, PitchModelSource
+from .lateral import LateralMargin
 from .measurement_guard import MeasurementGuard
-from .model import Robot
+from .model import Robot, cog_equilibrium_pitch, cog_equilibrium_rates
 from .observers import JointDOB, WheelDOB, wheel_nominal_inertia
 from .posture import check_posture
 from .registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
+from .sagittal import sagittal_dynamics
+from .spatial_kernels import XZ, id_feedforward, load_measurement, slow_coordinates
+from .spatial_model import SpatialRobot, spatial_robot_of
+from .spatial_state import SpatialState
+from .spatial_terms import SpatialTerms
 from .state import PhysicalState
-from .validation import as_scalar, positive_vector, replace_fields
-from .velocity import VelocityGains, VelocityLoop
+from .validation import as_scalar, as_vector, replace_fields
+from .velocity import DLEAN, LEAN, VelocityLoop, follow_equilibrium
+from .yaw import YawLoop
 
 __all__ = [
-    "ARM_TORQUES",
-    "WHEEL_NOMINALS",
-    "BacksteppingBalancer",
     "Command",
+    "Controller",
     "ControllerConfig",
     "Torques",
-    "VelocityGains",
-    "WholeBodyController",
+    "spatial_measurement",
 ]
 
 
-def _build(value, registry, robot: Robot, config: ControllerConfig, field_name: str):
-    """A part from a registered name (built by its factory) or the object itself."""
-    return registry.build(value, robot, config, field=field_name)
+class _SagittalTerms:
+    """The planar pitch-model sources' view of a 3D tick: ``cog`` (pos, J, mass of the x, z
+    rows), ``vr`` (theta_w rate, dq0, dq), and M, h over (theta_w, q0, arm)."""
+
+    class _CoG:
+        def __init__(self, mass: float, pos, vel, J, dJdq):
+            self.pos, self.vel, self.J, self.dJdq = pos, vel, J, dJdq
+            self.mass = mass
+
+    def __init__(self, n_arm: int, mass: float, pos, vel, J, dJdq, vr, qr):
+        self.cog = self._CoG(mass, pos, vel, J, dJdq)
+        self.vr = vr
+        self.qr = qr
+        self.M = np.zeros((2 + n_arm, 2 + n_arm))
+        self.h = np.zeros(2 + n_arm)
 
 
-class WholeBodyController:
-    """Balance + arm control of a two-wheeled mobile manipulator.
+#: the float64 dtype (the fast path of the measurement's check compares it by identity)
+_F64 = np.dtype(np.float64)
+
+
+def spatial_measurement(meas: PhysicalState) -> SpatialState:
+    """A planar measurement as the 3D state of the robot driving straight (psi = 0, both
+    wheels at theta_w, v = dx): how :class:`Controller` reads a
+    :class:`~twmm_wbc.state.PhysicalState`. The values are not checked here (the measurement
+    guard screens them, the arm's sizes are checked on the tick)."""
+    out = object.__new__(SpatialState)
+    th = meas.theta_w
+    out.__dict__ = {"x": meas.x, "y": 0.0, "psi": 0.0, "q0": meas.q0, "theta_r": th,
+                    "theta_l": th, "q": meas.q, "v": meas.dx, "dpsi": 0.0, "dq0": meas.dq0,
+                    "dq": meas.dq}  # fmt: skip
+    return out
+
+
+class Controller:
+    """Balance, drive, turn and arm control of a two-wheeled mobile manipulator.
 
     Args:
-        robot: the controller's model of the robot (may differ from the plant's).
-        config: settings; keyword arguments override its fields (e.g. ``balancer="lqr"``,
-            ``arm_task="cog"``, or part objects: ``balancer=MyBalancer()``).
+        robot: the controller's model of the robot: a
+            :class:`~twmm_wbc.spatial_model.SpatialRobot`, or the planar
+            :class:`~twmm_wbc.model.Robot`, driven through its sagittal view (see the module
+            docstring).
+        config: settings (:class:`~twmm_wbc.config.ControllerConfig`; its None fields take the
+            robot's defaults); keyword arguments override its fields (e.g.
+            ``balancer="lqr"``, ``arm_task="cog"``, or part objects: ``balancer=MyBalancer()``).
 
-    The parts are built here; call :meth:`reset` with the initial measurement, then
-    :meth:`step` every ``dt``.
+    Call :meth:`reset` with the initial measurement (a
+    :class:`~twmm_wbc.spatial_state.SpatialState`; for a planar robot a
+    :class:`~twmm_wbc.state.PhysicalState`), then :meth:`step` every ``dt``. The parts
+    are built by :meth:`_build_parts` (a subclass may override it to use its own parts);
+    when they are exactly the classes of :data:`~twmm_wbc.compiled_tick.COMPILED_PARTS` a
+    tick is one compiled call (:attr:`compiled`), else each part's own methods run.
+
+    Attributes:
+        robot: the controller's own model (a :class:`SpatialRobot`; a copy with the estimate
+            when there is an estimator). planar_robot: the planar robot it was given, or None.
+        sagittal: whether the robot is driven through its sagittal view (given a planar robot).
     """
 
-    def __init__(self, robot: Robot, config: ControllerConfig | None = None, **overrides):
+    def __init__(self, robot: SpatialRobot | Robot, config: ControllerConfig | None = None,
+                 **overrides):  # fmt: skip
         base = config or ControllerConfig()
         if overrides:
             base = replace_fields(base, overrides, "controller option")
-        self.config = c = base
-        self.estimator: Estimator | None = None
-        self._nominal_robot = robot  # as given (without an estimate)
-        est = c.estimator
-        auto = est == ESTIMATOR_AUTO
-        if auto:
-            est = AUTO_ESTIMATOR if robot.ee_frame is not None else None
-        if est is not None:  # the estimate goes into the model: the controller's own
+        #: driven through its sagittal view: a planar robot, its 3D model built here
+        self.sagittal = isinstance(robot, Robot)
+        self.planar_robot: Robot | None = robot if self.sagittal else None
+        if self.sagittal:
+            robot = spatial_robot_of(robot)
+        self.config = c = base.for_robot(self.sagittal)
+        #: the robot as given (without an estimate); :attr:`robot` is the controller's model
+        self._nominal_robot = robot
+        if self._estimator_name() is not None:  # the estimate goes into the model: its own
             robot = robot.copy()
-            self.estimator = _build(est, ESTIMATORS, robot, c, "estimator")
-            self.estimator.bind(robot)
-        self.robot = robot
+        self.robot = r = robot
         self.dt = c.dt
-        r = robot
-        self.balancer: Balancer = _build(c.balancer, BALANCERS, r, c, "balancer")
-        self.arm_task: ArmTask = _build(c.arm_task, ARM_TASKS, r, c, "arm_task")
-        #: "auto" with a task that holds no CoG: the estimator learns only in velocity mode
-        self._estimate_in_velocity_mode_only = auto and "x_cog" not in self.arm_task.command_fields
-        self.pitch_model: PitchModelSource = _build(c.coupling, PITCH_MODELS, r, c, "coupling")
-        # nominal inertias depend on the posture: placeholders here, the values at reset
-        self.wheel_dob = WheelDOB(r.R, r.tread, 1.0, 1.0, c.cutoff_translational,
-                                  c.cutoff_rotational, c.dt)  # fmt: skip
-        self.joint_dob = JointDOB(np.ones(r.n_arm), c.cutoff_joint, r.arm_effort, c.dt)
-        self.arm_task.attach_joint_observer(self.joint_dob, r.arm_effort)
-        self.velocity_loop = VelocityLoop(c.velocity, c.dt, r.gravity)
-        self.guard = MeasurementGuard(r, c.guard, c.dt)
-        self._stopping = False  # making a controlled stop (bad measurements)
-        self._handover = False  # after one: the pitch reference filtered back to the command
-        # M and h are read only by the exact coupling and the inverse-dynamics arm torque;
-        # otherwise the tick skips CRBA and RNEA
-        self._inverse_dynamics = c.arm_torque == "id"
-        self._need_dynamics = self.pitch_model.needs_dynamics or self._inverse_dynamics
-        self._foreign = tuple(
-            f for f in ARM_COMMAND_FIELDS if f not in self.arm_task.command_fields
+        self.n_arm = n = r.n_arm
+        self._build_parts()
+        task = self._task
+        self.command_fields = self.arm_task.command_fields
+        arm_fields = (*(f"{p}{a}_cog" for a in "xyz" for p in ("", "d", "dd")), "q_arm")
+        #: the arm fields this robot's task does not read (a command that sets one raises)
+        self._unread = tuple(f for f in arm_fields if f not in self.command_fields)
+        #: the task has the y row, which the lateral margin's lean drives
+        self._y_row = task is not None and 1 in task.rows
+        self._use_id = c.arm_torque == "id"
+        self._need_dynamics = self.pitch_model.needs_dynamics or self._use_id
+        #: a task on the sagittal view that reads its terms (filled for it every tick)
+        self._sag_task = task is None and getattr(self.arm_task, "reads_terms", True)
+        #: the general tick's sagittal M, h: for the exact pitch model and such a task
+        self._sag_dynamics = self.pitch_model.needs_dynamics or (
+            self._sag_task and self._need_dynamics
         )
-        # per-tick buffers (the hot path allocates only its outputs)
-        n = r.n
-        self._qr = np.zeros(n)
-        self._vr = np.zeros(n)
-        self._dq_arm = self._vr[2:]  # arm rates (a view)
-        self._terms = r.new_terms()
-        self._ref = np.zeros(3)  # pitch reference (q0, dq0, ddq0)
-        self._pm = np.zeros(3)  # pitch model (gamma, beta, eta)
-        self._ddq_full = np.zeros(n)
-        self._tau_ff = np.zeros(r.n_arm)
-        self._half_wheel_effort = 0.5 * r.wheel_effort
+        self._stopping = False  # making a controlled stop (bad measurements)
+        self._handover = False  # back from a stop in pitch mode: filtering to the command
+        self._wheel_limit = float(np.min(r.wheel_effort))
+        lever = r.model.inertias[r.pitch_id].lever
+        self._body_com = (float(lever[0]), float(lever[2]))
+        self._eq_key: tuple[float, float, float] | None = None  # _equilibrium_pitch's inputs
+        self._eq_pitch = 0.0
+        parts = self.parts()
+        self._buf = buf = TickBuffer(r, parts if compiled_configuration(parts) else None)
+        t = buf.own
+        self._sag = _SagittalTerms(n, r.arm_mass, t.spos, t.svel, t.sJ, t.sdJdq, t.svr, t.qr)
+        self._c, self._nu, self._q = t.c, t.nu, t.q  # the chart, its rates, (q0, arm)
+        self._ref, self._pm = t.ref, t.pm
+        self._tau_ff, self._ddnu = t.tau_ff, t.ddnu
+        self._eq_follow, self._eq_out = t.eq_follow, t.eq_out
+        self.arm_nominal = t.nominal
+        self._nu_task, self._nu_arm = self._nu[2:], self._nu[3:]  # views: (dq0, dq), dq
+        #: load_measurement's trailing arguments: R, then the chart, rates and planar buffers
+        self._load_out = (r.R, self._c, self._nu, self._sag.qr, self._sag.vr, self._q)
+        self._posture = np.zeros(n)
         self._default_cmd = Command()
+        self._arm_shape = (n,)
         self._ready = False
         self.fallen = False
+        self.q0_eq = 0.0
         self._log: dict[str, float] | None = {}
-        self._ddqw = 0.0  # the last wheel acceleration reference [rad/s^2]
-        self._est_in = EstimatorInput(self.joint_dob.d_hat, self._tau_ff, r.n_arm)
-        # velocity mode leans about the static equilibrium the arm task implies; a task whose
-        # equilibrium moves with its command (the CoG tasks) is read every tick
-        self._eq_follows = bool(self.arm_task.equilibrium_follows_command)
-        self.q0_eq = 0.0  # the static-equilibrium pitch of the last update [rad]
+        self._ddqw = self._dw = self._w_cmd = 0.0
+        #: the estimator's inputs: the last tick's applied arm torques
+        self._est_in = EstimatorInput(self.joint_dob.d_hat, self._tau_ff, n)
+        #: "auto" with a task that holds no CoG: the estimator learns only in velocity mode
+        self._estimate_in_velocity_mode_only = (
+            c.estimator == ESTIMATOR_AUTO and "x_cog" not in self.command_fields
+        )
+        if self._qp:  # torque bounds by the joint DOB's model, with the ID's feed-forward
+            task.attach_joint_observer(self.joint_dob, r.arm_effort,
+                                       self._tau_ff if self._use_id else None)  # fmt: skip
+
+    def _build_parts(self) -> None:
+        """Build the parts from the config: the balancer, the pitch model and the arm task
+        from the registries (or the objects the config gives; the balancer and the pitch
+        model built from the robot's sagittal view, the arm task the 3D CoG task or a task on
+        the sagittal view's reduced state, such as the joint hold; a part that does not run
+        on a 3D robot is refused naming its field), the end effector's task below the CoG
+        task, the DOBs, the velocity and heading loops, the lateral margin, the measurement
+        guard and the model terms (:meth:`parts`)."""
+        c, r, n = self.config, self.robot, self.robot.n_arm
+        self.balancer: Balancer = BALANCERS.build(c.balancer, r, c, field="balancer")
+        self.pitch_model: PitchModelSource = PITCH_MODELS.build(c.coupling, r, c,
+                                                                field="coupling")  # fmt: skip
+        self.arm_task = self._build_arm_task()
+        #: the 3D CoG task (None: the arm task works on the sagittal view)
+        self._task: SpatialCoGTask | None = (
+            self.arm_task if isinstance(self.arm_task, SpatialCoGTask) else None
+        )
+        #: "cog-qp": the CoG task's (prioritized) solution through the QP with the limits
+        self._qp = isinstance(self.arm_task, SpatialQPCoGTask)
+        #: the end-effector task below the CoG task (None: none); idle until set_target
+        self.ee_task: EETask | None = None
+        if self._task is not None and c.ee is not None and r.ee_frame is not None:
+            self.ee_task = EETask(n, self._task.m, c.ee)
+        self.wheel_dob = WheelDOB(r.R, r.W, 1.0, 1.0, c.cutoff_translational,
+                                  c.cutoff_rotational, c.dt)  # fmt: skip
+        self.joint_dob = JointDOB(np.ones(n), c.joint_cutoff, r.arm_effort, c.dt)
+        self.velocity_loop = VelocityLoop(c.velocity, c.dt, r.gravity)
+        self.yaw_loop = YawLoop(c.yaw, c.dt)
+        self.lateral = LateralMargin(r, c.lateral, c.dt)
+        self.guard = MeasurementGuard(r, c.guard, c.dt)
+        self._terms = SpatialTerms(r)
+        #: the payload estimator (None: none), bound to the controller's copy of the robot
+        self.estimator: Estimator | None = None
+        est = self._estimator_name()
+        if est is not None:
+            self.estimator = ESTIMATORS.build(est, r, c, field="estimator")
+            self.estimator.bind(r)
+
+    def _build_arm_task(self):
+        """The arm task of the config: built for the 3D robot, or, driving a planar robot
+        through its sagittal view, a task registered for the planar robot only (a plugin's)
+        built for that planar robot (it then runs on the sagittal view's terms)."""
+        c = self.config
+        name = c.arm_task
+        if self.sagittal and isinstance(name, str) and name in ARM_TASKS:
+            if "spatial" not in ARM_TASKS.robots_of(name):
+                return ARM_TASKS.build(name, self.planar_robot, c, field="arm_task")
+        return ARM_TASKS.build(name, self.robot, c, field="arm_task")
+
+    def _estimator_name(self) -> str | Estimator | None:
+        """The estimator the config asks for on this robot ("auto": ``"payload-rls"`` on a
+        robot with an ``ee`` frame), or None."""
+        est = self.config.estimator
+        if est == ESTIMATOR_AUTO:
+            return AUTO_ESTIMATOR if self._nominal_robot.ee_frame is not None else None
+        return est
+
+    def parts(self) -> dict[str, object]:
+        """The parts by name: terms, lateral, arm_task, task (the arm task if it is the 3D
+        CoG task, else None), velocity_loop, yaw_loop, pitch_model, balancer, wheel_dob,
+        joint_dob, ee_task (or None), guard, estimator (or None)."""
+        return {"terms": self._terms, "lateral": self.lateral, "arm_task": self.arm_task,
+                "task": self._task, "velocity_loop": self.velocity_loop,
+                "yaw_loop": self.yaw_loop, "pitch_model": self.pitch_model,
+                "balancer": self.balancer, "wheel_dob": self.wheel_dob,
+                "joint_dob": self.joint_dob, "ee_task": self.ee_task,
+                "guard": self.guard, "estimator": self.estimator}  # fmt: skip
+
+    @property
+    def compiled(self) -> bool:
+        """Whether a tick is the compiled one (:mod:`twmm_wbc.compiled_tick`; the parts are
+        exactly its COMPILED_PARTS) or each part's own methods (the general path)."""
+        return self._buf.compiled
 
     # ------------------------------------------------------------------ setup
-    def reset(self, meas: PhysicalState) -> None:
-        """Put every part at the measured state: observers, integrators, the posture and CoG
-        the arm task holds, the nominal inertias of the DOBs at this posture."""
+    def _load(self, meas: SpatialState) -> tuple[np.ndarray, np.ndarray]:
+        q, dq = self._arm_arrays(meas)
+        if not load_measurement(meas.x, meas.y, meas.psi, meas.q0, meas.theta_r, meas.theta_l,
+                                q, meas.v, meas.dpsi, meas.dq0, dq, *self._load_out):  # fmt: skip
+            raise TwmmInputError("measurement: values must be finite")
+        return self._c, self._nu
+
+    def _arm_arrays(self, meas: SpatialState) -> tuple[np.ndarray, np.ndarray]:
+        """The measurement's arm angles and rates as float arrays of the arm's size (checked:
+        a SpatialState of this robot)."""
+        if not isinstance(meas, SpatialState):
+            raise TwmmInputError(f"measurement: expected a SpatialState, got {type(meas)}")
+        q, dq = meas.q, meas.dq
+        shape = self._arm_shape
+        if not (type(q) is np.ndarray and type(dq) is np.ndarray and q.dtype is _F64
+                and dq.dtype is _F64 and q.shape == shape and dq.shape == shape):  # fmt: skip
+            if meas.n_arm != self.n_arm:
+                raise TwmmInputError(
+                    f"measurement.q: the robot has {self.n_arm} arm joints, got {meas.n_arm}"
+                )
+            q = as_vector("measurement.q", q, self.n_arm)
+            dq = as_vector("measurement.dq", dq, self.n_arm)
+        return q, dq
+
+    def reset(self, meas: SpatialState | PhysicalState) -> None:
+        """Put every part at the measured state: observers, integrators, the CoG and posture
+        the arm holds, the DOBs' nominal inertias at this posture."""
         r = self.robot
-        qr, vr = r.reduced(meas)
-        if "x_cog" in getattr(self.arm_task, "command_fields", ()):  # a singular start: refused
-            check_posture(r, qr[2:], key="measurement.q", limits=False)
+        meas = self._measurement(meas)
+        c, nu = self._load(meas)
+        if self._task is not None:  # a singular start posture is refused, not a LinAlgError
+            check_posture(r, c[6:], key="measurement.q", rows=self._task.rows, limits=False)
+        self.guard.reset(meas)
+        self._stopping = self._handover = False
         if self.estimator is not None:  # from the prior: the model without a payload
             self.estimator.reset(None, meas)
-            self._terms.cog.mass = r.arm_mass
-            self._est_in.ddq_arm = np.zeros(r.n_arm)
-            self._est_in.ddqw = 0.0
-            self._est_in.tau_arm = np.zeros(r.n_arm)
-            self._tau_ff[:] = 0.0
-        terms = r.terms(qr, vr)
-        rot = (
-            2.0 * r.model.inertias[r.wheel_ids[0]].inertia[1, 1]
-            + r.yaw_inertia(qr) * (2.0 * r.R / r.tread) ** 2
-        )
-        self._set_nominal_inertias(terms.M, rot)
-        self.wheel_dob.reset(vr[0], 0.0)
-        self.joint_dob.reset(vr[2:])
-        self.balancer.reset(terms, meas)
-        self.arm_task.reset(terms, meas)
-        self.q0_eq = self.arm_task.equilibrium_pitch(r, qr)
-        self.velocity_loop.reset(meas.x, meas.dx, meas.q0, self.q0_eq)
-        self.guard.reset(meas)
-        self._stopping = False
-        self._handover = False
+            self._est_in.tau_arm = np.zeros(self.n_arm)
+        M, h = r.dynamics(c, nu)
+        Ms, hs = self._sag.M, self._sag.h
+        sagittal_dynamics(M, h, r.R, Ms, hs)
+        j_eff, beta = self._wheel_nominal(Ms)
+        #: the lever [m] that makes s + L q0 the balance's slow coordinate (see _pitch_reference)
+        self.lever = 0.0 if self.sagittal else r.R / beta
+        rot = M[1, 1] * (2.0 * r.R / r.W) ** 2
+        self.wheel_dob.dob.set_nominal([j_eff, rot])
+        self.wheel_nominal = (j_eff, rot)
+        self.arm_nominal[:] = np.diag(M)[3:]
+        self.joint_dob.set_nominal(self.arm_nominal)
+        dr, dl = meas.wheel_rates(r.R, r.W)
+        self.wheel_dob.dob.reset([0.5 * (dr + dl), 0.5 * (dr - dl)])
+        self.joint_dob.reset(nu[3:])
+        self.balancer.reset(self._sag, meas)
+        cog = r.arm_cog(c, nu)
+        self._bumpless_start(cog, c, nu, M, h)
+        self._posture[:] = c[6:]
+        if self._task is not None:
+            self._task.reset(cog, c[6:])
+        else:
+            self.arm_task.reset(self._sag, meas)
+        self.q0_eq = self._equilibrium_pitch()
+        self._eq_follow[:] = 0.0
+        self._eq_follow[LEAN] = self.q0_eq
+        self._s0 = self.lever * c[3]
+        s_c, v_c = self._slow(c, nu)
+        self.velocity_loop.reset(s_c, v_c, c[3], self.q0_eq)
+        self.yaw_loop.reset(c[2], nu[1])
+        can_lean = self._task is not None and 1 in self._task.rows
+        self.lateral.reset(cog, can_lean, c[3], nu[0], nu[1])
+        if can_lean:  # the CoG task holds the y the lean starts from
+            self._task.hold[1] = self.lateral.y_hold
+        task = self._task
+        self._buf.set_constants(
+            r=r.R, w=r.W, gravity=r.gravity, dt=self.dt, lever=self.lever, s0=self._s0,
+            wheel_limit=self._wheel_limit, use_id=float(self._use_id),
+            k_posture=task.gains.k_posture if task is not None else 0.0,
+            use_posture=float(task is not None and task.uses_posture),
+            balance_dt=getattr(self.balancer, "dt", self.dt), dynamics=float(self._need_dynamics),
+            iv_pitch=self._terms.iv_pitch,
+        )  # fmt: skip
         self.fallen = False
         self._ready = True
         self._log = {}
 
-    def _set_nominal_inertias(self, M: np.ndarray, rot: float) -> None:
-        """The DOBs' nominal inertias from the reduced inertia matrix ``M`` at the current
-        posture: the wheels' effective translational inertia (or the paper's
-        (M + m0 + m_d) R^2), the rotational channel's ``rot`` [kg m^2], the arm's diagonal."""
-        r = self.robot
-        j_eff, self.beta_true = wheel_nominal_inertia(M)
+    def _wheel_nominal(self, Ms: np.ndarray) -> tuple[float, float]:
+        """The wheel DOB's nominal translational inertia [kg m^2] and beta from the sagittal
+        inertia matrix ``Ms``: the effective one, or with ``wheel_nominal="paper"`` the
+        paper's (m_w + m_0 + m_d) R^2."""
+        j_eff, beta = wheel_nominal_inertia(Ms)
         if self.config.wheel_nominal == "paper":
+            r = self.robot
             j_eff = (r.wheel_mass + r.body_mass + r.arm_mass) * r.R**2
-        self.wheel_nominal_inertia = j_eff
-        self.wheel_dob.dob.set_nominal([j_eff, rot])
-        self.arm_nominal = positive_vector("arm nominal inertia", np.diag(M)[2:].copy())
-        self.joint_dob.set_nominal(self.arm_nominal)
+        return j_eff, beta
+
+    def _measurement(self, meas):
+        """The measurement as a :class:`SpatialState` (a planar robot's
+        :class:`~twmm_wbc.state.PhysicalState` read by :func:`spatial_measurement`)."""
+        if self.sagittal and isinstance(meas, PhysicalState):
+            return spatial_measurement(meas)
+        return meas
+
+    def _bumpless_start(self, cog, c: np.ndarray, nu: np.ndarray, M: np.ndarray,
+                        h: np.ndarray) -> None:  # fmt: skip
+        """The pitch model at the measured state, at rest, and the balancer's start there
+        (:meth:`~twmm_wbc.interfaces.Balancer.bumpless_start`: the backstepping law's
+        integral starts where it asks no wheel acceleration). Not on a robot driven through
+        its sagittal view: the paper's controller starts the integral at zero (exp1-3 are
+        pinned so; with the VDIP at q0 = 0 both starts are zero, with the exact coupling
+        not)."""
+        pm = self._pm
+        self.pitch_model.compute(self._sagittal(cog), c[3], np.zeros(self.n_arm), pm)
+        if not self.sagittal:
+            self.balancer.bumpless_start(pm)
+
+    def _sagittal(self, cog) -> _SagittalTerms:
+        """The pitch model's view of this tick: the x, z rows of the arm CoG ``cog`` (the
+        sagittal projection) with the arm's mass, and the sagittal state and M, h."""
+        sag = self._sag
+        select_rows(XZ, cog.pos, cog.vel, cog.J, cog.dJdq, sag.cog.pos, sag.cog.vel,
+                    sag.cog.J, sag.cog.dJdq)  # fmt: skip
+        sag.cog.mass = self.robot.arm_mass
+        return sag
+
+    def _equilibrium_pitch(self, x: float | None = None) -> float:
+        """The pitch that balances with zero wheel torque at the arm's current command (its
+        CoG x [m] ``x``, default the task's of this tick)."""
+        r = self.robot
+        if self._task is None:
+            return r.static_equilibrium_pitch(self._posture)
+        key = (float(self._task.cog3[0]) if x is None else x, r.body_mass, r.arm_mass)
+        if key != self._eq_key:  # the x command or a payload moved: recompute
+            self._eq_key = key
+            self._eq_pitch = cog_equilibrium_pitch(key[1], self._body_com, key[2], key[0])
+        return self._eq_pitch
 
     # ------------------------------------------------------------------ per tick
     def _check_command(self, cmd: Command) -> None:
-        """Refuse fields the current mode or arm task does not read."""
         if cmd.v is not None and (cmd.q0 is not None or cmd.dq0 is not None
                                   or cmd.ddq0 is not None):  # fmt: skip
             set_ = [n for n in ("q0", "dq0", "ddq0") if getattr(cmd, n) is not None]
@@ -185,129 +442,269 @@ class WholeBodyController:
                 f"command.{set_[0]}: velocity mode (command.v set) makes its own pitch "
                 f"reference; leave {', '.join(set_)} unset or drop v for pitch mode"
             )
-        if cmd.w is not None and cmd.w != 0.0:
+        if self.sagittal and cmd.w is not None and cmd.w != 0.0:
             raise TwmmInputError(
-                f"command.w: the planar robot does not turn; leave w unset or 0, got {cmd.w!r}"
+                f"command.w: a robot driven through its sagittal view (a planar Robot) does "
+                f"not turn; leave w unset or 0, got {cmd.w!r}"
             )
-        for name in self._foreign:
-            if getattr(cmd, name) is not None:
-                task = self.arm_task.name or type(self.arm_task).__name__
-                reads = ", ".join(sorted(self.arm_task.command_fields)) or "none"
+        for name in self._unread:
+            if getattr(cmd, name, None) is not None:
+                reads = ", ".join(sorted(self.command_fields))
                 raise TwmmInputError(
-                    f"command.{name}: the arm task {task!r} does not read it (it reads: {reads})"
+                    f"command.{name}: the arm task {self.config.arm_task!r} of this robot does "
+                    f"not read it (it reads: {reads})"
                 )
 
-    def _pitch_reference(self, cmd: Command, vr: np.ndarray) -> None:
-        """Fill the pitch reference (q0, dq0, ddq0) from the command (pitch mode) or from the
-        velocity loop (velocity mode)."""
+    def _slow(self, c: Sequence[float], nu: Sequence[float]) -> tuple[float, float]:
+        """The path length and speed the velocity loop feeds back [m, m/s]: those of the point
+        a lever L = R / beta above the axle, s + L q0 and v + L (dq0 - dq0_e), whose
+        acceleration by eq. 32 does not depend on the wheel acceleration (docs/robot-3d.md,
+        "Velocity mode on a tall robot"); dq0_e is the rate at which the pitch reference
+        follows a moving equilibrium alone (:func:`~twmm_wbc.velocity.follow_equilibrium`),
+        a planned re-leaning the loop must not damp. ``c``, ``nu``: the chart and rates
+        (arrays, or the tick's lists of floats)."""
+        return slow_coordinates(self.robot.R, self.lever, self._s0, c, nu,
+                                float(self._eq_follow[DLEAN]))  # fmt: skip
+
+    def _equilibrium_rates(self) -> tuple[float, float]:
+        """The rate and acceleration of the equilibrium pitch [rad/s, rad/s^2] from the CoG
+        task's x command (zero when it has no rate: a held or stepped target)."""
+        task = self._task
+        dx, ddx = task.x_rates()
+        if (dx == 0.0 and ddx == 0.0) or self.sagittal:  # (sagittal: the planar loop's lean)
+            return 0.0, 0.0
+        r = self.robot
+        return cog_equilibrium_rates(r.body_mass, self._body_com, r.arm_mass,
+                                     float(task.cog3[0]), dx, ddx)  # fmt: skip
+
+    def _pitch_reference(self, cmd: Command, c, nu) -> None:
+        """The pitch reference of this tick into ``_ref``: the command's (pitch mode) or the
+        velocity loop's on :meth:`_slow` of the chart ``c`` and rates ``nu``."""
         ref = self._ref
-        if self._eq_follows and (self._stopping or cmd.v is not None):
-            self.q0_eq = self.velocity_loop.q0_eq = self.arm_task.equilibrium_pitch(
-                self.robot, self._qr
-            )
-        if self._stopping:  # controlled stop: brake the base to rest, keep balancing
-            self.velocity_loop.pitch_reference(self.guard.x, self.guard.dx, 0.0, ref)
-            return
         if cmd.v is None:
-            q0, dq0, ddq0 = cmd.q0, cmd.dq0, cmd.ddq0
-            q0 = 0.0 if q0 is None else q0
-            dq0 = 0.0 if dq0 is None else dq0
-            ddq0 = 0.0 if ddq0 is None else ddq0
-            try:
-                ok = math.isfinite(q0 + dq0 + ddq0)
-            except TypeError:
-                ok = False
-            if not ok:  # name the bad field
-                for n, x in (("q0", q0), ("dq0", dq0), ("ddq0", ddq0)):
-                    as_scalar(f"command.{n}", x)
+            q0 = 0.0 if cmd.q0 is None else as_scalar("command.q0", cmd.q0)
+            dq0 = 0.0 if cmd.dq0 is None else as_scalar("command.dq0", cmd.dq0)
+            ddq0 = 0.0 if cmd.ddq0 is None else as_scalar("command.ddq0", cmd.ddq0)
             if self._handover:  # back from a controlled stop: smoothly to the command
                 self._handover = not self.velocity_loop.follow(q0, ref)
                 return
-            ref[0] = q0
-            ref[1] = dq0
-            ref[2] = ddq0
+            ref[0], ref[1], ref[2] = q0, dq0, ddq0
             return
-        v_cmd = as_scalar("command.v", cmd.v)
-        self.velocity_loop.pitch_reference(self.guard.x, self.guard.dx, v_cmd, ref)
+        loop = self.velocity_loop
+        if self._task is not None:
+            self.q0_eq = loop.q0_eq = self._equilibrium_pitch()
+            loop.dq0_eq, loop.ddq0_eq = self._equilibrium_rates()
+            follow_equilibrium(float(loop.gains.omega_f), self.dt, self._eq_follow, loop.q0_eq,
+                               loop.dq0_eq, loop.ddq0_eq, self._eq_out)  # fmt: skip
+        s, v = self._slow(self._c, self._nu)
+        loop.pitch_reference(s, v, self._speed_command(cmd.v), ref)
 
-    def step(self, meas: PhysicalState, cmd: Command | None = None) -> Torques:
-        """Torques for one tick from the measured state and the command."""
+    @staticmethod
+    def _speed_command(v: object) -> float:
+        """The command's speed v [m/s], checked finite."""
+        if type(v) is float and math.isfinite(v):
+            return v
+        return as_scalar("command.v", v)
+
+    def step(self, meas: SpatialState, cmd: Command | None = None) -> Torques:
+        """Torques for one tick from the measured state and the command (a
+        :class:`~twmm_wbc.command.Command`)."""
         if not self._ready:
             raise TwmmError(
-                "WholeBodyController.step: call reset(measurement) first; it puts the "
+                f"{type(self).__name__}.step: call reset(measurement) first; it puts the "
                 "observers, integrators and the arm task at the initial state"
             )
-        r = self.robot
         if cmd is None:
             cmd = self._default_cmd
         else:
             self._check_command(cmd)
-        # the measurement into the reduced state; a rejected sample is replaced by a prediction
-        qr, vr = self._qr, self._vr
-        guard = self.guard
-        guard.load(meas, qr, vr)
-        q0, dq0 = qr[1], vr[1]
-        if guard.stopping:
-            if not self._stopping and cmd.v is None:  # the loop starts from pitch mode
-                self.velocity_loop.reset(guard.x, guard.dx, float(self._ref[0]), self.q0_eq)
-            self._stopping = True
-        elif self._stopping:  # the samples are good again: hand back to the command
-            self._stopping = False
-            self._handover = cmd.v is None
-        if self.fallen or abs(q0) > self.config.fall_limit:
+        if self.sagittal:
+            meas = self._measurement(meas)
+        # a rejected sample is replaced by the guard's prediction (a new state)
+        meas = self.guard.check(meas, *self._arm_arrays(meas))
+        if self.guard.stopping or self._stopping:
+            cmd = self._stop_command(meas, cmd)
+        ee = self.ee_task
+        with_ee = ee is not None and ee.active
+        buf = self._buf
+        if buf.compiled:  # the measurement and Pinocchio's inputs in one call
+            q, dq = self._arm_arrays(meas)
+            if not load_inputs(meas.x, meas.y, meas.psi, meas.q0, meas.theta_r, meas.theta_l, q,
+                               meas.v, meas.dpsi, meas.dq0, dq, buf.f, buf.lay):  # fmt: skip
+                raise TwmmInputError("measurement: values must be finite")
+            c, nu = self._c, self._nu
+        else:
+            c, nu = self._load(meas)
+        if self.fallen or abs(c.item(3)) > self.config.fall_limit:
             self.fallen = True
             self._log = {"fallen": 1.0}
-            return Torques(0.0, 0.0, 0.0, np.zeros(r.n_arm))
+            return Torques(0.0, 0.0, 0.0, np.zeros(self.n_arm))
+        w = cmd.w  # the yaw rate [rad/s]; unset: hold the heading
+        if w is None:
+            w = 0.0
+        elif not (type(w) is float and math.isfinite(w)):
+            w = as_scalar("command.w", w)
+        self._w_cmd = w
+        est = self.estimator
         if (
-            self.estimator is not None
+            est is not None
             and (not self._estimate_in_velocity_mode_only or cmd.v is not None or self._stopping)
-            and self.estimator.update(qr, vr, self._est_in)
+            and est.update(c, nu, self._est_in)
         ):
-            self._model_changed(qr)
-        terms = r._terms_into(qr, vr, self._terms, self._need_dynamics)
-        # arm: accelerations over (q0, arm); the q0 entry is what the arm's solution implies
-        # for the passive pitch (~0 with w11 large)
-        ddq_arm = self.arm_task.accelerations(terms, qr, vr, cmd)[1:]
-        # balance layer: pitch reference, pitch model (eq. 32), wheel acceleration (eq. 36)
-        self._pitch_reference(cmd, vr)
-        pm = self._pm
-        self.pitch_model.compute(terms, q0, ddq_arm, pm)
-        ddqw = self.balancer.wheel_acceleration(q0, dq0, self._ref, pm)
-        # wheel DOB (eq. 5-6): (dv, dw) -> per-wheel torques, clipped
-        dth = vr[0]
-        tau_r, tau_l = self.wheel_dob.clipped_torques(r.R * ddqw, 0.0, dth, dth,
-                                                      self._half_wheel_effort)  # fmt: skip
-        # arm joint-space DOB (eq. 45), alone (the paper) or on the residual of inverse dynamics
-        tau_ff = self._tau_ff
-        if self._inverse_dynamics:
-            ddq_full = self._ddq_full
-            ddq_full[0] = ddqw
-            ddq_full[1] = pm[0] - pm[1] * ddqw - pm[2]  # predicted pitch (eq. 32)
-            ddq_full[2:] = ddq_arm
-            tau_ff[:] = terms.M[2:] @ ddq_full + terms.h[2:] - self.arm_nominal * ddq_arm
-        tau_arm = np.empty(r.n_arm)
-        self.joint_dob.torques(self._dq_arm, ddq_arm, tau_ff, tau_arm)
-        self._ddqw = ddqw
-        est_in = self._est_in
-        est_in.ddq_arm = ddq_arm
-        est_in.ddqw = ddqw
-        est_in.tau_arm = tau_arm
-        est_in.tau_w = tau_r + tau_l
-        self._log = None  # log() builds the dict from the buffers of this tick
-        return guard.applied(Torques(tau_r + tau_l, tau_r, tau_l, tau_arm))
+            self._model_changed(c)
+        if buf.compiled:
+            return self._compiled_step(cmd, c, nu, w, with_ee)
+        return self._general_step(cmd, c, nu, w, with_ee)
 
-    def _model_changed(self, qr: np.ndarray) -> None:
-        """The estimator wrote a new estimate into the model: refresh what was read from the
-        model outside the tick's terms: the arm mass m_d of the terms (the VDIP, eq. 9), the
-        DOBs' nominal inertias and the static-equilibrium lean of velocity mode."""
+    def _arm_accelerations(self, cmd: Command, c: np.ndarray, nu: np.ndarray,
+                           with_ee: bool) -> np.ndarray:  # fmt: skip
+        """The arm task's accelerations over (q0, arm) [rad/s^2] of this tick (the general
+        path): the CoG task (with the lateral margin's lean, the end effector's correction in
+        its null space and, for "cog-qp", the QP's limits) or a task on the sagittal view (the
+        joint hold, a plugin's; with the tick's sagittal terms if it reads them)."""
+        task, terms, r = self._task, self._terms, self.robot
+        if task is None:
+            sag = self._sagittal(terms.cog) if self._sag_task else self._sag
+            return self.arm_task.accelerations(sag, sag.qr, sag.vr, cmd)
+        task.set_command(cmd)
+        if self._y_row and getattr(cmd, "y_cog", None) is None:
+            lat = self.lateral
+            task.set_lateral(lat.y_cog_cmd, lat.dy_cog_cmd, lat.ddy_cog_cmd)
+        limit = with_ee and self._qp  # "cog-qp" with the end effector: the QP limits it
+        qdd = (task.target if limit else task.step)(terms.cog, self._q, self._nu_task)
+        if with_ee:  # below the CoG task, in its null space
+            qdd = self.ee_task.step(terms, c, nu, self._nu_task, r.R * self._ddqw, self._dw,
+                                    task.jacobian, task.w_inv, qdd)  # fmt: skip
+        if limit:
+            qdd = task.limit(self._q, self._nu_task, qdd)
+        return qdd
+
+    def _general_step(self, cmd: Command, c: np.ndarray, nu: np.ndarray, w_cmd: float,
+                      with_ee: bool) -> Torques:  # fmt: skip
+        """One tick through each part's own methods (any parts), at the yaw rate command
+        w_cmd [rad/s]."""
+        r, sag, terms = self.robot, self._sag, self._terms
+        cl, nl = c.tolist(), nu.tolist()  # the scalars as Python floats (faster arithmetic)
+        q0, dq0 = cl[3], nl[2]
+        terms.update(c, nu, self._need_dynamics, with_ee)
+        cog = terms.cog
+        if self._sag_dynamics:  # for the exact pitch model and a task on the sagittal view
+            sagittal_dynamics(terms.M, terms.h, r.R, sag.M, sag.h)
+        # heading and lateral margin: the yaw rate the margin allows, the CoG lean it asks
+        w_max = self.lateral.update(cog, q0, nl[0], self.yaw_loop.w_ref)
+        ddq_arm = self._arm_accelerations(cmd, c, nu, with_ee)[1:]
+        # balance layer on the sagittal projection (eq. 32-36)
+        self._pitch_reference(cmd, cl, nl)
+        dw = self.yaw_loop.yaw_acceleration(cl[2], nl[1], w_cmd, w_max)
+        pm = self._pm
+        self.pitch_model.compute(self._sagittal(cog), q0, ddq_arm, pm)
+        ddqw = self.balancer.wheel_acceleration(q0, dq0, self._ref, pm)
+        # the wheel DOB's two channels (eq. 5-6)
+        dr = (nl[0] + 0.5 * r.W * nl[1]) / r.R
+        dl = (nl[0] - 0.5 * r.W * nl[1]) / r.R
+        tau_r, tau_l = self.wheel_dob.clipped_torques(r.R * ddqw, dw, dr, dl, self._wheel_limit)
+        # arm joint DOB (eq. 45), alone or on the residual of the 3D inverse dynamics
+        if self._use_id:
+            ddq0 = pm[0] - pm[1] * ddqw - pm[2]  # the predicted pitch (eq. 32)
+            id_feedforward(terms.M, terms.h, r.R * ddqw, dw, ddq0, ddq_arm, self.arm_nominal,
+                           self._ddnu, self._tau_ff)  # fmt: skip
+        tau_arm = np.empty(self.n_arm)
+        self.joint_dob.torques(self._nu_arm, ddq_arm, self._tau_ff, tau_arm)
+        return self._torques(ddqw, dw, tau_r, tau_l, tau_arm)
+
+    def _compiled_step(self, cmd: Command, c: np.ndarray, nu: np.ndarray, w_cmd: float,
+                       with_ee: bool) -> Torques:  # fmt: skip
+        """One tick of the compiled parts (:mod:`twmm_wbc.compiled_tick`): Pinocchio's terms,
+        the command's checks, then one :func:`~twmm_wbc.compiled_tick.spatial_tail` call;
+        ``with_ee`` (an active end-effector target): ``tail_head``, the end effector's terms
+        and task, then ``tail_rest`` on its accelerations."""
+        r, terms, task, buf = self.robot, self._terms, self._task, self._buf
+        Mf, hf, oM, Js = terms.pinocchio_terms(c, nu, self._need_dynamics, False)
+        hold_cmd = task.unset(cmd)
+        if not hold_cmd:
+            task.set_command(cmd)
+        lean_cmd = self._y_row and getattr(cmd, "y_cog", None) is None
+        v_cmd = cmd.v
+        velocity_mode = v_cmd is not None
+        if velocity_mode:
+            v_cmd = self._speed_command(v_cmd)
+            loop = self.velocity_loop
+            if hold_cmd:  # the held CoG, at rest
+                q0_eq = self._equilibrium_pitch(task.hold.item(0))
+                dq0_eq = ddq0_eq = 0.0
+            else:
+                q0_eq = self._equilibrium_pitch()
+                dq0_eq, ddq0_eq = self._equilibrium_rates()
+            self.q0_eq = loop.q0_eq = q0_eq
+            loop.dq0_eq, loop.ddq0_eq = dq0_eq, ddq0_eq
+        else:
+            self._pitch_reference(cmd, c, nu)
+            v_cmd = q0_eq = dq0_eq = ddq0_eq = 0.0
+        tau_arm = np.empty(self.n_arm)
+        f, lay, com = buf.f, buf.lay, terms.com_terms
+        masses = (r.body_mass, r.arm_mass, r.total_mass)
+        if with_ee:  # the CoG task, then the end effector's in its null space
+            w_max, V, det = tail_head(f, lay, Mf, hf, oM, *com, Js, *masses, hold_cmd, lean_cmd)
+            task.V = V
+            if not det > 1e-18:
+                check_solvable(det)
+            terms.ee_terms(c)
+            qdd = self.ee_task.step(terms, c, nu, self._nu_task, r.R * self._ddqw, self._dw,
+                                    task.jacobian, task.w_inv, task.solution)  # fmt: skip
+            ddqw, tau_r, tau_l, dw = tail_rest(f, lay, qdd, masses[1], velocity_mode, q0_eq,
+                                               dq0_eq, ddq0_eq, v_cmd, w_cmd, w_max,
+                                               tau_arm)  # fmt: skip
+        else:
+            ddqw, tau_r, tau_l, dw, V, det = spatial_tail(
+                f, lay, Mf, hf, oM, *com, Js, *masses, hold_cmd, lean_cmd, velocity_mode, q0_eq,
+                dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm)  # fmt: skip
+            task.V = V
+            if not det > 1e-18:
+                check_solvable(det)
+        self._sag.cog.mass = terms.cog.mass = masses[1]
+        return self._torques(ddqw, dw, tau_r, tau_l, tau_arm)
+
+    def _torques(self, ddqw: float, dw: float, tau_r: float, tau_l: float,
+                 tau_arm: np.ndarray) -> Torques:  # fmt: skip
+        """Keep what :meth:`log` and the next tick read; the tick's torques."""
+        self._ddqw, self._dw = ddqw, dw
+        self._cog_pos = self._terms.cog.pos
+        self._log = None
+        out = self.guard.applied(Torques(tau_r + tau_l, tau_r, tau_l, tau_arm))
+        self._est_in.tau_arm = out.tau_arm
+        return out
+
+    def _model_changed(self, c: np.ndarray) -> None:
+        """The estimator wrote a new payload into the model (the tick's terms and masses read
+        it from there): refresh what :meth:`reset` read from the model, the DOBs' nominal
+        inertias at the chart ``c`` (the rotational channel's kept, as the planar
+        controller's); the equilibrium lean follows the arm mass by itself."""
         r = self.robot
-        self._terms.cog.mass = r.arm_mass
-        # the DOBs' nominal inertias: as at reset, with the payload (a load at the end effector
-        # can multiply the last joint's inertia, which a DOB designed without it does not
-        # tolerate); the rotational channel's is kept
-        self._set_nominal_inertias(r.mass_matrix(qr), float(self.wheel_dob.dob.nominal[1]))
-        if not self._eq_follows:  # (one that follows its command is read every tick)
-            self.q0_eq = self.velocity_loop.q0_eq = self.arm_task.equilibrium_pitch(r, qr)
+        M, _ = r.dynamics(c, np.zeros(r.n))
+        Ms, hs = np.zeros_like(self._sag.M), np.zeros_like(self._sag.h)
+        sagittal_dynamics(M, np.zeros(r.n), r.R, Ms, hs)
+        j_eff, _ = self._wheel_nominal(Ms)
+        self.wheel_nominal = (j_eff, self.wheel_nominal[1])
+        self.wheel_dob.dob.set_nominal(list(self.wheel_nominal))
+        self.arm_nominal[:] = np.diag(M)[3:]
+        self.joint_dob.set_nominal(self.arm_nominal)
+
+    def _stop_command(self, meas: SpatialState, cmd: Command) -> Command:
+        """The command of a controlled stop while the guard says so (velocity mode at rest,
+        the heading held, the arm's command kept); after it, ``cmd`` with a hand-back."""
+        if not self.guard.stopping:  # the samples are good again: hand back to the command
+            self._stopping = False
+            self._handover = cmd.v is None
+            return cmd
+        if not self._stopping and cmd.v is None:  # the loop starts from pitch mode
+            s, v = self._slow(meas.chart(), meas.rates())
+            self.velocity_loop.reset(s, v, float(self._ref[0]), self.q0_eq)
+        self._stopping = True
+        names = {f.name for f in dataclasses.fields(cmd)}
+        stop = {"v": 0.0, "q0": None, "dq0": None, "ddq0": None}
+        if "w" in names:
+            stop["w"] = None
+        return dataclasses.replace(cmd, **stop)
 
     @property
     def status(self) -> str:
@@ -316,25 +713,46 @@ class WholeBodyController:
         return "fallen" if self.fallen else self.guard.status
 
     def log(self) -> dict[str, float]:
-        """Internals of the last tick (pitch command, pitch model, z1, sigma, V2, arm CoG)."""
+        """Internals of the last tick: pitch command and model, balancer, heading loop, arm
+        CoG and its command, the lateral margin."""
         if self._log is None:
-            pm, cog, cog_cmd = self._pm, self._terms.cog.pos, self.arm_task.cog_command()
+            pm, y = self._pm, self.yaw_loop
+            cog = self._cog_pos
+            cmd = np.full(3, np.nan)  # NaN for a row the task does not hold
+            if self._task is not None:
+                cmd[self._task.rows] = self._task.cog3[self._task.rows]
             self._log = {
                 "q0_cmd": float(self._ref[0]),
                 "ddqw_ref": float(self._ddqw),
                 "gamma": float(pm[0]),
                 "beta": float(pm[1]),
                 "eta": float(pm[2]),
+                "w_cmd": float(self._w_cmd),
+                "w_ref": float(y.w_ref),
+                "psi_ref": float(y.psi_ref),
+                "dw_ref": float(self._dw),
                 "x_cog": float(cog[0]),
-                "z_cog": float(cog[1]),
-                "x_cog_cmd": float(cog_cmd[0]),
-                "z_cog_cmd": float(cog_cmd[1]),
+                "y_cog": float(cog[1]),
+                "z_cog": float(cog[2]),
+                "x_cog_cmd": float(cmd[0]),
+                "y_cog_cmd": float(cmd[1]),
+                "z_cog_cmd": float(cmd[2]),
                 "fallen": 0.0,
                 "sensor_status": float(self.guard.severity),
                 "rejected": float(self.guard.rejected),
                 **self.balancer.log(),
+                **self.lateral.log(),
                 **self.arm_task.log(),
+                **(self.ee_task.log() if self.ee_task is not None else {}),
+                **(self.estimator.log() if self.estimator is not None else {}),
             }
-            if self.estimator is not None:
-                self._log.update(self.estimator.log())
         return dict(self._log)
+
+
+def __getattr__(name: str):
+    """The deprecated ``WholeBodyController`` (:mod:`twmm_wbc.deprecated`), imported on use."""
+    if name == "WholeBodyController":
+        from .deprecated import WholeBodyController
+
+        return WholeBodyController
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

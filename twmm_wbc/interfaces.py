@@ -8,7 +8,7 @@ One control tick (see ``docs/architecture.md``)::
                               |
     pitch reference --> Balancer.wheel_acceleration --> wheel acceleration --> WheelDOB
 
-Each part is built once, in ``WholeBodyController.__init__``, by its ``from_config(robot,
+Each part is built once, in ``Controller.__init__``, by its ``from_config(robot,
 config)``; ``reset`` puts it at the initial measurement; the per-tick method does the work on
 preallocated arrays; ``log`` returns its diagnostics of the last tick. A new part is a new class
 registered in :mod:`twmm_wbc.registry`, with no edit of the controller.

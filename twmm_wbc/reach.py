@@ -7,7 +7,7 @@ in the world or the vehicle frame) with the base's motion commands (speed and ya
 nothing in pitch mode) and the start state, then each tick asks :meth:`Reach.command` for
 what to put into the controller: the end-effector target (for
 :meth:`~twmm_wbc.ee_task.EETask.set_target`) and, with the CoG planned, the CoG targets with
-their rates (for the :class:`~twmm_wbc.spatial_controller.SpatialCommand`);
+their rates (for the :class:`~twmm_wbc.command.Command`);
 :meth:`ReachTarget.apply` writes both.
 :meth:`Reach.replan` changes the targets from a time on (a target that moved).
 
@@ -30,6 +30,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .config import STATION_KEEPING
 from .ee_windows import (
     EEWindow,
     to_vehicle,
@@ -41,7 +42,6 @@ from .ee_windows import (
 from .errors import TwmmInputError
 from .reach_plan import ReachPlan, plan_reach
 from .rotations import yaw_matrix
-from .spatial_controller import STATION_KEEPING
 from .spatial_model import SpatialRobot
 from .spatial_state import SpatialState
 from .trajectory import Trajectory
@@ -252,8 +252,8 @@ class ReachTarget:
         controller's CoG task reads (``ctrl.command_fields``) into ``cmd``.
 
         Args:
-            cmd: the tick's :class:`~twmm_wbc.spatial_controller.SpatialCommand`.
-            ctrl: the :class:`~twmm_wbc.spatial_controller.SpatialWholeBodyController`.
+            cmd: the tick's :class:`~twmm_wbc.command.Command`.
+            ctrl: the :class:`~twmm_wbc.controller.Controller`.
         """
         ee = ctrl.ee_task
         if ee is not None:

@@ -5,7 +5,7 @@ There is one registry per kind of part: :data:`BALANCERS` (pitch balance laws),
 gamma, beta, eta of eq. 32 come from) and :data:`ESTIMATORS` (online estimators of model
 parameters, e.g. the payload). The controller, the scenario loader and the ``twmm``
 command line all read their choices from here, so a part registered once (from any package)
-can be named in a scenario file, on the command line and in ``WholeBodyController(...)``::
+can be named in a scenario file, on the command line and in ``Controller(...)``::
 
     from twmm_wbc import Balancer, register_balancer
 
@@ -22,7 +22,7 @@ Parts in another installed package reach the command line through the entry-poin
 
 A constructor is called as ``factory(robot, config)`` with the controller's model and its
 configuration (:class:`~twmm_wbc.controller.ControllerConfig`, or the 3D controller's
-:class:`~twmm_wbc.spatial_controller.SpatialControllerConfig`); a class registered with the
+:class:`~twmm_wbc.config.ControllerConfig`); a class registered with the
 decorator is built by its ``from_config`` class method.
 
 Every robot has a kind, its ``robot_kind``: ``"planar"`` (:class:`~twmm_wbc.model.Robot`) or

@@ -37,7 +37,7 @@ from .spatial_chart import SpatialChart
 from .validation import as_vector
 from .vdip import VDIPState, virtual_link
 
-__all__ = ["EEKinematics", "SpatialCoG", "SpatialRobot", "load_spatial_robot"]
+__all__ = ["EEKinematics", "SpatialCoG", "SpatialRobot", "load_spatial_robot", "spatial_robot_of"]
 
 
 @dataclass
@@ -368,6 +368,17 @@ def spatial_robot_from_params(params) -> SpatialRobot:
 
     facts = parse_urdf(make_urdf(params), f"make_urdf(RobotParams {params.name!r})")
     return _from_facts(facts, params.name)
+
+
+def spatial_robot_of(robot) -> SpatialRobot:
+    """The 3D model of a planar :class:`~twmm_wbc.model.Robot`: the same URDF text, with the
+    payload it carries (``payload_mass`` at ``payload_offset``). A change made to the planar
+    robot's Pinocchio model in place other than its payload is not carried over."""
+    source = "the URDF text" if robot.urdf_path is None else str(robot.urdf_path)
+    out = _from_facts(parse_urdf(robot.urdf_text, source), source)
+    if robot.payload_mass:
+        out.set_payload(robot.payload_mass, robot.payload_offset)
+    return out
 
 
 def _from_facts(facts, source: str) -> SpatialRobot:

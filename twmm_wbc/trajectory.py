@@ -231,7 +231,7 @@ COMMAND_RATES = {
 def fill_command(cmd, t: float, trajectories: Mapping[str, Trajectory]):
     """Write each scalar trajectory's value at ``t`` [s], and its rate and acceleration where
     the command has fields for them, into ``cmd`` (a :class:`~twmm_wbc.Command` or
-    :class:`~twmm_wbc.SpatialCommand`).
+    :class:`~twmm_wbc.Command`).
 
     Args:
         cmd: the command, changed in place; t: the time [s].

@@ -21,7 +21,7 @@ def _cog_benchmarks() -> list[Benchmark]:
     return [
         Benchmark(
             f"controller_step_cog_{s.replace(':', '_').replace('-', '_')}",
-            f"WholeBodyController.step, arm mode 'cog', CoG solver {s}",
+            f"Controller.step, arm mode 'cog', CoG solver {s}",
             ctl.cog_step(s),
         )
         for s in ctl.cog_solvers()
@@ -43,20 +43,20 @@ BENCHMARKS: list[Benchmark] = [
     ),
     Benchmark(
         "controller_step",
-        "WholeBodyController.step: backstepping balance, wheel DOB, arm hold + joint DOB "
+        "Controller.step: backstepping balance, wheel DOB, arm hold + joint DOB "
         "(a recorded closed-loop run replayed, as for every controller_step_*)",
         ctl.controller_step,
     ),
     *_cog_benchmarks(),
     Benchmark(
         "controller_step_cog_payload_rls",
-        "WholeBodyController.step, arm mode 'cog' (WPI), with the payload estimator "
+        "Controller.step, arm mode 'cog' (WPI), with the payload estimator "
         "'payload-rls' (its cost: the difference to controller_step_cog_wpi)",
         ctl.controller_step_payload,
     ),
     Benchmark(
         "controller_step_cog_inertial_rls",
-        "WholeBodyController.step, arm mode 'cog' (WPI), with the inertial estimator "
+        "Controller.step, arm mode 'cog' (WPI), with the inertial estimator "
         "'inertial-rls' (its cost: the difference to controller_step_cog_wpi)",
         ctl.controller_step_inertial,
     ),
@@ -79,7 +79,7 @@ BENCHMARKS: list[Benchmark] = [
     ),
     Benchmark(
         "closed_loop_exp1_tick",
-        "one exp1 control tick: the scenario's command, WholeBodyController.step (CoG, WPI), "
+        "one exp1 control tick: the scenario's command, Controller.step (CoG, WPI), "
         "Plant.step (RK4) at 1 kHz",
         loop.closed_loop_exp1,
     ),
@@ -159,7 +159,7 @@ BENCHMARKS: list[Benchmark] = [
     *(
         Benchmark(
             f"controller3d_step_{robot}",
-            f"SpatialWholeBodyController.step, robot {robot!r}, replaying a closed-loop run "
+            f"Controller.step, robot {robot!r}, replaying a closed-loop run "
             "driving at 0.5 m/s and turning at 0.33 rad/s with the CoG held (CoG task, "
             "inverse-dynamics arm torques: CRBA + RNEA + the arm CoG terms per tick)",
             ctl3d.controller3d_step(robot),
@@ -183,7 +183,7 @@ BENCHMARKS: list[Benchmark] = [
     ),
     Benchmark(
         "closed_loop3d_tick_z1",
-        "one closed-loop tick of the Z1 in 3D: SpatialWholeBodyController.step + Plant3D.step",
+        "one closed-loop tick of the Z1 in 3D: Controller.step + Plant3D.step",
         ctl3d.closed_loop3d_tick("z1"),
     ),
 ]

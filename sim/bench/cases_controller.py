@@ -99,17 +99,17 @@ def _record(robot, state0: PhysicalState, ticks: int, cog_mode: bool, **options)
         state0: the initial state.
         ticks: control ticks to record.
         cog_mode: arm mode "cog" with a swaying CoG command, else "hold" with a zero command.
-        **options: further WholeBodyController options (default: no estimator, the paper's
+        **options: further Controller options (default: no estimator, the paper's
             tick; the payload estimator's case sets one).
 
     Returns:
         The controller after the run and the list of (measurement, command) of every tick.
     """
-    from twmm_wbc.controller import Command, WholeBodyController
+    from twmm_wbc.controller import Command, Controller
 
     plant = Plant(robot)
     options = {"arm_task": "cog" if cog_mode else "hold", "estimator": None, **options}
-    ctrl = WholeBodyController(robot, **options)
+    ctrl = Controller(robot, **options)
     plant.reset(state0)
     ctrl.reset(state0)
     if cog_mode:
@@ -132,14 +132,14 @@ def _record(robot, state0: PhysicalState, ticks: int, cog_mode: bool, **options)
 
 
 def replay_case(robot, state0: PhysicalState, quick: bool, cog_mode: bool, **options) -> Case:
-    """WholeBodyController.step replaying a recorded closed-loop run (see :func:`_record`).
+    """Controller.step replaying a recorded closed-loop run (see :func:`_record`).
 
     Args:
         robot: the robot of the recorded run and the controller.
         state0: the initial state of the recorded run.
         quick: 50 ticks instead of 500.
         cog_mode: arm mode "cog" (swaying CoG command) instead of "hold".
-        **options: further WholeBodyController options.
+        **options: further Controller options.
 
     Returns:
         The case; its extra reports the ticks, whether the robot fell and, for a QP CoG task,
@@ -177,12 +177,12 @@ def replay_case(robot, state0: PhysicalState, quick: bool, cog_mode: bool, **opt
 
 
 def controller_step(ctx: BenchContext, quick: bool) -> Case:
-    """WholeBodyController.step with the arm held (the default options)."""
+    """Controller.step with the arm held (the default options)."""
     return replay_case(ctx.plant.robot, ctx.state0, quick, cog_mode=False)
 
 
 def controller_step_payload(ctx: BenchContext, quick: bool) -> Case:
-    """WholeBodyController.step in arm mode "cog" (WPI) with the payload estimator on
+    """Controller.step in arm mode "cog" (WPI) with the payload estimator on
     (``estimator="payload-rls"``): the estimator's cost is the difference to
     controller_step_cog_wpi."""
     return replay_case(ctx.plant.robot, ctx.state0, quick, cog_mode=True, estimator="payload-rls")
@@ -196,7 +196,7 @@ def controller_step_inertial(ctx: BenchContext, quick: bool) -> Case:
 
 
 def cog_step(solver: str) -> Factory:
-    """WholeBodyController.step in arm mode "cog" with the given CoG solver.
+    """Controller.step in arm mode "cog" with the given CoG solver.
 
     Args:
         solver: "wpi" (arm task "cog"), "qp-fast:<backend>" or "qp:<backend>" (arm task

@@ -44,10 +44,10 @@ def _setup(robot: str):
 def _controller(robot: str, ee: bool):
     """A fresh controller of ``robot`` and the end-effector target it holds with ``ee`` (the
     start position 3 cm further forward, in the vehicle frame)."""
-    from twmm_wbc.spatial_controller import SpatialWholeBodyController
+    from twmm_wbc.controller import Controller
 
     r, _, state0 = _setup(robot)
-    ctrl = SpatialWholeBodyController(r)
+    ctrl = Controller(r)
     target = None
     if ee:
         target = r.ee(state0.chart(), state0.rates()).pose.translation + np.array([0.03, 0, 0])
@@ -63,14 +63,14 @@ def _reset(ctrl, target, state0) -> None:
 @functools.cache
 def _recorded(robot: str, ticks: int, ee: bool):
     """The measurements of a closed-loop run of ``ticks`` ticks, and whether it stayed up."""
-    from twmm_wbc.spatial_controller import SpatialCommand
+    from twmm_wbc.controller import Command
 
     r, _, state0 = _setup(robot)
     plant = Plant3D(r)
     ctrl, target = _controller(robot, ee)
     plant.reset(state0)
     _reset(ctrl, target, state0)
-    cmd = SpatialCommand(v=V, w=W)
+    cmd = Command(v=V, w=W)
     meas = []
     for _ in range(ticks):
         s = plant.state
@@ -81,7 +81,7 @@ def _recorded(robot: str, ticks: int, ee: bool):
 
 
 def controller3d_step(robot: str, ee: bool = False):
-    """A factory timing SpatialWholeBodyController.step on a recorded run of ``robot``, with
+    """A factory timing Controller.step on a recorded run of ``robot``, with
     an end-effector target below the CoG task if ``ee``."""
 
     def make(ctx: BenchContext, quick: bool) -> Case:
@@ -112,12 +112,12 @@ def closed_loop3d_tick(robot: str):
     """A factory timing one closed-loop tick: controller step + Plant3D.step."""
 
     def make(ctx: BenchContext, quick: bool) -> Case:
-        from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
+        from twmm_wbc.controller import Command, Controller
 
         r, _, state0 = _setup(robot)
         plant = Plant3D(r)
-        ctrl = SpatialWholeBodyController(r)
-        cmd = SpatialCommand(v=V, w=W)
+        ctrl = Controller(r)
+        cmd = Command(v=V, w=W)
         ticks = 50 if quick else 500
 
         def prepare() -> None:

@@ -18,7 +18,7 @@ from .framework import BenchContext, Case
 
 def _exp1_setup():
     """exp1's scenario, plant, controller and initial state."""
-    from twmm_wbc.controller import WholeBodyController
+    from twmm_wbc.controller import Controller
 
     from ..experiments import build_robots, controller_options
     from ..scenario import load_scenario
@@ -26,14 +26,14 @@ def _exp1_setup():
     sc = load_scenario("exp1")
     plant_robot, ctrl_robot = build_robots(sc)
     plant = Plant(plant_robot, dt=sc.dt)
-    ctrl = WholeBodyController(ctrl_robot, **controller_options(sc))
+    ctrl = Controller(ctrl_robot, **controller_options(sc))
     n = plant_robot.n_arm
     init = PhysicalState(q0=sc.initial["q0"], q=np.array(sc.initial["q"]), dq=np.zeros(n))
     return sc, plant, ctrl, init
 
 
 def closed_loop_exp1(ctx: BenchContext, quick: bool) -> Case:
-    """Ticks of exp1 in sequence: its command, WholeBodyController.step, Plant.step.
+    """Ticks of exp1 in sequence: its command, Controller.step, Plant.step.
 
     The rounds continue one run (no reset), so they cover exp1's hold and its CoG sine.
 

@@ -188,7 +188,7 @@ def format_report(report: dict) -> str:
         )
     if "closed_loop3d_real_time_factor_z1" in report:
         out.append(
-            f"closed loop 3D (z1, SpatialWholeBodyController + Plant3D): "
+            f"closed loop 3D (z1, Controller + Plant3D): "
             f"{report['closed_loop3d_real_time_factor_z1']:.1f}x real time"
         )
     for name in report.get("skipped", {}):

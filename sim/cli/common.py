@@ -19,8 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
-from twmm_wbc.config import ESTIMATOR_AUTO
-from twmm_wbc.controller import ARM_TORQUES
+from twmm_wbc.config import ARM_TORQUES, ESTIMATOR_AUTO
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.jit import watch_compiles
 from twmm_wbc.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
@@ -108,7 +107,7 @@ def check_value(name: str, value: str) -> str:
 
 
 def controller_overrides(sc: Scenario, given: dict) -> dict:
-    """WholeBodyController options from the flags, checked against the scenario.
+    """Controller options from the flags, checked against the scenario.
 
     Args:
         sc: the scenario the options override.
