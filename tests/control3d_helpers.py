@@ -15,10 +15,10 @@ from dataclasses import dataclass
 import numpy as np
 from spatial_helpers import arm_posture, spatial_robot
 
+from twmm_wbc.controller import Command, Controller
 from twmm_wbc.rotations import rotation_log, yaw_matrix
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.sim.wrenches import ExternalWrench
-from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
 from twmm_wbc.spatial_model import SpatialRobot
 from twmm_wbc.spatial_state import SpatialState
 
@@ -69,13 +69,13 @@ def robot_and_posture(name: str) -> tuple[SpatialRobot, np.ndarray]:
     return robot, q
 
 
-def run(robot: SpatialRobot, state0: SpatialState, command: Callable[[float], SpatialCommand],
+def run(robot: SpatialRobot, state0: SpatialState, command: Callable[[float], Command],
         duration: float, plant: Plant3D | None = None, **options) -> Run:  # fmt: skip
     """Run the controller with ``options`` on the exact plant from ``state0`` for
     ``duration`` [s] with the command ``command(t)``."""
     plant = plant or Plant3D(robot, mu=None)
     plant.reset(state0)
-    ctrl = SpatialWholeBodyController(robot, **options)
+    ctrl = Controller(robot, **options)
     ctrl.reset(state0)
     n = round(duration / plant.dt)
     rows = np.empty((n, 9))
@@ -105,13 +105,13 @@ def exp1_like(name: str, duration: float = 7.0, start: float = 1.0, **options) -
     x0 = float(robot.arm_cog(state0.chart(), state0.rates()).pos[0])
     a, w = 0.048, 2.0 * math.pi * 0.1
 
-    def command(t: float) -> SpatialCommand:
+    def command(t: float) -> Command:
         if start <= t <= start + 5.0:
             s = t - start
-            return SpatialCommand(q0=q0, x_cog=x0 + a * math.sin(w * s),
+            return Command(q0=q0, x_cog=x0 + a * math.sin(w * s),
                                   dx_cog=a * w * math.cos(w * s),
                                   ddx_cog=-a * w * w * math.sin(w * s))  # fmt: skip
-        return SpatialCommand(q0=q0, x_cog=x0)
+        return Command(q0=q0, x_cog=x0)
 
     return run(robot, state0, command, duration, **options)
 
@@ -124,12 +124,12 @@ def exp2_like(name: str, duration: float = 12.0, start: float = 1.0, **options) 
     state0 = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm))
     a, w = math.radians(6.0), 2.0 * math.pi * 0.1
 
-    def command(t: float) -> SpatialCommand:
+    def command(t: float) -> Command:
         if start <= t <= start + 10.0:
             s = t - start
-            return SpatialCommand(q0=q0 + a * math.sin(w * s), dq0=a * w * math.cos(w * s),
+            return Command(q0=q0 + a * math.sin(w * s), dq0=a * w * math.cos(w * s),
                                   ddq0=-a * w * w * math.sin(w * s))  # fmt: skip
-        return SpatialCommand(q0=q0)
+        return Command(q0=q0)
 
     return run(robot, state0, command, duration, **{"arm_task": "hold", **options})
 
@@ -150,8 +150,8 @@ def figure_eight(name: str = "paper", v: float = 0.5, radius: float = 1.5, laps:
     def w_of(t: float) -> float:
         return w0 if int((t + 0.5 * lap) // lap) % 2 == 0 else -w0
 
-    def command(t: float) -> SpatialCommand:
-        return SpatialCommand(v=v, w=w_of(t))
+    def command(t: float) -> Command:
+        return Command(v=v, w=w_of(t))
 
     return run(robot, state0, command, laps * lap, **options), w_of
 
@@ -209,10 +209,10 @@ def reach_while_driving(v: float = 0.5, radius: float = 1.5, duration: float = 6
 
     holder = {}
 
-    def command(t: float) -> SpatialCommand:
+    def command(t: float) -> Command:
         pw, vw, aw = world_target(t)
         holder["ctrl"].ee_task.set_target(pw, vw, aw, frame="world")
-        return SpatialCommand(v=v, w=w)
+        return Command(v=v, w=w)
 
     plant = Plant3D(robot)
     if push:
@@ -224,12 +224,12 @@ def reach_while_driving(v: float = 0.5, radius: float = 1.5, duration: float = 6
 
 
 def closed_loop(robot: SpatialRobot, state0: SpatialState,
-                command: Callable[[float], SpatialCommand], duration: float, plant: Plant3D,
+                command: Callable[[float], Command], duration: float, plant: Plant3D,
                 holder: dict, keys: tuple[str, ...] = ("ee_err",), **options) -> Run:  # fmt: skip
     """A run like :func:`run` whose ``command`` reaches the controller through
     ``holder["ctrl"]`` (to move its end-effector target), logging ``keys`` too."""
     plant.reset(state0)
-    ctrl = SpatialWholeBodyController(robot, **options)
+    ctrl = Controller(robot, **options)
     ctrl.reset(state0)
     holder["ctrl"] = ctrl
     names = KEYS + keys
@@ -277,7 +277,7 @@ def turn_gripper(name: str, q: np.ndarray, v: float = 0.0, angle: float = math.r
     p0[2] += robot.R  # the vehicle frame's origin is on the axle
     holder = {}
 
-    def command(t: float) -> SpatialCommand:
+    def command(t: float) -> Command:
         s = min(max((t - start) / turn, 0.0), 1.0)
         k, dk, ddk = 3 * s * s - 2 * s**3, (6 * s - 6 * s * s) / turn, (6 - 12 * s) / turn**2
         if not 0.0 < s < 1.0:
@@ -291,7 +291,7 @@ def turn_gripper(name: str, q: np.ndarray, v: float = 0.0, angle: float = math.r
             angular_velocity=(0.0, 0.0, angle * dk),
             angular_acceleration=(0.0, 0.0, angle * ddk),
         )
-        return SpatialCommand(v=v, w=0.0)
+        return Command(v=v, w=0.0)
 
     plant = Plant3D(robot)
     r = closed_loop(robot, state0, command, duration, plant, holder, ("ee_err", "ee_rot_err"),

@@ -26,16 +26,16 @@ DATA = Path(__file__).parent / "data" / "replay3d.npz"
 def record(robot: str, ee: bool) -> dict[str, np.ndarray]:
     """The run's arrays: tau (ticks x (2 + n_arm)), c, nu (state after each step),
     contact (N_r, N_l, Fx_r, Fy_r, Fx_l, Fy_l), log (LOG_KEYS)."""
+    from twmm_wbc.controller import Command
     from twmm_wbc.sim.bench.cases_controller3d import V, W, _controller, _reset, _setup
     from twmm_wbc.sim.plant3d import Plant3D
-    from twmm_wbc.spatial_controller import SpatialCommand
 
     r, _, state0 = _setup(robot)
     plant = Plant3D(r)
     ctrl, target = _controller(robot, ee)
     plant.reset(state0)
     _reset(ctrl, target, state0)
-    cmd = SpatialCommand(v=V, w=W)
+    cmd = Command(v=V, w=W)
     taus, cs, nus, contacts, logs = [], [], [], [], []
     for _ in range(TICKS):
         tau = ctrl.step(plant.state, cmd)

@@ -7,7 +7,7 @@ import pytest
 
 from twmm_wbc import TwmmInputError
 from twmm_wbc.baselines import LQRBalancer, LQRWeights, PDBalancer, PDGains, care
-from twmm_wbc.controller import WholeBodyController
+from twmm_wbc.controller import Controller
 
 
 def test_care_solves_the_riccati_equation():
@@ -60,8 +60,8 @@ def test_controller_selects_baselines_by_name(robot, table4):
 
     st = PhysicalState(q=table4, dq=np.zeros(3))
     for name, cls in (("pd", PDBalancer), ("lqr", LQRBalancer)):
-        c = WholeBodyController(robot, balancer=name)
+        c = Controller(robot, balancer=name)
         c.reset(st)
         assert isinstance(c.balancer, cls)
     with pytest.raises(TwmmInputError, match="balancer"):
-        WholeBodyController(robot, balancer="mpc")
+        Controller(robot, balancer="mpc")

@@ -297,10 +297,10 @@ def test_arm_task_flag_is_accepted_for_panda_pick():
     """``twmm run panda-pick --arm-task cog-qp``: the scenario with the QP task (and the default
     backend), and a controller that builds it."""
     from twmm_wbc.cog_qp3d import SpatialQPCoGTask, default_qp_backend
+    from twmm_wbc.controller import Controller
     from twmm_wbc.sim.cli.run3d import apply_controller_flags
     from twmm_wbc.sim.robots3d import load_robot3d
     from twmm_wbc.sim.scenario import load_scenario
-    from twmm_wbc.spatial_controller import SpatialWholeBodyController
 
     sc = load_scenario("panda-pick")
     flagged = apply_controller_flags(_flags(arm_task="cog-qp"), sc)
@@ -308,7 +308,7 @@ def test_arm_task_flag_is_accepted_for_panda_pick():
     assert flagged.control.settings["qp_backend"] == default_qp_backend()
     assert flagged.control.settings["cog_targets"] == "plan"  # the rest as the file says
     assert flagged.control.ee == sc.control.ee
-    ctrl = SpatialWholeBodyController(
+    ctrl = Controller(
         load_robot3d("panda"), flagged.control.config(sc.dt, sc.fall_limit)
     )
     assert isinstance(ctrl.arm_task, SpatialQPCoGTask)

@@ -11,13 +11,10 @@ from control3d_helpers import reach_while_driving, robot_and_posture
 
 from twmm_wbc import SpatialQPCoGTask, TwmmInputError
 from twmm_wbc.cog_task3d import SpatialCoGTask
+from twmm_wbc.config import ControllerConfig
+from twmm_wbc.controller import Command, Controller
 from twmm_wbc.qp import FAST_BACKENDS, installed_backends
 from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.spatial_controller import (
-    SpatialCommand,
-    SpatialControllerConfig,
-    SpatialWholeBodyController,
-)
 from twmm_wbc.spatial_state import SpatialState
 
 CASES = [(False, b) for b in installed_backends()] + [
@@ -78,7 +75,7 @@ def _closed_loop(name: str, duration: float, **options):
     state0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
     plant = Plant3D(robot, mu=None)
     plant.reset(state0)
-    ctrl = SpatialWholeBodyController(robot, **options)
+    ctrl = Controller(robot, **options)
     ctrl.reset(state0)
     x0 = float(robot.arm_cog(state0.chart(), state0.rates()).pos[0])
     n = round(duration / plant.dt)
@@ -86,7 +83,7 @@ def _closed_loop(name: str, duration: float, **options):
     for k in range(n):
         w = 2.0 * math.pi * 0.5
         t = k * plant.dt
-        cmd = SpatialCommand(v=0.0, x_cog=x0 + 0.015 * math.sin(w * t),
+        cmd = Command(v=0.0, x_cog=x0 + 0.015 * math.sin(w * t),
                              dx_cog=0.015 * w * math.cos(w * t))  # fmt: skip
         tau = ctrl.step(plant.state, cmd)
         status[k] = ctrl.log().get("qp_status", 0.0)
@@ -115,7 +112,7 @@ def _move(name: str, duration: float = 3.0, **options):
     state0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
     plant = Plant3D(robot, mu=None)
     plant.reset(state0)
-    ctrl = SpatialWholeBodyController(robot, **options)
+    ctrl = Controller(robot, **options)
     ctrl.reset(state0)
     p0 = robot.arm_cog(state0.chart(), state0.rates()).pos.copy()
     n = round(duration / plant.dt)
@@ -123,7 +120,7 @@ def _move(name: str, duration: float = 3.0, **options):
     for k in range(n):
         s = min(k * plant.dt / 1.0, 1.0)
         sm = 3 * s * s - 2 * s**3
-        tau = ctrl.step(plant.state, SpatialCommand(v=0.0, x_cog=p0[0] + 0.06 * sm,
+        tau = ctrl.step(plant.state, Command(v=0.0, x_cog=p0[0] + 0.06 * sm,
                                                     z_cog=p0[2] - 0.04 * sm))  # fmt: skip
         status[k] = ctrl.log().get("qp_status", 0.0)
         plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
@@ -238,35 +235,35 @@ def test_controller_bounds_the_torques_through_the_joint_dob():
     """The controller hands the QP the joint DOB's estimate and nominal inertias (the
     arrays it updates) and, with the inverse dynamics, its feed-forward."""
     robot, _ = robot_and_posture("z1")
-    ctrl = SpatialWholeBodyController(robot, arm_task="cog-qp")
+    ctrl = Controller(robot, arm_task="cog-qp")
     d_hat, nominal, effort = ctrl._task._torque_model
     assert d_hat is ctrl.joint_dob.d_hat and nominal is ctrl.joint_dob.nominal
     assert ctrl._task._offset is ctrl._tau_ff
     np.testing.assert_array_equal(effort, robot.arm_effort)
-    dob = SpatialWholeBodyController(robot, arm_task="cog-qp", arm_torque="dob")
+    dob = Controller(robot, arm_task="cog-qp", arm_torque="dob")
     assert dob._task._offset is None
 
 
 def test_bad_options_name_the_field():
     with pytest.raises(TwmmInputError, match=r"qp_backend: 'gurobi'.*allowed: \["):
-        SpatialControllerConfig(arm_task="cog-qp", qp_backend="gurobi")
+        ControllerConfig(arm_task="cog-qp", qp_backend="gurobi")
     with pytest.raises(TwmmInputError, match=r"qp_backend: 'quadprog'.*fast path"):
-        SpatialControllerConfig(arm_task="cog-qp", qp_backend="quadprog")
-    SpatialControllerConfig(arm_task="cog-qp", qp_backend="quadprog", qp_fast=False)
+        ControllerConfig(arm_task="cog-qp", qp_backend="quadprog")
+    ControllerConfig(arm_task="cog-qp", qp_backend="quadprog", qp_fast=False)
     for bad in (0.0, -0.1):
         with pytest.raises(TwmmInputError, match="limit_horizon"):
-            SpatialControllerConfig(arm_task="cog-qp", limit_horizon=bad)
+            ControllerConfig(arm_task="cog-qp", limit_horizon=bad)
     with pytest.raises(TwmmInputError, match="qp_fast"):
-        SpatialControllerConfig(arm_task="cog-qp", qp_fast="yes")
+        ControllerConfig(arm_task="cog-qp", qp_fast="yes")
     robot, _ = robot_and_posture("z1")
     with pytest.raises(TwmmInputError, match="joint_upper"):
-        SpatialWholeBodyController(robot, arm_task="cog-qp", joint_upper=(1.0, 2.0))
+        Controller(robot, arm_task="cog-qp", joint_upper=(1.0, 2.0))
     with pytest.raises(TwmmInputError, match="backend"):
         SpatialQPCoGTask(robot, (0, 1, 2), backend="gurobi")
 
 
 def test_default_backend_is_daqp():
-    assert SpatialControllerConfig().qp_backend == "daqp"  # installed here
+    assert ControllerConfig().qp_backend == "daqp"  # installed here
 
 
 def test_ee_task_over_the_qp_equals_the_prioritized_solution():

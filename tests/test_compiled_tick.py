@@ -13,26 +13,27 @@ import numpy as np
 import pytest
 from control3d_helpers import robot_and_posture
 
-from twmm_wbc import SpatialState
+from twmm_wbc import PhysicalState, SpatialState, load_robot
 from twmm_wbc.cog_task3d import hold_rows, lateral_command
 from twmm_wbc.compiled_tick import COMPILED_PARTS, INDEX_ENTRIES, LAYOUT, Slot, resolve, slot_name
+from twmm_wbc.controller import Command, Controller, spatial_measurement
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.lateral import lateral_tick, lateral_update
+from twmm_wbc.sim import Plant
 from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
 from twmm_wbc.spatial_kernels import slow_coordinates
 from twmm_wbc.velocity import velocity_reference, velocity_tick
 from twmm_wbc.yaw import yaw_tick, yaw_update
 
-#: the parts of the compiled tick (their paths from SpatialWholeBodyController.parts)
+#: the parts of the compiled tick (their paths from Controller.parts)
 PARTS = [path for path in COMPILED_PARTS if path != "tick"]
 
 
-def _user_controller(path: str) -> type[SpatialWholeBodyController]:
+def _user_controller(path: str) -> type[Controller]:
     """A controller whose part at ``path`` is of a user's subclass of its class (adding
     nothing: it must give the same torques, on the general path)."""
 
-    class UserParts(SpatialWholeBodyController):
+    class UserParts(Controller):
         def _build_parts(self) -> None:
             super()._build_parts()
             part = resolve(self.parts(), path)
@@ -41,20 +42,20 @@ def _user_controller(path: str) -> type[SpatialWholeBodyController]:
     return UserParts
 
 
-def _commands(rng: np.random.Generator, ticks: int, rows: int) -> list[SpatialCommand]:
+def _commands(rng: np.random.Generator, ticks: int, rows: int) -> list[Command]:
     """Random commands: velocity mode (mostly), pitch mode, and CoG fields set on some ticks."""
     out = []
     for k in range(ticks):
         phase = (k // 40) % 4
         if phase == 0:  # velocity mode, the CoG held (the common case)
-            cmd = SpatialCommand(v=float(rng.uniform(-0.3, 0.3)), w=float(rng.uniform(-0.5, 0.5)))
+            cmd = Command(v=float(rng.uniform(-0.3, 0.3)), w=float(rng.uniform(-0.5, 0.5)))
         elif phase == 1:  # velocity mode, the CoG moving in x (and y for 3 rows)
-            cmd = SpatialCommand(v=0.2, w=None, x_cog=None, dx_cog=float(rng.uniform(-0.05, 0.05)),
+            cmd = Command(v=0.2, w=None, x_cog=None, dx_cog=float(rng.uniform(-0.05, 0.05)),
                                  ddx_cog=float(rng.uniform(-0.1, 0.1)))  # fmt: skip
             if rows == 3:
                 cmd.dy_cog = float(rng.uniform(-0.02, 0.02))
         elif phase == 2:  # pitch mode
-            cmd = SpatialCommand(q0=float(rng.uniform(-0.02, 0.02)), dq0=0.0, w=0.2)
+            cmd = Command(q0=float(rng.uniform(-0.02, 0.02)), dq0=0.0, w=0.2)
         else:  # no command at all
             cmd = None
         out.append(cmd)
@@ -68,9 +69,9 @@ def _mode_commands(mode: str, ticks: int, dt: float, rows: int) -> list:
         return _commands(np.random.default_rng(3), ticks, rows)
     t = dt * np.arange(ticks)
     if mode == "velocity":
-        return [SpatialCommand(v=float(0.3 * math.sin(2.0 * tk)), w=float(0.4 * math.cos(tk)))
+        return [Command(v=float(0.3 * math.sin(2.0 * tk)), w=float(0.4 * math.cos(tk)))
                 for tk in t]  # fmt: skip
-    return [SpatialCommand(q0=float(0.02 * math.sin(3.0 * tk)),
+    return [Command(q0=float(0.02 * math.sin(3.0 * tk)),
                            dq0=float(0.06 * math.cos(3.0 * tk)), w=0.2) for tk in t]  # fmt: skip
 
 
@@ -81,7 +82,7 @@ def _pair(name: str, ee: bool, ticks: int, mode: str, user: str, check_parts: bo
     robot, q = robot_and_posture(name)
     state0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm),
                           v=0.2, dpsi=0.1)  # fmt: skip
-    compiled = SpatialWholeBodyController(robot)
+    compiled = Controller(robot)
     general = _user_controller(user)(robot)
     assert compiled.compiled and not general.compiled
     plant = Plant3D(robot)
@@ -124,6 +125,65 @@ def test_compiled_tick_equals_the_general_path(name, ee, mode):
     _pair(name, ee, 1500, mode, "balancer", check_parts=True)
 
 
+def _sagittal_commands(mode: str, ticks: int, dt: float) -> list:
+    """:func:`_mode_commands` for a robot that does not turn (w left unset)."""
+    return [None if c is None else dataclasses.replace(c, w=None)
+            for c in _mode_commands(mode, ticks, dt, 2)]  # fmt: skip
+
+
+@pytest.mark.parametrize("ee", [False, True])
+@pytest.mark.parametrize("arm_torque", ["dob", "id"])
+@pytest.mark.parametrize("robot_name", ["paper (sagittal)", "z1"])
+def test_every_compiled_configuration_equals_the_general_path(robot_name, arm_torque, ee):
+    """Every configuration the compiled tick runs (the CoG task, the VDIP, backstepping, with
+    either arm torque, with and without an end-effector target 2 cm ahead), on the paper robot
+    driven through its sagittal view (the planar Robot on the planar plant) and on the mounted
+    Z1 (on the 3D plant): 0.8 s of velocity mode then 0.8 s of both modes mixed with CoG
+    commands, the compiled tick's torques and log are the general path's (a user's subclass
+    of the balancer) bit for bit."""
+    options = {"arm_task": "cog", "arm_torque": arm_torque}
+    if robot_name == "z1":
+        robot, q = robot_and_posture("z1")
+        state0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q,
+                              dq=np.zeros(robot.n_arm), v=0.2)  # fmt: skip
+        plant = Plant3D(robot)
+        commands = _mode_commands("velocity", 800, 1e-3, 3) + _mode_commands("mixed", 800,
+                                                                               1e-3, 3)  # fmt: skip
+    else:
+        robot = load_robot()
+        q = np.radians([-30.0, 88.0, 55.0])
+        state0 = PhysicalState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(3))
+        plant = Plant(robot)
+        commands = _sagittal_commands("velocity", 800, 1e-3) + _sagittal_commands("mixed", 800,
+                                                                                  1e-3)  # fmt: skip
+    compiled = Controller(robot, **options)
+    general = _user_controller("balancer")(robot, **options)
+    assert compiled.compiled and not general.compiled
+    assert compiled.sagittal == general.sagittal == (robot_name != "z1")
+    plant.reset(state0)
+    compiled.reset(state0)
+    general.reset(state0)
+    if ee:
+        s0 = spatial_measurement(state0) if compiled.sagittal else state0
+        target = compiled.robot.ee(s0.chart(), s0.rates()).pose.translation
+        for ctrl in (compiled, general):
+            ctrl.ee_task.set_target(target + np.array([0.02, 0.0, 0.0]), frame="vehicle")
+        assert compiled.ee_task.active
+    for cmd in commands:
+        s = plant.state
+        a = compiled.step(s, cmd)
+        b = general.step(s, cmd)
+        assert (a.tau_w, a.tau_r, a.tau_l) == (b.tau_w, b.tau_r, b.tau_l)
+        np.testing.assert_array_equal(a.tau_arm, b.tau_arm)
+        np.testing.assert_equal(compiled.log(), general.log())
+        if compiled.sagittal:
+            assert a.tau_r == a.tau_l  # straight: no yaw torque
+            plant.step(a.tau_w, a.tau_arm)
+        else:
+            plant.step(a.tau_r, a.tau_l, a.tau_arm)
+    assert not compiled.fallen and compiled.status == general.status
+
+
 def test_the_guard_predicts_alike_on_both_paths():
     """The measurement guard (on by default) through bad samples on the Z1 in velocity mode:
     two NaN pitch samples, then a +10 deg pitch spike. The guard rejects them on both paths,
@@ -132,7 +192,7 @@ def test_the_guard_predicts_alike_on_both_paths():
     robot, q = robot_and_posture("z1")
     state0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm),
                           v=0.2)  # fmt: skip
-    compiled = SpatialWholeBodyController(robot)
+    compiled = Controller(robot)
     general = _user_controller("balancer")(robot)
     assert compiled.compiled and not general.compiled
     plant = Plant3D(robot)
@@ -141,7 +201,7 @@ def test_the_guard_predicts_alike_on_both_paths():
     general.reset(state0)
     bad = {200: math.nan, 201: math.nan, 400: math.radians(10.0)}  # tick -> pitch error
     rejected = []
-    cmd = SpatialCommand(v=0.2, w=0.1)
+    cmd = Command(v=0.2, w=0.1)
     for k in range(600):
         s = plant.state
         meas = s
@@ -182,14 +242,14 @@ def test_the_parts_exact_classes_choose_the_tick(options, compiled):
     """Only the parts of COMPILED_PARTS run the compiled tick; another arm task or pitch
     model runs the general path (and works: a second of closed loop stays up)."""
     robot, q = robot_and_posture("z1")
-    ctrl = SpatialWholeBodyController(robot, **options)
+    ctrl = Controller(robot, **options)
     assert ctrl.compiled is compiled
     state0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
     plant = Plant3D(robot)
     plant.reset(state0)
     ctrl.reset(state0)
     for _ in range(1000):
-        t = ctrl.step(plant.state, SpatialCommand(v=0.2, w=0.2))
+        t = ctrl.step(plant.state, Command(v=0.2, w=0.2))
         plant.step(t.tau_r, t.tau_l, t.tau_arm)
     assert not ctrl.fallen and abs(plant.state.v - 0.2) < 0.1
 
@@ -201,7 +261,7 @@ def test_a_registered_balancer_runs_the_general_path(balancer):
     balances the Z1 under the CoG task: a second of pitch mode at the static equilibrium,
     turning at 0.2 rad/s, stays within 0.1 deg of it and turns at the commanded rate."""
     robot, q = robot_and_posture("z1")
-    ctrl = SpatialWholeBodyController(robot, balancer=balancer)
+    ctrl = Controller(robot, balancer=balancer)
     assert not ctrl.compiled
     assert type(ctrl.parts()["task"]) is COMPILED_PARTS["task"]
     assert type(ctrl.parts()["balancer"]) is not COMPILED_PARTS["balancer"]
@@ -211,7 +271,7 @@ def test_a_registered_balancer_runs_the_general_path(balancer):
     plant.reset(state0)
     ctrl.reset(state0)
     for _ in range(1000):
-        t = ctrl.step(plant.state, SpatialCommand(q0=q0, w=0.2))
+        t = ctrl.step(plant.state, Command(q0=q0, w=0.2))
         plant.step(t.tau_r, t.tau_l, t.tau_arm)
     s = plant.state
     assert not ctrl.fallen and ctrl.status == "ok"
@@ -223,7 +283,7 @@ def test_the_buffer_holds_every_declared_array():
     """The compiled controller's buffer: each part's declared arrays are views of it, the
     entries tile it without overlap, and the index entries hold the parts' integer arrays."""
     robot, _ = robot_and_posture("z1")
-    ctrl = SpatialWholeBodyController(robot)
+    ctrl = Controller(robot)
     buf = ctrl._buf
     parts = {**ctrl.parts(), "tick": buf.own}
     spans = []
@@ -251,33 +311,33 @@ def test_the_buffer_holds_every_declared_array():
 @pytest.mark.parametrize(
     ("cmd", "field"),
     [
-        (SpatialCommand(v=0.1, w=float("nan")), "w"),
-        (SpatialCommand(v=float("inf")), "v"),
-        (SpatialCommand(v=0.1, x_cog=float("nan")), "x_cog"),
-        (SpatialCommand(v=0.1, dy_cog="a"), "dy_cog"),
-        (SpatialCommand(q0=0.0, ddz_cog=float("inf")), "ddz_cog"),
-        (SpatialCommand(dq0=float("nan")), "dq0"),
-        (SpatialCommand(v=0.1, q0=0.0), "q0"),
+        (Command(v=0.1, w=float("nan")), "w"),
+        (Command(v=float("inf")), "v"),
+        (Command(v=0.1, x_cog=float("nan")), "x_cog"),
+        (Command(v=0.1, dy_cog="a"), "dy_cog"),
+        (Command(q0=0.0, ddz_cog=float("inf")), "ddz_cog"),
+        (Command(dq0=float("nan")), "dq0"),
+        (Command(v=0.1, q0=0.0), "q0"),
     ],
 )
 def test_compiled_tick_names_a_bad_field(cmd, field):
     robot, q = robot_and_posture("z1")
     meas = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
-    ctrl = SpatialWholeBodyController(robot)
+    ctrl = Controller(robot)
     ctrl.reset(meas)
     assert ctrl.compiled
     with pytest.raises(TwmmInputError, match=rf"command\.{field}"):
         ctrl.step(meas, cmd)
-    ctrl.step(meas, SpatialCommand(v=0.0))  # still usable
+    ctrl.step(meas, Command(v=0.0))  # still usable
 
 
 def test_unset_sees_every_cog_field():
     robot, _ = robot_and_posture("z1")
-    task = SpatialWholeBodyController(robot)._task
-    assert task.unset(SpatialCommand(v=0.3, w=0.1))
+    task = Controller(robot)._task
+    assert task.unset(Command(v=0.3, w=0.1))
     for name in ("x_cog", "dx_cog", "ddx_cog", "y_cog", "dy_cog", "ddy_cog", "z_cog", "dz_cog",
                  "ddz_cog"):  # fmt: skip
-        assert not task.unset(SpatialCommand(**{name: 0.0}))
+        assert not task.unset(Command(**{name: 0.0}))
 
 
 def test_part_kernels_equal_their_ticks():

@@ -8,12 +8,13 @@ import numpy as np
 import pytest
 
 from twmm_wbc import PhysicalState, TwmmError, TwmmInputError
-from twmm_wbc.controller import Command, ControllerConfig, VelocityGains, WholeBodyController
+from twmm_wbc.controller import Command, Controller, ControllerConfig, spatial_measurement
+from twmm_wbc.velocity import VelocityGains
 
 
 @pytest.fixture
 def ctrl(robot, table4):
-    c = WholeBodyController(robot)
+    c = Controller(robot)
     c.reset(PhysicalState(q=table4, dq=np.zeros(3)))
     return c
 
@@ -54,7 +55,7 @@ def test_bad_config_is_named(kwargs, match):
 
 def test_unknown_option_lists_allowed(robot):
     with pytest.raises(TwmmInputError, match="allowed"):
-        WholeBodyController(robot, gain=3.0)
+        Controller(robot, gain=3.0)
 
 
 def test_bad_velocity_gain_named():
@@ -83,7 +84,7 @@ def test_fall_detection_zero_torque_and_latched(ctrl, table4):
 
 
 def test_model_coupling_option(robot, table4):
-    c = WholeBodyController(robot, coupling="model")
+    c = Controller(robot, coupling="model")
     c.reset(PhysicalState(q=table4, dq=np.zeros(3)))
     c.step(PhysicalState(q0=0.01, q=table4, dq=np.zeros(3)))
     assert c.log()["beta"] == pytest.approx(c.beta_true, rel=1e-3)
@@ -97,8 +98,8 @@ def test_the_tick_is_its_parts_composed(robot, table4, arm_task):
 
     # the parts of the paper's tick; the payload estimator (on by default) is off here:
     # test_estimation.py covers it
-    ctrl = WholeBodyController(robot, arm_task=arm_task, estimator=None)
-    parts = WholeBodyController(robot, arm_task=arm_task, estimator=None)  # stepped by hand
+    ctrl = Controller(robot, arm_task=arm_task, estimator=None)
+    parts = Controller(robot, arm_task=arm_task, estimator=None)  # stepped by hand
     plant = Plant(robot)
     st = PhysicalState(q0=0.03, q=table4, dq=np.zeros(3))
     plant.reset(st)
@@ -111,7 +112,14 @@ def test_the_tick_is_its_parts_composed(robot, table4, arm_task):
         a = ctrl.step(meas, cmd)
         qr, vr = robot.reduced(meas)
         terms = robot.terms(qr, vr)
-        ddq_arm = parts.arm_task.accelerations(terms, qr, vr, cmd)[1:].copy()
+        if arm_task == "hold":  # a task on the sagittal view: the planar terms
+            ddq_arm = parts.arm_task.accelerations(terms, qr, vr, cmd)[1:].copy()
+        else:  # the CoG task (x, z rows of the 3D arm CoG) on the 3D model's terms
+            s3 = spatial_measurement(meas)
+            c3, nu3 = s3.chart(), s3.rates()
+            parts.arm_task.set_command(cmd)
+            cog3 = parts.robot.arm_cog(c3, nu3)
+            ddq_arm = parts.arm_task.step(cog3, c3[3:], nu3[2:])[1:].copy()
         ref[:] = (cmd.q0, 0.0, 0.0)
         parts.pitch_model.compute(terms, meas.q0, ddq_arm, pm)
         ddqw = parts.balancer.wheel_acceleration(meas.q0, meas.dq0, ref, pm)
@@ -126,18 +134,18 @@ def test_the_tick_is_its_parts_composed(robot, table4, arm_task):
 
 
 def test_step_before_reset_is_refused(robot, table4):
-    c = WholeBodyController(robot)
+    c = Controller(robot)
     with pytest.raises(TwmmError, match=r"reset\(measurement\) first"):
         c.step(PhysicalState(q=table4, dq=np.zeros(3)), Command())
 
 
 def test_parts_are_built_at_construction(robot):
     """Collaborators exist before reset; a bad QP backend fails at construction."""
-    c = WholeBodyController(robot, arm_task="cog-qp", qp_backend="daqp")
+    c = Controller(robot, arm_task="cog-qp", qp_backend="daqp")
     assert c.arm_task.name == "cog-qp" and c.balancer.name == "backstepping"
     assert c.pitch_model.name == "vdip" and c.joint_dob is not None
     with pytest.raises(TwmmInputError, match=r"gurobi.*installed"):
-        WholeBodyController(robot, arm_task="cog-qp", qp_backend="gurobi")
+        Controller(robot, arm_task="cog-qp", qp_backend="gurobi")
 
 
 @pytest.mark.parametrize(
@@ -148,7 +156,7 @@ def test_unknown_part_names_the_field_and_the_registered(robot, field, value):
 
     registry = {"balancer": BALANCERS, "arm_task": ARM_TASKS, "coupling": PITCH_MODELS}[field]
     with pytest.raises(TwmmInputError) as err:
-        WholeBodyController(robot, **{field: value})
+        Controller(robot, **{field: value})
     msg = str(err.value)
     assert msg.startswith(f"{field}: {value!r}") and all(n in msg for n in registry.names())
 
@@ -165,7 +173,7 @@ def test_unknown_part_names_the_field_and_the_registered(robot, field, value):
     ],
 )
 def test_command_fields_the_mode_ignores_are_refused(robot, table4, arm_task, cmd, field):
-    c = WholeBodyController(robot, arm_task=arm_task)
+    c = Controller(robot, arm_task=arm_task)
     c.reset(PhysicalState(q=table4, dq=np.zeros(3)))
     with pytest.raises(TwmmInputError, match=field.replace(".", r"\.")):
         c.step(PhysicalState(q=table4, dq=np.zeros(3)), cmd)
@@ -176,7 +184,7 @@ def test_parts_can_be_passed_as_objects(robot, table4):
     from twmm_wbc.baselines import PDBalancer, PDGains
 
     pd = PDBalancer(PDGains(kp=150.0, kd=15.0))
-    c = WholeBodyController(robot, balancer=pd)
+    c = Controller(robot, balancer=pd)
     assert c.balancer is pd and c.config.part_names()["balancer"] == "pd"
     c.reset(PhysicalState(q=table4, dq=np.zeros(3)))
     c.step(PhysicalState(q0=0.01, q=table4, dq=np.zeros(3)))
@@ -184,9 +192,9 @@ def test_parts_can_be_passed_as_objects(robot, table4):
 
 
 def test_a_measurement_of_the_wrong_size_is_named(ctrl, table4):
-    with pytest.raises(TwmmInputError, match=r"measurement\.q, \.dq: expected 3 values"):
+    with pytest.raises(TwmmInputError, match=r"measurement\.q: the robot has 3 arm joints, got 2"):
         ctrl.step(PhysicalState(q=np.zeros(2), dq=np.zeros(2)))
     bad = PhysicalState(q=table4, dq=np.zeros(3))
     bad.dq = np.zeros(5)  # a state assembled by hand, past the constructor's check
-    with pytest.raises(TwmmInputError, match=r"got 3 and 5"):
+    with pytest.raises(TwmmInputError, match=r"measurement\.dq: expected 3 values, got 5"):
         ctrl.step(bad)

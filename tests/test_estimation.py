@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from twmm_wbc.command import Command
-from twmm_wbc.controller import WholeBodyController
+from twmm_wbc.controller import Controller
 from twmm_wbc.estimation import PayloadRLS, payload_regressor
 from twmm_wbc.interfaces import EstimatorInput
 from twmm_wbc.model import load_robot
@@ -98,7 +98,7 @@ def test_learns_a_static_payload_and_never_applies_nan():
 
 def test_controller_log_and_own_model():
     r = load_robot()
-    ctrl = WholeBodyController(r, estimator="payload-rls", arm_task="cog")
+    ctrl = Controller(r, estimator="payload-rls", arm_task="cog")
     assert ctrl.robot is not r
     meas = PhysicalState(q=POSTURE.copy(), dq=np.zeros(3))
     ctrl.reset(meas)
@@ -107,13 +107,15 @@ def test_controller_log_and_own_model():
     for key in ("payload_mass", "payload_offset", "payload_var_mass", "payload_var_moment",
                 "payload_converged"):  # fmt: skip
         assert key in log
-    off = WholeBodyController(r, estimator=None)
-    assert off.robot is r and off.estimator is None
-    assert isinstance(WholeBodyController(r).estimator, PayloadRLS)  # on by default ("auto")
+    off = Controller(r, estimator=None)
+    # the 3D model of the planar robot, as built; with an estimator the controller's own copy
+    assert off.planar_robot is r and off.estimator is None
+    assert off.robot is off._nominal_robot and ctrl.robot is not ctrl._nominal_robot
+    assert isinstance(Controller(r).estimator, PayloadRLS)  # on by default ("auto")
     # "auto": on with the CoG tasks, and with the posture hold in velocity mode
-    assert isinstance(WholeBodyController(r, arm_task="cog", estimator="auto").estimator,
+    assert isinstance(Controller(r, arm_task="cog", estimator="auto").estimator,
                       PayloadRLS)  # fmt: skip
-    hold = WholeBodyController(r, estimator="auto")
+    hold = Controller(r, estimator="auto")
     assert isinstance(hold.estimator, PayloadRLS) and hold._estimate_in_velocity_mode_only
 
 
@@ -164,7 +166,7 @@ def test_no_payload_changes_little(name, estimator):
 def test_station_keeping_through_a_grasp_and_a_release():
     robot = load_robot()
     plant = Plant(robot, payloads=[PayloadEvent(0.5, start=4.0, stop=10.0)])
-    ctrl = WholeBodyController(robot, estimator="payload-rls")
+    ctrl = Controller(robot, estimator="payload-rls")
     init = PhysicalState(q=POSTURE.copy(), dq=np.zeros(3))
     plant.reset(init)
     ctrl.reset(init)
@@ -250,7 +252,7 @@ def test_station_keeping_with_the_cog_task(estimator):
     a trade for exp1's pitch with 1 kg, 0.51 -> 0.40 deg.)"""
     robot = load_robot()
     plant = Plant(robot, payloads=[PayloadEvent(0.5, start=4.0, stop=10.0)])
-    ctrl = WholeBodyController(robot, arm_task="cog", estimator=estimator)
+    ctrl = Controller(robot, arm_task="cog", estimator=estimator)
     init = PhysicalState(q=POSTURE.copy(), dq=np.zeros(3))
     plant.reset(init)
     ctrl.reset(init)

@@ -186,12 +186,12 @@ README = Path(__file__).resolve().parent.parent / "README.md"
 def _logs_columns(robot) -> dict[str, list[str]]:
     """The columns of a planar log (with the default estimator's) and of a controlled 3D log
     with end-effector windows, each for two arm sizes."""
-    from twmm_wbc.controller import WholeBodyController
+    from twmm_wbc.controller import Controller
     from twmm_wbc.sim.control_policy3d import CONTROL_COLUMNS, EE_COLUMNS, SPEED_COLUMNS
     from twmm_wbc.sim.runner import estimator_columns, log_columns
     from twmm_wbc.sim.runner3d import log_columns3d
 
-    extra = estimator_columns(WholeBodyController(robot, estimator="payload-rls"))
+    extra = estimator_columns(Controller(robot, estimator="payload-rls"))
     assert extra, "the estimator adds columns"
     return {
         "planar": log_columns(3, extra) + log_columns(7),

@@ -11,13 +11,13 @@ import pytest
 from control3d_helpers import robot_and_posture
 
 from twmm_wbc import Command, PhysicalState, TwmmInputError
+from twmm_wbc.controller import Controller
 from twmm_wbc.measurement_guard import BAD_DQ0, BAD_Q0, STALE, GuardConfig, MeasurementGuard
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.experiments import TABLE4_POSTURE, run_experiment, run_scenario
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.sim.scenario import load_scenario
 from twmm_wbc.sim.sensors import PitchSensor, SignalSpec
-from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
 from twmm_wbc.spatial_state import SpatialState
 
 
@@ -283,9 +283,9 @@ def _run3d(name: str, v: float, corrupt, duration: float = 1.5):
     s0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm), v=v)
     plant = Plant3D(robot, mu=None)
     plant.reset(s0)
-    ctrl = SpatialWholeBodyController(robot)
+    ctrl = Controller(robot)
     ctrl.reset(s0)
-    cmd = SpatialCommand(v=v)
+    cmd = Command(v=v)
     worst, finite = 0.0, True
     for k in range(round(duration / plant.dt)):
         s = plant.state
@@ -383,14 +383,14 @@ def test_the_3d_controller_stops_then_latches_on_a_dead_pitch_sensor():
     for dead in (True, False):
         plant = Plant3D(robot, mu=None)
         plant.reset(s0)
-        ctrl = SpatialWholeBodyController(robot)
+        ctrl = Controller(robot)
         ctrl.reset(s0)
         seen, q0 = [], []
         for k in range(1500):
             meas = copy.deepcopy(plant.state)
             if dead and k >= 300:
                 meas.q0 = meas.dq0 = math.nan
-            cmd = SpatialCommand(v=0.5 if dead or k < 550 else 0.0)
+            cmd = Command(v=0.5 if dead or k < 550 else 0.0)
             tau = ctrl.step(meas, cmd)
             assert np.all(np.isfinite([tau.tau_r, tau.tau_l, *tau.tau_arm]))
             plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
@@ -410,7 +410,7 @@ def test_the_3d_statuses_follow_a_dead_pitch_sensor():
     s0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
     plant = Plant3D(robot, mu=None)
     plant.reset(s0)
-    ctrl = SpatialWholeBodyController(robot, guard=GuardConfig(predict_time=0.05,
+    ctrl = Controller(robot, guard=GuardConfig(predict_time=0.05,
                                                                fault_time=0.1))  # fmt: skip
     ctrl.reset(s0)
     seen = []
@@ -418,7 +418,7 @@ def test_the_3d_statuses_follow_a_dead_pitch_sensor():
         meas = copy.deepcopy(plant.state)
         if k >= 100:
             meas.q0 = meas.dq0 = math.nan
-        tau = ctrl.step(meas, SpatialCommand(v=0.0))
+        tau = ctrl.step(meas, Command(v=0.0))
         plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
         seen.append(ctrl.status)
     assert seen[99] == "ok" and seen[120] == "predicting" and seen[180] == "stopping"
@@ -450,7 +450,7 @@ def test_the_3d_guard_predicts_the_pitch_from_the_reduced_dynamics():
 
 def test_the_3d_controller_still_refuses_a_measurement_of_the_wrong_shape():
     robot, q = robot_and_posture("z1")
-    ctrl = SpatialWholeBodyController(robot)
+    ctrl = Controller(robot)
     ctrl.reset(SpatialState(q=q, dq=np.zeros(robot.n_arm)))
     with pytest.raises(TwmmInputError, match="arm joints"):
         ctrl.step(SpatialState(q=q[:3], dq=np.zeros(3)))
@@ -476,9 +476,9 @@ def test_the_3d_pitch_mode_stops_and_hands_back_to_the_command():
     s0 = SpatialState(q0=q0_eq, q=q, dq=np.zeros(robot.n_arm))
     plant = Plant3D(robot, mu=None)
     plant.reset(s0)
-    ctrl = SpatialWholeBodyController(robot)
+    ctrl = Controller(robot)
     ctrl.reset(s0)
-    cmd = SpatialCommand(q0=q0_eq)
+    cmd = Command(q0=q0_eq)
     seen, worst = [], 0.0
     for k in range(2000):
         meas = copy.deepcopy(plant.state)

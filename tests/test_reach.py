@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 from twmm_wbc import SpatialCommand, SpatialState, SpatialWholeBodyController
+from twmm_wbc.config import STATION_KEEPING
 from twmm_wbc.ee_windows import to_vehicle, to_world
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.reach import EEWindow, Reach, nominal_base
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.sim.robots3d import load_robot3d
-from twmm_wbc.config import STATION_KEEPING
 from twmm_wbc.trajectory import Trajectory
 
 #: the Panda's posture of the end-effector tests (tests/control3d_helpers.py PANDA_DOWN)

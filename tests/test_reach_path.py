@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from twmm_wbc.config import STATION_KEEPING
 from twmm_wbc.sim.reach_path import (
     PlannedCoG,
     nominal_base,
@@ -18,7 +19,6 @@ from twmm_wbc.sim.reach_path import (
 )
 from twmm_wbc.sim.runner3d import initial_state
 from twmm_wbc.sim.scenario import load_scenario
-from twmm_wbc.config import STATION_KEEPING
 
 
 def test_frame_changes_round_trip_and_differentiate():

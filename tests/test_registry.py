@@ -11,10 +11,11 @@ from twmm_wbc import (
     BALANCERS,
     PITCH_MODELS,
     Balancer,
+    Controller,
     PhysicalState,
     Registry,
     TwmmInputError,
-    WholeBodyController,
+    load_spatial_robot,
     register_balancer,
 )
 from twmm_wbc.sim.experiments import run_scenario
@@ -83,7 +84,7 @@ def test_registry_errors_name_the_kind_and_the_names():
 
 def test_toy_balancer_runs_through_the_controller(toy, robot, table4):
 
-    c = WholeBodyController(robot, balancer="toy-pd")
+    c = Controller(robot, balancer="toy-pd")
     assert isinstance(c.balancer, ToyPD)
     plant = run_controller(robot, c, PhysicalState(q0=0.02, q=table4, dq=np.zeros(3)), 1500)
     assert c.log()["toy_calls"] == 1500 and not c.fallen
@@ -95,7 +96,7 @@ def test_toy_balancer_balances_a_mounted_arm(toy):
     builds it from the robot's sagittal view), on the general path."""
     from spatial_helpers import arm_posture, spatial_robot
 
-    from twmm_wbc import SpatialCommand, SpatialState, SpatialWholeBodyController
+    from twmm_wbc import Command, Controller, SpatialState
     from twmm_wbc.sim.plant3d import Plant3D
 
     robot = spatial_robot("z1")
@@ -104,10 +105,10 @@ def test_toy_balancer_balances_a_mounted_arm(toy):
     start = SpatialState(q0=q0_eq + 0.02, q=q, dq=np.zeros(robot.n_arm))
     plant = Plant3D(robot, mu=None)
     plant.reset(start)
-    c = SpatialWholeBodyController(robot, balancer="toy-pd", arm_task="hold")
+    c = Controller(robot, balancer="toy-pd", arm_task="hold")
     assert isinstance(c.balancer, ToyPD)
     c.reset(start)
-    cmd = SpatialCommand(q0=q0_eq)
+    cmd = Command(q0=q0_eq)
     for _ in range(1500):
         tau = c.step(plant.state, cmd)
         plant.step(tau.tau_r, tau.tau_l, tau.tau_arm)
@@ -118,7 +119,7 @@ def test_toy_balancer_balances_a_mounted_arm(toy):
 def test_one_name_builds_the_part_of_each_kind_of_robot():
     from twmm_wbc.cog_task import CoGTask
     from twmm_wbc.cog_task3d import SpatialCoGTask
-    from twmm_wbc.spatial_controller import SpatialControllerConfig
+    from twmm_wbc.config import ControllerConfig
 
     assert ARM_TASKS.get("cog") is CoGTask and ARM_TASKS.get("cog", "spatial") is SpatialCoGTask
     assert ARM_TASKS.robots_of("hold") == ("planar", "spatial")
@@ -130,12 +131,14 @@ def test_one_name_builds_the_part_of_each_kind_of_robot():
 
     try:
         assert "toy-sway" not in ARM_TASKS.names("spatial")
+        # one config for every robot: the name is refused when it is built for a 3D robot
+        assert ControllerConfig(arm_task="toy-sway").arm_task == "toy-sway"
         with pytest.raises(
             TwmmInputError,
             match=r"arm_task: the arm task 'toy-sway' does not "
             r"run on a spatial robot .*for a spatial robot: cog, hold, cog-qp",
         ):
-            SpatialControllerConfig(arm_task="toy-sway")
+            Controller(load_spatial_robot(), arm_task="toy-sway")
     finally:
         ARM_TASKS.unregister("toy-sway")
 

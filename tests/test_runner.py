@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from twmm_wbc.controller import Command, WholeBodyController
+from twmm_wbc.controller import Command, Controller
 from twmm_wbc.measurement_guard import GuardConfig
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.experiments import run_scenario
@@ -34,7 +34,7 @@ from twmm_wbc.state import PhysicalState
 
 def _setup(robot, table4):
     plant = Plant(robot)
-    ctrl = WholeBodyController(robot)
+    ctrl = Controller(robot)
     init = PhysicalState(q=table4, dq=np.zeros(3))
     return plant, ctrl, init
 

@@ -1,26 +1,30 @@
-"""The planar robot is the sagittal view of the 3D one, closed loop: the 3D controller on the 3D
-plant, driving the paper robot straight (psi = 0, equal wheels), reproduces the planar
-controller on the planar plant tick for tick in pitch mode, with the backstepping balancer and
-with the PD and the LQR.
+"""The planar robot is the sagittal view of the 3D one, closed loop: the one controller on the 3D
+paper robot and the 3D plant, driving straight (psi = 0, equal wheels), reproduces the same
+controller driving the planar paper robot through its sagittal view on the planar plant, tick
+for tick in pitch mode, with the backstepping balancer and with the PD and the LQR; and in
+velocity mode the controller on the planar robot reproduces the planar controller of before the
+one controller (its run pinned in ``tests/data/pinned_velocity_mode.json``).
 
-This is the equivalence the one-stack work rests on (the planar stack can become a view of the
-3D one only while it holds). Velocity mode and ``coupling="model"`` are left out on purpose:
-there the two controllers differ today (the 3D velocity loop follows a moving equilibrium with a
-feed-forward, the 3D exact coupling drops the yaw column), which the one-stack work must settle.
+This is the equivalence the one-stack work rests on. Velocity mode and ``coupling="model"`` are
+not compared between the planar and the 3D robot, on purpose: there a 3D robot does what the
+paper robot driven through its sagittal view does not (its velocity loop feeds back the point a
+lever above the axle and follows a moving equilibrium with a feed-forward; its backstepping
+integral starts where the exact pitch model asks no wheel acceleration, the paper's at zero).
 """
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from twmm_wbc import PhysicalState, load_robot, load_spatial_robot
-from twmm_wbc.controller import Command, WholeBodyController
+from twmm_wbc.controller import Command, Controller
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
 from twmm_wbc.spatial_state import SpatialState
 
 TABLE4 = np.radians([-30.0, 88.0, 55.0])
@@ -66,7 +70,7 @@ def test_the_3d_stack_on_the_paper_robot_reproduces_the_planar_closed_loop(case)
     plant = Plant(robot, dt=DT)
     start = PhysicalState(q=TABLE4, dq=np.zeros(3))
     plant.reset(start)
-    ctrl = WholeBodyController(robot, estimator=None, **common)
+    ctrl = Controller(robot, estimator=None, **common)
     ctrl.reset(start)
     z0 = float(robot.arm_cog(*robot.reduced(start)).pos[1])
 
@@ -74,7 +78,7 @@ def test_the_3d_stack_on_the_paper_robot_reproduces_the_planar_closed_loop(case)
     plant3 = Plant3D(robot3, dt=DT, mu=None)
     start3 = SpatialState(q0=0.0, q=TABLE4, dq=np.zeros(3))
     plant3.reset(start3)
-    ctrl3 = SpatialWholeBodyController(robot3, **common)
+    ctrl3 = Controller(robot3, **common)
     ctrl3.reset(start3)
 
     n = round(duration / DT)
@@ -84,7 +88,7 @@ def test_the_3d_stack_on_the_paper_robot_reproduces_the_planar_closed_loop(case)
         f = fields(k * DT, z0)
         tau = ctrl.step(plant.state, Command(**f))
         plant.step(tau.tau_w, tau.tau_arm)
-        tau3 = ctrl3.step(plant3.state, SpatialCommand(**f))
+        tau3 = ctrl3.step(plant3.state, Command(**f))
         plant3.step(tau3.tau_r, tau3.tau_l, tau3.tau_arm)
         s, s3 = plant.state, plant3.state
         planar[k] = (s.x, s.q0, s.q[0], tau.tau_w, tau.tau_arm[1])
@@ -94,3 +98,45 @@ def test_the_3d_stack_on_the_paper_robot_reproduces_the_planar_closed_loop(case)
     assert np.ptp(planar[:, 0]) > 0.5  # the base moved: a comparison of motion, not of rest
     # x [m], q0 [rad], q1 [rad], tau_w [N m], tau2 [N m]: equal to rounding (1e-14 measured)
     np.testing.assert_allclose(spatial, planar, rtol=0.0, atol=1e-10)
+
+
+PINNED_VELOCITY = json.loads(
+    (Path(__file__).parent / "data" / "pinned_velocity_mode.json").read_text()
+)
+
+
+def _velocity_run(arm_task: str) -> np.ndarray:
+    """6 s of velocity mode on the planar plant (0.3 m/s from 0.5 s, -0.2 m/s from 3 s; with
+    the CoG task its x target moving at 0.01 cos t m/s in 1-4 s), no estimator: rows (x, q0,
+    q1, tau_w, tau2) every 250 ticks."""
+    robot = load_robot()
+    q = np.radians([-30.0, 88.0, 55.0])
+    plant = Plant(robot)
+    st = PhysicalState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(3))
+    plant.reset(st)
+    ctrl = Controller(robot, estimator=None, arm_task=arm_task)
+    ctrl.reset(st)
+    rows = []
+    for k in range(6000):
+        t = k * 1e-3
+        v = 0.0 if t < 0.5 else (0.3 if t < 3.0 else -0.2)
+        cog = arm_task == "cog" and 1.0 < t < 4.0
+        tau = ctrl.step(plant.state, Command(v=v, dx_cog=0.01 * math.cos(t) if cog else None))
+        plant.step(tau.tau_w, tau.tau_arm)
+        if k % 250 == 249:
+            s = plant.state
+            rows.append((s.x, s.q0, s.q[0], tau.tau_w, tau.tau_arm[1]))
+    assert not ctrl.fallen
+    return np.array(rows)
+
+
+@pytest.mark.parametrize("arm_task", ["hold", "cog"])
+def test_velocity_mode_on_the_planar_robot_is_the_planar_loop(arm_task):
+    """Driven through its sagittal view, the paper robot's velocity mode is the planar
+    controller's (the loop on the axle's position and speed, the equilibrium's lean filtered
+    without a feed-forward): the run equals the one pinned from before, to rounding
+    (1e-14 measured)."""
+    got = _velocity_run(arm_task)
+    want = np.array(PINNED_VELOCITY[arm_task])
+    assert np.ptp(want[:, 0]) > 0.3  # the base drove: a comparison of motion
+    np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-10)

@@ -9,14 +9,11 @@ import pytest
 from control3d_helpers import exp1_like, exp2_like, figure_eight, robot_and_posture, run
 
 from twmm_wbc import Command, SpatialState
+from twmm_wbc.config import ControllerConfig
+from twmm_wbc.controller import Controller
 from twmm_wbc.errors import TwmmError, TwmmInputError
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.sim.wrenches import ExternalWrench
-from twmm_wbc.spatial_controller import (
-    SpatialCommand,
-    SpatialControllerConfig,
-    SpatialWholeBodyController,
-)
 
 
 def _rms(x: np.ndarray) -> float:
@@ -61,7 +58,7 @@ def test_station_keeping_holds_position_and_heading():
                                    point=(0.0, 0.0, 0.25)))  # fmt: skip
     plant.add_force(ExternalWrench("body", (0.0, 0.0, 0.0), start=1.0, duration=0.2,
                                    torque=(0.0, 0.0, 20.0)))  # fmt: skip
-    cmd = SpatialCommand(v=0.0, w=0.0)
+    cmd = Command(v=0.0, w=0.0)
     r = run(robot, state0, lambda t: cmd, 10.0, plant=plant)
     assert not r.fallen and r.contact_event is None
     assert np.max(np.abs(r.x)) > 0.02 and np.max(np.abs(r.psi)) > 2e-3  # pushed away
@@ -116,8 +113,8 @@ def test_too_fast_turn_is_limited_not_lost():
     q0 = robot.static_equilibrium_pitch(q)
     state0 = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm), v=1.5)
     w_cmd = 6.0
-    cmd = SpatialCommand(v=1.5, w=w_cmd)
-    r = run(robot, state0, lambda t: cmd if t > 0.5 else SpatialCommand(v=1.5), 4.0)
+    cmd = Command(v=1.5, w=w_cmd)
+    r = run(robot, state0, lambda t: cmd if t > 0.5 else Command(v=1.5), 4.0)
     assert not r.fallen and r.contact_event is None
     late = r.after(3.0)
     assert np.all(r.log["w_max"][late] < w_cmd)
@@ -131,19 +128,19 @@ def test_paper_robot_has_no_lateral_row():
     """The paper's arm turns about the pitch axis only: the CoG task has the x and z rows and
     refuses a y target, naming it."""
     robot, q = robot_and_posture("paper")
-    ctrl = SpatialWholeBodyController(robot)
+    ctrl = Controller(robot)
     ctrl.reset(SpatialState(q=q, dq=np.zeros(3)))
     assert ctrl.command_fields == {"x_cog", "z_cog", "dx_cog", "dz_cog", "ddx_cog", "ddz_cog"}
     with pytest.raises(TwmmInputError, match=r"command\.y_cog"):
-        ctrl.step(SpatialState(q=q, dq=np.zeros(3)), SpatialCommand(y_cog=0.01))
+        ctrl.step(SpatialState(q=q, dq=np.zeros(3)), Command(y_cog=0.01))
     z1, _ = robot_and_posture("z1")
-    assert "y_cog" in SpatialWholeBodyController(z1).command_fields
+    assert "y_cog" in Controller(z1).command_fields
 
 
 def test_bad_input_names_the_field():
     robot, q = robot_and_posture("paper")
     meas = SpatialState(q=q, dq=np.zeros(3))
-    ctrl = SpatialWholeBodyController(robot)
+    ctrl = Controller(robot)
     with pytest.raises(TwmmError, match="reset"):
         ctrl.step(meas)
     ctrl.reset(meas)
@@ -152,20 +149,20 @@ def test_bad_input_names_the_field():
     with pytest.raises(TwmmInputError, match=r"command\.w"):
         ctrl.step(meas, Command(v=0.1, w=float("nan")))
     with pytest.raises(TwmmInputError, match=r"command\.x_cog"):
-        ctrl.step(meas, SpatialCommand(x_cog="a"))
+        ctrl.step(meas, Command(x_cog="a"))
     with pytest.raises(TwmmInputError, match=r"command\.q_arm"):
         ctrl.step(meas, Command(q_arm=np.zeros(3)))
     with pytest.raises(TwmmInputError, match="measurement"):
         ctrl.step(object())
     with pytest.raises(TwmmInputError, match="arm_task"):
-        SpatialControllerConfig(arm_task="qp")
+        ControllerConfig(arm_task="qp")
     with pytest.raises(TwmmInputError, match="cutoff_joint"):
-        SpatialControllerConfig(cutoff_joint=-1.0)
+        ControllerConfig(cutoff_joint=-1.0)
 
 
 def test_falls_to_zero_torque():
     robot, q = robot_and_posture("paper")
-    ctrl = SpatialWholeBodyController(robot)
+    ctrl = Controller(robot)
     # a fall is continuous: from 29.5 deg to 31 deg (a jump from 0 would be a bad sample)
     ctrl.reset(SpatialState(q0=math.radians(29.5), q=q, dq=np.zeros(3)))
     tau = ctrl.step(SpatialState(q0=math.radians(31.0), q=q, dq=np.zeros(3)))
@@ -194,10 +191,10 @@ def test_an_arm_task_for_both_robots_runs_on_the_sagittal_view():
         robot, q = robot_and_posture("z1")
         state = SpatialState(psi=0.8, q0=robot.static_equilibrium_pitch(q) + 0.01, q=q,
                              dq=np.full(robot.n_arm, 0.1), v=0.2)  # fmt: skip
-        ctrl = SpatialWholeBodyController(robot, arm_task="toy-hold-3d")
+        ctrl = Controller(robot, arm_task="toy-hold-3d")
         assert isinstance(ctrl.arm_task, ToyHold)
         ctrl.reset(state)
-        ctrl.step(state, SpatialCommand(q0=0.0))
+        ctrl.step(state, Command(q0=0.0))
         view = robot.sagittal
         qr, vr = view.reduced(state)
         np.testing.assert_array_equal(seen["qr"], qr)

@@ -16,17 +16,14 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 from test_compiled_tick import _user_controller
 
+from twmm_wbc.config import ControllerConfig
+from twmm_wbc.controller import Command, Controller
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.estimation import PayloadRLS, payload_regressor
 from twmm_wbc.mount import mount_arm
 from twmm_wbc.registry import ESTIMATORS
 from twmm_wbc.sim.payloads import PayloadEvent
 from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.spatial_controller import (
-    SpatialCommand,
-    SpatialControllerConfig,
-    SpatialWholeBodyController,
-)
 from twmm_wbc.spatial_estimation import SpatialPayloadRLS
 from twmm_wbc.spatial_state import SpatialState
 
@@ -64,10 +61,10 @@ def test_auto_builds_the_3d_estimator_on_the_controllers_own_robot():
     frame, bound to the controller's copy of the robot; None builds none and keeps the
     robot given; a name registered for planar robots only is refused naming the field."""
     robot = mount_arm("z1")
-    ctrl = SpatialWholeBodyController(robot)
+    ctrl = Controller(robot)
     assert type(ctrl.estimator) is SpatialPayloadRLS and ctrl.robot is not robot
     assert ctrl.parts()["estimator"] is ctrl.estimator and ctrl.compiled
-    off = SpatialWholeBodyController(robot, estimator=None)
+    off = Controller(robot, estimator=None)
     assert off.estimator is None and off.robot is robot
     assert ESTIMATORS.robots_of("payload-rls") == ("planar", "spatial")
 
@@ -78,7 +75,7 @@ def test_auto_builds_the_3d_estimator_on_the_controllers_own_robot():
     try:
         with pytest.raises(TwmmInputError, match="estimator: the estimator 'planar-only-test' "
                                                  "does not run on a spatial robot"):  # fmt: skip
-            SpatialControllerConfig(estimator="planar-only-test")
+            ControllerConfig(estimator="planar-only-test")
     finally:
         ESTIMATORS.unregister("planar-only-test")
 
@@ -89,13 +86,13 @@ def test_without_a_payload_the_model_is_not_moved():
     every torque equals the run without an estimator."""
     robot = mount_arm("z1")
     s0 = _start(robot, 0.3)
-    ctrls = [SpatialWholeBodyController(robot, estimator=e) for e in ("auto", None)]
+    ctrls = [Controller(robot, estimator=e) for e in ("auto", None)]
     plant = Plant3D(robot)
     plant.reset(s0)
     for ctrl in ctrls:
         ctrl.reset(s0)
     peak = 0.0
-    cmd = SpatialCommand(v=0.3, w=0.2)
+    cmd = Command(v=0.3, w=0.2)
     for _ in range(1500):
         a, b = (ctrl.step(plant.state, cmd) for ctrl in ctrls)
         assert (a.tau_r, a.tau_l) == (b.tau_r, b.tau_l)
@@ -133,11 +130,11 @@ def test_a_grasp_and_a_release_while_driving_are_learnt(name, mass):
     21 mm while it carries)."""
     robot = mount_arm(name)
     plant = Plant3D(robot.copy(), payloads=[PayloadEvent(mass, start=T_GRASP, stop=T_RELEASE)])
-    ctrl = SpatialWholeBodyController(robot)
+    ctrl = Controller(robot)
     s0 = _start(robot, 0.3)
     plant.reset(s0)
     ctrl.reset(s0)
-    cmd = SpatialCommand(v=0.3)
+    cmd = Command(v=0.3)
     n = round(T_END / ctrl.dt)
     t = np.arange(n) * ctrl.dt
     applied, err = np.zeros(n), np.full(n, np.nan)
@@ -165,7 +162,7 @@ def test_the_compiled_tick_equals_the_general_path_while_the_estimate_moves_the_
     (a user's subclass of the balancer) give the same torques to the last bit, and their
     estimators the same applied masses, while the estimate changes the model."""
     robot = mount_arm("z1")
-    compiled = SpatialWholeBodyController(robot)
+    compiled = Controller(robot)
     general = _user_controller("balancer")(robot)
     assert compiled.compiled and not general.compiled
     plant = Plant3D(robot.copy(), payloads=[PayloadEvent(0.5, start=0.1)])
@@ -173,7 +170,7 @@ def test_the_compiled_tick_equals_the_general_path_while_the_estimate_moves_the_
     plant.reset(s0)
     compiled.reset(s0)
     general.reset(s0)
-    cmd = SpatialCommand(v=0.3)
+    cmd = Command(v=0.3)
     for _ in range(600):
         a = compiled.step(plant.state, cmd)
         b = general.step(plant.state, cmd)

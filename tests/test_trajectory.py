@@ -98,8 +98,8 @@ def test_fill_command_writes_value_rate_and_acceleration():
 
 
 def test_fill_command_refuses_a_field_the_command_lacks():
-    with pytest.raises(TwmmInputError, match="'y_cog' is not a command field of Command"):
-        fill_command(Command(), 0.0, {"y_cog": Trajectory([0.0, 1.0], [0.0, 1.0])})
+    with pytest.raises(TwmmInputError, match="'a_cog' is not a command field of Command"):
+        fill_command(Command(), 0.0, {"a_cog": Trajectory([0.0, 1.0], [0.0, 1.0])})
     with pytest.raises(TwmmInputError, match=r"trajectories\['v'\]: expected a scalar"):
         fill_command(Command(), 0.0, {"v": Trajectory([0.0, 1.0], [[0.0, 1.0], [1.0, 2.0]])})
 

@@ -259,6 +259,14 @@ class Controller:
         self.estimator: Estimator | None = None
         est = self._estimator_name()
         if est is not None:
+            if isinstance(est, str) and est in ESTIMATORS and (
+                "spatial" not in ESTIMATORS.robots_of(est)
+            ):
+                raise TwmmInputError(
+                    f"estimator: {est!r} works on the planar model only and is not yet a part "
+                    f"of Controller (which runs the 3D model, of the planar robot too); "
+                    f"allowed: {', '.join(ESTIMATORS.names('spatial'))} or none"
+                )
             self.estimator = ESTIMATORS.build(est, r, c, field="estimator")
             self.estimator.bind(r)
 
@@ -340,6 +348,8 @@ class Controller:
         Ms, hs = self._sag.M, self._sag.h
         sagittal_dynamics(M, h, r.R, Ms, hs)
         j_eff, beta = self._wheel_nominal(Ms)
+        #: beta of eq. 32 at the reset posture (the exact one, from the model)
+        self.beta_true = beta
         #: the lever [m] that makes s + L q0 the balance's slow coordinate (see _pitch_reference)
         self.lever = 0.0 if self.sagittal else r.R / beta
         rot = M[1, 1] * (2.0 * r.R / r.W) ** 2
