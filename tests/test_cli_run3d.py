@@ -308,9 +308,7 @@ def test_arm_task_flag_is_accepted_for_panda_pick():
     assert flagged.control.settings["qp_backend"] == default_qp_backend()
     assert flagged.control.settings["cog_targets"] == "plan"  # the rest as the file says
     assert flagged.control.ee == sc.control.ee
-    ctrl = Controller(
-        load_robot3d("panda"), flagged.control.config(sc.dt, sc.fall_limit)
-    )
+    ctrl = Controller(load_robot3d("panda"), flagged.control.config(sc.dt, sc.fall_limit))
     assert isinstance(ctrl.arm_task, SpatialQPCoGTask)
 
 

@@ -259,8 +259,10 @@ class Controller:
         self.estimator: Estimator | None = None
         est = self._estimator_name()
         if est is not None:
-            if isinstance(est, str) and est in ESTIMATORS and (
-                "spatial" not in ESTIMATORS.robots_of(est)
+            if (
+                isinstance(est, str)
+                and est in ESTIMATORS
+                and ("spatial" not in ESTIMATORS.robots_of(est))
             ):
                 raise TwmmInputError(
                     f"estimator: {est!r} works on the planar model only and is not yet a part "
