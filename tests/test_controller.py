@@ -170,6 +170,10 @@ def test_unknown_part_names_the_field_and_the_registered(robot, field, value):
         ("hold", Command(dz_cog=0.0), "command.dz_cog"),
         ("cog", Command(q_arm=np.zeros(3)), "command.q_arm"),
         ("hold", Command(w=0.3), "command.w"),
+        ("cog", Command(w=-0.1), "command.w"),
+        # the paper's arm cannot move its CoG sideways: the CoG task has the x, z rows
+        ("cog", Command(y_cog=0.01), "command.y_cog"),
+        ("cog", Command(ddy_cog=0.0), "command.ddy_cog"),
     ],
 )
 def test_command_fields_the_mode_ignores_are_refused(robot, table4, arm_task, cmd, field):
@@ -198,3 +202,41 @@ def test_a_measurement_of_the_wrong_size_is_named(ctrl, table4):
     bad.dq = np.zeros(5)  # a state assembled by hand, past the constructor's check
     with pytest.raises(TwmmInputError, match=r"measurement\.dq: expected 3 values, got 5"):
         ctrl.step(bad)
+
+
+def test_a_planar_only_estimator_is_refused_naming_the_field(robot):
+    """The planar robot is driven on its 3D model: an estimator of the planar model only
+    ("inertial-rls") is refused when the controller is built, naming the field and what is
+    allowed."""
+    match = (
+        r"estimator: 'inertial-rls' works on the planar model only.*allowed: payload-rls or none"
+    )
+    with pytest.raises(TwmmInputError, match=match):
+        Controller(robot, estimator="inertial-rls")
+
+
+def test_the_planar_robot_is_driven_on_its_3d_model(robot, table4):
+    """Given the planar robot, the controller drives its 3D model (the same URDF, its payload
+    carried over) and reads a PhysicalState as the 3D state driving straight."""
+    from twmm_wbc.controller import spatial_measurement
+
+    loaded = robot.with_payload(0.4)  # (in the model's inertias)
+    loaded.set_payload(0.1, (0.0, 0.0, 0.02))  # (as a payload, removable)
+    c = Controller(loaded, estimator=None)
+    assert c.sagittal and c.planar_robot is loaded
+    assert c.robot.n_arm == 3 and c.robot.arm_mass == pytest.approx(loaded.arm_mass, abs=1e-12)
+    assert loaded.arm_mass == pytest.approx(robot.arm_mass + 0.5, abs=1e-12)
+    qr = np.array([0.0, 0.01, *table4])
+    c3 = np.array([0.0, 0.0, 0.0, 0.01, 0.0, 0.0, *table4])
+    cog, cog3 = loaded.arm_cog(qr, np.zeros(5)), c.robot.arm_cog(c3, np.zeros(6))
+    np.testing.assert_allclose(cog3.pos[[0, 2]], cog.pos, rtol=0.0, atol=1e-12)
+    c.robot.set_payload(0.0)  # the set_payload one comes off, the with_payload one stays
+    assert c.robot.arm_mass == pytest.approx(robot.arm_mass + 0.4, abs=1e-12)
+    meas = PhysicalState(x=0.2, theta_w=0.2 / robot.R, q0=0.01, q=table4, dx=0.3, dq0=0.1,
+                         dq=np.array([0.1, 0.2, 0.3]))  # fmt: skip
+    s = spatial_measurement(meas)
+    assert (s.x, s.y, s.psi, s.theta_r, s.theta_l, s.v, s.dpsi) == (
+        0.2, 0.0, 0.0, meas.theta_w, meas.theta_w, 0.3, 0.0)  # fmt: skip
+    c.reset(meas)
+    tau = c.step(meas, Command(q0=0.0))
+    assert tau.tau_r == tau.tau_l and tau.tau_w == tau.tau_r + tau.tau_l != 0.0

@@ -73,9 +73,11 @@ def test_auto_builds_the_3d_estimator_on_the_controllers_own_robot():
         pass
 
     try:
+        # one config for every robot: the name is refused when it is built for a 3D robot
+        assert ControllerConfig(estimator="planar-only-test").estimator == "planar-only-test"
         with pytest.raises(TwmmInputError, match="estimator: the estimator 'planar-only-test' "
                                                  "does not run on a spatial robot"):  # fmt: skip
-            ControllerConfig(estimator="planar-only-test")
+            Controller(robot, estimator="planar-only-test")
     finally:
         ESTIMATORS.unregister("planar-only-test")
 

@@ -46,7 +46,11 @@ def default_qp_backend() -> str:
     qpsolvers)."""
     import importlib.util
 
-    return "daqp" if importlib.util.find_spec("daqp") is not None else "osqp"
+    try:
+        found = importlib.util.find_spec("daqp") is not None
+    except ImportError:  # an import hook that refuses it: not there
+        found = False
+    return "daqp" if found else "osqp"
 
 
 @register_arm_task("cog-qp", robots=("spatial",))

@@ -260,7 +260,8 @@ class Controller:
         est = self._estimator_name()
         if est is not None:
             if (
-                isinstance(est, str)
+                self.sagittal
+                and isinstance(est, str)
                 and est in ESTIMATORS
                 and ("spatial" not in ESTIMATORS.robots_of(est))
             ):

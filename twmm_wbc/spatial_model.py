@@ -372,10 +372,19 @@ def spatial_robot_from_params(params) -> SpatialRobot:
 
 def spatial_robot_of(robot) -> SpatialRobot:
     """The 3D model of a planar :class:`~twmm_wbc.model.Robot`: the same URDF text, with the
-    payload it carries (``payload_mass`` at ``payload_offset``). A change made to the planar
-    robot's Pinocchio model in place other than its payload is not carried over."""
+    planar model's link inertias as they are now (each joint's by name: a payload added by
+    ``with_payload``, a model changed in place) and the payload it carries by ``set_payload``
+    (``payload_mass`` at ``payload_offset``, still removable on the 3D model)."""
     source = "the URDF text" if robot.urdf_path is None else str(robot.urdf_path)
     out = _from_facts(parse_urdf(robot.urdf_text, source), source)
+    m, m3 = robot.model, out.model
+    base = robot._payload_base  # (joint, its inertia without the set_payload one, ...)
+    for j in range(1, m.njoints):
+        name = m.names[j]
+        if m3.existJointName(name):
+            inertia = base[1] if base is not None and j == base[0] else m.inertias[j]
+            m3.inertias[m3.getJointId(name)] = inertia.copy()
+    out.inertias_changed()
     if robot.payload_mass:
         out.set_payload(robot.payload_mass, robot.payload_offset)
     return out
