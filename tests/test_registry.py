@@ -143,6 +143,47 @@ def test_one_name_builds_the_part_of_each_kind_of_robot():
         ARM_TASKS.unregister("toy-sway")
 
 
+def test_a_planar_plugin_arm_task_drives_the_paper_robot(robot, table4):
+    """An arm task registered for the planar robot only (the registry's default, as the
+    architecture's "sway" example) runs on the paper robot driven through its sagittal view:
+    built for the planar robot, on the general path, its joint-1 sine followed by the arm."""
+    from twmm_wbc import ArmTask
+
+    @ARM_TASKS.register("toy-sine")
+    class Sine(ArmTask):
+        command_fields = frozenset()
+
+        def __init__(self, n_arm, dt, kp, kv):
+            self.n, self.dt, self.kp, self.kv = n_arm, dt, kp, kv
+            self.out = np.zeros(1 + n_arm)
+
+        @classmethod
+        def from_config(cls, robot, config):
+            assert robot.robot_kind == "planar"  # built for the planar robot given
+            return cls(robot.n_arm, config.dt, config.arm_kp, config.arm_kv)
+
+        def reset(self, terms, meas):
+            self.q_ref, self.t = np.array(meas.q, dtype=float), 0.0
+
+        def accelerations(self, terms, qr, vr, cmd):
+            self.t += self.dt
+            target = self.q_ref.copy()
+            target[0] += 0.2 * np.sin(np.pi * self.t)
+            self.out[1:] = self.kp * (target - qr[2:]) - self.kv * vr[2:]
+            return self.out
+
+    try:
+        ctrl = Controller(robot, arm_task="toy-sine", estimator=None)
+        assert isinstance(ctrl.arm_task, Sine) and not ctrl.compiled
+        q0 = robot.static_equilibrium_pitch(table4)
+        plant = run_controller(robot, ctrl, PhysicalState(q0=q0, q=table4, dq=np.zeros(3)), 500)
+        assert not ctrl.fallen
+        # at t = 0.5 s the sine is at its top, 0.2 rad: the joint is near it (a PD lag)
+        assert abs(plant.state.q[0] - (table4[0] + 0.2)) < 0.05
+    finally:
+        ARM_TASKS.unregister("toy-sine")
+
+
 def test_a_name_takes_one_constructor_per_robot_kind():
     reg = Registry("widget")
     reg.register("a", lambda robot, config: "planar")

@@ -6,8 +6,11 @@ the paper's planar :class:`~twmm_wbc.model.Robot` through its sagittal view: giv
 robot, it builds the 3D model of the same URDF, reads a planar
 :class:`~twmm_wbc.state.PhysicalState` as the 3D state driving straight
 (:func:`spatial_measurement`, the one place the two meet), and keeps the base loops a robot that
-does not turn has no use for off (the heading and the lateral margin; the velocity loop is the
-planar one, on the axle's position and speed). Its parts:
+does not turn has no use for off: ``w`` other than 0 is refused, so the heading loop and the
+lateral margin see a heading that stays 0 and ask nothing (the wheels get equal torques); the
+velocity loop is the planar one (on the axle's position and speed, no lever, no equilibrium
+feed-forward) and the backstepping integral starts at zero, as the paper's controller did.
+Its parts:
 
 - the arm task: :class:`~twmm_wbc.cog_task3d.SpatialCoGTask` (the CoG x, y, z; x, z for an arm
   that cannot move it sideways) or a task on the robot's sagittal view (the joint hold,
