@@ -71,7 +71,7 @@ from .compiled_tick import (
 from .config import AUTO_ESTIMATOR, ESTIMATOR_AUTO, ControllerConfig
 from .ee_task import EETask
 from .errors import TwmmError, TwmmInputError
-from .interfaces import Balancer, Estimator, EstimatorInput, PitchModelSource
+from .interfaces import ArmTask, Balancer, Estimator, EstimatorInput, PitchModelSource
 from .lateral import LateralMargin
 from .measurement_guard import MeasurementGuard
 from .model import Robot, cog_equilibrium_pitch, cog_equilibrium_rates
@@ -276,7 +276,7 @@ class Controller:
             self.estimator = ESTIMATORS.build(est, r, c, field="estimator")
             self.estimator.bind(r)
 
-    def _build_arm_task(self):
+    def _build_arm_task(self) -> ArmTask:
         """The arm task of the config: built for the 3D robot, or, driving a planar robot
         through its sagittal view, a task registered for the planar robot only (a plugin's)
         built for that planar robot (it then runs on the sagittal view's terms)."""
@@ -408,7 +408,7 @@ class Controller:
             j_eff = (r.wheel_mass + r.body_mass + r.arm_mass) * r.R**2
         return j_eff, beta
 
-    def _measurement(self, meas):
+    def _measurement(self, meas: SpatialState | PhysicalState) -> SpatialState:
         """The measurement as a :class:`SpatialState` (a planar robot's
         :class:`~twmm_wbc.state.PhysicalState` read by :func:`spatial_measurement`)."""
         if self.sagittal and isinstance(meas, PhysicalState):
