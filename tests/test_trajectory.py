@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from twmm_wbc import Command, SpatialCommand, TwmmInputError
+from twmm_wbc import Command, TwmmInputError
 from twmm_wbc.ee_task import EETask
 from twmm_wbc.trajectory import Trajectory, fill_command
 
@@ -89,7 +89,7 @@ def test_bad_samples_are_refused_naming_the_field(t, values, interp, field):
 def test_fill_command_writes_value_rate_and_acceleration():
     x = Trajectory([0.0, 2.0], [0.0, 0.04], "cubic")
     w = Trajectory([0.0, 1.0, 3.0], [0.0, 0.5, -0.5])
-    cmd = fill_command(SpatialCommand(), 1.0, {"x_cog": x, "w": w, "v": Trajectory(T, Y)})
+    cmd = fill_command(Command(), 1.0, {"x_cog": x, "w": w, "v": Trajectory(T, Y)})
     assert (cmd.x_cog, cmd.dx_cog, cmd.ddx_cog) == pytest.approx(x.at(1.0))
     assert cmd.w == pytest.approx(0.5) and cmd.v == pytest.approx(Trajectory(T, Y).position(1.0))
     q0 = Trajectory([0.0, 1.0], [0.0, 0.1], "cubic")

@@ -116,6 +116,11 @@ class ControllerConfig:
             2 g to change the model (sagittal); :data:`SPATIAL_PAYLOAD_RLS` (3D)).
         inertial_rls: settings of ``"inertial-rls"`` (the planar estimator of the link masses,
             :mod:`twmm_wbc.inertial_estimation`; not a part of this controller yet).
+        traction_mu [N/N]: the floor's friction coefficient the controller assumes: each
+            wheel's torque is capped at ``traction_mu N_est R``
+            (:class:`~twmm_wbc.traction.TractionLimit`, logged as ``traction_limited``);
+            None (the default): no cap (on MuJoCo ice a cap even at the floor's own mu
+            throws the robots: the torque beyond it still turns the body; docs/mujoco.md).
     """
 
     balancer: str | Balancer = "backstepping"
@@ -147,6 +152,7 @@ class ControllerConfig:
     estimator: str | Estimator | None = ESTIMATOR_AUTO
     payload_rls: PayloadRLSConfig | None = None
     inertial_rls: InertialRLSConfig = field(default_factory=InertialRLSConfig)
+    traction_mu: float | None = None
 
     def __post_init__(self) -> None:
         if self.estimator not in (None, ESTIMATOR_AUTO) and not isinstance(
@@ -181,6 +187,8 @@ class ControllerConfig:
                         "cutoff_rotational", "fall_limit", "limit_horizon")  # fmt: skip
         if self.cutoff_joint is not None:
             positive_fields(self, "cutoff_joint")
+        if self.traction_mu is not None:
+            positive_fields(self, "traction_mu")
 
     def for_robot(self, sagittal: bool) -> ControllerConfig:
         """This config with every None default filled for the robot: ``sagittal`` True for a

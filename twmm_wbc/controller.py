@@ -84,6 +84,7 @@ from .spatial_model import SpatialRobot, spatial_robot_of
 from .spatial_state import SpatialState
 from .spatial_terms import SpatialTerms
 from .state import PhysicalState
+from .traction import TractionLimit
 from .validation import as_scalar, as_vector, replace_fields
 from .velocity import DLEAN, LEAN, VelocityLoop, follow_equilibrium
 from .yaw import YawLoop
@@ -195,6 +196,10 @@ class Controller:
         self._wheel_limit = float(np.min(r.wheel_effort))
         lever = r.model.inertias[r.pitch_id].lever
         self._body_com = (float(lever[0]), float(lever[2]))
+        #: the wheel torques' cap by the floor's friction (None: none; config traction_mu)
+        self.traction = (
+            None if c.traction_mu is None else TractionLimit(r, c.traction_mu, self._body_com)
+        )
         self._eq_key: tuple[float, float, float] | None = None  # _equilibrium_pitch's inputs
         self._eq_pitch = 0.0
         parts = self.parts()
@@ -394,6 +399,8 @@ class Controller:
             balance_dt=getattr(self.balancer, "dt", self.dt), dynamics=float(self._need_dynamics),
             iv_pitch=self._terms.iv_pitch,
         )  # fmt: skip
+        if self.traction is not None:
+            self.traction.reset()
         self.fallen = False
         self._ready = True
         self._log = {}
@@ -682,9 +689,16 @@ class Controller:
 
     def _torques(self, ddqw: float, dw: float, tau_r: float, tau_l: float,
                  tau_arm: np.ndarray) -> Torques:  # fmt: skip
-        """Keep what :meth:`log` and the next tick read; the tick's torques."""
+        """Keep what :meth:`log` and the next tick read; the tick's torques (the wheels'
+        capped by :attr:`traction`, the cap fed back to the wheel DOB)."""
         self._ddqw, self._dw = ddqw, dw
-        self._cog_pos = self._terms.cog.pos
+        self._cog_pos = pos = self._terms.cog.pos
+        if self.traction is not None:
+            c, nu = self._c, self._nu
+            tau_r, tau_l = self.traction.limit(tau_r, tau_l, c.item(3), pos.item(1), pos.item(2),
+                                               nu.item(0), nu.item(1))  # fmt: skip
+            if self.traction.limited:
+                self.wheel_dob.applied(tau_r, tau_l)
         self._log = None
         out = self.guard.applied(Torques(tau_r + tau_l, tau_r, tau_l, tau_arm))
         self._est_in.tau_arm = out.tau_arm
@@ -761,6 +775,7 @@ class Controller:
                 **self.arm_task.log(),
                 **(self.ee_task.log() if self.ee_task is not None else {}),
                 **(self.estimator.log() if self.estimator is not None else {}),
+                **(self.traction.log() if self.traction is not None else {}),
             }
         return dict(self._log)
 
