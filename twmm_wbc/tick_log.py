@@ -1,0 +1,137 @@
+"""A controller's per-tick log, as a dict or read by name.
+
+A controller's ``log()`` is its own entries (pitch command, pitch model, arm CoG, ...) followed
+by its parts' ``log()`` dicts in a fixed order, a later source's entry replacing an earlier one
+of the same name. :class:`TickLog` holds that definition once and gives it two ways: the whole
+dict (:meth:`TickLog.build`, what ``log()`` returns) and chosen entries written into an array
+(:meth:`TickLog.read`), which a runner logging a few columns every tick calls instead: only
+the getters and parts its names need run, and no dict is built.
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+from collections.abc import Callable
+
+import numpy as np
+
+#: an entry's getter: the value of this tick [the entry's unit]
+Getter = Callable[[], float]
+#: the parts whose ``log()`` follow the own entries, in order (None: a part the controller
+#: has not)
+Parts = Callable[[], tuple[object | None, ...]]
+
+
+def pitch_entries(ref: np.ndarray, pm: np.ndarray, ddqw: Getter) -> dict[str, Getter]:
+    """The first entries of every controller's log: the pitch command ``q0_cmd`` (``ref[0]``
+    [rad]), the wheel acceleration reference ``ddqw_ref`` [rad/s^2] and the pitch model
+    ``gamma``, ``beta``, ``eta`` (``pm``, eq. 32).
+
+    Args:
+        ref, pm: the controller's pitch reference and pitch model buffers (read each tick).
+        ddqw: the getter of the last wheel acceleration reference.
+    """
+    return {
+        "q0_cmd": lambda: float(ref[0]),
+        "ddqw_ref": ddqw,
+        "gamma": lambda: float(pm[0]),
+        "beta": lambda: float(pm[1]),
+        "eta": lambda: float(pm[2]),
+    }
+
+
+class TickLog:
+    """The definition of a controller's log.
+
+    Args:
+        own: name -> getter of the controller's own entries, in the log's order.
+        parts: returns the parts whose ``log()`` follow, in order (called every tick: a part
+            replaced on the controller is read from then on).
+    """
+
+    def __init__(self, own: dict[str, Getter], parts: Parts):
+        self.own = own
+        self.parts = parts
+        #: names -> (parts, own entries, parts' entries, missing): where each name is read
+        self._plans: dict[tuple[str, ...], tuple] = {}
+        self._last: tuple = (None, None)  # (names, *plan) of the last read
+
+    def build(self) -> dict[str, float]:
+        """The whole log of this tick: the own entries, then each part's."""
+        out = {name: get() for name, get in self.own.items()}
+        for part in self.parts():
+            if part is not None:
+                out.update(part.log())
+        return out
+
+    def read(self, names: tuple[str, ...], out: np.ndarray | list[float],
+             built: dict[str, float] | None = None) -> None:  # fmt: skip
+        """Write the entries ``names`` of this tick into ``out`` (one per name, NaN for a name
+        the log has not): the values :meth:`build` has for them. ``out`` is an array or a
+        list of as many floats.
+
+        A part's entries are those its ``log()`` had when these names were first read with
+        these parts (a part's log has the same names every tick).
+
+        Args:
+            names: the entries; out: where they go.
+            built: the controller's log of this tick when it has one already (built, or
+                the one of a fallen tick): read from it; None: from the getters and parts.
+        """
+        if built is not None:
+            for i, name in enumerate(names):
+                out[i] = built.get(name, math.nan)
+            return
+        parts = self.parts()
+        plan = self._last
+        if plan[0] is not names or plan[1] != parts:  # (a runner passes the same names)
+            found = self._plans.get(names)
+            if found is None or found[0] != parts:
+                found = self._plans[names] = (parts, *self._resolve(names, parts))
+            plan = self._last = (names, *found)
+        own, by_part, missing = plan[2:]
+        for col, get in own:
+            out[col] = get()
+        for source, start, stop, take, entries in by_part:
+            log = parts[source].log()
+            if take is not None:  # the part's names in consecutive columns: one slice
+                try:
+                    out[start:stop] = take(log)
+                    continue
+                except KeyError:  # (a part whose log lost a name: NaN for it, below)
+                    pass
+            for col, name in entries:
+                out[col] = log.get(name, math.nan)
+        for col in missing:
+            out[col] = math.nan
+
+    def _resolve(self, names: tuple[str, ...], parts: tuple) -> tuple[list, list, list]:
+        """Where each name comes from, as in :meth:`build`: the last part whose log has it,
+        else the own entries; returns (column, getter) of the own entries, (part index,
+        first column, end column, a getter of the names' values as a tuple when their
+        columns are consecutive (else None), [(column, name), ...]) of the parts, and the
+        columns no source has."""
+        keys = [set(p.log()) if p is not None else set() for p in parts]
+        own, missing = [], []
+        by_part: dict[int, list[tuple[int, str]]] = {}
+        for col, name in enumerate(names):
+            source = next((i for i in reversed(range(len(parts))) if name in keys[i]), None)
+            if source is not None:
+                by_part.setdefault(source, []).append((col, name))
+            elif name in self.own:
+                own.append((col, self.own[name]))
+            else:
+                missing.append(col)
+        grouped = []
+        for source, entries in sorted(by_part.items()):
+            cols = [c for c, _ in entries]
+            start, stop = cols[0], cols[-1] + 1
+            take = None
+            if len(cols) > 1 and cols == list(range(start, stop)):
+                take = operator.itemgetter(*(n for _, n in entries))
+            grouped.append((source, start, stop, take, entries))
+        return own, grouped, missing
+
+
+__all__ = ["TickLog", "pitch_entries"]
