@@ -15,7 +15,15 @@ from control3d_helpers import robot_and_posture
 
 from twmm_wbc import PhysicalState, SpatialState, load_robot
 from twmm_wbc.cog_task3d import hold_rows, lateral_command
-from twmm_wbc.compiled_tick import COMPILED_PARTS, INDEX_ENTRIES, LAYOUT, Slot, resolve, slot_name
+from twmm_wbc.compiled_tick import (
+    COMPILED_CONFIGURATIONS,
+    COMPILED_PARTS,
+    INDEX_ENTRIES,
+    LAYOUT,
+    Slot,
+    resolve,
+    slot_name,
+)
 from twmm_wbc.controller import Command, Controller, spatial_measurement
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.lateral import lateral_tick, lateral_update
@@ -25,8 +33,10 @@ from twmm_wbc.spatial_kernels import slow_coordinates
 from twmm_wbc.velocity import velocity_reference, velocity_tick
 from twmm_wbc.yaw import yaw_tick, yaw_update
 
-#: the parts of the compiled tick (their paths from Controller.parts)
-PARTS = [path for path in COMPILED_PARTS if path != "tick"]
+#: the parts of the compiled tick with the CoG task (their paths from Controller.parts)
+PARTS = [path for path in COMPILED_CONFIGURATIONS["cog"] if path != "tick"]
+#: the Command fields of the CoG task
+COG_FIELDS = tuple(f"{p}{a}_cog" for a in "xyz" for p in ("", "d", "dd"))
 
 
 def _user_controller(path: str) -> type[Controller]:
@@ -134,17 +144,32 @@ def _sagittal_commands(mode: str, ticks: int, dt: float) -> list:
             for c in _mode_commands(mode, ticks, dt, 2)]  # fmt: skip
 
 
-@pytest.mark.parametrize("ee", [False, True])
+def _hold_commands(commands: list, q: np.ndarray) -> list:
+    """``commands`` for the joint hold: without the CoG fields, and on every third tick of
+    the second half a posture 0.05 rad off ``q`` (``q_arm``)."""
+    out = []
+    for k, c in enumerate(commands):
+        if c is not None:
+            c = dataclasses.replace(c, **dict.fromkeys(COG_FIELDS))
+            if 2 * k > len(commands) and k % 3 == 0:
+                c.q_arm = q + 0.05
+        out.append(c)
+    return out
+
+
+@pytest.mark.parametrize(("arm_task", "ee"), [("cog", False), ("cog", True), ("hold", False)])
 @pytest.mark.parametrize("arm_torque", ["dob", "id"])
 @pytest.mark.parametrize("robot_name", ["paper (sagittal)", "z1"])
-def test_every_compiled_configuration_equals_the_general_path(robot_name, arm_torque, ee):
-    """Every configuration the compiled tick runs (the CoG task, the VDIP, backstepping, with
-    either arm torque, with and without an end-effector target 2 cm ahead), on the paper robot
-    driven through its sagittal view (the planar Robot on the planar plant) and on the mounted
-    Z1 (on the 3D plant): 0.8 s of velocity mode then 0.8 s of both modes mixed with CoG
-    commands, the compiled tick's torques and log are the general path's (a user's subclass
-    of the balancer) bit for bit."""
-    options = {"arm_task": "cog", "arm_torque": arm_torque}
+def test_every_compiled_configuration_equals_the_general_path(robot_name, arm_torque, arm_task,
+                                                              ee):  # fmt: skip
+    """Every configuration the compiled tick runs (the CoG task or the joint hold, the VDIP,
+    backstepping, with either arm torque; the CoG task with and without an end-effector target
+    2 cm ahead), on the paper robot driven through its sagittal view (the planar Robot on the
+    planar plant) and on the mounted Z1 (on the 3D plant): 0.8 s of velocity mode then 0.8 s
+    of both modes mixed with CoG commands (the hold: posture commands), the compiled tick's
+    torques and log are the general path's (a user's subclass of the balancer; of the hold
+    itself for the hold) bit for bit."""
+    options = {"arm_task": arm_task, "arm_torque": arm_torque}
     if robot_name == "z1":
         robot, q = robot_and_posture("z1")
         state0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q,
@@ -159,9 +184,12 @@ def test_every_compiled_configuration_equals_the_general_path(robot_name, arm_to
         plant = Plant(robot)
         commands = _sagittal_commands("velocity", 800, 1e-3) + _sagittal_commands("mixed", 800,
                                                                                   1e-3)  # fmt: skip
+    if arm_task == "hold":
+        commands = _hold_commands(commands, q)
     compiled = Controller(robot, **options)
-    general = _user_controller("balancer")(robot, **options)
+    general = _user_controller("balancer" if arm_task == "cog" else "hold")(robot, **options)
     assert compiled.compiled and not general.compiled
+    assert compiled._buf.configuration == arm_task
     assert compiled.sagittal == general.sagittal == (robot_name != "z1")
     plant.reset(state0)
     compiled.reset(state0)
@@ -243,14 +271,14 @@ def test_a_users_subclass_of_each_part_runs_the_general_path(path):
     ("options", "compiled"),
     [
         ({}, True),
-        ({"arm_task": "hold"}, False),
+        ({"arm_task": "hold"}, True),
         ({"arm_task": "cog-qp"}, False),
         ({"coupling": "model"}, False),
         ({"arm_torque": "dob"}, True),
     ],
 )
 def test_the_parts_exact_classes_choose_the_tick(options, compiled):
-    """Only the parts of COMPILED_PARTS run the compiled tick; another arm task or pitch
+    """Only the parts of a compiled configuration run the compiled tick; another arm task or pitch
     model runs the general path (and works: a second of closed loop stays up)."""
     robot, q = robot_and_posture("z1")
     ctrl = Controller(robot, **options)
@@ -290,15 +318,25 @@ def test_a_registered_balancer_runs_the_general_path(balancer):
     assert abs(s.dpsi - 0.2) < 1e-3
 
 
-def test_the_buffer_holds_every_declared_array():
-    """The compiled controller's buffer: each part's declared arrays are views of it, the
-    entries tile it without overlap, and the index entries hold the parts' integer arrays."""
+@pytest.mark.parametrize("arm_task", ["cog", "hold"])
+def test_the_buffer_holds_every_declared_array(arm_task):
+    """The compiled controller's buffer (the CoG task's, the joint hold's configuration):
+    each of its parts' declared arrays are views of it, the entries tile it without overlap,
+    the other arm task's entries are empty, and the index entries hold the parts' integer
+    arrays."""
     robot, _ = robot_and_posture("z1")
-    ctrl = Controller(robot)
+    ctrl = Controller(robot, arm_task=arm_task)
     buf = ctrl._buf
+    assert buf.configuration == arm_task
+    table = COMPILED_CONFIGURATIONS[arm_task]
     parts = {**ctrl.parts(), "tick": buf.own}
     spans = []
     for path, cls, names in LAYOUT:
+        if path not in table:  # the other arm task's: not held
+            for key in names:
+                s = Slot[slot_name(path, key)]
+                assert buf.lay[2 * s] == buf.lay[2 * s + 1] == 0
+            continue
         part = resolve(parts, path)
         assert type(part) is cls
         for key in names:
@@ -316,7 +354,9 @@ def test_the_buffer_holds_every_declared_array():
     for owner, attr in INDEX_ENTRIES:
         s = Slot[slot_name(owner, attr)]
         got = buf.lay[buf.lay[2 * s] : buf.lay[2 * s + 1]]
-        np.testing.assert_array_equal(got, np.ravel(getattr(resolve(scope, owner), attr)))
+        held = owner == "chart" or owner in table
+        want = np.ravel(getattr(resolve(scope, owner), attr)) if held else []
+        np.testing.assert_array_equal(got, want)
 
 
 @pytest.mark.parametrize(

@@ -6,10 +6,12 @@ model, the balancer, the wheel and joint DOBs) and runs each tick one of two way
 
 - the **general path**, in Python: each part's own methods, so any part works (a user's
   subclass of a part, a plugin, another arm task or pitch model);
-- the **compiled tick**, when the parts are exactly the classes of :data:`COMPILED_PARTS`:
-  the same parts' kernels in one call after Pinocchio's (:func:`spatial_tail`; two with an
-  end-effector target, :func:`tail_head` and :func:`tail_rest`, around the end effector's
-  Python step), on one packed float buffer.
+- the **compiled tick**, when the parts are exactly the classes of one configuration of
+  :data:`COMPILED_CONFIGURATIONS` (the CoG task, ``"cog"``, or the joint hold, ``"hold"``,
+  with the same other parts): the same parts' kernels in one call after Pinocchio's
+  (:func:`spatial_tail`, or :func:`hold_tail`; with an end-effector target two,
+  :func:`tail_head` and :func:`tail_rest`, around the end effector's Python step), on one
+  packed float buffer.
 
 The buffer (:class:`TickBuffer`) holds the tick's own arrays (:class:`TickArrays`) and, for
 the compiled tick, the parts' arrays (each part declares the arrays it keeps,
@@ -31,6 +33,7 @@ import numpy as np
 from .balance import BacksteppingBalancer, backstepping_law
 from .cog_task3d import SpatialCoGTask, hold_rows, lateral_command, select_rows, task_tick3
 from .jit import kernel
+from .joint_hold import JointHold, hold_reference
 from .lateral import DDY_CMD, DY_CMD, Y_CMD, LateralMargin, lateral_update
 from .observers import DisturbanceObserver, JointDOB, WheelDOB, joint_torques, wheel_torques
 from .packed import KeptArrays, kept_arrays
@@ -103,6 +106,7 @@ LAYOUT: tuple[tuple[str, type, tuple[str, ...]], ...] = (
     ("task", SpatialCoGTask, ("gains", "cmd", "pos", "vel", "J", "dJdq", "w_inv", "knv",
                               "posture", "work", "qn", "out", "hold", "cog3")),
     ("task.wdob", DisturbanceObserver, ("state",)),
+    ("hold", JointHold, ("gains", "posture", "out")),
     ("velocity_loop", VelocityLoop, ("gains", "state")),
     ("yaw_loop", YawLoop, ("params", "state")),
     ("pitch_model", VDIPPitchModel, ("params", "J_qd")),
@@ -111,8 +115,18 @@ LAYOUT: tuple[tuple[str, type, tuple[str, ...]], ...] = (
     ("wheel_dob.dob", DisturbanceObserver, ("state",)),
     ("joint_dob", JointDOB, ("effort", "state")),
 )  # fmt: skip
-#: The parts the compiled tick runs (path -> exact class, from :data:`LAYOUT`): a
-#: configuration whose parts are exactly these runs it, any other the general path.
+#: The arm tasks the compiled tick runs, each with the owners of :data:`LAYOUT` it brings (a
+#: configuration has one of them: "task" is the controller's CoG task, "hold" its joint hold).
+ARM_CHOICES: dict[str, tuple[str, ...]] = {"cog": ("task", "task.wdob"), "hold": ("hold",)}
+#: The configurations the compiled tick runs (name -> path -> exact class, from
+#: :data:`LAYOUT`: every owner but the other arm choices'): a controller whose parts are
+#: exactly those of one runs it, any other the general path.
+COMPILED_CONFIGURATIONS: dict[str, dict[str, type]] = {
+    arm: {path: cls for path, cls, _ in LAYOUT
+          if not any(path in owners for other, owners in ARM_CHOICES.items() if other != arm)}
+    for arm in ARM_CHOICES
+}  # fmt: skip
+#: Every part a compiled configuration runs (path -> exact class, from :data:`LAYOUT`).
 COMPILED_PARTS: dict[str, type] = {path: cls for path, cls, _ in LAYOUT}
 #: The integer arrays the layout array holds after its (start, stop) pairs, as (owner, public
 #: attribute): the task's rows, the chart's s_idx, lin, rot, the terms' Jacobian columns and
@@ -163,26 +177,29 @@ def resolve(parts: Mapping[str, object], path: str) -> object:
     return obj
 
 
-def compiled_configuration(parts: Mapping[str, object]) -> bool:
-    """Whether the compiled tick runs these parts.
+def compiled_configuration(parts: Mapping[str, object]) -> str | None:
+    """The configuration of :data:`COMPILED_CONFIGURATIONS` the compiled tick runs these
+    parts as.
 
     Args:
         parts: name -> part (the controller's ``parts()``).
 
     Returns:
-        True if every part of :data:`COMPILED_PARTS` is there with exactly its class (a
-        subclass is not: it runs the general path).
+        Its name ("cog", "hold") if every part of it is there with exactly its class (a
+        subclass is not: it runs the general path), else None.
     """
-    for path, cls in COMPILED_PARTS.items():
-        if path == "tick":
-            continue
-        try:
-            part = resolve(parts, path)
-        except (KeyError, AttributeError):
-            return False
-        if type(part) is not cls:
-            return False
-    return True
+    for name, table in COMPILED_CONFIGURATIONS.items():
+        if all(path == "tick" or _is_exactly(parts, path, cls) for path, cls in table.items()):
+            return name
+    return None
+
+
+def _is_exactly(parts: Mapping[str, object], path: str, cls: type) -> bool:
+    """Whether the part at ``path`` is there with exactly the class ``cls``."""
+    try:
+        return type(resolve(parts, path)) is cls
+    except (KeyError, AttributeError):
+        return False
 
 
 class TickBuffer:
@@ -190,12 +207,14 @@ class TickBuffer:
 
     Args:
         robot: the :class:`~twmm_wbc.spatial_model.SpatialRobot`.
-        parts: the controller's parts (its ``parts()``) for the compiled tick: each part of
-            :data:`LAYOUT` is handed its views; None: the general path (the buffer holds the
-            tick's own arrays only).
+        parts: the controller's parts (its ``parts()``): when they are a compiled
+            configuration (:func:`compiled_configuration`) each of its parts of
+            :data:`LAYOUT` is handed its views; else (or None) the general path runs and the
+            buffer holds the tick's own arrays only.
 
     Attributes:
         own: the tick's :class:`TickArrays` (views of ``f``).
+        configuration: the compiled configuration's name ("cog", "hold"), or None.
         compiled: whether the buffer holds the parts' arrays (the compiled tick runs).
         f: the float buffer. lay: (start, stop) of each :class:`Slot` in ``f`` (or, for an
             index entry, in ``lay`` itself; (0, 0) for an entry not held), then the index
@@ -204,13 +223,17 @@ class TickBuffer:
 
     def __init__(self, robot, parts: Mapping[str, object] | None):
         self.own = TickArrays(robot)
-        self.compiled = parts is not None
+        self.configuration = None if parts is None else compiled_configuration(parts)
+        self.compiled = self.configuration is not None
         owners: dict[str, KeptArrays] = {"tick": self.own}
         ints: list[np.ndarray] = []
-        if parts is not None:
-            owners.update({path: resolve(parts, path) for path, _, names in LAYOUT[1:] if names})
+        if self.compiled:
+            table = COMPILED_CONFIGURATIONS[self.configuration]
+            owners.update({path: resolve(parts, path) for path, _, names in LAYOUT[1:]
+                           if names and path in table})  # fmt: skip
             scope = {**parts, "chart": robot.chart}
             ints = [np.ravel(np.asarray(getattr(resolve(scope, o), n), dtype=np.int64))
+                    if o == "chart" or o in table else np.zeros(0, dtype=np.int64)
                     for o, n in INDEX_ENTRIES]  # fmt: skip
         entries = [(o, n, owners[o].kept()[n]) for o, _, names in LAYOUT if o in owners
                    for n in names]  # fmt: skip
@@ -276,20 +299,40 @@ def load_inputs(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, F,
 
 
 @kernel
+def terms_and_margin(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass):
+    """The model terms (:func:`~twmm_wbc.spatial_terms.vehicle_terms` of Pinocchio's Mf, hf,
+    oM, com, vcom, acom, Js) and the lateral margin
+    (:func:`~twmm_wbc.lateral.lateral_update`): the first step of either arm task's tick.
+    Returns the yaw rate the margin allows, w_max [rad/s]."""
+    c = _entry(F, lay, Slot.TICK_C)
+    nu = _entry(F, lay, Slot.TICK_NU)
+    K = _entry(F, lay, Slot.TICK_CONST)
+    s_val = _entry(F, lay, Slot.TICK_S_VAL)
+    s_idx = _entry(lay, lay, Slot.CHART_S_IDX).reshape((2, s_val.shape[0]))
+    n1 = _entry(F, lay, Slot.TICK_Q).shape[0]
+    nn = nu.shape[0]
+    cpos = _entry(F, lay, Slot.TERMS_COG_POS)
+    vehicle_terms(c, K[Const.R], Mf, hf, s_idx, s_val, K[Const.DYNAMICS] != 0.0, oM, com, vcom,
+                  acom, Js, _entry(lay, lay, Slot.TERMS_COLS),
+                  _entry(F, lay, Slot.TERMS_M).reshape((nn, nn)), _entry(F, lay, Slot.TERMS_H),
+                  cpos, _entry(F, lay, Slot.TERMS_COG_VEL), _entry(F, lay, Slot.TERMS_COG_DJDQ),
+                  _entry(F, lay, Slot.TERMS_COG_J).reshape((3, n1)))  # fmt: skip
+    return lateral_update(_entry(F, lay, Slot.LATERAL_PARAMS), _entry(F, lay, Slot.LATERAL_STATE),
+                          body_mass, arm_mass, total_mass, c[3], cpos[1], cpos[2], nu[0],
+                          _entry(F, lay, Slot.YAW_LOOP_STATE)[W_REF])  # fmt: skip
+
+
+@kernel
 def tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass,
               hold_cmd, lean_cmd):  # fmt: skip
-    """The first part of :func:`spatial_tail`: the model terms, the lateral margin, the CoG
-    task's command and tick (into the task's solution). Returns (w_max [rad/s], V, det)."""
-    c = _entry(F, lay, Slot.TICK_C)
+    """The first part of :func:`spatial_tail`: :func:`terms_and_margin`, the CoG task's
+    command and tick (into the task's solution). Returns (w_max [rad/s], V, det)."""
     nu = _entry(F, lay, Slot.TICK_NU)
     q = _entry(F, lay, Slot.TICK_Q)
     K = _entry(F, lay, Slot.TICK_CONST)
     rows = _entry(lay, lay, Slot.TASK_ROWS)
-    s_val = _entry(F, lay, Slot.TICK_S_VAL)
-    s_idx = _entry(lay, lay, Slot.CHART_S_IDX).reshape((2, s_val.shape[0]))
     n1 = q.shape[0]
     m = rows.shape[0]
-    nn = nu.shape[0]
     cpos = _entry(F, lay, Slot.TERMS_COG_POS)
     cvel = _entry(F, lay, Slot.TERMS_COG_VEL)
     cJ = _entry(F, lay, Slot.TERMS_COG_J).reshape((3, n1))
@@ -297,13 +340,8 @@ def tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, tota
     lat_s = _entry(F, lay, Slot.LATERAL_STATE)
     tcmd = _entry(F, lay, Slot.TASK_CMD)
     cog3 = _entry(F, lay, Slot.TASK_COG3)
-    vehicle_terms(c, K[Const.R], Mf, hf, s_idx, s_val, K[Const.DYNAMICS] != 0.0, oM, com, vcom,
-                  acom, Js, _entry(lay, lay, Slot.TERMS_COLS),
-                  _entry(F, lay, Slot.TERMS_M).reshape((nn, nn)), _entry(F, lay, Slot.TERMS_H),
-                  cpos, cvel, cdJdq, cJ)  # fmt: skip
-    w_max = lateral_update(_entry(F, lay, Slot.LATERAL_PARAMS), lat_s, body_mass, arm_mass,
-                           total_mass, c[3], cpos[1], cpos[2], nu[0],
-                           _entry(F, lay, Slot.YAW_LOOP_STATE)[W_REF])  # fmt: skip
+    w_max = terms_and_margin(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass,
+                             total_mass)  # fmt: skip
     if hold_cmd:
         hold_rows(rows, _entry(F, lay, Slot.TASK_HOLD), tcmd, cog3)
     if lean_cmd:
@@ -321,10 +359,11 @@ def tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, tota
 
 
 @kernel
-def tail_rest(F, lay, qdd, arm_mass, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, w_max,
-              tau_arm):  # fmt: skip
+def tail_rest(F, lay, qdd, arm_mass, velocity_mode, follow, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd,
+              w_max, tau_arm):  # fmt: skip
     """The second part of :func:`spatial_tail`, from the arm's accelerations over (q0, arm)
-    ``qdd`` [rad/s^2] and the lateral margin's w limit w_max [rad/s]: the pitch reference,
+    ``qdd`` [rad/s^2] and the lateral margin's w limit w_max [rad/s]: the pitch reference
+    (in velocity mode with ``follow`` the equilibrium follower first: the CoG task's),
     the heading loop, the balance layer on the sagittal projection (the x, z rows of the arm
     CoG, the VDIP of eq. 33-35 into the pitch model, the balancer of eq. 36), the wheel DOB
     (eq. 5-6; dv = R ddqw and the yaw acceleration), with arm_torque "id" the inverse
@@ -343,8 +382,9 @@ def tail_rest(F, lay, qdd, arm_mass, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cm
     if velocity_mode:
         vg = _entry(F, lay, Slot.VELOCITY_LOOP_GAINS)
         dt = K[Const.DT]
-        follow_equilibrium(vg[3], dt, eq_follow, q0_eq, dq0_eq, ddq0_eq,
-                           _entry(F, lay, Slot.TICK_EQ_OUT))  # fmt: skip
+        if follow:
+            follow_equilibrium(vg[3], dt, eq_follow, q0_eq, dq0_eq, ddq0_eq,
+                               _entry(F, lay, Slot.TICK_EQ_OUT))  # fmt: skip
         s, v = slow_coordinates(R, K[Const.LEVER], K[Const.S0], c, nu, eq_follow[DLEAN])
         velocity_reference(vg, dt, K[Const.GRAVITY], q0_eq, dq0_eq, ddq0_eq,
                            _entry(F, lay, Slot.VELOCITY_LOOP_STATE), s, v, v_cmd,
@@ -408,12 +448,34 @@ def spatial_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, t
     if not det > 1e-18:
         return 0.0, 0.0, 0.0, 0.0, V, det
     ddqw, tau_r, tau_l, dw = tail_rest(F, lay, _entry(F, lay, Slot.TASK_OUT), arm_mass,
-                                       velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd,
-                                       w_max, tau_arm)  # fmt: skip
+                                       velocity_mode, True, q0_eq, dq0_eq, ddq0_eq, v_cmd,
+                                       w_cmd, w_max, tau_arm)  # fmt: skip
     return ddqw, tau_r, tau_l, dw, V, det
 
 
+@kernel
+def hold_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass, q_cmd,
+              velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm):  # fmt: skip
+    """The tick after Pinocchio's with the joint hold, in one call: :func:`terms_and_margin`,
+    the hold's accelerations towards the posture ``q_cmd`` [rad]
+    (:func:`~twmm_wbc.joint_hold.hold_reference` on the sagittal state) and
+    :func:`tail_rest` on them (the velocity loop about the equilibrium q0_eq [rad] with its
+    rates, which the hold does not move: no equilibrium follower). Arguments as
+    :func:`spatial_tail`'s. Returns (ddqw [rad/s^2], tau_r, tau_l [N m], dw_ref
+    [rad/s^2])."""
+    w_max = terms_and_margin(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass,
+                             total_mass)  # fmt: skip
+    g = _entry(F, lay, Slot.HOLD_GAINS)
+    qdd = _entry(F, lay, Slot.HOLD_OUT)
+    hold_reference(g[0], g[1], q_cmd, _entry(F, lay, Slot.TICK_QR),
+                   _entry(F, lay, Slot.TICK_SVR), qdd)  # fmt: skip
+    return tail_rest(F, lay, qdd, arm_mass, velocity_mode, False, q0_eq, dq0_eq, ddq0_eq, v_cmd,
+                     w_cmd, w_max, tau_arm)  # fmt: skip
+
+
 __all__ = [
+    "ARM_CHOICES",
+    "COMPILED_CONFIGURATIONS",
     "COMPILED_PARTS",
     "INDEX_ENTRIES",
     "LAYOUT",
@@ -422,10 +484,12 @@ __all__ = [
     "TickArrays",
     "TickBuffer",
     "compiled_configuration",
+    "hold_tail",
     "load_inputs",
     "resolve",
     "slot_name",
     "spatial_tail",
     "tail_head",
     "tail_rest",
+    "terms_and_margin",
 ]

@@ -29,10 +29,11 @@ Its parts:
   inverse dynamics, ``arm_torque="id"``).
 
 A tick runs one of two ways: the parts' own methods (any parts: a user's subclass, a plugin,
-another arm task or pitch model), or, when the parts are exactly the classes of
-:data:`~twmm_wbc.compiled_tick.COMPILED_PARTS`, the same parts' kernels in one compiled call on
-one packed buffer (:mod:`twmm_wbc.compiled_tick`, the only module that knows its layout); both
-give the same torques to the last bit. ``WholeBodyController`` and
+another arm task or pitch model), or, when the parts are exactly the classes of one of
+:data:`~twmm_wbc.compiled_tick.COMPILED_CONFIGURATIONS` (the CoG task or the joint hold with
+the other parts built in), the same parts' kernels in one compiled call on one packed buffer
+(:mod:`twmm_wbc.compiled_tick`, the only module that knows its layout); both give the same
+torques to the last bit. ``WholeBodyController`` and
 ``SpatialWholeBodyController`` are this class's deprecated names (:mod:`twmm_wbc.deprecated`).
 """
 
@@ -62,7 +63,7 @@ from .cog_task3d import SpatialCoGTask, select_rows
 from .command import Command, Torques
 from .compiled_tick import (
     TickBuffer,
-    compiled_configuration,
+    hold_tail,
     load_inputs,
     spatial_tail,
     tail_head,
@@ -72,6 +73,7 @@ from .config import AUTO_ESTIMATOR, ESTIMATOR_AUTO, ControllerConfig
 from .ee_task import EETask
 from .errors import TwmmError, TwmmInputError
 from .interfaces import ArmTask, Balancer, Estimator, EstimatorInput, PitchModelSource
+from .joint_hold import JointHold
 from .lateral import LateralMargin
 from .measurement_guard import MeasurementGuard
 from .model import Robot, cog_equilibrium_pitch, cog_equilibrium_rates
@@ -149,8 +151,9 @@ class Controller:
     :class:`~twmm_wbc.spatial_state.SpatialState`; for a planar robot a
     :class:`~twmm_wbc.state.PhysicalState`), then :meth:`step` every ``dt``. The parts
     are built by :meth:`_build_parts` (a subclass may override it to use its own parts);
-    when they are exactly the classes of :data:`~twmm_wbc.compiled_tick.COMPILED_PARTS` a
-    tick is one compiled call (:attr:`compiled`), else each part's own methods run.
+    when they are exactly the classes of a configuration of
+    :data:`~twmm_wbc.compiled_tick.COMPILED_CONFIGURATIONS` a tick is one compiled call
+    (:attr:`compiled`), else each part's own methods run.
 
     Attributes:
         robot: the controller's own model (a :class:`SpatialRobot`; a copy with the estimate
@@ -204,7 +207,7 @@ class Controller:
         self._eq_key: tuple[float, float, float] | None = None  # _equilibrium_pitch's inputs
         self._eq_pitch = 0.0
         parts = self.parts()
-        self._buf = buf = TickBuffer(r, parts if compiled_configuration(parts) else None)
+        self._buf = buf = TickBuffer(r, parts)
         t = buf.own
         self._sag = _SagittalTerms(n, r.arm_mass, t.spos, t.svel, t.sJ, t.sdJdq, t.svr, t.qr)
         self._c, self._nu, self._q = t.c, t.nu, t.q  # the chart, its rates, (q0, arm)
@@ -252,6 +255,10 @@ class Controller:
             self.arm_task if isinstance(self.arm_task, SpatialCoGTask) else None
         )
         #: "cog-qp": the CoG task's (prioritized) solution through the QP with the limits
+        #: the joint hold (None: another arm task)
+        self._hold: JointHold | None = (
+            self.arm_task if isinstance(self.arm_task, JointHold) else None
+        )
         #: the rows (0 x, 1 y, 2 z) the CoG task holds (the log's commands)
         self._task_rows = frozenset(() if self._task is None else self._task.rows.tolist())
         self._qp = isinstance(self.arm_task, SpatialQPCoGTask)
@@ -306,10 +313,11 @@ class Controller:
 
     def parts(self) -> dict[str, object]:
         """The parts by name: terms, lateral, arm_task, task (the arm task if it is the 3D
-        CoG task, else None), velocity_loop, yaw_loop, pitch_model, balancer, wheel_dob,
-        joint_dob, ee_task (or None), guard, estimator (or None)."""
+        CoG task, else None), hold (the arm task if it is the joint hold, else None),
+        velocity_loop, yaw_loop, pitch_model, balancer, wheel_dob, joint_dob, ee_task (or
+        None), guard, estimator (or None)."""
         return {"terms": self._terms, "lateral": self.lateral, "arm_task": self.arm_task,
-                "task": self._task, "velocity_loop": self.velocity_loop,
+                "task": self._task, "hold": self._hold, "velocity_loop": self.velocity_loop,
                 "yaw_loop": self.yaw_loop, "pitch_model": self.pitch_model,
                 "balancer": self.balancer, "wheel_dob": self.wheel_dob,
                 "joint_dob": self.joint_dob, "ee_task": self.ee_task,
@@ -318,7 +326,8 @@ class Controller:
     @property
     def compiled(self) -> bool:
         """Whether a tick is the compiled one (:mod:`twmm_wbc.compiled_tick`; the parts are
-        exactly its COMPILED_PARTS) or each part's own methods (the general path)."""
+        exactly one of its COMPILED_CONFIGURATIONS) or each part's own methods (the general
+        path)."""
         return self._buf.compiled
 
     # ------------------------------------------------------------------ setup
@@ -647,6 +656,8 @@ class Controller:
         and task, then ``tail_rest`` on its accelerations."""
         r, terms, task, buf = self.robot, self._terms, self._task, self._buf
         Mf, hf, oM, Js = terms.pinocchio_terms(c, nu, self._need_dynamics, False)
+        if task is None:
+            return self._compiled_hold_step(cmd, w_cmd, Mf, hf, oM, Js)
         hold_cmd = task.unset(cmd)
         if not hold_cmd:
             task.set_command(cmd)
@@ -678,8 +689,8 @@ class Controller:
             terms.ee_terms(c)
             qdd = self.ee_task.step(terms, c, nu, self._nu_task, r.R * self._ddqw, self._dw,
                                     task.jacobian, task.w_inv, task.solution)  # fmt: skip
-            ddqw, tau_r, tau_l, dw = tail_rest(f, lay, qdd, masses[1], velocity_mode, q0_eq,
-                                               dq0_eq, ddq0_eq, v_cmd, w_cmd, w_max,
+            ddqw, tau_r, tau_l, dw = tail_rest(f, lay, qdd, masses[1], velocity_mode, True,
+                                               q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, w_max,
                                                tau_arm)  # fmt: skip
         else:
             ddqw, tau_r, tau_l, dw, V, det = spatial_tail(
@@ -689,6 +700,31 @@ class Controller:
             if not det > 1e-18:
                 check_solvable(det)
         self._sag.cog.mass = terms.cog.mass = masses[1]
+        return self._torques(ddqw, dw, tau_r, tau_l, tau_arm)
+
+    def _compiled_hold_step(self, cmd: Command, w_cmd: float, Mf: np.ndarray, hf: np.ndarray,
+                            oM: np.ndarray, Js: np.ndarray) -> Torques:  # fmt: skip
+        """The compiled tick of the joint hold (:func:`~twmm_wbc.compiled_tick.hold_tail`)
+        after Pinocchio's terms ``Mf``, ``hf``, ``oM``, ``Js``: the pitch reference of pitch
+        mode here, velocity mode's in the kernel about the loop's equilibrium (which the hold
+        does not move)."""
+        r, buf, loop = self.robot, self._buf, self.velocity_loop
+        q_cmd = self._hold.command(cmd)
+        v_cmd = cmd.v
+        velocity_mode = v_cmd is not None
+        if velocity_mode:
+            v_cmd = self._speed_command(v_cmd)
+            q0_eq, dq0_eq, ddq0_eq = float(loop.q0_eq), float(loop.dq0_eq), float(loop.ddq0_eq)
+        else:
+            self._pitch_reference(cmd, self._c, self._nu)
+            v_cmd = q0_eq = dq0_eq = ddq0_eq = 0.0
+        tau_arm = np.empty(self.n_arm)
+        arm_mass = r.arm_mass
+        ddqw, tau_r, tau_l, dw = hold_tail(
+            buf.f, buf.lay, Mf, hf, oM, *self._terms.com_terms, Js, r.body_mass, arm_mass,
+            r.total_mass, q_cmd, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd,
+            tau_arm)  # fmt: skip
+        self._sag.cog.mass = self._terms.cog.mass = arm_mass
         return self._torques(ddqw, dw, tau_r, tau_l, tau_arm)
 
     def _torques(self, ddqw: float, dw: float, tau_r: float, tau_l: float,

@@ -10,6 +10,7 @@ import numpy as np
 
 from .interfaces import ArmTask
 from .jit import kernel
+from .packed import KeptArrays, kept_arrays
 from .registry import register_arm_task
 from .validation import as_vector, positive
 
@@ -23,12 +24,16 @@ def hold_reference(kp, kv, q_cmd, qr, vr, out):
 
 
 @register_arm_task("hold")
-class JointHold(ArmTask):
+class JointHold(ArmTask, KeptArrays):
     """Hold the arm's joint posture (the one at reset, or the command's ``q_arm``).
 
     Args:
         n_arm: number of arm joints; kp [1/s^2], kv [1/s]: the joint-space PD.
     """
+
+    #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`):
+    #: the gains (kp, kv), the held posture and the accelerations over (q0, arm)
+    KEPT = kept_arrays(gains="_gains", posture="posture", out="_out")
 
     command_fields = frozenset({"q_arm"})
     #: it works on the reduced state alone: on a 3D robot, that of its sagittal view
@@ -37,10 +42,19 @@ class JointHold(ArmTask):
 
     def __init__(self, n_arm: int, kp: float = 225.0, kv: float = 30.0):
         self.n_arm = n_arm
-        self.kp = positive("arm_kp", kp)
-        self.kv = positive("arm_kv", kv)
+        self._gains = np.array([positive("arm_kp", kp), positive("arm_kv", kv)])
         self.posture = np.zeros(n_arm)
         self._out = np.zeros(1 + n_arm)
+
+    @property
+    def kp(self) -> float:
+        """The PD's stiffness [1/s^2]."""
+        return float(self._gains[0])
+
+    @property
+    def kv(self) -> float:
+        """The PD's damping [1/s]."""
+        return float(self._gains[1])
 
     @classmethod
     def from_config(cls, robot, config) -> JointHold:
@@ -50,8 +64,14 @@ class JointHold(ArmTask):
         """Hold the measured posture."""
         self.posture[:] = meas.q
 
+    def command(self, cmd) -> np.ndarray:
+        """The posture to hold this tick [rad]: the command's ``q_arm`` (checked) or the held
+        one."""
+        if cmd.q_arm is None:
+            return self.posture
+        return as_vector("command.q_arm", cmd.q_arm, self.n_arm)
+
     def accelerations(self, terms, qr, vr, cmd) -> np.ndarray:
-        q_cmd = self.posture if cmd.q_arm is None else as_vector("command.q_arm", cmd.q_arm,
-                                                                  self.n_arm)  # fmt: skip
-        hold_reference(self.kp, self.kv, q_cmd, qr, vr, self._out)
+        g = self._gains
+        hold_reference(g[0], g[1], self.command(cmd), qr, vr, self._out)
         return self._out
