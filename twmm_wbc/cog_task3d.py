@@ -346,10 +346,15 @@ class SpatialCoGTask(KeptArrays):
     def set_command(self, cmd) -> np.ndarray:
         """Read the command's CoG fields into the packed command; a field of a row the task
         does not have raises. Returns the (x, y, z) target [m]."""
-        buf, m, hold, cog3 = self._cmd, self.m, self.hold, self.cog3
         if self.unset(cmd):  # the common case: no field to check
-            hold_rows(self.rows, hold, buf, cog3)
-            return cog3
+            hold_rows(self.rows, self.hold, self._cmd, self.cog3)
+            return self.cog3
+        return self.read_command(cmd)
+
+    def read_command(self, cmd) -> np.ndarray:
+        """:meth:`set_command` of a command that sets a CoG field (:meth:`unset` is False):
+        the rows' fields, each checked finite. Returns the (x, y, z) target [m]."""
+        buf, m, hold, cog3 = self._cmd, self.m, self.hold, self.cog3
         for i, r, names in self._fields:
             x = getattr(cmd, names[0], None)
             dx = getattr(cmd, names[1], None)
@@ -358,7 +363,12 @@ class SpatialCoGTask(KeptArrays):
                 buf[i] = cog3[r] = hold[r]
                 buf[m + i] = buf[2 * m + i] = 0.0
                 continue
-            x, dx, ddx = (_field(cmd, name) for name in names)
+            if not (x is None or (type(x) is float and math.isfinite(x))):
+                x = _field(cmd, names[0])
+            if not (dx is None or (type(dx) is float and math.isfinite(dx))):
+                dx = _field(cmd, names[1])
+            if not (ddx is None or (type(ddx) is float and math.isfinite(ddx))):
+                ddx = _field(cmd, names[2])
             buf[i] = x = hold[r] if x is None else x
             buf[m + i] = 0.0 if dx is None else dx
             buf[2 * m + i] = 0.0 if ddx is None else ddx

@@ -556,15 +556,18 @@ class Controller:
             self._check_command(cmd)
         if self.sagittal:
             meas = self._measurement(meas)
+        q, dq = self._arm_arrays(meas)
         # a rejected sample is replaced by the guard's prediction (a new state)
-        meas = self.guard.check(meas, *self._arm_arrays(meas))
+        checked = self.guard.check(meas, q, dq)
+        if checked is not meas:
+            meas = checked
+            q, dq = self._arm_arrays(meas)
         if self.guard.stopping or self._stopping:
             cmd = self._stop_command(meas, cmd)
         ee = self.ee_task
         with_ee = ee is not None and ee.active
         buf = self._buf
         if buf.compiled:  # the measurement and Pinocchio's inputs in one call
-            q, dq = self._arm_arrays(meas)
             if not load_inputs(meas.x, meas.y, meas.psi, meas.q0, meas.theta_r, meas.theta_l, q,
                                meas.v, meas.dpsi, meas.dq0, dq, buf.f, buf.lay):  # fmt: skip
                 raise TwmmInputError("measurement: values must be finite")
@@ -660,7 +663,7 @@ class Controller:
             return self._compiled_hold_step(cmd, w_cmd, Mf, hf, oM, Js)
         hold_cmd = task.unset(cmd)
         if not hold_cmd:
-            task.set_command(cmd)
+            task.read_command(cmd)
         lean_cmd = self._y_row and getattr(cmd, "y_cog", None) is None
         v_cmd = cmd.v
         velocity_mode = v_cmd is not None

@@ -168,7 +168,7 @@ class SpatialTerms(KeptArrays):
         ch = r.chart
         self._data = d
         self._model = r.model
-        self._oMi = d.oMi
+        self._oMj = d.oMi[self._j1]  # the arm's placement (a live view of d's entry)
         self._vecs = (d.com[j1], d.vcom[j1], d.acom[j1])  # live views of d's entries
         self._pin_args = (ch.T, ch.S, ch.lin, ch.rot, self._y)
         self._pin_iv = (self.iv_pitch, self.iv_arm)
@@ -199,7 +199,7 @@ class SpatialTerms(KeptArrays):
         # centerOfMass then puts back in each joint's frame, with their rates
         Js = pin.jacobianSubtreeCenterOfMass(m, d, q, self._j1)
         pin.centerOfMass(m, d, q, self._vrel, self._a0, True)
-        return Mf, hf, self._oMi[self._j1].homogeneous, Js
+        return Mf, hf, self._oMj.homogeneous, Js
 
     @property
     def com_terms(self) -> tuple:
