@@ -204,15 +204,18 @@ def test_a_measurement_of_the_wrong_size_is_named(ctrl, table4):
         ctrl.step(bad)
 
 
-def test_a_planar_only_estimator_is_refused_naming_the_field(robot):
-    """The planar robot is driven on its 3D model: an estimator of the planar model only
-    ("inertial-rls") is refused when the controller is built, naming the field and what is
-    allowed."""
-    match = (
-        r"estimator: 'inertial-rls' works on the planar model only.*allowed: payload-rls or none"
-    )
-    with pytest.raises(TwmmInputError, match=match):
-        Controller(robot, estimator="inertial-rls")
+def test_a_planar_only_estimator_runs_on_the_planar_robot_it_was_given(robot, table4):
+    """An estimator of the planar model only ("inertial-rls") is built for a copy of the
+    planar robot (the controller's 3D model takes its estimate); on a 3D robot it is refused,
+    naming the field."""
+    c = Controller(robot, estimator="inertial-rls")
+    assert c.estimator._robot is not robot and c.estimator._robot.model.nv == robot.model.nv
+    meas = PhysicalState(q=table4, dq=np.zeros(3))
+    c.reset(meas)
+    c.step(meas)
+    assert c.log()["inertial_converged"] == 0.0 and c.log()["payload_mass"] == 0.0
+    with pytest.raises(TwmmInputError, match=r"estimator"):
+        Controller(c.robot, estimator="inertial-rls")
 
 
 def test_the_planar_robot_is_driven_on_its_3d_model(robot, table4):

@@ -140,3 +140,41 @@ def test_velocity_mode_on_the_planar_robot_is_the_planar_loop(arm_task):
     want = np.array(PINNED_VELOCITY[arm_task])
     assert np.ptp(want[:, 0]) > 0.3  # the base drove: a comparison of motion
     np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-10)
+
+
+#: exp1's CoG sine (faster, from 1 s) on a robot heavier than the controller's model in the
+#: body, link 1 and the payload, lighter in link 2, with the inertial estimator on: 4 s
+INERTIAL_SCENARIO = {
+    "name": "model-errors-inertial-parity",
+    "duration": 4.0,
+    "initial": {"q0_deg": 0.0, "q_deg": [-30.0, 88.0, 55.0]},
+    "commands": {
+        "q0": {"kind": "constant", "value": 0.0, "unit": "deg"},
+        "x_cog": {"kind": "sine", "amplitude": 0.048, "frequency": 0.5, "start": 1.0,
+                  "stop": 4.0},
+        "z_cog": {"kind": "hold"},
+    },
+    "controller": {"balancer": "backstepping", "arm_task": "cog", "estimator": "inertial-rls"},
+    "plant": {"body_mass": 8.4, "link_masses": [1.25, 0.7, 0.29], "l0": 0.18, "payload": 0.3},
+}  # fmt: skip
+PINNED_INERTIAL = json.loads(
+    (Path(__file__).parent / "data" / "pinned_inertial_rls.json").read_text(encoding="utf-8")
+)
+
+
+def test_the_inertial_estimator_on_the_planar_robot_is_the_planar_controllers():
+    """The planar-model estimator "inertial-rls" runs on the paper robot driven through its
+    sagittal view (on its own planar copy, the 3D model taking its estimate): with a model
+    error, the run's metrics and the estimate it applied equal the planar controller's of
+    before the one controller (pinned) to rounding (2e-11 relative, 6e-12 kg measured)."""
+    from twmm_wbc.sim.experiments import run_scenario
+    from twmm_wbc.sim.scenario import parse_scenario
+
+    res = run_scenario(parse_scenario(INERTIAL_SCENARIO))
+    assert not res.log.fallen
+    est = res.controller.estimator
+    assert est.updates == PINNED_INERTIAL["updates"]
+    assert max(abs(v) for v in PINNED_INERTIAL["applied"]) > 0.2  # it learnt the payload
+    np.testing.assert_allclose(est.applied, PINNED_INERTIAL["applied"], rtol=0.0, atol=1e-10)
+    for key, want in PINNED_INERTIAL["metrics"].items():
+        assert res.metrics[key] == pytest.approx(want, rel=1e-8), key

@@ -218,6 +218,10 @@ class Controller:
         self._nu_task, self._nu_arm = self._nu[2:], self._nu[3:]  # views: (dq0, dq), dq
         #: load_measurement's trailing arguments: R, then the chart, rates and planar buffers
         self._load_out = (r.R, self._c, self._nu, self._sag.qr, self._sag.vr, self._q)
+        #: the estimator's state arguments: the sagittal state (theta_w, q0, arm) and rates
+        #: for a planar-model one, else the chart and rates
+        planar_est = self._estimate_robot is not None
+        self._est_args = (self._sag.qr, self._sag.vr) if planar_est else (self._c, self._nu)
         self._posture = np.zeros(n)
         self._default_cmd = Command()
         self._arm_shape = (n,)
@@ -276,6 +280,9 @@ class Controller:
         self._terms = SpatialTerms(r)
         #: the payload estimator (None: none), bound to the controller's copy of the robot
         self.estimator: Estimator | None = None
+        #: a planar-model estimator's own copy of the planar robot (None: none), whose
+        #: estimate the 3D model takes (:meth:`_model_changed`)
+        self._estimate_robot: Robot | None = None
         est = self._estimator_name()
         if est is not None:
             if (
@@ -283,12 +290,8 @@ class Controller:
                 and isinstance(est, str)
                 and est in ESTIMATORS
                 and ("spatial" not in ESTIMATORS.robots_of(est))
-            ):
-                raise TwmmInputError(
-                    f"estimator: {est!r} works on the planar model only and is not yet a part "
-                    f"of Controller (which runs the 3D model, of the planar robot too); "
-                    f"allowed: {', '.join(ESTIMATORS.names('spatial'))} or none"
-                )
+            ):  # a planar-model estimator (inertial-rls) on the planar robot it was given
+                r = self._estimate_robot = self.planar_robot.copy()
             self.estimator = ESTIMATORS.build(est, r, c, field="estimator")
             self.estimator.bind(r)
 
@@ -358,7 +361,7 @@ class Controller:
     def reset(self, meas: SpatialState | PhysicalState) -> None:
         """Put every part at the measured state: observers, integrators, the CoG and posture
         the arm holds, the DOBs' nominal inertias at this posture."""
-        r = self.robot
+        r, given = self.robot, meas
         meas = self._measurement(meas)
         c, nu = self._load(meas)
         if self._task is not None:  # a singular start posture is refused, not a LinAlgError
@@ -366,8 +369,13 @@ class Controller:
         self.guard.reset(meas)
         self._stopping = self._handover = False
         if self.estimator is not None:  # from the prior: the model without a payload
-            self.estimator.reset(None, meas)
+            if self._estimate_robot is not None:  # (on the planar robot's own measurement)
+                self.estimator.reset(None, given)
+                self._take_estimate()
+            else:
+                self.estimator.reset(None, meas)
             self._est_in.tau_arm = np.zeros(self.n_arm)
+            self._est_in.tau_w = self._est_in.ddqw = 0.0
         M, h = r.dynamics(c, nu)
         Ms, hs = self._sag.M, self._sag.h
         sagittal_dynamics(M, h, r.R, Ms, hs)
@@ -588,7 +596,7 @@ class Controller:
         if (
             est is not None
             and (not self._estimate_in_velocity_mode_only or cmd.v is not None or self._stopping)
-            and est.update(c, nu, self._est_in)
+            and est.update(*self._est_args, self._est_in)
         ):
             self._model_changed(c)
         if buf.compiled:
@@ -744,15 +752,31 @@ class Controller:
                 self.wheel_dob.applied(tau_r, tau_l)
         self._log = None
         out = self.guard.applied(Torques(tau_r + tau_l, tau_r, tau_l, tau_arm))
-        self._est_in.tau_arm = out.tau_arm
+        est_in = self._est_in
+        est_in.tau_arm, est_in.tau_w, est_in.ddqw = out.tau_arm, out.tau_w, ddqw
         return out
 
+    def _take_estimate(self) -> None:
+        """The 3D model takes the planar-model estimator's estimate: the link inertias of its
+        planar robot, each joint's by name (the body, the links, the payload in the last
+        link's)."""
+        self.robot.take_inertias(self._estimate_robot.model)
+
     def _model_changed(self, c: np.ndarray) -> None:
-        """The estimator wrote a new payload into the model (the tick's terms and masses read
-        it from there): refresh what :meth:`reset` read from the model, the DOBs' nominal
-        inertias at the chart ``c`` (the rotational channel's kept, as the planar
-        controller's); the equilibrium lean follows the arm mass by itself."""
+        """The estimator wrote a new estimate into the model (the tick's terms and masses
+        read it from there; a planar-model one's first taken into the 3D model): refresh
+        what :meth:`reset` read from the model, the DOBs' nominal inertias at the chart ``c``
+        (the rotational channel's kept, as the planar controller's), the body's CoM and the
+        equilibrium lean (the CoG task's follows the masses by itself; the others' is the
+        static equilibrium at the measured posture, as the planar controller's)."""
+        if self._estimate_robot is not None:
+            self._take_estimate()
         r = self.robot
+        lever = r.model.inertias[r.pitch_id].lever
+        self._body_com = (float(lever[0]), float(lever[2]))
+        self._eq_key = None
+        if self._task is None:
+            self.q0_eq = self.velocity_loop.q0_eq = r.static_equilibrium_pitch(c[6:])
         M, _ = r.dynamics(c, np.zeros(r.n))
         Ms, hs = np.zeros_like(self._sag.M), np.zeros_like(self._sag.h)
         sagittal_dynamics(M, np.zeros(r.n), r.R, Ms, hs)

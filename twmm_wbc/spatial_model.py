@@ -165,6 +165,24 @@ class SpatialRobot:
         self._vrel = np.zeros(self.model.nv)
         self._a0 = np.zeros(self.model.nv)
 
+    def take_inertias(self, model, replace: tuple | None = None) -> None:
+        """Take each joint's inertia of the Pinocchio ``model`` (a planar model of the same
+        URDF) as it is now into the joint of the same name, and take up the change
+        (:meth:`inertias_changed`).
+
+        Args:
+            model: the source model; replace: (joint id of ``model``, the inertia to take
+                for it instead), or None.
+        """
+        m3 = self.model
+        for j in range(1, model.njoints):
+            name = model.names[j]
+            if m3.existJointName(name):
+                inertia = replace[1] if replace is not None and j == replace[0] else (
+                    model.inertias[j])  # fmt: skip
+                m3.inertias[m3.getJointId(name)] = inertia.copy()
+        self.inertias_changed()
+
     def copy(self) -> SpatialRobot:
         """An independent copy (its own models and data)."""
         new = copy.copy(self)
@@ -377,14 +395,8 @@ def spatial_robot_of(robot) -> SpatialRobot:
     (``payload_mass`` at ``payload_offset``, still removable on the 3D model)."""
     source = "the URDF text" if robot.urdf_path is None else str(robot.urdf_path)
     out = _from_facts(parse_urdf(robot.urdf_text, source), source)
-    m, m3 = robot.model, out.model
     base = robot._payload_base  # (joint, its inertia without the set_payload one, ...)
-    for j in range(1, m.njoints):
-        name = m.names[j]
-        if m3.existJointName(name):
-            inertia = base[1] if base is not None and j == base[0] else m.inertias[j]
-            m3.inertias[m3.getJointId(name)] = inertia.copy()
-    out.inertias_changed()
+    out.take_inertias(robot.model, None if base is None else (base[0], base[1]))
     if robot.payload_mass:
         out.set_payload(robot.payload_mass, robot.payload_offset)
     return out

@@ -57,8 +57,7 @@ BENCHMARKS: list[Benchmark] = [
     Benchmark(
         "controller_step_cog_inertial_rls",
         "Controller.step, arm mode 'cog' (WPI), with the inertial estimator "
-        "'inertial-rls' (its cost: the difference to controller_step_cog_wpi); skipped while "
-        "the controller does not build it",
+        "'inertial-rls' (its cost: the difference to controller_step_cog_wpi)",
         ctl.controller_step_inertial,
     ),
     Benchmark(

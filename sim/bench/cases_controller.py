@@ -188,14 +188,9 @@ def controller_step_payload(ctx: BenchContext, quick: bool) -> Case:
     return replay_case(ctx.plant.robot, ctx.state0, quick, cog_mode=True, estimator="payload-rls")
 
 
-def controller_step_inertial(ctx: BenchContext, quick: bool) -> Case | None:
+def controller_step_inertial(ctx: BenchContext, quick: bool) -> Case:
     """As :func:`controller_step_payload` with the inertial estimator (``"inertial-rls"``:
-    link masses, payload, body moment); None (skipped) while the controller does not build it
-    (it works on the planar model only, the controller on the 3D one)."""
-    from twmm_wbc.registry import ESTIMATORS
-
-    if "spatial" not in ESTIMATORS.robots_of("inertial-rls"):
-        return None
+    link masses, payload, body moment)."""
     return replay_case(ctx.plant.robot, ctx.state0, quick, cog_mode=True,
                        estimator="inertial-rls")  # fmt: skip
 
