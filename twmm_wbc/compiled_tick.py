@@ -299,9 +299,11 @@ def load_inputs(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, F,
 
 
 @kernel
-def terms_and_margin(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass):
+def terms_and_margin(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass,
+                     chain):  # fmt: skip
     """The model terms (:func:`~twmm_wbc.spatial_terms.vehicle_terms` of Pinocchio's Mf, hf,
-    oM, com, vcom, acom, Js) and the lateral margin
+    oM, com, vcom, acom, Js; with ``chain`` the planar chain's, of the world-frame com and
+    Js) and the lateral margin
     (:func:`~twmm_wbc.lateral.lateral_update`): the first step of either arm task's tick.
     Returns the yaw rate the margin allows, w_max [rad/s]."""
     c = _entry(F, lay, Slot.TICK_C)
@@ -312,8 +314,8 @@ def terms_and_margin(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mas
     n1 = _entry(F, lay, Slot.TICK_Q).shape[0]
     nn = nu.shape[0]
     cpos = _entry(F, lay, Slot.TERMS_COG_POS)
-    vehicle_terms(c, K[Const.R], Mf, hf, s_idx, s_val, K[Const.DYNAMICS] != 0.0, oM, com, vcom,
-                  acom, Js, _entry(lay, lay, Slot.TERMS_COLS),
+    vehicle_terms(c, K[Const.R], Mf, hf, s_idx, s_val, K[Const.DYNAMICS] != 0.0, chain, nu, oM,
+                  com, vcom, acom, Js, _entry(lay, lay, Slot.TERMS_COLS),
                   _entry(F, lay, Slot.TERMS_M).reshape((nn, nn)), _entry(F, lay, Slot.TERMS_H),
                   cpos, _entry(F, lay, Slot.TERMS_COG_VEL), _entry(F, lay, Slot.TERMS_COG_DJDQ),
                   _entry(F, lay, Slot.TERMS_COG_J).reshape((3, n1)))  # fmt: skip
@@ -324,9 +326,10 @@ def terms_and_margin(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mas
 
 @kernel
 def tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass,
-              hold_cmd, lean_cmd):  # fmt: skip
-    """The first part of :func:`spatial_tail`: :func:`terms_and_margin`, the CoG task's
-    command and tick (into the task's solution). Returns (w_max [rad/s], V, det)."""
+              chain, hold_cmd, lean_cmd):  # fmt: skip
+    """The first part of :func:`spatial_tail`: :func:`terms_and_margin` (``chain``: the
+    planar chain's terms), the CoG task's command and tick (into the task's solution).
+    Returns (w_max [rad/s], V, det)."""
     nu = _entry(F, lay, Slot.TICK_NU)
     q = _entry(F, lay, Slot.TICK_Q)
     K = _entry(F, lay, Slot.TICK_CONST)
@@ -341,7 +344,7 @@ def tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, tota
     tcmd = _entry(F, lay, Slot.TASK_CMD)
     cog3 = _entry(F, lay, Slot.TASK_COG3)
     w_max = terms_and_margin(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass,
-                             total_mass)  # fmt: skip
+                             total_mass, chain)  # fmt: skip
     if hold_cmd:
         hold_rows(rows, _entry(F, lay, Slot.TASK_HOLD), tcmd, cog3)
     if lean_cmd:
@@ -424,11 +427,12 @@ def tail_rest(F, lay, qdd, arm_mass, velocity_mode, follow, q0_eq, dq0_eq, ddq0_
 
 @kernel
 def spatial_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass,
-                 hold_cmd, lean_cmd, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd,
+                 chain, hold_cmd, lean_cmd, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd,
                  tau_arm):  # fmt: skip
     """The tick after Pinocchio's, in one call (:func:`tail_head`, then :func:`tail_rest` on
     the CoG task's solution): the model terms (:func:`~twmm_wbc.spatial_terms.vehicle_terms`
-    of Pinocchio's Mf, hf, oM, com, vcom, acom, Js), the lateral margin
+    of Pinocchio's Mf, hf, oM, com, vcom, acom, Js; with ``chain`` the planar chain's), the
+    lateral margin
     (:func:`~twmm_wbc.lateral.lateral_update`), the CoG task's command (with ``hold_cmd`` the
     held CoG, :func:`~twmm_wbc.cog_task3d.hold_rows`; with ``lean_cmd`` the margin's y,
     :func:`~twmm_wbc.cog_task3d.lateral_command`) and tick
@@ -444,7 +448,7 @@ def spatial_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, t
     ``F``, ``lay``: the buffer and its layout; the masses of the body, the arm, the robot
     [kg]; tau_arm: out, the arm torques [N m]."""
     w_max, V, det = tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass,
-                              total_mass, hold_cmd, lean_cmd)  # fmt: skip
+                              total_mass, chain, hold_cmd, lean_cmd)  # fmt: skip
     if not det > 1e-18:
         return 0.0, 0.0, 0.0, 0.0, V, det
     ddqw, tau_r, tau_l, dw = tail_rest(F, lay, _entry(F, lay, Slot.TASK_OUT), arm_mass,
@@ -454,8 +458,8 @@ def spatial_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, t
 
 
 @kernel
-def hold_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass, q_cmd,
-              velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm):  # fmt: skip
+def hold_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass, chain,
+              q_cmd, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm):  # fmt: skip
     """The tick after Pinocchio's with the joint hold, in one call: :func:`terms_and_margin`,
     the hold's accelerations towards the posture ``q_cmd`` [rad]
     (:func:`~twmm_wbc.joint_hold.hold_reference` on the sagittal state) and
@@ -464,7 +468,7 @@ def hold_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, tota
     :func:`spatial_tail`'s. Returns (ddqw [rad/s^2], tau_r, tau_l [N m], dw_ref
     [rad/s^2])."""
     w_max = terms_and_margin(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass,
-                             total_mass)  # fmt: skip
+                             total_mass, chain)  # fmt: skip
     g = _entry(F, lay, Slot.HOLD_GAINS)
     qdd = _entry(F, lay, Slot.HOLD_OUT)
     hold_reference(g[0], g[1], q_cmd, _entry(F, lay, Slot.TICK_QR),

@@ -666,9 +666,10 @@ class Controller:
         ``with_ee`` (an active end-effector target): ``tail_head``, the end effector's terms
         and task, then ``tail_rest`` on its accelerations."""
         r, terms, task, buf = self.robot, self._terms, self._task, self._buf
-        Mf, hf, oM, Js = terms.pinocchio_terms(c, nu, self._need_dynamics, False)
+        Mf, hf, oM, Js = terms.pinocchio_terms(c, nu, self._need_dynamics, False, with_ee)
+        chain = terms.planar_chain and not with_ee
         if task is None:
-            return self._compiled_hold_step(cmd, w_cmd, Mf, hf, oM, Js)
+            return self._compiled_hold_step(cmd, w_cmd, Mf, hf, oM, Js, chain)
         hold_cmd = task.unset(cmd)
         if not hold_cmd:
             task.read_command(cmd)
@@ -693,7 +694,8 @@ class Controller:
         f, lay, com = buf.f, buf.lay, terms.com_terms
         masses = (r.body_mass, r.arm_mass, r.total_mass)
         if with_ee:  # the CoG task, then the end effector's in its null space
-            w_max, V, det = tail_head(f, lay, Mf, hf, oM, *com, Js, *masses, hold_cmd, lean_cmd)
+            w_max, V, det = tail_head(f, lay, Mf, hf, oM, *com, Js, *masses, chain, hold_cmd,
+                                      lean_cmd)  # fmt: skip
             task.V = V
             if not det > 1e-18:
                 check_solvable(det)
@@ -705,8 +707,8 @@ class Controller:
                                                tau_arm)  # fmt: skip
         else:
             ddqw, tau_r, tau_l, dw, V, det = spatial_tail(
-                f, lay, Mf, hf, oM, *com, Js, *masses, hold_cmd, lean_cmd, velocity_mode, q0_eq,
-                dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm)  # fmt: skip
+                f, lay, Mf, hf, oM, *com, Js, *masses, chain, hold_cmd, lean_cmd, velocity_mode,
+                q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm)  # fmt: skip
             task.V = V
             if not det > 1e-18:
                 check_solvable(det)
@@ -714,9 +716,10 @@ class Controller:
         return self._torques(ddqw, dw, tau_r, tau_l, tau_arm)
 
     def _compiled_hold_step(self, cmd: Command, w_cmd: float, Mf: np.ndarray, hf: np.ndarray,
-                            oM: np.ndarray, Js: np.ndarray) -> Torques:  # fmt: skip
+                            oM: np.ndarray, Js: np.ndarray, chain: bool) -> Torques:  # fmt: skip
         """The compiled tick of the joint hold (:func:`~twmm_wbc.compiled_tick.hold_tail`)
-        after Pinocchio's terms ``Mf``, ``hf``, ``oM``, ``Js``: the pitch reference of pitch
+        after Pinocchio's terms ``Mf``, ``hf``, ``oM``, ``Js`` (``chain``: the planar
+        chain's): the pitch reference of pitch
         mode here, velocity mode's in the kernel about the loop's equilibrium (which the hold
         does not move)."""
         r, buf, loop = self.robot, self._buf, self.velocity_loop
@@ -733,7 +736,7 @@ class Controller:
         arm_mass = r.arm_mass
         ddqw, tau_r, tau_l, dw = hold_tail(
             buf.f, buf.lay, Mf, hf, oM, *self._terms.com_terms, Js, r.body_mass, arm_mass,
-            r.total_mass, q_cmd, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd,
+            r.total_mass, chain, q_cmd, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd,
             tau_arm)  # fmt: skip
         self._sag.cog.mass = self._terms.cog.mass = arm_mass
         return self._torques(ddqw, dw, tau_r, tau_l, tau_arm)

@@ -8,6 +8,7 @@ the chart's kernels, the vehicle-frame rotations and the reduction by compiled k
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -78,15 +79,74 @@ def vehicle_jacobian(c, Js, cols, J):
 
 
 @kernel
-def vehicle_terms(c, R, Mf, hf, s_idx, s_val, dynamics, oM, com, vcom, acom, Js, cols, M, h, pos,
-                  vel, drift, J):  # fmt: skip
+def chain_cog(c, R, com, Js, cols, nu, pos, vel, drift, J):
+    """The arm CoG in the vehicle frame of a planar chain (the pitch and every arm joint
+    revolute about the vehicle's y, in series: :func:`planar_chain`) from the subtree CoM in
+    the world frame ``com`` and its Jacobian ``Js`` alone (no centerOfMass): the Jacobian
+    (:func:`vehicle_jacobian`), the rate J (dq0, dq) and the drift by the chain's Hessian
+    H[j, k] = E J[:, max(j, k)], sum_jk H[j, k] dq_j dq_k = E sum_s J[:, s] dq_s (dq_s + 2
+    sum_{j<s} dq_j) with E the rotation by 90 deg about y (the planar model's formula)."""
+    cp = math.cos(c[2])
+    sp = math.sin(c[2])
+    w0 = com[0] - c[0]
+    w1 = com[1] - c[1]
+    pos[0] = cp * w0 + sp * w1
+    pos[1] = -sp * w0 + cp * w1
+    pos[2] = com[2] - R
+    vehicle_jacobian(c, Js, cols, J)
+    vx = 0.0
+    vy = 0.0
+    vz = 0.0
+    ax = 0.0
+    az = 0.0
+    prefix = 0.0
+    for s in range(cols.shape[0]):
+        w = nu[2 + s]
+        jx = J[0, s]
+        jz = J[2, s]
+        vx += jx * w
+        vy += J[1, s] * w
+        vz += jz * w
+        ws = w * (w + 2.0 * prefix)
+        prefix += w
+        ax += ws * jz
+        az -= ws * jx
+    vel[0] = vx
+    vel[1] = vy
+    vel[2] = vz
+    drift[0] = ax
+    drift[1] = 0.0
+    drift[2] = az
+
+
+@kernel
+def vehicle_terms(c, R, Mf, hf, s_idx, s_val, dynamics, chain, nu, oM, com, vcom, acom, Js, cols,
+                  M, h, pos, vel, drift, J):  # fmt: skip
     """One call for the tick's terms after Pinocchio's: the reduced dynamics (with
     ``dynamics``) and the arm CoG in the vehicle frame (:func:`vehicle_cog`,
-    :func:`vehicle_jacobian`)."""
+    :func:`vehicle_jacobian`; with ``chain``, :func:`chain_cog` of the world-frame ``com``
+    at the rates ``nu``)."""
     if dynamics:
         _reduce_dynamics(Mf, hf, s_idx, s_val, M, h)
+    if chain:
+        chain_cog(c, R, com, Js, cols, nu, pos, vel, drift, J)
+        return
     vehicle_cog(c, R, oM, com, vcom, acom, pos, vel, drift)
     vehicle_jacobian(c, Js, cols, J)
+
+
+def planar_chain(robot: SpatialRobot) -> bool:
+    """Whether the pitch and the arm joints are revolute about y in series (joint 1 on the
+    pitch, each next on the last), with nothing else below the arm: the arm CoG's drift then
+    follows from its Jacobian (:func:`chain_cog`)."""
+    m = robot.model
+    chain = [robot.pitch_id, *robot.arm_ids]
+    if any(m.joints[j].shortname() != "JointModelRY" for j in chain):
+        return False
+    if any(m.parents[b] != a for a, b in itertools.pairwise(chain)):
+        return False
+    below = {j for j in range(1, m.njoints) if m.parents[j] in chain[1:]}
+    return below <= set(chain[2:])
 
 
 @kernel
@@ -127,6 +187,8 @@ class SpatialTerms(KeptArrays):
             :class:`~twmm_wbc.spatial_model.EEKinematics`; filled with ``ee=True``).
         iv_pitch, iv_arm: Pinocchio's velocity indices of the pitch and the arm joints.
         cols: the columns of Pinocchio's Jacobians over (q0, arm).
+        planar_chain: the arm CoG's terms without centerOfMass (:func:`planar_chain`; with
+            no end-effector terms asked): chosen once, when built.
     """
 
     #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`):
@@ -146,6 +208,7 @@ class SpatialTerms(KeptArrays):
         self.iv_arm = np.asarray(r.chart.iv_arm, dtype=np.int64)
         self.cols = np.asarray(r._cols, dtype=np.int64)
         self._j1 = r.arm_ids[0]
+        self.planar_chain = planar_chain(r)
         n1 = 1 + r.n_arm
         self.cog = SpatialCoG(np.zeros(3), np.zeros(3), np.zeros((3, n1)), np.zeros(3),
                               r.arm_mass)  # fmt: skip
@@ -176,13 +239,14 @@ class SpatialTerms(KeptArrays):
         self._out = (self.cols, self.M, self.h, cog.pos, cog.vel, cog.dJdq, cog.J)
 
     def pinocchio_terms(self, c: np.ndarray, nu: np.ndarray, dynamics: bool,
-                        inputs: bool = True) -> tuple:  # fmt: skip
+                        inputs: bool = True, ee: bool = False) -> tuple:  # fmt: skip
         """Pinocchio's part of :meth:`update` at the chart ``c`` and rates ``nu``: its inputs
         (unless ``inputs`` is False: the caller ran :func:`pin_inputs` into ``_q``, ``_v``,
-        ``_vrel``), CRBA and RNEA (with
-        ``dynamics``), the arm's subtree CoM and its Jacobian. Returns :func:`vehicle_terms`'
-        inputs from them: (Mf, hf, the arm's placement (4 x 4), Js); the subtree CoM terms
-        are :attr:`com_terms` (com, vcom, acom)."""
+        ``_vrel``), CRBA and RNEA (with ``dynamics``), the arm's subtree CoM and its
+        Jacobian (with the CoM's rates by centerOfMass unless :attr:`planar_chain` and no
+        end-effector terms, ``ee``, follow: then the CoM stays in the world frame). Returns
+        :func:`vehicle_terms`' inputs from them: (Mf, hf, the arm's placement (4 x 4), Js);
+        the subtree CoM terms are :attr:`com_terms` (com, vcom, acom)."""
         r = self.robot
         d = r.data
         if d is not self._data:  # bind the arguments once (d's entries are live views)
@@ -198,6 +262,8 @@ class SpatialTerms(KeptArrays):
         # the Jacobian first: it leaves the subtree CoMs in the world frame, which
         # centerOfMass then puts back in each joint's frame, with their rates
         Js = pin.jacobianSubtreeCenterOfMass(m, d, q, self._j1)
+        if self.planar_chain and not ee:
+            return Mf, hf, self._M0, Js  # (the placement is not read)
         pin.centerOfMass(m, d, q, self._vrel, self._a0, True)
         return Mf, hf, self._oMj.homogeneous, Js
 
@@ -210,10 +276,10 @@ class SpatialTerms(KeptArrays):
     def update(self, c: np.ndarray, nu: np.ndarray, dynamics: bool, ee: bool = False) -> None:
         """Refill the terms at the chart ``c`` and rates ``nu`` (trusted: finite, sized);
         CRBA and RNEA only with ``dynamics``, the end effector's only with ``ee``."""
-        Mf, hf, oM, Js = self.pinocchio_terms(c, nu, dynamics)
+        Mf, hf, oM, Js = self.pinocchio_terms(c, nu, dynamics, ee=ee)
         r = self.robot
-        vehicle_terms(c, r.R, Mf, hf, *self._chart_red, dynamics, oM, *self._vecs, Js,
-                      *self._out)  # fmt: skip
+        vehicle_terms(c, r.R, Mf, hf, *self._chart_red, dynamics, self.planar_chain and not ee,
+                      nu, oM, *self._vecs, Js, *self._out)  # fmt: skip
         self.cog.mass = r.arm_mass
         if ee:
             self.ee_terms(c)
