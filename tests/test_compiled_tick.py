@@ -157,14 +157,17 @@ def _hold_commands(commands: list, q: np.ndarray) -> list:
     return out
 
 
-@pytest.mark.parametrize(("arm_task", "ee"), [("cog", False), ("cog", True), ("hold", False)])
+@pytest.mark.parametrize(
+    ("arm_task", "ee"),
+    [("cog", False), ("cog", True), ("cog-qp", False), ("cog-qp", True), ("hold", False)],
+)
 @pytest.mark.parametrize("arm_torque", ["dob", "id"])
 @pytest.mark.parametrize("robot_name", ["paper (sagittal)", "z1"])
 def test_every_compiled_configuration_equals_the_general_path(robot_name, arm_torque, arm_task,
                                                               ee):  # fmt: skip
-    """Every configuration the compiled tick runs (the CoG task or the joint hold, the VDIP,
-    backstepping, with either arm torque; the CoG task with and without an end-effector target
-    2 cm ahead), on the paper robot driven through its sagittal view (the planar Robot on the
+    """Every configuration the compiled tick runs (the CoG task, its QP or the joint hold, the
+    VDIP, backstepping, with either arm torque; the CoG tasks with and without an end-effector
+    target 2 cm ahead), on the paper robot driven through its sagittal view (the planar Robot on the
     planar plant) and on the mounted Z1 (on the 3D plant): 0.8 s of velocity mode then 0.8 s
     of both modes mixed with CoG commands (the hold: posture commands), the compiled tick's
     torques and log are the general path's (a user's subclass of the balancer; of the hold
@@ -187,7 +190,7 @@ def test_every_compiled_configuration_equals_the_general_path(robot_name, arm_to
     if arm_task == "hold":
         commands = _hold_commands(commands, q)
     compiled = Controller(robot, **options)
-    general = _user_controller("balancer" if arm_task == "cog" else "hold")(robot, **options)
+    general = _user_controller("hold" if arm_task == "hold" else "balancer")(robot, **options)
     assert compiled.compiled and not general.compiled
     assert compiled._buf.configuration == arm_task
     assert compiled.sagittal == general.sagittal == (robot_name != "z1")
@@ -272,7 +275,7 @@ def test_a_users_subclass_of_each_part_runs_the_general_path(path):
     [
         ({}, True),
         ({"arm_task": "hold"}, True),
-        ({"arm_task": "cog-qp"}, False),
+        ({"arm_task": "cog-qp"}, True),
         ({"coupling": "model"}, False),
         ({"arm_torque": "dob"}, True),
     ],
@@ -318,9 +321,9 @@ def test_a_registered_balancer_runs_the_general_path(balancer):
     assert abs(s.dpsi - 0.2) < 1e-3
 
 
-@pytest.mark.parametrize("arm_task", ["cog", "hold"])
+@pytest.mark.parametrize("arm_task", ["cog", "cog-qp", "hold"])
 def test_the_buffer_holds_every_declared_array(arm_task):
-    """The compiled controller's buffer (the CoG task's, the joint hold's configuration):
+    """The compiled controller's buffer (the CoG task's, its QP's, the joint hold's):
     each of its parts' declared arrays are views of it, the entries tile it without overlap,
     the other arm task's entries are empty, and the index entries hold the parts' integer
     arrays."""
@@ -332,13 +335,13 @@ def test_the_buffer_holds_every_declared_array(arm_task):
     parts = {**ctrl.parts(), "tick": buf.own}
     spans = []
     for path, cls, names in LAYOUT:
-        if path not in table:  # the other arm task's: not held
+        if path not in table:  # the other arm tasks': not held
             for key in names:
                 s = Slot[slot_name(path, key)]
                 assert buf.lay[2 * s] == buf.lay[2 * s + 1] == 0
             continue
         part = resolve(parts, path)
-        assert type(part) is cls
+        assert type(part) is table[path] and issubclass(table[path], cls)
         for key in names:
             a, spec = part.kept_array(key), part.kept()[key]
             assert a.shape == spec.shape and np.shares_memory(a, buf.f)

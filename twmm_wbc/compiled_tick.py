@@ -7,11 +7,11 @@ model, the balancer, the wheel and joint DOBs) and runs each tick one of two way
 - the **general path**, in Python: each part's own methods, so any part works (a user's
   subclass of a part, a plugin, another arm task or pitch model);
 - the **compiled tick**, when the parts are exactly the classes of one configuration of
-  :data:`COMPILED_CONFIGURATIONS` (the CoG task, ``"cog"``, or the joint hold, ``"hold"``,
-  with the same other parts): the same parts' kernels in one call after Pinocchio's
-  (:func:`spatial_tail`, or :func:`hold_tail`; with an end-effector target two,
-  :func:`tail_head` and :func:`tail_rest`, around the end effector's Python step), on one
-  packed float buffer.
+  :data:`COMPILED_CONFIGURATIONS` (the CoG task, ``"cog"``, its QP, ``"cog-qp"``, or the
+  joint hold, ``"hold"``, with the same other parts): the same parts' kernels in one call
+  after Pinocchio's (:func:`spatial_tail`, or :func:`hold_tail`; with an end-effector target
+  or the QP two, :func:`tail_head` and :func:`tail_rest`, around the end effector's and the
+  QP's Python steps), on one packed float buffer.
 
 The buffer (:class:`TickBuffer`) holds the tick's own arrays (:class:`TickArrays`) and, for
 the compiled tick, the parts' arrays (each part declares the arrays it keeps,
@@ -31,6 +31,7 @@ from enum import IntEnum
 import numpy as np
 
 from .balance import BacksteppingBalancer, backstepping_law
+from .cog_qp3d import SpatialQPCoGTask
 from .cog_task3d import SpatialCoGTask, hold_rows, lateral_command, select_rows, task_tick3
 from .jit import kernel
 from .joint_hold import JointHold, hold_reference
@@ -115,17 +116,23 @@ LAYOUT: tuple[tuple[str, type, tuple[str, ...]], ...] = (
     ("wheel_dob.dob", DisturbanceObserver, ("state",)),
     ("joint_dob", JointDOB, ("effort", "state")),
 )  # fmt: skip
-#: The arm tasks the compiled tick runs, each with the owners of :data:`LAYOUT` it brings (a
-#: configuration has one of them: "task" is the controller's CoG task, "hold" its joint hold).
-ARM_CHOICES: dict[str, tuple[str, ...]] = {"cog": ("task", "task.wdob"), "hold": ("hold",)}
-#: The configurations the compiled tick runs (name -> path -> exact class, from
-#: :data:`LAYOUT`: every owner but the other arm choices'): a controller whose parts are
+#: The arm tasks the compiled tick runs, each with the owners of :data:`LAYOUT` it brings and
+#: their exact classes (a configuration has one of them: "task" is the controller's CoG task,
+#: "hold" its joint hold; "cog-qp" is the CoG task whose QP, in Python, limits the kernel's
+#: pseudo-inverse solution between :func:`tail_head` and :func:`tail_rest`).
+ARM_CHOICES: dict[str, dict[str, type]] = {
+    "cog": {"task": SpatialCoGTask, "task.wdob": DisturbanceObserver},
+    "cog-qp": {"task": SpatialQPCoGTask, "task.wdob": DisturbanceObserver},
+    "hold": {"hold": JointHold},
+}
+_ARM_OWNERS = {path for owners in ARM_CHOICES.values() for path in owners}
+#: The configurations the compiled tick runs (name -> path -> exact class: the owners of
+#: :data:`LAYOUT` no arm task brings, then the arm task's): a controller whose parts are
 #: exactly those of one runs it, any other the general path.
 COMPILED_CONFIGURATIONS: dict[str, dict[str, type]] = {
-    arm: {path: cls for path, cls, _ in LAYOUT
-          if not any(path in owners for other, owners in ARM_CHOICES.items() if other != arm)}
-    for arm in ARM_CHOICES
-}  # fmt: skip
+    arm: {**{path: cls for path, cls, _ in LAYOUT if path not in _ARM_OWNERS}, **owners}
+    for arm, owners in ARM_CHOICES.items()
+}
 #: Every part a compiled configuration runs (path -> exact class, from :data:`LAYOUT`).
 COMPILED_PARTS: dict[str, type] = {path: cls for path, cls, _ in LAYOUT}
 #: The integer arrays the layout array holds after its (start, stop) pairs, as (owner, public
@@ -185,7 +192,7 @@ def compiled_configuration(parts: Mapping[str, object]) -> str | None:
         parts: name -> part (the controller's ``parts()``).
 
     Returns:
-        Its name ("cog", "hold") if every part of it is there with exactly its class (a
+        Its name ("cog", "cog-qp", "hold") if every part of it is there with exactly its class (a
         subclass is not: it runs the general path), else None.
     """
     for name, table in COMPILED_CONFIGURATIONS.items():
@@ -214,7 +221,7 @@ class TickBuffer:
 
     Attributes:
         own: the tick's :class:`TickArrays` (views of ``f``).
-        configuration: the compiled configuration's name ("cog", "hold"), or None.
+        configuration: the compiled configuration's name ("cog", "cog-qp", "hold"), or None.
         compiled: whether the buffer holds the parts' arrays (the compiled tick runs).
         f: the float buffer. lay: (start, stop) of each :class:`Slot` in ``f`` (or, for an
             index entry, in ``lay`` itself; (0, 0) for an entry not held), then the index

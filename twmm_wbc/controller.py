@@ -663,8 +663,8 @@ class Controller:
                        with_ee: bool) -> Torques:  # fmt: skip
         """One tick of the compiled parts (:mod:`twmm_wbc.compiled_tick`): Pinocchio's terms,
         the command's checks, then one :func:`~twmm_wbc.compiled_tick.spatial_tail` call;
-        ``with_ee`` (an active end-effector target): ``tail_head``, the end effector's terms
-        and task, then ``tail_rest`` on its accelerations."""
+        ``with_ee`` (an active end-effector target) or "cog-qp": ``tail_head``, the end
+        effector's terms and task, the QP's limits, then ``tail_rest`` on the accelerations."""
         r, terms, task, buf = self.robot, self._terms, self._task, self._buf
         Mf, hf, oM, Js = terms.pinocchio_terms(c, nu, self._need_dynamics, False, with_ee)
         chain = terms.planar_chain and not with_ee
@@ -693,15 +693,19 @@ class Controller:
         tau_arm = np.empty(self.n_arm)
         f, lay, com = buf.f, buf.lay, terms.com_terms
         masses = (r.body_mass, r.arm_mass, r.total_mass)
-        if with_ee:  # the CoG task, then the end effector's in its null space
+        if with_ee or self._qp:  # the CoG task, the end effector's in its null space, the QP
             w_max, V, det = tail_head(f, lay, Mf, hf, oM, *com, Js, *masses, chain, hold_cmd,
                                       lean_cmd)  # fmt: skip
             task.V = V
             if not det > 1e-18:
                 check_solvable(det)
-            terms.ee_terms(c)
-            qdd = self.ee_task.step(terms, c, nu, self._nu_task, r.R * self._ddqw, self._dw,
-                                    task.jacobian, task.w_inv, task.solution)  # fmt: skip
+            qdd = task.solution
+            if with_ee:
+                terms.ee_terms(c)
+                qdd = self.ee_task.step(terms, c, nu, self._nu_task, r.R * self._ddqw, self._dw,
+                                        task.jacobian, task.w_inv, qdd)  # fmt: skip
+            if self._qp:  # the QP's solution nearest it within the limits
+                qdd = task.limit(self._q, self._nu_task, qdd)
             ddqw, tau_r, tau_l, dw = tail_rest(f, lay, qdd, masses[1], velocity_mode, True,
                                                q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, w_max,
                                                tau_arm)  # fmt: skip
