@@ -105,16 +105,17 @@ PINNED_VELOCITY = json.loads(
 )
 
 
-def _velocity_run(arm_task: str) -> np.ndarray:
+def _velocity_run(arm_task: str, estimator: str | None = None, payload: float = 0.0) -> np.ndarray:
     """6 s of velocity mode on the planar plant (0.3 m/s from 0.5 s, -0.2 m/s from 3 s; with
-    the CoG task its x target moving at 0.01 cos t m/s in 1-4 s), no estimator: rows (x, q0,
-    q1, tau_w, tau2) every 250 ticks."""
+    the CoG task its x target moving at 0.01 cos t m/s in 1-4 s), no estimator (or
+    ``estimator``, the plant's robot carrying ``payload`` [kg] at the end effector): rows (x,
+    q0, q1, tau_w, tau2; with an estimator its payload_mass) every 250 ticks."""
     robot = load_robot()
     q = np.radians([-30.0, 88.0, 55.0])
-    plant = Plant(robot)
+    plant = Plant(robot.with_payload(payload) if payload else robot)
     st = PhysicalState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(3))
     plant.reset(st)
-    ctrl = Controller(robot, estimator=None, arm_task=arm_task)
+    ctrl = Controller(robot, estimator=estimator, arm_task=arm_task)
     ctrl.reset(st)
     rows = []
     for k in range(6000):
@@ -125,7 +126,8 @@ def _velocity_run(arm_task: str) -> np.ndarray:
         plant.step(tau)
         if k % 250 == 249:
             s = plant.state
-            rows.append((s.x, s.q0, s.q[0], tau.tau_w, tau.tau_arm[1]))
+            row = (s.x, s.q0, s.q[0], tau.tau_w, tau.tau_arm[1])
+            rows.append((*row, ctrl.log()["payload_mass"]) if estimator else row)
     assert not ctrl.fallen
     return np.array(rows)
 
@@ -139,6 +141,24 @@ def test_velocity_mode_on_the_planar_robot_is_the_planar_loop(arm_task):
     got = _velocity_run(arm_task)
     want = np.array(PINNED_VELOCITY[arm_task])
     assert np.ptp(want[:, 0]) > 0.3  # the base drove: a comparison of motion
+    np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-10)
+
+
+PINNED_VELOCITY_ESTIMATOR = json.loads(
+    (Path(__file__).parent / "data" / "pinned_velocity_estimator.json").read_text()
+)
+
+
+@pytest.mark.parametrize(("arm_task", "payload"), [("hold", 0.0), ("cog", 0.3)])
+def test_velocity_mode_with_the_payload_estimator_is_the_planar_controllers(arm_task, payload):
+    """With the default estimator ("auto": payload-rls, the planar kind on the paper robot,
+    learning in velocity mode), velocity mode on the planar robot is the planar controller's
+    run (pinned): the held arm without a payload (the model kept: no estimate applied) and the
+    CoG task with 0.3 kg at the end effector (learnt, 0.302 kg at the end), to rounding (2e-14
+    measured)."""
+    got = _velocity_run(arm_task, "auto", payload)
+    want = np.array(PINNED_VELOCITY_ESTIMATOR[arm_task])
+    assert abs(want[-1, 5] - payload) < 0.01
     np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-10)
 
 
