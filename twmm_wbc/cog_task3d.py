@@ -241,7 +241,7 @@ def task_rows(robot, choice: str) -> tuple[int, ...]:
 def _field(cmd, name: str) -> float | None:
     """The command's field ``name`` (None if unset), checked finite, naming it."""
     value = getattr(cmd, name, None)
-    if value is None or (type(value) is float and math.isfinite(value)):
+    if value is None or (isinstance(value, float) and math.isfinite(value)):
         return value
     return as_scalar(f"command.{name}", value)
 
@@ -363,11 +363,11 @@ class SpatialCoGTask(KeptArrays):
                 buf[i] = cog3[r] = hold[r]
                 buf[m + i] = buf[2 * m + i] = 0.0
                 continue
-            if not (x is None or (type(x) is float and math.isfinite(x))):
+            if not (x is None or (isinstance(x, float) and math.isfinite(x))):
                 x = _field(cmd, names[0])
-            if not (dx is None or (type(dx) is float and math.isfinite(dx))):
+            if not (dx is None or (isinstance(dx, float) and math.isfinite(dx))):
                 dx = _field(cmd, names[1])
-            if not (ddx is None or (type(ddx) is float and math.isfinite(ddx))):
+            if not (ddx is None or (isinstance(ddx, float) and math.isfinite(ddx))):
                 ddx = _field(cmd, names[2])
             buf[i] = x = hold[r] if x is None else x
             buf[m + i] = 0.0 if dx is None else dx

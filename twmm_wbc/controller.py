@@ -527,9 +527,15 @@ class Controller:
         velocity loop's on :meth:`_slow` of the chart ``c`` and rates ``nu``."""
         ref = self._ref
         if cmd.v is None:
-            q0 = 0.0 if cmd.q0 is None else as_scalar("command.q0", cmd.q0)
-            dq0 = 0.0 if cmd.dq0 is None else as_scalar("command.dq0", cmd.dq0)
-            ddq0 = 0.0 if cmd.ddq0 is None else as_scalar("command.ddq0", cmd.ddq0)
+            q0, dq0, ddq0 = cmd.q0, cmd.dq0, cmd.ddq0
+            q0 = 0.0 if q0 is None else q0
+            dq0 = 0.0 if dq0 is None else dq0
+            ddq0 = 0.0 if ddq0 is None else ddq0
+            if not (isinstance(q0, float) and isinstance(dq0, float)
+                    and isinstance(ddq0, float) and math.isfinite(q0 + dq0 + ddq0)):  # fmt: skip
+                q0 = as_scalar("command.q0", q0)  # (checked one by one, naming a bad one)
+                dq0 = as_scalar("command.dq0", dq0)
+                ddq0 = as_scalar("command.ddq0", ddq0)
             if self._handover:  # back from a controlled stop: smoothly to the command
                 self._handover = not self.velocity_loop.follow(q0, ref)
                 return
@@ -547,7 +553,7 @@ class Controller:
     @staticmethod
     def _speed_command(v: object) -> float:
         """The command's speed v [m/s], checked finite."""
-        if type(v) is float and math.isfinite(v):
+        if isinstance(v, float) and math.isfinite(v):
             return v
         return as_scalar("command.v", v)
 
@@ -590,7 +596,7 @@ class Controller:
         w = cmd.w  # the yaw rate [rad/s]; unset: hold the heading
         if w is None:
             w = 0.0
-        elif not (type(w) is float and math.isfinite(w)):
+        elif not (isinstance(w, float) and math.isfinite(w)):
             w = as_scalar("command.w", w)
         self._w_cmd = w
         est = self.estimator
