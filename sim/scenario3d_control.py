@@ -63,6 +63,7 @@ import numpy as np
 from twmm_wbc.cog_task3d import TASK_ROWS, task_rows
 from twmm_wbc.config import ARM_TORQUES, ESTIMATOR_AUTO
 from twmm_wbc.ee_windows import EEWindow, smoothstep
+from twmm_wbc.reach import PLAN_SPAN_MAX
 from twmm_wbc.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from twmm_wbc.rotations import quaternion_matrix, rpy_matrix
 from twmm_wbc.spatial_model import SpatialRobot
@@ -426,6 +427,13 @@ def parse_control(p: str, cmds: dict, ctrl: dict, lim: Limits, robot: SpatialRob
         if given:
             raise ScenarioError(f'{c}.{given[0]}_cog: with cog_targets = "plan" the CoG targets '
                                 "come from the plan; drop it")  # fmt: skip
+        last = len(windows) - 1
+        if windows[last].stop > PLAN_SPAN_MAX:
+            raise ScenarioError(
+                f'{c}.ee[{last}].stop: with cog_targets = "plan" the CoG is planned over the '
+                f"windows before the run, at most {PLAN_SPAN_MAX:g} s; the last window ends at "
+                f"{windows[last].stop:g} s (a window without a stop ends with the run)"
+            )
     for i in range(1, len(windows)):
         if windows[i].start < windows[i - 1].stop:
             raise ScenarioError(

@@ -12,7 +12,7 @@ import pytest
 from twmm_wbc import SpatialCommand, SpatialState, SpatialWholeBodyController
 from twmm_wbc.ee_windows import to_vehicle, to_world
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.reach import EEWindow, Reach, nominal_base
+from twmm_wbc.reach import PLAN_SPAN_MAX, EEWindow, Reach, nominal_base
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.sim.robots3d import load_robot3d
 from twmm_wbc.spatial_controller import STATION_KEEPING
@@ -175,3 +175,16 @@ def test_overlapping_windows_are_refused(panda):
         Reach(panda).plan([a, b], s)
     with pytest.raises(TwmmInputError, match=r"windows\[0\].start: at or after 1.5 s"):
         Reach(panda).replan(1.5, s, a)
+
+
+def test_a_cog_plan_longer_than_its_limit_is_refused_before_planning(panda):
+    """The CoG plan is computed before the run, sample by sample: a span beyond PLAN_SPAN_MAX
+    (a 4 h hold of a world point took minutes to plan) is an input error naming the windows;
+    the end-effector targets alone (cog=False) are not planned ahead and are accepted."""
+    s = _rest(panda, Q_PANDA)
+    reach = Reach(panda)
+    win = EEWindow(start=0.5, stop=PLAN_SPAN_MAX + 1.0, frame="vehicle", ramp=2.0,
+                   point=(0.3, 0.0, 0.3))  # fmt: skip
+    with pytest.raises(TwmmInputError, match=r"^windows: .* at most 120 s"):
+        reach.plan(win, s)
+    assert reach.plan(win, s, cog=False) is None

@@ -293,3 +293,17 @@ def test_model_errors_need_a_controller_and_payload_events_the_exact_engine():
     pytest.importorskip("mujoco")
     with pytest.raises(ScenarioError, match=r"scenario\.plant\.payloads: the 'mujoco' engine"):
         parse_scenario(_z1_held(plant={"engine": "mujoco", "payloads": [{"mass": 0.5}]}))
+
+
+def test_a_planned_cog_beyond_the_plan_span_is_refused_naming_the_window_stop():
+    """With cog_targets = "plan" the CoG is planned over the windows before the run; an open
+    window of a long run (its stop defaults to the duration) is refused at load, naming the
+    key, and the same window with a stop inside the limit loads."""
+    window = {"start": 0.0, "frame": "vehicle", "ramp": 1.0, "point": [0.3, 0.0, 0.5]}
+    doc = {"robot": "z1", "duration": 600.0, "initial": {"v": 0.0},
+           "controller": {"arm_task": "cog", "cog_targets": "plan"},
+           "commands": {"v": 0.0, "ee": [window]}}  # fmt: skip
+    with pytest.raises(ScenarioError, match=r"commands\.ee\[0\]\.stop: .* at most 120 s"):
+        parse_scenario(doc)
+    doc["commands"]["ee"] = [{**window, "stop": 10.0}]
+    assert parse_scenario(doc).duration == 600.0

@@ -47,10 +47,13 @@ from .spatial_state import SpatialState
 from .trajectory import Trajectory
 from .velocity import LEAN, VelocityGains, lean_filter
 
-__all__ = ["EEWindow", "PlannedPath", "Reach", "ReachTarget", "nominal_base"]
+__all__ = ["PLAN_SPAN_MAX", "EEWindow", "PlannedPath", "Reach", "ReachTarget", "nominal_base"]
 
 #: the nominal base's sample time [s]
 NOMINAL_DT = 1e-3
+#: the longest span a CoG plan covers [s]: it is computed before the run, sample by sample
+#: (about 0.4 ms of planning per 10 ms of plan on a 2-core machine, so 120 s plan in ~5 s)
+PLAN_SPAN_MAX = 120.0
 
 
 # ---------------------------------------------------------------- the base's nominal motion
@@ -143,6 +146,12 @@ class PlannedPath:
         self.robot = robot
         self.t0 = t0
         t_end = max(w.stop for w in self.windows) - t0
+        if t_end > PLAN_SPAN_MAX:
+            raise TwmmInputError(
+                f"windows: a CoG plan covers its windows before the run, at most "
+                f"{PLAN_SPAN_MAX:g} s from its start; these end {t_end:g} s after it (give "
+                "the last window an earlier stop, or plan with cog=False)"
+            )
         self._t, self._pose, self._lean = nominal_base(state, t_end, gains, robot.gravity,
                                                        v=v, w=w, t0=t0)  # fmt: skip
         self._p0 = robot.ee(state.chart(), state.rates()).pose.translation.copy()
