@@ -9,13 +9,13 @@ import math
 import numpy as np
 import pytest
 
-from twmm_wbc import SpatialCommand, SpatialState, SpatialWholeBodyController
+from twmm_wbc import Command, Controller, SpatialState
+from twmm_wbc.config import STATION_KEEPING
 from twmm_wbc.ee_windows import to_vehicle, to_world
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.reach import PLAN_SPAN_MAX, EEWindow, Reach, nominal_base
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.sim.robots3d import load_robot3d
-from twmm_wbc.spatial_controller import STATION_KEEPING
 from twmm_wbc.trajectory import Trajectory
 
 #: the Panda's posture of the end-effector tests (tests/control3d_helpers.py PANDA_DOWN)
@@ -41,7 +41,7 @@ def _closed_loop(robot, windows, t_end: float, plan: bool, moved=None) -> np.nda
     replanned at t. Returns rows (t, |EE - target|) [s, m] inside the windows."""
     q = Q_PANDA
     s0 = _rest(robot, q)
-    plant, ctrl = Plant3D(robot.copy()), SpatialWholeBodyController(robot)
+    plant, ctrl = Plant3D(robot.copy()), Controller(robot)
     plant.reset(s0)
     ctrl.reset(s0)
     reach = Reach(robot, ctrl.config.velocity)
@@ -51,7 +51,7 @@ def _closed_loop(robot, windows, t_end: float, plan: bool, moved=None) -> np.nda
         t, s = k * dt, plant.state
         if moved is not None and k == round(moved[0] / dt):
             reach.replan(t, s, moved[1])
-        cmd = SpatialCommand(v=0.0)
+        cmd = Command(v=0.0)
         target = reach.command(t, s)
         target.apply(cmd, ctrl)
         tau = ctrl.step(s, cmd)
@@ -122,8 +122,8 @@ def test_a_world_target_is_seen_from_the_measured_base_and_the_plan_follows(pand
     np.testing.assert_allclose(target.position, p_world, atol=1e-12)
     np.testing.assert_allclose(target.vehicle, to_vehicle((0, 0, 0), panda.R, p_world))
     np.testing.assert_allclose(target.cog, plan.cog_at(2.0)[0], atol=1e-9)
-    ctrl = SpatialWholeBodyController(panda)
-    cmd = SpatialCommand(v=0.0)
+    ctrl = Controller(panda)
+    cmd = Command(v=0.0)
     target.apply(cmd, ctrl)
     assert (cmd.x_cog, cmd.y_cog, cmd.z_cog) == tuple(float(c) for c in target.cog)
     assert ctrl.ee_task.active

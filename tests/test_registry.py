@@ -11,10 +11,11 @@ from twmm_wbc import (
     BALANCERS,
     PITCH_MODELS,
     Balancer,
+    Controller,
     PhysicalState,
     Registry,
     TwmmInputError,
-    WholeBodyController,
+    load_spatial_robot,
     register_balancer,
 )
 from twmm_wbc.sim.experiments import run_scenario
@@ -83,7 +84,7 @@ def test_registry_errors_name_the_kind_and_the_names():
 
 def test_toy_balancer_runs_through_the_controller(toy, robot, table4):
 
-    c = WholeBodyController(robot, balancer="toy-pd")
+    c = Controller(robot, balancer="toy-pd")
     assert isinstance(c.balancer, ToyPD)
     plant = run_controller(robot, c, PhysicalState(q0=0.02, q=table4, dq=np.zeros(3)), 1500)
     assert c.log()["toy_calls"] == 1500 and not c.fallen
@@ -95,7 +96,7 @@ def test_toy_balancer_balances_a_mounted_arm(toy):
     builds it from the robot's sagittal view), on the general path."""
     from spatial_helpers import arm_posture, spatial_robot
 
-    from twmm_wbc import SpatialCommand, SpatialState, SpatialWholeBodyController
+    from twmm_wbc import Command, Controller, SpatialState
     from twmm_wbc.sim.plant3d import Plant3D
 
     robot = spatial_robot("z1")
@@ -104,10 +105,10 @@ def test_toy_balancer_balances_a_mounted_arm(toy):
     start = SpatialState(q0=q0_eq + 0.02, q=q, dq=np.zeros(robot.n_arm))
     plant = Plant3D(robot, mu=None)
     plant.reset(start)
-    c = SpatialWholeBodyController(robot, balancer="toy-pd", arm_task="hold")
+    c = Controller(robot, balancer="toy-pd", arm_task="hold")
     assert isinstance(c.balancer, ToyPD)
     c.reset(start)
-    cmd = SpatialCommand(q0=q0_eq)
+    cmd = Command(q0=q0_eq)
     for _ in range(1500):
         tau = c.step(plant.state, cmd)
         plant.step(tau)
@@ -118,7 +119,7 @@ def test_toy_balancer_balances_a_mounted_arm(toy):
 def test_one_name_builds_the_part_of_each_kind_of_robot():
     from twmm_wbc.cog_task import CoGTask
     from twmm_wbc.cog_task3d import SpatialCoGTask
-    from twmm_wbc.spatial_controller import SpatialControllerConfig
+    from twmm_wbc.config import ControllerConfig
 
     assert ARM_TASKS.get("cog") is CoGTask and ARM_TASKS.get("cog", "spatial") is SpatialCoGTask
     assert ARM_TASKS.robots_of("hold") == ("planar", "spatial")
@@ -130,14 +131,57 @@ def test_one_name_builds_the_part_of_each_kind_of_robot():
 
     try:
         assert "toy-sway" not in ARM_TASKS.names("spatial")
+        # one config for every robot: the name is refused when it is built for a 3D robot
+        assert ControllerConfig(arm_task="toy-sway").arm_task == "toy-sway"
         with pytest.raises(
             TwmmInputError,
             match=r"arm_task: the arm task 'toy-sway' does not "
             r"run on a spatial robot .*for a spatial robot: cog, hold, cog-qp",
         ):
-            SpatialControllerConfig(arm_task="toy-sway")
+            Controller(load_spatial_robot(), arm_task="toy-sway")
     finally:
         ARM_TASKS.unregister("toy-sway")
+
+
+def test_a_planar_plugin_arm_task_drives_the_paper_robot(robot, table4):
+    """An arm task registered for the planar robot only (the registry's default, as the
+    architecture's "sway" example) runs on the paper robot driven through its sagittal view:
+    built for the planar robot, on the general path, its joint-1 sine followed by the arm."""
+    from twmm_wbc import ArmTask
+
+    @ARM_TASKS.register("toy-sine")
+    class Sine(ArmTask):
+        command_fields = frozenset()
+
+        def __init__(self, n_arm, dt, kp, kv):
+            self.n, self.dt, self.kp, self.kv = n_arm, dt, kp, kv
+            self.out = np.zeros(1 + n_arm)
+
+        @classmethod
+        def from_config(cls, robot, config):
+            assert robot.robot_kind == "planar"  # built for the planar robot given
+            return cls(robot.n_arm, config.dt, config.arm_kp, config.arm_kv)
+
+        def reset(self, terms, meas):
+            self.q_ref, self.t = np.array(meas.q, dtype=float), 0.0
+
+        def accelerations(self, terms, qr, vr, cmd):
+            self.t += self.dt
+            target = self.q_ref.copy()
+            target[0] += 0.2 * np.sin(np.pi * self.t)
+            self.out[1:] = self.kp * (target - qr[2:]) - self.kv * vr[2:]
+            return self.out
+
+    try:
+        ctrl = Controller(robot, arm_task="toy-sine", estimator=None)
+        assert isinstance(ctrl.arm_task, Sine) and not ctrl.compiled
+        q0 = robot.static_equilibrium_pitch(table4)
+        plant = run_controller(robot, ctrl, PhysicalState(q0=q0, q=table4, dq=np.zeros(3)), 500)
+        assert not ctrl.fallen
+        # at t = 0.5 s the sine is at its top, 0.2 rad: the joint is near it (a PD lag)
+        assert abs(plant.state.q[0] - (table4[0] + 0.2)) < 0.05
+    finally:
+        ARM_TASKS.unregister("toy-sine")
 
 
 def test_a_name_takes_one_constructor_per_robot_kind():

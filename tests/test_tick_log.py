@@ -1,5 +1,5 @@
 """TickLog and the controllers' log_values: chosen log entries read without the dict are the
-log's own values, for the planar and the 3D controller, after a fall, and with parts replaced."""
+log's own values, for the planar and the 3D robot, after a fall, and with parts replaced."""
 
 from __future__ import annotations
 
@@ -8,9 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from twmm_wbc.controller import Command, WholeBodyController
+from twmm_wbc.controller import Command, Controller
 from twmm_wbc.sim import Plant
-from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
 from twmm_wbc.state import PhysicalState
 from twmm_wbc.tick_log import TickLog
 
@@ -74,7 +73,7 @@ def _check(ctrl, names: tuple[str, ...]) -> None:
 
 def test_planar_log_values_are_the_log_entries(robot, table4):
     plant = Plant(robot)
-    ctrl = WholeBodyController(robot, arm_task="cog", estimator="payload-rls")
+    ctrl = Controller(robot, arm_task="cog", estimator="payload-rls")
     init = PhysicalState(q0=0.02, q=table4, dq=np.zeros(3))
     plant.reset(init)
     ctrl.reset(init)
@@ -100,15 +99,15 @@ def test_3d_log_values_are_the_log_entries(ee):
     r = mount_arm("z1")
     q = 0.5 * (np.maximum(r.lower, -np.pi) + np.minimum(r.upper, np.pi))
     s0 = SpatialState(q0=r.static_equilibrium_pitch(q), q=q, dq=np.zeros(r.n_arm), v=0.3)
-    plant, ctrl = Plant3D(r), SpatialWholeBodyController(r)
+    plant, ctrl = Plant3D(r), Controller(r)
     plant.reset(s0)
     ctrl.reset(s0)
     if ee:
         target = r.ee(s0.chart(), s0.rates()).pose.translation + np.array([0.02, 0.0, 0.0])
         ctrl.ee_task.set_target(target, frame="vehicle")
     for _ in range(20):
-        tau = ctrl.step(plant.state, SpatialCommand(v=0.3, w=0.2))
+        tau = ctrl.step(plant.state, Command(v=0.3, w=0.2))
         plant.step(tau)
     names = (*ctrl.log(), "not_logged")
-    ctrl.step(plant.state, SpatialCommand(v=0.3, w=0.2))
+    ctrl.step(plant.state, Command(v=0.3, w=0.2))
     _check(ctrl, names)

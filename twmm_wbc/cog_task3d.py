@@ -241,7 +241,7 @@ def task_rows(robot, choice: str) -> tuple[int, ...]:
 def _field(cmd, name: str) -> float | None:
     """The command's field ``name`` (None if unset), checked finite, naming it."""
     value = getattr(cmd, name, None)
-    if value is None or (type(value) is float and math.isfinite(value)):
+    if value is None or (isinstance(value, float) and math.isfinite(value)):
         return value
     return as_scalar(f"command.{name}", value)
 
@@ -265,7 +265,7 @@ class SpatialCoGTask(KeptArrays):
 
     @classmethod
     def from_config(cls, robot, config) -> SpatialCoGTask:
-        """The task of :class:`~twmm_wbc.spatial_controller.SpatialControllerConfig` on
+        """The task of :class:`~twmm_wbc.config.ControllerConfig` on
         ``robot`` (rows: :func:`task_rows` of ``config.cog.rows``)."""
         return cls(robot.n_arm, task_rows(robot, config.cog.rows), config.cog, config.dt)
 
@@ -346,10 +346,15 @@ class SpatialCoGTask(KeptArrays):
     def set_command(self, cmd) -> np.ndarray:
         """Read the command's CoG fields into the packed command; a field of a row the task
         does not have raises. Returns the (x, y, z) target [m]."""
-        buf, m, hold, cog3 = self._cmd, self.m, self.hold, self.cog3
         if self.unset(cmd):  # the common case: no field to check
-            hold_rows(self.rows, hold, buf, cog3)
-            return cog3
+            hold_rows(self.rows, self.hold, self._cmd, self.cog3)
+            return self.cog3
+        return self.read_command(cmd)
+
+    def read_command(self, cmd) -> np.ndarray:
+        """:meth:`set_command` of a command that sets a CoG field (:meth:`unset` is False):
+        the rows' fields, each checked finite. Returns the (x, y, z) target [m]."""
+        buf, m, hold, cog3 = self._cmd, self.m, self.hold, self.cog3
         for i, r, names in self._fields:
             x = getattr(cmd, names[0], None)
             dx = getattr(cmd, names[1], None)
@@ -358,7 +363,12 @@ class SpatialCoGTask(KeptArrays):
                 buf[i] = cog3[r] = hold[r]
                 buf[m + i] = buf[2 * m + i] = 0.0
                 continue
-            x, dx, ddx = (_field(cmd, name) for name in names)
+            if not (x is None or (isinstance(x, float) and math.isfinite(x))):
+                x = _field(cmd, names[0])
+            if not (dx is None or (isinstance(dx, float) and math.isfinite(dx))):
+                dx = _field(cmd, names[1])
+            if not (ddx is None or (isinstance(ddx, float) and math.isfinite(ddx))):
+                ddx = _field(cmd, names[2])
             buf[i] = x = hold[r] if x is None else x
             buf[m + i] = 0.0 if dx is None else dx
             buf[2 * m + i] = 0.0 if ddx is None else ddx
