@@ -67,6 +67,20 @@ def vehicle_cog(c, R, oM, com, vcom, acom, pos, vel, drift):
 
 
 @kernel
+def vehicle_point(c, R, p, pos):
+    """A world point ``p`` [m] in the vehicle frame (origin on the floor under the axle,
+    x along the heading ``c[2]``) into ``pos``; returns (cos, sin) of the heading."""
+    cp = math.cos(c[2])
+    sp = math.sin(c[2])
+    w0 = p[0] - c[0]
+    w1 = p[1] - c[1]
+    pos[0] = cp * w0 + sp * w1
+    pos[1] = -sp * w0 + cp * w1
+    pos[2] = p[2] - R
+    return cp, sp
+
+
+@kernel
 def vehicle_jacobian(c, Js, cols, J):
     """The subtree CoM Jacobian's columns ``cols`` (world axes) in the vehicle frame's."""
     cp = math.cos(c[2])
@@ -86,13 +100,7 @@ def chain_cog(c, R, com, Js, cols, nu, pos, vel, drift, J):
     (:func:`vehicle_jacobian`), the rate J (dq0, dq) and the drift by the chain's Hessian
     H[j, k] = E J[:, max(j, k)], sum_jk H[j, k] dq_j dq_k = E sum_s J[:, s] dq_s (dq_s + 2
     sum_{j<s} dq_j) with E the rotation by 90 deg about y (the planar model's formula)."""
-    cp = math.cos(c[2])
-    sp = math.sin(c[2])
-    w0 = com[0] - c[0]
-    w1 = com[1] - c[1]
-    pos[0] = cp * w0 + sp * w1
-    pos[1] = -sp * w0 + cp * w1
-    pos[2] = com[2] - R
+    vehicle_point(c, R, com, pos)
     vehicle_jacobian(c, Js, cols, J)
     vx = 0.0
     vy = 0.0
@@ -154,13 +162,7 @@ def vehicle_ee(c, R, oR, op, Jw, acc, cols, pos, rot, J, drift):
     """The end-effector frame in the vehicle frame: its origin ``pos``, rotation ``rot``, the
     6 x (1 + n) Jacobian over (q0, arm) from Pinocchio's LOCAL_WORLD_ALIGNED one ``Jw`` and
     the drift from its classical acceleration ``acc`` (linear, angular; world axes)."""
-    cp = math.cos(c[2])
-    sp = math.sin(c[2])
-    w0 = op[0] - c[0]
-    w1 = op[1] - c[1]
-    pos[0] = cp * w0 + sp * w1
-    pos[1] = -sp * w0 + cp * w1
-    pos[2] = op[2] - R
+    cp, sp = vehicle_point(c, R, op, pos)
     for j in range(3):
         rot[0, j] = cp * oR[0, j] + sp * oR[1, j]
         rot[1, j] = -sp * oR[0, j] + cp * oR[1, j]
