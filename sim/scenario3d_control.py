@@ -2,7 +2,7 @@
 
 A 3D scenario (``robot = NAME``) is controlled when its ``[commands]`` has any of ``v``, ``w``,
 ``q0``, ``x_cog``, ``y_cog``, ``z_cog``, ``ee`` or its ``[controller]`` any key but
-``fall_limit_deg``; it is then run by :class:`~twmm_wbc.SpatialWholeBodyController`
+``fall_limit_deg``; it is then run by :class:`~twmm_wbc.Controller`
 (:mod:`.control_policy3d`). Schema (README.md, "3D scenarios")::
 
     [controller]
@@ -63,6 +63,7 @@ import numpy as np
 from twmm_wbc.cog_task3d import TASK_ROWS, task_rows
 from twmm_wbc.config import ARM_TORQUES, ESTIMATOR_AUTO
 from twmm_wbc.ee_windows import EEWindow, smoothstep
+from twmm_wbc.reach import PLAN_SPAN_MAX
 from twmm_wbc.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from twmm_wbc.rotations import quaternion_matrix, rpy_matrix
 from twmm_wbc.spatial_model import SpatialRobot
@@ -145,12 +146,12 @@ class Control3D:
         return "velocity" if self.v is not None else "pitch"
 
     def config(self, dt: float, fall_limit: float):
-        """The :class:`~twmm_wbc.SpatialControllerConfig` of these settings."""
+        """The :class:`~twmm_wbc.ControllerConfig` of these settings."""
         from twmm_wbc.cog_task3d import SpatialCoGGains
-        from twmm_wbc.spatial_controller import SpatialControllerConfig
+        from twmm_wbc.config import ControllerConfig
 
         s = self.settings
-        return SpatialControllerConfig(balancer=s["balancer"], arm_task=s["arm_task"],
+        return ControllerConfig(balancer=s["balancer"], arm_task=s["arm_task"],
                                        coupling=s["coupling"],
                                        arm_torque=s["arm_torque"], dt=dt,
                                        cog=SpatialCoGGains(rows=s["cog_rows"]),
@@ -426,6 +427,13 @@ def parse_control(p: str, cmds: dict, ctrl: dict, lim: Limits, robot: SpatialRob
         if given:
             raise ScenarioError(f'{c}.{given[0]}_cog: with cog_targets = "plan" the CoG targets '
                                 "come from the plan; drop it")  # fmt: skip
+        last = len(windows) - 1
+        if windows[last].stop > PLAN_SPAN_MAX:
+            raise ScenarioError(
+                f'{c}.ee[{last}].stop: with cog_targets = "plan" the CoG is planned over the '
+                f"windows before the run, at most {PLAN_SPAN_MAX:g} s; the last window ends at "
+                f"{windows[last].stop:g} s (a window without a stop ends with the run)"
+            )
     for i in range(1, len(windows)):
         if windows[i].start < windows[i - 1].stop:
             raise ScenarioError(

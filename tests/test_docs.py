@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from helpers import run_controller
 
-from twmm_wbc import ARM_TASKS, BALANCERS, PhysicalState, WholeBodyController
+from twmm_wbc import ARM_TASKS, BALANCERS, Controller, PhysicalState
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs"
@@ -53,7 +53,7 @@ def test_the_worked_examples_of_the_architecture_doc_run(robot, table4):
             sys.modules[module.__name__] = module
             exec(compile(code, "docs/architecture.md", "exec"), module.__dict__)
         for options in ({"balancer": "damped-pd"}, {"arm_task": "sway"}):
-            ctrl = WholeBodyController(robot, **options)
+            ctrl = Controller(robot, **options)
             st = PhysicalState(q0=0.01, q=table4, dq=np.zeros(3))
             plant = run_controller(robot, ctrl, st, 1000)
             assert not ctrl.fallen and abs(plant.state.q0) < 0.1, options

@@ -202,7 +202,7 @@ READY_COG, READY_EE, READY_PITCH_DEG = 0.05, 0.15, 10.0
 
 @pytest.mark.parametrize("name", list(ARMS))
 def test_each_preset_ships_a_ready_posture_both_tasks_can_start_from(name):
-    from twmm_wbc import SpatialWholeBodyController
+    from twmm_wbc import Controller
     from twmm_wbc.posture import task_singular_values
 
     r = spatial_robot(name)
@@ -210,7 +210,7 @@ def test_each_preset_ships_a_ready_posture_both_tasks_can_start_from(name):
     assert q is not None and q.shape == (r.n_arm,)
     np.testing.assert_allclose(q, load_preset(name).ready_posture, atol=0.0)
     assert np.all(r.lower <= q) and np.all(q <= r.upper)
-    fields = SpatialWholeBodyController(r).command_fields  # the CoG task's rows on this arm
+    fields = Controller(r).command_fields  # the CoG task's rows on this arm
     rows = [i for i, a in enumerate("xyz") if f"{a}_cog" in fields]
     s_cog, s_ee = task_singular_values(r, q, rows)
     assert s_cog > READY_COG and s_ee > READY_EE, (s_cog, s_ee)

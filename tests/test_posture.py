@@ -8,13 +8,7 @@ import numpy as np
 import pytest
 from spatial_helpers import spatial_robot
 
-from twmm_wbc import (
-    PhysicalState,
-    SpatialState,
-    SpatialWholeBodyController,
-    WholeBodyController,
-    load_robot,
-)
+from twmm_wbc import Controller, PhysicalState, SpatialState, load_robot
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.posture import SINGULAR, check_posture, task_singular_values
 
@@ -42,10 +36,10 @@ def test_a_posture_outside_the_limits_is_refused_naming_the_joint():
 
 
 def test_a_singular_start_is_an_input_error_of_the_controllers_reset():
-    planar = WholeBodyController(load_robot(), arm_task="cog")
+    planar = Controller(load_robot(), arm_task="cog")
     with pytest.raises(TwmmInputError, match=r"measurement\.q: the CoG task is singular"):
         planar.reset(PhysicalState(q=np.zeros(3), dq=np.zeros(3)))
-    WholeBodyController(load_robot()).reset(PhysicalState(q=np.zeros(3), dq=np.zeros(3)))
-    spatial = SpatialWholeBodyController(spatial_robot("paper"))
+    Controller(load_robot()).reset(PhysicalState(q=np.zeros(3), dq=np.zeros(3)))
+    spatial = Controller(spatial_robot("paper"))
     with pytest.raises(TwmmInputError, match=r"measurement\.q: the CoG task is singular"):
         spatial.reset(SpatialState(q=np.zeros(3), dq=np.zeros(3)))

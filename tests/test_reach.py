@@ -9,13 +9,13 @@ import math
 import numpy as np
 import pytest
 
-from twmm_wbc import SpatialCommand, SpatialState, SpatialWholeBodyController
+from twmm_wbc import Command, Controller, SpatialState
+from twmm_wbc.config import STATION_KEEPING
 from twmm_wbc.ee_windows import to_vehicle, to_world
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.reach import EEWindow, Reach, nominal_base
+from twmm_wbc.reach import PLAN_SPAN_MAX, EEWindow, Reach, nominal_base
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.sim.robots3d import load_robot3d
-from twmm_wbc.spatial_controller import STATION_KEEPING
 from twmm_wbc.trajectory import Trajectory
 from twmm_wbc.velocity import VelocityLoop
 
@@ -42,7 +42,7 @@ def _closed_loop(robot, windows, t_end: float, plan: bool, moved=None) -> np.nda
     replanned at t. Returns rows (t, |EE - target|) [s, m] inside the windows."""
     q = Q_PANDA
     s0 = _rest(robot, q)
-    plant, ctrl = Plant3D(robot.copy()), SpatialWholeBodyController(robot)
+    plant, ctrl = Plant3D(robot.copy()), Controller(robot)
     plant.reset(s0)
     ctrl.reset(s0)
     reach = Reach(robot, ctrl.config.velocity)
@@ -52,7 +52,7 @@ def _closed_loop(robot, windows, t_end: float, plan: bool, moved=None) -> np.nda
         t, s = k * dt, plant.state
         if moved is not None and k == round(moved[0] / dt):
             reach.replan(t, s, moved[1])
-        cmd = SpatialCommand(v=0.0)
+        cmd = Command(v=0.0)
         target = reach.command(t, s)
         target.apply(cmd, ctrl)
         tau = ctrl.step(s, cmd)
@@ -123,8 +123,8 @@ def test_a_world_target_is_seen_from_the_measured_base_and_the_plan_follows(pand
     np.testing.assert_allclose(target.position, p_world, atol=1e-12)
     np.testing.assert_allclose(target.vehicle, to_vehicle((0, 0, 0), panda.R, p_world))
     np.testing.assert_allclose(target.cog, plan.cog_at(2.0)[0], atol=1e-9)
-    ctrl = SpatialWholeBodyController(panda)
-    cmd = SpatialCommand(v=0.0)
+    ctrl = Controller(panda)
+    cmd = Command(v=0.0)
     target.apply(cmd, ctrl)
     assert (cmd.x_cog, cmd.y_cog, cmd.z_cog) == tuple(float(c) for c in target.cog)
     assert ctrl.ee_task.active
@@ -179,3 +179,16 @@ def test_overlapping_windows_are_refused(panda):
         Reach(panda).plan([a, b], s)
     with pytest.raises(TwmmInputError, match=r"windows\[0\].start: at or after 1.5 s"):
         Reach(panda).replan(1.5, s, a)
+
+
+def test_a_cog_plan_longer_than_its_limit_is_refused_before_planning(panda):
+    """The CoG plan is computed before the run, sample by sample: a span beyond PLAN_SPAN_MAX
+    (a 4 h hold of a world point took minutes to plan) is an input error naming the windows;
+    the end-effector targets alone (cog=False) are not planned ahead and are accepted."""
+    s = _rest(panda, Q_PANDA)
+    reach = Reach(panda)
+    win = EEWindow(start=0.5, stop=PLAN_SPAN_MAX + 1.0, frame="vehicle", ramp=2.0,
+                   point=(0.3, 0.0, 0.3))  # fmt: skip
+    with pytest.raises(TwmmInputError, match=r"^windows: .* at most 120 s"):
+        reach.plan(win, s)
+    assert reach.plan(win, s, cog=False) is None

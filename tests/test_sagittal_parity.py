@@ -1,26 +1,30 @@
-"""The planar robot is the sagittal view of the 3D one, closed loop: the 3D controller on the 3D
-plant, driving the paper robot straight (psi = 0, equal wheels), reproduces the planar
-controller on the planar plant tick for tick in pitch mode, with the backstepping balancer and
-with the PD and the LQR.
+"""The planar robot is the sagittal view of the 3D one, closed loop: the one controller on the 3D
+paper robot and the 3D plant, driving straight (psi = 0, equal wheels), reproduces the same
+controller driving the planar paper robot through its sagittal view on the planar plant, tick
+for tick in pitch mode, with the backstepping balancer and with the PD and the LQR; and in
+velocity mode the controller on the planar robot reproduces the planar controller of before the
+one controller (its run pinned in ``tests/data/pinned_velocity_mode.json``).
 
-This is the equivalence the one-stack work rests on (the planar stack can become a view of the
-3D one only while it holds). Velocity mode and ``coupling="model"`` are left out on purpose:
-there the two controllers differ today (the 3D velocity loop follows a moving equilibrium with a
-feed-forward, the 3D exact coupling drops the yaw column), which the one-stack work must settle.
+This is the equivalence the one-stack work rests on. Velocity mode and ``coupling="model"`` are
+not compared between the planar and the 3D robot, on purpose: there a 3D robot does what the
+paper robot driven through its sagittal view does not (its velocity loop feeds back the point a
+lever above the axle and follows a moving equilibrium with a feed-forward; its backstepping
+integral starts where the exact pitch model asks no wheel acceleration, the paper's at zero).
 """
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from twmm_wbc import PhysicalState, load_robot, load_spatial_robot
-from twmm_wbc.controller import Command, WholeBodyController
+from twmm_wbc.controller import Command, Controller
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
 from twmm_wbc.spatial_state import SpatialState
 
 TABLE4 = np.radians([-30.0, 88.0, 55.0])
@@ -66,7 +70,7 @@ def test_the_3d_stack_on_the_paper_robot_reproduces_the_planar_closed_loop(case)
     plant = Plant(robot, dt=DT)
     start = PhysicalState(q=TABLE4, dq=np.zeros(3))
     plant.reset(start)
-    ctrl = WholeBodyController(robot, estimator=None, **common)
+    ctrl = Controller(robot, estimator=None, **common)
     ctrl.reset(start)
     z0 = float(robot.arm_cog(*robot.reduced(start)).pos[1])
 
@@ -74,7 +78,7 @@ def test_the_3d_stack_on_the_paper_robot_reproduces_the_planar_closed_loop(case)
     plant3 = Plant3D(robot3, dt=DT, mu=None)
     start3 = SpatialState(q0=0.0, q=TABLE4, dq=np.zeros(3))
     plant3.reset(start3)
-    ctrl3 = SpatialWholeBodyController(robot3, **common)
+    ctrl3 = Controller(robot3, **common)
     ctrl3.reset(start3)
 
     n = round(duration / DT)
@@ -84,7 +88,7 @@ def test_the_3d_stack_on_the_paper_robot_reproduces_the_planar_closed_loop(case)
         f = fields(k * DT, z0)
         tau = ctrl.step(plant.state, Command(**f))
         plant.step(tau)
-        tau3 = ctrl3.step(plant3.state, SpatialCommand(**f))
+        tau3 = ctrl3.step(plant3.state, Command(**f))
         plant3.step(tau3)
         s, s3 = plant.state, plant3.state
         planar[k] = (s.x, s.q0, s.q[0], tau.tau_w, tau.tau_arm[1])
@@ -94,3 +98,103 @@ def test_the_3d_stack_on_the_paper_robot_reproduces_the_planar_closed_loop(case)
     assert np.ptp(planar[:, 0]) > 0.5  # the base moved: a comparison of motion, not of rest
     # x [m], q0 [rad], q1 [rad], tau_w [N m], tau2 [N m]: equal to rounding (1e-14 measured)
     np.testing.assert_allclose(spatial, planar, rtol=0.0, atol=1e-10)
+
+
+PINNED_VELOCITY = json.loads(
+    (Path(__file__).parent / "data" / "pinned_velocity_mode.json").read_text()
+)
+
+
+def _velocity_run(arm_task: str, estimator: str | None = None, payload: float = 0.0) -> np.ndarray:
+    """6 s of velocity mode on the planar plant (0.3 m/s from 0.5 s, -0.2 m/s from 3 s; with
+    the CoG task its x target moving at 0.01 cos t m/s in 1-4 s), no estimator (or
+    ``estimator``, the plant's robot carrying ``payload`` [kg] at the end effector): rows (x,
+    q0, q1, tau_w, tau2; with an estimator its payload_mass) every 250 ticks."""
+    robot = load_robot()
+    q = np.radians([-30.0, 88.0, 55.0])
+    plant = Plant(robot.with_payload(payload) if payload else robot)
+    st = PhysicalState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(3))
+    plant.reset(st)
+    ctrl = Controller(robot, estimator=estimator, arm_task=arm_task)
+    ctrl.reset(st)
+    rows = []
+    for k in range(6000):
+        t = k * 1e-3
+        v = 0.0 if t < 0.5 else (0.3 if t < 3.0 else -0.2)
+        cog = arm_task == "cog" and 1.0 < t < 4.0
+        tau = ctrl.step(plant.state, Command(v=v, dx_cog=0.01 * math.cos(t) if cog else None))
+        plant.step(tau)
+        if k % 250 == 249:
+            s = plant.state
+            row = (s.x, s.q0, s.q[0], tau.tau_w, tau.tau_arm[1])
+            rows.append((*row, ctrl.log()["payload_mass"]) if estimator else row)
+    assert not ctrl.fallen
+    return np.array(rows)
+
+
+@pytest.mark.parametrize("arm_task", ["hold", "cog"])
+def test_velocity_mode_on_the_planar_robot_is_the_planar_loop(arm_task):
+    """Driven through its sagittal view, the paper robot's velocity mode is the planar
+    controller's (the loop on the axle's position and speed, the equilibrium's lean filtered
+    without a feed-forward): the run equals the one pinned from before, to rounding
+    (1e-14 measured)."""
+    got = _velocity_run(arm_task)
+    want = np.array(PINNED_VELOCITY[arm_task])
+    assert np.ptp(want[:, 0]) > 0.3  # the base drove: a comparison of motion
+    np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-10)
+
+
+PINNED_VELOCITY_ESTIMATOR = json.loads(
+    (Path(__file__).parent / "data" / "pinned_velocity_estimator.json").read_text()
+)
+
+
+@pytest.mark.parametrize(("arm_task", "payload"), [("hold", 0.0), ("cog", 0.3)])
+def test_velocity_mode_with_the_payload_estimator_is_the_planar_controllers(arm_task, payload):
+    """With the default estimator ("auto": payload-rls, the planar kind on the paper robot,
+    learning in velocity mode), velocity mode on the planar robot is the planar controller's
+    run (pinned): the held arm without a payload (the model kept: no estimate applied) and the
+    CoG task with 0.3 kg at the end effector (learnt, 0.302 kg at the end), to rounding (2e-14
+    measured)."""
+    got = _velocity_run(arm_task, "auto", payload)
+    want = np.array(PINNED_VELOCITY_ESTIMATOR[arm_task])
+    assert abs(want[-1, 5] - payload) < 0.01
+    np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-10)
+
+
+#: exp1's CoG sine (faster, from 1 s) on a robot heavier than the controller's model in the
+#: body, link 1 and the payload, lighter in link 2, with the inertial estimator on: 4 s
+INERTIAL_SCENARIO = {
+    "name": "model-errors-inertial-parity",
+    "duration": 4.0,
+    "initial": {"q0_deg": 0.0, "q_deg": [-30.0, 88.0, 55.0]},
+    "commands": {
+        "q0": {"kind": "constant", "value": 0.0, "unit": "deg"},
+        "x_cog": {"kind": "sine", "amplitude": 0.048, "frequency": 0.5, "start": 1.0,
+                  "stop": 4.0},
+        "z_cog": {"kind": "hold"},
+    },
+    "controller": {"balancer": "backstepping", "arm_task": "cog", "estimator": "inertial-rls"},
+    "plant": {"body_mass": 8.4, "link_masses": [1.25, 0.7, 0.29], "l0": 0.18, "payload": 0.3},
+}  # fmt: skip
+PINNED_INERTIAL = json.loads(
+    (Path(__file__).parent / "data" / "pinned_inertial_rls.json").read_text(encoding="utf-8")
+)
+
+
+def test_the_inertial_estimator_on_the_planar_robot_is_the_planar_controllers():
+    """The planar-model estimator "inertial-rls" runs on the paper robot driven through its
+    sagittal view (on its own planar copy, the 3D model taking its estimate): with a model
+    error, the run's metrics and the estimate it applied equal the planar controller's of
+    before the one controller (pinned) to rounding (2e-11 relative, 6e-12 kg measured)."""
+    from twmm_wbc.sim.experiments import run_scenario
+    from twmm_wbc.sim.scenario import parse_scenario
+
+    res = run_scenario(parse_scenario(INERTIAL_SCENARIO))
+    assert not res.log.fallen
+    est = res.controller.estimator
+    assert est.updates == PINNED_INERTIAL["updates"]
+    assert max(abs(v) for v in PINNED_INERTIAL["applied"]) > 0.2  # it learnt the payload
+    np.testing.assert_allclose(est.applied, PINNED_INERTIAL["applied"], rtol=0.0, atol=1e-10)
+    for key, want in PINNED_INERTIAL["metrics"].items():
+        assert res.metrics[key] == pytest.approx(want, rel=1e-8), key

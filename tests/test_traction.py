@@ -110,23 +110,23 @@ def test_in_a_steady_turn_the_normal_forces_are_the_exact_plants(name):
     the wheels' gyroscopic roll and the arm's own acceleration)."""
     from control3d_helpers import robot_and_posture
 
+    from twmm_wbc.controller import Command, Controller
     from twmm_wbc.sim.plant3d import Plant3D
-    from twmm_wbc.spatial_controller import SpatialCommand, SpatialWholeBodyController
     from twmm_wbc.spatial_state import SpatialState
 
     robot, q = robot_and_posture(name)
     s0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
-    ctrl = SpatialWholeBodyController(robot, traction_mu=1.0)  # (a cap that never binds)
+    ctrl = Controller(robot, traction_mu=1.0)  # (a cap that never binds)
     plant = Plant3D(robot)
     plant.reset(s0)
     ctrl.reset(s0)
     for k in range(3000):
         ramp = min(1.0, k / 1000)
-        tau = ctrl.step(plant.state, SpatialCommand(v=0.3 * ramp, w=0.6 * ramp))
+        tau = ctrl.step(plant.state, Command(v=0.3 * ramp, w=0.6 * ramp))
         plant.step(tau)
     assert ctrl.traction.limited_ticks == 0
     state = plant.state
-    tau = ctrl.step(state, SpatialCommand(v=0.3, w=0.6))
+    tau = ctrl.step(state, Command(v=0.3, w=0.6))
     true = plant.contact_forces(tau)
     if name == "paper":
         # a steady turn: the load transfer is that of the commanded v w (measured 0.2982 m/s,
@@ -144,9 +144,9 @@ def test_in_a_steady_turn_the_normal_forces_are_the_exact_plants(name):
 def test_a_bad_traction_mu_is_named():
     from spatial_helpers import spatial_robot
 
-    from twmm_wbc.spatial_controller import SpatialWholeBodyController
+    from twmm_wbc.controller import Controller
 
     with pytest.raises(TwmmInputError, match="traction_mu: must be > 0"):
-        SpatialWholeBodyController(spatial_robot("paper"), traction_mu=-0.1)
+        Controller(spatial_robot("paper"), traction_mu=-0.1)
     with pytest.raises(TwmmInputError, match="traction_mu: must be > 0"):
         _limit(mu=0.0)

@@ -46,7 +46,11 @@ def default_qp_backend() -> str:
     qpsolvers)."""
     import importlib.util
 
-    return "daqp" if importlib.util.find_spec("daqp") is not None else "osqp"
+    try:
+        found = importlib.util.find_spec("daqp") is not None
+    except ImportError:  # an import hook that refuses it: not there
+        found = False
+    return "daqp" if found else "osqp"
 
 
 @register_arm_task("cog-qp", robots=("spatial",))
@@ -94,7 +98,7 @@ class SpatialQPCoGTask(JointLimitQP, SpatialCoGTask):
 
     @classmethod
     def from_config(cls, robot, config) -> SpatialQPCoGTask:
-        """The task of :class:`~twmm_wbc.spatial_controller.SpatialControllerConfig` on
+        """The task of :class:`~twmm_wbc.config.ControllerConfig` on
         ``robot``: its rows, gains, QP backend, horizon and limits."""
         return cls(robot, task_rows(robot, config.cog.rows), config.cog, config.dt,
                    backend=config.qp_backend, fast=config.qp_fast,

@@ -7,7 +7,7 @@ in the world or the vehicle frame) with the base's motion commands (speed and ya
 nothing in pitch mode) and the start state, then each tick asks :meth:`Reach.command` for
 what to put into the controller: the end-effector target (for
 :meth:`~twmm_wbc.ee_task.EETask.set_target`) and, with the CoG planned, the CoG targets with
-their rates (for the :class:`~twmm_wbc.spatial_controller.SpatialCommand`);
+their rates (for the :class:`~twmm_wbc.command.Command`);
 :meth:`ReachTarget.apply` writes both.
 :meth:`Reach.replan` changes the targets from a time on (a target that moved).
 
@@ -30,6 +30,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .config import STATION_KEEPING
 from .ee_windows import (
     EEWindow,
     to_vehicle,
@@ -41,16 +42,26 @@ from .ee_windows import (
 from .errors import TwmmInputError
 from .reach_plan import ReachPlan, plan_reach
 from .rotations import yaw_matrix
-from .spatial_controller import STATION_KEEPING
 from .spatial_model import SpatialRobot
 from .spatial_state import SpatialState
 from .trajectory import Trajectory
 from .velocity import LEAN, VelocityGains, VelocityLoop, lean_filter
 
-__all__ = ["EEWindow", "PlannedPath", "Reach", "ReachTarget", "nominal_base", "plan_lean_gain"]
+__all__ = [
+    "PLAN_SPAN_MAX",
+    "EEWindow",
+    "PlannedPath",
+    "Reach",
+    "ReachTarget",
+    "nominal_base",
+    "plan_lean_gain",
+]
 
 #: the nominal base's sample time [s]
 NOMINAL_DT = 1e-3
+#: the longest span a CoG plan covers [s]: it is computed before the run, sample by sample
+#: (about 0.4 ms of planning per 10 ms of plan on a 2-core machine, so 120 s plan in ~5 s)
+PLAN_SPAN_MAX = 120.0
 
 
 # ---------------------------------------------------------------- the base's nominal motion
@@ -157,6 +168,12 @@ class PlannedPath:
         self.robot = robot
         self.t0 = t0
         t_end = max(w.stop for w in self.windows) - t0
+        if t_end > PLAN_SPAN_MAX:
+            raise TwmmInputError(
+                f"windows: a CoG plan covers its windows before the run, at most "
+                f"{PLAN_SPAN_MAX:g} s from its start; these end {t_end:g} s after it (give "
+                "the last window an earlier stop, or plan with cog=False)"
+            )
         gain = plan_lean_gain(robot, state)
         self._t, self._pose, self._lean = nominal_base(state, t_end, gains, robot.gravity,
                                                        v=v, w=w, t0=t0, lean_gain=gain)  # fmt: skip
@@ -267,8 +284,8 @@ class ReachTarget:
         controller's CoG task reads (``ctrl.command_fields``) into ``cmd``.
 
         Args:
-            cmd: the tick's :class:`~twmm_wbc.spatial_controller.SpatialCommand`.
-            ctrl: the :class:`~twmm_wbc.spatial_controller.SpatialWholeBodyController`.
+            cmd: the tick's :class:`~twmm_wbc.command.Command`.
+            ctrl: the :class:`~twmm_wbc.controller.Controller`.
         """
         ee = ctrl.ee_task
         if ee is not None:

@@ -37,7 +37,7 @@ from .spatial_chart import SpatialChart
 from .validation import as_vector
 from .vdip import VDIPState, virtual_link
 
-__all__ = ["EEKinematics", "SpatialCoG", "SpatialRobot", "load_spatial_robot"]
+__all__ = ["EEKinematics", "SpatialCoG", "SpatialRobot", "load_spatial_robot", "spatial_robot_of"]
 
 
 @dataclass
@@ -164,6 +164,24 @@ class SpatialRobot:
         self._v = np.zeros(self.model.nv)
         self._vrel = np.zeros(self.model.nv)
         self._a0 = np.zeros(self.model.nv)
+
+    def take_inertias(self, model, replace: tuple | None = None) -> None:
+        """Take each joint's inertia of the Pinocchio ``model`` (a planar model of the same
+        URDF) as it is now into the joint of the same name, and take up the change
+        (:meth:`inertias_changed`).
+
+        Args:
+            model: the source model; replace: (joint id of ``model``, the inertia to take
+                for it instead), or None.
+        """
+        m3 = self.model
+        for j in range(1, model.njoints):
+            name = model.names[j]
+            if m3.existJointName(name):
+                inertia = replace[1] if replace is not None and j == replace[0] else (
+                    model.inertias[j])  # fmt: skip
+                m3.inertias[m3.getJointId(name)] = inertia.copy()
+        self.inertias_changed()
 
     def copy(self) -> SpatialRobot:
         """An independent copy (its own models and data)."""
@@ -368,6 +386,20 @@ def spatial_robot_from_params(params) -> SpatialRobot:
 
     facts = parse_urdf(make_urdf(params), f"make_urdf(RobotParams {params.name!r})")
     return _from_facts(facts, params.name)
+
+
+def spatial_robot_of(robot) -> SpatialRobot:
+    """The 3D model of a planar :class:`~twmm_wbc.model.Robot`: the same URDF text, with the
+    planar model's link inertias as they are now (each joint's by name: a payload added by
+    ``with_payload``, a model changed in place) and the payload it carries by ``set_payload``
+    (``payload_mass`` at ``payload_offset``, still removable on the 3D model)."""
+    source = "the URDF text" if robot.urdf_path is None else str(robot.urdf_path)
+    out = _from_facts(parse_urdf(robot.urdf_text, source), source)
+    base = robot._payload_base  # (joint, its inertia without the set_payload one, ...)
+    out.take_inertias(robot.model, None if base is None else (base[0], base[1]))
+    if robot.payload_mass:
+        out.set_payload(robot.payload_mass, robot.payload_offset)
+    return out
 
 
 def _from_facts(facts, source: str) -> SpatialRobot:
