@@ -427,7 +427,7 @@ def test_part_kernels_equal_their_ticks():
         assert tuple(ys) == (w_ref, psi_ref, dw_model, integral)
     vg = gain_array(VelocityGains(kx=4.0, kv=6.0, ki=0.5, max_lean=0.2, max_accel=0.6,
                                   max_lean_bias=0.14))  # fmt: skip
-    s1, s2 = np.zeros(12), np.zeros(12)
+    s1, s2 = np.zeros(13), np.zeros(13)
     o1, o2 = np.zeros(3), np.zeros(3)
     for dq, ddq in ((0.0, 0.0), (0.1, -0.2)):
         ff = 2.0 * dq / 15.0 + ddq / (15.0 * 15.0) if (dq or ddq) else 0.0

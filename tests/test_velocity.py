@@ -177,7 +177,7 @@ def test_max_jerk_and_lean_gain_are_checked() -> None:
 def test_kernel_equals_its_python_source() -> None:
     g = VelocityLoop(VelocityGains(k_lean=0.5), 1e-3, 9.81)
     a, b = np.zeros(3), np.zeros(3)
-    sa = np.array([0.1, 0.3, 0.01, 0.02, -0.1, 0.003, 0.25, 0.4, 0.0, 0.3, 0.0, 0.0])
+    sa = np.array([0.1, 0.3, 0.01, 0.02, -0.1, 0.003, 0.25, 0.4, 0.0, 0.3, 0.0, 0.0, 0.0])
     sb = sa.copy()
     velocity_tick(g._g, 1e-3, 9.81, 0.02, 0.004, sa, 0.12, 0.31, 0.6, a)
     velocity_tick.py_func(g._g, 1e-3, 9.81, 0.02, 0.004, sb, 0.12, 0.31, 0.6, b)

@@ -44,7 +44,9 @@ from .spatial_terms import SpatialTerms, pin_inputs, vehicle_terms
 from .vdip import vdip_pitch_model
 from .velocity import (
     DLEAN,
+    EQ_PLAN,
     LEAN_FF,
+    LEAN_PLANNED,
     PLAN,
     VelocityLoop,
     follow_equilibrium,
@@ -112,7 +114,8 @@ LAYOUT: tuple[tuple[str, type, tuple[str, ...]], ...] = (
                              "vrel", "y")),
     ("lateral", LateralMargin, ("params", "state")),
     ("task", SpatialCoGTask, ("gains", "cmd", "pos", "vel", "J", "dJdq", "w_inv", "knv",
-                              "posture", "work", "qn", "out", "hold", "cog3")),
+                              "posture", "work", "qn", "out", "hold", "cog3", "limits",
+                              "w_nom")),
     ("task.wdob", DisturbanceObserver, ("state",)),
     ("hold", JointHold, ("gains", "posture", "out")),
     ("velocity_loop", VelocityLoop, ("gains", "state")),
@@ -371,7 +374,8 @@ def tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, tota
         _entry(F, lay, Slot.TASK_KNV), _entry(F, lay, Slot.TASK_POSTURE),
         _entry(F, lay, Slot.TASK_WDOB_STATE).reshape((8, m)),
         _entry(F, lay, Slot.TASK_WORK).reshape((3, m)), _entry(F, lay, Slot.TASK_QN),
-        _entry(F, lay, Slot.TASK_OUT))  # fmt: skip
+        _entry(F, lay, Slot.TASK_OUT), _entry(F, lay, Slot.TASK_LIMITS).reshape((2, n1)),
+        _entry(F, lay, Slot.TASK_W_NOM))  # fmt: skip
     return w_max, V, det
 
 
@@ -403,7 +407,11 @@ def tail_rest(F, lay, qdd, arm_mass, velocity_mode, follow, q0_eq, dq0_eq, ddq0_
         if follow:
             follow_equilibrium(vg[3], dt, eq_follow, q0_eq, dq0_eq, ddq0_eq, vst[PLAN],
                                _entry(F, lay, Slot.TICK_EQ_OUT))  # fmt: skip
-        s, v = slow_coordinates(R, K[Const.LEVER], K[Const.S0], c, nu, vst[LEAN_FF],
+        lean = vst[LEAN_FF]
+        if vg[LEAN_PLANNED] != 0.0:  # the equilibrium's planned motion (VelocityLoop)
+            vst[EQ_PLAN] += dq0_eq * dt
+            lean += vst[EQ_PLAN]
+        s, v = slow_coordinates(R, K[Const.LEVER], K[Const.S0], c, nu, lean,
                                 eq_follow[DLEAN])  # fmt: skip
         velocity_reference(vg, dt, K[Const.GRAVITY], q0_eq, dq0_eq, ddq0_eq,
                            vst, s, v, v_cmd, ref)  # fmt: skip

@@ -89,7 +89,15 @@ from .state import PhysicalState
 from .tick_log import TickLog, pitch_entries
 from .traction import TractionLimit
 from .validation import as_scalar, as_vector, replace_fields
-from .velocity import DLEAN, LEAN, LEAN_FF, PLAN, VelocityLoop, follow_equilibrium
+from .velocity import (
+    DLEAN,
+    EQ_PLAN,
+    LEAN,
+    LEAN_FF,
+    PLAN,
+    VelocityLoop,
+    follow_equilibrium,
+)
 from .yaw import YawLoop
 
 __all__ = [
@@ -411,14 +419,15 @@ class Controller:
         self.q0_eq = self._equilibrium_pitch()
         self._eq_follow[:] = 0.0
         self._eq_follow[LEAN] = self.q0_eq
-        self._s0 = self.lever * c[3]
-        self.velocity_loop.state[LEAN_FF] = 0.0  # the loop restarts: no lean planned
-        s_c, v_c = self._slow(c, nu)
-        self.velocity_loop.reset(s_c, v_c, c[3], self.q0_eq)
-        self.velocity_loop.lean_gain = lean_gain
         # with the arm's CoG held only the body leans: the rigid lever point then runs ahead
         # by L lean, which is planned motion (docs/robot-3d.md, "Speed or position")
         self.velocity_loop.lean_planned = self._task is not None and not self.sagittal
+        self.velocity_loop.state[LEAN_FF] = 0.0  # the loop restarts: no lean planned
+        self.velocity_loop.state[EQ_PLAN] = self.q0_eq
+        self._s0 = self.lever * (c[3] - (self.q0_eq if self.velocity_loop.lean_planned else 0.0))
+        s_c, v_c = self._slow(c, nu)
+        self.velocity_loop.reset(s_c, v_c, c[3], self.q0_eq)
+        self.velocity_loop.lean_gain = lean_gain
         self.yaw_loop.reset(c[2], nu[1])
         can_lean = self._task is not None and 1 in self._task.rows
         self.lateral.reset(cog, can_lean, c[3], nu[0], nu[1])
@@ -516,14 +525,24 @@ class Controller:
         """The path length and speed the velocity loop feeds back [m, m/s]: those of the point
         a lever L = R / beta above the axle, s + L (q0 - lean) and v + L (dq0 - dq0_p), whose
         acceleration by eq. 32 does not depend on the wheel acceleration (docs/robot-3d.md,
-        "Velocity mode on a tall robot"); lean is what the speed reference asks for its
-        acceleration and dq0_p the pitch reference's rate from the equilibrium's motion and
+        "Velocity mode on a tall robot"); lean is the planned pitch (:meth:`_planned_pitch`:
+        the equilibrium's planned motion and what the speed reference asks for its
+        acceleration) and dq0_p the pitch reference's rate from the equilibrium's motion and
         that lean alone (:func:`~twmm_wbc.velocity.follow_equilibrium`): planned leaning the
         loop must neither damp nor take for a drive. ``c``, ``nu``: the chart and rates
         (arrays, or the tick's lists of floats)."""
         return slow_coordinates(self.robot.R, self.lever, self._s0, c, nu,
-                                float(self.velocity_loop.state[LEAN_FF]),
-                                float(self._eq_follow[DLEAN]))  # fmt: skip
+                                self._planned_pitch(), float(self._eq_follow[DLEAN]))  # fmt: skip
+
+    def _planned_pitch(self) -> float:
+        """The pitch [rad] the lever point is measured about: with a planned lean
+        (:attr:`~twmm_wbc.velocity.VelocityLoop.lean_planned`) the equilibrium's planned pitch
+        (state[EQ_PLAN]: its commanded rate integrated) and the speed reference's lean, else
+        that lean alone (0 when nothing is planned; :mod:`twmm_wbc.velocity`)."""
+        st = self.velocity_loop.state
+        if self.velocity_loop.lean_planned:
+            return float(st[EQ_PLAN] + st[LEAN_FF])
+        return float(st[LEAN_FF])
 
     def _equilibrium_rates(self) -> tuple[float, float]:
         """The rate and acceleration of the equilibrium pitch [rad/s, rad/s^2] from the CoG
@@ -562,6 +581,8 @@ class Controller:
             follow_equilibrium(float(loop.gains.omega_f), self.dt, self._eq_follow, loop.q0_eq,
                                loop.dq0_eq, loop.ddq0_eq, float(loop.state[PLAN]),
                                self._eq_out)  # fmt: skip
+        if loop.lean_planned:  # the equilibrium's planned motion (VelocityLoop)
+            loop.state[EQ_PLAN] += loop.dq0_eq * self.dt
         s, v = self._slow(self._c, self._nu)
         loop.pitch_reference(s, v, self._speed_command(cmd.v), ref)
 
@@ -823,7 +844,9 @@ class Controller:
             self._handover = cmd.v is None
             return cmd
         if not self._stopping and cmd.v is None:  # the loop starts from pitch mode
-            self.velocity_loop.state[LEAN_FF] = 0.0  # the loop restarts: no lean planned
+            st = self.velocity_loop.state
+            st[LEAN_FF] = 0.0  # the loop restarts: no lean planned, about this equilibrium
+            st[EQ_PLAN] = self.q0_eq
             s, v = self._slow(meas.chart(), meas.rates())
             self.velocity_loop.reset(s, v, float(self._ref[0]), self.q0_eq)
         self._stopping = True

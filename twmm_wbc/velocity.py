@@ -39,7 +39,12 @@ holds the arm's CoG while the body leans gets 3-5 times less acceleration per le
 reference asks the lean it needs; the feedback terms keep their gains. With
 :attr:`VelocityLoop.lean_planned` the loop also keeps that lean (state[LEAN_FF]) and it with
 its lead (state[PLAN]) for the caller, which takes it out of the point it feeds back, as a
-moving equilibrium's.
+moving equilibrium's. The caller also keeps there the equilibrium's planned pitch
+(state[EQ_PLAN]: q0_eq at reset plus the integral of the rate dq0_eq a CoG plan commands; a
+target moved without rates is not planned) and measures the lever point about EQ_PLAN +
+LEAN_FF: the base then holds its reference while the body re-leans as planned, where the
+lever point about the pitch at reset had it cruise 5-8 cm behind (the reach-while-driving
+circle) and drove it by L times each planned re-lean (the reach at its stop).
 """
 
 from __future__ import annotations
@@ -59,9 +64,10 @@ from .validation import positive_fields
 #: rate [rad/s], the learnt lean [rad], the last measured speed [m/s] and the low-passed
 #: measured acceleration [m/s^2], the reference's acceleration [m/s^2], the last speed
 #: command [m/s], the lean the reference's acceleration asks with its lead and without [rad]
-#: (:func:`speed_reference`).
+#: (:func:`speed_reference`), the equilibrium's planned pitch [rad] (the caller's; module
+#: docstring).
 (X_REF, V_REF, V_INT, LEAN, DLEAN, LEAN_BIAS, DX_LAST, A_MEAS, A_REF, V_CMD, PLAN,
- LEAN_FF) = range(12)  # fmt: skip
+ LEAN_FF, EQ_PLAN) = range(13)  # fmt: skip
 
 #: The indices of :attr:`VelocityLoop.lean_gain` and :attr:`VelocityLoop.lean_planned` in the
 #: kernels' gains (:func:`gain_array`).
@@ -259,7 +265,7 @@ class VelocityLoop(KeptArrays):
         #: the rate [rad/s] and acceleration [rad/s^2] of q0_eq (module docstring)
         self.dq0_eq = 0.0
         self.ddq0_eq = 0.0
-        self.state = np.zeros(12)
+        self.state = np.zeros(13)
         self._g = gain_array(gains)
         self._omega_f = float(gains.omega_f)
 
@@ -323,6 +329,7 @@ class VelocityLoop(KeptArrays):
         st[LEAN] = q0
         st[DX_LAST] = dx
         st[V_CMD] = dx
+        st[EQ_PLAN] = q0_eq
 
     def pitch_reference(self, x: float, dx: float, v_cmd: float, out: np.ndarray) -> None:
         """Advance one tick towards ``v_cmd`` [m/s] at the measured x [m], dx [m/s]; fill
