@@ -6,7 +6,8 @@ import numpy as np
 import pinocchio as pin
 from helpers import random_state
 
-from twmm_wbc import ArmCoG, RobotParams, robot_from_params
+from twmm_wbc import RobotParams
+from twmm_wbc.model import ArmCoG, robot_from_params
 
 RNG = np.random.default_rng(4321)
 

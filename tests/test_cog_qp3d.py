@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from control3d_helpers import reach_while_driving, robot_and_posture
 
-from twmm_wbc import SpatialQPCoGTask, TwmmInputError
+from twmm_wbc import TwmmInputError
+from twmm_wbc.cog_qp3d import SpatialQPCoGTask
 from twmm_wbc.cog_task3d import SpatialCoGTask
 from twmm_wbc.config import ControllerConfig
 from twmm_wbc.controller import Command, Controller

@@ -152,7 +152,7 @@ def test_parts_are_built_at_construction(robot):
     "field, value", [("balancer", "mpc"), ("arm_task", "juggle"), ("coupling", "guess")]
 )
 def test_unknown_part_names_the_field_and_the_registered(robot, field, value):
-    from twmm_wbc import ARM_TASKS, BALANCERS, PITCH_MODELS
+    from twmm_wbc.registry import ARM_TASKS, BALANCERS, PITCH_MODELS
 
     registry = {"balancer": BALANCERS, "arm_task": ARM_TASKS, "coupling": PITCH_MODELS}[field]
     with pytest.raises(TwmmInputError) as err:

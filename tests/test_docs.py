@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 from helpers import run_controller
 
-from twmm_wbc import ARM_TASKS, BALANCERS, Controller, PhysicalState
+from twmm_wbc import Controller, PhysicalState
+from twmm_wbc.registry import ARM_TASKS, BALANCERS
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs"

@@ -9,13 +9,8 @@ import pinocchio as pin
 import pytest
 from helpers import random_state
 
-from twmm_wbc import (
-    PhysicalState,
-    RobotParams,
-    TwmmInputError,
-    make_urdf,
-    robot_from_params,
-)
+from twmm_wbc import PhysicalState, RobotParams, TwmmInputError, make_urdf
+from twmm_wbc.model import robot_from_params
 
 RNG = np.random.default_rng(1234)
 

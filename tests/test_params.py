@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from twmm_wbc import RobotParams, TwmmInputError, default_urdf_path, make_urdf
+from twmm_wbc import RobotParams, TwmmInputError, make_urdf
+from twmm_wbc.model import default_urdf_path
 
 
 def test_shipped_urdf_is_the_generated_one():

@@ -7,19 +7,16 @@ import pytest
 from helpers import run_controller
 
 from twmm_wbc import (
-    ARM_TASKS,
-    BALANCERS,
-    PITCH_MODELS,
     Balancer,
     Controller,
     PhysicalState,
-    Registry,
     TwmmInputError,
-    load_spatial_robot,
     register_balancer,
 )
+from twmm_wbc.registry import ARM_TASKS, BALANCERS, PITCH_MODELS, Registry
 from twmm_wbc.sim.experiments import run_scenario
 from twmm_wbc.sim.scenario import ScenarioError, load_scenario
+from twmm_wbc.spatial_model import load_spatial_robot
 
 TOY_SCENARIO = """
 name = "toy"

@@ -21,10 +21,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from twmm_wbc import PhysicalState, load_robot, load_spatial_robot
+from twmm_wbc import PhysicalState, load_robot
 from twmm_wbc.controller import Command, Controller
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.plant3d import Plant3D
+from twmm_wbc.spatial_model import load_spatial_robot
 from twmm_wbc.spatial_state import SpatialState
 
 TABLE4 = np.radians([-30.0, 88.0, 55.0])

@@ -217,7 +217,8 @@ def test_a_robot_built_from_text_is_drawn():
     """The scene reads the robot's URDF text, so a robot with no file (urdf_path None) draws."""
     import meshcat
 
-    from twmm_wbc import RobotParams, robot_from_params
+    from twmm_wbc import RobotParams
+    from twmm_wbc.model import robot_from_params
     from twmm_wbc.sim.viewer import RobotScene, _RecordingWindow
 
     r = robot_from_params(RobotParams())

@@ -1,109 +1,74 @@
 """twmm-wbc: whole-body control of two-wheeled mobile manipulators.
 
-The controller (:class:`Controller`, one for every robot) composes parts behind small interfaces
-(:class:`Balancer`, :class:`ArmTask`, :class:`PitchModelSource`) chosen by name from the
-registries (:data:`BALANCERS`, :data:`ARM_TASKS`, :data:`PITCH_MODELS`); the simulation lives
-in :mod:`twmm_wbc.sim`. See ``docs/architecture.md``.
+The public face is the 25 names of ``__all__``:
+
+- the controller: :class:`Controller` (one for every robot), :class:`ControllerConfig`, a
+  tick's :class:`Command` in and :class:`Torques` out;
+- the robot: :class:`Robot`, :func:`load_robot`, :func:`mount_arm`, :class:`RobotParams`,
+  :func:`make_urdf`;
+- the parts' interfaces and their registration: :class:`Balancer`, :class:`ArmTask`,
+  :class:`Estimator`, :class:`PitchModelSource`, :func:`register_balancer`,
+  :func:`register_arm_task`, :func:`register_estimator`, :func:`register_pitch_model`;
+- reaching: :func:`plan_reach`, :class:`ReachPlan`;
+- the errors: :class:`TwmmError`, :class:`TwmmInputError`, :class:`RobotDescriptionError`,
+  :class:`PlantError`;
+- the measured state: :class:`PhysicalState` (planar), :class:`SpatialState` (3D).
+
+Everything else comes from its part's module, as Pink's tasks come from ``pink.tasks``
+(``from twmm_wbc.yaw import YawGains``, ``from twmm_wbc.registry import BALANCERS``); the
+README's API section lists where. The controller (:class:`Controller`, one for every robot)
+composes parts behind small interfaces (:class:`Balancer`, :class:`ArmTask`,
+:class:`PitchModelSource`, :class:`Estimator`) chosen by name from the registries
+(:mod:`twmm_wbc.registry`); the simulation lives in :mod:`twmm_wbc.sim`. See
+``docs/architecture.md``.
 """
 
-# importing the controller registers the built-in parts
-from .cog_task3d import SpatialCoGGains, SpatialCoGTask
-from .controller import Command, Controller, ControllerConfig, Torques
-from .deprecated import (
-    SpatialCommand,
-    SpatialControllerConfig,
-    SpatialWholeBodyController,
-    WholeBodyController,
-)
-from .ee_task import EETask, EETaskGains
-from .errors import FallDetected, PlantError, RobotDescriptionError, TwmmError, TwmmInputError
-from .estimation import PayloadRLS, PayloadRLSConfig
-from .interfaces import ArmTask, Balancer, Estimator, EstimatorInput, PitchModelSource
-from .lateral import LateralGains, LateralMargin
-from .model import ArmCoG, Robot, RobotTerms, default_urdf_path, load_robot, robot_from_params
-from .mount import BaseParams, load_preset, mount_arm
+from __future__ import annotations
+
+import warnings
+
+from .builtin_parts import register_builtins
+from .command import Command, Torques
+from .config import ControllerConfig
+from .controller import Controller
+from .errors import PlantError, RobotDescriptionError, TwmmError, TwmmInputError
+from .interfaces import ArmTask, Balancer, Estimator, PitchModelSource
+from .model import Robot, load_robot
+from .mount import mount_arm
 from .params import RobotParams, make_urdf
 from .reach_plan import ReachPlan, plan_reach
 from .registry import (
-    ARM_TASKS,
-    BALANCERS,
-    ESTIMATORS,
-    PITCH_MODELS,
-    Registry,
     register_arm_task,
     register_balancer,
     register_estimator,
     register_pitch_model,
 )
-from .spatial_model import (
-    EEKinematics,
-    SpatialCoG,
-    SpatialRobot,
-    load_spatial_robot,
-    spatial_robot_from_params,
-)
 from .spatial_state import SpatialState
 from .state import PhysicalState
-from .vdip import VDIPState
-from .yaw import YawGains, YawLoop
 
-# isort: split
-from .cog_qp3d import SpatialQPCoGTask  # after the controllers: the registry keeps its order
+register_builtins()  # the shipped balancers, arm tasks, pitch models and estimators
 
 __version__ = "0.2.0"
 
 __all__ = [
-    "ARM_TASKS",
-    "BALANCERS",
-    "ESTIMATORS",
-    "PITCH_MODELS",
-    "ArmCoG",
     "ArmTask",
     "Balancer",
-    "BaseParams",
     "Command",
     "Controller",
     "ControllerConfig",
-    "EEKinematics",
-    "EETask",
-    "EETaskGains",
     "Estimator",
-    "EstimatorInput",
-    "FallDetected",
-    "LateralGains",
-    "LateralMargin",
-    "PayloadRLS",
-    "PayloadRLSConfig",
     "PhysicalState",
     "PitchModelSource",
     "PlantError",
     "ReachPlan",
-    "Registry",
     "Robot",
     "RobotDescriptionError",
     "RobotParams",
-    "RobotTerms",
-    "SpatialCoG",
-    "SpatialCoGGains",
-    "SpatialCoGTask",
-    "SpatialCommand",
-    "SpatialControllerConfig",
-    "SpatialQPCoGTask",
-    "SpatialRobot",
     "SpatialState",
-    "SpatialWholeBodyController",
     "Torques",
     "TwmmError",
     "TwmmInputError",
-    "VDIPState",
-    "WholeBodyController",
-    "YawGains",
-    "YawLoop",
-    "__version__",
-    "default_urdf_path",
-    "load_preset",
     "load_robot",
-    "load_spatial_robot",
     "make_urdf",
     "mount_arm",
     "plan_reach",
@@ -111,6 +76,39 @@ __all__ = [
     "register_balancer",
     "register_estimator",
     "register_pitch_model",
-    "robot_from_params",
-    "spatial_robot_from_params",
 ]
+
+#: The names before 0.3.0 still reachable here, each warning when it is looked up
+#: (:mod:`twmm_wbc.deprecated`; constructing one warns as well).
+_DEPRECATED = {
+    "WholeBodyController": "Controller",
+    "SpatialWholeBodyController": "Controller",
+    "SpatialControllerConfig": "ControllerConfig",
+    "SpatialCommand": "Command",
+}
+
+
+def __getattr__(name: str) -> object:
+    """A deprecated name of :data:`_DEPRECATED`, with a ``DeprecationWarning`` on each lookup.
+
+    Args:
+        name: the attribute looked up on the package (and not found among its names).
+
+    Returns:
+        The deprecated class from :mod:`twmm_wbc.deprecated`.
+
+    Raises:
+        AttributeError: ``name`` is neither a name of the package nor a deprecated one.
+    """
+    new = _DEPRECATED.get(name)
+    if new is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    warnings.warn(
+        f"twmm_wbc.{name} is deprecated (removed after 0.3): use twmm_wbc.{new}, one for "
+        "every robot",
+        DeprecationWarning,
+        stacklevel=2,
+    )
+    from . import deprecated
+
+    return getattr(deprecated, name)

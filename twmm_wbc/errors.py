@@ -19,10 +19,6 @@ class RobotDescriptionError(TwmmInputError):
     """The URDF is missing, malformed, or lacks the body / wheel / arm structure."""
 
 
-class FallDetected(TwmmError):
-    """The passive pitch left its allowed range."""
-
-
 class PlantError(TwmmInputError):
     """The simulated plant cannot take a step: its state would not be finite, or the rates it
     reached need more RK4 sub-steps than allowed (torques far beyond any motor's, e.g. with

@@ -1,0 +1,34 @@
+"""The built-in parts: :func:`register_builtins` puts each of them in its registry.
+
+``import twmm_wbc`` calls it, so the registries (:mod:`twmm_wbc.registry`) list the shipped
+balancers, arm tasks, pitch models and estimators before any user code runs. Each part
+registers itself, with a decorator, when its module is first imported; the modules are imported
+in the order that fixes the registries' order of names (``cog``, ``hold``, ``cog-qp``; each
+name's planar constructor before its 3D one), which ``--help`` and the error messages show.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+#: The modules that register the built-in parts, in registration order.
+MODULES = (
+    "balance",  # balancers: backstepping
+    "baselines",  # pd, lqr
+    "cog_task",  # arm tasks on the planar robot: cog
+    "joint_hold",  # hold (both kinds)
+    "qp",  # cog-qp
+    "cog_task3d",  # the 3D robot's cog
+    "cog_qp3d",  # the 3D robot's cog-qp
+    "pitch_model",  # pitch models: vdip, model
+    "estimation",  # estimators: payload-rls
+    "spatial_estimation",  # the 3D robot's payload-rls
+    "inertial_estimation",  # inertial-rls
+)
+
+
+def register_builtins() -> None:
+    """Register the built-in parts: import each module of :data:`MODULES`, in order (a module
+    already imported registered its parts then; a second call changes nothing)."""
+    for name in MODULES:
+        importlib.import_module(f"{__package__}.{name}")
