@@ -9,10 +9,9 @@ null-space term, the posture, inside it) and its W-weighted projector P1 = I - J
 with (J2 P1)+ = W^-1 (J2 P1)^T (J2 P1 W^-1 (J2 P1)^T + lambda^2 I)^-1 and
 b2 = a_ref - J2_dot q_dot. The correction lies in the range of P1 W^-1, so J1 q_ddot is the
 CoG task's exactly: the end effector never moves the CoG off its target, and when the two
-conflict (or the arm has too few joints for both) the end effector gives. Chosen over a
-weighted QP: a strict priority with the CoG task's closed form kept (no solver in the tick),
-two small closed-form solves (the CoG task's m1 x m1 inverse by its adjugate, the 3 x 3 by
-Cholesky), and the posture stays the lowest task, the part of q_ddot_1 neither task uses.
+conflict (or the arm has too few joints for both) the end effector gives. The posture stays
+the lowest task, the part of q_ddot_1 neither task uses. The tick's arithmetic is the kernels
+of :mod:`twmm_wbc.ee_kernels`.
 
 The target (:meth:`EETask.set_target`) is a point in the world frame or the vehicle frame (or a
 :class:`~twmm_wbc.trajectory.Trajectory` of points, read at the time given). A
@@ -23,10 +22,9 @@ frame's (dv, v w, 0), the Coriolis and centrifugal terms and dw x p.
 An orientation (``set_target(..., orientation=...)``: a rotation matrix or a quaternion
 (w, x, y, z), in the same frame as the point) adds the three angular rows of the end effector's
 Jacobian to the same level as the position's, one damped least-squares solve of six rows in the
-CoG task's null space, the angular rows scaled by sqrt(``w_rot``). One level, not a third one
-below the position: the solve stays the one closed form (the 6 x 6 by Cholesky), and where the
-arm has the joints for both (a roll about the tool axis, a wrist) both are met exactly; where it
-has not, ``w_rot`` says how much orientation is worth against position (the default 1: 1 rad/s^2
+CoG task's null space, the angular rows scaled by sqrt(``w_rot``): where the arm has the
+joints for both (a roll about the tool axis, a wrist) both are met exactly; where it has not,
+``w_rot`` says how much orientation is worth against position (the default 1: 1 rad/s^2
 against 1 m/s^2). The orientation error is the rotation vector log(R_target R^T) in the vehicle
 frame's axes; its reference acceleration alpha_t + kv_rot (omega_t - omega) + kp_rot e. A world
 orientation is seen from the vehicle frame as Rz(psi)^T R_target, its angular velocity relative
@@ -41,9 +39,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .ee_kernels import ee_pose_tick, ee_tick
 from .errors import TwmmInputError
-from .jit import kernel
-from .rotations import as_rotation, rotation_log
+from .rotations import as_rotation
 from .trajectory import Trajectory
 from .validation import as_vector, non_negative, one_of, positive_fields
 
@@ -74,272 +72,6 @@ class EETaskGains:
     def __post_init__(self) -> None:
         positive_fields(self, "kp", "kv", "kp_rot", "kv_rot", "w_rot")
         non_negative("damping", self.damping)
-
-
-@kernel
-def symmetric_inverse(A, out):
-    """The inverse of a symmetric 2 x 2 or 3 x 3 ``A`` by its adjugate; returns det(A)."""
-    if A.shape[0] == 2:
-        det = A[0, 0] * A[1, 1] - A[0, 1] * A[0, 1]
-        out[0, 0] = A[1, 1] / det
-        out[1, 1] = A[0, 0] / det
-        out[0, 1] = out[1, 0] = -A[0, 1] / det
-        return det
-    a, b, c = A[0, 0], A[0, 1], A[0, 2]
-    d, e, f = A[1, 1], A[1, 2], A[2, 2]
-    c00 = d * f - e * e
-    c01 = c * e - b * f
-    c02 = b * e - c * d
-    det = a * c00 + b * c01 + c * c02
-    out[0, 0] = c00 / det
-    out[0, 1] = out[1, 0] = c01 / det
-    out[0, 2] = out[2, 0] = c02 / det
-    out[1, 1] = (a * f - c * c) / det
-    out[1, 2] = out[2, 1] = (b * c - a * e) / det
-    out[2, 2] = (a * d - b * b) / det
-    return det
-
-
-@kernel
-def cholesky_solve(A, r, L, y):
-    """Solve A y = r for a symmetric positive definite A (m <= 6) by Cholesky into ``y``
-    (``L`` is work space); False if A is not positive definite."""
-    m = A.shape[0]
-    for i in range(m):
-        for j in range(i + 1):
-            s = A[i, j]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            if i == j:
-                if not s > 0.0:
-                    return False
-                L[i, i] = math.sqrt(s)
-            else:
-                L[i, j] = s / L[j, j]
-    for i in range(m):  # L z = r
-        s = r[i]
-        for k in range(i):
-            s -= L[i, k] * y[k]
-        y[i] = s / L[i, i]
-    for i in range(m - 1, -1, -1):  # L^T y = z
-        s = y[i]
-        for k in range(i + 1, m):
-            s -= L[k, i] * y[k]
-        y[i] = s / L[i, i]
-    return True
-
-
-@kernel
-def prioritized_correction(J1, w_inv, J2, b2, qdd1, damping, A1, A1inv, C, D, J2P1, A2, L, r,
-                           y, out):  # fmt: skip
-    """out = qdd1 + (J2 P1)+ (b2 - J2 qdd1) (module docstring), the work arrays sized
-    A1, A1inv (m1 x m1), C, D (m2 x m1), J2P1 (m2 x n1), A2, L (m2 x m2), r, y (m2).
-    Returns False (``out`` = qdd1) if the CoG rows or the damped J2 P1 are singular."""
-    m1, n1 = J1.shape
-    m2 = J2.shape[0]
-    for i in range(m1):
-        for j in range(m1):
-            s = 0.0
-            for k in range(n1):
-                s += J1[i, k] * w_inv[k] * J1[j, k]
-            A1[i, j] = s
-    det = symmetric_inverse(A1, A1inv)
-    for k in range(n1):
-        out[k] = qdd1[k]
-    if not abs(det) > 0.0 or not math.isfinite(det):
-        return False
-    for i in range(m2):  # C = J2 W^-1 J1^T
-        for j in range(m1):
-            s = 0.0
-            for k in range(n1):
-                s += J2[i, k] * w_inv[k] * J1[j, k]
-            C[i, j] = s
-    for i in range(m2):  # D = C A1^-1, then J2 P1 = J2 - D J1
-        for j in range(m1):
-            t = 0.0
-            for p in range(m1):
-                t += C[i, p] * A1inv[p, j]
-            D[i, j] = t
-        for k in range(n1):
-            s = J2[i, k]
-            for j in range(m1):
-                s -= D[i, j] * J1[j, k]
-            J2P1[i, k] = s
-    lam2 = damping * damping
-    for i in range(m2):
-        for j in range(i + 1):
-            s = 0.0
-            for k in range(n1):
-                s += J2P1[i, k] * w_inv[k] * J2P1[j, k]
-            A2[i, j] = s
-            A2[j, i] = s
-        A2[i, i] += lam2
-        s = b2[i]
-        for k in range(n1):
-            s -= J2[i, k] * qdd1[k]
-        r[i] = s
-    if not cholesky_solve(A2, r, L, y):
-        return False
-    for k in range(n1):
-        s = 0.0
-        for i in range(m2):
-            s += J2P1[i, k] * y[i]
-        out[k] = qdd1[k] + w_inv[k] * s
-    return True
-
-
-@kernel
-def ee_reference(kp, kv, world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err, b2):
-    """The end effector's b2 = a_ref - J2_dot q_dot [m/s^2] (rows 0-2 of J and dJdq) in the
-    vehicle frame, and the position error ``err`` [m].
-
-    Args:
-        world: whether ``target`` = (position, velocity, acceleration) is in the world frame
-            (else in the vehicle frame); c, nu: the chart and rates; R: the axle's height
-            [m] (the vehicle frame's origin); dv [m/s^2], dw
-            [rad/s^2]: the frame's accelerations (the last tick's references); pos: the
-            origin in the vehicle frame; dq: rates over (q0, arm)."""
-    cp = math.cos(c[2])
-    sp = math.sin(c[2])
-    v = nu[0]
-    w = nu[1]
-    if world:
-        d0 = target[0] - c[0]
-        d1 = target[1] - c[1]
-        p0 = cp * d0 + sp * d1
-        p1 = -sp * d0 + cp * d1
-        p2 = target[2] - R
-        u0 = cp * target[3] + sp * target[4]
-        u1 = -sp * target[3] + cp * target[4]
-        # the relative velocity in the turning frame: Rv^T (p_dot - base) - w x p
-        r0 = u0 - v + w * p1
-        r1 = u1 - w * p0
-        r2 = target[5]
-        g0 = cp * target[6] + sp * target[7]
-        g1 = -sp * target[6] + cp * target[7]
-        # relative acceleration: Rv^T (p_ddot - base_ddot) - 2 w x p_rel' - w x (w x p) - dw x p
-        a0 = g0 - dv + 2.0 * w * r1 + w * w * p0 + dw * p1
-        a1 = g1 - v * w - 2.0 * w * r0 + w * w * p1 - dw * p0
-        a2 = target[8]
-    else:
-        p0, p1, p2 = target[0], target[1], target[2]
-        r0, r1, r2 = target[3], target[4], target[5]
-        a0, a1, a2 = target[6], target[7], target[8]
-    pt = (p0, p1, p2)
-    vt = (r0, r1, r2)
-    at = (a0, a1, a2)
-    for i in range(3):
-        vel = 0.0
-        for k in range(J.shape[1]):
-            vel += J[i, k] * dq[k]
-        err[i] = pt[i] - pos[i]
-        b2[i] = at[i] + kv * (vt[i] - vel) + kp * err[i] - dJdq[i]
-
-
-@kernel
-def correction_work(work, m1, n1, m2):
-    """:func:`prioritized_correction`'s work arrays as views of the packed ``work``: A1,
-    A1inv (m1 x m1), C, D (m2 x m1), J2P1 (m2 x n1), A2, L (m2 x m2), r, y (m2), and where
-    they end (a caller's own arrays follow)."""
-    k1, k2 = m1 * m1, m2 * m1
-    A1 = work[0:k1].reshape((m1, m1))
-    A1inv = work[k1 : 2 * k1].reshape((m1, m1))
-    C = work[2 * k1 : 2 * k1 + k2].reshape((m2, m1))
-    D = work[2 * k1 + k2 : 2 * k1 + 2 * k2].reshape((m2, m1))
-    p = 2 * k1 + 2 * k2
-    J2P1 = work[p : p + m2 * n1].reshape((m2, n1))
-    p += m2 * n1
-    q = m2 * m2
-    A2 = work[p : p + q].reshape((m2, m2))
-    L = work[p + q : p + 2 * q].reshape((m2, m2))
-    r = work[p + 2 * q : p + 2 * q + m2]
-    y = work[p + 2 * q + m2 : p + 2 * q + 2 * m2]
-    return A1, A1inv, C, D, J2P1, A2, L, r, y, p + 2 * q + 2 * m2
-
-
-@kernel
-def ee_tick(kp, kv, world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err, b2, J1, w_inv, qdd1,
-            damping, work, out):  # fmt: skip
-    """One tick of the task in one call: :func:`ee_reference` (J, dJdq: the end effector's 6
-    rows; the position's are used) and :func:`prioritized_correction` with its work arrays
-    packed in ``work`` (:func:`correction_work`'s layout). Returns its flag."""
-    ee_reference(kp, kv, world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err, b2)
-    m1, n1 = J1.shape
-    A1, A1inv, C, D, J2P1, A2, L, r, y, _ = correction_work(work, m1, n1, 3)
-    return prioritized_correction(J1, w_inv, J[:3], b2, qdd1, damping, A1, A1inv, C, D, J2P1,
-                                  A2, L, r, y, out)  # fmt: skip
-
-
-@kernel
-def ee_rot_reference(kp, kv, world, c, nu, dw, rtarget, wtarget, rot, J, dJdq, dq, E, err, b2):
-    """The orientation rows' b2 = alpha_ref - J_dot q_dot [rad/s^2] (rows 3-5 of J and dJdq)
-    in the vehicle frame, and the rotation error ``err`` = log(R_t R^T) [rad].
-
-    Args:
-        world: whether the target rotation ``rtarget`` (3 x 3) and ``wtarget`` = (angular
-            velocity [rad/s], acceleration [rad/s^2]) are in the world frame (else the
-            vehicle frame's); c, nu: the chart and rates; dw [rad/s^2]: the frame's yaw
-            acceleration; rot: the end effector's rotation in the vehicle frame; dq: rates
-            over (q0, arm); E: 3 x 3 work space."""
-    cp = math.cos(c[2])
-    sp = math.sin(c[2])
-    w = nu[1]
-    if world:  # Rz(psi)^T R_t, and the rates relative to the turning frame (module docstring)
-        u0 = cp * wtarget[0] + sp * wtarget[1]
-        u1 = -sp * wtarget[0] + cp * wtarget[1]
-        u2 = wtarget[2]
-        g0 = cp * wtarget[3] + sp * wtarget[4]
-        g1 = -sp * wtarget[3] + cp * wtarget[4]
-        wt = (u0, u1, u2 - w)
-        at = (g0 + w * u1, g1 - w * u0, wtarget[5] - dw)
-    else:
-        wt = (wtarget[0], wtarget[1], wtarget[2])
-        at = (wtarget[3], wtarget[4], wtarget[5])
-    for i in range(3):  # E = Rv^T R_t R^T
-        for j in range(3):
-            s = 0.0
-            for k in range(3):
-                if world and i < 2:
-                    t = (cp * rtarget[0, k] + sp * rtarget[1, k] if i == 0
-                         else -sp * rtarget[0, k] + cp * rtarget[1, k])  # fmt: skip
-                else:
-                    t = rtarget[i, k]
-                s += t * rot[j, k]
-            E[i, j] = s
-    rotation_log(E, err)
-    for i in range(3):
-        vel = 0.0
-        for k in range(J.shape[1]):
-            vel += J[3 + i, k] * dq[k]
-        b2[3 + i] = at[i] + kv * (wt[i] - vel) + kp * err[i] - dJdq[3 + i]
-
-
-@kernel
-def ee_pose_tick(gains, world, c, nu, R, dv, dw, target, rtarget, wtarget, pos, rot, J, dJdq,
-                 dq, err, err_rot, b2, J1, w_inv, qdd1, work, out):  # fmt: skip
-    """One tick of the pose task: the position's and the orientation's references and
-    :func:`prioritized_correction` on the six rows, the angular ones scaled by sqrt(w_rot).
-
-    Args:
-        gains: (kp, kv, kp_rot, kv_rot, w_rot, damping); the others as
-            :func:`ee_reference` and :func:`ee_rot_reference`; ``work`` packs the work arrays
-            (:func:`correction_work`'s, then J2 (6 x n1) and E (3 x 3)). Returns the solve's
-            flag."""
-    ee_reference(gains[0], gains[1], world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err, b2)
-    m1, n1 = J1.shape
-    A1, A1inv, C, D, J2P1, A2, L, r, y, p = correction_work(work, m1, n1, 6)
-    J2 = work[p : p + 6 * n1].reshape((6, n1))
-    E = work[p + 6 * n1 : p + 6 * n1 + 9].reshape((3, 3))
-    ee_rot_reference(gains[2], gains[3], world, c, nu, dw, rtarget, wtarget, rot, J, dJdq, dq,
-                     E, err_rot, b2)  # fmt: skip
-    sw = math.sqrt(gains[4])
-    for i in range(6):
-        f = 1.0 if i < 3 else sw
-        for k in range(n1):
-            J2[i, k] = f * J[i, k]
-        b2[i] *= f
-    return prioritized_correction(J1, w_inv, J2, b2, qdd1, gains[5], A1, A1inv, C, D, J2P1, A2,
-                                  L, r, y, out)  # fmt: skip
 
 
 class EETask:
@@ -484,4 +216,4 @@ class EETask:
                 "ee_rot_err": float(math.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2))}  # fmt: skip
 
 
-__all__ = ["EETask", "EETaskGains", "ee_pose_tick", "ee_rot_reference", "prioritized_correction"]
+__all__ = ["EETask", "EETaskGains"]
