@@ -1,3 +1,4 @@
+# Long file: one API's contract: spaces, reward, episode rules and the stack it builds.
 """The 3D robots as Gymnasium environments: the whole-body controller inside, a command per step.
 
 :class:`TwmmEnv` steps the exact plant (:class:`~.plant3d.Plant3D`) at the controller's tick

@@ -1,3 +1,4 @@
+# Long file: one algorithm, the exact inelastic stop, shared by both plants.
 """Hard stops at the arm's joint limits, and the step checks, shared by both plants.
 
 The model is an **exact inelastic stop**. A joint that reaches its limit within a step stops

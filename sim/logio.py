@@ -1,3 +1,4 @@
+# Long file: every write of a run's outputs in one place, so that no caller half-writes.
 """Run outputs: ``trajectory.csv`` (one row per control tick) and ``run.json``, written atomically.
 
 The CSV has a header row with the names of docs/conventions.md, section 6 (t, x, theta_w, q0,

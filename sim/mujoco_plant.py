@@ -1,3 +1,4 @@
+# Long file: one PlantBackend: MuJoCo's state to the exact plant's chart, contacts, forces.
 """The 3D robot on MuJoCo: a free-floating body on two wheels in contact with a floor.
 
 :class:`MujocoPlant` is a :class:`~.plant_protocol.PlantBackend` as :class:`~.plant3d.Plant3D`

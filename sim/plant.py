@@ -1,3 +1,4 @@
+# Long file: the one Plant object, its state accessors and its checks.
 """The exact planar plant: Pinocchio's ABA with rolling without slip, integrated by RK4.
 
 Two formulations of the same dynamics (``Plant(method=...)``, :data:`FORMULATIONS`):
@@ -22,7 +23,6 @@ constraint torque while pressed into the stop). A step that no stop concerns is 
 above, whose RK4 checks the limits and rates in its last stage (:attr:`.RK4.watch`); a step
 with a joint at a stop, or one that crossed a stop (integrated again from its start), takes
 the stopped path.
-(About 570 lines: the one Plant object, its state accessors and its checks.)
 """
 
 from __future__ import annotations
@@ -78,7 +78,7 @@ class Plant:
         wheel_damping: viscous friction of the wheel motor, on the body-wheel rate [N m s/rad].
         method: ``"rolling"`` (one ABA per RK4 stage on the model with the rolling constraint
             built in) or ``"constrained"`` (the full model with the constraint force); see the
-            module docstring. Both are exact; ``"rolling"`` is about 5x faster.
+            module docstring. Both are exact; ``"rolling"`` is the faster (``twmm bench``).
         max_substeps: most sub-steps ``max_step_angle`` may ask for in one :meth:`step`
             (1000 at dt = 1 ms: a joint at 50000 rad/s); a step that needs more, or that ends
             with a joint (or the wheels) turning faster than the next step could integrate,

@@ -1,3 +1,4 @@
+# Long file: one plant class: reset, step, contact report, external forces, step checks.
 """The exact plant of the robot in 3D: rolling without slip or skid, integrated by RK4.
 
 The dynamics are :mod:`.spatial_dynamics` (the full Pinocchio model restricted to the

@@ -1,3 +1,4 @@
+# Long file: the 3D run loop, log, metrics and scenario glue; issue #20 item 4 merges it.
 """Runs of the 3D plant: a :class:`~.plant3d.Plant3D` driven by a policy, with a log of every tick.
 
 A **policy** is any callable ``(t, state) -> (tau_r, tau_l, tau_arm)`` (time [s], the

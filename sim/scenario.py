@@ -1,3 +1,4 @@
+# Long file: one parser per table, kept with the decoding of the bytes they depend on.
 """Scenario files: a run described in TOML, validated with the key path of every error.
 
 A scenario fixes the duration and step, the initial state, the commands as functions of time,
@@ -5,8 +6,7 @@ the controller, what the controller's model gets wrong, the sensors, plant chang
 disturbances. The paper's experiments are built in (``exp1``, ``exp2``, ``exp3``; package data
 ``sim/scenarios/*.toml``, the same files as ``examples/scenarios/``). Schema: README.md,
 "Scenario files". The commands are in :mod:`.scenario_signals`, the range of every number in
-:mod:`.scenario_ranges`. (A little over 400 lines: one parser per table of the file, kept with
-the decoding of the file's bytes they depend on.)
+:mod:`.scenario_ranges`.
 """
 
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# Long file: the 3D schema's parsers and checks; issue #20 item 4 merges it with scenario.py.
 """3D scenarios: a robot of :mod:`.robots3d` driven by an open-loop torque schedule or by the
 3D whole-body controller (the controlled form: :mod:`.scenario3d_control`).
 

@@ -1,3 +1,4 @@
+# Long file: one parser per table of the controlled 3D schema, each key checked.
 """The controlled form of a 3D scenario: the 3D whole-body controller's settings and commands.
 
 A 3D scenario (``robot = NAME``) is controlled when its ``[commands]`` has any of ``v``, ``w``,

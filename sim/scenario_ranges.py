@@ -1,3 +1,4 @@
+# Long file: one table, RANGES, of every number a scenario holds, and its checks.
 """The physical range of every number in a scenario file, checked when it is loaded.
 
 One table, :data:`RANGES`: for each key (its path below ``scenario.``; ``*`` stands for any

@@ -1,3 +1,4 @@
+# Long file: the 3D CoG task's kernels beside the one class that calls them.
 """The CoG task in 3D: the arm moves its CoG (x, y, z) in the vehicle frame, pitch weighted out.
 
 The planar task of :mod:`twmm_wbc.cog_task` on m rows of the arm CoG's 3 x (1 + n) Jacobian

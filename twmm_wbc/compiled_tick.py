@@ -1,3 +1,4 @@
+# Long file: the one module that knows the buffer layout (issue #20 item 3).
 """The 3D controller's compiled tick: the one module that knows its packed buffer.
 
 :class:`~twmm_wbc.controller.Controller` composes its parts (the

@@ -1,3 +1,4 @@
+# Long file: the presets and mount_arm, which they size; issue #20 item 1 moves presets.
 """Put an arm on a two-wheeled base: :func:`mount_arm`, with base presets sized for each arm.
 
 An arm comes from example-robot-data by name (``"z1"``, ``"kinova"``, ``"panda"``, ``"ur5"``,

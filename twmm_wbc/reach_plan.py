@@ -31,10 +31,8 @@ sample.
 What the plan cannot know is the lean the velocity loop adds to bring the base back to its
 spot: the CoG task holds the arm CoG in the vehicle frame as the body pitches, so the Z1's
 end effector then moves by about (h_ee - 2 h_cog) = -0.67 m per radian of unplanned lean,
-in the direction it cannot move in with the CoG held (about 1 cm per degree). Shifting the
-CoG target with that lean too (S's fourth column) was tried and doubled the error: the
-shifted CoG takes back part of the lean's moment, and the base returns more slowly.
-Planning runs once, outside the tick (numpy and Pinocchio, about 0.1 ms per sample).
+in the direction it cannot move in with the CoG held (about 1 cm per degree; the alternatives
+tried are in docs/robot-3d.md, "Reaching"). Planning runs once, outside the tick.
 """
 
 from __future__ import annotations

@@ -17,8 +17,8 @@ friction as the user knows it) and ``N_est`` the wheel's normal force by the qua
 of :mod:`twmm_wbc.lateral` (the weight, split between the wheels by the CoM's lateral offset and
 the centripetal load ``v w`` at the CoM's height). A torque above the cap does not push the
 base harder, it spins the wheel up; but its reaction still turns the body, which is what
-catches a balancing robot, so the cap takes authority the balance uses (measured on MuJoCo
-ice it throws the robots, docs/mujoco.md "Traction"): the controller has it off by default.
+catches a balancing robot, so the cap takes authority the balance uses (docs/mujoco.md,
+"Traction", shows it on MuJoCo ice): the controller has it off by default.
 """
 
 from __future__ import annotations

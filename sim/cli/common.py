@@ -1,3 +1,4 @@
+# Long file: the one home of what twmm run and compare share (flags, outputs, progress).
 """What ``twmm run`` and ``twmm compare`` share: the controller options, outputs, progress.
 
 The controller's flags are its option names (``--arm-task`` is ``arm_task``, the scenario key

@@ -1,3 +1,4 @@
+# Long file: the report's figures, tables and page, drawn from the same rows.
 """The report of a sweep: report.html (self-contained), PNGs and the worst cases as scenarios.
 
 * ``survival.png``: the surviving fraction (status ``balanced``) overall and per value of

@@ -1,3 +1,4 @@
+# Long file: one parser per part of a sweep spec with its checks, and the expansion.
 """Sweep specs: a base scenario, axes over its keys by dotted path, an optional search.
 
 A spec is TOML (schema: docs/sweeps.md)::

@@ -1,0 +1,58 @@
+"""The source layout (issue #20 item 5): every module says what it is, and a long one why."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+#: A module longer than this [lines] says why on its first line (``# Long file: ...``).
+LONG = 400
+#: Long modules their owners are restructuring on other branches of issue #20 (one model
+#: layer, the estimators, the velocity loop and reach): each gets its split or its reason there.
+PENDING = {
+    "twmm_wbc/model.py",
+    "twmm_wbc/spatial_model.py",
+    "twmm_wbc/estimation.py",
+    "twmm_wbc/inertial_estimation.py",
+    "twmm_wbc/reach.py",
+}
+SOURCES = sorted(
+    p.relative_to(ROOT).as_posix()
+    for folder in ("twmm_wbc", "sim")
+    for p in (ROOT / folder).rglob("*.py")
+)
+
+
+def test_the_sources_are_found():
+    assert "twmm_wbc/controller.py" in SOURCES and "sim/plant.py" in SOURCES
+
+
+@pytest.mark.parametrize("path", SOURCES)
+def test_every_module_has_a_docstring(path):
+    doc = ast.get_docstring(ast.parse((ROOT / path).read_text(encoding="utf-8")))
+    assert doc and doc.strip(), f"{path}: no module docstring saying what the module is"
+
+
+@pytest.mark.parametrize("path", SOURCES)
+def test_a_long_module_says_why_on_its_first_line(path):
+    lines = (ROOT / path).read_text(encoding="utf-8").splitlines()
+    if len(lines) <= LONG or path in PENDING:
+        return
+    first = lines[0]
+    assert first.startswith("# Long file: ") and len(first) > len("# Long file: ") + 10, (
+        f"{path}: {len(lines)} lines; split it along its seams or say why on line 1"
+    )
+
+
+def test_the_pending_list_holds_only_long_modules():
+    """An entry goes once its module is split below the limit (or says why itself)."""
+    for path in PENDING:
+        lines = (ROOT / path).read_text(encoding="utf-8").splitlines()
+        assert len(lines) > LONG and not lines[0].startswith("# Long file: "), path
+
+
+def test_the_controller_is_split():
+    assert len((ROOT / "twmm_wbc/controller.py").read_text().splitlines()) <= LONG
