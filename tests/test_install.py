@@ -111,7 +111,9 @@ def test_non_editable_install_works_from_another_directory(tmp_path):
     res = _run([str(bindir / "twmm"), "model"], cwd=elsewhere, env=env)
     assert "11.35" in res.stdout
 
-    code = "import twmm_wbc; print(twmm_wbc.default_urdf_path()); print(twmm_wbc.__file__)"
+    code = (
+        "import twmm_wbc.model; print(twmm_wbc.model.default_urdf_path()); print(twmm_wbc.__file__)"
+    )
     res = _run([str(python), "-c", code], cwd=elsewhere, env=env)
     urdf, init = (Path(line) for line in res.stdout.split())
     venv_root = venv.resolve()

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import warnings
 
-from .builtin_parts import register_builtins
+from . import builtin_parts  # noqa: F401  first: registers the shipped parts, in order
 from .command import Command, Torques
 from .config import ControllerConfig
 from .controller import Controller
@@ -45,8 +45,6 @@ from .registry import (
 )
 from .spatial_state import SpatialState
 from .state import PhysicalState
-
-register_builtins()  # the shipped balancers, arm tasks, pitch models and estimators
 
 __version__ = "0.2.0"
 

@@ -1,10 +1,12 @@
-"""The built-in parts: :func:`register_builtins` puts each of them in its registry.
+"""The built-in parts: importing this module puts each of them in its registry.
 
-``import twmm_wbc`` calls it, so the registries (:mod:`twmm_wbc.registry`) list the shipped
-balancers, arm tasks, pitch models and estimators before any user code runs. Each part
-registers itself, with a decorator, when its module is first imported; the modules are imported
-in the order that fixes the registries' order of names (``cog``, ``hold``, ``cog-qp``; each
-name's planar constructor before its 3D one), which ``--help`` and the error messages show.
+``twmm_wbc/__init__.py`` imports it before any other module of the package, so the registries
+(:mod:`twmm_wbc.registry`) list the shipped balancers, arm tasks, pitch models and estimators,
+in their order, before any user code runs. Each part registers itself, with a decorator, when
+its module is first imported; :func:`register_builtins` imports the modules in the order that
+fixes the registries' order of names (``cog``, ``hold``, ``cog-qp``; each name's planar
+constructor before its 3D one), which ``--help`` and the error messages show. It has to run
+first: the controller's modules import some of these in another order.
 """
 
 from __future__ import annotations
@@ -32,3 +34,6 @@ def register_builtins() -> None:
     already imported registered its parts then; a second call changes nothing)."""
     for name in MODULES:
         importlib.import_module(f"{__package__}.{name}")
+
+
+register_builtins()  # on import: see the module docstring

@@ -30,13 +30,11 @@ from ..hosts import LOCALHOST
 from .run_point import error_text, run_point, warm_up
 from .spec import Point
 
-#: Dask settings of the LocalCluster's workers. With Dask's defaults a run in a worker's task
-#: thread took 10-25 % longer than the same run in a plain process (measured on exp1): the
-#: worker's statistical profiler samples the running thread every 10 ms, its event loop wakes
-#: every 20 ms (tick) and 500 ms (system monitor) and takes the GIL each time, and the nanny sets
-#: MALLOC_TRIM_THRESHOLD_=65536, which makes glibc return memory to the system at almost every
-#: free. A sweep's task is a long single-threaded computation, so these go (docs/sweeps.md
-#: gives the same settings for workers started with ``dask worker``).
+#: Dask settings of the LocalCluster's workers: the worker's statistical profiler off, its event
+#: loop's tick and system monitor slowed, and the nanny's MALLOC_TRIM_THRESHOLD_ (glibc returning
+#: memory at almost every free) unset, since each takes the GIL or time from a sweep's long
+#: single-threaded task (docs/sweeps.md: what they cost, and the same settings for workers
+#: started with ``dask worker``).
 WORKER_CONFIG = {
     "distributed.worker.profile.enabled": False,
     "distributed.admin.tick.interval": "1s",
