@@ -12,15 +12,18 @@ from .controller import Command, Controller, ControllerConfig, Torques
 from .deprecated import (
     SpatialCommand,
     SpatialControllerConfig,
+    SpatialRobot,
     SpatialWholeBodyController,
     WholeBodyController,
+    load_spatial_robot,
+    spatial_robot_from_params,
 )
 from .ee_task import EETask, EETaskGains
 from .errors import FallDetected, PlantError, RobotDescriptionError, TwmmError, TwmmInputError
 from .estimation import PayloadRLS, PayloadRLSConfig
 from .interfaces import ArmTask, Balancer, Estimator, EstimatorInput, PitchModelSource
 from .lateral import LateralGains, LateralMargin
-from .model import ArmCoG, Robot, RobotTerms, default_urdf_path, load_robot, robot_from_params
+from .model import ArmCoG, RobotTerms, default_urdf_path
 from .mount import BaseParams, load_preset, mount_arm
 from .params import RobotParams, make_urdf
 from .reach_plan import ReachPlan, plan_reach
@@ -35,13 +38,8 @@ from .registry import (
     register_estimator,
     register_pitch_model,
 )
-from .spatial_model import (
-    EEKinematics,
-    SpatialCoG,
-    SpatialRobot,
-    load_spatial_robot,
-    spatial_robot_from_params,
-)
+from .robot_loading import load_robot, robot_from_params
+from .spatial_model import EEKinematics, Robot, SpatialCoG
 from .spatial_state import SpatialState
 from .state import PhysicalState
 from .vdip import VDIPState

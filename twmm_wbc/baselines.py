@@ -97,7 +97,7 @@ class LQRWeights:
 class LQRBalancer(Balancer):
     """LQR on the pitch dynamics linearised with Pinocchio about the equilibrium.
 
-    It reads the planar model (``robot``: a planar :class:`~twmm_wbc.model.Robot`, or a 3D
+    It reads the planar model (``robot``: a planar :class:`~twmm_wbc.model.PlanarRobot`, or a 3D
     robot's :class:`~twmm_wbc.sagittal.SagittalView`, which the registry hands it on a mounted
     arm): the static equilibrium, the reduced M and the gravity's Jacobian.
 

@@ -58,7 +58,7 @@ class SpatialQPCoGTask(JointLimitQP, SpatialCoGTask):
     """The 3D CoG task solved as a QP with the joint limits (module docstring).
 
     Args:
-        robot: the controller's model (a :class:`~twmm_wbc.spatial_model.SpatialRobot`;
+        robot: the controller's model (a :class:`~twmm_wbc.spatial_model.Robot`;
             limits from its URDF).
         rows: the task's rows of (x, y, z), as :class:`SpatialCoGTask`'s.
         gains: the task's gains; dt: sample time [s].

@@ -259,7 +259,7 @@ class CoGTask(ArmTask):
     def equilibrium_pitch(self, robot, qr) -> float:
         """The pitch [rad] that balances the robot with the arm CoG at its current command
         (x_cog held in the vehicle frame while the body pitches; the model's arm mass, with
-        any estimated payload): :meth:`~twmm_wbc.model.Robot.cog_equilibrium_pitch`."""
+        any estimated payload): :meth:`~twmm_wbc.model.PlanarRobot.cog_equilibrium_pitch`."""
         return robot.cog_equilibrium_pitch(float(self._cmd[0]))
 
     def accelerations(self, terms, qr, vr, cmd) -> np.ndarray:

@@ -1,7 +1,7 @@
 """The CoG task in 3D: the arm moves its CoG (x, y, z) in the vehicle frame, pitch weighted out.
 
 The planar task of :mod:`twmm_wbc.cog_task` on m rows of the arm CoG's 3 x (1 + n) Jacobian
-(:meth:`~twmm_wbc.spatial_model.SpatialRobot.arm_cog`): m = 3 for a spatial arm, m = 2 (the x
+(:meth:`~twmm_wbc.spatial_model.Robot.arm_cog`): m = 3 for a spatial arm, m = 2 (the x
 and z rows) for an arm whose joints all turn about the pitch axis, such as the paper's, whose
 CoG cannot move sideways (its y row is zero, and J W^-1 J^T of the three rows singular):
 
@@ -228,7 +228,7 @@ def lateral_row_moves(J: np.ndarray, tol: float = 1e-9) -> bool:
 
 
 def task_rows(robot, choice: str) -> tuple[int, ...]:
-    """The CoG task's rows on ``robot`` (a :class:`~twmm_wbc.spatial_model.SpatialRobot`) for
+    """The CoG task's rows on ``robot`` (a :class:`~twmm_wbc.spatial_model.Robot`) for
     the ``cog.rows`` choice: (0, 2), (0, 1, 2) or (0, 1); "auto": (0, 1, 2) if the arm can move
     its CoG sideways (:func:`lateral_row_moves` at a posture inside the limits), else (0, 2)."""
     if choice in TASK_ROWS:

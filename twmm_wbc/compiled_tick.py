@@ -61,7 +61,7 @@ class TickArrays(KeptArrays):
     """The controller's own arrays of one tick (the first entries of the buffer).
 
     Args:
-        robot: the :class:`~twmm_wbc.spatial_model.SpatialRobot`.
+        robot: the :class:`~twmm_wbc.spatial_model.Robot`.
 
     Attributes:
         const: the constants, by :class:`Const`. c, nu: the chart and its rates.
@@ -213,7 +213,7 @@ class TickBuffer:
     """The controller's packed buffer ``f`` and its layout array ``lay`` (module docstring).
 
     Args:
-        robot: the :class:`~twmm_wbc.spatial_model.SpatialRobot`.
+        robot: the :class:`~twmm_wbc.spatial_model.Robot`.
         parts: the controller's parts (its ``parts()``): when they are a compiled
             configuration (:func:`compiled_configuration`) each of its parts of
             :data:`LAYOUT` is handed its views; else (or None) the general path runs and the

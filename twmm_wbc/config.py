@@ -58,8 +58,8 @@ class ControllerConfig:
     """Settings of the controller (defaults: Table 4 where the paper has them). The names are
     the scenario file's ``[controller]`` keys and the ``twmm run`` flags (README, "One
     vocabulary"). A field whose default is None takes the robot's default: one for a robot
-    driven through its sagittal view (a planar :class:`~twmm_wbc.model.Robot`, the paper's
-    experiments), one for a 3D :class:`~twmm_wbc.spatial_model.SpatialRobot`
+    driven through its sagittal view (a planar :class:`~twmm_wbc.model.PlanarRobot`, the paper's
+    experiments), one for a 3D :class:`~twmm_wbc.spatial_model.Robot`
     (:meth:`for_robot`).
 
     Attributes:

@@ -1,8 +1,8 @@
 """The controller: one ``step(measurement, command) -> torques`` per tick, for every robot.
 
 :class:`Controller` balances, drives, turns and holds the arm of a
-:class:`~twmm_wbc.spatial_model.SpatialRobot` (a mounted arm, the paper robot in 3D), and drives
-the paper's planar :class:`~twmm_wbc.model.Robot` through its sagittal view: given a planar
+:class:`~twmm_wbc.spatial_model.Robot` (a mounted arm, the paper robot in 3D), and drives
+the paper's planar :class:`~twmm_wbc.model.PlanarRobot` through its sagittal view: given a planar
 robot, it builds the 3D model of the same URDF, reads a planar
 :class:`~twmm_wbc.state.PhysicalState` as the 3D state driving straight
 (:func:`spatial_measurement`, the one place the two meet), and keeps the base loops a robot that
@@ -76,13 +76,13 @@ from .interfaces import ArmTask, Balancer, Estimator, EstimatorInput, PitchModel
 from .joint_hold import JointHold
 from .lateral import LateralMargin
 from .measurement_guard import MeasurementGuard
-from .model import Robot, cog_equilibrium_pitch, cog_equilibrium_rates
+from .model import PlanarRobot, cog_equilibrium_pitch, cog_equilibrium_rates
 from .observers import JointDOB, WheelDOB, wheel_nominal_inertia
 from .posture import check_posture
 from .registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from .sagittal import sagittal_dynamics
 from .spatial_kernels import XZ, id_feedforward, load_measurement, slow_coordinates
-from .spatial_model import SpatialRobot, spatial_robot_of
+from .spatial_model import Robot, spatial_robot_of
 from .spatial_state import SpatialState
 from .spatial_terms import SpatialTerms
 from .state import PhysicalState
@@ -140,8 +140,8 @@ class Controller:
 
     Args:
         robot: the controller's model of the robot: a
-            :class:`~twmm_wbc.spatial_model.SpatialRobot`, or the planar
-            :class:`~twmm_wbc.model.Robot`, driven through its sagittal view (see the module
+            :class:`~twmm_wbc.spatial_model.Robot`, or the planar
+            :class:`~twmm_wbc.model.PlanarRobot`, driven through its sagittal view (see the module
             docstring).
         config: settings (:class:`~twmm_wbc.config.ControllerConfig`; its None fields take the
             robot's defaults); keyword arguments override its fields (e.g.
@@ -156,19 +156,19 @@ class Controller:
     (:attr:`compiled`), else each part's own methods run.
 
     Attributes:
-        robot: the controller's own model (a :class:`SpatialRobot`; a copy with the estimate
+        robot: the controller's own model (a :class:`Robot`; a copy with the estimate
             when there is an estimator). planar_robot: the planar robot it was given, or None.
         sagittal: whether the robot is driven through its sagittal view (given a planar robot).
     """
 
-    def __init__(self, robot: SpatialRobot | Robot, config: ControllerConfig | None = None,
+    def __init__(self, robot: Robot | PlanarRobot, config: ControllerConfig | None = None,
                  **overrides):  # fmt: skip
         base = config or ControllerConfig()
         if overrides:
             base = replace_fields(base, overrides, "controller option")
         #: driven through its sagittal view: a planar robot, its 3D model built here
-        self.sagittal = isinstance(robot, Robot)
-        self.planar_robot: Robot | None = robot if self.sagittal else None
+        self.sagittal = isinstance(robot, PlanarRobot)
+        self.planar_robot: PlanarRobot | None = robot if self.sagittal else None
         if self.sagittal:
             robot = spatial_robot_of(robot)
         self.config = c = base.for_robot(self.sagittal)
@@ -282,7 +282,7 @@ class Controller:
         self.estimator: Estimator | None = None
         #: a planar-model estimator's own copy of the planar robot (None: none), whose
         #: estimate the 3D model takes (:meth:`_model_changed`)
-        self._estimate_robot: Robot | None = None
+        self._estimate_robot: PlanarRobot | None = None
         est = self._estimator_name()
         if est is not None:
             if (
@@ -489,7 +489,7 @@ class Controller:
             )
         if self.sagittal and cmd.w is not None and cmd.w != 0.0:
             raise TwmmInputError(
-                f"command.w: a robot driven through its sagittal view (a planar Robot) does "
+                f"command.w: a robot driven through its sagittal view (a PlanarRobot) does "
                 f"not turn; leave w unset or 0, got {cmd.w!r}"
             )
         for name in self._unread:

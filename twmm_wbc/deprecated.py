@@ -1,21 +1,29 @@
-"""The controller's names before 0.3.0, kept one release: each is :class:`Controller`,
-:class:`ControllerConfig` or :class:`Command` under its old name and warns
-(``DeprecationWarning``) when it is used. CHANGELOG.md has the table of old and new names."""
+"""The names before 0.3.0, kept one release: each is :class:`Controller`,
+:class:`ControllerConfig`, :class:`Command`, :class:`~twmm_wbc.spatial_model.Robot`,
+:func:`~twmm_wbc.robot_loading.load_robot` or :func:`~twmm_wbc.robot_loading.robot_from_params`
+under its old name and warns (``DeprecationWarning``) when it is used. CHANGELOG.md has the
+table of old and new names."""
 
 from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
+from pathlib import Path
 
 from .command import Command
 from .config import ControllerConfig
 from .controller import Controller
+from .robot_loading import load_robot, robot_from_params
+from .spatial_model import Robot
 
 __all__ = [
     "SpatialCommand",
     "SpatialControllerConfig",
+    "SpatialRobot",
     "SpatialWholeBodyController",
     "WholeBodyController",
+    "load_spatial_robot",
+    "spatial_robot_from_params",
 ]
 
 
@@ -62,3 +70,25 @@ class SpatialCommand(Command):
 
     def __post_init__(self) -> None:
         warn_renamed("SpatialCommand", "Command", 4)
+
+
+class SpatialRobot(Robot):
+    """Deprecated: :class:`~twmm_wbc.spatial_model.Robot` (the 3D robot's old name; every
+    robot's class now)."""
+
+    def __init__(self, *args, **kwargs):
+        warn_renamed("SpatialRobot", "Robot")
+        super().__init__(*args, **kwargs)
+
+
+def load_spatial_robot(urdf: str | Path | None = None) -> Robot:
+    """Deprecated: :func:`~twmm_wbc.robot_loading.load_robot` (which also takes a preset's
+    name or file, and URDF text)."""
+    warn_renamed("load_spatial_robot", "load_robot")
+    return load_robot(urdf)
+
+
+def spatial_robot_from_params(params) -> Robot:
+    """Deprecated: :func:`~twmm_wbc.robot_loading.robot_from_params`."""
+    warn_renamed("spatial_robot_from_params", "robot_from_params")
+    return robot_from_params(params)

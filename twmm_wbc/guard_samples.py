@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from .jit import kernel
-from .spatial_model import SpatialRobot
+from .spatial_model import Robot
 from .spatial_state import SpatialState
 from .state import PhysicalState
 
@@ -196,7 +196,7 @@ class SpatialView:
         return screen3d(buf, meas.x, meas.y, meas.psi, meas.q0, meas.theta_r, meas.theta_l, q,
                         meas.v, meas.dpsi, meas.dq0, dq)  # fmt: skip
 
-    def __init__(self, robot: SpatialRobot) -> None:
+    def __init__(self, robot: Robot) -> None:
         self.robot = robot
 
     @staticmethod
@@ -244,5 +244,5 @@ class SpatialView:
 
 def view_of(robot):
     """The view of ``robot``'s samples: a :class:`SpatialView` of a
-    :class:`~twmm_wbc.spatial_model.SpatialRobot`, else a :class:`PlanarView`."""
-    return SpatialView(robot) if isinstance(robot, SpatialRobot) else PlanarView(robot)
+    :class:`~twmm_wbc.spatial_model.Robot`, else a :class:`PlanarView`."""
+    return SpatialView(robot) if isinstance(robot, Robot) else PlanarView(robot)

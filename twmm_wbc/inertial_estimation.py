@@ -122,7 +122,7 @@ def link_axes(robot, axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     the ``ee`` frame), in the link's joint frame.
 
     Args:
-        robot: a :class:`~twmm_wbc.model.Robot`; axis: the last link's direction in the
+        robot: a :class:`~twmm_wbc.model.PlanarRobot`; axis: the last link's direction in the
             ``ee`` frame (:func:`~twmm_wbc.estimation.payload_axis`).
 
     Returns:
@@ -143,7 +143,7 @@ def inertial_regressor(robot, q: np.ndarray, axis: np.ndarray, axes: np.ndarray,
     moments along links 1..n-1 [kg m]).
 
     Args:
-        robot: the nominal :class:`~twmm_wbc.model.Robot` (its data's kinematics are
+        robot: the nominal :class:`~twmm_wbc.model.PlanarRobot` (its data's kinematics are
             overwritten); q: its Pinocchio configuration.
         axis: the payload offset's direction in the ``ee`` frame (unit vector).
         axes: the links' directions in their joint frames (:func:`link_axes`).

@@ -23,7 +23,7 @@ import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
     from .controller import Command, ControllerConfig
-    from .model import Robot, RobotTerms
+    from .model import PlanarRobot, RobotTerms
     from .observers import JointDOB
     from .state import PhysicalState
 
@@ -46,9 +46,9 @@ class Balancer(ABC):
     name: ClassVar[str] = ""
 
     @classmethod
-    def from_config(cls, robot: Robot, config: ControllerConfig) -> Balancer:
+    def from_config(cls, robot: PlanarRobot, config: ControllerConfig) -> Balancer:
         """Build the balancer for ``robot``, the planar model (a planar
-        :class:`~twmm_wbc.model.Robot`, or a 3D robot's
+        :class:`~twmm_wbc.model.PlanarRobot`, or a 3D robot's
         :class:`~twmm_wbc.sagittal.SagittalView`), from the controller's configuration."""
         return cls()
 
@@ -86,7 +86,7 @@ class PitchModelSource(ABC):
     needs_dynamics: ClassVar[bool] = False
 
     @classmethod
-    def from_config(cls, robot: Robot, config: ControllerConfig) -> PitchModelSource:
+    def from_config(cls, robot: PlanarRobot, config: ControllerConfig) -> PitchModelSource:
         """Build the source for ``robot``, the planar model (as :meth:`Balancer.from_config`)."""
         return cls()
 
@@ -121,7 +121,7 @@ class ArmTask(ABC):
     reads_terms: ClassVar[bool] = True
 
     @classmethod
-    def from_config(cls, robot: Robot, config: ControllerConfig) -> ArmTask:
+    def from_config(cls, robot: PlanarRobot, config: ControllerConfig) -> ArmTask:
         """Build the task for ``robot`` from the controller's configuration (a task that
         declares ``robots = ("planar", "spatial")`` is also built for a 3D robot and runs on
         its sagittal view's reduced state and terms)."""
@@ -144,12 +144,12 @@ class ArmTask(ABC):
         """The arm-CoG command (x, z) of the last tick [m], NaN when the task has none."""
         return _NO_COG
 
-    def equilibrium_pitch(self, robot: Robot, qr: np.ndarray) -> float:
+    def equilibrium_pitch(self, robot: PlanarRobot, qr: np.ndarray) -> float:
         """The pitch [rad] at which ``robot`` balances with zero wheel torque while this task
         holds its current command (velocity mode leans about it).
 
         Default: the arm's joint posture held at the reduced state ``qr`` (body and arm pitch
-        as one rigid body, :meth:`~twmm_wbc.model.Robot.static_equilibrium_pitch`). A task
+        as one rigid body, :meth:`~twmm_wbc.model.PlanarRobot.static_equilibrium_pitch`). A task
         that holds something else while the body pitches (the CoG tasks hold the arm CoG in
         the vehicle frame) overrides it.
         """
@@ -203,12 +203,12 @@ class Estimator(ABC):
     name: ClassVar[str] = ""
 
     @classmethod
-    def from_config(cls, robot: Robot, config: ControllerConfig) -> Estimator:
+    def from_config(cls, robot: PlanarRobot, config: ControllerConfig) -> Estimator:
         """Build the estimator for ``robot`` from the controller's configuration."""
         return cls()
 
     @abstractmethod
-    def bind(self, robot: Robot) -> None:
+    def bind(self, robot: PlanarRobot) -> None:
         """Estimate for ``robot`` (the controller's own model, which :meth:`update` changes in
         place)."""
 

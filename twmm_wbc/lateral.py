@@ -119,7 +119,7 @@ class LateralMargin(KeptArrays):
     """The lean command and the yaw-rate limit of the module docstring.
 
     Args:
-        robot: the :class:`~twmm_wbc.spatial_model.SpatialRobot`; gains: settings.
+        robot: the :class:`~twmm_wbc.spatial_model.Robot`; gains: settings.
     """
 
     #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`)

@@ -111,7 +111,7 @@ class MeasurementGuard:
 
     Args:
         robot: the controller's model (for the pitch prediction): a planar
-            :class:`~twmm_wbc.model.Robot` or a :class:`~twmm_wbc.spatial_model.SpatialRobot`.
+            :class:`~twmm_wbc.model.PlanarRobot` or a :class:`~twmm_wbc.spatial_model.Robot`.
         config: limits.
         dt: control period [s].
     """

@@ -1,14 +1,19 @@
-"""The robot: the floating-pitch Pinocchio model and the quantities the controller needs.
+"""The planar robot: the (x, pitch)-root Pinocchio model of a robot whose arm moves in its
+sagittal plane, and the quantities the sagittal plant, the planar compiled paths and the planar
+estimators need.
 
-:func:`load_robot` reads and checks a URDF (:mod:`twmm_wbc.description`), assembles its
-Pinocchio model on the floating-pitch root (:mod:`twmm_wbc.assembly`) and sets up the reduced
-coordinates ``qr = [theta_w, q0, q1..qn]`` (eq. 1, :mod:`twmm_wbc.chart`). :class:`Robot` then
-gives the reduced dynamics, the arm CoG (:mod:`twmm_wbc.cog`), the VDIP, a payload, the static
-equilibrium and a parameter table. The names of those modules that other code uses are
-importable from here as well.
+A :class:`PlanarRobot` is a :class:`~twmm_wbc.spatial_model.Robot`'s ``robot.planar``
+(``load_robot().planar``), or :meth:`PlanarRobot.from_urdf` / :meth:`PlanarRobot.from_params`:
+it reads and checks a URDF (:mod:`twmm_wbc.description`), assembles its Pinocchio model on the
+floating-pitch root (:mod:`twmm_wbc.assembly`) and sets up the reduced coordinates
+``qr = [theta_w, q0, q1..qn]`` (eq. 1, :mod:`twmm_wbc.chart`). It then gives the reduced
+dynamics, the arm CoG (:mod:`twmm_wbc.cog`), the VDIP, a payload, the static equilibrium and a
+parameter table. The names of those modules that other code uses are importable from here as
+well.
 
-(Over 400 lines on purpose: :class:`Robot` is one object whose methods are the model's queries,
-each a few lines delegating to a kernel or to Pinocchio; splitting the class would scatter them.)
+(Over 400 lines on purpose: :class:`PlanarRobot` is one object whose methods are the model's
+queries, each a few lines delegating to a kernel or to Pinocchio; splitting the class would
+scatter them.)
 """
 
 from __future__ import annotations
@@ -46,12 +51,10 @@ __all__ = [
     "PITCH_JOINT",
     "WHEEL_JOINTS",
     "ArmCoG",
-    "Robot",
+    "PlanarRobot",
     "RobotTerms",
     "UpperToSymmetric",
     "default_urdf_path",
-    "load_robot",
-    "robot_from_params",
 ]
 
 
@@ -65,7 +68,7 @@ class RobotTerms:
         qr, vr: the reduced state these terms belong to.
     """
 
-    def __init__(self, robot: Robot, M, h, cog: ArmCoG, qr, vr):
+    def __init__(self, robot: PlanarRobot, M, h, cog: ArmCoG, qr, vr):
         self._robot = robot
         self.M, self.h, self.cog, self.qr, self.vr = M, h, cog, qr, vr
 
@@ -80,8 +83,9 @@ class RobotTerms:
         return RobotTerms(self._robot, self.M.copy(), self.h.copy(), self.cog.copy(), qr, vr)
 
 
-class Robot:
-    """A planar two-wheeled mobile manipulator on Pinocchio.
+class PlanarRobot:
+    """A two-wheeled mobile manipulator whose arm moves in its sagittal plane, on Pinocchio's
+    planar (x translation + pitch) root: the model of the sagittal plant and the planar paths.
 
     Attributes:
         model, data: the Pinocchio model (root: x translation + pitch) and its data.
@@ -95,7 +99,7 @@ class Robot:
         wheel_mass, body_mass, arm_mass, total_mass: [kg].
         l0: distance from the axle to arm joint 1 [m] (the VDIP's body length).
         wheel_effort: wheel motor torque limit, both wheels together (the limit of tau_w; a
-            :class:`SpatialRobot`'s is per wheel) [N m]; arm_effort: per arm joint.
+            :class:`~twmm_wbc.spatial_model.Robot`'s is per wheel) [N m]; arm_effort: per arm joint.
         lower, upper: arm position limits [rad]; velocity_limit: arm rate limits [rad/s].
         urdf_path: where the model came from (None when built from text alone).
         urdf_text: the URDF it was built from.
@@ -155,6 +159,37 @@ class Robot:
         self._payload_base: tuple | None = None  # (joint, inertia, arm mass, total mass)
         self._allocate()
 
+    @classmethod
+    def from_urdf(cls, urdf: str | Path | None = None) -> PlanarRobot:
+        """The planar robot of a URDF (default: the shipped paper robot ``robot/twmm.urdf``);
+        ``load_robot(urdf).planar`` is the same model, reached through the one robot.
+
+        Args:
+            urdf: a URDF following the conventions of ``robot/README.md``: a path to the file,
+                or the XML text itself (a ``str`` that starts with ``<`` after blanks, or
+                contains ``<robot``; leading blanks are dropped, and ``urdf_path`` is None).
+
+        Raises:
+            RobotDescriptionError: the file is missing or unreadable, the XML is malformed, or
+                it lacks the body link, the two wheel joints, or a serial arm of revolute +y
+                joints.
+        """
+        if urdf is not None and is_urdf_text(urdf):
+            facts = parse_urdf(urdf.lstrip(), "the URDF text")
+            return cls(None, facts.text, facts.R, facts.tread, facts.link_coms)
+        path = default_urdf_path() if urdf is None else Path(urdf)
+        facts = read_urdf(path)
+        return cls(path, facts.text, facts.R, facts.tread, facts.link_coms)
+
+    @classmethod
+    def from_params(cls, params) -> PlanarRobot:
+        """The planar robot of :class:`~twmm_wbc.params.RobotParams` (no file needed): its
+        ``urdf_path`` is None, its ``urdf_text`` is ``make_urdf(params)``."""
+        from .params import make_urdf
+
+        facts = parse_urdf(make_urdf(params), f"make_urdf(RobotParams {params.name!r})")
+        return cls(None, facts.text, facts.R, facts.tread, facts.link_coms)
+
     def _mass_properties(self) -> None:
         """The masses [kg] of the wheels, body, arm and whole robot, from the model."""
         m = self.model
@@ -183,10 +218,11 @@ class Robot:
 
     @property
     def root_id(self) -> int:
-        """Deprecated: the pitch joint's id, :attr:`pitch_id` (a :class:`SpatialRobot`'s
-        ``root_id`` is its planar root joint (x, y, psi), a different joint)."""
-        warnings.warn("Robot.root_id is the pitch joint: use Robot.pitch_id (root_id goes in "
-                      "0.4)", DeprecationWarning, stacklevel=2)  # fmt: skip
+        """Deprecated: the pitch joint's id, :attr:`pitch_id` (a
+        :class:`~twmm_wbc.spatial_model.Robot`'s ``root_id`` is its planar root joint (x, y, psi),
+        a different joint)."""
+        warnings.warn("PlanarRobot.root_id is the pitch joint: use PlanarRobot.pitch_id (root_id "
+                      "goes in 0.4)", DeprecationWarning, stacklevel=2)  # fmt: skip
         return self.pitch_id
 
     def chart_from_reduced(self, qr: np.ndarray) -> np.ndarray:
@@ -195,8 +231,8 @@ class Robot:
 
     def q_pin(self, qr: np.ndarray) -> np.ndarray:
         """Pinocchio configuration of the reduced configuration ``qr`` = [theta_w, q0, q...]
-        (a :class:`SpatialRobot`'s ``q_pin`` takes its chart c = (x, y, psi, q0, theta_r,
-        theta_l, q...))."""
+        (a :class:`~twmm_wbc.spatial_model.Robot`'s ``q_pin`` takes its chart
+        c = (x, y, psi, q0, theta_r, theta_l, q...))."""
         return self.chart.q(qr)
 
     def check_reduced(self, qr, vr=None) -> tuple[np.ndarray, np.ndarray | None]:
@@ -253,7 +289,7 @@ class Robot:
         return self.S.T @ dg @ self.S
 
     @property
-    def sagittal(self) -> Robot:
+    def sagittal(self) -> PlanarRobot:
         """The robot's planar model: the planar robot is its own sagittal view (a 3D robot's
         is a :class:`~twmm_wbc.sagittal.SagittalView` with the same queries)."""
         return self
@@ -375,7 +411,7 @@ class Robot:
             total += (Rj @ inert.inertia @ Rj.T)[2, 2] + inert.mass * (c[0] ** 2 + c[1] ** 2)
         return float(total)
 
-    def with_payload(self, mass: float) -> Robot:
+    def with_payload(self, mass: float) -> PlanarRobot:
         """A copy of this robot with a point mass [kg] at the end-effector frame ``ee``."""
         if self.ee_frame is None:
             raise RobotDescriptionError("payload: the robot has no 'ee' frame to carry it")
@@ -387,7 +423,7 @@ class Robot:
         new._mass_properties()
         return new
 
-    def copy(self) -> Robot:
+    def copy(self) -> PlanarRobot:
         """An independent copy: its own Pinocchio model and data (a payload set in place on
         the copy leaves this robot as it is)."""
         new = copy.copy(self)
@@ -493,7 +529,7 @@ class Robot:
 
 
 def cog_equilibrium_pitch(body_mass: float, body_com, arm_mass: float, x_cog: float) -> float:
-    """The pitch [rad] of :meth:`Robot.cog_equilibrium_pitch` (also the 3D robot's) from the
+    """The pitch [rad] of :meth:`PlanarRobot.cog_equilibrium_pitch` (also the 3D robot's) from the
     body's mass [kg] and CoM (c_x, c_z) in the body frame [m], the arm's mass [kg] and its CoG
     x in the vehicle frame [m]."""
     cx, cz = body_com
@@ -522,34 +558,3 @@ def cog_equilibrium_rates(body_mass: float, body_com, arm_mass: float, x_cog: fl
         return 0.0, 0.0
     c = math.sqrt(c2)
     return -k * dx_cog / c, k * k * s * dx_cog * dx_cog / (c2 * c) - k * ddx_cog / c
-
-
-def load_robot(urdf: str | Path | None = None) -> Robot:
-    """Load a robot description (default: the shipped paper robot ``robot/twmm.urdf``).
-
-    Args:
-        urdf: a URDF following the conventions of ``robot/README.md``: a path to the file, or
-            the XML text itself (a ``str`` that starts with ``<`` after blanks, or contains
-            ``<robot``; leading blanks are dropped, and the robot's ``urdf_path`` is None).
-
-    Raises:
-        RobotDescriptionError: the file is missing or unreadable, the XML is malformed, or it
-            lacks the body link, the two wheel joints, or a serial arm of revolute +y joints.
-    """
-    if urdf is not None and is_urdf_text(urdf):
-        facts = parse_urdf(urdf.lstrip(), "the URDF text")
-        return Robot(None, facts.text, facts.R, facts.tread, facts.link_coms)
-    path = default_urdf_path() if urdf is None else Path(urdf)
-    facts = read_urdf(path)
-    return Robot(path, facts.text, facts.R, facts.tread, facts.link_coms)
-
-
-def robot_from_params(params) -> Robot:
-    """Build a robot from :class:`~twmm_wbc.params.RobotParams` (no file needed).
-
-    The robot's ``urdf_path`` is None; its ``urdf_text`` is ``make_urdf(params)``.
-    """
-    from .params import make_urdf
-
-    facts = parse_urdf(make_urdf(params), f"make_urdf(RobotParams {params.name!r})")
-    return Robot(None, facts.text, facts.R, facts.tread, facts.link_coms)

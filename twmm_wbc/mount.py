@@ -4,7 +4,7 @@ An arm comes from example-robot-data by name (``"z1"``, ``"kinova"``, ``"panda"`
 ...), from a URDF path, or as a ``pin.Model`` with a fixed base. :func:`mount_arm` keeps the
 serial chain from the arm's base to its tip frame, locks every other joint where it is at the
 arm's zero posture (the Panda's fingers, the Z1's gripper), bolts the arm's base link to the
-body at the ``mount`` placement and builds the :class:`~twmm_wbc.spatial_model.SpatialRobot`.
+body at the ``mount`` placement and builds the :class:`~twmm_wbc.spatial_model.Robot`.
 
 The base is a :class:`BaseParams`: a box body whose origin is on the wheel axle and two uniform
 disk wheels. Presets (``robot/presets/<name>.toml``, :func:`load_preset`) size one for each
@@ -32,7 +32,7 @@ import pinocchio as pin
 from .errors import RobotDescriptionError, TwmmInputError
 from .posture import check_posture
 from .spatial_assembly import PITCH_JOINT, assemble_spatial, check_arm_joint
-from .spatial_model import SpatialRobot
+from .spatial_model import Robot
 from .tomlcompat import tomllib
 from .validation import as_vector, positive
 
@@ -350,7 +350,7 @@ def mount_arm(
     tip: str | None = None,
     lock: list[str] | tuple[str, ...] = (),
     continuous_as_revolute: bool | None = None,
-) -> SpatialRobot:
+) -> Robot:
     """Mount an arm on a two-wheeled base.
 
     Args:
@@ -435,14 +435,14 @@ def mount_arm(
     spatial, joints = assemble_spatial(body, base.wheel_radius, (RIGHT_WHEEL, LEFT_WHEEL))
     name = preset.name if preset is not None else source
     arm_source = preset.source if preset is not None else (arm if isinstance(arm, str) else None)
-    robot = SpatialRobot(spatial, joints, base.wheel_radius, base.tread, name=name,
+    robot = Robot(spatial, joints, base.wheel_radius, base.tread, name=name,
                          arm_source=arm_source)  # fmt: skip
     if preset is not None and preset.ready_deg is not None:
         robot.ready = _ready(preset, robot)
     return robot
 
 
-def _ready(preset: Preset, robot: SpatialRobot) -> np.ndarray:
+def _ready(preset: Preset, robot: Robot) -> np.ndarray:
     """The preset's ready posture [rad], checked: one angle per arm joint, within the limits.
 
     Raises:
@@ -460,7 +460,7 @@ def _ready(preset: Preset, robot: SpatialRobot) -> np.ndarray:
     return preset.ready_posture
 
 
-def lean_recovery_torque(robot: SpatialRobot, lean_deg: float = 30.0) -> float:
+def lean_recovery_torque(robot: Robot, lean_deg: float = 30.0) -> float:
     """Per-wheel motor torque [N m] that holds the robot leaning ``lean_deg`` forward with the
     arm at its zero posture: the gravity torque about the axle of everything the pitch carries
     (body and arm; the wheels' CoMs are on the axle), (m_body + m_arm) g l_c sin(lean), with

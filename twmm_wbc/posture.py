@@ -17,8 +17,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from .errors import TwmmInputError
-from .model import Robot
-from .spatial_model import SpatialRobot
+from .model import PlanarRobot
+from .spatial_model import Robot
 
 __all__ = ["SINGULAR", "check_posture", "task_singular_values"]
 
@@ -28,9 +28,9 @@ __all__ = ["SINGULAR", "check_posture", "task_singular_values"]
 SINGULAR = 1e-3
 
 
-def _chart(robot: Robot | SpatialRobot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _chart(robot: PlanarRobot | Robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Coordinates and zero rates with the arm at ``q`` and the body upright."""
-    if isinstance(robot, SpatialRobot):
+    if isinstance(robot, Robot):
         c = np.zeros(robot.nc)
         c[6:] = q
         return c, np.zeros(robot.n)
@@ -40,16 +40,16 @@ def _chart(robot: Robot | SpatialRobot, q: np.ndarray) -> tuple[np.ndarray, np.n
 
 
 def task_singular_values(
-    robot: Robot | SpatialRobot, q, rows: Sequence[int] | None = None
+    robot: PlanarRobot | Robot, q, rows: Sequence[int] | None = None
 ) -> tuple[float, float | None]:
     """The smallest singular values of the CoG task's and the end-effector task's Jacobians
     over the arm's joints at the posture ``q``, the body upright.
 
     Args:
-        robot: a planar :class:`~twmm_wbc.model.Robot` (the CoG's x and z) or a
-            :class:`~twmm_wbc.spatial_model.SpatialRobot`.
+        robot: a planar :class:`~twmm_wbc.model.PlanarRobot` (the CoG's x and z) or a
+            :class:`~twmm_wbc.spatial_model.Robot`.
         q: the arm's joints [rad].
-        rows: the CoG task's rows of (x, y, z) on a SpatialRobot (None: all three).
+        rows: the CoG task's rows of (x, y, z) on a Robot (None: all three).
 
     Returns:
         (CoG [m/rad], end effector's position [m/rad], None without an end-effector frame or
@@ -58,16 +58,16 @@ def task_singular_values(
     q = np.asarray(q, dtype=float)
     c, v = _chart(robot, q)
     J = robot.arm_cog(c, v).J
-    if isinstance(robot, SpatialRobot):
+    if isinstance(robot, Robot):
         J = J[list((0, 1, 2) if rows is None else rows)]
     s_cog = float(np.linalg.svd(J[:, 1:], compute_uv=False).min())
-    if not isinstance(robot, SpatialRobot) or robot.ee_frame is None:
+    if not isinstance(robot, Robot) or robot.ee_frame is None:
         return s_cog, None
     Je = robot.ee(c, v).J[:3, 1:]
     return s_cog, float(np.linalg.svd(Je, compute_uv=False).min())
 
 
-def check_posture(robot: Robot | SpatialRobot, q, key: str = "q_deg",
+def check_posture(robot: PlanarRobot | Robot, q, key: str = "q_deg",
                   rows: Sequence[int] | None = None, cog_task: bool = True,
                   limits: bool = True) -> None:  # fmt: skip
     """Refuse a start posture outside the joint limits, or (with ``cog_task``) one at which the
@@ -76,7 +76,7 @@ def check_posture(robot: Robot | SpatialRobot, q, key: str = "q_deg",
     Args:
         robot: the robot (planar or 3D). q: the arm's joints [rad].
         key: the name of the posture in the caller's input (for the message).
-        rows: the CoG task's rows on a SpatialRobot (None: all three).
+        rows: the CoG task's rows on a Robot (None: all three).
         cog_task: whether a CoG task starts from it.
         limits: check the joint limits too.
 

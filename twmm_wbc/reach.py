@@ -42,7 +42,7 @@ from .ee_windows import (
 from .errors import TwmmInputError
 from .reach_plan import ReachPlan, plan_reach
 from .rotations import yaw_matrix
-from .spatial_model import SpatialRobot
+from .spatial_model import Robot
 from .spatial_state import SpatialState
 from .trajectory import Trajectory
 from .velocity import LEAN, VelocityGains, lean_filter
@@ -140,7 +140,7 @@ class PlannedPath:
             (:func:`~twmm_wbc.reach_plan.plan_reach`).
     """
 
-    def __init__(self, windows: Sequence[EEWindow], robot: SpatialRobot, state: SpatialState,
+    def __init__(self, windows: Sequence[EEWindow], robot: Robot, state: SpatialState,
                  gains: VelocityGains, v=None, w=None, t0: float = 0.0):  # fmt: skip
         self.windows = tuple(windows)
         self.robot = robot
@@ -301,7 +301,7 @@ class Reach:
         TwmmInputError: a robot without an end-effector frame.
     """
 
-    def __init__(self, robot: SpatialRobot, velocity: VelocityGains = STATION_KEEPING):
+    def __init__(self, robot: Robot, velocity: VelocityGains = STATION_KEEPING):
         if robot.ee_frame is None:
             raise TwmmInputError(f"robot: {robot.name} has no end-effector frame to reach with")
         self.robot = robot

@@ -47,7 +47,7 @@ import numpy as np
 
 from .errors import TwmmInputError
 from .model import cog_equilibrium_pitch, cog_equilibrium_rates
-from .spatial_model import SpatialRobot
+from .spatial_model import Robot
 from .validation import as_vector, positive
 
 __all__ = ["ReachPlan", "plan_reach"]
@@ -110,7 +110,7 @@ class ReachPlan:
         return pos, vel, acc
 
 
-def _lean_row(robot: SpatialRobot, body_com, z, lean: float, cog_pos, Jc):
+def _lean_row(robot: Robot, body_com, z, lean: float, cog_pos, Jc):
     """The pitch residual q0_eq(x_cog) + lean - q0 [rad] and its gradient over z [rad/rad]."""
     mb, ma = robot.body_mass, robot.arm_mass
     x = float(cog_pos[0])
@@ -121,7 +121,7 @@ def _lean_row(robot: SpatialRobot, body_com, z, lean: float, cog_pos, Jc):
     return res, grad
 
 
-def plan_reach(robot: SpatialRobot, q_arm, ee_path: Callable[[float], np.ndarray],
+def plan_reach(robot: Robot, q_arm, ee_path: Callable[[float], np.ndarray],
                t_end: float, lean: Callable[[float], float] | None = None, dt: float = 0.01,
                pull: float = 0.05, tol: float = 1e-9, max_iter: int = 30) -> ReachPlan:  # fmt: skip
     """Plan the arm CoG along an end-effector path (module docstring).

@@ -25,8 +25,8 @@ configuration (:class:`~twmm_wbc.controller.ControllerConfig`, or the 3D control
 :class:`~twmm_wbc.config.ControllerConfig`); a class registered with the
 decorator is built by its ``from_config`` class method.
 
-Every robot has a kind, its ``robot_kind``: ``"planar"`` (:class:`~twmm_wbc.model.Robot`) or
-``"spatial"`` (:class:`~twmm_wbc.spatial_model.SpatialRobot`). An entry says which kinds it
+Every robot has a kind, its ``robot_kind``: ``"planar"`` (:class:`~twmm_wbc.model.PlanarRobot`) or
+``"spatial"`` (:class:`~twmm_wbc.spatial_model.Robot`). An entry says which kinds it
 builds for (``robots=``, else its class's ``robots`` attribute, else the registry's default),
 and one name may have one constructor per kind (``"cog"`` is the planar CoG task on a planar
 robot and the 3D one on a 3D robot). The balancers and the pitch models work in the paper's

@@ -1,7 +1,7 @@
 """The sagittal view of a 3D robot: the paper's planar quantities, read off the 3D model.
 
-A :class:`SagittalView` (``SpatialRobot.sagittal``) gives a
-:class:`~twmm_wbc.spatial_model.SpatialRobot` the planar :class:`~twmm_wbc.model.Robot`'s
+A :class:`SagittalView` (``Robot.sagittal``) gives a
+:class:`~twmm_wbc.spatial_model.Robot` the planar :class:`~twmm_wbc.model.PlanarRobot`'s
 coordinates and queries: the reduced coordinates ``qr = [theta_w, q0, q1..qn]``,
 ``vr = [dtheta_w, dq0, dq1..dqn]`` (theta_w the mean of the two wheel angles, ``v = R
 dtheta_w``), the reduced M and h over (theta_w, q0, arm), the gravity and its Jacobian, the
@@ -48,7 +48,7 @@ class SagittalView:
     """A 3D robot seen in its sagittal plane, with the planar robot's names and queries.
 
     Args:
-        robot: the :class:`~twmm_wbc.spatial_model.SpatialRobot`.
+        robot: the :class:`~twmm_wbc.spatial_model.Robot`.
         psi: the heading [rad] the planar state is placed at in the world (the quantities are
             in the vehicle frame and do not depend on it). dpsi: the yaw rate [rad/s] the
             rates carry (0: driving straight; h then keeps the yaw rate's terms).
@@ -131,7 +131,7 @@ class SagittalView:
 
     def reduced(self, state) -> tuple[np.ndarray, np.ndarray]:
         """The planar state (qr, vr) of a :class:`~twmm_wbc.spatial_state.SpatialState` (as
-        :meth:`twmm_wbc.model.Robot.reduced` of a planar one; :meth:`from_chart`)."""
+        :meth:`twmm_wbc.model.PlanarRobot.reduced` of a planar one; :meth:`from_chart`)."""
         if state.n_arm != self.n_arm:
             raise RobotDescriptionError(
                 f"state.q: the robot has {self.n_arm} arm joints, the state {state.n_arm}"

@@ -1,10 +1,10 @@
-"""The payload estimator on a 3D robot (:class:`~twmm_wbc.spatial_model.SpatialRobot`).
+"""The payload estimator on a 3D robot (:class:`~twmm_wbc.spatial_model.Robot`).
 
 :class:`SpatialPayloadRLS` is :class:`~twmm_wbc.estimation.PayloadRLS` (the same least
 squares, gate, change detection, bounds and rate limit) with the 3D chart as its source of
 the measurement: the model's torques are the 3D inverse dynamics RNEA(q, S nu, S a) of the
 payload-free model over the rates nu = (v, dpsi, dq0, dq_arm) (the chart's S is constant, so
-its arm rows are the arm rows of S^T M S a + S^T h, :meth:`SpatialRobot.dynamics`), and the
+its arm rows are the arm rows of S^T M S a + S^T h, :meth:`Robot.dynamics`), and the
 regressor is :func:`~twmm_wbc.estimation.payload_regressor` on the 3D model, whose vertical
 Jacobian row sees every arm joint's axis, not only those about +y. The measured torque is
 the mean of the arm torques applied over the update's window, the torque that the window's

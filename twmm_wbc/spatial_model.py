@@ -1,11 +1,12 @@
-"""The robot in 3D on Pinocchio: reduced dynamics, arm CoG, end effector, VDIP, total CoG.
+"""The robot on Pinocchio (:class:`Robot`, every robot's one class): reduced dynamics, arm CoG,
+end effector, VDIP, total CoG, and its planar model and sagittal view.
 
-:class:`SpatialRobot` wraps a model assembled by :mod:`twmm_wbc.spatial_assembly` (planar
+:class:`Robot` wraps a model assembled by :mod:`twmm_wbc.spatial_assembly` (planar
 root, pitch, two wheels, a serial arm) in the coordinates of :mod:`twmm_wbc.spatial_chart`:
 the chart ``c = [x, y, psi, q0, theta_r, theta_l, q...]`` and the independent rates
-``nu = [v, dpsi, dq0, dq...]``. The paper's robot is :func:`load_spatial_robot` (default
-``robot/twmm.urdf``); an arm from example-robot-data or a URDF goes on a body with
-:func:`twmm_wbc.mount.mount_arm`.
+``nu = [v, dpsi, dq0, dq...]``. :func:`twmm_wbc.robot_loading.load_robot` builds one from a
+name (``"paper"``, ``robot/twmm.urdf``; a preset), a preset file, a URDF path or text; an arm
+from example-robot-data or a URDF goes on a body with :func:`twmm_wbc.mount.mount_arm`.
 
 Kinematic quantities are in the **vehicle frame** (axle midpoint, x along the heading, z up,
 not pitching) and their Jacobians have the columns (q0, q1..qn): those coordinates move them in
@@ -23,8 +24,9 @@ import numpy as np
 import pinocchio as pin
 
 from .chart import _reduce_dynamics
-from .description import EE_FRAME, WHEEL_JOINTS, default_urdf_path, parse_urdf, read_urdf
+from .description import EE_FRAME, WHEEL_JOINTS, parse_urdf
 from .errors import RobotDescriptionError
+from .model import PlanarRobot
 from .sagittal import SagittalView
 from .spatial_assembly import (
     SpatialJoints,
@@ -37,7 +39,7 @@ from .spatial_chart import SpatialChart
 from .validation import as_vector
 from .vdip import VDIPState, virtual_link
 
-__all__ = ["EEKinematics", "SpatialCoG", "SpatialRobot", "load_spatial_robot", "spatial_robot_of"]
+__all__ = ["EEKinematics", "Robot", "SpatialCoG", "spatial_robot_of"]
 
 
 @dataclass
@@ -77,8 +79,8 @@ class EEKinematics:
     dJdq: np.ndarray
 
 
-class SpatialRobot:
-    """A two-wheeled mobile manipulator in 3D on Pinocchio.
+class Robot:
+    """A two-wheeled mobile manipulator on Pinocchio, in 3D (every robot's one class).
 
     Args:
         model: the assembled model (:func:`~twmm_wbc.spatial_assembly.assemble_spatial`).
@@ -89,6 +91,9 @@ class SpatialRobot:
             (an example-robot-data name or a URDF path; None: not mounted).
         ready: a preset's ready posture of the arm [rad], well conditioned for the CoG and
             end-effector tasks (None: none; a 3D scenario without ``q_deg`` starts there).
+        urdf_text: the URDF it was built from (None: built from a Pinocchio model, a mounted
+            arm). urdf_path: where that URDF came from (None: from text).
+        link_coms: each URDF link's CoM in its own frame [m] (empty without a URDF).
 
     Attributes:
         model, data: the Pinocchio model (planar root) and its data.
@@ -109,8 +114,11 @@ class SpatialRobot:
 
     def __init__(self, model: pin.Model, joints: SpatialJoints, R: float, W: float,
                  name: str = "robot", ee_frame: str | None = EE_FRAME,
-                 arm_source: str | None = None, ready=None):  # fmt: skip
+                 arm_source: str | None = None, ready=None, urdf_text: str | None = None,
+                 urdf_path: Path | None = None, link_coms: dict | None = None):  # fmt: skip
         self.name = name
+        self.urdf_text, self.urdf_path = urdf_text, urdf_path
+        self.link_coms = link_coms or {}
         self.arm_source = arm_source
         #: the arm's ready posture [rad] (None: none)
         self.ready = None if ready is None else np.array(ready, dtype=float)
@@ -183,9 +191,10 @@ class SpatialRobot:
                 m3.inertias[m3.getJointId(name)] = inertia.copy()
         self.inertias_changed()
 
-    def copy(self) -> SpatialRobot:
-        """An independent copy (its own models and data)."""
+    def copy(self) -> Robot:
+        """An independent copy (its own models and data; its own planar model when asked)."""
         new = copy.copy(self)
+        new.__dict__.pop("_planar", None)
         new.model = self.model.copy()
         new.data = new.model.createData()
         new.ff_model = self.ff_model.copy()
@@ -205,6 +214,22 @@ class SpatialRobot:
         if view is None or view.robot is not self:  # (a copy gets its own)
             view = self._sagittal = SagittalView(self)
         return view
+
+    @property
+    def planar(self) -> PlanarRobot:
+        """The robot's planar model (:class:`~twmm_wbc.model.PlanarRobot`, built once from the
+        same URDF text as described: a payload or an inertia changed on this robot later is not
+        carried over): the model of the sagittal plant and the planar paths;
+        ``Controller(robot.planar)`` drives the robot through its sagittal view.
+
+        Raises:
+            RobotDescriptionError: an arm joint turns out of the sagittal plane (named), or the
+                robot was built from a Pinocchio model (a mounted arm), not from a URDF.
+        """
+        planar = self.__dict__.get("_planar")
+        if planar is None:
+            planar = self._planar = _planar_model(self)
+        return planar
 
     # ------------------------------------------------------------------ coordinates
     def q_pin(self, c) -> np.ndarray:
@@ -352,7 +377,8 @@ class SpatialRobot:
 
     def set_payload(self, mass: float, offset=(0.0, 0.0, 0.0)) -> None:
         """Put a point mass [kg] at ``offset`` [m] from the ee frame, in place (as
-        :meth:`twmm_wbc.Robot.set_payload`); ``mass = 0`` removes it. Both models see it."""
+        :meth:`twmm_wbc.model.PlanarRobot.set_payload`); ``mass = 0`` removes it. Both models
+        see it."""
         point = self.payload_point(offset)
         m = self.model
         j = m.frames[self.ee_frame].parentJoint
@@ -367,34 +393,13 @@ class SpatialRobot:
         self.arm_mass = arm0 + float(mass) if j in self.arm_ids else arm0
 
 
-def load_spatial_robot(urdf: str | Path | None = None) -> SpatialRobot:
-    """The robot of a URDF in the repository's convention (default: the paper's robot,
-    ``robot/twmm.urdf``) as a :class:`SpatialRobot`.
-
-    Raises:
-        RobotDescriptionError: the URDF breaks a rule of :mod:`twmm_wbc.description` or of
-            :func:`~twmm_wbc.spatial_assembly.find_spatial_arm`.
-    """
-    path = default_urdf_path() if urdf is None else Path(urdf)
-    facts = read_urdf(path)
-    return _from_facts(facts, str(path))
-
-
-def spatial_robot_from_params(params) -> SpatialRobot:
-    """The robot of :class:`~twmm_wbc.params.RobotParams` as a :class:`SpatialRobot`."""
-    from .params import make_urdf
-
-    facts = parse_urdf(make_urdf(params), f"make_urdf(RobotParams {params.name!r})")
-    return _from_facts(facts, params.name)
-
-
-def spatial_robot_of(robot) -> SpatialRobot:
-    """The 3D model of a planar :class:`~twmm_wbc.model.Robot`: the same URDF text, with the
+def spatial_robot_of(robot: PlanarRobot) -> Robot:
+    """The 3D model of a :class:`~twmm_wbc.model.PlanarRobot`: the same URDF text, with the
     planar model's link inertias as they are now (each joint's by name: a payload added by
     ``with_payload``, a model changed in place) and the payload it carries by ``set_payload``
     (``payload_mass`` at ``payload_offset``, still removable on the 3D model)."""
     source = "the URDF text" if robot.urdf_path is None else str(robot.urdf_path)
-    out = _from_facts(parse_urdf(robot.urdf_text, source), source)
+    out = _from_facts(parse_urdf(robot.urdf_text, source), source, robot.urdf_path)
     base = robot._payload_base  # (joint, its inertia without the set_payload one, ...)
     out.take_inertias(robot.model, None if base is None else (base[0], base[1]))
     if robot.payload_mass:
@@ -402,7 +407,51 @@ def spatial_robot_of(robot) -> SpatialRobot:
     return out
 
 
-def _from_facts(facts, source: str) -> SpatialRobot:
+def _from_facts(facts, source: str, path: Path | None = None) -> Robot:
+    """The robot of a read URDF (``facts``: :func:`~twmm_wbc.description.parse_urdf`'s),
+    named ``source``, read from ``path`` (None: from text)."""
     body = body_model_from_urdf(facts.text, source)
     model, joints = assemble_spatial(body, facts.R, (WHEEL_JOINTS[1], WHEEL_JOINTS[0]))
-    return SpatialRobot(model, joints, facts.R, facts.tread, name=source)
+    return Robot(model, joints, facts.R, facts.tread, name=source, urdf_text=facts.text,
+                 urdf_path=path, link_coms=facts.link_coms)  # fmt: skip
+
+
+def _out_of_plane_joints(robot: Robot) -> list[str]:
+    """The arm joints of ``robot`` that are not revolute about the body's +y axis at the zero
+    posture (the planar model's rule, :mod:`twmm_wbc.assembly`)."""
+    m = robot.model
+    d = m.createData()
+    q = pin.neutral(m)
+    pin.forwardKinematics(m, d, q)
+    body = d.oMi[robot.pitch_id].rotation
+    out = []
+    for j in robot.arm_ids:
+        if m.joints[j].nv != 1:
+            out.append(m.names[j])
+            continue
+        iv = m.joints[j].idx_v
+        # the joint's motion subspace in its own frame: a revolute joint's axis is the angular part
+        motion = pin.computeJointJacobian(m, d, q, j)[:, iv]
+        axis = body.T @ d.oMi[j].rotation @ motion[3:]
+        if not (np.allclose(motion[:3], 0.0) and np.allclose(axis, (0.0, 1.0, 0.0))):
+            out.append(m.names[j])
+    return out
+
+
+def _planar_model(robot: Robot) -> PlanarRobot:
+    """:attr:`Robot.planar`'s model, built from the robot's URDF text, or the reason it cannot
+    be (raised)."""
+    off = _out_of_plane_joints(robot)
+    if off:
+        raise RobotDescriptionError(
+            f"{robot.name}.planar: the planar model needs every arm joint revolute about the "
+            f"body's y axis (an arm in the sagittal plane); {', '.join(map(repr, off))} "
+            "turn(s) out of it: drive this robot in 3D (Controller(robot))"
+        )
+    if robot.urdf_text is None:
+        raise RobotDescriptionError(
+            f"{robot.name}.planar: the robot was built from a Pinocchio model (mount_arm), not "
+            "from a URDF, and the planar model is built from the URDF: load it with "
+            "load_robot(<URDF path>)"
+        )
+    return PlanarRobot(robot.urdf_path, robot.urdf_text, robot.R, robot.tread, robot.link_coms)

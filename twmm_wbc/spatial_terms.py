@@ -1,7 +1,7 @@
 """What the 3D controller reads from the model in one tick, into preallocated buffers.
 
-The quantities of :meth:`~twmm_wbc.spatial_model.SpatialRobot.arm_cog` and
-:meth:`~twmm_wbc.spatial_model.SpatialRobot.dynamics` (the same Pinocchio algorithms, each run
+The quantities of :meth:`~twmm_wbc.spatial_model.Robot.arm_cog` and
+:meth:`~twmm_wbc.spatial_model.Robot.dynamics` (the same Pinocchio algorithms, each run
 once) without their per-call allocations: the chart and rates go into Pinocchio's q and v by
 the chart's kernels, the vehicle-frame rotations and the reduction by compiled kernels.
 """
@@ -18,7 +18,7 @@ from .chart import _apply, _reduce_dynamics
 from .jit import kernel
 from .packed import KeptArrays, kept_arrays
 from .spatial_chart import pin_configuration
-from .spatial_model import SpatialCoG, SpatialRobot
+from .spatial_model import Robot, SpatialCoG
 
 
 @kernel
@@ -143,7 +143,7 @@ def vehicle_terms(c, R, Mf, hf, s_idx, s_val, dynamics, chain, nu, oM, com, vcom
     vehicle_jacobian(c, Js, cols, J)
 
 
-def planar_chain(robot: SpatialRobot) -> bool:
+def planar_chain(robot: Robot) -> bool:
     """Whether the pitch and the arm joints are revolute about y in series (joint 1 on the
     pitch, each next on the last), with nothing else below the arm: the arm CoG's drift then
     follows from its Jacobian (:func:`chain_cog`)."""
@@ -180,7 +180,7 @@ def vehicle_ee(c, R, oR, op, Jw, acc, cols, pos, rot, J, drift):
 
 
 class SpatialTerms(KeptArrays):
-    """The tick's model terms of a :class:`SpatialRobot`, refilled in place by :meth:`update`.
+    """The tick's model terms of a :class:`Robot`, refilled in place by :meth:`update`.
 
     Attributes:
         cog: the arm CoG (:class:`~twmm_wbc.spatial_model.SpatialCoG`, its arrays reused).
@@ -198,7 +198,7 @@ class SpatialTerms(KeptArrays):
     KEPT = kept_arrays(cog_pos="cog.pos", cog_vel="cog.vel", cog_J="cog.J", cog_dJdq="cog.dJdq",
                        M="M", h="h", q="_q", v="_v", vrel="_vrel", y="_y")  # fmt: skip
 
-    def __init__(self, robot: SpatialRobot):
+    def __init__(self, robot: Robot):
         self.robot = r = robot
         m = r.model
         self._q = np.zeros(m.nq)

@@ -116,7 +116,7 @@ class TractionLimit:
     """Each wheel's torque capped at ``mu N_est R`` (see the module's text).
 
     Args:
-        robot: the controller's model (a :class:`~twmm_wbc.spatial_model.SpatialRobot`; its
+        robot: the controller's model (a :class:`~twmm_wbc.spatial_model.Robot`; its
             masses are read each tick, so a payload estimate written into it counts).
         mu: the floor's friction coefficient the controller assumes [N/N].
         body_com: the body's CoM (x, z) in its frame [m].
