@@ -21,10 +21,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from twmm_wbc.mount import mount_arm
+from twmm_wbc.robot_loading import load_robot
 from twmm_wbc.sim.engine_compare import speed_step
 from twmm_wbc.sim.mujoco_plant import MujocoPlant
-from twmm_wbc.spatial_model import load_spatial_robot
 
 DURATION, STEP_AT, V_CMD = 4.0, 0.5, 1.0
 
@@ -32,7 +31,7 @@ DURATION, STEP_AT, V_CMD = 4.0, 0.5, 1.0
 def drive(name: str, mu: float) -> dict:
     """One run on MuJoCo: :func:`~twmm_wbc.sim.engine_compare.speed_step`'s columns, q0 in
     degrees."""
-    robot = load_spatial_robot() if name == "paper" else mount_arm(name)
+    robot = load_robot(name)
     cols = speed_step(MujocoPlant(robot, mu=mu), V_CMD, STEP_AT, DURATION)
     cols["q0"] = np.degrees(cols["q0"])
     return cols

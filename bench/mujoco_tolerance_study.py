@@ -15,11 +15,10 @@ from __future__ import annotations
 import dataclasses
 import time
 
-from twmm_wbc.mount import mount_arm
+from twmm_wbc.robot_loading import load_robot
 from twmm_wbc.sim.engine_compare import record_exact, replay
 from twmm_wbc.sim.mujoco_model import MujocoOptions
 from twmm_wbc.sim.mujoco_plant import MujocoPlant
-from twmm_wbc.spatial_model import load_spatial_robot
 
 #: The settings compared, each a change from MujocoOptions' defaults.
 SETTINGS = (
@@ -51,7 +50,7 @@ def measure(run, options: MujocoOptions) -> list[float]:
 
 def main() -> None:
     """Print the table."""
-    runs = {name: record_exact(load_spatial_robot() if name == "paper" else mount_arm(name))
+    runs = {name: record_exact(load_robot(name))
             for name in ("paper", "z1")}  # fmt: skip
     print("| setting (change from the defaults) | robot | angles [rad] | position [m] | "
           "rates [rad/s, m/s] | N [N] | step [us] |")  # fmt: skip

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.spatial_model import SpatialRobot
+from twmm_wbc.spatial_model import Robot
 
 
 @dataclass(frozen=True)
@@ -53,7 +53,7 @@ class _Visual:
     rgba: tuple[float, float, float, float]
 
 
-def arm_source(robot: SpatialRobot) -> str | None:
+def arm_source(robot: Robot) -> str | None:
     """The example-robot-data name the robot's arm came from (None: not from there).
 
     :func:`~twmm_wbc.mount.mount_arm` records it (``robot.arm_source``): a preset's
@@ -97,7 +97,7 @@ def _rgb(rgba: tuple[float, ...]) -> int:
     return (r << 16) | (g << 8) | b
 
 
-def arm_meshes(robot: SpatialRobot) -> list[ArmMesh]:
+def arm_meshes(robot: Robot) -> list[ArmMesh]:
     """The arm's visual meshes placed on ``robot``'s joints ([] if its arm is not from
     example-robot-data: it is drawn with rods then).
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.model import Robot, UpperToSymmetric
+from twmm_wbc.model import PlanarRobot, UpperToSymmetric
 
 from .dynamics import PlantDynamics, rolling_jacobian
 
@@ -35,7 +35,7 @@ class ConstrainedDynamics(PlantDynamics):
         A: the rolling constraint's Jacobian (:func:`.dynamics.rolling_jacobian`).
     """
 
-    def __init__(self, robot: Robot, arm_damping: float = 0.0, wheel_damping: float = 0.0):
+    def __init__(self, robot: PlanarRobot, arm_damping: float = 0.0, wheel_damping: float = 0.0):
         super().__init__(robot)
         self._integrate_on(self.full_model, self.full_data)
         nv = self.full_model.nv

@@ -31,7 +31,7 @@ import pinocchio as pin
 from twmm_wbc.chart import _apply_nonzeros
 from twmm_wbc.jit import kernel
 from twmm_wbc.spatial_chart import pin_configuration
-from twmm_wbc.spatial_model import SpatialRobot
+from twmm_wbc.spatial_model import Robot
 
 #: Contact statuses: both wheels grip; a wheel needs more than mu N; a wheel's N <= 0.
 OK, SLIP, LIFT_OFF = "ok", "slip", "lift-off"
@@ -145,13 +145,13 @@ def distribute(rows, tau_pin, iv_wheels, iv_pitch, R, W, out):
 
 
 class ContactSolver:
-    """The ground forces of a motion of a :class:`~twmm_wbc.spatial_model.SpatialRobot`.
+    """The ground forces of a motion of a :class:`~twmm_wbc.spatial_model.Robot`.
 
     Args:
         robot: the robot (its free-flyer twin ``ff_model`` is used).
     """
 
-    def __init__(self, robot: SpatialRobot):
+    def __init__(self, robot: Robot):
         self.robot = robot
         m = robot.ff_model
         self.q, self.v, self.a = np.zeros(m.nq), np.zeros(m.nv), np.zeros(m.nv)

@@ -20,7 +20,7 @@ import numpy as np
 from twmm_wbc.controller import Command, Controller
 from twmm_wbc.ee_windows import to_world
 from twmm_wbc.reach import Reach, ReachTarget
-from twmm_wbc.spatial_model import SpatialRobot
+from twmm_wbc.spatial_model import Robot
 from twmm_wbc.spatial_state import SpatialState
 from twmm_wbc.waypoints import WaypointFollower, closest_approach
 
@@ -72,7 +72,7 @@ class ControlPolicy3D:
             true speed), in place of the state's ``v`` before the controller's step.
     """
 
-    def __init__(self, control: Control3D, robot: SpatialRobot, dt: float, fall_limit: float,
+    def __init__(self, control: Control3D, robot: Robot, dt: float, fall_limit: float,
                  sensor: PitchSensor | None = None,
                  speed: SpeedSensor | None = None):  # fmt: skip
         self.control = control

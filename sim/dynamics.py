@@ -22,13 +22,13 @@ from abc import ABC, abstractmethod
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.model import Robot
+from twmm_wbc.model import PlanarRobot
 
 from .forces import ExternalForce
 from .integrator import Acceleration
 
 
-def rolling_jacobian(robot: Robot) -> np.ndarray:
+def rolling_jacobian(robot: PlanarRobot) -> np.ndarray:
     """The rolling constraint's Jacobian ``A`` in the full model's chart, one row per wheel.
 
     Wheel k rolls without slip when ``x - R (q0 + phi_k) = 0``, phi_k its angle relative to the
@@ -77,7 +77,7 @@ class PlantDynamics(ABC):
     D: np.ndarray
     free_acceleration: Acceleration
 
-    def __init__(self, robot: Robot):
+    def __init__(self, robot: PlanarRobot):
         self.robot = robot
         self.full_model = robot.model
         self.full_data = self.full_model.createData()

@@ -19,7 +19,7 @@ import numpy as np
 from twmm_wbc.command import Torques
 from twmm_wbc.controller import Command, Controller
 from twmm_wbc.params import TABLE4_POSTURE_DEG
-from twmm_wbc.spatial_model import SpatialRobot
+from twmm_wbc.spatial_model import Robot
 from twmm_wbc.spatial_state import SpatialState
 
 from .plant3d import Plant3D
@@ -27,7 +27,7 @@ from .plant3d import Plant3D
 __all__ = ["Agreement", "ExactRun", "record_exact", "replay", "rest_posture", "speed_step"]
 
 
-def rest_posture(robot: SpatialRobot) -> np.ndarray:
+def rest_posture(robot: Robot) -> np.ndarray:
     """A posture inside the limits [rad]: Table 4 for the paper's arm, else mid-range (each
     range cut at +-pi)."""
     if robot.n_arm == 3 and robot.name.endswith("twmm.urdf"):
@@ -45,7 +45,7 @@ class ExactRun:
         states: the state after each step. forces: per step (N_r, N_l) at its start [N].
     """
 
-    robot: SpatialRobot
+    robot: Robot
     start: SpatialState
     torques: list[Torques]
     states: list[SpatialState]
@@ -68,7 +68,7 @@ class Agreement:
     forces: float
 
 
-def record_exact(robot: SpatialRobot, steps: int = 500, v: float = 0.3, w: float = 0.2,
+def record_exact(robot: Robot, steps: int = 500, v: float = 0.3, w: float = 0.2,
                  pitch_offset: float = math.radians(1.0)) -> ExactRun:  # fmt: skip
     """The exact plant (dt = 1 ms) driven by the 3D controller asked for ``v`` [m/s] and
     ``w`` [rad/s], from the rest posture, driving at them, the pitch ``pitch_offset`` [rad]

@@ -10,7 +10,7 @@ engine choice.
 from __future__ import annotations
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.spatial_model import SpatialRobot
+from twmm_wbc.spatial_model import Robot
 
 __all__ = ["ENGINES", "EXACT", "MUJOCO", "check_engine", "import_mujoco", "make_plant"]
 
@@ -66,7 +66,7 @@ def check_engine(name, where: str) -> str:
     return name
 
 
-def make_plant(engine: str, robot: SpatialRobot, **options):
+def make_plant(engine: str, robot: Robot, **options):
     """The 3D plant of ``engine`` (checked by :func:`check_engine`) for ``robot``.
 
     Args:

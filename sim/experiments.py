@@ -15,8 +15,9 @@ import numpy as np
 
 from twmm_wbc.controller import Command, Controller
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.model import Robot, load_robot, robot_from_params
+from twmm_wbc.model import PlanarRobot
 from twmm_wbc.params import TABLE4_POSTURE_DEG, RobotParams
+from twmm_wbc.robot_loading import load_robot
 from twmm_wbc.state import PhysicalState
 
 from .logio import TrajectoryWriter
@@ -57,7 +58,7 @@ def controller_options(sc: Scenario) -> dict:
     return options
 
 
-def command_references(robot: Robot, init: PhysicalState) -> dict[str, dict[str, float]]:
+def command_references(robot: PlanarRobot, init: PhysicalState) -> dict[str, dict[str, float]]:
     """What a relative target (``about``) of a planar scenario is measured from, per command:
     ``q0``: the initial pitch (``"start"``) and the static-equilibrium pitch of the initial arm
     posture (``"equilibrium"``) [rad]; ``x_cog``, ``z_cog``: the arm CoG at t = 0 in the
@@ -111,7 +112,7 @@ def scenario_command(sc: Scenario, references: dict[str, dict[str, float]] | Non
     return command
 
 
-def build_robots(sc: Scenario) -> tuple[Robot, Robot]:
+def build_robots(sc: Scenario) -> tuple[PlanarRobot, PlanarRobot]:
     """(plant's robot, controller's robot). The plant is the shipped robot with the
     scenario's ``[plant]`` parameters; the controller believes the shipped robot with its
     ``[model_errors]`` (so ``[plant]`` alone is a robot built otherwise than the controller
@@ -121,7 +122,7 @@ def build_robots(sc: Scenario) -> tuple[Robot, Robot]:
         ScenarioError: a parameter of the wrong shape or value (:func:`load_scenario`
             refuses those already; this guards a :class:`Scenario` built otherwise).
     """
-    shipped = load_robot()
+    shipped = load_robot().planar
     built = {k: v for k, v in sc.plant.items() if k in MODEL_ERROR_KEYS}
     plant_robot = _robot_with(shipped, built, "plant") if built else shipped
     ctrl_robot = _robot_with(shipped, sc.model_errors, "model_errors") if sc.model_errors else (
@@ -129,7 +130,7 @@ def build_robots(sc: Scenario) -> tuple[Robot, Robot]:
     return plant_robot, ctrl_robot
 
 
-def _robot_with(shipped: Robot, params: dict, table: str) -> Robot:
+def _robot_with(shipped: PlanarRobot, params: dict, table: str) -> PlanarRobot:
     """The shipped robot with ``params`` (RobotParams field names) changed."""
     n = shipped.n_arm
     for key, value in params.items():
@@ -139,7 +140,7 @@ def _robot_with(shipped: Robot, params: dict, table: str) -> Robot:
         if not per_link and isinstance(value, tuple):
             raise ScenarioError(f"scenario.{table}.{key}: expected one number")
     try:
-        return robot_from_params(RobotParams().replace(**params))
+        return PlanarRobot.from_params(RobotParams().replace(**params))
     except TwmmInputError as exc:
         raise ScenarioError(f"scenario.{table}: {exc}") from None
 
@@ -216,7 +217,7 @@ class ExperimentResult:
     log: RunLog
     metrics: dict
     controller: Controller | None = None
-    plant_robot: Robot | None = None
+    plant_robot: PlanarRobot | None = None
 
 
 def pitch_sensor(rate_hz: float | None, noise_deg: float = 0.0, seed: int = 0) -> PitchSensor:
@@ -228,14 +229,14 @@ def pitch_sensor(rate_hz: float | None, noise_deg: float = 0.0, seed: int = 0) -
 def run_experiment(
     command,
     duration: float,
-    robot: Robot | None = None,
-    plant_robot: Robot | None = None,
+    robot: PlanarRobot | None = None,
+    plant_robot: PlanarRobot | None = None,
     sensor: PitchSensor | None = None,
     initial: PhysicalState | None = None,
     **controller_options,
 ) -> ExperimentResult:
     """Run a command on the exact plant with the Table-4 arm posture held."""
-    robot = robot or load_robot()
+    robot = robot or load_robot().planar
     plant = Plant(plant_robot or robot)
     init = initial or PhysicalState(q=TABLE4_POSTURE.copy(), dq=np.zeros(3))
     ctrl = Controller(robot, **controller_options)

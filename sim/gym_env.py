@@ -34,7 +34,7 @@ except ImportError as exc:  # pragma: no cover - the message is the point
 from twmm_wbc.controller import Command, Controller
 from twmm_wbc.errors import PlantError, TwmmInputError
 from twmm_wbc.reach_plan import ReachPlan, plan_reach
-from twmm_wbc.spatial_model import SpatialRobot
+from twmm_wbc.spatial_model import Robot
 from twmm_wbc.spatial_state import SpatialState
 from twmm_wbc.validation import as_vector, non_negative, positive
 
@@ -112,13 +112,13 @@ class Stack:
             plant's and the controller's data as their ticks left them.
     """
 
-    robot: SpatialRobot
+    robot: Robot
     plant: Plant3D
     controller: Controller
     posture: np.ndarray
     name: str
     command: Command = field(default_factory=lambda: Command(v=0.0, w=0.0))
-    kinematics: SpatialRobot = field(init=False)
+    kinematics: Robot = field(init=False)
 
     def __post_init__(self) -> None:
         self.kinematics = self.robot.copy()

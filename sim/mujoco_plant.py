@@ -26,7 +26,8 @@ import numpy as np
 
 from twmm_wbc.command import Torques
 from twmm_wbc.errors import PlantError, TwmmInputError
-from twmm_wbc.spatial_model import SpatialRobot, load_spatial_robot
+from twmm_wbc.robot_loading import load_robot
+from twmm_wbc.spatial_model import Robot
 from twmm_wbc.spatial_state import SpatialState
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
 
@@ -101,14 +102,14 @@ class MujocoPlant:
     #: The plant simulates slip and lift-off (the runner does not end a run on them).
     simulates_contact = True
 
-    def __init__(self, robot: SpatialRobot | None = None, dt: float = 1e-3,
+    def __init__(self, robot: Robot | None = None, dt: float = 1e-3,
                  mu: float | None = None, payload: float = 0.0, limit_torques: bool = True,
                  arm_damping: float = 0.0, wheel_damping: float = 0.0, joint_stops: bool = True,
                  options: MujocoOptions = SOLVER_DEFAULTS, slip_speed: float = 0.01,
                  slope_deg: float = 0.0, slope_x: float = 0.5, bumps=()):  # fmt: skip
         mujoco = import_mujoco("engine")
         self._mj = mujoco
-        robot = load_spatial_robot() if robot is None else robot
+        robot = load_robot() if robot is None else robot
         self.payload = non_negative("payload", payload)
         if self.payload > 0.0:
             if robot.ee_frame is None:

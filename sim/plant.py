@@ -32,7 +32,8 @@ import pinocchio as pin
 
 from twmm_wbc.command import Torques
 from twmm_wbc.errors import PlantError, TwmmInputError
-from twmm_wbc.model import Robot, load_robot
+from twmm_wbc.model import PlanarRobot
+from twmm_wbc.robot_loading import load_robot
 from twmm_wbc.state import PhysicalState
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, one_of, positive
 
@@ -97,7 +98,7 @@ class Plant:
 
     def __init__(
         self,
-        robot: Robot | None = None,
+        robot: PlanarRobot | None = None,
         dt: float = 1e-3,
         substeps: int = 1,
         payload: float = 0.0,
@@ -110,7 +111,7 @@ class Plant:
         payloads: list[PayloadEvent] | tuple[PayloadEvent, ...] = (),
         joint_stops: bool = True,
     ):
-        self.robot = robot if robot is not None else load_robot()
+        self.robot = robot if robot is not None else load_robot().planar
         self._dt = positive("dt", dt)
         self.joint_stops = bool(joint_stops)
         if not isinstance(substeps, int) or substeps < 1:
@@ -327,7 +328,7 @@ class Plant:
         return st.reduced(self.robot.R)
 
     def arm_cog(self, out=None):
-        """The true arm CoG of the current state (payload included), see Robot.arm_cog."""
+        """The true arm CoG of the current state (payload included), see PlanarRobot.arm_cog."""
         return self.robot.arm_cog(*self.reduced_state(), out=out)
 
     def rolling_residual(self) -> float:

@@ -28,8 +28,9 @@ import pinocchio as pin
 from twmm_wbc.command import Torques
 from twmm_wbc.errors import PlantError, TwmmInputError
 from twmm_wbc.jit import kernel
+from twmm_wbc.robot_loading import load_robot
 from twmm_wbc.spatial_chart import config_rate
-from twmm_wbc.spatial_model import SpatialRobot, load_spatial_robot
+from twmm_wbc.spatial_model import Robot
 from twmm_wbc.spatial_state import SpatialState
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
 
@@ -84,7 +85,7 @@ class Plant3D:
     """The simulated robot in 3D, a :class:`~.plant_protocol.PlantBackend`.
 
     Args:
-        robot: the model (default: the paper's robot, :func:`load_spatial_robot`); the plant
+        robot: the model (default: the paper's robot, :func:`load_robot`); the plant
             works on its own copy when it carries a payload.
         dt: step [s]. substeps, max_step_angle, max_substeps: the RK4 sub-stepping, as
             :class:`~.plant.Plant` (the angular rates are dpsi, dq0 and the arm's; a step that
@@ -107,7 +108,7 @@ class Plant3D:
 
     def __init__(
         self,
-        robot: SpatialRobot | None = None,
+        robot: Robot | None = None,
         dt: float = 1e-3,
         substeps: int = 1,
         payload: float = 0.0,
@@ -120,7 +121,7 @@ class Plant3D:
         payloads: list[PayloadEvent] | tuple[PayloadEvent, ...] = (),
         joint_stops: bool = True,
     ):
-        robot = load_spatial_robot() if robot is None else robot
+        robot = load_robot() if robot is None else robot
         self._dt = positive("dt", dt)
         self.joint_stops = bool(joint_stops)
         if not isinstance(substeps, int) or substeps < 1:

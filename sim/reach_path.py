@@ -10,7 +10,7 @@ import numpy as np
 from twmm_wbc.ee_windows import to_vehicle, to_vehicle_motion, to_world, to_world_motion
 from twmm_wbc.reach import NOMINAL_DT, PlannedPath
 from twmm_wbc.reach import nominal_base as _nominal_base
-from twmm_wbc.spatial_model import SpatialRobot
+from twmm_wbc.spatial_model import Robot
 from twmm_wbc.spatial_state import SpatialState
 from twmm_wbc.velocity import VelocityGains
 
@@ -35,7 +35,7 @@ class PlannedCoG(PlannedPath):
             model. state: the initial state. gains: the controller's velocity-loop gains.
     """
 
-    def __init__(self, control: Control3D, robot: SpatialRobot, state: SpatialState,
+    def __init__(self, control: Control3D, robot: Robot, state: SpatialState,
                  gains: VelocityGains):  # fmt: skip
         self.control = control
         super().__init__(control.ee, robot, state, gains, v=control.v, w=control.w)

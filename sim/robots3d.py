@@ -1,7 +1,7 @@
 """The 3D robots by name: the paper's robot (``paper``) and the shipped arm presets.
 
 One registry for ``twmm model --robot NAME`` and a 3D scenario's ``robot = NAME``: the names
-are ``paper`` (``robot/twmm.urdf`` as a :class:`~twmm_wbc.spatial_model.SpatialRobot`) and
+are ``paper`` (``robot/twmm.urdf`` as a :class:`~twmm_wbc.spatial_model.Robot`) and
 every preset of :func:`twmm_wbc.mount.preset_names` (an example-robot-data arm on its sized
 base, :func:`twmm_wbc.mount.mount_arm`); a user's preset file (``*.toml``) by its path.
 """
@@ -12,16 +12,25 @@ import functools
 from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.mount import is_preset_file, mount_arm, preset_names
-from twmm_wbc.spatial_model import SpatialRobot, load_spatial_robot
+from twmm_wbc.mount import is_preset_file
+from twmm_wbc.robot_loading import PAPER, load_robot, robot_specs
 
-#: The name of the paper's robot among the 3D robots.
-PAPER = "paper"
+__all__ = [
+    "MASS_KEYS",
+    "PAPER",
+    "check_robot_name",
+    "load_robot3d",
+    "nominal_masses",
+    "robot_names",
+    "with_masses",
+]
+from twmm_wbc.spatial_model import Robot
 
 
 def robot_names() -> list[str]:
-    """Every 3D robot's name: ``paper`` first, then the presets (sorted)."""
-    return [PAPER, *preset_names()]
+    """Every 3D robot's name: ``paper`` first, then the presets (sorted;
+    :func:`twmm_wbc.robot_loading.robot_specs`)."""
+    return robot_specs()
 
 
 def check_robot_name(name, where: str, base: Path | None = None) -> str:
@@ -54,11 +63,11 @@ def check_robot_name(name, where: str, base: Path | None = None) -> str:
 
 
 @functools.lru_cache(maxsize=8)
-def _load(name: str) -> SpatialRobot:
-    return load_spatial_robot() if name == PAPER else mount_arm(name)
+def _load(name: str) -> Robot:
+    return load_robot(name)
 
 
-def load_robot3d(name: str, where: str = "robot") -> SpatialRobot:
+def load_robot3d(name: str, where: str = "robot") -> Robot:
     """A fresh copy of the 3D robot ``name`` (the models are built once per process).
 
     Args:
@@ -77,7 +86,7 @@ def load_robot3d(name: str, where: str = "robot") -> SpatialRobot:
 MASS_KEYS = ("body_mass", "wheel_mass", "link_masses")
 
 
-def nominal_masses(robot: SpatialRobot) -> dict:
+def nominal_masses(robot: Robot) -> dict:
     """The robot's value of every key of :data:`MASS_KEYS` [kg] (``link_masses``: a tuple,
     one per arm link)."""
     m = robot.model
@@ -85,7 +94,7 @@ def nominal_masses(robot: SpatialRobot) -> dict:
             "link_masses": tuple(float(m.inertias[j].mass) for j in robot.arm_ids)}  # fmt: skip
 
 
-def with_masses(robot: SpatialRobot, masses: dict) -> SpatialRobot:
+def with_masses(robot: Robot, masses: dict) -> Robot:
     """A copy of ``robot`` with the masses of :data:`MASS_KEYS` changed (each link's inertia
     scaled with its mass about the same centre of mass; ``wheel_mass`` shared between the
     wheels as they share it now).

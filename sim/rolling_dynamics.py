@@ -18,13 +18,13 @@ import numpy as np
 import pinocchio as pin
 
 from twmm_wbc.errors import RobotDescriptionError
-from twmm_wbc.model import Robot
+from twmm_wbc.model import PlanarRobot
 
 from .dynamics import PlantDynamics
 from .integrator import Acceleration
 
 
-def rolling_model(robot: Robot) -> pin.Model:
+def rolling_model(robot: PlanarRobot) -> pin.Model:
     """The robot's model with the wheels locked onto the body and their axial inertia moved to
     the armature of x (theta_w = x / R).
 
@@ -84,7 +84,7 @@ class RollingDynamics(PlantDynamics):
         RobotDescriptionError: the robot cannot be modelled so (:func:`rolling_model`).
     """
 
-    def __init__(self, robot: Robot, arm_damping: float = 0.0, wheel_damping: float = 0.0):
+    def __init__(self, robot: PlanarRobot, arm_damping: float = 0.0, wheel_damping: float = 0.0):
         super().__init__(robot)
         red = rolling_model(robot)
         self._integrate_on(red, red.createData())

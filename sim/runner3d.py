@@ -24,7 +24,7 @@ import numpy as np
 
 from twmm_wbc.command import Torques
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.spatial_model import SpatialRobot
+from twmm_wbc.spatial_model import Robot
 from twmm_wbc.spatial_state import SpatialState
 
 from .contact import LIFT_OFF, OK, SLIP, WheelContact
@@ -159,7 +159,7 @@ class Metrics3D:
         }
 
 
-def _row(t: float, robot: SpatialRobot, state: SpatialState, tau: tuple,
+def _row(t: float, robot: Robot, state: SpatialState, tau: tuple,
          contact: WheelContact) -> list[float]:  # fmt: skip
     """One logged row: the state at t, the torques applied from t and the ground forces."""
     s = state
@@ -261,7 +261,7 @@ class OpenLoopPolicy:
         robot: the robot whose gravity torques hold the arm (the plant's).
     """
 
-    def __init__(self, commands: dict, robot: SpatialRobot):
+    def __init__(self, commands: dict, robot: Robot):
         from .scenario3d import ARM_GRAVITY_HOLD
 
         self.tau_r, self.tau_l = commands["tau_r"], commands["tau_l"]
@@ -283,7 +283,7 @@ class Result3D:
 
     log: RunLog3D
     metrics: dict
-    robot: SpatialRobot
+    robot: Robot
     mu: float | None
     columns: list[str] = field(default_factory=list)
 
@@ -321,7 +321,7 @@ def build_plant(sc) -> Plant3D:
     return plant
 
 
-def controller_robot(sc, plant: Plant3D) -> SpatialRobot:
+def controller_robot(sc, plant: Plant3D) -> Robot:
     """The robot the 3D controller believes, as in a planar run: the shipped robot with the
     scenario's ``[model_errors]`` (so ``[plant]`` masses alone are a robot built otherwise
     than the controller thinks), carrying the ``[plant] payload`` it carries throughout. It

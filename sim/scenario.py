@@ -180,11 +180,11 @@ def check_controller_choices(controller: dict, given: dict[str, str], commands: 
                 f"(CoG tasks: {', '.join(_cog_tasks())})"
             )
     if initial is not None and "x_cog" in reads:
-        from twmm_wbc.model import load_robot
         from twmm_wbc.posture import check_posture
+        from twmm_wbc.robot_loading import load_robot
 
         try:
-            check_posture(load_robot(), initial["q"], key="scenario.initial.q_deg")
+            check_posture(load_robot().planar, initial["q"], key="scenario.initial.q_deg")
         except TwmmInputError as exc:
             raise ScenarioError(f"{exc} (arm_task {task!r})") from None
 

@@ -55,7 +55,7 @@ from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.posture import check_posture
-from twmm_wbc.spatial_model import SpatialRobot
+from twmm_wbc.spatial_model import Robot
 from twmm_wbc.traction import TractionConfig
 
 from .engines import EXACT, check_engine
@@ -169,7 +169,7 @@ def is_3d(data) -> bool:
     return isinstance(data, dict) and "robot" in data
 
 
-def spatial_limits(robot: SpatialRobot, fall_limit_deg: float = 30.0) -> Limits:
+def spatial_limits(robot: Robot, fall_limit_deg: float = 30.0) -> Limits:
     """The :class:`~.scenario_ranges.Limits` of a 3D robot (what its relative ranges use)."""
     return Limits(
         n_arm=robot.n_arm,
@@ -198,7 +198,7 @@ def _signal(path: str, spec, level: Range, lim: Limits) -> Signal:
     return parse_signal(path, spec, level=level, limits=lim)
 
 
-def _parse_initial(p: str, init, lim: Limits, robot: SpatialRobot) -> dict:
+def _parse_initial(p: str, init, lim: Limits, robot: Robot) -> dict:
     check_keys(f"{p}.initial", init, _INITIAL)
 
     def get(key: str) -> float:
@@ -318,7 +318,7 @@ def _parse_plant(p: str, table, lim: Limits) -> tuple[dict, tuple[PayloadSpec, .
     return plant, payloads
 
 
-def _check_links(p: str, robot: SpatialRobot, disturbances: tuple) -> None:
+def _check_links(p: str, robot: Robot, disturbances: tuple) -> None:
     """Refuse a disturbance on a link the robot does not have, listing its links."""
     import pinocchio as pin
 
@@ -428,7 +428,7 @@ def _parse_speed(path: str, spec) -> dict:
     return {"source": source, "traction": traction, **accel}
 
 
-def _check_start_posture(p: str, robot: SpatialRobot, q: list, control: Control3D) -> None:
+def _check_start_posture(p: str, robot: Robot, q: list, control: Control3D) -> None:
     """Refuse a start posture at which the controller's CoG task is singular (naming
     ``initial.q_deg``)."""
     task = control.settings["arm_task"]

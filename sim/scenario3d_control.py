@@ -66,7 +66,7 @@ from twmm_wbc.ee_windows import EEWindow, smoothstep
 from twmm_wbc.reach import PLAN_SPAN_MAX
 from twmm_wbc.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from twmm_wbc.rotations import quaternion_matrix, rpy_matrix
-from twmm_wbc.spatial_model import SpatialRobot
+from twmm_wbc.spatial_model import Robot
 from twmm_wbc.waypoints import MAX_WAYPOINTS, WaypointGains
 
 from .scenario import ESTIMATOR_OFF
@@ -195,7 +195,7 @@ def _choice(path: str, value, allowed: tuple[str, ...]) -> str:
     return value
 
 
-def cog_rows(robot: SpatialRobot, choice: str) -> tuple[int, ...]:
+def cog_rows(robot: Robot, choice: str) -> tuple[int, ...]:
     """The rows the controller's CoG task will have on ``robot`` for ``cog_rows``."""
     return task_rows(robot, choice)
 
@@ -348,7 +348,7 @@ def refuse_old_form(path: str, key: str, sig: Signal | None) -> None:
     )
 
 
-def parse_control(p: str, cmds: dict, ctrl: dict, lim: Limits, robot: SpatialRobot,
+def parse_control(p: str, cmds: dict, ctrl: dict, lim: Limits, robot: Robot,
                   duration: float, robot_name: str = "") -> Control3D:  # fmt: skip
     """Validate the controlled form's ``[commands]`` and ``[controller]`` (key paths below
     ``p``); ``lim``: the robot's limits, ``duration``: the run's [s] (the windows' default

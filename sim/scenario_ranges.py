@@ -79,9 +79,9 @@ def plant_limits() -> Limits:
     """The :class:`Limits` of the shipped robot, the plant of every scenario run."""
     import numpy as np
 
-    from twmm_wbc.model import load_robot
+    from twmm_wbc.robot_loading import load_robot
 
-    r = load_robot()
+    r = load_robot().planar
     m = r.model
     masses = tuple(float(m.inertias[j].mass) for j in r.arm_ids)
     lengths = [float(np.linalg.norm(m.jointPlacements[j].translation)) for j in r.arm_ids[1:]]

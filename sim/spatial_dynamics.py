@@ -18,7 +18,7 @@ import pinocchio as pin
 from twmm_wbc.chart import _apply_nonzeros, _congruence, _project
 from twmm_wbc.jit import kernel
 from twmm_wbc.spatial_chart import pin_configuration
-from twmm_wbc.spatial_model import SpatialRobot
+from twmm_wbc.spatial_model import Robot
 
 from .wrenches import ExternalWrench, joint_forces
 
@@ -60,7 +60,7 @@ def solve_reduced(M, h, s_idx, s_val, tau, Mr, hr, out):
 
 
 class SpatialDynamics:
-    """``dnu = f(c, nu, tau, t)`` of a :class:`~twmm_wbc.spatial_model.SpatialRobot`.
+    """``dnu = f(c, nu, tau, t)`` of a :class:`~twmm_wbc.spatial_model.Robot`.
 
     Args:
         robot: the model (read at every call: a payload set on it in place is seen).
@@ -74,7 +74,7 @@ class SpatialDynamics:
         q, v: Pinocchio's q and v of the last evaluation.
     """
 
-    def __init__(self, robot: SpatialRobot, arm_damping: float = 0.0,
+    def __init__(self, robot: Robot, arm_damping: float = 0.0,
                  wheel_damping: float = 0.0):  # fmt: skip
         self.robot = robot
         ch = robot.chart

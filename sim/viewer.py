@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.model import Robot
+from twmm_wbc.model import PlanarRobot
 
 from .hosts import LOCALHOST
 from .meshcat_server import ServedView
@@ -125,7 +125,7 @@ class RobotScene:
         extent: (x_min, x_max) [m] the ground covers (a margin of 1 m is added).
     """
 
-    def __init__(self, robot: Robot, vis, extent: tuple[float, float] = (-10.0, 10.0)):
+    def __init__(self, robot: PlanarRobot, vis, extent: tuple[float, float] = (-10.0, 10.0)):
         import meshcat.geometry as g
 
         self.robot = robot
@@ -231,7 +231,7 @@ def _rows(cols: dict, fps: float):
         yield {n: float(cols[n][k]) for n in names}
 
 
-def record_html(robot: Robot, cols: dict, path: str | Path, fps: float = 30.0) -> Path:
+def record_html(robot: PlanarRobot, cols: dict, path: str | Path, fps: float = 30.0) -> Path:
     """Record a trajectory (a log's columns) as a meshcat animation in one HTML file."""
     import meshcat
     import meshcat.animation as ma
@@ -303,7 +303,7 @@ class LiveViewer(ServedView):
             the drawing; server: the :class:`~.meshcat_server.MeshcatServer`.
     """
 
-    def __init__(self, robot: Robot, fps: float = 30.0, host: str = LOCALHOST):
+    def __init__(self, robot: PlanarRobot, fps: float = 30.0, host: str = LOCALHOST):
         super().__init__(host)
         self.scene = RobotScene(robot, self.vis)
         self.fps = fps

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.spatial_model import SpatialRobot
+from twmm_wbc.spatial_model import Robot
 
 from .arm_meshes import arm_meshes
 from .hosts import LOCALHOST
@@ -103,7 +103,7 @@ class SpatialScene:
         targets: whether the end-effector target is drawn (:meth:`add_target`).
     """
 
-    def __init__(self, robot: SpatialRobot, vis, extent=((-5.0, -5.0), (5.0, 5.0))):
+    def __init__(self, robot: Robot, vis, extent=((-5.0, -5.0), (5.0, 5.0))):
         import meshcat.geometry as g
 
         self.robot, self.vis = robot, vis
@@ -239,7 +239,7 @@ class SpatialScene:
         )
 
 
-def record_html3d(robot: SpatialRobot, cols: dict, path: str | Path, fps: float = 30.0) -> Path:
+def record_html3d(robot: Robot, cols: dict, path: str | Path, fps: float = 30.0) -> Path:
     """Record a 3D run (a log's columns) as a meshcat animation in one HTML file: the robot
     at ``fps`` frames per simulated second, the floor grid covering the path, the path, and
     with end-effector windows (the ``ee_*_ref`` columns) the target and its path; the view
@@ -284,7 +284,7 @@ class LiveViewer3D(ServedView):
             drawing; server: the :class:`~.meshcat_server.MeshcatServer`.
     """
 
-    def __init__(self, robot: SpatialRobot, fps: float = 30.0, trace_every: int = 5,
+    def __init__(self, robot: Robot, fps: float = 30.0, trace_every: int = 5,
                  host: str = LOCALHOST):  # fmt: skip
         super().__init__(host)
         self.scene = SpatialScene(robot, self.vis, ((-10.0, -10.0), (10.0, 10.0)))

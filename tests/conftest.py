@@ -14,7 +14,7 @@ TABLE4 = np.radians([-30.0, 88.0, 55.0])
 
 @pytest.fixture(scope="session")
 def robot():
-    return load_robot()
+    return load_robot().planar
 
 
 @pytest.fixture

@@ -19,7 +19,7 @@ from twmm_wbc.controller import Command, Controller
 from twmm_wbc.rotations import rotation_log, yaw_matrix
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.sim.wrenches import ExternalWrench
-from twmm_wbc.spatial_model import SpatialRobot
+from twmm_wbc.spatial_model import Robot
 from twmm_wbc.spatial_state import SpatialState
 
 #: the log keys recorded per tick
@@ -59,7 +59,7 @@ class Run:
         return np.sqrt(sq)
 
 
-def robot_and_posture(name: str) -> tuple[SpatialRobot, np.ndarray]:
+def robot_and_posture(name: str) -> tuple[Robot, np.ndarray]:
     """The robot ``name`` and the posture the tests start from (Table 4 for the paper's arm,
     mid-range for the others, the Panda's elbow bent at -1.5 rad inside its range)."""
     robot = spatial_robot(name)
@@ -69,7 +69,7 @@ def robot_and_posture(name: str) -> tuple[SpatialRobot, np.ndarray]:
     return robot, q
 
 
-def run(robot: SpatialRobot, state0: SpatialState, command: Callable[[float], Command],
+def run(robot: Robot, state0: SpatialState, command: Callable[[float], Command],
         duration: float, plant: Plant3D | None = None, **options) -> Run:  # fmt: skip
     """Run the controller with ``options`` on the exact plant from ``state0`` for
     ``duration`` [s] with the command ``command(t)``."""
@@ -223,7 +223,7 @@ def reach_while_driving(v: float = 0.5, radius: float = 1.5, duration: float = 6
     return r, r.log["ee_err"], moved
 
 
-def closed_loop(robot: SpatialRobot, state0: SpatialState,
+def closed_loop(robot: Robot, state0: SpatialState,
                 command: Callable[[float], Command], duration: float, plant: Plant3D,
                 holder: dict, keys: tuple[str, ...] = ("ee_err",), **options) -> Run:  # fmt: skip
     """A run like :func:`run` whose ``command`` reaches the controller through
@@ -262,7 +262,7 @@ PANDA_DOWN = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.82, 0.785])
 def turn_gripper(name: str, q: np.ndarray, v: float = 0.0, angle: float = math.radians(45.0),
                  start: float = 0.5, turn: float = 2.0, duration: float = 5.5,
                  **options) -> tuple[Run, np.ndarray, np.ndarray, float]:  # fmt: skip
-    """Robot ``name`` from the posture ``q``, its CoG held, its end effector on a world
+    """PlanarRobot ``name`` from the posture ``q``, its CoG held, its end effector on a world
     pose: the start point (carried along at ``v`` [m/s] while the base drives straight at
     ``v``), the start rotation turned by ``angle`` [rad] about the world vertical over
     ``turn`` [s] from ``start`` [s] (a smooth step), both given as world targets.

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from twmm_wbc import PhysicalState, RobotDescriptionError, load_robot
+from twmm_wbc import PhysicalState, RobotDescriptionError
+from twmm_wbc.model import PlanarRobot
 
 
 def random_state(rng: np.random.Generator, robot, scale: float = 1.0):
@@ -35,7 +36,7 @@ def assert_urdf_refused(tmp_path, text: str, match: str) -> None:
     path = tmp_path / "bad.urdf"
     path.write_text(text)
     with pytest.raises(RobotDescriptionError, match=match):
-        load_robot(path)
+        PlanarRobot.from_urdf(path)
 
 
 def assert_matches_recorded_log(columns: dict, name: str) -> None:

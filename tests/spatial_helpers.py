@@ -6,8 +6,8 @@ import functools
 
 import numpy as np
 
-from twmm_wbc.mount import mount_arm
-from twmm_wbc.spatial_model import SpatialRobot, load_spatial_robot
+from twmm_wbc.robot_loading import load_robot
+from twmm_wbc.spatial_model import Robot
 
 #: The robots every 3D acceptance test runs on: the paper's, and each shipped arm preset.
 ROBOTS = ("paper", "z1", "kinova", "panda", "ur5")
@@ -15,12 +15,12 @@ TABLE4 = np.radians([-30.0, 88.0, 55.0])
 
 
 @functools.cache
-def spatial_robot(name: str) -> SpatialRobot:
+def spatial_robot(name: str) -> Robot:
     """The robot ``name`` (shared: tests that change a model work on ``.copy()``)."""
-    return load_spatial_robot() if name == "paper" else mount_arm(name)
+    return load_robot(name)
 
 
-def arm_posture(robot: SpatialRobot) -> np.ndarray:
+def arm_posture(robot: Robot) -> np.ndarray:
     """A posture inside the limits: Table 4 for the paper's arm, else mid-range."""
     if robot.n_arm == 3 and robot.name.endswith("twmm.urdf"):
         return TABLE4.copy()
@@ -28,7 +28,7 @@ def arm_posture(robot: SpatialRobot) -> np.ndarray:
     return 0.5 * (lo + hi)
 
 
-def random_state(robot: SpatialRobot, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def random_state(robot: Robot, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """A random chart c (arm inside its limits) and rates nu."""
     lo, hi = np.maximum(robot.lower, -np.pi), np.minimum(robot.upper, np.pi)
     c = np.concatenate(

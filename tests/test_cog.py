@@ -6,7 +6,8 @@ import numpy as np
 import pinocchio as pin
 from helpers import random_state
 
-from twmm_wbc import ArmCoG, RobotParams, robot_from_params
+from twmm_wbc import ArmCoG, RobotParams
+from twmm_wbc.model import PlanarRobot
 
 RNG = np.random.default_rng(4321)
 
@@ -57,7 +58,7 @@ def test_cog_hessian_matches_finite_differences_of_jacobian(robot):
 
 
 def test_seven_dof_hessian(tmp_path):
-    r = robot_from_params(RobotParams.with_arm(7))
+    r = PlanarRobot.from_params(RobotParams.with_arm(7))
     qr = RNG.uniform(-1, 1, r.n)
     eps = 1e-6
     H = r.arm_cog(qr, np.zeros(r.n)).H

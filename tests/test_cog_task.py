@@ -106,10 +106,10 @@ def test_bad_gains_are_named(field, value):
 def test_planar_gradient_equals_the_generic_formula(robot):
     """The O(n) kernel (planar Hessian structure) equals the einsum over the full Hessian."""
     from twmm_wbc.cog_task import planar_manipulability_gradient
-    from twmm_wbc.model import robot_from_params
+    from twmm_wbc.model import PlanarRobot
     from twmm_wbc.params import RobotParams
 
-    seven = robot_from_params(RobotParams.with_arm(7))
+    seven = PlanarRobot.from_params(RobotParams.with_arm(7))
     for r in (robot, seven):
         for _ in range(20):
             qr = RNG.uniform(-1.2, 1.2, r.n)

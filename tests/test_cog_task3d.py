@@ -16,7 +16,7 @@ from twmm_wbc.state import PhysicalState
 def test_two_rows_give_the_planar_tasks_accelerations():
     """The paper's robot in 3D, the x and z rows: the same joint accelerations as the planar
     CoGTask on the planar model, tick after tick (workspace DOB and null space included)."""
-    planar, spatial = load_robot(), spatial_robot("paper")
+    planar, spatial = load_robot().planar, spatial_robot("paper")
     rng = np.random.default_rng(3)
     p_task = CoGTask(3)
     s_task = SpatialCoGTask(3, (0, 2))

@@ -167,8 +167,8 @@ def test_every_compiled_configuration_equals_the_general_path(robot_name, arm_to
                                                               ee):  # fmt: skip
     """Every configuration the compiled tick runs (the CoG task, its QP or the joint hold, the
     VDIP, backstepping, with either arm torque; the CoG tasks with and without an end-effector
-    target 2 cm ahead), on the paper robot driven through its sagittal view (the planar Robot on the
-    planar plant) and on the mounted Z1 (on the 3D plant): 0.8 s of velocity mode then 0.8 s
+    target 2 cm ahead), on the paper robot driven through its sagittal view (its PlanarRobot on
+    the planar plant) and on the mounted Z1 (on the 3D plant): 0.8 s of velocity mode then 0.8 s
     of both modes mixed with CoG commands (the hold: posture commands), the compiled tick's
     torques and log are the general path's (a user's subclass of the balancer; of the hold
     itself for the hold) bit for bit."""
@@ -181,7 +181,7 @@ def test_every_compiled_configuration_equals_the_general_path(robot_name, arm_to
         commands = _mode_commands("velocity", 800, 1e-3, 3) + _mode_commands("mixed", 800,
                                                                                1e-3, 3)  # fmt: skip
     else:
-        robot = load_robot()
+        robot = load_robot().planar
         q = np.radians([-30.0, 88.0, 55.0])
         state0 = PhysicalState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(3))
         plant = Plant(robot)

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from helpers import assert_urdf_refused
 
-from twmm_wbc import RobotDescriptionError, load_robot, make_urdf
+from twmm_wbc import RobotDescriptionError, TwmmInputError, load_robot, make_urdf
 from twmm_wbc.description import default_urdf_path, parse_urdf, read_urdf
 
 
@@ -66,19 +68,22 @@ def test_load_robot_takes_the_xml_text_as_well_as_a_path(tmp_path):
     text = make_urdf()
     path = tmp_path / "twmm.urdf"
     path.write_text(text)
-    from_path = load_robot(path)
+    from_path = load_robot(path).planar
     for given in (text, "\n  " + text, text.split("?>", 1)[1]):
-        robot = load_robot(given)
+        robot = load_robot(given).planar
         assert robot.urdf_path is None and robot.urdf_text == given.lstrip()
         assert robot.total_mass == from_path.total_mass and robot.n_arm == 3
-    assert load_robot(str(path)).urdf_path == path  # a str that is a path stays a path
+    assert load_robot(str(path)).planar.urdf_path == path  # a str that is a path stays a path
     with pytest.raises(RobotDescriptionError, match=r"the URDF text.*XML"):
         load_robot("<robot")
 
 
 def test_a_name_no_file_can_have_says_what_is_expected(tmp_path):
-    """Neither a file nor XML: one line naming the problem, not an OSError echoing it all."""
+    """Neither a file nor XML: one line naming the problem, not an OSError echoing it all (a
+    bare name is not a path: load_robot says what a robot spec may be)."""
     with pytest.raises(RobotDescriptionError, match=r"cannot read .*5000 characters.*expected"):
+        load_robot(Path("x" * 5000))
+    with pytest.raises(TwmmInputError, match=r"5000 characters\) is not a robot spec.*'paper'"):
         load_robot("x" * 5000)
     with pytest.raises(RobotDescriptionError, match="is not a file"):
         load_robot(tmp_path)

@@ -48,9 +48,9 @@ def test_the_default_engine_is_the_exact_plant():
 
 
 def _robot():
-    from twmm_wbc.spatial_model import load_spatial_robot
+    from twmm_wbc.robot_loading import load_robot
 
-    return load_spatial_robot()
+    return load_robot()
 
 
 def test_an_unknown_engine_names_the_key_and_the_choices():

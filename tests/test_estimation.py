@@ -11,8 +11,8 @@ from twmm_wbc.command import Command
 from twmm_wbc.controller import Controller
 from twmm_wbc.estimation import PayloadRLS, payload_regressor
 from twmm_wbc.interfaces import EstimatorInput
-from twmm_wbc.model import load_robot
 from twmm_wbc.registry import ESTIMATORS
+from twmm_wbc.robot_loading import load_robot
 from twmm_wbc.sim.experiments import run_scenario
 from twmm_wbc.sim.plant import PayloadEvent, Plant
 from twmm_wbc.sim.scenario import load_scenario
@@ -27,7 +27,7 @@ def test_registered():
 
 
 def test_regressor_is_the_payload_gravity():
-    r = load_robot()
+    r = load_robot().planar
     est = PayloadRLS()
     est.bind(r.copy())
     q = r.q_pin(QR)
@@ -42,7 +42,7 @@ def test_regressor_is_the_payload_gravity():
 
 
 def test_set_payload_keeps_the_caches_and_the_original():
-    r = load_robot()
+    r = load_robot().planar
     c = r.copy()
     c.set_payload(0.7, (0.0, 0.0, 0.01))
     arm, total = c.arm_mass, c.total_mass
@@ -50,7 +50,7 @@ def test_set_payload_keeps_the_caches_and_the_original():
     assert (arm, total) == pytest.approx((c.arm_mass, c.total_mass), abs=1e-12)
     assert c.arm_mass == pytest.approx(r.arm_mass + 0.7)
     assert r.arm_cog(QR, np.zeros(5)).pos == pytest.approx(
-        load_robot().arm_cog(QR, np.zeros(5)).pos
+        load_robot().planar.arm_cog(QR, np.zeros(5)).pos
     )
     c.set_payload(0.0)
     np.testing.assert_allclose(c.generalized_gravity(QR), r.generalized_gravity(QR), atol=1e-12)
@@ -67,12 +67,12 @@ def _static_input(robot, mass):
 
 
 def test_learns_a_static_payload_and_never_applies_nan():
-    r = load_robot().copy()
+    r = load_robot().planar.copy()
     est = PayloadRLS()
     est.bind(r)
     meas = PhysicalState(q0=QR[1], q=POSTURE.copy(), dq=np.zeros(3))
     est.reset(None, meas)
-    sig = _static_input(load_robot(), 0.6)
+    sig = _static_input(load_robot().planar, 0.6)
     vr = np.zeros(5)
     rate = est.config.max_mass_rate
     for k in range(1, 1001):
@@ -97,7 +97,7 @@ def test_learns_a_static_payload_and_never_applies_nan():
 
 
 def test_controller_log_and_own_model():
-    r = load_robot()
+    r = load_robot().planar
     ctrl = Controller(r, estimator="payload-rls", arm_task="cog")
     assert ctrl.robot is not r
     meas = PhysicalState(q=POSTURE.copy(), dq=np.zeros(3))
@@ -164,7 +164,7 @@ def test_no_payload_changes_little(name, estimator):
 
 @pytest.mark.slow
 def test_station_keeping_through_a_grasp_and_a_release():
-    robot = load_robot()
+    robot = load_robot().planar
     plant = Plant(robot, payloads=[PayloadEvent(0.5, start=4.0, stop=10.0)])
     ctrl = Controller(robot, estimator="payload-rls")
     init = PhysicalState(q=POSTURE.copy(), dq=np.zeros(3))
@@ -196,7 +196,7 @@ def test_cog_equilibrium_is_the_posture_equilibrium_at_its_cog():
     from twmm_wbc.cog_task import CoGTask
     from twmm_wbc.joint_hold import JointHold
 
-    for r in (load_robot(), load_robot().with_payload(0.5)):
+    for r in (load_robot().planar, load_robot().planar.with_payload(0.5)):
         q0 = r.static_equilibrium_pitch(POSTURE)
         qr = np.concatenate(([0.0, q0], POSTURE))
         x_cog = r.arm_cog(qr, np.zeros(5)).pos[0]
@@ -206,7 +206,7 @@ def test_cog_equilibrium_is_the_posture_equilibrium_at_its_cog():
         task.reset(r.terms(qr, np.zeros(5)))
         assert task.equilibrium_pitch(r, qr) == pytest.approx(q0, abs=1e-12)
     # the whole CoM over the axle: m_body x_body + m_arm x_cog = 0
-    r = load_robot()
+    r = load_robot().planar
     q0 = r.cog_equilibrium_pitch(0.02)
     cx, cz = r.body_com
     assert r.body_mass * (cx * np.cos(q0) + cz * np.sin(q0)) + r.arm_mass * 0.02 == (
@@ -250,7 +250,7 @@ def test_station_keeping_with_the_cog_task(estimator):
     after the release (0.040 m, 0.018 m/s). (The bound after the grasp was 0.15 m, measured
     0.103 m, before the applied mass was rate-limited to 2 kg/s, PayloadRLSConfig.max_mass_rate:
     a trade for exp1's pitch with 1 kg, 0.51 -> 0.40 deg.)"""
-    robot = load_robot()
+    robot = load_robot().planar
     plant = Plant(robot, payloads=[PayloadEvent(0.5, start=4.0, stop=10.0)])
     ctrl = Controller(robot, arm_task="cog", estimator=estimator)
     init = PhysicalState(q=POSTURE.copy(), dq=np.zeros(3))

@@ -60,7 +60,7 @@ def test_qp_respects_a_limit_the_pseudo_inverse_violates():
 
 def test_null_space_raises_manipulability_near_singular_arm():
     """Links 1 and 2 nearly aligned: V grows over 2 s, the CoG holds within a few mm."""
-    robot = load_robot()
+    robot = load_robot().planar
     init = PhysicalState(q=np.array([0.1, 0.1, 0.6]), dq=np.zeros(3))
 
     def v_of(log, k):

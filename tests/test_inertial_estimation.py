@@ -15,8 +15,8 @@ from twmm_wbc.inertial_estimation import (
     link_axes,
 )
 from twmm_wbc.interfaces import EstimatorInput
-from twmm_wbc.model import load_robot
 from twmm_wbc.registry import ESTIMATORS
+from twmm_wbc.robot_loading import load_robot
 from twmm_wbc.sim.experiments import run_scenario
 from twmm_wbc.sim.scenario import parse_scenario
 from twmm_wbc.state import PhysicalState
@@ -35,7 +35,7 @@ def _qr(k: int) -> np.ndarray:
 
 def _true_robot(axis: np.ndarray):
     """The robot as built: the errors above, set on the Pinocchio model directly."""
-    r = load_robot().copy()
+    r = load_robot().planar.copy()
     m = r.model
     for f, j in zip(LINK_FACTORS, r.arm_ids[:2], strict=True):
         i = m.inertias[j]
@@ -76,7 +76,7 @@ def test_registered_and_bad_fields_named():
 def test_regressor_is_the_gravity_of_the_written_model():
     """Phi theta equals the change of the pitch and arm gravity torques that writing theta
     into the model makes (link masses, payload, body moment: each linear)."""
-    r = load_robot()
+    r = load_robot().planar
     est = InertialRLS()
     est.bind(r.copy())
     # dm1..3, m, m d, the body's ds_x, ds_z, the first moments along links 1 and 2
@@ -103,7 +103,7 @@ def _static_input(true, k):
 
 
 def test_learns_the_static_errors_and_the_cog_error_drops():
-    nominal = load_robot()
+    nominal = load_robot().planar
     r = nominal.copy()
     est = InertialRLS()
     est.bind(r)
@@ -147,7 +147,7 @@ def test_light_links_are_learnt_not_rejected_as_a_negative_payload():
     """Links 2 and 3 lighter than modelled and no payload: the unbounded least squares read a
     negative payload; the estimate is the one with the payload's mass at 0, applied (before,
     every estimate was rejected and the model stayed nominal)."""
-    nominal = load_robot()
+    nominal = load_robot().planar
     r = nominal.copy()
     est = InertialRLS()
     est.bind(r)
@@ -169,7 +169,7 @@ def test_light_links_are_learnt_not_rejected_as_a_negative_payload():
 
 
 def test_a_nan_never_reaches_the_model():
-    r = load_robot().copy()
+    r = load_robot().planar.copy()
     est = InertialRLS()
     est.bind(r)
     true = _true_robot(est.axis)

@@ -148,7 +148,7 @@ def test_a_bad_sample_never_drops_the_robot(exp, arm_task, balancer, fault):
 def robot_wheel_limit() -> float:
     from twmm_wbc import load_robot
 
-    return load_robot().wheel_effort
+    return load_robot().planar.wheel_effort
 
 
 @pytest.mark.parametrize("exp", ["exp1", "exp2", "exp3"])

@@ -9,13 +9,8 @@ import pinocchio as pin
 import pytest
 from helpers import random_state
 
-from twmm_wbc import (
-    PhysicalState,
-    RobotParams,
-    TwmmInputError,
-    make_urdf,
-    robot_from_params,
-)
+from twmm_wbc import PhysicalState, RobotParams, TwmmInputError, make_urdf
+from twmm_wbc.model import PlanarRobot
 
 RNG = np.random.default_rng(1234)
 
@@ -33,12 +28,12 @@ def test_structure(robot):
 
 
 def test_the_pitch_joint_is_pitch_id_and_root_id_says_it_is_deprecated(robot):
-    """The planar root_id was the pitch joint (a SpatialRobot's root_id is its planar root):
+    """The planar root_id was the pitch joint (a Robot's root_id is its planar root):
     pitch_id names it, root_id still gives it with a DeprecationWarning."""
     assert robot.model.names[robot.pitch_id] == "pitch"
     assert robot.model.names[robot.base_id] == "base_x"
-    with pytest.warns(DeprecationWarning, match=r"Robot\.root_id is the pitch joint: use "
-                      r"Robot\.pitch_id"):  # fmt: skip
+    with pytest.warns(DeprecationWarning, match=r"PlanarRobot\.root_id is the pitch joint: use "
+                      r"PlanarRobot\.pitch_id"):  # fmt: skip
         assert robot.root_id == robot.pitch_id
 
 
@@ -127,11 +122,11 @@ def test_reduced_coordinates_checked(robot):
 
 
 def test_other_arm_lengths_are_read_from_the_urdf():
-    r = robot_from_params(RobotParams.with_arm(7))
+    r = PlanarRobot.from_params(RobotParams.with_arm(7))
     assert r.n_arm == 7
     assert r.arm_mass == pytest.approx(2.15)
     assert r.mass_matrix(np.zeros(9)).shape == (9, 9)
-    r2 = robot_from_params(RobotParams(l0=0.09))
+    r2 = PlanarRobot.from_params(RobotParams(l0=0.09))
     assert r2.l0 == pytest.approx(0.09)
     assert r2.body_com_height == pytest.approx(0.09)
 
@@ -157,7 +152,7 @@ def test_terms_in_place_and_cog_only(robot):
 
 
 def test_robot_from_params_needs_no_file():
-    r = robot_from_params(RobotParams())
+    r = PlanarRobot.from_params(RobotParams())
     assert r.urdf_path is None
     assert r.urdf_text == make_urdf(RobotParams())
     assert r.total_mass == pytest.approx(11.35, abs=1e-12)

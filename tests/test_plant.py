@@ -270,11 +270,11 @@ def test_a_push_to_unphysical_speed_raises(table4):
 def test_payload_events_change_the_model_and_keep_the_state():
     import numpy as np
 
-    from twmm_wbc.model import load_robot
+    from twmm_wbc.robot_loading import load_robot
     from twmm_wbc.sim.plant import PayloadEvent, Plant
     from twmm_wbc.state import PhysicalState
 
-    robot = load_robot()
+    robot = load_robot().planar
     plant = Plant(robot, payloads=[PayloadEvent(0.5, (0.0, 0.0, 0.02), start=0.05, stop=0.1)],
                   limit_torques=False)  # fmt: skip
     assert plant.robot is not robot
@@ -295,7 +295,7 @@ def test_payload_events_change_the_model_and_keep_the_state():
     assert plant.robot.payload_mass == 0.5
     np.testing.assert_array_equal(plant.y, y0)
     np.testing.assert_array_equal(plant.v, v0)
-    assert robot.payload_mass == 0.0 and robot.arm_mass == load_robot().arm_mass
+    assert robot.payload_mass == 0.0 and robot.arm_mass == load_robot().planar.arm_mass
 
 
 def test_a_payload_carried_throughout_and_an_event_add_up():
@@ -305,11 +305,11 @@ def test_a_payload_carried_throughout_and_an_event_add_up():
     import numpy as np
     import pinocchio as pin
 
-    from twmm_wbc.model import load_robot
+    from twmm_wbc.robot_loading import load_robot
     from twmm_wbc.sim.plant import PayloadEvent, Plant
     from twmm_wbc.state import PhysicalState
 
-    robot = load_robot()
+    robot = load_robot().planar
     bare = pin.computeTotalMass(robot.model)
     plant = Plant(robot, payload=0.3, payloads=[PayloadEvent(0.2, start=0.0015, stop=0.0035)])
     plant.reset(PhysicalState(q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3)))

@@ -12,12 +12,11 @@ from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.sim import ExternalForce, ExternalWrench, Plant, Plant3D, PlantBackend, StepInfo
 from twmm_wbc.sim.contact import LIFT_OFF, OK, WheelContact
 from twmm_wbc.sim.plant_protocol import read_torques
-from twmm_wbc.spatial_model import load_spatial_robot
 from twmm_wbc.spatial_state import SpatialState
 
 TABLE4 = np.radians([-30.0, 88.0, 55.0])
 #: the paper robot's start: the Table 4 posture, 0.01 rad off its static balance, moving
-Q0 = load_robot().static_equilibrium_pitch(TABLE4) + 0.01
+Q0 = load_robot().planar.static_equilibrium_pitch(TABLE4) + 0.01
 BACKENDS = ["sagittal", "exact-3d", "mujoco"]
 
 
@@ -25,13 +24,13 @@ def _backend(name: str) -> tuple[PlantBackend, object]:
     """A plant of the paper robot on backend ``name`` and its start state in its own type."""
     rates = dict(q0=Q0, q=TABLE4, dq=np.zeros(3), dq0=0.1)
     if name == "sagittal":
-        return Plant(load_robot()), PhysicalState(dx=0.2, **rates)
+        return Plant(load_robot().planar), PhysicalState(dx=0.2, **rates)
     if name == "mujoco":
         pytest.importorskip("mujoco")
         from twmm_wbc.sim import MujocoPlant
 
-        return MujocoPlant(load_spatial_robot()), SpatialState(v=0.2, **rates)
-    return Plant3D(load_spatial_robot()), SpatialState(v=0.2, **rates)
+        return MujocoPlant(load_robot()), SpatialState(v=0.2, **rates)
+    return Plant3D(load_robot()), SpatialState(v=0.2, **rates)
 
 
 def _started(*names: str) -> list[PlantBackend]:
@@ -101,7 +100,7 @@ def test_the_backends_agree_on_the_motion_of_the_same_torques():
     """50 steps of the same torques from the same start: the sagittal plant and the exact 3D
     plant move alike to 1e-9 (and their motors put in the same power), MuJoCo (a soft contact,
     its own integrator) within 2 % of the motion."""
-    robot = load_robot()
+    robot = load_robot().planar
     hold = robot.generalized_gravity(PhysicalState(q0=Q0, q=TABLE4).reduced(robot.R)[0])[2:]
     torques = Torques.sagittal(0.4, hold + np.array([0.2, -0.2, 0.1]))  # the arm held, nudged
     power = [p.motor_power(torques) for p in _started("sagittal", "exact-3d")]

@@ -16,7 +16,7 @@ TABLE4 = np.radians([-30.0, 88.0, 55.0])
 
 
 def test_the_straight_arm_is_singular_and_table4_is_not():
-    robot = load_robot()
+    robot = load_robot().planar
     s_straight, _ = task_singular_values(robot, np.zeros(3))
     s_table4, _ = task_singular_values(robot, TABLE4)
     assert s_straight < 1e-12 and s_table4 > 50 * SINGULAR
@@ -36,10 +36,10 @@ def test_a_posture_outside_the_limits_is_refused_naming_the_joint():
 
 
 def test_a_singular_start_is_an_input_error_of_the_controllers_reset():
-    planar = Controller(load_robot(), arm_task="cog")
+    planar = Controller(load_robot().planar, arm_task="cog")
     with pytest.raises(TwmmInputError, match=r"measurement\.q: the CoG task is singular"):
         planar.reset(PhysicalState(q=np.zeros(3), dq=np.zeros(3)))
-    Controller(load_robot()).reset(PhysicalState(q=np.zeros(3), dq=np.zeros(3)))
+    Controller(load_robot().planar).reset(PhysicalState(q=np.zeros(3), dq=np.zeros(3)))
     spatial = Controller(spatial_robot("paper"))
     with pytest.raises(TwmmInputError, match=r"measurement\.q: the CoG task is singular"):
         spatial.reset(SpatialState(q=np.zeros(3), dq=np.zeros(3)))

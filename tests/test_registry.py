@@ -15,7 +15,7 @@ from twmm_wbc import (
     PhysicalState,
     Registry,
     TwmmInputError,
-    load_spatial_robot,
+    load_robot,
     register_balancer,
 )
 from twmm_wbc.sim.experiments import run_scenario
@@ -138,7 +138,7 @@ def test_one_name_builds_the_part_of_each_kind_of_robot():
             match=r"arm_task: the arm task 'toy-sway' does not "
             r"run on a spatial robot .*for a spatial robot: cog, hold, cog-qp",
         ):
-            Controller(load_spatial_robot(), arm_task="toy-sway")
+            Controller(load_robot(), arm_task="toy-sway")
     finally:
         ARM_TASKS.unregister("toy-sway")
 

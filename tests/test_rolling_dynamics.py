@@ -90,7 +90,7 @@ def test_rolling_model_rejects_an_off_axis_wheel(tmp_path):
     assert moved != link
     path = tmp_path / "offaxis.urdf"
     path.write_text(text.replace(link, moved))
-    robot = load_robot(path)
+    robot = load_robot(path).planar
     with pytest.raises(RobotDescriptionError, match="constrained"):
         Plant(robot)
     Plant(robot, method="constrained")  # the reference formulation handles it

@@ -1,5 +1,5 @@
 """SagittalView: on the paper's robot every planar quantity of the 3D model's sagittal view
-equals the planar Robot's to 1e-12, at random postures and rates and at any heading (the view
+equals the planar PlanarRobot's to 1e-12, at random postures and rates and at any heading (the view
 is in the vehicle frame); on a mounted arm the view agrees with the 3D model it reads."""
 
 from __future__ import annotations
@@ -11,10 +11,10 @@ from spatial_helpers import TABLE4, spatial_robot
 
 from twmm_wbc import load_robot
 from twmm_wbc.errors import RobotDescriptionError
-from twmm_wbc.model import robot_from_params
+from twmm_wbc.model import PlanarRobot
 from twmm_wbc.params import RobotParams
+from twmm_wbc.robot_loading import robot_from_params
 from twmm_wbc.sagittal import SagittalView
-from twmm_wbc.spatial_model import spatial_robot_from_params
 from twmm_wbc.spatial_state import SpatialState
 
 TOL = 1e-12
@@ -28,11 +28,11 @@ def _planar_gravity_jacobian(planar, qr: np.ndarray) -> np.ndarray:
 
 
 def _pairs():
-    """(planar Robot, its 3D twin) from the shipped URDF and from RobotParams."""
+    """(planar PlanarRobot, its 3D twin) from the shipped URDF and from RobotParams."""
     params = RobotParams()
     return [
-        (load_robot(), spatial_robot("paper")),
-        (robot_from_params(params), spatial_robot_from_params(params)),
+        (load_robot().planar, spatial_robot("paper")),
+        (PlanarRobot.from_params(params), robot_from_params(params)),
     ]
 
 

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from twmm_wbc import PhysicalState, load_robot, load_spatial_robot
+from twmm_wbc import PhysicalState, load_robot
 from twmm_wbc.controller import Command, Controller
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.plant3d import Plant3D
@@ -66,7 +66,7 @@ def test_the_3d_stack_on_the_paper_robot_reproduces_the_planar_closed_loop(case)
     arm_task, fields, duration, extra = CASES[case]
     common = dict(arm_task=arm_task, arm_torque="dob", **extra)
 
-    robot = load_robot()
+    robot = load_robot().planar
     plant = Plant(robot, dt=DT)
     start = PhysicalState(q=TABLE4, dq=np.zeros(3))
     plant.reset(start)
@@ -74,7 +74,7 @@ def test_the_3d_stack_on_the_paper_robot_reproduces_the_planar_closed_loop(case)
     ctrl.reset(start)
     z0 = float(robot.arm_cog(*robot.reduced(start)).pos[1])
 
-    robot3 = load_spatial_robot()
+    robot3 = load_robot()
     plant3 = Plant3D(robot3, dt=DT, mu=None)
     start3 = SpatialState(q0=0.0, q=TABLE4, dq=np.zeros(3))
     plant3.reset(start3)
@@ -110,7 +110,7 @@ def _velocity_run(arm_task: str, estimator: str | None = None, payload: float = 
     the CoG task its x target moving at 0.01 cos t m/s in 1-4 s), no estimator (or
     ``estimator``, the plant's robot carrying ``payload`` [kg] at the end effector): rows (x,
     q0, q1, tau_w, tau2; with an estimator its payload_mass) every 250 ticks."""
-    robot = load_robot()
+    robot = load_robot().planar
     q = np.radians([-30.0, 88.0, 55.0])
     plant = Plant(robot.with_payload(payload) if payload else robot)
     st = PhysicalState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(3))

@@ -411,10 +411,10 @@ def test_build_robots_guards_a_scenario_built_by_hand():
 
 
 def test_plant_parameters_build_the_plant_and_the_controller_believes_the_shipped_robot():
-    from twmm_wbc.model import load_robot
+    from twmm_wbc.robot_loading import load_robot
     from twmm_wbc.sim.experiments import build_robots
 
-    shipped = load_robot()
+    shipped = load_robot().planar
     sc = parse_scenario({"plant": {"l0": 0.12, "link_masses": [1.0, 0.9, 0.3]}})
     plant, ctrl = build_robots(sc)
     assert plant.l0 == pytest.approx(0.12) and ctrl.l0 == pytest.approx(shipped.l0)

@@ -202,11 +202,11 @@ def test_the_old_3d_offset_form_is_refused_naming_the_key(key, spec, needle):
 def test_planar_relative_targets_add_their_reference():
     """Planar ``about = "start"`` / ``"equilibrium"``: the command is the value plus the CoG at
     t = 0 or the static-equilibrium pitch of the initial posture; without about, the value."""
-    from twmm_wbc.model import load_robot
+    from twmm_wbc.robot_loading import load_robot
     from twmm_wbc.sim.experiments import command_references, scenario_command
     from twmm_wbc.state import PhysicalState
 
-    robot = load_robot()
+    robot = load_robot().planar
     init = PhysicalState(q0=0.01, q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3))
     refs = command_references(robot, init)
     cog = robot.arm_cog(*init.reduced(robot.R)).pos

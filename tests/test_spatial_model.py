@@ -1,4 +1,4 @@
-"""SpatialRobot: the paper's robot gives today's planar numbers; every mounted arm's CoG and
+"""Robot: the paper's robot gives today's planar numbers; every mounted arm's CoG and
 end-effector Jacobians and drifts match finite differences."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from spatial_helpers import ROBOTS, TABLE4, random_state, spatial_robot
 
 from twmm_wbc import load_robot
 from twmm_wbc.errors import RobotDescriptionError
-from twmm_wbc.spatial_model import spatial_robot_from_params
+from twmm_wbc.robot_loading import robot_from_params
 
 EPS = 1e-6
 
@@ -29,7 +29,7 @@ def test_paper_robot_matches_planar_robot(seed):
     """With psi = 0, dpsi = 0 and equal wheels: the same M, h (projected on the planar rates),
     arm CoG with Jacobian and drift (y rows zero), VDIP, gravity and total CoM (the 3D ground
     is R below the planar model's axle height 0)."""
-    planar = load_robot()
+    planar = load_robot().planar
     r = spatial_robot("paper")
     rng = np.random.default_rng(seed)
     q_arm = TABLE4 + rng.uniform(-0.3, 0.3, 3)
@@ -69,7 +69,7 @@ def test_paper_robot_matches_planar_robot(seed):
 def test_from_params_is_the_shipped_robot():
     from twmm_wbc import RobotParams
 
-    a, b = spatial_robot_from_params(RobotParams()), spatial_robot("paper")
+    a, b = robot_from_params(RobotParams()), spatial_robot("paper")
     c = np.concatenate((np.zeros(6), TABLE4))
     assert a.mass_matrix(c) == pytest.approx(b.mass_matrix(c), abs=1e-12)
 

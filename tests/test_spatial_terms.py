@@ -1,4 +1,4 @@
-"""The 3D controller's tick terms are SpatialRobot's arm CoG and reduced dynamics."""
+"""The 3D controller's tick terms are Robot's arm CoG and reduced dynamics."""
 
 from __future__ import annotations
 
@@ -34,7 +34,7 @@ def test_terms_equal_the_robots_queries(name):
 def test_the_planar_chain_terms_equal_the_robots_queries(name):
     """The terms backend chosen once at build: the paper robot's arm (the pitch and three
     joints about y, in series) is a planar chain, whose CoG terms come from the Jacobian alone
-    (no centerOfMass), equal to SpatialRobot.arm_cog to rounding at random states (turned,
+    (no centerOfMass), equal to Robot.arm_cog to rounding at random states (turned,
     moving); the Z1 and the Panda are not (their terms are centerOfMass's)."""
     robot = spatial_robot(name)
     terms = SpatialTerms(robot)

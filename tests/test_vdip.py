@@ -27,7 +27,7 @@ def point_mass_robot(tmp_path_factory):
     text = re.sub(r"<inertia [^>]*/>", ZERO_INERTIA, make_urdf(p))
     path = tmp_path_factory.mktemp("vdip") / "point_mass.urdf"
     path.write_text(text)
-    return load_robot(path)
+    return load_robot(path).planar
 
 
 def test_vdip_matrices_equal_pinocchio_double_pendulum(point_mass_robot):
@@ -69,7 +69,7 @@ def test_hbar_is_christoffel_form(point_mass_robot):
 
 def test_pitch_acceleration_eq32_solves_row_two():
     """q0-ddot = gamma - beta qw-ddot - eta is row 2 of eq. 12 with no torque on the pitch."""
-    r = load_robot()
+    r = load_robot().planar
     for _ in range(20):
         qr = np.concatenate((RNG.uniform(-0.5, 0.5, 2), np.radians([-30, 88, 55])))
         vr = RNG.normal(size=5)

@@ -35,7 +35,7 @@ def test_visuals_come_from_the_urdf(robot):
 
 
 def test_record_html_is_self_contained(tmp_path, short_run):
-    path = record_html(load_robot(), short_run.log.columns, tmp_path / "run.html", fps=20)
+    path = record_html(load_robot().planar, short_run.log.columns, tmp_path / "run.html", fps=20)
     html = path.read_text()
     assert "MeshCat.Viewer" in html and "handle_command_bytearray" in html
     assert "http://" not in html.split("<script>")[0]  # no external resources in the head
@@ -88,7 +88,7 @@ def test_the_planar_view_follows_the_robot(robot, tmp_path):
 def test_recorded_html_renders_the_robot_in_headless_chromium(tmp_path, short_run):
     from PIL import Image
 
-    html = record_html(load_robot(), short_run.log.columns, tmp_path / "run.html", fps=20)
+    html = record_html(load_robot().planar, short_run.log.columns, tmp_path / "run.html", fps=20)
     shot = tmp_path / "shot.png"
     headless(html, tmp_path, f"--screenshot={shot}")
     img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
@@ -217,10 +217,11 @@ def test_a_robot_built_from_text_is_drawn():
     """The scene reads the robot's URDF text, so a robot with no file (urdf_path None) draws."""
     import meshcat
 
-    from twmm_wbc import RobotParams, robot_from_params
+    from twmm_wbc import RobotParams
+    from twmm_wbc.model import PlanarRobot
     from twmm_wbc.sim.viewer import RobotScene, _RecordingWindow
 
-    r = robot_from_params(RobotParams())
+    r = PlanarRobot.from_params(RobotParams())
     assert r.urdf_path is None
     scene = RobotScene(r, meshcat.Visualizer(window=_RecordingWindow()))
     assert any("left_wheel" in p for p in scene.transforms(_row(0.0)))

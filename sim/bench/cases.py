@@ -37,7 +37,7 @@ BENCHMARKS: list[Benchmark] = [
     ),
     Benchmark(
         "robot_terms",
-        "Robot.terms: reduced M, h, arm CoG + Jacobian + drift (CRBA, RNEA, subtree CoM "
+        "PlanarRobot.terms: reduced M, h, arm CoG + Jacobian + drift (CRBA, RNEA, subtree CoM "
         "Jacobian, once each)",
         ctl.robot_terms,
     ),

@@ -53,7 +53,7 @@ def balance_step(ctx: BenchContext, quick: bool) -> Case:
 
 
 def robot_terms(ctx: BenchContext, quick: bool) -> Case:
-    """Robot.terms: the reduced dynamics and the arm CoG terms of one state."""
+    """PlanarRobot.terms: the reduced dynamics and the arm CoG terms of one state."""
     robot = ctx.plant.robot
     qr, vr = robot.reduced(ctx.state0)
     n = 100 if quick else 1000
@@ -235,10 +235,10 @@ def cog_step_arm(n: int) -> Factory:
     """
 
     def make(ctx: BenchContext, quick: bool) -> Case:
-        from twmm_wbc.model import robot_from_params
+        from twmm_wbc.model import PlanarRobot
         from twmm_wbc.params import RobotParams
 
-        robot = robot_from_params(RobotParams.with_arm(n))
+        robot = PlanarRobot.from_params(RobotParams.with_arm(n))
         q = np.radians([-20, 30, 30, 25, 20, 15, 10, 5, 5, 5][:n]) if n != 3 else ctx.state0.q
         st = PhysicalState(q0=RESET_PITCH, q=q, dq=np.zeros(n))
         return replay_case(robot, st, quick, cog_mode=True, cog=_knv_gains(n),

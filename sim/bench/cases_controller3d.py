@@ -26,11 +26,10 @@ V, W = 0.5, 0.5 / 1.5
 @functools.cache
 def _setup(robot: str):
     """The robot, its test posture and the initial state (driving at V, W, static pitch)."""
-    from twmm_wbc.mount import mount_arm
-    from twmm_wbc.spatial_model import load_spatial_robot
+    from twmm_wbc.robot_loading import load_robot
     from twmm_wbc.spatial_state import SpatialState
 
-    r = load_spatial_robot() if robot == "paper" else mount_arm(robot)
+    r = load_robot(robot)
     if robot == "paper":
         q = np.radians(TABLE4_POSTURE_DEG)
     else:

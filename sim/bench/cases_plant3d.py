@@ -27,12 +27,11 @@ def _plant(robot: str) -> tuple[Plant3D, object]:
     joint stops (the paper's falling arm reaches one at step 168 of 200): the step timed is
     the fused one, its check in the last stage included, that a step reaching no stop
     takes."""
-    from twmm_wbc.mount import mount_arm
-    from twmm_wbc.spatial_model import load_spatial_robot
+    from twmm_wbc.robot_loading import load_robot
 
     from ..engine_compare import rest_posture
 
-    r = load_spatial_robot() if robot == "paper" else mount_arm(robot)
+    r = load_robot(robot)
     q_arm = rest_posture(r)
     q0 = r.static_equilibrium_pitch(q_arm) + RESET_PITCH
     return Plant3D(r, joint_stops=False), SpatialState(q0=q0, q=q_arm, dq=np.zeros(r.n_arm))

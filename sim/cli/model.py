@@ -123,9 +123,9 @@ def model_report(urdf: str | None = None, posture_deg: Sequence[float] | None = 
     Raises:
         TwmmInputError: bad URDF, wrong posture length, non-finite or out-of-limit angles.
     """
-    from twmm_wbc.model import load_robot
+    from twmm_wbc.robot_loading import load_robot
 
-    robot = load_robot(urdf)
+    robot = load_robot(urdf).planar
     n = robot.n_arm
     if posture_deg is None:
         if n == len(TABLE4_POSTURE_DEG):

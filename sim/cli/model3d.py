@@ -2,7 +2,7 @@
 
 The names are those of :func:`twmm_wbc.sim.robots3d.robot_names` (``paper`` and the shipped
 presets); the base parameters come from the preset (``robot/presets/<name>.toml``), the rest
-from the assembled :class:`~twmm_wbc.spatial_model.SpatialRobot`.
+from the assembled :class:`~twmm_wbc.spatial_model.Robot`.
 """
 
 from __future__ import annotations

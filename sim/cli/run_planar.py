@@ -83,7 +83,8 @@ def job(args: argparse.Namespace, sc: Scenario) -> RunJob:
 
         from ..viewer import LiveViewer
 
-        return LiveViewer(load_robot(), host=host)  # keeps meshcat's own URL lines off stdout
+        # (keeps meshcat's own URL lines off stdout)
+        return LiveViewer(load_robot().planar, host=host)
 
     def plot(res: ExperimentResult, path: Path) -> None:
         from ..plots import plot_run

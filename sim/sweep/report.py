@@ -452,9 +452,9 @@ def true_parameters(rows: Rows) -> dict[str, np.ndarray]:
     columns against the shipped robot: link k's mass correction (the row's link mass less the
     model's) [kg], the payload [kg], the body's first moment across its axis (0: the body CoM
     is on it) [kg m]. Missing columns: no correction."""
-    from twmm_wbc.model import load_robot
+    from twmm_wbc.robot_loading import load_robot
 
-    robot = load_robot()
+    robot = load_robot().planar
     masses = [robot.model.inertias[j].mass for j in robot.arm_ids]
     n = len(rows)
 
