@@ -444,14 +444,14 @@ def _planar_model(robot: Robot) -> PlanarRobot:
     off = _out_of_plane_joints(robot)
     if off:
         raise RobotDescriptionError(
-            f"{robot.name}.planar: the planar model needs every arm joint revolute about the "
-            f"body's y axis (an arm in the sagittal plane); {', '.join(map(repr, off))} "
+            f"robot.planar ({robot.name}): the planar model needs every arm joint revolute "
+            f"about the body's y axis (an arm in the sagittal plane); {', '.join(map(repr, off))} "
             "turn(s) out of it: drive this robot in 3D (Controller(robot))"
         )
     if robot.urdf_text is None:
         raise RobotDescriptionError(
-            f"{robot.name}.planar: the robot was built from a Pinocchio model (mount_arm), not "
-            "from a URDF, and the planar model is built from the URDF: load it with "
-            "load_robot(<URDF path>)"
+            f"robot.planar ({robot.name}): the robot was built from a Pinocchio model "
+            "(mount_arm), not from a URDF, and the planar model is built from the URDF: load "
+            "it with load_robot(<URDF path>)"
         )
     return PlanarRobot(robot.urdf_path, robot.urdf_text, robot.R, robot.tread, robot.link_coms)
