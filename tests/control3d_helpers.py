@@ -262,7 +262,7 @@ PANDA_DOWN = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.82, 0.785])
 def turn_gripper(name: str, q: np.ndarray, v: float = 0.0, angle: float = math.radians(45.0),
                  start: float = 0.5, turn: float = 2.0, duration: float = 5.5,
                  **options) -> tuple[Run, np.ndarray, np.ndarray, float]:  # fmt: skip
-    """PlanarRobot ``name`` from the posture ``q``, its CoG held, its end effector on a world
+    """The robot ``name`` from the posture ``q``, its CoG held, its end effector on a world
     pose: the start point (carried along at ``v`` [m/s] while the base drives straight at
     ``v``), the start rotation turned by ``angle`` [rad] about the world vertical over
     ``turn`` [s] from ``start`` [s] (a smooth step), both given as world targets.

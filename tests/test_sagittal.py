@@ -1,5 +1,5 @@
 """SagittalView: on the paper's robot every planar quantity of the 3D model's sagittal view
-equals the planar PlanarRobot's to 1e-12, at random postures and rates and at any heading (the view
+equals the PlanarRobot's to 1e-12, at random postures and rates and at any heading (the view
 is in the vehicle frame); on a mounted arm the view agrees with the 3D model it reads."""
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ def _planar_gravity_jacobian(planar, qr: np.ndarray) -> np.ndarray:
 
 
 def _pairs():
-    """(planar PlanarRobot, its 3D twin) from the shipped URDF and from RobotParams."""
+    """(PlanarRobot, its 3D twin) from the shipped URDF and from RobotParams."""
     params = RobotParams()
     return [
         (load_robot().planar, spatial_robot("paper")),
