@@ -45,6 +45,9 @@ DEPRECATED = {
     "SpatialWholeBodyController": "Controller",
     "SpatialControllerConfig": "ControllerConfig",
     "SpatialCommand": "Command",
+    "SpatialRobot": "Robot",
+    "load_spatial_robot": "load_robot",
+    "spatial_robot_from_params": "robot_loading.robot_from_params",
 }
 
 
@@ -68,7 +71,9 @@ def test_names_off_the_face_come_from_their_modules():
         ("YawGains", "twmm_wbc.yaw"),
         ("BALANCERS", "twmm_wbc.registry"),
         ("SpatialQPCoGTask", "twmm_wbc.cog_qp3d"),
-        ("SpatialRobot", "twmm_wbc.spatial_model"),
+        ("SpatialCoG", "twmm_wbc.spatial_model"),
+        ("PlanarRobot", "twmm_wbc.model"),
+        ("robot_from_params", "twmm_wbc.robot_loading"),
     ]:
         with pytest.raises(AttributeError, match=name):
             getattr(twmm_wbc, name)
@@ -84,14 +89,15 @@ def test_fall_detected_is_gone():
 
 
 @pytest.mark.parametrize("old", sorted(DEPRECATED))
-def test_a_deprecated_name_warns_once_and_is_the_old_class(old):
+def test_a_deprecated_name_warns_once_and_is_the_old_one(old):
     from twmm_wbc import deprecated
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        cls = getattr(twmm_wbc, old)
-    assert cls is getattr(deprecated, old)
-    assert issubclass(cls, getattr(twmm_wbc, DEPRECATED[old]))
+        obj = getattr(twmm_wbc, old)
+    assert obj is getattr(deprecated, old)
+    if isinstance(obj, type):  # a class: a subclass of its new name's
+        assert issubclass(obj, getattr(twmm_wbc, DEPRECATED[old]))
     assert len(caught) == 1
     assert caught[0].category is DeprecationWarning
     assert f"twmm_wbc.{old} is deprecated" in str(caught[0].message)

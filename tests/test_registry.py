@@ -11,12 +11,12 @@ from twmm_wbc import (
     Controller,
     PhysicalState,
     TwmmInputError,
+    load_robot,
     register_balancer,
 )
 from twmm_wbc.registry import ARM_TASKS, BALANCERS, PITCH_MODELS, Registry
 from twmm_wbc.sim.experiments import run_scenario
 from twmm_wbc.sim.scenario import ScenarioError, load_scenario
-from twmm_wbc.spatial_model import load_spatial_robot
 
 TOY_SCENARIO = """
 name = "toy"
@@ -135,7 +135,7 @@ def test_one_name_builds_the_part_of_each_kind_of_robot():
             match=r"arm_task: the arm task 'toy-sway' does not "
             r"run on a spatial robot .*for a spatial robot: cog, hold, cog-qp",
         ):
-            Controller(load_spatial_robot(), arm_task="toy-sway")
+            Controller(load_robot(), arm_task="toy-sway")
     finally:
         ARM_TASKS.unregister("toy-sway")
 

@@ -33,7 +33,6 @@ from .config import ControllerConfig
 from .controller import Controller
 from .errors import PlantError, RobotDescriptionError, TwmmError, TwmmInputError
 from .interfaces import ArmTask, Balancer, Estimator, PitchModelSource
-from .model import Robot, load_robot
 from .mount import mount_arm
 from .params import RobotParams, make_urdf
 from .reach_plan import ReachPlan, plan_reach
@@ -43,6 +42,8 @@ from .registry import (
     register_estimator,
     register_pitch_model,
 )
+from .robot_loading import load_robot
+from .spatial_model import Robot
 from .spatial_state import SpatialState
 from .state import PhysicalState
 
@@ -77,12 +78,15 @@ __all__ = [
 ]
 
 #: The names before 0.3.0 still reachable here, each warning when it is looked up
-#: (:mod:`twmm_wbc.deprecated`; constructing one warns as well).
+#: (:mod:`twmm_wbc.deprecated`; constructing or calling one warns as well).
 _DEPRECATED = {
     "WholeBodyController": "Controller",
     "SpatialWholeBodyController": "Controller",
     "SpatialControllerConfig": "ControllerConfig",
     "SpatialCommand": "Command",
+    "SpatialRobot": "Robot",
+    "load_spatial_robot": "load_robot",
+    "spatial_robot_from_params": "robot_loading.robot_from_params",
 }
 
 
@@ -93,7 +97,7 @@ def __getattr__(name: str) -> object:
         name: the attribute looked up on the package (and not found among its names).
 
     Returns:
-        The deprecated class from :mod:`twmm_wbc.deprecated`.
+        The deprecated class or function from :mod:`twmm_wbc.deprecated`.
 
     Raises:
         AttributeError: ``name`` is neither a name of the package nor a deprecated one.

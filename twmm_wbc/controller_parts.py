@@ -21,7 +21,7 @@ from .interfaces import ArmTask, Balancer, Estimator, PitchModelSource
 from .joint_hold import JointHold
 from .lateral import LateralMargin
 from .measurement_guard import MeasurementGuard
-from .model import Robot
+from .model import PlanarRobot
 from .observers import JointDOB, WheelDOB
 from .registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from .spatial_terms import SpatialTerms
@@ -77,7 +77,7 @@ class ControllerParts:
         self.estimator: Estimator | None = None
         #: a planar-model estimator's own copy of the planar robot (None: none), whose
         #: estimate the 3D model takes (:meth:`_model_changed`)
-        self._estimate_robot: Robot | None = None
+        self._estimate_robot: PlanarRobot | None = None
         est = self._estimator_name()
         if est is not None:
             if (
