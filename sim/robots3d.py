@@ -2,7 +2,7 @@
 
 One registry for ``twmm model --robot NAME`` and a 3D scenario's ``robot = NAME``: the names
 are ``paper`` (``robot/twmm.urdf`` as a :class:`~twmm_wbc.spatial_model.Robot`) and
-every preset of :func:`twmm_wbc.mount.preset_names` (an example-robot-data arm on its sized
+every preset of :func:`twmm_wbc.presets.preset_names` (an example-robot-data arm on its sized
 base, :func:`twmm_wbc.mount.mount_arm`); a user's preset file (``*.toml``) by its path.
 """
 
@@ -12,7 +12,7 @@ import functools
 from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.mount import is_preset_file
+from twmm_wbc.presets import is_preset_file
 from twmm_wbc.robot_loading import PAPER, load_robot, robot_specs
 
 __all__ = [
@@ -35,7 +35,7 @@ def robot_names() -> list[str]:
 
 def check_robot_name(name, where: str, base: Path | None = None) -> str:
     """The key of the 3D robot ``name``: a name of :func:`robot_names`, or the absolute path of
-    a preset file (``*.toml``, :func:`twmm_wbc.mount.load_preset`; a relative path is taken
+    a preset file (``*.toml``, :func:`twmm_wbc.presets.load_preset`; a relative path is taken
     from ``base``, else the working directory).
 
     Args:

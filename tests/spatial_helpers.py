@@ -37,3 +37,16 @@ def random_state(robot: Robot, rng: np.random.Generator) -> tuple[np.ndarray, np
     )  # fmt: skip
     nu = rng.uniform(-1.0, 1.0, robot.n)
     return c, nu
+
+
+def preset_file(tmp_path, name: str = "my_z1.toml", **replace) -> str:
+    """A copy of the shipped z1 preset as a user's file, lines replaced by ``replace``."""
+    from twmm_wbc.presets import _presets_dir
+
+    text = (_presets_dir() / "z1.toml").read_text()
+    for old, new in replace.items():
+        assert old in text
+        text = text.replace(old, new)
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)

@@ -146,7 +146,8 @@ def test_model_robot_prints_the_3d_table(name, capsys):
 
 @pytest.mark.parametrize("name", ROBOTS_3D)
 def test_model_robot_json(name, capsys):
-    from twmm_wbc.mount import lean_recovery_torque, load_preset
+    from twmm_wbc.mount import lean_recovery_torque
+    from twmm_wbc.presets import load_preset
     from twmm_wbc.sim.robots3d import load_robot3d
 
     assert main(["model", "--robot", name, "--json"]) == 0
@@ -203,7 +204,7 @@ def test_model_robot_bad_input_exits_2(argv, needle, capsys):
 def test_model_robot_takes_a_preset_file_of_ones_own(tmp_path, capsys):
     """``--robot FILE.toml``: a user's preset (here the z1's with a heavier body) gets the same
     table, named after the file, with its own base."""
-    from twmm_wbc.mount import _presets_dir
+    from twmm_wbc.presets import _presets_dir
 
     text = (_presets_dir() / "z1.toml").read_text().replace("body_mass = 8.0", "body_mass = 9.5")
     (tmp_path / "heavy_z1.toml").write_text(text)

@@ -10,24 +10,13 @@ import example_robot_data
 import numpy as np
 import pinocchio as pin
 import pytest
-from spatial_helpers import spatial_robot
+from spatial_helpers import preset_file, spatial_robot
 
 from twmm_wbc.errors import RobotDescriptionError, TwmmInputError
-from twmm_wbc.mount import (
-    BaseParams,
-    lean_recovery_torque,
-    load_preset,
-    mount_arm,
-    preset_names,
-)
+from twmm_wbc.mount import lean_recovery_torque, mount_arm
+from twmm_wbc.presets import BaseParams, load_preset
 
 ARMS = {"z1": 6, "kinova": 6, "panda": 7, "ur5": 6}
-
-
-def test_presets_ship_for_each_arm():
-    assert set(ARMS) <= set(preset_names())
-    with pytest.raises(TwmmInputError, match="'nope' is not one of"):
-        load_preset("nope")
 
 
 @pytest.mark.parametrize("name", list(ARMS))
@@ -136,61 +125,14 @@ def test_urdf_path_mounts(tmp_path):
         mount_arm(tmp_path / "missing.urdf")
 
 
-def test_bad_base_names_the_field():
-    with pytest.raises(TwmmInputError, match=r"base\.body_mass: must be > 0"):
-        BaseParams(body_mass=-1.0)
-    with pytest.raises(TwmmInputError, match=r"base\.body_size"):
-        BaseParams(body_size=(0.1, 0.0, 0.2))
-
-
-def _preset_file(tmp_path, name: str = "my_z1.toml", **replace) -> str:
-    """A copy of the shipped z1 preset as a user's file, lines replaced by ``replace``."""
-    from twmm_wbc.mount import _presets_dir
-
-    text = (_presets_dir() / "z1.toml").read_text()
-    for old, new in replace.items():
-        assert old in text
-        text = text.replace(old, new)
-    path = tmp_path / name
-    path.write_text(text)
-    return str(path)
-
-
 def test_a_preset_file_of_ones_own_mounts_like_the_shipped_one(tmp_path):
-    path = _preset_file(tmp_path, **{"body_mass = 8.0": "body_mass = 9.5"})
+    path = preset_file(tmp_path, **{"body_mass = 8.0": "body_mass = 9.5"})
     preset = load_preset(path)
     assert preset.name == "my_z1" and preset.source == "z1" and preset.base.body_mass == 9.5
     mine, shipped = mount_arm(path), mount_arm("z1")
     assert mine.name == "my_z1" and mine.arm_source == shipped.arm_source == "z1"
     assert mine.n_arm == shipped.n_arm
     assert mine.body_mass == pytest.approx(shipped.body_mass + 1.5, abs=1e-12)
-
-
-@pytest.mark.parametrize(
-    ("replace", "needle"),
-    [
-        ({"[arm]": "[arms]"}, "unknown table [arms] (allowed: [arm], [mount], [base])"),
-        ({"tip = ": "tipp = "}, "unknown key arm.tipp (allowed in [arm]: source, tip, lock"),
-        ({'source = "z1"\n': ""}, "arm.source is missing"),
-        ({"body_mass = 8.0": "body_mass = -1.0"}, "base.body_mass"),
-        ({"body_mass = 8.0": "body_mas = 8.0"}, "unknown key base.body_mas"),
-        ({"xyz = [0.0, 0.0, 0.5]": "xyz = [0.0, 0.5]"}, "mount.xyz"),
-        ({'source = "z1"': "source = 3"}, "arm.source must be a non-empty string, got 3"),
-        ({"continuous_as_revolute = false": 'continuous_as_revolute = "no"'},
-         "arm.continuous_as_revolute must be true or false"),
-        ({"[mount]": "[mount"}, "not valid TOML"),
-    ],
-)  # fmt: skip
-def test_a_bad_preset_file_is_refused_naming_the_file_and_key(tmp_path, replace, needle):
-    path = _preset_file(tmp_path, **replace)
-    with pytest.raises(TwmmInputError) as err:
-        load_preset(path)
-    assert needle in str(err.value) and path in str(err.value), str(err.value)
-
-
-def test_a_missing_preset_file_is_refused(tmp_path):
-    with pytest.raises(TwmmInputError, match="cannot read"):
-        load_preset(str(tmp_path / "nope.toml"))
 
 
 #: the bounds the ready postures meet: the smallest singular value of the CoG task's Jacobian
@@ -227,11 +169,11 @@ def test_each_preset_ships_a_ready_posture_both_tasks_can_start_from(name):
     ],
 )  # fmt: skip
 def test_a_bad_ready_posture_is_refused_naming_the_key(tmp_path, line, needle):
-    path = _preset_file(tmp_path, **{"ready_deg = [0.0, 85.0, -82.5, 0.0, 0.0, 0.0]": line})
+    path = preset_file(tmp_path, **{"ready_deg = [0.0, 85.0, -82.5, 0.0, 0.0, 0.0]": line})
     with pytest.raises(TwmmInputError, match=re.escape(needle)):
         mount_arm(path)
 
 
 def test_a_preset_without_a_ready_posture_has_none(tmp_path):
-    path = _preset_file(tmp_path, **{"ready_deg = [0.0, 85.0, -82.5, 0.0, 0.0, 0.0]": ""})
+    path = preset_file(tmp_path, **{"ready_deg = [0.0, 85.0, -82.5, 0.0, 0.0, 0.0]": ""})
     assert load_preset(path).ready_posture is None and mount_arm(path).ready is None

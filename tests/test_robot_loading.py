@@ -19,7 +19,8 @@ from twmm_wbc import (
     make_urdf,
 )
 from twmm_wbc.model import PlanarRobot
-from twmm_wbc.mount import _presets_dir, mount_arm, preset_names
+from twmm_wbc.mount import mount_arm
+from twmm_wbc.presets import _presets_dir, preset_names
 from twmm_wbc.robot_loading import robot_from_params, robot_specs
 
 PRESETS = preset_names()

@@ -90,7 +90,7 @@ def test_bad_3d_keys_name_their_path(doc, needle):
 def test_a_scenario_names_a_preset_file_from_its_own_folder(tmp_path, monkeypatch):
     """``robot = "robots/mine.toml"``: a user's preset file, found from the scenario file's
     folder whatever the working directory; a missing or bad one is refused naming the key."""
-    from twmm_wbc.mount import _presets_dir
+    from twmm_wbc.presets import _presets_dir
 
     (tmp_path / "robots").mkdir()
     text = (_presets_dir() / "z1.toml").read_text().replace("body_mass = 8.0", "body_mass = 9.0")
@@ -137,7 +137,7 @@ def test_a_singular_start_posture_is_refused_naming_q_deg():
 
 
 def test_a_preset_file_without_a_ready_posture_starts_at_zero_clipped_to_its_limits(tmp_path):
-    from twmm_wbc.mount import _presets_dir
+    from twmm_wbc.presets import _presets_dir
 
     text = (_presets_dir() / "kinova.toml").read_text()
     lines = [ln for ln in text.splitlines() if not ln.startswith("ready_deg")]

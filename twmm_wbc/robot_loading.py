@@ -12,7 +12,8 @@ from pathlib import Path
 
 from .description import _shown, default_urdf_path, is_urdf_text, parse_urdf, read_urdf
 from .errors import TwmmInputError
-from .mount import is_preset_file, mount_arm, preset_names
+from .mount import mount_arm
+from .presets import is_preset_file, preset_names
 from .spatial_model import Robot, _from_facts
 
 __all__ = ["PAPER", "load_robot", "robot_from_params", "robot_specs"]
@@ -33,7 +34,7 @@ def load_robot(spec: str | Path | None = PAPER) -> Robot:
         spec: ``"paper"`` (or None): the shipped paper robot, ``robot/twmm.urdf``; a preset's
             name (:func:`robot_specs`: ``"z1"``, ``"panda"``, ...): its arm mounted on its sized
             base, at its ready posture (:func:`~twmm_wbc.mount.mount_arm`); a preset file's
-            path (``*.toml``, :func:`~twmm_wbc.mount.load_preset`); a URDF file's path in the
+            path (``*.toml``, :func:`~twmm_wbc.presets.load_preset`); a URDF file's path in the
             convention of ``robot/README.md`` (a :class:`~pathlib.Path`, or a ``str`` with a
             suffix or a folder, or naming a file that exists); or the URDF text itself (a
             ``str`` that starts with ``<`` after blanks, or contains ``<robot``).

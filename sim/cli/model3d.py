@@ -13,7 +13,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.mount import lean_recovery_torque, load_preset
+from twmm_wbc.mount import lean_recovery_torque
+from twmm_wbc.presets import load_preset
 
 from ..robots3d import PAPER, load_robot3d
 from .tables import STATIC_PITCH_LABEL, fixed, format_table
