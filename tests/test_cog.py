@@ -6,8 +6,8 @@ import numpy as np
 import pinocchio as pin
 from helpers import random_state
 
-from twmm_wbc import ArmCoG, RobotParams
-from twmm_wbc.model import PlanarRobot
+from twmm_wbc import RobotParams
+from twmm_wbc.model import ArmCoG, PlanarRobot
 
 RNG = np.random.default_rng(4321)
 

@@ -14,7 +14,6 @@ from twmm_wbc import (
     Robot,
     RobotParams,
     load_robot,
-    robot_from_params,
 )
 from twmm_wbc.deprecated import (
     SpatialCommand,
@@ -26,6 +25,7 @@ from twmm_wbc.deprecated import (
     spatial_robot_from_params,
 )
 from twmm_wbc.mount import mount_arm
+from twmm_wbc.robot_loading import robot_from_params
 
 
 def test_each_old_name_warns_and_is_the_new_one():

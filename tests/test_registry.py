@@ -7,17 +7,14 @@ import pytest
 from helpers import run_controller
 
 from twmm_wbc import (
-    ARM_TASKS,
-    BALANCERS,
-    PITCH_MODELS,
     Balancer,
     Controller,
     PhysicalState,
-    Registry,
     TwmmInputError,
     load_robot,
     register_balancer,
 )
+from twmm_wbc.registry import ARM_TASKS, BALANCERS, PITCH_MODELS, Registry
 from twmm_wbc.sim.experiments import run_scenario
 from twmm_wbc.sim.scenario import ScenarioError, load_scenario
 
