@@ -5,6 +5,7 @@ listening sockets (127.0.0.1 only) and its dashboard, Ctrl-C in a row's callback
 
 from __future__ import annotations
 
+import logging
 import os
 import signal
 import urllib.request
@@ -14,7 +15,7 @@ import pyarrow as pa
 import pytest
 
 from twmm_wbc.sim.sweep import table
-from twmm_wbc.sim.sweep.execute import connect, run_points, warm_up_workers
+from twmm_wbc.sim.sweep.execute import connect, run_points, scheduler_gone, warm_up_workers
 from twmm_wbc.sim.sweep.run_point import TIMING_COLUMNS, run_point
 from twmm_wbc.sim.sweep.spec import expand, parse_spec
 
@@ -196,3 +197,19 @@ def test_the_workers_ignore_sigint_and_ctrl_c_in_a_rows_callback_propagates(clus
     with pytest.raises(KeyboardInterrupt):
         run_points(cluster.client, expand(spec), on_row, "t", progress=None)
     assert len(taken) == 1
+
+
+def test_the_workers_drop_only_the_heartbeat_report_of_a_closed_scheduler(cluster):
+    """After Ctrl-C on a busy machine a worker's heartbeat can find the scheduler closed; its
+    report (an ERROR with the closed stream's traceback) is dropped, any other line is kept."""
+
+    def record(msg: str) -> logging.LogRecord:
+        return logging.LogRecord("distributed.worker", logging.ERROR, __file__, 1, msg, (), None)
+
+    assert not scheduler_gone(record("Failed to communicate with scheduler during heartbeat."))
+    assert scheduler_gone(record("Compute Failed"))
+    assert scheduler_gone(record("Worker stream died during communication: tcp://127.0.0.1:1"))
+    installed = cluster.client.run(
+        lambda: [f.__name__ for f in logging.getLogger("distributed.worker").filters]
+    )
+    assert all(names.count("scheduler_gone") == 1 for names in installed.values()), installed

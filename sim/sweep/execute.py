@@ -48,8 +48,21 @@ LOCAL_WORKER_CONFIG = {"distributed.worker.preload": [__name__]}
 #: Where a LocalCluster's scheduler, nannies and workers listen, and its dashboard by default.
 
 
+def scheduler_gone(record: logging.LogRecord) -> bool:
+    """A log filter of a LocalCluster's worker: False (drop) for the worker's report that its
+    heartbeat found no scheduler, with the traceback of the closed stream.
+
+    After Ctrl-C the sweep's process closes the cluster; on a busy machine a worker's
+    heartbeat can run after the scheduler has closed and before the worker is told to stop.
+    The sweep's process sees a scheduler that dies for any other reason (its client loses the
+    connection), so the workers' report of it says nothing new.
+    """
+    return not record.getMessage().startswith("Failed to communicate with scheduler")
+
+
 def dask_setup(worker) -> None:
-    """The preload of a LocalCluster's worker: ignore SIGINT (Ctrl-C).
+    """The preload of a LocalCluster's worker: ignore SIGINT (Ctrl-C), and leave out of its log
+    the heartbeat's report of a closed scheduler (:func:`scheduler_gone`).
 
     Dask runs it in the worker process's main thread as the worker starts. Ctrl-C in a
     terminal signals the whole process group; the process that runs the sweep stops the
@@ -59,6 +72,9 @@ def dask_setup(worker) -> None:
         worker: the :class:`distributed.Worker` (unused).
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    log = logging.getLogger("distributed.worker")
+    if scheduler_gone not in log.filters:
+        log.addFilter(scheduler_gone)
 
 
 def bokeh_dashboard() -> bool:
