@@ -21,7 +21,7 @@ from twmm_wbc.controller import Command, Controller
 from twmm_wbc.ee_windows import to_world
 from twmm_wbc.reach import Reach, ReachTarget
 from twmm_wbc.spatial_model import Robot
-from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.state import State
 from twmm_wbc.waypoints import WaypointFollower, closest_approach
 
 from .scenario3d_control import Control3D, reads_cog
@@ -123,7 +123,7 @@ class ControlPolicy3D:
         """The CoG plan (:class:`~twmm_wbc.reach.PlannedPath`; None unless cog_targets = "plan")."""
         return None if self.reach is None else self.reach.planned
 
-    def _reset(self, state: SpatialState) -> None:
+    def _reset(self, state: State) -> None:
         r, k = self.robot, self.control
         self.ctrl.reset(state)
         if self.sensor is not None:  # a held sample is not a frozen sensor
@@ -165,7 +165,7 @@ class ControlPolicy3D:
                 setattr(cmd, f"dd{a}_cog", acc)
         return cmd
 
-    def __call__(self, t: float, state: SpatialState) -> tuple[float, float, np.ndarray]:
+    def __call__(self, t: float, state: State) -> tuple[float, float, np.ndarray]:
         true = state
         if self.sensor is not None:
             if not self._ready:

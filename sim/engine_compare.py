@@ -20,7 +20,7 @@ from twmm_wbc.command import Torques
 from twmm_wbc.controller import Command, Controller
 from twmm_wbc.params import TABLE4_POSTURE_DEG
 from twmm_wbc.spatial_model import Robot
-from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.state import State
 
 from .plant3d import Plant3D
 
@@ -46,9 +46,9 @@ class ExactRun:
     """
 
     robot: Robot
-    start: SpatialState
+    start: State
     torques: list[Torques]
-    states: list[SpatialState]
+    states: list[State]
     forces: np.ndarray
 
 
@@ -75,7 +75,7 @@ def record_exact(robot: Robot, steps: int = 500, v: float = 0.3, w: float = 0.2,
     off its static equilibrium, for ``steps`` steps."""
     q = rest_posture(robot)
     q0 = robot.static_equilibrium_pitch(q) + pitch_offset
-    start = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm), v=v, dpsi=w)
+    start = State(q0=q0, q=q, dq=np.zeros(robot.n_arm), v=v, dpsi=w)
     plant = Plant3D(robot, mu=None)
     plant.reset(start)
     ctrl = Controller(robot)
@@ -125,7 +125,7 @@ def speed_step(plant, v: float = 1.0, at: float = 0.5, duration: float = 4.0) ->
     """
     robot = plant.robot
     q = rest_posture(robot)
-    start = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
+    start = State(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
     plant.reset(start)
     ctrl = Controller(robot)
     ctrl.reset(start)

@@ -18,7 +18,7 @@ from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.model import PlanarRobot
 from twmm_wbc.params import TABLE4_POSTURE_DEG, RobotParams
 from twmm_wbc.robot_loading import load_robot
-from twmm_wbc.state import PhysicalState
+from twmm_wbc.state import State
 
 from .logio import TrajectoryWriter
 from .metrics import MetricsAccumulator
@@ -58,7 +58,7 @@ def controller_options(sc: Scenario) -> dict:
     return options
 
 
-def command_references(robot: PlanarRobot, init: PhysicalState) -> dict[str, dict[str, float]]:
+def command_references(robot: PlanarRobot, init: State) -> dict[str, dict[str, float]]:
     """What a relative target (``about``) of a planar scenario is measured from, per command:
     ``q0``: the initial pitch (``"start"``) and the static-equilibrium pitch of the initial arm
     posture (``"equilibrium"``) [rad]; ``x_cog``, ``z_cog``: the arm CoG at t = 0 in the
@@ -174,7 +174,7 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
         plant.add_force(ExternalForce(d.link, d.force, d.start, d.duration))
     if sensor is None:
         sensor = PitchSensor.of_scenario(sc)
-    init = PhysicalState(
+    init = State.planar(
         x=sc.initial["x"], theta_w=sc.initial["x"] / plant_robot.R, q0=sc.initial["q0"],
         q=np.array(sc.initial["q"]), dx=sc.initial["dx"], dq0=sc.initial["dq0"], dq=np.zeros(n),
     )  # fmt: skip
@@ -232,13 +232,13 @@ def run_experiment(
     robot: PlanarRobot | None = None,
     plant_robot: PlanarRobot | None = None,
     sensor: PitchSensor | None = None,
-    initial: PhysicalState | None = None,
+    initial: State | None = None,
     **controller_options,
 ) -> ExperimentResult:
     """Run a command on the exact plant with the Table-4 arm posture held."""
     robot = robot or load_robot().planar
     plant = Plant(plant_robot or robot)
-    init = initial or PhysicalState(q=TABLE4_POSTURE.copy(), dq=np.zeros(3))
+    init = initial or State.planar(q=TABLE4_POSTURE.copy(), dq=np.zeros(3))
     ctrl = Controller(robot, **controller_options)
     metrics = MetricsAccumulator(log_columns(plant.robot.n_arm, estimator_columns(ctrl)))
     log = run_closed_loop(plant, ctrl, init, duration, command, sensor=sensor, sinks=[metrics])

@@ -35,7 +35,7 @@ from twmm_wbc.controller import Command, Controller
 from twmm_wbc.errors import PlantError, TwmmInputError
 from twmm_wbc.reach_plan import ReachPlan, plan_reach
 from twmm_wbc.spatial_model import Robot
-from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.state import State
 from twmm_wbc.validation import as_vector, non_negative, positive
 
 from .plant3d import Plant3D
@@ -139,11 +139,11 @@ class Stack:
         """The plant's time [s]."""
         return self.plant.t
 
-    def start_state(self, q0: float, posture: np.ndarray) -> SpatialState:
+    def start_state(self, q0: float, posture: np.ndarray) -> State:
         """The state at rest at the origin with pitch ``q0`` [rad] and arm angles [rad]."""
-        return SpatialState(q0=q0, q=posture, dq=np.zeros(self.robot.n_arm))
+        return State(q0=q0, q=posture, dq=np.zeros(self.robot.n_arm))
 
-    def reset(self, state: SpatialState) -> None:
+    def reset(self, state: State) -> None:
         """Put the plant and the controller at ``state``, the command at rest."""
         self.plant.reset(state)
         self.controller.reset(state)

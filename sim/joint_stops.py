@@ -126,22 +126,22 @@ def finite_fields(where: str, fields: dict[str, float | np.ndarray]) -> None:
 
 
 def reset_state3d(state, n_arm: int):
-    """The state a 3D plant's ``reset`` is given, as a checked
-    :class:`~twmm_wbc.spatial_state.SpatialState` (None: all zero; a dict: by name), however it
-    was built (``SpatialState.trusted`` included).
+    """The state a plant's ``reset`` is given, as a checked :class:`~twmm_wbc.state.State`
+    (None: all zero; a dict: by the names of docs/conventions.md §9), however it was built
+    (``State.trusted`` included).
 
     Raises:
         TwmmInputError: not a state, the wrong number of arm joints, or a field not finite;
             the message names the field.
     """
-    from twmm_wbc.spatial_state import SpatialState
+    from twmm_wbc.state import State
 
     if state is None:
-        state = SpatialState(q=np.zeros(n_arm), dq=np.zeros(n_arm))
+        state = State(q=np.zeros(n_arm), dq=np.zeros(n_arm))
     elif isinstance(state, dict):
-        state = SpatialState.from_dict(state, n_arm)
-    elif not isinstance(state, SpatialState):
-        raise TwmmInputError(f"state: expected a SpatialState or dict, got {type(state)}")
+        state = State.from_dict(state, n_arm)
+    elif not isinstance(state, State):
+        raise TwmmInputError(f"state: expected a State or dict, got {type(state)}")
     if state.n_arm != n_arm:
         raise TwmmInputError(f"state.q: the robot has {n_arm} arm joints, got {state.n_arm}")
     if np.shape(state.dq) != (n_arm,):

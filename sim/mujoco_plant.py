@@ -28,7 +28,7 @@ from twmm_wbc.command import Torques
 from twmm_wbc.errors import PlantError, TwmmInputError
 from twmm_wbc.robot_loading import load_robot
 from twmm_wbc.spatial_model import Robot
-from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.state import State
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
 
 from .contact import WheelContact
@@ -146,7 +146,7 @@ class MujocoPlant:
         self._psi = self._q0 = 0.0
         r = self.robot  # standing on the floor, at rest, the arm at zero (within its limits)
         self._footing = False  # (the default start is not checked against the terrain)
-        self.reset(SpatialState(q=np.clip(0.0, r.lower, r.upper), dq=np.zeros(r.n_arm)))
+        self.reset(State(q=np.clip(0.0, r.lower, r.upper), dq=np.zeros(r.n_arm)))
         self._footing = True
 
     def _index(self) -> None:
@@ -177,7 +177,7 @@ class MujocoPlant:
         return self._n_sub
 
     # ------------------------------------------------------------------ state
-    def reset(self, state: SpatialState | dict | None = None, t: float = 0.0) -> None:
+    def reset(self, state: State | dict | None = None, t: float = 0.0) -> None:
         """Put the robot in a state (default: all zero), rolling (the wheel rates of v and
         dpsi), at time ``t`` [s]; clears the contact event.
 
@@ -265,10 +265,10 @@ class MujocoPlant:
         return c, nu
 
     @property
-    def state(self) -> SpatialState:
+    def state(self) -> State:
         """The current state (a copy) in the exact plant's chart."""
         c, nu = self._chart()
-        return SpatialState.from_arrays(c, nu)
+        return State.from_arrays(c, nu)
 
     @property
     def c(self) -> np.ndarray:

@@ -34,7 +34,7 @@ from twmm_wbc.command import Torques
 from twmm_wbc.errors import PlantError, TwmmInputError
 from twmm_wbc.model import PlanarRobot
 from twmm_wbc.robot_loading import load_robot
-from twmm_wbc.state import PhysicalState
+from twmm_wbc.state import State
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, one_of, positive
 
 from .actuators import saturate
@@ -43,7 +43,7 @@ from .contact import WheelContact, sagittal_contact
 from .dynamics import PlantDynamics, rolling_jacobian
 from .forces import ExternalForce
 from .integrator import RK4, with_friction
-from .joint_stops import JointStops, finite_fields, rate_limit
+from .joint_stops import JointStops, rate_limit, reset_state3d
 from .payloads import PayloadEvent, carried_load, check_event
 from .plant_protocol import ContactEvent, StepInfo, read_torques, record_contact
 from .rolling_dynamics import RollingDynamics
@@ -248,30 +248,29 @@ class Plant:
         self._dynamics.forces = value
 
     # ------------------------------------------------------------------ state
-    def reset(self, state: PhysicalState | dict | None = None, t: float = 0.0) -> None:
-        """Put the plant in a physical state (default: all zero) at time ``t`` [s].
+    def reset(self, state: State | dict | None = None, t: float = 0.0) -> None:
+        """Put the plant in a state (default: all zero) at time ``t`` [s].
 
-        The state must roll: ``x = R theta_w`` (a dict may give either; the other follows).
+        The state drives straight in the x-z plane (y = psi = dpsi = 0, theta_l = theta_r:
+        :meth:`State.planar <twmm_wbc.state.State.planar>`) and rolls: ``x = R theta_w`` (a
+        dict, by the planar names, may give either; the other follows).
 
         Raises:
-            TwmmInputError: the state is not finite, has the wrong number of arm joints, does
-                not roll, or (with ``joint_stops``) puts a joint outside its limits; the
-                message names the field. A state built with ``PhysicalState.trusted`` is
-                checked all the same.
+            TwmmInputError: the state is not finite, has the wrong number of arm joints,
+                leaves the x-z plane, does not roll, or (with ``joint_stops``) puts a joint
+                outside its limits; the message names the field. A state built with
+                ``State.trusted_planar`` is checked all the same.
         """
         r = self.robot
-        if state is None:
-            state = PhysicalState(q=np.zeros(r.n_arm), dq=np.zeros(r.n_arm))
-        elif isinstance(state, dict):
-            state = PhysicalState.from_dict(state, r.n_arm, r.R)
-        elif not isinstance(state, PhysicalState):
-            raise TwmmInputError(f"state: expected a PhysicalState or dict, got {type(state)}")
-        fields = {k: getattr(state, k) for k in ("x", "theta_w", "q0", "q", "dx", "dq0", "dq")}
-        finite_fields("state", fields)
-        for name in ("q", "dq"):
-            if np.shape(fields[name]) != (r.n_arm,):
-                raise TwmmInputError(f"state.{name}: the robot has {r.n_arm} arm joints, got "
-                                     f"shape {np.shape(fields[name])}")  # fmt: skip
+        if isinstance(state, dict):
+            state = State.from_planar_dict(state, r.n_arm, r.R)
+        state = reset_state3d(state, r.n_arm)
+        off = state.off_sagittal()
+        if off is not None:
+            raise TwmmInputError(
+                f"state.{off}: the sagittal plant drives straight in the x-z plane "
+                "(State.planar); a state that turns or leaves it needs the 3D plant (Plant3D)"
+            )
         self._stops.check_posture(state.q)
         if abs(state.x - r.R * state.theta_w) > 1e-9:
             raise TwmmInputError(
@@ -313,11 +312,12 @@ class Plant:
         self._set_chart(self.y, as_vector("v", value, self.model.nv))
 
     @property
-    def state(self) -> PhysicalState:
-        """The current physical state (theta_w from the left wheel)."""
+    def state(self) -> State:
+        """The current state, driving straight (:meth:`State.trusted_planar
+        <twmm_wbc.state.State.trusted_planar>`: both wheels at theta_w, from the left wheel)."""
         y, v = self._y, self._v
         ix, ip, arm = self._ix, self._ip, self._arm_slice
-        return PhysicalState.trusted(
+        return State.trusted_planar(
             float(y[ix]), self._theta_w(y), float(y[ip]), y[arm].copy(), float(v[ix]),
             float(v[ip]), v[arm].copy(),
         )  # fmt: skip

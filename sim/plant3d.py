@@ -31,7 +31,7 @@ from twmm_wbc.jit import kernel
 from twmm_wbc.robot_loading import load_robot
 from twmm_wbc.spatial_chart import config_rate
 from twmm_wbc.spatial_model import Robot
-from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.state import State
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
 
 from .contact import ContactSolver, WheelContact
@@ -200,14 +200,14 @@ class Plant3D:
         return self.dynamics.forces
 
     # ------------------------------------------------------------------ state
-    def reset(self, state: SpatialState | dict | None = None, t: float = 0.0) -> None:
+    def reset(self, state: State | dict | None = None, t: float = 0.0) -> None:
         """Put the plant in a state (default: all zero) at time ``t`` [s]; clears the contact
         event.
 
         Raises:
             TwmmInputError: the state is not finite, has the wrong number of arm joints, or
                 (with ``joint_stops``) puts a joint outside its limits; the message names the
-                field. A state built with ``SpatialState.trusted`` is checked all the same.
+                field. A state built with ``State.trusted`` is checked all the same.
         """
         state = reset_state3d(state, self.robot.n_arm)
         self._stops.check_posture(state.q)
@@ -223,10 +223,10 @@ class Plant3D:
             self._apply_payloads(self.t + 1e-6 * self._dt)
 
     @property
-    def state(self) -> SpatialState:
+    def state(self) -> State:
         """The current state (a copy)."""
         # the state is finite: reset checks it and a step that would not be keeps the old one
-        return SpatialState.trusted(self._c, self._nu, self._q_arm, self._dq_arm)
+        return State.trusted(self._c, self._nu, self._q_arm, self._dq_arm)
 
     def state_dict(self) -> dict[str, float]:
         """The current state by every name of docs/conventions.md §9."""

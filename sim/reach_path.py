@@ -11,7 +11,7 @@ from twmm_wbc.ee_windows import to_vehicle, to_vehicle_motion, to_world, to_worl
 from twmm_wbc.reach import NOMINAL_DT, PlannedPath
 from twmm_wbc.reach import nominal_base as _nominal_base
 from twmm_wbc.spatial_model import Robot
-from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.state import State
 from twmm_wbc.velocity import VelocityGains
 
 from .scenario3d_control import Control3D
@@ -20,7 +20,7 @@ __all__ = ["PlannedCoG", "nominal_base", "to_vehicle", "to_vehicle_motion", "to_
            "to_world_motion"]  # fmt: skip
 
 
-def nominal_base(control: Control3D, state: SpatialState, t_end: float, gains: VelocityGains,
+def nominal_base(control: Control3D, state: State, t_end: float, gains: VelocityGains,
                  gravity: float, dt: float = NOMINAL_DT) -> tuple[np.ndarray, ...]:  # fmt: skip
     """The base's nominal path under the scenario's speed and yaw-rate commands
     (:func:`twmm_wbc.reach.nominal_base`): times [s], (x, y, psi) [m, m, rad], lean [rad]."""
@@ -35,7 +35,7 @@ class PlannedCoG(PlannedPath):
             model. state: the initial state. gains: the controller's velocity-loop gains.
     """
 
-    def __init__(self, control: Control3D, robot: Robot, state: SpatialState,
+    def __init__(self, control: Control3D, robot: Robot, state: State,
                  gains: VelocityGains):  # fmt: skip
         self.control = control
         super().__init__(control.ee, robot, state, gains, v=control.v, w=control.w)

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from twmm_wbc.controller import Command, Controller
-from twmm_wbc.state import PhysicalState
+from twmm_wbc.state import State, planar_names
 
 from .plant import Plant
 from .sensors import PitchSensor
@@ -44,11 +44,9 @@ def log_columns(n_arm: int, extra: Sequence[str] = ()) -> list[str]:
         n_arm: the number of arm joints.
         extra: columns after the standard ones (:func:`estimator_columns`).
     """
-    q = [f"q{i}" for i in range(1, n_arm + 1)]
-    dq = [f"dq{i}" for i in range(1, n_arm + 1)]
     tau = [f"tau{i}" for i in range(1, n_arm + 1)]
-    return ["t", "x", "theta_w", "q0", *q, "dx", "dq0", *dq, "tau_w", *tau,
-            "q0_cmd", "x_cog", "z_cog", "x_cog_cmd", "z_cog_cmd", "v_cmd", *extra]  # fmt: skip
+    return ["t", *planar_names(n_arm), "tau_w", *tau, "q0_cmd", "x_cog", "z_cog", "x_cog_cmd",
+            "z_cog_cmd", "v_cmd", *extra]  # fmt: skip
 
 
 def estimator_columns(controller) -> tuple[str, ...]:
@@ -195,7 +193,7 @@ def fault_records(guard) -> list[dict]:
 def run_closed_loop(
     plant: Plant,
     controller: Controller,
-    initial: PhysicalState,
+    initial: State,
     duration: float,
     command: Callable[[float], Command],
     sensor: PitchSensor | None = None,

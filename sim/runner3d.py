@@ -1,7 +1,7 @@
 """Runs of the 3D plant: a :class:`~.plant3d.Plant3D` driven by a policy, with a log of every tick.
 
 A **policy** is any callable ``(t, state) -> (tau_r, tau_l, tau_arm)`` (time [s], the
-:class:`~twmm_wbc.spatial_state.SpatialState`, torques [N m]); the open-loop torque schedule of
+:class:`~twmm_wbc.state.State`, torques [N m]); the open-loop torque schedule of
 a 3D scenario is one (:class:`OpenLoopPolicy`), the 3D controller another
 (:class:`~.control_policy3d.ControlPolicy3D`). A run ends early, without raising and without a
 NaN, when the plant reports ``slip`` or ``lift-off`` (its first contact event: the status,
@@ -25,7 +25,7 @@ import numpy as np
 from twmm_wbc.command import Torques
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.spatial_model import Robot
-from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.state import State
 
 from .contact import LIFT_OFF, OK, SLIP, WheelContact
 from .plant3d import Plant3D
@@ -33,7 +33,7 @@ from .plant_protocol import PlantBackend
 from .runner import KEEP_ROWS, RowStream, Sink, fault_records
 
 #: A policy: (t [s], state) -> (tau_r, tau_l [N m], tau_arm [N m], one per arm joint).
-Policy = Callable[[float, SpatialState], tuple[float, float, np.ndarray]]
+Policy = Callable[[float, State], tuple[float, float, np.ndarray]]
 #: The final statuses of a 3D run: it ran its duration, the robot fell, a wheel slipped or
 #: lifted off (the plant's contact status).
 STATUSES_3D = ("ok", "fallen", SLIP, LIFT_OFF)
@@ -159,7 +159,7 @@ class Metrics3D:
         }
 
 
-def _row(t: float, robot: Robot, state: SpatialState, tau: tuple,
+def _row(t: float, robot: Robot, state: State, tau: tuple,
          contact: WheelContact) -> list[float]:  # fmt: skip
     """One logged row: the state at t, the torques applied from t and the ground forces."""
     s = state
@@ -175,7 +175,7 @@ def _row(t: float, robot: Robot, state: SpatialState, tau: tuple,
 def run_policy(
     plant: PlantBackend,
     policy: Policy,
-    initial: SpatialState,
+    initial: State,
     duration: float,
     fall_limit: float = math.radians(30.0),
     progress: Callable[[float], None] | None = None,
@@ -269,7 +269,7 @@ class OpenLoopPolicy:
         self.hold = self.arm == ARM_GRAVITY_HOLD
         self.robot = robot
 
-    def __call__(self, t: float, state: SpatialState) -> tuple[float, float, np.ndarray]:
+    def __call__(self, t: float, state: State) -> tuple[float, float, np.ndarray]:
         if self.hold:
             arm = self.robot.generalized_gravity(state.chart())[3:]
         else:
@@ -340,11 +340,11 @@ def controller_robot(sc, plant: Plant3D) -> Robot:
     return robot
 
 
-def initial_state(sc) -> SpatialState:
-    """The initial :class:`~twmm_wbc.spatial_state.SpatialState` of a 3D scenario."""
+def initial_state(sc) -> State:
+    """The initial :class:`~twmm_wbc.state.State` of a 3D scenario."""
     i = sc.initial
     n = len(i["q"])
-    return SpatialState(x=i["x"], y=i["y"], psi=i["psi"], q0=i["q0"], q=np.array(i["q"]),
+    return State(x=i["x"], y=i["y"], psi=i["psi"], q0=i["q0"], q=np.array(i["q"]),
                         v=i["v"], dpsi=i["dpsi"], dq0=i["dq0"], dq=np.zeros(n))  # fmt: skip
 
 

@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import copy
 import math
 from collections import deque
 from dataclasses import dataclass
@@ -11,7 +10,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.state import PhysicalState
 from twmm_wbc.traction import SpeedEstimator, TractionConfig
 from twmm_wbc.validation import as_scalar, non_negative, positive
 
@@ -142,21 +140,14 @@ class PitchSensor:
 
     def measure(self, t: float, state):
         """The measurement at time ``t`` [s] of the true ``state`` (a valid
-        :class:`~twmm_wbc.state.PhysicalState` or :class:`~twmm_wbc.spatial_state.SpatialState`,
-        of which a copy is returned)."""
-        if self._plain and type(state) is PhysicalState:  # the hot path of a default sensor
+        :class:`~twmm_wbc.state.State`, of which a copy is returned)."""
+        out = state.copy()
+        if self._plain:  # the hot path of a default sensor: only the delay lines act
             q0, dq0 = self._lines["q0"], self._lines["dq0"]
             q0.append(state.q0)
             dq0.append(state.dq0)
-            return PhysicalState.trusted(state.x, state.theta_w, float(q0[0] + 0.0),
-                                         state.q.copy(), state.dx, float(dq0[0] + 0.0),
-                                         state.dq.copy())  # fmt: skip
-        if type(state) is PhysicalState:
-            out = PhysicalState.trusted(state.x, state.theta_w, state.q0, state.q.copy(),
-                                        state.dx, state.dq0, state.dq.copy())  # fmt: skip
-        else:
-            out = copy.copy(state)
-            out.q, out.dq = state.q.copy(), state.dq.copy()
+            out.q0, out.dq0 = float(q0[0] + 0.0), float(dq0[0] + 0.0)
+            return out
         for name, spec in self.specs.items():
             line = self._lines[name]
             line.append(getattr(state, name))
@@ -256,7 +247,7 @@ class SpeedSensor:
 
     def measure(self, state) -> float:
         """The speed [m/s] read at the true ``state`` (a
-        :class:`~twmm_wbc.spatial_state.SpatialState`), one call a tick."""
+        :class:`~twmm_wbc.state.State`), one call a tick."""
         if self.source == "truth":
             self.v_enc = state.v
             return state.v

@@ -10,9 +10,11 @@ in :mod:`twmm_wbc.sim`. See ``docs/architecture.md``.
 from .cog_task3d import SpatialCoGGains, SpatialCoGTask
 from .controller import Command, Controller, ControllerConfig, Torques
 from .deprecated import (
+    PhysicalState,
     SpatialCommand,
     SpatialControllerConfig,
     SpatialRobot,
+    SpatialState,
     SpatialWholeBodyController,
     WholeBodyController,
     load_spatial_robot,
@@ -40,8 +42,7 @@ from .registry import (
 )
 from .robot_loading import load_robot, robot_from_params
 from .spatial_model import EEKinematics, Robot, SpatialCoG
-from .spatial_state import SpatialState
-from .state import PhysicalState
+from .state import State
 from .vdip import VDIPState
 from .yaw import YawGains, YawLoop
 
@@ -90,6 +91,7 @@ __all__ = [
     "SpatialRobot",
     "SpatialState",
     "SpatialWholeBodyController",
+    "State",
     "Torques",
     "TwmmError",
     "TwmmInputError",

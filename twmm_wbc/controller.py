@@ -3,9 +3,9 @@
 :class:`Controller` balances, drives, turns and holds the arm of a
 :class:`~twmm_wbc.spatial_model.Robot` (a mounted arm, the paper robot in 3D), and drives
 the paper's planar :class:`~twmm_wbc.model.PlanarRobot` through its sagittal view: given a planar
-robot, it builds the 3D model of the same URDF, reads a planar
-:class:`~twmm_wbc.state.PhysicalState` as the 3D state driving straight
-(:func:`spatial_measurement`, the one place the two meet), and keeps the base loops a robot that
+robot, it builds the 3D model of the same URDF, reads the planar robot's
+:class:`~twmm_wbc.state.State` (the state driving straight) as it reads any, and keeps the
+base loops a robot that
 does not turn has no use for off: ``w`` other than 0 is refused, so the heading loop and the
 lateral margin see a heading that stays 0 and ask nothing (the wheels get equal torques); the
 velocity loop is the planar one (on the axle's position and speed, no lever, no equilibrium
@@ -83,9 +83,8 @@ from .registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from .sagittal import sagittal_dynamics
 from .spatial_kernels import XZ, id_feedforward, load_measurement, slow_coordinates
 from .spatial_model import Robot, spatial_robot_of
-from .spatial_state import SpatialState
 from .spatial_terms import SpatialTerms
-from .state import PhysicalState
+from .state import State
 from .tick_log import TickLog, pitch_entries
 from .traction import TractionLimit
 from .validation import as_scalar, as_vector, replace_fields
@@ -97,7 +96,6 @@ __all__ = [
     "Controller",
     "ControllerConfig",
     "Torques",
-    "spatial_measurement",
 ]
 
 
@@ -122,19 +120,6 @@ class _SagittalTerms:
 _F64 = np.dtype(np.float64)
 
 
-def spatial_measurement(meas: PhysicalState) -> SpatialState:
-    """A planar measurement as the 3D state of the robot driving straight (psi = 0, both
-    wheels at theta_w, v = dx): how :class:`Controller` reads a
-    :class:`~twmm_wbc.state.PhysicalState`. The values are not checked here (the measurement
-    guard screens them, the arm's sizes are checked on the tick)."""
-    out = object.__new__(SpatialState)
-    th = meas.theta_w
-    out.__dict__ = {"x": meas.x, "y": 0.0, "psi": 0.0, "q0": meas.q0, "theta_r": th,
-                    "theta_l": th, "q": meas.q, "v": meas.dx, "dpsi": 0.0, "dq0": meas.dq0,
-                    "dq": meas.dq}  # fmt: skip
-    return out
-
-
 class Controller:
     """Balance, drive, turn and arm control of a two-wheeled mobile manipulator.
 
@@ -147,11 +132,10 @@ class Controller:
             robot's defaults); keyword arguments override its fields (e.g.
             ``balancer="lqr"``, ``arm_task="cog"``, or part objects: ``balancer=MyBalancer()``).
 
-    Call :meth:`reset` with the initial measurement (a
-    :class:`~twmm_wbc.spatial_state.SpatialState`; for a planar robot a
-    :class:`~twmm_wbc.state.PhysicalState`), then :meth:`step` every ``dt``. The parts
-    are built by :meth:`_build_parts` (a subclass may override it to use its own parts);
-    when they are exactly the classes of a configuration of
+    Call :meth:`reset` with the initial measurement (a :class:`~twmm_wbc.state.State`; for
+    a planar robot one driving straight, :meth:`~twmm_wbc.state.State.planar`), then
+    :meth:`step` every ``dt``. The parts are built by :meth:`_build_parts` (a subclass may
+    override it to use its own parts); when they are exactly the classes of a configuration of
     :data:`~twmm_wbc.compiled_tick.COMPILED_CONFIGURATIONS` a tick is one compiled call
     (:attr:`compiled`), else each part's own methods run.
 
@@ -335,18 +319,18 @@ class Controller:
         return self._buf.compiled
 
     # ------------------------------------------------------------------ setup
-    def _load(self, meas: SpatialState) -> tuple[np.ndarray, np.ndarray]:
+    def _load(self, meas: State) -> tuple[np.ndarray, np.ndarray]:
         q, dq = self._arm_arrays(meas)
         if not load_measurement(meas.x, meas.y, meas.psi, meas.q0, meas.theta_r, meas.theta_l,
                                 q, meas.v, meas.dpsi, meas.dq0, dq, *self._load_out):  # fmt: skip
             raise TwmmInputError("measurement: values must be finite")
         return self._c, self._nu
 
-    def _arm_arrays(self, meas: SpatialState) -> tuple[np.ndarray, np.ndarray]:
+    def _arm_arrays(self, meas: State) -> tuple[np.ndarray, np.ndarray]:
         """The measurement's arm angles and rates as float arrays of the arm's size (checked:
-        a SpatialState of this robot)."""
-        if not isinstance(meas, SpatialState):
-            raise TwmmInputError(f"measurement: expected a SpatialState, got {type(meas)}")
+        a State of this robot)."""
+        if not isinstance(meas, State):
+            raise TwmmInputError(f"measurement: expected a State, got {type(meas)}")
         q, dq = meas.q, meas.dq
         shape = self._arm_shape
         if not (type(q) is np.ndarray and type(dq) is np.ndarray and q.dtype is _F64
@@ -359,11 +343,10 @@ class Controller:
             dq = as_vector("measurement.dq", dq, self.n_arm)
         return q, dq
 
-    def reset(self, meas: SpatialState | PhysicalState) -> None:
+    def reset(self, meas: State) -> None:
         """Put every part at the measured state: observers, integrators, the CoG and posture
         the arm holds, the DOBs' nominal inertias at this posture."""
-        r, given = self.robot, meas
-        meas = self._measurement(meas)
+        r = self.robot
         c, nu = self._load(meas)
         if self._task is not None:  # a singular start posture is refused, not a LinAlgError
             check_posture(r, c[6:], key="measurement.q", rows=self._task.rows, limits=False)
@@ -371,7 +354,7 @@ class Controller:
         self._stopping = self._handover = False
         if self.estimator is not None:  # from the prior: the model without a payload
             if self._estimate_robot is not None:  # (on the planar robot's own measurement)
-                self.estimator.reset(None, given)
+                self.estimator.reset(None, meas)
                 self._take_estimate()
             else:
                 self.estimator.reset(None, meas)
@@ -436,13 +419,6 @@ class Controller:
             r = self.robot
             j_eff = (r.wheel_mass + r.body_mass + r.arm_mass) * r.R**2
         return j_eff, beta
-
-    def _measurement(self, meas: SpatialState | PhysicalState) -> SpatialState:
-        """The measurement as a :class:`SpatialState` (a planar robot's
-        :class:`~twmm_wbc.state.PhysicalState` read by :func:`spatial_measurement`)."""
-        if self.sagittal and isinstance(meas, PhysicalState):
-            return spatial_measurement(meas)
-        return meas
 
     def _bumpless_start(self, cog, c: np.ndarray, nu: np.ndarray, M: np.ndarray,
                         h: np.ndarray) -> None:  # fmt: skip
@@ -557,7 +533,7 @@ class Controller:
             return v
         return as_scalar("command.v", v)
 
-    def step(self, meas: SpatialState, cmd: Command | None = None) -> Torques:
+    def step(self, meas: State, cmd: Command | None = None) -> Torques:
         """Torques for one tick from the measured state and the command (a
         :class:`~twmm_wbc.command.Command`)."""
         if not self._ready:
@@ -569,8 +545,6 @@ class Controller:
             cmd = self._default_cmd
         else:
             self._check_command(cmd)
-        if self.sagittal:
-            meas = self._measurement(meas)
         q, dq = self._arm_arrays(meas)
         # a rejected sample is replaced by the guard's prediction (a new state)
         checked = self.guard.check(meas, q, dq)
@@ -800,7 +774,7 @@ class Controller:
         self.arm_nominal[:] = np.diag(M)[3:]
         self.joint_dob.set_nominal(self.arm_nominal)
 
-    def _stop_command(self, meas: SpatialState, cmd: Command) -> Command:
+    def _stop_command(self, meas: State, cmd: Command) -> Command:
         """The command of a controlled stop while the guard says so (velocity mode at rest,
         the heading held, the arm's command kept); after it, ``cmd`` with a hand-back."""
         if not self.guard.stopping:  # the samples are good again: hand back to the command
@@ -876,9 +850,10 @@ class Controller:
 
 
 def __getattr__(name: str):
-    """The deprecated ``WholeBodyController`` (:mod:`twmm_wbc.deprecated`), imported on use."""
-    if name == "WholeBodyController":
-        from .deprecated import WholeBodyController
+    """The deprecated ``WholeBodyController`` and ``spatial_measurement``
+    (:mod:`twmm_wbc.deprecated`), imported on use."""
+    if name in ("WholeBodyController", "spatial_measurement"):
+        from . import deprecated
 
-        return WholeBodyController
+        return getattr(deprecated, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

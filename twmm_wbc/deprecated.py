@@ -1,8 +1,8 @@
 """The names before 0.3.0, kept one release: each is :class:`Controller`,
 :class:`ControllerConfig`, :class:`Command`, :class:`~twmm_wbc.spatial_model.Robot`,
-:func:`~twmm_wbc.robot_loading.load_robot` or :func:`~twmm_wbc.robot_loading.robot_from_params`
-under its old name and warns (``DeprecationWarning``) when it is used. CHANGELOG.md has the
-table of old and new names."""
+:func:`~twmm_wbc.robot_loading.load_robot`, :func:`~twmm_wbc.robot_loading.robot_from_params`
+or :class:`~twmm_wbc.state.State` under its old name and warns (``DeprecationWarning``) when
+it is used. CHANGELOG.md has the table of old and new names."""
 
 from __future__ import annotations
 
@@ -10,19 +10,25 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from .command import Command
 from .config import ControllerConfig
 from .controller import Controller
 from .robot_loading import load_robot, robot_from_params
 from .spatial_model import Robot
+from .state import State
 
 __all__ = [
+    "PhysicalState",
     "SpatialCommand",
     "SpatialControllerConfig",
     "SpatialRobot",
+    "SpatialState",
     "SpatialWholeBodyController",
     "WholeBodyController",
     "load_spatial_robot",
+    "spatial_measurement",
     "spatial_robot_from_params",
 ]
 
@@ -92,3 +98,48 @@ def spatial_robot_from_params(params) -> Robot:
     """Deprecated: :func:`~twmm_wbc.robot_loading.robot_from_params`."""
     warn_renamed("spatial_robot_from_params", "robot_from_params")
     return robot_from_params(params)
+
+
+@dataclass
+class SpatialState(State):
+    """Deprecated: :class:`~twmm_wbc.state.State` (the 3D state's old name; every robot's
+    state now)."""
+
+    def __post_init__(self) -> None:
+        warn_renamed("SpatialState", "State", 4)
+        super().__post_init__()
+
+
+class PhysicalState:
+    """Deprecated: the planar state, now :meth:`State.planar <twmm_wbc.state.State.planar>`
+    (the state driving straight). ``PhysicalState(x, theta_w, q0, q, dx, dq0, dq)`` warns and
+    returns that :class:`~twmm_wbc.state.State`; its old ``as_dict()`` / ``names()`` are
+    ``planar_dict()`` / ``planar_names()``, ``trusted`` is ``State.trusted_planar``,
+    ``from_dict`` is ``State.from_planar_dict``."""
+
+    def __new__(cls, x: float = 0.0, theta_w: float = 0.0, q0: float = 0.0, q=None,
+                dx: float = 0.0, dq0: float = 0.0, dq=None) -> State:  # fmt: skip
+        warn_renamed("PhysicalState", "State.planar")
+        q = np.zeros(3) if q is None else q  # (the old class's default arm: three joints)
+        dq = np.zeros(3) if dq is None else dq
+        return State.planar(x, theta_w, q0, q, dx, dq0, dq)
+
+    @staticmethod
+    def from_reduced(qr, vr, wheel_radius: float) -> State:
+        """Deprecated: :meth:`State.from_reduced <twmm_wbc.state.State.from_reduced>`."""
+        warn_renamed("PhysicalState.from_reduced", "State.from_reduced")
+        return State.from_reduced(qr, vr, wheel_radius)
+
+    @staticmethod
+    def from_dict(values: dict[str, float], n_arm: int, wheel_radius: float) -> State:
+        """Deprecated: :meth:`State.from_planar_dict
+        <twmm_wbc.state.State.from_planar_dict>`."""
+        warn_renamed("PhysicalState.from_dict", "State.from_planar_dict")
+        return State.from_planar_dict(values, n_arm, wheel_radius)
+
+
+def spatial_measurement(meas: State) -> State:
+    """Deprecated: a planar measurement is the :class:`~twmm_wbc.state.State` driving
+    straight already; the controller reads it as it is. Returns ``meas``."""
+    warn_renamed("controller.spatial_measurement", "State")
+    return meas

@@ -15,8 +15,7 @@ import numpy as np
 
 from .jit import kernel
 from .spatial_model import Robot
-from .spatial_state import SpatialState
-from .state import PhysicalState
+from .state import State
 
 #: the limits at the head of the guard's buffer: dt [s], max_jump_q0 [rad], max_jump_dq0
 #: [rad/s], the current dropout's length [s], stale_ticks (with a sensor's hold), stale_rate
@@ -140,7 +139,7 @@ class PlanarView:
     base_fields = "x/theta_w/dx"
     n_pos, n_rate = 2, 1
 
-    def screen(self, buf: np.ndarray, meas: PhysicalState, q, dq) -> int:
+    def screen(self, buf: np.ndarray, meas: State, q, dq) -> int:
         """:func:`screen_sample` of ``meas`` (arm angles and rates ``q``, ``dq``)."""
         return screen_sample(buf, meas.q0, meas.dq0, (meas.x, meas.theta_w), (meas.dx,), q, dq)
 
@@ -148,7 +147,7 @@ class PlanarView:
         self.robot = robot
 
     @staticmethod
-    def split(meas: PhysicalState):
+    def split(meas: State):
         """(q0, dq0, base positions, base rates, q, dq) of ``meas``."""
         return meas.q0, meas.dq0, (meas.x, meas.theta_w), (meas.dx,), meas.q, meas.dq
 
@@ -179,9 +178,9 @@ class PlanarView:
         return [r.R * float(a[0])], float(a[1]), a[2:]
 
     @staticmethod
-    def build(q0, dq0, pos, rates, q, dq) -> PhysicalState:
+    def build(q0, dq0, pos, rates, q, dq) -> State:
         """The state of these values."""
-        return PhysicalState.trusted(pos[0], pos[1], q0, q, rates[0], dq0, dq)
+        return State.trusted_planar(pos[0], pos[1], q0, q, rates[0], dq0, dq)
 
 
 class SpatialView:
@@ -191,7 +190,7 @@ class SpatialView:
     n_pos, n_rate = 5, 2
 
     @staticmethod
-    def screen(buf: np.ndarray, meas: SpatialState, q, dq) -> int:
+    def screen(buf: np.ndarray, meas: State, q, dq) -> int:
         """:func:`screen3d` of ``meas`` (arm angles and rates ``q``, ``dq``)."""
         return screen3d(buf, meas.x, meas.y, meas.psi, meas.q0, meas.theta_r, meas.theta_l, q,
                         meas.v, meas.dpsi, meas.dq0, dq)  # fmt: skip
@@ -200,7 +199,7 @@ class SpatialView:
         self.robot = robot
 
     @staticmethod
-    def split(meas: SpatialState):
+    def split(meas: State):
         """(q0, dq0, base positions, base rates, q, dq) of ``meas``."""
         pos = (meas.x, meas.y, meas.psi, meas.theta_r, meas.theta_l)
         return meas.q0, meas.dq0, pos, (meas.v, meas.dpsi), meas.q, meas.dq
@@ -235,11 +234,11 @@ class SpatialView:
         return a[:2].tolist(), float(a[2]), a[3:]
 
     @staticmethod
-    def build(q0, dq0, pos, rates, q, dq) -> SpatialState:
+    def build(q0, dq0, pos, rates, q, dq) -> State:
         """The state of these values."""
         c = np.concatenate((pos[:3], [q0], pos[3:], q))
         nu = np.concatenate((rates, [dq0], dq))
-        return SpatialState.trusted(c, nu)
+        return State.trusted(c, nu)
 
 
 def view_of(robot):

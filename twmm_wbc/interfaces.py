@@ -25,7 +25,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .controller import Command, ControllerConfig
     from .model import PlanarRobot, RobotTerms
     from .observers import JointDOB
-    from .state import PhysicalState
+    from .state import State
 
 #: Index of the pitch model array ``(gamma [1/s^2], beta [-], eta [1/s^2])`` of eq. 32,
 #: q0_ddot = gamma - beta qw_ddot - eta.
@@ -52,7 +52,7 @@ class Balancer(ABC):
         :class:`~twmm_wbc.sagittal.SagittalView`), from the controller's configuration."""
         return cls()
 
-    def reset(self, terms: RobotTerms, meas: PhysicalState) -> None:  # noqa: B027
+    def reset(self, terms: RobotTerms, meas: State) -> None:  # noqa: B027
         """Clear the state at the initial measurement (default: nothing to clear)."""
 
     def bumpless_start(self, model: np.ndarray) -> None:  # noqa: B027
@@ -128,7 +128,7 @@ class ArmTask(ABC):
         return cls()
 
     @abstractmethod
-    def reset(self, terms: RobotTerms, meas: PhysicalState) -> None:
+    def reset(self, terms: RobotTerms, meas: State) -> None:
         """Start at the initial measurement (posture, CoG, observers)."""
 
     @abstractmethod
@@ -213,7 +213,7 @@ class Estimator(ABC):
         place)."""
 
     @abstractmethod
-    def reset(self, terms: RobotTerms | None, meas: PhysicalState) -> None:
+    def reset(self, terms: RobotTerms | None, meas: State) -> None:
         """Start from the prior at the initial measurement (and write the prior into the
         model)."""
 

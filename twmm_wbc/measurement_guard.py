@@ -1,9 +1,9 @@
 """Invalid measurements: reject them, predict through them, stop the robot if they persist.
 
-One guard for the planar robot (:class:`~twmm_wbc.state.PhysicalState`) and the 3D robot
-(:class:`~twmm_wbc.spatial_state.SpatialState`). A sample's fields form pairs (an angle and
-its rate): the pitch (q0, dq0), the base (planar: x, theta_w, dx; 3D: x, y, psi, theta_r,
-theta_l, v, dpsi) and each arm joint (q_i, dq_i). A pair is rejected when
+One guard for the planar robot and the 3D robot (a :class:`~twmm_wbc.state.State` each; the
+planar robot's drives straight and is read by its planar names). A sample's fields form pairs
+(an angle and its rate): the pitch (q0, dq0), the base (planar: x, theta_w, dx; 3D: x, y, psi,
+theta_r, theta_l, v, dpsi) and each arm joint (q_i, dq_i). A pair is rejected when
 
 * a value is not finite;
 * it jumps: the pitch or an arm joint lies further from its one-tick prediction than the
@@ -43,7 +43,7 @@ import numpy as np
 from .errors import TwmmInputError
 from .guard_samples import N_LIMITS, screen, view_of
 from .jit import ENABLED
-from .state import PhysicalState
+from .state import State
 from .validation import positive_fields
 
 #: statuses, in order of severity (the controller's log reports the index)
@@ -201,7 +201,7 @@ class MeasurementGuard:
         forward speed v)."""
         return float(self._last[2 + self._nb])
 
-    def load(self, meas: PhysicalState, qr: np.ndarray, vr: np.ndarray) -> int:
+    def load(self, meas: State, qr: np.ndarray, vr: np.ndarray) -> int:
         """Fill the planar reduced state (qr, vr) from ``meas``, with predictions in place of
         what is rejected; returns the bits of the rejected fields (0 on the normal path).
 
@@ -223,8 +223,7 @@ class MeasurementGuard:
         predictions in place of what is rejected.
 
         Args:
-            meas: a :class:`~twmm_wbc.state.PhysicalState` or
-                :class:`~twmm_wbc.spatial_state.SpatialState` of this robot.
+            meas: a :class:`~twmm_wbc.state.State` of this robot.
             q, dq: its arm angles and rates as float arrays of the arm's size, if the caller
                 has them checked.
 

@@ -39,7 +39,7 @@ from .description import (
     read_urdf,
 )
 from .errors import RobotDescriptionError
-from .state import PhysicalState
+from .state import State
 from .validation import as_vector
 from .vdip import VDIPState, virtual_link
 
@@ -252,7 +252,7 @@ class PlanarRobot:
             vr = as_vector("vr", vr, n)
         return qr, vr
 
-    def reduced(self, state: PhysicalState) -> tuple[np.ndarray, np.ndarray]:
+    def reduced(self, state: State) -> tuple[np.ndarray, np.ndarray]:
         """Reduced coordinates of a physical state (checks the arm size)."""
         if state.n_arm != self.n_arm:
             raise RobotDescriptionError(

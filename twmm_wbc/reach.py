@@ -43,7 +43,7 @@ from .errors import TwmmInputError
 from .reach_plan import ReachPlan, plan_reach
 from .rotations import yaw_matrix
 from .spatial_model import Robot
-from .spatial_state import SpatialState
+from .state import State
 from .trajectory import Trajectory
 from .velocity import LEAN, VelocityGains, lean_filter
 
@@ -83,7 +83,7 @@ def _first(x) -> float:
     return x[0] if isinstance(x, tuple) else x
 
 
-def nominal_base(state: SpatialState, t_end: float, gains: VelocityGains, gravity: float,
+def nominal_base(state: State, t_end: float, gains: VelocityGains, gravity: float,
                  dt: float = NOMINAL_DT, v=None, w=None,
                  t0: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """The base's nominal path as the velocity loop's reference model makes it.
@@ -140,7 +140,7 @@ class PlannedPath:
             (:func:`~twmm_wbc.reach_plan.plan_reach`).
     """
 
-    def __init__(self, windows: Sequence[EEWindow], robot: Robot, state: SpatialState,
+    def __init__(self, windows: Sequence[EEWindow], robot: Robot, state: State,
                  gains: VelocityGains, v=None, w=None, t0: float = 0.0):  # fmt: skip
         self.windows = tuple(windows)
         self.robot = robot
@@ -329,7 +329,7 @@ class Reach:
                                      f"({ws[i - 1].stop:g} s)")  # fmt: skip
         return ws
 
-    def plan(self, windows: EEWindow | Sequence[EEWindow], state: SpatialState, v=None, w=None,
+    def plan(self, windows: EEWindow | Sequence[EEWindow], state: State, v=None, w=None,
              cog: bool = True, t: float = 0.0) -> ReachPlan | None:  # fmt: skip
         """Set the end effector's targets and plan the CoG along them.
 
@@ -355,14 +355,14 @@ class Reach:
         self._window, self._last = -1, None
         return self._plan_cog(self.windows, state, cog, t)
 
-    def _plan_cog(self, windows, state: SpatialState, cog: bool, t: float) -> ReachPlan | None:
+    def _plan_cog(self, windows, state: State, cog: bool, t: float) -> ReachPlan | None:
         self.planned = None
         if cog:
             self.planned = PlannedPath(windows, self.robot, state, self.gains, self._v,
                                        self._w, t)  # fmt: skip
         return None if self.planned is None else self.planned.plan
 
-    def replan(self, t: float, state: SpatialState, windows: EEWindow | Sequence[EEWindow],
+    def replan(self, t: float, state: State, windows: EEWindow | Sequence[EEWindow],
                v=_KEEP, w=_KEEP) -> ReachPlan | None:  # fmt: skip
         """Replace the targets from ``t`` on (a target that moved): the window ``t`` is in
         ends at ``t``, the new ones follow (one starting at ``t`` blends on from the current
@@ -390,7 +390,7 @@ class Reach:
         self.windows = (*kept, *new)
         return self._plan_cog(new, state, self.planned is not None, t)
 
-    def command(self, t: float, state: SpatialState) -> ReachTarget:
+    def command(self, t: float, state: State) -> ReachTarget:
         """The targets at t [s] from the measured ``state`` (:class:`ReachTarget`; write them
         with :meth:`ReachTarget.apply`). A window starts from where the end effector is, and
         moving on as the previous window's target did when it ends at this one's start."""
@@ -405,7 +405,7 @@ class Reach:
             out.cog, out.dcog, out.ddcog = self.planned.targets(t, out.vehicle, out.vehicle_rate)
         return out
 
-    def _window_target(self, t: float, state: SpatialState, i: int, out: ReachTarget) -> None:
+    def _window_target(self, t: float, state: State, i: int, out: ReachTarget) -> None:
         windows, win, R = self.windows, self.windows[i], self.robot.R
         pose = (state.x, state.y, state.psi)
         base_v = (state.v * math.cos(state.psi), state.v * math.sin(state.psi))

@@ -130,7 +130,7 @@ class SagittalView:
         return c, nu
 
     def reduced(self, state) -> tuple[np.ndarray, np.ndarray]:
-        """The planar state (qr, vr) of a :class:`~twmm_wbc.spatial_state.SpatialState` (as
+        """The planar state (qr, vr) of a :class:`~twmm_wbc.state.State` (as
         :meth:`twmm_wbc.model.PlanarRobot.reduced` of a planar one; :meth:`from_chart`)."""
         if state.n_arm != self.n_arm:
             raise RobotDescriptionError(

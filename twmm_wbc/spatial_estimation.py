@@ -111,7 +111,7 @@ class SpatialPayloadRLS(PayloadRLS):
         return np.asarray(self._base.chart.iv_arm, dtype=np.int64)
 
     def _measured_rates(self, meas) -> np.ndarray:
-        """The rates nu = (v, dpsi, dq0, dq_arm) of a :class:`SpatialState`."""
+        """The rates nu = (v, dpsi, dq0, dq_arm) of a :class:`State`."""
         return meas.rates()
 
     def _model_torques(self, qr: np.ndarray, vr: np.ndarray) -> np.ndarray:

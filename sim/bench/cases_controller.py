@@ -14,7 +14,7 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.state import PhysicalState
+from twmm_wbc.state import State
 
 from ..plant import Plant
 from .framework import RESET_PITCH, BenchContext, Case
@@ -87,7 +87,7 @@ def _cog_command(x0: float, z0: float):
     return command
 
 
-def _record(robot, state0: PhysicalState, ticks: int, cog_mode: bool, **options):
+def _record(robot, state0: State, ticks: int, cog_mode: bool, **options):
     """Measurements and commands of a closed-loop run (controller + plant), to replay.
 
     Replaying them into a fresh controller with the same options reproduces the run's
@@ -131,7 +131,7 @@ def _record(robot, state0: PhysicalState, ticks: int, cog_mode: bool, **options)
     return ctrl, ticks_out
 
 
-def replay_case(robot, state0: PhysicalState, quick: bool, cog_mode: bool, **options) -> Case:
+def replay_case(robot, state0: State, quick: bool, cog_mode: bool, **options) -> Case:
     """Controller.step replaying a recorded closed-loop run (see :func:`_record`).
 
     Args:
@@ -240,7 +240,7 @@ def cog_step_arm(n: int) -> Factory:
 
         robot = PlanarRobot.from_params(RobotParams.with_arm(n))
         q = np.radians([-20, 30, 30, 25, 20, 15, 10, 5, 5, 5][:n]) if n != 3 else ctx.state0.q
-        st = PhysicalState(q0=RESET_PITCH, q=q, dq=np.zeros(n))
+        st = State.planar(q0=RESET_PITCH, q=q, dq=np.zeros(n))
         return replay_case(robot, st, quick, cog_mode=True, cog=_knv_gains(n),
                            **SCALING_OPTIONS)  # fmt: skip
 

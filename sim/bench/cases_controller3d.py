@@ -27,7 +27,7 @@ V, W = 0.5, 0.5 / 1.5
 def _setup(robot: str):
     """The robot, its test posture and the initial state (driving at V, W, static pitch)."""
     from twmm_wbc.robot_loading import load_robot
-    from twmm_wbc.spatial_state import SpatialState
+    from twmm_wbc.state import State
 
     r = load_robot(robot)
     if robot == "paper":
@@ -36,7 +36,7 @@ def _setup(robot: str):
         q = 0.5 * (np.maximum(r.lower, -np.pi) + np.minimum(r.upper, np.pi))
         if robot == "panda":
             q[3] = -1.5
-    state0 = SpatialState(q0=r.static_equilibrium_pitch(q), q=q, dq=np.zeros(r.n_arm), v=V,
+    state0 = State(q0=r.static_equilibrium_pitch(q), q=q, dq=np.zeros(r.n_arm), v=V,
                           dpsi=W)  # fmt: skip
     return r, q, state0
 

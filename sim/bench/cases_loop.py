@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from twmm_wbc.state import PhysicalState
+from twmm_wbc.state import State
 
 from ..plant import Plant
 from .framework import BenchContext, Case
@@ -28,7 +28,7 @@ def _exp1_setup():
     plant = Plant(plant_robot, dt=sc.dt)
     ctrl = Controller(ctrl_robot, **controller_options(sc))
     n = plant_robot.n_arm
-    init = PhysicalState(q0=sc.initial["q0"], q=np.array(sc.initial["q"]), dq=np.zeros(n))
+    init = State.planar(q0=sc.initial["q0"], q=np.array(sc.initial["q"]), dq=np.zeros(n))
     return sc, plant, ctrl, init
 
 

@@ -12,7 +12,7 @@ import numpy as np
 import pinocchio as pin
 
 from twmm_wbc.command import Torques
-from twmm_wbc.state import PhysicalState
+from twmm_wbc.state import State
 
 from ..plant import Plant
 from .framework import BenchContext, Case
@@ -79,7 +79,7 @@ def plant_step_at_stop(ctx: BenchContext, quick: bool) -> Case:
     tau_arm[0] = r.arm_effort[0]
     q = ctx.state0.q.copy()
     q[0] = r.upper[0]
-    state0 = PhysicalState(q0=ctx.state0.q0, q=q, dq=np.zeros(r.n_arm))
+    state0 = State.planar(q0=ctx.state0.q0, q=q, dq=np.zeros(r.n_arm))
     torques = Torques.sagittal(0.0, tau_arm)
     step = plant.step
 

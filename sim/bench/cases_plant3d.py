@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 
 from twmm_wbc.command import Torques
-from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.state import State
 
 from ..plant3d import Plant3D
 from .framework import RESET_PITCH, BenchContext, Case
@@ -34,10 +34,10 @@ def _plant(robot: str) -> tuple[Plant3D, object]:
     r = load_robot(robot)
     q_arm = rest_posture(r)
     q0 = r.static_equilibrium_pitch(q_arm) + RESET_PITCH
-    return Plant3D(r, joint_stops=False), SpatialState(q0=q0, q=q_arm, dq=np.zeros(r.n_arm))
+    return Plant3D(r, joint_stops=False), State(q0=q0, q=q_arm, dq=np.zeros(r.n_arm))
 
 
-def _stepping(plant: Plant3D, state0: SpatialState, steps: int,
+def _stepping(plant: Plant3D, state0: State, steps: int,
               extra: Callable[[Callable[[], None]], dict]) -> Case:  # fmt: skip
     """The case timing ``steps`` zero-torque steps of a 3D plant from ``state0``; ``extra``
     (called after a reset) runs them once more and reports."""

@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from twmm_wbc.params import TABLE4_POSTURE_DEG
-from twmm_wbc.state import PhysicalState
+from twmm_wbc.state import State
 
 from ..plant import Plant
 
@@ -48,7 +48,7 @@ class BenchContext:
     """
 
     plant: Plant
-    state0: PhysicalState
+    state0: State
     q: np.ndarray
     v: np.ndarray
     tau: np.ndarray
@@ -66,7 +66,7 @@ class BenchContext:
         plant = Plant(dt=dt)
         n = plant.robot.n_arm
         q_arm = np.radians(TABLE4_POSTURE_DEG) if n == 3 else np.zeros(n)
-        state0 = PhysicalState(q0=RESET_PITCH, q=q_arm, dq=np.zeros(n))
+        state0 = State.planar(q0=RESET_PITCH, q=q_arm, dq=np.zeros(n))
         plant.reset(state0)
         q = plant.robot.chart_to_q(plant.y).copy()
         v = plant.v.copy()
