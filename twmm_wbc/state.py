@@ -176,14 +176,14 @@ class State:
     # ------------------------------------------------------------ the planar view
     @classmethod
     def planar(cls, x: float = 0.0, theta_w: float = 0.0, q0: float = 0.0, q=(),
-               dx: float = 0.0, dq0: float = 0.0, dq=()) -> State:  # fmt: skip
+               dx: float = 0.0, dq0: float = 0.0, dq=None) -> State:  # fmt: skip
         """The state driving straight of the planar names (docs/conventions.md §6): both
         wheels at ``theta_w``, ``v = dx``, y = psi = dpsi = 0.
 
         Args:
             x: axle position [m]. theta_w: wheel angle [rad]. q0: pitch [rad].
             q: arm angles [rad]. dx: axle velocity [m/s]. dq0: pitch rate [rad/s].
-            dq: arm rates [rad/s].
+            dq: arm rates [rad/s] (None: the arm at rest).
 
         Returns:
             The checked :class:`State`.
@@ -193,6 +193,8 @@ class State:
                 sizes), by its planar name.
         """
         th, v = as_scalar("theta_w", theta_w), as_scalar("dx", dx)
+        if dq is None:
+            dq = np.zeros(np.shape(q)[:1])
         return cls(x=x, q0=q0, theta_r=th, theta_l=th, q=q, v=v, dq0=dq0, dq=dq)
 
     @staticmethod
