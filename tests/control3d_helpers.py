@@ -20,7 +20,7 @@ from twmm_wbc.rotations import rotation_log, yaw_matrix
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.sim.wrenches import ExternalWrench
 from twmm_wbc.spatial_model import Robot
-from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.state import State
 
 #: the log keys recorded per tick
 KEYS = ("q0_cmd", "x_cog", "y_cog", "z_cog", "x_cog_cmd", "y_cog_cmd", "z_cog_cmd", "w_ref",
@@ -69,7 +69,7 @@ def robot_and_posture(name: str) -> tuple[Robot, np.ndarray]:
     return robot, q
 
 
-def run(robot: Robot, state0: SpatialState, command: Callable[[float], Command],
+def run(robot: Robot, state0: State, command: Callable[[float], Command],
         duration: float, plant: Plant3D | None = None, **options) -> Run:  # fmt: skip
     """Run the controller with ``options`` on the exact plant from ``state0`` for
     ``duration`` [s] with the command ``command(t)``."""
@@ -101,7 +101,7 @@ def exp1_like(name: str, duration: float = 7.0, start: float = 1.0, **options) -
     the pitch held at the static equilibrium (pitch mode), y and z held."""
     robot, q = robot_and_posture(name)
     q0 = robot.static_equilibrium_pitch(q)
-    state0 = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm))
+    state0 = State(q0=q0, q=q, dq=np.zeros(robot.n_arm))
     x0 = float(robot.arm_cog(state0.chart(), state0.rates()).pos[0])
     a, w = 0.048, 2.0 * math.pi * 0.1
 
@@ -121,7 +121,7 @@ def exp2_like(name: str, duration: float = 12.0, start: float = 1.0, **options) 
     static equilibrium, the arm's posture held (``arm_task="hold"``)."""
     robot, q = robot_and_posture(name)
     q0 = robot.static_equilibrium_pitch(q)
-    state0 = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm))
+    state0 = State(q0=q0, q=q, dq=np.zeros(robot.n_arm))
     a, w = math.radians(6.0), 2.0 * math.pi * 0.1
 
     def command(t: float) -> Command:
@@ -145,7 +145,7 @@ def figure_eight(name: str = "paper", v: float = 0.5, radius: float = 1.5, laps:
     q0 = robot.static_equilibrium_pitch(q)
     w0 = v / radius
     lap = 2.0 * math.pi / w0  # one circle [s]
-    state0 = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm), v=v, dpsi=w0)
+    state0 = State(q0=q0, q=q, dq=np.zeros(robot.n_arm), v=v, dpsi=w0)
 
     def w_of(t: float) -> float:
         return w0 if int((t + 0.5 * lap) // lap) % 2 == 0 else -w0
@@ -174,7 +174,7 @@ def reach_while_driving(v: float = 0.5, radius: float = 1.5, duration: float = 6
     q = PANDA_REACH.copy()
     q0 = robot.static_equilibrium_pitch(q)
     w = v / radius
-    state0 = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm), v=v, dpsi=w)
+    state0 = State(q0=q0, q=q, dq=np.zeros(robot.n_arm), v=v, dpsi=w)
     p0 = robot.ee(state0.chart(), state0.rates()).pose.translation.copy()
     off = np.asarray(offset, dtype=float)
 
@@ -223,7 +223,7 @@ def reach_while_driving(v: float = 0.5, radius: float = 1.5, duration: float = 6
     return r, r.log["ee_err"], moved
 
 
-def closed_loop(robot: Robot, state0: SpatialState,
+def closed_loop(robot: Robot, state0: State,
                 command: Callable[[float], Command], duration: float, plant: Plant3D,
                 holder: dict, keys: tuple[str, ...] = ("ee_err",), **options) -> Run:  # fmt: skip
     """A run like :func:`run` whose ``command`` reaches the controller through
@@ -271,7 +271,7 @@ def turn_gripper(name: str, q: np.ndarray, v: float = 0.0, angle: float = math.r
     state)."""
     robot = spatial_robot(name)
     q0 = robot.static_equilibrium_pitch(q)
-    state0 = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm), v=v)
+    state0 = State(q0=q0, q=q, dq=np.zeros(robot.n_arm), v=v)
     pose = robot.ee(state0.chart(), state0.rates()).pose
     p0, R0 = pose.translation.copy(), pose.rotation.copy()
     p0[2] += robot.R  # the vehicle frame's origin is on the axle

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from twmm_wbc import PhysicalState, RobotDescriptionError
+from twmm_wbc import RobotDescriptionError, State
 from twmm_wbc.model import PlanarRobot
 
 
@@ -17,7 +17,7 @@ def random_state(rng: np.random.Generator, robot, scale: float = 1.0):
     return qr, vr
 
 
-def run_controller(robot, ctrl, state: PhysicalState, ticks: int):
+def run_controller(robot, ctrl, state: State, ticks: int):
     """Reset a plant and ``ctrl`` at ``state`` and run ``ticks`` closed-loop ticks with the
     default command; returns the plant."""
     from twmm_wbc.sim import Plant

@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from twmm_wbc import PhysicalState
+from twmm_wbc import State
 from twmm_wbc.command import Torques
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.actuators import saturate
 
 
 def table4_state(table4, q0=0.0):
-    return PhysicalState(q0=q0, q=table4, dq=np.zeros(3))
+    return State.planar(q0=q0, q=table4, dq=np.zeros(3))
 
 
 def test_torque_saturation_is_reported(table4):

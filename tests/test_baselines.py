@@ -56,9 +56,9 @@ def test_bad_gains_are_named(cls, field):
 
 
 def test_controller_selects_baselines_by_name(robot, table4):
-    from twmm_wbc import PhysicalState
+    from twmm_wbc import State
 
-    st = PhysicalState(q=table4, dq=np.zeros(3))
+    st = State.planar(q=table4, dq=np.zeros(3))
     for name, cls in (("pd", PDBalancer), ("lqr", LQRBalancer)):
         c = Controller(robot, balancer=name)
         c.reset(st)

@@ -15,7 +15,7 @@ from twmm_wbc.config import ControllerConfig
 from twmm_wbc.controller import Command, Controller
 from twmm_wbc.qp import FAST_BACKENDS, installed_backends
 from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.state import State
 
 CASES = [(False, b) for b in installed_backends()] + [
     (True, b) for b in FAST_BACKENDS if b in installed_backends()
@@ -72,7 +72,7 @@ def _closed_loop(name: str, duration: float, **options):
     """The controller on the exact plant, the CoG x on a 1.5 cm sine at 0.5 Hz, standing
     (velocity mode, v = 0); returns the torques per tick, the qp_status and the controller."""
     robot, q = robot_and_posture(name)
-    state0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
+    state0 = State(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
     plant = Plant3D(robot, mu=None)
     plant.reset(state0)
     ctrl = Controller(robot, **options)
@@ -109,7 +109,7 @@ def _move(name: str, duration: float = 3.0, **options):
     """Move the CoG 6 cm forward and 4 cm down over 1 s (standing); the joint angles, the
     qp_status and the CoG error per tick, the controller and the plant."""
     robot, q = robot_and_posture(name)
-    state0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
+    state0 = State(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
     plant = Plant3D(robot, mu=None)
     plant.reset(state0)
     ctrl = Controller(robot, **options)

@@ -10,7 +10,7 @@ from twmm_wbc import load_robot
 from twmm_wbc.cog_task import CoGTask, check_solvable
 from twmm_wbc.cog_task3d import TASK_ROWS, SpatialCoGGains, SpatialCoGTask, task_rows, wpi_solve3
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.state import PhysicalState
+from twmm_wbc.state import State
 
 
 def test_two_rows_give_the_planar_tasks_accelerations():
@@ -28,7 +28,7 @@ def test_two_rows_give_the_planar_tasks_accelerations():
         q = q + rng.uniform(-0.05, 0.05, 3)
         dq = rng.uniform(-1.0, 1.0, 3)
         x, v = rng.uniform(-1, 1), rng.uniform(-1, 1)
-        meas = PhysicalState(x=x, theta_w=x / planar.R, q0=q0, q=q, dx=v, dq0=dq0, dq=dq)
+        meas = State.planar(x=x, theta_w=x / planar.R, q0=q0, q=q, dx=v, dq0=dq0, dq=dq)
         qr, vr = planar.reduced(meas)
         terms = planar.terms(qr, vr)
         c = np.concatenate(([0.0, 0.0, 0.3, q0, 1.0, 2.0], q))

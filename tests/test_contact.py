@@ -13,7 +13,7 @@ from spatial_helpers import ROBOTS, TABLE4, arm_posture, spatial_robot
 from twmm_wbc.command import Torques
 from twmm_wbc.sim.contact import LIFT_OFF, SLIP
 from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.state import State
 
 
 def _static_state(r, q_arm):
@@ -34,7 +34,7 @@ def test_static_balance_with_a_lateral_offset(name):
         q_arm[0] = 1.2  # every preset's first joint turns about the vertical
     q0, tau_arm = _static_state(r, q_arm)
     p = Plant3D(r)
-    p.reset(SpatialState(x=0.4, y=-0.2, psi=0.7, q0=q0, q=q_arm, dq=np.zeros(r.n_arm)))
+    p.reset(State(x=0.4, y=-0.2, psi=0.7, q0=q0, q=q_arm, dq=np.zeros(r.n_arm)))
     assert np.abs(p.acceleration(Torques.per_wheel(0.0, 0.0, tau_arm))).max() < 1e-9
     ct = p.contact_forces(Torques.per_wheel(0.0, 0.0, tau_arm))
     weight = r.total_mass * r.gravity
@@ -68,7 +68,7 @@ def test_newton_euler_of_the_whole_robot_in_a_turn(name):
     p = Plant3D(r, limit_torques=False)
     q_arm = arm_posture(r)
     q0, tau_hold = _static_state(r, q_arm)
-    p.reset(SpatialState(q0=q0, q=q_arm, dq=0.2 * np.ones(r.n_arm), v=1.0, dpsi=0.8, psi=0.4))
+    p.reset(State(q0=q0, q=q_arm, dq=0.2 * np.ones(r.n_arm), v=1.0, dpsi=0.8, psi=0.4))
     rng = np.random.default_rng(8)
     data = r.model.createData()
     checked = 0
@@ -102,7 +102,7 @@ def _fast_turn(mu):
     r = spatial_robot("paper")
     p = Plant3D(r, mu=mu)
     q0, tau_hold = _static_state(r, TABLE4)
-    p.reset(SpatialState(q0=q0, q=TABLE4, dq=np.zeros(3), v=3.0))
+    p.reset(State(q0=q0, q=TABLE4, dq=np.zeros(3), v=3.0))
     history = []
     for _ in range(1000):
         info = p.step(Torques.per_wheel(5.0, -5.0, tau_hold))

@@ -7,20 +7,20 @@ import math
 import numpy as np
 import pytest
 
-from twmm_wbc import PhysicalState, TwmmError, TwmmInputError
-from twmm_wbc.controller import Command, Controller, ControllerConfig, spatial_measurement
+from twmm_wbc import State, TwmmError, TwmmInputError
+from twmm_wbc.controller import Command, Controller, ControllerConfig
 from twmm_wbc.velocity import VelocityGains
 
 
 @pytest.fixture
 def ctrl(robot, table4):
     c = Controller(robot)
-    c.reset(PhysicalState(q=table4, dq=np.zeros(3)))
+    c.reset(State.planar(q=table4, dq=np.zeros(3)))
     return c
 
 
 def test_step_returns_finite_torques_within_limits(ctrl, table4):
-    tau = ctrl.step(PhysicalState(q0=0.02, q=table4, dq=np.zeros(3)), Command())
+    tau = ctrl.step(State.planar(q0=0.02, q=table4, dq=np.zeros(3)), Command())
     assert np.isfinite(tau.tau_w) and np.all(np.isfinite(tau.tau_arm))
     assert abs(tau.tau_w) <= 10.0
     assert tau.tau_w == pytest.approx(tau.tau_r + tau.tau_l)
@@ -31,7 +31,7 @@ def test_step_returns_finite_torques_within_limits(ctrl, table4):
 
 
 def test_leaning_forward_drives_the_wheels_forward(ctrl, table4):
-    ctrl.step(PhysicalState(q0=0.05, q=table4, dq=np.zeros(3)))
+    ctrl.step(State.planar(q0=0.05, q=table4, dq=np.zeros(3)))
     assert ctrl.log()["ddqw_ref"] > 0.0
 
 
@@ -64,7 +64,7 @@ def test_bad_velocity_gain_named():
 
 
 def test_bad_command_is_named(ctrl, table4):
-    st = PhysicalState(q=table4, dq=np.zeros(3))
+    st = State.planar(q=table4, dq=np.zeros(3))
     with pytest.raises(TwmmInputError, match=r"command\.q0"):
         ctrl.step(st, Command(q0=float("nan")))
     with pytest.raises(TwmmInputError, match=r"command\.v"):
@@ -75,18 +75,18 @@ def test_bad_command_is_named(ctrl, table4):
 
 def test_fall_detection_zero_torque_and_latched(ctrl, table4):
     # a fall is continuous: from 29.5 deg to 31 deg (a jump from 0 would be a bad sample)
-    ctrl.reset(PhysicalState(q0=math.radians(29.5), q=table4, dq=np.zeros(3)))
-    tau = ctrl.step(PhysicalState(q0=math.radians(31.0), q=table4, dq=np.zeros(3)))
+    ctrl.reset(State.planar(q0=math.radians(29.5), q=table4, dq=np.zeros(3)))
+    tau = ctrl.step(State.planar(q0=math.radians(31.0), q=table4, dq=np.zeros(3)))
     assert ctrl.fallen
     assert tau.tau_w == 0.0 and np.all(tau.tau_arm == 0.0)
-    tau = ctrl.step(PhysicalState(q0=0.0, q=table4, dq=np.zeros(3)))
+    tau = ctrl.step(State.planar(q0=0.0, q=table4, dq=np.zeros(3)))
     assert ctrl.fallen and tau.tau_w == 0.0  # stays fallen until reset
 
 
 def test_model_coupling_option(robot, table4):
     c = Controller(robot, coupling="model")
-    c.reset(PhysicalState(q=table4, dq=np.zeros(3)))
-    c.step(PhysicalState(q0=0.01, q=table4, dq=np.zeros(3)))
+    c.reset(State.planar(q=table4, dq=np.zeros(3)))
+    c.step(State.planar(q0=0.01, q=table4, dq=np.zeros(3)))
     assert c.log()["beta"] == pytest.approx(c.beta_true, rel=1e-3)
 
 
@@ -101,7 +101,7 @@ def test_the_tick_is_its_parts_composed(robot, table4, arm_task):
     ctrl = Controller(robot, arm_task=arm_task, estimator=None)
     parts = Controller(robot, arm_task=arm_task, estimator=None)  # stepped by hand
     plant = Plant(robot)
-    st = PhysicalState(q0=0.03, q=table4, dq=np.zeros(3))
+    st = State.planar(q0=0.03, q=table4, dq=np.zeros(3))
     plant.reset(st)
     ctrl.reset(st)
     parts.reset(st)
@@ -115,8 +115,7 @@ def test_the_tick_is_its_parts_composed(robot, table4, arm_task):
         if arm_task == "hold":  # a task on the sagittal view: the planar terms
             ddq_arm = parts.arm_task.accelerations(terms, qr, vr, cmd)[1:].copy()
         else:  # the CoG task (x, z rows of the 3D arm CoG) on the 3D model's terms
-            s3 = spatial_measurement(meas)
-            c3, nu3 = s3.chart(), s3.rates()
+            c3, nu3 = meas.chart(), meas.rates()
             parts.arm_task.set_command(cmd)
             cog3 = parts.robot.arm_cog(c3, nu3)
             ddq_arm = parts.arm_task.step(cog3, c3[3:], nu3[2:])[1:].copy()
@@ -136,7 +135,7 @@ def test_the_tick_is_its_parts_composed(robot, table4, arm_task):
 def test_step_before_reset_is_refused(robot, table4):
     c = Controller(robot)
     with pytest.raises(TwmmError, match=r"reset\(measurement\) first"):
-        c.step(PhysicalState(q=table4, dq=np.zeros(3)), Command())
+        c.step(State.planar(q=table4, dq=np.zeros(3)), Command())
 
 
 def test_parts_are_built_at_construction(robot):
@@ -178,10 +177,10 @@ def test_unknown_part_names_the_field_and_the_registered(robot, field, value):
 )
 def test_command_fields_the_mode_ignores_are_refused(robot, table4, arm_task, cmd, field):
     c = Controller(robot, arm_task=arm_task)
-    c.reset(PhysicalState(q=table4, dq=np.zeros(3)))
+    c.reset(State.planar(q=table4, dq=np.zeros(3)))
     with pytest.raises(TwmmInputError, match=field.replace(".", r"\.")):
-        c.step(PhysicalState(q=table4, dq=np.zeros(3)), cmd)
-    c.step(PhysicalState(q=table4, dq=np.zeros(3)), Command(w=0.0))  # w = 0 is accepted
+        c.step(State.planar(q=table4, dq=np.zeros(3)), cmd)
+    c.step(State.planar(q=table4, dq=np.zeros(3)), Command(w=0.0))  # w = 0 is accepted
 
 
 def test_parts_can_be_passed_as_objects(robot, table4):
@@ -190,15 +189,15 @@ def test_parts_can_be_passed_as_objects(robot, table4):
     pd = PDBalancer(PDGains(kp=150.0, kd=15.0))
     c = Controller(robot, balancer=pd)
     assert c.balancer is pd and c.config.part_names()["balancer"] == "pd"
-    c.reset(PhysicalState(q=table4, dq=np.zeros(3)))
-    c.step(PhysicalState(q0=0.01, q=table4, dq=np.zeros(3)))
+    c.reset(State.planar(q=table4, dq=np.zeros(3)))
+    c.step(State.planar(q0=0.01, q=table4, dq=np.zeros(3)))
     assert c.log()["z1"] == pytest.approx(0.01) and c.log()["V2"] == 0.0
 
 
 def test_a_measurement_of_the_wrong_size_is_named(ctrl, table4):
     with pytest.raises(TwmmInputError, match=r"measurement\.q: the robot has 3 arm joints, got 2"):
-        ctrl.step(PhysicalState(q=np.zeros(2), dq=np.zeros(2)))
-    bad = PhysicalState(q=table4, dq=np.zeros(3))
+        ctrl.step(State.planar(q=np.zeros(2), dq=np.zeros(2)))
+    bad = State.planar(q=table4, dq=np.zeros(3))
     bad.dq = np.zeros(5)  # a state assembled by hand, past the constructor's check
     with pytest.raises(TwmmInputError, match=r"measurement\.dq: expected 3 values, got 5"):
         ctrl.step(bad)
@@ -210,7 +209,7 @@ def test_a_planar_only_estimator_runs_on_the_planar_robot_it_was_given(robot, ta
     naming the field."""
     c = Controller(robot, estimator="inertial-rls")
     assert c.estimator._robot is not robot and c.estimator._robot.model.nv == robot.model.nv
-    meas = PhysicalState(q=table4, dq=np.zeros(3))
+    meas = State.planar(q=table4, dq=np.zeros(3))
     c.reset(meas)
     c.step(meas)
     assert c.log()["inertial_converged"] == 0.0 and c.log()["payload_mass"] == 0.0
@@ -220,9 +219,7 @@ def test_a_planar_only_estimator_runs_on_the_planar_robot_it_was_given(robot, ta
 
 def test_the_planar_robot_is_driven_on_its_3d_model(robot, table4):
     """Given the planar robot, the controller drives its 3D model (the same URDF, its payload
-    carried over) and reads a PhysicalState as the 3D state driving straight."""
-    from twmm_wbc.controller import spatial_measurement
-
+    carried over) and reads the planar State, the 3D state driving straight, as it is."""
     loaded = robot.with_payload(0.4)  # (in the model's inertias)
     loaded.set_payload(0.1, (0.0, 0.0, 0.02))  # (as a payload, removable)
     c = Controller(loaded, estimator=None)
@@ -235,11 +232,10 @@ def test_the_planar_robot_is_driven_on_its_3d_model(robot, table4):
     np.testing.assert_allclose(cog3.pos[[0, 2]], cog.pos, rtol=0.0, atol=1e-12)
     c.robot.set_payload(0.0)  # the set_payload one comes off, the with_payload one stays
     assert c.robot.arm_mass == pytest.approx(robot.arm_mass + 0.4, abs=1e-12)
-    meas = PhysicalState(x=0.2, theta_w=0.2 / robot.R, q0=0.01, q=table4, dx=0.3, dq0=0.1,
+    meas = State.planar(x=0.2, theta_w=0.2 / robot.R, q0=0.01, q=table4, dx=0.3, dq0=0.1,
                          dq=np.array([0.1, 0.2, 0.3]))  # fmt: skip
-    s = spatial_measurement(meas)
-    assert (s.x, s.y, s.psi, s.theta_r, s.theta_l, s.v, s.dpsi) == (
-        0.2, 0.0, 0.0, meas.theta_w, meas.theta_w, 0.3, 0.0)  # fmt: skip
+    assert (meas.x, meas.y, meas.psi, meas.theta_r, meas.theta_l, meas.v, meas.dpsi) == (
+        0.2, 0.0, 0.0, 0.2 / robot.R, 0.2 / robot.R, 0.3, 0.0)  # fmt: skip
     c.reset(meas)
     tau = c.step(meas, Command(q0=0.0))
     assert tau.tau_r == tau.tau_l and tau.tau_w == tau.tau_r + tau.tau_l != 0.0

@@ -1,5 +1,5 @@
 """The names before 0.3.0 (twmm_wbc.deprecated): each warns and is the one controller, config,
-command, robot class or robot loader under its old name."""
+command, robot class, robot loader or state under its old name."""
 
 from __future__ import annotations
 
@@ -10,16 +10,18 @@ from twmm_wbc import (
     Command,
     Controller,
     ControllerConfig,
-    PhysicalState,
     Robot,
     RobotParams,
+    State,
     load_robot,
     robot_from_params,
 )
 from twmm_wbc.deprecated import (
+    PhysicalState,
     SpatialCommand,
     SpatialControllerConfig,
     SpatialRobot,
+    SpatialState,
     SpatialWholeBodyController,
     WholeBodyController,
     load_spatial_robot,
@@ -47,7 +49,7 @@ def test_each_old_name_warns_and_is_the_new_one():
 def test_the_old_controller_names_drive_as_the_new_one():
     """The planar name on the paper robot: the same torques as Controller, tick for tick."""
     robot = load_robot().planar
-    meas = PhysicalState(q0=0.01, q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3))
+    meas = State.planar(q0=0.01, q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3))
     new = Controller(robot, estimator=None)
     with pytest.warns(DeprecationWarning):
         old = WholeBodyController(robot, estimator=None)
@@ -94,3 +96,34 @@ def test_the_old_robot_names_warn_and_build_the_one_robot():
         old = SpatialRobot(ref.model.copy(), ref.joints, ref.R, ref.W, name="old")
     assert isinstance(old, Robot) and old.n_arm == ref.n_arm
     np.testing.assert_array_equal(old.mass_matrix(c), ref.mass_matrix(c))
+
+
+def test_the_old_state_names_warn_and_build_the_one_state():
+    """PhysicalState(...) warns and returns the State driving straight (its old default arm
+    of three joints kept), as do its from_reduced and from_dict; SpatialState is a State that
+    warns; controller.spatial_measurement warns and hands the State back as it is."""
+    values = dict(x=0.4, theta_w=2.0, q0=0.1, q=[0.1, 0.2, 0.3], dx=0.2, dq0=-0.3,
+                  dq=[1.0, 2.0, 3.0])  # fmt: skip
+    with pytest.warns(DeprecationWarning, match=r"PhysicalState is deprecated.*State\.planar"):
+        old = PhysicalState(**values)
+    new = State.planar(**values)
+    assert type(old) is State and old.planar_dict() == new.planar_dict()
+    assert np.array_equal(old.chart(), new.chart()) and np.array_equal(old.rates(), new.rates())
+    with pytest.warns(DeprecationWarning):
+        assert PhysicalState().n_arm == 3
+    qr, vr = new.reduced(0.2)
+    with pytest.warns(DeprecationWarning, match="PhysicalState.from_reduced is deprecated"):
+        assert PhysicalState.from_reduced(qr, vr, 0.2).planar_dict() == (
+            State.from_reduced(qr, vr, 0.2).planar_dict())  # fmt: skip
+    with pytest.warns(DeprecationWarning, match="PhysicalState.trusted is deprecated"):
+        fast = PhysicalState.trusted(0.4, 2.0, 0.1, np.zeros(3), 0.2, -0.3, np.zeros(3))
+    assert (fast.theta_l, fast.v) == (2.0, 0.2)
+    with pytest.warns(DeprecationWarning, match="PhysicalState.from_dict is deprecated"):
+        assert PhysicalState.from_dict({"x": 0.4}, 3, 0.2).theta_w == 0.4 / 0.2
+    with pytest.warns(DeprecationWarning, match="SpatialState is deprecated.*State"):
+        spatial = SpatialState(psi=0.3, q=[0.1], dq=[0.0], v=0.5)
+    assert isinstance(spatial, State) and spatial.dx == 0.5 * np.cos(0.3)
+    import twmm_wbc.controller as controller
+
+    with pytest.warns(DeprecationWarning, match="spatial_measurement is deprecated"):
+        assert controller.spatial_measurement(new) is new

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from helpers import run_controller
 
-from twmm_wbc import ARM_TASKS, BALANCERS, Controller, PhysicalState
+from twmm_wbc import ARM_TASKS, BALANCERS, Controller, State
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs"
@@ -54,7 +54,7 @@ def test_the_worked_examples_of_the_architecture_doc_run(robot, table4):
             exec(compile(code, "docs/architecture.md", "exec"), module.__dict__)
         for options in ({"balancer": "damped-pd"}, {"arm_task": "sway"}):
             ctrl = Controller(robot, **options)
-            st = PhysicalState(q0=0.01, q=table4, dq=np.zeros(3))
+            st = State.planar(q0=0.01, q=table4, dq=np.zeros(3))
             plant = run_controller(robot, ctrl, st, 1000)
             assert not ctrl.fallen and abs(plant.state.q0) < 0.1, options
         assert abs(plant.state.q[0] - table4[0]) > 0.01  # the sway task moved joint 1

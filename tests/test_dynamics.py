@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from twmm_wbc import PhysicalState
+from twmm_wbc import State
 from twmm_wbc.command import Torques
 from twmm_wbc.sim import ExternalForce, Plant
 from twmm_wbc.sim.dynamics import PlantDynamics, rolling_jacobian
@@ -18,7 +18,7 @@ methods = pytest.mark.parametrize("method", ["rolling", "constrained"])
 
 
 def table4_state(table4, q0=0.0):
-    return PhysicalState(q0=q0, q=table4, dq=np.zeros(3))
+    return State.planar(q0=q0, q=table4, dq=np.zeros(3))
 
 
 @methods
@@ -26,7 +26,7 @@ def test_constrained_aba_equals_reduced_dynamics(robot, table4, method):
     """The plant (either formulation) and S^T M S qdd = S^T (tau - h) agree."""
     p = Plant(robot, method=method)
     for _ in range(20):
-        st = PhysicalState(
+        st = State.planar(
             theta_w=RNG.normal(), x=0.0, q0=RNG.uniform(-1, 1), q=RNG.uniform(-1.5, 1.5, 3),
             dx=RNG.normal(), dq0=RNG.normal(), dq=RNG.normal(size=3),
         )  # fmt: skip

@@ -16,7 +16,7 @@ from twmm_wbc.robot_loading import load_robot
 from twmm_wbc.sim.experiments import run_scenario
 from twmm_wbc.sim.plant import PayloadEvent, Plant
 from twmm_wbc.sim.scenario import load_scenario
-from twmm_wbc.state import PhysicalState
+from twmm_wbc.state import State
 
 POSTURE = np.radians([-30.0, 88.0, 55.0])
 QR = np.concatenate(([0.0, 0.02], POSTURE))
@@ -70,7 +70,7 @@ def test_learns_a_static_payload_and_never_applies_nan():
     r = load_robot().planar.copy()
     est = PayloadRLS()
     est.bind(r)
-    meas = PhysicalState(q0=QR[1], q=POSTURE.copy(), dq=np.zeros(3))
+    meas = State.planar(q0=QR[1], q=POSTURE.copy(), dq=np.zeros(3))
     est.reset(None, meas)
     sig = _static_input(load_robot().planar, 0.6)
     vr = np.zeros(5)
@@ -100,7 +100,7 @@ def test_controller_log_and_own_model():
     r = load_robot().planar
     ctrl = Controller(r, estimator="payload-rls", arm_task="cog")
     assert ctrl.robot is not r
-    meas = PhysicalState(q=POSTURE.copy(), dq=np.zeros(3))
+    meas = State.planar(q=POSTURE.copy(), dq=np.zeros(3))
     ctrl.reset(meas)
     ctrl.step(meas)
     log = ctrl.log()
@@ -167,7 +167,7 @@ def test_station_keeping_through_a_grasp_and_a_release():
     robot = load_robot().planar
     plant = Plant(robot, payloads=[PayloadEvent(0.5, start=4.0, stop=10.0)])
     ctrl = Controller(robot, estimator="payload-rls")
-    init = PhysicalState(q=POSTURE.copy(), dq=np.zeros(3))
+    init = State.planar(q=POSTURE.copy(), dq=np.zeros(3))
     plant.reset(init)
     ctrl.reset(init)
     cmd = Command(v=0.0)
@@ -253,7 +253,7 @@ def test_station_keeping_with_the_cog_task(estimator):
     robot = load_robot().planar
     plant = Plant(robot, payloads=[PayloadEvent(0.5, start=4.0, stop=10.0)])
     ctrl = Controller(robot, arm_task="cog", estimator=estimator)
-    init = PhysicalState(q=POSTURE.copy(), dq=np.zeros(3))
+    init = State.planar(q=POSTURE.copy(), dq=np.zeros(3))
     plant.reset(init)
     ctrl.reset(init)
     cmd = Command(v=0.0)

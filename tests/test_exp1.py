@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from oracles import manipulability
 
-from twmm_wbc import PhysicalState, load_robot
+from twmm_wbc import State, load_robot
 from twmm_wbc.cog_task import CoGGains
 from twmm_wbc.controller import Command
 from twmm_wbc.sim.experiments import exp1, exp3, run_experiment
@@ -61,7 +61,7 @@ def test_qp_respects_a_limit_the_pseudo_inverse_violates():
 def test_null_space_raises_manipulability_near_singular_arm():
     """Links 1 and 2 nearly aligned: V grows over 2 s, the CoG holds within a few mm."""
     robot = load_robot().planar
-    init = PhysicalState(q=np.array([0.1, 0.1, 0.6]), dq=np.zeros(3))
+    init = State.planar(q=np.array([0.1, 0.1, 0.6]), dq=np.zeros(3))
 
     def v_of(log, k):
         qr = np.array([0.0, log["q0"][k], log["q1"][k], log["q2"][k], log["q3"][k]])

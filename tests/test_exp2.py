@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from twmm_wbc import PhysicalState
+from twmm_wbc import State
 from twmm_wbc.controller import Command
 from twmm_wbc.sim.experiments import (
     TABLE4_POSTURE,
@@ -67,7 +67,7 @@ def test_station_keeping_with_off_balance_posture():
 
 
 def test_start_beyond_fall_limit_ends_fallen_with_zero_torque():
-    init = PhysicalState(q0=math.radians(40.0), q=TABLE4_POSTURE.copy(), dq=np.zeros(3))
+    init = State.planar(q0=math.radians(40.0), q=TABLE4_POSTURE.copy(), dq=np.zeros(3))
     res = run_experiment(lambda t: Command(), 2.0, initial=init)
     assert res.log.fallen and res.metrics["fallen"]
     assert np.all(res.log["tau_w"] == 0.0)

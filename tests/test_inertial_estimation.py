@@ -19,7 +19,7 @@ from twmm_wbc.registry import ESTIMATORS
 from twmm_wbc.robot_loading import load_robot
 from twmm_wbc.sim.experiments import run_scenario
 from twmm_wbc.sim.scenario import parse_scenario
-from twmm_wbc.state import PhysicalState
+from twmm_wbc.state import State
 
 POSTURES = [np.radians(q) for q in ([-30.0, 88.0, 55.0], [10.0, 40.0, -30.0], [-60.0, 110.0, 80.0])]
 PITCHES = (0.02, 0.12, -0.1)
@@ -108,7 +108,7 @@ def test_learns_the_static_errors_and_the_cog_error_drops():
     est = InertialRLS()
     est.bind(r)
     true = _true_robot(est.axis)
-    est.reset(None, PhysicalState(q0=PITCHES[0], q=POSTURES[0].copy(), dq=np.zeros(3)))
+    est.reset(None, State.planar(q0=PITCHES[0], q=POSTURES[0].copy(), dq=np.zeros(3)))
     vr = np.zeros(5)
     period = est.config.period
     for k in range(150 * period):  # 150 updates, the posture changing every 10
@@ -157,7 +157,7 @@ def test_light_links_are_learnt_not_rejected_as_a_negative_payload():
         i = m.inertias[j]
         m.inertias[j] = pin.Inertia(i.mass * f, i.lever, i.inertia * f)
     true._mass_properties()
-    est.reset(None, PhysicalState(q0=PITCHES[0], q=POSTURES[0].copy(), dq=np.zeros(3)))
+    est.reset(None, State.planar(q0=PITCHES[0], q=POSTURES[0].copy(), dq=np.zeros(3)))
     vr, period = np.zeros(5), est.config.period
     for k in range(150 * period):
         i = (k // (10 * period)) % 3
@@ -173,7 +173,7 @@ def test_a_nan_never_reaches_the_model():
     est = InertialRLS()
     est.bind(r)
     true = _true_robot(est.axis)
-    est.reset(None, PhysicalState(q0=PITCHES[0], q=POSTURES[0].copy(), dq=np.zeros(3)))
+    est.reset(None, State.planar(q0=PITCHES[0], q=POSTURES[0].copy(), dq=np.zeros(3)))
     sig = _static_input(true, 0)
     vr = np.zeros(5)
     for _ in range(1000):

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from twmm_wbc import PhysicalState
+from twmm_wbc import State
 from twmm_wbc.command import Torques
 from twmm_wbc.errors import PlantError
 from twmm_wbc.sim import Plant
@@ -18,7 +18,7 @@ methods = pytest.mark.parametrize("method", ["rolling", "constrained"])
 
 
 def table4_state(table4, q0=0.0):
-    return PhysicalState(q0=q0, q=table4, dq=np.zeros(3))
+    return State.planar(q0=q0, q=table4, dq=np.zeros(3))
 
 
 @methods

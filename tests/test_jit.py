@@ -14,13 +14,13 @@ from twmm_wbc import jit
 SCRIPT = r"""
 import json, numpy as np
 from twmm_wbc.sim.plant import Plant
-from twmm_wbc import PhysicalState, load_robot
+from twmm_wbc import State, load_robot
 from twmm_wbc.controller import Command, Controller
 from twmm_wbc.jit import ENABLED
 robot = load_robot().planar
 plant = Plant(robot)
 ctrl = Controller(robot, arm_task="cog")
-st = PhysicalState(q0=0.02, q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3))
+st = State.planar(q0=0.02, q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3))
 plant.reset(st)
 ctrl.reset(st)
 for k in range(300):

@@ -10,13 +10,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from twmm_wbc import PhysicalState
+from twmm_wbc import State
 from twmm_wbc.command import Torques
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.joint_stops import _hermite_root
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.sim.robots3d import load_robot3d
-from twmm_wbc.spatial_state import SpatialState
 
 ONE_DEG = math.radians(1.0)
 
@@ -26,7 +25,7 @@ def _z1_plant(joint_stops: bool) -> Plant3D:
     r = load_robot3d("z1")
     q = 0.5 * (np.maximum(r.lower, -np.pi) + np.minimum(r.upper, np.pi))
     p = Plant3D(r, joint_stops=joint_stops)
-    p.reset(SpatialState(q0=r.static_equilibrium_pitch(q), q=q, dq=np.zeros(r.n_arm)))
+    p.reset(State(q0=r.static_equilibrium_pitch(q), q=q, dq=np.zeros(r.n_arm)))
     return p
 
 
@@ -57,7 +56,7 @@ def test_planar_arm_at_its_torque_limits_stays_within_its_limits(method):
     for 1 s: every joint ends on its upper stop, none ever beyond it by 1 deg."""
     p = Plant(method=method)
     r = p.robot
-    p.reset(PhysicalState(q=np.array([0.3, 0.5, -0.2]), dq=np.zeros(3)))
+    p.reset(State.planar(q=np.array([0.3, 0.5, -0.2]), dq=np.zeros(3)))
     worst = 0.0
     for _ in range(1000):
         info = p.step(Torques.sagittal(0.0, np.full(3, 1e3)))
@@ -84,7 +83,7 @@ def _constrained_inverse_mass(p: Plant, j: int) -> float:
     return float(e @ Mc @ e)
 
 
-def _impact_state(state: PhysicalState, j: int, limit: float, dt: float) -> Plant:
+def _impact_state(state: State, j: int, limit: float, dt: float) -> Plant:
     """A plant without stops at the instant joint j reaches ``limit`` from ``state``, found by
     bisection on the length of one step (RK4, exact to ~1e-13 at these lengths)."""
     free = Plant(joint_stops=False, max_step_angle=None)
@@ -110,7 +109,7 @@ def test_energy_is_lost_only_at_the_impact_by_the_plastic_loss():
     error), and drops at the impact by 1/2 dq^2 / (e^T M^-1 e) at the impact state, which the
     test finds on a plant without stops (to 1e-6 relative)."""
     p = Plant(max_step_angle=None)
-    p.reset(PhysicalState(q=np.array([math.radians(100.0), 0.0, 0.0]), dq=np.zeros(3)))
+    p.reset(State.planar(q=np.array([math.radians(100.0), 0.0, 0.0]), dq=np.zeros(3)))
     e0 = sum(p.energy())
     k_impact, before = None, None
     for k in range(400):
@@ -143,7 +142,7 @@ def test_a_joint_leaves_its_stop_when_the_torque_pulls_it_off():
     """Pressed into its stop, then driven the other way: the joint leaves it (the stop only
     pushes) and at_stop says so."""
     p = Plant()
-    p.reset(PhysicalState(q=np.array([2.0, 0.0, 0.0]), dq=np.zeros(3)))
+    p.reset(State.planar(q=np.array([2.0, 0.0, 0.0]), dq=np.zeros(3)))
     for _ in range(100):
         info = p.step(Torques.sagittal(0.0, np.array([10.0, 0.0, 0.0])))
     assert 0 in info.at_stop
@@ -158,7 +157,7 @@ def test_a_run_that_reaches_no_stop_is_the_fast_path_exactly(table4):
     plants."""
     plants = [Plant(joint_stops=s) for s in (True, False)]
     for p in plants:
-        p.reset(PhysicalState(q0=0.05, q=table4, dq=np.zeros(3)))
+        p.reset(State.planar(q0=0.05, q=table4, dq=np.zeros(3)))
         for k in range(300):  # the arm held near Table 4 by gravity and a PD, the wheel swung
             st = p.state
             tau = p.robot.generalized_gravity(st.reduced(p.robot.R)[0])[2:]
@@ -189,7 +188,7 @@ def test_z1_joint_onto_its_stop_loses_energy_only_at_the_impact():
     dq = np.zeros(r.n_arm)
     dq[1] = -2.0
     p = Plant3D(r, max_step_angle=None)
-    p.reset(SpatialState(q0=r.static_equilibrium_pitch(q), q=q, dq=dq))
+    p.reset(State(q0=r.static_equilibrium_pitch(q), q=q, dq=dq))
     e_prev = sum(p.energy())
     drops = []
     for _ in range(60):

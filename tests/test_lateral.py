@@ -11,12 +11,12 @@ from control3d_helpers import robot_and_posture, run
 from twmm_wbc.controller import Command
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.lateral import LateralGains, LateralMargin
-from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.state import State
 
 
 def _steady_turn(gains: LateralGains):
     robot, q = robot_and_posture("z1")
-    state = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm),
+    state = State(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm),
                          v=1.5)  # fmt: skip
     r = run(robot, state, lambda t: Command(v=1.5, w=1.0 if t > 0.5 else 0.0), 3.5,
             lateral=gains)  # fmt: skip

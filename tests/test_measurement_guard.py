@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from control3d_helpers import robot_and_posture
 
-from twmm_wbc import Command, PhysicalState, TwmmInputError
+from twmm_wbc import Command, State, TwmmInputError
 from twmm_wbc.command import Torques
 from twmm_wbc.controller import Controller
 from twmm_wbc.measurement_guard import BAD_DQ0, BAD_Q0, STALE, GuardConfig, MeasurementGuard
@@ -19,12 +19,11 @@ from twmm_wbc.sim.experiments import TABLE4_POSTURE, run_experiment, run_scenari
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.sim.scenario import load_scenario
 from twmm_wbc.sim.sensors import PitchSensor, SignalSpec
-from twmm_wbc.spatial_state import SpatialState
 
 
 def _guard(robot, table4, **config):
     g = MeasurementGuard(robot, GuardConfig(**config))
-    st = PhysicalState(q0=0.01, q=table4, dq=np.zeros(3))
+    st = State.planar(q0=0.01, q=table4, dq=np.zeros(3))
     g.reset(st)
     return g, st
 
@@ -32,7 +31,7 @@ def _guard(robot, table4, **config):
 def test_a_good_sample_is_loaded_as_it_is(robot, table4):
     g, _ = _guard(robot, table4)
     qr, vr = np.zeros(5), np.zeros(5)
-    meas = PhysicalState(x=0.3, theta_w=1.5, q0=0.0105, q=table4 + 0.01, dx=0.2, dq0=0.1,
+    meas = State.planar(x=0.3, theta_w=1.5, q0=0.0105, q=table4 + 0.01, dx=0.2, dq0=0.1,
                          dq=np.ones(3))  # fmt: skip
     assert g.load(meas, qr, vr) == 0 and g.status == "ok"
     np.testing.assert_array_equal(qr, [1.5, 0.0105, *(table4 + 0.01)])
@@ -86,7 +85,7 @@ def test_the_pitch_prediction_follows_the_true_motion(robot, table4):
     """20 ms of predicted pitch (from the exact dynamics and the encoders) during a free fall
     stays within 1e-5 rad of the plant."""
     plant = Plant(robot)
-    st = PhysicalState(q0=0.05, q=table4, dq=np.zeros(3))
+    st = State.planar(q0=0.05, q=table4, dq=np.zeros(3))
     plant.reset(st)
     g = MeasurementGuard(robot)
     g.reset(st)
@@ -228,14 +227,14 @@ class _FrozenSample(PitchSensor):
         super().reset()
         self._frozen = None
 
-    def measure(self, t: float, state: PhysicalState) -> PhysicalState:
+    def measure(self, t: float, state: State) -> State:
         s, d = self.window
         if not s - 1e-12 <= t < s + d - 1e-12:
             return super().measure(t, state)
         if self._frozen is None:
             self._frozen = super().measure(t, state)
         h = self._frozen
-        return PhysicalState.trusted(h.x, h.theta_w, h.q0, h.q.copy(), h.dx, h.dq0, h.dq.copy())
+        return State.trusted_planar(h.x, h.theta_w, h.q0, h.q.copy(), h.dx, h.dq0, h.dq.copy())
 
 
 def test_the_planar_pitch_sensor_frozen_in_a_scenario_is_predicted_through():
@@ -264,7 +263,7 @@ def test_a_frozen_planar_sample_is_bridged_and_the_fresh_one_accepted(mode):
         err = np.max(np.abs(res.log["q0"] - res.log["q0_cmd"]))
     else:
         v = float(mode[2:])
-        init = PhysicalState(q=TABLE4_POSTURE.copy(), dq=np.zeros(3), dx=v)
+        init = State.planar(q=TABLE4_POSTURE.copy(), dq=np.zeros(3), dx=v)
         res = run_experiment(lambda t: Command(v=v), 1.5, sensor=_FrozenSample(0.5, 0.1),
                              initial=init)  # fmt: skip
         err = np.max(np.abs(res.log["q0"][400:] - res.controller.q0_eq))
@@ -281,7 +280,7 @@ def _run3d(name: str, v: float, corrupt, duration: float = 1.5):
     the controller, max |q0 - q0_eq| [deg] from 0.3 s on, and whether every torque was
     finite."""
     robot, q = robot_and_posture(name)
-    s0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm), v=v)
+    s0 = State(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm), v=v)
     plant = Plant3D(robot, mu=None)
     plant.reset(s0)
     ctrl = Controller(robot)
@@ -307,7 +306,7 @@ def _single_samples(n_arm: int) -> list[tuple[str, str, float]]:
 
 
 def _corrupt_single(faults):
-    def corrupt(k: int, s: SpatialState) -> SpatialState:
+    def corrupt(k: int, s: State) -> State:
         j, r = divmod(k - 300, 50)
         if k < 300 or r or j >= len(faults):
             return s
@@ -326,7 +325,7 @@ def _corrupt_single(faults):
 def _corrupt_window(kind: str):
     held = {}
 
-    def corrupt(k: int, s: SpatialState) -> SpatialState:
+    def corrupt(k: int, s: State) -> State:
         if not 500 <= k < 600:
             return s
         if kind == "nan":
@@ -379,7 +378,7 @@ def test_the_3d_controller_stops_then_latches_on_a_dead_pitch_sensor():
     commanded v = 0 at the same tick within 0.25 deg (1.2 s of pitch predicted open loop
     drift by 0.1 deg)."""
     robot, q = robot_and_posture("z1")
-    s0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm), v=0.5)
+    s0 = State(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm), v=0.5)
     pitch = {}
     for dead in (True, False):
         plant = Plant3D(robot, mu=None)
@@ -408,7 +407,7 @@ def test_the_3d_controller_stops_then_latches_on_a_dead_pitch_sensor():
 
 def test_the_3d_statuses_follow_a_dead_pitch_sensor():
     robot, q = robot_and_posture("z1")
-    s0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
+    s0 = State(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
     plant = Plant3D(robot, mu=None)
     plant.reset(s0)
     ctrl = Controller(robot, guard=GuardConfig(predict_time=0.05,
@@ -431,7 +430,7 @@ def test_the_3d_guard_predicts_the_pitch_from_the_reduced_dynamics():
     """20 ms without the pitch sensor on the Z1 falling freely under gravity compensation of
     the arm alone: the prediction (rows R v + q0, with the encoders) within 1e-5 rad."""
     robot, q = robot_and_posture("z1")
-    s0 = SpatialState(q0=0.05, q=q, dq=np.zeros(robot.n_arm))
+    s0 = State(q0=0.05, q=q, dq=np.zeros(robot.n_arm))
     plant = Plant3D(robot, mu=None)
     plant.reset(s0)
     g = MeasurementGuard(robot)
@@ -452,11 +451,11 @@ def test_the_3d_guard_predicts_the_pitch_from_the_reduced_dynamics():
 def test_the_3d_controller_still_refuses_a_measurement_of_the_wrong_shape():
     robot, q = robot_and_posture("z1")
     ctrl = Controller(robot)
-    ctrl.reset(SpatialState(q=q, dq=np.zeros(robot.n_arm)))
+    ctrl.reset(State(q=q, dq=np.zeros(robot.n_arm)))
     with pytest.raises(TwmmInputError, match="arm joints"):
-        ctrl.step(SpatialState(q=q[:3], dq=np.zeros(3)))
-    with pytest.raises(TwmmInputError, match="SpatialState"):
-        ctrl.step(PhysicalState(q=q, dq=np.zeros(robot.n_arm)))
+        ctrl.step(State(q=q[:3], dq=np.zeros(3)))
+    with pytest.raises(TwmmInputError, match="measurement: expected a State, got <class 'dict'>"):
+        ctrl.step({"q": q, "dq": np.zeros(robot.n_arm)})
 
 
 def test_a_slower_sensor_in_a_run_is_not_taken_for_a_frozen_one():
@@ -474,7 +473,7 @@ def test_the_3d_pitch_mode_stops_and_hands_back_to_the_command():
     good the pitch reference is filtered back to the command; the robot balances throughout."""
     robot, q = robot_and_posture("z1")
     q0_eq = robot.static_equilibrium_pitch(q)
-    s0 = SpatialState(q0=q0_eq, q=q, dq=np.zeros(robot.n_arm))
+    s0 = State(q0=q0_eq, q=q, dq=np.zeros(robot.n_arm))
     plant = Plant3D(robot, mu=None)
     plant.reset(s0)
     ctrl = Controller(robot)

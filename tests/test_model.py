@@ -9,7 +9,7 @@ import pinocchio as pin
 import pytest
 from helpers import random_state
 
-from twmm_wbc import PhysicalState, RobotParams, TwmmInputError, make_urdf
+from twmm_wbc import RobotParams, State, TwmmInputError, make_urdf
 from twmm_wbc.model import PlanarRobot
 
 RNG = np.random.default_rng(1234)
@@ -89,15 +89,15 @@ def test_terms_agree_with_single_quantities(robot):
 
 
 def test_physical_state_round_trip(robot, table4):
-    st = PhysicalState(x=0.4, theta_w=2.0, q0=0.1, q=table4, dx=0.2, dq0=-0.3, dq=[1, 2, 3])
+    st = State.planar(x=0.4, theta_w=2.0, q0=0.1, q=table4, dx=0.2, dq0=-0.3, dq=[1, 2, 3])
     qr, vr = robot.reduced(st)
-    back = PhysicalState.from_reduced(qr, vr, robot.R)
-    assert back.as_dict() == pytest.approx(st.as_dict())
-    assert list(st.as_dict()) == [
+    back = State.from_reduced(qr, vr, robot.R)
+    assert back.planar_dict() == pytest.approx(st.planar_dict())
+    assert list(st.planar_dict()) == [
         "x", "theta_w", "q0", "q1", "q2", "q3", "dx", "dq0", "dq1", "dq2", "dq3",
     ]  # fmt: skip
     with pytest.raises(TwmmInputError, match="allowed"):
-        PhysicalState.from_dict({"q4": 1.0}, 3, robot.R)
+        State.from_planar_dict({"q4": 1.0}, 3, robot.R)
 
 
 @pytest.mark.parametrize(
@@ -111,7 +111,7 @@ def test_physical_state_round_trip(robot, table4):
 )
 def test_bad_state_is_named(kwargs, match):
     with pytest.raises(TwmmInputError, match=match):
-        PhysicalState(**kwargs)
+        State.planar(**kwargs)
 
 
 def test_reduced_coordinates_checked(robot):

@@ -11,14 +11,14 @@ from spatial_helpers import arm_posture, spatial_robot
 
 from twmm_wbc.sim.contact import LIFT_OFF, OK, SLIP
 from twmm_wbc.sim.mujoco_plant import MujocoPlant
-from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.state import State
 
 
 def _standing(psi: float = 0.0, **rates) -> MujocoPlant:
     robot = spatial_robot("paper")
     q = arm_posture(robot)
     plant = MujocoPlant(robot, mu=1.0)
-    s = SpatialState(psi=psi, q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(3), **rates)
+    s = State(psi=psi, q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(3), **rates)
     plant.reset(s)
     return plant
 

@@ -21,7 +21,7 @@ from twmm_wbc.sim.mujoco_plant import MujocoPlant
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.sim.runner3d import run_policy
 from twmm_wbc.sim.wrenches import ExternalWrench
-from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.state import State
 
 #: The agreement the tolerance study of docs/mujoco.md supports at the default settings
 #: (timestep 5e-4 s, solref 2 ms), over 0.5 s of replayed closed-loop torques: angles [rad],
@@ -38,13 +38,13 @@ def _balanced(name: str, **rates) -> tuple:
     robot = spatial_robot(name)
     q = arm_posture(robot)
     q0 = robot.static_equilibrium_pitch(q)
-    return robot, SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm), **rates)
+    return robot, State(q0=q0, q=q, dq=np.zeros(robot.n_arm), **rates)
 
 
 def test_reset_puts_the_state_in_the_exact_plants_chart():
     robot, _ = _balanced("z1")
     q = arm_posture(robot) + 0.1
-    s = SpatialState(x=1.5, y=-0.7, psi=2.9, q0=0.12, theta_r=4.0, theta_l=-3.0, q=q, v=0.4,
+    s = State(x=1.5, y=-0.7, psi=2.9, q0=0.12, theta_r=4.0, theta_l=-3.0, q=q, v=0.4,
                      dpsi=-0.6, dq0=0.3, dq=np.linspace(-0.5, 0.5, robot.n_arm))  # fmt: skip
     plant = MujocoPlant(robot, mu=1.0)
     plant.reset(s)
@@ -144,7 +144,7 @@ def test_bad_input_names_the_field(tmp_path, monkeypatch):
         MujocoPlant(robot, options=MujocoOptions(wheel_shape="torus"))
     plant = MujocoPlant(robot)
     with pytest.raises(TwmmInputError, match=r"state.q\[1\]"):
-        plant.reset(SpatialState(q=np.array([0.0, 9.0, 0.0]), dq=np.zeros(3)))
+        plant.reset(State(q=np.array([0.0, 9.0, 0.0]), dq=np.zeros(3)))
     with pytest.raises(TwmmInputError, match="tau_arm"):
         plant.step(Torques.per_wheel(0.0, 0.0, np.zeros(2)))
     plant.reset(s0)

@@ -86,11 +86,11 @@ def test_model_nominal_inertia_and_true_coupling(robot, table4):
     assert j_n < 0.3 * paper
     # Check on the plant: hold the arm (solve for the arm torques that give zero arm
     # acceleration) and push the wheels with 1 N m; the wheels accelerate by 1 / J_n more.
-    from twmm_wbc import PhysicalState
+    from twmm_wbc import State
     from twmm_wbc.sim import Plant
 
     p = Plant(robot)
-    p.reset(PhysicalState(q=table4, dq=np.zeros(3)))
+    p.reset(State.planar(q=table4, dq=np.zeros(3)))
     qr, vr = p.reduced_state()
     h = robot.nonlinear_effects(qr, vr)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from twmm_wbc import PhysicalState, TwmmInputError
+from twmm_wbc import State, TwmmInputError
 from twmm_wbc.command import Torques
 from twmm_wbc.errors import PlantError
 from twmm_wbc.sim import ExternalForce, Plant
@@ -18,7 +18,7 @@ methods = pytest.mark.parametrize("method", ["rolling", "constrained"])
 
 
 def table4_state(table4, q0=0.0):
-    return PhysicalState(q0=q0, q=table4, dq=np.zeros(3))
+    return State.planar(q0=q0, q=table4, dq=np.zeros(3))
 
 
 @methods
@@ -59,7 +59,7 @@ def test_power_balance_random_torques(table4, method):
     """dE/dt = tau_w (dtheta_w - dq0) + sum tau_i dq_i: the motor reacts on the body."""
     p = Plant(method=method)
     for trial in range(5):
-        p.reset(PhysicalState(q0=RNG.uniform(-0.3, 0.3), q=table4, dq=RNG.normal(size=3),
+        p.reset(State.planar(q0=RNG.uniform(-0.3, 0.3), q=table4, dq=RNG.normal(size=3),
                               dx=RNG.normal(), dq0=RNG.normal()))  # fmt: skip
         tau_w = RNG.uniform(-5, 5)
         tau_arm = RNG.uniform(-1.5, 1.5, 3)
@@ -138,10 +138,46 @@ def test_bad_torques_are_named(tau_w, tau_arm, match):
         p.step(Torques.sagittal(tau_w, tau_arm))
 
 
+@pytest.mark.parametrize(
+    "field, value, message",
+    [
+        ("y", 0.05, "state.y = 0.05 (must be 0)"),
+        ("psi", 0.1, "state.psi = 0.1 (must be 0)"),
+        ("dpsi", -0.2, "state.dpsi = -0.2 (must be 0)"),
+        ("theta_l", 0.5, "state.theta_l = 0.5 (must equal theta_r = 0.0)"),
+    ],
+)
+def test_reset_refuses_a_state_off_the_sagittal_plane(table4, field, value, message):
+    """The sagittal plant takes the State driving straight; a field that leaves the x-z plane
+    is named (and the plant keeps its state)."""
+    p = Plant()
+    p.reset(table4_state(table4, 0.01))
+    before = p.state.planar_dict()
+    st = table4_state(table4)
+    setattr(st, field, value)
+    with pytest.raises(TwmmInputError) as err:
+        p.reset(st)
+    assert str(err.value).startswith(message + ": the sagittal plant drives straight")
+    assert p.state.planar_dict() == before
+
+
+def test_the_plants_state_is_a_state_driving_straight(table4):
+    p = Plant()
+    p.reset(table4_state(table4, 0.05))
+    for _ in range(20):
+        p.step(Torques.sagittal(0.3, np.array([0.1, -0.1, 0.05])))
+    st = p.state
+    assert type(st) is State and (st.y, st.psi, st.dpsi) == (0.0, 0.0, 0.0)
+    assert st.theta_r == st.theta_l == st.theta_w and st.dx == st.v != 0.0
+    assert list(st.planar_dict()) == st.planar_names()
+    p.reset(st)  # its own state is one it takes back
+    assert p.state.planar_dict() == st.planar_dict()
+
+
 def test_bad_reset_and_options():
     p = Plant()
     with pytest.raises(TwmmInputError, match="roll"):
-        p.reset(PhysicalState(x=1.0, theta_w=0.0))
+        p.reset(State.planar(x=1.0, theta_w=0.0, q=np.zeros(3), dq=np.zeros(3)))
     with pytest.raises(TwmmInputError, match="q4"):
         p.reset({"q4": 0.0})
     with pytest.raises(TwmmInputError, match="dt"):
@@ -166,7 +202,7 @@ def test_formulations_by_name():
 def test_chart_round_trip_and_state(table4, method):
     """y / v in the full chart survive the formulation's coordinates, whatever they are."""
     p = Plant(method=method)
-    st = PhysicalState(theta_w=0.7, x=0.0, q0=0.2, q=table4, dx=0.3, dq0=-0.4, dq=[0.1, 0.2, 0.3])
+    st = State.planar(theta_w=0.7, x=0.0, q0=0.2, q=table4, dx=0.3, dq0=-0.4, dq=[0.1, 0.2, 0.3])
     st.x = p.robot.R * st.theta_w
     p.reset(st)
     qr, vr = p.robot.reduced(st)
@@ -209,13 +245,13 @@ def test_an_overflowing_torque_raises_and_keeps_the_state(table4, method):
     torque and its value, and the plant stays where it was (never a NaN state)."""
     p = Plant(limit_torques=False, method=method)
     p.reset(table4_state(table4))
-    before = p.state.as_dict()
+    before = p.state.planar_dict()
     with pytest.raises(PlantError, match=r"not finite.*tau_w = 1e\+308 N m") as err:
         p.step(Torques.sagittal(1e308, np.zeros(3)))
     assert isinstance(err.value, TwmmInputError)
-    assert p.state.as_dict() == before and p.t == 0.0
+    assert p.state.planar_dict() == before and p.t == 0.0
     p.step(Torques.sagittal(0.0, np.zeros(3)))  # and it goes on from there
-    assert p.t == pytest.approx(1e-3) and np.isfinite(list(p.state.as_dict().values())).all()
+    assert p.t == pytest.approx(1e-3) and np.isfinite(list(p.state.planar_dict().values())).all()
 
 
 def test_runaway_rates_hit_the_substep_cap(table4):
@@ -227,11 +263,11 @@ def test_runaway_rates_hit_the_substep_cap(table4):
     v = p.v
     v[p.robot.idx_arm[1]] = 1e5
     p.v = v
-    before = p.state.as_dict()
+    before = p.state.planar_dict()
     with pytest.raises(PlantError, match=r"joint 'joint2' turns at 1e\+05 rad/s.*"
                        r"max_substeps = 1000"):  # fmt: skip
         p.step(Torques.sagittal(0.0, np.zeros(3)))
-    assert p.state.as_dict() == before and p.t == 0.0
+    assert p.state.planar_dict() == before and p.t == 0.0
     p.max_substeps = 5
     assert p._rk4.max_substeps == 5
     with pytest.raises(TwmmInputError, match="max_substeps"):
@@ -243,11 +279,11 @@ def test_a_step_to_unphysical_rates_raises_on_that_step(table4):
     the next), naming the rate and the bound, and keeps the state and time."""
     p = Plant(limit_torques=False)
     p.reset(table4_state(table4))
-    before = p.state.as_dict()
+    before = p.state.planar_dict()
     with pytest.raises(PlantError, match=r"t = 0 s: joint 'joint3' turns at [\d.e+]+ rad/s after "
                        r"this 0\.001 s step, beyond the 1e\+03 rad/s"):  # fmt: skip
         p.step(Torques.sagittal(1e6, np.zeros(3)))
-    assert p.state.as_dict() == before and p.t == 0.0
+    assert p.state.planar_dict() == before and p.t == 0.0
     p.step(Torques.sagittal(0.0, np.zeros(3)))  # the plant goes on from there
     assert p.t == pytest.approx(1e-3)
 
@@ -261,9 +297,9 @@ def test_a_push_to_unphysical_speed_raises(table4):
     p.add_force(ExternalForce("body", (1e6, 0.0), start=0.0, duration=1.0))
     with pytest.raises(PlantError, match=r"joint 'base_x' rolls its wheels at [\d.e+]+ rad/s"):
         for _ in range(1000):
-            before, t = p.state.as_dict(), p.t
+            before, t = p.state.planar_dict(), p.t
             p.step(Torques.sagittal(0.0, np.zeros(3)))
-    assert p.state.as_dict() == before and p.t == t
+    assert p.state.planar_dict() == before and p.t == t
     assert 0.01 < t < 0.1 and abs(p.state.dx) < 5e3  # stopped well before 16 km/s
 
 
@@ -272,13 +308,13 @@ def test_payload_events_change_the_model_and_keep_the_state():
 
     from twmm_wbc.robot_loading import load_robot
     from twmm_wbc.sim.plant import PayloadEvent, Plant
-    from twmm_wbc.state import PhysicalState
+    from twmm_wbc.state import State
 
     robot = load_robot().planar
     plant = Plant(robot, payloads=[PayloadEvent(0.5, (0.0, 0.0, 0.02), start=0.05, stop=0.1)],
                   limit_torques=False)  # fmt: skip
     assert plant.robot is not robot
-    plant.reset(PhysicalState(q0=0.05, q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3)))
+    plant.reset(State.planar(q0=0.05, q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3)))
     energies = []
     for _ in range(150):
         plant.step(Torques.sagittal(0.0, np.zeros(3)))
@@ -307,12 +343,12 @@ def test_a_payload_carried_throughout_and_an_event_add_up():
 
     from twmm_wbc.robot_loading import load_robot
     from twmm_wbc.sim.plant import PayloadEvent, Plant
-    from twmm_wbc.state import PhysicalState
+    from twmm_wbc.state import State
 
     robot = load_robot().planar
     bare = pin.computeTotalMass(robot.model)
     plant = Plant(robot, payload=0.3, payloads=[PayloadEvent(0.2, start=0.0015, stop=0.0035)])
-    plant.reset(PhysicalState(q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3)))
+    plant.reset(State.planar(q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3)))
     carried = [plant.robot.payload_mass]
     for _ in range(5):
         plant.step(Torques.sagittal(0.0, np.zeros(3)))
@@ -325,24 +361,24 @@ def test_a_payload_carried_throughout_and_an_event_add_up():
 def test_reset_refuses_a_posture_outside_the_limits_and_a_non_finite_state(table4):
     """With stops, a posture beyond a joint's limit is refused naming the field, the value,
     the limits and the joint; a non-finite state is refused however it was built
-    (PhysicalState.trusted skips the constructor's checks). Without stops the posture is
+    (State.trusted skips the constructor's checks). Without stops the posture is
     accepted; the plant's state is unchanged by a refused reset."""
     p = Plant()
     p.reset(table4_state(table4))
-    before = p.state.as_dict()
+    before = p.state.planar_dict()
     q = table4.copy()
     q[1] = 3.2
     with pytest.raises(TwmmInputError, match=r"state\.q\[1\] = 3\.2 rad is outside the joint "
                        r"limits \[-2\.61799, 2\.61799\] rad of joint 2 \('joint2'\)"):  # fmt: skip
         p.reset(table4_state(q))
-    bad = PhysicalState.trusted(0.0, 0.0, float("nan"), table4.copy(), 0.0, 0.0, np.zeros(3))
+    bad = State.trusted_planar(0.0, 0.0, float("nan"), table4.copy(), 0.0, 0.0, np.zeros(3))
     with pytest.raises(TwmmInputError, match=r"state\.q0 = nan: must be a finite number"):
         p.reset(bad)
     dq = np.array([0.0, np.inf, 0.0])
-    bad = PhysicalState.trusted(0.0, 0.0, 0.0, table4.copy(), 0.0, 0.0, dq)
+    bad = State.trusted_planar(0.0, 0.0, 0.0, table4.copy(), 0.0, 0.0, dq)
     with pytest.raises(TwmmInputError, match=r"state\.dq\[1\] = inf"):
         p.reset(bad)
-    assert p.state.as_dict() == before
+    assert p.state.planar_dict() == before
     r = p.robot
     on = np.array([r.upper[0], r.lower[1], r.upper[2]])
     p.reset(table4_state(on))  # on the limits is within them

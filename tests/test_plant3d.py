@@ -8,13 +8,12 @@ import pinocchio as pin
 import pytest
 from spatial_helpers import ROBOTS, TABLE4, arm_posture, spatial_robot
 
-from twmm_wbc import PhysicalState
+from twmm_wbc import State
 from twmm_wbc.command import Torques
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.sim.plant import Plant
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.sim.wrenches import ExternalWrench
-from twmm_wbc.spatial_state import SpatialState
 
 
 def _pd(q0_eq, q0, dq0, q, dq, t):
@@ -30,8 +29,8 @@ def test_equal_wheels_without_turning_is_the_planar_plant():
     balance m (g + a_com,z) (its longitudinal forces to m a_com,x)."""
     p2, p3 = Plant(), Plant3D(spatial_robot("paper"))
     q0_eq = p2.robot.static_equilibrium_pitch(TABLE4)
-    p2.reset(PhysicalState(q0=q0_eq + 0.02, q=TABLE4, dq=np.zeros(3), dx=0.3))
-    p3.reset(SpatialState(q0=q0_eq + 0.02, q=TABLE4, dq=np.zeros(3), v=0.3))
+    p2.reset(State.planar(q0=q0_eq + 0.02, q=TABLE4, dq=np.zeros(3), dx=0.3))
+    p3.reset(State(q0=q0_eq + 0.02, q=TABLE4, dq=np.zeros(3), v=0.3))
     planar = p2.robot
     data = planar.model.createData()
     worst, worst_force = 0.0, 0.0
@@ -68,10 +67,10 @@ def test_equal_wheels_without_turning_is_the_planar_plant():
     assert abs(p3.state.q0 - q0_eq) < 0.05  # it balanced: a real motion, not a fall
 
 
-def _spin_start(r) -> SpatialState:
+def _spin_start(r) -> State:
     """Spinning and pitching, the arm moving: a start that exercises every coupling."""
     n = r.n_arm
-    return SpatialState(
+    return State(
         q0=0.05, q=arm_posture(r), dq=0.3 * np.cos(np.arange(n)), v=0.4, dpsi=1.5, dq0=0.3,
         theta_r=0.2, theta_l=-0.1, psi=0.3,
     )  # fmt: skip
@@ -192,7 +191,7 @@ def test_external_wrench_power():
 
 def test_wheel_torques_saturate_per_wheel():
     p = Plant3D(spatial_robot("paper"))
-    p.reset(SpatialState(q=TABLE4, dq=np.zeros(3)))
+    p.reset(State(q=TABLE4, dq=np.zeros(3)))
     info = p.step(Torques.per_wheel(100.0, -2.0, np.array([0.0, 50.0, 0.0])))
     assert (info.tau_r, info.tau_l) == (5.0, -2.0)
     assert info.saturated_wheels == (True, False)
@@ -205,7 +204,7 @@ def test_differential_torque_turns_left():
     """tau_r > tau_l turns left (psi grows) and the right wheel spins faster; no net pitch
     torque."""
     p = Plant3D(spatial_robot("paper"))
-    p.reset(SpatialState(q=TABLE4, dq=np.zeros(3)))
+    p.reset(State(q=TABLE4, dq=np.zeros(3)))
     for _ in range(100):
         p.step(Torques.per_wheel(1.0, -1.0, np.zeros(3)))
     s = p.state_dict()
@@ -226,7 +225,7 @@ def test_bad_inputs_name_the_field():
     with pytest.raises(TwmmInputError, match="mu: must be > 0"):
         Plant3D(spatial_robot("paper"), mu=0.0)
     with pytest.raises(TwmmInputError, match=r"state\.q: the robot has 3 arm joints"):
-        p.reset(SpatialState(q=np.zeros(2), dq=np.zeros(2)))
+        p.reset(State(q=np.zeros(2), dq=np.zeros(2)))
 
 
 def test_payload_adds_mass_and_keeps_energy():
@@ -267,7 +266,7 @@ def test_payload_events_change_the_model_at_their_times():
 
     r = spatial_robot("paper")
     p = Plant3D(r, payloads=[PayloadEvent(0.5, (0.0, 0.0, 0.02), start=0.05, stop=0.1)])
-    p.reset(SpatialState(q=TABLE4, dq=np.zeros(3)))
+    p.reset(State(q=TABLE4, dq=np.zeros(3)))
     masses = []
     for _ in range(150):
         p.step(Torques.per_wheel(0.0, 0.0, np.zeros(3)))
@@ -282,7 +281,7 @@ def test_a_step_that_cannot_be_integrated_keeps_the_state():
     from twmm_wbc.errors import PlantError
 
     p = Plant3D(spatial_robot("paper"), limit_torques=False, max_substeps=5)
-    p.reset(SpatialState(q=TABLE4, dq=np.array([0.0, 0.0, 1e3])))  # needs 20 sub-steps
+    p.reset(State(q=TABLE4, dq=np.array([0.0, 0.0, 1e3])))  # needs 20 sub-steps
     c, nu, t = p.c, p.nu, p.t
     with pytest.raises(PlantError, match=r"dq3 turns at 1e\+03 rad/s.*max_substeps = 5"):
         p.step(Torques.per_wheel(0.0, 0.0, np.zeros(3)))
@@ -296,7 +295,7 @@ def test_a_step_to_unphysical_rates_raises_on_that_step():
     from twmm_wbc.errors import PlantError
 
     p = Plant3D(spatial_robot("paper"), limit_torques=False)
-    p.reset(SpatialState(q=TABLE4, dq=np.zeros(3)))
+    p.reset(State(q=TABLE4, dq=np.zeros(3)))
     c, nu = p.c, p.nu
     with pytest.raises(PlantError, match=r"t = 0 s .*: (dpsi|dq0|dq\d) turns at [\d.e+]+ rad/s "
                        r"after this 0\.001 s step, beyond the 1e\+03 rad/s"):  # fmt: skip
@@ -320,7 +319,7 @@ def test_reset_from_world_velocities():
 
 def test_reset_refuses_a_posture_outside_the_limits_and_a_non_finite_state():
     """With stops, a posture beyond a joint's limit is refused naming the field and the
-    joint; a non-finite state built with SpatialState.trusted is refused too; without stops
+    joint; a non-finite state built with State.trusted is refused too; without stops
     the posture is accepted."""
     r = spatial_robot("z1")
     p = Plant3D(r)
@@ -328,10 +327,10 @@ def test_reset_refuses_a_posture_outside_the_limits_and_a_non_finite_state():
     q[1] = np.radians(200.0)
     with pytest.raises(TwmmInputError, match=r"state\.q\[1\] = 3\.49066 rad is outside the "
                        r"joint limits \[0, 2\.96706\] rad of joint 2 \('joint2'\)"):  # fmt: skip
-        p.reset(SpatialState(q=q, dq=np.zeros(r.n_arm)))
+        p.reset(State(q=q, dq=np.zeros(r.n_arm)))
     c = np.zeros(r.nc)
     nu = np.zeros(r.n)
     nu[1] = np.nan
     with pytest.raises(TwmmInputError, match=r"state\.dpsi = nan: must be a finite number"):
-        p.reset(SpatialState.trusted(c, nu))
-    Plant3D(r, joint_stops=False).reset(SpatialState(q=q, dq=np.zeros(r.n_arm)))
+        p.reset(State.trusted(c, nu))
+    Plant3D(r, joint_stops=False).reset(State(q=q, dq=np.zeros(r.n_arm)))

@@ -73,17 +73,17 @@ def test_fused_stage_compiled_equals_python(name, monkeypatch):
 
 
 def test_trusted_state_from_kept_views_is_the_same_copy():
-    from twmm_wbc.spatial_state import SpatialState
+    from twmm_wbc.state import State
 
     rng = np.random.default_rng(5)
     c, nu = rng.normal(size=12), rng.normal(size=9)
-    a = SpatialState.trusted(c, nu)
-    b = SpatialState.trusted(c, nu, c[6:], nu[3:])
+    a = State.trusted(c, nu)
+    b = State.trusted(c, nu, c[6:], nu[3:])
     assert a.__dict__.keys() == b.__dict__.keys()
     for k, v in a.__dict__.items():
         assert np.array_equal(v, b.__dict__[k]) and type(v) is type(b.__dict__[k])
     b.q[0] += 1.0
     b.dq[0] += 1.0
     assert b.q[0] != c[6] and b.dq[0] != nu[3]  # copies, not the views
-    ref = SpatialState(*c[:6], c[6:], *nu[:3], nu[3:])
+    ref = State(*c[:6], c[6:], *nu[:3], nu[3:])
     assert all(np.array_equal(getattr(ref, k), v) for k, v in a.__dict__.items())

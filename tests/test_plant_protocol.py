@@ -6,13 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from twmm_wbc import PhysicalState, load_robot
+from twmm_wbc import State, load_robot
 from twmm_wbc.command import Torques
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.sim import ExternalForce, ExternalWrench, Plant, Plant3D, PlantBackend, StepInfo
 from twmm_wbc.sim.contact import LIFT_OFF, OK, WheelContact
 from twmm_wbc.sim.plant_protocol import read_torques
-from twmm_wbc.spatial_state import SpatialState
 
 TABLE4 = np.radians([-30.0, 88.0, 55.0])
 #: the paper robot's start: the Table 4 posture, 0.01 rad off its static balance, moving
@@ -24,13 +23,13 @@ def _backend(name: str) -> tuple[PlantBackend, object]:
     """A plant of the paper robot on backend ``name`` and its start state in its own type."""
     rates = dict(q0=Q0, q=TABLE4, dq=np.zeros(3), dq0=0.1)
     if name == "sagittal":
-        return Plant(load_robot().planar), PhysicalState(dx=0.2, **rates)
+        return Plant(load_robot().planar), State.planar(dx=0.2, **rates)
     if name == "mujoco":
         pytest.importorskip("mujoco")
         from twmm_wbc.sim import MujocoPlant
 
-        return MujocoPlant(load_robot()), SpatialState(v=0.2, **rates)
-    return Plant3D(load_robot()), SpatialState(v=0.2, **rates)
+        return MujocoPlant(load_robot()), State(v=0.2, **rates)
+    return Plant3D(load_robot()), State(v=0.2, **rates)
 
 
 def _started(*names: str) -> list[PlantBackend]:
@@ -101,7 +100,7 @@ def test_the_backends_agree_on_the_motion_of_the_same_torques():
     plant move alike to 1e-9 (and their motors put in the same power), MuJoCo (a soft contact,
     its own integrator) within 2 % of the motion."""
     robot = load_robot().planar
-    hold = robot.generalized_gravity(PhysicalState(q0=Q0, q=TABLE4).reduced(robot.R)[0])[2:]
+    hold = robot.generalized_gravity(State.planar(q0=Q0, q=TABLE4).reduced(robot.R)[0])[2:]
     torques = Torques.sagittal(0.4, hold + np.array([0.2, -0.2, 0.1]))  # the arm held, nudged
     power = [p.motor_power(torques) for p in _started("sagittal", "exact-3d")]
     assert power[0] == pytest.approx(power[1], rel=1e-12) and abs(power[0]) > 0.1

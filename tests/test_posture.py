@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from spatial_helpers import spatial_robot
 
-from twmm_wbc import Controller, PhysicalState, SpatialState, load_robot
+from twmm_wbc import Controller, State, load_robot
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.posture import SINGULAR, check_posture, task_singular_values
 
@@ -38,8 +38,8 @@ def test_a_posture_outside_the_limits_is_refused_naming_the_joint():
 def test_a_singular_start_is_an_input_error_of_the_controllers_reset():
     planar = Controller(load_robot().planar, arm_task="cog")
     with pytest.raises(TwmmInputError, match=r"measurement\.q: the CoG task is singular"):
-        planar.reset(PhysicalState(q=np.zeros(3), dq=np.zeros(3)))
-    Controller(load_robot().planar).reset(PhysicalState(q=np.zeros(3), dq=np.zeros(3)))
+        planar.reset(State.planar(q=np.zeros(3), dq=np.zeros(3)))
+    Controller(load_robot().planar).reset(State.planar(q=np.zeros(3), dq=np.zeros(3)))
     spatial = Controller(spatial_robot("paper"))
     with pytest.raises(TwmmInputError, match=r"measurement\.q: the CoG task is singular"):
-        spatial.reset(SpatialState(q=np.zeros(3), dq=np.zeros(3)))
+        spatial.reset(State(q=np.zeros(3), dq=np.zeros(3)))

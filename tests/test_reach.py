@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from twmm_wbc import Command, Controller, SpatialState
+from twmm_wbc import Command, Controller, State
 from twmm_wbc.config import STATION_KEEPING
 from twmm_wbc.ee_windows import to_vehicle, to_world
 from twmm_wbc.errors import TwmmInputError
@@ -27,11 +27,11 @@ def panda():
     return load_robot3d("panda")
 
 
-def _rest(robot, q) -> SpatialState:
-    return SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
+def _rest(robot, q) -> State:
+    return State(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
 
 
-def _ee(robot, s: SpatialState, frame: str) -> np.ndarray:
+def _ee(robot, s: State, frame: str) -> np.ndarray:
     p = robot.ee(s.chart(), s.rates()).pose.translation
     return to_world((s.x, s.y, s.psi), robot.R, p) if frame == "world" else p.copy()
 
@@ -139,7 +139,7 @@ def test_a_trajectory_window_follows_its_trajectory():
 
 
 def test_the_nominal_base_takes_numbers_and_trajectories():
-    s = SpatialState(q0=0.0, q=np.zeros(1), dq=np.zeros(1))
+    s = State(q0=0.0, q=np.zeros(1), dq=np.zeros(1))
     t, pose, _ = nominal_base(s, 4.0, STATION_KEEPING, 9.81, v=0.2, w=0.0)
     speed = np.diff(pose[:, 0]) / np.diff(t)  # rate-limited to the loop's max_accel
     assert speed[-1] == pytest.approx(0.2, abs=1e-12)

@@ -12,8 +12,8 @@ from twmm_wbc import (
     PITCH_MODELS,
     Balancer,
     Controller,
-    PhysicalState,
     Registry,
+    State,
     TwmmInputError,
     load_robot,
     register_balancer,
@@ -86,7 +86,7 @@ def test_toy_balancer_runs_through_the_controller(toy, robot, table4):
 
     c = Controller(robot, balancer="toy-pd")
     assert isinstance(c.balancer, ToyPD)
-    plant = run_controller(robot, c, PhysicalState(q0=0.02, q=table4, dq=np.zeros(3)), 1500)
+    plant = run_controller(robot, c, State.planar(q0=0.02, q=table4, dq=np.zeros(3)), 1500)
     assert c.log()["toy_calls"] == 1500 and not c.fallen
     assert abs(plant.state.q0) < 0.02  # the toy PD balances the robot from 1.1 deg
 
@@ -96,13 +96,13 @@ def test_toy_balancer_balances_a_mounted_arm(toy):
     builds it from the robot's sagittal view), on the general path."""
     from spatial_helpers import arm_posture, spatial_robot
 
-    from twmm_wbc import Command, Controller, SpatialState
+    from twmm_wbc import Command, Controller, State
     from twmm_wbc.sim.plant3d import Plant3D
 
     robot = spatial_robot("z1")
     q = arm_posture(robot)
     q0_eq = robot.static_equilibrium_pitch(q)
-    start = SpatialState(q0=q0_eq + 0.02, q=q, dq=np.zeros(robot.n_arm))
+    start = State(q0=q0_eq + 0.02, q=q, dq=np.zeros(robot.n_arm))
     plant = Plant3D(robot, mu=None)
     plant.reset(start)
     c = Controller(robot, balancer="toy-pd", arm_task="hold")
@@ -176,7 +176,7 @@ def test_a_planar_plugin_arm_task_drives_the_paper_robot(robot, table4):
         ctrl = Controller(robot, arm_task="toy-sine", estimator=None)
         assert isinstance(ctrl.arm_task, Sine) and not ctrl.compiled
         q0 = robot.static_equilibrium_pitch(table4)
-        plant = run_controller(robot, ctrl, PhysicalState(q0=q0, q=table4, dq=np.zeros(3)), 500)
+        plant = run_controller(robot, ctrl, State.planar(q0=q0, q=table4, dq=np.zeros(3)), 500)
         assert not ctrl.fallen
         # at t = 0.5 s the sine is at its top, 0.2 rad: the joint is near it (a PD lag)
         assert abs(plant.state.q[0] - (table4[0] + 0.2)) < 0.05

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from twmm_wbc import PhysicalState
+from twmm_wbc import State
 from twmm_wbc.command import Torques
 from twmm_wbc.sim import ExternalForce, Plant
 from twmm_wbc.sim.rolling_dynamics import RollingDynamics, rolling_model
@@ -14,11 +14,11 @@ RNG = np.random.default_rng(99)
 
 
 def table4_state(table4, q0=0.0):
-    return PhysicalState(q0=q0, q=table4, dq=np.zeros(3))
+    return State.planar(q0=q0, q=table4, dq=np.zeros(3))
 
 
 def _random_rolling_state(robot):
-    st = PhysicalState(
+    st = State.planar(
         theta_w=RNG.normal(), x=0.0, q0=RNG.uniform(-1, 1), q=RNG.uniform(-1.5, 1.5, 3),
         dx=RNG.normal(), dq0=RNG.normal() * 2, dq=RNG.normal(size=3) * 2,
     )  # fmt: skip

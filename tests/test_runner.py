@@ -30,13 +30,13 @@ from twmm_wbc.sim.runner import (
 )
 from twmm_wbc.sim.scenario import parse_scenario
 from twmm_wbc.sim.sensors import PitchSensor, SignalSpec
-from twmm_wbc.state import PhysicalState
+from twmm_wbc.state import State
 
 
 def _setup(robot, table4):
     plant = Plant(robot)
     ctrl = Controller(robot)
-    init = PhysicalState(q=table4, dq=np.zeros(3))
+    init = State.planar(q=table4, dq=np.zeros(3))
     return plant, ctrl, init
 
 
@@ -121,7 +121,7 @@ def test_a_latched_sensor_fault_ends_the_run_like_a_fall():
 
 def test_a_fall_ends_the_run_with_status_fallen(robot, table4):
     plant, ctrl, init = _setup(robot, table4)
-    init = PhysicalState(q0=0.6, q=table4, dq=np.zeros(3))  # beyond the 30 deg fall limit
+    init = State.planar(q0=0.6, q=table4, dq=np.zeros(3))  # beyond the 30 deg fall limit
     log = run_closed_loop(plant, ctrl, init, 2.0, lambda t: Command())
     assert log.status == "fallen" and log.fallen and log.t_end == 0.0
 

@@ -15,7 +15,7 @@ from twmm_wbc.model import PlanarRobot
 from twmm_wbc.params import RobotParams
 from twmm_wbc.robot_loading import robot_from_params
 from twmm_wbc.sagittal import SagittalView
-from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.state import State
 
 TOL = 1e-12
 HEADINGS = (0.0, 0.7, -2.4)
@@ -145,8 +145,8 @@ def test_a_mounted_arms_view_reads_the_3d_model(name):
     cog = view.arm_cog(qr, vr)
     np.testing.assert_allclose(cog.J, cog3.J[[0, 2]], rtol=0, atol=0)
     assert isinstance(robot.sagittal, SagittalView)
-    state = SpatialState.from_arrays(c, nu)
+    state = State.from_arrays(c, nu)
     for got, want in zip(view.reduced(state), (qr, vr), strict=True):
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-15)
     with pytest.raises(RobotDescriptionError, match=rf"state\.q: the robot has {robot.n_arm} arm"):
-        view.reduced(SpatialState(q=np.zeros(3), dq=np.zeros(3)))
+        view.reduced(State(q=np.zeros(3), dq=np.zeros(3)))

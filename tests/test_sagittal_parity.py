@@ -21,11 +21,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from twmm_wbc import PhysicalState, load_robot
+from twmm_wbc import State, load_robot
 from twmm_wbc.controller import Command, Controller
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.spatial_state import SpatialState
 
 TABLE4 = np.radians([-30.0, 88.0, 55.0])
 DT = 1e-3
@@ -68,7 +67,7 @@ def test_the_3d_stack_on_the_paper_robot_reproduces_the_planar_closed_loop(case)
 
     robot = load_robot().planar
     plant = Plant(robot, dt=DT)
-    start = PhysicalState(q=TABLE4, dq=np.zeros(3))
+    start = State.planar(q=TABLE4, dq=np.zeros(3))
     plant.reset(start)
     ctrl = Controller(robot, estimator=None, **common)
     ctrl.reset(start)
@@ -76,7 +75,7 @@ def test_the_3d_stack_on_the_paper_robot_reproduces_the_planar_closed_loop(case)
 
     robot3 = load_robot()
     plant3 = Plant3D(robot3, dt=DT, mu=None)
-    start3 = SpatialState(q0=0.0, q=TABLE4, dq=np.zeros(3))
+    start3 = State(q0=0.0, q=TABLE4, dq=np.zeros(3))
     plant3.reset(start3)
     ctrl3 = Controller(robot3, **common)
     ctrl3.reset(start3)
@@ -113,7 +112,7 @@ def _velocity_run(arm_task: str, estimator: str | None = None, payload: float = 
     robot = load_robot().planar
     q = np.radians([-30.0, 88.0, 55.0])
     plant = Plant(robot.with_payload(payload) if payload else robot)
-    st = PhysicalState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(3))
+    st = State.planar(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(3))
     plant.reset(st)
     ctrl = Controller(robot, estimator=estimator, arm_task=arm_task)
     ctrl.reset(st)

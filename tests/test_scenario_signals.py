@@ -204,10 +204,10 @@ def test_planar_relative_targets_add_their_reference():
     t = 0 or the static-equilibrium pitch of the initial posture; without about, the value."""
     from twmm_wbc.robot_loading import load_robot
     from twmm_wbc.sim.experiments import command_references, scenario_command
-    from twmm_wbc.state import PhysicalState
+    from twmm_wbc.state import State
 
     robot = load_robot().planar
-    init = PhysicalState(q0=0.01, q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3))
+    init = State.planar(q0=0.01, q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3))
     refs = command_references(robot, init)
     cog = robot.arm_cog(*init.reduced(robot.R)).pos
     sine = {"kind": "sine", "amplitude": 0.02, "frequency": 0.1}

@@ -383,7 +383,7 @@ def test_a_3d_target_is_measured_from_what_its_about_says():
 
     from twmm_wbc.sim.control_policy3d import ControlPolicy3D
     from twmm_wbc.sim.scenario import parse_scenario
-    from twmm_wbc.spatial_state import SpatialState
+    from twmm_wbc.state import State
 
     def command(cmds: dict, t: float = 1.0):
         sc = parse_scenario(
@@ -397,7 +397,7 @@ def test_a_3d_target_is_measured_from_what_its_about_says():
         robot = load_robot3d("z1")
         pol = ControlPolicy3D(sc.control, robot, sc.dt, sc.fall_limit)
         init = sc.initial
-        state = SpatialState(q0=init["q0"], q=np.array(init["q"]), dq=np.zeros(robot.n_arm))
+        state = State(q0=init["q0"], q=np.array(init["q"]), dq=np.zeros(robot.n_arm))
         pol._reset(state)
         return pol._command(t), pol
 

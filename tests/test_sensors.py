@@ -9,11 +9,11 @@ import pytest
 
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.sim.sensors import PitchSensor, SignalSpec, SpeedSensor
-from twmm_wbc.state import PhysicalState
+from twmm_wbc.state import State
 
 
-def _state(q0: float, dq0: float = 0.0) -> PhysicalState:
-    return PhysicalState(q0=q0, dq0=dq0, q=np.zeros(3), dq=np.zeros(3))
+def _state(q0: float, dq0: float = 0.0) -> State:
+    return State.planar(q0=q0, dq0=dq0, q=np.zeros(3), dq=np.zeros(3))
 
 
 def _trace(sensor: PitchSensor, n: int, dt: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
@@ -89,12 +89,12 @@ def test_the_hold_of_a_slower_sensor_in_ticks():
 
 
 def test_a_3d_state_is_measured_as_a_copy():
-    """The same channels on a SpatialState: the pitch changed, the rest the true state's."""
-    from twmm_wbc.spatial_state import SpatialState
+    """The same channels on a State: the pitch changed, the rest the true state's."""
+    from twmm_wbc.state import State
 
-    true = SpatialState(x=1.0, psi=0.3, q0=0.1, q=np.ones(2), v=0.5, dq=np.zeros(2))
+    true = State(x=1.0, psi=0.3, q0=0.1, q=np.ones(2), v=0.5, dq=np.zeros(2))
     m = PitchSensor(q0=SignalSpec(dropouts=((0.0, 0.01),))).measure(0.0, true)
-    assert type(m) is SpatialState and math.isnan(m.q0) and true.q0 == 0.1
+    assert type(m) is State and math.isnan(m.q0) and true.q0 == 0.1
     assert (m.x, m.psi, m.v, m.dq0) == (1.0, 0.3, 0.5, 0.0) and m.q is not true.q
 
 
@@ -106,13 +106,13 @@ def test_bad_frozen_windows_are_named():
 def test_the_encoder_speed_is_the_wheel_angles_change_over_a_tick():
     """R (dtheta_r + dtheta_l) / 2 from the angles' differences; the first tick reads the
     start speed; ``truth`` passes the state's speed."""
-    from twmm_wbc.spatial_state import SpatialState
+    from twmm_wbc.state import State
 
     sensor = SpeedSensor(R=0.1, dt=1e-3, source="encoders")
-    first = sensor.measure(SpatialState(theta_r=0.0, theta_l=0.0, v=0.2))
-    later = sensor.measure(SpatialState(theta_r=3e-3, theta_l=1e-3, v=0.2))
+    first = sensor.measure(State(theta_r=0.0, theta_l=0.0, v=0.2))
+    later = sensor.measure(State(theta_r=3e-3, theta_l=1e-3, v=0.2))
     assert first == 0.2 and later == pytest.approx(0.1 * 2e-3 / 1e-3, rel=1e-12)
-    assert SpeedSensor(0.1, 1e-3, "truth").measure(SpatialState(theta_r=5.0, v=0.3)) == 0.3
+    assert SpeedSensor(0.1, 1e-3, "truth").measure(State(theta_r=5.0, v=0.3)) == 0.3
     with pytest.raises(TwmmInputError, match="source: 'gps' is not one of truth, encoders"):
         SpeedSensor(0.1, 1e-3, "gps")
 
@@ -127,11 +127,11 @@ def test_on_ice_the_encoders_read_faster_than_the_base_and_the_fusion_does_not()
 
     from twmm_wbc.sim.mujoco_plant import MujocoPlant
     from twmm_wbc.sim.runner3d import run_policy
-    from twmm_wbc.spatial_state import SpatialState
+    from twmm_wbc.state import State
 
     robot = spatial_robot("paper")
     q = arm_posture(robot)
-    s0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
+    s0 = State(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
     hold = robot.generalized_gravity(s0.chart())[3:]
 
     def gaps(mu: float, source: str) -> tuple[float, float, bool]:
@@ -169,13 +169,13 @@ def test_one_sensor_from_the_sensors_table_of_every_robot():
 
 def _rolling(sensor: SpeedSensor, v: float, ticks: int, dt: float = 1e-3) -> list[float]:
     """The speeds read of a base rolling at ``v`` [m/s] (R = 0.1 m) for ``ticks`` ticks."""
-    from twmm_wbc.spatial_state import SpatialState
+    from twmm_wbc.state import State
 
     sensor.reset()
     out = []
     for k in range(ticks):
         angle = v * k * dt / 0.1
-        out.append(sensor.measure(SpatialState(theta_r=angle, theta_l=angle, v=v)))
+        out.append(sensor.measure(State(theta_r=angle, theta_l=angle, v=v)))
     return out
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from control3d_helpers import exp1_like, exp2_like, figure_eight, robot_and_posture, run
 
-from twmm_wbc import Command, SpatialState
+from twmm_wbc import Command, State
 from twmm_wbc.config import ControllerConfig
 from twmm_wbc.controller import Controller
 from twmm_wbc.errors import TwmmError, TwmmInputError
@@ -52,7 +52,7 @@ def test_station_keeping_holds_position_and_heading():
     comes back to where it was, heading included (the Z1: its CoG task has three rows)."""
     robot, q = robot_and_posture("z1")
     q0 = robot.static_equilibrium_pitch(q)
-    state0 = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm))
+    state0 = State(q0=q0, q=q, dq=np.zeros(robot.n_arm))
     plant = Plant3D(robot)
     plant.add_force(ExternalWrench("body", (20.0, 0.0, 0.0), start=0.5, duration=0.2,
                                    point=(0.0, 0.0, 0.25)))  # fmt: skip
@@ -111,7 +111,7 @@ def test_too_fast_turn_is_limited_not_lost():
     w_ref below the command), the run ends balanced, no wheel lifts."""
     robot, q = robot_and_posture("z1")
     q0 = robot.static_equilibrium_pitch(q)
-    state0 = SpatialState(q0=q0, q=q, dq=np.zeros(robot.n_arm), v=1.5)
+    state0 = State(q0=q0, q=q, dq=np.zeros(robot.n_arm), v=1.5)
     w_cmd = 6.0
     cmd = Command(v=1.5, w=w_cmd)
     r = run(robot, state0, lambda t: cmd if t > 0.5 else Command(v=1.5), 4.0)
@@ -129,17 +129,17 @@ def test_paper_robot_has_no_lateral_row():
     refuses a y target, naming it."""
     robot, q = robot_and_posture("paper")
     ctrl = Controller(robot)
-    ctrl.reset(SpatialState(q=q, dq=np.zeros(3)))
+    ctrl.reset(State(q=q, dq=np.zeros(3)))
     assert ctrl.command_fields == {"x_cog", "z_cog", "dx_cog", "dz_cog", "ddx_cog", "ddz_cog"}
     with pytest.raises(TwmmInputError, match=r"command\.y_cog"):
-        ctrl.step(SpatialState(q=q, dq=np.zeros(3)), Command(y_cog=0.01))
+        ctrl.step(State(q=q, dq=np.zeros(3)), Command(y_cog=0.01))
     z1, _ = robot_and_posture("z1")
     assert "y_cog" in Controller(z1).command_fields
 
 
 def test_bad_input_names_the_field():
     robot, q = robot_and_posture("paper")
-    meas = SpatialState(q=q, dq=np.zeros(3))
+    meas = State(q=q, dq=np.zeros(3))
     ctrl = Controller(robot)
     with pytest.raises(TwmmError, match="reset"):
         ctrl.step(meas)
@@ -164,8 +164,8 @@ def test_falls_to_zero_torque():
     robot, q = robot_and_posture("paper")
     ctrl = Controller(robot)
     # a fall is continuous: from 29.5 deg to 31 deg (a jump from 0 would be a bad sample)
-    ctrl.reset(SpatialState(q0=math.radians(29.5), q=q, dq=np.zeros(3)))
-    tau = ctrl.step(SpatialState(q0=math.radians(31.0), q=q, dq=np.zeros(3)))
+    ctrl.reset(State(q0=math.radians(29.5), q=q, dq=np.zeros(3)))
+    tau = ctrl.step(State(q0=math.radians(31.0), q=q, dq=np.zeros(3)))
     assert ctrl.status == "fallen" and tau.tau_r == tau.tau_l == 0.0
     assert not tau.tau_arm.any()
 
@@ -189,7 +189,7 @@ def test_an_arm_task_for_both_robots_runs_on_the_sagittal_view():
 
     try:
         robot, q = robot_and_posture("z1")
-        state = SpatialState(psi=0.8, q0=robot.static_equilibrium_pitch(q) + 0.01, q=q,
+        state = State(psi=0.8, q0=robot.static_equilibrium_pitch(q) + 0.01, q=q,
                              dq=np.full(robot.n_arm, 0.1), v=0.2)  # fmt: skip
         ctrl = Controller(robot, arm_task="toy-hold-3d")
         assert isinstance(ctrl.arm_task, ToyHold)

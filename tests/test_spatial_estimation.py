@@ -25,13 +25,13 @@ from twmm_wbc.registry import ESTIMATORS
 from twmm_wbc.sim.payloads import PayloadEvent
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.spatial_estimation import SpatialPayloadRLS
-from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.state import State
 
 
-def _start(robot, v: float) -> SpatialState:
+def _start(robot, v: float) -> State:
     """At the robot's ready posture, its static equilibrium pitch, driving at v [m/s]."""
     q = robot.ready
-    return SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm), v=v)
+    return State(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm), v=v)
 
 
 @pytest.mark.parametrize(("name", "mass", "axis"), [("z1", 0.5, 0), ("panda", 2.0, 2)])

@@ -10,7 +10,7 @@ import pytest
 
 from twmm_wbc.controller import Command, Controller
 from twmm_wbc.sim import Plant
-from twmm_wbc.state import PhysicalState
+from twmm_wbc.state import State
 from twmm_wbc.tick_log import TickLog
 
 
@@ -74,7 +74,7 @@ def _check(ctrl, names: tuple[str, ...]) -> None:
 def test_planar_log_values_are_the_log_entries(robot, table4):
     plant = Plant(robot)
     ctrl = Controller(robot, arm_task="cog", estimator="payload-rls")
-    init = PhysicalState(q0=0.02, q=table4, dq=np.zeros(3))
+    init = State.planar(q0=0.02, q=table4, dq=np.zeros(3))
     plant.reset(init)
     ctrl.reset(init)
     for k in range(30):
@@ -83,7 +83,7 @@ def test_planar_log_values_are_the_log_entries(robot, table4):
     names = (*ctrl.log(), "not_logged")
     ctrl.step(plant.state, Command())
     _check(ctrl, names)
-    tipped = PhysicalState(q0=0.6, q=table4, dq=np.zeros(3))  # beyond the fall limit
+    tipped = State.planar(q0=0.6, q=table4, dq=np.zeros(3))  # beyond the fall limit
     ctrl.reset(tipped)
     ctrl.step(tipped, Command())
     _check(ctrl, names)
@@ -94,11 +94,11 @@ def test_planar_log_values_are_the_log_entries(robot, table4):
 def test_3d_log_values_are_the_log_entries(ee):
     from twmm_wbc.mount import mount_arm
     from twmm_wbc.sim.plant3d import Plant3D
-    from twmm_wbc.spatial_state import SpatialState
+    from twmm_wbc.state import State
 
     r = mount_arm("z1")
     q = 0.5 * (np.maximum(r.lower, -np.pi) + np.minimum(r.upper, np.pi))
-    s0 = SpatialState(q0=r.static_equilibrium_pitch(q), q=q, dq=np.zeros(r.n_arm), v=0.3)
+    s0 = State(q0=r.static_equilibrium_pitch(q), q=q, dq=np.zeros(r.n_arm), v=0.3)
     plant, ctrl = Plant3D(r), Controller(r)
     plant.reset(s0)
     ctrl.reset(s0)

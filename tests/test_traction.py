@@ -111,10 +111,10 @@ def test_in_a_steady_turn_the_normal_forces_are_the_exact_plants(name):
 
     from twmm_wbc.controller import Command, Controller
     from twmm_wbc.sim.plant3d import Plant3D
-    from twmm_wbc.spatial_state import SpatialState
+    from twmm_wbc.state import State
 
     robot, q = robot_and_posture(name)
-    s0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
+    s0 = State(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
     ctrl = Controller(robot, traction_mu=1.0)  # (a cap that never binds)
     plant = Plant3D(robot)
     plant.reset(s0)
