@@ -125,6 +125,12 @@ class PhysicalState:
         return State.planar(x, theta_w, q0, q, dx, dq0, dq)
 
     @staticmethod
+    def trusted(x, theta_w, q0, q, dx, dq0, dq) -> State:
+        """Deprecated: :meth:`State.trusted_planar <twmm_wbc.state.State.trusted_planar>`."""
+        warn_renamed("PhysicalState.trusted", "State.trusted_planar")
+        return State.trusted_planar(x, theta_w, q0, q, dx, dq0, dq)
+
+    @staticmethod
     def from_reduced(qr, vr, wheel_radius: float) -> State:
         """Deprecated: :meth:`State.from_reduced <twmm_wbc.state.State.from_reduced>`."""
         warn_renamed("PhysicalState.from_reduced", "State.from_reduced")
