@@ -104,7 +104,7 @@ def test_physical_state_round_trip(robot, table4):
     "kwargs, match",
     [
         ({"q0": float("nan")}, "q0"),
-        ({"q": [0.0, 1.0]}, "dq"),
+        ({"q": [0.0, 1.0], "dq": [0.0, 0.0, 0.0]}, "dq"),
         ({"dq": [0.0, float("inf"), 0.0]}, "dq"),
         ({"q": [[0.0, 1.0, 2.0]]}, "q"),
     ],
