@@ -19,14 +19,13 @@ FACE = [
     "Controller",
     "ControllerConfig",
     "Estimator",
-    "PhysicalState",
     "PitchModelSource",
     "PlantError",
     "ReachPlan",
     "Robot",
     "RobotDescriptionError",
     "RobotParams",
-    "SpatialState",
+    "State",
     "Torques",
     "TwmmError",
     "TwmmInputError",
@@ -48,6 +47,8 @@ DEPRECATED = {
     "SpatialRobot": "Robot",
     "load_spatial_robot": "load_robot",
     "spatial_robot_from_params": "robot_loading.robot_from_params",
+    "PhysicalState": "State",
+    "SpatialState": "State",
 }
 
 
@@ -96,7 +97,10 @@ def test_a_deprecated_name_warns_once_and_is_the_old_one(old):
         warnings.simplefilter("always")
         obj = getattr(twmm_wbc, old)
     assert obj is getattr(deprecated, old)
-    if isinstance(obj, type):  # a class: a subclass of its new name's
+    if old == "PhysicalState":  # a constructor of its new name's objects, not a subclass
+        with pytest.warns(DeprecationWarning):
+            assert type(obj()) is twmm_wbc.State
+    elif isinstance(obj, type):  # a class: a subclass of its new name's
         assert issubclass(obj, getattr(twmm_wbc, DEPRECATED[old]))
     assert len(caught) == 1
     assert caught[0].category is DeprecationWarning

@@ -12,7 +12,8 @@ The public face is the 25 names of ``__all__``:
 - reaching: :func:`plan_reach`, :class:`ReachPlan`;
 - the errors: :class:`TwmmError`, :class:`TwmmInputError`, :class:`RobotDescriptionError`,
   :class:`PlantError`;
-- the measured state: :class:`PhysicalState` (planar), :class:`SpatialState` (3D).
+- the measured state: :class:`State` (one for every robot; the planar robot's is the state
+  driving straight).
 
 Everything else comes from its part's module, as Pink's tasks come from ``pink.tasks``
 (``from twmm_wbc.yaw import YawGains``, ``from twmm_wbc.registry import BALANCERS``); the
@@ -44,8 +45,7 @@ from .registry import (
 )
 from .robot_loading import load_robot
 from .spatial_model import Robot
-from .spatial_state import SpatialState
-from .state import PhysicalState
+from .state import State
 
 __version__ = "0.2.0"
 
@@ -56,14 +56,13 @@ __all__ = [
     "Controller",
     "ControllerConfig",
     "Estimator",
-    "PhysicalState",
     "PitchModelSource",
     "PlantError",
     "ReachPlan",
     "Robot",
     "RobotDescriptionError",
     "RobotParams",
-    "SpatialState",
+    "State",
     "Torques",
     "TwmmError",
     "TwmmInputError",
@@ -87,6 +86,8 @@ _DEPRECATED = {
     "SpatialRobot": "Robot",
     "load_spatial_robot": "load_robot",
     "spatial_robot_from_params": "robot_loading.robot_from_params",
+    "PhysicalState": "State",
+    "SpatialState": "State",
 }
 
 

@@ -14,8 +14,7 @@ import numpy as np
 from .observers import wheel_nominal_inertia
 from .posture import check_posture
 from .sagittal import sagittal_dynamics
-from .spatial_state import SpatialState
-from .state import PhysicalState
+from .state import State
 from .velocity import LEAN
 
 __all__ = ["ControllerReset"]
@@ -26,11 +25,10 @@ class ControllerReset:
     :class:`~twmm_wbc.controller.Controller`; it works on the parts and buffers the
     controller's ``__init__`` set up)."""
 
-    def reset(self, meas: SpatialState | PhysicalState) -> None:
+    def reset(self, meas: State) -> None:
         """Put every part at the measured state: observers, integrators, the CoG and posture
         the arm holds, the DOBs' nominal inertias at this posture."""
-        r, given = self.robot, meas
-        meas = self._measurement(meas)
+        r = self.robot
         c, nu = self._load(meas)
         if self._task is not None:  # a singular start posture is refused, not a LinAlgError
             check_posture(r, c[6:], key="measurement.q", rows=self._task.rows, limits=False)
@@ -38,7 +36,7 @@ class ControllerReset:
         self._stopping = self._handover = False
         if self.estimator is not None:  # from the prior: the model without a payload
             if self._estimate_robot is not None:  # (on the planar robot's own measurement)
-                self.estimator.reset(None, given)
+                self.estimator.reset(None, meas)
                 self._take_estimate()
             else:
                 self.estimator.reset(None, meas)

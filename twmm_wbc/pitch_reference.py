@@ -17,7 +17,7 @@ from collections.abc import Sequence
 from .command import Command
 from .model import cog_equilibrium_pitch, cog_equilibrium_rates
 from .spatial_kernels import slow_coordinates
-from .spatial_state import SpatialState
+from .state import State
 from .validation import as_scalar
 from .velocity import DLEAN, follow_equilibrium
 
@@ -98,7 +98,7 @@ class PitchReference:
             return v
         return as_scalar("command.v", v)
 
-    def _stop_command(self, meas: SpatialState, cmd: Command) -> Command:
+    def _stop_command(self, meas: State, cmd: Command) -> Command:
         """The command of a controlled stop while the guard says so (velocity mode at rest,
         the heading held, the arm's command kept); after it, ``cmd`` with a hand-back."""
         if not self.guard.stopping:  # the samples are good again: hand back to the command
