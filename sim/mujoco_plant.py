@@ -1,3 +1,4 @@
+# Long file: one PlantBackend: MuJoCo's state to the exact plant's chart, contacts, forces.
 """The 3D robot on MuJoCo: a free-floating body on two wheels in contact with a floor.
 
 :class:`MujocoPlant` is a :class:`~.plant_protocol.PlantBackend` as :class:`~.plant3d.Plant3D`
@@ -26,8 +27,9 @@ import numpy as np
 
 from twmm_wbc.command import Torques
 from twmm_wbc.errors import PlantError, TwmmInputError
-from twmm_wbc.spatial_model import SpatialRobot, load_spatial_robot
-from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.robot_loading import load_robot
+from twmm_wbc.spatial_model import Robot
+from twmm_wbc.state import State
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
 
 from .contact import WheelContact
@@ -101,14 +103,14 @@ class MujocoPlant:
     #: The plant simulates slip and lift-off (the runner does not end a run on them).
     simulates_contact = True
 
-    def __init__(self, robot: SpatialRobot | None = None, dt: float = 1e-3,
+    def __init__(self, robot: Robot | None = None, dt: float = 1e-3,
                  mu: float | None = None, payload: float = 0.0, limit_torques: bool = True,
                  arm_damping: float = 0.0, wheel_damping: float = 0.0, joint_stops: bool = True,
                  options: MujocoOptions = SOLVER_DEFAULTS, slip_speed: float = 0.01,
                  slope_deg: float = 0.0, slope_x: float = 0.5, bumps=()):  # fmt: skip
         mujoco = import_mujoco("engine")
         self._mj = mujoco
-        robot = load_spatial_robot() if robot is None else robot
+        robot = load_robot() if robot is None else robot
         self.payload = non_negative("payload", payload)
         if self.payload > 0.0:
             if robot.ee_frame is None:
@@ -145,7 +147,7 @@ class MujocoPlant:
         self._psi = self._q0 = 0.0
         r = self.robot  # standing on the floor, at rest, the arm at zero (within its limits)
         self._footing = False  # (the default start is not checked against the terrain)
-        self.reset(SpatialState(q=np.clip(0.0, r.lower, r.upper), dq=np.zeros(r.n_arm)))
+        self.reset(State(q=np.clip(0.0, r.lower, r.upper), dq=np.zeros(r.n_arm)))
         self._footing = True
 
     def _index(self) -> None:
@@ -176,7 +178,7 @@ class MujocoPlant:
         return self._n_sub
 
     # ------------------------------------------------------------------ state
-    def reset(self, state: SpatialState | dict | None = None, t: float = 0.0) -> None:
+    def reset(self, state: State | dict | None = None, t: float = 0.0) -> None:
         """Put the robot in a state (default: all zero), rolling (the wheel rates of v and
         dpsi), at time ``t`` [s]; clears the contact event.
 
@@ -264,10 +266,10 @@ class MujocoPlant:
         return c, nu
 
     @property
-    def state(self) -> SpatialState:
+    def state(self) -> State:
         """The current state (a copy) in the exact plant's chart."""
         c, nu = self._chart()
-        return SpatialState.from_arrays(c, nu)
+        return State.from_arrays(c, nu)
 
     @property
     def c(self) -> np.ndarray:

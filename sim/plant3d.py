@@ -1,3 +1,4 @@
+# Long file: one plant class: reset, step, contact report, external forces, step checks.
 """The exact plant of the robot in 3D: rolling without slip or skid, integrated by RK4.
 
 The dynamics are :mod:`.spatial_dynamics` (the full Pinocchio model restricted to the
@@ -28,9 +29,10 @@ import pinocchio as pin
 from twmm_wbc.command import Torques
 from twmm_wbc.errors import PlantError, TwmmInputError
 from twmm_wbc.jit import kernel
+from twmm_wbc.robot_loading import load_robot
 from twmm_wbc.spatial_chart import config_rate
-from twmm_wbc.spatial_model import SpatialRobot, load_spatial_robot
-from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.spatial_model import Robot
+from twmm_wbc.state import State
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
 
 from .contact import ContactSolver, WheelContact
@@ -84,7 +86,7 @@ class Plant3D:
     """The simulated robot in 3D, a :class:`~.plant_protocol.PlantBackend`.
 
     Args:
-        robot: the model (default: the paper's robot, :func:`load_spatial_robot`); the plant
+        robot: the model (default: the paper's robot, :func:`load_robot`); the plant
             works on its own copy when it carries a payload.
         dt: step [s]. substeps, max_step_angle, max_substeps: the RK4 sub-stepping, as
             :class:`~.plant.Plant` (the angular rates are dpsi, dq0 and the arm's; a step that
@@ -107,7 +109,7 @@ class Plant3D:
 
     def __init__(
         self,
-        robot: SpatialRobot | None = None,
+        robot: Robot | None = None,
         dt: float = 1e-3,
         substeps: int = 1,
         payload: float = 0.0,
@@ -120,7 +122,7 @@ class Plant3D:
         payloads: list[PayloadEvent] | tuple[PayloadEvent, ...] = (),
         joint_stops: bool = True,
     ):
-        robot = load_spatial_robot() if robot is None else robot
+        robot = load_robot() if robot is None else robot
         self._dt = positive("dt", dt)
         self.joint_stops = bool(joint_stops)
         if not isinstance(substeps, int) or substeps < 1:
@@ -199,14 +201,14 @@ class Plant3D:
         return self.dynamics.forces
 
     # ------------------------------------------------------------------ state
-    def reset(self, state: SpatialState | dict | None = None, t: float = 0.0) -> None:
+    def reset(self, state: State | dict | None = None, t: float = 0.0) -> None:
         """Put the plant in a state (default: all zero) at time ``t`` [s]; clears the contact
         event.
 
         Raises:
             TwmmInputError: the state is not finite, has the wrong number of arm joints, or
                 (with ``joint_stops``) puts a joint outside its limits; the message names the
-                field. A state built with ``SpatialState.trusted`` is checked all the same.
+                field. A state built with ``State.trusted`` is checked all the same.
         """
         state = reset_state3d(state, self.robot.n_arm)
         self._stops.check_posture(state.q)
@@ -222,10 +224,10 @@ class Plant3D:
             self._apply_payloads(self.t + 1e-6 * self._dt)
 
     @property
-    def state(self) -> SpatialState:
+    def state(self) -> State:
         """The current state (a copy)."""
         # the state is finite: reset checks it and a step that would not be keeps the old one
-        return SpatialState.trusted(self._c, self._nu, self._q_arm, self._dq_arm)
+        return State.trusted(self._c, self._nu, self._q_arm, self._dq_arm)
 
     def state_dict(self) -> dict[str, float]:
         """The current state by every name of docs/conventions.md §9."""

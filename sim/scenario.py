@@ -1,3 +1,4 @@
+# Long file: one parser per table, kept with the decoding of the bytes they depend on.
 """Scenario files: a run described in TOML, validated with the key path of every error.
 
 A scenario fixes the duration and step, the initial state, the commands as functions of time,
@@ -5,8 +6,7 @@ the controller, what the controller's model gets wrong, the sensors, plant chang
 disturbances. The paper's experiments are built in (``exp1``, ``exp2``, ``exp3``; package data
 ``sim/scenarios/*.toml``, the same files as ``examples/scenarios/``). Schema: README.md,
 "Scenario files". The commands are in :mod:`.scenario_signals`, the range of every number in
-:mod:`.scenario_ranges`. (A little over 400 lines: one parser per table of the file, kept with
-the decoding of the file's bytes they depend on.)
+:mod:`.scenario_ranges`.
 """
 
 from __future__ import annotations
@@ -180,11 +180,11 @@ def check_controller_choices(controller: dict, given: dict[str, str], commands: 
                 f"(CoG tasks: {', '.join(_cog_tasks())})"
             )
     if initial is not None and "x_cog" in reads:
-        from twmm_wbc.model import load_robot
         from twmm_wbc.posture import check_posture
+        from twmm_wbc.robot_loading import load_robot
 
         try:
-            check_posture(load_robot(), initial["q"], key="scenario.initial.q_deg")
+            check_posture(load_robot().planar, initial["q"], key="scenario.initial.q_deg")
         except TwmmInputError as exc:
             raise ScenarioError(f"{exc} (arm_task {task!r})") from None
 

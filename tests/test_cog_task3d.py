@@ -7,20 +7,20 @@ import pytest
 from control3d_helpers import robot_and_posture
 from spatial_helpers import spatial_robot
 
-from twmm_wbc import SpatialState, load_robot
+from twmm_wbc import load_robot
 from twmm_wbc.cog_task import CoGTask, check_solvable
 from twmm_wbc.cog_task3d import TASK_ROWS, SpatialCoGGains, SpatialCoGTask, task_rows, wpi_solve3
 from twmm_wbc.controller import Command, Controller
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.observers import D_HAT
 from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.state import PhysicalState
+from twmm_wbc.state import State
 
 
 def test_two_rows_give_the_planar_tasks_accelerations():
     """The paper's robot in 3D, the x and z rows: the same joint accelerations as the planar
     CoGTask on the planar model, tick after tick (workspace DOB and null space included)."""
-    planar, spatial = load_robot(), spatial_robot("paper")
+    planar, spatial = load_robot().planar, spatial_robot("paper")
     rng = np.random.default_rng(3)
     p_task = CoGTask(3)
     s_task = SpatialCoGTask(3, (0, 2))
@@ -32,7 +32,7 @@ def test_two_rows_give_the_planar_tasks_accelerations():
         q = q + rng.uniform(-0.05, 0.05, 3)
         dq = rng.uniform(-1.0, 1.0, 3)
         x, v = rng.uniform(-1, 1), rng.uniform(-1, 1)
-        meas = PhysicalState(x=x, theta_w=x / planar.R, q0=q0, q=q, dx=v, dq0=dq0, dq=dq)
+        meas = State.planar(x=x, theta_w=x / planar.R, q0=q0, q=q, dx=v, dq0=dq0, dq=dq)
         qr, vr = planar.reduced(meas)
         terms = planar.terms(qr, vr)
         c = np.concatenate(([0.0, 0.0, 0.3, q0, 1.0, 2.0], q))
@@ -139,7 +139,7 @@ def _move_into_a_stop(robot, q: np.ndarray, known: bool, n: int = 3000):
     plant with its joint stops; ``known``: the task knows the joint limits (else they are
     wiped from it). The arm's angles and the joint DOB's estimates per tick, the controller
     and the plant."""
-    state0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
+    state0 = State(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
     plant = Plant3D(robot, mu=None)
     plant.reset(state0)
     ctrl = Controller(robot)

@@ -9,13 +9,8 @@ import pinocchio as pin
 import pytest
 from helpers import random_state
 
-from twmm_wbc import (
-    PhysicalState,
-    RobotParams,
-    TwmmInputError,
-    make_urdf,
-    robot_from_params,
-)
+from twmm_wbc import RobotParams, State, TwmmInputError, make_urdf
+from twmm_wbc.model import PlanarRobot
 
 RNG = np.random.default_rng(1234)
 
@@ -33,12 +28,12 @@ def test_structure(robot):
 
 
 def test_the_pitch_joint_is_pitch_id_and_root_id_says_it_is_deprecated(robot):
-    """The planar root_id was the pitch joint (a SpatialRobot's root_id is its planar root):
+    """The planar root_id was the pitch joint (a Robot's root_id is its planar root):
     pitch_id names it, root_id still gives it with a DeprecationWarning."""
     assert robot.model.names[robot.pitch_id] == "pitch"
     assert robot.model.names[robot.base_id] == "base_x"
-    with pytest.warns(DeprecationWarning, match=r"Robot\.root_id is the pitch joint: use "
-                      r"Robot\.pitch_id"):  # fmt: skip
+    with pytest.warns(DeprecationWarning, match=r"PlanarRobot\.root_id is the pitch joint: use "
+                      r"PlanarRobot\.pitch_id"):  # fmt: skip
         assert robot.root_id == robot.pitch_id
 
 
@@ -94,29 +89,29 @@ def test_terms_agree_with_single_quantities(robot):
 
 
 def test_physical_state_round_trip(robot, table4):
-    st = PhysicalState(x=0.4, theta_w=2.0, q0=0.1, q=table4, dx=0.2, dq0=-0.3, dq=[1, 2, 3])
+    st = State.planar(x=0.4, theta_w=2.0, q0=0.1, q=table4, dx=0.2, dq0=-0.3, dq=[1, 2, 3])
     qr, vr = robot.reduced(st)
-    back = PhysicalState.from_reduced(qr, vr, robot.R)
-    assert back.as_dict() == pytest.approx(st.as_dict())
-    assert list(st.as_dict()) == [
+    back = State.from_reduced(qr, vr, robot.R)
+    assert back.planar_dict() == pytest.approx(st.planar_dict())
+    assert list(st.planar_dict()) == [
         "x", "theta_w", "q0", "q1", "q2", "q3", "dx", "dq0", "dq1", "dq2", "dq3",
     ]  # fmt: skip
     with pytest.raises(TwmmInputError, match="allowed"):
-        PhysicalState.from_dict({"q4": 1.0}, 3, robot.R)
+        State.from_planar_dict({"q4": 1.0}, 3, robot.R)
 
 
 @pytest.mark.parametrize(
     "kwargs, match",
     [
         ({"q0": float("nan")}, "q0"),
-        ({"q": [0.0, 1.0]}, "dq"),
+        ({"q": [0.0, 1.0], "dq": [0.0, 0.0, 0.0]}, "dq"),
         ({"dq": [0.0, float("inf"), 0.0]}, "dq"),
         ({"q": [[0.0, 1.0, 2.0]]}, "q"),
     ],
 )
 def test_bad_state_is_named(kwargs, match):
     with pytest.raises(TwmmInputError, match=match):
-        PhysicalState(**kwargs)
+        State.planar(**kwargs)
 
 
 def test_reduced_coordinates_checked(robot):
@@ -127,11 +122,11 @@ def test_reduced_coordinates_checked(robot):
 
 
 def test_other_arm_lengths_are_read_from_the_urdf():
-    r = robot_from_params(RobotParams.with_arm(7))
+    r = PlanarRobot.from_params(RobotParams.with_arm(7))
     assert r.n_arm == 7
     assert r.arm_mass == pytest.approx(2.15)
     assert r.mass_matrix(np.zeros(9)).shape == (9, 9)
-    r2 = robot_from_params(RobotParams(l0=0.09))
+    r2 = PlanarRobot.from_params(RobotParams(l0=0.09))
     assert r2.l0 == pytest.approx(0.09)
     assert r2.body_com_height == pytest.approx(0.09)
 
@@ -157,7 +152,7 @@ def test_terms_in_place_and_cog_only(robot):
 
 
 def test_robot_from_params_needs_no_file():
-    r = robot_from_params(RobotParams())
+    r = PlanarRobot.from_params(RobotParams())
     assert r.urdf_path is None
     assert r.urdf_text == make_urdf(RobotParams())
     assert r.total_mass == pytest.approx(11.35, abs=1e-12)

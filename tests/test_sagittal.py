@@ -1,5 +1,5 @@
 """SagittalView: on the paper's robot every planar quantity of the 3D model's sagittal view
-equals the planar Robot's to 1e-12, at random postures and rates and at any heading (the view
+equals the PlanarRobot's to 1e-12, at random postures and rates and at any heading (the view
 is in the vehicle frame); on a mounted arm the view agrees with the 3D model it reads."""
 
 from __future__ import annotations
@@ -11,11 +11,11 @@ from spatial_helpers import TABLE4, arm_posture, spatial_robot
 
 from twmm_wbc import load_robot
 from twmm_wbc.errors import RobotDescriptionError
-from twmm_wbc.model import robot_from_params
+from twmm_wbc.model import PlanarRobot
 from twmm_wbc.params import RobotParams
+from twmm_wbc.robot_loading import robot_from_params
 from twmm_wbc.sagittal import SagittalView
-from twmm_wbc.spatial_model import spatial_robot_from_params
-from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.state import State
 
 TOL = 1e-12
 HEADINGS = (0.0, 0.7, -2.4)
@@ -28,11 +28,11 @@ def _planar_gravity_jacobian(planar, qr: np.ndarray) -> np.ndarray:
 
 
 def _pairs():
-    """(planar Robot, its 3D twin) from the shipped URDF and from RobotParams."""
+    """(PlanarRobot, its 3D twin) from the shipped URDF and from RobotParams."""
     params = RobotParams()
     return [
-        (load_robot(), spatial_robot("paper")),
-        (robot_from_params(params), spatial_robot_from_params(params)),
+        (load_robot().planar, spatial_robot("paper")),
+        (PlanarRobot.from_params(params), robot_from_params(params)),
     ]
 
 
@@ -145,11 +145,11 @@ def test_a_mounted_arms_view_reads_the_3d_model(name):
     cog = view.arm_cog(qr, vr)
     np.testing.assert_allclose(cog.J, cog3.J[[0, 2]], rtol=0, atol=0)
     assert isinstance(robot.sagittal, SagittalView)
-    state = SpatialState.from_arrays(c, nu)
+    state = State.from_arrays(c, nu)
     for got, want in zip(view.reduced(state), (qr, vr), strict=True):
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-15)
     with pytest.raises(RobotDescriptionError, match=rf"state\.q: the robot has {robot.n_arm} arm"):
-        view.reduced(SpatialState(q=np.zeros(3), dq=np.zeros(3)))
+        view.reduced(State(q=np.zeros(3), dq=np.zeros(3)))
 
 
 @pytest.mark.parametrize("name", ["paper", "z1", "panda"])
