@@ -171,7 +171,8 @@ def test_a_joint_held_on_its_stop_winds_nothing_up(name):
     d = Q - q
     j = int(np.argmax(np.max(np.abs(d), axis=0)))
     sign = float(np.sign(d[np.argmax(np.abs(d[:, j])), j]))
-    robot = robot.copy()
+    robot = robot.copy()  # (its limit arrays are the shared robot's: replaced, not written)
+    robot.lower, robot.upper = robot.lower.copy(), robot.upper.copy()
     (robot.upper if sign > 0 else robot.lower)[j] = q[j] + 0.5 * sign * np.max(np.abs(d[:, j]))
     Q, D, ctrl, plant = _move_into_a_stop(robot, q, True)
     limit = robot.upper[j] if sign > 0 else robot.lower[j]
