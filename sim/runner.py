@@ -10,51 +10,35 @@ to that many ticks, a decimated copy (every ``stride``-th row, plus the last) fo
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from twmm_wbc.controller import Command, Controller
-from twmm_wbc.state import State, planar_names
+from twmm_wbc.state import State
 
+from .contact import OK
+from .driver import FIRST_TICKS, ControllerDriver, Driver, estimator_columns
+from .log_schema import PlanarRows, log_columns
 from .plant import Plant
+from .plant_protocol import PlantBackend
 from .sensors import PitchSensor
+
+__all__ = ["BLOCK_ROWS", "FIRST_TICKS", "KEEP_ROWS", "STATUSES", "RowStream", "RunLog",
+           "RunRecord", "Sink", "estimator_columns", "fault_records", "log_columns", "run",
+           "run_closed_loop"]  # fmt: skip
 
 #: rows gathered before they go to the sinks and the in-memory copy
 BLOCK_ROWS = 4096
 #: the most rows the in-memory copy of a run keeps (50 s at 1 kHz, about 9 MB for the paper's
 #: robot); a longer run keeps every stride-th row, the stride doubling as it goes
 KEEP_ROWS = 50_000
-#: controller steps timed apart from the mean step time: the first calls compile numba's
-#: kernels on a cold cache (seconds), and warm the caches
-FIRST_TICKS = 100
 #: the final statuses of a run
 STATUSES = ("balanced", "fallen", "sensor-fault")
 
 #: a sink takes one block of rows (rows x columns, in the order of :func:`log_columns`)
 Sink = Callable[[np.ndarray], None]
-
-
-def log_columns(n_arm: int, extra: Sequence[str] = ()) -> list[str]:
-    """The names of the logged columns, in their order (docs/conventions.md, section 6).
-
-    Args:
-        n_arm: the number of arm joints.
-        extra: columns after the standard ones (:func:`estimator_columns`).
-    """
-    tau = [f"tau{i}" for i in range(1, n_arm + 1)]
-    return ["t", *planar_names(n_arm), "tau_w", *tau, "q0_cmd", "x_cog", "z_cog", "x_cog_cmd",
-            "z_cog_cmd", "v_cmd", *extra]  # fmt: skip
-
-
-def estimator_columns(controller) -> tuple[str, ...]:
-    """The columns a controller's estimator adds to the log: the keys of its ``log()``
-    (e.g. payload_mass, payload_converged), then ``payload_true``, the payload the plant
-    carries [kg], to compare with; none without an estimator."""
-    est = getattr(controller, "estimator", None)
-    return () if est is None else (*est.log(), "payload_true")
 
 
 @dataclass
@@ -105,6 +89,35 @@ class RunLog:
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.columns[name]
+
+    @classmethod
+    def of_controller(cls, rec: RunRecord, driver: ControllerDriver) -> RunLog:
+        """The log of a run of :func:`run` with a :class:`~.driver.ControllerDriver`: its
+        rows, how it ended (the driver's fall, the controller's latched sensor fault) and
+        the controller's step times."""
+        ctrl = driver.controller
+        fallen = driver.fallen
+        status = "fallen" if fallen else (
+            "sensor-fault" if ctrl.status == "sensor-fault" else "balanced")  # fmt: skip
+        guard = getattr(ctrl, "guard", None)
+        calls = driver.calls
+        return cls(
+            columns=rec.columns,
+            fallen=fallen,
+            t_end=rec.t_end,
+            saturated_steps=rec.saturated_steps,
+            controller_time=driver.controller_time,
+            controller_calls=calls,
+            status=status,
+            first_ticks=min(FIRST_TICKS, calls),
+            first_ticks_time=(
+                driver.first_ticks_time if calls >= FIRST_TICKS else driver.controller_time
+            ),
+            rows=rec.rows,
+            stride=rec.stride,
+            faults=fault_records(guard),
+            fault_count=0 if guard is None else guard.fault_count,
+        )
 
 
 class _Kept:
@@ -180,6 +193,16 @@ class RowStream:
             sink(block)
         self.kept.add(block)
 
+    def next_row(self) -> np.ndarray:
+        """The block's next row, to fill in place (then :meth:`commit`)."""
+        return self.block[self.n]
+
+    def commit(self) -> None:
+        """The row of :meth:`next_row` is filled: count it; a full block goes on."""
+        self.n += 1
+        if self.n == BLOCK_ROWS:
+            self.flush()
+
 
 def fault_records(guard) -> list[dict]:
     """The measurement guard's dropouts as a run's log and run.json have them, for every
@@ -188,6 +211,123 @@ def fault_records(guard) -> list[dict]:
         return []
     return [{"t": f.t, "fields": f.fields, "kind": f.kind, "duration": f.duration}
             for f in guard.faults]  # fmt: skip
+
+
+@dataclass
+class RunRecord:
+    """What the one loop (:func:`run`) reports of a run, whatever its plant and driver.
+
+    Attributes:
+        columns: name -> array, the in-memory copy (see the module docstring).
+        names: the columns' names in their order. rows: ticks logged. stride: the decimation.
+        t_end: the last logged time [s]. saturated_steps: ticks in which a torque limit
+            clipped.
+        end: why the run ended: ``"duration"``, ``"driver"`` (the driver stopped it),
+            ``"fallen"`` (|q0| beyond the run's fall limit), or the contact status that
+            ended it (``"slip"``, ``"lift-off"``).
+        wheel: the wheel of that contact status (else None).
+    """
+
+    columns: dict[str, np.ndarray]
+    names: list[str]
+    rows: int
+    stride: int
+    t_end: float
+    saturated_steps: int
+    end: str
+    wheel: str | None = None
+
+
+def run(
+    plant: PlantBackend,
+    driver: Driver,
+    initial: State,
+    duration: float,
+    rows,
+    dt: float | None = None,
+    fall_limit: float | None = None,
+    progress: Callable[[float], None] | None = None,
+    on_tick: Callable[[dict], None] | None = None,
+    sinks: Sequence[Sink] = (),
+    keep_rows: int | None = KEEP_ROWS,
+) -> RunRecord:
+    """The one run loop: ``driver`` gives each tick's torques, ``plant`` steps with them and
+    ``rows`` (a layout of :mod:`.log_schema`) writes the tick into the log.
+
+    Per tick: the plant's state, the driver's torques, then, for a layout of applied torques
+    (``rows.applied``), the step (on the last row: the clipping and the ground forces without
+    a step) before the row, else the row before the step. The run stops, without raising, at
+    the end of ``duration``, when the driver stops it (``driver.stop``), at the first row
+    whose |q0| exceeds ``fall_limit``, or at the first row whose contact is not ``ok`` (a
+    layout with applied torques on a plant that does not simulate contact itself).
+
+    Args:
+        plant: the plant (a :class:`~.plant_protocol.PlantBackend`; reset to ``initial``).
+        driver: the torques (a :class:`~.driver.Driver`; reset with ``initial``).
+        initial: the initial state. duration: [s].
+        rows: the row layout (:class:`~.log_schema.PlanarRows`,
+            :class:`~.log_schema.SpatialRows`).
+        dt: the tick [s] (None: the plant's).
+        fall_limit: [rad] (None: only the driver decides a fall).
+        progress: called with the fraction done every 100 ticks and at the end.
+        on_tick: called every tick with the row as a dict (a live viewer).
+        sinks: each gets every block of rows (at most :data:`BLOCK_ROWS`).
+        keep_rows: the most rows kept in memory (None: all).
+    """
+    plant.reset(initial)
+    driver.reset(initial)
+    rows.start(initial)
+    names = rows.names
+    dt = plant.dt if dt is None else dt
+    n_steps = round(duration / dt)
+    capacity = n_steps + 1 if keep_rows is None else min(keep_rows, n_steps + 1)
+    stream = RowStream(len(names), capacity, sinks)
+    applied = rows.applied
+    ends_on_contact = applied and not getattr(plant, "simulates_contact", False)
+    limit = math.inf if fall_limit is None else fall_limit
+    fill, drive, next_row, commit = rows.fill, driver.step, stream.next_row, stream.commit
+    end, wheel, t, saturated = "duration", None, 0.0, 0
+    info = contact = None
+    for k in range(n_steps + 1):
+        t = k * dt
+        state = plant.state
+        tau = drive(t, state)
+        fell = abs(state.q0) > limit
+        if applied:
+            if k == n_steps or fell or driver.stop:  # the forces of this state, no step
+                info = plant.saturate(tau)
+                contact = plant.contact_forces(tau)
+            else:
+                info = plant.step(tau)
+                contact = info.contact
+                saturated += int(info.saturated)
+        row = next_row()
+        fill(row, t, state, tau, info, contact, driver.values)
+        if on_tick is not None:
+            on_tick(dict(zip(names, row.tolist(), strict=True)))
+        commit()
+        if ends_on_contact and contact.status != OK:
+            end, wheel = contact.status, contact.wheel
+            break
+        if fell:
+            end = "fallen"
+            break
+        if driver.stop:
+            end = "driver"
+            break
+        if k == n_steps:
+            break
+        if not applied:
+            saturated += int(plant.step(tau).saturated)
+        if progress is not None and k % 100 == 0:
+            progress(t / duration)
+    stream.flush()
+    if progress is not None:
+        progress(t / duration)
+    kept = stream.kept
+    return RunRecord(columns=kept.columns(names), names=names, rows=kept.seen,
+                     stride=kept.stride, t_end=t, saturated_steps=saturated, end=end,
+                     wheel=wheel)  # fmt: skip
 
 
 def run_closed_loop(
@@ -203,7 +343,8 @@ def run_closed_loop(
     keep_rows: int | None = KEEP_ROWS,
     hold_cog: Sequence[str] = (),
 ) -> RunLog:
-    """Run ``duration`` [s]; ``command(t)`` gives the command of each tick.
+    """Run ``duration`` [s]; ``command(t)`` gives the command of each tick: the one loop
+    (:func:`run`) with a :class:`~.driver.ControllerDriver` and the planar rows.
 
     The run stops early, without raising, when the controller reports a fall or latches
     ``"sensor-fault"`` (:attr:`RunLog.status` says which). x_cog, z_cog are the plant's true
@@ -216,98 +357,14 @@ def run_closed_loop(
             once at the end (1.0 for a run that ran its duration).
         on_tick: called every tick with that tick's logged values (e.g. a live viewer).
         sinks: each is called with every block of rows (an array rows x columns in the order
-            of :func:`log_columns`, at most :data:`BLOCK_ROWS` rows) as the run goes, e.g. a
-            trajectory file's writer or a metrics accumulator; they see every row.
+            of :func:`~.log_schema.log_columns`, at most :data:`BLOCK_ROWS` rows) as the run
+            goes, e.g. a trajectory file's writer or a metrics accumulator; they see every row.
         keep_rows: the most rows the returned log keeps in memory (None: all of them).
         hold_cog: "x_cog" and/or "z_cog": that command column logs the plant's true CoG at
             t = 0 (a "hold" command), instead of the controller's estimate.
     """
-    plant.reset(initial)
-    sensor = sensor or PitchSensor(dt=controller.dt)
-    sensor.reset()
-    meas = sensor.measure(0.0, initial)
-    controller.reset(meas)
-    guard = getattr(controller, "guard", None)
-    if guard is not None:  # a held sample is not a frozen sensor
-        guard.expect_hold(sensor.hold_ticks)
-    dt = controller.dt
-    n_steps = round(duration / dt)
-    fall_limit = controller.config.fall_limit
-    robot = plant.robot
-    extra = estimator_columns(controller)
-    names = log_columns(robot.n_arm, extra)
-    capacity = n_steps + 1 if keep_rows is None else min(keep_rows, n_steps + 1)
-    stream = RowStream(len(names), capacity, sinks)
-    kept = stream.kept
-    fallen = False
-    saturated = 0
-    ctrl_time = 0.0
-    first_time = 0.0
-    t = 0.0
-    nan = math.nan
-    x_hold = z_hold = None
-    # the loop's bookkeeping, bound once: the controller's log entries the row takes (read
-    # into one list, no dict), the plant's reduced configuration for its true arm CoG
-    log_names = ("q0_cmd", "x_cog_cmd", "z_cog_cmd", *extra[:-1])
-    logged = [nan] * len(log_names)
-    read_log, step, measure = controller.log_values, controller.step, sensor.measure
-    clock, cog_position = time.perf_counter, robot.arm_cog_position
-    qr = initial.reduced(robot.R)[0]
-    k = 0
-    for k in range(n_steps + 1):
-        t = k * dt
-        state = plant.state
-        meas = measure(t, state) if k else meas
-        cmd = command(t)
-        t0 = clock()
-        tau = step(meas, cmd)
-        ctrl_time += clock() - t0
-        if k == FIRST_TICKS - 1:
-            first_time = ctrl_time
-        read_log(log_names, logged)
-        fallen = fallen or controller.fallen or abs(state.q0) > fall_limit
-        # the plant's (payload included), not the controller's belief
-        q, dq = state.q, state.dq
-        qr[0], qr[1], qr[2:] = state.theta_w, state.q0, q
-        x_cog, z_cog = cog_position(qr)
-        if k == 0:
-            x_hold = x_cog if "x_cog" in hold_cog else None
-            z_hold = z_cog if "z_cog" in hold_cog else None
-        q0_cmd, x_cmd, z_cmd, *est = logged
-        row = [t, state.x, state.theta_w, state.q0, *q.tolist(), state.dx, state.dq0,
-               *dq.tolist(), tau.tau_w, *tau.tau_arm.tolist(), q0_cmd, x_cog, z_cog,
-               x_cmd if x_hold is None else x_hold, z_cmd if z_hold is None else z_hold,
-               nan if cmd.v is None else cmd.v, *est]  # fmt: skip
-        if extra:
-            row.append(robot.payload_mass)
-        stream.add(row)
-        if on_tick is not None:
-            on_tick(dict(zip(names, row, strict=True)))
-        if controller.fallen or k == n_steps or controller.status == "sensor-fault":
-            break
-        info = plant.step(tau)
-        saturated += int(info.saturated)
-        if progress is not None and k % 100 == 0:
-            progress(t / duration)
-    stream.flush()
-    if progress is not None:
-        progress(t / duration)
-    status = "fallen" if fallen else (
-        "sensor-fault" if controller.status == "sensor-fault" else "balanced")  # fmt: skip
-    faults = fault_records(guard)
-    calls = k + 1
-    return RunLog(
-        columns=kept.columns(names),
-        fallen=fallen,
-        t_end=t,
-        saturated_steps=saturated,
-        controller_time=ctrl_time,
-        controller_calls=calls,
-        status=status,
-        first_ticks=min(FIRST_TICKS, calls),
-        first_ticks_time=first_time if calls >= FIRST_TICKS else ctrl_time,
-        rows=kept.seen,
-        stride=kept.stride,
-        faults=faults,
-        fault_count=0 if guard is None else guard.fault_count,
-    )
+    driver = ControllerDriver(controller, command, sensor)
+    rows = PlanarRows(plant.robot, driver.columns, hold_cog)
+    rec = run(plant, driver, initial, duration, rows, dt=controller.dt, progress=progress,
+              on_tick=on_tick, sinks=sinks, keep_rows=keep_rows)  # fmt: skip
+    return RunLog.of_controller(rec, driver)

@@ -1,0 +1,160 @@
+"""The driver protocol: what the one runner (:func:`~.runner.run`) asks of whatever gives the
+torques of each tick.
+
+A driver is reset with the run's initial state, then called once a tick with the time and the
+plant's true state and returns :class:`~twmm_wbc.command.Torques`; ``values`` holds that tick's
+extra log columns (``columns``), and ``stop`` says the driver ended the run (a fall it saw, a
+latched sensor fault). Two drivers ship: :class:`ControllerDriver` (the controller with its
+sensor and command, the planar closed loop) and :class:`PolicyDriver` (a 3D policy: the
+open-loop schedule or :class:`~.control_policy3d.ControlPolicy3D`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from twmm_wbc.command import Command, Torques
+from twmm_wbc.controller import Controller
+from twmm_wbc.state import State
+
+from .sensors import PitchSensor
+
+__all__ = ["FIRST_TICKS", "ControllerDriver", "Driver", "PolicyDriver", "estimator_columns"]
+
+#: controller steps timed apart from the mean step time: the first calls compile numba's
+#: kernels on a cold cache (seconds), and warm the caches
+FIRST_TICKS = 100
+
+
+@runtime_checkable
+class Driver(Protocol):
+    """What gives the torques of each tick of a run.
+
+    Attributes:
+        columns: the names of the extra log columns the driver adds to every row.
+        values: this tick's values of ``columns`` (an array as long, refilled by ``step``).
+        stop: True once the driver ends the run (checked after each ``step``).
+    """
+
+    columns: tuple[str, ...]
+    values: np.ndarray
+    stop: bool
+
+    def reset(self, state: State) -> None:
+        """Start a run from the plant's initial ``state``."""
+
+    def step(self, t: float, state: State) -> Torques:
+        """The torques [N m] to apply from ``t`` [s] in the plant's true ``state``."""
+
+
+def estimator_columns(controller) -> tuple[str, ...]:
+    """The columns a controller's estimator adds to the log: the keys of its ``log()``
+    (e.g. payload_mass, payload_converged), then ``payload_true``, the payload the plant
+    carries [kg], to compare with; none without an estimator."""
+    est = getattr(controller, "estimator", None)
+    return () if est is None else (*est.log(), "payload_true")
+
+
+class ControllerDriver:
+    """The controller, its sensor and its command as a driver: the planar closed loop.
+
+    Each tick the sensor measures the true state (the initial measurement serves tick 0, as
+    the controller was reset with it), ``command(t)`` gives the command and the controller's
+    step, timed, the torques. ``values`` holds q0_cmd, x_cog_cmd, z_cog_cmd, v_cmd and the
+    estimator's columns (:func:`estimator_columns`, ``payload_true`` left to the log).
+
+    Args:
+        controller: the controller (its ``dt`` is the run's tick).
+        command: ``command(t)`` [s] -> :class:`~twmm_wbc.command.Command`.
+        sensor: the pitch sensor (None: a noiseless one at the controller's dt).
+
+    Attributes:
+        fallen: the controller reported a fall or the true |q0| passed its fall limit.
+        controller_time, first_ticks_time: wall time in ``controller.step`` [s], all calls and
+            the first :data:`FIRST_TICKS`. calls: the steps made.
+    """
+
+    def __init__(self, controller: Controller, command: Callable[[float], Command],
+                 sensor: PitchSensor | None = None):  # fmt: skip
+        self.controller = controller
+        self.command = command
+        self.sensor = sensor or PitchSensor(dt=controller.dt)
+        extra = estimator_columns(controller)
+        self.columns = ("q0_cmd", "x_cog_cmd", "z_cog_cmd", "v_cmd", *extra)
+        self.values = np.full(len(self.columns), math.nan)
+        # the controller's log entries read in place (no dict a tick): all but v_cmd and
+        # payload_true
+        self._log_names = ("q0_cmd", "x_cog_cmd", "z_cog_cmd", *extra[:-1])
+        self._logged = [math.nan] * len(self._log_names)
+        self._meas: State | None = None
+        self.stop = False
+        self.fallen = False
+        self.controller_time = 0.0
+        self.first_ticks_time = 0.0
+        self.calls = 0
+
+    def reset(self, state: State) -> None:
+        """Reset the sensor and the controller with the sensor's first measurement."""
+        self.sensor.reset()
+        self._meas = self.sensor.measure(0.0, state)
+        self.controller.reset(self._meas)
+        guard = getattr(self.controller, "guard", None)
+        if guard is not None:  # a held sample is not a frozen sensor
+            guard.expect_hold(self.sensor.hold_ticks)
+        self.stop = self.fallen = False
+        self.controller_time = self.first_ticks_time = 0.0
+        self.calls = 0
+
+    def step(self, t: float, state: State) -> Torques:
+        """Measure, command and step the controller; see the class docstring."""
+        ctrl = self.controller
+        meas = self._meas
+        if meas is None:  # tick 0 takes the reset's measurement
+            meas = self.sensor.measure(t, state)
+        else:
+            self._meas = None
+        cmd = self.command(t)
+        t0 = time.perf_counter()
+        tau = ctrl.step(meas, cmd)
+        self.controller_time += time.perf_counter() - t0
+        self.calls += 1
+        if self.calls == FIRST_TICKS:
+            self.first_ticks_time = self.controller_time
+        logged = self._logged
+        ctrl.log_values(self._log_names, logged)
+        out = self.values
+        out[:3] = logged[:3]
+        out[3] = math.nan if cmd.v is None else cmd.v
+        out[4 : 4 + len(logged) - 3] = logged[3:]
+        self.fallen = (self.fallen or ctrl.fallen
+                       or abs(state.q0) > ctrl.config.fall_limit)  # fmt: skip
+        self.stop = ctrl.fallen or ctrl.status == "sensor-fault"
+        return tau
+
+
+class PolicyDriver:
+    """A 3D policy ``(t, state) -> (tau_r, tau_l, tau_arm)`` as a driver.
+
+    Args:
+        policy: the policy; with ``extra_columns`` (names) and ``values`` (that tick's array),
+            as :class:`~.control_policy3d.ControlPolicy3D`, those are the driver's columns.
+    """
+
+    def __init__(self, policy: Callable[[float, State], tuple]):
+        self.policy = policy
+        self.columns = tuple(getattr(policy, "extra_columns", ()))
+        self.values = policy.values if self.columns else np.empty(0)
+        self.stop = False
+
+    def reset(self, state: State) -> None:
+        """Nothing to reset: a policy resets itself on its first call."""
+        self.stop = False
+
+    def step(self, t: float, state: State) -> Torques:
+        """The policy's torques as :class:`~twmm_wbc.command.Torques`."""
+        return Torques.per_wheel(*self.policy(t, state))

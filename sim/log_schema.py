@@ -1,0 +1,163 @@
+"""The row layouts of a run's log: which columns a row has and how one tick fills them.
+
+The one runner (:func:`~.runner.run`) writes each tick straight into its preallocated block
+through a layout: the state into fixed slices, the torques, the plant's truth and the
+driver's values (:mod:`.driver`), with no per-tick list. Two layouts ship, one per log a user
+reads today: :class:`PlanarRows` (the planar trajectory.csv, docs/conventions.md section 6:
+the commanded torques, the plant's true arm CoG) and :class:`SpatialRows` (the 3D one,
+section 9: the torques as applied and the wheels' ground forces).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from twmm_wbc.command import Torques
+from twmm_wbc.state import State, planar_names
+
+from .contact import LIFT_OFF, OK, SLIP, WheelContact
+from .plant_protocol import StepInfo
+
+__all__ = ["CONTACT_CODES", "PlanarRows", "SpatialRows", "log_columns", "log_columns3d"]
+
+#: The ``contact`` column's codes.
+CONTACT_CODES = {OK: 0, SLIP: 1, LIFT_OFF: 2}
+
+
+def log_columns(n_arm: int, extra: Sequence[str] = ()) -> list[str]:
+    """The names of the planar log's columns, in their order (docs/conventions.md, section 6).
+
+    Args:
+        n_arm: the number of arm joints.
+        extra: columns after the standard ones (:func:`~.driver.estimator_columns`).
+    """
+    tau = [f"tau{i}" for i in range(1, n_arm + 1)]
+    return ["t", *planar_names(n_arm), "tau_w", *tau, "q0_cmd", "x_cog", "z_cog", "x_cog_cmd",
+            "z_cog_cmd", "v_cmd", *extra]  # fmt: skip
+
+
+def log_columns3d(n_arm: int, extras: Sequence[str] = ()) -> list[str]:
+    """The columns of a 3D run's log and trajectory.csv, in their order.
+
+    t; the chart x, y, psi, q0, theta_r, theta_l, q1..qn; the rates v, dx, dy, dpsi, dq0,
+    dtheta_r, dtheta_l, dq1..dqn; the torques applied tau_r, tau_l, tau1..taun; the ground
+    forces N_r, N_l, Fx_r, Fy_r, Fx_l, Fy_l (vehicle frame: x longitudinal, y lateral) and
+    ``contact`` (0 ok, 1 slip, 2 lift-off; :data:`CONTACT_CODES`); then the policy's
+    ``extras`` (a controlled run's: :data:`~.control_policy3d.CONTROL_COLUMNS`,
+    :data:`~.control_policy3d.EE_COLUMNS`).
+    """
+    q = [f"q{i}" for i in range(1, n_arm + 1)]
+    dq = [f"dq{i}" for i in range(1, n_arm + 1)]
+    tau = [f"tau{i}" for i in range(1, n_arm + 1)]
+    return ["t", "x", "y", "psi", "q0", "theta_r", "theta_l", *q, "v", "dx", "dy", "dpsi", "dq0",
+            "dtheta_r", "dtheta_l", *dq, "tau_r", "tau_l", *tau, "N_r", "N_l", "Fx_r", "Fy_r",
+            "Fx_l", "Fy_l", "contact", *extras]  # fmt: skip
+
+
+class PlanarRows:
+    """The planar log's rows: t, the planar state, the commanded tau_w and arm torques, q0_cmd,
+    the plant's true arm CoG (x_cog, z_cog, payload included), the CoG commands, v_cmd and the
+    estimator's columns with ``payload_true`` (the plant's payload [kg]).
+
+    Args:
+        robot: the plant's robot (its true arm CoG and payload).
+        driver_columns: the driver's columns: q0_cmd, x_cog_cmd, z_cog_cmd, v_cmd, then the
+            estimator's (:class:`~.driver.ControllerDriver`).
+        hold_cog: "x_cog" and/or "z_cog": that command column logs the plant's true CoG at
+            t = 0 (a "hold" command), instead of the controller's estimate.
+    """
+
+    #: the row takes the torques as the driver gave them: the plant steps after it
+    applied = False
+
+    def __init__(self, robot, driver_columns: Sequence[str], hold_cog: Sequence[str] = ()):
+        n = robot.n_arm
+        self.robot = robot
+        self.n = n
+        self.extra = tuple(driver_columns[4:])
+        self.names = log_columns(n, self.extra)
+        self.hold_cog = tuple(hold_cog)
+        self._qr = np.zeros(2 + n)
+        self._hold = [None, None]
+        self._cog = robot.arm_cog_position
+
+    def start(self, state: State) -> None:
+        """Forget the last run's held CoG."""
+        self._hold = [None, None]
+
+    def fill(self, row: np.ndarray, t: float, state: State, tau: Torques,
+             info: StepInfo | None, contact: WheelContact | None,
+             values: np.ndarray) -> None:  # fmt: skip
+        """Write one tick into ``row`` (the block's next row, all columns)."""
+        n = self.n
+        qr = self._qr
+        q = state.q
+        qr[0], qr[1], qr[2:] = state.theta_w, state.q0, q
+        x_cog, z_cog = self._cog(qr)
+        hold = self._hold
+        if hold[0] is None:  # tick 0: the true CoG a "hold" command keeps
+            hold[0] = x_cog if "x_cog" in self.hold_cog else math.nan
+            hold[1] = z_cog if "z_cog" in self.hold_cog else math.nan
+        row[0], row[1], row[2], row[3] = t, state.x, state.theta_w, state.q0
+        row[4 : 4 + n] = q
+        j = 4 + n
+        row[j], row[j + 1] = state.dx, state.dq0
+        row[j + 2 : j + 2 + n] = state.dq
+        j += 2 + n
+        row[j] = tau.tau_w
+        row[j + 1 : j + 1 + n] = tau.tau_arm
+        j += 1 + n
+        row[j], row[j + 1], row[j + 2] = values[0], x_cog, z_cog
+        row[j + 3] = values[1] if "x_cog" not in self.hold_cog else hold[0]
+        row[j + 4] = values[2] if "z_cog" not in self.hold_cog else hold[1]
+        row[j + 5 :] = values[3:]
+        if self.extra:
+            row[-1] = self.robot.payload_mass
+
+
+class SpatialRows:
+    """The 3D log's rows (:func:`log_columns3d`): the state at t, the torques applied from t
+    (after the plant's clipping), the ground forces at t under them, the driver's columns.
+
+    Args:
+        robot: the plant's robot (its wheel radius and track). driver_columns: the driver's.
+    """
+
+    #: the row takes the torques as applied and the ground forces: the plant steps first
+    applied = True
+
+    def __init__(self, robot, driver_columns: Sequence[str] = ()):
+        self.robot = robot
+        self.n = robot.n_arm
+        self.names = log_columns3d(self.n, tuple(driver_columns))
+        self._extras = len(driver_columns)
+
+    def start(self, state: State) -> None:
+        """Nothing is kept between runs."""
+
+    def fill(self, row: np.ndarray, t: float, state: State, tau: Torques,
+             info: StepInfo, contact: WheelContact, values: np.ndarray) -> None:  # fmt: skip
+        """Write one tick into ``row`` (the block's next row, all columns)."""
+        s, n = state, self.n
+        psi, v = s.psi, s.v
+        dr, dl = s.wheel_rates(self.robot.R, self.robot.W)
+        row[0], row[1], row[2], row[3] = t, s.x, s.y, psi
+        row[4], row[5], row[6] = s.q0, s.theta_r, s.theta_l
+        row[7 : 7 + n] = s.q
+        j = 7 + n
+        row[j], row[j + 1], row[j + 2] = v, v * math.cos(psi), v * math.sin(psi)
+        row[j + 3], row[j + 4], row[j + 5], row[j + 6] = s.dpsi, s.dq0, dr, dl
+        row[j + 7 : j + 7 + n] = s.dq
+        j += 7 + n
+        row[j], row[j + 1] = info.tau_r, info.tau_l
+        row[j + 2 : j + 2 + n] = info.tau_arm
+        j += 2 + n
+        row[j], row[j + 1] = contact.N_r, contact.N_l
+        row[j + 2 : j + 4] = contact.F_r
+        row[j + 4 : j + 6] = contact.F_l
+        row[j + 6] = CONTACT_CODES[contact.status]
+        if self._extras:
+            row[j + 7 :] = values
