@@ -148,8 +148,13 @@ class PolicyDriver:
     def __init__(self, policy: Callable[[float, State], tuple]):
         self.policy = policy
         self.columns = tuple(getattr(policy, "extra_columns", ()))
-        self.values = policy.values if self.columns else np.empty(0)
+        self._none = np.empty(0)
         self.stop = False
+
+    @property
+    def values(self) -> np.ndarray:
+        """The policy's values of this tick (none without columns)."""
+        return self.policy.values if self.columns else self._none
 
     def reset(self, state: State) -> None:
         """Nothing to reset: a policy resets itself on its first call."""

@@ -23,41 +23,22 @@ from pathlib import Path
 
 import numpy as np
 
-from twmm_wbc.command import Torques
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.spatial_model import Robot
 from twmm_wbc.state import State
 
-from .contact import LIFT_OFF, OK, SLIP, WheelContact
+from .contact import LIFT_OFF, SLIP
+from .driver import PolicyDriver
+from .log_schema import CONTACT_CODES, SpatialRows, log_columns3d  # noqa: F401 (their home was here)
 from .plant3d import Plant3D
 from .plant_protocol import PlantBackend
-from .runner import KEEP_ROWS, RowStream, Sink, fault_records
+from .runner import KEEP_ROWS, RunRecord, Sink, fault_records, run
 
 #: A policy: (t [s], state) -> (tau_r, tau_l [N m], tau_arm [N m], one per arm joint).
 Policy = Callable[[float, State], tuple[float, float, np.ndarray]]
 #: The final statuses of a 3D run: it ran its duration, the robot fell, a wheel slipped or
 #: lifted off (the plant's contact status).
 STATUSES_3D = ("ok", "fallen", SLIP, LIFT_OFF)
-#: The ``contact`` column's codes.
-CONTACT_CODES = {OK: 0, SLIP: 1, LIFT_OFF: 2}
-
-
-def log_columns3d(n_arm: int, extras: Sequence[str] = ()) -> list[str]:
-    """The columns of a 3D run's log and trajectory.csv, in their order.
-
-    t; the chart x, y, psi, q0, theta_r, theta_l, q1..qn; the rates v, dx, dy, dpsi, dq0,
-    dtheta_r, dtheta_l, dq1..dqn; the torques applied tau_r, tau_l, tau1..taun; the ground
-    forces N_r, N_l, Fx_r, Fy_r, Fx_l, Fy_l (vehicle frame: x longitudinal, y lateral) and
-    ``contact`` (0 ok, 1 slip, 2 lift-off; :data:`CONTACT_CODES`); then the policy's
-    ``extras`` (a controlled run's: :data:`~.control_policy3d.CONTROL_COLUMNS`,
-    :data:`~.control_policy3d.EE_COLUMNS`).
-    """
-    q = [f"q{i}" for i in range(1, n_arm + 1)]
-    dq = [f"dq{i}" for i in range(1, n_arm + 1)]
-    tau = [f"tau{i}" for i in range(1, n_arm + 1)]
-    return ["t", "x", "y", "psi", "q0", "theta_r", "theta_l", *q, "v", "dx", "dy", "dpsi", "dq0",
-            "dtheta_r", "dtheta_l", *dq, "tau_r", "tau_l", *tau, "N_r", "N_l", "Fx_r", "Fy_r",
-            "Fx_l", "Fy_l", "contact", *extras]  # fmt: skip
 
 
 @dataclass
@@ -87,6 +68,17 @@ class RunLog3D:
     def fallen(self) -> bool:
         """Whether the run ended before its duration (a fall, a slip or a lift-off)."""
         return self.status != "ok"
+
+    @classmethod
+    def of_record(cls, rec: RunRecord, plant: PlantBackend, fall_limit: float) -> RunLog3D:
+        """The log of a run of :func:`~.runner.run` with the 3D rows: its rows, how it ended
+        and the plant's first contact event."""
+        status = {"duration": "ok", "driver": "ok"}.get(rec.end, rec.end)
+        ev = plant.contact_event
+        event = None if ev is None else {"status": ev.status, "t": ev.t, "wheel": ev.wheel}
+        return cls(columns=rec.columns, status=status, t_end=rec.t_end, wheel=rec.wheel,
+                   event=event, rows=rec.rows, stride=rec.stride,
+                   saturated_steps=rec.saturated_steps, fall_limit=fall_limit)  # fmt: skip
 
 
 class Metrics3D:
@@ -160,19 +152,6 @@ class Metrics3D:
         }
 
 
-def _row(t: float, robot: Robot, state: State, tau: tuple,
-         contact: WheelContact) -> list[float]:  # fmt: skip
-    """One logged row: the state at t, the torques applied from t and the ground forces."""
-    s = state
-    psi, v, dpsi = s.psi, s.v, s.dpsi
-    dr, dl = s.wheel_rates(robot.R, robot.W)
-    tr, tl, arm = tau
-    return [t, s.x, s.y, psi, s.q0, s.theta_r, s.theta_l, *s.q.tolist(), v, v * math.cos(psi),
-            v * math.sin(psi), dpsi, s.dq0, dr, dl, *s.dq.tolist(), tr, tl, *arm.tolist(),
-            contact.N_r, contact.N_l, *contact.F_r, *contact.F_l,
-            float(CONTACT_CODES[contact.status])]  # fmt: skip
-
-
 def run_policy(
     plant: PlantBackend,
     policy: Policy,
@@ -204,53 +183,11 @@ def run_policy(
         sinks: each gets every block of rows (at most :data:`~.runner.BLOCK_ROWS`).
         keep_rows: the most rows kept in memory (None: all).
     """
-    plant.reset(initial)
-    extras = tuple(getattr(policy, "extra_columns", ()))
-    names = log_columns3d(plant.robot.n_arm, extras)
-    n_steps = round(duration / plant.dt)
-    capacity = n_steps + 1 if keep_rows is None else min(keep_rows, n_steps + 1)
-    stream = RowStream(len(names), capacity, sinks)
-    kept = stream.kept
-
-    status, wheel, t, saturated = "ok", None, 0.0, 0
-    ends_on_contact = not getattr(plant, "simulates_contact", False)  # (a plant of your own)
-    for k in range(n_steps + 1):
-        t = k * plant.dt
-        state = plant.state
-        torques = Torques.per_wheel(*policy(t, state))
-        last = k == n_steps or abs(state.q0) > fall_limit
-        if last:  # the forces of this state, no step after it
-            info = plant.saturate(torques)
-            contact = plant.contact_forces(torques)
-        else:
-            info = plant.step(torques)
-            contact = info.contact
-            saturated += int(info.saturated)
-        tau = (info.tau_r, info.tau_l, info.tau_arm)
-        row = _row(t, plant.robot, state, tau, contact)
-        if extras:  # the policy's values of this tick
-            row.extend(policy.values.tolist())
-        stream.add(row)
-        if on_tick is not None:
-            on_tick(dict(zip(names, row, strict=True)))
-        if contact.status != OK and ends_on_contact:
-            status, wheel = contact.status, contact.wheel
-            break
-        if abs(state.q0) > fall_limit:
-            status = "fallen"
-            break
-        if k == n_steps:
-            break
-        if progress is not None and k % 100 == 0:
-            progress(t / duration)
-    stream.flush()
-    if progress is not None:
-        progress(t / duration)
-    ev = plant.contact_event
-    event = None if ev is None else {"status": ev.status, "t": ev.t, "wheel": ev.wheel}
-    return RunLog3D(columns=kept.columns(names), status=status, t_end=t, wheel=wheel,
-                    event=event, rows=kept.seen, stride=kept.stride, saturated_steps=saturated,
-                    fall_limit=fall_limit)  # fmt: skip
+    driver = PolicyDriver(policy)
+    rows = SpatialRows(plant.robot, driver.columns)
+    rec = run(plant, driver, initial, duration, rows, fall_limit=fall_limit, progress=progress,
+              on_tick=on_tick, sinks=sinks, keep_rows=keep_rows)  # fmt: skip
+    return RunLog3D.of_record(rec, plant, fall_limit)
 
 
 class OpenLoopPolicy:
