@@ -4,16 +4,18 @@ torques of each tick.
 A driver is reset with the run's initial state, then called once a tick with the time and the
 plant's true state and returns :class:`~twmm_wbc.command.Torques`; ``values`` holds that tick's
 extra log columns (``columns``), and ``stop`` says the driver ended the run (a fall it saw, a
-latched sensor fault). Two drivers ship: :class:`ControllerDriver` (the controller with its
-sensor and command, the planar closed loop) and :class:`PolicyDriver` (a 3D policy: the
-open-loop schedule or :class:`~.control_policy3d.ControlPolicy3D`).
+latched sensor fault). It also says what the run is: its tick (``dt``), the fall limit the
+loop stops at (``fall_limit``), its rows (``rows(robot)``, a layout of :mod:`.log_schema`) and
+the log it returns (``log(record, plant)``). Two drivers ship: :class:`ControllerDriver` (the
+controller with its sensor and command, the planar closed loop) and :class:`PolicyDriver`
+(a 3D policy: the open-loop schedule or :class:`~.control_policy3d.ControlPolicy3D`).
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -22,6 +24,7 @@ from twmm_wbc.command import Command, Torques
 from twmm_wbc.controller import Controller
 from twmm_wbc.state import State
 
+from .log_schema import PlanarRows, SpatialRows
 from .sensors import PitchSensor
 
 __all__ = ["FIRST_TICKS", "ControllerDriver", "Driver", "PolicyDriver", "estimator_columns"]
@@ -39,11 +42,21 @@ class Driver(Protocol):
         columns: the names of the extra log columns the driver adds to every row.
         values: this tick's values of ``columns`` (an array as long, refilled by ``step``).
         stop: True once the driver ends the run (checked after each ``step``).
+        dt: the run's tick [s] (None: the plant's).
+        fall_limit: the |q0| [rad] at which the loop ends the run (None: the driver decides).
     """
 
     columns: tuple[str, ...]
     values: np.ndarray
     stop: bool
+    dt: float | None
+    fall_limit: float | None
+
+    def rows(self, robot):
+        """The run's row layout (:mod:`.log_schema`) for the plant's ``robot``."""
+
+    def log(self, record, plant):
+        """The run's log from the loop's :class:`~.runner.RunRecord`."""
 
     def reset(self, state: State) -> None:
         """Start a run from the plant's initial ``state``."""
@@ -72,6 +85,8 @@ class ControllerDriver:
         controller: the controller (its ``dt`` is the run's tick).
         command: ``command(t)`` [s] -> :class:`~twmm_wbc.command.Command`.
         sensor: the pitch sensor (None: a noiseless one at the controller's dt).
+        hold_cog: "x_cog" and/or "z_cog": that command column logs the plant's true CoG at
+            t = 0 (:class:`~.log_schema.PlanarRows`).
 
     Attributes:
         fallen: the controller reported a fall or the true |q0| passed its fall limit.
@@ -79,9 +94,14 @@ class ControllerDriver:
             the first :data:`FIRST_TICKS`. calls: the steps made.
     """
 
+    #: the loop does not stop at a fall limit: the controller's fall does (``stop``)
+    fall_limit = None
+
     def __init__(self, controller: Controller, command: Callable[[float], Command],
-                 sensor: PitchSensor | None = None):  # fmt: skip
+                 sensor: PitchSensor | None = None, hold_cog: Sequence[str] = ()):  # fmt: skip
         self.controller = controller
+        self.dt = controller.dt
+        self.hold_cog = tuple(hold_cog)
         self.command = command
         self.sensor = sensor or PitchSensor(dt=controller.dt)
         extra = estimator_columns(controller)
@@ -97,6 +117,16 @@ class ControllerDriver:
         self.controller_time = 0.0
         self.first_ticks_time = 0.0
         self.calls = 0
+
+    def rows(self, robot) -> PlanarRows:
+        """The planar rows, the plant's true CoG from ``robot``."""
+        return PlanarRows(robot, self.columns, self.hold_cog)
+
+    def log(self, record, plant):
+        """The planar :class:`~.runner.RunLog`: the record, this driver's fall and timings."""
+        from .runner import RunLog
+
+        return RunLog.of_controller(record, self)
 
     def reset(self, state: State) -> None:
         """Reset the sensor and the controller with the sensor's first measurement."""
@@ -143,10 +173,16 @@ class PolicyDriver:
     Args:
         policy: the policy; with ``extra_columns`` (names) and ``values`` (that tick's array),
             as :class:`~.control_policy3d.ControlPolicy3D`, those are the driver's columns.
+        fall_limit: the |q0| [rad] at which the run ends, "fallen".
     """
 
-    def __init__(self, policy: Callable[[float, State], tuple]):
+    #: the plant's tick
+    dt = None
+
+    def __init__(self, policy: Callable[[float, State], tuple],
+                 fall_limit: float = math.radians(30.0)):  # fmt: skip
         self.policy = policy
+        self.fall_limit = fall_limit
         self.columns = tuple(getattr(policy, "extra_columns", ()))
         self._none = np.empty(0)
         self.stop = False
@@ -155,6 +191,16 @@ class PolicyDriver:
     def values(self) -> np.ndarray:
         """The policy's values of this tick (none without columns)."""
         return self.policy.values if self.columns else self._none
+
+    def rows(self, robot) -> SpatialRows:
+        """The 3D rows, with the policy's columns."""
+        return SpatialRows(robot, self.columns)
+
+    def log(self, record, plant):
+        """The 3D :class:`~.runner3d.RunLog3D`: the record and the plant's contact event."""
+        from .runner3d import RunLog3D
+
+        return RunLog3D.of_record(record, plant, self.fall_limit)
 
     def reset(self, state: State) -> None:
         """Nothing to reset: a policy resets itself on its first call."""

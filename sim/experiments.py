@@ -20,11 +20,12 @@ from twmm_wbc.params import TABLE4_POSTURE_DEG, RobotParams
 from twmm_wbc.robot_loading import load_robot
 from twmm_wbc.state import State
 
+from .driver import ControllerDriver
 from .logio import TrajectoryWriter
 from .metrics import MetricsAccumulator
 from .payloads import PayloadEvent
 from .plant import ExternalForce, Plant
-from .runner import KEEP_ROWS, RunLog, estimator_columns, log_columns, run_closed_loop
+from .runner import KEEP_ROWS, RunLog, estimator_columns, log_columns, run
 from .scenario import MODEL_ERROR_KEYS, Scenario, ScenarioError, load_scenario
 from .scenario_signals import ABOUT_EQUILIBRIUM, ABOUT_START
 from .sensors import PitchSensor, SignalSpec
@@ -153,7 +154,7 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
     Args:
         sc: the scenario.
         sensor: the pitch sensor (default: the scenario's [sensors], else exact).
-        progress, on_tick: see :func:`~twmm_wbc.sim.runner.run_closed_loop`.
+        progress, on_tick: see :func:`~twmm_wbc.sim.runner.run`.
         trajectory: a CSV file to stream every row into as the run goes (see
             :class:`~twmm_wbc.sim.logio.TrajectoryWriter`); None: none.
         keep_rows: the most rows the result's log keeps in memory (None: all); the metrics
@@ -193,9 +194,9 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
         if trajectory is not None:
             sinks.append(stack.enter_context(TrajectoryWriter(trajectory, names)).write)
         command = scenario_command(sc, command_references(ctrl_robot, init))
-        log = run_closed_loop(plant, ctrl, init, sc.duration, command,
-                              sensor=sensor, progress=progress, on_tick=on_tick, sinks=sinks,
-                              keep_rows=keep_rows, hold_cog=hold)  # fmt: skip
+        driver = ControllerDriver(ctrl, command, sensor, hold_cog=hold)
+        log = run(plant, driver, init, sc.duration, progress=progress, on_tick=on_tick,
+                  sinks=sinks, keep_rows=keep_rows)  # fmt: skip
     return ExperimentResult(log, metrics.result(), ctrl, plant_robot)
 
 
@@ -241,5 +242,5 @@ def run_experiment(
     init = initial or State.planar(q=TABLE4_POSTURE.copy(), dq=np.zeros(3))
     ctrl = Controller(robot, **controller_options)
     metrics = MetricsAccumulator(log_columns(plant.robot.n_arm, estimator_columns(ctrl)))
-    log = run_closed_loop(plant, ctrl, init, duration, command, sensor=sensor, sinks=[metrics])
+    log = run(plant, ControllerDriver(ctrl, command, sensor), init, duration, sinks=[metrics])
     return ExperimentResult(log, metrics.result(), ctrl, plant.robot)

@@ -120,7 +120,8 @@ class PlanarRows:
 
 class SpatialRows:
     """The 3D log's rows (:func:`log_columns3d`): the state at t, the torques applied from t
-    (after the plant's clipping), the ground forces at t under them, the driver's columns.
+    (after the plant's clipping), the ground forces at t under them (NaN, and ``contact`` NaN,
+    on a plant that reports none: the sagittal plant), the driver's columns.
 
     Args:
         robot: the plant's robot (its wheel radius and track). driver_columns: the driver's.
@@ -132,6 +133,8 @@ class SpatialRows:
     def __init__(self, robot, driver_columns: Sequence[str] = ()):
         self.robot = robot
         self.n = robot.n_arm
+        self._R = robot.R
+        self._W = getattr(robot, "W", 0.0)  # (a sagittal robot has none: it does not turn)
         self.names = log_columns3d(self.n, tuple(driver_columns))
         self._extras = len(driver_columns)
 
@@ -139,11 +142,12 @@ class SpatialRows:
         """Nothing is kept between runs."""
 
     def fill(self, row: np.ndarray, t: float, state: State, tau: Torques,
-             info: StepInfo, contact: WheelContact, values: np.ndarray) -> None:  # fmt: skip
+             info: StepInfo, contact: WheelContact | None,
+             values: np.ndarray) -> None:  # fmt: skip
         """Write one tick into ``row`` (the block's next row, all columns)."""
         s, n = state, self.n
         psi, v = s.psi, s.v
-        dr, dl = s.wheel_rates(self.robot.R, self.robot.W)
+        dr, dl = s.wheel_rates(self._R, self._W)
         row[0], row[1], row[2], row[3] = t, s.x, s.y, psi
         row[4], row[5], row[6] = s.q0, s.theta_r, s.theta_l
         row[7 : 7 + n] = s.q
@@ -155,9 +159,12 @@ class SpatialRows:
         row[j], row[j + 1] = info.tau_r, info.tau_l
         row[j + 2 : j + 2 + n] = info.tau_arm
         j += 2 + n
-        row[j], row[j + 1] = contact.N_r, contact.N_l
-        row[j + 2 : j + 4] = contact.F_r
-        row[j + 4 : j + 6] = contact.F_l
-        row[j + 6] = CONTACT_CODES[contact.status]
+        if contact is None:  # a plant without a contact report: unknown, not 0 ("ok")
+            row[j : j + 7] = math.nan
+        else:
+            row[j], row[j + 1] = contact.N_r, contact.N_l
+            row[j + 2 : j + 4] = contact.F_r
+            row[j + 4 : j + 6] = contact.F_l
+            row[j + 6] = CONTACT_CODES[contact.status]
         if self._extras:
             row[j + 7 :] = values

@@ -219,7 +219,7 @@ class TrajectoryWriter:
     """Writes a trajectory CSV block by block: the header when opened, then the rows.
 
     A context manager; :meth:`write` is a sink of
-    :func:`~twmm_wbc.sim.runner.run_closed_loop`.
+    :func:`~twmm_wbc.sim.runner.run`.
 
     Args:
         path: the file to create.

@@ -95,6 +95,9 @@ class Plant:
 
     #: The plant computes no ground forces in its steps (:meth:`contact_forces` on demand).
     simulates_contact = False
+    #: Its steps report no contact (``StepInfo.contact`` is None): a run's contact columns are
+    #: NaN (:class:`~.log_schema.SpatialRows`), not the forces of its last row alone.
+    reports_contact = False
 
     def __init__(
         self,

@@ -81,6 +81,8 @@ class PlantBackend(Protocol):
         contact_event: the first contact that was not ``ok`` since :meth:`reset` (None: none).
         simulates_contact: True when the backend simulates slip and lift-off itself (MuJoCo;
             a run goes on through them), False when it only reports them (a run ends there).
+        reports_contact: (optional, True when absent) False when its steps report no contact
+            (the sagittal plant): the runner logs NaN ground forces.
     """
 
     robot: object

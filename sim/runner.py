@@ -16,11 +16,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from twmm_wbc.controller import Command, Controller
+from twmm_wbc.deprecated import warn_renamed
 from twmm_wbc.state import State
 
 from .contact import OK
 from .driver import FIRST_TICKS, ControllerDriver, Driver, estimator_columns
-from .log_schema import PlanarRows, log_columns
+from .log_schema import log_columns
 from .plant import Plant
 from .plant_protocol import PlantBackend
 from .sensors import PitchSensor
@@ -243,37 +244,43 @@ def run(
     driver: Driver,
     initial: State,
     duration: float,
-    rows,
-    dt: float | None = None,
-    fall_limit: float | None = None,
     progress: Callable[[float], None] | None = None,
     on_tick: Callable[[dict], None] | None = None,
     sinks: Sequence[Sink] = (),
     keep_rows: int | None = KEEP_ROWS,
-) -> RunRecord:
+    rows=None,
+):
     """The one run loop: ``driver`` gives each tick's torques, ``plant`` steps with them and
-    ``rows`` (a layout of :mod:`.log_schema`) writes the tick into the log.
+    the driver's rows (a layout of :mod:`.log_schema`) write each tick into the log.
 
     Per tick: the plant's state, the driver's torques, then, for a layout of applied torques
     (``rows.applied``), the step (on the last row: the clipping and the ground forces without
     a step) before the row, else the row before the step. The run stops, without raising, at
     the end of ``duration``, when the driver stops it (``driver.stop``), at the first row
-    whose |q0| exceeds ``fall_limit``, or at the first row whose contact is not ``ok`` (a
-    layout with applied torques on a plant that does not simulate contact itself).
+    whose |q0| exceeds ``driver.fall_limit``, or at the first row whose contact is not ``ok``
+    (a layout with applied torques on a plant that reports contact and does not simulate it
+    itself; a plant that reports none, ``reports_contact`` False, has NaN contact columns).
 
     Args:
         plant: the plant (a :class:`~.plant_protocol.PlantBackend`; reset to ``initial``).
-        driver: the torques (a :class:`~.driver.Driver`; reset with ``initial``).
-        initial: the initial state. duration: [s].
-        rows: the row layout (:class:`~.log_schema.PlanarRows`,
-            :class:`~.log_schema.SpatialRows`).
-        dt: the tick [s] (None: the plant's).
-        fall_limit: [rad] (None: only the driver decides a fall).
+        driver: the torques (a :class:`~.driver.Driver`: :class:`~.driver.ControllerDriver`,
+            :class:`~.driver.PolicyDriver`; reset with ``initial``).
+        initial: the initial state. duration: [s], at the driver's tick (None: the plant's).
         progress: called with the fraction done every 100 ticks and at the end.
         on_tick: called every tick with the row as a dict (a live viewer).
-        sinks: each gets every block of rows (at most :data:`BLOCK_ROWS`).
-        keep_rows: the most rows kept in memory (None: all).
+        sinks: each gets every block of rows (rows x columns in the order of the layout's
+            ``names``, at most :data:`BLOCK_ROWS` rows) as the run goes: a trajectory file's
+            writer, a metrics accumulator; they see every row.
+        keep_rows: the most rows the log keeps in memory (None: all of them).
+        rows: the row layout (None: the driver's, ``driver.rows(plant.robot)``).
+
+    Returns:
+        The driver's log of the run (``driver.log(record, plant)``: a :class:`RunLog` for a
+        :class:`~.driver.ControllerDriver`, a :class:`~.runner3d.RunLog3D` for a
+        :class:`~.driver.PolicyDriver`).
     """
+    rows = driver.rows(plant.robot) if rows is None else rows
+    dt, fall_limit = driver.dt, driver.fall_limit
     plant.reset(initial)
     driver.reset(initial)
     rows.start(initial)
@@ -283,7 +290,8 @@ def run(
     capacity = n_steps + 1 if keep_rows is None else min(keep_rows, n_steps + 1)
     stream = RowStream(len(names), capacity, sinks)
     applied = rows.applied
-    ends_on_contact = applied and not getattr(plant, "simulates_contact", False)
+    reports = getattr(plant, "reports_contact", True)  # (the sagittal plant's: none)
+    ends_on_contact = applied and reports and not getattr(plant, "simulates_contact", False)
     limit = math.inf if fall_limit is None else fall_limit
     fill, drive, next_row, commit = rows.fill, driver.step, stream.next_row, stream.commit
     end, wheel, t, saturated = "duration", None, 0.0, 0
@@ -296,7 +304,7 @@ def run(
         if applied:
             if k == n_steps or fell or driver.stop:  # the forces of this state, no step
                 info = plant.saturate(tau)
-                contact = plant.contact_forces(tau)
+                contact = plant.contact_forces(tau) if reports else None
             else:
                 info = plant.step(tau)
                 contact = info.contact
@@ -325,9 +333,10 @@ def run(
     if progress is not None:
         progress(t / duration)
     kept = stream.kept
-    return RunRecord(columns=kept.columns(names), names=names, rows=kept.seen,
-                     stride=kept.stride, t_end=t, saturated_steps=saturated, end=end,
-                     wheel=wheel)  # fmt: skip
+    record = RunRecord(columns=kept.columns(names), names=names, rows=kept.seen,
+                       stride=kept.stride, t_end=t, saturated_steps=saturated, end=end,
+                       wheel=wheel)  # fmt: skip
+    return driver.log(record, plant)
 
 
 def run_closed_loop(
@@ -343,8 +352,10 @@ def run_closed_loop(
     keep_rows: int | None = KEEP_ROWS,
     hold_cog: Sequence[str] = (),
 ) -> RunLog:
-    """Run ``duration`` [s]; ``command(t)`` gives the command of each tick: the one loop
-    (:func:`run`) with a :class:`~.driver.ControllerDriver` and the planar rows.
+    """Deprecated (removed after 0.3): ``run(plant, ControllerDriver(controller, command,
+    sensor, hold_cog), initial, duration, ...)``, which this calls.
+
+    Run ``duration`` [s]; ``command(t)`` gives the command of each tick.
 
     The run stops early, without raising, when the controller reports a fall or latches
     ``"sensor-fault"`` (:attr:`RunLog.status` says which). x_cog, z_cog are the plant's true
@@ -363,8 +374,6 @@ def run_closed_loop(
         hold_cog: "x_cog" and/or "z_cog": that command column logs the plant's true CoG at
             t = 0 (a "hold" command), instead of the controller's estimate.
     """
-    driver = ControllerDriver(controller, command, sensor)
-    rows = PlanarRows(plant.robot, driver.columns, hold_cog)
-    rec = run(plant, driver, initial, duration, rows, dt=controller.dt, progress=progress,
-              on_tick=on_tick, sinks=sinks, keep_rows=keep_rows)  # fmt: skip
-    return RunLog.of_controller(rec, driver)
+    warn_renamed("sim.runner.run_closed_loop", "sim.runner.run with a sim.driver.ControllerDriver")
+    driver = ControllerDriver(controller, command, sensor, hold_cog)
+    return run(plant, driver, initial, duration, progress, on_tick, sinks, keep_rows)

@@ -23,13 +23,14 @@ from pathlib import Path
 
 import numpy as np
 
+from twmm_wbc.deprecated import warn_renamed
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.spatial_model import Robot
 from twmm_wbc.state import State
 
 from .contact import LIFT_OFF, SLIP
 from .driver import PolicyDriver
-from .log_schema import CONTACT_CODES, SpatialRows, log_columns3d  # noqa: F401 (their home was here)
+from .log_schema import CONTACT_CODES, log_columns3d  # noqa: F401 (their home was here)
 from .plant3d import Plant3D
 from .plant_protocol import PlantBackend
 from .runner import KEEP_ROWS, RunRecord, Sink, fault_records, run
@@ -163,7 +164,10 @@ def run_policy(
     sinks: Sequence[Sink] = (),
     keep_rows: int | None = KEEP_ROWS,
 ) -> RunLog3D:
-    """Run ``duration`` [s] at the plant's dt; ``policy(t, state)`` gives each tick's torques.
+    """Deprecated (removed after 0.3): ``run(plant, PolicyDriver(policy, fall_limit),
+    initial, duration, ...)``, which this calls.
+
+    Run ``duration`` [s] at the plant's dt; ``policy(t, state)`` gives each tick's torques.
 
     Each row holds the state at t, the torques applied from t (after the plant's clipping)
     and the ground forces at t under them. The run stops at the first row whose contact is
@@ -183,11 +187,9 @@ def run_policy(
         sinks: each gets every block of rows (at most :data:`~.runner.BLOCK_ROWS`).
         keep_rows: the most rows kept in memory (None: all).
     """
-    driver = PolicyDriver(policy)
-    rows = SpatialRows(plant.robot, driver.columns)
-    rec = run(plant, driver, initial, duration, rows, fall_limit=fall_limit, progress=progress,
-              on_tick=on_tick, sinks=sinks, keep_rows=keep_rows)  # fmt: skip
-    return RunLog3D.of_record(rec, plant, fall_limit)
+    warn_renamed("sim.runner3d.run_policy", "sim.runner.run with a sim.driver.PolicyDriver")
+    return run(plant, PolicyDriver(policy, fall_limit), initial, duration, progress, on_tick,
+               sinks, keep_rows)  # fmt: skip
 
 
 class OpenLoopPolicy:
@@ -324,13 +326,14 @@ def run_scenario3d(
         q0_eq = plant.robot.static_equilibrium_pitch(np.asarray(sc.initial["q"], dtype=float))
         control = ControlMetrics3D(names, sc.control, 0.5 * weight, q0_eq=q0_eq)
         sinks.append(control)
-    args = dict(fall_limit=sc.fall_limit, progress=progress, on_tick=on_tick, keep_rows=keep_rows)
+    driver = PolicyDriver(policy, sc.fall_limit)
+    args = dict(progress=progress, on_tick=on_tick, keep_rows=keep_rows)
     if trajectory is None:
-        log = run_policy(plant, policy, initial_state(sc), sc.duration, sinks=sinks, **args)
+        log = run(plant, driver, initial_state(sc), sc.duration, sinks=sinks, **args)
     else:
         with TrajectoryWriter(trajectory, names) as w:
-            log = run_policy(plant, policy, initial_state(sc), sc.duration,
-                             sinks=[w.write, *sinks], **args)  # fmt: skip
+            log = run(plant, driver, initial_state(sc), sc.duration,
+                      sinks=[w.write, *sinks], **args)  # fmt: skip
     result = metrics.result(log, weight)
     if control is not None:
         result["control"] = control.result()

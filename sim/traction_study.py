@@ -23,7 +23,9 @@ import math
 import numpy as np
 
 from .control_policy3d import ControlPolicy3D
-from .runner3d import build_plant, initial_state, run_policy
+from .driver import PolicyDriver
+from .runner import run as run_loop
+from .runner3d import build_plant, initial_state
 from .scenario3d import Scenario3D, parse_scenario3d
 from .sensors import SpeedSensor
 from .wrenches import ExternalWrench
@@ -96,7 +98,7 @@ def run(robot: str, mu: float, case: str, source: str | None = None,
         slid[0] += plant.rolling_residual() * sc.dt
         return policy(t, state)
 
-    log = run_policy(plant, measured, initial_state(sc), sc.duration, fall_limit=sc.fall_limit)
+    log = run_loop(plant, PolicyDriver(measured, sc.fall_limit), initial_state(sc), sc.duration)
     col = log.columns
     t, v = col["t"], col["v"]
     late = t > 1.0

@@ -85,8 +85,8 @@ BENCHMARKS: list[Benchmark] = [
     ),
     Benchmark(
         "runner_exp1_tick",
-        "one tick of twmm_wbc.sim.runner.run_closed_loop on exp1: the loop of `twmm run` (sensor, "
-        "controller, plant, the per-tick log with the plant's true CoG)",
+        "one tick of twmm_wbc.sim.runner.run (a ControllerDriver) on exp1: the loop of "
+        "`twmm run` (sensor, controller, plant, the per-tick log with the plant's true CoG)",
         loop.runner_exp1,
     ),
     Benchmark(
@@ -188,8 +188,9 @@ BENCHMARKS: list[Benchmark] = [
     ),
     Benchmark(
         "runner3d_tick_z1",
-        "one tick of twmm_wbc.sim.runner3d.run_policy on closed_loop3d_tick_z1's loop, through "
-        "the 3D controller's ControlPolicy3D (its command, the per-tick log and its columns)",
+        "one tick of twmm_wbc.sim.runner.run (a PolicyDriver) on closed_loop3d_tick_z1's "
+        "loop, through the 3D controller's ControlPolicy3D (its command, the per-tick log "
+        "and its columns)",
         ctl3d.runner3d_tick("z1"),
     ),
 ]

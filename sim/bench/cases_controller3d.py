@@ -148,14 +148,15 @@ def _scenario(robot: str):
 
 
 def runner3d_tick(robot: str):
-    """A factory timing one tick of the 3D runner (run_policy with the 3D controller's
-    ControlPolicy3D: its command, the per-tick log and the policy's columns) on
+    """A factory timing one tick of the 3D runner (runner.run, a PolicyDriver with the 3D
+    controller's ControlPolicy3D: its command, the per-tick log and the policy's columns) on
     closed_loop3d_tick's robot, start, command and plant: the pair's difference is the
     runner's bookkeeping."""
 
     def make(ctx: BenchContext, quick: bool) -> Case:
         from ..control_policy3d import ControlPolicy3D
-        from ..runner3d import run_policy
+        from ..driver import PolicyDriver
+        from ..runner import run as run_loop
 
         r, _, state0 = _setup(robot)
         plant = Plant3D(r)
@@ -168,7 +169,7 @@ def runner3d_tick(robot: str):
             policy[0] = ControlPolicy3D(sc.control, r, plant.dt, sc.fall_limit)
 
         def run() -> None:
-            log = run_policy(plant, policy[0], state0, duration, fall_limit=sc.fall_limit)
+            log = run_loop(plant, PolicyDriver(policy[0], sc.fall_limit), state0, duration)
             fallen[0] = log.fallen
 
         def extra() -> dict:

@@ -70,18 +70,20 @@ def closed_loop_exp1(ctx: BenchContext, quick: bool) -> Case:
 
 
 def runner_exp1(ctx: BenchContext, quick: bool) -> Case:
-    """exp1 through run_closed_loop (the loop of ``twmm run``: sensor, logging, true CoG).
+    """exp1 through runner.run with a ControllerDriver (the loop of ``twmm run``: sensor,
+    logging, true CoG).
 
     Returns:
         The case; one call is one tick; its extra reports dt [s].
     """
+    from ..driver import ControllerDriver
     from ..experiments import scenario_command
-    from ..runner import run_closed_loop
+    from ..runner import run as run_loop
 
     sc, plant, ctrl, init = _exp1_setup()
     duration = 0.2 if quick else 2.0
 
     def run() -> None:
-        run_closed_loop(plant, ctrl, init, duration, scenario_command(sc))
+        run_loop(plant, ControllerDriver(ctrl, scenario_command(sc)), init, duration)
 
     return Case(run=run, calls=round(duration / sc.dt) + 1, extra=lambda: {"dt": sc.dt})

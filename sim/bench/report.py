@@ -187,7 +187,7 @@ def format_report(report: dict) -> str:
         )
     if "runner_real_time_factor" in report:
         out.append(
-            f"run_closed_loop (exp1, with sensor and per-tick log): "
+            f"the runner (exp1, with sensor and per-tick log): "
             f"{report['runner_real_time_factor']:.1f}x real time"
         )
     if "closed_loop3d_real_time_factor_z1" in report:

@@ -311,7 +311,7 @@ class ProgressBar:
     """The progress of a run: a tqdm bar on stderr when it is a terminal, and a wall-time
     estimate for a long run.
 
-    Call it with the fraction of the run done (:func:`~twmm_wbc.sim.runner.run_closed_loop`'s
+    Call it with the fraction of the run done (:func:`~twmm_wbc.sim.runner.run`'s
     ``progress``). The bar counts simulated seconds, with the elapsed and the remaining wall
     time, and reaches 100% when the run has run its duration. Whether or not stderr is a
     terminal, once ``calibrate`` [s] of wall time has been measured the expected wall time of
