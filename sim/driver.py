@@ -40,14 +40,15 @@ class Driver(Protocol):
 
     Attributes:
         columns: the names of the extra log columns the driver adds to every row.
-        values: this tick's values of ``columns`` (an array as long, refilled by ``step``).
+        values: this tick's values of ``columns`` (an array or a list as long, refilled by
+            ``step``).
         stop: True once the driver ends the run (checked after each ``step``).
         dt: the run's tick [s] (None: the plant's).
         fall_limit: the |q0| [rad] at which the loop ends the run (None: the driver decides).
     """
 
     columns: tuple[str, ...]
-    values: np.ndarray
+    values: np.ndarray | list[float]
     stop: bool
     dt: float | None
     fall_limit: float | None
@@ -78,8 +79,9 @@ class ControllerDriver:
 
     Each tick the sensor measures the true state (the initial measurement serves tick 0, as
     the controller was reset with it), ``command(t)`` gives the command and the controller's
-    step, timed, the torques. ``values`` holds q0_cmd, x_cog_cmd, z_cog_cmd, v_cmd and the
-    estimator's columns (:func:`estimator_columns`, ``payload_true`` left to the log).
+    step, timed, the torques. ``columns`` are q0_cmd, x_cog_cmd, z_cog_cmd, the estimator's
+    columns (:func:`estimator_columns`; ``payload_true`` NaN in ``values``: the rows log the
+    plant's) and v_cmd.
 
     Args:
         controller: the controller (its ``dt`` is the run's tick).
@@ -105,13 +107,14 @@ class ControllerDriver:
         self.command = command
         self.sensor = sensor or PitchSensor(dt=controller.dt)
         extra = estimator_columns(controller)
-        self.columns = ("q0_cmd", "x_cog_cmd", "z_cog_cmd", "v_cmd", *extra)
-        self.values = np.full(len(self.columns), math.nan)
-        # the controller's log entries read in place (no dict a tick): all but v_cmd and
-        # payload_true
-        self._log_names = ("q0_cmd", "x_cog_cmd", "z_cog_cmd", *extra[:-1])
-        self._logged = [math.nan] * len(self._log_names)
+        self.columns = ("q0_cmd", "x_cog_cmd", "z_cog_cmd", *extra, "v_cmd")
+        #: the values, a list: the controller's log entries are read into it in place (a
+        #: list takes them faster than an array); payload_true is not the controller's (NaN:
+        #: the rows log the plant's), v_cmd is the command's
+        self.values = [math.nan] * len(self.columns)
+        self._log_names = self.columns[:-1]
         self._meas: State | None = None
+        self._fall_limit = controller.config.fall_limit
         self.stop = False
         self.fallen = False
         self.controller_time = 0.0
@@ -136,6 +139,7 @@ class ControllerDriver:
         guard = getattr(self.controller, "guard", None)
         if guard is not None:  # a held sample is not a frozen sensor
             guard.expect_hold(self.sensor.hold_ticks)
+        self._fall_limit = self.controller.config.fall_limit
         self.stop = self.fallen = False
         self.controller_time = self.first_ticks_time = 0.0
         self.calls = 0
@@ -144,25 +148,22 @@ class ControllerDriver:
         """Measure, command and step the controller; see the class docstring."""
         ctrl = self.controller
         meas = self._meas
-        if meas is None:  # tick 0 takes the reset's measurement
+        if meas is None:
             meas = self.sensor.measure(t, state)
-        else:
+        else:  # tick 0 takes the reset's measurement
             self._meas = None
         cmd = self.command(t)
-        t0 = time.perf_counter()
+        clock = time.perf_counter
+        t0 = clock()
         tau = ctrl.step(meas, cmd)
-        self.controller_time += time.perf_counter() - t0
+        self.controller_time += clock() - t0
         self.calls += 1
         if self.calls == FIRST_TICKS:
             self.first_ticks_time = self.controller_time
-        logged = self._logged
-        ctrl.log_values(self._log_names, logged)
-        out = self.values
-        out[:3] = logged[:3]
-        out[3] = math.nan if cmd.v is None else cmd.v
-        out[4 : 4 + len(logged) - 3] = logged[3:]
-        self.fallen = (self.fallen or ctrl.fallen
-                       or abs(state.q0) > ctrl.config.fall_limit)  # fmt: skip
+        values = self.values
+        ctrl.log_values(self._log_names, values)
+        values[-1] = math.nan if cmd.v is None else cmd.v
+        self.fallen = self.fallen or ctrl.fallen or abs(state.q0) > self._fall_limit
         self.stop = ctrl.fallen or ctrl.status == "sensor-fault"
         return tau
 

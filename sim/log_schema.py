@@ -1,8 +1,9 @@
 """The row layouts of a run's log: which columns a row has and how one tick fills them.
 
-The one runner (:func:`~.runner.run`) writes each tick straight into its preallocated block
-through a layout: the state into fixed slices, the torques, the plant's truth and the
-driver's values (:mod:`.driver`), with no per-tick list. Two layouts ship, one per log a user
+The one runner (:func:`~.runner.run`) writes each tick straight into the next row of its
+preallocated block through a layout: the state, the torques, the plant's truth and the
+driver's values (:mod:`.driver`), in fixed positions (the planar row, short, as one list
+copied in: faster than a slice per part). Two layouts ship, one per log a user
 reads today: :class:`PlanarRows` (the planar trajectory.csv, docs/conventions.md section 6:
 the commanded torques, the plant's true arm CoG) and :class:`SpatialRows` (the 3D one,
 section 9: the torques as applied and the wheels' ground forces).
@@ -64,8 +65,8 @@ class PlanarRows:
 
     Args:
         robot: the plant's robot (its true arm CoG and payload).
-        driver_columns: the driver's columns: q0_cmd, x_cog_cmd, z_cog_cmd, v_cmd, then the
-            estimator's (:class:`~.driver.ControllerDriver`).
+        driver_columns: the driver's columns: q0_cmd, x_cog_cmd, z_cog_cmd, the estimator's,
+            v_cmd (:class:`~.driver.ControllerDriver`).
         hold_cog: "x_cog" and/or "z_cog": that command column logs the plant's true CoG at
             t = 0 (a "hold" command), instead of the controller's estimate.
     """
@@ -77,9 +78,11 @@ class PlanarRows:
         n = robot.n_arm
         self.robot = robot
         self.n = n
-        self.extra = tuple(driver_columns[4:])
+        self.extra = tuple(driver_columns[3:-1])
         self.names = log_columns(n, self.extra)
         self.hold_cog = tuple(hold_cog)
+        self._hold_x, self._hold_z = "x_cog" in self.hold_cog, "z_cog" in self.hold_cog
+        self._n_est = max(0, len(self.extra) - 1)  # the estimator's, without payload_true
         self._qr = np.zeros(2 + n)
         self._hold = [None, None]
         self._cog = robot.arm_cog_position
@@ -90,32 +93,23 @@ class PlanarRows:
 
     def fill(self, row: np.ndarray, t: float, state: State, tau: Torques,
              info: StepInfo | None, contact: WheelContact | None,
-             values: np.ndarray) -> None:  # fmt: skip
+             values: list[float]) -> None:  # fmt: skip
         """Write one tick into ``row`` (the block's next row, all columns)."""
-        n = self.n
         qr = self._qr
         q = state.q
         qr[0], qr[1], qr[2:] = state.theta_w, state.q0, q
         x_cog, z_cog = self._cog(qr)
         hold = self._hold
         if hold[0] is None:  # tick 0: the true CoG a "hold" command keeps
-            hold[0] = x_cog if "x_cog" in self.hold_cog else math.nan
-            hold[1] = z_cog if "z_cog" in self.hold_cog else math.nan
-        row[0], row[1], row[2], row[3] = t, state.x, state.theta_w, state.q0
-        row[4 : 4 + n] = q
-        j = 4 + n
-        row[j], row[j + 1] = state.dx, state.dq0
-        row[j + 2 : j + 2 + n] = state.dq
-        j += 2 + n
-        row[j] = tau.tau_w
-        row[j + 1 : j + 1 + n] = tau.tau_arm
-        j += 1 + n
-        row[j], row[j + 1], row[j + 2] = values[0], x_cog, z_cog
-        row[j + 3] = values[1] if "x_cog" not in self.hold_cog else hold[0]
-        row[j + 4] = values[2] if "z_cog" not in self.hold_cog else hold[1]
-        row[j + 5 :] = values[3:]
-        if self.extra:
-            row[-1] = self.robot.payload_mass
+            hold[0], hold[1] = x_cog, z_cog
+        v = values  # (ControllerDriver's: a list)
+        n_est = self._n_est
+        est = [*v[3 : 3 + n_est], self.robot.payload_mass] if self.extra else []
+        # one list, one copy into the row (faster than a slice per part for a short row)
+        row[:] = [t, state.x, state.theta_w, state.q0, *q.tolist(), state.dx, state.dq0,
+                  *state.dq.tolist(), tau.tau_w, *tau.tau_arm.tolist(), v[0], x_cog, z_cog,
+                  hold[0] if self._hold_x else v[1], hold[1] if self._hold_z else v[2], v[-1],
+                  *est]  # fmt: skip
 
 
 class SpatialRows:

@@ -28,15 +28,15 @@ def _command(t: float) -> Command:
 def test_the_controller_driver_is_the_controller_on_its_sensors_measurement(robot, table4):
     """Tick by tick, the driver's torques are those of a twin controller stepped on a twin
     sensor's measurement, and its values are that controller's q0_cmd, x_cog_cmd, z_cog_cmd
-    and the command's v (NaN: a CoG command), then its estimator's log; payload_true (the
-    plant's) is left to the rows."""
+    and its estimator's log, then payload_true (left to the rows: the plant's) and the
+    command's v (NaN: a CoG command)."""
     sensor = PitchSensor(q0=SignalSpec(noise=1e-3), seed=3)
     twin_sensor = PitchSensor(q0=SignalSpec(noise=1e-3), seed=3)
     driver = ControllerDriver(Controller(robot, arm_task="cog"), _command, sensor)
     twin = Controller(robot, arm_task="cog")
     assert isinstance(driver, Driver)
-    assert driver.columns[:4] == ("q0_cmd", "x_cog_cmd", "z_cog_cmd", "v_cmd")
-    assert driver.columns[4:] == estimator_columns(twin) and driver.columns[-1] == "payload_true"
+    assert driver.columns[:3] == ("q0_cmd", "x_cog_cmd", "z_cog_cmd")
+    assert driver.columns[3:-1] == estimator_columns(twin) and driver.columns[-1] == "v_cmd"
     plant = Plant(robot)
     init = State.planar(q=table4, dq=np.zeros(3))
     plant.reset(init)
@@ -52,10 +52,10 @@ def test_the_controller_driver_is_the_controller_on_its_sensors_measurement(robo
         want = twin.step(meas, _command(t))
         assert tau.tau_w == want.tau_w and np.array_equal(tau.tau_arm, want.tau_arm)
         log = twin.log()
-        assert driver.values[:3].tolist() == [log["q0_cmd"], log["x_cog_cmd"], log["z_cog_cmd"]]
-        assert math.isnan(driver.values[3])
-        assert driver.values[4:-1].tolist() == [log[n] for n in driver.columns[4:-1]]
-        assert math.isnan(driver.values[-1])
+        assert driver.values[:3] == [log["q0_cmd"], log["x_cog_cmd"], log["z_cog_cmd"]]
+        assert driver.values[3:-2] == [log[n] for n in driver.columns[3:-2]]
+        assert math.isnan(driver.values[-2])  # payload_true: the plant's, in the rows
+        assert math.isnan(driver.values[-1])  # v_cmd: a CoG command
         plant.step(tau)
     assert driver.calls == 30 and driver.controller_time > 0.0
     assert not driver.stop and not driver.fallen
