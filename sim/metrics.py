@@ -172,3 +172,56 @@ def compute_metrics(log: RunLog | dict, settle: float = SETTLE, fall_limit_deg: 
     acc = MetricsAccumulator(names, settle, fall_limit_deg)
     acc(np.column_stack([np.asarray(cols[n], dtype=float) for n in names]))
     return acc.result()
+
+
+class TrueCoG3D:
+    """A sink of a controlled 3D run's *true* arm-CoG x error, as its rows stream by: the
+    plant's arm CoG (the robot as built, with the loads it carries at each row's time) in
+    the vehicle frame against the command ``x_cog_cmd``, after :data:`SETTLE` and after
+    :data:`LATE` (the planar runs' ``cog_x_err_rms_mm`` and ``cog_x_err_rms_after3_mm``; the
+    controller's own ``x_cog`` column is its model's belief).
+
+    Args:
+        names: the log's columns. robot: the plant's robot as built, without its loads (a
+            copy is kept). payload: the load it carries throughout [kg]; events: the loads
+            picked up and released (:class:`~.payloads.PayloadEvent`).
+    """
+
+    def __init__(self, names, robot, payload: float = 0.0, events=()):
+        self.col = {n: i for i, n in enumerate(names)}
+        self.robot = robot.copy()
+        self.payload, self.events = payload, tuple(events)
+        self._carried: tuple[bool, ...] | None = None
+        self._chart = np.zeros(robot.nc)
+        self._rates = np.zeros(robot.n)
+        self._cols = [self.col[k] for k in ("x", "y", "psi", "q0", "theta_r", "theta_l")]
+        self._cols += [self.col[f"q{i}"] for i in range(1, robot.n_arm + 1)]
+        self.errors = (_Error(), _Error())  # after SETTLE, after LATE
+
+    def _load(self, t: float) -> None:
+        """The loads carried at ``t`` [s] on the robot's copy (changed only when they change)."""
+        carried = tuple(e.active(t) for e in self.events)
+        if carried != self._carried:
+            from .payloads import carried_load
+
+            self._carried = carried
+            self.robot.set_payload(*carried_load(self.robot, self.payload, self.events, carried))
+
+    def __call__(self, block: np.ndarray) -> None:
+        """Add a block of rows."""
+        c = self.col
+        t, cmd = block[:, c["t"]], block[:, c["x_cog_cmd"]]
+        err = np.full(len(block), math.nan)
+        for i in np.flatnonzero(np.isfinite(cmd)):
+            self._load(float(t[i]))
+            self._chart[:] = block[i, self._cols]
+            err[i] = 1e3 * (self.robot.arm_cog(self._chart, self._rates).pos[0] - cmd[i])
+        self.errors[0].add(err, t >= SETTLE)
+        self.errors[1].add(err, t >= LATE)
+
+    def result(self) -> dict:
+        """cog_x_err_rms_mm (after SETTLE), cog_x_err_max_mm, cog_x_err_rms_after3_mm [mm]
+        (NaN without an x_cog command)."""
+        peak, rms = self.errors[0].settled()
+        return {"cog_x_err_rms_mm": rms, "cog_x_err_max_mm": peak,
+                "cog_x_err_rms_after3_mm": self.errors[1].settled()[1]}  # fmt: skip

@@ -367,6 +367,8 @@ def run_scenario3d(
     """
     from .control_policy3d import ControlMetrics3D, ControlPolicy3D
     from .logio import TrajectoryWriter
+    from .metrics import TrueCoG3D
+    from .payloads import PayloadEvent
     from .sensors import PitchSensor, SpeedSensor
 
     plant = build_plant(sc)
@@ -386,6 +388,11 @@ def run_scenario3d(
         q0_eq = plant.robot.static_equilibrium_pitch(np.asarray(sc.initial["q"], dtype=float))
         control = ControlMetrics3D(names, sc.control, 0.5 * weight, q0_eq=q0_eq)
         sinks.append(control)
+    true_cog = None
+    if control is not None and sc.control.cog["x"] is not None:  # the CoG the robot has
+        events = [PayloadEvent(e.mass, e.offset, e.start, e.stop) for e in sc.payloads]
+        true_cog = TrueCoG3D(names, plant.robot, sc.plant["payload"], events)
+        sinks.append(true_cog)
     args = dict(fall_limit=sc.fall_limit, progress=progress, on_tick=on_tick, keep_rows=keep_rows)
     if trajectory is None:
         log = run_policy(plant, policy, initial_state(sc), sc.duration, sinks=sinks, **args)
@@ -396,6 +403,8 @@ def run_scenario3d(
     result = metrics.result(log, weight)
     if control is not None:
         result["control"] = control.result()
+        if true_cog is not None:
+            result["control"].update(true_cog.result())
         if isinstance(policy, ControlPolicy3D):  # the speed read and the traction cap
             result["control"].update(policy.traction_record())
         guard = getattr(getattr(policy, "ctrl", None), "guard", None)

@@ -49,7 +49,7 @@ from .jit import kernel
 from .registry import register_estimator
 from .validation import positive_fields
 
-__all__ = ["InertialRLS", "InertialRLSConfig", "inertial_regressor", "link_axes"]
+__all__ = ["InertialRLS", "InertialRLSConfig", "inertial_regressor", "link_axes", "planar_moments"]
 
 
 @dataclass(frozen=True)
@@ -136,19 +136,34 @@ def link_axes(robot, axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.array([v / n for v, n in zip(vecs, lengths, strict=True)]), lengths
 
 
-def inertial_regressor(robot, q: np.ndarray, axis: np.ndarray, axes: np.ndarray,
-                       out: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+def planar_moments(axes: np.ndarray) -> list:
+    """The planar robot's link first moments: one along each link but the last (whose own
+    is the payload's moment), as (link index, direction in its joint frame)."""
+    return [(k, axes[k]) for k in range(len(axes) - 1)]
+
+
+#: the links' first-moment parameters: (link index, unit vector in its joint frame) each
+Moments = list[tuple[int, np.ndarray]]
+
+
+def inertial_regressor(robot, q: np.ndarray, axis: np.ndarray, axes: np.ndarray | None,
+                       out: np.ndarray, rows: np.ndarray | None = None,
+                       moments: Moments | None = None) -> np.ndarray:  # fmt: skip
     """Phi(q): the reduced gravity torques on the pitch and the arm joints [N m] per unit of
-    each parameter (dm_1..dm_n [kg], m [kg], m d [kg m], ds_x, ds_z [kg m], then the first
-    moments along links 1..n-1 [kg m]).
+    each parameter (dm_1..dm_n [kg], m [kg], m d [kg m], ds_x, ds_z [kg m], then the links'
+    first moments [kg m], one column per (link, direction) of ``moments``).
 
     Args:
-        robot: the nominal :class:`~twmm_wbc.model.Robot` (its data's kinematics are
+        robot: the nominal robot (a planar :class:`~twmm_wbc.model.Robot` or a
+            :class:`~twmm_wbc.spatial_model.SpatialRobot`; its data's kinematics are
             overwritten); q: its Pinocchio configuration.
         axis: the payload offset's direction in the ``ee`` frame (unit vector).
-        axes: the links' directions in their joint frames (:func:`link_axes`).
-        out: the (1 + n_arm) x (2 n_arm + 3) result; rows pitch, q1..qn.
-        rows: the velocity indices of those rows (None: from ``robot``).
+        axes: the links' directions in their joint frames (:func:`link_axes`; used when
+            ``moments`` is None).
+        out: the (1 + n_arm) x (n_arm + 4 + len(moments)) result; rows pitch, q1..qn.
+        rows: the velocity indices of those rows (None: from a planar ``robot``).
+        moments: the links' first-moment parameters, (link index, unit vector in its joint
+            frame) each (None: :func:`planar_moments` of ``axes``).
 
     Returns:
         ``out``.
@@ -156,17 +171,22 @@ def inertial_regressor(robot, q: np.ndarray, axis: np.ndarray, axes: np.ndarray,
     m, d, g = robot.model, robot.data, robot.gravity
     if rows is None:
         rows = np.concatenate(([robot.idx_pitch], robot.idx_arm))
+    if moments is None:
+        moments = planar_moments(axes)
     pin.computeJointJacobians(m, d, q)
     pin.updateFramePlacements(m, d)
     n = robot.n_arm
-    for k, j in enumerate(robot.arm_ids):
+    ids = robot.arm_ids
+    col = n + 4
+    for k, j in enumerate(ids):
         J = pin.getJointJacobian(m, d, j, pin.LOCAL_WORLD_ALIGNED)
         R = d.oMi[j].rotation
         r = R @ m.inertias[j].lever  # a point mass at the link's modelled CoM
         out[:, k] = g * (J[2, rows] + J[3, rows] * r[1] - J[4, rows] * r[0])
-        if k < n - 1:  # a first moment along the link (the last link's: the payload's)
-            e = R @ axes[k]
-            out[:, n + 4 + k] = g * (J[3, rows] * e[1] - J[4, rows] * e[0])
+        while col - n - 4 < len(moments) and moments[col - n - 4][0] == k:  # its moments
+            e = R @ moments[col - n - 4][1]
+            out[:, col] = g * (J[3, rows] * e[1] - J[4, rows] * e[0])
+            col += 1
     ee = robot.ee_frame
     J = pin.getFrameJacobian(m, d, ee, pin.LOCAL_WORLD_ALIGNED)
     u = d.oMf[ee].rotation @ axis
@@ -180,12 +200,12 @@ def inertial_regressor(robot, q: np.ndarray, axis: np.ndarray, axes: np.ndarray,
 
 
 @kernel
-def _steady(ar, ar_prev, change, floor, k, alpha):  # pragma: no cover - compiled
-    """Whether the mean arm accelerations ``ar[2:]`` [rad/s^2] changed from the previous
+def _steady(ar, ar_prev, start, change, floor, k, alpha):  # pragma: no cover - compiled
+    """Whether the mean arm accelerations ``ar[start:]`` [rad/s^2] changed from the previous
     window's by at most max(floor, k change[0]); then change[0], the recent typical change,
     moves towards this one by ``alpha``."""
     d = 0.0
-    for i in range(2, ar.shape[0]):
+    for i in range(start, ar.shape[0]):
         d = max(d, abs(ar[i] - ar_prev[i]))
     ok = d <= max(floor, k * change[0])
     change[0] += alpha * (d - change[0])
@@ -227,7 +247,7 @@ class InertialRLS(Estimator):
         """Estimate the errors of ``robot`` (changed in place) against its model as it is now
         (a copy of which is the nominal base)."""
         #: the last link's direction in the ee frame (the payload offset's axis)
-        self.axis = payload_axis(robot)
+        self.axis = self._payload_axis(robot)
         c, n = self.config, robot.n_arm
         self._robot = robot
         self._base = base = robot.copy()
@@ -243,10 +263,11 @@ class InertialRLS(Estimator):
         #: the bound of the payload's first moment: the last link and the payload within
         #: max_offset of the ee frame
         self._moment_mass = float(m.inertias[self._ee_joint].mass)
-        self._axes, lengths = link_axes(base, self.axis)
-        moments = self._link_moments(base, self._axes, lengths)[: n - 1]
+        #: the links' first-moment parameters: (link index, direction in its joint frame),
+        #: their log names, their scale [kg m] and their rate's length [m]
+        self._moments, self._moment_names, moments, reach = self._moment_parameters(base)
         self._moment_bound = c.max_link_factor * moments
-        self.n_par = 2 * n + 3
+        self.n_par = n + 4 + len(self._moments)
         #: the parameters but the payload's mass
         self._keep = np.delete(np.arange(self.n_par), n)
         std = np.concatenate((c.prior_link_factor * link_masses,
@@ -259,21 +280,21 @@ class InertialRLS(Estimator):
         moment_rate = c.max_mass_rate * c.max_offset
         self._rate = np.concatenate((np.full(n, c.max_link_rate), [c.max_mass_rate, moment_rate],
                                      [c.max_body_rate, c.max_body_rate],
-                                     c.max_link_rate * lengths[: n - 1]))  # fmt: skip
+                                     c.max_link_rate * reach))  # fmt: skip
         self._res = np.concatenate((np.full(n, c.apply_link), [c.apply_mass, c.apply_moment],
                                     [c.apply_body, c.apply_body],
-                                    np.full(n - 1, c.apply_moment)))  # fmt: skip
+                                    np.full(len(self._moments), c.apply_moment)))  # fmt: skip
         self._q = np.zeros(m.nq)
         self._v = np.zeros(m.nv)
         self._a = np.zeros(m.nv)
         self._ar = np.zeros(robot.n)
         self._v_prev = np.zeros(robot.n)
         self._phi = np.zeros((1 + n, self.n_par))
-        self._rows = np.concatenate(([base.idx_pitch], base.idx_arm)).astype(np.int64)
+        self._rows = self._torque_rows(base)
         self._y = np.zeros(1 + n)
         #: S^T's pitch and arm rows: the reduced inverse dynamics of those rows (the pitch's
         #: takes the wheels' reaction, their rotors' inertia, with it)
-        self._St = np.ascontiguousarray(base.chart.S[:, 1:].T)
+        self._St = np.ascontiguousarray(base.chart.S[:, self._pitch_rate :].T)
         self._f = np.zeros(1 + n)
         self._ar_prev = np.zeros(robot.n)
         #: the recent typical change of the mean arm accelerations between windows [rad/s^2]
@@ -292,12 +313,56 @@ class InertialRLS(Estimator):
         beyond = np.concatenate((np.cumsum(masses[::-1])[::-1][1:], [0.0]))
         return np.abs(own + beyond * lengths)
 
+    # ------------------------------------------------------------------ the robot's chart
+    # (a 3D robot's estimator overrides these: twmm_wbc.spatial_estimation)
+    #: the pitch rate's index in the rates the estimator is given (the planar reduced
+    #: rates: theta_w, q0, arm); the arm's follow it
+    _pitch_rate = 1
+
+    def _payload_axis(self, robot) -> np.ndarray:
+        """The last link's direction in the ``ee`` frame (:func:`payload_axis`)."""
+        return payload_axis(robot)
+
+    def _moment_parameters(self, base) -> tuple[list, list[str], np.ndarray, np.ndarray]:
+        """The links' first-moment parameters of the planar robot: one along each link but
+        the last (:func:`planar_moments`); their names, their modelled first moments about
+        their joints [kg m] (the prior's and the bound's scale) and the links' lengths [m]
+        (the rate's)."""
+        n = base.n_arm
+        axes, lengths = link_axes(base, self.axis)
+        moments = self._link_moments(base, axes, lengths)[: n - 1]
+        names = [f"link{k + 1}_ds" for k in range(n - 1)]
+        return planar_moments(axes), names, moments, lengths[: n - 1]
+
+    def _torque_rows(self, base) -> np.ndarray:
+        """Pinocchio's velocity indices of the pitch and the arm joints."""
+        return np.concatenate(([base.idx_pitch], base.idx_arm)).astype(np.int64)
+
+    def _rates(self, meas) -> np.ndarray:
+        """The rates of a measurement as :meth:`update` receives them (planar: reduced)."""
+        return meas.reduced(self._robot.R)[1]
+
+    def _gate_lever(self) -> float:
+        """The base's acceleration per unit of the first rate's [m] (planar: R)."""
+        return self._robot.R
+
+    def _configure(self, qr: np.ndarray, vr: np.ndarray) -> None:
+        """Pinocchio's q, v and the mean acceleration a (``self._q``, ``_v``, ``_a``) of the
+        state (qr, vr) and the mean rate change ``self._ar``."""
+        ch = self._base.chart
+        _pin_state(ch.S, qr, vr, ch.lin, ch.rot, self._q, self._v)
+        _apply(ch.S, self._ar, self._a)
+
+    def _model_written(self) -> None:
+        """Take up the inertias just written into the model (its masses)."""
+        self._robot._mass_properties()
+
     def reset(self, terms, meas) -> None:
         """Back to the prior (the nominal model), written into the model."""
         if self._robot is None:
             raise TwmmInputError("estimator: bind(robot) before reset")
         self._clear()
-        self._v_prev[:] = meas.reduced(self._robot.R)[1]
+        self._v_prev[:] = self._rates(meas)
         self._write(self.applied)
 
     def _clear(self) -> None:
@@ -324,14 +389,19 @@ class InertialRLS(Estimator):
         if self._tick < self.config.period:
             return False
         self._tick = 0
+        return self._update(qr, vr, signals)
+
+    def _update(self, qr: np.ndarray, vr: np.ndarray, signals: EstimatorInput) -> bool:
+        """One update (the gates, then the least squares) at the window's end."""
         c = self.config
         inv_T = 1.0 / (c.period * self.dt)
         self._ar_prev[:] = self._ar
-        if not _gate(vr, self._v_prev, self._ar, inv_T, self._robot.R, c.max_rate,
+        if not _gate(vr, self._v_prev, self._ar, inv_T, self._gate_lever(), c.max_rate,
                      c.max_joint_accel, c.max_base_accel):  # fmt: skip
             return False
-        if not _steady(self._ar, self._ar_prev, self._change, c.max_accel_change,
-                       c.accel_change_k, 1.0 / c.accel_change_memory):  # fmt: skip
+        if not _steady(self._ar, self._ar_prev, self._pitch_rate + 1, self._change,
+                       c.max_accel_change, c.accel_change_k,
+                       1.0 / c.accel_change_memory):  # fmt: skip
             return False
         y = self._measurement(qr, vr, signals)
         if y is None:
@@ -343,15 +413,13 @@ class InertialRLS(Estimator):
         """y = tau - S^T RNEA(q, v, a) on the reduced pitch and arm rows [N m] (Phi refilled);
         None when not finite."""
         base = self._base
-        ch = base.chart
-        _pin_state(ch.S, qr, vr, ch.lin, ch.rot, self._q, self._v)
-        _apply(ch.S, self._ar, self._a)
+        self._configure(qr, vr)
         f = pin.rnea(base.model, base.data, self._q, self._v, self._a)
         y = self._y
         y[0] = -signals.tau_w
         y[1:] = signals.tau_arm
         y -= np.dot(self._St, f, out=self._f)
-        inertial_regressor(base, self._q, self.axis, self._axes, self._phi, self._rows)
+        inertial_regressor(base, self._q, self.axis, None, self._phi, self._rows, self._moments)
         if not (np.all(np.isfinite(y)) and np.all(np.isfinite(self._phi))):
             return None
         return y
@@ -428,13 +496,14 @@ class InertialRLS(Estimator):
         r, n = self._robot, self._robot.n_arm
         model, base = r.model, self._inertias
         new = {j: base[j] for j in (*r.arm_ids, self._ee_joint)}
+        levers = [base[j].lever for j in r.arm_ids]
+        for i, (k, e) in enumerate(self._moments):
+            levers[k] = levers[k] + (float(values[n + 4 + i]) / (base[r.arm_ids[k]].mass
+                                                                  + values[k])) * e  # fmt: skip
         for k, j in enumerate(r.arm_ids):
             b = base[j]
             mass = b.mass + values[k]
-            lever = b.lever
-            if k < n - 1:
-                lever = lever + (float(values[n + 4 + k]) / mass) * self._axes[k]
-            new[j] = pin.Inertia(mass, lever, b.inertia * (mass / b.mass))
+            new[j] = pin.Inertia(mass, levers[k], b.inertia * (mass / b.mass))
         j = self._ee_joint
         e = new[j]
         lever = e.lever + (float(values[n + 1]) / e.mass) * self._axis_joint
@@ -448,7 +517,7 @@ class InertialRLS(Estimator):
         model.inertias[r.pitch_id] = pin.Inertia(b.mass, lever, b.inertia)
         r.payload_mass = mass
         r.payload_offset[:] = self.payload_offset() * self.axis
-        r._mass_properties()
+        self._model_written()
 
     # ------------------------------------------------------------------ diagnostics
     def log(self) -> dict[str, float]:
@@ -460,7 +529,7 @@ class InertialRLS(Estimator):
         out = {}
         names = [f"link{k + 1}_dm" for k in range(n)]
         names += ["payload_mass", "payload_moment", "body_dsx", "body_dsz"]
-        names += [f"link{k + 1}_ds" for k in range(n - 1)]
+        names += self._moment_names
         for i, name in enumerate(names):
             out[name] = float(a[i])
             out[name + "_var"] = float(P[i, i])

@@ -18,12 +18,19 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import RobotDescriptionError
-from .estimation import PayloadRLS, _regressor
+from .estimation import PayloadRLS, _regressor, ee_frame, frame_axis
+from .inertial_estimation import InertialRLS
 from .interfaces import EstimatorInput
 from .jit import kernel
 from .registry import register_estimator
 
-__all__ = ["SpatialPayloadRLS"]
+__all__ = [
+    "SpatialInertialRLS",
+    "SpatialPayloadRLS",
+    "joint_axis",
+    "spatial_link_axis",
+    "spatial_moments",
+]
 
 
 @kernel
@@ -38,6 +45,24 @@ def _window(total, tau, tick, period, mean):  # pragma: no cover - compiled
         mean[i] = total[i] / period
         total[i] = 0.0
     return True
+
+
+def spatial_link_axis(model: pin.Model, frame: pin.Frame) -> np.ndarray:
+    """The last link's direction in the ee ``frame``: from its joint to the frame, or, for a
+    frame on its joint (the Z1's ``ee`` is joint 6's frame), from the joint before.
+
+    Raises:
+        RobotDescriptionError: both are zero (no link to point along).
+    """
+    if np.linalg.norm(frame.placement.translation) >= 1e-9:
+        return frame_axis(frame)
+    joint = model.jointPlacements[frame.parentJoint]
+    t = joint.rotation.T @ np.asarray(joint.translation, dtype=float)  # in the joint's frame
+    if np.linalg.norm(t) < 1e-9:
+        raise RobotDescriptionError(
+            "estimator: the 'ee' frame and its joint sit on the joint before; no link axis"
+        )
+    return frame.placement.rotation.T @ (t / np.linalg.norm(t))
 
 
 @register_estimator("payload-rls", robots=("spatial",))
@@ -75,21 +100,8 @@ class SpatialPayloadRLS(PayloadRLS):
         return self._update(qr, vr, self._mean)
 
     def _link_axis(self, model: pin.Model, frame: pin.Frame) -> np.ndarray:
-        """The last link's direction in the ee ``frame``: from its joint to the frame, or,
-        for a frame on its joint (the Z1's ``ee`` is joint 6's frame), from the joint before.
-
-        Raises:
-            RobotDescriptionError: both are zero (no link to point along).
-        """
-        if np.linalg.norm(frame.placement.translation) >= 1e-9:
-            return super()._link_axis(model, frame)
-        joint = model.jointPlacements[frame.parentJoint]
-        t = joint.rotation.T @ np.asarray(joint.translation, dtype=float)  # in the joint's frame
-        if np.linalg.norm(t) < 1e-9:
-            raise RobotDescriptionError(
-                "estimator: the 'ee' frame and its joint sit on the joint before; no link axis"
-            )
-        return frame.placement.rotation.T @ (t / np.linalg.norm(t))
+        """The last link's direction in the ee ``frame`` (:func:`spatial_link_axis`)."""
+        return spatial_link_axis(model, frame)
 
     def _payload_regressor(self) -> np.ndarray:
         """Phi with the payload's inertial torques in its mass column: m J^T a_ee on top of
@@ -122,3 +134,146 @@ class SpatialPayloadRLS(PayloadRLS):
         ch.v(vr, self._v)
         ch.v(self._ar, self._a)
         return pin.rnea(self._model0, self._data0, self._q, self._v, self._a)
+
+
+def joint_axis(model: pin.Model, joint: int) -> np.ndarray:
+    """A revolute joint's axis in its own frame (unit vector), from its motion subspace.
+
+    Raises:
+        RobotDescriptionError: the joint is not a single revolute one.
+    """
+    data = model.createData()
+    q = pin.neutral(model)
+    pin.computeJointJacobians(model, data, q)
+    J = pin.getJointJacobian(model, data, joint, pin.LOCAL)
+    col = J[:, model.joints[joint].idx_v]
+    if model.joints[joint].nv != 1 or np.linalg.norm(col[:3]) > 1e-9:
+        raise RobotDescriptionError(
+            f"estimator: arm joint {model.names[joint]!r} is not a revolute joint"
+        )
+    return col[3:] / np.linalg.norm(col[3:])
+
+
+def spatial_moments(model: pin.Model, arm_ids) -> tuple[list, list[str]]:
+    """The first-moment parameters of a spatial arm: per link, the two directions across
+    its joint's axis (the component along it no torque of its own joint sees, and joint
+    k's axis is fixed in link k-1, so that component is link k-1's: docs/inertial-estimation.md),
+    as (link index, unit vector in its joint frame), and their log names (``link<k>_ds<a>``,
+    a the joint frame's axis, or u, v for an axis along none of them)."""
+    out, names = [], []
+    for k, j in enumerate(arm_ids):
+        z = joint_axis(model, j)
+        i = int(np.argmax(np.abs(z)))
+        if abs(z[i]) > 1.0 - 1e-9:  # along a frame axis: the other two
+            dirs = [(np.eye(3)[a], "xyz"[a]) for a in range(3) if a != i]
+        else:
+            u = np.cross(z, np.eye(3)[int(np.argmin(np.abs(z)))])
+            u /= np.linalg.norm(u)
+            dirs = [(u, "u"), (np.cross(z, u), "v")]
+        for e, a in dirs:
+            out.append((k, e))
+            names.append(f"link{k + 1}_ds{a}")
+    return out, names
+
+
+@register_estimator("inertial-rls", robots=("spatial",))
+class SpatialInertialRLS(InertialRLS):
+    """The link masses, first moments, payload and body moment of a 3D robot
+    (:class:`~twmm_wbc.inertial_estimation.InertialRLS`, the same least squares, gates, bounds,
+    rates and writing), with the 3D chart as the measurement's source and, per link, the two
+    first moments across its joint's axis (:func:`spatial_moments`); :meth:`update` takes the
+    chart ``c`` and the rates ``nu`` [m, rad; m/s, rad/s]. The torques are the window's means
+    (as :class:`SpatialPayloadRLS`'s), and the model's torques are taken at the window's mean
+    chart and rates, the state that mean torque held: at the window's end state, the Z1's
+    exp1 sine (joint 2 at 0.13 rad/s) read 0.03 N m of gravity change on joint 2 and the
+    pitch as a model error, and the nominal robot learnt 30 g on links 2 and 3."""
+
+    #: nu = (v, dpsi, dq0, dq_arm): the pitch rate is nu[2]
+    _pitch_rate = 2
+
+    def bind(self, robot) -> None:
+        """Estimate the errors of the 3D ``robot`` (changed in place, see
+        :meth:`InertialRLS.bind`)."""
+        super().bind(robot)
+        n = robot.n_arm
+        #: the applied torques summed over the window (pitch row, arm) and their mean
+        self._tau_sum = np.zeros(1 + n)
+        self._tau = np.zeros(1 + n)
+        self._tau_mean = np.zeros(1 + n)
+        self._mean = EstimatorInput(np.zeros(n), np.zeros(n), n)
+        #: the chart and the rates summed over the window, and their means
+        self._c_sum, self._c_mean = np.zeros(robot.nc), np.zeros(robot.nc)
+        self._nu_sum, self._nu_mean = np.zeros(robot.n), np.zeros(robot.n)
+
+    def _clear(self) -> None:
+        super()._clear()
+        if hasattr(self, "_tau_sum"):
+            self._tau_sum[:] = 0.0
+            self._c_sum[:] = 0.0
+            self._nu_sum[:] = 0.0
+
+    def _payload_axis(self, robot) -> np.ndarray:
+        """The last link's direction in the ``ee`` frame (:func:`spatial_link_axis`)."""
+        return spatial_link_axis(robot.model, ee_frame(robot.model, robot))
+
+    def _moment_parameters(self, base) -> tuple[list, list[str], np.ndarray, np.ndarray]:
+        """Two first moments per link across its joint's axis (:func:`spatial_moments`);
+        each one's scale is the link's modelled augmented first moment |m_k c_k + M_beyond
+        l_k| [kg m], and its rate's length the larger of |c_k| and |l_k| [m]."""
+        m, ids = base.model, base.arm_ids
+        moments, names = spatial_moments(m, ids)
+        masses = np.array([m.inertias[j].mass for j in ids])
+        beyond = np.concatenate((np.cumsum(masses[::-1])[::-1][1:], [0.0]))
+        ee = m.frames[base.ee_frame]
+        scale, reach = [], []
+        for k, j in enumerate(ids):
+            nxt = (m.jointPlacements[ids[k + 1]].translation if k + 1 < len(ids)
+                   else ee.placement.translation)  # fmt: skip
+            lever = m.inertias[j].lever
+            scale.append(np.linalg.norm(masses[k] * lever + beyond[k] * nxt))
+            reach.append(max(np.linalg.norm(lever), np.linalg.norm(nxt)))
+        ks = [k for k, _ in moments]
+        return moments, names, np.array(scale)[ks], np.array(reach)[ks]
+
+    def _torque_rows(self, base) -> np.ndarray:
+        """Pinocchio's velocity indices of the pitch and the arm joints (the chart's)."""
+        ch = base.chart
+        return np.concatenate(([ch.iv_pitch], ch.iv_arm)).astype(np.int64)
+
+    def _rates(self, meas) -> np.ndarray:
+        """The rates nu = (v, dpsi, dq0, dq_arm) of a :class:`SpatialState`."""
+        return meas.rates()
+
+    def _gate_lever(self) -> float:
+        """nu[0] is the base's speed v [m/s] already."""
+        return 1.0
+
+    def _configure(self, qr: np.ndarray, vr: np.ndarray) -> None:
+        """Pinocchio's q, S nu and S a at the window's mean chart and rates (``qr`` and
+        ``vr``, the window's last, serve the gate) and its mean acceleration."""
+        ch = self._base.chart
+        ch.q(self._c_mean, self._q)
+        ch.v(self._nu_mean, self._v)
+        ch.v(self._ar, self._a)
+
+    def _model_written(self) -> None:
+        """Both models (the free-flyer twin too) take the inertias; the masses follow."""
+        self._robot.inertias_changed()
+
+    def update(self, qr: np.ndarray, vr: np.ndarray, signals: EstimatorInput) -> bool:
+        """Add the last tick's torques (the pitch row's -tau_w, the arm's) to the window's
+        sum; every ``period`` ticks, one update on their mean (:meth:`InertialRLS.update`)."""
+        self._tick += 1
+        tau = self._tau
+        tau[0] = -signals.tau_w
+        tau[1:] = signals.tau_arm
+        period = self.config.period
+        _window(self._c_sum, qr, self._tick, period, self._c_mean)
+        _window(self._nu_sum, vr, self._tick, period, self._nu_mean)
+        if not _window(self._tau_sum, tau, self._tick, period, self._tau_mean):
+            return False
+        self._tick = 0
+        mean = self._mean
+        mean.tau_w = -float(self._tau_mean[0])
+        mean.tau_arm[:] = self._tau_mean[1:]
+        return self._update(qr, vr, mean)

@@ -46,6 +46,7 @@ ESTIMATE_COLUMNS = tuple(f"est.{k}" for k in ESTIMATE_KEYS)
 FLOAT_METRICS_3D = ("q0_max_abs_deg", "N_r_min", "N_l_min", "N_min_share_of_weight",
                     "tau_wheel_peak", "dpsi_max_abs_deg_s", "base_travel_m", "path_length_m",
                     "pitch_err_max_deg", "v_err_rms", "w_err_rms", "cog_err_rms_mm",
+                    "cog_x_err_rms_mm", "cog_x_err_rms_after3_mm",
                     "contact_event_t")  # fmt: skip
 #: a 3D run's contact columns: the plant's first contact event (``slip`` | ``lift-off``;
 #: None: none) and its wheel; on the exact plant the run ends there (its status says so),
