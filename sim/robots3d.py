@@ -73,8 +73,10 @@ def load_robot3d(name: str, where: str = "robot") -> SpatialRobot:
 
 
 #: the [model_errors] / [plant] keys a 3D robot's model can change: its masses [kg] (the
-#: body's, both wheels' together, one per arm link); its geometry is its description's
-MASS_KEYS = ("body_mass", "wheel_mass", "link_masses")
+#: body's, both wheels' together, one per arm link) and its links' centres of mass (a factor
+#: per link on the CoM's position in the link's joint frame [-], 1 as described); its
+#: geometry is its description's
+MASS_KEYS = ("body_mass", "wheel_mass", "link_masses", "link_com_scales")
 
 
 def nominal_masses(robot: SpatialRobot) -> dict:
@@ -82,13 +84,16 @@ def nominal_masses(robot: SpatialRobot) -> dict:
     one per arm link)."""
     m = robot.model
     return {"body_mass": robot.body_mass, "wheel_mass": robot.wheel_mass,
-            "link_masses": tuple(float(m.inertias[j].mass) for j in robot.arm_ids)}  # fmt: skip
+            "link_masses": tuple(float(m.inertias[j].mass) for j in robot.arm_ids),
+            "link_com_scales": (1.0,) * robot.n_arm}  # fmt: skip
 
 
 def with_masses(robot: SpatialRobot, masses: dict) -> SpatialRobot:
     """A copy of ``robot`` with the masses of :data:`MASS_KEYS` changed (each link's inertia
     scaled with its mass about the same centre of mass; ``wheel_mass`` shared between the
-    wheels as they share it now).
+    wheels as they share it now) and its links' centres of mass moved (``link_com_scales``:
+    each CoM's position in its joint frame times the factor, the rotational inertia about the
+    CoM kept).
 
     Args:
         robot: the robot, without a payload. masses: some keys of :data:`MASS_KEYS` [kg].
@@ -104,6 +109,7 @@ def with_masses(robot: SpatialRobot, masses: dict) -> SpatialRobot:
     new = robot.copy()
     m = new.model
     targets: list[tuple[int, float]] = []
+    scales: list[tuple[int, float]] = []
     for key, value in masses.items():
         if key == "body_mass":
             targets.append((new.pitch_id, value))
@@ -113,6 +119,10 @@ def with_masses(robot: SpatialRobot, masses: dict) -> SpatialRobot:
             if len(value) != new.n_arm:
                 raise TwmmInputError(f"link_masses: expected {new.n_arm} masses, one per link")
             targets += list(zip(new.arm_ids, value, strict=True))
+        elif key == "link_com_scales":
+            if len(value) != new.n_arm:
+                raise TwmmInputError(f"link_com_scales: expected {new.n_arm} factors, one per link")
+            scales += list(zip(new.arm_ids, value, strict=True))
         else:
             raise TwmmInputError(f"{key}: not one of {', '.join(MASS_KEYS)}")
     for j, mass in targets:
@@ -120,5 +130,10 @@ def with_masses(robot: SpatialRobot, masses: dict) -> SpatialRobot:
             raise TwmmInputError(f"{m.names[j]}: a mass must be > 0 kg, got {mass!r}")
         old = m.inertias[j]
         m.inertias[j] = pin.Inertia(float(mass), old.lever.copy(), old.inertia * (mass / old.mass))
+    for j, scale in scales:
+        if not scale > 0.0:
+            raise TwmmInputError(f"{m.names[j]}: a CoM scale must be > 0, got {scale!r}")
+        old = m.inertias[j]
+        m.inertias[j] = pin.Inertia(old.mass, old.lever * float(scale), old.inertia.copy())
     new.inertias_changed()
     return new

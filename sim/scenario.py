@@ -71,7 +71,7 @@ def _shipped_scenarios() -> tuple[tuple[str, ...], tuple[str, ...]]:
 #: the built-in scenarios by name: the planar ones (exp1-3) and the 3D ones (robot = NAME)
 BUILTIN, BUILTIN_3D = _shipped_scenarios()
 MODEL_ERROR_KEYS = ("l0", "body_mass", "wheel_mass", "wheel_radius", "link_masses",
-                    "link_lengths")  # fmt: skip
+                    "link_lengths", "link_com_scales")  # fmt: skip
 #: [plant] keys: the robot's parameters as built (the names of [model_errors]), the joint
 #: and wheel friction, the payload carried throughout and the ones picked up and released
 PLANT_KEYS = (*MODEL_ERROR_KEYS, "arm_damping", "wheel_damping", "payload", "payloads")
@@ -292,8 +292,9 @@ def _parse_commands(p: str, cmds, lim: Limits) -> dict:
 def parse_model_errors(p: str, errs, lim: Limits, table: str = "model_errors") -> dict:
     """[model_errors] (or the same keys of [plant]): numbers, or tuples of one per link, near
     the robot's values. One parser for every robot: a key the robot's model cannot change
-    (``lim.nominal`` has the robot's keys: all of :data:`MODEL_ERROR_KEYS` for the planar
-    robot, the masses for a 3D one) is refused naming it.
+    (``lim.nominal`` has the robot's keys: those of :data:`MODEL_ERROR_KEYS` but
+    ``link_com_scales`` for the planar robot, the masses and ``link_com_scales`` for a 3D
+    one) is refused naming it.
 
     Args:
         p: the key path of the scenario; errs: the table; lim: the robot's limits (its
@@ -309,7 +310,8 @@ def parse_model_errors(p: str, errs, lim: Limits, table: str = "model_errors") -
         if key not in lim.nominal:
             raise ScenarioError(
                 f"{path}: this robot's model cannot change {key} (a 3D robot's geometry is its "
-                f"description's); keys for it: {', '.join(lim.nominal)}"
+                f"description's; the planar robot's CoMs follow its links); keys for it: "
+                f"{', '.join(lim.nominal)}"
             )
         if isinstance(lim.nominal[key], tuple):
             if not isinstance(value, list) or len(value) != lim.n_arm:

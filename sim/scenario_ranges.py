@@ -184,7 +184,8 @@ _PARAMS = {
         k, unit, f"within {MODEL_FACTOR[0]:g} to {MODEL_FACTOR[1]:g} times the shipped robot's "
         "value: the same robot built otherwise, not another robot")
     for k, unit in (("l0", "m"), ("body_mass", "kg"), ("wheel_mass", "kg"),
-                    ("wheel_radius", "m"), ("link_masses", "kg"), ("link_lengths", "m"))
+                    ("wheel_radius", "m"), ("link_masses", "kg"), ("link_lengths", "m"),
+                    ("link_com_scales", "-"))
 }  # fmt: skip
 
 
@@ -252,6 +253,7 @@ RANGES: dict[str, Range] = {
     "model_errors.wheel_radius": _factor("wheel_radius", "m"),
     "model_errors.link_masses[i]": _factor("link_masses", "kg"),
     "model_errors.link_lengths[i]": _factor("link_lengths", "m"),
+    "model_errors.link_com_scales[i]": _factor("link_com_scales", "-"),
     "controller.fall_limit_deg": Range(0.0, 90.0, "deg", "beyond 90 deg the body lies on the "
                                        "ground", open_lo=True, open_hi=True),
     # 3D scenarios (robot = NAME; sim/scenario3d.py): the bounds shown are the paper's robot's

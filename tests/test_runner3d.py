@@ -202,3 +202,53 @@ def test_the_z1_turning_its_gripper_logs_the_recorded_rows():
     log = run_scenario3d(sc).log
     assert log.rows == 1501 and log.status == "ok"
     assert_matches_recorded_log(log.columns, "runner3d_z1_turn_gripper_log")
+
+
+def test_link_com_scales_move_the_plants_centres_of_mass_only():
+    from twmm_wbc.errors import TwmmInputError
+    from twmm_wbc.sim.robots3d import load_robot3d, with_masses
+
+    r = load_robot3d("z1")
+    scales = [1.0, 1.2, 0.8, 1.0, 1.0, 1.1]
+    built = with_masses(r, {"link_com_scales": scales})
+    for j, s in zip(r.arm_ids, scales, strict=True):
+        a, b = r.model.inertias[j], built.model.inertias[j]
+        assert b.mass == a.mass
+        np.testing.assert_allclose(b.lever, s * a.lever, rtol=1e-15)
+        np.testing.assert_allclose(b.inertia, a.inertia, rtol=1e-15)
+        assert built.ff_model.inertias[built.ff_model.getJointId(r.model.names[j])] == b
+    with pytest.raises(TwmmInputError, match="link_com_scales"):
+        with_masses(r, {"link_com_scales": [1.0] * 5})
+    with pytest.raises(TwmmInputError, match="joint2"):
+        with_masses(r, {"link_com_scales": [1.0, -1.0, 1.0, 1.0, 1.0, 1.0]})
+
+
+def _exp1_z1(duration: float, **over) -> dict:
+    doc = {"robot": "z1", "duration": duration, "controller": {"arm_task": "cog"},
+           "initial": {"q0_deg": "equilibrium", "q_deg": [0, 85.0, -82.5, 0, 0, 0]},
+           "commands": {"q0": "equilibrium", "z_cog": "hold",
+                        "x_cog": {"kind": "sine", "amplitude": 0.048, "frequency": 0.1,
+                                  "start": 1.0, "stop": 6.0, "about": "start"}}}  # fmt: skip
+    doc.update(over)
+    return doc
+
+
+def test_the_true_cog_metric_is_the_plants_cog_not_the_controllers_belief():
+    """The 3D runs' cog_x_err_rms_after3_mm (issue 25's metric) is the plant's arm CoG against
+    the command: on the nominal Z1 (the model is the plant) the RMS of the logged belief's
+    error; with CoMs the controller does not know of, far from it (the belief is held)."""
+    from twmm_wbc.sim.metrics import LATE
+
+    nominal = run_scenario3d(parse_scenario(_exp1_z1(4.0)), keep_rows=None)
+    cols = nominal.log.columns
+    late = cols["t"] >= LATE
+    belief = 1e3 * np.sqrt(np.mean((cols["x_cog"] - cols["x_cog_cmd"])[late] ** 2))
+    got = nominal.metrics["control"]["cog_x_err_rms_after3_mm"]
+    assert got == pytest.approx(belief, rel=1e-9)
+    built = _exp1_z1(4.0, plant={"link_com_scales": [1.0, 1.2, 1.2, 1.2, 1.0, 1.2]},
+                     controller={"arm_task": "cog", "estimator": "none"})  # fmt: skip
+    res = run_scenario3d(parse_scenario(built), keep_rows=None)
+    c = res.log.columns
+    believed = 1e3 * np.sqrt(np.mean((c["x_cog"] - c["x_cog_cmd"])[c["t"] >= LATE] ** 2))
+    true = res.metrics["control"]["cog_x_err_rms_after3_mm"]
+    assert believed < 1.0 < 5.0 < true

@@ -24,7 +24,9 @@ from twmm_wbc.mount import mount_arm
 from twmm_wbc.registry import ESTIMATORS
 from twmm_wbc.sim.payloads import PayloadEvent
 from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.spatial_estimation import SpatialPayloadRLS
+from twmm_wbc.inertial_estimation import inertial_regressor
+from twmm_wbc.interfaces import EstimatorInput
+from twmm_wbc.spatial_estimation import SpatialInertialRLS, SpatialPayloadRLS, joint_axis
 from twmm_wbc.spatial_state import SpatialState
 
 
@@ -182,3 +184,154 @@ def test_the_compiled_tick_equals_the_general_path_while_the_estimate_moves_the_
         plant.step(a)
     assert compiled.robot.payload_mass > 0.3  # the estimate did move the model
     assert robot.payload_mass == 0.0  # (the robot given is not the controller's)
+
+
+# ---------------------------------------------------------------- the inertial estimator (3D)
+def _z1_postures(robot, k: int = 4, seed: int = 3) -> list[np.ndarray]:
+    """``k`` charts of the robot: pitch within +-0.15 rad, the arm within half its limits."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(k):
+        c = np.zeros(robot.nc)
+        c[3] = rng.uniform(-0.15, 0.15)
+        c[6:] = 0.5 * rng.uniform(robot.lower, robot.upper)
+        out.append(c)
+    return out
+
+
+def _inertial(name: str):
+    """A 3D preset bound to a SpatialInertialRLS (its robot, the estimator)."""
+    from twmm_wbc.sim.robots3d import load_robot3d
+
+    r = load_robot3d(name)
+    est = SpatialInertialRLS()
+    est.bind(r)
+    return r, est
+
+
+@pytest.mark.parametrize("name", ["z1", "panda"])
+def test_inertial_regressor_is_the_gravity_of_the_written_model(name):
+    """Phi theta is the change of the pitch and arm rows of S^T g that writing theta (link
+    masses and first moments, payload, body moment) into the 3D model makes."""
+    r, est = _inertial(name)
+    theta = np.random.default_rng(1).normal(size=est.n_par) * 0.01
+    theta[r.n_arm] = 0.4  # a payload
+    est._write(theta)
+    nominal = est._base
+    assert r.arm_mass == pytest.approx(nominal.arm_mass + theta[: r.n_arm + 1].sum())
+    for c in _z1_postures(r):
+        phi = np.zeros((1 + r.n_arm, est.n_par))
+        inertial_regressor(nominal, nominal.q_pin(c), est.axis, None, phi, est._rows, est._moments)
+        change = r.generalized_gravity(c)[2:] - nominal.generalized_gravity(c)[2:]
+        assert np.max(np.abs(change)) > 0.1
+        np.testing.assert_allclose(change, phi @ theta, atol=1e-12)
+
+
+def test_a_first_moment_along_a_joint_axis_is_unseen_by_that_joint():
+    """docs/inertial-estimation.md: a first moment along joint k's own axis changes no gravity
+    torque of joint k (so the estimator's link moments are the two across it, and the one
+    along it is link k-1's), while joint k's parent sees it once the chain leaves the plane."""
+    r, est = _inertial("z1")
+    m, k = r.model, 2  # link 3 (joint 3 about its y)
+    j = r.arm_ids[k]
+    axis = joint_axis(m, j)
+    np.testing.assert_allclose(np.abs(axis), [0.0, 1.0, 0.0], atol=1e-12)
+    for e, _name in [(v, n) for (i, v), n in zip(est._moments, est._moment_names, strict=True)
+                     if i == k]:  # fmt: skip
+        assert abs(e @ axis) < 1e-12
+    nominal = r.copy()
+    inert = m.inertias[j]
+    m.inertias[j] = pin.Inertia(inert.mass, inert.lever + 0.05 * axis, inert.inertia)
+    seen = 0.0
+    for c in _z1_postures(r):
+        c[6] = 0.7  # joint 1 turned: joint 2's axis no longer the pitch's
+        d = r.generalized_gravity(c)[2:] - nominal.generalized_gravity(c)[2:]
+        assert abs(d[1 + k]) < 1e-12  # joint 3's own row: nothing
+        seen = max(seen, abs(d[1 + k - 1]), abs(d[1]))
+    assert seen > 1e-3  # joint 2's or joint 1's row sees it
+
+
+def test_inertial_rls_builds_for_the_3d_controller_and_logs_its_variances():
+    from twmm_wbc.sim.robots3d import load_robot3d
+
+    assert "spatial" in ESTIMATORS.robots_of("inertial-rls")
+    r = load_robot3d("z1")
+    ctrl = Controller(r, arm_task="cog", estimator="inertial-rls")
+    assert type(ctrl.estimator) is SpatialInertialRLS
+    ctrl.reset(_start(r, 0.0))
+    log = ctrl.estimator.log()
+    for name in ("link1_dm", "payload_mass", "body_dsx", "link2_dsx", "link6_dsz"):
+        assert log[name] == 0.0 and log[name + "_var"] > 0.0
+    assert "link2_dsy" not in log  # along joint 2's axis: link 1's (docs/inertial-estimation.md)
+
+
+def _static_signals(true, c: np.ndarray, n: int) -> EstimatorInput:
+    """The torques that hold ``true`` at rest at chart ``c``: the arm's and the wheels' (whose
+    reaction holds the pitch)."""
+    g = true.generalized_gravity(c)
+    sig = EstimatorInput(np.zeros(n), np.zeros(n), n)
+    sig.tau_arm[:] = g[3:]
+    sig.tau_w = -g[2]
+    return sig
+
+
+def _z1_true(r):
+    """The Z1 as built: link masses x 0.85-1.15, CoMs x 0.85-1.2, a 0.3 kg payload."""
+    from twmm_wbc.sim.robots3d import with_masses
+
+    masses = [r.model.inertias[j].mass * f
+              for j, f in zip(r.arm_ids, (1.1, 0.85, 1.15, 0.9, 1.1, 0.9), strict=True)]  # fmt: skip
+    true = with_masses(r, {"link_masses": masses,
+                           "link_com_scales": [1.0, 1.2, 0.85, 1.1, 1.0, 1.15]})  # fmt: skip
+    true.set_payload(0.3)
+    return true
+
+
+def test_inertial_rls_learns_a_3d_arm_at_rest_and_the_cog_error_drops():
+    """At rest at four postures (joint 1 turned in each), the estimate reproduces the arm's
+    gravity torques of a Z1 built otherwise (masses, CoMs, payload), at an unseen posture too,
+    and the arm CoG the model holds moves to within a third of its nominal error."""
+    r, est = _inertial("z1")
+    nominal = r.copy()
+    true = _z1_true(r)
+    charts = _z1_postures(r, 4, seed=5)
+    state = SpatialState(q0=charts[0][3], q=charts[0][6:].copy(), dq=np.zeros(6))
+    est.reset(None, state)
+    nu, period = np.zeros(r.n), est.config.period
+    for k in range(160 * period):
+        c = charts[(k // (10 * period)) % 4]
+        est.update(c, nu, _static_signals(true, c, r.n_arm))
+    assert est.rejected == 0 and est.updates > 100
+    est._write(est.theta)
+    unseen = _z1_postures(r, 1, seed=11)[0]
+    for c in [*charts, unseen]:
+        np.testing.assert_allclose(r.generalized_gravity(c)[3:], true.generalized_gravity(c)[3:],
+                                   atol=5e-3)  # fmt: skip
+    z = np.zeros(r.n)
+    err = max(abs(r.arm_cog(c, z).pos[0] - true.arm_cog(c, z).pos[0]) for c in charts)
+    err0 = max(abs(nominal.arm_cog(c, z).pos[0] - true.arm_cog(c, z).pos[0]) for c in charts)
+    assert err < 0.3 * err0
+
+
+def test_inertial_rls_3d_never_applies_a_nan():
+    r, est = _inertial("z1")
+    true = _z1_true(r)
+    c = _z1_postures(r, 1)[0]
+    est.reset(None, SpatialState(q0=c[3], q=c[6:].copy(), dq=np.zeros(6)))
+    nu, sig = np.zeros(r.n), _static_signals(true, c, r.n_arm)
+    for _ in range(1000):
+        est.update(c, nu, sig)
+    good = est.applied.copy()
+    inertias = [r.model.inertias[j].copy() for j in range(r.model.njoints)]
+    for bad in ("tau_w", "tau_arm"):
+        if bad == "tau_w":
+            sig.tau_w = np.nan
+        else:
+            sig.tau_w, sig.tau_arm[2] = 0.0, np.inf
+        for _ in range(200):
+            assert not est.update(c, nu, sig)
+    assert not any(est.update(c, np.full(r.n, np.nan), sig) for _ in range(200))
+    np.testing.assert_array_equal(est.applied, good)
+    for j, inert in enumerate(inertias):
+        assert r.model.inertias[j] == inert
+    assert est.rejected > 0 and np.isfinite(list(est.log().values())).all()

@@ -89,6 +89,11 @@ class InertialRLSConfig(PayloadRLSConfig):
             link 1 without it; a 60 Hz noisy pitch changes the mean arm accelerations by
             about 1.7 rad/s^2 in every window, which a fixed bound would all refuse.
         accel_change_k [-], accel_change_memory [-]: see ``max_accel_change``.
+        learn_after: the windows after :meth:`InertialRLS.reset` that pass the gates and are
+            still left out of the least squares (10: the controller's own start; not applying
+            them, as ``apply_after`` does, is not enough: exp3's first window taught link 1
+            23 g, which the forgetting had brought down to only 4.2 g when the first estimate
+            was applied, and the CoG x RMS after 1 s went 0.093 -> 0.110 mm).
     """
 
     period: int = 50
@@ -107,9 +112,14 @@ class InertialRLSConfig(PayloadRLSConfig):
     max_accel_change: float = 0.05
     accel_change_k: float = 3.0
     accel_change_memory: float = 10.0
+    learn_after: int = 10
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if not isinstance(self.learn_after, int) or self.learn_after < 0:
+            raise TwmmInputError(
+                f"estimator.learn_after: an integer >= 0, got {self.learn_after!r}"
+            )
         positive_fields(self, "prior_link_factor", "prior_moment_factor", "apply_moment",
                         "max_link_factor", "max_link_rate",
                         "apply_link", "prior_std_body", "max_body_moment", "max_body_rate",
@@ -375,6 +385,7 @@ class InertialRLS(Estimator):
         self._ramp = np.zeros(self.n_par)  # the rate-limited estimate
         self.converged = False
         self.rejected = self.updates = 0
+        self.skipped = 0  # the windows left out since the reset (learn_after)
         self.residual = 0.0
         self._tick = 0
         self._ar[:] = 0.0
@@ -427,6 +438,9 @@ class InertialRLS(Estimator):
     def _learn(self, y: np.ndarray) -> bool:
         """One weighted least-squares update; apply the estimate when it is trustworthy."""
         c, phi = self.config, self._phi
+        if self.skipped < c.learn_after:  # the controller's start: left out
+            self.skipped += 1
+            return False
         self.residual = float(np.max(np.abs(y - phi @ self.theta)))
         wphi = phi.T * self._w
         f = c.forgetting

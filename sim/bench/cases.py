@@ -175,6 +175,16 @@ BENCHMARKS: list[Benchmark] = [
         )
         for robot in ("z1", "panda")
     ),
+    *(
+        Benchmark(
+            f"controller3d_step_z1_{name.replace('-', '_')}",
+            f"as controller3d_step_z1, with the estimator {label} (issue 25: the inertial "
+            "estimator's cost is its ratio to the one without)",
+            ctl3d.controller3d_step("z1", estimator=est),
+        )
+        for name, label, est in (("no-estimator", "off", None),
+                                 ("inertial-rls", "'inertial-rls'", "inertial-rls"))
+    ),  # fmt: skip
     Benchmark(
         "pink_solve_ik_daqp_z1",
         "Pink's solve_ik (ComTask + FrameTask on the end effector + PostureTask, DAQP) on the "

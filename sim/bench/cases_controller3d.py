@@ -42,13 +42,18 @@ def _setup(robot: str):
     return r, q, state0
 
 
-def _controller(robot: str, ee: bool):
+#: the controllers' default estimator ("auto"), as a ``controller3d_step`` argument
+DEFAULT = "default"
+
+
+def _controller(robot: str, ee: bool, estimator: str | None = DEFAULT):
     """A fresh controller of ``robot`` and the end-effector target it holds with ``ee`` (the
-    start position 3 cm further forward, in the vehicle frame)."""
+    start position 3 cm further forward, in the vehicle frame); ``estimator``: the
+    controller's (:data:`DEFAULT`: its default; None: none; or a registered name)."""
     from twmm_wbc.controller import Controller
 
     r, _, state0 = _setup(robot)
-    ctrl = Controller(r)
+    ctrl = Controller(r) if estimator == DEFAULT else Controller(r, estimator=estimator)
     target = None
     if ee:
         target = r.ee(state0.chart(), state0.rates()).pose.translation + np.array([0.03, 0, 0])
@@ -81,15 +86,16 @@ def _recorded(robot: str, ticks: int, ee: bool):
     return meas, cmd, not ctrl.fallen
 
 
-def controller3d_step(robot: str, ee: bool = False):
+def controller3d_step(robot: str, ee: bool = False, estimator: str | None = DEFAULT):
     """A factory timing Controller.step on a recorded run of ``robot``, with
-    an end-effector target below the CoG task if ``ee``."""
+    an end-effector target below the CoG task if ``ee``, with ``estimator`` (see
+    :func:`_controller`; the recorded run's is the default)."""
 
     def make(ctx: BenchContext, quick: bool) -> Case:
         ticks = 50 if quick else 500
         r, _, state0 = _setup(robot)
         meas, cmd, upright = _recorded(robot, ticks, ee)
-        ctrl, target = _controller(robot, ee)
+        ctrl, target = _controller(robot, ee, estimator)
         step = ctrl.step
 
         def prepare() -> None:
@@ -101,8 +107,11 @@ def controller3d_step(robot: str, ee: bool = False):
 
         def extra() -> dict:
             rows = len(ctrl.parts()["task"].rows)
+            est = ctrl.estimator
             return {"fallen": not upright, "ticks": ticks, "n_arm": r.n_arm, "cog_rows": rows,
-                    "ee_task": ee, "arm_torque": ctrl.config.arm_torque}  # fmt: skip
+                    "ee_task": ee, "arm_torque": ctrl.config.arm_torque,
+                    "estimator": None if est is None else type(est).__name__,
+                    "estimator_updates": None if est is None else est.updates}  # fmt: skip
 
         return Case(run=run, calls=ticks, prepare=prepare, extra=extra)
 

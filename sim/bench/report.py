@@ -40,6 +40,8 @@ RATIOS: list[tuple[str, str]] = [
     ("controller3d_step_z1_ee", "pink_solve_ik_daqp_z1"),
     ("controller3d_step_panda_ee", "controller3d_step_z1_ee"),
     ("controller3d_step_z1", "pink_solve_ik_daqp_z1"),
+    # issue 25: the inertial estimator on the Z1, against no estimator (target <= 1.3)
+    ("controller3d_step_z1_inertial_rls", "controller3d_step_z1_no_estimator"),
     # issue 20: the runners' bookkeeping (sensor, per-tick log) on their bare loop (<= 1.3)
     ("runner_exp1_tick", "closed_loop_exp1_tick"),
     ("runner3d_tick_z1", "closed_loop3d_tick_z1"),
