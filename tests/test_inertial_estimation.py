@@ -239,18 +239,18 @@ def _parameter_names(est: InertialRLS) -> list[str]:
 @pytest.mark.parametrize("name", ["exp1", "exp2", "exp3"])
 def test_the_paper_runs_are_unchanged_with_it_on(name):
     """issue 25: the paper's experiments with the estimator on change by < 5 % from it off
-    (the pitch errors and the CoG x RMS after 3 s, the issue's window); where the controller's
-    model is the robot (exp1, exp2), nothing changes at all: no parameter moves by more than its
-    resolution at any tick. (exp3's controller believes a wrong l0, 0.09 m: the estimator
-    learns it as the body's moment, 6 g m, and its CoG x RMS after 1 s goes 0.093 -> 0.110 mm.)"""
+    (the pitch errors, the CoG x RMS after 1 s and after 3 s, the issue's window); where the
+    controller's model is the robot (exp1, exp2), nothing changes at all: no parameter moves by
+    more than its resolution at any tick. (exp3's controller believes a wrong l0, 0.09 m: the
+    estimator learns it as the body's moment, 6 g m. Its CoG x RMS after 1 s went 0.093 ->
+    0.110 mm, +18 %, while the controller's start was learnt and only its first estimate was
+    held back; with the start left out, learn_after, it is 0.092 mm.)"""
     from twmm_wbc.sim.scenario import load_scenario
 
     off = run_scenario(load_scenario(name), estimator=None).metrics
     res = run_scenario(load_scenario(name), estimator="inertial-rls", keep_rows=None)
     on = res.metrics
-    keys = ["pitch_err_rms_deg", "pitch_err_max_deg", "cog_x_err_rms_after3_mm"]
-    if name != "exp3":
-        keys.append("cog_x_err_rms_mm")
+    keys = ["pitch_err_rms_deg", "pitch_err_max_deg", "cog_x_err_rms_after3_mm", "cog_x_err_rms_mm"]
     for key in keys:
         if np.isfinite(off[key]):
             assert on[key] == pytest.approx(off[key], rel=0.05), key

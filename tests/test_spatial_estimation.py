@@ -20,12 +20,12 @@ from twmm_wbc.config import ControllerConfig
 from twmm_wbc.controller import Command, Controller
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.estimation import PayloadRLS, payload_regressor
+from twmm_wbc.inertial_estimation import inertial_regressor
+from twmm_wbc.interfaces import EstimatorInput
 from twmm_wbc.mount import mount_arm
 from twmm_wbc.registry import ESTIMATORS
 from twmm_wbc.sim.payloads import PayloadEvent
 from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.inertial_estimation import inertial_regressor
-from twmm_wbc.interfaces import EstimatorInput
 from twmm_wbc.spatial_estimation import SpatialInertialRLS, SpatialPayloadRLS, joint_axis
 from twmm_wbc.spatial_state import SpatialState
 
@@ -279,8 +279,8 @@ def _z1_true(r):
     """The Z1 as built: link masses x 0.85-1.15, CoMs x 0.85-1.2, a 0.3 kg payload."""
     from twmm_wbc.sim.robots3d import with_masses
 
-    masses = [r.model.inertias[j].mass * f
-              for j, f in zip(r.arm_ids, (1.1, 0.85, 1.15, 0.9, 1.1, 0.9), strict=True)]  # fmt: skip
+    factors = (1.1, 0.85, 1.15, 0.9, 1.1, 0.9)
+    masses = [r.model.inertias[j].mass * f for j, f in zip(r.arm_ids, factors, strict=True)]
     true = with_masses(r, {"link_masses": masses,
                            "link_com_scales": [1.0, 1.2, 0.85, 1.1, 1.0, 1.15]})  # fmt: skip
     true.set_payload(0.3)
@@ -335,3 +335,31 @@ def test_inertial_rls_3d_never_applies_a_nan():
     for j, inert in enumerate(inertias):
         assert r.model.inertias[j] == inert
     assert est.rejected > 0 and np.isfinite(list(est.log().values())).all()
+
+
+#: samples of examples/sweeps/model-errors-z1.toml (exact pitch sensor) whose robot the payload
+#: estimator leaves over 3 mm of CoG x RMS after 3 s (measured: docs/inertial-estimation.md)
+Z1_STUDY_SAMPLES = (16, 35)  # 10.7 -> 1.9 mm and 4.2 -> 0.2 mm
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sample", Z1_STUDY_SAMPLES)
+def test_the_z1_study_runs_that_the_payload_estimator_leaves_over_3_mm(sample):
+    """issue 25: points of the shipped Z1 study (masses, CoMs, an unknown payload): with
+    ``payload-rls`` the true CoG x RMS after 3 s is over 3 mm, with ``inertial-rls`` under."""
+    from twmm_wbc.sim.runner3d import run_scenario3d
+    from twmm_wbc.sim.scenario import parse_scenario
+    from twmm_wbc.sim.sweep.spec import expand, load_spec
+
+    spec = load_spec(Path(__file__).parents[1] / "examples" / "sweeps" / "model-errors-z1.toml")
+    points = list(expand(spec))
+    half = len(points) // 2  # the estimator axis: payload-rls, then inertial-rls
+    rms = {}
+    for point in (points[sample], points[half + sample]):
+        assert point.params["sensors"] == {}
+        res = run_scenario3d(parse_scenario(point.scenario, "z1-study"))
+        assert res.log.status == "ok"
+        rms[point.params["controller.estimator"]] = res.metrics["control"][
+            "cog_x_err_rms_after3_mm"
+        ]
+    assert rms["inertial-rls"] < 3.0 < rms["payload-rls"]

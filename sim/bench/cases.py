@@ -182,9 +182,11 @@ BENCHMARKS: list[Benchmark] = [
             "estimator's cost is its ratio to the one without)",
             ctl3d.controller3d_step("z1", estimator=est),
         )
-        for name, label, est in (("no-estimator", "off", None),
-                                 ("inertial-rls", "'inertial-rls'", "inertial-rls"))
-    ),  # fmt: skip
+        for name, label, est in (
+            ("no-estimator", "off", None),
+            ("inertial-rls", "'inertial-rls'", "inertial-rls"),
+        )
+    ),
     Benchmark(
         "pink_solve_ik_daqp_z1",
         "Pink's solve_ik (ComTask + FrameTask on the end effector + PostureTask, DAQP) on the "
