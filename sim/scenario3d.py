@@ -27,7 +27,8 @@ Schema (README.md, "3D scenarios")::
     engine = "exact"          # or "mujoco" (the same robot on MuJoCo, sim/engines.py)
     slope_deg = 5.0           # mujoco only: a ramp from slope_x = 0.5 m on (sim/terrain.py)
     bumps = [{ height = 0.01, x = 0.3, length = 0.1 }]   # mujoco only: boxes across the path
-    body_mass = 7.5           # the robot as built [kg]: body_mass, wheel_mass, link_masses
+    body_mass = 7.5           # the robot as built [kg]: body_mass, wheel_mass, link_masses;
+    link_com_scales = [...]   # [-] one per arm link: its CoM's position in its joint frame x it
     [[plant.payloads]]        # picked up and released, as in a planar file (exact engine)
     mass = 0.5
     start = 1.0

@@ -13,7 +13,7 @@ A 3D scenario (``robot = NAME``) is controlled when its ``[commands]`` has any o
     coupling = "vdip"         # "vdip" | "model": the pitch model's source
     arm_torque = "id"         # "id" (inverse dynamics + joint DOB) | "dob" (the paper's)
     estimator = "auto"        # "auto" (the payload estimator on a robot with an ee frame) |
-                              # "none" | a registered estimator ("payload-rls")
+                              # "none" | a registered estimator ("payload-rls", "inertial-rls")
     cog_rows = "auto"         # "auto" | "xz" | "xyz" | "xy": the CoG task's rows
     cog_targets = "hold"      # "hold": the [commands] x_cog, y_cog, z_cog | "plan": planned
                               # from the end-effector windows (twmm_wbc.reach_plan)

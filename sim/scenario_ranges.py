@@ -184,9 +184,16 @@ _PARAMS = {
         k, unit, f"within {MODEL_FACTOR[0]:g} to {MODEL_FACTOR[1]:g} times the shipped robot's "
         "value: the same robot built otherwise, not another robot")
     for k, unit in (("l0", "m"), ("body_mass", "kg"), ("wheel_mass", "kg"),
-                    ("wheel_radius", "m"), ("link_masses", "kg"), ("link_lengths", "m"),
-                    ("link_com_scales", "-"))
+                    ("wheel_radius", "m"), ("link_masses", "kg"), ("link_lengths", "m"))
 }  # fmt: skip
+#: a 3D link's CoM scale (``link_com_scales``: 1 as described, on every robot)
+_COM_SCALE = Range(
+    MODEL_FACTOR[0],
+    MODEL_FACTOR[1],
+    "-",
+    "3D: a factor on the link's CoM "
+    "position in its joint frame (1: as described); the same link built otherwise",
+)
 
 
 _FALL = "within the fall limit (controller.fall_limit_deg): beyond it the robot has fallen"
@@ -247,13 +254,14 @@ RANGES: dict[str, Range] = {
                                "paper's motors (<= 10 N m) stall at 1 rad/s"),
     "plant.wheel_damping": Range(0.0, 10.0, "N m s/rad", "likewise, on the body-wheel rate"),
     **{f"plant.{k}": v for k, v in _PARAMS.items()},
+    "plant.link_com_scales[i]": _COM_SCALE,
     "model_errors.l0": _factor("l0", "m"),
     "model_errors.body_mass": _factor("body_mass", "kg"),
     "model_errors.wheel_mass": _factor("wheel_mass", "kg"),
     "model_errors.wheel_radius": _factor("wheel_radius", "m"),
     "model_errors.link_masses[i]": _factor("link_masses", "kg"),
     "model_errors.link_lengths[i]": _factor("link_lengths", "m"),
-    "model_errors.link_com_scales[i]": _factor("link_com_scales", "-"),
+    "model_errors.link_com_scales[i]": _COM_SCALE,
     "controller.fall_limit_deg": Range(0.0, 90.0, "deg", "beyond 90 deg the body lies on the "
                                        "ground", open_lo=True, open_hi=True),
     # 3D scenarios (robot = NAME; sim/scenario3d.py): the bounds shown are the paper's robot's

@@ -87,7 +87,8 @@ KEYS_3D_CONTROL = ("commands.w", "commands.x_cog/y_cog/z_cog", "sensors.v.blend_
                    "commands.ee[i].point/center[k] (world)", "commands.waypoints.points[i][k]",
                    "commands.waypoints.speed", "commands.waypoints.accel/decel",
                    "commands.waypoints.jerk", "commands.waypoints.max_yaw_rate",
-                   "commands.waypoints.pass_radius/stop_radius")  # fmt: skip
+                   "commands.waypoints.pass_radius/stop_radius", "plant.link_com_scales[i]",
+                   "model_errors.link_com_scales[i]")  # fmt: skip
 
 
 def toml_value(v) -> str:
@@ -303,6 +304,10 @@ def boundary_mutation_3d(rng: random.Random, data: dict, key: str) -> None:
         _put(data, ("commands", rng.choice(["x_cog", "y_cog", "z_cog"])),
              {"kind": "ramp", "start": 0.0, "stop": 0.04, "to": b,
               "about": "origin" if key.endswith("(origin)") else "start"})  # fmt: skip
+    elif key.endswith("link_com_scales[i]"):  # a 3D robot's link CoM factors
+        scales = [1.0] * lim.n_arm
+        scales[i] = b
+        _put(data, (key.split(".")[0], "link_com_scales"), scales)
     elif key == "commands.ee[i].ramp":
         data["commands"]["ee"][0]["ramp"] = b
     elif key == "commands.ee[i].radius":

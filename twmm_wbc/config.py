@@ -114,8 +114,8 @@ class ControllerConfig:
             own copy of the robot, whose model carries the estimate.
         payload_rls: settings of ``"payload-rls"`` (None: :class:`PayloadRLSConfig`'s defaults,
             2 g to change the model (sagittal); :data:`SPATIAL_PAYLOAD_RLS` (3D)).
-        inertial_rls: settings of ``"inertial-rls"`` (the planar estimator of the link masses,
-            :mod:`twmm_wbc.inertial_estimation`; not a part of this controller yet).
+        inertial_rls: settings of ``"inertial-rls"`` (the estimator of the link masses and
+            first moments, :mod:`twmm_wbc.inertial_estimation`, on every robot).
         traction_mu [N/N]: the floor's friction coefficient the controller assumes: each
             wheel's torque is capped at ``traction_mu N_est R``
             (:class:`~twmm_wbc.traction.TractionLimit`, logged as ``traction_limited``);

@@ -189,23 +189,23 @@ def inertial_regressor(robot, q: np.ndarray, axis: np.ndarray, axes: np.ndarray 
     ids = robot.arm_ids
     col = n + 4
     for k, j in enumerate(ids):
-        J = pin.getJointJacobian(m, d, j, pin.LOCAL_WORLD_ALIGNED)
+        J = pin.getJointJacobian(m, d, j, pin.LOCAL_WORLD_ALIGNED)[:, rows]  # (the rows')
         R = d.oMi[j].rotation
         r = R @ m.inertias[j].lever  # a point mass at the link's modelled CoM
-        out[:, k] = g * (J[2, rows] + J[3, rows] * r[1] - J[4, rows] * r[0])
+        out[:, k] = g * (J[2] + J[3] * r[1] - J[4] * r[0])
         while col - n - 4 < len(moments) and moments[col - n - 4][0] == k:  # its moments
             e = R @ moments[col - n - 4][1]
-            out[:, col] = g * (J[3, rows] * e[1] - J[4, rows] * e[0])
+            out[:, col] = g * (J[3] * e[1] - J[4] * e[0])
             col += 1
     ee = robot.ee_frame
-    J = pin.getFrameJacobian(m, d, ee, pin.LOCAL_WORLD_ALIGNED)
+    J = pin.getFrameJacobian(m, d, ee, pin.LOCAL_WORLD_ALIGNED)[:, rows]
     u = d.oMf[ee].rotation @ axis
-    out[:, n] = g * J[2, rows]  # the payload's mass at the ee frame
-    out[:, n + 1] = g * (J[3, rows] * u[1] - J[4, rows] * u[0])  # its first moment along u
-    J = pin.getJointJacobian(m, d, robot.pitch_id, pin.LOCAL_WORLD_ALIGNED)
+    out[:, n] = g * J[2]  # the payload's mass at the ee frame
+    out[:, n + 1] = g * (J[3] * u[1] - J[4] * u[0])  # its first moment along u
+    J = pin.getJointJacobian(m, d, robot.pitch_id, pin.LOCAL_WORLD_ALIGNED)[:, rows]
     R = d.oMi[robot.pitch_id].rotation
     for c, e in ((n + 2, R[:, 0]), (n + 3, R[:, 2])):  # first moments along body x and z
-        out[:, c] = g * (J[3, rows] * e[1] - J[4, rows] * e[0])
+        out[:, c] = g * (J[3] * e[1] - J[4] * e[0])
     return out
 
 

@@ -8,6 +8,8 @@ asserts a time.
 
 from __future__ import annotations
 
+from twmm_wbc.inertial_estimation import InertialRLSConfig
+
 from . import cases_controller as ctl
 from . import cases_controller3d as ctl3d
 from . import cases_loop as loop
@@ -175,17 +177,23 @@ BENCHMARKS: list[Benchmark] = [
         )
         for robot in ("z1", "panda")
     ),
-    *(
-        Benchmark(
-            f"controller3d_step_z1_{name.replace('-', '_')}",
-            f"as controller3d_step_z1, with the estimator {label} (issue 25: the inertial "
-            "estimator's cost is its ratio to the one without)",
-            ctl3d.controller3d_step("z1", estimator=est),
-        )
-        for name, label, est in (
-            ("no-estimator", "off", None),
-            ("inertial-rls", "'inertial-rls'", "inertial-rls"),
-        )
+    Benchmark(
+        "controller3d_step_z1_no_estimator",
+        "as controller3d_step_z1, without an estimator (estimator=None)",
+        ctl3d.controller3d_step("z1", options=(("estimator", None),)),
+    ),
+    Benchmark(
+        "controller3d_step_z1_inertial_rls",
+        "as controller3d_step_z1, with the inertial estimator 'inertial-rls' learning from its "
+        "first window (learn_after = 0: the replay's 10 windows are all updates; issue 25: "
+        "its cost is the ratio to controller3d_step_z1_no_estimator)",
+        ctl3d.controller3d_step(
+            "z1",
+            options=(
+                ("estimator", "inertial-rls"),
+                ("inertial_rls", InertialRLSConfig(learn_after=0)),
+            ),
+        ),
     ),
     Benchmark(
         "pink_solve_ik_daqp_z1",

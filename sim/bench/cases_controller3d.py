@@ -42,18 +42,14 @@ def _setup(robot: str):
     return r, q, state0
 
 
-#: the controllers' default estimator ("auto"), as a ``controller3d_step`` argument
-DEFAULT = "default"
-
-
-def _controller(robot: str, ee: bool, estimator: str | None = DEFAULT):
+def _controller(robot: str, ee: bool, options: tuple = ()):
     """A fresh controller of ``robot`` and the end-effector target it holds with ``ee`` (the
-    start position 3 cm further forward, in the vehicle frame); ``estimator``: the
-    controller's (:data:`DEFAULT`: its default; None: none; or a registered name)."""
+    start position 3 cm further forward, in the vehicle frame); ``options``: (name, value)
+    pairs of the controller's options (e.g. its estimator; none: its defaults)."""
     from twmm_wbc.controller import Controller
 
     r, _, state0 = _setup(robot)
-    ctrl = Controller(r) if estimator == DEFAULT else Controller(r, estimator=estimator)
+    ctrl = Controller(r, **dict(options))
     target = None
     if ee:
         target = r.ee(state0.chart(), state0.rates()).pose.translation + np.array([0.03, 0, 0])
@@ -86,16 +82,16 @@ def _recorded(robot: str, ticks: int, ee: bool):
     return meas, cmd, not ctrl.fallen
 
 
-def controller3d_step(robot: str, ee: bool = False, estimator: str | None = DEFAULT):
+def controller3d_step(robot: str, ee: bool = False, options: tuple = ()):
     """A factory timing Controller.step on a recorded run of ``robot``, with
-    an end-effector target below the CoG task if ``ee``, with ``estimator`` (see
-    :func:`_controller`; the recorded run's is the default)."""
+    an end-effector target below the CoG task if ``ee``, with the controller ``options``
+    (:func:`_controller`; the recorded run's controller has the defaults)."""
 
     def make(ctx: BenchContext, quick: bool) -> Case:
         ticks = 50 if quick else 500
         r, _, state0 = _setup(robot)
         meas, cmd, upright = _recorded(robot, ticks, ee)
-        ctrl, target = _controller(robot, ee, estimator)
+        ctrl, target = _controller(robot, ee, options)
         step = ctrl.step
 
         def prepare() -> None:
