@@ -65,6 +65,25 @@ def spatial_link_axis(model: pin.Model, frame: pin.Frame) -> np.ndarray:
     return frame.placement.rotation.T @ (t / np.linalg.norm(t))
 
 
+@kernel
+def _window_state(tau_w, tau_arm, c, nu, tick, period, total, mean):  # pragma: no cover
+    """Add the pitch row's torque -``tau_w``, ``tau_arm``, the chart ``c`` and the rates ``nu``
+    to the window's ``total`` (in that order); at its ``period``-th tick, write their mean
+    into ``mean``, empty ``total`` and return True."""
+    total[0] -= tau_w
+    k = 1
+    for x in (tau_arm, c, nu):
+        for i in range(x.shape[0]):
+            total[k] += x[i]
+            k += 1
+    if tick < period:
+        return False
+    for i in range(total.shape[0]):
+        mean[i] = total[i] / period
+        total[i] = 0.0
+    return True
+
+
 @register_estimator("payload-rls", robots=("spatial",))
 class SpatialPayloadRLS(PayloadRLS):
     """Payload mass and offset along the last link of a 3D robot's arm (see
@@ -196,21 +215,19 @@ class SpatialInertialRLS(InertialRLS):
         :meth:`InertialRLS.bind`)."""
         super().bind(robot)
         n = robot.n_arm
-        #: the applied torques summed over the window (pitch row, arm) and their mean
-        self._tau_sum = np.zeros(1 + n)
-        self._tau = np.zeros(1 + n)
-        self._tau_mean = np.zeros(1 + n)
+        #: the window's sums of the applied torques (pitch row, arm), the chart and the
+        #: rates, and their means (views of the means: the torques, chart and rates)
+        self._sum = np.zeros(1 + n + robot.nc + robot.n)
+        self._means = np.zeros_like(self._sum)
+        self._tau_mean = self._means[: 1 + n]
+        self._c_mean = self._means[1 + n : 1 + n + robot.nc]
+        self._nu_mean = self._means[1 + n + robot.nc :]
         self._mean = EstimatorInput(np.zeros(n), np.zeros(n), n)
-        #: the chart and the rates summed over the window, and their means
-        self._c_sum, self._c_mean = np.zeros(robot.nc), np.zeros(robot.nc)
-        self._nu_sum, self._nu_mean = np.zeros(robot.n), np.zeros(robot.n)
 
     def _clear(self) -> None:
         super()._clear()
-        if hasattr(self, "_tau_sum"):
-            self._tau_sum[:] = 0.0
-            self._c_sum[:] = 0.0
-            self._nu_sum[:] = 0.0
+        if hasattr(self, "_sum"):
+            self._sum[:] = 0.0
 
     def _payload_axis(self, robot) -> np.ndarray:
         """The last link's direction in the ``ee`` frame (:func:`spatial_link_axis`)."""
@@ -264,13 +281,8 @@ class SpatialInertialRLS(InertialRLS):
         """Add the last tick's torques (the pitch row's -tau_w, the arm's) to the window's
         sum; every ``period`` ticks, one update on their mean (:meth:`InertialRLS.update`)."""
         self._tick += 1
-        tau = self._tau
-        tau[0] = -signals.tau_w
-        tau[1:] = signals.tau_arm
-        period = self.config.period
-        _window(self._c_sum, qr, self._tick, period, self._c_mean)
-        _window(self._nu_sum, vr, self._tick, period, self._nu_mean)
-        if not _window(self._tau_sum, tau, self._tick, period, self._tau_mean):
+        if not _window_state(signals.tau_w, signals.tau_arm, qr, vr, self._tick,
+                             self.config.period, self._sum, self._means):  # fmt: skip
             return False
         self._tick = 0
         mean = self._mean
