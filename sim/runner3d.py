@@ -407,6 +407,9 @@ def run_scenario3d(
             result["control"].update(true_cog.result())
         if isinstance(policy, ControlPolicy3D):  # the speed read and the traction cap
             result["control"].update(policy.traction_record())
+        est = getattr(getattr(policy, "ctrl", None), "estimator", None)
+        if est is not None:  # its final values and variances (the sweep's est.* columns)
+            result["control"]["estimate"] = est.log()
         guard = getattr(getattr(policy, "ctrl", None), "guard", None)
         if guard is not None:  # the measurement guard's dropouts, as in a planar run
             result["control"]["sensor_fault_count"] = guard.fault_count

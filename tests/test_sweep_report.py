@@ -261,3 +261,21 @@ def test_estimates_against_the_truth_and_the_cog_error_per_estimator(tmp_path):
     for c in ("est.link1_dm", "est.payload_mass"):
         rows.cols[c] = [None] * len(rows)
     assert not plot_estimates(rows, tmp_path / "y.png")
+
+
+def test_a_3d_studys_estimates_are_against_its_own_robot(tmp_path):
+    """The Z1 study's truth: the Z1's link masses (six links) and the payload it picks up
+    unknown (``plant.payloads[0].mass``); its rows' est.* columns are plotted."""
+    from twmm_wbc.sim.robots3d import load_robot3d
+
+    z1 = load_robot3d("z1")
+    m6 = z1.model.inertias[z1.arm_ids[5]].mass
+    rows = Rows({"point": [0, 1], "status": ["balanced"] * 2,
+                 "plant.link_masses[5]": [m6 + 0.1, m6 - 0.2],
+                 "plant.payloads[0].mass": [0.3, 0.0],
+                 "est.link6_dm": [0.08, -0.15], "est.payload_mass": [0.25, 0.01]})  # fmt: skip
+    truth = true_parameters(rows, z1)
+    assert truth["link6_dm"] == pytest.approx([0.1, -0.2])
+    assert truth["link1_dm"] == pytest.approx([0.0, 0.0])
+    assert truth["payload_mass"] == pytest.approx([0.3, 0.0])
+    assert plot_estimates(rows, tmp_path / "e.png", z1) and (tmp_path / "e.png").stat().st_size

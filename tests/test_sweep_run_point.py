@@ -6,7 +6,12 @@ import math
 
 import pytest
 
-from twmm_wbc.sim.sweep.run_point import FLOAT_METRICS_3D, metric_columns, run_point
+from twmm_wbc.sim.sweep.run_point import (
+    ESTIMATE_COLUMNS_3D,
+    FLOAT_METRICS_3D,
+    metric_columns,
+    run_point,
+)
 from twmm_wbc.sim.sweep.spec import parse_spec
 
 BASE = {"robot": "z1", "duration": 0.5, "commands": {"v": 0.0},
@@ -27,7 +32,8 @@ def _spec(tmp_path, axes: str):
 def test_a_3d_sweep_has_the_3d_columns(tmp_path):
     spec = _spec(tmp_path, '[[axes]]\npath = "disturbances[0].force[0]"\nvalues = [30.0]\n')
     runs, floats = metric_columns(spec.base)
-    assert ("contact_event", "str") in runs and floats == FLOAT_METRICS_3D
+    assert ("contact_event", "str") in runs and floats == FLOAT_METRICS_3D + ESTIMATE_COLUMNS_3D
+    assert "cog_x_err_rms_after3_mm" in floats  # the true CoG x (issue 25's metric)
     planar_runs, planar_floats = metric_columns({"duration": 1.0})
     assert "contact_event" not in dict(planar_runs) and "pitch_err_max_all_deg" in planar_floats
 
@@ -43,6 +49,8 @@ def test_a_pushed_z1_point_survives_and_a_hard_push_lifts_a_wheel(tmp_path):
     assert soft["model_errors.body_mass"] == pytest.approx(1.1 * 8.47247481)  # the Z1's body
     assert soft["status"] == "balanced" and soft["contact_event"] is None, soft.get("error")
     assert math.isfinite(soft["q0_max_abs_deg"]) and soft["base_travel_m"] > 0.0
+    # the default estimator's final values (payload-rls: no link masses)
+    assert math.isfinite(soft["est.payload_mass"]) and math.isnan(soft["est.link1_dm"])
     assert hard["status"] in ("fallen", "lift-off", "slip")
     if hard["status"] != "fallen":  # a contact event ends the exact plant's run
         assert hard["contact_event"] == hard["status"] and hard["contact_wheel"] in (

@@ -32,7 +32,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .run_point import ESTIMATE_COLUMNS, replay_scenario
+from ..scenario3d import is_3d
+from .run_point import ESTIMATE_COLUMNS, ESTIMATE_COLUMNS_3D, replay_scenario
 from .spec import Axis, Point, SweepSpec, expand
 from .tomlwrite import dumps
 from .units import key_unit, labelled
@@ -447,14 +448,16 @@ def _table(header: list[str], body: list[list]) -> str:
     return f"<table><tr>{head}</tr>{rows}</table>"
 
 
-def true_parameters(rows: Rows) -> dict[str, np.ndarray]:
+def true_parameters(rows: Rows, robot=None) -> dict[str, np.ndarray]:
     """What each estimated parameter is on the plant of every row, from its ``plant.*``
-    columns against the shipped robot: link k's mass correction (the row's link mass less the
-    model's) [kg], the payload [kg], the body's first moment across its axis (0: the body CoM
-    is on it) [kg m]. Missing columns: no correction."""
+    columns against the shipped robot (None: the planar paper robot; or a 3D robot): link k's
+    mass correction (the row's link mass less the model's) [kg], the payload [kg] (``plant.
+    payload``, or a 3D study's ``plant.payloads[0].mass``, picked up unknown), the body's first
+    moment across its axis (0: the body CoM is on it) [kg m]. Missing columns: no
+    correction."""
     from twmm_wbc.model import load_robot
 
-    robot = load_robot()
+    robot = load_robot() if robot is None else robot
     masses = [robot.model.inertias[j].mass for j in robot.arm_ids]
     n = len(rows)
 
@@ -465,19 +468,20 @@ def true_parameters(rows: Rows) -> dict[str, np.ndarray]:
 
     dm = [col(f"plant.link_masses[{k}]", m) - m for k, m in enumerate(masses)]
     out = {f"link{k + 1}_dm": dm[k] for k in range(len(masses))}
-    out["payload_mass"] = col("plant.payload", 0.0)
+    out["payload_mass"] = col("plant.payload", 0.0) + col("plant.payloads[0].mass", 0.0)
     out["body_dsx"] = np.zeros(n)
     return out
 
 
-def plot_estimates(rows: Rows, path: Path) -> bool:
-    """estimates.png: estimated against true value per parameter (rows with an estimate);
-    False (nothing written) when no row has one."""
-    truth = true_parameters(rows)
+def plot_estimates(rows: Rows, path: Path, robot=None) -> bool:
+    """estimates.png: estimated against true value per parameter (rows with an estimate; the
+    shipped ``robot``: see :func:`true_parameters`); False (nothing written) when no row has
+    one."""
+    truth = true_parameters(rows, robot)
     panels = []
     for name, true in truth.items():
         col = f"est.{name}"
-        if col not in ESTIMATE_COLUMNS or col not in rows.cols:
+        if col not in (*ESTIMATE_COLUMNS, *ESTIMATE_COLUMNS_3D) or col not in rows.cols:
             continue
         est = np.array([math.nan if v is None else v for v in rows.cols[col]], dtype=float)
         ok = np.isfinite(est)
@@ -586,7 +590,12 @@ def write_report(spec: SweepSpec, table, folder: Path, wall_time: float | None =
         images.append(folder / "metrics.png")
     if plot_heatmap(spec, rows, folder / "heatmap.png") is not None:
         images.append(folder / "heatmap.png")
-    if plot_estimates(rows, folder / "estimates.png"):
+    robot = None
+    if is_3d(spec.base):  # the estimates' truth: the 3D study's robot as shipped
+        from ..robots3d import load_robot3d
+
+        robot = load_robot3d(spec.base["robot"])
+    if plot_estimates(rows, folder / "estimates.png", robot):
         images.append(folder / "estimates.png")
     if plot_cog_by_estimator(rows, folder / "cog_by_estimator.png"):
         images.append(folder / "cog_by_estimator.png")

@@ -41,6 +41,11 @@ SEARCH_COLUMNS = (("search_limit", "float"), ("search_first_fail", "float"),
 ESTIMATE_KEYS = ("link1_dm", "link2_dm", "link3_dm", "payload_mass", "payload_offset",
                  "body_dsx", "body_dsz")  # fmt: skip
 ESTIMATE_COLUMNS = tuple(f"est.{k}" for k in ESTIMATE_KEYS)
+#: a 3D run's estimator values (run.json's ``metrics.control.estimate``; NaN without them):
+#: up to 7 arm links
+ESTIMATE_KEYS_3D = (*(f"link{k}_dm" for k in range(1, 8)), "payload_mass", "payload_offset",
+                    "body_dsx", "body_dsz")  # fmt: skip
+ESTIMATE_COLUMNS_3D = tuple(f"est.{k}" for k in ESTIMATE_KEYS_3D)
 #: the float metrics of a 3D run's run.json (its ``metrics``, and ``metrics.control``'s of a
 #: controlled run), the columns of a sweep over a 3D base
 FLOAT_METRICS_3D = ("q0_max_abs_deg", "N_r_min", "N_l_min", "N_min_share_of_weight",
@@ -64,7 +69,7 @@ def metric_columns(base: dict) -> tuple[tuple[tuple[str, str], ...], tuple[str, 
     """The run columns ((name, kind), ...) and float metrics of the rows of a sweep over
     ``base`` (a scenario TOML dict: planar, or 3D with a ``robot`` key)."""
     if is_3d(base):
-        return RUN_COLUMNS + RUN_COLUMNS_3D, FLOAT_METRICS_3D
+        return RUN_COLUMNS + RUN_COLUMNS_3D, FLOAT_METRICS_3D + ESTIMATE_COLUMNS_3D
     return RUN_COLUMNS, FLOAT_METRICS + ESTIMATE_COLUMNS
 
 
@@ -87,6 +92,10 @@ def _run3d(sc) -> dict[str, Any]:
                contact_event_t=event.get("t"),
                mean_controller_step_us=math.nan,  # (not timed in a 3D run)
                controller_first_ticks_ms=math.nan)  # fmt: skip
+    final = control.get("estimate", {})
+    row.update({c: float(final.get(k, math.nan)) for k, c in zip(ESTIMATE_KEYS_3D,
+                                                                 ESTIMATE_COLUMNS_3D,
+                                                                 strict=True)})  # fmt: skip
     return row
 
 
