@@ -39,9 +39,16 @@ def _window(total, tau, tick, period, mean):  # pragma: no cover - compiled
     ``mean``, empty ``total`` and return True."""
     for i in range(tau.shape[0]):
         total[i] += tau[i]
+    return _flush(total, tick, period, mean)
+
+
+@kernel
+def _flush(total, tick, period, mean):  # pragma: no cover - compiled
+    """At the window's ``period``-th tick, write the mean of ``total`` into ``mean``, empty
+    ``total`` and return True (else False)."""
     if tick < period:
         return False
-    for i in range(tau.shape[0]):
+    for i in range(total.shape[0]):
         mean[i] = total[i] / period
         total[i] = 0.0
     return True
@@ -76,12 +83,7 @@ def _window_state(tau_w, tau_arm, c, nu, tick, period, total, mean):  # pragma: 
         for i in range(x.shape[0]):
             total[k] += x[i]
             k += 1
-    if tick < period:
-        return False
-    for i in range(total.shape[0]):
-        mean[i] = total[i] / period
-        total[i] = 0.0
-    return True
+    return _flush(total, tick, period, mean)
 
 
 @register_estimator("payload-rls", robots=("spatial",))
