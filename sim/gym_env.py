@@ -1,3 +1,4 @@
+# Long file: one API's contract: spaces, reward, episode rules and the stack it builds.
 """The 3D robots as Gymnasium environments: the whole-body controller inside, a command per step.
 
 :class:`TwmmEnv` steps the exact plant (:class:`~.plant3d.Plant3D`) at the controller's tick
@@ -34,8 +35,8 @@ except ImportError as exc:  # pragma: no cover - the message is the point
 from twmm_wbc.controller import Command, Controller
 from twmm_wbc.errors import PlantError, TwmmInputError
 from twmm_wbc.reach_plan import ReachPlan, plan_reach
-from twmm_wbc.spatial_model import SpatialRobot
-from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.spatial_model import Robot
+from twmm_wbc.state import State
 from twmm_wbc.validation import as_vector, non_negative, positive
 
 from .plant3d import Plant3D
@@ -112,13 +113,13 @@ class Stack:
             plant's and the controller's data as their ticks left them.
     """
 
-    robot: SpatialRobot
+    robot: Robot
     plant: Plant3D
     controller: Controller
     posture: np.ndarray
     name: str
     command: Command = field(default_factory=lambda: Command(v=0.0, w=0.0))
-    kinematics: SpatialRobot = field(init=False)
+    kinematics: Robot = field(init=False)
 
     def __post_init__(self) -> None:
         self.kinematics = self.robot.copy()
@@ -139,11 +140,11 @@ class Stack:
         """The plant's time [s]."""
         return self.plant.t
 
-    def start_state(self, q0: float, posture: np.ndarray) -> SpatialState:
+    def start_state(self, q0: float, posture: np.ndarray) -> State:
         """The state at rest at the origin with pitch ``q0`` [rad] and arm angles [rad]."""
-        return SpatialState(q0=q0, q=posture, dq=np.zeros(self.robot.n_arm))
+        return State(q0=q0, q=posture, dq=np.zeros(self.robot.n_arm))
 
-    def reset(self, state: SpatialState) -> None:
+    def reset(self, state: State) -> None:
         """Put the plant and the controller at ``state``, the command at rest."""
         self.plant.reset(state)
         self.controller.reset(state)

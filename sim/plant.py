@@ -1,3 +1,4 @@
+# Long file: the one Plant object, its state accessors and its checks.
 """The exact planar plant: Pinocchio's ABA with rolling without slip, integrated by RK4.
 
 Two formulations of the same dynamics (``Plant(method=...)``, :data:`FORMULATIONS`):
@@ -22,7 +23,6 @@ constraint torque while pressed into the stop). A step that no stop concerns is 
 above, whose RK4 checks the limits and rates in its last stage (:attr:`.RK4.watch`); a step
 with a joint at a stop, or one that crossed a stop (integrated again from its start), takes
 the stopped path.
-(About 570 lines: the one Plant object, its state accessors and its checks.)
 """
 
 from __future__ import annotations
@@ -32,8 +32,9 @@ import pinocchio as pin
 
 from twmm_wbc.command import Torques
 from twmm_wbc.errors import PlantError, TwmmInputError
-from twmm_wbc.model import Robot, load_robot
-from twmm_wbc.state import PhysicalState
+from twmm_wbc.model import PlanarRobot
+from twmm_wbc.robot_loading import load_robot
+from twmm_wbc.state import State
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, one_of, positive
 
 from .actuators import saturate
@@ -42,7 +43,7 @@ from .contact import WheelContact, sagittal_contact
 from .dynamics import PlantDynamics, rolling_jacobian
 from .forces import ExternalForce
 from .integrator import RK4, with_friction
-from .joint_stops import JointStops, finite_fields, rate_limit
+from .joint_stops import JointStops, rate_limit, reset_state3d
 from .payloads import PayloadEvent, carried_load, check_event
 from .plant_protocol import ContactEvent, StepInfo, read_torques, record_contact
 from .rolling_dynamics import RollingDynamics
@@ -78,7 +79,7 @@ class Plant:
         wheel_damping: viscous friction of the wheel motor, on the body-wheel rate [N m s/rad].
         method: ``"rolling"`` (one ABA per RK4 stage on the model with the rolling constraint
             built in) or ``"constrained"`` (the full model with the constraint force); see the
-            module docstring. Both are exact; ``"rolling"`` is about 5x faster.
+            module docstring. Both are exact; ``"rolling"`` is the faster (``twmm bench``).
         max_substeps: most sub-steps ``max_step_angle`` may ask for in one :meth:`step`
             (1000 at dt = 1 ms: a joint at 50000 rad/s); a step that needs more, or that ends
             with a joint (or the wheels) turning faster than the next step could integrate,
@@ -97,7 +98,7 @@ class Plant:
 
     def __init__(
         self,
-        robot: Robot | None = None,
+        robot: PlanarRobot | None = None,
         dt: float = 1e-3,
         substeps: int = 1,
         payload: float = 0.0,
@@ -110,7 +111,7 @@ class Plant:
         payloads: list[PayloadEvent] | tuple[PayloadEvent, ...] = (),
         joint_stops: bool = True,
     ):
-        self.robot = robot if robot is not None else load_robot()
+        self.robot = robot if robot is not None else load_robot().planar
         self._dt = positive("dt", dt)
         self.joint_stops = bool(joint_stops)
         if not isinstance(substeps, int) or substeps < 1:
@@ -247,30 +248,29 @@ class Plant:
         self._dynamics.forces = value
 
     # ------------------------------------------------------------------ state
-    def reset(self, state: PhysicalState | dict | None = None, t: float = 0.0) -> None:
-        """Put the plant in a physical state (default: all zero) at time ``t`` [s].
+    def reset(self, state: State | dict | None = None, t: float = 0.0) -> None:
+        """Put the plant in a state (default: all zero) at time ``t`` [s].
 
-        The state must roll: ``x = R theta_w`` (a dict may give either; the other follows).
+        The state drives straight in the x-z plane (y = psi = dpsi = 0, theta_l = theta_r:
+        :meth:`State.planar <twmm_wbc.state.State.planar>`) and rolls: ``x = R theta_w`` (a
+        dict, by the planar names, may give either; the other follows).
 
         Raises:
-            TwmmInputError: the state is not finite, has the wrong number of arm joints, does
-                not roll, or (with ``joint_stops``) puts a joint outside its limits; the
-                message names the field. A state built with ``PhysicalState.trusted`` is
-                checked all the same.
+            TwmmInputError: the state is not finite, has the wrong number of arm joints,
+                leaves the x-z plane, does not roll, or (with ``joint_stops``) puts a joint
+                outside its limits; the message names the field. A state built with
+                ``State.trusted_planar`` is checked all the same.
         """
         r = self.robot
-        if state is None:
-            state = PhysicalState(q=np.zeros(r.n_arm), dq=np.zeros(r.n_arm))
-        elif isinstance(state, dict):
-            state = PhysicalState.from_dict(state, r.n_arm, r.R)
-        elif not isinstance(state, PhysicalState):
-            raise TwmmInputError(f"state: expected a PhysicalState or dict, got {type(state)}")
-        fields = {k: getattr(state, k) for k in ("x", "theta_w", "q0", "q", "dx", "dq0", "dq")}
-        finite_fields("state", fields)
-        for name in ("q", "dq"):
-            if np.shape(fields[name]) != (r.n_arm,):
-                raise TwmmInputError(f"state.{name}: the robot has {r.n_arm} arm joints, got "
-                                     f"shape {np.shape(fields[name])}")  # fmt: skip
+        if isinstance(state, dict):
+            state = State.from_planar_dict(state, r.n_arm, r.R)
+        state = reset_state3d(state, r.n_arm)
+        off = state.off_sagittal()
+        if off is not None:
+            raise TwmmInputError(
+                f"state.{off}: the sagittal plant drives straight in the x-z plane "
+                "(State.planar); a state that turns or leaves it needs the 3D plant (Plant3D)"
+            )
         self._stops.check_posture(state.q)
         if abs(state.x - r.R * state.theta_w) > 1e-9:
             raise TwmmInputError(
@@ -312,11 +312,12 @@ class Plant:
         self._set_chart(self.y, as_vector("v", value, self.model.nv))
 
     @property
-    def state(self) -> PhysicalState:
-        """The current physical state (theta_w from the left wheel)."""
+    def state(self) -> State:
+        """The current state, driving straight (:meth:`State.trusted_planar
+        <twmm_wbc.state.State.trusted_planar>`: both wheels at theta_w, from the left wheel)."""
         y, v = self._y, self._v
         ix, ip, arm = self._ix, self._ip, self._arm_slice
-        return PhysicalState.trusted(
+        return State.trusted_planar(
             float(y[ix]), self._theta_w(y), float(y[ip]), y[arm].copy(), float(v[ix]),
             float(v[ip]), v[arm].copy(),
         )  # fmt: skip
@@ -327,7 +328,7 @@ class Plant:
         return st.reduced(self.robot.R)
 
     def arm_cog(self, out=None):
-        """The true arm CoG of the current state (payload included), see Robot.arm_cog."""
+        """The true arm CoG of the current state (payload included), see PlanarRobot.arm_cog."""
         return self.robot.arm_cog(*self.reduced_state(), out=out)
 
     def rolling_residual(self) -> float:

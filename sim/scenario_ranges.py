@@ -1,3 +1,4 @@
+# Long file: one table, RANGES, of every number a scenario holds, and its checks.
 """The physical range of every number in a scenario file, checked when it is loaded.
 
 One table, :data:`RANGES`: for each key (its path below ``scenario.``; ``*`` stands for any
@@ -79,9 +80,9 @@ def plant_limits() -> Limits:
     """The :class:`Limits` of the shipped robot, the plant of every scenario run."""
     import numpy as np
 
-    from twmm_wbc.model import load_robot
+    from twmm_wbc.robot_loading import load_robot
 
-    r = load_robot()
+    r = load_robot().planar
     m = r.model
     masses = tuple(float(m.inertias[j].mass) for j in r.arm_ids)
     lengths = [float(np.linalg.norm(m.jointPlacements[j].translation)) for j in r.arm_ids[1:]]

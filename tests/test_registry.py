@@ -7,17 +7,14 @@ import pytest
 from helpers import run_controller
 
 from twmm_wbc import (
-    ARM_TASKS,
-    BALANCERS,
-    PITCH_MODELS,
     Balancer,
     Controller,
-    PhysicalState,
-    Registry,
+    State,
     TwmmInputError,
-    load_spatial_robot,
+    load_robot,
     register_balancer,
 )
+from twmm_wbc.registry import ARM_TASKS, BALANCERS, PITCH_MODELS, Registry
 from twmm_wbc.sim.experiments import run_scenario
 from twmm_wbc.sim.scenario import ScenarioError, load_scenario
 
@@ -86,7 +83,7 @@ def test_toy_balancer_runs_through_the_controller(toy, robot, table4):
 
     c = Controller(robot, balancer="toy-pd")
     assert isinstance(c.balancer, ToyPD)
-    plant = run_controller(robot, c, PhysicalState(q0=0.02, q=table4, dq=np.zeros(3)), 1500)
+    plant = run_controller(robot, c, State.planar(q0=0.02, q=table4, dq=np.zeros(3)), 1500)
     assert c.log()["toy_calls"] == 1500 and not c.fallen
     assert abs(plant.state.q0) < 0.02  # the toy PD balances the robot from 1.1 deg
 
@@ -96,13 +93,13 @@ def test_toy_balancer_balances_a_mounted_arm(toy):
     builds it from the robot's sagittal view), on the general path."""
     from spatial_helpers import arm_posture, spatial_robot
 
-    from twmm_wbc import Command, Controller, SpatialState
+    from twmm_wbc import Command, Controller, State
     from twmm_wbc.sim.plant3d import Plant3D
 
     robot = spatial_robot("z1")
     q = arm_posture(robot)
     q0_eq = robot.static_equilibrium_pitch(q)
-    start = SpatialState(q0=q0_eq + 0.02, q=q, dq=np.zeros(robot.n_arm))
+    start = State(q0=q0_eq + 0.02, q=q, dq=np.zeros(robot.n_arm))
     plant = Plant3D(robot, mu=None)
     plant.reset(start)
     c = Controller(robot, balancer="toy-pd", arm_task="hold")
@@ -138,7 +135,7 @@ def test_one_name_builds_the_part_of_each_kind_of_robot():
             match=r"arm_task: the arm task 'toy-sway' does not "
             r"run on a spatial robot .*for a spatial robot: cog, hold, cog-qp",
         ):
-            Controller(load_spatial_robot(), arm_task="toy-sway")
+            Controller(load_robot(), arm_task="toy-sway")
     finally:
         ARM_TASKS.unregister("toy-sway")
 
@@ -176,7 +173,7 @@ def test_a_planar_plugin_arm_task_drives_the_paper_robot(robot, table4):
         ctrl = Controller(robot, arm_task="toy-sine", estimator=None)
         assert isinstance(ctrl.arm_task, Sine) and not ctrl.compiled
         q0 = robot.static_equilibrium_pitch(table4)
-        plant = run_controller(robot, ctrl, PhysicalState(q0=q0, q=table4, dq=np.zeros(3)), 500)
+        plant = run_controller(robot, ctrl, State.planar(q0=q0, q=table4, dq=np.zeros(3)), 500)
         assert not ctrl.fallen
         # at t = 0.5 s the sine is at its top, 0.2 rad: the joint is near it (a PD lag)
         assert abs(plant.state.q[0] - (table4[0] + 0.2)) < 0.05

@@ -27,13 +27,13 @@ from twmm_wbc.registry import ESTIMATORS
 from twmm_wbc.sim.payloads import PayloadEvent
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.spatial_estimation import SpatialInertialRLS, SpatialPayloadRLS, joint_axis
-from twmm_wbc.spatial_state import SpatialState
+from twmm_wbc.state import State
 
 
-def _start(robot, v: float) -> SpatialState:
+def _start(robot, v: float) -> State:
     """At the robot's ready posture, its static equilibrium pitch, driving at v [m/s]."""
     q = robot.ready
-    return SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm), v=v)
+    return State(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm), v=v)
 
 
 @pytest.mark.parametrize(("name", "mass", "axis"), [("z1", 0.5, 0), ("panda", 2.0, 2)])
@@ -295,7 +295,7 @@ def test_inertial_rls_learns_a_3d_arm_at_rest_and_the_cog_error_drops():
     nominal = r.copy()
     true = _z1_true(r)
     charts = _z1_postures(r, 4, seed=5)
-    state = SpatialState(q0=charts[0][3], q=charts[0][6:].copy(), dq=np.zeros(6))
+    state = State(q0=charts[0][3], q=charts[0][6:].copy(), dq=np.zeros(6))
     est.reset(None, state)
     nu, period = np.zeros(r.n), est.config.period
     for k in range(160 * period):
@@ -317,7 +317,7 @@ def test_inertial_rls_3d_never_applies_a_nan():
     r, est = _inertial("z1")
     true = _z1_true(r)
     c = _z1_postures(r, 1)[0]
-    est.reset(None, SpatialState(q0=c[3], q=c[6:].copy(), dq=np.zeros(6)))
+    est.reset(None, State(q0=c[3], q=c[6:].copy(), dq=np.zeros(6)))
     nu, sig = np.zeros(r.n), _static_signals(true, c, r.n_arm)
     for _ in range(1000):
         est.update(c, nu, sig)

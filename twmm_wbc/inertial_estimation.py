@@ -132,7 +132,7 @@ def link_axes(robot, axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     the ``ee`` frame), in the link's joint frame.
 
     Args:
-        robot: a :class:`~twmm_wbc.model.Robot`; axis: the last link's direction in the
+        robot: a :class:`~twmm_wbc.model.PlanarRobot`; axis: the last link's direction in the
             ``ee`` frame (:func:`~twmm_wbc.estimation.payload_axis`).
 
     Returns:
@@ -164,8 +164,8 @@ def inertial_regressor(robot, q: np.ndarray, axis: np.ndarray, axes: np.ndarray 
     first moments [kg m], one column per (link, direction) of ``moments``).
 
     Args:
-        robot: the nominal robot (a planar :class:`~twmm_wbc.model.Robot` or a
-            :class:`~twmm_wbc.spatial_model.SpatialRobot`; its data's kinematics are
+        robot: the nominal robot (a :class:`~twmm_wbc.model.PlanarRobot` or a
+            3D :class:`~twmm_wbc.Robot`; its data's kinematics are
             overwritten); q: its Pinocchio configuration.
         axis: the payload offset's direction in the ``ee`` frame (unit vector).
         axes: the links' directions in their joint frames (:func:`link_axes`; used when

@@ -17,8 +17,8 @@ friction as the user knows it) and ``N_est`` the wheel's normal force by the qua
 of :mod:`twmm_wbc.lateral` (the weight, split between the wheels by the CoM's lateral offset and
 the centripetal load ``v w`` at the CoM's height). A torque above the cap does not push the
 base harder, it spins the wheel up; but its reaction still turns the body, which is what
-catches a balancing robot, so the cap takes authority the balance uses (measured on MuJoCo
-ice it throws the robots, docs/mujoco.md "Traction"): the controller has it off by default.
+catches a balancing robot, so the cap takes authority the balance uses (docs/mujoco.md,
+"Traction", shows it on MuJoCo ice): the controller has it off by default.
 """
 
 from __future__ import annotations
@@ -116,7 +116,7 @@ class TractionLimit:
     """Each wheel's torque capped at ``mu N_est R`` (see the module's text).
 
     Args:
-        robot: the controller's model (a :class:`~twmm_wbc.spatial_model.SpatialRobot`; its
+        robot: the controller's model (a :class:`~twmm_wbc.spatial_model.Robot`; its
             masses are read each tick, so a payload estimate written into it counts).
         mu: the floor's friction coefficient the controller assumes [N/N].
         body_com: the body's CoM (x, z) in its frame [m].

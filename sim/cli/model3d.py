@@ -2,7 +2,7 @@
 
 The names are those of :func:`twmm_wbc.sim.robots3d.robot_names` (``paper`` and the shipped
 presets); the base parameters come from the preset (``robot/presets/<name>.toml``), the rest
-from the assembled :class:`~twmm_wbc.spatial_model.SpatialRobot`.
+from the assembled :class:`~twmm_wbc.spatial_model.Robot`.
 """
 
 from __future__ import annotations
@@ -13,7 +13,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.mount import lean_recovery_torque, load_preset
+from twmm_wbc.mount import lean_recovery_torque
+from twmm_wbc.presets import load_preset
 
 from ..robots3d import PAPER, load_robot3d
 from .tables import STATIC_PITCH_LABEL, fixed, format_table

@@ -1,3 +1,4 @@
+# Long file: the report's figures, tables and page, drawn from the same rows.
 """The report of a sweep: report.html (self-contained), PNGs and the worst cases as scenarios.
 
 * ``survival.png``: the surviving fraction (status ``balanced``) overall and per value of
@@ -455,9 +456,9 @@ def true_parameters(rows: Rows, robot=None) -> dict[str, np.ndarray]:
     payload``, or a 3D study's ``plant.payloads[0].mass``, picked up unknown), the body's first
     moment across its axis (0: the body CoM is on it) [kg m]. Missing columns: no
     correction."""
-    from twmm_wbc.model import load_robot
+    from twmm_wbc.robot_loading import load_robot
 
-    robot = load_robot() if robot is None else robot
+    robot = load_robot().planar if robot is None else robot
     masses = [robot.model.inertias[j].mass for j in robot.arm_ids]
     n = len(rows)
 
