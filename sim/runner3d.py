@@ -307,6 +307,8 @@ def run_scenario3d(
     """
     from .control_policy3d import ControlMetrics3D, ControlPolicy3D
     from .logio import TrajectoryWriter
+    from .metrics import TrueCoG3D
+    from .payloads import PayloadEvent
     from .sensors import PitchSensor, SpeedSensor
 
     plant = build_plant(sc)
@@ -326,6 +328,11 @@ def run_scenario3d(
         q0_eq = plant.robot.static_equilibrium_pitch(np.asarray(sc.initial["q"], dtype=float))
         control = ControlMetrics3D(names, sc.control, 0.5 * weight, q0_eq=q0_eq)
         sinks.append(control)
+    true_cog = None
+    if control is not None and sc.control.cog["x"] is not None:  # the CoG the robot has
+        events = [PayloadEvent(e.mass, e.offset, e.start, e.stop) for e in sc.payloads]
+        true_cog = TrueCoG3D(names, plant.robot, sc.plant["payload"], events)
+        sinks.append(true_cog)
     driver = PolicyDriver(policy, sc.fall_limit)
     args = dict(progress=progress, on_tick=on_tick, keep_rows=keep_rows)
     if trajectory is None:
@@ -337,8 +344,13 @@ def run_scenario3d(
     result = metrics.result(log, weight)
     if control is not None:
         result["control"] = control.result()
+        if true_cog is not None:
+            result["control"].update(true_cog.result())
         if isinstance(policy, ControlPolicy3D):  # the speed read and the traction cap
             result["control"].update(policy.traction_record())
+        est = getattr(getattr(policy, "ctrl", None), "estimator", None)
+        if est is not None:  # its final values and variances (the sweep's est.* columns)
+            result["control"]["estimate"] = est.log()
         guard = getattr(getattr(policy, "ctrl", None), "guard", None)
         if guard is not None:  # the measurement guard's dropouts, as in a planar run
             result["control"]["sensor_fault_count"] = guard.fault_count
