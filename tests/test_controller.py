@@ -205,16 +205,16 @@ def test_a_measurement_of_the_wrong_size_is_named(ctrl, table4):
 
 def test_a_planar_only_estimator_runs_on_the_planar_robot_it_was_given(robot, table4):
     """An estimator of the planar model only ("inertial-rls") is built for a copy of the
-    planar robot (the controller's 3D model takes its estimate); on a 3D robot it is refused,
-    naming the field."""
+    planar robot (the controller's 3D model takes its estimate); on a 3D robot the same name
+    builds the 3D estimator, on the controller's own model."""
     c = Controller(robot, estimator="inertial-rls")
     assert c.estimator._robot is not robot and c.estimator._robot.model.nv == robot.model.nv
     meas = State.planar(q=table4, dq=np.zeros(3))
     c.reset(meas)
     c.step(meas)
     assert c.log()["inertial_converged"] == 0.0 and c.log()["payload_mass"] == 0.0
-    with pytest.raises(TwmmInputError, match=r"estimator"):
-        Controller(c.robot, estimator="inertial-rls")
+    c3 = Controller(c.robot, estimator="inertial-rls")
+    assert type(c3.estimator).__name__ == "SpatialInertialRLS" and c3.planar_robot is None
 
 
 def test_the_planar_robot_is_driven_on_its_3d_model(robot, table4):

@@ -181,15 +181,21 @@ PINNED_INERTIAL = json.loads(
 )
 
 
-def test_the_inertial_estimator_on_the_planar_robot_is_the_planar_controllers():
+def test_the_inertial_estimator_on_the_planar_robot_is_the_planar_controllers(monkeypatch):
     """The planar-model estimator "inertial-rls" runs on the paper robot driven through its
     sagittal view (on its own planar copy, the 3D model taking its estimate): with a model
     error, the run's metrics and the estimate it applied equal the planar controller's of
-    before the one controller (pinned) to rounding (2e-11 relative, 6e-12 kg measured)."""
-    from twmm_wbc.sim.experiments import run_scenario
+    before the one controller (pinned) to rounding (2e-11 relative, 6e-12 kg measured). The
+    pinned run learnt from the controller's start; the estimator now leaves its first windows
+    out by default (``learn_after``), so this run learns from the start as that one did."""
+    from twmm_wbc.inertial_estimation import InertialRLSConfig
+    from twmm_wbc.sim import experiments
     from twmm_wbc.sim.scenario import parse_scenario
 
-    res = run_scenario(parse_scenario(INERTIAL_SCENARIO))
+    options = experiments.controller_options
+    monkeypatch.setattr(experiments, "controller_options", lambda sc: {
+        **options(sc), "inertial_rls": InertialRLSConfig(learn_after=0)})  # fmt: skip
+    res = experiments.run_scenario(parse_scenario(INERTIAL_SCENARIO))
     assert not res.log.fallen
     est = res.controller.estimator
     assert est.updates == PINNED_INERTIAL["updates"]
