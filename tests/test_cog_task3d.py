@@ -4,12 +4,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from control3d_helpers import robot_and_posture
 from spatial_helpers import spatial_robot
 
 from twmm_wbc import load_robot
 from twmm_wbc.cog_task import CoGTask, check_solvable
 from twmm_wbc.cog_task3d import TASK_ROWS, SpatialCoGGains, SpatialCoGTask, task_rows, wpi_solve3
+from twmm_wbc.command import Command
+from twmm_wbc.controller import Controller
 from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.observers import D_HAT
+from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.state import State
 
 
@@ -94,6 +99,89 @@ def test_three_rows_meet_the_workspace_reference(rows):
     want = task.x_ddot_ref + task.wdob.d_hat
     np.testing.assert_allclose(cog.J[r] @ qdd + cog.dJdq[r], want, atol=1e-9)
     assert abs(qdd[0]) < 1e-2 * np.max(np.abs(qdd[1:]))  # the pitch weighted out
+
+
+def test_a_joint_the_task_drives_into_its_limit_is_locked():
+    """A Z1 joint on its upper limit that the solution would drive further up is locked for
+    the tick: its acceleration is 0 and the task's rows are still met by the other joints
+    (the workspace DOB is told what the arm can make); commanded the other way it is free
+    again, and the weights of the tick are the nominal ones."""
+    robot = spatial_robot("z1")
+    q = np.radians([0.0, 140.0, -100.0, 20.0, 0.0, 0.0])
+    c = np.concatenate(([0.0, 0.0, 0.0, -0.2, 0.0, 0.0], q))
+    nu = np.zeros(robot.n)
+    cog = robot.arm_cog(c, nu)
+    free = SpatialCoGTask(robot.n_arm, (0, 1, 2))  # no limits: the unlocked solution
+    free.reset(cog, q)
+    free._cmd[:3] = cog.pos + np.array([0.02, 0.0, 0.01])
+    qdd_free = free.step(cog, np.concatenate(([c[3]], q)), nu[2:]).copy()
+    j = int(np.argmax(np.abs(qdd_free[1:]))) + 1  # the joint the task moves most
+    sign = np.sign(qdd_free[j])
+    lower, upper = robot.lower.copy(), robot.upper.copy()
+    (upper if sign > 0 else lower)[j - 1] = q[j - 1]  # that joint is on its limit
+    task = SpatialCoGTask(robot.n_arm, (0, 1, 2), limits=(lower, upper))
+    task.reset(cog, q)
+    task._cmd[:3] = free._cmd[:3]
+    qdd = task.step(cog, np.concatenate(([c[3]], q)), nu[2:])
+    assert qdd[j] == 0.0 and task.w_inv[j] == 0.0
+    np.testing.assert_allclose(cog.J @ qdd + cog.dJdq, task.x_ddot_ref + task.wdob.d_hat,
+                               atol=1e-9)  # fmt: skip
+    assert np.max(np.abs(qdd - qdd_free)) > 1e-3  # the other joints make up for it
+    task._cmd[:3] = cog.pos - np.array([0.02, 0.0, 0.01])  # the other way: off the limit
+    qdd = task.step(cog, np.concatenate(([c[3]], q)), nu[2:])
+    assert sign * qdd[j] < 0.0
+    np.testing.assert_array_equal(task.w_inv, task.w_nom)
+    with pytest.raises(TwmmInputError, match="limits"):
+        SpatialCoGTask(robot.n_arm, (0, 1, 2), limits=(lower[:2], upper))
+
+
+def _move_into_a_stop(robot, q: np.ndarray, known: bool, n: int = 3000):
+    """The CoG commanded 6 cm forward and 4 cm down over 1 s, standing (v = 0), on the exact
+    plant with its joint stops; ``known``: the task knows the joint limits (else they are
+    wiped from it). The arm's angles and the joint DOB's estimates per tick, the controller
+    and the plant."""
+    state0 = State(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
+    plant = Plant3D(robot, mu=None)
+    plant.reset(state0)
+    ctrl = Controller(robot)
+    ctrl.reset(state0)
+    if not known:
+        ctrl._task.limits[0], ctrl._task.limits[1] = -np.inf, np.inf
+    p0 = robot.arm_cog(state0.chart(), state0.rates()).pos.copy()
+    Q, D = np.empty((n, robot.n_arm)), np.empty((n, robot.n_arm))
+    for k in range(n):
+        s = min(k * plant.dt, 1.0)
+        sm = 3 * s * s - 2 * s**3
+        tau = ctrl.step(plant.state, Command(v=0.0, x_cog=p0[0] + 0.06 * sm,
+                                             z_cog=p0[2] - 0.04 * sm))  # fmt: skip
+        plant.step(tau)
+        Q[k], D[k] = plant.state.q, ctrl.joint_dob.state[D_HAT]
+    return Q, D, ctrl, plant
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["z1", "panda"])
+def test_a_joint_held_on_its_stop_winds_nothing_up(name):
+    """The joint the CoG move turns most, its stop put at half its excursion (the plant's and
+    the model's limit): with the limit known the joint rests on its stop, its DOB estimate
+    stays small and the robot stands; wiped from the task, the task drives the joint into
+    the stop and its DOB winds up (measured 4.2 against 113 N m on the Z1, 1.3 against 1212
+    N m and a lift-off at 1.7 s on the Panda)."""
+    robot, q = robot_and_posture(name)
+    Q, _, _, _ = _move_into_a_stop(robot, q, True)
+    d = Q - q
+    j = int(np.argmax(np.max(np.abs(d), axis=0)))
+    sign = float(np.sign(d[np.argmax(np.abs(d[:, j])), j]))
+    robot = robot.copy()
+    (robot.upper if sign > 0 else robot.lower)[j] = q[j] + 0.5 * sign * np.max(np.abs(d[:, j]))
+    Q, D, ctrl, plant = _move_into_a_stop(robot, q, True)
+    limit = robot.upper[j] if sign > 0 else robot.lower[j]
+    assert np.max(sign * (Q[:, j] - limit)) > -1e-9  # it reached its stop
+    assert not ctrl.fallen and plant.contact_event is None
+    assert np.max(np.abs(D[:, j])) < 10.0, np.max(np.abs(D[:, j]))
+    assert abs(plant.state.v) < 0.05 and abs(plant.state.dq0) < 0.05
+    _, D, _, _ = _move_into_a_stop(robot, q, False)
+    assert np.max(np.abs(D[:, j])) > 50.0  # without the lock: wound up
 
 
 def test_bad_settings_are_refused():

@@ -197,3 +197,14 @@ def test_arm_cog_position_is_arm_cog_pos_bit_for_bit(robot):
             pos = r.arm_cog(qr, vr).pos
             assert (x, z) == (float(pos[0]), float(pos[1]))
     assert loaded.arm_cog_position(qr) != robot.arm_cog_position(qr)  # the payload counts
+
+
+def test_a_copys_joint_limits_are_its_own(robot):
+    """Limits written in place on a copy leave the original's as they were."""
+    lower, upper, vmax = robot.lower.copy(), robot.upper.copy(), robot.velocity_limit.copy()
+    new = robot.copy()
+    new.lower[0], new.upper[1], new.velocity_limit[0] = -0.1, 0.1, 0.5
+    np.testing.assert_array_equal(robot.lower, lower)
+    np.testing.assert_array_equal(robot.upper, upper)
+    np.testing.assert_array_equal(robot.velocity_limit, vmax)
+    assert (new.lower[0], new.upper[1], new.velocity_limit[0]) == (-0.1, 0.1, 0.5)

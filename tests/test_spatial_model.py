@@ -170,6 +170,18 @@ def test_payload_moves_the_cog_and_the_mass():
     assert r.arm_cog(c, nu).pos == pytest.approx(before.pos, abs=1e-14)
 
 
+def test_a_copys_joint_limits_are_its_own():
+    """Limits written in place on a copy (a tightened stop) leave the original's as they were."""
+    r = spatial_robot("z1")
+    lower, upper, vmax = r.lower.copy(), r.upper.copy(), r.velocity_limit.copy()
+    new = r.copy()
+    new.lower[0], new.upper[1], new.velocity_limit[2] = -0.1, 0.1, 0.5
+    np.testing.assert_array_equal(r.lower, lower)
+    np.testing.assert_array_equal(r.upper, upper)
+    np.testing.assert_array_equal(r.velocity_limit, vmax)
+    assert (new.lower[0], new.upper[1], new.velocity_limit[2]) == (-0.1, 0.1, 0.5)
+
+
 def test_no_ee_frame_is_an_error():
     r = spatial_robot("paper").copy()
     r.ee_frame = None

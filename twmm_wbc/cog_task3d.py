@@ -14,6 +14,14 @@ m x m inverse is closed form: the planar 2 x 2 kernel for m = 2, the adjugate fo
 null-space term is the planar manipulability gradient (eq. 51, 54; its analytic Hessian holds
 only for a planar chain) for m = 2, else a joint posture: q_ddot_null = k_post (q_post - q) -
 k_nv dq, the posture the one at reset.
+
+Joint limits. A joint at its limit (within :data:`AT_LIMIT`) that the solution would drive
+further into it is locked for the tick: the task is solved again without it (its weight and
+null-space term 0), and the end-effector task below it sees the same weights. The arm then
+makes the acceleration the workspace DOB is told, and neither it nor the joint DOB integrates
+the stop's reaction as a disturbance (on the exact plant, a Z1 joint held on its stop by the
+task wound both up until the wheels lifted off); the joint leaves the limit as soon as the
+task's solution turns away from it.
 """
 
 from __future__ import annotations
@@ -42,7 +50,7 @@ from .jit import kernel
 from .observers import TAU_PREV, DisturbanceObserver
 from .packed import KeptArrays, kept_arrays
 from .registry import register_arm_task
-from .validation import as_scalar, one_of, positive, positive_fields, positive_vector
+from .validation import as_scalar, as_vector, one_of, positive, positive_fields, positive_vector
 
 #: Null-space terms: the planar manipulability gradient (2 rows only) or a joint posture.
 NULL_TERMS = ("auto", "manipulability", "posture")
@@ -52,6 +60,8 @@ ROW_CHOICES = ("auto", "xz", "xyz", "xy")
 TASK_ROWS = {"xz": (0, 2), "xyz": (0, 1, 2), "xy": (0, 1)}
 #: The spatial command fields of the CoG task by row name.
 _AXES = ("x", "y", "z")
+#: how near a joint limit [rad] a joint counts as on it (:func:`lock_at_limits`)
+AT_LIMIT = 1e-4
 
 
 @dataclass(frozen=True)
@@ -151,11 +161,42 @@ def posture_reference(k_post, knv, posture, q, dq, qn):
 
 
 @kernel
+def lock_at_limits(limits, q, out, w_inv, qn):
+    """Lock the joints the solution ``out`` drives further into a joint limit they are at
+    (within :data:`AT_LIMIT`): their weight in ``w_inv`` and null-space term in ``qn`` set to
+    0, so a solve with them gives them no acceleration. ``limits``: the lower and upper angles
+    over (q0, arm) [rad] (+-inf: none). Returns whether any joint was locked."""
+    locked = False
+    for k in range(out.shape[0]):
+        if (q[k] >= limits[1, k] - AT_LIMIT and out[k] > 0.0) or (
+            q[k] <= limits[0, k] + AT_LIMIT and out[k] < 0.0
+        ):
+            w_inv[k] = 0.0
+            qn[k] = 0.0
+            locked = True
+    return locked
+
+
+@kernel
+def wpi_solve_rows(J, w_inv, b, qn, project, out):
+    """:func:`wpi_solve3` for 3 rows, :func:`~twmm_wbc.cog_task.wpi_solve` for 2. Returns
+    det(A)."""
+    if J.shape[0] == 3:
+        return wpi_solve3(J, w_inv, b, qn, project, out)
+    return wpi_solve(J, w_inv, b, qn, project, out)
+
+
+@kernel
 def wpi_tick3(gains, k_post, use_posture, cmd, pos, vel, J, dJdq, q, dq, w_inv, knv, posture,
-              S, work, qn, out):  # fmt: skip
+              S, work, qn, out, limits, w_nom):  # fmt: skip
     """One tick of the m-row task (m = 2 or 3) in one call: eq. 50 + workspace DOB, the
     null-space term (manipulability or posture), eq. 46-47 and the DOB's anti-windup, as the
     planar :func:`~twmm_wbc.cog_task.wpi_tick`. Returns (V, det); V is 0 with the posture.
+
+    At a joint limit (``limits``, module docstring "Joint limits"), a joint the solution
+    drives further into it is locked (:func:`lock_at_limits`) and the task solved again
+    without it: the workspace DOB is then told an acceleration the arm can make, and the
+    weights ``w_inv`` of the tick (from ``w_nom``) lock it for the end-effector task too.
 
     Args: gains packed as the planar task's; cmd = positions, rates, accelerations of the m
     rows; q, dq: angles and rates over (q0, arm)."""
@@ -168,10 +209,11 @@ def wpi_tick3(gains, k_post, use_posture, cmd, pos, vel, J, dJdq, q, dq, w_inv, 
         V = null_space_reference(J, gains[KNP], knv, dq, qn)
     task_rhs(work[XDD], dJdq, drift, work[RHS])
     project = gains[PROJECT] != 0.0
-    if J.shape[0] == 3:
-        det = wpi_solve3(J, w_inv, work[RHS], qn, project, out)
-    else:
-        det = wpi_solve(J, w_inv, work[RHS], qn, project, out)
+    for k in range(w_inv.shape[0]):
+        w_inv[k] = w_nom[k]
+    det = wpi_solve_rows(J, w_inv, work[RHS], qn, project, out)
+    if det > 0.0 and lock_at_limits(limits, q, out, w_inv, qn):
+        det = wpi_solve_rows(J, w_inv, work[RHS], qn, project, out)
     achieved_task(J, out, dJdq, drift, S[TAU_PREV])
     return V, det
 
@@ -190,12 +232,12 @@ def select_rows(rows, pos, vel, J, dJdq, pos_out, vel_out, J_out, dJdq_out):
 
 @kernel
 def task_tick3(rows, cpos, cvel, cJ, cdJdq, gains, k_post, use_posture, cmd, pos, vel, J, dJdq,
-               q, dq, w_inv, knv, posture, S, work, qn, out):  # fmt: skip
+               q, dq, w_inv, knv, posture, S, work, qn, out, limits, w_nom):  # fmt: skip
     """:func:`select_rows` of the arm CoG terms (cpos, cvel, cJ, cdJdq: its 3 rows) into the
     task's (pos, vel, J, dJdq), then :func:`wpi_tick3`, in one call. Returns (V, det)."""
     select_rows(rows, cpos, cvel, cJ, cdJdq, pos, vel, J, dJdq)
     return wpi_tick3(gains, k_post, use_posture, cmd, pos, vel, J, dJdq, q, dq, w_inv, knv,
-                     posture, S, work, qn, out)  # fmt: skip
+                     posture, S, work, qn, out, limits, w_nom)  # fmt: skip
 
 
 @kernel
@@ -259,7 +301,8 @@ class SpatialCoGTask(KeptArrays):
     #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`)
     KEPT = kept_arrays(gains="_gains", cmd="_cmd", pos="_pos", vel="_vel", J="_J", dJdq="_dJdq",
                        w_inv="w_inv", knv="knv", posture="posture", work="_work", qn="_qn",
-                       out="_out", hold="hold", cog3="cog3")  # fmt: skip
+                       out="_out", hold="hold", cog3="cog3", limits="limits",
+                       w_nom="w_nom")  # fmt: skip
 
     #: the Command fields a task may read (an instance reads those of its rows)
     command_fields = frozenset(f"{p}{a}_cog" for a in "xyz" for p in ("", "d", "dd"))
@@ -268,10 +311,11 @@ class SpatialCoGTask(KeptArrays):
     def from_config(cls, robot, config) -> SpatialCoGTask:
         """The task of :class:`~twmm_wbc.config.ControllerConfig` on
         ``robot`` (rows: :func:`task_rows` of ``config.cog.rows``)."""
-        return cls(robot.n_arm, task_rows(robot, config.cog.rows), config.cog, config.dt)
+        rows = task_rows(robot, config.cog.rows)
+        return cls(robot.n_arm, rows, config.cog, config.dt, limits=(robot.lower, robot.upper))
 
     def __init__(self, n_arm: int, rows: tuple[int, ...], gains: SpatialCoGGains | None = None,
-                 dt: float = 1e-3):  # fmt: skip
+                 dt: float = 1e-3, limits=None):  # fmt: skip
         self.gains = g = gains or SpatialCoGGains()
         if tuple(rows) not in TASK_ROWS.values():
             raise TwmmInputError(f"rows: one of {sorted(TASK_ROWS.values())}, got {rows!r}")
@@ -290,7 +334,15 @@ class SpatialCoGTask(KeptArrays):
         self.dt = positive("dt", dt)
         knv = np.asarray(g.knv, dtype=float)
         self.knv = knv if knv.shape[0] == n_arm else np.resize(knv, n_arm)
-        self.w_inv = np.concatenate(([1.0 / g.w11], np.ones(n_arm)))
+        #: the joint weights' inverse over (q0, arm): nominal, and this tick's (0: locked)
+        self.w_nom = np.concatenate(([1.0 / g.w11], np.ones(n_arm)))
+        self.w_inv = self.w_nom.copy()
+        #: the lower and upper joint limits over (q0, arm) [rad] (the pitch has none)
+        self.limits = np.full((2, 1 + n_arm), math.inf)
+        self.limits[0] = -math.inf
+        if limits is not None:
+            self.limits[0, 1:] = as_vector("limits[0]", limits[0], n_arm)
+            self.limits[1, 1:] = as_vector("limits[1]", limits[1], n_arm)
         self.wdob = DisturbanceObserver(np.ones(m), g.cutoff_workspace, dt)
         self._gains = np.array([g.kp, g.kv, g.knp, float(g.drift), float(g.project_null)])
         self._work = np.zeros((3, m))
@@ -404,7 +456,7 @@ class SpatialCoGTask(KeptArrays):
                                  self.gains.k_posture, self._use_posture, self._cmd, self._pos,
                                  self._vel, self._J, self._dJdq, q, dq, self.w_inv, self.knv,
                                  self.posture, self.wdob.state, self._work, self._qn,
-                                 self._out)  # fmt: skip
+                                 self._out, self.limits, self.w_nom)  # fmt: skip
         check_solvable(det)
         return self._out
 

@@ -106,7 +106,8 @@ LAYOUT: tuple[tuple[str, type, tuple[str, ...]], ...] = (
                              "vrel", "y")),
     ("lateral", LateralMargin, ("params", "state")),
     ("task", SpatialCoGTask, ("gains", "cmd", "pos", "vel", "J", "dJdq", "w_inv", "knv",
-                              "posture", "work", "qn", "out", "hold", "cog3")),
+                              "posture", "work", "qn", "out", "hold", "cog3", "limits",
+                              "w_nom")),
     ("task.wdob", DisturbanceObserver, ("state",)),
     ("hold", JointHold, ("gains", "posture", "out")),
     ("velocity_loop", VelocityLoop, ("gains", "state")),
@@ -365,7 +366,8 @@ def tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, tota
         _entry(F, lay, Slot.TASK_KNV), _entry(F, lay, Slot.TASK_POSTURE),
         _entry(F, lay, Slot.TASK_WDOB_STATE).reshape((8, m)),
         _entry(F, lay, Slot.TASK_WORK).reshape((3, m)), _entry(F, lay, Slot.TASK_QN),
-        _entry(F, lay, Slot.TASK_OUT))  # fmt: skip
+        _entry(F, lay, Slot.TASK_OUT), _entry(F, lay, Slot.TASK_LIMITS).reshape((2, n1)),
+        _entry(F, lay, Slot.TASK_W_NOM))  # fmt: skip
     return w_max, V, det
 
 

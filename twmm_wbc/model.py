@@ -430,6 +430,8 @@ class PlanarRobot:
         new.model = self.model.copy()
         new.data = new.model.createData()
         new.payload_offset = self.payload_offset.copy()
+        new.lower, new.upper = self.lower.copy(), self.upper.copy()
+        new.velocity_limit = self.velocity_limit.copy()
         if self._payload_base is not None:
             j, inert, arm, total = self._payload_base
             new._payload_base = (j, inert.copy(), arm, total)

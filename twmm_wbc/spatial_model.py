@@ -200,6 +200,8 @@ class Robot:
         new.ff_model = self.ff_model.copy()
         new.ff_data = new.ff_model.createData()
         new.payload_offset = self.payload_offset.copy()
+        new.lower, new.upper = self.lower.copy(), self.upper.copy()
+        new.velocity_limit = self.velocity_limit.copy()
         if self._payload_base is not None:
             j, inert, arm, total = self._payload_base
             new._payload_base = (j, inert.copy(), arm, total)
