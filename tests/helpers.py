@@ -17,6 +17,17 @@ def random_state(rng: np.random.Generator, robot, scale: float = 1.0):
     return qr, vr
 
 
+def assert_copy_has_its_own_limits(robot) -> None:
+    """Limits written in place on ``robot.copy()`` (a tightened stop) leave ``robot``'s
+    ``lower``, ``upper`` and ``velocity_limit`` as they were."""
+    before = [a.copy() for a in (robot.lower, robot.upper, robot.velocity_limit)]
+    new = robot.copy()
+    new.lower[0], new.upper[-1], new.velocity_limit[0] = -0.1, 0.1, 0.5
+    for a, b in zip((robot.lower, robot.upper, robot.velocity_limit), before, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert (new.lower[0], new.upper[-1], new.velocity_limit[0]) == (-0.1, 0.1, 0.5)
+
+
 def run_controller(robot, ctrl, state: State, ticks: int):
     """Reset a plant and ``ctrl`` at ``state`` and run ``ticks`` closed-loop ticks with the
     default command; returns the plant."""

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
-from helpers import random_state
+from helpers import assert_copy_has_its_own_limits, random_state
 
 from twmm_wbc import RobotParams, State, TwmmInputError, make_urdf
 from twmm_wbc.model import PlanarRobot
@@ -200,11 +200,4 @@ def test_arm_cog_position_is_arm_cog_pos_bit_for_bit(robot):
 
 
 def test_a_copys_joint_limits_are_its_own(robot):
-    """Limits written in place on a copy leave the original's as they were."""
-    lower, upper, vmax = robot.lower.copy(), robot.upper.copy(), robot.velocity_limit.copy()
-    new = robot.copy()
-    new.lower[0], new.upper[1], new.velocity_limit[0] = -0.1, 0.1, 0.5
-    np.testing.assert_array_equal(robot.lower, lower)
-    np.testing.assert_array_equal(robot.upper, upper)
-    np.testing.assert_array_equal(robot.velocity_limit, vmax)
-    assert (new.lower[0], new.upper[1], new.velocity_limit[0]) == (-0.1, 0.1, 0.5)
+    assert_copy_has_its_own_limits(robot)

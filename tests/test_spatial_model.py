@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import assert_copy_has_its_own_limits
 from spatial_helpers import ROBOTS, TABLE4, random_state, spatial_robot
 
 from twmm_wbc import load_robot
@@ -171,15 +172,7 @@ def test_payload_moves_the_cog_and_the_mass():
 
 
 def test_a_copys_joint_limits_are_its_own():
-    """Limits written in place on a copy (a tightened stop) leave the original's as they were."""
-    r = spatial_robot("z1")
-    lower, upper, vmax = r.lower.copy(), r.upper.copy(), r.velocity_limit.copy()
-    new = r.copy()
-    new.lower[0], new.upper[1], new.velocity_limit[2] = -0.1, 0.1, 0.5
-    np.testing.assert_array_equal(r.lower, lower)
-    np.testing.assert_array_equal(r.upper, upper)
-    np.testing.assert_array_equal(r.velocity_limit, vmax)
-    assert (new.lower[0], new.upper[1], new.velocity_limit[2]) == (-0.1, 0.1, 0.5)
+    assert_copy_has_its_own_limits(spatial_robot("z1"))
 
 
 def test_no_ee_frame_is_an_error():
