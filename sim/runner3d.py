@@ -23,41 +23,23 @@ from pathlib import Path
 
 import numpy as np
 
-from twmm_wbc.command import Torques
+from twmm_wbc.deprecated import warn_renamed
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.spatial_model import Robot
 from twmm_wbc.state import State
 
-from .contact import LIFT_OFF, OK, SLIP, WheelContact
+from .contact import LIFT_OFF, SLIP
+from .driver import PolicyDriver
+from .log_schema import CONTACT_CODES, log_columns3d  # noqa: F401 (their home was here)
 from .plant3d import Plant3D
 from .plant_protocol import PlantBackend
-from .runner import KEEP_ROWS, RowStream, Sink, fault_records
+from .runner import KEEP_ROWS, RunRecord, Sink, fault_records, run
 
 #: A policy: (t [s], state) -> (tau_r, tau_l [N m], tau_arm [N m], one per arm joint).
 Policy = Callable[[float, State], tuple[float, float, np.ndarray]]
 #: The final statuses of a 3D run: it ran its duration, the robot fell, a wheel slipped or
 #: lifted off (the plant's contact status).
 STATUSES_3D = ("ok", "fallen", SLIP, LIFT_OFF)
-#: The ``contact`` column's codes.
-CONTACT_CODES = {OK: 0, SLIP: 1, LIFT_OFF: 2}
-
-
-def log_columns3d(n_arm: int, extras: Sequence[str] = ()) -> list[str]:
-    """The columns of a 3D run's log and trajectory.csv, in their order.
-
-    t; the chart x, y, psi, q0, theta_r, theta_l, q1..qn; the rates v, dx, dy, dpsi, dq0,
-    dtheta_r, dtheta_l, dq1..dqn; the torques applied tau_r, tau_l, tau1..taun; the ground
-    forces N_r, N_l, Fx_r, Fy_r, Fx_l, Fy_l (vehicle frame: x longitudinal, y lateral) and
-    ``contact`` (0 ok, 1 slip, 2 lift-off; :data:`CONTACT_CODES`); then the policy's
-    ``extras`` (a controlled run's: :data:`~.control_policy3d.CONTROL_COLUMNS`,
-    :data:`~.control_policy3d.EE_COLUMNS`).
-    """
-    q = [f"q{i}" for i in range(1, n_arm + 1)]
-    dq = [f"dq{i}" for i in range(1, n_arm + 1)]
-    tau = [f"tau{i}" for i in range(1, n_arm + 1)]
-    return ["t", "x", "y", "psi", "q0", "theta_r", "theta_l", *q, "v", "dx", "dy", "dpsi", "dq0",
-            "dtheta_r", "dtheta_l", *dq, "tau_r", "tau_l", *tau, "N_r", "N_l", "Fx_r", "Fy_r",
-            "Fx_l", "Fy_l", "contact", *extras]  # fmt: skip
 
 
 @dataclass
@@ -87,6 +69,17 @@ class RunLog3D:
     def fallen(self) -> bool:
         """Whether the run ended before its duration (a fall, a slip or a lift-off)."""
         return self.status != "ok"
+
+    @classmethod
+    def of_record(cls, rec: RunRecord, plant: PlantBackend, fall_limit: float) -> RunLog3D:
+        """The log of a run of :func:`~.runner.run` with the 3D rows: its rows, how it ended
+        and the plant's first contact event."""
+        status = {"duration": "ok", "driver": "ok"}.get(rec.end, rec.end)
+        ev = plant.contact_event
+        event = None if ev is None else {"status": ev.status, "t": ev.t, "wheel": ev.wheel}
+        return cls(columns=rec.columns, status=status, t_end=rec.t_end, wheel=rec.wheel,
+                   event=event, rows=rec.rows, stride=rec.stride,
+                   saturated_steps=rec.saturated_steps, fall_limit=fall_limit)  # fmt: skip
 
 
 class Metrics3D:
@@ -160,19 +153,6 @@ class Metrics3D:
         }
 
 
-def _row(t: float, robot: Robot, state: State, tau: tuple,
-         contact: WheelContact) -> list[float]:  # fmt: skip
-    """One logged row: the state at t, the torques applied from t and the ground forces."""
-    s = state
-    psi, v, dpsi = s.psi, s.v, s.dpsi
-    dr, dl = s.wheel_rates(robot.R, robot.W)
-    tr, tl, arm = tau
-    return [t, s.x, s.y, psi, s.q0, s.theta_r, s.theta_l, *s.q.tolist(), v, v * math.cos(psi),
-            v * math.sin(psi), dpsi, s.dq0, dr, dl, *s.dq.tolist(), tr, tl, *arm.tolist(),
-            contact.N_r, contact.N_l, *contact.F_r, *contact.F_l,
-            float(CONTACT_CODES[contact.status])]  # fmt: skip
-
-
 def run_policy(
     plant: PlantBackend,
     policy: Policy,
@@ -184,7 +164,10 @@ def run_policy(
     sinks: Sequence[Sink] = (),
     keep_rows: int | None = KEEP_ROWS,
 ) -> RunLog3D:
-    """Run ``duration`` [s] at the plant's dt; ``policy(t, state)`` gives each tick's torques.
+    """Deprecated (removed after 0.3): ``run(plant, PolicyDriver(policy, fall_limit),
+    initial, duration, ...)``, which this calls.
+
+    Run ``duration`` [s] at the plant's dt; ``policy(t, state)`` gives each tick's torques.
 
     Each row holds the state at t, the torques applied from t (after the plant's clipping)
     and the ground forces at t under them. The run stops at the first row whose contact is
@@ -204,53 +187,9 @@ def run_policy(
         sinks: each gets every block of rows (at most :data:`~.runner.BLOCK_ROWS`).
         keep_rows: the most rows kept in memory (None: all).
     """
-    plant.reset(initial)
-    extras = tuple(getattr(policy, "extra_columns", ()))
-    names = log_columns3d(plant.robot.n_arm, extras)
-    n_steps = round(duration / plant.dt)
-    capacity = n_steps + 1 if keep_rows is None else min(keep_rows, n_steps + 1)
-    stream = RowStream(len(names), capacity, sinks)
-    kept = stream.kept
-
-    status, wheel, t, saturated = "ok", None, 0.0, 0
-    ends_on_contact = not getattr(plant, "simulates_contact", False)  # (a plant of your own)
-    for k in range(n_steps + 1):
-        t = k * plant.dt
-        state = plant.state
-        torques = Torques.per_wheel(*policy(t, state))
-        last = k == n_steps or abs(state.q0) > fall_limit
-        if last:  # the forces of this state, no step after it
-            info = plant.saturate(torques)
-            contact = plant.contact_forces(torques)
-        else:
-            info = plant.step(torques)
-            contact = info.contact
-            saturated += int(info.saturated)
-        tau = (info.tau_r, info.tau_l, info.tau_arm)
-        row = _row(t, plant.robot, state, tau, contact)
-        if extras:  # the policy's values of this tick
-            row.extend(policy.values.tolist())
-        stream.add(row)
-        if on_tick is not None:
-            on_tick(dict(zip(names, row, strict=True)))
-        if contact.status != OK and ends_on_contact:
-            status, wheel = contact.status, contact.wheel
-            break
-        if abs(state.q0) > fall_limit:
-            status = "fallen"
-            break
-        if k == n_steps:
-            break
-        if progress is not None and k % 100 == 0:
-            progress(t / duration)
-    stream.flush()
-    if progress is not None:
-        progress(t / duration)
-    ev = plant.contact_event
-    event = None if ev is None else {"status": ev.status, "t": ev.t, "wheel": ev.wheel}
-    return RunLog3D(columns=kept.columns(names), status=status, t_end=t, wheel=wheel,
-                    event=event, rows=kept.seen, stride=kept.stride, saturated_steps=saturated,
-                    fall_limit=fall_limit)  # fmt: skip
+    warn_renamed("sim.runner3d.run_policy", "sim.runner.run with a sim.driver.PolicyDriver")
+    return run(plant, PolicyDriver(policy, fall_limit), initial, duration, progress, on_tick,
+               sinks, keep_rows)  # fmt: skip
 
 
 class OpenLoopPolicy:
@@ -368,6 +307,8 @@ def run_scenario3d(
     """
     from .control_policy3d import ControlMetrics3D, ControlPolicy3D
     from .logio import TrajectoryWriter
+    from .metrics import TrueCoG3D
+    from .payloads import PayloadEvent
     from .sensors import PitchSensor, SpeedSensor
 
     plant = build_plant(sc)
@@ -387,18 +328,29 @@ def run_scenario3d(
         q0_eq = plant.robot.static_equilibrium_pitch(np.asarray(sc.initial["q"], dtype=float))
         control = ControlMetrics3D(names, sc.control, 0.5 * weight, q0_eq=q0_eq)
         sinks.append(control)
-    args = dict(fall_limit=sc.fall_limit, progress=progress, on_tick=on_tick, keep_rows=keep_rows)
+    true_cog = None
+    if control is not None and sc.control.cog["x"] is not None:  # the CoG the robot has
+        events = [PayloadEvent(e.mass, e.offset, e.start, e.stop) for e in sc.payloads]
+        true_cog = TrueCoG3D(names, plant.robot, sc.plant["payload"], events)
+        sinks.append(true_cog)
+    driver = PolicyDriver(policy, sc.fall_limit)
+    args = dict(progress=progress, on_tick=on_tick, keep_rows=keep_rows)
     if trajectory is None:
-        log = run_policy(plant, policy, initial_state(sc), sc.duration, sinks=sinks, **args)
+        log = run(plant, driver, initial_state(sc), sc.duration, sinks=sinks, **args)
     else:
         with TrajectoryWriter(trajectory, names) as w:
-            log = run_policy(plant, policy, initial_state(sc), sc.duration,
-                             sinks=[w.write, *sinks], **args)  # fmt: skip
+            log = run(plant, driver, initial_state(sc), sc.duration,
+                      sinks=[w.write, *sinks], **args)  # fmt: skip
     result = metrics.result(log, weight)
     if control is not None:
         result["control"] = control.result()
+        if true_cog is not None:
+            result["control"].update(true_cog.result())
         if isinstance(policy, ControlPolicy3D):  # the speed read and the traction cap
             result["control"].update(policy.traction_record())
+        est = getattr(getattr(policy, "ctrl", None), "estimator", None)
+        if est is not None:  # its final values and variances (the sweep's est.* columns)
+            result["control"]["estimate"] = est.log()
         guard = getattr(getattr(policy, "ctrl", None), "guard", None)
         if guard is not None:  # the measurement guard's dropouts, as in a planar run
             result["control"]["sensor_fault_count"] = guard.fault_count

@@ -10,7 +10,8 @@ from spatial_helpers import spatial_robot
 from twmm_wbc import load_robot
 from twmm_wbc.cog_task import CoGTask, check_solvable
 from twmm_wbc.cog_task3d import TASK_ROWS, SpatialCoGGains, SpatialCoGTask, task_rows, wpi_solve3
-from twmm_wbc.controller import Command, Controller
+from twmm_wbc.command import Command
+from twmm_wbc.controller import Controller
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.observers import D_HAT
 from twmm_wbc.sim.plant3d import Plant3D
@@ -171,8 +172,7 @@ def test_a_joint_held_on_its_stop_winds_nothing_up(name):
     d = Q - q
     j = int(np.argmax(np.max(np.abs(d), axis=0)))
     sign = float(np.sign(d[np.argmax(np.abs(d[:, j])), j]))
-    robot = robot.copy()  # (its limit arrays are the shared robot's: replaced, not written)
-    robot.lower, robot.upper = robot.lower.copy(), robot.upper.copy()
+    robot = robot.copy()
     (robot.upper if sign > 0 else robot.lower)[j] = q[j] + 0.5 * sign * np.max(np.abs(d[:, j]))
     Q, D, ctrl, plant = _move_into_a_stop(robot, q, True)
     limit = robot.upper[j] if sign > 0 else robot.lower[j]

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
-from helpers import random_state
+from helpers import assert_copy_has_its_own_limits, random_state
 
 from twmm_wbc import RobotParams, State, TwmmInputError, make_urdf
 from twmm_wbc.model import PlanarRobot
@@ -197,3 +197,7 @@ def test_arm_cog_position_is_arm_cog_pos_bit_for_bit(robot):
             pos = r.arm_cog(qr, vr).pos
             assert (x, z) == (float(pos[0]), float(pos[1]))
     assert loaded.arm_cog_position(qr) != robot.arm_cog_position(qr)  # the payload counts
+
+
+def test_a_copys_joint_limits_are_its_own(robot):
+    assert_copy_has_its_own_limits(robot)

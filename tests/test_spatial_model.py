@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import assert_copy_has_its_own_limits
 from spatial_helpers import ROBOTS, TABLE4, random_state, spatial_robot
 
 from twmm_wbc import load_robot
@@ -168,6 +169,10 @@ def test_payload_moves_the_cog_and_the_mass():
     assert after.pos == pytest.approx(expect, abs=1e-12)
     r.set_payload(0.0)
     assert r.arm_cog(c, nu).pos == pytest.approx(before.pos, abs=1e-14)
+
+
+def test_a_copys_joint_limits_are_its_own():
+    assert_copy_has_its_own_limits(spatial_robot("z1"))
 
 
 def test_no_ee_frame_is_an_error():

@@ -8,6 +8,8 @@ asserts a time.
 
 from __future__ import annotations
 
+from twmm_wbc.inertial_estimation import InertialRLSConfig
+
 from . import cases_controller as ctl
 from . import cases_controller3d as ctl3d
 from . import cases_loop as loop
@@ -85,8 +87,8 @@ BENCHMARKS: list[Benchmark] = [
     ),
     Benchmark(
         "runner_exp1_tick",
-        "one tick of twmm_wbc.sim.runner.run_closed_loop on exp1: the loop of `twmm run` (sensor, "
-        "controller, plant, the per-tick log with the plant's true CoG)",
+        "one tick of twmm_wbc.sim.runner.run (a ControllerDriver) on exp1: the loop of "
+        "`twmm run` (sensor, controller, plant, the per-tick log with the plant's true CoG)",
         loop.runner_exp1,
     ),
     Benchmark(
@@ -176,6 +178,24 @@ BENCHMARKS: list[Benchmark] = [
         for robot in ("z1", "panda")
     ),
     Benchmark(
+        "controller3d_step_z1_no_estimator",
+        "as controller3d_step_z1, without an estimator (estimator=None)",
+        ctl3d.controller3d_step("z1", options=(("estimator", None),)),
+    ),
+    Benchmark(
+        "controller3d_step_z1_inertial_rls",
+        "as controller3d_step_z1, with the inertial estimator 'inertial-rls' learning from its "
+        "first window (learn_after = 0: the replay's 10 windows are all updates; issue 25: "
+        "its cost is the ratio to controller3d_step_z1_no_estimator)",
+        ctl3d.controller3d_step(
+            "z1",
+            options=(
+                ("estimator", "inertial-rls"),
+                ("inertial_rls", InertialRLSConfig(learn_after=0)),
+            ),
+        ),
+    ),
+    Benchmark(
         "pink_solve_ik_daqp_z1",
         "Pink's solve_ik (ComTask + FrameTask on the end effector + PostureTask, DAQP) on the "
         "Z1's 3D model",
@@ -188,8 +208,9 @@ BENCHMARKS: list[Benchmark] = [
     ),
     Benchmark(
         "runner3d_tick_z1",
-        "one tick of twmm_wbc.sim.runner3d.run_policy on closed_loop3d_tick_z1's loop, through "
-        "the 3D controller's ControlPolicy3D (its command, the per-tick log and its columns)",
+        "one tick of twmm_wbc.sim.runner.run (a PolicyDriver) on closed_loop3d_tick_z1's "
+        "loop, through the 3D controller's ControlPolicy3D (its command, the per-tick log "
+        "and its columns)",
         ctl3d.runner3d_tick("z1"),
     ),
 ]
