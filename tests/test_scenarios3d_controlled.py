@@ -130,7 +130,7 @@ def test_reach_while_driving_meets_the_issue_figures(tmp_path, capsys):
     assert circle["frame"] == "vehicle" and point["frame"] == "world"
     stop = 7.6667  # the speed command reaches 0
     assert point["settled"] == pytest.approx(stop + 1.0)
-    # measured: CoG 1.51 mm, circle 12.0 mm, world point 2.44 mm RMS
+    # measured: CoG 2.58 mm, circle 5.6 mm, world point 3.48 mm RMS (ee_kp 2500, ee_kv 100)
     assert m["cog_err_rms_mm"] < 3.0, m
     assert circle["err_rms_mm"] < 20.0, m
     assert point["err_rms_mm"] < 5.0, m
