@@ -42,13 +42,20 @@ def headless(page: Path | str, folder: Path, *what: str, budget_ms: int = 4000) 
 
     exe = chromium()
     assert exe, "CI must install Debian's chromium (.ci/run does)"
-    cmd = [
-        exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync",
-        f"--user-data-dir={folder / 'profile'}", "--window-size=900,650",
-        f"--virtual-time-budget={budget_ms}", *what, _address(page),
-    ]  # fmt: skip
-    return subprocess.run(cmd, check=True, capture_output=True, text=True, timeout=180).stdout
+    for attempt in range(2):  # a hung browser (seen once, a CI dry run) gets one more go
+        cmd = [
+            exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+            "--disable-background-networking", "--disable-component-update", "--disable-sync",
+            f"--user-data-dir={folder / f'profile{attempt}'}", "--window-size=900,650",
+            f"--virtual-time-budget={budget_ms}", *what, _address(page),
+        ]  # fmt: skip
+        try:
+            return subprocess.run(cmd, check=True, capture_output=True, text=True,
+                                  timeout=180).stdout  # fmt: skip
+        except subprocess.TimeoutExpired:
+            if attempt:
+                raise
+    raise AssertionError("unreachable")
 
 
 def _address(page: Path | str) -> str:
