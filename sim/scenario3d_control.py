@@ -57,7 +57,7 @@ the plane's first axis from it (the circle starts there, moving along the second
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -95,14 +95,15 @@ __all__ = [
 
 #: the ``[controller]`` keys of a controlled 3D scenario, beside ``fall_limit_deg``
 CONTROLLER_KEYS = {"balancer", "arm_task", "coupling", "arm_torque", "cog_rows", "cog_targets",
-                   "qp_backend", "estimator", "traction_mu"}  # fmt: skip
+                   "qp_backend", "estimator", "traction_mu", "ee_kp", "ee_kv"}  # fmt: skip
 #: the keys among them that take a number (the others a name, :func:`choices3d`)
-_NUMBER_KEYS = {"traction_mu"}
+_NUMBER_KEYS = {"traction_mu", "ee_kp", "ee_kv"}
 #: the parts' registries, whose names for a 3D robot are the keys' values
 _REGISTRIES = {"balancer": BALANCERS, "arm_task": ARM_TASKS, "coupling": PITCH_MODELS}
 _DEFAULTS = {"balancer": "backstepping", "arm_task": "cog", "coupling": "vdip",
              "arm_torque": "id", "cog_rows": "auto", "cog_targets": "hold",
-             "estimator": ESTIMATOR_AUTO, "traction_mu": None}  # fmt: skip
+             "estimator": ESTIMATOR_AUTO, "traction_mu": None, "ee_kp": None,
+             "ee_kv": None}  # fmt: skip
 #: the planes a circle may lie in, as the (first, second) axes of the frame
 PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2), "yx": (1, 0), "zx": (2, 0), "zy": (2, 1)}
 FRAMES = ("vehicle", "world")
@@ -121,7 +122,8 @@ class Control3D:
 
     Attributes:
         settings: the ``[controller]`` choices (balancer, arm_task, coupling, arm_torque,
-            cog_rows, cog_targets, qp_backend, estimator) and traction_mu (None: no cap).
+            cog_rows, cog_targets, qp_backend, estimator), traction_mu (None: no cap) and
+            ee_kp [1/s^2], ee_kv [1/s] (the end-effector task's PD; None: its default).
         v: the speed command (velocity mode) or None (pitch mode). q0: the pitch (pitch
             mode; its ``about`` says from what) or None. w: the yaw rate.
         cog: ``x``, ``y``, ``z`` -> the CoG target [m] (its ``about`` says from what), or
@@ -150,10 +152,13 @@ class Control3D:
         """The :class:`~twmm_wbc.ControllerConfig` of these settings."""
         from twmm_wbc.cog_task3d import SpatialCoGGains
         from twmm_wbc.config import ControllerConfig
+        from twmm_wbc.ee_task import EETaskGains
 
         s = self.settings
+        ee = EETaskGains()
+        gains = {k: s[f"ee_{k}"] for k in ("kp", "kv") if s.get(f"ee_{k}") is not None}
         return ControllerConfig(balancer=s["balancer"], arm_task=s["arm_task"],
-                                       coupling=s["coupling"],
+                                       coupling=s["coupling"], ee=replace(ee, **gains),
                                        arm_torque=s["arm_torque"], dt=dt,
                                        cog=SpatialCoGGains(rows=s["cog_rows"]),
                                        fall_limit=fall_limit,

@@ -291,6 +291,10 @@ RANGES: dict[str, Range] = {
     "controller.traction_mu": Range(0.0, 2.0, "N/N", "3D: the floor's friction the controller "
                                     "assumes (each wheel's torque <= traction_mu N R), as "
                                     "plant.mu", open_lo=True),
+    "controller.ee_kp": Range(0.0, 5000.0, "1/s^2", "3D: the end-effector task's position "
+                              "gain (default 400; with ee_kv 40 a 20 rad/s task)", open_lo=True),
+    "controller.ee_kv": Range(0.0, 200.0, "1/s", "3D: its rate gain (default 40; 2 sqrt(ee_kp) "
+                              "is critically damped)", open_lo=True),
     "plant.slope_deg": Range(-30.0, 30.0, "deg", "3D, MuJoCo: a ramp about world y (> 0 rises "
                              "along +x); a wheel grips ~40 deg at mu = 0.8"),
     "plant.slope_x": Range(-1000.0, 1000.0, "m", "3D, MuJoCo: where the ramp starts, as "

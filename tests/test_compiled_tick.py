@@ -30,7 +30,12 @@ from twmm_wbc.lateral import lateral_tick, lateral_update
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.spatial_kernels import slow_coordinates
-from twmm_wbc.velocity import velocity_reference, velocity_tick
+from twmm_wbc.velocity import (
+    VelocityGains,
+    gain_array,
+    velocity_reference,
+    velocity_tick,
+)
 from twmm_wbc.yaw import yaw_tick, yaw_update
 
 #: the parts of the compiled tick with the CoG task (their paths from Controller.parts)
@@ -215,11 +220,12 @@ def test_every_compiled_configuration_equals_the_general_path(robot_name, arm_to
     assert not compiled.fallen and compiled.status == general.status
 
 
-@pytest.mark.parametrize(("name", "mu"), [("paper", 0.12), ("z1", 0.7)])
+@pytest.mark.parametrize(("name", "mu"), [("paper", 0.12), ("z1", 0.6)])
 def test_the_traction_cap_is_alike_on_both_paths(name, mu):
     """With the traction cap on (traction_mu: it limits a wheel at the start's transient of
-    the speed and yaw-rate sines, 39 ticks on the paper's robot, 1 on the Z1, and the robot
-    stays up; a lower one throws either), the compiled tick's torques, log and parts' states
+    the speed and yaw-rate sines, 39 ticks on the paper's robot, 4 on the Z1, and the robot
+    stays up; a lower one throws either; the Z1's jerk-limited speed reference leaves 0.7
+    unreached), the compiled tick's torques, log and parts' states
     are the general path's, bit for bit (the cap runs after either, and feeds the wheel
     DOB)."""
     ctrl = _pair(name, False, 1500, "velocity", "balancer", check_parts=True, traction_mu=mu)
@@ -419,8 +425,9 @@ def test_part_kernels_equal_their_ticks():
                                                            0.4)  # fmt: skip
         assert yaw_update(g, ys, psi, dpsi, w_cmd, 0.4) == out
         assert tuple(ys) == (w_ref, psi_ref, dw_model, integral)
-    vg = np.array([4.0, 6.0, 0.5, 15.0, 0.2, 0.6, 0.0, 10.0, 0.14])
-    s1, s2 = np.zeros(8), np.zeros(8)
+    vg = gain_array(VelocityGains(kx=4.0, kv=6.0, ki=0.5, max_lean=0.2, max_accel=0.6,
+                                  max_lean_bias=0.14))  # fmt: skip
+    s1, s2 = np.zeros(13), np.zeros(13)
     o1, o2 = np.zeros(3), np.zeros(3)
     for dq, ddq in ((0.0, 0.0), (0.1, -0.2)):
         ff = 2.0 * dq / 15.0 + ddq / (15.0 * 15.0) if (dq or ddq) else 0.0
@@ -438,8 +445,8 @@ def test_part_kernels_equal_their_ticks():
     assert cog3[1] == 0.5
     c = np.array([0.0, 0.0, 0.0, 0.1, 2.0, 3.0])
     nu = np.array([0.4, 0.0, 0.2])
-    assert slow_coordinates(0.1, 0.5, 0.01, c, nu, 0.05) == (
-        0.1 * 0.5 * (2.0 + 3.0) + 0.5 * 0.1 - 0.01,
+    assert slow_coordinates(0.1, 0.5, 0.01, c, nu, 0.02, 0.05) == (
+        0.1 * 0.5 * (2.0 + 3.0) + 0.5 * (0.1 - 0.02) - 0.01,
         0.4 + 0.5 * (0.2 - 0.05),
     )
 

@@ -17,6 +17,7 @@ from twmm_wbc.reach import PLAN_SPAN_MAX, EEWindow, Reach, nominal_base
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.sim.robots3d import load_robot3d
 from twmm_wbc.trajectory import Trajectory
+from twmm_wbc.velocity import VelocityLoop
 
 #: the Panda's posture of the end-effector tests (tests/control3d_helpers.py PANDA_DOWN)
 Q_PANDA = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.82, 0.785])
@@ -141,8 +142,11 @@ def test_a_trajectory_window_follows_its_trajectory():
 def test_the_nominal_base_takes_numbers_and_trajectories():
     s = State(q0=0.0, q=np.zeros(1), dq=np.zeros(1))
     t, pose, _ = nominal_base(s, 4.0, STATION_KEEPING, 9.81, v=0.2, w=0.0)
-    speed = np.diff(pose[:, 0]) / np.diff(t)  # rate-limited to the loop's max_accel
-    assert speed[-1] == pytest.approx(0.2, abs=1e-12)
+    speed = np.diff(pose[:, 0]) / np.diff(t)  # the loop's own speed reference
+    loop = VelocityLoop(STATION_KEEPING, t[1] - t[0], 9.81)
+    loop.reset(0.0, 0.0, 0.0, 0.0)
+    np.testing.assert_allclose(speed, [loop.reference(0.2)[0] for _ in speed], atol=1e-12)
+    assert speed[-1] == pytest.approx(0.2, abs=1e-3)
     assert np.max(np.diff(speed) / np.diff(t[1:])) <= STATION_KEEPING.max_accel + 1e-9
     _, pose_t, _ = nominal_base(s, 4.0, STATION_KEEPING, 9.81,
                                 v=Trajectory([0.0, 10.0], [0.2, 0.2]))  # fmt: skip

@@ -49,7 +49,8 @@ def test_the_nominal_base_drives_the_shipped_2_m():
     assert pose[-1][0] == pytest.approx(2.0, abs=1e-3)
     assert np.allclose(pose[:, 1:], 0.0)
     # slowing at 0.15 m/s^2 leans back by about atan(0.15 / g) once the filter has settled
-    k = np.searchsorted(t, 7.0)
+    # and the jerk-limited reference has caught up with the ramp (0.5 s time constant)
+    k = np.searchsorted(t, 7.5)
     assert lean[k] == pytest.approx(-math.atan(0.15 / 9.81), rel=0.02)
 
 

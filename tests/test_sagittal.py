@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from spatial_helpers import TABLE4, spatial_robot
+from spatial_helpers import TABLE4, arm_posture, spatial_robot
 
 from twmm_wbc import load_robot
 from twmm_wbc.errors import RobotDescriptionError
@@ -150,3 +150,26 @@ def test_a_mounted_arms_view_reads_the_3d_model(name):
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-15)
     with pytest.raises(RobotDescriptionError, match=rf"state\.q: the robot has {robot.n_arm} arm"):
         view.reduced(State(q=np.zeros(3), dq=np.zeros(3)))
+
+
+@pytest.mark.parametrize("name", ["paper", "z1", "panda"])
+def test_lean_acceleration_is_the_steady_acceleration_a_lean_buys(name):
+    """Oracle (the arm held): accelerating at a with the pitch held at q0_eq + delta, the
+    wheel and pitch rows of the reduced dynamics sum to (M_ww + M_w0) a / R + h_w + h_0 = 0
+    (the motor's torque cancels), so a = -R (h_w + h_0) / (M_ww + M_w0) from Pinocchio's h
+    at that pitch. A CoG task leans only the body: a lean buys less on a mounted arm."""
+    robot = spatial_robot(name)
+    view = robot.sagittal
+    q = arm_posture(robot)
+    q0_eq = view.static_equilibrium_pitch(q)
+    qr = np.concatenate(([0.0, q0_eq], q))
+    per_lean = view.lean_acceleration(qr, cog_held=False)
+    delta = 1e-3
+    tilted = np.concatenate(([0.0, q0_eq + delta], q))
+    M, h = view.dynamics(tilted, None)
+    a = -view.R * (h[0] + h[1]) / (M[0, 0] + M[0, 1])
+    assert per_lean == pytest.approx(a / np.tan(delta), rel=2e-3)
+    held = view.lean_acceleration(qr, cog_held=True)
+    assert 0.0 < held < per_lean
+    if name != "paper":  # measured: 0.23 g (Z1), 0.18 g (Panda) against 0.66-0.67 g
+        assert held < 0.3 * robot.gravity < per_lean

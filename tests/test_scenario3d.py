@@ -201,6 +201,22 @@ def test_the_traction_cap_and_the_accelerometer_parse():
     assert plain.control.config(plain.dt, plain.fall_limit).traction_mu is None
 
 
+def test_the_end_effector_gains_parse():
+    """[controller] ee_kp, ee_kv reach the end-effector task's gains (absent: its defaults,
+    each key on its own)."""
+    from twmm_wbc.ee_task import EETaskGains
+
+    doc = {"robot": "z1", "commands": {"v": 0.3}, "controller": {"ee_kp": 2500.0, "ee_kv": 100.0}}
+    sc = parse_scenario(doc)
+    ee = sc.control.config(sc.dt, sc.fall_limit).ee
+    assert (ee.kp, ee.kv) == (2500.0, 100.0) and ee.damping == EETaskGains().damping
+    half = parse_scenario(doc | {"controller": {"ee_kv": 60.0}})
+    ee = half.control.config(half.dt, half.fall_limit).ee
+    assert (ee.kp, ee.kv) == (EETaskGains().kp, 60.0)
+    plain = parse_scenario({"robot": "z1", "commands": {"v": 0.3}})
+    assert plain.control.config(plain.dt, plain.fall_limit).ee == EETaskGains()
+
+
 @pytest.mark.parametrize(
     "extra, needle",
     [
@@ -231,6 +247,8 @@ def test_the_traction_cap_and_the_accelerometer_parse():
         ({"controller": {"traction_mu": 0.0}},
          "scenario.controller.traction_mu: must be in (0, 2] N/N"),
         ({"controller": {"traction_mu": "wet"}}, "scenario.controller.traction_mu: "),
+        ({"controller": {"ee_kp": 0.0}}, "scenario.controller.ee_kp: must be in (0, 5000] 1/s^2"),
+        ({"controller": {"ee_kv": 300.0}}, "scenario.controller.ee_kv: must be in (0, 200] 1/s"),
     ],
 )  # fmt: skip
 def test_bad_terrain_and_speed_keys_name_their_path(extra, needle):

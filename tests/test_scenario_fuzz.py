@@ -81,8 +81,8 @@ KEYS_3D = ("initial.y", "initial.psi_deg", "initial.v", "initial.dpsi_deg",
 BASE_3D_CONTROL = "reach-while-driving"
 KEYS_3D_CONTROL = ("commands.w", "commands.x_cog/y_cog/z_cog", "sensors.v.blend_s",
                    "sensors.v.slip_speed", "sensors.v.grip_s", "sensors.v.accel_noise",
-                   "sensors.v.accel_bias", "controller.traction_mu",
-                   "commands.x_cog/y_cog/z_cog (origin)", "commands.ee[i].ramp",
+                   "sensors.v.accel_bias", "controller.traction_mu", "controller.ee_kp",
+                   "controller.ee_kv", "commands.x_cog/y_cog/z_cog (origin)", "commands.ee[i].ramp",
                    "commands.ee[i].radius", "commands.ee[i].point/center[k] (vehicle)",
                    "commands.ee[i].point/center[k] (world)", "commands.waypoints.points[i][k]",
                    "commands.waypoints.speed", "commands.waypoints.accel/decel",
@@ -332,8 +332,8 @@ def boundary_mutation_3d(rng: random.Random, data: dict, key: str) -> None:
     elif key.endswith("(world)"):
         data["commands"]["ee"][1] = {"frame": "world", "start": 6.6667,
                                      "point": [b, 0.0, 0.7]}  # fmt: skip
-    elif key == "controller.traction_mu":
-        _put(data, ("controller", "traction_mu"), b)
+    elif key in ("controller.traction_mu", "controller.ee_kp", "controller.ee_kv"):
+        _put(data, ("controller", key.split(".")[1]), b)
     elif key.startswith("sensors.v."):  # the fused speed, whose estimator the keys set
         data["sensors"] = {"v": {"source": "encoders+imu", key.split(".")[2]: b}}
     elif key.startswith("plant.slope") or key.startswith("plant.bumps"):

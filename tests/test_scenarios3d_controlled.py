@@ -18,7 +18,7 @@ from twmm_wbc.sim.robots3d import load_robot3d
 from twmm_wbc.sim.scenario import BUILTIN_3D, load_scenario
 from twmm_wbc.sim.scenario3d_control import EEWindow
 
-FAST = ("panda-pick", "exp1-z1", "exp1-panda", "exp1-kinova", "exp1-ur5")
+FAST = ("panda-pick", "v-step", "exp1-z1", "exp1-panda", "exp1-kinova", "exp1-ur5")
 SLOW = (
     "turn",
     "reach-while-driving",
@@ -70,12 +70,26 @@ def test_a_shipped_scenario_runs_with_html(tmp_path, capsys, name):
         assert m["mode"] == "pitch" and m["pitch_err_max_deg"] < 1.0
         assert m["cog_err_rms_mm"] < 3.0
         assert np.ptp(cols["x_cog_cmd"]) == pytest.approx(0.048, rel=1e-3)
+    elif name == "v-step":  # issue 21: from rest to 0.4 m/s, a speed that means speed
+        # measured: peak 0.4006 m/s (0.2 %), within 5 % from 2.59 s (the step at 0.5 s), the
+        # wheels' dip -0.129 m/s at 0.53 s
+        v, t = cols["v"], cols["t"]
+        assert v.max() < 1.1 * 0.4 and -0.15 < v.min() < 0.0, (v.max(), v.min())
+        assert np.all(np.abs(v[t >= 3.5] - 0.4) < 0.05 * 0.4)
     else:  # panda-pick: down to the point and back, the CoG targets planned with the reach
-        # measured: 1.99 mm and 1.77 mm RMS on the two points, CoG 0.81 mm, N 0.79 of static
+        # measured: 1.69 mm and 0.53 mm RMS on the two points, CoG 0.52 mm, N 0.79 of static
         down, back = m["ee_windows"]
         assert down["err_rms_mm"] < 10.0 and back["err_rms_mm"] < 10.0, m
         assert m["cog_err_rms_mm"] < 3.0 and m["N_min_share_of_static"] > 0.2, m
         assert np.ptp(cols["x_cog_cmd"]) > 0.01  # the plan moved the CoG with the reach
+        # issue 21: it ends settled (measured over the last second: |v| < 0.0061 m/s, the
+        # pitch 0.053 deg off its equilibrium)
+        robot = load_robot3d("panda")
+        q_end = np.array([cols[f"q{i}"][-1] for i in range(1, robot.n_arm + 1)])
+        q0_eq = robot.static_equilibrium_pitch(q_end)
+        last = cols["t"] >= cols["t"][-1] - 1.0
+        assert np.all(np.abs(cols["v"][last]) < 0.02), np.abs(cols["v"][last]).max()
+        assert np.all(np.abs(cols["q0"][last] - q0_eq) < np.radians(0.3))
 
 
 @pytest.mark.slow
@@ -116,7 +130,7 @@ def test_reach_while_driving_meets_the_issue_figures(tmp_path, capsys):
     assert circle["frame"] == "vehicle" and point["frame"] == "world"
     stop = 7.6667  # the speed command reaches 0
     assert point["settled"] == pytest.approx(stop + 1.0)
-    # measured: CoG 1.51 mm, circle 12.0 mm, world point 2.44 mm RMS
+    # measured: CoG 2.58 mm, circle 5.6 mm, world point 3.48 mm RMS (ee_kp 2500, ee_kv 100)
     assert m["cog_err_rms_mm"] < 3.0, m
     assert circle["err_rms_mm"] < 20.0, m
     assert point["err_rms_mm"] < 5.0, m

@@ -46,16 +46,23 @@ def test_figure_eight_tracks_speed_and_heading_rate(name):
     assert abs(r.psi[-1] - r.psi[0]) < 0.05
 
 
-@pytest.mark.slow
-def test_station_keeping_holds_position_and_heading():
-    """v = 0, w = 0 through a 20 N, 0.2 s push and a 20 N m yaw kick on the body: the base
-    comes back to where it was, heading included (the Z1: its CoG task has three rows)."""
+def _z1_pushed(duration: float):
+    """The Z1 at rest at its static pitch and a plant that pushes its body forward by 20 N
+    for ``duration`` [s] from 0.5 s: (robot, start state, plant)."""
     robot, q = robot_and_posture("z1")
     q0 = robot.static_equilibrium_pitch(q)
     state0 = State(q0=q0, q=q, dq=np.zeros(robot.n_arm))
     plant = Plant3D(robot)
-    plant.add_force(ExternalWrench("body", (20.0, 0.0, 0.0), start=0.5, duration=0.2,
+    plant.add_force(ExternalWrench("body", (20.0, 0.0, 0.0), start=0.5, duration=duration,
                                    point=(0.0, 0.0, 0.25)))  # fmt: skip
+    return robot, state0, plant
+
+
+@pytest.mark.slow
+def test_station_keeping_holds_position_and_heading():
+    """v = 0, w = 0 through a 20 N, 0.2 s push and a 20 N m yaw kick on the body: the base
+    comes back to where it was, heading included (the Z1: its CoG task has three rows)."""
+    robot, state0, plant = _z1_pushed(0.2)
     plant.add_force(ExternalWrench("body", (0.0, 0.0, 0.0), start=1.0, duration=0.2,
                                    torque=(0.0, 0.0, 20.0)))  # fmt: skip
     cmd = Command(v=0.0, w=0.0)
@@ -65,6 +72,48 @@ def test_station_keeping_holds_position_and_heading():
     # back within 2 cm 9.3 s after the push (measured 9 mm; it came 14 cm away)
     assert abs(r.x[-1]) < 0.02 and abs(r.y[-1]) < 0.02, (r.x[-1], r.y[-1])
     assert abs(r.psi[-1]) < 2e-3, r.psi[-1]
+
+
+#: a 0.4 m/s step from rest: the base's dip below 0 [m/s] bound (measured paper, z1, panda)
+DIP = {"paper": 0.06, "z1": 0.1, "panda": 0.16}  # measured 0.036, 0.072, 0.125
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["paper", "z1", "panda"])
+def test_a_speed_step_from_rest_means_speed(name):
+    """Issue 21 item 5: v stepped 0 -> 0.4 m/s from rest overshoots < 10 % and is within 5 %
+    of v in < 3 s (the jerk-limited reference and the lean it needs, docs/robot-3d.md "Speed
+    or position"); the wheels back up first (the non-minimum-phase dip, bounded); w stepped
+    to 0.5 rad/s is tracked too."""
+    robot, q = robot_and_posture(name)
+    q0 = robot.static_equilibrium_pitch(q)
+    state0 = State(q0=q0, q=q, dq=np.zeros(robot.n_arm))
+    cmd = Command(v=0.4, w=0.0)
+    r = run(robot, state0, lambda t: cmd, 4.0)
+    assert not r.fallen and r.contact_event is None
+    # measured (paper, z1, panda): peaks 0.398, 0.399, 0.405 m/s (no overshoot, no
+    # overshoot, 1.3 %); within 5 % from 1.91, 2.05, 1.97 s (before: +42 %, +46 % on z1, panda)
+    assert r.v.max() < 1.1 * 0.4, r.v.max()
+    assert np.all(np.abs(r.v[r.t >= 3.0] - 0.4) < 0.05 * 0.4), r.v[r.t >= 3.0]
+    assert -DIP[name] < r.v.min() < 0.0, r.v.min()  # it backs up first, a few cm/s
+    w = run(robot, state0, lambda t: Command(v=0.0, w=0.5), 1.0).dpsi
+    # measured (z1): 1.4 % overshoot, within 5 % from 0.05 s
+    assert w.max() < 1.1 * 0.5 and np.all(np.abs(w[500:] - 0.5) < 0.05 * 0.5)
+
+
+@pytest.mark.slow
+def test_station_keeping_holds_the_spot_after_a_long_push():
+    """Issue 21 item 5: at v = 0 a 20 N push for 0.5 s on the Z1's body drives it 0.36 m
+    away, and once it settles the base is back within 2 cm of its spot (measured: 24 mm at
+    10 s, 16 mm at 14 s, 12 mm at 16 s: the integral's slow pole)."""
+    robot, state0, plant = _z1_pushed(0.5)
+    cmd = Command(v=0.0, w=0.0)
+    r = run(robot, state0, lambda t: cmd, 16.0, plant=plant)
+    assert not r.fallen and r.contact_event is None
+    assert np.max(np.abs(r.x)) > 0.05  # pushed away
+    settled = r.after(15.0)
+    assert np.all(np.abs(r.v[settled]) < 0.02), np.abs(r.v[settled]).max()
+    assert np.all(np.abs(r.x[settled]) < 0.02), (np.max(np.abs(r.x)), r.x[-1])
 
 
 @pytest.mark.slow

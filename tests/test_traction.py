@@ -103,10 +103,11 @@ def test_a_turn_loads_the_outer_wheel_and_the_weight_stays_shared():
 @pytest.mark.parametrize("name", ["paper", "z1"])
 def test_in_a_steady_turn_the_normal_forces_are_the_exact_plants(name):
     """The quasi-static model against the exact plant's ground forces, driving 0.3 m/s and
-    turning 0.6 rad/s for 3 s: the paper's robot (its arm cannot lean sideways: the outer
-    wheel carries more) and the Z1 (the lateral margin leans its arm's CoG into the turn:
-    about even): each wheel's estimate within 1 % of the plant's (the model leaves out the
-    wheels' gyroscopic roll and the arm's own acceleration)."""
+    turning 0.6 rad/s for 3 s: the paper's robot (on its commands by then; its arm cannot
+    lean sideways: the outer wheel carries at least 90 % of the quasi-static load transfer
+    2 m v w H / W) and the Z1 (the lateral margin leans its arm's CoG into the
+    turn: about even): each wheel's estimate within 1 % of the plant's (the model leaves out
+    the wheels' gyroscopic roll and the arm's own acceleration)."""
     from control3d_helpers import robot_and_posture
 
     from twmm_wbc.controller import Command, Controller
@@ -124,10 +125,18 @@ def test_in_a_steady_turn_the_normal_forces_are_the_exact_plants(name):
         tau = ctrl.step(plant.state, Command(v=0.3 * ramp, w=0.6 * ramp))
         plant.step(tau)
     assert ctrl.traction.limited_ticks == 0
-    tau = ctrl.step(plant.state, Command(v=0.3, w=0.6))
+    state = plant.state
+    tau = ctrl.step(state, Command(v=0.3, w=0.6))
     true = plant.contact_forces(tau)
     if name == "paper":
-        assert true.N_r - true.N_l > 2.0
+        # a steady turn: the load transfer is that of the commanded v w (measured 0.2982 m/s,
+        # 0.6000 rad/s; a loop that overshoots the speed moves more load)
+        assert state.v == pytest.approx(0.3, rel=0.01)
+        assert state.dpsi == pytest.approx(0.6, rel=0.01)
+        # H: the whole CoM's height above the ground (measured: 1.72 N against 1.64 N)
+        height = float(robot.total_com_vehicle(state.chart())[2]) + robot.R
+        transfer = 2.0 * robot.total_mass * 0.3 * 0.6 * height / robot.W
+        assert true.N_r - true.N_l > 0.9 * transfer
     assert ctrl.traction.n_r == pytest.approx(true.N_r, rel=0.01)
     assert ctrl.traction.n_l == pytest.approx(true.N_l, rel=0.01)
 

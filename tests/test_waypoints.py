@@ -69,6 +69,18 @@ def test_it_backs_onto_the_last_point_after_an_overshoot():
     assert np.min(r[:, 4]) < 0.0 and f.done
 
 
+@pytest.mark.parametrize("pose", [(0.9, -0.04, 0.0), (1.1, 0.04, 0.0), (0.95, 0.03, 0.5)])
+def test_near_the_last_point_it_steers_onto_it_not_beside_it(pose):
+    """Within hold_radius of the last point, off its line (4 cm beside it ahead, behind; or
+    heading 30 deg away): the base follows the arc through the point and stops on it. A held
+    heading would stall beside it, the lateral offset never removed."""
+    f = WaypointFollower([[1.0, 0.0]], 0.01)
+    assert math.hypot(1.0 - pose[0], pose[1]) < f.gains.hold_radius
+    r = _drive(f, 30.0, pose=pose)
+    assert f.done and math.hypot(r[-1, 1] - 1.0, r[-1, 2]) < f.gains.stop_radius
+    assert np.max(np.abs(r[:, 5])) <= f.gains.max_yaw_rate + 1e-9
+
+
 @pytest.mark.parametrize(("args", "match"), [
     (([[1.0]], 0.01), "points: expected 1 to"),
     (([], 0.01), "points: expected 1 to"),

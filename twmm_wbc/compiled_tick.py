@@ -43,7 +43,16 @@ from .pitch_model import VDIPPitchModel
 from .spatial_kernels import XZ, id_feedforward, load_measurement, slow_coordinates
 from .spatial_terms import SpatialTerms, pin_inputs, vehicle_terms
 from .vdip import vdip_pitch_model
-from .velocity import DLEAN, VelocityLoop, follow_equilibrium, velocity_reference
+from .velocity import (
+    DLEAN,
+    EQ_PLAN,
+    LEAN_FF,
+    LEAN_PLANNED,
+    PLAN,
+    VelocityLoop,
+    follow_equilibrium,
+    velocity_reference,
+)
 from .yaw import W_REF, YawLoop, yaw_update
 
 #: The constants of the tick (:attr:`TickArrays.const`): R, W [m], gravity [m/s^2], dt [s],
@@ -395,13 +404,18 @@ def tail_rest(F, lay, qdd, arm_mass, velocity_mode, follow, q0_eq, dq0_eq, ddq0_
     if velocity_mode:
         vg = _entry(F, lay, Slot.VELOCITY_LOOP_GAINS)
         dt = K[Const.DT]
+        vst = _entry(F, lay, Slot.VELOCITY_LOOP_STATE)
         if follow:
-            follow_equilibrium(vg[3], dt, eq_follow, q0_eq, dq0_eq, ddq0_eq,
+            follow_equilibrium(vg[3], dt, eq_follow, q0_eq, dq0_eq, ddq0_eq, vst[PLAN],
                                _entry(F, lay, Slot.TICK_EQ_OUT))  # fmt: skip
-        s, v = slow_coordinates(R, K[Const.LEVER], K[Const.S0], c, nu, eq_follow[DLEAN])
+        lean = vst[LEAN_FF]
+        if vg[LEAN_PLANNED] != 0.0:  # the equilibrium's planned motion (VelocityLoop)
+            vst[EQ_PLAN] += dq0_eq * dt
+            lean += vst[EQ_PLAN]
+        s, v = slow_coordinates(R, K[Const.LEVER], K[Const.S0], c, nu, lean,
+                                eq_follow[DLEAN])  # fmt: skip
         velocity_reference(vg, dt, K[Const.GRAVITY], q0_eq, dq0_eq, ddq0_eq,
-                           _entry(F, lay, Slot.VELOCITY_LOOP_STATE), s, v, v_cmd,
-                           ref)  # fmt: skip
+                           vst, s, v, v_cmd, ref)  # fmt: skip
     dw = yaw_update(_entry(F, lay, Slot.YAW_LOOP_PARAMS), _entry(F, lay, Slot.YAW_LOOP_STATE),
                     c[2], nu[1], w_cmd, w_max)  # fmt: skip
     spos = _entry(F, lay, Slot.TICK_SPOS)

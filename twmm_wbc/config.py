@@ -35,8 +35,11 @@ AUTO_ESTIMATOR = "payload-rls"
 WHEEL_NOMINALS = ("model", "paper")
 #: The velocity loop's gains on a 3D robot: the paper robot's with a stiffer position term (its
 #: kx = 0.3 1/s^2 with kv = 4 1/s has a 13 s pole: a push of 20 N for 0.2 s left the Z1 12 cm
-#: off its spot 7 s later); kx = 4, kv = 6, ki = 0.5 bring it back to 1 cm in 10 s.
-STATION_KEEPING = VelocityGains(kx=4.0, kv=6.0, ki=0.5)
+#: off its spot 7 s later); kx = 4, kv = 6, ki = 0.5 bring it back to 1 cm in 10 s. A speed
+#: command's reference is jerk limited (0.6 m/s^3; 1.5 made the wheels ring as the body
+#: leaned) within 0.3 m/s^2 (a lean of 7-10 deg on the mounted arms with their CoG held;
+#: docs/robot-3d.md, "Speed or position").
+STATION_KEEPING = VelocityGains(kx=4.0, kv=6.0, ki=0.5, max_accel=0.3, max_jerk=0.6)
 #: The payload estimator's settings on a 3D robot: the paper robot's with a 10 g step before
 #: the model changes (2 g on the paper robot: without a payload the Z1's start in pitch mode,
 #: turning, taught it up to 7 g, and a model changed by 3 g moved its pitch by 0.01 deg) and a

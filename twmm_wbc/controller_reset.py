@@ -15,7 +15,7 @@ from .observers import wheel_nominal_inertia
 from .posture import check_posture
 from .sagittal import sagittal_dynamics
 from .state import State
-from .velocity import LEAN
+from .velocity import EQ_PLAN, LEAN, LEAN_FF
 
 __all__ = ["ControllerReset"]
 
@@ -42,6 +42,13 @@ class ControllerReset:
                 self.estimator.reset(None, meas)
             self._est_in.tau_arm = np.zeros(self.n_arm)
             self._est_in.tau_w = self._est_in.ddqw = 0.0
+        # the model at the state, with the prior's masses, before the terms below are taken
+        # from Pinocchio's data (a robot driven through its sagittal view: the planar loop's 1)
+        lean_gain = 1.0
+        if not self.sagittal:
+            lean_gain = r.gravity / r.sagittal.lean_acceleration(
+                r.sagittal.reduced(meas)[0], cog_held=self._task is not None
+            )
         M, h = r.dynamics(c, nu)
         Ms, hs = self._sag.M, self._sag.h
         sagittal_dynamics(M, h, r.R, Ms, hs)
@@ -69,9 +76,15 @@ class ControllerReset:
         self.q0_eq = self._equilibrium_pitch()
         self._eq_follow[:] = 0.0
         self._eq_follow[LEAN] = self.q0_eq
-        self._s0 = self.lever * c[3]
+        # with the arm's CoG held only the body leans: the rigid lever point then runs ahead
+        # by L lean, which is planned motion (docs/robot-3d.md, "Speed or position")
+        self.velocity_loop.lean_planned = self._task is not None and not self.sagittal
+        self.velocity_loop.state[LEAN_FF] = 0.0  # the loop restarts: no lean planned
+        self.velocity_loop.state[EQ_PLAN] = self.q0_eq
+        self._s0 = self.lever * (c[3] - (self.q0_eq if self.velocity_loop.lean_planned else 0.0))
         s_c, v_c = self._slow(c, nu)
         self.velocity_loop.reset(s_c, v_c, c[3], self.q0_eq)
+        self.velocity_loop.lean_gain = lean_gain
         self.yaw_loop.reset(c[2], nu[1])
         can_lean = self._task is not None and 1 in self._task.rows
         self.lateral.reset(cog, can_lean, c[3], nu[0], nu[1])

@@ -19,7 +19,7 @@ from .model import cog_equilibrium_pitch, cog_equilibrium_rates
 from .spatial_kernels import slow_coordinates
 from .state import State
 from .validation import as_scalar
-from .velocity import DLEAN, follow_equilibrium
+from .velocity import DLEAN, EQ_PLAN, LEAN_FF, PLAN, follow_equilibrium
 
 __all__ = ["PitchReference"]
 
@@ -43,14 +43,26 @@ class PitchReference:
 
     def _slow(self, c: Sequence[float], nu: Sequence[float]) -> tuple[float, float]:
         """The path length and speed the velocity loop feeds back [m, m/s]: those of the point
-        a lever L = R / beta above the axle, s + L q0 and v + L (dq0 - dq0_e), whose
+        a lever L = R / beta above the axle, s + L (q0 - lean) and v + L (dq0 - dq0_p), whose
         acceleration by eq. 32 does not depend on the wheel acceleration (docs/robot-3d.md,
-        "Velocity mode on a tall robot"); dq0_e is the rate at which the pitch reference
-        follows a moving equilibrium alone (:func:`~twmm_wbc.velocity.follow_equilibrium`),
-        a planned re-leaning the loop must not damp. ``c``, ``nu``: the chart and rates
+        "Velocity mode on a tall robot"); lean is the planned pitch (:meth:`_planned_pitch`:
+        the equilibrium's planned motion and what the speed reference asks for its
+        acceleration) and dq0_p the pitch reference's rate from the equilibrium's motion and
+        that lean alone (:func:`~twmm_wbc.velocity.follow_equilibrium`): planned leaning the
+        loop must neither damp nor take for a drive. ``c``, ``nu``: the chart and rates
         (arrays, or the tick's lists of floats)."""
         return slow_coordinates(self.robot.R, self.lever, self._s0, c, nu,
-                                float(self._eq_follow[DLEAN]))  # fmt: skip
+                                self._planned_pitch(), float(self._eq_follow[DLEAN]))  # fmt: skip
+
+    def _planned_pitch(self) -> float:
+        """The pitch [rad] the lever point is measured about: with a planned lean
+        (:attr:`~twmm_wbc.velocity.VelocityLoop.lean_planned`) the equilibrium's planned pitch
+        (state[EQ_PLAN]: its commanded rate integrated) and the speed reference's lean, else
+        that lean alone (0 when nothing is planned; :mod:`twmm_wbc.velocity`)."""
+        st = self.velocity_loop.state
+        if self.velocity_loop.lean_planned:
+            return float(st[EQ_PLAN] + st[LEAN_FF])
+        return float(st[LEAN_FF])
 
     def _equilibrium_rates(self) -> tuple[float, float]:
         """The rate and acceleration of the equilibrium pitch [rad/s, rad/s^2] from the CoG
@@ -87,7 +99,10 @@ class PitchReference:
             self.q0_eq = loop.q0_eq = self._equilibrium_pitch()
             loop.dq0_eq, loop.ddq0_eq = self._equilibrium_rates()
             follow_equilibrium(float(loop.gains.omega_f), self.dt, self._eq_follow, loop.q0_eq,
-                               loop.dq0_eq, loop.ddq0_eq, self._eq_out)  # fmt: skip
+                               loop.dq0_eq, loop.ddq0_eq, float(loop.state[PLAN]),
+                               self._eq_out)  # fmt: skip
+        if loop.lean_planned:  # the equilibrium's planned motion (VelocityLoop)
+            loop.state[EQ_PLAN] += loop.dq0_eq * self.dt
         s, v = self._slow(self._c, self._nu)
         loop.pitch_reference(s, v, self._speed_command(cmd.v), ref)
 
@@ -106,6 +121,9 @@ class PitchReference:
             self._handover = cmd.v is None
             return cmd
         if not self._stopping and cmd.v is None:  # the loop starts from pitch mode
+            st = self.velocity_loop.state
+            st[LEAN_FF] = 0.0  # the loop restarts: no lean planned, about this equilibrium
+            st[EQ_PLAN] = self.q0_eq
             s, v = self._slow(meas.chart(), meas.rates())
             self.velocity_loop.reset(s, v, float(self._ref[0]), self.q0_eq)
         self._stopping = True

@@ -45,9 +45,17 @@ from .rotations import yaw_matrix
 from .spatial_model import Robot
 from .state import State
 from .trajectory import Trajectory
-from .velocity import LEAN, VelocityGains, lean_filter
+from .velocity import LEAN, VelocityGains, VelocityLoop, lean_filter
 
-__all__ = ["PLAN_SPAN_MAX", "EEWindow", "PlannedPath", "Reach", "ReachTarget", "nominal_base"]
+__all__ = [
+    "PLAN_SPAN_MAX",
+    "EEWindow",
+    "PlannedPath",
+    "Reach",
+    "ReachTarget",
+    "nominal_base",
+    "plan_lean_gain",
+]
 
 #: the nominal base's sample time [s]
 NOMINAL_DT = 1e-3
@@ -84,12 +92,14 @@ def _first(x) -> float:
 
 
 def nominal_base(state: State, t_end: float, gains: VelocityGains, gravity: float,
-                 dt: float = NOMINAL_DT, v=None, w=None,
-                 t0: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+                 dt: float = NOMINAL_DT, v=None, w=None, t0: float = 0.0,
+                 lean_gain: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """The base's nominal path as the velocity loop's reference model makes it.
 
-    The speed command is rate-limited to ``gains.max_accel`` [m/s^2]; the lean is
-    atan(a_ref / g) through the loop's lean filter (``gains.omega_f``); in pitch mode
+    The speed command goes through the loop's own speed reference
+    (:meth:`~twmm_wbc.velocity.VelocityLoop.reference`: within ``gains.max_accel`` [m/s^2],
+    jerk limited by ``gains.max_jerk``); the lean is the one it asks, atan(lean_gain a_ref /
+    g) with its lead, through the loop's lean filter (``gains.omega_f``); in pitch mode
     (``v`` None) the base stays and does not lean.
 
     Args:
@@ -98,6 +108,8 @@ def nominal_base(state: State, t_end: float, gains: VelocityGains, gravity: floa
         v: the speed command [m/s] (a number, a Trajectory or t -> value; None: pitch mode).
         w: the yaw-rate command [rad/s] (the same forms; None: 0).
         t0: the commands' time at the start [s].
+        lean_gain: the loop's :attr:`~twmm_wbc.velocity.VelocityLoop.lean_gain` (the
+            controller sets it at reset; :func:`plan_lean_gain`).
 
     Returns:
         The times from ``t0`` [s], (x, y, psi) per time [m, m, rad] and the lean beyond the
@@ -108,20 +120,30 @@ def nominal_base(state: State, t_end: float, gains: VelocityGains, gravity: floa
     pose = np.empty((len(t), 3))
     lean = np.zeros(len(t))
     x, y, psi, speed = state.x, state.y, state.psi, state.v
-    step, wf = gains.max_accel * dt, float(gains.omega_f)
+    wf = float(gains.omega_f)
+    loop = VelocityLoop(gains, dt, gravity)  # its speed reference alone
+    loop.reset(0.0, speed, 0.0, 0.0)
+    loop.lean_gain = lean_gain
     filt, out = np.zeros(8), np.zeros(3)  # the loop's lean filter (LEAN, DLEAN of its state)
     for k, tk in enumerate(t):
         pose[k] = (x, y, psi)
         lean[k] = filt[LEAN]
-        a = 0.0
+        target = 0.0
         if v_of is not None:
-            a = max(-step, min(step, v_of(t0 + tk) - speed)) / dt
-            speed += a * dt
-        lean_filter(wf, dt, filt, math.atan(a / gravity), out)
+            speed, target = loop.reference(v_of(t0 + tk))
+        lean_filter(wf, dt, filt, target, out)
         x += speed * math.cos(psi) * dt
         y += speed * math.sin(psi) * dt
         psi += (0.0 if w_of is None else w_of(t0 + tk)) * dt
     return t, pose, lean
+
+
+def plan_lean_gain(robot: Robot, state: State) -> float:
+    """The velocity loop's lean gain [-] the controller sets at reset with a CoG task from
+    ``state`` (g over :meth:`~twmm_wbc.sagittal.SagittalView.lean_acceleration`): the CoG
+    plan is made with a CoG task."""
+    view = robot.sagittal
+    return robot.gravity / view.lean_acceleration(view.reduced(state)[0], cog_held=True)
 
 
 class PlannedPath:
@@ -152,8 +174,9 @@ class PlannedPath:
                 f"{PLAN_SPAN_MAX:g} s from its start; these end {t_end:g} s after it (give "
                 "the last window an earlier stop, or plan with cog=False)"
             )
+        gain = plan_lean_gain(robot, state)
         self._t, self._pose, self._lean = nominal_base(state, t_end, gains, robot.gravity,
-                                                       v=v, w=w, t0=t0)  # fmt: skip
+                                                       v=v, w=w, t0=t0, lean_gain=gain)  # fmt: skip
         self._p0 = robot.ee(state.chart(), state.rates()).pose.translation.copy()
         self._starts: dict[int, tuple] = {}
         #: the plan (:class:`~twmm_wbc.reach_plan.ReachPlan`), its times from ``t0``

@@ -207,3 +207,37 @@ class SagittalView:
         """Pitch [rad] that balances while the arm holds its CoG at ``x_cog`` [m] in the
         vehicle frame (:func:`~twmm_wbc.model.cog_equilibrium_pitch`)."""
         return cog_equilibrium_pitch(self.body_mass, self.body_com, self.arm_mass, x_cog)
+
+    def lean_acceleration(self, qr, cog_held: bool) -> float:
+        """The base's steady acceleration per unit tan(lean) beyond the equilibrium [m/s^2]:
+        what velocity mode's lean buys (docs/robot-3d.md, "Speed or position").
+
+        Accelerating at a with a constant lean, the lever point L = R / beta of eq. 32 moves
+        with the base and a = L gamma(q0): to first order in the lean delta, a = g R Z delta /
+        (M_ww + M_w0), Z the mass moment [kg m] above the axle of what leans with the body,
+        (M_ww, M_w0) the wheel row of the reduced inertia. A rigid robot (the arm held) leans
+        whole, Z = M_w0 / R and about g; a CoG task holds the arm's CoG in the vehicle frame,
+        so only the body leans and a lean buys 3-4 times less on a mounted arm.
+
+        Args:
+            qr: the reduced state [theta_w, q0, q1..qn] [rad] the inertia is taken at.
+            cog_held: a CoG task holds the arm's CoG (False: the arm leans with the body).
+
+        Returns:
+            g R Z / (M_ww + M_w0) [m/s^2] at the equilibrium pitch, or the gravity if that is
+            not a positive number (nothing above the axle).
+        """
+        qr = as_vector("qr", qr, self.n)
+        M = self.mass_matrix(qr)
+        cx, cz = self.body_com
+        if cog_held:
+            x_cog = float(self.arm_cog(qr, None).pos[0])
+            q0 = self.cog_equilibrium_pitch(x_cog)
+        else:
+            q0 = self.static_equilibrium_pitch(qr[2:])
+        z = self.body_mass * (cz * math.cos(q0) - cx * math.sin(q0))
+        if not cog_held:
+            at_eq = np.concatenate(([qr[0], q0], qr[2:]))
+            z += self.arm_mass * float(self.arm_cog(at_eq, None).pos[1])
+        accel = self.gravity * self.R * z / (M[0, 0] + M[0, 1])
+        return accel if accel > 0.0 and math.isfinite(accel) else self.gravity

@@ -78,11 +78,13 @@ def id_feedforward(M, h, dv, dw, ddq0, ddq_arm, nominal, ddnu, out):
 
 
 @kernel
-def slow_coordinates(R, L, s0, c, nu, dlean):
+def slow_coordinates(R, L, s0, c, nu, lean, dlean):
     """The velocity loop's path length and speed [m, m/s] (see the 3D controller's
     ``_slow``) from the chart ``c``, rates ``nu``, the lever L [m], the path length at reset
-    s0 [m] and the equilibrium follower's rate dlean [rad/s]."""
-    s = R * 0.5 * (c[4] + c[5]) + L * c[3] - s0
+    s0 [m], the lean the speed reference asks [rad] (the loop's state[LEAN_FF]) and the
+    planned pitch rate dlean [rad/s] (the equilibrium follower's): s + L (q0 - lean) and
+    v + L (dq0 - dlean)."""
+    s = R * 0.5 * (c[4] + c[5]) + L * (c[3] - lean) - s0
     return s, nu[0] + L * (nu[2] - dlean)
 
 

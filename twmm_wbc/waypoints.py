@@ -12,8 +12,10 @@ The law is a line of sight to the current waypoint:
   least ``min_corner`` of it): the base slows for the turn it takes. At the last waypoint the
   speed is also at most ``k_stop`` times the distance along the heading (negative past it);
 - a waypoint is passed when the base is within ``pass_radius`` of it; within ``hold_radius``
-  of the last one the heading is held (w = 0) instead of chasing the bearing, and within
-  ``stop_radius`` the commands go to 0 and stay there (:attr:`WaypointFollower.done`);
+  of the last one the yaw rate follows the arc through the point tangent to the heading (pure
+  pursuit: w = v 2 sin(error) / d, so it turns only as it moves and a base beside the point
+  still steers onto it), instead of chasing the bearing, and within ``stop_radius`` the
+  commands go to 0 and stay there (:attr:`WaypointFollower.done`);
 - the speed command is jerk limited: its acceleration moves towards k_speed (profile - v),
   within +-``accel``, by at most ``jerk``; the yaw rate by at most ``yaw_accel``. A balancing
   base leans with the speed command's acceleration (about atan(a / g), more while the
@@ -54,7 +56,8 @@ class WaypointGains:
         pass_radius [m]: an inner waypoint is passed within it.
         stop_radius [m]: within it of the last waypoint the commands go to 0 and stay there
             (the velocity loop holds the base where it is).
-        hold_radius [m]: the heading is held within it of the last waypoint.
+        hold_radius [m]: within it of the last waypoint the yaw rate follows the arc
+            through the point (w = v 2 sin(error) / d) instead of the bearing.
         min_corner: the least corner speed, a share of ``speed``.
     """
 
@@ -181,8 +184,10 @@ class WaypointFollower:
         if self.index == last:
             along = d * math.cos(err)  # < 0: past it, back up
             v_des = math.copysign(min(v_des, g.k_stop * abs(along)), along)
-            w_des = 0.0 if d < g.hold_radius else g.k_heading * err
-            if d >= g.hold_radius:
+            if d < g.hold_radius:  # the arc through the point (pure pursuit), w = v kappa
+                w_des = self.v * 2.0 * math.sin(err) / max(d, g.stop_radius)
+            else:
+                w_des = g.k_heading * err
                 v_des *= _facing(err)
         else:
             v_des *= _facing(err)
