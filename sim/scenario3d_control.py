@@ -62,7 +62,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from twmm_wbc.cog_task3d import TASK_ROWS, task_rows
-from twmm_wbc.config import ARM_TORQUES, ESTIMATOR_AUTO
+from twmm_wbc.config import ARM_TORQUES, ESTIMATOR_AUTO, STATION_KEEPING
 from twmm_wbc.ee_windows import EEWindow, smoothstep
 from twmm_wbc.reach import PLAN_SPAN_MAX
 from twmm_wbc.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
@@ -95,15 +95,16 @@ __all__ = [
 
 #: the ``[controller]`` keys of a controlled 3D scenario, beside ``fall_limit_deg``
 CONTROLLER_KEYS = {"balancer", "arm_task", "coupling", "arm_torque", "cog_rows", "cog_targets",
-                   "qp_backend", "estimator", "traction_mu", "ee_kp", "ee_kv"}  # fmt: skip
+                   "qp_backend", "estimator", "traction_mu", "ee_kp", "ee_kv",
+                   "k_lean"}  # fmt: skip
 #: the keys among them that take a number (the others a name, :func:`choices3d`)
-_NUMBER_KEYS = {"traction_mu", "ee_kp", "ee_kv"}
+_NUMBER_KEYS = {"traction_mu", "ee_kp", "ee_kv", "k_lean"}
 #: the parts' registries, whose names for a 3D robot are the keys' values
 _REGISTRIES = {"balancer": BALANCERS, "arm_task": ARM_TASKS, "coupling": PITCH_MODELS}
 _DEFAULTS = {"balancer": "backstepping", "arm_task": "cog", "coupling": "vdip",
              "arm_torque": "id", "cog_rows": "auto", "cog_targets": "hold",
              "estimator": ESTIMATOR_AUTO, "traction_mu": None, "ee_kp": None,
-             "ee_kv": None}  # fmt: skip
+             "ee_kv": None, "k_lean": None}  # fmt: skip
 #: the planes a circle may lie in, as the (first, second) axes of the frame
 PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2), "yx": (1, 0), "zx": (2, 0), "zy": (2, 1)}
 FRAMES = ("vehicle", "world")
@@ -122,8 +123,10 @@ class Control3D:
 
     Attributes:
         settings: the ``[controller]`` choices (balancer, arm_task, coupling, arm_torque,
-            cog_rows, cog_targets, qp_backend, estimator), traction_mu (None: no cap) and
-            ee_kp [1/s^2], ee_kv [1/s] (the end-effector task's PD; None: its default).
+            cog_rows, cog_targets, qp_backend, estimator), traction_mu (None: no cap),
+            ee_kp [1/s^2], ee_kv [1/s] (the end-effector task's PD; None: its default) and
+            k_lean [1/s] (the velocity loop's learnt equilibrium lean; None: the 3D loop's
+            default, none).
         v: the speed command (velocity mode) or None (pitch mode). q0: the pitch (pitch
             mode; its ``about`` says from what) or None. w: the yaw rate.
         cog: ``x``, ``y``, ``z`` -> the CoG target [m] (its ``about`` says from what), or
@@ -157,8 +160,11 @@ class Control3D:
         s = self.settings
         ee = EETaskGains()
         gains = {k: s[f"ee_{k}"] for k in ("kp", "kv") if s.get(f"ee_{k}") is not None}
+        k_lean = s.get("k_lean")
+        velocity = None if k_lean is None else replace(STATION_KEEPING, k_lean=k_lean)
         return ControllerConfig(balancer=s["balancer"], arm_task=s["arm_task"],
                                        coupling=s["coupling"], ee=replace(ee, **gains),
+                                       velocity=velocity,
                                        arm_torque=s["arm_torque"], dt=dt,
                                        cog=SpatialCoGGains(rows=s["cog_rows"]),
                                        fall_limit=fall_limit,

@@ -295,6 +295,9 @@ RANGES: dict[str, Range] = {
                               "gain (default 400; with ee_kv 40 a 20 rad/s task)", open_lo=True),
     "controller.ee_kv": Range(0.0, 200.0, "1/s", "3D: its rate gain (default 40; 2 sqrt(ee_kp) "
                               "is critically damped)", open_lo=True),
+    "controller.k_lean": Range(0.0, 10.0, "1/s", "3D: the rate at which the velocity loop "
+                               "learns the lean its flat-floor model lacks (a ramp, a wrong "
+                               "payload); default 0, none"),
     "plant.slope_deg": Range(-30.0, 30.0, "deg", "3D, MuJoCo: a ramp about world y (> 0 rises "
                              "along +x); a wheel grips ~40 deg at mu = 0.8"),
     "plant.slope_x": Range(-1000.0, 1000.0, "m", "3D, MuJoCo: where the ramp starts, as "

@@ -32,6 +32,12 @@ ANGLE_TOL, POSITION_TOL, RATE_TOL, FORCE_TOL = 1e-3, 1e-3, 1e-2, 0.1
 #: Steps of 1 ms after which the normal forces compare (the contact's 2 ms time constant:
 #: 0.7 N off at the first step, 0.014 N at the fifth, on the Z1).
 SETTLE = 5
+#: The ice of the slip test: a floor below the 0.03 that the 3D speed reference's 0.3 m/s^2
+#: needs, and a run [s] long enough for a 1 m/s step at that acceleration (docs/mujoco.md).
+ICE_MU, ICE_RUN = 0.025, 7.0
+#: The velocity loop's learnt lean on terrain [1/s] (``[controller] k_lean``): its model is the
+#: flat floor's, and the lean a ramp needs it otherwise finds through a position lag.
+TERRAIN_K_LEAN = 1.0
 
 
 def _balanced(name: str, **rates) -> tuple:
@@ -190,17 +196,19 @@ def test_on_ice_a_hard_torque_spins_the_wheels_and_the_runner_goes_on():
 
 @pytest.mark.slow
 def test_on_ice_the_controller_slips_and_recovers():
-    """The figure of docs/mujoco.md: on mu = 0.05 the paper's robot slips for about 1.4 s
-    under a 1 m/s speed step (its wheels up to 0.2 m/s ahead of the base) and keeps its
-    balance; on mu = 1 the same command does not slip."""
+    """The figure of docs/mujoco.md: the speed reference of a 3D robot accelerates at up to
+    0.3 m/s^2 (``STATION_KEEPING.max_accel``), which needs a floor of mu ~0.03; on mu = 0.025
+    the paper's robot slips for about 3 s under a 1 m/s speed step (its wheels up to 0.85 m/s
+    ahead of the base), keeps its balance and gets going (a 7 s run: the step takes 3.5 s
+    at that acceleration); on mu = 1 the same command does not slip."""
     robot = spatial_robot("paper")
-    plant = MujocoPlant(robot, mu=0.05)
-    ice = speed_step(plant, 1.0, 0.5, 3.5)
+    plant = MujocoPlant(robot, mu=ICE_MU)
+    ice = speed_step(plant, 1.0, 0.5, ICE_RUN)
     assert not ice["fallen"] and plant.contact_event is not None
     assert ice["slip"].max() > 0.1 and np.max(ice["rim"] - ice["v"]) > 0.1
     assert ice["slip"][-200:].max() < 0.01  # rolling again at the end
     assert ice["v"][-1] > 0.9  # and it got going
-    dry = speed_step(MujocoPlant(robot, mu=1.0), 1.0, 0.5, 3.5)
+    dry = speed_step(MujocoPlant(robot, mu=1.0), 1.0, 0.5, ICE_RUN)
     assert not dry["fallen"] and dry["slip"].max() < 0.01
 
 
@@ -222,7 +230,8 @@ def test_the_controller_holds_on_mujoco_as_on_the_exact_plant(experiment):
 
 def _drive(robot: str, plant: dict, duration: float):
     """The Z1 (or ``robot``) driven at 0.3 m/s (ramped up over 1 s) on MuJoCo over the
-    ``plant`` table's terrain; the contact points' largest slip on the ramp's part of the run
+    ``plant`` table's terrain, the velocity loop learning the lean the terrain needs
+    (:data:`TERRAIN_K_LEAN`); the contact points' largest slip on the ramp's part of the run
     (x > 1 m) is kept in ``metrics["ramp_slip"]``."""
     from twmm_wbc.sim.control_policy3d import ControlPolicy3D
     from twmm_wbc.sim.runner3d import build_plant, initial_state
@@ -231,7 +240,7 @@ def _drive(robot: str, plant: dict, duration: float):
     sc = parse_scenario({
         "robot": robot, "duration": duration,
         "initial": {"q0_deg": "equilibrium", "q_deg": [0.0, 85.0, -82.5, 0.0, 0.0, 0.0]},
-        "controller": {"arm_task": "cog"},
+        "controller": {"arm_task": "cog", "k_lean": TERRAIN_K_LEAN},
         "commands": {"v": {"kind": "ramp", "start": 0.0, "stop": 1.0, "from": 0.0, "to": 0.3},
                      "x_cog": "hold", "z_cog": "hold"},
         "plant": {"engine": "mujoco", "mu": 1.0} | plant})  # fmt: skip
@@ -251,12 +260,13 @@ def _drive(robot: str, plant: dict, duration: float):
 @pytest.mark.slow
 def test_the_z1_drives_up_a_5_deg_ramp_and_over_a_1_cm_bump():
     """docs/mujoco.md's terrain acceptance: up a 5 deg ramp (from x = 0.5 m) at 0.3 m/s the
-    Z1 stays up and climbs (0.7 m along x in 6 s: it slows to ~0.19 m/s at the kink and
-    speeds up again), rolling (the slip at the contact point on the ramp, found along the
-    contact normal, stays below the plant's slip speed; straight below the axle it would read
-    ~v sin 5 deg = 0.026 m/s), leaning into the slope (its pitch more than 5 deg ahead of the
-    flat floor's equilibrium; 8.7 deg measured); over a 1 cm box it stays up, the wheels
-    slip at its edge and hop (a lift-off)."""
+    Z1 stays up and climbs (0.7 m along x in 6 s; 0.95 m measured: it slows to ~0.1 m/s at
+    the kink while it leans into the slope, and speeds up again), rolling (the slip at the
+    contact point on the ramp, found along the contact normal, stays below the plant's slip
+    speed; straight below the axle it would read ~v sin 5 deg = 0.026 m/s), leaning into the
+    slope (its pitch more than 5 deg ahead of the flat floor's equilibrium; 8.8 deg
+    measured); over a 1 cm box it stays up, the wheels slip at its edge and hop (a
+    lift-off)."""
     log, ramp, slip = _drive("z1", {"slope_deg": 5.0, "slope_x": 0.5}, 6.0)
     c = log.columns
     assert not log.fallen and c["x"][-1] > 1.2 and slip < ramp.slip_speed
