@@ -1,10 +1,11 @@
 """The slip figure of docs/mujoco.md: the controller asked for 1 m/s on ice, on MuJoCo.
 
-The paper's robot and the Z1 balance on a floor of mu = 0.05 (and, for reference, mu = 1);
-at 0.5 s the 3D controller is asked for v = 1 m/s (a step). The figure shows per robot the
-base speed v and the wheels' rim speed R dtheta (mean of the two), the contact points' slip
-speed, and the pitch. Writes docs/figures/mujoco-slip.png (or the path given) and prints the
-figures the docs quote.
+The paper's robot and the Z1 balance on a floor of mu = 0.025 (and, for reference, mu = 1);
+at 0.5 s the 3D controller is asked for v = 1 m/s (a step). Its speed reference accelerates
+at up to 0.3 m/s^2, which a floor of mu ~0.03 carries: on mu = 0.05 the step no longer
+slips. The figure shows per robot the base speed v and the wheels' rim speed R dtheta (mean
+of the two), the contact points' slip speed, and the pitch. Writes
+docs/figures/mujoco-slip.png (or the path given) and prints the figures the docs quote.
 
     python bench/mujoco_slip_figure.py [PATH]
 """
@@ -25,7 +26,9 @@ from twmm_wbc.robot_loading import load_robot
 from twmm_wbc.sim.engine_compare import speed_step
 from twmm_wbc.sim.mujoco_plant import MujocoPlant
 
-DURATION, STEP_AT, V_CMD = 4.0, 0.5, 1.0
+DURATION, STEP_AT, V_CMD = 7.0, 0.5, 1.0
+#: the ice's friction coefficient (below the 0.3 m/s^2 reference's ~0.03)
+MU_ICE = 0.025
 
 
 def drive(name: str, mu: float) -> dict:
@@ -42,7 +45,7 @@ def main(path: Path) -> None:
     robots = ("paper", "z1")
     fig, axes = plt.subplots(3, 2, figsize=(11, 8), sharex=True)
     for j, name in enumerate(robots):
-        for mu, style in ((0.05, "-"), (1.0, ":")):
+        for mu, style in ((MU_ICE, "-"), (1.0, ":")):
             r = drive(name, mu)
             sliding = r["t"][r["slip"] > 0.01]
             span = (sliding.min(), sliding.max()) if sliding.size else (math.nan, math.nan)

@@ -7,7 +7,7 @@ largest |pitch|, the pitch and the speed over the last 2 s (on the ramp), the pe
 torque and the least normal force.
 
     python bench/mujoco_terrain.py [--slopes 0,5,10,...] [--bumps 0.01,0.02,...]
-        [--speed truth | encoders+imu]
+        [--speed truth | encoders+imu] [--k-lean K]
 """
 
 from __future__ import annotations
@@ -25,11 +25,16 @@ POSTURE, V, RAMP, DURATION = [0.0, 85.0, -82.5, 0.0, 0.0, 0.0], 0.3, 1.0, 8.0
 
 
 def drive_over(slope_deg: float = 0.0, bump: float = 0.0, duration: float = DURATION,
-               robot: str = "z1", q_deg=POSTURE, speed: str = "truth"):  # fmt: skip
+               robot: str = "z1", q_deg=POSTURE, speed: str = "truth",
+               k_lean: float | None = None):  # fmt: skip
     """The scenario: ``robot`` driven at :data:`V` up a ramp of ``slope_deg`` [deg] from
     x = 0.5 m, or over a bump ``bump`` [m] high (0.2 m long, leading edge at x = 0.5 m), the
     controller reading the speed from ``speed`` (``[sensors.v] source``; the table's: the
-    truth, a MuJoCo run's default: "encoders+imu")."""
+    truth, a MuJoCo run's default: "encoders+imu") and learning the lean the terrain needs
+    at ``k_lean`` [1/s] (``[controller] k_lean``; None: the default, not at all)."""
+    controller: dict = {"arm_task": "cog"}
+    if k_lean is not None:
+        controller["k_lean"] = k_lean
     plant: dict = {"engine": "mujoco", "mu": 1.0}
     if slope_deg:
         plant |= {"slope_deg": slope_deg, "slope_x": 0.5}
@@ -38,15 +43,16 @@ def drive_over(slope_deg: float = 0.0, bump: float = 0.0, duration: float = DURA
     return parse_scenario3d({
         "name": "terrain", "robot": robot, "duration": duration, "dt": 0.001,
         "initial": {"q0_deg": "equilibrium", "q_deg": q_deg},
-        "controller": {"arm_task": "cog"},
+        "controller": controller,
         "commands": {"v": {"kind": "ramp", "start": 0.0, "stop": RAMP, "from": 0.0, "to": V},
                      "x_cog": "hold", "z_cog": "hold"},
         "plant": plant, "sensors": {"v": {"source": speed}}})  # fmt: skip
 
 
-def figures(slope_deg: float = 0.0, bump: float = 0.0, speed: str = "truth") -> dict:
-    """One run's figures (see the module's text)."""
-    res = run_scenario3d(drive_over(slope_deg, bump, speed=speed))
+def figures(slope_deg: float = 0.0, bump: float = 0.0, speed: str = "truth",
+            k_lean: float | None = None) -> dict:  # fmt: skip
+    """One run's figures (see the module's text; ``k_lean`` as :func:`drive_over`'s)."""
+    res = run_scenario3d(drive_over(slope_deg, bump, speed=speed, k_lean=k_lean))
     col = res.log.columns
     t = col["t"]
     late = t > t[-1] - 2.0
@@ -65,6 +71,12 @@ def main() -> None:
     ap.add_argument("--slopes", default="0,5,10,15,20")
     ap.add_argument("--bumps", default="0.01,0.02,0.03,0.04,0.05")
     ap.add_argument("--speed", default="truth", help="the speed read: truth | encoders+imu | ...")
+    ap.add_argument(
+        "--k-lean",
+        type=float,
+        default=None,
+        help="[controller] k_lean [1/s]: the learnt lean (default: none)",
+    )
     args = ap.parse_args()
     cases = [(float(s), 0.0) for s in args.slopes.split(",") if s]
     cases += [(0.0, float(b)) for b in args.bumps.split(",") if b]
@@ -73,7 +85,7 @@ def main() -> None:
     print("| " + " | ".join(keys) + " |")
     print("|" + "---|" * len(keys))
     for slope, bump in cases:
-        f = figures(slope, bump, args.speed)
+        f = figures(slope, bump, args.speed, args.k_lean)
         print("| " + " | ".join(f"{f[k]:.3g}" if isinstance(f[k], float) else str(f[k])
                                 for k in keys) + " |", flush=True)  # fmt: skip
 

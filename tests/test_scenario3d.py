@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import pytest
 
@@ -217,6 +218,25 @@ def test_the_end_effector_gains_parse():
     assert plain.control.config(plain.dt, plain.fall_limit).ee == EETaskGains()
 
 
+def test_the_learnt_lean_reaches_the_velocity_loop():
+    """[controller] k_lean sets the 3D velocity loop's learnt-lean rate and nothing else of
+    its gains; absent, the loop is the default one, which learns none."""
+    from spatial_helpers import spatial_robot
+
+    from twmm_wbc.config import STATION_KEEPING
+    from twmm_wbc.controller import Controller
+
+    sc = parse_scenario({"robot": "z1", "commands": {"v": 0.3}, "controller": {"k_lean": 1.5}})
+    config = sc.control.config(sc.dt, sc.fall_limit)
+    assert config.velocity == replace(STATION_KEEPING, k_lean=1.5)
+    robot = spatial_robot("z1")
+    assert Controller(robot, config).velocity_loop.gains.k_lean == 1.5
+    plain = parse_scenario({"robot": "z1", "commands": {"v": 0.3}})
+    config = plain.control.config(plain.dt, plain.fall_limit)
+    assert config.velocity is None
+    assert Controller(robot, config).velocity_loop.gains == STATION_KEEPING
+
+
 @pytest.mark.parametrize(
     "extra, needle",
     [
@@ -249,6 +269,8 @@ def test_the_end_effector_gains_parse():
         ({"controller": {"traction_mu": "wet"}}, "scenario.controller.traction_mu: "),
         ({"controller": {"ee_kp": 0.0}}, "scenario.controller.ee_kp: must be in (0, 5000] 1/s^2"),
         ({"controller": {"ee_kv": 300.0}}, "scenario.controller.ee_kv: must be in (0, 200] 1/s"),
+        ({"controller": {"k_lean": -0.5}}, "scenario.controller.k_lean: must be in [0, 10] 1/s"),
+        ({"controller": {"k_lean": "fast"}}, "scenario.controller.k_lean: "),
     ],
 )  # fmt: skip
 def test_bad_terrain_and_speed_keys_name_their_path(extra, needle):

@@ -82,8 +82,9 @@ BASE_3D_CONTROL = "reach-while-driving"
 KEYS_3D_CONTROL = ("commands.w", "commands.x_cog/y_cog/z_cog", "sensors.v.blend_s",
                    "sensors.v.slip_speed", "sensors.v.grip_s", "sensors.v.accel_noise",
                    "sensors.v.accel_bias", "controller.traction_mu", "controller.ee_kp",
-                   "controller.ee_kv", "commands.x_cog/y_cog/z_cog (origin)", "commands.ee[i].ramp",
-                   "commands.ee[i].radius", "commands.ee[i].point/center[k] (vehicle)",
+                   "controller.ee_kv", "controller.k_lean", "commands.x_cog/y_cog/z_cog (origin)",
+                   "commands.ee[i].ramp", "commands.ee[i].radius",
+                   "commands.ee[i].point/center[k] (vehicle)",
                    "commands.ee[i].point/center[k] (world)", "commands.waypoints.points[i][k]",
                    "commands.waypoints.speed", "commands.waypoints.accel/decel",
                    "commands.waypoints.jerk", "commands.waypoints.max_yaw_rate",
@@ -332,7 +333,8 @@ def boundary_mutation_3d(rng: random.Random, data: dict, key: str) -> None:
     elif key.endswith("(world)"):
         data["commands"]["ee"][1] = {"frame": "world", "start": 6.6667,
                                      "point": [b, 0.0, 0.7]}  # fmt: skip
-    elif key in ("controller.traction_mu", "controller.ee_kp", "controller.ee_kv"):
+    elif key in ("controller.traction_mu", "controller.ee_kp", "controller.ee_kv",
+                 "controller.k_lean"):  # fmt: skip
         _put(data, ("controller", key.split(".")[1]), b)
     elif key.startswith("sensors.v."):  # the fused speed, whose estimator the keys set
         data["sensors"] = {"v": {"source": "encoders+imu", key.split(".")[2]: b}}
