@@ -198,10 +198,10 @@ class PolicyDriver:
         return SpatialRows(robot, self.columns)
 
     def log(self, record, plant):
-        """The 3D :class:`~.runner3d.RunLog3D`: the record and the plant's contact event."""
-        from .runner3d import RunLog3D
+        """The :class:`~.runner.RunLog` of the record and the plant's contact event."""
+        from .runner import RunLog
 
-        return RunLog3D.of_record(record, plant, self.fall_limit)
+        return RunLog.of_record(record, plant, self.fall_limit)
 
     def reset(self, state: State) -> None:
         """Nothing to reset: a policy resets itself on its first call."""

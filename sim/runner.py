@@ -19,7 +19,7 @@ from twmm_wbc.controller import Command, Controller
 from twmm_wbc.deprecated import warn_renamed
 from twmm_wbc.state import State
 
-from .contact import OK
+from .contact import LIFT_OFF, OK, SLIP
 from .driver import FIRST_TICKS, ControllerDriver, Driver, estimator_columns
 from .log_schema import log_columns
 from .plant import Plant
@@ -27,16 +27,20 @@ from .plant_protocol import PlantBackend
 from .sensors import PitchSensor
 
 __all__ = ["BLOCK_ROWS", "FIRST_TICKS", "KEEP_ROWS", "STATUSES", "RowStream", "RunLog",
-           "RunRecord", "Sink", "estimator_columns", "fault_records", "log_columns", "run",
-           "run_closed_loop"]  # fmt: skip
+           "RunRecord", "Sink", "contact_event", "estimator_columns", "fault_records",
+           "log_columns", "run", "run_closed_loop"]  # fmt: skip
 
 #: rows gathered before they go to the sinks and the in-memory copy
 BLOCK_ROWS = 4096
 #: the most rows the in-memory copy of a run keeps (50 s at 1 kHz, about 9 MB for the paper's
 #: robot); a longer run keeps every stride-th row, the stride doubling as it goes
 KEEP_ROWS = 50_000
-#: the final statuses of a run
-STATUSES = ("balanced", "fallen", "sensor-fault")
+#: how a run ended, one word each, for every robot: it ran its duration (``balanced``), the
+#: robot fell (|q0| past the fall limit, or the controller saw it), the controller latched a
+#: sensor fault and stopped, a wheel slipped or lifted off (the plant's contact status)
+STATUSES = ("balanced", "fallen", "sensor-fault", SLIP, LIFT_OFF)
+#: the loop's ends (:attr:`RunRecord.end`) that are a run's ``balanced``
+_RAN = {"duration": "balanced", "driver": "balanced"}
 
 #: a sink takes one block of rows (rows x columns, in the order of :func:`log_columns`)
 Sink = Callable[[np.ndarray], None]
@@ -44,16 +48,24 @@ Sink = Callable[[np.ndarray], None]
 
 @dataclass
 class RunLog:
-    """Trajectory of a run (SI units, angles in rad) and how it ended.
+    """Trajectory of a run (SI units, angles in rad) and how it ended, for every robot and
+    driver (the 3D runs' ``RunLog3D`` before).
 
     Attributes:
         columns: name -> array, the in-memory copy (see the module docstring): every tick when
             ``stride`` is 1, else every ``stride``-th tick and the last one. Always: t, the
             state names (x, theta_w, q0, q1.., dx, dq0, dq1..), tau_w, tau1.., q0_cmd, x_cog,
-            z_cog, x_cog_cmd, z_cog_cmd, v_cmd.
-        fallen: whether the run ended with the robot fallen; t_end: last time [s].
-        status: how the run ended: ``"balanced"`` (it ran its duration), ``"fallen"`` or
-            ``"sensor-fault"`` (the controller latched it and the run stopped there).
+            z_cog, x_cog_cmd, z_cog_cmd, v_cmd (a planar log); the columns of
+            :func:`~.log_schema.log_columns3d` (a 3D log).
+        fallen: whether the robot fell (``status == "fallen"``); t_end: last time [s].
+        status: how the run ended, one of :data:`STATUSES`: ``"balanced"`` (it ran its
+            duration, or its driver ended it standing), ``"fallen"``, ``"sensor-fault"`` (the
+            controller latched it and the run stopped there), ``"slip"`` or ``"lift-off"``
+            (the first row whose contact was not ok, on a plant that does not simulate it).
+        wheel: the wheel that slipped or lifted off (else None).
+        event: the plant's first contact event (status, t [s], wheel) or None (none, or a
+            plant that reports no contact).
+        fall_limit: the |q0| [rad] the run counted as a fall.
         saturated_steps: ticks in which a torque limit clipped.
         controller_time, controller_calls: wall time spent in ``controller.step`` [s] and the
             number of calls, all of them.
@@ -78,6 +90,9 @@ class RunLog:
     stride: int = 1
     faults: list[dict] = field(default_factory=list)
     fault_count: int = 0
+    wheel: str | None = None
+    event: dict | None = None
+    fall_limit: float = math.radians(30.0)
 
     @property
     def mean_step_time(self) -> float:
@@ -92,19 +107,35 @@ class RunLog:
         return self.columns[name]
 
     @classmethod
+    def of_record(cls, rec: RunRecord, plant: PlantBackend, fall_limit: float) -> RunLog:
+        """The log of a run of :func:`run` from the loop's record alone (a
+        :class:`~.driver.PolicyDriver`'s): its rows, how it ended and the plant's first
+        contact event."""
+        status = _RAN.get(rec.end, rec.end)
+        return cls(columns=rec.columns, fallen=status == "fallen", status=status,
+                   t_end=rec.t_end, wheel=rec.wheel, event=contact_event(plant),
+                   rows=rec.rows, stride=rec.stride, saturated_steps=rec.saturated_steps,
+                   fall_limit=fall_limit)  # fmt: skip
+
+    @classmethod
     def of_controller(cls, rec: RunRecord, driver: ControllerDriver) -> RunLog:
         """The log of a run of :func:`run` with a :class:`~.driver.ControllerDriver`: its
         rows, how it ended (the driver's fall, the controller's latched sensor fault) and
         the controller's step times."""
         ctrl = driver.controller
         fallen = driver.fallen
-        status = "fallen" if fallen else (
-            "sensor-fault" if ctrl.status == "sensor-fault" else "balanced")  # fmt: skip
+        status = (
+            "fallen"
+            if fallen
+            else ("sensor-fault" if ctrl.status == "sensor-fault" else _RAN.get(rec.end, rec.end))
+        )
         guard = getattr(ctrl, "guard", None)
         calls = driver.calls
         return cls(
             columns=rec.columns,
             fallen=fallen,
+            wheel=rec.wheel,
+            fall_limit=ctrl.config.fall_limit,
             t_end=rec.t_end,
             saturated_steps=rec.saturated_steps,
             controller_time=driver.controller_time,
@@ -205,6 +236,13 @@ class RowStream:
             self.flush()
 
 
+def contact_event(plant: PlantBackend) -> dict | None:
+    """The plant's first contact event as a log and run.json have it (status, t [s], wheel),
+    None without one (or on a plant that reports no contact)."""
+    ev = getattr(plant, "contact_event", None)
+    return None if ev is None else {"status": ev.status, "t": ev.t, "wheel": ev.wheel}
+
+
 def fault_records(guard) -> list[dict]:
     """The measurement guard's dropouts as a run's log and run.json have them, for every
     robot: t [s], fields, kind, duration [s] (none without a guard)."""
@@ -275,9 +313,8 @@ def run(
         rows: the row layout (None: the driver's, ``driver.rows(plant.robot)``).
 
     Returns:
-        The driver's log of the run (``driver.log(record, plant)``: a :class:`RunLog` for a
-        :class:`~.driver.ControllerDriver`, a :class:`~.runner3d.RunLog3D` for a
-        :class:`~.driver.PolicyDriver`).
+        The driver's log of the run (``driver.log(record, plant)``, a :class:`RunLog` for
+        every driver: :meth:`RunLog.of_controller`, :meth:`RunLog.of_record`).
     """
     rows = driver.rows(plant.robot) if rows is None else rows
     dt, fall_limit = driver.dt, driver.fall_limit

@@ -8,10 +8,10 @@ a 3D scenario is one (:class:`OpenLoopPolicy`), the 3D controller another
 NaN, when the plant reports ``slip`` or ``lift-off`` (its first contact event: the status,
 time and wheel are in the log) or when the robot falls (|q0| beyond the fall limit); on a plant
 that simulates slip and lift-off (``simulates_contact``: MuJoCo's) only a fall ends it, the
-first contact event still logged. As
-:func:`~.runner.run_closed_loop`, rows go in blocks to the ``sinks`` (a
-:class:`~.logio.TrajectoryWriter`, :class:`Metrics3D`) and a bounded copy stays
-in memory. Columns: :func:`log_columns3d` (docs/conventions.md §9).
+first contact event still logged. The loop is the one runner's (:func:`~.runner.run`), the
+log its :class:`~.runner.RunLog` (status ``balanced`` for a run that ran its duration); rows
+go in blocks to the ``sinks`` (a :class:`~.logio.TrajectoryWriter`, :class:`Metrics3D`) and a
+bounded copy stays in memory. Columns: :func:`log_columns3d` (docs/conventions.md §9).
 """
 
 from __future__ import annotations
@@ -28,58 +28,14 @@ from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.spatial_model import Robot
 from twmm_wbc.state import State
 
-from .contact import LIFT_OFF, SLIP
 from .driver import PolicyDriver
 from .log_schema import CONTACT_CODES, log_columns3d  # noqa: F401 (their home was here)
 from .plant3d import Plant3D
 from .plant_protocol import PlantBackend
-from .runner import KEEP_ROWS, RunRecord, Sink, fault_records, run
+from .runner import KEEP_ROWS, STATUSES, RunLog, Sink, fault_records, run
 
 #: A policy: (t [s], state) -> (tau_r, tau_l [N m], tau_arm [N m], one per arm joint).
 Policy = Callable[[float, State], tuple[float, float, np.ndarray]]
-#: The final statuses of a 3D run: it ran its duration, the robot fell, a wheel slipped or
-#: lifted off (the plant's contact status).
-STATUSES_3D = ("ok", "fallen", SLIP, LIFT_OFF)
-
-
-@dataclass
-class RunLog3D:
-    """Trajectory of a 3D run (SI, angles in rad) and how it ended.
-
-    Attributes:
-        columns: name -> array, the in-memory copy (every ``stride``-th tick and the last).
-        status: ``"ok"`` (ran its duration), ``"fallen"``, ``"slip"`` or ``"lift-off"``.
-        t_end: the last logged time [s]. wheel: the wheel that slipped or lifted (else None).
-        event: the plant's first contact event (status, t [s], wheel) or None.
-        rows: ticks logged. stride: the decimation of ``columns``. saturated_steps: ticks in
-            which a torque limit clipped. fall_limit: [rad].
-    """
-
-    columns: dict[str, np.ndarray] = field(default_factory=dict)
-    status: str = "ok"
-    t_end: float = 0.0
-    wheel: str | None = None
-    event: dict | None = None
-    rows: int = 0
-    stride: int = 1
-    saturated_steps: int = 0
-    fall_limit: float = math.radians(30.0)
-
-    @property
-    def fallen(self) -> bool:
-        """Whether the run ended before its duration (a fall, a slip or a lift-off)."""
-        return self.status != "ok"
-
-    @classmethod
-    def of_record(cls, rec: RunRecord, plant: PlantBackend, fall_limit: float) -> RunLog3D:
-        """The log of a run of :func:`~.runner.run` with the 3D rows: its rows, how it ended
-        and the plant's first contact event."""
-        status = {"duration": "ok", "driver": "ok"}.get(rec.end, rec.end)
-        ev = plant.contact_event
-        event = None if ev is None else {"status": ev.status, "t": ev.t, "wheel": ev.wheel}
-        return cls(columns=rec.columns, status=status, t_end=rec.t_end, wheel=rec.wheel,
-                   event=event, rows=rec.rows, stride=rec.stride,
-                   saturated_steps=rec.saturated_steps, fall_limit=fall_limit)  # fmt: skip
 
 
 class Metrics3D:
@@ -126,7 +82,7 @@ class Metrics3D:
             (b[c["x"]] - a[c["x"]]) * math.cos(psi) + (b[c["y"]] - a[c["y"]]) * math.sin(psi)
         )
 
-    def result(self, log: RunLog3D, weight: float) -> dict:
+    def result(self, log: RunLog, weight: float) -> dict:
         """The metrics: status, t_end [s], wheel, max |q0| [deg], the smallest normal force of
         each wheel [N] and as a share of the robot's weight, peak wheel torque [N m], max
         |dpsi| [deg/s], base_travel_m (the axle midpoint's displacement from the start along
@@ -163,7 +119,7 @@ def run_policy(
     on_tick: Callable[[dict], None] | None = None,
     sinks: Sequence[Sink] = (),
     keep_rows: int | None = KEEP_ROWS,
-) -> RunLog3D:
+) -> RunLog:
     """Deprecated (removed after 0.3): ``run(plant, PolicyDriver(policy, fall_limit),
     initial, duration, ...)``, which this calls.
 
@@ -221,11 +177,24 @@ class OpenLoopPolicy:
 class Result3D:
     """A 3D scenario's run: its log, metrics and the plant's robot (for the viewer)."""
 
-    log: RunLog3D
+    log: RunLog
     metrics: dict
     robot: Robot
     mu: float | None
     columns: list[str] = field(default_factory=list)
+
+
+def __getattr__(name: str):
+    """The deprecated ``RunLog3D`` (now :class:`~.runner.RunLog`, one log for every robot)
+    and ``STATUSES_3D`` (:data:`~.runner.STATUSES`: a 3D run that ran its duration is
+    ``balanced``, ``ok`` before), each with a :class:`DeprecationWarning`."""
+    if name == "RunLog3D":
+        warn_renamed("sim.runner3d.RunLog3D", "sim.runner.RunLog")
+        return RunLog
+    if name == "STATUSES_3D":
+        warn_renamed("sim.runner3d.STATUSES_3D", "sim.runner.STATUSES (ok -> balanced)")
+        return STATUSES
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def build_plant(sc) -> Plant3D:

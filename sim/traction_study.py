@@ -106,7 +106,7 @@ def run(robot: str, mu: float, case: str, source: str | None = None,
     path = float(np.sum(np.hypot(np.diff(col["x"]), np.diff(col["y"]))))
     rec = policy.traction_record()
     return {"robot": robot, "mu": mu, "source": rec["speed_source"], "case": case,
-            "traction_mu": traction_mu, "up": not log.fallen, "t_end": float(t[-1]),
+            "traction_mu": traction_mu, "up": log.status == "balanced", "t_end": float(t[-1]),
             "slid_m": slid[0], "q0_max_deg": math.degrees(float(np.max(np.abs(col["q0"])))),
             "v_err_rms": float(np.sqrt(np.mean((v - v_cmd)[late] ** 2))),
             "path_m": path, "from_start_m": math.hypot(col["x"][-1], col["y"][-1]),

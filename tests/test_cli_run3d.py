@@ -37,7 +37,7 @@ def test_the_open_loop_turn_writes_its_outputs(tmp_path, capsys):
     weight = 15.220969829999998 * 9.81
     assert np.allclose((cols["N_r"] + cols["N_l"])[straight], weight, rtol=1e-6)
     assert cols["psi"][-1] > 0.5  # then it turned left
-    assert info["status"] == "ok" and info["robot"] == "z1" and info["mu"] == 0.8
+    assert info["status"] == "balanced" and info["robot"] == "z1" and info["mu"] == 0.8
     assert info["rows"] == len(cols["t"]) == 2201 and "pin" in info["versions"]
     assert info["metrics"]["path_length_m"] == pytest.approx(
         np.sum(np.hypot(np.diff(cols["x"]), np.diff(cols["y"]))), rel=1e-9)  # fmt: skip
@@ -47,7 +47,7 @@ def test_the_open_loop_turn_writes_its_outputs(tmp_path, capsys):
     text = html.read_text()
     assert "MeshCat.Viewer" in text and "handle_command_bytearray" in text
     line = capsys.readouterr().out.strip().splitlines()[-1]
-    assert line.startswith("z1-open-loop-turn: ok (ran its duration); max |q0| ")
+    assert line.startswith("z1-open-loop-turn: balanced; max |q0| ")
     assert line.endswith(f"-> {out}")
 
 
@@ -253,7 +253,7 @@ def test_a_kinova_file_without_q_deg_runs_from_its_ready_posture(tmp_path, capsy
     out = tmp_path / "out"
     assert main(["run", str(tmp_path / "k.toml"), "--out", str(out), "--no-plot"]) == 0
     info = json.loads((out / "run.json").read_text())
-    assert info["status"] == "ok" and info["robot"] == "kinova"
+    assert info["status"] == "balanced" and info["robot"] == "kinova"
     assert info["metrics"]["control"]["pitch_err_max_deg"] < 0.5  # it balances from there
 
 
@@ -278,9 +278,9 @@ def test_balancer_flag_runs_the_3d_controller_with_that_balancer(tmp_path, capsy
     out = tmp_path / "o"
     assert main(["run", str(path), "--balancer", balancer, "--out", str(out)]) == 0
     info = json.loads((out / "run.json").read_text())
-    assert info["status"] == "ok" and info["controller"]["balancer"] == balancer
+    assert info["status"] == "balanced" and info["controller"]["balancer"] == balancer
     assert info["metrics"]["control"]["pitch_err_max_deg"] < 3.0
-    assert "exp2-z1-short: ok" in capsys.readouterr().out
+    assert "exp2-z1-short: balanced" in capsys.readouterr().out
 
 
 def test_balancer_key_of_a_3d_scenario_file(tmp_path, capsys):

@@ -128,7 +128,7 @@ def test_one_policy_on_the_sagittal_and_the_3d_plant_gives_the_same_rows():
     s3 = State(q0=q0_eq + 0.02, q=TABLE4.copy(), dq=np.zeros(3), v=0.3)
     sag = run(Plant(r3.planar), PolicyDriver(_Balance(q0_eq)), s2, 1.0, keep_rows=None)
     full = run(Plant3D(r3), PolicyDriver(_Balance(q0_eq)), s3, 1.0, keep_rows=None)
-    assert isinstance(sag, RunLog3D) and sag.status == full.status == "ok"
+    assert isinstance(sag, RunLog3D) and sag.status == full.status == "balanced"
     assert list(sag.columns) == list(full.columns) == log_columns3d(3, ("tau_w_law",))
     contact = ("N_r", "N_l", "Fx_r", "Fy_r", "Fx_l", "Fy_l", "contact")
     for name in sag.columns:
@@ -152,4 +152,4 @@ def test_run_policy_warns_and_is_the_one_loop():
         old = run_policy(Plant3D(r3), _Balance(q0_eq), s3, 0.1)
     for name in new.columns:
         np.testing.assert_array_equal(new.columns[name], old.columns[name], err_msg=name)
-    assert (new.status, new.rows) == (old.status, old.rows) == ("ok", 101)
+    assert (new.status, new.rows) == (old.status, old.rows) == ("balanced", 101)

@@ -110,7 +110,7 @@ def test_run_on_mujoco_from_the_file_and_from_the_flag(tmp_path, capsys):
     assert speeds == {"file": "encoders+imu", "flag": "truth"}
     assert "v read from encoders+imu" in printed["file"] and "v read" not in printed["flag"]
     for rec in records.values():
-        assert rec["status"] == "ok" and rec["rows"] == 51
+        assert rec["status"] == "balanced" and rec["rows"] == 51
     # the same robot standing still: the same weight on the wheels on both engines (to the
     # soft contact's first-steps transient, docs/mujoco.md)
     n = [rec["metrics"]["N_r_min"] + rec["metrics"]["N_l_min"] for rec in records.values()]

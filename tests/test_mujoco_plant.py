@@ -179,7 +179,7 @@ def test_on_ice_a_hard_torque_spins_the_wheels_and_the_runner_goes_on():
 
     ice = MujocoPlant(robot, mu=0.05)
     log = run_policy(ice, policy, s0, 0.05, fall_limit=math.pi)
-    assert log.status == "ok" and log.t_end == pytest.approx(0.05)
+    assert log.status == "balanced" and log.t_end == pytest.approx(0.05)
     assert log.event["status"] == SLIP
     assert robot.R * ice.wheel_rates().mean() - ice.state.v > 0.1  # spinning ahead
     assert ice.rolling_residual() > 0.1

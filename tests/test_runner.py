@@ -206,3 +206,37 @@ def test_a_sensed_exp1_logs_the_recorded_rows():
     log = run_scenario(sc, sensor=sensor, keep_rows=None).log
     assert log.rows == 1501 and log.fault_count > 0  # the dropout reached the guard
     assert_matches_recorded_log(log.columns, "runner_exp1_sensed_log")
+
+
+def test_one_log_and_one_status_vocabulary_for_every_robot(robot, table4):
+    """A planar and a 3D run return the same RunLog class; their statuses come from one list
+    (the sweep's, with its "error"), "balanced" for a run that ran its duration on either
+    robot, and ``fallen`` means the robot fell: a 3D run ended by a slip is not fallen. The
+    old 3D names warn and are the new ones."""
+    from twmm_wbc.sim.contact import SLIP
+    from twmm_wbc.sim.driver import ControllerDriver
+    from twmm_wbc.sim.runner import STATUSES, RunLog, run
+    from twmm_wbc.sim.runner3d import run_scenario3d
+    from twmm_wbc.sim.sweep.spec import STATUSES as SWEEP_STATUSES
+
+    assert SWEEP_STATUSES == (*STATUSES, "error")
+    plant, ctrl, init = _setup(robot, table4)
+    planar = run(plant, ControllerDriver(ctrl, lambda t: Command()), init, 0.05)
+    coast = {"robot": "z1", "duration": 0.05, "initial": {"q0_deg": "equilibrium"}}
+    spatial = run_scenario3d(parse_scenario(coast)).log
+    slip = {**coast, "duration": 1.0, "plant": {"mu": 0.05}, "commands": {
+        "tau_r": {"kind": "step", "time": 0.02, "after": 3.0},
+        "tau_l": {"kind": "step", "time": 0.02, "after": -3.0}}}  # fmt: skip
+    slipped = run_scenario3d(parse_scenario(slip)).log
+    for log in (planar, spatial, slipped):
+        assert type(log) is RunLog and log.status in STATUSES
+        assert log.fallen == (log.status == "fallen")
+    assert planar.status == spatial.status == "balanced" and not planar.fallen
+    assert slipped.status == SLIP and not slipped.fallen and slipped.t_end < 1.0
+    assert planar.fall_limit == ctrl.config.fall_limit
+    from twmm_wbc.sim import runner3d
+
+    with pytest.warns(DeprecationWarning, match="RunLog3D"):
+        assert runner3d.RunLog3D is RunLog
+    with pytest.warns(DeprecationWarning, match="STATUSES_3D"):
+        assert runner3d.STATUSES_3D is STATUSES

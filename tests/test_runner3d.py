@@ -27,7 +27,7 @@ def _finite(cols: dict) -> bool:
 def test_a_straight_coast_carries_the_weight_and_runs_its_duration(tmp_path):
     res = run_scenario3d(parse_scenario(_z1()), trajectory=tmp_path / "t.csv")
     log, cols = res.log, res.log.columns
-    assert log.status == "ok" and log.t_end == pytest.approx(1.0) and log.wheel is None
+    assert log.status == "balanced" and log.t_end == pytest.approx(1.0) and log.wheel is None
     assert list(cols) == log_columns3d(6) and log.rows == 1001
     weight = res.robot.total_mass * res.robot.gravity
     assert np.allclose(cols["N_r"] + cols["N_l"], weight, rtol=1e-6)
@@ -113,7 +113,7 @@ def test_a_3d_run_measures_through_its_sensors_and_reports_the_guard():
     ))  # fmt: skip
     res = run_scenario3d(sc)
     faults = res.metrics["control"]["sensor_faults"]
-    assert res.log.status == "ok" and res.metrics["control"]["sensor_fault_count"] == 2
+    assert res.log.status == "balanced" and res.metrics["control"]["sensor_fault_count"] == 2
     assert [(f["fields"], f["kind"]) for f in faults] == [("q0", "non-finite"), ("dq0", "stale")]
     assert faults[0]["t"] == pytest.approx(0.3) and faults[0]["duration"] == pytest.approx(0.1)
     q0 = res.log.columns["q0"]
@@ -141,7 +141,7 @@ def test_a_push_on_the_z1_moves_it_only_while_and_after_it_acts(nominal_z1):
     assert np.array_equal(a["x"][before], b["x"][before])  # nothing before the push
     k = int(np.argmin(np.abs(a["t"] - 0.4)))  # the push's end: the base is pushed forward
     assert b["v"][k] > a["v"][k] + 0.01
-    assert res.log.status == "ok"
+    assert res.log.status == "balanced"
 
 
 def test_an_end_effector_push_sideways_turns_the_z1(nominal_z1):
@@ -200,7 +200,7 @@ def test_the_z1_turning_its_gripper_logs_the_recorded_rows():
 
     sc = dataclasses.replace(load_scenario("z1-turn-gripper"), duration=1.5)
     log = run_scenario3d(sc).log
-    assert log.rows == 1501 and log.status == "ok"
+    assert log.rows == 1501 and log.status == "balanced"
     assert_matches_recorded_log(log.columns, "runner3d_z1_turn_gripper_log")
 
 

@@ -104,7 +104,9 @@ def test_a_scenario_names_a_preset_file_from_its_own_folder(tmp_path, monkeypatc
 
     res = run_scenario3d(sc)  # an open-loop run of 50 ms on the user's robot
     assert (
-        res.robot.name == "mine" and res.log.t_end == pytest.approx(0.05) and res.log.status == "ok"
+        res.robot.name == "mine"
+        and res.log.t_end == pytest.approx(0.05)
+        and res.log.status == "balanced"
     )
     assert res.robot.body_mass == pytest.approx(mount_arm("z1").body_mass + 1.0, abs=1e-12)
     (tmp_path / "gone.toml").write_text('robot = "robots/gone.toml"\nduration = 0.05\n')

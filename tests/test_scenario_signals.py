@@ -127,7 +127,7 @@ def test_a_3d_run_turns_by_a_table_w():
                          "q_deg": [0.0, 85.0, -82.5, 0.0, 0.0, 0.0]},
                          "controller": {"arm_task": "hold"}, "commands": {"w": table}})  # fmt: skip
     res = run_scenario3d(sc)
-    assert res.log.status == "ok"
+    assert res.log.status == "balanced"
     c = res.log.columns
     expected = np.interp(c["t"], table["t"], table["value"])
     assert np.max(np.abs(c["w_cmd"] - expected)) < 1e-9

@@ -35,7 +35,7 @@ def _run(tmp_path: Path, name: str) -> tuple[dict, dict, str]:
     out, html = tmp_path / "o", tmp_path / f"{name}.html"
     assert main(["run", name, "--out", str(out), "--html", str(html), "--no-plot"]) == 0
     info = json.loads((out / "run.json").read_text())
-    assert info["status"] == "ok", info["status"]
+    assert info["status"] == "balanced", info["status"]
     assert info["policy"] == "3D whole-body controller"
     text = html.read_text()
     assert "MeshCat.Viewer" in text and "handle_command_bytearray" in text
@@ -62,7 +62,7 @@ def test_a_shipped_scenario_runs_with_html(tmp_path, capsys, name):
     info, cols, _ = _run(tmp_path, name)
     m = info["metrics"]["control"]
     line = _summary(capsys)
-    assert line.startswith(f"{name}: ok (ran its duration)") and "max |q0 - q0_cmd|" in line
+    assert line.startswith(f"{name}: balanced;") and "max |q0 - q0_cmd|" in line
     # measured: exp1-z1 0.174 deg, 0.54 mm; exp1-panda 0.072 deg, 0.37 mm; exp1-kinova
     # 0.036 deg, 0.27 mm; exp1-ur5 0.073 deg, 0.28 mm (the exp1 acceptance in 3D:
     # pitch within 1 deg, CoG within 3 mm RMS, every mounted arm)

@@ -358,7 +358,7 @@ def test_the_z1_study_runs_that_the_payload_estimator_leaves_over_3_mm(sample):
     for point in (points[sample], points[half + sample]):
         assert point.params["sensors"] == {}
         res = run_scenario3d(parse_scenario(point.scenario, "z1-study"))
-        assert res.log.status == "ok"
+        assert res.log.status == "balanced"
         rms[point.params["controller.estimator"]] = res.metrics["control"][
             "cog_x_err_rms_after3_mm"
         ]

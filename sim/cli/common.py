@@ -253,11 +253,13 @@ def _values(m: dict, keys) -> list[str]:
     return out
 
 
-def _status_text(status: str, t_end: float | None) -> str:
-    """``balanced``, or the status in capitals with the time the run ended."""
+def status_text(status: str, t_end: float | None, wheel: str | None = None) -> str:
+    """How a run of any robot ended, for its summary line: ``balanced``, or the status in
+    capitals with the wheel (a slip, a lift-off) and the time the run ended [s]."""
     if status == "balanced":
         return status
-    return status.upper() + ("" if t_end is None else f" at {t_end:.3f} s")
+    of = "" if wheel is None else f" of the {wheel} wheel"
+    return status.upper() + of + ("" if t_end is None else f" at {t_end:.3f} s")
 
 
 def summary_line(name: str, m: dict, status: str | None = None,
@@ -282,7 +284,7 @@ def summary_line(name: str, m: dict, status: str | None = None,
     if not settled:
         short = "shorter than the" in (m.get("metrics_note") or "")
         settled = ["none, the run is shorter" if short else "none"]
-    parts = [_status_text(status, t_end), f"{head}: " + ", ".join(settled)]
+    parts = [status_text(status, t_end), f"{head}: " + ", ".join(settled)]
     whole = _values(m, WHOLE_RUN_KEYS)
     if whole:
         parts.append("whole run: " + ", ".join(whole))

@@ -19,7 +19,7 @@ from twmm_wbc.errors import TwmmInputError
 
 from ..logio import column_units
 from ..scenario3d import Scenario3D, parse_scenario3d
-from .common import COMPILE_TIME_3D, OPTIONS, flag
+from .common import COMPILE_TIME_3D, OPTIONS, flag, status_text
 from .execute import RunJob, config_record
 
 #: the flags of the planar controller that set the same choice of the 3D controller (its
@@ -107,15 +107,10 @@ def control_summary(m: dict) -> str:
 
 
 def summary_line3d(name: str, res) -> str:
-    """One line: how the run ended (``ok``, ``FALLEN at t``, ``SLIP of the left wheel at
-    t``, ``LIFT-OFF of ...``) and its metrics."""
+    """One line: how the run ended (:func:`~.common.status_text`: ``balanced``, ``FALLEN
+    at t``, ``SLIP of the left wheel at t``, ``LIFT-OFF of ...``) and its metrics."""
     log, m = res.log, res.metrics
-    if log.status == "ok":
-        head = "ok (ran its duration)"
-    elif log.wheel is not None:
-        head = f"{log.status.upper()} of the {log.wheel} wheel at {log.t_end:.3f} s"
-    else:
-        head = f"{log.status.upper()} at {log.t_end:.3f} s"
+    head = status_text(log.status, log.t_end, log.wheel)
     pose = m["final_pose"]
     return (f"{name}: {head}; max |q0| {m['q0_max_abs_deg']:.2f} deg, min N_r "
             f"{m['N_r_min']:.1f} N, min N_l {m['N_l_min']:.1f} N, peak wheel torque "
@@ -138,7 +133,7 @@ def controller_record3d(sc: Scenario3D) -> dict:
 
 def run_record3d(sc: Scenario3D, res) -> dict:
     """What run.json says about a 3D run (the package versions are added when written):
-    scenario, robot, status ("ok" | "fallen" | "slip" | "lift-off"), t_end [s], wheel,
+    scenario, robot, status ("balanced" | "fallen" | "slip" | "lift-off"), t_end [s], wheel,
     contact_event (the plant's first: status, t, wheel), metrics (a controlled run's tracking
     figures in metrics.control), controller (a controlled run's settings and gains, else
     None), fall_limit_deg [deg], rows, figure_stride, saturated_steps, mu, engine (the

@@ -57,9 +57,6 @@ FLOAT_METRICS_3D = ("q0_max_abs_deg", "N_r_min", "N_l_min", "N_min_share_of_weig
 #: None: none) and its wheel; on the exact plant the run ends there (its status says so),
 #: on MuJoCo's it goes on
 RUN_COLUMNS_3D = (("contact_event", "str"), ("contact_wheel", "str"))
-#: a 3D run that ran its duration is a sweep's ``balanced`` (the word the report and a
-#: search's ``survive`` count, as a planar run's)
-STATUS_3D = {"ok": "balanced"}
 #: wall-clock columns: not part of a point's result (they differ between identical runs)
 TIMING_COLUMNS = (("run_time_s", "float"), ("mean_controller_step_us", "float"),
                   ("controller_first_ticks_ms", "float"), ("worker", "str"))  # fmt: skip
@@ -74,8 +71,8 @@ def metric_columns(base: dict) -> tuple[tuple[tuple[str, str], ...], tuple[str, 
 
 
 def _run3d(sc) -> dict[str, Any]:
-    """Run a 3D scenario: its run.json numbers as row columns (the status in the sweep's
-    words, :data:`STATUS_3D`; the contact event in its own columns)."""
+    """Run a 3D scenario: its run.json numbers as row columns (the contact event in its own
+    columns)."""
     from ..runner3d import run_scenario3d
 
     res = run_scenario3d(sc, keep_rows=KEEP_ROWS)
@@ -84,7 +81,7 @@ def _run3d(sc) -> dict[str, Any]:
     flat = {**m, **{k: v for k, v in control.items() if not isinstance(v, (list, dict))}}
     row: dict[str, Any] = {k: flat.get(k) for k in FLOAT_METRICS_3D}
     event = log.event or {}
-    row.update(status=STATUS_3D.get(log.status, log.status), error=None,
+    row.update(status=log.status, error=None,
                fallen=bool(log.fallen), t_end=log.t_end, rows=log.rows,
                saturated_steps=log.saturated_steps,
                sensor_fault_count=control.get("sensor_fault_count", 0), metrics_note=None,
