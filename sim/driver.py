@@ -29,6 +29,8 @@ from .sensors import PitchSensor
 
 __all__ = ["FIRST_TICKS", "ControllerDriver", "Driver", "PolicyDriver", "estimator_columns"]
 
+_clock = time.perf_counter
+
 #: controller steps timed apart from the mean step time: the first calls compile numba's
 #: kernels on a cold cache (seconds), and warm the caches
 FIRST_TICKS = 100
@@ -153,18 +155,22 @@ class ControllerDriver:
         else:  # tick 0 takes the reset's measurement
             self._meas = None
         cmd = self.command(t)
-        clock = time.perf_counter
-        t0 = clock()
+        t0 = _clock()
         tau = ctrl.step(meas, cmd)
-        self.controller_time += clock() - t0
-        self.calls += 1
-        if self.calls == FIRST_TICKS:
+        self.controller_time += _clock() - t0
+        calls = self.calls = self.calls + 1
+        if calls == FIRST_TICKS:
             self.first_ticks_time = self.controller_time
         values = self.values
         ctrl.log_values(self._log_names, values)
-        values[-1] = math.nan if cmd.v is None else cmd.v
-        self.fallen = self.fallen or ctrl.fallen or abs(state.q0) > self._fall_limit
-        self.stop = ctrl.fallen or ctrl.status == "sensor-fault"
+        v = cmd.v
+        values[-1] = math.nan if v is None else v
+        if ctrl.fallen:
+            self.fallen = self.stop = True
+        elif abs(state.q0) > self._fall_limit:
+            self.fallen = True
+        if ctrl.status == "sensor-fault":  # (latched, as a fall)
+            self.stop = True
         return tau
 
 

@@ -82,34 +82,37 @@ class PlanarRows:
         self.names = log_columns(n, self.extra)
         self.hold_cog = tuple(hold_cog)
         self._hold_x, self._hold_z = "x_cog" in self.hold_cog, "z_cog" in self.hold_cog
-        self._n_est = max(0, len(self.extra) - 1)  # the estimator's, without payload_true
+        #: the driver's values that follow v_cmd in the row: the estimator's (values[3:-2])
+        self._est_stop = -2 if self.extra else 3
         self._qr = np.zeros(2 + n)
-        self._hold = [None, None]
+        self._hold: tuple[float, float] | None = None
         self._cog = robot.arm_cog_position
 
     def start(self, state: State) -> None:
         """Forget the last run's held CoG."""
-        self._hold = [None, None]
+        self._hold = None
 
     def fill(self, row: np.ndarray, t: float, state: State, tau: Torques,
              info: StepInfo | None, contact: WheelContact | None,
              values: list[float]) -> None:  # fmt: skip
         """Write one tick into ``row`` (the block's next row, all columns)."""
-        qr = self._qr
-        q = state.q
-        qr[0], qr[1], qr[2:] = state.theta_w, state.q0, q
+        qr, q = self._qr, state.q
+        th, q0 = state.theta_w, state.q0
+        qr[0] = th
+        qr[1] = q0
+        qr[2:] = q
         x_cog, z_cog = self._cog(qr)
         hold = self._hold
-        if hold[0] is None:  # tick 0: the true CoG a "hold" command keeps
-            hold[0], hold[1] = x_cog, z_cog
+        if hold is None:  # tick 0: the true CoG a "hold" command keeps
+            hold = self._hold = (x_cog, z_cog)
         v = values  # (ControllerDriver's: a list)
-        n_est = self._n_est
-        est = [*v[3 : 3 + n_est], self.robot.payload_mass] if self.extra else []
-        # one list, one copy into the row (faster than a slice per part for a short row)
-        row[:] = [t, state.x, state.theta_w, state.q0, *q.tolist(), state.dx, state.dq0,
-                  *state.dq.tolist(), tau.tau_w, *tau.tau_arm.tolist(), v[0], x_cog, z_cog,
+        # one list, one copy into the row (faster than a slice per part for a short row); the
+        # estimator's values and the plant's payload only with an estimator
+        tail = [*v[3 : self._est_stop], self.robot.payload_mass] if self.extra else ()
+        row[:] = [t, state.x, th, q0, *q.tolist(), state.dx, state.dq0, *state.dq.tolist(),
+                  tau.tau_w, *tau.tau_arm.tolist(), v[0], x_cog, z_cog,
                   hold[0] if self._hold_x else v[1], hold[1] if self._hold_z else v[2], v[-1],
-                  *est]  # fmt: skip
+                  *tail]  # fmt: skip
 
 
 class SpatialRows:

@@ -226,14 +226,14 @@ class RowStream:
         self.kept.add(block)
 
     def next_row(self) -> np.ndarray:
-        """The block's next row, to fill in place (then :meth:`commit`)."""
-        return self.block[self.n]
-
-    def commit(self) -> None:
-        """The row of :meth:`next_row` is filled: count it; a full block goes on."""
-        self.n += 1
-        if self.n == BLOCK_ROWS:
+        """The block's next row, to fill in place, counted: a full block goes on when the
+        row after its last is asked for (or at :meth:`flush`), so it goes on filled."""
+        n = self.n
+        if n == BLOCK_ROWS:
             self.flush()
+            n = 0
+        self.n = n + 1
+        return self.block[n]
 
 
 def contact_event(plant: PlantBackend) -> dict | None:
@@ -330,7 +330,7 @@ def run(
     reports = getattr(plant, "reports_contact", True)  # (the sagittal plant's: none)
     ends_on_contact = applied and reports and not getattr(plant, "simulates_contact", False)
     limit = math.inf if fall_limit is None else fall_limit
-    fill, drive, next_row, commit = rows.fill, driver.step, stream.next_row, stream.commit
+    fill, drive, next_row = rows.fill, driver.step, stream.next_row
     end, wheel, t, saturated = "duration", None, 0.0, 0
     info = contact = None
     for k in range(n_steps + 1):
@@ -350,17 +350,11 @@ def run(
         fill(row, t, state, tau, info, contact, driver.values)
         if on_tick is not None:
             on_tick(dict(zip(names, row.tolist(), strict=True)))
-        commit()
         if ends_on_contact and contact.status != OK:
             end, wheel = contact.status, contact.wheel
             break
-        if fell:
-            end = "fallen"
-            break
-        if driver.stop:
-            end = "driver"
-            break
-        if k == n_steps:
+        if fell or driver.stop or k == n_steps:
+            end = "fallen" if fell else ("driver" if driver.stop else end)
             break
         if not applied:
             saturated += int(plant.step(tau).saturated)
