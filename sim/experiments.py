@@ -197,7 +197,7 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
         driver = ControllerDriver(ctrl, command, sensor, hold_cog=hold)
         log = run(plant, driver, init, sc.duration, progress=progress, on_tick=on_tick,
                   sinks=sinks, keep_rows=keep_rows)  # fmt: skip
-    return ExperimentResult(log, metrics.result(), ctrl, plant_robot)
+    return ExperimentResult(log, metrics.result(log), ctrl, plant_robot)
 
 
 def velocity_step_command(v: float = 0.5, start: float = 1.0, stop: float = 6.0):
@@ -243,4 +243,4 @@ def run_experiment(
     ctrl = Controller(robot, **controller_options)
     metrics = MetricsAccumulator(log_columns(plant.robot.n_arm, estimator_columns(ctrl)))
     log = run(plant, ControllerDriver(ctrl, command, sensor), init, duration, sinks=[metrics])
-    return ExperimentResult(log, metrics.result(), ctrl, plant.robot)
+    return ExperimentResult(log, metrics.result(log), ctrl, plant.robot)

@@ -10,7 +10,8 @@ time and wheel are in the log) or when the robot falls (|q0| beyond the fall lim
 that simulates slip and lift-off (``simulates_contact``: MuJoCo's) only a fall ends it, the
 first contact event still logged. The loop is the one runner's (:func:`~.runner.run`), the
 log its :class:`~.runner.RunLog` (status ``balanced`` for a run that ran its duration); rows
-go in blocks to the ``sinks`` (a :class:`~.logio.TrajectoryWriter`, :class:`Metrics3D`) and a
+go in blocks to the ``sinks`` (a :class:`~.logio.TrajectoryWriter`, the one
+:class:`~.metrics.MetricsAccumulator`) and a
 bounded copy stays in memory. Columns: :func:`log_columns3d` (docs/conventions.md §9).
 """
 
@@ -36,77 +37,6 @@ from .runner import KEEP_ROWS, STATUSES, RunLog, Sink, fault_records, run
 
 #: A policy: (t [s], state) -> (tau_r, tau_l [N m], tau_arm [N m], one per arm joint).
 Policy = Callable[[float, State], tuple[float, float, np.ndarray]]
-
-
-class Metrics3D:
-    """A sink that gathers the 3D run's metrics as its rows stream by.
-
-    Args:
-        names: the log's columns (:func:`log_columns3d`).
-    """
-
-    def __init__(self, names: Sequence[str]):
-        self.col = {n: i for i, n in enumerate(names)}
-        self.max_q0 = 0.0
-        self.min_n = [math.inf, math.inf]
-        self.peak_wheel = 0.0
-        self.max_dpsi = 0.0
-        self.travel = 0.0
-        self.first: np.ndarray | None = None
-        self.last: np.ndarray | None = None
-
-    def __call__(self, block: np.ndarray) -> None:
-        c = self.col
-        self.max_q0 = max(self.max_q0, float(np.max(np.abs(block[:, c["q0"]]))))
-        self.min_n[0] = min(self.min_n[0], float(np.min(block[:, c["N_r"]])))
-        self.min_n[1] = min(self.min_n[1], float(np.min(block[:, c["N_l"]])))
-        torques = block[:, [c["tau_r"], c["tau_l"]]]
-        self.peak_wheel = max(self.peak_wheel, float(np.max(np.abs(torques))))
-        self.max_dpsi = max(self.max_dpsi, float(np.max(np.abs(block[:, c["dpsi"]]))))
-        xy = block[:, [c["x"], c["y"]]]
-        if self.first is None:
-            self.first = block[0].copy()
-        if self.last is not None:
-            xy = np.vstack([self.last[[c["x"], c["y"]]], xy])
-        self.travel += float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
-        self.last = block[-1].copy()
-
-    def _displacement(self) -> float:
-        """The axle midpoint's displacement from the first row to the last along the first
-        row's heading [m] (NaN without rows)."""
-        if self.first is None or self.last is None:
-            return math.nan
-        c, a, b = self.col, self.first, self.last
-        psi = a[c["psi"]]
-        return float(
-            (b[c["x"]] - a[c["x"]]) * math.cos(psi) + (b[c["y"]] - a[c["y"]]) * math.sin(psi)
-        )
-
-    def result(self, log: RunLog, weight: float) -> dict:
-        """The metrics: status, t_end [s], wheel, max |q0| [deg], the smallest normal force of
-        each wheel [N] and as a share of the robot's weight, peak wheel torque [N m], max
-        |dpsi| [deg/s], base_travel_m (the axle midpoint's displacement from the start along
-        the start heading, signed, as the planar robot's x(end) - x(start)) [m],
-        path_length_m (the path length of the axle midpoint) [m], final pose x, y [m], psi
-        [deg]."""
-        c, last = self.col, self.last
-        final = {"x": math.nan, "y": math.nan, "psi_deg": math.nan} if last is None else {
-            "x": float(last[c["x"]]), "y": float(last[c["y"]]),
-            "psi_deg": math.degrees(last[c["psi"]])}  # fmt: skip
-        return {
-            "status": log.status,
-            "t_end": log.t_end,
-            "wheel": log.wheel,
-            "q0_max_abs_deg": math.degrees(self.max_q0),
-            "N_r_min": self.min_n[0],
-            "N_l_min": self.min_n[1],
-            "N_min_share_of_weight": min(self.min_n) / weight,
-            "tau_wheel_peak": self.peak_wheel,
-            "dpsi_max_abs_deg_s": math.degrees(self.max_dpsi),
-            "base_travel_m": self._displacement(),
-            "path_length_m": self.travel,
-            "final_pose": final,
-        }
 
 
 def run_policy(
@@ -185,15 +115,21 @@ class Result3D:
 
 
 def __getattr__(name: str):
-    """The deprecated ``RunLog3D`` (now :class:`~.runner.RunLog`, one log for every robot)
-    and ``STATUSES_3D`` (:data:`~.runner.STATUSES`: a 3D run that ran its duration is
-    ``balanced``, ``ok`` before), each with a :class:`DeprecationWarning`."""
+    """The deprecated ``RunLog3D`` (now :class:`~.runner.RunLog`, one log for every robot),
+    ``STATUSES_3D`` (:data:`~.runner.STATUSES`: a 3D run that ran its duration is
+    ``balanced``, ``ok`` before) and ``Metrics3D`` (:class:`~.metrics.MetricsAccumulator`,
+    one metrics record), each with a :class:`DeprecationWarning`."""
     if name == "RunLog3D":
         warn_renamed("sim.runner3d.RunLog3D", "sim.runner.RunLog")
         return RunLog
     if name == "STATUSES_3D":
         warn_renamed("sim.runner3d.STATUSES_3D", "sim.runner.STATUSES (ok -> balanced)")
         return STATUSES
+    if name == "Metrics3D":
+        from .metrics import MetricsAccumulator
+
+        warn_renamed("sim.runner3d.Metrics3D", "sim.metrics.MetricsAccumulator")
+        return MetricsAccumulator
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
@@ -276,7 +212,7 @@ def run_scenario3d(
     """
     from .control_policy3d import ControlMetrics3D, ControlPolicy3D
     from .logio import TrajectoryWriter
-    from .metrics import TrueCoG3D
+    from .metrics import MetricsAccumulator, TrueCoG3D
     from .payloads import PayloadEvent
     from .sensors import PitchSensor, SpeedSensor
 
@@ -291,7 +227,9 @@ def run_scenario3d(
     elif policy is None:
         policy = OpenLoopPolicy(sc.commands, plant.robot)
     names = log_columns3d(plant.robot.n_arm, tuple(getattr(policy, "extra_columns", ())))
-    metrics = Metrics3D(names)
+    metrics = MetricsAccumulator(
+        names, fall_limit_deg=math.degrees(sc.fall_limit), tracking=False
+    )  # (its tracking: ControlMetrics3D's)
     sinks: list = [metrics]
     if getattr(sc, "control", None) is not None and "q0_cmd" in names:
         q0_eq = plant.robot.static_equilibrium_pitch(np.asarray(sc.initial["q"], dtype=float))

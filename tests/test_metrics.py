@@ -171,3 +171,62 @@ def test_a_run_judges_fallen_by_the_scenario_fall_limit():
     assert res.log.fallen and res.log.status == "fallen"
     assert res.metrics["fallen"] is True
     assert np.degrees(np.max(np.abs(res.log["q0"]))) < 30.0
+
+
+def _trajectory(names: list[str], x: np.ndarray, y: np.ndarray, psi: float) -> np.ndarray:
+    """Rows of ``names``: the axle at (x, y), heading psi, a pitch sway, the rest 0 (the
+    commands NaN: a planar run holding its posture)."""
+    t = np.arange(len(x)) * 1e-3
+    rows = np.zeros((len(x), len(names)))
+    cols = {"t": t, "x": x, "y": y, "psi": np.full(len(x), psi), "q0": 0.1 * np.sin(5.0 * t),
+            "tau_w": 2.0 * np.cos(t), "tau_r": np.cos(t), "tau_l": np.cos(t),
+            "N_r": 40.0 + np.sin(t), "N_l": 41.0 - np.sin(t)}  # fmt: skip
+    for j, name in enumerate(names):
+        if name in cols:
+            rows[:, j] = cols[name]
+        elif name.endswith("_cmd"):
+            rows[:, j] = math.nan
+    return rows
+
+
+def _streamed(names: list[str], rows: np.ndarray, **kw) -> MetricsAccumulator:
+    acc = MetricsAccumulator(names, **kw)
+    for start in range(0, len(rows), 700):  # blocks, as a run streams them
+        acc(rows[start : start + 700])
+    return acc
+
+
+def test_one_record_for_every_robot_with_one_meaning_of_each_word():
+    """The same drive (back and forth along its heading) logged as a planar row and as a 3D
+    row, straight and turned: the motion figures (max |q0|, base_travel_m the displacement
+    along the start heading, path_length_m the distance driven, the final pose, fallen) are
+    the same numbers; each record has the figures its columns allow (the planar one its
+    tracking errors, the 3D one its contact forces and the larger wheel torque), and a 3D
+    log without forces (the sagittal plant's NaN columns) gives NaN, not inf."""
+    from twmm_wbc.sim.log_schema import log_columns3d
+
+    s = np.arange(2001) * 1e-3
+    along = 0.4 * np.sin(2.0 * s)  # forward 0.4 m, back, forward again
+    planar_names, names3d = log_columns(3), log_columns3d(3)
+    planar = _streamed(planar_names, _trajectory(planar_names, along, 0.0 * along, 0.0))
+    straight = _streamed(names3d, _trajectory(names3d, along, 0.0 * along, 0.0))
+    psi = 0.7
+    turned = _trajectory(names3d, 1.0 + along * math.cos(psi), -2.0 + along * math.sin(psi), psi)
+    turned = _streamed(names3d, turned).result(weight=100.0)
+    p, s3 = planar.result(), straight.result(weight=100.0)
+    assert p["base_travel_m"] == s3["base_travel_m"] == along[-1] - along[0]
+    assert p["path_length_m"] == pytest.approx(s3["path_length_m"], rel=1e-14)
+    assert p["path_length_m"] > 2.0 * abs(p["base_travel_m"])  # it went back and forth
+    assert turned["base_travel_m"] == pytest.approx(p["base_travel_m"], rel=1e-12)
+    assert turned["path_length_m"] == pytest.approx(p["path_length_m"], rel=1e-12)
+    assert p["q0_max_abs_deg"] == s3["q0_max_abs_deg"] == turned["q0_max_abs_deg"] > 5.0
+    assert p["final_pose"] == s3["final_pose"] and turned["final_pose"]["psi_deg"] == (
+        pytest.approx(math.degrees(psi)))  # fmt: skip
+    assert not p["fallen"] and not s3["fallen"]
+    assert "pitch_err_max_deg" in p and "N_r_min" not in p and p["tau_w_peak"] == 2.0
+    assert "pitch_err_max_deg" not in s3 and s3["tau_wheel_peak"] == 1.0
+    assert s3["N_min_share_of_weight"] == pytest.approx(min(s3["N_r_min"], s3["N_l_min"]) / 100)
+    blind = _trajectory(names3d, along, 0.0 * along, 0.0)
+    blind[:, names3d.index("N_r")] = blind[:, names3d.index("N_l")] = math.nan
+    r = _streamed(names3d, blind).result(weight=100.0)
+    assert math.isnan(r["N_r_min"]) and math.isnan(r["N_min_share_of_weight"])
