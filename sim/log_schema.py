@@ -134,6 +134,8 @@ class SpatialRows:
         self._W = getattr(robot, "W", 0.0)  # (a sagittal robot has none: it does not turn)
         self.names = log_columns3d(self.n, tuple(driver_columns))
         self._extras = len(driver_columns)
+        self._head = len(self.names) - self._extras  # the state, torques and forces
+        self._unknown = (math.nan,) * 7
 
     def start(self, state: State) -> None:
         """Nothing is kept between runs."""
@@ -141,27 +143,19 @@ class SpatialRows:
     def fill(self, row: np.ndarray, t: float, state: State, tau: Torques,
              info: StepInfo, contact: WheelContact | None,
              values: np.ndarray) -> None:  # fmt: skip
-        """Write one tick into ``row`` (the block's next row, all columns)."""
-        s, n = state, self.n
+        """Write one tick into ``row`` (the block's next row, all columns): the state, the
+        torques and the forces as one list (one copy into the row), the driver's values."""
+        s = state
         psi, v = s.psi, s.v
         dr, dl = s.wheel_rates(self._R, self._W)
-        row[0], row[1], row[2], row[3] = t, s.x, s.y, psi
-        row[4], row[5], row[6] = s.q0, s.theta_r, s.theta_l
-        row[7 : 7 + n] = s.q
-        j = 7 + n
-        row[j], row[j + 1], row[j + 2] = v, v * math.cos(psi), v * math.sin(psi)
-        row[j + 3], row[j + 4], row[j + 5], row[j + 6] = s.dpsi, s.dq0, dr, dl
-        row[j + 7 : j + 7 + n] = s.dq
-        j += 7 + n
-        row[j], row[j + 1] = info.tau_r, info.tau_l
-        row[j + 2 : j + 2 + n] = info.tau_arm
-        j += 2 + n
         if contact is None:  # a plant without a contact report: unknown, not 0 ("ok")
-            row[j : j + 7] = math.nan
+            forces = self._unknown
         else:
-            row[j], row[j + 1] = contact.N_r, contact.N_l
-            row[j + 2 : j + 4] = contact.F_r
-            row[j + 4 : j + 6] = contact.F_l
-            row[j + 6] = CONTACT_CODES[contact.status]
+            (fxr, fyr), (fxl, fyl) = contact.F_r, contact.F_l
+            forces = (contact.N_r, contact.N_l, fxr, fyr, fxl, fyl, CONTACT_CODES[contact.status])
+        row[: self._head] = [t, s.x, s.y, psi, s.q0, s.theta_r, s.theta_l, *s.q.tolist(), v,
+                             v * math.cos(psi), v * math.sin(psi), s.dpsi, s.dq0, dr, dl,
+                             *s.dq.tolist(), info.tau_r, info.tau_l, *info.tau_arm.tolist(),
+                             *forces]  # fmt: skip
         if self._extras:
-            row[j + 7 :] = values
+            row[self._head :] = values
