@@ -1,9 +1,10 @@
-"""The row layouts of a run's log: which columns a row has and how one tick fills them.
+"""The row layouts of a run's log: which columns a row has and how one tick makes its row.
 
-The one runner (:func:`~.runner.run`) writes each tick straight into the next row of its
-preallocated block through a layout: the state, the torques, the plant's truth and the
-driver's values (:mod:`.driver`), in fixed positions (the planar row, short, as one list
-copied in: faster than a slice per part). Two layouts ship, one per log a user
+The one runner (:func:`~.runner.run`) asks a layout for each tick's row, one list of floats
+(the state, the torques, the plant's truth and the driver's values, :mod:`.driver`, in fixed
+positions), and its :class:`~.runner.RowStream` converts a block of them at a time (cheaper a
+row than writing each into an array row, by a slice per part or by one list copied in). Two
+layouts ship, one per log a user
 reads today: :class:`PlanarRows` (the planar trajectory.csv, docs/conventions.md section 6:
 the commanded torques, the plant's true arm CoG) and :class:`SpatialRows` (the 3D one,
 section 9: the torques as applied and the wheels' ground forces).
@@ -92,10 +93,9 @@ class PlanarRows:
         """Forget the last run's held CoG."""
         self._hold = None
 
-    def fill(self, row: np.ndarray, t: float, state: State, tau: Torques,
-             info: StepInfo | None, contact: WheelContact | None,
-             values: list[float]) -> None:  # fmt: skip
-        """Write one tick into ``row`` (the block's next row, all columns)."""
+    def row(self, t: float, state: State, tau: Torques, info: StepInfo | None,
+            contact: WheelContact | None, values: list[float]) -> list[float]:  # fmt: skip
+        """One tick's row, all columns in the order of ``names``."""
         qr, q = self._qr, state.q
         th, q0 = state.theta_w, state.q0
         qr[0] = th
@@ -106,13 +106,12 @@ class PlanarRows:
         if hold is None:  # tick 0: the true CoG a "hold" command keeps
             hold = self._hold = (x_cog, z_cog)
         v = values  # (ControllerDriver's: a list)
-        # one list, one copy into the row (faster than a slice per part for a short row); the
-        # estimator's values and the plant's payload only with an estimator
+        # the estimator's values and the plant's payload only with an estimator
         tail = [*v[3 : self._est_stop], self.robot.payload_mass] if self.extra else ()
-        row[:] = [t, state.x, th, q0, *q.tolist(), state.dx, state.dq0, *state.dq.tolist(),
-                  tau.tau_w, *tau.tau_arm.tolist(), v[0], x_cog, z_cog,
-                  hold[0] if self._hold_x else v[1], hold[1] if self._hold_z else v[2], v[-1],
-                  *tail]  # fmt: skip
+        return [t, state.x, th, q0, *q.tolist(), state.dx, state.dq0, *state.dq.tolist(),
+                tau.tau_w, *tau.tau_arm.tolist(), v[0], x_cog, z_cog,
+                hold[0] if self._hold_x else v[1], hold[1] if self._hold_z else v[2], v[-1],
+                *tail]  # fmt: skip
 
 
 class SpatialRows:
@@ -134,17 +133,15 @@ class SpatialRows:
         self._W = getattr(robot, "W", 0.0)  # (a sagittal robot has none: it does not turn)
         self.names = log_columns3d(self.n, tuple(driver_columns))
         self._extras = len(driver_columns)
-        self._head = len(self.names) - self._extras  # the state, torques and forces
         self._unknown = (math.nan,) * 7
 
     def start(self, state: State) -> None:
         """Nothing is kept between runs."""
 
-    def fill(self, row: np.ndarray, t: float, state: State, tau: Torques,
-             info: StepInfo, contact: WheelContact | None,
-             values: np.ndarray) -> None:  # fmt: skip
-        """Write one tick into ``row`` (the block's next row, all columns): the state, the
-        torques and the forces as one list (one copy into the row), the driver's values."""
+    def row(self, t: float, state: State, tau: Torques, info: StepInfo,
+            contact: WheelContact | None, values: np.ndarray) -> list[float]:  # fmt: skip
+        """One tick's row, all columns in the order of ``names``: the state, the torques, the
+        forces, the driver's values."""
         s = state
         psi, v = s.psi, s.v
         dr, dl = s.wheel_rates(self._R, self._W)
@@ -153,9 +150,9 @@ class SpatialRows:
         else:
             (fxr, fyr), (fxl, fyl) = contact.F_r, contact.F_l
             forces = (contact.N_r, contact.N_l, fxr, fyr, fxl, fyl, CONTACT_CODES[contact.status])
-        row[: self._head] = [t, s.x, s.y, psi, s.q0, s.theta_r, s.theta_l, *s.q.tolist(), v,
-                             v * math.cos(psi), v * math.sin(psi), s.dpsi, s.dq0, dr, dl,
-                             *s.dq.tolist(), info.tau_r, info.tau_l, *info.tau_arm.tolist(),
-                             *forces]  # fmt: skip
+        row = [t, s.x, s.y, psi, s.q0, s.theta_r, s.theta_l, *s.q.tolist(), v,
+               v * math.cos(psi), v * math.sin(psi), s.dpsi, s.dq0, dr, dl, *s.dq.tolist(),
+               info.tau_r, info.tau_l, *info.tau_arm.tolist(), *forces]  # fmt: skip
         if self._extras:
-            row[self._head :] = values
+            row += values.tolist() if isinstance(values, np.ndarray) else values
+        return row

@@ -1,6 +1,6 @@
 """Closed-loop runs: controller + plant at the control rate, with a log of every tick.
 
-Memory stays flat however long the run: the rows are written into a preallocated block of
+Memory stays flat however long the run: the rows are gathered into blocks of
 :data:`BLOCK_ROWS` rows and each full block is handed to the ``sinks`` (a trajectory file
 being written, a metrics accumulator, ...) and then dropped. What the :class:`RunLog` keeps
 in memory is bounded by ``keep_rows`` (default :data:`KEEP_ROWS`): every row for a run of up
@@ -191,8 +191,11 @@ class _Kept:
 
 
 class RowStream:
-    """A run's rows on their way: written into a preallocated block of :data:`BLOCK_ROWS`
-    rows, each full block passed to every sink and to the bounded in-memory copy (``kept``).
+    """A run's rows on their way: each tick's row (a list of floats, the layout's) is kept as
+    it is, and every :data:`BLOCK_ROWS` rows are converted into one block (one conversion of
+    many rows costs less a row than a copy into an array row each tick: about 4 us of the
+    runner's tick on exp1, `twmm bench`), passed to every sink and to the bounded in-memory
+    copy (``kept``).
 
     Args:
         n_cols: columns per row; capacity: rows the in-memory copy keeps before it decimates;
@@ -203,37 +206,28 @@ class RowStream:
         self.kept = _Kept(capacity, n_cols)
         self.sinks = tuple(sinks)
         self.n_cols = n_cols
-        self.block = np.empty((BLOCK_ROWS, n_cols))
-        self.n = 0  # rows in block
+        self.rows: list[Sequence[float]] = []  # the rows not yet passed on
 
     def add(self, row: Sequence[float]) -> None:
-        """Add one row (a tick); a full block goes on."""
-        self.block[self.n] = row
-        self.n += 1
-        if self.n == BLOCK_ROWS:
+        """Add one row (a tick: ``n_cols`` floats, kept as given until its block goes on);
+        a full block goes on."""
+        rows = self.rows
+        rows.append(row)
+        if len(rows) == BLOCK_ROWS:
             self.flush()
 
     def flush(self) -> None:
-        """Pass on the rows gathered so far (none: nothing). A sink may keep the block: the
-        next rows go into a new one."""
-        if not self.n:
+        """Pass on the rows gathered so far as one block (rows x columns; none: nothing). A
+        sink may keep the block: the next rows go into a new one."""
+        if not self.rows:
             return
-        block = self.block[: self.n]
-        self.block = np.empty((BLOCK_ROWS, self.n_cols))
-        self.n = 0
+        block = np.array(self.rows, dtype=float)
+        self.rows = []
+        if block.shape[1:] != (self.n_cols,):
+            raise ValueError(f"expected rows of {self.n_cols} values, got {block.shape}")
         for sink in self.sinks:
             sink(block)
         self.kept.add(block)
-
-    def next_row(self) -> np.ndarray:
-        """The block's next row, to fill in place, counted: a full block goes on when the
-        row after its last is asked for (or at :meth:`flush`), so it goes on filled."""
-        n = self.n
-        if n == BLOCK_ROWS:
-            self.flush()
-            n = 0
-        self.n = n + 1
-        return self.block[n]
 
 
 def contact_event(plant: PlantBackend) -> dict | None:
@@ -330,7 +324,7 @@ def run(
     reports = getattr(plant, "reports_contact", True)  # (the sagittal plant's: none)
     ends_on_contact = applied and reports and not getattr(plant, "simulates_contact", False)
     limit = math.inf if fall_limit is None else fall_limit
-    fill, drive, next_row = rows.fill, driver.step, stream.next_row
+    make_row, drive, add = rows.row, driver.step, stream.add
     end, wheel, t, saturated = "duration", None, 0.0, 0
     info = contact = None
     for k in range(n_steps + 1):
@@ -346,10 +340,10 @@ def run(
                 info = plant.step(tau)
                 contact = info.contact
                 saturated += int(info.saturated)
-        row = next_row()
-        fill(row, t, state, tau, info, contact, driver.values)
+        row = make_row(t, state, tau, info, contact, driver.values)
+        add(row)
         if on_tick is not None:
-            on_tick(dict(zip(names, row.tolist(), strict=True)))
+            on_tick(dict(zip(names, map(float, row), strict=True)))
         if ends_on_contact and contact.status != OK:
             end, wheel = contact.status, contact.wheel
             break
