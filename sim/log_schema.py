@@ -1,9 +1,10 @@
-"""The row layouts of a run's log: which columns a row has and how one tick fills them.
+"""The row layouts of a run's log: which columns a row has and how one tick makes its row.
 
-The one runner (:func:`~.runner.run`) writes each tick straight into the next row of its
-preallocated block through a layout: the state, the torques, the plant's truth and the
-driver's values (:mod:`.driver`), in fixed positions (the planar row, short, as one list
-copied in: faster than a slice per part). Two layouts ship, one per log a user
+The one runner (:func:`~.runner.run`) asks a layout for each tick's row, one list of floats
+(the state, the torques, the plant's truth and the driver's values, :mod:`.driver`, in fixed
+positions), and its :class:`~.runner.RowStream` converts a block of them at a time (cheaper a
+row than writing each into an array row, by a slice per part or by one list copied in). Two
+layouts ship, one per log a user
 reads today: :class:`PlanarRows` (the planar trajectory.csv, docs/conventions.md section 6:
 the commanded torques, the plant's true arm CoG) and :class:`SpatialRows` (the 3D one,
 section 9: the torques as applied and the wheels' ground forces).
@@ -82,34 +83,35 @@ class PlanarRows:
         self.names = log_columns(n, self.extra)
         self.hold_cog = tuple(hold_cog)
         self._hold_x, self._hold_z = "x_cog" in self.hold_cog, "z_cog" in self.hold_cog
-        self._n_est = max(0, len(self.extra) - 1)  # the estimator's, without payload_true
+        #: the driver's values that follow v_cmd in the row: the estimator's (values[3:-2])
+        self._est_stop = -2 if self.extra else 3
         self._qr = np.zeros(2 + n)
-        self._hold = [None, None]
+        self._hold: tuple[float, float] | None = None
         self._cog = robot.arm_cog_position
 
     def start(self, state: State) -> None:
         """Forget the last run's held CoG."""
-        self._hold = [None, None]
+        self._hold = None
 
-    def fill(self, row: np.ndarray, t: float, state: State, tau: Torques,
-             info: StepInfo | None, contact: WheelContact | None,
-             values: list[float]) -> None:  # fmt: skip
-        """Write one tick into ``row`` (the block's next row, all columns)."""
-        qr = self._qr
-        q = state.q
-        qr[0], qr[1], qr[2:] = state.theta_w, state.q0, q
+    def row(self, t: float, state: State, tau: Torques, info: StepInfo | None,
+            contact: WheelContact | None, values: list[float]) -> list[float]:  # fmt: skip
+        """One tick's row, all columns in the order of ``names``."""
+        qr, q = self._qr, state.q
+        th, q0 = state.theta_w, state.q0
+        qr[0] = th
+        qr[1] = q0
+        qr[2:] = q
         x_cog, z_cog = self._cog(qr)
         hold = self._hold
-        if hold[0] is None:  # tick 0: the true CoG a "hold" command keeps
-            hold[0], hold[1] = x_cog, z_cog
+        if hold is None:  # tick 0: the true CoG a "hold" command keeps
+            hold = self._hold = (x_cog, z_cog)
         v = values  # (ControllerDriver's: a list)
-        n_est = self._n_est
-        est = [*v[3 : 3 + n_est], self.robot.payload_mass] if self.extra else []
-        # one list, one copy into the row (faster than a slice per part for a short row)
-        row[:] = [t, state.x, state.theta_w, state.q0, *q.tolist(), state.dx, state.dq0,
-                  *state.dq.tolist(), tau.tau_w, *tau.tau_arm.tolist(), v[0], x_cog, z_cog,
-                  hold[0] if self._hold_x else v[1], hold[1] if self._hold_z else v[2], v[-1],
-                  *est]  # fmt: skip
+        # the estimator's values and the plant's payload only with an estimator
+        tail = [*v[3 : self._est_stop], self.robot.payload_mass] if self.extra else ()
+        return [t, state.x, th, q0, *q.tolist(), state.dx, state.dq0, *state.dq.tolist(),
+                tau.tau_w, *tau.tau_arm.tolist(), v[0], x_cog, z_cog,
+                hold[0] if self._hold_x else v[1], hold[1] if self._hold_z else v[2], v[-1],
+                *tail]  # fmt: skip
 
 
 class SpatialRows:
@@ -131,34 +133,26 @@ class SpatialRows:
         self._W = getattr(robot, "W", 0.0)  # (a sagittal robot has none: it does not turn)
         self.names = log_columns3d(self.n, tuple(driver_columns))
         self._extras = len(driver_columns)
+        self._unknown = (math.nan,) * 7
 
     def start(self, state: State) -> None:
         """Nothing is kept between runs."""
 
-    def fill(self, row: np.ndarray, t: float, state: State, tau: Torques,
-             info: StepInfo, contact: WheelContact | None,
-             values: np.ndarray) -> None:  # fmt: skip
-        """Write one tick into ``row`` (the block's next row, all columns)."""
-        s, n = state, self.n
+    def row(self, t: float, state: State, tau: Torques, info: StepInfo,
+            contact: WheelContact | None, values: np.ndarray) -> list[float]:  # fmt: skip
+        """One tick's row, all columns in the order of ``names``: the state, the torques, the
+        forces, the driver's values."""
+        s = state
         psi, v = s.psi, s.v
         dr, dl = s.wheel_rates(self._R, self._W)
-        row[0], row[1], row[2], row[3] = t, s.x, s.y, psi
-        row[4], row[5], row[6] = s.q0, s.theta_r, s.theta_l
-        row[7 : 7 + n] = s.q
-        j = 7 + n
-        row[j], row[j + 1], row[j + 2] = v, v * math.cos(psi), v * math.sin(psi)
-        row[j + 3], row[j + 4], row[j + 5], row[j + 6] = s.dpsi, s.dq0, dr, dl
-        row[j + 7 : j + 7 + n] = s.dq
-        j += 7 + n
-        row[j], row[j + 1] = info.tau_r, info.tau_l
-        row[j + 2 : j + 2 + n] = info.tau_arm
-        j += 2 + n
         if contact is None:  # a plant without a contact report: unknown, not 0 ("ok")
-            row[j : j + 7] = math.nan
+            forces = self._unknown
         else:
-            row[j], row[j + 1] = contact.N_r, contact.N_l
-            row[j + 2 : j + 4] = contact.F_r
-            row[j + 4 : j + 6] = contact.F_l
-            row[j + 6] = CONTACT_CODES[contact.status]
+            (fxr, fyr), (fxl, fyl) = contact.F_r, contact.F_l
+            forces = (contact.N_r, contact.N_l, fxr, fyr, fxl, fyl, CONTACT_CODES[contact.status])
+        row = [t, s.x, s.y, psi, s.q0, s.theta_r, s.theta_l, *s.q.tolist(), v,
+               v * math.cos(psi), v * math.sin(psi), s.dpsi, s.dq0, dr, dl, *s.dq.tolist(),
+               info.tau_r, info.tau_l, *info.tau_arm.tolist(), *forces]  # fmt: skip
         if self._extras:
-            row[j + 7 :] = values
+            row += values.tolist() if isinstance(values, np.ndarray) else values
+        return row

@@ -1,6 +1,6 @@
 """Closed-loop runs: controller + plant at the control rate, with a log of every tick.
 
-Memory stays flat however long the run: the rows are written into a preallocated block of
+Memory stays flat however long the run: the rows are gathered into blocks of
 :data:`BLOCK_ROWS` rows and each full block is handed to the ``sinks`` (a trajectory file
 being written, a metrics accumulator, ...) and then dropped. What the :class:`RunLog` keeps
 in memory is bounded by ``keep_rows`` (default :data:`KEEP_ROWS`): every row for a run of up
@@ -19,7 +19,7 @@ from twmm_wbc.controller import Command, Controller
 from twmm_wbc.deprecated import warn_renamed
 from twmm_wbc.state import State
 
-from .contact import OK
+from .contact import LIFT_OFF, OK, SLIP
 from .driver import FIRST_TICKS, ControllerDriver, Driver, estimator_columns
 from .log_schema import log_columns
 from .plant import Plant
@@ -27,16 +27,20 @@ from .plant_protocol import PlantBackend
 from .sensors import PitchSensor
 
 __all__ = ["BLOCK_ROWS", "FIRST_TICKS", "KEEP_ROWS", "STATUSES", "RowStream", "RunLog",
-           "RunRecord", "Sink", "estimator_columns", "fault_records", "log_columns", "run",
-           "run_closed_loop"]  # fmt: skip
+           "RunRecord", "Sink", "contact_event", "estimator_columns", "fault_records",
+           "log_columns", "run", "run_closed_loop"]  # fmt: skip
 
 #: rows gathered before they go to the sinks and the in-memory copy
 BLOCK_ROWS = 4096
 #: the most rows the in-memory copy of a run keeps (50 s at 1 kHz, about 9 MB for the paper's
 #: robot); a longer run keeps every stride-th row, the stride doubling as it goes
 KEEP_ROWS = 50_000
-#: the final statuses of a run
-STATUSES = ("balanced", "fallen", "sensor-fault")
+#: how a run ended, one word each, for every robot: it ran its duration (``balanced``), the
+#: robot fell (|q0| past the fall limit, or the controller saw it), the controller latched a
+#: sensor fault and stopped, a wheel slipped or lifted off (the plant's contact status)
+STATUSES = ("balanced", "fallen", "sensor-fault", SLIP, LIFT_OFF)
+#: the loop's ends (:attr:`RunRecord.end`) that are a run's ``balanced``
+_RAN = {"duration": "balanced", "driver": "balanced"}
 
 #: a sink takes one block of rows (rows x columns, in the order of :func:`log_columns`)
 Sink = Callable[[np.ndarray], None]
@@ -44,16 +48,24 @@ Sink = Callable[[np.ndarray], None]
 
 @dataclass
 class RunLog:
-    """Trajectory of a run (SI units, angles in rad) and how it ended.
+    """Trajectory of a run (SI units, angles in rad) and how it ended, for every robot and
+    driver (the 3D runs' ``RunLog3D`` before).
 
     Attributes:
         columns: name -> array, the in-memory copy (see the module docstring): every tick when
             ``stride`` is 1, else every ``stride``-th tick and the last one. Always: t, the
             state names (x, theta_w, q0, q1.., dx, dq0, dq1..), tau_w, tau1.., q0_cmd, x_cog,
-            z_cog, x_cog_cmd, z_cog_cmd, v_cmd.
-        fallen: whether the run ended with the robot fallen; t_end: last time [s].
-        status: how the run ended: ``"balanced"`` (it ran its duration), ``"fallen"`` or
-            ``"sensor-fault"`` (the controller latched it and the run stopped there).
+            z_cog, x_cog_cmd, z_cog_cmd, v_cmd (a planar log); the columns of
+            :func:`~.log_schema.log_columns3d` (a 3D log).
+        fallen: whether the robot fell (``status == "fallen"``); t_end: last time [s].
+        status: how the run ended, one of :data:`STATUSES`: ``"balanced"`` (it ran its
+            duration, or its driver ended it standing), ``"fallen"``, ``"sensor-fault"`` (the
+            controller latched it and the run stopped there), ``"slip"`` or ``"lift-off"``
+            (the first row whose contact was not ok, on a plant that does not simulate it).
+        wheel: the wheel that slipped or lifted off (else None).
+        event: the plant's first contact event (status, t [s], wheel) or None (none, or a
+            plant that reports no contact).
+        fall_limit: the |q0| [rad] the run counted as a fall.
         saturated_steps: ticks in which a torque limit clipped.
         controller_time, controller_calls: wall time spent in ``controller.step`` [s] and the
             number of calls, all of them.
@@ -78,6 +90,9 @@ class RunLog:
     stride: int = 1
     faults: list[dict] = field(default_factory=list)
     fault_count: int = 0
+    wheel: str | None = None
+    event: dict | None = None
+    fall_limit: float = math.radians(30.0)
 
     @property
     def mean_step_time(self) -> float:
@@ -92,19 +107,35 @@ class RunLog:
         return self.columns[name]
 
     @classmethod
+    def of_record(cls, rec: RunRecord, plant: PlantBackend, fall_limit: float) -> RunLog:
+        """The log of a run of :func:`run` from the loop's record alone (a
+        :class:`~.driver.PolicyDriver`'s): its rows, how it ended and the plant's first
+        contact event."""
+        status = _RAN.get(rec.end, rec.end)
+        return cls(columns=rec.columns, fallen=status == "fallen", status=status,
+                   t_end=rec.t_end, wheel=rec.wheel, event=contact_event(plant),
+                   rows=rec.rows, stride=rec.stride, saturated_steps=rec.saturated_steps,
+                   fall_limit=fall_limit)  # fmt: skip
+
+    @classmethod
     def of_controller(cls, rec: RunRecord, driver: ControllerDriver) -> RunLog:
         """The log of a run of :func:`run` with a :class:`~.driver.ControllerDriver`: its
         rows, how it ended (the driver's fall, the controller's latched sensor fault) and
         the controller's step times."""
         ctrl = driver.controller
         fallen = driver.fallen
-        status = "fallen" if fallen else (
-            "sensor-fault" if ctrl.status == "sensor-fault" else "balanced")  # fmt: skip
+        status = (
+            "fallen"
+            if fallen
+            else ("sensor-fault" if ctrl.status == "sensor-fault" else _RAN.get(rec.end, rec.end))
+        )
         guard = getattr(ctrl, "guard", None)
         calls = driver.calls
         return cls(
             columns=rec.columns,
             fallen=fallen,
+            wheel=rec.wheel,
+            fall_limit=ctrl.config.fall_limit,
             t_end=rec.t_end,
             saturated_steps=rec.saturated_steps,
             controller_time=driver.controller_time,
@@ -160,8 +191,11 @@ class _Kept:
 
 
 class RowStream:
-    """A run's rows on their way: written into a preallocated block of :data:`BLOCK_ROWS`
-    rows, each full block passed to every sink and to the bounded in-memory copy (``kept``).
+    """A run's rows on their way: each tick's row (a list of floats, the layout's) is kept as
+    it is, and every :data:`BLOCK_ROWS` rows are converted into one block (one conversion of
+    many rows costs less a row than a copy into an array row each tick: about 4 us of the
+    runner's tick on exp1, `twmm bench`), passed to every sink and to the bounded in-memory
+    copy (``kept``).
 
     Args:
         n_cols: columns per row; capacity: rows the in-memory copy keeps before it decimates;
@@ -172,37 +206,35 @@ class RowStream:
         self.kept = _Kept(capacity, n_cols)
         self.sinks = tuple(sinks)
         self.n_cols = n_cols
-        self.block = np.empty((BLOCK_ROWS, n_cols))
-        self.n = 0  # rows in block
+        self.rows: list[Sequence[float]] = []  # the rows not yet passed on
 
     def add(self, row: Sequence[float]) -> None:
-        """Add one row (a tick); a full block goes on."""
-        self.block[self.n] = row
-        self.n += 1
-        if self.n == BLOCK_ROWS:
+        """Add one row (a tick: ``n_cols`` floats, kept as given until its block goes on);
+        a full block goes on."""
+        rows = self.rows
+        rows.append(row)
+        if len(rows) == BLOCK_ROWS:
             self.flush()
 
     def flush(self) -> None:
-        """Pass on the rows gathered so far (none: nothing). A sink may keep the block: the
-        next rows go into a new one."""
-        if not self.n:
+        """Pass on the rows gathered so far as one block (rows x columns; none: nothing). A
+        sink may keep the block: the next rows go into a new one."""
+        if not self.rows:
             return
-        block = self.block[: self.n]
-        self.block = np.empty((BLOCK_ROWS, self.n_cols))
-        self.n = 0
+        block = np.array(self.rows, dtype=float)
+        self.rows = []
+        if block.shape[1:] != (self.n_cols,):
+            raise ValueError(f"expected rows of {self.n_cols} values, got {block.shape}")
         for sink in self.sinks:
             sink(block)
         self.kept.add(block)
 
-    def next_row(self) -> np.ndarray:
-        """The block's next row, to fill in place (then :meth:`commit`)."""
-        return self.block[self.n]
 
-    def commit(self) -> None:
-        """The row of :meth:`next_row` is filled: count it; a full block goes on."""
-        self.n += 1
-        if self.n == BLOCK_ROWS:
-            self.flush()
+def contact_event(plant: PlantBackend) -> dict | None:
+    """The plant's first contact event as a log and run.json have it (status, t [s], wheel),
+    None without one (or on a plant that reports no contact)."""
+    ev = getattr(plant, "contact_event", None)
+    return None if ev is None else {"status": ev.status, "t": ev.t, "wheel": ev.wheel}
 
 
 def fault_records(guard) -> list[dict]:
@@ -275,9 +307,8 @@ def run(
         rows: the row layout (None: the driver's, ``driver.rows(plant.robot)``).
 
     Returns:
-        The driver's log of the run (``driver.log(record, plant)``: a :class:`RunLog` for a
-        :class:`~.driver.ControllerDriver`, a :class:`~.runner3d.RunLog3D` for a
-        :class:`~.driver.PolicyDriver`).
+        The driver's log of the run (``driver.log(record, plant)``, a :class:`RunLog` for
+        every driver: :meth:`RunLog.of_controller`, :meth:`RunLog.of_record`).
     """
     rows = driver.rows(plant.robot) if rows is None else rows
     dt, fall_limit = driver.dt, driver.fall_limit
@@ -293,7 +324,7 @@ def run(
     reports = getattr(plant, "reports_contact", True)  # (the sagittal plant's: none)
     ends_on_contact = applied and reports and not getattr(plant, "simulates_contact", False)
     limit = math.inf if fall_limit is None else fall_limit
-    fill, drive, next_row, commit = rows.fill, driver.step, stream.next_row, stream.commit
+    make_row, drive, add = rows.row, driver.step, stream.add
     end, wheel, t, saturated = "duration", None, 0.0, 0
     info = contact = None
     for k in range(n_steps + 1):
@@ -309,21 +340,15 @@ def run(
                 info = plant.step(tau)
                 contact = info.contact
                 saturated += int(info.saturated)
-        row = next_row()
-        fill(row, t, state, tau, info, contact, driver.values)
+        row = make_row(t, state, tau, info, contact, driver.values)
+        add(row)
         if on_tick is not None:
-            on_tick(dict(zip(names, row.tolist(), strict=True)))
-        commit()
+            on_tick(dict(zip(names, map(float, row), strict=True)))
         if ends_on_contact and contact.status != OK:
             end, wheel = contact.status, contact.wheel
             break
-        if fell:
-            end = "fallen"
-            break
-        if driver.stop:
-            end = "driver"
-            break
-        if k == n_steps:
+        if fell or driver.stop or k == n_steps:
+            end = "fallen" if fell else ("driver" if driver.stop else end)
             break
         if not applied:
             saturated += int(plant.step(tau).saturated)

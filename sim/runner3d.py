@@ -8,10 +8,11 @@ a 3D scenario is one (:class:`OpenLoopPolicy`), the 3D controller another
 NaN, when the plant reports ``slip`` or ``lift-off`` (its first contact event: the status,
 time and wheel are in the log) or when the robot falls (|q0| beyond the fall limit); on a plant
 that simulates slip and lift-off (``simulates_contact``: MuJoCo's) only a fall ends it, the
-first contact event still logged. As
-:func:`~.runner.run_closed_loop`, rows go in blocks to the ``sinks`` (a
-:class:`~.logio.TrajectoryWriter`, :class:`Metrics3D`) and a bounded copy stays
-in memory. Columns: :func:`log_columns3d` (docs/conventions.md §9).
+first contact event still logged. The loop is the one runner's (:func:`~.runner.run`), the
+log its :class:`~.runner.RunLog` (status ``balanced`` for a run that ran its duration); rows
+go in blocks to the ``sinks`` (a :class:`~.logio.TrajectoryWriter`, the one
+:class:`~.metrics.MetricsAccumulator`) and a
+bounded copy stays in memory. Columns: :func:`log_columns3d` (docs/conventions.md §9).
 """
 
 from __future__ import annotations
@@ -28,129 +29,14 @@ from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.spatial_model import Robot
 from twmm_wbc.state import State
 
-from .contact import LIFT_OFF, SLIP
 from .driver import PolicyDriver
 from .log_schema import CONTACT_CODES, log_columns3d  # noqa: F401 (their home was here)
 from .plant3d import Plant3D
 from .plant_protocol import PlantBackend
-from .runner import KEEP_ROWS, RunRecord, Sink, fault_records, run
+from .runner import KEEP_ROWS, STATUSES, RunLog, Sink, fault_records, run
 
 #: A policy: (t [s], state) -> (tau_r, tau_l [N m], tau_arm [N m], one per arm joint).
 Policy = Callable[[float, State], tuple[float, float, np.ndarray]]
-#: The final statuses of a 3D run: it ran its duration, the robot fell, a wheel slipped or
-#: lifted off (the plant's contact status).
-STATUSES_3D = ("ok", "fallen", SLIP, LIFT_OFF)
-
-
-@dataclass
-class RunLog3D:
-    """Trajectory of a 3D run (SI, angles in rad) and how it ended.
-
-    Attributes:
-        columns: name -> array, the in-memory copy (every ``stride``-th tick and the last).
-        status: ``"ok"`` (ran its duration), ``"fallen"``, ``"slip"`` or ``"lift-off"``.
-        t_end: the last logged time [s]. wheel: the wheel that slipped or lifted (else None).
-        event: the plant's first contact event (status, t [s], wheel) or None.
-        rows: ticks logged. stride: the decimation of ``columns``. saturated_steps: ticks in
-            which a torque limit clipped. fall_limit: [rad].
-    """
-
-    columns: dict[str, np.ndarray] = field(default_factory=dict)
-    status: str = "ok"
-    t_end: float = 0.0
-    wheel: str | None = None
-    event: dict | None = None
-    rows: int = 0
-    stride: int = 1
-    saturated_steps: int = 0
-    fall_limit: float = math.radians(30.0)
-
-    @property
-    def fallen(self) -> bool:
-        """Whether the run ended before its duration (a fall, a slip or a lift-off)."""
-        return self.status != "ok"
-
-    @classmethod
-    def of_record(cls, rec: RunRecord, plant: PlantBackend, fall_limit: float) -> RunLog3D:
-        """The log of a run of :func:`~.runner.run` with the 3D rows: its rows, how it ended
-        and the plant's first contact event."""
-        status = {"duration": "ok", "driver": "ok"}.get(rec.end, rec.end)
-        ev = plant.contact_event
-        event = None if ev is None else {"status": ev.status, "t": ev.t, "wheel": ev.wheel}
-        return cls(columns=rec.columns, status=status, t_end=rec.t_end, wheel=rec.wheel,
-                   event=event, rows=rec.rows, stride=rec.stride,
-                   saturated_steps=rec.saturated_steps, fall_limit=fall_limit)  # fmt: skip
-
-
-class Metrics3D:
-    """A sink that gathers the 3D run's metrics as its rows stream by.
-
-    Args:
-        names: the log's columns (:func:`log_columns3d`).
-    """
-
-    def __init__(self, names: Sequence[str]):
-        self.col = {n: i for i, n in enumerate(names)}
-        self.max_q0 = 0.0
-        self.min_n = [math.inf, math.inf]
-        self.peak_wheel = 0.0
-        self.max_dpsi = 0.0
-        self.travel = 0.0
-        self.first: np.ndarray | None = None
-        self.last: np.ndarray | None = None
-
-    def __call__(self, block: np.ndarray) -> None:
-        c = self.col
-        self.max_q0 = max(self.max_q0, float(np.max(np.abs(block[:, c["q0"]]))))
-        self.min_n[0] = min(self.min_n[0], float(np.min(block[:, c["N_r"]])))
-        self.min_n[1] = min(self.min_n[1], float(np.min(block[:, c["N_l"]])))
-        torques = block[:, [c["tau_r"], c["tau_l"]]]
-        self.peak_wheel = max(self.peak_wheel, float(np.max(np.abs(torques))))
-        self.max_dpsi = max(self.max_dpsi, float(np.max(np.abs(block[:, c["dpsi"]]))))
-        xy = block[:, [c["x"], c["y"]]]
-        if self.first is None:
-            self.first = block[0].copy()
-        if self.last is not None:
-            xy = np.vstack([self.last[[c["x"], c["y"]]], xy])
-        self.travel += float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
-        self.last = block[-1].copy()
-
-    def _displacement(self) -> float:
-        """The axle midpoint's displacement from the first row to the last along the first
-        row's heading [m] (NaN without rows)."""
-        if self.first is None or self.last is None:
-            return math.nan
-        c, a, b = self.col, self.first, self.last
-        psi = a[c["psi"]]
-        return float(
-            (b[c["x"]] - a[c["x"]]) * math.cos(psi) + (b[c["y"]] - a[c["y"]]) * math.sin(psi)
-        )
-
-    def result(self, log: RunLog3D, weight: float) -> dict:
-        """The metrics: status, t_end [s], wheel, max |q0| [deg], the smallest normal force of
-        each wheel [N] and as a share of the robot's weight, peak wheel torque [N m], max
-        |dpsi| [deg/s], base_travel_m (the axle midpoint's displacement from the start along
-        the start heading, signed, as the planar robot's x(end) - x(start)) [m],
-        path_length_m (the path length of the axle midpoint) [m], final pose x, y [m], psi
-        [deg]."""
-        c, last = self.col, self.last
-        final = {"x": math.nan, "y": math.nan, "psi_deg": math.nan} if last is None else {
-            "x": float(last[c["x"]]), "y": float(last[c["y"]]),
-            "psi_deg": math.degrees(last[c["psi"]])}  # fmt: skip
-        return {
-            "status": log.status,
-            "t_end": log.t_end,
-            "wheel": log.wheel,
-            "q0_max_abs_deg": math.degrees(self.max_q0),
-            "N_r_min": self.min_n[0],
-            "N_l_min": self.min_n[1],
-            "N_min_share_of_weight": min(self.min_n) / weight,
-            "tau_wheel_peak": self.peak_wheel,
-            "dpsi_max_abs_deg_s": math.degrees(self.max_dpsi),
-            "base_travel_m": self._displacement(),
-            "path_length_m": self.travel,
-            "final_pose": final,
-        }
 
 
 def run_policy(
@@ -163,7 +49,7 @@ def run_policy(
     on_tick: Callable[[dict], None] | None = None,
     sinks: Sequence[Sink] = (),
     keep_rows: int | None = KEEP_ROWS,
-) -> RunLog3D:
+) -> RunLog:
     """Deprecated (removed after 0.3): ``run(plant, PolicyDriver(policy, fall_limit),
     initial, duration, ...)``, which this calls.
 
@@ -221,11 +107,30 @@ class OpenLoopPolicy:
 class Result3D:
     """A 3D scenario's run: its log, metrics and the plant's robot (for the viewer)."""
 
-    log: RunLog3D
+    log: RunLog
     metrics: dict
     robot: Robot
     mu: float | None
     columns: list[str] = field(default_factory=list)
+
+
+def __getattr__(name: str):
+    """The deprecated ``RunLog3D`` (now :class:`~.runner.RunLog`, one log for every robot),
+    ``STATUSES_3D`` (:data:`~.runner.STATUSES`: a 3D run that ran its duration is
+    ``balanced``, ``ok`` before) and ``Metrics3D`` (:class:`~.metrics.MetricsAccumulator`,
+    one metrics record), each with a :class:`DeprecationWarning`."""
+    if name == "RunLog3D":
+        warn_renamed("sim.runner3d.RunLog3D", "sim.runner.RunLog")
+        return RunLog
+    if name == "STATUSES_3D":
+        warn_renamed("sim.runner3d.STATUSES_3D", "sim.runner.STATUSES (ok -> balanced)")
+        return STATUSES
+    if name == "Metrics3D":
+        from .metrics import MetricsAccumulator
+
+        warn_renamed("sim.runner3d.Metrics3D", "sim.metrics.MetricsAccumulator")
+        return MetricsAccumulator
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def build_plant(sc) -> Plant3D:
@@ -307,7 +212,7 @@ def run_scenario3d(
     """
     from .control_policy3d import ControlMetrics3D, ControlPolicy3D
     from .logio import TrajectoryWriter
-    from .metrics import TrueCoG3D
+    from .metrics import MetricsAccumulator, TrueCoG3D
     from .payloads import PayloadEvent
     from .sensors import PitchSensor, SpeedSensor
 
@@ -322,7 +227,9 @@ def run_scenario3d(
     elif policy is None:
         policy = OpenLoopPolicy(sc.commands, plant.robot)
     names = log_columns3d(plant.robot.n_arm, tuple(getattr(policy, "extra_columns", ())))
-    metrics = Metrics3D(names)
+    metrics = MetricsAccumulator(
+        names, fall_limit_deg=math.degrees(sc.fall_limit), tracking=False
+    )  # (its tracking: ControlMetrics3D's)
     sinks: list = [metrics]
     if getattr(sc, "control", None) is not None and "q0_cmd" in names:
         q0_eq = plant.robot.static_equilibrium_pitch(np.asarray(sc.initial["q"], dtype=float))
