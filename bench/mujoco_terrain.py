@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from twmm_wbc.sim.runner3d import run_scenario3d
-from twmm_wbc.sim.scenario3d import parse_scenario3d
+from twmm_wbc.sim.scenario import parse_scenario
 
 #: The Z1's posture (exp1-z1's) [deg] and the drive: speed [m/s], ramp-up [s], run [s].
 POSTURE, V, RAMP, DURATION = [0.0, 85.0, -82.5, 0.0, 0.0, 0.0], 0.3, 1.0, 8.0
@@ -35,7 +35,7 @@ def drive_over(slope_deg: float = 0.0, bump: float = 0.0, duration: float = DURA
         plant |= {"slope_deg": slope_deg, "slope_x": 0.5}
     if bump:
         plant["bumps"] = [{"height": bump, "x": 0.5, "length": 0.2}]
-    return parse_scenario3d({
+    return parse_scenario({
         "name": "terrain", "robot": robot, "duration": duration, "dt": 0.001,
         "initial": {"q0_deg": "equilibrium", "q_deg": q_deg},
         "controller": {"arm_task": "cog"},

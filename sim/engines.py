@@ -1,10 +1,11 @@
-"""The 3D plant's physics engines by name: the exact plant and MuJoCo.
+"""The plants a scenario runs on, by name: the sagittal plant, the exact 3D plant and MuJoCo.
 
-One list for a 3D scenario's ``[plant] engine`` and ``twmm run --engine``: ``exact`` is
-:class:`~.plant3d.Plant3D` (rolling without slip, Pinocchio, RK4; the default), ``mujoco``
-:class:`~.mujoco_plant.MujocoPlant` (the same robot on MuJoCo, wheels in friction contact with
-a floor; the ``mujoco`` extra, imported by :func:`import_mujoco`). The planar plant has no
-engine choice.
+One list for a scenario's ``[plant] engine`` (:data:`PLANTS`) and ``twmm run --engine``
+(:data:`ENGINES`, the 3D ones): ``sagittal`` is :class:`~.plant.Plant`, the paper robot's fast
+exact plant driving straight (the default of a file that names no ``robot``); ``exact`` is
+:class:`~.plant3d.Plant3D` (rolling without slip, Pinocchio, RK4; the default of a file that
+names one), ``mujoco`` :class:`~.mujoco_plant.MujocoPlant` (the same robot on MuJoCo, wheels in
+friction contact with a floor; the ``mujoco`` extra, imported by :func:`import_mujoco`).
 """
 
 from __future__ import annotations
@@ -12,11 +13,16 @@ from __future__ import annotations
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.spatial_model import Robot
 
-__all__ = ["ENGINES", "EXACT", "MUJOCO", "check_engine", "import_mujoco", "make_plant"]
+__all__ = ["ENGINES", "EXACT", "MUJOCO", "PLANTS", "SAGITTAL", "check_engine", "import_mujoco",
+           "make_plant"]  # fmt: skip
 
-#: The engines' names: the default first.
+#: The 3D engines' names: the default first.
 EXACT, MUJOCO = "exact", "mujoco"
 ENGINES = (EXACT, MUJOCO)
+#: The paper robot's planar plant (the sagittal view of the 3D one, driving straight)
+SAGITTAL = "sagittal"
+#: Every plant a scenario's ``[plant] engine`` may name
+PLANTS = (SAGITTAL, *ENGINES)
 
 
 #: MuJoCo's last warning text (its warnings become the PlantError's message, not a line on
@@ -48,19 +54,20 @@ def import_mujoco(where: str = "engine"):
     return mujoco
 
 
-def check_engine(name, where: str) -> str:
-    """``name`` if it is one of :data:`ENGINES` whose package is installed.
+def check_engine(name, where: str, choices: tuple[str, ...] = ENGINES) -> str:
+    """``name`` if it is one of ``choices`` whose package is installed.
 
     Args:
-        name: the value given; where: the option or key path it came from.
+        name: the value given; where: the option or key path it came from; choices: the
+            names allowed there (:data:`ENGINES`, or :data:`PLANTS` in a scenario file).
 
     Raises:
-        TwmmInputError: not one of :data:`ENGINES` (the message lists them), or ``mujoco``
+        TwmmInputError: not one of ``choices`` (the message lists them), or ``mujoco``
             without the mujoco package (the message says how to install it); both name
             ``where``.
     """
-    if not isinstance(name, str) or name not in ENGINES:
-        raise TwmmInputError(f"{where}: {name!r} is not one of {', '.join(ENGINES)}")
+    if not isinstance(name, str) or name not in choices:
+        raise TwmmInputError(f"{where}: {name!r} is not one of {', '.join(choices)}")
     if name == MUJOCO:
         import_mujoco(where)
     return name

@@ -229,7 +229,7 @@ class Result3D:
 
 
 def build_plant(sc) -> Plant3D:
-    """The plant of a :class:`~.scenario3d.Scenario3D` on its engine (``[plant] engine``,
+    """The plant of a 3D :class:`~.scenario.Scenario` on its engine (``[plant] engine``,
     :mod:`.engines`): the robot with the ``[plant]`` masses, its payloads and the
     ``[[disturbances]]`` as external wrenches.
 
@@ -296,7 +296,7 @@ def run_scenario3d(
     trajectory: str | Path | None = None,
     keep_rows: int | None = KEEP_ROWS,
 ) -> Result3D:
-    """Run a :class:`~.scenario3d.Scenario3D`.
+    """Run a :class:`~.scenario.Scenario` on a 3D plant.
 
     Args:
         sc: the scenario. policy: the torques (None: the scenario's: the 3D controller for a

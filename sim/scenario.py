@@ -1,10 +1,14 @@
 # Long file: one parser per table, kept with the decoding of the bytes they depend on.
 """Scenario files: a run described in TOML, validated with the key path of every error.
 
-A scenario fixes the duration and step, the initial state, the commands as functions of time,
-the controller, what the controller's model gets wrong, the sensors, plant changes and
-disturbances. The paper's experiments are built in (``exp1``, ``exp2``, ``exp3``; package data
-``sim/scenarios/*.toml``, the same files as ``examples/scenarios/``). Schema: README.md,
+A scenario fixes the robot and the plant it runs on, the duration and step, the initial state,
+the commands as functions of time, the controller, what the controller's model gets wrong, the
+sensors, plant changes and disturbances. One schema and one :class:`Scenario` for every robot:
+``robot`` is ``"paper"`` (the default), a preset or a preset TOML file, and ``[plant] engine``
+the plant (:data:`~.engines.PLANTS`: ``"sagittal"``, the paper robot's fast exact plant driving
+straight, the default of a file without ``robot``; ``"exact"``, the 3D plant, the default of a
+file with one; ``"mujoco"``). The built-ins are package data (``sim/scenarios/*.toml``; the
+paper's experiments ``exp1``-``exp3`` are also in ``examples/scenarios/``). Schema: README.md,
 "Scenario files". The commands are in :mod:`.scenario_signals`, the range of every number in
 :mod:`.scenario_ranges`.
 """
@@ -24,6 +28,7 @@ from twmm_wbc.estimation import PayloadRLSConfig
 from twmm_wbc.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from twmm_wbc.tomlcompat import tomllib
 
+from .engines import EXACT, PLANTS, SAGITTAL, check_engine
 from .scenario_ranges import (
     MAX_FILE_BYTES,
     MAX_WINDOWS,
@@ -43,38 +48,58 @@ from .scenario_ranges import (
 from .scenario_signals import SIGNAL_KINDS, TARGET_REFERENCES, Signal, parse_signal
 
 if TYPE_CHECKING:
-    from .scenario3d import Scenario3D
+    from .scenario3d_control import Control3D
 
 #: the names of this module; the commands' (Signal, parse_signal) come from scenario_signals
-__all__ = ["BUILTIN", "BUILTIN_3D", "MODEL_ERROR_KEYS", "NAME_PATTERN", "PLANT_KEYS",
+__all__ = ["BUILTIN", "BUILTIN_3D", "MODEL_ERROR_KEYS", "NAME_PATTERN", "PAPER", "PLANT_KEYS",
            "SIGNAL_KINDS", "Disturbance", "PayloadSpec", "Scenario", "ScenarioError",
            "SensorSpec", "Signal", "check_controller_choices", "decode_scenario", "describe",
-           "load_scenario", "parse_disturbances", "parse_model_errors", "parse_payloads",
-           "parse_scenario", "parse_signal", "tomllib"]  # fmt: skip
+           "is_3d", "load_scenario", "parse_disturbances", "parse_model_errors",
+           "parse_payloads", "parse_scenario", "parse_signal", "plant_of",
+           "tomllib"]  # fmt: skip
+
+#: ``robot``'s default: the paper's robot
+PAPER = "paper"
+
+
+def plant_of(data) -> str:
+    """The plant a decoded scenario runs on (:data:`~.engines.PLANTS`): its ``[plant] engine``,
+    else ``"sagittal"`` for a file that names no ``robot`` and ``"exact"`` (the 3D plant) for
+    one that does. A value that is not a plant's name is refused by the parse."""
+    table = data.get("plant") if isinstance(data, dict) else None
+    engine = table.get("engine") if isinstance(table, dict) else None
+    if isinstance(engine, str) and engine in PLANTS:
+        return engine
+    return EXACT if isinstance(data, dict) and "robot" in data else SAGITTAL
+
+
+def is_3d(data) -> bool:
+    """Whether a decoded scenario runs on a 3D plant (:func:`plant_of` is not sagittal)."""
+    return plant_of(data) != SAGITTAL
 
 
 def _shipped_scenarios() -> tuple[tuple[str, ...], tuple[str, ...]]:
     """The built-in scenarios, read from what the package ships (``sim/scenarios/*.toml``).
 
     Returns:
-        (the planar names, the 3D names: a file with a top-level ``robot`` key), each sorted.
+        (the names on the sagittal plant, those on a 3D plant: :func:`is_3d`), each sorted.
     """
     planar, spatial = [], []
     folder = resources.files("twmm_wbc.sim") / "scenarios"
     for entry in sorted(folder.iterdir(), key=lambda e: e.name):
         if entry.name.endswith(".toml"):
             data = tomllib.loads(entry.read_text(encoding="utf-8"))
-            (spatial if "robot" in data else planar).append(entry.name.removesuffix(".toml"))
+            (spatial if is_3d(data) else planar).append(entry.name.removesuffix(".toml"))
     return tuple(planar), tuple(spatial)
 
 
-#: the built-in scenarios by name: the planar ones (exp1-3) and the 3D ones (robot = NAME)
+#: the built-in scenarios by name: on the sagittal plant (exp1-3) and on the 3D plant
 BUILTIN, BUILTIN_3D = _shipped_scenarios()
 MODEL_ERROR_KEYS = ("l0", "body_mass", "wheel_mass", "wheel_radius", "link_masses",
                     "link_lengths", "link_com_scales")  # fmt: skip
 #: [plant] keys: the robot's parameters as built (the names of [model_errors]), the joint
 #: and wheel friction, the payload carried throughout and the ones picked up and released
-PLANT_KEYS = (*MODEL_ERROR_KEYS, "arm_damping", "wheel_damping", "payload", "payloads")
+PLANT_KEYS = (*MODEL_ERROR_KEYS, "arm_damping", "wheel_damping", "payload", "payloads", "engine")
 
 
 # ------------------------------------------------------------------------------ scenario
@@ -115,7 +140,34 @@ class PayloadSpec:
 
 @dataclass(frozen=True)
 class Scenario:
-    """A validated scenario (SI units inside; see :func:`parse_scenario`)."""
+    """A validated scenario, for every robot and plant (SI units inside; see
+    :func:`parse_scenario`).
+
+    Attributes:
+        name: the run's name. duration, dt: [s].
+        initial: the start state: ``x`` [m], ``q0``, ``dq0`` [rad, rad/s], ``q`` [rad] (a
+            list); on the sagittal plant ``dx`` [m/s], on a 3D plant ``y`` [m], ``psi``
+            [rad], ``v`` [m/s], ``dpsi`` [rad/s].
+        commands: the sagittal plant's ``q0``, ``v``, ``x_cog``, ``z_cog``
+            (:class:`~.scenario_signals.Signal` s), or a 3D open-loop schedule's ``tau_r``,
+            ``tau_l``, ``arm``; empty for a controlled 3D run (its commands are in ``control``).
+        controller: the ``[controller]`` table merged over the plant's defaults
+            (``fall_limit_deg`` [deg] and the part choices).
+        model_errors: what the controller's model gets wrong (SI).
+        sensors: ``[sensors.q0]`` / ``[sensors.dq0]`` (:class:`SensorSpec` s);
+            sensor_seed: their noise seed.
+        disturbances: ``[[disturbances]]`` (:class:`Disturbance` s).
+        payload: [kg] at the end effector, all along. payloads: ``[[plant.payloads]]``.
+        source: the TOML as given (for run.json).
+        plant: ``[plant]``: ``engine`` (:data:`~.engines.PLANTS`), the robot's parameters as
+            built (SI, tuples per link), its damping; on a 3D plant also ``mu``, ``payload``
+            and the terrain.
+        robot: ``"paper"``, a preset's name or a preset file's path.
+        control: the 3D controller's settings and commands
+            (:class:`~.scenario3d_control.Control3D`; None: the sagittal plant's controller,
+            or a 3D open-loop torque schedule).
+        speed: ``[sensors.v]`` of a 3D run (None: the engine's default).
+    """
 
     name: str
     duration: float
@@ -127,18 +179,37 @@ class Scenario:
     sensors: dict
     disturbances: tuple
     payload: float
-    source: dict  # the TOML as given, for run.json
-    #: [plant]: the plant robot's parameters (SI, tuples per link) and its damping
+    source: dict
     plant: dict = field(default_factory=dict)
     payloads: tuple[PayloadSpec, ...] = ()
-    #: [sensors] seed: the sensors' noise seed (a sweep axis can vary it)
     sensor_seed: int = 0
+    robot: str = PAPER
+    control: Control3D | None = None
+    speed: dict | None = None
 
-    #: the robot's runner (:data:`twmm_wbc.sim.cli.run.RUNNERS`): the paper's planar stack
-    kind = "planar"
+    @property
+    def engine(self) -> str:
+        """The plant the scenario runs on (:data:`~.engines.PLANTS`)."""
+        return self.plant.get("engine", SAGITTAL)
+
+    @property
+    def kind(self) -> str:
+        """The runner (:data:`twmm_wbc.sim.cli.run.RUNNERS`): ``"planar"`` on the sagittal
+        plant, ``"3d"`` on a 3D one."""
+        return "planar" if self.engine == SAGITTAL else "3d"
+
+    @property
+    def controlled(self) -> bool:
+        """Whether the controller drives the run (else a 3D open-loop torque schedule)."""
+        return self.kind == "planar" or self.control is not None
+
+    @property
+    def fall_limit(self) -> float:
+        """|q0| beyond which the robot has fallen [rad]."""
+        return math.radians(self.controller["fall_limit_deg"])
 
 
-_TOP = {"name", "description", "duration", "dt", "initial", "commands", "controller",
+_TOP = {"name", "description", "robot", "duration", "dt", "initial", "commands", "controller",
         "model_errors", "sensors", "disturbances", "plant"}  # fmt: skip
 _INITIAL = {"q0_deg", "q_deg", "x", "dx", "dq0_deg"}
 _COMMANDS = {"q0", "v", "x_cog", "z_cog"}
@@ -334,6 +405,12 @@ def _parse_plant(root: str, table: dict, lim: Limits) -> tuple[dict, float, tupl
     p = f"{root}.plant"
     params = {k: v for k, v in table.items() if k in MODEL_ERROR_KEYS}
     plant = parse_model_errors(root, params, lim, "plant") if params else {}
+    if "engine" in table:
+        try:
+            check_engine(table["engine"], f"{p}.engine", PLANTS)
+        except TwmmInputError as exc:
+            raise ScenarioError(str(exc)) from None
+    plant["engine"] = SAGITTAL
     for key in ("arm_damping", "wheel_damping"):
         if key in table:
             plant[key] = RANGES[f"plant.{key}"].check(f"{p}.{key}", table[key])
@@ -464,16 +541,14 @@ def parse_disturbances(p: str, dist, axes: int = 2) -> tuple[Disturbance, ...]:
     return tuple(out)
 
 
-def parse_scenario(
-    data: dict, name: str = "scenario", base: Path | None = None
-) -> Scenario | Scenario3D:
+def parse_scenario(data: dict, name: str = "scenario", base: Path | None = None) -> Scenario:
     """Validate a scenario given as a (TOML-decoded) dict: every key known, every number in
     its range (:data:`~twmm_wbc.sim.scenario_ranges.RANGES`, relative bounds for the plant's
     robot), the error naming the key path and the value.
 
-    A document with a top-level ``robot`` key is a 3D scenario: it is parsed by
-    :func:`~twmm_wbc.sim.scenario3d.parse_scenario3d` into a
-    :class:`~twmm_wbc.sim.scenario3d.Scenario3D`.
+    One schema for every robot: ``robot`` (default ``"paper"``) and the plant it runs on,
+    :func:`plant_of` (``[plant] engine``); the 3D plant's tables are read by
+    :mod:`.scenario3d`.
 
     Args:
         data: the decoded TOML; name: the name when ``data`` has none; base: the folder a
@@ -482,14 +557,20 @@ def parse_scenario(
     Raises:
         ScenarioError: the first problem found.
     """
-    if isinstance(data, dict) and "robot" in data:  # a 3D scenario (sim/scenario3d.py)
-        from .scenario3d import parse_scenario3d
+    if is_3d(data):
+        from .scenario3d import parse_3d
 
-        return parse_scenario3d(data, name, base)
+        return parse_3d(data, name, base)
     p = "scenario"
     check_keys(p, data, _TOP)
     if not data:
         raise ScenarioError(f"{p}: no keys (an empty file, or only comments)")
+    if data.get("robot", PAPER) != PAPER:
+        raise ScenarioError(
+            f"{p}.robot: the sagittal plant ([plant] engine = {SAGITTAL!r}) is the paper "
+            f"robot's; {show(data['robot'])} runs on engine = {EXACT!r} (the default with a "
+            "robot) or 'mujoco'"
+        )
     duration, dt = check_timing(p, data)
     controller = _parse_controller(p, data.get("controller", {}))
     lim = with_fall_limit(plant_limits(), controller["fall_limit_deg"])
@@ -562,9 +643,9 @@ def decode_scenario(raw: bytes, source: str) -> dict:
     return data
 
 
-def load_scenario(spec: str | Path) -> Scenario | Scenario3D:
+def load_scenario(spec: str | Path) -> Scenario:
     """A built-in name (:data:`BUILTIN`: exp1-3; :data:`BUILTIN_3D`) or the path of a
-    UTF-8 TOML file (a 3D one when it has a top-level ``robot`` key).
+    UTF-8 TOML file (:func:`parse_scenario`).
 
     Raises:
         ScenarioError: no such file, an unreadable or malformed file, a bad value (see

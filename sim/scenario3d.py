@@ -1,10 +1,11 @@
 # Long file: the 3D schema's parsers and checks; issue #20 item 4 merges it with scenario.py.
-"""3D scenarios: a robot of :mod:`.robots3d` driven by an open-loop torque schedule or by the
-3D whole-body controller (the controlled form: :mod:`.scenario3d_control`).
+"""The tables of a scenario on a 3D plant: a robot of :mod:`.robots3d` driven by an open-loop
+torque schedule or by the whole-body controller (the controlled form: :mod:`.scenario3d_control`).
 
-A scenario file is a 3D one when it has a top-level ``robot = NAME`` (``paper`` | ``z1`` |
-``kinova`` | ``panda`` | ``ur5``); without it the file is a planar scenario, parsed as before
-by :func:`~.scenario.parse_scenario`. In the open-loop form the commands
+A scenario runs on a 3D plant when its ``[plant] engine`` is ``"exact"`` or ``"mujoco"``, the
+default of a file with a top-level ``robot = NAME`` (``paper`` | ``z1`` | ``kinova`` | ``panda``
+| ``ur5`` | a preset file); :func:`~.scenario.parse_scenario` reads every file and hands these
+to :func:`parse_3d`, into the one :class:`~.scenario.Scenario`. In the open-loop form the commands
 are the motor torques themselves: ``tau_r``, ``tau_l`` [N m] as signals of time (the kinds of
 :mod:`.scenario_signals`, but ``hold``), and the arm either ``"gravity-hold"`` (each tick the
 arm's gravity torques at the current state, from the model) or one torque signal per joint.
@@ -52,9 +53,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field
 from pathlib import Path
 
+from twmm_wbc.deprecated import warn_renamed
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.posture import check_posture
 from twmm_wbc.spatial_model import Robot
@@ -65,9 +66,12 @@ from .robots3d import check_robot_name, load_robot3d, nominal_masses
 from .scenario import (
     MODEL_ERROR_KEYS,
     PayloadSpec,
+    Scenario,
+    is_3d,
     parse_disturbances,
     parse_model_errors,
     parse_payloads,
+    parse_scenario,
     parse_sensors,
     sensor_seed,
 )
@@ -86,7 +90,8 @@ from .scenario_signals import Signal, parse_signal
 from .sensors import SPEED_SOURCES
 from .terrain import FLAT, MAX_BUMPS, Bump, Terrain, refuse_on_exact
 
-__all__ = ["ARM_GRAVITY_HOLD", "Scenario3D", "is_3d", "parse_scenario3d", "spatial_limits"]
+#: (``Scenario3D``, deprecated, is served by the module's ``__getattr__``)
+__all__ = ["ARM_GRAVITY_HOLD", "is_3d", "parse_3d", "parse_scenario3d", "spatial_limits"]
 
 #: ``[commands] arm``: the arm's gravity torques at the current state, every tick
 ARM_GRAVITY_HOLD = "gravity-hold"
@@ -109,66 +114,20 @@ _CONTROLLER = {"fall_limit_deg"}
 _CONTROLLED_COMMANDS = {"v", "w", "q0", "x_cog", "y_cog", "z_cog", "ee", "waypoints"}
 
 
-@dataclass(frozen=True)
-class Scenario3D:
-    """A validated 3D scenario (SI units inside; see :func:`parse_scenario3d`).
-
-    Attributes:
-        name: the run's name. robot: the 3D robot's name. duration, dt: [s].
-        initial: x, y [m], psi, q0, dq0 [rad, rad/s], v [m/s], dpsi [rad/s], q [rad] (a list).
-        commands: ``tau_r``, ``tau_l`` (:class:`~.scenario_signals.Signal` s [N m]) and
-            ``arm``: :data:`ARM_GRAVITY_HOLD` or a tuple of one Signal per joint [N m].
-        fall_limit: |q0| beyond which the robot has fallen [rad].
-        plant: ``mu`` (None: no slip check), ``payload`` [kg], ``arm_damping``,
-            ``wheel_damping`` [N m s/rad], ``engine`` (:data:`~.engines.ENGINES`), the
-            terrain (MuJoCo only, :mod:`.terrain`): ``slope_deg`` [deg], ``slope_x`` [m],
-            ``bumps`` (:class:`~.terrain.Bump` s).
-        source: the TOML as given (for run.json).
-        control: the controlled form's settings and commands
-            (:class:`~.scenario3d_control.Control3D`; None: the open-loop torque schedule).
-        sensors: ``[sensors]`` of a controlled scenario, as the planar one's (the pitch's
-            and its rate's :class:`~.scenario.SensorSpec`); sensor_seed: their noise seed.
-        speed: ``[sensors.v]``: the base speed's ``source`` (:data:`~.sensors.SPEED_SOURCES`)
-            and, for ``encoders+imu``, ``traction`` (:class:`~twmm_wbc.traction.TractionConfig`),
-            ``accel_noise``, ``accel_bias`` [m/s^2] when given; None: not given (the
-            engine's default, :data:`~.sensors.DEFAULT_SPEED_SOURCE`).
-        model_errors: what the controller's model gets wrong (:data:`~.robots3d.MASS_KEYS`
-            [kg]; a controlled scenario's). The plant's own masses are in ``plant`` under the
-            same keys.
-        disturbances: ``[[disturbances]]``, world-frame forces (fx, fy, fz) [N] on links
-            (:class:`~.scenario.Disturbance`). payloads: ``[[plant.payloads]]``
-            (:class:`~.scenario.PayloadSpec`).
-    """
-
-    name: str
-    robot: str
-    duration: float
-    dt: float
-    initial: dict
-    commands: dict
-    fall_limit: float
-    plant: dict
-    source: dict = field(default_factory=dict)
-    control: Control3D | None = None
-    sensors: dict = field(default_factory=dict)
-    sensor_seed: int = 0
-    model_errors: dict = field(default_factory=dict)
-    disturbances: tuple = ()
-    payloads: tuple[PayloadSpec, ...] = ()
-    speed: dict | None = None
-
-    @property
-    def controlled(self) -> bool:
-        """Whether the 3D controller drives the run (else the open-loop torque schedule)."""
-        return self.control is not None
-
-    #: the robot's runner (:data:`twmm_wbc.sim.cli.run.RUNNERS`): the 3D stack
-    kind = "3d"
+def __getattr__(name: str):
+    """``Scenario3D``: the deprecated name of :class:`~.scenario.Scenario` (0.3: one scenario
+    class for every robot; removed after 0.3)."""
+    if name == "Scenario3D":
+        warn_renamed("sim.scenario3d.Scenario3D", "sim.scenario.Scenario")
+        return Scenario
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def is_3d(data) -> bool:
-    """Whether a decoded scenario is a 3D one (a top-level ``robot`` key)."""
-    return isinstance(data, dict) and "robot" in data
+def parse_scenario3d(data: dict, name: str = "scenario", base: Path | None = None) -> Scenario:
+    """Deprecated: :func:`~.scenario.parse_scenario`, which reads every scenario (removed
+    after 0.3)."""
+    warn_renamed("sim.scenario3d.parse_scenario3d", "sim.scenario.parse_scenario")
+    return parse_scenario(data, name, base)
 
 
 def spatial_limits(robot: Robot, fall_limit_deg: float = 30.0) -> Limits:
@@ -333,8 +292,9 @@ def _check_links(p: str, robot: Robot, disturbances: tuple) -> None:
             )
 
 
-def parse_scenario3d(data: dict, name: str = "scenario", base: Path | None = None) -> Scenario3D:
-    """Validate a 3D scenario given as a (TOML-decoded) dict with a ``robot`` key.
+def parse_3d(data: dict, name: str = "scenario", base: Path | None = None) -> Scenario:
+    """Validate a scenario on a 3D plant (:func:`~.scenario.is_3d`) given as a (TOML-decoded)
+    dict (:func:`~.scenario.parse_scenario` calls it).
 
     Args:
         data: the decoded TOML; name: the name when ``data`` has none; base: the folder a
@@ -348,7 +308,7 @@ def parse_scenario3d(data: dict, name: str = "scenario", base: Path | None = Non
     p = "scenario"
     check_keys(p, data, _TOP)
     try:
-        robot_name = check_robot_name(data["robot"], f"{p}.robot", base)
+        robot_name = check_robot_name(data.get("robot", "paper"), f"{p}.robot", base)
         robot = load_robot3d(robot_name)
     except TwmmInputError as exc:  # a preset file's own errors name the file and its key
         message = str(exc)
@@ -395,9 +355,10 @@ def parse_scenario3d(data: dict, name: str = "scenario", base: Path | None = Non
         "v" in sens) else None  # fmt: skip
     pitch = {k: v for k, v in sens.items() if k != "v"} if isinstance(sens, dict) else sens
     sensors, seed = parse_sensors(p, pitch), sensor_seed(p, sens)
-    return Scenario3D(sname, robot_name, duration, dt, initial, commands,
-                      math.radians(fall_deg), plant, data, control, sensors, seed,
-                      model_errors, disturbances, payloads, speed)  # fmt: skip
+    controller = {"fall_limit_deg": fall_deg, **(control.settings if control else {})}
+    return Scenario(sname, duration, dt, initial, commands, controller, model_errors, sensors,
+                    disturbances, plant["payload"], data, plant, payloads, seed, robot_name,
+                    control, speed)  # fmt: skip
 
 
 def _parse_speed(path: str, spec) -> dict:

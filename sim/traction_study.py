@@ -26,7 +26,7 @@ from .control_policy3d import ControlPolicy3D
 from .driver import PolicyDriver
 from .runner import run as run_loop
 from .runner3d import build_plant, initial_state
-from .scenario3d import Scenario3D, parse_scenario3d
+from .scenario import Scenario, parse_scenario
 from .sensors import SpeedSensor
 from .wrenches import ExternalWrench
 
@@ -51,7 +51,7 @@ def _ramp(to: float) -> dict:
 
 def scenario(robot: str, mu: float, case: str, source: str | None = None,
              traction_mu: float | None = None, accel: dict | None = None,
-             duration: float | None = None) -> Scenario3D:  # fmt: skip
+             duration: float | None = None) -> Scenario:  # fmt: skip
     """The case's scenario on MuJoCo.
 
     Args:
@@ -72,7 +72,7 @@ def scenario(robot: str, mu: float, case: str, source: str | None = None,
         data["controller"]["traction_mu"] = traction_mu
     if source is not None or accel:
         data["sensors"] = {"v": ({"source": source} if source else {}) | (accel or {})}
-    return parse_scenario3d(data)
+    return parse_scenario(data)
 
 
 def run(robot: str, mu: float, case: str, source: str | None = None,

@@ -516,3 +516,50 @@ def test_a_dropout_reaches_the_controller():
     faults = res.controller.guard.faults
     assert len(faults) == 1 and faults[0].t == pytest.approx(0.2, abs=1e-9)
     assert faults[0].duration == pytest.approx(0.05, abs=2e-3)
+
+
+# ------------------------------------------------------------------ one schema, every robot
+def test_the_plant_is_stated_by_plant_engine_and_defaults_by_the_robot_key():
+    from twmm_wbc.sim.scenario import Scenario
+
+    doc = {"duration": 1.0, "commands": {"x_cog": {"kind": "hold"}}}
+    default = parse_scenario(doc)
+    named = parse_scenario({**doc, "robot": "paper", "plant": {"engine": "sagittal"}})
+    assert type(default) is type(named) is Scenario
+    assert default.robot == named.robot == "paper"
+    assert default.engine == named.engine == "sagittal" and default.kind == "planar"
+    assert default.initial == named.initial and default.controller == named.controller
+    spatial = parse_scenario({"duration": 1.0, "robot": "paper"})  # a robot named: the 3D plant
+    assert spatial.engine == "exact" and spatial.kind == "3d" and not spatial.controlled
+    # no robot named but the 3D plant asked for: the paper robot on it
+    on_3d = parse_scenario({"duration": 1.0, "plant": {"engine": "exact"}})
+    assert on_3d.robot == "paper" and on_3d.kind == "3d"
+    assert on_3d.initial["q"] == spatial.initial["q"]
+
+
+@pytest.mark.parametrize(
+    ("doc", "match"),
+    [
+        ({"robot": "z1", "plant": {"engine": "sagittal"}},
+         r"^scenario\.robot: the sagittal plant .* is the paper robot's; 'z1' runs on"),
+        ({"plant": {"engine": "planar"}},
+         r"^scenario\.plant\.engine: 'planar' is not one of sagittal, exact, mujoco"),
+    ],
+)  # fmt: skip
+def test_a_plant_that_cannot_carry_the_robot_is_refused(doc, match):
+    with pytest.raises(ScenarioError, match=match):
+        parse_scenario(doc)
+
+
+def test_the_3d_names_are_deprecated_aliases_of_the_one_scenario():
+    import twmm_wbc.sim.scenario3d as scenario3d
+    from twmm_wbc.sim.scenario import Scenario
+
+    renamed = r"Scenario3D is deprecated.*sim\.scenario\.Scenario"
+    with pytest.warns(DeprecationWarning, match=renamed):
+        assert scenario3d.Scenario3D is Scenario
+    with pytest.warns(DeprecationWarning, match="parse_scenario3d is deprecated"):
+        sc = scenario3d.parse_scenario3d({"robot": "z1", "duration": 0.5})
+    assert isinstance(sc, Scenario) and sc.robot == "z1" and sc.kind == "3d"
+    with pytest.raises(AttributeError, match="no attribute 'Scenario4D'"):
+        scenario3d.Scenario4D  # noqa: B018

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from twmm_wbc.sim.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
-from twmm_wbc.sim.scenario3d import ARM_GRAVITY_HOLD, Scenario3D
+from twmm_wbc.sim.scenario3d import ARM_GRAVITY_HOLD
 
 EXAMPLES = __import__("pathlib").Path(__file__).resolve().parent.parent / "examples" / "scenarios"
 
@@ -15,12 +15,12 @@ EXAMPLES = __import__("pathlib").Path(__file__).resolve().parent.parent / "examp
 def test_a_robot_key_makes_a_3d_scenario_and_none_keeps_the_planar_one():
     sc = parse_scenario({"robot": "z1", "duration": 1.0, "initial": {"v": 0.5, "psi_deg": 90},
                          "commands": {"tau_r": 1.0}, "plant": {"mu": 0.8}})  # fmt: skip
-    assert isinstance(sc, Scenario3D) and sc.kind == "3d" and sc.robot == "z1"
+    assert isinstance(sc, Scenario) and sc.kind == "3d" and sc.robot == "z1"
     assert sc.initial["v"] == 0.5 and sc.initial["psi"] == pytest.approx(math.pi / 2)
     assert sc.commands["tau_r"](0.3)[0] == 1.0 and sc.commands["tau_l"](0.3)[0] == 0.0
     assert sc.commands["arm"] == ARM_GRAVITY_HOLD and sc.plant["mu"] == 0.8
     assert sc.fall_limit == pytest.approx(math.radians(30.0))
-    assert isinstance(parse_scenario({"duration": 1.0}), Scenario)
+    assert parse_scenario({"duration": 1.0}).kind == "planar"
 
 
 def test_equilibrium_pitch_and_per_joint_arm_signals():
@@ -43,7 +43,7 @@ def test_the_panda_defaults_to_its_zero_posture_within_its_limits():
 @pytest.mark.parametrize("path", sorted(EXAMPLES.glob("z1-*.toml")), ids=lambda p: p.stem)
 def test_the_shipped_3d_examples_load(path):
     sc = load_scenario(path)
-    assert isinstance(sc, Scenario3D) and sc.name == path.stem
+    assert isinstance(sc, Scenario) and sc.name == path.stem
 
 
 @pytest.mark.parametrize(

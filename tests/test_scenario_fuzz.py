@@ -34,7 +34,6 @@ from twmm_wbc.sim.experiments import run_scenario
 from twmm_wbc.sim.logio import _jsonable
 from twmm_wbc.sim.runner3d import run_scenario3d
 from twmm_wbc.sim.scenario import ScenarioError, load_scenario, tomllib
-from twmm_wbc.sim.scenario3d import Scenario3D
 from twmm_wbc.sim.scenario_ranges import MAX_TICKS, RANGES, plant_limits
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -515,7 +514,7 @@ def check_document(raw: bytes, path: Path, run_cap: float = RUN_CAP) -> tuple[st
             return "load", f"unbounded run: duration {sc.duration} s at dt {sc.dt} s"
         json.dumps(_jsonable(sc.source))  # what run.json writes of the scenario
         short = dataclasses.replace(sc, duration=min(sc.duration, run_cap))
-        res = run_scenario3d(short) if isinstance(sc, Scenario3D) else run_scenario(short)
+        res = run_scenario3d(short) if sc.kind == "3d" else run_scenario(short)
     except TwmmInputError:
         return "ok", "ran"
     except Exception as exc:
@@ -524,7 +523,7 @@ def check_document(raw: bytes, path: Path, run_cap: float = RUN_CAP) -> tuple[st
     # orientation error also in a window without an orientation) are NaN
     nan_ok = {"v_cmd", "ee_x", "ee_y", "ee_z", "ee_x_ref", "ee_y_ref", "ee_z_ref", "ee_err",
               "ee_rot_err"}  # fmt: skip
-    if isinstance(sc, Scenario3D) and not all(np.all(np.isfinite(v))
+    if sc.kind == "3d" and not all(np.all(np.isfinite(v))
                                               for k, v in res.log.columns.items()
                                               if k not in nan_ok):  # fmt: skip
         return "run", "non-finite values in a 3D log"

@@ -145,11 +145,11 @@ def closed_loop3d_tick(robot: str):
 def _scenario(robot: str):
     """A controlled 3D scenario of ``robot`` with closed_loop3d_tick's command (V, W, the CoG
     held) and the default controller settings, as ``twmm run`` parses one."""
-    from ..scenario3d import parse_scenario3d
+    from ..scenario import parse_scenario
 
     data = {"name": f"bench-{robot}", "robot": robot, "duration": 1.0, "dt": 1e-3,
             "commands": {"v": V, "w": W}}  # fmt: skip
-    return parse_scenario3d(data)
+    return parse_scenario(data)
 
 
 def runner3d_tick(robot: str):

@@ -18,7 +18,7 @@ from pathlib import Path
 from twmm_wbc.errors import TwmmInputError
 
 from ..logio import column_units
-from ..scenario3d import Scenario3D, parse_scenario3d
+from ..scenario import Scenario, parse_scenario
 from .common import COMPILE_TIME_3D, OPTIONS, flag
 from .execute import RunJob, config_record
 
@@ -35,7 +35,7 @@ def _flag_text(name: str) -> str:
     return flag(name) if name != "qp_fast" else "--qp-fast / --no-qp-fast"
 
 
-def apply_controller_flags(args: argparse.Namespace, sc: Scenario3D) -> Scenario3D:
+def apply_controller_flags(args: argparse.Namespace, sc: Scenario) -> Scenario:
     """The 3D scenario with the command line's controller flags: ``--balancer``,
     ``--arm-task``, ``--coupling``, ``--arm-torque``, ``--qp-backend``, ``--estimator`` set its
     ``[controller]`` keys of the same name (checked as the file's are, the error naming the
@@ -62,7 +62,7 @@ def apply_controller_flags(args: argparse.Namespace, sc: Scenario3D) -> Scenario
     data = dict(sc.source)
     data["controller"] = {**data.get("controller", {}), **given}
     try:
-        return parse_scenario3d(data, sc.name)
+        return parse_scenario(data, sc.name)
     except TwmmInputError as exc:  # the file's message, by the flag where it is the flag's
         text = str(exc)
         for n in given:
@@ -130,13 +130,13 @@ def summary_line3d(name: str, res) -> str:
 FALL_LIMIT_DECIMALS = 9
 
 
-def controller_record3d(sc: Scenario3D) -> dict:
+def controller_record3d(sc: Scenario) -> dict:
     """A controlled 3D scenario's controller for run.json: the scenario's ``[controller]``
     choices (with ``cog_targets``) and the configuration that ran, every gain with it."""
     return sc.control.settings | config_record(sc.control.config(sc.dt, sc.fall_limit))
 
 
-def run_record3d(sc: Scenario3D, res) -> dict:
+def run_record3d(sc: Scenario, res) -> dict:
     """What run.json says about a 3D run (the package versions are added when written):
     scenario, robot, status ("ok" | "fallen" | "slip" | "lift-off"), t_end [s], wheel,
     contact_event (the plant's first: status, t, wheel), metrics (a controlled run's tracking
@@ -170,7 +170,7 @@ def run_record3d(sc: Scenario3D, res) -> dict:
     }
 
 
-def job(args: argparse.Namespace, sc: Scenario3D) -> RunJob:
+def job(args: argparse.Namespace, sc: Scenario) -> RunJob:
     """The 3D run of ``sc`` with the command line's controller flags
     (:func:`apply_controller_flags`).
 

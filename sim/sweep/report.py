@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..scenario3d import is_3d
+from ..scenario import PAPER, is_3d
 from .run_point import ESTIMATE_COLUMNS, ESTIMATE_COLUMNS_3D, replay_scenario
 from .spec import Axis, Point, SweepSpec, expand
 from .tomlwrite import dumps
@@ -595,7 +595,7 @@ def write_report(spec: SweepSpec, table, folder: Path, wall_time: float | None =
     if is_3d(spec.base):  # the estimates' truth: the 3D study's robot as shipped
         from ..robots3d import load_robot3d
 
-        robot = load_robot3d(spec.base["robot"])
+        robot = load_robot3d(spec.base.get("robot", PAPER))
     if plot_estimates(rows, folder / "estimates.png", robot):
         images.append(folder / "estimates.png")
     if plot_cog_by_estimator(rows, folder / "cog_by_estimator.png"):

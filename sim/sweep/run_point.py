@@ -17,8 +17,7 @@ from typing import Any
 from ..experiments import run_scenario
 from ..metrics import MetricsAccumulator
 from ..runner import log_columns
-from ..scenario import parse_scenario
-from ..scenario3d import is_3d
+from ..scenario import is_3d, parse_scenario
 from .search import largest_surviving
 from .spec import Point, Search, with_value
 

@@ -52,10 +52,11 @@ from ..scenario import (
     BUILTIN,
     BUILTIN_3D,
     NAME_PATTERN,
+    PAPER,
     decode_scenario,
+    is_3d,
     parse_scenario,
 )
-from ..scenario3d import is_3d
 from ..scenario_ranges import (
     MAX_FILE_BYTES,
     ScenarioError,
@@ -270,7 +271,7 @@ def _nominal(data: dict) -> dict:
     from ..robots3d import load_robot3d, nominal_masses
 
     try:
-        return nominal_masses(load_robot3d(data["robot"]))
+        return nominal_masses(load_robot3d(data.get("robot", PAPER)))
     except TwmmInputError:  # the scenario's own check names it
         return {}
 
