@@ -26,7 +26,7 @@ from .metrics import MetricsAccumulator
 from .payloads import PayloadEvent
 from .plant import ExternalForce, Plant
 from .runner import KEEP_ROWS, RunLog, estimator_columns, log_columns, run
-from .scenario import MODEL_ERROR_KEYS, Scenario, ScenarioError, load_scenario
+from .scenario import ESTIMATOR_OFF, MODEL_ERROR_KEYS, Scenario, ScenarioError, load_scenario
 from .scenario_signals import ABOUT_EQUILIBRIUM, ABOUT_START
 from .sensors import PitchSensor, SignalSpec
 
@@ -51,10 +51,12 @@ def exp3(**options) -> ExperimentResult:
 
 def controller_options(sc: Scenario) -> dict:
     """Controller options of a scenario's [controller] table (the same names, but
-    ``fall_limit_deg`` becomes ``fall_limit`` in rad)."""
+    ``fall_limit_deg`` becomes ``fall_limit`` in rad and ``estimator = "none"`` None)."""
     c = sc.controller
     options = {k: v for k, v in c.items() if k != "fall_limit_deg"}
     options["fall_limit"] = math.radians(c["fall_limit_deg"])
+    if options.get("estimator") == ESTIMATOR_OFF:
+        options["estimator"] = None
     options["dt"] = sc.dt
     return options
 

@@ -22,41 +22,55 @@ from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from twmm_wbc.config import ARM_TORQUES, ESTIMATOR_AUTO
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.estimation import PayloadRLSConfig
-from twmm_wbc.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from twmm_wbc.tomlcompat import tomllib
 
-from .engines import EXACT, PLANTS, SAGITTAL, check_engine
+from .engines import EXACT, PLANTS, SAGITTAL
+from .scenario_commands import parse_commands
 from .scenario_ranges import (
     MAX_FILE_BYTES,
-    MAX_WINDOWS,
     NAME_PATTERN,
-    RANGES,
-    Limits,
     ScenarioError,
     check_keys,
     check_name,
     check_timing,
     name_of_file,
-    number,
-    plant_limits,
     show,
-    with_fall_limit,
 )
-from .scenario_signals import SIGNAL_KINDS, TARGET_REFERENCES, Signal, parse_signal
+from .scenario_signals import SIGNAL_KINDS, Signal, parse_signal
+from .scenario_tables import (
+    ESTIMATOR_OFF,
+    MODEL_ERROR_KEYS,
+    PLANT_KEYS,
+    Disturbance,
+    PayloadSpec,
+    SensorSpec,
+    Target,
+    check_controller_choices,
+    check_links,
+    check_start_posture,
+    parse_controller,
+    parse_disturbances,
+    parse_initial,
+    parse_model_errors,
+    parse_payloads,
+    parse_plant,
+    parse_sensors,
+    sensor_seed,
+)
 
 if TYPE_CHECKING:
     from .scenario3d_control import Control3D
 
-#: the names of this module; the commands' (Signal, parse_signal) come from scenario_signals
-__all__ = ["BUILTIN", "BUILTIN_3D", "MODEL_ERROR_KEYS", "NAME_PATTERN", "PAPER", "PLANT_KEYS",
+#: the names of this module; the commands' (Signal, parse_signal) come from scenario_signals,
+#: the tables' parsers (parse_model_errors, ...) from scenario_tables
+__all__ = ["BUILTIN", "BUILTIN_3D", "ESTIMATOR_OFF", "MODEL_ERROR_KEYS", "NAME_PATTERN", "PAPER",
+           "PLANT_KEYS",
            "SIGNAL_KINDS", "Disturbance", "PayloadSpec", "Scenario", "ScenarioError",
            "SensorSpec", "Signal", "check_controller_choices", "decode_scenario", "describe",
            "is_3d", "load_scenario", "parse_disturbances", "parse_model_errors",
-           "parse_payloads", "parse_scenario", "parse_signal", "plant_of",
-           "tomllib"]  # fmt: skip
+           "parse_payloads", "parse_scenario", "parse_sensors", "parse_signal", "plant_of",
+           "sensor_seed", "tomllib"]  # fmt: skip
 
 #: ``robot``'s default: the paper's robot
 PAPER = "paper"
@@ -95,49 +109,9 @@ def _shipped_scenarios() -> tuple[tuple[str, ...], tuple[str, ...]]:
 
 #: the built-in scenarios by name: on the sagittal plant (exp1-3) and on the 3D plant
 BUILTIN, BUILTIN_3D = _shipped_scenarios()
-MODEL_ERROR_KEYS = ("l0", "body_mass", "wheel_mass", "wheel_radius", "link_masses",
-                    "link_lengths", "link_com_scales")  # fmt: skip
-#: [plant] keys: the robot's parameters as built (the names of [model_errors]), the joint
-#: and wheel friction, the payload carried throughout and the ones picked up and released
-PLANT_KEYS = (*MODEL_ERROR_KEYS, "arm_damping", "wheel_damping", "payload", "payloads", "engine")
 
 
 # ------------------------------------------------------------------------------ scenario
-@dataclass(frozen=True)
-class SensorSpec:
-    """rate [Hz] (None = every tick), noise std (deg or deg/s), delay [s], dropouts:
-    ``(start, duration)`` windows [s] of NaN samples, frozen: windows [s] in which the sample
-    at the window's start repeats."""
-
-    rate: float | None = None
-    noise: float = 0.0
-    delay: float = 0.0
-    dropouts: tuple[tuple[float, float], ...] = ()
-    frozen: tuple[tuple[float, float], ...] = ()
-
-
-@dataclass(frozen=True)
-class Disturbance:
-    """A world-frame force [N] on ``link`` from ``start`` for ``duration`` [s]: (fx, fz) on
-    the planar robot, (fx, fy, fz) on a 3D one."""
-
-    link: str
-    force: tuple[float, ...]
-    start: float
-    duration: float
-
-
-@dataclass(frozen=True)
-class PayloadSpec:
-    """A ``[[plant.payloads]]`` entry: ``mass`` [kg] at ``offset`` (x, y, z) [m] in the
-    end-effector frame, carried from ``start`` to ``stop`` [s] (None: to the end)."""
-
-    mass: float
-    offset: tuple[float, float, float]
-    start: float
-    stop: float | None
-
-
 @dataclass(frozen=True)
 class Scenario:
     """A validated scenario, for every robot and plant (SI units inside; see
@@ -211,334 +185,6 @@ class Scenario:
 
 _TOP = {"name", "description", "robot", "duration", "dt", "initial", "commands", "controller",
         "model_errors", "sensors", "disturbances", "plant"}  # fmt: skip
-_INITIAL = {"q0_deg", "q_deg", "x", "dx", "dq0_deg"}
-_COMMANDS = {"q0", "v", "x_cog", "z_cog"}
-_CONTROLLER = {"balancer", "coupling", "arm_task", "qp_backend", "qp_fast", "arm_torque",
-               "fall_limit_deg", "estimator", "payload_rls"}  # fmt: skip
-#: [controller] estimator: a registered estimator, "auto" or "none"
-ESTIMATOR_OFF = "none"
-#: the part choices: the registries (a registered part is accepted by name) and the options
-_REGISTRIES = {"balancer": BALANCERS, "coupling": PITCH_MODELS, "arm_task": ARM_TASKS}
-_CHOICES = {"arm_torque": ARM_TORQUES}
-#: keys of [controller] that configure the QP arm task only
-_QP_KEYS = ("qp_backend", "qp_fast")
-
-
-def check_controller_choices(controller: dict, given: dict[str, str], commands: dict,
-                             initial: dict | None = None) -> None:  # fmt: skip
-    """Refuse combinations that would silently not do what they say: QP options without the
-    QP arm task, CoG commands to an arm task that reads none, a CoG task started at a
-    posture where it is singular.
-
-    Args:
-        controller: the merged [controller] table; given: the keys set explicitly, each with
-            the name to report it by (a key path or a command-line flag); commands: the
-            scenario's parsed commands; initial: its parsed [initial] (None: not checked).
-    """
-    task = controller["arm_task"]
-    if task != "cog-qp":
-        for key in _QP_KEYS:
-            if key in given:
-                raise ScenarioError(
-                    f"{given[key]}: only the arm task 'cog-qp' uses a QP solver, "
-                    f"and arm_task is {task!r}"
-                )
-    reads = getattr(ARM_TASKS.get(task), "command_fields", frozenset())
-    for key in ("x_cog", "z_cog"):
-        if key in commands and key not in reads:
-            raise ScenarioError(
-                f"scenario.commands.{key}: the arm task {task!r} does not read CoG commands "
-                f"(CoG tasks: {', '.join(_cog_tasks())})"
-            )
-    if initial is not None and "x_cog" in reads:
-        from twmm_wbc.posture import check_posture
-        from twmm_wbc.robot_loading import load_robot
-
-        try:
-            check_posture(load_robot().planar, initial["q"], key="scenario.initial.q_deg")
-        except TwmmInputError as exc:
-            raise ScenarioError(f"{exc} (arm_task {task!r})") from None
-
-
-def _cog_tasks() -> list[str]:
-    return [n for n in ARM_TASKS if "x_cog" in getattr(ARM_TASKS.get(n), "command_fields", ())]
-
-
-def _parse_controller(p: str, ctrl) -> dict:
-    """[controller] merged over the defaults; the part names checked against the registries."""
-    check_keys(f"{p}.controller", ctrl, _CONTROLLER)
-    controller = {"balancer": "backstepping", "coupling": "vdip", "arm_task": "cog",
-                  "qp_backend": "daqp", "qp_fast": True, "arm_torque": "dob",
-                  "fall_limit_deg": 30.0}  # fmt: skip
-    for key, value in ctrl.items():
-        path = f"{p}.controller.{key}"
-        if key in _REGISTRIES:
-            if not isinstance(value, str):
-                raise ScenarioError(f"{path}: expected a name, got {show(value)}")
-            try:
-                _REGISTRIES[key].check(value, path)
-            except TwmmInputError as exc:
-                raise ScenarioError(str(exc)) from None
-        elif key in _CHOICES:
-            if not isinstance(value, str) or value not in _CHOICES[key]:
-                raise ScenarioError(
-                    f"{path}: {show(value)} is not one of {', '.join(_CHOICES[key])}"
-                )
-        elif key == "qp_fast":
-            if not isinstance(value, bool):
-                raise ScenarioError(f"{path}: expected true or false, got {show(value)}")
-        elif key == "fall_limit_deg":
-            value = RANGES["controller.fall_limit_deg"].check(path, value)
-        elif key == "qp_backend" and not isinstance(value, str):
-            raise ScenarioError(f"{path}: expected a solver name, got {show(value)}")
-        elif key == "estimator":
-            value = _parse_estimator(path, value)
-        elif key == "payload_rls":
-            value = _parse_payload_rls(path, value)
-        controller[key] = value
-    return controller
-
-
-def _parse_estimator(path: str, value) -> str | None:
-    """[controller] estimator: "auto", "none" (None) or a registered estimator."""
-    names = [ESTIMATOR_AUTO, ESTIMATOR_OFF, *ESTIMATORS]
-    if not isinstance(value, str) or value not in names:
-        raise ScenarioError(f"{path}: {show(value)} is not one of {', '.join(names)}")
-    return None if value == ESTIMATOR_OFF else value
-
-
-def _parse_payload_rls(path: str, table) -> PayloadRLSConfig:
-    """[controller.payload_rls]: fields of :class:`~twmm_wbc.estimation.PayloadRLSConfig`."""
-    fields = PayloadRLSConfig.__dataclass_fields__
-    check_keys(path, table, fields)
-    values = {}
-    for key, value in table.items():
-        integer = fields[key].type in (int, "int")
-        if integer and (isinstance(value, bool) or not isinstance(value, int)):
-            raise ScenarioError(f"{path}.{key}: expected an integer, got {show(value)}")
-        values[key] = value if integer else number(f"{path}.{key}", value)
-    try:
-        return PayloadRLSConfig(**values)
-    except TwmmInputError as exc:  # its messages name "estimator.<field>"
-        raise ScenarioError(f"{path}.{str(exc).removeprefix('estimator.')}") from None
-
-
-def _parse_initial(p: str, init, lim: Limits) -> dict:
-    """[initial] in SI (rad, m, rad/s, m/s); the arm angles within the plant's joint limits."""
-    check_keys(f"{p}.initial", init, _INITIAL)
-
-    def get(key: str) -> float:
-        return RANGES[f"initial.{key}"].check(f"{p}.initial.{key}", init.get(key, 0.0), lim)
-
-    initial = {"q0": math.radians(get("q0_deg")), "dq0": math.radians(get("dq0_deg")),
-               "x": get("x"), "dx": get("dx")}  # fmt: skip
-    path = f"{p}.initial.q_deg"
-    q = init.get("q_deg", [-30.0, 88.0, 55.0])
-    if not isinstance(q, list) or len(q) != lim.n_arm:
-        raise ScenarioError(
-            f"{path}: expected a list of {lim.n_arm} angles in degrees, one per arm joint, "
-            f"got {show(q)}"
-        )
-    rng = RANGES["initial.q_deg[i]"]
-    initial["q"] = [math.radians(rng.check(f"{path}[{i}]", v, lim, i)) for i, v in enumerate(q)]
-    return initial
-
-
-def _parse_commands(p: str, cmds, lim: Limits) -> dict:
-    """[commands] as :class:`Signal` s, their values within the ranges of RANGES."""
-    check_keys(f"{p}.commands", cmds, _COMMANDS)
-    commands = {}
-    if "q0" in cmds and "v" in cmds:
-        raise ScenarioError(f"{p}.commands: give q0 (pitch mode) or v (velocity mode), not both")
-    for key in ("q0", "v", "x_cog", "z_cog"):
-        if key in cmds:
-            commands[key] = parse_signal(
-                f"{p}.commands.{key}", cmds[key], angle=key == "q0",
-                allow_hold=key in ("x_cog", "z_cog"), level=RANGES[f"commands.{key}"], limits=lim,
-                about=TARGET_REFERENCES.get(key, ()),
-            )  # fmt: skip
-    return commands
-
-
-def parse_model_errors(p: str, errs, lim: Limits, table: str = "model_errors") -> dict:
-    """[model_errors] (or the same keys of [plant]): numbers, or tuples of one per link, near
-    the robot's values. One parser for every robot: a key the robot's model cannot change
-    (``lim.nominal`` has the robot's keys: those of :data:`MODEL_ERROR_KEYS` but
-    ``link_com_scales`` for the planar robot, the masses and ``link_com_scales`` for a 3D
-    one) is refused naming it.
-
-    Args:
-        p: the key path of the scenario; errs: the table; lim: the robot's limits (its
-            nominal values); table: ``"model_errors"`` or ``"plant"``.
-
-    Raises:
-        ScenarioError: an unknown key, one this robot does not take, a value out of range.
-    """
-    check_keys(f"{p}.{table}", errs, MODEL_ERROR_KEYS)
-    model_errors = {}
-    for key, value in errs.items():
-        path = f"{p}.{table}.{key}"
-        if key not in lim.nominal:
-            raise ScenarioError(
-                f"{path}: this robot's model cannot change {key} (a 3D robot's geometry is its "
-                f"description's; the planar robot's CoMs follow its links); keys for it: "
-                f"{', '.join(lim.nominal)}"
-            )
-        if isinstance(lim.nominal[key], tuple):
-            if not isinstance(value, list) or len(value) != lim.n_arm:
-                raise ScenarioError(
-                    f"{path}: expected a list of {lim.n_arm} values, one per link, "
-                    f"got {show(value)}"
-                )
-            rng = RANGES[f"{table}.{key}[i]"]
-            model_errors[key] = tuple(
-                rng.check(f"{path}[{i}]", v, lim, i) for i, v in enumerate(value)
-            )
-        else:
-            model_errors[key] = RANGES[f"{table}.{key}"].check(path, value, lim)
-    return model_errors
-
-
-def _parse_plant(root: str, table: dict, lim: Limits) -> tuple[dict, float, tuple]:
-    """[plant]: the robot as built (the [model_errors] keys), its damping, the payload
-    carried throughout and the [[plant.payloads]] picked up and released."""
-    p = f"{root}.plant"
-    params = {k: v for k, v in table.items() if k in MODEL_ERROR_KEYS}
-    plant = parse_model_errors(root, params, lim, "plant") if params else {}
-    if "engine" in table:
-        try:
-            check_engine(table["engine"], f"{p}.engine", PLANTS)
-        except TwmmInputError as exc:
-            raise ScenarioError(str(exc)) from None
-    plant["engine"] = SAGITTAL
-    for key in ("arm_damping", "wheel_damping"):
-        if key in table:
-            plant[key] = RANGES[f"plant.{key}"].check(f"{p}.{key}", table[key])
-    payload = RANGES["plant.payload"].check(f"{p}.payload", table.get("payload", 0.0), lim)
-    return plant, payload, parse_payloads(p, table.get("payloads", []), lim)
-
-
-def parse_payloads(p: str, events, lim: Limits) -> tuple[PayloadSpec, ...]:
-    """[[plant.payloads]] (below the key path ``p``, the [plant] table's) as
-    :class:`PayloadSpec` s, for every robot."""
-    if not isinstance(events, list) or len(events) > MAX_WINDOWS:
-        raise ScenarioError(
-            f"{p}.payloads: expected an array of at most {MAX_WINDOWS} tables ([[plant.payloads]])"
-        )
-    payloads = []
-    for i, e in enumerate(events):
-        path = f"{p}.payloads[{i}]"
-        check_keys(path, e, {"mass", "offset", "start", "stop"})
-        if "mass" not in e:
-            raise ScenarioError(f"{path}.mass: missing; the payload's mass in kg")
-        mass = RANGES["plant.payload"].check(f"{path}.mass", e["mass"], lim)
-        offset = e.get("offset", [0.0, 0.0, 0.0])
-        if not isinstance(offset, list) or len(offset) != 3:
-            raise ScenarioError(
-                f"{path}.offset: expected [x, y, z] in m in the end-effector frame, "
-                f"got {show(offset)}"
-            )
-        rng = RANGES["plant.payloads[i].offset[k]"]
-        off = tuple(rng.check(f"{path}.offset[{k}]", v) for k, v in enumerate(offset))
-        start = RANGES["plant.payloads[i].start/stop"].check(f"{path}.start", e.get("start", 0.0))
-        stop = e.get("stop")
-        if stop is not None:
-            stop = RANGES["plant.payloads[i].start/stop"].check(f"{path}.stop", stop)
-            if stop <= start:
-                raise ScenarioError(f"{path}.stop: must be after start ({start:g} s), got {stop:g}")
-        payloads.append(PayloadSpec(mass, off, start, stop))
-    return tuple(payloads)
-
-
-def _windows(path: str, value, key: str) -> tuple[tuple[float, float], ...]:
-    """``[[start, duration], ...]`` -> a tuple of pairs [s]."""
-    if not isinstance(value, list) or len(value) > MAX_WINDOWS:
-        raise ScenarioError(
-            f"{path}: expected a list of at most {MAX_WINDOWS} [start, duration] pairs in s, "
-            f"got {show(value)}"
-        )
-    out = []
-    for i, pair in enumerate(value):
-        if not isinstance(pair, list) or len(pair) != 2:
-            raise ScenarioError(f"{path}[{i}]: expected [start, duration] in s, got {show(pair)}")
-        start = RANGES[f"{key}[i][0]"].check(f"{path}[{i}][0]", pair[0])
-        out.append((start, RANGES[f"{key}[i][1]"].check(f"{path}[{i}][1]", pair[1])))
-    return tuple(out)
-
-
-#: the noise seed's range: numpy's generators take any integer >= 0; 2**32 keeps it portable
-MAX_SEED = 2**32 - 1
-
-
-def sensor_seed(p: str, sens) -> int:
-    """[sensors] seed: an integer in [0, 2**32 - 1] (default 0)."""
-    seed = sens.get("seed", 0) if isinstance(sens, dict) else 0
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
-        raise ScenarioError(
-            f"{p}.sensors.seed: expected an integer in [0, {MAX_SEED}] (the noise seed), "
-            f"got {show(seed)}"
-        )
-    return seed
-
-
-def parse_sensors(p: str, sens) -> dict:
-    """[sensors.q0] / [sensors.dq0] as :class:`SensorSpec` s (noise still in deg, deg/s); the
-    ``seed`` key is read by :func:`sensor_seed`."""
-    check_keys(f"{p}.sensors", sens, {"q0", "dq0", "seed"})
-    sensors = {}
-    for key, spec in sens.items():
-        if key == "seed":
-            continue
-        path = f"{p}.sensors.{key}"
-        check_keys(path, spec, {"rate", "noise", "delay", "dropouts", "frozen"})
-        rate = spec.get("rate")
-        if rate is not None:
-            rate = RANGES["sensors.*.rate"].check(f"{path}.rate", rate)
-        noise = RANGES[f"sensors.{key}.noise"].check(f"{path}.noise", spec.get("noise", 0.0))
-        delay = RANGES["sensors.*.delay"].check(f"{path}.delay", spec.get("delay", 0.0))
-        dropouts = _windows(f"{path}.dropouts", spec.get("dropouts", []), "sensors.*.dropouts")
-        frozen = _windows(f"{path}.frozen", spec.get("frozen", []), "sensors.*.frozen")
-        sensors[key] = SensorSpec(rate, noise, delay, dropouts, frozen)
-    return sensors
-
-
-#: a disturbance's force components: the planar robot's (x, z) plane, or 3D
-FORCE_AXES = {2: "[fx, fz]", 3: "[fx, fy, fz]"}
-
-
-def parse_disturbances(p: str, dist, axes: int = 2) -> tuple[Disturbance, ...]:
-    """[[disturbances]] as :class:`Disturbance` s, for every robot (the link is checked
-    against the robot's model by the caller).
-
-    Args:
-        p: the key path of the scenario; dist: the array of tables; axes: the force's
-            components, 2 (planar: fx, fz) or 3 (3D: fx, fy, fz) [N, world frame].
-
-    Raises:
-        ScenarioError: a bad table, naming its key path.
-    """
-    if not isinstance(dist, list) or len(dist) > MAX_WINDOWS:
-        raise ScenarioError(
-            f"{p}.disturbances: expected an array of at most {MAX_WINDOWS} tables "
-            "([[disturbances]])"
-        )
-    out = []
-    for i, d in enumerate(dist):
-        path = f"{p}.disturbances[{i}]"
-        check_keys(path, d, {"link", "force", "start", "duration"})
-        if not isinstance(d.get("link"), str):
-            raise ScenarioError(f"{path}.link: expected a link name, got {show(d.get('link'))}")
-        force = d.get("force")
-        if not isinstance(force, list) or len(force) != axes:
-            raise ScenarioError(
-                f"{path}.force: expected {FORCE_AXES[axes]} in N, got {show(force)}"
-            )
-        rng = RANGES["disturbances[i].force[k]"]
-        components = tuple(rng.check(f"{path}.force[{k}]", v) for k, v in enumerate(force))
-        start = RANGES["disturbances[i].start"].check(f"{path}.start", d.get("start", 0.0))
-        dur = RANGES["disturbances[i].duration"].check(f"{path}.duration", d.get("duration", 0.1))
-        out.append(Disturbance(d["link"], components, start, dur))
-    return tuple(out)
 
 
 def parse_scenario(data: dict, name: str = "scenario", base: Path | None = None) -> Scenario:
@@ -546,9 +192,9 @@ def parse_scenario(data: dict, name: str = "scenario", base: Path | None = None)
     its range (:data:`~twmm_wbc.sim.scenario_ranges.RANGES`, relative bounds for the plant's
     robot), the error naming the key path and the value.
 
-    One schema for every robot: ``robot`` (default ``"paper"``) and the plant it runs on,
-    :func:`plant_of` (``[plant] engine``); the 3D plant's tables are read by
-    :mod:`.scenario3d`.
+    One schema for every robot: ``robot`` (default ``"paper"``) and the plant it runs on
+    (:func:`plant_of`: ``[plant] engine``) make the :class:`~.scenario_tables.Target` every
+    table is read for, by one parser each (:mod:`.scenario_tables`, :mod:`.scenario_commands`).
 
     Args:
         data: the decoded TOML; name: the name when ``data`` has none; base: the folder a
@@ -557,37 +203,78 @@ def parse_scenario(data: dict, name: str = "scenario", base: Path | None = None)
     Raises:
         ScenarioError: the first problem found.
     """
-    if is_3d(data):
-        from .scenario3d import parse_3d
-
-        return parse_3d(data, name, base)
     p = "scenario"
     check_keys(p, data, _TOP)
     if not data:
         raise ScenarioError(f"{p}: no keys (an empty file, or only comments)")
-    if data.get("robot", PAPER) != PAPER:
-        raise ScenarioError(
-            f"{p}.robot: the sagittal plant ([plant] engine = {SAGITTAL!r}) is the paper "
-            f"robot's; {show(data['robot'])} runs on engine = {EXACT!r} (the default with a "
-            "robot) or 'mujoco'"
-        )
+    target = _target(p, data, base)
     duration, dt = check_timing(p, data)
-    controller = _parse_controller(p, data.get("controller", {}))
-    lim = with_fall_limit(plant_limits(), controller["fall_limit_deg"])
-    initial = _parse_initial(p, data.get("initial", {}), lim)
-    commands = _parse_commands(p, data.get("commands", {}), lim)
-    given = {k: f"{p}.controller.{k}" for k in data.get("controller", {})}
-    check_controller_choices(controller, given, commands, initial)
+    ctrl = data.get("controller", {})
+    controller = parse_controller(p, ctrl, target)
+    lim = target.limits(controller["fall_limit_deg"])
+    initial = parse_initial(p, data.get("initial", {}), lim, target)
+    commands, control = parse_commands(p, data.get("commands", {}), ctrl, controller, lim,
+                                       target, duration)  # fmt: skip
+    open_loop = not target.sagittal and control is None
+    if target.sagittal:
+        check_controller_choices(controller, {k: f"{p}.controller.{k}" for k in ctrl}, commands,
+                                 initial)  # fmt: skip
+    elif control is not None:
+        check_start_posture(p, target.model, initial["q"], control)
+    else:  # a torque schedule: the fall limit is its only setting
+        controller = {"fall_limit_deg": controller["fall_limit_deg"]}
+    plant, payload, payloads = parse_plant(p, data.get("plant", {}), lim, target)
+    for key, given in (("payload", payload > 0.0), ("payloads", payloads)):
+        if given and not target.sagittal and target.model.ee_frame is None:
+            raise ScenarioError(f"{p}.plant.{key}: the robot {target.robot!r} has no end effector")
+    if open_loop and "model_errors" in data:
+        raise ScenarioError(
+            f"{p}.model_errors: an open-loop torque schedule has no controller to be wrong; "
+            "give the controller commands (e.g. [commands] v), or set the plant's own masses "
+            "in [plant]"
+        )
     model_errors = parse_model_errors(p, data.get("model_errors", {}), lim)
-    sensors = parse_sensors(p, data.get("sensors", {}))
-    seed = sensor_seed(p, data.get("sensors", {}))
-    disturbances = parse_disturbances(p, data.get("disturbances", []))
-    plant_table = data.get("plant", {})
-    check_keys(f"{p}.plant", plant_table, PLANT_KEYS)
-    plant, payload, payloads = _parse_plant(p, plant_table, lim)
+    disturbances = parse_disturbances(p, data.get("disturbances", []), 2 if target.sagittal else 3)
+    if not target.sagittal:
+        check_links(p, target.model, disturbances)
     sname = check_name(p, data, name)
-    return Scenario(sname, duration, dt, initial, commands, controller, model_errors,
-                    sensors, disturbances, payload, data, plant, payloads, seed)  # fmt: skip
+    if open_loop and "sensors" in data:
+        raise ScenarioError(
+            f"{p}.sensors: an open-loop torque schedule measures nothing; give the controller "
+            "commands (e.g. [commands] v) for a controlled run, or drop [sensors]"
+        )
+    sensors, speed = parse_sensors(p, data.get("sensors", {}), target)
+    seed = sensor_seed(p, data.get("sensors", {}))
+    return Scenario(sname, duration, dt, initial, commands, controller, model_errors, sensors,
+                    disturbances, payload, data, plant, payloads, seed, target.robot, control,
+                    speed)  # fmt: skip
+
+
+def _target(p: str, data: dict, base: Path | None) -> Target:
+    """The robot (``robot``, default ``"paper"``; a preset file's path from ``base``) and the
+    plant (:func:`plant_of`) the scenario's tables are read for.
+
+    Raises:
+        ScenarioError: a robot that is not known, or that the plant cannot carry.
+    """
+    engine = plant_of(data)
+    if engine == SAGITTAL:
+        if data.get("robot", PAPER) != PAPER:
+            raise ScenarioError(
+                f"{p}.robot: the sagittal plant ([plant] engine = {SAGITTAL!r}) is the paper "
+                f"robot's; {show(data['robot'])} runs on engine = {EXACT!r} (the default with a "
+                "robot) or 'mujoco'"
+            )
+        return Target(PAPER, engine)
+    from .robots3d import check_robot_name
+
+    try:
+        target = Target(check_robot_name(data.get("robot", PAPER), f"{p}.robot", base), engine)
+        target.model  # noqa: B018 (loaded here: a preset file's errors name its key)
+    except TwmmInputError as exc:  # a preset file's own errors name the file and its key
+        message = str(exc)
+        raise ScenarioError(message if message.startswith(p) else f"{p}.robot: {message}") from None
+    return target
 
 
 _BOMS = ((codecs.BOM_UTF32_LE, "UTF-32"), (codecs.BOM_UTF32_BE, "UTF-32"),

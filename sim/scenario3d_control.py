@@ -70,7 +70,6 @@ from twmm_wbc.rotations import quaternion_matrix, rpy_matrix
 from twmm_wbc.spatial_model import Robot
 from twmm_wbc.waypoints import MAX_WAYPOINTS, WaypointGains
 
-from .scenario import ESTIMATOR_OFF
 from .scenario_ranges import RANGES, Limits, ScenarioError, check_keys, show
 from .scenario_signals import (
     ABOUT_EQUILIBRIUM,
@@ -80,6 +79,7 @@ from .scenario_signals import (
     Signal,
     parse_signal,
 )
+from .scenario_tables import ESTIMATOR_OFF
 
 __all__ = [
     "CONTROLLER_KEYS",
@@ -93,16 +93,13 @@ __all__ = [
     "smoothstep",
 ]
 
-#: the ``[controller]`` keys of a controlled 3D scenario, beside ``fall_limit_deg``
+#: the ``[controller]`` keys that make a 3D scenario a controlled one (beside
+#: ``fall_limit_deg``, which a torque schedule has too); the table is read by
+#: :func:`~.scenario_tables.parse_controller`
 CONTROLLER_KEYS = {"balancer", "arm_task", "coupling", "arm_torque", "cog_rows", "cog_targets",
                    "qp_backend", "estimator", "traction_mu"}  # fmt: skip
-#: the keys among them that take a number (the others a name, :func:`choices3d`)
-_NUMBER_KEYS = {"traction_mu"}
 #: the parts' registries, whose names for a 3D robot are the keys' values
 _REGISTRIES = {"balancer": BALANCERS, "arm_task": ARM_TASKS, "coupling": PITCH_MODELS}
-_DEFAULTS = {"balancer": "backstepping", "arm_task": "cog", "coupling": "vdip",
-             "arm_torque": "id", "cog_rows": "auto", "cog_targets": "hold",
-             "estimator": ESTIMATOR_AUTO, "traction_mu": None}  # fmt: skip
 #: the planes a circle may lie in, as the (first, second) axes of the frame
 PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2), "yx": (1, 0), "zx": (2, 0), "zy": (2, 1)}
 FRAMES = ("vehicle", "world")
@@ -349,25 +346,17 @@ def refuse_old_form(path: str, key: str, sig: Signal | None) -> None:
     )
 
 
-def parse_control(p: str, cmds: dict, ctrl: dict, lim: Limits, robot: Robot,
+def parse_control(p: str, cmds: dict, settings: dict, lim: Limits, robot: Robot,
                   duration: float, robot_name: str = "") -> Control3D:  # fmt: skip
-    """Validate the controlled form's ``[commands]`` and ``[controller]`` (key paths below
-    ``p``); ``lim``: the robot's limits, ``duration``: the run's [s] (the windows' default
-    stop), ``robot_name``: the scenario's name of the robot (for errors).
+    """Validate the controlled form's ``[commands]`` (key paths below ``p``) for the
+    ``[controller]`` settings (:func:`~.scenario_tables.parse_controller`'s, without
+    ``fall_limit_deg``); ``lim``: the robot's limits, ``duration``: the run's [s] (the
+    windows' default stop), ``robot_name``: the scenario's name of the robot (for errors).
 
     Raises:
         ScenarioError: the first problem, naming its key path and what is allowed.
     """
     shown = robot_name or robot.name
-    settings = dict(_DEFAULTS)
-    for key in (CONTROLLER_KEYS - _NUMBER_KEYS) & set(ctrl):
-        settings[key] = _choice(f"{p}.controller.{key}", ctrl[key], choices3d(key))
-    for key in _NUMBER_KEYS & set(ctrl):
-        settings[key] = RANGES[f"controller.{key}"].check(f"{p}.controller.{key}", ctrl[key])
-    if settings["arm_task"] == "cog-qp" and "qp_backend" not in settings:
-        from twmm_wbc.cog_qp3d import default_qp_backend
-
-        settings["qp_backend"] = default_qp_backend()
     c = f"{p}.commands"
     if "v" in cmds and "q0" in cmds:
         raise ScenarioError(

@@ -55,7 +55,7 @@ def _robot():
 
 def test_an_unknown_engine_names_the_key_and_the_choices():
     with pytest.raises(ScenarioError, match=r"scenario\.plant\.engine: 'bullet' is not one of "
-                       "exact, mujoco"):  # fmt: skip
+                       "sagittal, exact, mujoco"):  # fmt: skip
         parse_scenario({"robot": "paper", "duration": 0.1, "plant": {"engine": "bullet"}})
     with pytest.raises(TwmmInputError, match="--engine: 3 is not one of"):
         check_engine(3, "--engine")

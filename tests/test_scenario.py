@@ -66,7 +66,7 @@ def test_step_constant_and_units():
         ({"controller": {"balancr": "pd"}}, r"scenario\.controller: unknown key 'balancr'"),
         ({"controller": {"balancer": "mpc"}}, r"scenario\.controller\.balancer: 'mpc'"),
         ({"controller": {"arm_task": "juggle"}},
-         r"scenario\.controller\.arm_task: 'juggle' is not a registered arm task; .*cog-qp"),
+         r"scenario\.controller\.arm_task: 'juggle' is not one of cog, hold, cog-qp"),
         ({"controller": {"qp_backend": "osqp"}},
          r"scenario\.controller\.qp_backend: only the arm task 'cog-qp' uses a QP solver"),
         ({"controller": {"arm_task": "hold", "qp_fast": False}},

@@ -59,7 +59,9 @@ def test_the_shipped_3d_examples_load(path):
         ({"robot": "z1", "plant": {"mu": -0.3}}, "scenario.plant.mu: must be in (0, 2] N/N"),
         ({"robot": "z1", "plant": {"friction": 0.8}}, "scenario.plant: unknown key 'friction'"),
         ({"robot": "z1", "speed": 1.0}, "scenario: unknown key 'speed'"),
-        ({"robot": "z1", "initial": {"dx": 1.0}}, "scenario.initial: unknown key 'dx'"),
+        ({"robot": "z1", "initial": {"dx": 1.0}},
+         "scenario.initial.dx: applies on the sagittal plant only, and this scenario runs on "
+         "'exact': a 3D plant starts from its forward speed along the heading: write v"),
         ({"robot": "z1", "commands": {"speed": 1.0}}, "scenario.commands: unknown key 'speed'"),
         ({"robot": "z1", "commands": {"tau_r": 25.0}},
          "scenario.commands.tau_r: must be in [-20, 20] N m"),
