@@ -250,7 +250,7 @@ def build_plant(sc) -> Plant3D:
     payloads = [PayloadEvent(e.mass, e.offset, e.start, e.stop) for e in sc.payloads]
     events = {"payloads": payloads} if payloads else {}  # (MuJoCo's plant takes none)
     terrain = {k: p[k] for k in ("slope_deg", "slope_x", "bumps") if k in p}
-    plant = make_plant(p["engine"], robot, dt=sc.dt, payload=p["payload"], mu=p["mu"],
+    plant = make_plant(sc.engine, robot, dt=sc.dt, payload=sc.payload, mu=p["mu"],
                        arm_damping=p["arm_damping"], wheel_damping=p["wheel_damping"],
                        **events, **terrain)  # fmt: skip
     for i, d in enumerate(sc.disturbances):
@@ -270,13 +270,13 @@ def controller_robot(sc, plant: Plant3D) -> Robot:
     estimator has to find them)."""
     from .robots3d import MASS_KEYS, load_robot3d, with_masses
 
-    errors = getattr(sc, "model_errors", {})
+    errors = sc.model_errors
     built = any(k in sc.plant for k in MASS_KEYS)
-    if not (errors or built or getattr(sc, "payloads", ())):
+    if not (errors or built or sc.payloads):
         return plant.robot
     robot = with_masses(load_robot3d(sc.robot), errors)
-    if sc.plant["payload"] > 0.0:
-        robot.set_payload(sc.plant["payload"])
+    if sc.payload > 0.0:
+        robot.set_payload(sc.payload)
     return robot
 
 
@@ -314,7 +314,7 @@ def run_scenario3d(
     plant = build_plant(sc)
     weight = plant.robot.total_mass * plant.robot.gravity
     control = None
-    if policy is None and getattr(sc, "control", None) is not None:
+    if policy is None and sc.control is not None:
         sensor = PitchSensor.of_scenario(sc)
         speed = SpeedSensor.of_scenario(sc, plant.robot.R)
         policy = ControlPolicy3D(sc.control, controller_robot(sc, plant), sc.dt,
@@ -324,14 +324,14 @@ def run_scenario3d(
     names = log_columns3d(plant.robot.n_arm, tuple(getattr(policy, "extra_columns", ())))
     metrics = Metrics3D(names)
     sinks: list = [metrics]
-    if getattr(sc, "control", None) is not None and "q0_cmd" in names:
+    if sc.control is not None and "q0_cmd" in names:
         q0_eq = plant.robot.static_equilibrium_pitch(np.asarray(sc.initial["q"], dtype=float))
         control = ControlMetrics3D(names, sc.control, 0.5 * weight, q0_eq=q0_eq)
         sinks.append(control)
     true_cog = None
     if control is not None and sc.control.cog["x"] is not None:  # the CoG the robot has
         events = [PayloadEvent(e.mass, e.offset, e.start, e.stop) for e in sc.payloads]
-        true_cog = TrueCoG3D(names, plant.robot, sc.plant["payload"], events)
+        true_cog = TrueCoG3D(names, plant.robot, sc.payload, events)
         sinks.append(true_cog)
     driver = PolicyDriver(policy, sc.fall_limit)
     args = dict(progress=progress, on_tick=on_tick, keep_rows=keep_rows)

@@ -31,7 +31,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """Add the options of ``twmm run`` to its parser."""
     p.add_argument("scenario", help=(
         f"a built-in scenario (planar: {', '.join(BUILTIN)}; 3D: {', '.join(BUILTIN_3D)}) or "
-        "a scenario TOML file (a 3D one with robot = NAME)"))  # fmt: skip
+        "a scenario TOML file (a file with robot = NAME runs on the 3D plant unless its "
+        "[plant] engine says otherwise)"))  # fmt: skip
     p.add_argument(
         "--out",
         help="output folder (default runs/<name>-<timestamp>, or its first "
