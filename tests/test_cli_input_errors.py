@@ -40,6 +40,14 @@ CASES = {
         ["--arm-task", "cog"], "scenario.initial.q_deg: the CoG task is singular"),
     "paper in 3D without q_deg": (b'robot = "paper"\nduration = 1.0\n[commands]\nv = 0.0\n', [],
                                   "scenario.initial.q_deg: the CoG task is singular"),
+    # issue 20 item 4: one schema; a key of the other plant names itself and why
+    "a 3D command on the sagittal plant": (
+        b"duration = 1.0\n[commands]\nw = 0.1\n", [],
+        "scenario.commands.w: applies on a 3D plant (exact, mujoco) only, and this scenario "
+        "runs on 'sagittal': the sagittal plant drives straight: it has no yaw rate"),
+    "a preset on the sagittal plant": (
+        b'robot = "z1"\n[plant]\nengine = "sagittal"\n', [],
+        "scenario.robot: the sagittal plant ([plant] engine = 'sagittal') is the paper robot's"),
     "3D posture out of the limits": (
         b'robot = "z1"\n[initial]\nq_deg = [0.0, 85.0, 10.0, 0.0, 0.0, 0.0]\n'
         b"[commands]\nv = 0.0\n", [], "scenario.initial.q_deg[2]: must be in [-165, 0] deg"),
