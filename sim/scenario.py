@@ -27,6 +27,20 @@ from twmm_wbc.tomlcompat import tomllib
 
 from .engines import EXACT, PLANTS, SAGITTAL
 from .scenario_commands import parse_commands
+from .scenario_plant import (
+    MODEL_ERROR_KEYS,
+    PLANT_KEYS,
+    Disturbance,
+    PayloadSpec,
+    SensorSpec,
+    check_links,
+    parse_disturbances,
+    parse_model_errors,
+    parse_payloads,
+    parse_plant,
+    parse_sensors,
+    sensor_seed,
+)
 from .scenario_ranges import (
     MAX_FILE_BYTES,
     NAME_PATTERN,
@@ -40,30 +54,18 @@ from .scenario_ranges import (
 from .scenario_signals import SIGNAL_KINDS, Signal, parse_signal
 from .scenario_tables import (
     ESTIMATOR_OFF,
-    MODEL_ERROR_KEYS,
-    PLANT_KEYS,
-    Disturbance,
-    PayloadSpec,
-    SensorSpec,
     Target,
     check_controller_choices,
-    check_links,
     check_start_posture,
     parse_controller,
-    parse_disturbances,
     parse_initial,
-    parse_model_errors,
-    parse_payloads,
-    parse_plant,
-    parse_sensors,
-    sensor_seed,
 )
 
 if TYPE_CHECKING:
     from .scenario3d_control import Control3D
 
 #: the names of this module; the commands' (Signal, parse_signal) come from scenario_signals,
-#: the tables' parsers (parse_model_errors, ...) from scenario_tables
+#: the tables' parsers (parse_model_errors, ...) from scenario_plant and scenario_tables
 __all__ = ["BUILTIN", "BUILTIN_3D", "ESTIMATOR_OFF", "MODEL_ERROR_KEYS", "NAME_PATTERN", "PAPER",
            "PLANT_KEYS",
            "SIGNAL_KINDS", "Disturbance", "PayloadSpec", "Scenario", "ScenarioError",
@@ -194,7 +196,8 @@ def parse_scenario(data: dict, name: str = "scenario", base: Path | None = None)
 
     One schema for every robot: ``robot`` (default ``"paper"``) and the plant it runs on
     (:func:`plant_of`: ``[plant] engine``) make the :class:`~.scenario_tables.Target` every
-    table is read for, by one parser each (:mod:`.scenario_tables`, :mod:`.scenario_commands`).
+    table is read for, by one parser each (:mod:`.scenario_tables`, :mod:`.scenario_plant`,
+    :mod:`.scenario_commands`).
 
     Args:
         data: the decoded TOML; name: the name when ``data`` has none; base: the folder a
