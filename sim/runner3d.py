@@ -82,7 +82,7 @@ class OpenLoopPolicy:
     """The torque schedule of a 3D scenario as a :data:`Policy`.
 
     Args:
-        commands: a :class:`~.scenario3d.Scenario3D`'s commands: ``tau_r``, ``tau_l``
+        commands: a :class:`~.scenario.Scenario`'s commands: ``tau_r``, ``tau_l``
             (signals [N m]) and ``arm`` (``"gravity-hold"`` or one signal per joint).
         robot: the robot whose gravity torques hold the arm (the plant's).
     """
@@ -134,7 +134,7 @@ def __getattr__(name: str):
 
 
 def build_plant(sc) -> Plant3D:
-    """The plant of a :class:`~.scenario3d.Scenario3D` on its engine (``[plant] engine``,
+    """The plant of a 3D :class:`~.scenario.Scenario` on its engine (``[plant] engine``,
     :mod:`.engines`): the robot with the ``[plant]`` masses, its payloads and the
     ``[[disturbances]]`` as external wrenches.
 
@@ -155,7 +155,7 @@ def build_plant(sc) -> Plant3D:
     payloads = [PayloadEvent(e.mass, e.offset, e.start, e.stop) for e in sc.payloads]
     events = {"payloads": payloads} if payloads else {}  # (MuJoCo's plant takes none)
     terrain = {k: p[k] for k in ("slope_deg", "slope_x", "bumps") if k in p}
-    plant = make_plant(p["engine"], robot, dt=sc.dt, payload=p["payload"], mu=p["mu"],
+    plant = make_plant(sc.engine, robot, dt=sc.dt, payload=sc.payload, mu=p["mu"],
                        arm_damping=p["arm_damping"], wheel_damping=p["wheel_damping"],
                        **events, **terrain)  # fmt: skip
     for i, d in enumerate(sc.disturbances):
@@ -175,13 +175,13 @@ def controller_robot(sc, plant: Plant3D) -> Robot:
     estimator has to find them)."""
     from .robots3d import MASS_KEYS, load_robot3d, with_masses
 
-    errors = getattr(sc, "model_errors", {})
+    errors = sc.model_errors
     built = any(k in sc.plant for k in MASS_KEYS)
-    if not (errors or built or getattr(sc, "payloads", ())):
+    if not (errors or built or sc.payloads):
         return plant.robot
     robot = with_masses(load_robot3d(sc.robot), errors)
-    if sc.plant["payload"] > 0.0:
-        robot.set_payload(sc.plant["payload"])
+    if sc.payload > 0.0:
+        robot.set_payload(sc.payload)
     return robot
 
 
@@ -201,7 +201,7 @@ def run_scenario3d(
     trajectory: str | Path | None = None,
     keep_rows: int | None = KEEP_ROWS,
 ) -> Result3D:
-    """Run a :class:`~.scenario3d.Scenario3D`.
+    """Run a :class:`~.scenario.Scenario` on a 3D plant.
 
     Args:
         sc: the scenario. policy: the torques (None: the scenario's: the 3D controller for a
@@ -219,7 +219,7 @@ def run_scenario3d(
     plant = build_plant(sc)
     weight = plant.robot.total_mass * plant.robot.gravity
     control = None
-    if policy is None and getattr(sc, "control", None) is not None:
+    if policy is None and sc.control is not None:
         sensor = PitchSensor.of_scenario(sc)
         speed = SpeedSensor.of_scenario(sc, plant.robot.R)
         policy = ControlPolicy3D(sc.control, controller_robot(sc, plant), sc.dt,
@@ -231,14 +231,14 @@ def run_scenario3d(
         names, fall_limit_deg=math.degrees(sc.fall_limit), tracking=False
     )  # (its tracking: ControlMetrics3D's)
     sinks: list = [metrics]
-    if getattr(sc, "control", None) is not None and "q0_cmd" in names:
+    if sc.control is not None and "q0_cmd" in names:
         q0_eq = plant.robot.static_equilibrium_pitch(np.asarray(sc.initial["q"], dtype=float))
         control = ControlMetrics3D(names, sc.control, 0.5 * weight, q0_eq=q0_eq)
         sinks.append(control)
     true_cog = None
     if control is not None and sc.control.cog["x"] is not None:  # the CoG the robot has
         events = [PayloadEvent(e.mass, e.offset, e.start, e.stop) for e in sc.payloads]
-        true_cog = TrueCoG3D(names, plant.robot, sc.plant["payload"], events)
+        true_cog = TrueCoG3D(names, plant.robot, sc.payload, events)
         sinks.append(true_cog)
     driver = PolicyDriver(policy, sc.fall_limit)
     args = dict(progress=progress, on_tick=on_tick, keep_rows=keep_rows)

@@ -8,7 +8,7 @@ from dataclasses import replace
 import pytest
 
 from twmm_wbc.sim.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
-from twmm_wbc.sim.scenario3d import ARM_GRAVITY_HOLD, Scenario3D
+from twmm_wbc.sim.scenario3d import ARM_GRAVITY_HOLD
 
 EXAMPLES = __import__("pathlib").Path(__file__).resolve().parent.parent / "examples" / "scenarios"
 
@@ -16,12 +16,12 @@ EXAMPLES = __import__("pathlib").Path(__file__).resolve().parent.parent / "examp
 def test_a_robot_key_makes_a_3d_scenario_and_none_keeps_the_planar_one():
     sc = parse_scenario({"robot": "z1", "duration": 1.0, "initial": {"v": 0.5, "psi_deg": 90},
                          "commands": {"tau_r": 1.0}, "plant": {"mu": 0.8}})  # fmt: skip
-    assert isinstance(sc, Scenario3D) and sc.kind == "3d" and sc.robot == "z1"
+    assert isinstance(sc, Scenario) and sc.kind == "3d" and sc.robot == "z1"
     assert sc.initial["v"] == 0.5 and sc.initial["psi"] == pytest.approx(math.pi / 2)
     assert sc.commands["tau_r"](0.3)[0] == 1.0 and sc.commands["tau_l"](0.3)[0] == 0.0
     assert sc.commands["arm"] == ARM_GRAVITY_HOLD and sc.plant["mu"] == 0.8
     assert sc.fall_limit == pytest.approx(math.radians(30.0))
-    assert isinstance(parse_scenario({"duration": 1.0}), Scenario)
+    assert parse_scenario({"duration": 1.0}).kind == "planar"
 
 
 def test_equilibrium_pitch_and_per_joint_arm_signals():
@@ -44,7 +44,7 @@ def test_the_panda_defaults_to_its_zero_posture_within_its_limits():
 @pytest.mark.parametrize("path", sorted(EXAMPLES.glob("z1-*.toml")), ids=lambda p: p.stem)
 def test_the_shipped_3d_examples_load(path):
     sc = load_scenario(path)
-    assert isinstance(sc, Scenario3D) and sc.name == path.stem
+    assert isinstance(sc, Scenario) and sc.name == path.stem
 
 
 @pytest.mark.parametrize(
@@ -60,7 +60,9 @@ def test_the_shipped_3d_examples_load(path):
         ({"robot": "z1", "plant": {"mu": -0.3}}, "scenario.plant.mu: must be in (0, 2] N/N"),
         ({"robot": "z1", "plant": {"friction": 0.8}}, "scenario.plant: unknown key 'friction'"),
         ({"robot": "z1", "speed": 1.0}, "scenario: unknown key 'speed'"),
-        ({"robot": "z1", "initial": {"dx": 1.0}}, "scenario.initial: unknown key 'dx'"),
+        ({"robot": "z1", "initial": {"dx": 1.0}},
+         "scenario.initial.dx: applies on the sagittal plant only, and this scenario runs on "
+         "'exact': a 3D plant starts from its forward speed along the heading: write v"),
         ({"robot": "z1", "commands": {"speed": 1.0}}, "scenario.commands: unknown key 'speed'"),
         ({"robot": "z1", "commands": {"tau_r": 25.0}},
          "scenario.commands.tau_r: must be in [-20, 20] N m"),
