@@ -13,8 +13,8 @@ from __future__ import annotations
 import dataclasses
 import sys
 
-from twmm_wbc.sim.runner3d import run_scenario3d
-from twmm_wbc.sim.scenario import load_scenario
+from twmm_wbc.sim.run.policy import run_scenario3d
+from twmm_wbc.sim.scenario.parse import load_scenario
 
 SCENARIOS = ("exp1-z1", "exp2-z1", "turn", "reach-while-driving")
 #: The speed the controller reads on both engines: the true one (a MuJoCo run's default is the

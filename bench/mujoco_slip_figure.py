@@ -22,9 +22,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from twmm_wbc.robot_loading import load_robot
-from twmm_wbc.sim.engine_compare import speed_step
-from twmm_wbc.sim.mujoco_plant import MujocoPlant
+from twmm_wbc.robot.loading import load_robot
+from twmm_wbc.sim.plant.mujoco_plant import MujocoPlant
+from twmm_wbc.sim.run.engine_compare import speed_step
 
 DURATION, STEP_AT, V_CMD = 7.0, 0.5, 1.0
 #: the ice's friction coefficient (below the 0.3 m/s^2 reference's ~0.03)
@@ -32,7 +32,7 @@ MU_ICE = 0.025
 
 
 def drive(name: str, mu: float) -> dict:
-    """One run on MuJoCo: :func:`~twmm_wbc.sim.engine_compare.speed_step`'s columns, q0 in
+    """One run on MuJoCo: :func:`~twmm_wbc.sim.run.engine_compare.speed_step`'s columns, q0 in
     degrees."""
     robot = load_robot(name)
     cols = speed_step(MujocoPlant(robot, mu=mu), V_CMD, STEP_AT, DURATION)

@@ -17,8 +17,8 @@ import math
 
 import numpy as np
 
-from twmm_wbc.sim.runner3d import run_scenario3d
-from twmm_wbc.sim.scenario import parse_scenario
+from twmm_wbc.sim.run.policy import run_scenario3d
+from twmm_wbc.sim.scenario.parse import parse_scenario
 
 #: The Z1's posture (exp1-z1's) [deg] and the drive: speed [m/s], ramp-up [s], run [s].
 POSTURE, V, RAMP, DURATION = [0.0, 85.0, -82.5, 0.0, 0.0, 0.0], 0.3, 1.0, 8.0

@@ -15,10 +15,10 @@ from __future__ import annotations
 import dataclasses
 import time
 
-from twmm_wbc.robot_loading import load_robot
-from twmm_wbc.sim.engine_compare import record_exact, replay
-from twmm_wbc.sim.mujoco_model import MujocoOptions
-from twmm_wbc.sim.mujoco_plant import MujocoPlant
+from twmm_wbc.robot.loading import load_robot
+from twmm_wbc.sim.plant.mujoco_model import MujocoOptions
+from twmm_wbc.sim.plant.mujoco_plant import MujocoPlant
+from twmm_wbc.sim.run.engine_compare import record_exact, replay
 
 #: The settings compared, each a change from MujocoOptions' defaults.
 SETTINGS = (

@@ -1,6 +1,6 @@
 """The traction study of docs/mujoco.md: the controller reading the encoders' speed on ice.
 
-Prints the table of :mod:`twmm_wbc.sim.traction_study` (the runs, the cases and the figures
+Prints the table of :mod:`twmm_wbc.sim.run.traction_study` (the runs, the cases and the figures
 are described there): per robot, case, floor (mu), speed source and traction cap ("off";
 "floor": ``traction_mu`` = the floor's mu; "2x", "4x", ...: that many times it), whether the
 run stays up, how far the wheels slid [m], the largest |pitch|, the speed error's RMS after
@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import argparse
 
-from twmm_wbc.sim.traction_study import CASES, run
+from twmm_wbc.sim.run.traction_study import CASES, run
 
 KEYS = ("robot", "mu", "source", "case", "traction_mu", "up", "t_end", "slid_m", "q0_max_deg",
         "v_err_rms", "path_m", "from_start_m", "slip_ticks", "limited_ticks")  # fmt: skip

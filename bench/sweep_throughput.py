@@ -19,8 +19,8 @@ import argparse
 import time
 from pathlib import Path
 
-from twmm_wbc.sim.experiments import run_scenario
-from twmm_wbc.sim.scenario import parse_scenario, tomllib
+from twmm_wbc.sim.run.experiments import run_scenario
+from twmm_wbc.sim.scenario.parse import parse_scenario, tomllib
 from twmm_wbc.sim.sweep.execute import connect, run_points, warm_up_workers
 from twmm_wbc.sim.sweep.run_point import KEEP_ROWS, warm_up
 from twmm_wbc.sim.sweep.spec import expand, parse_spec

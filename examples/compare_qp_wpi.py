@@ -5,9 +5,9 @@ Two cases: the shipped joint limits, and a tightened limit that the pseudo-inver
 largest limit violation, pitch error, mean controller step, the QP's status over the ticks,
 the solver warnings) and writes it, with an overlay plot, into the output folder.
 
-The QP's status (optimal | soft | clipped, see ``twmm_wbc.qp``) is counted tick by tick: the
-QP arm task is built here, from the same options the controller would build it from, and
-passed to the controller as an object, so the per-tick hook of the run can read it. The
+The QP's status (optimal | soft | clipped, see ``twmm_wbc.control.planar_cog_qp``) is counted tick
+by tick: the QP arm task is built here, from the same options the controller would build it from,
+and passed to the controller as an object, so the per-tick hook of the run can read it. The
 solvers' warnings (OSQP through qpsolvers warns when it does not converge and the task falls
 back) are recorded and counted instead of printed.
 
@@ -31,16 +31,16 @@ from pathlib import Path
 
 import numpy as np
 
-from twmm_wbc.controller import ControllerConfig
-from twmm_wbc.qp import cog_solver_variants
-from twmm_wbc.registry import ARM_TASKS
-from twmm_wbc.sim.experiments import (
+from twmm_wbc.control.controller import ControllerConfig
+from twmm_wbc.control.planar_cog_qp import cog_solver_variants
+from twmm_wbc.control.registry import ARM_TASKS
+from twmm_wbc.sim.run.experiments import (
     ExperimentResult,
     build_robots,
     controller_options,
     run_scenario,
 )
-from twmm_wbc.sim.scenario import load_scenario
+from twmm_wbc.sim.scenario.parse import load_scenario
 
 TIGHT_UPPER = (math.radians(-15.0), math.radians(150.0), math.radians(150.0))
 #: The statuses of the QP arm task, in the order the table shows them.
@@ -182,7 +182,7 @@ def plot(runs: dict[tuple[str, str], Case], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from twmm_wbc.sim.plots import run_style
+    from twmm_wbc.sim.view.sagittal_plots import run_style
 
     labels = sorted({k[0] for k in runs}, key=lambda s: s != "shipped limits")
     fig, axes = plt.subplots(2, len(labels), figsize=(6 * len(labels), 6), sharex=True)

@@ -8,7 +8,7 @@ and with inverse dynamics + DOB, on the exact plant, and prints the metrics.
 
 from __future__ import annotations
 
-from twmm_wbc.sim.experiments import exp1
+from twmm_wbc.sim.run.experiments import exp1
 
 CASES = [
     ("WPI, joint DOB", {"arm_task": "cog", "arm_torque": "dob"}),

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 
-from twmm_wbc.sim.experiments import exp2, pitch_sensor
+from twmm_wbc.sim.run.experiments import exp2, pitch_sensor
 
 CASES = [
     ("backstepping (VDIP)", {"balancer": "backstepping"}),

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from exp1_cog_tracking import CASES, report
 
-from twmm_wbc.sim.experiments import exp3
+from twmm_wbc.sim.run.experiments import exp3
 
 if __name__ == "__main__":
     report(exp3, CASES)

@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from twmm_wbc.sim.experiments import run_scenario
-from twmm_wbc.sim.plots import plot_run
-from twmm_wbc.sim.scenario import load_scenario
+from twmm_wbc.sim.run.experiments import run_scenario
+from twmm_wbc.sim.scenario.parse import load_scenario
+from twmm_wbc.sim.view.sagittal_plots import plot_run
 
 HERE = Path(__file__).resolve().parent
 GRASP = HERE / "scenarios" / "grasp-release.toml"

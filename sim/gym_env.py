@@ -1,8 +1,8 @@
 # Long file: one API's contract: spaces, reward, episode rules and the stack it builds.
 """The 3D robots as Gymnasium environments: the whole-body controller inside, a command per step.
 
-:class:`TwmmEnv` steps the exact plant (:class:`~.plant3d.Plant3D`) at the controller's tick
-(1 kHz by default) under :class:`~twmm_wbc.controller.Controller`,
+:class:`TwmmEnv` steps the exact plant (:class:`~.plant.exact.Plant3D`) at the controller's tick
+(1 kHz by default) under :class:`~twmm_wbc.control.controller.Controller`,
 ``control_every`` ticks per environment step with one action held: the base's forward speed
 and yaw rate (the controller's velocity mode) and the end-effector target in the vehicle frame.
 An agent (or a scripted policy) plans; the controller balances, drives and reaches.
@@ -32,15 +32,15 @@ try:
 except ImportError as exc:  # pragma: no cover - the message is the point
     raise ImportError("twmm_wbc.sim.gym_env needs gymnasium: pip install 'twmm-wbc[gym]'") from exc
 
-from twmm_wbc.controller import Command, Controller
+from twmm_wbc.control.controller import Command, Controller
 from twmm_wbc.errors import PlantError, TwmmInputError
-from twmm_wbc.reach_plan import ReachPlan, plan_reach
-from twmm_wbc.spatial_model import Robot
-from twmm_wbc.state import State
+from twmm_wbc.planning.reach_plan import ReachPlan, plan_reach
+from twmm_wbc.robot.robot import Robot
+from twmm_wbc.robot.state import State
 from twmm_wbc.validation import as_vector, non_negative, positive
 
-from .plant3d import Plant3D
-from .robots3d import PAPER, check_robot_name, load_robot3d
+from .plant.exact import Plant3D
+from .scenario.robots import PAPER, check_robot_name, load_robot3d
 
 __all__ = ["ENV_IDS", "Stack", "TwmmEnv", "build_stack", "default_reward", "shipped_posture_deg"]
 
@@ -167,8 +167,8 @@ class Stack:
 
     def reach_plan(self, posture: np.ndarray, ee: np.ndarray) -> ReachPlan | None:
         """The reach plan at rest at ``posture`` [rad] holding the end effector at ``ee`` [m]
-        (vehicle frame): its :meth:`~twmm_wbc.reach_plan.ReachPlan.cog_at` gives the arm CoG
-        target of a nearby end-effector target, to first order. None for an arm whose end
+        (vehicle frame): its :meth:`~twmm_wbc.planning.reach_plan.ReachPlan.cog_at` gives the arm
+        CoG target of a nearby end-effector target, to first order. None for an arm whose end
         effector cannot move in all three directions (the paper's planar arm: no y), whose
         plan is singular: its CoG is then held."""
         try:
@@ -209,11 +209,11 @@ def build_stack(robot: str, dt: float = 1e-3, mu: float | None = None,
     with the end-effector task below it).
 
     Args:
-        robot: a name of :func:`~.robots3d.robot_names` or a preset file (then
+        robot: a name of :func:`~.scenario.robots.robot_names` or a preset file (then
             ``posture_deg`` is needed). dt: the tick [s]. mu: the ground's friction
             coefficient (None: no slip check, only lift-off). posture_deg: the arm's start
             angles [deg] (None: :func:`shipped_posture_deg`). controller_options: fields of
-            :class:`~twmm_wbc.config.ControllerConfig` to override.
+            :class:`~twmm_wbc.control.config.ControllerConfig` to override.
 
     Raises:
         TwmmInputError: an unknown robot, a posture of the wrong size or outside the joint
@@ -289,10 +289,10 @@ class TwmmEnv(gym.Env):
     :meth:`reset`: the same seed gives the same first observation, and the same actions then
     the same trajectory.
 
-    ``render_mode``: None only (the meshcat viewer, :mod:`.viewer3d`, shows saved runs).
+    ``render_mode``: None only (the meshcat viewer, :mod:`.view.viewer`, shows saved runs).
 
     Args:
-        robot: a name of :func:`~.robots3d.robot_names` (``paper``, ``z1``, ``panda``,
+        robot: a name of :func:`~.scenario.robots.robot_names` (``paper``, ``z1``, ``panda``,
             ``ur5``, ``kinova``) or a preset file with ``posture_deg``.
         control_every: controller ticks per step. dt: the tick [s].
         max_episode_steps: steps before ``truncated``.

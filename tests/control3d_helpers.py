@@ -15,12 +15,12 @@ from dataclasses import dataclass
 import numpy as np
 from spatial_helpers import arm_posture, spatial_robot
 
-from twmm_wbc.controller import Command, Controller
-from twmm_wbc.rotations import rotation_log, yaw_matrix
-from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.sim.wrenches import ExternalWrench
-from twmm_wbc.spatial_model import Robot
-from twmm_wbc.state import State
+from twmm_wbc.control.controller import Command, Controller
+from twmm_wbc.control.rotations import rotation_log, yaw_matrix
+from twmm_wbc.robot.robot import Robot
+from twmm_wbc.robot.state import State
+from twmm_wbc.sim.plant.exact import Plant3D
+from twmm_wbc.sim.plant.wrenches import ExternalWrench
 
 #: the log keys recorded per tick
 KEYS = ("q0_cmd", "x_cog", "y_cog", "z_cog", "x_cog_cmd", "y_cog_cmd", "z_cog_cmd", "w_ref",

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from twmm_wbc import RobotDescriptionError, State
-from twmm_wbc.model import PlanarRobot
+from twmm_wbc.robot.planar import PlanarRobot
 
 
 def random_state(rng: np.random.Generator, robot, scale: float = 1.0):

@@ -26,9 +26,9 @@ DATA = Path(__file__).parent / "data" / "replay3d.npz"
 def record(robot: str, ee: bool) -> dict[str, np.ndarray]:
     """The run's arrays: tau (ticks x (2 + n_arm)), c, nu (state after each step),
     contact (N_r, N_l, Fx_r, Fy_r, Fx_l, Fy_l), log (LOG_KEYS)."""
-    from twmm_wbc.controller import Command
+    from twmm_wbc.control.controller import Command
     from twmm_wbc.sim.bench.cases_controller3d import V, W, _controller, _reset, _setup
-    from twmm_wbc.sim.plant3d import Plant3D
+    from twmm_wbc.sim.plant.exact import Plant3D
 
     r, _, state0 = _setup(robot)
     plant = Plant3D(r)

@@ -6,8 +6,8 @@ import functools
 
 import numpy as np
 
-from twmm_wbc.robot_loading import load_robot
-from twmm_wbc.spatial_model import Robot
+from twmm_wbc.robot.loading import load_robot
+from twmm_wbc.robot.robot import Robot
 
 #: The robots every 3D acceptance test runs on: the paper's, and each shipped arm preset.
 ROBOTS = ("paper", "z1", "kinova", "panda", "ur5")
@@ -41,7 +41,7 @@ def random_state(robot: Robot, rng: np.random.Generator) -> tuple[np.ndarray, np
 
 def preset_file(tmp_path, name: str = "my_z1.toml", **replace) -> str:
     """A copy of the shipped z1 preset as a user's file, lines replaced by ``replace``."""
-    from twmm_wbc.presets import _presets_dir
+    from twmm_wbc.robot.presets import _presets_dir
 
     text = (_presets_dir() / "z1.toml").read_text()
     for old, new in replace.items():

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from twmm_wbc import State
-from twmm_wbc.command import Torques
+from twmm_wbc.control.command import Torques
 from twmm_wbc.sim import Plant
-from twmm_wbc.sim.actuators import saturate
+from twmm_wbc.sim.plant.actuators import saturate
 
 
 def table4_state(table4, q0=0.0):

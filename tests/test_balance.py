@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from twmm_wbc import TwmmInputError
-from twmm_wbc.balance import BacksteppingBalancer, BalanceGains, sat
-from twmm_wbc.controller import ControllerConfig
+from twmm_wbc.control.balance import BacksteppingBalancer, BalanceGains, sat
+from twmm_wbc.control.controller import ControllerConfig
 
 
 def test_sat_is_eq44():

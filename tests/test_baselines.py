@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from twmm_wbc import TwmmInputError
-from twmm_wbc.baselines import LQRBalancer, LQRWeights, PDBalancer, PDGains, care
-from twmm_wbc.controller import Controller
+from twmm_wbc.control.baselines import LQRBalancer, LQRWeights, PDBalancer, PDGains, care
+from twmm_wbc.control.controller import Controller
 
 
 def test_care_solves_the_riccati_equation():

@@ -1,9 +1,9 @@
-"""The built-in parts' registration (twmm_wbc/builtin_parts.py)."""
+"""The built-in parts' registration (twmm_wbc/control/builtin_parts.py)."""
 
 from __future__ import annotations
 
-from twmm_wbc import builtin_parts
-from twmm_wbc.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
+from twmm_wbc.control import builtin_parts
+from twmm_wbc.control.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 
 
 def test_register_builtins_twice_changes_nothing():
@@ -23,6 +23,8 @@ def test_the_listed_modules_are_those_that_register_the_shipped_parts():
         for name in reg
         for robot in reg.robots_of(name)
     }
-    shipped = {m.removeprefix("twmm_wbc.") for m in registered if m.startswith("twmm_wbc.")}
+    shipped = {
+        m.removeprefix("twmm_wbc.control.") for m in registered if m.startswith("twmm_wbc.")
+    }
     assert shipped == set(builtin_parts.MODULES)
     assert len(builtin_parts.MODULES) == len(set(builtin_parts.MODULES))

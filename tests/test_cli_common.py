@@ -18,7 +18,7 @@ from twmm_wbc.sim.cli.common import (
     run_label,
     summary_line,
 )
-from twmm_wbc.sim.scenario import load_scenario
+from twmm_wbc.sim.scenario.parse import load_scenario
 
 
 @pytest.mark.parametrize(

@@ -75,8 +75,8 @@ def test_the_graph_sees_the_imports_it_must():
     check that could not see them would pass on any code)."""
     g = import_graph()
     assert f"{PACKAGE}.cli.run3d" in g[f"{PACKAGE}.cli.run"]  # from . import run3d, run_planar
-    assert f"{PACKAGE}.scenario" in g[f"{PACKAGE}.cli.run"]  # from ..scenario import ...
-    assert f"{PACKAGE}.runner3d" in g[f"{PACKAGE}.cli.run3d"]  # inside job()
+    assert f"{PACKAGE}.scenario.parse" in g[f"{PACKAGE}.cli.run"]  # from ..scenario.parse import
+    assert f"{PACKAGE}.run.policy" in g[f"{PACKAGE}.cli.run3d"]  # inside job()
     assert reaches(g, f"{PACKAGE}.cli.app", f"{PACKAGE}.cli.execute") is not None
 
 

@@ -44,7 +44,7 @@ def test_run_help_lists_every_shipped_scenario(capsys):
     and the built-in lists are those files."""
     from pathlib import Path
 
-    from twmm_wbc.sim.scenario import BUILTIN, BUILTIN_3D
+    from twmm_wbc.sim.scenario.parse import BUILTIN, BUILTIN_3D
 
     shipped = {p.stem for p in (Path(__file__).parent.parent / "sim" / "scenarios").glob("*.toml")}
     assert {"exp1", "exp2", "exp3", "turn", "panda-pick"} <= shipped

@@ -126,7 +126,7 @@ ROBOTS_3D = ("paper", "z1", "kinova", "panda", "ur5")
 
 @pytest.mark.parametrize("name", ROBOTS_3D)
 def test_model_robot_prints_the_3d_table(name, capsys):
-    from twmm_wbc.sim.robots3d import load_robot3d
+    from twmm_wbc.sim.scenario.robots import load_robot3d
 
     assert main(["model", "--robot", name]) == 0
     out, err = capsys.readouterr()
@@ -146,9 +146,9 @@ def test_model_robot_prints_the_3d_table(name, capsys):
 
 @pytest.mark.parametrize("name", ROBOTS_3D)
 def test_model_robot_json(name, capsys):
-    from twmm_wbc.mount import lean_recovery_torque
-    from twmm_wbc.presets import load_preset
-    from twmm_wbc.sim.robots3d import load_robot3d
+    from twmm_wbc.robot.mount import lean_recovery_torque
+    from twmm_wbc.robot.presets import load_preset
+    from twmm_wbc.sim.scenario.robots import load_robot3d
 
     assert main(["model", "--robot", name, "--json"]) == 0
     rep = json.loads(capsys.readouterr().out)
@@ -177,7 +177,7 @@ def test_model_robot_json(name, capsys):
 
 
 def test_model_robot_posture(capsys):
-    from twmm_wbc.sim.robots3d import load_robot3d
+    from twmm_wbc.sim.scenario.robots import load_robot3d
 
     posture = [10.0, 40.0, -60.0, 0.0, 20.0, 0.0]
     assert main(["model", "--robot", "z1", "--json", "--posture", ",".join(map(str, posture))]) == 0
@@ -193,7 +193,10 @@ def test_model_robot_posture(capsys):
         (["--robot", "wall-e"], "--robot: 'wall-e' is not one of paper, kinova, panda, ur5, z1"),
         (["--robot", "z1", "--posture", "1,2,3"], "--posture: the robot 'z1' has 6 arm joints"),
         (["--robot", "z1", "--posture", "0,0,0,0,0,170"], "q6 = 170 deg is outside"),
-        (["--robot", "z1", "--urdf", "robot/twmm.urdf"], "--robot: give --robot NAME or --urdf"),
+        (
+            ["--robot", "z1", "--urdf", "twmm_wbc/robot/data/twmm.urdf"],
+            "--robot: give --robot NAME or --urdf",
+        ),
     ],
 )
 def test_model_robot_bad_input_exits_2(argv, needle, capsys):
@@ -204,7 +207,7 @@ def test_model_robot_bad_input_exits_2(argv, needle, capsys):
 def test_model_robot_takes_a_preset_file_of_ones_own(tmp_path, capsys):
     """``--robot FILE.toml``: a user's preset (here the z1's with a heavier body) gets the same
     table, named after the file, with its own base."""
-    from twmm_wbc.presets import _presets_dir
+    from twmm_wbc.robot.presets import _presets_dir
 
     text = (_presets_dir() / "z1.toml").read_text().replace("body_mass = 8.0", "body_mass = 9.5")
     (tmp_path / "heavy_z1.toml").write_text(text)

@@ -20,8 +20,8 @@ from cli_helpers import error_line, interrupt, kept_live_view, numeric_strings
 
 from twmm_wbc.sim.cli import main
 from twmm_wbc.sim.cli.execute import RealTimePacer
-from twmm_wbc.sim.logio import read_csv
-from twmm_wbc.sim.metrics import compute_metrics
+from twmm_wbc.sim.run.logio import read_csv
+from twmm_wbc.sim.run.metrics import compute_metrics
 
 pytestmark = pytest.mark.slow
 
@@ -165,7 +165,9 @@ def _fail_on_call(n: int, real):
 
 @pytest.mark.parametrize("where", ["trajectory", "run.json", "figure", "html"])
 def test_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, capsys, monkeypatch, where):
-    from twmm_wbc.sim import logio, plots, viewer
+    from twmm_wbc.sim.run import logio
+    from twmm_wbc.sim.view import sagittal_plots as plots
+    from twmm_wbc.sim.view import sagittal_viewer as viewer
 
     if where == "trajectory":  # the disk fills up while the trajectory streams
         write = logio.TrajectoryWriter.write
@@ -257,9 +259,9 @@ def test_a_run_shorter_than_the_settling_window(tmp_path, capsys):
 
 
 def test_a_sensor_fault_ends_the_run_and_run_json_says_so(tmp_path, capsys, monkeypatch):
-    from twmm_wbc.measurement_guard import GuardConfig
+    from twmm_wbc.control.measurement_guard import GuardConfig
     from twmm_wbc.sim.cli import run_planar as run_cmd
-    from twmm_wbc.sim.sensors import PitchSensor, SignalSpec
+    from twmm_wbc.sim.run.sensors import PitchSensor, SignalSpec
 
     real = run_cmd.run_scenario
     dead = SignalSpec(dropouts=((0.05, 0.01), (2.0, 100.0)))  # a glitch, then a dead sensor
@@ -570,7 +572,7 @@ def test_run_json_records_when_how_and_with_what_it_ran(tmp_path):
     assert before - slack <= started <= after  # recorded within the command
     assert elapsed >= info["wall_time_s"] > 0  # a part of the command, measured by it
     assert set(info["versions"]) >= {"python", "twmm-wbc", "pin", "numpy", "numba"}
-    from twmm_wbc.sim.logio import git_commit
+    from twmm_wbc.sim.run.logio import git_commit
 
     assert info["git_commit"] == git_commit()  # the checkout's HEAD, or None from a copy
     header = (tmp_path / "o" / "trajectory.csv").read_text().splitlines()[0].split(",")

@@ -12,8 +12,8 @@ import pytest
 from cli_helpers import error_line, interrupt, kept_live_view, numeric_strings
 
 from twmm_wbc.sim.cli import main
-from twmm_wbc.sim.logio import read_csv
-from twmm_wbc.sim.runner3d import log_columns3d
+from twmm_wbc.sim.run.logio import read_csv
+from twmm_wbc.sim.run.policy import log_columns3d
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples" / "scenarios"
 
@@ -161,8 +161,8 @@ def test_a_kept_live_view_shows_the_arm_in_a_real_browser(tmp_path):
     scene tree; Ctrl-C then ends twmm with status 0."""
     from meshcat_helpers import live_scene_names
 
-    from twmm_wbc.sim.arm_meshes import arm_meshes
-    from twmm_wbc.sim.robots3d import load_robot3d
+    from twmm_wbc.sim.scenario.robots import load_robot3d
+    from twmm_wbc.sim.view.arm_meshes import arm_meshes
 
     (tmp_path / "sc.toml").write_text('name = "sc"\nrobot = "z1"\nduration = 0.2\n')
     with kept_live_view(tmp_path, "sc.toml") as (proc, url, _):
@@ -184,7 +184,7 @@ def test_the_shared_controller_flags_set_a_3d_scenarios_controller():
     """--arm-task, --coupling, --arm-torque, --qp-backend mean for a controlled 3D scenario
     what its [controller] keys of the same name do (the file's other keys kept)."""
     from twmm_wbc.sim.cli.run3d import apply_controller_flags
-    from twmm_wbc.sim.scenario import load_scenario
+    from twmm_wbc.sim.scenario.parse import load_scenario
 
     sc = load_scenario("exp1-z1")
     assert sc.control.settings["arm_task"] == "cog" and sc.control.settings["coupling"] == "vdip"
@@ -202,7 +202,7 @@ def test_the_estimator_flag_sets_a_3d_scenarios_estimator():
     """--estimator (refused for 3D before issue 21) sets [controller] estimator: "none" gives
     a controller without one, "payload-rls" names it; the file's default is "auto"."""
     from twmm_wbc.sim.cli.run3d import apply_controller_flags
-    from twmm_wbc.sim.scenario import load_scenario
+    from twmm_wbc.sim.scenario.parse import load_scenario
 
     sc = load_scenario("exp1-z1")
     assert sc.control.settings["estimator"] == "auto"
@@ -234,7 +234,7 @@ def test_the_estimator_flag_sets_a_3d_scenarios_estimator():
 def test_a_flag_the_3d_controller_lacks_is_refused_naming_it(scenario, given, needle):
     from twmm_wbc.errors import TwmmInputError
     from twmm_wbc.sim.cli.run3d import apply_controller_flags
-    from twmm_wbc.sim.scenario import load_scenario
+    from twmm_wbc.sim.scenario.parse import load_scenario
 
     with pytest.raises(TwmmInputError) as info:
         apply_controller_flags(_flags(**given), load_scenario(scenario))
@@ -296,11 +296,11 @@ def test_balancer_key_of_a_3d_scenario_file(tmp_path, capsys):
 def test_arm_task_flag_is_accepted_for_panda_pick():
     """``twmm run panda-pick --arm-task cog-qp``: the scenario with the QP task (and the default
     backend), and a controller that builds it."""
-    from twmm_wbc.cog_qp3d import SpatialQPCoGTask, default_qp_backend
-    from twmm_wbc.controller import Controller
+    from twmm_wbc.control.cog_qp import SpatialQPCoGTask, default_qp_backend
+    from twmm_wbc.control.controller import Controller
     from twmm_wbc.sim.cli.run3d import apply_controller_flags
-    from twmm_wbc.sim.robots3d import load_robot3d
-    from twmm_wbc.sim.scenario import load_scenario
+    from twmm_wbc.sim.scenario.parse import load_scenario
+    from twmm_wbc.sim.scenario.robots import load_robot3d
 
     sc = load_scenario("panda-pick")
     flagged = apply_controller_flags(_flags(arm_task="cog-qp"), sc)

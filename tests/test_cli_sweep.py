@@ -22,7 +22,7 @@ from cli_helpers import error_line, numeric_strings
 from sweep_helpers import without_dask
 
 from twmm_wbc.sim.cli import main
-from twmm_wbc.sim.scenario import tomllib
+from twmm_wbc.sim.scenario.parse import tomllib
 from twmm_wbc.sim.sweep.run_point import TIMING_COLUMNS
 from twmm_wbc.sim.sweep.tomlwrite import dumps
 

@@ -7,7 +7,7 @@ import pinocchio as pin
 from helpers import random_state
 
 from twmm_wbc import RobotParams
-from twmm_wbc.model import ArmCoG, PlanarRobot
+from twmm_wbc.robot.planar import ArmCoG, PlanarRobot
 
 RNG = np.random.default_rng(4321)
 

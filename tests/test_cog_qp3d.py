@@ -10,13 +10,13 @@ import pytest
 from control3d_helpers import reach_while_driving, robot_and_posture
 
 from twmm_wbc import TwmmInputError
-from twmm_wbc.cog_qp3d import SpatialQPCoGTask
-from twmm_wbc.cog_task3d import SpatialCoGTask
-from twmm_wbc.config import ControllerConfig
-from twmm_wbc.controller import Command, Controller
-from twmm_wbc.qp import FAST_BACKENDS, installed_backends
-from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.state import State
+from twmm_wbc.control.cog_qp import SpatialQPCoGTask
+from twmm_wbc.control.cog_task import SpatialCoGTask
+from twmm_wbc.control.config import ControllerConfig
+from twmm_wbc.control.controller import Command, Controller
+from twmm_wbc.control.planar_cog_qp import FAST_BACKENDS, installed_backends
+from twmm_wbc.robot.state import State
+from twmm_wbc.sim.plant.exact import Plant3D
 
 CASES = [(False, b) for b in installed_backends()] + [
     (True, b) for b in FAST_BACKENDS if b in installed_backends()

@@ -9,7 +9,7 @@ import pytest
 from oracles import manipulability, manipulability_gradient, weighted_pinv
 
 from twmm_wbc import TwmmInputError
-from twmm_wbc.cog_task import CoGGains, CoGTask, wpi_solve
+from twmm_wbc.control.planar_cog_task import CoGGains, CoGTask, wpi_solve
 
 
 def wpi(J, w_inv, b):
@@ -105,9 +105,9 @@ def test_bad_gains_are_named(field, value):
 
 def test_planar_gradient_equals_the_generic_formula(robot):
     """The O(n) kernel (planar Hessian structure) equals the einsum over the full Hessian."""
-    from twmm_wbc.cog_task import planar_manipulability_gradient
-    from twmm_wbc.model import PlanarRobot
-    from twmm_wbc.params import RobotParams
+    from twmm_wbc.control.planar_cog_task import planar_manipulability_gradient
+    from twmm_wbc.robot.params import RobotParams
+    from twmm_wbc.robot.planar import PlanarRobot
 
     seven = PlanarRobot.from_params(RobotParams.with_arm(7))
     for r in (robot, seven):
@@ -123,13 +123,13 @@ def test_planar_gradient_equals_the_generic_formula(robot):
 def test_fused_tick_equals_the_step_by_step_path(robot):
     """CoGTask.step's one-call kernel equals its kernels composed one by one (workspace
     command + DOB, null-space term, right-hand side, pseudo-inverse, anti-windup)."""
-    from twmm_wbc.cog_task import (
+    from twmm_wbc.control.observers import TAU_PREV
+    from twmm_wbc.control.planar_cog_task import (
         achieved_task,
         null_space_reference,
         task_rhs,
         workspace_command,
     )
-    from twmm_wbc.observers import TAU_PREV
 
     fused, plain = CoGTask(3), CoGTask(3)
     qr, vr = RNG.uniform(-0.4, 0.4, 5), np.zeros(5)

@@ -8,14 +8,20 @@ from control3d_helpers import robot_and_posture
 from spatial_helpers import spatial_robot
 
 from twmm_wbc import load_robot
-from twmm_wbc.cog_task import CoGTask, check_solvable
-from twmm_wbc.cog_task3d import TASK_ROWS, SpatialCoGGains, SpatialCoGTask, task_rows, wpi_solve3
-from twmm_wbc.command import Command
-from twmm_wbc.controller import Controller
+from twmm_wbc.control.cog_task import (
+    TASK_ROWS,
+    SpatialCoGGains,
+    SpatialCoGTask,
+    task_rows,
+    wpi_solve3,
+)
+from twmm_wbc.control.command import Command
+from twmm_wbc.control.controller import Controller
+from twmm_wbc.control.observers import D_HAT
+from twmm_wbc.control.planar_cog_task import CoGTask, check_solvable
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.observers import D_HAT
-from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.state import State
+from twmm_wbc.robot.state import State
+from twmm_wbc.sim.plant.exact import Plant3D
 
 
 def test_two_rows_give_the_planar_tasks_accelerations():

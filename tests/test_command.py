@@ -1,11 +1,12 @@
-"""The controller's output type, Torques (twmm_wbc/command.py): its two open-loop builders."""
+"""The controller's output type, Torques (twmm_wbc/control/command.py): its two open-loop
+builders."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from twmm_wbc.command import Torques
+from twmm_wbc.control.command import Torques
 from twmm_wbc.errors import TwmmInputError
 
 

@@ -1,4 +1,4 @@
-"""The 3D controller's compiled tick (twmm_wbc.compiled_tick) against its general path: the
+"""The 3D controller's compiled tick (twmm_wbc.compiled.tick) against its general path: the
 parts' exact classes decide which runs, every compiled configuration gives the general path's
 torques to the last bit, a user's subclass of any part runs the general path and the layout
 holds every part's arrays; and the parts' compiled ticks against their kernels."""
@@ -14,8 +14,8 @@ import pytest
 from control3d_helpers import robot_and_posture
 
 from twmm_wbc import PhysicalState, SpatialState, load_robot
-from twmm_wbc.cog_task3d import hold_rows, lateral_command
-from twmm_wbc.compiled_tick import (
+from twmm_wbc.compiled.kernels import slow_coordinates
+from twmm_wbc.compiled.tick import (
     COMPILED_CONFIGURATIONS,
     COMPILED_PARTS,
     INDEX_ENTRIES,
@@ -24,19 +24,14 @@ from twmm_wbc.compiled_tick import (
     resolve,
     slot_name,
 )
-from twmm_wbc.controller import Command, Controller, spatial_measurement
+from twmm_wbc.control.cog_task import hold_rows, lateral_command
+from twmm_wbc.control.controller import Command, Controller, spatial_measurement
+from twmm_wbc.control.lateral import lateral_tick, lateral_update
+from twmm_wbc.control.velocity import VelocityGains, gain_array, velocity_reference, velocity_tick
+from twmm_wbc.control.yaw import yaw_tick, yaw_update
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.lateral import lateral_tick, lateral_update
 from twmm_wbc.sim import Plant
-from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.spatial_kernels import slow_coordinates
-from twmm_wbc.velocity import (
-    VelocityGains,
-    gain_array,
-    velocity_reference,
-    velocity_tick,
-)
-from twmm_wbc.yaw import yaw_tick, yaw_update
+from twmm_wbc.sim.plant.exact import Plant3D
 
 #: the parts of the compiled tick with the CoG task (their paths from Controller.parts)
 PARTS = [path for path in COMPILED_CONFIGURATIONS["cog"] if path != "tick"]
@@ -454,8 +449,8 @@ def test_part_kernels_equal_their_ticks():
 def test_a_layout_entry_no_part_declares_is_refused(monkeypatch):
     """LAYOUT names only arrays the classes declare: a name a part does not keep stops the
     import, naming the class and the name."""
-    from twmm_wbc import compiled_tick
-    from twmm_wbc.yaw import YawLoop
+    from twmm_wbc.compiled import tick as compiled_tick
+    from twmm_wbc.control.yaw import YawLoop
 
     monkeypatch.setattr(compiled_tick, "LAYOUT", (("yaw_loop", YawLoop, ("state", "gains")),))
     with pytest.raises(ImportError, match=r"YawLoop does not keep \['gains'\]"):

@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 
 from twmm_wbc.sim import ExternalForce
-from twmm_wbc.sim.constrained_dynamics import ConstrainedDynamics
+from twmm_wbc.sim.plant.constrained_dynamics import ConstrainedDynamics
 
 RNG = np.random.default_rng(99)
 

@@ -10,10 +10,10 @@ import pinocchio as pin
 import pytest
 from spatial_helpers import ROBOTS, TABLE4, arm_posture, spatial_robot
 
-from twmm_wbc.command import Torques
-from twmm_wbc.sim.contact import LIFT_OFF, SLIP
-from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.state import State
+from twmm_wbc.control.command import Torques
+from twmm_wbc.robot.state import State
+from twmm_wbc.sim.plant.contact import LIFT_OFF, SLIP
+from twmm_wbc.sim.plant.exact import Plant3D
 
 
 def _static_state(r, q_arm):

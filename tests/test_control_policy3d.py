@@ -1,12 +1,12 @@
-"""The 3D closed loop's measured base speed ([sensors.v], sim/control_policy3d.py)."""
+"""The 3D closed loop's measured base speed ([sensors.v], sim/run/control_policy.py)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from twmm_wbc.sim.runner3d import run_scenario3d
-from twmm_wbc.sim.scenario import parse_scenario
+from twmm_wbc.sim.run.policy import run_scenario3d
+from twmm_wbc.sim.scenario.parse import parse_scenario
 
 
 def _run(speed: dict | None):

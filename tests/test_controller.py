@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from twmm_wbc import State, TwmmError, TwmmInputError
-from twmm_wbc.controller import Command, Controller, ControllerConfig
-from twmm_wbc.velocity import VelocityGains
+from twmm_wbc.control.controller import Command, Controller, ControllerConfig
+from twmm_wbc.control.velocity import VelocityGains
 
 
 @pytest.fixture
@@ -151,7 +151,7 @@ def test_parts_are_built_at_construction(robot):
     "field, value", [("balancer", "mpc"), ("arm_task", "juggle"), ("coupling", "guess")]
 )
 def test_unknown_part_names_the_field_and_the_registered(robot, field, value):
-    from twmm_wbc.registry import ARM_TASKS, BALANCERS, PITCH_MODELS
+    from twmm_wbc.control.registry import ARM_TASKS, BALANCERS, PITCH_MODELS
 
     registry = {"balancer": BALANCERS, "arm_task": ARM_TASKS, "coupling": PITCH_MODELS}[field]
     with pytest.raises(TwmmInputError) as err:
@@ -184,7 +184,7 @@ def test_command_fields_the_mode_ignores_are_refused(robot, table4, arm_task, cm
 
 
 def test_parts_can_be_passed_as_objects(robot, table4):
-    from twmm_wbc.baselines import PDBalancer, PDGains
+    from twmm_wbc.control.baselines import PDBalancer, PDGains
 
     pd = PDBalancer(PDGains(kp=150.0, kd=15.0))
     c = Controller(robot, balancer=pd)

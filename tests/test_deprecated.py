@@ -26,8 +26,8 @@ from twmm_wbc.deprecated import (
     load_spatial_robot,
     spatial_robot_from_params,
 )
-from twmm_wbc.mount import mount_arm
-from twmm_wbc.robot_loading import robot_from_params
+from twmm_wbc.robot.loading import robot_from_params
+from twmm_wbc.robot.mount import mount_arm
 
 
 def test_each_old_name_warns_and_is_the_new_one():
@@ -123,7 +123,7 @@ def test_the_old_state_names_warn_and_build_the_one_state():
     with pytest.warns(DeprecationWarning, match="SpatialState is deprecated.*State"):
         spatial = SpatialState(psi=0.3, q=[0.1], dq=[0.0], v=0.5)
     assert isinstance(spatial, State) and spatial.dx == 0.5 * np.cos(0.3)
-    import twmm_wbc.controller as controller
+    import twmm_wbc.control.controller as controller
 
     with pytest.warns(DeprecationWarning, match="spatial_measurement is deprecated"):
         assert controller.spatial_measurement(new) is new

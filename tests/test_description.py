@@ -9,7 +9,7 @@ import pytest
 from helpers import assert_urdf_refused
 
 from twmm_wbc import RobotDescriptionError, TwmmInputError, load_robot, make_urdf
-from twmm_wbc.description import default_urdf_path, parse_urdf, read_urdf
+from twmm_wbc.robot.description import default_urdf_path, parse_urdf, read_urdf
 
 
 def test_missing_urdf(tmp_path):

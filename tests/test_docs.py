@@ -11,7 +11,7 @@ import pytest
 from helpers import run_controller
 
 from twmm_wbc import Controller, State
-from twmm_wbc.registry import ARM_TASKS, BALANCERS
+from twmm_wbc.control.registry import ARM_TASKS, BALANCERS
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs"
@@ -77,7 +77,7 @@ def test_documented_part_names_are_registered(doc):
 
 
 def test_the_scenario_ranges_page_is_the_range_table():
-    from twmm_wbc.sim.scenario_ranges import range_table
+    from twmm_wbc.sim.scenario.ranges import range_table
 
     page = (DOCS / "scenario-ranges.md").read_text()
     assert range_table().rstrip() in page
@@ -134,7 +134,7 @@ def test_every_readme_python_block_runs_as_written(index, capsys):
     """Each ```python block of the README, exactly as printed, runs in a namespace of its own
     (nothing defined by an earlier block): a snippet that uses a name it does not define
     fails here. The parts a block registers are unregistered after it."""
-    from twmm_wbc import registry
+    from twmm_wbc.control import registry
 
     registries = [getattr(registry, n) for n in ("ARM_TASKS", "BALANCERS", "ESTIMATORS",
                                                  "PITCH_MODELS")]  # fmt: skip

@@ -9,16 +9,16 @@ import numpy as np
 import pytest
 from spatial_helpers import TABLE4, spatial_robot
 
-from twmm_wbc.command import Command, Torques
-from twmm_wbc.controller import Controller
-from twmm_wbc.sim.driver import ControllerDriver, Driver, PolicyDriver, estimator_columns
-from twmm_wbc.sim.log_schema import log_columns, log_columns3d
-from twmm_wbc.sim.plant import Plant
-from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.sim.runner import RunLog, run, run_closed_loop
-from twmm_wbc.sim.runner3d import RunLog3D, run_policy
-from twmm_wbc.sim.sensors import PitchSensor, SignalSpec
-from twmm_wbc.state import State
+from twmm_wbc.control.command import Command, Torques
+from twmm_wbc.control.controller import Controller
+from twmm_wbc.robot.state import State
+from twmm_wbc.sim.plant.exact import Plant3D
+from twmm_wbc.sim.plant.sagittal import Plant
+from twmm_wbc.sim.run.driver import ControllerDriver, Driver, PolicyDriver, estimator_columns
+from twmm_wbc.sim.run.log_schema import log_columns, log_columns3d
+from twmm_wbc.sim.run.policy import RunLog3D, run_policy
+from twmm_wbc.sim.run.runner import RunLog, run, run_closed_loop
+from twmm_wbc.sim.run.sensors import PitchSensor, SignalSpec
 
 
 def _command(t: float) -> Command:

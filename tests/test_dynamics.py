@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from twmm_wbc import State
-from twmm_wbc.command import Torques
+from twmm_wbc.control.command import Torques
 from twmm_wbc.sim import ExternalForce, Plant
-from twmm_wbc.sim.dynamics import PlantDynamics, rolling_jacobian
-from twmm_wbc.sim.plant import FORMULATIONS
+from twmm_wbc.sim.plant.dynamics import PlantDynamics, rolling_jacobian
+from twmm_wbc.sim.plant.sagittal import FORMULATIONS
 
 RNG = np.random.default_rng(99)
 

@@ -9,16 +9,16 @@ import numpy as np
 import pytest
 from control3d_helpers import PANDA_DOWN, Z1_DOWN, reach_while_driving, turn_gripper
 
-from twmm_wbc.ee_kernels import (
+from twmm_wbc.compiled.ee_kernels import (
     cholesky_solve,
     ee_pose_tick,
     ee_reference,
     ee_rot_reference,
     prioritized_correction,
 )
-from twmm_wbc.ee_task import EETask, EETaskGains
+from twmm_wbc.control.ee_task import EETask, EETaskGains
+from twmm_wbc.control.rotations import exp_map, rotation_log, yaw_matrix
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.rotations import exp_map, rotation_log, yaw_matrix
 
 
 def _solve(J1, w_inv, J2, b2, qdd1, damping):

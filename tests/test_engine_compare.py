@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from spatial_helpers import spatial_robot
 
-from twmm_wbc.sim.engine_compare import record_exact, replay, rest_posture
-from twmm_wbc.sim.plant3d import Plant3D
+from twmm_wbc.sim.plant.exact import Plant3D
+from twmm_wbc.sim.run.engine_compare import record_exact, replay, rest_posture
 
 
 def test_replaying_the_exact_run_on_the_exact_plant_agrees_exactly():

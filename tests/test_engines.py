@@ -11,10 +11,10 @@ from cli_helpers import error_line
 
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.sim.cli import main
-from twmm_wbc.sim.engines import ENGINES, check_engine, make_plant
-from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.sim.scenario import parse_scenario
-from twmm_wbc.sim.scenario_ranges import ScenarioError
+from twmm_wbc.sim.plant.engines import ENGINES, check_engine, make_plant
+from twmm_wbc.sim.plant.exact import Plant3D
+from twmm_wbc.sim.scenario.parse import parse_scenario
+from twmm_wbc.sim.scenario.ranges import ScenarioError
 
 #: A short controlled 3D scenario (the Z1 standing, 50 ms).
 SHORT = """robot = "z1"
@@ -48,7 +48,7 @@ def test_the_default_engine_is_the_exact_plant():
 
 
 def _robot():
-    from twmm_wbc.robot_loading import load_robot
+    from twmm_wbc.robot.loading import load_robot
 
     return load_robot()
 

@@ -7,16 +7,16 @@ import dataclasses
 import numpy as np
 import pytest
 
-from twmm_wbc.command import Command
-from twmm_wbc.controller import Controller
-from twmm_wbc.estimation import PayloadRLS, payload_regressor
-from twmm_wbc.interfaces import EstimatorInput
-from twmm_wbc.registry import ESTIMATORS
-from twmm_wbc.robot_loading import load_robot
-from twmm_wbc.sim.experiments import run_scenario
-from twmm_wbc.sim.plant import PayloadEvent, Plant
-from twmm_wbc.sim.scenario import load_scenario
-from twmm_wbc.state import State
+from twmm_wbc.control.command import Command
+from twmm_wbc.control.controller import Controller
+from twmm_wbc.control.interfaces import EstimatorInput
+from twmm_wbc.control.planar_estimation import PayloadRLS, payload_regressor
+from twmm_wbc.control.registry import ESTIMATORS
+from twmm_wbc.robot.loading import load_robot
+from twmm_wbc.robot.state import State
+from twmm_wbc.sim.plant.sagittal import PayloadEvent, Plant
+from twmm_wbc.sim.run.experiments import run_scenario
+from twmm_wbc.sim.scenario.parse import load_scenario
 
 POSTURE = np.radians([-30.0, 88.0, 55.0])
 QR = np.concatenate(([0.0, 0.02], POSTURE))
@@ -193,8 +193,8 @@ def test_station_keeping_through_a_grasp_and_a_release():
 def test_cog_equilibrium_is_the_posture_equilibrium_at_its_cog():
     """Holding the arm CoG where the held posture puts it at the posture's equilibrium pitch
     gives that pitch back (fix 1: the CoG task's equilibrium), also with a payload."""
-    from twmm_wbc.cog_task import CoGTask
-    from twmm_wbc.joint_hold import JointHold
+    from twmm_wbc.control.joint_hold import JointHold
+    from twmm_wbc.control.planar_cog_task import CoGTask
 
     for r in (load_robot().planar, load_robot().planar.with_payload(0.5)):
         q0 = r.static_equilibrium_pitch(POSTURE)
@@ -217,7 +217,7 @@ def test_cog_equilibrium_is_the_posture_equilibrium_at_its_cog():
 def _readme_example():
     from pathlib import Path
 
-    from twmm_wbc.sim.scenario import parse_scenario, tomllib
+    from twmm_wbc.sim.scenario.parse import parse_scenario, tomllib
 
     readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
     block = readme.split("### Scenario files")[1].split("```toml")[1].split("```")[0]

@@ -9,9 +9,9 @@ import pytest
 from oracles import manipulability
 
 from twmm_wbc import State, load_robot
-from twmm_wbc.cog_task import CoGGains
-from twmm_wbc.controller import Command
-from twmm_wbc.sim.experiments import exp1, exp3, run_experiment
+from twmm_wbc.control.controller import Command
+from twmm_wbc.control.planar_cog_task import CoGGains
+from twmm_wbc.sim.run.experiments import exp1, exp3, run_experiment
 
 pytestmark = pytest.mark.slow
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from twmm_wbc import State
-from twmm_wbc.controller import Command
-from twmm_wbc.sim.experiments import (
+from twmm_wbc.control.controller import Command
+from twmm_wbc.sim.run.experiments import (
     TABLE4_POSTURE,
     exp2,
     pitch_sensor,

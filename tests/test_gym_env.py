@@ -230,7 +230,7 @@ def test_without_the_ee_task_the_action_is_the_base_command():
 @pytest.mark.parametrize("robot", ["paper", "z1", "panda", "ur5", "kinova"])
 def test_the_start_posture_is_the_shipped_exp1_scenarios(robot):
     from twmm_wbc.sim.gym_env import shipped_posture_deg
-    from twmm_wbc.sim.scenario import load_scenario
+    from twmm_wbc.sim.scenario.parse import load_scenario
 
     sc = load_scenario("exp1" if robot == "paper" else f"exp1-{robot}")
     q = sc.initial["q"]  # [rad]

@@ -7,19 +7,19 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.inertial_estimation import (
+from twmm_wbc.control.inertial_estimation import (
     InertialRLS,
     InertialRLSConfig,
     inertial_regressor,
     link_axes,
 )
-from twmm_wbc.interfaces import EstimatorInput
-from twmm_wbc.registry import ESTIMATORS
-from twmm_wbc.robot_loading import load_robot
-from twmm_wbc.sim.experiments import run_scenario
-from twmm_wbc.sim.scenario import parse_scenario
-from twmm_wbc.state import State
+from twmm_wbc.control.interfaces import EstimatorInput
+from twmm_wbc.control.registry import ESTIMATORS
+from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.robot.loading import load_robot
+from twmm_wbc.robot.state import State
+from twmm_wbc.sim.run.experiments import run_scenario
+from twmm_wbc.sim.scenario.parse import parse_scenario
 
 POSTURES = [np.radians(q) for q in ([-30.0, 88.0, 55.0], [10.0, 40.0, -30.0], [-60.0, 110.0, 80.0])]
 PITCHES = (0.02, 0.12, -0.1)
@@ -245,7 +245,7 @@ def test_the_paper_runs_are_unchanged_with_it_on(name):
     estimator learns it as the body's moment, 6 g m. Its CoG x RMS after 1 s went 0.093 ->
     0.110 mm, +18 %, while the controller's start was learnt and only its first estimate was
     held back; with the start left out, learn_after, it is 0.092 mm.)"""
-    from twmm_wbc.sim.scenario import load_scenario
+    from twmm_wbc.sim.scenario.parse import load_scenario
 
     off = run_scenario(load_scenario(name), estimator=None).metrics
     res = run_scenario(load_scenario(name), estimator="inertial-rls", keep_rows=None)

@@ -69,12 +69,12 @@ def test_every_name_of_the_face_imports():
 def test_names_off_the_face_come_from_their_modules():
     """Names dropped from the face are not on the package (nor hidden by a warning)."""
     for name, module in [
-        ("YawGains", "twmm_wbc.yaw"),
-        ("BALANCERS", "twmm_wbc.registry"),
-        ("SpatialQPCoGTask", "twmm_wbc.cog_qp3d"),
-        ("SpatialCoG", "twmm_wbc.spatial_model"),
-        ("PlanarRobot", "twmm_wbc.model"),
-        ("robot_from_params", "twmm_wbc.robot_loading"),
+        ("YawGains", "twmm_wbc.control.yaw"),
+        ("BALANCERS", "twmm_wbc.control.registry"),
+        ("SpatialQPCoGTask", "twmm_wbc.control.cog_qp"),
+        ("SpatialCoG", "twmm_wbc.robot.robot"),
+        ("PlanarRobot", "twmm_wbc.robot.planar"),
+        ("robot_from_params", "twmm_wbc.robot.loading"),
     ]:
         with pytest.raises(AttributeError, match=name):
             getattr(twmm_wbc, name)

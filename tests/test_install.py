@@ -1,4 +1,5 @@
-"""A regular (non-editable) install works outside the checkout and ships robot/twmm.urdf.
+"""A regular (non-editable) install works outside the checkout and ships
+twmm_wbc/robot/data/twmm.urdf.
 
 Offline and quick: the test makes a fresh venv without pip, lets it see this interpreter's
 site-packages (pinocchio, numpy, pip, setuptools, ...) through a ``.pth`` file, builds and installs
@@ -112,7 +113,8 @@ def test_non_editable_install_works_from_another_directory(tmp_path):
     assert "11.35" in res.stdout
 
     code = (
-        "import twmm_wbc.model; print(twmm_wbc.model.default_urdf_path()); print(twmm_wbc.__file__)"
+        "import twmm_wbc, twmm_wbc.robot.planar as m; print(m.default_urdf_path()); "
+        "print(twmm_wbc.__file__)"
     )
     res = _run([str(python), "-c", code], cwd=elsewhere, env=env)
     urdf, init = (Path(line) for line in res.stdout.split())
@@ -120,9 +122,9 @@ def test_non_editable_install_works_from_another_directory(tmp_path):
     assert urdf.resolve().is_relative_to(venv_root), urdf
     assert urdf.name == "twmm.urdf" and urdf.is_file()
     assert init.resolve().is_relative_to(venv_root), init
-    assert urdf.resolve() != (REPO / "robot" / "twmm.urdf").resolve(), urdf
+    assert urdf.resolve() != (REPO / "twmm_wbc" / "robot" / "data" / "twmm.urdf").resolve(), urdf
 
-    # Exactly one top-level import name: robot/ and sim/ install as twmm_wbc.robot, twmm_wbc.sim.
+    # Exactly one top-level import name: sim/ installs as twmm_wbc.sim.
     code = (
         "import importlib.metadata as md\n"
         "files = md.distribution('twmm-wbc').files\n"

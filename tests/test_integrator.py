@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from twmm_wbc import State
-from twmm_wbc.command import Torques
+from twmm_wbc.control.command import Torques
 from twmm_wbc.errors import PlantError
 from twmm_wbc.sim import Plant
-from twmm_wbc.sim.integrator import RK4, with_friction
+from twmm_wbc.sim.plant.integrator import RK4, with_friction
 
 #: both formulations of the plant must pass the physics checks
 methods = pytest.mark.parametrize("method", ["rolling", "constrained"])

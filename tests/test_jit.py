@@ -9,14 +9,14 @@ import sys
 
 import numpy as np
 
-from twmm_wbc import jit
+from twmm_wbc.compiled import jit
 
 SCRIPT = r"""
 import json, numpy as np
-from twmm_wbc.sim.plant import Plant
+from twmm_wbc.sim.plant.sagittal import Plant
 from twmm_wbc import State, load_robot
-from twmm_wbc.controller import Command, Controller
-from twmm_wbc.jit import ENABLED
+from twmm_wbc.control.controller import Command, Controller
+from twmm_wbc.compiled.jit import ENABLED
 robot = load_robot().planar
 plant = Plant(robot)
 ctrl = Controller(robot, arm_task="cog")
@@ -43,7 +43,7 @@ def _run(no_jit: bool) -> dict:
 def test_kernels_are_compiled():
     """numba is a dependency: the hot path must not silently run as Python."""
     assert jit.ENABLED
-    from twmm_wbc.cog_task import wpi_tick
+    from twmm_wbc.control.planar_cog_task import wpi_tick
 
     assert hasattr(wpi_tick, "py_func") and wpi_tick.py_func is not wpi_tick
 
@@ -61,7 +61,7 @@ def test_python_fallback_runs_the_same_closed_loop():
 COMPILES = r"""
 import sys
 sys.path.insert(0, sys.argv[1])
-from twmm_wbc.jit import watch_compiles
+from twmm_wbc.compiled.jit import watch_compiles
 starts, ends = [], []
 with watch_compiles(lambda: starts.append(1), lambda: ends.append(1)):
     import kernels  # a module of cached kernels: twice_plus_one calls plus_one
@@ -71,7 +71,7 @@ print(len(starts), len(ends), value)
 """
 
 KERNELS = """
-from twmm_wbc.jit import kernel
+from twmm_wbc.compiled.jit import kernel
 
 @kernel
 def plus_one(x):

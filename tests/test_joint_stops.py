@@ -1,4 +1,4 @@
-"""Hard stops at the joint limits (sim/joint_stops.py) in both plants: the joints stay within
+"""Hard stops at the joint limits (sim/plant/joint_stops.py) in both plants: the joints stay within
 their limits, energy is lost only at an impact (by the plastic loss), and a run that reaches no
 stop is today's fast path exactly."""
 
@@ -11,11 +11,11 @@ import pinocchio as pin
 import pytest
 
 from twmm_wbc import State
-from twmm_wbc.command import Torques
+from twmm_wbc.control.command import Torques
 from twmm_wbc.sim import Plant
-from twmm_wbc.sim.joint_stops import _hermite_root
-from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.sim.robots3d import load_robot3d
+from twmm_wbc.sim.plant.exact import Plant3D
+from twmm_wbc.sim.plant.joint_stops import _hermite_root
+from twmm_wbc.sim.scenario.robots import load_robot3d
 
 ONE_DEG = math.radians(1.0)
 

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from control3d_helpers import robot_and_posture, run
 
-from twmm_wbc.controller import Command
+from twmm_wbc.control.controller import Command
+from twmm_wbc.control.lateral import LateralGains, LateralMargin
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.lateral import LateralGains, LateralMargin
-from twmm_wbc.state import State
+from twmm_wbc.robot.state import State
 
 
 def _steady_turn(gains: LateralGains):

@@ -13,11 +13,11 @@ LONG = 400
 #: Long modules their owners are restructuring on other branches of issue #20 (one model
 #: layer, the estimators, the velocity loop and reach): each gets its split or its reason there.
 PENDING = {
-    "twmm_wbc/model.py",
-    "twmm_wbc/spatial_model.py",
-    "twmm_wbc/estimation.py",
-    "twmm_wbc/inertial_estimation.py",
-    "twmm_wbc/reach.py",
+    "twmm_wbc/robot/planar.py",
+    "twmm_wbc/robot/robot.py",
+    "twmm_wbc/control/planar_estimation.py",
+    "twmm_wbc/control/inertial_estimation.py",
+    "twmm_wbc/planning/reach.py",
 }
 SOURCES = sorted(
     p.relative_to(ROOT).as_posix()
@@ -27,7 +27,7 @@ SOURCES = sorted(
 
 
 def test_the_sources_are_found():
-    assert "twmm_wbc/controller.py" in SOURCES and "sim/plant.py" in SOURCES
+    assert "twmm_wbc/control/controller.py" in SOURCES and "sim/plant/sagittal.py" in SOURCES
 
 
 @pytest.mark.parametrize("path", SOURCES)
@@ -55,4 +55,4 @@ def test_the_pending_list_holds_only_long_modules():
 
 
 def test_the_controller_is_split():
-    assert len((ROOT / "twmm_wbc/controller.py").read_text().splitlines()) <= LONG
+    assert len((ROOT / "twmm_wbc/control/controller.py").read_text().splitlines()) <= LONG

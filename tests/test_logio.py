@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from twmm_wbc.sim import logio
-from twmm_wbc.sim.logio import (
+from twmm_wbc.sim.run import logio
+from twmm_wbc.sim.run.logio import (
     COLUMNS,
     Outputs,
     TrajectoryWriter,
@@ -28,7 +28,7 @@ from twmm_wbc.sim.logio import (
     write_json,
     write_run,
 )
-from twmm_wbc.sim.runner import RunLog
+from twmm_wbc.sim.run.runner import RunLog
 
 
 def small_log():
@@ -186,15 +186,15 @@ README = Path(__file__).resolve().parent.parent / "README.md"
 def _logs_columns(robot) -> dict[str, list[str]]:
     """The columns of a planar log (with the default estimator's) and of a controlled 3D log
     with end-effector windows, each for two arm sizes."""
-    from twmm_wbc.controller import Controller
-    from twmm_wbc.sim.control_policy3d import (
+    from twmm_wbc.control.controller import Controller
+    from twmm_wbc.sim.run.control_policy import (
         CONTROL_COLUMNS,
         EE_COLUMNS,
         SPEED_COLUMNS,
         TRACTION_COLUMNS,
     )
-    from twmm_wbc.sim.runner import estimator_columns, log_columns
-    from twmm_wbc.sim.runner3d import log_columns3d
+    from twmm_wbc.sim.run.policy import log_columns3d
+    from twmm_wbc.sim.run.runner import estimator_columns, log_columns
 
     extra = estimator_columns(Controller(robot, estimator="payload-rls"))
     assert extra, "the estimator adds columns"
@@ -244,7 +244,7 @@ def test_the_readme_table_lists_the_same_columns_and_units():
 def test_git_commit_is_the_checkout_head_or_none(tmp_path, monkeypatch):
     """Run from this checkout: its HEAD (``-dirty`` with local changes); from a copy that is
     no checkout, or without git: None, and no error."""
-    root = Path(logio.__file__).resolve().parent.parent
+    root = Path(logio.__file__).resolve().parents[2]
     logio.git_commit.cache_clear()
     try:
         git = ["git", "-C", str(root), "rev-parse", "HEAD"]
@@ -253,11 +253,11 @@ def test_git_commit_is_the_checkout_head_or_none(tmp_path, monkeypatch):
         head = None
     if (root / ".git").exists() and head is not None:
         assert logio.git_commit().removesuffix("-dirty") == head
-    copy = tmp_path / "site-packages" / "twmm_wbc" / "sim" / "logio.py"
+    copy = tmp_path / "site-packages" / "twmm_wbc" / "sim" / "run" / "logio.py"
     monkeypatch.setattr(logio, "__file__", str(copy))
     logio.git_commit.cache_clear()
     assert logio.git_commit() is None
-    monkeypatch.setattr(logio, "__file__", str(root / "sim" / "logio.py"))
+    monkeypatch.setattr(logio, "__file__", str(root / "sim" / "run" / "logio.py"))
 
     def no_git(*args, **kwargs):
         raise FileNotFoundError(2, "No such file or directory", "git")

@@ -11,14 +11,14 @@ import pytest
 from control3d_helpers import robot_and_posture
 
 from twmm_wbc import Command, State, TwmmInputError
-from twmm_wbc.command import Torques
-from twmm_wbc.controller import Controller
-from twmm_wbc.measurement_guard import BAD_DQ0, BAD_Q0, STALE, GuardConfig, MeasurementGuard
+from twmm_wbc.control.command import Torques
+from twmm_wbc.control.controller import Controller
+from twmm_wbc.control.measurement_guard import BAD_DQ0, BAD_Q0, STALE, GuardConfig, MeasurementGuard
 from twmm_wbc.sim import Plant
-from twmm_wbc.sim.experiments import TABLE4_POSTURE, run_experiment, run_scenario
-from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.sim.scenario import load_scenario
-from twmm_wbc.sim.sensors import PitchSensor, SignalSpec
+from twmm_wbc.sim.plant.exact import Plant3D
+from twmm_wbc.sim.run.experiments import TABLE4_POSTURE, run_experiment, run_scenario
+from twmm_wbc.sim.run.sensors import PitchSensor, SignalSpec
+from twmm_wbc.sim.scenario.parse import load_scenario
 
 
 def _guard(robot, table4, **config):

@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from twmm_wbc.sim import meshcat_server
+from twmm_wbc.sim.view import meshcat_server
 
 
 def test_a_server_that_never_reports_is_ended_and_reported(monkeypatch):
@@ -22,4 +22,4 @@ def test_a_server_that_never_reports_is_ended_and_reported(monkeypatch):
 
 def test_the_server_command_names_the_host():
     cmd = meshcat_server.server_command("::1")
-    assert cmd[-2:] == ["--host", "::1"] and "twmm_wbc.sim.meshcat_server" in cmd
+    assert cmd[-2:] == ["--host", "::1"] and "twmm_wbc.sim.view.meshcat_server" in cmd

@@ -9,11 +9,11 @@ import math
 import numpy as np
 import pytest
 
-from twmm_wbc.sim.experiments import run_scenario
-from twmm_wbc.sim.logio import write_json
-from twmm_wbc.sim.metrics import LATE, SETTLE, MetricsAccumulator, compute_metrics
-from twmm_wbc.sim.runner import log_columns
-from twmm_wbc.sim.scenario import load_scenario, parse_scenario
+from twmm_wbc.sim.run.experiments import run_scenario
+from twmm_wbc.sim.run.logio import write_json
+from twmm_wbc.sim.run.metrics import LATE, SETTLE, MetricsAccumulator, compute_metrics
+from twmm_wbc.sim.run.runner import log_columns
+from twmm_wbc.sim.scenario.parse import load_scenario, parse_scenario
 
 NAMES = log_columns(3)
 
@@ -162,8 +162,8 @@ def test_a_run_judges_fallen_by_the_scenario_fall_limit():
     """A scenario with fall_limit_deg = 5 whose start (4.5 deg, pitching at 100 deg/s) leans
     past 5 deg, and not past the default 30, reports fallen in its metrics as the controller
     and the log do."""
-    from twmm_wbc.sim.experiments import run_scenario
-    from twmm_wbc.sim.scenario import parse_scenario
+    from twmm_wbc.sim.run.experiments import run_scenario
+    from twmm_wbc.sim.scenario.parse import parse_scenario
 
     sc = parse_scenario({"duration": 2.0, "initial": {"q0_deg": 4.5, "dq0_deg": 100.0},
                          "controller": {"arm_task": "hold", "fall_limit_deg": 5.0}})  # fmt: skip
@@ -203,7 +203,7 @@ def test_one_record_for_every_robot_with_one_meaning_of_each_word():
     the same numbers; each record has the figures its columns allow (the planar one its
     tracking errors, the 3D one its contact forces and the larger wheel torque), and a 3D
     log without forces (the sagittal plant's NaN columns) gives NaN, not inf."""
-    from twmm_wbc.sim.log_schema import log_columns3d
+    from twmm_wbc.sim.run.log_schema import log_columns3d
 
     s = np.arange(2001) * 1e-3
     along = 0.4 * np.sin(2.0 * s)  # forward 0.4 m, back, forward again

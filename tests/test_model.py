@@ -10,7 +10,7 @@ import pytest
 from helpers import assert_copy_has_its_own_limits, random_state
 
 from twmm_wbc import RobotParams, State, TwmmInputError, make_urdf
-from twmm_wbc.model import PlanarRobot
+from twmm_wbc.robot.planar import PlanarRobot
 
 RNG = np.random.default_rng(1234)
 
@@ -56,7 +56,8 @@ def test_total_mass_and_com_by_hand(robot, table4):
     got = robot.total_com(qr)
     np.testing.assert_allclose([got[0], got[2]], com, atol=1e-12)
     assert abs(got[1]) < 1e-12
-    # the arm CoG in the vehicle frame: 15 mm behind joint 1 at q0 = 0 (robot/README.md)
+    # the arm CoG in the vehicle frame: 15 mm behind joint 1 at q0 = 0
+    # (twmm_wbc/robot/data/README.md)
     cog = robot.arm_cog(np.concatenate(([0.0, 0.0], table4)), np.zeros(5))
     assert cog.mass == pytest.approx(2.15)
     assert cog.pos[0] == pytest.approx(-0.0150, abs=5e-5)

@@ -13,8 +13,8 @@ import pytest
 from spatial_helpers import preset_file, spatial_robot
 
 from twmm_wbc.errors import RobotDescriptionError, TwmmInputError
-from twmm_wbc.mount import lean_recovery_torque, mount_arm
-from twmm_wbc.presets import BaseParams, load_preset
+from twmm_wbc.robot.mount import lean_recovery_torque, mount_arm
+from twmm_wbc.robot.presets import BaseParams, load_preset
 
 ARMS = {"z1": 6, "kinova": 6, "panda": 7, "ur5": 6}
 
@@ -145,7 +145,7 @@ READY_COG, READY_EE, READY_PITCH_DEG = 0.05, 0.15, 10.0
 @pytest.mark.parametrize("name", list(ARMS))
 def test_each_preset_ships_a_ready_posture_both_tasks_can_start_from(name):
     from twmm_wbc import Controller
-    from twmm_wbc.posture import task_singular_values
+    from twmm_wbc.control.posture import task_singular_values
 
     r = spatial_robot(name)
     q = r.ready

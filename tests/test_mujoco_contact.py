@@ -9,9 +9,9 @@ pytest.importorskip("mujoco")
 
 from spatial_helpers import arm_posture, spatial_robot
 
-from twmm_wbc.sim.contact import LIFT_OFF, OK, SLIP
-from twmm_wbc.sim.mujoco_plant import MujocoPlant
-from twmm_wbc.state import State
+from twmm_wbc.robot.state import State
+from twmm_wbc.sim.plant.contact import LIFT_OFF, OK, SLIP
+from twmm_wbc.sim.plant.mujoco_plant import MujocoPlant
 
 
 def _standing(psi: float = 0.0, **rates) -> MujocoPlant:

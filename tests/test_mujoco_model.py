@@ -11,8 +11,8 @@ import mujoco
 from spatial_helpers import ROBOTS, spatial_robot
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.sim.mujoco_model import MujocoOptions, mjcf_of
-from twmm_wbc.sim.terrain import Bump, Terrain
+from twmm_wbc.sim.plant.mujoco_model import MujocoOptions, mjcf_of
+from twmm_wbc.sim.plant.terrain import Bump, Terrain
 
 
 @pytest.mark.parametrize("name", ROBOTS)

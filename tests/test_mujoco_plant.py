@@ -12,16 +12,16 @@ pytest.importorskip("mujoco")
 from control3d_helpers import exp1_like, exp2_like
 from spatial_helpers import arm_posture, spatial_robot
 
-from twmm_wbc.command import Torques
+from twmm_wbc.control.command import Torques
 from twmm_wbc.errors import PlantError, TwmmInputError
-from twmm_wbc.sim.contact import SLIP
-from twmm_wbc.sim.engine_compare import record_exact, replay, speed_step
-from twmm_wbc.sim.mujoco_model import MujocoOptions
-from twmm_wbc.sim.mujoco_plant import MujocoPlant
-from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.sim.runner3d import run_policy
-from twmm_wbc.sim.wrenches import ExternalWrench
-from twmm_wbc.state import State
+from twmm_wbc.robot.state import State
+from twmm_wbc.sim.plant.contact import SLIP
+from twmm_wbc.sim.plant.exact import Plant3D
+from twmm_wbc.sim.plant.mujoco_model import MujocoOptions
+from twmm_wbc.sim.plant.mujoco_plant import MujocoPlant
+from twmm_wbc.sim.plant.wrenches import ExternalWrench
+from twmm_wbc.sim.run.engine_compare import record_exact, replay, speed_step
+from twmm_wbc.sim.run.policy import run_policy
 
 #: The agreement the tolerance study of docs/mujoco.md supports at the default settings
 #: (timestep 5e-4 s, solref 2 ms), over 0.5 s of replayed closed-loop torques: angles [rad],
@@ -233,9 +233,9 @@ def _drive(robot: str, plant: dict, duration: float):
     ``plant`` table's terrain, the velocity loop learning the lean the terrain needs
     (:data:`TERRAIN_K_LEAN`); the contact points' largest slip on the ramp's part of the run
     (x > 1 m) is kept in ``metrics["ramp_slip"]``."""
-    from twmm_wbc.sim.control_policy3d import ControlPolicy3D
-    from twmm_wbc.sim.runner3d import build_plant, initial_state
-    from twmm_wbc.sim.scenario import parse_scenario
+    from twmm_wbc.sim.run.control_policy import ControlPolicy3D
+    from twmm_wbc.sim.run.policy import build_plant, initial_state
+    from twmm_wbc.sim.scenario.parse import parse_scenario
 
     sc = parse_scenario({
         "robot": robot, "duration": duration,
@@ -281,7 +281,7 @@ def test_the_z1_drives_up_a_5_deg_ramp_and_over_a_1_cm_bump():
 def test_a_start_on_a_bump_or_on_the_ramp_is_refused_naming_it():
     """reset() starts the robot at the axle height R, so its wheels must stand on the flat
     floor: on (or within R of) a bump or past the ramp's start is an input error."""
-    from twmm_wbc.sim.terrain import Bump
+    from twmm_wbc.sim.plant.terrain import Bump
 
     robot, s0 = _balanced("paper")
     plant = MujocoPlant(robot, bumps=[Bump(0.01, 0.05, 0.1)], slope_deg=5.0, slope_x=2.0)

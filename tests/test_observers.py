@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from twmm_wbc import TwmmInputError
-from twmm_wbc.command import Torques
-from twmm_wbc.observers import DisturbanceObserver, WheelDOB, wheel_nominal_inertia
+from twmm_wbc.control.command import Torques
+from twmm_wbc.control.observers import DisturbanceObserver, WheelDOB, wheel_nominal_inertia
 
 
 def simulate(J, Jn, cutoff, dist, a_ref, dt=1e-3, n=3000):

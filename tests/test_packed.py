@@ -1,12 +1,12 @@
-"""twmm_wbc.packed: named float attributes over a packed state array, and parts that declare
-the arrays they keep and are handed views of a caller's buffer."""
+"""twmm_wbc.compiled.packed: named float attributes over a packed state array, and parts that
+declare the arrays they keep and are handed views of a caller's buffer."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from twmm_wbc.packed import KeptArrays, kept_arrays, state_field
+from twmm_wbc.compiled.packed import KeptArrays, kept_arrays, state_field
 
 
 class _Part:

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from twmm_wbc.sim.experiments import run_scenario
-from twmm_wbc.sim.scenario import load_scenario
+from twmm_wbc.sim.run.experiments import run_scenario
+from twmm_wbc.sim.scenario.parse import load_scenario
 
 PINNED = json.loads((Path(__file__).parent / "data" / "pinned_metrics.json").read_text())
 

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from twmm_wbc import State, TwmmInputError
-from twmm_wbc.command import Torques
+from twmm_wbc.control.command import Torques
 from twmm_wbc.errors import PlantError
 from twmm_wbc.sim import ExternalForce, Plant
-from twmm_wbc.sim.plant import FORMULATIONS, METHODS
+from twmm_wbc.sim.plant.sagittal import FORMULATIONS, METHODS
 
 RNG = np.random.default_rng(99)
 
@@ -306,9 +306,9 @@ def test_a_push_to_unphysical_speed_raises(table4):
 def test_payload_events_change_the_model_and_keep_the_state():
     import numpy as np
 
-    from twmm_wbc.robot_loading import load_robot
-    from twmm_wbc.sim.plant import PayloadEvent, Plant
-    from twmm_wbc.state import State
+    from twmm_wbc.robot.loading import load_robot
+    from twmm_wbc.robot.state import State
+    from twmm_wbc.sim.plant.sagittal import PayloadEvent, Plant
 
     robot = load_robot().planar
     plant = Plant(robot, payloads=[PayloadEvent(0.5, (0.0, 0.0, 0.02), start=0.05, stop=0.1)],
@@ -341,9 +341,9 @@ def test_a_payload_carried_throughout_and_an_event_add_up():
     import numpy as np
     import pinocchio as pin
 
-    from twmm_wbc.robot_loading import load_robot
-    from twmm_wbc.sim.plant import PayloadEvent, Plant
-    from twmm_wbc.state import State
+    from twmm_wbc.robot.loading import load_robot
+    from twmm_wbc.robot.state import State
+    from twmm_wbc.sim.plant.sagittal import PayloadEvent, Plant
 
     robot = load_robot().planar
     bare = pin.computeTotalMass(robot.model)

@@ -9,11 +9,11 @@ import pytest
 from spatial_helpers import ROBOTS, TABLE4, arm_posture, spatial_robot
 
 from twmm_wbc import State
-from twmm_wbc.command import Torques
+from twmm_wbc.control.command import Torques
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.sim.plant import Plant
-from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.sim.wrenches import ExternalWrench
+from twmm_wbc.sim.plant.exact import Plant3D
+from twmm_wbc.sim.plant.sagittal import Plant
+from twmm_wbc.sim.plant.wrenches import ExternalWrench
 
 
 def _pd(q0_eq, q0, dq0, q, dq, t):
@@ -262,7 +262,7 @@ def test_the_robot_3d_doc_example_runs():
 def test_payload_events_change_the_model_at_their_times():
     """A load picked up at 0.05 s and released at 0.1 s (the planar plant's PayloadEvent):
     the mass is on the plant's own copy only while it is carried."""
-    from twmm_wbc.sim.payloads import PayloadEvent
+    from twmm_wbc.sim.plant.payloads import PayloadEvent
 
     r = spatial_robot("paper")
     p = Plant3D(r, payloads=[PayloadEvent(0.5, (0.0, 0.0, 0.02), start=0.05, stop=0.1)])

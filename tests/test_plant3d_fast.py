@@ -7,10 +7,10 @@ import pinocchio as pin
 import pytest
 from spatial_helpers import ROBOTS, spatial_robot
 
-from twmm_wbc.chart import _apply, _apply_nonzeros
-from twmm_wbc.jit import kernel
-from twmm_wbc.sim import spatial_stepper as st
-from twmm_wbc.sim.spatial_dynamics import SpatialDynamics
+from twmm_wbc.compiled.jit import kernel
+from twmm_wbc.robot.planar_chart import _apply, _apply_nonzeros
+from twmm_wbc.sim.plant import exact_stepper as st
+from twmm_wbc.sim.plant.exact_dynamics import SpatialDynamics
 
 
 @pytest.mark.parametrize("name", ROBOTS)
@@ -73,7 +73,7 @@ def test_fused_stage_compiled_equals_python(name, monkeypatch):
 
 
 def test_trusted_state_from_kept_views_is_the_same_copy():
-    from twmm_wbc.state import State
+    from twmm_wbc.robot.state import State
 
     rng = np.random.default_rng(5)
     c, nu = rng.normal(size=12), rng.normal(size=9)

@@ -1,4 +1,4 @@
-"""The plant protocol (sim/plant_protocol.py): the sagittal, the exact 3D and the MuJoCo plant
+"""The plant protocol (sim/plant/protocol.py): the sagittal, the exact 3D and the MuJoCo plant
 driven through one code path, with the same Torques, their StepInfo read the same way."""
 
 from __future__ import annotations
@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from twmm_wbc import State, load_robot
-from twmm_wbc.command import Torques
+from twmm_wbc.control.command import Torques
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.sim import ExternalForce, ExternalWrench, Plant, Plant3D, PlantBackend, StepInfo
-from twmm_wbc.sim.contact import LIFT_OFF, OK, WheelContact
-from twmm_wbc.sim.plant_protocol import read_torques
+from twmm_wbc.sim.plant.contact import LIFT_OFF, OK, WheelContact
+from twmm_wbc.sim.plant.protocol import read_torques
 
 TABLE4 = np.radians([-30.0, 88.0, 55.0])
 #: the paper robot's start: the Table 4 posture, 0.01 rad off its static balance, moving

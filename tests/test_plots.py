@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 from plot_helpers import assert_time_labelled, time_axes
 
-from twmm_wbc.sim.experiments import run_scenario
-from twmm_wbc.sim.plots import (
+from twmm_wbc.sim.run.experiments import run_scenario
+from twmm_wbc.sim.scenario.parse import load_scenario
+from twmm_wbc.sim.view.sagittal_plots import (
     PAYLOAD_MIN_HALF_SPAN,
     PAYLOAD_RESOLUTION,
     build_figure,
@@ -19,7 +20,6 @@ from twmm_wbc.sim.plots import (
     plot_overlay,
     plot_run,
 )
-from twmm_wbc.sim.scenario import load_scenario
 
 
 def _columns(velocity_mode: bool, n: int = 501) -> dict[str, np.ndarray]:

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from plot_helpers import assert_time_labelled
 
-from twmm_wbc.sim.plots3d import MIN_HALF_SPAN, build_figure3d, plot_run3d
+from twmm_wbc.sim.view.plots import MIN_HALF_SPAN, build_figure3d, plot_run3d
 
 
 def _cols(n: int = 200, controlled: bool = False, ee: bool = False) -> dict:

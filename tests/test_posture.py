@@ -1,5 +1,5 @@
-"""Start postures (twmm_wbc.posture): a posture outside the joint limits, or one at which the
-CoG task is singular, is an input error naming the key, from the check and from the
+"""Start postures (twmm_wbc.control.posture): a posture outside the joint limits, or one at which
+the CoG task is singular, is an input error naming the key, from the check and from the
 controllers' reset (not numpy's LinAlgError on the first tick)."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ import pytest
 from spatial_helpers import spatial_robot
 
 from twmm_wbc import Controller, State, load_robot
+from twmm_wbc.control.posture import SINGULAR, check_posture, task_singular_values
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.posture import SINGULAR, check_posture, task_singular_values
 
 TABLE4 = np.radians([-30.0, 88.0, 55.0])
 

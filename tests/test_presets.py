@@ -1,4 +1,4 @@
-"""The base presets (twmm_wbc/presets.py): the shipped ones, BaseParams' checks, and a user's
+"""The base presets (twmm_wbc/robot/presets.py): the shipped ones, BaseParams' checks, and a user's
 preset file refused naming the file and the key."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import pytest
 from spatial_helpers import ROBOTS, preset_file
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.presets import BaseParams, load_preset, preset_names
+from twmm_wbc.robot.presets import BaseParams, load_preset, preset_names
 
 
 def test_presets_ship_for_each_arm():

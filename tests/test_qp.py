@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from twmm_wbc import TwmmInputError
-from twmm_wbc.cog_task import CoGTask
-from twmm_wbc.qp import FAST_BACKENDS, QPCoGTask, installed_backends
+from twmm_wbc.control.planar_cog_qp import FAST_BACKENDS, QPCoGTask, installed_backends
+from twmm_wbc.control.planar_cog_task import CoGTask
 
 RNG = np.random.default_rng(5)
 CASES = [("qp", b) for b in installed_backends()] + [

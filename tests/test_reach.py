@@ -1,4 +1,4 @@
-"""Reaching as a library call (twmm_wbc.reach): the Reach object's targets per tick, its
+"""Reaching as a library call (twmm_wbc.planning.reach): the Reach object's targets per tick, its
 replanning, and closed loops on the mounted Panda (a reach with the CoG held fails, with the
 planned CoG it is reached; a target moved mid-reach is reached)."""
 
@@ -10,14 +10,14 @@ import numpy as np
 import pytest
 
 from twmm_wbc import Command, Controller, State
-from twmm_wbc.config import STATION_KEEPING
-from twmm_wbc.ee_windows import to_vehicle, to_world
+from twmm_wbc.control.config import STATION_KEEPING
+from twmm_wbc.control.velocity import VelocityLoop
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.reach import PLAN_SPAN_MAX, EEWindow, Reach, nominal_base
-from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.sim.robots3d import load_robot3d
-from twmm_wbc.trajectory import Trajectory
-from twmm_wbc.velocity import VelocityLoop
+from twmm_wbc.planning.ee_windows import to_vehicle, to_world
+from twmm_wbc.planning.reach import PLAN_SPAN_MAX, EEWindow, Reach, nominal_base
+from twmm_wbc.planning.trajectory import Trajectory
+from twmm_wbc.sim.plant.exact import Plant3D
+from twmm_wbc.sim.scenario.robots import load_robot3d
 
 #: the Panda's posture of the end-effector tests (tests/control3d_helpers.py PANDA_DOWN)
 Q_PANDA = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 1.82, 0.785])

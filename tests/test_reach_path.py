@@ -8,8 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from twmm_wbc.config import STATION_KEEPING
-from twmm_wbc.sim.reach_path import (
+from twmm_wbc.control.config import STATION_KEEPING
+from twmm_wbc.sim.run.policy import initial_state
+from twmm_wbc.sim.run.reach_path import (
     PlannedCoG,
     nominal_base,
     to_vehicle,
@@ -17,8 +18,7 @@ from twmm_wbc.sim.reach_path import (
     to_world,
     to_world_motion,
 )
-from twmm_wbc.sim.runner3d import initial_state
-from twmm_wbc.sim.scenario import load_scenario
+from twmm_wbc.sim.scenario.parse import load_scenario
 
 
 def test_frame_changes_round_trip_and_differentiate():
@@ -56,7 +56,7 @@ def test_the_nominal_base_drives_the_shipped_2_m():
 
 def test_the_planned_path_is_continuous_across_its_windows():
     sc = load_scenario("reach-while-driving")
-    from twmm_wbc.sim.runner3d import build_plant
+    from twmm_wbc.sim.run.policy import build_plant
 
     robot = build_plant(sc).robot
     planned = PlannedCoG(sc.control, robot, initial_state(sc), STATION_KEEPING)

@@ -1,5 +1,5 @@
-"""The reach plan (twmm_wbc.reach_plan): postures that reach and balance, the CoG targets and
-their sensitivity, and why the Z1 needs one (its arm CoG follows half its end effector)."""
+"""The reach plan (twmm_wbc.planning.reach_plan): postures that reach and balance, the CoG targets
+and their sensitivity, and why the Z1 needs one (its arm CoG follows half its end effector)."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.model import cog_equilibrium_pitch, cog_equilibrium_rates
-from twmm_wbc.reach_plan import plan_reach
-from twmm_wbc.sim.robots3d import load_robot3d
+from twmm_wbc.planning.reach_plan import plan_reach
+from twmm_wbc.robot.planar import cog_equilibrium_pitch, cog_equilibrium_rates
+from twmm_wbc.sim.scenario.robots import load_robot3d
 
 Q_Z1 = np.radians([0.0, 140.0, -100.0, 20.0, 0.0, 0.0])
 

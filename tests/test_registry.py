@@ -14,9 +14,9 @@ from twmm_wbc import (
     load_robot,
     register_balancer,
 )
-from twmm_wbc.registry import ARM_TASKS, BALANCERS, PITCH_MODELS, Registry
-from twmm_wbc.sim.experiments import run_scenario
-from twmm_wbc.sim.scenario import ScenarioError, load_scenario
+from twmm_wbc.control.registry import ARM_TASKS, BALANCERS, PITCH_MODELS, Registry
+from twmm_wbc.sim.run.experiments import run_scenario
+from twmm_wbc.sim.scenario.parse import ScenarioError, load_scenario
 
 TOY_SCENARIO = """
 name = "toy"
@@ -94,7 +94,7 @@ def test_toy_balancer_balances_a_mounted_arm(toy):
     from spatial_helpers import arm_posture, spatial_robot
 
     from twmm_wbc import Command, Controller, State
-    from twmm_wbc.sim.plant3d import Plant3D
+    from twmm_wbc.sim.plant.exact import Plant3D
 
     robot = spatial_robot("z1")
     q = arm_posture(robot)
@@ -114,9 +114,9 @@ def test_toy_balancer_balances_a_mounted_arm(toy):
 
 
 def test_one_name_builds_the_part_of_each_kind_of_robot():
-    from twmm_wbc.cog_task import CoGTask
-    from twmm_wbc.cog_task3d import SpatialCoGTask
-    from twmm_wbc.config import ControllerConfig
+    from twmm_wbc.control.cog_task import SpatialCoGTask
+    from twmm_wbc.control.config import ControllerConfig
+    from twmm_wbc.control.planar_cog_task import CoGTask
 
     assert ARM_TASKS.get("cog") is CoGTask and ARM_TASKS.get("cog", "spatial") is SpatialCoGTask
     assert ARM_TASKS.robots_of("hold") == ("planar", "spatial")

@@ -1,4 +1,4 @@
-"""load_robot and robot_from_params (twmm_wbc.robot_loading): every spec kind gives the one
+"""load_robot and robot_from_params (twmm_wbc.robot.loading): every spec kind gives the one
 Robot, bad specs are named with what is allowed, and robot.planar is the planar model of old,
 term for term."""
 
@@ -18,10 +18,10 @@ from twmm_wbc import (
     load_robot,
     make_urdf,
 )
-from twmm_wbc.model import PlanarRobot
-from twmm_wbc.mount import mount_arm
-from twmm_wbc.presets import _presets_dir, preset_names
-from twmm_wbc.robot_loading import robot_from_params, robot_specs
+from twmm_wbc.robot.loading import robot_from_params, robot_specs
+from twmm_wbc.robot.mount import mount_arm
+from twmm_wbc.robot.planar import PlanarRobot
+from twmm_wbc.robot.presets import _presets_dir, preset_names
 
 PRESETS = preset_names()
 

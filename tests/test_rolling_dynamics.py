@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from twmm_wbc import State
-from twmm_wbc.command import Torques
+from twmm_wbc.control.command import Torques
 from twmm_wbc.sim import ExternalForce, Plant
-from twmm_wbc.sim.rolling_dynamics import RollingDynamics, rolling_model
+from twmm_wbc.sim.plant.rolling_dynamics import RollingDynamics, rolling_model
 
 RNG = np.random.default_rng(99)
 
@@ -78,7 +78,7 @@ def test_rolling_and_constrained_trajectories_agree(robot, table4):
 def test_rolling_model_rejects_an_off_axis_wheel(tmp_path):
     """A wheel whose CoM is off its axis is not a pure armature: the fast method says so."""
     from twmm_wbc import RobotDescriptionError, load_robot
-    from twmm_wbc.model import default_urdf_path
+    from twmm_wbc.robot.planar import default_urdf_path
 
     text = default_urdf_path().read_text()
     import re

@@ -8,8 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.rotations import (
+from twmm_wbc.control.rotations import (
     as_rotation,
     exp_map,
     quaternion_matrix,
@@ -17,6 +16,7 @@ from twmm_wbc.rotations import (
     rpy_matrix,
     slerp,
 )
+from twmm_wbc.errors import TwmmInputError
 
 
 def test_the_log_map_is_pinocchios_up_to_pi():

@@ -17,20 +17,20 @@ import numpy as np
 import pytest
 from helpers import assert_matches_recorded_log
 
-from twmm_wbc.controller import Command, Controller
-from twmm_wbc.measurement_guard import GuardConfig
+from twmm_wbc.control.controller import Command, Controller
+from twmm_wbc.control.measurement_guard import GuardConfig
+from twmm_wbc.robot.state import State
 from twmm_wbc.sim import Plant
-from twmm_wbc.sim.experiments import run_scenario
-from twmm_wbc.sim.runner import (
+from twmm_wbc.sim.run.experiments import run_scenario
+from twmm_wbc.sim.run.runner import (
     FIRST_TICKS,
     _Kept,
     estimator_columns,
     log_columns,
     run_closed_loop,
 )
-from twmm_wbc.sim.scenario import parse_scenario
-from twmm_wbc.sim.sensors import PitchSensor, SignalSpec
-from twmm_wbc.state import State
+from twmm_wbc.sim.run.sensors import PitchSensor, SignalSpec
+from twmm_wbc.sim.scenario.parse import parse_scenario
 
 
 def _setup(robot, table4):
@@ -197,7 +197,7 @@ def test_a_sensed_exp1_logs_the_recorded_rows():
     bookkeeping puts every value in its column and tick."""
     import dataclasses
 
-    from twmm_wbc.sim.scenario import load_scenario
+    from twmm_wbc.sim.scenario.parse import load_scenario
 
     q0 = SignalSpec(rate=60.0, noise=0.002, delay=0.01, dropouts=((0.5, 0.03),))
     dq0 = SignalSpec(noise=0.01, frozen=((0.8, 0.05),))
@@ -213,10 +213,10 @@ def test_one_log_and_one_status_vocabulary_for_every_robot(robot, table4):
     (the sweep's, with its "error"), "balanced" for a run that ran its duration on either
     robot, and ``fallen`` means the robot fell: a 3D run ended by a slip is not fallen. The
     old 3D names warn and are the new ones."""
-    from twmm_wbc.sim.contact import SLIP
-    from twmm_wbc.sim.driver import ControllerDriver
-    from twmm_wbc.sim.runner import STATUSES, RunLog, run
-    from twmm_wbc.sim.runner3d import run_scenario3d
+    from twmm_wbc.sim.plant.contact import SLIP
+    from twmm_wbc.sim.run.driver import ControllerDriver
+    from twmm_wbc.sim.run.policy import run_scenario3d
+    from twmm_wbc.sim.run.runner import STATUSES, RunLog, run
     from twmm_wbc.sim.sweep.spec import STATUSES as SWEEP_STATUSES
 
     assert SWEEP_STATUSES == (*STATUSES, "error")
@@ -234,7 +234,7 @@ def test_one_log_and_one_status_vocabulary_for_every_robot(robot, table4):
     assert planar.status == spatial.status == "balanced" and not planar.fallen
     assert slipped.status == SLIP and not slipped.fallen and slipped.t_end < 1.0
     assert planar.fall_limit == ctrl.config.fall_limit
-    from twmm_wbc.sim import runner3d
+    from twmm_wbc.sim.run import policy as runner3d
 
     with pytest.warns(DeprecationWarning, match="RunLog3D"):
         assert runner3d.RunLog3D is RunLog

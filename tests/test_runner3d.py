@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from helpers import assert_matches_recorded_log
 
-from twmm_wbc.sim.contact import LIFT_OFF, SLIP
-from twmm_wbc.sim.runner3d import CONTACT_CODES, log_columns3d, run_policy, run_scenario3d
-from twmm_wbc.sim.scenario import parse_scenario
+from twmm_wbc.sim.plant.contact import LIFT_OFF, SLIP
+from twmm_wbc.sim.run.policy import CONTACT_CODES, log_columns3d, run_policy, run_scenario3d
+from twmm_wbc.sim.scenario.parse import parse_scenario
 
 
 def _z1(**over) -> dict:
@@ -87,7 +87,7 @@ def test_a_fall_ends_the_run():
 
 def test_a_policy_plugs_in():
     """Any (t, state) -> torques callable drives the run (the 3D controller's hook)."""
-    from twmm_wbc.sim.runner3d import build_plant, initial_state
+    from twmm_wbc.sim.run.policy import build_plant, initial_state
 
     sc = parse_scenario(_z1(duration=0.2))
     plant = build_plant(sc)
@@ -153,8 +153,8 @@ def test_an_end_effector_push_sideways_turns_the_z1(nominal_z1):
 
 
 def test_model_errors_change_the_controller_not_the_plant(nominal_z1):
-    from twmm_wbc.sim.robots3d import load_robot3d, nominal_masses
-    from twmm_wbc.sim.runner3d import build_plant, controller_robot
+    from twmm_wbc.sim.run.policy import build_plant, controller_robot
+    from twmm_wbc.sim.scenario.robots import load_robot3d, nominal_masses
 
     masses = [1.3 * m for m in nominal_masses(load_robot3d("z1"))["link_masses"]]
     sc = parse_scenario(_z1_held(model_errors={"link_masses": masses}))
@@ -169,7 +169,7 @@ def test_model_errors_change_the_controller_not_the_plant(nominal_z1):
 
 
 def test_plant_masses_build_another_robot_than_the_controller_believes(nominal_z1):
-    from twmm_wbc.sim.runner3d import build_plant, controller_robot
+    from twmm_wbc.sim.run.policy import build_plant, controller_robot
 
     sc = parse_scenario(_z1_held(plant={"body_mass": 10.0}))
     plant = build_plant(sc)
@@ -196,7 +196,7 @@ def test_the_z1_turning_its_gripper_logs_the_recorded_rows():
     value in its column and tick, the controller's and the end-effector columns included."""
     import dataclasses
 
-    from twmm_wbc.sim.scenario import load_scenario
+    from twmm_wbc.sim.scenario.parse import load_scenario
 
     sc = dataclasses.replace(load_scenario("z1-turn-gripper"), duration=1.5)
     log = run_scenario3d(sc).log
@@ -206,7 +206,7 @@ def test_the_z1_turning_its_gripper_logs_the_recorded_rows():
 
 def test_link_com_scales_move_the_plants_centres_of_mass_only():
     from twmm_wbc.errors import TwmmInputError
-    from twmm_wbc.sim.robots3d import load_robot3d, with_masses
+    from twmm_wbc.sim.scenario.robots import load_robot3d, with_masses
 
     r = load_robot3d("z1")
     scales = [1.0, 1.2, 0.8, 1.0, 1.0, 1.1]
@@ -237,7 +237,7 @@ def test_the_true_cog_metric_is_the_plants_cog_not_the_controllers_belief():
     """The 3D runs' cog_x_err_rms_after3_mm (issue 25's metric) is the plant's arm CoG against
     the command: on the nominal Z1 (the model is the plant) the RMS of the logged belief's
     error; with CoMs the controller does not know of, far from it (the belief is held)."""
-    from twmm_wbc.sim.metrics import LATE
+    from twmm_wbc.sim.run.metrics import LATE
 
     nominal = run_scenario3d(parse_scenario(_exp1_z1(4.0)), keep_rows=None)
     cols = nominal.log.columns

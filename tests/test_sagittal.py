@@ -11,11 +11,11 @@ from spatial_helpers import TABLE4, arm_posture, spatial_robot
 
 from twmm_wbc import load_robot
 from twmm_wbc.errors import RobotDescriptionError
-from twmm_wbc.model import PlanarRobot
-from twmm_wbc.params import RobotParams
-from twmm_wbc.robot_loading import robot_from_params
-from twmm_wbc.sagittal import SagittalView
-from twmm_wbc.state import State
+from twmm_wbc.robot.loading import robot_from_params
+from twmm_wbc.robot.params import RobotParams
+from twmm_wbc.robot.planar import PlanarRobot
+from twmm_wbc.robot.sagittal import SagittalView
+from twmm_wbc.robot.state import State
 
 TOL = 1e-12
 HEADINGS = (0.0, 0.7, -2.4)

@@ -22,9 +22,9 @@ import numpy as np
 import pytest
 
 from twmm_wbc import State, load_robot
-from twmm_wbc.controller import Command, Controller
+from twmm_wbc.control.controller import Command, Controller
 from twmm_wbc.sim import Plant
-from twmm_wbc.sim.plant3d import Plant3D
+from twmm_wbc.sim.plant.exact import Plant3D
 
 TABLE4 = np.radians([-30.0, 88.0, 55.0])
 DT = 1e-3
@@ -188,9 +188,9 @@ def test_the_inertial_estimator_on_the_planar_robot_is_the_planar_controllers(mo
     before the one controller (pinned) to rounding (2e-11 relative, 6e-12 kg measured). The
     pinned run learnt from the controller's start; the estimator now leaves its first windows
     out by default (``learn_after``), so this run learns from the start as that one did."""
-    from twmm_wbc.inertial_estimation import InertialRLSConfig
-    from twmm_wbc.sim import experiments
-    from twmm_wbc.sim.scenario import parse_scenario
+    from twmm_wbc.control.inertial_estimation import InertialRLSConfig
+    from twmm_wbc.sim.run import experiments
+    from twmm_wbc.sim.scenario.parse import parse_scenario
 
     options = experiments.controller_options
     monkeypatch.setattr(experiments, "controller_options", lambda sc: {

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from twmm_wbc.sim.experiments import run_scenario
-from twmm_wbc.sim.scenario import ScenarioError, load_scenario, parse_scenario, parse_signal
+from twmm_wbc.sim.run.experiments import run_scenario
+from twmm_wbc.sim.scenario.parse import ScenarioError, load_scenario, parse_scenario, parse_signal
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples" / "scenarios"
 
@@ -176,7 +176,7 @@ duration = 0.1
 
 
 def test_the_readme_example_is_a_valid_scenario():
-    from twmm_wbc.sim.scenario import tomllib
+    from twmm_wbc.sim.scenario.parse import tomllib
 
     readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
     block = readme.split("### Scenario files")[1].split("```toml")[1].split("```")[0]
@@ -373,7 +373,7 @@ def test_the_name_is_a_plain_name(name, ok):
 
 
 def test_the_range_table():
-    from twmm_wbc.sim.scenario_ranges import RANGES, plant_limits, range_table
+    from twmm_wbc.sim.scenario.ranges import RANGES, plant_limits, range_table
 
     lim = plant_limits()
     assert lim.n_arm == 3 and lim.lower_deg == (-120.0, -150.0, -150.0)
@@ -400,7 +400,7 @@ def test_the_builtins_sit_inside_the_ranges():
 def test_build_robots_guards_a_scenario_built_by_hand():
     import dataclasses
 
-    from twmm_wbc.sim.experiments import build_robots
+    from twmm_wbc.sim.run.experiments import build_robots
 
     sc = parse_scenario({"duration": 0.1})
     for errors, match in [({"link_masses": 1.0}, r"link_masses: expected 3 values"),
@@ -411,8 +411,8 @@ def test_build_robots_guards_a_scenario_built_by_hand():
 
 
 def test_plant_parameters_build_the_plant_and_the_controller_believes_the_shipped_robot():
-    from twmm_wbc.robot_loading import load_robot
-    from twmm_wbc.sim.experiments import build_robots
+    from twmm_wbc.robot.loading import load_robot
+    from twmm_wbc.sim.run.experiments import build_robots
 
     shipped = load_robot().planar
     sc = parse_scenario({"plant": {"l0": 0.12, "link_masses": [1.0, 0.9, 0.3]}})
@@ -443,7 +443,7 @@ def test_estimator_keys_reach_the_controller(tmp_path):
     covariance and converged flag are columns of the log and of trajectory.csv."""
     import csv
 
-    from twmm_wbc.estimation import PayloadRLS
+    from twmm_wbc.control.planar_estimation import PayloadRLS
 
     sc = parse_scenario(
         {
@@ -520,7 +520,7 @@ def test_a_dropout_reaches_the_controller():
 
 # ------------------------------------------------------------------ one schema, every robot
 def test_the_plant_is_stated_by_plant_engine_and_defaults_by_the_robot_key():
-    from twmm_wbc.sim.scenario import Scenario
+    from twmm_wbc.sim.scenario.parse import Scenario
 
     doc = {"duration": 1.0, "commands": {"x_cog": {"kind": "hold"}}}
     default = parse_scenario(doc)
@@ -552,8 +552,8 @@ def test_a_plant_that_cannot_carry_the_robot_is_refused(doc, match):
 
 
 def test_the_3d_names_are_deprecated_aliases_of_the_one_scenario():
-    import twmm_wbc.sim.scenario3d as scenario3d
-    from twmm_wbc.sim.scenario import Scenario
+    import twmm_wbc.sim.scenario.deprecated as scenario3d
+    from twmm_wbc.sim.scenario.parse import Scenario
 
     renamed = r"Scenario3D is deprecated.*sim\.scenario\.Scenario"
     with pytest.warns(DeprecationWarning, match=renamed):

@@ -7,8 +7,8 @@ from dataclasses import replace
 
 import pytest
 
-from twmm_wbc.sim.scenario import Scenario, ScenarioError, load_scenario, parse_scenario
-from twmm_wbc.sim.scenario3d import ARM_GRAVITY_HOLD
+from twmm_wbc.sim.scenario.deprecated import ARM_GRAVITY_HOLD
+from twmm_wbc.sim.scenario.parse import Scenario, ScenarioError, load_scenario, parse_scenario
 
 EXAMPLES = __import__("pathlib").Path(__file__).resolve().parent.parent / "examples" / "scenarios"
 
@@ -25,7 +25,7 @@ def test_a_robot_key_makes_a_3d_scenario_and_none_keeps_the_planar_one():
 
 
 def test_equilibrium_pitch_and_per_joint_arm_signals():
-    from twmm_wbc.sim.robots3d import load_robot3d
+    from twmm_wbc.sim.scenario.robots import load_robot3d
 
     q = [0.0, 30.0, -30.0, 0.0, 0.0, 0.0]
     arm = [0.0, {"kind": "ramp", "start": 0.0, "stop": 1.0, "to": 5.0}, 0.0, 0.0, 0.0, 0.0]
@@ -93,7 +93,7 @@ def test_bad_3d_keys_name_their_path(doc, needle):
 def test_a_scenario_names_a_preset_file_from_its_own_folder(tmp_path, monkeypatch):
     """``robot = "robots/mine.toml"``: a user's preset file, found from the scenario file's
     folder whatever the working directory; a missing or bad one is refused naming the key."""
-    from twmm_wbc.presets import _presets_dir
+    from twmm_wbc.robot.presets import _presets_dir
 
     (tmp_path / "robots").mkdir()
     text = (_presets_dir() / "z1.toml").read_text().replace("body_mass = 8.0", "body_mass = 9.0")
@@ -102,8 +102,8 @@ def test_a_scenario_names_a_preset_file_from_its_own_folder(tmp_path, monkeypatc
     monkeypatch.chdir("/")
     sc = load_scenario(tmp_path / "sc.toml")
     assert sc.robot == str((tmp_path / "robots" / "mine.toml").resolve())
-    from twmm_wbc.mount import mount_arm
-    from twmm_wbc.sim.runner3d import run_scenario3d
+    from twmm_wbc.robot.mount import mount_arm
+    from twmm_wbc.sim.run.policy import run_scenario3d
 
     res = run_scenario3d(sc)  # an open-loop run of 50 ms on the user's robot
     assert (
@@ -125,7 +125,7 @@ def test_a_scenario_names_a_preset_file_from_its_own_folder(tmp_path, monkeypatc
 def test_a_preset_without_q_deg_starts_at_its_ready_posture(name):
     """The default start posture is the preset's ready one (the Kinova's clipped zero posture
     used to be refused by its own range check, 46.99999999998 < 47 deg)."""
-    from twmm_wbc.sim.robots3d import load_robot3d
+    from twmm_wbc.sim.scenario.robots import load_robot3d
 
     sc = parse_scenario({"robot": name, "commands": {"v": 0.0}})
     expected = load_robot3d(name).ready
@@ -142,7 +142,7 @@ def test_a_singular_start_posture_is_refused_naming_q_deg():
 
 
 def test_a_preset_file_without_a_ready_posture_starts_at_zero_clipped_to_its_limits(tmp_path):
-    from twmm_wbc.presets import _presets_dir
+    from twmm_wbc.robot.presets import _presets_dir
 
     text = (_presets_dir() / "kinova.toml").read_text()
     lines = [ln for ln in text.splitlines() if not ln.startswith("ready_deg")]
@@ -209,7 +209,7 @@ def test_the_traction_cap_and_the_accelerometer_parse():
 def test_the_end_effector_gains_parse():
     """[controller] ee_kp, ee_kv reach the end-effector task's gains (absent: its defaults,
     each key on its own)."""
-    from twmm_wbc.ee_task import EETaskGains
+    from twmm_wbc.control.ee_task import EETaskGains
 
     doc = {"robot": "z1", "commands": {"v": 0.3}, "controller": {"ee_kp": 2500.0, "ee_kv": 100.0}}
     sc = parse_scenario(doc)
@@ -227,8 +227,8 @@ def test_the_learnt_lean_reaches_the_velocity_loop():
     its gains; absent, the loop is the default one, which learns none."""
     from spatial_helpers import spatial_robot
 
-    from twmm_wbc.config import STATION_KEEPING
-    from twmm_wbc.controller import Controller
+    from twmm_wbc.control.config import STATION_KEEPING
+    from twmm_wbc.control.controller import Controller
 
     sc = parse_scenario({"robot": "z1", "commands": {"v": 0.3}, "controller": {"k_lean": 1.5}})
     config = sc.control.config(sc.dt, sc.fall_limit)
@@ -293,7 +293,7 @@ def _z1_held(**over) -> dict:
 
 
 def test_the_planar_tables_parse_for_the_z1():
-    from twmm_wbc.sim.robots3d import load_robot3d, nominal_masses
+    from twmm_wbc.sim.scenario.robots import load_robot3d, nominal_masses
 
     masses = list(nominal_masses(load_robot3d("z1"))["link_masses"])
     masses[5] *= 1.2

@@ -1,4 +1,4 @@
-"""A scenario's [commands], one parser for every plant (sim/scenario_commands.py)."""
+"""A scenario's [commands], one parser for every plant (sim/scenario/commands.py)."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from twmm_wbc.sim.scenario import ScenarioError, parse_scenario
-from twmm_wbc.sim.scenario_commands import ARM_GRAVITY_HOLD, COMMAND_KEYS
+from twmm_wbc.sim.scenario.commands import ARM_GRAVITY_HOLD, COMMAND_KEYS
+from twmm_wbc.sim.scenario.parse import ScenarioError, parse_scenario
 
 PITCH = {"kind": "sine", "amplitude": 2.0, "frequency": 0.5, "unit": "deg"}
 

@@ -28,13 +28,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from twmm_wbc.compiled.jit import watch_compiles
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.jit import watch_compiles
-from twmm_wbc.sim.experiments import run_scenario
-from twmm_wbc.sim.logio import _jsonable
-from twmm_wbc.sim.runner3d import run_scenario3d
-from twmm_wbc.sim.scenario import ScenarioError, load_scenario, tomllib
-from twmm_wbc.sim.scenario_ranges import MAX_TICKS, RANGES, plant_limits
+from twmm_wbc.sim.run.experiments import run_scenario
+from twmm_wbc.sim.run.logio import _jsonable
+from twmm_wbc.sim.run.policy import run_scenario3d
+from twmm_wbc.sim.scenario.parse import ScenarioError, load_scenario, tomllib
+from twmm_wbc.sim.scenario.ranges import MAX_TICKS, RANGES, plant_limits
 
 ROOT = Path(__file__).resolve().parent.parent
 #: the longest simulated time a fuzzed run gets [s]
@@ -71,7 +71,7 @@ def base_texts() -> list[str]:
 
 #: the 3D base document (robot = "z1"): the 3D keys of RANGES are mutated in it
 BASE_3D = ROOT / "examples" / "scenarios" / "z1-open-loop-turn.toml"
-#: RANGES keys of the 3D scenarios only (sim/scenario3d.py)
+#: RANGES keys of the 3D scenarios only (sim/scenario/deprecated.py)
 KEYS_3D = ("initial.y", "initial.psi_deg", "initial.v", "initial.dpsi_deg",
            "commands.tau_r/tau_l", "commands.arm[i]", "plant.mu", "plant.slope_deg",
            "plant.slope_x", "plant.bumps[i].height", "plant.bumps[i].x",
@@ -274,8 +274,8 @@ def _put(data: dict, path: tuple, value) -> None:
 def boundary_mutation_3d(rng: random.Random, data: dict, key: str) -> None:
     """Set one 3D key of RANGES, in the 3D base document, to a value at its range's edge
     (the z1's bounds: its wheel and joint torque limits)."""
-    from twmm_wbc.sim.robots3d import load_robot3d
-    from twmm_wbc.sim.scenario3d import spatial_limits
+    from twmm_wbc.sim.scenario.deprecated import spatial_limits
+    from twmm_wbc.sim.scenario.robots import load_robot3d
 
     data.clear()
     if key in KEYS_3D_CONTROL:

@@ -1,4 +1,4 @@
-"""The physical tables of a scenario for every plant (sim/scenario_plant.py)."""
+"""The physical tables of a scenario for every plant (sim/scenario/plant_tables.py)."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from twmm_wbc.sim.scenario import ScenarioError, parse_scenario
-from twmm_wbc.sim.scenario_tables import SPATIAL
+from twmm_wbc.sim.scenario.parse import ScenarioError, parse_scenario
+from twmm_wbc.sim.scenario.tables import SPATIAL
 
 #: a document on each side: the sagittal plant (no robot) and a 3D one
 SIDES = {"sagittal": {}, SPATIAL: {"robot": "z1"}}

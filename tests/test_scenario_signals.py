@@ -1,4 +1,4 @@
-"""The scenario signal kind ``table`` (sim/scenario_signals.py): derivative-consistent, every
+"""The scenario signal kind ``table`` (sim/scenario/signals.py): derivative-consistent, every
 error naming its key path, every command of the planar and the 3D scenarios, runs, sweeps."""
 
 from __future__ import annotations
@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from twmm_wbc.sim.experiments import run_scenario
-from twmm_wbc.sim.runner3d import run_scenario3d
-from twmm_wbc.sim.scenario import ScenarioError, parse_scenario, parse_signal
-from twmm_wbc.sim.scenario_ranges import RANGES
+from twmm_wbc.sim.run.experiments import run_scenario
+from twmm_wbc.sim.run.policy import run_scenario3d
+from twmm_wbc.sim.scenario.parse import ScenarioError, parse_scenario, parse_signal
+from twmm_wbc.sim.scenario.ranges import RANGES
 from twmm_wbc.sim.sweep.spec import expand, parse_spec
 
 TABLE = {"kind": "table", "t": [0.0, 1.0, 2.5, 4.0], "value": [0.0, 0.3, -0.2, 0.1]}
@@ -202,9 +202,9 @@ def test_the_old_3d_offset_form_is_refused_naming_the_key(key, spec, needle):
 def test_planar_relative_targets_add_their_reference():
     """Planar ``about = "start"`` / ``"equilibrium"``: the command is the value plus the CoG at
     t = 0 or the static-equilibrium pitch of the initial posture; without about, the value."""
-    from twmm_wbc.robot_loading import load_robot
-    from twmm_wbc.sim.experiments import command_references, scenario_command
-    from twmm_wbc.state import State
+    from twmm_wbc.robot.loading import load_robot
+    from twmm_wbc.robot.state import State
+    from twmm_wbc.sim.run.experiments import command_references, scenario_command
 
     robot = load_robot().planar
     init = State.planar(q0=0.01, q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3))

@@ -1,11 +1,11 @@
-"""The scenario's tables, one parser each for every robot and plant (sim/scenario_tables.py)."""
+"""The scenario's tables, one parser each for every robot and plant (sim/scenario/tables.py)."""
 
 from __future__ import annotations
 
 import pytest
 
-from twmm_wbc.sim.scenario import ScenarioError, parse_scenario
-from twmm_wbc.sim.scenario_tables import ONLY_ON, SPATIAL
+from twmm_wbc.sim.scenario.parse import ScenarioError, parse_scenario
+from twmm_wbc.sim.scenario.tables import ONLY_ON, SPATIAL
 
 #: a document on each side: the sagittal plant (no robot) and a 3D one
 SIDES = {"sagittal": {}, SPATIAL: {"robot": "z1"}}
@@ -77,7 +77,7 @@ def test_the_controller_defaults_are_stated_per_plant():
 
 
 def test_estimator_none_reaches_the_planar_controller_as_none():
-    from twmm_wbc.sim.experiments import controller_options
+    from twmm_wbc.sim.run.experiments import controller_options
 
     sc = parse_scenario({"controller": {"estimator": "none"}})
     assert sc.controller["estimator"] == "none" and controller_options(sc)["estimator"] is None

@@ -12,11 +12,11 @@ import pytest
 from cli_helpers import error_line
 
 from twmm_wbc.sim.cli import main
-from twmm_wbc.sim.control_policy3d import CONTROL_COLUMNS, EE_COLUMNS
-from twmm_wbc.sim.logio import read_csv
-from twmm_wbc.sim.robots3d import load_robot3d
-from twmm_wbc.sim.scenario import BUILTIN_3D, load_scenario
-from twmm_wbc.sim.scenario3d_control import EEWindow
+from twmm_wbc.sim.run.control_policy import CONTROL_COLUMNS, EE_COLUMNS
+from twmm_wbc.sim.run.logio import read_csv
+from twmm_wbc.sim.scenario.controlled import EEWindow
+from twmm_wbc.sim.scenario.parse import BUILTIN_3D, load_scenario
+from twmm_wbc.sim.scenario.robots import load_robot3d
 
 FAST = ("panda-pick", "v-step", "exp1-z1", "exp1-panda", "exp1-kinova", "exp1-ur5")
 SLOW = (
@@ -178,7 +178,7 @@ def test_z1_turn_gripper_meets_the_issue_figures(tmp_path, capsys):
 def test_an_ee_window_slerps_its_orientation_with_the_positions_blend():
     """A window's orientation starts at the end effector's and turns to the window's by
     slerp with the position's smoothstep; its rates are the rotation's (finite differences)."""
-    from twmm_wbc.rotations import exp_map, rotation_log, rpy_matrix
+    from twmm_wbc.control.rotations import exp_map, rotation_log, rpy_matrix
 
     goal = rpy_matrix(0.0, 1.5, 0.8)
     w = EEWindow(start=1.0, stop=5.0, frame="world", ramp=2.0, hold_start=True,
@@ -395,9 +395,9 @@ def test_a_3d_target_is_measured_from_what_its_about_says():
     initial posture's static-equilibrium pitch / the initial pitch."""
     import math
 
-    from twmm_wbc.sim.control_policy3d import ControlPolicy3D
-    from twmm_wbc.sim.scenario import parse_scenario
-    from twmm_wbc.state import State
+    from twmm_wbc.robot.state import State
+    from twmm_wbc.sim.run.control_policy import ControlPolicy3D
+    from twmm_wbc.sim.scenario.parse import parse_scenario
 
     def command(cmds: dict, t: float = 1.0):
         sc = parse_scenario(

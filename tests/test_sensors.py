@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.sim.sensors import PitchSensor, SignalSpec, SpeedSensor
-from twmm_wbc.state import State
+from twmm_wbc.robot.state import State
+from twmm_wbc.sim.run.sensors import PitchSensor, SignalSpec, SpeedSensor
 
 
 def _state(q0: float, dq0: float = 0.0) -> State:
@@ -90,7 +90,7 @@ def test_the_hold_of_a_slower_sensor_in_ticks():
 
 def test_a_3d_state_is_measured_as_a_copy():
     """The same channels on a State: the pitch changed, the rest the true state's."""
-    from twmm_wbc.state import State
+    from twmm_wbc.robot.state import State
 
     true = State(x=1.0, psi=0.3, q0=0.1, q=np.ones(2), v=0.5, dq=np.zeros(2))
     m = PitchSensor(q0=SignalSpec(dropouts=((0.0, 0.01),))).measure(0.0, true)
@@ -106,7 +106,7 @@ def test_bad_frozen_windows_are_named():
 def test_the_encoder_speed_is_the_wheel_angles_change_over_a_tick():
     """R (dtheta_r + dtheta_l) / 2 from the angles' differences; the first tick reads the
     start speed; ``truth`` passes the state's speed."""
-    from twmm_wbc.state import State
+    from twmm_wbc.robot.state import State
 
     sensor = SpeedSensor(R=0.1, dt=1e-3, source="encoders")
     first = sensor.measure(State(theta_r=0.0, theta_l=0.0, v=0.2))
@@ -125,9 +125,9 @@ def test_on_ice_the_encoders_read_faster_than_the_base_and_the_fusion_does_not()
     pytest.importorskip("mujoco")
     from spatial_helpers import arm_posture, spatial_robot
 
-    from twmm_wbc.sim.mujoco_plant import MujocoPlant
-    from twmm_wbc.sim.runner3d import run_policy
-    from twmm_wbc.state import State
+    from twmm_wbc.robot.state import State
+    from twmm_wbc.sim.plant.mujoco_plant import MujocoPlant
+    from twmm_wbc.sim.run.policy import run_policy
 
     robot = spatial_robot("paper")
     q = arm_posture(robot)
@@ -153,8 +153,8 @@ def test_on_ice_the_encoders_read_faster_than_the_base_and_the_fusion_does_not()
 
 
 def test_one_sensor_from_the_sensors_table_of_every_robot():
-    from twmm_wbc.sim.scenario import parse_scenario
-    from twmm_wbc.sim.sensors import PitchSensor
+    from twmm_wbc.sim.run.sensors import PitchSensor
+    from twmm_wbc.sim.scenario.parse import parse_scenario
 
     table = {"q0": {"rate": 200.0, "noise": 0.1}, "seed": 3}
     planar = parse_scenario({"duration": 1.0, "commands": {"v": 0.0}, "sensors": table})
@@ -169,7 +169,7 @@ def test_one_sensor_from_the_sensors_table_of_every_robot():
 
 def _rolling(sensor: SpeedSensor, v: float, ticks: int, dt: float = 1e-3) -> list[float]:
     """The speeds read of a base rolling at ``v`` [m/s] (R = 0.1 m) for ``ticks`` ticks."""
-    from twmm_wbc.state import State
+    from twmm_wbc.robot.state import State
 
     sensor.reset()
     out = []
@@ -184,7 +184,7 @@ def test_an_accelerometer_bias_offsets_the_fused_speed_by_bias_times_blend():
     too much: the complementary filter settles at 0.2 + bias (blend - dt) (its discrete
     steady state: 3.98 mm/s with blend 0.2 s), below the slip threshold (not flagged);
     without the bias it reads 0.2."""
-    from twmm_wbc.traction import TractionConfig
+    from twmm_wbc.control.traction import TractionConfig
 
     biased = SpeedSensor(0.1, 1e-3, "encoders+imu", TractionConfig(blend=0.2), accel_bias=0.02)
     read = _rolling(biased, 0.2, 3000)
@@ -224,7 +224,7 @@ def test_the_speed_source_defaults_to_the_encoders_where_wheels_slip(engine, sou
     """Without [sensors.v]: the true speed on the exact plant (no sensor), the encoders
     fused with the accelerometer on MuJoCo; a [sensors.v] given is kept on either, and its
     accelerometer settings and the [sensors] seed reach the sensor."""
-    from twmm_wbc.sim.scenario import parse_scenario
+    from twmm_wbc.sim.scenario.parse import parse_scenario
 
     if engine == "mujoco":
         pytest.importorskip("mujoco")

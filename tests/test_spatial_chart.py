@@ -8,9 +8,9 @@ import pinocchio as pin
 import pytest
 from spatial_helpers import random_state, spatial_robot
 
-from twmm_wbc.description import default_urdf_path, read_urdf
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.spatial_assembly import body_model_from_urdf
+from twmm_wbc.robot.assembly import body_model_from_urdf
+from twmm_wbc.robot.description import default_urdf_path, read_urdf
 
 EPS = 1e-6
 

@@ -9,11 +9,11 @@ import pytest
 from control3d_helpers import exp1_like, exp2_like, figure_eight, robot_and_posture, run
 
 from twmm_wbc import Command, State
-from twmm_wbc.config import ControllerConfig
-from twmm_wbc.controller import Controller
+from twmm_wbc.control.config import ControllerConfig
+from twmm_wbc.control.controller import Controller
 from twmm_wbc.errors import TwmmError, TwmmInputError
-from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.sim.wrenches import ExternalWrench
+from twmm_wbc.sim.plant.exact import Plant3D
+from twmm_wbc.sim.plant.wrenches import ExternalWrench
 
 
 def _rms(x: np.ndarray) -> float:
@@ -222,8 +222,8 @@ def test_falls_to_zero_torque():
 def test_an_arm_task_for_both_robots_runs_on_the_sagittal_view():
     """A plugin arm task registered for planar and spatial robots gets, on a mounted arm, the
     sagittal view's reduced state and terms of the tick (M, h and the x, z CoG rows)."""
-    from twmm_wbc.joint_hold import JointHold
-    from twmm_wbc.registry import ARM_TASKS
+    from twmm_wbc.control.joint_hold import JointHold
+    from twmm_wbc.control.registry import ARM_TASKS
 
     seen = {}
 

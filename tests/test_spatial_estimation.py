@@ -1,4 +1,4 @@
-"""The payload estimator on a 3D robot (twmm_wbc.spatial_estimation) in the 3D controller: its
+"""The payload estimator on a 3D robot (twmm_wbc.control.estimation) in the 3D controller: its
 regressor against the model's payload torques, the registry's choice per robot kind, a
 nominal run that leaves the model alone, the grasp and release of the issue's acceptance, and
 the compiled tick equal to the general path while the estimate moves the model."""
@@ -16,18 +16,18 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 from test_compiled_tick import _user_controller
 
-from twmm_wbc.config import ControllerConfig
-from twmm_wbc.controller import Command, Controller
+from twmm_wbc.control.config import ControllerConfig
+from twmm_wbc.control.controller import Command, Controller
+from twmm_wbc.control.estimation import SpatialInertialRLS, SpatialPayloadRLS, joint_axis
+from twmm_wbc.control.inertial_estimation import inertial_regressor
+from twmm_wbc.control.interfaces import EstimatorInput
+from twmm_wbc.control.planar_estimation import PayloadRLS, payload_regressor
+from twmm_wbc.control.registry import ESTIMATORS
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.estimation import PayloadRLS, payload_regressor
-from twmm_wbc.inertial_estimation import inertial_regressor
-from twmm_wbc.interfaces import EstimatorInput
-from twmm_wbc.mount import mount_arm
-from twmm_wbc.registry import ESTIMATORS
-from twmm_wbc.sim.payloads import PayloadEvent
-from twmm_wbc.sim.plant3d import Plant3D
-from twmm_wbc.spatial_estimation import SpatialInertialRLS, SpatialPayloadRLS, joint_axis
-from twmm_wbc.state import State
+from twmm_wbc.robot.mount import mount_arm
+from twmm_wbc.robot.state import State
+from twmm_wbc.sim.plant.exact import Plant3D
+from twmm_wbc.sim.plant.payloads import PayloadEvent
 
 
 def _start(robot, v: float) -> State:
@@ -201,7 +201,7 @@ def _z1_postures(robot, k: int = 4, seed: int = 3) -> list[np.ndarray]:
 
 def _inertial(name: str):
     """A 3D preset bound to a SpatialInertialRLS (its robot, the estimator)."""
-    from twmm_wbc.sim.robots3d import load_robot3d
+    from twmm_wbc.sim.scenario.robots import load_robot3d
 
     r = load_robot3d(name)
     est = SpatialInertialRLS()
@@ -252,7 +252,7 @@ def test_a_first_moment_along_a_joint_axis_is_unseen_by_that_joint():
 
 
 def test_inertial_rls_builds_for_the_3d_controller_and_logs_its_variances():
-    from twmm_wbc.sim.robots3d import load_robot3d
+    from twmm_wbc.sim.scenario.robots import load_robot3d
 
     assert "spatial" in ESTIMATORS.robots_of("inertial-rls")
     r = load_robot3d("z1")
@@ -277,7 +277,7 @@ def _static_signals(true, c: np.ndarray, n: int) -> EstimatorInput:
 
 def _z1_true(r):
     """The Z1 as built: link masses x 0.85-1.15, CoMs x 0.85-1.2, a 0.3 kg payload."""
-    from twmm_wbc.sim.robots3d import with_masses
+    from twmm_wbc.sim.scenario.robots import with_masses
 
     factors = (1.1, 0.85, 1.15, 0.9, 1.1, 0.9)
     masses = [r.model.inertias[j].mass * f for j, f in zip(r.arm_ids, factors, strict=True)]
@@ -347,8 +347,8 @@ Z1_STUDY_SAMPLES = (16, 35)  # 10.7 -> 1.9 mm and 4.2 -> 0.2 mm
 def test_the_z1_study_runs_that_the_payload_estimator_leaves_over_3_mm(sample):
     """issue 25: points of the shipped Z1 study (masses, CoMs, an unknown payload): with
     ``payload-rls`` the true CoG x RMS after 3 s is over 3 mm, with ``inertial-rls`` under."""
-    from twmm_wbc.sim.runner3d import run_scenario3d
-    from twmm_wbc.sim.scenario import parse_scenario
+    from twmm_wbc.sim.run.policy import run_scenario3d
+    from twmm_wbc.sim.scenario.parse import parse_scenario
     from twmm_wbc.sim.sweep.spec import expand, load_spec
 
     spec = load_spec(Path(__file__).parents[1] / "examples" / "sweeps" / "model-errors-z1.toml")

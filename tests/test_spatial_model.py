@@ -11,7 +11,7 @@ from spatial_helpers import ROBOTS, TABLE4, random_state, spatial_robot
 
 from twmm_wbc import load_robot
 from twmm_wbc.errors import RobotDescriptionError
-from twmm_wbc.robot_loading import robot_from_params
+from twmm_wbc.robot.loading import robot_from_params
 
 EPS = 1e-6
 

@@ -8,9 +8,9 @@ import pytest
 from spatial_helpers import ROBOTS, arm_posture, spatial_robot
 
 from twmm_wbc.errors import PlantError
-from twmm_wbc.sim.nonholonomic_rk4 import NonholonomicRK4
-from twmm_wbc.sim.spatial_dynamics import SpatialDynamics
-from twmm_wbc.sim.spatial_stepper import FusedRK4
+from twmm_wbc.sim.plant.exact_dynamics import SpatialDynamics
+from twmm_wbc.sim.plant.exact_stepper import FusedRK4
+from twmm_wbc.sim.plant.nonholonomic_rk4 import NonholonomicRK4
 
 
 def _pair(name: str, substeps: int):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from spatial_helpers import random_state, spatial_robot
 
-from twmm_wbc.spatial_terms import SpatialTerms
+from twmm_wbc.robot.terms import SpatialTerms
 
 
 @pytest.mark.parametrize("name", ["paper", "z1", "panda"])

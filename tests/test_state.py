@@ -1,4 +1,4 @@
-"""The one state (twmm_wbc/state.py): the planar view of a State driving straight is the old
+"""The one state (twmm_wbc/robot/state.py): the planar view of a State driving straight is the old
 planar state (PhysicalState, before 0.3.0) value for value, bit for bit."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.sim.runner import log_columns
-from twmm_wbc.state import State, planar_names
+from twmm_wbc.robot.state import State, planar_names
+from twmm_wbc.sim.run.runner import log_columns
 
 RNG = np.random.default_rng(20)
 R = 0.2  # the paper robot's wheel radius [m]

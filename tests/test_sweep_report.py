@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from twmm_wbc.sim.scenario import parse_scenario, tomllib
+from twmm_wbc.sim.scenario.parse import parse_scenario, tomllib
 from twmm_wbc.sim.sweep import table
 from twmm_wbc.sim.sweep.report import (
     STATUS_COLOURS,
@@ -185,7 +185,7 @@ def test_heat_map_axes_carry_the_keys_units_or_the_key_alone():
     "unit, where", [("", "sweep.axes[0].unit"), (["kg"], "sweep.axes[0].unit")]
 )
 def test_a_bad_unit_is_refused_naming_the_key(unit, where):
-    from twmm_wbc.sim.scenario_ranges import ScenarioError
+    from twmm_wbc.sim.scenario.ranges import ScenarioError
 
     with pytest.raises(ScenarioError, match=r"^sweep\.axes\[0\]\.unit: expected a unit text"):
         parse_spec({"base": "exp1", "axes": [{"path": "plant.payload", "values": [0.0],
@@ -266,7 +266,7 @@ def test_estimates_against_the_truth_and_the_cog_error_per_estimator(tmp_path):
 def test_a_3d_studys_estimates_are_against_its_own_robot(tmp_path):
     """The Z1 study's truth: the Z1's link masses (six links) and the payload it picks up
     unknown (``plant.payloads[0].mass``); its rows' est.* columns are plotted."""
-    from twmm_wbc.sim.robots3d import load_robot3d
+    from twmm_wbc.sim.scenario.robots import load_robot3d
 
     z1 = load_robot3d("z1")
     m6 = z1.model.inertias[z1.arm_ids[5]].mass

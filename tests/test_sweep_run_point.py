@@ -21,7 +21,7 @@ BASE = {"robot": "z1", "duration": 0.5, "commands": {"v": 0.0},
 
 
 def _spec(tmp_path, axes: str):
-    from twmm_wbc.sim.scenario import decode_scenario
+    from twmm_wbc.sim.scenario.parse import decode_scenario
     from twmm_wbc.sim.sweep.tomlwrite import dumps
 
     (tmp_path / "base.toml").write_text(dumps(BASE, "a held Z1, pushed"))
@@ -61,7 +61,7 @@ def test_a_pushed_z1_point_survives_and_a_hard_push_lifts_a_wheel(tmp_path):
 
 
 def test_an_axis_the_3d_robot_cannot_take_is_refused_before_the_sweep(tmp_path):
-    from twmm_wbc.sim.scenario_ranges import ScenarioError
+    from twmm_wbc.sim.scenario.ranges import ScenarioError
 
     with pytest.raises(
         ScenarioError,
@@ -77,8 +77,8 @@ def test_an_axis_the_3d_robot_cannot_take_is_refused_before_the_sweep(tmp_path):
 
 def test_a_planar_row_carries_the_cog_rms_after_3_s():
     """issue 25's metric is a sweep column: the run's own value, finite once the run passes 3 s."""
-    from twmm_wbc.sim.experiments import run_scenario
-    from twmm_wbc.sim.scenario import parse_scenario
+    from twmm_wbc.sim.run.experiments import run_scenario
+    from twmm_wbc.sim.scenario.parse import parse_scenario
     from twmm_wbc.sim.sweep.spec import Point
 
     assert "cog_x_err_rms_after3_mm" in metric_columns({"duration": 1.0})[1]

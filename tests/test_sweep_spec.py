@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from twmm_wbc.sim.scenario import ScenarioError, tomllib
+from twmm_wbc.sim.scenario.parse import ScenarioError, tomllib
 from twmm_wbc.sim.sweep.paths import parse_path, set_path
 from twmm_wbc.sim.sweep.search import largest_surviving
 from twmm_wbc.sim.sweep.spec import expand, load_spec, parse_spec, sample_seed

@@ -1,4 +1,4 @@
-"""The floor's description (sim/terrain.py): ramp and bumps, checked, and refused on the exact
+"""The floor's description (sim/plant/terrain.py): ramp and bumps, checked, and refused on the exact
 plant."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import math
 import pytest
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.sim.terrain import FLAT, Bump, Terrain, refuse_on_exact
+from twmm_wbc.sim.plant.terrain import FLAT, Bump, Terrain, refuse_on_exact
 
 
 def test_the_floor_height_follows_the_ramp_and_the_bumps():

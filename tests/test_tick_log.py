@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from twmm_wbc.controller import Command, Controller
+from twmm_wbc.control.controller import Command, Controller
+from twmm_wbc.control.tick_log import TickLog
+from twmm_wbc.robot.state import State
 from twmm_wbc.sim import Plant
-from twmm_wbc.state import State
-from twmm_wbc.tick_log import TickLog
 
 
 class _Part:
@@ -92,9 +92,9 @@ def test_planar_log_values_are_the_log_entries(robot, table4):
 
 @pytest.mark.parametrize("ee", [False, True])
 def test_3d_log_values_are_the_log_entries(ee):
-    from twmm_wbc.mount import mount_arm
-    from twmm_wbc.sim.plant3d import Plant3D
-    from twmm_wbc.state import State
+    from twmm_wbc.robot.mount import mount_arm
+    from twmm_wbc.robot.state import State
+    from twmm_wbc.sim.plant.exact import Plant3D
 
     r = mount_arm("z1")
     q = 0.5 * (np.maximum(r.lower, -np.pi) + np.minimum(r.upper, np.pi))

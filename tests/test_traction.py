@@ -1,4 +1,4 @@
-"""The speed estimator that does not trust a slipping wheel (twmm_wbc/traction.py)."""
+"""The speed estimator that does not trust a slipping wheel (twmm_wbc/control/traction.py)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from twmm_wbc.control.traction import SpeedEstimator, TractionConfig
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.traction import SpeedEstimator, TractionConfig
 
 DT = 1e-3
 
@@ -64,7 +64,7 @@ def test_bad_settings_name_their_field(config, needle):
 def _limit(name: str = "paper", mu: float = 0.05):
     from spatial_helpers import spatial_robot
 
-    from twmm_wbc.traction import TractionLimit
+    from twmm_wbc.control.traction import TractionLimit
 
     robot = spatial_robot(name)
     lever = robot.model.inertias[robot.pitch_id].lever
@@ -110,9 +110,9 @@ def test_in_a_steady_turn_the_normal_forces_are_the_exact_plants(name):
     the wheels' gyroscopic roll and the arm's own acceleration)."""
     from control3d_helpers import robot_and_posture
 
-    from twmm_wbc.controller import Command, Controller
-    from twmm_wbc.sim.plant3d import Plant3D
-    from twmm_wbc.state import State
+    from twmm_wbc.control.controller import Command, Controller
+    from twmm_wbc.robot.state import State
+    from twmm_wbc.sim.plant.exact import Plant3D
 
     robot, q = robot_and_posture(name)
     s0 = State(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
@@ -144,7 +144,7 @@ def test_in_a_steady_turn_the_normal_forces_are_the_exact_plants(name):
 def test_a_bad_traction_mu_is_named():
     from spatial_helpers import spatial_robot
 
-    from twmm_wbc.controller import Controller
+    from twmm_wbc.control.controller import Controller
 
     with pytest.raises(TwmmInputError, match="traction_mu: must be > 0"):
         Controller(spatial_robot("paper"), traction_mu=-0.1)

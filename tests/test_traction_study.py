@@ -1,4 +1,4 @@
-"""The acceptance of issue #23's traction item on MuJoCo (twmm_wbc/sim/traction_study.py):
+"""The acceptance of issue #23's traction item on MuJoCo (sim/run/traction_study.py):
 the paper's robot and the Z1 reading the speed from the encoders fused with the accelerometer
 (the MuJoCo default) stay up on ice, and on a dry floor fly as with the true speed.
 
@@ -13,7 +13,7 @@ import pytest
 
 pytest.importorskip("mujoco")
 
-from twmm_wbc.sim.traction_study import FIGURES, run
+from twmm_wbc.sim.run.traction_study import FIGURES, run
 
 pytestmark = pytest.mark.slow
 

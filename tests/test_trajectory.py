@@ -1,5 +1,5 @@
-"""twmm_wbc.trajectory: the interpolants' rates are their derivatives, the cubic is the clamped
-spline through the samples, the ends are held, bad samples are refused naming the field, and
+"""twmm_wbc.planning.trajectory: the interpolants' rates are their derivatives, the cubic is the
+clamped spline through the samples, the ends are held, bad samples are refused naming the field, and
 trajectories fill commands and the end-effector target."""
 
 from __future__ import annotations
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from twmm_wbc import Command, TwmmInputError
-from twmm_wbc.ee_task import EETask
-from twmm_wbc.trajectory import Trajectory, fill_command
+from twmm_wbc.control.ee_task import EETask
+from twmm_wbc.planning.trajectory import Trajectory, fill_command
 
 T = [0.0, 0.7, 1.5, 2.0, 3.2]
 Y = [0.1, -0.4, 0.3, 0.35, -0.2]

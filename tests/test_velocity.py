@@ -8,8 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.velocity import (
+from twmm_wbc.control.velocity import (
     A_REF,
     PLAN,
     VelocityGains,
@@ -17,6 +16,7 @@ from twmm_wbc.velocity import (
     speed_reference,
     velocity_tick,
 )
+from twmm_wbc.errors import TwmmInputError
 
 
 class _Oracle:
@@ -228,7 +228,7 @@ def test_without_rates_the_reference_is_the_filtered_lean():
 
 
 def test_the_equilibrium_follower_tracks_a_moving_equilibrium_and_rests_with_it():
-    from twmm_wbc.velocity import DLEAN, LEAN, follow_equilibrium
+    from twmm_wbc.control.velocity import DLEAN, LEAN, follow_equilibrium
 
     dt, w, wf = 1e-3, math.pi, 15.0
     st, out = np.zeros(8), np.zeros(3)

@@ -11,11 +11,11 @@ import pytest
 from meshcat_helpers import animation_track, chromium, headless, recorded_commands
 
 from twmm_wbc import load_robot
-from twmm_wbc.sim.experiments import run_scenario
-from twmm_wbc.sim.scenario import parse_scenario
-from twmm_wbc.sim.viewer import record_html, urdf_visuals
+from twmm_wbc.sim.run.experiments import run_scenario
+from twmm_wbc.sim.scenario.parse import parse_scenario
+from twmm_wbc.sim.view.sagittal_viewer import record_html, urdf_visuals
 
-ORANGE = np.array([242, 140, 25])  # arm_orange in robot/twmm.urdf, before shading
+ORANGE = np.array([242, 140, 25])  # arm_orange in twmm_wbc/robot/data/twmm.urdf, before shading
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +45,7 @@ def test_record_html_is_self_contained(tmp_path, short_run):
 def test_wheels_turn_in_the_scene(robot):
     import meshcat
 
-    from twmm_wbc.sim.viewer import RobotScene, _RecordingWindow
+    from twmm_wbc.sim.view.sagittal_viewer import RobotScene, _RecordingWindow
 
     scene = RobotScene(robot, meshcat.Visualizer(window=_RecordingWindow()))
     row = {"t": 0.0, "x": 0.0, "theta_w": 0.0, "q0": 0.0, "q1": -0.5, "q2": 1.5, "q3": 0.9,
@@ -63,7 +63,7 @@ def test_the_planar_view_follows_the_robot(robot, tmp_path):
     where the camera looks), live and in the recording; the ground covers the run."""
     import meshcat
 
-    from twmm_wbc.sim.viewer import ROOT, RobotScene, _RecordingWindow
+    from twmm_wbc.sim.view.sagittal_viewer import ROOT, RobotScene, _RecordingWindow
 
     scene = RobotScene(robot, meshcat.Visualizer(window=_RecordingWindow()))
     for x in (0.0, 2.5, -8.0):
@@ -105,7 +105,7 @@ def test_recorded_html_renders_the_robot_in_headless_chromium(tmp_path, short_ru
 def test_live_viewer_serves_on_loopback(robot):
     import urllib.request
 
-    from twmm_wbc.sim.viewer import LiveViewer
+    from twmm_wbc.sim.view.sagittal_viewer import LiveViewer
 
     live = LiveViewer(robot)
     try:
@@ -127,7 +127,7 @@ def _row(t: float) -> dict:
 def test_live_viewer_leaves_the_url_to_the_caller(robot, capsys):
     """meshcat's own "You can open the visualizer..." lines do not reach stdout: the CLI
     prints the URL once, itself."""
-    from twmm_wbc.sim.viewer import LiveViewer
+    from twmm_wbc.sim.view.sagittal_viewer import LiveViewer
 
     live = LiveViewer(robot)
     try:
@@ -143,7 +143,7 @@ def test_live_viewer_paced_at_simulated_time(robot, monkeypatch):
     0.4 s, and the viewer draws one frame per 1/fps of simulated time (11 at 25 fps) however
     fast the rows come; a time that goes back starts a new run."""
     from twmm_wbc.sim.cli.execute import RealTimePacer
-    from twmm_wbc.sim.viewer import LiveViewer
+    from twmm_wbc.sim.view.sagittal_viewer import LiveViewer
 
     live = LiveViewer(robot, fps=25.0)
     shown = []
@@ -194,7 +194,7 @@ def test_the_meshcat_server_listens_on_the_host_only(robot, host):
     """Every socket the meshcat server listens on (its web page and its ZMQ port) is on
     loopback by default; --meshcat-host ::1 moves the page there, the ZMQ port stays on
     127.0.0.1; the URL names the address the page is bound to."""
-    from twmm_wbc.sim.viewer import LiveViewer
+    from twmm_wbc.sim.view.sagittal_viewer import LiveViewer
 
     if host == "::1" and not socket.has_ipv6:
         pytest.skip("no IPv6 here")
@@ -218,8 +218,8 @@ def test_a_robot_built_from_text_is_drawn():
     import meshcat
 
     from twmm_wbc import RobotParams
-    from twmm_wbc.model import PlanarRobot
-    from twmm_wbc.sim.viewer import RobotScene, _RecordingWindow
+    from twmm_wbc.robot.planar import PlanarRobot
+    from twmm_wbc.sim.view.sagittal_viewer import RobotScene, _RecordingWindow
 
     r = PlanarRobot.from_params(RobotParams())
     assert r.urdf_path is None

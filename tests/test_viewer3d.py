@@ -10,8 +10,8 @@ import pinocchio as pin
 import pytest
 from meshcat_helpers import animation_track, chromium, headless, recorded_commands
 
-from twmm_wbc.sim.robots3d import load_robot3d
-from twmm_wbc.sim.viewer3d import SpatialScene, inertia_box, record_html3d
+from twmm_wbc.sim.scenario.robots import load_robot3d
+from twmm_wbc.sim.view.viewer import SpatialScene, inertia_box, record_html3d
 
 
 @pytest.fixture(scope="module")
@@ -22,7 +22,7 @@ def z1():
 def _scene(robot):
     import meshcat
 
-    from twmm_wbc.sim.viewer import _RecordingWindow
+    from twmm_wbc.sim.view.sagittal_viewer import _RecordingWindow
 
     window = _RecordingWindow()
     return SpatialScene(robot, meshcat.Visualizer(window=window)), window
@@ -107,8 +107,8 @@ def test_the_arm_is_drawn_with_its_example_robot_data_meshes(name, count, locked
 def test_the_view_follows_the_robot(z1):
     """The scene's root moves against the robot: the axle's point (at the follow height) is
     always at the origin, where the camera looks."""
-    from twmm_wbc.sim.viewer import ROOT
-    from twmm_wbc.sim.viewer3d import FOLLOW_HEIGHT
+    from twmm_wbc.sim.view.sagittal_viewer import ROOT
+    from twmm_wbc.sim.view.viewer import FOLLOW_HEIGHT
 
     scene, _ = _scene(z1)
     for x, y in ((0.0, 0.0), (3.0, -2.0), (-7.5, 4.0)):
@@ -135,7 +135,7 @@ def _objects(commands: list[dict]) -> dict[str, dict]:
 
 
 def test_record_html3d_holds_the_grid_the_path_and_the_animation(tmp_path, z1):
-    from twmm_wbc.sim.viewer import ROOT
+    from twmm_wbc.sim.view.sagittal_viewer import ROOT
 
     n = 61
     t = np.linspace(0.0, 2.0, n)
@@ -220,7 +220,7 @@ def test_the_live_viewer_serves_the_run_on_loopback(z1):
     the frame rate of simulated time and the path trace grows with them."""
     import urllib.request
 
-    from twmm_wbc.sim.viewer3d import LiveViewer3D
+    from twmm_wbc.sim.view.viewer import LiveViewer3D
 
     live = LiveViewer3D(z1, fps=10.0, trace_every=2)
     try:

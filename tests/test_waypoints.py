@@ -1,5 +1,5 @@
-"""twmm_wbc.waypoints: the follower drives an ideal unicycle through its waypoints and stops
-on the last, within its rate limits; bad input names its field; the 3D scenarios' [commands]
+"""twmm_wbc.planning.waypoints: the follower drives an ideal unicycle through its waypoints and
+stops on the last, within its rate limits; bad input names its field; the 3D scenarios' [commands]
 waypoints is validated with key paths (the shipped run: tests/test_scenarios3d_controlled.py).
 """
 
@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from twmm_wbc import TwmmInputError
-from twmm_wbc.sim.scenario import ScenarioError, parse_scenario
-from twmm_wbc.waypoints import WaypointFollower, WaypointGains, closest_approach
+from twmm_wbc.planning.waypoints import WaypointFollower, WaypointGains, closest_approach
+from twmm_wbc.sim.scenario.parse import ScenarioError, parse_scenario
 
 PATH = [[1.0, 0.0], [1.6, 0.6], [2.4, 0.6], [3.0, 0.0]]
 

@@ -6,8 +6,8 @@ import math
 
 import pytest
 
+from twmm_wbc.control.yaw import YawGains, YawLoop, wrap_angle
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.yaw import YawGains, YawLoop, wrap_angle
 
 
 def test_reference_model_is_rate_limited_and_capped():

@@ -152,13 +152,13 @@ class Rewriter:
         out, pos = [], 0
         replaced = dict(((s, e), r) for s, e, r in edits)
         for s, e in spans:
-            out.append(self._prose(text[pos:s], old_pkg, moved))
+            out.append(self._prose(text[pos:s], old_pkg, new_pkg, moved))
             out.append(replaced[(s, e)])
             pos = e
-        out.append(self._prose(text[pos:], old_pkg, moved))
+        out.append(self._prose(text[pos:], old_pkg, new_pkg, moved))
         return "".join(out)
 
-    def _prose(self, text: str, old_pkg: str, moved: bool) -> str:
+    def _prose(self, text: str, old_pkg: str, new_pkg: str, moved: bool) -> str:
         text = self.dotted(text)
 
         def ref(m: re.Match) -> str:
@@ -167,7 +167,10 @@ class Rewriter:
             head = _longest(full, self.old_modules)
             if head in (None, "twmm_wbc", "twmm_wbc.sim") or (not moved and head not in NAMES):
                 return m.group(0)
-            return f"`{tilde}{self.new(full)}`"
+            new = self.new(full)
+            if new.startswith(new_pkg + "."):  # a module of the same package: relative
+                new = new[len(new_pkg) :]
+            return f"`{tilde}{new}`"
 
         return re.sub(r"`(~?)(\.+)([A-Za-z_]\w*(?:\.\w+)*)`", ref, text)
 

@@ -16,11 +16,11 @@ The public face is the 25 names of ``__all__``:
   driving straight).
 
 Everything else comes from its part's module, as Pink's tasks come from ``pink.tasks``
-(``from twmm_wbc.yaw import YawGains``, ``from twmm_wbc.registry import BALANCERS``); the
-README's API section lists where. The controller (:class:`Controller`, one for every robot)
-composes parts behind small interfaces (:class:`Balancer`, :class:`ArmTask`,
+(``from twmm_wbc.control.yaw import YawGains``, ``from twmm_wbc.control.registry import
+BALANCERS``); the README's API section lists where. The controller (:class:`Controller`, one for
+every robot) composes parts behind small interfaces (:class:`Balancer`, :class:`ArmTask`,
 :class:`PitchModelSource`, :class:`Estimator`) chosen by name from the registries
-(:mod:`twmm_wbc.registry`); the simulation lives in :mod:`twmm_wbc.sim`. See
+(:mod:`twmm_wbc.control.registry`); the simulation lives in :mod:`twmm_wbc.sim`. See
 ``docs/architecture.md``.
 """
 
@@ -28,24 +28,25 @@ from __future__ import annotations
 
 import warnings
 
-from . import builtin_parts  # noqa: F401  first: registers the shipped parts, in order
-from .command import Command, Torques
-from .config import ControllerConfig
-from .controller import Controller
-from .errors import PlantError, RobotDescriptionError, TwmmError, TwmmInputError
-from .interfaces import ArmTask, Balancer, Estimator, PitchModelSource
-from .mount import mount_arm
-from .params import RobotParams, make_urdf
-from .reach_plan import ReachPlan, plan_reach
-from .registry import (
+from . import old_paths  # noqa: F401  the module paths before 0.3 (one release), warning
+from .control import builtin_parts  # noqa: F401  first: registers the shipped parts, in order
+from .control.command import Command, Torques
+from .control.config import ControllerConfig
+from .control.controller import Controller
+from .control.interfaces import ArmTask, Balancer, Estimator, PitchModelSource
+from .control.registry import (
     register_arm_task,
     register_balancer,
     register_estimator,
     register_pitch_model,
 )
-from .robot_loading import load_robot
-from .spatial_model import Robot
-from .state import State
+from .errors import PlantError, RobotDescriptionError, TwmmError, TwmmInputError
+from .planning.reach_plan import ReachPlan, plan_reach
+from .robot.loading import load_robot
+from .robot.mount import mount_arm
+from .robot.params import RobotParams, make_urdf
+from .robot.robot import Robot
+from .robot.state import State
 
 __version__ = "0.2.0"
 

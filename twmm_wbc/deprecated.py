@@ -1,8 +1,12 @@
 """The names before 0.3.0, kept one release: each is :class:`Controller`,
-:class:`ControllerConfig`, :class:`Command`, :class:`~twmm_wbc.spatial_model.Robot`,
-:func:`~twmm_wbc.robot_loading.load_robot`, :func:`~twmm_wbc.robot_loading.robot_from_params`
-or :class:`~twmm_wbc.state.State` under its old name and warns (``DeprecationWarning``) when
-it is used. CHANGELOG.md has the table of old and new names."""
+:class:`ControllerConfig`, :class:`Command`, :class:`~twmm_wbc.robot.robot.Robot`,
+:func:`~twmm_wbc.robot.loading.load_robot`, :func:`~twmm_wbc.robot.loading.robot_from_params`
+or :class:`~twmm_wbc.robot.state.State` under its old name and warns (``DeprecationWarning``) when
+it is used. CHANGELOG.md has the table of old and new names.
+
+It is also what the old module ``twmm_wbc.spatial_controller`` imports as
+(:data:`twmm_wbc.old_paths.MOVED`): that module's three other names, which were not renamed,
+are here for it (``SPATIAL_PAYLOAD_RLS``, ``STATION_KEEPING``, ``sagittal_dynamics``)."""
 
 from __future__ import annotations
 
@@ -12,12 +16,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .command import Command
-from .config import ControllerConfig
-from .controller import Controller
-from .robot_loading import load_robot, robot_from_params
-from .spatial_model import Robot
-from .state import State
+from .control.command import Command
+from .control.config import SPATIAL_PAYLOAD_RLS, STATION_KEEPING, ControllerConfig
+from .control.controller import Controller
+from .robot.loading import load_robot, robot_from_params
+from .robot.robot import Robot
+from .robot.sagittal import sagittal_dynamics
+from .robot.state import State
+
+#: the names ``twmm_wbc.spatial_controller`` had that kept them (its old path imports this module)
+_SPATIAL_CONTROLLER = (SPATIAL_PAYLOAD_RLS, STATION_KEEPING, sagittal_dynamics)
 
 __all__ = [
     "PhysicalState",
@@ -44,8 +52,8 @@ def warn_renamed(old: str, new: str, depth: int = 3) -> None:
 
 
 class WholeBodyController(Controller):
-    """Deprecated: :class:`~twmm_wbc.controller.Controller` (the planar controller's old
-    name; a planar :class:`~twmm_wbc.model.Robot` is driven through its sagittal view)."""
+    """Deprecated: :class:`~twmm_wbc.control.controller.Controller` (the planar controller's old
+    name; a planar :class:`~twmm_wbc.robot.planar.Robot` is driven through its sagittal view)."""
 
     def __init__(self, robot, config=None, **overrides):
         warn_renamed("WholeBodyController", "Controller")
@@ -53,7 +61,8 @@ class WholeBodyController(Controller):
 
 
 class SpatialWholeBodyController(Controller):
-    """Deprecated: :class:`~twmm_wbc.controller.Controller` (the 3D controller's old name)."""
+    """Deprecated: :class:`~twmm_wbc.control.controller.Controller` (the 3D controller's old
+    name)."""
 
     def __init__(self, robot, config=None, **overrides):
         warn_renamed("SpatialWholeBodyController", "Controller")
@@ -62,7 +71,7 @@ class SpatialWholeBodyController(Controller):
 
 @dataclass(frozen=True)
 class SpatialControllerConfig(ControllerConfig):
-    """Deprecated: :class:`~twmm_wbc.config.ControllerConfig` (its None fields take the 3D
+    """Deprecated: :class:`~twmm_wbc.control.config.ControllerConfig` (its None fields take the 3D
     robot's defaults, which were this class's)."""
 
     def __post_init__(self) -> None:
@@ -72,14 +81,14 @@ class SpatialControllerConfig(ControllerConfig):
 
 @dataclass
 class SpatialCommand(Command):
-    """Deprecated: :class:`~twmm_wbc.command.Command` (which has the y_cog fields now)."""
+    """Deprecated: :class:`~twmm_wbc.control.command.Command` (which has the y_cog fields now)."""
 
     def __post_init__(self) -> None:
         warn_renamed("SpatialCommand", "Command", 4)
 
 
 class SpatialRobot(Robot):
-    """Deprecated: :class:`~twmm_wbc.spatial_model.Robot` (the 3D robot's old name; every
+    """Deprecated: :class:`~twmm_wbc.robot.robot.Robot` (the 3D robot's old name; every
     robot's class now)."""
 
     def __init__(self, *args, **kwargs):
@@ -88,21 +97,21 @@ class SpatialRobot(Robot):
 
 
 def load_spatial_robot(urdf: str | Path | None = None) -> Robot:
-    """Deprecated: :func:`~twmm_wbc.robot_loading.load_robot` (which also takes a preset's
+    """Deprecated: :func:`~twmm_wbc.robot.loading.load_robot` (which also takes a preset's
     name or file, and URDF text)."""
     warn_renamed("load_spatial_robot", "load_robot")
     return load_robot(urdf)
 
 
 def spatial_robot_from_params(params) -> Robot:
-    """Deprecated: :func:`~twmm_wbc.robot_loading.robot_from_params`."""
+    """Deprecated: :func:`~twmm_wbc.robot.loading.robot_from_params`."""
     warn_renamed("spatial_robot_from_params", "robot_loading.robot_from_params")
     return robot_from_params(params)
 
 
 @dataclass
 class SpatialState(State):
-    """Deprecated: :class:`~twmm_wbc.state.State` (the 3D state's old name; every robot's
+    """Deprecated: :class:`~twmm_wbc.robot.state.State` (the 3D state's old name; every robot's
     state now)."""
 
     def __post_init__(self) -> None:
@@ -111,9 +120,9 @@ class SpatialState(State):
 
 
 class PhysicalState:
-    """Deprecated: the planar state, now :meth:`State.planar <twmm_wbc.state.State.planar>`
+    """Deprecated: the planar state, now :meth:`State.planar <twmm_wbc.robot.state.State.planar>`
     (the state driving straight). ``PhysicalState(x, theta_w, q0, q, dx, dq0, dq)`` warns and
-    returns that :class:`~twmm_wbc.state.State`; its old ``as_dict()`` / ``names()`` are
+    returns that :class:`~twmm_wbc.robot.state.State`; its old ``as_dict()`` / ``names()`` are
     ``planar_dict()`` / ``planar_names()``, ``trusted`` is ``State.trusted_planar``,
     ``from_dict`` is ``State.from_planar_dict``."""
 
@@ -126,26 +135,26 @@ class PhysicalState:
 
     @staticmethod
     def trusted(x, theta_w, q0, q, dx, dq0, dq) -> State:
-        """Deprecated: :meth:`State.trusted_planar <twmm_wbc.state.State.trusted_planar>`."""
+        """Deprecated: :meth:`State.trusted_planar <twmm_wbc.robot.state.State.trusted_planar>`."""
         warn_renamed("PhysicalState.trusted", "State.trusted_planar")
         return State.trusted_planar(x, theta_w, q0, q, dx, dq0, dq)
 
     @staticmethod
     def from_reduced(qr, vr, wheel_radius: float) -> State:
-        """Deprecated: :meth:`State.from_reduced <twmm_wbc.state.State.from_reduced>`."""
+        """Deprecated: :meth:`State.from_reduced <twmm_wbc.robot.state.State.from_reduced>`."""
         warn_renamed("PhysicalState.from_reduced", "State.from_reduced")
         return State.from_reduced(qr, vr, wheel_radius)
 
     @staticmethod
     def from_dict(values: dict[str, float], n_arm: int, wheel_radius: float) -> State:
         """Deprecated: :meth:`State.from_planar_dict
-        <twmm_wbc.state.State.from_planar_dict>`."""
+        <twmm_wbc.robot.state.State.from_planar_dict>`."""
         warn_renamed("PhysicalState.from_dict", "State.from_planar_dict")
         return State.from_planar_dict(values, n_arm, wheel_radius)
 
 
 def spatial_measurement(meas: State) -> State:
-    """Deprecated: a planar measurement is the :class:`~twmm_wbc.state.State` driving
+    """Deprecated: a planar measurement is the :class:`~twmm_wbc.robot.state.State` driving
     straight already; the controller reads it as it is. Returns ``meas``."""
     warn_renamed("controller.spatial_measurement", "State")
     return meas

@@ -4,9 +4,10 @@
 the table): ``twmm_wbc.spatial_model`` is ``twmm_wbc.robot.robot``, ``twmm_wbc.sim.plant3d`` is
 ``twmm_wbc.sim.plant.exact``, and so on. :data:`MOVED` maps every old module name to its new
 one, and is the only list of them. :class:`OldPathFinder`, put first on ``sys.meta_path`` when
-``twmm_wbc`` is imported, answers an old name with the new module itself (the same module
-object, so its classes, its compiled kernels' on-disk cache and what pickles them by module
-path are those of the new name) and warns once, a ``DeprecationWarning`` naming the new path.
+this module is imported (``twmm_wbc`` imports it first), answers an old name with the new
+module itself (the same module object, so its classes, its compiled kernels' on-disk cache and
+what pickles them by module path are those of the new name) and warns once, a
+``DeprecationWarning`` naming the new path.
 
 Three old modules have the name of a new subpackage (``twmm_wbc.sim.plant``,
 ``twmm_wbc.sim.scenario``; ``twmm_wbc.robot`` was the URDF's data folder): the package's
@@ -265,3 +266,6 @@ def package_getattr(package: str) -> Callable[[str], object]:
         return value
 
     return __getattr__
+
+
+install()  # on import (``twmm_wbc/__init__.py`` imports this module first)

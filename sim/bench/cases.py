@@ -8,7 +8,7 @@ asserts a time.
 
 from __future__ import annotations
 
-from twmm_wbc.inertial_estimation import InertialRLSConfig
+from twmm_wbc.control.inertial_estimation import InertialRLSConfig
 
 from . import cases_controller as ctl
 from . import cases_controller3d as ctl3d
@@ -87,7 +87,7 @@ BENCHMARKS: list[Benchmark] = [
     ),
     Benchmark(
         "runner_exp1_tick",
-        "one tick of twmm_wbc.sim.runner.run (a ControllerDriver) on exp1: the loop of "
+        "one tick of twmm_wbc.sim.run.runner.run (a ControllerDriver) on exp1: the loop of "
         "`twmm run` (sensor, controller, plant, the per-tick log with the plant's true CoG)",
         loop.runner_exp1,
     ),
@@ -208,7 +208,7 @@ BENCHMARKS: list[Benchmark] = [
     ),
     Benchmark(
         "runner3d_tick_z1",
-        "one tick of twmm_wbc.sim.runner.run (a PolicyDriver) on closed_loop3d_tick_z1's "
+        "one tick of twmm_wbc.sim.run.runner.run (a PolicyDriver) on closed_loop3d_tick_z1's "
         "loop, through the 3D controller's ControlPolicy3D (its command, the per-tick log "
         "and its columns)",
         ctl3d.runner3d_tick("z1"),

@@ -14,9 +14,9 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.state import State
+from twmm_wbc.robot.state import State
 
-from ..plant import Plant
+from ..plant.sagittal import Plant
 from .framework import RESET_PITCH, BenchContext, Case
 
 #: Controller options of the scaling pair. With a diagonal joint DOB (the paper's, cut-off
@@ -33,8 +33,8 @@ def balance_step(ctx: BenchContext, quick: bool) -> Case:
     tick's terms, then one BacksteppingBalancer call (eq. 14-36, 44)."""
     import numpy as np
 
-    from twmm_wbc.balance import BacksteppingBalancer
-    from twmm_wbc.pitch_model import VDIPPitchModel
+    from twmm_wbc.control.balance import BacksteppingBalancer
+    from twmm_wbc.control.pitch_model import VDIPPitchModel
 
     robot = ctx.plant.robot
     qr, vr = robot.reduced(ctx.state0)
@@ -75,7 +75,7 @@ def _cog_command(x0: float, z0: float):
     Returns:
         The command as a function of time [s].
     """
-    from twmm_wbc.controller import Command
+    from twmm_wbc.control.controller import Command
 
     w = math.pi
 
@@ -105,7 +105,7 @@ def _record(robot, state0: State, ticks: int, cog_mode: bool, **options):
     Returns:
         The controller after the run and the list of (measurement, command) of every tick.
     """
-    from twmm_wbc.controller import Command, Controller
+    from twmm_wbc.control.controller import Command, Controller
 
     plant = Plant(robot)
     options = {"arm_task": "cog" if cog_mode else "hold", "estimator": None, **options}
@@ -204,7 +204,7 @@ def cog_step(solver: str) -> Factory:
     """
 
     def make(ctx: BenchContext, quick: bool) -> Case:
-        from twmm_wbc.qp import cog_solver_variants
+        from twmm_wbc.control.planar_cog_qp import cog_solver_variants
 
         options = cog_solver_variants()[solver]
         return replay_case(ctx.plant.robot, ctx.state0, quick, cog_mode=True, **options)
@@ -214,15 +214,15 @@ def cog_step(solver: str) -> Factory:
 
 def cog_solvers() -> list[str]:
     """The CoG solvers to time: WPI, then the fast QP path and the generic QP of every
-    installed backend (:func:`twmm_wbc.qp.cog_solver_variants`)."""
-    from twmm_wbc.qp import cog_solver_variants
+    installed backend (:func:`twmm_wbc.control.planar_cog_qp.cog_solver_variants`)."""
+    from twmm_wbc.control.planar_cog_qp import cog_solver_variants
 
     return list(cog_solver_variants())
 
 
 def _knv_gains(n: int):
     """CoG-task gains for an n-link arm: knv = 80 on joint 1 and 20 on the others."""
-    from twmm_wbc.cog_task import CoGGains
+    from twmm_wbc.control.planar_cog_task import CoGGains
 
     return CoGGains(knv=(80.0, *((20.0,) * (n - 1))))
 
@@ -235,8 +235,8 @@ def cog_step_arm(n: int) -> Factory:
     """
 
     def make(ctx: BenchContext, quick: bool) -> Case:
-        from twmm_wbc.model import PlanarRobot
-        from twmm_wbc.params import RobotParams
+        from twmm_wbc.robot.params import RobotParams
+        from twmm_wbc.robot.planar import PlanarRobot
 
         robot = PlanarRobot.from_params(RobotParams.with_arm(n))
         q = np.radians([-20, 30, 30, 25, 20, 15, 10, 5, 5, 5][:n]) if n != 3 else ctx.state0.q

@@ -14,9 +14,9 @@ import functools
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.params import TABLE4_POSTURE_DEG
+from twmm_wbc.robot.params import TABLE4_POSTURE_DEG
 
-from ..plant3d import Plant3D
+from ..plant.exact import Plant3D
 from .framework import BenchContext, Case
 
 #: the command of the recorded runs: the figure-eight's speed and yaw rate
@@ -26,8 +26,8 @@ V, W = 0.5, 0.5 / 1.5
 @functools.cache
 def _setup(robot: str):
     """The robot, its test posture and the initial state (driving at V, W, static pitch)."""
-    from twmm_wbc.robot_loading import load_robot
-    from twmm_wbc.state import State
+    from twmm_wbc.robot.loading import load_robot
+    from twmm_wbc.robot.state import State
 
     r = load_robot(robot)
     if robot == "paper":
@@ -45,7 +45,7 @@ def _controller(robot: str, ee: bool, options: tuple = ()):
     """A fresh controller of ``robot`` and the end-effector target it holds with ``ee`` (the
     start position 3 cm further forward, in the vehicle frame); ``options``: (name, value)
     pairs of the controller's options (e.g. its estimator; none: its defaults)."""
-    from twmm_wbc.controller import Controller
+    from twmm_wbc.control.controller import Controller
 
     r, _, state0 = _setup(robot)
     ctrl = Controller(r, **dict(options))
@@ -64,7 +64,7 @@ def _reset(ctrl, target, state0) -> None:
 @functools.cache
 def _recorded(robot: str, ticks: int, ee: bool):
     """The measurements of a closed-loop run of ``ticks`` ticks, and whether it stayed up."""
-    from twmm_wbc.controller import Command
+    from twmm_wbc.control.controller import Command
 
     r, _, state0 = _setup(robot)
     plant = Plant3D(r)
@@ -117,7 +117,7 @@ def closed_loop3d_tick(robot: str):
     """A factory timing one closed-loop tick: controller step + Plant3D.step."""
 
     def make(ctx: BenchContext, quick: bool) -> Case:
-        from twmm_wbc.controller import Command, Controller
+        from twmm_wbc.control.controller import Command, Controller
 
         r, _, state0 = _setup(robot)
         plant = Plant3D(r)
@@ -145,7 +145,7 @@ def closed_loop3d_tick(robot: str):
 def _scenario(robot: str):
     """A controlled 3D scenario of ``robot`` with closed_loop3d_tick's command (V, W, the CoG
     held) and the default controller settings, as ``twmm run`` parses one."""
-    from ..scenario import parse_scenario
+    from ..scenario.parse import parse_scenario
 
     data = {"name": f"bench-{robot}", "robot": robot, "duration": 1.0, "dt": 1e-3,
             "commands": {"v": V, "w": W}}  # fmt: skip
@@ -159,9 +159,9 @@ def runner3d_tick(robot: str):
     runner's bookkeeping."""
 
     def make(ctx: BenchContext, quick: bool) -> Case:
-        from ..control_policy3d import ControlPolicy3D
-        from ..driver import PolicyDriver
-        from ..runner import run as run_loop
+        from ..run.control_policy import ControlPolicy3D
+        from ..run.driver import PolicyDriver
+        from ..run.runner import run as run_loop
 
         r, _, state0 = _setup(robot)
         plant = Plant3D(r)

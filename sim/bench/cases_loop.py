@@ -10,18 +10,18 @@ import math
 
 import numpy as np
 
-from twmm_wbc.state import State
+from twmm_wbc.robot.state import State
 
-from ..plant import Plant
+from ..plant.sagittal import Plant
 from .framework import BenchContext, Case
 
 
 def _exp1_setup():
     """exp1's scenario, plant, controller and initial state."""
-    from twmm_wbc.controller import Controller
+    from twmm_wbc.control.controller import Controller
 
-    from ..experiments import build_robots, controller_options
-    from ..scenario import load_scenario
+    from ..run.experiments import build_robots, controller_options
+    from ..scenario.parse import load_scenario
 
     sc = load_scenario("exp1")
     plant_robot, ctrl_robot = build_robots(sc)
@@ -41,7 +41,7 @@ def closed_loop_exp1(ctx: BenchContext, quick: bool) -> Case:
         The case; its extra reports dt [s], the simulated time [s], whether the robot fell and
         the largest |pitch| at the end of a round [deg].
     """
-    from ..experiments import scenario_command
+    from ..run.experiments import scenario_command
 
     sc, plant, ctrl, init = _exp1_setup()
     plant.reset(init)
@@ -76,9 +76,9 @@ def runner_exp1(ctx: BenchContext, quick: bool) -> Case:
     Returns:
         The case; one call is one tick; its extra reports dt [s].
     """
-    from ..driver import ControllerDriver
-    from ..experiments import scenario_command
-    from ..runner import run as run_loop
+    from ..run.driver import ControllerDriver
+    from ..run.experiments import scenario_command
+    from ..run.runner import run as run_loop
 
     sc, plant, ctrl, init = _exp1_setup()
     duration = 0.2 if quick else 2.0

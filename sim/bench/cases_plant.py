@@ -11,10 +11,10 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.command import Torques
-from twmm_wbc.state import State
+from twmm_wbc.control.command import Torques
+from twmm_wbc.robot.state import State
 
-from ..plant import Plant
+from ..plant.sagittal import Plant
 from .framework import BenchContext, Case
 
 
@@ -66,8 +66,8 @@ def plant_step(ctx: BenchContext, quick: bool, method: str = "rolling") -> Case:
 
 def plant_step_at_stop(ctx: BenchContext, quick: bool) -> Case:
     """Plant.step with joint 1 pressed into its upper stop by its motor's limit torque (the
-    stopped path of :mod:`~twmm_wbc.sim.joint_stops`: the joint held by its constraint torque),
-    from the context's state with joint 1 on that stop.
+    stopped path of :mod:`~twmm_wbc.sim.plant.joint_stops`: the joint held by its constraint
+    torque), from the context's state with joint 1 on that stop.
 
     Returns:
         The case; its extra reports the joints at a stop at the end and the plant's dt [s].

@@ -13,10 +13,10 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.command import Torques
-from twmm_wbc.state import State
+from twmm_wbc.control.command import Torques
+from twmm_wbc.robot.state import State
 
-from ..plant3d import Plant3D
+from ..plant.exact import Plant3D
 from .framework import RESET_PITCH, BenchContext, Case
 
 
@@ -27,9 +27,9 @@ def _plant(robot: str) -> tuple[Plant3D, object]:
     joint stops (the paper's falling arm reaches one at step 168 of 200): the step timed is
     the fused one, its check in the last stage included, that a step reaching no stop
     takes."""
-    from twmm_wbc.robot_loading import load_robot
+    from twmm_wbc.robot.loading import load_robot
 
-    from ..engine_compare import rest_posture
+    from ..run.engine_compare import rest_posture
 
     r = load_robot(robot)
     q_arm = rest_posture(r)
@@ -108,7 +108,7 @@ def mujoco_step(robot: str):
             import mujoco  # noqa: F401
         except ImportError:
             return None
-        from ..mujoco_plant import MujocoPlant
+        from ..plant.mujoco_plant import MujocoPlant
 
         exact, state0 = _plant(robot)
         plant = MujocoPlant(exact.robot, mu=1.0, joint_stops=False)

@@ -21,10 +21,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.params import TABLE4_POSTURE_DEG
-from twmm_wbc.state import State
+from twmm_wbc.robot.params import TABLE4_POSTURE_DEG
+from twmm_wbc.robot.state import State
 
-from ..plant import Plant
+from ..plant.sagittal import Plant
 
 #: Pitch the plant is reset to before each timed round [rad]: near upright, so the robot does
 #: not fall within a round and the plant keeps its minimum number of sub-steps.

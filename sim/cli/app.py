@@ -25,10 +25,10 @@ import threading
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
+from twmm_wbc.control.registry import load_plugins
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.registry import load_plugins
 
-from ..logio import write_reason, writing
+from ..run.logio import write_reason, writing
 from . import bench, compare, model, run, sweep
 
 PROG = "twmm"

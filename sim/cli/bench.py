@@ -68,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
     """
     from ..bench import format_report, write_json
     from ..bench import run as run_benchmarks
-    from ..logio import write_reason
+    from ..run.logio import write_reason
 
     check_output_path(args.json)
     report = run_benchmarks(quick=args.quick, rounds=args.rounds)

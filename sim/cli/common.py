@@ -3,7 +3,7 @@
 
 The controller's flags are its option names (``--arm-task`` is ``arm_task``, the scenario key
 ``[controller] arm_task`` and the ``ControllerConfig`` field); the choices come from the
-registries of :mod:`twmm_wbc.registry`, so a registered part is a valid value. The mapping
+registries of :mod:`twmm_wbc.control.registry`, so a registered part is a valid value. The mapping
 lives here and only here: :data:`OPTIONS`, :func:`controller_overrides`, :func:`run_label`.
 """
 
@@ -20,14 +20,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
-from twmm_wbc.config import ARM_TORQUES, ESTIMATOR_AUTO
+from twmm_wbc.compiled.jit import watch_compiles
+from twmm_wbc.control.config import ARM_TORQUES, ESTIMATOR_AUTO
+from twmm_wbc.control.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.jit import watch_compiles
-from twmm_wbc.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 
-from ..experiments import controller_options
-from ..logio import free_name
-from ..scenario import ESTIMATOR_OFF, Scenario, check_controller_choices
+from ..run.experiments import controller_options
+from ..run.logio import free_name
+from ..scenario.parse import ESTIMATOR_OFF, Scenario, check_controller_choices
 
 
 class _EstimatorChoices:
@@ -162,7 +162,7 @@ def timestamp() -> str:
 def default_out(name: str, root: str | Path = "runs") -> Path:
     """The default output folder ``<root>/<name>-<timestamp>``, or the first free one of
     ``...-2``, ``...-3`` when it exists (runs started in the same second). The outputs take
-    it with ``next_free`` (:meth:`~twmm_wbc.sim.logio.Outputs.folder`), which moves on to
+    it with ``next_free`` (:meth:`~twmm_wbc.sim.run.logio.Outputs.folder`), which moves on to
     the next free name if another run takes it first."""
     return free_name(Path(root) / f"{name}-{timestamp()}")
 
@@ -271,7 +271,7 @@ def summary_line(name: str, m: dict, status: str | None = None,
 
     Args:
         name: the run's name.
-        m: its metrics (:func:`~twmm_wbc.sim.metrics.compute_metrics`); NaN ones are left out.
+        m: its metrics (:func:`~twmm_wbc.sim.run.metrics.compute_metrics`); NaN ones are left out.
         status: ``"balanced"``, ``"fallen"`` or ``"sensor-fault"`` (None: from
             ``m["fallen"]``).
         t_end: when the run ended [s], said for a run that did not balance to its end.
@@ -313,7 +313,7 @@ class ProgressBar:
     """The progress of a run: a tqdm bar on stderr when it is a terminal, and a wall-time
     estimate for a long run.
 
-    Call it with the fraction of the run done (:func:`~twmm_wbc.sim.runner.run`'s
+    Call it with the fraction of the run done (:func:`~twmm_wbc.sim.run.runner.run`'s
     ``progress``). The bar counts simulated seconds, with the elapsed and the remaining wall
     time, and reaches 100% when the run has run its duration. Whether or not stderr is a
     terminal, once ``calibrate`` [s] of wall time has been measured the expected wall time of

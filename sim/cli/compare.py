@@ -18,9 +18,9 @@ from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
 
-from ..experiments import run_scenario
-from ..logio import Outputs, writing
-from ..scenario import BUILTIN, BUILTIN_3D, load_scenario
+from ..run.experiments import run_scenario
+from ..run.logio import Outputs, writing
+from ..scenario.parse import BUILTIN, BUILTIN_3D, load_scenario
 from .common import (
     COMPILE_TIME_PLANAR,
     OPTIONS,
@@ -93,7 +93,7 @@ def _write_comparison(folder: Path, name: str, rows: list[dict], runs: dict[str,
     Raises:
         OSError: a file cannot be written (its ``filename`` says which).
     """
-    from ..plots import plot_overlay
+    from ..view.sagittal_plots import plot_overlay
 
     if keys is None:
         keys = ["run", *[k for k, *_ in SUMMARY_KEYS], "fallen", "status", "step_us"]
@@ -195,7 +195,7 @@ def _scenario3d(args: argparse.Namespace, sc, given: dict):
 def _compare3d(folder: Path, name: str, scenarios: list) -> None:
     """Run each 3D scenario of a comparison, print its summary line, write the comparison
     into ``folder``."""
-    from ..runner3d import run_scenario3d
+    from ..run.policy import run_scenario3d
     from .common import COMPILE_TIME_3D
     from .run3d import summary_line3d
 

@@ -16,9 +16,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.params import TABLE4_POSTURE_DEG
+from twmm_wbc.robot.params import TABLE4_POSTURE_DEG
 
-from ..logio import json_text
+from ..run.logio import json_text
 from . import model3d
 from .tables import STATIC_PITCH_LABEL, fixed, format_table
 
@@ -36,7 +36,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--urdf",
         metavar="PATH",
-        help="robot description (default: the shipped robot/twmm.urdf)",
+        help="robot description (default: the shipped twmm_wbc/robot/data/twmm.urdf)",
     )
     p.add_argument(
         "--posture",
@@ -123,7 +123,7 @@ def model_report(urdf: str | None = None, posture_deg: Sequence[float] | None = 
     Raises:
         TwmmInputError: bad URDF, wrong posture length, non-finite or out-of-limit angles.
     """
-    from twmm_wbc.robot_loading import load_robot
+    from twmm_wbc.robot.loading import load_robot
 
     robot = load_robot(urdf).planar
     n = robot.n_arm

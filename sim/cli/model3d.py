@@ -1,8 +1,8 @@
 """``twmm model --robot NAME``: the 3D robot's table (base, arm joints, mass, CoG, pitch).
 
-The names are those of :func:`twmm_wbc.sim.robots3d.robot_names` (``paper`` and the shipped
-presets); the base parameters come from the preset (``robot/presets/<name>.toml``), the rest
-from the assembled :class:`~twmm_wbc.spatial_model.Robot`.
+The names are those of :func:`twmm_wbc.sim.scenario.robots.robot_names` (``paper`` and the shipped
+presets); the base parameters come from the preset (``twmm_wbc/robot/data/presets/<name>.toml``),
+the rest from the assembled :class:`~twmm_wbc.robot.robot.Robot`.
 """
 
 from __future__ import annotations
@@ -13,14 +13,14 @@ from collections.abc import Sequence
 import numpy as np
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.mount import lean_recovery_torque
-from twmm_wbc.presets import load_preset
+from twmm_wbc.robot.mount import lean_recovery_torque
+from twmm_wbc.robot.presets import load_preset
 
-from ..robots3d import PAPER, load_robot3d
+from ..scenario.robots import PAPER, load_robot3d
 from .tables import STATIC_PITCH_LABEL, fixed, format_table
 
 #: The wheel torque limit of a preset: this factor times the lean-recovery torque, rounded up
-#: to the next N m (twmm_wbc.mount's sizing rule).
+#: to the next N m (twmm_wbc.robot.mount's sizing rule).
 SIZING_FACTOR = 1.5
 SIZING_RULE = (
     "1.5 x the lean-recovery torque (per wheel, holding the robot leaning 30 deg with the arm "
@@ -111,7 +111,9 @@ def spatial_model_report(name: str, posture_deg: Sequence[float] | None = None) 
     sized = math.ceil(SIZING_FACTOR * lean - 1e-9)
     return {
         "robot": name,
-        "source": "robot/twmm.urdf" if name == PAPER else f"robot/presets/{name}.toml",
+        "source": "twmm_wbc/robot/data/twmm.urdf"
+        if name == PAPER
+        else f"twmm_wbc/robot/data/presets/{name}.toml",
         "n_arm": n,
         "base": [{"name": k, "value": v, "unit": u} for k, v, u in _base_rows(name, robot)],
         "arm_joints": joints,

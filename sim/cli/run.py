@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable
 
-from ..scenario import BUILTIN, BUILTIN_3D, load_scenario
+from ..scenario.parse import BUILTIN, BUILTIN_3D, load_scenario
 from . import run3d, run_planar
 from .common import add_controller_arguments
 from .execute import RunJob, execute_run

@@ -1,7 +1,7 @@
 """``twmm run SCENARIO`` for a 3D scenario (a top-level ``robot = NAME``): its runner, :func:`job`.
 
 The same outputs and rules as a planar run (:mod:`.execute`): ``trajectory.csv`` (the columns of
-:func:`~twmm_wbc.sim.runner3d.log_columns3d`), ``run.json``, ``figure.png`` (path from above,
+:func:`~twmm_wbc.sim.run.policy.log_columns3d`), ``run.json``, ``figure.png`` (path from above,
 pitch, speed and yaw rate, normal forces with the mu lines), ``--html`` and ``--meshcat``,
 every output checked and staged before the run, written atomically, nothing left behind on
 an error or Ctrl-C. A run that ends in ``slip``, ``lift-off`` or a fall is not an error (exit
@@ -17,8 +17,8 @@ from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
 
-from ..logio import column_units
-from ..scenario import Scenario, parse_scenario
+from ..run.logio import column_units
+from ..scenario.parse import Scenario, parse_scenario
 from .common import COMPILE_TIME_3D, OPTIONS, flag, status_text
 from .execute import RunJob, config_record
 
@@ -137,8 +137,8 @@ def run_record3d(sc: Scenario, res) -> dict:
     contact_event (the plant's first: status, t, wheel), metrics (a controlled run's tracking
     figures in metrics.control), controller (a controlled run's settings and gains, else
     None), fall_limit_deg [deg], rows, figure_stride, saturated_steps, mu, engine (the
-    plant's, :mod:`..engines`), the trajectory's columns and their units."""
-    from ..runner3d import log_columns3d
+    plant's, :mod:`twmm_wbc.sim.plant.engines`), the trajectory's columns and their units."""
+    from ..run.policy import log_columns3d
 
     log = res.log
     controlled = getattr(sc, "control", None) is not None
@@ -171,32 +171,32 @@ def job(args: argparse.Namespace, sc: Scenario) -> RunJob:
 
     Raises:
         TwmmInputError: a controller flag the scenario cannot take, or an ``--engine`` that is
-            not one of :data:`~..engines.ENGINES` or not installed, naming it.
+            not one of :data:`~twmm_wbc.sim.plant.engines.ENGINES` or not installed, naming it.
     """
-    from ..runner3d import run_scenario3d
+    from ..run.policy import run_scenario3d
 
     sc = apply_controller_flags(args, sc)
     engine = getattr(args, "engine", None)
     if engine is not None:
-        from ..engines import check_engine
+        from ..plant.engines import check_engine
 
         sc = dataclasses.replace(sc, plant=sc.plant | {"engine": check_engine(engine, "--engine")})
 
     def viewer(host: str):
-        from ..robots3d import load_robot3d
-        from ..viewer3d import LiveViewer3D
+        from ..scenario.robots import load_robot3d
+        from ..view.viewer import LiveViewer3D
 
         return LiveViewer3D(load_robot3d(sc.robot), host=host)
 
     def plot(res, path: Path) -> None:
-        from ..plots3d import plot_run3d
+        from ..view.plots import plot_run3d
 
         waypoints = sc.control.waypoints if sc.control is not None else ()
         plot_run3d(res.log.columns, path, mu=res.mu, title=f"{sc.name} ({sc.robot})",
                    event=res.log.event, waypoints=waypoints)  # fmt: skip
 
     def html(res, path: Path) -> None:
-        from ..viewer3d import record_html3d
+        from ..view.viewer import record_html3d
 
         record_html3d(res.robot, res.log.columns, path)
 

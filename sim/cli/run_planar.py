@@ -2,7 +2,7 @@
 
 :func:`job` is this robot's runner (:data:`.run.RUNNERS`): the controller flags override the
 scenario's ``[controller]`` table (:func:`~.common.controller_overrides`); the outputs are
-``trajectory.csv`` (the columns of :func:`~twmm_wbc.sim.runner.log_columns`), ``run.json``
+``trajectory.csv`` (the columns of :func:`~twmm_wbc.sim.run.runner.log_columns`), ``run.json``
 (:func:`run_record`), ``figure.png`` and ``--html``, written by :func:`.execute.execute_run`.
 """
 
@@ -13,9 +13,9 @@ from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
 
-from ..experiments import ExperimentResult, run_scenario
-from ..logio import column_units
-from ..scenario import Scenario
+from ..run.experiments import ExperimentResult, run_scenario
+from ..run.logio import column_units
+from ..scenario.parse import Scenario
 from .common import COMPILE_TIME_PLANAR, OPTIONS, controller_overrides, run_options, summary_line
 from .execute import RunJob, config_record
 
@@ -81,18 +81,18 @@ def job(args: argparse.Namespace, sc: Scenario) -> RunJob:
     def viewer(host: str):
         from twmm_wbc import load_robot
 
-        from ..viewer import LiveViewer
+        from ..view.sagittal_viewer import LiveViewer
 
         # (keeps meshcat's own URL lines off stdout)
         return LiveViewer(load_robot().planar, host=host)
 
     def plot(res: ExperimentResult, path: Path) -> None:
-        from ..plots import plot_run
+        from ..view.sagittal_plots import plot_run
 
         plot_run(res.log.columns, path, title=f"{sc.name}")
 
     def html(res: ExperimentResult, path: Path) -> None:
-        from ..viewer import record_html
+        from ..view.sagittal_viewer import record_html
 
         record_html(res.plant_robot, res.log.columns, path)
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from twmm_wbc.jit import kernel
+from twmm_wbc.compiled.jit import kernel
 
 
 @kernel

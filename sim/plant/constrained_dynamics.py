@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.model import PlanarRobot, UpperToSymmetric
+from twmm_wbc.robot.planar import PlanarRobot, UpperToSymmetric
 
 from .dynamics import PlantDynamics, rolling_jacobian
 

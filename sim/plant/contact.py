@@ -2,7 +2,7 @@
 
 The plant's motion (c, nu, dnu) satisfies the rolling and no-skid constraints; the ground
 forces that make it happen follow from the same robot on a **free-flyer** root
-(:func:`twmm_wbc.spatial_assembly.free_flyer_twin`): its inverse dynamics of that motion,
+(:func:`twmm_wbc.robot.assembly.free_flyer_twin`): its inverse dynamics of that motion,
 minus the motor, friction and external forces, is ``J_c^T F``, the generalized force of the two
 ground forces F_r, F_l at the contact points (0, -+W/2, -R) of the vehicle frame:
 
@@ -28,10 +28,10 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.chart import _apply_nonzeros
-from twmm_wbc.jit import kernel
-from twmm_wbc.spatial_chart import pin_configuration
-from twmm_wbc.spatial_model import Robot
+from twmm_wbc.compiled.jit import kernel
+from twmm_wbc.robot.chart import pin_configuration
+from twmm_wbc.robot.planar_chart import _apply_nonzeros
+from twmm_wbc.robot.robot import Robot
 
 #: Contact statuses: both wheels grip; a wheel needs more than mu N; a wheel's N <= 0.
 OK, SLIP, LIFT_OFF = "ok", "slip", "lift-off"
@@ -145,7 +145,7 @@ def distribute(rows, tau_pin, iv_wheels, iv_pitch, R, W, out):
 
 
 class ContactSolver:
-    """The ground forces of a motion of a :class:`~twmm_wbc.spatial_model.Robot`.
+    """The ground forces of a motion of a :class:`~twmm_wbc.robot.robot.Robot`.
 
     Args:
         robot: the robot (its free-flyer twin ``ff_model`` is used).
@@ -170,7 +170,7 @@ class ContactSolver:
         """The ground forces of the motion (c, nu, dnu) under the joint torques ``tau_pin``.
 
         Args:
-            c, nu, dnu: the state and its acceleration (:mod:`twmm_wbc.spatial_chart`).
+            c, nu, dnu: the state and its acceleration (:mod:`twmm_wbc.robot.chart`).
             tau_pin: the motor and friction torques per Pinocchio velocity of the planar model
                 (root rows ignored) [N m].
             t: the time to report [s]. mu: friction coefficient (None: no slip check).

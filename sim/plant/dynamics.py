@@ -22,7 +22,7 @@ from abc import ABC, abstractmethod
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.model import PlanarRobot
+from twmm_wbc.robot.planar import PlanarRobot
 
 from .forces import ExternalForce
 from .integrator import Acceleration

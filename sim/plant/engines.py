@@ -1,9 +1,9 @@
 """The plants a scenario runs on, by name: the sagittal plant, the exact 3D plant and MuJoCo.
 
 One list for a scenario's ``[plant] engine`` (:data:`PLANTS`) and ``twmm run --engine``
-(:data:`ENGINES`, the 3D ones): ``sagittal`` is :class:`~.plant.Plant`, the paper robot's fast
+(:data:`ENGINES`, the 3D ones): ``sagittal`` is :class:`~.sagittal.Plant`, the paper robot's fast
 exact plant driving straight (the default of a file that names no ``robot``); ``exact`` is
-:class:`~.plant3d.Plant3D` (rolling without slip, Pinocchio, RK4; the default of a file that
+:class:`~.exact.Plant3D` (rolling without slip, Pinocchio, RK4; the default of a file that
 names one), ``mujoco`` :class:`~.mujoco_plant.MujocoPlant` (the same robot on MuJoCo, wheels in
 friction contact with a floor; the ``mujoco`` extra, imported by :func:`import_mujoco`).
 """
@@ -11,7 +11,7 @@ friction contact with a floor; the ``mujoco`` extra, imported by :func:`import_m
 from __future__ import annotations
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.spatial_model import Robot
+from twmm_wbc.robot.robot import Robot
 
 __all__ = ["ENGINES", "EXACT", "MUJOCO", "PLANTS", "SAGITTAL", "check_engine", "import_mujoco",
            "make_plant"]  # fmt: skip
@@ -87,7 +87,7 @@ def make_plant(engine: str, robot: Robot, **options):
     """
     check_engine(engine, "engine")
     if engine == EXACT:
-        from .plant3d import Plant3D
+        from .exact import Plant3D
         from .terrain import Terrain, refuse_on_exact
 
         terrain = {k: options.pop(k) for k in ("slope_deg", "slope_x", "bumps") if k in options}

@@ -1,9 +1,9 @@
 # Long file: one plant class: reset, step, contact report, external forces, step checks.
 """The exact plant of the robot in 3D: rolling without slip or skid, integrated by RK4.
 
-The dynamics are :mod:`.spatial_dynamics` (the full Pinocchio model restricted to the
+The dynamics are :mod:`.exact_dynamics` (the full Pinocchio model restricted to the
 admissible velocities ``S nu``), the integrator :mod:`.nonholonomic_rk4` (the planar plant's
-sub-stepping; without external forces its fused form, :mod:`.spatial_stepper`), the ground
+sub-stepping; without external forces its fused form, :mod:`.exact_stepper`), the ground
 forces :mod:`.contact`. Each :meth:`Plant3D.step` holds the two
 wheel motor torques and the arm torques over ``dt`` (clipped at their limits, like the planar
 plant) and reports the wheels' ground forces at the state the step started from, with the
@@ -26,21 +26,21 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.command import Torques
+from twmm_wbc.compiled.jit import kernel
+from twmm_wbc.control.command import Torques
 from twmm_wbc.errors import PlantError, TwmmInputError
-from twmm_wbc.jit import kernel
-from twmm_wbc.robot_loading import load_robot
-from twmm_wbc.spatial_chart import config_rate
-from twmm_wbc.spatial_model import Robot
-from twmm_wbc.state import State
+from twmm_wbc.robot.chart import config_rate
+from twmm_wbc.robot.loading import load_robot
+from twmm_wbc.robot.robot import Robot
+from twmm_wbc.robot.state import State
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
 
 from .contact import ContactSolver, WheelContact
+from .exact_dynamics import SpatialDynamics
+from .exact_stepper import FusedRK4
 from .joint_stops import JointStops, check_step, rate_limit, reset_state3d
 from .payloads import PayloadEvent, carried_load, check_event
-from .plant_protocol import ContactEvent, StepInfo, read_torques, record_contact
-from .spatial_dynamics import SpatialDynamics
-from .spatial_stepper import FusedRK4
+from .protocol import ContactEvent, StepInfo, read_torques, record_contact
 from .wrenches import ExternalWrench, check_wrench, joint_forces
 
 __all__ = ["ContactEvent", "Plant3D", "StepInfo"]
@@ -83,13 +83,13 @@ def _hold(tau_r, tau_l, tau_arm, wheel_limit, arm_limit, limit, R, W, out_arm, s
 
 
 class Plant3D:
-    """The simulated robot in 3D, a :class:`~.plant_protocol.PlantBackend`.
+    """The simulated robot in 3D, a :class:`~.protocol.PlantBackend`.
 
     Args:
         robot: the model (default: the paper's robot, :func:`load_robot`); the plant
             works on its own copy when it carries a payload.
         dt: step [s]. substeps, max_step_angle, max_substeps: the RK4 sub-stepping, as
-            :class:`~.plant.Plant` (the angular rates are dpsi, dq0 and the arm's; a step that
+            :class:`~.sagittal.Plant` (the angular rates are dpsi, dq0 and the arm's; a step that
             ends with one of them, or the wheels' rolling v / R, beyond what the sub-step rule
             allows, :func:`.joint_stops.rate_limit`, raises
             :class:`~twmm_wbc.errors.PlantError`).
@@ -291,7 +291,7 @@ class Plant3D:
         """Validate the torques and clip them at the motors' limits, as :meth:`step` would.
 
         Args:
-            torques: the motor torques (:class:`~twmm_wbc.command.Torques`).
+            torques: the motor torques (:class:`~twmm_wbc.control.command.Torques`).
 
         Returns:
             What a step would apply (no ground forces: ``contact`` None).
@@ -307,7 +307,7 @@ class Plant3D:
         """Advance by ``dt`` with the torques held.
 
         Args:
-            torques: the motor torques (:class:`~twmm_wbc.command.Torques`): ``tau_r``,
+            torques: the motor torques (:class:`~twmm_wbc.control.command.Torques`): ``tau_r``,
                 ``tau_l``, the right and left wheel motor torques [N m], each between the body
                 and its wheel (> 0 drives the wheel forward, reacting on the body); ``tau_arm``,
                 the arm joint torques [N m].

@@ -1,7 +1,7 @@
 """The exact dynamics of the robot in 3D: rolling without slip, no sideways skid.
 
-On the full Pinocchio model (wheels as joints, :mod:`twmm_wbc.spatial_model`) the admissible
-velocities are ``v_pin = S nu`` with a constant S (:mod:`twmm_wbc.spatial_chart`), so the
+On the full Pinocchio model (wheels as joints, :mod:`twmm_wbc.robot.robot`) the admissible
+velocities are ``v_pin = S nu`` with a constant S (:mod:`twmm_wbc.robot.chart`), so the
 constrained motion is ``S^T M S dnu = S^T (tau - h)`` (Lagrange-d'Alembert; the constraint
 forces do no work on S nu). The wheels' spin inertia and its gyroscopic coupling with the yaw
 are in M and h of the full model. One evaluation: CRBA, RNEA (``nonLinearEffects``, or ``rnea``
@@ -15,10 +15,10 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.chart import _apply_nonzeros, _congruence, _project
-from twmm_wbc.jit import kernel
-from twmm_wbc.spatial_chart import pin_configuration
-from twmm_wbc.spatial_model import Robot
+from twmm_wbc.compiled.jit import kernel
+from twmm_wbc.robot.chart import pin_configuration
+from twmm_wbc.robot.planar_chart import _apply_nonzeros, _congruence, _project
+from twmm_wbc.robot.robot import Robot
 
 from .wrenches import ExternalWrench, joint_forces
 
@@ -60,7 +60,7 @@ def solve_reduced(M, h, s_idx, s_val, tau, Mr, hr, out):
 
 
 class SpatialDynamics:
-    """``dnu = f(c, nu, tau, t)`` of a :class:`~twmm_wbc.spatial_model.Robot`.
+    """``dnu = f(c, nu, tau, t)`` of a :class:`~twmm_wbc.robot.robot.Robot`.
 
     Args:
         robot: the model (read at every call: a payload set on it in place is seen).

@@ -19,15 +19,15 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.chart import _apply_nonzeros
-from twmm_wbc.jit import ENABLED, kernel
-from twmm_wbc.spatial_chart import config_rate
+from twmm_wbc.compiled.jit import ENABLED, kernel
+from twmm_wbc.robot.chart import config_rate
+from twmm_wbc.robot.planar_chart import _apply_nonzeros
 
 from .contact import free_flyer_state
+from .exact_dynamics import SpatialDynamics, pin_state, solve_reduced
 from .integrator import with_friction
 from .joint_stops import check_step
 from .nonholonomic_rk4 import NonholonomicRK4
-from .spatial_dynamics import SpatialDynamics, pin_state, solve_reduced
 
 
 def _borrow(a: np.ndarray) -> np.ndarray:

@@ -17,8 +17,8 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from twmm_wbc.compiled.jit import kernel
 from twmm_wbc.errors import PlantError
-from twmm_wbc.jit import kernel
 
 from .joint_stops import check_step
 

@@ -34,8 +34,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from twmm_wbc.compiled.jit import kernel
 from twmm_wbc.errors import PlantError, TwmmInputError
-from twmm_wbc.jit import kernel
 
 #: ``rate(p, w) -> dp``: the rate of the positions ``p`` at the rates ``w`` (a new array).
 Rate = Callable[[np.ndarray, np.ndarray], np.ndarray]
@@ -127,7 +127,7 @@ def finite_fields(where: str, fields: dict[str, float | np.ndarray]) -> None:
 
 
 def reset_state3d(state, n_arm: int):
-    """The state a plant's ``reset`` is given, as a checked :class:`~twmm_wbc.state.State`
+    """The state a plant's ``reset`` is given, as a checked :class:`~twmm_wbc.robot.state.State`
     (None: all zero; a dict: by the names of docs/conventions.md §9), however it was built
     (``State.trusted`` included).
 
@@ -135,7 +135,7 @@ def reset_state3d(state, n_arm: int):
         TwmmInputError: not a state, the wrong number of arm joints, or a field not finite;
             the message names the field.
     """
-    from twmm_wbc.state import State
+    from twmm_wbc.robot.state import State
 
     if state is None:
         state = State(q=np.zeros(n_arm), dq=np.zeros(n_arm))

@@ -1,6 +1,6 @@
 """The MJCF (MuJoCo's model file) of a 3D robot, built from its Pinocchio model.
 
-The MuJoCo model is the same robot as :class:`~twmm_wbc.spatial_model.Robot`'s: every
+The MuJoCo model is the same robot as :class:`~twmm_wbc.robot.robot.Robot`'s: every
 joint below the planar root is walked in Pinocchio's order, and each becomes a MuJoCo body at
 its joint placement, with the joint's inertia (mass, centre of mass, full inertia tensor), its
 axis, its limits (the arm's ``range``, when the hard stops are on) and its effort limit (a
@@ -24,7 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.spatial_model import Robot
+from twmm_wbc.robot.robot import Robot
 
 from .terrain import FLAT, Terrain
 

@@ -1,7 +1,7 @@
 # Long file: one PlantBackend: MuJoCo's state to the exact plant's chart, contacts, forces.
 """The 3D robot on MuJoCo: a free-floating body on two wheels in contact with a floor.
 
-:class:`MujocoPlant` is a :class:`~.plant_protocol.PlantBackend` as :class:`~.plant3d.Plant3D`
+:class:`MujocoPlant` is a :class:`~.protocol.PlantBackend` as :class:`~.exact.Plant3D`
 is (``reset(state)``, ``step(torques) -> StepInfo``, ``state``, ``dt``, ``contact``,
 ``contact_event``, ``saturate``, ``contact_forces``, ``add_force``), so the 3D runner and the
 controller run on it unchanged; the model is :func:`.mujoco_model.mjcf_of` of the same robot.
@@ -25,11 +25,11 @@ import math
 
 import numpy as np
 
-from twmm_wbc.command import Torques
+from twmm_wbc.control.command import Torques
 from twmm_wbc.errors import PlantError, TwmmInputError
-from twmm_wbc.robot_loading import load_robot
-from twmm_wbc.spatial_model import Robot
-from twmm_wbc.state import State
+from twmm_wbc.robot.loading import load_robot
+from twmm_wbc.robot.robot import Robot
+from twmm_wbc.robot.state import State
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, positive
 
 from .contact import WheelContact
@@ -37,7 +37,7 @@ from .engines import WARNINGS, import_mujoco
 from .joint_stops import check_posture, reset_state3d
 from .mujoco_contact import MujocoWheels
 from .mujoco_model import SOLVER_DEFAULTS, MujocoOptions, mjcf_of
-from .plant_protocol import ContactEvent, StepInfo, read_torques, record_contact
+from .protocol import ContactEvent, StepInfo, read_torques, record_contact
 from .terrain import Bump, Terrain
 from .wrenches import ExternalWrench, check_wrench
 
@@ -85,9 +85,9 @@ class MujocoPlant:
         dt: the plant's step [s], a whole number of ``options.timestep``.
         mu: the floor's friction coefficient (None: 1.0, a floor that grips).
         payload: point mass [kg] at the end-effector frame ``ee`` (on the plant's copy of the
-            robot, as :class:`~.plant3d.Plant3D`).
+            robot, as :class:`~.exact.Plant3D`).
         limit_torques: clip the motor torques at the model's effort limits.
-        arm_damping, wheel_damping: viscous friction [N m s/rad], as :class:`~.plant3d.Plant3D`.
+        arm_damping, wheel_damping: viscous friction [N m s/rad], as :class:`~.exact.Plant3D`.
         joint_stops: the arm limited at its URDF range (MuJoCo's soft joint limit).
         options: MuJoCo's settings (:class:`~.mujoco_model.MujocoOptions`).
         slip_speed: a contact point sliding faster than this [m/s] is a ``"slip"``.
@@ -306,7 +306,7 @@ class MujocoPlant:
 
     # ------------------------------------------------------------------ forces
     def add_force(self, force: ExternalWrench) -> None:
-        """Apply an external wrench on a link during its window (as :class:`~.plant3d.Plant3D`).
+        """Apply an external wrench on a link during its window (as :class:`~.exact.Plant3D`).
 
         Raises:
             TwmmInputError: unknown link (the message lists them), or a bad field.
@@ -364,7 +364,7 @@ class MujocoPlant:
         """Advance by ``dt`` with the torques held (``dt / timestep`` MuJoCo steps).
 
         Args:
-            torques: the motor torques (:class:`~twmm_wbc.command.Torques`): ``tau_r``,
+            torques: the motor torques (:class:`~twmm_wbc.control.command.Torques`): ``tau_r``,
                 ``tau_l``, the wheel motor torques [N m], each between the body and its wheel;
                 ``tau_arm``, the arm joint torques [N m].
 

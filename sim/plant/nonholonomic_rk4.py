@@ -2,7 +2,7 @@
 
 The planar plant's :class:`~.integrator.RK4` integrates ``y' = v`` with as many positions as
 rates. The robot in 3D has more positions than independent rates (x, y and both wheel angles
-follow from v and dpsi, :func:`twmm_wbc.spatial_chart.config_rate`), so this integrator advances
+follow from v and dpsi, :func:`twmm_wbc.robot.chart.config_rate`), so this integrator advances
 the chart ``c`` with its rate ``G(c) nu`` at every stage. It keeps the planar one's rules: the
 torque ``tau = tau0 + D nu`` (zero-order hold plus viscous friction), the sub-steps
 ``max(substeps, ceil(w dt / max_step_angle))`` with ``w`` the fastest angular rate, a cap
@@ -20,9 +20,9 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from twmm_wbc.compiled.jit import kernel
 from twmm_wbc.errors import PlantError
-from twmm_wbc.jit import kernel
-from twmm_wbc.spatial_chart import config_rate
+from twmm_wbc.robot.chart import config_rate
 
 from .integrator import plan_substeps, with_friction
 

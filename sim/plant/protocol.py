@@ -1,10 +1,10 @@
 """The plant protocol: what every simulated robot offers the runners, and what one step reports.
 
-Three backends satisfy :class:`PlantBackend`: the fast sagittal plant (:class:`~.plant.Plant`,
-the robot that cannot turn), the exact 3D plant (:class:`~.plant3d.Plant3D`) and MuJoCo
+Three backends satisfy :class:`PlantBackend`: the fast sagittal plant (:class:`~.sagittal.Plant`,
+the robot that cannot turn), the exact 3D plant (:class:`~.exact.Plant3D`) and MuJoCo
 (:class:`~.mujoco_plant.MujocoPlant`). Each takes the controller's one output,
-:class:`~twmm_wbc.command.Torques`, and reads the same fields of it: ``tau_r``, ``tau_l`` and
-``tau_arm``; ``tau_w`` must be their sum (the controller builds it so;
+:class:`~twmm_wbc.control.command.Torques`, and reads the same fields of it: ``tau_r``, ``tau_l``
+and ``tau_arm``; ``tau_w`` must be their sum (the controller builds it so;
 ``Torques.per_wheel`` and ``Torques.sagittal`` build it for an open-loop caller). The sagittal
 plant has one wheel motor: it applies ``tau_r + tau_l`` and refuses ``tau_r != tau_l``, a turn
 it cannot make. Each returns one :class:`StepInfo`, whose fields mean the same on every backend.
@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
-from twmm_wbc.command import Torques
+from twmm_wbc.control.command import Torques
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.validation import as_scalar
 
@@ -128,7 +128,7 @@ def read_torques(torques: Torques) -> tuple[float, float, np.ndarray]:
     """``(tau_r, tau_l, tau_arm)`` of the torques a plant is given.
 
     Args:
-        torques: a :class:`~twmm_wbc.command.Torques`, with ``tau_w = tau_r + tau_l``.
+        torques: a :class:`~twmm_wbc.control.command.Torques`, with ``tau_w = tau_r + tau_l``.
 
     Returns:
         The right and left wheel torques [N m] and the arm torques [N m] (the arm's as given;
@@ -140,7 +140,7 @@ def read_torques(torques: Torques) -> tuple[float, float, np.ndarray]:
     """
     if type(torques) is not Torques and not isinstance(torques, Torques):
         raise TwmmInputError(
-            f"torques: expected a twmm_wbc.command.Torques, got {type(torques).__name__} "
+            f"torques: expected a twmm_wbc.control.command.Torques, got {type(torques).__name__} "
             "(Torques.per_wheel(tau_r, tau_l, tau_arm) or Torques.sagittal(tau_w, tau_arm) "
             "build one; step(tau_w, tau_arm) and step(tau_r, tau_l, tau_arm) went in 0.3.0)"
         )

@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from twmm_wbc.errors import RobotDescriptionError
-from twmm_wbc.model import PlanarRobot
+from twmm_wbc.robot.planar import PlanarRobot
 
 from .dynamics import PlantDynamics
 from .integrator import Acceleration

@@ -30,11 +30,11 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.command import Torques
+from twmm_wbc.control.command import Torques
 from twmm_wbc.errors import PlantError, TwmmInputError
-from twmm_wbc.model import PlanarRobot
-from twmm_wbc.robot_loading import load_robot
-from twmm_wbc.state import State
+from twmm_wbc.robot.loading import load_robot
+from twmm_wbc.robot.planar import PlanarRobot
+from twmm_wbc.robot.state import State
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, one_of, positive
 
 from .actuators import saturate
@@ -45,7 +45,7 @@ from .forces import ExternalForce
 from .integrator import RK4, with_friction
 from .joint_stops import JointStops, rate_limit, reset_state3d
 from .payloads import PayloadEvent, carried_load, check_event
-from .plant_protocol import ContactEvent, StepInfo, read_torques, record_contact
+from .protocol import ContactEvent, StepInfo, read_torques, record_contact
 from .rolling_dynamics import RollingDynamics
 
 #: The formulations of the dynamics, by the name ``Plant(method=...)`` takes.
@@ -60,7 +60,7 @@ __all__ = ["FORMULATIONS", "METHODS", "ExternalForce", "PayloadEvent", "Plant", 
 
 class Plant:
     """The simulated robot in its sagittal plane (it does not turn), a
-    :class:`~.plant_protocol.PlantBackend`.
+    :class:`~.protocol.PlantBackend`.
 
     Args:
         robot: the plant's model (default: the shipped robot). With a payload the plant works
@@ -96,7 +96,8 @@ class Plant:
     #: The plant computes no ground forces in its steps (:meth:`contact_forces` on demand).
     simulates_contact = False
     #: Its steps report no contact (``StepInfo.contact`` is None): a run's contact columns are
-    #: NaN (:class:`~.log_schema.SpatialRows`), not the forces of its last row alone.
+    #: NaN (:class:`~twmm_wbc.sim.run.log_schema.SpatialRows`), not the forces of its last row
+    # alone.
     reports_contact = False
 
     def __init__(
@@ -255,7 +256,7 @@ class Plant:
         """Put the plant in a state (default: all zero) at time ``t`` [s].
 
         The state drives straight in the x-z plane (y = psi = dpsi = 0, theta_l = theta_r:
-        :meth:`State.planar <twmm_wbc.state.State.planar>`) and rolls: ``x = R theta_w`` (a
+        :meth:`State.planar <twmm_wbc.robot.state.State.planar>`) and rolls: ``x = R theta_w`` (a
         dict, by the planar names, may give either; the other follows).
 
         Raises:
@@ -317,7 +318,8 @@ class Plant:
     @property
     def state(self) -> State:
         """The current state, driving straight (:meth:`State.trusted_planar
-        <twmm_wbc.state.State.trusted_planar>`: both wheels at theta_w, from the left wheel)."""
+        <twmm_wbc.robot.state.State.trusted_planar>`: both wheels at theta_w, from the left
+        wheel)."""
         y, v = self._y, self._v
         ix, ip, arm = self._ix, self._ip, self._arm_slice
         return State.trusted_planar(
@@ -358,7 +360,7 @@ class Plant:
         """Validate the torques and clip them at the actuator limits, as :meth:`step` would.
 
         Args:
-            torques: the motor torques (:class:`~twmm_wbc.command.Torques`, equal wheels).
+            torques: the motor torques (:class:`~twmm_wbc.control.command.Torques`, equal wheels).
 
         Returns:
             What a step would apply (``tau_r = tau_l``: half the clipped wheel torque; no
@@ -408,7 +410,7 @@ class Plant:
         accelerate as it does: ``m a_com - m g - sum of the external forces`` (longitudinal
         traction and normal force), carried half by each wheel (no lateral force; a wheel
         whose normal force is <= 0 is ``"lift-off"``; no friction limit, so never
-        ``"slip"``). Equal to :class:`~.plant3d.Plant3D`'s for the same robot at psi = 0
+        ``"slip"``). Equal to :class:`~.exact.Plant3D`'s for the same robot at psi = 0
         with equal wheel torques.
 
         Args:
@@ -435,7 +437,7 @@ class Plant:
         """Advance by ``dt`` with the motor torques held constant (zero-order hold).
 
         Args:
-            torques: the motor torques (:class:`~twmm_wbc.command.Torques`): the wheel motor
+            torques: the motor torques (:class:`~twmm_wbc.control.command.Torques`): the wheel motor
                 (both wheels together) applies ``tau_r + tau_l`` [N m], on the wheels and
                 reacting on the body, and the wheel torques must be equal (this plant does not
                 turn; ``Torques.sagittal(tau_w, tau_arm)`` builds them); ``tau_arm``: arm

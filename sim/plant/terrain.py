@@ -5,7 +5,7 @@ the flat floor (z = 0): a **ramp**, an inclined plane about the world y axis tha
 ``slope_x`` (the floor is flat for x < ``slope_x`` and rises, or falls, at ``slope_deg`` from
 there on: a kink, not a step), and **bumps**, boxes of a height and a length lying on the flat
 floor across the path (along y, as a threshold or a cable guard). The exact plant
-(:class:`~.plant3d.Plant3D`) rolls on a flat floor only: :func:`refuse_on_exact` says so,
+(:class:`~.exact.Plant3D`) rolls on a flat floor only: :func:`refuse_on_exact` says so,
 naming the key.
 """
 

@@ -1,11 +1,12 @@
-"""The 3D whole-body controller as a :data:`~.runner3d.Policy`, and the metrics of its runs.
+"""The 3D whole-body controller as a :data:`~.policy.Policy`, and the metrics of its runs.
 
 :class:`ControlPolicy3D` wraps :class:`~twmm_wbc.Controller` and a controlled
-3D scenario's commands (:class:`~.scenario3d_control.Control3D`): each tick it evaluates the
-command signals at t, moves the end-effector target of the window t is in (with the CoG
-targets planned along the windows: :class:`~twmm_wbc.reach.Reach`), steps the
+3D scenario's commands (:class:`~twmm_wbc.sim.scenario.controlled.Control3D`): each tick it
+evaluates the command signals at t, moves the end-effector target of the window t is in (with the
+CoG
+targets planned along the windows: :class:`~twmm_wbc.planning.reach.Reach`), steps the
 controller and keeps the log values worth having as the extra trajectory columns
-:attr:`ControlPolicy3D.extra_columns` (:func:`~.runner3d.log_columns3d`). :class:`ControlMetrics3D`
+:attr:`ControlPolicy3D.extra_columns` (:func:`~.policy.log_columns3d`). :class:`ControlMetrics3D`
 gathers the tracking figures from the streamed rows.
 """
 
@@ -17,15 +18,15 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from twmm_wbc.controller import Command, Controller
-from twmm_wbc.ee_windows import to_world
-from twmm_wbc.reach import Reach, ReachTarget
-from twmm_wbc.spatial_model import Robot
-from twmm_wbc.state import State
-from twmm_wbc.waypoints import WaypointFollower, closest_approach
+from twmm_wbc.control.controller import Command, Controller
+from twmm_wbc.planning.ee_windows import to_world
+from twmm_wbc.planning.reach import Reach, ReachTarget
+from twmm_wbc.planning.waypoints import WaypointFollower, closest_approach
+from twmm_wbc.robot.robot import Robot
+from twmm_wbc.robot.state import State
 
-from .scenario3d_control import Control3D, reads_cog
-from .scenario_signals import ABOUT_EQUILIBRIUM, ABOUT_START
+from ..scenario.controlled import Control3D, reads_cog
+from ..scenario.signals import ABOUT_EQUILIBRIUM, ABOUT_START
 from .sensors import PitchSensor, SpeedSensor
 
 __all__ = [
@@ -68,7 +69,7 @@ class ControlPolicy3D:
         dt: the tick [s]. fall_limit: [rad].
         sensor: what the controller measures of each state (None: the state as it is).
         speed: the base speed it reads (:class:`~.sensors.SpeedSensor`: the encoders, fused
-            with an accelerometer by :class:`~twmm_wbc.traction.SpeedEstimator`; None: the
+            with an accelerometer by :class:`~twmm_wbc.control.traction.SpeedEstimator`; None: the
             true speed), in place of the state's ``v`` before the controller's step.
     """
 
@@ -120,7 +121,8 @@ class ControlPolicy3D:
 
     @property
     def planned(self):
-        """The CoG plan (:class:`~twmm_wbc.reach.PlannedPath`; None unless cog_targets = "plan")."""
+        """The CoG plan (:class:`~twmm_wbc.planning.reach.PlannedPath`; None unless cog_targets =
+        "plan")."""
         return None if self.reach is None else self.reach.planned
 
     def _reset(self, state: State) -> None:

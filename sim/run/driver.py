@@ -2,13 +2,13 @@
 torques of each tick.
 
 A driver is reset with the run's initial state, then called once a tick with the time and the
-plant's true state and returns :class:`~twmm_wbc.command.Torques`; ``values`` holds that tick's
-extra log columns (``columns``), and ``stop`` says the driver ended the run (a fall it saw, a
+plant's true state and returns :class:`~twmm_wbc.control.command.Torques`; ``values`` holds that
+tick's extra log columns (``columns``), and ``stop`` says the driver ended the run (a fall it saw, a
 latched sensor fault). It also says what the run is: its tick (``dt``), the fall limit the
 loop stops at (``fall_limit``), its rows (``rows(robot)``, a layout of :mod:`.log_schema`) and
 the log it returns (``log(record, plant)``). Two drivers ship: :class:`ControllerDriver` (the
 controller with its sensor and command, the planar closed loop) and :class:`PolicyDriver`
-(a 3D policy: the open-loop schedule or :class:`~.control_policy3d.ControlPolicy3D`).
+(a 3D policy: the open-loop schedule or :class:`~.control_policy.ControlPolicy3D`).
 """
 
 from __future__ import annotations
@@ -20,9 +20,9 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from twmm_wbc.command import Command, Torques
-from twmm_wbc.controller import Controller
-from twmm_wbc.state import State
+from twmm_wbc.control.command import Command, Torques
+from twmm_wbc.control.controller import Controller
+from twmm_wbc.robot.state import State
 
 from .log_schema import PlanarRows, SpatialRows
 from .sensors import PitchSensor
@@ -87,7 +87,7 @@ class ControllerDriver:
 
     Args:
         controller: the controller (its ``dt`` is the run's tick).
-        command: ``command(t)`` [s] -> :class:`~twmm_wbc.command.Command`.
+        command: ``command(t)`` [s] -> :class:`~twmm_wbc.control.command.Command`.
         sensor: the pitch sensor (None: a noiseless one at the controller's dt).
         hold_cog: "x_cog" and/or "z_cog": that command column logs the plant's true CoG at
             t = 0 (:class:`~.log_schema.PlanarRows`).
@@ -179,7 +179,7 @@ class PolicyDriver:
 
     Args:
         policy: the policy; with ``extra_columns`` (names) and ``values`` (that tick's array),
-            as :class:`~.control_policy3d.ControlPolicy3D`, those are the driver's columns.
+            as :class:`~.control_policy.ControlPolicy3D`, those are the driver's columns.
         fall_limit: the |q0| [rad] at which the run ends, "fallen".
     """
 
@@ -214,5 +214,5 @@ class PolicyDriver:
         self.stop = False
 
     def step(self, t: float, state: State) -> Torques:
-        """The policy's torques as :class:`~twmm_wbc.command.Torques`."""
+        """The policy's torques as :class:`~twmm_wbc.control.command.Torques`."""
         return Torques.per_wheel(*self.policy(t, state))

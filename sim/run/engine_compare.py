@@ -1,8 +1,8 @@
 """Sim-to-sim: another 3D plant (MuJoCo's) against the exact plant on the same torques.
 
-:func:`record_exact` drives the exact plant (:class:`~.plant3d.Plant3D`, rolling without slip)
-with the 3D controller and keeps its torques, states and normal forces; :func:`replay` plays
-those torques open loop on another plant from the same start and returns the largest
+:func:`record_exact` drives the exact plant (:class:`~twmm_wbc.sim.plant.exact.Plant3D`, rolling
+without slip) with the 3D controller and keeps its torques, states and normal forces; :func:`replay`
+plays those torques open loop on another plant from the same start and returns the largest
 differences (:class:`Agreement`). docs/mujoco.md's tolerance study and the MuJoCo acceptance
 tests are these two calls. :func:`speed_step` asks the controller for a step in speed on any
 plant and records how the wheels slip (docs/mujoco.md's slip figure). :func:`rest_posture` is
@@ -16,13 +16,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from twmm_wbc.command import Torques
-from twmm_wbc.controller import Command, Controller
-from twmm_wbc.params import TABLE4_POSTURE_DEG
-from twmm_wbc.spatial_model import Robot
-from twmm_wbc.state import State
+from twmm_wbc.control.command import Torques
+from twmm_wbc.control.controller import Command, Controller
+from twmm_wbc.robot.params import TABLE4_POSTURE_DEG
+from twmm_wbc.robot.robot import Robot
+from twmm_wbc.robot.state import State
 
-from .plant3d import Plant3D
+from ..plant.exact import Plant3D
 
 __all__ = ["Agreement", "ExactRun", "record_exact", "replay", "rest_posture", "speed_step"]
 
@@ -41,7 +41,7 @@ class ExactRun:
 
     Attributes:
         robot: the model. start: the initial state.
-        torques: per step, the controller's (:class:`~twmm_wbc.command.Torques`) [N m].
+        torques: per step, the controller's (:class:`~twmm_wbc.control.command.Torques`) [N m].
         states: the state after each step. forces: per step (N_r, N_l) at its start [N].
     """
 
@@ -94,7 +94,8 @@ def replay(plant, run: ExactRun, settle: int = 5) -> Agreement:
     """Play ``run``'s torques open loop on ``plant`` (reset to its start; the same dt).
 
     Args:
-        plant: a 3D plant (:class:`~.mujoco_plant.MujocoPlant`). run: the exact run.
+        plant: a 3D plant (:class:`~twmm_wbc.sim.plant.mujoco_plant.MujocoPlant`). run: the exact
+            run.
         settle: the steps after which the normal forces compare (a soft contact's settling).
 
     Returns:

@@ -13,21 +13,21 @@ from pathlib import Path
 
 import numpy as np
 
-from twmm_wbc.controller import Command, Controller
+from twmm_wbc.control.controller import Command, Controller
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.model import PlanarRobot
-from twmm_wbc.params import TABLE4_POSTURE_DEG, RobotParams
-from twmm_wbc.robot_loading import load_robot
-from twmm_wbc.state import State
+from twmm_wbc.robot.loading import load_robot
+from twmm_wbc.robot.params import TABLE4_POSTURE_DEG, RobotParams
+from twmm_wbc.robot.planar import PlanarRobot
+from twmm_wbc.robot.state import State
 
+from ..plant.payloads import PayloadEvent
+from ..plant.sagittal import ExternalForce, Plant
+from ..scenario.parse import ESTIMATOR_OFF, MODEL_ERROR_KEYS, Scenario, ScenarioError, load_scenario
+from ..scenario.signals import ABOUT_EQUILIBRIUM, ABOUT_START
 from .driver import ControllerDriver
 from .logio import TrajectoryWriter
 from .metrics import MetricsAccumulator
-from .payloads import PayloadEvent
-from .plant import ExternalForce, Plant
 from .runner import KEEP_ROWS, RunLog, estimator_columns, log_columns, run
-from .scenario import ESTIMATOR_OFF, MODEL_ERROR_KEYS, Scenario, ScenarioError, load_scenario
-from .scenario_signals import ABOUT_EQUILIBRIUM, ABOUT_START
 from .sensors import PitchSensor, SignalSpec
 
 TABLE4_POSTURE = np.radians(TABLE4_POSTURE_DEG)
@@ -156,13 +156,13 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
     Args:
         sc: the scenario.
         sensor: the pitch sensor (default: the scenario's [sensors], else exact).
-        progress, on_tick: see :func:`~twmm_wbc.sim.runner.run`.
+        progress, on_tick: see :func:`~twmm_wbc.sim.run.runner.run`.
         trajectory: a CSV file to stream every row into as the run goes (see
-            :class:`~twmm_wbc.sim.logio.TrajectoryWriter`); None: none.
+            :class:`~twmm_wbc.sim.run.logio.TrajectoryWriter`); None: none.
         keep_rows: the most rows the result's log keeps in memory (None: all); the metrics
             always cover every row.
         **controller_overrides: controller options that override the scenario's (see
-            :class:`~twmm_wbc.controller.ControllerConfig`).
+            :class:`~twmm_wbc.control.controller.ControllerConfig`).
     """
     plant_robot, ctrl_robot = build_robots(sc)
     n = plant_robot.n_arm
@@ -213,8 +213,8 @@ def velocity_step_command(v: float = 0.5, start: float = 1.0, stop: float = 6.0)
 
 @dataclass
 class ExperimentResult:
-    """A run's log (:class:`~twmm_wbc.sim.runner.RunLog`: its in-memory columns, how it ended)
-    and its metrics (:func:`~twmm_wbc.sim.metrics.compute_metrics`'s keys, over every row),
+    """A run's log (:class:`~twmm_wbc.sim.run.runner.RunLog`: its in-memory columns, how it ended)
+    and its metrics (:func:`~twmm_wbc.sim.run.metrics.compute_metrics`'s keys, over every row),
     the controller and the plant's robot."""
 
     log: RunLog

@@ -17,11 +17,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from twmm_wbc.command import Torques
-from twmm_wbc.state import State, planar_names
+from twmm_wbc.control.command import Torques
+from twmm_wbc.robot.state import State, planar_names
 
-from .contact import LIFT_OFF, OK, SLIP, WheelContact
-from .plant_protocol import StepInfo
+from ..plant.contact import LIFT_OFF, OK, SLIP, WheelContact
+from ..plant.protocol import StepInfo
 
 __all__ = ["CONTACT_CODES", "PlanarRows", "SpatialRows", "log_columns", "log_columns3d"]
 
@@ -48,8 +48,8 @@ def log_columns3d(n_arm: int, extras: Sequence[str] = ()) -> list[str]:
     dtheta_r, dtheta_l, dq1..dqn; the torques applied tau_r, tau_l, tau1..taun; the ground
     forces N_r, N_l, Fx_r, Fy_r, Fx_l, Fy_l (vehicle frame: x longitudinal, y lateral) and
     ``contact`` (0 ok, 1 slip, 2 lift-off; :data:`CONTACT_CODES`); then the policy's
-    ``extras`` (a controlled run's: :data:`~.control_policy3d.CONTROL_COLUMNS`,
-    :data:`~.control_policy3d.EE_COLUMNS`).
+    ``extras`` (a controlled run's: :data:`~.control_policy.CONTROL_COLUMNS`,
+    :data:`~.control_policy.EE_COLUMNS`).
     """
     q = [f"q{i}" for i in range(1, n_arm + 1)]
     dq = [f"dq{i}" for i in range(1, n_arm + 1)]

@@ -188,7 +188,7 @@ def git_commit() -> str | None:
     """The commit the package runs from: the HEAD of its git checkout, with ``-dirty`` when
     tracked files differ from it; None when it is not run from a checkout (an installed
     copy) or git is not there."""
-    root = Path(__file__).resolve().parent.parent  # sim/ is twmm_wbc.sim: the checkout
+    root = Path(__file__).resolve().parents[2]  # sim/run/ is twmm_wbc.sim.run: the checkout
     if not (root / ".git").exists() or not (root / "pyproject.toml").is_file():
         return None
     try:
@@ -219,7 +219,7 @@ class TrajectoryWriter:
     """Writes a trajectory CSV block by block: the header when opened, then the rows.
 
     A context manager; :meth:`write` is a sink of
-    :func:`~twmm_wbc.sim.runner.run`.
+    :func:`~twmm_wbc.sim.run.runner.run`.
 
     Args:
         path: the file to create.

@@ -110,8 +110,8 @@ class MetricsAccumulator:
     figure where the log has its columns (see :meth:`result`).
 
     Args:
-        names: the column names of the blocks (:func:`~twmm_wbc.sim.log_schema.log_columns`,
-            :func:`~twmm_wbc.sim.log_schema.log_columns3d`).
+        names: the column names of the blocks (:func:`~twmm_wbc.sim.run.log_schema.log_columns`,
+            :func:`~twmm_wbc.sim.run.log_schema.log_columns3d`).
         settle: the settling window of the error metrics [s].
         fall_limit_deg: |q0| beyond it counts as fallen [deg].
         tracking: report the tracking errors of q0, x_cog, z_cog against their commands (a
@@ -290,7 +290,7 @@ class TrueCoG3D:
     Args:
         names: the log's columns. robot: the plant's robot as built, without its loads (a
             copy is kept). payload: the load it carries throughout [kg]; events: the loads
-            picked up and released (:class:`~.payloads.PayloadEvent`).
+            picked up and released (:class:`~twmm_wbc.sim.plant.payloads.PayloadEvent`).
     """
 
     def __init__(self, names, robot, payload: float = 0.0, events=()):
@@ -308,7 +308,7 @@ class TrueCoG3D:
         """The loads carried at ``t`` [s] on the robot's copy (changed only when they change)."""
         carried = tuple(e.active(t) for e in self.events)
         if carried != self._carried:
-            from .payloads import carried_load
+            from ..plant.payloads import carried_load
 
             self._carried = carried
             self.robot.set_payload(*carried_load(self.robot, self.payload, self.events, carried))

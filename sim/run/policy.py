@@ -1,10 +1,11 @@
 # Long file: the 3D run loop, log, metrics and scenario glue; issue #20 item 4 merges it.
-"""Runs of the 3D plant: a :class:`~.plant3d.Plant3D` driven by a policy, with a log of every tick.
+"""Runs of the 3D plant: a :class:`~twmm_wbc.sim.plant.exact.Plant3D` driven by a policy, with a log
+of every tick.
 
 A **policy** is any callable ``(t, state) -> (tau_r, tau_l, tau_arm)`` (time [s], the
-:class:`~twmm_wbc.state.State`, torques [N m]); the open-loop torque schedule of
+:class:`~twmm_wbc.robot.state.State`, torques [N m]); the open-loop torque schedule of
 a 3D scenario is one (:class:`OpenLoopPolicy`), the 3D controller another
-(:class:`~.control_policy3d.ControlPolicy3D`). A run ends early, without raising and without a
+(:class:`~.control_policy.ControlPolicy3D`). A run ends early, without raising and without a
 NaN, when the plant reports ``slip`` or ``lift-off`` (its first contact event: the status,
 time and wheel are in the log) or when the robot falls (|q0| beyond the fall limit); on a plant
 that simulates slip and lift-off (``simulates_contact``: MuJoCo's) only a fall ends it, the
@@ -26,13 +27,13 @@ import numpy as np
 
 from twmm_wbc.deprecated import warn_renamed
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.spatial_model import Robot
-from twmm_wbc.state import State
+from twmm_wbc.robot.robot import Robot
+from twmm_wbc.robot.state import State
 
+from ..plant.exact import Plant3D
+from ..plant.protocol import PlantBackend
 from .driver import PolicyDriver
 from .log_schema import CONTACT_CODES, log_columns3d  # noqa: F401 (their home was here)
-from .plant3d import Plant3D
-from .plant_protocol import PlantBackend
 from .runner import KEEP_ROWS, STATUSES, RunLog, Sink, fault_records, run
 
 #: A policy: (t [s], state) -> (tau_r, tau_l [N m], tau_arm [N m], one per arm joint).
@@ -61,9 +62,9 @@ def run_policy(
     ``simulates_contact`` is true) or whose |q0| exceeds ``fall_limit`` [rad]; neither raises.
 
     Args:
-        plant: the plant (a :class:`~.plant_protocol.PlantBackend`:
-            :class:`~.plant3d.Plant3D` or :class:`~.mujoco_plant.MujocoPlant`; reset to
-            ``initial`` here).
+        plant: the plant (a :class:`~twmm_wbc.sim.plant.protocol.PlantBackend`:
+            :class:`~twmm_wbc.sim.plant.exact.Plant3D` or
+            :class:`~twmm_wbc.sim.plant.mujoco_plant.MujocoPlant`; reset to ``initial`` here).
         policy: see :data:`Policy`.
         initial: the initial state. duration: [s]. fall_limit: [rad].
         progress: called with the fraction done every 100 ticks and at the end.
@@ -82,13 +83,13 @@ class OpenLoopPolicy:
     """The torque schedule of a 3D scenario as a :data:`Policy`.
 
     Args:
-        commands: a :class:`~.scenario.Scenario`'s commands: ``tau_r``, ``tau_l``
+        commands: a :class:`~twmm_wbc.sim.scenario.parse.Scenario`'s commands: ``tau_r``, ``tau_l``
             (signals [N m]) and ``arm`` (``"gravity-hold"`` or one signal per joint).
         robot: the robot whose gravity torques hold the arm (the plant's).
     """
 
     def __init__(self, commands: dict, robot: Robot):
-        from .scenario3d import ARM_GRAVITY_HOLD
+        from ..scenario.deprecated import ARM_GRAVITY_HOLD
 
         self.tau_r, self.tau_l = commands["tau_r"], commands["tau_l"]
         self.arm = commands["arm"]
@@ -134,18 +135,18 @@ def __getattr__(name: str):
 
 
 def build_plant(sc) -> Plant3D:
-    """The plant of a 3D :class:`~.scenario.Scenario` on its engine (``[plant] engine``,
-    :mod:`.engines`): the robot with the ``[plant]`` masses, its payloads and the
-    ``[[disturbances]]`` as external wrenches.
+    """The plant of a 3D :class:`~twmm_wbc.sim.scenario.parse.Scenario` on its engine (``[plant]
+    engine``, :mod:`twmm_wbc.sim.plant.engines`): the robot with the ``[plant]`` masses, its
+    payloads and the ``[[disturbances]]`` as external wrenches.
 
     Raises:
         ScenarioError: a disturbance the plant refuses (naming its key path).
     """
-    from .engines import make_plant
-    from .payloads import PayloadEvent
-    from .robots3d import MASS_KEYS, load_robot3d, with_masses
-    from .scenario_ranges import ScenarioError
-    from .wrenches import ExternalWrench
+    from ..plant.engines import make_plant
+    from ..plant.payloads import PayloadEvent
+    from ..plant.wrenches import ExternalWrench
+    from ..scenario.ranges import ScenarioError
+    from ..scenario.robots import MASS_KEYS, load_robot3d, with_masses
 
     p = sc.plant
     robot = load_robot3d(sc.robot)
@@ -173,7 +174,7 @@ def controller_robot(sc, plant: Plant3D) -> Robot:
     is the plant's robot itself when the two are the same and the plant's does not change
     during the run (no ``[[plant.payloads]]``: the controller is not told of those, its
     estimator has to find them)."""
-    from .robots3d import MASS_KEYS, load_robot3d, with_masses
+    from ..scenario.robots import MASS_KEYS, load_robot3d, with_masses
 
     errors = sc.model_errors
     built = any(k in sc.plant for k in MASS_KEYS)
@@ -186,7 +187,7 @@ def controller_robot(sc, plant: Plant3D) -> Robot:
 
 
 def initial_state(sc) -> State:
-    """The initial :class:`~twmm_wbc.state.State` of a 3D scenario."""
+    """The initial :class:`~twmm_wbc.robot.state.State` of a 3D scenario."""
     i = sc.initial
     n = len(i["q"])
     return State(x=i["x"], y=i["y"], psi=i["psi"], q0=i["q0"], q=np.array(i["q"]),
@@ -201,19 +202,19 @@ def run_scenario3d(
     trajectory: str | Path | None = None,
     keep_rows: int | None = KEEP_ROWS,
 ) -> Result3D:
-    """Run a :class:`~.scenario.Scenario` on a 3D plant.
+    """Run a :class:`~twmm_wbc.sim.scenario.parse.Scenario` on a 3D plant.
 
     Args:
         sc: the scenario. policy: the torques (None: the scenario's: the 3D controller for a
-            controlled one, :class:`~.control_policy3d.ControlPolicy3D`, with the tracking
+            controlled one, :class:`~.control_policy.ControlPolicy3D`, with the tracking
             figures in ``metrics["control"]``; else its open-loop schedule).
         progress, on_tick, keep_rows: as :func:`run_policy`.
         trajectory: stream every row into this CSV file (:class:`~.logio.TrajectoryWriter`).
     """
-    from .control_policy3d import ControlMetrics3D, ControlPolicy3D
+    from ..plant.payloads import PayloadEvent
+    from .control_policy import ControlMetrics3D, ControlPolicy3D
     from .logio import TrajectoryWriter
     from .metrics import MetricsAccumulator, TrueCoG3D
-    from .payloads import PayloadEvent
     from .sensors import PitchSensor, SpeedSensor
 
     plant = build_plant(sc)

@@ -1,20 +1,20 @@
 """The scenario glue of ``[controller] cog_targets = "plan"``: a controlled 3D scenario's
 end-effector windows and base commands handed to the library's reach planning
-(:mod:`twmm_wbc.reach`, where the path and the base's nominal motion live; the frame changes
-are :mod:`twmm_wbc.ee_windows`')."""
+(:mod:`twmm_wbc.planning.reach`, where the path and the base's nominal motion live; the frame
+changes are :mod:`twmm_wbc.planning.ee_windows`')."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from twmm_wbc.ee_windows import to_vehicle, to_vehicle_motion, to_world, to_world_motion
-from twmm_wbc.reach import NOMINAL_DT, PlannedPath
-from twmm_wbc.reach import nominal_base as _nominal_base
-from twmm_wbc.spatial_model import Robot
-from twmm_wbc.state import State
-from twmm_wbc.velocity import VelocityGains
+from twmm_wbc.control.velocity import VelocityGains
+from twmm_wbc.planning.ee_windows import to_vehicle, to_vehicle_motion, to_world, to_world_motion
+from twmm_wbc.planning.reach import NOMINAL_DT, PlannedPath
+from twmm_wbc.planning.reach import nominal_base as _nominal_base
+from twmm_wbc.robot.robot import Robot
+from twmm_wbc.robot.state import State
 
-from .scenario3d_control import Control3D
+from ..scenario.controlled import Control3D
 
 __all__ = ["PlannedCoG", "nominal_base", "to_vehicle", "to_vehicle_motion", "to_world",
            "to_world_motion"]  # fmt: skip
@@ -23,7 +23,8 @@ __all__ = ["PlannedCoG", "nominal_base", "to_vehicle", "to_vehicle_motion", "to_
 def nominal_base(control: Control3D, state: State, t_end: float, gains: VelocityGains,
                  gravity: float, dt: float = NOMINAL_DT) -> tuple[np.ndarray, ...]:  # fmt: skip
     """The base's nominal path under the scenario's speed and yaw-rate commands
-    (:func:`twmm_wbc.reach.nominal_base`): times [s], (x, y, psi) [m, m, rad], lean [rad]."""
+    (:func:`twmm_wbc.planning.reach.nominal_base`): times [s], (x, y, psi) [m, m, rad], lean
+    [rad]."""
     return _nominal_base(state, t_end, gains, gravity, dt, v=control.v, w=control.w)
 
 

@@ -1,3 +1,4 @@
+# Long file: the one runner for every plant, with its log (RunLog), row stream and run record.
 """Closed-loop runs: controller + plant at the control rate, with a log of every tick.
 
 Memory stays flat however long the run: the rows are gathered into blocks of
@@ -15,15 +16,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from twmm_wbc.controller import Command, Controller
+from twmm_wbc.control.controller import Command, Controller
 from twmm_wbc.deprecated import warn_renamed
-from twmm_wbc.state import State
+from twmm_wbc.robot.state import State
 
-from .contact import LIFT_OFF, OK, SLIP
+from ..plant.contact import LIFT_OFF, OK, SLIP
+from ..plant.protocol import PlantBackend
+from ..plant.sagittal import Plant
 from .driver import FIRST_TICKS, ControllerDriver, Driver, estimator_columns
 from .log_schema import log_columns
-from .plant import Plant
-from .plant_protocol import PlantBackend
 from .sensors import PitchSensor
 
 __all__ = ["BLOCK_ROWS", "FIRST_TICKS", "KEEP_ROWS", "STATUSES", "RowStream", "RunLog",
@@ -294,7 +295,8 @@ def run(
     itself; a plant that reports none, ``reports_contact`` False, has NaN contact columns).
 
     Args:
-        plant: the plant (a :class:`~.plant_protocol.PlantBackend`; reset to ``initial``).
+        plant: the plant (a :class:`~twmm_wbc.sim.plant.protocol.PlantBackend`; reset to
+            ``initial``).
         driver: the torques (a :class:`~.driver.Driver`: :class:`~.driver.ControllerDriver`,
             :class:`~.driver.PolicyDriver`; reset with ``initial``).
         initial: the initial state. duration: [s], at the driver's tick (None: the plant's).

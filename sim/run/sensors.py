@@ -9,11 +9,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from twmm_wbc.control.traction import SpeedEstimator, TractionConfig
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.traction import SpeedEstimator, TractionConfig
 from twmm_wbc.validation import as_scalar, non_negative, positive
 
-from .engines import EXACT, MUJOCO
+from ..plant.engines import EXACT, MUJOCO
 
 #: the longest delay line, in control ticks (it holds one sample a tick)
 MAX_DELAY_TICKS = 10_000_000
@@ -140,7 +140,7 @@ class PitchSensor:
 
     def measure(self, t: float, state):
         """The measurement at time ``t`` [s] of the true ``state`` (a valid
-        :class:`~twmm_wbc.state.State`, of which a copy is returned)."""
+        :class:`~twmm_wbc.robot.state.State`, of which a copy is returned)."""
         out = state.copy()
         if self._plain:  # the hot path of a default sensor: only the delay lines act
             q0, dq0 = self._lines["q0"], self._lines["dq0"]
@@ -170,7 +170,7 @@ class PitchSensor:
 
 
 #: The base speed's sources (``[sensors.v] source``): the true speed, the wheel encoders, the
-#: encoders fused with an accelerometer (:class:`~twmm_wbc.traction.SpeedEstimator`).
+#: encoders fused with an accelerometer (:class:`~twmm_wbc.control.traction.SpeedEstimator`).
 SPEED_SOURCES = ("truth", "encoders", "encoders+imu")
 #: The source of a 3D scenario without ``[sensors.v]``, by engine: on the exact plant (its
 #: wheels roll without slip: the encoders read the truth) the true speed; on MuJoCo, which
@@ -185,7 +185,7 @@ class SpeedSensor:
     wheel angles' change over the last tick (on MuJoCo a slipping wheel's rim speed, faster
     than the base). ``encoders+imu``: that and an accelerometer (the base's forward
     acceleration over the tick, gravity removed, plus ``accel_bias`` and white noise of
-    ``accel_noise`` a tick), fused by :class:`~twmm_wbc.traction.SpeedEstimator` (slip
+    ``accel_noise`` a tick), fused by :class:`~twmm_wbc.control.traction.SpeedEstimator` (slip
     detection per its config).
 
     Args:
@@ -247,7 +247,7 @@ class SpeedSensor:
 
     def measure(self, state) -> float:
         """The speed [m/s] read at the true ``state`` (a
-        :class:`~twmm_wbc.state.State`), one call a tick."""
+        :class:`~twmm_wbc.robot.state.State`), one call a tick."""
         if self.source == "truth":
             self.v_enc = state.v
             return state.v

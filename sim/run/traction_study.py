@@ -2,9 +2,9 @@
 
 The paper's robot and the Z1 on MuJoCo, the 3D controller reading the base speed from
 ``truth``, the wheel ``encoders``, or the encoders fused with an accelerometer and slip
-detection (``encoders+imu``, :class:`~twmm_wbc.traction.SpeedEstimator`; optionally with the
+detection (``encoders+imu``, :class:`~twmm_wbc.control.traction.SpeedEstimator`; optionally with the
 accelerometer's noise and bias), with or without the traction cap
-(:class:`~twmm_wbc.traction.TractionLimit`), in two cases:
+(:class:`~twmm_wbc.control.traction.TractionLimit`), in two cases:
 
 - ``drive``: 0.3 m/s and 0.3 rad/s (both ramped up over 1 s), 6 s;
 - ``push``: station keeping (v = 0), a 20 N push along the heading on the body at 1 s for
@@ -22,13 +22,13 @@ import math
 
 import numpy as np
 
-from .control_policy3d import ControlPolicy3D
+from ..plant.wrenches import ExternalWrench
+from ..scenario.parse import Scenario, parse_scenario
+from .control_policy import ControlPolicy3D
 from .driver import PolicyDriver
+from .policy import build_plant, initial_state
 from .runner import run as run_loop
-from .runner3d import build_plant, initial_state
-from .scenario import Scenario, parse_scenario
 from .sensors import SpeedSensor
-from .wrenches import ExternalWrench
 
 __all__ = ["CASES", "FIGURES", "POSTURES", "run", "scenario"]
 

@@ -2,10 +2,10 @@
 
 The keys mean the same in every file: ``q0`` the pitch, ``v`` the speed, ``x_cog``, ``y_cog``,
 ``z_cog`` the arm CoG in the vehicle frame, each absolute unless its table says ``about``
-(:data:`~.scenario_signals.TARGET_REFERENCES`); ``w`` the yaw rate, ``waypoints`` and
-``[[commands.ee]]`` (:mod:`.scenario3d_control`) and the open-loop torques ``tau_r``,
+(:data:`~.signals.TARGET_REFERENCES`); ``w`` the yaw rate, ``waypoints`` and
+``[[commands.ee]]`` (:mod:`.controlled`) and the open-loop torques ``tau_r``,
 ``tau_l``, ``arm`` apply on a 3D plant only and are refused on the sagittal one, naming the key
-and why (:data:`~.scenario_tables.ONLY_ON`). On a 3D plant a file is either torque-scheduled
+and why (:data:`~.tables.ONLY_ON`). On a 3D plant a file is either torque-scheduled
 or controlled (:func:`controlled`).
 """
 
@@ -13,10 +13,10 @@ from __future__ import annotations
 
 import dataclasses
 
-from .scenario3d_control import CONTROLLER_KEYS, Control3D, parse_control
-from .scenario_ranges import RANGES, Limits, Range, ScenarioError, check_keys, show
-from .scenario_signals import TARGET_REFERENCES, Signal, parse_signal
-from .scenario_tables import Target, refuse_elsewhere
+from .controlled import CONTROLLER_KEYS, Control3D, parse_control
+from .ranges import RANGES, Limits, Range, ScenarioError, check_keys, show
+from .signals import TARGET_REFERENCES, Signal, parse_signal
+from .tables import Target, refuse_elsewhere
 
 __all__ = ["ARM_GRAVITY_HOLD", "COMMAND_KEYS", "TORQUE_KEYS", "controlled", "parse_commands"]
 
@@ -37,7 +37,7 @@ def parse_commands(p: str, cmds, ctrl_given: dict, controller: dict, lim: Limits
 
     Args:
         p: the scenario's key path; cmds: the table; ctrl_given: the ``[controller]`` table as
-            written; controller: it parsed (:func:`~.scenario_tables.parse_controller`);
+            written; controller: it parsed (:func:`~.tables.parse_controller`);
             lim: the robot's limits; target: the robot and plant; duration: the run's [s].
 
     Returns:

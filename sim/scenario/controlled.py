@@ -4,7 +4,7 @@
 A 3D scenario (``robot = NAME``) is controlled when its ``[commands]`` has any of ``v``, ``w``,
 ``q0``, ``x_cog``, ``y_cog``, ``z_cog``, ``ee`` or its ``[controller]`` any key but
 ``fall_limit_deg``; it is then run by :class:`~twmm_wbc.Controller`
-(:mod:`.control_policy3d`). Schema (README.md, "3D scenarios")::
+(:mod:`twmm_wbc.sim.run.control_policy`). Schema (README.md, "3D scenarios")::
 
     [controller]
     balancer = "backstepping" # "backstepping" (the paper's) | "pd" | "lqr" | a plugin's
@@ -17,7 +17,7 @@ A 3D scenario (``robot = NAME``) is controlled when its ``[commands]`` has any o
                               # "none" | a registered estimator ("payload-rls", "inertial-rls")
     cog_rows = "auto"         # "auto" | "xz" | "xyz" | "xy": the CoG task's rows
     cog_targets = "hold"      # "hold": the [commands] x_cog, y_cog, z_cog | "plan": planned
-                              # from the end-effector windows (twmm_wbc.reach_plan)
+                              # from the end-effector windows (twmm_wbc.planning.reach_plan)
     fall_limit_deg = 30.0
     [commands]
     v = 0.5                   # [m/s] signal: velocity mode (the default, v = 0: keep station)
@@ -30,7 +30,7 @@ A 3D scenario (``robot = NAME``) is controlled when its ``[commands]`` has any o
                               # cruise speed [m/s]; optional accel (0.15), decel
                               # (accel / 2) [m/s^2], jerk (0.2) [m/s^3], max_yaw_rate
                               # (0.8) [rad/s], pass_radius (0.05), stop_radius (0.01) [m]
-                              # (twmm_wbc.waypoints.WaypointFollower turns it into v, w)
+                              # (twmm_wbc.planning.waypoints.WaypointFollower turns it into v, w)
     x_cog = "hold"            # [m] signals: the arm CoG in the vehicle frame, about = "start"
     y_cog = "hold"            # (from where it is at t = 0) or "origin" (absolute; about is
     z_cog = "hold"            # required in 3D files this release); "hold" (the default): the
@@ -47,7 +47,7 @@ A 3D scenario (``robot = NAME``) is controlled when its ``[commands]`` has any o
                               # frame, R = Rz(yaw) Ry(pitch) Rx(roll) [deg]; or quat = [w, x,
                               # y, z]; turned to from the start's by slerp over the ramp
 
-The signals are those of :mod:`.scenario_signals` (constant, step, ramp, sine, table; their rates
+The signals are those of :mod:`.signals` (constant, step, ramp, sine, table; their rates
 and accelerations are the controller's feed-forward). ``center = "start"``: the circle passes
 through the end effector's position at the window's start, its centre ``radius`` along minus
 the plane's first axis from it (the circle starts there, moving along the second axis). Without
@@ -61,17 +61,17 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from twmm_wbc.cog_task3d import TASK_ROWS, task_rows
-from twmm_wbc.config import ARM_TORQUES, ESTIMATOR_AUTO, STATION_KEEPING
-from twmm_wbc.ee_windows import EEWindow, smoothstep
-from twmm_wbc.reach import PLAN_SPAN_MAX
-from twmm_wbc.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
-from twmm_wbc.rotations import quaternion_matrix, rpy_matrix
-from twmm_wbc.spatial_model import Robot
-from twmm_wbc.waypoints import MAX_WAYPOINTS, WaypointGains
+from twmm_wbc.control.cog_task import TASK_ROWS, task_rows
+from twmm_wbc.control.config import ARM_TORQUES, ESTIMATOR_AUTO, STATION_KEEPING
+from twmm_wbc.control.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
+from twmm_wbc.control.rotations import quaternion_matrix, rpy_matrix
+from twmm_wbc.planning.ee_windows import EEWindow, smoothstep
+from twmm_wbc.planning.reach import PLAN_SPAN_MAX
+from twmm_wbc.planning.waypoints import MAX_WAYPOINTS, WaypointGains
+from twmm_wbc.robot.robot import Robot
 
-from .scenario_ranges import RANGES, Limits, ScenarioError, check_keys, show
-from .scenario_signals import (
+from .ranges import RANGES, Limits, ScenarioError, check_keys, show
+from .signals import (
     ABOUT_EQUILIBRIUM,
     ABOUT_ORIGIN,
     ABOUT_START,
@@ -79,7 +79,7 @@ from .scenario_signals import (
     Signal,
     parse_signal,
 )
-from .scenario_tables import ESTIMATOR_OFF
+from .tables import ESTIMATOR_OFF
 
 __all__ = [
     "CONTROLLER_KEYS",
@@ -95,7 +95,7 @@ __all__ = [
 
 #: the ``[controller]`` keys that make a 3D scenario a controlled one (beside
 #: ``fall_limit_deg``, which a torque schedule has too); the table is read by
-#: :func:`~.scenario_tables.parse_controller`
+#: :func:`~.tables.parse_controller`
 CONTROLLER_KEYS = {"balancer", "arm_task", "coupling", "arm_torque", "cog_rows", "cog_targets",
                    "qp_backend", "estimator", "traction_mu", "ee_kp", "ee_kv",
                    "k_lean"}  # fmt: skip
@@ -129,7 +129,7 @@ class Control3D:
             None (held).
         ee: the end-effector windows, in time order.
         waypoints: the base's path [[x, y], ...] in the world frame [m] (empty: none; then
-            v and w come from :class:`~twmm_wbc.waypoints.WaypointFollower`).
+            v and w come from :class:`~twmm_wbc.planning.waypoints.WaypointFollower`).
         waypoint_gains: the follower's parameters (None without waypoints).
     """
 
@@ -149,9 +149,9 @@ class Control3D:
 
     def config(self, dt: float, fall_limit: float):
         """The :class:`~twmm_wbc.ControllerConfig` of these settings."""
-        from twmm_wbc.cog_task3d import SpatialCoGGains
-        from twmm_wbc.config import ControllerConfig
-        from twmm_wbc.ee_task import EETaskGains
+        from twmm_wbc.control.cog_task import SpatialCoGGains
+        from twmm_wbc.control.config import ControllerConfig
+        from twmm_wbc.control.ee_task import EETaskGains
 
         s = self.settings
         ee = EETaskGains()
@@ -181,7 +181,7 @@ def choices3d(key: str) -> tuple[str, ...]:
     if key == "estimator":
         return (ESTIMATOR_AUTO, ESTIMATOR_OFF, *ESTIMATORS.names("spatial"))
     if key == "qp_backend":  # the installed fast-path solvers (qpsolvers imported here)
-        from twmm_wbc.cog_qp3d import SpatialQPCoGTask
+        from twmm_wbc.control.cog_qp import SpatialQPCoGTask
 
         return tuple(SpatialQPCoGTask.backends(True))
     if key == "arm_torque":
@@ -359,7 +359,7 @@ def refuse_old_form(path: str, key: str, sig: Signal | None) -> None:
 def parse_control(p: str, cmds: dict, settings: dict, lim: Limits, robot: Robot,
                   duration: float, robot_name: str = "") -> Control3D:  # fmt: skip
     """Validate the controlled form's ``[commands]`` (key paths below ``p``) for the
-    ``[controller]`` settings (:func:`~.scenario_tables.parse_controller`'s, without
+    ``[controller]`` settings (:func:`~.tables.parse_controller`'s, without
     ``fall_limit_deg``); ``lim``: the robot's limits, ``duration``: the run's [s] (the
     windows' default stop), ``robot_name``: the scenario's name of the robot (for errors).
 

@@ -5,12 +5,12 @@ A scenario fixes the robot and the plant it runs on, the duration and step, the 
 the commands as functions of time, the controller, what the controller's model gets wrong, the
 sensors, plant changes and disturbances. One schema and one :class:`Scenario` for every robot:
 ``robot`` is ``"paper"`` (the default), a preset or a preset TOML file, and ``[plant] engine``
-the plant (:data:`~.engines.PLANTS`: ``"sagittal"``, the paper robot's fast exact plant driving
-straight, the default of a file without ``robot``; ``"exact"``, the 3D plant, the default of a
-file with one; ``"mujoco"``). The built-ins are package data (``sim/scenarios/*.toml``; the
-paper's experiments ``exp1``-``exp3`` are also in ``examples/scenarios/``). Schema: README.md,
-"Scenario files". The commands are in :mod:`.scenario_signals`, the range of every number in
-:mod:`.scenario_ranges`.
+the plant (:data:`~twmm_wbc.sim.plant.engines.PLANTS`: ``"sagittal"``, the paper robot's fast exact
+plant driving straight, the default of a file without ``robot``; ``"exact"``, the 3D plant, the
+default of a file with one; ``"mujoco"``). The built-ins are package data (``sim/scenarios/*.toml``;
+the paper's experiments ``exp1``-``exp3`` are also in ``examples/scenarios/``). Schema: README.md,
+"Scenario files". The commands are in :mod:`.signals`, the range of every number in
+:mod:`.ranges`.
 """
 
 from __future__ import annotations
@@ -25,9 +25,9 @@ from typing import TYPE_CHECKING, Any
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.tomlcompat import tomllib
 
-from .engines import EXACT, PLANTS, SAGITTAL
-from .scenario_commands import parse_commands
-from .scenario_plant import (
+from ..plant.engines import EXACT, PLANTS, SAGITTAL
+from .commands import parse_commands
+from .plant_tables import (
     MODEL_ERROR_KEYS,
     PLANT_KEYS,
     Disturbance,
@@ -41,7 +41,7 @@ from .scenario_plant import (
     parse_sensors,
     sensor_seed,
 )
-from .scenario_ranges import (
+from .ranges import (
     MAX_FILE_BYTES,
     NAME_PATTERN,
     ScenarioError,
@@ -51,8 +51,8 @@ from .scenario_ranges import (
     name_of_file,
     show,
 )
-from .scenario_signals import SIGNAL_KINDS, Signal, parse_signal
-from .scenario_tables import (
+from .signals import SIGNAL_KINDS, Signal, parse_signal
+from .tables import (
     ESTIMATOR_OFF,
     Target,
     check_controller_choices,
@@ -62,7 +62,7 @@ from .scenario_tables import (
 )
 
 if TYPE_CHECKING:
-    from .scenario3d_control import Control3D
+    from .controlled import Control3D
 
 #: the names of this module; the commands' (Signal, parse_signal) come from scenario_signals,
 #: the tables' parsers (parse_model_errors, ...) from scenario_plant and scenario_tables
@@ -79,9 +79,9 @@ PAPER = "paper"
 
 
 def plant_of(data) -> str:
-    """The plant a decoded scenario runs on (:data:`~.engines.PLANTS`): its ``[plant] engine``,
-    else ``"sagittal"`` for a file that names no ``robot`` and ``"exact"`` (the 3D plant) for
-    one that does. A value that is not a plant's name is refused by the parse."""
+    """The plant a decoded scenario runs on (:data:`~twmm_wbc.sim.plant.engines.PLANTS`): its
+    ``[plant] engine``, else ``"sagittal"`` for a file that names no ``robot`` and ``"exact"`` (the
+    3D plant) for one that does. A value that is not a plant's name is refused by the parse."""
     table = data.get("plant") if isinstance(data, dict) else None
     engine = table.get("engine") if isinstance(table, dict) else None
     if isinstance(engine, str) and engine in PLANTS:
@@ -125,7 +125,7 @@ class Scenario:
             list); on the sagittal plant ``dx`` [m/s], on a 3D plant ``y`` [m], ``psi``
             [rad], ``v`` [m/s], ``dpsi`` [rad/s].
         commands: the sagittal plant's ``q0``, ``v``, ``x_cog``, ``z_cog``
-            (:class:`~.scenario_signals.Signal` s), or a 3D open-loop schedule's ``tau_r``,
+            (:class:`~.signals.Signal` s), or a 3D open-loop schedule's ``tau_r``,
             ``tau_l``, ``arm``; empty for a controlled 3D run (its commands are in ``control``).
         controller: the ``[controller]`` table merged over the plant's defaults
             (``fall_limit_deg`` [deg] and the part choices).
@@ -135,12 +135,12 @@ class Scenario:
         disturbances: ``[[disturbances]]`` (:class:`Disturbance` s).
         payload: [kg] at the end effector, all along. payloads: ``[[plant.payloads]]``.
         source: the TOML as given (for run.json).
-        plant: ``[plant]``: ``engine`` (:data:`~.engines.PLANTS`), the robot's parameters as
-            built (SI, tuples per link), its damping; on a 3D plant also ``mu``, ``payload``
-            and the terrain.
+        plant: ``[plant]``: ``engine`` (:data:`~twmm_wbc.sim.plant.engines.PLANTS`), the robot's
+            parameters as built (SI, tuples per link), its damping; on a 3D plant also ``mu``,
+            ``payload`` and the terrain.
         robot: ``"paper"``, a preset's name or a preset file's path.
         control: the 3D controller's settings and commands
-            (:class:`~.scenario3d_control.Control3D`; None: the sagittal plant's controller,
+            (:class:`~.controlled.Control3D`; None: the sagittal plant's controller,
             or a 3D open-loop torque schedule).
         speed: ``[sensors.v]`` of a 3D run (None: the engine's default).
     """
@@ -165,7 +165,7 @@ class Scenario:
 
     @property
     def engine(self) -> str:
-        """The plant the scenario runs on (:data:`~.engines.PLANTS`)."""
+        """The plant the scenario runs on (:data:`~twmm_wbc.sim.plant.engines.PLANTS`)."""
         return self.plant.get("engine", SAGITTAL)
 
     @property
@@ -191,13 +191,13 @@ _TOP = {"name", "description", "robot", "duration", "dt", "initial", "commands",
 
 def parse_scenario(data: dict, name: str = "scenario", base: Path | None = None) -> Scenario:
     """Validate a scenario given as a (TOML-decoded) dict: every key known, every number in
-    its range (:data:`~twmm_wbc.sim.scenario_ranges.RANGES`, relative bounds for the plant's
+    its range (:data:`~twmm_wbc.sim.scenario.ranges.RANGES`, relative bounds for the plant's
     robot), the error naming the key path and the value.
 
     One schema for every robot: ``robot`` (default ``"paper"``) and the plant it runs on
-    (:func:`plant_of`: ``[plant] engine``) make the :class:`~.scenario_tables.Target` every
-    table is read for, by one parser each (:mod:`.scenario_tables`, :mod:`.scenario_plant`,
-    :mod:`.scenario_commands`).
+    (:func:`plant_of`: ``[plant] engine``) make the :class:`~.tables.Target` every
+    table is read for, by one parser each (:mod:`.tables`, :mod:`.plant_tables`,
+    :mod:`.commands`).
 
     Args:
         data: the decoded TOML; name: the name when ``data`` has none; base: the folder a
@@ -269,7 +269,7 @@ def _target(p: str, data: dict, base: Path | None) -> Target:
                 "robot) or 'mujoco'"
             )
         return Target(PAPER, engine)
-    from .robots3d import check_robot_name
+    from .robots import check_robot_name
 
     try:
         target = Target(check_robot_name(data.get("robot", PAPER), f"{p}.robot", base), engine)

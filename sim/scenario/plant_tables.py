@@ -3,23 +3,23 @@
 ``[plant]`` (the robot as built, its damping, the payloads, the plant itself: ``engine``; on a
 3D plant the ground's ``mu`` and MuJoCo's terrain), ``[model_errors]`` (what the controller
 believes differently), ``[sensors]`` and ``[[disturbances]]``; each takes the
-:class:`~.scenario_tables.Target` where the plants differ (a 3D plant's keys are refused on the
-sagittal one by :func:`~.scenario_tables.refuse_elsewhere`), or the robot's
-:class:`~.scenario_ranges.Limits` where only the dimension differs (the arm's links).
+:class:`~.tables.Target` where the plants differ (a 3D plant's keys are refused on the
+sagittal one by :func:`~.tables.refuse_elsewhere`), or the robot's
+:class:`~.ranges.Limits` where only the dimension differs (the arm's links).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from twmm_wbc.control.traction import TractionConfig
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.traction import TractionConfig
 
-from .engines import EXACT, PLANTS, check_engine
-from .scenario_ranges import MAX_WINDOWS, RANGES, Limits, ScenarioError, check_keys, show
-from .scenario_tables import SAGITTAL, Target, refuse_elsewhere
-from .sensors import SPEED_SOURCES
-from .terrain import FLAT, MAX_BUMPS, Bump, Terrain, refuse_on_exact
+from ..plant.engines import EXACT, PLANTS, check_engine
+from ..plant.terrain import FLAT, MAX_BUMPS, Bump, Terrain, refuse_on_exact
+from ..run.sensors import SPEED_SOURCES
+from .ranges import MAX_WINDOWS, RANGES, Limits, ScenarioError, check_keys, show
+from .tables import SAGITTAL, Target, refuse_elsewhere
 
 __all__ = ["MODEL_ERROR_KEYS", "PLANT_KEYS", "Disturbance", "PayloadSpec", "SensorSpec",
            "check_links", "parse_disturbances", "parse_model_errors", "parse_payloads",
@@ -146,7 +146,8 @@ _BUMP = {"height", "x", "length"}
 
 
 def _parse_bumps(path: str, bumps) -> tuple[Bump, ...]:
-    """[[plant.bumps]] as :class:`~.terrain.Bump` s (height, x [m]; length [m], 0.1 m absent)."""
+    """[[plant.bumps]] as :class:`~twmm_wbc.sim.plant.terrain.Bump` s (height, x [m]; length [m],
+    0.1 m absent)."""
     if not isinstance(bumps, list) or len(bumps) > MAX_BUMPS:
         raise ScenarioError(f"{path}: expected an array of at most {MAX_BUMPS} tables "
                             "([[plant.bumps]]: height, x, length)")  # fmt: skip
@@ -272,10 +273,10 @@ def parse_sensors(p: str, sens, target: Target | None = None) -> tuple[dict, dic
 
 
 def _parse_speed(path: str, spec) -> dict:
-    """[sensors.v]: ``source`` (:data:`~.sensors.SPEED_SOURCES`) and, with ``encoders+imu``,
-    the estimator's ``blend_s`` [s], ``slip_speed`` [m/s] (false: no slip detection) and
-    ``grip_s`` [s] (:class:`~twmm_wbc.traction.TractionConfig`), the accelerometer's
-    ``accel_noise`` and ``accel_bias`` [m/s^2] (default 0: ideal)."""
+    """[sensors.v]: ``source`` (:data:`~twmm_wbc.sim.run.sensors.SPEED_SOURCES`) and, with
+    ``encoders+imu``, the estimator's ``blend_s`` [s], ``slip_speed`` [m/s] (false: no slip
+    detection) and ``grip_s`` [s] (:class:`~twmm_wbc.control.traction.TractionConfig`), the
+    accelerometer's ``accel_noise`` and ``accel_bias`` [m/s^2] (default 0: ideal)."""
     check_keys(path, spec, {"source", "blend_s", "slip_speed", "grip_s", "accel_noise",
                             "accel_bias"})  # fmt: skip
     source = spec.get("source", "encoders")

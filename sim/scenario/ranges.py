@@ -80,7 +80,7 @@ def plant_limits() -> Limits:
     """The :class:`Limits` of the shipped robot, the plant of every scenario run."""
     import numpy as np
 
-    from twmm_wbc.robot_loading import load_robot
+    from twmm_wbc.robot.loading import load_robot
 
     r = load_robot().planar
     m = r.model
@@ -265,7 +265,8 @@ RANGES: dict[str, Range] = {
     "model_errors.link_com_scales[i]": _COM_SCALE,
     "controller.fall_limit_deg": Range(0.0, 90.0, "deg", "beyond 90 deg the body lies on the "
                                        "ground", open_lo=True, open_hi=True),
-    # 3D scenarios (robot = NAME; sim/scenario3d.py): the bounds shown are the paper's robot's
+    # 3D scenarios (robot = NAME; sim/scenario/deprecated.py): the bounds shown are the paper's
+    # robot's
     "initial.y": Range(-1000.0, 1000.0, "m", "3D: as initial.x, along world y"),
     "initial.psi_deg": Range(-360.0, 360.0, "deg", "3D: the heading, a turn either way"),
     "initial.v": Range(-5.0, 5.0, "m/s", "3D: the forward speed, as initial.dx"),
@@ -280,7 +281,8 @@ RANGES: dict[str, Range] = {
     "plant.mu": Range(0.0, 2.0, "N/N", "3D: the ground's friction coefficient; rubber on dry "
                       "asphalt is ~0.8-1, above 2 no real ground", open_lo=True),
     "sensors.v.blend_s": Range(0.0, 10.0, "s", "3D: how slowly the encoder speed corrects the "
-                               "integrated acceleration (twmm_wbc/traction.py)", open_lo=True),
+                               "integrated acceleration (twmm_wbc/control/traction.py)",
+                               open_lo=True),
     "sensors.v.slip_speed": Range(0.0, 5.0, "m/s", "3D: the encoder-vs-accelerometer "
                                   "disagreement that says a wheel slips", open_lo=True),
     "sensors.v.grip_s": Range(0.0, 1.0, "s", "3D: how long they must agree again"),
@@ -308,7 +310,7 @@ RANGES: dict[str, Range] = {
                               "initial.x"),
     "plant.bumps[i].length": Range(0.0, 10.0, "m", "3D, MuJoCo: its extent along x",
                                    open_lo=True),
-    # the controlled form of the 3D scenarios (sim/scenario3d_control.py)
+    # the controlled form of the 3D scenarios (sim/scenario/controlled.py)
     "commands.w": Range(-2.0 * math.pi, 2.0 * math.pi, "rad/s", "3D: the yaw rate, a turn a "
                         "second either way; the lateral margin limits it further at speed"),
     "commands.x_cog/y_cog/z_cog": Range(-0.5, 0.5, "m", "3D, about = \"start\": the arm CoG's "

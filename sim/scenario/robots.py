@@ -1,9 +1,9 @@
 """The 3D robots by name: the paper's robot (``paper``) and the shipped arm presets.
 
 One registry for ``twmm model --robot NAME`` and a 3D scenario's ``robot = NAME``: the names
-are ``paper`` (``robot/twmm.urdf`` as a :class:`~twmm_wbc.spatial_model.Robot`) and
-every preset of :func:`twmm_wbc.presets.preset_names` (an example-robot-data arm on its sized
-base, :func:`twmm_wbc.mount.mount_arm`); a user's preset file (``*.toml``) by its path.
+are ``paper`` (``twmm_wbc/robot/data/twmm.urdf`` as a :class:`~twmm_wbc.robot.robot.Robot`) and
+every preset of :func:`twmm_wbc.robot.presets.preset_names` (an example-robot-data arm on its sized
+base, :func:`twmm_wbc.robot.mount.mount_arm`); a user's preset file (``*.toml``) by its path.
 """
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ import functools
 from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.presets import is_preset_file
-from twmm_wbc.robot_loading import PAPER, load_robot, robot_specs
+from twmm_wbc.robot.loading import PAPER, load_robot, robot_specs
+from twmm_wbc.robot.presets import is_preset_file
 
 __all__ = [
     "MASS_KEYS",
@@ -24,18 +24,18 @@ __all__ = [
     "robot_names",
     "with_masses",
 ]
-from twmm_wbc.spatial_model import Robot
+from twmm_wbc.robot.robot import Robot
 
 
 def robot_names() -> list[str]:
     """Every 3D robot's name: ``paper`` first, then the presets (sorted;
-    :func:`twmm_wbc.robot_loading.robot_specs`)."""
+    :func:`twmm_wbc.robot.loading.robot_specs`)."""
     return robot_specs()
 
 
 def check_robot_name(name, where: str, base: Path | None = None) -> str:
     """The key of the 3D robot ``name``: a name of :func:`robot_names`, or the absolute path of
-    a preset file (``*.toml``, :func:`twmm_wbc.presets.load_preset`; a relative path is taken
+    a preset file (``*.toml``, :func:`twmm_wbc.robot.presets.load_preset`; a relative path is taken
     from ``base``, else the working directory).
 
     Args:

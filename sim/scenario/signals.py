@@ -1,5 +1,5 @@
 """Scenario commands: signals of time (constant, step, ramp, sine, table, hold), validated with
-the key path of every error and the range of their values (:mod:`.scenario_ranges`)."""
+the key path of every error and the range of their values (:mod:`.ranges`)."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
-from twmm_wbc.trajectory import INTERPOLATIONS, MAX_SAMPLES, Trajectory
+from twmm_wbc.planning.trajectory import INTERPOLATIONS, MAX_SAMPLES, Trajectory
 
-from .scenario_ranges import RANGES, Limits, Range, ScenarioError, check_keys, number, show
+from .ranges import RANGES, Limits, Range, ScenarioError, check_keys, number, show
 
 SIGNAL_KINDS = ("constant", "step", "ramp", "sine", "table", "hold")
 #: ``about``: what a target's value is measured from. ``"origin"``: the frame's zero (an
@@ -31,8 +31,8 @@ class Signal:
     to: linear between start and stop, constant outside), ``sine`` (amplitude, frequency [Hz],
     start, stop, offset: ``offset + A sin(2 pi f (t - start))`` on [start, stop), else offset),
     ``table`` (t [s], value, interpolation "linear" | "cubic": a
-    :class:`~twmm_wbc.trajectory.Trajectory` through the samples, the end values held outside
-    them; "cubic" is the clamped cubic spline, zero rate at both ends), ``hold`` (keep the
+    :class:`~twmm_wbc.planning.trajectory.Trajectory` through the samples, the end values held
+    outside them; "cubic" is the clamped cubic spline, zero rate at both ends), ``hold`` (keep the
     value at t = 0; only for the CoG commands). Angles carry ``unit``
     ("deg" or "rad"); values are converted to SI on load. A target may say what its value is
     measured from (``about``, one of :data:`ABOUT`); ``__call__`` gives the value as written,

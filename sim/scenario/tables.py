@@ -4,7 +4,7 @@
 of the schema that apply on one plant only, and :func:`refuse_elsewhere` refuses one on the
 other naming the key and why, so that a key means the same in every file. ``[initial]`` and
 ``[controller]`` are read here; ``[plant]``, ``[model_errors]``, ``[sensors]`` and
-``[[disturbances]]`` in :mod:`.scenario_plant`, ``[commands]`` in :mod:`.scenario_commands`.
+``[[disturbances]]`` in :mod:`.plant_tables`, ``[commands]`` in :mod:`.commands`.
 """
 
 from __future__ import annotations
@@ -13,13 +13,13 @@ import math
 from dataclasses import dataclass
 from functools import cached_property
 
-from twmm_wbc.config import ARM_TORQUES, ESTIMATOR_AUTO
+from twmm_wbc.control.config import ARM_TORQUES, ESTIMATOR_AUTO
+from twmm_wbc.control.planar_estimation import PayloadRLSConfig
+from twmm_wbc.control.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.estimation import PayloadRLSConfig
-from twmm_wbc.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 
-from .engines import SAGITTAL
-from .scenario_ranges import (
+from ..plant.engines import SAGITTAL
+from .ranges import (
     RANGES,
     Limits,
     ScenarioError,
@@ -34,7 +34,7 @@ __all__ = ["ESTIMATOR_OFF", "ONLY_ON", "SAGITTAL", "SPATIAL", "Target", "check_c
            "check_start_posture", "controller_choices", "parse_controller", "parse_initial",
            "refuse_elsewhere", "spatial_limits"]  # fmt: skip
 
-#: the 3D plants (:data:`~.engines.ENGINES`) as one side of :data:`ONLY_ON`
+#: the 3D plants (:data:`~twmm_wbc.sim.plant.engines.ENGINES`) as one side of :data:`ONLY_ON`
 SPATIAL = "3d"
 #: [controller] estimator: a registered estimator, "auto" or "none"
 ESTIMATOR_OFF = "none"
@@ -85,7 +85,7 @@ class Target:
 
     Attributes:
         robot: the scenario's name of the robot (``"paper"``, a preset, a preset file's path).
-        engine: the plant (:data:`~.engines.PLANTS`).
+        engine: the plant (:data:`~twmm_wbc.sim.plant.engines.PLANTS`).
     """
 
     robot: str
@@ -98,7 +98,8 @@ class Target:
 
     @property
     def side(self) -> str:
-        """:data:`~.engines.SAGITTAL` or :data:`SPATIAL` (the sides of :data:`ONLY_ON`)."""
+        """:data:`~twmm_wbc.sim.plant.engines.SAGITTAL` or :data:`SPATIAL` (the sides of
+        :data:`ONLY_ON`)."""
         return SAGITTAL if self.sagittal else SPATIAL
 
     @property
@@ -108,8 +109,8 @@ class Target:
 
     @cached_property
     def model(self):
-        """The 3D plant's robot model (:class:`~twmm_wbc.spatial_model.Robot`; loaded once)."""
-        from .robots3d import load_robot3d
+        """The 3D plant's robot model (:class:`~twmm_wbc.robot.robot.Robot`; loaded once)."""
+        from .robots import load_robot3d
 
         return load_robot3d(self.robot)
 
@@ -210,7 +211,7 @@ def _pitch(p: str, init: dict, q: list[float], lim: Limits, target: Target) -> f
     value = init.get("q0_deg", 0.0)
     if value == EQUILIBRIUM:
         if target.sagittal:
-            from twmm_wbc.robot_loading import load_robot
+            from twmm_wbc.robot.loading import load_robot
 
             q0 = load_robot().planar.static_equilibrium_pitch(q)
         else:
@@ -244,7 +245,7 @@ _DEFAULTS = {
               "estimator": ESTIMATOR_AUTO, "traction_mu": None, "ee_kp": None,
               "ee_kv": None, "k_lean": None},
 }  # fmt: skip
-#: keys of [controller] that take a number [their units in :data:`.scenario_ranges.RANGES`]
+#: keys of [controller] that take a number [their units in :data:`.ranges.RANGES`]
 _NUMBER_KEYS = ("traction_mu", "ee_kp", "ee_kv", "k_lean")
 #: keys of [controller] that configure the QP arm task only
 _QP_KEYS = ("qp_backend", "qp_fast")
@@ -263,7 +264,7 @@ def controller_choices(key: str, target: Target) -> tuple[str, ...] | None:
         return ARM_TORQUES
     if target.sagittal:
         return None
-    from .scenario3d_control import choices3d
+    from .controlled import choices3d
 
     return choices3d(key)
 
@@ -297,14 +298,15 @@ def parse_controller(p: str, ctrl, target: Target) -> dict:
                 raise ScenarioError(f"{path}: {show(value)} is not one of {', '.join(allowed)}")
         controller[key] = value
     if not target.sagittal and controller["arm_task"] == "cog-qp" and "qp_backend" not in ctrl:
-        from twmm_wbc.cog_qp3d import default_qp_backend
+        from twmm_wbc.control.cog_qp import default_qp_backend
 
         controller["qp_backend"] = default_qp_backend()
     return controller
 
 
 def _parse_payload_rls(path: str, table) -> PayloadRLSConfig:
-    """[controller.payload_rls]: fields of :class:`~twmm_wbc.estimation.PayloadRLSConfig`."""
+    """[controller.payload_rls]: fields of
+    :class:`~twmm_wbc.control.planar_estimation.PayloadRLSConfig`."""
     fields = PayloadRLSConfig.__dataclass_fields__
     check_keys(path, table, fields)
     values = {}
@@ -346,8 +348,8 @@ def check_controller_choices(controller: dict, given: dict[str, str], commands: 
                 f"(CoG tasks: {', '.join(_cog_tasks())})"
             )
     if initial is not None and "x_cog" in reads:
-        from twmm_wbc.posture import check_posture
-        from twmm_wbc.robot_loading import load_robot
+        from twmm_wbc.control.posture import check_posture
+        from twmm_wbc.robot.loading import load_robot
 
         try:
             check_posture(load_robot().planar, initial["q"], key="scenario.initial.q_deg")
@@ -361,9 +363,9 @@ def _cog_tasks() -> list[str]:
 
 # ----------------------------------------------------------------- a 3D robot's own checks
 def spatial_limits(robot, fall_limit_deg: float = 30.0) -> Limits:
-    """The :class:`~.scenario_ranges.Limits` of a 3D robot
-    (:class:`~twmm_wbc.spatial_model.Robot`: what its relative ranges use)."""
-    from .robots3d import nominal_masses
+    """The :class:`~.ranges.Limits` of a 3D robot
+    (:class:`~twmm_wbc.robot.robot.Robot`: what its relative ranges use)."""
+    from .robots import nominal_masses
 
     return Limits(
         n_arm=robot.n_arm,
@@ -382,10 +384,10 @@ def spatial_limits(robot, fall_limit_deg: float = 30.0) -> Limits:
 
 def check_start_posture(p: str, robot, q: list, control) -> None:
     """Refuse a start posture at which the 3D controller's CoG task is singular (naming
-    ``initial.q_deg``); ``control``: the :class:`~.scenario3d_control.Control3D`."""
-    from twmm_wbc.posture import check_posture
+    ``initial.q_deg``); ``control``: the :class:`~.controlled.Control3D`."""
+    from twmm_wbc.control.posture import check_posture
 
-    from .scenario3d_control import cog_rows
+    from .controlled import cog_rows
 
     task = control.settings["arm_task"]
     if task not in ("cog", "cog-qp"):

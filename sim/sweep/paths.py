@@ -11,7 +11,7 @@ from __future__ import annotations
 import re
 from typing import Any
 
-from ..scenario_ranges import ScenarioError, show
+from ..scenario.ranges import ScenarioError, show
 
 _KEY = r"[A-Za-z_][A-Za-z0-9_]*"
 PATH_PATTERN = re.compile(rf"{_KEY}(\[\d+\])*(\.{_KEY}(\[\d+\])*)*")

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..scenario import PAPER, is_3d
+from ..scenario.parse import PAPER, is_3d
 from .run_point import ESTIMATE_COLUMNS, ESTIMATE_COLUMNS_3D, replay_scenario
 from .spec import Axis, Point, SweepSpec, expand
 from .tomlwrite import dumps
@@ -456,7 +456,7 @@ def true_parameters(rows: Rows, robot=None) -> dict[str, np.ndarray]:
     payload``, or a 3D study's ``plant.payloads[0].mass``, picked up unknown), the body's first
     moment across its axis (0: the body CoM is on it) [kg m]. Missing columns: no
     correction."""
-    from twmm_wbc.robot_loading import load_robot
+    from twmm_wbc.robot.loading import load_robot
 
     robot = load_robot().planar if robot is None else robot
     masses = [robot.model.inertias[j].mass for j in robot.arm_ids]
@@ -593,7 +593,7 @@ def write_report(spec: SweepSpec, table, folder: Path, wall_time: float | None =
         images.append(folder / "heatmap.png")
     robot = None
     if is_3d(spec.base):  # the estimates' truth: the 3D study's robot as shipped
-        from ..robots3d import load_robot3d
+        from ..scenario.robots import load_robot3d
 
         robot = load_robot3d(spec.base.get("robot", PAPER))
     if plot_estimates(rows, folder / "estimates.png", robot):

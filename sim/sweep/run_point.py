@@ -14,10 +14,10 @@ import socket
 import time
 from typing import Any
 
-from ..experiments import run_scenario
-from ..metrics import MetricsAccumulator
-from ..runner import log_columns
-from ..scenario import is_3d, parse_scenario
+from ..run.experiments import run_scenario
+from ..run.metrics import MetricsAccumulator
+from ..run.runner import log_columns
+from ..scenario.parse import is_3d, parse_scenario
 from .search import largest_surviving
 from .spec import Point, Search, with_value
 
@@ -72,7 +72,7 @@ def metric_columns(base: dict) -> tuple[tuple[tuple[str, str], ...], tuple[str, 
 def _run3d(sc) -> dict[str, Any]:
     """Run a 3D scenario: its run.json numbers as row columns (the contact event in its own
     columns)."""
-    from ..runner3d import run_scenario3d
+    from ..run.policy import run_scenario3d
 
     res = run_scenario3d(sc, keep_rows=KEEP_ROWS)
     log, m = res.log, res.metrics

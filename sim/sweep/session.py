@@ -22,7 +22,7 @@ import pyarrow as pa
 
 from twmm_wbc.errors import TwmmInputError
 
-from ..logio import claim_folder, write_reason
+from ..run.logio import claim_folder, write_reason
 from . import table
 from .execute import LOCALHOST, connect, run_points, warm_up_workers
 from .lock import OutLock, check_free
@@ -108,7 +108,7 @@ def check_resume(out: Path, spec: SweepSpec) -> None:
 
 def _create(out: Path, next_free: bool) -> Path:
     """Create the new output folder ``out`` (and its parents), or with ``next_free`` the first
-    free one of ``out``, ``<out>-2``, ... (:func:`~twmm_wbc.sim.logio.claim_folder`); the folder
+    free one of ``out``, ``<out>-2``, ... (:func:`~twmm_wbc.sim.run.logio.claim_folder`); the folder
     created.
 
     Raises:

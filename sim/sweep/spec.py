@@ -32,7 +32,7 @@ or the scenario's own ``scenario.plant.payload`` for a value the scenario refuse
 dimension) times ``samples`` draws of the random axes. Sample ``s`` of every grid point draws
 from the same seed (common random numbers: each controller of a grid axis meets the same model
 errors), derived from the spec's seed and ``s`` by :class:`numpy.random.SeedSequence`. Every
-point is validated with :func:`~twmm_wbc.sim.scenario.parse_scenario` before anything runs.
+point is validated with :func:`~twmm_wbc.sim.scenario.parse.parse_scenario` before anything runs.
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ from typing import Any
 
 import numpy as np
 
-from ..scenario import (
+from ..scenario.parse import (
     BUILTIN,
     BUILTIN_3D,
     NAME_PATTERN,
@@ -57,7 +57,7 @@ from ..scenario import (
     is_3d,
     parse_scenario,
 )
-from ..scenario_ranges import (
+from ..scenario.ranges import (
     MAX_FILE_BYTES,
     ScenarioError,
     check_keys,
@@ -241,8 +241,8 @@ def base_toml(base, spec_dir: Path) -> dict:
 def nominal_value(data: dict, tokens: tuple, path: str) -> Any:
     """The value a relative axis multiplies: the scenario's, else the robot's nominal value
     of a [model_errors] / [plant] robot key (the plant's robot, e.g. ``model_errors.l0`` is
-    0.14 m; a 3D scenario's robot's masses, :func:`~..robots3d.nominal_masses`), else
-    KeyError (also for a key the robot's model cannot change)."""
+    0.14 m; a 3D scenario's robot's masses, :func:`~twmm_wbc.sim.scenario.robots.nominal_masses`),
+    else KeyError (also for a key the robot's model cannot change)."""
     try:
         return get_path(data, tokens)
     except KeyError:
@@ -268,7 +268,7 @@ def _nominal(data: dict) -> dict:
         return plant_limits().nominal
     from twmm_wbc.errors import TwmmInputError
 
-    from ..robots3d import load_robot3d, nominal_masses
+    from ..scenario.robots import load_robot3d, nominal_masses
 
     try:
         return nominal_masses(load_robot3d(data.get("robot", PAPER)))

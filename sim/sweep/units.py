@@ -1,6 +1,6 @@
 """The unit of a scenario key path (``plant.payload`` -> ``kg``), for a sweep's labels.
 
-The units come from the scenario's range table (:data:`~twmm_wbc.sim.scenario_ranges.RANGES`,
+The units come from the scenario's range table (:data:`~twmm_wbc.sim.scenario.ranges.RANGES`,
 where every number of a scenario file has its interval and unit): its keys are patterns (``*``
 any command or sensor, ``[i]`` / ``[k]`` any index, ``a/b`` either key), matched here against a
 concrete path. A command's parameters (``commands.x_cog.to``) are in the command's unit (an
@@ -13,7 +13,7 @@ from __future__ import annotations
 import functools
 import re
 
-from ..scenario_ranges import RANGES
+from ..scenario.ranges import RANGES
 
 #: a command's parameters that are in the command's own unit (the rest: times, frequency)
 _LEVEL_KEYS = ("value", "before", "after", "from", "to", "offset", "amplitude")

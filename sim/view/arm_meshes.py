@@ -1,6 +1,6 @@
 """The visual meshes of a mounted arm, from example-robot-data, placed on the mounted robot.
 
-:func:`~twmm_wbc.mount.mount_arm` builds the arm's kinematics and inertias only; the viewer
+:func:`~twmm_wbc.robot.mount.mount_arm` builds the arm's kinematics and inertias only; the viewer
 draws the arm with its real meshes. :func:`arm_meshes` loads the arm's visual geometry with
 example-robot-data's loader (the URDF's ``<visual>`` meshes through Pinocchio, with the
 package folders the loader uses; the Z1 and the Panda ship Collada ``.dae`` files), takes each
@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.spatial_model import Robot
+from twmm_wbc.robot.robot import Robot
 
 
 @dataclass(frozen=True)
@@ -56,7 +56,7 @@ class _Visual:
 def arm_source(robot: Robot) -> str | None:
     """The example-robot-data name the robot's arm came from (None: not from there).
 
-    :func:`~twmm_wbc.mount.mount_arm` records it (``robot.arm_source``): a preset's
+    :func:`~twmm_wbc.robot.mount.mount_arm` records it (``robot.arm_source``): a preset's
     ``[arm] source``, or the name the arm was mounted from.
     """
     import example_robot_data
@@ -102,7 +102,7 @@ def arm_meshes(robot: Robot) -> list[ArmMesh]:
     example-robot-data: it is drawn with rods then).
 
     Args:
-        robot: a robot built by :func:`~twmm_wbc.mount.mount_arm` (a preset or a name).
+        robot: a robot built by :func:`~twmm_wbc.robot.mount.mount_arm` (a preset or a name).
 
     Returns:
         One :class:`ArmMesh` per visual mesh of the arm's URDF.

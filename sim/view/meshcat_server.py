@@ -22,7 +22,7 @@ import threading
 
 from twmm_wbc.errors import TwmmInputError
 
-from .hosts import LOCALHOST, url_host
+from ..hosts import LOCALHOST, url_host
 
 #: seconds to wait for the server to say where it listens (then it is ended) [s]
 START_TIMEOUT = 60.0
@@ -72,7 +72,7 @@ def serve(host: str) -> int:
 
 def server_command(host: str) -> list[str]:
     """The command that starts a server of this module listening on ``host``."""
-    return [sys.executable, "-u", "-m", "twmm_wbc.sim.meshcat_server", "--host", host]
+    return [sys.executable, "-u", "-m", "twmm_wbc.sim.view.meshcat_server", "--host", host]
 
 
 class MeshcatServer:
@@ -82,7 +82,8 @@ class MeshcatServer:
     cannot start, what it said goes to stderr.
 
     Args:
-        host: where its web server listens (checked with :func:`~.hosts.check_host` by the CLI).
+        host: where its web server listens (checked with :func:`~twmm_wbc.sim.hosts.check_host` by
+            the CLI).
 
     Attributes:
         proc: the server process; url: its page (the address it bound); zmq_url: where the
@@ -174,7 +175,7 @@ class ServedView:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m twmm_wbc.sim.meshcat_server --host HOST``: serve until terminated."""
+    """``python -m twmm_wbc.sim.view.meshcat_server --host HOST``: serve until terminated."""
     p = argparse.ArgumentParser(description="a meshcat server listening on one host")
     p.add_argument("--host", default=LOCALHOST)
     args = p.parse_args(argv)

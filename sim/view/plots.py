@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .plots import _plt, min_span, time_axis
+from .sagittal_plots import _plt, min_span, time_axis
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -155,8 +155,8 @@ def _panels(cols: dict, mu: float | None, waypoints: Sequence = ()) -> list:
 
 def build_figure3d(cols: dict, mu: float | None = None, title: str = "",
                    event: dict | None = None, waypoints: Sequence = ()) -> Figure:  # fmt: skip
-    """The panels of a 3D run's log (:func:`~.runner3d.log_columns3d`), three to a row, each
-    lettered in reading order; a panel with nothing to show is not drawn.
+    """The panels of a 3D run's log (:func:`~twmm_wbc.sim.run.policy.log_columns3d`), three to a
+    row, each lettered in reading order; a panel with nothing to show is not drawn.
 
     The axle midpoint's path x-y [m] seen from above (equal axes), its start and end marked
     (and the waypoints, numbered, when given);

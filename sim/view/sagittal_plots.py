@@ -2,7 +2,7 @@
 
 :func:`build_figure` draws the panels and returns the matplotlib ``Figure`` (what the tests
 inspect); :func:`plot_run` and :func:`plot_overlay` save it as a PNG. :func:`time_axis` and
-:func:`min_span` are the axis helpers the 3D figure (:mod:`.plots3d`) shares.
+:func:`min_span` are the axis helpers the 3D figure (:mod:`.plots`) shares.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from twmm_wbc.estimation import PayloadRLSConfig
+from twmm_wbc.control.planar_estimation import PayloadRLSConfig
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes

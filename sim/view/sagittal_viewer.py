@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.model import PlanarRobot
+from twmm_wbc.robot.planar import PlanarRobot
 
-from .hosts import LOCALHOST
+from ..hosts import LOCALHOST
 from .meshcat_server import ServedView
 
 CoG_COLOR = 0xE02020

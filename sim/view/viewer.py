@@ -1,7 +1,7 @@
 """meshcat views of a 3D run: the robot driving on a floor grid, its path, the end-effector
 target and the target's path, the view following the robot.
 
-The 3D robots are Pinocchio models without a geometry model (:func:`~twmm_wbc.mount.mount_arm`
+The 3D robots are Pinocchio models without a geometry model (:func:`~twmm_wbc.robot.mount.mount_arm`
 builds kinematics and inertias only). An arm from example-robot-data (the Z1, the Panda, ...)
 is drawn with its real visual meshes (:func:`~.arm_meshes.arm_meshes`); another arm (the
 paper's robot's) as one rod per link from a joint's origin to the next (the last to the end
@@ -13,7 +13,7 @@ with end-effector windows, the target is a green ball moving with the command an
 green line. The scene's root moves so that the robot stays where the camera looks.
 
 :func:`record_html3d` writes one self-contained HTML file (the approach of
-:mod:`.viewer`: meshcat's commands packed as its server packs them, replayed by its own
+:mod:`.sagittal_viewer`: meshcat's commands packed as its server packs them, replayed by its own
 JavaScript inlined in the page); :class:`LiveViewer3D` streams to a local meshcat server.
 """
 
@@ -26,12 +26,12 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.spatial_model import Robot
+from twmm_wbc.robot.robot import Robot
 
+from ..hosts import LOCALHOST
 from .arm_meshes import arm_meshes
-from .hosts import LOCALHOST
 from .meshcat_server import ServedView
-from .viewer import (
+from .sagittal_viewer import (
     GRID_COLOR,
     ROOT,
     _html,

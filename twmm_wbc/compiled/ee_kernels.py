@@ -1,6 +1,6 @@
 """The end-effector task's compiled kernels: its reference accelerations and the correction.
 
-The law is :mod:`twmm_wbc.ee_task`'s (the correction (J2 P1)+ (b2 - J2 q_ddot_1) in the CoG
+The law is :mod:`twmm_wbc.control.ee_task`'s (the correction (J2 P1)+ (b2 - J2 q_ddot_1) in the CoG
 task's null space); here are its closed-form solves on preallocated work arrays (the CoG
 task's m1 x m1 inverse by its adjugate, the 3 x 3 or 6 x 6 by Cholesky), the reference
 accelerations of the position (a world target seen from the moving vehicle frame) and of the
@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import math
 
+from ..control.rotations import rotation_log
 from .jit import kernel
-from .rotations import rotation_log
 
 
 @kernel

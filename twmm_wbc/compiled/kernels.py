@@ -2,8 +2,8 @@
 
 The measurement into the chart, the rates and the sagittal (planar) state; the inverse
 dynamics' feed-forward of the arm; the velocity loop's slow coordinates (the reduced dynamics
-in the planar coordinates are :func:`~twmm_wbc.sagittal.sagittal_dynamics`, beside the
-sagittal view). None of them knows the compiled tick's buffer (:mod:`twmm_wbc.compiled_tick`).
+in the planar coordinates are :func:`~twmm_wbc.robot.sagittal.sagittal_dynamics`, beside the
+sagittal view). None of them knows the compiled tick's buffer (:mod:`twmm_wbc.compiled.tick`).
 """
 
 from __future__ import annotations

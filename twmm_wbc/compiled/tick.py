@@ -1,7 +1,7 @@
 # Long file: the one module that knows the buffer layout (issue #20 item 3).
 """The 3D controller's compiled tick: the one module that knows its packed buffer.
 
-:class:`~twmm_wbc.controller.Controller` composes its parts (the
+:class:`~twmm_wbc.control.controller.Controller` composes its parts (the
 model terms, the lateral margin, the CoG task, the velocity and heading loops, the pitch
 model, the balancer, the wheel and joint DOBs) and runs each tick one of two ways:
 
@@ -16,8 +16,8 @@ model, the balancer, the wheel and joint DOBs) and runs each tick one of two way
 
 The buffer (:class:`TickBuffer`) holds the tick's own arrays (:class:`TickArrays`) and, for
 the compiled tick, the parts' arrays (each part declares the arrays it keeps,
-:class:`~twmm_wbc.packed.KeptArrays`, and is handed its views once, when the buffer is built;
-its Python methods then work on the same numbers). The layout is declared once,
+:class:`~twmm_wbc.compiled.packed.KeptArrays`, and is handed its views once, when the buffer is
+built; its Python methods then work on the same numbers). The layout is declared once,
 :data:`LAYOUT` (then the integer arrays of :data:`INDEX_ENTRIES`): :class:`Slot`, generated
 from it, names an entry in the kernels, :class:`Const` a constant, and the offsets are
 computed from the declared shapes. The tick's arithmetic is the parts' kernels', so both ways
@@ -31,19 +31,20 @@ from enum import IntEnum
 
 import numpy as np
 
-from .balance import BacksteppingBalancer, backstepping_law
-from .cog_qp3d import SpatialQPCoGTask
-from .cog_task3d import SpatialCoGTask, hold_rows, lateral_command, select_rows, task_tick3
-from .jit import kernel
-from .joint_hold import JointHold, hold_reference
-from .lateral import DDY_CMD, DY_CMD, Y_CMD, LateralMargin, lateral_update
-from .observers import DisturbanceObserver, JointDOB, WheelDOB, joint_torques, wheel_torques
-from .packed import KeptArrays, kept_arrays
-from .pitch_model import VDIPPitchModel
-from .spatial_kernels import XZ, id_feedforward, load_measurement, slow_coordinates
-from .spatial_terms import SpatialTerms, pin_inputs, vehicle_terms
-from .vdip import vdip_pitch_model
-from .velocity import (
+from ..control.balance import BacksteppingBalancer, backstepping_law
+from ..control.cog_qp import SpatialQPCoGTask
+from ..control.cog_task import SpatialCoGTask, hold_rows, lateral_command, select_rows, task_tick3
+from ..control.joint_hold import JointHold, hold_reference
+from ..control.lateral import DDY_CMD, DY_CMD, Y_CMD, LateralMargin, lateral_update
+from ..control.observers import (
+    DisturbanceObserver,
+    JointDOB,
+    WheelDOB,
+    joint_torques,
+    wheel_torques,
+)
+from ..control.pitch_model import VDIPPitchModel
+from ..control.velocity import (
     DLEAN,
     EQ_PLAN,
     LEAN_FF,
@@ -53,7 +54,12 @@ from .velocity import (
     follow_equilibrium,
     velocity_reference,
 )
-from .yaw import W_REF, YawLoop, yaw_update
+from ..control.yaw import W_REF, YawLoop, yaw_update
+from ..robot.terms import SpatialTerms, pin_inputs, vehicle_terms
+from ..robot.vdip import vdip_pitch_model
+from .jit import kernel
+from .kernels import XZ, id_feedforward, load_measurement, slow_coordinates
+from .packed import KeptArrays, kept_arrays
 
 #: The constants of the tick (:attr:`TickArrays.const`): R, W [m], gravity [m/s^2], dt [s],
 #: the velocity loop's lever L [m] and path length at reset s0 [m], the wheel torque limit
@@ -71,7 +77,7 @@ class TickArrays(KeptArrays):
     """The controller's own arrays of one tick (the first entries of the buffer).
 
     Args:
-        robot: the :class:`~twmm_wbc.spatial_model.Robot`.
+        robot: the :class:`~twmm_wbc.robot.robot.Robot`.
 
     Attributes:
         const: the constants, by :class:`Const`. c, nu: the chart and its rates.
@@ -105,8 +111,8 @@ class TickArrays(KeptArrays):
 #: The buffer, declared once: per owner in the buffer's order (the tick's own arrays, then
 #: the parts by their path from the controller's :meth:`parts`, a dotted path for a part's
 #: part), the exact class the compiled tick needs there and the arrays of it the buffer holds,
-#: in order (names the part declares, :attr:`~twmm_wbc.packed.KeptArrays.KEPT`). The offsets
-#: come from the parts' declared shapes. (The table is here, not gathered from the parts'
+#: in order (names the part declares, :attr:`~twmm_wbc.compiled.packed.KeptArrays.KEPT`). The
+# offsets : come from the parts' declared shapes. (The table is here, not gathered from the parts'
 #: classes: the kernels below read its slots as constants, and numba's on-disk cache is
 #: invalidated by an edit of this file only.)
 LAYOUT: tuple[tuple[str, type, tuple[str, ...]], ...] = (
@@ -224,7 +230,7 @@ class TickBuffer:
     """The controller's packed buffer ``f`` and its layout array ``lay`` (module docstring).
 
     Args:
-        robot: the :class:`~twmm_wbc.spatial_model.Robot`.
+        robot: the :class:`~twmm_wbc.robot.robot.Robot`.
         parts: the controller's parts (its ``parts()``): when they are a compiled
             configuration (:func:`compiled_configuration`) each of its parts of
             :data:`LAYOUT` is handed its views; else (or None) the general path runs and the
@@ -292,8 +298,8 @@ def _entry(F, lay, k):
 
 @kernel
 def load_inputs(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, F, lay):
-    """:func:`~twmm_wbc.spatial_kernels.load_measurement`, then (if the values are finite)
-    Pinocchio's inputs of the chart and rates (:func:`~twmm_wbc.spatial_terms.pin_inputs`),
+    """:func:`~twmm_wbc.compiled.kernels.load_measurement`, then (if the values are finite)
+    Pinocchio's inputs of the chart and rates (:func:`~twmm_wbc.robot.terms.pin_inputs`),
     in one call on the buffer ``F`` with its layout ``lay``; False if any value is not
     finite."""
     K = _entry(F, lay, Slot.TICK_CONST)
@@ -319,10 +325,10 @@ def load_inputs(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, F,
 @kernel
 def terms_and_margin(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass,
                      chain):  # fmt: skip
-    """The model terms (:func:`~twmm_wbc.spatial_terms.vehicle_terms` of Pinocchio's Mf, hf,
+    """The model terms (:func:`~twmm_wbc.robot.terms.vehicle_terms` of Pinocchio's Mf, hf,
     oM, com, vcom, acom, Js; with ``chain`` the planar chain's, of the world-frame com and
     Js) and the lateral margin
-    (:func:`~twmm_wbc.lateral.lateral_update`): the first step of either arm task's tick.
+    (:func:`~twmm_wbc.control.lateral.lateral_update`): the first step of either arm task's tick.
     Returns the yaw rate the margin allows, w_max [rad/s]."""
     c = _entry(F, lay, Slot.TICK_C)
     nu = _entry(F, lay, Slot.TICK_NU)
@@ -389,7 +395,7 @@ def tail_rest(F, lay, qdd, arm_mass, velocity_mode, follow, q0_eq, dq0_eq, ddq0_
     the heading loop, the balance layer on the sagittal projection (the x, z rows of the arm
     CoG, the VDIP of eq. 33-35 into the pitch model, the balancer of eq. 36), the wheel DOB
     (eq. 5-6; dv = R ddqw and the yaw acceleration), with arm_torque "id" the inverse
-    dynamics' feed-forward (:func:`~twmm_wbc.spatial_kernels.id_feedforward`) and the joint
+    dynamics' feed-forward (:func:`~twmm_wbc.compiled.kernels.id_feedforward`) and the joint
     DOB (eq. 45, into ``tau_arm``). Returns (ddqw [rad/s^2], tau_r, tau_l [N m], dw_ref
     [rad/s^2])."""
     c = _entry(F, lay, Slot.TICK_C)
@@ -454,17 +460,17 @@ def spatial_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, t
                  chain, hold_cmd, lean_cmd, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd,
                  tau_arm):  # fmt: skip
     """The tick after Pinocchio's, in one call (:func:`tail_head`, then :func:`tail_rest` on
-    the CoG task's solution): the model terms (:func:`~twmm_wbc.spatial_terms.vehicle_terms`
+    the CoG task's solution): the model terms (:func:`~twmm_wbc.robot.terms.vehicle_terms`
     of Pinocchio's Mf, hf, oM, com, vcom, acom, Js; with ``chain`` the planar chain's), the
     lateral margin
-    (:func:`~twmm_wbc.lateral.lateral_update`), the CoG task's command (with ``hold_cmd`` the
-    held CoG, :func:`~twmm_wbc.cog_task3d.hold_rows`; with ``lean_cmd`` the margin's y,
-    :func:`~twmm_wbc.cog_task3d.lateral_command`) and tick
-    (:func:`~twmm_wbc.cog_task3d.task_tick3`), with ``velocity_mode`` the equilibrium
-    follower and the velocity loop (:func:`~twmm_wbc.velocity.velocity_reference`; else the
+    (:func:`~twmm_wbc.control.lateral.lateral_update`), the CoG task's command (with ``hold_cmd``
+    the held CoG, :func:`~twmm_wbc.control.cog_task.hold_rows`; with ``lean_cmd`` the margin's y,
+    :func:`~twmm_wbc.control.cog_task.lateral_command`) and tick
+    (:func:`~twmm_wbc.control.cog_task.task_tick3`), with ``velocity_mode`` the equilibrium
+    follower and the velocity loop (:func:`~twmm_wbc.control.velocity.velocity_reference`; else the
     pitch reference in the buffer is the command's) at the commanded speed v_cmd [m/s] about
     the equilibrium pitch q0_eq [rad] with its rates [rad/s, rad/s^2], the heading loop at the
-    commanded yaw rate w_cmd [rad/s] (:func:`~twmm_wbc.yaw.yaw_update`) and the balance and
+    commanded yaw rate w_cmd [rad/s] (:func:`~twmm_wbc.control.yaw.yaw_update`) and the balance and
     actuation of :func:`tail_rest`. Returns (ddqw [rad/s^2], tau_r, tau_l [N m], dw_ref
     [rad/s^2], V, det); with det not above 1e-18 (a singular task, which the caller raises)
     it stops after the task.
@@ -486,7 +492,7 @@ def hold_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, tota
               q_cmd, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm):  # fmt: skip
     """The tick after Pinocchio's with the joint hold, in one call: :func:`terms_and_margin`,
     the hold's accelerations towards the posture ``q_cmd`` [rad]
-    (:func:`~twmm_wbc.joint_hold.hold_reference` on the sagittal state) and
+    (:func:`~twmm_wbc.control.joint_hold.hold_reference` on the sagittal state) and
     :func:`tail_rest` on them (the velocity loop about the equilibrium q0_eq [rad] with its
     rates, which the hold does not move: no equilibrium follower). Arguments as
     :func:`spatial_tail`'s. Returns (ddqw [rad/s^2], tau_r, tau_l [N m], dw_ref

@@ -17,11 +17,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..compiled.jit import kernel
+from ..compiled.packed import KeptArrays, kept_arrays
+from ..validation import positive, positive_fields
 from .interfaces import Balancer
-from .jit import kernel
-from .packed import KeptArrays, kept_arrays
 from .registry import register_balancer
-from .validation import positive, positive_fields
 
 
 @dataclass(frozen=True)
@@ -92,7 +92,8 @@ class BacksteppingBalancer(KeptArrays, Balancer):
     """
 
     name = "backstepping"
-    #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`)
+    #: the arrays a compiled tick keeps in its buffer
+    # (:class:`~twmm_wbc.compiled.packed.KeptArrays`)
     KEPT = kept_arrays(gains="_gains", state="state")
 
     def __init__(self, gains: BalanceGains | None = None, dt: float = 1e-3):

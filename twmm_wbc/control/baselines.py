@@ -1,7 +1,7 @@
 """Baseline pitch controllers with the balancer's interface: the paper's linear PD, and an LQR.
 
 Both output a wheel angular acceleration reference [rad/s^2] from the pitch error, like
-:class:`~twmm_wbc.balance.BacksteppingBalancer`, so the controller can swap them by name.
+:class:`~twmm_wbc.control.balance.BacksteppingBalancer`, so the controller can swap them by name.
 """
 
 from __future__ import annotations
@@ -10,10 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..validation import positive, positive_fields
 from .interfaces import Balancer
 from .observers import wheel_nominal_inertia
 from .registry import register_balancer
-from .validation import positive, positive_fields
 
 
 @dataclass(frozen=True)
@@ -97,9 +97,9 @@ class LQRWeights:
 class LQRBalancer(Balancer):
     """LQR on the pitch dynamics linearised with Pinocchio about the equilibrium.
 
-    It reads the planar model (``robot``: a planar :class:`~twmm_wbc.model.PlanarRobot`, or a 3D
-    robot's :class:`~twmm_wbc.sagittal.SagittalView`, which the registry hands it on a mounted
-    arm): the static equilibrium, the reduced M and the gravity's Jacobian.
+    It reads the planar model (``robot``: a planar :class:`~twmm_wbc.robot.planar.PlanarRobot`, or a
+    3D robot's :class:`~twmm_wbc.robot.sagittal.SagittalView`, which the registry hands it on a
+    mounted arm): the static equilibrium, the reduced M and the gravity's Jacobian.
 
     With the arm held and the wheels acceleration-controlled, the pitch obeys
     ``q0_ddot = a (q0 - q0_eq) + b u`` near the static equilibrium ``q0_eq``; ``b = -beta``

@@ -1,9 +1,9 @@
 """The built-in parts: importing this module puts each of them in its registry.
 
 ``twmm_wbc/__init__.py`` imports it before any other module of the package, so the registries
-(:mod:`twmm_wbc.registry`) list the shipped balancers, arm tasks, pitch models and estimators,
-in their order, before any user code runs. Each part registers itself, with a decorator, when
-its module is first imported; :func:`register_builtins` imports the modules in the order that
+(:mod:`twmm_wbc.control.registry`) list the shipped balancers, arm tasks, pitch models and
+estimators, in their order, before any user code runs. Each part registers itself, with a decorator,
+when its module is first imported; :func:`register_builtins` imports the modules in the order that
 fixes the registries' order of names (``cog``, ``hold``, ``cog-qp``; each name's planar
 constructor before its 3D one), which ``--help`` and the error messages show. It has to run
 first: the controller's modules import some of these in another order.
@@ -17,14 +17,14 @@ import importlib
 MODULES = (
     "balance",  # balancers: backstepping
     "baselines",  # pd, lqr
-    "cog_task",  # arm tasks on the planar robot: cog
+    "planar_cog_task",  # arm tasks on the planar robot: cog
     "joint_hold",  # hold (both kinds)
-    "qp",  # cog-qp
-    "cog_task3d",  # the 3D robot's cog
-    "cog_qp3d",  # the 3D robot's cog-qp
+    "planar_cog_qp",  # cog-qp
+    "cog_task",  # the 3D robot's cog
+    "cog_qp",  # the 3D robot's cog-qp
     "pitch_model",  # pitch models: vdip, model
-    "estimation",  # estimators: payload-rls
-    "spatial_estimation",  # the 3D robot's payload-rls
+    "planar_estimation",  # estimators: payload-rls
+    "estimation",  # the 3D robot's payload-rls
     "inertial_estimation",  # inertial-rls
 )
 

@@ -1,9 +1,9 @@
 """The 3D CoG task as a QP with joint position, velocity and torque limits (arm task "cog-qp").
 
 The workspace PD (eq. 50), the workspace DOB and the null-space term are those of
-:class:`~twmm_wbc.cog_task3d.SpatialCoGTask` (its compiled tick, unchanged); the solution is
-the QP of :mod:`twmm_wbc.qp` (one implementation of the bounds, the backends and the fallbacks
-for the planar and the 3D task) on the task's m rows:
+:class:`~twmm_wbc.control.cog_task.SpatialCoGTask` (its compiled tick, unchanged); the solution is
+the QP of :mod:`twmm_wbc.control.planar_cog_qp` (one implementation of the bounds, the backends and
+the fallbacks for the planar and the 3D task) on the task's m rows:
 
     minimise    1/2 (qdd - qdd_des)^T W (qdd - qdd_des)
     subject to  J qdd = b,   lb <= qdd_arm <= ub,   |qdd_0| <= pitch_accel_bound
@@ -15,7 +15,7 @@ active the QP returns the pseudo-inverse solution, and with bounds active the W-
 solution that keeps the CoG task exact inside the limits (or the soft, then clipped,
 fallback; ``status``).
 
-**With the end-effector task** (:mod:`twmm_wbc.ee_task`) the controller computes the
+**With the end-effector task** (:mod:`twmm_wbc.control.ee_task`) the controller computes the
 prioritized solution as with ``"cog"`` (the CoG pseudo-inverse, then the end-effector's
 null-space correction, which keeps J qdd unchanged) and passes it to :meth:`limit` as qdd_des:
 it still satisfies J qdd = b, so with no bound active the QP returns it unchanged, and with
@@ -31,12 +31,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .cog_task import RHS, achieved_task, wpi_solve
-from .cog_task3d import SpatialCoGGains, SpatialCoGTask, task_rows, wpi_solve3
+from ..validation import as_vector
+from .cog_task import SpatialCoGGains, SpatialCoGTask, task_rows, wpi_solve3
 from .observers import TAU_PREV
-from .qp import FAST_BACKENDS, STATUS_CODES, JointLimitQP, installed_backends
+from .planar_cog_qp import FAST_BACKENDS, STATUS_CODES, JointLimitQP, installed_backends
+from .planar_cog_task import RHS, achieved_task, wpi_solve
 from .registry import register_arm_task
-from .validation import as_vector
 
 __all__ = ["SpatialQPCoGTask", "default_qp_backend"]
 
@@ -58,7 +58,7 @@ class SpatialQPCoGTask(JointLimitQP, SpatialCoGTask):
     """The 3D CoG task solved as a QP with the joint limits (module docstring).
 
     Args:
-        robot: the controller's model (a :class:`~twmm_wbc.spatial_model.Robot`;
+        robot: the controller's model (a :class:`~twmm_wbc.robot.robot.Robot`;
             limits from its URDF).
         rows: the task's rows of (x, y, z), as :class:`SpatialCoGTask`'s.
         gains: the task's gains; dt: sample time [s].
@@ -68,7 +68,7 @@ class SpatialQPCoGTask(JointLimitQP, SpatialCoGTask):
         eps: solver tolerance; rho: task weight of the soft fallback.
         lower, upper: override the position limits [rad] (e.g. a tightened limit).
         pitch_accel_bound: bound on the passive pitch's entry [rad/s^2] (see
-            :class:`~twmm_wbc.qp.QPCoGTask`).
+            :class:`~twmm_wbc.control.planar_cog_qp.QPCoGTask`).
     """
 
     def __init__(
@@ -98,7 +98,7 @@ class SpatialQPCoGTask(JointLimitQP, SpatialCoGTask):
 
     @classmethod
     def from_config(cls, robot, config) -> SpatialQPCoGTask:
-        """The task of :class:`~twmm_wbc.config.ControllerConfig` on
+        """The task of :class:`~twmm_wbc.control.config.ControllerConfig` on
         ``robot``: its rows, gains, QP backend, horizon and limits."""
         return cls(robot, task_rows(robot, config.cog.rows), config.cog, config.dt,
                    backend=config.qp_backend, fast=config.qp_fast,

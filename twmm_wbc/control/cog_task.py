@@ -1,8 +1,8 @@
 # Long file: the 3D CoG task's kernels beside the one class that calls them.
 """The CoG task in 3D: the arm moves its CoG (x, y, z) in the vehicle frame, pitch weighted out.
 
-The planar task of :mod:`twmm_wbc.cog_task` on m rows of the arm CoG's 3 x (1 + n) Jacobian
-(:meth:`~twmm_wbc.spatial_model.Robot.arm_cog`): m = 3 for a spatial arm, m = 2 (the x
+The planar task of :mod:`twmm_wbc.control.planar_cog_task` on m rows of the arm CoG's 3 x (1 + n)
+Jacobian (:meth:`~twmm_wbc.robot.robot.Robot.arm_cog`): m = 3 for a spatial arm, m = 2 (the x
 and z rows) for an arm whose joints all turn about the pitch axis, such as the paper's, whose
 CoG cannot move sideways (its y row is zero, and J W^-1 J^T of the three rows singular):
 
@@ -31,7 +31,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .cog_task import (
+from ..compiled.jit import kernel
+from ..compiled.packed import KeptArrays, kept_arrays
+from ..errors import TwmmInputError
+from ..validation import as_scalar, as_vector, one_of, positive, positive_fields, positive_vector
+from .observers import TAU_PREV, DisturbanceObserver
+from .planar_cog_task import (
     DRIFT,
     KNP,
     PROJECT,
@@ -45,12 +50,7 @@ from .cog_task import (
     workspace_command,
     wpi_solve,
 )
-from .errors import TwmmInputError
-from .jit import kernel
-from .observers import TAU_PREV, DisturbanceObserver
-from .packed import KeptArrays, kept_arrays
 from .registry import register_arm_task
-from .validation import as_scalar, as_vector, one_of, positive, positive_fields, positive_vector
 
 #: Null-space terms: the planar manipulability gradient (2 rows only) or a joint posture.
 NULL_TERMS = ("auto", "manipulability", "posture")
@@ -76,7 +76,7 @@ class SpatialCoGGains:
             planar 80, 20, 20 for the paper's arm).
         k_posture [1/s^2]: the posture term's stiffness (``null="posture"``).
         cutoff_workspace [rad/s]: workspace DOB (Table 4: 5).
-        project_null, drift: as :class:`~twmm_wbc.cog_task.CoGGains`.
+        project_null, drift: as :class:`~twmm_wbc.control.planar_cog_task.CoGGains`.
         null: "manipulability", "posture", or "auto" (manipulability with 2 rows, else
             posture).
         rows: "xz", "xyz" or "auto" (see the module docstring).
@@ -179,8 +179,8 @@ def lock_at_limits(limits, q, out, w_inv, qn):
 
 @kernel
 def wpi_solve_rows(J, w_inv, b, qn, project, out):
-    """:func:`wpi_solve3` for 3 rows, :func:`~twmm_wbc.cog_task.wpi_solve` for 2. Returns
-    det(A)."""
+    """:func:`wpi_solve3` for 3 rows, :func:`~twmm_wbc.control.planar_cog_task.wpi_solve` for 2.
+    Returns det(A)."""
     if J.shape[0] == 3:
         return wpi_solve3(J, w_inv, b, qn, project, out)
     return wpi_solve(J, w_inv, b, qn, project, out)
@@ -191,7 +191,8 @@ def wpi_tick3(gains, k_post, use_posture, cmd, pos, vel, J, dJdq, q, dq, w_inv, 
               S, work, qn, out, limits, w_nom):  # fmt: skip
     """One tick of the m-row task (m = 2 or 3) in one call: eq. 50 + workspace DOB, the
     null-space term (manipulability or posture), eq. 46-47 and the DOB's anti-windup, as the
-    planar :func:`~twmm_wbc.cog_task.wpi_tick`. Returns (V, det); V is 0 with the posture.
+    planar :func:`~twmm_wbc.control.planar_cog_task.wpi_tick`. Returns (V, det); V is 0 with the
+    posture.
 
     At a joint limit (``limits``, module docstring "Joint limits"), a joint the solution
     drives further into it is locked (:func:`lock_at_limits`) and the task solved again
@@ -271,7 +272,7 @@ def lateral_row_moves(J: np.ndarray, tol: float = 1e-9) -> bool:
 
 
 def task_rows(robot, choice: str) -> tuple[int, ...]:
-    """The CoG task's rows on ``robot`` (a :class:`~twmm_wbc.spatial_model.Robot`) for
+    """The CoG task's rows on ``robot`` (a :class:`~twmm_wbc.robot.robot.Robot`) for
     the ``cog.rows`` choice: (0, 2), (0, 1, 2) or (0, 1); "auto": (0, 1, 2) if the arm can move
     its CoG sideways (:func:`lateral_row_moves` at a posture inside the limits), else (0, 2)."""
     if choice in TASK_ROWS:
@@ -298,7 +299,8 @@ class SpatialCoGTask(KeptArrays):
             (0, 1, 2); gains: parameters; dt: sample time [s].
     """
 
-    #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`)
+    #: the arrays a compiled tick keeps in its buffer
+    # (:class:`~twmm_wbc.compiled.packed.KeptArrays`)
     KEPT = kept_arrays(gains="_gains", cmd="_cmd", pos="_pos", vel="_vel", J="_J", dJdq="_dJdq",
                        w_inv="w_inv", knv="knv", posture="posture", work="_work", qn="_qn",
                        out="_out", hold="hold", cog3="cog3", limits="limits",
@@ -309,7 +311,7 @@ class SpatialCoGTask(KeptArrays):
 
     @classmethod
     def from_config(cls, robot, config) -> SpatialCoGTask:
-        """The task of :class:`~twmm_wbc.config.ControllerConfig` on
+        """The task of :class:`~twmm_wbc.control.config.ControllerConfig` on
         ``robot`` (rows: :func:`task_rows` of ``config.cog.rows``)."""
         rows = task_rows(robot, config.cog.rows)
         return cls(robot.n_arm, rows, config.cog, config.dt, limits=(robot.lower, robot.upper))
@@ -387,7 +389,7 @@ class SpatialCoGTask(KeptArrays):
         return float(self._cmd[m]), float(self._cmd[2 * m])
 
     def reset(self, cog, q_arm: np.ndarray) -> None:
-        """Hold the CoG of ``cog`` (a :class:`~twmm_wbc.spatial_model.SpatialCoG`) and the
+        """Hold the CoG of ``cog`` (a :class:`~twmm_wbc.robot.robot.SpatialCoG`) and the
         posture ``q_arm`` [rad]; start the workspace DOB at the CoG velocity."""
         self.hold[:] = cog.pos
         self.cog3[:] = cog.pos
@@ -435,7 +437,7 @@ class SpatialCoGTask(KeptArrays):
 
     def unset(self, cmd) -> bool:
         """Whether the command sets none of the CoG fields (of any row; a command without
-        the fields, e.g. a planar :class:`~twmm_wbc.command.Command`, sets none of y's)."""
+        the fields, e.g. a planar :class:`~twmm_wbc.control.command.Command`, sets none of y's)."""
         try:  # (attribute reads: faster than getattr with a default)
             return (cmd.x_cog is None and cmd.z_cog is None and cmd.dx_cog is None
                     and cmd.dz_cog is None and cmd.ddx_cog is None and cmd.ddz_cog is None

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .validation import as_scalar
+from ..validation import as_scalar
 
 #: Command fields that belong to an arm task (each task says which it reads).
 ARM_COMMAND_FIELDS = ("q_arm", "x_cog", "z_cog", "dx_cog", "dz_cog", "ddx_cog", "ddz_cog",
@@ -18,7 +18,7 @@ ARM_COMMAND_FIELDS = ("q_arm", "x_cog", "z_cog", "dx_cog", "dz_cog", "ddx_cog", 
 class Command:
     """What a planner asks for in one tick. Fields left None are not commanded.
 
-    One command for every robot (:class:`~twmm_wbc.controller.Controller`). Two modes:
+    One command for every robot (:class:`~twmm_wbc.control.controller.Controller`). Two modes:
     **pitch mode** (``v`` None, the paper's) takes ``q0``, ``dq0``, ``ddq0`` (None = 0);
     **velocity mode** takes ``v`` and turns it into the pitch reference itself, so the pitch
     fields must stay None. Arm fields belong to the arm task: ``q_arm`` to ``"hold"``, the CoG
@@ -29,8 +29,8 @@ class Command:
         q0 [rad], dq0 [rad/s], ddq0 [rad/s^2]: pitch reference (pitch mode).
         v: base velocity [m/s] (velocity mode).
         w: yaw rate [rad/s] (> 0 turns left); None holds the heading. A robot driven through
-            its sagittal view (a planar :class:`~twmm_wbc.model.PlanarRobot`) does not turn: only
-            None or 0 is accepted there.
+            its sagittal view (a planar :class:`~twmm_wbc.robot.planar.PlanarRobot`) does not turn:
+            only None or 0 is accepted there.
         q_arm: arm posture to hold [rad] (task "hold"; None = the posture at reset).
         x_cog, z_cog: arm CoG target in the vehicle frame [m] (CoG tasks; None = the CoG at
             reset); dx_cog, dz_cog [m/s] and ddx_cog, ddz_cog [m/s^2] its rates (None = 0).

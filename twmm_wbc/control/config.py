@@ -8,19 +8,19 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
+from ..errors import TwmmInputError
+from ..validation import one_of, positive_fields
 from .balance import BalanceGains
 from .baselines import LQRWeights, PDGains
-from .cog_task import CoGGains
-from .cog_task3d import SpatialCoGGains
+from .cog_task import SpatialCoGGains
 from .ee_task import EETaskGains
-from .errors import TwmmInputError
-from .estimation import PayloadRLSConfig
 from .inertial_estimation import InertialRLSConfig
 from .interfaces import ArmTask, Balancer, Estimator, PitchModelSource
 from .lateral import LateralGains
 from .measurement_guard import GuardConfig
+from .planar_cog_task import CoGGains
+from .planar_estimation import PayloadRLSConfig
 from .registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
-from .validation import one_of, positive_fields
 from .velocity import VelocityGains
 from .yaw import YawGains
 
@@ -49,9 +49,9 @@ SPATIAL_PAYLOAD_RLS = PayloadRLSConfig(apply_mass=0.01, max_rate=0.5, max_joint_
 
 
 def _default_qp_backend() -> str:
-    """:func:`~twmm_wbc.cog_qp3d.default_qp_backend` (imported on use: the QP module registers
+    """:func:`~twmm_wbc.control.cog_qp.default_qp_backend` (imported on use: the QP module registers
     its part after the controller's others)."""
-    from .cog_qp3d import default_qp_backend
+    from .cog_qp import default_qp_backend
 
     return default_qp_backend()
 
@@ -61,18 +61,18 @@ class ControllerConfig:
     """Settings of the controller (defaults: Table 4 where the paper has them). The names are
     the scenario file's ``[controller]`` keys and the ``twmm run`` flags (README, "One
     vocabulary"). A field whose default is None takes the robot's default: one for a robot
-    driven through its sagittal view (a planar :class:`~twmm_wbc.model.PlanarRobot`, the paper's
-    experiments), one for a 3D :class:`~twmm_wbc.spatial_model.Robot`
+    driven through its sagittal view (a planar :class:`~twmm_wbc.robot.planar.PlanarRobot`, the
+    paper's experiments), one for a 3D :class:`~twmm_wbc.robot.robot.Robot`
     (:meth:`for_robot`).
 
     Attributes:
         balancer: a registered balancer name (``"backstepping"`` | ``"pd"`` | ``"lqr"`` | ...),
             built from the robot's sagittal view, or a
-            :class:`~twmm_wbc.interfaces.Balancer` object.
+            :class:`~twmm_wbc.control.interfaces.Balancer` object.
         arm_task: a registered arm task (``"hold"``: the joint posture; ``"cog"``: the CoG task
             by the weighted pseudo-inverse, section 3.2, with the y row on an arm that moves
             it; ``"cog-qp"``: the CoG task as a QP with the joint limits; a plugin's) or an
-            :class:`~twmm_wbc.interfaces.ArmTask` object. None: ``"hold"`` (sagittal),
+            :class:`~twmm_wbc.control.interfaces.ArmTask` object. None: ``"hold"`` (sagittal),
             ``"cog"`` (3D).
         coupling: where the pitch model (gamma, beta, eta) comes from: ``"vdip"`` (the paper's
             eq. 33-35 on the sagittal projection) or ``"model"`` (exact, from Pinocchio, the
@@ -91,12 +91,13 @@ class ControllerConfig:
             of a speed step with it).
         dt: control period [s].
         balance: backstepping gains; pd: PD gains; lqr: LQR weights; cog: CoG-task gains (a
-            planar :class:`~twmm_wbc.cog_task.CoGGains` is taken as the same 3D gains).
+            planar :class:`~twmm_wbc.control.planar_cog_task.CoGGains` is taken as the same 3D
+            gains).
         velocity: outer-loop gains of velocity mode (None: the paper robot's
-            :class:`~twmm_wbc.velocity.VelocityGains` (sagittal), :data:`STATION_KEEPING`
+            :class:`~twmm_wbc.control.velocity.VelocityGains` (sagittal), :data:`STATION_KEEPING`
             (3D)); yaw: the heading loop's; lateral: the lateral margin's (both 3D only: a
             robot driven through its sagittal view does not turn).
-        ee: the end-effector task's gains (:mod:`twmm_wbc.ee_task`; with the CoG task on a
+        ee: the end-effector task's gains (:mod:`twmm_wbc.control.ee_task`; with the CoG task on a
             robot with an ``ee`` frame it is the controller's ``ee_task``, idle until its
             ``set_target``); None: no end-effector task.
         arm_kp [1/s^2], arm_kv [1/s]: joint-space PD of the posture hold.
@@ -108,8 +109,8 @@ class ControllerConfig:
             before a controlled stop and before latching ``"sensor-fault"``.
         fall_limit [rad]: |q0| beyond it marks the controller fallen (zero torque from then on).
         estimator: an online estimator of the model's parameters (``"payload-rls"``: the
-            payload at the end effector, :mod:`twmm_wbc.spatial_estimation`), an
-            :class:`~twmm_wbc.interfaces.Estimator` object, None (the model as given, the
+            payload at the end effector, :mod:`twmm_wbc.control.estimation`), an
+            :class:`~twmm_wbc.control.interfaces.Estimator` object, None (the model as given, the
             paper's controller), or ``"auto"`` (the default): ``"payload-rls"`` with an arm
             task that reads the CoG command (``"cog"``, ``"cog-qp"``), and with any other
             task (the posture hold) ``"payload-rls"`` updated only on velocity-mode ticks;
@@ -118,10 +119,10 @@ class ControllerConfig:
         payload_rls: settings of ``"payload-rls"`` (None: :class:`PayloadRLSConfig`'s defaults,
             2 g to change the model (sagittal); :data:`SPATIAL_PAYLOAD_RLS` (3D)).
         inertial_rls: settings of ``"inertial-rls"`` (the estimator of the link masses and
-            first moments, :mod:`twmm_wbc.inertial_estimation`, on every robot).
+            first moments, :mod:`twmm_wbc.control.inertial_estimation`, on every robot).
         traction_mu [N/N]: the floor's friction coefficient the controller assumes: each
             wheel's torque is capped at ``traction_mu N_est R``
-            (:class:`~twmm_wbc.traction.TractionLimit`, logged as ``traction_limited``);
+            (:class:`~twmm_wbc.control.traction.TractionLimit`, logged as ``traction_limited``);
             None (the default): no cap (on MuJoCo ice a cap even at the floor's own mu
             throws the robots: the torque beyond it still turns the body; docs/mujoco.md).
     """
@@ -175,7 +176,7 @@ class ControllerConfig:
         if not isinstance(self.qp_backend, str):
             raise TwmmInputError(f"qp_backend: expected a solver name, got {self.qp_backend!r}")
         if self.arm_task == "cog-qp":  # (qpsolvers is imported only for the QP)
-            from .cog_qp3d import SpatialQPCoGTask
+            from .cog_qp import SpatialQPCoGTask
 
             allowed = SpatialQPCoGTask.backends(self.qp_fast)
             if self.qp_backend not in allowed:

@@ -1,10 +1,10 @@
 """The controller: one ``step(measurement, command) -> torques`` per tick, for every robot.
 
 :class:`Controller` balances, drives, turns and holds the arm of a
-:class:`~twmm_wbc.spatial_model.Robot` (a mounted arm, the paper robot in 3D), and drives
-the paper's planar :class:`~twmm_wbc.model.PlanarRobot` through its sagittal view: given a planar
-robot, it builds the 3D model of the same URDF, reads the planar robot's
-:class:`~twmm_wbc.state.State` (the state driving straight) as it reads any, and keeps the
+:class:`~twmm_wbc.robot.robot.Robot` (a mounted arm, the paper robot in 3D), and drives
+the paper's planar :class:`~twmm_wbc.robot.planar.PlanarRobot` through its sagittal view: given a
+planar robot, it builds the 3D model of the same URDF, reads the planar robot's
+:class:`~twmm_wbc.robot.state.State` (the state driving straight) as it reads any, and keeps the
 base loops a robot that does not turn has no use for off: ``w`` other than 0 is refused, so
 the heading loop and the lateral margin see a heading that stays 0 and ask nothing (the
 wheels get equal torques); the velocity loop is the planar one (on the axle's position and
@@ -12,35 +12,36 @@ speed, no lever, no equilibrium feed-forward) and the backstepping integral star
 the paper's controller did.
 Its parts:
 
-- the arm task: :class:`~twmm_wbc.cog_task3d.SpatialCoGTask` (the CoG x, y, z; x, z for an arm
+- the arm task: :class:`~twmm_wbc.control.cog_task.SpatialCoGTask` (the CoG x, y, z; x, z for an arm
   that cannot move it sideways) or a task on the robot's sagittal view (the joint hold,
   ``"hold"``, or a plugin's; a planar-only plugin task runs on the planar robot it was given);
 - the balance layer, from the registries and built from the robot's sagittal view: the pitch
   model of the **sagittal projection** (the VDIP of the x, z rows of the arm CoG, eq. 33-35, or
   ``coupling="model"``: the exact rows of the 3D reduced dynamics with the yaw column dropped)
   and the balancer (backstepping, eq. 14-36, 44; pd, lqr or a plugin's);
-- the measurement guard (:mod:`twmm_wbc.measurement_guard`): a rejected sample is replaced by
-  its prediction, and a controlled stop while the samples stay bad;
+- the measurement guard (:mod:`twmm_wbc.control.measurement_guard`): a rejected sample is replaced
+  by its prediction, and a controlled stop while the samples stay bad;
 - the pitch reference: the command's (pitch mode) or the :class:`VelocityLoop` on the path
   length s = R theta_w and the forward speed v (velocity mode);
-- the heading: :class:`~twmm_wbc.yaw.YawLoop`, w or a held heading;
+- the heading: :class:`~twmm_wbc.control.yaw.YawLoop`, w or a held heading;
 - the wheel DOB of eq. 5-6 with both channels: (R qw_ddot, dw_ref) -> (tau_r, tau_l), clipped
   at the per-wheel limit, and the joint DOB of eq. 45 (optionally on the residual of the 3D
   inverse dynamics, ``arm_torque="id"``).
 
 A tick runs one of two ways: the parts' own methods (any parts: a user's subclass, a plugin,
 another arm task or pitch model), or, when the parts are exactly the classes of one of
-:data:`~twmm_wbc.compiled_tick.COMPILED_CONFIGURATIONS` (the CoG task or the joint hold with
+:data:`~twmm_wbc.compiled.tick.COMPILED_CONFIGURATIONS` (the CoG task or the joint hold with
 the other parts built in), the same parts' kernels in one compiled call on one packed buffer
-(:mod:`twmm_wbc.compiled_tick`, the only module that knows its layout); both give the same
+(:mod:`twmm_wbc.compiled.tick`, the only module that knows its layout); both give the same
 torques to the last bit. ``WholeBodyController`` and
 ``SpatialWholeBodyController`` are this class's deprecated names (:mod:`twmm_wbc.deprecated`).
 
 This module keeps the constructor, the tick's entry (:meth:`Controller.step`: the measurement
 and the command checked and loaded) and the log; the class's bases hold the rest, one idea
-each: building the parts (:mod:`twmm_wbc.controller_parts`), reset and a changed model
-(:mod:`twmm_wbc.controller_reset`), the pitch reference (:mod:`twmm_wbc.pitch_reference`) and
-the general and compiled paths of the tick (:mod:`twmm_wbc.tick_paths`).
+each: building the parts (:mod:`twmm_wbc.control.controller_parts`), reset and a changed model
+(:mod:`twmm_wbc.control.controller_reset`), the pitch reference
+(:mod:`twmm_wbc.control.pitch_reference`) and the general and compiled paths of the tick
+(:mod:`twmm_wbc.control.tick_paths`).
 """
 
 from __future__ import annotations
@@ -49,22 +50,22 @@ import math
 
 import numpy as np
 
+from ..compiled.kernels import load_measurement
+from ..compiled.tick import TickBuffer, load_inputs
+from ..errors import TwmmError, TwmmInputError
+from ..robot.planar import PlanarRobot
+from ..robot.robot import Robot, spatial_robot_of
+from ..robot.state import State
+from ..validation import as_scalar, as_vector, replace_fields
 from .command import Command, Torques
-from .compiled_tick import TickBuffer, load_inputs
 from .config import ESTIMATOR_AUTO, ControllerConfig
 from .controller_parts import ControllerParts
 from .controller_reset import ControllerReset
-from .errors import TwmmError, TwmmInputError
 from .interfaces import EstimatorInput
-from .model import PlanarRobot
 from .pitch_reference import PitchReference
-from .spatial_kernels import load_measurement
-from .spatial_model import Robot, spatial_robot_of
-from .state import State
 from .tick_log import TickLog, pitch_entries
 from .tick_paths import TickPaths, _SagittalTerms
 from .traction import TractionLimit
-from .validation import as_scalar, as_vector, replace_fields
 
 __all__ = [
     "Command",
@@ -83,18 +84,18 @@ class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
 
     Args:
         robot: the controller's model of the robot: a
-            :class:`~twmm_wbc.spatial_model.Robot`, or the planar
-            :class:`~twmm_wbc.model.PlanarRobot`, driven through its sagittal view (see the module
-            docstring).
-        config: settings (:class:`~twmm_wbc.config.ControllerConfig`; its None fields take the
-            robot's defaults); keyword arguments override its fields (e.g.
+            :class:`~twmm_wbc.robot.robot.Robot`, or the planar
+            :class:`~twmm_wbc.robot.planar.PlanarRobot`, driven through its sagittal view (see the
+            module docstring).
+        config: settings (:class:`~twmm_wbc.control.config.ControllerConfig`; its None fields take
+            the robot's defaults); keyword arguments override its fields (e.g.
             ``balancer="lqr"``, ``arm_task="cog"``, or part objects: ``balancer=MyBalancer()``).
 
-    Call :meth:`reset` with the initial measurement (a :class:`~twmm_wbc.state.State`; for
-    a planar robot one driving straight, :meth:`~twmm_wbc.state.State.planar`), then
+    Call :meth:`reset` with the initial measurement (a :class:`~twmm_wbc.robot.state.State`; for
+    a planar robot one driving straight, :meth:`~twmm_wbc.robot.state.State.planar`), then
     :meth:`step` every ``dt``. The parts are built by :meth:`_build_parts` (a subclass may
     override it to use its own parts); when they are exactly the classes of a configuration of
-    :data:`~twmm_wbc.compiled_tick.COMPILED_CONFIGURATIONS` a tick is one compiled call
+    :data:`~twmm_wbc.compiled.tick.COMPILED_CONFIGURATIONS` a tick is one compiled call
     (:attr:`compiled`), else each part's own methods run.
 
     Attributes:
@@ -230,7 +231,7 @@ class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
 
     def step(self, meas: State, cmd: Command | None = None) -> Torques:
         """Torques for one tick from the measured state and the command (a
-        :class:`~twmm_wbc.command.Command`)."""
+        :class:`~twmm_wbc.control.command.Command`)."""
         if not self._ready:
             raise TwmmError(
                 f"{type(self).__name__}.step: call reset(measurement) first; it puts the "
@@ -282,7 +283,7 @@ class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
     @property
     def status(self) -> str:
         """``"ok"``, ``"fallen"``, or the measurement guard's ``"predicting"``, ``"stopping"``,
-        ``"sensor-fault"`` (see :mod:`twmm_wbc.measurement_guard`)."""
+        ``"sensor-fault"`` (see :mod:`twmm_wbc.control.measurement_guard`)."""
         return "fallen" if self.fallen else self.guard.status
 
     def _cog_cmd(self, axis: int) -> float:
@@ -341,7 +342,7 @@ def __getattr__(name: str):
     """The deprecated ``WholeBodyController`` and ``spatial_measurement``
     (:mod:`twmm_wbc.deprecated`), imported on use."""
     if name in ("WholeBodyController", "spatial_measurement"):
-        from . import deprecated
+        from .. import deprecated
 
         return getattr(deprecated, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

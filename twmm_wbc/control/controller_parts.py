@@ -1,7 +1,7 @@
-"""The parts a :class:`~twmm_wbc.controller.Controller` is made of, built from its config.
+"""The parts a :class:`~twmm_wbc.control.controller.Controller` is made of, built from its config.
 
 :class:`ControllerParts` is a base class of the controller, not used alone: it builds the
-balancer, the pitch model and the arm task from the registries (:mod:`twmm_wbc.registry`; or
+balancer, the pitch model and the arm task from the registries (:mod:`twmm_wbc.control.registry`; or
 the part objects the config gives), the end-effector task, the DOBs, the velocity and heading
 loops, the lateral margin, the measurement guard, the model terms and the estimator, and lists
 them by name (:meth:`ControllerParts.parts`, which the compiled tick's buffer is laid out
@@ -13,18 +13,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from .cog_qp3d import SpatialQPCoGTask
-from .cog_task3d import SpatialCoGTask
+from ..robot.planar import PlanarRobot
+from ..robot.terms import SpatialTerms
+from .cog_qp import SpatialQPCoGTask
+from .cog_task import SpatialCoGTask
 from .config import AUTO_ESTIMATOR, ESTIMATOR_AUTO
 from .ee_task import EETask
 from .interfaces import ArmTask, Balancer, Estimator, PitchModelSource
 from .joint_hold import JointHold
 from .lateral import LateralMargin
 from .measurement_guard import MeasurementGuard
-from .model import PlanarRobot
 from .observers import JointDOB, WheelDOB
 from .registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
-from .spatial_terms import SpatialTerms
 from .velocity import VelocityLoop
 from .yaw import YawLoop
 
@@ -33,7 +33,7 @@ __all__ = ["ControllerParts"]
 
 class ControllerParts:
     """The controller's parts, built from its ``config`` for its ``robot`` (a base of
-    :class:`~twmm_wbc.controller.Controller`, whose ``__init__`` sets both and calls
+    :class:`~twmm_wbc.control.controller.Controller`, whose ``__init__`` sets both and calls
     :meth:`_build_parts`)."""
 
     def _build_parts(self) -> None:
@@ -124,7 +124,7 @@ class ControllerParts:
 
     @property
     def compiled(self) -> bool:
-        """Whether a tick is the compiled one (:mod:`twmm_wbc.compiled_tick`; the parts are
+        """Whether a tick is the compiled one (:mod:`twmm_wbc.compiled.tick`; the parts are
         exactly one of its COMPILED_CONFIGURATIONS) or each part's own methods (the general
         path)."""
         return self._buf.compiled

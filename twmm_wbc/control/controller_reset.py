@@ -1,4 +1,4 @@
-"""Putting a :class:`~twmm_wbc.controller.Controller` at a state, and at a changed model.
+"""Putting a :class:`~twmm_wbc.control.controller.Controller` at a state, and at a changed model.
 
 :class:`ControllerReset` is a base class of the controller, not used alone: :meth:`reset`
 puts every part at the measured state (the observers, the integrators, the CoG and posture
@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..robot.sagittal import sagittal_dynamics
+from ..robot.state import State
 from .observers import wheel_nominal_inertia
 from .posture import check_posture
-from .sagittal import sagittal_dynamics
-from .state import State
 from .velocity import EQ_PLAN, LEAN, LEAN_FF
 
 __all__ = ["ControllerReset"]
@@ -22,7 +22,7 @@ __all__ = ["ControllerReset"]
 
 class ControllerReset:
     """The controller's reset and its refresh on a new estimate (a base of
-    :class:`~twmm_wbc.controller.Controller`; it works on the parts and buffers the
+    :class:`~twmm_wbc.control.controller.Controller`; it works on the parts and buffers the
     controller's ``__init__`` set up)."""
 
     def reset(self, meas: State) -> None:
@@ -118,7 +118,7 @@ class ControllerReset:
     def _bumpless_start(self, cog, c: np.ndarray, nu: np.ndarray, M: np.ndarray,
                         h: np.ndarray) -> None:  # fmt: skip
         """The pitch model at the measured state, at rest, and the balancer's start there
-        (:meth:`~twmm_wbc.interfaces.Balancer.bumpless_start`: the backstepping law's
+        (:meth:`~twmm_wbc.control.interfaces.Balancer.bumpless_start`: the backstepping law's
         integral starts where it asks no wheel acceleration). Not on a robot driven through
         its sagittal view: the paper's controller starts the integral at zero (exp1-3 are
         pinned so; with the VDIP at q0 = 0 both starts are zero, with the exact coupling

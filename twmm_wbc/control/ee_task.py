@@ -11,10 +11,10 @@ b2 = a_ref - J2_dot q_dot. The correction lies in the range of P1 W^-1, so J1 q_
 CoG task's exactly: the end effector never moves the CoG off its target, and when the two
 conflict (or the arm has too few joints for both) the end effector gives. The posture stays
 the lowest task, the part of q_ddot_1 neither task uses. The tick's arithmetic is the kernels
-of :mod:`twmm_wbc.ee_kernels`.
+of :mod:`twmm_wbc.compiled.ee_kernels`.
 
 The target (:meth:`EETask.set_target`) is a point in the world frame or the vehicle frame (or a
-:class:`~twmm_wbc.trajectory.Trajectory` of points, read at the time given). A
+:class:`~twmm_wbc.planning.trajectory.Trajectory` of points, read at the time given). A
 world point is brought into the vehicle frame every tick with the frame's motion: its
 velocity relative to the turning frame, -(v, 0, 0) - w x p, and its acceleration with the
 frame's (dv, v w, 0), the Coriolis and centrifugal terms and dw x p.
@@ -39,11 +39,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .ee_kernels import ee_pose_tick, ee_tick
-from .errors import TwmmInputError
+from ..compiled.ee_kernels import ee_pose_tick, ee_tick
+from ..errors import TwmmInputError
+from ..planning.trajectory import Trajectory
+from ..validation import as_vector, non_negative, one_of, positive_fields
 from .rotations import as_rotation
-from .trajectory import Trajectory
-from .validation import as_vector, non_negative, one_of, positive_fields
 
 #: Frames a target can be given in.
 FRAMES = ("world", "vehicle")
@@ -114,7 +114,7 @@ class EETask:
         with an ``orientation`` its frame's rotation too (None: position only, as before).
 
         Args:
-            position: the point [m], or a 3-vector :class:`~twmm_wbc.trajectory.Trajectory`
+            position: the point [m], or a 3-vector :class:`~twmm_wbc.planning.trajectory.Trajectory`
                 [m] whose position, velocity and acceleration at ``t`` are the target
                 (``velocity`` and ``acceleration`` then None).
             velocity, acceleration: the point's rates [m/s, m/s^2] (None = 0).
@@ -189,7 +189,7 @@ class EETask:
         """The accelerations over (q0, arm) with the task below the CoG task's (a buffer).
 
         Args:
-            terms: the tick's :class:`~twmm_wbc.spatial_terms.SpatialTerms` (with the end
+            terms: the tick's :class:`~twmm_wbc.robot.terms.SpatialTerms` (with the end
                 effector); c, nu: chart and rates; dq: rates over (q0, arm); dv, dw: the
                 frame's accelerations [m/s^2, rad/s^2]; J1, w_inv, qdd1: the CoG task's rows,
                 weights and solution.

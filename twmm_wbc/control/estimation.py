@@ -1,12 +1,12 @@
-"""The payload estimator on a 3D robot (:class:`~twmm_wbc.spatial_model.Robot`).
+"""The payload estimator on a 3D robot (:class:`~twmm_wbc.robot.robot.Robot`).
 
-:class:`SpatialPayloadRLS` is :class:`~twmm_wbc.estimation.PayloadRLS` (the same least
-squares, gate, change detection, bounds and rate limit) with the 3D chart as its source of
+:class:`SpatialPayloadRLS` is :class:`~twmm_wbc.control.planar_estimation.PayloadRLS` (the same
+least squares, gate, change detection, bounds and rate limit) with the 3D chart as its source of
 the measurement: the model's torques are the 3D inverse dynamics RNEA(q, S nu, S a) of the
 payload-free model over the rates nu = (v, dpsi, dq0, dq_arm) (the chart's S is constant, so
 its arm rows are the arm rows of S^T M S a + S^T h, :meth:`Robot.dynamics`), and the
-regressor is :func:`~twmm_wbc.estimation.payload_regressor` on the 3D model, whose vertical
-Jacobian row sees every arm joint's axis, not only those about +y. The measured torque is
+regressor is :func:`~twmm_wbc.control.planar_estimation.payload_regressor` on the 3D model, whose
+vertical Jacobian row sees every arm joint's axis, not only those about +y. The measured torque is
 the mean of the arm torques applied over the update's window, the torque that the window's
 mean acceleration (the rate change over ``period`` ticks) answers. It is registered as
 ``"payload-rls"`` for the spatial robot kind, so the name means the same on every robot.
@@ -17,11 +17,11 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .errors import RobotDescriptionError
-from .estimation import PayloadRLS, _regressor, ee_frame, frame_axis
+from ..compiled.jit import kernel
+from ..errors import RobotDescriptionError
 from .inertial_estimation import InertialRLS
 from .interfaces import EstimatorInput
-from .jit import kernel
+from .planar_estimation import PayloadRLS, _regressor, ee_frame, frame_axis
 from .registry import register_estimator
 
 __all__ = [
@@ -89,8 +89,8 @@ def _window_state(tau_w, tau_arm, c, nu, tick, period, total, mean):  # pragma: 
 @register_estimator("payload-rls", robots=("spatial",))
 class SpatialPayloadRLS(PayloadRLS):
     """Payload mass and offset along the last link of a 3D robot's arm (see
-    :class:`~twmm_wbc.estimation.PayloadRLS`); :meth:`update` takes the chart ``c`` and the
-    rates ``nu`` [m, rad; m/s, rad/s] in place of the planar reduced state."""
+    :class:`~twmm_wbc.control.planar_estimation.PayloadRLS`); :meth:`update` takes the chart ``c``
+    and the rates ``nu`` [m, rad; m/s, rad/s] in place of the planar reduced state."""
 
     def bind(self, robot) -> None:
         """Estimate the payload of the 3D ``robot`` (changed in place, see
@@ -200,8 +200,8 @@ def spatial_moments(model: pin.Model, arm_ids) -> tuple[list, list[str]]:
 @register_estimator("inertial-rls", robots=("spatial",))
 class SpatialInertialRLS(InertialRLS):
     """The link masses, first moments, payload and body moment of a 3D robot
-    (:class:`~twmm_wbc.inertial_estimation.InertialRLS`, the same least squares, gates, bounds,
-    rates and writing), with the 3D chart as the measurement's source and, per link, the two
+    (:class:`~twmm_wbc.control.inertial_estimation.InertialRLS`, the same least squares, gates,
+    bounds, rates and writing), with the 3D chart as the measurement's source and, per link, the two
     first moments across its joint's axis (:func:`spatial_moments`); :meth:`update` takes the
     chart ``c`` and the rates ``nu`` [m, rad; m/s, rad/s]. The torques are the window's means
     (as :class:`SpatialPayloadRLS`'s), and the model's torques are taken at the window's mean

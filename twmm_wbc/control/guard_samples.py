@@ -1,6 +1,6 @@
 """The measurement guard's screening kernels and its view of each robot's sample.
 
-:mod:`twmm_wbc.measurement_guard` screens every sample with :func:`screen_sample` (through
+:mod:`twmm_wbc.control.measurement_guard` screens every sample with :func:`screen_sample` (through
 :func:`screen` for a planar sample, :func:`screen3d` for a 3D one) and repairs what it rejects
 with a view (:class:`PlanarView`, :class:`SpatialView`): a sample's fields as (pitch, base,
 arm), the base's motion at its rates, and the pitch's and the whole body's accelerations
@@ -13,9 +13,9 @@ import math
 
 import numpy as np
 
-from .jit import kernel
-from .spatial_model import Robot
-from .state import State
+from ..compiled.jit import kernel
+from ..robot.robot import Robot
+from ..robot.state import State
 
 #: the limits at the head of the guard's buffer: dt [s], max_jump_q0 [rad], max_jump_dq0
 #: [rad/s], the current dropout's length [s], stale_ticks (with a sensor's hold), stale_rate
@@ -171,7 +171,7 @@ class PlanarView:
 
     def forward(self, q0, dq0, pos, rates, q, dq, tau) -> tuple[list[float], float, np.ndarray]:
         """(base rates', pitch'', arm'') [m/s^2, rad/s^2] of the motors' ``tau``
-        (:class:`~twmm_wbc.command.Torques`) at this state: M a = S^T tau - h."""
+        (:class:`~twmm_wbc.control.command.Torques`) at this state: M a = S^T tau - h."""
         r = self.robot
         M, h = self._dynamics(q0, dq0, pos, rates, q, dq)
         a = np.linalg.solve(M, r.generalized_torque(tau.tau_w, tau.tau_arm) - h)
@@ -226,7 +226,7 @@ class SpatialView:
 
     def forward(self, q0, dq0, pos, rates, q, dq, tau) -> tuple[list[float], float, np.ndarray]:
         """(base rates', pitch'', arm'') [m/s^2, rad/s^2] of the motors' ``tau``
-        (:class:`~twmm_wbc.command.Torques`) at this state: M a = S^T tau - h."""
+        (:class:`~twmm_wbc.control.command.Torques`) at this state: M a = S^T tau - h."""
         r = self.robot
         c = np.concatenate((pos[:3], [q0], pos[3:], q))
         M, h = r.dynamics(c, np.concatenate((rates, [dq0], dq)))
@@ -243,5 +243,5 @@ class SpatialView:
 
 def view_of(robot):
     """The view of ``robot``'s samples: a :class:`SpatialView` of a
-    :class:`~twmm_wbc.spatial_model.Robot`, else a :class:`PlanarView`."""
+    :class:`~twmm_wbc.robot.robot.Robot`, else a :class:`PlanarView`."""
     return SpatialView(robot) if isinstance(robot, Robot) else PlanarView(robot)

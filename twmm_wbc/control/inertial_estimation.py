@@ -1,7 +1,7 @@
 """Online estimation of the arm's and the body's inertial errors (issue 25), planar robot.
 
-:class:`InertialRLS` extends what :class:`~twmm_wbc.estimation.PayloadRLS` learns (a point
-payload at the end effector) to the model errors that move the arm CoG and the body's gravity
+:class:`InertialRLS` extends what :class:`~twmm_wbc.control.planar_estimation.PayloadRLS` learns (a
+point payload at the end effector) to the model errors that move the arm CoG and the body's gravity
 moment: a mass correction per arm link (at the link's modelled CoM), a first-moment correction
 along each link but the last (a length or CoM error: it moves no mass), the payload (its mass at
 the end effector and its first moment along the last link, which stands for the last link's
@@ -41,13 +41,13 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .chart import _apply, _pin_state
-from .errors import TwmmInputError
-from .estimation import PayloadRLSConfig, _gate, payload_axis
+from ..compiled.jit import kernel
+from ..errors import TwmmInputError
+from ..robot.planar_chart import _apply, _pin_state
+from ..validation import positive_fields
 from .interfaces import Estimator, EstimatorInput
-from .jit import kernel
+from .planar_estimation import PayloadRLSConfig, _gate, payload_axis
 from .registry import register_estimator
-from .validation import positive_fields
 
 __all__ = ["InertialRLS", "InertialRLSConfig", "inertial_regressor", "link_axes", "planar_moments"]
 
@@ -132,8 +132,8 @@ def link_axes(robot, axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     the ``ee`` frame), in the link's joint frame.
 
     Args:
-        robot: a :class:`~twmm_wbc.model.PlanarRobot`; axis: the last link's direction in the
-            ``ee`` frame (:func:`~twmm_wbc.estimation.payload_axis`).
+        robot: a :class:`~twmm_wbc.robot.planar.PlanarRobot`; axis: the last link's direction in the
+            ``ee`` frame (:func:`~twmm_wbc.control.planar_estimation.payload_axis`).
 
     Returns:
         (n_arm x 3 unit vectors, n_arm lengths [m]).
@@ -164,7 +164,7 @@ def inertial_regressor(robot, q: np.ndarray, axis: np.ndarray, axes: np.ndarray 
     first moments [kg m], one column per (link, direction) of ``moments``).
 
     Args:
-        robot: the nominal robot (a :class:`~twmm_wbc.model.PlanarRobot` or a
+        robot: the nominal robot (a :class:`~twmm_wbc.robot.planar.PlanarRobot` or a
             3D :class:`~twmm_wbc.Robot`; its data's kinematics are
             overwritten); q: its Pinocchio configuration.
         axis: the payload offset's direction in the ``ee`` frame (unit vector).
@@ -324,7 +324,7 @@ class InertialRLS(Estimator):
         return np.abs(own + beyond * lengths)
 
     # ------------------------------------------------------------------ the robot's chart
-    # (a 3D robot's estimator overrides these: twmm_wbc.spatial_estimation)
+    # (a 3D robot's estimator overrides these: twmm_wbc.control.estimation)
     #: the pitch rate's index in the rates the estimator is given (the planar reduced
     #: rates: theta_w, q0, arm); the arm's follow it
     _pitch_rate = 1

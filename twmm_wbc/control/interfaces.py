@@ -11,7 +11,7 @@ One control tick (see ``docs/architecture.md``)::
 Each part is built once, in ``Controller.__init__``, by its ``from_config(robot,
 config)``; ``reset`` puts it at the initial measurement; the per-tick method does the work on
 preallocated arrays; ``log`` returns its diagnostics of the last tick. A new part is a new class
-registered in :mod:`twmm_wbc.registry`, with no edit of the controller.
+registered in :mod:`twmm_wbc.control.registry`, with no edit of the controller.
 """
 
 from __future__ import annotations
@@ -22,10 +22,10 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
+    from ..robot.planar import PlanarRobot, RobotTerms
+    from ..robot.state import State
     from .controller import Command, ControllerConfig
-    from .model import PlanarRobot, RobotTerms
     from .observers import JointDOB
-    from .state import State
 
 #: Index of the pitch model array ``(gamma [1/s^2], beta [-], eta [1/s^2])`` of eq. 32,
 #: q0_ddot = gamma - beta qw_ddot - eta.
@@ -38,8 +38,8 @@ class Balancer(ABC):
     """A pitch balance law: the wheel angular acceleration reference that makes the passive
     pitch follow its reference.
 
-    Implementations: ``"backstepping"`` (the paper, :mod:`twmm_wbc.balance`), ``"pd"`` and
-    ``"lqr"`` (:mod:`twmm_wbc.baselines`).
+    Implementations: ``"backstepping"`` (the paper, :mod:`twmm_wbc.control.balance`), ``"pd"`` and
+    ``"lqr"`` (:mod:`twmm_wbc.control.baselines`).
     """
 
     #: the registered name (set by the registry when empty)
@@ -48,8 +48,8 @@ class Balancer(ABC):
     @classmethod
     def from_config(cls, robot: PlanarRobot, config: ControllerConfig) -> Balancer:
         """Build the balancer for ``robot``, the planar model (a planar
-        :class:`~twmm_wbc.model.PlanarRobot`, or a 3D robot's
-        :class:`~twmm_wbc.sagittal.SagittalView`), from the controller's configuration."""
+        :class:`~twmm_wbc.robot.planar.PlanarRobot`, or a 3D robot's
+        :class:`~twmm_wbc.robot.sagittal.SagittalView`), from the controller's configuration."""
         return cls()
 
     def reset(self, terms: RobotTerms, meas: State) -> None:  # noqa: B027
@@ -109,7 +109,7 @@ class ArmTask(ABC):
     """
 
     name: ClassVar[str] = ""
-    #: the fields of :class:`~twmm_wbc.controller.Command` this task reads; a command that
+    #: the fields of :class:`~twmm_wbc.control.controller.Command` this task reads; a command that
     #: sets any other arm field is refused
     command_fields: ClassVar[frozenset[str]] = frozenset()
     #: whether :meth:`equilibrium_pitch` moves with the command: the controller then reads it
@@ -149,8 +149,8 @@ class ArmTask(ABC):
         holds its current command (velocity mode leans about it).
 
         Default: the arm's joint posture held at the reduced state ``qr`` (body and arm pitch
-        as one rigid body, :meth:`~twmm_wbc.model.PlanarRobot.static_equilibrium_pitch`). A task
-        that holds something else while the body pitches (the CoG tasks hold the arm CoG in
+        as one rigid body, :meth:`~twmm_wbc.robot.planar.PlanarRobot.static_equilibrium_pitch`). A
+        task that holds something else while the body pitches (the CoG tasks hold the arm CoG in
         the vehicle frame) overrides it.
         """
         return robot.static_equilibrium_pitch(qr[2:])
@@ -197,7 +197,8 @@ class Estimator(ABC):
     The controller binds it to its own copy of the robot (:meth:`bind`), calls :meth:`reset`
     at the initial measurement and :meth:`update` every tick, after screening the
     measurement and before computing the tick's model terms. Implementations: ``"payload-rls"``
-    (:mod:`twmm_wbc.estimation`), ``"inertial-rls"`` (:mod:`twmm_wbc.inertial_estimation`).
+    (:mod:`twmm_wbc.control.planar_estimation`), ``"inertial-rls"``
+    (:mod:`twmm_wbc.control.inertial_estimation`).
     """
 
     name: ClassVar[str] = ""

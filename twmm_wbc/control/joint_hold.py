@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..compiled.jit import kernel
+from ..compiled.packed import KeptArrays, kept_arrays
+from ..validation import as_vector, positive
 from .interfaces import ArmTask
-from .jit import kernel
-from .packed import KeptArrays, kept_arrays
 from .registry import register_arm_task
-from .validation import as_vector, positive
 
 
 @kernel
@@ -31,8 +31,9 @@ class JointHold(ArmTask, KeptArrays):
         n_arm: number of arm joints; kp [1/s^2], kv [1/s]: the joint-space PD.
     """
 
-    #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`):
-    #: the gains (kp, kv), the held posture and the accelerations over (q0, arm)
+    #: the arrays a compiled tick keeps in its buffer
+    # (:class:`~twmm_wbc.compiled.packed.KeptArrays`): : the gains (kp, kv), the held posture and
+    # the accelerations over (q0, arm)
     KEPT = kept_arrays(gains="_gains", posture="posture", out="_out")
 
     command_fields = frozenset({"q_arm"})

@@ -25,9 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .jit import kernel
-from .packed import KeptArrays, kept_arrays, state_field
-from .validation import non_negative, positive_fields
+from ..compiled.jit import kernel
+from ..compiled.packed import KeptArrays, kept_arrays, state_field
+from ..validation import non_negative, positive_fields
 
 #: Indices of the margin's state array (:attr:`LateralMargin.state`): the margin ratio, the
 #: lean filter's lean [m] and rate [m/s], the lean command's acceleration [m/s^2], the y
@@ -119,10 +119,11 @@ class LateralMargin(KeptArrays):
     """The lean command and the yaw-rate limit of the module docstring.
 
     Args:
-        robot: the :class:`~twmm_wbc.spatial_model.Robot`; gains: settings.
+        robot: the :class:`~twmm_wbc.robot.robot.Robot`; gains: settings.
     """
 
-    #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`)
+    #: the arrays a compiled tick keeps in its buffer
+    # (:class:`~twmm_wbc.compiled.packed.KeptArrays`)
     KEPT = kept_arrays(params="params", state="state")
 
     def __init__(self, robot, gains: LateralGains, dt: float = 1e-3):

@@ -1,6 +1,6 @@
 """Invalid measurements: reject them, predict through them, stop the robot if they persist.
 
-One guard for the planar robot and the 3D robot (a :class:`~twmm_wbc.state.State` each; the
+One guard for the planar robot and the 3D robot (a :class:`~twmm_wbc.robot.state.State` each; the
 planar robot's drives straight and is read by its planar names). A sample's fields form pairs
 (an angle and its rate): the pitch (q0, dq0), the base (planar: x, theta_w, dx; 3D: x, y, psi,
 theta_r, theta_l, v, dpsi) and each arm joint (q_i, dq_i). A pair is rejected when
@@ -40,11 +40,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import TwmmInputError
+from ..compiled.jit import ENABLED
+from ..errors import TwmmInputError
+from ..robot.state import State
+from ..validation import positive_fields
 from .guard_samples import N_LIMITS, screen, view_of
-from .jit import ENABLED
-from .state import State
-from .validation import positive_fields
 
 #: statuses, in order of severity (the controller's log reports the index)
 STATUSES = ("ok", "predicting", "stopping", "sensor-fault")
@@ -111,7 +111,7 @@ class MeasurementGuard:
 
     Args:
         robot: the controller's model (for the pitch prediction): a planar
-            :class:`~twmm_wbc.model.PlanarRobot` or a :class:`~twmm_wbc.spatial_model.Robot`.
+            :class:`~twmm_wbc.robot.planar.PlanarRobot` or a :class:`~twmm_wbc.robot.robot.Robot`.
         config: limits.
         dt: control period [s].
     """
@@ -148,7 +148,7 @@ class MeasurementGuard:
 
     def applied(self, tau):
         """Note the motor torques the controller returns this tick (a
-        :class:`~twmm_wbc.command.Torques`): when the encoders are rejected too, the
+        :class:`~twmm_wbc.control.command.Torques`): when the encoders are rejected too, the
         prediction integrates the forward dynamics under them. Returns ``tau``."""
         self._tau = tau
         return tau
@@ -223,7 +223,7 @@ class MeasurementGuard:
         predictions in place of what is rejected.
 
         Args:
-            meas: a :class:`~twmm_wbc.state.State` of this robot.
+            meas: a :class:`~twmm_wbc.robot.state.State` of this robot.
             q, dq: its arm angles and rates as float arrays of the arm's size, if the caller
                 has them checked.
 

@@ -14,9 +14,9 @@ import math
 
 import numpy as np
 
-from .jit import kernel
-from .packed import KeptArrays, kept_arrays
-from .validation import as_vector, positive, positive_vector
+from ..compiled.jit import kernel
+from ..compiled.packed import KeptArrays, kept_arrays
+from ..validation import as_vector, positive, positive_vector
 
 #: Rows of a DOB's state array (one column per channel): the filter constants, the nominal
 #: inertia, the estimate, the last applied torque, the last rate, and a started flag.
@@ -77,7 +77,8 @@ class DisturbanceObserver(KeptArrays):
     the compiled kernels update in place; ``nominal``, ``d_hat`` and the rest are views of it.
     """
 
-    #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`)
+    #: the arrays a compiled tick keeps in its buffer
+    # (:class:`~twmm_wbc.compiled.packed.KeptArrays`)
     KEPT = kept_arrays(state="state")
 
     def __init__(self, nominal, cutoff, dt: float):

@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..compiled.packed import KeptArrays, kept_arrays
+from ..robot.vdip import vdip_pitch_model
 from .interfaces import PitchModelSource
 from .observers import wheel_nominal_inertia
-from .packed import KeptArrays, kept_arrays
 from .registry import register_pitch_model
-from .vdip import vdip_pitch_model
 
 
 @register_pitch_model("vdip")
@@ -23,7 +23,8 @@ class VDIPPitchModel(KeptArrays, PitchModelSource):
     """The paper's VDIP pitch model (eq. 33-35), eta from the arm's commanded accelerations."""
 
     needs_dynamics = False
-    #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`)
+    #: the arrays a compiled tick keeps in its buffer
+    # (:class:`~twmm_wbc.compiled.packed.KeptArrays`)
     KEPT = kept_arrays(params="_params", J_qd="_J_qd")
 
     def __init__(self, robot):

@@ -1,10 +1,10 @@
-"""The pitch reference of a :class:`~twmm_wbc.controller.Controller`'s tick.
+"""The pitch reference of a :class:`~twmm_wbc.control.controller.Controller`'s tick.
 
 :class:`PitchReference` is a base class of the controller, not used alone. In pitch mode the
 reference is the command's (q0, dq0, ddq0); in velocity mode the
-:class:`~twmm_wbc.velocity.VelocityLoop` makes it from the path length and speed of the point a
-lever above the axle (the balance's slow coordinate) about the equilibrium pitch of the arm's
-command; while the measurement guard asks for it, a controlled stop (velocity mode at rest),
+:class:`~twmm_wbc.control.velocity.VelocityLoop` makes it from the path length and speed of the
+point a lever above the axle (the balance's slow coordinate) about the equilibrium pitch of the
+arm's command; while the measurement guard asks for it, a controlled stop (velocity mode at rest),
 then a hand-back to the command.
 """
 
@@ -14,11 +14,11 @@ import dataclasses
 import math
 from collections.abc import Sequence
 
+from ..compiled.kernels import slow_coordinates
+from ..robot.planar import cog_equilibrium_pitch, cog_equilibrium_rates
+from ..robot.state import State
+from ..validation import as_scalar
 from .command import Command
-from .model import cog_equilibrium_pitch, cog_equilibrium_rates
-from .spatial_kernels import slow_coordinates
-from .state import State
-from .validation import as_scalar
 from .velocity import DLEAN, EQ_PLAN, LEAN_FF, PLAN, follow_equilibrium
 
 __all__ = ["PitchReference"]
@@ -26,7 +26,7 @@ __all__ = ["PitchReference"]
 
 class PitchReference:
     """The controller's pitch reference: pitch mode, velocity mode, the controlled stop (a
-    base of :class:`~twmm_wbc.controller.Controller`; it reads the loop, the task and the
+    base of :class:`~twmm_wbc.control.controller.Controller`; it reads the loop, the task and the
     buffers the controller's ``__init__`` and ``reset`` set)."""
 
     def _equilibrium_pitch(self, x: float | None = None) -> float:
@@ -48,7 +48,7 @@ class PitchReference:
         "Velocity mode on a tall robot"); lean is the planned pitch (:meth:`_planned_pitch`:
         the equilibrium's planned motion and what the speed reference asks for its
         acceleration) and dq0_p the pitch reference's rate from the equilibrium's motion and
-        that lean alone (:func:`~twmm_wbc.velocity.follow_equilibrium`): planned leaning the
+        that lean alone (:func:`~twmm_wbc.control.velocity.follow_equilibrium`): planned leaning the
         loop must neither damp nor take for a drive. ``c``, ``nu``: the chart and rates
         (arrays, or the tick's lists of floats)."""
         return slow_coordinates(self.robot.R, self.lever, self._s0, c, nu,
@@ -56,9 +56,9 @@ class PitchReference:
 
     def _planned_pitch(self) -> float:
         """The pitch [rad] the lever point is measured about: with a planned lean
-        (:attr:`~twmm_wbc.velocity.VelocityLoop.lean_planned`) the equilibrium's planned pitch
-        (state[EQ_PLAN]: its commanded rate integrated) and the speed reference's lean, else
-        that lean alone (0 when nothing is planned; :mod:`twmm_wbc.velocity`)."""
+        (:attr:`~twmm_wbc.control.velocity.VelocityLoop.lean_planned`) the equilibrium's planned
+        pitch (state[EQ_PLAN]: its commanded rate integrated) and the speed reference's lean, else
+        that lean alone (0 when nothing is planned; :mod:`twmm_wbc.control.velocity`)."""
         st = self.velocity_loop.state
         if self.velocity_loop.lean_planned:
             return float(st[EQ_PLAN] + st[LEAN_FF])

@@ -21,20 +21,20 @@ turned into ``rho/2 |J qdd - b|^2`` (status "soft"); if that fails too, the pseu
 solution clipped to the bounds (status "clipped"). The output is never NaN.
 
 Backends: any qpsolvers name that is installed (osqp, daqp, proxqp, quadprog, ...), or the
-fast path ``fast=True`` that keeps one solver across ticks (:mod:`twmm_wbc.qp_solvers`).
+fast path ``fast=True`` that keeps one solver across ticks (:mod:`twmm_wbc.control.qp_solvers`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .cog_task import CoGGains, CoGTask, achieved_task, check_solvable, wpi_solve
-from .errors import TwmmInputError
-from .jit import kernel
+from ..compiled.jit import kernel
+from ..errors import TwmmInputError
+from ..validation import as_vector, positive
 from .observers import TAU_PREV
+from .planar_cog_task import CoGGains, CoGTask, achieved_task, check_solvable, wpi_solve
 from .qp_solvers import BIG, FAST_BACKENDS, FAST_SOLVERS
 from .registry import register_arm_task
-from .validation import as_vector, positive
 
 
 @kernel

@@ -19,12 +19,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..compiled.jit import kernel
+from ..robot.planar import ArmCoG
+from ..validation import as_scalar, as_vector, positive, positive_fields, positive_vector
 from .interfaces import ArmTask
-from .jit import kernel
-from .model import ArmCoG
 from .observers import D_HAT, TAU_PREV, DisturbanceObserver, dob_update
 from .registry import register_arm_task
-from .validation import as_scalar, as_vector, positive, positive_fields, positive_vector
 
 
 @dataclass(frozen=True)
@@ -150,7 +150,7 @@ def workspace_command(gains, cmd, pos, vel, S, work):
 
     ``cmd`` = (x, z [m], dx, dz [m/s], ddx, ddz [m/s^2]) of the CoG command: the positions,
     rates and accelerations of the task's m rows (m = 2 here; the 3D task's m = 3,
-    :mod:`twmm_wbc.cog_task3d`)."""
+    :mod:`twmm_wbc.control.cog_task`)."""
     kp, kv = gains[KP], gains[KV]
     m = pos.shape[0]
     for i in range(m):
@@ -259,7 +259,7 @@ class CoGTask(ArmTask):
     def equilibrium_pitch(self, robot, qr) -> float:
         """The pitch [rad] that balances the robot with the arm CoG at its current command
         (x_cog held in the vehicle frame while the body pitches; the model's arm mass, with
-        any estimated payload): :meth:`~twmm_wbc.model.PlanarRobot.cog_equilibrium_pitch`."""
+        any estimated payload): :meth:`~twmm_wbc.robot.planar.PlanarRobot.cog_equilibrium_pitch`."""
         return robot.cog_equilibrium_pitch(float(self._cmd[0]))
 
     def accelerations(self, terms, qr, vr, cmd) -> np.ndarray:

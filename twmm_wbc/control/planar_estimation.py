@@ -45,12 +45,12 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .chart import _apply, _pin_state
-from .errors import RobotDescriptionError, TwmmInputError
+from ..compiled.jit import kernel
+from ..errors import RobotDescriptionError, TwmmInputError
+from ..robot.planar_chart import _apply, _pin_state
+from ..validation import positive_fields
 from .interfaces import Estimator, EstimatorInput
-from .jit import kernel
 from .registry import register_estimator
-from .validation import positive_fields
 
 __all__ = ["PayloadRLS", "PayloadRLSConfig", "payload_axis", "payload_regressor"]
 
@@ -348,7 +348,7 @@ class PayloadRLS(Estimator):
         return self._update(qr, vr, signals)
 
     # ------------------------------------------------------------------ the robot's chart
-    # (a 3D robot's estimator overrides these: twmm_wbc.spatial_estimation)
+    # (a 3D robot's estimator overrides these: twmm_wbc.control.estimation)
     def _link_axis(self, model: pin.Model, frame: pin.Frame) -> np.ndarray:
         """The last link's direction in the ee ``frame`` (a unit vector): from its joint to
         the frame.

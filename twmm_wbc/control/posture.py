@@ -16,9 +16,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .errors import TwmmInputError
-from .model import PlanarRobot
-from .spatial_model import Robot
+from ..errors import TwmmInputError
+from ..robot.planar import PlanarRobot
+from ..robot.robot import Robot
 
 __all__ = ["SINGULAR", "check_posture", "task_singular_values"]
 
@@ -46,8 +46,8 @@ def task_singular_values(
     over the arm's joints at the posture ``q``, the body upright.
 
     Args:
-        robot: a planar :class:`~twmm_wbc.model.PlanarRobot` (the CoG's x and z) or a
-            :class:`~twmm_wbc.spatial_model.Robot`.
+        robot: a planar :class:`~twmm_wbc.robot.planar.PlanarRobot` (the CoG's x and z) or a
+            :class:`~twmm_wbc.robot.robot.Robot`.
         q: the arm's joints [rad].
         rows: the CoG task's rows of (x, y, z) on a Robot (None: all three).
 

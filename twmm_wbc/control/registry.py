@@ -21,18 +21,19 @@ Parts in another installed package reach the command line through the entry-poin
     my-balancer = "my_package.my_balancer"
 
 A constructor is called as ``factory(robot, config)`` with the controller's model and its
-configuration (:class:`~twmm_wbc.controller.ControllerConfig`, or the 3D controller's
-:class:`~twmm_wbc.config.ControllerConfig`); a class registered with the
+configuration (:class:`~twmm_wbc.control.controller.ControllerConfig`, or the 3D controller's
+:class:`~twmm_wbc.control.config.ControllerConfig`); a class registered with the
 decorator is built by its ``from_config`` class method.
 
-Every robot has a kind, its ``robot_kind``: ``"planar"`` (:class:`~twmm_wbc.model.PlanarRobot`) or
-``"spatial"`` (:class:`~twmm_wbc.spatial_model.Robot`). An entry says which kinds it
-builds for (``robots=``, else its class's ``robots`` attribute, else the registry's default),
-and one name may have one constructor per kind (``"cog"`` is the planar CoG task on a planar
-robot and the 3D one on a 3D robot). The balancers and the pitch models work in the paper's
+Every robot has a kind, its ``robot_kind``: ``"planar"``
+(:class:`~twmm_wbc.robot.planar.PlanarRobot`) or ``"spatial"``
+(:class:`~twmm_wbc.robot.robot.Robot`). An entry says which kinds it builds for (``robots=``, else
+its class's ``robots`` attribute, else the registry's default), and one name may have one
+constructor per kind (``"cog"`` is the planar CoG task on a planar robot and the 3D one on a 3D
+robot). The balancers and the pitch models work in the paper's
 planar coordinates on every robot: their registries hand the constructor the robot's
 ``sagittal`` view (a planar robot is its own; a 3D robot's is a
-:class:`~twmm_wbc.sagittal.SagittalView`), so a registered balancer runs on a mounted arm too.
+:class:`~twmm_wbc.robot.sagittal.SagittalView`), so a registered balancer runs on a mounted arm too.
 A name asked for on a kind it does not build for is a :class:`TwmmInputError` naming the field.
 """
 
@@ -43,7 +44,7 @@ from collections.abc import Callable, Iterator
 from importlib import metadata
 from typing import Any, Generic, TypeVar
 
-from .errors import TwmmInputError
+from ..errors import TwmmInputError
 
 T = TypeVar("T")
 
@@ -213,7 +214,8 @@ def register_balancer(
     replace: bool = False,
     robots: tuple[str, ...] | None = None,
 ):
-    """Register a balancer (a :class:`~twmm_wbc.interfaces.Balancer`); see :class:`Registry`."""
+    """Register a balancer (a :class:`~twmm_wbc.control.interfaces.Balancer`); see
+    :class:`Registry`."""
     return BALANCERS.register(name, factory, replace=replace, robots=robots)
 
 
@@ -224,7 +226,8 @@ def register_arm_task(
     replace: bool = False,
     robots: tuple[str, ...] | None = None,
 ):
-    """Register an arm task (an :class:`~twmm_wbc.interfaces.ArmTask`); see :class:`Registry`."""
+    """Register an arm task (an :class:`~twmm_wbc.control.interfaces.ArmTask`); see
+    :class:`Registry`."""
     return ARM_TASKS.register(name, factory, replace=replace, robots=robots)
 
 
@@ -235,7 +238,7 @@ def register_pitch_model(
     replace: bool = False,
     robots: tuple[str, ...] | None = None,
 ):
-    """Register a pitch-model source (a :class:`~twmm_wbc.interfaces.PitchModelSource`)."""
+    """Register a pitch-model source (a :class:`~twmm_wbc.control.interfaces.PitchModelSource`)."""
     return PITCH_MODELS.register(name, factory, replace=replace, robots=robots)
 
 
@@ -246,7 +249,7 @@ def register_estimator(
     replace: bool = False,
     robots: tuple[str, ...] | None = None,
 ):
-    """Register an estimator (an :class:`~twmm_wbc.interfaces.Estimator`)."""
+    """Register an estimator (an :class:`~twmm_wbc.control.interfaces.Estimator`)."""
     return ESTIMATORS.register(name, factory, replace=replace, robots=robots)
 
 

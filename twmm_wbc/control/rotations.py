@@ -14,9 +14,9 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from .errors import TwmmInputError
-from .jit import kernel
-from .validation import as_vector
+from ..compiled.jit import kernel
+from ..errors import TwmmInputError
+from ..validation import as_vector
 
 
 def quaternion_matrix(quat) -> np.ndarray:

@@ -1,8 +1,8 @@
-"""The two paths of a :class:`~twmm_wbc.controller.Controller`'s tick after its checks.
+"""The two paths of a :class:`~twmm_wbc.control.controller.Controller`'s tick after its checks.
 
 :class:`TickPaths` is a base class of the controller, not used alone. The general path runs
 each part's own methods (any parts: a user's subclass, a plugin); the compiled path runs the
-parts' kernels in one call on the packed buffer (:mod:`twmm_wbc.compiled_tick`, when the parts
+parts' kernels in one call on the packed buffer (:mod:`twmm_wbc.compiled.tick`, when the parts
 are exactly one of its ``COMPILED_CONFIGURATIONS``); both give the same torques to the last
 bit. :class:`_SagittalTerms` is the planar pitch-model sources' view of a 3D tick.
 """
@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .cog_task import check_solvable
-from .cog_task3d import select_rows
+from ..compiled.kernels import XZ, id_feedforward
+from ..compiled.tick import hold_tail, spatial_tail, tail_head, tail_rest
+from ..robot.sagittal import sagittal_dynamics
+from .cog_task import select_rows
 from .command import Command, Torques
-from .compiled_tick import hold_tail, spatial_tail, tail_head, tail_rest
-from .sagittal import sagittal_dynamics
-from .spatial_kernels import XZ, id_feedforward
+from .planar_cog_task import check_solvable
 
 __all__ = ["TickPaths"]
 
@@ -41,7 +41,7 @@ class _SagittalTerms:
 class TickPaths:
     """The controller's tick after the measurement and command are checked: the general path
     and the compiled ones, and the torques they end in (a base of
-    :class:`~twmm_wbc.controller.Controller`)."""
+    :class:`~twmm_wbc.control.controller.Controller`)."""
 
     def _sagittal(self, cog) -> _SagittalTerms:
         """The pitch model's view of this tick: the x, z rows of the arm CoG ``cog`` (the
@@ -110,8 +110,8 @@ class TickPaths:
 
     def _compiled_step(self, cmd: Command, c: np.ndarray, nu: np.ndarray, w_cmd: float,
                        with_ee: bool) -> Torques:  # fmt: skip
-        """One tick of the compiled parts (:mod:`twmm_wbc.compiled_tick`): Pinocchio's terms,
-        the command's checks, then one :func:`~twmm_wbc.compiled_tick.spatial_tail` call;
+        """One tick of the compiled parts (:mod:`twmm_wbc.compiled.tick`): Pinocchio's terms,
+        the command's checks, then one :func:`~twmm_wbc.compiled.tick.spatial_tail` call;
         ``with_ee`` (an active end-effector target) or "cog-qp": ``tail_head``, the end
         effector's terms and task, the QP's limits, then ``tail_rest`` on the accelerations."""
         r, terms, task, buf = self.robot, self._terms, self._task, self._buf
@@ -170,7 +170,7 @@ class TickPaths:
 
     def _compiled_hold_step(self, cmd: Command, w_cmd: float, Mf: np.ndarray, hf: np.ndarray,
                             oM: np.ndarray, Js: np.ndarray, chain: bool) -> Torques:  # fmt: skip
-        """The compiled tick of the joint hold (:func:`~twmm_wbc.compiled_tick.hold_tail`)
+        """The compiled tick of the joint hold (:func:`~twmm_wbc.compiled.tick.hold_tail`)
         after Pinocchio's terms ``Mf``, ``hf``, ``oM``, ``Js`` (``chain``: the planar
         chain's): the pitch reference of pitch
         mode here, velocity mode's in the kernel about the loop's equilibrium (which the hold

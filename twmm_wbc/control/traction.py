@@ -14,8 +14,8 @@ instead of the encoder speed; :attr:`SpeedEstimator.slipping` says when it ignor
 :class:`TractionLimit` is the controller's other side of it: each wheel's torque capped by what
 the floor can transmit, ``|tau| <= mu_est N_est R``, with ``mu_est`` a setting (the floor's
 friction as the user knows it) and ``N_est`` the wheel's normal force by the quasi-static model
-of :mod:`twmm_wbc.lateral` (the weight, split between the wheels by the CoM's lateral offset and
-the centripetal load ``v w`` at the CoM's height). A torque above the cap does not push the
+of :mod:`twmm_wbc.control.lateral` (the weight, split between the wheels by the CoM's lateral offset
+and the centripetal load ``v w`` at the CoM's height). A torque above the cap does not push the
 base harder, it spins the wheel up; but its reaction still turns the body, which is what
 catches a balancing robot, so the cap takes authority the balance uses (docs/mujoco.md,
 "Traction", shows it on MuJoCo ice): the controller has it off by default.
@@ -26,8 +26,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from twmm_wbc.control.lateral import com_height
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.lateral import com_height
 from twmm_wbc.validation import as_scalar, positive
 
 __all__ = ["SpeedEstimator", "TractionConfig", "TractionLimit"]
@@ -116,7 +116,7 @@ class TractionLimit:
     """Each wheel's torque capped at ``mu N_est R`` (see the module's text).
 
     Args:
-        robot: the controller's model (a :class:`~twmm_wbc.spatial_model.Robot`; its
+        robot: the controller's model (a :class:`~twmm_wbc.robot.robot.Robot`; its
             masses are read each tick, so a payload estimate written into it counts).
         mu: the floor's friction coefficient the controller assumes [N/N].
         body_com: the body's CoM (x, z) in its frame [m].

@@ -34,7 +34,7 @@ overshoot. ``max_jerk`` = inf is the rate-limited reference whose lean lags by t
 
 The lean an acceleration needs. atan(a / g) is a rigid pendulum's; a robot whose CoG task
 holds the arm's CoG while the body leans gets 3-5 times less acceleration per lean
-(:meth:`~twmm_wbc.sagittal.SagittalView.lean_acceleration`). :attr:`VelocityLoop.lean_gain`
+(:meth:`~twmm_wbc.robot.sagittal.SagittalView.lean_acceleration`). :attr:`VelocityLoop.lean_gain`
 (1 unless set; the 3D controller sets it at reset) multiplies a_ref in a_des, so the
 reference asks the lean it needs; the feedback terms keep their gains. With
 :attr:`VelocityLoop.lean_planned` the loop also keeps that lean (state[LEAN_FF]) and it with
@@ -54,10 +54,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import TwmmInputError
-from .jit import kernel
-from .packed import KeptArrays, kept_arrays
-from .validation import positive_fields
+from ..compiled.jit import kernel
+from ..compiled.packed import KeptArrays, kept_arrays
+from ..errors import TwmmInputError
+from ..validation import positive_fields
 
 #: Indices of the loop's state array (:attr:`VelocityLoop.state`): the reference's position
 #: [m] and speed [m/s], the position error's integral [m s], the filtered lean [rad] and its
@@ -254,7 +254,8 @@ class VelocityLoop(KeptArrays):
         state: the loop's state (indices :data:`X_REF` ... :data:`A_MEAS`).
     """
 
-    #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`)
+    #: the arrays a compiled tick keeps in its buffer
+    # (:class:`~twmm_wbc.compiled.packed.KeptArrays`)
     KEPT = kept_arrays(gains="_g", state="state")
 
     def __init__(self, gains: VelocityGains, dt: float, gravity: float):
@@ -307,7 +308,7 @@ class VelocityLoop(KeptArrays):
 
     def reference(self, v_cmd: float) -> tuple[float, float]:
         """Advance the speed reference alone one tick towards ``v_cmd`` [m/s] (no feedback:
-        the nominal motion a planner sees, :func:`~twmm_wbc.reach.nominal_base`).
+        the nominal motion a planner sees, :func:`~twmm_wbc.planning.reach.nominal_base`).
 
         Returns:
             (v_ref [m/s], the lean filter's input the reference asks [rad]: atan(lean_gain

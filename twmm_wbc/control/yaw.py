@@ -5,9 +5,10 @@ and integrates the heading psi_ref; the yaw acceleration reference is
 
     dw_ref = dw_model + k_w (w_ref - dpsi) + k_psi wrap(psi_ref - psi) + k_i integral(...)
 
-which the rotational channel of :class:`~twmm_wbc.observers.WheelDOB` turns into the
+which the rotational channel of :class:`~twmm_wbc.control.observers.WheelDOB` turns into the
 differential wheel torque. With w = 0 the loop holds the heading (station keeping). A limit
-``w_max`` (the lateral margin, :mod:`twmm_wbc.lateral`) caps what the reference model follows.
+``w_max`` (the lateral margin, :mod:`twmm_wbc.control.lateral`) caps what the reference model
+follows.
 """
 
 from __future__ import annotations
@@ -17,9 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .jit import kernel
-from .packed import KeptArrays, kept_arrays, state_field
-from .validation import positive_fields
+from ..compiled.jit import kernel
+from ..compiled.packed import KeptArrays, kept_arrays, state_field
+from ..validation import positive_fields
 
 #: Indices of the loop's state array (:attr:`YawLoop.state`): the reference's yaw rate
 #: [rad/s] and heading [rad], the reference model's acceleration [rad/s^2], the heading
@@ -92,7 +93,8 @@ class YawLoop(KeptArrays):
         gains: loop gains; dt: sample time [s].
     """
 
-    #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`)
+    #: the arrays a compiled tick keeps in its buffer
+    # (:class:`~twmm_wbc.compiled.packed.KeptArrays`)
     KEPT = kept_arrays(params="params", state="state")
 
     def __init__(self, gains: YawGains, dt: float):

@@ -1,12 +1,12 @@
 """End-effector target windows and the frame changes of their targets on a moving base.
 
 An :class:`EEWindow` is one end-effector target over a time window: a fixed point, the
-position at the window's start, a circle or a :class:`~twmm_wbc.trajectory.Trajectory`, in the
-world or the vehicle frame, with an optional orientation, blended in from where the end
+position at the window's start, a circle or a :class:`~twmm_wbc.planning.trajectory.Trajectory`, in
+the world or the vehicle frame, with an optional orientation, blended in from where the end
 effector is over a ramp (:func:`smoothstep`). A window that follows a moving one starts from
 its motion (:func:`window_start`), seen in its own frame through the frame changes of a point
 on a moving, turning base (:func:`to_world_motion`, :func:`to_vehicle_motion`). These are the
-targets :class:`twmm_wbc.reach.Reach` follows and a scenario's ``[[commands.ee]]`` windows.
+targets :class:`twmm_wbc.planning.reach.Reach` follows and a scenario's ``[[commands.ee]]`` windows.
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import TwmmInputError
-from .rotations import slerp
+from ..control.rotations import slerp
+from ..errors import TwmmInputError
 from .trajectory import Trajectory
 
 __all__ = ["FRAMES", "EEWindow", "smoothstep", "to_vehicle", "to_vehicle_motion", "to_world",

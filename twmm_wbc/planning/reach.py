@@ -1,25 +1,27 @@
 """Reaching as a library call: the end-effector targets and the planned CoG targets per tick.
 
 A planner builds one :class:`Reach` from the robot and the controller's settings, gives it
-the end effector's targets once (:meth:`Reach.plan`: :class:`~twmm_wbc.ee_windows.EEWindow`
-time windows holding a point, following a circle or a :class:`~twmm_wbc.trajectory.Trajectory`,
-in the world or the vehicle frame) with the base's motion commands (speed and yaw rate, or
-nothing in pitch mode) and the start state, then each tick asks :meth:`Reach.command` for
+the end effector's targets once (:meth:`Reach.plan`: :class:`~twmm_wbc.planning.ee_windows.EEWindow`
+time windows holding a point, following a circle or a
+:class:`~twmm_wbc.planning.trajectory.Trajectory`, in the world or the vehicle frame) with the
+base's motion commands (speed and yaw rate, or nothing in pitch mode) and the start state, then each
+tick asks :meth:`Reach.command` for
 what to put into the controller: the end-effector target (for
-:meth:`~twmm_wbc.ee_task.EETask.set_target`) and, with the CoG planned, the CoG targets with
-their rates (for the :class:`~twmm_wbc.command.Command`);
+:meth:`~twmm_wbc.control.ee_task.EETask.set_target`) and, with the CoG planned, the CoG targets with
+their rates (for the :class:`~twmm_wbc.control.command.Command`);
 :meth:`ReachTarget.apply` writes both.
 :meth:`Reach.replan` changes the targets from a time on (a target that moved).
 
 Why the CoG is planned: with the arm CoG held the end effector can only go where the arm
-reaches without moving its CoG, a thin set (:mod:`twmm_wbc.reach_plan`). The plan follows
+reaches without moving its CoG, a thin set (:mod:`twmm_wbc.planning.reach_plan`). The plan follows
 the end effector's path in the vehicle frame: a world-frame window is seen from the base's
 *nominal* motion (:func:`nominal_base`: the speed command through the velocity loop's rate
 limit, integrated, the lean it takes to accelerate, the heading integrated from the yaw-rate
 command), each window starting from the previous one's target
-(:func:`~twmm_wbc.ee_windows.window_start`). At run
+(:func:`~twmm_wbc.planning.ee_windows.window_start`). At run
 time the target is built from the measured base, and its difference from the planned one
-shifts the CoG target by the plan's sensitivity (:meth:`~twmm_wbc.reach_plan.ReachPlan.cog_at`).
+shifts the CoG target by the plan's sensitivity
+(:meth:`~twmm_wbc.planning.reach_plan.ReachPlan.cog_at`).
 """
 
 from __future__ import annotations
@@ -30,7 +32,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .config import STATION_KEEPING
+from ..control.config import STATION_KEEPING
+from ..control.rotations import yaw_matrix
+from ..control.velocity import LEAN, VelocityGains, VelocityLoop, lean_filter
+from ..errors import TwmmInputError
+from ..robot.robot import Robot
+from ..robot.state import State
 from .ee_windows import (
     EEWindow,
     to_vehicle,
@@ -39,13 +46,8 @@ from .ee_windows import (
     to_world_motion,
     window_start,
 )
-from .errors import TwmmInputError
 from .reach_plan import ReachPlan, plan_reach
-from .rotations import yaw_matrix
-from .spatial_model import Robot
-from .state import State
 from .trajectory import Trajectory
-from .velocity import LEAN, VelocityGains, VelocityLoop, lean_filter
 
 __all__ = [
     "PLAN_SPAN_MAX",
@@ -97,7 +99,7 @@ def nominal_base(state: State, t_end: float, gains: VelocityGains, gravity: floa
     """The base's nominal path as the velocity loop's reference model makes it.
 
     The speed command goes through the loop's own speed reference
-    (:meth:`~twmm_wbc.velocity.VelocityLoop.reference`: within ``gains.max_accel`` [m/s^2],
+    (:meth:`~twmm_wbc.control.velocity.VelocityLoop.reference`: within ``gains.max_accel`` [m/s^2],
     jerk limited by ``gains.max_jerk``); the lean is the one it asks, atan(lean_gain a_ref /
     g) with its lead, through the loop's lean filter (``gains.omega_f``); in pitch mode
     (``v`` None) the base stays and does not lean.
@@ -108,7 +110,7 @@ def nominal_base(state: State, t_end: float, gains: VelocityGains, gravity: floa
         v: the speed command [m/s] (a number, a Trajectory or t -> value; None: pitch mode).
         w: the yaw-rate command [rad/s] (the same forms; None: 0).
         t0: the commands' time at the start [s].
-        lean_gain: the loop's :attr:`~twmm_wbc.velocity.VelocityLoop.lean_gain` (the
+        lean_gain: the loop's :attr:`~twmm_wbc.control.velocity.VelocityLoop.lean_gain` (the
             controller sets it at reset; :func:`plan_lean_gain`).
 
     Returns:
@@ -140,7 +142,7 @@ def nominal_base(state: State, t_end: float, gains: VelocityGains, gravity: floa
 
 def plan_lean_gain(robot: Robot, state: State) -> float:
     """The velocity loop's lean gain [-] the controller sets at reset with a CoG task from
-    ``state`` (g over :meth:`~twmm_wbc.sagittal.SagittalView.lean_acceleration`): the CoG
+    ``state`` (g over :meth:`~twmm_wbc.robot.sagittal.SagittalView.lean_acceleration`): the CoG
     plan is made with a CoG task."""
     view = robot.sagittal
     return robot.gravity / view.lean_acceleration(view.reduced(state)[0], cog_held=True)
@@ -159,7 +161,7 @@ class PlannedPath:
 
     Raises:
         TwmmInputError: a target the arm cannot reach while balanced
-            (:func:`~twmm_wbc.reach_plan.plan_reach`).
+            (:func:`~twmm_wbc.planning.reach_plan.plan_reach`).
     """
 
     def __init__(self, windows: Sequence[EEWindow], robot: Robot, state: State,
@@ -179,7 +181,7 @@ class PlannedPath:
                                                        v=v, w=w, t0=t0, lean_gain=gain)  # fmt: skip
         self._p0 = robot.ee(state.chart(), state.rates()).pose.translation.copy()
         self._starts: dict[int, tuple] = {}
-        #: the plan (:class:`~twmm_wbc.reach_plan.ReachPlan`), its times from ``t0``
+        #: the plan (:class:`~twmm_wbc.planning.reach_plan.ReachPlan`), its times from ``t0``
         self.plan: ReachPlan = plan_reach(robot, state.q, lambda u: self.path(t0 + u), t_end,
                                           lean=lambda u: self.lean(t0 + u))  # fmt: skip
 
@@ -284,8 +286,8 @@ class ReachTarget:
         controller's CoG task reads (``ctrl.command_fields``) into ``cmd``.
 
         Args:
-            cmd: the tick's :class:`~twmm_wbc.command.Command`.
-            ctrl: the :class:`~twmm_wbc.controller.Controller`.
+            cmd: the tick's :class:`~twmm_wbc.control.command.Command`.
+            ctrl: the :class:`~twmm_wbc.control.controller.Controller`.
         """
         ee = ctrl.ee_task
         if ee is not None:

@@ -43,10 +43,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import TwmmInputError
-from .model import cog_equilibrium_pitch, cog_equilibrium_rates
-from .spatial_model import Robot
-from .validation import as_vector, positive
+from ..errors import TwmmInputError
+from ..robot.planar import cog_equilibrium_pitch, cog_equilibrium_rates
+from ..robot.robot import Robot
+from ..validation import as_vector, positive
 
 __all__ = ["ReachPlan", "plan_reach"]
 

@@ -13,7 +13,7 @@ Two interpolations, named as such:
 Outside ``[t[0], t[-1]]`` the end value is held with zero rate and acceleration. Value, rate
 and acceleration are those of one polynomial per segment, so each is the time derivative of
 the one before it. The scenario files' ``kind = "table"`` signal
-(:mod:`twmm_wbc.sim.scenario_signals`) is a :class:`Trajectory`.
+(:mod:`twmm_wbc.sim.scenario.signals`) is a :class:`Trajectory`.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .errors import TwmmInputError
+from ..errors import TwmmInputError
 
 __all__ = ["COMMAND_RATES", "INTERPOLATIONS", "Trajectory", "fill_command"]
 

@@ -29,9 +29,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import TwmmInputError
-from .validation import non_negative, positive_fields
-from .yaw import wrap_angle
+from ..control.yaw import wrap_angle
+from ..errors import TwmmInputError
+from ..validation import non_negative, positive_fields
 
 __all__ = ["WaypointFollower", "WaypointGains", "closest_approach"]
 

@@ -9,7 +9,7 @@ body's children (their angle is relative to the body, phi = theta - q0, and each
 acts on that joint); the arm is one serial chain of revolute joints on the body.
 
 :func:`assemble_spatial` puts a *body model* (rooted at ``pitch``, built from the paper's URDF
-by :func:`body_model_from_urdf` or by :mod:`twmm_wbc.mount`) on the planar root;
+by :func:`body_model_from_urdf` or by :mod:`twmm_wbc.robot.mount`) on the planar root;
 :func:`free_flyer_twin` builds the same robot on a free-flyer root, whose root rows of inverse
 dynamics are the wrench the ground has to supply (the contact forces, :mod:`twmm_wbc.sim`).
 """
@@ -21,9 +21,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .assembly import serial_chain
+from ..errors import RobotDescriptionError
 from .description import WHEEL_JOINTS
-from .errors import RobotDescriptionError
+from .planar_assembly import serial_chain
 
 #: The planar root joint (x, y, heading psi), placed at the axle height.
 ROOT_JOINT = "base_planar"

@@ -26,9 +26,9 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from .chart import _apply, _apply_nonzeros, _chart_to_q, _columns, nonzeros
-from .errors import RobotDescriptionError, TwmmInputError
-from .jit import kernel
+from ..compiled.jit import kernel
+from ..errors import RobotDescriptionError, TwmmInputError
+from .planar_chart import _apply, _apply_nonzeros, _chart_to_q, _columns, nonzeros
 
 #: Names of the chart's first six values and of the first three rates.
 CHART_BASE = ("x", "y", "psi", "q0", "theta_r", "theta_l")

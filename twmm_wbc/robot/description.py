@@ -1,11 +1,11 @@
 """The robot description: the shipped URDF, reading a URDF and the rules a robot URDF follows.
 
-A robot URDF (``robot/README.md``, "What a custom URDF must follow") has a root link ``body``
-with its origin on the wheel axle, two continuous wheel joints ``left_wheel_joint`` and
+A robot URDF (``twmm_wbc/robot/data/README.md``, "What a custom URDF must follow") has a root link
+``body`` with its origin on the wheel axle, two continuous wheel joints ``left_wheel_joint`` and
 ``right_wheel_joint`` on that axle whose links carry a cylinder (the wheel radius), one serial
 arm of revolute +y joints, and optionally a frame ``ee`` at the arm's tip. This module checks
 what the XML alone can tell (names, parents, the wheels' geometry); the arm's structure is
-checked on the Pinocchio model (:mod:`twmm_wbc.assembly`). Every broken rule raises
+checked on the Pinocchio model (:mod:`twmm_wbc.robot.planar_assembly`). Every broken rule raises
 :class:`~twmm_wbc.errors.RobotDescriptionError` naming it.
 """
 
@@ -13,12 +13,11 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
-from .errors import RobotDescriptionError
+from ..errors import RobotDescriptionError
 
 #: The URDF's root link, its origin on the wheel axle.
 BODY_LINK = "body"
@@ -47,16 +46,12 @@ class UrdfFacts:
 
 def default_urdf_path() -> Path:
     """Path of the shipped robot description ``twmm.urdf``."""
-    try:
-        ref = resources.files("twmm_wbc.robot") / "twmm.urdf"
-        if ref.is_file():
-            return Path(str(ref))
-    except (ModuleNotFoundError, FileNotFoundError, TypeError):
-        pass
-    here = Path(__file__).resolve().parent.parent / "robot" / "twmm.urdf"
+    here = Path(__file__).resolve().parent / "data" / "twmm.urdf"  # package data
     if here.is_file():
         return here
-    raise RobotDescriptionError("the shipped robot/twmm.urdf was not found in the installation")
+    raise RobotDescriptionError(
+        "the shipped twmm_wbc/robot/data/twmm.urdf was not found in the installation"
+    )
 
 
 def is_urdf_text(urdf: str | Path) -> bool:

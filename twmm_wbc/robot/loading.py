@@ -1,7 +1,7 @@
 """Every robot by one call: :func:`load_robot` of a spec (``"paper"``, a preset's name, a preset
 file, a URDF path or URDF text), and :func:`robot_from_params` of the paper's parameters.
 
-Both return a :class:`~twmm_wbc.spatial_model.Robot`; its planar model (the sagittal plant's,
+Both return a :class:`~twmm_wbc.robot.robot.Robot`; its planar model (the sagittal plant's,
 for a robot whose arm moves in its sagittal plane) is ``robot.planar``.
 """
 
@@ -10,15 +10,15 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from ..errors import TwmmInputError
 from .description import _shown, default_urdf_path, is_urdf_text, parse_urdf, read_urdf
-from .errors import TwmmInputError
 from .mount import mount_arm
 from .presets import is_preset_file, preset_names
-from .spatial_model import Robot, _from_facts
+from .robot import Robot, _from_facts
 
 __all__ = ["PAPER", "load_robot", "robot_from_params", "robot_specs"]
 
-#: The spec of the shipped paper robot (``robot/twmm.urdf``).
+#: The spec of the shipped paper robot (``twmm_wbc/robot/data/twmm.urdf``).
 PAPER = "paper"
 
 
@@ -31,24 +31,24 @@ def load_robot(spec: str | Path | None = PAPER) -> Robot:
     """The robot of ``spec``, built anew on each call.
 
     Args:
-        spec: ``"paper"`` (or None): the shipped paper robot, ``robot/twmm.urdf``; a preset's
-            name (:func:`robot_specs`: ``"z1"``, ``"panda"``, ...): its arm mounted on its sized
-            base, at its ready posture (:func:`~twmm_wbc.mount.mount_arm`); a preset file's
-            path (``*.toml``, :func:`~twmm_wbc.presets.load_preset`); a URDF file's path in the
-            convention of ``robot/README.md`` (a :class:`~pathlib.Path`, or a ``str`` with a
-            suffix or a folder, or naming a file that exists); or the URDF text itself (a
-            ``str`` that starts with ``<`` after blanks, or contains ``<robot``).
+        spec: ``"paper"`` (or None): the shipped paper robot, ``twmm_wbc/robot/data/twmm.urdf``; a
+            preset's name (:func:`robot_specs`: ``"z1"``, ``"panda"``, ...): its arm mounted on its
+            sized base, at its ready posture (:func:`~twmm_wbc.robot.mount.mount_arm`); a preset
+            file's path (``*.toml``, :func:`~twmm_wbc.robot.presets.load_preset`); a URDF file's
+            path in the convention of ``twmm_wbc/robot/data/README.md`` (a :class:`~pathlib.Path`,
+            or a ``str`` with a suffix or a folder, or naming a file that exists); or the URDF text
+            itself (a ``str`` that starts with ``<`` after blanks, or contains ``<robot``).
 
     Returns:
-        The robot (:class:`~twmm_wbc.spatial_model.Robot`); ``.planar`` its planar model.
+        The robot (:class:`~twmm_wbc.robot.robot.Robot`); ``.planar`` its planar model.
 
     Raises:
         TwmmInputError: ``spec`` is not a string or path, or a bare name that is not one of
             :func:`robot_specs` (the message lists them); a preset file that cannot be read or
             is not valid (naming the key).
         RobotDescriptionError: a URDF file that is missing or unreadable, a URDF or an arm that
-            breaks a rule of :mod:`twmm_wbc.description`, :mod:`twmm_wbc.spatial_assembly` or
-            :func:`~twmm_wbc.mount.mount_arm` (each naming what is wrong).
+            breaks a rule of :mod:`twmm_wbc.robot.description`, :mod:`twmm_wbc.robot.assembly` or
+            :func:`~twmm_wbc.robot.mount.mount_arm` (each naming what is wrong).
     """
     if spec is None or (isinstance(spec, str) and spec == PAPER):
         return _from_urdf_file(default_urdf_path())
@@ -69,7 +69,7 @@ def load_robot(spec: str | Path | None = PAPER) -> Robot:
 
 
 def robot_from_params(params) -> Robot:
-    """The robot of :class:`~twmm_wbc.params.RobotParams` (no file needed): its ``urdf_path``
+    """The robot of :class:`~twmm_wbc.robot.params.RobotParams` (no file needed): its ``urdf_path``
     is None, its ``urdf_text`` is ``make_urdf(params)``, its name the parameters' name."""
     from .params import make_urdf
 

@@ -4,10 +4,10 @@ An arm comes from example-robot-data by name (``"z1"``, ``"kinova"``, ``"panda"`
 ...), from a URDF path, or as a ``pin.Model`` with a fixed base. :func:`mount_arm` keeps the
 serial chain from the arm's base to its tip frame, locks every other joint where it is at the
 arm's zero posture (the Panda's fingers, the Z1's gripper), bolts the arm's base link to the
-body at the ``mount`` placement and builds the :class:`~twmm_wbc.spatial_model.Robot`.
+body at the ``mount`` placement and builds the :class:`~twmm_wbc.robot.robot.Robot`.
 
-The base is a :class:`~twmm_wbc.presets.BaseParams`, sized for each shipped arm by its preset
-(:mod:`twmm_wbc.presets`); :func:`lean_recovery_torque` is the presets' wheel torque rule.
+The base is a :class:`~twmm_wbc.robot.presets.BaseParams`, sized for each shipped arm by its preset
+(:mod:`twmm_wbc.robot.presets`); :func:`lean_recovery_torque` is the presets' wheel torque rule.
 """
 
 from __future__ import annotations
@@ -18,11 +18,11 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .errors import RobotDescriptionError, TwmmInputError
-from .posture import check_posture
+from ..control.posture import check_posture
+from ..errors import RobotDescriptionError, TwmmInputError
+from .assembly import PITCH_JOINT, assemble_spatial, check_arm_joint
 from .presets import BaseParams, Preset, is_preset_file, load_preset, preset_names
-from .spatial_assembly import PITCH_JOINT, assemble_spatial, check_arm_joint
-from .spatial_model import Robot
+from .robot import Robot
 
 __all__ = ["lean_recovery_torque", "mount_arm"]
 

@@ -1,6 +1,7 @@
-"""Physical parameters of the paper's robot (robot/README.md) and a URDF writer for them.
+"""Physical parameters of the paper's robot (twmm_wbc/robot/data/README.md) and a URDF writer for
+them.
 
-The shipped ``robot/twmm.urdf`` is produced by :func:`make_urdf` with the defaults of
+The shipped ``twmm_wbc/robot/data/twmm.urdf`` is produced by :func:`make_urdf` with the defaults of
 :class:`RobotParams`; tests and model-error scenarios build variants (other l0, other masses,
 longer arms) the same way, so every robot in the project follows one set of conventions:
 
@@ -17,8 +18,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from .errors import TwmmInputError
-from .validation import as_scalar, positive, positive_fields, positive_vector, replace_fields
+from ..errors import TwmmInputError
+from ..validation import as_scalar, positive, positive_fields, positive_vector, replace_fields
 
 DEG = math.pi / 180.0
 
@@ -140,7 +141,7 @@ def make_urdf(p: RobotParams | None = None) -> str:
         '  <material name="wheel_dark"><color rgba="0.15 0.15 0.15 1"/></material>\n'
         '  <material name="marker_white"><color rgba="0.95 0.95 0.95 1"/></material>\n'
     )
-    # Body: origin on the wheel axle, CoM on the body axis at l0 (robot/README.md).
+    # Body: origin on the wheel axle, CoM on the body axis at l0 (twmm_wbc/robot/data/README.md).
     out.append('  <link name="body">\n')
     out.append(
         _inertial(

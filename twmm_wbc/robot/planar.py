@@ -2,14 +2,14 @@
 sagittal plane, and the quantities the sagittal plant, the planar compiled paths and the planar
 estimators need.
 
-A :class:`PlanarRobot` is a :class:`~twmm_wbc.spatial_model.Robot`'s ``robot.planar``
+A :class:`PlanarRobot` is a :class:`~twmm_wbc.robot.robot.Robot`'s ``robot.planar``
 (``load_robot().planar``), or :meth:`PlanarRobot.from_urdf` / :meth:`PlanarRobot.from_params`:
-it reads and checks a URDF (:mod:`twmm_wbc.description`), assembles its Pinocchio model on the
-floating-pitch root (:mod:`twmm_wbc.assembly`) and sets up the reduced coordinates
-``qr = [theta_w, q0, q1..qn]`` (eq. 1, :mod:`twmm_wbc.chart`). It then gives the reduced
-dynamics, the arm CoG (:mod:`twmm_wbc.cog`), the VDIP, a payload, the static equilibrium and a
-parameter table. The names of those modules that other code uses are importable from here as
-well.
+it reads and checks a URDF (:mod:`twmm_wbc.robot.description`), assembles its Pinocchio model on the
+floating-pitch root (:mod:`twmm_wbc.robot.planar_assembly`) and sets up the reduced coordinates
+``qr = [theta_w, q0, q1..qn]`` (eq. 1, :mod:`twmm_wbc.robot.planar_chart`). It then gives the
+reduced dynamics, the arm CoG (:mod:`twmm_wbc.robot.cog`), the VDIP, a payload, the static
+equilibrium and a parameter table. The names of those modules that other code uses are importable
+from here as well.
 
 (Over 400 lines on purpose: :class:`PlanarRobot` is one object whose methods are the model's
 queries, each a few lines delegating to a kernel or to Pinocchio; splitting the class would
@@ -26,8 +26,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .assembly import AXLE_FRAME, BASE_JOINT, PITCH_JOINT, assemble
-from .chart import Chart, UpperToSymmetric, _pin_configuration, _pin_state, _reduce_dynamics
+from ..errors import RobotDescriptionError
+from ..validation import as_vector
 from .cog import ArmCoG, _cog_kinematics
 from .description import (
     BODY_LINK,
@@ -38,9 +38,9 @@ from .description import (
     parse_urdf,
     read_urdf,
 )
-from .errors import RobotDescriptionError
+from .planar_assembly import AXLE_FRAME, BASE_JOINT, PITCH_JOINT, assemble
+from .planar_chart import Chart, UpperToSymmetric, _pin_configuration, _pin_state, _reduce_dynamics
 from .state import State
-from .validation import as_vector
 from .vdip import VDIPState, virtual_link
 
 __all__ = [
@@ -99,14 +99,14 @@ class PlanarRobot:
         wheel_mass, body_mass, arm_mass, total_mass: [kg].
         l0: distance from the axle to arm joint 1 [m] (the VDIP's body length).
         wheel_effort: wheel motor torque limit, both wheels together (the limit of tau_w; a
-            :class:`~twmm_wbc.spatial_model.Robot`'s is per wheel) [N m]; arm_effort: per arm joint.
+            :class:`~twmm_wbc.robot.robot.Robot`'s is per wheel) [N m]; arm_effort: per arm joint.
         lower, upper: arm position limits [rad]; velocity_limit: arm rate limits [rad/s].
         urdf_path: where the model came from (None when built from text alone).
         urdf_text: the URDF it was built from.
         link_coms: each URDF link's CoM in its own frame [m].
     """
 
-    #: the kind of robot (:mod:`twmm_wbc.registry`: which parts build for it)
+    #: the kind of robot (:mod:`twmm_wbc.control.registry`: which parts build for it)
     robot_kind = "planar"
 
     def __init__(
@@ -161,12 +161,13 @@ class PlanarRobot:
 
     @classmethod
     def from_urdf(cls, urdf: str | Path | None = None) -> PlanarRobot:
-        """The planar robot of a URDF (default: the shipped paper robot ``robot/twmm.urdf``);
-        ``load_robot(urdf).planar`` is the same model, reached through the one robot.
+        """The planar robot of a URDF (default: the shipped paper robot
+        ``twmm_wbc/robot/data/twmm.urdf``); ``load_robot(urdf).planar`` is the same model, reached
+        through the one robot.
 
         Args:
-            urdf: a URDF following the conventions of ``robot/README.md``: a path to the file,
-                or the XML text itself (a ``str`` that starts with ``<`` after blanks, or
+            urdf: a URDF following the conventions of ``twmm_wbc/robot/data/README.md``: a path to
+                the file, or the XML text itself (a ``str`` that starts with ``<`` after blanks, or
                 contains ``<robot``; leading blanks are dropped, and ``urdf_path`` is None).
 
         Raises:
@@ -183,7 +184,7 @@ class PlanarRobot:
 
     @classmethod
     def from_params(cls, params) -> PlanarRobot:
-        """The planar robot of :class:`~twmm_wbc.params.RobotParams` (no file needed): its
+        """The planar robot of :class:`~twmm_wbc.robot.params.RobotParams` (no file needed): its
         ``urdf_path`` is None, its ``urdf_text`` is ``make_urdf(params)``."""
         from .params import make_urdf
 
@@ -219,7 +220,7 @@ class PlanarRobot:
     @property
     def root_id(self) -> int:
         """Deprecated: the pitch joint's id, :attr:`pitch_id` (a
-        :class:`~twmm_wbc.spatial_model.Robot`'s ``root_id`` is its planar root joint (x, y, psi),
+        :class:`~twmm_wbc.robot.robot.Robot`'s ``root_id`` is its planar root joint (x, y, psi),
         a different joint)."""
         warnings.warn("PlanarRobot.root_id is the pitch joint: use PlanarRobot.pitch_id (root_id "
                       "goes in 0.4)", DeprecationWarning, stacklevel=2)  # fmt: skip
@@ -231,7 +232,7 @@ class PlanarRobot:
 
     def q_pin(self, qr: np.ndarray) -> np.ndarray:
         """Pinocchio configuration of the reduced configuration ``qr`` = [theta_w, q0, q...]
-        (a :class:`~twmm_wbc.spatial_model.Robot`'s ``q_pin`` takes its chart
+        (a :class:`~twmm_wbc.robot.robot.Robot`'s ``q_pin`` takes its chart
         c = (x, y, psi, q0, theta_r, theta_l, q...))."""
         return self.chart.q(qr)
 
@@ -291,7 +292,7 @@ class PlanarRobot:
     @property
     def sagittal(self) -> PlanarRobot:
         """The robot's planar model: the planar robot is its own sagittal view (a 3D robot's
-        is a :class:`~twmm_wbc.sagittal.SagittalView` with the same queries)."""
+        is a :class:`~twmm_wbc.robot.sagittal.SagittalView` with the same queries)."""
         return self
 
     def generalized_torque(self, tau_w: float, tau_arm: np.ndarray) -> np.ndarray:

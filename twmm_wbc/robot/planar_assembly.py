@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import pinocchio as pin
 
+from ..errors import RobotDescriptionError
 from .description import WHEEL_JOINTS
-from .errors import RobotDescriptionError
 
 #: The root's prismatic joint along world x (the axle position x).
 BASE_JOINT = "base_x"
@@ -53,7 +53,7 @@ def assemble(urdf_text: str, source: str) -> tuple[pin.Model, Joints]:
     """Build the Pinocchio model of a checked URDF on the floating-pitch root.
 
     Args:
-        urdf_text: the URDF, already checked by :mod:`twmm_wbc.description`.
+        urdf_text: the URDF, already checked by :mod:`twmm_wbc.robot.description`.
         source: what to call it in error messages.
 
     Returns:

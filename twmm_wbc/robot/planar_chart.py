@@ -8,8 +8,8 @@ degree of freedom: axle x, pitch, wheel angles relative to the body, arm angles)
 exactly ``S^T M S dvr + S^T h = S^T tau``: the reduced dynamics are the congruence ``S^T A S``
 of Pinocchio's matrices and the projection ``S^T b`` of its vectors.
 
-Every map of this module is one kernel (:mod:`twmm_wbc.jit`) taking S by its nonzeros or the
-chart by its index maps, so that each is computed in one place whether the controller's hot path
+Every map of this module is one kernel (:mod:`twmm_wbc.compiled.jit`) taking S by its nonzeros or
+the chart by its index maps, so that each is computed in one place whether the controller's hot path
 or a public method asks.
 """
 
@@ -20,8 +20,8 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from .errors import RobotDescriptionError, TwmmInputError
-from .jit import kernel
+from ..compiled.jit import kernel
+from ..errors import RobotDescriptionError, TwmmInputError
 
 
 class Chart:

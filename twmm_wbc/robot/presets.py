@@ -2,34 +2,34 @@
 
 The base is a :class:`BaseParams`: a box body whose origin is on the wheel axle and two uniform
 disk wheels. A :class:`Preset` is an arm on its base; the shipped ones
-(``robot/presets/<name>.toml``, :func:`preset_names`) size the base for each arm by these rules:
+(``twmm_wbc/robot/data/presets/<name>.toml``, :func:`preset_names`) size the base for each arm by
+these rules:
 
 - body mass 1.5 x the arm's mass (rounded to 0.5 kg), a box 0.3 x 0.4 x 0.5 m (x, y, z)
   centred ``body_com_height`` above the axle; the arm mounted on its top face;
 - each wheel 1/10 of the arm's mass (at least 1 kg), radius 0.2 m (0.25 m for arms over
   10 kg); tread 0.6 m (0.7 m over 10 kg);
-- wheel torque limit, per wheel: :func:`~twmm_wbc.mount.lean_recovery_torque`, the torque that
+- wheel torque limit, per wheel: :func:`~twmm_wbc.robot.mount.lean_recovery_torque`, the torque that
   holds the robot leaning 30 deg with the arm at its zero posture (the gravity torque of
   everything above the axle, shared by the two wheels), times 1.5 and rounded up to the next
   N m.
 
 :func:`load_preset` reads a shipped preset by name or a user's preset file of the same form,
-each key checked and a bad one named with its file; :func:`~twmm_wbc.mount.mount_arm` builds
+each key checked and a bad one named with its file; :func:`~twmm_wbc.robot.mount.mount_arm` builds
 the robot from it.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from .errors import TwmmInputError
-from .tomlcompat import tomllib
-from .validation import as_vector, positive
+from ..errors import TwmmInputError
+from ..tomlcompat import tomllib
+from ..validation import as_vector, positive
 
 __all__ = [
     "PRESET_KEYS",
@@ -77,8 +77,8 @@ class BaseParams:
 
 @dataclass
 class Preset:
-    """An arm-on-base combination: a shipped one (``robot/presets/<name>.toml``) or a user's
-    preset file of the same form.
+    """An arm-on-base combination: a shipped one (``twmm_wbc/robot/data/presets/<name>.toml``) or a
+    user's preset file of the same form.
 
     Attributes:
         name: the preset's name (a file's stem). source: example-robot-data's name of the arm,
@@ -108,14 +108,8 @@ class Preset:
 
 
 def _presets_dir() -> Path:
-    """The shipped presets' folder (package data, or the checkout's ``robot/presets``)."""
-    try:
-        ref = resources.files("twmm_wbc.robot") / "presets"
-        if ref.is_dir():
-            return Path(str(ref))
-    except (ModuleNotFoundError, FileNotFoundError, TypeError):
-        pass
-    return Path(__file__).resolve().parent.parent / "robot" / "presets"
+    """The shipped presets' folder, ``twmm_wbc/robot/data/presets`` (package data)."""
+    return Path(__file__).resolve().parent / "data" / "presets"
 
 
 def preset_names() -> list[str]:

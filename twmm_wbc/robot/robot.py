@@ -1,12 +1,12 @@
 """The robot on Pinocchio (:class:`Robot`, every robot's one class): reduced dynamics, arm CoG,
 end effector, VDIP, total CoG, and its planar model and sagittal view.
 
-:class:`Robot` wraps a model assembled by :mod:`twmm_wbc.spatial_assembly` (planar
-root, pitch, two wheels, a serial arm) in the coordinates of :mod:`twmm_wbc.spatial_chart`:
+:class:`Robot` wraps a model assembled by :mod:`twmm_wbc.robot.assembly` (planar
+root, pitch, two wheels, a serial arm) in the coordinates of :mod:`twmm_wbc.robot.chart`:
 the chart ``c = [x, y, psi, q0, theta_r, theta_l, q...]`` and the independent rates
-``nu = [v, dpsi, dq0, dq...]``. :func:`twmm_wbc.robot_loading.load_robot` builds one from a
-name (``"paper"``, ``robot/twmm.urdf``; a preset), a preset file, a URDF path or text; an arm
-from example-robot-data or a URDF goes on a body with :func:`twmm_wbc.mount.mount_arm`.
+``nu = [v, dpsi, dq0, dq...]``. :func:`twmm_wbc.robot.loading.load_robot` builds one from a
+name (``"paper"``, ``twmm_wbc/robot/data/twmm.urdf``; a preset), a preset file, a URDF path or text;
+an arm from example-robot-data or a URDF goes on a body with :func:`twmm_wbc.robot.mount.mount_arm`.
 
 Kinematic quantities are in the **vehicle frame** (axle midpoint, x along the heading, z up,
 not pitching) and their Jacobians have the columns (q0, q1..qn): those coordinates move them in
@@ -23,20 +23,20 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .chart import _reduce_dynamics
-from .description import EE_FRAME, WHEEL_JOINTS, parse_urdf
-from .errors import RobotDescriptionError
-from .model import PlanarRobot
-from .sagittal import SagittalView
-from .spatial_assembly import (
+from ..errors import RobotDescriptionError
+from ..validation import as_vector
+from .assembly import (
     SpatialJoints,
     assemble_spatial,
     body_model_from_urdf,
     copy_inertias,
     free_flyer_twin,
 )
-from .spatial_chart import SpatialChart
-from .validation import as_vector
+from .chart import SpatialChart
+from .description import EE_FRAME, WHEEL_JOINTS, parse_urdf
+from .planar import PlanarRobot
+from .planar_chart import _reduce_dynamics
+from .sagittal import SagittalView
 from .vdip import VDIPState, virtual_link
 
 __all__ = ["EEKinematics", "Robot", "SpatialCoG", "spatial_robot_of"]
@@ -83,11 +83,11 @@ class Robot:
     """A two-wheeled mobile manipulator on Pinocchio, in 3D (every robot's one class).
 
     Args:
-        model: the assembled model (:func:`~twmm_wbc.spatial_assembly.assemble_spatial`).
+        model: the assembled model (:func:`~twmm_wbc.robot.assembly.assemble_spatial`).
         joints: its joint ids.
         R: wheel radius [m]. W: tread [m].
         name: what to call it. ee_frame: the end-effector frame's name (None: none).
-        arm_source: where the arm came from, for :func:`~twmm_wbc.mount.mount_arm`'s robots
+        arm_source: where the arm came from, for :func:`~twmm_wbc.robot.mount.mount_arm`'s robots
             (an example-robot-data name or a URDF path; None: not mounted).
         ready: a preset's ready posture of the arm [rad], well conditioned for the CoG and
             end-effector tasks (None: none; a 3D scenario without ``q_deg`` starts there).
@@ -98,7 +98,7 @@ class Robot:
     Attributes:
         model, data: the Pinocchio model (planar root) and its data.
         ff_model, ff_data: the same robot on a free-flyer root (contact forces).
-        chart: the coordinates' maps (:class:`~twmm_wbc.spatial_chart.SpatialChart`); S.
+        chart: the coordinates' maps (:class:`~twmm_wbc.robot.chart.SpatialChart`); S.
         root_id, pitch_id: the planar root's (x, y, psi) and the pitch's joint ids.
         R, W (also ``tread``): [m]. n_arm; n = 3 + n_arm (size of nu); nc = 6 + n_arm.
         arm_joint_names: the arm's joints from the body outwards.
@@ -109,7 +109,7 @@ class Robot:
             [m] (the VDIP's body length).
     """
 
-    #: the kind of robot (:mod:`twmm_wbc.registry`: which parts build for it)
+    #: the kind of robot (:mod:`twmm_wbc.control.registry`: which parts build for it)
     robot_kind = "spatial"
 
     def __init__(self, model: pin.Model, joints: SpatialJoints, R: float, W: float,
@@ -210,7 +210,7 @@ class Robot:
 
     @property
     def sagittal(self) -> SagittalView:
-        """The planar view of this robot (:class:`~twmm_wbc.sagittal.SagittalView`): the
+        """The planar view of this robot (:class:`~twmm_wbc.robot.sagittal.SagittalView`): the
         paper's reduced coordinates (theta_w, q0, arm) and quantities, in the vehicle frame."""
         view = self.__dict__.get("_sagittal")
         if view is None or view.robot is not self:  # (a copy gets its own)
@@ -219,7 +219,8 @@ class Robot:
 
     @property
     def planar(self) -> PlanarRobot:
-        """The robot's planar model (:class:`~twmm_wbc.model.PlanarRobot`, built once from the
+        """The robot's planar model (:class:`~twmm_wbc.robot.planar.PlanarRobot`, built once from
+        the
         same URDF text as described: a payload or an inertia changed on this robot later is not
         carried over): the model of the sagittal plant and the planar paths;
         ``Controller(robot.planar)`` drives the robot through its sagittal view.
@@ -379,7 +380,7 @@ class Robot:
 
     def set_payload(self, mass: float, offset=(0.0, 0.0, 0.0)) -> None:
         """Put a point mass [kg] at ``offset`` [m] from the ee frame, in place (as
-        :meth:`twmm_wbc.model.PlanarRobot.set_payload`); ``mass = 0`` removes it. Both models
+        :meth:`twmm_wbc.robot.planar.PlanarRobot.set_payload`); ``mass = 0`` removes it. Both models
         see it."""
         point = self.payload_point(offset)
         m = self.model
@@ -396,7 +397,7 @@ class Robot:
 
 
 def spatial_robot_of(robot: PlanarRobot) -> Robot:
-    """The 3D model of a :class:`~twmm_wbc.model.PlanarRobot`: the same URDF text, with the
+    """The 3D model of a :class:`~twmm_wbc.robot.planar.PlanarRobot`: the same URDF text, with the
     planar model's link inertias as they are now (each joint's by name: a payload added by
     ``with_payload``, a model changed in place) and the payload it carries by ``set_payload``
     (``payload_mass`` at ``payload_offset``, still removable on the 3D model)."""
@@ -410,7 +411,7 @@ def spatial_robot_of(robot: PlanarRobot) -> Robot:
 
 
 def _from_facts(facts, source: str, path: Path | None = None) -> Robot:
-    """The robot of a read URDF (``facts``: :func:`~twmm_wbc.description.parse_urdf`'s),
+    """The robot of a read URDF (``facts``: :func:`~twmm_wbc.robot.description.parse_urdf`'s),
     named ``source``, read from ``path`` (None: from text)."""
     body = body_model_from_urdf(facts.text, source)
     model, joints = assemble_spatial(body, facts.R, (WHEEL_JOINTS[1], WHEEL_JOINTS[0]))
@@ -420,7 +421,7 @@ def _from_facts(facts, source: str, path: Path | None = None) -> Robot:
 
 def _out_of_plane_joints(robot: Robot) -> list[str]:
     """The arm joints of ``robot`` that are not revolute about the body's +y axis at the zero
-    posture (the planar model's rule, :mod:`twmm_wbc.assembly`)."""
+    posture (the planar model's rule, :mod:`twmm_wbc.robot.planar_assembly`)."""
     m = robot.model
     d = m.createData()
     q = pin.neutral(m)

@@ -1,7 +1,7 @@
 """The sagittal view of a 3D robot: the paper's planar quantities, read off the 3D model.
 
 A :class:`SagittalView` (``Robot.sagittal``) gives a
-:class:`~twmm_wbc.spatial_model.Robot` the planar :class:`~twmm_wbc.model.PlanarRobot`'s
+:class:`~twmm_wbc.robot.robot.Robot` the planar :class:`~twmm_wbc.robot.planar.PlanarRobot`'s
 coordinates and queries: the reduced coordinates ``qr = [theta_w, q0, q1..qn]``,
 ``vr = [dtheta_w, dq0, dq1..dqn]`` (theta_w the mean of the two wheel angles, ``v = R
 dtheta_w``), the reduced M and h over (theta_w, q0, arm), the gravity and its Jacobian, the
@@ -18,11 +18,11 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from ..compiled.jit import kernel
+from ..errors import RobotDescriptionError
+from ..validation import as_scalar, as_vector
 from .cog import ArmCoG
-from .errors import RobotDescriptionError
-from .jit import kernel
-from .model import cog_equilibrium_pitch
-from .validation import as_scalar, as_vector
+from .planar import cog_equilibrium_pitch
 from .vdip import VDIPState
 
 __all__ = ["SagittalView", "sagittal_dynamics"]
@@ -48,7 +48,7 @@ class SagittalView:
     """A 3D robot seen in its sagittal plane, with the planar robot's names and queries.
 
     Args:
-        robot: the :class:`~twmm_wbc.spatial_model.Robot`.
+        robot: the :class:`~twmm_wbc.robot.robot.Robot`.
         psi: the heading [rad] the planar state is placed at in the world (the quantities are
             in the vehicle frame and do not depend on it). dpsi: the yaw rate [rad/s] the
             rates carry (0: driving straight; h then keeps the yaw rate's terms).
@@ -61,7 +61,7 @@ class SagittalView:
         (the robot's, a payload included); ee_frame; name.
     """
 
-    #: the kind of robot the parts built from this view run on (:mod:`twmm_wbc.registry`)
+    #: the kind of robot the parts built from this view run on (:mod:`twmm_wbc.control.registry`)
     robot_kind = "spatial"
 
     def __init__(self, robot, psi: float = 0.0, dpsi: float = 0.0):
@@ -130,8 +130,8 @@ class SagittalView:
         return c, nu
 
     def reduced(self, state) -> tuple[np.ndarray, np.ndarray]:
-        """The planar state (qr, vr) of a :class:`~twmm_wbc.state.State` (as
-        :meth:`twmm_wbc.model.PlanarRobot.reduced` of a planar one; :meth:`from_chart`)."""
+        """The planar state (qr, vr) of a :class:`~twmm_wbc.robot.state.State` (as
+        :meth:`twmm_wbc.robot.planar.PlanarRobot.reduced` of a planar one; :meth:`from_chart`)."""
         if state.n_arm != self.n_arm:
             raise RobotDescriptionError(
                 f"state.q: the robot has {self.n_arm} arm joints, the state {state.n_arm}"
@@ -205,7 +205,7 @@ class SagittalView:
 
     def cog_equilibrium_pitch(self, x_cog: float) -> float:
         """Pitch [rad] that balances while the arm holds its CoG at ``x_cog`` [m] in the
-        vehicle frame (:func:`~twmm_wbc.model.cog_equilibrium_pitch`)."""
+        vehicle frame (:func:`~twmm_wbc.robot.planar.cog_equilibrium_pitch`)."""
         return cog_equilibrium_pitch(self.body_mass, self.body_com, self.arm_mass, x_cog)
 
     def lean_acceleration(self, qr, cog_held: bool) -> float:

@@ -20,8 +20,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import TwmmInputError
-from .validation import as_scalar, as_vector
+from ..errors import TwmmInputError
+from ..validation import as_scalar, as_vector
 
 _SCALARS = ("x", "y", "psi", "q0", "theta_r", "theta_l", "v", "dpsi", "dq0")
 

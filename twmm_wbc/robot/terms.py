@@ -1,7 +1,7 @@
 """What the 3D controller reads from the model in one tick, into preallocated buffers.
 
-The quantities of :meth:`~twmm_wbc.spatial_model.Robot.arm_cog` and
-:meth:`~twmm_wbc.spatial_model.Robot.dynamics` (the same Pinocchio algorithms, each run
+The quantities of :meth:`~twmm_wbc.robot.robot.Robot.arm_cog` and
+:meth:`~twmm_wbc.robot.robot.Robot.dynamics` (the same Pinocchio algorithms, each run
 once) without their per-call allocations: the chart and rates go into Pinocchio's q and v by
 the chart's kernels, the vehicle-frame rotations and the reduction by compiled kernels.
 """
@@ -14,11 +14,11 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from .chart import _apply, _reduce_dynamics
-from .jit import kernel
-from .packed import KeptArrays, kept_arrays
-from .spatial_chart import pin_configuration
-from .spatial_model import Robot, SpatialCoG
+from ..compiled.jit import kernel
+from ..compiled.packed import KeptArrays, kept_arrays
+from .chart import pin_configuration
+from .planar_chart import _apply, _reduce_dynamics
+from .robot import Robot, SpatialCoG
 
 
 @kernel
@@ -183,18 +183,19 @@ class SpatialTerms(KeptArrays):
     """The tick's model terms of a :class:`Robot`, refilled in place by :meth:`update`.
 
     Attributes:
-        cog: the arm CoG (:class:`~twmm_wbc.spatial_model.SpatialCoG`, its arrays reused).
+        cog: the arm CoG (:class:`~twmm_wbc.robot.robot.SpatialCoG`, its arrays reused).
         M, h: the reduced dynamics over nu (filled when :meth:`update` is asked for them).
         ee_pos, ee_rot, ee_J, ee_dJdq: the end-effector frame in the vehicle frame (as
-            :class:`~twmm_wbc.spatial_model.EEKinematics`; filled with ``ee=True``).
+            :class:`~twmm_wbc.robot.robot.EEKinematics`; filled with ``ee=True``).
         iv_pitch, iv_arm: Pinocchio's velocity indices of the pitch and the arm joints.
         cols: the columns of Pinocchio's Jacobians over (q0, arm).
         planar_chain: the arm CoG's terms without centerOfMass (:func:`planar_chain`; with
             no end-effector terms asked): chosen once, when built.
     """
 
-    #: the arrays a compiled tick keeps in its buffer (:class:`~twmm_wbc.packed.KeptArrays`):
-    #: the arm CoG terms, M and h, and Pinocchio's q, v, relative rates and the chart's work
+    #: the arrays a compiled tick keeps in its buffer
+    # (:class:`~twmm_wbc.compiled.packed.KeptArrays`): : the arm CoG terms, M and h, and Pinocchio's
+    # q, v, relative rates and the chart's work
     KEPT = kept_arrays(cog_pos="cog.pos", cog_vel="cog.vel", cog_J="cog.J", cog_dJdq="cog.dJdq",
                        M="M", h="h", q="_q", v="_v", vrel="_vrel", y="_y")  # fmt: skip
 

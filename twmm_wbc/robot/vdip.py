@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .jit import kernel
+from ..compiled.jit import kernel
 
 
 @kernel

@@ -1,0 +1,1 @@
+"""Targets in time and plans: trajectories, waypoints, end-effector windows, reach plans."""
