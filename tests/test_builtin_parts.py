@@ -23,8 +23,6 @@ def test_the_listed_modules_are_those_that_register_the_shipped_parts():
         for name in reg
         for robot in reg.robots_of(name)
     }
-    shipped = {
-        m.removeprefix("twmm_wbc.control.") for m in registered if m.startswith("twmm_wbc.")
-    }
+    shipped = {m.removeprefix("twmm_wbc.control.") for m in registered if m.startswith("twmm_wbc.")}
     assert shipped == set(builtin_parts.MODULES)
     assert len(builtin_parts.MODULES) == len(set(builtin_parts.MODULES))

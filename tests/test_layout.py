@@ -56,3 +56,16 @@ def test_the_pending_list_holds_only_long_modules():
 
 def test_the_controller_is_split():
     assert len((ROOT / "twmm_wbc/control/controller.py").read_text().splitlines()) <= LONG
+
+
+def test_no_module_is_a_spatial_or_3d_twin():
+    """The library and the simulation name a module by what it is (the CLI's subcommand
+    modules and the bench's cases keep theirs: sim/cli and sim/bench are as they were)."""
+    twins = [
+        p.relative_to(ROOT).as_posix()
+        for folder in ("twmm_wbc", "sim")
+        for p in (ROOT / folder).rglob("*.py")
+        if (p.stem.startswith("spatial_") or p.stem.endswith("3d"))
+        and p.parent.name not in ("cli", "bench")
+    ]
+    assert twins == []

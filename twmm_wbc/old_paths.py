@@ -155,15 +155,29 @@ FOLDED: dict[str, str] = {
 _NEW_NAMES = frozenset(MOVED.values()) | frozenset(FOLDED.values())
 
 
+#: importlib's own folder (``importlib.import_module`` is a frame of it)
+_IMPORTLIB = importlib.__file__.rsplit("__init__", 1)[0]
+
+
+def _skipped_by_warnings(frame: types.FrameType) -> bool:
+    """Whether ``warnings.warn`` passes over this frame without counting it in ``stacklevel``
+    (its own rule: the frames of ``importlib._bootstrap`` and ``_bootstrap_external``)."""
+    name = frame.f_code.co_filename
+    return "importlib" in name and "_bootstrap" in name
+
+
 def _caller_level() -> int:
     """The ``stacklevel`` of the first frame outside the import machinery and this module, so
-    that the warning names the line that imported the old path."""
-    level, frame = 1, sys._getframe(1)
-    while frame is not None and (
-        frame.f_code.co_filename.startswith("<frozen importlib")
-        or frame.f_code.co_filename == __file__
-    ):
-        level, frame = level + 1, frame.f_back
+    that the warning names the line that imported the old path (counted as ``warnings.warn``
+    counts: the frames it passes over are not counted)."""
+    level, frame = 1, sys._getframe(2)  # 1: warn_moved, the function that calls warn
+    while frame is not None:
+        if not _skipped_by_warnings(frame):
+            level += 1
+        name = frame.f_code.co_filename
+        if not (name.startswith(("<frozen importlib", _IMPORTLIB)) or name == __file__):
+            break
+        frame = frame.f_back
     return level
 
 
@@ -262,7 +276,10 @@ def package_getattr(package: str) -> Callable[[str], object]:
             value = getattr(module, name)
         except AttributeError:
             raise AttributeError(f"module {package!r} has no attribute {name!r}") from None
-        warn_moved(f"{package}.{name}", f"{new}.{name}")
+        # ``from package import name`` asks twice: the import system's hasattr (its
+        # _handle_fromlist) and then the statement itself; the warning is the statement's
+        if sys._getframe(1).f_code.co_name != "_handle_fromlist":
+            warn_moved(f"{package}.{name}", f"{new}.{name}")
         return value
 
     return __getattr__
