@@ -380,24 +380,9 @@ def run_closed_loop(
     """Deprecated (removed after 0.3): ``run(plant, ControllerDriver(controller, command,
     sensor, hold_cog), initial, duration, ...)``, which this calls.
 
-    Run ``duration`` [s]; ``command(t)`` gives the command of each tick.
-
-    The run stops early, without raising, when the controller reports a fall or latches
-    ``"sensor-fault"`` (:attr:`RunLog.status` says which). x_cog, z_cog are the plant's true
-    arm CoG; the commands come from the controller's log (NaN when the arm holds a joint
-    posture).
-
-    Args:
-        plant, controller, initial, duration, command, sensor: the run.
-        progress: called with the fraction of ``duration`` done [0..1] every 100 ticks and
-            once at the end (1.0 for a run that ran its duration).
-        on_tick: called every tick with that tick's logged values (e.g. a live viewer).
-        sinks: each is called with every block of rows (an array rows x columns in the order
-            of :func:`~.log_schema.log_columns`, at most :data:`BLOCK_ROWS` rows) as the run
-            goes, e.g. a trajectory file's writer or a metrics accumulator; they see every row.
-        keep_rows: the most rows the returned log keeps in memory (None: all of them).
-        hold_cog: "x_cog" and/or "z_cog": that command column logs the plant's true CoG at
-            t = 0 (a "hold" command), instead of the controller's estimate.
+    ``command(t)`` gives the command of each tick; ``hold_cog`` ("x_cog" and/or "z_cog"):
+    that command column logs the plant's true CoG at t = 0 (a "hold" command). The other
+    arguments are :func:`run`'s and :class:`~.driver.ControllerDriver`'s.
     """
     warn_renamed("sim.runner.run_closed_loop", "sim.runner.run with a sim.driver.ControllerDriver")
     driver = ControllerDriver(controller, command, sensor, hold_cog)
