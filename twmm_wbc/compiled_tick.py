@@ -34,6 +34,7 @@ import numpy as np
 from .balance import BacksteppingBalancer, backstepping_law
 from .cog_qp3d import SpatialQPCoGTask
 from .cog_task3d import SpatialCoGTask, hold_rows, lateral_command, select_rows, task_tick3
+from .guard_samples import screen3d
 from .jit import kernel
 from .joint_hold import JointHold, hold_reference
 from .lateral import DDY_CMD, DY_CMD, Y_CMD, LateralMargin, lateral_update
@@ -308,6 +309,20 @@ def load_inputs(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, F,
 
 
 @kernel
+def screen_and_load(guard_buf, x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, F,
+                    lay):  # fmt: skip
+    """The measurement guard's screening of a 3D sample
+    (:func:`~twmm_wbc.guard_samples.screen3d` on its buffer ``guard_buf``, through
+    :meth:`~twmm_wbc.measurement_guard.MeasurementGuard.check_by`), then, when it accepts
+    every value, :func:`load_inputs` of it, in one call. Returns the rejected bits (0: the
+    sample is accepted, hence finite, and loaded; else nothing is loaded)."""
+    bad = screen3d(guard_buf, x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm)
+    if bad == 0:
+        load_inputs(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, F, lay)
+    return bad
+
+
+@kernel
 def terms_and_margin(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass,
                      chain):  # fmt: skip
     """The model terms (:func:`~twmm_wbc.spatial_terms.vehicle_terms` of Pinocchio's Mf, hf,
@@ -501,6 +516,7 @@ __all__ = [
     "hold_tail",
     "load_inputs",
     "resolve",
+    "screen_and_load",
     "slot_name",
     "spatial_tail",
     "tail_head",

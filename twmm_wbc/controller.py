@@ -50,12 +50,13 @@ import math
 import numpy as np
 
 from .command import Command, Torques
-from .compiled_tick import TickBuffer, load_inputs
+from .compiled_tick import TickBuffer, load_inputs, screen_and_load
 from .config import ESTIMATOR_AUTO, ControllerConfig
 from .controller_parts import ControllerParts
 from .controller_reset import ControllerReset
 from .errors import TwmmError, TwmmInputError
 from .interfaces import EstimatorInput
+from .measurement_guard import MeasurementGuard
 from .model import PlanarRobot
 from .pitch_reference import PitchReference
 from .spatial_kernels import load_measurement
@@ -150,6 +151,9 @@ class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
         self._eq_pitch = 0.0
         parts = self.parts()
         self._buf = buf = TickBuffer(r, parts)
+        #: the compiled tick's guard (exactly the shipped one: a subclass's own check runs)
+        #: screens the sample and loads an accepted one in one call (screen_and_load)
+        self._screen_loads = buf.compiled and type(self.guard) is MeasurementGuard
         t = buf.own
         self._sag = _SagittalTerms(n, r.arm_mass, t.spos, t.svel, t.sJ, t.sdJdq, t.svr, t.qr)
         self._c, self._nu, self._q = t.c, t.nu, t.q  # the chart, its rates, (q0, arm)
@@ -241,19 +245,27 @@ class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
         else:
             self._check_command(cmd)
         q, dq = self._arm_arrays(meas)
-        # a rejected sample is replaced by the guard's prediction (a new state)
-        checked = self.guard.check(meas, q, dq)
+        buf, guard = self._buf, self.guard
+        # a rejected sample is replaced by the guard's prediction (a new state); the compiled
+        # tick's guard screens an accepted one into the buffer in the same call
+        if self._screen_loads:
+            checked = guard.check_by(screen_and_load, meas, (meas.x, meas.y, meas.psi, meas.q0,
+                                     meas.theta_r, meas.theta_l, q, meas.v, meas.dpsi, meas.dq0,
+                                     dq, buf.f, buf.lay))  # fmt: skip
+        else:
+            checked = guard.check(meas, q, dq)
+        loaded = checked is meas and self._screen_loads
         if checked is not meas:
             meas = checked
             q, dq = self._arm_arrays(meas)
-        if self.guard.stopping or self._stopping:
+        if guard.stopping or self._stopping:
             cmd = self._stop_command(meas, cmd)
         ee = self.ee_task
         with_ee = ee is not None and ee.active
-        buf = self._buf
         if buf.compiled:  # the measurement and Pinocchio's inputs in one call
-            if not load_inputs(meas.x, meas.y, meas.psi, meas.q0, meas.theta_r, meas.theta_l, q,
-                               meas.v, meas.dpsi, meas.dq0, dq, buf.f, buf.lay):  # fmt: skip
+            if not loaded and not load_inputs(meas.x, meas.y, meas.psi, meas.q0, meas.theta_r,
+                                              meas.theta_l, q, meas.v, meas.dpsi, meas.dq0, dq,
+                                              buf.f, buf.lay):  # fmt: skip
                 raise TwmmInputError("measurement: values must be finite")
             c, nu = self._c, self._nu
         else:

@@ -209,8 +209,8 @@ class MeasurementGuard:
             TwmmInputError: ``meas.q``, ``meas.dq`` are not one value per arm joint.
         """
         self._check_arm(meas.q, meas.dq)
-        bad = self._screen(screen, qr, vr, meas.q, meas.dq, meas.x, meas.theta_w, meas.q0,
-                           meas.dx, meas.dq0, self.robot.R)  # fmt: skip
+        bad = self._screen(screen, (qr, vr, meas.q, meas.dq, meas.x, meas.theta_w, meas.q0,
+                                    meas.dx, meas.dq0, self.robot.R))  # fmt: skip
         if bad == 0:
             return 0
         state = self._reject(meas, bad)
@@ -233,11 +233,29 @@ class MeasurementGuard:
         if q is None or dq is None:  # (else the caller checked them)
             q, dq = meas.q, meas.dq
             self._check_arm(q, dq)
-        if self._screen(self._view.screen, meas, q, dq) == 0:
+        return self.check_by(self._view.screen, meas, (meas, q, dq))
+
+    def check_by(self, kernel, meas, args: tuple):
+        """:meth:`check` of ``meas`` screened by ``kernel(buf, *args)``: a kernel that
+        screens the sample's values as this guard's view does (the view's ``screen``, or a
+        kernel that calls :func:`~twmm_wbc.guard_samples.screen3d` on them and does more
+        with an accepted sample, as the compiled tick's
+        :func:`~twmm_wbc.compiled_tick.screen_and_load`) and returns the rejected bits.
+
+        Args:
+            kernel: the screening kernel; meas: the measurement; args: the kernel's
+                arguments after the guard's buffer, a tuple (arm arrays checked by the
+                caller).
+
+        Returns:
+            ``meas`` itself when every value is accepted, else a new state with predictions
+            in place of what is rejected.
+        """
+        if self._screen(kernel, args) == 0:
             return meas
         return self._reject(meas, self.rejected)
 
-    def _screen(self, kernel, *args) -> int:
+    def _screen(self, kernel, args: tuple) -> int:
         """One tick of ``kernel(buf, *args)``: the bits it rejects (all, for values that are
         not numbers of the right kind); a clean sample ends a dropout."""
         self._t += self.dt

@@ -205,6 +205,8 @@ class PlanarRobot:
         """Per-instance work arrays of the hot path (Pinocchio's q and v)."""
         self._qbuf = np.zeros(self.model.nq)
         self._vbuf = np.zeros(self.model.nv)
+        self._com_data = None  # the data whose arm subtree CoM _com views (bound on first use)
+        self._com = np.zeros(3)
 
     # ------------------------------------------------------------------ coordinates
     def chart_to_q(self, y: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
@@ -324,12 +326,14 @@ class PlanarRobot:
         Args:
             qr: reduced configuration (trusted: see :meth:`check_reduced`).
         """
-        q, c, j1 = self._qbuf, self.chart, self.arm_ids[0]
+        q, c, d, j1 = self._qbuf, self.chart, self.data, self.arm_ids[0]
         _pin_configuration(c.S, qr, c.lin, c.rot, q)
+        if d is not self._com_data:  # a live view of data.com[j1], bound once per data
+            self._com_data, self._com = d, d.com[j1]
         # (as in _fill_cog: Pinocchio's kinematics leave the subtree CoM in data.com)
-        pin.jacobianSubtreeCenterOfMass(self.model, self.data, q, j1)
-        com = self.data.com[j1]
-        return float(com[0] - q[self._iq_x]), float(com[2])
+        pin.jacobianSubtreeCenterOfMass(self.model, d, q, j1)
+        com = self._com
+        return com.item(0) - q.item(self._iq_x), com.item(2)
 
     def _fill_cog(self, q: np.ndarray, vr: np.ndarray, out: ArmCoG) -> None:
         """Refill ``out`` from Pinocchio's q and the reduced rates vr (the hot path's part)."""
