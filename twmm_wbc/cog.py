@@ -4,7 +4,7 @@ The vehicle frame has its origin on the wheel axle and world-parallel axes. The 
 (x_cog, z_cog) is the centre of mass of links 1..n in it (the paper's virtual link); its
 Jacobian J_w has the columns (q0, q1..qn). Every joint of the planar chain turns about +y, which
 gives the Hessian a closed form (:attr:`ArmCoG.H`) and the drift dJ_w/dt dq a single loop
-(:func:`_cog_kinematics`).
+(:func:`chain_rates`, which the 3D model's planar chain uses too).
 """
 
 from __future__ import annotations
@@ -66,6 +66,35 @@ class ArmCoG:
 
 
 @kernel
+def chain_rates(J, x, z, w):
+    """The velocity and drift rows x, z of a planar chain's CoG (every joint about +y, in
+    series) from its Jacobian ``J`` (rows ``x`` and ``z`` of it: the x and z ones, a column
+    per joint) at the joint rates ``w`` (q0, arm) [rad/s], by the chain's Hessian
+    H[j, k] = E J[:, max(j, k)] (:attr:`ArmCoG.H`): sum_jk H[j, k] dq_j dq_k =
+    E sum_s J[:, s] dq_s (dq_s + 2 sum_{j<s} dq_j).
+
+    Returns:
+        (vx, vz) [m/s] and the drift (ax, az) [m/s^2].
+    """
+    vx = 0.0
+    vz = 0.0
+    ax = 0.0
+    az = 0.0
+    prefix = 0.0
+    for s in range(w.shape[0]):
+        ws = w[s]
+        jx = J[x, s]
+        jz = J[z, s]
+        vx += jx * ws
+        vz += jz * ws
+        ws2 = ws * (ws + 2.0 * prefix)
+        prefix += ws
+        ax += ws2 * jz
+        az -= ws2 * jx
+    return vx, vz, ax, az
+
+
+@kernel
 def _cog_kinematics(Js, com, x_axle, cols, vr, J, pos, vel, drift):
     """The arm CoG in the vehicle frame from its subtree CoM and CoM Jacobian (world).
 
@@ -76,29 +105,11 @@ def _cog_kinematics(Js, com, x_axle, cols, vr, J, pos, vel, drift):
             dJ_w/dt dq [m/s^2].
 
     J_w's columns (q0, arm) leave out the axle's own motion, so J_w dq is the rate relative to
-    the axle. The drift uses the planar chain's Hessian H[j, k] = E J[:, max(j, k)] (ArmCoG.H):
-    sum_jk H[j, k] dq_j dq_k = E sum_s J[:, s] dq_s (dq_s + 2 sum_{j<s} dq_j).
+    the axle; the rate and drift are :func:`chain_rates`'.
     """
-    vx = 0.0
-    vz = 0.0
-    ax = 0.0
-    az = 0.0
-    prefix = 0.0
     for s in range(cols.shape[0]):
-        jx = Js[0, cols[s]]
-        jz = Js[2, cols[s]]
-        J[0, s] = jx
-        J[1, s] = jz
-        w = vr[1 + s]
-        vx += jx * w
-        vz += jz * w
-        ws = w * (w + 2.0 * prefix)
-        prefix += w
-        ax += ws * jz
-        az -= ws * jx
+        J[0, s] = Js[0, cols[s]]
+        J[1, s] = Js[2, cols[s]]
     pos[0] = com[0] - x_axle
     pos[1] = com[2]
-    vel[0] = vx
-    vel[1] = vz
-    drift[0] = ax
-    drift[1] = az
+    vel[0], vel[1], drift[0], drift[1] = chain_rates(J, 0, 1, vr[1:])

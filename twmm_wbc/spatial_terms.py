@@ -15,6 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from .chart import _apply, _reduce_dynamics
+from .cog import chain_rates
 from .jit import kernel
 from .packed import KeptArrays, kept_arrays
 from .spatial_chart import pin_configuration
@@ -97,34 +98,16 @@ def chain_cog(c, R, com, Js, cols, nu, pos, vel, drift, J):
     """The arm CoG in the vehicle frame of a planar chain (the pitch and every arm joint
     revolute about the vehicle's y, in series: :func:`planar_chain`) from the subtree CoM in
     the world frame ``com`` and its Jacobian ``Js`` alone (no centerOfMass): the Jacobian
-    (:func:`vehicle_jacobian`), the rate J (dq0, dq) and the drift by the chain's Hessian
-    H[j, k] = E J[:, max(j, k)], sum_jk H[j, k] dq_j dq_k = E sum_s J[:, s] dq_s (dq_s + 2
-    sum_{j<s} dq_j) with E the rotation by 90 deg about y (the planar model's formula)."""
+    (:func:`vehicle_jacobian`), the rate J (dq0, dq) and the drift of the x, z rows by the
+    planar model's formula (:func:`~twmm_wbc.cog.chain_rates`)."""
     vehicle_point(c, R, com, pos)
     vehicle_jacobian(c, Js, cols, J)
-    vx = 0.0
     vy = 0.0
-    vz = 0.0
-    ax = 0.0
-    az = 0.0
-    prefix = 0.0
     for s in range(cols.shape[0]):
-        w = nu[2 + s]
-        jx = J[0, s]
-        jz = J[2, s]
-        vx += jx * w
-        vy += J[1, s] * w
-        vz += jz * w
-        ws = w * (w + 2.0 * prefix)
-        prefix += w
-        ax += ws * jz
-        az -= ws * jx
-    vel[0] = vx
+        vy += J[1, s] * nu[2 + s]
+    vel[0], vel[2], drift[0], drift[2] = chain_rates(J, 0, 2, nu[2:])
     vel[1] = vy
-    vel[2] = vz
-    drift[0] = ax
     drift[1] = 0.0
-    drift[2] = az
 
 
 @kernel
