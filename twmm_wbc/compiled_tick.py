@@ -42,7 +42,7 @@ from .observers import DisturbanceObserver, JointDOB, WheelDOB, joint_torques, w
 from .packed import KeptArrays, kept_arrays
 from .pitch_model import VDIPPitchModel
 from .spatial_kernels import XZ, id_feedforward, load_measurement, slow_coordinates
-from .spatial_terms import SpatialTerms, pin_inputs, vehicle_terms
+from .spatial_terms import SpatialTerms, chain_cog, pin_inputs, vehicle_terms
 from .vdip import vdip_pitch_model
 from .velocity import DLEAN, VelocityLoop, follow_equilibrium, velocity_reference
 from .yaw import W_REF, YawLoop, yaw_update
@@ -323,12 +323,24 @@ def screen_and_load(guard_buf, x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, 
 
 
 @kernel
+def margin(F, lay, body_mass, arm_mass, total_mass):
+    """The lateral margin (:func:`~twmm_wbc.lateral.lateral_update`) at the tick's terms in the
+    buffer, with the masses of the body, the arm, the robot [kg]. Returns the yaw rate the
+    margin allows, w_max [rad/s]."""
+    c = _entry(F, lay, Slot.TICK_C)
+    nu = _entry(F, lay, Slot.TICK_NU)
+    cpos = _entry(F, lay, Slot.TERMS_COG_POS)
+    return lateral_update(_entry(F, lay, Slot.LATERAL_PARAMS), _entry(F, lay, Slot.LATERAL_STATE),
+                          body_mass, arm_mass, total_mass, c[3], cpos[1], cpos[2], nu[0],
+                          _entry(F, lay, Slot.YAW_LOOP_STATE)[W_REF])  # fmt: skip
+
+
+@kernel
 def terms_and_margin(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass,
                      chain):  # fmt: skip
     """The model terms (:func:`~twmm_wbc.spatial_terms.vehicle_terms` of Pinocchio's Mf, hf,
     oM, com, vcom, acom, Js; with ``chain`` the planar chain's, of the world-frame com and
-    Js) and the lateral margin
-    (:func:`~twmm_wbc.lateral.lateral_update`): the first step of either arm task's tick.
+    Js) and the lateral margin (:func:`margin`): the first step of either arm task's tick.
     Returns the yaw rate the margin allows, w_max [rad/s]."""
     c = _entry(F, lay, Slot.TICK_C)
     nu = _entry(F, lay, Slot.TICK_NU)
@@ -337,44 +349,52 @@ def terms_and_margin(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mas
     s_idx = _entry(lay, lay, Slot.CHART_S_IDX).reshape((2, s_val.shape[0]))
     n1 = _entry(F, lay, Slot.TICK_Q).shape[0]
     nn = nu.shape[0]
-    cpos = _entry(F, lay, Slot.TERMS_COG_POS)
     vehicle_terms(c, K[Const.R], Mf, hf, s_idx, s_val, K[Const.DYNAMICS] != 0.0, chain, nu, oM,
                   com, vcom, acom, Js, _entry(lay, lay, Slot.TERMS_COLS),
                   _entry(F, lay, Slot.TERMS_M).reshape((nn, nn)), _entry(F, lay, Slot.TERMS_H),
-                  cpos, _entry(F, lay, Slot.TERMS_COG_VEL), _entry(F, lay, Slot.TERMS_COG_DJDQ),
+                  _entry(F, lay, Slot.TERMS_COG_POS), _entry(F, lay, Slot.TERMS_COG_VEL),
+                  _entry(F, lay, Slot.TERMS_COG_DJDQ),
                   _entry(F, lay, Slot.TERMS_COG_J).reshape((3, n1)))  # fmt: skip
-    return lateral_update(_entry(F, lay, Slot.LATERAL_PARAMS), _entry(F, lay, Slot.LATERAL_STATE),
-                          body_mass, arm_mass, total_mass, c[3], cpos[1], cpos[2], nu[0],
-                          _entry(F, lay, Slot.YAW_LOOP_STATE)[W_REF])  # fmt: skip
+    return margin(F, lay, body_mass, arm_mass, total_mass)
 
 
 @kernel
-def tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass,
-              chain, hold_cmd, lean_cmd):  # fmt: skip
-    """The first part of :func:`spatial_tail`: :func:`terms_and_margin` (``chain``: the
-    planar chain's terms), the CoG task's command and tick (into the task's solution).
-    Returns (w_max [rad/s], V, det)."""
+def chain_terms(F, lay, com, Js):
+    """:func:`terms_and_margin`'s model terms of a planar chain without the dynamics (what
+    :func:`~twmm_wbc.spatial_terms.vehicle_terms` does then): the arm CoG terms by
+    :func:`~twmm_wbc.spatial_terms.chain_cog` of Pinocchio's world-frame subtree CoM ``com``
+    and its Jacobian ``Js``, into the buffer."""
+    c = _entry(F, lay, Slot.TICK_C)
+    n1 = _entry(F, lay, Slot.TICK_Q).shape[0]
+    chain_cog(c, _entry(F, lay, Slot.TICK_CONST)[Const.R], com, Js,
+              _entry(lay, lay, Slot.TERMS_COLS), _entry(F, lay, Slot.TICK_NU),
+              _entry(F, lay, Slot.TERMS_COG_POS), _entry(F, lay, Slot.TERMS_COG_VEL),
+              _entry(F, lay, Slot.TERMS_COG_DJDQ),
+              _entry(F, lay, Slot.TERMS_COG_J).reshape((3, n1)))  # fmt: skip
+
+
+@kernel
+def task_step(F, lay, hold_cmd, lean_cmd):
+    """The CoG task's command (with ``hold_cmd`` the held CoG, with ``lean_cmd`` the lateral
+    margin's y) and tick (:func:`~twmm_wbc.cog_task3d.task_tick3`, into the task's solution)
+    at the tick's terms in the buffer. Returns (V, det)."""
     nu = _entry(F, lay, Slot.TICK_NU)
     q = _entry(F, lay, Slot.TICK_Q)
     K = _entry(F, lay, Slot.TICK_CONST)
     rows = _entry(lay, lay, Slot.TASK_ROWS)
     n1 = q.shape[0]
     m = rows.shape[0]
-    cpos = _entry(F, lay, Slot.TERMS_COG_POS)
-    cvel = _entry(F, lay, Slot.TERMS_COG_VEL)
-    cJ = _entry(F, lay, Slot.TERMS_COG_J).reshape((3, n1))
-    cdJdq = _entry(F, lay, Slot.TERMS_COG_DJDQ)
     lat_s = _entry(F, lay, Slot.LATERAL_STATE)
     tcmd = _entry(F, lay, Slot.TASK_CMD)
     cog3 = _entry(F, lay, Slot.TASK_COG3)
-    w_max = terms_and_margin(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass,
-                             total_mass, chain)  # fmt: skip
     if hold_cmd:
         hold_rows(rows, _entry(F, lay, Slot.TASK_HOLD), tcmd, cog3)
     if lean_cmd:
         lateral_command(tcmd, cog3, m, lat_s[Y_CMD], lat_s[DY_CMD], lat_s[DDY_CMD])
-    V, det = task_tick3(
-        rows, cpos, cvel, cJ, cdJdq, _entry(F, lay, Slot.TASK_GAINS), K[Const.K_POSTURE],
+    return task_tick3(
+        rows, _entry(F, lay, Slot.TERMS_COG_POS), _entry(F, lay, Slot.TERMS_COG_VEL),
+        _entry(F, lay, Slot.TERMS_COG_J).reshape((3, n1)), _entry(F, lay, Slot.TERMS_COG_DJDQ),
+        _entry(F, lay, Slot.TASK_GAINS), K[Const.K_POSTURE],
         K[Const.USE_POSTURE] != 0.0, tcmd, _entry(F, lay, Slot.TASK_POS),
         _entry(F, lay, Slot.TASK_VEL), _entry(F, lay, Slot.TASK_J).reshape((m, n1)),
         _entry(F, lay, Slot.TASK_DJDQ), q, nu[2:], _entry(F, lay, Slot.TASK_W_INV),
@@ -383,6 +403,17 @@ def tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, tota
         _entry(F, lay, Slot.TASK_WORK).reshape((3, m)), _entry(F, lay, Slot.TASK_QN),
         _entry(F, lay, Slot.TASK_OUT), _entry(F, lay, Slot.TASK_LIMITS).reshape((2, n1)),
         _entry(F, lay, Slot.TASK_W_NOM))  # fmt: skip
+
+
+@kernel
+def tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass,
+              chain, hold_cmd, lean_cmd):  # fmt: skip
+    """The first part of :func:`spatial_tail`: :func:`terms_and_margin` (``chain``: the
+    planar chain's terms), the CoG task's command and tick (:func:`task_step`, into the
+    task's solution). Returns (w_max [rad/s], V, det)."""
+    w_max = terms_and_margin(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass,
+                             total_mass, chain)  # fmt: skip
+    V, det = task_step(F, lay, hold_cmd, lean_cmd)
     return w_max, V, det
 
 
@@ -483,6 +514,24 @@ def spatial_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, t
 
 
 @kernel
+def chain_tail(F, lay, com, Js, body_mass, arm_mass, total_mass, hold_cmd, lean_cmd,
+               velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm):  # fmt: skip
+    """:func:`spatial_tail` of a planar chain whose tick reads no dynamics (no M, h:
+    :func:`chain_terms` of Pinocchio's world-frame subtree CoM ``com`` and its Jacobian
+    ``Js``, the only Pinocchio arrays it is handed), the same arithmetic in the same order.
+    Arguments and returns as :func:`spatial_tail`'s."""
+    chain_terms(F, lay, com, Js)
+    w_max = margin(F, lay, body_mass, arm_mass, total_mass)
+    V, det = task_step(F, lay, hold_cmd, lean_cmd)
+    if not det > 1e-18:
+        return 0.0, 0.0, 0.0, 0.0, V, det
+    ddqw, tau_r, tau_l, dw = tail_rest(F, lay, _entry(F, lay, Slot.TASK_OUT), arm_mass,
+                                       velocity_mode, True, q0_eq, dq0_eq, ddq0_eq, v_cmd,
+                                       w_cmd, w_max, tau_arm)  # fmt: skip
+    return ddqw, tau_r, tau_l, dw, V, det
+
+
+@kernel
 def hold_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass, chain,
               q_cmd, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm):  # fmt: skip
     """The tick after Pinocchio's with the joint hold, in one call: :func:`terms_and_margin`,
@@ -512,14 +561,18 @@ __all__ = [
     "Slot",
     "TickArrays",
     "TickBuffer",
+    "chain_tail",
+    "chain_terms",
     "compiled_configuration",
     "hold_tail",
     "load_inputs",
+    "margin",
     "resolve",
     "screen_and_load",
     "slot_name",
     "spatial_tail",
     "tail_head",
     "tail_rest",
+    "task_step",
     "terms_and_margin",
 ]

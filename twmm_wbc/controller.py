@@ -154,6 +154,9 @@ class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
         #: the compiled tick's guard (exactly the shipped one: a subclass's own check runs)
         #: screens the sample and loads an accepted one in one call (screen_and_load)
         self._screen_loads = buf.compiled and type(self.guard) is MeasurementGuard
+        #: the compiled CoG tick of a planar chain that reads no M, h hands the kernel the
+        #: subtree CoM and its Jacobian alone (chain_tail)
+        self._chain_tail = self._terms.planar_chain and not self._need_dynamics
         t = buf.own
         self._sag = _SagittalTerms(n, r.arm_mass, t.spos, t.svel, t.sJ, t.sdJdq, t.svr, t.qr)
         self._c, self._nu, self._q = t.c, t.nu, t.q  # the chart, its rates, (q0, arm)

@@ -14,7 +14,7 @@ import numpy as np
 from .cog_task import check_solvable
 from .cog_task3d import select_rows
 from .command import Command, Torques
-from .compiled_tick import hold_tail, spatial_tail, tail_head, tail_rest
+from .compiled_tick import chain_tail, hold_tail, spatial_tail, tail_head, tail_rest
 from .sagittal import sagittal_dynamics
 from .spatial_kernels import XZ, id_feedforward
 
@@ -111,7 +111,8 @@ class TickPaths:
     def _compiled_step(self, cmd: Command, c: np.ndarray, nu: np.ndarray, w_cmd: float,
                        with_ee: bool) -> Torques:  # fmt: skip
         """One tick of the compiled parts (:mod:`twmm_wbc.compiled_tick`): Pinocchio's terms,
-        the command's checks, then one :func:`~twmm_wbc.compiled_tick.spatial_tail` call;
+        the command's checks, then one :func:`~twmm_wbc.compiled_tick.spatial_tail` call
+        (:func:`~twmm_wbc.compiled_tick.chain_tail` for a planar chain that reads no dynamics);
         ``with_ee`` (an active end-effector target) or "cog-qp": ``tail_head``, the end
         effector's terms and task, the QP's limits, then ``tail_rest`` on the accelerations."""
         r, terms, task, buf = self.robot, self._terms, self._task, self._buf
@@ -158,6 +159,10 @@ class TickPaths:
             ddqw, tau_r, tau_l, dw = tail_rest(f, lay, qdd, masses[1], velocity_mode, True,
                                                q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, w_max,
                                                tau_arm)  # fmt: skip
+        elif self._chain_tail:  # a planar chain without the dynamics: com and Js alone
+            ddqw, tau_r, tau_l, dw, V, det = chain_tail(
+                f, lay, com[0], Js, *masses, hold_cmd, lean_cmd, velocity_mode, q0_eq, dq0_eq,
+                ddq0_eq, v_cmd, w_cmd, tau_arm)  # fmt: skip
         else:
             ddqw, tau_r, tau_l, dw, V, det = spatial_tail(
                 f, lay, Mf, hf, oM, *com, Js, *masses, chain, hold_cmd, lean_cmd, velocity_mode,
