@@ -159,14 +159,15 @@ class TickPaths:
             ddqw, tau_r, tau_l, dw = tail_rest(f, lay, qdd, masses[1], velocity_mode, True,
                                                q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, w_max,
                                                tau_arm)  # fmt: skip
-        elif self._chain_tail:  # a planar chain without the dynamics: com and Js alone
-            ddqw, tau_r, tau_l, dw, V, det = chain_tail(
-                f, lay, com[0], Js, *masses, hold_cmd, lean_cmd, velocity_mode, q0_eq, dq0_eq,
-                ddq0_eq, v_cmd, w_cmd, tau_arm)  # fmt: skip
         else:
-            ddqw, tau_r, tau_l, dw, V, det = spatial_tail(
-                f, lay, Mf, hf, oM, *com, Js, *masses, chain, hold_cmd, lean_cmd, velocity_mode,
-                q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm)  # fmt: skip
+            if self._chain_tail:  # a planar chain without the dynamics: com and Js alone
+                ddqw, tau_r, tau_l, dw, V, det = chain_tail(
+                    f, lay, com[0], Js, *masses, hold_cmd, lean_cmd, velocity_mode, q0_eq,
+                    dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm)  # fmt: skip
+            else:
+                ddqw, tau_r, tau_l, dw, V, det = spatial_tail(
+                    f, lay, Mf, hf, oM, *com, Js, *masses, chain, hold_cmd, lean_cmd,
+                    velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm)  # fmt: skip
             task.V = V
             if not det > 1e-18:
                 check_solvable(det)
