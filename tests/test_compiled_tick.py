@@ -30,6 +30,7 @@ from twmm_wbc.lateral import lateral_tick, lateral_update
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.plant3d import Plant3D
 from twmm_wbc.spatial_kernels import slow_coordinates
+from twmm_wbc.state import State
 from twmm_wbc.velocity import velocity_reference, velocity_tick
 from twmm_wbc.yaw import yaw_tick, yaw_update
 
@@ -453,3 +454,61 @@ def test_a_layout_entry_no_part_declares_is_refused(monkeypatch):
     monkeypatch.setattr(compiled_tick, "LAYOUT", (("yaw_loop", YawLoop, ("state", "gains")),))
     with pytest.raises(ImportError, match=r"YawLoop does not keep \['gains'\]"):
         compiled_tick._check_layout()
+
+
+def test_the_screen_and_load_tick_repairs_bad_samples_as_the_general_path():
+    """The compiled tick screens a measurement and loads an accepted one in one call
+    (``screen_and_load``; the paper robot's CoG tick on its sagittal view also runs
+    ``chain_tail``): fed the same samples with a NaN pitch for a few ticks, an arm angle that
+    jumps, a frozen sample and a value that is not a number, its torques, log and guard are
+    the general path's (a user's balancer) bit for bit; a user's subclass of the guard keeps
+    its own check (the compiled tick then loads the sample apart)."""
+    robot = load_robot().planar
+    q = np.radians([-30.0, 88.0, 55.0])
+    state0 = State.planar(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(3))
+    plant = Plant(robot)
+    compiled = Controller(robot, arm_task="cog")
+    general = _user_controller("balancer")(robot, arm_task="cog")
+    assert compiled._screen_loads and compiled._chain_tail and not general._screen_loads
+    plant.reset(state0)
+    compiled.reset(state0)
+    general.reset(state0)
+    cmd = Command(v=0.1)
+    last = None
+    rejected = set()
+    for k in range(400):
+        s = plant.state
+        if 100 <= k < 104:  # the pitch drops out
+            s = dataclasses.replace(s)
+            s.q0 = math.nan
+        elif k == 200:  # an arm angle jumps
+            s = dataclasses.replace(s, q=s.q + np.array([0.0, 0.5, 0.0]))
+        elif 250 <= k < 260:  # a frozen sample while the robot moves
+            s = last
+        elif k == 300:  # not a number at all
+            s = dataclasses.replace(s)
+            s.x = "x"
+        a = compiled.step(s, cmd)
+        b = general.step(s, cmd)
+        assert (a.tau_w, a.tau_r, a.tau_l) == (b.tau_w, b.tau_r, b.tau_l)
+        np.testing.assert_array_equal(a.tau_arm, b.tau_arm)
+        np.testing.assert_equal(compiled.log(), general.log())
+        assert (compiled.status, compiled.guard.rejected) == (general.status,
+                                                               general.guard.rejected)  # fmt: skip
+        rejected.add(compiled.guard.rejected != 0)
+        if last is None or not 250 <= k < 260:
+            last = plant.state
+        plant.step(a)
+    assert rejected == {True, False} and compiled.guard.fault_count >= 3
+    assert not compiled.fallen
+
+    class UserGuard(type(compiled.guard)):
+        pass
+
+    class UserGuardController(Controller):
+        def _build_parts(self) -> None:
+            super()._build_parts()
+            self.guard.__class__ = UserGuard
+
+    user = UserGuardController(robot, arm_task="cog")
+    assert user.compiled and not user._screen_loads
