@@ -482,6 +482,21 @@ def tail_rest(F, lay, qdd, arm_mass, velocity_mode, follow, q0_eq, dq0_eq, ddq0_
 
 
 @kernel
+def task_and_rest(F, lay, w_max, arm_mass, hold_cmd, lean_cmd, velocity_mode, q0_eq, dq0_eq,
+                  ddq0_eq, v_cmd, w_cmd, tau_arm):  # fmt: skip
+    """The CoG task's tick after the terms and the margin's w limit w_max [rad/s]
+    (:func:`task_step`), then :func:`tail_rest` on its solution: the common end of
+    :func:`spatial_tail` and :func:`chain_tail`, arguments and returns as theirs."""
+    V, det = task_step(F, lay, hold_cmd, lean_cmd)
+    if not det > 1e-18:
+        return 0.0, 0.0, 0.0, 0.0, V, det
+    ddqw, tau_r, tau_l, dw = tail_rest(F, lay, _entry(F, lay, Slot.TASK_OUT), arm_mass,
+                                       velocity_mode, True, q0_eq, dq0_eq, ddq0_eq, v_cmd,
+                                       w_cmd, w_max, tau_arm)  # fmt: skip
+    return ddqw, tau_r, tau_l, dw, V, det
+
+
+@kernel
 def spatial_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass,
                  chain, hold_cmd, lean_cmd, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd,
                  tau_arm):  # fmt: skip
@@ -503,14 +518,10 @@ def spatial_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, t
 
     ``F``, ``lay``: the buffer and its layout; the masses of the body, the arm, the robot
     [kg]; tau_arm: out, the arm torques [N m]."""
-    w_max, V, det = tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass,
-                              total_mass, chain, hold_cmd, lean_cmd)  # fmt: skip
-    if not det > 1e-18:
-        return 0.0, 0.0, 0.0, 0.0, V, det
-    ddqw, tau_r, tau_l, dw = tail_rest(F, lay, _entry(F, lay, Slot.TASK_OUT), arm_mass,
-                                       velocity_mode, True, q0_eq, dq0_eq, ddq0_eq, v_cmd,
-                                       w_cmd, w_max, tau_arm)  # fmt: skip
-    return ddqw, tau_r, tau_l, dw, V, det
+    w_max = terms_and_margin(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass,
+                             total_mass, chain)  # fmt: skip
+    return task_and_rest(F, lay, w_max, arm_mass, hold_cmd, lean_cmd, velocity_mode, q0_eq,
+                         dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm)  # fmt: skip
 
 
 @kernel
@@ -522,13 +533,8 @@ def chain_tail(F, lay, com, Js, body_mass, arm_mass, total_mass, hold_cmd, lean_
     Arguments and returns as :func:`spatial_tail`'s."""
     chain_terms(F, lay, com, Js)
     w_max = margin(F, lay, body_mass, arm_mass, total_mass)
-    V, det = task_step(F, lay, hold_cmd, lean_cmd)
-    if not det > 1e-18:
-        return 0.0, 0.0, 0.0, 0.0, V, det
-    ddqw, tau_r, tau_l, dw = tail_rest(F, lay, _entry(F, lay, Slot.TASK_OUT), arm_mass,
-                                       velocity_mode, True, q0_eq, dq0_eq, ddq0_eq, v_cmd,
-                                       w_cmd, w_max, tau_arm)  # fmt: skip
-    return ddqw, tau_r, tau_l, dw, V, det
+    return task_and_rest(F, lay, w_max, arm_mass, hold_cmd, lean_cmd, velocity_mode, q0_eq,
+                         dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm)  # fmt: skip
 
 
 @kernel
@@ -573,6 +579,7 @@ __all__ = [
     "spatial_tail",
     "tail_head",
     "tail_rest",
+    "task_and_rest",
     "task_step",
     "terms_and_margin",
 ]
