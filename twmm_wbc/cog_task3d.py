@@ -360,11 +360,14 @@ class SpatialCoGTask(KeptArrays):
         #: per row: (index, row, the names of its position, rate and acceleration fields)
         self._fields = tuple((i, int(r), tuple(f"{p}{_AXES[r]}_cog" for p in ("", "d", "dd")))
                              for i, r in enumerate(rows))  # fmt: skip
+        self._cmd_mv, self._cog3_mv = memoryview(self._cmd), memoryview(self.cog3)
         #: the Command fields it reads
         self.command_fields = frozenset(f"{p}{_AXES[r]}_cog" for r in rows for p in ("", "d", "dd"))
 
     def _bound(self) -> None:
         self.x_ddot_ref = self._work[REF]
+        #: read_command's writes into the packed command and the target (the arrays' memory)
+        self._cmd_mv, self._cog3_mv = memoryview(self._cmd), memoryview(self.cog3)
 
     @property
     def jacobian(self) -> np.ndarray:
@@ -407,7 +410,8 @@ class SpatialCoGTask(KeptArrays):
     def read_command(self, cmd) -> np.ndarray:
         """:meth:`set_command` of a command that sets a CoG field (:meth:`unset` is False):
         the rows' fields, each checked finite. Returns the (x, y, z) target [m]."""
-        buf, m, hold, cog3 = self._cmd, self.m, self.hold, self.cog3
+        buf, cog3 = self._cmd_mv, self._cog3_mv  # (a memoryview's item write is the cheaper)
+        m, hold = self.m, self.hold
         for i, r, names in self._fields:
             x = getattr(cmd, names[0], None)
             dx = getattr(cmd, names[1], None)
@@ -426,7 +430,7 @@ class SpatialCoGTask(KeptArrays):
             buf[m + i] = 0.0 if dx is None else dx
             buf[2 * m + i] = 0.0 if ddx is None else ddx
             cog3[r] = x
-        return cog3
+        return self.cog3
 
     def set_lateral(self, y: float, dy: float = 0.0, ddy: float = 0.0) -> None:
         """Override this tick's y target [m] with its rate [m/s] and acceleration [m/s^2]

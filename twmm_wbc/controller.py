@@ -161,6 +161,7 @@ class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
         self._sag = _SagittalTerms(n, r.arm_mass, t.spos, t.svel, t.sJ, t.sdJdq, t.svr, t.qr)
         self._c, self._nu, self._q = t.c, t.nu, t.q  # the chart, its rates, (q0, arm)
         self._ref, self._pm = t.ref, t.pm
+        self._ref_mv = memoryview(self._ref)  # (the pitch reference's writes)
         self._tau_ff, self._ddnu = t.tau_ff, t.ddnu
         self._eq_follow, self._eq_out = t.eq_follow, t.eq_out
         self.arm_nominal = t.nominal

@@ -80,7 +80,8 @@ class PitchReference:
             if self._handover:  # back from a controlled stop: smoothly to the command
                 self._handover = not self.velocity_loop.follow(q0, ref)
                 return
-            ref[0], ref[1], ref[2] = q0, dq0, ddq0
+            mv = self._ref_mv  # (the reference's memory: a memoryview's item write is cheaper)
+            mv[0], mv[1], mv[2] = q0, dq0, ddq0
             return
         loop = self.velocity_loop
         if self._task is not None:
