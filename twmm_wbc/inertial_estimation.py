@@ -36,6 +36,7 @@ last link's CoM, so a light payload's moment is not lost to dividing by its mass
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,7 +50,15 @@ from .jit import kernel
 from .registry import register_estimator
 from .validation import positive_fields
 
-__all__ = ["InertialRLS", "InertialRLSConfig", "inertial_regressor", "link_axes", "planar_moments"]
+__all__ = [
+    "InertialRLS",
+    "InertialRLSConfig",
+    "inertial_regressor",
+    "link_axes",
+    "mapped_regressor",
+    "planar_moments",
+    "regressor_map",
+]
 
 
 @dataclass(frozen=True)
@@ -156,12 +165,71 @@ def planar_moments(axes: np.ndarray) -> list:
 Moments = list[tuple[int, np.ndarray]]
 
 
+def regressor_map(robot, axis: np.ndarray, moments: Moments) -> np.ndarray:
+    """C: each parameter of :func:`inertial_regressor` as a combination of Pinocchio's inertial
+    parameters (10 per joint, in its frame: m, m c, the rotational inertia), so that the
+    parameters' gravity torques are Y(q, 0, 0) C, Y Pinocchio's joint torque regressor. The
+    map is constant: a mass at a link's modelled CoM is (1, c), a first moment e of a joint's
+    frame is (0, e), the payload's mass sits at the ``ee`` frame and its moment is along
+    ``axis``, the body's along the pitch joint's x and z.
+
+    Args:
+        robot: the nominal robot (a :class:`~twmm_wbc.model.PlanarRobot` or a 3D
+            :class:`~twmm_wbc.Robot`); axis: the payload offset's direction in the ``ee``
+            frame (unit vector); moments: the links' first-moment parameters, (link index,
+            unit vector in its joint frame) each.
+
+    Returns:
+        The (10 (njoints - 1)) x (n_arm + 4 + len(moments)) map.
+    """
+    m, n, ids = robot.model, robot.n_arm, robot.arm_ids
+    C = np.zeros((10 * (m.njoints - 1), n + 4 + len(moments)))
+
+    def at(j: int, col: int, mass: float, moment: np.ndarray) -> None:
+        i = 10 * (j - 1)
+        C[i, col] = mass
+        C[i + 1 : i + 4, col] = moment
+
+    for k, j in enumerate(ids):  # a point mass at the link's modelled CoM
+        at(j, k, 1.0, m.inertias[j].lever)
+    ee = m.frames[robot.ee_frame]
+    at(ee.parentJoint, n, 1.0, ee.placement.translation)  # the payload's mass at the ee frame
+    at(ee.parentJoint, n + 1, 0.0, ee.placement.rotation @ axis)  # its first moment along u
+    at(robot.pitch_id, n + 2, 0.0, np.array([1.0, 0.0, 0.0]))  # the body's along its x
+    at(robot.pitch_id, n + 3, 0.0, np.array([0.0, 0.0, 1.0]))  # and its z
+    for i, (k, e) in enumerate(moments):
+        at(ids[k], n + 4 + i, 0.0, e)
+    return C
+
+
+def mapped_regressor(robot, q: np.ndarray, C: np.ndarray, rows: np.ndarray,
+                     out: np.ndarray) -> np.ndarray:  # fmt: skip
+    """Phi(q) = Y(q, 0, 0)[rows] C (:func:`regressor_map`'s ``C``): one Pinocchio pass.
+
+    Args:
+        robot: the nominal robot (its data's kinematics are overwritten); q: its Pinocchio
+            configuration; C: the map; rows: the velocity indices of the rows; out: the
+            result (len(rows) x C's columns).
+
+    Returns:
+        ``out``.
+    """
+    m = robot.model
+    zero = np.zeros(m.nv)
+    Y = pin.computeJointTorqueRegressor(m, robot.data, q, zero, zero)
+    return np.dot(Y[rows], C, out=out)
+
+
 def inertial_regressor(robot, q: np.ndarray, axis: np.ndarray, axes: np.ndarray | None,
                        out: np.ndarray, rows: np.ndarray | None = None,
                        moments: Moments | None = None) -> np.ndarray:  # fmt: skip
     """Phi(q): the reduced gravity torques on the pitch and the arm joints [N m] per unit of
     each parameter (dm_1..dm_n [kg], m [kg], m d [kg m], ds_x, ds_z [kg m], then the links'
     first moments [kg m], one column per (link, direction) of ``moments``).
+
+    A mass dm at a point p of link k adds dm g J_p,z(q) to the generalized gravity; a first
+    moment ds (a vector in the frame of joint j) adds g (J_omega,j x R_j ds)_z. Both are
+    Pinocchio's joint torque regressor at rest times :func:`regressor_map`.
 
     Args:
         robot: the nominal robot (a :class:`~twmm_wbc.model.PlanarRobot` or a
@@ -178,35 +246,11 @@ def inertial_regressor(robot, q: np.ndarray, axis: np.ndarray, axes: np.ndarray 
     Returns:
         ``out``.
     """
-    m, d, g = robot.model, robot.data, robot.gravity
     if rows is None:
         rows = np.concatenate(([robot.idx_pitch], robot.idx_arm))
     if moments is None:
         moments = planar_moments(axes)
-    pin.computeJointJacobians(m, d, q)
-    pin.updateFramePlacements(m, d)
-    n = robot.n_arm
-    ids = robot.arm_ids
-    col = n + 4
-    for k, j in enumerate(ids):
-        J = pin.getJointJacobian(m, d, j, pin.LOCAL_WORLD_ALIGNED)[:, rows]  # (the rows')
-        R = d.oMi[j].rotation
-        r = R @ m.inertias[j].lever  # a point mass at the link's modelled CoM
-        out[:, k] = g * (J[2] + J[3] * r[1] - J[4] * r[0])
-        while col - n - 4 < len(moments) and moments[col - n - 4][0] == k:  # its moments
-            e = R @ moments[col - n - 4][1]
-            out[:, col] = g * (J[3] * e[1] - J[4] * e[0])
-            col += 1
-    ee = robot.ee_frame
-    J = pin.getFrameJacobian(m, d, ee, pin.LOCAL_WORLD_ALIGNED)[:, rows]
-    u = d.oMf[ee].rotation @ axis
-    out[:, n] = g * J[2]  # the payload's mass at the ee frame
-    out[:, n + 1] = g * (J[3] * u[1] - J[4] * u[0])  # its first moment along u
-    J = pin.getJointJacobian(m, d, robot.pitch_id, pin.LOCAL_WORLD_ALIGNED)[:, rows]
-    R = d.oMi[robot.pitch_id].rotation
-    for c, e in ((n + 2, R[:, 0]), (n + 3, R[:, 2])):  # first moments along body x and z
-        out[:, c] = g * (J[3] * e[1] - J[4] * e[0])
-    return out
+    return mapped_regressor(robot, q, regressor_map(robot, axis, moments), rows, out)
 
 
 @kernel
@@ -220,6 +264,94 @@ def _steady(ar, ar_prev, start, change, floor, k, alpha):  # pragma: no cover - 
     ok = d <= max(floor, k * change[0])
     change[0] += alpha * (d - change[0])
     return ok
+
+
+@kernel
+def _cholesky(A, idx, L):  # pragma: no cover - compiled
+    """L L^T = A[idx][:, idx] (L lower, its first len(idx) rows and columns); False when that
+    matrix is not positive definite."""
+    m = idx.shape[0]
+    for i in range(m):
+        for j in range(i + 1):
+            s = A[idx[i], idx[j]]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            if i == j:
+                if not s > 0.0:
+                    return False
+                L[i, i] = math.sqrt(s)
+            else:
+                L[i, j] = s / L[j, j]
+    return True
+
+
+@kernel
+def _cho_solve(L, idx, b, x):  # pragma: no cover - compiled
+    """x[idx] = A[idx][:, idx]^-1 b[idx] with :func:`_cholesky`'s L of A; x's other entries 0."""
+    m = idx.shape[0]
+    for i in range(x.shape[0]):
+        x[i] = 0.0
+    for i in range(m):  # L z = b
+        s = b[idx[i]]
+        for k in range(i):
+            s -= L[i, k] * x[idx[k]]
+        x[idx[i]] = s / L[i, i]
+    for i in range(m - 1, -1, -1):  # L^T x = z
+        s = x[idx[i]]
+        for k in range(i + 1, m):
+            s -= L[k, i] * x[idx[k]]
+        x[idx[i]] = s / L[i, i]
+
+
+@kernel
+def _rls_update(lam, b, lam0, phi, w, y, f, theta0, full, keep, hold, L, e, P,
+                theta):  # fmt: skip  # pragma: no cover - compiled
+    """One weighted least-squares update with forgetting ``f`` in information form, in
+    place: lam <- f lam + phi^T W phi + (1 - f) lam0, b <- f b + phi^T W y (W = diag(w));
+    then P = lam^-1 and theta = P b, or, when theta[hold] < 0, the least squares with it held
+    at 0 (over the indices ``keep``; P stays the full problem's, theta NaN when that one is
+    not positive definite). L (lam's shape) and e (theta's) are scratch.
+
+    Returns:
+        (the largest |y - phi theta0| [N m], whether lam was positive definite: else P and
+        theta are not written).
+    """
+    rows, npar = phi.shape
+    res = 0.0
+    for r in range(rows):
+        s = y[r]
+        for j in range(npar):
+            s -= phi[r, j] * theta0[j]
+        res = max(res, abs(s))
+    for i in range(npar):
+        for j in range(npar):
+            s = 0.0
+            for r in range(rows):
+                s += phi[r, i] * w[r] * phi[r, j]
+            lam[i, j] = f * lam[i, j] + s + (1.0 - f) * lam0[i, j]
+        s = 0.0
+        for r in range(rows):
+            s += phi[r, i] * w[r] * y[r]
+        b[i] = f * b[i] + s
+    if not _cholesky(lam, full, L):
+        return res, False
+    for j in range(npar):
+        for i in range(npar):
+            e[i] = 0.0
+        e[j] = 1.0
+        _cho_solve(L, full, e, P[:, j])
+    for i in range(npar):
+        s = 0.0
+        for j in range(npar):
+            s += P[i, j] * b[j]
+        theta[i] = s
+    if theta[hold] < 0.0:
+        if _cholesky(lam, keep, L):
+            _cho_solve(L, keep, b, theta)
+        else:
+            for i in range(npar):
+                theta[i] = math.nan
+    return res, True
 
 
 @register_estimator("inertial-rls")
@@ -278,8 +410,17 @@ class InertialRLS(Estimator):
         self._moments, self._moment_names, moments, reach = self._moment_parameters(base)
         self._moment_bound = c.max_link_factor * moments
         self.n_par = n + 4 + len(self._moments)
-        #: the parameters but the payload's mass
-        self._keep = np.delete(np.arange(self.n_par), n)
+        #: the parameters, and those but the payload's mass (the least squares with it held
+        #: at 0: the bounded problem's solution when its bound m >= 0 is active, as a light
+        #: last link or link 2 otherwise reads as a negative payload, which an estimate must
+        #: not apply, and rejecting it kept such a robot at the nominal model for the run)
+        self._all = np.arange(self.n_par)
+        self._keep = np.delete(self._all, n)
+        #: the least squares' scratch and their new P and theta (:func:`_rls_update`)
+        self._L = np.zeros((self.n_par, self.n_par))
+        self._P_new = np.zeros((self.n_par, self.n_par))
+        self._e = np.zeros(self.n_par)
+        self._theta_new = np.zeros(self.n_par)
         std = np.concatenate((c.prior_link_factor * link_masses,
                               [c.prior_std_mass, c.prior_std_moment],
                               [c.prior_std_body, c.prior_std_body],
@@ -301,6 +442,8 @@ class InertialRLS(Estimator):
         self._v_prev = np.zeros(robot.n)
         self._phi = np.zeros((1 + n, self.n_par))
         self._rows = self._torque_rows(base)
+        #: the parameters in Pinocchio's inertial parameters (:func:`regressor_map`)
+        self._map = regressor_map(base, self.axis, self._moments)
         self._y = np.zeros(1 + n)
         #: S^T's pitch and arm rows: the reduced inverse dynamics of those rows (the pitch's
         #: takes the wheels' reaction, their rotors' inertia, with it)
@@ -430,7 +573,7 @@ class InertialRLS(Estimator):
         y[0] = -signals.tau_w
         y[1:] = signals.tau_arm
         y -= np.dot(self._St, f, out=self._f)
-        inertial_regressor(base, self._q, self.axis, None, self._phi, self._rows, self._moments)
+        mapped_regressor(base, self._q, self._map, self._rows, self._phi)
         if not (np.all(np.isfinite(y)) and np.all(np.isfinite(self._phi))):
             return None
         return y
@@ -441,25 +584,20 @@ class InertialRLS(Estimator):
         if self.skipped < c.learn_after:  # the controller's start: left out
             self.skipped += 1
             return False
-        self.residual = float(np.max(np.abs(y - phi @ self.theta)))
-        wphi = phi.T * self._w
-        f = c.forgetting
-        self._lam = f * self._lam + wphi @ phi + (1.0 - f) * self._lam0
-        self._b = f * self._b + wphi @ y
+        n = self._robot.n_arm
+        res, ok = _rls_update(self._lam, self._b, self._lam0, phi, self._w, y, c.forgetting,
+                              self.theta, self._all, self._keep, n, self._L, self._e,
+                              self._P_new, self._theta_new)  # fmt: skip
+        self.residual = float(res)
         self.updates += 1
-        try:
-            P = np.linalg.inv(self._lam)
-        except np.linalg.LinAlgError:
+        if not ok:
             self.rejected += 1
             return False
-        theta = P @ self._b
-        n = self._robot.n_arm
-        if theta[n] < 0.0:  # no negative payload: the least squares with m = 0 instead
-            theta = self._without_payload_mass(n)
+        theta = self._theta_new
         if not (np.all(np.isfinite(theta)) and self._in_bounds(theta)):
             self.rejected += 1
             return False
-        self.theta, self.P = theta, P
+        self.theta, self.P = theta.copy(), self._P_new.copy()
         step = self._rate * c.period * self.dt
         self._ramp = np.clip(theta, self._ramp - step, self._ramp + step)
         target = self._ramp.copy()
@@ -469,19 +607,6 @@ class InertialRLS(Estimator):
         self.applied = target
         self._write(target)
         return True
-
-    def _without_payload_mass(self, n: int) -> np.ndarray:
-        """The least-squares estimate with the payload's mass held at 0 (the solution of the
-        bounded problem when its bound m >= 0 is active: a light last link or link 2 otherwise
-        reads as a negative payload, which an estimate must not apply, and rejecting it kept
-        such a robot at the nominal model for the whole run)."""
-        keep = self._keep
-        theta = np.zeros(self.n_par)
-        try:
-            theta[keep] = np.linalg.solve(self._lam[np.ix_(keep, keep)], self._b[keep])
-        except np.linalg.LinAlgError:
-            theta[:] = np.nan
-        return theta
 
     def _in_bounds(self, theta: np.ndarray) -> bool:
         """Whether an estimate may be applied (masses, moments within bounds)."""
