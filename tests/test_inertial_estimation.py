@@ -258,3 +258,62 @@ def test_the_paper_runs_are_unchanged_with_it_on(name):
         est = res.controller.estimator
         for key, resolution in zip(_parameter_names(est), est._res, strict=True):
             assert np.max(np.abs(res.log.columns[key])) <= resolution, key
+
+
+def _numpy_update(lam, b, lam0, phi, w, u, s2, y, f, hold):
+    """The update of ``_rls_update`` written with NumPy's inverse: W the inverse of the
+    covariance diag(1 / w) + s2 u u^T, the payload held at 0 when its estimate is negative."""
+    W = np.linalg.inv(np.diag(1.0 / w) + s2 * np.outer(u, u))
+    lam = f * lam + phi.T @ W @ phi + (1.0 - f) * lam0
+    b = f * b + phi.T @ W @ y
+    P = np.linalg.inv(lam)
+    theta = P @ b
+    if theta[hold] < 0.0:
+        keep = np.delete(np.arange(len(b)), hold)
+        theta = np.zeros(len(b))
+        theta[keep] = np.linalg.solve(lam[np.ix_(keep, keep)], b[keep])
+    return lam, b, P, theta
+
+
+@pytest.mark.parametrize("s2", [0.0, 2.5])
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_the_compiled_update_is_the_weighted_least_squares(s2, sign):
+    """One update of the compiled kernel (information, covariance, estimate, and the
+    payload-held solve when the payload's mass comes out negative) against NumPy's, with the
+    measurement's error along u weighted out (s2 > 0) or not (s2 = 0: W = diag(w))."""
+    from twmm_wbc.inertial_estimation import _rls_update
+
+    rng = np.random.default_rng(4)
+    npar, rows, hold = 9, 4, 3
+    A = rng.normal(size=(npar, npar))
+    lam0 = np.diag(rng.uniform(1.0, 5.0, npar))
+    lam = A @ A.T + lam0
+    b = rng.normal(size=npar)
+    phi, y = rng.normal(size=(rows, npar)), rng.normal(size=rows)
+    w, u = rng.uniform(0.5, 2.0, rows), rng.normal(size=rows)
+    # the payload's mass of the sign asked: b chosen so that P b has it
+    b[hold] += sign * 50.0
+    ref = _numpy_update(lam, b, lam0, phi, w, u, s2, y, 0.97, hold)
+    assert (ref[3][hold] == 0.0) == (sign < 0.0)
+    L, P, e, theta = (np.zeros((npar, npar)), np.zeros((npar, npar)), np.zeros(npar),
+                      np.zeros(npar))  # fmt: skip
+    lam_k, b_k, theta0 = lam.copy(), b.copy(), rng.normal(size=npar)
+    res, ok = _rls_update(lam_k, b_k, lam0, phi, w, u, s2, y, 0.97, theta0, np.arange(npar),
+                          np.delete(np.arange(npar), hold), hold, L, e, P, theta)  # fmt: skip
+    assert ok
+    assert res == pytest.approx(np.max(np.abs(y - phi @ theta0)), rel=1e-12)
+    for got, want in zip((lam_k, b_k, P, theta), ref, strict=True):
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+
+
+def test_the_compiled_update_refuses_an_information_that_is_not_positive_definite():
+    from twmm_wbc.inertial_estimation import _rls_update
+
+    n = 3
+    lam = -np.eye(n)
+    P, theta = np.full((n, n), 7.0), np.full(n, 7.0)
+    _, ok = _rls_update(lam, np.zeros(n), np.zeros((n, n)), np.zeros((1, n)), np.ones(1),
+                        np.zeros(1), 0.0, np.zeros(1), 1.0, np.zeros(n), np.arange(n),
+                        np.arange(1, n), 0, np.zeros((n, n)), np.zeros(n), P, theta)  # fmt: skip
+    assert not ok
+    assert np.all(P == 7.0) and np.all(theta == 7.0)  # not written

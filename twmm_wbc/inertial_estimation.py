@@ -254,6 +254,16 @@ def inertial_regressor(robot, q: np.ndarray, axis: np.ndarray, axes: np.ndarray 
 
 
 @kernel
+def _track_noise(ar, ar_prev, i, var, alpha):  # pragma: no cover - compiled
+    """var[0], the variance of the mean acceleration ``ar[i]`` [rad^2/s^4] (half the mean
+    square change between windows), moves towards this window's by ``alpha`` (a finite
+    change only)."""
+    d = ar[i] - ar_prev[i]
+    if math.isfinite(d):
+        var[0] += alpha * (0.5 * d * d - var[0])
+
+
+@kernel
 def _steady(ar, ar_prev, start, change, floor, k, alpha):  # pragma: no cover - compiled
     """Whether the mean arm accelerations ``ar[start:]`` [rad/s^2] changed from the previous
     window's by at most max(floor, k change[0]); then change[0], the recent typical change,
@@ -304,10 +314,12 @@ def _cho_solve(L, idx, b, x):  # pragma: no cover - compiled
 
 
 @kernel
-def _rls_update(lam, b, lam0, phi, w, y, f, theta0, full, keep, hold, L, e, P,
+def _rls_update(lam, b, lam0, phi, w, u, s2, y, f, theta0, full, keep, hold, L, e, P,
                 theta):  # fmt: skip  # pragma: no cover - compiled
     """One weighted least-squares update with forgetting ``f`` in information form, in
-    place: lam <- f lam + phi^T W phi + (1 - f) lam0, b <- f b + phi^T W y (W = diag(w));
+    place: lam <- f lam + phi^T W phi + (1 - f) lam0, b <- f b + phi^T W y, with W the
+    inverse of the measurement's covariance diag(1 / w) + s2 u u^T (an error along ``u`` of
+    variance ``s2``: Sherman-Morrison, W = D - k D u u^T D, D = diag(w); s2 = 0: W = D);
     then P = lam^-1 and theta = P b, or, when theta[hold] < 0, the least squares with it held
     at 0 (over the indices ``keep``; P stays the full problem's, theta NaN when that one is
     not positive definite). L (lam's shape) and e (theta's) are scratch.
@@ -323,16 +335,27 @@ def _rls_update(lam, b, lam0, phi, w, y, f, theta0, full, keep, hold, L, e, P,
         for j in range(npar):
             s -= phi[r, j] * theta0[j]
         res = max(res, abs(s))
+    udu = 0.0
+    udy = 0.0
+    for r in range(rows):
+        udu += u[r] * w[r] * u[r]
+        udy += u[r] * w[r] * y[r]
+    k = s2 / (1.0 + s2 * udu)
+    for i in range(npar):  # e: phi^T D u
+        s = 0.0
+        for r in range(rows):
+            s += phi[r, i] * w[r] * u[r]
+        e[i] = s
     for i in range(npar):
         for j in range(npar):
             s = 0.0
             for r in range(rows):
                 s += phi[r, i] * w[r] * phi[r, j]
-            lam[i, j] = f * lam[i, j] + s + (1.0 - f) * lam0[i, j]
+            lam[i, j] = f * lam[i, j] + (s - k * e[i] * e[j]) + (1.0 - f) * lam0[i, j]
         s = 0.0
         for r in range(rows):
             s += phi[r, i] * w[r] * y[r]
-        b[i] = f * b[i] + s
+        b[i] = f * b[i] + (s - k * e[i] * udy)
     if not _cholesky(lam, full, L):
         return res, False
     for j in range(npar):
@@ -449,6 +472,13 @@ class InertialRLS(Estimator):
         #: takes the wheels' reaction, their rotors' inertia, with it)
         self._St = np.ascontiguousarray(base.chart.S[:, self._pitch_rate :].T)
         self._f = np.zeros(1 + n)
+        #: the pitch rate's column of S (Pinocchio's rates per unit of it), the rows' coupling
+        #: to the pitch's mean acceleration and that acceleration's noise variance (tracked)
+        self._S_pitch = np.ascontiguousarray(base.chart.S[:, self._pitch_rate])
+        self._coupling = np.zeros(1 + n)
+        self._pitch_noise = np.zeros(1)
+        self._a1 = np.zeros(m.nv)
+        self._df = np.zeros(m.nv)
         self._ar_prev = np.zeros(robot.n)
         #: the recent typical change of the mean arm accelerations between windows [rad/s^2]
         self._change = np.zeros(1)
@@ -534,6 +564,7 @@ class InertialRLS(Estimator):
         self._ar[:] = 0.0
         self._ar_prev[:] = 0.0
         self._change[0] = 0.0
+        self._pitch_noise[0] = 0.0
 
     # ------------------------------------------------------------------ per tick
     def update(self, qr: np.ndarray, vr: np.ndarray, signals: EstimatorInput) -> bool:
@@ -550,8 +581,11 @@ class InertialRLS(Estimator):
         c = self.config
         inv_T = 1.0 / (c.period * self.dt)
         self._ar_prev[:] = self._ar
-        if not _gate(vr, self._v_prev, self._ar, inv_T, self._gate_lever(), c.max_rate,
-                     c.max_joint_accel, c.max_base_accel):  # fmt: skip
+        quiet = _gate(vr, self._v_prev, self._ar, inv_T, self._gate_lever(), c.max_rate,
+                      c.max_joint_accel, c.max_base_accel)  # fmt: skip
+        _track_noise(self._ar, self._ar_prev, self._pitch_rate, self._pitch_noise,
+                     1.0 / c.accel_change_memory)  # fmt: skip
+        if not quiet:
             return False
         if not _steady(self._ar, self._ar_prev, self._pitch_rate + 1, self._change,
                        c.max_accel_change, c.accel_change_k,
@@ -569,6 +603,10 @@ class InertialRLS(Estimator):
         base = self._base
         self._configure(qr, vr)
         f = pin.rnea(base.model, base.data, self._q, self._v, self._a)
+        #: the rows' sensitivity to the pitch's mean acceleration [N m / (rad/s^2)]
+        a1 = np.add(self._a, self._S_pitch, out=self._a1)
+        df = np.subtract(pin.rnea(base.model, base.data, self._q, self._v, a1), f, out=self._df)
+        np.dot(self._St, df, out=self._coupling)
         y = self._y
         y[0] = -signals.tau_w
         y[1:] = signals.tau_arm
@@ -585,9 +623,10 @@ class InertialRLS(Estimator):
             self.skipped += 1
             return False
         n = self._robot.n_arm
-        res, ok = _rls_update(self._lam, self._b, self._lam0, phi, self._w, y, c.forgetting,
-                              self.theta, self._all, self._keep, n, self._L, self._e,
-                              self._P_new, self._theta_new)  # fmt: skip
+        res, ok = _rls_update(self._lam, self._b, self._lam0, phi, self._w, self._coupling,
+                              self._pitch_noise[0], y, c.forgetting, self.theta, self._all,
+                              self._keep, n, self._L, self._e, self._P_new,
+                              self._theta_new)  # fmt: skip
         self.residual = float(res)
         self.updates += 1
         if not ok:
