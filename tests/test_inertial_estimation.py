@@ -295,11 +295,12 @@ def test_the_compiled_update_is_the_weighted_least_squares(s2, sign):
     b[hold] += sign * 50.0
     ref = _numpy_update(lam, b, lam0, phi, w, u, s2, y, 0.97, hold)
     assert (ref[3][hold] == 0.0) == (sign < 0.0)
-    L, P, e, theta = (np.zeros((npar, npar)), np.zeros((npar, npar)), np.zeros(npar),
-                      np.zeros(npar))  # fmt: skip
+    work = (np.zeros((npar, npar)), np.zeros(npar), np.zeros((npar - 1, npar - 1)),
+            np.zeros((npar - 1, npar - 1)), np.zeros(npar - 1))  # fmt: skip
+    P, theta = np.zeros((npar, npar)), np.zeros(npar)
     lam_k, b_k, theta0 = lam.copy(), b.copy(), rng.normal(size=npar)
-    res, ok = _rls_update(lam_k, b_k, lam0, phi, w, u, s2, y, 0.97, theta0, np.arange(npar),
-                          np.delete(np.arange(npar), hold), hold, L, e, P, theta)  # fmt: skip
+    res, ok = _rls_update(lam_k, b_k, lam0, phi, w, u, s2, y, 0.97, theta0, hold, *work, P,
+                          theta)  # fmt: skip
     assert ok
     assert res == pytest.approx(np.max(np.abs(y - phi @ theta0)), rel=1e-12)
     for got, want in zip((lam_k, b_k, P, theta), ref, strict=True):
@@ -312,8 +313,29 @@ def test_the_compiled_update_refuses_an_information_that_is_not_positive_definit
     n = 3
     lam = -np.eye(n)
     P, theta = np.full((n, n), 7.0), np.full(n, 7.0)
+    work = (np.zeros((n, n)), np.zeros(n), np.zeros((n - 1, n - 1)), np.zeros((n - 1, n - 1)),
+            np.zeros(n - 1))  # fmt: skip
     _, ok = _rls_update(lam, np.zeros(n), np.zeros((n, n)), np.zeros((1, n)), np.ones(1),
-                        np.zeros(1), 0.0, np.zeros(1), 1.0, np.zeros(n), np.arange(n),
-                        np.arange(1, n), 0, np.zeros((n, n)), np.zeros(n), P, theta)  # fmt: skip
+                        np.zeros(1), 0.0, np.zeros(1), 1.0, np.zeros(n), 0, *work, P,
+                        theta)  # fmt: skip
     assert not ok
     assert np.all(P == 7.0) and np.all(theta == 7.0)  # not written
+
+
+def test_the_pitch_accelerations_noise_is_tracked_from_its_changes_between_windows():
+    """A mean pitch acceleration that flips between +a and -a (a noisy pitch rate) reads as a
+    variance of (2 a)^2 / 2; a steady one decays towards 0; a non-finite one is skipped."""
+    from twmm_wbc.inertial_estimation import _track_noise
+
+    var, a, prev = np.zeros(1), 1.5, np.zeros(3)
+    for k in range(200):
+        ar = np.array([0.0, 0.0, a if k % 2 else -a])
+        _track_noise(ar, prev, 2, var, 0.1)
+        prev = ar
+    assert var[0] == pytest.approx(0.5 * (2 * a) ** 2, rel=1e-6)
+    before = var[0]
+    _track_noise(np.array([0.0, 0.0, np.nan]), prev, 2, var, 0.1)
+    assert var[0] == before
+    for _ in range(200):
+        _track_noise(prev, prev, 2, var, 0.1)
+    assert var[0] < 1e-6 * before

@@ -41,9 +41,8 @@ def symmetric_inverse(A, out):
 
 
 @kernel
-def cholesky_solve(A, r, L, y):
-    """Solve A y = r for a symmetric positive definite A (m <= 6) by Cholesky into ``y``
-    (``L`` is work space); False if A is not positive definite."""
+def cholesky(A, L):
+    """L L^T = A (L lower, A's size) for a symmetric A; False if A is not positive definite."""
     m = A.shape[0]
     for i in range(m):
         for j in range(i + 1):
@@ -56,6 +55,23 @@ def cholesky_solve(A, r, L, y):
                 L[i, i] = math.sqrt(s)
             else:
                 L[i, j] = s / L[j, j]
+    return True
+
+
+@kernel
+def cholesky_solve(A, r, L, y):
+    """Solve A y = r for a symmetric positive definite A (m <= 6) by Cholesky into ``y``
+    (``L`` is work space); False if A is not positive definite."""
+    if not cholesky(A, L):
+        return False
+    cholesky_back(L, r, y)
+    return True
+
+
+@kernel
+def cholesky_back(L, r, y):
+    """Solve L L^T y = r into ``y`` with :func:`cholesky`'s ``L``."""
+    m = L.shape[0]
     for i in range(m):  # L z = r
         s = r[i]
         for k in range(i):
@@ -66,7 +82,6 @@ def cholesky_solve(A, r, L, y):
         for k in range(i + 1, m):
             s -= L[k, i] * y[k]
         y[i] = s / L[i, i]
-    return True
 
 
 @kernel

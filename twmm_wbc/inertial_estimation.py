@@ -43,6 +43,7 @@ import numpy as np
 import pinocchio as pin
 
 from .chart import _apply, _pin_state
+from .ee_kernels import cholesky, cholesky_back
 from .errors import TwmmInputError
 from .estimation import PayloadRLSConfig, _gate, payload_axis
 from .interfaces import Estimator, EstimatorInput
@@ -277,52 +278,15 @@ def _steady(ar, ar_prev, start, change, floor, k, alpha):  # pragma: no cover - 
 
 
 @kernel
-def _cholesky(A, idx, L):  # pragma: no cover - compiled
-    """L L^T = A[idx][:, idx] (L lower, its first len(idx) rows and columns); False when that
-    matrix is not positive definite."""
-    m = idx.shape[0]
-    for i in range(m):
-        for j in range(i + 1):
-            s = A[idx[i], idx[j]]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            if i == j:
-                if not s > 0.0:
-                    return False
-                L[i, i] = math.sqrt(s)
-            else:
-                L[i, j] = s / L[j, j]
-    return True
-
-
-@kernel
-def _cho_solve(L, idx, b, x):  # pragma: no cover - compiled
-    """x[idx] = A[idx][:, idx]^-1 b[idx] with :func:`_cholesky`'s L of A; x's other entries 0."""
-    m = idx.shape[0]
-    for i in range(x.shape[0]):
-        x[i] = 0.0
-    for i in range(m):  # L z = b
-        s = b[idx[i]]
-        for k in range(i):
-            s -= L[i, k] * x[idx[k]]
-        x[idx[i]] = s / L[i, i]
-    for i in range(m - 1, -1, -1):  # L^T x = z
-        s = x[idx[i]]
-        for k in range(i + 1, m):
-            s -= L[k, i] * x[idx[k]]
-        x[idx[i]] = s / L[i, i]
-
-
-@kernel
-def _rls_update(lam, b, lam0, phi, w, u, s2, y, f, theta0, full, keep, hold, L, e, P,
+def _rls_update(lam, b, lam0, phi, w, u, s2, y, f, theta0, hold, L, e, Ak, Lk, bk, P,
                 theta):  # fmt: skip  # pragma: no cover - compiled
     """One weighted least-squares update with forgetting ``f`` in information form, in
     place: lam <- f lam + phi^T W phi + (1 - f) lam0, b <- f b + phi^T W y, with W the
     inverse of the measurement's covariance diag(1 / w) + s2 u u^T (an error along ``u`` of
     variance ``s2``: Sherman-Morrison, W = D - k D u u^T D, D = diag(w); s2 = 0: W = D);
     then P = lam^-1 and theta = P b, or, when theta[hold] < 0, the least squares with it held
-    at 0 (over the indices ``keep``; P stays the full problem's, theta NaN when that one is
-    not positive definite). L (lam's shape) and e (theta's) are scratch.
+    at 0 (P stays the full problem's, theta NaN when that one is not positive definite).
+    Scratch: L (lam's shape), e (theta's), Ak, Lk (one row and column fewer), bk (one fewer).
 
     Returns:
         (the largest |y - phi theta0| [N m], whether lam was positive definite: else P and
@@ -356,21 +320,28 @@ def _rls_update(lam, b, lam0, phi, w, u, s2, y, f, theta0, full, keep, hold, L, 
         for r in range(rows):
             s += phi[r, i] * w[r] * y[r]
         b[i] = f * b[i] + (s - k * e[i] * udy)
-    if not _cholesky(lam, full, L):
+    if not cholesky(lam, L):
         return res, False
-    for j in range(npar):
+    for j in range(npar):  # P's row j: lam^-1 e_j (its column j: lam is symmetric)
         for i in range(npar):
             e[i] = 0.0
         e[j] = 1.0
-        _cho_solve(L, full, e, P[:, j])
+        cholesky_back(L, e, P[j])
     for i in range(npar):
         s = 0.0
         for j in range(npar):
             s += P[i, j] * b[j]
         theta[i] = s
-    if theta[hold] < 0.0:
-        if _cholesky(lam, keep, L):
-            _cho_solve(L, keep, b, theta)
+    if theta[hold] < 0.0:  # the problem without the parameter ``hold``
+        for i in range(npar - 1):
+            ii = i + (i >= hold)
+            bk[i] = b[ii]
+            for j in range(npar - 1):
+                Ak[i, j] = lam[ii, j + (j >= hold)]
+        if cholesky(Ak, Lk):
+            cholesky_back(Lk, bk, e)
+            for i in range(npar):
+                theta[i] = 0.0 if i == hold else e[i - (i > hold)]
         else:
             for i in range(npar):
                 theta[i] = math.nan
@@ -433,17 +404,13 @@ class InertialRLS(Estimator):
         self._moments, self._moment_names, moments, reach = self._moment_parameters(base)
         self._moment_bound = c.max_link_factor * moments
         self.n_par = n + 4 + len(self._moments)
-        #: the parameters, and those but the payload's mass (the least squares with it held
-        #: at 0: the bounded problem's solution when its bound m >= 0 is active, as a light
-        #: last link or link 2 otherwise reads as a negative payload, which an estimate must
-        #: not apply, and rejecting it kept such a robot at the nominal model for the run)
-        self._all = np.arange(self.n_par)
-        self._keep = np.delete(self._all, n)
-        #: the least squares' scratch and their new P and theta (:func:`_rls_update`)
-        self._L = np.zeros((self.n_par, self.n_par))
-        self._P_new = np.zeros((self.n_par, self.n_par))
-        self._e = np.zeros(self.n_par)
-        self._theta_new = np.zeros(self.n_par)
+        #: the least squares' scratch (:func:`_rls_update`: L, e, and for the problem with
+        #: the payload's mass held at 0, Ak, Lk, bk) and their new P and theta
+        k = self.n_par
+        self._work = (np.zeros((k, k)), np.zeros(k), np.zeros((k - 1, k - 1)),
+                      np.zeros((k - 1, k - 1)), np.zeros(k - 1))  # fmt: skip
+        self._P_new = np.zeros((k, k))
+        self._theta_new = np.zeros(k)
         std = np.concatenate((c.prior_link_factor * link_masses,
                               [c.prior_std_mass, c.prior_std_moment],
                               [c.prior_std_body, c.prior_std_body],
@@ -623,10 +590,12 @@ class InertialRLS(Estimator):
             self.skipped += 1
             return False
         n = self._robot.n_arm
+        # the payload's mass (n) is held at 0 when it comes out negative: the bounded problem's
+        # solution with m >= 0 active (a light last link or link 2 otherwise reads as a negative
+        # payload, and rejecting it kept such a robot at the nominal model for the whole run)
         res, ok = _rls_update(self._lam, self._b, self._lam0, phi, self._w, self._coupling,
-                              self._pitch_noise[0], y, c.forgetting, self.theta, self._all,
-                              self._keep, n, self._L, self._e, self._P_new,
-                              self._theta_new)  # fmt: skip
+                              self._pitch_noise[0], y, c.forgetting, self.theta, n, *self._work,
+                              self._P_new, self._theta_new)  # fmt: skip
         self.residual = float(res)
         self.updates += 1
         if not ok:
