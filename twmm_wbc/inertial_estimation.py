@@ -468,6 +468,11 @@ class InertialRLS(Estimator):
     #: the pitch rate's index in the rates the estimator is given (the planar reduced
     #: rates: theta_w, q0, arm); the arm's follow it
     _pitch_rate = 1
+    #: whether the rows' covariance takes the pitch acceleration's error along its coupling
+    #: (:func:`_rls_update`'s s2, u): measured on the Z1 (a 3D robot's estimator sets it);
+    #: off on the planar robot, whose noisy-pitch study meets its target without it and whose
+    #: estimates are pinned (tests/test_sagittal_parity.py)
+    _weigh_pitch_accel = False
 
     def _payload_axis(self, robot) -> np.ndarray:
         """The last link's direction in the ``ee`` frame (:func:`payload_axis`)."""
@@ -570,10 +575,8 @@ class InertialRLS(Estimator):
         base = self._base
         self._configure(qr, vr)
         f = pin.rnea(base.model, base.data, self._q, self._v, self._a)
-        #: the rows' sensitivity to the pitch's mean acceleration [N m / (rad/s^2)]
-        a1 = np.add(self._a, self._S_pitch, out=self._a1)
-        df = np.subtract(pin.rnea(base.model, base.data, self._q, self._v, a1), f, out=self._df)
-        np.dot(self._St, df, out=self._coupling)
+        if self._weigh_pitch_accel:  # the rows' coupling to the pitch's mean acceleration
+            self._pitch_coupling(f)
         y = self._y
         y[0] = -signals.tau_w
         y[1:] = signals.tau_arm
@@ -582,6 +585,15 @@ class InertialRLS(Estimator):
         if not (np.all(np.isfinite(y)) and np.all(np.isfinite(self._phi))):
             return None
         return y
+
+    def _pitch_coupling(self, f: np.ndarray) -> None:
+        """u = dy/da_pitch, the rows' change per unit of the pitch's mean acceleration
+        [N m / (rad/s^2)], into ``self._coupling``: the model's RNEA at the same state with the
+        pitch's acceleration one higher, less ``f`` (the RNEA at the window's)."""
+        base = self._base
+        a1 = np.add(self._a, self._S_pitch, out=self._a1)
+        df = np.subtract(pin.rnea(base.model, base.data, self._q, self._v, a1), f, out=self._df)
+        np.dot(self._St, df, out=self._coupling)
 
     def _learn(self, y: np.ndarray) -> bool:
         """One weighted least-squares update; apply the estimate when it is trustworthy."""
@@ -593,8 +605,9 @@ class InertialRLS(Estimator):
         # the payload's mass (n) is held at 0 when it comes out negative: the bounded problem's
         # solution with m >= 0 active (a light last link or link 2 otherwise reads as a negative
         # payload, and rejecting it kept such a robot at the nominal model for the whole run)
+        s2 = self._pitch_noise[0] if self._weigh_pitch_accel else 0.0
         res, ok = _rls_update(self._lam, self._b, self._lam0, phi, self._w, self._coupling,
-                              self._pitch_noise[0], y, c.forgetting, self.theta, n, *self._work,
+                              s2, y, c.forgetting, self.theta, n, *self._work,
                               self._P_new, self._theta_new)  # fmt: skip
         self.residual = float(res)
         self.updates += 1

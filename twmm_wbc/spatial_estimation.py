@@ -211,6 +211,9 @@ class SpatialInertialRLS(InertialRLS):
 
     #: nu = (v, dpsi, dq0, dq_arm): the pitch rate is nu[2]
     _pitch_rate = 2
+    #: the pitch acceleration's error weighted out (the Z1 study's noisy pitch:
+    #: docs/inertial-estimation.md)
+    _weigh_pitch_accel = True
 
     def bind(self, robot) -> None:
         """Estimate the errors of the 3D ``robot`` (changed in place, see
