@@ -71,6 +71,10 @@ def test_registered_and_bad_fields_named():
             InertialRLSConfig(**{field: -1.0})
     with pytest.raises(TwmmInputError, match="forgetting"):
         InertialRLSConfig(forgetting=1.5)
+    for bad in (-0.1, float("nan"), "0.1"):
+        with pytest.raises(TwmmInputError, match="pitch_noise_floor"):
+            InertialRLSConfig(pitch_noise_floor=bad)
+    assert InertialRLSConfig(pitch_noise_floor=0.0).pitch_noise_floor == 0.0
 
 
 def test_regressor_is_the_gravity_of_the_written_model():

@@ -99,6 +99,10 @@ class InertialRLSConfig(PayloadRLSConfig):
             link 1 without it; a 60 Hz noisy pitch changes the mean arm accelerations by
             about 1.7 rad/s^2 in every window, which a fixed bound would all refuse.
         accel_change_k [-], accel_change_memory [-]: see ``max_accel_change``.
+        pitch_noise_floor [rad^2/s^4]: on a 3D robot, the tracked variance of the windows' mean
+            pitch acceleration less this is the variance of its error that the rows'
+            covariance takes (0.1: below it the changes are the pitch's own; the nominal Z1's
+            exp1 reaches 0.09 at most, a 60 Hz noisy pitch 1-4).
         learn_after: the windows after :meth:`InertialRLS.reset` that pass the gates and are
             still left out of the least squares (10: the controller's own start; not applying
             them, as ``apply_after`` does, is not enough: exp3's first window taught link 1
@@ -122,10 +126,17 @@ class InertialRLSConfig(PayloadRLSConfig):
     max_accel_change: float = 0.05
     accel_change_k: float = 3.0
     accel_change_memory: float = 10.0
+    pitch_noise_floor: float = 0.1
     learn_after: int = 10
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if not (isinstance(self.pitch_noise_floor, (int, float))
+                and self.pitch_noise_floor >= 0.0):  # fmt: skip
+            raise TwmmInputError(
+                f"estimator.pitch_noise_floor: a number >= 0 [rad^2/s^4], got "
+                f"{self.pitch_noise_floor!r}"
+            )
         if not isinstance(self.learn_after, int) or self.learn_after < 0:
             raise TwmmInputError(
                 f"estimator.learn_after: an integer >= 0, got {self.learn_after!r}"
@@ -605,7 +616,9 @@ class InertialRLS(Estimator):
         # the payload's mass (n) is held at 0 when it comes out negative: the bounded problem's
         # solution with m >= 0 active (a light last link or link 2 otherwise reads as a negative
         # payload, and rejecting it kept such a robot at the nominal model for the whole run)
-        s2 = self._pitch_noise[0] if self._weigh_pitch_accel else 0.0
+        s2 = (
+            max(0.0, self._pitch_noise[0] - c.pitch_noise_floor) if self._weigh_pitch_accel else 0.0
+        )
         res, ok = _rls_update(self._lam, self._b, self._lam0, phi, self._w, self._coupling,
                               s2, y, c.forgetting, self.theta, n, *self._work,
                               self._P_new, self._theta_new)  # fmt: skip
