@@ -36,12 +36,14 @@ last link's CoM, so a light payload's moment is not lost to dividing by its mass
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
 from .chart import _apply, _pin_state
+from .ee_kernels import cholesky, cholesky_back
 from .errors import TwmmInputError
 from .estimation import PayloadRLSConfig, _gate, payload_axis
 from .interfaces import Estimator, EstimatorInput
@@ -49,7 +51,15 @@ from .jit import kernel
 from .registry import register_estimator
 from .validation import positive_fields
 
-__all__ = ["InertialRLS", "InertialRLSConfig", "inertial_regressor", "link_axes", "planar_moments"]
+__all__ = [
+    "InertialRLS",
+    "InertialRLSConfig",
+    "inertial_regressor",
+    "link_axes",
+    "mapped_regressor",
+    "planar_moments",
+    "regressor_map",
+]
 
 
 @dataclass(frozen=True)
@@ -89,6 +99,10 @@ class InertialRLSConfig(PayloadRLSConfig):
             link 1 without it; a 60 Hz noisy pitch changes the mean arm accelerations by
             about 1.7 rad/s^2 in every window, which a fixed bound would all refuse.
         accel_change_k [-], accel_change_memory [-]: see ``max_accel_change``.
+        pitch_noise_floor [rad^2/s^4]: on a 3D robot, the tracked variance of the windows' mean
+            pitch acceleration less this is the variance of its error that the rows'
+            covariance takes (0.1: below it the changes are the pitch's own; the nominal Z1's
+            exp1 reaches 0.09 at most, a 60 Hz noisy pitch 1-4).
         learn_after: the windows after :meth:`InertialRLS.reset` that pass the gates and are
             still left out of the least squares (10: the controller's own start; not applying
             them, as ``apply_after`` does, is not enough: exp3's first window taught link 1
@@ -112,10 +126,17 @@ class InertialRLSConfig(PayloadRLSConfig):
     max_accel_change: float = 0.05
     accel_change_k: float = 3.0
     accel_change_memory: float = 10.0
+    pitch_noise_floor: float = 0.1
     learn_after: int = 10
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if not (isinstance(self.pitch_noise_floor, (int, float))
+                and self.pitch_noise_floor >= 0.0):  # fmt: skip
+            raise TwmmInputError(
+                f"estimator.pitch_noise_floor: a number >= 0 [rad^2/s^4], got "
+                f"{self.pitch_noise_floor!r}"
+            )
         if not isinstance(self.learn_after, int) or self.learn_after < 0:
             raise TwmmInputError(
                 f"estimator.learn_after: an integer >= 0, got {self.learn_after!r}"
@@ -156,12 +177,71 @@ def planar_moments(axes: np.ndarray) -> list:
 Moments = list[tuple[int, np.ndarray]]
 
 
+def regressor_map(robot, axis: np.ndarray, moments: Moments) -> np.ndarray:
+    """C: each parameter of :func:`inertial_regressor` as a combination of Pinocchio's inertial
+    parameters (10 per joint, in its frame: m, m c, the rotational inertia), so that the
+    parameters' gravity torques are Y(q, 0, 0) C, Y Pinocchio's joint torque regressor. The
+    map is constant: a mass at a link's modelled CoM is (1, c), a first moment e of a joint's
+    frame is (0, e), the payload's mass sits at the ``ee`` frame and its moment is along
+    ``axis``, the body's along the pitch joint's x and z.
+
+    Args:
+        robot: the nominal robot (a :class:`~twmm_wbc.model.PlanarRobot` or a 3D
+            :class:`~twmm_wbc.Robot`); axis: the payload offset's direction in the ``ee``
+            frame (unit vector); moments: the links' first-moment parameters, (link index,
+            unit vector in its joint frame) each.
+
+    Returns:
+        The (10 (njoints - 1)) x (n_arm + 4 + len(moments)) map.
+    """
+    m, n, ids = robot.model, robot.n_arm, robot.arm_ids
+    C = np.zeros((10 * (m.njoints - 1), n + 4 + len(moments)))
+
+    def at(j: int, col: int, mass: float, moment: np.ndarray) -> None:
+        i = 10 * (j - 1)
+        C[i, col] = mass
+        C[i + 1 : i + 4, col] = moment
+
+    for k, j in enumerate(ids):  # a point mass at the link's modelled CoM
+        at(j, k, 1.0, m.inertias[j].lever)
+    ee = m.frames[robot.ee_frame]
+    at(ee.parentJoint, n, 1.0, ee.placement.translation)  # the payload's mass at the ee frame
+    at(ee.parentJoint, n + 1, 0.0, ee.placement.rotation @ axis)  # its first moment along u
+    at(robot.pitch_id, n + 2, 0.0, np.array([1.0, 0.0, 0.0]))  # the body's along its x
+    at(robot.pitch_id, n + 3, 0.0, np.array([0.0, 0.0, 1.0]))  # and its z
+    for i, (k, e) in enumerate(moments):
+        at(ids[k], n + 4 + i, 0.0, e)
+    return C
+
+
+def mapped_regressor(robot, q: np.ndarray, C: np.ndarray, rows: np.ndarray,
+                     out: np.ndarray) -> np.ndarray:  # fmt: skip
+    """Phi(q) = Y(q, 0, 0)[rows] C (:func:`regressor_map`'s ``C``): one Pinocchio pass.
+
+    Args:
+        robot: the nominal robot (its data's kinematics are overwritten); q: its Pinocchio
+            configuration; C: the map; rows: the velocity indices of the rows; out: the
+            result (len(rows) x C's columns).
+
+    Returns:
+        ``out``.
+    """
+    m = robot.model
+    zero = np.zeros(m.nv)
+    Y = pin.computeJointTorqueRegressor(m, robot.data, q, zero, zero)
+    return np.dot(Y[rows], C, out=out)
+
+
 def inertial_regressor(robot, q: np.ndarray, axis: np.ndarray, axes: np.ndarray | None,
                        out: np.ndarray, rows: np.ndarray | None = None,
                        moments: Moments | None = None) -> np.ndarray:  # fmt: skip
     """Phi(q): the reduced gravity torques on the pitch and the arm joints [N m] per unit of
     each parameter (dm_1..dm_n [kg], m [kg], m d [kg m], ds_x, ds_z [kg m], then the links'
     first moments [kg m], one column per (link, direction) of ``moments``).
+
+    A mass dm at a point p of link k adds dm g J_p,z(q) to the generalized gravity; a first
+    moment ds (a vector in the frame of joint j) adds g (J_omega,j x R_j ds)_z. Both are
+    Pinocchio's joint torque regressor at rest times :func:`regressor_map`.
 
     Args:
         robot: the nominal robot (a :class:`~twmm_wbc.model.PlanarRobot` or a
@@ -178,35 +258,21 @@ def inertial_regressor(robot, q: np.ndarray, axis: np.ndarray, axes: np.ndarray 
     Returns:
         ``out``.
     """
-    m, d, g = robot.model, robot.data, robot.gravity
     if rows is None:
         rows = np.concatenate(([robot.idx_pitch], robot.idx_arm))
     if moments is None:
         moments = planar_moments(axes)
-    pin.computeJointJacobians(m, d, q)
-    pin.updateFramePlacements(m, d)
-    n = robot.n_arm
-    ids = robot.arm_ids
-    col = n + 4
-    for k, j in enumerate(ids):
-        J = pin.getJointJacobian(m, d, j, pin.LOCAL_WORLD_ALIGNED)[:, rows]  # (the rows')
-        R = d.oMi[j].rotation
-        r = R @ m.inertias[j].lever  # a point mass at the link's modelled CoM
-        out[:, k] = g * (J[2] + J[3] * r[1] - J[4] * r[0])
-        while col - n - 4 < len(moments) and moments[col - n - 4][0] == k:  # its moments
-            e = R @ moments[col - n - 4][1]
-            out[:, col] = g * (J[3] * e[1] - J[4] * e[0])
-            col += 1
-    ee = robot.ee_frame
-    J = pin.getFrameJacobian(m, d, ee, pin.LOCAL_WORLD_ALIGNED)[:, rows]
-    u = d.oMf[ee].rotation @ axis
-    out[:, n] = g * J[2]  # the payload's mass at the ee frame
-    out[:, n + 1] = g * (J[3] * u[1] - J[4] * u[0])  # its first moment along u
-    J = pin.getJointJacobian(m, d, robot.pitch_id, pin.LOCAL_WORLD_ALIGNED)[:, rows]
-    R = d.oMi[robot.pitch_id].rotation
-    for c, e in ((n + 2, R[:, 0]), (n + 3, R[:, 2])):  # first moments along body x and z
-        out[:, c] = g * (J[3] * e[1] - J[4] * e[0])
-    return out
+    return mapped_regressor(robot, q, regressor_map(robot, axis, moments), rows, out)
+
+
+@kernel
+def _track_noise(ar, ar_prev, i, var, alpha):  # pragma: no cover - compiled
+    """var[0], the variance of the mean acceleration ``ar[i]`` [rad^2/s^4] (half the mean
+    square change between windows), moves towards this window's by ``alpha`` (a finite
+    change only)."""
+    d = ar[i] - ar_prev[i]
+    if math.isfinite(d):
+        var[0] += alpha * (0.5 * d * d - var[0])
 
 
 @kernel
@@ -220,6 +286,77 @@ def _steady(ar, ar_prev, start, change, floor, k, alpha):  # pragma: no cover - 
     ok = d <= max(floor, k * change[0])
     change[0] += alpha * (d - change[0])
     return ok
+
+
+@kernel
+def _rls_update(lam, b, lam0, phi, w, u, s2, y, f, theta0, hold, L, e, Ak, Lk, bk, P,
+                theta):  # fmt: skip  # pragma: no cover - compiled
+    """One weighted least-squares update with forgetting ``f`` in information form, in
+    place: lam <- f lam + phi^T W phi + (1 - f) lam0, b <- f b + phi^T W y, with W the
+    inverse of the measurement's covariance diag(1 / w) + s2 u u^T (an error along ``u`` of
+    variance ``s2``: Sherman-Morrison, W = D - k D u u^T D, D = diag(w); s2 = 0: W = D);
+    then P = lam^-1 and theta = P b, or, when theta[hold] < 0, the least squares with it held
+    at 0 (P stays the full problem's, theta NaN when that one is not positive definite).
+    Scratch: L (lam's shape), e (theta's), Ak, Lk (one row and column fewer), bk (one fewer).
+
+    Returns:
+        (the largest |y - phi theta0| [N m], whether lam was positive definite: else P and
+        theta are not written).
+    """
+    rows, npar = phi.shape
+    res = 0.0
+    for r in range(rows):
+        s = y[r]
+        for j in range(npar):
+            s -= phi[r, j] * theta0[j]
+        res = max(res, abs(s))
+    udu = 0.0
+    udy = 0.0
+    for r in range(rows):
+        udu += u[r] * w[r] * u[r]
+        udy += u[r] * w[r] * y[r]
+    k = s2 / (1.0 + s2 * udu)
+    for i in range(npar):  # e: phi^T D u
+        s = 0.0
+        for r in range(rows):
+            s += phi[r, i] * w[r] * u[r]
+        e[i] = s
+    for i in range(npar):
+        for j in range(npar):
+            s = 0.0
+            for r in range(rows):
+                s += phi[r, i] * w[r] * phi[r, j]
+            lam[i, j] = f * lam[i, j] + (s - k * e[i] * e[j]) + (1.0 - f) * lam0[i, j]
+        s = 0.0
+        for r in range(rows):
+            s += phi[r, i] * w[r] * y[r]
+        b[i] = f * b[i] + (s - k * e[i] * udy)
+    if not cholesky(lam, L):
+        return res, False
+    for j in range(npar):  # P's row j: lam^-1 e_j (its column j: lam is symmetric)
+        for i in range(npar):
+            e[i] = 0.0
+        e[j] = 1.0
+        cholesky_back(L, e, P[j])
+    for i in range(npar):
+        s = 0.0
+        for j in range(npar):
+            s += P[i, j] * b[j]
+        theta[i] = s
+    if theta[hold] < 0.0:  # the problem without the parameter ``hold``
+        for i in range(npar - 1):
+            ii = i + (i >= hold)
+            bk[i] = b[ii]
+            for j in range(npar - 1):
+                Ak[i, j] = lam[ii, j + (j >= hold)]
+        if cholesky(Ak, Lk):
+            cholesky_back(Lk, bk, e)
+            for i in range(npar):
+                theta[i] = 0.0 if i == hold else e[i - (i > hold)]
+        else:
+            for i in range(npar):
+                theta[i] = math.nan
+    return res, True
 
 
 @register_estimator("inertial-rls")
@@ -278,8 +415,13 @@ class InertialRLS(Estimator):
         self._moments, self._moment_names, moments, reach = self._moment_parameters(base)
         self._moment_bound = c.max_link_factor * moments
         self.n_par = n + 4 + len(self._moments)
-        #: the parameters but the payload's mass
-        self._keep = np.delete(np.arange(self.n_par), n)
+        #: the least squares' scratch (:func:`_rls_update`: L, e, and for the problem with
+        #: the payload's mass held at 0, Ak, Lk, bk) and their new P and theta
+        k = self.n_par
+        self._work = (np.zeros((k, k)), np.zeros(k), np.zeros((k - 1, k - 1)),
+                      np.zeros((k - 1, k - 1)), np.zeros(k - 1))  # fmt: skip
+        self._P_new = np.zeros((k, k))
+        self._theta_new = np.zeros(k)
         std = np.concatenate((c.prior_link_factor * link_masses,
                               [c.prior_std_mass, c.prior_std_moment],
                               [c.prior_std_body, c.prior_std_body],
@@ -301,11 +443,20 @@ class InertialRLS(Estimator):
         self._v_prev = np.zeros(robot.n)
         self._phi = np.zeros((1 + n, self.n_par))
         self._rows = self._torque_rows(base)
+        #: the parameters in Pinocchio's inertial parameters (:func:`regressor_map`)
+        self._map = regressor_map(base, self.axis, self._moments)
         self._y = np.zeros(1 + n)
         #: S^T's pitch and arm rows: the reduced inverse dynamics of those rows (the pitch's
         #: takes the wheels' reaction, their rotors' inertia, with it)
         self._St = np.ascontiguousarray(base.chart.S[:, self._pitch_rate :].T)
         self._f = np.zeros(1 + n)
+        #: the pitch rate's column of S (Pinocchio's rates per unit of it), the rows' coupling
+        #: to the pitch's mean acceleration and that acceleration's noise variance (tracked)
+        self._S_pitch = np.ascontiguousarray(base.chart.S[:, self._pitch_rate])
+        self._coupling = np.zeros(1 + n)
+        self._pitch_noise = np.zeros(1)
+        self._a1 = np.zeros(m.nv)
+        self._df = np.zeros(m.nv)
         self._ar_prev = np.zeros(robot.n)
         #: the recent typical change of the mean arm accelerations between windows [rad/s^2]
         self._change = np.zeros(1)
@@ -328,6 +479,11 @@ class InertialRLS(Estimator):
     #: the pitch rate's index in the rates the estimator is given (the planar reduced
     #: rates: theta_w, q0, arm); the arm's follow it
     _pitch_rate = 1
+    #: whether the rows' covariance takes the pitch acceleration's error along its coupling
+    #: (:func:`_rls_update`'s s2, u): measured on the Z1 (a 3D robot's estimator sets it);
+    #: off on the planar robot, whose noisy-pitch study meets its target without it and whose
+    #: estimates are pinned (tests/test_sagittal_parity.py)
+    _weigh_pitch_accel = False
 
     def _payload_axis(self, robot) -> np.ndarray:
         """The last link's direction in the ``ee`` frame (:func:`payload_axis`)."""
@@ -391,6 +547,7 @@ class InertialRLS(Estimator):
         self._ar[:] = 0.0
         self._ar_prev[:] = 0.0
         self._change[0] = 0.0
+        self._pitch_noise[0] = 0.0
 
     # ------------------------------------------------------------------ per tick
     def update(self, qr: np.ndarray, vr: np.ndarray, signals: EstimatorInput) -> bool:
@@ -407,8 +564,11 @@ class InertialRLS(Estimator):
         c = self.config
         inv_T = 1.0 / (c.period * self.dt)
         self._ar_prev[:] = self._ar
-        if not _gate(vr, self._v_prev, self._ar, inv_T, self._gate_lever(), c.max_rate,
-                     c.max_joint_accel, c.max_base_accel):  # fmt: skip
+        quiet = _gate(vr, self._v_prev, self._ar, inv_T, self._gate_lever(), c.max_rate,
+                      c.max_joint_accel, c.max_base_accel)  # fmt: skip
+        _track_noise(self._ar, self._ar_prev, self._pitch_rate, self._pitch_noise,
+                     1.0 / c.accel_change_memory)  # fmt: skip
+        if not quiet:
             return False
         if not _steady(self._ar, self._ar_prev, self._pitch_rate + 1, self._change,
                        c.max_accel_change, c.accel_change_k,
@@ -426,14 +586,25 @@ class InertialRLS(Estimator):
         base = self._base
         self._configure(qr, vr)
         f = pin.rnea(base.model, base.data, self._q, self._v, self._a)
+        if self._weigh_pitch_accel:  # the rows' coupling to the pitch's mean acceleration
+            self._pitch_coupling(f)
         y = self._y
         y[0] = -signals.tau_w
         y[1:] = signals.tau_arm
         y -= np.dot(self._St, f, out=self._f)
-        inertial_regressor(base, self._q, self.axis, None, self._phi, self._rows, self._moments)
+        mapped_regressor(base, self._q, self._map, self._rows, self._phi)
         if not (np.all(np.isfinite(y)) and np.all(np.isfinite(self._phi))):
             return None
         return y
+
+    def _pitch_coupling(self, f: np.ndarray) -> None:
+        """u = dy/da_pitch, the rows' change per unit of the pitch's mean acceleration
+        [N m / (rad/s^2)], into ``self._coupling``: the model's RNEA at the same state with the
+        pitch's acceleration one higher, less ``f`` (the RNEA at the window's)."""
+        base = self._base
+        a1 = np.add(self._a, self._S_pitch, out=self._a1)
+        df = np.subtract(pin.rnea(base.model, base.data, self._q, self._v, a1), f, out=self._df)
+        np.dot(self._St, df, out=self._coupling)
 
     def _learn(self, y: np.ndarray) -> bool:
         """One weighted least-squares update; apply the estimate when it is trustworthy."""
@@ -441,25 +612,26 @@ class InertialRLS(Estimator):
         if self.skipped < c.learn_after:  # the controller's start: left out
             self.skipped += 1
             return False
-        self.residual = float(np.max(np.abs(y - phi @ self.theta)))
-        wphi = phi.T * self._w
-        f = c.forgetting
-        self._lam = f * self._lam + wphi @ phi + (1.0 - f) * self._lam0
-        self._b = f * self._b + wphi @ y
+        n = self._robot.n_arm
+        # the payload's mass (n) is held at 0 when it comes out negative: the bounded problem's
+        # solution with m >= 0 active (a light last link or link 2 otherwise reads as a negative
+        # payload, and rejecting it kept such a robot at the nominal model for the whole run)
+        s2 = (
+            max(0.0, self._pitch_noise[0] - c.pitch_noise_floor) if self._weigh_pitch_accel else 0.0
+        )
+        res, ok = _rls_update(self._lam, self._b, self._lam0, phi, self._w, self._coupling,
+                              s2, y, c.forgetting, self.theta, n, *self._work,
+                              self._P_new, self._theta_new)  # fmt: skip
+        self.residual = float(res)
         self.updates += 1
-        try:
-            P = np.linalg.inv(self._lam)
-        except np.linalg.LinAlgError:
+        if not ok:
             self.rejected += 1
             return False
-        theta = P @ self._b
-        n = self._robot.n_arm
-        if theta[n] < 0.0:  # no negative payload: the least squares with m = 0 instead
-            theta = self._without_payload_mass(n)
+        theta = self._theta_new
         if not (np.all(np.isfinite(theta)) and self._in_bounds(theta)):
             self.rejected += 1
             return False
-        self.theta, self.P = theta, P
+        self.theta, self.P = theta.copy(), self._P_new.copy()
         step = self._rate * c.period * self.dt
         self._ramp = np.clip(theta, self._ramp - step, self._ramp + step)
         target = self._ramp.copy()
@@ -469,19 +641,6 @@ class InertialRLS(Estimator):
         self.applied = target
         self._write(target)
         return True
-
-    def _without_payload_mass(self, n: int) -> np.ndarray:
-        """The least-squares estimate with the payload's mass held at 0 (the solution of the
-        bounded problem when its bound m >= 0 is active: a light last link or link 2 otherwise
-        reads as a negative payload, which an estimate must not apply, and rejecting it kept
-        such a robot at the nominal model for the whole run)."""
-        keep = self._keep
-        theta = np.zeros(self.n_par)
-        try:
-            theta[keep] = np.linalg.solve(self._lam[np.ix_(keep, keep)], self._b[keep])
-        except np.linalg.LinAlgError:
-            theta[:] = np.nan
-        return theta
 
     def _in_bounds(self, theta: np.ndarray) -> bool:
         """Whether an estimate may be applied (masses, moments within bounds)."""
