@@ -1,4 +1,4 @@
-"""Checks on matplotlib figures shared by the tests of sim.plots and sim.plots3d."""
+"""Checks on matplotlib figures shared by the tests of sim.view.sagittal_plots and plots."""
 
 from __future__ import annotations
 

@@ -46,7 +46,7 @@ DEPRECATED = {
     "SpatialCommand": "Command",
     "SpatialRobot": "Robot",
     "load_spatial_robot": "load_robot",
-    "spatial_robot_from_params": "robot_loading.robot_from_params",
+    "spatial_robot_from_params": "robot.loading.robot_from_params",
     "PhysicalState": "State",
     "SpatialState": "State",
 }
@@ -119,7 +119,7 @@ def test_importing_the_package_registers_the_built_in_parts():
     """In a fresh interpreter, ``import twmm_wbc`` alone fills the registries, in their order."""
     code = (
         "import twmm_wbc\n"
-        "from twmm_wbc import registry as r\n"
+        "from twmm_wbc.control import registry as r\n"
         "for reg in (r.BALANCERS, r.ARM_TASKS, r.PITCH_MODELS, r.ESTIMATORS):\n"
         "    print(' '.join(f'{n}:{\"+\".join(reg.robots_of(n))}' for n in reg))\n"
     )

@@ -1,4 +1,4 @@
-"""The 3D run's figure (sim.plots3d): which panels a log gets, what each draws and how its
+"""The 3D run's figure (sim.view.plots): which panels a log gets, what each draws and how its
 axes are scaled, read off the Figure objects."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The planned CoG targets of a scenario (sim.reach_path): the base's nominal path, the frame
+"""The planned CoG targets of a scenario (sim.run.reach_path): the base's nominal path, the frame
 changes of a moving point, the end-effector path across windows."""
 
 from __future__ import annotations

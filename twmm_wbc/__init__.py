@@ -86,7 +86,7 @@ _DEPRECATED = {
     "SpatialCommand": "Command",
     "SpatialRobot": "Robot",
     "load_spatial_robot": "load_robot",
-    "spatial_robot_from_params": "robot_loading.robot_from_params",
+    "spatial_robot_from_params": "robot.loading.robot_from_params",
     "PhysicalState": "State",
     "SpatialState": "State",
 }

@@ -105,7 +105,7 @@ def load_spatial_robot(urdf: str | Path | None = None) -> Robot:
 
 def spatial_robot_from_params(params) -> Robot:
     """Deprecated: :func:`~twmm_wbc.robot.loading.robot_from_params`."""
-    warn_renamed("spatial_robot_from_params", "robot_loading.robot_from_params")
+    warn_renamed("spatial_robot_from_params", "robot.loading.robot_from_params")
     return robot_from_params(params)
 
 

@@ -74,7 +74,7 @@ def run_policy(
         sinks: each gets every block of rows (at most :data:`~.runner.BLOCK_ROWS`).
         keep_rows: the most rows kept in memory (None: all).
     """
-    warn_renamed("sim.runner3d.run_policy", "sim.runner.run with a sim.driver.PolicyDriver")
+    warn_renamed("sim.runner3d.run_policy", "sim.run.runner.run with a sim.run.driver.PolicyDriver")
     return run(plant, PolicyDriver(policy, fall_limit), initial, duration, progress, on_tick,
                sinks, keep_rows)  # fmt: skip
 
@@ -121,15 +121,15 @@ def __getattr__(name: str):
     ``balanced``, ``ok`` before) and ``Metrics3D`` (:class:`~.metrics.MetricsAccumulator`,
     one metrics record), each with a :class:`DeprecationWarning`."""
     if name == "RunLog3D":
-        warn_renamed("sim.runner3d.RunLog3D", "sim.runner.RunLog")
+        warn_renamed("sim.runner3d.RunLog3D", "sim.run.runner.RunLog")
         return RunLog
     if name == "STATUSES_3D":
-        warn_renamed("sim.runner3d.STATUSES_3D", "sim.runner.STATUSES (ok -> balanced)")
+        warn_renamed("sim.runner3d.STATUSES_3D", "sim.run.runner.STATUSES (ok -> balanced)")
         return STATUSES
     if name == "Metrics3D":
         from .metrics import MetricsAccumulator
 
-        warn_renamed("sim.runner3d.Metrics3D", "sim.metrics.MetricsAccumulator")
+        warn_renamed("sim.runner3d.Metrics3D", "sim.run.metrics.MetricsAccumulator")
         return MetricsAccumulator
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 

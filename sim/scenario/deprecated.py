@@ -26,7 +26,7 @@ def __getattr__(name: str):
     """``Scenario3D``: the deprecated name of :class:`~.parse.Scenario` (0.3: one scenario
     class for every robot; removed after 0.3)."""
     if name == "Scenario3D":
-        warn_renamed("sim.scenario3d.Scenario3D", "sim.scenario.Scenario")
+        warn_renamed("sim.scenario3d.Scenario3D", "sim.scenario.parse.Scenario")
         return Scenario
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
@@ -34,5 +34,5 @@ def __getattr__(name: str):
 def parse_scenario3d(data: dict, name: str = "scenario", base: Path | None = None) -> Scenario:
     """Deprecated: :func:`~.parse.parse_scenario`, which reads every scenario (removed
     after 0.3)."""
-    warn_renamed("sim.scenario3d.parse_scenario3d", "sim.scenario.parse_scenario")
+    warn_renamed("sim.scenario3d.parse_scenario3d", "sim.scenario.parse.parse_scenario")
     return parse_scenario(data, name, base)
