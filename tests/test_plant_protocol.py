@@ -173,8 +173,8 @@ def test_every_backend_refuses_bad_torques_the_same_way(name):
     plant.reset(start)
     with pytest.raises(TwmmInputError, match=r"tau_w: 2\.0 N m is not tau_r \+ tau_l = 0\.0"):
         plant.step(Torques(2.0, 0.0, 0.0, np.zeros(3)))
-    with pytest.raises(TwmmInputError, match=r"torques: expected a twmm_wbc\.command\.Torques, "
-                                             r"got tuple"):  # fmt: skip
+    with pytest.raises(TwmmInputError, match=r"torques: expected a twmm_wbc\.control\.command\."
+                                             r"Torques, got tuple"):  # fmt: skip
         plant.step((0.0, 0.0, np.zeros(3)))
     with pytest.raises(TypeError):  # the 0.2 positional forms are gone
         plant.step(0.0, 0.0, np.zeros(3))

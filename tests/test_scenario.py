@@ -555,7 +555,7 @@ def test_the_3d_names_are_deprecated_aliases_of_the_one_scenario():
     import twmm_wbc.sim.scenario.deprecated as scenario3d
     from twmm_wbc.sim.scenario.parse import Scenario
 
-    renamed = r"Scenario3D is deprecated.*sim\.scenario\.Scenario"
+    renamed = r"Scenario3D is deprecated.*sim\.scenario\.parse\.Scenario"
     with pytest.warns(DeprecationWarning, match=renamed):
         assert scenario3d.Scenario3D is Scenario
     with pytest.warns(DeprecationWarning, match="parse_scenario3d is deprecated"):
