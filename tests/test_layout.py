@@ -69,3 +69,12 @@ def test_no_module_is_a_spatial_or_3d_twin():
         and p.parent.name not in ("cli", "bench")
     ]
     assert twins == []
+
+
+def test_the_architecture_lists_every_module_once():
+    """docs/architecture.md §2 has one row per module of twmm_wbc/ and sim/, and no other."""
+    text = (ROOT / "docs/architecture.md").read_text(encoding="utf-8")
+    layout = text[text.index("## 2. The layout") : text.index("## 3. ")]
+    rows = [line.split("`")[1] for line in layout.splitlines() if line.startswith("| `")]
+    assert sorted(rows) == SOURCES
+    assert len(rows) == len(set(rows))
