@@ -136,3 +136,17 @@ def test_a_submodule_of_a_folded_package_is_not_taken_for_an_old_name():
 
     assert ranges is importlib.import_module("twmm_wbc.sim.scenario.ranges")
     assert pkg.ranges is ranges
+
+
+def test_the_changelog_table_is_the_map():
+    """CHANGELOG.md's migration table is MOVED and FOLDED, row for row (tools/relayout.py
+    table writes it; rerun it when the map changes)."""
+    text = (ROOT / "CHANGELOG.md").read_text(encoding="utf-8")
+    start = text.index("<!-- migration table:")
+    block = text[start : text.index("<!-- end of the migration table -->", start)]
+    rows = [
+        tuple(line.split("`")[1::2][:2])
+        for line in block.splitlines()
+        if line.startswith("| `") and "(file)" not in line  # the data files' rows follow
+    ]
+    assert rows == [*MOVED.items(), *FOLDED.items()]

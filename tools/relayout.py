@@ -5,6 +5,10 @@ Run from a checkout of the flat layout, in two steps, each one commit:
     python tools/relayout.py move      # git mv every module of twmm_wbc/old_paths.py's map
     python tools/relayout.py rewrite   # every import and dotted / file path to the new names
 
+and, whenever the map changes, ``python tools/relayout.py table``: CHANGELOG.md's migration
+table (old module -> new module) written from the map, between its two marker lines
+(``tests/test_old_paths.py`` checks that the table and the map agree).
+
 ``move`` only renames (so that git follows every file's history); ``rewrite`` then edits the
 sources, tests, examples, bench scripts and docs: import statements are re-resolved (a relative
 import stays relative, from the module's new package), dotted names ``twmm_wbc.x.y`` and
@@ -241,5 +245,32 @@ def rewrite() -> None:
             (ROOT / p).write_text(new, encoding="utf-8")
 
 
+#: the lines around CHANGELOG.md's migration table (written by :func:`table`)
+TABLE_START = "<!-- migration table: written by `python tools/relayout.py table` from MOVED -->"
+TABLE_END = "<!-- end of the migration table -->"
+
+
+def table_lines() -> list[str]:
+    """The migration table, one row per old module, in the map's order (then the folded ones)."""
+    rows = ["| module before 0.3.0 | module in 0.3.0 |", "|---|---|"]
+    rows += [f"| `{old}` | `{new}` |" for old, new in _old.MOVED.items()]
+    rows += [
+        f"| `{old}` | `{new}` (`{old}` is its subpackage now: the old names still resolve there) |"
+        for old, new in _old.FOLDED.items()
+    ]
+    rows += [f"| `{src}` (file) | `{dst}` |" for src, dst in DATA.items()]
+    return rows
+
+
+def table() -> None:
+    """Write :func:`table_lines` into CHANGELOG.md between :data:`TABLE_START` and
+    :data:`TABLE_END` (both lines must be there already)."""
+    path = ROOT / "CHANGELOG.md"
+    text = path.read_text(encoding="utf-8")
+    start = text.index(TABLE_START) + len(TABLE_START)
+    end = text.index(TABLE_END)
+    path.write_text(text[:start] + "\n" + "\n".join(table_lines()) + "\n" + text[end:])
+
+
 if __name__ == "__main__":
-    {"move": move, "rewrite": rewrite}[sys.argv[1]]()
+    {"move": move, "rewrite": rewrite, "table": table}[sys.argv[1]]()
