@@ -39,7 +39,13 @@ def test_run_builtin_writes_outputs_and_metrics_match(tmp_path, capsys, name):
     info = json.loads((out / "run.json").read_text())
     cols = read_csv(out / "trajectory.csv")
     again = compute_metrics(cols)
-    assert info["metrics"].keys() == again.keys()
+    # the record leads with the run's outcome, from its log (the columns do not carry it)
+    outcome = {"status": "balanced", "t_end": cols["t"][-1], "wheel": None}
+    assert list(info["metrics"])[:3] == list(outcome)
+    assert info["metrics"]["status"] == info["status"] == outcome["status"]
+    assert info["metrics"]["t_end"] == pytest.approx(outcome["t_end"], abs=1e-9)
+    assert info["metrics"]["wheel"] is None  # no wheel slipped or lifted off
+    assert info["metrics"].keys() - outcome.keys() == again.keys()
     for key, value in again.items():
         if isinstance(value, float) and value != value:
             assert info["metrics"][key] is None, key  # null, never the string "nan"
