@@ -143,6 +143,8 @@ class Scenario:
             (:class:`~.scenario3d_control.Control3D`; None: the sagittal plant's controller,
             or a 3D open-loop torque schedule).
         speed: ``[sensors.v]`` of a 3D run (None: the engine's default).
+        base: the folder its relative paths start from (the file's; None: the working
+            directory), for a re-read of ``source`` with changes.
     """
 
     name: str
@@ -162,6 +164,7 @@ class Scenario:
     robot: str = PAPER
     control: Control3D | None = None
     speed: dict | None = None
+    base: Path | None = None
 
     @property
     def engine(self) -> str:
@@ -250,7 +253,7 @@ def parse_scenario(data: dict, name: str = "scenario", base: Path | None = None)
     seed = sensor_seed(p, data.get("sensors", {}))
     return Scenario(sname, duration, dt, initial, commands, controller, model_errors, sensors,
                     disturbances, payload, data, plant, payloads, seed, target.robot, control,
-                    speed)  # fmt: skip
+                    speed, base)  # fmt: skip
 
 
 def _target(p: str, data: dict, base: Path | None) -> Target:

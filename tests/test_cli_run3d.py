@@ -16,6 +16,8 @@ from twmm_wbc.sim.logio import read_csv
 from twmm_wbc.sim.runner3d import log_columns3d
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples" / "scenarios"
+#: a preset file of the user's own (the shipped Z1's)
+USER_PRESET = Path(__file__).resolve().parent / "data" / "user-preset-z1.toml"
 
 
 def test_the_open_loop_turn_writes_its_outputs(tmp_path, capsys):
@@ -333,3 +335,24 @@ def test_bad_controller_flags_of_a_3d_scenario_exit_2(tmp_path, capsys, text, fl
     assert main(["run", str(path), *flags, "--out", str(tmp_path / "o")]) == 2
     assert needle in error_line(capsys)
     assert [p.name for p in tmp_path.iterdir()] == ["s.toml"]
+
+
+def test_a_controller_flag_keeps_a_preset_path_relative_to_the_file(tmp_path, monkeypatch):
+    """A scenario naming its robot by a preset file next to it (``robot = "my-z1.toml"``), run
+    from another folder with a controller flag: the flag's re-read of the file starts from the
+    file's folder, as the first read did."""
+    from twmm_wbc.sim.cli.run3d import apply_controller_flags
+    from twmm_wbc.sim.scenario import load_scenario
+
+    folder = tmp_path / "study"
+    folder.mkdir()
+    (folder / "my-z1.toml").write_text(USER_PRESET.read_text())
+    path = folder / "s.toml"
+    path.write_text(EXP2_Z1_SHORT.replace('robot = "z1"', 'robot = "my-z1.toml"'))
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    sc = load_scenario(str(path))
+    assert sc.robot == str((folder / "my-z1.toml").resolve())
+    out = apply_controller_flags(_flags(balancer="pd"), sc)
+    assert out.robot == sc.robot and out.controller["balancer"] == "pd"

@@ -167,3 +167,24 @@ def test_toml_writer_round_trips_a_scenario():
     assert text.startswith("# line one\n# line two\n")
     back = tomllib.loads(text)
     assert back == data and math.copysign(1, back["disturbances"][0]["force"][1]) == -1
+
+
+def test_a_base_file_naming_a_preset_beside_it_sweeps_from_any_folder(tmp_path, monkeypatch):
+    """A base scenario whose robot is a preset file next to it (a relative path): the spec,
+    read from another folder, hands every point the preset's absolute path, so that a point
+    parses (in a worker, wherever it runs) to that robot."""
+    from twmm_wbc.sim.scenario import decode_scenario, parse_scenario
+
+    study = tmp_path / "study"
+    study.mkdir()
+    preset = Path(__file__).resolve().parent / "data" / "user-preset-z1.toml"
+    (study / "my-z1.toml").write_text(preset.read_text())
+    (study / "base.toml").write_text('robot = "my-z1.toml"\nduration = 0.5\n[commands]\nv = 0.0\n')
+    spec_text = 'name = "s"\nbase = "base.toml"\n[[axes]]\npath = "duration"\nvalues = [0.5]\n'
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    spec = parse_spec(decode_scenario(spec_text.encode(), "spec"), study)
+    (point,) = expand(spec)
+    want = str((study / "my-z1.toml").resolve())
+    assert point.scenario["robot"] == want and parse_scenario(point.scenario).robot == want

@@ -62,7 +62,7 @@ def apply_controller_flags(args: argparse.Namespace, sc: Scenario) -> Scenario:
     data = dict(sc.source)
     data["controller"] = {**data.get("controller", {}), **given}
     try:
-        return parse_scenario(data, sc.name)
+        return parse_scenario(data, sc.name, sc.base)
     except TwmmInputError as exc:  # the file's message, by the flag where it is the flag's
         text = str(exc)
         for n in given:

@@ -48,6 +48,8 @@ from typing import Any
 
 import numpy as np
 
+from twmm_wbc.presets import is_preset_file
+
 from ..scenario import (
     BUILTIN,
     BUILTIN_3D,
@@ -218,6 +220,9 @@ def _pair(where: str, value) -> tuple[float, float]:
 def base_toml(base, spec_dir: Path) -> dict:
     """The TOML dict of a spec's ``base``: a built-in name or a file relative to ``spec_dir``.
 
+    A file's ``robot`` that is a relative preset path is made absolute from the file's folder
+    (the scenario file's own meaning), so that every point names the same robot.
+
     Raises:
         ScenarioError: not a name or string, no such file, a malformed file.
     """
@@ -235,7 +240,12 @@ def base_toml(base, spec_dir: Path) -> dict:
         )
     if path.stat().st_size > MAX_FILE_BYTES:
         raise ScenarioError(f"{where}: {path} is larger than {MAX_FILE_BYTES} bytes")
-    return decode_scenario(path.read_bytes(), str(path))
+    data = decode_scenario(path.read_bytes(), str(path))
+    robot = data.get("robot")
+    if isinstance(robot, str) and is_preset_file(robot) and not Path(robot).is_absolute():
+        # the points run wherever a worker does: the preset file as the base file names it
+        data["robot"] = str((path.parent / Path(robot).expanduser()).resolve())
+    return data
 
 
 def nominal_value(data: dict, tokens: tuple, path: str) -> Any:
