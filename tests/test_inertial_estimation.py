@@ -7,19 +7,19 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.inertial_estimation import (
+from twmm_wbc.control.inertial_estimation import (
     InertialRLS,
     InertialRLSConfig,
     inertial_regressor,
     link_axes,
 )
-from twmm_wbc.interfaces import EstimatorInput
-from twmm_wbc.registry import ESTIMATORS
-from twmm_wbc.robot_loading import load_robot
-from twmm_wbc.sim.experiments import run_scenario
-from twmm_wbc.sim.scenario import parse_scenario
-from twmm_wbc.state import State
+from twmm_wbc.control.interfaces import EstimatorInput
+from twmm_wbc.control.registry import ESTIMATORS
+from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.robot.loading import load_robot
+from twmm_wbc.robot.state import State
+from twmm_wbc.sim.run.experiments import run_scenario
+from twmm_wbc.sim.scenario.parse import parse_scenario
 
 POSTURES = [np.radians(q) for q in ([-30.0, 88.0, 55.0], [10.0, 40.0, -30.0], [-60.0, 110.0, 80.0])]
 PITCHES = (0.02, 0.12, -0.1)
@@ -249,7 +249,7 @@ def test_the_paper_runs_are_unchanged_with_it_on(name):
     estimator learns it as the body's moment, 6 g m. Its CoG x RMS after 1 s went 0.093 ->
     0.110 mm, +18 %, while the controller's start was learnt and only its first estimate was
     held back; with the start left out, learn_after, it is 0.092 mm.)"""
-    from twmm_wbc.sim.scenario import load_scenario
+    from twmm_wbc.sim.scenario.parse import load_scenario
 
     off = run_scenario(load_scenario(name), estimator=None).metrics
     res = run_scenario(load_scenario(name), estimator="inertial-rls", keep_rows=None)
@@ -285,7 +285,7 @@ def test_the_compiled_update_is_the_weighted_least_squares(s2, sign):
     """One update of the compiled kernel (information, covariance, estimate, and the
     payload-held solve when the payload's mass comes out negative) against NumPy's, with the
     measurement's error along u weighted out (s2 > 0) or not (s2 = 0: W = diag(w))."""
-    from twmm_wbc.inertial_estimation import _rls_update
+    from twmm_wbc.control.inertial_estimation import _rls_update
 
     rng = np.random.default_rng(4)
     npar, rows, hold = 9, 4, 3
@@ -312,7 +312,7 @@ def test_the_compiled_update_is_the_weighted_least_squares(s2, sign):
 
 
 def test_the_compiled_update_refuses_an_information_that_is_not_positive_definite():
-    from twmm_wbc.inertial_estimation import _rls_update
+    from twmm_wbc.control.inertial_estimation import _rls_update
 
     n = 3
     lam = -np.eye(n)
@@ -329,7 +329,7 @@ def test_the_compiled_update_refuses_an_information_that_is_not_positive_definit
 def test_the_pitch_accelerations_noise_is_tracked_from_its_changes_between_windows():
     """A mean pitch acceleration that flips between +a and -a (a noisy pitch rate) reads as a
     variance of (2 a)^2 / 2; a steady one decays towards 0; a non-finite one is skipped."""
-    from twmm_wbc.inertial_estimation import _track_noise
+    from twmm_wbc.control.inertial_estimation import _track_noise
 
     var, a, prev = np.zeros(1), 1.5, np.zeros(3)
     for k in range(200):

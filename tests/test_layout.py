@@ -13,11 +13,11 @@ LONG = 400
 #: Long modules their owners are restructuring on other branches of issue #20 (one model
 #: layer, the estimators, the velocity loop and reach): each gets its split or its reason there.
 PENDING = {
-    "twmm_wbc/model.py",
-    "twmm_wbc/spatial_model.py",
-    "twmm_wbc/estimation.py",
-    "twmm_wbc/inertial_estimation.py",
-    "twmm_wbc/reach.py",
+    "twmm_wbc/robot/planar.py",
+    "twmm_wbc/robot/robot.py",
+    "twmm_wbc/control/planar_estimation.py",
+    "twmm_wbc/control/inertial_estimation.py",
+    "twmm_wbc/planning/reach.py",
 }
 SOURCES = sorted(
     p.relative_to(ROOT).as_posix()
@@ -27,7 +27,7 @@ SOURCES = sorted(
 
 
 def test_the_sources_are_found():
-    assert "twmm_wbc/controller.py" in SOURCES and "sim/plant.py" in SOURCES
+    assert "twmm_wbc/control/controller.py" in SOURCES and "sim/plant/sagittal.py" in SOURCES
 
 
 @pytest.mark.parametrize("path", SOURCES)
@@ -55,4 +55,26 @@ def test_the_pending_list_holds_only_long_modules():
 
 
 def test_the_controller_is_split():
-    assert len((ROOT / "twmm_wbc/controller.py").read_text().splitlines()) <= LONG
+    assert len((ROOT / "twmm_wbc/control/controller.py").read_text().splitlines()) <= LONG
+
+
+def test_no_module_is_a_spatial_or_3d_twin():
+    """The library and the simulation name a module by what it is (the CLI's subcommand
+    modules and the bench's cases keep theirs: sim/cli and sim/bench are as they were)."""
+    twins = [
+        p.relative_to(ROOT).as_posix()
+        for folder in ("twmm_wbc", "sim")
+        for p in (ROOT / folder).rglob("*.py")
+        if (p.stem.startswith("spatial_") or p.stem.endswith("3d"))
+        and p.parent.name not in ("cli", "bench")
+    ]
+    assert twins == []
+
+
+def test_the_architecture_lists_every_module_once():
+    """docs/architecture.md §2 has one row per module of twmm_wbc/ and sim/, and no other."""
+    text = (ROOT / "docs/architecture.md").read_text(encoding="utf-8")
+    layout = text[text.index("## 2. The layout") : text.index("## 3. ")]
+    rows = [line.split("`")[1] for line in layout.splitlines() if line.startswith("| `")]
+    assert sorted(rows) == SOURCES
+    assert len(rows) == len(set(rows))

@@ -1,4 +1,4 @@
-"""The plant protocol (sim/plant_protocol.py): the sagittal, the exact 3D and the MuJoCo plant
+"""The plant protocol (sim/plant/protocol.py): the sagittal, the exact 3D and the MuJoCo plant
 driven through one code path, with the same Torques, their StepInfo read the same way."""
 
 from __future__ import annotations
@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from twmm_wbc import State, load_robot
-from twmm_wbc.command import Torques
+from twmm_wbc.control.command import Torques
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.sim import ExternalForce, ExternalWrench, Plant, Plant3D, PlantBackend, StepInfo
-from twmm_wbc.sim.contact import LIFT_OFF, OK, WheelContact
-from twmm_wbc.sim.plant_protocol import read_torques
+from twmm_wbc.sim.plant.contact import LIFT_OFF, OK, WheelContact
+from twmm_wbc.sim.plant.protocol import read_torques
 
 TABLE4 = np.radians([-30.0, 88.0, 55.0])
 #: the paper robot's start: the Table 4 posture, 0.01 rad off its static balance, moving
@@ -173,8 +173,8 @@ def test_every_backend_refuses_bad_torques_the_same_way(name):
     plant.reset(start)
     with pytest.raises(TwmmInputError, match=r"tau_w: 2\.0 N m is not tau_r \+ tau_l = 0\.0"):
         plant.step(Torques(2.0, 0.0, 0.0, np.zeros(3)))
-    with pytest.raises(TwmmInputError, match=r"torques: expected a twmm_wbc\.command\.Torques, "
-                                             r"got tuple"):  # fmt: skip
+    with pytest.raises(TwmmInputError, match=r"torques: expected a twmm_wbc\.control\.command\."
+                                             r"Torques, got tuple"):  # fmt: skip
         plant.step((0.0, 0.0, np.zeros(3)))
     with pytest.raises(TypeError):  # the 0.2 positional forms are gone
         plant.step(0.0, 0.0, np.zeros(3))

@@ -1,4 +1,4 @@
-"""The 3D run's figure (sim.plots3d): which panels a log gets, what each draws and how its
+"""The 3D run's figure (sim.view.plots): which panels a log gets, what each draws and how its
 axes are scaled, read off the Figure objects."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from plot_helpers import assert_time_labelled
 
-from twmm_wbc.sim.plots3d import MIN_HALF_SPAN, build_figure3d, plot_run3d
+from twmm_wbc.sim.view.plots import MIN_HALF_SPAN, build_figure3d, plot_run3d
 
 
 def _cols(n: int = 200, controlled: bool = False, ee: bool = False) -> dict:

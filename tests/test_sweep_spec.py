@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from twmm_wbc.sim.scenario import ScenarioError, tomllib
+from twmm_wbc.sim.scenario.parse import ScenarioError, tomllib
 from twmm_wbc.sim.sweep.paths import parse_path, set_path
 from twmm_wbc.sim.sweep.search import largest_surviving
 from twmm_wbc.sim.sweep.spec import expand, load_spec, parse_spec, sample_seed
@@ -173,7 +173,7 @@ def test_a_base_file_naming_a_preset_beside_it_sweeps_from_any_folder(tmp_path, 
     """A base scenario whose robot is a preset file next to it (a relative path): the spec,
     read from another folder, hands every point the preset's absolute path, so that a point
     parses (in a worker, wherever it runs) to that robot."""
-    from twmm_wbc.sim.scenario import decode_scenario, parse_scenario
+    from twmm_wbc.sim.scenario.parse import decode_scenario, parse_scenario
 
     study = tmp_path / "study"
     study.mkdir()
