@@ -84,7 +84,11 @@ def test_a_write_error_is_one_line_and_leaves_nothing(tmp_path, capsys, monkeypa
                  "--out", str(out)]) == 2  # fmt: skip
     stdout, stderr = capsys.readouterr()
     assert stdout.count("balanced;") == 2  # the summary line of each run, printed as it ended
-    assert stderr.strip().splitlines() == [
+    # (on a cold numba cache the first run says it compiles, a line of its own before it)
+    lines = [
+        ln for ln in stderr.strip().splitlines() if ": compiling the numba kernels, " not in ln
+    ]
+    assert lines == [
         f"twmm: error: --out: cannot write {out / 'overlay.png'}: No space left on device"
     ]
     assert [p.name for p in tmp_path.iterdir()] == ["sc.toml"]
