@@ -247,9 +247,9 @@ def _stderr_lines(proc: subprocess.Popen) -> list[str]:
 
 
 def test_a_second_sweep_on_a_folder_in_use_is_refused_and_ctrl_c_says_one_line(tmp_path, capsys):
-    spec = tmp_path / "long.toml"  # point 0 is short, the others run long
+    spec = tmp_path / "long.toml"  # point 0 is short, the others run long (10 min each)
     spec.write_text('name = "long"\nbase = "exp1"\n[[axes]]\npath = "duration"\n'
-                    "values = [0.3, 40.0, 40.0, 40.0]\n")  # fmt: skip
+                    "values = [0.3, 600.0, 600.0, 600.0]\n")  # fmt: skip
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "twmm_wbc.sim.cli", "sweep", str(spec), "--out",
                              str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
