@@ -192,40 +192,47 @@ class _Kept:
 
 
 class RowStream:
-    """A run's rows on their way: each tick's row (a list of floats, the layout's) is kept as
-    it is, and every :data:`BLOCK_ROWS` rows are converted into one block (one conversion of
-    many rows costs less a row than a copy into an array row each tick: about 4 us of the
-    runner's tick on exp1, `twmm bench`), passed to every sink and to the bounded in-memory
-    copy (``kept``).
+    """A run's rows on their way: each tick's row (a sequence of floats, the layout's) is
+    copied into the current block, a preallocated array, so the row itself is dropped at
+    once (keeping a run's rows as Python lists until a block fills costs more a tick, the
+    memory they hold among the rest); every :data:`BLOCK_ROWS` rows the block is passed to
+    every sink and to the bounded in-memory copy (``kept``).
 
     Args:
         n_cols: columns per row; capacity: rows the in-memory copy keeps before it decimates;
         sinks: callables taking a block (rows x columns).
+        block_rows: rows of the first block (at most :data:`BLOCK_ROWS`; a run of fewer
+            ticks needs no larger one); later blocks have :data:`BLOCK_ROWS`.
     """
 
-    def __init__(self, n_cols: int, capacity: int, sinks: Sequence[Sink]):
+    def __init__(self, n_cols: int, capacity: int, sinks: Sequence[Sink],
+                 block_rows: int = BLOCK_ROWS):  # fmt: skip
         self.kept = _Kept(capacity, n_cols)
         self.sinks = tuple(sinks)
         self.n_cols = n_cols
-        self.rows: list[Sequence[float]] = []  # the rows not yet passed on
+        self._block = np.empty((max(1, min(block_rows, BLOCK_ROWS)), n_cols))
+        self._n = 0  # rows in the block not yet passed on
 
     def add(self, row: Sequence[float]) -> None:
-        """Add one row (a tick: ``n_cols`` floats, kept as given until its block goes on);
-        a full block goes on."""
-        rows = self.rows
-        rows.append(row)
-        if len(rows) == BLOCK_ROWS:
+        """Add one row (a tick: ``n_cols`` floats, copied into the block); a full block goes
+        on."""
+        if len(row) != self.n_cols:  # (a row of one value would fill the whole array row)
+            raise ValueError(f"expected rows of {self.n_cols} values, got {len(row)}")
+        n = self._n
+        self._block[n] = row
+        n = self._n = n + 1
+        if n == len(self._block):
             self.flush()
 
     def flush(self) -> None:
         """Pass on the rows gathered so far as one block (rows x columns; none: nothing). A
         sink may keep the block: the next rows go into a new one."""
-        if not self.rows:
+        n = self._n
+        if not n:
             return
-        block = np.array(self.rows, dtype=float)
-        self.rows = []
-        if block.shape[1:] != (self.n_cols,):
-            raise ValueError(f"expected rows of {self.n_cols} values, got {block.shape}")
+        block = self._block[:n]
+        self._block = np.empty((BLOCK_ROWS, self.n_cols))
+        self._n = 0
         for sink in self.sinks:
             sink(block)
         self.kept.add(block)
@@ -321,7 +328,7 @@ def run(
     dt = plant.dt if dt is None else dt
     n_steps = round(duration / dt)
     capacity = n_steps + 1 if keep_rows is None else min(keep_rows, n_steps + 1)
-    stream = RowStream(len(names), capacity, sinks)
+    stream = RowStream(len(names), capacity, sinks, n_steps + 1)
     applied = rows.applied
     reports = getattr(plant, "reports_contact", True)  # (the sagittal plant's: none)
     ends_on_contact = applied and reports and not getattr(plant, "simulates_contact", False)
