@@ -157,17 +157,18 @@ class ControllerDriver:
         cmd = self.command(t)
         t0 = _clock()
         tau = ctrl.step(meas, cmd)
-        self.controller_time += _clock() - t0
+        elapsed = self.controller_time = self.controller_time + (_clock() - t0)
         calls = self.calls = self.calls + 1
         if calls == FIRST_TICKS:
-            self.first_ticks_time = self.controller_time
+            self.first_ticks_time = elapsed
         values = self.values
         ctrl.log_values(self._log_names, values)
         v = cmd.v
         values[-1] = math.nan if v is None else v
-        if ctrl.fallen:
+        if ctrl.fallen:  # (its status is "fallen": the run stops here)
             self.fallen = self.stop = True
-        elif abs(state.q0) > self._fall_limit:
+            return tau
+        if abs(state.q0) > self._fall_limit:
             self.fallen = True
         if ctrl.status == "sensor-fault":  # (latched, as a fall)
             self.stop = True

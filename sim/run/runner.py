@@ -333,7 +333,7 @@ def run(
     reports = getattr(plant, "reports_contact", True)  # (the sagittal plant's: none)
     ends_on_contact = applied and reports and not getattr(plant, "simulates_contact", False)
     limit = math.inf if fall_limit is None else fall_limit
-    make_row, drive, add = rows.row, driver.step, stream.add
+    make_row, drive, add, plant_step = rows.row, driver.step, stream.add, plant.step
     end, wheel, t, saturated = "duration", None, 0.0, 0
     info = contact = None
     for k in range(n_steps + 1):
@@ -341,14 +341,16 @@ def run(
         state = plant.state
         tau = drive(t, state)
         fell = abs(state.q0) > limit
+        last = fell or driver.stop or k == n_steps  # (the driver's stop: after its step)
         if applied:
-            if k == n_steps or fell or driver.stop:  # the forces of this state, no step
+            if last:  # the forces of this state, no step
                 info = plant.saturate(tau)
                 contact = plant.contact_forces(tau) if reports else None
             else:
-                info = plant.step(tau)
+                info = plant_step(tau)
                 contact = info.contact
-                saturated += int(info.saturated)
+                if info.saturated:
+                    saturated += 1
         row = make_row(t, state, tau, info, contact, driver.values)
         add(row)
         if on_tick is not None:
@@ -356,11 +358,11 @@ def run(
         if ends_on_contact and contact.status != OK:
             end, wheel = contact.status, contact.wheel
             break
-        if fell or driver.stop or k == n_steps:
+        if last:
             end = "fallen" if fell else ("driver" if driver.stop else end)
             break
-        if not applied:
-            saturated += int(plant.step(tau).saturated)
+        if not applied and plant_step(tau).saturated:
+            saturated += 1
         if progress is not None and k % 100 == 0:
             progress(t / duration)
     stream.flush()
