@@ -2,10 +2,9 @@
 
 The one runner (:func:`~.runner.run`) asks a layout for each tick's row, one list of floats
 (the state, the torques, the plant's truth and the driver's values, :mod:`.driver`, in fixed
-positions), and its :class:`~.runner.RowStream` converts a block of them at a time (cheaper a
-row than writing each into an array row, by a slice per part or by one list copied in). Two
-layouts ship, one per log a user
-reads today: :class:`PlanarRows` (the planar trajectory.csv, docs/conventions.md section 6:
+positions), which its :class:`~.runner.RowStream` copies into the block of rows it hands on
+(one list copied in: cheaper a row than a slice per part). Two layouts ship, one per log a
+user reads today: :class:`PlanarRows` (the planar trajectory.csv, docs/conventions.md section 6:
 the commanded torques, the plant's true arm CoG) and :class:`SpatialRows` (the 3D one,
 section 9: the torques as applied and the wheels' ground forces).
 """
