@@ -192,40 +192,47 @@ class _Kept:
 
 
 class RowStream:
-    """A run's rows on their way: each tick's row (a list of floats, the layout's) is kept as
-    it is, and every :data:`BLOCK_ROWS` rows are converted into one block (one conversion of
-    many rows costs less a row than a copy into an array row each tick: about 4 us of the
-    runner's tick on exp1, `twmm bench`), passed to every sink and to the bounded in-memory
-    copy (``kept``).
+    """A run's rows on their way: each tick's row (a sequence of floats, the layout's) is
+    copied into the current block, a preallocated array, so the row itself is dropped at
+    once (keeping a run's rows as Python lists until a block fills costs more a tick, the
+    memory they hold among the rest); every :data:`BLOCK_ROWS` rows the block is passed to
+    every sink and to the bounded in-memory copy (``kept``).
 
     Args:
         n_cols: columns per row; capacity: rows the in-memory copy keeps before it decimates;
         sinks: callables taking a block (rows x columns).
+        block_rows: rows of the first block (at most :data:`BLOCK_ROWS`; a run of fewer
+            ticks needs no larger one); later blocks have :data:`BLOCK_ROWS`.
     """
 
-    def __init__(self, n_cols: int, capacity: int, sinks: Sequence[Sink]):
+    def __init__(self, n_cols: int, capacity: int, sinks: Sequence[Sink],
+                 block_rows: int = BLOCK_ROWS):  # fmt: skip
         self.kept = _Kept(capacity, n_cols)
         self.sinks = tuple(sinks)
         self.n_cols = n_cols
-        self.rows: list[Sequence[float]] = []  # the rows not yet passed on
+        self._block = np.empty((max(1, min(block_rows, BLOCK_ROWS)), n_cols))
+        self._n = 0  # rows in the block not yet passed on
 
     def add(self, row: Sequence[float]) -> None:
-        """Add one row (a tick: ``n_cols`` floats, kept as given until its block goes on);
-        a full block goes on."""
-        rows = self.rows
-        rows.append(row)
-        if len(rows) == BLOCK_ROWS:
+        """Add one row (a tick: ``n_cols`` floats, copied into the block); a full block goes
+        on."""
+        if len(row) != self.n_cols:  # (a row of one value would fill the whole array row)
+            raise ValueError(f"expected rows of {self.n_cols} values, got {len(row)}")
+        n = self._n
+        self._block[n] = row
+        n = self._n = n + 1
+        if n == len(self._block):
             self.flush()
 
     def flush(self) -> None:
         """Pass on the rows gathered so far as one block (rows x columns; none: nothing). A
         sink may keep the block: the next rows go into a new one."""
-        if not self.rows:
+        n = self._n
+        if not n:
             return
-        block = np.array(self.rows, dtype=float)
-        self.rows = []
-        if block.shape[1:] != (self.n_cols,):
-            raise ValueError(f"expected rows of {self.n_cols} values, got {block.shape}")
+        block = self._block[:n]
+        self._block = np.empty((BLOCK_ROWS, self.n_cols))
+        self._n = 0
         for sink in self.sinks:
             sink(block)
         self.kept.add(block)
@@ -321,12 +328,12 @@ def run(
     dt = plant.dt if dt is None else dt
     n_steps = round(duration / dt)
     capacity = n_steps + 1 if keep_rows is None else min(keep_rows, n_steps + 1)
-    stream = RowStream(len(names), capacity, sinks)
+    stream = RowStream(len(names), capacity, sinks, n_steps + 1)
     applied = rows.applied
     reports = getattr(plant, "reports_contact", True)  # (the sagittal plant's: none)
     ends_on_contact = applied and reports and not getattr(plant, "simulates_contact", False)
     limit = math.inf if fall_limit is None else fall_limit
-    make_row, drive, add = rows.row, driver.step, stream.add
+    make_row, drive, add, plant_step = rows.row, driver.step, stream.add, plant.step
     end, wheel, t, saturated = "duration", None, 0.0, 0
     info = contact = None
     for k in range(n_steps + 1):
@@ -334,14 +341,16 @@ def run(
         state = plant.state
         tau = drive(t, state)
         fell = abs(state.q0) > limit
+        last = fell or driver.stop or k == n_steps  # (the driver's stop: after its step)
         if applied:
-            if k == n_steps or fell or driver.stop:  # the forces of this state, no step
+            if last:  # the forces of this state, no step
                 info = plant.saturate(tau)
                 contact = plant.contact_forces(tau) if reports else None
             else:
-                info = plant.step(tau)
+                info = plant_step(tau)
                 contact = info.contact
-                saturated += int(info.saturated)
+                if info.saturated:
+                    saturated += 1
         row = make_row(t, state, tau, info, contact, driver.values)
         add(row)
         if on_tick is not None:
@@ -349,11 +358,11 @@ def run(
         if ends_on_contact and contact.status != OK:
             end, wheel = contact.status, contact.wheel
             break
-        if fell or driver.stop or k == n_steps:
+        if last:
             end = "fallen" if fell else ("driver" if driver.stop else end)
             break
-        if not applied:
-            saturated += int(plant.step(tau).saturated)
+        if not applied and plant_step(tau).saturated:
+            saturated += 1
         if progress is not None and k % 100 == 0:
             progress(t / duration)
     stream.flush()
