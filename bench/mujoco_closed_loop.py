@@ -13,7 +13,7 @@ from __future__ import annotations
 import dataclasses
 import sys
 
-from twmm_wbc.sim.run.policy import run_scenario3d
+from twmm_wbc.sim.run.experiments import run_scenario
 from twmm_wbc.sim.scenario.parse import load_scenario
 
 SCENARIOS = ("exp1-z1", "exp2-z1", "turn", "reach-while-driving")
@@ -43,7 +43,7 @@ def figures(name: str, engine: str) -> tuple[str, list]:
     """The run's status and its figures on ``engine``."""
     sc = load_scenario(name)
     sc = dataclasses.replace(sc, plant=sc.plant | {"engine": engine}, speed=sc.speed or SPEED)
-    res = run_scenario3d(sc, keep_rows=1000)
+    res = run_scenario(sc, keep_rows=1000)
     m = res.metrics
     return m["status"], [get(m) for _, get in FIGURES]
 

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from twmm_wbc.sim.run.policy import run_scenario3d
+from twmm_wbc.sim.run.experiments import run_scenario
 from twmm_wbc.sim.scenario.parse import parse_scenario
 
 #: The Z1's posture (exp1-z1's) [deg] and the drive: speed [m/s], ramp-up [s], run [s].
@@ -52,7 +52,7 @@ def drive_over(slope_deg: float = 0.0, bump: float = 0.0, duration: float = DURA
 def figures(slope_deg: float = 0.0, bump: float = 0.0, speed: str = "truth",
             k_lean: float | None = None) -> dict:  # fmt: skip
     """One run's figures (see the module's text; ``k_lean`` as :func:`drive_over`'s)."""
-    res = run_scenario3d(drive_over(slope_deg, bump, speed=speed, k_lean=k_lean))
+    res = run_scenario(drive_over(slope_deg, bump, speed=speed, k_lean=k_lean))
     col = res.log.columns
     t = col["t"]
     late = t > t[-1] - 2.0

@@ -35,7 +35,7 @@ from twmm_wbc.control.controller import ControllerConfig
 from twmm_wbc.control.planar_cog_qp import cog_solver_variants
 from twmm_wbc.control.registry import ARM_TASKS
 from twmm_wbc.sim.run.experiments import (
-    ExperimentResult,
+    RunResult,
     build_robots,
     controller_options,
     run_scenario,
@@ -78,7 +78,7 @@ class Case:
         warnings: "<category>: <message>" -> how many times a solver warned it.
     """
 
-    result: ExperimentResult
+    result: RunResult
     statuses: Counter = field(default_factory=Counter)
     warnings: Counter = field(default_factory=Counter)
 

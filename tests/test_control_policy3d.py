@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from twmm_wbc.sim.run.policy import run_scenario3d
+from twmm_wbc.sim.run.experiments import run_scenario
 from twmm_wbc.sim.scenario.parse import parse_scenario
 
 
@@ -15,7 +15,7 @@ def _run(speed: dict | None):
            "initial": {"q0_deg": "equilibrium", "q_deg": [-30.0, 88.0, 55.0]}}  # fmt: skip
     if speed is not None:
         doc["sensors"] = {"v": speed}
-    return run_scenario3d(parse_scenario(doc))
+    return run_scenario(parse_scenario(doc))
 
 
 def test_the_controller_reads_the_encoder_speed_and_it_is_logged():
@@ -49,7 +49,7 @@ def test_the_run_says_what_speed_it_read_and_what_the_traction_cap_did():
     doc = {"robot": "paper", "duration": 0.3, "commands": {"v": ramp},
            "controller": {"traction_mu": 0.01},
            "initial": {"q0_deg": "equilibrium", "q_deg": [-30.0, 88.0, 55.0]}}  # fmt: skip
-    capped = run_scenario3d(parse_scenario(doc))
+    capped = run_scenario(parse_scenario(doc))
     c = capped.log.columns
     weight = capped.robot.total_mass * capped.robot.gravity
     assert c["n_est_r"][1] + c["n_est_l"][1] == pytest.approx(weight, rel=1e-9)

@@ -215,7 +215,7 @@ def test_one_log_and_one_status_vocabulary_for_every_robot(robot, table4):
     old 3D names warn and are the new ones."""
     from twmm_wbc.sim.plant.contact import SLIP
     from twmm_wbc.sim.run.driver import ControllerDriver
-    from twmm_wbc.sim.run.policy import run_scenario3d
+    from twmm_wbc.sim.run.experiments import run_scenario
     from twmm_wbc.sim.run.runner import STATUSES, RunLog, run
     from twmm_wbc.sim.sweep.spec import STATUSES as SWEEP_STATUSES
 
@@ -223,11 +223,11 @@ def test_one_log_and_one_status_vocabulary_for_every_robot(robot, table4):
     plant, ctrl, init = _setup(robot, table4)
     planar = run(plant, ControllerDriver(ctrl, lambda t: Command()), init, 0.05)
     coast = {"robot": "z1", "duration": 0.05, "initial": {"q0_deg": "equilibrium"}}
-    spatial = run_scenario3d(parse_scenario(coast)).log
+    spatial = run_scenario(parse_scenario(coast)).log
     slip = {**coast, "duration": 1.0, "plant": {"mu": 0.05}, "commands": {
         "tau_r": {"kind": "step", "time": 0.02, "after": 3.0},
         "tau_l": {"kind": "step", "time": 0.02, "after": -3.0}}}  # fmt: skip
-    slipped = run_scenario3d(parse_scenario(slip)).log
+    slipped = run_scenario(parse_scenario(slip)).log
     for log in (planar, spatial, slipped):
         assert type(log) is RunLog and log.status in STATUSES
         assert log.fallen == (log.status == "fallen")

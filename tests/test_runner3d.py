@@ -9,7 +9,8 @@ import pytest
 from helpers import assert_matches_recorded_log
 
 from twmm_wbc.sim.plant.contact import LIFT_OFF, SLIP
-from twmm_wbc.sim.run.policy import CONTACT_CODES, log_columns3d, run_policy, run_scenario3d
+from twmm_wbc.sim.run.experiments import run_scenario
+from twmm_wbc.sim.run.policy import CONTACT_CODES, log_columns3d, run_policy
 from twmm_wbc.sim.scenario.parse import parse_scenario
 
 
@@ -25,7 +26,7 @@ def _finite(cols: dict) -> bool:
 
 
 def test_a_straight_coast_carries_the_weight_and_runs_its_duration(tmp_path):
-    res = run_scenario3d(parse_scenario(_z1()), trajectory=tmp_path / "t.csv")
+    res = run_scenario(parse_scenario(_z1()), trajectory=tmp_path / "t.csv")
     log, cols = res.log, res.log.columns
     assert log.status == "balanced" and log.t_end == pytest.approx(1.0) and log.wheel is None
     assert list(cols) == log_columns3d(6) and log.rows == 1001
@@ -45,7 +46,7 @@ def test_base_travel_is_the_displacement_along_the_start_heading_path_length_the
     a coast backwards is negative; path_length_m is the distance driven either way."""
     for psi_deg, v in ((90.0, 0.5), (180.0, -0.5)):
         init = {"q0_deg": "equilibrium", "v": v, "psi_deg": psi_deg}
-        m = run_scenario3d(parse_scenario(_z1(initial=init))).metrics
+        m = run_scenario(parse_scenario(_z1(initial=init))).metrics
         assert m["base_travel_m"] == pytest.approx(math.copysign(0.5, v), abs=1e-6)
         assert m["path_length_m"] == pytest.approx(0.5, abs=1e-6)
 
@@ -54,7 +55,7 @@ def test_a_low_mu_turn_ends_in_slip_with_time_and_wheel():
     doc = _z1(plant={"mu": 0.05}, commands={
         "tau_r": {"kind": "step", "time": 0.4, "after": 3.0},
         "tau_l": {"kind": "step", "time": 0.4, "after": -3.0}})  # fmt: skip
-    res = run_scenario3d(parse_scenario(doc))
+    res = run_scenario(parse_scenario(doc))
     log = res.log
     assert log.status == SLIP and log.wheel in ("right", "left")
     assert log.t_end == pytest.approx(0.4)
@@ -71,7 +72,7 @@ def test_a_fast_turn_lifts_the_inner_wheel():
     pulse = {"kind": "sine", "amplitude": 4.0, "frequency": 1.0, "start": 0.2, "stop": 0.7}
     doc = _z1(plant={}, initial={"q0_deg": "equilibrium", "v": 4.0},
               commands={"tau_r": pulse, "tau_l": 0.0})  # fmt: skip
-    log = run_scenario3d(parse_scenario(doc)).log
+    log = run_scenario(parse_scenario(doc)).log
     assert log.status == LIFT_OFF and log.wheel == "left"  # a left turn unloads the left wheel
     assert 0.2 < log.t_end < 0.7
     assert log.columns["N_l"][-1] <= 0.0 < log.columns["N_l"][-2] and _finite(log.columns)
@@ -80,7 +81,7 @@ def test_a_fast_turn_lifts_the_inner_wheel():
 
 def test_a_fall_ends_the_run():
     doc = _z1(initial={"q0_deg": 5.0}, plant={}, duration=5.0)
-    log = run_scenario3d(parse_scenario(doc)).log
+    log = run_scenario(parse_scenario(doc)).log
     assert log.status == "fallen" and log.t_end < 5.0
     assert abs(log.columns["q0"][-1]) > math.radians(30.0) >= abs(log.columns["q0"][-2])
 
@@ -111,7 +112,7 @@ def test_a_3d_run_measures_through_its_sensors_and_reports_the_guard():
         duration=1.4, initial={"q0_deg": "equilibrium", "v": 0.5}, commands={"v": 0.5},
         sensors={"q0": {"dropouts": [[0.3, 0.1]]}, "dq0": {"frozen": [[0.8, 0.1]]}},
     ))  # fmt: skip
-    res = run_scenario3d(sc)
+    res = run_scenario(sc)
     faults = res.metrics["control"]["sensor_faults"]
     assert res.log.status == "balanced" and res.metrics["control"]["sensor_fault_count"] == 2
     assert [(f["fields"], f["kind"]) for f in faults] == [("q0", "non-finite"), ("dq0", "stale")]
@@ -130,12 +131,12 @@ def _z1_held(duration: float = 0.8, **over) -> dict:
 
 @pytest.fixture(scope="module")
 def nominal_z1():
-    return run_scenario3d(parse_scenario(_z1_held()))
+    return run_scenario(parse_scenario(_z1_held()))
 
 
 def test_a_push_on_the_z1_moves_it_only_while_and_after_it_acts(nominal_z1):
     push = [{"link": "body", "force": [30.0, 0.0, 0.0], "start": 0.3, "duration": 0.1}]
-    res = run_scenario3d(parse_scenario(_z1_held(disturbances=push)))
+    res = run_scenario(parse_scenario(_z1_held(disturbances=push)))
     a, b = nominal_z1.log.columns, res.log.columns
     before = a["t"] < 0.3
     assert np.array_equal(a["x"][before], b["x"][before])  # nothing before the push
@@ -146,7 +147,7 @@ def test_a_push_on_the_z1_moves_it_only_while_and_after_it_acts(nominal_z1):
 
 def test_an_end_effector_push_sideways_turns_the_z1(nominal_z1):
     push = [{"link": "ee", "force": [0.0, 20.0, 0.0], "start": 0.2, "duration": 0.1}]
-    res = run_scenario3d(parse_scenario(_z1_held(disturbances=push)))
+    res = run_scenario(parse_scenario(_z1_held(disturbances=push)))
     assert np.max(np.abs(res.log.columns["dpsi"])) > 10 * np.max(
         np.abs(nominal_z1.log.columns["dpsi"]) + 1e-9
     )
@@ -162,7 +163,7 @@ def test_model_errors_change_the_controller_not_the_plant(nominal_z1):
     believed = controller_robot(sc, plant)
     assert plant.robot.arm_mass == pytest.approx(nominal_z1.robot.arm_mass)
     assert believed.arm_mass == pytest.approx(1.3 * nominal_z1.robot.arm_mass)
-    res = run_scenario3d(sc)
+    res = run_scenario(sc)
     # the controller's lean is wrong: it drifts where the nominal run stands
     drift = abs(res.metrics["base_travel_m"]) - abs(nominal_z1.metrics["base_travel_m"])
     assert drift > 0.005
@@ -175,13 +176,13 @@ def test_plant_masses_build_another_robot_than_the_controller_believes(nominal_z
     plant = build_plant(sc)
     assert plant.robot.body_mass == 10.0
     assert controller_robot(sc, plant).body_mass == pytest.approx(nominal_z1.robot.body_mass)
-    res = run_scenario3d(sc)
+    res = run_scenario(sc)
     assert not np.array_equal(res.log.columns["x"], nominal_z1.log.columns["x"])
 
 
 def test_a_payload_picked_up_weighs_on_the_z1_from_its_start(nominal_z1):
     sc = parse_scenario(_z1_held(plant={"payloads": [{"mass": 0.5, "start": 0.4}]}))
-    res = run_scenario3d(sc)
+    res = run_scenario(sc)
     a, b = nominal_z1.log.columns, res.log.columns
     early, late = a["t"] < 0.4, a["t"] > 0.45
     assert np.array_equal(a["q0"][early], b["q0"][early])
@@ -199,7 +200,7 @@ def test_the_z1_turning_its_gripper_logs_the_recorded_rows():
     from twmm_wbc.sim.scenario.parse import load_scenario
 
     sc = dataclasses.replace(load_scenario("z1-turn-gripper"), duration=1.5)
-    log = run_scenario3d(sc).log
+    log = run_scenario(sc).log
     assert log.rows == 1501 and log.status == "balanced"
     assert_matches_recorded_log(log.columns, "runner3d_z1_turn_gripper_log")
 
@@ -239,7 +240,7 @@ def test_the_true_cog_metric_is_the_plants_cog_not_the_controllers_belief():
     error; with CoMs the controller does not know of, far from it (the belief is held)."""
     from twmm_wbc.sim.run.metrics import LATE
 
-    nominal = run_scenario3d(parse_scenario(_exp1_z1(4.0)), keep_rows=None)
+    nominal = run_scenario(parse_scenario(_exp1_z1(4.0)), keep_rows=None)
     cols = nominal.log.columns
     late = cols["t"] >= LATE
     belief = 1e3 * np.sqrt(np.mean((cols["x_cog"] - cols["x_cog_cmd"])[late] ** 2))
@@ -247,7 +248,7 @@ def test_the_true_cog_metric_is_the_plants_cog_not_the_controllers_belief():
     assert got == pytest.approx(belief, rel=1e-9)
     built = _exp1_z1(4.0, plant={"link_com_scales": [1.0, 1.2, 1.2, 1.2, 1.0, 1.2]},
                      controller={"arm_task": "cog", "estimator": "none"})  # fmt: skip
-    res = run_scenario3d(parse_scenario(built), keep_rows=None)
+    res = run_scenario(parse_scenario(built), keep_rows=None)
     c = res.log.columns
     believed = 1e3 * np.sqrt(np.mean((c["x_cog"] - c["x_cog_cmd"])[c["t"] >= LATE] ** 2))
     true = res.metrics["control"]["cog_x_err_rms_after3_mm"]

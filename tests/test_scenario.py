@@ -172,7 +172,7 @@ duration = 0.1
     assert not res.metrics["fallen"]
     t, dx = res.log["t"], res.log["dx"]
     assert abs(np.mean(dx[t > 2.5]) - 0.2) < 0.05
-    assert res.plant_robot.total_mass == pytest.approx(11.35)  # payload is in the plant only
+    assert res.robot.total_mass == pytest.approx(11.35)  # payload is in the plant only
 
 
 def test_the_readme_example_is_a_valid_scenario():

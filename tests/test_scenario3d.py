@@ -103,9 +103,9 @@ def test_a_scenario_names_a_preset_file_from_its_own_folder(tmp_path, monkeypatc
     sc = load_scenario(tmp_path / "sc.toml")
     assert sc.robot == str((tmp_path / "robots" / "mine.toml").resolve())
     from twmm_wbc.robot.mount import mount_arm
-    from twmm_wbc.sim.run.policy import run_scenario3d
+    from twmm_wbc.sim.run.experiments import run_scenario
 
-    res = run_scenario3d(sc)  # an open-loop run of 50 ms on the user's robot
+    res = run_scenario(sc)  # an open-loop run of 50 ms on the user's robot
     assert (
         res.robot.name == "mine"
         and res.log.t_end == pytest.approx(0.05)

@@ -32,7 +32,6 @@ from twmm_wbc.compiled.jit import watch_compiles
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.sim.run.experiments import run_scenario
 from twmm_wbc.sim.run.logio import _jsonable
-from twmm_wbc.sim.run.policy import run_scenario3d
 from twmm_wbc.sim.scenario.parse import ScenarioError, load_scenario, tomllib
 from twmm_wbc.sim.scenario.ranges import MAX_TICKS, RANGES, plant_limits
 
@@ -516,7 +515,7 @@ def check_document(raw: bytes, path: Path, run_cap: float = RUN_CAP) -> tuple[st
             return "load", f"unbounded run: duration {sc.duration} s at dt {sc.dt} s"
         json.dumps(_jsonable(sc.source))  # what run.json writes of the scenario
         short = dataclasses.replace(sc, duration=min(sc.duration, run_cap))
-        res = run_scenario3d(short) if sc.kind == "3d" else run_scenario(short)
+        res = run_scenario(short)
     except TwmmInputError:
         return "ok", "ran"
     except Exception as exc:

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from twmm_wbc.sim.run.experiments import run_scenario
-from twmm_wbc.sim.run.policy import run_scenario3d
 from twmm_wbc.sim.scenario.parse import ScenarioError, parse_scenario, parse_signal
 from twmm_wbc.sim.scenario.ranges import RANGES
 from twmm_wbc.sim.sweep.spec import expand, parse_spec
@@ -126,7 +125,7 @@ def test_a_3d_run_turns_by_a_table_w():
     sc = parse_scenario({"robot": "z1", "duration": 4.0, "initial": {"q0_deg": "equilibrium",
                          "q_deg": [0.0, 85.0, -82.5, 0.0, 0.0, 0.0]},
                          "controller": {"arm_task": "hold"}, "commands": {"w": table}})  # fmt: skip
-    res = run_scenario3d(sc)
+    res = run_scenario(sc)
     assert res.log.status == "balanced"
     c = res.log.columns
     expected = np.interp(c["t"], table["t"], table["value"])

@@ -347,7 +347,7 @@ Z1_STUDY_SAMPLES = (16, 35)  # 10.7 -> 1.9 mm and 4.2 -> 0.2 mm
 def test_the_z1_study_runs_that_the_payload_estimator_leaves_over_3_mm(sample):
     """issue 25: points of the shipped Z1 study (masses, CoMs, an unknown payload): with
     ``payload-rls`` the true CoG x RMS after 3 s is over 3 mm, with ``inertial-rls`` under."""
-    from twmm_wbc.sim.run.policy import run_scenario3d
+    from twmm_wbc.sim.run.experiments import run_scenario
     from twmm_wbc.sim.scenario.parse import parse_scenario
     from twmm_wbc.sim.sweep.spec import expand, load_spec
 
@@ -357,7 +357,7 @@ def test_the_z1_study_runs_that_the_payload_estimator_leaves_over_3_mm(sample):
     rms = {}
     for point in (points[sample], points[half + sample]):
         assert point.params["sensors"] == {}
-        res = run_scenario3d(parse_scenario(point.scenario, "z1-study"))
+        res = run_scenario(parse_scenario(point.scenario, "z1-study"))
         assert res.log.status == "balanced"
         rms[point.params["controller.estimator"]] = res.metrics["control"][
             "cog_x_err_rms_after3_mm"

@@ -195,7 +195,6 @@ def _scenario3d(args: argparse.Namespace, sc, given: dict):
 def _compare3d(folder: Path, name: str, scenarios: list) -> None:
     """Run each 3D scenario of a comparison, print its summary line, write the comparison
     into ``folder``."""
-    from ..run.policy import run_scenario3d
     from .common import COMPILE_TIME_3D
     from .run3d import summary_line3d
 
@@ -206,7 +205,7 @@ def _compare3d(folder: Path, name: str, scenarios: list) -> None:
         bar = ProgressBar(label, sc.duration)
         try:
             with bar.compiling(COMPILE_TIME_3D):
-                res = run_scenario3d(sc, progress=bar)
+                res = run_scenario(sc, progress=bar)
         finally:
             bar.done()
         runs[label] = res.log.columns

@@ -173,7 +173,7 @@ def job(args: argparse.Namespace, sc: Scenario) -> RunJob:
         TwmmInputError: a controller flag the scenario cannot take, or an ``--engine`` that is
             not one of :data:`~twmm_wbc.sim.plant.engines.ENGINES` or not installed, naming it.
     """
-    from ..run.policy import run_scenario3d
+    from ..run.experiments import run_scenario
 
     sc = apply_controller_flags(args, sc)
     engine = getattr(args, "engine", None)
@@ -202,7 +202,7 @@ def job(args: argparse.Namespace, sc: Scenario) -> RunJob:
 
     return RunJob(
         name=sc.name, duration=sc.duration, viewer=viewer,
-        simulate=lambda **kw: run_scenario3d(sc, **kw),
+        simulate=lambda **kw: run_scenario(sc, **kw),
         record=lambda res: run_record3d(sc, res), plot=plot, html=html,
         summary=lambda res: summary_line3d(sc.name, res),
         compile_time=COMPILE_TIME_3D,

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
 
-from ..run.experiments import ExperimentResult, run_scenario
+from ..run.experiments import RunResult, run_scenario
 from ..run.logio import column_units
 from ..scenario.parse import Scenario
 from .common import COMPILE_TIME_PLANAR, OPTIONS, controller_overrides, run_options, summary_line
@@ -22,7 +22,7 @@ from .execute import RunJob, config_record
 __all__ = ["job", "run_record"]
 
 
-def run_record(sc: Scenario, overrides: dict, res: ExperimentResult) -> dict:
+def run_record(sc: Scenario, overrides: dict, res: RunResult) -> dict:
     """What run.json says about a run (the package versions are added when it is written).
 
     Args:
@@ -86,12 +86,12 @@ def job(args: argparse.Namespace, sc: Scenario) -> RunJob:
         # (keeps meshcat's own URL lines off stdout)
         return LiveViewer(load_robot().planar, host=host)
 
-    def plot(res: ExperimentResult, path: Path) -> None:
+    def plot(res: RunResult, path: Path) -> None:
         from ..view.sagittal_plots import plot_run
 
         plot_run(res.log.columns, path, title=f"{sc.name}")
 
-    def html(res: ExperimentResult, path: Path) -> None:
+    def html(res: RunResult, path: Path) -> None:
         from ..view.sagittal_viewer import record_html
 
         record_html(res.plant_robot, res.log.columns, path)

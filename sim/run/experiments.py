@@ -1,19 +1,26 @@
-"""The paper's experiments (its section 4.2; docs/experiments.md) and the velocity-mode runs.
+"""Runs of a scenario: :func:`run_scenario`, the one entry point for every robot and plant,
+and its result (:class:`RunResult`); the paper's experiments (its section 4.2;
+docs/experiments.md) and the velocity-mode runs.
 
-Each experiment is a function ``t -> Command`` plus a CoG command; :func:`run_experiment`
-builds the plant, the controller and runs it.
+A scenario on the sagittal plant (the paper's planar robot, ``kind == "planar"``) runs here; one
+on a 3D plant (``robot = NAME``, ``kind == "3d"``) by :mod:`.policy`'s glue. Either way the
+result is one :class:`RunResult`: the log, the metrics, the controller and what run.json says
+about it, the plant's robot. Each experiment is a function ``t -> Command`` plus a CoG command;
+:func:`run_experiment` builds the plant, the controller and runs it.
 """
 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from twmm_wbc.control.controller import Command, Controller
+from twmm_wbc.deprecated import warn_renamed
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.robot.loading import load_robot
 from twmm_wbc.robot.params import TABLE4_POSTURE_DEG, RobotParams
@@ -33,17 +40,17 @@ from .sensors import PitchSensor, SignalSpec
 TABLE4_POSTURE = np.radians(TABLE4_POSTURE_DEG)
 
 
-def exp1(**options) -> ExperimentResult:
+def exp1(**options) -> RunResult:
     """Experiment 1 (built-in scenario ``exp1``): CoG x half-sine of 48 mm, pitch held at 0."""
     return run_scenario(load_scenario("exp1"), **options)
 
 
-def exp2(**options) -> ExperimentResult:
+def exp2(**options) -> RunResult:
     """Experiment 2 (built-in scenario ``exp2``): 6 deg pitch sine, arm held at Table 4."""
     return run_scenario(load_scenario("exp2"), **options)
 
 
-def exp3(**options) -> ExperimentResult:
+def exp3(**options) -> RunResult:
     """Experiment 3 (built-in scenario ``exp3``): as exp1 with 35 mm; the controller believes
     l0 = 0.09 m."""
     return run_scenario(load_scenario("exp3"), **options)
@@ -150,8 +157,11 @@ def _robot_with(shipped: PlanarRobot, params: dict, table: str) -> PlanarRobot:
 
 def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None, on_tick=None,
                  trajectory: str | Path | None = None, keep_rows: int | None = KEEP_ROWS,
-                 **controller_overrides) -> ExperimentResult:  # fmt: skip
-    """Run a validated scenario on the exact plant.
+                 policy=None, **controller_overrides) -> RunResult:  # fmt: skip
+    """Run a validated scenario, of any robot, on its plant: the one entry point.
+
+    A planar scenario (``sc.kind == "planar"``) runs on the exact sagittal plant, a 3D one on
+    its ``[plant] engine`` (:mod:`.policy`); both return a :class:`RunResult`.
 
     Args:
         sc: the scenario.
@@ -161,9 +171,36 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
             :class:`~twmm_wbc.sim.run.logio.TrajectoryWriter`); None: none.
         keep_rows: the most rows the result's log keeps in memory (None: all); the metrics
             always cover every row.
-        **controller_overrides: controller options that override the scenario's (see
-            :class:`~twmm_wbc.control.controller.ControllerConfig`).
+        policy: a 3D scenario's torques instead of its own (a
+            :data:`~.policy.Policy`; None: the scenario's controller, or its open-loop
+            schedule); a planar scenario takes none.
+        **controller_overrides: a planar scenario's controller options that override its
+            [controller] table (see :class:`~twmm_wbc.control.controller.ControllerConfig`);
+            a 3D scenario's controller is set by its [controller] keys alone.
+
+    Raises:
+        ScenarioError: the scenario does not fit its robot (a posture's length, a link).
+        TwmmInputError: ``policy`` with a planar scenario, controller options with a 3D one.
     """
+    if sc.kind == "3d":
+        if controller_overrides:
+            raise TwmmInputError(
+                f"run_scenario: {', '.join(sorted(controller_overrides))}: a 3D scenario's "
+                "controller is set by its [controller] keys (the flags of twmm run set them: "
+                "twmm_wbc.sim.cli.run.apply_controller_flags), not by controller options"
+            )
+        from .policy import run_on_3d_plant
+
+        return run_on_3d_plant(sc, policy, sensor, progress, on_tick, trajectory, keep_rows)
+    if policy is not None:
+        raise TwmmInputError("run_scenario: policy: a planar scenario runs its controller")
+    return _run_sagittal(sc, sensor, progress, on_tick, trajectory, keep_rows,
+                         controller_overrides)  # fmt: skip
+
+
+def _run_sagittal(sc: Scenario, sensor, progress, on_tick, trajectory, keep_rows,
+                  controller_overrides: dict) -> RunResult:  # fmt: skip
+    """:func:`run_scenario` of a planar scenario: the exact sagittal plant."""
     plant_robot, ctrl_robot = build_robots(sc)
     n = plant_robot.n_arm
     if len(sc.initial["q"]) != n:
@@ -199,7 +236,26 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
         driver = ControllerDriver(ctrl, command, sensor, hold_cog=hold)
         log = run(plant, driver, init, sc.duration, progress=progress, on_tick=on_tick,
                   sinks=sinks, keep_rows=keep_rows)  # fmt: skip
-    return ExperimentResult(log, metrics.result(log), ctrl, plant_robot)
+    return RunResult(log, metrics.result(log), ctrl, plant_robot, columns=names,
+                     controller_record=controller_record(ctrl))  # fmt: skip
+
+
+def config_record(config) -> dict:
+    """A controller configuration for run.json (planar or 3D): every field, the gains as
+    their fields, the parts by their registered name."""
+    out = {f.name: getattr(config, f.name) for f in dataclasses.fields(config)}
+    if hasattr(config, "part_names"):
+        out.update(config.part_names())
+    return {k: dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v for k, v in out.items()}
+
+
+def controller_record(ctrl: Controller) -> dict:
+    """What run.json says about the controller that ran a planar scenario: its configuration
+    (:func:`config_record`) and ``arm_task_solver``, the QP solver its arm task used (None:
+    none)."""
+    record = config_record(ctrl.config)
+    record["arm_task_solver"] = getattr(ctrl.arm_task, "solver", None)
+    return record
 
 
 def velocity_step_command(v: float = 0.5, start: float = 1.0, stop: float = 6.0):
@@ -212,15 +268,46 @@ def velocity_step_command(v: float = 0.5, start: float = 1.0, stop: float = 6.0)
 
 
 @dataclass
-class ExperimentResult:
-    """A run's log (:class:`~twmm_wbc.sim.run.runner.RunLog`: its in-memory columns, how it ended)
-    and its metrics (:func:`~twmm_wbc.sim.run.metrics.compute_metrics`'s keys, over every row),
-    the controller and the plant's robot."""
+class RunResult:
+    """A run of a scenario, of any robot (:func:`run_scenario`).
+
+    Attributes:
+        log: the :class:`~twmm_wbc.sim.run.runner.RunLog` (its in-memory columns, how it ended).
+        metrics: the one metrics record (:func:`~twmm_wbc.sim.run.metrics.compute_metrics`'s
+            keys, over every row; a controlled 3D run's tracking figures in ``control``).
+        controller: the controller that ran (None: an open-loop schedule or a given policy
+            without one).
+        robot: the plant's robot (a :class:`~twmm_wbc.robot.planar.PlanarRobot` on the
+            sagittal plant, a :class:`~twmm_wbc.robot.robot.Robot` on a 3D plant).
+        mu: the ground's friction coefficient (None: the sagittal plant has none).
+        columns: the log's column names (those of trajectory.csv).
+        controller_record: what run.json says about the controller (None: there is none).
+    """
 
     log: RunLog
     metrics: dict
     controller: Controller | None = None
-    plant_robot: PlanarRobot | None = None
+    robot: object = None
+    mu: float | None = None
+    columns: list[str] = field(default_factory=list)
+    controller_record: dict | None = None
+
+    @property
+    def plant_robot(self):
+        """Deprecated (removed after 0.3): :attr:`robot`, the plant's robot of every run."""
+        warn_renamed(
+            "sim.experiments.ExperimentResult.plant_robot", "sim.run.experiments.RunResult.robot"
+        )
+        return self.robot
+
+
+def __getattr__(name: str):
+    """The deprecated ``ExperimentResult`` (now :class:`RunResult`, one result for every
+    robot), with a :class:`DeprecationWarning`."""
+    if name == "ExperimentResult":
+        warn_renamed("sim.experiments.ExperimentResult", "sim.run.experiments.RunResult")
+        return RunResult
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def pitch_sensor(rate_hz: float | None, noise_deg: float = 0.0, seed: int = 0) -> PitchSensor:
@@ -237,12 +324,13 @@ def run_experiment(
     sensor: PitchSensor | None = None,
     initial: State | None = None,
     **controller_options,
-) -> ExperimentResult:
+) -> RunResult:
     """Run a command on the exact plant with the Table-4 arm posture held."""
     robot = robot or load_robot().planar
     plant = Plant(plant_robot or robot)
     init = initial or State.planar(q=TABLE4_POSTURE.copy(), dq=np.zeros(3))
     ctrl = Controller(robot, **controller_options)
-    metrics = MetricsAccumulator(log_columns(plant.robot.n_arm, estimator_columns(ctrl)))
+    names = log_columns(plant.robot.n_arm, estimator_columns(ctrl))
+    metrics = MetricsAccumulator(names)
     log = run(plant, ControllerDriver(ctrl, command, sensor), init, duration, sinks=[metrics])
-    return ExperimentResult(log, metrics.result(log), ctrl, plant.robot)
+    return RunResult(log, metrics.result(log), ctrl, plant.robot, columns=names)

@@ -1,4 +1,4 @@
-# Long file: the 3D run loop, log, metrics and scenario glue; issue #20 item 4 merges it.
+# Long file: the 3D plant's policies, scenario glue and its metrics' assembly, with old names.
 """Runs of the 3D plant: a :class:`~twmm_wbc.sim.plant.exact.Plant3D` driven by a policy, with a log
 of every tick.
 
@@ -10,7 +10,9 @@ NaN, when the plant reports ``slip`` or ``lift-off`` (its first contact event: t
 time and wheel are in the log) or when the robot falls (|q0| beyond the fall limit); on a plant
 that simulates slip and lift-off (``simulates_contact``: MuJoCo's) only a fall ends it, the
 first contact event still logged. The loop is the one runner's (:func:`~.runner.run`), the
-log its :class:`~.runner.RunLog` (status ``balanced`` for a run that ran its duration); rows
+log its :class:`~.runner.RunLog` (status ``balanced`` for a run that ran its duration), the
+result the one :class:`~.experiments.RunResult` (:func:`run_on_3d_plant` is what
+:func:`~.experiments.run_scenario`, the one entry point, runs a 3D scenario by); rows
 go in blocks to the ``sinks`` (a :class:`~.logio.TrajectoryWriter`, the one
 :class:`~.metrics.MetricsAccumulator`) and a
 bounded copy stays in memory. Columns: :func:`log_columns3d` (docs/conventions.md §9).
@@ -20,7 +22,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -104,22 +105,17 @@ class OpenLoopPolicy:
         return self.tau_r(t)[0], self.tau_l(t)[0], arm
 
 
-@dataclass
-class Result3D:
-    """A 3D scenario's run: its log, metrics and the plant's robot (for the viewer)."""
-
-    log: RunLog
-    metrics: dict
-    robot: Robot
-    mu: float | None
-    columns: list[str] = field(default_factory=list)
-
-
 def __getattr__(name: str):
-    """The deprecated ``RunLog3D`` (now :class:`~.runner.RunLog`, one log for every robot),
+    """The deprecated ``Result3D`` (now :class:`~.experiments.RunResult`, one result for
+    every robot), ``RunLog3D`` (now :class:`~.runner.RunLog`, one log for every robot),
     ``STATUSES_3D`` (:data:`~.runner.STATUSES`: a 3D run that ran its duration is
     ``balanced``, ``ok`` before) and ``Metrics3D`` (:class:`~.metrics.MetricsAccumulator`,
     one metrics record), each with a :class:`DeprecationWarning`."""
+    if name == "Result3D":
+        from .experiments import RunResult
+
+        warn_renamed("sim.runner3d.Result3D", "sim.run.experiments.RunResult")
+        return RunResult
     if name == "RunLog3D":
         warn_renamed("sim.runner3d.RunLog3D", "sim.run.runner.RunLog")
         return RunLog
@@ -201,18 +197,35 @@ def run_scenario3d(
     on_tick: Callable[[dict], None] | None = None,
     trajectory: str | Path | None = None,
     keep_rows: int | None = KEEP_ROWS,
-) -> Result3D:
-    """Run a :class:`~twmm_wbc.sim.scenario.parse.Scenario` on a 3D plant.
+):
+    """Deprecated (removed after 0.3): :func:`~.experiments.run_scenario`, the one entry point
+    for every scenario, which this calls."""
+    from .experiments import run_scenario
+
+    warn_renamed("sim.runner3d.run_scenario3d", "sim.run.experiments.run_scenario")
+    return run_scenario(sc, progress=progress, on_tick=on_tick, trajectory=trajectory,
+                        keep_rows=keep_rows, policy=policy)  # fmt: skip
+
+
+def run_on_3d_plant(sc, policy: Policy | None = None, sensor=None,
+                    progress: Callable[[float], None] | None = None,
+                    on_tick: Callable[[dict], None] | None = None,
+                    trajectory: str | Path | None = None,
+                    keep_rows: int | None = KEEP_ROWS):  # fmt: skip
+    """Run a 3D :class:`~twmm_wbc.sim.scenario.parse.Scenario` on its 3D plant (what
+    :func:`~.experiments.run_scenario` does with one); a :class:`~.experiments.RunResult`.
 
     Args:
         sc: the scenario. policy: the torques (None: the scenario's: the 3D controller for a
             controlled one, :class:`~.control_policy.ControlPolicy3D`, with the tracking
             figures in ``metrics["control"]``; else its open-loop schedule).
-        progress, on_tick, keep_rows: as :func:`run_policy`.
+        sensor: the controller's pitch sensor (None: the scenario's [sensors]).
+        progress, on_tick, keep_rows: as :func:`~.runner.run`.
         trajectory: stream every row into this CSV file (:class:`~.logio.TrajectoryWriter`).
     """
     from ..plant.payloads import PayloadEvent
     from .control_policy import ControlMetrics3D, ControlPolicy3D
+    from .experiments import RunResult, config_record
     from .logio import TrajectoryWriter
     from .metrics import MetricsAccumulator, TrueCoG3D
     from .sensors import PitchSensor, SpeedSensor
@@ -221,7 +234,7 @@ def run_scenario3d(
     weight = plant.robot.total_mass * plant.robot.gravity
     control = None
     if policy is None and sc.control is not None:
-        sensor = PitchSensor.of_scenario(sc)
+        sensor = PitchSensor.of_scenario(sc) if sensor is None else sensor
         speed = SpeedSensor.of_scenario(sc, plant.robot.R)
         policy = ControlPolicy3D(sc.control, controller_robot(sc, plant), sc.dt,
                                  sc.fall_limit, sensor, speed)  # fmt: skip
@@ -263,4 +276,8 @@ def run_scenario3d(
         if guard is not None:  # the measurement guard's dropouts, as in a planar run
             result["control"]["sensor_fault_count"] = guard.fault_count
             result["control"]["sensor_faults"] = fault_records(guard)
-    return Result3D(log, result, plant.robot, sc.plant["mu"], names)
+    record = None
+    if sc.control is not None:  # the scenario's choices and the configuration that ran
+        record = sc.control.settings | config_record(sc.control.config(sc.dt, sc.fall_limit))
+    return RunResult(log, result, getattr(policy, "ctrl", None), plant.robot, sc.plant["mu"],
+                     names, record)  # fmt: skip

@@ -69,12 +69,9 @@ def metric_columns(base: dict) -> tuple[tuple[tuple[str, str], ...], tuple[str, 
     return RUN_COLUMNS, FLOAT_METRICS + ESTIMATE_COLUMNS
 
 
-def _run3d(sc) -> dict[str, Any]:
-    """Run a 3D scenario: its run.json numbers as row columns (the contact event in its own
+def _row3d(res) -> dict[str, Any]:
+    """A 3D scenario's run: its run.json numbers as row columns (the contact event in its own
     columns)."""
-    from ..run.policy import run_scenario3d
-
-    res = run_scenario3d(sc, keep_rows=KEEP_ROWS)
     log, m = res.log, res.metrics
     control = m.get("control", {})
     flat = {**m, **{k: v for k, v in control.items() if not isinstance(v, (list, dict))}}
@@ -98,9 +95,9 @@ def _run3d(sc) -> dict[str, Any]:
 def _run(data: dict, name: str) -> dict[str, Any]:
     """Run one scenario TOML dict: its run.json numbers as row columns."""
     sc = parse_scenario(data, name)
-    if sc.kind == "3d":
-        return _run3d(sc)
     res = run_scenario(sc, keep_rows=KEEP_ROWS)
+    if sc.kind == "3d":
+        return _row3d(res)
     log = res.log
     row: dict[str, Any] = {k: res.metrics.get(k, math.nan) for k in FLOAT_METRICS}
     row.update(status=log.status, error=None, fallen=bool(log.fallen), t_end=log.t_end,
