@@ -1,5 +1,5 @@
-"""What ``twmm run`` and ``twmm compare`` share: the option -> controller-option mapping, the
-summary line, the progress bar and the output checks."""
+"""What ``twmm run`` and ``twmm compare`` share: the controller flags -> the scenario's
+[controller] keys, the one summary line, the progress bar and the output checks."""
 
 from __future__ import annotations
 
@@ -12,9 +12,9 @@ import pytest
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.sim.cli.common import (
     ProgressBar,
+    apply_controller_flags,
     check_file_out,
     check_out,
-    controller_overrides,
     run_label,
     summary_line,
 )
@@ -34,8 +34,14 @@ from twmm_wbc.sim.scenario.parse import load_scenario
         ("exp2", {"arm_task": "cog-qp"}, {"arm_task": "cog-qp"}),  # applied, and recorded
     ],
 )  # fmt: skip
-def test_controller_overrides(scenario, given, options):
-    assert controller_overrides(load_scenario(scenario), given) == options
+def test_controller_flags_set_the_scenarios_controller_keys(scenario, given, options):
+    """The flags given (None: not given) set those [controller] keys and no other."""
+    sc = load_scenario(scenario)
+    flagged = apply_controller_flags(given, sc)
+    assert {k: flagged.controller[k] for k in options} == options
+    assert all(flagged.controller[k] == v for k, v in sc.controller.items() if k not in options)
+    if not options:
+        assert flagged is sc
 
 
 @pytest.mark.parametrize(
@@ -49,9 +55,9 @@ def test_controller_overrides(scenario, given, options):
         ({"arm_task": "hold"}, "scenario.commands.x_cog: the arm task 'hold' does not read"),
     ],
 )
-def test_controller_overrides_rejects_what_would_not_run_as_asked(given, needle):
+def test_controller_flags_refuse_what_would_not_run_as_asked(given, needle):
     with pytest.raises(TwmmInputError, match=re.escape(needle)):
-        controller_overrides(load_scenario("exp1"), given)
+        apply_controller_flags(given, load_scenario("exp1"))
 
 
 def test_run_label_fills_in_the_scenario():
@@ -190,3 +196,15 @@ def test_a_first_run_says_it_compiles_and_a_second_does_not(tmp_path):
     assert cold.count("compiling the numba kernels") == 1, cold
     assert f"short: compiling the numba kernels, {COMPILE_TIME_PLANAR}" in cold
     assert "compiling" not in run("warm")
+
+
+def test_the_one_summary_line_of_a_3d_run_is_the_3d_runners_line():
+    """The summary line of runs on the 3D plant (a controlled one with waypoints, an open-loop
+    one ending in lift-off), from their run.json metrics, as ``twmm run`` printed them before
+    the run jobs were one (``sim/cli/run3d.py``'s ``summary_line3d``, recorded)."""
+    import json
+    from pathlib import Path
+
+    recorded = Path(__file__).resolve().parent / "data" / "summary-lines-3d.json"
+    for run in json.loads(recorded.read_text()):
+        assert summary_line(run["name"], run["metrics"]) == run["line"]

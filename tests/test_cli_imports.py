@@ -1,6 +1,7 @@
 """The ``twmm`` command line's modules import in one direction: no module of ``sim/cli``
 imports (at the top or inside a function) a module that imports it back, directly or
-through others (issue 20: ``run.py <-> run3d.py``, ``model.py <-> model3d.py`` went away)."""
+through others (issue 20: ``run.py <-> run3d.py`` went away with ``run3d.py``, one run job for
+every robot; ``model.py <-> model3d.py`` went away)."""
 
 from __future__ import annotations
 
@@ -74,9 +75,9 @@ def test_the_graph_sees_the_imports_it_must():
     """The walker finds top-level and function-level, absolute and relative imports (a
     check that could not see them would pass on any code)."""
     g = import_graph()
-    assert f"{PACKAGE}.cli.run3d" in g[f"{PACKAGE}.cli.run"]  # from . import run3d, run_planar
+    assert f"{PACKAGE}.cli.compare" in g[f"{PACKAGE}.cli.app"]  # from . import bench, compare, ...
     assert f"{PACKAGE}.scenario.parse" in g[f"{PACKAGE}.cli.run"]  # from ..scenario.parse import
-    assert f"{PACKAGE}.run.policy" in g[f"{PACKAGE}.cli.run3d"]  # inside job()
+    assert f"{PACKAGE}.view.viewer" in g[f"{PACKAGE}.cli.run"]  # inside job()
     assert reaches(g, f"{PACKAGE}.cli.app", f"{PACKAGE}.cli.execute") is not None
 
 

@@ -266,7 +266,7 @@ def test_a_run_shorter_than_the_settling_window(tmp_path, capsys):
 
 def test_a_sensor_fault_ends_the_run_and_run_json_says_so(tmp_path, capsys, monkeypatch):
     from twmm_wbc.control.measurement_guard import GuardConfig
-    from twmm_wbc.sim.cli import run_planar as run_cmd
+    from twmm_wbc.sim.cli import run as run_cmd
     from twmm_wbc.sim.run.sensors import PitchSensor, SignalSpec
 
     real = run_cmd.run_scenario
@@ -512,7 +512,7 @@ def test_two_runs_started_in_the_same_second_get_two_folders(tmp_path, capsys, m
     next free name, runs/<name>-<time>-2; both are complete and their summary lines say
     where they went."""
     from twmm_wbc.sim.cli import common
-    from twmm_wbc.sim.cli import run_planar as run_cmd
+    from twmm_wbc.sim.cli import run as run_cmd
 
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(common, "timestamp", lambda: "20260101-120000")

@@ -3,12 +3,12 @@
 - :mod:`.app`: :func:`main`, the parser with its subcommands (:data:`~.app.COMMANDS`) and the
   error handling (one line ``twmm: error: ...``, exit status 2);
 - :mod:`.model`: ``twmm model`` (the 3D robot's report: :mod:`.model3d`; their text helpers:
-  :mod:`.tables`); :mod:`.run`: ``twmm run``, which hands a scenario to its robot's runner
-  (:mod:`.run_planar`, :mod:`.run3d`) and runs the job by :mod:`.execute`; :mod:`.compare`:
-  ``twmm compare``; :mod:`.bench`: ``twmm bench`` (the options; the benchmarks are
-  :mod:`twmm_wbc.sim.bench`);
-- :mod:`.common`: what run and compare share, among it the mapping of ``--controller`` /
-  ``--cog`` / ``--backend`` to controller options (:func:`~.common.controller_overrides`).
+  :mod:`.tables`); :mod:`.run`: ``twmm run``, one run job for every scenario, run and written
+  by :mod:`.execute`; :mod:`.compare`: ``twmm compare``; :mod:`.bench`: ``twmm bench`` (the
+  options; the benchmarks are :mod:`twmm_wbc.sim.bench`);
+- :mod:`.common`: what run and compare share, among it the controller flags, which set a
+  scenario's ``[controller]`` keys for every robot (:func:`~.common.apply_controller_flags`),
+  and the one summary line (:func:`~.common.summary_line`).
 
 The console script ``twmm`` is :func:`main`; ``python -m twmm_wbc.sim.cli`` runs it too.
 """

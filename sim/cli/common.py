@@ -1,10 +1,13 @@
 # Long file: the one home of what twmm run and compare share (flags, outputs, progress).
-"""What ``twmm run`` and ``twmm compare`` share: the controller options, outputs, progress.
+"""What ``twmm run`` and ``twmm compare`` share: the controller flags, the summary line,
+outputs, progress.
 
 The controller's flags are its option names (``--arm-task`` is ``arm_task``, the scenario key
 ``[controller] arm_task`` and the ``ControllerConfig`` field); the choices come from the
 registries of :mod:`twmm_wbc.control.registry`, so a registered part is a valid value. The mapping
-lives here and only here: :data:`OPTIONS`, :func:`controller_overrides`, :func:`run_label`.
+lives here and only here: :data:`OPTIONS`, :func:`apply_controller_flags` (the flags set the
+scenario's ``[controller]`` keys, for every robot), :func:`run_label`; and the one summary line
+of a run of any robot, :func:`summary_line`.
 """
 
 from __future__ import annotations
@@ -25,9 +28,8 @@ from twmm_wbc.control.config import ARM_TORQUES, ESTIMATOR_AUTO
 from twmm_wbc.control.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from twmm_wbc.errors import TwmmInputError
 
-from ..run.experiments import controller_options
 from ..run.logio import free_name
-from ..scenario.parse import ESTIMATOR_OFF, Scenario, check_controller_choices
+from ..scenario.parse import ESTIMATOR_OFF, Scenario, parse_scenario
 
 
 class _EstimatorChoices:
@@ -107,50 +109,82 @@ def check_value(name: str, value: str) -> str:
     return value
 
 
-def controller_overrides(sc: Scenario, given: dict) -> dict:
-    """Controller options from the flags, checked against the scenario.
+#: the flags the 3D controller has no choice for, and why (refused with a 3D scenario)
+REFUSED_3D = {
+    "qp_fast": "its QP arm task always keeps its solver across ticks",
+}
+#: the scenario's [controller] keys written for the QP arm task: a flag that sets another arm
+#: task drops the file's (the flags replace the task they were written for)
+QP_KEYS = ("qp_backend", "qp_fast")
+
+
+def _flag_text(name: str) -> str:
+    return flag(name) if name != "qp_fast" else "--qp-fast / --no-qp-fast"
+
+
+def controller_flags(args) -> dict:
+    """The controller flags given on the command line: option name -> value (a
+    :class:`argparse.Namespace`, or a dict of them; None values are not given)."""
+    get = args.get if isinstance(args, dict) else (lambda n: getattr(args, n, None))
+    given = {n: get(n) for n in (*OPTIONS, "qp_fast")}
+    return {n: v for n, v in given.items() if v is not None}
+
+
+def apply_controller_flags(args, sc: Scenario) -> Scenario:
+    """The scenario with the command line's controller flags, for every robot: ``--balancer``,
+    ``--arm-task``, ``--coupling``, ``--arm-torque``, ``--qp-backend``, ``--qp-fast`` and
+    ``--estimator`` set its ``[controller]`` keys of the same name, checked as the file's are
+    (the error naming the flag); a flag that sets the arm task drops the file's QP keys
+    unless it sets ``cog-qp``. A flag the 3D controller has no choice for (``--qp-fast``), or
+    any with an open-loop torque schedule, is refused.
 
     Args:
-        sc: the scenario the options override.
-        given: option name -> value of the flags given (None values are ignored).
+        args: the parsed command line (or a dict of option name -> value).
+        sc: the scenario.
 
     Returns:
-        The options that override the scenario's [controller] table.
+        ``sc`` itself when no flag is given, else the scenario parsed again with them.
 
     Raises:
-        TwmmInputError: a value that is not allowed, or a combination that would not do what
-            it says (a QP option without the QP arm task, CoG commands to a task without CoG).
+        TwmmInputError: naming the flag and why.
     """
-    out = {k: v for k, v in given.items() if v is not None}
-    for name, value in out.items():
-        if name != "qp_fast":
-            check_value(name, value)
-    merged = dict(sc.controller, **out)
-    # which explicit settings to check: the flags, and the scenario's own keys unless the
-    # flags replace the arm task they were written for
-    named = {k: f"scenario.controller.{k}" for k in sc.source.get("controller", {})}
-    if "arm_task" in out:
-        named = {k: v for k, v in named.items() if k not in ("qp_backend", "qp_fast")}
-    named.update({k: flag(k) for k in out})
-    check_controller_choices(merged, named, sc.commands, sc.initial)
-    if out.get("estimator") == ESTIMATOR_OFF:
-        out["estimator"] = None
-    return out
+    given = controller_flags(args)
+    if not given:
+        return sc
+    for name in given:
+        if name in REFUSED_3D and sc.kind == "3d":
+            raise TwmmInputError(f"{_flag_text(name)}: sets the planar controller; a 3D "
+                                 f"scenario's ({sc.robot!r}): {REFUSED_3D[name]}; drop "
+                                 "the flag")  # fmt: skip
+    if not sc.controlled:
+        raise TwmmInputError(
+            f"{_flag_text(next(iter(given)))}: sets the controller; this 3D scenario is an "
+            "open-loop torque schedule ([commands] tau_r, tau_l, arm), it has none"
+        )
+    data = dict(sc.source)
+    table = dict(data.get("controller", {}))
+    if given.get("arm_task", "cog-qp") != "cog-qp":
+        table = {k: v for k, v in table.items() if k not in QP_KEYS}
+    data["controller"] = {**table, **given}
+    try:
+        return parse_scenario(data, sc.name, sc.base)
+    except TwmmInputError as exc:  # the file's message, by the flag where it is the flag's
+        text = str(exc)
+        for n in given:
+            key = f"scenario.controller.{n}"
+            if text.startswith(key):
+                raise TwmmInputError(flag(n) + text[len(key) :]) from None
+        raise
 
 
-def run_options(sc: Scenario, overrides: dict) -> dict:
-    """The options a run of ``sc`` with ``overrides`` uses (for its record)."""
-    return dict(controller_options(sc), **overrides)
-
-
-def run_label(sc: Scenario, overrides: dict) -> str:
-    """The name of one run of a comparison, e.g. ``backstepping/cog``: its balancer and arm
-    task (the scenario's where the run does not override them), and its estimator when a
-    flag chose it (``backstepping/cog/none``)."""
-    options = dict(sc.controller, **overrides)
+def run_label(sc: Scenario, given: dict) -> str:
+    """The name of one run of a comparison, of any robot, e.g. ``backstepping/cog``: its
+    balancer and arm task (the scenario's where the flags ``given`` do not set them), and its
+    estimator when a flag chose it (``backstepping/cog/none``)."""
+    options = dict(sc.controller, **given)
     label = f"{options['balancer']}/{options['arm_task']}"
-    if "estimator" in overrides:  # a comparison of estimators (twmm compare --estimator)
-        label += f"/{overrides['estimator'] or ESTIMATOR_OFF}"
+    if "estimator" in given:  # a comparison of estimators (twmm compare --estimator)
+        label += f"/{given['estimator'] or ESTIMATOR_OFF}"
     return label
 
 
@@ -262,32 +296,93 @@ def status_text(status: str, t_end: float | None, wheel: str | None = None) -> s
     return status.upper() + of + ("" if t_end is None else f" at {t_end:.3f} s")
 
 
-def summary_line(name: str, m: dict, status: str | None = None,
-                 t_end: float | None = None) -> str:  # fmt: skip
-    """One line for stdout: how the run ended, its settled metrics, its whole-run metrics.
+def _fmt(value, scale: float = 1.0, digits: str = ".3g") -> str:
+    return "n/a" if value is None else f"{value * scale:{digits}}"
 
-    For example ``exp1: balanced; after 1.0 s: pitch max 0.093 deg, ...; whole run: pitch
-    max 0.127 deg, ..., travel 4.96 m``.
 
-    Args:
-        name: the run's name.
-        m: its metrics (:func:`~twmm_wbc.sim.run.metrics.compute_metrics`); NaN ones are left out.
-        status: ``"balanced"``, ``"fallen"`` or ``"sensor-fault"`` (None: from
-            ``m["fallen"]``).
-        t_end: when the run ended [s], said for a run that did not balance to its end.
-    """
-    if status is None:
-        status = "fallen" if m["fallen"] else "balanced"
+def _tracking_text(m: dict) -> list[str]:
+    """The tracking errors of a run on the sagittal plant: the settled ones and the whole
+    run's."""
     settle = m.get("settle_s")
     settled = _values(m, SETTLED_KEYS)
     head = "settled" if settle is None else f"after {settle:.1f} s"
     if not settled:
         short = "shorter than the" in (m.get("metrics_note") or "")
         settled = ["none, the run is shorter" if short else "none"]
-    parts = [status_text(status, t_end), f"{head}: " + ", ".join(settled)]
+    parts = [f"{head}: " + ", ".join(settled)]
     whole = _values(m, WHOLE_RUN_KEYS)
     if whole:
         parts.append("whole run: " + ", ".join(whole))
+    return parts
+
+
+def _ground_text(m: dict) -> str:
+    """The pitch, the wheels' normal forces and torque, the travel and the final pose of a
+    run on a 3D plant."""
+    pose = m["final_pose"]
+    return (f"max |q0| {m['q0_max_abs_deg']:.2f} deg, min N_r {m['N_r_min']:.1f} N, min N_l "
+            f"{m['N_l_min']:.1f} N, peak wheel torque {m['tau_wheel_peak']:.2f} N m, travel "
+            f"{m['base_travel_m']:.2f} m (path {m['path_length_m']:.2f} m), final pose "
+            f"x {pose['x']:.2f} m, y {pose['y']:.2f} m, psi {pose['psi_deg']:.1f} deg")  # fmt: skip
+
+
+def control_summary(m: dict) -> str:
+    """The tracking figures of a controlled 3D run (its ``metrics.control``)."""
+    parts = [f"w err RMS {_fmt(m['w_err_rms'])} rad/s"]
+    if m["mode"] == "velocity":
+        parts.append(f"v err RMS {_fmt(m['v_err_rms'])} m/s")
+    parts[-1] += f" (after {m['after_s']:g} s)"
+    parts.append(f"max |q0 - q0_cmd| {m['pitch_err_max_deg']:.3g} deg")
+    parts.append(f"min N {m['N_min_share_of_static']:.2f} of static")
+    if m["cog_err_rms_mm"] is not None:
+        parts.append(f"CoG RMS {m['cog_err_rms_mm']:.3g} mm")
+    if "waypoints" in m:
+        wp = m["waypoints"]
+        closest = ", ".join(f"{d:.0f}" for d in wp["closest_mm"])
+        parts.append(f"waypoints closest {closest} mm, final {wp['final_mm']:.0f} mm, max |q0 - "
+                     f"q0_eq| {wp['pitch_dev_max_deg']:.2f} deg")  # fmt: skip
+    for i, w in enumerate(m["ee_windows"]):
+        rot = w.get("rot_err_rms_deg")
+        turn = "" if rot is None else f" and {_fmt(rot)} deg"
+        parts.append(f"EE[{i}] {w['frame']} RMS {_fmt(w['err_rms_mm'])} mm{turn} from "
+                     f"{w['settled']:g} s")  # fmt: skip
+    source = m.get("speed_source", "truth")
+    if source != "truth":  # the speed read (the default on MuJoCo), its slip flags
+        slip = m.get("slip_ticks")
+        flagged = "" if slip is None else f" (encoders distrusted {slip} ticks)"
+        parts.append(f"v read from {source}{flagged}")
+    if m.get("traction_limited_ticks") is not None:
+        parts.append(f"traction cap limited {m['traction_limited_ticks']} ticks")
+    return ", ".join(parts)
+
+
+def summary_line(name: str, m: dict, status: str | None = None,
+                 t_end: float | None = None) -> str:  # fmt: skip
+    """One line for stdout about a run of any robot: how it ended, then each part for which
+    its metrics have the data, ``; ``-separated.
+
+    For example ``exp1: balanced; after 1.0 s: pitch max 0.093 deg, ...; whole run: pitch
+    max 0.127 deg, ..., travel 4.96 m`` (the sagittal plant's tracking errors) or ``v-step:
+    balanced; max |q0| 1.21 deg, min N_r ...; w err RMS ...`` (a 3D plant's normal forces and
+    pose, and a controlled run's tracking figures, ``metrics.control``).
+
+    Args:
+        name: the run's name.
+        m: its metrics (:func:`~twmm_wbc.sim.run.metrics.compute_metrics`); NaN ones are left out.
+        status: ``"balanced"``, ``"fallen"``, ``"sensor-fault"``, ``"slip"``, ``"lift-off"``
+            (None: the metrics', else from ``m["fallen"]``).
+        t_end: when the run ended [s], said for a run that did not balance to its end (None:
+            the metrics').
+    """
+    if status is None:
+        status = m.get("status") or ("fallen" if m["fallen"] else "balanced")
+    parts = [status_text(status, m.get("t_end") if t_end is None else t_end, m.get("wheel"))]
+    if "settle_s" in m or any(k in m for k, *_ in SETTLED_KEYS):
+        parts += _tracking_text(m)
+    if "N_r_min" in m:
+        parts.append(_ground_text(m))
+    if "control" in m:
+        parts.append(control_summary(m["control"]))
     return f"{name}: " + "; ".join(parts)
 
 

@@ -1,6 +1,7 @@
 """``twmm compare SCENARIO --balancer a,b --arm-task cog,cog-qp --estimator none,auto``: one
-scenario, several controllers, for every robot (a controlled 3D scenario's runs take the
-flags as ``twmm run`` does: :func:`~.run3d.apply_controller_flags`).
+scenario, several controllers, for every robot: each run takes the flags as ``twmm run`` does
+(:func:`~.common.apply_controller_flags`) and runs by the one entry point
+(:func:`~twmm_wbc.sim.run.experiments.run_scenario`).
 
 Runs every combination of the listed balancers, arm tasks and estimators, prints a summary line
 for each, and writes ``comparison.md``, ``comparison.csv`` and ``overlay.png`` into ``--out``
@@ -22,14 +23,16 @@ from ..run.experiments import run_scenario
 from ..run.logio import Outputs, writing
 from ..scenario.parse import BUILTIN, BUILTIN_3D, load_scenario
 from .common import (
+    COMPILE_TIME_3D,
     COMPILE_TIME_PLANAR,
     OPTIONS,
     SUMMARY_KEYS,
     ProgressBar,
     add_controller_arguments,
+    apply_controller_flags,
     check_out,
     check_value,
-    controller_overrides,
+    controller_flags,
     default_out,
     flag,
     run_label,
@@ -131,25 +134,22 @@ def run(args: argparse.Namespace) -> int:
     grid = [{}]
     for axis in AXES:
         grid = [dict(g, **{axis: v}) for g in grid for v in _split(axis, getattr(args, axis))]
-    # every combination is checked before the first one runs
-    if sc.kind == "3d":  # (a flag on an open-loop schedule is refused naming the flag)
-        runs_overrides = [_scenario3d(args, sc, dict(fixed, **g)) for g in grid]
-        if not sc.controlled:
-            raise TwmmInputError(
-                f"{args.scenario}: twmm compare compares controllers; this 3D scenario is an "
-                "open-loop torque schedule (give it controller commands, e.g. [commands] v)"
-            )
-    else:
-        runs_overrides = [controller_overrides(sc, dict(fixed, **g)) for g in grid]
+    # every combination is checked before the first one runs (a flag on an open-loop
+    # schedule is refused naming the flag)
+    givens = [controller_flags(dict(fixed, **g)) for g in grid]
+    flagged = [apply_controller_flags(given, sc) for given in givens]
+    if not sc.controlled:
+        raise TwmmInputError(
+            f"{args.scenario}: twmm compare compares controllers; this 3D scenario is an "
+            "open-loop torque schedule (give it controller commands, e.g. [commands] v)"
+        )
+    runs = [(run_label(sc, given), f) for given, f in zip(givens, flagged, strict=True)]
     out = Path(args.out) if args.out else default_out(f"compare-{sc.name}")
     check_out(out)
     with Outputs() as outs:
         try:
             tmp = outs.folder(out, "--out", next_free=not args.out)
-            if sc.kind == "3d":
-                _compare3d(tmp, sc.name, runs_overrides)
-            else:
-                _compare_planar(tmp, sc, runs_overrides)
+            _compare(tmp, sc, runs)
             outs.commit()
             out = outs.final_folder(tmp)
         except OSError as exc:
@@ -160,58 +160,23 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _compare_planar(folder: Path, sc, runs_overrides: list[dict]) -> None:
-    """Run the planar scenario with each set of controller overrides, print its summary
-    line, write the comparison into ``folder``."""
-    rows, runs = [], {}
-    for overrides in runs_overrides:
-        label = run_label(sc, overrides)
-        bar = ProgressBar(label, sc.duration)
+def _compare(folder: Path, sc, runs: list[tuple[str, object]]) -> None:
+    """Run each (label, scenario) of a comparison, print its summary line, write the
+    comparison into ``folder`` (the table's columns: a planar comparison's, or
+    :data:`KEYS_3D` of a 3D one)."""
+    spatial = sc.kind == "3d"
+    rows, logs = [], {}
+    for label, flagged in runs:
+        bar = ProgressBar(label, flagged.duration)
         try:
-            with bar.compiling(COMPILE_TIME_PLANAR):
-                res = run_scenario(sc, progress=bar, **overrides)
+            with bar.compiling(COMPILE_TIME_3D if spatial else COMPILE_TIME_PLANAR):
+                res = run_scenario(flagged, progress=bar)
         finally:
             bar.done()
-        runs[label] = res.log.columns
-        rows.append({"run": label, **res.metrics, "status": res.log.status,
-                     "step_us": 1e6 * res.log.mean_step_time})  # fmt: skip
-        print(summary_line(label, res.metrics, res.log.status, res.log.t_end))
-    _write_comparison(folder, sc.name, rows, runs)
-
-
-def _scenario3d(args: argparse.Namespace, sc, given: dict):
-    """The 3D scenario of one combination: the flags set as ``twmm run`` sets them.
-
-    Raises:
-        TwmmInputError: a flag the 3D scenario cannot take (an open-loop torque schedule has
-            no controller), naming it.
-    """
-    from .run3d import apply_controller_flags
-
-    ns = argparse.Namespace(**{**vars(args), **given})
-    return apply_controller_flags(ns, sc)
-
-
-def _compare3d(folder: Path, name: str, scenarios: list) -> None:
-    """Run each 3D scenario of a comparison, print its summary line, write the comparison
-    into ``folder``."""
-    from .common import COMPILE_TIME_3D
-    from .run3d import summary_line3d
-
-    rows, runs = [], {}
-    for sc in scenarios:
-        s = sc.control.settings
-        label = f"{s['balancer']}/{s['arm_task']}"
-        bar = ProgressBar(label, sc.duration)
-        try:
-            with bar.compiling(COMPILE_TIME_3D):
-                res = run_scenario(sc, progress=bar)
-        finally:
-            bar.done()
-        runs[label] = res.log.columns
+        logs[label] = res.log.columns
         control = {k: v for k, v in res.metrics.get("control", {}).items()
                    if not isinstance(v, (list, dict))}  # fmt: skip
         rows.append({"run": label, **res.metrics, **control, "status": res.log.status,
-                     "t_end": res.log.t_end})  # fmt: skip
-        print(summary_line3d(label, res))
-    _write_comparison(folder, name, rows, runs, ["run", "status", *KEYS_3D])
+                     "t_end": res.log.t_end, "step_us": 1e6 * res.log.mean_step_time})  # fmt: skip
+        print(summary_line(label, res.metrics))
+    _write_comparison(folder, sc.name, rows, logs, ["run", "status", *KEYS_3D] if spatial else None)

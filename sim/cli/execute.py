@@ -1,7 +1,7 @@
 """What every ``twmm run`` shares, for every robot: the job a runner builds and its execution.
 
-A runner (:data:`.run.RUNNERS`: :mod:`.run_planar`, :mod:`.run3d`) turns a loaded scenario
-and the command line into a :class:`RunJob`: how to simulate it, what run.json, the figure,
+The run job (:func:`.run.job`, one for every robot) turns a loaded scenario and the command
+line into a :class:`RunJob`: how to simulate it, what run.json, the figure,
 the HTML and the summary line say. :func:`execute_run` does the rest the same way for every
 robot: it checks every output location and makes its staging place before the simulation
 starts, streams the trajectory into the staging folder as the run goes (memory stays flat
@@ -25,6 +25,7 @@ from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
 
+from ..run.experiments import config_record
 from ..run.logio import Outputs, write_json, writing
 from .common import Invocation, ProgressBar, check_file_out, check_out, default_out
 
@@ -56,15 +57,6 @@ class RunJob:
     html: Callable[[object, Path], None]
     summary: Callable[[object], str]
     compile_time: str
-
-
-def config_record(config) -> dict:
-    """A controller configuration for run.json (planar or 3D): every field, the gains as
-    their fields, the parts by their registered name."""
-    out = {f.name: getattr(config, f.name) for f in dataclasses.fields(config)}
-    if hasattr(config, "part_names"):
-        out.update(config.part_names())
-    return {k: dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v for k, v in out.items()}
 
 
 class RealTimePacer:

@@ -1,30 +1,39 @@
-"""``twmm run SCENARIO``: one scenario, for every robot, with its outputs on disk.
+"""``twmm run SCENARIO``: one scenario, of any robot, with its outputs on disk.
 
-The entry loads the scenario and hands it to its robot's runner (:data:`RUNNERS`, by the
-scenario's ``kind``: :mod:`.run_planar` for the paper's planar robot, :mod:`.run3d` for a
-scenario with ``robot = NAME``); the runner gives a :class:`~.execute.RunJob`, which
-:func:`~.execute.execute_run` runs and writes the same way for every robot: ``trajectory.csv``,
-``run.json`` and ``figure.png`` into ``--out`` (default ``runs/<name>-<timestamp>``, ``-2``,
-``-3``, ... when another run took it), atomically; ``--html FILE`` adds a meshcat recording,
-``--meshcat`` streams the run live. The flags mean the same for every robot; a flag a robot's
-controller lacks is refused with a message naming it (:mod:`.run3d`).
+One run job for every scenario (:func:`job`): the controller flags set the scenario's
+``[controller]`` keys (:func:`~.common.apply_controller_flags`, the error naming the flag), the
+one entry point :func:`~twmm_wbc.sim.run.experiments.run_scenario` runs it on its plant, and
+:func:`~.execute.execute_run` writes ``trajectory.csv``, ``run.json`` (:func:`run_record`) and
+``figure.png`` into ``--out`` (default ``runs/<name>-<timestamp>``, ``-2``, ``-3``, ... when
+another run took it), atomically; ``--html FILE`` adds a meshcat recording, ``--meshcat``
+streams the run live. The summary line is :func:`~.common.summary_line`'s. Only the views
+differ by plant: the sagittal plant's figure and viewer, or the 3D plant's (path from above,
+normal forces with the mu lines). A run that ends in ``slip``, ``lift-off``, a fall or a
+sensor fault is not an error (exit status 0): the summary line says how and when it ended.
 """
 
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
+import dataclasses
+import math
+from pathlib import Path
 
-from ..scenario.parse import BUILTIN, BUILTIN_3D, load_scenario
-from . import run3d, run_planar
-from .common import add_controller_arguments
+from twmm_wbc.errors import TwmmInputError
+
+from ..run.experiments import RunResult, run_scenario
+from ..run.logio import column_units
+from ..scenario.parse import BUILTIN, BUILTIN_3D, Scenario, load_scenario
+from .common import (
+    COMPILE_TIME_3D,
+    COMPILE_TIME_PLANAR,
+    add_controller_arguments,
+    apply_controller_flags,
+    summary_line,
+)
 from .execute import RunJob, execute_run
 
-#: The runner of each kind of scenario (``Scenario.kind``): ``job(args, scenario) -> RunJob``.
-RUNNERS: dict[str, Callable[[argparse.Namespace, object], RunJob]] = {
-    "planar": run_planar.job,
-    "3d": run3d.job,
-}
+__all__ = ["FALL_LIMIT_DECIMALS", "add_arguments", "job", "run", "run_record"]
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -40,11 +49,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     add_controller_arguments(p)
     p.epilog = (
-        "The controller flags mean the same for every robot: with a controlled 3D scenario, "
-        "--balancer, --arm-task, --coupling, --arm-torque, --qp-backend and --estimator set its "
-        "[controller] keys of the same name; --qp-fast / --no-qp-fast (a choice the 3D "
-        "controller does not have) is refused with a 3D scenario, as is any controller flag "
-        "with an open-loop torque schedule."
+        "The controller flags mean the same for every robot: --balancer, --arm-task, "
+        "--coupling, --arm-torque, --qp-backend, --qp-fast / --no-qp-fast and --estimator set "
+        "the scenario's [controller] keys of the same name, checked as the file's are; "
+        "--qp-fast / --no-qp-fast (a choice the 3D controller does not have) is refused with "
+        "a 3D scenario, as is any controller flag with an open-loop torque schedule."
     )
     p.add_argument("--html", help="also record the run as a meshcat animation (HTML file)")
     p.add_argument(
@@ -70,14 +79,126 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )  # fmt: skip
 
 
+#: The decimals of a 3D run.json's ``fall_limit_deg``: the scenario's degrees, back from the
+#: radians the run used (30 deg is 30.0, not 29.999999999999996).
+FALL_LIMIT_DECIMALS = 9
+
+
+def run_record(sc: Scenario, res: RunResult) -> dict:
+    """What run.json says about a run of any scenario (the package versions and the
+    invocation are added when it is written).
+
+    Every run: scenario, controller (:attr:`~twmm_wbc.sim.run.experiments.RunResult.
+    controller_record`: the configuration that ran, every gain with it; None: an open-loop
+    schedule), status ("balanced" | "fallen" | "sensor-fault" | "slip" | "lift-off"), t_end
+    [s], metrics (a controlled 3D run's tracking figures in metrics.control), rows (of
+    trajectory.csv), figure_stride (1: the figure and the HTML show every tick),
+    saturated_steps, units (trajectory.csv's column -> unit). A run on a 3D plant adds kind
+    ("3d"), robot, policy, wheel, contact_event (the plant's first: status, t, wheel), mu,
+    engine (:mod:`twmm_wbc.sim.plant.engines`), fall_limit_deg [deg] and the columns; a run on
+    the sagittal plant fallen, the controller's timing (mean_controller_step_us, steady state;
+    controller_first_ticks and controller_first_ticks_ms: their count and wall time, where
+    numba compiles the kernels on a cold cache) and the measurement guard's dropouts
+    (sensor_fault_count, sensor_faults: t [s], fields, kind, duration [s]).
+    """
+    log, spatial = res.log, sc.kind == "3d"
+    out: dict = {"scenario": sc.source | {"name": sc.name}}
+    if spatial:
+        out.update(kind="3d", robot=sc.robot, policy="3D whole-body controller"
+                   if sc.control is not None else "open-loop torque schedule")  # fmt: skip
+    out.update(controller=res.controller_record, status=log.status, t_end=log.t_end)
+    if spatial:
+        out.update(wheel=log.wheel, contact_event=log.event)
+    out["metrics"] = res.metrics
+    if spatial:
+        out.update(
+            mu=res.mu,
+            engine=sc.plant["engine"],
+            fall_limit_deg=round(math.degrees(sc.fall_limit), FALL_LIMIT_DECIMALS),
+        )
+    else:
+        out["fallen"] = log.fallen
+    out.update(rows=log.rows, figure_stride=log.stride, saturated_steps=log.saturated_steps)
+    if spatial:
+        out["columns"] = res.columns
+    else:
+        out.update(mean_controller_step_us=1e6 * log.mean_step_time,
+                   controller_first_ticks=log.first_ticks,
+                   controller_first_ticks_ms=1e3 * log.first_ticks_time,
+                   sensor_fault_count=log.fault_count, sensor_faults=log.faults)  # fmt: skip
+    out["units"] = column_units(res.columns)
+    return out
+
+
+def job(args: argparse.Namespace, sc: Scenario) -> RunJob:
+    """The run of ``sc``, of any robot, with the command line's controller flags.
+
+    Raises:
+        TwmmInputError: a flag that does not fit the scenario (a value not allowed, a QP
+            option without the QP arm task, a CoG command to a task that reads none, a flag
+            the 3D controller has no choice for, any controller flag with an open-loop
+            torque schedule), an ``--engine`` with a planar scenario, or one that is not one
+            of :data:`~twmm_wbc.sim.plant.engines.ENGINES` or not installed; naming the flag.
+    """
+    sc = apply_controller_flags(args, sc)
+    engine = getattr(args, "engine", None)
+    spatial = sc.kind == "3d"
+    if engine is not None and not spatial:
+        raise TwmmInputError(
+            "--engine: sets a 3D scenario's physics engine (robot = ...); a planar scenario "
+            "runs on the planar plant only (for MuJoCo, run its 3D twin, e.g. exp1-z1)"
+        )
+    if engine is not None:
+        from ..plant.engines import check_engine
+
+        sc = dataclasses.replace(sc, plant=sc.plant | {"engine": check_engine(engine, "--engine")})
+
+    def viewer(host: str):  # (keeps meshcat's own URL lines off stdout)
+        if spatial:
+            from ..scenario.robots import load_robot3d
+            from ..view.viewer import LiveViewer3D
+
+            return LiveViewer3D(load_robot3d(sc.robot), host=host)
+        from twmm_wbc import load_robot
+
+        from ..view.sagittal_viewer import LiveViewer
+
+        return LiveViewer(load_robot().planar, host=host)
+
+    def plot(res: RunResult, path: Path) -> None:
+        if spatial:
+            from ..view.plots import plot_run3d
+
+            waypoints = sc.control.waypoints if sc.control is not None else ()
+            plot_run3d(res.log.columns, path, mu=res.mu, title=f"{sc.name} ({sc.robot})",
+                       event=res.log.event, waypoints=waypoints)  # fmt: skip
+            return
+        from ..view.sagittal_plots import plot_run
+
+        plot_run(res.log.columns, path, title=f"{sc.name}")
+
+    def html(res: RunResult, path: Path) -> None:
+        if spatial:
+            from ..view.viewer import record_html3d as record
+        else:
+            from ..view.sagittal_viewer import record_html as record
+        record(res.robot, res.log.columns, path)
+
+    return RunJob(
+        name=sc.name, duration=sc.duration, viewer=viewer,
+        simulate=lambda **kw: run_scenario(sc, **kw),
+        record=lambda res: run_record(sc, res), plot=plot, html=html,
+        summary=lambda res: summary_line(sc.name, res.metrics),
+        compile_time=COMPILE_TIME_3D if spatial else COMPILE_TIME_PLANAR,
+    )  # fmt: skip
+
+
 def run(args: argparse.Namespace) -> int:
-    """Run the scenario by its robot's runner, write its outputs, print its summary line;
-    return 0.
+    """Run the scenario, write its outputs, print its summary line; return 0.
 
     Raises:
         TwmmInputError: a bad scenario or option, an output that cannot be written (an
             existing ``--out``, a folder that is missing or not writable, a write that fails);
             nothing is left behind then.
     """
-    sc = load_scenario(args.scenario)
-    return execute_run(args, RUNNERS[sc.kind](args, sc))
+    return execute_run(args, job(args, load_scenario(args.scenario)))

@@ -173,8 +173,8 @@ class Scenario:
 
     @property
     def kind(self) -> str:
-        """The runner (:data:`twmm_wbc.sim.cli.run.RUNNERS`): ``"planar"`` on the sagittal
-        plant, ``"3d"`` on a 3D one."""
+        """The plant it runs on (:func:`twmm_wbc.sim.run.experiments.run_scenario`): ``"planar"``
+        on the sagittal plant, ``"3d"`` on a 3D one."""
         return "planar" if self.engine == SAGITTAL else "3d"
 
     @property

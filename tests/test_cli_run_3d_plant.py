@@ -1,4 +1,7 @@
-"""``twmm run`` of 3D scenarios (issue 12): outputs, statuses, exit status 2 on bad keys."""
+"""``twmm run`` (``sim/cli/run.py``, one run job for every robot) of scenarios on a 3D plant
+(issue 12): outputs, statuses, exit status 2 on bad keys; the controller flags on them
+(``sim/cli/common.py``: ``apply_controller_flags``). In the default suite (``test_cli_run.py``,
+the sagittal plant's, is slow)."""
 
 from __future__ import annotations
 
@@ -185,7 +188,7 @@ def _flags(**given) -> argparse.Namespace:
 def test_the_shared_controller_flags_set_a_3d_scenarios_controller():
     """--arm-task, --coupling, --arm-torque, --qp-backend mean for a controlled 3D scenario
     what its [controller] keys of the same name do (the file's other keys kept)."""
-    from twmm_wbc.sim.cli.run3d import apply_controller_flags
+    from twmm_wbc.sim.cli.common import apply_controller_flags
     from twmm_wbc.sim.scenario.parse import load_scenario
 
     sc = load_scenario("exp1-z1")
@@ -203,7 +206,7 @@ def test_the_shared_controller_flags_set_a_3d_scenarios_controller():
 def test_the_estimator_flag_sets_a_3d_scenarios_estimator():
     """--estimator (refused for 3D before issue 21) sets [controller] estimator: "none" gives
     a controller without one, "payload-rls" names it; the file's default is "auto"."""
-    from twmm_wbc.sim.cli.run3d import apply_controller_flags
+    from twmm_wbc.sim.cli.common import apply_controller_flags
     from twmm_wbc.sim.scenario.parse import load_scenario
 
     sc = load_scenario("exp1-z1")
@@ -235,7 +238,7 @@ def test_the_estimator_flag_sets_a_3d_scenarios_estimator():
 )
 def test_a_flag_the_3d_controller_lacks_is_refused_naming_it(scenario, given, needle):
     from twmm_wbc.errors import TwmmInputError
-    from twmm_wbc.sim.cli.run3d import apply_controller_flags
+    from twmm_wbc.sim.cli.common import apply_controller_flags
     from twmm_wbc.sim.scenario.parse import load_scenario
 
     with pytest.raises(TwmmInputError) as info:
@@ -300,7 +303,7 @@ def test_arm_task_flag_is_accepted_for_panda_pick():
     backend), and a controller that builds it."""
     from twmm_wbc.control.cog_qp import SpatialQPCoGTask, default_qp_backend
     from twmm_wbc.control.controller import Controller
-    from twmm_wbc.sim.cli.run3d import apply_controller_flags
+    from twmm_wbc.sim.cli.common import apply_controller_flags
     from twmm_wbc.sim.scenario.parse import load_scenario
     from twmm_wbc.sim.scenario.robots import load_robot3d
 
@@ -341,7 +344,7 @@ def test_a_controller_flag_keeps_a_preset_path_relative_to_the_file(tmp_path, mo
     """A scenario naming its robot by a preset file next to it (``robot = "my-z1.toml"``), run
     from another folder with a controller flag: the flag's re-read of the file starts from the
     file's folder, as the first read did."""
-    from twmm_wbc.sim.cli.run3d import apply_controller_flags
+    from twmm_wbc.sim.cli.common import apply_controller_flags
     from twmm_wbc.sim.scenario.parse import load_scenario
 
     folder = tmp_path / "study"
