@@ -1,7 +1,7 @@
 """The ``twmm`` command line's modules import in one direction: no module of ``sim/cli``
 imports (at the top or inside a function) a module that imports it back, directly or
-through others (issue 20: ``run.py <-> run3d.py`` went away with ``run3d.py``, one run job for
-every robot; ``model.py <-> model3d.py`` went away)."""
+through others (issue 20: ``run.py <-> run3d.py`` and ``model.py <-> model3d.py`` went away with
+``run3d.py`` and ``model3d.py``: one run job and one ``twmm model`` for every robot)."""
 
 from __future__ import annotations
 

@@ -2,9 +2,9 @@
 
 - :mod:`.app`: :func:`main`, the parser with its subcommands (:data:`~.app.COMMANDS`) and the
   error handling (one line ``twmm: error: ...``, exit status 2);
-- :mod:`.model`: ``twmm model`` (the 3D robot's report: :mod:`.model3d`; their text helpers:
-  :mod:`.tables`); :mod:`.run`: ``twmm run``, one run job for every scenario, run and written
-  by :mod:`.execute`; :mod:`.compare`: ``twmm compare``; :mod:`.bench`: ``twmm bench`` (the
+- :mod:`.model`: ``twmm model``, for every robot (the reports' text: :mod:`.tables`);
+  :mod:`.run`: ``twmm run``, one run job for every scenario, run and written by
+  :mod:`.execute`; :mod:`.compare`: ``twmm compare``; :mod:`.bench`: ``twmm bench`` (the
   options; the benchmarks are :mod:`twmm_wbc.sim.bench`);
 - :mod:`.common`: what run and compare share, among it the controller flags, which set a
   scenario's ``[controller]`` keys for every robot (:func:`~.common.apply_controller_flags`),
