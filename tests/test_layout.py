@@ -16,7 +16,6 @@ PENDING = {
     "twmm_wbc/robot/planar.py",
     "twmm_wbc/robot/robot.py",
     "twmm_wbc/control/planar_estimation.py",
-    "twmm_wbc/control/inertial_estimation.py",
     "twmm_wbc/planning/reach.py",
 }
 SOURCES = sorted(
