@@ -13,7 +13,6 @@ LONG = 400
 #: Long modules their owners are restructuring on other branches of issue #20 (one model
 #: layer, the estimators, the velocity loop and reach): each gets its split or its reason there.
 PENDING = {
-    "twmm_wbc/robot/planar.py",
     "twmm_wbc/robot/robot.py",
     "twmm_wbc/control/planar_estimation.py",
     "twmm_wbc/planning/reach.py",

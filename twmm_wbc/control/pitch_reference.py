@@ -15,7 +15,7 @@ import math
 from collections.abc import Sequence
 
 from ..compiled.kernels import slow_coordinates
-from ..robot.planar import cog_equilibrium_pitch, cog_equilibrium_rates
+from ..robot.equilibrium import cog_equilibrium_pitch, cog_equilibrium_rates
 from ..robot.state import State
 from ..validation import as_scalar
 from .command import Command

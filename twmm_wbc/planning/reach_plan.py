@@ -44,7 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import TwmmInputError
-from ..robot.planar import cog_equilibrium_pitch, cog_equilibrium_rates
+from ..robot.equilibrium import cog_equilibrium_pitch, cog_equilibrium_rates
 from ..robot.robot import Robot
 from ..validation import as_vector, positive
 

@@ -1,3 +1,4 @@
+# Long file: one class, PlanarRobot, whose methods are the model's queries (each a few lines).
 """The planar robot: the (x, pitch)-root Pinocchio model of a robot whose arm moves in its
 sagittal plane, and the quantities the sagittal plant, the planar compiled paths and the planar
 estimators need.
@@ -10,10 +11,6 @@ floating-pitch root (:mod:`twmm_wbc.robot.planar_assembly`) and sets up the redu
 reduced dynamics, the arm CoG (:mod:`twmm_wbc.robot.cog`), the VDIP, a payload, the static
 equilibrium and a parameter table. The names of those modules that other code uses are importable
 from here as well.
-
-(Over 400 lines on purpose: :class:`PlanarRobot` is one object whose methods are the model's
-queries, each a few lines delegating to a kernel or to Pinocchio; splitting the class would
-scatter them.)
 """
 
 from __future__ import annotations
@@ -38,6 +35,7 @@ from .description import (
     parse_urdf,
     read_urdf,
 )
+from .equilibrium import cog_equilibrium_pitch, cog_equilibrium_rates  # noqa: F401 (re-exported)
 from .planar_assembly import AXLE_FRAME, BASE_JOINT, PITCH_JOINT, assemble
 from .planar_chart import Chart, UpperToSymmetric, _pin_configuration, _pin_state, _reduce_dynamics
 from .state import State
@@ -533,35 +531,3 @@ class PlanarRobot:
         rows.append(("wheel torque limit", self.wheel_effort, "N m"))
         rows.append(("total mass", self.total_mass, "kg"))
         return [(name, float(value), unit) for name, value, unit in rows]
-
-
-def cog_equilibrium_pitch(body_mass: float, body_com, arm_mass: float, x_cog: float) -> float:
-    """The pitch [rad] of :meth:`PlanarRobot.cog_equilibrium_pitch` (also the 3D robot's) from the
-    body's mass [kg] and CoM (c_x, c_z) in the body frame [m], the arm's mass [kg] and its CoG
-    x in the vehicle frame [m]."""
-    cx, cz = body_com
-    r = math.hypot(cx, cz)
-    if not r * body_mass > 0.0:
-        return 0.0  # a body without a lever: no pitch moves the CoM
-    # c_x cos q0 + c_z sin q0 = r sin(q0 + phi), phi = atan2(c_x, c_z)
-    s = -arm_mass * x_cog / (body_mass * r)
-    return math.asin(max(-1.0, min(1.0, s))) - math.atan2(cx, cz)
-
-
-def cog_equilibrium_rates(body_mass: float, body_com, arm_mass: float, x_cog: float,
-                          dx_cog: float, ddx_cog: float) -> tuple[float, float]:  # fmt: skip
-    """The rate [rad/s] and acceleration [rad/s^2] of :func:`cog_equilibrium_pitch` while the
-    arm CoG's x moves at ``dx_cog`` [m/s] with ``ddx_cog`` [m/s^2]: with
-    q0* = asin(s) - phi, s = -k x, k = m_arm / (m_body |c|), dq0* = -k dx / sqrt(1 - s^2) and
-    ddq0* = k^2 s dx^2 / (1 - s^2)^(3/2) - k ddx / sqrt(1 - s^2). Zero beyond the body's
-    reach (where the pitch is held at +-90 deg about the CoM's direction)."""
-    r = math.hypot(*body_com)
-    if not r * body_mass > 0.0:
-        return 0.0, 0.0
-    k = arm_mass / (body_mass * r)
-    s = -k * x_cog
-    c2 = 1.0 - s * s
-    if not c2 > 0.0:
-        return 0.0, 0.0
-    c = math.sqrt(c2)
-    return -k * dx_cog / c, k * k * s * dx_cog * dx_cog / (c2 * c) - k * ddx_cog / c

@@ -22,7 +22,7 @@ from ..compiled.jit import kernel
 from ..errors import RobotDescriptionError
 from ..validation import as_scalar, as_vector
 from .cog import ArmCoG
-from .planar import cog_equilibrium_pitch
+from .equilibrium import cog_equilibrium_pitch
 from .vdip import VDIPState
 
 __all__ = ["SagittalView", "sagittal_dynamics"]
