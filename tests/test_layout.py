@@ -14,7 +14,6 @@ LONG = 400
 #: layer, the estimators, the velocity loop and reach): each gets its split or its reason there.
 PENDING = {
     "twmm_wbc/robot/robot.py",
-    "twmm_wbc/planning/reach.py",
 }
 SOURCES = sorted(
     p.relative_to(ROOT).as_posix()

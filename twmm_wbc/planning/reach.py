@@ -27,14 +27,14 @@ shifts the CoG target by the plan's sensitivity
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..control.config import STATION_KEEPING
 from ..control.rotations import yaw_matrix
-from ..control.velocity import LEAN, VelocityGains, VelocityLoop, lean_filter
+from ..control.velocity import VelocityGains
 from ..errors import TwmmInputError
 from ..robot.robot import Robot
 from ..robot.state import State
@@ -46,8 +46,8 @@ from .ee_windows import (
     to_world_motion,
     window_start,
 )
+from .nominal_base import NOMINAL_DT, nominal_base, plan_lean_gain  # noqa: F401 (re-exported)
 from .reach_plan import ReachPlan, plan_reach
-from .trajectory import Trajectory
 
 __all__ = [
     "PLAN_SPAN_MAX",
@@ -59,93 +59,9 @@ __all__ = [
     "plan_lean_gain",
 ]
 
-#: the nominal base's sample time [s]
-NOMINAL_DT = 1e-3
 #: the longest span a CoG plan covers [s]: it is computed before the run, sample by sample
 #: (about 0.4 ms of planning per 10 ms of plan on a 2-core machine, so 120 s plan in ~5 s)
 PLAN_SPAN_MAX = 120.0
-
-
-# ---------------------------------------------------------------- the base's nominal motion
-Command1D = Callable[[float], float]
-
-
-def _signal(name: str, value) -> Command1D | None:
-    """A command as t [s] -> its value: None, a number, a scalar Trajectory or a callable
-    returning the value or a (value, rate, acceleration) tuple (a scenario signal)."""
-    if value is None:
-        return None
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
-        if not math.isfinite(value):
-            raise TwmmInputError(f"{name}: a finite number, got {value!r}")
-        const = float(value)
-        return lambda t: const
-    if isinstance(value, Trajectory):
-        if not value.scalar:
-            raise TwmmInputError(f"{name}: a scalar Trajectory, got a vector one")
-        return value.position
-    if callable(value):
-        return lambda t: _first(value(t))
-    raise TwmmInputError(f"{name}: a number, a Trajectory or t -> value, got {type(value)}")
-
-
-def _first(x) -> float:
-    return x[0] if isinstance(x, tuple) else x
-
-
-def nominal_base(state: State, t_end: float, gains: VelocityGains, gravity: float,
-                 dt: float = NOMINAL_DT, v=None, w=None, t0: float = 0.0,
-                 lean_gain: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
-    """The base's nominal path as the velocity loop's reference model makes it.
-
-    The speed command goes through the loop's own speed reference
-    (:meth:`~twmm_wbc.control.velocity.VelocityLoop.reference`: within ``gains.max_accel`` [m/s^2],
-    jerk limited by ``gains.max_jerk``); the lean is the one it asks, atan(lean_gain a_ref /
-    g) with its lead, through the loop's lean filter (``gains.omega_f``); in pitch mode
-    (``v`` None) the base stays and does not lean.
-
-    Args:
-        state: the start state. t_end: the path's length in time [s] from ``t0``.
-        gains: the controller's velocity-loop gains. gravity: [m/s^2]. dt: the sample time [s].
-        v: the speed command [m/s] (a number, a Trajectory or t -> value; None: pitch mode).
-        w: the yaw-rate command [rad/s] (the same forms; None: 0).
-        t0: the commands' time at the start [s].
-        lean_gain: the loop's :attr:`~twmm_wbc.control.velocity.VelocityLoop.lean_gain` (the
-            controller sets it at reset; :func:`plan_lean_gain`).
-
-    Returns:
-        The times from ``t0`` [s], (x, y, psi) per time [m, m, rad] and the lean beyond the
-        equilibrium [rad].
-    """
-    v_of, w_of = _signal("v", v), _signal("w", w)
-    t = dt * np.arange(math.ceil(t_end / dt) + 2)
-    pose = np.empty((len(t), 3))
-    lean = np.zeros(len(t))
-    x, y, psi, speed = state.x, state.y, state.psi, state.v
-    wf = float(gains.omega_f)
-    loop = VelocityLoop(gains, dt, gravity)  # its speed reference alone
-    loop.reset(0.0, speed, 0.0, 0.0)
-    loop.lean_gain = lean_gain
-    filt, out = np.zeros(8), np.zeros(3)  # the loop's lean filter (LEAN, DLEAN of its state)
-    for k, tk in enumerate(t):
-        pose[k] = (x, y, psi)
-        lean[k] = filt[LEAN]
-        target = 0.0
-        if v_of is not None:
-            speed, target = loop.reference(v_of(t0 + tk))
-        lean_filter(wf, dt, filt, target, out)
-        x += speed * math.cos(psi) * dt
-        y += speed * math.sin(psi) * dt
-        psi += (0.0 if w_of is None else w_of(t0 + tk)) * dt
-    return t, pose, lean
-
-
-def plan_lean_gain(robot: Robot, state: State) -> float:
-    """The velocity loop's lean gain [-] the controller sets at reset with a CoG task from
-    ``state`` (g over :meth:`~twmm_wbc.robot.sagittal.SagittalView.lean_acceleration`): the CoG
-    plan is made with a CoG task."""
-    view = robot.sagittal
-    return robot.gravity / view.lean_acceleration(view.reduced(state)[0], cog_held=True)
 
 
 class PlannedPath:
