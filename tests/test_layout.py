@@ -10,11 +10,6 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 #: A module longer than this [lines] says why on its first line (``# Long file: ...``).
 LONG = 400
-#: Long modules their owners are restructuring on other branches of issue #20 (one model
-#: layer, the estimators, the velocity loop and reach): each gets its split or its reason there.
-PENDING = {
-    "twmm_wbc/robot/robot.py",
-}
 SOURCES = sorted(
     p.relative_to(ROOT).as_posix()
     for folder in ("twmm_wbc", "sim")
@@ -35,19 +30,12 @@ def test_every_module_has_a_docstring(path):
 @pytest.mark.parametrize("path", SOURCES)
 def test_a_long_module_says_why_on_its_first_line(path):
     lines = (ROOT / path).read_text(encoding="utf-8").splitlines()
-    if len(lines) <= LONG or path in PENDING:
+    if len(lines) <= LONG:
         return
     first = lines[0]
     assert first.startswith("# Long file: ") and len(first) > len("# Long file: ") + 10, (
         f"{path}: {len(lines)} lines; split it along its seams or say why on line 1"
     )
-
-
-def test_the_pending_list_holds_only_long_modules():
-    """An entry goes once its module is split below the limit (or says why itself)."""
-    for path in PENDING:
-        lines = (ROOT / path).read_text(encoding="utf-8").splitlines()
-        assert len(lines) > LONG and not lines[0].startswith("# Long file: "), path
 
 
 def test_the_controller_is_split():

@@ -42,7 +42,8 @@ import pinocchio as pin
 from ..errors import TwmmInputError
 from .inertial_chart import PlanarInertialChart
 from .inertial_config import InertialRLSConfig
-from .inertial_regressor import (
+from .inertial_regressor import (  # noqa: F401 (Moments re-exported)
+    Moments,
     inertial_regressor,
     link_axes,
     mapped_regressor,

@@ -46,7 +46,12 @@ from .ee_windows import (
     to_world_motion,
     window_start,
 )
-from .nominal_base import NOMINAL_DT, nominal_base, plan_lean_gain  # noqa: F401 (re-exported)
+from .nominal_base import (  # noqa: F401 (re-exported)
+    NOMINAL_DT,
+    Command1D,
+    nominal_base,
+    plan_lean_gain,
+)
 from .reach_plan import ReachPlan, plan_reach
 
 __all__ = [

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import copy
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -36,47 +35,12 @@ from .chart import SpatialChart
 from .description import EE_FRAME, WHEEL_JOINTS, parse_urdf
 from .planar import PlanarRobot
 from .planar_chart import _reduce_dynamics
+from .planar_model import _planar_model
+from .quantities import EEKinematics, SpatialCoG
 from .sagittal import SagittalView
 from .vdip import VDIPState, virtual_link
 
 __all__ = ["EEKinematics", "Robot", "SpatialCoG", "spatial_robot_of"]
-
-
-@dataclass
-class SpatialCoG:
-    """The arm's centre of gravity in the vehicle frame and its kinematics.
-
-    Attributes:
-        pos: (x_cog, y_cog, z_cog) [m]. vel: its rate in the vehicle frame [m/s].
-        J: 3 x (1 + n_arm) Jacobian over (q0, q1..qn) [m/rad]; vel = J dq.
-        dJdq: drift dJ/dt dq [m/s^2], so d2 pos / dt2 = J ddq + dJdq.
-        mass: the arm's mass [kg] (payload included).
-    """
-
-    pos: np.ndarray
-    vel: np.ndarray
-    J: np.ndarray
-    dJdq: np.ndarray
-    mass: float
-
-
-@dataclass
-class EEKinematics:
-    """The end-effector frame relative to the vehicle frame.
-
-    Attributes:
-        pose: the frame's placement in the vehicle frame (rotation and translation [m]).
-        J: 6 x (1 + n_arm) Jacobian over (q0, q1..qn): rows 0-2 give the rate of the frame's
-            origin in the vehicle frame [m/s], rows 3-5 its angular velocity relative to the
-            vehicle frame [rad/s], both in the vehicle frame's axes (Pinocchio's
-            LOCAL_WORLD_ALIGNED with the vehicle frame as the world).
-        dJdq: drift dJ/dt dq [m/s^2, rad/s^2] (the origin's classical acceleration and the
-            angular acceleration at ddq = 0).
-    """
-
-    pose: pin.SE3
-    J: np.ndarray
-    dJdq: np.ndarray
 
 
 class Robot:
@@ -417,44 +381,3 @@ def _from_facts(facts, source: str, path: Path | None = None) -> Robot:
     model, joints = assemble_spatial(body, facts.R, (WHEEL_JOINTS[1], WHEEL_JOINTS[0]))
     return Robot(model, joints, facts.R, facts.tread, name=source, urdf_text=facts.text,
                  urdf_path=path, link_coms=facts.link_coms)  # fmt: skip
-
-
-def _out_of_plane_joints(robot: Robot) -> list[str]:
-    """The arm joints of ``robot`` that are not revolute about the body's +y axis at the zero
-    posture (the planar model's rule, :mod:`twmm_wbc.robot.planar_assembly`)."""
-    m = robot.model
-    d = m.createData()
-    q = pin.neutral(m)
-    pin.forwardKinematics(m, d, q)
-    body = d.oMi[robot.pitch_id].rotation
-    out = []
-    for j in robot.arm_ids:
-        if m.joints[j].nv != 1:
-            out.append(m.names[j])
-            continue
-        iv = m.joints[j].idx_v
-        # the joint's motion subspace in its own frame: a revolute joint's axis is the angular part
-        motion = pin.computeJointJacobian(m, d, q, j)[:, iv]
-        axis = body.T @ d.oMi[j].rotation @ motion[3:]
-        if not (np.allclose(motion[:3], 0.0) and np.allclose(axis, (0.0, 1.0, 0.0))):
-            out.append(m.names[j])
-    return out
-
-
-def _planar_model(robot: Robot) -> PlanarRobot:
-    """:attr:`Robot.planar`'s model, built from the robot's URDF text, or the reason it cannot
-    be (raised)."""
-    off = _out_of_plane_joints(robot)
-    if off:
-        raise RobotDescriptionError(
-            f"robot.planar ({robot.name}): the planar model needs every arm joint revolute "
-            f"about the body's y axis (an arm in the sagittal plane); {', '.join(map(repr, off))} "
-            "turn(s) out of it: drive this robot in 3D (Controller(robot))"
-        )
-    if robot.urdf_text is None:
-        raise RobotDescriptionError(
-            f"robot.planar ({robot.name}): the robot was built from a Pinocchio model "
-            "(mount_arm), not from a URDF, and the planar model is built from the URDF: load "
-            "it with load_robot(<URDF path>)"
-        )
-    return PlanarRobot(robot.urdf_path, robot.urdf_text, robot.R, robot.tread, robot.link_coms)
