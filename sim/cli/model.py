@@ -117,6 +117,22 @@ def parse_posture(text: str) -> list[float]:
     return values
 
 
+def _given_posture(posture_deg: Sequence[float], robot, which: str) -> list[float]:
+    """``--posture`` as floats [deg], one per arm joint of ``robot`` (``which`` names it in
+    the error).
+
+    Raises:
+        TwmmInputError: the wrong number of angles.
+    """
+    given = [float(v) for v in posture_deg]
+    if len(given) != robot.n_arm:
+        raise TwmmInputError(
+            f"--posture: {which} has {robot.n_arm} arm joints "
+            f"({', '.join(robot.arm_joint_names)}), got {len(given)} angle(s)"
+        )
+    return given
+
+
 def model_report(urdf: str | None = None, posture_deg: Sequence[float] | None = None) -> dict:
     """Everything ``twmm model`` prints, as a JSON-ready dict.
 
@@ -142,12 +158,7 @@ def model_report(urdf: str | None = None, posture_deg: Sequence[float] | None = 
         else:
             posture_deg, source = [0.0] * n, "zeros"
     else:
-        posture_deg, source = [float(v) for v in posture_deg], "--posture"
-        if len(posture_deg) != n:
-            raise TwmmInputError(
-                f"--posture: the robot has {n} arm joints ({', '.join(robot.arm_joint_names)}), "
-                f"got {len(posture_deg)} angle(s)"
-            )
+        posture_deg, source = _given_posture(posture_deg, robot, "the robot"), "--posture"
         if not all(math.isfinite(v) for v in posture_deg):
             raise TwmmInputError(f"--posture: angles must be finite, got {posture_deg}")
     q_arm = np.radians(posture_deg)
@@ -245,12 +256,7 @@ def spatial_model_report(name: str, posture_deg: Sequence[float] | None = None) 
         posture_deg = [float(np.degrees(v)) for v in zero]
         source = "zeros" if not zero.any() else "zeros, clipped into the joint limits"
     else:
-        posture_deg, source = [float(v) for v in posture_deg], "--posture"
-        if len(posture_deg) != n:
-            raise TwmmInputError(
-                f"--posture: the robot {name!r} has {n} arm joints "
-                f"({', '.join(robot.arm_joint_names)}), got {len(posture_deg)} angle(s)"
-            )
+        posture_deg, source = _given_posture(posture_deg, robot, f"the robot {name!r}"), "--posture"
     q = np.radians(posture_deg)
     for k in range(n):
         if not robot.lower[k] <= q[k] <= robot.upper[k]:
