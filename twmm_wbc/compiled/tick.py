@@ -11,8 +11,8 @@ model, the balancer, the wheel and joint DOBs) and runs each tick one of two way
   :data:`COMPILED_CONFIGURATIONS` (the CoG task, ``"cog"``, its QP, ``"cog-qp"``, or the
   joint hold, ``"hold"``, with the same other parts): the same parts' kernels in one call
   after Pinocchio's (:func:`spatial_tail`, or :func:`hold_tail`; with an end-effector target
-  or the QP two, :func:`tail_head` and :func:`tail_rest`, around the end effector's and the
-  QP's Python steps), on one packed float buffer.
+  :func:`ee_tail`; with the QP two, :func:`tail_head` and :func:`tail_rest`, around the QP's
+  Python step and, with a target, :func:`ee_step`), on one packed float buffer.
 
 The buffer (:class:`TickBuffer`) holds the tick's own arrays (:class:`TickArrays`) and, for
 the compiled tick, the parts' arrays (each part declares the arrays it keeps,
@@ -34,6 +34,7 @@ import numpy as np
 from ..control.balance import BacksteppingBalancer, backstepping_law
 from ..control.cog_qp import SpatialQPCoGTask
 from ..control.cog_task import SpatialCoGTask, hold_rows, lateral_command, select_rows, task_tick3
+from ..control.ee_task import EETask
 from ..control.guard_samples import screen3d
 from ..control.joint_hold import JointHold, hold_reference
 from ..control.lateral import DDY_CMD, DY_CMD, Y_CMD, LateralMargin, lateral_update
@@ -56,8 +57,9 @@ from ..control.velocity import (
     velocity_reference,
 )
 from ..control.yaw import W_REF, YawLoop, yaw_update
-from ..robot.terms import SpatialTerms, chain_cog, pin_inputs, vehicle_terms
+from ..robot.terms import SpatialTerms, chain_cog, pin_inputs, vehicle_ee, vehicle_terms
 from ..robot.vdip import vdip_pitch_model
+from .ee_kernels import ee_pose_tick, ee_tick
 from .jit import kernel
 from .kernels import XZ, id_feedforward, load_measurement, slow_coordinates
 from .packed import KeptArrays, kept_arrays
@@ -119,7 +121,7 @@ class TickArrays(KeptArrays):
 LAYOUT: tuple[tuple[str, type, tuple[str, ...]], ...] = (
     ("tick", TickArrays, TickArrays.KEPT_NAMES),
     ("terms", SpatialTerms, ("cog_pos", "cog_vel", "cog_J", "cog_dJdq", "M", "h", "q", "v",
-                             "vrel", "y")),
+                             "vrel", "y", "ee_pos", "ee_rot", "ee_J", "ee_dJdq")),
     ("lateral", LateralMargin, ("params", "state")),
     ("task", SpatialCoGTask, ("gains", "cmd", "pos", "vel", "J", "dJdq", "w_inv", "knv",
                               "posture", "work", "qn", "out", "hold", "cog3", "limits",
@@ -133,16 +135,21 @@ LAYOUT: tuple[tuple[str, type, tuple[str, ...]], ...] = (
     ("wheel_dob", WheelDOB, ()),
     ("wheel_dob.dob", DisturbanceObserver, ("state",)),
     ("joint_dob", JointDOB, ("effort", "state")),
+    ("ee_task", EETask, ("gains", "target", "rtarget", "wtarget", "err", "err_rot", "b2", "b6",
+                         "work", "work6", "out")),
 )  # fmt: skip
 #: The arm tasks the compiled tick runs, each with the owners of :data:`LAYOUT` it brings and
 #: their exact classes (a configuration has one of them: "task" is the controller's CoG task,
 #: "hold" its joint hold; "cog-qp" is the CoG task whose QP, in Python, limits the kernel's
 #: pseudo-inverse solution between :func:`tail_head` and :func:`tail_rest`).
 ARM_CHOICES: dict[str, dict[str, type]] = {
-    "cog": {"task": SpatialCoGTask, "task.wdob": DisturbanceObserver},
-    "cog-qp": {"task": SpatialQPCoGTask, "task.wdob": DisturbanceObserver},
+    "cog": {"task": SpatialCoGTask, "task.wdob": DisturbanceObserver, "ee_task": EETask},
+    "cog-qp": {"task": SpatialQPCoGTask, "task.wdob": DisturbanceObserver, "ee_task": EETask},
     "hold": {"hold": JointHold},
 }
+#: The owners of :data:`LAYOUT` a configuration may lack (the part is None: a robot without an
+#: end-effector frame has no end-effector task; its entries are then not held).
+OPTIONAL_PARTS = frozenset({"ee_task"})
 _ARM_OWNERS = {path for owners in ARM_CHOICES.values() for path in owners}
 #: The configurations the compiled tick runs (name -> path -> exact class: the owners of
 #: :data:`LAYOUT` no arm task brings, then the arm task's): a controller whose parts are
@@ -222,9 +229,10 @@ def compiled_configuration(parts: Mapping[str, object]) -> str | None:
 def _is_exactly(parts: Mapping[str, object], path: str, cls: type) -> bool:
     """Whether the part at ``path`` is there with exactly the class ``cls``."""
     try:
-        return type(resolve(parts, path)) is cls
+        part = resolve(parts, path)
     except (KeyError, AttributeError):
         return False
+    return type(part) is cls or (part is None and path in OPTIONAL_PARTS)
 
 
 class TickBuffer:
@@ -255,7 +263,8 @@ class TickBuffer:
         if self.compiled:
             table = COMPILED_CONFIGURATIONS[self.configuration]
             owners.update({path: resolve(parts, path) for path, _, names in LAYOUT[1:]
-                           if names and path in table})  # fmt: skip
+                           if names and path in table
+                           and resolve(parts, path) is not None})  # fmt: skip
             scope = {**parts, "chart": robot.chart}
             ints = [np.ravel(np.asarray(getattr(resolve(scope, o), n), dtype=np.int64))
                     if o == "chart" or o in table else np.zeros(0, dtype=np.int64)
@@ -502,6 +511,68 @@ def tail_rest(F, lay, qdd, arm_mass, velocity_mode, follow, q0_eq, dq0_eq, ddq0_
 
 
 @kernel
+def ee_step(F, lay, oMf, Jw, acc, dv, dw, world, oriented):
+    """The end-effector task's tick on the buffer after the CoG task's (its solution in the
+    task's ``out``): the end effector's terms in the vehicle frame
+    (:func:`~twmm_wbc.robot.terms.vehicle_ee` of Pinocchio's placement ``oMf`` (4 x 4), its
+    LOCAL_WORLD_ALIGNED Jacobian ``Jw`` and classical acceleration ``acc``), then the task's
+    kernel (:func:`~twmm_wbc.compiled.ee_kernels.ee_tick`, with ``oriented``
+    :func:`~twmm_wbc.compiled.ee_kernels.ee_pose_tick`) at the frame's accelerations dv
+    [m/s^2], dw [rad/s^2], ``world``: the target's frame; the same calls as
+    :meth:`~twmm_wbc.control.ee_task.EETask.step`'s, into the task's ``out``. Returns the
+    solve's flag."""
+    c = _entry(F, lay, Slot.TICK_C)
+    nu = _entry(F, lay, Slot.TICK_NU)
+    R = _entry(F, lay, Slot.TICK_CONST)[Const.R]
+    n1 = _entry(F, lay, Slot.TICK_Q).shape[0]
+    m = _entry(lay, lay, Slot.TASK_ROWS).shape[0]
+    pos = _entry(F, lay, Slot.TERMS_EE_POS)
+    rot = _entry(F, lay, Slot.TERMS_EE_ROT).reshape((3, 3))
+    J = _entry(F, lay, Slot.TERMS_EE_J).reshape((6, n1))
+    dJdq = _entry(F, lay, Slot.TERMS_EE_DJDQ)
+    vehicle_ee(c, R, oMf[:3, :3], oMf[:3, 3], Jw, acc, _entry(lay, lay, Slot.TERMS_COLS), pos,
+               rot, J, dJdq)  # fmt: skip
+    g = _entry(F, lay, Slot.EE_TASK_GAINS)
+    J1 = _entry(F, lay, Slot.TASK_J).reshape((m, n1))
+    w_inv = _entry(F, lay, Slot.TASK_W_INV)
+    qdd1 = _entry(F, lay, Slot.TASK_OUT)
+    target = _entry(F, lay, Slot.EE_TASK_TARGET)
+    err = _entry(F, lay, Slot.EE_TASK_ERR)
+    out = _entry(F, lay, Slot.EE_TASK_OUT)
+    if oriented:
+        return ee_pose_tick(g, world, c, nu, R, dv, dw, target,
+                            _entry(F, lay, Slot.EE_TASK_RTARGET).reshape((3, 3)),
+                            _entry(F, lay, Slot.EE_TASK_WTARGET), pos, rot, J, dJdq, nu[2:],
+                            err, _entry(F, lay, Slot.EE_TASK_ERR_ROT),
+                            _entry(F, lay, Slot.EE_TASK_B6), J1, w_inv, qdd1,
+                            _entry(F, lay, Slot.EE_TASK_WORK6), out)  # fmt: skip
+    return ee_tick(g[0], g[1], world, c, nu, R, dv, dw, target, pos, J, dJdq, nu[2:], err,
+                   _entry(F, lay, Slot.EE_TASK_B2), J1, w_inv, qdd1, g[5],
+                   _entry(F, lay, Slot.EE_TASK_WORK), out)  # fmt: skip
+
+
+@kernel
+def ee_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass, hold_cmd,
+            lean_cmd, oMf, Jw, acc, dv, dw, world, oriented, velocity_mode, q0_eq, dq0_eq,
+            ddq0_eq, v_cmd, w_cmd, tau_arm):  # fmt: skip
+    """:func:`spatial_tail` with an end-effector target, in one call: :func:`tail_head` (the
+    terms, the margin, the CoG task), :func:`ee_step` (``oMf``, ``Jw``, ``acc``, dv, dw,
+    ``world``, ``oriented`` as its) and :func:`tail_rest` on the end effector's
+    accelerations, the calls of the composed tick in its order. Returns (ddqw [rad/s^2],
+    tau_r, tau_l [N m], dw_ref [rad/s^2], V, det, the end effector's solve's flag); with det
+    not above 1e-18 it stops after the CoG task (the flag then False, unread)."""
+    w_max, V, det = tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass,
+                              total_mass, False, hold_cmd, lean_cmd)  # fmt: skip
+    if not det > 1e-18:
+        return 0.0, 0.0, 0.0, 0.0, V, det, False
+    ok = ee_step(F, lay, oMf, Jw, acc, dv, dw, world, oriented)
+    ddqw, tau_r, tau_l, dw_ref = tail_rest(F, lay, _entry(F, lay, Slot.EE_TASK_OUT), arm_mass,
+                                           velocity_mode, True, q0_eq, dq0_eq, ddq0_eq, v_cmd,
+                                           w_cmd, w_max, tau_arm)  # fmt: skip
+    return ddqw, tau_r, tau_l, dw_ref, V, det, ok
+
+
+@kernel
 def task_and_rest(F, lay, w_max, arm_mass, hold_cmd, lean_cmd, velocity_mode, q0_eq, dq0_eq,
                   ddq0_eq, v_cmd, w_cmd, tau_arm):  # fmt: skip
     """The CoG task's tick after the terms and the margin's w limit w_max [rad/s]
@@ -583,6 +654,7 @@ __all__ = [
     "COMPILED_PARTS",
     "INDEX_ENTRIES",
     "LAYOUT",
+    "OPTIONAL_PARTS",
     "Const",
     "Slot",
     "TickArrays",
@@ -590,6 +662,8 @@ __all__ = [
     "chain_tail",
     "chain_terms",
     "compiled_configuration",
+    "ee_step",
+    "ee_tail",
     "hold_tail",
     "load_inputs",
     "margin",

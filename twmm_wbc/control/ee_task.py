@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..compiled.ee_kernels import ee_pose_tick, ee_tick
+from ..compiled.packed import KeptArrays, kept_arrays
 from ..errors import TwmmInputError
 from ..planning.trajectory import Trajectory
 from ..validation import as_vector, non_negative, one_of, positive_fields
@@ -74,12 +75,23 @@ class EETaskGains:
         non_negative("damping", self.damping)
 
 
-class EETask:
+class EETask(KeptArrays):
     """The end-effector pose task: a position, and optionally an orientation (module docstring).
+
+    Its arrays are kept (:class:`~twmm_wbc.compiled.packed.KeptArrays`): the compiled tick
+    runs the task's kernels on them in place (:func:`~twmm_wbc.compiled.tick.ee_step`), with
+    the same arithmetic as :meth:`step`.
 
     Args:
         n_arm: arm joints; m1: the CoG task's rows; gains: parameters.
     """
+
+    #: the arrays a compiled tick keeps in its buffer: the gains (kp, kv, kp_rot, kv_rot,
+    #: w_rot, damping), the target's (position, rates), rotation and angular rates, the
+    #: errors, the references, the work arrays and the solution
+    KEPT = kept_arrays(gains="_gains6", target="_target", rtarget="_rtarget",
+                       wtarget="_wtarget", err="err", err_rot="err_rot", b2="_b2", b6="_b6",
+                       work="_work", work6="_work6", out="_out")  # fmt: skip
 
     def __init__(self, n_arm: int, m1: int, gains: EETaskGains | None = None):
         self.gains = g = gains or EETaskGains()
@@ -179,6 +191,11 @@ class EETask:
     def target(self) -> np.ndarray:
         """(position, velocity, acceleration) of the target (a copy)."""
         return self._target.copy()
+
+    @property
+    def solution(self) -> np.ndarray:
+        """The accelerations over (q0, arm) of the last tick [rad/s^2] (a view)."""
+        return self._out
 
     @property
     def orientation(self) -> np.ndarray | None:

@@ -12,7 +12,15 @@ from __future__ import annotations
 import numpy as np
 
 from ..compiled.kernels import XZ, id_feedforward
-from ..compiled.tick import chain_tail, hold_tail, spatial_tail, tail_head, tail_rest
+from ..compiled.tick import (
+    chain_tail,
+    ee_step,
+    ee_tail,
+    hold_tail,
+    spatial_tail,
+    tail_head,
+    tail_rest,
+)
 from ..robot.sagittal import sagittal_dynamics
 from .cog_task import select_rows
 from .command import Command, Torques
@@ -112,9 +120,11 @@ class TickPaths:
                        with_ee: bool) -> Torques:  # fmt: skip
         """One tick of the compiled parts (:mod:`twmm_wbc.compiled.tick`): Pinocchio's terms,
         the command's checks, then one :func:`~twmm_wbc.compiled.tick.spatial_tail` call
-        (:func:`~twmm_wbc.compiled.tick.chain_tail` for a planar chain that reads no dynamics);
-        ``with_ee`` (an active end-effector target) or "cog-qp": ``tail_head``, the end
-        effector's terms and task, the QP's limits, then ``tail_rest`` on the accelerations."""
+        (:func:`~twmm_wbc.compiled.tick.chain_tail` for a planar chain that reads no dynamics;
+        with ``with_ee``, an active end-effector target, :func:`~twmm_wbc.compiled.tick.ee_tail`
+        after the end effector's Pinocchio terms); "cog-qp": ``tail_head``, the end
+        effector's task (``ee_step``), the QP's limits, then ``tail_rest`` on the
+        accelerations."""
         r, terms, task, buf = self.robot, self._terms, self._task, self._buf
         Mf, hf, oM, Js = terms.pinocchio_terms(c, nu, self._need_dynamics, False, with_ee)
         chain = terms.planar_chain and not with_ee
@@ -143,7 +153,7 @@ class TickPaths:
         tau_arm = np.empty(self.n_arm)
         f, lay, com = buf.f, buf.lay, terms.com_terms
         masses = (r.body_mass, r.arm_mass, r.total_mass)
-        if with_ee or self._qp:  # the CoG task, the end effector's in its null space, the QP
+        if self._qp:  # the CoG task, the end effector's in its null space, the QP
             w_max, V, det = tail_head(f, lay, Mf, hf, oM, *com, Js, *masses, chain, hold_cmd,
                                       lean_cmd)  # fmt: skip
             task.V = V
@@ -151,14 +161,25 @@ class TickPaths:
                 check_solvable(det)
             qdd = task.solution
             if with_ee:
-                terms.ee_terms(c)
-                qdd = self.ee_task.step(terms, c, nu, self._nu_task, r.R * self._ddqw, self._dw,
-                                        task.jacobian, task.w_inv, qdd)  # fmt: skip
-            if self._qp:  # the QP's solution nearest it within the limits
-                qdd = task.limit(self._q, self._nu_task, qdd)
+                ee = self.ee_task
+                ee.ok = ee_step(f, lay, *terms.ee_pinocchio(), r.R * self._ddqw, self._dw,
+                                ee.world, ee.oriented)  # fmt: skip
+                qdd = ee.solution
+            # the QP's solution nearest it within the limits
+            qdd = task.limit(self._q, self._nu_task, qdd)
             ddqw, tau_r, tau_l, dw = tail_rest(f, lay, qdd, masses[1], velocity_mode, True,
                                                q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, w_max,
                                                tau_arm)  # fmt: skip
+        elif with_ee:  # the CoG task and the end effector's in its null space, one call
+            ee = self.ee_task
+            ddqw, tau_r, tau_l, dw, V, det, ok = ee_tail(
+                f, lay, Mf, hf, oM, *com, Js, *masses, hold_cmd, lean_cmd, *terms.ee_pinocchio(),
+                r.R * self._ddqw, self._dw, ee.world, ee.oriented, velocity_mode, q0_eq, dq0_eq,
+                ddq0_eq, v_cmd, w_cmd, tau_arm)  # fmt: skip
+            task.V = V
+            if not det > 1e-18:
+                check_solvable(det)
+            ee.ok = ok
         else:
             if self._chain_tail:  # a planar chain without the dynamics: com and Js alone
                 ddqw, tau_r, tau_l, dw, V, det = chain_tail(

@@ -177,10 +177,11 @@ class SpatialTerms(KeptArrays):
     """
 
     #: the arrays a compiled tick keeps in its buffer
-    # (:class:`~twmm_wbc.compiled.packed.KeptArrays`): : the arm CoG terms, M and h, and Pinocchio's
-    # q, v, relative rates and the chart's work
+    # (:class:`~twmm_wbc.compiled.packed.KeptArrays`): : the arm CoG terms, M and h, Pinocchio's
+    # q, v, relative rates and the chart's work, and the end effector's terms
     KEPT = kept_arrays(cog_pos="cog.pos", cog_vel="cog.vel", cog_J="cog.J", cog_dJdq="cog.dJdq",
-                       M="M", h="h", q="_q", v="_v", vrel="_vrel", y="_y")  # fmt: skip
+                       M="M", h="h", q="_q", v="_v", vrel="_vrel", y="_y", ee_pos="ee_pos",
+                       ee_rot="ee_rot", ee_J="ee_J", ee_dJdq="ee_dJdq")  # fmt: skip
 
     def __init__(self, robot: Robot):
         self.robot = r = robot
@@ -270,9 +271,11 @@ class SpatialTerms(KeptArrays):
         if ee:
             self.ee_terms(c)
 
-    def ee_terms(self, c: np.ndarray) -> None:
-        """The end effector's terms at the chart ``c``, after :meth:`pinocchio_terms` at it
-        (part of :meth:`update` with ``ee``)."""
+    def ee_pinocchio(self) -> tuple:
+        """Pinocchio's end-effector quantities, after :meth:`pinocchio_terms` at the tick's
+        chart: the frame's placement (4 x 4), its LOCAL_WORLD_ALIGNED Jacobian and classical
+        acceleration (linear, angular): :func:`vehicle_ee`'s inputs (the placement's rotation
+        and translation are its blocks)."""
         r = self.robot
         m, d, q = self._model, r.data, self._q
         f = r.ee_frame
@@ -282,8 +285,14 @@ class SpatialTerms(KeptArrays):
         # (the Jacobians after it move only the placements, at the same q)
         acc = pin.getFrameClassicalAcceleration(m, d, f, lwa)
         oMf = pin.updateFramePlacement(m, d, f)
-        vehicle_ee(c, r.R, oMf.rotation, oMf.translation, Jw, acc.vector, self.cols,
-                   self.ee_pos, self.ee_rot, self.ee_J, self.ee_dJdq)  # fmt: skip
+        return oMf.homogeneous, Jw, acc.vector
+
+    def ee_terms(self, c: np.ndarray) -> None:
+        """The end effector's terms at the chart ``c``, after :meth:`pinocchio_terms` at it
+        (part of :meth:`update` with ``ee``)."""
+        oMf, Jw, acc = self.ee_pinocchio()
+        vehicle_ee(c, self.robot.R, oMf[:3, :3], oMf[:3, 3], Jw, acc, self.cols, self.ee_pos,
+                   self.ee_rot, self.ee_J, self.ee_dJdq)  # fmt: skip
 
 
 __all__ = ["SpatialTerms"]
