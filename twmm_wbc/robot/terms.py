@@ -162,6 +162,13 @@ def vehicle_ee(c, R, oR, op, Jw, acc, cols, pos, rot, J, drift):
         drift[3 * b + 2] = acc[3 * b + 2]
 
 
+#: the end effector's Pinocchio calls and frame (bound once: looked up every tick otherwise)
+_frame_jacobian = pin.computeFrameJacobian
+_frame_acceleration = pin.getFrameClassicalAcceleration
+_frame_placement = pin.updateFramePlacement
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
 class SpatialTerms(KeptArrays):
     """The tick's model terms of a :class:`Robot`, refilled in place by :meth:`update`.
 
@@ -224,6 +231,7 @@ class SpatialTerms(KeptArrays):
         self._pin_iv = (self.iv_pitch, self.iv_arm)
         self._chart_red = (ch.s_idx, ch.s_val)
         self._out = (self.cols, self.M, self.h, cog.pos, cog.vel, cog.dJdq, cog.J)
+        self._ee_args = (r.model, d, self._q, r.ee_frame, _LWA)
 
     def pinocchio_terms(self, c: np.ndarray, nu: np.ndarray, dynamics: bool,
                         inputs: bool = True, ee: bool = False) -> tuple:  # fmt: skip
@@ -276,16 +284,12 @@ class SpatialTerms(KeptArrays):
         chart: the frame's placement (4 x 4), its LOCAL_WORLD_ALIGNED Jacobian and classical
         acceleration (linear, angular): :func:`vehicle_ee`'s inputs (the placement's rotation
         and translation are its blocks)."""
-        r = self.robot
-        m, d, q = self._model, r.data, self._q
-        f = r.ee_frame
-        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        Jw = pin.computeFrameJacobian(m, d, q, f, lwa)
+        m, d, q, f, lwa = self._ee_args
+        Jw = _frame_jacobian(m, d, q, f, lwa)
         # the joints' velocities and accelerations at the relative rates are centerOfMass's
         # (the Jacobians after it move only the placements, at the same q)
-        acc = pin.getFrameClassicalAcceleration(m, d, f, lwa)
-        oMf = pin.updateFramePlacement(m, d, f)
-        return oMf.homogeneous, Jw, acc.vector
+        acc = _frame_acceleration(m, d, f, lwa)
+        return _frame_placement(m, d, f).homogeneous, Jw, acc.vector
 
     def ee_terms(self, c: np.ndarray) -> None:
         """The end effector's terms at the chart ``c``, after :meth:`pinocchio_terms` at it
