@@ -144,6 +144,109 @@ def prioritized_correction(J1, w_inv, J2, b2, qdd1, damping, A1, A1inv, C, D, J2
 
 
 @kernel
+def packed_correction(J1, w_inv, J2, m2, b2, qdd1, damping, work, out):
+    """:func:`prioritized_correction` on the first ``m2`` rows of ``J2`` with its work arrays
+    packed in ``work`` (:func:`correction_work`'s layout) and read there by their offsets: the
+    same arithmetic in the same order (so the same bits), without a view of each work array
+    (each costs the tick a reference count). Returns its flag."""
+    m1, n1 = J1.shape
+    k1, k2 = m1 * m1, m2 * m1
+    a1, a1i, oc, od = 0, k1, 2 * k1, 2 * k1 + k2
+    oj = 2 * k1 + 2 * k2
+    oa2 = oj + m2 * n1
+    ol = oa2 + m2 * m2
+    orr = ol + m2 * m2
+    oy = orr + m2
+    for i in range(m1):
+        for j in range(m1):
+            s = 0.0
+            for k in range(n1):
+                s += J1[i, k] * w_inv[k] * J1[j, k]
+            work[a1 + i * m1 + j] = s
+    # symmetric_inverse(A1, A1inv)
+    if m1 == 2:
+        det = work[a1] * work[a1 + 3] - work[a1 + 1] * work[a1 + 1]
+        work[a1i] = work[a1 + 3] / det
+        work[a1i + 3] = work[a1] / det
+        work[a1i + 1] = work[a1i + 2] = -work[a1 + 1] / det
+    else:
+        a, b, c = work[a1], work[a1 + 1], work[a1 + 2]
+        d, e, f = work[a1 + 4], work[a1 + 5], work[a1 + 8]
+        c00 = d * f - e * e
+        c01 = c * e - b * f
+        c02 = b * e - c * d
+        det = a * c00 + b * c01 + c * c02
+        work[a1i] = c00 / det
+        work[a1i + 1] = work[a1i + 3] = c01 / det
+        work[a1i + 2] = work[a1i + 6] = c02 / det
+        work[a1i + 4] = (a * f - c * c) / det
+        work[a1i + 5] = work[a1i + 7] = (b * c - a * e) / det
+        work[a1i + 8] = (a * d - b * b) / det
+    for k in range(n1):
+        out[k] = qdd1[k]
+    if not abs(det) > 0.0 or not math.isfinite(det):
+        return False
+    for i in range(m2):  # C = J2 W^-1 J1^T
+        for j in range(m1):
+            s = 0.0
+            for k in range(n1):
+                s += J2[i, k] * w_inv[k] * J1[j, k]
+            work[oc + i * m1 + j] = s
+    for i in range(m2):  # D = C A1^-1, then J2 P1 = J2 - D J1
+        for j in range(m1):
+            t = 0.0
+            for p in range(m1):
+                t += work[oc + i * m1 + p] * work[a1i + p * m1 + j]
+            work[od + i * m1 + j] = t
+        for k in range(n1):
+            s = J2[i, k]
+            for j in range(m1):
+                s -= work[od + i * m1 + j] * J1[j, k]
+            work[oj + i * n1 + k] = s
+    lam2 = damping * damping
+    for i in range(m2):
+        for j in range(i + 1):
+            s = 0.0
+            for k in range(n1):
+                s += work[oj + i * n1 + k] * w_inv[k] * work[oj + j * n1 + k]
+            work[oa2 + i * m2 + j] = s
+            work[oa2 + j * m2 + i] = s
+        work[oa2 + i * m2 + i] += lam2
+        s = b2[i]
+        for k in range(n1):
+            s -= J2[i, k] * qdd1[k]
+        work[orr + i] = s
+    # cholesky_solve(A2, r, L, y)
+    for i in range(m2):
+        for j in range(i + 1):
+            s = work[oa2 + i * m2 + j]
+            for k in range(j):
+                s -= work[ol + i * m2 + k] * work[ol + j * m2 + k]
+            if i == j:
+                if not s > 0.0:
+                    return False
+                work[ol + i * m2 + i] = math.sqrt(s)
+            else:
+                work[ol + i * m2 + j] = s / work[ol + j * m2 + j]
+    for i in range(m2):  # L z = r
+        s = work[orr + i]
+        for k in range(i):
+            s -= work[ol + i * m2 + k] * work[oy + k]
+        work[oy + i] = s / work[ol + i * m2 + i]
+    for i in range(m2 - 1, -1, -1):  # L^T y = z
+        s = work[oy + i]
+        for k in range(i + 1, m2):
+            s -= work[ol + k * m2 + i] * work[oy + k]
+        work[oy + i] = s / work[ol + i * m2 + i]
+    for k in range(n1):
+        s = 0.0
+        for i in range(m2):
+            s += work[oj + i * n1 + k] * work[oy + i]
+        out[k] = qdd1[k] + w_inv[k] * s
+    return True
+
+
+@kernel
 def ee_reference(kp, kv, world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err, b2):
     """The end effector's b2 = a_ref - J2_dot q_dot [m/s^2] (rows 0-2 of J and dJdq) in the
     vehicle frame, and the position error ``err`` [m].
@@ -217,12 +320,10 @@ def ee_tick(kp, kv, world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err, b2, 
             damping, work, out):  # fmt: skip
     """One tick of the task in one call: :func:`ee_reference` (J, dJdq: the end effector's 6
     rows; the position's are used) and :func:`prioritized_correction` with its work arrays
-    packed in ``work`` (:func:`correction_work`'s layout). Returns its flag."""
+    packed in ``work`` (:func:`correction_work`'s layout; :func:`packed_correction`). Returns
+    its flag."""
     ee_reference(kp, kv, world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err, b2)
-    m1, n1 = J1.shape
-    A1, A1inv, C, D, J2P1, A2, L, r, y, _ = correction_work(work, m1, n1, 3)
-    return prioritized_correction(J1, w_inv, J[:3], b2, qdd1, damping, A1, A1inv, C, D, J2P1,
-                                  A2, L, r, y, out)  # fmt: skip
+    return packed_correction(J1, w_inv, J, 3, b2, qdd1, damping, work, out)
 
 
 @kernel
@@ -282,7 +383,7 @@ def ee_pose_tick(gains, world, c, nu, R, dv, dw, target, rtarget, wtarget, pos, 
             flag."""
     ee_reference(gains[0], gains[1], world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err, b2)
     m1, n1 = J1.shape
-    A1, A1inv, C, D, J2P1, A2, L, r, y, p = correction_work(work, m1, n1, 6)
+    p = 2 * m1 * m1 + 12 * m1 + 6 * n1 + 84  # where correction_work's arrays end (m2 = 6)
     J2 = work[p : p + 6 * n1].reshape((6, n1))
     E = work[p + 6 * n1 : p + 6 * n1 + 9].reshape((3, 3))
     ee_rot_reference(gains[2], gains[3], world, c, nu, dw, rtarget, wtarget, rot, J, dJdq, dq,
@@ -293,5 +394,4 @@ def ee_pose_tick(gains, world, c, nu, R, dv, dw, target, rtarget, wtarget, pos, 
         for k in range(n1):
             J2[i, k] = f * J[i, k]
         b2[i] *= f
-    return prioritized_correction(J1, w_inv, J2, b2, qdd1, gains[5], A1, A1inv, C, D, J2P1, A2,
-                                  L, r, y, out)  # fmt: skip
+    return packed_correction(J1, w_inv, J2, 6, b2, qdd1, gains[5], work, out)
