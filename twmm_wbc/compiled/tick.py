@@ -511,6 +511,18 @@ def tail_rest(F, lay, qdd, arm_mass, velocity_mode, follow, q0_eq, dq0_eq, ddq0_
 
 
 @kernel
+def _ee_pose_step(F, lay, g, world, c, nu, R, dv, dw, target, pos, rot, J, dJdq, err, J1, w_inv,
+                  qdd1, out):  # fmt: skip
+    """:func:`ee_step`'s pose task: :func:`~twmm_wbc.compiled.ee_kernels.ee_pose_tick` with the
+    orientation's entries of the buffer."""
+    return ee_pose_tick(g, world, c, nu, R, dv, dw, target,
+                        _entry(F, lay, Slot.EE_TASK_RTARGET).reshape((3, 3)),
+                        _entry(F, lay, Slot.EE_TASK_WTARGET), pos, rot, J, dJdq, nu[2:], err,
+                        _entry(F, lay, Slot.EE_TASK_ERR_ROT), _entry(F, lay, Slot.EE_TASK_B6),
+                        J1, w_inv, qdd1, _entry(F, lay, Slot.EE_TASK_WORK6), out)  # fmt: skip
+
+
+@kernel
 def ee_step(F, lay, oMf, Jw, acc, dv, dw, world, oriented):
     """The end-effector task's tick on the buffer after the CoG task's (its solution in the
     task's ``out``): the end effector's terms in the vehicle frame
@@ -539,13 +551,9 @@ def ee_step(F, lay, oMf, Jw, acc, dv, dw, world, oriented):
     target = _entry(F, lay, Slot.EE_TASK_TARGET)
     err = _entry(F, lay, Slot.EE_TASK_ERR)
     out = _entry(F, lay, Slot.EE_TASK_OUT)
-    if oriented:
-        return ee_pose_tick(g, world, c, nu, R, dv, dw, target,
-                            _entry(F, lay, Slot.EE_TASK_RTARGET).reshape((3, 3)),
-                            _entry(F, lay, Slot.EE_TASK_WTARGET), pos, rot, J, dJdq, nu[2:],
-                            err, _entry(F, lay, Slot.EE_TASK_ERR_ROT),
-                            _entry(F, lay, Slot.EE_TASK_B6), J1, w_inv, qdd1,
-                            _entry(F, lay, Slot.EE_TASK_WORK6), out)  # fmt: skip
+    if oriented:  # (its own kernel: the position's tick, inlining it, measured 0.4 us slower)
+        return _ee_pose_step(F, lay, g, world, c, nu, R, dv, dw, target, pos, rot, J, dJdq, err,
+                             J1, w_inv, qdd1, out)  # fmt: skip
     return ee_tick(g[0], g[1], world, c, nu, R, dv, dw, target, pos, J, dJdq, nu[2:], err,
                    _entry(F, lay, Slot.EE_TASK_B2), J1, w_inv, qdd1, g[5],
                    _entry(F, lay, Slot.EE_TASK_WORK), out)  # fmt: skip
