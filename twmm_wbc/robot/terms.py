@@ -162,6 +162,13 @@ def vehicle_ee(c, R, oR, op, Jw, acc, cols, pos, rot, J, drift):
         drift[3 * b + 2] = acc[3 * b + 2]
 
 
+#: the end effector's Pinocchio calls and frame (bound once: looked up every tick otherwise)
+_frame_jacobian = pin.computeFrameJacobian
+_frame_acceleration = pin.getFrameClassicalAcceleration
+_frame_placement = pin.updateFramePlacement
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
 class SpatialTerms(KeptArrays):
     """The tick's model terms of a :class:`Robot`, refilled in place by :meth:`update`.
 
@@ -177,10 +184,11 @@ class SpatialTerms(KeptArrays):
     """
 
     #: the arrays a compiled tick keeps in its buffer
-    # (:class:`~twmm_wbc.compiled.packed.KeptArrays`): : the arm CoG terms, M and h, and Pinocchio's
-    # q, v, relative rates and the chart's work
+    # (:class:`~twmm_wbc.compiled.packed.KeptArrays`): : the arm CoG terms, M and h, Pinocchio's
+    # q, v, relative rates and the chart's work, and the end effector's terms
     KEPT = kept_arrays(cog_pos="cog.pos", cog_vel="cog.vel", cog_J="cog.J", cog_dJdq="cog.dJdq",
-                       M="M", h="h", q="_q", v="_v", vrel="_vrel", y="_y")  # fmt: skip
+                       M="M", h="h", q="_q", v="_v", vrel="_vrel", y="_y", ee_pos="ee_pos",
+                       ee_rot="ee_rot", ee_J="ee_J", ee_dJdq="ee_dJdq")  # fmt: skip
 
     def __init__(self, robot: Robot):
         self.robot = r = robot
@@ -223,6 +231,7 @@ class SpatialTerms(KeptArrays):
         self._pin_iv = (self.iv_pitch, self.iv_arm)
         self._chart_red = (ch.s_idx, ch.s_val)
         self._out = (self.cols, self.M, self.h, cog.pos, cog.vel, cog.dJdq, cog.J)
+        self._ee_args = (r.model, d, self._q, r.ee_frame, _LWA)
 
     def pinocchio_terms(self, c: np.ndarray, nu: np.ndarray, dynamics: bool,
                         inputs: bool = True, ee: bool = False) -> tuple:  # fmt: skip
@@ -270,20 +279,24 @@ class SpatialTerms(KeptArrays):
         if ee:
             self.ee_terms(c)
 
+    def ee_pinocchio(self) -> tuple:
+        """Pinocchio's end-effector quantities, after :meth:`pinocchio_terms` at the tick's
+        chart: the frame's placement (4 x 4), its LOCAL_WORLD_ALIGNED Jacobian and classical
+        acceleration (linear, angular): :func:`vehicle_ee`'s inputs (the placement's rotation
+        and translation are its blocks)."""
+        m, d, q, f, lwa = self._ee_args
+        Jw = _frame_jacobian(m, d, q, f, lwa)
+        # the joints' velocities and accelerations at the relative rates are centerOfMass's
+        # (the Jacobians after it move only the placements, at the same q)
+        acc = _frame_acceleration(m, d, f, lwa)
+        return _frame_placement(m, d, f).homogeneous, Jw, acc.vector
+
     def ee_terms(self, c: np.ndarray) -> None:
         """The end effector's terms at the chart ``c``, after :meth:`pinocchio_terms` at it
         (part of :meth:`update` with ``ee``)."""
-        r = self.robot
-        m, d, q = self._model, r.data, self._q
-        f = r.ee_frame
-        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        Jw = pin.computeFrameJacobian(m, d, q, f, lwa)
-        # the joints' velocities and accelerations at the relative rates are centerOfMass's
-        # (the Jacobians after it move only the placements, at the same q)
-        acc = pin.getFrameClassicalAcceleration(m, d, f, lwa)
-        oMf = pin.updateFramePlacement(m, d, f)
-        vehicle_ee(c, r.R, oMf.rotation, oMf.translation, Jw, acc.vector, self.cols,
-                   self.ee_pos, self.ee_rot, self.ee_J, self.ee_dJdq)  # fmt: skip
+        oMf, Jw, acc = self.ee_pinocchio()
+        vehicle_ee(c, self.robot.R, oMf[:3, :3], oMf[:3, 3], Jw, acc, self.cols, self.ee_pos,
+                   self.ee_rot, self.ee_J, self.ee_dJdq)  # fmt: skip
 
 
 __all__ = ["SpatialTerms"]
