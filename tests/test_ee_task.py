@@ -10,11 +10,12 @@ import pytest
 from control3d_helpers import PANDA_DOWN, Z1_DOWN, reach_while_driving, turn_gripper
 
 from twmm_wbc.compiled.ee_kernels import (
-    cholesky_solve,
+    cholesky,
+    cholesky_back,
     ee_pose_tick,
     ee_reference,
     ee_rot_reference,
-    prioritized_correction,
+    packed_correction,
 )
 from twmm_wbc.control.ee_task import EETask, EETaskGains
 from twmm_wbc.control.rotations import exp_map, rotation_log, yaw_matrix
@@ -25,10 +26,9 @@ def _solve(J1, w_inv, J2, b2, qdd1, damping):
     m1, n1 = J1.shape
     m2 = J2.shape[0]
     out = np.empty(n1)
-    ok = prioritized_correction(J1, w_inv, J2, b2, qdd1, damping, np.empty((m1, m1)),
-                                np.empty((m1, m1)), np.empty((m2, m1)), np.empty((m2, m1)),
-                                np.empty((m2, n1)), np.empty((m2, m2)), np.empty((m2, m2)),
-                                np.empty(m2), np.empty(m2), out)  # fmt: skip
+    # the packed work arrays: A1, A1inv, C, D, J2P1, A2, L, r, y
+    work = np.empty(2 * m1 * m1 + 2 * m2 * m1 + m2 * n1 + 2 * m2 * m2 + 2 * m2)
+    ok = packed_correction(J1, w_inv, J2, m2, b2, qdd1, damping, work, out)
     return ok, out
 
 
@@ -53,16 +53,18 @@ def test_correction_keeps_the_cog_rows_and_meets_the_ee_rows(m1):
     np.testing.assert_allclose(J1 @ damped, J1 @ qdd1, atol=1e-10)
 
 
-def test_cholesky_solve():
+def test_cholesky_and_its_back_substitution_solve():
     rng = np.random.default_rng(2)
     for m in (1, 3, 6):
         B = rng.normal(size=(m, m))
         A = B @ B.T + m * np.eye(m)
         r = rng.normal(size=m)
-        y = np.empty(m)
-        assert cholesky_solve(A, r, np.empty((m, m)), y)
+        L, y = np.zeros((m, m)), np.empty(m)
+        assert cholesky(A, L)
+        np.testing.assert_allclose(L @ L.T, A, atol=1e-12)
+        cholesky_back(L, r, y)
         np.testing.assert_allclose(A @ y, r, atol=1e-12)
-    assert not cholesky_solve(-np.eye(2), np.ones(2), np.empty((2, 2)), np.empty(2))
+    assert not cholesky(-np.eye(2), np.empty((2, 2)))
 
 
 def test_world_target_moves_with_the_turning_frame():

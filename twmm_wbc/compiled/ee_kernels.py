@@ -17,30 +17,6 @@ from .jit import kernel
 
 
 @kernel
-def symmetric_inverse(A, out):
-    """The inverse of a symmetric 2 x 2 or 3 x 3 ``A`` by its adjugate; returns det(A)."""
-    if A.shape[0] == 2:
-        det = A[0, 0] * A[1, 1] - A[0, 1] * A[0, 1]
-        out[0, 0] = A[1, 1] / det
-        out[1, 1] = A[0, 0] / det
-        out[0, 1] = out[1, 0] = -A[0, 1] / det
-        return det
-    a, b, c = A[0, 0], A[0, 1], A[0, 2]
-    d, e, f = A[1, 1], A[1, 2], A[2, 2]
-    c00 = d * f - e * e
-    c01 = c * e - b * f
-    c02 = b * e - c * d
-    det = a * c00 + b * c01 + c * c02
-    out[0, 0] = c00 / det
-    out[0, 1] = out[1, 0] = c01 / det
-    out[0, 2] = out[2, 0] = c02 / det
-    out[1, 1] = (a * f - c * c) / det
-    out[1, 2] = out[2, 1] = (b * c - a * e) / det
-    out[2, 2] = (a * d - b * b) / det
-    return det
-
-
-@kernel
 def cholesky(A, L):
     """L L^T = A (L lower, A's size) for a symmetric A; False if A is not positive definite."""
     m = A.shape[0]
@@ -55,16 +31,6 @@ def cholesky(A, L):
                 L[i, i] = math.sqrt(s)
             else:
                 L[i, j] = s / L[j, j]
-    return True
-
-
-@kernel
-def cholesky_solve(A, r, L, y):
-    """Solve A y = r for a symmetric positive definite A (m <= 6) by Cholesky into ``y``
-    (``L`` is work space); False if A is not positive definite."""
-    if not cholesky(A, L):
-        return False
-    cholesky_back(L, r, y)
     return True
 
 
@@ -85,70 +51,14 @@ def cholesky_back(L, r, y):
 
 
 @kernel
-def prioritized_correction(J1, w_inv, J2, b2, qdd1, damping, A1, A1inv, C, D, J2P1, A2, L, r,
-                           y, out):  # fmt: skip
-    """out = qdd1 + (J2 P1)+ (b2 - J2 qdd1) (module docstring), the work arrays sized
-    A1, A1inv (m1 x m1), C, D (m2 x m1), J2P1 (m2 x n1), A2, L (m2 x m2), r, y (m2).
-    Returns False (``out`` = qdd1) if the CoG rows or the damped J2 P1 are singular."""
-    m1, n1 = J1.shape
-    m2 = J2.shape[0]
-    for i in range(m1):
-        for j in range(m1):
-            s = 0.0
-            for k in range(n1):
-                s += J1[i, k] * w_inv[k] * J1[j, k]
-            A1[i, j] = s
-    det = symmetric_inverse(A1, A1inv)
-    for k in range(n1):
-        out[k] = qdd1[k]
-    if not abs(det) > 0.0 or not math.isfinite(det):
-        return False
-    for i in range(m2):  # C = J2 W^-1 J1^T
-        for j in range(m1):
-            s = 0.0
-            for k in range(n1):
-                s += J2[i, k] * w_inv[k] * J1[j, k]
-            C[i, j] = s
-    for i in range(m2):  # D = C A1^-1, then J2 P1 = J2 - D J1
-        for j in range(m1):
-            t = 0.0
-            for p in range(m1):
-                t += C[i, p] * A1inv[p, j]
-            D[i, j] = t
-        for k in range(n1):
-            s = J2[i, k]
-            for j in range(m1):
-                s -= D[i, j] * J1[j, k]
-            J2P1[i, k] = s
-    lam2 = damping * damping
-    for i in range(m2):
-        for j in range(i + 1):
-            s = 0.0
-            for k in range(n1):
-                s += J2P1[i, k] * w_inv[k] * J2P1[j, k]
-            A2[i, j] = s
-            A2[j, i] = s
-        A2[i, i] += lam2
-        s = b2[i]
-        for k in range(n1):
-            s -= J2[i, k] * qdd1[k]
-        r[i] = s
-    if not cholesky_solve(A2, r, L, y):
-        return False
-    for k in range(n1):
-        s = 0.0
-        for i in range(m2):
-            s += J2P1[i, k] * y[i]
-        out[k] = qdd1[k] + w_inv[k] * s
-    return True
-
-
-@kernel
 def packed_correction(J1, w_inv, J2, m2, b2, qdd1, damping, work, out):
-    """:func:`prioritized_correction` on the first ``m2`` rows of ``J2`` with its work arrays
-    packed in ``work`` (:func:`correction_work`'s layout) and read there by their offsets: the
-    same arithmetic in the same order (so the same bits), without a view of each work array
-    (each costs the tick a reference count). Returns its flag."""
+    """out = qdd1 + (J2 P1)+ (b2 - J2 qdd1) (module docstring) on the first ``m2`` rows of
+    ``J2``, its work arrays packed in ``work`` and read there by their offsets (no view of each:
+    each would cost the tick a reference count): A1, A1inv (m1 x m1), C, D (m2 x m1), J2P1
+    (m2 x n1), A2, L (m2 x m2), r, y (m2), in that order, then a caller's own arrays. A1's
+    inverse by its adjugate (m1 = 2 or 3), the damped A2 by Cholesky (:func:`cholesky`'s
+    arithmetic, on the packed entries). Returns False (``out`` = qdd1) if the CoG rows or the
+    damped J2 P1 are singular."""
     m1, n1 = J1.shape
     k1, k2 = m1 * m1, m2 * m1
     a1, a1i, oc, od = 0, k1, 2 * k1, 2 * k1 + k2
@@ -163,7 +73,7 @@ def packed_correction(J1, w_inv, J2, m2, b2, qdd1, damping, work, out):
             for k in range(n1):
                 s += J1[i, k] * w_inv[k] * J1[j, k]
             work[a1 + i * m1 + j] = s
-    # symmetric_inverse(A1, A1inv)
+    # A1's inverse by its adjugate
     if m1 == 2:
         det = work[a1] * work[a1 + 3] - work[a1 + 1] * work[a1 + 1]
         work[a1i] = work[a1 + 3] / det
@@ -216,7 +126,7 @@ def packed_correction(J1, w_inv, J2, m2, b2, qdd1, damping, work, out):
         for k in range(n1):
             s -= J2[i, k] * qdd1[k]
         work[orr + i] = s
-    # cholesky_solve(A2, r, L, y)
+    # A2 = L L^T, then L L^T y = r (cholesky, cholesky_back)
     for i in range(m2):
         for j in range(i + 1):
             s = work[oa2 + i * m2 + j]
@@ -295,33 +205,11 @@ def ee_reference(kp, kv, world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err,
 
 
 @kernel
-def correction_work(work, m1, n1, m2):
-    """:func:`prioritized_correction`'s work arrays as views of the packed ``work``: A1,
-    A1inv (m1 x m1), C, D (m2 x m1), J2P1 (m2 x n1), A2, L (m2 x m2), r, y (m2), and where
-    they end (a caller's own arrays follow)."""
-    k1, k2 = m1 * m1, m2 * m1
-    A1 = work[0:k1].reshape((m1, m1))
-    A1inv = work[k1 : 2 * k1].reshape((m1, m1))
-    C = work[2 * k1 : 2 * k1 + k2].reshape((m2, m1))
-    D = work[2 * k1 + k2 : 2 * k1 + 2 * k2].reshape((m2, m1))
-    p = 2 * k1 + 2 * k2
-    J2P1 = work[p : p + m2 * n1].reshape((m2, n1))
-    p += m2 * n1
-    q = m2 * m2
-    A2 = work[p : p + q].reshape((m2, m2))
-    L = work[p + q : p + 2 * q].reshape((m2, m2))
-    r = work[p + 2 * q : p + 2 * q + m2]
-    y = work[p + 2 * q + m2 : p + 2 * q + 2 * m2]
-    return A1, A1inv, C, D, J2P1, A2, L, r, y, p + 2 * q + 2 * m2
-
-
-@kernel
 def ee_tick(kp, kv, world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err, b2, J1, w_inv, qdd1,
             damping, work, out):  # fmt: skip
     """One tick of the task in one call: :func:`ee_reference` (J, dJdq: the end effector's 6
-    rows; the position's are used) and :func:`prioritized_correction` with its work arrays
-    packed in ``work`` (:func:`correction_work`'s layout; :func:`packed_correction`). Returns
-    its flag."""
+    rows; the position's are used) and :func:`packed_correction` on the position's 3 rows with
+    its work arrays packed in ``work``. Returns its flag."""
     ee_reference(kp, kv, world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err, b2)
     return packed_correction(J1, w_inv, J, 3, b2, qdd1, damping, work, out)
 
@@ -374,16 +262,16 @@ def ee_rot_reference(kp, kv, world, c, nu, dw, rtarget, wtarget, rot, J, dJdq, d
 def ee_pose_tick(gains, world, c, nu, R, dv, dw, target, rtarget, wtarget, pos, rot, J, dJdq,
                  dq, err, err_rot, b2, J1, w_inv, qdd1, work, out):  # fmt: skip
     """One tick of the pose task: the position's and the orientation's references and
-    :func:`prioritized_correction` on the six rows, the angular ones scaled by sqrt(w_rot).
+    :func:`packed_correction` on the six rows, the angular ones scaled by sqrt(w_rot).
 
     Args:
         gains: (kp, kv, kp_rot, kv_rot, w_rot, damping); the others as
             :func:`ee_reference` and :func:`ee_rot_reference`; ``work`` packs the work arrays
-            (:func:`correction_work`'s, then J2 (6 x n1) and E (3 x 3)). Returns the solve's
+            (:func:`packed_correction`'s, then J2 (6 x n1) and E (3 x 3)). Returns the solve's
             flag."""
     ee_reference(gains[0], gains[1], world, c, nu, R, dv, dw, target, pos, J, dJdq, dq, err, b2)
     m1, n1 = J1.shape
-    p = 2 * m1 * m1 + 12 * m1 + 6 * n1 + 84  # where correction_work's arrays end (m2 = 6)
+    p = 2 * m1 * m1 + 12 * m1 + 6 * n1 + 84  # where packed_correction's arrays end (m2 = 6)
     J2 = work[p : p + 6 * n1].reshape((6, n1))
     E = work[p + 6 * n1 : p + 6 * n1 + 9].reshape((3, 3))
     ee_rot_reference(gains[2], gains[3], world, c, nu, dw, rtarget, wtarget, rot, J, dJdq, dq,

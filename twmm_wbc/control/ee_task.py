@@ -111,7 +111,7 @@ class EETask(KeptArrays):
         # ee_pose_tick's work arrays: A1, A1inv (m1 x m1), C, D (6 x m1), J2P1 (6 x n1), A2,
         # L (6 x 6), r, y (6), then J2 (6 x n1), E (3 x 3)
         self._work6 = np.zeros(2 * m1 * m1 + 12 * m1 + 12 * n1 + 93)
-        # prioritized_correction's work arrays, packed (ee_tick): A1, A1inv (m1 x m1), C, D
+        # packed_correction's work arrays (ee_tick): A1, A1inv (m1 x m1), C, D
         # (3 x m1), J2P1 (3 x n1), A2, L (3 x 3), r, y (3)
         self._work = np.zeros(2 * m1 * m1 + 6 * m1 + 3 * n1 + 24)
         self._out = np.zeros(n1)
