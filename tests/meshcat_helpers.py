@@ -42,7 +42,10 @@ def headless(page: Path | str, folder: Path, *what: str, budget_ms: int = 4000) 
 
     exe = chromium()
     assert exe, "CI must install Debian's chromium (.ci/run does)"
-    for attempt in range(2):  # a hung browser (seen once, a CI dry run) gets one more go
+    # headless chromium now and then hangs for good (about one call in five on the 2-core
+    # machine: seconds normally, > 180 s hung); a hung call is killed and run again, fresh profile
+    attempts = 4
+    for attempt in range(attempts):
         cmd = [
             exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
             "--disable-background-networking", "--disable-component-update", "--disable-sync",
@@ -51,9 +54,9 @@ def headless(page: Path | str, folder: Path, *what: str, budget_ms: int = 4000) 
         ]  # fmt: skip
         try:
             return subprocess.run(cmd, check=True, capture_output=True, text=True,
-                                  timeout=180).stdout  # fmt: skip
+                                  timeout=75).stdout  # fmt: skip
         except subprocess.TimeoutExpired:
-            if attempt:
+            if attempt == attempts - 1:
                 raise
     raise AssertionError("unreachable")
 
