@@ -1,4 +1,4 @@
-"""Checks on matplotlib figures shared by the tests of sim.view.sagittal_plots and plots."""
+"""Checks on matplotlib figures shared by the tests of sim.view.plots."""
 
 from __future__ import annotations
 

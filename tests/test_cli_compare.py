@@ -72,7 +72,7 @@ def test_an_unwritable_out_is_refused_before_the_runs(tmp_path):
 
 
 def test_a_write_error_is_one_line_and_leaves_nothing(tmp_path, capsys, monkeypatch):
-    from twmm_wbc.sim.view import sagittal_plots as plots
+    from twmm_wbc.sim.view import plots
 
     def full_disk(*args, **kwargs):
         raise OSError(errno.ENOSPC, "No space left on device")

@@ -172,8 +172,7 @@ def _fail_on_call(n: int, real):
 @pytest.mark.parametrize("where", ["trajectory", "run.json", "figure", "html"])
 def test_a_full_disk_is_one_line_and_leaves_nothing(tmp_path, capsys, monkeypatch, where):
     from twmm_wbc.sim.run import logio
-    from twmm_wbc.sim.view import sagittal_plots as plots
-    from twmm_wbc.sim.view import sagittal_viewer as viewer
+    from twmm_wbc.sim.view import plots, viewer
 
     if where == "trajectory":  # the disk fills up while the trajectory streams
         write = logio.TrajectoryWriter.write

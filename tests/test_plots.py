@@ -11,7 +11,7 @@ from plot_helpers import assert_time_labelled, time_axes
 
 from twmm_wbc.sim.run.experiments import run_scenario
 from twmm_wbc.sim.scenario.parse import load_scenario
-from twmm_wbc.sim.view.sagittal_plots import (
+from twmm_wbc.sim.view.plots import (
     PAYLOAD_MIN_HALF_SPAN,
     PAYLOAD_RESOLUTION,
     build_figure,
@@ -70,10 +70,10 @@ def test_velocity_mode_draws_the_velocity_reference_in_the_wheel_panel():
         assert "m/s" in twin.get_ylabel()
         lines = _lines_by_label(twin)
         np.testing.assert_array_equal(lines["v_cmd"].get_ydata(), cols["v_cmd"])
-        np.testing.assert_array_equal(lines["response: dx"].get_ydata(), cols["dx"])
+        np.testing.assert_array_equal(lines["dx"].get_ydata(), cols["dx"])
         # one legend for panel (b) names the position, the velocity and its reference
         texts = [t.get_text() for t in b_axes[0].get_legend().get_texts()]
-        assert texts == ["response", "response: dx", "v_cmd"]
+        assert texts == ["x", "dx", "v_cmd"]
         assert fig._suptitle.get_text() == "drive"
     finally:
         plt.close(fig)
@@ -85,8 +85,8 @@ def test_pitch_mode_has_no_velocity_axis():
         assert len(_panel_b_axes(fig)) == 1 and len(fig.axes) == 4
         assert "v_cmd" not in _lines_by_label(fig.axes[1])
         # commands drawn where the log has them, not where it is all NaN (z_cog_cmd here)
-        assert "command" in _lines_by_label(fig.axes[2])
-        assert "command" not in _lines_by_label(fig.axes[3])
+        assert "x_cog_cmd" in _lines_by_label(fig.axes[2])
+        assert "z_cog_cmd" not in _lines_by_label(fig.axes[3])
     finally:
         plt.close(fig)
 
@@ -217,5 +217,20 @@ def test_a_short_exp1_run_has_the_payload_panel_only_when_it_carries_one(payload
     try:
         assert any(t.startswith("(e)") for t in _titles(fig)) is (payload > 0)
         assert_time_labelled(fig, cols["t"], 5 if payload > 0 else 4)
+    finally:
+        plt.close(fig)
+
+
+def test_a_sagittal_log_gets_the_papers_panels():
+    """The paper robot's run on the sagittal plant (no y: a run along a line): the panels of
+    the paper's Fig. 8-10, two to a row, and none of a 3D log's (path, speed, yaw rate,
+    forces)."""
+    fig = build_figure({"": _columns(velocity_mode=False)})
+    try:
+        assert _titles(fig) == ["(a) pitch", "(b) wheel position", "(c) arm CoG x, vehicle frame",
+                                "(d) arm CoG z, vehicle frame (not held)"]  # fmt: skip
+        a, b, c, _ = fig.axes
+        assert a.get_position().y0 == pytest.approx(b.get_position().y0)  # (a), (b) one row
+        assert c.get_position().y0 < a.get_position().y0
     finally:
         plt.close(fig)

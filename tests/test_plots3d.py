@@ -1,5 +1,5 @@
-"""The 3D run's figure (sim.view.plots): which panels a log gets, what each draws and how its
-axes are scaled, read off the Figure objects."""
+"""The figure of a 3D run (sim.view.plots, the one figure of every robot): which panels a 3D
+log gets, what each draws and how its axes are scaled, read off the Figure objects."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from plot_helpers import assert_time_labelled
 
-from twmm_wbc.sim.view.plots import MIN_HALF_SPAN, build_figure3d, plot_run3d
+from twmm_wbc.sim.view.plots import MIN_HALF_SPAN, build_figure, plot_run
 
 
 def _cols(n: int = 200, controlled: bool = False, ee: bool = False) -> dict:
@@ -33,11 +33,12 @@ def _cols(n: int = 200, controlled: bool = False, ee: bool = False) -> dict:
 
 @pytest.fixture
 def figure():
-    """Build a figure with :func:`build_figure3d`'s arguments; closed after the test."""
+    """Build the figure of one run's columns with :func:`build_figure`'s keywords; closed
+    after the test."""
     made = []
 
-    def build(*args, **kwargs):
-        made.append(build_figure3d(*args, **kwargs))
+    def build(cols, **kwargs):
+        made.append(build_figure({"": cols}, **kwargs))
         return made[-1]
 
     yield build
@@ -122,7 +123,7 @@ def test_each_cog_row_has_its_own_panel_and_scale(figure):
     for axis, ax in rows.items():
         lines = {ln.get_label(): ln for ln in ax.get_lines()}
         np.testing.assert_allclose(lines[f"{axis}_cog"].get_ydata(), 1e3 * cols[f"{axis}_cog"])
-        assert ("target" in lines) is (axis != "z")
+        assert (f"{axis}_cog_cmd" in lines) is (axis != "z")
         assert ax.get_ylabel() == f"{axis}_cog [mm]"
     lo, hi = rows["x"].get_ylim()
     assert 95.0 < lo < 99.0 and 101.0 < hi < 105.0
@@ -146,7 +147,7 @@ def test_the_end_effector_error_and_the_contact_event(figure, tmp_path):
         assert any(np.array_equal(ln.get_xdata(), [1.0, 1.0]) for ln in ax.get_lines())
     named = [ax for ax in timed if "lift-off (left)" in _labels(ax)]
     assert named == [_panel(fig, "normal forces")]
-    assert plot_run3d(cols, tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG"
+    assert plot_run(cols, tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_the_waypoints_are_drawn_in_the_path_panel(figure):
@@ -156,3 +157,41 @@ def test_the_waypoints_are_drawn_in_the_path_panel(figure):
     np.testing.assert_array_equal(np.column_stack(marks.get_data()), points)
     assert [t.get_text() for t in path.texts] == ["0", "1", "2"]
     assert "waypoints" not in _labels(_panel(figure(_cols(controlled=True)), "path"))
+
+
+def test_an_overlay_of_3d_runs_draws_each_run_in_every_panel(figure):
+    """Two 3D runs overlaid (twmm compare on a 3D scenario): each run's path, pitch, speed and
+    forces in its own colour, the commands once, from the first run."""
+    slow = _cols(controlled=True)
+    fast = slow | {"x": 0.4 * slow["t"], "v": 0.4 + 0 * slow["t"], "N_r": 65 + 0 * slow["t"]}
+    runs = {"slow": slow, "fast": fast}
+    fig = build_figure(runs, mu=0.8)
+    try:
+        assert len(fig.axes) == 8  # the same panels as one run's
+        path = _labels(_panel(fig, "path"))
+        assert "slow" in path and "fast" in path
+        speed = {ln.get_label(): ln for ln in _panel(fig, "forward speed").get_lines()}
+        np.testing.assert_array_equal(speed["fast"].get_ydata(), fast["v"])
+        assert speed["slow"].get_color() != speed["fast"].get_color()
+        assert _labels(_panel(fig, "forward speed")).count("v_cmd") == 1
+        forces = _labels(_panel(fig, "normal forces"))
+        assert {"slow: N_r", "slow: N_l", "fast: N_r", "fast: N_l"} <= set(forces)
+    finally:
+        plt.close(fig)
+
+
+def test_the_3d_figure_names_before_0_3_warn_and_draw_the_one_figure(tmp_path):
+    from twmm_wbc.sim.view import plots
+
+    cols = _cols(controlled=True)
+    with pytest.warns(DeprecationWarning, match="build_figure3d is deprecated"):
+        old = plots.build_figure3d(cols, 0.8, "t")
+    try:
+        new = build_figure({"": cols}, "t", mu=0.8)
+        assert [ax.get_title() for ax in old.axes] == [ax.get_title() for ax in new.axes]
+        plt.close(new)
+    finally:
+        plt.close(old)
+    with pytest.warns(DeprecationWarning, match="plot_run3d is deprecated"):
+        png = plots.plot_run3d(cols, tmp_path / "f.png", mu=0.8)
+    assert png.read_bytes()[:4] == b"\x89PNG"

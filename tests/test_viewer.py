@@ -1,4 +1,5 @@
-"""meshcat recording: the scene from the URDF, the HTML file, and a real-browser screenshot."""
+"""The paper robot's run on the sagittal plant in the one viewer of every robot (sim.view.viewer):
+the scene of its model, the HTML file, a real-browser screenshot, the live server."""
 
 from __future__ import annotations
 
@@ -13,9 +14,10 @@ from meshcat_helpers import animation_track, chromium, headless, recorded_comman
 from twmm_wbc import load_robot
 from twmm_wbc.sim.run.experiments import run_scenario
 from twmm_wbc.sim.scenario.parse import parse_scenario
-from twmm_wbc.sim.view.sagittal_viewer import record_html, urdf_visuals
+from twmm_wbc.sim.view.recording import ROOT, RecordingWindow
+from twmm_wbc.sim.view.viewer import FOLLOW_HEIGHT, LiveViewer, RobotScene, record_html
 
-ORANGE = np.array([242, 140, 25])  # arm_orange in twmm_wbc/robot/data/twmm.urdf, before shading
+ORANGE = 0xF28C19  # arm_orange in twmm_wbc/robot/data/twmm.urdf: the arm's colour in the view
 
 
 @pytest.fixture(scope="module")
@@ -25,13 +27,31 @@ def short_run():
     return run_scenario(sc)
 
 
-def test_visuals_come_from_the_urdf(robot):
-    vis = urdf_visuals(robot.urdf_path.read_text())
-    shapes = {(v.link, v.shape) for v in vis}
-    assert ("body", "box") in shapes and ("left_wheel", "cylinder") in shapes
-    assert {("link1", "cylinder"), ("link2", "cylinder"), ("link3", "cylinder")} <= shapes
-    arm = next(v for v in vis if v.link == "link1")
-    assert arm.color == (242 << 16) | (140 << 8) | 25
+def _scene(robot) -> RobotScene:
+    import meshcat
+
+    return RobotScene(robot, meshcat.Visualizer(window=RecordingWindow()))
+
+
+def test_the_paper_robot_is_drawn_from_its_model(robot):
+    """The planar model (the sagittal plant's) is drawn as its 3D model: the body, both
+    wheels, a ball per arm joint and a rod per link, in the URDF's arm orange; its arm CoG
+    and the CoG's target are markers in the vehicle frame (origin at the axle, height R)."""
+    scene = _scene(robot)
+    paths = [p.path for p in scene.parts]
+    assert paths[:3] == ["robot/body", "robot/right_wheel", "robot/left_wheel"]
+    assert sum(p.startswith("robot/arm/joint") for p in paths) == robot.n_arm == 3
+    assert sum(p.startswith("robot/arm/link") for p in paths) == 3
+    from twmm_wbc.sim.view import scene as scene_module
+
+    assert scene_module.ARM_COLOR == ORANGE
+    scene.add_cog()
+    T = scene.transforms(_row(0.0) | {"x": 1.0, "x_cog": 0.05, "z_cog": 0.3,
+                                      "x_cog_cmd": 0.04, "z_cog_cmd": np.nan})  # fmt: skip
+    assert T["markers/cog"][:3, 3] == pytest.approx([1.05, 0.0, scene.robot.R + 0.3])
+    assert T["markers/cog_cmd"][2, 3] < -50.0  # z not held: the target is hidden
+    T = scene.transforms(_row(0.0) | {"x_cog_cmd": 0.04, "z_cog_cmd": 0.31})
+    assert T["markers/cog_cmd"][:3, 3] == pytest.approx([0.04, 0.0, scene.robot.R + 0.31])
 
 
 def test_record_html_is_self_contained(tmp_path, short_run):
@@ -43,11 +63,7 @@ def test_record_html_is_self_contained(tmp_path, short_run):
 
 
 def test_wheels_turn_in_the_scene(robot):
-    import meshcat
-
-    from twmm_wbc.sim.view.sagittal_viewer import RobotScene, _RecordingWindow
-
-    scene = RobotScene(robot, meshcat.Visualizer(window=_RecordingWindow()))
+    scene = _scene(robot)
     row = {"t": 0.0, "x": 0.0, "theta_w": 0.0, "q0": 0.0, "q1": -0.5, "q2": 1.5, "q3": 0.9,
            "x_cog": 0.0, "z_cog": 0.3}  # fmt: skip
     wheel = next(p for p in scene.transforms(row) if "left_wheel" in p)
@@ -59,27 +75,26 @@ def test_wheels_turn_in_the_scene(robot):
 
 
 def test_the_planar_view_follows_the_robot(robot, tmp_path):
-    """The scene's root moves against the axle (the point 0.2 m above it stays at the origin,
-    where the camera looks), live and in the recording; the ground covers the run."""
-    import meshcat
-
-    from twmm_wbc.sim.view.sagittal_viewer import ROOT, RobotScene, _RecordingWindow
-
-    scene = RobotScene(robot, meshcat.Visualizer(window=_RecordingWindow()))
+    """The scene's root moves against the axle (the point FOLLOW_HEIGHT above the floor
+    under it stays at the origin, where the camera looks), live and in the recording; the
+    floor's grid covers the run."""
+    scene = _scene(robot)
     for x in (0.0, 2.5, -8.0):
         T = scene.transforms(_row(0.0) | {"x": x})
-        assert T[ROOT][:3, 3] == pytest.approx([-x, 0.0, -0.2])
+        assert T[ROOT][:3, 3] == pytest.approx([-x, 0.0, -FOLLOW_HEIGHT])
     n = 41
     t = np.linspace(0.0, 4.0, n)
     cols = {k: np.full(n, v) for k, v in _row(0.0).items()}
     cols.update(t=t, x=1.5 * t)  # 6 m: beyond the old 6 m ground centred on 0
     html = record_html(robot, cols, tmp_path / "run.html", fps=10).read_text()
     commands = recorded_commands(html)
-    ground = next(
-        c for c in commands if c["type"] == "set_object" and c["path"] == "/meshcat/ground"
+    grid = next(
+        c for c in commands if c["type"] == "set_object" and c["path"] == "/meshcat/floor/grid"
     )
-    (box,) = ground["object"]["geometries"]
-    assert box["width"] >= 6.0 + 2.0  # the run's 6 m and a margin each side
+    (lines,) = grid["object"]["geometries"]
+    points = np.frombuffer(lines["data"]["attributes"]["position"]["array"].data, np.float32)
+    xs = points.reshape(-1, 3)[:, 0]
+    assert xs.min() <= -1.0 and xs.max() >= 6.0 + 1.0  # the run's 6 m and a margin each side
     xs = [p[0] for p in animation_track(commands, ROOT, ".position")]
     assert xs == pytest.approx(list(-1.5 * t))
 
@@ -105,8 +120,6 @@ def test_recorded_html_renders_the_robot_in_headless_chromium(tmp_path, short_ru
 def test_live_viewer_serves_on_loopback(robot):
     import urllib.request
 
-    from twmm_wbc.sim.view.sagittal_viewer import LiveViewer
-
     live = LiveViewer(robot)
     try:
         assert live.url.startswith("http://127.0.0.1:")
@@ -127,8 +140,6 @@ def _row(t: float) -> dict:
 def test_live_viewer_leaves_the_url_to_the_caller(robot, capsys):
     """meshcat's own "You can open the visualizer..." lines do not reach stdout: the CLI
     prints the URL once, itself."""
-    from twmm_wbc.sim.view.sagittal_viewer import LiveViewer
-
     live = LiveViewer(robot)
     try:
         out = capsys.readouterr().out
@@ -143,7 +154,6 @@ def test_live_viewer_paced_at_simulated_time(robot, monkeypatch):
     0.4 s, and the viewer draws one frame per 1/fps of simulated time (11 at 25 fps) however
     fast the rows come; a time that goes back starts a new run."""
     from twmm_wbc.sim.cli.execute import RealTimePacer
-    from twmm_wbc.sim.view.sagittal_viewer import LiveViewer
 
     live = LiveViewer(robot, fps=25.0)
     shown = []
@@ -194,8 +204,6 @@ def test_the_meshcat_server_listens_on_the_host_only(robot, host):
     """Every socket the meshcat server listens on (its web page and its ZMQ port) is on
     loopback by default; --meshcat-host ::1 moves the page there, the ZMQ port stays on
     127.0.0.1; the URL names the address the page is bound to."""
-    from twmm_wbc.sim.view.sagittal_viewer import LiveViewer
-
     if host == "::1" and not socket.has_ipv6:
         pytest.skip("no IPv6 here")
     live = LiveViewer(robot) if host is None else LiveViewer(robot, host=host)
@@ -215,13 +223,10 @@ def test_the_meshcat_server_listens_on_the_host_only(robot, host):
 
 def test_a_robot_built_from_text_is_drawn():
     """The scene reads the robot's URDF text, so a robot with no file (urdf_path None) draws."""
-    import meshcat
-
     from twmm_wbc import RobotParams
     from twmm_wbc.robot.planar import PlanarRobot
-    from twmm_wbc.sim.view.sagittal_viewer import RobotScene, _RecordingWindow
 
     r = PlanarRobot.from_params(RobotParams())
     assert r.urdf_path is None
-    scene = RobotScene(r, meshcat.Visualizer(window=_RecordingWindow()))
+    scene = _scene(r)
     assert any("left_wheel" in p for p in scene.transforms(_row(0.0)))

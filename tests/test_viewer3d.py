@@ -1,4 +1,5 @@
-"""The 3D meshcat view: shapes from the model, the floor grid, the path, the HTML file."""
+"""The meshcat view of a 3D run (sim.view.viewer, the one viewer of every robot): shapes from
+the model, the floor grid, the path, the HTML file."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ import pytest
 from meshcat_helpers import animation_track, chromium, headless, recorded_commands
 
 from twmm_wbc.sim.scenario.robots import load_robot3d
-from twmm_wbc.sim.view.viewer import SpatialScene, inertia_box, record_html3d
+from twmm_wbc.sim.view.viewer import RobotScene, inertia_box, record_html
 
 
 @pytest.fixture(scope="module")
@@ -22,10 +23,10 @@ def z1():
 def _scene(robot):
     import meshcat
 
-    from twmm_wbc.sim.view.sagittal_viewer import _RecordingWindow
+    from twmm_wbc.sim.view.recording import RecordingWindow
 
-    window = _RecordingWindow()
-    return SpatialScene(robot, meshcat.Visualizer(window=window)), window
+    window = RecordingWindow()
+    return RobotScene(robot, meshcat.Visualizer(window=window)), window
 
 
 def _row(robot, **values) -> dict:
@@ -107,7 +108,7 @@ def test_the_arm_is_drawn_with_its_example_robot_data_meshes(name, count, locked
 def test_the_view_follows_the_robot(z1):
     """The scene's root moves against the robot: the axle's point (at the follow height) is
     always at the origin, where the camera looks."""
-    from twmm_wbc.sim.view.sagittal_viewer import ROOT
+    from twmm_wbc.sim.view.recording import ROOT
     from twmm_wbc.sim.view.viewer import FOLLOW_HEIGHT
 
     scene, _ = _scene(z1)
@@ -134,14 +135,14 @@ def _objects(commands: list[dict]) -> dict[str, dict]:
     return {c["path"]: c["object"] for c in commands if c["type"] == "set_object"}
 
 
-def test_record_html3d_holds_the_grid_the_path_and_the_animation(tmp_path, z1):
-    from twmm_wbc.sim.view.sagittal_viewer import ROOT
+def test_record_html_holds_the_grid_the_path_and_the_animation(tmp_path, z1):
+    from twmm_wbc.sim.view.recording import ROOT
 
     n = 61
     t = np.linspace(0.0, 2.0, n)
     cols = {k: np.zeros(n) for k in _row(z1)}
     cols.update(t=t, x=np.cos(t) - 1.0, y=np.sin(t), psi=t)
-    path = record_html3d(z1, cols, tmp_path / "run.html", fps=15)
+    path = record_html(z1, cols, tmp_path / "run.html", fps=15)
     html = path.read_text()
     assert "MeshCat.Viewer" in html and "handle_command_bytearray" in html
     assert "http://" not in html.split("<script>")[0]
@@ -163,14 +164,14 @@ def test_record_html3d_holds_the_grid_the_path_and_the_animation(tmp_path, z1):
     assert root[:, 1] == pytest.approx(-np.sin(shown), abs=1e-6)
 
 
-def test_record_html3d_draws_the_end_effector_target_and_its_path(tmp_path, z1):
+def test_record_html_draws_the_end_effector_target_and_its_path(tmp_path, z1):
     n = 31
     t = np.linspace(0.0, 1.0, n)
     cols = {k: np.zeros(n) for k in _row(z1)}
     ref = np.where(t >= 0.5, 1.0, np.nan)  # one window from 0.5 s
     cols.update(t=t, x=0.2 * t, ee_x_ref=0.3 + 0.2 * t * ref, ee_y_ref=0.0 * ref,
                 ee_z_ref=0.7 * ref)  # fmt: skip
-    commands = recorded_commands(record_html3d(z1, cols, tmp_path / "run.html", fps=30).read_text())
+    commands = recorded_commands(record_html(z1, cols, tmp_path / "run.html", fps=30).read_text())
     objects = _objects(commands)
     assert "/meshcat/markers/ee_target" in objects
     (line,) = objects["/meshcat/markers/ee_path"]["geometries"]
@@ -198,10 +199,10 @@ def test_a_recorded_z1_run_shows_its_meshes_in_headless_chromium(tmp_path, z1):
     cols.update({f"q{i + 1}": np.full(n, q) for i, q in enumerate(posture)})
     cols.update(t=t, x=0.3 * t, ee_x_ref=0.34 + 0.1 * np.sin(2 * np.pi * t),
                 ee_y_ref=np.zeros(n), ee_z_ref=0.75 + 0.1 * np.cos(2 * np.pi * t))  # fmt: skip
-    html = record_html3d(z1, cols, tmp_path / "run.html", fps=30)
+    html = record_html(z1, cols, tmp_path / "run.html", fps=30)
     dom = headless(html, tmp_path, "--dump-dom", budget_ms=3000)
     names = set(re.findall(r'<li class="title">([^<]+)</li>', dom))
-    meshes = {m.name for m in SpatialScene(z1, _scene(z1)[0].vis).meshes}
+    meshes = {m.name for m in RobotScene(z1, _scene(z1)[0].vis).meshes}
     assert len(meshes) == 9 and meshes <= names, sorted(names)
     assert {"ee_target", "ee_path", "grid", "path"} <= names
     shot = tmp_path / "shot.png"
@@ -220,9 +221,9 @@ def test_the_live_viewer_serves_the_run_on_loopback(z1):
     the frame rate of simulated time and the path trace grows with them."""
     import urllib.request
 
-    from twmm_wbc.sim.view.viewer import LiveViewer3D
+    from twmm_wbc.sim.view.viewer import LiveViewer
 
-    live = LiveViewer3D(z1, fps=10.0, trace_every=2)
+    live = LiveViewer(z1, fps=10.0, trace_every=2)
     try:
         assert live.url.startswith("http://127.0.0.1:")
         for k in range(101):  # 0.1 s of ticks at 1 kHz: 2 frames at 10 fps (t = 0 and 0.1)

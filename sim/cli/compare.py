@@ -76,14 +76,20 @@ def _fmt(v) -> str:
     return str(v)
 
 
-#: the columns of a 3D comparison's table: run.json's metrics (a controlled run's tracking
-#: figures flattened from ``metrics.control``)
-KEYS_3D = ("q0_max_abs_deg", "pitch_err_max_deg", "v_err_rms", "w_err_rms", "cog_err_rms_mm",
-           "N_min_share_of_weight", "tau_wheel_peak", "base_travel_m", "t_end")  # fmt: skip
+#: The columns of every comparison's table, for every robot: the run, how it ended, the
+#: tracking errors of the summary line (:data:`~.common.SUMMARY_KEYS`), the ground's and a
+#: controlled 3D run's figures (flattened from ``metrics.control``), the mean step time [us].
+#: A metric a run does not have is "-" in comparison.md and empty in comparison.csv.
+COLUMNS = tuple(dict.fromkeys([
+    "run", "status", *(k for k, *_ in SUMMARY_KEYS), "q0_max_abs_deg", "v_err_rms",
+    "w_err_rms", "cog_err_rms_mm", "N_min_share_of_weight", "tau_wheel_peak", "fallen", "t_end",
+    "step_us"]))  # fmt: skip
+#: what a table shows for a metric the run does not have
+MISSING = "-"
 
 
 def _write_comparison(folder: Path, name: str, rows: list[dict], runs: dict[str, dict],
-                      keys: list[str] | None = None) -> None:  # fmt: skip
+                      mu: float | None = None, waypoints=()) -> None:  # fmt: skip
     """Write comparison.md, comparison.csv and overlay.png into ``folder``.
 
     Args:
@@ -91,31 +97,32 @@ def _write_comparison(folder: Path, name: str, rows: list[dict], runs: dict[str,
         name: the scenario's name.
         rows: one dict per run: its label ("run"), metrics, status and mean step time [us].
         runs: the logged columns of every run, by label.
-        keys: the table's columns (None: a planar comparison's).
+        mu: the ground's friction coefficient [-] (the overlay's traction lines; None: none).
+        waypoints: the scenario's waypoints [[x, y], ...] [m], drawn in the overlay's path.
 
     Raises:
         OSError: a file cannot be written (its ``filename`` says which).
     """
-    from ..view.sagittal_plots import plot_overlay
+    from ..view import plots
 
-    if keys is None:
-        keys = ["run", *[k for k, *_ in SUMMARY_KEYS], "fallen", "status", "step_us"]
+    keys = list(COLUMNS)
     md = io.StringIO()
     md.write(f"# {name}: comparison\n\n| " + " | ".join(keys) + " |\n|"
              + "---|" * len(keys) + "\n")  # fmt: skip
     for r in rows:
-        md.write("| " + " | ".join(_fmt(r[k]) for k in keys) + " |\n")
+        md.write("| " + " | ".join(_fmt(r[k]) if r.get(k) is not None else MISSING
+                                   for k in keys) + " |\n")  # fmt: skip
     path = folder / "comparison.md"
     with writing(path), open(path, "w") as f:
         f.write(md.getvalue())
     path = folder / "comparison.csv"
     with writing(path), open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
+        w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore", restval="")
         w.writeheader()
-        w.writerows(rows)
+        w.writerows([{k: v for k, v in r.items() if v is not None} for r in rows])
     path = folder / "overlay.png"
     with writing(path):
-        plot_overlay(runs, path, title=f"{name}: comparison")
+        plots.plot_overlay(runs, path, title=f"{name}: comparison", mu=mu, waypoints=waypoints)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -162,10 +169,10 @@ def run(args: argparse.Namespace) -> int:
 
 def _compare(folder: Path, sc, runs: list[tuple[str, object]]) -> None:
     """Run each (label, scenario) of a comparison, print its summary line, write the
-    comparison into ``folder`` (the table's columns: a planar comparison's, or
-    :data:`KEYS_3D` of a 3D one)."""
+    comparison into ``folder`` (the table's columns: :data:`COLUMNS`, for every robot; the
+    overlay: the one figure of every robot's runs)."""
     spatial = sc.kind == "3d"
-    rows, logs = [], {}
+    rows, logs, mu = [], {}, None
     for label, flagged in runs:
         bar = ProgressBar(label, flagged.duration)
         try:
@@ -174,9 +181,11 @@ def _compare(folder: Path, sc, runs: list[tuple[str, object]]) -> None:
         finally:
             bar.done()
         logs[label] = res.log.columns
+        mu = res.mu if mu is None else mu
         control = {k: v for k, v in res.metrics.get("control", {}).items()
                    if not isinstance(v, (list, dict))}  # fmt: skip
         rows.append({"run": label, **res.metrics, **control, "status": res.log.status,
                      "t_end": res.log.t_end, "step_us": 1e6 * res.log.mean_step_time})  # fmt: skip
         print(summary_line(label, res.metrics))
-    _write_comparison(folder, sc.name, rows, logs, ["run", "status", *KEYS_3D] if spatial else None)
+    waypoints = sc.control.waypoints if spatial and sc.control is not None else ()
+    _write_comparison(folder, sc.name, rows, logs, mu=mu, waypoints=waypoints)

@@ -6,10 +6,11 @@ one entry point :func:`~twmm_wbc.sim.run.experiments.run_scenario` runs it on it
 :func:`~.execute.execute_run` writes ``trajectory.csv``, ``run.json`` (:func:`run_record`) and
 ``figure.png`` into ``--out`` (default ``runs/<name>-<timestamp>``, ``-2``, ``-3``, ... when
 another run took it), atomically; ``--html FILE`` adds a meshcat recording, ``--meshcat``
-streams the run live. The summary line is :func:`~.common.summary_line`'s. Only the views
-differ by plant: the sagittal plant's figure and viewer, or the 3D plant's (path from above,
-normal forces with the mu lines). A run that ends in ``slip``, ``lift-off``, a fall or a
-sensor fault is not an error (exit status 0): the summary line says how and when it ended.
+streams the run live. The summary line is :func:`~.common.summary_line`'s; the figure
+(:func:`~twmm_wbc.sim.view.plots.plot_run`: a panel per quantity the log has) and the viewer
+(:mod:`twmm_wbc.sim.view.viewer`) are one for every robot. A run that ends in ``slip``,
+``lift-off``, a fall or a sensor fault is not an error (exit status 0): the summary line says
+how and when it ended.
 """
 
 from __future__ import annotations
@@ -154,35 +155,23 @@ def job(args: argparse.Namespace, sc: Scenario) -> RunJob:
         sc = dataclasses.replace(sc, plant=sc.plant | {"engine": check_engine(engine, "--engine")})
 
     def viewer(host: str):  # (keeps meshcat's own URL lines off stdout)
-        if spatial:
-            from ..scenario.robots import load_robot3d
-            from ..view.viewer import LiveViewer3D
+        from ..scenario.robots import load_robot3d
+        from ..view.viewer import LiveViewer
 
-            return LiveViewer3D(load_robot3d(sc.robot), host=host)
-        from twmm_wbc import load_robot
-
-        from ..view.sagittal_viewer import LiveViewer
-
-        return LiveViewer(load_robot().planar, host=host)
+        return LiveViewer(load_robot3d(sc.robot if spatial else "paper"), host=host)
 
     def plot(res: RunResult, path: Path) -> None:
-        if spatial:
-            from ..view.plots import plot_run3d
+        from ..view.plots import plot_run
 
-            waypoints = sc.control.waypoints if sc.control is not None else ()
-            plot_run3d(res.log.columns, path, mu=res.mu, title=f"{sc.name} ({sc.robot})",
-                       event=res.log.event, waypoints=waypoints)  # fmt: skip
-            return
-        from ..view.sagittal_plots import plot_run
-
-        plot_run(res.log.columns, path, title=f"{sc.name}")
+        waypoints = sc.control.waypoints if spatial and sc.control is not None else ()
+        title = f"{sc.name} ({sc.robot})" if spatial else sc.name
+        plot_run(res.log.columns, path, title=title, mu=res.mu, event=res.log.event,
+                 waypoints=waypoints)  # fmt: skip
 
     def html(res: RunResult, path: Path) -> None:
-        if spatial:
-            from ..view.viewer import record_html3d as record
-        else:
-            from ..view.sagittal_viewer import record_html as record
-        record(res.robot, res.log.columns, path)
+        from ..view.viewer import record_html
+
+        record_html(res.robot, res.log.columns, path)
 
     return RunJob(
         name=sc.name, duration=sc.duration, viewer=viewer,
