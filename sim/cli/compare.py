@@ -78,7 +78,8 @@ def _fmt(v) -> str:
 
 #: The columns of every comparison's table, for every robot: the run, how it ended, the
 #: tracking errors of the summary line (:data:`~.common.SUMMARY_KEYS`), the ground's and a
-#: controlled 3D run's figures (flattened from ``metrics.control``), the mean step time [us].
+#: controlled 3D run's figures (flattened from ``metrics.control``), the controller's mean
+#: step time [us] (where the runner times it: through its controller driver).
 #: A metric a run does not have is "-" in comparison.md and empty in comparison.csv.
 COLUMNS = tuple(dict.fromkeys([
     "run", "status", *(k for k, *_ in SUMMARY_KEYS), "q0_max_abs_deg", "v_err_rms",
@@ -184,8 +185,12 @@ def _compare(folder: Path, sc, runs: list[tuple[str, object]]) -> None:
         mu = res.mu if mu is None else mu
         control = {k: v for k, v in res.metrics.get("control", {}).items()
                    if not isinstance(v, (list, dict))}  # fmt: skip
+        # the controller's step is timed by the runner's controller driver (not through a
+        # 3D policy): no time is "-", not 0
+        timed = res.log.controller_calls > 0
         rows.append({"run": label, **res.metrics, **control, "status": res.log.status,
-                     "t_end": res.log.t_end, "step_us": 1e6 * res.log.mean_step_time})  # fmt: skip
+                     "t_end": res.log.t_end,
+                     "step_us": 1e6 * res.log.mean_step_time if timed else None})  # fmt: skip
         print(summary_line(label, res.metrics))
     waypoints = sc.control.waypoints if spatial and sc.control is not None else ()
     _write_comparison(folder, sc.name, rows, logs, mu=mu, waypoints=waypoints)
