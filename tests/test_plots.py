@@ -234,3 +234,15 @@ def test_a_sagittal_log_gets_the_papers_panels():
         assert c.get_position().y0 < a.get_position().y0
     finally:
         plt.close(fig)
+
+
+def test_the_sagittal_figure_module_before_0_3_is_the_one_figure():
+    import importlib
+    import sys
+
+    from twmm_wbc.sim.view import plots
+
+    sys.modules.pop("twmm_wbc.sim.view.sagittal_plots", None)
+    with pytest.warns(DeprecationWarning, match="sagittal_plots is deprecated"):
+        old = importlib.import_module("twmm_wbc.sim.view.sagittal_plots")
+    assert old is plots and old.build_figure is build_figure

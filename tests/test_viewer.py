@@ -230,3 +230,23 @@ def test_a_robot_built_from_text_is_drawn():
     assert r.urdf_path is None
     scene = _scene(r)
     assert any("left_wheel" in p for p in scene.transforms(_row(0.0)))
+
+
+def test_the_viewer_names_before_0_3_warn_and_are_the_one_viewer(robot, tmp_path):
+    """The sagittal viewer's module path is the one viewer's (its record_html takes the
+    planar model as before); the 3D viewer's names warn and are the one viewer's."""
+    import importlib
+    import sys
+
+    from twmm_wbc.sim.view import viewer
+
+    sys.modules.pop("twmm_wbc.sim.view.sagittal_viewer", None)
+    with pytest.warns(DeprecationWarning, match="sagittal_viewer is deprecated"):
+        old = importlib.import_module("twmm_wbc.sim.view.sagittal_viewer")
+    assert old is viewer
+    for name, new in (("SpatialScene", RobotScene), ("record_html3d", record_html),
+                      ("LiveViewer3D", LiveViewer)):  # fmt: skip
+        with pytest.warns(DeprecationWarning, match=f"{name} is deprecated"):
+            assert getattr(viewer, name) is new
+    cols = {k: np.full(3, v) for k, v in _row(0.0).items()} | {"t": np.array([0.0, 0.1, 0.2])}
+    assert old.record_html(robot, cols, tmp_path / "old.html").read_text().count('"') > 40

@@ -138,10 +138,13 @@ MOVED: dict[str, str] = {
     # figures and viewers
     "twmm_wbc.sim.arm_meshes": "twmm_wbc.sim.view.arm_meshes",
     "twmm_wbc.sim.meshcat_server": "twmm_wbc.sim.view.meshcat_server",
-    "twmm_wbc.sim.plots": "twmm_wbc.sim.view.sagittal_plots",
+    "twmm_wbc.sim.plots": "twmm_wbc.sim.view.plots",
     "twmm_wbc.sim.plots3d": "twmm_wbc.sim.view.plots",
-    "twmm_wbc.sim.viewer": "twmm_wbc.sim.view.sagittal_viewer",
+    "twmm_wbc.sim.viewer": "twmm_wbc.sim.view.viewer",
     "twmm_wbc.sim.viewer3d": "twmm_wbc.sim.view.viewer",
+    # one figure and one viewer for every robot (0.3.0, issue #20 item 4)
+    "twmm_wbc.sim.view.sagittal_plots": "twmm_wbc.sim.view.plots",
+    "twmm_wbc.sim.view.sagittal_viewer": "twmm_wbc.sim.view.viewer",
 }
 
 #: An old module whose name is a new subpackage's -> the module that has its names now.
