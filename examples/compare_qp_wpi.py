@@ -182,7 +182,7 @@ def plot(runs: dict[tuple[str, str], Case], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from twmm_wbc.sim.view.sagittal_plots import run_style
+    from twmm_wbc.sim.view.plots import run_style
 
     labels = sorted({k[0] for k in runs}, key=lambda s: s != "shipped limits")
     fig, axes = plt.subplots(2, len(labels), figsize=(6 * len(labels), 6), sharex=True)

@@ -18,7 +18,7 @@ import numpy as np
 
 from twmm_wbc.sim.run.experiments import run_scenario
 from twmm_wbc.sim.scenario.parse import load_scenario
-from twmm_wbc.sim.view.sagittal_plots import plot_run
+from twmm_wbc.sim.view.plots import plot_run
 
 HERE = Path(__file__).resolve().parent
 GRASP = HERE / "scenarios" / "grasp-release.toml"
