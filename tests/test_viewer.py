@@ -17,8 +17,6 @@ from twmm_wbc.sim.scenario.parse import parse_scenario
 from twmm_wbc.sim.view.recording import ROOT, RecordingWindow
 from twmm_wbc.sim.view.viewer import FOLLOW_HEIGHT, LiveViewer, RobotScene, record_html
 
-ORANGE = 0xF28C19  # arm_orange in twmm_wbc/robot/data/twmm.urdf: the arm's colour in the view
-
 
 @pytest.fixture(scope="module")
 def short_run():
@@ -33,18 +31,63 @@ def _scene(robot) -> RobotScene:
     return RobotScene(robot, meshcat.Visualizer(window=RecordingWindow()))
 
 
-def test_the_paper_robot_is_drawn_from_its_model(robot):
-    """The planar model (the sagittal plant's) is drawn as its 3D model: the body, both
-    wheels, a ball per arm joint and a rod per link, in the URDF's arm orange; its arm CoG
-    and the CoG's target are markers in the vehicle frame (origin at the axle, height R)."""
-    scene = _scene(robot)
-    paths = [p.path for p in scene.parts]
-    assert paths[:3] == ["robot/body", "robot/right_wheel", "robot/left_wheel"]
-    assert sum(p.startswith("robot/arm/joint") for p in paths) == robot.n_arm == 3
-    assert sum(p.startswith("robot/arm/link") for p in paths) == 3
-    from twmm_wbc.sim.view import scene as scene_module
+#: twmm.urdf's materials as drawn (0xRRGGBB of their rgba, rounded)
+BLUE, URDF_ORANGE, DARK, WHITE = 0x3366D9, 0xF28C1A, 0x262626, 0xF2F2F2
 
-    assert scene_module.ARM_COLOR == ORANGE
+
+def objects_of(scene: RobotScene) -> dict[str, dict]:
+    """The meshcat objects a scene drew (on a recording window), by path below the root."""
+    import umsgpack
+
+    commands = map(umsgpack.unpackb, scene.vis.window.commands)
+    return {c["path"].removeprefix(ROOT + "/"): c["object"] for c in commands
+            if c["type"] == "set_object"}  # fmt: skip
+
+
+def test_the_paper_robot_is_drawn_from_its_urdf_visuals(robot):
+    """The planar model (the sagittal plant's) is drawn as its 3D model, each link with its
+    URDF's visual and material: the body's blue box, the wheels' dark cylinders across the
+    axle, the arm's orange cylinders along its links and the end effector's white ball, no
+    stand-in (inertia box, rod, ball); its arm CoG and the CoG's target are markers in the
+    vehicle frame (origin at the axle, height R)."""
+    scene = _scene(robot)
+    names = ("body_0", "link1_0", "link2_0", "link3_0", "ee_0", "left_wheel_0", "right_wheel_0")
+    assert sorted(p.path for p in scene.parts) == sorted(f"robot/links/{n}" for n in names)
+    objects = objects_of(scene)
+
+    def drawn(name: str) -> tuple[dict, int]:
+        (geometry,) = objects[f"robot/links/{name}"]["geometries"]
+        (material,) = objects[f"robot/links/{name}"]["materials"]
+        return geometry, material["color"]
+
+    box, color = drawn("body_0")
+    assert box["type"] == "BoxGeometry" and color == BLUE
+    assert (box["width"], box["height"], box["depth"]) == pytest.approx((0.12, 0.6, 0.12))
+    for link, length in (("link1_0", 0.2), ("link2_0", 0.2), ("link3_0", 0.14)):
+        rod, color = drawn(link)
+        assert rod["type"] == "CylinderGeometry" and color == URDF_ORANGE
+        assert (rod["height"], rod["radiusTop"]) == pytest.approx((length, 0.02))
+    for wheel in ("left_wheel_0", "right_wheel_0"):
+        disc, color = drawn(wheel)
+        assert disc["type"] == "CylinderGeometry" and color == DARK
+        assert (disc["height"], disc["radiusTop"]) == pytest.approx((0.04, 0.2))
+    ball, color = drawn("ee_0")
+    assert ball["type"] == "SphereGeometry" and ball["radius"] == pytest.approx(0.025)
+    assert color == WHITE
+    # placed by the forward kinematics, the arm upright at q = 0: meshcat's cylinder axis
+    # (its y) along each link (world z), across the axle (world y) for the wheels
+    R = scene.robot.R
+    T = scene.transforms(_row(0.0) | {"x": 1.0, "q1": 0.0, "q2": 0.0, "q3": 0.0})
+    assert T["robot/links/body_0"][:3, 3] == pytest.approx([1.0, 0.0, R + 0.14])
+    for link, centre in (("link1_0", 0.24), ("link2_0", 0.44), ("link3_0", 0.61)):
+        assert T[f"robot/links/{link}"][:3, 1] == pytest.approx([0.0, 0.0, 1.0], abs=1e-12)
+        assert T[f"robot/links/{link}"][:3, 3] == pytest.approx([1.0, 0.0, R + centre])
+    for wheel, side in (("left_wheel_0", 1.0), ("right_wheel_0", -1.0)):
+        assert np.abs(T[f"robot/links/{wheel}"][:3, 1]) == pytest.approx([0.0, 1.0, 0.0])
+        assert T[f"robot/links/{wheel}"][:3, 3] == pytest.approx([1.0, side * 0.43, R])
+    assert T["robot/links/ee_0"][:3, 3] == pytest.approx([1.0, 0.0, R + 0.68])
+    bent = scene.transforms(_row(0.0) | {"q1": 0.0, "q2": np.pi / 2, "q3": 0.0})
+    assert bent["robot/links/link2_0"][:3, 1] == pytest.approx([1.0, 0.0, 0.0], abs=1e-12)
     scene.add_cog()
     T = scene.transforms(_row(0.0) | {"x": 1.0, "x_cog": 0.05, "z_cog": 0.3,
                                       "x_cog_cmd": 0.04, "z_cog_cmd": np.nan})  # fmt: skip
@@ -52,6 +95,19 @@ def test_the_paper_robot_is_drawn_from_its_model(robot):
     assert T["markers/cog_cmd"][2, 3] < -50.0  # z not held: the target is hidden
     T = scene.transforms(_row(0.0) | {"x_cog_cmd": 0.04, "z_cog_cmd": 0.31})
     assert T["markers/cog_cmd"][:3, 3] == pytest.approx([0.04, 0.0, scene.robot.R + 0.31])
+
+
+def test_the_camera_frames_the_paper_robot_close(robot):
+    """The camera stands 2.1 robot sizes from the point the view follows (the paper robot:
+    0.88 m tall, its end effector at the zero posture): 1.85 m, as the sagittal viewer's
+    1.87 m before 0.3, to the robot's right (meshcat's +z is the world's -y)."""
+    from twmm_wbc.sim.view.scene import camera_position, robot_size
+
+    r = _scene(robot).robot
+    assert robot_size(r) == pytest.approx(0.88)
+    camera = camera_position(r)
+    assert np.linalg.norm(camera) == pytest.approx(2.1 * 0.88)
+    assert camera[2] > 1.5 and 0.0 < camera[1] < 1.0
 
 
 def test_record_html_is_self_contained(tmp_path, short_run):
@@ -115,6 +171,10 @@ def test_recorded_html_renders_the_robot_in_headless_chromium(tmp_path, short_ru
     r, g, b = img[..., 0], img[..., 1], img[..., 2]
     dark = (r < 70) & (np.abs(r - g) < 12) & (np.abs(g - b) < 12)
     assert dark.sum() > 500
+    # the URDF's blue body (0x3366D9, lit: about 1 : 2 : 4.3); the sky's gradient from
+    # (135, 206, 250) to navy has green below 1.5 red, the grid and the floor are grey
+    blue = (b > 120) & (g > 1.7 * r) & (b > 3.5 * r) & (b > 1.6 * g)
+    assert blue.sum() > 300, blue.sum()
 
 
 def test_live_viewer_serves_on_loopback(robot):

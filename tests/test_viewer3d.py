@@ -13,6 +13,7 @@ from meshcat_helpers import animation_track, chromium, headless, recorded_comman
 
 from twmm_wbc.sim.scenario.robots import load_robot3d
 from twmm_wbc.sim.view.viewer import RobotScene, inertia_box, record_html
+from twmm_wbc.sim.view.visuals import triangles
 
 
 @pytest.fixture(scope="module")
@@ -57,15 +58,87 @@ def test_the_scene_is_drawn_from_the_model_and_follows_the_state(z1):
     assert np.allclose(lifted["robot/arm/link01_0"], T0["robot/arm/link01_0"])
 
 
-def test_an_arm_without_meshes_is_drawn_with_rods():
-    paper = load_robot3d("paper")
+def _paper_without_visuals(keep: tuple[str, ...] = ()):
+    """The paper robot from its URDF with the <visual> elements taken out (but those of the
+    links in ``keep``)."""
+    from twmm_wbc import load_robot
+    from twmm_wbc.robot.description import default_urdf_path
+
+    text = default_urdf_path().read_text()
+
+    def strip(link: re.Match) -> str:
+        if link.group(1) in keep:
+            return link.group(0)
+        return re.sub(r"<visual>.*?</visual>", "", link.group(0), flags=re.S)
+
+    return load_robot(re.sub(r'<link name="([^"]+)">.*?</link>', strip, text, flags=re.S))
+
+
+def test_an_arm_without_visuals_is_drawn_with_rods():
+    """A robot whose URDF has no visuals (the paper robot's, taken out) is drawn with the
+    stand-ins: its inertia box, its wheels' cylinders, a ball per arm joint and a rod per
+    link in the URDF's arm orange."""
+    from twmm_wbc.sim.view import scene as scene_module
+
+    paper = _paper_without_visuals()
     scene, _ = _scene(paper)
     paths = [p.path for p in scene.parts]
-    assert scene.meshes == []
-    assert sum(p.startswith("robot/arm/joint") for p in paths) == paper.n_arm
+    assert scene.meshes == [] and scene.visuals == []
+    assert paths[:3] == ["robot/body", "robot/right_wheel", "robot/left_wheel"]
+    assert sum(p.startswith("robot/arm/joint") for p in paths) == paper.n_arm == 3
+    assert sum(p.startswith("robot/arm/link") for p in paths) == 3
+    assert scene_module.ARM_COLOR == 0xF28C19  # arm_orange, 0.95 0.55 0.10, truncated
     T0 = scene.transforms(_row(paper))
     lifted = scene.transforms(_row(paper, q1=1.0))
     assert not np.allclose(lifted["robot/arm/joint3"], T0["robot/arm/joint3"])
+
+
+def test_a_link_without_visuals_keeps_its_stand_in():
+    """Only the body and the wheels have visuals: they are drawn from the URDF, the arm
+    with rods."""
+    paper = _paper_without_visuals(keep=("body", "left_wheel", "right_wheel"))
+    scene, _ = _scene(paper)
+    paths = sorted(p.path for p in scene.parts)
+    links = ["robot/links/body_0", "robot/links/left_wheel_0", "robot/links/right_wheel_0"]
+    arm = [f"robot/arm/{k}{i}" for k in ("joint", "link") for i in (1, 2, 3)]
+    assert paths == sorted(links + arm)
+
+
+def test_an_arm_mounted_from_a_urdf_file_is_drawn_with_its_visuals(tmp_path):
+    """An arm mounted from a URDF file gets its <visual>s (a cylinder along its link), on
+    the mounted joint that moves it; no rod for that link."""
+    from twmm_wbc.robot.mount import mount_arm
+
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text("""<robot name="arm">
+  <material name="green"><color rgba="0 0.5 0 1"/></material>
+  <link name="base"/>
+  <link name="l1"><inertial><mass value="1.5"/><origin xyz="0 0 0.1"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.002" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0 0 0.1"/><geometry><cylinder radius="0.03" length="0.2"/></geometry>
+      <material name="green"/></visual></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="20" velocity="3"/></joint>
+</robot>""")
+    robot = mount_arm(str(urdf))
+    scene, window = _scene(robot)
+    (mesh,) = scene.meshes
+    assert mesh.name == "l1_0" and robot.model.names[mesh.joint] == "j1"
+    assert mesh.color == 0x008000
+    paths = [p.path for p in scene.parts]
+    assert "robot/arm/l1_0" in paths and not any(p.startswith("robot/arm/link") for p in paths)
+    import umsgpack
+
+    objects = _objects([umsgpack.unpackb(c) for c in window.commands])
+    (geometry,) = objects["/meshcat/robot/arm/l1_0"]["geometries"]
+    assert geometry["type"] == "CylinderGeometry" and geometry["height"] == pytest.approx(0.2)
+    T = scene.transforms(_row(robot, x=0.5, q1=0.3))["robot/arm/l1_0"]
+    m = robot.model
+    data = m.createData()
+    pin.forwardKinematics(m, data, robot.q_pin(np.array([0.5, 0, 0, 0, 0, 0, 0.3])))
+    j1 = data.oMi[m.getJointId("j1")]
+    assert T[:3, 3] == pytest.approx(j1.act(np.array([0.0, 0.0, 0.1])))
+    assert T[:3, 1] == pytest.approx(j1.rotation[:, 2], abs=1e-12)  # along the link's z
 
 
 @pytest.mark.parametrize(
@@ -90,8 +163,9 @@ def test_the_arm_is_drawn_with_its_example_robot_data_meshes(name, count, locked
     base = next(g for g in arm.visual_model.geometryObjects if g.parentJoint == 0)
     assert meshes[base.name].joint == robot.pitch_id
     for m in meshes.values():
-        assert m.vertices.shape[1] == 3 and m.faces.shape[1] == 3 and len(m.faces) > 100
-        assert int(m.faces.max()) < len(m.vertices)
+        vertices, faces = triangles(m.geometry)
+        assert vertices.shape[1] == 3 and faces.shape[1] == 3 and len(faces) > 100
+        assert int(faces.max()) < len(vertices)
     T = scene.transforms(_row(robot))
     data = arm.model.createData()
     pin.forwardKinematics(arm.model, data, pin.neutral(arm.model))

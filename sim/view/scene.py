@@ -1,19 +1,21 @@
 """A robot drawn in a meshcat scene, for every robot: the shapes, and where each is at a
 logged row.
 
-The robots are Pinocchio models without a geometry model (:func:`~twmm_wbc.robot.mount.mount_arm`
-builds kinematics and inertias only). An arm from example-robot-data (the Z1, the Panda, ...)
-is drawn with its real visual meshes (:func:`~.arm_meshes.arm_meshes`); another arm (the
-paper's robot's) as one rod per link from a joint's origin to the next (the last to the end
-effector) with a ball at each joint. The body is the box of its inertia (the box with the same
-mass and principal moments), each wheel the cylinder of radius R and the width of its
-inertia. Everything is placed by Pinocchio's forward kinematics of each logged row: a 3D log's
-chart, or a sagittal log's (``x``, ``theta_w``, ``q0``, the arm; y = psi = 0, both wheels at
-``theta_w``). The floor is a grid of 0.5 m squares at z = 0 and the axle midpoint's path is
-drawn as a line on it; with the arm CoG's columns its place is a red ball and its target a
-green one; with end-effector windows, the target is a green ball moving with the command and
-its path a green line. The scene's root moves so that the robot stays where the camera looks.
-"""
+A link is drawn with its URDF's visual geometry where it has some: the robot's own URDF's
+boxes, cylinders, spheres and meshes with their materials' colours
+(:func:`~.visuals.urdf_visuals`: the paper robot's blue body, dark wheels and orange arm), a
+mounted arm's meshes from example-robot-data or its URDF file (:func:`~.arm_meshes.arm_meshes`:
+the Z1's, the Panda's), each object drawn the one way :func:`~.visuals.meshcat_shape` draws
+it. A link without visuals keeps a stand-in: the body the box of its inertia (the box with the
+same mass and principal moments), a wheel the cylinder of radius R and the width of its
+inertia, an arm link a rod from its joint's origin to the next (the last to the end effector)
+with a ball at the joint. Everything is placed by Pinocchio's forward kinematics of each
+logged row: a 3D log's chart, or a sagittal log's (``x``, ``theta_w``, ``q0``, the arm;
+y = psi = 0, both wheels at ``theta_w``). The floor is a grid of 0.5 m squares at z = 0 and
+the axle midpoint's path is drawn as a line on it; with the arm CoG's columns its place is a
+red ball and its target a green one; with end-effector windows, the target is a green ball
+moving with the command and its path a green line. The scene's root moves so that the robot
+stays where the camera looks; the camera stands a few robot sizes away (:func:`robot_size`)."""
 
 from __future__ import annotations
 
@@ -29,8 +31,10 @@ from twmm_wbc.robot.robot import Robot, spatial_robot_of
 from .arm_meshes import arm_meshes
 from .recording import GRID_COLOR, ROOT, follow, grid_points, set_view
 from .recording import translation as _translation
+from .visuals import Visual, meshcat_shape, urdf_visuals
 
-__all__ = ["FOLLOW_HEIGHT", "Part", "RobotScene", "as_robot", "chart_of", "inertia_box"]
+__all__ = ["FOLLOW_HEIGHT", "Part", "RobotScene", "as_robot", "camera_position", "chart_of",
+           "inertia_box", "robot_size"]  # fmt: skip
 
 BODY_COLOR = 0x6A7F99
 WHEEL_COLOR = 0x303030
@@ -78,6 +82,36 @@ def _along_y(d: np.ndarray) -> np.ndarray:
     if s < 1e-12:
         return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
     return pin.AngleAxis(math.atan2(s, c), axis / s).matrix()
+
+
+#: the camera's direction from the point the view follows (world frame: ahead of the robot a
+#: little, to its right and above, as the sagittal viewer's side view before 0.3)
+CAMERA_DIRECTION = (0.1, -1.0, 0.3)
+#: the camera's distance from that point, in robot sizes (:func:`robot_size`)
+CAMERA_DISTANCE = 2.1
+
+
+def robot_size(robot: Robot) -> float:
+    """The robot's size [m]: the larger of its height (the highest joint origin or end
+    effector at its ready posture, the zero one without, or the wheels' tops) and its
+    tread."""
+    m = robot.model
+    d = m.createData()
+    arm = np.zeros(robot.n_arm) if robot.ready is None else robot.ready
+    pin.framesForwardKinematics(m, d, robot.q_pin(np.concatenate((np.zeros(6), arm))))
+    tops = [2.0 * robot.R] + [d.oMi[j].translation[2] for j in range(1, m.njoints)]
+    if robot.ee_frame is not None:
+        tops.append(d.oMf[robot.ee_frame].translation[2])
+    return float(max(max(tops), robot.W))
+
+
+def camera_position(robot: Robot) -> list[float]:
+    """Where the camera is [m], in meshcat's y-up camera frame ((x, y, z)_three =
+    (x, z, -y)_world) from the point the view follows: :data:`CAMERA_DIRECTION`,
+    :data:`CAMERA_DISTANCE` robot sizes away."""
+    d = np.array(CAMERA_DIRECTION) / np.linalg.norm(CAMERA_DIRECTION)
+    x, y, z = CAMERA_DISTANCE * robot_size(robot) * d
+    return [float(x), float(z), float(-y)]
 
 
 def as_robot(robot: Robot | PlanarRobot) -> Robot:
@@ -132,23 +166,26 @@ class RobotScene:
         self.parts: list[Part] = []
         self.targets = self.cog = False
         mat = g.MeshLambertMaterial
+        #: the robot's own URDF's visuals, and a mounted arm's
+        self.visuals, self.meshes = urdf_visuals(robot), arm_meshes(robot)
+        for v in self.visuals:
+            self._draw(v, f"robot/links/{v.name}")
+        own = {v.joint for v in self.visuals}
         body = m.inertias[robot.pitch_id]
-        self._add(g.Box(inertia_box(body)), mat(color=BODY_COLOR), "robot/body",
-                  robot.pitch_id, _translation(*body.lever))  # fmt: skip
+        if robot.pitch_id not in own:
+            self._add(g.Box(inertia_box(body)), mat(color=BODY_COLOR), "robot/body",
+                      robot.pitch_id, _translation(*body.lever))  # fmt: skip
         for name, j in zip(("right_wheel", "left_wheel"), robot.wheel_ids, strict=True):
+            if j in own:
+                continue
             w = m.inertias[j]
             i_tr = float(w.inertia[0, 0])
             width = math.sqrt(max(12.0 * i_tr / max(w.mass, 1e-9) - 3.0 * robot.R**2, 4e-4))
             self._add(g.Cylinder(width, robot.R), mat(color=WHEEL_COLOR), f"robot/{name}", j,
                       np.eye(4))  # fmt: skip
-        self.meshes = arm_meshes(robot)
-        if self.meshes:
-            for mesh in self.meshes:
-                self._add(g.TriangularMeshGeometry(mesh.vertices, mesh.faces),
-                          mat(color=mesh.color, opacity=mesh.opacity),
-                          f"robot/arm/{mesh.name}", mesh.joint, mesh.placement)  # fmt: skip
-        else:
-            self._arm_parts(g, mat)
+        for mesh in self.meshes:
+            self._draw(mesh, f"robot/arm/{mesh.name}")
+        self._arm_parts(g, mat, own | {v.joint for v in self.meshes})
         (x0, y0), (x1, y1) = extent
         lo, hi = np.array([x0, y0]) - 1.0, np.array([x1, y1]) + 1.0
         vis["floor/grid"].set_object(
@@ -156,10 +193,7 @@ class RobotScene:
                 g.PointsGeometry(grid_points(lo, hi)), g.LineBasicMaterial(color=GRID_COLOR)
             )
         )
-        # behind, to the right and above the robot (meshcat's camera frame is y-up:
-        # (x, y, z)_three = (x, z, -y)_world, so this is world (-2.2, -2.2, 1.6) from the
-        # point the view follows)
-        set_view(vis, [-2.2, 1.6, 2.2])
+        set_view(vis, camera_position(robot))
 
     def add_target(self) -> None:
         """Draw the end-effector target from now on (a run with end-effector windows)."""
@@ -184,26 +218,37 @@ class RobotScene:
             )
             self.cog = True
 
+    def _draw(self, visual: Visual, path: str) -> None:
+        """Draw a geometry object of the robot (:func:`~.visuals.meshcat_shape`) at ``path``."""
+        import meshcat.geometry as g
+
+        shape, fix = meshcat_shape(visual.geometry)
+        material = g.MeshLambertMaterial(color=visual.color, opacity=visual.opacity)
+        self._add(shape, material, path, visual.joint, visual.placement @ fix)
+
     def _add(self, geom, material, path: str, joint: int, placement: np.ndarray) -> None:
         self.vis[path].set_object(geom, material)
         self.parts.append(Part(path, joint, placement))
 
-    def _arm_parts(self, g, mat) -> None:
-        """A rod from each arm joint's origin to the next joint's (the last: the end
-        effector's frame), and a ball at each joint."""
+    def _arm_parts(self, g, mat, drawn: set[int]) -> None:
+        """For each arm joint without visuals (not in ``drawn``), a rod from its origin to
+        the next joint's (the last: the end effector's frame) and a ball at the joint; the
+        first joint's also a rod up from the body's top face."""
         r, m = self.robot, self.robot.model
         ids = list(r.arm_ids)
         # the arm's base: a rod from the body's top face up to the first joint
         body = m.inertias[r.pitch_id]
         top = body.lever[2] + 0.5 * inertia_box(body)[2]
         first = m.jointPlacements[ids[0]].translation
-        if first[2] - top > 1e-3:
+        if ids[0] not in drawn and first[2] - top > 1e-3:
             T = np.eye(4)
             T[:3, :3] = _along_y(np.array([0.0, 0.0, 1.0]))
             T[:3, 3] = (first[0], first[1], 0.5 * (top + first[2]))
             self._add(g.Cylinder(first[2] - top, ROD_RADIUS * 1.5), mat(color=ARM_COLOR),
                       "robot/arm/base", r.pitch_id, T)  # fmt: skip
         for k, j in enumerate(ids):
+            if j in drawn:
+                continue
             self._add(g.Sphere(BALL_RADIUS), mat(color=JOINT_COLOR), f"robot/arm/joint{k + 1}",
                       j, np.eye(4))  # fmt: skip
             if k + 1 < len(ids):
