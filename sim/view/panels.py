@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from twmm_wbc.control.planar_estimation import PayloadRLSConfig
+from twmm_wbc.control.payload_config import PayloadRLSConfig
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
