@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import math
 import sys
 import time
@@ -31,15 +32,11 @@ from pathlib import Path
 
 import numpy as np
 
-from twmm_wbc.control.controller import ControllerConfig
 from twmm_wbc.control.planar_cog_qp import cog_solver_variants
 from twmm_wbc.control.registry import ARM_TASKS
-from twmm_wbc.sim.run.experiments import (
-    RunResult,
-    build_robots,
-    controller_options,
-    run_scenario,
-)
+from twmm_wbc.sim.run.experiments import RunResult, build_robots, run_scenario
+from twmm_wbc.sim.run.setup import scenario_config
+from twmm_wbc.sim.scenario.overrides import with_controller
 from twmm_wbc.sim.scenario.parse import load_scenario
 
 TIGHT_UPPER = (math.radians(-15.0), math.radians(150.0), math.radians(150.0))
@@ -100,22 +97,23 @@ def counted_warnings() -> Iterator[Counter]:
 
 
 def run_case(scenario, options: dict, upper) -> Case:
-    """Run ``scenario`` with the CoG solver ``options`` and the position limit ``upper``
-    [rad] (None: the URDF's), counting the QP's status per tick and the solver warnings."""
-    options = dict(options, joint_upper=upper)
+    """Run ``scenario`` with the CoG solver ``options`` (its ``[controller]`` keys) and the
+    position limit ``upper`` [rad] (None: the URDF's), counting the QP's status per tick and
+    the solver warnings."""
+    scenario = with_controller(scenario, options)  # the solver's [controller] keys
+    config = dataclasses.replace(scenario_config(scenario), joint_upper=upper)
     counts: Counter = Counter()
     on_tick = None
     if options.get("arm_task") == "cog-qp":
-        config = ControllerConfig(**(controller_options(scenario) | options))
         _, ctrl_robot = build_robots(scenario)
         task = ARM_TASKS.create("cog-qp", ctrl_robot, config, field="arm_task")
-        options["arm_task"] = task  # the controller uses this object as its arm task
+        config = dataclasses.replace(config, arm_task=task)  # the controller uses this object
 
         def on_tick(row: dict) -> None:
             counts[task.status] += 1
 
     with counted_warnings() as warned:
-        result = run_scenario(scenario, on_tick=on_tick, **options)
+        result = run_scenario(scenario, on_tick=on_tick, config=config)
     return Case(result, counts, warned)
 
 

@@ -2,13 +2,19 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 
+from twmm_wbc.control.config import ControllerConfig
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.robot.planar import PlanarRobot
 from twmm_wbc.robot.robot import Robot
+from twmm_wbc.sim.cli.common import apply_controller_flags
 from twmm_wbc.sim.run import experiments, policy
 from twmm_wbc.sim.run.experiments import RunResult, run_scenario
+from twmm_wbc.sim.run.setup import scenario_config
+from twmm_wbc.sim.scenario.overrides import with_controller
 from twmm_wbc.sim.scenario.parse import parse_scenario
 
 #: a 50 ms coast of the Z1, open loop (no controller), and a controlled one
@@ -36,10 +42,53 @@ def test_one_entry_point_runs_a_planar_and_a_3d_scenario_into_one_result():
 
 
 def test_run_scenario_refuses_what_the_robot_has_not():
-    with pytest.raises(TwmmInputError, match=r"^run_scenario: balancer: a 3D scenario's contr"):
-        run_scenario(parse_scenario(Z1_HELD), balancer="pd")
+    with pytest.raises(TwmmInputError, match=r"^scenario.controller.balancer: sets the contr"):
+        run_scenario(parse_scenario(Z1_COAST), balancer="pd")  # an open-loop schedule: none
+    with pytest.raises(TwmmInputError, match=r"^scenario.controller.qp_fast: .*sagittal"):
+        run_scenario(parse_scenario(Z1_HELD), qp_fast=False)  # a key the 3D plant has not
+    with pytest.raises(TwmmInputError, match=r"^scenario.controller: unknown key 'no_such'"):
+        run_scenario(parse_scenario({"duration": 0.05}), no_such=1)
     with pytest.raises(TwmmInputError, match=r"^run_scenario: policy: a planar scenario"):
         run_scenario(parse_scenario({"duration": 0.05}), policy=lambda t, s: (0.0, 0.0, []))
+    with pytest.raises(TwmmInputError, match=r"^run_scenario: config: the run has no contr"):
+        run_scenario(parse_scenario(Z1_COAST), config=ControllerConfig())
+
+
+@pytest.mark.parametrize("doc", [{"duration": 0.05}, Z1_HELD], ids=["paper", "z1"])
+def test_controller_options_are_the_scenarios_controller_keys_for_every_robot(doc):
+    """run_scenario's controller options set the scenario's [controller] keys, as the file
+    would and as twmm run's flags do (one way: with_controller), on the paper robot's
+    sagittal plant and on the Z1's 3D plant."""
+    keys = {"balancer": "pd", "estimator": "none", "arm_torque": "dob"}
+    in_file = parse_scenario(doc | {"controller": keys})
+    want = run_scenario(in_file)
+    by_options = run_scenario(parse_scenario(doc), balancer="pd", estimator=None,
+                              arm_torque="dob")  # fmt: skip
+    flagged = apply_controller_flags(keys, parse_scenario(doc))
+    assert flagged.controller == in_file.controller
+    assert flagged.control == in_file.control
+    assert by_options.metrics == want.metrics
+    assert by_options.controller_record == want.controller_record
+    assert by_options.controller.config.part_names()["balancer"] == "pd"
+    assert by_options.controller.estimator is None
+
+
+def test_controller_keys_keep_what_was_changed_by_hand():
+    """A scenario changed by dataclasses.replace keeps the change when keys are set."""
+    sc = dataclasses.replace(parse_scenario({"duration": 1.0}), duration=0.02, payload=0.3)
+    out = with_controller(sc, {"balancer": "pd"})
+    assert (out.duration, out.payload) == (0.02, 0.3)
+    assert out.controller["balancer"] == "pd" and out.source["controller"] == {"balancer": "pd"}
+    assert with_controller(sc, {}) is sc
+
+
+def test_a_configuration_runs_in_place_of_the_scenarios_on_every_plant():
+    for doc in ({"duration": 0.05}, Z1_HELD):
+        sc = parse_scenario(doc)
+        config = dataclasses.replace(scenario_config(sc), balancer="pd")
+        res = run_scenario(sc, config=config)
+        assert res.controller.config.part_names()["balancer"] == "pd"
+        assert res.metrics == run_scenario(sc, balancer="pd").metrics
 
 
 def test_the_old_names_run_the_one_entry_point_and_warn():

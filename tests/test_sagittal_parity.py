@@ -14,6 +14,7 @@ integral starts where the exact pitch model asks no wheel acceleration, the pape
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -181,7 +182,7 @@ PINNED_INERTIAL = json.loads(
 )
 
 
-def test_the_inertial_estimator_on_the_planar_robot_is_the_planar_controllers(monkeypatch):
+def test_the_inertial_estimator_on_the_planar_robot_is_the_planar_controllers():
     """The planar-model estimator "inertial-rls" runs on the paper robot driven through its
     sagittal view (on its own planar copy, the 3D model taking its estimate): with a model
     error, the run's metrics and the estimate it applied equal the planar controller's of
@@ -189,13 +190,13 @@ def test_the_inertial_estimator_on_the_planar_robot_is_the_planar_controllers(mo
     pinned run learnt from the controller's start; the estimator now leaves its first windows
     out by default (``learn_after``), so this run learns from the start as that one did."""
     from twmm_wbc.control.inertial_estimation import InertialRLSConfig
-    from twmm_wbc.sim.run import experiments
+    from twmm_wbc.sim.run.experiments import run_scenario
+    from twmm_wbc.sim.run.setup import scenario_config
     from twmm_wbc.sim.scenario.parse import parse_scenario
 
-    options = experiments.controller_options
-    monkeypatch.setattr(experiments, "controller_options", lambda sc: {
-        **options(sc), "inertial_rls": InertialRLSConfig(learn_after=0)})  # fmt: skip
-    res = experiments.run_scenario(parse_scenario(INERTIAL_SCENARIO))
+    sc = parse_scenario(INERTIAL_SCENARIO)
+    config = dataclasses.replace(scenario_config(sc), inertial_rls=InertialRLSConfig(learn_after=0))
+    res = run_scenario(sc, config=config)
     assert not res.log.fallen
     est = res.controller.estimator
     assert est.updates == PINNED_INERTIAL["updates"]

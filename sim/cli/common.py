@@ -29,7 +29,8 @@ from twmm_wbc.control.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MO
 from twmm_wbc.errors import TwmmInputError
 
 from ..run.logio import free_name
-from ..scenario.parse import ESTIMATOR_OFF, Scenario, parse_scenario
+from ..scenario.overrides import with_controller
+from ..scenario.parse import ESTIMATOR_OFF, Scenario
 
 
 class _EstimatorChoices:
@@ -113,9 +114,6 @@ def check_value(name: str, value: str) -> str:
 REFUSED_3D = {
     "qp_fast": "its QP arm task always keeps its solver across ticks",
 }
-#: the scenario's [controller] keys written for the QP arm task: a flag that sets another arm
-#: task drops the file's (the flags replace the task they were written for)
-QP_KEYS = ("qp_backend", "qp_fast")
 
 
 def _flag_text(name: str) -> str:
@@ -134,16 +132,17 @@ def apply_controller_flags(args, sc: Scenario) -> Scenario:
     """The scenario with the command line's controller flags, for every robot: ``--balancer``,
     ``--arm-task``, ``--coupling``, ``--arm-torque``, ``--qp-backend``, ``--qp-fast`` and
     ``--estimator`` set its ``[controller]`` keys of the same name, checked as the file's are
-    (the error naming the flag); a flag that sets the arm task drops the file's QP keys
-    unless it sets ``cog-qp``. A flag the 3D controller has no choice for (``--qp-fast``), or
-    any with an open-loop torque schedule, is refused.
+    (the error naming the flag), by :func:`~twmm_wbc.sim.scenario.overrides.with_controller`,
+    as ``run_scenario``'s controller options do; a flag that sets the arm task drops the
+    file's QP keys unless it sets ``cog-qp``. A flag the 3D controller has no choice for
+    (``--qp-fast``), or any with an open-loop torque schedule, is refused.
 
     Args:
         args: the parsed command line (or a dict of option name -> value).
         sc: the scenario.
 
     Returns:
-        ``sc`` itself when no flag is given, else the scenario parsed again with them.
+        ``sc`` itself when no flag is given, else the scenario with them.
 
     Raises:
         TwmmInputError: naming the flag and why.
@@ -156,18 +155,8 @@ def apply_controller_flags(args, sc: Scenario) -> Scenario:
             raise TwmmInputError(f"{_flag_text(name)}: sets the planar controller; a 3D "
                                  f"scenario's ({sc.robot!r}): {REFUSED_3D[name]}; drop "
                                  "the flag")  # fmt: skip
-    if not sc.controlled:
-        raise TwmmInputError(
-            f"{_flag_text(next(iter(given)))}: sets the controller; this 3D scenario is an "
-            "open-loop torque schedule ([commands] tau_r, tau_l, arm), it has none"
-        )
-    data = dict(sc.source)
-    table = dict(data.get("controller", {}))
-    if given.get("arm_task", "cog-qp") != "cog-qp":
-        table = {k: v for k, v in table.items() if k not in QP_KEYS}
-    data["controller"] = {**table, **given}
     try:
-        return parse_scenario(data, sc.name, sc.base)
+        return with_controller(sc, given)
     except TwmmInputError as exc:  # the file's message, by the flag where it is the flag's
         text = str(exc)
         for n in given:

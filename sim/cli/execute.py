@@ -25,8 +25,8 @@ from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
 
-from ..run.experiments import config_record
 from ..run.logio import Outputs, write_json, writing
+from ..run.setup import config_record
 from .common import Invocation, ProgressBar, check_file_out, check_out, default_out
 
 __all__ = ["RealTimePacer", "RunJob", "check_meshcat_options", "config_record", "execute_run",

@@ -18,6 +18,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from twmm_wbc.control.config import ControllerConfig
 from twmm_wbc.control.controller import Command, Controller
 from twmm_wbc.planning.ee_windows import to_world
 from twmm_wbc.planning.reach import Reach, ReachTarget
@@ -71,16 +72,22 @@ class ControlPolicy3D:
         speed: the base speed it reads (:class:`~.sensors.SpeedSensor`: the encoders, fused
             with an accelerometer by :class:`~twmm_wbc.control.traction.SpeedEstimator`; None: the
             true speed), in place of the state's ``v`` before the controller's step.
+        config: the controller's configuration (None: the scenario's,
+            ``control.config(dt, fall_limit)``).
+
+    Attributes:
+        config: the configuration the controller was built with.
     """
 
     def __init__(self, control: Control3D, robot: Robot, dt: float, fall_limit: float,
-                 sensor: PitchSensor | None = None,
-                 speed: SpeedSensor | None = None):  # fmt: skip
+                 sensor: PitchSensor | None = None, speed: SpeedSensor | None = None,
+                 config: ControllerConfig | None = None):  # fmt: skip
         self.control = control
         self.sensor = sensor
         self.speed = speed
         self.robot = robot
-        self.ctrl = Controller(robot, control.config(dt, fall_limit))
+        self.config = control.config(dt, fall_limit) if config is None else config
+        self.ctrl = Controller(robot, self.config)
         self._terms = self.ctrl.parts()["terms"]  # the tick's model terms (the end effector's)
         self.extra_columns: tuple[str, ...] = CONTROL_COLUMNS + (EE_COLUMNS if control.ee else ())
         self._speed_at = len(self.extra_columns)  # the speed columns' index

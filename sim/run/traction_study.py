@@ -26,7 +26,7 @@ from ..plant.wrenches import ExternalWrench
 from ..scenario.parse import Scenario, parse_scenario
 from .control_policy import ControlPolicy3D
 from .driver import PolicyDriver
-from .policy import build_plant, initial_state
+from .plant3d_setup import build_plant, initial_state
 from .runner import run as run_loop
 from .sensors import SpeedSensor
 
