@@ -104,3 +104,27 @@ def test_the_old_names_run_the_one_entry_point_and_warn():
     planar = run_scenario(parse_scenario({"duration": 0.05}))
     with pytest.warns(DeprecationWarning, match="plant_robot is deprecated"):
         assert planar.plant_robot is planar.robot
+
+
+def test_one_setup_for_every_plant_and_a_policy_on_a_3d_plant():
+    """setup_run: one entry of PLANTS per kind of scenario, the same steps; a 3D scenario
+    runs a policy given to it (its own open-loop schedule without one), the sagittal plant
+    none."""
+    from twmm_wbc.sim.run.driver import ControllerDriver
+    from twmm_wbc.sim.run.policy import OpenLoopPolicy
+    from twmm_wbc.sim.run.setup import PLANTS, setup_run
+
+    assert set(PLANTS) == {"planar", "3d"}
+    planar = setup_run(parse_scenario({"duration": 0.05}))
+    coast = setup_run(parse_scenario(Z1_COAST))
+    assert isinstance(planar.driver, ControllerDriver) and planar.entry is PLANTS["planar"]
+    assert isinstance(coast.driver.policy, OpenLoopPolicy) and coast.entry is PLANTS["3d"]
+    assert coast.run().metrics == run_scenario(parse_scenario(Z1_COAST)).metrics
+    seen = []
+
+    def policy(t, state):
+        seen.append(t)
+        return 0.0, 0.0, coast.plant.robot.generalized_gravity(state.chart())[3:]
+
+    res = run_scenario(parse_scenario(Z1_HELD), policy=policy)
+    assert len(seen) == 51 and res.controller is None

@@ -234,7 +234,7 @@ def _drive(robot: str, plant: dict, duration: float):
     (:data:`TERRAIN_K_LEAN`); the contact points' largest slip on the ramp's part of the run
     (x > 1 m) is kept in ``metrics["ramp_slip"]``."""
     from twmm_wbc.sim.run.control_policy import ControlPolicy3D
-    from twmm_wbc.sim.run.policy import build_plant, initial_state
+    from twmm_wbc.sim.run.plant3d_setup import build_plant, initial_state
     from twmm_wbc.sim.scenario.parse import parse_scenario
 
     sc = parse_scenario({

@@ -56,7 +56,7 @@ def test_the_nominal_base_drives_the_shipped_2_m():
 
 def test_the_planned_path_is_continuous_across_its_windows():
     sc = load_scenario("reach-while-driving")
-    from twmm_wbc.sim.run.policy import build_plant
+    from twmm_wbc.sim.run.plant3d_setup import build_plant
 
     robot = build_plant(sc).robot
     planned = PlannedCoG(sc.control, robot, initial_state(sc), STATION_KEEPING)

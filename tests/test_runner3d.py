@@ -88,7 +88,7 @@ def test_a_fall_ends_the_run():
 
 def test_a_policy_plugs_in():
     """Any (t, state) -> torques callable drives the run (the 3D controller's hook)."""
-    from twmm_wbc.sim.run.policy import build_plant, initial_state
+    from twmm_wbc.sim.run.plant3d_setup import build_plant, initial_state
 
     sc = parse_scenario(_z1(duration=0.2))
     plant = build_plant(sc)
@@ -154,7 +154,7 @@ def test_an_end_effector_push_sideways_turns_the_z1(nominal_z1):
 
 
 def test_model_errors_change_the_controller_not_the_plant(nominal_z1):
-    from twmm_wbc.sim.run.policy import build_plant, controller_robot
+    from twmm_wbc.sim.run.plant3d_setup import build_plant, controller_robot
     from twmm_wbc.sim.scenario.robots import load_robot3d, nominal_masses
 
     masses = [1.3 * m for m in nominal_masses(load_robot3d("z1"))["link_masses"]]
@@ -170,7 +170,7 @@ def test_model_errors_change_the_controller_not_the_plant(nominal_z1):
 
 
 def test_plant_masses_build_another_robot_than_the_controller_believes(nominal_z1):
-    from twmm_wbc.sim.run.policy import build_plant, controller_robot
+    from twmm_wbc.sim.run.plant3d_setup import build_plant, controller_robot
 
     sc = parse_scenario(_z1_held(plant={"body_mass": 10.0}))
     plant = build_plant(sc)
