@@ -128,3 +128,14 @@ def test_one_setup_for_every_plant_and_a_policy_on_a_3d_plant():
 
     res = run_scenario(parse_scenario(Z1_HELD), policy=policy)
     assert len(seen) == 51 and res.controller is None
+
+
+@pytest.mark.parametrize("doc", [{"duration": 0.05}, Z1_HELD], ids=["paper", "z1"])
+def test_a_configuration_field_no_key_sets_is_an_option_on_every_robot(doc):
+    """A ControllerConfig field that no [controller] key sets (here arm_kp) changes the
+    configuration the controller runs, on the sagittal plant and on a 3D one."""
+    res = run_scenario(parse_scenario(doc), arm_kp=100.0, balancer="pd")
+    assert res.controller.config.arm_kp == 100.0
+    assert res.controller.config.part_names()["balancer"] == "pd"
+    with pytest.raises(TwmmInputError, match=r"^run_scenario: arm_kp: the run has no contr"):
+        run_scenario(parse_scenario(Z1_COAST), arm_kp=100.0)

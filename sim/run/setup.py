@@ -20,10 +20,12 @@ from typing import Protocol
 from twmm_wbc.control.config import ControllerConfig
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.robot.state import State
+from twmm_wbc.validation import replace_fields
 
 from ..plant.protocol import PlantBackend
 from ..scenario.overrides import with_controller
 from ..scenario.parse import Scenario
+from ..scenario.tables import CONTROLLER_TABLE_KEYS
 from .driver import Driver
 from .logio import TrajectoryWriter
 from .plant3d_setup import PLANT3D
@@ -76,6 +78,12 @@ class PlantSetup(Protocol):
     def result(self, setup: RunSetup, log: RunLog):
         """The :class:`~.experiments.RunResult` of the run's log."""
 
+
+#: the fields of :class:`~twmm_wbc.control.config.ControllerConfig` that no ``[controller]`` key
+#: sets (``joint_upper``, ``inertial_rls``, ``fall_limit`` [rad], ...): a run's options of these
+#: names change its configuration (the ``[controller]`` table's, or the one given)
+_FIELDS_ONLY = frozenset(f.name for f in dataclasses.fields(ControllerConfig)) - (
+    CONTROLLER_TABLE_KEYS)  # fmt: skip
 
 #: each plant's entry, by ``Scenario.kind``: the sagittal plant, a 3D one (exact or MuJoCo)
 PLANTS: dict[str, PlantSetup] = {"planar": SAGITTAL, "3d": PLANT3D}
@@ -143,21 +151,29 @@ def setup_run(sc: Scenario, sensor: PitchSensor | None = None, policy=None,
         **controller_keys: ``[controller]`` keys to set first (the same for every robot, as
             the command line's flags: ``balancer="pd"``, ``arm_task="cog-qp"``,
             ``estimator=None`` for ``"none"``; see
-            :func:`~twmm_wbc.sim.scenario.overrides.with_controller`).
+            :func:`~twmm_wbc.sim.scenario.overrides.with_controller`); a field of
+            :class:`~twmm_wbc.control.config.ControllerConfig` that no key sets
+            (``joint_upper``, ``inertial_rls``, ...) changes the configuration, on every
+            robot.
 
     Raises:
         ScenarioError: the scenario does not fit its robot (a posture's length, a link), a
             key or value its ``[controller]`` cannot take (naming ``scenario.controller.<key>``).
         TwmmInputError: ``policy`` on the sagittal plant, controller keys on an open-loop
-            schedule, ``config`` with a policy or an open-loop schedule.
+            schedule, ``config`` or a configuration's field with a policy or an open-loop
+            schedule.
     """
-    sc = with_controller(sc, controller_keys)
+    fields = {k: v for k, v in controller_keys.items() if k in _FIELDS_ONLY}
+    sc = with_controller(sc, {k: v for k, v in controller_keys.items() if k not in fields})
     entry = PLANTS[sc.kind]
     if policy is not None and not entry.policies:
         raise TwmmInputError(f"run_scenario: policy: a {sc.kind} scenario runs its controller")
-    if config is not None and (policy is not None or not sc.controlled):
-        raise TwmmInputError("run_scenario: config: the run has no controller (a policy, or an "
-                             "open-loop torque schedule)")  # fmt: skip
+    given = "config" if config is not None else next(iter(fields), None)
+    if given is not None and (policy is not None or not sc.controlled):
+        raise TwmmInputError(f"run_scenario: {given}: the run has no controller (a policy, or "
+                             "an open-loop torque schedule)")  # fmt: skip
+    if fields:
+        config = replace_fields(config or entry.config(sc), fields, "controller option")
     plant, robot = entry.plant(sc)
     initial = entry.initial(sc, plant)
     if policy is None and sc.controlled:

@@ -26,6 +26,8 @@ def _toml_value(key: str, value):
     is dropped: ``...``)."""
     if value is None:
         return ESTIMATOR_OFF if key == "estimator" else ...
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):  # payload_rls's
+        return dataclasses.asdict(value)
     return value
 
 
@@ -42,7 +44,7 @@ def with_controller(sc: Scenario, keys: dict) -> Scenario:
     Args:
         sc: the scenario. keys: ``[controller]`` key -> value (the file's values: the part
             names, ``"none"``; Python's None is ``estimator = "none"`` and any other key's
-            default).
+            default; a table's, ``payload_rls``, may be its dataclass).
 
     Returns:
         ``sc`` itself when ``keys`` is empty, else the scenario with them.

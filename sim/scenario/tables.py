@@ -30,9 +30,9 @@ from .ranges import (
     with_fall_limit,
 )
 
-__all__ = ["ESTIMATOR_OFF", "ONLY_ON", "SAGITTAL", "SPATIAL", "Target", "check_controller_choices",
-           "check_start_posture", "controller_choices", "parse_controller", "parse_initial",
-           "refuse_elsewhere", "spatial_limits"]  # fmt: skip
+__all__ = ["CONTROLLER_TABLE_KEYS", "ESTIMATOR_OFF", "ONLY_ON", "SAGITTAL", "SPATIAL", "Target",
+           "check_controller_choices", "check_start_posture", "controller_choices",
+           "parse_controller", "parse_initial", "refuse_elsewhere", "spatial_limits"]  # fmt: skip
 
 #: the 3D plants (:data:`~twmm_wbc.sim.plant.engines.ENGINES`) as one side of :data:`ONLY_ON`
 SPATIAL = "3d"
@@ -232,6 +232,8 @@ def _pitch(p: str, init: dict, q: list[float], lim: Limits, target: Target) -> f
 # --------------------------------------------------------------------------- [controller]
 _CONTROLLER = {"balancer", "coupling", "arm_task", "qp_backend", "arm_torque", "fall_limit_deg",
                "estimator", *ONLY_ON["controller"]}  # fmt: skip
+#: every key of a [controller] table (on one plant or the other: :data:`ONLY_ON`)
+CONTROLLER_TABLE_KEYS = frozenset(_CONTROLLER)
 #: the part choices: the registries (a registered part is accepted by name)
 _REGISTRIES = {"balancer": BALANCERS, "coupling": PITCH_MODELS, "arm_task": ARM_TASKS}
 #: [controller]'s defaults on each side: the same parts, the arm torque the paper's (dob) on
