@@ -25,7 +25,7 @@ from twmm_wbc.validation import replace_fields
 from ..plant.protocol import PlantBackend
 from ..scenario.overrides import with_controller
 from ..scenario.parse import Scenario
-from ..scenario.tables import CONTROLLER_TABLE_KEYS
+from ..scenario.tables import CONTROLLER_TABLE
 from .driver import Driver
 from .logio import TrajectoryWriter
 from .plant3d_setup import PLANT3D
@@ -80,10 +80,11 @@ class PlantSetup(Protocol):
 
 
 #: the fields of :class:`~twmm_wbc.control.config.ControllerConfig` that no ``[controller]`` key
-#: sets (``joint_upper``, ``inertial_rls``, ``fall_limit`` [rad], ...): a run's options of these
-#: names change its configuration (the ``[controller]`` table's, or the one given)
+#: (:data:`~twmm_wbc.sim.scenario.tables.CONTROLLER_TABLE`, either plant's) sets: a run's options
+#: of these names (``joint_upper``, ``inertial_rls``, ``fall_limit`` [rad], ...) change its
+#: configuration (the ``[controller]`` table's, or the one given)
 _FIELDS_ONLY = frozenset(f.name for f in dataclasses.fields(ControllerConfig)) - (
-    CONTROLLER_TABLE_KEYS)  # fmt: skip
+    CONTROLLER_TABLE)  # fmt: skip
 
 #: each plant's entry, by ``Scenario.kind``: the sagittal plant, a 3D one (exact or MuJoCo)
 PLANTS: dict[str, PlantSetup] = {"planar": SAGITTAL, "3d": PLANT3D}

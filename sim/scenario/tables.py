@@ -30,7 +30,7 @@ from .ranges import (
     with_fall_limit,
 )
 
-__all__ = ["CONTROLLER_TABLE_KEYS", "ESTIMATOR_OFF", "ONLY_ON", "SAGITTAL", "SPATIAL", "Target",
+__all__ = ["CONTROLLER_TABLE", "ESTIMATOR_OFF", "ONLY_ON", "SAGITTAL", "SPATIAL", "Target",
            "check_controller_choices", "check_start_posture", "controller_choices",
            "parse_controller", "parse_initial", "refuse_elsewhere", "spatial_limits"]  # fmt: skip
 
@@ -230,10 +230,8 @@ def _pitch(p: str, init: dict, q: list[float], lim: Limits, target: Target) -> f
 
 
 # --------------------------------------------------------------------------- [controller]
-_CONTROLLER = {"balancer", "coupling", "arm_task", "qp_backend", "arm_torque", "fall_limit_deg",
-               "estimator", *ONLY_ON["controller"]}  # fmt: skip
-#: every key of a [controller] table (on one plant or the other: :data:`ONLY_ON`)
-CONTROLLER_TABLE_KEYS = frozenset(_CONTROLLER)
+CONTROLLER_TABLE = frozenset({"balancer", "coupling", "arm_task", "qp_backend", "arm_torque",
+                              "fall_limit_deg", "estimator", *ONLY_ON["controller"]})  # fmt: skip
 #: the part choices: the registries (a registered part is accepted by name)
 _REGISTRIES = {"balancer": BALANCERS, "coupling": PITCH_MODELS, "arm_task": ARM_TASKS}
 #: [controller]'s defaults on each side: the same parts, the arm torque the paper's (dob) on
@@ -280,7 +278,7 @@ def parse_controller(p: str, ctrl, target: Target) -> dict:
         ScenarioError: an unknown key, one that does not apply on the plant, a value not
             allowed (naming the key and the values allowed).
     """
-    check_keys(f"{p}.controller", ctrl, _CONTROLLER)
+    check_keys(f"{p}.controller", ctrl, CONTROLLER_TABLE)
     refuse_elsewhere(f"{p}.controller", "controller", ctrl, target)
     controller = dict(_DEFAULTS[target.side])
     for key, value in ctrl.items():
