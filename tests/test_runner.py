@@ -80,6 +80,30 @@ def test_sinks_see_every_row_and_the_log_keeps_a_bounded_copy(robot, table4):
     assert log.status == "balanced" and not log.fallen
 
 
+def test_rows_completed_a_block_at_a_time_are_the_rows_made_whole(robot, table4, monkeypatch):
+    """The true arm CoG, the held CoG and the payload written a block at a time (blocks of
+    300 rows here) are the numbers a row made whole each tick has (a live viewer's run), bit
+    for bit, and a live viewer sees whole rows."""
+    from twmm_wbc.sim.run import runner
+    from twmm_wbc.sim.run.driver import ControllerDriver
+
+    monkeypatch.setattr(runner, "BLOCK_ROWS", 300)
+    plant, _, init = _setup(robot, table4)
+    ctrl = Controller(robot, arm_task="cog")
+    x0 = float(robot.arm_cog(*init.reduced(robot.R)).pos[0])
+    cmd = lambda t: Command(x_cog=x0 + 0.01 * math.sin(5.0 * t))  # noqa: E731
+    seen = []
+    driver = ControllerDriver(ctrl, cmd, hold_cog=("z_cog",))
+    logs = [runner.run(plant, driver, init, 1.0, keep_rows=None, on_tick=tick)
+            for tick in (None, seen.append)]  # fmt: skip
+    block, whole = (log.columns for log in logs)
+    assert list(block) == list(whole) and len(block["t"]) == 1001
+    for name in whole:
+        assert block[name].tobytes() == whole[name].tobytes(), name
+    assert np.all(np.isfinite(block["x_cog"])) and np.all(block["z_cog_cmd"] == whole["z_cog"][0])
+    assert [row["x_cog"] for row in seen] == whole["x_cog"].tolist()
+
+
 def test_progress_reaches_one(robot, table4):
     seen = []
     plant, ctrl, init = _setup(robot, table4)

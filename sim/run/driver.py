@@ -117,6 +117,7 @@ class ControllerDriver:
         self._log_names = self.columns[:-1]
         self._meas: State | None = None
         self._fall_limit = controller.config.fall_limit
+        self._calls: tuple = ()
         self.stop = False
         self.fallen = False
         self.controller_time = 0.0
@@ -135,36 +136,40 @@ class ControllerDriver:
 
     def reset(self, state: State) -> None:
         """Reset the sensor and the controller with the sensor's first measurement."""
-        self.sensor.reset()
-        self._meas = self.sensor.measure(0.0, state)
-        self.controller.reset(self._meas)
-        guard = getattr(self.controller, "guard", None)
+        sensor, ctrl = self.sensor, self.controller
+        sensor.reset()
+        self._meas = sensor.measure(0.0, state)
+        ctrl.reset(self._meas)
+        guard = getattr(ctrl, "guard", None)
         if guard is not None:  # a held sample is not a frozen sensor
-            guard.expect_hold(self.sensor.hold_ticks)
-        self._fall_limit = self.controller.config.fall_limit
+            guard.expect_hold(sensor.hold_ticks)
+        self._fall_limit = ctrl.config.fall_limit
+        #: the run's calls, bound once: the sensor, the command, the step, the log's entries
+        self._calls = (sensor.measure, self.command, ctrl.step, ctrl.log_values)
         self.stop = self.fallen = False
         self.controller_time = self.first_ticks_time = 0.0
         self.calls = 0
 
     def step(self, t: float, state: State) -> Torques:
         """Measure, command and step the controller; see the class docstring."""
-        ctrl = self.controller
+        measure, command, ctrl_step, log_values = self._calls
         meas = self._meas
         if meas is None:
-            meas = self.sensor.measure(t, state)
+            meas = measure(t, state)
         else:  # tick 0 takes the reset's measurement
             self._meas = None
-        cmd = self.command(t)
+        cmd = command(t)
         t0 = _clock()
-        tau = ctrl.step(meas, cmd)
+        tau = ctrl_step(meas, cmd)
         elapsed = self.controller_time = self.controller_time + (_clock() - t0)
         calls = self.calls = self.calls + 1
         if calls == FIRST_TICKS:
             self.first_ticks_time = elapsed
         values = self.values
-        ctrl.log_values(self._log_names, values)
+        log_values(self._log_names, values)
         v = cmd.v
         values[-1] = math.nan if v is None else v
+        ctrl = self.controller
         if ctrl.fallen:  # (its status is "fallen": the run stops here)
             self.fallen = self.stop = True
             return tau

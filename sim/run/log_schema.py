@@ -3,10 +3,13 @@
 The one runner (:func:`~.runner.run`) asks a layout for each tick's row, one list of floats
 (the state, the torques, the plant's truth and the driver's values, :mod:`.driver`, in fixed
 positions), which its :class:`~.runner.RowStream` copies into the block of rows it hands on
-(one list copied in: cheaper a row than a slice per part). Two layouts ship, one per log a
-user reads today: :class:`PlanarRows` (the planar trajectory.csv, docs/conventions.md section 6:
-the commanded torques, the plant's true arm CoG) and :class:`SpatialRows` (the 3D one,
-section 9: the torques as applied and the wheels' ground forces).
+(one list copied in: cheaper a row than a slice per part), and its ``complete(block)`` for
+each block of rows before the block goes on: the columns a layout writes a block at a time
+(``start(state, per_tick)`` chooses: per_tick, every row whole when made). Two layouts ship,
+one per log a user reads today: :class:`PlanarRows` (the planar trajectory.csv,
+docs/conventions.md section 6: the commanded torques, the plant's true arm CoG, the latter a
+block at a time) and :class:`SpatialRows` (the 3D one, section 9: the torques as applied and
+the wheels' ground forces).
 """
 
 from __future__ import annotations
@@ -15,8 +18,11 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+import pinocchio as pin
 
+from twmm_wbc.compiled.jit import kernel
 from twmm_wbc.control.command import Torques
+from twmm_wbc.robot.planar_chart import _pin_configuration
 from twmm_wbc.robot.state import State, planar_names
 
 from ..plant.contact import LIFT_OFF, OK, SLIP, WheelContact
@@ -63,12 +69,25 @@ class PlanarRows:
     the plant's true arm CoG (x_cog, z_cog, payload included), the CoG commands, v_cmd and the
     estimator's columns with ``payload_true`` (the plant's payload [kg]).
 
+    Started ``per_tick`` (a plant whose model changes during the run, a live viewer), each
+    row is whole when made. Else a row is the tick's values as they come, the state, the
+    torques and the driver's values in its order, and :meth:`complete` makes a block of them
+    whole: the columns in the order of ``names``, the plant's true arm CoG (one pass over the
+    block's configurations, a Pinocchio call a row without the per-tick Python around it),
+    the CoG that a "hold" command logs (tick 0's) and the plant's payload. The numbers are
+    the same either way (the CoG is
+    :meth:`~twmm_wbc.robot.planar.PlanarRobot.arm_cog_position`'s, bit for bit).
+
     Args:
         robot: the plant's robot (its true arm CoG and payload).
         driver_columns: the driver's columns: q0_cmd, x_cog_cmd, z_cog_cmd, the estimator's,
             v_cmd (:class:`~.driver.ControllerDriver`).
         hold_cog: "x_cog" and/or "z_cog": that command column logs the plant's true CoG at
             t = 0 (a "hold" command), instead of the controller's estimate.
+
+    Attributes:
+        row: ``row(t, state, tau, info, contact, values) -> list[float]``, one tick's row
+            (whole or as it comes, as :meth:`start` chose).
     """
 
     #: the row takes the torques as the driver gave them: the plant steps after it
@@ -79,7 +98,7 @@ class PlanarRows:
         self.robot = robot
         self.n = n
         self.extra = tuple(driver_columns[3:-1])
-        self.names = log_columns(n, self.extra)
+        self.names = names = log_columns(n, self.extra)
         self.hold_cog = tuple(hold_cog)
         self._hold_x, self._hold_z = "x_cog" in self.hold_cog, "z_cog" in self.hold_cog
         #: the driver's values that follow v_cmd in the row: the estimator's (values[3:-2])
@@ -87,13 +106,37 @@ class PlanarRows:
         self._qr = np.zeros(2 + n)
         self._hold: tuple[float, float] | None = None
         self._cog = robot.arm_cog_position
+        self.row = self._whole_row
+        self._per_tick = True
+        #: a row as it comes: t, the state, the torques (as a whole row), the driver's values
+        #: (in the driver's order) and two NaN; ``_order``: a whole row's columns from there
+        first = names.index("q0_cmd")
+        raw = [*names[:first], *driver_columns, "x_cog", "z_cog"]
+        self._order = np.array([raw.index(name) for name in names])
+        self._first = first
+        #: the columns of qr = [theta_w, q0, q...] and those a block is completed in
+        qr_names = ("theta_w", "q0", *(f"q{i}" for i in range(1, n + 1)))
+        self._qr_cols = np.array([names.index(c) for c in qr_names])
+        self._cols = {c: names.index(c) for c in ("x_cog", "z_cog", "x_cog_cmd", "z_cog_cmd")}
+        self._payload_col = names.index("payload_true") if self.extra else None
+        self._nan2 = (math.nan, math.nan)
 
-    def start(self, state: State) -> None:
-        """Forget the last run's held CoG."""
+    def start(self, state: State, per_tick: bool = True) -> None:
+        """Forget the last run's held CoG; ``per_tick``: every row whole when made (else
+        :meth:`complete` makes a block whole)."""
         self._hold = None
+        self._per_tick = per_tick
+        self.row = self._whole_row if per_tick else self._raw_row
 
-    def row(self, t: float, state: State, tau: Torques, info: StepInfo | None,
-            contact: WheelContact | None, values: list[float]) -> list[float]:  # fmt: skip
+    def _raw_row(self, t: float, state: State, tau: Torques, info: StepInfo | None,
+                 contact: WheelContact | None, values: list[float]) -> list[float]:  # fmt: skip
+        """One tick's row as it comes (see the class docstring)."""
+        return [t, state.x, state.theta_w, state.q0, *state.q.tolist(), state.dx, state.dq0,
+                *state.dq.tolist(), tau.tau_w, *tau.tau_arm.tolist(), *values,
+                *self._nan2]  # fmt: skip
+
+    def _whole_row(self, t: float, state: State, tau: Torques, info: StepInfo | None,
+                   contact: WheelContact | None, values: list[float]) -> list[float]:  # fmt: skip
         """One tick's row, all columns in the order of ``names``."""
         qr, q = self._qr, state.q
         th, q0 = state.theta_w, state.q0
@@ -111,6 +154,53 @@ class PlanarRows:
                 tau.tau_w, *tau.tau_arm.tolist(), v[0], x_cog, z_cog,
                 hold[0] if self._hold_x else v[1], hold[1] if self._hold_z else v[2], v[-1],
                 *tail]  # fmt: skip
+
+    def complete(self, block: np.ndarray) -> None:
+        """Make the rows of ``block`` (rows x columns, as they came) whole, in place: the
+        columns in the order of ``names``, the true arm CoG, the held CoG, the payload
+        (nothing to do for rows made whole: ``per_tick``)."""
+        if self._per_tick or not len(block):
+            return
+        block[:, self._first :] = block[:, self._order[self._first :]]
+        r = self.robot
+        q = np.empty((len(block), r.model.nq))
+        c = r.chart
+        _pin_configurations(c.S, block[:, self._qr_cols], c.lin, c.rot, q)
+        xs, zs = _true_cogs(r, q)
+        cols = self._cols
+        block[:, cols["x_cog"]] = xs
+        block[:, cols["z_cog"]] = zs
+        if self._hold is None:  # the run's first block: tick 0's CoG is the one held
+            self._hold = (xs[0], zs[0])
+        if self._hold_x:
+            block[:, cols["x_cog_cmd"]] = self._hold[0]
+        if self._hold_z:
+            block[:, cols["z_cog_cmd"]] = self._hold[1]
+        if self._payload_col is not None:
+            block[:, self._payload_col] = self.robot.payload_mass
+
+
+@kernel
+def _pin_configurations(S, qr, lin, rot, q):  # pragma: no cover - compiled
+    """Pinocchio's q of each reduced configuration (rows of ``qr``) into the rows of ``q``."""
+    for i in range(qr.shape[0]):
+        _pin_configuration(S, qr[i], lin, rot, q[i])
+
+
+def _true_cogs(robot, q: np.ndarray) -> tuple[list[float], list[float]]:
+    """The arm CoG (x, z) [m] in the vehicle frame of each Pinocchio configuration (rows of
+    ``q``): :meth:`~twmm_wbc.robot.planar.PlanarRobot.arm_cog_position`'s arithmetic (the
+    subtree CoM of the first arm joint less the base's x), row by row."""
+    m, d, j1 = robot.model, robot.data, robot.arm_ids[0]
+    iq_x = m.joints[robot.base_id].idx_q
+    com = d.com[j1]  # (Pinocchio refills it in place)
+    subtree = pin.jacobianSubtreeCenterOfMass
+    xs, zs = [], []
+    for qi in q:
+        subtree(m, d, qi, j1)
+        xs.append(com.item(0) - qi.item(iq_x))
+        zs.append(com.item(2))
+    return xs, zs
 
 
 class SpatialRows:
@@ -134,8 +224,12 @@ class SpatialRows:
         self._extras = len(driver_columns)
         self._unknown = (math.nan,) * 7
 
-    def start(self, state: State) -> None:
-        """Nothing is kept between runs."""
+    def start(self, state: State, per_tick: bool = True) -> None:
+        """Nothing is kept between runs (nor deferred: ``per_tick`` is for the layouts'
+        one signature)."""
+
+    def complete(self, block: np.ndarray) -> None:
+        """Nothing to write: every row is whole when made."""
 
     def row(self, t: float, state: State, tau: Torques, info: StepInfo,
             contact: WheelContact | None, values: np.ndarray) -> list[float]:  # fmt: skip

@@ -195,21 +195,26 @@ class RowStream:
     """A run's rows on their way: each tick's row (a sequence of floats, the layout's) is
     copied into the current block, a preallocated array, so the row itself is dropped at
     once (keeping a run's rows as Python lists until a block fills costs more a tick, the
-    memory they hold among the rest); every :data:`BLOCK_ROWS` rows the block is passed to
-    every sink and to the bounded in-memory copy (``kept``).
+    memory they hold among the rest); every :data:`BLOCK_ROWS` rows the block is completed
+    (``complete``: the columns a layout writes a block at a time) and passed to every sink and
+    to the bounded in-memory copy (``kept``).
 
     Args:
         n_cols: columns per row; capacity: rows the in-memory copy keeps before it decimates;
         sinks: callables taking a block (rows x columns).
         block_rows: rows of the first block (at most :data:`BLOCK_ROWS`; a run of fewer
             ticks needs no larger one); later blocks have :data:`BLOCK_ROWS`.
+        complete: called with each block before it goes on, to fill in place the columns
+            its rows left (the layout's ``complete``; None: the rows are whole).
     """
 
     def __init__(self, n_cols: int, capacity: int, sinks: Sequence[Sink],
-                 block_rows: int = BLOCK_ROWS):  # fmt: skip
+                 block_rows: int = BLOCK_ROWS,
+                 complete: Callable[[np.ndarray], None] | None = None):  # fmt: skip
         self.kept = _Kept(capacity, n_cols)
         self.sinks = tuple(sinks)
         self.n_cols = n_cols
+        self.complete = complete
         self._block = np.empty((max(1, min(block_rows, BLOCK_ROWS)), n_cols))
         self._n = 0  # rows in the block not yet passed on
 
@@ -225,14 +230,16 @@ class RowStream:
             self.flush()
 
     def flush(self) -> None:
-        """Pass on the rows gathered so far as one block (rows x columns; none: nothing). A
-        sink may keep the block: the next rows go into a new one."""
+        """Pass on the rows gathered so far as one block (rows x columns; none: nothing),
+        completed. A sink may keep the block: the next rows go into a new one."""
         n = self._n
         if not n:
             return
         block = self._block[:n]
         self._block = np.empty((BLOCK_ROWS, self.n_cols))
         self._n = 0
+        if self.complete is not None:
+            self.complete(block)
         for sink in self.sinks:
             sink(block)
         self.kept.add(block)
@@ -313,7 +320,10 @@ def run(
             ``names``, at most :data:`BLOCK_ROWS` rows) as the run goes: a trajectory file's
             writer, a metrics accumulator; they see every row.
         keep_rows: the most rows the log keeps in memory (None: all of them).
-        rows: the row layout (None: the driver's, ``driver.rows(plant.robot)``).
+        rows: the row layout (None: the driver's, ``driver.rows(plant.robot)``): started
+            ``per_tick`` (its rows whole when made) with ``on_tick`` or on a plant whose model
+            changes during the run (payload events), else its ``complete`` makes each block
+            whole.
 
     Returns:
         The driver's log of the run (``driver.log(record, plant)``, a :class:`RunLog` for
@@ -323,12 +333,14 @@ def run(
     dt, fall_limit = driver.dt, driver.fall_limit
     plant.reset(initial)
     driver.reset(initial)
-    rows.start(initial)
+    # a row's columns a layout writes a block at a time need the plant's model as it is
+    # all the block long, and a live viewer each whole row: else every row whole at once
+    rows.start(initial, per_tick=on_tick is not None or bool(getattr(plant, "payloads", ())))
     names = rows.names
     dt = plant.dt if dt is None else dt
     n_steps = round(duration / dt)
     capacity = n_steps + 1 if keep_rows is None else min(keep_rows, n_steps + 1)
-    stream = RowStream(len(names), capacity, sinks, n_steps + 1)
+    stream = RowStream(len(names), capacity, sinks, n_steps + 1, rows.complete)
     applied = rows.applied
     reports = getattr(plant, "reports_contact", True)  # (the sagittal plant's: none)
     ends_on_contact = applied and reports and not getattr(plant, "simulates_contact", False)

@@ -140,14 +140,20 @@ class PitchSensor:
 
     def measure(self, t: float, state):
         """The measurement at time ``t`` [s] of the true ``state`` (a valid
-        :class:`~twmm_wbc.robot.state.State`, of which a copy is returned)."""
-        out = state.copy()
+        :class:`~twmm_wbc.robot.state.State`): a new state, the pitch channels measured, the
+        rest the true values (the encoders are exact). A plain sensor (no sampling, noise or
+        fault windows: only the delay lines act) hands on the true state's arm arrays
+        themselves (a plant's state has its own each tick, and nothing writes into a
+        measurement's), any other one copies."""
         if self._plain:  # the hot path of a default sensor: only the delay lines act
             q0, dq0 = self._lines["q0"], self._lines["dq0"]
             q0.append(state.q0)
             dq0.append(state.dq0)
-            out.q0, out.dq0 = float(q0[0] + 0.0), float(dq0[0] + 0.0)
+            out = object.__new__(type(state))
+            out.__dict__ = {**state.__dict__, "q0": float(q0[0] + 0.0),
+                            "dq0": float(dq0[0] + 0.0)}  # fmt: skip
             return out
+        out = state.copy()
         for name, spec in self.specs.items():
             line = self._lines[name]
             line.append(getattr(state, name))

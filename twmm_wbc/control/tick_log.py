@@ -90,7 +90,7 @@ class TickLog:
             if found is None or found[0] != parts:
                 found = self._plans[names] = (parts, *self._resolve(names, parts))
             plan = self._last = (names, *found)
-        own, by_part, missing = plan[2:]
+        _, _, own, by_part, missing = plan
         for col, get in own:
             out[col] = get()
         for source, start, stop, take, entries in by_part:
