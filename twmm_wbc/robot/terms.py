@@ -165,7 +165,6 @@ def vehicle_ee(c, R, oR, op, Jw, acc, cols, pos, rot, J, drift):
 #: the end effector's Pinocchio calls and frame (bound once: looked up every tick otherwise)
 _frame_jacobian = pin.computeFrameJacobian
 _frame_acceleration = pin.getFrameClassicalAcceleration
-_frame_placement = pin.updateFramePlacement
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
@@ -232,6 +231,9 @@ class SpatialTerms(KeptArrays):
         self._chart_red = (ch.s_idx, ch.s_val)
         self._out = (self.cols, self.M, self.h, cog.pos, cog.vel, cog.dJdq, cog.J)
         self._ee_args = (r.model, d, self._q, r.ee_frame, _LWA)
+        #: the end effector's placement (a live view of d's entry, which the frame Jacobian
+        #: in LOCAL_WORLD_ALIGNED refills: oMi of its joint times the frame's placement)
+        self._oMf = d.oMf[r.ee_frame] if r.ee_frame is not None else None
 
     def pinocchio_terms(self, c: np.ndarray, nu: np.ndarray, dynamics: bool,
                         inputs: bool = True, ee: bool = False) -> tuple:  # fmt: skip
@@ -285,11 +287,13 @@ class SpatialTerms(KeptArrays):
         acceleration (linear, angular): :func:`vehicle_ee`'s inputs (the placement's rotation
         and translation are its blocks)."""
         m, d, q, f, lwa = self._ee_args
+        # (in LOCAL_WORLD_ALIGNED it puts the frame's placement in d.oMf, updateFramePlacement's
+        # product: read there, not computed again)
         Jw = _frame_jacobian(m, d, q, f, lwa)
         # the joints' velocities and accelerations at the relative rates are centerOfMass's
         # (the Jacobians after it move only the placements, at the same q)
         acc = _frame_acceleration(m, d, f, lwa)
-        return _frame_placement(m, d, f).homogeneous, Jw, acc.vector
+        return self._oMf.homogeneous, Jw, acc.vector
 
     def ee_terms(self, c: np.ndarray) -> None:
         """The end effector's terms at the chart ``c``, after :meth:`pinocchio_terms` at it
