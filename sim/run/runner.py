@@ -10,6 +10,7 @@ to that many ticks, a decimated copy (every ``stride``-th row, plus the last) fo
 
 from __future__ import annotations
 
+import array
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -193,11 +194,12 @@ class _Kept:
 
 class RowStream:
     """A run's rows on their way: each tick's row (a sequence of floats, the layout's) is
-    copied into the current block, a preallocated array, so the row itself is dropped at
-    once (keeping a run's rows as Python lists until a block fills costs more a tick, the
-    memory they hold among the rest); every :data:`BLOCK_ROWS` rows the block is completed
-    (``complete``: the columns a layout writes a block at a time) and passed to every sink and
-    to the bounded in-memory copy (``kept``).
+    appended to the current block, a flat ``array.array`` of floats (one C loop over the
+    row's floats, cheaper a tick than copying the row into a NumPy row, or than keeping the
+    run's rows as Python lists until a block fills), so the row itself is dropped at once;
+    every :data:`BLOCK_ROWS` rows the block, as a rows x columns array over the same memory,
+    is completed (``complete``: the columns a layout writes a block at a time) and passed to
+    every sink and to the bounded in-memory copy (``kept``).
 
     Args:
         n_cols: columns per row; capacity: rows the in-memory copy keeps before it decimates;
@@ -215,29 +217,30 @@ class RowStream:
         self.sinks = tuple(sinks)
         self.n_cols = n_cols
         self.complete = complete
-        self._block = np.empty((max(1, min(block_rows, BLOCK_ROWS)), n_cols))
-        self._n = 0  # rows in the block not yet passed on
+        self._size = max(1, min(block_rows, BLOCK_ROWS)) * n_cols  # the block's floats
+        self._new_block()
 
-    def add(self, row: Sequence[float]) -> None:
-        """Add one row (a tick: ``n_cols`` floats, copied into the block); a full block goes
-        on."""
-        if len(row) != self.n_cols:  # (a row of one value would fill the whole array row)
+    def _new_block(self) -> None:
+        self._block = array.array("d")
+        self._append = self._block.fromlist
+
+    def add(self, row: list[float]) -> None:
+        """Add one row (a tick: a list of ``n_cols`` floats, copied into the block); a full
+        block goes on."""
+        if len(row) != self.n_cols:  # (a row of another length would shift every later one)
             raise ValueError(f"expected rows of {self.n_cols} values, got {len(row)}")
-        n = self._n
-        self._block[n] = row
-        n = self._n = n + 1
-        if n == len(self._block):
+        self._append(row)
+        if len(self._block) == self._size:
             self.flush()
 
     def flush(self) -> None:
         """Pass on the rows gathered so far as one block (rows x columns; none: nothing),
         completed. A sink may keep the block: the next rows go into a new one."""
-        n = self._n
-        if not n:
+        if not len(self._block):
             return
-        block = self._block[:n]
-        self._block = np.empty((BLOCK_ROWS, self.n_cols))
-        self._n = 0
+        block = np.frombuffer(self._block).reshape(-1, self.n_cols)
+        self._new_block()
+        self._size = BLOCK_ROWS * self.n_cols
         if self.complete is not None:
             self.complete(block)
         for sink in self.sinks:
