@@ -104,6 +104,30 @@ def test_rows_completed_a_block_at_a_time_are_the_rows_made_whole(robot, table4,
     assert [row["x_cog"] for row in seen] == whole["x_cog"].tolist()
 
 
+def test_a_layout_without_complete_makes_whole_rows(robot, table4):
+    """A row layout of the protocol before ``complete`` (``start(state)``, ``row``) still
+    runs: its rows are taken as they are."""
+    from twmm_wbc.sim.run import runner
+    from twmm_wbc.sim.run.driver import ControllerDriver
+
+    class WholeRows:  # a layout that knows nothing of blocks
+        def __init__(self, inner):
+            self.inner, self.names, self.applied = inner, inner.names, inner.applied
+
+        def start(self, state):
+            self.inner.start(state)  # (per_tick by default: whole rows)
+
+        def row(self, *args):
+            return self.inner.row(*args)
+
+    plant, ctrl, init = _setup(robot, table4)
+    driver = ControllerDriver(ctrl, lambda t: Command())
+    want = runner.run(plant, driver, init, 0.3, keep_rows=None).columns
+    got = runner.run(plant, driver, init, 0.3, keep_rows=None,
+                     rows=WholeRows(driver.rows(plant.robot))).columns  # fmt: skip
+    assert all(got[k].tobytes() == want[k].tobytes() for k in want)
+
+
 def test_progress_reaches_one(robot, table4):
     seen = []
     plant, ctrl, init = _setup(robot, table4)

@@ -3,9 +3,10 @@
 The one runner (:func:`~.runner.run`) asks a layout for each tick's row, one list of floats
 (the state, the torques, the plant's truth and the driver's values, :mod:`.driver`, in fixed
 positions), which its :class:`~.runner.RowStream` copies into the block of rows it hands on
-(one list copied in: cheaper a row than a slice per part), and its ``complete(block)`` for
-each block of rows before the block goes on: the columns a layout writes a block at a time
-(``start(state, per_tick)`` chooses: per_tick, every row whole when made). Two layouts ship,
+(one list copied in: cheaper a row than a slice per part), and, if the layout has one, its
+``complete(block)`` for each block of rows before the block goes on: the columns such a layout
+writes a block at a time (``start(state, per_tick)`` chooses: per_tick, every row whole when
+made). Two layouts ship,
 one per log a user reads today: :class:`PlanarRows` (the planar trajectory.csv,
 docs/conventions.md section 6: the commanded torques, the plant's true arm CoG, the latter a
 block at a time) and :class:`SpatialRows` (the 3D one, section 9: the torques as applied and

@@ -323,10 +323,10 @@ def run(
             ``names``, at most :data:`BLOCK_ROWS` rows) as the run goes: a trajectory file's
             writer, a metrics accumulator; they see every row.
         keep_rows: the most rows the log keeps in memory (None: all of them).
-        rows: the row layout (None: the driver's, ``driver.rows(plant.robot)``): started
-            ``per_tick`` (its rows whole when made) with ``on_tick`` or on a plant whose model
-            changes during the run (payload events), else its ``complete`` makes each block
-            whole.
+        rows: the row layout (None: the driver's, ``driver.rows(plant.robot)``): one with a
+            ``complete(block)`` is started ``per_tick`` (its rows whole when made) with
+            ``on_tick`` or on a plant whose model changes during the run (payload events),
+            else its ``complete`` makes each block whole.
 
     Returns:
         The driver's log of the run (``driver.log(record, plant)``, a :class:`RunLog` for
@@ -338,12 +338,16 @@ def run(
     driver.reset(initial)
     # a row's columns a layout writes a block at a time need the plant's model as it is
     # all the block long, and a live viewer each whole row: else every row whole at once
-    rows.start(initial, per_tick=on_tick is not None or bool(getattr(plant, "payloads", ())))
+    complete = getattr(rows, "complete", None)  # (a layout without it: rows whole when made)
+    if complete is None:
+        rows.start(initial)
+    else:
+        rows.start(initial, per_tick=on_tick is not None or bool(getattr(plant, "payloads", ())))
     names = rows.names
     dt = plant.dt if dt is None else dt
     n_steps = round(duration / dt)
     capacity = n_steps + 1 if keep_rows is None else min(keep_rows, n_steps + 1)
-    stream = RowStream(len(names), capacity, sinks, n_steps + 1, rows.complete)
+    stream = RowStream(len(names), capacity, sinks, n_steps + 1, complete)
     applied = rows.applied
     reports = getattr(plant, "reports_contact", True)  # (the sagittal plant's: none)
     ends_on_contact = applied and reports and not getattr(plant, "simulates_contact", False)
