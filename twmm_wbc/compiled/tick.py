@@ -91,11 +91,14 @@ class TickArrays(KeptArrays):
         spos, svel, sJ, sdJdq: the arm CoG's sagittal (x, z) rows; svr, qr: the sagittal
             rates and state (theta_w, q0, arm); nominal: the joint DOB's nominal inertias.
         T, S, s_val: copies of the chart's T, S and S's nonzero values (constant).
+        frame_acc: the vehicle frame's accelerations of the last compiled tick, R ddqw
+            [m/s^2] and dw [rad/s^2] (written by :func:`tail_rest`, read by :func:`ee_step`;
+            0 before the first).
     """
 
     KEPT_NAMES = ("const", "c", "nu", "q", "ref", "pm", "tau_ff", "ddnu", "eq_follow", "eq_out",
                   "spos", "svel", "sJ", "sdJdq", "svr", "nominal", "qr", "T", "S",
-                  "s_val")  # fmt: skip
+                  "s_val", "frame_acc")  # fmt: skip
     KEPT = kept_arrays(**{name: name for name in KEPT_NAMES})
 
     def __init__(self, robot):
@@ -109,6 +112,7 @@ class TickArrays(KeptArrays):
         self.sJ, self.sdJdq = np.zeros((2, 1 + n)), np.zeros(2)
         self.svr, self.nominal, self.qr = np.zeros(2 + n), np.zeros(n), np.zeros(2 + n)
         self.T, self.S, self.s_val = ch.T.copy(), ch.S.copy(), ch.s_val.copy()
+        self.frame_acc = np.zeros(2)
 
 
 #: The buffer, declared once: per owner in the buffer's order (the tick's own arrays, then
@@ -136,7 +140,7 @@ LAYOUT: tuple[tuple[str, type, tuple[str, ...]], ...] = (
     ("wheel_dob.dob", DisturbanceObserver, ("state",)),
     ("joint_dob", JointDOB, ("effort", "state")),
     ("ee_task", EETask, ("gains", "target", "rtarget", "wtarget", "err", "err_rot", "b2", "b6",
-                         "work", "work6", "out")),
+                         "work", "work6", "out", "flags")),
 )  # fmt: skip
 #: The arm tasks the compiled tick runs, each with the owners of :data:`LAYOUT` it brings and
 #: their exact classes (a configuration has one of them: "task" is the controller's CoG task,
@@ -451,8 +455,8 @@ def tail_rest(F, lay, qdd, arm_mass, velocity_mode, follow, q0_eq, dq0_eq, ddq0_
     CoG, the VDIP of eq. 33-35 into the pitch model, the balancer of eq. 36), the wheel DOB
     (eq. 5-6; dv = R ddqw and the yaw acceleration), with arm_torque "id" the inverse
     dynamics' feed-forward (:func:`~twmm_wbc.compiled.kernels.id_feedforward`) and the joint
-    DOB (eq. 45, into ``tau_arm``). Returns (ddqw [rad/s^2], tau_r, tau_l [N m], dw_ref
-    [rad/s^2])."""
+    DOB (eq. 45, into ``tau_arm``); R ddqw and dw_ref into the tick's ``frame_acc``. Returns
+    (ddqw [rad/s^2], tau_r, tau_l [N m], dw_ref [rad/s^2])."""
     c = _entry(F, lay, Slot.TICK_C)
     nu = _entry(F, lay, Slot.TICK_NU)
     K = _entry(F, lay, Slot.TICK_CONST)
@@ -507,6 +511,9 @@ def tail_rest(F, lay, qdd, arm_mass, velocity_mode, follow, q0_eq, dq0_eq, ddq0_
                        tau_ff)  # fmt: skip
     joint_torques(_entry(F, lay, Slot.JOINT_DOB_STATE).reshape((8, n1 - 1)), nu[3:], ddq_arm,
                   tau_ff, _entry(F, lay, Slot.JOINT_DOB_EFFORT), tau_arm)  # fmt: skip
+    acc = _entry(F, lay, Slot.TICK_FRAME_ACC)  # the next tick's end effector reads them
+    acc[0] = R * ddqw
+    acc[1] = dw
     return ddqw, tau_r, tau_l, dw
 
 
@@ -523,16 +530,21 @@ def _ee_pose_step(F, lay, g, world, c, nu, R, dv, dw, target, pos, rot, J, dJdq,
 
 
 @kernel
-def ee_step(F, lay, oMf, Jw, acc, dv, dw, world, oriented):
+def ee_step(F, lay, oMf, Jw, acc):
     """The end-effector task's tick on the buffer after the CoG task's (its solution in the
     task's ``out``): the end effector's terms in the vehicle frame
     (:func:`~twmm_wbc.robot.terms.vehicle_ee` of Pinocchio's placement ``oMf`` (4 x 4), its
     LOCAL_WORLD_ALIGNED Jacobian ``Jw`` and classical acceleration ``acc``), then the task's
-    kernel (:func:`~twmm_wbc.compiled.ee_kernels.ee_tick`, with ``oriented``
-    :func:`~twmm_wbc.compiled.ee_kernels.ee_pose_tick`) at the frame's accelerations dv
-    [m/s^2], dw [rad/s^2], ``world``: the target's frame; the same calls as
-    :meth:`~twmm_wbc.control.ee_task.EETask.step`'s, into the task's ``out``. Returns the
-    solve's flag."""
+    kernel (:func:`~twmm_wbc.compiled.ee_kernels.ee_tick`, with an orientation
+    :func:`~twmm_wbc.compiled.ee_kernels.ee_pose_tick`) at the frame's accelerations of the
+    last tick (the tick's ``frame_acc``), the target's frame and orientation as the task's
+    ``flags`` say; the same calls as :meth:`~twmm_wbc.control.ee_task.EETask.step`'s, into
+    the task's ``out``. Returns the solve's flag."""
+    fa = _entry(F, lay, Slot.TICK_FRAME_ACC)
+    dv = fa[0]
+    dw = fa[1]
+    flags = _entry(F, lay, Slot.EE_TASK_FLAGS)
+    world = flags[0] != 0.0
     c = _entry(F, lay, Slot.TICK_C)
     nu = _entry(F, lay, Slot.TICK_NU)
     R = _entry(F, lay, Slot.TICK_CONST)[Const.R]
@@ -551,7 +563,9 @@ def ee_step(F, lay, oMf, Jw, acc, dv, dw, world, oriented):
     target = _entry(F, lay, Slot.EE_TASK_TARGET)
     err = _entry(F, lay, Slot.EE_TASK_ERR)
     out = _entry(F, lay, Slot.EE_TASK_OUT)
-    if oriented:  # (its own kernel: the position's tick, inlining it, measured 0.4 us slower)
+    # oriented: the pose task (its own kernel: the position's tick, inlining it, measured 0.4 us
+    # slower)
+    if flags[1] != 0.0:
         return _ee_pose_step(F, lay, g, world, c, nu, R, dv, dw, target, pos, rot, J, dJdq, err,
                              J1, w_inv, qdd1, out)  # fmt: skip
     return ee_tick(g[0], g[1], world, c, nu, R, dv, dw, target, pos, J, dJdq, nu[2:], err,
@@ -561,19 +575,19 @@ def ee_step(F, lay, oMf, Jw, acc, dv, dw, world, oriented):
 
 @kernel
 def ee_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass, hold_cmd,
-            lean_cmd, oMf, Jw, acc, dv, dw, world, oriented, velocity_mode, q0_eq, dq0_eq,
-            ddq0_eq, v_cmd, w_cmd, tau_arm):  # fmt: skip
+            lean_cmd, oMf, Jw, acc, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd,
+            tau_arm):  # fmt: skip
     """:func:`spatial_tail` with an end-effector target, in one call: :func:`tail_head` (the
-    terms, the margin, the CoG task), :func:`ee_step` (``oMf``, ``Jw``, ``acc``, dv, dw,
-    ``world``, ``oriented`` as its) and :func:`tail_rest` on the end effector's
-    accelerations, the calls of the composed tick in its order. Returns (ddqw [rad/s^2],
-    tau_r, tau_l [N m], dw_ref [rad/s^2], V, det, the end effector's solve's flag); with det
-    not above 1e-18 it stops after the CoG task (the flag then False, unread)."""
+    terms, the margin, the CoG task), :func:`ee_step` (``oMf``, ``Jw``, ``acc`` as its) and
+    :func:`tail_rest` on the end effector's accelerations, the calls of the composed tick in
+    its order. Returns (ddqw [rad/s^2], tau_r, tau_l [N m], dw_ref [rad/s^2], V, det, the end
+    effector's solve's flag); with det not above 1e-18 it stops after the CoG task (the flag
+    then False, unread)."""
     w_max, V, det = tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass,
                               total_mass, False, hold_cmd, lean_cmd)  # fmt: skip
     if not det > 1e-18:
         return 0.0, 0.0, 0.0, 0.0, V, det, False
-    ok = ee_step(F, lay, oMf, Jw, acc, dv, dw, world, oriented)
+    ok = ee_step(F, lay, oMf, Jw, acc)
     ddqw, tau_r, tau_l, dw_ref = tail_rest(F, lay, _entry(F, lay, Slot.EE_TASK_OUT), arm_mass,
                                            velocity_mode, True, q0_eq, dq0_eq, ddq0_eq, v_cmd,
                                            w_cmd, w_max, tau_arm)  # fmt: skip

@@ -91,18 +91,19 @@ class EETask(KeptArrays):
     #: errors, the references, the work arrays and the solution
     KEPT = kept_arrays(gains="_gains6", target="_target", rtarget="_rtarget",
                        wtarget="_wtarget", err="err", err_rot="err_rot", b2="_b2", b6="_b6",
-                       work="_work", work6="_work6", out="_out")  # fmt: skip
+                       work="_work", work6="_work6", out="_out",
+                       flags="_flags")  # fmt: skip
 
     def __init__(self, n_arm: int, m1: int, gains: EETaskGains | None = None):
         self.gains = g = gains or EETaskGains()
         n1 = 1 + n_arm
         self._target = np.zeros(9)
-        self.world = True
+        #: (world, oriented) as 1.0/0.0: the compiled tick reads them in the buffer
+        self._flags = np.array([1.0, 0.0])
         self.active = False
         self.err = np.zeros(3)
         self._b2 = np.zeros(3)
         # the orientation: its target rotation and (angular velocity, acceleration), the error
-        self.oriented = False
         self._rtarget = np.eye(3)
         self._wtarget = np.zeros(6)
         self.err_rot = np.zeros(3)
@@ -186,6 +187,24 @@ class EETask(KeptArrays):
         self.oriented = False
         self.err[:] = 0.0
         self.err_rot[:] = 0.0
+
+    @property
+    def world(self) -> bool:
+        """Whether the target is in the world frame (else the vehicle frame's)."""
+        return self._flags[0] != 0.0
+
+    @world.setter
+    def world(self, value: bool) -> None:
+        self._flags[0] = 1.0 if value else 0.0
+
+    @property
+    def oriented(self) -> bool:
+        """Whether the target has an orientation (the pose task)."""
+        return self._flags[1] != 0.0
+
+    @oriented.setter
+    def oriented(self, value: bool) -> None:
+        self._flags[1] = 1.0 if value else 0.0
 
     @property
     def target(self) -> np.ndarray:

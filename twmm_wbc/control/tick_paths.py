@@ -162,8 +162,7 @@ class TickPaths:
             qdd = task.solution
             if with_ee:
                 ee = self.ee_task
-                ee.ok = ee_step(f, lay, *terms.ee_pinocchio(), r.R * self._ddqw, self._dw,
-                                ee.world, ee.oriented)  # fmt: skip
+                ee.ok = ee_step(f, lay, *terms.ee_pinocchio())
                 qdd = ee.solution
             # the QP's solution nearest it within the limits
             qdd = task.limit(self._q, self._nu_task, qdd)
@@ -174,8 +173,7 @@ class TickPaths:
             ee = self.ee_task
             ddqw, tau_r, tau_l, dw, V, det, ok = ee_tail(
                 f, lay, Mf, hf, oM, *com, Js, *masses, hold_cmd, lean_cmd, *terms.ee_pinocchio(),
-                r.R * self._ddqw, self._dw, ee.world, ee.oriented, velocity_mode, q0_eq, dq0_eq,
-                ddq0_eq, v_cmd, w_cmd, tau_arm)  # fmt: skip
+                velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm)  # fmt: skip
             task.V = V
             if not det > 1e-18:
                 check_solvable(det)
