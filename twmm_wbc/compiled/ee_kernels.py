@@ -17,78 +17,37 @@ from .jit import kernel
 
 
 @kernel
-def packed_cholesky(A, a, L, ol, m):
-    """L L^T = A for a symmetric m x m A, both packed row by row in flat arrays: A's entries
-    from offset ``a`` of ``A``, L's (lower) from offset ``ol`` of ``L`` (the same array may
-    hold both). False if A is not positive definite."""
+def cholesky(A, L):
+    """L L^T = A (L lower, A's size) for a symmetric A; False if A is not positive definite."""
+    m = A.shape[0]
     for i in range(m):
         for j in range(i + 1):
-            s = A[a + i * m + j]
+            s = A[i, j]
             for k in range(j):
-                s -= L[ol + i * m + k] * L[ol + j * m + k]
+                s -= L[i, k] * L[j, k]
             if i == j:
                 if not s > 0.0:
                     return False
-                L[ol + i * m + i] = math.sqrt(s)
+                L[i, i] = math.sqrt(s)
             else:
-                L[ol + i * m + j] = s / L[ol + j * m + j]
+                L[i, j] = s / L[j, j]
     return True
 
 
 @kernel
-def packed_cholesky_back(L, ol, r, o, y, oy, m):
-    """Solve L L^T y = r with :func:`packed_cholesky`'s L (from offset ``ol`` of ``L``), r from
-    offset ``o`` of ``r``, y into offset ``oy`` of ``y``."""
-    for i in range(m):  # L z = r
-        s = r[o + i]
-        for k in range(i):
-            s -= L[ol + i * m + k] * y[oy + k]
-        y[oy + i] = s / L[ol + i * m + i]
-    for i in range(m - 1, -1, -1):  # L^T y = z
-        s = y[oy + i]
-        for k in range(i + 1, m):
-            s -= L[ol + k * m + i] * y[oy + k]
-        y[oy + i] = s / L[ol + i * m + i]
-
-
-@kernel
-def cholesky(A, L):
-    """L L^T = A (L lower, A's size) for a symmetric A (C-contiguous, as L):
-    :func:`packed_cholesky`; False if A is not positive definite."""
-    return packed_cholesky(A.reshape(A.size), 0, L.reshape(L.size), 0, A.shape[0])
-
-
-@kernel
 def cholesky_back(L, r, y):
-    """Solve L L^T y = r into ``y`` with :func:`cholesky`'s ``L``
-    (:func:`packed_cholesky_back`)."""
-    packed_cholesky_back(L.reshape(L.size), 0, r, 0, y, 0, L.shape[0])
-
-
-@kernel
-def packed_adjugate_inverse(W, a, ai, m):
-    """The inverse of a symmetric m x m A (m = 2 or 3) by its adjugate, both packed row by row
-    in ``W``: A from offset ``a``, its inverse into offset ``ai``. Returns det(A) (the inverse
-    is not finite when it is 0)."""
-    if m == 2:
-        det = W[a] * W[a + 3] - W[a + 1] * W[a + 1]
-        W[ai] = W[a + 3] / det
-        W[ai + 3] = W[a] / det
-        W[ai + 1] = W[ai + 2] = -W[a + 1] / det
-        return det
-    a0, b, c = W[a], W[a + 1], W[a + 2]
-    d, e, f = W[a + 4], W[a + 5], W[a + 8]
-    c00 = d * f - e * e
-    c01 = c * e - b * f
-    c02 = b * e - c * d
-    det = a0 * c00 + b * c01 + c * c02
-    W[ai] = c00 / det
-    W[ai + 1] = W[ai + 3] = c01 / det
-    W[ai + 2] = W[ai + 6] = c02 / det
-    W[ai + 4] = (a0 * f - c * c) / det
-    W[ai + 5] = W[ai + 7] = (b * c - a0 * e) / det
-    W[ai + 8] = (a0 * d - b * b) / det
-    return det
+    """Solve L L^T y = r into ``y`` with :func:`cholesky`'s ``L``."""
+    m = L.shape[0]
+    for i in range(m):  # L z = r
+        s = r[i]
+        for k in range(i):
+            s -= L[i, k] * y[k]
+        y[i] = s / L[i, i]
+    for i in range(m - 1, -1, -1):  # L^T y = z
+        s = y[i]
+        for k in range(i + 1, m):
+            s -= L[k, i] * y[k]
+        y[i] = s / L[i, i]
 
 
 @kernel
@@ -97,9 +56,9 @@ def packed_correction(J1, w_inv, J2, m2, b2, qdd1, damping, work, out):
     ``J2``, its work arrays packed in ``work`` and read there by their offsets (no view of each:
     each would cost the tick a reference count): A1, A1inv (m1 x m1), C, D (m2 x m1), J2P1
     (m2 x n1), A2, L (m2 x m2), r, y (m2), in that order, then a caller's own arrays. A1's
-    inverse by its adjugate (:func:`packed_adjugate_inverse`, m1 = 2 or 3), the damped A2 by
-    Cholesky (:func:`packed_cholesky`, :func:`packed_cholesky_back`). Returns False (``out`` =
-    qdd1) if the CoG rows or the damped J2 P1 are singular."""
+    inverse by its adjugate (m1 = 2 or 3), the damped A2 by Cholesky (:func:`cholesky`'s
+    arithmetic, on the packed entries). Returns False (``out`` = qdd1) if the CoG rows or the
+    damped J2 P1 are singular."""
     m1, n1 = J1.shape
     k1, k2 = m1 * m1, m2 * m1
     a1, a1i, oc, od = 0, k1, 2 * k1, 2 * k1 + k2
@@ -114,7 +73,25 @@ def packed_correction(J1, w_inv, J2, m2, b2, qdd1, damping, work, out):
             for k in range(n1):
                 s += J1[i, k] * w_inv[k] * J1[j, k]
             work[a1 + i * m1 + j] = s
-    det = packed_adjugate_inverse(work, a1, a1i, m1)  # A1's inverse
+    # A1's inverse by its adjugate
+    if m1 == 2:
+        det = work[a1] * work[a1 + 3] - work[a1 + 1] * work[a1 + 1]
+        work[a1i] = work[a1 + 3] / det
+        work[a1i + 3] = work[a1] / det
+        work[a1i + 1] = work[a1i + 2] = -work[a1 + 1] / det
+    else:
+        a, b, c = work[a1], work[a1 + 1], work[a1 + 2]
+        d, e, f = work[a1 + 4], work[a1 + 5], work[a1 + 8]
+        c00 = d * f - e * e
+        c01 = c * e - b * f
+        c02 = b * e - c * d
+        det = a * c00 + b * c01 + c * c02
+        work[a1i] = c00 / det
+        work[a1i + 1] = work[a1i + 3] = c01 / det
+        work[a1i + 2] = work[a1i + 6] = c02 / det
+        work[a1i + 4] = (a * f - c * c) / det
+        work[a1i + 5] = work[a1i + 7] = (b * c - a * e) / det
+        work[a1i + 8] = (a * d - b * b) / det
     for k in range(n1):
         out[k] = qdd1[k]
     if not abs(det) > 0.0 or not math.isfinite(det):
@@ -149,10 +126,28 @@ def packed_correction(J1, w_inv, J2, m2, b2, qdd1, damping, work, out):
         for k in range(n1):
             s -= J2[i, k] * qdd1[k]
         work[orr + i] = s
-    # A2 = L L^T, then L L^T y = r
-    if not packed_cholesky(work, oa2, work, ol, m2):
-        return False
-    packed_cholesky_back(work, ol, work, orr, work, oy, m2)
+    # A2 = L L^T, then L L^T y = r (cholesky, cholesky_back)
+    for i in range(m2):
+        for j in range(i + 1):
+            s = work[oa2 + i * m2 + j]
+            for k in range(j):
+                s -= work[ol + i * m2 + k] * work[ol + j * m2 + k]
+            if i == j:
+                if not s > 0.0:
+                    return False
+                work[ol + i * m2 + i] = math.sqrt(s)
+            else:
+                work[ol + i * m2 + j] = s / work[ol + j * m2 + j]
+    for i in range(m2):  # L z = r
+        s = work[orr + i]
+        for k in range(i):
+            s -= work[ol + i * m2 + k] * work[oy + k]
+        work[oy + i] = s / work[ol + i * m2 + i]
+    for i in range(m2 - 1, -1, -1):  # L^T y = z
+        s = work[oy + i]
+        for k in range(i + 1, m2):
+            s -= work[ol + k * m2 + i] * work[oy + k]
+        work[oy + i] = s / work[ol + i * m2 + i]
     for k in range(n1):
         s = 0.0
         for i in range(m2):
