@@ -19,11 +19,8 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-import pinocchio as pin
 
-from twmm_wbc.compiled.jit import kernel
 from twmm_wbc.control.command import Torques
-from twmm_wbc.robot.planar_chart import _pin_configuration
 from twmm_wbc.robot.state import State, planar_names
 
 from ..plant.contact import LIFT_OFF, OK, SLIP, WheelContact
@@ -163,11 +160,7 @@ class PlanarRows:
         if self._per_tick or not len(block):
             return
         block[:, self._first :] = block[:, self._order[self._first :]]
-        r = self.robot
-        q = np.empty((len(block), r.model.nq))
-        c = r.chart
-        _pin_configurations(c.S, block[:, self._qr_cols], c.lin, c.rot, q)
-        xs, zs = _true_cogs(r, q)
+        xs, zs = self.robot.arm_cog_positions(block[:, self._qr_cols])
         cols = self._cols
         block[:, cols["x_cog"]] = xs
         block[:, cols["z_cog"]] = zs
@@ -179,29 +172,6 @@ class PlanarRows:
             block[:, cols["z_cog_cmd"]] = self._hold[1]
         if self._payload_col is not None:
             block[:, self._payload_col] = self.robot.payload_mass
-
-
-@kernel
-def _pin_configurations(S, qr, lin, rot, q):  # pragma: no cover - compiled
-    """Pinocchio's q of each reduced configuration (rows of ``qr``) into the rows of ``q``."""
-    for i in range(qr.shape[0]):
-        _pin_configuration(S, qr[i], lin, rot, q[i])
-
-
-def _true_cogs(robot, q: np.ndarray) -> tuple[list[float], list[float]]:
-    """The arm CoG (x, z) [m] in the vehicle frame of each Pinocchio configuration (rows of
-    ``q``): :meth:`~twmm_wbc.robot.planar.PlanarRobot.arm_cog_position`'s arithmetic (the
-    subtree CoM of the first arm joint less the base's x), row by row."""
-    m, d, j1 = robot.model, robot.data, robot.arm_ids[0]
-    iq_x = m.joints[robot.base_id].idx_q
-    com = d.com[j1]  # (Pinocchio refills it in place)
-    subtree = pin.jacobianSubtreeCenterOfMass
-    xs, zs = [], []
-    for qi in q:
-        subtree(m, d, qi, j1)
-        xs.append(com.item(0) - qi.item(iq_x))
-        zs.append(com.item(2))
-    return xs, zs
 
 
 class SpatialRows:

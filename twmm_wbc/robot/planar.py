@@ -37,7 +37,14 @@ from .description import (
 )
 from .equilibrium import cog_equilibrium_pitch, cog_equilibrium_rates  # noqa: F401 (re-exported)
 from .planar_assembly import AXLE_FRAME, BASE_JOINT, PITCH_JOINT, assemble
-from .planar_chart import Chart, UpperToSymmetric, _pin_configuration, _pin_state, _reduce_dynamics
+from .planar_chart import (
+    Chart,
+    UpperToSymmetric,
+    _pin_configuration,
+    _pin_configurations,
+    _pin_state,
+    _reduce_dynamics,
+)
 from .state import State
 from .vdip import VDIPState, virtual_link
 
@@ -325,8 +332,32 @@ class PlanarRobot:
         Args:
             qr: reduced configuration (trusted: see :meth:`check_reduced`).
         """
-        q, c, d, j1 = self._qbuf, self.chart, self.data, self.arm_ids[0]
+        q, c = self._qbuf, self.chart
         _pin_configuration(c.S, qr, c.lin, c.rot, q)
+        return self._subtree_cog(q)
+
+    def arm_cog_positions(self, qr: np.ndarray) -> tuple[list[float], list[float]]:
+        """:meth:`arm_cog_position` of each row of ``qr`` (k x (2 + n), trusted), the same
+        numbers bit for bit: Pinocchio's configurations made in one compiled pass (a run's log
+        completes its arm CoG column a block of rows at a time).
+
+        Returns:
+            The x_cog and the z_cog [m] of each row.
+        """
+        c = self.chart
+        q = np.empty((len(qr), self.model.nq))
+        _pin_configurations(c.S, qr, c.lin, c.rot, q)
+        xs, zs = [], []
+        for qi in q:
+            x, z = self._subtree_cog(qi)
+            xs.append(x)
+            zs.append(z)
+        return xs, zs
+
+    def _subtree_cog(self, q: np.ndarray) -> tuple[float, float]:
+        """The arm CoG (x, z) [m] of Pinocchio's configuration ``q``: the first arm joint's
+        subtree CoM less the base's x."""
+        d, j1 = self.data, self.arm_ids[0]
         if d is not self._com_data:  # a live view of data.com[j1], bound once per data
             self._com_data, self._com = d, d.com[j1]
         # (as in _fill_cog: Pinocchio's kinematics leave the subtree CoM in data.com)

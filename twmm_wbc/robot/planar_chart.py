@@ -216,6 +216,13 @@ def _pin_configuration(S, qr, lin, rot, q):
 
 
 @kernel
+def _pin_configurations(S, qr, lin, rot, q):  # pragma: no cover - compiled
+    """Pinocchio's q of each reduced configuration (rows of ``qr``) into the rows of ``q``."""
+    for i in range(qr.shape[0]):
+        _pin_configuration(S, qr[i], lin, rot, q[i])
+
+
+@kernel
 def _pin_state(S, qr, vr, lin, rot, q, v):
     """Pinocchio's q and v = S vr of the reduced state."""
     _pin_configuration(S, qr, lin, rot, q)
