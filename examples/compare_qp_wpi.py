@@ -5,11 +5,11 @@ Two cases: the shipped joint limits, and a tightened limit that the pseudo-inver
 largest limit violation, pitch error, mean controller step, the QP's status over the ticks,
 the solver warnings) and writes it, with an overlay plot, into the output folder.
 
-The QP's status (optimal | soft | clipped, see ``twmm_wbc.control.planar_cog_qp``) is counted tick
-by tick: the QP arm task is built here, from the same options the controller would build it from,
-and passed to the controller as an object, so the per-tick hook of the run can read it. The
-solvers' warnings (OSQP through qpsolvers warns when it does not converge and the task falls
-back) are recorded and counted instead of printed.
+The QP's status (optimal | soft | clipped, see ``twmm_wbc.control.cog_qp``) is counted tick by
+tick: the QP arm task is built here, on the controller robot's 3D model with the same options the
+controller would build it from, and passed to the controller as an object, so the per-tick hook
+of the run can read it. The solvers' warnings (OSQP through qpsolvers warns when it does not
+converge and the task falls back) are recorded and counted instead of printed.
 
     python examples/compare_qp_wpi.py [--out DIR] [--quick]
 
@@ -31,9 +31,10 @@ from pathlib import Path
 
 import numpy as np
 
+from twmm_wbc.control.cog_qp import cog_solver_variants
 from twmm_wbc.control.controller import ControllerConfig
-from twmm_wbc.control.planar_cog_qp import cog_solver_variants
 from twmm_wbc.control.registry import ARM_TASKS
+from twmm_wbc.robot.robot import spatial_robot_of
 from twmm_wbc.sim.run.experiments import (
     RunResult,
     build_robots,
@@ -106,9 +107,9 @@ def run_case(scenario, options: dict, upper) -> Case:
     counts: Counter = Counter()
     on_tick = None
     if options.get("arm_task") == "cog-qp":
-        config = ControllerConfig(**(controller_options(scenario) | options))
+        config = ControllerConfig(**(controller_options(scenario) | options)).for_robot(True)
         _, ctrl_robot = build_robots(scenario)
-        task = ARM_TASKS.create("cog-qp", ctrl_robot, config, field="arm_task")
+        task = ARM_TASKS.create("cog-qp", spatial_robot_of(ctrl_robot), config, field="arm_task")
         options["arm_task"] = task  # the controller uses this object as its arm task
 
         def on_tick(row: dict) -> None:

@@ -10,11 +10,11 @@ import pytest
 from control3d_helpers import reach_while_driving, robot_and_posture
 
 from twmm_wbc import TwmmInputError
-from twmm_wbc.control.cog_qp import SpatialQPCoGTask
+from twmm_wbc.control.cog_qp import SpatialQPCoGTask, installed_backends
 from twmm_wbc.control.cog_task import SpatialCoGTask
 from twmm_wbc.control.config import ControllerConfig
 from twmm_wbc.control.controller import Command, Controller
-from twmm_wbc.control.planar_cog_qp import FAST_BACKENDS, installed_backends
+from twmm_wbc.control.qp_solvers import FAST_BACKENDS
 from twmm_wbc.robot.state import State
 from twmm_wbc.sim.plant.exact import Plant3D
 

@@ -1,4 +1,5 @@
-"""The pseudo-inverse CoG task (eq. 46-51, 54)."""
+"""The CoG task's kernels (eq. 46-51, 54): the closed-form pseudo-inverse, the manipulability
+gradient, the null-space term, and the 3D task's one-call tick composed of them."""
 
 from __future__ import annotations
 
@@ -9,7 +10,13 @@ import pytest
 from oracles import manipulability, manipulability_gradient, weighted_pinv
 
 from twmm_wbc import TwmmInputError
-from twmm_wbc.control.planar_cog_task import CoGGains, CoGTask, wpi_solve
+from twmm_wbc.control.cog_kernels import (
+    CoGGains,
+    check_solvable,
+    null_space_reference,
+    task_rhs,
+    wpi_solve,
+)
 
 
 def wpi(J, w_inv, b):
@@ -46,13 +53,11 @@ def test_weighted_pinv_is_eq47(robot):
 
 
 def test_singular_jacobian_raises(robot):
-    task = CoGTask(3)
     J = np.array([[1.0, 2.0, 3.0, 4.0], [2.0, 4.0, 6.0, 8.0]])
-    assert abs(wpi(J, np.ones(4), np.ones(2))[1]) < 1e-12
-    cog = robot.arm_cog(np.zeros(5), np.zeros(5))
-    cog.J[:] = J
+    out, det = wpi(J, np.ones(4), np.ones(2))
+    assert abs(det) < 1e-12 and not out.any()  # zeroed, and the caller raises:
     with pytest.raises(np.linalg.LinAlgError, match="singular"):
-        task.solve(cog, np.ones(2), np.zeros(5), np.zeros(5))
+        check_solvable(det)
 
 
 def test_pitch_component_vanishes_as_w11_grows(robot, table4):
@@ -83,14 +88,18 @@ def test_manipulability_gradient_matches_finite_differences(robot):
 
 
 def test_task_is_met_with_the_null_space_term(robot):
-    task = CoGTask(3)
+    g = CoGGains()
+    w_inv = np.array([1.0 / g.w11, 1.0, 1.0, 1.0])
     for _ in range(10):
-        qr, vr, cog = random_cog(robot)
+        _, vr, cog = random_cog(robot)
         xdd = RNG.normal(size=2)
-        qdd = task.solve(cog, xdd, qr, vr)
+        qn, b, qdd = np.empty(4), np.empty(2), np.empty(4)
+        V = null_space_reference(cog.J, g.knp, np.array(g.knv), vr[1:], qn)
+        task_rhs(xdd, cog.dJdq, True, b)
+        check_solvable(wpi_solve(cog.J, w_inv, b, qn, True, qdd))
         # eq. 46: J qdd + Jdot qdot = xdd, whatever the null-space motion
         np.testing.assert_allclose(cog.J @ qdd + cog.dJdq, xdd, atol=1e-9)
-        assert task.V > 0
+        assert V > 0 and np.abs(qn[1:]).max() > 0.0
 
 
 @pytest.mark.parametrize(
@@ -105,7 +114,7 @@ def test_bad_gains_are_named(field, value):
 
 def test_planar_gradient_equals_the_generic_formula(robot):
     """The O(n) kernel (planar Hessian structure) equals the einsum over the full Hessian."""
-    from twmm_wbc.control.planar_cog_task import planar_manipulability_gradient
+    from twmm_wbc.control.cog_kernels import planar_manipulability_gradient
     from twmm_wbc.robot.params import RobotParams
     from twmm_wbc.robot.planar import PlanarRobot
 
@@ -121,26 +130,34 @@ def test_planar_gradient_equals_the_generic_formula(robot):
 
 
 def test_fused_tick_equals_the_step_by_step_path(robot):
-    """CoGTask.step's one-call kernel equals its kernels composed one by one (workspace
-    command + DOB, null-space term, right-hand side, pseudo-inverse, anti-windup)."""
-    from twmm_wbc.control.observers import TAU_PREV
-    from twmm_wbc.control.planar_cog_task import (
-        achieved_task,
-        null_space_reference,
-        task_rhs,
-        workspace_command,
-    )
+    """The CoG task's one-call tick (the 3D task on the x and z rows, :func:`task_tick3`)
+    equals its kernels composed one by one (workspace command + DOB, null-space term,
+    right-hand side, pseudo-inverse, anti-windup)."""
+    from types import SimpleNamespace
 
-    fused, plain = CoGTask(3), CoGTask(3)
+    from twmm_wbc.control.cog_kernels import achieved_task, workspace_command
+    from twmm_wbc.control.cog_task import SpatialCoGTask
+    from twmm_wbc.control.observers import TAU_PREV
+
+    def rows3(cog):  # the planar (x, z) terms as the 3D task's (x, y, z), y zero
+        out = SimpleNamespace()
+        for name in ("pos", "vel", "dJdq"):
+            v = getattr(cog, name)
+            setattr(out, name, np.array([v[0], 0.0, v[1]]))
+        out.J = np.vstack((cog.J[0], np.zeros(cog.J.shape[1]), cog.J[1]))
+        return out
+
+    fused, plain = SpatialCoGTask(3, (0, 2)), SpatialCoGTask(3, (0, 2))
     qr, vr = RNG.uniform(-0.4, 0.4, 5), np.zeros(5)
     for task in (fused, plain):
-        task.reset(robot.terms(qr, vr))
+        task.reset(rows3(robot.arm_cog(qr, vr)), qr[2:])
     g = plain.gains
     for _ in range(50):
         qr, vr, cog = random_cog(robot)
         cmd = np.concatenate((RNG.normal(size=2) * 0.05, RNG.normal(size=2) * 0.1,
                               RNG.normal(size=2)))  # fmt: skip
-        a = fused.step(cog, qr, vr, cmd)
+        fused._cmd[:] = cmd
+        a = fused.step(rows3(cog), qr[1:], vr[1:]).copy()
         work, qn, rhs = np.empty((3, 2)), np.empty(4), np.empty(2)
         gains = np.array([g.kp, g.kv, g.knp, g.drift, g.project_null], dtype=float)
         workspace_command(gains, cmd, cog.pos, cog.vel, plain.wdob.state, work)
@@ -148,7 +165,7 @@ def test_fused_tick_equals_the_step_by_step_path(robot):
         V = null_space_reference(cog.J, g.knp, plain.knv, vr[1:], qn)
         task_rhs(xdd, cog.dJdq, g.drift, rhs)
         b = np.empty(4)
-        wpi_solve(cog.J, plain.w_inv, rhs, qn, g.project_null, b)
+        wpi_solve(cog.J, plain.w_nom, rhs, qn, g.project_null, b)
         achieved_task(cog.J, b, cog.dJdq, g.drift, plain.wdob.state[TAU_PREV])
         np.testing.assert_allclose(a, b, atol=1e-12)
         assert fused.V == pytest.approx(V, rel=1e-12)

@@ -5,9 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from control3d_helpers import robot_and_posture
+from oracles import CoGTaskOracle
 from spatial_helpers import spatial_robot
 
 from twmm_wbc import load_robot
+from twmm_wbc.control.cog_kernels import check_solvable
 from twmm_wbc.control.cog_task import (
     TASK_ROWS,
     SpatialCoGGains,
@@ -18,18 +20,18 @@ from twmm_wbc.control.cog_task import (
 from twmm_wbc.control.command import Command
 from twmm_wbc.control.controller import Controller
 from twmm_wbc.control.observers import D_HAT
-from twmm_wbc.control.planar_cog_task import CoGTask, check_solvable
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.robot.state import State
 from twmm_wbc.sim.plant.exact import Plant3D
 
 
 def test_two_rows_give_the_planar_tasks_accelerations():
-    """The paper's robot in 3D, the x and z rows: the same joint accelerations as the planar
-    CoGTask on the planar model, tick after tick (workspace DOB and null space included)."""
+    """The paper's robot in 3D, the x and z rows: the same joint accelerations as the paper's
+    planar task (the NumPy oracle of eq. 46-54) on the planar model's CoG terms, tick after tick
+    (workspace DOB and null space included)."""
     planar, spatial = load_robot().planar, spatial_robot("paper")
     rng = np.random.default_rng(3)
-    p_task = CoGTask(3)
+    p_task = CoGTaskOracle()
     s_task = SpatialCoGTask(3, (0, 2))
     assert s_task.null == "manipulability"
     q = np.radians([-30.0, 88.0, 55.0])
@@ -47,15 +49,15 @@ def test_two_rows_give_the_planar_tasks_accelerations():
         cog3 = spatial.arm_cog(c, nu)
         np.testing.assert_allclose(cog3.pos[[0, 2]], terms.cog.pos, atol=1e-12)
         if first:  # both hold the CoG at "reset"
-            p_task.reset(terms)
+            p_task.reset(terms.cog.vel)
             s_task.reset(cog3, q)
             first = False
         cmd = np.array([0.05, 0.4, 0.01, -0.02, 0.3, 0.1])
-        want = p_task.step(terms.cog, qr, vr, cmd)
+        want = p_task.step(terms.cog, vr[1:], cmd)
         s_task._cmd[:] = cmd
         got = s_task.step(cog3, np.concatenate(([q0], q)), nu[2:])
         np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
-        np.testing.assert_allclose(s_task.wdob.d_hat, p_task.wdob.d_hat, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(s_task.wdob.d_hat, p_task.d_hat, rtol=1e-9, atol=1e-9)
 
 
 def test_three_row_solve_is_the_weighted_pseudo_inverse():

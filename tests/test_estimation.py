@@ -192,9 +192,9 @@ def test_station_keeping_through_a_grasp_and_a_release():
 
 def test_cog_equilibrium_is_the_posture_equilibrium_at_its_cog():
     """Holding the arm CoG where the held posture puts it at the posture's equilibrium pitch
-    gives that pitch back (fix 1: the CoG task's equilibrium), also with a payload."""
+    gives that pitch back (fix 1: the CoG task's equilibrium: the controller's with "cog"),
+    also with a payload."""
     from twmm_wbc.control.joint_hold import JointHold
-    from twmm_wbc.control.planar_cog_task import CoGTask
 
     for r in (load_robot().planar, load_robot().planar.with_payload(0.5)):
         q0 = r.static_equilibrium_pitch(POSTURE)
@@ -202,9 +202,9 @@ def test_cog_equilibrium_is_the_posture_equilibrium_at_its_cog():
         x_cog = r.arm_cog(qr, np.zeros(5)).pos[0]
         assert r.cog_equilibrium_pitch(x_cog) == pytest.approx(q0, abs=1e-12)
         assert JointHold(3).equilibrium_pitch(r, qr) == pytest.approx(q0, abs=1e-15)
-        task = CoGTask(3)
-        task.reset(r.terms(qr, np.zeros(5)))
-        assert task.equilibrium_pitch(r, qr) == pytest.approx(q0, abs=1e-12)
+        ctrl = Controller(r, arm_task="cog", estimator=None)
+        ctrl.reset(State.planar(q0=q0, q=POSTURE, dq=np.zeros(3)))
+        assert ctrl.q0_eq == pytest.approx(q0, abs=1e-12)
     # the whole CoM over the axle: m_body x_body + m_arm x_cog = 0
     r = load_robot().planar
     q0 = r.cog_equilibrium_pitch(0.02)

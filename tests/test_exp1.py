@@ -9,8 +9,8 @@ import pytest
 from oracles import manipulability
 
 from twmm_wbc import State, load_robot
+from twmm_wbc.control.cog_kernels import CoGGains
 from twmm_wbc.control.controller import Command
-from twmm_wbc.control.planar_cog_task import CoGGains
 from twmm_wbc.sim.run.experiments import exp1, exp3, run_experiment
 
 pytestmark = pytest.mark.slow

@@ -127,7 +127,7 @@ def test_importing_the_package_registers_the_built_in_parts():
                          check=True).stdout.splitlines()  # fmt: skip
     assert out == [
         "backstepping:planar+spatial pd:planar+spatial lqr:planar+spatial",
-        "cog:planar+spatial hold:planar+spatial cog-qp:planar+spatial",
+        "cog:spatial hold:planar+spatial cog-qp:spatial",
         "vdip:planar+spatial model:planar+spatial",
         "payload-rls:planar+spatial inertial-rls:planar+spatial",
     ]

@@ -43,9 +43,9 @@ def _run(no_jit: bool) -> dict:
 def test_kernels_are_compiled():
     """numba is a dependency: the hot path must not silently run as Python."""
     assert jit.ENABLED
-    from twmm_wbc.control.planar_cog_task import wpi_tick
+    from twmm_wbc.control.cog_task import task_tick3
 
-    assert hasattr(wpi_tick, "py_func") and wpi_tick.py_func is not wpi_tick
+    assert hasattr(task_tick3, "py_func") and task_tick3.py_func is not task_tick3
 
 
 def test_python_fallback_runs_the_same_closed_loop():

@@ -1,48 +1,29 @@
-"""The CoG task as a QP: equivalence with the pseudo-inverse, bounds, fallbacks, backends."""
+"""The CoG task as a QP on the paper robot (x and z rows): the backends, the bounds, the
+fallbacks (the pseudo-inverse equivalence for every backend: tests/test_cog_qp3d.py)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from twmm_wbc import TwmmInputError
-from twmm_wbc.control.planar_cog_qp import FAST_BACKENDS, QPCoGTask, installed_backends
-from twmm_wbc.control.planar_cog_task import CoGTask
+from twmm_wbc import TwmmInputError, load_robot
+from twmm_wbc.control.cog_qp import SpatialQPCoGTask, installed_backends
 
-RNG = np.random.default_rng(5)
-CASES = [("qp", b) for b in installed_backends()] + [
-    ("qp-fast", b) for b in FAST_BACKENDS if b in installed_backends()
-]
+ROWS = (0, 2)  # the paper's arm moves its CoG in the sagittal plane only
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return load_robot()
 
 
 def test_several_backends_are_installed():
     assert {"osqp", "daqp"} <= set(installed_backends())
 
 
-@pytest.mark.parametrize("kind, backend", CASES)
-def test_qp_equals_pseudo_inverse_without_active_bounds(robot, kind, backend):
-    task = QPCoGTask(robot, backend=backend, fast=kind == "qp-fast")
-    wpi = CoGTask(3)
-    checked = 0
-    for _ in range(60):
-        qr = np.concatenate((RNG.uniform(-0.5, 0.5, 2), RNG.uniform(-1.2, 1.2, 3)))
-        vr = RNG.normal(size=5) * 0.2
-        cog = robot.arm_cog(qr, vr)
-        xdd = RNG.normal(size=2) * 0.5
-        ref = wpi.solve(cog, xdd, qr, vr)
-        lb, ub = task.bounds(qr[2:], vr[2:])
-        if np.any(ref[1:] < lb) or np.any(ref[1:] > ub) or abs(ref[0]) > task.pitch_bound:
-            continue
-        got = task.solve(cog, xdd, qr, vr)
-        assert task.status == "optimal"
-        np.testing.assert_allclose(got, ref, atol=1e-6)
-        checked += 1
-    assert checked >= 40
-
-
-def test_bounds_brake_before_the_limit(robot):
-    task = QPCoGTask(robot, backend="daqp")
-    up = robot.upper
+def test_bounds_brake_before_the_limit(paper):
+    task = SpatialQPCoGTask(paper, ROWS, backend="daqp")
+    up = paper.upper
     q = up - 0.01
     lb, ub = task.bounds(q, np.array([1.0, 1.0, 1.0]))
     assert np.all(ub < 0.0)  # moving towards the limit 10 mrad away: must decelerate
@@ -53,21 +34,24 @@ def test_bounds_brake_before_the_limit(robot):
     assert np.all(lb <= ub)
 
 
-def test_infeasible_task_falls_back_and_is_finite(robot):
-    task = QPCoGTask(robot, backend="osqp", fast=True)
-    qr = np.array([0.0, 0.0, -0.5, 1.5, 0.9])
-    vr = np.zeros(5)
-    cog = robot.arm_cog(qr, vr)
+def test_infeasible_task_falls_back_and_is_finite(paper):
+    task = SpatialQPCoGTask(paper, ROWS, backend="osqp", fast=True)
+    c = np.zeros(paper.nc)
+    c[6:] = (-0.5, 1.5, 0.9)
+    nu = np.zeros(paper.n)
+    cog = paper.arm_cog(c, nu)
+    task.reset(cog, c[6:])
+    task._cmd[:2] += 5.0 / task.gains.kp  # x_ddot_ref = 5 m/s^2 in each row (the PD's)
     task.set_torque_bounds(np.full(3, -1e-3), np.full(3, 1e-3))  # almost no torque
-    x = task.solve(cog, np.array([5.0, 5.0]), qr, vr)
+    x = task.step(cog, np.concatenate(([0.0], c[6:])), nu[2:])
     assert task.status in ("soft", "clipped")
     assert np.all(np.isfinite(x))
     assert np.all(np.abs(x[1:]) <= 1e-3 + 1e-9)
     assert task.log()["qp_status"] > 0
 
 
-def test_unknown_backend_lists_installed(robot):
+def test_unknown_backend_lists_installed(paper):
     with pytest.raises(TwmmInputError, match="installed"):
-        QPCoGTask(robot, backend="gurobi")
+        SpatialQPCoGTask(paper, ROWS, backend="gurobi")
     with pytest.raises(TwmmInputError, match="fast path"):
-        QPCoGTask(robot, backend="quadprog", fast=True)
+        SpatialQPCoGTask(paper, ROWS, backend="quadprog", fast=True)

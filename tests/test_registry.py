@@ -116,9 +116,9 @@ def test_toy_balancer_balances_a_mounted_arm(toy):
 def test_one_name_builds_the_part_of_each_kind_of_robot():
     from twmm_wbc.control.cog_task import SpatialCoGTask
     from twmm_wbc.control.config import ControllerConfig
-    from twmm_wbc.control.planar_cog_task import CoGTask
 
-    assert ARM_TASKS.get("cog") is CoGTask and ARM_TASKS.get("cog", "spatial") is SpatialCoGTask
+    # the CoG task is the 3D one (the paper robot's controller builds it on its 3D model)
+    assert ARM_TASKS.robots_of("cog") == ("spatial",) and ARM_TASKS.get("cog") is SpatialCoGTask
     assert ARM_TASKS.robots_of("hold") == ("planar", "spatial")
     assert BALANCERS.names("spatial")[:3] == ("backstepping", "pd", "lqr")
 

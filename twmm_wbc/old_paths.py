@@ -49,7 +49,7 @@ MOVED: dict[str, str] = {
     "twmm_wbc.baselines": "twmm_wbc.control.baselines",
     "twmm_wbc.builtin_parts": "twmm_wbc.control.builtin_parts",
     "twmm_wbc.cog_qp3d": "twmm_wbc.control.cog_qp",
-    "twmm_wbc.cog_task": "twmm_wbc.control.planar_cog_task",
+    "twmm_wbc.cog_task": "twmm_wbc.control.cog_kernels",
     "twmm_wbc.cog_task3d": "twmm_wbc.control.cog_task",
     "twmm_wbc.command": "twmm_wbc.control.command",
     "twmm_wbc.config": "twmm_wbc.control.config",
@@ -68,7 +68,7 @@ MOVED: dict[str, str] = {
     "twmm_wbc.pitch_model": "twmm_wbc.control.pitch_model",
     "twmm_wbc.pitch_reference": "twmm_wbc.control.pitch_reference",
     "twmm_wbc.posture": "twmm_wbc.control.posture",
-    "twmm_wbc.qp": "twmm_wbc.control.planar_cog_qp",
+    "twmm_wbc.qp": "twmm_wbc.control.cog_qp",
     "twmm_wbc.qp_solvers": "twmm_wbc.control.qp_solvers",
     "twmm_wbc.registry": "twmm_wbc.control.registry",
     "twmm_wbc.rotations": "twmm_wbc.control.rotations",
@@ -78,6 +78,10 @@ MOVED: dict[str, str] = {
     "twmm_wbc.traction": "twmm_wbc.control.traction",
     "twmm_wbc.velocity": "twmm_wbc.control.velocity",
     "twmm_wbc.yaw": "twmm_wbc.control.yaw",
+    # the planar twins of the one controller's parts (the 0.3 layout's planar_* modules):
+    # their kernels and machinery where the one part has them
+    "twmm_wbc.control.planar_cog_task": "twmm_wbc.control.cog_kernels",
+    "twmm_wbc.control.planar_cog_qp": "twmm_wbc.control.cog_qp",
     # the compiled tick's machinery
     "twmm_wbc.compiled_tick": "twmm_wbc.compiled.tick",
     "twmm_wbc.ee_kernels": "twmm_wbc.compiled.ee_kernels",

@@ -204,7 +204,7 @@ def cog_step(solver: str) -> Factory:
     """
 
     def make(ctx: BenchContext, quick: bool) -> Case:
-        from twmm_wbc.control.planar_cog_qp import cog_solver_variants
+        from twmm_wbc.control.cog_qp import cog_solver_variants
 
         options = cog_solver_variants()[solver]
         return replay_case(ctx.plant.robot, ctx.state0, quick, cog_mode=True, **options)
@@ -214,15 +214,15 @@ def cog_step(solver: str) -> Factory:
 
 def cog_solvers() -> list[str]:
     """The CoG solvers to time: WPI, then the fast QP path and the generic QP of every
-    installed backend (:func:`twmm_wbc.control.planar_cog_qp.cog_solver_variants`)."""
-    from twmm_wbc.control.planar_cog_qp import cog_solver_variants
+    installed backend (:func:`twmm_wbc.control.cog_qp.cog_solver_variants`)."""
+    from twmm_wbc.control.cog_qp import cog_solver_variants
 
     return list(cog_solver_variants())
 
 
 def _knv_gains(n: int):
     """CoG-task gains for an n-link arm: knv = 80 on joint 1 and 20 on the others."""
-    from twmm_wbc.control.planar_cog_task import CoGGains
+    from twmm_wbc.control.cog_kernels import CoGGains
 
     return CoGGains(knv=(80.0, *((20.0,) * (n - 1))))
 

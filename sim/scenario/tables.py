@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 from twmm_wbc.control.config import ARM_TORQUES, ESTIMATOR_AUTO
-from twmm_wbc.control.planar_estimation import PayloadRLSConfig
+from twmm_wbc.control.payload_config import PayloadRLSConfig
 from twmm_wbc.control.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from twmm_wbc.errors import TwmmInputError
 
@@ -103,9 +103,10 @@ class Target:
         return SAGITTAL if self.sagittal else SPATIAL
 
     @property
-    def registry_kind(self) -> str:
-        """The robot kind the part registries build for (``"planar"`` / ``"spatial"``)."""
-        return "planar" if self.sagittal else "spatial"
+    def registry_kind(self) -> str | None:
+        """The robot kind of the parts a scenario may name: ``"spatial"`` on a 3D plant, None
+        (any kind: a planar-only part runs on the planar robot) on the sagittal plant."""
+        return None if self.sagittal else "spatial"
 
     @cached_property
     def model(self):
@@ -305,8 +306,7 @@ def parse_controller(p: str, ctrl, target: Target) -> dict:
 
 
 def _parse_payload_rls(path: str, table) -> PayloadRLSConfig:
-    """[controller.payload_rls]: fields of
-    :class:`~twmm_wbc.control.planar_estimation.PayloadRLSConfig`."""
+    """[controller.payload_rls]: the fields of :class:`PayloadRLSConfig` (payload_config)."""
     fields = PayloadRLSConfig.__dataclass_fields__
     check_keys(path, table, fields)
     values = {}

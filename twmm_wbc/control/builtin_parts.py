@@ -4,9 +4,9 @@
 (:mod:`twmm_wbc.control.registry`) list the shipped balancers, arm tasks, pitch models and
 estimators, in their order, before any user code runs. Each part registers itself, with a decorator,
 when its module is first imported; :func:`register_builtins` imports the modules in the order that
-fixes the registries' order of names (``cog``, ``hold``, ``cog-qp``; each name's planar
-constructor before its 3D one), which ``--help`` and the error messages show. It has to run
-first: the controller's modules import some of these in another order.
+fixes the registries' order of names (``cog``, ``hold``, ``cog-qp``; a name with a constructor
+per robot kind: its planar one first), which ``--help`` and the error messages show. It has to
+run first: the controller's modules import some of these in another order.
 """
 
 from __future__ import annotations
@@ -17,11 +17,9 @@ import importlib
 MODULES = (
     "balance",  # balancers: backstepping
     "baselines",  # pd, lqr
-    "planar_cog_task",  # arm tasks on the planar robot: cog
+    "cog_task",  # arm tasks: cog
     "joint_hold",  # hold (both kinds)
-    "planar_cog_qp",  # cog-qp
-    "cog_task",  # the 3D robot's cog
-    "cog_qp",  # the 3D robot's cog-qp
+    "cog_qp",  # cog-qp
     "pitch_model",  # pitch models: vdip, model
     "planar_estimation",  # estimators: payload-rls
     "estimation",  # the 3D robot's payload-rls

@@ -1,19 +1,20 @@
 # Long file: the 3D CoG task's kernels beside the one class that calls them.
-"""The CoG task in 3D: the arm moves its CoG (x, y, z) in the vehicle frame, pitch weighted out.
+"""Arm task ``"cog"``: the arm moves its CoG (x, y, z) in the vehicle frame, pitch weighted out.
 
-The planar task of :mod:`twmm_wbc.control.planar_cog_task` on m rows of the arm CoG's 3 x (1 + n)
-Jacobian (:meth:`~twmm_wbc.robot.robot.Robot.arm_cog`): m = 3 for a spatial arm, m = 2 (the x
-and z rows) for an arm whose joints all turn about the pitch axis, such as the paper's, whose
-CoG cannot move sideways (its y row is zero, and J W^-1 J^T of the three rows singular):
+The paper's CoG task (its kernels: :mod:`twmm_wbc.control.cog_kernels`) on m rows of the arm
+CoG's 3 x (1 + n) Jacobian (:meth:`~twmm_wbc.robot.robot.Robot.arm_cog`): m = 3 for a spatial
+arm, m = 2 (the x and z rows) for an arm whose joints all turn about the pitch axis, such as
+the paper's, whose CoG cannot move sideways (its y row is zero, and J W^-1 J^T of the three
+rows singular):
 
     q_ddot_ref = J+ (x_ddot_ref - J_dot q_dot) + (I - J+ J) q_ddot_null          (eq. 46)
 
 with J+ = W^-1 J^T (J W^-1 J^T)^-1 (eq. 47), W = diag(w11, 1..1) (eq. 48), the workspace PD of
-eq. 50 and the workspace DOB, all by the planar kernels (one implementation, generic in m). The
-m x m inverse is closed form: the planar 2 x 2 kernel for m = 2, the adjugate for m = 3. The
-null-space term is the planar manipulability gradient (eq. 51, 54; its analytic Hessian holds
-only for a planar chain) for m = 2, else a joint posture: q_ddot_null = k_post (q_post - q) -
-k_nv dq, the posture the one at reset.
+eq. 50 and the workspace DOB, all by the kernels of :mod:`twmm_wbc.control.cog_kernels` (one
+implementation, generic in m). The m x m inverse is closed form: the 2 x 2 kernel for m = 2,
+the adjugate for m = 3. The null-space term is the planar manipulability gradient (eq. 51, 54;
+its analytic Hessian holds only for a planar chain) for m = 2, else a joint posture:
+q_ddot_null = k_post (q_post - q) - k_nv dq, the posture the one at reset.
 
 Joint limits. A joint at its limit (within :data:`AT_LIMIT`) that the solution would drive
 further into it is locked for the tick: the task is solved again without it (its weight and
@@ -35,8 +36,7 @@ from ..compiled.jit import kernel
 from ..compiled.packed import KeptArrays, kept_arrays
 from ..errors import TwmmInputError
 from ..validation import as_scalar, as_vector, one_of, positive, positive_fields, positive_vector
-from .observers import TAU_PREV, DisturbanceObserver
-from .planar_cog_task import (
+from .cog_kernels import (
     DRIFT,
     KNP,
     PROJECT,
@@ -50,6 +50,7 @@ from .planar_cog_task import (
     workspace_command,
     wpi_solve,
 )
+from .observers import TAU_PREV, DisturbanceObserver
 from .registry import register_arm_task
 
 #: Null-space terms: the planar manipulability gradient (2 rows only) or a joint posture.
@@ -76,7 +77,7 @@ class SpatialCoGGains:
             planar 80, 20, 20 for the paper's arm).
         k_posture [1/s^2]: the posture term's stiffness (``null="posture"``).
         cutoff_workspace [rad/s]: workspace DOB (Table 4: 5).
-        project_null, drift: as :class:`~twmm_wbc.control.planar_cog_task.CoGGains`.
+        project_null, drift: as :class:`~twmm_wbc.control.cog_kernels.CoGGains`.
         null: "manipulability", "posture", or "auto" (manipulability with 2 rows, else
             posture).
         rows: "xz", "xyz" or "auto" (see the module docstring).
@@ -179,7 +180,7 @@ def lock_at_limits(limits, q, out, w_inv, qn):
 
 @kernel
 def wpi_solve_rows(J, w_inv, b, qn, project, out):
-    """:func:`wpi_solve3` for 3 rows, :func:`~twmm_wbc.control.planar_cog_task.wpi_solve` for 2.
+    """:func:`wpi_solve3` for 3 rows, :func:`~twmm_wbc.control.cog_kernels.wpi_solve` for 2.
     Returns det(A)."""
     if J.shape[0] == 3:
         return wpi_solve3(J, w_inv, b, qn, project, out)
@@ -190,17 +191,16 @@ def wpi_solve_rows(J, w_inv, b, qn, project, out):
 def wpi_tick3(gains, k_post, use_posture, cmd, pos, vel, J, dJdq, q, dq, w_inv, knv, posture,
               S, work, qn, out, limits, w_nom):  # fmt: skip
     """One tick of the m-row task (m = 2 or 3) in one call: eq. 50 + workspace DOB, the
-    null-space term (manipulability or posture), eq. 46-47 and the DOB's anti-windup, as the
-    planar :func:`~twmm_wbc.control.planar_cog_task.wpi_tick`. Returns (V, det); V is 0 with the
-    posture.
+    null-space term (manipulability or posture), eq. 46-47 and the DOB's anti-windup
+    (:mod:`twmm_wbc.control.cog_kernels`). Returns (V, det); V is 0 with the posture.
 
     At a joint limit (``limits``, module docstring "Joint limits"), a joint the solution
     drives further into it is locked (:func:`lock_at_limits`) and the task solved again
     without it: the workspace DOB is then told an acceleration the arm can make, and the
     weights ``w_inv`` of the tick (from ``w_nom``) lock it for the end-effector task too.
 
-    Args: gains packed as the planar task's; cmd = positions, rates, accelerations of the m
-    rows; q, dq: angles and rates over (q0, arm)."""
+    Args: gains packed as :data:`~twmm_wbc.control.cog_kernels.KP`..; cmd = positions, rates,
+    accelerations of the m rows; q, dq: angles and rates over (q0, arm)."""
     drift = gains[DRIFT] != 0.0
     workspace_command(gains, cmd, pos, vel, S, work)
     V = 0.0

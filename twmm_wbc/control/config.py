@@ -12,13 +12,13 @@ from ..errors import TwmmInputError
 from ..validation import one_of, positive_fields
 from .balance import BalanceGains
 from .baselines import LQRWeights, PDGains
+from .cog_kernels import CoGGains
 from .cog_task import SpatialCoGGains
 from .ee_task import EETaskGains
 from .inertial_estimation import InertialRLSConfig
 from .interfaces import ArmTask, Balancer, Estimator, PitchModelSource
 from .lateral import LateralGains
 from .measurement_guard import GuardConfig
-from .planar_cog_task import CoGGains
 from .planar_estimation import PayloadRLSConfig
 from .registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from .velocity import VelocityGains
@@ -91,7 +91,7 @@ class ControllerConfig:
             of a speed step with it).
         dt: control period [s].
         balance: backstepping gains; pd: PD gains; lqr: LQR weights; cog: CoG-task gains (a
-            planar :class:`~twmm_wbc.control.planar_cog_task.CoGGains` is taken as the same 3D
+            planar :class:`~twmm_wbc.control.cog_kernels.CoGGains` is taken as the same 3D
             gains).
         velocity: outer-loop gains of velocity mode (None: the paper robot's
             :class:`~twmm_wbc.control.velocity.VelocityGains` (sagittal), :data:`STATION_KEEPING`

@@ -1,6 +1,6 @@
 """The QP's fast path (``qp_fast``): one solver per backend, set up once and kept across ticks.
 
-Each class solves the limited CoG task of :class:`~twmm_wbc.control.planar_cog_qp.JointLimitQP`
+Each class solves the limited CoG task of :class:`~twmm_wbc.control.cog_qp.JointLimitQP`
 (minimise 1/2 x^T P x + q^T x with the m task rows as equalities, the arm's bounds and the pitch's
 symmetric bound) without qpsolvers' per-call setup: a persistent ``osqp.OSQP`` updated in place
 with warm start, or DAQP / ProxQP called directly on preallocated dense arrays. ``solve``
@@ -15,7 +15,7 @@ import numpy as np
 #: The backends that have a fast path.
 FAST_BACKENDS = ("osqp", "daqp", "proxqp")
 #: The value that stands for an absent bound [rad/s^2] (here and in
-# :mod:`twmm_wbc.control.planar_cog_qp`).
+# :mod:`twmm_wbc.control.cog_qp`).
 BIG = 1e6
 
 

@@ -29,11 +29,13 @@ Every robot has a kind, its ``robot_kind``: ``"planar"``
 (:class:`~twmm_wbc.robot.planar.PlanarRobot`) or ``"spatial"``
 (:class:`~twmm_wbc.robot.robot.Robot`). An entry says which kinds it builds for (``robots=``, else
 its class's ``robots`` attribute, else the registry's default), and one name may have one
-constructor per kind (``"cog"`` is the planar CoG task on a planar robot and the 3D one on a 3D
-robot). The balancers and the pitch models work in the paper's
-planar coordinates on every robot: their registries hand the constructor the robot's
-``sagittal`` view (a planar robot is its own; a 3D robot's is a
-:class:`~twmm_wbc.robot.sagittal.SagittalView`), so a registered balancer runs on a mounted arm too.
+constructor per kind. The shipped arm tasks ``"cog"`` and ``"cog-qp"`` build for the 3D robot
+(the paper robot's controller builds them on its 3D model), ``"hold"`` for both; a user's task
+registered for the planar robot only runs on a robot driven through its sagittal view. The
+balancers and the pitch models work in the paper's planar coordinates on every robot: their
+registries hand the constructor the robot's ``sagittal`` view (a planar robot is its own; a 3D
+robot's is a :class:`~twmm_wbc.robot.sagittal.SagittalView`), so a registered balancer runs on
+a mounted arm too.
 A name asked for on a kind it does not build for is a :class:`TwmmInputError` naming the field.
 """
 

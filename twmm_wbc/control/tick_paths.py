@@ -22,9 +22,9 @@ from ..compiled.tick import (
     tail_rest,
 )
 from ..robot.sagittal import sagittal_dynamics
+from .cog_kernels import check_solvable
 from .cog_task import select_rows
 from .command import Command, Torques
-from .planar_cog_task import check_solvable
 
 __all__ = ["TickPaths"]
 
