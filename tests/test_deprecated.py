@@ -127,3 +127,26 @@ def test_the_old_state_names_warn_and_build_the_one_state():
 
     with pytest.warns(DeprecationWarning, match="spatial_measurement is deprecated"):
         assert controller.spatial_measurement(new) is new
+
+
+def test_the_old_payload_estimator_name_warns_and_is_the_one_estimator():
+    """``PayloadRLS`` (0.2: ``twmm_wbc.PayloadRLS``, ``twmm_wbc.estimation.PayloadRLS``, the
+    planar robot's) warns and builds the one payload estimator, which binds a Robot."""
+    import importlib
+    import warnings
+
+    import twmm_wbc
+    from twmm_wbc.control.estimation import SpatialPayloadRLS
+    from twmm_wbc.deprecated import PayloadRLS
+
+    with pytest.warns(DeprecationWarning, match="twmm_wbc.PayloadRLS is deprecated"):
+        assert twmm_wbc.PayloadRLS is PayloadRLS
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        old = importlib.import_module("twmm_wbc.estimation")
+    assert old.PayloadRLS is PayloadRLS and issubclass(PayloadRLS, SpatialPayloadRLS)
+    with pytest.warns(DeprecationWarning, match="PayloadRLS is deprecated.*SpatialPayloadRLS"):
+        est = PayloadRLS()
+    est.bind(load_robot().copy())
+    est.reset(None, State(q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3)))
+    assert est.log()["payload_mass"] == 0.0

@@ -9,8 +9,9 @@ import pytest
 
 from twmm_wbc.control.command import Command
 from twmm_wbc.control.controller import Controller
+from twmm_wbc.control.estimation import SpatialPayloadRLS, payload_axis, payload_regressor
 from twmm_wbc.control.interfaces import EstimatorInput
-from twmm_wbc.control.planar_estimation import PayloadRLS, payload_regressor
+from twmm_wbc.control.payload_config import PayloadRLSConfig
 from twmm_wbc.control.registry import ESTIMATORS
 from twmm_wbc.robot.loading import load_robot
 from twmm_wbc.robot.state import State
@@ -28,15 +29,14 @@ def test_registered():
 
 def test_regressor_is_the_payload_gravity():
     r = load_robot().planar
-    est = PayloadRLS()
-    est.bind(r.copy())
+    axis = payload_axis(r)
     q = r.q_pin(QR)
-    phi = payload_regressor(r.model, r.model.createData(), q, r.ee_frame, est.axis, r.idx_arm,
+    phi = payload_regressor(r.model, r.model.createData(), q, r.ee_frame, axis, r.idx_arm,
                             r.gravity, np.zeros((3, 2)))  # fmt: skip
     g0 = r.generalized_gravity(QR)[2:]
     for m, d in ((0.5, 0.0), (0.8, 0.05), (0.3, -0.04)):
         c = r.copy()
-        c.set_payload(m, d * est.axis)
+        c.set_payload(m, d * axis)
         np.testing.assert_allclose(c.generalized_gravity(QR)[2:] - g0, phi @ [m, m * d],
                                    atol=1e-12)  # fmt: skip
 
@@ -66,17 +66,19 @@ def _static_input(robot, mass):
     return sig
 
 
-def test_learns_a_static_payload_and_never_applies_nan():
-    r = load_robot().planar.copy()
-    est = PayloadRLS()
+@pytest.mark.parametrize("measurement", ["tick", "window"])
+def test_learns_a_static_payload_and_never_applies_nan(measurement):
+    """On the paper robot's 3D model at rest, with either measurement (the same at rest)."""
+    r = load_robot().copy()
+    est = SpatialPayloadRLS(PayloadRLSConfig(measurement=measurement))
     est.bind(r)
-    meas = State.planar(q0=QR[1], q=POSTURE.copy(), dq=np.zeros(3))
+    meas = State(q0=QR[1], q=POSTURE.copy(), dq=np.zeros(3))
     est.reset(None, meas)
     sig = _static_input(load_robot().planar, 0.6)
-    vr = np.zeros(5)
+    c, vr = meas.chart(), np.zeros(r.n)  # the chart (x, y, psi, q0, wheels, arm), rates
     rate = est.config.max_mass_rate
     for k in range(1, 1001):
-        est.update(QR, vr, sig)
+        est.update(c, vr, sig)
         # the applied mass follows the estimate at most max_mass_rate fast (2 kg/s: 0.3 s)
         assert est.mass <= rate * k * 1e-3 + 1e-12
         if k == 150:  # the estimate is there, the applied mass still on its way
@@ -87,12 +89,12 @@ def test_learns_a_static_payload_and_never_applies_nan():
     good = est.mass
     sig.tau_arm[1] = np.nan  # a non-finite torque (e.g. from a NaN disturbance estimate)
     for _ in range(100):
-        assert not est.update(QR, vr, sig)
+        assert not est.update(c, vr, sig)
     assert est.mass == good and r.payload_mass == good and est.rejected > 0
     assert np.isfinite(list(est.log().values())).all()
     sig.tau_arm[:] = 1e6  # an absurd torque: out of bounds, never applied
     for _ in range(100):
-        est.update(QR, vr, sig)
+        est.update(c, vr, sig)
     assert est.mass == good and r.payload_mass == good
 
 
@@ -111,12 +113,14 @@ def test_controller_log_and_own_model():
     # the 3D model of the planar robot, as built; with an estimator the controller's own copy
     assert off.planar_robot is r and off.estimator is None
     assert off.robot is off._nominal_robot and ctrl.robot is not ctrl._nominal_robot
-    assert isinstance(Controller(r).estimator, PayloadRLS)  # on by default ("auto")
+    assert isinstance(Controller(r).estimator, SpatialPayloadRLS)  # on by default ("auto")
     # "auto": on with the CoG tasks, and with the posture hold in velocity mode
     assert isinstance(Controller(r, arm_task="cog", estimator="auto").estimator,
-                      PayloadRLS)  # fmt: skip
+                      SpatialPayloadRLS)  # fmt: skip
     hold = Controller(r, estimator="auto")
-    assert isinstance(hold.estimator, PayloadRLS) and hold._estimate_in_velocity_mode_only
+    assert isinstance(hold.estimator, SpatialPayloadRLS) and hold._estimate_in_velocity_mode_only
+    # the one estimator, on the controller's 3D model; the paper robot's measurement by default
+    assert ctrl.estimator.measurement == "tick" and ctrl.estimator._robot is ctrl.robot
 
 
 def _exp1(payload, **options):

@@ -443,7 +443,7 @@ def test_estimator_keys_reach_the_controller(tmp_path):
     covariance and converged flag are columns of the log and of trajectory.csv."""
     import csv
 
-    from twmm_wbc.control.planar_estimation import PayloadRLS
+    from twmm_wbc.control.estimation import SpatialPayloadRLS
 
     sc = parse_scenario(
         {
@@ -460,13 +460,13 @@ def test_estimator_keys_reach_the_controller(tmp_path):
     for key in ("payload_mass", "payload_var_mass", "payload_converged", "payload_true"):
         assert key in header and key in res.log.columns
     est = res.controller.estimator
-    assert isinstance(est, PayloadRLS)
+    assert isinstance(est, SpatialPayloadRLS)
     assert est.config.period == 5 and est.config.max_mass_rate == 1.0
     off = run_scenario(parse_scenario({"duration": 0.05, "controller": {"estimator": "none"}}))
     assert off.controller.estimator is None and "payload_mass" not in off.log.columns
     # the default: "auto" (on with the CoG task)
     assert isinstance(run_scenario(parse_scenario({"duration": 0.05})).controller.estimator,
-                      PayloadRLS)  # fmt: skip
+                      SpatialPayloadRLS)  # fmt: skip
 
 
 def test_the_sensor_seed_draws_the_noise():

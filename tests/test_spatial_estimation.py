@@ -18,10 +18,9 @@ from test_compiled_tick import _user_controller
 
 from twmm_wbc.control.config import ControllerConfig
 from twmm_wbc.control.controller import Command, Controller
-from twmm_wbc.control.estimation import SpatialInertialRLS, SpatialPayloadRLS, joint_axis
-from twmm_wbc.control.inertial_estimation import inertial_regressor
+from twmm_wbc.control.estimation import SpatialPayloadRLS, payload_regressor
+from twmm_wbc.control.inertial_estimation import SpatialInertialRLS, inertial_regressor, joint_axis
 from twmm_wbc.control.interfaces import EstimatorInput
-from twmm_wbc.control.planar_estimation import PayloadRLS, payload_regressor
 from twmm_wbc.control.registry import ESTIMATORS
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.robot.mount import mount_arm
@@ -68,10 +67,11 @@ def test_auto_builds_the_3d_estimator_on_the_controllers_own_robot():
     assert ctrl.parts()["estimator"] is ctrl.estimator and ctrl.compiled
     off = Controller(robot, estimator=None)
     assert off.estimator is None and off.robot is robot
-    assert ESTIMATORS.robots_of("payload-rls") == ("planar", "spatial")
+    assert ESTIMATORS.robots_of("payload-rls") == ("spatial",)  # one, the paper robot's too
+    assert ctrl.estimator.measurement == "window"
 
     @ESTIMATORS.register("planar-only-test")
-    class PlanarOnly(PayloadRLS):
+    class PlanarOnly(SpatialPayloadRLS):
         pass
 
     try:

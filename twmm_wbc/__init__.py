@@ -89,6 +89,7 @@ _DEPRECATED = {
     "spatial_robot_from_params": "robot.loading.robot_from_params",
     "PhysicalState": "State",
     "SpatialState": "State",
+    "PayloadRLS": "control.estimation.SpatialPayloadRLS",
 }
 
 

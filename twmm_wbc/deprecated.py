@@ -1,8 +1,9 @@
 """The names before 0.3.0, kept one release: each is :class:`Controller`,
 :class:`ControllerConfig`, :class:`Command`, :class:`~twmm_wbc.robot.robot.Robot`,
-:func:`~twmm_wbc.robot.loading.load_robot`, :func:`~twmm_wbc.robot.loading.robot_from_params`
-or :class:`~twmm_wbc.robot.state.State` under its old name and warns (``DeprecationWarning``) when
-it is used. CHANGELOG.md has the table of old and new names.
+:func:`~twmm_wbc.robot.loading.load_robot`, :func:`~twmm_wbc.robot.loading.robot_from_params`,
+:class:`~twmm_wbc.robot.state.State` or the payload estimator
+(:class:`~twmm_wbc.control.estimation.SpatialPayloadRLS`) under its old name and warns
+(``DeprecationWarning``) when it is used. CHANGELOG.md has the table of old and new names.
 
 It is also what the old module ``twmm_wbc.spatial_controller`` imports as
 (:data:`twmm_wbc.old_paths.MOVED`): that module's three other names, which were not renamed,
@@ -19,6 +20,7 @@ import numpy as np
 from .control.command import Command
 from .control.config import SPATIAL_PAYLOAD_RLS, STATION_KEEPING, ControllerConfig
 from .control.controller import Controller
+from .control.estimation import SpatialPayloadRLS
 from .robot.loading import load_robot, robot_from_params
 from .robot.robot import Robot
 from .robot.sagittal import sagittal_dynamics
@@ -28,6 +30,7 @@ from .robot.state import State
 _SPATIAL_CONTROLLER = (SPATIAL_PAYLOAD_RLS, STATION_KEEPING, sagittal_dynamics)
 
 __all__ = [
+    "PayloadRLS",
     "PhysicalState",
     "SpatialCommand",
     "SpatialControllerConfig",
@@ -158,3 +161,14 @@ def spatial_measurement(meas: State) -> State:
     straight already; the controller reads it as it is. Returns ``meas``."""
     warn_renamed("controller.spatial_measurement", "State")
     return meas
+
+
+class PayloadRLS(SpatialPayloadRLS):
+    """Deprecated: :class:`~twmm_wbc.control.estimation.SpatialPayloadRLS`, the one payload
+    estimator (``twmm_wbc.PayloadRLS`` and ``twmm_wbc.estimation.PayloadRLS`` in 0.2, the planar
+    robot's). It binds a :class:`~twmm_wbc.robot.robot.Robot`; ``Controller(robot,
+    estimator="payload-rls")`` builds it for every robot (the paper robot's on its 3D model)."""
+
+    def __init__(self, *args, **kwargs):
+        warn_renamed("PayloadRLS", "control.estimation.SpatialPayloadRLS")
+        super().__init__(*args, **kwargs)

@@ -57,7 +57,7 @@ MOVED: dict[str, str] = {
     "twmm_wbc.controller_parts": "twmm_wbc.control.controller_parts",
     "twmm_wbc.controller_reset": "twmm_wbc.control.controller_reset",
     "twmm_wbc.ee_task": "twmm_wbc.control.ee_task",
-    "twmm_wbc.estimation": "twmm_wbc.control.planar_estimation",
+    "twmm_wbc.estimation": "twmm_wbc.control.estimation",
     "twmm_wbc.guard_samples": "twmm_wbc.control.guard_samples",
     "twmm_wbc.inertial_estimation": "twmm_wbc.control.inertial_estimation",
     "twmm_wbc.interfaces": "twmm_wbc.control.interfaces",
@@ -82,6 +82,7 @@ MOVED: dict[str, str] = {
     # their kernels and machinery where the one part has them
     "twmm_wbc.control.planar_cog_task": "twmm_wbc.control.cog_kernels",
     "twmm_wbc.control.planar_cog_qp": "twmm_wbc.control.cog_qp",
+    "twmm_wbc.control.planar_estimation": "twmm_wbc.control.estimation",
     # the compiled tick's machinery
     "twmm_wbc.compiled_tick": "twmm_wbc.compiled.tick",
     "twmm_wbc.ee_kernels": "twmm_wbc.compiled.ee_kernels",

@@ -314,7 +314,7 @@ def _parse_payload_rls(path: str, table) -> PayloadRLSConfig:
         integer = fields[key].type in (int, "int")
         if integer and (isinstance(value, bool) or not isinstance(value, int)):
             raise ScenarioError(f"{path}.{key}: expected an integer, got {show(value)}")
-        values[key] = value if integer else number(f"{path}.{key}", value)
+        values[key] = value if integer or key == "measurement" else number(f"{path}.{key}", value)
     try:
         return PayloadRLSConfig(**values)
     except TwmmInputError as exc:  # its messages name "estimator.<field>"

@@ -21,9 +21,8 @@ MODULES = (
     "joint_hold",  # hold (both kinds)
     "cog_qp",  # cog-qp
     "pitch_model",  # pitch models: vdip, model
-    "planar_estimation",  # estimators: payload-rls
-    "estimation",  # the 3D robot's payload-rls
-    "inertial_estimation",  # inertial-rls
+    "estimation",  # estimators: payload-rls
+    "inertial_estimation",  # inertial-rls (both kinds)
 )
 
 

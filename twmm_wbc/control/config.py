@@ -19,7 +19,7 @@ from .inertial_estimation import InertialRLSConfig
 from .interfaces import ArmTask, Balancer, Estimator, PitchModelSource
 from .lateral import LateralGains
 from .measurement_guard import GuardConfig
-from .planar_estimation import PayloadRLSConfig
+from .payload_config import PayloadRLSConfig
 from .registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MODELS
 from .velocity import VelocityGains
 from .yaw import YawGains
@@ -46,6 +46,14 @@ STATION_KEEPING = VelocityGains(kx=4.0, kv=6.0, ki=0.5, max_accel=0.3, max_jerk=
 #: tighter quasi-static gate (0.5 rad/s, 2 rad/s^2; paper 1.5, 5): the end-effector reaches of
 #: panda-pick and reach-while-driving taught it a payload the arm did not carry.
 SPATIAL_PAYLOAD_RLS = PayloadRLSConfig(apply_mass=0.01, max_rate=0.5, max_joint_accel=2.0)
+
+
+def _measured(config: PayloadRLSConfig, sagittal: bool) -> PayloadRLSConfig:
+    """``config`` with its ``measurement`` filled for the robot if None: ``"tick"`` driven
+    through its sagittal view (the paper robot's estimator, pinned), else ``"window"``."""
+    if config.measurement is not None:
+        return config
+    return dataclasses.replace(config, measurement="tick" if sagittal else "window")
 
 
 def _default_qp_backend() -> str:
@@ -116,7 +124,8 @@ class ControllerConfig:
             task (the posture hold) ``"payload-rls"`` updated only on velocity-mode ticks;
             none for a robot without an ``ee`` frame. With one, the controller works on its
             own copy of the robot, whose model carries the estimate.
-        payload_rls: settings of ``"payload-rls"`` (None: :class:`PayloadRLSConfig`'s defaults,
+        payload_rls: settings of ``"payload-rls"`` (its ``measurement`` None: ``"tick"``
+            (sagittal), ``"window"`` (3D); None: :class:`PayloadRLSConfig`'s defaults,
             2 g to change the model (sagittal); :data:`SPATIAL_PAYLOAD_RLS` (3D)).
         inertial_rls: settings of ``"inertial-rls"`` (the estimator of the link masses and
             first moments, :mod:`twmm_wbc.control.inertial_estimation`, on every robot).
@@ -212,8 +221,10 @@ class ControllerConfig:
             cutoff_joint=cutoff,
             cog=cog,
             velocity=self.velocity or (VelocityGains() if sagittal else STATION_KEEPING),
-            payload_rls=self.payload_rls
-            or (PayloadRLSConfig() if sagittal else SPATIAL_PAYLOAD_RLS),
+            payload_rls=_measured(
+                self.payload_rls or (PayloadRLSConfig() if sagittal else SPATIAL_PAYLOAD_RLS),
+                sagittal,
+            ),
         )
         return ControllerConfig(**fields)  # (a deprecated subclass's values, as the class)
 

@@ -85,8 +85,8 @@ class ControllerParts:
                 and isinstance(est, str)
                 and est in ESTIMATORS
                 and ("planar" in ESTIMATORS.robots_of(est))
-            ):  # a registered estimator's planar kind (payload-rls, inertial-rls) on the
-                # planar robot it was given: the planar controller's estimator, as it was
+            ):  # a registered estimator's planar kind (inertial-rls, a user's planar one) on
+                # the planar robot it was given: the planar controller's estimator, as it was
                 r = self._estimate_robot = self.planar_robot.copy()
             self.estimator = ESTIMATORS.build(est, r, c, field="estimator")
             self.estimator.bind(r)

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..robot.planar_chart import _apply, _pin_state
 from .inertial_regressor import link_axes, planar_moments
-from .planar_estimation import payload_axis
+from .payload_regressor import payload_axis
 
 __all__ = ["PlanarInertialChart"]
 
@@ -32,7 +32,7 @@ class PlanarInertialChart:
         return np.abs(own + beyond * lengths)
 
     # ------------------------------------------------------------------ the robot's chart
-    # (a 3D robot's estimator overrides these: twmm_wbc.control.estimation)
+    # (a 3D robot's estimator overrides these: SpatialInertialRLS)
     #: the pitch rate's index in the rates the estimator is given (the planar reduced
     #: rates: theta_w, q0, arm); the arm's follow it
     _pitch_rate = 1

@@ -1,5 +1,5 @@
 """The settings of the inertial estimator: :class:`InertialRLSConfig`, those of
-:class:`~twmm_wbc.control.planar_estimation.PayloadRLSConfig` and the link masses' and first
+:class:`~twmm_wbc.control.payload_config.PayloadRLSConfig` and the link masses' and first
 moments', the body's and the further gates of
 :class:`~twmm_wbc.control.inertial_estimation.InertialRLS`."""
 
@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 from ..errors import TwmmInputError
 from ..validation import positive_fields
-from .planar_estimation import PayloadRLSConfig
+from .payload_config import PayloadRLSConfig
 
 __all__ = ["InertialRLSConfig"]
 

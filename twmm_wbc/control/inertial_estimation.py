@@ -1,6 +1,10 @@
-"""Online estimation of the arm's and the body's inertial errors (issue 25), planar robot.
+# Long file: the inertial estimator and its 3D kind (the chart hooks and the torque window it
+# overrides), one least squares.
+"""Online estimation of the arm's and the body's inertial errors (issue 25): ``"inertial-rls"``.
 
-:class:`InertialRLS` extends what :class:`~twmm_wbc.control.planar_estimation.PayloadRLS` learns (a
+:class:`InertialRLS` (on the planar robot) and :class:`SpatialInertialRLS` (on a 3D robot, the
+same least squares with the 3D chart) extend what
+:class:`~twmm_wbc.control.estimation.SpatialPayloadRLS` learns (a
 point payload at the end effector) to the model errors that move the arm CoG and the body's gravity
 moment: a mass correction per arm link (at the link's modelled CoM), a first-moment correction
 along each link but the last (a length or CoM error: it moves no mass), the payload (its mass at
@@ -19,14 +23,14 @@ ds (a vector in the frame of joint j) adds g (J_omega,j x R_j ds)_z. The measure
 torque the controller applied less what its nominal model says the motion takes, on the reduced
 pitch row (-tau_w, the wheel motor's reaction on the body) and the arm rows (tau_arm): y = tau -
 S^T RNEA(q, v, a) = Phi(q) theta, with a the mean measured acceleration since the last update
-(as :class:`PayloadRLS`; S^T brings the wheels' reaction into the pitch row). The torque is the
+(as the payload estimator's; S^T brings the wheels' reaction into the pitch row). The torque is the
 last tick's and the acceleration a mean, which agree only while the acceleration is steady: a
 window whose mean arm acceleration jumped from the previous one's is left out (an outlier
 against the recent changes, so that a noisy pitch, which makes the arm's accelerations change in
 every window, still lets the estimator learn).
 
 Estimator. Exponentially weighted least squares in information form with a prior, every
-``period`` ticks while the robot is quasi-static (:class:`PayloadRLS`'s gate); the covariance P
+``period`` ticks while the robot is quasi-static (the payload estimator's gate); the covariance P
 = Lambda^-1 is logged (its diagonal). An estimate that is not finite or out of bounds is never
 applied; the applied values follow the estimate rate-limited, and the model changes only when
 one moved more than its resolution (``apply_*``). Every applied value is written exactly (the
@@ -39,7 +43,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ..errors import TwmmInputError
+from ..compiled.jit import kernel
+from ..errors import RobotDescriptionError, TwmmInputError
+from .estimation import _flush, _gate
 from .inertial_chart import PlanarInertialChart
 from .inertial_config import InertialRLSConfig
 from .inertial_regressor import (  # noqa: F401 (Moments re-exported)
@@ -52,17 +58,20 @@ from .inertial_regressor import (  # noqa: F401 (Moments re-exported)
 )
 from .inertial_update import _rls_update, _steady, _track_noise
 from .interfaces import Estimator, EstimatorInput
-from .planar_estimation import _gate
+from .payload_regressor import ee_frame, spatial_link_axis
 from .registry import register_estimator
 
 __all__ = [
     "InertialRLS",
     "InertialRLSConfig",
+    "SpatialInertialRLS",
     "inertial_regressor",
+    "joint_axis",
     "link_axes",
     "mapped_regressor",
     "planar_moments",
     "regressor_map",
+    "spatial_moments",
 ]
 
 
@@ -357,3 +366,156 @@ class InertialRLS(PlanarInertialChart, Estimator):
         out["inertial_residual"] = self.residual
         out["inertial_rejected"] = float(self.rejected)
         return out
+
+
+@kernel
+def _window_state(tau_w, tau_arm, c, nu, tick, period, total, mean):  # pragma: no cover
+    """Add the pitch row's torque -``tau_w``, ``tau_arm``, the chart ``c`` and the rates ``nu``
+    to the window's ``total`` (in that order); at its ``period``-th tick, write their mean
+    into ``mean``, empty ``total`` and return True."""
+    total[0] -= tau_w
+    k = 1
+    for x in (tau_arm, c, nu):
+        for i in range(x.shape[0]):
+            total[k] += x[i]
+            k += 1
+    return _flush(total, tick, period, mean)
+
+
+def joint_axis(model: pin.Model, joint: int) -> np.ndarray:
+    """A revolute joint's axis in its own frame (unit vector), from its motion subspace.
+
+    Raises:
+        RobotDescriptionError: the joint is not a single revolute one.
+    """
+    data = model.createData()
+    q = pin.neutral(model)
+    pin.computeJointJacobians(model, data, q)
+    J = pin.getJointJacobian(model, data, joint, pin.LOCAL)
+    col = J[:, model.joints[joint].idx_v]
+    if model.joints[joint].nv != 1 or np.linalg.norm(col[:3]) > 1e-9:
+        raise RobotDescriptionError(
+            f"estimator: arm joint {model.names[joint]!r} is not a revolute joint"
+        )
+    return col[3:] / np.linalg.norm(col[3:])
+
+
+def spatial_moments(model: pin.Model, arm_ids) -> tuple[list, list[str]]:
+    """The first-moment parameters of a spatial arm: per link, the two directions across
+    its joint's axis (the component along it no torque of its own joint sees, and joint
+    k's axis is fixed in link k-1, so that component is link k-1's: docs/inertial-estimation.md),
+    as (link index, unit vector in its joint frame), and their log names (``link<k>_ds<a>``,
+    a the joint frame's axis, or u, v for an axis along none of them)."""
+    out, names = [], []
+    for k, j in enumerate(arm_ids):
+        z = joint_axis(model, j)
+        i = int(np.argmax(np.abs(z)))
+        if abs(z[i]) > 1.0 - 1e-9:  # along a frame axis: the other two
+            dirs = [(np.eye(3)[a], "xyz"[a]) for a in range(3) if a != i]
+        else:
+            u = np.cross(z, np.eye(3)[int(np.argmin(np.abs(z)))])
+            u /= np.linalg.norm(u)
+            dirs = [(u, "u"), (np.cross(z, u), "v")]
+        for e, a in dirs:
+            out.append((k, e))
+            names.append(f"link{k + 1}_ds{a}")
+    return out, names
+
+
+@register_estimator("inertial-rls", robots=("spatial",))
+class SpatialInertialRLS(InertialRLS):
+    """The link masses, first moments, payload and body moment of a 3D robot
+    (:class:`~twmm_wbc.control.inertial_estimation.InertialRLS`, the same least squares, gates,
+    bounds, rates and writing), with the 3D chart as the measurement's source and, per link, the two
+    first moments across its joint's axis (:func:`spatial_moments`); :meth:`update` takes the
+    chart ``c`` and the rates ``nu`` [m, rad; m/s, rad/s]. The torques are the window's means
+    (as :class:`SpatialPayloadRLS`'s), and the model's torques are taken at the window's mean
+    chart and rates, the state that mean torque held: at the window's end state, the Z1's
+    exp1 sine (joint 2 at 0.13 rad/s) read 0.03 N m of gravity change on joint 2 and the
+    pitch as a model error, and the nominal robot learnt 30 g on links 2 and 3."""
+
+    #: nu = (v, dpsi, dq0, dq_arm): the pitch rate is nu[2]
+    _pitch_rate = 2
+    #: the pitch acceleration's error weighted out (the Z1 study's noisy pitch:
+    #: docs/inertial-estimation.md)
+    _weigh_pitch_accel = True
+
+    def bind(self, robot) -> None:
+        """Estimate the errors of the 3D ``robot`` (changed in place, see
+        :meth:`InertialRLS.bind`)."""
+        super().bind(robot)
+        n = robot.n_arm
+        #: the window's sums of the applied torques (pitch row, arm), the chart and the
+        #: rates, and their means (views of the means: the torques, chart and rates)
+        self._sum = np.zeros(1 + n + robot.nc + robot.n)
+        self._means = np.zeros_like(self._sum)
+        self._tau_mean = self._means[: 1 + n]
+        self._c_mean = self._means[1 + n : 1 + n + robot.nc]
+        self._nu_mean = self._means[1 + n + robot.nc :]
+        self._mean = EstimatorInput(np.zeros(n), np.zeros(n), n)
+
+    def _clear(self) -> None:
+        super()._clear()
+        if hasattr(self, "_sum"):
+            self._sum[:] = 0.0
+
+    def _payload_axis(self, robot) -> np.ndarray:
+        """The last link's direction in the ``ee`` frame (:func:`spatial_link_axis`)."""
+        return spatial_link_axis(robot.model, ee_frame(robot.model, robot))
+
+    def _moment_parameters(self, base) -> tuple[list, list[str], np.ndarray, np.ndarray]:
+        """Two first moments per link across its joint's axis (:func:`spatial_moments`);
+        each one's scale is the link's modelled augmented first moment |m_k c_k + M_beyond
+        l_k| [kg m], and its rate's length the larger of |c_k| and |l_k| [m]."""
+        m, ids = base.model, base.arm_ids
+        moments, names = spatial_moments(m, ids)
+        masses = np.array([m.inertias[j].mass for j in ids])
+        beyond = np.concatenate((np.cumsum(masses[::-1])[::-1][1:], [0.0]))
+        ee = m.frames[base.ee_frame]
+        scale, reach = [], []
+        for k, j in enumerate(ids):
+            nxt = (m.jointPlacements[ids[k + 1]].translation if k + 1 < len(ids)
+                   else ee.placement.translation)  # fmt: skip
+            lever = m.inertias[j].lever
+            scale.append(np.linalg.norm(masses[k] * lever + beyond[k] * nxt))
+            reach.append(max(np.linalg.norm(lever), np.linalg.norm(nxt)))
+        ks = [k for k, _ in moments]
+        return moments, names, np.array(scale)[ks], np.array(reach)[ks]
+
+    def _torque_rows(self, base) -> np.ndarray:
+        """Pinocchio's velocity indices of the pitch and the arm joints (the chart's)."""
+        ch = base.chart
+        return np.concatenate(([ch.iv_pitch], ch.iv_arm)).astype(np.int64)
+
+    def _rates(self, meas) -> np.ndarray:
+        """The rates nu = (v, dpsi, dq0, dq_arm) of a :class:`SpatialState`."""
+        return meas.rates()
+
+    def _gate_lever(self) -> float:
+        """nu[0] is the base's speed v [m/s] already."""
+        return 1.0
+
+    def _configure(self, qr: np.ndarray, vr: np.ndarray) -> None:
+        """Pinocchio's q, S nu and S a at the window's mean chart and rates (``qr`` and
+        ``vr``, the window's last, serve the gate) and its mean acceleration."""
+        ch = self._base.chart
+        ch.q(self._c_mean, self._q)
+        ch.v(self._nu_mean, self._v)
+        ch.v(self._ar, self._a)
+
+    def _model_written(self) -> None:
+        """Both models (the free-flyer twin too) take the inertias; the masses follow."""
+        self._robot.inertias_changed()
+
+    def update(self, qr: np.ndarray, vr: np.ndarray, signals: EstimatorInput) -> bool:
+        """Add the last tick's torques (the pitch row's -tau_w, the arm's) to the window's
+        sum; every ``period`` ticks, one update on their mean (:meth:`InertialRLS.update`)."""
+        self._tick += 1
+        if not _window_state(signals.tau_w, signals.tau_arm, qr, vr, self._tick,
+                             self.config.period, self._sum, self._means):  # fmt: skip
+            return False
+        self._tick = 0
+        mean = self._mean
+        mean.tau_w = -float(self._tau_mean[0])
+        mean.tau_arm[:] = self._tau_mean[1:]
+        return self._update(qr, vr, mean)

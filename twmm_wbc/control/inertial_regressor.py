@@ -30,7 +30,7 @@ def link_axes(robot, axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
     Args:
         robot: a :class:`~twmm_wbc.robot.planar.PlanarRobot`; axis: the last link's direction in the
-            ``ee`` frame (:func:`~twmm_wbc.control.planar_estimation.payload_axis`).
+            ``ee`` frame (:func:`~twmm_wbc.control.payload_regressor.payload_axis`).
 
     Returns:
         (n_arm x 3 unit vectors, n_arm lengths [m]).

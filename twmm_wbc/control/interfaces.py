@@ -197,7 +197,7 @@ class Estimator(ABC):
     The controller binds it to its own copy of the robot (:meth:`bind`), calls :meth:`reset`
     at the initial measurement and :meth:`update` every tick, after screening the
     measurement and before computing the tick's model terms. Implementations: ``"payload-rls"``
-    (:mod:`twmm_wbc.control.planar_estimation`), ``"inertial-rls"``
+    (:mod:`twmm_wbc.control.estimation`), ``"inertial-rls"``
     (:mod:`twmm_wbc.control.inertial_estimation`).
     """
 

@@ -1,6 +1,6 @@
-"""The settings of the payload estimator: :class:`PayloadRLSConfig` (its gate, forgetting,
-prior, bounds, reset on a jump and the rate of what it writes into the model) of
-:class:`~twmm_wbc.control.planar_estimation.PayloadRLS`; the inertial estimator's extend them."""
+"""The settings of the payload estimator: :class:`PayloadRLSConfig` (its measurement, gate,
+forgetting, prior, bounds, reset on a jump and the rate of what it writes into the model) of
+:class:`~twmm_wbc.control.estimation.SpatialPayloadRLS`; the inertial estimator's extend them."""
 
 from __future__ import annotations
 
@@ -9,14 +9,27 @@ from dataclasses import dataclass
 from ..errors import TwmmInputError
 from ..validation import positive_fields
 
-__all__ = ["PayloadRLSConfig"]
+__all__ = ["MEASUREMENTS", "PayloadRLSConfig"]
+
+#: What an update of the payload estimator compares (:attr:`PayloadRLSConfig.measurement`):
+#: the window's mean arm torque with the payload's inertial torques, or the last tick's torque
+#: against the gravity regressor.
+MEASUREMENTS = ("window", "tick")
 
 
 @dataclass(frozen=True)
 class PayloadRLSConfig:
-    """Settings of :class:`PayloadRLS`.
+    """Settings of :class:`~twmm_wbc.control.estimation.SpatialPayloadRLS`.
 
     Attributes:
+        measurement: ``"window"`` (the mean of the arm torques applied over the update's
+            window against the model's torques at the window's mean acceleration, the
+            payload's inertial torques in the regressor) or ``"tick"`` (the last tick's torque
+            against the gravity regressor alone: the paper robot's estimator as its runs are
+            pinned); None: the robot's (``"window"`` on a 3D robot, ``"tick"`` on a robot
+            driven through its sagittal view; :meth:`ControllerConfig.for_robot
+            <twmm_wbc.control.config.ControllerConfig.for_robot>`). The inertial estimator's
+            measurement is its kind's and does not read it.
         period: ticks between two updates (the payload is slow: 20 ms is plenty, and each
             update costs two Pinocchio calls).
         forgetting: lambda per update [-]; the memory is about period dt / (1 - lambda) [s].
@@ -24,8 +37,9 @@ class PayloadRLSConfig:
         max_offset [m]: bound of |d|, the offset along the last link.
         max_rate [rad/s]: quasi-static gate on the arm joint rates and the pitch rate.
         max_joint_accel [rad/s^2]: gate on the measured pitch and arm accelerations (mean over
-            the ``period`` ticks since the last update): the torque is the last tick's, the
-            acceleration a mean, which agree only while the accelerations change slowly.
+            the ``period`` ticks since the last update): with ``"tick"`` the torque is the last
+            tick's, the acceleration a mean, which agree only while the accelerations change
+            slowly.
         max_base_accel [m/s^2]: gate on the measured base acceleration (likewise).
         prior_std_mass [kg], prior_std_moment [kg m]: prior (and reset) standard deviations.
         torque_std [N m]: the measurement's noise (the dynamics the gate lets through).
@@ -40,7 +54,7 @@ class PayloadRLSConfig:
             tips the body: with 1 kg applied at 5 kg/s, exp1's pitch error reaches 0.53 deg
             (0.40 deg at 2 kg/s). Slower costs station keeping after a grasp: velocity mode
             leans for the payload only as fast as the model learns it.
-        apply_after: updates after :meth:`PayloadRLS.reset` before the first estimate is
+        apply_after: updates after the estimator's ``reset`` before the first estimate is
             applied: the controller's own start (its observers settling, the balance catching
             the initial pitch) passes the quasi-static gate, and a few samples of it taught
             velocity mode a false 0.04 kg that the forgetting took 0.1 s to wash out.
@@ -69,8 +83,13 @@ class PayloadRLSConfig:
     apply_after: int = 10
     apply_mass: float = 0.002
     apply_offset: float = 0.002
+    measurement: str | None = None
 
     def __post_init__(self) -> None:
+        if self.measurement is not None and self.measurement not in MEASUREMENTS:
+            raise TwmmInputError(
+                f"estimator.measurement: one of {', '.join(MEASUREMENTS)}, got {self.measurement!r}"
+            )
         if not isinstance(self.period, int) or self.period < 1:
             raise TwmmInputError(f"estimator.period: an integer >= 1, got {self.period!r}")
         if not isinstance(self.apply_after, int) or self.apply_after < 0:

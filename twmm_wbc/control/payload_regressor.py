@@ -1,6 +1,6 @@
 """The payload estimator's regressor: the arm's gravity torques per unit of a point payload's
 mass and first moment at the ``ee`` frame, Phi(q) = (g J_z, g (J_omega x u)_z) (the model of
-:mod:`twmm_wbc.control.planar_estimation`), and the last link's axis it is taken along."""
+:mod:`twmm_wbc.control.estimation`), and the last link's axis it is taken along."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pinocchio as pin
 from ..compiled.jit import kernel
 from ..errors import RobotDescriptionError
 
-__all__ = ["ee_frame", "frame_axis", "payload_axis", "payload_regressor"]
+__all__ = ["ee_frame", "frame_axis", "payload_axis", "payload_regressor", "spatial_link_axis"]
 
 
 def payload_regressor(model: pin.Model, data: pin.Data, q: np.ndarray, ee: int,
@@ -59,6 +59,24 @@ def frame_axis(frame: pin.Frame) -> np.ndarray:
     t = np.asarray(frame.placement.translation, dtype=float)
     if np.linalg.norm(t) < 1e-9:
         raise RobotDescriptionError("estimator: the 'ee' frame sits on its joint; no link axis")
+    return frame.placement.rotation.T @ (t / np.linalg.norm(t))
+
+
+def spatial_link_axis(model: pin.Model, frame: pin.Frame) -> np.ndarray:
+    """The last link's direction in the ee ``frame``: from its joint to the frame, or, for a
+    frame on its joint (the Z1's ``ee`` is joint 6's frame), from the joint before.
+
+    Raises:
+        RobotDescriptionError: both are zero (no link to point along).
+    """
+    if np.linalg.norm(frame.placement.translation) >= 1e-9:
+        return frame_axis(frame)
+    joint = model.jointPlacements[frame.parentJoint]
+    t = joint.rotation.T @ np.asarray(joint.translation, dtype=float)  # in the joint's frame
+    if np.linalg.norm(t) < 1e-9:
+        raise RobotDescriptionError(
+            "estimator: the 'ee' frame and its joint sit on the joint before; no link axis"
+        )
     return frame.placement.rotation.T @ (t / np.linalg.norm(t))
 
 
