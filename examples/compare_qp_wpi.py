@@ -6,9 +6,9 @@ largest limit violation, pitch error, mean controller step, the QP's status over
 the solver warnings) and writes it, with an overlay plot, into the output folder.
 
 The QP's status (optimal | soft | clipped, see ``twmm_wbc.control.cog_qp``) is counted tick by
-tick: the QP arm task is built here, on the controller robot's 3D model with the same options the
-controller would build it from, and passed to the controller as an object, so the per-tick hook
-of the run can read it. The solvers' warnings (OSQP through qpsolvers warns when it does not
+tick: the QP arm task runs as ``"cog-qp-counted"``, registered here, the shipped ``"cog-qp"``
+that counts its status every tick (a registered subclass: the controller's general path, not
+the compiled tick). The solvers' warnings (OSQP through qpsolvers warns when it does not
 converge and the task falls back) are recorded and counted instead of printed.
 
     python examples/compare_qp_wpi.py [--out DIR] [--quick]
@@ -28,17 +28,15 @@ from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
-from twmm_wbc.control.cog_qp import cog_solver_variants
-from twmm_wbc.control.controller import ControllerConfig
-from twmm_wbc.control.registry import ARM_TASKS
-from twmm_wbc.robot.robot import spatial_robot_of
+from twmm_wbc import register_arm_task
+from twmm_wbc.control.cog_qp import SpatialQPCoGTask, cog_solver_variants
 from twmm_wbc.sim.run.experiments import (
     RunResult,
     build_robots,
-    controller_options,
     run_scenario,
 )
 from twmm_wbc.sim.scenario.parse import load_scenario
@@ -91,7 +89,7 @@ def counted_warnings() -> Iterator[Counter]:
     the warning's text is the news). Every ``UserWarning`` counts (the solvers' statuses),
     not only the first of each place; the other categories keep their filters (OSQP's
     PendingDeprecationWarning stays ignored)."""
-    counts: Counter = Counter()
+    counts: ClassVar[Counter] = Counter()
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always", UserWarning)
         try:
@@ -104,20 +102,26 @@ def run_case(scenario, options: dict, upper) -> Case:
     """Run ``scenario`` with the CoG solver ``options`` and the position limit ``upper``
     [rad] (None: the URDF's), counting the QP's status per tick and the solver warnings."""
     options = dict(options, joint_upper=upper)
-    counts: Counter = Counter()
-    on_tick = None
+    counts: ClassVar[Counter] = Counter()
     if options.get("arm_task") == "cog-qp":
-        config = ControllerConfig(**(controller_options(scenario) | options)).for_robot(True)
-        _, ctrl_robot = build_robots(scenario)
-        task = ARM_TASKS.create("cog-qp", spatial_robot_of(ctrl_robot), config, field="arm_task")
-        options["arm_task"] = task  # the controller uses this object as its arm task
-
-        def on_tick(row: dict) -> None:
-            counts[task.status] += 1
-
+        options["arm_task"] = "cog-qp-counted"
+    CountedQP.counts = counts
     with counted_warnings() as warned:
-        result = run_scenario(scenario, on_tick=on_tick, **options)
+        result = run_scenario(scenario, **options)
     return Case(result, counts, warned)
+
+
+@register_arm_task("cog-qp-counted", robots=("spatial",))
+class CountedQP(SpatialQPCoGTask):
+    """The arm task "cog-qp", counting its status (optimal | soft | clipped) every tick."""
+
+    #: the counts of the run in progress (set by :func:`run_case`)
+    counts: ClassVar[Counter] = Counter()
+
+    def limit(self, q: np.ndarray, dq: np.ndarray, target: np.ndarray) -> np.ndarray:
+        out = super().limit(q, dq, target)
+        self.counts[self.status] += 1
+        return out
 
 
 def status_text(statuses: Counter) -> str:
