@@ -1,4 +1,5 @@
-"""The 3D CoG task: the planar task as its 2-row case, the closed-form 3-row solve."""
+"""The CoG task: the paper's planar task (its NumPy oracle) as its 2-row case, the closed-form
+3-row solve."""
 
 from __future__ import annotations
 

@@ -150,10 +150,11 @@ PINNED_VELOCITY_ESTIMATOR = json.loads(
 
 @pytest.mark.parametrize(("arm_task", "payload"), [("hold", 0.0), ("cog", 0.3)])
 def test_velocity_mode_with_the_payload_estimator_is_the_planar_controllers(arm_task, payload):
-    """With the default estimator ("auto": payload-rls, the planar kind on the paper robot,
-    learning in velocity mode), velocity mode on the planar robot is the planar controller's
-    run (pinned): the held arm without a payload (the model kept: no estimate applied) and the
-    CoG task with 0.3 kg at the end effector (learnt, 0.302 kg at the end), to rounding (2e-14
+    """With the default estimator ("auto": payload-rls, the one estimator on the controller's
+    3D model with the paper robot's "tick" measurement, learning in velocity mode), velocity
+    mode on the planar robot is the planar controller's run (pinned, its planar PayloadRLS):
+    the held arm without a payload (the model kept: no estimate applied) and the CoG task with
+    0.3 kg at the end effector (learnt, 0.302 kg at the end), to rounding (1.3e-14 and 2.1e-14
     measured)."""
     got = _velocity_run(arm_task, "auto", payload)
     want = np.array(PINNED_VELOCITY_ESTIMATOR[arm_task])
