@@ -203,18 +203,25 @@ def test_a_measurement_of_the_wrong_size_is_named(ctrl, table4):
         ctrl.step(bad)
 
 
-def test_a_planar_only_estimator_runs_on_the_planar_robot_it_was_given(robot, table4):
-    """An estimator of the planar model only ("inertial-rls") is built for a copy of the
-    planar robot (the controller's 3D model takes its estimate); on a 3D robot the same name
-    builds the 3D estimator, on the controller's own model."""
+def test_the_inertial_estimator_is_the_one_estimator_on_the_controllers_model(robot, table4):
+    """ "inertial-rls" on the planar robot: the one estimator, bound to the controller's 3D
+    model, with the paper robot's settings (the last tick's torques, no pitch-acceleration
+    weighting, one first moment along each link but the last); on a 3D robot the same name
+    builds it with the 3D robot's."""
     c = Controller(robot, estimator="inertial-rls")
-    assert c.estimator._robot is not robot and c.estimator._robot.model.nv == robot.model.nv
+    assert type(c.estimator).__name__ == "SpatialInertialRLS" and c.estimator._robot is c.robot
+    est = c.estimator
+    assert (est.measurement, est._weigh_pitch_accel, est.first_moments) == (
+        "tick", False, "along-links")  # fmt: skip
     meas = State.planar(q=table4, dq=np.zeros(3))
     c.reset(meas)
     c.step(meas)
     assert c.log()["inertial_converged"] == 0.0 and c.log()["payload_mass"] == 0.0
     c3 = Controller(c.robot, estimator="inertial-rls")
     assert type(c3.estimator).__name__ == "SpatialInertialRLS" and c3.planar_robot is None
+    est3 = c3.estimator
+    assert (est3.measurement, est3._weigh_pitch_accel, est3.first_moments) == (
+        "window", True, "across-axes")  # fmt: skip
 
 
 def test_the_planar_robot_is_driven_on_its_3d_model(robot, table4):

@@ -1,5 +1,7 @@
-"""The inertial estimator (issue 25): its regressor, what it learns at rest, its safety, and
-a closed-loop run on a robot built otherwise than the controller believes."""
+"""The inertial estimator (issue 25) on the paper robot's 3D model with the paper robot's
+settings (the last tick's torques, no pitch-acceleration weighting, one first moment along each
+link but the last; ``PAPER``): its regressor, what it learns at rest, its safety, and a
+closed-loop run on a robot built otherwise than the controller believes."""
 
 from __future__ import annotations
 
@@ -8,8 +10,8 @@ import pinocchio as pin
 import pytest
 
 from twmm_wbc.control.inertial_estimation import (
-    InertialRLS,
     InertialRLSConfig,
+    SpatialInertialRLS,
     inertial_regressor,
     link_axes,
 )
@@ -27,22 +29,31 @@ PITCHES = (0.02, 0.12, -0.1)
 #: the last link, the body's CoM 1 cm forward
 LINK_FACTORS = (1.15, 0.85)
 PAYLOAD, OFFSET, BODY_DX = 0.3, 0.03, 0.01
+#: the paper robot's settings (what a controller driving it through its sagittal view takes)
+PAPER = InertialRLSConfig(measurement="tick", weigh_pitch_accel=False, first_moments="along-links")
+#: the rates at rest, nu = (v, dpsi, dq0, dq_arm)
+REST = np.zeros(6)
 
 
 def _qr(k: int) -> np.ndarray:
-    return np.concatenate(([0.0, PITCHES[k]], POSTURES[k]))
+    """The chart c = (x, y, psi, q0, theta_r, theta_l, q_arm) at rest at posture k."""
+    return np.concatenate(([0.0, 0.0, 0.0, PITCHES[k], 0.0, 0.0], POSTURES[k]))
+
+
+def _estimator() -> SpatialInertialRLS:
+    return SpatialInertialRLS(PAPER)
 
 
 def _true_robot(axis: np.ndarray):
     """The robot as built: the errors above, set on the Pinocchio model directly."""
-    r = load_robot().planar.copy()
+    r = load_robot().copy()
     m = r.model
     for f, j in zip(LINK_FACTORS, r.arm_ids[:2], strict=True):
         i = m.inertias[j]
         m.inertias[j] = pin.Inertia(i.mass * f, i.lever, i.inertia * f)
     b = m.inertias[r.pitch_id]
     m.inertias[r.pitch_id] = pin.Inertia(b.mass, b.lever + np.array([BODY_DX, 0.0, 0.0]), b.inertia)
-    r._mass_properties()
+    r.inertias_changed()
     r.set_payload(PAYLOAD, OFFSET * axis)
     return r
 
@@ -50,7 +61,7 @@ def _true_robot(axis: np.ndarray):
 def _gravity_rows(robot, qr):
     """The reduced gravity torques on the pitch [N m] and on the arm joints [N m]."""
     g = robot.generalized_gravity(qr)
-    return float(g[1]), g[2:]
+    return float(g[2]), g[3:]
 
 
 def _rows(robot, qr):
@@ -75,13 +86,17 @@ def test_registered_and_bad_fields_named():
         with pytest.raises(TwmmInputError, match="pitch_noise_floor"):
             InertialRLSConfig(pitch_noise_floor=bad)
     assert InertialRLSConfig(pitch_noise_floor=0.0).pitch_noise_floor == 0.0
+    for field, bad in (("measurement", "mean"), ("first_moments", "along"),
+                       ("weigh_pitch_accel", 1)):  # fmt: skip
+        with pytest.raises(TwmmInputError, match=field):
+            InertialRLSConfig(**{field: bad})
 
 
 def test_regressor_is_the_gravity_of_the_written_model():
     """Phi theta equals the change of the pitch and arm gravity torques that writing theta
     into the model makes (link masses, payload, body moment: each linear)."""
-    r = load_robot().planar
-    est = InertialRLS()
+    r = load_robot()
+    est = _estimator()
     est.bind(r.copy())
     # dm1..3, m, m d, the body's ds_x, ds_z, the first moments along links 1 and 2
     theta = np.array([0.12, -0.07, 0.03, 0.4, 0.008, 0.015, -0.01, 0.006, -0.004])
@@ -107,13 +122,13 @@ def _static_input(true, k):
 
 
 def test_learns_the_static_errors_and_the_cog_error_drops():
-    nominal = load_robot().planar
+    nominal = load_robot()
     r = nominal.copy()
-    est = InertialRLS()
+    est = _estimator()
     est.bind(r)
     true = _true_robot(est.axis)
     est.reset(None, State.planar(q0=PITCHES[0], q=POSTURES[0].copy(), dq=np.zeros(3)))
-    vr = np.zeros(5)
+    vr = REST
     period = est.config.period
     for k in range(150 * period):  # 150 updates, the posture changing every 10
         i = (k // (10 * period)) % 3
@@ -124,7 +139,7 @@ def test_learns_the_static_errors_and_the_cog_error_drops():
     est._write(est.theta)
     # what the torques identify: the arm's gravity torques (its augmented first moments) at
     # every posture, an unseen one too, to 2 mN m, and the pitch's at the postures seen, to 20 mN m
-    unseen = np.concatenate(([0.0, 0.05], np.radians([20.0, -50.0, 90.0])))
+    unseen = np.concatenate(([0.0, 0.0, 0.0, 0.05, 0.0, 0.0], np.radians([20.0, -50.0, 90.0])))
     for qr in (_qr(0), _qr(1), _qr(2), unseen):
         np.testing.assert_allclose(_gravity_rows(r, qr)[1], _gravity_rows(true, qr)[1], atol=2e-3)
     for k in range(3):
@@ -136,7 +151,7 @@ def test_learns_the_static_errors_and_the_cog_error_drops():
     assert est.converged and est.rejected == 0
     # the arm CoG the CoG task holds: its error falls to under a third (the arm's total mass,
     # which it divides by, is not identifiable)
-    v = np.zeros(5)
+    v = REST
     err = max(np.abs(r.arm_cog(_qr(k), v).pos - true.arm_cog(_qr(k), v).pos).max()
               for k in range(3))  # fmt: skip
     err0 = max(np.abs(nominal.arm_cog(_qr(k), v).pos - true.arm_cog(_qr(k), v).pos).max()
@@ -151,18 +166,18 @@ def test_light_links_are_learnt_not_rejected_as_a_negative_payload():
     """Links 2 and 3 lighter than modelled and no payload: the unbounded least squares read a
     negative payload; the estimate is the one with the payload's mass at 0, applied (before,
     every estimate was rejected and the model stayed nominal)."""
-    nominal = load_robot().planar
+    nominal = load_robot()
     r = nominal.copy()
-    est = InertialRLS()
+    est = _estimator()
     est.bind(r)
     true = nominal.copy()
     m = true.model
     for f, j in zip((0.8, 0.8), true.arm_ids[1:], strict=True):
         i = m.inertias[j]
         m.inertias[j] = pin.Inertia(i.mass * f, i.lever, i.inertia * f)
-    true._mass_properties()
+    true.inertias_changed()
     est.reset(None, State.planar(q0=PITCHES[0], q=POSTURES[0].copy(), dq=np.zeros(3)))
-    vr, period = np.zeros(5), est.config.period
+    vr, period = REST, est.config.period
     for k in range(150 * period):
         i = (k // (10 * period)) % 3
         est.update(_qr(i), vr, _static_input(true, i))
@@ -173,13 +188,13 @@ def test_light_links_are_learnt_not_rejected_as_a_negative_payload():
 
 
 def test_a_nan_never_reaches_the_model():
-    r = load_robot().planar.copy()
-    est = InertialRLS()
+    r = load_robot().copy()
+    est = _estimator()
     est.bind(r)
     true = _true_robot(est.axis)
     est.reset(None, State.planar(q0=PITCHES[0], q=POSTURES[0].copy(), dq=np.zeros(3)))
     sig = _static_input(true, 0)
-    vr = np.zeros(5)
+    vr = REST
     for _ in range(1000):
         est.update(_qr(0), vr, sig)
     good = est.applied.copy()
@@ -197,7 +212,7 @@ def test_a_nan_never_reaches_the_model():
     for j, inert in enumerate(inertias):
         assert r.model.inertias[j] == inert
     assert est.rejected > 0 and np.isfinite(list(est.log().values())).all()
-    nan_rate = np.full(5, np.nan)
+    nan_rate = np.full(6, np.nan)
     assert not any(est.update(_qr(0), nan_rate, sig) for _ in range(100))
 
 
@@ -231,7 +246,7 @@ def test_closed_loop_cog_error_drops_against_the_payload_estimator():
     assert rms["inertial-rls"] < 1.0 < 1.4 < rms["payload-rls"]
 
 
-def _parameter_names(est: InertialRLS) -> list[str]:
+def _parameter_names(est: SpatialInertialRLS) -> list[str]:
     """The log's names of the estimator's parameters, in theta's order."""
     n = est._robot.n_arm
     return ([f"link{k + 1}_dm" for k in range(n)]

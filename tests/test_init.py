@@ -129,5 +129,5 @@ def test_importing_the_package_registers_the_built_in_parts():
         "backstepping:planar+spatial pd:planar+spatial lqr:planar+spatial",
         "cog:spatial hold:planar+spatial cog-qp:spatial",
         "vdip:planar+spatial model:planar+spatial",
-        "payload-rls:spatial inertial-rls:planar+spatial",
+        "payload-rls:spatial inertial-rls:spatial",
     ]

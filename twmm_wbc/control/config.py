@@ -56,6 +56,16 @@ def _measured(config: PayloadRLSConfig, sagittal: bool) -> PayloadRLSConfig:
     return dataclasses.replace(config, measurement="tick" if sagittal else "window")
 
 
+def _inertial_measured(config: InertialRLSConfig, sagittal: bool) -> InertialRLSConfig:
+    """``config`` with its ``measurement``, ``weigh_pitch_accel`` and ``first_moments`` filled
+    for the robot where None: driven through its sagittal view, the paper robot's estimator
+    (pinned): ``"tick"``, False, ``"along-links"``; else ``"window"``, True, ``"across-axes"``."""
+    own = ("tick", False, "along-links") if sagittal else ("window", True, "across-axes")
+    names = ("measurement", "weigh_pitch_accel", "first_moments")
+    fill = {k: v for k, v in zip(names, own, strict=True) if getattr(config, k) is None}
+    return dataclasses.replace(config, **fill) if fill else config
+
+
 def _default_qp_backend() -> str:
     """:func:`~twmm_wbc.control.cog_qp.default_qp_backend` (imported on use: the QP module registers
     its part after the controller's others)."""
@@ -225,6 +235,7 @@ class ControllerConfig:
                 self.payload_rls or (PayloadRLSConfig() if sagittal else SPATIAL_PAYLOAD_RLS),
                 sagittal,
             ),
+            inertial_rls=_inertial_measured(self.inertial_rls, sagittal),
         )
         return ControllerConfig(**fields)  # (a deprecated subclass's values, as the class)
 

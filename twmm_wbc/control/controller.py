@@ -169,10 +169,8 @@ class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
         self._nu_task, self._nu_arm = self._nu[2:], self._nu[3:]  # views: (dq0, dq), dq
         #: load_measurement's trailing arguments: R, then the chart, rates and planar buffers
         self._load_out = (r.R, self._c, self._nu, self._sag.qr, self._sag.vr, self._q)
-        #: the estimator's state arguments: the sagittal state (theta_w, q0, arm) and rates
-        #: for a planar-model one, else the chart and rates
-        planar_est = self._estimate_robot is not None
-        self._est_args = (self._sag.qr, self._sag.vr) if planar_est else (self._c, self._nu)
+        #: the estimator's state arguments: the chart and its rates
+        self._est_args = (self._c, self._nu)
         self._posture = np.zeros(n)
         self._default_cmd = Command()
         self._arm_shape = (n,)

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..robot.planar import PlanarRobot
 from ..robot.terms import SpatialTerms
 from .cog_qp import SpatialQPCoGTask
 from .cog_task import SpatialCoGTask
@@ -73,21 +72,10 @@ class ControllerParts:
         self.lateral = LateralMargin(r, c.lateral, c.dt)
         self.guard = MeasurementGuard(r, c.guard, c.dt)
         self._terms = SpatialTerms(r)
-        #: the payload estimator (None: none), bound to the controller's copy of the robot
+        #: the estimator (None: none), bound to the controller's (3D) model
         self.estimator: Estimator | None = None
-        #: a planar-model estimator's own copy of the planar robot (None: none), whose
-        #: estimate the 3D model takes (:meth:`_model_changed`)
-        self._estimate_robot: PlanarRobot | None = None
         est = self._estimator_name()
         if est is not None:
-            if (
-                self.sagittal
-                and isinstance(est, str)
-                and est in ESTIMATORS
-                and ("planar" in ESTIMATORS.robots_of(est))
-            ):  # a registered estimator's planar kind (inertial-rls, a user's planar one) on
-                # the planar robot it was given: the planar controller's estimator, as it was
-                r = self._estimate_robot = self.planar_robot.copy()
             self.estimator = ESTIMATORS.build(est, r, c, field="estimator")
             self.estimator.bind(r)
 

@@ -35,11 +35,7 @@ class ControllerReset:
         self.guard.reset(meas)
         self._stopping = self._handover = False
         if self.estimator is not None:  # from the prior: the model without a payload
-            if self._estimate_robot is not None:  # (on the planar robot's own measurement)
-                self.estimator.reset(None, meas)
-                self._take_estimate()
-            else:
-                self.estimator.reset(None, meas)
+            self.estimator.reset(None, meas)
             self._est_in.tau_arm = np.zeros(self.n_arm)
             self._est_in.tau_w = self._est_in.ddqw = 0.0
         # the model at the state, with the prior's masses, before the terms below are taken
@@ -128,21 +124,13 @@ class ControllerReset:
         if not self.sagittal:
             self.balancer.bumpless_start(pm)
 
-    def _take_estimate(self) -> None:
-        """The 3D model takes the planar-model estimator's estimate: the link inertias of its
-        planar robot, each joint's by name (the body, the links, the payload in the last
-        link's)."""
-        self.robot.take_inertias(self._estimate_robot.model)
-
     def _model_changed(self, c: np.ndarray) -> None:
         """The estimator wrote a new estimate into the model (the tick's terms and masses
-        read it from there; a planar-model one's first taken into the 3D model): refresh
+        read it from there): refresh
         what :meth:`reset` read from the model, the DOBs' nominal inertias at the chart ``c``
         (the rotational channel's kept, as the planar controller's), the body's CoM and the
         equilibrium lean (the CoG task's follows the masses by itself; the others' is the
         static equilibrium at the measured posture, as the planar controller's)."""
-        if self._estimate_robot is not None:
-            self._take_estimate()
         r = self.robot
         lever = r.model.inertias[r.pitch_id].lever
         self._body_com = (float(lever[0]), float(lever[2]))

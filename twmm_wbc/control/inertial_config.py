@@ -1,7 +1,7 @@
 """The settings of the inertial estimator: :class:`InertialRLSConfig`, those of
 :class:`~twmm_wbc.control.payload_config.PayloadRLSConfig` and the link masses' and first
 moments', the body's and the further gates of
-:class:`~twmm_wbc.control.inertial_estimation.InertialRLS`."""
+:class:`~twmm_wbc.control.inertial_estimation.SpatialInertialRLS`."""
 
 from __future__ import annotations
 
@@ -11,15 +11,35 @@ from ..errors import TwmmInputError
 from ..validation import positive_fields
 from .payload_config import PayloadRLSConfig
 
-__all__ = ["InertialRLSConfig"]
+__all__ = ["FIRST_MOMENTS", "InertialRLSConfig"]
+
+#: The links' first-moment parameters the inertial estimator learns
+#: (:attr:`InertialRLSConfig.first_moments`): two per link across its joint's axis, or one
+#: along each link but the last (a planar chain's).
+FIRST_MOMENTS = ("across-axes", "along-links")
 
 
 @dataclass(frozen=True)
 class InertialRLSConfig(PayloadRLSConfig):
-    """Settings of :class:`InertialRLS`: those of :class:`PayloadRLSConfig` (gate, forgetting,
-    the payload's prior, bounds and rate) and, for the link masses and the body:
+    """Settings of :class:`~twmm_wbc.control.inertial_estimation.SpatialInertialRLS`: those of
+    :class:`PayloadRLSConfig` (gate, forgetting, the payload's prior, bounds and rate) and, for
+    the link masses and the body:
 
     Attributes:
+        measurement: ``"window"`` (the window's mean pitch and arm torques against the
+            model's at the window's mean chart and rates) or ``"tick"`` (the last tick's
+            torques at the tick's chart and rates: the paper robot's estimator as its runs
+            are pinned); both with the window's mean acceleration. None: the robot's
+            (``"tick"`` on a robot driven through its sagittal view, else ``"window"``;
+            :meth:`ControllerConfig.for_robot
+            <twmm_wbc.control.config.ControllerConfig.for_robot>`, as the three below).
+        weigh_pitch_accel: whether the rows' covariance takes the error of the window's mean
+            pitch acceleration (tracked, less ``pitch_noise_floor``) along the rows' coupling
+            to it; None: the robot's (False driven through the sagittal view, else True).
+        first_moments: the links' first-moment parameters, one of ``FIRST_MOMENTS``:
+            ``"across-axes"`` (two per link across its joint's axis) or ``"along-links"``
+            (one along each link but the last, a planar chain's); None: the robot's
+            (``"along-links"`` driven through the sagittal view, else ``"across-axes"``).
         period: ticks between two updates (50: the errors it learns are constant, and an
             update, its regressor and the (2 n + 3)-square solve, is what it costs).
         forgetting: lambda per update [-] (0.97: a memory of about 1.7 s; a shorter one lets
@@ -56,8 +76,8 @@ class InertialRLSConfig(PayloadRLSConfig):
             covariance takes (0.1: below it the changes are the pitch's own; the nominal Z1's
             exp1 reaches 0.09 at most, a 60 Hz noisy pitch 1-4).
         learn_after: the windows after
-            :meth:`~twmm_wbc.control.inertial_estimation.InertialRLS.reset` that pass the gates
-            and are still left out of the least squares (10: the controller's own start; not
+            :meth:`~twmm_wbc.control.inertial_estimation.SpatialInertialRLS.reset` that pass the
+            gates and are still left out of the least squares (10: the controller's own start; not
             applying them, as ``apply_after`` does, is not enough: exp3's first window taught link 1
             23 g, which the forgetting had brought down to only 4.2 g when the first estimate
             was applied, and the CoG x RMS after 1 s went 0.093 -> 0.110 mm).
@@ -81,9 +101,20 @@ class InertialRLSConfig(PayloadRLSConfig):
     accel_change_memory: float = 10.0
     pitch_noise_floor: float = 0.1
     learn_after: int = 10
+    weigh_pitch_accel: bool | None = None
+    first_moments: str | None = None
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if self.first_moments is not None and self.first_moments not in FIRST_MOMENTS:
+            raise TwmmInputError(
+                f"estimator.first_moments: one of {', '.join(FIRST_MOMENTS)}, got "
+                f"{self.first_moments!r}"
+            )
+        if self.weigh_pitch_accel is not None and not isinstance(self.weigh_pitch_accel, bool):
+            raise TwmmInputError(
+                f"estimator.weigh_pitch_accel: true or false, got {self.weigh_pitch_accel!r}"
+            )
         if not (isinstance(self.pitch_noise_floor, (int, float))
                 and self.pitch_noise_floor >= 0.0):  # fmt: skip
             raise TwmmInputError(

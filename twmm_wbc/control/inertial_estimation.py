@@ -1,9 +1,8 @@
-# Long file: the inertial estimator and its 3D kind (the chart hooks and the torque window it
-# overrides), one least squares.
+# Long file: the inertial estimator (its two measurements, two kinds of first moments, the
+# chart's hooks and the torque window), one least squares.
 """Online estimation of the arm's and the body's inertial errors (issue 25): ``"inertial-rls"``.
 
-:class:`InertialRLS` (on the planar robot) and :class:`SpatialInertialRLS` (on a 3D robot, the
-same least squares with the 3D chart) extend what
+:class:`SpatialInertialRLS` (on the controller's 3D model, the paper robot's too) extends what
 :class:`~twmm_wbc.control.estimation.SpatialPayloadRLS` learns (a
 point payload at the end effector) to the model errors that move the arm CoG and the body's gravity
 moment: a mass correction per arm link (at the link's modelled CoM), a first-moment correction
@@ -24,7 +23,8 @@ torque the controller applied less what its nominal model says the motion takes,
 pitch row (-tau_w, the wheel motor's reaction on the body) and the arm rows (tau_arm): y = tau -
 S^T RNEA(q, v, a) = Phi(q) theta, with a the mean measured acceleration since the last update
 (as the payload estimator's; S^T brings the wheels' reaction into the pitch row). The torque is the
-last tick's and the acceleration a mean, which agree only while the acceleration is steady: a
+window's mean (``measurement = "window"``, a 3D robot's) or the last tick's (``"tick"``, the
+paper robot's), and the acceleration a mean, which agree only while the acceleration is steady: a
 window whose mean arm acceleration jumped from the previous one's is left out (an outlier
 against the recent changes, so that a noisy pitch, which makes the arm's accelerations change in
 every window, still lets the estimator learn).
@@ -46,12 +46,12 @@ import pinocchio as pin
 from ..compiled.jit import kernel
 from ..errors import RobotDescriptionError, TwmmInputError
 from .estimation import _flush, _gate
-from .inertial_chart import PlanarInertialChart
-from .inertial_config import InertialRLSConfig
+from .inertial_config import FIRST_MOMENTS, InertialRLSConfig
 from .inertial_regressor import (  # noqa: F401 (Moments re-exported)
     Moments,
     inertial_regressor,
     link_axes,
+    link_moments,
     mapped_regressor,
     planar_moments,
     regressor_map,
@@ -62,7 +62,6 @@ from .payload_regressor import ee_frame, spatial_link_axis
 from .registry import register_estimator
 
 __all__ = [
-    "InertialRLS",
     "InertialRLSConfig",
     "SpatialInertialRLS",
     "inertial_regressor",
@@ -75,25 +74,52 @@ __all__ = [
 ]
 
 
-@register_estimator("inertial-rls")
-class InertialRLS(PlanarInertialChart, Estimator):
+@register_estimator("inertial-rls", robots=("spatial",))
+class SpatialInertialRLS(Estimator):
     """Link mass corrections, payload and body first moment by recursive least squares with
-    forgetting on the static pitch and arm torques (see the module docstring).
+    forgetting on the static pitch and arm torques (see the module docstring), on a 3D robot
+    (the paper robot's controller runs it on its 3D model); :meth:`update` takes the chart
+    ``c`` and the rates ``nu`` [m, rad; m/s, rad/s].
+
+    Three settings of the config say what it compares and learns (None: the 3D robot's
+    choice; a robot driven through its sagittal view takes the paper robot's,
+    :meth:`ControllerConfig.for_robot <twmm_wbc.control.config.ControllerConfig.for_robot>`):
+    ``measurement`` (``"window"``: the window's mean torques against the model's at the
+    window's mean chart and rates, the state that mean torque held: at the window's end state,
+    the Z1's exp1 sine (joint 2 at 0.13 rad/s) read 0.03 N m of gravity change on joint 2 and
+    the pitch as a model error, and the nominal robot learnt 30 g on links 2 and 3;
+    ``"tick"``: the last tick's torques at the tick's chart and rates), ``weigh_pitch_accel``
+    and ``first_moments`` (``"across-axes"``: per link, the two first moments across its
+    joint's axis, :func:`spatial_moments`; ``"along-links"``: one along each link but the
+    last, :func:`planar_moments`, the paper robot's planar chain).
 
     Args:
         config: settings; dt: control period [s].
 
     Attributes:
         theta: the least-squares estimate (dm_1..dm_n [kg], m [kg], m d [kg m],
-            ds_x, ds_z [kg m], the first moments along links 1..n-1 [kg m]); applied: the
+            ds_x, ds_z [kg m], then the links' first moments [kg m]); applied: the
             values written into the model (rate-limited, the same parameters).
         P: covariance of theta. converged: whether it has settled since the reset.
         rejected: estimates not applied; updates: least-squares updates since the reset.
     """
 
+    #: nu = (v, dpsi, dq0, dq_arm): the pitch rate is nu[2]
+    _pitch_rate = 2
+
     def __init__(self, config: InertialRLSConfig | None = None, dt: float = 1e-3):
-        self.config = config or InertialRLSConfig()
+        self.config = c = config or InertialRLSConfig()
         self.dt = dt
+        #: what an update compares: the window's mean torques or the last tick's
+        self.measurement = c.measurement or "window"
+        self._windowed = self.measurement == "window"
+        #: whether the rows' covariance takes the pitch acceleration's error along its
+        #: coupling (:func:`_rls_update`'s s2, u): measured on the Z1 (the noisy pitch:
+        #: docs/inertial-estimation.md); off on the paper robot, whose noisy-pitch study meets
+        #: its target without it and whose estimates are pinned (tests/test_sagittal_parity.py)
+        self._weigh_pitch_accel = True if c.weigh_pitch_accel is None else c.weigh_pitch_accel
+        #: the links' first-moment parameters (one of FIRST_MOMENTS)
+        self.first_moments = c.first_moments or FIRST_MOMENTS[0]
         self._robot = None
         self.converged = False
         self.rejected = self.updates = 0
@@ -101,14 +127,14 @@ class InertialRLS(PlanarInertialChart, Estimator):
         self._tick = 0
 
     @classmethod
-    def from_config(cls, robot, config) -> InertialRLS:
+    def from_config(cls, robot, config) -> SpatialInertialRLS:
         """The controller's ``inertial_rls`` settings at its period."""
         return cls(config.inertial_rls, config.dt)
 
     # ------------------------------------------------------------------ setup
     def bind(self, robot) -> None:
-        """Estimate the errors of ``robot`` (changed in place) against its model as it is now
-        (a copy of which is the nominal base)."""
+        """Estimate the errors of the 3D ``robot`` (changed in place) against its model as it
+        is now (a copy of which is the nominal base)."""
         #: the last link's direction in the ee frame (the payload offset's axis)
         self.axis = self._payload_axis(robot)
         c, n = self.config, robot.n_arm
@@ -176,6 +202,14 @@ class InertialRLS(PlanarInertialChart, Estimator):
         self._ar_prev = np.zeros(robot.n)
         #: the recent typical change of the mean arm accelerations between windows [rad/s^2]
         self._change = np.zeros(1)
+        #: the window's sums of the applied torques (pitch row, arm), the chart and the
+        #: rates, and their means (views of the means: the torques, chart and rates)
+        self._sum = np.zeros(1 + n + robot.nc + robot.n)
+        self._means = np.zeros_like(self._sum)
+        self._tau_mean = self._means[: 1 + n]
+        self._c_mean = self._means[1 + n : 1 + n + robot.nc]
+        self._nu_mean = self._means[1 + n + robot.nc :]
+        self._mean = EstimatorInput(np.zeros(n), np.zeros(n), n)
         self._clear()
 
     def reset(self, terms, meas) -> None:
@@ -183,7 +217,7 @@ class InertialRLS(PlanarInertialChart, Estimator):
         if self._robot is None:
             raise TwmmInputError("estimator: bind(robot) before reset")
         self._clear()
-        self._v_prev[:] = self._rates(meas)
+        self._v_prev[:] = meas.rates()
         self._write(self.applied)
 
     def _clear(self) -> None:
@@ -203,13 +237,78 @@ class InertialRLS(PlanarInertialChart, Estimator):
         self._ar_prev[:] = 0.0
         self._change[0] = 0.0
         self._pitch_noise[0] = 0.0
+        if hasattr(self, "_sum"):
+            self._sum[:] = 0.0
+
+    # ------------------------------------------------------------------ the 3D chart
+    def _payload_axis(self, robot) -> np.ndarray:
+        """The last link's direction in the ``ee`` frame (:func:`spatial_link_axis`)."""
+        return spatial_link_axis(robot.model, ee_frame(robot.model, robot))
+
+    def _moment_parameters(self, base) -> tuple[list, list[str], np.ndarray, np.ndarray]:
+        """The links' first-moment parameters, their log names, their scale [kg m] (the
+        prior's and the bound's) and their rate's length [m]. ``"across-axes"``: two per
+        link across its joint's axis (:func:`spatial_moments`), each one's scale the link's
+        modelled augmented first moment |m_k c_k + M_beyond l_k| and its length the larger of
+        |c_k| and |l_k|; ``"along-links"``: one along each link but the last
+        (:func:`planar_moments`), its scale the link's modelled first moment along it
+        (:func:`link_moments`) and its length the link's."""
+        m, ids = base.model, base.arm_ids
+        if self.first_moments == "along-links":
+            n = base.n_arm
+            axes, lengths = link_axes(base, self.axis)
+            moments = link_moments(base, axes, lengths)[: n - 1]
+            names = [f"link{k + 1}_ds" for k in range(n - 1)]
+            return planar_moments(axes), names, moments, lengths[: n - 1]
+        moments, names = spatial_moments(m, ids)
+        masses = np.array([m.inertias[j].mass for j in ids])
+        beyond = np.concatenate((np.cumsum(masses[::-1])[::-1][1:], [0.0]))
+        ee = m.frames[base.ee_frame]
+        scale, reach = [], []
+        for k, j in enumerate(ids):
+            nxt = (m.jointPlacements[ids[k + 1]].translation if k + 1 < len(ids)
+                   else ee.placement.translation)  # fmt: skip
+            lever = m.inertias[j].lever
+            scale.append(np.linalg.norm(masses[k] * lever + beyond[k] * nxt))
+            reach.append(max(np.linalg.norm(lever), np.linalg.norm(nxt)))
+        ks = [k for k, _ in moments]
+        return moments, names, np.array(scale)[ks], np.array(reach)[ks]
+
+    def _torque_rows(self, base) -> np.ndarray:
+        """Pinocchio's velocity indices of the pitch and the arm joints (the chart's)."""
+        ch = base.chart
+        return np.concatenate(([ch.iv_pitch], ch.iv_arm)).astype(np.int64)
+
+    def _configure(self, qr: np.ndarray, vr: np.ndarray) -> None:
+        """Pinocchio's q, S nu and S a (``self._q``, ``_v``, ``_a``): at the window's mean
+        chart and rates (``"window"``; ``qr`` and ``vr``, the window's last, serve the gate)
+        or at the tick's (``"tick"``), with the window's mean acceleration ``self._ar``."""
+        ch = self._base.chart
+        if self._windowed:
+            qr, vr = self._c_mean, self._nu_mean
+        ch.q(qr, self._q)
+        ch.v(vr, self._v)
+        ch.v(self._ar, self._a)
+
+    def _model_written(self) -> None:
+        """Both models (the free-flyer twin too) take the inertias; the masses follow."""
+        self._robot.inertias_changed()
 
     # ------------------------------------------------------------------ per tick
     def update(self, qr: np.ndarray, vr: np.ndarray, signals: EstimatorInput) -> bool:
-        """Every ``period`` ticks, when the robot is quasi-static: one least-squares update;
-        True when a new estimate was written into the model."""
+        """Every ``period`` ticks, when the robot is quasi-static: one least-squares update
+        (``"window"``: on the means of the window's torques, chart and rates, summed here
+        every tick); True when a new estimate was written into the model."""
         self._tick += 1
-        if self._tick < self.config.period:
+        if self._windowed:
+            if not _window_state(signals.tau_w, signals.tau_arm, qr, vr, self._tick,
+                                 self.config.period, self._sum, self._means):  # fmt: skip
+                return False
+            mean = self._mean
+            mean.tau_w = -float(self._tau_mean[0])
+            mean.tau_arm[:] = self._tau_mean[1:]
+            signals = mean
+        elif self._tick < self.config.period:
             return False
         self._tick = 0
         return self._update(qr, vr, signals)
@@ -219,7 +318,7 @@ class InertialRLS(PlanarInertialChart, Estimator):
         c = self.config
         inv_T = 1.0 / (c.period * self.dt)
         self._ar_prev[:] = self._ar
-        quiet = _gate(vr, self._v_prev, self._ar, inv_T, self._gate_lever(), c.max_rate,
+        quiet = _gate(vr, self._v_prev, self._ar, inv_T, 1.0, c.max_rate,
                       c.max_joint_accel, c.max_base_accel)  # fmt: skip
         _track_noise(self._ar, self._ar_prev, self._pitch_rate, self._pitch_noise,
                      1.0 / c.accel_change_memory)  # fmt: skip
@@ -420,102 +519,3 @@ def spatial_moments(model: pin.Model, arm_ids) -> tuple[list, list[str]]:
             out.append((k, e))
             names.append(f"link{k + 1}_ds{a}")
     return out, names
-
-
-@register_estimator("inertial-rls", robots=("spatial",))
-class SpatialInertialRLS(InertialRLS):
-    """The link masses, first moments, payload and body moment of a 3D robot
-    (:class:`~twmm_wbc.control.inertial_estimation.InertialRLS`, the same least squares, gates,
-    bounds, rates and writing), with the 3D chart as the measurement's source and, per link, the two
-    first moments across its joint's axis (:func:`spatial_moments`); :meth:`update` takes the
-    chart ``c`` and the rates ``nu`` [m, rad; m/s, rad/s]. The torques are the window's means
-    (as :class:`SpatialPayloadRLS`'s), and the model's torques are taken at the window's mean
-    chart and rates, the state that mean torque held: at the window's end state, the Z1's
-    exp1 sine (joint 2 at 0.13 rad/s) read 0.03 N m of gravity change on joint 2 and the
-    pitch as a model error, and the nominal robot learnt 30 g on links 2 and 3."""
-
-    #: nu = (v, dpsi, dq0, dq_arm): the pitch rate is nu[2]
-    _pitch_rate = 2
-    #: the pitch acceleration's error weighted out (the Z1 study's noisy pitch:
-    #: docs/inertial-estimation.md)
-    _weigh_pitch_accel = True
-
-    def bind(self, robot) -> None:
-        """Estimate the errors of the 3D ``robot`` (changed in place, see
-        :meth:`InertialRLS.bind`)."""
-        super().bind(robot)
-        n = robot.n_arm
-        #: the window's sums of the applied torques (pitch row, arm), the chart and the
-        #: rates, and their means (views of the means: the torques, chart and rates)
-        self._sum = np.zeros(1 + n + robot.nc + robot.n)
-        self._means = np.zeros_like(self._sum)
-        self._tau_mean = self._means[: 1 + n]
-        self._c_mean = self._means[1 + n : 1 + n + robot.nc]
-        self._nu_mean = self._means[1 + n + robot.nc :]
-        self._mean = EstimatorInput(np.zeros(n), np.zeros(n), n)
-
-    def _clear(self) -> None:
-        super()._clear()
-        if hasattr(self, "_sum"):
-            self._sum[:] = 0.0
-
-    def _payload_axis(self, robot) -> np.ndarray:
-        """The last link's direction in the ``ee`` frame (:func:`spatial_link_axis`)."""
-        return spatial_link_axis(robot.model, ee_frame(robot.model, robot))
-
-    def _moment_parameters(self, base) -> tuple[list, list[str], np.ndarray, np.ndarray]:
-        """Two first moments per link across its joint's axis (:func:`spatial_moments`);
-        each one's scale is the link's modelled augmented first moment |m_k c_k + M_beyond
-        l_k| [kg m], and its rate's length the larger of |c_k| and |l_k| [m]."""
-        m, ids = base.model, base.arm_ids
-        moments, names = spatial_moments(m, ids)
-        masses = np.array([m.inertias[j].mass for j in ids])
-        beyond = np.concatenate((np.cumsum(masses[::-1])[::-1][1:], [0.0]))
-        ee = m.frames[base.ee_frame]
-        scale, reach = [], []
-        for k, j in enumerate(ids):
-            nxt = (m.jointPlacements[ids[k + 1]].translation if k + 1 < len(ids)
-                   else ee.placement.translation)  # fmt: skip
-            lever = m.inertias[j].lever
-            scale.append(np.linalg.norm(masses[k] * lever + beyond[k] * nxt))
-            reach.append(max(np.linalg.norm(lever), np.linalg.norm(nxt)))
-        ks = [k for k, _ in moments]
-        return moments, names, np.array(scale)[ks], np.array(reach)[ks]
-
-    def _torque_rows(self, base) -> np.ndarray:
-        """Pinocchio's velocity indices of the pitch and the arm joints (the chart's)."""
-        ch = base.chart
-        return np.concatenate(([ch.iv_pitch], ch.iv_arm)).astype(np.int64)
-
-    def _rates(self, meas) -> np.ndarray:
-        """The rates nu = (v, dpsi, dq0, dq_arm) of a :class:`SpatialState`."""
-        return meas.rates()
-
-    def _gate_lever(self) -> float:
-        """nu[0] is the base's speed v [m/s] already."""
-        return 1.0
-
-    def _configure(self, qr: np.ndarray, vr: np.ndarray) -> None:
-        """Pinocchio's q, S nu and S a at the window's mean chart and rates (``qr`` and
-        ``vr``, the window's last, serve the gate) and its mean acceleration."""
-        ch = self._base.chart
-        ch.q(self._c_mean, self._q)
-        ch.v(self._nu_mean, self._v)
-        ch.v(self._ar, self._a)
-
-    def _model_written(self) -> None:
-        """Both models (the free-flyer twin too) take the inertias; the masses follow."""
-        self._robot.inertias_changed()
-
-    def update(self, qr: np.ndarray, vr: np.ndarray, signals: EstimatorInput) -> bool:
-        """Add the last tick's torques (the pitch row's -tau_w, the arm's) to the window's
-        sum; every ``period`` ticks, one update on their mean (:meth:`InertialRLS.update`)."""
-        self._tick += 1
-        if not _window_state(signals.tau_w, signals.tau_arm, qr, vr, self._tick,
-                             self.config.period, self._sum, self._means):  # fmt: skip
-            return False
-        self._tick = 0
-        mean = self._mean
-        mean.tau_w = -float(self._tau_mean[0])
-        mean.tau_arm[:] = self._tau_mean[1:]
-        return self._update(qr, vr, mean)

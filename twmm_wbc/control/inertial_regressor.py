@@ -1,6 +1,6 @@
 """The inertial estimator's regressor: the gravity torques per unit of each parameter it learns.
 
-Every parameter of :class:`~twmm_wbc.control.inertial_estimation.InertialRLS` (a mass per arm
+Every parameter of :class:`~twmm_wbc.control.inertial_estimation.SpatialInertialRLS` (a mass per arm
 link at its modelled CoM, the payload's mass and first moment, the body's first moment, a first
 moment along each link) enters the gravity torques linearly. A mass dm at a point p of link k
 adds dm g J_p,z(q) to the generalized gravity (Pinocchio's sign, tau = M a + h); a first moment
@@ -18,6 +18,7 @@ __all__ = [
     "Moments",
     "inertial_regressor",
     "link_axes",
+    "link_moments",
     "mapped_regressor",
     "planar_moments",
     "regressor_map",
@@ -29,8 +30,8 @@ def link_axes(robot, axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     the ``ee`` frame), in the link's joint frame.
 
     Args:
-        robot: a :class:`~twmm_wbc.robot.planar.PlanarRobot`; axis: the last link's direction in the
-            ``ee`` frame (:func:`~twmm_wbc.control.payload_regressor.payload_axis`).
+        robot: a :class:`~twmm_wbc.Robot`; axis: the last link's direction in the ``ee``
+            frame (:func:`~twmm_wbc.control.payload_regressor.spatial_link_axis`).
 
     Returns:
         (n_arm x 3 unit vectors, n_arm lengths [m]).
@@ -41,6 +42,18 @@ def link_axes(robot, axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     vecs.append(np.linalg.norm(ee.translation) * (ee.rotation @ axis))
     lengths = np.array([np.linalg.norm(v) for v in vecs])
     return np.array([v / n for v, n in zip(vecs, lengths, strict=True)]), lengths
+
+
+def link_moments(robot, axes: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """Each link's modelled first moment along it about its joint [kg m]: its own mass times
+    its CoM along it, and the mass beyond it times its length (:func:`link_axes`'s ``axes``
+    and ``lengths``)."""
+    m, ids = robot.model, robot.arm_ids
+    masses = np.array([m.inertias[j].mass for j in ids])
+    own = np.array([m.inertias[j].mass * (m.inertias[j].lever @ u)
+                    for j, u in zip(ids, axes, strict=True)])  # fmt: skip
+    beyond = np.concatenate((np.cumsum(masses[::-1])[::-1][1:], [0.0]))
+    return np.abs(own + beyond * lengths)
 
 
 def planar_moments(axes: np.ndarray) -> list:
@@ -62,8 +75,8 @@ def regressor_map(robot, axis: np.ndarray, moments: Moments) -> np.ndarray:
     ``axis``, the body's along the pitch joint's x and z.
 
     Args:
-        robot: the nominal robot (a :class:`~twmm_wbc.robot.planar.PlanarRobot` or a 3D
-            :class:`~twmm_wbc.Robot`); axis: the payload offset's direction in the ``ee``
+        robot: the nominal 3D robot (a :class:`~twmm_wbc.Robot`); axis: the payload
+            offset's direction in the ``ee``
             frame (unit vector); moments: the links' first-moment parameters, (link index,
             unit vector in its joint frame) each.
 
@@ -120,14 +133,13 @@ def inertial_regressor(robot, q: np.ndarray, axis: np.ndarray, axes: np.ndarray 
     Pinocchio's joint torque regressor at rest times :func:`regressor_map`.
 
     Args:
-        robot: the nominal robot (a :class:`~twmm_wbc.robot.planar.PlanarRobot` or a
-            3D :class:`~twmm_wbc.Robot`; its data's kinematics are
+        robot: the nominal 3D robot (a :class:`~twmm_wbc.Robot`; its data's kinematics are
             overwritten); q: its Pinocchio configuration.
         axis: the payload offset's direction in the ``ee`` frame (unit vector).
         axes: the links' directions in their joint frames (:func:`link_axes`; used when
             ``moments`` is None).
         out: the (1 + n_arm) x (n_arm + 4 + len(moments)) result; rows pitch, q1..qn.
-        rows: the velocity indices of those rows (None: from a planar ``robot``).
+        rows: the velocity indices of those rows (None: the chart's pitch and arm).
         moments: the links' first-moment parameters, (link index, unit vector in its joint
             frame) each (None: :func:`planar_moments` of ``axes``).
 
@@ -135,7 +147,7 @@ def inertial_regressor(robot, q: np.ndarray, axis: np.ndarray, axes: np.ndarray 
         ``out``.
     """
     if rows is None:
-        rows = np.concatenate(([robot.idx_pitch], robot.idx_arm))
+        rows = np.concatenate(([robot.chart.iv_pitch], robot.chart.iv_arm))
     if moments is None:
         moments = planar_moments(axes)
     return mapped_regressor(robot, q, regressor_map(robot, axis, moments), rows, out)

@@ -1,6 +1,6 @@
 """The inertial estimator's compiled steps: its two window gates (the pitch acceleration's
 tracked noise, the arm accelerations' steadiness) and its weighted least-squares update in
-information form (:class:`~twmm_wbc.control.inertial_estimation.InertialRLS`)."""
+information form (:class:`~twmm_wbc.control.inertial_estimation.SpatialInertialRLS`)."""
 
 from __future__ import annotations
 
