@@ -183,10 +183,12 @@ PINNED_INERTIAL = json.loads(
 
 
 def test_the_inertial_estimator_on_the_planar_robot_is_the_planar_controllers(monkeypatch):
-    """The planar-model estimator "inertial-rls" runs on the paper robot driven through its
-    sagittal view (on its own planar copy, the 3D model taking its estimate): with a model
+    """The estimator "inertial-rls" on the paper robot driven through its sagittal view, the
+    one estimator on the controller's 3D model with the paper robot's settings (the last
+    tick's torques, no pitch-acceleration weighting, one first moment along each link but the
+    last): with a model
     error, the run's metrics and the estimate it applied equal the planar controller's of
-    before the one controller (pinned) to rounding (2e-11 relative, 6e-12 kg measured). The
+    before the one controller (pinned) to rounding (1.8e-11 relative, 5.4e-12 kg measured). The
     pinned run learnt from the controller's start; the estimator now leaves its first windows
     out by default (``learn_after``), so this run learns from the start as that one did."""
     from twmm_wbc.control.inertial_estimation import InertialRLSConfig
