@@ -204,9 +204,10 @@ def test_a_measurement_of_the_wrong_size_is_named(ctrl, table4):
 
 
 def test_the_inertial_estimator_is_the_one_estimator_on_the_controllers_model(robot, table4):
-    """ "inertial-rls" on the planar robot: the one estimator, bound to the controller's 3D
-    model, with the paper robot's settings (the last tick's torques, no pitch-acceleration
-    weighting, one first moment along each link but the last); on a 3D robot the same name
+    """The estimator "inertial-rls" on the planar robot is the one estimator, bound to the
+    controller's 3D model, with the paper robot's settings (the last tick's torques, no
+    pitch-acceleration weighting, one first moment along each link but the last); on a 3D
+    robot the same name
     builds it with the 3D robot's."""
     c = Controller(robot, estimator="inertial-rls")
     assert type(c.estimator).__name__ == "SpatialInertialRLS" and c.estimator._robot is c.robot
