@@ -213,3 +213,29 @@ def test_task_rows_are_the_choice_or_what_the_arm_can_move():
     assert task_rows(paper, "auto") == (0, 2)
     assert task_rows(spatial_robot("z1"), "auto") == (0, 1, 2)
     assert task_rows(spatial_robot("panda"), "auto") == (0, 1, 2)
+
+
+def test_the_arm_task_interface_on_a_sagittal_view_is_the_task_on_the_3d_cog():
+    """``reset(terms, meas)`` and ``accelerations(terms, qr, vr, cmd)`` (the ArmTask interface,
+    on the paper robot's planar terms: the x, z rows) give what ``reset(cog, q)`` and ``step``
+    give on the 3D model's CoG; a task with the y row refuses a sagittal view."""
+    robot = load_robot()
+    planar = robot.planar
+    q, q0 = np.radians([-30.0, 88.0, 55.0]), 0.05
+    dq, dq0 = np.array([0.2, -0.1, 0.3]), 0.1
+    qr, vr = np.array([0.0, q0, *q]), np.array([0.0, dq0, *dq])
+    c, nu = np.array([0.0, 0.0, 0.0, q0, 0.0, 0.0, *q]), np.array([0.0, 0.0, dq0, *dq])
+    sag, spatial = SpatialCoGTask(3, (0, 2)), SpatialCoGTask(3, (0, 2))
+    terms = planar.terms(qr, vr)
+    cog = robot.arm_cog(c, nu)
+    sag.reset(terms, State.planar(q0=q0, q=q, dq=dq, dq0=dq0))
+    spatial.reset(cog, q)
+    np.testing.assert_allclose(sag.hold, spatial.hold, rtol=0.0, atol=1e-12)
+    cmd = Command(dx_cog=0.01, ddz_cog=0.05)
+    got = sag.accelerations(terms, qr, vr, cmd).copy()
+    spatial.set_command(cmd)
+    want = spatial.step(cog, qr[1:], vr[1:])
+    np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-9)
+    np.testing.assert_array_equal(sag.cog_command(), sag.cog3[[0, 2]])
+    with pytest.raises(TwmmInputError, match="y row"):
+        SpatialCoGTask(3, (0, 1, 2)).accelerations(terms, qr, vr, cmd)

@@ -514,3 +514,28 @@ def test_the_screen_and_load_tick_repairs_bad_samples_as_the_general_path():
 
     user = UserGuardController(robot, arm_task="cog")
     assert user.compiled and not user._screen_loads
+
+
+@pytest.mark.parametrize("arm_task", ["cog", "cog-qp"])
+def test_a_shipped_arm_task_object_goes_where_its_name_does(arm_task):
+    """The shipped 3D CoG tasks are ArmTasks: ``Controller(arm_task=<the task object>)`` is the
+    controller of its name (the compiled tick chosen, the same torques bit for bit)."""
+    from twmm_wbc.control.interfaces import ArmTask
+
+    robot, q = robot_and_posture("z1")
+    by_name = Controller(robot, arm_task=arm_task)
+    task = type(by_name.arm_task).from_config(by_name.robot, by_name.config)
+    assert isinstance(task, ArmTask) and task.name == arm_task
+    by_obj = Controller(robot, arm_task=task)
+    assert by_obj.arm_task is task and by_obj.compiled and by_name.compiled
+    state0 = SpatialState(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(robot.n_arm))
+    plant = Plant3D(robot)
+    plant.reset(state0)
+    by_name.reset(state0)
+    by_obj.reset(state0)
+    for k in range(500):
+        cmd = Command(v=0.2, w=0.2, dx_cog=0.02 * math.sin(0.01 * k))
+        a, b = by_name.step(plant.state, cmd), by_obj.step(plant.state, cmd)
+        assert (a.tau_r, a.tau_l, *a.tau_arm) == (b.tau_r, b.tau_l, *b.tau_arm)
+        plant.step(a)
+    assert not by_name.fallen

@@ -290,6 +290,8 @@ class SpatialQPCoGTask(JointLimitQP, SpatialCoGTask):
             loading the task onto the passive joint, which nothing actuates.
     """
 
+    name = "cog-qp"
+
     def __init__(
         self,
         robot,

@@ -50,6 +50,7 @@ from .cog_kernels import (
     workspace_command,
     wpi_solve,
 )
+from .interfaces import ArmTask
 from .observers import TAU_PREV, DisturbanceObserver
 from .registry import register_arm_task
 
@@ -290,9 +291,27 @@ def _field(cmd, name: str) -> float | None:
     return as_scalar(f"command.{name}", value)
 
 
+class _CoG3:
+    """A sagittal CoG's terms (x, z rows: pos, vel, J over (q0, arm), dJdq) as 3 rows, the y
+    row zero."""
+
+    def __init__(self, cog):
+        J = np.asarray(cog.J)
+        self.pos, self.vel, self.dJdq = (np.array([x[0], 0.0, x[1]])
+                                         for x in (cog.pos, cog.vel, cog.dJdq))  # fmt: skip
+        self.J = np.zeros((3, J.shape[1]))
+        self.J[[0, 2]] = J
+
+
 @register_arm_task("cog", robots=("spatial",))
-class SpatialCoGTask(KeptArrays):
+class SpatialCoGTask(KeptArrays, ArmTask):
     """The 3D CoG task (module docstring): joint accelerations over (q0, arm) per tick.
+
+    An :class:`~twmm_wbc.control.interfaces.ArmTask`: an instance goes where its name does
+    (``Controller(robot, arm_task=SpatialCoGTask.from_config(robot, config))``). The controller
+    drives it on the 3D CoG (:meth:`reset` with the CoG terms, :meth:`step`);
+    :meth:`accelerations` (and :meth:`reset` given the terms and a State) is the interface's
+    entry on a sagittal view's reduced state and terms, whose CoG has the x and z rows only.
 
     Args:
         n_arm: number of arm joints; rows: the task's rows of (x, y, z), e.g. (0, 2) or
@@ -306,6 +325,7 @@ class SpatialCoGTask(KeptArrays):
                        out="_out", hold="hold", cog3="cog3", limits="limits",
                        w_nom="w_nom")  # fmt: skip
 
+    name = "cog"
     #: the Command fields a task may read (an instance reads those of its rows)
     command_fields = frozenset(f"{p}{a}_cog" for a in "xyz" for p in ("", "d", "dd"))
 
@@ -391,9 +411,13 @@ class SpatialCoGTask(KeptArrays):
         m = self.m
         return float(self._cmd[m]), float(self._cmd[2 * m])
 
-    def reset(self, cog, q_arm: np.ndarray) -> None:
+    def reset(self, cog, q_arm) -> None:
         """Hold the CoG of ``cog`` (a :class:`~twmm_wbc.robot.robot.SpatialCoG`) and the
-        posture ``q_arm`` [rad]; start the workspace DOB at the CoG velocity."""
+        posture ``q_arm`` [rad]; start the workspace DOB at the CoG velocity. Given a sagittal
+        view's terms and a :class:`~twmm_wbc.robot.state.State` (the ArmTask interface's
+        ``reset(terms, meas)``): the x, z rows of ``terms.cog`` and the measured posture."""
+        if hasattr(q_arm, "q0"):  # (terms, meas): the interface's call
+            cog, q_arm = self._sagittal_cog(cog.cog), q_arm.q
         self.hold[:] = cog.pos
         self.cog3[:] = cog.pos
         self.posture[:] = q_arm
@@ -450,6 +474,29 @@ class SpatialCoGTask(KeptArrays):
         except AttributeError:  # a command without the y fields
             return all(getattr(cmd, f"{p}{a}_cog", None) is None for p in ("", "d", "dd")
                        for a in _AXES)  # fmt: skip
+
+    def accelerations(self, terms, qr: np.ndarray, vr: np.ndarray, cmd) -> np.ndarray:
+        """The ArmTask interface's tick on a sagittal view: the command read
+        (:meth:`set_command`), then :meth:`step` on the x, z rows of ``terms.cog`` at the
+        reduced state ``qr``, ``vr`` (theta_w, q0, arm) [rad, rad/s]."""
+        self.set_command(cmd)
+        return self.step(self._sagittal_cog(terms.cog), qr[1:], vr[1:])
+
+    def _sagittal_cog(self, cog) -> _CoG3:
+        """The 3-row CoG terms of a sagittal CoG (x, z rows; y none).
+
+        Raises:
+            TwmmInputError: the task holds the y row, which a sagittal view has not.
+        """
+        if 1 in self.rows:
+            raise TwmmInputError(
+                "arm task: a CoG task with the y row runs on the 3D CoG, not a sagittal view's"
+            )
+        return _CoG3(cog)
+
+    def cog_command(self) -> np.ndarray:
+        """The arm-CoG command (x, z) of the last tick [m]."""
+        return self.cog3[[0, 2]]
 
     def step(self, cog, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Joint accelerations over (q0, arm) [rad/s^2] (a buffer, overwritten next tick).
