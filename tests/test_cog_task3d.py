@@ -1,13 +1,16 @@
-"""The 3D CoG task: the planar task as its 2-row case, the closed-form 3-row solve."""
+"""The CoG task: the paper's planar task (its NumPy oracle) as its 2-row case, the closed-form
+3-row solve."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 from control3d_helpers import robot_and_posture
+from oracles import CoGTaskOracle
 from spatial_helpers import spatial_robot
 
 from twmm_wbc import load_robot
+from twmm_wbc.control.cog_kernels import check_solvable
 from twmm_wbc.control.cog_task import (
     TASK_ROWS,
     SpatialCoGGains,
@@ -18,18 +21,18 @@ from twmm_wbc.control.cog_task import (
 from twmm_wbc.control.command import Command
 from twmm_wbc.control.controller import Controller
 from twmm_wbc.control.observers import D_HAT
-from twmm_wbc.control.planar_cog_task import CoGTask, check_solvable
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.robot.state import State
 from twmm_wbc.sim.plant.exact import Plant3D
 
 
 def test_two_rows_give_the_planar_tasks_accelerations():
-    """The paper's robot in 3D, the x and z rows: the same joint accelerations as the planar
-    CoGTask on the planar model, tick after tick (workspace DOB and null space included)."""
+    """The paper's robot in 3D, the x and z rows: the same joint accelerations as the paper's
+    planar task (the NumPy oracle of eq. 46-54) on the planar model's CoG terms, tick after tick
+    (workspace DOB and null space included)."""
     planar, spatial = load_robot().planar, spatial_robot("paper")
     rng = np.random.default_rng(3)
-    p_task = CoGTask(3)
+    p_task = CoGTaskOracle()
     s_task = SpatialCoGTask(3, (0, 2))
     assert s_task.null == "manipulability"
     q = np.radians([-30.0, 88.0, 55.0])
@@ -47,15 +50,15 @@ def test_two_rows_give_the_planar_tasks_accelerations():
         cog3 = spatial.arm_cog(c, nu)
         np.testing.assert_allclose(cog3.pos[[0, 2]], terms.cog.pos, atol=1e-12)
         if first:  # both hold the CoG at "reset"
-            p_task.reset(terms)
+            p_task.reset(terms.cog.vel)
             s_task.reset(cog3, q)
             first = False
         cmd = np.array([0.05, 0.4, 0.01, -0.02, 0.3, 0.1])
-        want = p_task.step(terms.cog, qr, vr, cmd)
+        want = p_task.step(terms.cog, vr[1:], cmd)
         s_task._cmd[:] = cmd
         got = s_task.step(cog3, np.concatenate(([q0], q)), nu[2:])
         np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
-        np.testing.assert_allclose(s_task.wdob.d_hat, p_task.wdob.d_hat, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(s_task.wdob.d_hat, p_task.d_hat, rtol=1e-9, atol=1e-9)
 
 
 def test_three_row_solve_is_the_weighted_pseudo_inverse():
@@ -210,3 +213,29 @@ def test_task_rows_are_the_choice_or_what_the_arm_can_move():
     assert task_rows(paper, "auto") == (0, 2)
     assert task_rows(spatial_robot("z1"), "auto") == (0, 1, 2)
     assert task_rows(spatial_robot("panda"), "auto") == (0, 1, 2)
+
+
+def test_the_arm_task_interface_on_a_sagittal_view_is_the_task_on_the_3d_cog():
+    """``reset(terms, meas)`` and ``accelerations(terms, qr, vr, cmd)`` (the ArmTask interface,
+    on the paper robot's planar terms: the x, z rows) give what ``reset(cog, q)`` and ``step``
+    give on the 3D model's CoG; a task with the y row refuses a sagittal view."""
+    robot = load_robot()
+    planar = robot.planar
+    q, q0 = np.radians([-30.0, 88.0, 55.0]), 0.05
+    dq, dq0 = np.array([0.2, -0.1, 0.3]), 0.1
+    qr, vr = np.array([0.0, q0, *q]), np.array([0.0, dq0, *dq])
+    c, nu = np.array([0.0, 0.0, 0.0, q0, 0.0, 0.0, *q]), np.array([0.0, 0.0, dq0, *dq])
+    sag, spatial = SpatialCoGTask(3, (0, 2)), SpatialCoGTask(3, (0, 2))
+    terms = planar.terms(qr, vr)
+    cog = robot.arm_cog(c, nu)
+    sag.reset(terms, State.planar(q0=q0, q=q, dq=dq, dq0=dq0))
+    spatial.reset(cog, q)
+    np.testing.assert_allclose(sag.hold, spatial.hold, rtol=0.0, atol=1e-12)
+    cmd = Command(dx_cog=0.01, ddz_cog=0.05)
+    got = sag.accelerations(terms, qr, vr, cmd).copy()
+    spatial.set_command(cmd)
+    want = spatial.step(cog, qr[1:], vr[1:])
+    np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-9)
+    np.testing.assert_array_equal(sag.cog_command(), sag.cog3[[0, 2]])
+    with pytest.raises(TwmmInputError, match="y row"):
+        SpatialCoGTask(3, (0, 1, 2)).accelerations(terms, qr, vr, cmd)

@@ -151,10 +151,11 @@ PINNED_VELOCITY_ESTIMATOR = json.loads(
 
 @pytest.mark.parametrize(("arm_task", "payload"), [("hold", 0.0), ("cog", 0.3)])
 def test_velocity_mode_with_the_payload_estimator_is_the_planar_controllers(arm_task, payload):
-    """With the default estimator ("auto": payload-rls, the planar kind on the paper robot,
-    learning in velocity mode), velocity mode on the planar robot is the planar controller's
-    run (pinned): the held arm without a payload (the model kept: no estimate applied) and the
-    CoG task with 0.3 kg at the end effector (learnt, 0.302 kg at the end), to rounding (2e-14
+    """With the default estimator ("auto": payload-rls, the one estimator on the controller's
+    3D model with the paper robot's "tick" measurement, learning in velocity mode), velocity
+    mode on the planar robot is the planar controller's run (pinned, its planar PayloadRLS):
+    the held arm without a payload (the model kept: no estimate applied) and the CoG task with
+    0.3 kg at the end effector (learnt, 0.302 kg at the end), to rounding (1.3e-14 and 2.1e-14
     measured)."""
     got = _velocity_run(arm_task, "auto", payload)
     want = np.array(PINNED_VELOCITY_ESTIMATOR[arm_task])
@@ -183,10 +184,12 @@ PINNED_INERTIAL = json.loads(
 
 
 def test_the_inertial_estimator_on_the_planar_robot_is_the_planar_controllers():
-    """The planar-model estimator "inertial-rls" runs on the paper robot driven through its
-    sagittal view (on its own planar copy, the 3D model taking its estimate): with a model
+    """The estimator "inertial-rls" on the paper robot driven through its sagittal view, the
+    one estimator on the controller's 3D model with the paper robot's settings (the last
+    tick's torques, no pitch-acceleration weighting, one first moment along each link but the
+    last): with a model
     error, the run's metrics and the estimate it applied equal the planar controller's of
-    before the one controller (pinned) to rounding (2e-11 relative, 6e-12 kg measured). The
+    before the one controller (pinned) to rounding (1.8e-11 relative, 5.4e-12 kg measured). The
     pinned run learnt from the controller's start; the estimator now leaves its first windows
     out by default (``learn_after``), so this run learns from the start as that one did."""
     from twmm_wbc.control.inertial_estimation import InertialRLSConfig

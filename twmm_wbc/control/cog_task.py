@@ -1,19 +1,20 @@
 # Long file: the 3D CoG task's kernels beside the one class that calls them.
-"""The CoG task in 3D: the arm moves its CoG (x, y, z) in the vehicle frame, pitch weighted out.
+"""Arm task ``"cog"``: the arm moves its CoG (x, y, z) in the vehicle frame, pitch weighted out.
 
-The planar task of :mod:`twmm_wbc.control.planar_cog_task` on m rows of the arm CoG's 3 x (1 + n)
-Jacobian (:meth:`~twmm_wbc.robot.robot.Robot.arm_cog`): m = 3 for a spatial arm, m = 2 (the x
-and z rows) for an arm whose joints all turn about the pitch axis, such as the paper's, whose
-CoG cannot move sideways (its y row is zero, and J W^-1 J^T of the three rows singular):
+The paper's CoG task (its kernels: :mod:`twmm_wbc.control.cog_kernels`) on m rows of the arm
+CoG's 3 x (1 + n) Jacobian (:meth:`~twmm_wbc.robot.robot.Robot.arm_cog`): m = 3 for a spatial
+arm, m = 2 (the x and z rows) for an arm whose joints all turn about the pitch axis, such as
+the paper's, whose CoG cannot move sideways (its y row is zero, and J W^-1 J^T of the three
+rows singular):
 
     q_ddot_ref = J+ (x_ddot_ref - J_dot q_dot) + (I - J+ J) q_ddot_null          (eq. 46)
 
 with J+ = W^-1 J^T (J W^-1 J^T)^-1 (eq. 47), W = diag(w11, 1..1) (eq. 48), the workspace PD of
-eq. 50 and the workspace DOB, all by the planar kernels (one implementation, generic in m). The
-m x m inverse is closed form: the planar 2 x 2 kernel for m = 2, the adjugate for m = 3. The
-null-space term is the planar manipulability gradient (eq. 51, 54; its analytic Hessian holds
-only for a planar chain) for m = 2, else a joint posture: q_ddot_null = k_post (q_post - q) -
-k_nv dq, the posture the one at reset.
+eq. 50 and the workspace DOB, all by the kernels of :mod:`twmm_wbc.control.cog_kernels` (one
+implementation, generic in m). The m x m inverse is closed form: the 2 x 2 kernel for m = 2,
+the adjugate for m = 3. The null-space term is the planar manipulability gradient (eq. 51, 54;
+its analytic Hessian holds only for a planar chain) for m = 2, else a joint posture:
+q_ddot_null = k_post (q_post - q) - k_nv dq, the posture the one at reset.
 
 Joint limits. A joint at its limit (within :data:`AT_LIMIT`) that the solution would drive
 further into it is locked for the tick: the task is solved again without it (its weight and
@@ -35,8 +36,7 @@ from ..compiled.jit import kernel
 from ..compiled.packed import KeptArrays, kept_arrays
 from ..errors import TwmmInputError
 from ..validation import as_scalar, as_vector, one_of, positive, positive_fields, positive_vector
-from .observers import TAU_PREV, DisturbanceObserver
-from .planar_cog_task import (
+from .cog_kernels import (
     DRIFT,
     KNP,
     PROJECT,
@@ -50,6 +50,8 @@ from .planar_cog_task import (
     workspace_command,
     wpi_solve,
 )
+from .interfaces import ArmTask
+from .observers import TAU_PREV, DisturbanceObserver
 from .registry import register_arm_task
 
 #: Null-space terms: the planar manipulability gradient (2 rows only) or a joint posture.
@@ -76,7 +78,7 @@ class SpatialCoGGains:
             planar 80, 20, 20 for the paper's arm).
         k_posture [1/s^2]: the posture term's stiffness (``null="posture"``).
         cutoff_workspace [rad/s]: workspace DOB (Table 4: 5).
-        project_null, drift: as :class:`~twmm_wbc.control.planar_cog_task.CoGGains`.
+        project_null, drift: as :class:`~twmm_wbc.control.cog_kernels.CoGGains`.
         null: "manipulability", "posture", or "auto" (manipulability with 2 rows, else
             posture).
         rows: "xz", "xyz" or "auto" (see the module docstring).
@@ -179,7 +181,7 @@ def lock_at_limits(limits, q, out, w_inv, qn):
 
 @kernel
 def wpi_solve_rows(J, w_inv, b, qn, project, out):
-    """:func:`wpi_solve3` for 3 rows, :func:`~twmm_wbc.control.planar_cog_task.wpi_solve` for 2.
+    """:func:`wpi_solve3` for 3 rows, :func:`~twmm_wbc.control.cog_kernels.wpi_solve` for 2.
     Returns det(A)."""
     if J.shape[0] == 3:
         return wpi_solve3(J, w_inv, b, qn, project, out)
@@ -190,17 +192,16 @@ def wpi_solve_rows(J, w_inv, b, qn, project, out):
 def wpi_tick3(gains, k_post, use_posture, cmd, pos, vel, J, dJdq, q, dq, w_inv, knv, posture,
               S, work, qn, out, limits, w_nom):  # fmt: skip
     """One tick of the m-row task (m = 2 or 3) in one call: eq. 50 + workspace DOB, the
-    null-space term (manipulability or posture), eq. 46-47 and the DOB's anti-windup, as the
-    planar :func:`~twmm_wbc.control.planar_cog_task.wpi_tick`. Returns (V, det); V is 0 with the
-    posture.
+    null-space term (manipulability or posture), eq. 46-47 and the DOB's anti-windup
+    (:mod:`twmm_wbc.control.cog_kernels`). Returns (V, det); V is 0 with the posture.
 
     At a joint limit (``limits``, module docstring "Joint limits"), a joint the solution
     drives further into it is locked (:func:`lock_at_limits`) and the task solved again
     without it: the workspace DOB is then told an acceleration the arm can make, and the
     weights ``w_inv`` of the tick (from ``w_nom``) lock it for the end-effector task too.
 
-    Args: gains packed as the planar task's; cmd = positions, rates, accelerations of the m
-    rows; q, dq: angles and rates over (q0, arm)."""
+    Args: gains packed as :data:`~twmm_wbc.control.cog_kernels.KP`..; cmd = positions, rates,
+    accelerations of the m rows; q, dq: angles and rates over (q0, arm)."""
     drift = gains[DRIFT] != 0.0
     workspace_command(gains, cmd, pos, vel, S, work)
     V = 0.0
@@ -290,9 +291,27 @@ def _field(cmd, name: str) -> float | None:
     return as_scalar(f"command.{name}", value)
 
 
+class _CoG3:
+    """A sagittal CoG's terms (x, z rows: pos, vel, J over (q0, arm), dJdq) as 3 rows, the y
+    row zero."""
+
+    def __init__(self, cog):
+        J = np.asarray(cog.J)
+        self.pos, self.vel, self.dJdq = (np.array([x[0], 0.0, x[1]])
+                                         for x in (cog.pos, cog.vel, cog.dJdq))  # fmt: skip
+        self.J = np.zeros((3, J.shape[1]))
+        self.J[[0, 2]] = J
+
+
 @register_arm_task("cog", robots=("spatial",))
-class SpatialCoGTask(KeptArrays):
+class SpatialCoGTask(KeptArrays, ArmTask):
     """The 3D CoG task (module docstring): joint accelerations over (q0, arm) per tick.
+
+    An :class:`~twmm_wbc.control.interfaces.ArmTask`: an instance goes where its name does
+    (``Controller(robot, arm_task=SpatialCoGTask.from_config(robot, config))``). The controller
+    drives it on the 3D CoG (:meth:`reset` with the CoG terms, :meth:`step`);
+    :meth:`accelerations` (and :meth:`reset` given the terms and a State) is the interface's
+    entry on a sagittal view's reduced state and terms, whose CoG has the x and z rows only.
 
     Args:
         n_arm: number of arm joints; rows: the task's rows of (x, y, z), e.g. (0, 2) or
@@ -306,6 +325,7 @@ class SpatialCoGTask(KeptArrays):
                        out="_out", hold="hold", cog3="cog3", limits="limits",
                        w_nom="w_nom")  # fmt: skip
 
+    name = "cog"
     #: the Command fields a task may read (an instance reads those of its rows)
     command_fields = frozenset(f"{p}{a}_cog" for a in "xyz" for p in ("", "d", "dd"))
 
@@ -391,9 +411,13 @@ class SpatialCoGTask(KeptArrays):
         m = self.m
         return float(self._cmd[m]), float(self._cmd[2 * m])
 
-    def reset(self, cog, q_arm: np.ndarray) -> None:
+    def reset(self, cog, q_arm) -> None:
         """Hold the CoG of ``cog`` (a :class:`~twmm_wbc.robot.robot.SpatialCoG`) and the
-        posture ``q_arm`` [rad]; start the workspace DOB at the CoG velocity."""
+        posture ``q_arm`` [rad]; start the workspace DOB at the CoG velocity. Given a sagittal
+        view's terms and a :class:`~twmm_wbc.robot.state.State` (the ArmTask interface's
+        ``reset(terms, meas)``): the x, z rows of ``terms.cog`` and the measured posture."""
+        if hasattr(q_arm, "q0"):  # (terms, meas): the interface's call
+            cog, q_arm = self._sagittal_cog(cog.cog), q_arm.q
         self.hold[:] = cog.pos
         self.cog3[:] = cog.pos
         self.posture[:] = q_arm
@@ -450,6 +474,29 @@ class SpatialCoGTask(KeptArrays):
         except AttributeError:  # a command without the y fields
             return all(getattr(cmd, f"{p}{a}_cog", None) is None for p in ("", "d", "dd")
                        for a in _AXES)  # fmt: skip
+
+    def accelerations(self, terms, qr: np.ndarray, vr: np.ndarray, cmd) -> np.ndarray:
+        """The ArmTask interface's tick on a sagittal view: the command read
+        (:meth:`set_command`), then :meth:`step` on the x, z rows of ``terms.cog`` at the
+        reduced state ``qr``, ``vr`` (theta_w, q0, arm) [rad, rad/s]."""
+        self.set_command(cmd)
+        return self.step(self._sagittal_cog(terms.cog), qr[1:], vr[1:])
+
+    def _sagittal_cog(self, cog) -> _CoG3:
+        """The 3-row CoG terms of a sagittal CoG (x, z rows; y none).
+
+        Raises:
+            TwmmInputError: the task holds the y row, which a sagittal view has not.
+        """
+        if 1 in self.rows:
+            raise TwmmInputError(
+                "arm task: a CoG task with the y row runs on the 3D CoG, not a sagittal view's"
+            )
+        return _CoG3(cog)
+
+    def cog_command(self) -> np.ndarray:
+        """The arm-CoG command (x, z) of the last tick [m]."""
+        return self.cog3[[0, 2]]
 
     def step(self, cog, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Joint accelerations over (q0, arm) [rad/s^2] (a buffer, overwritten next tick).
