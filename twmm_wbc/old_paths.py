@@ -82,6 +82,7 @@ MOVED: dict[str, str] = {
     # their kernels and machinery where the one part has them
     "twmm_wbc.control.planar_cog_task": "twmm_wbc.control.cog_kernels",
     "twmm_wbc.control.planar_cog_qp": "twmm_wbc.control.cog_qp",
+    "twmm_wbc.control.planar_estimation": "twmm_wbc.control.estimation",
     # the compiled tick's machinery
     "twmm_wbc.compiled_tick": "twmm_wbc.compiled.tick",
     "twmm_wbc.ee_kernels": "twmm_wbc.compiled.ee_kernels",
