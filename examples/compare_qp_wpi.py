@@ -5,11 +5,11 @@ Two cases: the shipped joint limits, and a tightened limit that the pseudo-inver
 largest limit violation, pitch error, mean controller step, the QP's status over the ticks,
 the solver warnings) and writes it, with an overlay plot, into the output folder.
 
-The QP's status (optimal | soft | clipped, see ``twmm_wbc.control.cog_qp``) is counted tick by
-tick: the QP arm task runs as ``"cog-qp-counted"``, registered here, the shipped ``"cog-qp"``
-that counts its status every tick (a registered subclass: the controller's general path, not
-the compiled tick). The solvers' warnings (OSQP through qpsolvers warns when it does not
-converge and the task falls back) are recorded and counted instead of printed.
+The QP's status (optimal | soft | clipped, see ``twmm_wbc.control.cog_qp``) is counted tick
+by tick: the QP arm task is built here, from the same options the controller would build it from,
+and passed to the controller as an object, so the per-tick hook of the run can read it. The
+solvers' warnings (OSQP through qpsolvers warns when it does not converge and the task falls
+back) are recorded and counted instead of printed.
 
     python examples/compare_qp_wpi.py [--out DIR] [--quick]
 
@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import math
 import sys
 import time
@@ -28,17 +29,15 @@ from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import ClassVar
 
 import numpy as np
 
-from twmm_wbc import register_arm_task
-from twmm_wbc.control.cog_qp import SpatialQPCoGTask, cog_solver_variants
-from twmm_wbc.sim.run.experiments import (
-    RunResult,
-    build_robots,
-    run_scenario,
-)
+from twmm_wbc.control.cog_qp import cog_solver_variants
+from twmm_wbc.control.registry import ARM_TASKS
+from twmm_wbc.robot.robot import spatial_robot_of
+from twmm_wbc.sim.run.experiments import RunResult, build_robots, run_scenario
+from twmm_wbc.sim.run.setup import scenario_config
+from twmm_wbc.sim.scenario.overrides import with_controller
 from twmm_wbc.sim.scenario.parse import load_scenario
 
 TIGHT_UPPER = (math.radians(-15.0), math.radians(150.0), math.radians(150.0))
@@ -89,7 +88,7 @@ def counted_warnings() -> Iterator[Counter]:
     the warning's text is the news). Every ``UserWarning`` counts (the solvers' statuses),
     not only the first of each place; the other categories keep their filters (OSQP's
     PendingDeprecationWarning stays ignored)."""
-    counts: ClassVar[Counter] = Counter()
+    counts: Counter = Counter()
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always", UserWarning)
         try:
@@ -99,29 +98,25 @@ def counted_warnings() -> Iterator[Counter]:
 
 
 def run_case(scenario, options: dict, upper) -> Case:
-    """Run ``scenario`` with the CoG solver ``options`` and the position limit ``upper``
-    [rad] (None: the URDF's), counting the QP's status per tick and the solver warnings."""
-    options = dict(options, joint_upper=upper)
-    counts: ClassVar[Counter] = Counter()
+    """Run ``scenario`` with the CoG solver ``options`` (its ``[controller]`` keys) and the
+    position limit ``upper`` [rad] (None: the URDF's), counting the QP's status per tick and
+    the solver warnings."""
+    scenario = with_controller(scenario, options)  # the solver's [controller] keys
+    config = dataclasses.replace(scenario_config(scenario), joint_upper=upper)
+    counts: Counter = Counter()
+    on_tick = None
     if options.get("arm_task") == "cog-qp":
-        options["arm_task"] = "cog-qp-counted"
-    CountedQP.counts = counts
+        _, ctrl_robot = build_robots(scenario)  # the planar robot the controller drives
+        model = spatial_robot_of(ctrl_robot)  # its 3D model, the task's robot
+        task = ARM_TASKS.create("cog-qp", model, config, field="arm_task")
+        config = dataclasses.replace(config, arm_task=task)  # the controller uses this object
+
+        def on_tick(row: dict) -> None:
+            counts[task.status] += 1
+
     with counted_warnings() as warned:
-        result = run_scenario(scenario, **options)
+        result = run_scenario(scenario, on_tick=on_tick, config=config)
     return Case(result, counts, warned)
-
-
-@register_arm_task("cog-qp-counted", robots=("spatial",))
-class CountedQP(SpatialQPCoGTask):
-    """The arm task "cog-qp", counting its status (optimal | soft | clipped) every tick."""
-
-    #: the counts of the run in progress (set by :func:`run_case`)
-    counts: ClassVar[Counter] = Counter()
-
-    def limit(self, q: np.ndarray, dq: np.ndarray, target: np.ndarray) -> np.ndarray:
-        out = super().limit(q, dq, target)
-        self.counts[self.status] += 1
-        return out
 
 
 def status_text(statuses: Counter) -> str:
@@ -187,7 +182,7 @@ def plot(runs: dict[tuple[str, str], Case], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from twmm_wbc.sim.view.sagittal_plots import run_style
+    from twmm_wbc.sim.view.plots import run_style
 
     labels = sorted({k[0] for k in runs}, key=lambda s: s != "shipped limits")
     fig, axes = plt.subplots(2, len(labels), figsize=(6 * len(labels), 6), sharex=True)

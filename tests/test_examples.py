@@ -43,6 +43,7 @@ def test_compare_qp_wpi_quick_writes_into_its_out_folder(tmp_path):
     assert all(ln.rstrip().endswith(" -") for ln in rows if " wpi " in ln)  # no QP, no status
     qp_rows = [ln for ln in rows if " wpi " not in ln]
     assert all("optimal" in ln for ln in qp_rows)
+    assert not any("nan" in ln for ln in rows)  # every run's CoG error is measured (the QP's too)
     assert sorted(p.name for p in out.iterdir()) == ["compare_qp_wpi.png", "table.txt"]
     assert (out / "compare_qp_wpi.png").read_bytes()[:4] == b"\x89PNG"
     assert "QP status" in (out / "table.txt").read_text()
