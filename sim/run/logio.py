@@ -400,16 +400,6 @@ def claim_folder(path: Path, next_free: bool = True) -> Path:
         raise _all_taken(path)
 
 
-def make_staging_dir(out_dir: Path) -> Path:
-    """A hidden temporary folder beside ``out_dir`` (same file system, so it can be renamed
-    onto it), with the permissions a normal ``mkdir`` would give. Missing parent folders are
-    created (and left; :class:`Outputs` removes them on failure)."""
-    _mkdirs(out_dir.parent)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
-    _normal_permissions(tmp)
-    return tmp
-
-
 class Outputs:
     """The outputs of a run, staged beside their final places and renamed there at the end.
 

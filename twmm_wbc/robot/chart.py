@@ -119,13 +119,6 @@ class SpatialChart:
         config_rate(c, nu, self.R, self.W, out)
         return out
 
-    def nu_of(self, c_rate: np.ndarray) -> np.ndarray:
-        """The rates nu of a chart rate that rolls: (v, dpsi) from the wheels, the rest read."""
-        d = np.asarray(c_rate, dtype=float)
-        v = self.R * (d[4] + d[5]) / 2.0
-        dpsi = self.R * (d[4] - d[5]) / self.W
-        return np.concatenate(([v, dpsi, d[3]], d[6:]))
-
 
 def _vector(name: str, value, size: int) -> np.ndarray:
     """``value`` as a finite float vector of ``size``; errors name ``name``."""

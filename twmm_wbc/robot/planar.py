@@ -432,19 +432,6 @@ class PlanarRobot:
         out.qr, out.vr = qr, vr
         return out
 
-    def yaw_inertia(self, qr: np.ndarray) -> float:
-        """Inertia of the whole robot about the vertical axis through the axle [kg m^2]."""
-        m, d = self.model, self.data
-        pin.forwardKinematics(m, d, self.q_pin(qr))
-        axle = d.oMi[self.base_id].translation
-        total = 0.0
-        for j in range(1, m.njoints):
-            inert = m.inertias[j]
-            Rj = d.oMi[j].rotation
-            c = d.oMi[j].act(inert.lever) - axle
-            total += (Rj @ inert.inertia @ Rj.T)[2, 2] + inert.mass * (c[0] ** 2 + c[1] ** 2)
-        return float(total)
-
     def with_payload(self, mass: float) -> PlanarRobot:
         """A copy of this robot with a point mass [kg] at the end-effector frame ``ee``."""
         if self.ee_frame is None:
