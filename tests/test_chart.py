@@ -26,7 +26,6 @@ def test_S_is_rolling_without_slip(robot):
     assert v[robot.idx_pitch] == vr[1]
     np.testing.assert_allclose(v[robot.idx_wheels], vr[0] - vr[1], atol=0)
     np.testing.assert_array_equal(v[robot.idx_arm], vr[2:])
-    np.testing.assert_allclose(robot.chart_from_reduced(vr), v, atol=1e-15)
 
 
 def test_chart_to_q_is_pinocchio_integrate(robot):

@@ -31,7 +31,7 @@ import re
 import shutil
 import subprocess
 import tempfile
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -532,31 +532,3 @@ class Outputs:
     def __exit__(self, exc_type, exc, tb) -> None:
         if exc_type is not None or not self.done:
             self.abort()
-
-
-def write_run(
-    out_dir: Path,
-    log: RunLog,
-    info: dict,
-    extra: Callable[[Path], None] | None = None,
-) -> Path:
-    """Write ``trajectory.csv``, ``run.json`` (and whatever ``extra(tmp)`` adds) atomically.
-
-    Args:
-        out_dir: the folder to create; it must not exist yet.
-        log: a log with every row in memory (a run's ``keep_rows`` large enough); a long run
-            streams its trajectory instead (``twmm run`` does).
-        info: what goes into run.json (scenario, parameters, metrics, ...); versions are added.
-        extra: called with the temporary folder to add files (the plot, an HTML recording).
-    """
-    out_dir = Path(out_dir)
-    if out_dir.exists():
-        raise FileExistsError(f"--out: {out_dir} exists already; give a new folder")
-    with Outputs() as outs:
-        tmp = outs.folder(out_dir)
-        write_csv(log, tmp / "trajectory.csv")
-        write_json(tmp / "run.json", info)
-        if extra is not None:
-            extra(tmp)
-        outs.commit()
-    return out_dir

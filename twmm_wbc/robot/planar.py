@@ -233,10 +233,6 @@ class PlanarRobot:
                       "goes in 0.4)", DeprecationWarning, stacklevel=2)  # fmt: skip
         return self.pitch_id
 
-    def chart_from_reduced(self, qr: np.ndarray) -> np.ndarray:
-        """Chart y of the reduced configuration ``[theta_w, q0, q...]`` (x = R theta_w)."""
-        return self.chart.y(qr)
-
     def q_pin(self, qr: np.ndarray) -> np.ndarray:
         """Pinocchio configuration of the reduced configuration ``qr`` = [theta_w, q0, q...]
         (a :class:`~twmm_wbc.robot.robot.Robot`'s ``q_pin`` takes its chart
