@@ -42,9 +42,8 @@ its lead (state[PLAN]) for the caller, which takes it out of the point it feeds 
 moving equilibrium's. The caller also keeps there the equilibrium's planned pitch
 (state[EQ_PLAN]: q0_eq at reset plus the integral of the rate dq0_eq a CoG plan commands; a
 target moved without rates is not planned) and measures the lever point about EQ_PLAN +
-LEAN_FF: the base then holds its reference while the body re-leans as planned, where the
-lever point about the pitch at reset had it cruise 5-8 cm behind (the reach-while-driving
-circle) and drove it by L times each planned re-lean (the reach at its stop).
+LEAN_FF: the base then holds its reference while the body re-leans as planned (the figures
+and the alternatives: docs/robot-3d.md, "Speed or position").
 """
 
 from __future__ import annotations
