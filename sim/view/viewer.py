@@ -27,9 +27,6 @@ from .scene import FOLLOW_HEIGHT, RobotScene, as_robot, inertia_box
 __all__ = ["FOLLOW_HEIGHT", "ROOT", "LiveViewer", "RobotScene", "as_robot", "inertia_box",
            "record_html"]  # fmt: skip
 
-#: the recording window's name before 0.3 (the sagittal viewer's)
-_RecordingWindow = RecordingWindow
-
 
 def record_html(robot: Robot | PlanarRobot, cols: dict, path: str | Path,
                 fps: float = 30.0) -> Path:  # fmt: skip

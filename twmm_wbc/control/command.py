@@ -9,10 +9,6 @@ import numpy as np
 
 from ..validation import as_scalar
 
-#: Command fields that belong to an arm task (each task says which it reads).
-ARM_COMMAND_FIELDS = ("q_arm", "x_cog", "z_cog", "dx_cog", "dz_cog", "ddx_cog", "ddz_cog",
-                      "y_cog", "dy_cog", "ddy_cog")  # fmt: skip
-
 
 @dataclass
 class Command:

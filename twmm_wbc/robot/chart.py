@@ -30,10 +30,6 @@ from ..compiled.jit import kernel
 from ..errors import RobotDescriptionError, TwmmInputError
 from .planar_chart import _apply, _apply_nonzeros, _chart_to_q, _columns, nonzeros
 
-#: Names of the chart's first six values and of the first three rates.
-CHART_BASE = ("x", "y", "psi", "q0", "theta_r", "theta_l")
-RATE_BASE = ("v", "dpsi", "dq0")
-
 
 class SpatialChart:
     """The maps between (c, nu) and Pinocchio's (q, v) of an assembled 3D model.
