@@ -31,7 +31,7 @@ import re
 import shutil
 import subprocess
 import tempfile
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -400,16 +400,6 @@ def claim_folder(path: Path, next_free: bool = True) -> Path:
         raise _all_taken(path)
 
 
-def make_staging_dir(out_dir: Path) -> Path:
-    """A hidden temporary folder beside ``out_dir`` (same file system, so it can be renamed
-    onto it), with the permissions a normal ``mkdir`` would give. Missing parent folders are
-    created (and left; :class:`Outputs` removes them on failure)."""
-    _mkdirs(out_dir.parent)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
-    _normal_permissions(tmp)
-    return tmp
-
-
 class Outputs:
     """The outputs of a run, staged beside their final places and renamed there at the end.
 
@@ -542,31 +532,3 @@ class Outputs:
     def __exit__(self, exc_type, exc, tb) -> None:
         if exc_type is not None or not self.done:
             self.abort()
-
-
-def write_run(
-    out_dir: Path,
-    log: RunLog,
-    info: dict,
-    extra: Callable[[Path], None] | None = None,
-) -> Path:
-    """Write ``trajectory.csv``, ``run.json`` (and whatever ``extra(tmp)`` adds) atomically.
-
-    Args:
-        out_dir: the folder to create; it must not exist yet.
-        log: a log with every row in memory (a run's ``keep_rows`` large enough); a long run
-            streams its trajectory instead (``twmm run`` does).
-        info: what goes into run.json (scenario, parameters, metrics, ...); versions are added.
-        extra: called with the temporary folder to add files (the plot, an HTML recording).
-    """
-    out_dir = Path(out_dir)
-    if out_dir.exists():
-        raise FileExistsError(f"--out: {out_dir} exists already; give a new folder")
-    with Outputs() as outs:
-        tmp = outs.folder(out_dir)
-        write_csv(log, tmp / "trajectory.csv")
-        write_json(tmp / "run.json", info)
-        if extra is not None:
-            extra(tmp)
-        outs.commit()
-    return out_dir

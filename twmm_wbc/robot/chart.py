@@ -30,10 +30,6 @@ from ..compiled.jit import kernel
 from ..errors import RobotDescriptionError, TwmmInputError
 from .planar_chart import _apply, _apply_nonzeros, _chart_to_q, _columns, nonzeros
 
-#: Names of the chart's first six values and of the first three rates.
-CHART_BASE = ("x", "y", "psi", "q0", "theta_r", "theta_l")
-RATE_BASE = ("v", "dpsi", "dq0")
-
 
 class SpatialChart:
     """The maps between (c, nu) and Pinocchio's (q, v) of an assembled 3D model.
@@ -118,13 +114,6 @@ class SpatialChart:
         out = np.empty(self.nc)
         config_rate(c, nu, self.R, self.W, out)
         return out
-
-    def nu_of(self, c_rate: np.ndarray) -> np.ndarray:
-        """The rates nu of a chart rate that rolls: (v, dpsi) from the wheels, the rest read."""
-        d = np.asarray(c_rate, dtype=float)
-        v = self.R * (d[4] + d[5]) / 2.0
-        dpsi = self.R * (d[4] - d[5]) / self.W
-        return np.concatenate(([v, dpsi, d[3]], d[6:]))
 
 
 def _vector(name: str, value, size: int) -> np.ndarray:

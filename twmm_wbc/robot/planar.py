@@ -233,10 +233,6 @@ class PlanarRobot:
                       "goes in 0.4)", DeprecationWarning, stacklevel=2)  # fmt: skip
         return self.pitch_id
 
-    def chart_from_reduced(self, qr: np.ndarray) -> np.ndarray:
-        """Chart y of the reduced configuration ``[theta_w, q0, q...]`` (x = R theta_w)."""
-        return self.chart.y(qr)
-
     def q_pin(self, qr: np.ndarray) -> np.ndarray:
         """Pinocchio configuration of the reduced configuration ``qr`` = [theta_w, q0, q...]
         (a :class:`~twmm_wbc.robot.robot.Robot`'s ``q_pin`` takes its chart
@@ -431,19 +427,6 @@ class PlanarRobot:
         self._fill_cog(q, vr, out.cog)
         out.qr, out.vr = qr, vr
         return out
-
-    def yaw_inertia(self, qr: np.ndarray) -> float:
-        """Inertia of the whole robot about the vertical axis through the axle [kg m^2]."""
-        m, d = self.model, self.data
-        pin.forwardKinematics(m, d, self.q_pin(qr))
-        axle = d.oMi[self.base_id].translation
-        total = 0.0
-        for j in range(1, m.njoints):
-            inert = m.inertias[j]
-            Rj = d.oMi[j].rotation
-            c = d.oMi[j].act(inert.lever) - axle
-            total += (Rj @ inert.inertia @ Rj.T)[2, 2] + inert.mass * (c[0] ** 2 + c[1] ** 2)
-        return float(total)
 
     def with_payload(self, mass: float) -> PlanarRobot:
         """A copy of this robot with a point mass [kg] at the end-effector frame ``ee``."""
