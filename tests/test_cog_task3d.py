@@ -10,10 +10,9 @@ from oracles import CoGTaskOracle
 from spatial_helpers import spatial_robot
 
 from twmm_wbc import load_robot
-from twmm_wbc.control.cog_kernels import check_solvable
+from twmm_wbc.control.cog_kernels import CoGGains, check_solvable
 from twmm_wbc.control.cog_task import (
     TASK_ROWS,
-    SpatialCoGGains,
     SpatialCoGTask,
     task_rows,
     wpi_solve3,
@@ -197,11 +196,11 @@ def test_bad_settings_are_refused():
     with pytest.raises(TwmmInputError, match="rows"):
         SpatialCoGTask(3, (1, 2))
     with pytest.raises(TwmmInputError, match="null"):
-        SpatialCoGTask(6, (0, 1, 2), SpatialCoGGains(null="manipulability"))
+        SpatialCoGTask(6, (0, 1, 2), CoGGains(null="manipulability"))
     with pytest.raises(TwmmInputError, match="null"):
-        SpatialCoGGains(null="nope")
+        CoGGains(null="nope")
     with pytest.raises(TwmmInputError, match="k_posture"):
-        SpatialCoGGains(k_posture=0.0)
+        CoGGains(k_posture=0.0)
 
 
 def test_task_rows_are_the_choice_or_what_the_arm_can_move():
@@ -239,3 +238,15 @@ def test_the_arm_task_interface_on_a_sagittal_view_is_the_task_on_the_3d_cog():
     np.testing.assert_array_equal(sag.cog_command(), sag.cog3[[0, 2]])
     with pytest.raises(TwmmInputError, match="y row"):
         SpatialCoGTask(3, (0, 1, 2)).accelerations(terms, qr, vr, cmd)
+
+
+def test_the_cog_task_has_one_gains_class_on_every_robot():
+    """The gains a planar config gave and the 3D task's are one class (its 0.2 name an alias),
+    and the config keeps the object it is given."""
+    from twmm_wbc.control.cog_task import SpatialCoGGains
+    from twmm_wbc.control.config import ControllerConfig
+
+    assert SpatialCoGGains is CoGGains
+    g = CoGGains(kp=100.0, knv=(50.0, 20.0, 20.0))
+    for sagittal in (True, False):
+        assert ControllerConfig(cog=g).for_robot(sagittal).cog is g

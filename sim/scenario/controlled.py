@@ -149,7 +149,7 @@ class Control3D:
 
     def config(self, dt: float, fall_limit: float):
         """The :class:`~twmm_wbc.ControllerConfig` of these settings."""
-        from twmm_wbc.control.cog_task import SpatialCoGGains
+        from twmm_wbc.control.cog_kernels import CoGGains
         from twmm_wbc.control.config import ControllerConfig
         from twmm_wbc.control.ee_task import EETaskGains
 
@@ -162,7 +162,7 @@ class Control3D:
                                        coupling=s["coupling"], ee=replace(ee, **gains),
                                        velocity=velocity,
                                        arm_torque=s["arm_torque"], dt=dt,
-                                       cog=SpatialCoGGains(rows=s["cog_rows"]),
+                                       cog=CoGGains(rows=s["cog_rows"]),
                                        fall_limit=fall_limit,
                                        traction_mu=s.get("traction_mu"),
                                        estimator=(None if s["estimator"] == ESTIMATOR_OFF

@@ -27,24 +27,34 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..compiled.jit import kernel
-from ..validation import positive_fields, positive_vector
+from ..validation import one_of, positive_fields, positive_vector
 from .observers import D_HAT, dob_update
+
+#: Null-space terms: the planar manipulability gradient (2 rows only) or a joint posture.
+NULL_TERMS = ("auto", "manipulability", "posture")
+#: Task rows: "auto" (3 if the arm can move its CoG sideways, else x and z), "xz", "xyz".
+ROW_CHOICES = ("auto", "xz", "xyz", "xy")
 
 
 @dataclass(frozen=True)
 class CoGGains:
-    """Parameters of the CoG task (Table 4); the controller takes them as the same
-    :class:`~twmm_wbc.control.cog_task.SpatialCoGGains`.
+    """Parameters of the CoG task, on every robot (Table 4 where the paper gives them).
 
     Attributes:
         kp [1/s^2], kv [1/s]: workspace PD (eq. 50).
         w11: weight of the passive pitch in W (eq. 48).
-        knp [rad^2/(m^2 s^2)]: null-space manipulability gain (eq. 51; not in Table 4).
-        knv: null-space velocity damping per arm joint [1/s] (Table 4: 80, 20, 20).
+        knp [rad^2/(m^2 s^2)]: null-space manipulability gain (eq. 51; not in Table 4; 2 rows
+            only).
+        knv: null-space velocity damping per arm joint [1/s] (Table 4: 80, 20, 20; resized
+            to the arm).
+        k_posture [1/s^2]: the posture term's stiffness (``null="posture"``).
         cutoff_workspace [rad/s]: workspace DOB (Table 4: 5).
         project_null: apply (I - J+ J) to the null-space term (eq. 46); the paper's eq. 49
             leaves it to the DOBs.
         drift: subtract J_dot q_dot (eq. 46); eq. 49 leaves it to the DOBs.
+        null: "manipulability", "posture", or "auto" (manipulability with 2 rows, else
+            posture).
+        rows: "xz", "xyz", "xy" or "auto" (:mod:`twmm_wbc.control.cog_task`).
     """
 
     kp: float = 225.0
@@ -52,13 +62,18 @@ class CoGGains:
     w11: float = 1000.0
     knp: float = 2000.0
     knv: tuple[float, ...] = (80.0, 20.0, 20.0)
+    k_posture: float = 25.0
     cutoff_workspace: float = 5.0
     project_null: bool = True
     drift: bool = True
+    null: str = "auto"
+    rows: str = "auto"
 
     def __post_init__(self) -> None:
-        positive_fields(self, "kp", "kv", "w11", "knp", "cutoff_workspace")
+        positive_fields(self, "kp", "kv", "w11", "knp", "k_posture", "cutoff_workspace")
         positive_vector("knv", self.knv)
+        one_of("null", self.null, NULL_TERMS)
+        one_of("rows", self.rows, ROW_CHOICES)
 
 
 @kernel

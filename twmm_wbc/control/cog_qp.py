@@ -48,8 +48,8 @@ import numpy as np
 from ..compiled.jit import kernel
 from ..errors import TwmmInputError
 from ..validation import as_vector, positive
-from .cog_kernels import RHS, achieved_task, check_solvable, wpi_solve
-from .cog_task import SpatialCoGGains, SpatialCoGTask, task_rows, wpi_solve3
+from .cog_kernels import RHS, CoGGains, achieved_task, check_solvable, wpi_solve
+from .cog_task import SpatialCoGTask, task_rows, wpi_solve3
 from .observers import TAU_PREV
 from .qp_solvers import BIG, FAST_BACKENDS, FAST_SOLVERS
 from .registry import register_arm_task
@@ -296,7 +296,7 @@ class SpatialQPCoGTask(JointLimitQP, SpatialCoGTask):
         self,
         robot,
         rows: tuple[int, ...],
-        gains: SpatialCoGGains | None = None,
+        gains: CoGGains | None = None,
         dt: float = 1e-3,
         backend: str | None = None,
         fast: bool = True,

@@ -28,14 +28,13 @@ task's solution turns away from it.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..compiled.jit import kernel
 from ..compiled.packed import KeptArrays, kept_arrays
 from ..errors import TwmmInputError
-from ..validation import as_scalar, as_vector, one_of, positive, positive_fields, positive_vector
+from ..validation import as_scalar, as_vector, positive
 from .cog_kernels import (
     DRIFT,
     KNP,
@@ -43,6 +42,7 @@ from .cog_kernels import (
     REF,
     RHS,
     XDD,
+    CoGGains,
     achieved_task,
     check_solvable,
     null_space_reference,
@@ -54,10 +54,6 @@ from .interfaces import ArmTask
 from .observers import TAU_PREV, DisturbanceObserver
 from .registry import register_arm_task
 
-#: Null-space terms: the planar manipulability gradient (2 rows only) or a joint posture.
-NULL_TERMS = ("auto", "manipulability", "posture")
-#: Task rows: "auto" (3 if the arm can move its CoG sideways, else x and z), "xz", "xyz".
-ROW_CHOICES = ("auto", "xz", "xyz", "xy")
 #: The rows of each explicit choice.
 TASK_ROWS = {"xz": (0, 2), "xyz": (0, 1, 2), "xy": (0, 1)}
 #: The spatial command fields of the CoG task by row name.
@@ -66,41 +62,8 @@ _AXES = ("x", "y", "z")
 AT_LIMIT = 1e-4
 
 
-@dataclass(frozen=True)
-class SpatialCoGGains:
-    """Parameters of the 3D CoG task (the planar ones of Table 4 where they exist).
-
-    Attributes:
-        kp [1/s^2], kv [1/s]: workspace PD (eq. 50).
-        w11: weight of the passive pitch in W (eq. 48).
-        knp: null-space manipulability gain (eq. 51; 2 rows only).
-        knv: null-space velocity damping per arm joint [1/s] (resized to the arm; the
-            planar 80, 20, 20 for the paper's arm).
-        k_posture [1/s^2]: the posture term's stiffness (``null="posture"``).
-        cutoff_workspace [rad/s]: workspace DOB (Table 4: 5).
-        project_null, drift: as :class:`~twmm_wbc.control.cog_kernels.CoGGains`.
-        null: "manipulability", "posture", or "auto" (manipulability with 2 rows, else
-            posture).
-        rows: "xz", "xyz" or "auto" (see the module docstring).
-    """
-
-    kp: float = 225.0
-    kv: float = 30.0
-    w11: float = 1000.0
-    knp: float = 2000.0
-    knv: tuple[float, ...] = (80.0, 20.0, 20.0)
-    k_posture: float = 25.0
-    cutoff_workspace: float = 5.0
-    project_null: bool = True
-    drift: bool = True
-    null: str = "auto"
-    rows: str = "auto"
-
-    def __post_init__(self) -> None:
-        positive_fields(self, "kp", "kv", "w11", "knp", "k_posture", "cutoff_workspace")
-        positive_vector("knv", self.knv)
-        one_of("null", self.null, NULL_TERMS)
-        one_of("rows", self.rows, ROW_CHOICES)
+#: The CoG task's gains by their name before 0.3 (the same class).
+SpatialCoGGains = CoGGains
 
 
 @kernel
@@ -336,9 +299,9 @@ class SpatialCoGTask(KeptArrays, ArmTask):
         rows = task_rows(robot, config.cog.rows)
         return cls(robot.n_arm, rows, config.cog, config.dt, limits=(robot.lower, robot.upper))
 
-    def __init__(self, n_arm: int, rows: tuple[int, ...], gains: SpatialCoGGains | None = None,
+    def __init__(self, n_arm: int, rows: tuple[int, ...], gains: CoGGains | None = None,
                  dt: float = 1e-3, limits=None):  # fmt: skip
-        self.gains = g = gains or SpatialCoGGains()
+        self.gains = g = gains or CoGGains()
         if tuple(rows) not in TASK_ROWS.values():
             raise TwmmInputError(f"rows: one of {sorted(TASK_ROWS.values())}, got {rows!r}")
         self.rows = np.array(rows, dtype=np.int64)

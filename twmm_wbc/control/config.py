@@ -13,7 +13,6 @@ from ..validation import one_of, positive_fields
 from .balance import BalanceGains
 from .baselines import LQRWeights, PDGains
 from .cog_kernels import CoGGains
-from .cog_task import SpatialCoGGains
 from .ee_task import EETaskGains
 from .inertial_estimation import InertialRLSConfig
 from .interfaces import ArmTask, Balancer, Estimator, PitchModelSource
@@ -108,9 +107,8 @@ class ControllerConfig:
             whose joint inertias are coupled; the Z1 and the Panda lift a wheel within a second
             of a speed step with it).
         dt: control period [s].
-        balance: backstepping gains; pd: PD gains; lqr: LQR weights; cog: CoG-task gains (a
-            planar :class:`~twmm_wbc.control.cog_kernels.CoGGains` is taken as the same 3D
-            gains).
+        balance: backstepping gains; pd: PD gains; lqr: LQR weights; cog: CoG-task gains
+            (:class:`~twmm_wbc.control.cog_kernels.CoGGains`, one for every robot).
         velocity: outer-loop gains of velocity mode (None: the paper robot's
             :class:`~twmm_wbc.control.velocity.VelocityGains` (sagittal), :data:`STATION_KEEPING`
             (3D)); yaw: the heading loop's; lateral: the lateral margin's (both 3D only: a
@@ -155,7 +153,7 @@ class ControllerConfig:
     balance: BalanceGains = field(default_factory=BalanceGains)
     pd: PDGains = field(default_factory=PDGains)
     lqr: LQRWeights = field(default_factory=LQRWeights)
-    cog: SpatialCoGGains | CoGGains = field(default_factory=SpatialCoGGains)
+    cog: CoGGains = field(default_factory=CoGGains)
     joint_lower: tuple[float, ...] | None = None
     joint_upper: tuple[float, ...] | None = None
     limit_horizon: float = 0.1
@@ -222,8 +220,6 @@ class ControllerConfig:
         if cutoff is None:
             cutoff = 1.0 if arm_torque == "id" and not sagittal else 80.0
         cog = self.cog
-        if not isinstance(cog, SpatialCoGGains):  # the planar gains: the same 3D ones
-            cog = SpatialCoGGains(**dataclasses.asdict(cog))
         fields = {f.name: getattr(self, f.name) for f in dataclasses.fields(ControllerConfig)}
         fields.update(
             arm_task=("hold" if sagittal else "cog") if self.arm_task is None else self.arm_task,
