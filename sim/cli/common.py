@@ -47,7 +47,7 @@ OPTIONS: dict[str, tuple[object, str]] = {
     "balancer": (BALANCERS, "balance controller"),
     "arm_task": (ARM_TASKS, "arm task"),
     "coupling": (PITCH_MODELS, "pitch model of the balancer"),
-    "qp_backend": (None, "QP solver of arm task cog-qp (e.g. daqp, osqp, proxqp)"),
+    "qp_backend": (None, "QP solver of a QP arm task (cog-qp; e.g. daqp, osqp, proxqp)"),
     "arm_torque": (ARM_TORQUES, "arm torque: the joint DOB alone, or inverse dynamics + DOB"),
     "estimator": (
         _EstimatorChoices(),
@@ -134,7 +134,8 @@ def apply_controller_flags(args, sc: Scenario) -> Scenario:
     ``--estimator`` set its ``[controller]`` keys of the same name, checked as the file's are
     (the error naming the flag), by :func:`~twmm_wbc.sim.scenario.overrides.with_controller`,
     as ``run_scenario``'s controller options do; a flag that sets the arm task drops the
-    file's QP keys unless it sets ``cog-qp``. A flag the 3D controller has no choice for
+    file's QP keys the task does not declare (its ``config_keys``: ``cog-qp``'s, or a
+    registered QP task's). A flag the 3D controller has no choice for
     (``--qp-fast``), or any with an open-loop torque schedule, is refused.
 
     Args:

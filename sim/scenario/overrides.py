@@ -8,15 +8,17 @@ from __future__ import annotations
 
 import dataclasses
 
+from twmm_wbc.control.registry import ARM_TASKS
 from twmm_wbc.errors import TwmmInputError
 
 from .parse import Scenario, parse_scenario
-from .tables import ESTIMATOR_OFF
+from .tables import ESTIMATOR_OFF, task_config_keys
 
 __all__ = ["QP_KEYS", "with_controller"]
 
-#: the [controller] keys written for the QP arm task: setting another arm task drops the
-#: scenario's (the keys replace the task they were written for)
+#: the [controller] keys written for a QP arm task: setting an arm task that does not declare
+#: them (its ``config_keys``) drops the scenario's (the keys replace the task they were
+#: written for)
 QP_KEYS = ("qp_backend", "qp_fast")
 
 
@@ -39,7 +41,8 @@ def with_controller(sc: Scenario, keys: dict) -> Scenario:
     does to its flags); the result is ``sc`` with the controller's fields of the new parse
     (``controller``, ``control``, ``source``), so a scenario changed by hand
     (``dataclasses.replace(sc, duration=...)``) keeps its other changes. Setting the arm task
-    to one other than ``"cog-qp"`` drops the scenario's QP keys (:data:`QP_KEYS`).
+    drops the scenario's QP keys (:data:`QP_KEYS`) that the new task does not declare it
+    reads (its class's ``config_keys``: :func:`~.tables.task_config_keys`).
 
     Args:
         sc: the scenario. keys: ``[controller]`` key -> value (the file's values: the part
@@ -63,8 +66,11 @@ def with_controller(sc: Scenario, keys: dict) -> Scenario:
     given = {k: _toml_value(k, v) for k, v in keys.items()}
     data = dict(sc.source)
     table = dict(data.get("controller", {}))
-    if given.get("arm_task", "cog-qp") != "cog-qp":
-        table = {k: v for k, v in table.items() if k not in QP_KEYS}
+    if "arm_task" in given:  # the keys of the task they were written for
+        kind = None if sc.kind == "planar" else "spatial"
+        keeps = task_config_keys(given["arm_task"], kind) if isinstance(
+            given["arm_task"], str) and given["arm_task"] in ARM_TASKS else frozenset()  # fmt: skip
+        table = {k: v for k, v in table.items() if k not in QP_KEYS or k in keeps}
     table.update(given)
     data["controller"] = {k: v for k, v in table.items() if v is not ...}
     new = parse_scenario(data, sc.name, sc.base)

@@ -32,7 +32,8 @@ from .ranges import (
 
 __all__ = ["CONTROLLER_TABLE", "ESTIMATOR_OFF", "ONLY_ON", "SAGITTAL", "SPATIAL", "Target",
            "check_controller_choices", "check_start_posture", "controller_choices",
-           "parse_controller", "parse_initial", "refuse_elsewhere", "spatial_limits"]  # fmt: skip
+           "parse_controller", "parse_initial", "refuse_elsewhere", "spatial_limits",
+           "task_config_keys"]  # fmt: skip
 
 #: the 3D plants (:data:`~twmm_wbc.sim.plant.engines.ENGINES`) as one side of :data:`ONLY_ON`
 SPATIAL = "3d"
@@ -298,7 +299,8 @@ def parse_controller(p: str, ctrl, target: Target) -> dict:
             if allowed is not None and (not isinstance(value, str) or value not in allowed):
                 raise ScenarioError(f"{path}: {show(value)} is not one of {', '.join(allowed)}")
         controller[key] = value
-    if not target.sagittal and controller["arm_task"] == "cog-qp" and "qp_backend" not in ctrl:
+    reads_backend = "qp_backend" in task_config_keys(controller["arm_task"], target.registry_kind)
+    if not target.sagittal and reads_backend and "qp_backend" not in ctrl:
         from twmm_wbc.control.cog_qp import default_qp_backend
 
         controller["qp_backend"] = default_qp_backend()
@@ -333,13 +335,13 @@ def check_controller_choices(controller: dict, given: dict[str, str], commands: 
             scenario's parsed commands; initial: its parsed [initial] (None: not checked).
     """
     task = controller["arm_task"]
-    if task != "cog-qp":
-        for key in _QP_KEYS:
-            if key in given:
-                raise ScenarioError(
-                    f"{given[key]}: only the arm task 'cog-qp' uses a QP solver, "
-                    f"and arm_task is {task!r}"
-                )
+    keys = task_config_keys(task)
+    for key in _QP_KEYS:
+        if key in given and key not in keys:
+            users = [repr(n) for n in ARM_TASKS if key in task_config_keys(n)]
+            who = f"the arm task {users[0]} uses" if len(users) == 1 else (
+                f"the arm tasks {', '.join(users)} use")  # fmt: skip
+            raise ScenarioError(f"{given[key]}: only {who} a QP solver, and arm_task is {task!r}")
     reads = getattr(ARM_TASKS.get(task), "command_fields", frozenset())
     for key in ("x_cog", "z_cog"):
         if key in commands and key not in reads:
@@ -355,6 +357,19 @@ def check_controller_choices(controller: dict, given: dict[str, str], commands: 
             check_posture(load_robot().planar, initial["q"], key="scenario.initial.q_deg")
         except TwmmInputError as exc:
             raise ScenarioError(f"{exc} (arm_task {task!r})") from None
+
+
+def task_config_keys(task: str, kind: str | None = None) -> frozenset[str]:
+    """The ``[controller]`` keys the registered arm task ``task`` declares it reads beyond
+    every task's (its class's ``config_keys``, e.g. the QP task's ``qp_backend``,
+    ``qp_fast``; none for a task registered as a factory function).
+
+    Args:
+        task: a registered arm task's name; kind: the robot kind it is built for
+            (:attr:`Target.registry_kind`; None: its first).
+    """
+    found = ARM_TASKS.get(task, kind) if kind is not None else ARM_TASKS.get(task)
+    return frozenset(getattr(found, "config_keys", ()))
 
 
 def _cog_tasks() -> list[str]:
@@ -384,13 +399,14 @@ def spatial_limits(robot, fall_limit_deg: float = 30.0) -> Limits:
 
 def check_start_posture(p: str, robot, q: list, control) -> None:
     """Refuse a start posture at which the 3D controller's CoG task is singular (naming
-    ``initial.q_deg``); ``control``: the :class:`~.controlled.Control3D`."""
+    ``initial.q_deg``), for an arm task that reads the CoG command (its ``command_fields``);
+    ``control``: the :class:`~.controlled.Control3D`."""
     from twmm_wbc.control.posture import check_posture
 
-    from .controlled import cog_rows
+    from .controlled import cog_rows, reads_cog
 
     task = control.settings["arm_task"]
-    if task not in ("cog", "cog-qp"):
+    if not reads_cog(task):
         return
     try:
         check_posture(

@@ -291,6 +291,8 @@ class SpatialQPCoGTask(JointLimitQP, SpatialCoGTask):
     """
 
     name = "cog-qp"
+    #: its solver's keys (a subclass, or a task declaring them, takes them too)
+    config_keys = frozenset({"qp_backend", "qp_fast"})
 
     def __init__(
         self,

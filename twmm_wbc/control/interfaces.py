@@ -112,6 +112,11 @@ class ArmTask(ABC):
     #: the fields of :class:`~twmm_wbc.control.controller.Command` this task reads; a command that
     #: sets any other arm field is refused
     command_fields: ClassVar[frozenset[str]] = frozenset()
+    #: the ``[controller]`` keys (fields of :class:`~twmm_wbc.control.config.ControllerConfig`)
+    #: that configure this task alone, e.g. the QP task's ``qp_backend`` and ``qp_fast``: a
+    #: scenario or a flag that sets one for a task that does not declare it is refused, and
+    #: switching to such a task drops them
+    config_keys: ClassVar[frozenset[str]] = frozenset()
     #: whether :meth:`equilibrium_pitch` moves with the command: the controller then reads it
     #: every tick of velocity mode (so it must be cheap); otherwise at reset and when the
     #: model changes (an estimated payload)
