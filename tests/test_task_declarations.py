@@ -13,9 +13,9 @@ from twmm_wbc.control.interfaces import ArmTask
 from twmm_wbc.control.registry import ARM_TASKS, register_arm_task
 from twmm_wbc.sim.cli.common import OPTIONS, apply_controller_flags
 from twmm_wbc.sim.run.experiments import run_scenario
+from twmm_wbc.sim.scenario.arm_tasks import task_config_keys
 from twmm_wbc.sim.scenario.overrides import with_controller
 from twmm_wbc.sim.scenario.parse import ScenarioError, load_scenario, parse_scenario
-from twmm_wbc.sim.scenario.tables import task_config_keys
 
 CONSTANT = {"kind": "constant", "value": 0.0, "unit": "deg"}
 

@@ -29,6 +29,8 @@ from twmm_wbc.control.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MO
 from twmm_wbc.errors import TwmmInputError
 
 from ..run.logio import free_name
+from ..run.plant3d_setup import PLANT3D
+from ..run.sagittal_setup import SAGITTAL
 from ..scenario.overrides import with_controller
 from ..scenario.parse import ESTIMATOR_OFF, Scenario
 
@@ -379,9 +381,10 @@ def summary_line(name: str, m: dict, status: str | None = None,
 #: How long numba takes to compile the kernels of a run on a cold cache (the first run on a
 #: machine, or after an update), measured with an empty ``NUMBA_CACHE_DIR`` on the 2-core
 #: development machine: the planar robot (``twmm run exp1``, ``twmm compare``) and the 3D
-#: robots (the 3D plant and controller: more and larger kernels).
-COMPILE_TIME_PLANAR = "about 10 s"
-COMPILE_TIME_3D = "about 1-2 min"
+#: robots (the 3D plant and controller: more and larger kernels): each plant entry's
+#: ``compile_time`` (:class:`~twmm_wbc.sim.run.setup.PlantSetup`).
+COMPILE_TIME_PLANAR = SAGITTAL.compile_time
+COMPILE_TIME_3D = PLANT3D.compile_time
 
 
 def _duration_text(seconds: float) -> str:

@@ -21,10 +21,9 @@ from twmm_wbc.errors import TwmmInputError
 
 from ..run.experiments import run_scenario
 from ..run.logio import Outputs, writing
+from ..run.setup import PLANTS
 from ..scenario.parse import BUILTIN, BUILTIN_3D, load_scenario
 from .common import (
-    COMPILE_TIME_3D,
-    COMPILE_TIME_PLANAR,
     OPTIONS,
     SUMMARY_KEYS,
     ProgressBar,
@@ -79,7 +78,7 @@ def _fmt(v) -> str:
 #: The columns of every comparison's table, for every robot: the run, how it ended, the
 #: tracking errors of the summary line (:data:`~.common.SUMMARY_KEYS`), the ground's and a
 #: controlled 3D run's figures (flattened from ``metrics.control``), the controller's mean
-#: step time [us] (where the runner times it: through its controller driver).
+#: step time [us] (steady state, as run.json's ``mean_controller_step_us``).
 #: A metric a run does not have is "-" in comparison.md and empty in comparison.csv.
 COLUMNS = tuple(dict.fromkeys([
     "run", "status", *(k for k, *_ in SUMMARY_KEYS), "q0_max_abs_deg", "v_err_rms",
@@ -172,12 +171,11 @@ def _compare(folder: Path, sc, runs: list[tuple[str, object]]) -> None:
     """Run each (label, scenario) of a comparison, print its summary line, write the
     comparison into ``folder`` (the table's columns: :data:`COLUMNS`, for every robot; the
     overlay: the one figure of every robot's runs)."""
-    spatial = sc.kind == "3d"
     rows, logs, mu = [], {}, None
     for label, flagged in runs:
         bar = ProgressBar(label, flagged.duration)
         try:
-            with bar.compiling(COMPILE_TIME_3D if spatial else COMPILE_TIME_PLANAR):
+            with bar.compiling(PLANTS[flagged.kind].compile_time):
                 res = run_scenario(flagged, progress=bar)
         finally:
             bar.done()
@@ -185,12 +183,11 @@ def _compare(folder: Path, sc, runs: list[tuple[str, object]]) -> None:
         mu = res.mu if mu is None else mu
         control = {k: v for k, v in res.metrics.get("control", {}).items()
                    if not isinstance(v, (list, dict))}  # fmt: skip
-        # the controller's step is timed by the runner's controller driver (not through a
-        # 3D policy): no time is "-", not 0
+        # the controller's step as every run times it (an open-loop schedule has none: "-")
         timed = res.log.controller_calls > 0
         rows.append({"run": label, **res.metrics, **control, "status": res.log.status,
                      "t_end": res.log.t_end,
                      "step_us": 1e6 * res.log.mean_step_time if timed else None})  # fmt: skip
         print(summary_line(label, res.metrics))
-    waypoints = sc.control.waypoints if spatial and sc.control is not None else ()
+    waypoints = sc.control.waypoints if sc.control is not None else ()
     _write_comparison(folder, sc.name, rows, logs, mu=mu, waypoints=waypoints)

@@ -17,17 +17,15 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import math
 from pathlib import Path
 
 from twmm_wbc.errors import TwmmInputError
 
 from ..run.experiments import RunResult, run_scenario
-from ..run.logio import column_units
+from ..run.record import FALL_LIMIT_DECIMALS, run_record
+from ..run.setup import PLANTS
 from ..scenario.parse import BUILTIN, BUILTIN_3D, Scenario, load_scenario
 from .common import (
-    COMPILE_TIME_3D,
-    COMPILE_TIME_PLANAR,
     add_controller_arguments,
     apply_controller_flags,
     summary_line,
@@ -80,57 +78,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )  # fmt: skip
 
 
-#: The decimals of a 3D run.json's ``fall_limit_deg``: the scenario's degrees, back from the
-#: radians the run used (30 deg is 30.0, not 29.999999999999996).
-FALL_LIMIT_DECIMALS = 9
-
-
-def run_record(sc: Scenario, res: RunResult) -> dict:
-    """What run.json says about a run of any scenario (the package versions and the
-    invocation are added when it is written).
-
-    Every run: scenario, controller (:attr:`~twmm_wbc.sim.run.experiments.RunResult.
-    controller_record`: the configuration that ran, every gain with it; None: an open-loop
-    schedule), status ("balanced" | "fallen" | "sensor-fault" | "slip" | "lift-off"), t_end
-    [s], metrics (a controlled 3D run's tracking figures in metrics.control), rows (of
-    trajectory.csv), figure_stride (1: the figure and the HTML show every tick),
-    saturated_steps, units (trajectory.csv's column -> unit). A run on a 3D plant adds kind
-    ("3d"), robot, policy, wheel, contact_event (the plant's first: status, t, wheel), mu,
-    engine (:mod:`twmm_wbc.sim.plant.engines`), fall_limit_deg [deg] and the columns; a run on
-    the sagittal plant fallen, the controller's timing (mean_controller_step_us, steady state;
-    controller_first_ticks and controller_first_ticks_ms: their count and wall time, where
-    numba compiles the kernels on a cold cache) and the measurement guard's dropouts
-    (sensor_fault_count, sensor_faults: t [s], fields, kind, duration [s]).
-    """
-    log, spatial = res.log, sc.kind == "3d"
-    out: dict = {"scenario": sc.source | {"name": sc.name}}
-    if spatial:
-        out.update(kind="3d", robot=sc.robot, policy="3D whole-body controller"
-                   if sc.control is not None else "open-loop torque schedule")  # fmt: skip
-    out.update(controller=res.controller_record, status=log.status, t_end=log.t_end)
-    if spatial:
-        out.update(wheel=log.wheel, contact_event=log.event)
-    out["metrics"] = res.metrics
-    if spatial:
-        out.update(
-            mu=res.mu,
-            engine=sc.plant["engine"],
-            fall_limit_deg=round(math.degrees(sc.fall_limit), FALL_LIMIT_DECIMALS),
-        )
-    else:
-        out["fallen"] = log.fallen
-    out.update(rows=log.rows, figure_stride=log.stride, saturated_steps=log.saturated_steps)
-    if spatial:
-        out["columns"] = res.columns
-    else:
-        out.update(mean_controller_step_us=1e6 * log.mean_step_time,
-                   controller_first_ticks=log.first_ticks,
-                   controller_first_ticks_ms=1e3 * log.first_ticks_time,
-                   sensor_fault_count=log.fault_count, sensor_faults=log.faults)  # fmt: skip
-    out["units"] = column_units(res.columns)
-    return out
-
-
 def job(args: argparse.Namespace, sc: Scenario) -> RunJob:
     """The run of ``sc``, of any robot, with the command line's controller flags.
 
@@ -143,8 +90,7 @@ def job(args: argparse.Namespace, sc: Scenario) -> RunJob:
     """
     sc = apply_controller_flags(args, sc)
     engine = getattr(args, "engine", None)
-    spatial = sc.kind == "3d"
-    if engine is not None and not spatial:
+    if engine is not None and sc.kind == "planar":
         raise TwmmInputError(
             "--engine: sets a 3D scenario's physics engine (robot = ...); a planar scenario "
             "runs on the planar plant only (for MuJoCo, run its 3D twin, e.g. exp1-z1)"
@@ -158,15 +104,14 @@ def job(args: argparse.Namespace, sc: Scenario) -> RunJob:
         from ..scenario.robots import load_robot3d
         from ..view.viewer import LiveViewer
 
-        return LiveViewer(load_robot3d(sc.robot if spatial else "paper"), host=host)
+        return LiveViewer(load_robot3d(sc.robot), host=host)
 
     def plot(res: RunResult, path: Path) -> None:
         from ..view.plots import plot_run
 
-        waypoints = sc.control.waypoints if spatial and sc.control is not None else ()
-        title = f"{sc.name} ({sc.robot})" if spatial else sc.name
-        plot_run(res.log.columns, path, title=title, mu=res.mu, event=res.log.event,
-                 waypoints=waypoints)  # fmt: skip
+        waypoints = sc.control.waypoints if sc.control is not None else ()
+        plot_run(res.log.columns, path, title=f"{sc.name} ({sc.robot})", mu=res.mu,
+                 event=res.log.event, waypoints=waypoints)  # fmt: skip
 
     def html(res: RunResult, path: Path) -> None:
         from ..view.viewer import record_html
@@ -178,7 +123,7 @@ def job(args: argparse.Namespace, sc: Scenario) -> RunJob:
         simulate=lambda **kw: run_scenario(sc, **kw),
         record=lambda res: run_record(sc, res), plot=plot, html=html,
         summary=lambda res: summary_line(sc.name, res.metrics),
-        compile_time=COMPILE_TIME_3D if spatial else COMPILE_TIME_PLANAR,
+        compile_time=PLANTS[sc.kind].compile_time,
     )  # fmt: skip
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import copy
 import math
+import time
 from collections.abc import Sequence
 
 import numpy as np
@@ -28,6 +29,7 @@ from twmm_wbc.robot.state import State
 
 from ..scenario.controlled import Control3D, reads_cog
 from ..scenario.signals import ABOUT_EQUILIBRIUM, ABOUT_START
+from .driver import FIRST_TICKS
 from .sensors import PitchSensor, SpeedSensor
 
 __all__ = [
@@ -38,6 +40,8 @@ __all__ = [
     "ControlMetrics3D",
     "ControlPolicy3D",
 ]
+
+_clock = time.perf_counter
 
 #: the controller's columns: the commands (v_cmd NaN in pitch mode), the pitch command, the
 #: heading loop's reference, the lateral margin, the arm CoG and its command (vehicle frame)
@@ -77,6 +81,9 @@ class ControlPolicy3D:
 
     Attributes:
         config: the configuration the controller was built with.
+        controller_time, first_ticks_time: wall time in the controller's step [s], all calls
+            and the first :data:`~.driver.FIRST_TICKS` (as a planar run's driver times it).
+        calls: the steps made.
     """
 
     def __init__(self, control: Control3D, robot: Robot, dt: float, fall_limit: float,
@@ -102,6 +109,8 @@ class ControlPolicy3D:
         self._traction_logged = self.values[self._traction_at : self._traction_at + 3]
         self._ee_logged = np.full(2, math.nan)  # ee_err, ee_rot_err
         self._ready = False
+        self.controller_time = self.first_ticks_time = 0.0
+        self.calls = 0
         self.cog0 = np.zeros(3)
         self.q0_eq = 0.0
         self._q0_offset = 0.0  # the pitch target's reference [rad], set at reset
@@ -135,6 +144,8 @@ class ControlPolicy3D:
     def _reset(self, state: State) -> None:
         r, k = self.robot, self.control
         self.ctrl.reset(state)
+        self.controller_time = self.first_ticks_time = 0.0
+        self.calls = 0
         if self.sensor is not None:  # a held sample is not a frozen sensor
             self.ctrl.guard.expect_hold(self.sensor.hold_ticks)
         self.cog0 = r.arm_cog(state.chart(), state.rates()).pos.copy()
@@ -195,7 +206,12 @@ class ControlPolicy3D:
         cmd = self._command(t)
         if self.follower is not None:
             cmd.v, cmd.w = self.follower.update(state.x, state.y, state.psi)
+        t0 = _clock()
         tau = self.ctrl.step(state, cmd)
+        elapsed = self.controller_time = self.controller_time + (_clock() - t0)
+        self.calls += 1
+        if self.calls == FIRST_TICKS:
+            self.first_ticks_time = elapsed
         out = self.values
         out[0] = math.nan if cmd.v is None else cmd.v
         self.ctrl.log_values(_LOGGED, self._logged)

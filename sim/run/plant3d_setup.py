@@ -13,6 +13,7 @@ CoG error :class:`~.metrics.TrueCoG3D`, the speed read, the estimator, the guard
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -26,10 +27,10 @@ from ..plant.payloads import PayloadEvent
 from ..plant.protocol import PlantBackend
 from ..scenario.parse import Scenario
 from .control_policy import ControlMetrics3D, ControlPolicy3D
-from .driver import PolicyDriver
+from .driver import FIRST_TICKS, PolicyDriver
 from .log_schema import log_columns3d
 from .metrics import MetricsAccumulator, TrueCoG3D
-from .runner import fault_records
+from .runner import RunLog, fault_records
 from .sensors import SpeedSensor
 
 __all__ = ["PLANT3D", "build_plant", "controller_robot", "initial_state"]
@@ -99,6 +100,21 @@ class _Plant3D:
 
     #: a given policy ``(t, state) -> (tau_r, tau_l, tau_arm)`` runs in place of the scenario's
     policies = True
+    #: run.json's ``policy``
+    controller_name = "3D whole-body controller"
+    #: numba's compile time of its kernels on a cold cache
+    compile_time = "about 1-2 min"
+    #: a sweep row's run columns beside every plant's: the plant's first contact event
+    #: (``slip`` | ``lift-off``; None: none) and its wheel; on the exact plant the run ends
+    #: there (its status says so), on MuJoCo's it goes on
+    sweep_columns = (("contact_event", "str"), ("contact_wheel", "str"))
+    #: a sweep row's float metrics: the run's ``metrics``, a controlled run's
+    #: ``metrics.control``, and the contact event's time [s]
+    sweep_metrics = ("q0_max_abs_deg", "N_r_min", "N_l_min", "N_min_share_of_weight",
+                     "tau_wheel_peak", "dpsi_max_abs_deg_s", "base_travel_m", "path_length_m",
+                     "pitch_err_max_deg", "v_err_rms", "w_err_rms", "cog_err_rms_mm",
+                     "cog_x_err_rms_mm", "cog_x_err_rms_after3_mm",
+                     "contact_event_t")  # fmt: skip
 
     def plant(self, sc: Scenario) -> tuple[PlantBackend, Robot]:
         """:func:`build_plant`, and its own robot."""
@@ -158,13 +174,16 @@ class _Plant3D:
 
     def result(self, setup, log):
         """The :class:`~.experiments.RunResult`: the metrics (a controlled run's tracking figures
-        in ``control``), the controller and the scenario's choices with its configuration."""
+        in ``control``), the controller and the scenario's choices with its configuration; the
+        log with the controller's step times and the measurement guard's dropouts, as a
+        planar run's (:meth:`~.runner.RunLog.of_controller`)."""
         from .experiments import RunResult
         from .setup import config_record
 
         sc, sinks = setup.scenario, setup.sinks
         policy = setup.driver.policy
         ctrl = getattr(policy, "ctrl", None)
+        log = _with_controller(log, policy, getattr(ctrl, "guard", None))
         result = sinks[0].result(log, setup.weight)
         if len(sinks) > 1:
             control = result["control"] = sinks[1].result()
@@ -185,6 +204,22 @@ class _Plant3D:
                 sc.control.config(sc.dt, sc.fall_limit))  # fmt: skip
             record = sc.control.settings | config_record(config)
         return RunResult(log, result, ctrl, setup.robot, sc.plant["mu"], setup.names, record)
+
+
+def _with_controller(log: RunLog, policy, guard) -> RunLog:
+    """``log`` with the step times of ``policy``'s controller (a
+    :class:`~.control_policy.ControlPolicy3D`; another policy is not timed) and ``guard``'s
+    dropouts (None: no guard)."""
+    changes: dict = {}
+    if isinstance(policy, ControlPolicy3D) and policy.calls:
+        calls = policy.calls
+        changes.update(controller_time=policy.controller_time, controller_calls=calls,
+                       first_ticks=min(FIRST_TICKS, calls),
+                       first_ticks_time=policy.first_ticks_time if calls >= FIRST_TICKS
+                       else policy.controller_time)  # fmt: skip
+    if guard is not None:
+        changes.update(faults=fault_records(guard), fault_count=guard.fault_count)
+    return dataclasses.replace(log, **changes) if changes else log
 
 
 #: the 3D plants' entry of :data:`~.setup.PLANTS`

@@ -152,6 +152,15 @@ class _Sagittal:
 
     #: a given policy: none (the sagittal plant runs its controller)
     policies = False
+    #: run.json's ``policy``
+    controller_name = "sagittal whole-body controller"
+    #: numba's compile time of its kernels on a cold cache
+    compile_time = "about 10 s"
+    #: a sweep row's run columns beside every plant's: none
+    sweep_columns = ()
+    #: a sweep row's float metrics: the metrics accumulator's (whatever it reports)
+    sweep_metrics = tuple(k for k, v in MetricsAccumulator(log_columns(3)).result().items()
+                          if isinstance(v, float))  # fmt: skip
 
     def plant(self, sc: Scenario) -> tuple[Plant, PlanarRobot]:
         """The exact sagittal plant with the ``[plant]`` robot, payloads, damping and pushes,

@@ -41,9 +41,22 @@ class PlantSetup(Protocol):
 
     Attributes:
         policies: whether a policy ``(t, state) -> torques`` given to the run can drive it.
+        controller_name: what run.json's ``policy`` calls the scenario's controller on it
+            (:func:`~.record.run_record`).
+        compile_time: how long numba takes to compile its run's kernels on a cold cache, for
+            people (the progress line's "compiling the numba kernels, about ...").
+        sweep_columns: the run columns ((name, kind), kind "int" | "float" | "bool" | "str")
+            a sweep's rows have on it beside every plant's
+            (:data:`~twmm_wbc.sim.sweep.run_point.RUN_COLUMNS`).
+        sweep_metrics: the float metrics a sweep's rows have on it (run.json's ``metrics``
+            and ``metrics.control``'s numbers, by name).
     """
 
     policies: bool
+    controller_name: str
+    compile_time: str
+    sweep_columns: tuple[tuple[str, str], ...]
+    sweep_metrics: tuple[str, ...]
 
     def plant(self, sc: Scenario) -> tuple[PlantBackend, object]:
         """The scenario's plant (its robot as built, payloads, disturbances) and its robot as

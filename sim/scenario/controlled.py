@@ -70,6 +70,7 @@ from twmm_wbc.planning.reach import PLAN_SPAN_MAX
 from twmm_wbc.planning.waypoints import MAX_WAYPOINTS, WaypointGains
 from twmm_wbc.robot.robot import Robot
 
+from .arm_tasks import reads_cog
 from .ranges import RANGES, Limits, ScenarioError, check_keys, show
 from .signals import (
     ABOUT_EQUILIBRIUM,
@@ -189,12 +190,6 @@ def choices3d(key: str) -> tuple[str, ...]:
     if key == "cog_rows":
         return ("auto", *TASK_ROWS)
     return (HOLD, "plan")  # cog_targets
-
-
-def reads_cog(arm_task: str) -> bool:
-    """Whether the 3D robot's arm task ``arm_task`` reads the CoG command (its
-    ``command_fields``)."""
-    return "x_cog" in getattr(ARM_TASKS.get(arm_task, "spatial"), "command_fields", ())
 
 
 def _choice(path: str, value, allowed: tuple[str, ...]) -> str:

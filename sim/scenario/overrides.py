@@ -11,8 +11,9 @@ import dataclasses
 from twmm_wbc.control.registry import ARM_TASKS
 from twmm_wbc.errors import TwmmInputError
 
+from .arm_tasks import task_config_keys
 from .parse import Scenario, parse_scenario
-from .tables import ESTIMATOR_OFF, task_config_keys
+from .tables import ESTIMATOR_OFF
 
 __all__ = ["QP_KEYS", "with_controller"]
 
@@ -42,7 +43,7 @@ def with_controller(sc: Scenario, keys: dict) -> Scenario:
     (``controller``, ``control``, ``source``), so a scenario changed by hand
     (``dataclasses.replace(sc, duration=...)``) keeps its other changes. Setting the arm task
     drops the scenario's QP keys (:data:`QP_KEYS`) that the new task does not declare it
-    reads (its class's ``config_keys``: :func:`~.tables.task_config_keys`).
+    reads (its class's ``config_keys``: :func:`~.arm_tasks.task_config_keys`).
 
     Args:
         sc: the scenario. keys: ``[controller]`` key -> value (the file's values: the part

@@ -70,7 +70,7 @@ __all__ = ["BUILTIN", "BUILTIN_3D", "ESTIMATOR_OFF", "MODEL_ERROR_KEYS", "NAME_P
            "PLANT_KEYS",
            "SIGNAL_KINDS", "Disturbance", "PayloadSpec", "Scenario", "ScenarioError",
            "SensorSpec", "Signal", "check_controller_choices", "decode_scenario", "describe",
-           "is_3d", "load_scenario", "parse_disturbances", "parse_model_errors",
+           "is_3d", "kind_of", "load_scenario", "parse_disturbances", "parse_model_errors",
            "parse_payloads", "parse_scenario", "parse_sensors", "parse_signal", "plant_of",
            "sensor_seed", "tomllib"]  # fmt: skip
 
@@ -92,6 +92,12 @@ def plant_of(data) -> str:
 def is_3d(data) -> bool:
     """Whether a decoded scenario runs on a 3D plant (:func:`plant_of` is not sagittal)."""
     return plant_of(data) != SAGITTAL
+
+
+def kind_of(data) -> str:
+    """The :attr:`Scenario.kind` of a decoded scenario, before it is parsed: ``"planar"`` on the
+    sagittal plant, ``"3d"`` on a 3D one (:func:`is_3d`)."""
+    return "3d" if is_3d(data) else "planar"
 
 
 def _shipped_scenarios() -> tuple[tuple[str, ...], tuple[str, ...]]:

@@ -19,6 +19,7 @@ from twmm_wbc.control.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MO
 from twmm_wbc.errors import TwmmInputError
 
 from ..plant.engines import SAGITTAL
+from .arm_tasks import cog_tasks, reads_cog, task_config_keys, tasks_taking
 from .ranges import (
     RANGES,
     Limits,
@@ -32,8 +33,7 @@ from .ranges import (
 
 __all__ = ["CONTROLLER_TABLE", "ESTIMATOR_OFF", "ONLY_ON", "SAGITTAL", "SPATIAL", "Target",
            "check_controller_choices", "check_start_posture", "controller_choices",
-           "parse_controller", "parse_initial", "refuse_elsewhere", "spatial_limits",
-           "task_config_keys"]  # fmt: skip
+           "parse_controller", "parse_initial", "refuse_elsewhere", "spatial_limits"]  # fmt: skip
 
 #: the 3D plants (:data:`~twmm_wbc.sim.plant.engines.ENGINES`) as one side of :data:`ONLY_ON`
 SPATIAL = "3d"
@@ -338,7 +338,7 @@ def check_controller_choices(controller: dict, given: dict[str, str], commands: 
     keys = task_config_keys(task)
     for key in _QP_KEYS:
         if key in given and key not in keys:
-            users = [repr(n) for n in ARM_TASKS if key in task_config_keys(n)]
+            users = [repr(n) for n in tasks_taking(key)]
             who = f"the arm task {users[0]} uses" if len(users) == 1 else (
                 f"the arm tasks {', '.join(users)} use")  # fmt: skip
             raise ScenarioError(f"{given[key]}: only {who} a QP solver, and arm_task is {task!r}")
@@ -347,7 +347,7 @@ def check_controller_choices(controller: dict, given: dict[str, str], commands: 
         if key in commands and key not in reads:
             raise ScenarioError(
                 f"scenario.commands.{key}: the arm task {task!r} does not read CoG commands "
-                f"(CoG tasks: {', '.join(_cog_tasks())})"
+                f"(CoG tasks: {', '.join(cog_tasks())})"
             )
     if initial is not None and "x_cog" in reads:
         from twmm_wbc.control.posture import check_posture
@@ -357,23 +357,6 @@ def check_controller_choices(controller: dict, given: dict[str, str], commands: 
             check_posture(load_robot().planar, initial["q"], key="scenario.initial.q_deg")
         except TwmmInputError as exc:
             raise ScenarioError(f"{exc} (arm_task {task!r})") from None
-
-
-def task_config_keys(task: str, kind: str | None = None) -> frozenset[str]:
-    """The ``[controller]`` keys the registered arm task ``task`` declares it reads beyond
-    every task's (its class's ``config_keys``, e.g. the QP task's ``qp_backend``,
-    ``qp_fast``; none for a task registered as a factory function).
-
-    Args:
-        task: a registered arm task's name; kind: the robot kind it is built for
-            (:attr:`Target.registry_kind`; None: its first).
-    """
-    found = ARM_TASKS.get(task, kind) if kind is not None else ARM_TASKS.get(task)
-    return frozenset(getattr(found, "config_keys", ()))
-
-
-def _cog_tasks() -> list[str]:
-    return [n for n in ARM_TASKS if "x_cog" in getattr(ARM_TASKS.get(n), "command_fields", ())]
 
 
 # ----------------------------------------------------------------- a 3D robot's own checks
@@ -403,7 +386,7 @@ def check_start_posture(p: str, robot, q: list, control) -> None:
     ``control``: the :class:`~.controlled.Control3D`."""
     from twmm_wbc.control.posture import check_posture
 
-    from .controlled import cog_rows, reads_cog
+    from .controlled import cog_rows
 
     task = control.settings["arm_task"]
     if not reads_cog(task):

@@ -3,7 +3,9 @@
 :func:`run_point` never raises for a bad run: any exception becomes an ``error`` row whose
 ``error`` column is ``"<ExceptionType>: <message>"``. A row has the point's ``point`` index,
 ``seed`` and parameters, the run's ``status`` and every metric of run.json, and the timing
-columns (:data:`TIMING_COLUMNS`: wall times and the worker; they differ from run to run).
+columns (:data:`TIMING_COLUMNS`: wall times and the worker; they differ from run to run). One
+row for every robot (:func:`_run`): the columns every plant's rows have, the plant's own from
+its entry of :data:`~twmm_wbc.sim.run.setup.PLANTS`, the estimator's by its log's names.
 """
 
 from __future__ import annotations
@@ -15,18 +17,17 @@ import time
 from typing import Any
 
 from ..run.experiments import run_scenario
-from ..run.metrics import MetricsAccumulator
-from ..run.runner import log_columns
-from ..scenario.parse import is_3d, parse_scenario
+from ..run.record import run_numbers
+from ..run.setup import PLANTS
+from ..scenario.parse import kind_of, parse_scenario
 from .search import largest_surviving
 from .spec import Point, Search, with_value
 
 #: the rows the in-memory log of a sweep run keeps (the metrics cover every row anyway)
 KEEP_ROWS = 16
-#: the float metrics of run.json's "metrics" (the accumulator's keys, whatever it reports)
-FLOAT_METRICS = tuple(k for k, v in MetricsAccumulator(log_columns(3)).result().items()
-                      if isinstance(v, float))  # fmt: skip
-#: run.json's other per-run numbers, (name, kind) with kind "int" | "float" | "bool" | "str"
+#: run.json's per-run numbers every plant's rows have, (name, kind) with kind "int" | "float" |
+#: "bool" | "str"; a plant's own beside them come from its entry of
+#: :data:`~twmm_wbc.sim.run.setup.PLANTS` (``sweep_columns``: a 3D plant's contact event)
 RUN_COLUMNS = (("status", "str"), ("error", "str"), ("fallen", "bool"), ("t_end", "float"),
                ("rows", "int"), ("saturated_steps", "int"), ("sensor_fault_count", "int"),
                ("metrics_note", "str"))  # fmt: skip
@@ -35,27 +36,19 @@ SEARCH_COLUMNS = (("search_limit", "float"), ("search_first_fail", "float"),
                   ("search_resolution", "float"), ("search_runs", "int"),
                   ("search_nonmonotone", "int"), ("search_outcome", "str"),
                   ("search_limit_impulse_Ns", "float"))  # fmt: skip
-#: the estimator's final values (its log's keys; NaN without them): the inertial estimator's
-#: parameters on the planar robot (issue 25), for the report's estimated-against-true scatter
-ESTIMATE_KEYS = ("link1_dm", "link2_dm", "link3_dm", "payload_mass", "payload_offset",
+#: the estimator's final values, by the names of its log (NaN without them), for every robot:
+#: the inertial estimator's parameters (up to 7 arm links; the paper robot's 3) and the
+#: payload's (issue 25), for the report's estimated-against-true scatter
+ESTIMATE_KEYS = (*(f"link{k}_dm" for k in range(1, 8)), "payload_mass", "payload_offset",
                  "body_dsx", "body_dsz")  # fmt: skip
 ESTIMATE_COLUMNS = tuple(f"est.{k}" for k in ESTIMATE_KEYS)
-#: a 3D run's estimator values (run.json's ``metrics.control.estimate``; NaN without them):
-#: up to 7 arm links
-ESTIMATE_KEYS_3D = (*(f"link{k}_dm" for k in range(1, 8)), "payload_mass", "payload_offset",
-                    "body_dsx", "body_dsz")  # fmt: skip
-ESTIMATE_COLUMNS_3D = tuple(f"est.{k}" for k in ESTIMATE_KEYS_3D)
-#: the float metrics of a 3D run's run.json (its ``metrics``, and ``metrics.control``'s of a
-#: controlled run), the columns of a sweep over a 3D base
-FLOAT_METRICS_3D = ("q0_max_abs_deg", "N_r_min", "N_l_min", "N_min_share_of_weight",
-                    "tau_wheel_peak", "dpsi_max_abs_deg_s", "base_travel_m", "path_length_m",
-                    "pitch_err_max_deg", "v_err_rms", "w_err_rms", "cog_err_rms_mm",
-                    "cog_x_err_rms_mm", "cog_x_err_rms_after3_mm",
-                    "contact_event_t")  # fmt: skip
-#: a 3D run's contact columns: the plant's first contact event (``slip`` | ``lift-off``;
-#: None: none) and its wheel; on the exact plant the run ends there (its status says so),
-#: on MuJoCo's it goes on
-RUN_COLUMNS_3D = (("contact_event", "str"), ("contact_wheel", "str"))
+#: the names before 0.3, when a 3D run's estimate had columns of its own (the same ones now)
+ESTIMATE_KEYS_3D, ESTIMATE_COLUMNS_3D = ESTIMATE_KEYS, ESTIMATE_COLUMNS
+#: the float metrics of a planar run's rows, and of a 3D run's (their plant entries'
+#: ``sweep_metrics``)
+FLOAT_METRICS, FLOAT_METRICS_3D = PLANTS["planar"].sweep_metrics, PLANTS["3d"].sweep_metrics
+#: a 3D run's contact columns (its plant entry's ``sweep_columns``)
+RUN_COLUMNS_3D = PLANTS["3d"].sweep_columns
 #: wall-clock columns: not part of a point's result (they differ between identical runs)
 TIMING_COLUMNS = (("run_time_s", "float"), ("mean_controller_step_us", "float"),
                   ("controller_first_ticks_ms", "float"), ("worker", "str"))  # fmt: skip
@@ -63,53 +56,29 @@ TIMING_COLUMNS = (("run_time_s", "float"), ("mean_controller_step_us", "float"),
 
 def metric_columns(base: dict) -> tuple[tuple[tuple[str, str], ...], tuple[str, ...]]:
     """The run columns ((name, kind), ...) and float metrics of the rows of a sweep over
-    ``base`` (a scenario TOML dict: planar, or 3D with a ``robot`` key)."""
-    if is_3d(base):
-        return RUN_COLUMNS + RUN_COLUMNS_3D, FLOAT_METRICS_3D + ESTIMATE_COLUMNS_3D
-    return RUN_COLUMNS, FLOAT_METRICS + ESTIMATE_COLUMNS
-
-
-def _row3d(res) -> dict[str, Any]:
-    """A 3D scenario's run: its run.json numbers as row columns (the contact event in its own
-    columns)."""
-    log, m = res.log, res.metrics
-    control = m.get("control", {})
-    flat = {**m, **{k: v for k, v in control.items() if not isinstance(v, (list, dict))}}
-    row: dict[str, Any] = {k: flat.get(k) for k in FLOAT_METRICS_3D}
-    event = log.event or {}
-    row.update(status=log.status, error=None,
-               fallen=bool(log.fallen), t_end=log.t_end, rows=log.rows,
-               saturated_steps=log.saturated_steps,
-               sensor_fault_count=control.get("sensor_fault_count", 0), metrics_note=None,
-               contact_event=event.get("status"), contact_wheel=event.get("wheel"),
-               contact_event_t=event.get("t"),
-               mean_controller_step_us=math.nan,  # (not timed in a 3D run)
-               controller_first_ticks_ms=math.nan)  # fmt: skip
-    final = control.get("estimate", {})
-    row.update({c: float(final.get(k, math.nan)) for k, c in zip(ESTIMATE_KEYS_3D,
-                                                                 ESTIMATE_COLUMNS_3D,
-                                                                 strict=True)})  # fmt: skip
-    return row
+    ``base`` (a scenario TOML dict, of any robot): every plant's run columns and its plant
+    entry's (``sweep_columns``, ``sweep_metrics``), then the estimator's
+    (:data:`ESTIMATE_COLUMNS`)."""
+    entry = PLANTS[kind_of(base)]
+    return RUN_COLUMNS + entry.sweep_columns, entry.sweep_metrics + ESTIMATE_COLUMNS
 
 
 def _run(data: dict, name: str) -> dict[str, Any]:
-    """Run one scenario TOML dict: its run.json numbers as row columns."""
+    """Run one scenario TOML dict, of any robot: its run.json numbers
+    (:func:`~twmm_wbc.sim.run.record.run_numbers`) as the row's columns (a metric the run
+    does not have: NaN)."""
     sc = parse_scenario(data, name)
-    res = run_scenario(sc, keep_rows=KEEP_ROWS)
-    if sc.kind == "3d":
-        return _row3d(res)
-    log = res.log
-    row: dict[str, Any] = {k: res.metrics.get(k, math.nan) for k in FLOAT_METRICS}
-    row.update(status=log.status, error=None, fallen=bool(log.fallen), t_end=log.t_end,
-               rows=log.rows, saturated_steps=log.saturated_steps,
-               sensor_fault_count=log.fault_count, metrics_note=res.metrics.get("metrics_note"),
-               mean_controller_step_us=1e6 * log.mean_step_time,
-               controller_first_ticks_ms=1e3 * log.first_ticks_time)  # fmt: skip
-    est = getattr(res.controller, "estimator", None)
-    final = est.log() if est is not None else {}
-    row.update({c: float(final.get(k, math.nan)) for k, c in zip(ESTIMATE_KEYS, ESTIMATE_COLUMNS,
-                                                                 strict=True)})  # fmt: skip
+    numbers = run_numbers(run_scenario(sc, keep_rows=KEEP_ROWS))
+    runs, floats = metric_columns(data)
+    row: dict[str, Any] = {k: numbers.get(k) for k, _ in runs}
+    row.update({k: _number(numbers.get(k)) for k in floats})
+    row.update({k: numbers[k] for k, _ in TIMING_COLUMNS if k in numbers})
     return row
+
+
+def _number(value) -> float:
+    """A float metric's cell: NaN for a metric the run does not have (None)."""
+    return math.nan if value is None else float(value)
 
 
 def _search(point: Point, search: Search, name: str) -> dict[str, Any]:
