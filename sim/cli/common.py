@@ -29,6 +29,8 @@ from twmm_wbc.control.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MO
 from twmm_wbc.errors import TwmmInputError
 
 from ..run.logio import free_name
+from ..run.plant3d_setup import PLANT3D
+from ..run.sagittal_setup import SAGITTAL
 from ..scenario.overrides import with_controller
 from ..scenario.parse import ESTIMATOR_OFF, Scenario
 
@@ -47,7 +49,7 @@ OPTIONS: dict[str, tuple[object, str]] = {
     "balancer": (BALANCERS, "balance controller"),
     "arm_task": (ARM_TASKS, "arm task"),
     "coupling": (PITCH_MODELS, "pitch model of the balancer"),
-    "qp_backend": (None, "QP solver of arm task cog-qp (e.g. daqp, osqp, proxqp)"),
+    "qp_backend": (None, "QP solver of a QP arm task (cog-qp; e.g. daqp, osqp, proxqp)"),
     "arm_torque": (ARM_TORQUES, "arm torque: the joint DOB alone, or inverse dynamics + DOB"),
     "estimator": (
         _EstimatorChoices(),
@@ -134,7 +136,8 @@ def apply_controller_flags(args, sc: Scenario) -> Scenario:
     ``--estimator`` set its ``[controller]`` keys of the same name, checked as the file's are
     (the error naming the flag), by :func:`~twmm_wbc.sim.scenario.overrides.with_controller`,
     as ``run_scenario``'s controller options do; a flag that sets the arm task drops the
-    file's QP keys unless it sets ``cog-qp``. A flag the 3D controller has no choice for
+    file's QP keys the task does not declare (its ``config_keys``: ``cog-qp``'s, or a
+    registered QP task's). A flag the 3D controller has no choice for
     (``--qp-fast``), or any with an open-loop torque schedule, is refused.
 
     Args:
@@ -378,9 +381,10 @@ def summary_line(name: str, m: dict, status: str | None = None,
 #: How long numba takes to compile the kernels of a run on a cold cache (the first run on a
 #: machine, or after an update), measured with an empty ``NUMBA_CACHE_DIR`` on the 2-core
 #: development machine: the planar robot (``twmm run exp1``, ``twmm compare``) and the 3D
-#: robots (the 3D plant and controller: more and larger kernels).
-COMPILE_TIME_PLANAR = "about 10 s"
-COMPILE_TIME_3D = "about 1-2 min"
+#: robots (the 3D plant and controller: more and larger kernels): each plant entry's
+#: ``compile_time`` (:class:`~twmm_wbc.sim.run.setup.PlantSetup`).
+COMPILE_TIME_PLANAR = SAGITTAL.compile_time
+COMPILE_TIME_3D = PLANT3D.compile_time
 
 
 def _duration_text(seconds: float) -> str:
