@@ -34,7 +34,6 @@ import numpy as np
 
 from twmm_wbc.control.cog_qp import cog_solver_variants
 from twmm_wbc.control.registry import ARM_TASKS
-from twmm_wbc.robot.robot import spatial_robot_of
 from twmm_wbc.sim.run.experiments import RunResult, build_robots, run_scenario
 from twmm_wbc.sim.run.setup import scenario_config
 from twmm_wbc.sim.scenario.overrides import with_controller
@@ -106,9 +105,8 @@ def run_case(scenario, options: dict, upper) -> Case:
     counts: Counter = Counter()
     on_tick = None
     if options.get("arm_task") == "cog-qp":
-        _, ctrl_robot = build_robots(scenario)  # the planar robot the controller drives
-        model = spatial_robot_of(ctrl_robot)  # its 3D model, the task's robot
-        task = ARM_TASKS.create("cog-qp", model, config, field="arm_task")
+        _, ctrl_robot = build_robots(scenario)  # the robot the controller drives, the task's
+        task = ARM_TASKS.create("cog-qp", ctrl_robot, config, field="arm_task")
         config = dataclasses.replace(config, arm_task=task)  # the controller uses this object
 
         def on_tick(row: dict) -> None:

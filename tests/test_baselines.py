@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from twmm_wbc import TwmmInputError
+from twmm_wbc import TwmmInputError, load_robot
 from twmm_wbc.control.baselines import LQRBalancer, LQRWeights, PDBalancer, PDGains, care
 from twmm_wbc.control.controller import Controller
 
@@ -60,8 +60,8 @@ def test_controller_selects_baselines_by_name(robot, table4):
 
     st = State.planar(q=table4, dq=np.zeros(3))
     for name, cls in (("pd", PDBalancer), ("lqr", LQRBalancer)):
-        c = Controller(robot, balancer=name)
+        c = Controller(load_robot(), sagittal=True, balancer=name)
         c.reset(st)
         assert isinstance(c.balancer, cls)
     with pytest.raises(TwmmInputError, match="balancer"):
-        Controller(robot, balancer="mpc")
+        Controller(load_robot(), sagittal=True, balancer="mpc")

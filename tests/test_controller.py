@@ -7,14 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from twmm_wbc import State, TwmmError, TwmmInputError
+from twmm_wbc import State, TwmmError, TwmmInputError, load_robot
 from twmm_wbc.control.controller import Command, Controller, ControllerConfig
 from twmm_wbc.control.velocity import VelocityGains
 
 
 @pytest.fixture
 def ctrl(robot, table4):
-    c = Controller(robot)
+    c = Controller(load_robot(), sagittal=True)
     c.reset(State.planar(q=table4, dq=np.zeros(3)))
     return c
 
@@ -55,7 +55,7 @@ def test_bad_config_is_named(kwargs, match):
 
 def test_unknown_option_lists_allowed(robot):
     with pytest.raises(TwmmInputError, match="allowed"):
-        Controller(robot, gain=3.0)
+        Controller(load_robot(), sagittal=True, gain=3.0)
 
 
 def test_bad_velocity_gain_named():
@@ -84,7 +84,7 @@ def test_fall_detection_zero_torque_and_latched(ctrl, table4):
 
 
 def test_model_coupling_option(robot, table4):
-    c = Controller(robot, coupling="model")
+    c = Controller(load_robot(), sagittal=True, coupling="model")
     c.reset(State.planar(q=table4, dq=np.zeros(3)))
     c.step(State.planar(q0=0.01, q=table4, dq=np.zeros(3)))
     assert c.log()["beta"] == pytest.approx(c.beta_true, rel=1e-3)
@@ -98,8 +98,10 @@ def test_the_tick_is_its_parts_composed(robot, table4, arm_task):
 
     # the parts of the paper's tick; the payload estimator (on by default) is off here:
     # test_estimation.py covers it
-    ctrl = Controller(robot, arm_task=arm_task, estimator=None)
-    parts = Controller(robot, arm_task=arm_task, estimator=None)  # stepped by hand
+    ctrl = Controller(load_robot(), sagittal=True, arm_task=arm_task, estimator=None)
+    parts = Controller(
+        load_robot(), sagittal=True, arm_task=arm_task, estimator=None
+    )  # stepped by hand
     plant = Plant(robot)
     st = State.planar(q0=0.03, q=table4, dq=np.zeros(3))
     plant.reset(st)
@@ -133,18 +135,18 @@ def test_the_tick_is_its_parts_composed(robot, table4, arm_task):
 
 
 def test_step_before_reset_is_refused(robot, table4):
-    c = Controller(robot)
+    c = Controller(load_robot(), sagittal=True)
     with pytest.raises(TwmmError, match=r"reset\(measurement\) first"):
         c.step(State.planar(q=table4, dq=np.zeros(3)), Command())
 
 
 def test_parts_are_built_at_construction(robot):
     """Collaborators exist before reset; a bad QP backend fails at construction."""
-    c = Controller(robot, arm_task="cog-qp", qp_backend="daqp")
+    c = Controller(load_robot(), sagittal=True, arm_task="cog-qp", qp_backend="daqp")
     assert c.arm_task.name == "cog-qp" and c.balancer.name == "backstepping"
     assert c.pitch_model.name == "vdip" and c.joint_dob is not None
     with pytest.raises(TwmmInputError, match=r"gurobi.*installed"):
-        Controller(robot, arm_task="cog-qp", qp_backend="gurobi")
+        Controller(load_robot(), sagittal=True, arm_task="cog-qp", qp_backend="gurobi")
 
 
 @pytest.mark.parametrize(
@@ -155,7 +157,7 @@ def test_unknown_part_names_the_field_and_the_registered(robot, field, value):
 
     registry = {"balancer": BALANCERS, "arm_task": ARM_TASKS, "coupling": PITCH_MODELS}[field]
     with pytest.raises(TwmmInputError) as err:
-        Controller(robot, **{field: value})
+        Controller(load_robot(), sagittal=True, **{field: value})
     msg = str(err.value)
     assert msg.startswith(f"{field}: {value!r}") and all(n in msg for n in registry.names())
 
@@ -176,7 +178,7 @@ def test_unknown_part_names_the_field_and_the_registered(robot, field, value):
     ],
 )
 def test_command_fields_the_mode_ignores_are_refused(robot, table4, arm_task, cmd, field):
-    c = Controller(robot, arm_task=arm_task)
+    c = Controller(load_robot(), sagittal=True, arm_task=arm_task)
     c.reset(State.planar(q=table4, dq=np.zeros(3)))
     with pytest.raises(TwmmInputError, match=field.replace(".", r"\.")):
         c.step(State.planar(q=table4, dq=np.zeros(3)), cmd)
@@ -187,7 +189,7 @@ def test_parts_can_be_passed_as_objects(robot, table4):
     from twmm_wbc.control.baselines import PDBalancer, PDGains
 
     pd = PDBalancer(PDGains(kp=150.0, kd=15.0))
-    c = Controller(robot, balancer=pd)
+    c = Controller(load_robot(), sagittal=True, balancer=pd)
     assert c.balancer is pd and c.config.part_names()["balancer"] == "pd"
     c.reset(State.planar(q=table4, dq=np.zeros(3)))
     c.step(State.planar(q0=0.01, q=table4, dq=np.zeros(3)))
@@ -209,7 +211,7 @@ def test_the_inertial_estimator_is_the_one_estimator_on_the_controllers_model(ro
     pitch-acceleration weighting, one first moment along each link but the last); on a 3D
     robot the same name
     builds it with the 3D robot's."""
-    c = Controller(robot, estimator="inertial-rls")
+    c = Controller(load_robot(), sagittal=True, estimator="inertial-rls")
     assert type(c.estimator).__name__ == "SpatialInertialRLS" and c.estimator._robot is c.robot
     est = c.estimator
     assert (est.measurement, est._weigh_pitch_accel, est.first_moments) == (
@@ -230,7 +232,8 @@ def test_the_planar_robot_is_driven_on_its_3d_model(robot, table4):
     carried over) and reads the planar State, the 3D state driving straight, as it is."""
     loaded = robot.with_payload(0.4)  # (in the model's inertias)
     loaded.set_payload(0.1, (0.0, 0.0, 0.02))  # (as a payload, removable)
-    c = Controller(loaded, estimator=None)
+    with pytest.warns(DeprecationWarning, match=r"Controller\(robot, sagittal=True\)"):
+        c = Controller(loaded, estimator=None)  # (the deprecated shorthand)
     assert c.sagittal and c.planar_robot is loaded
     assert c.robot.n_arm == 3 and c.robot.arm_mass == pytest.approx(loaded.arm_mass, abs=1e-12)
     assert loaded.arm_mass == pytest.approx(robot.arm_mass + 0.5, abs=1e-12)

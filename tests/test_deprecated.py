@@ -50,7 +50,7 @@ def test_the_old_controller_names_drive_as_the_new_one():
     """The planar name on the paper robot: the same torques as Controller, tick for tick."""
     robot = load_robot().planar
     meas = State.planar(q0=0.01, q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3))
-    new = Controller(robot, estimator=None)
+    new = Controller(load_robot(), sagittal=True, estimator=None)
     with pytest.warns(DeprecationWarning):
         old = WholeBodyController(robot, estimator=None)
     new.reset(meas)
@@ -72,7 +72,7 @@ def test_the_old_3d_config_defaults_are_the_3d_robots():
     assert type(c) is ControllerConfig
     assert (c.arm_task, c.arm_torque, c.cutoff_joint) == ("cog", "id", 1.0)
     assert (c.velocity.kx, c.payload_rls.apply_mass) == (4.0, 0.01)
-    p = Controller(load_robot().planar).config
+    p = Controller(load_robot(), sagittal=True).config
     assert (p.arm_task, p.arm_torque, p.cutoff_joint) == ("hold", "dob", 80.0)
     assert (p.velocity.kx, p.payload_rls.apply_mass) == (0.3, 0.002)
 

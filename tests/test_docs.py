@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from helpers import run_controller
 
-from twmm_wbc import Controller, State
+from twmm_wbc import Controller, State, load_robot
 from twmm_wbc.control.registry import ARM_TASKS, BALANCERS
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -54,7 +54,7 @@ def test_the_worked_examples_of_the_architecture_doc_run(robot, table4):
             sys.modules[module.__name__] = module
             exec(compile(code, "docs/architecture.md", "exec"), module.__dict__)
         for options in ({"balancer": "damped-pd"}, {"arm_task": "sway"}):
-            ctrl = Controller(robot, **options)
+            ctrl = Controller(load_robot(), sagittal=True, **options)
             st = State.planar(q0=0.01, q=table4, dq=np.zeros(3))
             plant = run_controller(robot, ctrl, st, 1000)
             assert not ctrl.fallen and abs(plant.state.q0) < 0.1, options

@@ -11,6 +11,7 @@ from spatial_helpers import TABLE4, spatial_robot
 
 from twmm_wbc.control.command import Command, Torques
 from twmm_wbc.control.controller import Controller
+from twmm_wbc.robot.loading import load_robot
 from twmm_wbc.robot.state import State
 from twmm_wbc.sim.plant.exact import Plant3D
 from twmm_wbc.sim.plant.sagittal import Plant
@@ -32,8 +33,10 @@ def test_the_controller_driver_is_the_controller_on_its_sensors_measurement(robo
     command's v (NaN: a CoG command)."""
     sensor = PitchSensor(q0=SignalSpec(noise=1e-3), seed=3)
     twin_sensor = PitchSensor(q0=SignalSpec(noise=1e-3), seed=3)
-    driver = ControllerDriver(Controller(robot, arm_task="cog"), _command, sensor)
-    twin = Controller(robot, arm_task="cog")
+    driver = ControllerDriver(
+        Controller(load_robot(), sagittal=True, arm_task="cog"), _command, sensor
+    )
+    twin = Controller(load_robot(), sagittal=True, arm_task="cog")
     assert isinstance(driver, Driver)
     assert driver.columns[:3] == ("q0_cmd", "x_cog_cmd", "z_cog_cmd")
     assert driver.columns[3:-1] == estimator_columns(twin) and driver.columns[-1] == "v_cmd"
@@ -63,7 +66,7 @@ def test_the_controller_driver_is_the_controller_on_its_sensors_measurement(robo
 
 def test_the_controller_driver_stops_on_the_controllers_fall(robot, table4):
     """A start beyond the fall limit: the driver says fallen and stops the run at once."""
-    ctrl = Controller(robot, arm_task="cog")
+    ctrl = Controller(load_robot(), sagittal=True, arm_task="cog")
     driver = ControllerDriver(ctrl, _command)
     init = State.planar(q0=2.0 * ctrl.config.fall_limit, q=table4, dq=np.zeros(3))
     log = run(Plant(robot), driver, init, 1.0)
@@ -76,10 +79,16 @@ def test_the_one_loop_is_the_old_run_closed_loop_bit_for_bit(robot, table4):
     """run with a ControllerDriver gives the columns, status and counts run_closed_loop gave
     (which now warns and calls it)."""
     init = State.planar(q=table4, dq=np.zeros(3))
-    ctrl = Controller(robot, arm_task="cog")
+    ctrl = Controller(load_robot(), sagittal=True, arm_task="cog")
     new = run(Plant(robot), ControllerDriver(ctrl, _command), init, 0.3)
     with pytest.warns(DeprecationWarning, match="run_closed_loop"):
-        old = run_closed_loop(Plant(robot), Controller(robot, arm_task="cog"), init, 0.3, _command)
+        old = run_closed_loop(
+            Plant(robot),
+            Controller(load_robot(), sagittal=True, arm_task="cog"),
+            init,
+            0.3,
+            _command,
+        )
     assert list(new.columns) == log_columns(3, estimator_columns(ctrl)) == list(old.columns)
     for name in new.columns:
         np.testing.assert_array_equal(new.columns[name], old.columns[name], err_msg=name)

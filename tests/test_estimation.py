@@ -99,8 +99,8 @@ def test_learns_a_static_payload_and_never_applies_nan(measurement):
 
 
 def test_controller_log_and_own_model():
-    r = load_robot().planar
-    ctrl = Controller(r, estimator="payload-rls", arm_task="cog")
+    r = load_robot()
+    ctrl = Controller(r, sagittal=True, estimator="payload-rls", arm_task="cog")
     assert ctrl.robot is not r
     meas = State.planar(q=POSTURE.copy(), dq=np.zeros(3))
     ctrl.reset(meas)
@@ -109,15 +109,16 @@ def test_controller_log_and_own_model():
     for key in ("payload_mass", "payload_offset", "payload_var_mass", "payload_var_moment",
                 "payload_converged"):  # fmt: skip
         assert key in log
-    off = Controller(r, estimator=None)
-    # the 3D model of the planar robot, as built; with an estimator the controller's own copy
-    assert off.planar_robot is r and off.estimator is None
+    off = Controller(r, sagittal=True, estimator=None)
+    # the robot as given; with an estimator the controller's own copy
+    assert off.robot is r and off.planar_robot is None and off.estimator is None
     assert off.robot is off._nominal_robot and ctrl.robot is not ctrl._nominal_robot
-    assert isinstance(Controller(r).estimator, SpatialPayloadRLS)  # on by default ("auto")
+    on = Controller(r, sagittal=True).estimator
+    assert isinstance(on, SpatialPayloadRLS)  # on by default ("auto")
     # "auto": on with the CoG tasks, and with the posture hold in velocity mode
-    assert isinstance(Controller(r, arm_task="cog", estimator="auto").estimator,
+    assert isinstance(Controller(r, sagittal=True, arm_task="cog", estimator="auto").estimator,
                       SpatialPayloadRLS)  # fmt: skip
-    hold = Controller(r, estimator="auto")
+    hold = Controller(r, sagittal=True, estimator="auto")
     assert isinstance(hold.estimator, SpatialPayloadRLS) and hold._estimate_in_velocity_mode_only
     # the one estimator, on the controller's 3D model; the paper robot's measurement by default
     assert ctrl.estimator.measurement == "tick" and ctrl.estimator._robot is ctrl.robot
@@ -200,13 +201,16 @@ def test_cog_equilibrium_is_the_posture_equilibrium_at_its_cog():
     also with a payload."""
     from twmm_wbc.control.joint_hold import JointHold
 
-    for r in (load_robot().planar, load_robot().planar.with_payload(0.5)):
+    loaded = load_robot()
+    loaded.set_payload(0.5)  # (the point mass with_payload adds, on the Robot)
+    for r, robot in ((load_robot().planar, load_robot()),
+                     (load_robot().planar.with_payload(0.5), loaded)):  # fmt: skip
         q0 = r.static_equilibrium_pitch(POSTURE)
         qr = np.concatenate(([0.0, q0], POSTURE))
         x_cog = r.arm_cog(qr, np.zeros(5)).pos[0]
         assert r.cog_equilibrium_pitch(x_cog) == pytest.approx(q0, abs=1e-12)
         assert JointHold(3).equilibrium_pitch(r, qr) == pytest.approx(q0, abs=1e-15)
-        ctrl = Controller(r, arm_task="cog", estimator=None)
+        ctrl = Controller(robot, sagittal=True, arm_task="cog", estimator=None)
         ctrl.reset(State.planar(q0=q0, q=POSTURE, dq=np.zeros(3)))
         assert ctrl.q0_eq == pytest.approx(q0, abs=1e-12)
     # the whole CoM over the axle: m_body x_body + m_arm x_cog = 0

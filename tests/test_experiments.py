@@ -8,7 +8,6 @@ import pytest
 
 from twmm_wbc.control.config import ControllerConfig
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.robot.planar import PlanarRobot
 from twmm_wbc.robot.robot import Robot
 from twmm_wbc.sim.cli.common import apply_controller_flags
 from twmm_wbc.sim.run import experiments, policy
@@ -31,7 +30,7 @@ def test_one_entry_point_runs_a_planar_and_a_3d_scenario_into_one_result():
     for res in (planar, coast, held):
         assert type(res) is RunResult and res.log.status == "balanced"
         assert res.columns == list(res.log.columns)
-    assert isinstance(planar.robot, PlanarRobot) and planar.mu is None
+    assert isinstance(planar.robot, Robot) and planar.mu is None  # one Robot on every plant
     assert isinstance(coast.robot, Robot) and coast.mu == 0.8
     # what run.json says about the controller: its configuration, the arm task's solver
     assert planar.controller_record["arm_task_solver"] is None

@@ -156,6 +156,7 @@ def _logs_columns(robot) -> dict[str, list[str]]:
     """The columns of a planar log (with the default estimator's) and of a controlled 3D log
     with end-effector windows, each for two arm sizes."""
     from twmm_wbc.control.controller import Controller
+    from twmm_wbc.robot.loading import load_robot
     from twmm_wbc.sim.run.control_policy import (
         CONTROL_COLUMNS,
         EE_COLUMNS,
@@ -165,7 +166,7 @@ def _logs_columns(robot) -> dict[str, list[str]]:
     from twmm_wbc.sim.run.policy import log_columns3d
     from twmm_wbc.sim.run.runner import estimator_columns, log_columns
 
-    extra = estimator_columns(Controller(robot, estimator="payload-rls"))
+    extra = estimator_columns(Controller(load_robot(), sagittal=True, estimator="payload-rls"))
     assert extra, "the estimator adds columns"
     return {
         "planar": log_columns(3, extra) + log_columns(7),

@@ -36,10 +36,10 @@ def test_a_posture_outside_the_limits_is_refused_naming_the_joint():
 
 
 def test_a_singular_start_is_an_input_error_of_the_controllers_reset():
-    planar = Controller(load_robot().planar, arm_task="cog")
+    planar = Controller(load_robot(), sagittal=True, arm_task="cog")
     with pytest.raises(TwmmInputError, match=r"measurement\.q: the CoG task is singular"):
         planar.reset(State.planar(q=np.zeros(3), dq=np.zeros(3)))
-    Controller(load_robot().planar).reset(State.planar(q=np.zeros(3), dq=np.zeros(3)))
+    Controller(load_robot(), sagittal=True).reset(State.planar(q=np.zeros(3), dq=np.zeros(3)))
     spatial = Controller(spatial_robot("paper"))
     with pytest.raises(TwmmInputError, match=r"measurement\.q: the CoG task is singular"):
         spatial.reset(State(q=np.zeros(3), dq=np.zeros(3)))

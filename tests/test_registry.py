@@ -81,7 +81,7 @@ def test_registry_errors_name_the_kind_and_the_names():
 
 def test_toy_balancer_runs_through_the_controller(toy, robot, table4):
 
-    c = Controller(robot, balancer="toy-pd")
+    c = Controller(load_robot(), sagittal=True, balancer="toy-pd")
     assert isinstance(c.balancer, ToyPD)
     plant = run_controller(robot, c, State.planar(q0=0.02, q=table4, dq=np.zeros(3)), 1500)
     assert c.log()["toy_calls"] == 1500 and not c.fallen
@@ -170,7 +170,7 @@ def test_a_planar_plugin_arm_task_drives_the_paper_robot(robot, table4):
             return self.out
 
     try:
-        ctrl = Controller(robot, arm_task="toy-sine", estimator=None)
+        ctrl = Controller(load_robot(), sagittal=True, arm_task="toy-sine", estimator=None)
         assert isinstance(ctrl.arm_task, Sine) and not ctrl.compiled
         q0 = robot.static_equilibrium_pitch(table4)
         plant = run_controller(robot, ctrl, State.planar(q0=q0, q=table4, dq=np.zeros(3)), 500)

@@ -19,6 +19,7 @@ from helpers import assert_matches_recorded_log
 
 from twmm_wbc.control.controller import Command, Controller
 from twmm_wbc.control.measurement_guard import GuardConfig
+from twmm_wbc.robot.loading import load_robot
 from twmm_wbc.robot.state import State
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.run.experiments import run_scenario
@@ -35,7 +36,7 @@ from twmm_wbc.sim.scenario.parse import parse_scenario
 
 def _setup(robot, table4):
     plant = Plant(robot)
-    ctrl = Controller(robot)
+    ctrl = Controller(load_robot(), sagittal=True)
     init = State.planar(q=table4, dq=np.zeros(3))
     return plant, ctrl, init
 
@@ -89,7 +90,7 @@ def test_rows_completed_a_block_at_a_time_are_the_rows_made_whole(robot, table4,
 
     monkeypatch.setattr(runner, "BLOCK_ROWS", 300)
     plant, _, init = _setup(robot, table4)
-    ctrl = Controller(robot, arm_task="cog")
+    ctrl = Controller(load_robot(), sagittal=True, arm_task="cog")
     x0 = float(robot.arm_cog(*init.reduced(robot.R)).pos[0])
     cmd = lambda t: Command(x_cog=x0 + 0.01 * math.sin(5.0 * t))  # noqa: E731
     seen = []

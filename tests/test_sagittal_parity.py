@@ -70,7 +70,7 @@ def test_the_3d_stack_on_the_paper_robot_reproduces_the_planar_closed_loop(case)
     plant = Plant(robot, dt=DT)
     start = State.planar(q=TABLE4, dq=np.zeros(3))
     plant.reset(start)
-    ctrl = Controller(robot, estimator=None, **common)
+    ctrl = Controller(load_robot(), sagittal=True, estimator=None, **common)
     ctrl.reset(start)
     z0 = float(robot.arm_cog(*robot.reduced(start)).pos[1])
 
@@ -115,7 +115,7 @@ def _velocity_run(arm_task: str, estimator: str | None = None, payload: float = 
     plant = Plant(robot.with_payload(payload) if payload else robot)
     st = State.planar(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(3))
     plant.reset(st)
-    ctrl = Controller(robot, estimator=estimator, arm_task=arm_task)
+    ctrl = Controller(load_robot(), sagittal=True, estimator=estimator, arm_task=arm_task)
     ctrl.reset(st)
     rows = []
     for k in range(6000):

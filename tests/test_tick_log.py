@@ -10,6 +10,7 @@ import pytest
 
 from twmm_wbc.control.controller import Command, Controller
 from twmm_wbc.control.tick_log import TickLog
+from twmm_wbc.robot.loading import load_robot
 from twmm_wbc.robot.state import State
 from twmm_wbc.sim import Plant
 
@@ -73,7 +74,7 @@ def _check(ctrl, names: tuple[str, ...]) -> None:
 
 def test_planar_log_values_are_the_log_entries(robot, table4):
     plant = Plant(robot)
-    ctrl = Controller(robot, arm_task="cog", estimator="payload-rls")
+    ctrl = Controller(load_robot(), sagittal=True, arm_task="cog", estimator="payload-rls")
     init = State.planar(q0=0.02, q=table4, dq=np.zeros(3))
     plant.reset(init)
     ctrl.reset(init)

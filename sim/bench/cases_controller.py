@@ -95,7 +95,7 @@ def _record(robot, state0: State, ticks: int, cog_mode: bool, **options):
     controller on its normal path, observers and QP included, without the plant.
 
     Args:
-        robot: the robot of the plant and the controller.
+        robot: the robot of the plant and the controller (driven through its sagittal view).
         state0: the initial state.
         ticks: control ticks to record.
         cog_mode: arm mode "cog" with a swaying CoG command, else "hold" with a zero command.
@@ -109,11 +109,12 @@ def _record(robot, state0: State, ticks: int, cog_mode: bool, **options):
 
     plant = Plant(robot)
     options = {"arm_task": "cog" if cog_mode else "hold", "estimator": None, **options}
-    ctrl = Controller(robot, **options)
+    ctrl = Controller(robot, sagittal=True, **options)
     plant.reset(state0)
     ctrl.reset(state0)
     if cog_mode:
-        x0, z0 = robot.arm_cog(*robot.reduced(state0)).pos
+        planar = plant.robot
+        x0, z0 = planar.arm_cog(*planar.reduced(state0)).pos
         command = _cog_command(float(x0), float(z0))
     else:
         cmd0 = Command()
@@ -178,20 +179,20 @@ def replay_case(robot, state0: State, quick: bool, cog_mode: bool, **options) ->
 
 def controller_step(ctx: BenchContext, quick: bool) -> Case:
     """Controller.step with the arm held (the default options)."""
-    return replay_case(ctx.plant.robot, ctx.state0, quick, cog_mode=False)
+    return replay_case(ctx.robot, ctx.state0, quick, cog_mode=False)
 
 
 def controller_step_payload(ctx: BenchContext, quick: bool) -> Case:
     """Controller.step in arm mode "cog" (WPI) with the payload estimator on
     (``estimator="payload-rls"``): the estimator's cost is the difference to
     controller_step_cog_wpi."""
-    return replay_case(ctx.plant.robot, ctx.state0, quick, cog_mode=True, estimator="payload-rls")
+    return replay_case(ctx.robot, ctx.state0, quick, cog_mode=True, estimator="payload-rls")
 
 
 def controller_step_inertial(ctx: BenchContext, quick: bool) -> Case:
     """As :func:`controller_step_payload` with the inertial estimator (``"inertial-rls"``:
     link masses, payload, body moment)."""
-    return replay_case(ctx.plant.robot, ctx.state0, quick, cog_mode=True,
+    return replay_case(ctx.robot, ctx.state0, quick, cog_mode=True,
                        estimator="inertial-rls")  # fmt: skip
 
 
@@ -207,7 +208,7 @@ def cog_step(solver: str) -> Factory:
         from twmm_wbc.control.cog_qp import cog_solver_variants
 
         options = cog_solver_variants()[solver]
-        return replay_case(ctx.plant.robot, ctx.state0, quick, cog_mode=True, **options)
+        return replay_case(ctx.robot, ctx.state0, quick, cog_mode=True, **options)
 
     return make
 
@@ -235,10 +236,10 @@ def cog_step_arm(n: int) -> Factory:
     """
 
     def make(ctx: BenchContext, quick: bool) -> Case:
+        from twmm_wbc.robot.loading import robot_from_params
         from twmm_wbc.robot.params import RobotParams
-        from twmm_wbc.robot.planar import PlanarRobot
 
-        robot = PlanarRobot.from_params(RobotParams.with_arm(n))
+        robot = robot_from_params(RobotParams.with_arm(n))
         q = np.radians([-20, 30, 30, 25, 20, 15, 10, 5, 5, 5][:n]) if n != 3 else ctx.state0.q
         st = State.planar(q0=RESET_PITCH, q=q, dq=np.zeros(n))
         return replay_case(robot, st, quick, cog_mode=True, cog=_knv_gains(n),

@@ -21,7 +21,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from twmm_wbc.robot.loading import load_robot
 from twmm_wbc.robot.params import TABLE4_POSTURE_DEG
+from twmm_wbc.robot.robot import Robot
 from twmm_wbc.robot.state import State
 
 from ..plant.sagittal import Plant
@@ -40,7 +42,8 @@ class BenchContext:
     """Objects shared by the benchmarks (built once per run).
 
     Attributes:
-        plant: the default plant (dt = 1 ms).
+        plant: the default plant (dt = 1 ms). robot: its robot (the shipped one; the plant's
+            model is its ``planar``).
         state0: the physical state every plant round starts from.
         q: the Pinocchio configuration of that state (full model).
         v: its Pinocchio velocity [rad/s, m/s].
@@ -52,6 +55,7 @@ class BenchContext:
     q: np.ndarray
     v: np.ndarray
     tau: np.ndarray
+    robot: Robot
 
     @staticmethod
     def default(dt: float = 1e-3) -> BenchContext:
@@ -63,7 +67,8 @@ class BenchContext:
         Returns:
             The context; its plant is reset to ``state0``.
         """
-        plant = Plant(dt=dt)
+        robot = load_robot()
+        plant = Plant(robot, dt=dt)
         n = plant.robot.n_arm
         q_arm = np.radians(TABLE4_POSTURE_DEG) if n == 3 else np.zeros(n)
         state0 = State.planar(q0=RESET_PITCH, q=q_arm, dq=np.zeros(n))
@@ -71,7 +76,7 @@ class BenchContext:
         q = plant.robot.chart_to_q(plant.y).copy()
         v = plant.v.copy()
         tau = np.zeros(plant.model.nv)
-        return BenchContext(plant=plant, state0=state0, q=q, v=v, tau=tau)
+        return BenchContext(plant=plant, state0=state0, q=q, v=v, tau=tau, robot=robot)
 
 
 @dataclass

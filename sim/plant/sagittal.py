@@ -34,6 +34,7 @@ from twmm_wbc.control.command import Torques
 from twmm_wbc.errors import PlantError, TwmmInputError
 from twmm_wbc.robot.loading import load_robot
 from twmm_wbc.robot.planar import PlanarRobot
+from twmm_wbc.robot.robot import Robot
 from twmm_wbc.robot.state import State
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, one_of, positive
 
@@ -58,14 +59,29 @@ METHODS = tuple(FORMULATIONS)
 __all__ = ["FORMULATIONS", "METHODS", "ExternalForce", "PayloadEvent", "Plant", "StepInfo"]
 
 
+def _reduced_model(robot: Robot) -> PlanarRobot:
+    """The sagittal plant's model of ``robot``: its planar model, on a copy with the payload of
+    the robot's ``set_payload`` (``robot.planar`` is built as described)."""
+    planar = robot.planar
+    if robot.payload_mass:
+        planar = planar.copy()
+        planar.set_payload(robot.payload_mass, robot.payload_offset)
+    return planar
+
+
 class Plant:
     """The simulated robot in its sagittal plane (it does not turn), a
     :class:`~.protocol.PlantBackend`.
 
     Args:
-        robot: the plant's model (default: the shipped robot). With a payload the plant works
-            on its own copy (``robot.copy()`` with ``set_payload``), so the caller's robot
-            object is left as it was and ``plant.robot.payload_mass`` is the load carried.
+        robot: the simulated robot, a :class:`~twmm_wbc.robot.robot.Robot` whose arm moves in
+            its sagittal plane (default: the shipped robot); the plant's model,
+            :attr:`robot`, is its reduced planar model (``robot.planar``, carrying the payload
+            the robot's ``set_payload`` put on it; a :class:`~twmm_wbc.robot.planar.PlanarRobot`
+            given is that model). With a payload
+            the plant works on its own copy (``robot.copy()`` with ``set_payload``), so the
+            caller's robot object is left as it was and ``plant.robot.payload_mass`` is the
+            load carried.
         dt: step [s] (default 1 ms).
         substeps: minimum number of RK4 sub-steps per :meth:`step`.
         max_step_angle: accuracy guard [rad]: a step is split into more sub-steps so that no
@@ -102,7 +118,7 @@ class Plant:
 
     def __init__(
         self,
-        robot: PlanarRobot | None = None,
+        robot: Robot | PlanarRobot | None = None,
         dt: float = 1e-3,
         substeps: int = 1,
         payload: float = 0.0,
@@ -115,7 +131,10 @@ class Plant:
         payloads: list[PayloadEvent] | tuple[PayloadEvent, ...] = (),
         joint_stops: bool = True,
     ):
-        self.robot = robot if robot is not None else load_robot().planar
+        if robot is None:
+            robot = load_robot()
+        #: the plant's model: the robot's reduced planar model
+        self.robot: PlanarRobot = _reduced_model(robot) if isinstance(robot, Robot) else robot
         self._dt = positive("dt", dt)
         self.joint_stops = bool(joint_stops)
         if not isinstance(substeps, int) or substeps < 1:

@@ -22,7 +22,7 @@ from twmm_wbc.control.controller import Command, Controller
 from twmm_wbc.deprecated import warn_renamed
 from twmm_wbc.robot.loading import load_robot
 from twmm_wbc.robot.params import TABLE4_POSTURE_DEG
-from twmm_wbc.robot.planar import PlanarRobot
+from twmm_wbc.robot.robot import Robot
 from twmm_wbc.robot.state import State
 
 from ..plant.sagittal import Plant
@@ -120,8 +120,7 @@ class RunResult:
             keys, over every row; a controlled 3D run's tracking figures in ``control``).
         controller: the controller that ran (None: an open-loop schedule or a given policy
             without one).
-        robot: the plant's robot (a :class:`~twmm_wbc.robot.planar.PlanarRobot` on the
-            sagittal plant, a :class:`~twmm_wbc.robot.robot.Robot` on a 3D plant).
+        robot: the plant's robot (a :class:`~twmm_wbc.robot.robot.Robot`, on every plant).
         mu: the ground's friction coefficient (None: the sagittal plant has none).
         columns: the log's column names (those of trajectory.csv).
         controller_record: what run.json says about the controller (None: there is none).
@@ -162,19 +161,28 @@ def pitch_sensor(rate_hz: float | None, noise_deg: float = 0.0, seed: int = 0) -
 def run_experiment(
     command,
     duration: float,
-    robot: PlanarRobot | None = None,
-    plant_robot: PlanarRobot | None = None,
+    robot: Robot | None = None,
+    plant_robot: Robot | None = None,
     sensor: PitchSensor | None = None,
     initial: State | None = None,
     **options,
 ) -> RunResult:
-    """Run a command on the exact plant with the Table-4 arm posture held (``options``: the
-    controller's, :class:`~twmm_wbc.control.config.ControllerConfig` fields)."""
-    robot = robot or load_robot().planar
-    plant = Plant(plant_robot or robot)
+    """Run a command on the exact sagittal plant with the Table-4 arm posture held.
+
+    Args:
+        command: ``t -> Command``. duration: [s].
+        robot: the controller's robot (default: the shipped one), driven through its sagittal
+            view; plant_robot: the plant's (default: ``robot``).
+        sensor: the pitch sensor (None: exact). initial: the initial state (None: at rest,
+            the Table-4 posture).
+        **options: the controller's, :class:`~twmm_wbc.control.config.ControllerConfig` fields.
+    """
+    robot = load_robot() if robot is None else robot
+    plant_robot = robot if plant_robot is None else plant_robot
+    plant = Plant(plant_robot)
     init = initial or State.planar(q=TABLE4_POSTURE.copy(), dq=np.zeros(3))
-    ctrl = Controller(robot, **options)
+    ctrl = Controller(robot, sagittal=True, **options)
     names = log_columns(plant.robot.n_arm, estimator_columns(ctrl))
     metrics = MetricsAccumulator(names)
     log = run(plant, ControllerDriver(ctrl, command, sensor), init, duration, sinks=[metrics])
-    return RunResult(log, metrics.result(log), ctrl, plant.robot, columns=names)
+    return RunResult(log, metrics.result(log), ctrl, plant_robot, columns=names)

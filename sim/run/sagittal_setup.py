@@ -3,9 +3,11 @@ paper robot's exact sagittal plant (``Scenario.kind == "planar"``) is built of, 
 :func:`~.setup.setup_run` for it.
 
 The plant is the shipped robot with the scenario's ``[plant]`` parameters, the controller's model
-the shipped robot with its ``[model_errors]`` (:func:`build_robots`); the controller is driven
-by a :class:`~.driver.ControllerDriver` with the scenario's commands (:func:`scenario_command`,
-their relative targets measured by :func:`command_references`).
+the shipped robot with its ``[model_errors]`` (:func:`build_robots`: both
+:class:`~twmm_wbc.robot.robot.Robot` objects, the plant's reduced model the first's ``planar``); the
+controller, driven through its sagittal view (``sagittal=True``, which the sagittal plant implies),
+is driven by a :class:`~.driver.ControllerDriver` with the scenario's commands
+(:func:`scenario_command`, their relative targets measured by :func:`command_references`).
 """
 
 from __future__ import annotations
@@ -18,9 +20,10 @@ from twmm_wbc.control.command import Command
 from twmm_wbc.control.config import ControllerConfig
 from twmm_wbc.control.controller import Controller
 from twmm_wbc.errors import TwmmInputError
-from twmm_wbc.robot.loading import load_robot
+from twmm_wbc.robot.loading import load_robot, robot_from_params
 from twmm_wbc.robot.params import RobotParams
 from twmm_wbc.robot.planar import PlanarRobot
+from twmm_wbc.robot.robot import Robot
 from twmm_wbc.robot.state import State
 
 from ..plant.payloads import PayloadEvent
@@ -37,25 +40,31 @@ __all__ = ["SAGITTAL", "build_robots", "command_references", "controller_options
 
 def controller_options(sc: Scenario) -> dict:
     """Controller options of a scenario's [controller] table (the same names, but
-    ``fall_limit_deg`` becomes ``fall_limit`` in rad and ``estimator = "none"`` None)."""
+    ``fall_limit_deg`` becomes ``fall_limit`` in rad and ``estimator = "none"`` None), with
+    ``sagittal=True``: the sagittal plant's controller drives the robot through its sagittal
+    view."""
     c = sc.controller
     options = {k: v for k, v in c.items() if k != "fall_limit_deg"}
     options["fall_limit"] = math.radians(c["fall_limit_deg"])
     if options.get("estimator") == ESTIMATOR_OFF:
         options["estimator"] = None
     options["dt"] = sc.dt
+    options["sagittal"] = True
     return options
 
 
-def command_references(robot: PlanarRobot, init: State) -> dict[str, dict[str, float]]:
+def command_references(robot: Robot | PlanarRobot, init: State) -> dict[str, dict[str, float]]:
     """What a relative target (``about``) of a planar scenario is measured from, per command:
     ``q0``: the initial pitch (``"start"``) and the static-equilibrium pitch of the initial arm
     posture (``"equilibrium"``) [rad]; ``x_cog``, ``z_cog``: the arm CoG at t = 0 in the
-    vehicle frame [m] (``"start"``), by ``robot``'s model (the controller's).
+    vehicle frame [m] (``"start"``), by ``robot``'s model (the controller's; its planar
+    model's figures).
 
     Args:
         robot: the model the targets are meant in; init: the run's initial state.
     """
+    if isinstance(robot, Robot):
+        robot = robot.planar
     cog = robot.arm_cog(*init.reduced(robot.R)).pos
     pitch = {ABOUT_START: init.q0, ABOUT_EQUILIBRIUM: robot.static_equilibrium_pitch(init.q)}
     return {"q0": pitch, "x_cog": {ABOUT_START: float(cog[0])},
@@ -101,7 +110,7 @@ def scenario_command(sc: Scenario, references: dict[str, dict[str, float]] | Non
     return command
 
 
-def build_robots(sc: Scenario) -> tuple[PlanarRobot, PlanarRobot]:
+def build_robots(sc: Scenario) -> tuple[Robot, Robot]:
     """(plant's robot, controller's robot). The plant is the shipped robot with the
     scenario's ``[plant]`` parameters; the controller believes the shipped robot with its
     ``[model_errors]`` (so ``[plant]`` alone is a robot built otherwise than the controller
@@ -111,7 +120,7 @@ def build_robots(sc: Scenario) -> tuple[PlanarRobot, PlanarRobot]:
         ScenarioError: a parameter of the wrong shape or value (:func:`load_scenario`
             refuses those already; this guards a :class:`Scenario` built otherwise).
     """
-    shipped = load_robot().planar
+    shipped = load_robot()
     built = {k: v for k, v in sc.plant.items() if k in MODEL_ERROR_KEYS}
     plant_robot = _robot_with(shipped, built, "plant") if built else shipped
     ctrl_robot = _robot_with(shipped, sc.model_errors, "model_errors") if sc.model_errors else (
@@ -119,7 +128,7 @@ def build_robots(sc: Scenario) -> tuple[PlanarRobot, PlanarRobot]:
     return plant_robot, ctrl_robot
 
 
-def _robot_with(shipped: PlanarRobot, params: dict, table: str) -> PlanarRobot:
+def _robot_with(shipped: Robot, params: dict, table: str) -> Robot:
     """The shipped robot with ``params`` (RobotParams field names) changed (``shipped``: a
     robot with the shipped robot's number of arm joints)."""
     n = shipped.n_arm
@@ -130,7 +139,7 @@ def _robot_with(shipped: PlanarRobot, params: dict, table: str) -> PlanarRobot:
         if not per_link and isinstance(value, tuple):
             raise ScenarioError(f"scenario.{table}.{key}: expected one number")
     try:
-        return PlanarRobot.from_params(RobotParams().replace(**params))
+        return robot_from_params(RobotParams().replace(**params))
     except TwmmInputError as exc:
         raise ScenarioError(f"scenario.{table}: {exc}") from None
 
@@ -153,10 +162,10 @@ class _Sagittal:
     #: a given policy: none (the sagittal plant runs its controller)
     policies = False
 
-    def plant(self, sc: Scenario) -> tuple[Plant, PlanarRobot]:
+    def plant(self, sc: Scenario) -> tuple[Plant, Robot]:
         """The exact sagittal plant with the ``[plant]`` robot, payloads, damping and pushes,
         and that robot as built (without the payload the plant carries)."""
-        shipped = load_robot().planar
+        shipped = load_robot()
         built = {k: v for k, v in sc.plant.items() if k in MODEL_ERROR_KEYS}
         plant_robot = _robot_with(shipped, built, "plant") if built else shipped
         n = plant_robot.n_arm
@@ -178,24 +187,26 @@ class _Sagittal:
                             q=np.array(i["q"]), dx=i["dx"], dq0=i["dq0"],
                             dq=np.zeros(n))  # fmt: skip
 
-    def controller_robot(self, sc: Scenario, plant: Plant, robot: PlanarRobot) -> PlanarRobot:
+    def controller_robot(self, sc: Scenario, plant: Plant, robot: Robot) -> Robot:
         """The shipped robot with the ``[model_errors]`` (:func:`build_robots`'s second): the
         plant's robot as built, ``robot``, when neither ``[plant]`` nor ``[model_errors]``
         changes it."""
         if sc.model_errors:
             return _robot_with(robot, sc.model_errors, "model_errors")
         built = any(k in MODEL_ERROR_KEYS for k in sc.plant)
-        return load_robot().planar if built else robot
+        return load_robot() if built else robot
 
     def config(self, sc: Scenario) -> ControllerConfig:
-        """The ``[controller]`` table's configuration (:func:`controller_options`)."""
+        """The ``[controller]`` table's configuration (:func:`controller_options`: driven
+        through the sagittal view)."""
         return ControllerConfig(**controller_options(sc))
 
-    def driver(self, sc: Scenario, plant: Plant, robot: PlanarRobot, initial: State, sensor,
+    def driver(self, sc: Scenario, plant: Plant, robot: Robot, initial: State, sensor,
                config: ControllerConfig | None) -> ControllerDriver:  # fmt: skip
         """The controller with its sensor and the scenario's commands; a ``"hold"`` CoG command
-        logs where the true CoG started (the controller keeps its own estimate from reset)."""
-        ctrl = Controller(robot, config) if config is not None else (
+        logs where the true CoG started (the controller keeps its own estimate from reset).
+        A given ``config`` is driven through the sagittal view too (the plant does not turn)."""
+        ctrl = Controller(robot, config, sagittal=True) if config is not None else (
             Controller(robot, **controller_options(sc)))  # fmt: skip
         hold = tuple(key for key in ("x_cog", "z_cog")
                      if (spec := sc.commands.get(key)) is not None

@@ -78,9 +78,8 @@ class ControllerConfig:
     """Settings of the controller (defaults: Table 4 where the paper has them). The names are
     the scenario file's ``[controller]`` keys and the ``twmm run`` flags (README, "One
     vocabulary"). A field whose default is None takes the robot's default: one for a robot
-    driven through its sagittal view (a planar :class:`~twmm_wbc.robot.planar.PlanarRobot`, the
-    paper's experiments), one for a 3D :class:`~twmm_wbc.robot.robot.Robot`
-    (:meth:`for_robot`).
+    driven through its sagittal view (``sagittal=True``, the paper's experiments), one for a
+    robot driven in 3D (:meth:`for_robot`).
 
     Attributes:
         balancer: a registered balancer name (``"backstepping"`` | ``"pd"`` | ``"lqr"`` | ...),
@@ -142,6 +141,11 @@ class ControllerConfig:
             (:class:`~twmm_wbc.control.traction.TractionLimit`, logged as ``traction_limited``);
             None (the default): no cap (on MuJoCo ice a cap even at the floor's own mu
             throws the robots: the torque beyond it still turns the body; docs/mujoco.md).
+        sagittal: drive the robot through its sagittal view (the paper's controller, what the
+            sagittal plant runs): the planar defaults above, the base loops off (a command's
+            ``w`` other than 0 refused), the planar velocity loop; the robot's arm must move in
+            its sagittal plane. Not a scenario ``[controller]`` key: the plant implies it (the
+            sagittal plant's controller is sagittal, a 3D plant's is not).
     """
 
     balancer: str | Balancer = "backstepping"
@@ -174,6 +178,7 @@ class ControllerConfig:
     payload_rls: PayloadRLSConfig | None = None
     inertial_rls: InertialRLSConfig = field(default_factory=InertialRLSConfig)
     traction_mu: float | None = None
+    sagittal: bool = False
 
     def __post_init__(self) -> None:
         if self.estimator not in (None, ESTIMATOR_AUTO) and not isinstance(
@@ -188,8 +193,10 @@ class ControllerConfig:
             value = getattr(self, name)
             if not (isinstance(value, base) or (value is None and name == "arm_task")):
                 registry.check(value, name)
-        if not isinstance(self.qp_fast, bool):
-            raise TwmmInputError(f"qp_fast: expected true or false, got {self.qp_fast!r}")
+        for name in ("qp_fast", "sagittal"):
+            if not isinstance(getattr(self, name), bool):
+                value = getattr(self, name)
+                raise TwmmInputError(f"{name}: expected true or false, got {value!r}")
         if not isinstance(self.qp_backend, str):
             raise TwmmInputError(f"qp_backend: expected a solver name, got {self.qp_backend!r}")
         if self.arm_task == "cog-qp":  # (qpsolvers is imported only for the QP)
@@ -211,10 +218,11 @@ class ControllerConfig:
         if self.traction_mu is not None:
             positive_fields(self, "traction_mu")
 
-    def for_robot(self, sagittal: bool) -> ControllerConfig:
-        """This config with every None default filled for the robot: ``sagittal`` True for a
-        robot driven through its sagittal view (the paper's planar robot), False for a 3D
-        robot (see the attributes)."""
+    def for_robot(self, sagittal: bool | None = None) -> ControllerConfig:
+        """This config with every None default filled for the robot: ``sagittal`` (None: the
+        config's own) True for a robot driven through its sagittal view (the paper's
+        experiments), False for a 3D robot (see the attributes)."""
+        sagittal = self.sagittal if sagittal is None else sagittal
         arm_torque = self.arm_torque or ("dob" if sagittal else "id")
         cutoff = self.cutoff_joint
         if cutoff is None:
@@ -232,6 +240,7 @@ class ControllerConfig:
                 sagittal,
             ),
             inertial_rls=_inertial_measured(self.inertial_rls, sagittal),
+            sagittal=sagittal,
         )
         return ControllerConfig(**fields)  # (a deprecated subclass's values, as the class)
 

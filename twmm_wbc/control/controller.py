@@ -1,20 +1,21 @@
 """The controller: one ``step(measurement, command) -> torques`` per tick, for every robot.
 
 :class:`Controller` balances, drives, turns and holds the arm of a
-:class:`~twmm_wbc.robot.robot.Robot` (a mounted arm, the paper robot in 3D), and drives
-the paper's planar :class:`~twmm_wbc.robot.planar.PlanarRobot` through its sagittal view: given a
-planar robot, it builds the 3D model of the same URDF, reads the planar robot's
-:class:`~twmm_wbc.robot.state.State` (the state driving straight) as it reads any, and keeps the
-base loops a robot that does not turn has no use for off: ``w`` other than 0 is refused, so
-the heading loop and the lateral margin see a heading that stays 0 and ask nothing (the
-wheels get equal torques); the velocity loop is the planar one (on the axle's position and
-speed, no lever, no equilibrium feed-forward) and the backstepping integral starts at zero, as
-the paper's controller did.
+:class:`~twmm_wbc.robot.robot.Robot` (a mounted arm, the paper robot in 3D), and, with
+``sagittal=True`` (the paper's controller, the sagittal plant's), drives a robot whose arm moves in
+its sagittal plane through its sagittal view: it reads the :class:`~twmm_wbc.robot.state.State` of
+the robot driving straight as it reads any, and keeps the base loops a robot that does not turn has
+no use for off: ``w`` other than 0 is refused, so the heading loop and the lateral margin see a
+heading that stays 0 and ask nothing (the wheels get equal torques); the velocity loop is the
+planar one (on the axle's position and speed, no lever, no equilibrium feed-forward) and the
+backstepping integral starts at zero, as the paper's controller did. ``Controller(PlanarRobot)`` is
+the deprecated shorthand of ``Controller(robot, sagittal=True)`` (it builds the 3D model of the
+planar robot's URDF).
 Its parts:
 
 - the arm task: :class:`~twmm_wbc.control.cog_task.SpatialCoGTask` (the CoG x, y, z; x, z for an arm
   that cannot move it sideways) or a task on the robot's sagittal view (the joint hold,
-  ``"hold"``, or a plugin's; a planar-only plugin task runs on the planar robot it was given);
+  ``"hold"``, or a plugin's; a planar-only plugin task runs on the robot's planar model);
 - the balance layer, from the registries and built from the robot's sagittal view: the pitch
   model of the **sagittal projection** (the VDIP of the x, z rows of the arm CoG, eq. 33-35, or
   ``coupling="model"``: the exact rows of the 3D reduced dynamics with the yaw column dropped)
@@ -47,6 +48,7 @@ each: building the parts (:mod:`twmm_wbc.control.controller_parts`), reset and a
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
@@ -54,6 +56,7 @@ from ..compiled.kernels import load_measurement
 from ..compiled.tick import TickBuffer, load_inputs, screen_and_load
 from ..errors import TwmmError, TwmmInputError
 from ..robot.planar import PlanarRobot
+from ..robot.planar_model import check_sagittal
 from ..robot.robot import Robot, spatial_robot_of
 from ..robot.state import State
 from ..validation import as_scalar, as_vector, replace_fields
@@ -84,16 +87,17 @@ class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
     """Balance, drive, turn and arm control of a two-wheeled mobile manipulator.
 
     Args:
-        robot: the controller's model of the robot: a
-            :class:`~twmm_wbc.robot.robot.Robot`, or the planar
-            :class:`~twmm_wbc.robot.planar.PlanarRobot`, driven through its sagittal view (see the
-            module docstring).
+        robot: the controller's model of the robot, a :class:`~twmm_wbc.robot.robot.Robot`
+            (a :class:`~twmm_wbc.robot.planar.PlanarRobot`: deprecated, ``sagittal=True`` on
+            the robot of its URDF; see the module docstring).
         config: settings (:class:`~twmm_wbc.control.config.ControllerConfig`; its None fields take
             the robot's defaults); keyword arguments override its fields (e.g.
-            ``balancer="lqr"``, ``arm_task="cog"``, or part objects: ``balancer=MyBalancer()``).
+            ``balancer="lqr"``, ``arm_task="cog"``, ``sagittal=True``, or part objects:
+            ``balancer=MyBalancer()``).
 
-    Call :meth:`reset` with the initial measurement (a :class:`~twmm_wbc.robot.state.State`; for
-    a planar robot one driving straight, :meth:`~twmm_wbc.robot.state.State.planar`), then
+    Call :meth:`reset` with the initial measurement (a :class:`~twmm_wbc.robot.state.State`;
+    driven through the sagittal view, one driving straight,
+    :meth:`~twmm_wbc.robot.state.State.planar`), then
     :meth:`step` every ``dt``. The parts are built by :meth:`_build_parts` (a subclass may
     override it to use its own parts); when they are exactly the classes of a configuration of
     :data:`~twmm_wbc.compiled.tick.COMPILED_CONFIGURATIONS` a tick is one compiled call
@@ -101,8 +105,9 @@ class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
 
     Attributes:
         robot: the controller's own model (a :class:`Robot`; a copy with the estimate
-            when there is an estimator). planar_robot: the planar robot it was given, or None.
-        sagittal: whether the robot is driven through its sagittal view (given a planar robot).
+            when there is an estimator). planar_robot: the planar robot it was given (the
+            deprecated form), or None.
+        sagittal: whether the robot is driven through its sagittal view (``config.sagittal``).
     """
 
     def __init__(self, robot: Robot | PlanarRobot, config: ControllerConfig | None = None,
@@ -110,12 +115,25 @@ class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
         base = config or ControllerConfig()
         if overrides:
             base = replace_fields(base, overrides, "controller option")
-        #: driven through its sagittal view: a planar robot, its 3D model built here
-        self.sagittal = isinstance(robot, PlanarRobot)
-        self.planar_robot: PlanarRobot | None = robot if self.sagittal else None
-        if self.sagittal:
+        #: the planar robot given (the deprecated shorthand of ``sagittal=True``), or None
+        self.planar_robot: PlanarRobot | None = None
+        if isinstance(robot, PlanarRobot):
+            warnings.warn(
+                "Controller(PlanarRobot) is deprecated (removed after 0.3): use "
+                "Controller(robot, sagittal=True) with the Robot (load_robot(), "
+                "robot_from_params(params))",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+            self.planar_robot = robot
             robot = spatial_robot_of(robot)
-        self.config = c = base.for_robot(self.sagittal)
+            if not base.sagittal:
+                base = replace_fields(base, {"sagittal": True}, "controller option")
+        elif base.sagittal:
+            check_sagittal(robot)
+        #: driven through its sagittal view (the config's ``sagittal``)
+        self.sagittal = base.sagittal
+        self.config = c = base.for_robot()
         #: the robot as given (without an estimate); :attr:`robot` is the controller's model
         self._nominal_robot = robot
         if self._estimator_name() is not None:  # the estimate goes into the model: its own
@@ -224,7 +242,7 @@ class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
             )
         if self.sagittal and cmd.w is not None and cmd.w != 0.0:
             raise TwmmInputError(
-                f"command.w: a robot driven through its sagittal view (a PlanarRobot) does "
+                f"command.w: a robot driven through its sagittal view (sagittal=True) does "
                 f"not turn; leave w unset or 0, got {cmd.w!r}"
             )
         for name in self._unread:

@@ -80,14 +80,16 @@ class ControllerParts:
             self.estimator.bind(r)
 
     def _build_arm_task(self) -> ArmTask:
-        """The arm task of the config: built for the 3D robot, or, driving a planar robot
-        through its sagittal view, a task registered for the planar robot only (a plugin's)
-        built for that planar robot (it then runs on the sagittal view's terms)."""
+        """The arm task of the config: built for the 3D robot, or, driving the robot through
+        its sagittal view, a task registered for the planar robot only (a plugin's) built for
+        the robot's planar model (the planar robot given, else ``robot.planar``; it then runs
+        on the sagittal view's terms)."""
         c = self.config
         name = c.arm_task
         if self.sagittal and isinstance(name, str) and name in ARM_TASKS:
             if "spatial" not in ARM_TASKS.robots_of(name):
-                return ARM_TASKS.build(name, self.planar_robot, c, field="arm_task")
+                planar = self.planar_robot or self._nominal_robot.planar
+                return ARM_TASKS.build(name, planar, c, field="arm_task")
         return ARM_TASKS.build(name, self.robot, c, field="arm_task")
 
     def _estimator_name(self) -> str | Estimator | None:

@@ -57,3 +57,19 @@ def _planar_model(robot: Robot) -> PlanarRobot:
             "it with load_robot(<URDF path>)"
         )
     return PlanarRobot(robot.urdf_path, robot.urdf_text, robot.R, robot.tread, robot.link_coms)
+
+
+def check_sagittal(robot: Robot) -> None:
+    """Raise unless ``robot`` can be driven through its sagittal view (every arm joint revolute
+    about the body's y axis).
+
+    Raises:
+        RobotDescriptionError: naming the joints that turn out of the sagittal plane.
+    """
+    off = _out_of_plane_joints(robot)
+    if off:
+        raise RobotDescriptionError(
+            f"sagittal ({robot.name}): driving a robot through its sagittal view needs every "
+            f"arm joint revolute about the body's y axis; {', '.join(map(repr, off))} turn(s) "
+            "out of the sagittal plane: drive this robot in 3D (sagittal=False)"
+        )

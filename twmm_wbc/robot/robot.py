@@ -184,10 +184,9 @@ class Robot:
     @property
     def planar(self) -> PlanarRobot:
         """The robot's planar model (:class:`~twmm_wbc.robot.planar.PlanarRobot`, built once from
-        the
-        same URDF text as described: a payload or an inertia changed on this robot later is not
-        carried over): the model of the sagittal plant and the planar paths;
-        ``Controller(robot.planar)`` drives the robot through its sagittal view.
+        the same URDF text as described: a payload or an inertia changed on this robot later is
+        not carried over): the sagittal plant's model (``Plant(robot)``) and the planar paths';
+        ``Controller(robot, sagittal=True)`` drives the robot through its sagittal view.
 
         Raises:
             RobotDescriptionError: an arm joint turns out of the sagittal plane (named), or the
