@@ -169,9 +169,9 @@ def test_no_payload_changes_little(name, estimator):
 
 @pytest.mark.slow
 def test_station_keeping_through_a_grasp_and_a_release():
-    robot = load_robot().planar
+    robot = load_robot()
     plant = Plant(robot, payloads=[PayloadEvent(0.5, start=4.0, stop=10.0)])
-    ctrl = Controller(robot, estimator="payload-rls")
+    ctrl = Controller(robot, sagittal=True, estimator="payload-rls")
     init = State.planar(q=POSTURE.copy(), dq=np.zeros(3))
     plant.reset(init)
     ctrl.reset(init)
@@ -258,9 +258,9 @@ def test_station_keeping_with_the_cog_task(estimator):
     after the release (0.040 m, 0.018 m/s). (The bound after the grasp was 0.15 m, measured
     0.103 m, before the applied mass was rate-limited to 2 kg/s, PayloadRLSConfig.max_mass_rate:
     a trade for exp1's pitch with 1 kg, 0.51 -> 0.40 deg.)"""
-    robot = load_robot().planar
+    robot = load_robot()
     plant = Plant(robot, payloads=[PayloadEvent(0.5, start=4.0, stop=10.0)])
-    ctrl = Controller(robot, arm_task="cog", estimator=estimator)
+    ctrl = Controller(robot, sagittal=True, arm_task="cog", estimator=estimator)
     init = State.planar(q=POSTURE.copy(), dq=np.zeros(3))
     plant.reset(init)
     ctrl.reset(init)

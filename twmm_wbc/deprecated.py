@@ -56,7 +56,7 @@ def warn_renamed(old: str, new: str, depth: int = 3) -> None:
 
 class WholeBodyController(Controller):
     """Deprecated: :class:`~twmm_wbc.control.controller.Controller` (the planar controller's old
-    name; a planar :class:`~twmm_wbc.robot.planar.Robot` is driven through its sagittal view)."""
+    name; given a robot's planar model, it is ``Controller(robot, sagittal=True)``)."""
 
     def __init__(self, robot, config=None, **overrides):
         warn_renamed("WholeBodyController", "Controller")

@@ -97,9 +97,9 @@ class LQRWeights:
 class LQRBalancer(Balancer):
     """LQR on the pitch dynamics linearised with Pinocchio about the equilibrium.
 
-    It reads the planar model (``robot``: a planar :class:`~twmm_wbc.robot.planar.PlanarRobot`, or a
-    3D robot's :class:`~twmm_wbc.robot.sagittal.SagittalView`, which the registry hands it on a
-    mounted arm): the static equilibrium, the reduced M and the gravity's Jacobian.
+    It reads the robot's sagittal view (``robot``: the
+    :class:`~twmm_wbc.robot.sagittal.SagittalView` the registry hands it, on every robot): the
+    static equilibrium, the reduced M and the gravity's Jacobian.
 
     With the arm held and the wheels acceleration-controlled, the pitch obeys
     ``q0_ddot = a (q0 - q0_eq) + b u`` near the static equilibrium ``q0_eq``; ``b = -beta``

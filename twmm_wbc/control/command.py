@@ -25,8 +25,8 @@ class Command:
         q0 [rad], dq0 [rad/s], ddq0 [rad/s^2]: pitch reference (pitch mode).
         v: base velocity [m/s] (velocity mode).
         w: yaw rate [rad/s] (> 0 turns left); None holds the heading. A robot driven through
-            its sagittal view (a planar :class:`~twmm_wbc.robot.planar.PlanarRobot`) does not turn:
-            only None or 0 is accepted there.
+            its sagittal view (``sagittal=True``) does not turn: only None or 0 is accepted
+            there.
         q_arm: arm posture to hold [rad] (task "hold"; None = the posture at reset).
         x_cog, z_cog: arm CoG target in the vehicle frame [m] (CoG tasks; None = the CoG at
             reset); dx_cog, dz_cog [m/s] and ddx_cog, ddz_cog [m/s^2] its rates (None = 0).

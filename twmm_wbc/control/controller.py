@@ -55,7 +55,6 @@ import numpy as np
 from ..compiled.kernels import load_measurement
 from ..compiled.tick import TickBuffer, load_inputs, screen_and_load
 from ..errors import TwmmError, TwmmInputError
-from ..robot.planar import PlanarRobot
 from ..robot.planar_model import check_sagittal
 from ..robot.robot import Robot, spatial_robot_of
 from ..robot.state import State
@@ -110,14 +109,14 @@ class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
         sagittal: whether the robot is driven through its sagittal view (``config.sagittal``).
     """
 
-    def __init__(self, robot: Robot | PlanarRobot, config: ControllerConfig | None = None,
+    def __init__(self, robot: Robot, config: ControllerConfig | None = None,
                  **overrides):  # fmt: skip
         base = config or ControllerConfig()
         if overrides:
             base = replace_fields(base, overrides, "controller option")
-        #: the planar robot given (the deprecated shorthand of ``sagittal=True``), or None
-        self.planar_robot: PlanarRobot | None = None
-        if isinstance(robot, PlanarRobot):
+        #: the planar model given (the deprecated shorthand of ``sagittal=True``), or None
+        self.planar_robot = None
+        if getattr(robot, "robot_kind", None) == "planar":  # (a robot's planar model)
             warnings.warn(
                 "Controller(PlanarRobot) is deprecated (removed after 0.3): use "
                 "Controller(robot, sagittal=True) with the Robot (load_robot(), "

@@ -22,7 +22,9 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..robot.planar import PlanarRobot, RobotTerms
+    from ..robot.planar import RobotTerms
+    from ..robot.robot import Robot
+    from ..robot.sagittal import SagittalView
     from ..robot.state import State
     from .controller import Command, ControllerConfig
     from .observers import JointDOB
@@ -46,10 +48,10 @@ class Balancer(ABC):
     name: ClassVar[str] = ""
 
     @classmethod
-    def from_config(cls, robot: PlanarRobot, config: ControllerConfig) -> Balancer:
-        """Build the balancer for ``robot``, the planar model (a planar
-        :class:`~twmm_wbc.robot.planar.PlanarRobot`, or a 3D robot's
-        :class:`~twmm_wbc.robot.sagittal.SagittalView`), from the controller's configuration."""
+    def from_config(cls, robot: SagittalView, config: ControllerConfig) -> Balancer:
+        """Build the balancer for ``robot``, the robot's planar quantities (its
+        :class:`~twmm_wbc.robot.sagittal.SagittalView`, which the registry hands every
+        balancer), from the controller's configuration."""
         return cls()
 
     def reset(self, terms: RobotTerms, meas: State) -> None:  # noqa: B027
@@ -86,7 +88,7 @@ class PitchModelSource(ABC):
     needs_dynamics: ClassVar[bool] = False
 
     @classmethod
-    def from_config(cls, robot: PlanarRobot, config: ControllerConfig) -> PitchModelSource:
+    def from_config(cls, robot: SagittalView, config: ControllerConfig) -> PitchModelSource:
         """Build the source for ``robot``, the planar model (as :meth:`Balancer.from_config`)."""
         return cls()
 
@@ -121,10 +123,12 @@ class ArmTask(ABC):
     reads_terms: ClassVar[bool] = True
 
     @classmethod
-    def from_config(cls, robot: PlanarRobot, config: ControllerConfig) -> ArmTask:
+    def from_config(cls, robot: Robot, config: ControllerConfig) -> ArmTask:
         """Build the task for ``robot`` from the controller's configuration (a task that
         declares ``robots = ("planar", "spatial")`` is also built for a 3D robot and runs on
-        its sagittal view's reduced state and terms)."""
+        its sagittal view's reduced state and terms; one registered for the planar kind alone
+        is built on the robot's planar model, ``robot.planar``, on a robot driven through its
+        sagittal view)."""
         return cls()
 
     @abstractmethod
@@ -144,14 +148,15 @@ class ArmTask(ABC):
         """The arm-CoG command (x, z) of the last tick [m], NaN when the task has none."""
         return _NO_COG
 
-    def equilibrium_pitch(self, robot: PlanarRobot, qr: np.ndarray) -> float:
+    def equilibrium_pitch(self, robot: SagittalView, qr: np.ndarray) -> float:
         """The pitch [rad] at which ``robot`` balances with zero wheel torque while this task
         holds its current command (velocity mode leans about it).
 
         Default: the arm's joint posture held at the reduced state ``qr`` (body and arm pitch
-        as one rigid body, :meth:`~twmm_wbc.robot.planar.PlanarRobot.static_equilibrium_pitch`). A
-        task that holds something else while the body pitches (the CoG tasks hold the arm CoG in
-        the vehicle frame) overrides it.
+        as one rigid body,
+        :meth:`~twmm_wbc.robot.sagittal.SagittalView.static_equilibrium_pitch`). A task that
+        holds something else while the body pitches (the CoG tasks hold the arm CoG in the
+        vehicle frame) overrides it.
         """
         return robot.static_equilibrium_pitch(qr[2:])
 
@@ -204,12 +209,12 @@ class Estimator(ABC):
     name: ClassVar[str] = ""
 
     @classmethod
-    def from_config(cls, robot: PlanarRobot, config: ControllerConfig) -> Estimator:
+    def from_config(cls, robot: Robot, config: ControllerConfig) -> Estimator:
         """Build the estimator for ``robot`` from the controller's configuration."""
         return cls()
 
     @abstractmethod
-    def bind(self, robot: PlanarRobot) -> None:
+    def bind(self, robot: Robot) -> None:
         """Estimate for ``robot`` (the controller's own model, which :meth:`update` changes in
         place)."""
 

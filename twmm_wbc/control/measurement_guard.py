@@ -110,8 +110,8 @@ class MeasurementGuard:
     """Screens each measurement and replaces what it rejects (see the module docstring).
 
     Args:
-        robot: the controller's model (for the pitch prediction): a planar
-            :class:`~twmm_wbc.robot.planar.PlanarRobot` or a :class:`~twmm_wbc.robot.robot.Robot`.
+        robot: the controller's model (for the pitch prediction), a
+            :class:`~twmm_wbc.robot.robot.Robot`.
         config: limits.
         dt: control period [s].
     """

@@ -17,8 +17,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..errors import TwmmInputError
-from ..robot.planar import PlanarRobot
 from ..robot.robot import Robot
+from ..robot.sagittal import SagittalView
 
 __all__ = ["SINGULAR", "check_posture", "task_singular_values"]
 
@@ -28,7 +28,7 @@ __all__ = ["SINGULAR", "check_posture", "task_singular_values"]
 SINGULAR = 1e-3
 
 
-def _chart(robot: PlanarRobot | Robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _chart(robot: Robot | SagittalView, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Coordinates and zero rates with the arm at ``q`` and the body upright."""
     if isinstance(robot, Robot):
         c = np.zeros(robot.nc)
@@ -40,14 +40,14 @@ def _chart(robot: PlanarRobot | Robot, q: np.ndarray) -> tuple[np.ndarray, np.nd
 
 
 def task_singular_values(
-    robot: PlanarRobot | Robot, q, rows: Sequence[int] | None = None
+    robot: Robot | SagittalView, q, rows: Sequence[int] | None = None
 ) -> tuple[float, float | None]:
     """The smallest singular values of the CoG task's and the end-effector task's Jacobians
     over the arm's joints at the posture ``q``, the body upright.
 
     Args:
-        robot: a planar :class:`~twmm_wbc.robot.planar.PlanarRobot` (the CoG's x and z) or a
-            :class:`~twmm_wbc.robot.robot.Robot`.
+        robot: a :class:`~twmm_wbc.robot.robot.Robot`, or a planar model (its
+            :class:`~twmm_wbc.robot.sagittal.SagittalView`, ``robot.planar``: the CoG's x and z).
         q: the arm's joints [rad].
         rows: the CoG task's rows of (x, y, z) on a Robot (None: all three).
 
@@ -67,7 +67,7 @@ def task_singular_values(
     return s_cog, float(np.linalg.svd(Je, compute_uv=False).min())
 
 
-def check_posture(robot: PlanarRobot | Robot, q, key: str = "q_deg",
+def check_posture(robot: Robot | SagittalView, q, key: str = "q_deg",
                   rows: Sequence[int] | None = None, cog_task: bool = True,
                   limits: bool = True) -> None:  # fmt: skip
     """Refuse a start posture outside the joint limits, or (with ``cog_task``) one at which the

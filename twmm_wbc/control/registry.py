@@ -25,17 +25,16 @@ configuration (:class:`~twmm_wbc.control.controller.ControllerConfig`, or the 3D
 :class:`~twmm_wbc.control.config.ControllerConfig`); a class registered with the
 decorator is built by its ``from_config`` class method.
 
-Every robot has a kind, its ``robot_kind``: ``"planar"``
-(:class:`~twmm_wbc.robot.planar.PlanarRobot`) or ``"spatial"``
-(:class:`~twmm_wbc.robot.robot.Robot`). An entry says which kinds it builds for (``robots=``, else
-its class's ``robots`` attribute, else the registry's default), and one name may have one
-constructor per kind. The shipped arm tasks ``"cog"`` and ``"cog-qp"`` build for the 3D robot
-(the paper robot's controller builds them on its 3D model), ``"hold"`` for both; a user's task
-registered for the planar robot only runs on a robot driven through its sagittal view. The
-balancers and the pitch models work in the paper's planar coordinates on every robot: their
-registries hand the constructor the robot's ``sagittal`` view (a planar robot is its own; a 3D
-robot's is a :class:`~twmm_wbc.robot.sagittal.SagittalView`), so a registered balancer runs on
-a mounted arm too.
+Every robot has a kind, its ``robot_kind``: ``"spatial"`` (:class:`~twmm_wbc.robot.robot.Robot`,
+and its sagittal view) or ``"planar"`` (a robot's planar model, ``robot.planar``, the sagittal
+plant's). An entry says which kinds it builds for (``robots=``, else its class's ``robots``
+attribute, else the registry's default), and one name may have one constructor per kind. The
+shipped arm tasks ``"cog"`` and ``"cog-qp"`` build for the 3D robot (the paper robot's controller
+builds them on its 3D model), ``"hold"`` for both; a user's task registered for the planar robot
+only runs on a robot driven through its sagittal view. The balancers and the pitch models work in
+the paper's planar coordinates on every robot: their registries hand the constructor the robot's
+``sagittal`` view (a :class:`~twmm_wbc.robot.sagittal.SagittalView`; a planar model is its own), so
+a registered balancer runs on a mounted arm too.
 A name asked for on a kind it does not build for is a :class:`TwmmInputError` naming the field.
 """
 

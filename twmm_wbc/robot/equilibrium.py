@@ -1,6 +1,6 @@
 """The balance pitch of a robot whose arm holds its CoG: the pitch at which the whole robot's
 CoM is over the axle with zero wheel torque, and its rate and acceleration while the CoG moves
-(:meth:`~twmm_wbc.robot.planar.PlanarRobot.cog_equilibrium_pitch`, the 3D robot's as well)."""
+(:meth:`~twmm_wbc.robot.sagittal.SagittalView.cog_equilibrium_pitch`, every robot's)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ __all__ = ["cog_equilibrium_pitch", "cog_equilibrium_rates"]
 
 
 def cog_equilibrium_pitch(body_mass: float, body_com, arm_mass: float, x_cog: float) -> float:
-    """The pitch [rad] of :meth:`PlanarRobot.cog_equilibrium_pitch` (also the 3D robot's) from the
+    """The pitch [rad] of :meth:`SagittalView.cog_equilibrium_pitch` (every robot's) from the
     body's mass [kg] and CoM (c_x, c_z) in the body frame [m], the arm's mass [kg] and its CoG
     x in the vehicle frame [m]."""
     cx, cz = body_com

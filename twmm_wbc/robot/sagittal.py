@@ -130,8 +130,8 @@ class SagittalView:
         return c, nu
 
     def reduced(self, state) -> tuple[np.ndarray, np.ndarray]:
-        """The planar state (qr, vr) of a :class:`~twmm_wbc.robot.state.State` (as
-        :meth:`twmm_wbc.robot.planar.PlanarRobot.reduced` of a planar one; :meth:`from_chart`)."""
+        """The planar state (qr, vr) of a :class:`~twmm_wbc.robot.state.State` (:meth:`chart`'s
+        inverse driving straight; :meth:`from_chart`)."""
         if state.n_arm != self.n_arm:
             raise RobotDescriptionError(
                 f"state.q: the robot has {self.n_arm} arm joints, the state {state.n_arm}"
@@ -205,7 +205,7 @@ class SagittalView:
 
     def cog_equilibrium_pitch(self, x_cog: float) -> float:
         """Pitch [rad] that balances while the arm holds its CoG at ``x_cog`` [m] in the
-        vehicle frame (:func:`~twmm_wbc.robot.planar.cog_equilibrium_pitch`)."""
+        vehicle frame (:func:`~twmm_wbc.robot.equilibrium.cog_equilibrium_pitch`)."""
         return cog_equilibrium_pitch(self.body_mass, self.body_com, self.arm_mass, x_cog)
 
     def lean_acceleration(self, qr, cog_held: bool) -> float:
