@@ -120,12 +120,15 @@ def build_robots(sc: Scenario) -> tuple[Robot, Robot]:
         ScenarioError: a parameter of the wrong shape or value (:func:`load_scenario`
             refuses those already; this guards a :class:`Scenario` built otherwise).
     """
-    shipped = load_robot()
+    plant_robot = _plant_robot(sc)
+    return plant_robot, SAGITTAL.controller_robot(sc, None, plant_robot)
+
+
+def _plant_robot(sc: Scenario) -> Robot:
+    """The shipped robot with the scenario's ``[plant]`` parameters."""
     built = {k: v for k, v in sc.plant.items() if k in MODEL_ERROR_KEYS}
-    plant_robot = _robot_with(shipped, built, "plant") if built else shipped
-    ctrl_robot = _robot_with(shipped, sc.model_errors, "model_errors") if sc.model_errors else (
-        shipped)  # fmt: skip
-    return plant_robot, ctrl_robot
+    shipped = load_robot()
+    return _robot_with(shipped, built, "plant") if built else shipped
 
 
 def _robot_with(shipped: Robot, params: dict, table: str) -> Robot:
@@ -165,9 +168,7 @@ class _Sagittal:
     def plant(self, sc: Scenario) -> tuple[Plant, Robot]:
         """The exact sagittal plant with the ``[plant]`` robot, payloads, damping and pushes,
         and that robot as built (without the payload the plant carries)."""
-        shipped = load_robot()
-        built = {k: v for k, v in sc.plant.items() if k in MODEL_ERROR_KEYS}
-        plant_robot = _robot_with(shipped, built, "plant") if built else shipped
+        plant_robot = _plant_robot(sc)
         n = plant_robot.n_arm
         if len(sc.initial["q"]) != n:
             raise ScenarioError(f"scenario.initial.q_deg: expected {n} angles, one per arm joint")
@@ -187,7 +188,7 @@ class _Sagittal:
                             q=np.array(i["q"]), dx=i["dx"], dq0=i["dq0"],
                             dq=np.zeros(n))  # fmt: skip
 
-    def controller_robot(self, sc: Scenario, plant: Plant, robot: Robot) -> Robot:
+    def controller_robot(self, sc: Scenario, plant: Plant | None, robot: Robot) -> Robot:
         """The shipped robot with the ``[model_errors]`` (:func:`build_robots`'s second): the
         plant's robot as built, ``robot``, when neither ``[plant]`` nor ``[model_errors]``
         changes it."""
