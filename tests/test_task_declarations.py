@@ -104,3 +104,15 @@ def test_a_task_that_reads_no_cog_command_refuses_x_cog_as_today(still):
     with pytest.raises(ScenarioError, match=r"x_cog: the arm task 'still' holds the joint "
                        "posture and reads no CoG command"):  # fmt: skip
         parse_scenario(spatial)
+
+
+def test_the_config_checks_a_user_qp_task_s_backend(my_qp):
+    """ControllerConfig's early check of the QP backend asks the task's declarations too, so
+    a user's QP task with a backend that is not installed is refused when the config is built,
+    naming the field, as the shipped ``"cog-qp"`` is."""
+    from twmm_wbc import ControllerConfig, TwmmInputError
+
+    for task in ("cog-qp", "my-qp"):
+        with pytest.raises(TwmmInputError, match="qp_backend: 'no-such-solver'"):
+            ControllerConfig(arm_task=task, qp_backend="no-such-solver")
+    ControllerConfig(arm_task="cog", qp_backend="no-such-solver")  # (a task without a QP)

@@ -199,10 +199,9 @@ class ControllerConfig:
                 raise TwmmInputError(f"{name}: expected true or false, got {value!r}")
         if not isinstance(self.qp_backend, str):
             raise TwmmInputError(f"qp_backend: expected a solver name, got {self.qp_backend!r}")
-        if self.arm_task == "cog-qp":  # (qpsolvers is imported only for the QP)
-            from .cog_qp import SpatialQPCoGTask
-
-            allowed = SpatialQPCoGTask.backends(self.qp_fast)
+        task = ARM_TASKS.get(self.arm_task, "spatial") if isinstance(self.arm_task, str) else None
+        if "qp_backend" in getattr(task, "config_keys", ()) and hasattr(task, "backends"):
+            allowed = task.backends(self.qp_fast)
             if self.qp_backend not in allowed:
                 raise TwmmInputError(
                     f"qp_backend: {self.qp_backend!r} is not an installed QP backend"
