@@ -100,3 +100,17 @@ def test_a_model_error_robot_is_a_robot_whose_planar_model_is_the_old_one():
         a, b = new.terms(qr, vr), old.terms(qr, vr)
         assert np.array_equal(a.M, b.M) and np.array_equal(a.h, b.h)
         assert np.array_equal(a.cog.pos, b.cog.pos) and np.array_equal(a.cog.J, b.cog.J)
+
+
+def test_a_planar_scenario_refuses_a_controller_told_not_to_be_sagittal():
+    """The sagittal plant's controller is sagittal: left unset (the default, None) or True
+    it runs, an explicit ``sagittal=False`` (an option or a config's field) is refused, not
+    overridden in silence."""
+    from twmm_wbc.sim.run.experiments import run_scenario
+
+    sc = load_scenario("exp1")
+    for given in ({"sagittal": False}, {"config": ControllerConfig(sagittal=False)}):
+        with pytest.raises(TwmmInputError, match="config.sagittal: a planar scenario"):
+            run_scenario(sc, **given)
+    assert ControllerConfig().sagittal is None
+    assert ControllerConfig().for_robot().sagittal is False

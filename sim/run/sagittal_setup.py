@@ -215,7 +215,14 @@ class _Sagittal:
                config: ControllerConfig | None) -> ControllerDriver:  # fmt: skip
         """The controller with its sensor and the scenario's commands; a ``"hold"`` CoG command
         logs where the true CoG started (the controller keeps its own estimate from reset).
-        A given ``config`` is driven through the sagittal view too (the plant does not turn)."""
+        A given ``config`` is driven through the sagittal view too (the plant does not turn;
+        its ``sagittal = False`` is refused)."""
+        if config is not None and config.sagittal is False:
+            raise TwmmInputError(
+                "run_scenario: config.sagittal: a planar scenario's controller drives the robot "
+                "through its sagittal view (the sagittal plant does not turn); leave sagittal "
+                "unset or True, or run a 3D scenario (robot = ...) for a 3D controller"
+            )
         ctrl = Controller(robot, config, sagittal=True) if config is not None else (
             Controller(robot, **controller_options(sc)))  # fmt: skip
         hold = tuple(key for key in ("x_cog", "z_cog")

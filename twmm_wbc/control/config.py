@@ -144,8 +144,9 @@ class ControllerConfig:
         sagittal: drive the robot through its sagittal view (the paper's controller, what the
             sagittal plant runs): the planar defaults above, the base loops off (a command's
             ``w`` other than 0 refused), the planar velocity loop; the robot's arm must move in
-            its sagittal plane. Not a scenario ``[controller]`` key: the plant implies it (the
-            sagittal plant's controller is sagittal, a 3D plant's is not).
+            its sagittal plane. None (the default): not sagittal, except where the plant
+            implies it (the sagittal plant's controller is sagittal, and refuses ``False``);
+            :meth:`for_robot` fills it. Not a scenario ``[controller]`` key: the plant decides.
     """
 
     balancer: str | Balancer = "backstepping"
@@ -178,7 +179,7 @@ class ControllerConfig:
     payload_rls: PayloadRLSConfig | None = None
     inertial_rls: InertialRLSConfig = field(default_factory=InertialRLSConfig)
     traction_mu: float | None = None
-    sagittal: bool = False
+    sagittal: bool | None = None
 
     def __post_init__(self) -> None:
         if self.estimator not in (None, ESTIMATOR_AUTO) and not isinstance(
@@ -194,7 +195,8 @@ class ControllerConfig:
             if not (isinstance(value, base) or (value is None and name == "arm_task")):
                 registry.check(value, name)
         for name in ("qp_fast", "sagittal"):
-            if not isinstance(getattr(self, name), bool):
+            if not (isinstance(getattr(self, name), bool) or (name == "sagittal" and (
+                    self.sagittal is None))):  # fmt: skip
                 value = getattr(self, name)
                 raise TwmmInputError(f"{name}: expected true or false, got {value!r}")
         if not isinstance(self.qp_backend, str):
@@ -221,7 +223,7 @@ class ControllerConfig:
         """This config with every None default filled for the robot: ``sagittal`` (None: the
         config's own) True for a robot driven through its sagittal view (the paper's
         experiments), False for a 3D robot (see the attributes)."""
-        sagittal = self.sagittal if sagittal is None else sagittal
+        sagittal = bool(self.sagittal) if sagittal is None else sagittal
         arm_torque = self.arm_torque or ("dob" if sagittal else "id")
         cutoff = self.cutoff_joint
         if cutoff is None:

@@ -131,7 +131,7 @@ class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
         elif base.sagittal:
             check_sagittal(robot)
         #: driven through its sagittal view (the config's ``sagittal``)
-        self.sagittal = base.sagittal
+        self.sagittal = bool(base.sagittal)
         self.config = c = base.for_robot()
         #: the robot as given (without an estimate); :attr:`robot` is the controller's model
         self._nominal_robot = robot
