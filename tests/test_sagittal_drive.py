@@ -110,7 +110,7 @@ def test_a_planar_scenario_refuses_a_controller_told_not_to_be_sagittal():
 
     sc = load_scenario("exp1")
     for given in ({"sagittal": False}, {"config": ControllerConfig(sagittal=False)}):
-        with pytest.raises(TwmmInputError, match="config.sagittal: a planar scenario"):
+        with pytest.raises(TwmmInputError, match=r"config\.sagittal: a planar scenario"):
             run_scenario(sc, **given)
     assert ControllerConfig().sagittal is None
     assert ControllerConfig().for_robot().sagittal is False
