@@ -1,5 +1,6 @@
 """TickLog and the controllers' log_values: chosen log entries read without the dict are the
-log's own values, for the planar and the 3D robot, after a fall, and with parts replaced."""
+log's own values, for the planar and the 3D robot, after a fall, with parts replaced, and for
+parts that declare their names (``log_names`` / ``log_into``: no dict a tick)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import numpy as np
 import pytest
 
 from twmm_wbc.control.controller import Command, Controller
-from twmm_wbc.control.tick_log import TickLog
+from twmm_wbc.control.tick_log import TickLog, declared_names
 from twmm_wbc.robot.loading import load_robot
 from twmm_wbc.robot.state import State
 from twmm_wbc.sim import Plant
@@ -64,6 +65,72 @@ def test_read_follows_a_part_replaced_on_the_controller():
     assert out == [9.0]
 
 
+class _Declared(_Part):
+    """A part that declares its names and writes them into a handed array."""
+
+    log_names = ("a", "b", "c")
+
+    def __init__(self, values: tuple[float, float, float]):
+        super().__init__(dict(zip(self.log_names, values, strict=True)))
+        self.values, self.writes = values, 0
+
+    def log_into(self, out, start: int = 0) -> None:
+        self.writes += 1
+        out[start : start + 3] = self.values
+
+
+class _LogOnly(_Declared):
+    """A subclass that changed log() alone: its dict is what it logs."""
+
+    def log(self) -> dict[str, float]:
+        return {**super().log(), "d": 4.0}
+
+
+def test_a_declared_part_is_read_without_its_dict():
+    part = _Declared((1.0, 2.0, 3.0))
+    assert declared_names(part) == ("a", "b", "c")
+    log = TickLog({"x": lambda: 0.5}, lambda: (part,))
+    built = log.build()
+    for names in (("x", "a", "b", "c"), ("c", "x", "a"), ("b",), ("a", "b", "c", "nope")):
+        out = [0.0] * len(names)
+        part.calls = part.writes = 0
+        log.read(names, out)
+        assert [_same(v, built.get(n, math.nan)) for n, v in zip(names, out, strict=True)] == [
+            True
+        ] * len(names), names
+        assert part.calls == 0 and part.writes == 1  # (its names declared: never planned by log())
+    arr = np.zeros(3)
+    log.read(("a", "b", "c"), arr)  # an array takes them as well, in place
+    assert arr.tolist() == [1.0, 2.0, 3.0]
+
+
+def test_a_later_source_wins_over_a_declared_part_and_log_only_subclasses_use_their_dict():
+    part, later = _Declared((1.0, 2.0, 3.0)), _Part({"b": 9.0})
+    log = TickLog({}, lambda: (part, later))
+    out = [0.0] * 3
+    log.read(("a", "b", "c"), out)
+    assert out == [1.0, 9.0, 3.0] == [log.build()[n] for n in ("a", "b", "c")]
+    sub = _LogOnly((1.0, 2.0, 3.0))
+    assert declared_names(sub) == () and declared_names(_Part({"a": 1.0})) == ()
+    log = TickLog({}, lambda: (sub,))
+    out = [0.0] * 2
+    log.read(("d", "a"), out)
+    assert out == [4.0, 1.0] and sub.writes == 0
+
+
+@pytest.mark.parametrize("estimator", ["payload-rls", "inertial-rls"])
+def test_the_estimators_declare_their_log(robot, table4, estimator):
+    ctrl = Controller(robot, arm_task="cog", estimator=estimator)
+    init = State.planar(q0=0.02, q=table4, dq=np.zeros(3))
+    ctrl.reset(init)
+    ctrl.step(init, Command())
+    est = ctrl.estimator
+    assert declared_names(est) == tuple(est.log()) == est.log_names
+    out = [math.nan] * (len(est.log_names) + 2)
+    est.log_into(out, 1)
+    assert out[1:-1] == list(est.log().values()) and math.isnan(out[0]) and math.isnan(out[-1])
+
+
 def _check(ctrl, names: tuple[str, ...]) -> None:
     out = np.full(len(names), -1.0)
     ctrl.log_values(names, out)  # before log() builds the dict
@@ -91,8 +158,8 @@ def test_planar_log_values_are_the_log_entries(robot, table4):
     assert ctrl.fallen and ctrl.log() == {"fallen": 1.0}
 
 
-@pytest.mark.parametrize("ee", [False, True])
-def test_3d_log_values_are_the_log_entries(ee):
+@pytest.mark.parametrize(("ee", "traction"), [(False, None), (True, None), (False, 0.8)])
+def test_3d_log_values_are_the_log_entries(ee, traction):
     from twmm_wbc.robot.mount import mount_arm
     from twmm_wbc.robot.state import State
     from twmm_wbc.sim.plant.exact import Plant3D
@@ -100,7 +167,7 @@ def test_3d_log_values_are_the_log_entries(ee):
     r = mount_arm("z1")
     q = 0.5 * (np.maximum(r.lower, -np.pi) + np.minimum(r.upper, np.pi))
     s0 = State(q0=r.static_equilibrium_pitch(q), q=q, dq=np.zeros(r.n_arm), v=0.3)
-    plant, ctrl = Plant3D(r), Controller(r)
+    plant, ctrl = Plant3D(r), Controller(r, traction_mu=traction)
     plant.reset(s0)
     ctrl.reset(s0)
     if ee:
@@ -112,3 +179,9 @@ def test_3d_log_values_are_the_log_entries(ee):
     names = (*ctrl.log(), "not_logged")
     ctrl.step(plant.state, Command(v=0.3, w=0.2))
     _check(ctrl, names)
+    for part in (
+        ctrl.lateral,
+        ctrl.ee_task,
+        *([ctrl.traction] if traction else []),
+    ):  # (they declare their names: read without a dict)
+        assert declared_names(part) == tuple(part.log())

@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable
 
 import numpy as np
 
@@ -80,6 +81,11 @@ __all__ = [
 
 #: the float64 dtype (the fast path of the measurement's check compares it by identity)
 _F64 = np.dtype(np.float64)
+
+
+def _nan() -> float:
+    """NaN: the getter of a log entry the controller does not hold."""
+    return math.nan
 
 
 class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
@@ -317,12 +323,13 @@ class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
         ``"sensor-fault"`` (see :mod:`twmm_wbc.control.measurement_guard`)."""
         return "fallen" if self.fallen else self.guard.status
 
-    def _cog_cmd(self, axis: int) -> float:
-        """The CoG task's command on ``axis`` (0 x, 1 y, 2 z) [m]; NaN for a row it does not
-        hold."""
+    def _cog_cmd(self, axis: int) -> Callable[[], float]:
+        """The getter of the CoG task's command on ``axis`` (0 x, 1 y, 2 z) [m]; NaN for a
+        row it does not hold (the task and its rows are the controller's from its build)."""
         if axis not in self._task_rows:
-            return math.nan
-        return float(self._task.cog3[axis])
+            return _nan
+        task = self._task
+        return lambda: float(task.cog3[axis])  # (cog3 read each tick: a buffer view)
 
     def _define_log(self) -> TickLog:
         """The log's entries: the pitch command and model, the heading loop, the arm CoG and
@@ -338,9 +345,9 @@ class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
                 "x_cog": lambda: float(self._cog_pos[0]),
                 "y_cog": lambda: float(self._cog_pos[1]),
                 "z_cog": lambda: float(self._cog_pos[2]),
-                "x_cog_cmd": lambda: self._cog_cmd(0),
-                "y_cog_cmd": lambda: self._cog_cmd(1),
-                "z_cog_cmd": lambda: self._cog_cmd(2),
+                "x_cog_cmd": self._cog_cmd(0),
+                "y_cog_cmd": self._cog_cmd(1),
+                "z_cog_cmd": self._cog_cmd(2),
                 "fallen": lambda: 0.0,
                 "sensor_status": lambda: float(self.guard.severity),
                 "rejected": lambda: float(self.guard.rejected),

@@ -243,13 +243,22 @@ class EETask(KeptArrays):
                           self._out)  # fmt: skip
         return self._out
 
+    #: :meth:`log`'s entries, in its order
+    log_names = ("ee_err", "ee_ex", "ee_ey", "ee_ez", "ee_rot_err")
+
+    def _log_values(self) -> tuple[float, ...]:
+        e, r = self.err, self.err_rot
+        return (float(math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)), float(e[0]), float(e[1]),
+                float(e[2]), float(math.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2)))  # fmt: skip
+
     def log(self) -> dict[str, float]:
         """The position error [m] and the orientation error's angle [rad] of the last tick
         (0 without a target, or without an orientation)."""
-        e, r = self.err, self.err_rot
-        return {"ee_err": float(math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)),
-                "ee_ex": float(e[0]), "ee_ey": float(e[1]), "ee_ez": float(e[2]),
-                "ee_rot_err": float(math.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2))}  # fmt: skip
+        return dict(zip(self.log_names, self._log_values(), strict=True))
+
+    def log_into(self, out, start: int = 0) -> None:
+        """:meth:`log`'s values into ``out[start:start + 5]`` (an array or a list)."""
+        out[start : start + 5] = self._log_values()
 
 
 __all__ = ["EETask", "EETaskGains"]

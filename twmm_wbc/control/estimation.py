@@ -374,23 +374,28 @@ class SpatialPayloadRLS(Estimator):
         return True
 
     # ------------------------------------------------------------------ diagnostics
+    #: :meth:`log`'s entries, in its order
+    log_names = ("payload_mass", "payload_estimate", "payload_offset", "payload_var_mass",
+                 "payload_var_moment", "payload_converged", "payload_residual",
+                 "payload_resets", "payload_rejected")  # fmt: skip
+
     def log(self) -> dict[str, float]:
         """payload_mass [kg] (applied), payload_estimate [kg] (the least-squares mass),
         payload_offset [m] (along the last link), payload_var_mass
         [kg^2], payload_var_moment [kg^2 m^2] (the covariance diagonal), payload_converged
         (1/0), payload_residual [N m] (largest prediction error of the last update),
         payload_resets (change detections), payload_rejected (estimates not applied)."""
-        return {
-            "payload_mass": self.mass,
-            "payload_estimate": self.estimate,
-            "payload_offset": self.offset,
-            "payload_var_mass": float(self.P[0, 0]),
-            "payload_var_moment": float(self.P[1, 1]),
-            "payload_converged": 1.0 if self.converged else 0.0,
-            "payload_residual": self.residual,
-            "payload_resets": float(self.resets),
-            "payload_rejected": float(self.rejected),
-        }
+        values = [0.0] * 9
+        self.log_into(values)
+        return dict(zip(self.log_names, values, strict=True))
+
+    def log_into(self, out: np.ndarray | list[float], start: int = 0) -> None:
+        """:meth:`log`'s values into ``out[start:start + 9]``, in :attr:`log_names`' order."""
+        P = self.P
+        out[start : start + 9] = (self.mass, self.estimate, self.offset, float(P[0, 0]),
+                                  float(P[1, 1]), 1.0 if self.converged else 0.0,
+                                  self.residual, float(self.resets),
+                                  float(self.rejected))  # fmt: skip
 
 
 def __getattr__(name: str) -> object:

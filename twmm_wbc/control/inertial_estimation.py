@@ -157,6 +157,13 @@ class SpatialInertialRLS(Estimator):
         self._moments, self._moment_names, moments, reach = self._moment_parameters(base)
         self._moment_bound = c.max_link_factor * moments
         self.n_par = n + 4 + len(self._moments)
+        params = [f"link{k + 1}_dm" for k in range(n)]
+        params += ["payload_mass", "payload_moment", "body_dsx", "body_dsz", *self._moment_names]
+        #: :meth:`log`'s entries, in its order: each parameter and its variance, then the
+        #: payload offset, the converged flag, the residual and the rejections
+        pairs = [x for p in params for x in (p, p + "_var")]
+        self.log_names = (*pairs, "payload_offset", "inertial_converged", "inertial_residual",
+                          "inertial_rejected")  # fmt: skip
         #: the least squares' scratch (:func:`_rls_update`: L, e, and for the problem with
         #: the payload's mass held at 0, Ak, Lk, bk) and their new P and theta
         k = self.n_par
@@ -447,24 +454,26 @@ class SpatialInertialRLS(Estimator):
         self._model_written()
 
     # ------------------------------------------------------------------ diagnostics
+    def _log_values(self) -> list[float]:
+        """The values of :attr:`log_names` of the last tick."""
+        a, P = self.applied, self.P
+        out = []
+        for i in range(self.n_par):
+            out += (float(a[i]), float(P[i, i]))
+        out += (self.payload_offset(), 1.0 if self.converged else 0.0, self.residual,
+                float(self.rejected))  # fmt: skip
+        return out
+
     def log(self) -> dict[str, float]:
         """The applied values (link_dm_k [kg], payload_mass [kg], payload_moment [kg m],
         body_dsx, body_dsz [kg m], link_ds_k [kg m], k < n), payload_offset (m d / m [m]),
         the covariance diagonal (``*_var``), inertial_converged (1/0), inertial_residual
         [N m], inertial_rejected."""
-        n, a, P = self._robot.n_arm, self.applied, self.P
-        out = {}
-        names = [f"link{k + 1}_dm" for k in range(n)]
-        names += ["payload_mass", "payload_moment", "body_dsx", "body_dsz"]
-        names += self._moment_names
-        for i, name in enumerate(names):
-            out[name] = float(a[i])
-            out[name + "_var"] = float(P[i, i])
-        out["payload_offset"] = self.payload_offset()
-        out["inertial_converged"] = 1.0 if self.converged else 0.0
-        out["inertial_residual"] = self.residual
-        out["inertial_rejected"] = float(self.rejected)
-        return out
+        return dict(zip(self.log_names, self._log_values(), strict=True))
+
+    def log_into(self, out: np.ndarray | list[float], start: int = 0) -> None:
+        """:meth:`log`'s values into ``out[start:]``, in :attr:`log_names`' order."""
+        out[start : start + len(self.log_names)] = self._log_values()
 
 
 @kernel

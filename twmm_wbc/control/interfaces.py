@@ -232,9 +232,24 @@ class Estimator(ABC):
     def update(self, qr: np.ndarray, vr: np.ndarray, signals: EstimatorInput) -> bool:
         """One tick at the reduced state (qr, vr) [rad, rad/s]; True when the model changed."""
 
+    #: the names of :meth:`log`'s entries in its order, declared once (a class attribute, or
+    #: set by :meth:`bind` when they depend on the robot): a runner's tick log then reads
+    #: them through :meth:`log_into`, without a dict a tick. Empty: not declared (the tick
+    #: log reads :meth:`log`'s dict; an estimator with ``log()`` alone works).
+    log_names: tuple[str, ...] = ()
+
     def log(self) -> dict[str, float]:
         """The estimate, its covariance diagonal and the converged flag of the last tick."""
         return {}
+
+    def log_into(self, out: np.ndarray | list[float], start: int = 0) -> None:
+        """Write the values of :attr:`log_names` of the last tick, :meth:`log`'s numbers,
+        into ``out[start:start + len(log_names)]`` (an array or a list). Default: from
+        :meth:`log`'s dict (an estimator that declares its names overrides it to build
+        none)."""
+        log = self.log()
+        names = self.log_names
+        out[start : start + len(names)] = [log[name] for name in names]
 
 
 _NO_COG = np.full(2, np.nan)

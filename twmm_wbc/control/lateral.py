@@ -201,13 +201,19 @@ class LateralMargin(KeptArrays):
                               float(q0), float(pos[1]), float(pos[2]), float(v),
                               float(w_ref))  # fmt: skip
 
+    #: :meth:`log`'s entries, in its order
+    log_names = ("margin", "w_max", "y_lean")
+
+    def _log_values(self) -> tuple[float, float, float]:
+        return float(self.ratio), float(min(self.w_max, 1e6)), float(self._y_lean)
+
     def log(self) -> dict[str, float]:
         """The margin (inner wheel's N over its static value) and the w limit."""
-        return {
-            "margin": float(self.ratio),
-            "w_max": float(min(self.w_max, 1e6)),
-            "y_lean": float(self._y_lean),
-        }
+        return dict(zip(self.log_names, self._log_values(), strict=True))
+
+    def log_into(self, out, start: int = 0) -> None:
+        """:meth:`log`'s values into ``out[start:start + 3]`` (an array or a list)."""
+        out[start : start + 3] = self._log_values()
 
 
 __all__ = ["LateralGains", "LateralMargin"]

@@ -6,6 +6,11 @@ of the same name. :class:`TickLog` holds that definition once and gives it two w
 dict (:meth:`TickLog.build`, what ``log()`` returns) and chosen entries written into an array
 (:meth:`TickLog.read`), which a runner logging a few columns every tick calls instead: only
 the getters and parts its names need run, and no dict is built.
+
+A part may declare its log's names once (:func:`declared_names`: a ``log_names`` tuple, in
+``log()``'s order, and ``log_into(out, start)``, which writes those values into
+``out[start:start + len(log_names)]``): :meth:`TickLog.read` then takes its values that way,
+without the part building its dict. A part with ``log()`` alone is read from its dict.
 """
 
 from __future__ import annotations
@@ -41,6 +46,26 @@ def pitch_entries(ref: np.ndarray, pm: np.ndarray, ddqw: Getter) -> dict[str, Ge
     }
 
 
+def _defining(cls: type, attr: str) -> type | None:
+    """The class of ``cls``'s MRO that defines ``attr`` (None: none)."""
+    return next((k for k in cls.__mro__ if attr in k.__dict__), None)
+
+
+def declared_names(part: object) -> tuple[str, ...]:
+    """The names ``part`` declares its log has (its ``log_names``), when it declares them and
+    writes them with ``log_into``; () otherwise, and for a part whose ``log`` is overridden
+    below the class that gives its ``log_into`` (a subclass that changed ``log()`` alone: its
+    dict is what it logs)."""
+    names = getattr(part, "log_names", ())
+    if not names:
+        return ()
+    cls = type(part)
+    into, log = _defining(cls, "log_into"), _defining(cls, "log")
+    if into is None or (log is not None and not issubclass(into, log)):
+        return ()
+    return tuple(names)
+
+
 class TickLog:
     """The definition of a controller's log.
 
@@ -53,7 +78,8 @@ class TickLog:
     def __init__(self, own: dict[str, Getter], parts: Parts):
         self.own = own
         self.parts = parts
-        #: names -> (parts, own entries, parts' entries, missing): where each name is read
+        #: names -> (parts, own entries, declared parts' writes, dict parts' reads, missing):
+        #: where each name is read
         self._plans: dict[tuple[str, ...], tuple] = {}
         self._last: tuple = (None, None)  # (names, *plan) of the last read
 
@@ -71,8 +97,9 @@ class TickLog:
         the log has not): the values :meth:`build` has for them. ``out`` is an array or a
         list of as many floats.
 
-        A part's entries are those its ``log()`` had when these names were first read with
-        these parts (a part's log has the same names every tick).
+        A part's entries are those it declares (:func:`declared_names`), else those its
+        ``log()`` had when these names were first read with these parts (a part's log has
+        the same names every tick).
 
         Args:
             names: the entries; out: where they go.
@@ -90,9 +117,16 @@ class TickLog:
             if found is None or found[0] != parts:
                 found = self._plans[names] = (parts, *self._resolve(names, parts))
             plan = self._last = (names, *found)
-        _, _, own, by_part, missing = plan
+        _, _, own, declared, by_part, missing = plan
         for col, get in own:
             out[col] = get()
+        for source, start, scratch, picks in declared:
+            if scratch is None:  # all its names, in its order, from column start: in place
+                parts[source].log_into(out, start)
+                continue
+            parts[source].log_into(scratch, 0)
+            for col, i in picks:
+                out[col] = scratch[i]
         for source, start, stop, take, entries in by_part:
             log = parts[source].log()
             if take is not None:  # the part's names in consecutive columns: one slice
@@ -106,13 +140,20 @@ class TickLog:
         for col in missing:
             out[col] = math.nan
 
-    def _resolve(self, names: tuple[str, ...], parts: tuple) -> tuple[list, list, list]:
+    def _resolve(self, names: tuple[str, ...], parts: tuple) -> tuple[list, list, list, list]:
         """Where each name comes from, as in :meth:`build`: the last part whose log has it,
         else the own entries; returns (column, getter) of the own entries, (part index,
-        first column, end column, a getter of the names' values as a tuple when their
-        columns are consecutive (else None), [(column, name), ...]) of the parts, and the
-        columns no source has."""
-        keys = [set(p.log()) if p is not None else set() for p in parts]
+        first column, a scratch list or None, [(column, index in the part's names), ...]) of
+        the parts that declare their names (None: the part's names are the columns from the
+        first one on, in its order: it writes them in place), (part index, first column, end
+        column, a getter of the names' values as a tuple when their columns are consecutive
+        (else None), [(column, name), ...]) of the other parts, and the columns no source
+        has."""
+        declared = [declared_names(p) if p is not None else () for p in parts]
+        keys = [
+            set(d) if d else (set(p.log()) if p is not None else set())
+            for p, d in zip(parts, declared, strict=True)
+        ]
         own, missing = [], []
         by_part: dict[int, list[tuple[int, str]]] = {}
         for col, name in enumerate(names):
@@ -123,15 +164,21 @@ class TickLog:
                 own.append((col, self.own[name]))
             else:
                 missing.append(col)
-        grouped = []
+        writes, grouped = [], []
         for source, entries in sorted(by_part.items()):
             cols = [c for c, _ in entries]
             start, stop = cols[0], cols[-1] + 1
+            if declared[source]:
+                order = declared[source]
+                whole = cols == list(range(start, stop)) and tuple(n for _, n in entries) == order
+                scratch = None if whole else [math.nan] * len(order)
+                writes.append((source, start, scratch, [(c, order.index(n)) for c, n in entries]))
+                continue
             take = None
             if len(cols) > 1 and cols == list(range(start, stop)):
                 take = operator.itemgetter(*(n for _, n in entries))
             grouped.append((source, start, stop, take, entries))
-        return own, grouped, missing
+        return own, writes, grouped, missing
 
 
-__all__ = ["TickLog", "pitch_entries"]
+__all__ = ["TickLog", "declared_names", "pitch_entries"]

@@ -173,7 +173,14 @@ class TractionLimit:
         self.limited_ticks += self.limited > 0
         return out_r, out_l
 
+    #: :meth:`log`'s entries, in its order
+    log_names = ("traction_limited", "n_est_r", "n_est_l")
+
     def log(self) -> dict[str, float]:
         """The last tick's wheels limited and normal-force estimates [N]."""
         return {"traction_limited": float(self.limited), "n_est_r": self.n_r,
                 "n_est_l": self.n_l}  # fmt: skip
+
+    def log_into(self, out, start: int = 0) -> None:
+        """:meth:`log`'s values into ``out[start:start + 3]`` (an array or a list)."""
+        out[start : start + 3] = (float(self.limited), self.n_r, self.n_l)
