@@ -200,5 +200,18 @@ def test_arm_cog_position_is_arm_cog_pos_bit_for_bit(robot):
     assert loaded.arm_cog_position(qr) != robot.arm_cog_position(qr)  # the payload counts
 
 
+def test_arm_cog_positions_are_arm_cog_position_bit_for_bit(robot):
+    """A block of rows (a run's log) gives each row's arm_cog_position, for a block of none,
+    one and many rows, and for a second robot's data (its own live view of the CoM)."""
+    rng = np.random.default_rng(21)
+    loaded = robot.copy()
+    loaded.set_payload(0.4)
+    for r in (robot, loaded):
+        rows = np.array([random_state(rng, r, scale=2.0)[0] for _ in range(40)])
+        for block in (rows[:0], rows[:1], rows):
+            xs, zs = r.arm_cog_positions(block)
+            assert list(zip(xs, zs, strict=True)) == [r.arm_cog_position(q) for q in block]
+
+
 def test_a_copys_joint_limits_are_its_own(robot):
     assert_copy_has_its_own_limits(robot)

@@ -137,6 +137,7 @@ class PitchSensor:
             s.rate is None and not s.noise and not s.dropouts and not s.frozen
             for s in self.specs.values()
         )
+        self._q0_line, self._dq0_line = self._lines["q0"], self._lines["dq0"]
 
     def measure(self, t: float, state):
         """The measurement at time ``t`` [s] of the true ``state`` (a valid
@@ -146,7 +147,7 @@ class PitchSensor:
         themselves (a plant's state has its own each tick, and nothing writes into a
         measurement's), any other one copies."""
         if self._plain:  # the hot path of a default sensor: only the delay lines act
-            q0, dq0 = self._lines["q0"], self._lines["dq0"]
+            q0, dq0 = self._q0_line, self._dq0_line
             q0.append(state.q0)
             dq0.append(state.dq0)
             out = object.__new__(type(state))

@@ -344,10 +344,18 @@ class PlanarRobot:
         q = np.empty((len(qr), self.model.nq))
         _pin_configurations(c.S, qr, c.lin, c.rot, q)
         xs, zs = [], []
-        for qi in q:
-            x, z = self._subtree_cog(qi)
-            xs.append(x)
-            zs.append(z)
+        if not len(q):
+            return xs, zs
+        x, z = self._subtree_cog(q[0])  # (binds the live view self._com of the subtree CoM)
+        xs.append(x)
+        zs.append(z)
+        # the rest as _subtree_cog does it, without a method call a row
+        m, d, j1, com = self.model, self.data, self.arm_ids[0], self._com
+        subtree = pin.jacobianSubtreeCenterOfMass
+        for qi, base_x in zip(q[1:], q[1:, self._iq_x].tolist(), strict=True):
+            subtree(m, d, qi, j1)
+            xs.append(com.item(0) - base_x)
+            zs.append(com.item(2))
         return xs, zs
 
     def _subtree_cog(self, q: np.ndarray) -> tuple[float, float]:
