@@ -185,3 +185,19 @@ def test_3d_log_values_are_the_log_entries(ee, traction):
         *([ctrl.traction] if traction else []),
     ):  # (they declare their names: read without a dict)
         assert declared_names(part) == tuple(part.log())
+
+
+def test_the_log_has_this_ticks_cog_command(robot, table4):
+    """The CoG command entries read the task's target of each tick (its buffer's view)."""
+    plant = Plant(robot)
+    ctrl = Controller(robot, arm_task="cog")
+    init = State.planar(q0=0.02, q=table4, dq=np.zeros(3))
+    plant.reset(init)
+    ctrl.reset(init)
+    for k in range(5):
+        x = 0.05 + 0.001 * k
+        plant.step(ctrl.step(plant.state, Command(x_cog=x, z_cog=0.3)))
+        out = [0.0] * 3
+        ctrl.log_values(("x_cog_cmd", "y_cog_cmd", "z_cog_cmd"), out)
+        assert out[0] == x and math.isnan(out[1]) and out[2] == 0.3
+        assert ctrl.log()["x_cog_cmd"] == x

@@ -50,6 +50,8 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable
+from functools import partial
+from operator import attrgetter
 
 import numpy as np
 
@@ -81,6 +83,10 @@ __all__ = [
 
 #: the float64 dtype (the fast path of the measurement's check compares it by identity)
 _F64 = np.dtype(np.float64)
+
+
+#: the parts whose log follows the controller's own entries, in order (read every tick)
+_PARTS = attrgetter("balancer", "lateral", "arm_task", "ee_task", "estimator", "traction")
 
 
 def _nan() -> float:
@@ -328,8 +334,8 @@ class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
         row it does not hold (the task and its rows are the controller's from its build)."""
         if axis not in self._task_rows:
             return _nan
-        task = self._task
-        return lambda: float(task.cog3[axis])  # (cog3 read each tick: a buffer view)
+        # (a C call, no Python frame a tick: cog3 is the task's buffer view from the build)
+        return partial(self._task.cog3.item, axis)
 
     def _define_log(self) -> TickLog:
         """The log's entries: the pitch command and model, the heading loop, the arm CoG and
@@ -352,14 +358,7 @@ class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
                 "sensor_status": lambda: float(self.guard.severity),
                 "rejected": lambda: float(self.guard.rejected),
             },
-            lambda: (
-                self.balancer,
-                self.lateral,
-                self.arm_task,
-                self.ee_task,
-                self.estimator,
-                self.traction,
-            ),
+            partial(_PARTS, self),
         )
 
     def log(self) -> dict[str, float]:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import operator
 from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 
@@ -37,12 +38,13 @@ def pitch_entries(ref: np.ndarray, pm: np.ndarray, ddqw: Getter) -> dict[str, Ge
         ref, pm: the controller's pitch reference and pitch model buffers (read each tick).
         ddqw: the getter of the last wheel acceleration reference.
     """
+    # (the arrays' own item: a C call a tick, the value float() of the element gives)
     return {
-        "q0_cmd": lambda: float(ref[0]),
+        "q0_cmd": partial(ref.item, 0),
         "ddqw_ref": ddqw,
-        "gamma": lambda: float(pm[0]),
-        "beta": lambda: float(pm[1]),
-        "eta": lambda: float(pm[2]),
+        "gamma": partial(pm.item, 0),
+        "beta": partial(pm.item, 1),
+        "eta": partial(pm.item, 2),
     }
 
 
