@@ -391,9 +391,9 @@ class SpatialPayloadRLS(Estimator):
 
     def log_into(self, out: np.ndarray | list[float], start: int = 0) -> None:
         """:meth:`log`'s values into ``out[start:start + 9]``, in :attr:`log_names`' order."""
-        P = self.P
-        out[start : start + 9] = (self.mass, self.estimate, self.offset, float(P[0, 0]),
-                                  float(P[1, 1]), 1.0 if self.converged else 0.0,
+        P = self.P  # (its item: the float of the element, without a NumPy scalar)
+        out[start : start + 9] = (self.mass, self.estimate, self.offset, P.item(0, 0),
+                                  P.item(1, 1), 1.0 if self.converged else 0.0,
                                   self.residual, float(self.resets),
                                   float(self.rejected))  # fmt: skip
 
