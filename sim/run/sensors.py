@@ -150,9 +150,11 @@ class PitchSensor:
             q0, dq0 = self._q0_line, self._dq0_line
             q0.append(state.q0)
             dq0.append(state.dq0)
+            fields = state.__dict__.copy()  # (a dict's copy: cheaper than a merged display)
+            fields["q0"] = float(q0[0] + 0.0)
+            fields["dq0"] = float(dq0[0] + 0.0)
             out = object.__new__(type(state))
-            out.__dict__ = {**state.__dict__, "q0": float(q0[0] + 0.0),
-                            "dq0": float(dq0[0] + 0.0)}  # fmt: skip
+            out.__dict__ = fields
             return out
         out = state.copy()
         for name, spec in self.specs.items():
