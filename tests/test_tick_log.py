@@ -119,8 +119,8 @@ def test_a_later_source_wins_over_a_declared_part_and_log_only_subclasses_use_th
 
 
 @pytest.mark.parametrize("estimator", ["payload-rls", "inertial-rls"])
-def test_the_estimators_declare_their_log(robot, table4, estimator):
-    ctrl = Controller(robot, arm_task="cog", estimator=estimator)
+def test_the_estimators_declare_their_log(table4, estimator):
+    ctrl = Controller(load_robot(), sagittal=True, arm_task="cog", estimator=estimator)
     init = State.planar(q0=0.02, q=table4, dq=np.zeros(3))
     ctrl.reset(init)
     ctrl.step(init, Command())
@@ -190,7 +190,7 @@ def test_3d_log_values_are_the_log_entries(ee, traction):
 def test_the_log_has_this_ticks_cog_command(robot, table4):
     """The CoG command entries read the task's target of each tick (its buffer's view)."""
     plant = Plant(robot)
-    ctrl = Controller(robot, arm_task="cog")
+    ctrl = Controller(load_robot(), sagittal=True, arm_task="cog")
     init = State.planar(q0=0.02, q=table4, dq=np.zeros(3))
     plant.reset(init)
     ctrl.reset(init)
