@@ -247,6 +247,7 @@ class EETask(KeptArrays):
     log_names = ("ee_err", "ee_ex", "ee_ey", "ee_ez", "ee_rot_err")
 
     def _log_values(self) -> tuple[float, ...]:
+        """The values of :attr:`log_names` of the last tick."""
         e, r = self.err, self.err_rot
         return (float(math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)), float(e[0]), float(e[1]),
                 float(e[2]), float(math.sqrt(r[0] ** 2 + r[1] ** 2 + r[2] ** 2)))  # fmt: skip
@@ -256,7 +257,7 @@ class EETask(KeptArrays):
         (0 without a target, or without an orientation)."""
         return dict(zip(self.log_names, self._log_values(), strict=True))
 
-    def log_into(self, out, start: int = 0) -> None:
+    def log_into(self, out: np.ndarray | list[float], start: int = 0) -> None:
         """:meth:`log`'s values into ``out[start:start + 5]`` (an array or a list)."""
         out[start : start + 5] = self._log_values()
 

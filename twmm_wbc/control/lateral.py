@@ -205,13 +205,14 @@ class LateralMargin(KeptArrays):
     log_names = ("margin", "w_max", "y_lean")
 
     def _log_values(self) -> tuple[float, float, float]:
+        """The values of :attr:`log_names` of the last tick."""
         return float(self.ratio), float(min(self.w_max, 1e6)), float(self._y_lean)
 
     def log(self) -> dict[str, float]:
         """The margin (inner wheel's N over its static value) and the w limit."""
         return dict(zip(self.log_names, self._log_values(), strict=True))
 
-    def log_into(self, out, start: int = 0) -> None:
+    def log_into(self, out: np.ndarray | list[float], start: int = 0) -> None:
         """:meth:`log`'s values into ``out[start:start + 3]`` (an array or a list)."""
         out[start : start + 3] = self._log_values()
 

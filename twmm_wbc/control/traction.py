@@ -25,10 +25,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from twmm_wbc.control.lateral import com_height
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.validation import as_scalar, positive
+
+if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
 
 __all__ = ["SpeedEstimator", "TractionConfig", "TractionLimit"]
 
@@ -181,6 +185,6 @@ class TractionLimit:
         return {"traction_limited": float(self.limited), "n_est_r": self.n_r,
                 "n_est_l": self.n_l}  # fmt: skip
 
-    def log_into(self, out, start: int = 0) -> None:
+    def log_into(self, out: np.ndarray | list[float], start: int = 0) -> None:
         """:meth:`log`'s values into ``out[start:start + 3]`` (an array or a list)."""
         out[start : start + 3] = (float(self.limited), self.n_r, self.n_l)
