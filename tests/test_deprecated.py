@@ -150,3 +150,19 @@ def test_the_old_payload_estimator_name_warns_and_is_the_one_estimator():
     est.bind(load_robot().copy())
     est.reset(None, State(q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3)))
     assert est.log()["payload_mass"] == 0.0
+
+
+def test_the_old_terms_name_warns_and_is_the_one_terms():
+    """``twmm_wbc.robot.terms.SpatialTerms`` (before 0.3.0) warns when it is looked up and
+    when it is built, and builds the controller's one terms object, sagittal view included."""
+    import twmm_wbc.robot.terms as terms_module
+    from twmm_wbc.robot.terms import SagittalTerms, Terms
+
+    with pytest.warns(DeprecationWarning, match="SpatialTerms is deprecated.*robot.terms.Terms"):
+        old = terms_module.SpatialTerms
+    assert issubclass(old, Terms)
+    with pytest.warns(DeprecationWarning, match="SpatialTerms is deprecated.*robot.terms.Terms"):
+        terms = old(load_robot())
+    assert isinstance(terms, Terms) and isinstance(terms.sagittal, SagittalTerms)
+    with pytest.raises(AttributeError):
+        _ = terms_module.NoSuchTerms

@@ -1,8 +1,9 @@
 """The names before 0.3.0, kept one release: each is :class:`Controller`,
 :class:`ControllerConfig`, :class:`Command`, :class:`~twmm_wbc.robot.robot.Robot`,
 :func:`~twmm_wbc.robot.loading.load_robot`, :func:`~twmm_wbc.robot.loading.robot_from_params`,
-:class:`~twmm_wbc.robot.state.State` or the payload estimator
-(:class:`~twmm_wbc.control.estimation.SpatialPayloadRLS`) under its old name and warns
+:class:`~twmm_wbc.robot.state.State`, the payload estimator
+(:class:`~twmm_wbc.control.estimation.SpatialPayloadRLS`) or the tick's terms
+(:class:`~twmm_wbc.robot.terms.Terms`) under its old name and warns
 (``DeprecationWarning``) when it is used. CHANGELOG.md has the table of old and new names.
 
 It is also what the old module ``twmm_wbc.spatial_controller`` imports as
@@ -25,6 +26,7 @@ from .robot.loading import load_robot, robot_from_params
 from .robot.robot import Robot
 from .robot.sagittal import sagittal_dynamics
 from .robot.state import State
+from .robot.terms import Terms
 
 #: the names ``twmm_wbc.spatial_controller`` had that kept them (its old path imports this module)
 _SPATIAL_CONTROLLER = (SPATIAL_PAYLOAD_RLS, STATION_KEEPING, sagittal_dynamics)
@@ -36,6 +38,7 @@ __all__ = [
     "SpatialControllerConfig",
     "SpatialRobot",
     "SpatialState",
+    "SpatialTerms",
     "SpatialWholeBodyController",
     "WholeBodyController",
     "load_spatial_robot",
@@ -172,3 +175,12 @@ class PayloadRLS(SpatialPayloadRLS):
     def __init__(self, *args, **kwargs):
         warn_renamed("PayloadRLS", "control.estimation.SpatialPayloadRLS")
         super().__init__(*args, **kwargs)
+
+
+class SpatialTerms(Terms):
+    """Deprecated: :class:`~twmm_wbc.robot.terms.Terms`, the controller's one terms object of a
+    tick (``twmm_wbc.robot.terms.SpatialTerms`` before 0.3.0)."""
+
+    def __init__(self, robot: Robot):
+        warn_renamed("SpatialTerms", "robot.terms.Terms")
+        super().__init__(robot)

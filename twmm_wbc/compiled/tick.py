@@ -57,7 +57,7 @@ from ..control.velocity import (
     velocity_reference,
 )
 from ..control.yaw import W_REF, YawLoop, yaw_update
-from ..robot.terms import SpatialTerms, chain_cog, pin_inputs, vehicle_ee, vehicle_terms
+from ..robot.terms import Terms, chain_cog, pin_inputs, vehicle_ee, vehicle_terms
 from ..robot.vdip import vdip_pitch_model
 from .ee_kernels import ee_pose_tick, ee_tick
 from .jit import kernel
@@ -88,8 +88,8 @@ class TickArrays(KeptArrays):
             (gamma, beta, eta) of eq. 32. tau_ff: the arm's inverse-dynamics feed-forward
             [N m]; ddnu: the predicted accelerations it is at. eq_follow, eq_out: the
             equilibrium follower's lean filter state and output.
-        spos, svel, sJ, sdJdq: the arm CoG's sagittal (x, z) rows; svr, qr: the sagittal
-            rates and state (theta_w, q0, arm); nominal: the joint DOB's nominal inertias.
+        nominal: the joint DOB's nominal inertias. (The sagittal view's arrays, the arm
+            CoG's x, z rows and the reduced state and rates, are the terms' ``sag_*``.)
         T, S, s_val: copies of the chart's T, S and S's nonzero values (constant).
         frame_acc: the vehicle frame's accelerations of the last compiled tick, R ddqw
             [m/s^2] and dw [rad/s^2] (written by :func:`tail_rest`, read by :func:`ee_step`;
@@ -97,8 +97,7 @@ class TickArrays(KeptArrays):
     """
 
     KEPT_NAMES = ("const", "c", "nu", "q", "ref", "pm", "tau_ff", "ddnu", "eq_follow", "eq_out",
-                  "spos", "svel", "sJ", "sdJdq", "svr", "nominal", "qr", "T", "S",
-                  "s_val", "frame_acc")  # fmt: skip
+                  "nominal", "T", "S", "s_val", "frame_acc")  # fmt: skip
     KEPT = kept_arrays(**{name: name for name in KEPT_NAMES})
 
     def __init__(self, robot):
@@ -108,9 +107,7 @@ class TickArrays(KeptArrays):
         self.ref, self.pm = np.zeros(3), np.zeros(3)
         self.tau_ff, self.ddnu = np.zeros(n), np.zeros(robot.n)
         self.eq_follow, self.eq_out = np.zeros(8), np.zeros(3)
-        self.spos, self.svel = np.zeros(2), np.zeros(2)
-        self.sJ, self.sdJdq = np.zeros((2, 1 + n)), np.zeros(2)
-        self.svr, self.nominal, self.qr = np.zeros(2 + n), np.zeros(n), np.zeros(2 + n)
+        self.nominal = np.zeros(n)
         self.T, self.S, self.s_val = ch.T.copy(), ch.S.copy(), ch.s_val.copy()
         self.frame_acc = np.zeros(2)
 
@@ -124,8 +121,9 @@ class TickArrays(KeptArrays):
 #: invalidated by an edit of this file only.)
 LAYOUT: tuple[tuple[str, type, tuple[str, ...]], ...] = (
     ("tick", TickArrays, TickArrays.KEPT_NAMES),
-    ("terms", SpatialTerms, ("cog_pos", "cog_vel", "cog_J", "cog_dJdq", "M", "h", "q", "v",
-                             "vrel", "y", "ee_pos", "ee_rot", "ee_J", "ee_dJdq")),
+    ("terms", Terms, ("cog_pos", "cog_vel", "cog_J", "cog_dJdq", "M", "h", "q", "v", "vrel", "y",
+                      "ee_pos", "ee_rot", "ee_J", "ee_dJdq", "sag_pos", "sag_vel", "sag_J",
+                      "sag_dJdq", "sag_qr", "sag_vr")),
     ("lateral", LateralMargin, ("params", "state")),
     ("task", SpatialCoGTask, ("gains", "cmd", "pos", "vel", "J", "dJdq", "w_inv", "knv",
                               "posture", "work", "qn", "out", "hold", "cog3", "limits",
@@ -320,7 +318,8 @@ def load_inputs(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, F,
     c = _entry(F, lay, Slot.TICK_C)
     nu = _entry(F, lay, Slot.TICK_NU)
     ok = load_measurement(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, K[Const.R],
-                          c, nu, _entry(F, lay, Slot.TICK_QR), _entry(F, lay, Slot.TICK_SVR),
+                          c, nu, _entry(F, lay, Slot.TERMS_SAG_QR),
+                          _entry(F, lay, Slot.TERMS_SAG_VR),
                           _entry(F, lay, Slot.TICK_Q))  # fmt: skip
     if ok:
         vrel = _entry(F, lay, Slot.TERMS_VREL)
@@ -483,16 +482,16 @@ def tail_rest(F, lay, qdd, arm_mass, velocity_mode, follow, q0_eq, dq0_eq, ddq0_
                            vst, s, v, v_cmd, ref)  # fmt: skip
     dw = yaw_update(_entry(F, lay, Slot.YAW_LOOP_PARAMS), _entry(F, lay, Slot.YAW_LOOP_STATE),
                     c[2], nu[1], w_cmd, w_max)  # fmt: skip
-    spos = _entry(F, lay, Slot.TICK_SPOS)
-    sJ = _entry(F, lay, Slot.TICK_SJ).reshape((2, n1))
+    spos = _entry(F, lay, Slot.TERMS_SAG_POS)
+    sJ = _entry(F, lay, Slot.TERMS_SAG_J).reshape((2, n1))
     select_rows(XZ, _entry(F, lay, Slot.TERMS_COG_POS), _entry(F, lay, Slot.TERMS_COG_VEL),
                 _entry(F, lay, Slot.TERMS_COG_J).reshape((3, n1)),
-                _entry(F, lay, Slot.TERMS_COG_DJDQ), spos, _entry(F, lay, Slot.TICK_SVEL), sJ,
-                _entry(F, lay, Slot.TICK_SDJDQ))  # fmt: skip
+                _entry(F, lay, Slot.TERMS_COG_DJDQ), spos, _entry(F, lay, Slot.TERMS_SAG_VEL), sJ,
+                _entry(F, lay, Slot.TERMS_SAG_DJDQ))  # fmt: skip
     pm = _entry(F, lay, Slot.TICK_PM)
     ddq_arm = qdd[1:]
     vdip_pitch_model(_entry(F, lay, Slot.PITCH_MODEL_PARAMS), arm_mass, c[3], spos, sJ,
-                     _entry(F, lay, Slot.TICK_SVR)[1:], ddq_arm,
+                     _entry(F, lay, Slot.TERMS_SAG_VR)[1:], ddq_arm,
                      _entry(F, lay, Slot.PITCH_MODEL_J_QD), pm)  # fmt: skip
     ddqw = backstepping_law(_entry(F, lay, Slot.BALANCER_GAINS), K[Const.BALANCE_DT],
                             _entry(F, lay, Slot.BALANCER_STATE), c[3], nu[2], ref,
@@ -664,8 +663,8 @@ def hold_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, tota
                              total_mass, chain)  # fmt: skip
     g = _entry(F, lay, Slot.HOLD_GAINS)
     qdd = _entry(F, lay, Slot.HOLD_OUT)
-    hold_reference(g[0], g[1], q_cmd, _entry(F, lay, Slot.TICK_QR),
-                   _entry(F, lay, Slot.TICK_SVR), qdd)  # fmt: skip
+    hold_reference(g[0], g[1], q_cmd, _entry(F, lay, Slot.TERMS_SAG_QR),
+                   _entry(F, lay, Slot.TERMS_SAG_VR), qdd)  # fmt: skip
     return tail_rest(F, lay, qdd, arm_mass, velocity_mode, False, q0_eq, dq0_eq, ddq0_eq, v_cmd,
                      w_cmd, w_max, tau_arm)  # fmt: skip
 

@@ -70,7 +70,7 @@ from .interfaces import EstimatorInput
 from .measurement_guard import MeasurementGuard
 from .pitch_reference import PitchReference
 from .tick_log import TickLog, pitch_entries
-from .tick_paths import TickPaths, _SagittalTerms
+from .tick_paths import TickPaths
 from .traction import TractionLimit
 
 __all__ = [
@@ -188,7 +188,7 @@ class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
         #: subtree CoM and its Jacobian alone (chain_tail)
         self._chain_tail = self._terms.planar_chain and not self._need_dynamics
         t = buf.own
-        self._sag = _SagittalTerms(n, r.arm_mass, t.spos, t.svel, t.sJ, t.sdJdq, t.svr, t.qr)
+        self._sag = self._terms.sagittal  # the tick on the sagittal view (the terms' arrays)
         self._c, self._nu, self._q = t.c, t.nu, t.q  # the chart, its rates, (q0, arm)
         self._ref, self._pm = t.ref, t.pm
         self._ref_mv = memoryview(self._ref)  # (the pitch reference's writes)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..robot.terms import SpatialTerms
+from ..robot.terms import Terms
 from .cog_qp import SpatialQPCoGTask
 from .cog_task import SpatialCoGTask
 from .config import AUTO_ESTIMATOR, ESTIMATOR_AUTO
@@ -71,7 +71,7 @@ class ControllerParts:
         self.yaw_loop = YawLoop(c.yaw, c.dt)
         self.lateral = LateralMargin(r, c.lateral, c.dt)
         self.guard = MeasurementGuard(r, c.guard, c.dt)
-        self._terms = SpatialTerms(r)
+        self._terms = Terms(r)
         #: the estimator (None: none), bound to the controller's (3D) model
         self.estimator: Estimator | None = None
         est = self._estimator_name()

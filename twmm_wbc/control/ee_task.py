@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -45,6 +46,9 @@ from ..errors import TwmmInputError
 from ..planning.trajectory import Trajectory
 from ..validation import as_vector, non_negative, one_of, positive_fields
 from .rotations import as_rotation
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..robot.terms import Terms
 
 #: Frames a target can be given in.
 FRAMES = ("world", "vehicle")
@@ -221,11 +225,11 @@ class EETask(KeptArrays):
         """The target rotation matrix (a copy; None without an orientation target)."""
         return self._rtarget.copy() if self.oriented else None
 
-    def step(self, terms, c, nu, dq, dv, dw, J1, w_inv, qdd1) -> np.ndarray:
+    def step(self, terms: Terms, c, nu, dq, dv, dw, J1, w_inv, qdd1) -> np.ndarray:
         """The accelerations over (q0, arm) with the task below the CoG task's (a buffer).
 
         Args:
-            terms: the tick's :class:`~twmm_wbc.robot.terms.SpatialTerms` (with the end
+            terms: the tick's :class:`~twmm_wbc.robot.terms.Terms` (with the end
                 effector); c, nu: chart and rates; dq: rates over (q0, arm); dv, dw: the
                 frame's accelerations [m/s^2, rad/s^2]; J1, w_inv, qdd1: the CoG task's rows,
                 weights and solution.

@@ -2,7 +2,7 @@
 
 One control tick (see ``docs/architecture.md``)::
 
-    RobotTerms (Pinocchio, once) --> ArmTask.accelerations --> joint accelerations --> JointDOB
+    Terms (Pinocchio, once) --> ArmTask.accelerations --> joint accelerations --> JointDOB
                   |                                   |
                   +--> PitchModelSource.compute <-----+ (the arm's accelerations enter eta)
                               |
@@ -12,6 +12,13 @@ Each part is built once, in ``Controller.__init__``, by its ``from_config(robot,
 config)``; ``reset`` puts it at the initial measurement; the per-tick method does the work on
 preallocated arrays; ``log`` returns its diagnostics of the last tick. A new part is a new class
 registered in :mod:`twmm_wbc.control.registry`, with no edit of the controller.
+
+The tick's model terms are one object, :class:`~twmm_wbc.robot.terms.Terms`
+(``Controller.parts()["terms"]``): the 3D arm tasks and the estimators read it; the parts that
+work on the sagittal view (the balancers, the pitch models, a task on the sagittal view such
+as the joint hold) are handed its sagittal view, ``terms.sagittal``
+(:class:`~twmm_wbc.robot.terms.SagittalTerms`: ``cog.pos``, ``vel``, ``J``, ``dJdq``,
+``mass``, ``qr``, ``vr``, ``M``, ``h``), the same object every tick.
 """
 
 from __future__ import annotations
@@ -22,10 +29,10 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..robot.planar import RobotTerms
     from ..robot.robot import Robot
     from ..robot.sagittal import SagittalView
     from ..robot.state import State
+    from ..robot.terms import SagittalTerms, Terms
     from .controller import Command, ControllerConfig
     from .observers import JointDOB
 
@@ -54,8 +61,13 @@ class Balancer(ABC):
         balancer), from the controller's configuration."""
         return cls()
 
-    def reset(self, terms: RobotTerms, meas: State) -> None:  # noqa: B027
-        """Clear the state at the initial measurement (default: nothing to clear)."""
+    def reset(self, terms: SagittalTerms, meas: State) -> None:  # noqa: B027
+        """Clear the state at the initial measurement (default: nothing to clear).
+
+        Args:
+            terms: the tick's terms on the sagittal view (``Terms.sagittal``) at the
+                measurement's reduced state; meas: the initial measurement.
+        """
 
     def bumpless_start(self, model: np.ndarray) -> None:  # noqa: B027
         """Set the state just after :meth:`reset` so that the law asks no wheel acceleration
@@ -93,11 +105,14 @@ class PitchModelSource(ABC):
         return cls()
 
     @abstractmethod
-    def compute(self, terms: RobotTerms, q0: float, ddq_arm: np.ndarray, out: np.ndarray) -> None:
+    def compute(self, terms: SagittalTerms, q0: float, ddq_arm: np.ndarray,
+                out: np.ndarray) -> None:  # fmt: skip
         """Fill ``out`` = (gamma, beta, eta) for this tick.
 
         Args:
-            terms: the tick's model terms; q0: pitch [rad];
+            terms: the tick's terms on the sagittal view (``Terms.sagittal``: the arm CoG's
+                x, z rows with the arm's mass, qr, vr; M, h filled with
+                :attr:`needs_dynamics`); q0: pitch [rad];
             ddq_arm: the arm's commanded joint accelerations [rad/s^2].
         """
 
@@ -108,6 +123,12 @@ class ArmTask(ABC):
     The q0 entry is what the solution implies for the passive pitch (nothing actuates it; the
     pitch model may read it). Implementations: ``"hold"`` (joint posture), ``"cog"`` (the
     weighted pseudo-inverse CoG task) and ``"cog-qp"`` (the same task as a QP with limits).
+
+    :meth:`reset` and :meth:`accelerations` are a task on the sagittal view's: they get the
+    tick's :class:`~twmm_wbc.robot.terms.SagittalTerms` (``Terms.sagittal``). On a 3D robot the
+    controller drives the 3D CoG tasks on the tick's :class:`~twmm_wbc.robot.terms.Terms`
+    itself (their ``reset`` and ``step`` on ``terms.cog``, the end-effector task's ``step`` on
+    the Terms).
     """
 
     name: ClassVar[str] = ""
@@ -137,16 +158,23 @@ class ArmTask(ABC):
         return cls()
 
     @abstractmethod
-    def reset(self, terms: RobotTerms, meas: State) -> None:
-        """Start at the initial measurement (posture, CoG, observers)."""
+    def reset(self, terms: SagittalTerms, meas: State) -> None:
+        """Start at the initial measurement (posture, CoG, observers).
+
+        Args:
+            terms: the tick's terms on the sagittal view (``Terms.sagittal``); meas: the
+                initial measurement.
+        """
 
     @abstractmethod
-    def accelerations(self, terms: RobotTerms, qr: np.ndarray, vr: np.ndarray,
+    def accelerations(self, terms: SagittalTerms, qr: np.ndarray, vr: np.ndarray,
                       cmd: Command) -> np.ndarray:  # fmt: skip
         """Joint acceleration references over (q0, arm) [rad/s^2] for the command ``cmd``.
 
         Args:
-            terms: the tick's model terms; qr, vr: the reduced state (theta_w, q0, arm).
+            terms: the tick's terms on the sagittal view (``Terms.sagittal``; filled with
+                :attr:`reads_terms`); qr, vr: the reduced state (theta_w, q0, arm) [rad,
+                rad/s], its ``qr`` and ``vr``.
         """
 
     def cog_command(self) -> np.ndarray:
@@ -224,9 +252,15 @@ class Estimator(ABC):
         place)."""
 
     @abstractmethod
-    def reset(self, terms: RobotTerms | None, meas: State) -> None:
+    def reset(self, terms: Terms | None, meas: State) -> None:
         """Start from the prior at the initial measurement (and write the prior into the
-        model)."""
+        model).
+
+        Args:
+            terms: the tick's terms (:class:`~twmm_wbc.robot.terms.Terms`), or None: the
+                controller hands None (the model's prior, before its first terms); meas: the
+                initial measurement.
+        """
 
     @abstractmethod
     def update(self, qr: np.ndarray, vr: np.ndarray, signals: EstimatorInput) -> bool:

@@ -4,7 +4,9 @@
 each part's own methods (any parts: a user's subclass, a plugin); the compiled path runs the
 parts' kernels in one call on the packed buffer (:mod:`twmm_wbc.compiled.tick`, when the parts
 are exactly one of its ``COMPILED_CONFIGURATIONS``); both give the same torques to the last
-bit. :class:`_SagittalTerms` is the planar pitch-model sources' view of a 3D tick.
+bit. The parts on the sagittal view (pitch model, balancer, a task on the sagittal view) get
+the tick's terms' own view of it, ``Terms.sagittal``
+(:class:`~twmm_wbc.robot.terms.SagittalTerms`), filled here.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from ..compiled.tick import (
     tail_rest,
 )
 from ..robot.sagittal import sagittal_dynamics
+from ..robot.terms import SagittalTerms
 from .cog_kernels import check_solvable
 from .cog_task import select_rows
 from .command import Command, Torques
@@ -29,31 +32,15 @@ from .command import Command, Torques
 __all__ = ["TickPaths"]
 
 
-class _SagittalTerms:
-    """The planar pitch-model sources' view of a 3D tick: ``cog`` (pos, J, mass of the x, z
-    rows), ``vr`` (theta_w rate, dq0, dq), and M, h over (theta_w, q0, arm)."""
-
-    class _CoG:
-        def __init__(self, mass: float, pos, vel, J, dJdq):
-            self.pos, self.vel, self.J, self.dJdq = pos, vel, J, dJdq
-            self.mass = mass
-
-    def __init__(self, n_arm: int, mass: float, pos, vel, J, dJdq, vr, qr):
-        self.cog = self._CoG(mass, pos, vel, J, dJdq)
-        self.vr = vr
-        self.qr = qr
-        self.M = np.zeros((2 + n_arm, 2 + n_arm))
-        self.h = np.zeros(2 + n_arm)
-
-
 class TickPaths:
     """The controller's tick after the measurement and command are checked: the general path
     and the compiled ones, and the torques they end in (a base of
     :class:`~twmm_wbc.control.controller.Controller`)."""
 
-    def _sagittal(self, cog) -> _SagittalTerms:
-        """The pitch model's view of this tick: the x, z rows of the arm CoG ``cog`` (the
-        sagittal projection) with the arm's mass, and the sagittal state and M, h."""
+    def _sagittal(self, cog) -> SagittalTerms:
+        """The sagittal view of this tick (the terms' own, ``Terms.sagittal``), filled: the
+        x, z rows of the arm CoG ``cog`` (the sagittal projection) with the arm's mass (its qr,
+        vr are loaded with the measurement, its M, h computed when a part reads them)."""
         sag = self._sag
         select_rows(XZ, cog.pos, cog.vel, cog.J, cog.dJdq, sag.cog.pos, sag.cog.vel,
                     sag.cog.J, sag.cog.dJdq)  # fmt: skip

@@ -1,15 +1,20 @@
-"""What the 3D controller reads from the model in one tick, into preallocated buffers.
+"""The controller's one terms object of a tick (:class:`Terms`) and its sagittal view.
 
-The quantities of :meth:`~twmm_wbc.robot.robot.Robot.arm_cog` and
+:class:`Terms` holds what the controller reads from the model in one tick, into preallocated
+buffers: the quantities of :meth:`~twmm_wbc.robot.robot.Robot.arm_cog` and
 :meth:`~twmm_wbc.robot.robot.Robot.dynamics` (the same Pinocchio algorithms, each run
 once) without their per-call allocations: the chart and rates go into Pinocchio's q and v by
 the chart's kernels, the vehicle-frame rotations and the reduction by compiled kernels.
+:class:`SagittalTerms` (``Terms.sagittal``) is the same tick seen by the parts that work on
+the sagittal view (the balancers, the pitch models, a task on the sagittal view): its arrays
+are the Terms' own kept arrays, so a compiled tick fills them in the Terms' buffer.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
+import warnings
 
 import numpy as np
 import pinocchio as pin
@@ -168,11 +173,55 @@ _frame_acceleration = pin.getFrameClassicalAcceleration
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
-class SpatialTerms(KeptArrays):
-    """The tick's model terms of a :class:`Robot`, refilled in place by :meth:`update`.
+class SagittalCoG:
+    """The arm CoG's sagittal (x, z) rows in the vehicle frame, as the planar
+    :class:`~twmm_wbc.robot.cog.ArmCoG` names them.
+
+    Attributes:
+        pos: (x, z) [m]. vel: its rate [m/s]. J: its 2 x (1 + n) Jacobian over (q0, arm)
+            [m/rad]. dJdq: the drift dJ/dt (dq0, dq) [m/s^2]. mass: the arm's mass [kg].
+    """
+
+    def __init__(self, pos: np.ndarray, vel: np.ndarray, J: np.ndarray, dJdq: np.ndarray,
+                 mass: float):  # fmt: skip
+        self.pos, self.vel, self.J, self.dJdq = pos, vel, J, dJdq
+        self.mass = mass
+
+
+class SagittalTerms:
+    """A tick's terms on the sagittal view (``Terms.sagittal``): what the balancers, the pitch
+    models and a task on the sagittal view read, with the planar
+    :class:`~twmm_wbc.robot.planar.RobotTerms`' names.
+
+    Its ``cog`` arrays, ``qr`` and ``vr`` are kept arrays of the :class:`Terms` that owns it
+    (its ``sag_*`` entries: in a compiled controller, views of its buffer); the controller
+    fills them each tick (the CoG's x, z rows of the Terms' 3D CoG, the reduced state of the
+    measurement) and M, h when a part reads them.
+
+    Attributes:
+        cog: the arm CoG's x, z rows (:class:`SagittalCoG`).
+        qr: the reduced state (theta_w, q0, arm) [rad]. vr: its rates [rad/s].
+        M, h: the reduced dynamics over (theta_w, q0, arm)
+            (:func:`~twmm_wbc.robot.sagittal.sagittal_dynamics` of the Terms' M, h).
+    """
+
+    def __init__(self, n_arm: int, mass: float):
+        n1, n2 = 1 + n_arm, 2 + n_arm
+        self.cog = SagittalCoG(np.zeros(2), np.zeros(2), np.zeros((2, n1)), np.zeros(2), mass)
+        self.qr = np.zeros(n2)
+        self.vr = np.zeros(n2)
+        self.M = np.zeros((n2, n2))
+        self.h = np.zeros(n2)
+
+
+class Terms(KeptArrays):
+    """The tick's model terms of a :class:`Robot`, refilled in place by :meth:`update`: the
+    controller's one terms object (``Controller.parts()["terms"]``).
 
     Attributes:
         cog: the arm CoG (:class:`~twmm_wbc.robot.robot.SpatialCoG`, its arrays reused).
+        sagittal: the tick on the sagittal view (:class:`SagittalTerms`; its arrays are
+            this object's kept ``sag_*`` ones).
         M, h: the reduced dynamics over nu (filled when :meth:`update` is asked for them).
         ee_pos, ee_rot, ee_J, ee_dJdq: the end-effector frame in the vehicle frame (as
             :class:`~twmm_wbc.robot.robot.EEKinematics`; filled with ``ee=True``).
@@ -184,10 +233,14 @@ class SpatialTerms(KeptArrays):
 
     #: the arrays a compiled tick keeps in its buffer
     # (:class:`~twmm_wbc.compiled.packed.KeptArrays`): : the arm CoG terms, M and h, Pinocchio's
-    # q, v, relative rates and the chart's work, and the end effector's terms
+    # q, v, relative rates and the chart's work, the end effector's terms, and the sagittal
+    # view's arrays (the CoG's x, z rows, the reduced state and rates)
     KEPT = kept_arrays(cog_pos="cog.pos", cog_vel="cog.vel", cog_J="cog.J", cog_dJdq="cog.dJdq",
                        M="M", h="h", q="_q", v="_v", vrel="_vrel", y="_y", ee_pos="ee_pos",
-                       ee_rot="ee_rot", ee_J="ee_J", ee_dJdq="ee_dJdq")  # fmt: skip
+                       ee_rot="ee_rot", ee_J="ee_J", ee_dJdq="ee_dJdq",
+                       sag_pos="sagittal.cog.pos", sag_vel="sagittal.cog.vel",
+                       sag_J="sagittal.cog.J", sag_dJdq="sagittal.cog.dJdq",
+                       sag_qr="sagittal.qr", sag_vr="sagittal.vr")  # fmt: skip
 
     def __init__(self, robot: Robot):
         self.robot = r = robot
@@ -211,6 +264,7 @@ class SpatialTerms(KeptArrays):
         self.ee_rot = np.eye(3)
         self.ee_J = np.zeros((6, n1))
         self.ee_dJdq = np.zeros(6)
+        self.sagittal = SagittalTerms(r.n_arm, r.arm_mass)
         self._M0, self._h0 = np.zeros((m.nv, m.nv)), np.zeros(m.nv)  # CRBA, RNEA when unread
         self._data = None  # the Pinocchio data whose entries _vecs holds
         self._vecs: tuple = ()
@@ -303,4 +357,20 @@ class SpatialTerms(KeptArrays):
                    self.ee_rot, self.ee_J, self.ee_dJdq)  # fmt: skip
 
 
-__all__ = ["SpatialTerms"]
+def __getattr__(name: str) -> object:
+    """``SpatialTerms``, :class:`Terms`' name before 0.3.0, for one release: warns and is
+    :class:`twmm_wbc.deprecated.SpatialTerms` (which warns when it is built)."""
+    if name == "SpatialTerms":
+        warnings.warn(
+            "twmm_wbc.robot.terms.SpatialTerms is deprecated (removed after 0.3): use "
+            "twmm_wbc.robot.terms.Terms, the controller's one terms object",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        from ..deprecated import SpatialTerms
+
+        return SpatialTerms
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+__all__ = ["SagittalCoG", "SagittalTerms", "Terms"]
