@@ -6,6 +6,8 @@ unless the command gives ``q_arm``. The pitch entry is 0 (the posture task does 
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ..compiled.jit import kernel
@@ -13,6 +15,9 @@ from ..compiled.packed import KeptArrays, kept_arrays
 from ..validation import as_vector, positive
 from .interfaces import ArmTask
 from .registry import register_arm_task
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..robot.terms import SagittalTerms
 
 
 @kernel
@@ -61,8 +66,8 @@ class JointHold(ArmTask, KeptArrays):
     def from_config(cls, robot, config) -> JointHold:
         return cls(robot.n_arm, config.arm_kp, config.arm_kv)
 
-    def reset(self, terms, meas) -> None:
-        """Hold the measured posture."""
+    def reset(self, terms: SagittalTerms, meas) -> None:
+        """Hold the measured posture (``terms``, the sagittal view's, is not read)."""
         self.posture[:] = meas.q
 
     def command(self, cmd) -> np.ndarray:
@@ -72,7 +77,9 @@ class JointHold(ArmTask, KeptArrays):
             return self.posture
         return as_vector("command.q_arm", cmd.q_arm, self.n_arm)
 
-    def accelerations(self, terms, qr, vr, cmd) -> np.ndarray:
+    def accelerations(self, terms: SagittalTerms, qr, vr, cmd) -> np.ndarray:
+        """The accelerations towards the held posture at the reduced state ``qr``, ``vr``
+        (``terms``, the sagittal view's, is not read: :attr:`reads_terms` is False)."""
         g = self._gains
         hold_reference(g[0], g[1], self.command(cmd), qr, vr, self._out)
         return self._out

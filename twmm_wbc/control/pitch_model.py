@@ -9,6 +9,8 @@ paper's robot; see docs/paper-notes.md).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ..compiled.packed import KeptArrays, kept_arrays
@@ -16,6 +18,9 @@ from ..robot.vdip import vdip_pitch_model
 from .interfaces import PitchModelSource
 from .observers import wheel_nominal_inertia
 from .registry import register_pitch_model
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..robot.terms import SagittalTerms
 
 
 @register_pitch_model("vdip")
@@ -37,7 +42,8 @@ class VDIPPitchModel(KeptArrays, PitchModelSource):
     def from_config(cls, robot, config) -> VDIPPitchModel:
         return cls(robot)
 
-    def compute(self, terms, q0: float, ddq_arm: np.ndarray, out: np.ndarray) -> None:
+    def compute(self, terms: SagittalTerms, q0: float, ddq_arm: np.ndarray,
+                out: np.ndarray) -> None:  # fmt: skip
         cog = terms.cog
         if terms.vr is not self._vr:  # the controller refills one buffer: slice it once
             self._vr, self._dq = terms.vr, terms.vr[1:]
@@ -56,7 +62,8 @@ class ExactPitchModel(PitchModelSource):
     def from_config(cls, robot, config) -> ExactPitchModel:
         return cls()
 
-    def compute(self, terms, q0: float, ddq_arm: np.ndarray, out: np.ndarray) -> None:
+    def compute(self, terms: SagittalTerms, q0: float, ddq_arm: np.ndarray,
+                out: np.ndarray) -> None:  # fmt: skip
         M, h = terms.M, terms.h
         # Sum of rows theta_w and q0: the motor torque cancels (it reacts on the body).
         _, beta = wheel_nominal_inertia(M)
