@@ -150,6 +150,8 @@ MOVED: dict[str, str] = {
     # one figure and one viewer for every robot (0.3.0, issue #20 item 4)
     "twmm_wbc.sim.view.sagittal_plots": "twmm_wbc.sim.view.plots",
     "twmm_wbc.sim.view.sagittal_viewer": "twmm_wbc.sim.view.viewer",
+    # the bench's cases, one module per layer for every robot (0.3.0, issue #20 item 5)
+    "twmm_wbc.sim.bench.cases_controller3d": "twmm_wbc.sim.bench.cases_controller",
 }
 
 #: An old module whose name is a new subpackage's -> the module that has its names now.

@@ -5,9 +5,9 @@ benchmarks interleaved; the report gives the median and the minimum time per cal
 rounds. The package has no command line (that is :mod:`twmm_wbc.sim.cli.bench`):
 
 - :mod:`.framework`: what a benchmark is (:class:`Benchmark`, :class:`Case`) and how it is timed
-  (:func:`time_interleaved`, :class:`Result`);
-- :mod:`.cases`: the list :data:`BENCHMARKS`, with the factories in :mod:`.cases_controller`,
-  :mod:`.cases_loop` and :mod:`.cases_plant`;
+  (:func:`time_interleaved`, :class:`Result`, the loops' wrappers);
+- :mod:`.cases`: the list :data:`BENCHMARKS`, with the factories in one module per layer, each
+  for every robot: :mod:`.cases_controller`, :mod:`.cases_loop` and :mod:`.cases_plant`;
 - :mod:`.report`: the report dict, its text table (:func:`format_report`) and JSON file
   (:func:`write_json`);
 - :mod:`.suite`: :func:`run`, one run of them all.

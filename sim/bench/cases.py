@@ -1,9 +1,9 @@
 """The list of benchmarks behind ``twmm bench``, in the order of the report.
 
-Add a benchmark (controller step, CoG task, ...) by writing its factory in
-:mod:`.cases_controller`, :mod:`.cases_loop` or :mod:`.cases_plant` and appending a
-:class:`~.framework.Benchmark` to :data:`BENCHMARKS`. The numbers are for people: nothing here
-asserts a time.
+Add a benchmark (controller step, CoG task, ...) by writing its factory in the module of its
+layer, for every robot: :mod:`.cases_controller`, :mod:`.cases_loop` or :mod:`.cases_plant`,
+and appending a :class:`~.framework.Benchmark` to :data:`BENCHMARKS`. The numbers are for
+people: nothing here asserts a time.
 """
 
 from __future__ import annotations
@@ -11,10 +11,8 @@ from __future__ import annotations
 from twmm_wbc.control.inertial_estimation import InertialRLSConfig
 
 from . import cases_controller as ctl
-from . import cases_controller3d as ctl3d
 from . import cases_loop as loop
 from . import cases_plant as plant
-from . import cases_plant3d as plant3d
 from .framework import Benchmark
 
 
@@ -139,12 +137,12 @@ BENCHMARKS: list[Benchmark] = [
                 f"Plant3D.step, robot {robot!r}, dt = 1 ms, zero torques, near its static "
                 "balance (RK4: 4 x CRBA + RNEA on the full model, and the ground forces: one "
                 "RNEA on the free-flyer twin)",
-                plant3d.plant3d_step(robot),
+                plant.plant3d_step(robot),
             ),
             Benchmark(
                 f"pin_aba_3d_{robot}",
                 f"one pin.aba on the 3D plant's full model of {robot!r}",
-                plant3d.pin_aba_3d(robot),
+                plant.pin_aba_3d(robot),
             ),
         )
     ),
@@ -154,7 +152,7 @@ BENCHMARKS: list[Benchmark] = [
             f"MujocoPlant.step, robot {robot!r}, dt = 1 ms (two MuJoCo steps of 0.5 ms), zero "
             "torques, from plant3d_step's start (the wheels' contact forces from MuJoCo); "
             "skipped without mujoco",
-            plant3d.mujoco_step(robot),
+            plant.mujoco_step(robot),
         )
         for robot in ("paper", "z1")
     ),
@@ -164,7 +162,7 @@ BENCHMARKS: list[Benchmark] = [
             f"Controller.step, robot {robot!r}, replaying a closed-loop run "
             "driving at 0.5 m/s and turning at 0.33 rad/s with the CoG held (CoG task, "
             "inverse-dynamics arm torques: CRBA + RNEA + the arm CoG terms per tick)",
-            ctl3d.controller3d_step(robot),
+            ctl.controller3d_step(robot),
         )
         for robot in ("paper", "z1", "panda")
     ),
@@ -173,21 +171,21 @@ BENCHMARKS: list[Benchmark] = [
             f"controller3d_step_{robot}_ee",
             f"as controller3d_step_{robot}, with an end-effector position target below the "
             "CoG task (its terms and the null-space correction per tick)",
-            ctl3d.controller3d_step(robot, ee=True),
+            ctl.controller3d_step(robot, ee=True),
         )
         for robot in ("z1", "panda")
     ),
     Benchmark(
         "controller3d_step_z1_no_estimator",
         "as controller3d_step_z1, without an estimator (estimator=None)",
-        ctl3d.controller3d_step("z1", options=(("estimator", None),)),
+        ctl.controller3d_step("z1", options=(("estimator", None),)),
     ),
     Benchmark(
         "controller3d_step_z1_inertial_rls",
         "as controller3d_step_z1, with the inertial estimator 'inertial-rls' learning from its "
         "first window (learn_after = 0: the replay's 10 windows are all updates; issue 25: "
         "its cost is the ratio to controller3d_step_z1_no_estimator)",
-        ctl3d.controller3d_step(
+        ctl.controller3d_step(
             "z1",
             options=(
                 ("estimator", "inertial-rls"),
@@ -199,18 +197,18 @@ BENCHMARKS: list[Benchmark] = [
         "pink_solve_ik_daqp_z1",
         "Pink's solve_ik (ComTask + FrameTask on the end effector + PostureTask, DAQP) on the "
         "Z1's 3D model",
-        ctl3d.pink_solve_ik_3d("z1"),
+        ctl.pink_solve_ik_3d("z1"),
     ),
     Benchmark(
         "closed_loop3d_tick_z1",
         "one closed-loop tick of the Z1 in 3D: Controller.step + Plant3D.step",
-        ctl3d.closed_loop3d_tick("z1"),
+        loop.closed_loop3d_tick("z1"),
     ),
     Benchmark(
         "runner3d_tick_z1",
         "one tick of twmm_wbc.sim.run.runner.run (a PolicyDriver) on closed_loop3d_tick_z1's "
         "loop, through the 3D controller's ControlPolicy3D (its command, the per-tick log "
         "and its columns)",
-        ctl3d.runner3d_tick("z1"),
+        loop.runner3d_tick("z1"),
     ),
 ]

@@ -1,11 +1,15 @@
-"""Benchmark cases of the plant and its Pinocchio floor (pin.aba, pin.computeMinverse).
+"""Benchmark cases of the plants (the sagittal one, the 3D one, MuJoCo) and their Pinocchio
+floors (pin.aba, pin.computeMinverse on the same models).
 
-Each function is a :attr:`~.framework.Benchmark.make` factory: ``(ctx, quick) -> Case``. The
-entries that name them are in :data:`.cases.BENCHMARKS`.
+Each public function is, or returns, a :attr:`~.framework.Benchmark.make` factory:
+``(ctx, quick) -> Case``; every plant case times zero-torque steps through
+:func:`~.framework.stepping`.
+The entries that name them are in :data:`.cases.BENCHMARKS`.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -14,8 +18,9 @@ import pinocchio as pin
 from twmm_wbc.control.command import Torques
 from twmm_wbc.robot.state import State
 
+from ..plant.exact import Plant3D
 from ..plant.sagittal import Plant
-from .framework import BenchContext, Case
+from .framework import RESET_PITCH, BenchContext, Case, stepping
 
 
 def plant_step(ctx: BenchContext, quick: bool, method: str = "rolling") -> Case:
@@ -38,30 +43,17 @@ def plant_step(ctx: BenchContext, quick: bool, method: str = "rolling") -> Case:
     """
     plant = Plant(ctx.plant.robot, dt=ctx.plant.dt, method=method, joint_stops=False)
     steps = 50 if quick else 200
-    torques = Torques.sagittal(0.0, np.zeros(plant.robot.n_arm))
-    step = plant.step
 
-    def prepare() -> None:
-        plant.reset(ctx.state0)
-
-    def run() -> None:
-        for _ in range(steps):
-            step(torques)
-
-    def extra() -> dict:
-        # One untimed round to report the sub-steps the timed rounds used.
-        plant.reset(ctx.state0)
+    def extra(one_step) -> dict:  # an untimed round: the sub-steps the timed rounds used
         most = 0
         for _ in range(steps):
-            step(torques)
+            one_step()
             most = max(most, plant.last_substeps)
-        return {
-            "max_substeps": most,
-            "q0_end_deg": math.degrees(plant.state.q0),
-            "dt": plant.dt,
-        }
+        return {"max_substeps": most, "q0_end_deg": math.degrees(plant.state.q0),
+                "dt": plant.dt}  # fmt: skip
 
-    return Case(run=run, calls=steps, prepare=prepare, extra=extra)
+    torques = Torques.sagittal(0.0, np.zeros(plant.robot.n_arm))
+    return stepping(plant, ctx.state0, torques, steps, extra)
 
 
 def plant_step_at_stop(ctx: BenchContext, quick: bool) -> Case:
@@ -80,23 +72,13 @@ def plant_step_at_stop(ctx: BenchContext, quick: bool) -> Case:
     q = ctx.state0.q.copy()
     q[0] = r.upper[0]
     state0 = State.planar(q0=ctx.state0.q0, q=q, dq=np.zeros(r.n_arm))
-    torques = Torques.sagittal(0.0, tau_arm)
-    step = plant.step
 
-    def prepare() -> None:
-        plant.reset(state0)
-
-    def run() -> None:
+    def extra(one_step) -> dict:
         for _ in range(steps):
-            step(torques)
-
-    def extra() -> dict:
-        plant.reset(state0)
-        for _ in range(steps):
-            info = step(torques)
+            info = one_step()
         return {"at_stop": list(info.at_stop), "dt": plant.dt}
 
-    return Case(run=run, calls=steps, prepare=prepare, extra=extra)
+    return stepping(plant, state0, Torques.sagittal(0.0, tau_arm), steps, extra)
 
 
 def plant_step_constrained(ctx: BenchContext, quick: bool) -> Case:
@@ -144,3 +126,92 @@ def pin_minverse(ctx: BenchContext, quick: bool) -> Case:
             pin.computeMinverse(m, d, q)
 
     return Case(run=run, calls=n)
+
+
+@functools.cache
+def _plant3d(robot: str) -> tuple[Plant3D, State]:
+    """The 3D plant of ``robot`` ("paper" or a preset) and the state rounds start from: the
+    static-equilibrium pitch + RESET_PITCH, the arm at rest (Table 4 for the paper's, else
+    mid-range). Without joint stops (the paper's falling arm reaches one at step 168 of 200):
+    the step timed is the fused one, its check in the last stage included, that a step
+    reaching no stop takes."""
+    from twmm_wbc.robot.loading import load_robot
+
+    from ..run.engine_compare import rest_posture
+
+    r = load_robot(robot)
+    q_arm = rest_posture(r)
+    q0 = r.static_equilibrium_pitch(q_arm) + RESET_PITCH
+    return Plant3D(r, joint_stops=False), State(q0=q0, q=q_arm, dq=np.zeros(r.n_arm))
+
+
+def _zero_per_wheel(plant) -> Torques:
+    """Zero torques on both wheels and the arm of a 3D plant."""
+    return Torques.per_wheel(0.0, 0.0, np.zeros(plant.robot.n_arm))
+
+
+def plant3d_step(robot: str):
+    """A factory timing Plant3D.step (zero torques, ground forces included) on ``robot``."""
+
+    def make(ctx: BenchContext, quick: bool) -> Case:
+        plant, state0 = _plant3d(robot)
+        steps = 50 if quick else 200
+
+        def extra(one_step) -> dict:
+            most = 0
+            for _ in range(steps):
+                one_step()
+                most = max(most, plant.last_substeps)
+            return {"max_substeps": most, "q0_end_deg": math.degrees(plant.state.q0),
+                    "nv": plant.model.nv}  # fmt: skip
+
+        return stepping(plant, state0, _zero_per_wheel(plant), steps, extra)
+
+    return make
+
+
+def pin_aba_3d(robot: str):
+    """A factory timing pin.aba on the 3D plant's full model of ``robot`` (the floor)."""
+
+    def make(ctx: BenchContext, quick: bool) -> Case:
+        plant, state0 = _plant3d(robot)
+        plant.reset(state0)
+        m, d = plant.model, plant.data
+        q, v = plant.q_pin(), plant.v_pin()
+        tau = np.zeros(m.nv)
+        n = 200 if quick else 2000
+
+        def run() -> None:
+            for _ in range(n):
+                pin.aba(m, d, q, v, tau)
+
+        return Case(run=run, calls=n)
+
+    return make
+
+
+def mujoco_step(robot: str):
+    """A factory timing MujocoPlant.step (zero torques, the ground forces from MuJoCo's
+    contacts) on ``robot`` from the state Plant3D's rounds start from, at its default settings
+    (two MuJoCo steps of 0.5 ms per 1 ms step); None without mujoco."""
+
+    def make(ctx: BenchContext, quick: bool) -> Case | None:
+        try:
+            import mujoco  # noqa: F401
+        except ImportError:
+            return None
+        from ..plant.mujoco_plant import MujocoPlant
+
+        exact, state0 = _plant3d(robot)
+        plant = MujocoPlant(exact.robot, mu=1.0, joint_stops=False)
+        steps = 50 if quick else 200
+
+        def extra(one_step) -> dict:
+            for _ in range(steps):
+                one_step()
+            return {"mujoco_steps_per_step": plant.n_substeps,
+                    "q0_end_deg": math.degrees(plant.state.q0)}  # fmt: skip
+
+        return stepping(plant, state0, _zero_per_wheel(plant), steps, extra)
+
+    return make

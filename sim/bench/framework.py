@@ -6,6 +6,8 @@ and a timed ``run`` that makes ``calls`` calls. :func:`time_interleaved` times a
 several rounds with :func:`time.perf_counter`, the rounds of all benchmarks interleaved, and
 returns one :class:`Result` per benchmark (median and minimum time per call over the rounds).
 
+The cases of every layer time their loops through the wrappers here: :func:`stepping` (a
+plant's steps), :func:`record_closed_loop` and :func:`replaying` (a controller's recorded ticks).
 Nothing here knows a particular benchmark: the entries are in :mod:`.cases`.
 """
 
@@ -188,6 +190,86 @@ def time_interleaved(cases: list[tuple[Benchmark, Case]], rounds: int) -> dict[s
         if case.extra is not None:
             results[b.name].extra = case.extra()
     return results
+
+
+def stepping(plant, state0: State, torques, steps: int,
+             extra: Callable[[Callable[[], object]], dict]) -> Case:  # fmt: skip
+    """The case timing ``steps`` steps of ``plant`` with ``torques`` from ``state0`` (reset
+    before every round).
+
+    Args:
+        plant: any plant (``reset(state)``, ``step(torques)``).
+        state0: the state every round starts from.
+        torques: the torques of every step (:class:`~twmm_wbc.control.command.Torques`).
+        steps: steps per round (the case's calls).
+        extra: the report: called after a reset with the one-step function (it returns the
+            step's info), it runs the steps once more and reports.
+
+    Returns:
+        The case.
+    """
+    step = plant.step
+
+    def prepare() -> None:
+        plant.reset(state0)
+
+    def run() -> None:
+        for _ in range(steps):
+            step(torques)
+
+    def report() -> dict:
+        plant.reset(state0)
+        return extra(lambda: step(torques))
+
+    return Case(run=run, calls=steps, prepare=prepare, extra=report)
+
+
+def record_closed_loop(plant, ctrl, command: Callable[[float], object], ticks: int) -> list:
+    """Run a reset plant and controller in closed loop and keep what a replay needs.
+
+    Replaying the ticks into a fresh controller with the same options reproduces the run's
+    internal states exactly (everything is deterministic), so a timed replay measures the
+    controller on its normal path, observers and QP included, without the plant.
+
+    Args:
+        plant: the plant, reset to the run's start.
+        ctrl: the controller, reset to the same start.
+        command: the command as a function of time [s].
+        ticks: control ticks to record.
+
+    Returns:
+        The (measurement, command) of every tick.
+    """
+    out = []
+    for k in range(ticks):
+        meas = plant.state
+        cmd = command(k * plant.dt)
+        out.append((meas, cmd))
+        tau = ctrl.step(meas, cmd)
+        plant.step(tau)
+    return out
+
+
+def replaying(ctrl, ticks: list, prepare: Callable[[], None],
+              extra: Callable[[], dict]) -> Case:  # fmt: skip
+    """The case timing ``ctrl.step`` over recorded ticks (:func:`record_closed_loop`).
+
+    Args:
+        ctrl: the controller replayed into.
+        ticks: the (measurement, command) of every tick; one call per tick.
+        prepare: resets the controller before every round.
+        extra: the case's report.
+
+    Returns:
+        The case.
+    """
+    step = ctrl.step
+
+    def run() -> None:
+        for meas, cmd in ticks:
+            step(meas, cmd)
+
+    return Case(run=run, calls=len(ticks), prepare=prepare, extra=extra)
 
 
 def versions() -> dict[str, str]:
