@@ -86,20 +86,23 @@ def plant_step_constrained(ctx: BenchContext, quick: bool) -> Case:
     return plant_step(ctx, quick, "constrained")
 
 
-def pin_aba(ctx: BenchContext, quick: bool) -> Case:
-    """pin.aba on the rolling model, as each RK4 stage of Plant.step calls it."""
-    plant = ctx.plant
-    plant.reset(ctx.state0)
-    m, d = plant._model, plant._data
-    y, v = plant._y.copy(), plant._v.copy()
+def _aba(m: pin.Model, d: pin.Data, q: np.ndarray, v: np.ndarray, quick: bool) -> Case:
+    """The case timing pin.aba(m, d, q, v, 0) (a plant's floor), 200 or 2,000 calls a round."""
     tau = np.zeros(m.nv)
     n = 200 if quick else 2000
 
     def run() -> None:
         for _ in range(n):
-            pin.aba(m, d, y, v, tau)
+            pin.aba(m, d, q, v, tau)
 
     return Case(run=run, calls=n)
+
+
+def pin_aba(ctx: BenchContext, quick: bool) -> Case:
+    """pin.aba on the rolling model, as each RK4 stage of Plant.step calls it."""
+    plant = ctx.plant
+    plant.reset(ctx.state0)
+    return _aba(plant._model, plant._data, plant._y.copy(), plant._v.copy(), quick)
 
 
 def pin_aba_full(ctx: BenchContext, quick: bool) -> Case:
@@ -176,16 +179,7 @@ def pin_aba_3d(robot: str):
     def make(ctx: BenchContext, quick: bool) -> Case:
         plant, state0 = _plant3d(robot)
         plant.reset(state0)
-        m, d = plant.model, plant.data
-        q, v = plant.q_pin(), plant.v_pin()
-        tau = np.zeros(m.nv)
-        n = 200 if quick else 2000
-
-        def run() -> None:
-            for _ in range(n):
-                pin.aba(m, d, q, v, tau)
-
-        return Case(run=run, calls=n)
+        return _aba(plant.model, plant.data, plant.q_pin(), plant.v_pin(), quick)
 
     return make
 
