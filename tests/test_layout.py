@@ -43,14 +43,13 @@ def test_the_controller_is_split():
 
 
 def test_no_module_is_a_spatial_or_3d_twin():
-    """The library and the simulation name a module by what it is (the CLI's subcommand
-    modules and the bench's cases keep theirs: sim/cli and sim/bench are as they were)."""
+    """The library and the simulation name a module by what it is, the CLI and the bench
+    included (no ``spatial_*`` or ``*3d`` module anywhere under twmm_wbc/ or sim/)."""
     twins = [
         p.relative_to(ROOT).as_posix()
         for folder in ("twmm_wbc", "sim")
         for p in (ROOT / folder).rglob("*.py")
-        if (p.stem.startswith("spatial_") or p.stem.endswith("3d"))
-        and p.parent.name not in ("cli", "bench")
+        if p.stem.startswith("spatial_") or p.stem.endswith("3d")
     ]
     assert twins == []
 
