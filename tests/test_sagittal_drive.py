@@ -67,6 +67,8 @@ def test_the_planar_robot_is_the_deprecated_shorthand():
     with pytest.warns(DeprecationWarning, match=r"Controller\(robot, sagittal=True\)"):
         ctrl = Controller(load_robot().planar)
     assert ctrl.sagittal and ctrl.config.sagittal and ctrl.planar_robot is not None
+    with pytest.warns(DeprecationWarning), pytest.raises(TwmmInputError, match="sagittal: a Pl"):
+        Controller(load_robot().planar, sagittal=False)  # (refused, not overridden)
 
 
 def test_sagittal_is_a_checked_setting():

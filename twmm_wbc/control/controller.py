@@ -138,8 +138,12 @@ class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
             )
             self.planar_robot = robot
             robot = spatial_robot_of(robot)
-            if not base.sagittal:
-                base = replace_fields(base, {"sagittal": True}, "controller option")
+            if base.sagittal is False:  # (asked for in so many words: not overridden)
+                raise TwmmInputError(
+                    "sagittal: a PlanarRobot is driven through its sagittal view; for a 3D "
+                    "controller give the Robot (load_robot(), robot_from_params(params))"
+                )
+            base = replace_fields(base, {"sagittal": True}, "controller option")
         elif base.sagittal:
             check_sagittal(robot)
         #: driven through its sagittal view (the config's ``sagittal``)
