@@ -11,11 +11,12 @@ from spatial_helpers import random_state, spatial_robot
 
 from twmm_wbc import Command, Controller, State
 from twmm_wbc.compiled.tick import Slot, slot_name
-from twmm_wbc.robot.terms import SagittalTerms, Terms
+from twmm_wbc.robot.presets import preset_names
+from twmm_wbc.robot.terms import SagittalTerms, Terms, joint_columns_filled
 from twmm_wbc.sim.plant.exact import Plant3D
 
 
-@pytest.mark.parametrize("name", ["paper", "z1", "panda"])
+@pytest.mark.parametrize("name", ["paper", *preset_names()])
 def test_terms_equal_the_robots_queries(name):
     robot = spatial_robot(name)
     terms = Terms(robot)
@@ -34,6 +35,38 @@ def test_terms_equal_the_robots_queries(name):
         M, h = robot.dynamics(c, nu)
         np.testing.assert_allclose(terms.M, M, atol=1e-12)
         np.testing.assert_allclose(terms.h, h, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["paper", *preset_names()])
+def test_the_end_effector_jacobian_read_from_the_coms_pass_is_pinocchios(name):
+    """The tick reads the end effector's Jacobian from the joint Jacobians that
+    jacobianSubtreeCenterOfMass leaves (getFrameJacobian), not computed again: on every
+    shipped robot it equals computeFrameJacobian's on fresh data, and so does the placement
+    it reads (the acceleration: test_terms_equal_the_robots_queries); a frame outside the
+    arm's subtree and support (a wheel's) is computed, and equal too."""
+    import pinocchio as pin
+
+    robot = spatial_robot(name)
+    m = robot.model
+    assert joint_columns_filled(m, robot.ee_frame, robot.arm_ids[0])
+    wheel = next(f for f in range(m.nframes) if "wheel" in m.frames[f].name.lower()
+                 and m.frames[f].parentJoint > 0)  # fmt: skip
+    assert not joint_columns_filled(m, wheel, robot.arm_ids[0])
+    on_wheel = robot.copy()
+    on_wheel.ee_frame = wheel
+    rng = np.random.default_rng(3)
+    lwa = pin.LOCAL_WORLD_ALIGNED
+    for r in (robot, on_wheel):
+        terms = Terms(r)
+        for _ in range(5):
+            c, nu = random_state(r, rng)
+            terms.pinocchio_terms(c, nu, False, ee=True)
+            oR, op, Jw, _ = (np.array(a) for a in terms.ee_pinocchio())
+            d = m.createData()
+            want = pin.computeFrameJacobian(m, d, r.chart.q(c, np.zeros(m.nq)), r.ee_frame, lwa)
+            np.testing.assert_allclose(Jw, want, rtol=0, atol=1e-12)
+            np.testing.assert_array_equal(oR, d.oMf[r.ee_frame].rotation)
+            np.testing.assert_array_equal(op, d.oMf[r.ee_frame].translation)
 
 
 @pytest.mark.parametrize("name", ["paper", "z1", "panda"])

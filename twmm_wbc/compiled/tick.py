@@ -529,16 +529,17 @@ def _ee_pose_step(F, lay, g, world, c, nu, R, dv, dw, target, pos, rot, J, dJdq,
 
 
 @kernel
-def ee_step(F, lay, oMf, Jw, acc):
+def ee_step(F, lay, oR, op, Jw, acc):
     """The end-effector task's tick on the buffer after the CoG task's (its solution in the
     task's ``out``): the end effector's terms in the vehicle frame
-    (:func:`~twmm_wbc.robot.terms.vehicle_ee` of Pinocchio's placement ``oMf`` (4 x 4), its
-    LOCAL_WORLD_ALIGNED Jacobian ``Jw`` and classical acceleration ``acc``), then the task's
-    kernel (:func:`~twmm_wbc.compiled.ee_kernels.ee_tick`, with an orientation
-    :func:`~twmm_wbc.compiled.ee_kernels.ee_pose_tick`) at the frame's accelerations of the
-    last tick (the tick's ``frame_acc``), the target's frame and orientation as the task's
-    ``flags`` say; the same calls as :meth:`~twmm_wbc.control.ee_task.EETask.step`'s, into
-    the task's ``out``. Returns the solve's flag."""
+    (:func:`~twmm_wbc.robot.terms.vehicle_ee` of Pinocchio's placement, rotation ``oR`` and
+    origin ``op``, its LOCAL_WORLD_ALIGNED Jacobian ``Jw`` and classical acceleration
+    ``acc``), then the task's kernel (:func:`~twmm_wbc.compiled.ee_kernels.ee_tick`, with an
+    orientation :func:`~twmm_wbc.compiled.ee_kernels.ee_pose_tick`) at the frame's
+    accelerations of the last tick (the tick's ``frame_acc``), the target's frame and
+    orientation as the task's ``flags`` say; the same calls as
+    :meth:`~twmm_wbc.control.ee_task.EETask.step`'s, into the task's ``out``. Returns the
+    solve's flag."""
     fa = _entry(F, lay, Slot.TICK_FRAME_ACC)
     dv = fa[0]
     dw = fa[1]
@@ -553,8 +554,7 @@ def ee_step(F, lay, oMf, Jw, acc):
     rot = _entry(F, lay, Slot.TERMS_EE_ROT).reshape((3, 3))
     J = _entry(F, lay, Slot.TERMS_EE_J).reshape((6, n1))
     dJdq = _entry(F, lay, Slot.TERMS_EE_DJDQ)
-    vehicle_ee(c, R, oMf[:3, :3], oMf[:3, 3], Jw, acc, _entry(lay, lay, Slot.TERMS_COLS), pos,
-               rot, J, dJdq)  # fmt: skip
+    vehicle_ee(c, R, oR, op, Jw, acc, _entry(lay, lay, Slot.TERMS_COLS), pos, rot, J, dJdq)
     g = _entry(F, lay, Slot.EE_TASK_GAINS)
     J1 = _entry(F, lay, Slot.TASK_J).reshape((m, n1))
     w_inv = _entry(F, lay, Slot.TASK_W_INV)
@@ -574,19 +574,19 @@ def ee_step(F, lay, oMf, Jw, acc):
 
 @kernel
 def ee_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass, hold_cmd,
-            lean_cmd, oMf, Jw, acc, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd,
+            lean_cmd, oR, op, Jw, acc, velocity_mode, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd,
             tau_arm):  # fmt: skip
     """:func:`spatial_tail` with an end-effector target, in one call: :func:`tail_head` (the
-    terms, the margin, the CoG task), :func:`ee_step` (``oMf``, ``Jw``, ``acc`` as its) and
-    :func:`tail_rest` on the end effector's accelerations, the calls of the composed tick in
-    its order. Returns (ddqw [rad/s^2], tau_r, tau_l [N m], dw_ref [rad/s^2], V, det, the end
-    effector's solve's flag); with det not above 1e-18 it stops after the CoG task (the flag
-    then False, unread)."""
+    terms, the margin, the CoG task), :func:`ee_step` (``oR``, ``op``, ``Jw``, ``acc`` as
+    its) and :func:`tail_rest` on the end effector's accelerations, the calls of the composed
+    tick in its order. Returns (ddqw [rad/s^2], tau_r, tau_l [N m], dw_ref [rad/s^2], V, det,
+    the end effector's solve's flag); with det not above 1e-18 it stops after the CoG task
+    (the flag then False, unread)."""
     w_max, V, det = tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass,
                               total_mass, False, hold_cmd, lean_cmd)  # fmt: skip
     if not det > 1e-18:
         return 0.0, 0.0, 0.0, 0.0, V, det, False
-    ok = ee_step(F, lay, oMf, Jw, acc)
+    ok = ee_step(F, lay, oR, op, Jw, acc)
     ddqw, tau_r, tau_l, dw_ref = tail_rest(F, lay, _entry(F, lay, Slot.EE_TASK_OUT), arm_mass,
                                            velocity_mode, True, q0_eq, dq0_eq, ddq0_eq, v_cmd,
                                            w_cmd, w_max, tau_arm)  # fmt: skip

@@ -168,9 +168,19 @@ def vehicle_ee(c, R, oR, op, Jw, acc, cols, pos, rot, J, drift):
 
 
 #: the end effector's Pinocchio calls and frame (bound once: looked up every tick otherwise)
-_frame_jacobian = pin.computeFrameJacobian
+_frame_placement = pin.updateFramePlacement
+_frame_jacobian = pin.getFrameJacobian
 _frame_acceleration = pin.getFrameClassicalAcceleration
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+def joint_columns_filled(model, frame: int, j1: int) -> bool:
+    """Whether jacobianSubtreeCenterOfMass at the arm's first joint ``j1`` leaves the joint
+    Jacobians (``data.J``) of every joint that moves the frame ``frame``: those of its
+    subtree and of its support (Pinocchio's two backward passes), so the frame's Jacobian is
+    read from them (getFrameJacobian) instead of computed again."""
+    joint = model.frames[frame].parentJoint
+    return joint in model.subtrees[j1] or joint in model.supports[j1]
 
 
 class SagittalCoG:
@@ -284,10 +294,12 @@ class Terms(KeptArrays):
         self._pin_iv = (self.iv_pitch, self.iv_arm)
         self._chart_red = (ch.s_idx, ch.s_val)
         self._out = (self.cols, self.M, self.h, cog.pos, cog.vel, cog.dJdq, cog.J)
-        self._ee_args = (r.model, d, self._q, r.ee_frame, _LWA)
-        #: the end effector's placement (a live view of d's entry, which the frame Jacobian
-        #: in LOCAL_WORLD_ALIGNED refills: oMi of its joint times the frame's placement)
-        self._oMf = d.oMf[r.ee_frame] if r.ee_frame is not None else None
+        f = r.ee_frame
+        self._ee_args = (r.model, d, f, _LWA)
+        #: the end effector's rotation and origin (live views of d's entry, which
+        #: updateFramePlacement or computeFrameJacobian refills)
+        self._oMf = (d.oMf[f].rotation, d.oMf[f].translation) if f is not None else None
+        self._ee_filled = f is not None and joint_columns_filled(r.model, f, j1)
 
     def pinocchio_terms(self, c: np.ndarray, nu: np.ndarray, dynamics: bool,
                         inputs: bool = True, ee: bool = False) -> tuple:  # fmt: skip
@@ -337,23 +349,24 @@ class Terms(KeptArrays):
 
     def ee_pinocchio(self) -> tuple:
         """Pinocchio's end-effector quantities, after :meth:`pinocchio_terms` at the tick's
-        chart: the frame's placement (4 x 4), its LOCAL_WORLD_ALIGNED Jacobian and classical
-        acceleration (linear, angular): :func:`vehicle_ee`'s inputs (the placement's rotation
-        and translation are its blocks)."""
-        m, d, q, f, lwa = self._ee_args
-        # (in LOCAL_WORLD_ALIGNED it puts the frame's placement in d.oMf, updateFramePlacement's
-        # product: read there, not computed again)
-        Jw = _frame_jacobian(m, d, q, f, lwa)
+        chart: the frame's rotation (3 x 3) and origin in the world, its LOCAL_WORLD_ALIGNED
+        Jacobian and classical acceleration (linear, angular): :func:`vehicle_ee`'s inputs."""
+        m, d, f, lwa = self._ee_args
+        if self._ee_filled:  # the joints' Jacobians are jacobianSubtreeCenterOfMass's
+            _frame_placement(m, d, f)
+            Jw = _frame_jacobian(m, d, f, lwa)
+        else:  # (computed: it also puts the frame's placement in d.oMf)
+            Jw = pin.computeFrameJacobian(m, d, self._q, f, lwa)
         # the joints' velocities and accelerations at the relative rates are centerOfMass's
         # (the Jacobians after it move only the placements, at the same q)
         acc = _frame_acceleration(m, d, f, lwa)
-        return self._oMf.homogeneous, Jw, acc.vector
+        return *self._oMf, Jw, acc.vector
 
     def ee_terms(self, c: np.ndarray) -> None:
         """The end effector's terms at the chart ``c``, after :meth:`pinocchio_terms` at it
         (part of :meth:`update` with ``ee``)."""
-        oMf, Jw, acc = self.ee_pinocchio()
-        vehicle_ee(c, self.robot.R, oMf[:3, :3], oMf[:3, 3], Jw, acc, self.cols, self.ee_pos,
+        oR, op, Jw, acc = self.ee_pinocchio()
+        vehicle_ee(c, self.robot.R, oR, op, Jw, acc, self.cols, self.ee_pos,
                    self.ee_rot, self.ee_J, self.ee_dJdq)  # fmt: skip
 
 
