@@ -141,10 +141,16 @@ def test_one_name_builds_the_part_of_each_kind_of_robot():
 
 
 def test_a_planar_plugin_arm_task_drives_the_paper_robot(robot, table4):
-    """An arm task registered for the planar robot only (the registry's default, as the
+    """An arm task registered for the planar kind only (the registry's default, as the
     architecture's "sway" example) runs on the paper robot driven through its sagittal view:
-    built for the planar robot, on the general path, its joint-1 sine followed by the arm."""
+    built on that view (the SagittalView, as the balancers are), on the general path, its
+    joint-1 sine followed by the arm; a controller built that way balances exp1's start."""
     from twmm_wbc import ArmTask
+    from twmm_wbc.robot.sagittal import SagittalView
+    from twmm_wbc.sim.run.sagittal_setup import controller_options
+    from twmm_wbc.sim.scenario.parse import load_scenario
+
+    built_on = []
 
     @ARM_TASKS.register("toy-sine")
     class Sine(ArmTask):
@@ -156,7 +162,7 @@ def test_a_planar_plugin_arm_task_drives_the_paper_robot(robot, table4):
 
         @classmethod
         def from_config(cls, robot, config):
-            assert robot.robot_kind == "planar"  # built for the planar robot given
+            built_on.append(robot)
             return cls(robot.n_arm, config.dt, config.arm_kp, config.arm_kv)
 
         def reset(self, terms, meas):
@@ -172,11 +178,21 @@ def test_a_planar_plugin_arm_task_drives_the_paper_robot(robot, table4):
     try:
         ctrl = Controller(load_robot(), sagittal=True, arm_task="toy-sine", estimator=None)
         assert isinstance(ctrl.arm_task, Sine) and not ctrl.compiled
+        # built on the controller's robot's sagittal view, not on a planar Pinocchio model
+        assert type(built_on[-1]) is SagittalView and built_on[-1] is ctrl.robot.sagittal
         q0 = robot.static_equilibrium_pitch(table4)
         plant = run_controller(robot, ctrl, State.planar(q0=q0, q=table4, dq=np.zeros(3)), 500)
         assert not ctrl.fallen
         # at t = 0.5 s the sine is at its top, 0.2 rad: the joint is near it (a PD lag)
         assert abs(plant.state.q[0] - (table4[0] + 0.2)) < 0.05
+        # exp1's controller options (the estimator "auto") with the plugin task: exp1's start
+        # (its initial posture, the pitch at 0) is balanced for 2 s
+        sc = load_scenario("exp1")
+        exp1 = Controller(load_robot(), **{**controller_options(sc), "arm_task": "toy-sine"})
+        assert type(built_on[-1]) is SagittalView and built_on[-1] is exp1.robot.sagittal
+        q_start = np.array(sc.initial["q"])
+        plant = run_controller(robot, exp1, State.planar(q=q_start, dq=np.zeros(3)), 2000)
+        assert not exp1.fallen and abs(plant.state.q0) < 0.02  # (q0 is commanded to 0)
     finally:
         ARM_TASKS.unregister("toy-sine")
 

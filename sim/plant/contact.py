@@ -30,7 +30,7 @@ import pinocchio as pin
 
 from twmm_wbc.compiled.jit import kernel
 from twmm_wbc.robot.chart import pin_configuration
-from twmm_wbc.robot.planar_chart import _apply_nonzeros
+from twmm_wbc.robot.reduction import _apply_nonzeros
 from twmm_wbc.robot.robot import Robot
 
 #: Contact statuses: both wheels grip; a wheel needs more than mu N; a wheel's N <= 0.

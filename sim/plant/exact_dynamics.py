@@ -17,7 +17,7 @@ import pinocchio as pin
 
 from twmm_wbc.compiled.jit import kernel
 from twmm_wbc.robot.chart import pin_configuration
-from twmm_wbc.robot.planar_chart import _apply_nonzeros, _congruence, _project
+from twmm_wbc.robot.reduction import _apply_nonzeros, _congruence, _project
 from twmm_wbc.robot.robot import Robot
 
 from .wrenches import ExternalWrench, joint_forces

@@ -21,7 +21,7 @@ import pinocchio as pin
 
 from twmm_wbc.compiled.jit import ENABLED, kernel
 from twmm_wbc.robot.chart import config_rate
-from twmm_wbc.robot.planar_chart import _apply_nonzeros
+from twmm_wbc.robot.reduction import _apply_nonzeros
 
 from .contact import free_flyer_state
 from .exact_dynamics import SpatialDynamics, pin_state, solve_reduced

@@ -15,7 +15,7 @@ Its parts:
 
 - the arm task: :class:`~twmm_wbc.control.cog_task.SpatialCoGTask` (the CoG x, y, z; x, z for an arm
   that cannot move it sideways) or a task on the robot's sagittal view (the joint hold,
-  ``"hold"``, or a plugin's; a planar-only plugin task runs on the robot's planar model);
+  ``"hold"``, or a plugin's; a planar-only plugin task is built on that view);
 - the balance layer, from the registries and built from the robot's sagittal view: the pitch
   model of the **sagittal projection** (the VDIP of the x, z rows of the arm CoG, eq. 33-35, or
   ``coupling="model"``: the exact rows of the 3D reduced dynamics with the yaw column dropped)
@@ -58,8 +58,8 @@ import numpy as np
 from ..compiled.kernels import load_measurement
 from ..compiled.tick import TickBuffer, load_inputs, screen_and_load
 from ..errors import TwmmError, TwmmInputError
-from ..robot.planar_model import check_sagittal
 from ..robot.robot import Robot, spatial_robot_of
+from ..robot.sagittal import check_sagittal
 from ..robot.state import State
 from ..validation import as_scalar, as_vector, replace_fields
 from .command import Command, Torques

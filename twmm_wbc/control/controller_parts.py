@@ -81,15 +81,15 @@ class ControllerParts:
 
     def _build_arm_task(self) -> ArmTask:
         """The arm task of the config: built for the 3D robot, or, driving the robot through
-        its sagittal view, a task registered for the planar robot only (a plugin's) built for
-        the robot's planar model (the planar robot given, else ``robot.planar``; it then runs
-        on the sagittal view's terms)."""
+        its sagittal view, a task registered for the planar kind only (a plugin's) built on
+        that view (the robot's ``sagittal``, as the balancers are; it runs on the view's
+        terms)."""
         c = self.config
         name = c.arm_task
         if self.sagittal and isinstance(name, str) and name in ARM_TASKS:
             if "spatial" not in ARM_TASKS.robots_of(name):
-                planar = self.planar_robot or self._nominal_robot.planar
-                return ARM_TASKS.build(name, planar, c, field="arm_task")
+                return ARM_TASKS.build(name, self.robot.sagittal, c, field="arm_task",
+                                       kind="planar")  # fmt: skip
         return ARM_TASKS.build(name, self.robot, c, field="arm_task")
 
     def _estimator_name(self) -> str | Estimator | None:

@@ -153,8 +153,8 @@ class ArmTask(ABC):
         """Build the task for ``robot`` from the controller's configuration (a task that
         declares ``robots = ("planar", "spatial")`` is also built for a 3D robot and runs on
         its sagittal view's reduced state and terms; one registered for the planar kind alone
-        is built on the robot's planar model, ``robot.planar``, on a robot driven through its
-        sagittal view)."""
+        is built on that view, the robot's ``sagittal``, a
+        :class:`~twmm_wbc.robot.sagittal.SagittalView`, on a robot driven through it)."""
         return cls()
 
     @abstractmethod

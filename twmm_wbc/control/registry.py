@@ -26,15 +26,18 @@ configuration (:class:`~twmm_wbc.control.controller.ControllerConfig`, or the 3D
 decorator is built by its ``from_config`` class method.
 
 Every robot has a kind, its ``robot_kind``: ``"spatial"`` (:class:`~twmm_wbc.robot.robot.Robot`,
-and its sagittal view) or ``"planar"`` (a robot's planar model, ``robot.planar``, the sagittal
-plant's). An entry says which kinds it builds for (``robots=``, else its class's ``robots``
+and its sagittal view) or ``"planar"`` (a part of that kind works in the paper's planar
+coordinates; the sagittal plant's reduced model, :mod:`twmm_wbc.sim.plant.sagittal_model`, is of
+that kind). An entry says which kinds it builds for (``robots=``, else its class's ``robots``
 attribute, else the registry's default), and one name may have one constructor per kind. The
 shipped arm tasks ``"cog"`` and ``"cog-qp"`` build for the 3D robot (the paper robot's controller
-builds them on its 3D model), ``"hold"`` for both; a user's task registered for the planar robot
-only runs on a robot driven through its sagittal view. The balancers and the pitch models work in
-the paper's planar coordinates on every robot: their registries hand the constructor the robot's
-``sagittal`` view (a :class:`~twmm_wbc.robot.sagittal.SagittalView`; a planar model is its own), so
-a registered balancer runs on a mounted arm too.
+builds them on its 3D model), ``"hold"`` for both; a user's task registered for the planar kind
+only runs on a robot driven through its sagittal view and is built on that view, the robot's
+``sagittal`` (a :class:`~twmm_wbc.robot.sagittal.SagittalView`: the planar names R, n_arm, l0,
+the limits and masses, and the planar queries ``reduced``, ``dynamics``, ``arm_cog``, ``vdip``,
+the equilibria; no planar Pinocchio model). The balancers and the pitch models work in the
+paper's planar coordinates on every robot: their registries hand the constructor the robot's
+``sagittal`` view too, so a registered balancer runs on a mounted arm as well.
 A name asked for on a kind it does not build for is a :class:`TwmmInputError` naming the field.
 """
 
@@ -159,25 +162,28 @@ class Registry(Generic[T]):
             )
         return name
 
-    def create(self, name: str, *args, field: str | None = None, **kwargs) -> T:
+    def create(self, name: str, *args, field: str | None = None, kind: str | None = None,
+               **kwargs) -> T:  # fmt: skip
         """Build the part registered as ``name`` for the robot ``args[0]`` (its kind picks
-        the constructor): ``factory(robot, *rest, **kwargs)``, the robot's ``sagittal``
-        view in its place with a sagittal registry.
+        the constructor, or ``kind`` if given): ``factory(robot, *rest, **kwargs)``, the
+        robot's ``sagittal`` view in its place with a sagittal registry.
 
         Raises:
             TwmmInputError: ``name`` is not registered, or not for this kind of robot.
         """
         robot = args[0] if args else None
-        kind = robot_kind(robot)
+        kind = robot_kind(robot) if kind is None else kind
         build = self._entries[self.check(name, field, kind)][kind][0]
         if self.sagittal and robot is not None:
             args = (getattr(robot, "sagittal", robot), *args[1:])
         return build(*args, **kwargs)
 
-    def build(self, value: Any, *args, field: str | None = None) -> T:
+    def build(self, value: Any, *args, field: str | None = None, kind: str | None = None) -> T:
         """A part from ``value``: a registered name (built by :meth:`create` for the robot
-        ``args[0]``) or the part object itself."""
-        return self.create(value, *args, field=field) if isinstance(value, str) else value
+        ``args[0]``, as the robot kind ``kind`` if given) or the part object itself."""
+        if isinstance(value, str):
+            return self.create(value, *args, field=field, kind=kind)
+        return value
 
     def __contains__(self, name: object) -> bool:
         return name in self._entries

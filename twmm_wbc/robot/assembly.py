@@ -23,7 +23,6 @@ import pinocchio as pin
 
 from ..errors import RobotDescriptionError
 from .description import WHEEL_JOINTS
-from .planar_assembly import serial_chain
 
 #: The planar root joint (x, y, heading psi), placed at the axle height.
 ROOT_JOINT = "base_planar"
@@ -193,3 +192,34 @@ def copy_inertias(src: pin.Model, dst: pin.Model) -> None:
     """Copy the inertias of joints 2.. (the body and beyond) from ``src`` to ``dst``."""
     for j in range(2, src.njoints):
         dst.inertias[j] = src.inertias[j].copy()
+
+
+def serial_chain(m: pin.Model, body: int, wheels: list[int], source: str) -> list[int]:
+    """The joints of the one serial chain the body carries besides the wheels, from the body
+    outwards.
+
+    Args:
+        m: the model; body: the joint carrying the body; wheels: the wheel joints;
+        source: what the messages name as the origin (``"urdf"``, ``"model"``).
+
+    Raises:
+        RobotDescriptionError: the body carries no or several joints besides the wheels, or a
+            joint of the chain has several children.
+    """
+    first = [j for j in range(1, m.njoints) if m.parents[j] == body and j not in wheels]
+    if len(first) != 1:
+        raise RobotDescriptionError(
+            f"{source}: the body must carry exactly one arm joint besides the wheels, found "
+            f"{[m.names[j] for j in first]}"
+        )
+    chain = first
+    while True:
+        kids = [j for j in range(1, m.njoints) if m.parents[j] == chain[-1]]
+        if not kids:
+            return chain
+        if len(kids) > 1:
+            raise RobotDescriptionError(
+                f"{source}: the arm must be a serial chain; joint {m.names[chain[-1]]!r} has "
+                f"children {[m.names[j] for j in kids]}"
+            )
+        chain.append(kids[0])

@@ -28,7 +28,7 @@ import pinocchio as pin
 
 from ..compiled.jit import kernel
 from ..errors import RobotDescriptionError, TwmmInputError
-from .planar_chart import _apply, _apply_nonzeros, _chart_to_q, _columns, nonzeros
+from .reduction import _apply, _apply_nonzeros, nonzeros
 
 
 class SpatialChart:
@@ -154,3 +154,18 @@ def config_rate(c, nu, R, W, out):
     out[5] = (v - 0.5 * W * dpsi) / R
     for k in range(3, nu.shape[0]):
         out[3 + k] = nu[k]
+
+
+def _columns(pairs: list[tuple[int, int]]) -> np.ndarray:
+    """Index pairs as the columns of a contiguous (2, k) int64 array."""
+    return np.ascontiguousarray(np.array(pairs, dtype=np.int64).reshape(-1, 2).T)
+
+
+@kernel
+def _chart_to_q(y, lin, rot, q):
+    """Pinocchio's q of the chart y through the maps of :func:`index_maps`."""
+    for k in range(lin.shape[1]):
+        q[lin[0, k]] = y[lin[1, k]]
+    for k in range(rot.shape[1]):
+        q[rot[0, k]] = math.cos(y[rot[1, k]])
+        q[rot[0, k] + 1] = math.sin(y[rot[1, k]])

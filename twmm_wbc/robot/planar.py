@@ -43,8 +43,8 @@ from .planar_chart import (
     _pin_configuration,
     _pin_configurations,
     _pin_state,
-    _reduce_dynamics,
 )
+from .reduction import _reduce_dynamics
 from .state import State
 from .vdip import VDIPState, virtual_link
 

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import pinocchio as pin
 
 from ..errors import RobotDescriptionError
+from .assembly import serial_chain
 from .description import WHEEL_JOINTS
 
 #: The root's prismatic joint along world x (the axle position x).
@@ -78,37 +79,6 @@ def assemble(urdf_text: str, source: str) -> tuple[pin.Model, Joints]:
     wheels = [model.getJointId(n) for n in WHEEL_JOINTS]
     arm = find_arm(model, pitch, wheels)
     return model, Joints(model.getJointId(BASE_JOINT), pitch, wheels, arm)
-
-
-def serial_chain(m: pin.Model, body: int, wheels: list[int], source: str) -> list[int]:
-    """The joints of the one serial chain the body carries besides the wheels, from the body
-    outwards.
-
-    Args:
-        m: the model; body: the joint carrying the body; wheels: the wheel joints;
-        source: what the messages name as the origin (``"urdf"``, ``"model"``).
-
-    Raises:
-        RobotDescriptionError: the body carries no or several joints besides the wheels, or a
-            joint of the chain has several children.
-    """
-    first = [j for j in range(1, m.njoints) if m.parents[j] == body and j not in wheels]
-    if len(first) != 1:
-        raise RobotDescriptionError(
-            f"{source}: the body must carry exactly one arm joint besides the wheels, found "
-            f"{[m.names[j] for j in first]}"
-        )
-    chain = first
-    while True:
-        kids = [j for j in range(1, m.njoints) if m.parents[j] == chain[-1]]
-        if not kids:
-            return chain
-        if len(kids) > 1:
-            raise RobotDescriptionError(
-                f"{source}: the arm must be a serial chain; joint {m.names[chain[-1]]!r} has "
-                f"children {[m.names[j] for j in kids]}"
-            )
-        chain.append(kids[0])
 
 
 def find_arm(model: pin.Model, body: int, wheels: list[int]) -> list[int]:

@@ -15,13 +15,13 @@ or a public method asks.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pinocchio as pin
 
 from ..compiled.jit import kernel
 from ..errors import RobotDescriptionError, TwmmInputError
+from .chart import _chart_to_q, _columns
+from .reduction import _apply, _congruence, _project, nonzeros
 
 
 class Chart:
@@ -134,12 +134,6 @@ def reduced_map(
     return S
 
 
-def nonzeros(S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """S by its nonzeros: ``(idx, val)``, idx of shape (2, nnz) (rows, columns), val (nnz,)."""
-    rows, cols = np.nonzero(S)
-    return np.array([rows, cols], dtype=np.int64), S[rows, cols].astype(float)
-
-
 def index_maps(model: pin.Model) -> tuple[np.ndarray, np.ndarray]:
     """Index maps from a chart y (one angle or position per DOF) to Pinocchio's q.
 
@@ -163,11 +157,6 @@ def index_maps(model: pin.Model) -> tuple[np.ndarray, np.ndarray]:
     return _columns(lin), _columns(rot)
 
 
-def _columns(pairs: list[tuple[int, int]]) -> np.ndarray:
-    """Index pairs as the columns of a contiguous (2, k) int64 array."""
-    return np.ascontiguousarray(np.array(pairs, dtype=np.int64).reshape(-1, 2).T)
-
-
 class UpperToSymmetric:
     """Fill the strict lower triangle of a square matrix from its upper one, in place.
 
@@ -186,27 +175,6 @@ class UpperToSymmetric:
 
 
 # ---------------------------------------------------------------------- kernels
-@kernel
-def _apply(S, x, out):
-    """``out = S x`` (dense: S is a few columns wide)."""
-    nv, n = S.shape
-    for i in range(nv):
-        acc = 0.0
-        for a in range(n):
-            acc += S[i, a] * x[a]
-        out[i] = acc
-
-
-@kernel
-def _chart_to_q(y, lin, rot, q):
-    """Pinocchio's q of the chart y through the maps of :func:`index_maps`."""
-    for k in range(lin.shape[1]):
-        q[lin[0, k]] = y[lin[1, k]]
-    for k in range(rot.shape[1]):
-        q[rot[0, k]] = math.cos(y[rot[1, k]])
-        q[rot[0, k] + 1] = math.sin(y[rot[1, k]])
-
-
 @kernel
 def _pin_configuration(S, qr, lin, rot, q):
     """Pinocchio's q of the reduced configuration: the chart y = S qr, then its q."""
@@ -227,55 +195,3 @@ def _pin_state(S, qr, vr, lin, rot, q, v):
     """Pinocchio's q and v = S vr of the reduced state."""
     _pin_configuration(S, qr, lin, rot, q)
     _apply(S, vr, v)
-
-
-@kernel
-def _congruence(A, s_idx, s_val, upper, out):
-    """``out = S^T A S`` over the nonzeros (s_idx, s_val) of S.
-
-    With ``upper`` only A's upper triangle is read (A symmetric, as Pinocchio's CRBA fills it).
-    """
-    n = out.shape[0]
-    for a in range(n):
-        for b in range(n):
-            out[a, b] = 0.0
-    nnz = s_idx.shape[1]
-    for p in range(nnz):
-        i = s_idx[0, p]
-        a = s_idx[1, p]
-        sa = s_val[p]
-        for r in range(nnz):
-            j = s_idx[0, r]
-            aij = A[j, i] if upper and i > j else A[i, j]
-            out[a, s_idx[1, r]] += sa * s_val[r] * aij
-
-
-@kernel
-def _project(b, s_idx, s_val, out):
-    """``out = S^T b`` over the nonzeros (s_idx, s_val) of S."""
-    for a in range(out.shape[0]):
-        out[a] = 0.0
-    for p in range(s_idx.shape[1]):
-        out[s_idx[1, p]] += s_val[p] * b[s_idx[0, p]]
-
-
-@kernel
-def _apply_nonzeros(s_idx, s_val, x, out):
-    """``out = S x`` over the nonzeros (s_idx, s_val) of S (:func:`nonzeros`, row-major).
-
-    Each row sums the same products in the same order as :func:`_apply` does (its zero
-    products add nothing to a finite sum), so both give the same bits on finite values; this
-    one costs the nonzeros, not the whole S.
-    """
-    for i in range(out.shape[0]):
-        out[i] = 0.0
-    for p in range(s_idx.shape[1]):
-        out[s_idx[0, p]] += s_val[p] * x[s_idx[1, p]]
-
-
-@kernel
-def _reduce_dynamics(M, h, s_idx, s_val, Mr, hr):
-    """The reduced dynamics ``Mr = S^T M S`` (M's upper triangle, as CRBA fills it) and
-    ``hr = S^T h``."""
-    _congruence(M, s_idx, s_val, True, Mr)
-    _project(h, s_idx, s_val, hr)

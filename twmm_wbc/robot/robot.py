@@ -34,9 +34,9 @@ from .assembly import (
 from .chart import SpatialChart
 from .description import EE_FRAME, WHEEL_JOINTS, parse_urdf
 from .planar import PlanarRobot
-from .planar_chart import _reduce_dynamics
 from .planar_model import _planar_model
 from .quantities import EEKinematics, SpatialCoG
+from .reduction import _reduce_dynamics
 from .sagittal import SagittalView
 from .vdip import VDIPState, virtual_link
 

@@ -14,6 +14,7 @@ model (the balancers, the pitch models, the joint hold) are built from it for a 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -25,7 +26,10 @@ from .cog import ArmCoG
 from .equilibrium import cog_equilibrium_pitch
 from .vdip import VDIPState
 
-__all__ = ["SagittalView", "sagittal_dynamics"]
+if TYPE_CHECKING:
+    from .robot import Robot
+
+__all__ = ["SagittalView", "check_sagittal", "sagittal_dynamics"]
 
 
 @kernel
@@ -241,3 +245,41 @@ class SagittalView:
             z += self.arm_mass * float(self.arm_cog(at_eq, None).pos[1])
         accel = self.gravity * self.R * z / (M[0, 0] + M[0, 1])
         return accel if accel > 0.0 and math.isfinite(accel) else self.gravity
+
+
+def check_sagittal(robot: Robot) -> None:
+    """Raise unless ``robot`` can be driven through its sagittal view (every arm joint revolute
+    about the body's y axis).
+
+    Raises:
+        RobotDescriptionError: naming the joints that turn out of the sagittal plane.
+    """
+    off = _out_of_plane_joints(robot)
+    if off:
+        raise RobotDescriptionError(
+            f"sagittal ({robot.name}): driving a robot through its sagittal view needs every "
+            f"arm joint revolute about the body's y axis; {', '.join(map(repr, off))} turn(s) "
+            "out of the sagittal plane: drive this robot in 3D (sagittal=False)"
+        )
+
+
+def _out_of_plane_joints(robot: Robot) -> list[str]:
+    """The arm joints of ``robot`` that are not revolute about the body's +y axis at the zero
+    posture (the sagittal plane's rule)."""
+    m = robot.model
+    d = m.createData()
+    q = pin.neutral(m)
+    pin.forwardKinematics(m, d, q)
+    body = d.oMi[robot.pitch_id].rotation
+    out = []
+    for j in robot.arm_ids:
+        if m.joints[j].nv != 1:
+            out.append(m.names[j])
+            continue
+        iv = m.joints[j].idx_v
+        # the joint's motion subspace in its own frame: a revolute joint's axis is the angular part
+        motion = pin.computeJointJacobian(m, d, q, j)[:, iv]
+        axis = body.T @ d.oMi[j].rotation @ motion[3:]
+        if not (np.allclose(motion[:3], 0.0) and np.allclose(axis, (0.0, 1.0, 0.0))):
+            out.append(m.names[j])
+    return out

@@ -23,7 +23,7 @@ from ..compiled.jit import kernel
 from ..compiled.packed import KeptArrays, kept_arrays
 from .chart import pin_configuration
 from .cog import chain_rates
-from .planar_chart import _apply, _reduce_dynamics
+from .reduction import _apply, _reduce_dynamics
 from .robot import Robot, SpatialCoG
 
 
