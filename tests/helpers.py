@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from twmm_wbc import RobotDescriptionError, State
-from twmm_wbc.robot.planar import PlanarRobot
+from twmm_wbc.sim.plant.sagittal_model import PlanarRobot
 
 
 def random_state(rng: np.random.Generator, robot, scale: float = 1.0):

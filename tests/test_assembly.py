@@ -6,7 +6,7 @@ import pytest
 from helpers import assert_urdf_refused
 
 from twmm_wbc import RobotDescriptionError, make_urdf
-from twmm_wbc.robot.planar_assembly import AXLE_FRAME, BASE_JOINT, PITCH_JOINT, assemble
+from twmm_wbc.sim.plant.sagittal_assembly import AXLE_FRAME, BASE_JOINT, PITCH_JOINT, assemble
 
 
 @pytest.mark.parametrize(

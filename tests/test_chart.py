@@ -8,7 +8,8 @@ import pytest
 from helpers import random_state
 
 from twmm_wbc import TwmmInputError
-from twmm_wbc.robot.planar_chart import _congruence, _pin_state, _project, _reduce_dynamics
+from twmm_wbc.robot.reduction import _congruence, _project, _reduce_dynamics
+from twmm_wbc.sim.plant.sagittal_assembly import _pin_state
 
 RNG = np.random.default_rng(2468)
 

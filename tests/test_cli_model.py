@@ -12,6 +12,7 @@ from cli_helpers import error_line, numeric_strings
 
 from twmm_wbc import load_robot, make_urdf
 from twmm_wbc.sim.cli import STATIC_PITCH_LABEL, main
+from twmm_wbc.sim.plant.sagittal_model import sagittal_model
 
 TABLE4 = np.radians([-30.0, 88.0, 55.0])
 
@@ -28,7 +29,7 @@ def test_model_prints_mass_cog_and_static_pitch(capsys):
     out, err = capsys.readouterr()
     assert err == ""
     assert _field(out, "total mass") == "11.35 kg"
-    robot = load_robot().planar
+    robot = sagittal_model(load_robot())
     pitch = _field(out, STATIC_PITCH_LABEL)
     m = re.fullmatch(r"(-?\d+\.\d+) deg", pitch)
     assert m, pitch
@@ -46,7 +47,7 @@ def test_model_prints_mass_cog_and_static_pitch(capsys):
 def test_model_json(capsys):
     assert main(["model", "--json"]) == 0
     rep = json.loads(capsys.readouterr().out)
-    robot = load_robot().planar
+    robot = sagittal_model(load_robot())
     assert rep["total_mass_kg"] == pytest.approx(11.35)
     assert rep["n_arm"] == 3
     assert rep["posture"]["q_arm_deg"] == [-30.0, 88.0, 55.0]
@@ -68,7 +69,9 @@ def test_model_json(capsys):
 def test_model_posture_option(capsys):
     assert main(["model", "--json", "--posture", "-10,20,30"]) == 0
     rep = json.loads(capsys.readouterr().out)
-    expected = load_robot().planar.static_equilibrium_pitch(np.radians([-10.0, 20.0, 30.0]))
+    expected = sagittal_model(load_robot()).static_equilibrium_pitch(
+        np.radians([-10.0, 20.0, 30.0])
+    )
     assert rep["static_equilibrium_pitch"]["rad"] == pytest.approx(expected, abs=1e-12)
     assert rep["posture"]["source"] == "--posture"
 

@@ -7,7 +7,8 @@ import pinocchio as pin
 from helpers import random_state
 
 from twmm_wbc import RobotParams
-from twmm_wbc.robot.planar import ArmCoG, PlanarRobot
+from twmm_wbc.robot.cog import ArmCoG
+from twmm_wbc.sim.plant.sagittal_model import PlanarRobot
 
 RNG = np.random.default_rng(4321)
 

@@ -116,7 +116,7 @@ def test_planar_gradient_equals_the_generic_formula(robot):
     """The O(n) kernel (planar Hessian structure) equals the einsum over the full Hessian."""
     from twmm_wbc.control.cog_kernels import planar_manipulability_gradient
     from twmm_wbc.robot.params import RobotParams
-    from twmm_wbc.robot.planar import PlanarRobot
+    from twmm_wbc.sim.plant.sagittal_model import PlanarRobot
 
     seven = PlanarRobot.from_params(RobotParams.with_arm(7))
     for r in (robot, seven):

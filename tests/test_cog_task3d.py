@@ -23,13 +23,14 @@ from twmm_wbc.control.observers import D_HAT
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.robot.state import State
 from twmm_wbc.sim.plant.exact import Plant3D
+from twmm_wbc.sim.plant.sagittal_model import sagittal_model
 
 
 def test_two_rows_give_the_planar_tasks_accelerations():
     """The paper's robot in 3D, the x and z rows: the same joint accelerations as the paper's
     planar task (the NumPy oracle of eq. 46-54) on the planar model's CoG terms, tick after tick
     (workspace DOB and null space included)."""
-    planar, spatial = load_robot().planar, spatial_robot("paper")
+    planar, spatial = sagittal_model(load_robot()), spatial_robot("paper")
     rng = np.random.default_rng(3)
     p_task = CoGTaskOracle()
     s_task = SpatialCoGTask(3, (0, 2))
@@ -219,7 +220,7 @@ def test_the_arm_task_interface_on_a_sagittal_view_is_the_task_on_the_3d_cog():
     on the paper robot's planar terms: the x, z rows) give what ``reset(cog, q)`` and ``step``
     give on the 3D model's CoG; a task with the y row refuses a sagittal view."""
     robot = load_robot()
-    planar = robot.planar
+    planar = sagittal_model(robot)
     q, q0 = np.radians([-30.0, 88.0, 55.0]), 0.05
     dq, dq0 = np.array([0.2, -0.1, 0.3]), 0.1
     qr, vr = np.array([0.0, q0, *q]), np.array([0.0, dq0, *dq])

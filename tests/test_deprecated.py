@@ -28,10 +28,11 @@ from twmm_wbc.deprecated import (
 )
 from twmm_wbc.robot.loading import robot_from_params
 from twmm_wbc.robot.mount import mount_arm
+from twmm_wbc.sim.plant.sagittal_model import sagittal_model
 
 
 def test_each_old_name_warns_and_is_the_new_one():
-    robot = load_robot().planar
+    robot = sagittal_model(load_robot())
     with pytest.warns(DeprecationWarning, match="WholeBodyController is deprecated.*Controller"):
         planar = WholeBodyController(robot, estimator=None)
     assert isinstance(planar, Controller) and planar.sagittal
@@ -48,7 +49,7 @@ def test_each_old_name_warns_and_is_the_new_one():
 
 def test_the_old_controller_names_drive_as_the_new_one():
     """The planar name on the paper robot: the same torques as Controller, tick for tick."""
-    robot = load_robot().planar
+    robot = sagittal_model(load_robot())
     meas = State.planar(q0=0.01, q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3))
     new = Controller(load_robot(), sagittal=True, estimator=None)
     with pytest.warns(DeprecationWarning):

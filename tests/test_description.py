@@ -10,6 +10,7 @@ from helpers import assert_urdf_refused
 
 from twmm_wbc import RobotDescriptionError, TwmmInputError, load_robot, make_urdf
 from twmm_wbc.robot.description import default_urdf_path, parse_urdf, read_urdf
+from twmm_wbc.sim.plant.sagittal_model import sagittal_model
 
 
 def test_missing_urdf(tmp_path):
@@ -68,12 +69,13 @@ def test_load_robot_takes_the_xml_text_as_well_as_a_path(tmp_path):
     text = make_urdf()
     path = tmp_path / "twmm.urdf"
     path.write_text(text)
-    from_path = load_robot(path).planar
+    from_path = sagittal_model(load_robot(path))
     for given in (text, "\n  " + text, text.split("?>", 1)[1]):
-        robot = load_robot(given).planar
+        robot = sagittal_model(load_robot(given))
         assert robot.urdf_path is None and robot.urdf_text == given.lstrip()
         assert robot.total_mass == from_path.total_mass and robot.n_arm == 3
-    assert load_robot(str(path)).planar.urdf_path == path  # a str that is a path stays a path
+    # a str that is a path stays a path
+    assert sagittal_model(load_robot(str(path))).urdf_path == path
     with pytest.raises(RobotDescriptionError, match=r"the URDF text.*XML"):
         load_robot("<robot")
 

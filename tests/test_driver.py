@@ -15,6 +15,7 @@ from twmm_wbc.robot.loading import load_robot
 from twmm_wbc.robot.state import State
 from twmm_wbc.sim.plant.exact import Plant3D
 from twmm_wbc.sim.plant.sagittal import Plant
+from twmm_wbc.sim.plant.sagittal_model import sagittal_model
 from twmm_wbc.sim.run.driver import ControllerDriver, Driver, PolicyDriver, estimator_columns
 from twmm_wbc.sim.run.log_schema import log_columns, log_columns3d
 from twmm_wbc.sim.run.policy import RunLog3D, run_policy
@@ -132,10 +133,10 @@ def test_one_policy_on_the_sagittal_and_the_3d_plant_gives_the_same_rows():
     shared columns agree to 1e-9 over 1 s; the sagittal plant reports no contact, so its
     contact columns are NaN (not 0, which would claim "ok"), the 3D plant's are forces."""
     r3 = spatial_robot("paper")
-    q0_eq = r3.planar.static_equilibrium_pitch(TABLE4)
+    q0_eq = sagittal_model(r3).static_equilibrium_pitch(TABLE4)
     s2 = State.planar(q0=q0_eq + 0.02, q=TABLE4.copy(), dq=np.zeros(3), dx=0.3)
     s3 = State(q0=q0_eq + 0.02, q=TABLE4.copy(), dq=np.zeros(3), v=0.3)
-    sag = run(Plant(r3.planar), PolicyDriver(_Balance(q0_eq)), s2, 1.0, keep_rows=None)
+    sag = run(Plant(sagittal_model(r3)), PolicyDriver(_Balance(q0_eq)), s2, 1.0, keep_rows=None)
     full = run(Plant3D(r3), PolicyDriver(_Balance(q0_eq)), s3, 1.0, keep_rows=None)
     assert isinstance(sag, RunLog3D) and sag.status == full.status == "balanced"
     assert list(sag.columns) == list(full.columns) == log_columns3d(3, ("tau_w_law",))
@@ -154,7 +155,7 @@ def test_one_policy_on_the_sagittal_and_the_3d_plant_gives_the_same_rows():
 def test_run_policy_warns_and_is_the_one_loop():
     """run_policy warns and gives what run gives with a PolicyDriver."""
     r3 = spatial_robot("paper")
-    q0_eq = r3.planar.static_equilibrium_pitch(TABLE4)
+    q0_eq = sagittal_model(r3).static_equilibrium_pitch(TABLE4)
     s3 = State(q0=q0_eq + 0.02, q=TABLE4.copy(), dq=np.zeros(3))
     new = run(Plant3D(r3), PolicyDriver(_Balance(q0_eq)), s3, 0.1)
     with pytest.warns(DeprecationWarning, match="run_policy"):

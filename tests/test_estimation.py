@@ -16,6 +16,7 @@ from twmm_wbc.control.registry import ESTIMATORS
 from twmm_wbc.robot.loading import load_robot
 from twmm_wbc.robot.state import State
 from twmm_wbc.sim.plant.sagittal import PayloadEvent, Plant
+from twmm_wbc.sim.plant.sagittal_model import sagittal_model
 from twmm_wbc.sim.run.experiments import run_scenario
 from twmm_wbc.sim.scenario.parse import load_scenario
 
@@ -28,7 +29,7 @@ def test_registered():
 
 
 def test_regressor_is_the_payload_gravity():
-    r = load_robot().planar
+    r = sagittal_model(load_robot())
     axis = payload_axis(r)
     q = r.q_pin(QR)
     phi = payload_regressor(r.model, r.model.createData(), q, r.ee_frame, axis, r.idx_arm,
@@ -42,7 +43,7 @@ def test_regressor_is_the_payload_gravity():
 
 
 def test_set_payload_keeps_the_caches_and_the_original():
-    r = load_robot().planar
+    r = sagittal_model(load_robot())
     c = r.copy()
     c.set_payload(0.7, (0.0, 0.0, 0.01))
     arm, total = c.arm_mass, c.total_mass
@@ -50,7 +51,7 @@ def test_set_payload_keeps_the_caches_and_the_original():
     assert (arm, total) == pytest.approx((c.arm_mass, c.total_mass), abs=1e-12)
     assert c.arm_mass == pytest.approx(r.arm_mass + 0.7)
     assert r.arm_cog(QR, np.zeros(5)).pos == pytest.approx(
-        load_robot().planar.arm_cog(QR, np.zeros(5)).pos
+        sagittal_model(load_robot()).arm_cog(QR, np.zeros(5)).pos
     )
     c.set_payload(0.0)
     np.testing.assert_allclose(c.generalized_gravity(QR), r.generalized_gravity(QR), atol=1e-12)
@@ -74,7 +75,7 @@ def test_learns_a_static_payload_and_never_applies_nan(measurement):
     est.bind(r)
     meas = State(q0=QR[1], q=POSTURE.copy(), dq=np.zeros(3))
     est.reset(None, meas)
-    sig = _static_input(load_robot().planar, 0.6)
+    sig = _static_input(sagittal_model(load_robot()), 0.6)
     c, vr = meas.chart(), np.zeros(r.n)  # the chart (x, y, psi, q0, wheels, arm), rates
     rate = est.config.max_mass_rate
     for k in range(1, 1001):
@@ -203,8 +204,8 @@ def test_cog_equilibrium_is_the_posture_equilibrium_at_its_cog():
 
     loaded = load_robot()
     loaded.set_payload(0.5)  # (the point mass with_payload adds, on the Robot)
-    for r, robot in ((load_robot().planar, load_robot()),
-                     (load_robot().planar.with_payload(0.5), loaded)):  # fmt: skip
+    for r, robot in ((sagittal_model(load_robot()), load_robot()),
+                     (sagittal_model(load_robot()).with_payload(0.5), loaded)):  # fmt: skip
         q0 = r.static_equilibrium_pitch(POSTURE)
         qr = np.concatenate(([0.0, q0], POSTURE))
         x_cog = r.arm_cog(qr, np.zeros(5)).pos[0]
@@ -214,7 +215,7 @@ def test_cog_equilibrium_is_the_posture_equilibrium_at_its_cog():
         ctrl.reset(State.planar(q0=q0, q=POSTURE, dq=np.zeros(3)))
         assert ctrl.q0_eq == pytest.approx(q0, abs=1e-12)
     # the whole CoM over the axle: m_body x_body + m_arm x_cog = 0
-    r = load_robot().planar
+    r = sagittal_model(load_robot())
     q0 = r.cog_equilibrium_pitch(0.02)
     cx, cz = r.body_com
     assert r.body_mass * (cx * np.cos(q0) + cz * np.sin(q0)) + r.arm_mass * 0.02 == (

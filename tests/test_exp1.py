@@ -11,6 +11,7 @@ from oracles import manipulability
 from twmm_wbc import State, load_robot
 from twmm_wbc.control.cog_kernels import CoGGains
 from twmm_wbc.control.controller import Command
+from twmm_wbc.sim.plant.sagittal_model import sagittal_model
 from twmm_wbc.sim.run.experiments import exp1, exp3, run_experiment
 
 pytestmark = pytest.mark.slow
@@ -60,7 +61,7 @@ def test_qp_respects_a_limit_the_pseudo_inverse_violates():
 
 def test_null_space_raises_manipulability_near_singular_arm():
     """Links 1 and 2 nearly aligned: V grows over 2 s, the CoG holds within a few mm."""
-    robot = load_robot().planar
+    robot = sagittal_model(load_robot())
     init = State.planar(q=np.array([0.1, 0.1, 0.6]), dq=np.zeros(3))
 
     def v_of(log, k):

@@ -73,7 +73,7 @@ def test_names_off_the_face_come_from_their_modules():
         ("BALANCERS", "twmm_wbc.control.registry"),
         ("SpatialQPCoGTask", "twmm_wbc.control.cog_qp"),
         ("SpatialCoG", "twmm_wbc.robot.robot"),
-        ("PlanarRobot", "twmm_wbc.robot.planar"),
+        ("PlanarRobot", "twmm_wbc.sim.plant.sagittal_model"),
         ("robot_from_params", "twmm_wbc.robot.loading"),
     ]:
         with pytest.raises(AttributeError, match=name):

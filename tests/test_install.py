@@ -113,7 +113,7 @@ def test_non_editable_install_works_from_another_directory(tmp_path):
     assert "11.35" in res.stdout
 
     code = (
-        "import twmm_wbc, twmm_wbc.robot.planar as m; print(m.default_urdf_path()); "
+        "import twmm_wbc, twmm_wbc.robot.description as m; print(m.default_urdf_path()); "
         "print(twmm_wbc.__file__)"
     )
     res = _run([str(python), "-c", code], cwd=elsewhere, env=env)

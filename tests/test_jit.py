@@ -17,9 +17,9 @@ from twmm_wbc.sim.plant.sagittal import Plant
 from twmm_wbc import State, load_robot
 from twmm_wbc.control.controller import Command, Controller
 from twmm_wbc.compiled.jit import ENABLED
-robot = load_robot().planar
+robot = load_robot()
 plant = Plant(robot)
-ctrl = Controller(robot, arm_task="cog")
+ctrl = Controller(robot, sagittal=True, arm_task="cog")
 st = State.planar(q0=0.02, q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3))
 plant.reset(st)
 ctrl.reset(st)

@@ -16,6 +16,7 @@ from twmm_wbc.control.controller import Controller
 from twmm_wbc.control.measurement_guard import BAD_DQ0, BAD_Q0, STALE, GuardConfig, MeasurementGuard
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.plant.exact import Plant3D
+from twmm_wbc.sim.plant.sagittal_model import sagittal_model
 from twmm_wbc.sim.run.experiments import TABLE4_POSTURE, run_experiment, run_scenario
 from twmm_wbc.sim.run.sensors import PitchSensor, SignalSpec
 from twmm_wbc.sim.scenario.parse import load_scenario
@@ -147,7 +148,7 @@ def test_a_bad_sample_never_drops_the_robot(exp, arm_task, balancer, fault):
 def robot_wheel_limit() -> float:
     from twmm_wbc import load_robot
 
-    return load_robot().planar.wheel_effort
+    return sagittal_model(load_robot()).wheel_effort
 
 
 @pytest.mark.parametrize("exp", ["exp1", "exp2", "exp3"])

@@ -10,7 +10,7 @@ import pytest
 from helpers import assert_copy_has_its_own_limits, random_state
 
 from twmm_wbc import RobotParams, State, TwmmInputError, make_urdf
-from twmm_wbc.robot.planar import PlanarRobot
+from twmm_wbc.sim.plant.sagittal_model import PlanarRobot
 
 RNG = np.random.default_rng(1234)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from twmm_wbc import RobotParams, TwmmInputError, make_urdf
-from twmm_wbc.robot.planar import default_urdf_path
+from twmm_wbc.robot.description import default_urdf_path
 
 
 def test_shipped_urdf_is_the_generated_one():

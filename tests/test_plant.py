@@ -10,6 +10,7 @@ from twmm_wbc.control.command import Torques
 from twmm_wbc.errors import PlantError
 from twmm_wbc.sim import ExternalForce, Plant
 from twmm_wbc.sim.plant.sagittal import FORMULATIONS, METHODS
+from twmm_wbc.sim.plant.sagittal_model import sagittal_model
 
 RNG = np.random.default_rng(99)
 
@@ -310,7 +311,7 @@ def test_payload_events_change_the_model_and_keep_the_state():
     from twmm_wbc.robot.state import State
     from twmm_wbc.sim.plant.sagittal import PayloadEvent, Plant
 
-    robot = load_robot().planar
+    robot = sagittal_model(load_robot())
     plant = Plant(robot, payloads=[PayloadEvent(0.5, (0.0, 0.0, 0.02), start=0.05, stop=0.1)],
                   limit_torques=False)  # fmt: skip
     assert plant.robot is not robot
@@ -331,7 +332,7 @@ def test_payload_events_change_the_model_and_keep_the_state():
     assert plant.robot.payload_mass == 0.5
     np.testing.assert_array_equal(plant.y, y0)
     np.testing.assert_array_equal(plant.v, v0)
-    assert robot.payload_mass == 0.0 and robot.arm_mass == load_robot().planar.arm_mass
+    assert robot.payload_mass == 0.0 and robot.arm_mass == sagittal_model(load_robot()).arm_mass
 
 
 def test_a_payload_carried_throughout_and_an_event_add_up():
@@ -345,7 +346,7 @@ def test_a_payload_carried_throughout_and_an_event_add_up():
     from twmm_wbc.robot.state import State
     from twmm_wbc.sim.plant.sagittal import PayloadEvent, Plant
 
-    robot = load_robot().planar
+    robot = sagittal_model(load_robot())
     bare = pin.computeTotalMass(robot.model)
     plant = Plant(robot, payload=0.3, payloads=[PayloadEvent(0.2, start=0.0015, stop=0.0035)])
     plant.reset(State.planar(q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3)))

@@ -8,7 +8,7 @@ import pytest
 from spatial_helpers import ROBOTS, spatial_robot
 
 from twmm_wbc.compiled.jit import kernel
-from twmm_wbc.robot.planar_chart import _apply, _apply_nonzeros
+from twmm_wbc.robot.reduction import _apply, _apply_nonzeros
 from twmm_wbc.sim.plant import exact_stepper as st
 from twmm_wbc.sim.plant.exact_dynamics import SpatialDynamics
 

@@ -12,10 +12,11 @@ from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.sim import ExternalForce, ExternalWrench, Plant, Plant3D, PlantBackend, StepInfo
 from twmm_wbc.sim.plant.contact import LIFT_OFF, OK, WheelContact
 from twmm_wbc.sim.plant.protocol import read_torques
+from twmm_wbc.sim.plant.sagittal_model import sagittal_model
 
 TABLE4 = np.radians([-30.0, 88.0, 55.0])
 #: the paper robot's start: the Table 4 posture, 0.01 rad off its static balance, moving
-Q0 = load_robot().planar.static_equilibrium_pitch(TABLE4) + 0.01
+Q0 = sagittal_model(load_robot()).static_equilibrium_pitch(TABLE4) + 0.01
 BACKENDS = ["sagittal", "exact-3d", "mujoco"]
 
 
@@ -23,7 +24,7 @@ def _backend(name: str) -> tuple[PlantBackend, object]:
     """A plant of the paper robot on backend ``name`` and its start state in its own type."""
     rates = dict(q0=Q0, q=TABLE4, dq=np.zeros(3), dq0=0.1)
     if name == "sagittal":
-        return Plant(load_robot().planar), State.planar(dx=0.2, **rates)
+        return Plant(sagittal_model(load_robot())), State.planar(dx=0.2, **rates)
     if name == "mujoco":
         pytest.importorskip("mujoco")
         from twmm_wbc.sim import MujocoPlant
@@ -99,7 +100,7 @@ def test_the_backends_agree_on_the_motion_of_the_same_torques():
     """50 steps of the same torques from the same start: the sagittal plant and the exact 3D
     plant move alike to 1e-9 (and their motors put in the same power), MuJoCo (a soft contact,
     its own integrator) within 2 % of the motion."""
-    robot = load_robot().planar
+    robot = sagittal_model(load_robot())
     hold = robot.generalized_gravity(State.planar(q0=Q0, q=TABLE4).reduced(robot.R)[0])[2:]
     torques = Torques.sagittal(0.4, hold + np.array([0.2, -0.2, 0.1]))  # the arm held, nudged
     power = [p.motor_power(torques) for p in _started("sagittal", "exact-3d")]

@@ -11,12 +11,13 @@ from spatial_helpers import spatial_robot
 from twmm_wbc import Controller, State, load_robot
 from twmm_wbc.control.posture import SINGULAR, check_posture, task_singular_values
 from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.sim.plant.sagittal_model import sagittal_model
 
 TABLE4 = np.radians([-30.0, 88.0, 55.0])
 
 
 def test_the_straight_arm_is_singular_and_table4_is_not():
-    robot = load_robot().planar
+    robot = sagittal_model(load_robot())
     s_straight, _ = task_singular_values(robot, np.zeros(3))
     s_table4, _ = task_singular_values(robot, TABLE4)
     assert s_straight < 1e-12 and s_table4 > 50 * SINGULAR

@@ -10,7 +10,7 @@ import pytest
 
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.planning.reach_plan import plan_reach
-from twmm_wbc.robot.planar import cog_equilibrium_pitch, cog_equilibrium_rates
+from twmm_wbc.robot.equilibrium import cog_equilibrium_pitch, cog_equilibrium_rates
 from twmm_wbc.sim.scenario.robots import load_robot3d
 
 Q_Z1 = np.radians([0.0, 140.0, -100.0, 20.0, 0.0, 0.0])

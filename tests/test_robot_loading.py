@@ -1,10 +1,12 @@
 """load_robot and robot_from_params (twmm_wbc.robot.loading): every spec kind gives the one
-Robot, bad specs are named with what is allowed, and robot.planar is the planar model of old,
-term for term."""
+Robot, bad specs are named with what is allowed, and sagittal_model(robot) is the planar model of
+old, term for term."""
 
 from __future__ import annotations
 
+import gc
 import shutil
+import weakref
 
 import numpy as np
 import pytest
@@ -20,8 +22,9 @@ from twmm_wbc import (
 )
 from twmm_wbc.robot.loading import robot_from_params, robot_specs
 from twmm_wbc.robot.mount import mount_arm
-from twmm_wbc.robot.planar import PlanarRobot
 from twmm_wbc.robot.presets import _presets_dir, preset_names
+from twmm_wbc.sim import Plant
+from twmm_wbc.sim.plant.sagittal_model import PlanarRobot, sagittal_model
 
 PRESETS = preset_names()
 
@@ -97,14 +100,14 @@ def test_a_bad_spec_is_named_with_what_is_allowed(spec, error, match):
 
 
 def test_planar_is_the_old_planar_robot_term_for_term():
-    """robot.planar has the planar model's M, h and arm CoG (position, Jacobian, drift) of
+    """sagittal_model(robot) has the planar model's M, h and arm CoG (position, Jacobian, drift) of
     the same URDF to 1e-12, at random states, for the shipped robot and one from params."""
     rng = np.random.default_rng(20)
     params = RobotParams(body_mass=7.5, link_lengths=(0.4, 0.35, 0.3))
     cases = [(load_robot(), PlanarRobot.from_urdf()),
              (robot_from_params(params), PlanarRobot.from_params(params))]  # fmt: skip
     for robot, old in cases:
-        planar = robot.planar
+        planar = sagittal_model(robot)
         assert type(planar) is PlanarRobot and planar.urdf_text == old.urdf_text
         assert planar.urdf_path == old.urdf_path
         for _ in range(5):
@@ -117,29 +120,46 @@ def test_planar_is_the_old_planar_robot_term_for_term():
                 np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-12)
 
 
-def test_planar_is_built_once_and_a_copy_gets_its_own():
-    robot = load_robot()
-    assert robot.planar is robot.planar
+def test_the_sagittal_model_is_built_once_and_a_copy_gets_its_own():
+    """sim's cache keeps the behaviour of the Robot's old ``_planar``: one model per Robot, a
+    copy gets its own, the robot's ``set_payload`` leaves the model as described and reaches
+    the plant's model (on the plant's own copy), and the cache keeps no robot alive."""
+    robot = load_robot().copy()
+    model = sagittal_model(robot)
+    assert model is sagittal_model(robot)
     twin = robot.copy()
-    assert twin.planar is not robot.planar and twin.planar.total_mass == robot.planar.total_mass
+    assert sagittal_model(twin) is not model and sagittal_model(twin).total_mass == model.total_mass
+    robot.set_payload(0.3, (0.0, 0.0, 0.01))
+    assert sagittal_model(robot) is model and model.payload_mass == 0.0
+    loaded = Plant(robot).robot
+    assert loaded is not model and loaded.payload_mass == 0.3
+    assert loaded.total_mass == pytest.approx(model.total_mass + 0.3, abs=1e-12)
+    robot.set_payload(0.0)
+    assert Plant(robot).robot is model
+    with pytest.warns(DeprecationWarning, match=r"Robot\.planar is deprecated.*sagittal_model"):
+        assert robot.planar is model  # the deprecated property: the same cache
+    gone = weakref.ref(twin)
+    del twin
+    gc.collect()
+    assert gone() is None
 
 
 def test_planar_refuses_an_arm_that_leaves_the_sagittal_plane():
     """The Z1's base yaw and wrist joints, a URDF's joint about x: each named."""
-    with pytest.raises(RobotDescriptionError, match=r"robot.planar \(z1\).*'joint1', 'joint5', "
+    with pytest.raises(RobotDescriptionError, match=r"sagittal_model \(z1\).*'joint1', 'joint5', "
                        r"'joint6' turn\(s\) out of it"):  # fmt: skip
-        _ = load_robot("z1").planar
+        _ = sagittal_model(load_robot("z1"))
     text = make_urdf()
     at = text.index('name="joint1"')
     text = text[:at] + text[at:].replace('<axis xyz="0 1 0"/>', '<axis xyz="1 0 0"/>', 1)
     robot = load_robot(text)  # the 3D model takes any revolute arm
     assert robot.n_arm == 3
     with pytest.raises(RobotDescriptionError, match=r"about the body's y axis.*'joint1' turn"):
-        _ = robot.planar
+        _ = sagittal_model(robot)
 
 
 def test_planar_needs_the_urdf_it_is_built_from():
     robot = load_robot().copy()
     robot.urdf_text = None  # as a robot mounted from a Pinocchio model
     with pytest.raises(RobotDescriptionError, match=r"built from a Pinocchio model"):
-        _ = robot.planar
+        _ = sagittal_model(robot)

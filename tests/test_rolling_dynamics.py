@@ -9,6 +9,7 @@ from twmm_wbc import State
 from twmm_wbc.control.command import Torques
 from twmm_wbc.sim import ExternalForce, Plant
 from twmm_wbc.sim.plant.rolling_dynamics import RollingDynamics, rolling_model
+from twmm_wbc.sim.plant.sagittal_model import sagittal_model
 
 RNG = np.random.default_rng(99)
 
@@ -78,7 +79,7 @@ def test_rolling_and_constrained_trajectories_agree(robot, table4):
 def test_rolling_model_rejects_an_off_axis_wheel(tmp_path):
     """A wheel whose CoM is off its axis is not a pure armature: the fast method says so."""
     from twmm_wbc import RobotDescriptionError, load_robot
-    from twmm_wbc.robot.planar import default_urdf_path
+    from twmm_wbc.robot.description import default_urdf_path
 
     text = default_urdf_path().read_text()
     import re
@@ -90,7 +91,7 @@ def test_rolling_model_rejects_an_off_axis_wheel(tmp_path):
     assert moved != link
     path = tmp_path / "offaxis.urdf"
     path.write_text(text.replace(link, moved))
-    robot = load_robot(path).planar
+    robot = sagittal_model(load_robot(path))
     with pytest.raises(RobotDescriptionError, match="constrained"):
         Plant(robot)
     Plant(robot, method="constrained")  # the reference formulation handles it

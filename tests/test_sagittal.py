@@ -13,9 +13,9 @@ from twmm_wbc import load_robot
 from twmm_wbc.errors import RobotDescriptionError
 from twmm_wbc.robot.loading import robot_from_params
 from twmm_wbc.robot.params import RobotParams
-from twmm_wbc.robot.planar import PlanarRobot
 from twmm_wbc.robot.sagittal import SagittalView
 from twmm_wbc.robot.state import State
+from twmm_wbc.sim.plant.sagittal_model import PlanarRobot, sagittal_model
 
 TOL = 1e-12
 HEADINGS = (0.0, 0.7, -2.4)
@@ -31,7 +31,7 @@ def _pairs():
     """(PlanarRobot, its 3D twin) from the shipped URDF and from RobotParams."""
     params = RobotParams()
     return [
-        (load_robot().planar, spatial_robot("paper")),
+        (sagittal_model(load_robot()), spatial_robot("paper")),
         (PlanarRobot.from_params(params), robot_from_params(params)),
     ]
 

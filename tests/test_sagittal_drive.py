@@ -1,6 +1,6 @@
 """The sagittal drive is a setting: ``Controller(robot, sagittal=True)`` on the one Robot is the
-controller the deprecated ``Controller(robot.planar)`` builds, torque for torque, bit for bit,
-over exp1 and with a model-error robot (exp3's l0 = 0.09 m, ``robot_from_params``); the
+controller the deprecated ``Controller(sagittal_model(robot))`` builds, torque for torque, bit
+for bit, over exp1 and with a model-error robot (exp3's l0 = 0.09 m, ``robot_from_params``); the
 sagittal plant and its run setup take Robots."""
 
 from __future__ import annotations
@@ -15,9 +15,9 @@ from twmm_wbc.control.config import ControllerConfig
 from twmm_wbc.control.controller import Controller
 from twmm_wbc.errors import RobotDescriptionError, TwmmInputError
 from twmm_wbc.robot.loading import robot_from_params
-from twmm_wbc.robot.planar import PlanarRobot
 from twmm_wbc.robot.robot import Robot
 from twmm_wbc.sim import Plant
+from twmm_wbc.sim.plant.sagittal_model import PlanarRobot, sagittal_model
 from twmm_wbc.sim.run.sagittal_setup import (
     build_robots,
     command_references,
@@ -43,11 +43,11 @@ def test_sagittal_true_is_the_planar_robots_controller_bit_for_bit(model_error):
     options = controller_options(sc)
     params = RobotParams(l0=0.09)
     robot = robot_from_params(params) if model_error else load_robot()
-    planar = PlanarRobot.from_params(params) if model_error else load_robot().planar
+    planar = PlanarRobot.from_params(params) if model_error else sagittal_model(load_robot())
     assert options["sagittal"]  # (the sagittal plant's controller options say so)
     new, old = Controller(robot, **options), _deprecated(planar, **options)
     assert new.sagittal and old.sagittal and new.config == old.config
-    plant = Plant(load_robot().planar, dt=sc.dt)
+    plant = Plant(sagittal_model(load_robot()), dt=sc.dt)
     start = State.planar(q=np.array(sc.initial["q"]), dq=np.zeros(3))
     plant.reset(start)
     new.reset(start)
@@ -65,10 +65,10 @@ def test_sagittal_true_is_the_planar_robots_controller_bit_for_bit(model_error):
 def test_the_planar_robot_is_the_deprecated_shorthand():
     """``Controller(PlanarRobot)`` warns, naming the new form, and is driven sagittally."""
     with pytest.warns(DeprecationWarning, match=r"Controller\(robot, sagittal=True\)"):
-        ctrl = Controller(load_robot().planar)
+        ctrl = Controller(sagittal_model(load_robot()))
     assert ctrl.sagittal and ctrl.config.sagittal and ctrl.planar_robot is not None
     with pytest.warns(DeprecationWarning), pytest.raises(TwmmInputError, match="sagittal: a Pl"):
-        Controller(load_robot().planar, sagittal=False)  # (refused, not overridden)
+        Controller(sagittal_model(load_robot()), sagittal=False)  # (refused, not overridden)
 
 
 def test_sagittal_is_a_checked_setting():
@@ -82,10 +82,10 @@ def test_sagittal_is_a_checked_setting():
 def test_the_sagittal_plant_takes_the_robot():
     """``Plant(robot)`` simulates the robot's planar model, with the payload it carries."""
     robot = load_robot()
-    assert Plant(robot).robot is robot.planar
+    assert Plant(robot).robot is sagittal_model(robot)
     robot.set_payload(0.3, (0.0, 0.0, 0.01))
     plant = Plant(robot)
-    assert plant.robot.payload_mass == 0.3 and robot.planar.payload_mass == 0.0
+    assert plant.robot.payload_mass == 0.3 and sagittal_model(robot).payload_mass == 0.0
     assert plant.robot.arm_mass == pytest.approx(robot.arm_mass, abs=1e-12)
 
 
@@ -95,7 +95,7 @@ def test_a_model_error_robot_is_a_robot_whose_planar_model_is_the_old_one():
     bit."""
     plant_robot, ctrl_robot = build_robots(load_scenario("exp3"))
     assert isinstance(plant_robot, Robot) and isinstance(ctrl_robot, Robot)
-    new, old = ctrl_robot.planar, PlanarRobot.from_params(RobotParams(l0=0.09))
+    new, old = sagittal_model(ctrl_robot), PlanarRobot.from_params(RobotParams(l0=0.09))
     rng = np.random.default_rng(3)
     for _ in range(5):
         qr, vr = rng.normal(size=5), rng.normal(size=5)

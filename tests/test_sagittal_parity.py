@@ -26,6 +26,7 @@ from twmm_wbc import State, load_robot
 from twmm_wbc.control.controller import Command, Controller
 from twmm_wbc.sim import Plant
 from twmm_wbc.sim.plant.exact import Plant3D
+from twmm_wbc.sim.plant.sagittal_model import sagittal_model
 
 TABLE4 = np.radians([-30.0, 88.0, 55.0])
 DT = 1e-3
@@ -66,7 +67,7 @@ def test_the_3d_stack_on_the_paper_robot_reproduces_the_planar_closed_loop(case)
     arm_task, fields, duration, extra = CASES[case]
     common = dict(arm_task=arm_task, arm_torque="dob", **extra)
 
-    robot = load_robot().planar
+    robot = sagittal_model(load_robot())
     plant = Plant(robot, dt=DT)
     start = State.planar(q=TABLE4, dq=np.zeros(3))
     plant.reset(start)
@@ -110,7 +111,7 @@ def _velocity_run(arm_task: str, estimator: str | None = None, payload: float = 
     the CoG task its x target moving at 0.01 cos t m/s in 1-4 s), no estimator (or
     ``estimator``, the plant's robot carrying ``payload`` [kg] at the end effector): rows (x,
     q0, q1, tau_w, tau2; with an estimator its payload_mass) every 250 ticks."""
-    robot = load_robot().planar
+    robot = sagittal_model(load_robot())
     q = np.radians([-30.0, 88.0, 55.0])
     plant = Plant(robot.with_payload(payload) if payload else robot)
     st = State.planar(q0=robot.static_equilibrium_pitch(q), q=q, dq=np.zeros(3))

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from twmm_wbc.sim.plant.sagittal_model import sagittal_model
 from twmm_wbc.sim.run.experiments import run_scenario
 from twmm_wbc.sim.scenario.parse import ScenarioError, load_scenario, parse_scenario, parse_signal
 
@@ -414,7 +415,7 @@ def test_plant_parameters_build_the_plant_and_the_controller_believes_the_shippe
     from twmm_wbc.robot.loading import load_robot
     from twmm_wbc.sim.run.experiments import build_robots
 
-    shipped = load_robot().planar
+    shipped = sagittal_model(load_robot())
     sc = parse_scenario({"plant": {"l0": 0.12, "link_masses": [1.0, 0.9, 0.3]}})
     plant, ctrl = build_robots(sc)
     assert plant.l0 == pytest.approx(0.12) and ctrl.l0 == pytest.approx(shipped.l0)

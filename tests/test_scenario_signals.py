@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from twmm_wbc.sim.plant.sagittal_model import sagittal_model
 from twmm_wbc.sim.run.experiments import run_scenario
 from twmm_wbc.sim.scenario.parse import ScenarioError, parse_scenario, parse_signal
 from twmm_wbc.sim.scenario.ranges import RANGES
@@ -205,7 +206,7 @@ def test_planar_relative_targets_add_their_reference():
     from twmm_wbc.robot.state import State
     from twmm_wbc.sim.run.experiments import command_references, scenario_command
 
-    robot = load_robot().planar
+    robot = sagittal_model(load_robot())
     init = State.planar(q0=0.01, q=np.radians([-30.0, 88.0, 55.0]), dq=np.zeros(3))
     refs = command_references(robot, init)
     cog = robot.arm_cog(*init.reduced(robot.R)).pos

@@ -12,6 +12,7 @@ from spatial_helpers import ROBOTS, TABLE4, random_state, spatial_robot
 from twmm_wbc import load_robot
 from twmm_wbc.errors import RobotDescriptionError
 from twmm_wbc.robot.loading import robot_from_params
+from twmm_wbc.sim.plant.sagittal_model import sagittal_model
 
 EPS = 1e-6
 
@@ -30,7 +31,7 @@ def test_paper_robot_matches_planar_robot(seed):
     """With psi = 0, dpsi = 0 and equal wheels: the same M, h (projected on the planar rates),
     arm CoG with Jacobian and drift (y rows zero), VDIP, gravity and total CoM (the 3D ground
     is R below the planar model's axle height 0)."""
-    planar = load_robot().planar
+    planar = sagittal_model(load_robot())
     r = spatial_robot("paper")
     rng = np.random.default_rng(seed)
     q_arm = TABLE4 + rng.uniform(-0.3, 0.3, 3)

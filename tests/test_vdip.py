@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from twmm_wbc import RobotParams, load_robot, make_urdf
+from twmm_wbc.sim.plant.sagittal_model import sagittal_model
 
 RNG = np.random.default_rng(7)
 ZERO_INERTIA = '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>'
@@ -27,7 +28,7 @@ def point_mass_robot(tmp_path_factory):
     text = re.sub(r"<inertia [^>]*/>", ZERO_INERTIA, make_urdf(p))
     path = tmp_path_factory.mktemp("vdip") / "point_mass.urdf"
     path.write_text(text)
-    return load_robot(path).planar
+    return sagittal_model(load_robot(path))
 
 
 def test_vdip_matrices_equal_pinocchio_double_pendulum(point_mass_robot):
@@ -69,7 +70,7 @@ def test_hbar_is_christoffel_form(point_mass_robot):
 
 def test_pitch_acceleration_eq32_solves_row_two():
     """q0-ddot = gamma - beta qw-ddot - eta is row 2 of eq. 12 with no torque on the pitch."""
-    r = load_robot().planar
+    r = sagittal_model(load_robot())
     for _ in range(20):
         qr = np.concatenate((RNG.uniform(-0.5, 0.5, 2), np.radians([-30, 88, 55])))
         vr = RNG.normal(size=5)

@@ -12,6 +12,7 @@ import pytest
 from meshcat_helpers import animation_track, chromium, headless, recorded_commands
 
 from twmm_wbc import load_robot
+from twmm_wbc.sim.plant.sagittal_model import sagittal_model
 from twmm_wbc.sim.run.experiments import run_scenario
 from twmm_wbc.sim.scenario.parse import parse_scenario
 from twmm_wbc.sim.view.recording import ROOT, RecordingWindow
@@ -111,7 +112,9 @@ def test_the_camera_frames_the_paper_robot_close(robot):
 
 
 def test_record_html_is_self_contained(tmp_path, short_run):
-    path = record_html(load_robot().planar, short_run.log.columns, tmp_path / "run.html", fps=20)
+    path = record_html(
+        sagittal_model(load_robot()), short_run.log.columns, tmp_path / "run.html", fps=20
+    )
     html = path.read_text()
     assert "MeshCat.Viewer" in html and "handle_command_bytearray" in html
     assert "http://" not in html.split("<script>")[0]  # no external resources in the head
@@ -159,7 +162,9 @@ def test_the_planar_view_follows_the_robot(robot, tmp_path):
 def test_recorded_html_renders_the_robot_in_headless_chromium(tmp_path, short_run):
     from PIL import Image
 
-    html = record_html(load_robot().planar, short_run.log.columns, tmp_path / "run.html", fps=20)
+    html = record_html(
+        sagittal_model(load_robot()), short_run.log.columns, tmp_path / "run.html", fps=20
+    )
     shot = tmp_path / "shot.png"
     headless(html, tmp_path, f"--screenshot={shot}")
     img = np.asarray(Image.open(shot).convert("RGB")).astype(int)
@@ -284,7 +289,7 @@ def test_the_meshcat_server_listens_on_the_host_only(robot, host):
 def test_a_robot_built_from_text_is_drawn():
     """The scene reads the robot's URDF text, so a robot with no file (urdf_path None) draws."""
     from twmm_wbc import RobotParams
-    from twmm_wbc.robot.planar import PlanarRobot
+    from twmm_wbc.sim.plant.sagittal_model import PlanarRobot
 
     r = PlanarRobot.from_params(RobotParams())
     assert r.urdf_path is None

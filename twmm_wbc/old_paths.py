@@ -28,11 +28,11 @@ from collections.abc import Callable, Sequence
 #: Old module name -> new module name (0.3.0; removed after 0.3).
 MOVED: dict[str, str] = {
     # the robot: models, loading, presets, mounting, description, state
-    "twmm_wbc.assembly": "twmm_wbc.robot.planar_assembly",
-    "twmm_wbc.chart": "twmm_wbc.robot.planar_chart",
+    "twmm_wbc.assembly": "twmm_wbc.sim.plant.sagittal_assembly",
+    "twmm_wbc.chart": "twmm_wbc.sim.plant.sagittal_assembly",
     "twmm_wbc.cog": "twmm_wbc.robot.cog",
     "twmm_wbc.description": "twmm_wbc.robot.description",
-    "twmm_wbc.model": "twmm_wbc.robot.planar",
+    "twmm_wbc.model": "twmm_wbc.sim.plant.sagittal_model",
     "twmm_wbc.mount": "twmm_wbc.robot.mount",
     "twmm_wbc.params": "twmm_wbc.robot.params",
     "twmm_wbc.presets": "twmm_wbc.robot.presets",
@@ -118,6 +118,11 @@ MOVED: dict[str, str] = {
     "twmm_wbc.sim.spatial_stepper": "twmm_wbc.sim.plant.exact_stepper",
     "twmm_wbc.sim.terrain": "twmm_wbc.sim.plant.terrain",
     "twmm_wbc.sim.wrenches": "twmm_wbc.sim.plant.wrenches",
+    # the planar model is the sagittal plant's, out of the robot layer (0.3.0, issue #20 item 1)
+    "twmm_wbc.robot.planar": "twmm_wbc.sim.plant.sagittal_model",
+    "twmm_wbc.robot.planar_assembly": "twmm_wbc.sim.plant.sagittal_assembly",
+    "twmm_wbc.robot.planar_chart": "twmm_wbc.sim.plant.sagittal_assembly",
+    "twmm_wbc.robot.planar_model": "twmm_wbc.sim.plant.sagittal_model",
     # the scenario files
     "twmm_wbc.sim.robots3d": "twmm_wbc.sim.scenario.robots",
     "twmm_wbc.sim.scenario3d": "twmm_wbc.sim.scenario.deprecated",

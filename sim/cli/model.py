@@ -150,7 +150,9 @@ def model_report(urdf: str | None = None, posture_deg: Sequence[float] | None = 
     """
     from twmm_wbc.robot.loading import load_robot
 
-    robot = load_robot(urdf).planar
+    from ..plant.sagittal_model import sagittal_model
+
+    robot = sagittal_model(load_robot(urdf))
     n = robot.n_arm
     if posture_deg is None:
         if n == len(TABLE4_POSTURE_DEG):

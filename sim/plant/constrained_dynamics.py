@@ -17,9 +17,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.robot.planar import PlanarRobot, UpperToSymmetric
-
 from .dynamics import PlantDynamics, rolling_jacobian
+from .sagittal_assembly import UpperToSymmetric
+from .sagittal_model import PlanarRobot
 
 
 class ConstrainedDynamics(PlantDynamics):

@@ -22,10 +22,9 @@ from abc import ABC, abstractmethod
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.robot.planar import PlanarRobot
-
 from .forces import ExternalForce
 from .integrator import Acceleration
+from .sagittal_model import PlanarRobot
 
 
 def rolling_jacobian(robot: PlanarRobot) -> np.ndarray:

@@ -18,10 +18,10 @@ import numpy as np
 import pinocchio as pin
 
 from twmm_wbc.errors import RobotDescriptionError
-from twmm_wbc.robot.planar import PlanarRobot
 
 from .dynamics import PlantDynamics
 from .integrator import Acceleration
+from .sagittal_model import PlanarRobot
 
 
 def rolling_model(robot: PlanarRobot) -> pin.Model:

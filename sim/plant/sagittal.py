@@ -33,7 +33,6 @@ import pinocchio as pin
 from twmm_wbc.control.command import Torques
 from twmm_wbc.errors import PlantError, TwmmInputError
 from twmm_wbc.robot.loading import load_robot
-from twmm_wbc.robot.planar import PlanarRobot
 from twmm_wbc.robot.robot import Robot
 from twmm_wbc.robot.state import State
 from twmm_wbc.validation import as_scalar, as_vector, non_negative, one_of, positive
@@ -48,6 +47,7 @@ from .joint_stops import JointStops, rate_limit, reset_state3d
 from .payloads import PayloadEvent, carried_load, check_event
 from .protocol import ContactEvent, StepInfo, read_torques, record_contact
 from .rolling_dynamics import RollingDynamics
+from .sagittal_model import PlanarRobot, sagittal_model
 
 #: The formulations of the dynamics, by the name ``Plant(method=...)`` takes.
 FORMULATIONS: dict[str, type[PlantDynamics]] = {
@@ -61,8 +61,9 @@ __all__ = ["FORMULATIONS", "METHODS", "ExternalForce", "PayloadEvent", "Plant", 
 
 def _reduced_model(robot: Robot) -> PlanarRobot:
     """The sagittal plant's model of ``robot``: its planar model, on a copy with the payload of
-    the robot's ``set_payload`` (``robot.planar`` is built as described)."""
-    planar = robot.planar
+    the robot's ``set_payload`` (:func:`~.sagittal_model.sagittal_model` is built as
+    described)."""
+    planar = sagittal_model(robot)
     if robot.payload_mass:
         planar = planar.copy()
         planar.set_payload(robot.payload_mass, robot.payload_offset)
@@ -76,8 +77,9 @@ class Plant:
     Args:
         robot: the simulated robot, a :class:`~twmm_wbc.robot.robot.Robot` whose arm moves in
             its sagittal plane (default: the shipped robot); the plant's model,
-            :attr:`robot`, is its reduced planar model (``robot.planar``, carrying the payload
-            the robot's ``set_payload`` put on it; a :class:`~twmm_wbc.robot.planar.PlanarRobot`
+            :attr:`robot`, is its reduced planar model (``sagittal_model(robot)``, carrying the
+            payload the robot's ``set_payload`` put on it; a
+            :class:`~twmm_wbc.sim.plant.sagittal_model.PlanarRobot`
             given is that model). With a payload
             the plant works on its own copy (``robot.copy()`` with ``set_payload``), so the
             caller's robot object is left as it was and ``plant.robot.payload_mass`` is the

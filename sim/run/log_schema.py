@@ -74,7 +74,7 @@ class PlanarRows:
     block's configurations, a Pinocchio call a row without the per-tick Python around it),
     the CoG that a "hold" command logs (tick 0's) and the plant's payload. The numbers are
     the same either way (the CoG is
-    :meth:`~twmm_wbc.robot.planar.PlanarRobot.arm_cog_position`'s, bit for bit).
+    :meth:`~twmm_wbc.sim.plant.sagittal_model.PlanarRobot.arm_cog_position`'s, bit for bit).
 
     Args:
         robot: the plant's robot (its true arm CoG and payload).

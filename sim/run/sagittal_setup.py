@@ -22,12 +22,12 @@ from twmm_wbc.control.controller import Controller
 from twmm_wbc.errors import TwmmInputError
 from twmm_wbc.robot.loading import load_robot, robot_from_params
 from twmm_wbc.robot.params import RobotParams
-from twmm_wbc.robot.planar import PlanarRobot
 from twmm_wbc.robot.robot import Robot
 from twmm_wbc.robot.state import State
 
 from ..plant.payloads import PayloadEvent
 from ..plant.sagittal import ExternalForce, Plant
+from ..plant.sagittal_model import PlanarRobot, sagittal_model
 from ..scenario.parse import ESTIMATOR_OFF, MODEL_ERROR_KEYS, Scenario, ScenarioError
 from ..scenario.signals import ABOUT_EQUILIBRIUM, ABOUT_START
 from .driver import ControllerDriver, estimator_columns
@@ -64,7 +64,7 @@ def command_references(robot: Robot | PlanarRobot, init: State) -> dict[str, dic
         robot: the model the targets are meant in; init: the run's initial state.
     """
     if isinstance(robot, Robot):
-        robot = robot.planar
+        robot = sagittal_model(robot)
     cog = robot.arm_cog(*init.reduced(robot.R)).pos
     pitch = {ABOUT_START: init.q0, ABOUT_EQUILIBRIUM: robot.static_equilibrium_pitch(init.q)}
     return {"q0": pitch, "x_cog": {ABOUT_START: float(cog[0])},

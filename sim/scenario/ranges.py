@@ -82,7 +82,9 @@ def plant_limits() -> Limits:
 
     from twmm_wbc.robot.loading import load_robot
 
-    r = load_robot().planar
+    from ..plant.sagittal_model import sagittal_model
+
+    r = sagittal_model(load_robot())
     m = r.model
     masses = tuple(float(m.inertias[j].mass) for j in r.arm_ids)
     lengths = [float(np.linalg.norm(m.jointPlacements[j].translation)) for j in r.arm_ids[1:]]

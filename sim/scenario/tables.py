@@ -19,6 +19,7 @@ from twmm_wbc.control.registry import ARM_TASKS, BALANCERS, ESTIMATORS, PITCH_MO
 from twmm_wbc.errors import TwmmInputError
 
 from ..plant.engines import SAGITTAL
+from ..plant.sagittal_model import sagittal_model
 from .arm_tasks import cog_tasks, reads_cog, task_config_keys, tasks_taking
 from .ranges import (
     RANGES,
@@ -215,7 +216,7 @@ def _pitch(p: str, init: dict, q: list[float], lim: Limits, target: Target) -> f
         if target.sagittal:
             from twmm_wbc.robot.loading import load_robot
 
-            q0 = load_robot().planar.static_equilibrium_pitch(q)
+            q0 = sagittal_model(load_robot()).static_equilibrium_pitch(q)
         else:
             q0 = target.model.static_equilibrium_pitch(q)
         if abs(math.degrees(q0)) >= lim.fall_limit_deg:
@@ -354,7 +355,7 @@ def check_controller_choices(controller: dict, given: dict[str, str], commands: 
         from twmm_wbc.robot.loading import load_robot
 
         try:
-            check_posture(load_robot().planar, initial["q"], key="scenario.initial.q_deg")
+            check_posture(sagittal_model(load_robot()), initial["q"], key="scenario.initial.q_deg")
         except TwmmInputError as exc:
             raise ScenarioError(f"{exc} (arm_task {task!r})") from None
 

@@ -458,7 +458,9 @@ def true_parameters(rows: Rows, robot=None) -> dict[str, np.ndarray]:
     correction."""
     from twmm_wbc.robot.loading import load_robot
 
-    robot = load_robot().planar if robot is None else robot
+    from ..plant.sagittal_model import sagittal_model
+
+    robot = sagittal_model(load_robot()) if robot is None else robot
     masses = [robot.model.inertias[j].mass for j in robot.arm_ids]
     n = len(rows)
 

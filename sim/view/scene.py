@@ -25,9 +25,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from twmm_wbc.robot.planar import PlanarRobot
 from twmm_wbc.robot.robot import Robot, spatial_robot_of
 
+from ..plant.sagittal_model import PlanarRobot
 from .arm_meshes import arm_meshes
 from .recording import GRID_COLOR, ROOT, follow, grid_points, set_view
 from .recording import translation as _translation

@@ -16,10 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from twmm_wbc.robot.planar import PlanarRobot
 from twmm_wbc.robot.robot import Robot
 
 from ..hosts import LOCALHOST
+from ..plant.sagittal_model import PlanarRobot
 from .meshcat_server import ServedView
 from .recording import ROOT, RecordingWindow, frame_rows, page_html
 from .scene import FOLLOW_HEIGHT, RobotScene, as_robot, inertia_box

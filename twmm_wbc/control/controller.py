@@ -99,8 +99,8 @@ class Controller(ControllerParts, ControllerReset, PitchReference, TickPaths):
 
     Args:
         robot: the controller's model of the robot, a :class:`~twmm_wbc.robot.robot.Robot`
-            (a :class:`~twmm_wbc.robot.planar.PlanarRobot`: deprecated, ``sagittal=True`` on
-            the robot of its URDF; see the module docstring).
+            (a :class:`~twmm_wbc.sim.plant.sagittal_model.PlanarRobot`: deprecated,
+            ``sagittal=True`` on the robot of its URDF; see the module docstring).
         config: settings (:class:`~twmm_wbc.control.config.ControllerConfig`; its None fields take
             the robot's defaults); keyword arguments override its fields (e.g.
             ``balancer="lqr"``, ``arm_task="cog"``, ``sagittal=True``, or part objects:

@@ -47,7 +47,8 @@ def task_singular_values(
 
     Args:
         robot: a :class:`~twmm_wbc.robot.robot.Robot`, or a planar model (its
-            :class:`~twmm_wbc.robot.sagittal.SagittalView`, ``robot.planar``: the CoG's x and z).
+            :class:`~twmm_wbc.robot.sagittal.SagittalView`, or the sagittal plant's
+            :class:`~twmm_wbc.sim.plant.sagittal_model.PlanarRobot`: the CoG's x and z).
         q: the arm's joints [rad].
         rows: the CoG task's rows of (x, y, z) on a Robot (None: all three).
 

@@ -5,8 +5,8 @@ A robot URDF (``twmm_wbc/robot/data/README.md``, "What a custom URDF must follow
 ``right_wheel_joint`` on that axle whose links carry a cylinder (the wheel radius), one serial
 arm of revolute +y joints, and optionally a frame ``ee`` at the arm's tip. This module checks
 what the XML alone can tell (names, parents, the wheels' geometry); the arm's structure is
-checked on the Pinocchio model (:mod:`twmm_wbc.robot.planar_assembly`). Every broken rule raises
-:class:`~twmm_wbc.errors.RobotDescriptionError` naming it.
+checked on the Pinocchio model (:func:`twmm_wbc.robot.assembly.serial_chain`). Every broken
+rule raises :class:`~twmm_wbc.errors.RobotDescriptionError` naming it.
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 """Every robot by one call: :func:`load_robot` of a spec (``"paper"``, a preset's name, a preset
 file, a URDF path or URDF text), and :func:`robot_from_params` of the paper's parameters.
 
-Both return a :class:`~twmm_wbc.robot.robot.Robot`; its planar model (the sagittal plant's,
-for a robot whose arm moves in its sagittal plane) is ``robot.planar``.
+Both return a :class:`~twmm_wbc.robot.robot.Robot`; its paper's planar quantities are
+``robot.sagittal`` (for a robot whose arm moves in its sagittal plane).
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ def load_robot(spec: str | Path | None = PAPER) -> Robot:
             itself (a ``str`` that starts with ``<`` after blanks, or contains ``<robot``).
 
     Returns:
-        The robot (:class:`~twmm_wbc.robot.robot.Robot`); ``.planar`` its planar model.
+        The robot (:class:`~twmm_wbc.robot.robot.Robot`); ``.sagittal`` its planar quantities.
 
     Raises:
         TwmmInputError: ``spec`` is not a string or path, or a bare name that is not one of

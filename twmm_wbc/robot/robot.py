@@ -1,5 +1,5 @@
 """The robot on Pinocchio (:class:`Robot`, every robot's one class): reduced dynamics, arm CoG,
-end effector, VDIP, total CoG, and its planar model and sagittal view.
+end effector, VDIP, total CoG, and its sagittal view.
 
 :class:`Robot` wraps a model assembled by :mod:`twmm_wbc.robot.assembly` (planar
 root, pitch, two wheels, a serial arm) in the coordinates of :mod:`twmm_wbc.robot.chart`:
@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import copy
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -33,8 +34,6 @@ from .assembly import (
 )
 from .chart import SpatialChart
 from .description import EE_FRAME, WHEEL_JOINTS, parse_urdf
-from .planar import PlanarRobot
-from .planar_model import _planar_model
 from .quantities import EEKinematics, SpatialCoG
 from .reduction import _reduce_dynamics
 from .sagittal import SagittalView
@@ -156,9 +155,9 @@ class Robot:
         self.inertias_changed()
 
     def copy(self) -> Robot:
-        """An independent copy (its own models and data; its own planar model when asked)."""
+        """An independent copy (its own models and data; its own sagittal plant's model,
+        :func:`~twmm_wbc.sim.plant.sagittal_model.sagittal_model`, when asked)."""
         new = copy.copy(self)
-        new.__dict__.pop("_planar", None)
         new.model = self.model.copy()
         new.data = new.model.createData()
         new.ff_model = self.ff_model.copy()
@@ -182,20 +181,21 @@ class Robot:
         return view
 
     @property
-    def planar(self) -> PlanarRobot:
-        """The robot's planar model (:class:`~twmm_wbc.robot.planar.PlanarRobot`, built once from
-        the same URDF text as described: a payload or an inertia changed on this robot later is
-        not carried over): the sagittal plant's model (``Plant(robot)``) and the planar paths';
-        ``Controller(robot, sagittal=True)`` drives the robot through its sagittal view.
+    def planar(self):
+        """Deprecated (removed after 0.3): the sagittal plant's model of this robot,
+        ``twmm_wbc.sim.plant.sagittal_model.sagittal_model(robot)`` (the same object); the
+        paper's planar quantities are :attr:`sagittal`, and ``Controller(robot,
+        sagittal=True)`` drives the robot through them."""
+        warnings.warn(
+            "Robot.planar is deprecated (removed after 0.3): the sagittal plant's model is "
+            "twmm_wbc.sim.plant.sagittal_model.sagittal_model(robot); the planar quantities "
+            "are robot.sagittal",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        from ..sim.plant.sagittal_model import sagittal_model  # (a shim: sim imports the robot)
 
-        Raises:
-            RobotDescriptionError: an arm joint turns out of the sagittal plane (named), or the
-                robot was built from a Pinocchio model (a mounted arm), not from a URDF.
-        """
-        planar = self.__dict__.get("_planar")
-        if planar is None:
-            planar = self._planar = _planar_model(self)
-        return planar
+        return sagittal_model(self)
 
     # ------------------------------------------------------------------ coordinates
     def q_pin(self, c) -> np.ndarray:
@@ -342,9 +342,8 @@ class Robot:
         return self.model.frames[self.ee_frame].placement.act(np.asarray(offset, dtype=float))
 
     def set_payload(self, mass: float, offset=(0.0, 0.0, 0.0)) -> None:
-        """Put a point mass [kg] at ``offset`` [m] from the ee frame, in place (as
-        :meth:`twmm_wbc.robot.planar.PlanarRobot.set_payload`); ``mass = 0`` removes it. Both models
-        see it."""
+        """Put a point mass [kg] at ``offset`` [m] from the ee frame, in place; ``mass = 0``
+        removes it. Both of its models (``model``, ``ff_model``) see it."""
         point = self.payload_point(offset)
         m = self.model
         j = m.frames[self.ee_frame].parentJoint
@@ -359,8 +358,9 @@ class Robot:
         self.arm_mass = arm0 + float(mass) if j in self.arm_ids else arm0
 
 
-def spatial_robot_of(robot: PlanarRobot) -> Robot:
-    """The 3D model of a :class:`~twmm_wbc.robot.planar.PlanarRobot`: the same URDF text, with the
+def spatial_robot_of(robot) -> Robot:
+    """The 3D model of a planar model (the sagittal plant's,
+    :class:`~twmm_wbc.sim.plant.sagittal_model.PlanarRobot`): the same URDF text, with the
     planar model's link inertias as they are now (each joint's by name: a payload added by
     ``with_payload``, a model changed in place) and the payload it carries by ``set_payload``
     (``payload_mass`` at ``payload_offset``, still removable on the 3D model)."""

@@ -1,14 +1,15 @@
 """The sagittal view of a 3D robot: the paper's planar quantities, read off the 3D model.
 
 A :class:`SagittalView` (``Robot.sagittal``) gives a
-:class:`~twmm_wbc.robot.robot.Robot` the planar :class:`~twmm_wbc.robot.planar.PlanarRobot`'s
+:class:`~twmm_wbc.robot.robot.Robot` the paper's planar
 coordinates and queries: the reduced coordinates ``qr = [theta_w, q0, q1..qn]``,
 ``vr = [dtheta_w, dq0, dq1..dqn]`` (theta_w the mean of the two wheel angles, ``v = R
 dtheta_w``), the reduced M and h over (theta_w, q0, arm), the gravity and its Jacobian, the
 arm CoG (x, z) with its Jacobian over (q0, arm), the VDIP and the static equilibria. Everything
 is in the vehicle frame, so the view at any heading psi gives the same numbers; on the paper's
-robot they are the planar robot's (tests/test_sagittal.py). The parts that work on the planar
-model (the balancers, the pitch models, the joint hold) are built from it for a 3D robot.
+robot they are the sagittal plant's planar model's (tests/test_sagittal.py). The parts that
+work in the planar coordinates (the balancers, the pitch models, the joint hold, a plugin's
+planar-only arm task) are built from it.
 """
 
 from __future__ import annotations

@@ -190,8 +190,8 @@ class SagittalCoG:
 
 class SagittalTerms:
     """A tick's terms on the sagittal view (``Terms.sagittal``): what the balancers, the pitch
-    models and a task on the sagittal view read, with the planar
-    :class:`~twmm_wbc.robot.planar.RobotTerms`' names.
+    models and a task on the sagittal view read, with the planar model's
+    :class:`~twmm_wbc.sim.plant.sagittal_model.RobotTerms`' names.
 
     Its ``cog`` arrays, ``qr`` and ``vr`` are kept arrays of the :class:`Terms` that owns it
     (its ``sag_*`` entries: in a compiled controller, views of its buffer); the controller

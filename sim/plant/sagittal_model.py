@@ -1,16 +1,16 @@
 # Long file: one class, PlanarRobot, whose methods are the model's queries (each a few lines).
-"""The planar robot: the (x, pitch)-root Pinocchio model of a robot whose arm moves in its
-sagittal plane, and the quantities the sagittal plant, the planar compiled paths and the planar
-estimators need.
+"""The sagittal plant's model: the (x, pitch)-root Pinocchio model of a robot whose arm moves in
+its sagittal plane (:class:`PlanarRobot`), and :func:`sagittal_model`, a
+:class:`~twmm_wbc.robot.robot.Robot`'s.
 
-A :class:`PlanarRobot` is a :class:`~twmm_wbc.robot.robot.Robot`'s ``robot.planar``
-(``load_robot().planar``), or :meth:`PlanarRobot.from_urdf` / :meth:`PlanarRobot.from_params`:
-it reads and checks a URDF (:mod:`twmm_wbc.robot.description`), assembles its Pinocchio model on the
-floating-pitch root (:mod:`twmm_wbc.robot.planar_assembly`) and sets up the reduced coordinates
-``qr = [theta_w, q0, q1..qn]`` (eq. 1, :mod:`twmm_wbc.robot.planar_chart`). It then gives the
-reduced dynamics, the arm CoG (:mod:`twmm_wbc.robot.cog`), the VDIP, a payload, the static
-equilibrium and a parameter table. The names of those modules that other code uses are importable
-from here as well.
+A :class:`PlanarRobot` is ``sagittal_model(robot)`` (``sagittal_model(load_robot())``), or
+:meth:`PlanarRobot.from_urdf` / :meth:`PlanarRobot.from_params`: it reads and checks a URDF
+(:mod:`twmm_wbc.robot.description`), assembles its Pinocchio model on the floating-pitch root and
+sets up the reduced coordinates ``qr = [theta_w, q0, q1..qn]`` (eq. 1,
+:mod:`twmm_wbc.sim.plant.sagittal_assembly`). It then gives the reduced dynamics, the arm CoG
+(:mod:`twmm_wbc.robot.cog`), the VDIP, a payload, the static equilibrium and a parameter table:
+the sagittal plant's model (:class:`~twmm_wbc.sim.plant.sagittal.Plant`) and the NumPy oracles'
+that the sagittal view (:class:`~twmm_wbc.robot.sagittal.SagittalView`) is tested against.
 """
 
 from __future__ import annotations
@@ -18,15 +18,16 @@ from __future__ import annotations
 import copy
 import math
 import warnings
+import weakref
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
-from ..errors import RobotDescriptionError
-from ..validation import as_vector
-from .cog import ArmCoG, _cog_kinematics
-from .description import (
+from twmm_wbc.errors import RobotDescriptionError
+from twmm_wbc.robot.cog import ArmCoG, _cog_kinematics
+from twmm_wbc.robot.description import (
     BODY_LINK,
     EE_FRAME,
     WHEEL_JOINTS,
@@ -35,18 +36,27 @@ from .description import (
     parse_urdf,
     read_urdf,
 )
-from .equilibrium import cog_equilibrium_pitch, cog_equilibrium_rates  # noqa: F401 (re-exported)
-from .planar_assembly import AXLE_FRAME, BASE_JOINT, PITCH_JOINT, assemble
-from .planar_chart import (
+from twmm_wbc.robot.equilibrium import cog_equilibrium_pitch, cog_equilibrium_rates  # noqa: F401
+from twmm_wbc.robot.reduction import _reduce_dynamics
+from twmm_wbc.robot.sagittal import _out_of_plane_joints
+from twmm_wbc.robot.state import State
+from twmm_wbc.robot.vdip import VDIPState, virtual_link
+from twmm_wbc.validation import as_vector
+
+from .sagittal_assembly import (
+    AXLE_FRAME,
+    BASE_JOINT,
+    PITCH_JOINT,
     Chart,
     UpperToSymmetric,
     _pin_configuration,
     _pin_configurations,
     _pin_state,
+    assemble,
 )
-from .reduction import _reduce_dynamics
-from .state import State
-from .vdip import VDIPState, virtual_link
+
+if TYPE_CHECKING:
+    from twmm_wbc.robot.robot import Robot
 
 __all__ = [
     "AXLE_FRAME",
@@ -60,6 +70,7 @@ __all__ = [
     "RobotTerms",
     "UpperToSymmetric",
     "default_urdf_path",
+    "sagittal_model",
 ]
 
 
@@ -167,8 +178,8 @@ class PlanarRobot:
     @classmethod
     def from_urdf(cls, urdf: str | Path | None = None) -> PlanarRobot:
         """The planar robot of a URDF (default: the shipped paper robot
-        ``twmm_wbc/robot/data/twmm.urdf``); ``load_robot(urdf).planar`` is the same model, reached
-        through the one robot.
+        ``twmm_wbc/robot/data/twmm.urdf``); ``sagittal_model(load_robot(urdf))`` is the same
+        model, reached through the one robot.
 
         Args:
             urdf: a URDF following the conventions of ``twmm_wbc/robot/data/README.md``: a path to
@@ -191,7 +202,7 @@ class PlanarRobot:
     def from_params(cls, params) -> PlanarRobot:
         """The planar robot of :class:`~twmm_wbc.robot.params.RobotParams` (no file needed): its
         ``urdf_path`` is None, its ``urdf_text`` is ``make_urdf(params)``."""
-        from .params import make_urdf
+        from twmm_wbc.robot.params import make_urdf
 
         facts = parse_urdf(make_urdf(params), f"make_urdf(RobotParams {params.name!r})")
         return cls(None, facts.text, facts.R, facts.tread, facts.link_coms)
@@ -553,3 +564,42 @@ class PlanarRobot:
         rows.append(("wheel torque limit", self.wheel_effort, "N m"))
         rows.append(("total mass", self.total_mass, "kg"))
         return [(name, float(value), unit) for name, value, unit in rows]
+
+
+#: each Robot's planar model, built once (a copy of the Robot is another key: its own model)
+_MODELS: weakref.WeakKeyDictionary[Robot, PlanarRobot] = weakref.WeakKeyDictionary()
+
+
+def sagittal_model(robot: Robot) -> PlanarRobot:
+    """The sagittal plant's model of ``robot``: its :class:`PlanarRobot`, built once per Robot
+    from the same URDF text, as described (a payload put on by the robot's ``set_payload`` or an
+    inertia changed later is not carried over: :class:`~twmm_wbc.sim.plant.sagittal.Plant`
+    puts the payload on its own copy; ``robot.copy()`` gets a model of its own).
+
+    Raises:
+        RobotDescriptionError: an arm joint turns out of the sagittal plane (named), or the
+            robot was built from a Pinocchio model (a mounted arm), not from a URDF.
+    """
+    model = _MODELS.get(robot)
+    if model is None:
+        model = _MODELS[robot] = _planar_model(robot)
+    return model
+
+
+def _planar_model(robot: Robot) -> PlanarRobot:
+    """:func:`sagittal_model`'s model, built from the robot's URDF text, or the reason it cannot
+    be (raised)."""
+    off = _out_of_plane_joints(robot)
+    if off:
+        raise RobotDescriptionError(
+            f"sagittal_model ({robot.name}): the planar model needs every arm joint revolute "
+            f"about the body's y axis (an arm in the sagittal plane); {', '.join(map(repr, off))} "
+            "turn(s) out of it: drive this robot in 3D (Controller(robot))"
+        )
+    if robot.urdf_text is None:
+        raise RobotDescriptionError(
+            f"sagittal_model ({robot.name}): the robot was built from a Pinocchio model "
+            "(mount_arm), not from a URDF, and the planar model is built from the URDF: load "
+            "it with load_robot(<URDF path>)"
+        )
+    return PlanarRobot(robot.urdf_path, robot.urdf_text, robot.R, robot.tread, robot.link_coms)
