@@ -147,7 +147,7 @@ def test_the_sagittal_model_is_built_once_and_a_copy_gets_its_own():
 def test_planar_refuses_an_arm_that_leaves_the_sagittal_plane():
     """The Z1's base yaw and wrist joints, a URDF's joint about x: each named."""
     with pytest.raises(RobotDescriptionError, match=r"sagittal_model \(z1\).*'joint1', 'joint5', "
-                       r"'joint6' turn\(s\) out of it"):  # fmt: skip
+                       r"'joint6' turn\(s\) out of the sagittal plane"):  # fmt: skip
         _ = sagittal_model(load_robot("z1"))
     text = make_urdf()
     at = text.index('name="joint1"')

@@ -38,7 +38,7 @@ from twmm_wbc.robot.description import (
 )
 from twmm_wbc.robot.equilibrium import cog_equilibrium_pitch, cog_equilibrium_rates  # noqa: F401
 from twmm_wbc.robot.reduction import _reduce_dynamics
-from twmm_wbc.robot.sagittal import _out_of_plane_joints
+from twmm_wbc.robot.sagittal import check_sagittal
 from twmm_wbc.robot.state import State
 from twmm_wbc.robot.vdip import VDIPState, virtual_link
 from twmm_wbc.validation import as_vector
@@ -589,13 +589,7 @@ def sagittal_model(robot: Robot) -> PlanarRobot:
 def _planar_model(robot: Robot) -> PlanarRobot:
     """:func:`sagittal_model`'s model, built from the robot's URDF text, or the reason it cannot
     be (raised)."""
-    off = _out_of_plane_joints(robot)
-    if off:
-        raise RobotDescriptionError(
-            f"sagittal_model ({robot.name}): the planar model needs every arm joint revolute "
-            f"about the body's y axis (an arm in the sagittal plane); {', '.join(map(repr, off))} "
-            "turn(s) out of it: drive this robot in 3D (Controller(robot))"
-        )
+    check_sagittal(robot, "sagittal_model")
     if robot.urdf_text is None:
         raise RobotDescriptionError(
             f"sagittal_model ({robot.name}): the robot was built from a Pinocchio model "

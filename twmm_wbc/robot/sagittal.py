@@ -248,9 +248,9 @@ class SagittalView:
         return accel if accel > 0.0 and math.isfinite(accel) else self.gravity
 
 
-def check_sagittal(robot: Robot) -> None:
+def check_sagittal(robot: Robot, what: str = "sagittal") -> None:
     """Raise unless ``robot`` can be driven through its sagittal view (every arm joint revolute
-    about the body's y axis).
+    about the body's y axis); ``what`` names the asker in the message.
 
     Raises:
         RobotDescriptionError: naming the joints that turn out of the sagittal plane.
@@ -258,7 +258,7 @@ def check_sagittal(robot: Robot) -> None:
     off = _out_of_plane_joints(robot)
     if off:
         raise RobotDescriptionError(
-            f"sagittal ({robot.name}): driving a robot through its sagittal view needs every "
+            f"{what} ({robot.name}): driving a robot through its sagittal view needs every "
             f"arm joint revolute about the body's y axis; {', '.join(map(repr, off))} turn(s) "
             "out of the sagittal plane: drive this robot in 3D (sagittal=False)"
         )
