@@ -1,19 +1,21 @@
 """The sagittal view of a 3D robot: the paper's planar quantities, read off the 3D model.
 
 A :class:`SagittalView` (``Robot.sagittal``) gives a
-:class:`~twmm_wbc.robot.robot.Robot` the planar :class:`~twmm_wbc.robot.planar.PlanarRobot`'s
+:class:`~twmm_wbc.robot.robot.Robot` the paper's planar
 coordinates and queries: the reduced coordinates ``qr = [theta_w, q0, q1..qn]``,
 ``vr = [dtheta_w, dq0, dq1..dqn]`` (theta_w the mean of the two wheel angles, ``v = R
 dtheta_w``), the reduced M and h over (theta_w, q0, arm), the gravity and its Jacobian, the
 arm CoG (x, z) with its Jacobian over (q0, arm), the VDIP and the static equilibria. Everything
 is in the vehicle frame, so the view at any heading psi gives the same numbers; on the paper's
-robot they are the planar robot's (tests/test_sagittal.py). The parts that work on the planar
-model (the balancers, the pitch models, the joint hold) are built from it for a 3D robot.
+robot they are the sagittal plant's planar model's (tests/test_sagittal.py). The parts that
+work in the planar coordinates (the balancers, the pitch models, the joint hold, a plugin's
+planar-only arm task) are built from it.
 """
 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -25,7 +27,10 @@ from .cog import ArmCoG
 from .equilibrium import cog_equilibrium_pitch
 from .vdip import VDIPState
 
-__all__ = ["SagittalView", "sagittal_dynamics"]
+if TYPE_CHECKING:
+    from .robot import Robot
+
+__all__ = ["SagittalView", "check_sagittal", "sagittal_dynamics"]
 
 
 @kernel
@@ -241,3 +246,41 @@ class SagittalView:
             z += self.arm_mass * float(self.arm_cog(at_eq, None).pos[1])
         accel = self.gravity * self.R * z / (M[0, 0] + M[0, 1])
         return accel if accel > 0.0 and math.isfinite(accel) else self.gravity
+
+
+def check_sagittal(robot: Robot, what: str = "sagittal") -> None:
+    """Raise unless ``robot`` can be driven through its sagittal view (every arm joint revolute
+    about the body's y axis); ``what`` names the asker in the message.
+
+    Raises:
+        RobotDescriptionError: naming the joints that turn out of the sagittal plane.
+    """
+    off = _out_of_plane_joints(robot)
+    if off:
+        raise RobotDescriptionError(
+            f"{what} ({robot.name}): driving a robot through its sagittal view needs every "
+            f"arm joint revolute about the body's y axis; {', '.join(map(repr, off))} turn(s) "
+            "out of the sagittal plane: drive this robot in 3D (sagittal=False)"
+        )
+
+
+def _out_of_plane_joints(robot: Robot) -> list[str]:
+    """The arm joints of ``robot`` that are not revolute about the body's +y axis at the zero
+    posture (the sagittal plane's rule)."""
+    m = robot.model
+    d = m.createData()
+    q = pin.neutral(m)
+    pin.forwardKinematics(m, d, q)
+    body = d.oMi[robot.pitch_id].rotation
+    out = []
+    for j in robot.arm_ids:
+        if m.joints[j].nv != 1:
+            out.append(m.names[j])
+            continue
+        iv = m.joints[j].idx_v
+        # the joint's motion subspace in its own frame: a revolute joint's axis is the angular part
+        motion = pin.computeJointJacobian(m, d, q, j)[:, iv]
+        axis = body.T @ d.oMi[j].rotation @ motion[3:]
+        if not (np.allclose(motion[:3], 0.0) and np.allclose(axis, (0.0, 1.0, 0.0))):
+            out.append(m.names[j])
+    return out
