@@ -27,12 +27,23 @@ except ImportError:  # pragma: no cover - numba is a dependency; this keeps a br
 ENABLED = _numba is not None and os.environ.get("TWMM_NO_JIT", "") in ("", "0")
 
 
-def kernel(func: Callable) -> Callable:
-    """Compile ``func`` in nopython mode (cached on disk), or return it unchanged."""
+def kernel(func: Callable | None = None, *, inline: bool = False) -> Callable:
+    """Compile ``func`` in nopython mode (cached on disk), or return it unchanged.
+
+    ``@kernel(inline=True)``: a kernel called from other kernels is inlined into them in
+    numba's IR (``inline="always"``), not called: the arrays it is handed are then not
+    reference-counted at each call, which is most of the cost of a call of a few-number kernel
+    with many array arguments. The arithmetic is the same operations in the same order (no
+    fast-math), so the results are the same to the last bit. Called from Python it is an
+    ordinary kernel.
+    """
+    if func is None:
+        return lambda f: kernel(f, inline=inline)
     if not ENABLED:
         func.py_func = func  # same attribute as a numba dispatcher
         return func
-    return _numba.njit(cache=True, nogil=True, boundscheck=False)(func)
+    options = {"inline": "always"} if inline else {}
+    return _numba.njit(cache=True, nogil=True, boundscheck=False, **options)(func)
 
 
 @contextlib.contextmanager

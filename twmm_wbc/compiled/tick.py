@@ -349,7 +349,7 @@ def screen_and_load(guard_buf, x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, 
     return bad
 
 
-@kernel
+@kernel(inline=True)
 def margin(F, lay, body_mass, arm_mass, total_mass):
     """The lateral margin (:func:`~twmm_wbc.control.lateral.lateral_update`) at the tick's
     terms in the buffer, with the masses of the body, the arm, the robot [kg]. Returns the yaw
@@ -362,7 +362,7 @@ def margin(F, lay, body_mass, arm_mass, total_mass):
                           _entry(F, lay, Slot.YAW_LOOP_STATE)[W_REF])  # fmt: skip
 
 
-@kernel
+@kernel(inline=True)
 def terms_and_margin(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_mass,
                      chain):  # fmt: skip
     """The model terms (:func:`~twmm_wbc.robot.terms.vehicle_terms` of Pinocchio's Mf, hf,
@@ -385,7 +385,7 @@ def terms_and_margin(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mas
     return margin(F, lay, body_mass, arm_mass, total_mass)
 
 
-@kernel
+@kernel(inline=True)
 def chain_terms(F, lay, com, Js):
     """:func:`terms_and_margin`'s model terms of a planar chain without the dynamics (what
     :func:`~twmm_wbc.robot.terms.vehicle_terms` does then): the arm CoG terms by
@@ -400,7 +400,7 @@ def chain_terms(F, lay, com, Js):
               _entry(F, lay, Slot.TERMS_COG_J).reshape((3, n1)))  # fmt: skip
 
 
-@kernel
+@kernel(inline=True)
 def task_step(F, lay, hold_cmd, lean_cmd):
     """The CoG task's command (with ``hold_cmd`` the held CoG, with ``lean_cmd`` the lateral
     margin's y) and tick (:func:`~twmm_wbc.control.cog_task.task_tick3`, into the task's solution)
@@ -444,7 +444,7 @@ def tail_head(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, tota
     return w_max, V, det
 
 
-@kernel
+@kernel(inline=True)
 def tail_rest(F, lay, qdd, arm_mass, velocity_mode, follow, q0_eq, dq0_eq, ddq0_eq, v_cmd, w_cmd,
               w_max, tau_arm):  # fmt: skip
     """The second part of :func:`spatial_tail`, from the arm's accelerations over (q0, arm)
@@ -593,7 +593,7 @@ def ee_tail(F, lay, Mf, hf, oM, com, vcom, acom, Js, body_mass, arm_mass, total_
     return ddqw, tau_r, tau_l, dw_ref, V, det, ok
 
 
-@kernel
+@kernel(inline=True)
 def task_and_rest(F, lay, w_max, arm_mass, hold_cmd, lean_cmd, velocity_mode, q0_eq, dq0_eq,
                   ddq0_eq, v_cmd, w_cmd, tau_arm):  # fmt: skip
     """The CoG task's tick after the terms and the margin's w limit w_max [rad/s]

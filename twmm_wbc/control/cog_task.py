@@ -28,6 +28,7 @@ task's solution turns away from it.
 from __future__ import annotations
 
 import math
+from operator import attrgetter
 
 import numpy as np
 
@@ -151,7 +152,7 @@ def wpi_solve_rows(J, w_inv, b, qn, project, out):
     return wpi_solve(J, w_inv, b, qn, project, out)
 
 
-@kernel
+@kernel(inline=True)
 def wpi_tick3(gains, k_post, use_posture, cmd, pos, vel, J, dJdq, q, dq, w_inv, knv, posture,
               S, work, qn, out, limits, w_nom):  # fmt: skip
     """One tick of the m-row task (m = 2 or 3) in one call: eq. 50 + workspace DOB, the
@@ -195,7 +196,7 @@ def select_rows(rows, pos, vel, J, dJdq, pos_out, vel_out, J_out, dJdq_out):
             J_out[i, k] = J[r, k]
 
 
-@kernel
+@kernel(inline=True)
 def task_tick3(rows, cpos, cvel, cJ, cdJdq, gains, k_post, use_posture, cmd, pos, vel, J, dJdq,
                q, dq, w_inv, knv, posture, S, work, qn, out, limits, w_nom):  # fmt: skip
     """:func:`select_rows` of the arm CoG terms (cpos, cvel, cJ, cdJdq: its 3 rows) into the
@@ -345,7 +346,10 @@ class SpatialCoGTask(KeptArrays, ArmTask):
         #: per row: (index, row, the names of its position, rate and acceleration fields)
         self._fields = tuple((i, int(r), tuple(f"{p}{_AXES[r]}_cog" for p in ("", "d", "dd")))
                              for i, r in enumerate(rows))  # fmt: skip
+        #: read_command's read of every row's fields in one C call (in _fields' order)
+        self._read_fields = attrgetter(*(n for _, _, names in self._fields for n in names))
         self._cmd_mv, self._cog3_mv = memoryview(self._cmd), memoryview(self.cog3)
+        self._hold_mv = memoryview(self.hold)
         #: the Command fields it reads
         self.command_fields = frozenset(f"{p}{_AXES[r]}_cog" for r in rows for p in ("", "d", "dd"))
 
@@ -353,6 +357,7 @@ class SpatialCoGTask(KeptArrays, ArmTask):
         self.x_ddot_ref = self._work[REF]
         #: read_command's writes into the packed command and the target (the arrays' memory)
         self._cmd_mv, self._cog3_mv = memoryview(self._cmd), memoryview(self.cog3)
+        self._hold_mv = memoryview(self.hold)  # (its items read as Python floats)
 
     @property
     def jacobian(self) -> np.ndarray:
@@ -399,12 +404,16 @@ class SpatialCoGTask(KeptArrays, ArmTask):
     def read_command(self, cmd) -> np.ndarray:
         """:meth:`set_command` of a command that sets a CoG field (:meth:`unset` is False):
         the rows' fields, each checked finite. Returns the (x, y, z) target [m]."""
+        try:  # (one C call for every field)
+            values = self._read_fields(cmd)
+        except AttributeError:  # a command without some of the fields: those are unset
+            values = tuple(getattr(cmd, n, None) for _, _, names in self._fields for n in names)
         buf, cog3 = self._cmd_mv, self._cog3_mv  # (a memoryview's item write is the cheaper)
-        m, hold = self.m, self.hold
+        m, hold = self.m, self._hold_mv
+        k = 0
         for i, r, names in self._fields:
-            x = getattr(cmd, names[0], None)
-            dx = getattr(cmd, names[1], None)
-            ddx = getattr(cmd, names[2], None)
+            x, dx, ddx = values[k], values[k + 1], values[k + 2]
+            k += 3
             if x is None and dx is None and ddx is None:  # the common case, no field to check
                 buf[i] = cog3[r] = hold[r]
                 buf[m + i] = buf[2 * m + i] = 0.0

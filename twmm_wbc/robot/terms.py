@@ -167,6 +167,10 @@ def vehicle_ee(c, R, oR, op, Jw, acc, cols, pos, rot, J, drift):
         drift[3 * b + 2] = acc[3 * b + 2]
 
 
+#: the tick's Pinocchio calls (bound once: looked up every tick otherwise)
+_subtree_jacobian = pin.jacobianSubtreeCenterOfMass
+_center_of_mass = pin.centerOfMass
+
 #: the end effector's Pinocchio calls and frame (bound once: looked up every tick otherwise)
 _frame_placement = pin.updateFramePlacement
 _frame_jacobian = pin.getFrameJacobian
@@ -324,11 +328,20 @@ class Terms(KeptArrays):
             Mf, hf = self._M0, self._h0
         # the Jacobian first: it leaves the subtree CoMs in the world frame, which
         # centerOfMass then puts back in each joint's frame, with their rates
-        Js = pin.jacobianSubtreeCenterOfMass(m, d, q, self._j1)
+        Js = _subtree_jacobian(m, d, q, self._j1)
         if self.planar_chain and not ee:
             return Mf, hf, self._M0, Js  # (the placement is not read)
-        pin.centerOfMass(m, d, q, self._vrel, self._a0, True)
+        _center_of_mass(m, d, q, self._vrel, self._a0, True)
         return Mf, hf, self._oMj.homogeneous, Js
+
+    def chain_jacobian(self) -> np.ndarray:
+        """:meth:`pinocchio_terms` of a :attr:`planar_chain` tick that reads no dynamics and
+        no end-effector terms, after :func:`pin_inputs` into ``_q``: the arm's subtree CoM
+        Jacobian ``Js`` alone (its CoM, in the world frame, is :attr:`com_terms`' first)."""
+        d = self.robot.data
+        if d is not self._data:
+            self._bind(d)
+        return _subtree_jacobian(self._model, d, self._q, self._j1)
 
     @property
     def com_terms(self) -> tuple:
