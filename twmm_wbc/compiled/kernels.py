@@ -39,7 +39,7 @@ def load_planar(c, nu, R, qr, vr, q):
     return ok
 
 
-@kernel
+@kernel(inline=True)
 def load_measurement(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, R, c, nu, qr,
                      vr, q):  # fmt: skip
     """The chart c and rates nu of a measurement's fields, then :func:`load_planar` (the

@@ -308,7 +308,7 @@ def _entry(F, lay, k):
     return F[lay[2 * k] : lay[2 * k + 1]]
 
 
-@kernel
+@kernel(inline=True)
 def load_inputs(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_arm, F, lay):
     """:func:`~twmm_wbc.compiled.kernels.load_measurement`, then (if the values are finite)
     Pinocchio's inputs of the chart and rates (:func:`~twmm_wbc.robot.terms.pin_inputs`),

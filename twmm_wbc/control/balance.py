@@ -56,7 +56,7 @@ def sat(x):
     return -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
 
 
-@kernel
+@kernel(inline=True)
 def backstepping_law(gains, dt, state, q0, dq0, ref, model):
     """Wheel angular acceleration reference [rad/s^2] (eq. 14-36 with sat of eq. 44).
 

@@ -115,7 +115,7 @@ def planar_manipulability_gradient(J, grad):
     return V
 
 
-@kernel
+@kernel(inline=True)
 def null_space_reference(J, knp, knv, dq, qn):
     """q_ddot_null of eq. 51 over (q0, arm) into ``qn``, ascending V: the pitch gets none,
     arm joint k gets ``knp dV/dq_k - knv_k dq_k``. Returns V."""
@@ -163,7 +163,7 @@ KP, KV, KNP, DRIFT, PROJECT = range(5)
 REF, XDD, RHS = range(3)
 
 
-@kernel
+@kernel(inline=True)
 def workspace_command(gains, cmd, pos, vel, S, work):
     """x_ddot_ref of eq. 50 into ``work[REF]``, and ``work[XDD] = x_ddot_ref + d_hat`` with the
     workspace DOB (state ``S``, unit nominal mass) updated with the CoG velocity.
@@ -192,7 +192,7 @@ def check_solvable(det: float) -> None:
         raise np.linalg.LinAlgError(f"CoG task: J W^-1 J^T is singular (det = {det:.3g})")
 
 
-@kernel
+@kernel(inline=True)
 def achieved_task(J, qdd, dJdq, drift, out):
     """The CoG acceleration a solution commands, J qdd (+ J_dot q_dot) [m/s^2]."""
     for i in range(J.shape[0]):

@@ -143,7 +143,7 @@ def lock_at_limits(limits, q, out, w_inv, qn):
     return locked
 
 
-@kernel
+@kernel(inline=True)
 def wpi_solve_rows(J, w_inv, b, qn, project, out):
     """:func:`wpi_solve3` for 3 rows, :func:`~twmm_wbc.control.cog_kernels.wpi_solve` for 2.
     Returns det(A)."""

@@ -127,7 +127,7 @@ def screen(buf, qr, vr, q, dq, x, theta_w, q0, dx, dq0, R):
     return screen_sample(buf, q0, dq0, (x, theta_w), (dx,), q, dq)
 
 
-@kernel
+@kernel(inline=True)
 def screen3d(buf, x, y, psi, q0, theta_r, theta_l, q, v, dpsi, dq0, dq):
     """:func:`screen_sample` of a 3D sample (scalars: a call with tuples costs more)."""
     return screen_sample(buf, q0, dq0, (x, y, psi, theta_r, theta_l), (v, dpsi), q, dq)

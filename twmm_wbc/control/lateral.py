@@ -95,7 +95,7 @@ def lateral_tick(R, grav, W, body_mass, cx, cz, arm_mass, m, q0, y_arm, z_arm, v
     return ratio, y_lean, dy, ddy, w_max
 
 
-@kernel
+@kernel(inline=True)
 def lateral_update(p, st, body_mass, arm_mass, total_mass, q0, y_arm, z_arm, v, w_ref):
     """:func:`lateral_tick` on the margin's parameters ``p`` and state ``st`` (in place), at
     the masses [kg], pitch q0 [rad], arm CoG (y, z) [m], speed v [m/s] and yaw rate

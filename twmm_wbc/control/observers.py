@@ -45,7 +45,7 @@ def dob_command(S, v, a_ref, out):
         out[i] = S[NOMINAL, i] * a_ref[i] + S[D_HAT, i]
 
 
-@kernel
+@kernel(inline=True)
 def wheel_torques(R, tread, dv, dw, dth_r, dth_l, limit, S, feedback):
     """The wheel DOB of eq. 5-6 in one call: channel references and rates, the two DOBs
     (state ``S``, channels common and differential), the split into per-wheel torques clipped
@@ -150,7 +150,7 @@ class DisturbanceObserver(KeptArrays):
         self._tau_prev[:] = self._vec("tau", tau)
 
 
-@kernel
+@kernel(inline=True)
 def joint_torques(S, dq, ddq_arm, tau_ff, effort, out):
     """Joint-space DOB torque (eq. 45, state ``S``) plus a feed-forward, clipped at the effort
     limits: ``out = clip(Mn ddq_arm + d_hat + tau_ff)``; the DOB is told ``out - tau_ff``."""

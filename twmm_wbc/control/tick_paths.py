@@ -113,7 +113,12 @@ class TickPaths:
         effector's task (``ee_step``), the QP's limits, then ``tail_rest`` on the
         accelerations."""
         r, terms, task, buf = self.robot, self._terms, self._task, self._buf
-        Mf, hf, oM, Js = terms.pinocchio_terms(c, nu, self._need_dynamics, False, with_ee)
+        # (the chain tail reads Pinocchio's subtree CoM Jacobian alone)
+        chain_only = self._chain_tail and not with_ee and not self._qp and task is not None
+        if chain_only:
+            Js = terms.chain_jacobian()
+        else:
+            Mf, hf, oM, Js = terms.pinocchio_terms(c, nu, self._need_dynamics, False, with_ee)
         chain = terms.planar_chain and not with_ee
         if task is None:
             return self._compiled_hold_step(cmd, w_cmd, Mf, hf, oM, Js, chain)
@@ -166,7 +171,7 @@ class TickPaths:
                 check_solvable(det)
             ee.ok = ok
         else:
-            if self._chain_tail:  # a planar chain without the dynamics: com and Js alone
+            if chain_only:  # a planar chain without the dynamics: com and Js alone
                 ddqw, tau_r, tau_l, dw, V, det = chain_tail(
                     f, lay, com[0], Js, *masses, hold_cmd, lean_cmd, velocity_mode, q0_eq,
                     dq0_eq, ddq0_eq, v_cmd, w_cmd, tau_arm)  # fmt: skip

@@ -71,7 +71,7 @@ def yaw_tick(k_w, k_psi, k_i, max_yaw_accel, dt, w_ref, psi_ref, integral, psi, 
     return w_ref, psi_ref, dw_model, integral, out
 
 
-@kernel
+@kernel(inline=True)
 def yaw_update(g, st, psi, dpsi, w_cmd, w_max):
     """:func:`yaw_tick` with the gains and sample time ``g`` = (k_w, k_psi, k_i,
     max_yaw_accel, dt) on the state ``st`` (in place). Returns the yaw acceleration

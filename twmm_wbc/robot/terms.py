@@ -37,7 +37,7 @@ def relative_rates(nu, iv_pitch, iv_arm, out):
         out[iv_arm[k]] = nu[3 + k]
 
 
-@kernel
+@kernel(inline=True)
 def pin_inputs(T, S, lin, rot, y, c, nu, iv_pitch, iv_arm, dynamics, q, v, vrel):
     """Pinocchio's q of the chart ``c``, its velocity v = S nu (with ``dynamics``) and the
     velocity ``vrel`` relative to the vehicle (:func:`relative_rates`), in one call."""
@@ -98,7 +98,7 @@ def vehicle_jacobian(c, Js, cols, J):
         J[2, k] = Js[2, j]
 
 
-@kernel
+@kernel(inline=True)
 def chain_cog(c, R, com, Js, cols, nu, pos, vel, drift, J):
     """The arm CoG in the vehicle frame of a planar chain (the pitch and every arm joint
     revolute about the vehicle's y, in series: :func:`planar_chain`) from the subtree CoM in
@@ -115,7 +115,7 @@ def chain_cog(c, R, com, Js, cols, nu, pos, vel, drift, J):
     drift[1] = 0.0
 
 
-@kernel
+@kernel(inline=True)
 def vehicle_terms(c, R, Mf, hf, s_idx, s_val, dynamics, chain, nu, oM, com, vcom, acom, Js, cols,
                   M, h, pos, vel, drift, J):  # fmt: skip
     """One call for the tick's terms after Pinocchio's: the reduced dynamics (with

@@ -66,7 +66,7 @@ def vdip_beta(R, l0, q0):
     return R * math.cos(q0) / l0
 
 
-@kernel
+@kernel(inline=True)
 def vdip_pitch_model(params, m_d, q0, pos, J, dq, ddq_arm, J_qd, out):
     """(gamma, beta, eta) of eq. 33-35 into ``out``, the controller's hot path.
 
