@@ -28,7 +28,6 @@ task's solution turns away from it.
 from __future__ import annotations
 
 import math
-from operator import attrgetter
 
 import numpy as np
 
@@ -67,7 +66,7 @@ AT_LIMIT = 1e-4
 SpatialCoGGains = CoGGains
 
 
-@kernel
+@kernel(inline=True)
 def wpi_solve3(J, w_inv, b, qn, project, out):
     """The 3-row eq. 46-47: out = J+ (b - J qn) + qn (or J+ b + qn), the 3 x 3
     A = J W^-1 J^T inverted by its adjugate. Returns det(A); for a singular A (det not above
@@ -117,7 +116,7 @@ def wpi_solve3(J, w_inv, b, qn, project, out):
     return det
 
 
-@kernel
+@kernel(inline=True)
 def posture_reference(k_post, knv, posture, q, dq, qn):
     """The posture null-space term over (q0, arm) into ``qn``: none for the pitch, arm joint
     k gets ``k_post (posture_k - q_k) - knv_k dq_k`` [rad/s^2]."""
@@ -126,7 +125,7 @@ def posture_reference(k_post, knv, posture, q, dq, qn):
         qn[k] = k_post * (posture[k - 1] - q[k]) - knv[k - 1] * dq[k]
 
 
-@kernel
+@kernel(inline=True)
 def lock_at_limits(limits, q, out, w_inv, qn):
     """Lock the joints the solution ``out`` drives further into a joint limit they are at
     (within :data:`AT_LIMIT`): their weight in ``w_inv`` and null-space term in ``qn`` set to
@@ -184,7 +183,7 @@ def wpi_tick3(gains, k_post, use_posture, cmd, pos, vel, J, dJdq, q, dq, w_inv, 
     return V, det
 
 
-@kernel
+@kernel(inline=True)
 def select_rows(rows, pos, vel, J, dJdq, pos_out, vel_out, J_out, dJdq_out):
     """Copy the task's rows of the arm CoG terms into contiguous buffers."""
     for i in range(rows.shape[0]):
@@ -206,7 +205,7 @@ def task_tick3(rows, cpos, cvel, cJ, cdJdq, gains, k_post, use_posture, cmd, pos
                      posture, S, work, qn, out, limits, w_nom)  # fmt: skip
 
 
-@kernel
+@kernel(inline=True)
 def hold_rows(rows, hold, cmd, cog3):
     """The packed command ``cmd`` (positions, rates, accelerations of the rows) and the
     (x, y, z) target ``cog3`` [m] of a command with no CoG field set: the held CoG ``hold``,
@@ -220,7 +219,7 @@ def hold_rows(rows, hold, cmd, cog3):
         cmd[2 * m + i] = 0.0
 
 
-@kernel
+@kernel(inline=True)
 def lateral_command(cmd, cog3, m, y, dy, ddy):
     """Override the y row (index 1) of the packed command of ``m`` rows and of ``cog3`` with
     y [m], its rate [m/s] and acceleration [m/s^2]."""
@@ -346,10 +345,7 @@ class SpatialCoGTask(KeptArrays, ArmTask):
         #: per row: (index, row, the names of its position, rate and acceleration fields)
         self._fields = tuple((i, int(r), tuple(f"{p}{_AXES[r]}_cog" for p in ("", "d", "dd")))
                              for i, r in enumerate(rows))  # fmt: skip
-        #: read_command's read of every row's fields in one C call (in _fields' order)
-        self._read_fields = attrgetter(*(n for _, _, names in self._fields for n in names))
         self._cmd_mv, self._cog3_mv = memoryview(self._cmd), memoryview(self.cog3)
-        self._hold_mv = memoryview(self.hold)
         #: the Command fields it reads
         self.command_fields = frozenset(f"{p}{_AXES[r]}_cog" for r in rows for p in ("", "d", "dd"))
 
@@ -357,7 +353,6 @@ class SpatialCoGTask(KeptArrays, ArmTask):
         self.x_ddot_ref = self._work[REF]
         #: read_command's writes into the packed command and the target (the arrays' memory)
         self._cmd_mv, self._cog3_mv = memoryview(self._cmd), memoryview(self.cog3)
-        self._hold_mv = memoryview(self.hold)  # (its items read as Python floats)
 
     @property
     def jacobian(self) -> np.ndarray:
@@ -404,16 +399,12 @@ class SpatialCoGTask(KeptArrays, ArmTask):
     def read_command(self, cmd) -> np.ndarray:
         """:meth:`set_command` of a command that sets a CoG field (:meth:`unset` is False):
         the rows' fields, each checked finite. Returns the (x, y, z) target [m]."""
-        try:  # (one C call for every field)
-            values = self._read_fields(cmd)
-        except AttributeError:  # a command without some of the fields: those are unset
-            values = tuple(getattr(cmd, n, None) for _, _, names in self._fields for n in names)
         buf, cog3 = self._cmd_mv, self._cog3_mv  # (a memoryview's item write is the cheaper)
-        m, hold = self.m, self._hold_mv
-        k = 0
+        m, hold = self.m, self.hold
         for i, r, names in self._fields:
-            x, dx, ddx = values[k], values[k + 1], values[k + 2]
-            k += 3
+            x = getattr(cmd, names[0], None)
+            dx = getattr(cmd, names[1], None)
+            ddx = getattr(cmd, names[2], None)
             if x is None and dx is None and ddx is None:  # the common case, no field to check
                 buf[i] = cog3[r] = hold[r]
                 buf[m + i] = buf[2 * m + i] = 0.0
