@@ -120,14 +120,14 @@ def test_inline_kernels_are_inlined_and_callable():
     """kernel(inline=True): inlined into the kernels that call it (numba's inline="always"),
     an ordinary kernel from Python; a plain kernel is not inlined."""
     from twmm_wbc.compiled.tick import chain_tail, tail_rest
-    from twmm_wbc.control.observers import dob_command, wheel_torques
+    from twmm_wbc.control.observers import dob_update, wheel_torques
 
     if not jit.ENABLED:
         return
     assert tail_rest.targetoptions.get("inline") == "always"
     assert wheel_torques.targetoptions.get("inline") == "always"
     assert chain_tail.targetoptions.get("inline", "never") == "never"
-    assert dob_command.targetoptions.get("inline", "never") == "never"
+    assert dob_update.targetoptions.get("inline", "never") == "never"
     S = np.linspace(0.1, 1.6, 16).reshape(8, 2)  # (a started DOB: S[STARTED] != 0)
     S1, S2 = S.copy(), S.copy()
     args = (0.1, 0.4, 1.0, 0.3, 2.0, 1.5, 5.0)

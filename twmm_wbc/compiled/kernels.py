@@ -18,7 +18,7 @@ from .jit import kernel
 XZ = np.array([0, 2], dtype=np.int64)
 
 
-@kernel(inline=True)
+@kernel
 def load_planar(c, nu, R, qr, vr, q):
     """The sagittal (planar) reduced state (theta_w, q0, arm) and rates, and the task's
     angles (q0, arm), from the chart and rates; False if any value is not finite."""
@@ -59,7 +59,7 @@ def load_measurement(x, y, psi, q0, theta_r, theta_l, q_arm, v, dpsi, dq0, dq_ar
     return load_planar(c, nu, R, qr, vr, q)
 
 
-@kernel(inline=True)
+@kernel
 def id_feedforward(M, h, dv, dw, ddq0, ddq_arm, nominal, ddnu, out):
     """The arm rows of the 3D inverse dynamics at the predicted accelerations
     ddnu = (dv, dw, ddq0, ddq_arm), less the joint DOB's nominal part: the feed-forward the
@@ -77,7 +77,7 @@ def id_feedforward(M, h, dv, dw, ddq0, ddq_arm, nominal, ddnu, out):
         out[i] = acc
 
 
-@kernel(inline=True)
+@kernel
 def slow_coordinates(R, L, s0, c, nu, lean, dlean):
     """The velocity loop's path length and speed [m, m/s] (see the 3D controller's
     ``_slow``) from the chart ``c``, rates ``nu``, the lever L [m], the path length at reset

@@ -76,7 +76,7 @@ class CoGGains:
         one_of("rows", self.rows, ROW_CHOICES)
 
 
-@kernel(inline=True)
+@kernel
 def planar_manipulability_gradient(J, grad):
     """V (eq. 54) and dV/dq into ``grad`` for the planar chain, whose CoG Hessian is
     H[j, k] = E J[:, max(j, k)] (see :attr:`twmm_wbc.robot.cog.ArmCoG.H`), in O(n).
@@ -126,7 +126,7 @@ def null_space_reference(J, knp, knv, dq, qn):
     return V
 
 
-@kernel(inline=True)
+@kernel
 def wpi_solve(J, w_inv, b, qn, project, out):
     """out = J+ (b - J qn) + qn (eq. 46), or J+ b + qn without the projection, with the
     weighted pseudo-inverse J+ = W^-1 J^T (J W^-1 J^T)^-1 of eq. 47 in closed form.
@@ -179,7 +179,7 @@ def workspace_command(gains, cmd, pos, vel, S, work):
         work[XDD, i] = work[REF, i] + S[D_HAT, i]
 
 
-@kernel(inline=True)
+@kernel
 def task_rhs(xdd, dJdq, drift, b):
     """b = x_ddot - J_dot q_dot (eq. 46), or x_ddot without the drift term (eq. 49)."""
     for i in range(b.shape[0]):

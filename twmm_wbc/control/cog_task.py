@@ -66,7 +66,7 @@ AT_LIMIT = 1e-4
 SpatialCoGGains = CoGGains
 
 
-@kernel(inline=True)
+@kernel
 def wpi_solve3(J, w_inv, b, qn, project, out):
     """The 3-row eq. 46-47: out = J+ (b - J qn) + qn (or J+ b + qn), the 3 x 3
     A = J W^-1 J^T inverted by its adjugate. Returns det(A); for a singular A (det not above
@@ -116,7 +116,7 @@ def wpi_solve3(J, w_inv, b, qn, project, out):
     return det
 
 
-@kernel(inline=True)
+@kernel
 def posture_reference(k_post, knv, posture, q, dq, qn):
     """The posture null-space term over (q0, arm) into ``qn``: none for the pitch, arm joint
     k gets ``k_post (posture_k - q_k) - knv_k dq_k`` [rad/s^2]."""
@@ -125,7 +125,7 @@ def posture_reference(k_post, knv, posture, q, dq, qn):
         qn[k] = k_post * (posture[k - 1] - q[k]) - knv[k - 1] * dq[k]
 
 
-@kernel(inline=True)
+@kernel
 def lock_at_limits(limits, q, out, w_inv, qn):
     """Lock the joints the solution ``out`` drives further into a joint limit they are at
     (within :data:`AT_LIMIT`): their weight in ``w_inv`` and null-space term in ``qn`` set to
@@ -183,7 +183,7 @@ def wpi_tick3(gains, k_post, use_posture, cmd, pos, vel, J, dJdq, q, dq, w_inv, 
     return V, det
 
 
-@kernel(inline=True)
+@kernel
 def select_rows(rows, pos, vel, J, dJdq, pos_out, vel_out, J_out, dJdq_out):
     """Copy the task's rows of the arm CoG terms into contiguous buffers."""
     for i in range(rows.shape[0]):
@@ -205,7 +205,7 @@ def task_tick3(rows, cpos, cvel, cJ, cdJdq, gains, k_post, use_posture, cmd, pos
                      posture, S, work, qn, out, limits, w_nom)  # fmt: skip
 
 
-@kernel(inline=True)
+@kernel
 def hold_rows(rows, hold, cmd, cog3):
     """The packed command ``cmd`` (positions, rates, accelerations of the rows) and the
     (x, y, z) target ``cog3`` [m] of a command with no CoG field set: the held CoG ``hold``,
@@ -219,7 +219,7 @@ def hold_rows(rows, hold, cmd, cog3):
         cmd[2 * m + i] = 0.0
 
 
-@kernel(inline=True)
+@kernel
 def lateral_command(cmd, cog3, m, y, dy, ddy):
     """Override the y row (index 1) of the packed command of ``m`` rows and of ``cog3`` with
     y [m], its rate [m/s] and acceleration [m/s^2]."""

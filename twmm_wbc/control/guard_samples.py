@@ -23,7 +23,7 @@ from ..robot.state import State
 N_LIMITS = 8
 
 
-@kernel(inline=True)
+@kernel
 def screen_sample(buf, q0, dq0, pos, rates, q, dq):
     """Screen one sample; return the bits of what must be rejected (0: all accepted, and the
     last accepted state takes the sample).

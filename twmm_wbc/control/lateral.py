@@ -60,7 +60,7 @@ class LateralGains:
         non_negative("y_range", self.y_range)
 
 
-@kernel(inline=True)
+@kernel
 def com_height(R, body_mass, cx, cz, arm_mass, total_mass, q0, y_arm, z_arm):
     """The total CoM's height above the ground [m] and lateral offset [m] from the body's
     CoM (cx, cz) in its frame at pitch q0 [rad] and the arm CoG's (y, z) [m]."""
@@ -69,7 +69,7 @@ def com_height(R, body_mass, cx, cz, arm_mass, total_mass, q0, y_arm, z_arm):
     return H, arm_mass * y_arm / total_mass
 
 
-@kernel(inline=True)
+@kernel
 def lateral_tick(R, grav, W, body_mass, cx, cz, arm_mass, m, q0, y_arm, z_arm, v, w_ref,
                  can_lean, y_range, omega, dt, min_ratio, limit_w, y_lean, dy, w_max):  # fmt: skip
     """One tick of the margin (module docstring) from the lean filter's state (y_lean [m],

@@ -23,7 +23,7 @@ from ..validation import as_vector, positive, positive_vector
 ALPHA, BETA, GAIN, NOMINAL, D_HAT, TAU_PREV, V_LAST, STARTED = range(8)
 
 
-@kernel(inline=True)
+@kernel
 def dob_update(S, v):
     """One observer update of the state ``S`` in place (eq. 45, exact ZOH low-pass on the
     backward difference): ``d_k = alpha d_{k-1} + beta tau_{k-1} - gain (v_k - v_{k-1})``,

@@ -215,7 +215,7 @@ def velocity_tick(g, dt, gravity, q0_eq, ff_eq, st, x, dx, v_cmd, out):
     lean_filter(omega_f, dt, st, target, out)
 
 
-@kernel(inline=True)
+@kernel
 def velocity_reference(g, dt, gravity, q0_eq, dq0_eq, ddq0_eq, st, x, dx, v_cmd, out):
     """:func:`velocity_tick` about the equilibrium pitch q0_eq [rad] moving at dq0_eq
     [rad/s] with ddq0_eq [rad/s^2] (its lag-free feed-forward, module docstring)."""
@@ -223,7 +223,7 @@ def velocity_reference(g, dt, gravity, q0_eq, dq0_eq, ddq0_eq, st, x, dx, v_cmd,
     velocity_tick(g, dt, gravity, q0_eq, ff, st, x, dx, v_cmd, out)
 
 
-@kernel(inline=True)
+@kernel
 def follow_equilibrium(omega_f, dt, st, q0_eq, dq0_eq, ddq0_eq, plan, out):
     """One tick of what the pitch reference does with the equilibrium and the speed
     reference's lean alone (no feedback): the lean filter on its own state ``st`` driven by

@@ -53,7 +53,7 @@ def wrap_angle(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-@kernel(inline=True)
+@kernel
 def yaw_tick(k_w, k_psi, k_i, max_yaw_accel, dt, w_ref, psi_ref, integral, psi, dpsi, w_cmd,
              w_max):  # fmt: skip
     """One tick of the heading loop (module docstring) from its state (w_ref [rad/s],

@@ -129,7 +129,7 @@ def _vector(name: str, value, size: int) -> np.ndarray:
     return value
 
 
-@kernel(inline=True)
+@kernel
 def pin_configuration(T, c, lin, rot, y, q):
     """Pinocchio's q of the chart c: y = T c, the planar root's (x, y, cos psi, sin psi), then
     each other joint's angle (or its cos, sin)."""

@@ -65,7 +65,7 @@ class ArmCoG:
                       self.mass)  # fmt: skip
 
 
-@kernel(inline=True)
+@kernel
 def chain_rates(J, x, z, w):
     """The velocity and drift rows x, z of a planar chain's CoG (every joint about +y, in
     series) from its Jacobian ``J`` (rows ``x`` and ``z`` of it: the x and z ones, a column

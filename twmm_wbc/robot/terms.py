@@ -27,7 +27,7 @@ from .reduction import _apply, _reduce_dynamics
 from .robot import Robot, SpatialCoG
 
 
-@kernel(inline=True)
+@kernel
 def relative_rates(nu, iv_pitch, iv_arm, out):
     """Pinocchio's velocity with only (dq0, dq_arm): the motion relative to the vehicle."""
     for i in range(out.shape[0]):
@@ -47,7 +47,7 @@ def pin_inputs(T, S, lin, rot, y, c, nu, iv_pitch, iv_arm, dynamics, q, v, vrel)
     relative_rates(nu, iv_pitch, iv_arm, vrel)
 
 
-@kernel(inline=True)
+@kernel
 def vehicle_cog(c, R, oM, com, vcom, acom, pos, vel, drift):
     """The arm CoG's position, velocity and drift in the vehicle frame from the subtree's (in
     its joint's frame, at the placement oM in the world: a 4 x 4 homogeneous matrix, rotation
@@ -72,7 +72,7 @@ def vehicle_cog(c, R, oM, com, vcom, acom, pos, vel, drift):
         out[2] = u2
 
 
-@kernel(inline=True)
+@kernel
 def vehicle_point(c, R, p, pos):
     """A world point ``p`` [m] in the vehicle frame (origin on the floor under the axle,
     x along the heading ``c[2]``) into ``pos``; returns (cos, sin) of the heading."""
@@ -86,7 +86,7 @@ def vehicle_point(c, R, p, pos):
     return cp, sp
 
 
-@kernel(inline=True)
+@kernel
 def vehicle_jacobian(c, Js, cols, J):
     """The subtree CoM Jacobian's columns ``cols`` (world axes) in the vehicle frame's."""
     cp = math.cos(c[2])

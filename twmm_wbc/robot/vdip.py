@@ -16,7 +16,7 @@ import numpy as np
 from ..compiled.jit import kernel
 
 
-@kernel(inline=True)
+@kernel
 def virtual_link(l0, q0, pos, J, dq, J_qd):
     """The virtual link from arm joint 1 to the arm CoG (eq. 9-11, errata: absolute angle).
 
