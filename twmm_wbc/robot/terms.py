@@ -167,9 +167,8 @@ def vehicle_ee(c, R, oR, op, Jw, acc, cols, pos, rot, J, drift):
         drift[3 * b + 2] = acc[3 * b + 2]
 
 
-#: the tick's Pinocchio calls (bound once: looked up every tick otherwise)
+#: the arm CoG's Pinocchio call (bound once: looked up every tick otherwise)
 _subtree_jacobian = pin.jacobianSubtreeCenterOfMass
-_center_of_mass = pin.centerOfMass
 
 #: the end effector's Pinocchio calls and frame (bound once: looked up every tick otherwise)
 _frame_placement = pin.updateFramePlacement
@@ -331,13 +330,12 @@ class Terms(KeptArrays):
         Js = _subtree_jacobian(m, d, q, self._j1)
         if self.planar_chain and not ee:
             return Mf, hf, self._M0, Js  # (the placement is not read)
-        _center_of_mass(m, d, q, self._vrel, self._a0, True)
+        pin.centerOfMass(m, d, q, self._vrel, self._a0, True)
         return Mf, hf, self._oMj.homogeneous, Js
 
     def chain_jacobian(self) -> np.ndarray:
-        """:meth:`pinocchio_terms` of a :attr:`planar_chain` tick that reads no dynamics and
-        no end-effector terms, after :func:`pin_inputs` into ``_q``: the arm's subtree CoM
-        Jacobian ``Js`` alone (its CoM, in the world frame, is :attr:`com_terms`' first)."""
+        """The subtree CoM Jacobian alone: :meth:`pinocchio_terms` of a :attr:`planar_chain`
+        tick without M, h or the end effector (its inputs in ``_q``; the CoM: com_terms[0])."""
         d = self.robot.data
         if d is not self._data:
             self._bind(d)
