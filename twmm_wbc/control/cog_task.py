@@ -142,7 +142,7 @@ def lock_at_limits(limits, q, out, w_inv, qn):
     return locked
 
 
-@kernel
+@kernel(inline=True)
 def wpi_solve_rows(J, w_inv, b, qn, project, out):
     """:func:`wpi_solve3` for 3 rows, :func:`~twmm_wbc.control.cog_kernels.wpi_solve` for 2.
     Returns det(A)."""
@@ -151,7 +151,7 @@ def wpi_solve_rows(J, w_inv, b, qn, project, out):
     return wpi_solve(J, w_inv, b, qn, project, out)
 
 
-@kernel
+@kernel(inline=True)
 def wpi_tick3(gains, k_post, use_posture, cmd, pos, vel, J, dJdq, q, dq, w_inv, knv, posture,
               S, work, qn, out, limits, w_nom):  # fmt: skip
     """One tick of the m-row task (m = 2 or 3) in one call: eq. 50 + workspace DOB, the
@@ -195,7 +195,7 @@ def select_rows(rows, pos, vel, J, dJdq, pos_out, vel_out, J_out, dJdq_out):
             J_out[i, k] = J[r, k]
 
 
-@kernel
+@kernel(inline=True)
 def task_tick3(rows, cpos, cvel, cJ, cdJdq, gains, k_post, use_posture, cmd, pos, vel, J, dJdq,
                q, dq, w_inv, knv, posture, S, work, qn, out, limits, w_nom):  # fmt: skip
     """:func:`select_rows` of the arm CoG terms (cpos, cvel, cJ, cdJdq: its 3 rows) into the

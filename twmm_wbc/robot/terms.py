@@ -37,7 +37,7 @@ def relative_rates(nu, iv_pitch, iv_arm, out):
         out[iv_arm[k]] = nu[3 + k]
 
 
-@kernel
+@kernel(inline=True)
 def pin_inputs(T, S, lin, rot, y, c, nu, iv_pitch, iv_arm, dynamics, q, v, vrel):
     """Pinocchio's q of the chart ``c``, its velocity v = S nu (with ``dynamics``) and the
     velocity ``vrel`` relative to the vehicle (:func:`relative_rates`), in one call."""
@@ -98,7 +98,7 @@ def vehicle_jacobian(c, Js, cols, J):
         J[2, k] = Js[2, j]
 
 
-@kernel
+@kernel(inline=True)
 def chain_cog(c, R, com, Js, cols, nu, pos, vel, drift, J):
     """The arm CoG in the vehicle frame of a planar chain (the pitch and every arm joint
     revolute about the vehicle's y, in series: :func:`planar_chain`) from the subtree CoM in
@@ -115,7 +115,7 @@ def chain_cog(c, R, com, Js, cols, nu, pos, vel, drift, J):
     drift[1] = 0.0
 
 
-@kernel
+@kernel(inline=True)
 def vehicle_terms(c, R, Mf, hf, s_idx, s_val, dynamics, chain, nu, oM, com, vcom, acom, Js, cols,
                   M, h, pos, vel, drift, J):  # fmt: skip
     """One call for the tick's terms after Pinocchio's: the reduced dynamics (with
@@ -166,6 +166,9 @@ def vehicle_ee(c, R, oR, op, Jw, acc, cols, pos, rot, J, drift):
         drift[3 * b + 1] = -sp * acc[3 * b] + cp * acc[3 * b + 1]
         drift[3 * b + 2] = acc[3 * b + 2]
 
+
+#: the arm CoG's Pinocchio call (bound once: looked up every tick otherwise)
+_subtree_jacobian = pin.jacobianSubtreeCenterOfMass
 
 #: the end effector's Pinocchio calls and frame (bound once: looked up every tick otherwise)
 _frame_placement = pin.updateFramePlacement
@@ -324,11 +327,19 @@ class Terms(KeptArrays):
             Mf, hf = self._M0, self._h0
         # the Jacobian first: it leaves the subtree CoMs in the world frame, which
         # centerOfMass then puts back in each joint's frame, with their rates
-        Js = pin.jacobianSubtreeCenterOfMass(m, d, q, self._j1)
+        Js = _subtree_jacobian(m, d, q, self._j1)
         if self.planar_chain and not ee:
             return Mf, hf, self._M0, Js  # (the placement is not read)
         pin.centerOfMass(m, d, q, self._vrel, self._a0, True)
         return Mf, hf, self._oMj.homogeneous, Js
+
+    def chain_jacobian(self) -> np.ndarray:
+        """The subtree CoM Jacobian alone: :meth:`pinocchio_terms` of a :attr:`planar_chain`
+        tick without M, h or the end effector (its inputs in ``_q``; the CoM: com_terms[0])."""
+        d = self.robot.data
+        if d is not self._data:
+            self._bind(d)
+        return _subtree_jacobian(self._model, d, self._q, self._j1)
 
     @property
     def com_terms(self) -> tuple:
