@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..scenario.parse import PAPER, is_3d
+from ..scenario.parse import PAPER
 from .run_point import ESTIMATE_COLUMNS, ESTIMATE_COLUMNS_3D, replay_scenario
 from .spec import Axis, Point, SweepSpec, expand
 from .tomlwrite import dumps
@@ -451,16 +451,15 @@ def _table(header: list[str], body: list[list]) -> str:
 
 def true_parameters(rows: Rows, robot=None) -> dict[str, np.ndarray]:
     """What each estimated parameter is on the plant of every row, from its ``plant.*``
-    columns against the shipped robot (None: the planar paper robot; or a 3D robot): link k's
+    columns against the shipped robot (a :class:`~twmm_wbc.robot.robot.Robot`; None: the
+    paper robot): link k's
     mass correction (the row's link mass less the model's) [kg], the payload [kg] (``plant.
     payload``, or a 3D study's ``plant.payloads[0].mass``, picked up unknown), the body's first
     moment across its axis (0: the body CoM is on it) [kg m]. Missing columns: no
     correction."""
     from twmm_wbc.robot.loading import load_robot
 
-    from ..plant.sagittal_model import sagittal_model
-
-    robot = sagittal_model(load_robot()) if robot is None else robot
+    robot = load_robot() if robot is None else robot
     masses = [robot.model.inertias[j].mass for j in robot.arm_ids]
     n = len(rows)
 
@@ -593,11 +592,10 @@ def write_report(spec: SweepSpec, table, folder: Path, wall_time: float | None =
         images.append(folder / "metrics.png")
     if plot_heatmap(spec, rows, folder / "heatmap.png") is not None:
         images.append(folder / "heatmap.png")
-    robot = None
-    if is_3d(spec.base):  # the estimates' truth: the 3D study's robot as shipped
-        from ..scenario.robots import load_robot3d
+    from ..scenario.robots import load_robot3d
 
-        robot = load_robot3d(spec.base.get("robot", PAPER))
+    # the estimates' truth: the study's robot as shipped (the paper robot on either plant)
+    robot = load_robot3d(spec.base.get("robot", PAPER))
     if plot_estimates(rows, folder / "estimates.png", robot):
         images.append(folder / "estimates.png")
     if plot_cog_by_estimator(rows, folder / "cog_by_estimator.png"):
