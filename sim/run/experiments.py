@@ -63,7 +63,8 @@ def exp3(**options) -> RunResult:
 
 def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None, on_tick=None,
                  trajectory: str | Path | None = None, keep_rows: int | None = KEEP_ROWS,
-                 policy=None, config: ControllerConfig | None = None,
+                 policy=None, config: ControllerConfig | None = None, *,
+                 controller_robot: Robot | None = None,
                  **controller_keys) -> RunResult:  # fmt: skip
     """Run a validated scenario, of any robot, on its plant: the one entry point.
 
@@ -84,6 +85,8 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
             schedule); a planar scenario takes none.
         config: the controller's configuration instead of the scenario's ``[controller]``
             (:func:`~.setup.scenario_config` gives that one; None: the scenario's).
+        controller_robot: the robot the controller believes instead of the scenario's (a
+            model of the same robot; see :func:`~.setup.setup_run`). None: the scenario's.
         **controller_keys: ``[controller]`` keys of the scenario to set, the same for every
             robot (as ``twmm run``'s flags set them): ``balancer="pd"``,
             ``arm_task="cog-qp"``, ``estimator=None`` (``"none"``), ... (see
@@ -94,11 +97,12 @@ def run_scenario(sc: Scenario, sensor: PitchSensor | None = None, progress=None,
             controller key its plant does not take or a value not allowed (naming
             ``scenario.controller.<key>``).
         TwmmInputError: ``policy`` with a planar scenario, controller keys with an open-loop
-            torque schedule, ``config`` without a controller.
+            torque schedule, ``config`` or ``controller_robot`` without a controller, a
+            ``controller_robot`` of another robot.
     """
-    return setup_run(sc, sensor, policy, config, **controller_keys).run(
-        progress=progress, on_tick=on_tick, trajectory=trajectory, keep_rows=keep_rows
-    )
+    setup = setup_run(sc, sensor, policy, config, controller_robot=controller_robot,
+                      **controller_keys)  # fmt: skip
+    return setup.run(progress=progress, on_tick=on_tick, trajectory=trajectory, keep_rows=keep_rows)
 
 
 def velocity_step_command(v: float = 0.5, start: float = 1.0, stop: float = 6.0):

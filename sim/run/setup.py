@@ -19,6 +19,7 @@ from typing import Protocol
 
 from twmm_wbc.control.config import ControllerConfig
 from twmm_wbc.errors import TwmmInputError
+from twmm_wbc.robot.robot import Robot
 from twmm_wbc.robot.state import State
 from twmm_wbc.validation import replace_fields
 
@@ -149,7 +150,8 @@ class RunSetup:
 
 
 def setup_run(sc: Scenario, sensor: PitchSensor | None = None, policy=None,
-              config: ControllerConfig | None = None, **controller_keys) -> RunSetup:  # fmt: skip
+              config: ControllerConfig | None = None, *, controller_robot: Robot | None = None,
+              **controller_keys) -> RunSetup:  # fmt: skip
     """Set up a scenario's run, of any robot on any plant: the plant, the driver, the initial
     state, the log's columns and the metrics' sinks.
 
@@ -162,6 +164,10 @@ def setup_run(sc: Scenario, sensor: PitchSensor | None = None, policy=None,
         config: the controller's configuration instead of the ``[controller]`` table's
             (:func:`scenario_config` gives that one, to change with ``dataclasses.replace``;
             None: the table's).
+        controller_robot: the robot the controller believes instead of the scenario's (the
+            shipped robot with its ``[model_errors]``): a model of the same robot, changed as
+            a study needs (e.g. :func:`~twmm_wbc.robot.identifiability.with_arm_mass`). None:
+            the scenario's.
         **controller_keys: ``[controller]`` keys to set first (the same for every robot, as
             the command line's flags: ``balancer="pd"``, ``arm_task="cog-qp"``,
             ``estimator=None`` for ``"none"``; see
@@ -174,8 +180,8 @@ def setup_run(sc: Scenario, sensor: PitchSensor | None = None, policy=None,
         ScenarioError: the scenario does not fit its robot (a posture's length, a link), a
             key or value its ``[controller]`` cannot take (naming ``scenario.controller.<key>``).
         TwmmInputError: ``policy`` on the sagittal plant, controller keys on an open-loop
-            schedule, ``config`` or a configuration's field with a policy or an open-loop
-            schedule.
+            schedule, ``config``, ``controller_robot`` or a configuration's field with a
+            policy or an open-loop schedule, a ``controller_robot`` of another robot.
     """
     fields = {k: v for k, v in controller_keys.items() if k in _FIELDS_ONLY}
     sc = with_controller(sc, {k: v for k, v in controller_keys.items() if k not in fields})
@@ -183,6 +189,8 @@ def setup_run(sc: Scenario, sensor: PitchSensor | None = None, policy=None,
     if policy is not None and not entry.policies:
         raise TwmmInputError(f"run_scenario: policy: a {sc.kind} scenario runs its controller")
     given = "config" if config is not None else next(iter(fields), None)
+    if controller_robot is not None:
+        given = given or "controller_robot"
     if given is not None and (policy is not None or not sc.controlled):
         raise TwmmInputError(f"run_scenario: {given}: the run has no controller (a policy, or "
                              "an open-loop torque schedule)")  # fmt: skip
@@ -192,13 +200,32 @@ def setup_run(sc: Scenario, sensor: PitchSensor | None = None, policy=None,
     initial = entry.initial(sc, plant)
     if policy is None and sc.controlled:
         sensor = PitchSensor.of_scenario(sc) if sensor is None else sensor
-        believed = entry.controller_robot(sc, plant, robot)
+        if controller_robot is None:
+            believed = entry.controller_robot(sc, plant, robot)
+        else:
+            believed = _same_robot(controller_robot, robot)
         driver = entry.driver(sc, plant, believed, initial, sensor, config)
     else:
         driver = entry.policy_driver(sc, plant, policy)
     names = entry.columns(plant, driver)
     sinks = entry.sinks(sc, plant, driver, names)
     return RunSetup(sc, plant, robot, driver, initial, names, sinks, entry.weight(plant), entry)
+
+
+def _same_robot(given, robot: Robot) -> Robot:
+    """``given``, a model of the plant's ``robot`` (the same joints, by name), for the
+    controller to believe."""
+    if not isinstance(given, Robot):
+        raise TwmmInputError(
+            f"run_scenario: controller_robot: a twmm_wbc Robot, got {type(given).__name__}"
+        )
+    names, want = list(given.model.names), list(robot.model.names)
+    if names != want:
+        raise TwmmInputError(
+            f"run_scenario: controller_robot: a model of the scenario's robot ({robot.name}: "
+            f"joints {', '.join(want[1:])}), got joints {', '.join(names[1:])}"
+        )
+    return given
 
 
 def scenario_config(sc: Scenario) -> ControllerConfig:

@@ -44,7 +44,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..compiled.jit import kernel
-from ..errors import RobotDescriptionError, TwmmInputError
+from ..errors import TwmmInputError
+from ..robot.assembly import joint_axis
 from .estimation import _flush, _gate
 from .inertial_config import FIRST_MOMENTS, InertialRLSConfig
 from .inertial_regressor import (  # noqa: F401 (Moments re-exported)
@@ -488,24 +489,6 @@ def _window_state(tau_w, tau_arm, c, nu, tick, period, total, mean):  # pragma: 
             total[k] += x[i]
             k += 1
     return _flush(total, tick, period, mean)
-
-
-def joint_axis(model: pin.Model, joint: int) -> np.ndarray:
-    """A revolute joint's axis in its own frame (unit vector), from its motion subspace.
-
-    Raises:
-        RobotDescriptionError: the joint is not a single revolute one.
-    """
-    data = model.createData()
-    q = pin.neutral(model)
-    pin.computeJointJacobians(model, data, q)
-    J = pin.getJointJacobian(model, data, joint, pin.LOCAL)
-    col = J[:, model.joints[joint].idx_v]
-    if model.joints[joint].nv != 1 or np.linalg.norm(col[:3]) > 1e-9:
-        raise RobotDescriptionError(
-            f"estimator: arm joint {model.names[joint]!r} is not a revolute joint"
-        )
-    return col[3:] / np.linalg.norm(col[3:])
 
 
 def spatial_moments(model: pin.Model, arm_ids) -> tuple[list, list[str]]:

@@ -223,3 +223,19 @@ def serial_chain(m: pin.Model, body: int, wheels: list[int], source: str) -> lis
                 f"children {[m.names[j] for j in kids]}"
             )
         chain.append(kids[0])
+
+
+def joint_axis(model: pin.Model, joint: int) -> np.ndarray:
+    """A revolute joint's axis in its own frame (unit vector), from its motion subspace.
+
+    Raises:
+        RobotDescriptionError: the joint is not a single revolute one.
+    """
+    data = model.createData()
+    q = pin.neutral(model)
+    pin.computeJointJacobians(model, data, q)
+    J = pin.getJointJacobian(model, data, joint, pin.LOCAL)
+    col = J[:, model.joints[joint].idx_v]
+    if model.joints[joint].nv != 1 or np.linalg.norm(col[:3]) > 1e-9:
+        raise RobotDescriptionError(f"joint {model.names[joint]!r} is not a single revolute joint")
+    return col[3:] / np.linalg.norm(col[3:])
