@@ -138,3 +138,33 @@ def test_a_configuration_field_no_key_sets_is_an_option_on_every_robot(doc):
     assert res.controller.config.part_names()["balancer"] == "pd"
     with pytest.raises(TwmmInputError, match=r"^run_scenario: arm_kp: the run has no contr"):
         run_scenario(parse_scenario(Z1_COAST), arm_kp=100.0)
+
+
+@pytest.mark.parametrize("doc", [{"duration": 0.05}, Z1_HELD], ids=["paper", "z1"])
+def test_the_controller_believes_a_given_robot_on_every_plant(doc):
+    """``controller_robot``: the controller runs on the model it is given (the same dynamics
+    with a heavier arm here: another arm CoG, so other torques), the plant is the scenario's."""
+    from twmm_wbc.robot.identifiability import with_arm_mass
+
+    sc = parse_scenario(doc)
+    plain = run_scenario(sc)
+    given = with_arm_mass(plain.robot, 1.2 * plain.robot.arm_mass)
+    res = run_scenario(sc, controller_robot=given)
+    assert res.log.status == "balanced"
+    assert res.controller.robot.arm_mass == pytest.approx(given.arm_mass, rel=1e-12)
+    assert res.robot.arm_mass == pytest.approx(plain.robot.arm_mass)  # the plant as built
+    tau = [k for k in res.columns if k.startswith("tau")]
+    moved = max(abs(res.log[k] - plain.log[k]).max() for k in tau)
+    assert moved > 1e-3  # [N m]
+
+
+def test_a_given_controller_robot_must_be_the_scenarios_robot():
+    from twmm_wbc.robot.loading import load_robot
+
+    sc = parse_scenario(Z1_HELD)
+    with pytest.raises(TwmmInputError, match=r"controller_robot: a model of the scenario's robot"):
+        run_scenario(sc, controller_robot=load_robot("panda"))
+    with pytest.raises(TwmmInputError, match=r"controller_robot: a twmm_wbc Robot, got str"):
+        run_scenario(sc, controller_robot="z1")
+    with pytest.raises(TwmmInputError, match=r"controller_robot: the run has no controller"):
+        run_scenario(parse_scenario(Z1_COAST), controller_robot=load_robot("z1"))
