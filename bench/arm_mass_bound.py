@@ -31,8 +31,9 @@ from tqdm import tqdm
 
 from twmm_wbc.robot.identifiability import with_arm_mass
 from twmm_wbc.sim.run.experiments import run_scenario
+from twmm_wbc.sim.run.plant3d_setup import built_robot
 from twmm_wbc.sim.scenario.parse import parse_scenario
-from twmm_wbc.sim.scenario.robots import MASS_KEYS, load_robot3d, with_masses
+from twmm_wbc.sim.scenario.robots import load_robot3d
 from twmm_wbc.sim.sweep.spec import expand, load_spec
 
 STUDY = "examples/sweeps/model-errors-z1.toml"
@@ -40,11 +41,6 @@ STUDY = "examples/sweeps/model-errors-z1.toml"
 LIMIT = 3.0
 #: what the controller is told, and its label
 TOLD = {"plant": "the plant", "dynamics": "all its torques tell"}
-
-
-def _plant_robot(sc):
-    """The study point's robot as built (its ``[plant]`` masses and CoMs), without loads."""
-    return with_masses(load_robot3d(sc.robot), {k: sc.plant[k] for k in MASS_KEYS if k in sc.plant})
 
 
 def _payload(sc) -> float:
@@ -59,7 +55,7 @@ def closed_loop(job: tuple) -> tuple[str, bool, float, str, float]:
     data = copy.deepcopy(point.scenario)
     data.setdefault("controller", {})["estimator"] = "none"
     sc = parse_scenario(data, "arm-mass-bound")
-    robot, shipped = _plant_robot(sc), load_robot3d(sc.robot).arm_mass
+    robot, shipped = built_robot(sc), load_robot3d(sc.robot).arm_mass
     m_arm = robot.arm_mass + _payload(sc)
     split = (shipped - robot.arm_mass) / m_arm
     if told == "dynamics":

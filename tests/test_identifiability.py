@@ -98,8 +98,9 @@ def test_a_controller_told_all_the_torques_tell_leaves_the_arm_cog_off():
     import copy
 
     from twmm_wbc.sim.run.experiments import run_scenario
+    from twmm_wbc.sim.run.plant3d_setup import built_robot
     from twmm_wbc.sim.scenario.parse import parse_scenario
-    from twmm_wbc.sim.scenario.robots import MASS_KEYS, load_robot3d, with_masses
+    from twmm_wbc.sim.scenario.robots import load_robot3d
     from twmm_wbc.sim.sweep.spec import expand, load_spec
 
     spec = load_spec(EXAMPLES / "sweeps" / "model-errors-z1.toml")
@@ -109,7 +110,7 @@ def test_a_controller_told_all_the_torques_tell_leaves_the_arm_cog_off():
     sc = parse_scenario(data)
     assert not sc.sensors
     payload = sum(e.mass for e in sc.payloads)
-    built = with_masses(load_robot3d("z1"), {k: sc.plant[k] for k in MASS_KEYS if k in sc.plant})
+    built = built_robot(sc)
     shipped = load_robot3d("z1").arm_mass
     split = abs(built.arm_mass - shipped) / (built.arm_mass + payload)
     assert split > 0.1

@@ -33,7 +33,7 @@ from .metrics import MetricsAccumulator, TrueCoG3D
 from .runner import RunLog, fault_records
 from .sensors import SpeedSensor
 
-__all__ = ["PLANT3D", "build_plant", "controller_robot", "initial_state"]
+__all__ = ["PLANT3D", "build_plant", "built_robot", "controller_robot", "initial_state"]
 
 
 def build_plant(sc: Scenario) -> PlantBackend:
@@ -47,13 +47,9 @@ def build_plant(sc: Scenario) -> PlantBackend:
     from ..plant.engines import make_plant
     from ..plant.wrenches import ExternalWrench
     from ..scenario.ranges import ScenarioError
-    from ..scenario.robots import MASS_KEYS, load_robot3d, with_masses
 
     p = sc.plant
-    robot = load_robot3d(sc.robot)
-    masses = {k: p[k] for k in MASS_KEYS if k in p}
-    if masses:
-        robot = with_masses(robot, masses)
+    robot = built_robot(sc)
     payloads = [PayloadEvent(e.mass, e.offset, e.start, e.stop) for e in sc.payloads]
     events = {"payloads": payloads} if payloads else {}  # (MuJoCo's plant takes none)
     terrain = {k: p[k] for k in ("slope_deg", "slope_x", "bumps") if k in p}
@@ -66,6 +62,16 @@ def build_plant(sc: Scenario) -> PlantBackend:
         except TwmmInputError as exc:
             raise ScenarioError(f"scenario.disturbances[{i}]: {exc}") from None
     return plant
+
+
+def built_robot(sc: Scenario) -> Robot:
+    """The 3D scenario's robot as built: the shipped one with the ``[plant]`` masses and link
+    CoMs, without the loads it carries (the plant's robot, :func:`build_plant`)."""
+    from ..scenario.robots import MASS_KEYS, load_robot3d, with_masses
+
+    robot = load_robot3d(sc.robot)
+    masses = {k: sc.plant[k] for k in MASS_KEYS if k in sc.plant}
+    return with_masses(robot, masses) if masses else robot
 
 
 def controller_robot(sc: Scenario, plant: PlantBackend) -> Robot:
