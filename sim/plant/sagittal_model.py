@@ -15,7 +15,6 @@ that the sagittal view (:class:`~twmm_wbc.robot.sagittal.SagittalView`) is teste
 
 from __future__ import annotations
 
-import copy
 import math
 import warnings
 import weakref
@@ -38,6 +37,7 @@ from twmm_wbc.robot.description import (
 )
 from twmm_wbc.robot.equilibrium import cog_equilibrium_pitch, cog_equilibrium_rates  # noqa: F401
 from twmm_wbc.robot.reduction import _reduce_dynamics
+from twmm_wbc.robot.robot import independent_copy
 from twmm_wbc.robot.sagittal import check_sagittal
 from twmm_wbc.robot.state import State
 from twmm_wbc.robot.vdip import VDIPState, virtual_link
@@ -462,17 +462,7 @@ class PlanarRobot:
     def copy(self) -> PlanarRobot:
         """An independent copy: its own Pinocchio model and data (a payload set in place on
         the copy leaves this robot as it is)."""
-        new = copy.copy(self)
-        new.model = self.model.copy()
-        new.data = new.model.createData()
-        new.payload_offset = self.payload_offset.copy()
-        new.lower, new.upper = self.lower.copy(), self.upper.copy()
-        new.velocity_limit = self.velocity_limit.copy()
-        if self._payload_base is not None:
-            j, inert, arm, total = self._payload_base
-            new._payload_base = (j, inert.copy(), arm, total)
-        new._allocate()
-        return new
+        return independent_copy(self)
 
     def payload_point(self, offset=(0.0, 0.0, 0.0)) -> np.ndarray:
         """Where a payload at ``offset`` [m] from the ``ee`` frame (in that frame) sits in the

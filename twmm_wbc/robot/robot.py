@@ -157,19 +157,7 @@ class Robot:
     def copy(self) -> Robot:
         """An independent copy (its own models and data; its own sagittal plant's model,
         :func:`~twmm_wbc.sim.plant.sagittal_model.sagittal_model`, when asked)."""
-        new = copy.copy(self)
-        new.model = self.model.copy()
-        new.data = new.model.createData()
-        new.ff_model = self.ff_model.copy()
-        new.ff_data = new.ff_model.createData()
-        new.payload_offset = self.payload_offset.copy()
-        new.lower, new.upper = self.lower.copy(), self.upper.copy()
-        new.velocity_limit = self.velocity_limit.copy()
-        if self._payload_base is not None:
-            j, inert, arm, total = self._payload_base
-            new._payload_base = (j, inert.copy(), arm, total)
-        new._allocate()
-        return new
+        return independent_copy(self, ("model", "ff_model"))
 
     @property
     def sagittal(self) -> SagittalView:
@@ -356,6 +344,26 @@ class Robot:
         self.payload_offset[:] = offset
         self.total_mass = total0 + float(mass)
         self.arm_mass = arm0 + float(mass) if j in self.arm_ids else arm0
+
+
+def independent_copy(robot, models: tuple[str, ...] = ("model",)):
+    """A copy of a robot model (a :class:`Robot`, the sagittal plant's ``PlanarRobot``) that
+    shares nothing it changes: its own copy of each Pinocchio model in ``models`` with new data
+    (``model`` -> ``data``, ``ff_model`` -> ``ff_data``), of its limits, payload offset and
+    payload base, and its own scratch arrays (``_allocate``)."""
+    new = copy.copy(robot)
+    for name in models:
+        model = getattr(robot, name).copy()
+        setattr(new, name, model)
+        setattr(new, name.replace("model", "data"), model.createData())
+    new.payload_offset = robot.payload_offset.copy()
+    new.lower, new.upper = robot.lower.copy(), robot.upper.copy()
+    new.velocity_limit = robot.velocity_limit.copy()
+    if robot._payload_base is not None:
+        j, inert, arm, total = robot._payload_base
+        new._payload_base = (j, inert.copy(), arm, total)
+    new._allocate()
+    return new
 
 
 def spatial_robot_of(robot) -> Robot:
